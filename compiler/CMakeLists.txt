@@ -1,0 +1,26 @@
+# The spool command: front end, analysis, emitter.
+FLEX_TARGET(spool_lexer lexer.l ${CMAKE_CURRENT_BINARY_DIR}/lexer.c
+            DEFINES_FILE ${CMAKE_CURRENT_BINARY_DIR}/lexer.h)
+BISON_TARGET(spool_parser parser.y ${CMAKE_CURRENT_BINARY_DIR}/parser.c
+             DEFINES_FILE ${CMAKE_CURRENT_BINARY_DIR}/parser.h)
+ADD_FLEX_BISON_DEPENDENCY(spool_lexer spool_parser)
+
+# Everything but main.c, so unit tests and the fuzz target link the same code.
+add_library(spoolc STATIC
+  arena.c diag.c units.c ast.c parse.c
+  ${FLEX_spool_lexer_OUTPUTS} ${BISON_spool_parser_OUTPUTS}
+  sema.c flatten.c alias.c expr.c blt.c schedule.c emit.c driver.c)
+target_include_directories(spoolc PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(spoolc PUBLIC m)
+# flex output trips -Wunused-function and friends; keep our own files strict
+set_source_files_properties(${FLEX_spool_lexer_OUTPUTS} PROPERTIES COMPILE_OPTIONS "-Wno-unused-function;-Wno-sign-compare")
+
+add_executable(spool main.c)
+target_link_libraries(spool PRIVATE spoolc)
+# Where `spool run` finds the runtime to link a simulator with.
+target_compile_definitions(spoolc PRIVATE
+  SPOOL_RUNTIME_INCLUDE="${PROJECT_SOURCE_DIR}/runtime"
+  SPOOL_RUNTIME_LIB="$<TARGET_FILE:spoolrt>"
+  SPOOL_SUNDIALS_LIBS="$<TARGET_LINKER_FILE:SUNDIALS::cvode_shared> $<TARGET_LINKER_FILE:SUNDIALS::nvecserial_shared> $<TARGET_LINKER_FILE:SUNDIALS::sunmatrixdense_shared> $<TARGET_LINKER_FILE:SUNDIALS::sunlinsoldense_shared>"
+  SPOOL_CC="${CMAKE_C_COMPILER}")
+add_dependencies(spool spoolrt)

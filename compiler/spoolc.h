@@ -1,0 +1,438 @@
+/*
+** spoolc.h: the one internal header of the Spool compiler.
+** Sections are named after the file that implements them, in pipeline order.
+*/
+#ifndef SPOOLC_H
+#define SPOOLC_H
+
+#include <stddef.h>
+#include <stdio.h>
+#include <stdarg.h>
+
+#define SPOOL_VERSION "0.1.0"
+
+#if defined(__GNUC__)
+#define PRINTF_LIKE(f, a) __attribute__((format(printf, f, a)))
+#define NORETURN __attribute__((noreturn))
+#else
+#define PRINTF_LIKE(f, a)
+#define NORETURN
+#endif
+
+/* ---------------------------------------------------------------- arena.c */
+
+typedef struct Arena Arena;
+
+Arena *arena_new(void);
+void arena_free(Arena *a);
+void *arena_alloc(Arena *a, size_t n);            /* zeroed, 16-byte aligned */
+char *arena_strdup(Arena *a, const char *s);
+char *arena_strndup(Arena *a, const char *s, size_t n);
+char *arena_printf(Arena *a, const char *fmt, ...) PRINTF_LIKE(2, 3);
+/* growable array in the arena: old storage is simply abandoned */
+void *arena_grow(Arena *a, void *p, int *cap, int need, size_t elem);
+
+void *xmalloc(size_t n);                          /* aborts on out of memory */
+void *xrealloc(void *p, size_t n);
+NORETURN void internal_error(const char *file, int line, const char *fmt, ...) PRINTF_LIKE(3, 4);
+#define INTERNAL(...) internal_error(__FILE__, __LINE__, __VA_ARGS__)
+
+/* ----------------------------------------------------------------- diag.c */
+
+/* A source span: byte offsets into one loaded file. Line and column are
+   computed only when a diagnostic is printed. */
+typedef struct Span {
+    int file;                                     /* index into the source table, -1: none */
+    int lo, hi;                                   /* byte offsets, hi exclusive */
+} Span;
+
+typedef struct SrcFile {
+    const char *path;                             /* as given on the command line or resolved import */
+    const char *text;                             /* whole file, NUL-terminated */
+    int len;
+} SrcFile;
+
+int diag_add_file(const char *path, const char *text, int len);  /* returns file index */
+const SrcFile *diag_file(int i);
+int diag_nfiles(void);
+void diag_line_col(Span s, int *line, int *col);
+void diag_error(Span s, const char *fmt, ...) PRINTF_LIKE(2, 3);
+void diag_note(Span s, const char *fmt, ...) PRINTF_LIKE(2, 3);
+void diag_plain_error(const char *fmt, ...) PRINTF_LIKE(1, 2); /* "spool: error: ..." */
+int diag_errors(void);                            /* errors reported so far */
+void diag_set_stream(FILE *f);                    /* default stderr */
+void diag_reset(void);                            /* forget files and counts (tests, fuzzing) */
+Span span_join(Span a, Span b);
+extern const Span NO_SPAN;
+
+/* ---------------------------------------------------------------- units.c */
+
+/* Dimension exponents over the SI base units, ORDER DIM. */
+enum { DIM_M, DIM_KG, DIM_S, DIM_A, DIM_K, DIM_MOL, DIM_CD, NDIM };
+
+typedef struct Dim {
+    double e[NDIM];                               /* exponents; rational values allowed (sqrt) */
+} Dim;
+
+/* A unit: value_SI = value * scale + offset. offset is non-zero only for
+   absolute temperatures such as degC, and only literals use it. */
+typedef struct Unit {
+    Dim dim;
+    double scale;
+    double offset;
+} Unit;
+
+/* Kind of unit knowledge of an expression during checking. */
+typedef enum {
+    UK_FREE,                                      /* undeclared: not checked */
+    UK_LITERAL,                                   /* bare number: adapts to context */
+    UK_KNOWN                                      /* declared dimension */
+} UnitKnow;
+
+int unit_lookup(const char *name, Unit *out);     /* one unit word such as "bar", "cm3", "rpm"; 0 if unknown */
+int unit_parse(const char *text, Unit *out, const char **bad); /* "N/m", "L/min", "kg/m^3", "1" */
+Unit unit_one(void);
+Unit unit_mul(Unit a, Unit b);
+Unit unit_div(Unit a, Unit b);
+Unit unit_pow(Unit a, double p);
+int dim_eq(Dim a, Dim b);
+int dim_is_one(Dim a);
+Dim dim_mul(Dim a, Dim b);
+Dim dim_div(Dim a, Dim b);
+Dim dim_pow(Dim a, double p);
+/* Human form of a dimension, e.g. "Pa", "m3/s", "kg*m/s^2"; buffer owned by caller. */
+const char *dim_str(Dim d, char *buf, size_t n);
+
+/* ---------------------------------------------------------- lexer/parser */
+
+typedef struct Node Node;
+
+typedef enum {                                    /* ORDER NK */
+    NK_FILE,          /* list: top-level items */
+    NK_IMPORT,        /* str: path */
+    NK_CONNECTOR,     /* name, list: NK_CONN_VAR */
+    NK_CONN_VAR,      /* name, flag: 1 potential / 2 flow, unit */
+    NK_FUNCTION,      /* name, list: NK_FORMAL, unit: result unit, a: body */
+    NK_FORMAL,        /* name, unit */
+    NK_COMPONENT,     /* name, list: members; flag: 1 for 'model' */
+    NK_PARAM,         /* name, unit, a: default or NULL */
+    NK_PORT,          /* name, str: connector type name */
+    NK_INPUT,         /* name, unit, a: default expression or NULL */
+    NK_OUTPUT,        /* name, unit, a: defining expression or NULL */
+    NK_STATE,         /* name, unit, a: start value or NULL */
+    NK_VAR,           /* name, unit */
+    NK_DISCRETE,      /* name, unit, a: start value */
+    NK_INSTANCE,      /* str: component type, name, list: NK_MODIFIER */
+    NK_MODIFIER,      /* name, a: value */
+    NK_EQUATION,      /* a: lhs, b: rhs */
+    NK_CONNECT,       /* list: NK_REF */
+    NK_WHEN,          /* a: condition, list: body (NK_ASSIGN, NK_REINIT) */
+    NK_EVERY,         /* a: period, list: body (NK_ASSIGN) */
+    NK_ASSIGN,        /* a: NK_REF target, b: value */
+    NK_REINIT,        /* a: NK_REF state, b: value */
+    NK_ANNOT,         /* name: reduce/implicit/explicit/..., list: args */
+    /* expressions */
+    NK_NUM,           /* num (already SI), unit: literal unit if any, flag: 1 if it had a unit */
+    NK_REF,           /* name: dotted path as written ("a.b.c") */
+    NK_TIME,
+    NK_UNARY,         /* op: '-', '!', a */
+    NK_BINARY,        /* op: TOKEN kind of operator, a, b */
+    NK_IF,            /* a: cond, b: then, c: else */
+    NK_CALL,          /* name, list: args (der, pre, builtins, user functions) */
+    NK_TABLE,         /* table literal or csv: flag 1/2 dims, list: args, see parser */
+    NK_MATRIX,        /* list of NK_ROW */
+    NK_ROW,           /* list of NK_NUM expressions */
+    NK_STR,           /* str */
+    NK__COUNT
+} NodeKind;
+
+typedef struct NodeList {
+    Node **v;
+    int n, cap;
+} NodeList;
+
+struct Node {
+    NodeKind kind;
+    Span span;
+    const char *name;                             /* identifier or dotted path */
+    Span name_span;
+    const char *str;                              /* type name, path, string literal */
+    int op;                                       /* operator token for NK_UNARY/NK_BINARY */
+    int flag;
+    double num;
+    Unit unit;                                    /* declared or literal unit */
+    int has_unit;
+    Span unit_span;
+    Node *a, *b, *c;
+    NodeList list;
+    NodeList annots;                              /* @reduce etc. on declarations */
+};
+
+/* binary operators (NK_BINARY.op); ORDER OP */
+enum { OP_ADD = 1, OP_SUB, OP_MUL, OP_DIV, OP_POW, OP_LT, OP_LE, OP_GT, OP_GE, OP_EQ, OP_NE,
+       OP_AND, OP_OR, OP_NOT, OP_NEG };
+const char *op_name(int op);
+
+/* ast.c */
+Node *ast_new(Arena *a, NodeKind k, Span s);
+void ast_push(Arena *a, NodeList *l, Node *n);
+void ast_dump(FILE *f, const Node *n, int depth);
+const char *ast_kind_name(NodeKind k);
+
+/* parse.c (wraps the flex scanner and bison parser): NULL on I/O error.
+   Syntax errors are reported through diag and counted; the tree returned
+   holds whatever parsed. */
+Node *parse_file(Arena *a, const char *path, Span from);
+Node *parse_string(Arena *a, const char *name, const char *text);
+
+/* --------------------------------------------------------------- expr.c */
+
+/* The expression DAG of the flat system: hash-consed, simplified on
+   construction, so equal subexpressions are the same pointer. */
+typedef enum {                                    /* ORDER EX */
+    EX_NUM,      /* num */
+    EX_VAR,      /* var: index into FlatSystem.vars */
+    EX_TIME,
+    EX_NEG,      /* a[0] */
+    EX_ADD, EX_SUB, EX_MUL, EX_DIV, EX_POW,      /* a[0] op a[1] */
+    EX_LT, EX_LE, EX_GT, EX_GE, EX_EQ, EX_NE,     /* relations: value 1.0 or 0.0 */
+    EX_AND, EX_OR, EX_NOT,
+    EX_IF,       /* a[0] ? a[1] : a[2] */
+    EX_CALL,     /* fn, a[0..nargs-1] */
+    EX_TABLE1,   /* table: linear interpolation of a[0], clamped */
+    EX_TABLE1D,  /* table: slope of the interpolant at a[0] (derivative of EX_TABLE1) */
+    EX_TABLE2,   /* table: bilinear in a[0], a[1], clamped */
+    EX_TABLE2DX, EX_TABLE2DY,                     /* partial slopes of EX_TABLE2 */
+    EX_PRE,      /* var: value of a discrete variable before the event */
+    EX__COUNT
+} ExprKind;
+
+typedef enum {                                    /* ORDER FN */
+    FN_SQRT, FN_EXP, FN_LOG, FN_SIN, FN_COS, FN_TAN, FN_TANH, FN_ATAN, FN_ATAN2,
+    FN_ABS, FN_SIGN, FN_MIN, FN_MAX, FN__COUNT
+} BuiltinFn;
+
+typedef struct Expr Expr;
+struct Expr {
+    ExprKind kind;
+    int fn;                                       /* EX_CALL: BuiltinFn */
+    int nargs;
+    Expr *a[3];
+    double num;                                   /* EX_NUM */
+    int var;                                      /* EX_VAR, EX_PRE */
+    int table;                                    /* EX_TABLE*: index into FlatSystem.tables */
+    unsigned hash;
+    int id;                                       /* creation order: stable, for dumps and CSE */
+    Expr *next_in_bucket;
+};
+
+typedef struct ExprPool ExprPool;
+
+ExprPool *expr_pool_new(Arena *a);
+Expr *expr_num(ExprPool *p, double v);
+Expr *expr_var(ExprPool *p, int var);
+Expr *expr_pre(ExprPool *p, int var);
+Expr *expr_time(ExprPool *p);
+Expr *expr_unary(ExprPool *p, ExprKind k, Expr *a);           /* EX_NEG, EX_NOT */
+Expr *expr_binary(ExprPool *p, ExprKind k, Expr *a, Expr *b); /* EX_ADD..EX_OR */
+Expr *expr_if(ExprPool *p, Expr *c, Expr *t, Expr *e);
+Expr *expr_call(ExprPool *p, BuiltinFn fn, int nargs, Expr **args);
+Expr *expr_table(ExprPool *p, ExprKind k, int table, Expr *x, Expr *y);  /* y NULL for 1-D */
+/* convenience */
+Expr *expr_add(ExprPool *p, Expr *a, Expr *b);
+Expr *expr_sub(ExprPool *p, Expr *a, Expr *b);
+Expr *expr_mul(ExprPool *p, Expr *a, Expr *b);
+Expr *expr_div(ExprPool *p, Expr *a, Expr *b);
+Expr *expr_neg(ExprPool *p, Expr *a);
+
+int expr_is_num(const Expr *e, double v);
+int expr_depends(const Expr *e, int var);         /* does e mention var (EX_VAR) */
+/* Calls fn(ctx, var) once per distinct EX_VAR index in e (not EX_PRE). */
+void expr_each_var(const Expr *e, void (*fn)(void *ctx, int var), void *ctx);
+Expr *expr_subst(ExprPool *p, Expr *e, int var, Expr *with);
+/* Replace every EX_VAR v for which map[v] != NULL by map[v]. */
+Expr *expr_subst_map(ExprPool *p, Expr *e, Expr **map, int nvars);
+/* If e is affine in var, e = coef*var + rest, with coef and rest free of var:
+   returns 1 and sets *coef, *rest. Otherwise 0. */
+int expr_linear(ExprPool *p, Expr *e, int var, Expr **coef, Expr **rest);
+/* Constant value if e has no variables, time, or tables with variable args. */
+int expr_const_value(const Expr *e, double *out);
+
+/* Symbolic derivative de/dvar; conditions of EX_IF are held constant. */
+Expr *expr_diff(ExprPool *p, Expr *e, int var);
+
+const char *expr_fn_name(BuiltinFn fn);           /* "sqrt", ... */
+int expr_fn_lookup(const char *name, int *nargs); /* -1 if not a builtin */
+
+/* Printing: var names come from a callback. */
+typedef void (*ExprNamer)(void *ctx, FILE *f, const Expr *e);  /* for EX_VAR, EX_PRE, EX_TIME, tables */
+void expr_print(FILE *f, const Expr *e, ExprNamer name, void *ctx);  /* readable infix, for dumps */
+void expr_print_c(FILE *f, const Expr *e, ExprNamer name, void *ctx, const char *real); /* C99 */
+
+/* Common-subexpression emission: nodes used more than once among the roots
+   (and not trivial: numbers, variables) are given temporaries. */
+typedef struct CseSet CseSet;
+CseSet *cse_new(Arena *a);
+void cse_add_root(CseSet *s, Expr *e);            /* count uses below e */
+/* Emit "const double tN = ...;" lines (indent given) for shared nodes needed
+   by e that are not yet emitted, then the caller prints e with cse_print_c. */
+void cse_emit_needed(CseSet *s, FILE *f, const Expr *e, ExprNamer name, void *ctx,
+                     const char *indent, const char *real);
+void cse_print_c(CseSet *s, FILE *f, const Expr *e, ExprNamer name, void *ctx, const char *real);
+void cse_reset_scope(CseSet *s);                  /* forget emitted temporaries (new C block) */
+
+/* --------------------------------------------------------------- flatten.c */
+
+typedef enum {                                    /* ORDER VK */
+    VK_STATE,        /* integrated; known during the sort */
+    VK_DER,          /* der(x): an unknown; .state names its state */
+    VK_ALG,          /* algebraic unknown (ports, vars, outputs) */
+    VK_PARAM,        /* tunable parameter */
+    VK_DPARAM,       /* parameter defined from other parameters: computed at init */
+    VK_INPUT,        /* from CSV at run time or its default expression */
+    VK_DISCRETE      /* changes only at events */
+} VarKind;
+
+enum { ANN_NONE = 0, ANN_REDUCE, ANN_IMPLICIT, ANN_EXPLICIT };
+
+typedef struct FlatVar {
+    const char *name;                             /* model path, "piston.x" */
+    VarKind kind;
+    Unit unit;
+    int has_unit;
+    Expr *start;                                  /* state/discrete start, param value, input default */
+    Span span;                                    /* declaration */
+    int partner;                                  /* STATE <-> DER index, -1 otherwise */
+    int is_output;                                /* listed as a model output */
+    int annot;                                    /* ANN_* */
+    int alias_of;                                 /* -1, or var it was replaced by (alias elimination) */
+    double alias_sign;                            /* this = alias_sign * alias_of */
+} FlatVar;
+
+typedef struct FlatEq {
+    Expr *lhs, *rhs;                              /* lhs = rhs */
+    Span span;
+    int removed;                                  /* dropped by alias elimination */
+} FlatEq;
+
+typedef struct FlatAction {                       /* one statement of a when or every body */
+    int is_reinit;
+    int var;                                      /* discrete var or state */
+    Expr *value;
+    Span span;
+} FlatAction;
+
+typedef struct FlatWhen {
+    Expr *cond;                                   /* fires when it becomes true */
+    double period;                                /* > 0: an 'every' block instead */
+    FlatAction *acts;
+    int nacts;
+    Span span;
+} FlatWhen;
+
+typedef struct FlatTable {
+    int dims;                                     /* 1 or 2 */
+    int nx, ny;
+    double *x, *y;                                /* breakpoints, strictly increasing */
+    double *z;                                    /* nx values (1-D) or nx*ny row-major (2-D) */
+    Span span;
+    const char *origin;                           /* "inline" or the CSV path */
+} FlatTable;
+
+typedef struct FlatOutput {
+    const char *name;
+    int var;                                      /* the ALG var holding it */
+} FlatOutput;
+
+typedef struct FlatSystem {
+    const char *model;                            /* model (top component) name */
+    const char *file;                             /* main source path */
+    Arena *arena;
+    ExprPool *pool;
+    FlatVar *vars;   int nvars, capvars;
+    FlatEq *eqs;     int neqs, capeqs;
+    FlatWhen *whens; int nwhens, capwhens;
+    FlatTable *tables; int ntables, captables;
+    FlatOutput *outputs; int noutputs, capoutputs;
+} FlatSystem;
+
+/* sema.c: names, types, units over the AST of the main file and imports;
+   returns the top model node or NULL. Reports through diag. */
+typedef struct Program Program;
+Program *sema_check(Arena *a, Node *file, const char *path);
+/* flatten.c */
+FlatSystem *flat_build(Arena *a, Program *prog);
+int flat_add_var(FlatSystem *fs, const char *name, VarKind k, Span s);
+void flat_dump(FILE *f, const FlatSystem *fs);
+void flat_name_var(void *fs, FILE *f, const Expr *e);   /* ExprNamer printing model paths */
+
+/* alias.c: remove a = b and a = -b equations between unknowns */
+void alias_eliminate(FlatSystem *fs);
+
+/* ------------------------------------------------------------------ blt.c */
+
+/* Incidence of the sort: equation i mentions unknowns adj[i][0..deg[i]-1]. */
+typedef struct BltGraph {
+    int neq, nvar;
+    int **adj;
+    int *deg;
+} BltGraph;
+
+typedef struct BltBlock {
+    int n;                                        /* size */
+    int *eqs;                                     /* equations of the block */
+    int *vars;                                    /* unknowns, vars[k] matched to eqs[k] */
+} BltBlock;
+
+typedef struct BltResult {
+    int *match_eq;                                /* per var: matched equation or -1 */
+    int *match_var;                               /* per equation: matched var or -1 */
+    int nblocks;
+    BltBlock *blocks;                             /* in evaluation order */
+} BltResult;
+
+/* Maximum matching (augmenting paths) then Tarjan's strongly connected
+   components of the dependency graph; blocks come out in evaluation order.
+   Returns the number of unmatched equations + unmatched vars (0: success). */
+int blt_sort(Arena *a, const BltGraph *g, BltResult *out);
+
+/* -------------------------------------------------------------- schedule */
+
+typedef enum { SK_ASSIGN, SK_NEWTON } StepKind;
+
+typedef struct SchedStep {                        /* one BLT block turned into code */
+    StepKind kind;
+    int n;
+    int *vars;                                    /* unknowns solved */
+    int *eqs;
+    Expr **value;                                 /* SK_ASSIGN: vars[0] = value[0] */
+    Expr **resid;                                 /* SK_NEWTON: residuals, n */
+    Expr **jac;                                   /* SK_NEWTON: n*n row-major d resid_i / d var_j */
+} SchedStep;
+
+typedef struct Schedule {
+    FlatSystem *fs;
+    SchedStep *steps;
+    int nsteps;
+    int nstates;
+    int *states;                                  /* VK_STATE var indices, in state order */
+    Expr **der;                                   /* per state: derivative, in terms of states/params/inputs */
+    Expr **jac;                                   /* nstates*nstates row-major d der_i / d x_j, or NULL */
+    int nroots;
+    Expr **roots;                                 /* zero-crossing functions */
+} Schedule;
+
+Schedule *sched_build(FlatSystem *fs);            /* NULL after reporting errors */
+void sched_dump_blt(FILE *f, const Schedule *s);
+
+/* ----------------------------------------------------------------- emit.c */
+
+typedef struct EmitOptions {
+    const char *outdir;
+    double step;                                  /* fixed step h for NAME_step, seconds */
+    int single;                                   /* single precision */
+} EmitOptions;
+
+int emit_model(const Schedule *s, const EmitOptions *o);   /* 0 ok */
+
+#endif

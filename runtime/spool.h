@@ -1,0 +1,90 @@
+/*
+** spool.h: the contract between generated model code and the Spool runtime.
+** A generated NAME_spool.c fills one SpoolModel; the runtime drives it.
+*/
+#ifndef SPOOL_RUNTIME_H
+#define SPOOL_RUNTIME_H
+
+#include <stddef.h>
+
+/* One named signal of a model, for CSV headers and input matching. */
+typedef struct SpoolSignal {
+    const char *name;                 /* model path, e.g. "piston.x" */
+    const char *unit;                 /* SI unit text, "" when undeclared */
+    const char *doc;                  /* default value or description, may be "" */
+} SpoolSignal;
+
+/*
+** All vectors are plain double arrays in the order of the signal tables:
+**   x  states (n_x)           d  discrete memory (n_d): discrete variables,
+**   u  inputs (n_u)              previous values of when-conditions, next
+**   p  parameters (n_p)          sample instants of every-blocks
+**   y  outputs (n_y)          w  every state, variable and output (n_w)
+*/
+typedef struct SpoolModel {
+    const char *name;
+    int n_x, n_u, n_y, n_p, n_d, n_z, n_w;
+    const SpoolSignal *states, *inputs, *outputs, *params, *vars;
+    double step;                      /* h baked into step(), seconds; 0 if none */
+    const double *atol;               /* per-state absolute tolerance, or NULL */
+
+    /* parameter defaults, derived parameters computed */
+    void (*defaults)(double *p);
+    /* recompute derived parameters after p was changed */
+    void (*derive)(double *p);
+    /* default input values at time t (used for inputs the CSV does not give) */
+    void (*input_defaults)(double t, const double *p, double *u);
+    /* start values of states and discrete memory at t0 */
+    void (*init)(double t0, const double *u, const double *p, double *x, double *d);
+    /* dx = f(t, x, d, u, p) */
+    void (*rhs)(double t, const double *x, const double *d, const double *u,
+                const double *p, double *dx);
+    /* J[i + j*n_x] = d dx_i / d x_j  (column-major, as SUNDIALS dense) */
+    void (*jac)(double t, const double *x, const double *d, const double *u,
+                const double *p, double *J);
+    /* zero-crossing functions g[0..n_z-1] */
+    void (*roots)(double t, const double *x, const double *d, const double *u,
+                  const double *p, double *g);
+    /* apply when/every bodies whose condition became true (or whose sample
+       instant is t); updates x (reinit) and d. Returns 1 if x or any
+       discrete variable changed (the integrator must restart), else 0. */
+    int (*event)(double t, double *x, double *d, const double *u, const double *p);
+    /* next sample instant of an every-block strictly after t; a huge value if none */
+    double (*next_sample)(double t, const double *d);
+    /* outputs y and all variables w (w may be NULL) */
+    void (*outputs)(double t, const double *x, const double *d, const double *u,
+                    const double *p, double *y, double *w);
+    /* one fixed real-time step of length step, or NULL when not generated */
+    void (*step)(double t, double *x, double *d, const double *u, const double *p);
+} SpoolModel;
+
+/* ---- runtime services (libspoolrt) ---- */
+
+typedef enum { SPOOL_CVODE, SPOOL_EULER, SPOOL_RK4, SPOOL_RT } SpoolSolver;
+
+typedef struct SpoolRunOptions {
+    SpoolSolver solver;
+    double t0, stop;                  /* seconds */
+    double step;                      /* fixed step for euler/rk4 */
+    double sample;                    /* output interval; <= 0: every step (fixed) or stop/500 */
+    const double *times;              /* explicit output times (overrides sample), or NULL */
+    int ntimes;
+    double rtol, atol;                /* CVODE; atol <= 0: model atol or 1e-8 */
+    const char *input_csv;            /* NULL: defaults only */
+    const char *output_csv;           /* NULL: stdout */
+    int all;                          /* write every variable, not only outputs */
+    int progress;                     /* show progress on stderr for runs > 1 s */
+    const char **set_names;           /* parameter overrides name=value */
+    const double *set_values;
+    int nset;
+} SpoolRunOptions;
+
+/* Run a simulation and write the CSV. Returns 0, or 1 after printing an
+   error message "spool: error: ..." to stderr. */
+int spool_run(const SpoolModel *m, const SpoolRunOptions *o);
+
+/* Command-line front end of a linked simulator: parses the options of
+   `spool run` and calls spool_run. */
+int spool_main(const SpoolModel *m, int argc, char **argv);
+
+#endif
