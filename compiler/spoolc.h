@@ -91,6 +91,10 @@ typedef enum {
 
 int unit_lookup(const char *name, Unit *out);     /* one unit word such as "bar", "cm3", "rpm"; 0 if unknown */
 int unit_parse(const char *text, Unit *out, const char **bad); /* "N/m", "L/min", "kg/m^3", "1" */
+/* unit_parse that also says why it failed: *why is a static message such as
+   "unknown unit" or "... cannot be combined with others; use K"; *bad points
+   into text at the offending word or character (at the NUL if text ended). */
+int unit_parse_why(const char *text, Unit *out, const char **bad, const char **why);
 Unit unit_one(void);
 Unit unit_mul(Unit a, Unit b);
 Unit unit_div(Unit a, Unit b);
@@ -216,7 +220,7 @@ typedef struct Expr Expr;
 struct Expr {
     ExprKind kind;
     int fn;                                       /* EX_CALL: BuiltinFn */
-    int nargs;
+    int nargs;                                    /* children in a[], for every kind (0 for leaves) */
     Expr *a[3];
     double num;                                   /* EX_NUM */
     int var;                                      /* EX_VAR, EX_PRE */
@@ -255,8 +259,17 @@ Expr *expr_subst_map(ExprPool *p, Expr *e, Expr **map, int nvars);
 /* If e is affine in var, e = coef*var + rest, with coef and rest free of var:
    returns 1 and sets *coef, *rest. Otherwise 0. */
 int expr_linear(ExprPool *p, Expr *e, int var, Expr **coef, Expr **rest);
-/* Constant value if e has no variables, time, or tables with variable args. */
+/* Constant value if e mentions no variable, pre(), time or table (table data
+   lives in the FlatSystem, so a table of a constant is not constant here). */
 int expr_const_value(const Expr *e, double *out);
+
+/* Numeric value of e with vars[v] for EX_VAR and EX_PRE v, t for EX_TIME;
+   table nodes call tab(ctx, node, a[0], a[1] or 0), or are NaN when tab is
+   NULL. Arithmetic as in the emitted double code (fmin/fmax, pow); the
+   untaken branch of an if is not evaluated. */
+typedef double (*ExprTableEval)(void *ctx, const Expr *e, double x, double y);
+double expr_eval(const Expr *e, const double *vars, double t);
+double expr_eval_tab(const Expr *e, const double *vars, double t, ExprTableEval tab, void *ctx);
 
 /* Symbolic derivative de/dvar; conditions of EX_IF are held constant. */
 Expr *expr_diff(ExprPool *p, Expr *e, int var);
@@ -264,17 +277,31 @@ Expr *expr_diff(ExprPool *p, Expr *e, int var);
 const char *expr_fn_name(BuiltinFn fn);           /* "sqrt", ... */
 int expr_fn_lookup(const char *name, int *nargs); /* -1 if not a builtin */
 
-/* Printing: var names come from a callback. */
-typedef void (*ExprNamer)(void *ctx, FILE *f, const Expr *e);  /* for EX_VAR, EX_PRE, EX_TIME, tables */
+/* Printing: names come from a callback, name(ctx, f, node), which writes:
+   - for EX_VAR, EX_PRE, EX_TIME: the whole operand ("piston.x", "pre(gear)",
+     "time"; in C "s->x", "t"), printed as an atom without brackets;
+   - for EX_TABLE1/1D/2/2DX/2DY: only the callee; the printer then writes
+     "(" a[0] [", " a[1]] ")" in its own dialect, so the callback prints e.g.
+     "tab3" or "tab3_d" (readable) or "M_tab3_dx" (C), by e->kind and e->table.
+   name may be NULL: v3, pre(v3), time, table3, table3_d, table3_dx, table3_dy.
+   Readable text: numbers as integers or the shortest of %.15g/%.16g/%.17g
+   that reads back, brackets only where precedence needs them
+   (|| < && < relations < + - < * / < unary - ! < ^), "if c then a else b",
+   relations and logic as in C; deterministic, for golden dumps.
+   C text (real "double" or "float"): see expr.c's printing section. */
+typedef void (*ExprNamer)(void *ctx, FILE *f, const Expr *e);
 void expr_print(FILE *f, const Expr *e, ExprNamer name, void *ctx);  /* readable infix, for dumps */
 void expr_print_c(FILE *f, const Expr *e, ExprNamer name, void *ctx, const char *real); /* C99 */
 
 /* Common-subexpression emission: nodes used more than once among the roots
-   (and not trivial: numbers, variables) are given temporaries. */
+   (and not trivial: numbers, variables, time, pre() and their negations) are
+   given temporaries named t<id>. Temporaries are hoisted out of if branches
+   (evaluated unconditionally) and stay valid until cse_reset_scope, so reset
+   whenever a variable they may read changes (new function, Newton iteration). */
 typedef struct CseSet CseSet;
 CseSet *cse_new(Arena *a);
 void cse_add_root(CseSet *s, Expr *e);            /* count uses below e */
-/* Emit "const double tN = ...;" lines (indent given) for shared nodes needed
+/* Emit "const <real> tN = ...;" lines (indent given) for shared nodes needed
    by e that are not yet emitted, then the caller prints e with cse_print_c. */
 void cse_emit_needed(CseSet *s, FILE *f, const Expr *e, ExprNamer name, void *ctx,
                      const char *indent, const char *real);
@@ -307,6 +334,7 @@ typedef struct FlatVar {
     int annot;                                    /* ANN_* */
     int alias_of;                                 /* -1, or var it was replaced by (alias elimination) */
     double alias_sign;                            /* this = alias_sign * alias_of */
+    double atol;                                  /* @atol of a state, 0: default */
 } FlatVar;
 
 typedef struct FlatEq {
@@ -393,8 +421,25 @@ typedef struct BltResult {
 
 /* Maximum matching (augmenting paths) then Tarjan's strongly connected
    components of the dependency graph; blocks come out in evaluation order.
-   Returns the number of unmatched equations + unmatched vars (0: success). */
+   Returns the number of unmatched equations + unmatched vars (0: success).
+   neq and nvar may differ. On failure match_eq/match_var are still filled
+   (-1: unmatched) and nblocks is 0. Everything in out lives in a; repeated
+   unknowns in a row are ignored; the result does not depend on row order. */
 int blt_sort(Arena *a, const BltGraph *g, BltResult *out);
+/* The unmatched equations and unknowns of r, ascending, in arrays from a. */
+void blt_unmatched(Arena *a, const BltGraph *g, const BltResult *r,
+                   int **eqs, int *neq, int **vars, int *nvar);
+
+/* Dulmage-Mendelsohn explanation of a structurally singular system, from the
+   maximum matching of blt_sort. Independent of which maximum matching it was. */
+typedef struct BltDiagnosis {
+    int *over_eqs, nover_eqs;                     /* equations some maximum matching leaves unmatched */
+    int *over_vars, nover_vars;                   /* the unknowns they mention: nover_eqs - nover_vars extra equations */
+    int *under_vars, nunder_vars;                 /* unknowns some maximum matching leaves unmatched */
+    int *under_eqs, nunder_eqs;                   /* the equations mentioning them: nunder_vars - nunder_eqs missing */
+} BltDiagnosis;
+/* All arrays ascending, from a; all empty when blt_sort returned 0. */
+void blt_diagnose(Arena *a, const BltGraph *g, const BltResult *r, BltDiagnosis *out);
 
 /* -------------------------------------------------------------- schedule */
 
@@ -418,6 +463,8 @@ typedef struct Schedule {
     int *states;                                  /* VK_STATE var indices, in state order */
     Expr **der;                                   /* per state: derivative, in terms of states/params/inputs */
     Expr **jac;                                   /* nstates*nstates row-major d der_i / d x_j, or NULL */
+    int has_newton;                               /* some block needs Newton: no symbolic jac yet */
+    Expr **value_of;                              /* per var: explicit value in knowns, or NULL */
     int nroots;
     Expr **roots;                                 /* zero-crossing functions */
 } Schedule;

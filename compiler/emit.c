@@ -1,0 +1,943 @@
+/*
+** emit.c: write the scheduled model as C99: NAME.h (structs, entry points),
+** NAME.c (the model, math.h only, no allocation, no globals) and NAME_spool.c.
+*/
+#define _POSIX_C_SOURCE 200809L
+#include "spoolc.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+enum { NEWTON_ITERS = 12 };                       /* fixed count: same cost every call */
+
+typedef enum { ROLE_NONE, ROLE_X, ROLE_W, ROLE_P, ROLE_U, ROLE_D } Role;
+
+typedef struct Emit {
+    const Schedule *s;
+    const FlatSystem *fs;
+    const EmitOptions *o;
+    Arena *a;
+    const char *M;                                /* model name, the symbol prefix */
+    const char **field;                           /* per var: C field name in its struct */
+    Role *role;
+    int *order;                                   /* per var: index in its struct */
+    int nx, nu, ny, np, nd, nw, nz;               /* struct sizes (nd: discrete vars only) */
+    int *dparam_order;
+    int ndparam;
+    int use_pre_copy;                             /* namer: pre(v) reads pre.v, discrete reads d-> */
+    CseSet *cse;
+} Emit;
+
+/* ------------------------------------------------------------ names */
+
+static const char *sanitize(Arena *a, const char *name)
+{
+    size_t n = strlen(name), i, k = 0;
+    char *out = arena_alloc(a, n + 2);
+    for (i = 0; i < n; i++) {
+        char c = name[i];
+        if ((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_')
+            out[k++] = c;
+        else if (c == '.' || c == '(')
+            out[k++] = '_';
+    }
+    out[k] = '\0';
+    return out;
+}
+
+/* Field names unique within each struct. */
+static void assign_fields(Emit *em)
+{
+    const FlatSystem *fs = em->fs;
+    int i, j;
+    em->field = arena_alloc(em->a, sizeof(char *) * (size_t)(fs->nvars + 1));
+    em->role = arena_alloc(em->a, sizeof(Role) * (size_t)(fs->nvars + 1));
+    em->order = arena_alloc(em->a, sizeof(int) * (size_t)(fs->nvars + 1));
+    for (i = 0; i < fs->nvars; i++) {
+        const FlatVar *v = &fs->vars[i];
+        Role r = ROLE_NONE;
+        switch (v->kind) {
+        case VK_STATE: r = ROLE_X; em->order[i] = em->nx++; break;
+        case VK_DER: r = ROLE_W; em->order[i] = em->nw++; break;
+        case VK_ALG: if (v->alias_of < 0) { r = ROLE_W; em->order[i] = em->nw++; } break;
+        case VK_PARAM: case VK_DPARAM: r = ROLE_P; em->order[i] = em->np++; break;
+        case VK_INPUT: r = ROLE_U; em->order[i] = em->nu++; break;
+        case VK_DISCRETE: r = ROLE_D; em->order[i] = em->nd++; break;
+        }
+        em->role[i] = r;
+        em->field[i] = sanitize(em->a, v->name);
+        for (j = 0; j < i; j++)
+            if (em->role[j] == r && strcmp(em->field[j], em->field[i]) == 0) {
+                em->field[i] = arena_printf(em->a, "%s_%d", em->field[i], i);
+                break;
+            }
+    }
+}
+
+static void namer(void *ctx, FILE *f, const Expr *e)
+{
+    Emit *em = ctx;
+    int v = e->var;
+    switch (e->kind) {
+    case EX_TIME:
+        fputs("t", f);
+        return;
+    case EX_PRE:
+        fprintf(f, em->use_pre_copy ? "pre.%s" : "d->%s", em->field[v]);
+        return;
+    case EX_VAR:
+        switch (em->role[v]) {
+        case ROLE_X: fprintf(f, "x->%s", em->field[v]); return;
+        case ROLE_W: fprintf(f, "w->%s", em->field[v]); return;
+        case ROLE_P: fprintf(f, "p->%s", em->field[v]); return;
+        case ROLE_U: fprintf(f, "u->%s", em->field[v]); return;
+        case ROLE_D: fprintf(f, "d->%s", em->field[v]); return;
+        default: INTERNAL("no storage for '%s'", em->fs->vars[v].name);
+        }
+    case EX_TABLE1:
+    case EX_TABLE1D: {
+        const FlatTable *t = &em->fs->tables[e->table];
+        fprintf(f, "%s_%s(%s_t%d_x, %s_t%d_z, %d, ", em->M, e->kind == EX_TABLE1 ? "lin1" : "slope1", em->M, e->table,
+                em->M, e->table, t->nx);
+        cse_print_c(em->cse, f, e->a[0], namer, em, "double");
+        fputs(")", f);
+        return;
+    }
+    case EX_TABLE2:
+    case EX_TABLE2DX:
+    case EX_TABLE2DY: {
+        const FlatTable *t = &em->fs->tables[e->table];
+        fprintf(f, "%s_lin2(%s_t%d_x, %s_t%d_y, %s_t%d_z, %d, %d, %d, ", em->M, em->M, e->table, em->M, e->table, em->M,
+                e->table, t->nx, t->ny, e->kind == EX_TABLE2 ? 0 : e->kind == EX_TABLE2DX ? 1 : 2);
+        cse_print_c(em->cse, f, e->a[0], namer, em, "double");
+        fputs(", ", f);
+        cse_print_c(em->cse, f, e->a[1], namer, em, "double");
+        fputs(")", f);
+        return;
+    }
+    default:
+        INTERNAL("namer: kind %d", (int)e->kind);
+    }
+}
+
+static void print_expr(Emit *em, FILE *f, const Expr *e, const char *indent)
+{
+    cse_emit_needed(em->cse, f, e, namer, em, indent, "double");
+    (void)indent;
+}
+
+static void line_comment(Emit *em, FILE *f, Span s)
+{
+    int line, col;
+    const SrcFile *sf = s.file >= 0 ? diag_file(s.file) : NULL;
+    diag_line_col(s, &line, &col);
+    (void)em;
+    if (sf)
+        fprintf(f, "  /* %s:%d */", sf->path, line);
+}
+
+static const char *unit_text(Arena *a, const FlatVar *v)
+{
+    char buf[128];
+    if (!v->has_unit)
+        return "";
+    return arena_strdup(a, dim_str(v->unit.dim, buf, sizeof buf));
+}
+
+/* a C string literal body: the names have no quotes or backslashes, but be safe */
+static void c_string(FILE *f, const char *s)
+{
+    fputc('"', f);
+    for (; *s; s++) {
+        if (*s == '"' || *s == '\\')
+            fputc('\\', f);
+        fputc(*s, f);
+    }
+    fputc('"', f);
+}
+
+/* ------------------------------------------------------------ header */
+
+static void struct_of(Emit *em, FILE *f, Role r, const char *tname, const char *what, int count)
+{
+    const FlatSystem *fs = em->fs;
+    int i;
+    fprintf(f, "/* %s */\ntypedef struct %s_%s {\n", what, em->M, tname);
+    for (i = 0; i < fs->nvars; i++) {
+        const FlatVar *v = &fs->vars[i];
+        if (em->role[i] != r)
+            continue;
+        fprintf(f, "    double %s;  /* %s [%s]", em->field[i], v->name, v->has_unit ? unit_text(em->a, v) : "-");
+        if (v->kind == VK_PARAM && v->start) {
+            fputs(" default ", f);
+            expr_print(f, v->start, flat_name_var, (void *)fs);
+        } else if (v->kind == VK_DPARAM) {
+            fputs(" derived: ", f);
+            expr_print(f, v->start, flat_name_var, (void *)fs);
+        }
+        fputs(" */\n", f);
+    }
+    if (count == 0)
+        fputs("    double unused_;  /* C forbids empty structs */\n", f);
+    fprintf(f, "} %s_%s;\n\n", em->M, tname);
+}
+
+static void emit_header(Emit *em, FILE *f)
+{
+    const FlatSystem *fs = em->fs;
+    const char *M = em->M;
+    int i, nwhen = 0, nevery = 0;
+    for (i = 0; i < fs->nwhens; i++) {
+        if (fs->whens[i].period > 0)
+            nevery++;
+        else
+            nwhen++;
+    }
+    fprintf(f, "/*\n** %s.h: generated by spool %s from %s; do not edit.\n"
+               "** Entry points and data layout of model %s (SI units throughout).\n*/\n",
+            M, SPOOL_VERSION, fs->file, M);
+    fprintf(f, "#ifndef %s_H\n#define %s_H\n\n", M, M);
+    fprintf(f, "#define %s_NX %d  /* states */\n", M, em->nx);
+    fprintf(f, "#define %s_NU %d  /* inputs */\n", M, em->nu);
+    fprintf(f, "#define %s_NY %d  /* outputs */\n", M, em->ny);
+    fprintf(f, "#define %s_NP %d  /* parameters */\n", M, em->np);
+    fprintf(f, "#define %s_ND %d  /* discrete memory: %d variables, %d when conditions, %d sample clocks */\n", M,
+            em->nd + nwhen + nevery, em->nd, nwhen, nevery);
+    fprintf(f, "#define %s_NZ %d  /* zero-crossing functions */\n", M, em->nz);
+    fprintf(f, "#define %s_NW %d  /* algebraic variables and derivatives */\n", M, em->nw);
+    fprintf(f, "#define %s_STEP %.17g  /* fixed step of %s_step, s */\n\n", M, em->o->step, M);
+
+    struct_of(em, f, ROLE_P, "params", "Parameters: tunable at run time; call _params_derive after a change.", em->np);
+    struct_of(em, f, ROLE_X, "state", "Continuous states.", em->nx);
+    struct_of(em, f, ROLE_U, "inputs", "Inputs.", em->nu);
+    fprintf(f, "/* Outputs. */\ntypedef struct %s_outputs {\n", M);
+    for (i = 0; i < fs->noutputs; i++) {
+        const FlatVar *v = &fs->vars[fs->outputs[i].var];
+        fprintf(f, "    double %s;  /* %s [%s] */\n", sanitize(em->a, fs->outputs[i].name), fs->outputs[i].name,
+                v->has_unit ? unit_text(em->a, v) : "-");
+    }
+    if (fs->noutputs == 0)
+        fputs("    double unused_;  /* C forbids empty structs */\n", f);
+    fprintf(f, "} %s_outputs;\n\n", M);
+    fprintf(f, "/* Discrete memory: discrete variables, previous when conditions, next sample instants. */\n");
+    fprintf(f, "typedef struct %s_discrete {\n", M);
+    for (i = 0; i < fs->nvars; i++)
+        if (em->role[i] == ROLE_D)
+            fprintf(f, "    double %s;  /* %s [%s] */\n", em->field[i], fs->vars[i].name,
+                    fs->vars[i].has_unit ? unit_text(em->a, &fs->vars[i]) : "-");
+    for (i = 0; i < fs->nwhens; i++)
+        fprintf(f, "    double %s_%d;  /* %s */\n", fs->whens[i].period > 0 ? "next_sample" : "when_pre", i,
+                fs->whens[i].period > 0 ? "next instant of an every block, s" : "condition at the last event, 0 or 1");
+    if (em->nd + fs->nwhens == 0)
+        fputs("    double unused_;  /* C forbids empty structs */\n", f);
+    fprintf(f, "} %s_discrete;\n\n", M);
+    struct_of(em, f, ROLE_W, "vars", "Algebraic variables and derivatives, as computed by the model.", em->nw);
+
+    fprintf(f, "void %s_params_default(%s_params *p);\n", M, M);
+    fprintf(f, "void %s_params_derive(%s_params *p);\n", M, M);
+    fprintf(f, "void %s_inputs_default(double t, const %s_params *p, %s_inputs *u);\n", M, M, M);
+    fprintf(f, "void %s_init(double t0, const %s_inputs *u, const %s_params *p, %s_state *x, %s_discrete *d);\n", M, M,
+            M, M, M);
+    fprintf(f, "void %s_solve(double t, const %s_state *x, const %s_discrete *d, const %s_inputs *u,\n"
+               "    const %s_params *p, %s_vars *w);\n", M, M, M, M, M, M);
+    fprintf(f, "void %s_rhs(double t, const %s_state *x, const %s_discrete *d, const %s_inputs *u,\n"
+               "    const %s_params *p, %s_state *dx);\n", M, M, M, M, M, M);
+    fprintf(f, "/* J[i + j*%s_NX] = d dx_i / d x_j (column-major). Returns 0 if no analytic Jacobian. */\n", M);
+    fprintf(f, "int %s_jac(double t, const %s_state *x, const %s_discrete *d, const %s_inputs *u,\n"
+               "    const %s_params *p, double *J);\n", M, M, M, M, M);
+    fprintf(f, "void %s_roots(double t, const %s_state *x, const %s_discrete *d, const %s_inputs *u,\n"
+               "    const %s_params *p, double *g);\n", M, M, M, M, M);
+    fprintf(f, "int %s_event(double t, %s_state *x, %s_discrete *d, const %s_inputs *u, const %s_params *p);\n", M, M,
+            M, M, M);
+    fprintf(f, "double %s_next_sample(double t, const %s_discrete *d);\n", M, M);
+    fprintf(f, "void %s_outputs_eval(double t, const %s_state *x, const %s_discrete *d, const %s_inputs *u,\n"
+               "    const %s_params *p, %s_outputs *y, %s_vars *w);\n\n", M, M, M, M, M, M, M);
+    fprintf(f, "/* Signal tables: model paths and SI units, in struct order. */\n");
+    fprintf(f, "extern const char *const %s_state_names[], *const %s_state_units[];\n", M, M);
+    fprintf(f, "extern const char *const %s_input_names[], *const %s_input_units[];\n", M, M);
+    fprintf(f, "extern const char *const %s_output_names[], *const %s_output_units[];\n", M, M);
+    fprintf(f, "extern const char *const %s_param_names[], *const %s_param_units[];\n\n", M, M);
+    fprintf(f, "#endif\n");
+}
+
+/* ------------------------------------------------------------ source */
+
+static void emit_tables(Emit *em, FILE *f)
+{
+    const FlatSystem *fs = em->fs;
+    const char *M = em->M;
+    int i, k;
+    for (i = 0; i < fs->ntables; i++) {
+        const FlatTable *t = &fs->tables[i];
+        int nz = t->dims == 2 ? t->nx * t->ny : t->nx;
+        fprintf(f, "/* table %d: %s */\n", i, t->origin);
+        fprintf(f, "static const double %s_t%d_x[%d] = {", M, i, t->nx);
+        for (k = 0; k < t->nx; k++)
+            fprintf(f, "%s%.17g", k ? ", " : "", t->x[k]);
+        fputs("};\n", f);
+        if (t->dims == 2) {
+            fprintf(f, "static const double %s_t%d_y[%d] = {", M, i, t->ny);
+            for (k = 0; k < t->ny; k++)
+                fprintf(f, "%s%.17g", k ? ", " : "", t->y[k]);
+            fputs("};\n", f);
+        }
+        fprintf(f, "static const double %s_t%d_z[%d] = {", M, i, nz);
+        for (k = 0; k < nz; k++)
+            fprintf(f, "%s%s%.17g", k ? ", " : "", k && k % 8 == 0 ? "\n    " : "", t->z[k]);
+        fputs("};\n\n", f);
+    }
+    if (!fs->ntables)
+        return;
+    /* interval search with a fixed trip count: same cost for every x */
+    fprintf(f,
+            "/* index i with xs[i] <= x < xs[i+1], clamped to [0, n-2]; bisection, fixed iterations */\n"
+            "static int %s_find(const double *xs, int n, double x)\n"
+            "{\n"
+            "    int lo = 0, hi = n - 1, k;\n"
+            "    for (k = 0; k < 32; k++) {\n"
+            "        int mid = (lo + hi) / 2;\n"
+            "        int up = x >= xs[mid];\n"
+            "        lo = up ? mid : lo;\n"
+            "        hi = up ? hi : mid;\n"
+            "        if (hi - lo <= 1)\n"
+            "            break;\n"
+            "    }\n"
+            "    return lo;\n"
+            "}\n\n", M);
+    fprintf(f,
+            "/* 1-D linear interpolation, constant beyond the ends */\n"
+            "static double %s_lin1(const double *xs, const double *zs, int n, double x)\n"
+            "{\n"
+            "    int i;\n"
+            "    if (x <= xs[0])\n"
+            "        return zs[0];\n"
+            "    if (x >= xs[n - 1])\n"
+            "        return zs[n - 1];\n"
+            "    i = %s_find(xs, n, x);\n"
+            "    return zs[i] + (zs[i + 1] - zs[i]) * (x - xs[i]) / (xs[i + 1] - xs[i]);\n"
+            "}\n\n", M, M);
+    fprintf(f,
+            "/* slope of %s_lin1 at x (0 beyond the ends) */\n"
+            "static double %s_slope1(const double *xs, const double *zs, int n, double x)\n"
+            "{\n"
+            "    int i;\n"
+            "    if (x <= xs[0] || x >= xs[n - 1])\n"
+            "        return 0;\n"
+            "    i = %s_find(xs, n, x);\n"
+            "    return (zs[i + 1] - zs[i]) / (xs[i + 1] - xs[i]);\n"
+            "}\n\n", M, M, M);
+    fprintf(f,
+            "/* bilinear interpolation on zs[i*ny + j], clamped; what: 0 value, 1 d/dx, 2 d/dy */\n"
+            "static double %s_lin2(const double *xs, const double *ys, const double *zs, int nx, int ny, int what,\n"
+            "    double x, double y)\n"
+            "{\n"
+            "    int i, j;\n"
+            "    double fx, fy, z00, z01, z10, z11, inx = 1, iny = 1;\n"
+            "    if (x <= xs[0]) { x = xs[0]; inx = 0; }\n"
+            "    if (x >= xs[nx - 1]) { x = xs[nx - 1]; inx = 0; }\n"
+            "    if (y <= ys[0]) { y = ys[0]; iny = 0; }\n"
+            "    if (y >= ys[ny - 1]) { y = ys[ny - 1]; iny = 0; }\n"
+            "    i = %s_find(xs, nx, x);\n"
+            "    j = %s_find(ys, ny, y);\n"
+            "    fx = (x - xs[i]) / (xs[i + 1] - xs[i]);\n"
+            "    fy = (y - ys[j]) / (ys[j + 1] - ys[j]);\n"
+            "    z00 = zs[i * ny + j]; z01 = zs[i * ny + j + 1];\n"
+            "    z10 = zs[(i + 1) * ny + j]; z11 = zs[(i + 1) * ny + j + 1];\n"
+            "    if (what == 1)\n"
+            "        return inx * ((1 - fy) * (z10 - z00) + fy * (z11 - z01)) / (xs[i + 1] - xs[i]);\n"
+            "    if (what == 2)\n"
+            "        return iny * ((1 - fx) * (z01 - z00) + fx * (z11 - z10)) / (ys[j + 1] - ys[j]);\n"
+            "    return (1 - fx) * (1 - fy) * z00 + (1 - fx) * fy * z01 + fx * (1 - fy) * z10 + fx * fy * z11;\n"
+            "}\n\n", M, M, M);
+}
+
+/* assignments "target = expr;" with CSE temporaries in one C block */
+static void emit_assign(Emit *em, FILE *f, const char *indent, const char *target, const Expr *e, Span where)
+{
+    print_expr(em, f, e, indent);
+    fprintf(f, "%s%s = ", indent, target);
+    cse_print_c(em->cse, f, e, namer, em, "double");
+    fputc(';', f);
+    line_comment(em, f, where);
+    fputc('\n', f);
+}
+
+static const char *wref(Emit *em, int v)
+{
+    return arena_printf(em->a, "w->%s", em->field[v]);
+}
+
+/* Newton block: n residuals, fixed iteration count, Gaussian elimination
+   with partial pivoting over compile-time bounds. */
+static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
+{
+    const FlatSystem *fs = em->fs;
+    int n = st->n, j, k;
+    fprintf(f, "    {   /* Newton block:");
+    for (j = 0; j < n; j++)
+        fprintf(f, " %s", fs->vars[st->vars[j]].name);
+    fprintf(f, " */\n        double r[%d], J[%d], dz[%d];\n        int it, i, c, m;\n", n, n * n, n);
+    for (j = 0; j < n; j++)
+        fprintf(f, "        %s = 0;\n", wref(em, st->vars[j]));
+    fprintf(f, "        for (it = 0; it < %d; it++) {\n", NEWTON_ITERS);
+    cse_reset_scope(em->cse);
+    for (j = 0; j < n; j++) {
+        const char *tg = arena_printf(em->a, "r[%d]", j);
+        emit_assign(em, f, "            ", tg, st->resid[j], fs->eqs[st->eqs[j]].span);
+    }
+    for (j = 0; j < n; j++)
+        for (k = 0; k < n; k++) {
+            const char *tg = arena_printf(em->a, "J[%d]", j * n + k);
+            emit_assign(em, f, "            ", tg, st->jac[j * n + k], NO_SPAN);
+        }
+    cse_reset_scope(em->cse);
+    fprintf(f,
+            "            for (c = 0; c < %d; c++) {          /* eliminate column c */\n"
+            "                int piv = c;\n"
+            "                for (i = c + 1; i < %d; i++)\n"
+            "                    piv = fabs(J[i * %d + c]) > fabs(J[piv * %d + c]) ? i : piv;\n"
+            "                for (m = 0; m < %d; m++) {\n"
+            "                    double tmp = J[c * %d + m]; J[c * %d + m] = J[piv * %d + m]; J[piv * %d + m] = tmp;\n"
+            "                }\n"
+            "                { double tmp = r[c]; r[c] = r[piv]; r[piv] = tmp; }\n"
+            "                if (J[c * %d + c] == 0)\n"
+            "                    J[c * %d + c] = 1e-300;\n"
+            "                for (i = c + 1; i < %d; i++) {\n"
+            "                    double l = J[i * %d + c] / J[c * %d + c];\n"
+            "                    for (m = c; m < %d; m++)\n"
+            "                        J[i * %d + m] -= l * J[c * %d + m];\n"
+            "                    r[i] -= l * r[c];\n"
+            "                }\n"
+            "            }\n"
+            "            for (i = %d - 1; i >= 0; i--) {       /* back substitution */\n"
+            "                double acc = r[i];\n"
+            "                for (m = i + 1; m < %d; m++)\n"
+            "                    acc -= J[i * %d + m] * dz[m];\n"
+            "                dz[i] = acc / J[i * %d + i];\n"
+            "            }\n",
+            n, n, n, n, n, n, n, n, n, n, n, n, n, n, n, n, n, n, n, n, n);
+    for (j = 0; j < n; j++)
+        fprintf(f, "            %s -= dz[%d];\n", wref(em, st->vars[j]), j);
+    fprintf(f, "        }\n    }\n");
+}
+
+static void fn_head(Emit *em, FILE *f, const char *ret, const char *name, const char *rest)
+{
+    const char *M = em->M;
+    fprintf(f, "%s %s_%s(double t, const %s_state *x, const %s_discrete *d, const %s_inputs *u,\n"
+               "    const %s_params *p%s)\n{\n",
+            ret, M, name, M, M, M, M, rest);
+}
+
+static void emit_solve(Emit *em, FILE *f)
+{
+    const Schedule *s = em->s;
+    const FlatSystem *fs = em->fs;
+    int i;
+    fn_head(em, f, "void", "solve", arena_printf(em->a, ", %s_vars *w", em->M));
+    fprintf(f, "    (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;\n");
+    cse_reset_scope(em->cse);
+    for (i = 0; i < s->nsteps; i++) {
+        const SchedStep *st = &s->steps[i];
+        if (st->kind == SK_ASSIGN)
+            emit_assign(em, f, "    ", wref(em, st->vars[0]), st->value[0], fs->eqs[st->eqs[0]].span);
+        else {
+            cse_reset_scope(em->cse);
+            emit_newton(em, f, st);
+        }
+    }
+    fprintf(f, "}\n\n");
+}
+
+static void emit_rhs(Emit *em, FILE *f)
+{
+    const Schedule *s = em->s;
+    const FlatSystem *fs = em->fs;
+    int i;
+    fn_head(em, f, "void", "rhs", arena_printf(em->a, ", %s_state *dx", em->M));
+    fprintf(f, "    %s_vars wv;\n    %s_solve(t, x, d, u, p, &wv);\n", em->M, em->M);
+    for (i = 0; i < s->nstates; i++) {
+        int sv = s->states[i];
+        fprintf(f, "    dx->%s = wv.%s;\n", em->field[sv], em->field[fs->vars[sv].partner]);
+    }
+    if (!s->nstates)
+        fputs("    (void)dx;\n", f);
+    fprintf(f, "}\n\n");
+}
+
+static void emit_jac(Emit *em, FILE *f)
+{
+    const Schedule *s = em->s;
+    int i, j, n = s->nstates;
+    fn_head(em, f, "int", "jac", ", double *J");
+    fprintf(f, "    (void)t; (void)x; (void)d; (void)u; (void)p;\n");
+    if (!s->jac) {
+        fprintf(f, "    (void)J;\n    return 0;  /* Newton blocks: the runtime uses difference quotients */\n}\n\n");
+        return;
+    }
+    cse_reset_scope(em->cse);
+    for (i = 0; i < n * n; i++)
+        cse_add_root(em->cse, s->jac[i]);
+    for (j = 0; j < n; j++)
+        for (i = 0; i < n; i++) {
+            const Expr *e = s->jac[i * n + j];
+            const char *tg = arena_printf(em->a, "J[%d]", i + j * n);
+            char *cm = arena_printf(em->a, "d der(%s) / d %s", em->fs->vars[s->states[i]].name,
+                                    em->fs->vars[s->states[j]].name);
+            print_expr(em, f, e, "    ");
+            fprintf(f, "    %s = ", tg);
+            cse_print_c(em->cse, f, e, namer, em, "double");
+            fprintf(f, ";  /* %s */\n", cm);
+        }
+    fprintf(f, "    return 1;\n}\n\n");
+}
+
+static void emit_roots(Emit *em, FILE *f)
+{
+    const Schedule *s = em->s;
+    int i;
+    fn_head(em, f, "void", "roots", ", double *g");
+    fprintf(f, "    %s_vars wv, *w = &wv;\n    %s_solve(t, x, d, u, p, w);\n", em->M, em->M);
+    cse_reset_scope(em->cse);
+    for (i = 0; i < s->nroots; i++) {
+        const Expr *r = s->roots[i];
+        Expr *diff = expr_sub(em->fs->pool, r->a[0], r->a[1]);
+        emit_assign(em, f, "    ", arena_printf(em->a, "g[%d]", i), diff, NO_SPAN);
+    }
+    if (!s->nroots)
+        fputs("    (void)g;\n", f);
+    fprintf(f, "}\n\n");
+}
+
+static void emit_event(Emit *em, FILE *f)
+{
+    const FlatSystem *fs = em->fs;
+    const char *M = em->M;
+    int i, j;
+    fprintf(f, "int %s_event(double t, %s_state *x, %s_discrete *d, const %s_inputs *u, const %s_params *p)\n{\n", M,
+            M, M, M, M);
+    fprintf(f, "    %s_vars wv, *w = &wv;\n    %s_discrete pre = *d;\n    int changed = 0;\n    double c;\n", M, M);
+    fprintf(f, "    (void)t; (void)x; (void)u; (void)p; (void)c; (void)pre;\n");
+    fprintf(f, "    %s_solve(t, x, d, u, p, w);\n", M);
+    em->use_pre_copy = 1;
+    for (i = 0; i < fs->nwhens; i++) {
+        const FlatWhen *wh = &fs->whens[i];
+        cse_reset_scope(em->cse);
+        if (wh->period > 0) {
+            fprintf(f, "    if (t >= pre.next_sample_%d - %.17g) {  /* every %g s", i, wh->period * 1e-9, wh->period);
+        } else {
+            emit_assign(em, f, "    ", "c", wh->cond, NO_SPAN);
+            fprintf(f, "    if (c != 0 && pre.when_pre_%d == 0) {  /* when", i);
+        }
+        line_comment(em, f, wh->span);
+        fprintf(f, " */\n");
+        for (j = 0; j < wh->nacts; j++)
+            emit_assign(em, f, "        ", arena_printf(em->a, "double v%d", j), wh->acts[j].value, wh->acts[j].span);
+        for (j = 0; j < wh->nacts; j++) {
+            const FlatAction *act = &wh->acts[j];
+            const char *tgt = arena_printf(em->a, "%s->%s", act->is_reinit ? "x" : "d", em->field[act->var]);
+            fprintf(f, "        if (%s != v%d) { %s = v%d; changed = 1; }\n", tgt, j, tgt, j);
+        }
+        if (wh->period > 0)
+            fprintf(f, "        d->next_sample_%d = (floor(t / %.17g + 0.5) + 1) * %.17g;\n", i, wh->period, wh->period);
+        fprintf(f, "    }\n");
+        if (wh->period <= 0)
+            fprintf(f, "    d->when_pre_%d = c != 0;\n", i);
+    }
+    em->use_pre_copy = 0;
+    fprintf(f, "    return changed;\n}\n\n");
+
+    fprintf(f, "double %s_next_sample(double t, const %s_discrete *d)\n{\n    double next = 1e300;\n", M, M);
+    fprintf(f, "    (void)t; (void)d;\n");
+    for (i = 0; i < fs->nwhens; i++)
+        if (fs->whens[i].period > 0)
+            fprintf(f, "    next = d->next_sample_%d < next ? d->next_sample_%d : next;\n", i, i);
+    fprintf(f, "    return next;\n}\n\n");
+}
+
+/* derived parameters in dependency order (cycles were rejected by flatten) */
+typedef struct TopoCtx {
+    Emit *em;
+    int *mark;
+} TopoCtx;
+
+static void topo_visit(TopoCtx *c, int v);
+
+static void topo_edge(void *ctx, int var)
+{
+    TopoCtx *c = ctx;
+    if (c->em->fs->vars[var].kind == VK_DPARAM)
+        topo_visit(c, var);
+}
+
+static void topo_visit(TopoCtx *c, int v)
+{
+    if (c->mark[v])
+        return;
+    c->mark[v] = 1;
+    expr_each_var(c->em->fs->vars[v].start, topo_edge, c);
+    c->em->dparam_order[c->em->ndparam++] = v;
+}
+
+static void emit_params(Emit *em, FILE *f)
+{
+    const FlatSystem *fs = em->fs;
+    const char *M = em->M;
+    TopoCtx tc;
+    int i;
+    fprintf(f, "void %s_params_default(%s_params *p)\n{\n", M, M);
+    cse_reset_scope(em->cse);
+    for (i = 0; i < fs->nvars; i++)
+        if (fs->vars[i].kind == VK_PARAM)
+            emit_assign(em, f, "    ", arena_printf(em->a, "p->%s", em->field[i]), fs->vars[i].start, fs->vars[i].span);
+    fprintf(f, "    %s_params_derive(p);\n}\n\n", M);
+
+    em->dparam_order = arena_alloc(em->a, sizeof(int) * (size_t)(fs->nvars + 1));
+    tc.em = em;
+    tc.mark = arena_alloc(em->a, sizeof(int) * (size_t)(fs->nvars + 1));
+    for (i = 0; i < fs->nvars; i++)
+        if (fs->vars[i].kind == VK_DPARAM)
+            topo_visit(&tc, i);
+    fprintf(f, "void %s_params_derive(%s_params *p)\n{\n    (void)p;\n", M, M);
+    cse_reset_scope(em->cse);
+    for (i = 0; i < em->ndparam; i++) {
+        int v = em->dparam_order[i];
+        emit_assign(em, f, "    ", arena_printf(em->a, "p->%s", em->field[v]), fs->vars[v].start, fs->vars[v].span);
+    }
+    fprintf(f, "}\n\n");
+
+    fprintf(f, "void %s_inputs_default(double t, const %s_params *p, %s_inputs *u)\n{\n", M, M, M);
+    fprintf(f, "    (void)t; (void)p; (void)u;\n");
+    cse_reset_scope(em->cse);
+    for (i = 0; i < fs->nvars; i++)
+        if (fs->vars[i].kind == VK_INPUT)
+            emit_assign(em, f, "    ", arena_printf(em->a, "u->%s", em->field[i]),
+                        fs->vars[i].start ? fs->vars[i].start : expr_num(fs->pool, 0), fs->vars[i].span);
+    fprintf(f, "}\n\n");
+}
+
+static void emit_init(Emit *em, FILE *f)
+{
+    const FlatSystem *fs = em->fs;
+    const char *M = em->M;
+    int i;
+    fprintf(f, "void %s_init(double t0, const %s_inputs *u, const %s_params *p, %s_state *x, %s_discrete *d)\n{\n", M,
+            M, M, M, M);
+    fprintf(f, "    %s_vars wv, *w = &wv;\n    const double t = t0;\n    (void)u; (void)p; (void)t; (void)w;\n", M);
+    cse_reset_scope(em->cse);
+    for (i = 0; i < fs->nvars; i++) {
+        const FlatVar *v = &fs->vars[i];
+        if (v->kind == VK_STATE)
+            emit_assign(em, f, "    ", arena_printf(em->a, "x->%s", em->field[i]), v->start, v->span);
+        else if (v->kind == VK_DISCRETE)
+            emit_assign(em, f, "    ", arena_printf(em->a, "d->%s", em->field[i]), v->start, v->span);
+    }
+    for (i = 0; i < fs->nwhens; i++)
+        if (fs->whens[i].period > 0)
+            fprintf(f, "    d->next_sample_%d = t0 + %.17g;\n", i, fs->whens[i].period);
+    /* conditions already true at the start do not fire */
+    fprintf(f, "    %s_solve(t0, x, d, u, p, w);\n", M);
+    cse_reset_scope(em->cse);
+    for (i = 0; i < fs->nwhens; i++)
+        if (fs->whens[i].period <= 0) {
+            Expr *c = fs->whens[i].cond;
+            emit_assign(em, f, "    ", arena_printf(em->a, "d->when_pre_%d", i),
+                        expr_if(fs->pool, c, expr_num(fs->pool, 1), expr_num(fs->pool, 0)), fs->whens[i].span);
+        }
+    fprintf(f, "}\n\n");
+}
+
+/* value of var v given w and x: follows aliases */
+static void print_var_value(Emit *em, FILE *f, int v)
+{
+    const FlatVar *fv = &em->fs->vars[v];
+    if (fv->alias_of >= 0) {
+        fprintf(f, "%sw->%s", fv->alias_sign < 0 ? "-" : "", em->field[fv->alias_of]);
+        return;
+    }
+    {
+        Expr e;
+        memset(&e, 0, sizeof e);
+        e.kind = EX_VAR;
+        e.var = v;
+        namer(em, f, &e);
+    }
+}
+
+static void emit_outputs(Emit *em, FILE *f)
+{
+    const FlatSystem *fs = em->fs;
+    const char *M = em->M;
+    int i;
+    fprintf(f, "void %s_outputs_eval(double t, const %s_state *x, const %s_discrete *d, const %s_inputs *u,\n"
+               "    const %s_params *p, %s_outputs *y, %s_vars *wout)\n{\n", M, M, M, M, M, M, M);
+    fprintf(f, "    %s_vars wv, *w = wout ? wout : &wv;\n    %s_solve(t, x, d, u, p, w);\n", M, M);
+    for (i = 0; i < fs->noutputs; i++) {
+        fprintf(f, "    y->%s = ", sanitize(em->a, fs->outputs[i].name));
+        print_var_value(em, f, fs->outputs[i].var);
+        fputs(";\n", f);
+    }
+    if (!fs->noutputs)
+        fputs("    (void)y;\n", f);
+    fprintf(f, "}\n\n");
+}
+
+static void name_table(Emit *em, FILE *f, const char *what, Role r)
+{
+    const FlatSystem *fs = em->fs;
+    int i, n = 0;
+    fprintf(f, "const char *const %s_%s_names[] = {", em->M, what);
+    for (i = 0; i < fs->nvars; i++)
+        if (em->role[i] == r && fs->vars[i].kind != VK_DER) {
+            fputs(n++ ? ", " : "", f);
+            c_string(f, fs->vars[i].name);
+        }
+    fprintf(f, "%s};\n", n ? "" : "\"\"");
+    n = 0;
+    fprintf(f, "const char *const %s_%s_units[] = {", em->M, what);
+    for (i = 0; i < fs->nvars; i++)
+        if (em->role[i] == r && fs->vars[i].kind != VK_DER) {
+            fputs(n++ ? ", " : "", f);
+            c_string(f, unit_text(em->a, &fs->vars[i]));
+        }
+    fprintf(f, "%s};\n", n ? "" : "\"\"");
+}
+
+static void emit_source(Emit *em, FILE *f)
+{
+    const FlatSystem *fs = em->fs;
+    int i;
+    fprintf(f, "/*\n** %s.c: generated by spool %s from %s; do not edit.\n"
+               "** C99, <math.h> only; no allocation, no globals, fixed work per call.\n*/\n",
+            em->M, SPOOL_VERSION, fs->file);
+    fprintf(f, "#include <math.h>\n\n#include \"%s.h\"\n\n", em->M);
+    emit_tables(em, f);
+    name_table(em, f, "state", ROLE_X);
+    name_table(em, f, "input", ROLE_U);
+    name_table(em, f, "param", ROLE_P);
+    fprintf(f, "const char *const %s_output_names[] = {", em->M);
+    for (i = 0; i < fs->noutputs; i++) {
+        fputs(i ? ", " : "", f);
+        c_string(f, fs->outputs[i].name);
+    }
+    fprintf(f, "%s};\n", fs->noutputs ? "" : "\"\"");
+    fprintf(f, "const char *const %s_output_units[] = {", em->M);
+    for (i = 0; i < fs->noutputs; i++) {
+        fputs(i ? ", " : "", f);
+        c_string(f, unit_text(em->a, &fs->vars[fs->outputs[i].var]));
+    }
+    fprintf(f, "%s};\n\n", fs->noutputs ? "" : "\"\"");
+    emit_params(em, f);
+    emit_solve(em, f);
+    emit_init(em, f);
+    emit_rhs(em, f);
+    emit_jac(em, f);
+    emit_roots(em, f);
+    emit_event(em, f);
+    emit_outputs(em, f);
+}
+
+/* ------------------------------------------------------------ runtime glue */
+
+static void emit_glue(Emit *em, FILE *f)
+{
+    const FlatSystem *fs = em->fs;
+    const char *M = em->M;
+    int i, nw = 0, nwhen = fs->nwhens, has_atol = 0;
+    fprintf(f, "/*\n** %s_spool.c: generated by spool %s; do not edit.\n"
+               "** Describes model %s to the Spool runtime (spool.h).\n*/\n",
+            M, SPOOL_VERSION, M);
+    fprintf(f, "#include <stddef.h>\n\n#include \"spool.h\"\n#include \"%s.h\"\n\n", M);
+    fprintf(f, "/* the runtime passes plain double arrays: the structs must be exactly that */\n");
+    if (em->nx)
+        fprintf(f, "typedef char %s_check_x[sizeof(%s_state) == %d * sizeof(double) ? 1 : -1];\n", M, M, em->nx);
+    if (em->np)
+        fprintf(f, "typedef char %s_check_p[sizeof(%s_params) == %d * sizeof(double) ? 1 : -1];\n", M, M, em->np);
+    if (em->nu)
+        fprintf(f, "typedef char %s_check_u[sizeof(%s_inputs) == %d * sizeof(double) ? 1 : -1];\n", M, M, em->nu);
+    if (fs->noutputs)
+        fprintf(f, "typedef char %s_check_y[sizeof(%s_outputs) == %d * sizeof(double) ? 1 : -1];\n", M, M, fs->noutputs);
+    if (em->nd + nwhen)
+        fprintf(f, "typedef char %s_check_d[sizeof(%s_discrete) == %d * sizeof(double) ? 1 : -1];\n", M, M,
+                em->nd + nwhen);
+    fputc('\n', f);
+
+#define SIGS(title, role, kindcond)                                                      \
+    fprintf(f, "static const SpoolSignal sig_%s[] = {\n", title);                        \
+    for (i = 0; i < fs->nvars; i++)                                                      \
+        if (kindcond) {                                                                  \
+            fputs("    {", f);                                                           \
+            c_string(f, fs->vars[i].name);                                               \
+            fputs(", ", f);                                                              \
+            c_string(f, unit_text(em->a, &fs->vars[i]));                                 \
+            fputs(", ", f);                                                              \
+            if (fs->vars[i].start) {                                                     \
+                fputc('"', f);                                                           \
+                expr_print(f, fs->vars[i].start, flat_name_var, (void *)fs);             \
+                fputc('"', f);                                                           \
+            } else                                                                       \
+                fputs("\"\"", f);                                                        \
+            fputs("},\n", f);                                                            \
+        }                                                                                \
+    fputs("    {NULL, NULL, NULL}\n};\n", f);
+    SIGS("states", ROLE_X, em->role[i] == ROLE_X)
+    SIGS("inputs", ROLE_U, em->role[i] == ROLE_U)
+    SIGS("params", ROLE_P, em->role[i] == ROLE_P)
+    SIGS("vars", ROLE_W, fs->vars[i].kind == VK_STATE || fs->vars[i].kind == VK_ALG)
+#undef SIGS
+    for (i = 0; i < fs->nvars; i++)
+        if (fs->vars[i].kind == VK_STATE || fs->vars[i].kind == VK_ALG)
+            nw++;
+    fprintf(f, "static const SpoolSignal sig_outputs[] = {\n");
+    for (i = 0; i < fs->noutputs; i++) {
+        fputs("    {", f);
+        c_string(f, fs->outputs[i].name);
+        fputs(", ", f);
+        c_string(f, unit_text(em->a, &fs->vars[fs->outputs[i].var]));
+        fputs(", \"\"},\n", f);
+    }
+    fputs("    {NULL, NULL, NULL}\n};\n\n", f);
+    for (i = 0; i < fs->nvars; i++)
+        has_atol |= fs->vars[i].kind == VK_STATE && fs->vars[i].atol > 0;
+    if (has_atol) {
+        fprintf(f, "static const double atol[] = {");
+        for (i = 0; i < fs->nvars; i++)
+            if (fs->vars[i].kind == VK_STATE)
+                fprintf(f, "%s%.17g", em->order[i] ? ", " : "", fs->vars[i].atol > 0 ? fs->vars[i].atol : 1e-8);
+        fprintf(f, "};\n\n");
+    }
+
+    fprintf(f, "static void g_defaults(double *p) { %s_params_default((%s_params *)(void *)p); }\n", M, M);
+    fprintf(f, "static void g_derive(double *p) { %s_params_derive((%s_params *)(void *)p); }\n", M, M);
+    fprintf(f, "static void g_input_defaults(double t, const double *p, double *u)\n"
+               "{\n    %s_inputs_default(t, (const %s_params *)(const void *)p, (%s_inputs *)(void *)u);\n}\n", M, M, M);
+    fprintf(f, "static void g_init(double t0, const double *u, const double *p, double *x, double *d)\n"
+               "{\n    %s_init(t0, (const %s_inputs *)(const void *)u, (const %s_params *)(const void *)p,\n"
+               "        (%s_state *)(void *)x, (%s_discrete *)(void *)d);\n}\n", M, M, M, M, M);
+#define ARGS "(const %s_state *)(const void *)x, (const %s_discrete *)(const void *)d, (const %s_inputs *)(const void *)u,\n        (const %s_params *)(const void *)p"
+    fprintf(f, "static void g_rhs(double t, const double *x, const double *d, const double *u, const double *p, double *dx)\n"
+               "{\n    %s_rhs(t, " ARGS ", (%s_state *)(void *)dx);\n}\n", M, M, M, M, M, M);
+    fprintf(f, "static void g_jac(double t, const double *x, const double *d, const double *u, const double *p, double *J)\n"
+               "{\n    (void)%s_jac(t, " ARGS ", J);\n}\n", M, M, M, M, M);
+    fprintf(f, "static void g_roots(double t, const double *x, const double *d, const double *u, const double *p, double *g)\n"
+               "{\n    %s_roots(t, " ARGS ", g);\n}\n", M, M, M, M, M);
+#undef ARGS
+    fprintf(f, "static int g_event(double t, double *x, double *d, const double *u, const double *p)\n"
+               "{\n    return %s_event(t, (%s_state *)(void *)x, (%s_discrete *)(void *)d, (const %s_inputs *)(const void *)u,\n"
+               "        (const %s_params *)(const void *)p);\n}\n", M, M, M, M, M);
+    fprintf(f, "static double g_next_sample(double t, const double *d)\n"
+               "{\n    return %s_next_sample(t, (const %s_discrete *)(const void *)d);\n}\n", M, M);
+    fprintf(f, "static void g_outputs(double t, const double *x, const double *d, const double *u, const double *p,\n"
+               "    double *y, double *wout)\n{\n    %s_vars w;\n", M);
+    fprintf(f, "    %s_outputs_eval(t, (const %s_state *)(const void *)x, (const %s_discrete *)(const void *)d,\n"
+               "        (const %s_inputs *)(const void *)u, (const %s_params *)(const void *)p, (%s_outputs *)(void *)y, &w);\n",
+            M, M, M, M, M, M);
+    fprintf(f, "    if (!wout)\n        return;\n");
+    {
+        int k = 0;
+        for (i = 0; i < fs->nvars; i++) {
+            const FlatVar *v = &fs->vars[i];
+            if (v->kind == VK_STATE)
+                fprintf(f, "    wout[%d] = x[%d];\n", k++, em->order[i]);
+            else if (v->kind == VK_ALG) {
+                if (v->alias_of >= 0)
+                    fprintf(f, "    wout[%d] = %sw.%s;\n", k++, v->alias_sign < 0 ? "-" : "", em->field[v->alias_of]);
+                else
+                    fprintf(f, "    wout[%d] = w.%s;\n", k++, em->field[i]);
+            }
+        }
+    }
+    fprintf(f, "}\n\n");
+    fprintf(f, "const SpoolModel %s_model = {\n", M);
+    fprintf(f, "    \"%s\", %d, %d, %d, %d, %d, %d, %d,\n", M, em->nx, em->nu, fs->noutputs, em->np, em->nd + nwhen,
+            em->nz, nw);
+    fprintf(f, "    sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,\n");
+    fprintf(f, "    %.17g, %s,\n", em->o->step, has_atol ? "atol" : "NULL");
+    fprintf(f, "    g_defaults, g_derive, g_input_defaults, g_init, g_rhs, %s, g_roots, g_event, g_next_sample,\n",
+            em->s->jac ? "g_jac" : "NULL");
+    fprintf(f, "    g_outputs, NULL\n};\n");
+}
+
+/* ------------------------------------------------------------ files */
+
+typedef struct OutFile {
+    char *final, *tmp;
+    FILE *f;
+} OutFile;
+
+static int open_out(Arena *a, OutFile *o, const char *dir, const char *name)
+{
+    int fd;
+    o->final = arena_printf(a, "%s/%s", dir, name);
+    o->tmp = arena_printf(a, "%s/.%s.XXXXXX", dir, name);
+    fd = mkstemp(o->tmp);
+    if (fd >= 0)
+        (void)fchmod(fd, 0644);                   /* mkstemp makes 0600; these are ordinary sources */
+    if (fd < 0) {
+        diag_plain_error("cannot write '%s': %s", o->final, strerror(errno));
+        o->f = NULL;
+        return 0;
+    }
+    o->f = fdopen(fd, "w");
+    if (!o->f) {
+        close(fd);
+        unlink(o->tmp);
+        diag_plain_error("cannot write '%s': %s", o->final, strerror(errno));
+        return 0;
+    }
+    return 1;
+}
+
+int emit_model(const Schedule *s, const EmitOptions *o)
+{
+    Emit em;
+    OutFile out[3];
+    const char *names[3];
+    int i, ok = 1;
+    memset(&em, 0, sizeof em);
+    memset(out, 0, sizeof out);
+    em.s = s;
+    em.fs = s->fs;
+    em.o = o;
+    em.a = s->fs->arena;
+    em.M = s->fs->model;
+    em.ny = s->fs->noutputs;
+    em.nz = s->nroots;
+    em.cse = cse_new(em.a);
+    assign_fields(&em);
+    names[0] = arena_printf(em.a, "%s.h", em.M);
+    names[1] = arena_printf(em.a, "%s.c", em.M);
+    names[2] = arena_printf(em.a, "%s_spool.c", em.M);
+    for (i = 0; i < 3 && ok; i++)
+        ok = open_out(em.a, &out[i], o->outdir, names[i]);
+    if (ok) {
+        emit_header(&em, out[0].f);
+        emit_source(&em, out[1].f);
+        emit_glue(&em, out[2].f);
+    }
+    for (i = 0; i < 3; i++) {
+        if (!out[i].f)
+            continue;
+        if (ferror(out[i].f) || fclose(out[i].f) != 0) {
+            if (ok)
+                diag_plain_error("cannot write '%s': %s", out[i].final, strerror(errno));
+            ok = 0;
+        }
+    }
+    for (i = 0; i < 3; i++) {
+        if (!out[i].tmp || !out[i].f)
+            continue;
+        if (ok && rename(out[i].tmp, out[i].final) != 0) {
+            diag_plain_error("cannot write '%s': %s", out[i].final, strerror(errno));
+            ok = 0;
+        }
+        if (!ok)
+            unlink(out[i].tmp);
+    }
+    return ok ? 0 : 1;
+}

@@ -1,0 +1,228 @@
+/*
+** sema.c: load imports, build the table of top-level declarations, and check
+** what can be checked before instantiation (duplicates, unknown types, cycles).
+*/
+#define _POSIX_C_SOURCE 200809L
+#include "spoolc.h"
+#include "sema_int.h"
+
+#include <limits.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const char *include_dirs[16];
+static int ninclude_dirs;
+
+void sema_add_include_dir(const char *dir)
+{
+    if (ninclude_dirs < (int)(sizeof include_dirs / sizeof include_dirs[0]))
+        include_dirs[ninclude_dirs++] = dir;
+}
+
+Node *sema_lookup(const Program *p, const char *name)
+{
+    int i;
+    for (i = 0; i < p->ndecls; i++)
+        if (strcmp(p->decls[i]->name, name) == 0)
+            return p->decls[i];
+    return NULL;
+}
+
+static const char *decl_what(const Node *n)
+{
+    switch (n->kind) {
+    case NK_CONNECTOR: return "connector";
+    case NK_FUNCTION: return "function";
+    case NK_COMPONENT: return n->flag ? "model" : "component";
+    default: return "declaration";
+    }
+}
+
+static char *dir_of(Arena *a, const char *path)
+{
+    const char *slash = strrchr(path, '/');
+    if (!slash)
+        return arena_strdup(a, ".");
+    return arena_strndup(a, path, (size_t)(slash - path));
+}
+
+/* Resolve an import: beside the importing file first, then each -I dir. */
+static char *resolve_import(Arena *a, const char *from, const char *name)
+{
+    FILE *f;
+    char *cand;
+    int i;
+    if (name[0] == '/')
+        return arena_strdup(a, name);
+    cand = arena_printf(a, "%s/%s", dir_of(a, from), name);
+    if ((f = fopen(cand, "rb")) != NULL) {
+        fclose(f);
+        return cand;
+    }
+    for (i = 0; i < ninclude_dirs; i++) {
+        char *c2 = arena_printf(a, "%s/%s", include_dirs[i], name);
+        if ((f = fopen(c2, "rb")) != NULL) {
+            fclose(f);
+            return c2;
+        }
+    }
+    return cand;                                  /* reported by parse_file */
+}
+
+static void add_file(Program *p, Node *file, const char *path, int depth);
+
+static int already_loaded(Program *p, const char *path)
+{
+    char buf[PATH_MAX];
+    const char *key = realpath(path, buf) ? buf : path;
+    int i;
+    for (i = 0; i < p->nloaded; i++)
+        if (strcmp(p->loaded[i], key) == 0)
+            return 1;
+    p->loaded = arena_grow(p->arena, p->loaded, &p->caploaded, p->nloaded + 1, sizeof *p->loaded);
+    p->loaded[p->nloaded++] = arena_strdup(p->arena, key);
+    return 0;
+}
+
+static void add_decl(Program *p, Node *d)
+{
+    Node *old = sema_lookup(p, d->name);
+    if (old) {
+        diag_error(d->name_span, "duplicate %s '%s'", decl_what(d), d->name);
+        diag_note(old->name_span, "previous %s '%s' is here", decl_what(old), old->name);
+        return;
+    }
+    p->decls = arena_grow(p->arena, p->decls, &p->capdecls, p->ndecls + 1, sizeof *p->decls);
+    p->decls[p->ndecls++] = d;
+}
+
+static void add_file(Program *p, Node *file, const char *path, int depth)
+{
+    int i;
+    for (i = 0; i < file->list.n; i++) {
+        Node *it = file->list.v[i];
+        if (it->kind == NK_IMPORT) {
+            char *ip = resolve_import(p->arena, path, it->str);
+            Node *sub;
+            if (depth > 32) {
+                diag_error(it->span, "imports nested too deeply");
+                continue;
+            }
+            if (already_loaded(p, ip))
+                continue;
+            sub = parse_file(p->arena, ip, it->span);
+            if (sub)
+                add_file(p, sub, ip, depth + 1);
+        } else {
+            add_decl(p, it);
+        }
+    }
+}
+
+/* Member names are unique within a component; types named exist. */
+static void check_component(Program *p, Node *c)
+{
+    int i, j;
+    for (i = 0; i < c->list.n; i++) {
+        Node *m = c->list.v[i];
+        if (!m->name || m->kind == NK_EQUATION || m->kind == NK_CONNECT || m->kind == NK_WHEN ||
+            m->kind == NK_EVERY)
+            continue;
+        for (j = 0; j < i; j++) {
+            Node *o = c->list.v[j];
+            if (o->name && o->kind != NK_EQUATION && o->kind != NK_CONNECT && o->kind != NK_WHEN &&
+                o->kind != NK_EVERY && strcmp(o->name, m->name) == 0) {
+                diag_error(m->name_span, "duplicate name '%s' in %s '%s'", m->name, decl_what(c), c->name);
+                diag_note(o->name_span, "previous declaration of '%s' is here", o->name);
+                break;
+            }
+        }
+        if (m->kind == NK_INSTANCE) {
+            Node *t = sema_lookup(p, m->str);
+            if (!t)
+                diag_error(m->unit_span, "unknown component type '%s'", m->str);
+            else if (t->kind != NK_COMPONENT)
+                diag_error(m->unit_span, "'%s' is a %s, not a component", m->str, decl_what(t));
+        } else if (m->kind == NK_PORT) {
+            Node *t = sema_lookup(p, m->str);
+            if (!t)
+                diag_error(m->unit_span, "unknown connector type '%s'", m->str);
+            else if (t->kind != NK_CONNECTOR)
+                diag_error(m->unit_span, "'%s' is a %s, not a connector", m->str, decl_what(t));
+        }
+    }
+}
+
+static void check_function(Node *f)
+{
+    int i, j;
+    for (i = 0; i < f->list.n; i++)
+        for (j = 0; j < i; j++)
+            if (strcmp(f->list.v[i]->name, f->list.v[j]->name) == 0) {
+                diag_error(f->list.v[i]->name_span, "duplicate argument '%s' of function '%s'",
+                           f->list.v[i]->name, f->name);
+                break;
+            }
+    if (expr_fn_lookup(f->name, &i) >= 0 || strcmp(f->name, "der") == 0 || strcmp(f->name, "pre") == 0 ||
+        strcmp(f->name, "table") == 0 || strcmp(f->name, "table2") == 0 || strcmp(f->name, "pow") == 0)
+        diag_error(f->name_span, "function '%s' would hide the built-in of that name", f->name);
+}
+
+/* A component may not contain itself, directly or through others. */
+static int instance_cycle(Program *p, Node *c, Node **stack, int depth)
+{
+    int i, k;
+    for (k = 0; k < depth; k++)
+        if (stack[k] == c) {
+            diag_error(c->name_span, "component '%s' contains itself", c->name);
+            for (i = k + 1; i < depth; i++)
+                diag_note(stack[i]->name_span, "through '%s'", stack[i]->name);
+            return 1;
+        }
+    if (depth >= 64)
+        return 0;
+    stack[depth] = c;
+    for (i = 0; i < c->list.n; i++) {
+        Node *m = c->list.v[i];
+        Node *t;
+        if (m->kind != NK_INSTANCE || !(t = sema_lookup(p, m->str)) || t->kind != NK_COMPONENT)
+            continue;
+        if (instance_cycle(p, t, stack, depth + 1))
+            return 1;
+    }
+    return 0;
+}
+
+Program *sema_check(Arena *a, Node *file, const char *path)
+{
+    Program *p = arena_alloc(a, sizeof *p);
+    Node *stack[64];
+    int i;
+    p->arena = a;
+    p->main_path = path;
+    already_loaded(p, path);
+    add_file(p, file, path, 0);
+    for (i = 0; i < p->ndecls; i++) {
+        Node *d = p->decls[i];
+        if (d->kind == NK_COMPONENT)
+            check_component(p, d);
+        else if (d->kind == NK_FUNCTION)
+            check_function(d);
+    }
+    for (i = 0; i < p->ndecls; i++)
+        if (p->decls[i]->kind == NK_COMPONENT && instance_cycle(p, p->decls[i], stack, 0))
+            break;
+    /* the top model: the last 'model' of the main file */
+    for (i = 0; i < file->list.n; i++) {
+        Node *it = file->list.v[i];
+        if (it->kind == NK_COMPONENT && it->flag)
+            p->top = it;
+    }
+    if (!p->top && !diag_errors()) {
+        Span s;
+        s.file = file->span.file;
+        s.lo = s.hi = 0;
+        diag_error(s, "no 'model' in '%s'; the main file must declare the model to build", path);
+    }
+    return p;
+}
