@@ -359,6 +359,7 @@ static void emit_tables(Emit *em, FILE *f)
 /* assignments "target = expr;" with CSE temporaries in one C block */
 static void emit_assign(Emit *em, FILE *f, const char *indent, const char *target, const Expr *e, Span where)
 {
+    cse_add_root(em->cse, (Expr *)e);
     print_expr(em, f, e, indent);
     fprintf(f, "%s%s = ", indent, target);
     cse_print_c(em->cse, f, e, namer, em, "double");
@@ -529,13 +530,13 @@ static void emit_event(Emit *em, FILE *f)
         const FlatWhen *wh = &fs->whens[i];
         cse_reset_scope(em->cse);
         if (wh->period > 0) {
-            fprintf(f, "    if (t >= pre.next_sample_%d - %.17g) {  /* every %g s", i, wh->period * 1e-9, wh->period);
+            fprintf(f, "    if (t >= pre.next_sample_%d - %.17g) {  /* every %g s */", i, wh->period * 1e-9, wh->period);
         } else {
             emit_assign(em, f, "    ", "c", wh->cond, NO_SPAN);
-            fprintf(f, "    if (c != 0 && pre.when_pre_%d == 0) {  /* when", i);
+            fprintf(f, "    if (c != 0 && pre.when_pre_%d == 0) {  /* when */", i);
         }
         line_comment(em, f, wh->span);
-        fprintf(f, " */\n");
+        fputc('\n', f);
         for (j = 0; j < wh->nacts; j++)
             emit_assign(em, f, "        ", arena_printf(em->a, "double v%d", j), wh->acts[j].value, wh->acts[j].span);
         for (j = 0; j < wh->nacts; j++) {

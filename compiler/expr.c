@@ -363,15 +363,30 @@ static int expr_before(const Expr *x, const Expr *y)
     return x->id < y->id;
 }
 
+/* For e of the form -u, -n, (-n)*u or (-n)/u (n > 0): the exactly negated
+   u, n, n*u or n/u. NULL otherwise. IEEE negation is exact and products
+   and quotients round symmetrically, so (-n)*u = -(n*u) bit for bit. */
+static Expr *negated(ExprPool *p, Expr *e)
+{
+    if (e->kind == EX_NEG)
+        return e->a[0];
+    if (is_neg_num(e))
+        return expr_num(p, -e->num);
+    if ((e->kind == EX_MUL || e->kind == EX_DIV) && is_neg_num(e->a[0]))
+        return expr_binary(p, e->kind, expr_num(p, -e->a[0]->num), e->a[1]);
+    return NULL;
+}
+
 Expr *expr_unary(ExprPool *p, ExprKind k, Expr *a)
 {
     if (k == EX_NEG) {
+        Expr *t;
         /* -(n) = the negated number */
         if (a->kind == EX_NUM)
             return expr_num(p, -a->num);
-        /* -(-x) = x */
-        if (a->kind == EX_NEG)
-            return a->a[0];
+        /* -(-x) = x, -((-n)*u) = n*u, -((-n)/u) = n/u */
+        if ((t = negated(p, a)) != NULL)
+            return t;
         return mk(p, EX_NEG, 1, a, NULL, NULL);
     }
     if (k == EX_NOT) {
@@ -388,27 +403,24 @@ Expr *expr_unary(ExprPool *p, ExprKind k, Expr *a)
 
 static Expr *simp_add(ExprPool *p, Expr *a, Expr *b)
 {
+    Expr *t;
     /* x + 0 = x, 0 + x = x */
     if (expr_is_num(b, 0))
         return a;
     if (expr_is_num(a, 0))
         return b;
-    /* a + (-b) = a - b */
-    if (b->kind == EX_NEG)
-        return expr_sub(p, a, b->a[0]);
+    /* a + (-b) = a - b, and likewise for -n, (-n)*b, (-n)/b */
+    if ((t = negated(p, b)) != NULL)
+        return expr_sub(p, a, t);
     /* (-a) + b = b - a */
-    if (a->kind == EX_NEG)
-        return expr_sub(p, b, a->a[0]);
-    /* a + (-n) = a - n, (-n) + b = b - n, for a number n > 0 */
-    if (is_neg_num(b))
-        return expr_sub(p, a, expr_num(p, -b->num));
-    if (is_neg_num(a))
-        return expr_sub(p, b, expr_num(p, -a->num));
+    if ((t = negated(p, a)) != NULL)
+        return expr_sub(p, b, t);
     return mk(p, EX_ADD, 2, a, b, NULL);
 }
 
 static Expr *simp_sub(ExprPool *p, Expr *a, Expr *b)
 {
+    Expr *t;
     /* x - 0 = x */
     if (expr_is_num(b, 0))
         return a;
@@ -418,12 +430,9 @@ static Expr *simp_sub(ExprPool *p, Expr *a, Expr *b)
     /* x - x = 0 (symbolic: wrong only for x infinite or NaN) */
     if (a == b)
         return expr_num(p, 0);
-    /* a - (-b) = a + b */
-    if (b->kind == EX_NEG)
-        return expr_add(p, a, b->a[0]);
-    /* a - (-n) = a + n */
-    if (is_neg_num(b))
-        return expr_add(p, a, expr_num(p, -b->num));
+    /* a - (-b) = a + b, and likewise for -n, (-n)*b, (-n)/b */
+    if ((t = negated(p, b)) != NULL)
+        return expr_add(p, a, t);
     return mk(p, EX_SUB, 2, a, b, NULL);
 }
 
@@ -1137,8 +1146,9 @@ typedef struct Printer {
     const Expr *skip;                             /* C: node being defined, printed in full */
 } Printer;
 
-/* Default names when no namer is given: v3, pre(v3), time, table3, table3_d,
-   table3_dx, table3_dy. */
+/* Default names when no namer is given: v3, pre(v3), time; tables as
+   table3(..), table3_d(..), table3_dx(..), table3_dy(..) with the arguments
+   in the printer's own dialect. */
 static void default_name(FILE *f, const Expr *e)
 {
     switch (e->kind) {
@@ -1153,12 +1163,16 @@ static void default_name(FILE *f, const Expr *e)
     }
 }
 
-static void print_name(Printer *pr, const Expr *e)
+/* A leaf, or a whole table call, through the namer. Returns 0 when there is
+   no namer and a table's arguments are still to be printed by the caller. */
+static int print_name(Printer *pr, const Expr *e)
 {
-    if (pr->name)
+    if (pr->name) {
         pr->name(pr->ctx, pr->f, e);
-    else
-        default_name(pr->f, e);
+        return 1;
+    }
+    default_name(pr->f, e);
+    return e->nargs == 0;
 }
 
 /* Shortest text that reads back as v (as float when single): integers
@@ -1225,12 +1239,30 @@ static const char *binary_op_text(ExprKind k)
 
 static void infix(Printer *pr, const Expr *e);
 
-/* An operand that must bind at least as tightly as need. A right operand
-   that starts with a sign is parenthesised too: a - (-b), x*(-2), x^(-1). */
-static void infix_operand(Printer *pr, const Expr *e, int need, int right)
+/* The bracket need of the left operand of a binary e of precedence prec:
+   left-associative, except that ^ and relations do not chain. */
+static int left_need(int prec)
+{
+    return prec == P_POW || prec == P_REL ? prec + 1 : prec;
+}
+
+/* Does the infix text of e begin with - or ! (so "a + -b*c" needs brackets)? */
+static int infix_leads_with_sign(const Expr *e)
 {
     int prec = infix_prec(e);
-    if (prec < need || (right && prec == P_UNARY)) {
+    if (prec == P_UNARY)
+        return 1;
+    if (e->kind >= EX_ADD && e->kind <= EX_OR && infix_prec(e->a[0]) >= left_need(prec))
+        return infix_leads_with_sign(e->a[0]);
+    return 0;
+}
+
+/* An operand that must bind at least as tightly as need. A right operand
+   whose text starts with a sign is bracketed too: a - (-b), x*(-2), x^(-1),
+   a + (-2*b). */
+static void infix_operand(Printer *pr, const Expr *e, int need, int right)
+{
+    if (infix_prec(e) < need || (right && infix_leads_with_sign(e))) {
         fputc('(', pr->f);
         infix(pr, e);
         fputc(')', pr->f);
@@ -1286,19 +1318,20 @@ static void infix(Printer *pr, const Expr *e)
         infix_args(pr, e);
         break;
     case EX_TABLE1: case EX_TABLE1D: case EX_TABLE2: case EX_TABLE2DX: case EX_TABLE2DY:
-        print_name(pr, e);
-        infix_args(pr, e);
+        if (!print_name(pr, e))
+            infix_args(pr, e);
         break;
     default:
         /* binary: left-associative, except ^ which is always bracketed on
            both sides when nested; relations do not chain */
-        infix_operand(pr, e->a[0], prec == P_POW || prec == P_REL ? prec + 1 : prec, 0);
+        infix_operand(pr, e->a[0], left_need(prec), 0);
         fputs(binary_op_text(e->kind), pr->f);
         infix_operand(pr, e->a[1], prec + 1, 1);
         break;
     }
 }
 
+/* Readable infix for dumps; the callback contract is in spoolc.h. */
 void expr_print(FILE *f, const Expr *e, ExprNamer name, void *ctx)
 {
     Printer pr;
@@ -1311,8 +1344,25 @@ void expr_print(FILE *f, const Expr *e, ExprNamer name, void *ctx)
 
 /* ------------------------------------------------------------------ C text */
 
+/*
+** C99 text for real = "double" or "float", warning-free under
+** -std=c99 -Wall -Wextra -Werror -pedantic (and -Wfloat-conversion,
+** -Wdouble-promotion for float):
+** - numbers: shortest literal that reads back ("2.0", "0.1", "1e+20"; for
+**   float the shortest that reads back as the same float, "0.1f");
+**   non-finite ones as INFINITY, (-INFINITY), NAN from <math.h>;
+** - math functions from <math.h>, f-suffixed for float (sqrtf); abs, min,
+**   max as fabs, fmin, fmax; sign(x) as ((real)((x > 0.0) - (x < 0.0)));
+** - x^2 (x*x), x^3 (x*x*x), x^-1 (1.0/x), x^-2 (1.0/(x*x)), x^0.5 sqrt(x),
+**   other powers pow(x, y);
+** - if as (c ? a : b); relations and logic as (a < b), (a && b), !a where a
+**   truth value is wanted (if conditions, operands of && || !) and as
+**   ((real)(a < b)) where a number is, so int arithmetic never happens;
+** - brackets by C precedence, a sign-led right operand always bracketed;
+** - variables, time and whole table calls through the ExprNamer.
+*/
+
 struct CseSet {
-    Arena *arena;
     Memo uses;                                    /* node -> i: parent edges, j: scope when emitted */
     int scope;                                    /* current scope number, from 1 */
 };
@@ -1339,12 +1389,23 @@ static int c_prec(const Printer *pr, const Expr *e)
 
 static void cprint(Printer *pr, const Expr *e, int boolean);
 
+/* Does the C text of e begin with - or !? Only + - * / print an operand
+   first without brackets. */
+static int c_leads_with_sign(const Printer *pr, const Expr *e)
+{
+    int prec = c_prec(pr, e);
+    if (prec == P_UNARY)
+        return 1;
+    if ((prec == P_ADD || prec == P_MUL) && c_prec(pr, e->a[0]) >= prec)
+        return c_leads_with_sign(pr, e->a[0]);
+    return 0;
+}
+
 /* Same bracketing rule as infix_operand. A right operand starting with a
    sign is bracketed, which also keeps "- -x" from turning into "--x". */
 static void c_operand(Printer *pr, const Expr *e, int need, int right, int boolean)
 {
-    int prec = c_prec(pr, e);
-    if (prec < need || (right && prec == P_UNARY)) {
+    if (c_prec(pr, e) < need || (right && c_leads_with_sign(pr, e))) {
         fputc('(', pr->f);
         cprint(pr, e, boolean);
         fputc(')', pr->f);
@@ -1545,8 +1606,8 @@ static void cprint(Printer *pr, const Expr *e, int boolean)
         c_call(pr, e);
         break;
     case EX_TABLE1: case EX_TABLE1D: case EX_TABLE2: case EX_TABLE2DX: case EX_TABLE2DY:
-        print_name(pr, e);
-        c_args(pr, e);
+        if (!print_name(pr, e))
+            c_args(pr, e);
         break;
     default:
         INTERNAL("cprint: kind %d", (int)e->kind);
@@ -1576,7 +1637,6 @@ void expr_print_c(FILE *f, const Expr *e, ExprNamer name, void *ctx, const char 
 CseSet *cse_new(Arena *a)
 {
     CseSet *s = arena_alloc(a, sizeof *s);
-    s->arena = a;
     memo_init(&s->uses, a);
     s->scope = 1;
     return s;

@@ -1451,17 +1451,20 @@ void flat_name_var(void *ctx, FILE *f, const Expr *e)
         break;
     case EX_TABLE1:
     case EX_TABLE2:
-        fprintf(f, "table%d", e->table);
-        break;
     case EX_TABLE1D:
-        fprintf(f, "dtable%d", e->table);
-        break;
     case EX_TABLE2DX:
-        fprintf(f, "dxtable%d", e->table);
+    case EX_TABLE2DY: {
+        static const char *const pre[] = { "table", "dtable", "table", "dxtable", "dytable" };
+        int i;
+        fprintf(f, "%s%d(", pre[e->kind - EX_TABLE1], e->table);
+        for (i = 0; i < e->nargs; i++) {
+            if (i)
+                fputs(", ", f);
+            expr_print(f, e->a[i], flat_name_var, ctx);
+        }
+        fputc(')', f);
         break;
-    case EX_TABLE2DY:
-        fprintf(f, "dytable%d", e->table);
-        break;
+    }
     default:
         fputs("?", f);
         break;

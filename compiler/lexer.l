@@ -16,6 +16,9 @@
 #include "parse_int.h"
 #include "parser.h"
 
+#define YYSTYPE SPOOL_YYSTYPE
+#define YYLTYPE SPOOL_YYLTYPE
+
 #include <stdlib.h>
 #include <string.h>
 
@@ -130,7 +133,9 @@ UNIT    {WORD}{UPOW}?([*/]{WORD}{UPOW}?)*
                           while (*w == ' ' || *w == '\t')
                               w++;
                           wl = word_len(w);
-                          if (is_keyword(w, wl)) {
+                          /* "1e4*y" matched as "1" + unit "e4*y": the exponent belongs to the number */
+                          if (wl == 0 || !((*w >= 'A' && *w <= 'Z') || (*w >= 'a' && *w <= 'z') || *w == '_') ||
+                              is_keyword(w, wl)) {
                               yyextra->offset -= (int)yyleng - nlen;
                               yylloc->hi = yyextra->offset;
                               yyless(nlen);

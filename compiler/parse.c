@@ -5,6 +5,8 @@
 #include "spoolc.h"
 #include "parse_int.h"
 #include "parser.h"
+#define YYSTYPE SPOOL_YYSTYPE
+#define YYLTYPE SPOOL_YYLTYPE
 #include "lexer.h"
 
 #include <errno.h>

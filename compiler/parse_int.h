@@ -26,8 +26,8 @@ typedef struct ParseState {                       /* the parser's %parse-param *
     Node *root;
 } ParseState;
 
-#define YYLTYPE Span
-#define YYLTYPE_IS_DECLARED 1
-#define YYLTYPE_IS_TRIVIAL 1
+/* bison's location type is our Span (api.prefix spool_yy renames YYLTYPE) */
+#define SPOOL_YYLTYPE Span
+#define SPOOL_YYLTYPE_IS_DECLARED 1
 
 #endif

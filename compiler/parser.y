@@ -8,7 +8,7 @@
 }
 
 %code provides {
-int spool_yylex(YYSTYPE *lval, YYLTYPE *lloc, void *scanner);
+int spool_yylex(SPOOL_YYSTYPE *lval, SPOOL_YYLTYPE *lloc, void *scanner);
 }
 
 %code {
@@ -27,9 +27,10 @@ int spool_yylex(YYSTYPE *lval, YYLTYPE *lloc, void *scanner);
     } while (0)
 #define YYLOCATION_PRINT(File, Loc) ((void)0)
 
-static void spool_yyerror(YYLTYPE *loc, ParseState *ps, const char *msg)
+static void spool_yyerror(SPOOL_YYLTYPE *loc, void *scanner, ParseState *ps, const char *msg)
 {
     (void)ps;
+    (void)scanner;
     diag_error(*loc, "%s", msg);
 }
 

@@ -102,10 +102,6 @@ static void collect_roots(RootCtx *rc, Expr *e)
     }
     for (i = 0; i < e->nargs; i++)
         collect_roots(rc, e->a[i]);
-    if (e->kind == EX_IF || e->kind == EX_TABLE1)
-        for (i = 0; i < 3; i++)
-            if (e->a[i] && i >= e->nargs)
-                collect_roots(rc, e->a[i]);
 }
 
 Schedule *sched_build(FlatSystem *fs)

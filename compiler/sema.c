@@ -2,7 +2,7 @@
 ** sema.c: load imports, build the table of top-level declarations, and check
 ** what can be checked before instantiation (duplicates, unknown types, cycles).
 */
-#define _POSIX_C_SOURCE 200809L
+#define _XOPEN_SOURCE 700
 #include "spoolc.h"
 #include "sema_int.h"
 

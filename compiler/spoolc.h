@@ -280,10 +280,13 @@ int expr_fn_lookup(const char *name, int *nargs); /* -1 if not a builtin */
 /* Printing: names come from a callback, name(ctx, f, node), which writes:
    - for EX_VAR, EX_PRE, EX_TIME: the whole operand ("piston.x", "pre(gear)",
      "time"; in C "s->x", "t"), printed as an atom without brackets;
-   - for EX_TABLE1/1D/2/2DX/2DY: only the callee; the printer then writes
-     "(" a[0] [", " a[1]] ")" in its own dialect, so the callback prints e.g.
-     "tab3" or "tab3_d" (readable) or "M_tab3_dx" (C), by e->kind and e->table.
-   name may be NULL: v3, pre(v3), time, table3, table3_d, table3_dx, table3_dy.
+   - for EX_TABLE1/1D/2/2DX/2DY: the whole call, arguments included, e.g.
+     "tab3(x)", "dtab3(x)" or "M_lin1(M_t3_x, M_t3_z, 4, x)", choosing by
+     e->kind and e->table and printing a[0] (and a[1]) by calling back into
+     the same printer: expr_print, expr_print_c or cse_print_c with the same
+     name and ctx (cse_emit_needed has already declared their temporaries).
+   name may be NULL: v3, pre(v3), time, table3(..), table3_d(..),
+   table3_dx(..), table3_dy(..).
    Readable text: numbers as integers or the shortest of %.15g/%.16g/%.17g
    that reads back, brackets only where precedence needs them
    (|| < && < relations < + - < * / < unary - ! < ^), "if c then a else b",
@@ -481,5 +484,26 @@ typedef struct EmitOptions {
 } EmitOptions;
 
 int emit_model(const Schedule *s, const EmitOptions *o);   /* 0 ok */
+
+/* --------------------------------------------------------------- driver.c */
+
+/* Files and processes around the pipeline, for main.c. Errors are reported
+   through diag ("spool: error: ...") and counted. */
+
+/* A duration: plain seconds or a number with a time unit ("2", "2s", "1ms",
+   "0.1ms", "100us", "1e-3", "1min"). 1 and *seconds set, or 0 if malformed. */
+int driver_parse_duration(const char *text, double *seconds);
+/* spool compile: create o->outdir if missing and emit into it. 0 ok. */
+int driver_compile(const Schedule *s, const EmitOptions *o);
+/* spool run: emit s into a fresh temporary directory, build a simulator from
+   it with the system C compiler, run it with the simulator options
+   args[0..nargs-1] (spool_main's), remove the directory. Returns the
+   simulator's exit status, or 1 after an error of spool's own. */
+int driver_build_and_run(const Schedule *s, double step, char **args, int nargs);
+char *driver_tempdir(Arena *a);                   /* mkdtemp under $TMPDIR or /tmp; NULL after an error */
+int driver_remove_tree(const char *path);         /* rm -r, not following links: 0 ok */
+/* The state table of spool report. A stand-in printing each state's name and
+   unit; the partition report (time constants, groups) replaces it. */
+void sched_report(FILE *f, const Schedule *s, double step);
 
 #endif

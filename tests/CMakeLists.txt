@@ -1,4 +1,7 @@
 # Tests: unit tests of the symbolic core, runtime tests, golden stage dumps,
 # diagnostics corpus, simulation checks. Everything is registered with ctest.
-add_subdirectory(unit)
-add_subdirectory(runtime)
+foreach(dir unit runtime cli golden sim)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()

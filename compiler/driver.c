@@ -1,0 +1,435 @@
+/*
+** driver.c: files and processes around the pipeline: output directories,
+** temporary build directories, the C compiler and the simulator of spool run.
+*/
+#define _POSIX_C_SOURCE 200809L
+#include "spoolc.h"
+
+#include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <signal.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+/* Set by compiler/CMakeLists.txt: how a simulator is built. */
+#if !defined(SPOOL_CC) || !defined(SPOOL_RUNTIME_INCLUDE) || !defined(SPOOL_RUNTIME_LIB) || \
+    !defined(SPOOL_SUNDIALS_LIBS)
+#error "SPOOL_CC, SPOOL_RUNTIME_INCLUDE, SPOOL_RUNTIME_LIB and SPOOL_SUNDIALS_LIBS come from compiler/CMakeLists.txt"
+#endif
+#ifndef SPOOL_SIM_FLAGS
+#define SPOOL_SIM_FLAGS ""                        /* e.g. the sanitizer flags of a sanitizer build */
+#endif
+
+/* ------------------------------------------------------------- durations */
+
+int driver_parse_duration(const char *text, double *seconds)
+{
+    Dim time_dim;
+    const char *bad;
+    char *end;
+    double v;
+    Unit u;
+
+    memset(&time_dim, 0, sizeof time_dim);
+    time_dim.e[DIM_S] = 1;
+    v = strtod(text, &end);
+    if (end == text || !isfinite(v))
+        return 0;
+    if (*end) {                                   /* "1ms", "1 ms": a unit of time */
+        if (!unit_parse(end, &u, &bad) || u.offset != 0 || !dim_eq(u.dim, time_dim))
+            return 0;
+        v *= u.scale;
+    }
+    *seconds = v;
+    return 1;
+}
+
+/* ----------------------------------------------------------- directories */
+
+char *driver_tempdir(Arena *a)
+{
+    const char *base = getenv("TMPDIR");
+    char *path;
+
+    if (!base || !*base)
+        base = "/tmp";
+    path = arena_printf(a, "%s/spool-XXXXXX", base);
+    if (!mkdtemp(path)) {
+        diag_plain_error("cannot create a temporary directory in '%s': %s", base, strerror(errno));
+        return NULL;
+    }
+    return path;
+}
+
+/* Depth-first: a directory's entries, then the directory. Symbolic links
+   are removed, never followed. Keeps going after a failure. */
+int driver_remove_tree(const char *path)
+{
+    struct stat st;
+    struct dirent *e;
+    DIR *d;
+    int rc = 0;
+
+    if (lstat(path, &st) != 0)
+        return errno == ENOENT ? 0 : -1;
+    if (!S_ISDIR(st.st_mode))
+        return unlink(path) == 0 ? 0 : -1;
+    if (!(d = opendir(path)))
+        return -1;
+    while ((e = readdir(d)) != NULL) {
+        size_t n = strlen(path) + strlen(e->d_name) + 2;
+        char *sub;
+        if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0)
+            continue;
+        sub = xmalloc(n);
+        snprintf(sub, n, "%s/%s", path, e->d_name);
+        if (driver_remove_tree(sub) != 0)
+            rc = -1;
+        free(sub);
+    }
+    closedir(d);
+    return rmdir(path) == 0 ? rc : -1;
+}
+
+int driver_compile(const Schedule *s, const EmitOptions *o)
+{
+    struct stat st;
+    int created = 0;
+
+    if (stat(o->outdir, &st) == 0) {
+        if (!S_ISDIR(st.st_mode)) {
+            diag_plain_error("'%s' exists and is not a directory", o->outdir);
+            return 1;
+        }
+    } else if (mkdir(o->outdir, 0777) == 0) {
+        created = 1;
+    } else {
+        diag_plain_error("cannot create directory '%s': %s", o->outdir, strerror(errno));
+        return 1;
+    }
+    if (emit_model(s, o) != 0 || diag_errors()) {
+        if (!diag_errors())
+            diag_plain_error("cannot write the generated code to '%s'", o->outdir);
+        if (created)
+            rmdir(o->outdir);                     /* only succeeds if nothing was left in it */
+        return 1;
+    }
+    return 0;
+}
+
+/* ------------------------------------------------------------- processes */
+
+/* Start argv[0], looked up in PATH, with SIGINT and SIGQUIT at their
+   defaults and, if out_fd >= 0, standard output and error sent to out_fd.
+   Returns its pid, or -1 with errno set when it could not be started; a
+   failed exec is told apart from a program failing by sending exec's errno
+   back through a close-on-exec pipe. */
+static pid_t driver_spawn(char *const argv[], int out_fd)
+{
+    struct sigaction dfl;
+    int pfd[2], err = 0;
+    ssize_t n;
+    pid_t pid;
+
+    if (pipe(pfd) != 0)
+        return -1;
+    if (fcntl(pfd[1], F_SETFD, FD_CLOEXEC) != 0) {
+        err = errno;
+        goto fail;
+    }
+    fflush(stdout);
+    fflush(stderr);
+    pid = fork();
+    if (pid < 0) {
+        err = errno;
+        goto fail;
+    }
+    if (pid == 0) {
+        memset(&dfl, 0, sizeof dfl);
+        dfl.sa_handler = SIG_DFL;
+        sigemptyset(&dfl.sa_mask);
+        sigaction(SIGINT, &dfl, NULL);
+        sigaction(SIGQUIT, &dfl, NULL);
+        close(pfd[0]);
+        if (out_fd >= 0 && (dup2(out_fd, STDOUT_FILENO) < 0 || dup2(out_fd, STDERR_FILENO) < 0))
+            err = errno;
+        else {
+            execvp(argv[0], argv);
+            err = errno;
+        }
+        if (write(pfd[1], &err, sizeof err) < 0) {
+            /* nothing left to tell it with */
+        }
+        _exit(127);
+    }
+    close(pfd[1]);
+    do
+        n = read(pfd[0], &err, sizeof err);
+    while (n < 0 && errno == EINTR);
+    close(pfd[0]);
+    if (n == (ssize_t)sizeof err) {
+        while (waitpid(pid, NULL, 0) < 0 && errno == EINTR)
+            ;
+        errno = err;
+        return -1;
+    }
+    return pid;
+
+fail:
+    close(pfd[0]);
+    close(pfd[1]);
+    errno = err;
+    return -1;
+}
+
+/* Wait for pid; its wait status, or -1 if waitpid failed. */
+static int driver_wait(pid_t pid)
+{
+    int status;
+    while (waitpid(pid, &status, 0) < 0)
+        if (errno != EINTR)
+            return -1;
+    return status;
+}
+
+/* Copy the file at path to stderr (the C compiler's messages). */
+static void driver_show_file(const char *path)
+{
+    char buf[4096];
+    size_t n;
+    FILE *f = fopen(path, "r");
+
+    if (!f)
+        return;
+    while ((n = fread(buf, 1, sizeof buf, f)) > 0)
+        fwrite(buf, 1, n, stderr);
+    fclose(f);
+}
+
+/* A growable argument vector in the arena, NULL-terminated by driver_argv_end. */
+typedef struct ArgVec {
+    char **v;
+    int n, cap;
+} ArgVec;
+
+static void argv_push(Arena *a, ArgVec *av, const char *s)
+{
+    av->v = arena_grow(a, av->v, &av->cap, av->n + 1, sizeof *av->v);
+    av->v[av->n++] = (char *)s;
+}
+
+/* Words of a blank-separated list such as SPOOL_SUNDIALS_LIBS. The library
+   paths CMake gives it are system paths, which hold no blanks; the paths
+   that may (the runtime, the build directory) are single arguments. */
+static void argv_push_words(Arena *a, ArgVec *av, const char *list)
+{
+    const char *p = list;
+    for (;;) {
+        size_t n;
+        p += strspn(p, " \t");
+        if (!*p)
+            break;
+        n = strcspn(p, " \t");
+        argv_push(a, av, arena_strndup(a, p, n));
+        p += n;
+    }
+}
+
+/* The model name NAME of the NAME_spool.c the emitter wrote into the fresh
+   directory dir; NULL if there is not exactly one. */
+static char *driver_model_name(Arena *a, const char *dir)
+{
+    static const char suffix[] = "_spool.c";
+    size_t ls = sizeof suffix - 1;
+    struct dirent *e;
+    char *name = NULL;
+    int count = 0;
+    DIR *d = opendir(dir);
+
+    if (!d)
+        return NULL;
+    while ((e = readdir(d)) != NULL) {
+        size_t n = strlen(e->d_name);
+        if (n > ls && strcmp(e->d_name + n - ls, suffix) == 0) {
+            name = arena_strndup(a, e->d_name, n - ls);
+            count++;
+        }
+    }
+    closedir(d);
+    return count == 1 ? name : NULL;
+}
+
+/* The simulator's main, beside the emitted files. It is not called main.c so
+   that a model named "main" cannot collide with it. */
+static int driver_write_main(const char *path, const char *name)
+{
+    FILE *f = fopen(path, "w");
+    if (!f) {
+        diag_plain_error("cannot write '%s': %s", path, strerror(errno));
+        return 1;
+    }
+    fprintf(f, "#include \"spool.h\"\n"
+               "extern const SpoolModel %s_model;\n"
+               "int main(int argc, char **argv) { return spool_main(&%s_model, argc, argv); }\n",
+            name, name);
+    if (fclose(f) != 0) {
+        diag_plain_error("cannot write '%s': %s", path, strerror(errno));
+        return 1;
+    }
+    return 0;
+}
+
+/* SPOOL_CC -std=c99 -O2 -I DIR -I RUNTIME DIR/NAME.c DIR/NAME_spool.c
+   DIR/NAME_main.c RUNTIME_LIB SUNDIALS_LIBS -lm -o DIR/NAME, its messages
+   kept in DIR/cc.log and shown only when it fails. 0 ok. */
+static int driver_cc(Arena *a, const char *dir, const char *name, const char *exe)
+{
+    const char *log = arena_printf(a, "%s/cc.log", dir);
+    ArgVec av = {NULL, 0, 0};
+    int fd, status;
+    pid_t pid;
+
+    argv_push(a, &av, SPOOL_CC);
+    argv_push(a, &av, "-std=c99");
+    argv_push(a, &av, "-O2");
+    argv_push_words(a, &av, SPOOL_SIM_FLAGS);
+    argv_push(a, &av, "-I");
+    argv_push(a, &av, dir);
+    argv_push(a, &av, "-I");
+    argv_push(a, &av, SPOOL_RUNTIME_INCLUDE);
+    argv_push(a, &av, arena_printf(a, "%s/%s.c", dir, name));
+    argv_push(a, &av, arena_printf(a, "%s/%s_spool.c", dir, name));
+    argv_push(a, &av, arena_printf(a, "%s/%s_main.c", dir, name));
+    argv_push(a, &av, SPOOL_RUNTIME_LIB);
+    argv_push_words(a, &av, SPOOL_SUNDIALS_LIBS);
+    argv_push(a, &av, "-lm");
+    argv_push(a, &av, "-o");
+    argv_push(a, &av, exe);
+    argv_push(a, &av, NULL);
+
+    fd = open(log, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
+    if (fd < 0) {
+        diag_plain_error("cannot write '%s': %s", log, strerror(errno));
+        return 1;
+    }
+    pid = driver_spawn(av.v, fd);
+    close(fd);
+    if (pid < 0) {
+        diag_plain_error("cannot run the C compiler '%s': %s", SPOOL_CC, strerror(errno));
+        return 1;
+    }
+    status = driver_wait(pid);
+    if (status >= 0 && WIFEXITED(status) && WEXITSTATUS(status) == 0)
+        return 0;
+    if (status >= 0 && WIFSIGNALED(status) && WTERMSIG(status) == SIGINT) {
+        diag_plain_error("interrupted");
+        return 1;
+    }
+    diag_plain_error("the C compiler failed on generated code (this is a bug in spool): %s %s",
+                     SPOOL_CC, status < 0 ? "could not be waited for"
+                               : WIFSIGNALED(status) ? "was killed by a signal" : "exited with an error");
+    driver_show_file(log);
+    return 1;
+}
+
+/* Run the simulator exe with args; its exit status. */
+static int driver_simulate(Arena *a, const char *exe, char **args, int nargs)
+{
+    ArgVec av = {NULL, 0, 0};
+    int i, status;
+    pid_t pid;
+
+    argv_push(a, &av, exe);
+    for (i = 0; i < nargs; i++)
+        argv_push(a, &av, args[i]);
+    argv_push(a, &av, NULL);
+    pid = driver_spawn(av.v, -1);
+    if (pid < 0) {
+        diag_plain_error("cannot run the simulator '%s': %s", exe, strerror(errno));
+        return 1;
+    }
+    status = driver_wait(pid);
+    if (status < 0) {
+        diag_plain_error("cannot wait for the simulator: %s", strerror(errno));
+        return 1;
+    }
+    if (WIFEXITED(status))
+        return WEXITSTATUS(status);
+    if (WTERMSIG(status) != SIGINT)
+        diag_plain_error("the simulator was killed by signal %d (%s)", WTERMSIG(status),
+                         strsignal(WTERMSIG(status)));
+    return 128 + WTERMSIG(status);
+}
+
+/* While children run, an interrupt from the terminal goes to them; spool
+   itself outlives it to remove the temporary directory. */
+int driver_build_and_run(const Schedule *s, double step, char **args, int nargs)
+{
+    struct sigaction ign, old_int, old_quit;
+    Arena *a = arena_new();
+    EmitOptions eo;
+    char *dir, *name, *exe;
+    int rc = 1;
+
+    memset(&ign, 0, sizeof ign);
+    ign.sa_handler = SIG_IGN;
+    sigemptyset(&ign.sa_mask);
+    sigaction(SIGINT, &ign, &old_int);
+    sigaction(SIGQUIT, &ign, &old_quit);
+
+    if (!(dir = driver_tempdir(a)))
+        goto done;
+    eo.outdir = dir;
+    eo.step = step;
+    eo.single = 0;                                /* the runtime works in double */
+    if (emit_model(s, &eo) != 0 || diag_errors()) {
+        if (!diag_errors())
+            diag_plain_error("cannot write the generated code to '%s'", dir);
+        goto clean;
+    }
+    if (!(name = driver_model_name(a, dir))) {
+        diag_plain_error("internal error: no single NAME_spool.c in '%s' after emitting", dir);
+        goto clean;
+    }
+    exe = arena_printf(a, "%s/%s", dir, name);
+    if (driver_write_main(arena_printf(a, "%s/%s_main.c", dir, name), name) == 0 &&
+        driver_cc(a, dir, name, exe) == 0)
+        rc = driver_simulate(a, exe, args, nargs);
+
+clean:
+    if (driver_remove_tree(dir) != 0)
+        fprintf(stderr, "spool: warning: cannot remove temporary directory '%s'\n", dir);
+done:
+    sigaction(SIGINT, &old_int, NULL);
+    sigaction(SIGQUIT, &old_quit, NULL);
+    arena_free(a);
+    return rc;
+}
+
+/* ---------------------------------------------------------- state report */
+
+void sched_report(FILE *f, const Schedule *s, double step)
+{
+    const FlatSystem *fs = s->fs;
+    char buf[128];
+    int i, w = 5;
+
+    for (i = 0; i < s->nstates; i++) {
+        int n = (int)strlen(fs->vars[s->states[i]].name);
+        if (n > w)
+            w = n;
+    }
+    fprintf(f, "model %s: %d state%s, step %g s\n", fs->model, s->nstates, s->nstates == 1 ? "" : "s",
+            step);
+    fprintf(f, "  %-*s  unit\n", w, "state");
+    for (i = 0; i < s->nstates; i++) {
+        const FlatVar *v = &fs->vars[s->states[i]];
+        fprintf(f, "  %-*s  %s\n", w, v->name, v->has_unit ? dim_str(v->unit.dim, buf, sizeof buf) : "-");
+    }
+}

@@ -1,0 +1,420 @@
+/*
+** main.c: the spool command. Reads the command line, then runs the pipeline
+** parse -> check -> flatten -> schedule (alias, BLT) -> emit, stopping at the first stage with errors.
+*/
+#include "spoolc.h"
+#include "sema_int.h"                             /* sema_add_include_dir */
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef enum { CMD_NONE, CMD_CHECK, CMD_COMPILE, CMD_RUN, CMD_REPORT, CMD__COUNT } Command;  /* ORDER CMD */
+static const char *const command_names[] = {"", "check", "compile", "run", "report"};     /* ORDER CMD */
+
+enum { DUMP_AST = 1, DUMP_FLAT = 2, DUMP_BLT = 4 };
+
+typedef struct Args {
+    Command cmd;
+    const char *file;                             /* the model file */
+    const char *outdir;                           /* compile: -o DIR */
+    const char *model;                            /* --model: accepted, not used yet */
+    double step;                                  /* --step in seconds; default 1 ms */
+    int single;                                   /* compile --single */
+    int dump;                                     /* check: DUMP_* bits */
+    char **sim;                                   /* run: options for the simulator (spool_main) */
+    int nsim;
+} Args;
+
+static const char usage_text[] =
+    "usage: spool COMMAND FILE [options]\n"
+    "\n"
+    "Commands:\n"
+    "  check FILE            parse and analyse the model; print diagnostics, exit 1 on errors\n"
+    "  compile FILE -o DIR   write DIR/NAME.c, DIR/NAME.h and DIR/NAME_spool.c\n"
+    "  run FILE              compile, build a simulator with the C compiler, run it, write CSV\n"
+    "  report FILE           print the model's states\n"
+    "\n"
+    "Options of every command:\n"
+    "  -I DIR                also look for imported files in DIR (repeatable)\n"
+    "  --model NAME          accepted but not used yet: the last model in FILE is built\n"
+    "  --help, --version\n"
+    "\n"
+    "check:\n"
+    "  --dump-ast            print the syntax tree\n"
+    "  --dump-flat           print the flat system after alias elimination\n"
+    "  --dump-blt            print the BLT blocks in evaluation order\n"
+    "compile:\n"
+    "  -o DIR                output directory (created if missing)\n"
+    "  --step H              fixed step of NAME_step (default 1ms; also for run and report)\n"
+    "  --single              single-precision step function\n"
+    "run (passed to the simulator):\n"
+    "  --solver S            cvode (default), euler, rk4, or rt (the generated step function)\n"
+    "  --t0 T, --stop T      start and stop time (default 0 and 1s)\n"
+    "  --rtol R, --atol A    CVODE tolerances (default 1e-6; per-state atol of the model, else 1e-8)\n"
+    "  --sample DT           output interval\n"
+    "  --times T1,T2,...     output at these times instead\n"
+    "  --input FILE          input CSV: a 'time' column, then columns named after model inputs\n"
+    "  --output FILE, -o FILE  result CSV (default: standard output)\n"
+    "  --all                 write every variable, not only the outputs\n"
+    "  --set NAME=VALUE      override a parameter, in SI units (repeatable; also -p)\n"
+    "  --no-progress         no progress lines on standard error\n"
+    "  --list                print the model's signals and parameters instead of running\n"
+    "\n"
+    "Times are seconds or carry a unit: 2, 2s, 1ms, 0.1ms, 100us, 1e-3.\n";
+
+/* How an option's value is checked. ORDER VAL */
+enum { VAL_NONE, VAL_TEXT, VAL_TIME, VAL_STEP, VAL_TIMES, VAL_POSITIVE, VAL_SOLVER, VAL_SET };
+static const char *const value_what[] = {                                  /* ORDER VAL */
+    "", "a value", "a time (seconds, or with a unit: 2s, 10ms, 100us)",
+    "a positive time (seconds, or with a unit: 1ms, 0.1ms, 100us)", "a comma-separated list of times",
+    "a positive number", "a solver (cvode, euler, rk4 or rt)", "NAME=VALUE with a number as value"};
+
+/* What main does with an option. */
+enum { OPT_INCLUDE, OPT_MODEL, OPT_HELP, OPT_VERSION, OPT_OUTDIR, OPT_STEP, OPT_SINGLE, OPT_DUMP, OPT_SIM };
+
+#define ON(c) (1u << (c))
+#define EVERY_CMD (ON(CMD_CHECK) | ON(CMD_COMPILE) | ON(CMD_RUN) | ON(CMD_REPORT))
+
+typedef struct Option {
+    const char *name;
+    int what;                                     /* OPT_* */
+    int val;                                      /* VAL_* */
+    unsigned cmds;                                /* ON(command) bits of the commands it belongs to */
+    int dump;                                     /* OPT_DUMP: DUMP_* bit */
+    const char *sim;                              /* OPT_SIM: name for the simulator, NULL: the same */
+} Option;
+
+/* An option may appear twice for different commands (-o); both take a value. */
+static const Option options[] = {
+    {"-I",            OPT_INCLUDE, VAL_TEXT,     EVERY_CMD, 0, NULL},
+    {"--model",       OPT_MODEL,   VAL_TEXT,     EVERY_CMD, 0, NULL},
+    {"--help",        OPT_HELP,    VAL_NONE,     EVERY_CMD | ON(CMD_NONE), 0, NULL},
+    {"-h",            OPT_HELP,    VAL_NONE,     EVERY_CMD | ON(CMD_NONE), 0, NULL},
+    {"--version",     OPT_VERSION, VAL_NONE,     EVERY_CMD | ON(CMD_NONE), 0, NULL},
+    {"--dump-ast",    OPT_DUMP,    VAL_NONE,     ON(CMD_CHECK), DUMP_AST, NULL},
+    {"--dump-flat",   OPT_DUMP,    VAL_NONE,     ON(CMD_CHECK), DUMP_FLAT, NULL},
+    {"--dump-blt",    OPT_DUMP,    VAL_NONE,     ON(CMD_CHECK), DUMP_BLT, NULL},
+    {"-o",            OPT_OUTDIR,  VAL_TEXT,     ON(CMD_COMPILE), 0, NULL},
+    {"--single",      OPT_SINGLE,  VAL_NONE,     ON(CMD_COMPILE), 0, NULL},
+    {"--step",        OPT_STEP,    VAL_STEP,     ON(CMD_COMPILE) | ON(CMD_RUN) | ON(CMD_REPORT), 0, NULL},
+    {"--solver",      OPT_SIM,     VAL_SOLVER,   ON(CMD_RUN), 0, NULL},
+    {"--t0",          OPT_SIM,     VAL_TIME,     ON(CMD_RUN), 0, NULL},
+    {"--stop",        OPT_SIM,     VAL_TIME,     ON(CMD_RUN), 0, NULL},
+    {"--rtol",        OPT_SIM,     VAL_POSITIVE, ON(CMD_RUN), 0, NULL},
+    {"--atol",        OPT_SIM,     VAL_POSITIVE, ON(CMD_RUN), 0, NULL},
+    {"--sample",      OPT_SIM,     VAL_STEP,     ON(CMD_RUN), 0, NULL},
+    {"--times",       OPT_SIM,     VAL_TIMES,    ON(CMD_RUN), 0, NULL},
+    {"--input",       OPT_SIM,     VAL_TEXT,     ON(CMD_RUN), 0, NULL},
+    {"--output",      OPT_SIM,     VAL_TEXT,     ON(CMD_RUN), 0, NULL},
+    {"-o",            OPT_SIM,     VAL_TEXT,     ON(CMD_RUN), 0, "--output"},
+    {"--all",         OPT_SIM,     VAL_NONE,     ON(CMD_RUN), 0, NULL},
+    {"--set",         OPT_SIM,     VAL_SET,      ON(CMD_RUN), 0, NULL},
+    {"-p",            OPT_SIM,     VAL_SET,      ON(CMD_RUN), 0, "--set"},
+    {"--no-progress", OPT_SIM,     VAL_NONE,     ON(CMD_RUN), 0, NULL},
+    {"--list",        OPT_SIM,     VAL_NONE,     ON(CMD_RUN), 0, NULL},
+};
+enum { NOPTIONS = sizeof options / sizeof options[0] };
+
+/* Every command-line mistake ends the same way: the message, then this. */
+static int args_fail(void)
+{
+    diag_note(NO_SPAN, "run 'spool --help' for usage");
+    return 1;
+}
+
+/* Does arg name op? *attached: its value in the same word ("--stop=2",
+   "-Ilib"), or NULL. */
+static int opt_match(const Option *op, const char *arg, const char **attached)
+{
+    size_t n = strlen(op->name);
+
+    *attached = NULL;
+    if (strncmp(arg, op->name, n) != 0)
+        return 0;
+    if (arg[n] == '\0')
+        return 1;
+    if (op->val == VAL_NONE)
+        return 0;
+    if (op->name[1] != '-') {                     /* -Ilib */
+        *attached = arg + n;
+        return 1;
+    }
+    if (arg[n] == '=') {
+        *attached = arg + n + 1;
+        return 1;
+    }
+    return 0;
+}
+
+/* The option arg names for command cmd; with cmd < 0, for any command. */
+static const Option *opt_find(const char *arg, int cmd, const char **attached)
+{
+    int i;
+    for (i = 0; i < NOPTIONS; i++)
+        if ((cmd < 0 || (options[i].cmds & ON(cmd))) && opt_match(&options[i], arg, attached))
+            return &options[i];
+    return NULL;
+}
+
+static int is_number(const char *z, double *v)
+{
+    char *end;
+    *v = strtod(z, &end);
+    return end != z && *end == '\0' && isfinite(*v);
+}
+
+/* Seconds as the shortest text that reads back as the same double. */
+static const char *seconds_text(Arena *a, double x)
+{
+    const char *z = NULL;
+    int prec;
+    for (prec = 15; prec <= 17; prec++) {
+        z = arena_printf(a, "%.*g", prec, x);
+        if (strtod(z, NULL) == x)
+            break;
+    }
+    return z;
+}
+
+/* Check an option's value and return it in the form the simulator takes
+   (times in plain seconds); NULL after an error. */
+static const char *opt_value(Arena *a, const Option *op, const char *v)
+{
+    const char *eq;
+    double x;
+
+    switch (op->val) {
+    case VAL_TEXT:
+        if (*v)
+            return v;
+        break;
+    case VAL_TIME:
+    case VAL_STEP:
+        if (driver_parse_duration(v, &x) && (op->val == VAL_TIME || x > 0))
+            return seconds_text(a, x);
+        break;
+    case VAL_TIMES: {
+        const char *p = v, *out = "";
+        for (;;) {
+            size_t n = strcspn(p, ",");
+            char *item = arena_strndup(a, p, n);
+            if (!driver_parse_duration(item, &x))
+                break;
+            out = arena_printf(a, "%s%s%s", out, *out ? "," : "", seconds_text(a, x));
+            if (!p[n])
+                return out;
+            p += n + 1;
+        }
+        break;
+    }
+    case VAL_POSITIVE:
+        if (is_number(v, &x) && x > 0)
+            return v;
+        break;
+    case VAL_SOLVER:
+        if (!strcmp(v, "cvode") || !strcmp(v, "euler") || !strcmp(v, "rk4") || !strcmp(v, "rt"))
+            return v;
+        break;
+    case VAL_SET:
+        eq = strchr(v, '=');
+        if (eq && eq != v && is_number(eq + 1, &x))
+            return v;
+        break;
+    }
+    diag_plain_error("%s: '%s' is not %s", op->name, v, value_what[op->val]);
+    return NULL;
+}
+
+/* First pass: the index of the command word, skipping options and their
+   values; 0 if there is none. Sets *help / *version when those are asked for. */
+static int args_command(int argc, char **argv, int *help, int *version)
+{
+    const char *att;
+    int i;
+
+    for (i = 1; i < argc; i++) {
+        const Option *op;
+        if (strcmp(argv[i], "--") == 0)
+            return 0;                             /* only files follow */
+        if (argv[i][0] != '-' || argv[i][1] == '\0')
+            return i;
+        if (!(op = opt_find(argv[i], -1, &att)))
+            continue;                             /* reported by the second pass */
+        if (op->what == OPT_HELP)
+            *help = 1;
+        else if (op->what == OPT_VERSION)
+            *version = 1;
+        else if (op->val != VAL_NONE && !att)
+            i++;
+    }
+    return 0;
+}
+
+/* Fill o from the command line. Returns -1 to go on with the pipeline, or
+   the exit status: 0 after --help or --version, 1 after a mistake. */
+static int args_parse(Arena *a, Args *o, int argc, char **argv)
+{
+    int i, icmd, help = 0, version = 0, only_files = 0;
+    const char *step_text = NULL;
+
+    memset(o, 0, sizeof *o);
+    o->step = 1e-3;
+    o->sim = arena_alloc(a, sizeof *o->sim * (size_t)(2 * argc + 2));
+
+    icmd = args_command(argc, argv, &help, &version);
+    if (help || (icmd && strcmp(argv[icmd], "help") == 0)) {
+        fputs(usage_text, stdout);
+        return 0;
+    }
+    if (version) {
+        printf("spool %s\n", SPOOL_VERSION);
+        return 0;
+    }
+    if (!icmd) {
+        diag_plain_error("missing command: check, compile, run or report");
+        return args_fail();
+    }
+    for (i = 1; i < CMD__COUNT; i++)
+        if (strcmp(argv[icmd], command_names[i]) == 0)
+            o->cmd = (Command)i;
+    if (o->cmd == CMD_NONE) {
+        diag_plain_error("unknown command '%s'", argv[icmd]);
+        return args_fail();
+    }
+
+    for (i = 1; i < argc; i++) {
+        const char *arg = argv[i], *val, *att;
+        const Option *op;
+
+        if (i == icmd)
+            continue;
+        if (!only_files && strcmp(arg, "--") == 0) {
+            only_files = 1;
+            continue;
+        }
+        if (only_files || arg[0] != '-' || arg[1] == '\0') {
+            if (o->file) {
+                diag_plain_error("unexpected argument '%s': spool %s takes one model file",
+                                 arg, command_names[o->cmd]);
+                return args_fail();
+            }
+            o->file = arg;
+            continue;
+        }
+        if (!(op = opt_find(arg, (int)o->cmd, &att))) {
+            if (opt_find(arg, -1, &att))
+                diag_plain_error("option '%s' does not apply to 'spool %s'", arg, command_names[o->cmd]);
+            else
+                diag_plain_error("unknown option '%s'", arg);
+            return args_fail();
+        }
+        val = NULL;
+        if (op->val != VAL_NONE) {
+            if (!att && i + 1 >= argc) {
+                diag_plain_error("option '%s' needs %s", op->name, value_what[op->val]);
+                return args_fail();
+            }
+            if (!(val = opt_value(a, op, att ? att : argv[++i])))
+                return args_fail();
+        }
+        switch (op->what) {
+        case OPT_INCLUDE:
+            sema_add_include_dir(val);
+            break;
+        case OPT_MODEL:
+            o->model = val;
+            break;
+        case OPT_OUTDIR:
+            o->outdir = val;
+            break;
+        case OPT_STEP:
+            step_text = val;
+            o->step = strtod(val, NULL);          /* exact: see seconds_text */
+            break;
+        case OPT_SINGLE:
+            o->single = 1;
+            break;
+        case OPT_DUMP:
+            o->dump |= op->dump;
+            break;
+        case OPT_SIM:
+            o->sim[o->nsim++] = (char *)(op->sim ? op->sim : op->name);
+            if (val)
+                o->sim[o->nsim++] = (char *)val;
+            break;
+        default:                                  /* help, version: done in the first pass */
+            break;
+        }
+    }
+
+    if (!o->file) {
+        diag_plain_error("missing model file: spool %s FILE", command_names[o->cmd]);
+        return args_fail();
+    }
+    if (o->cmd == CMD_COMPILE && !o->outdir) {
+        diag_plain_error("missing output directory: spool compile FILE -o DIR");
+        return args_fail();
+    }
+    if (o->cmd == CMD_RUN && step_text) {         /* euler and rk4 step as well as NAME_step */
+        o->sim[o->nsim++] = "--step";
+        o->sim[o->nsim++] = (char *)step_text;
+    }
+    return -1;
+}
+
+/* The pipeline: each stage reports through diag, and the next one runs only
+   on a clean result. Dumps print as soon as their stage is done. */
+static int spool_pipeline(Arena *a, const Args *o)
+{
+    Node *ast;
+    Program *prog;
+    FlatSystem *fs;
+    Schedule *s;
+    EmitOptions eo;
+
+    ast = parse_file(a, o->file, NO_SPAN);        /* parse.c, lexer.l, parser.y */
+    if (diag_errors()) return 1;
+    if (o->dump & DUMP_AST) ast_dump(stdout, ast, 0);
+    prog = sema_check(a, ast, o->file);           /* sema.c, units.c */
+    if (diag_errors()) return 1;
+    fs = flat_build(a, prog);                     /* flatten.c, expr.c */
+    if (diag_errors()) return 1;
+    s = sched_build(fs);                          /* alias.c, blt.c, schedule.c */
+    if (o->dump & DUMP_FLAT) flat_dump(stdout, fs);
+    if (diag_errors()) return 1;
+    if (!s) INTERNAL("sched_build failed without a diagnostic");
+    if (o->dump & DUMP_BLT) sched_dump_blt(stdout, s);
+
+    switch (o->cmd) {
+    case CMD_COMPILE:                             /* emit.c */
+        eo.outdir = o->outdir;
+        eo.step = o->step;
+        eo.single = o->single;
+        return driver_compile(s, &eo);
+    case CMD_RUN:                                 /* emit.c, then cc and the simulator */
+        return driver_build_and_run(s, o->step, o->sim, o->nsim);
+    case CMD_REPORT:
+        sched_report(stdout, s, o->step);
+        return 0;
+    default:                                      /* check */
+        return 0;
+    }
+}
+
+int main(int argc, char **argv)
+{
+    Arena *a = arena_new();
+    Args o;
+    int rc = args_parse(a, &o, argc, argv);
+
+    if (rc < 0)
+        rc = spool_pipeline(a, &o);
+    if (fflush(stdout) != 0 || ferror(stdout)) {
+        diag_plain_error("cannot write to standard output");
+        rc = 1;
+    }
+    arena_free(a);
+    diag_reset();
+    return rc;
+}
