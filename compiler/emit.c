@@ -295,17 +295,18 @@ static void emit_tables(Emit *em, FILE *f)
         return;
     /* interval search with a fixed trip count: same cost for every x */
     fprintf(f,
-            "/* index i with xs[i] <= x < xs[i+1], clamped to [0, n-2]; bisection, fixed iterations */\n"
+            "/* index i with xs[i] <= x < xs[i+1] for xs[0] <= x < xs[n-1]: bisection with\n"
+            "   ceil(log2(n)) iterations whatever x is (a fixed trip count, no early exit) */\n"
             "static int %s_find(const double *xs, int n, double x)\n"
             "{\n"
-            "    int lo = 0, hi = n - 1, k;\n"
-            "    for (k = 0; k < 32; k++) {\n"
+            "    int lo = 0, hi = n - 1, k, iters = 0;\n"
+            "    while ((1 << iters) < n)\n"
+            "        iters++;                 /* depends on n only */\n"
+            "    for (k = 0; k < iters; k++) {\n"
             "        int mid = (lo + hi) / 2;\n"
             "        int up = x >= xs[mid];\n"
             "        lo = up ? mid : lo;\n"
             "        hi = up ? hi : mid;\n"
-            "        if (hi - lo <= 1)\n"
-            "            break;\n"
             "    }\n"
             "    return lo;\n"
             "}\n\n", M);
@@ -503,7 +504,10 @@ static void emit_roots(Emit *em, FILE *f)
     const Schedule *s = em->s;
     int i;
     fn_head(em, f, "void", "roots", ", double *g");
-    fprintf(f, "    %s_vars wv, *w = &wv;\n    %s_solve(t, x, d, u, p, w);\n", em->M, em->M);
+    if (s->nroots)
+        fprintf(f, "    %s_vars wv, *w = &wv;\n    %s_solve(t, x, d, u, p, w);\n", em->M, em->M);
+    else
+        fputs("    (void)t; (void)x; (void)d; (void)u; (void)p;\n", f);
     cse_reset_scope(em->cse);
     for (i = 0; i < s->nroots; i++) {
         const Expr *r = s->roots[i];
@@ -522,13 +526,18 @@ static void emit_event(Emit *em, FILE *f)
     int i, j;
     fprintf(f, "int %s_event(double t, %s_state *x, %s_discrete *d, const %s_inputs *u, const %s_params *p)\n{\n", M,
             M, M, M, M);
-    fprintf(f, "    %s_vars wv, *w = &wv;\n    %s_discrete pre = *d;\n    int changed = 0;\n    double c;\n", M, M);
-    fprintf(f, "    (void)t; (void)x; (void)u; (void)p; (void)c; (void)pre;\n");
-    fprintf(f, "    %s_solve(t, x, d, u, p, w);\n", M);
+    fprintf(f, "    int changed = 0;\n");
+    if (fs->nwhens) {
+        fprintf(f, "    %s_vars wv, *w = &wv;\n    %s_discrete pre = *d;\n    double c;\n", M, M);
+        fprintf(f, "    (void)c;\n");
+        fprintf(f, "    %s_solve(t, x, d, u, p, w);\n", M);
+    } else
+        fputs("    (void)t; (void)x; (void)d; (void)u; (void)p;\n", f);
     em->use_pre_copy = 1;
     for (i = 0; i < fs->nwhens; i++) {
         const FlatWhen *wh = &fs->whens[i];
         cse_reset_scope(em->cse);
+        fputs("    {\n", f);                        /* own scope for temporaries */
         if (wh->period > 0) {
             fprintf(f, "    if (t >= pre.next_sample_%d - %.17g) {  /* every %g s */", i, wh->period * 1e-9, wh->period);
         } else {
@@ -549,6 +558,7 @@ static void emit_event(Emit *em, FILE *f)
         fprintf(f, "    }\n");
         if (wh->period <= 0)
             fprintf(f, "    d->when_pre_%d = c != 0;\n", i);
+        fputs("    }\n", f);
     }
     em->use_pre_copy = 0;
     fprintf(f, "    return changed;\n}\n\n");
@@ -629,7 +639,7 @@ static void emit_init(Emit *em, FILE *f)
     int i;
     fprintf(f, "void %s_init(double t0, const %s_inputs *u, const %s_params *p, %s_state *x, %s_discrete *d)\n{\n", M,
             M, M, M, M);
-    fprintf(f, "    %s_vars wv, *w = &wv;\n    const double t = t0;\n    (void)u; (void)p; (void)t; (void)w;\n", M);
+    fprintf(f, "    const double t = t0;\n    (void)u; (void)p; (void)t; (void)d;\n");
     cse_reset_scope(em->cse);
     for (i = 0; i < fs->nvars; i++) {
         const FlatVar *v = &fs->vars[i];
@@ -642,7 +652,10 @@ static void emit_init(Emit *em, FILE *f)
         if (fs->whens[i].period > 0)
             fprintf(f, "    d->next_sample_%d = t0 + %.17g;\n", i, fs->whens[i].period);
     /* conditions already true at the start do not fire */
-    fprintf(f, "    %s_solve(t0, x, d, u, p, w);\n", M);
+    for (i = 0; i < fs->nwhens && fs->whens[i].period > 0; i++)
+        ;
+    if (i < fs->nwhens)
+        fprintf(f, "    {\n    %s_vars wv, *w = &wv;\n    %s_solve(t0, x, d, u, p, w);\n", M, M);
     cse_reset_scope(em->cse);
     for (i = 0; i < fs->nwhens; i++)
         if (fs->whens[i].period <= 0) {
@@ -650,6 +663,10 @@ static void emit_init(Emit *em, FILE *f)
             emit_assign(em, f, "    ", arena_printf(em->a, "d->when_pre_%d", i),
                         expr_if(fs->pool, c, expr_num(fs->pool, 1), expr_num(fs->pool, 0)), fs->whens[i].span);
         }
+    for (i = 0; i < fs->nwhens && fs->whens[i].period > 0; i++)
+        ;
+    if (i < fs->nwhens)
+        fputs("    }\n", f);
     fprintf(f, "}\n\n");
 }
 

@@ -1520,7 +1520,7 @@ void flat_dump(FILE *f, const FlatSystem *fs)
         expr_print(f, q->lhs, flat_name_var, (void *)fs);
         fputs(" = ", f);
         expr_print(f, q->rhs, flat_name_var, (void *)fs);
-        fprintf(f, "    // line %d\n", line);
+        fprintf(f, "    // %s:%d\n", q->span.file >= 0 ? diag_file(q->span.file)->path : "?", line);
     }
     if (fs->nwhens) {
         fprintf(f, "events %d\n", fs->nwhens);

@@ -226,19 +226,21 @@ static const char *opt_value(Arena *a, const Option *op, const char *v)
     return NULL;
 }
 
-/* First pass: the index of the command word, skipping options and their
-   values; 0 if there is none. Sets *help / *version when those are asked for. */
+/* First pass: the index of the command word, the first argument that is
+   neither an option nor an option's value; 0 if there is none. Sets *help
+   and *version when those are asked for anywhere. */
 static int args_command(int argc, char **argv, int *help, int *version)
 {
     const char *att;
-    int i;
+    int i, icmd = 0;
 
-    for (i = 1; i < argc; i++) {
+    for (i = 1; i < argc && strcmp(argv[i], "--") != 0; i++) {
         const Option *op;
-        if (strcmp(argv[i], "--") == 0)
-            return 0;                             /* only files follow */
-        if (argv[i][0] != '-' || argv[i][1] == '\0')
-            return i;
+        if (argv[i][0] != '-' || argv[i][1] == '\0') {
+            if (!icmd)
+                icmd = i;
+            continue;
+        }
         if (!(op = opt_find(argv[i], -1, &att)))
             continue;                             /* reported by the second pass */
         if (op->what == OPT_HELP)
@@ -248,7 +250,7 @@ static int args_command(int argc, char **argv, int *help, int *version)
         else if (op->val != VAL_NONE && !att)
             i++;
     }
-    return 0;
+    return icmd;
 }
 
 /* Fill o from the command line. Returns -1 to go on with the pipeline, or

@@ -248,7 +248,7 @@ void sched_dump_blt(FILE *f, const Schedule *s)
                 fputs("    0 = ", f);
                 expr_print(f, st->resid[j], flat_name_var, (void *)fs);
             }
-            fprintf(f, "    // line %d\n", line);
+            fprintf(f, "    // %s:%d\n", fs->eqs[st->eqs[j]].span.file >= 0 ? diag_file(fs->eqs[st->eqs[j]].span.file)->path : "?", line);
         }
         if (st->kind == SK_NEWTON)
             for (j = 0; j < st->n; j++)

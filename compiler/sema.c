@@ -46,6 +46,45 @@ static char *dir_of(Arena *a, const char *path)
     return arena_strndup(a, path, (size_t)(slash - path));
 }
 
+/* Lexically simplify "a/b/../c" and "a/./c" so printed paths stay short and
+   do not depend on how the import was spelt. */
+static char *normalize_path(Arena *a, const char *path)
+{
+    size_t n = strlen(path);
+    char *out = arena_alloc(a, n + 1);
+    size_t starts[256];
+    int depth = 0;
+    size_t k = 0, i = 0;
+    int absolute = path[0] == '/';
+    if (absolute)
+        out[k++] = '/';
+    while (i < n) {
+        size_t j = i;
+        while (j < n && path[j] != '/')
+            j++;
+        if (j == i || (j - i == 1 && path[i] == '.')) {
+            /* empty or "." segment */
+        } else if (j - i == 2 && path[i] == '.' && path[i + 1] == '.' && depth > 0 &&
+                   !(k - starts[depth - 1] == 2 && out[starts[depth - 1]] == '.' && out[starts[depth - 1] + 1] == '.')) {
+            k = starts[--depth];
+            if (k > (size_t)absolute)
+                k--;                              /* drop the '/' before the removed segment */
+        } else {
+            if (k > (size_t)absolute)
+                out[k++] = '/';
+            if (depth < 256)
+                starts[depth++] = k;
+            memcpy(out + k, path + i, j - i);
+            k += j - i;
+        }
+        i = j + 1;
+    }
+    if (k == 0)
+        out[k++] = '.';
+    out[k] = '\0';
+    return out;
+}
+
 /* Resolve an import: beside the importing file first, then each -I dir. */
 static char *resolve_import(Arena *a, const char *from, const char *name)
 {
@@ -54,13 +93,13 @@ static char *resolve_import(Arena *a, const char *from, const char *name)
     int i;
     if (name[0] == '/')
         return arena_strdup(a, name);
-    cand = arena_printf(a, "%s/%s", dir_of(a, from), name);
+    cand = normalize_path(a, arena_printf(a, "%s/%s", dir_of(a, from), name));
     if ((f = fopen(cand, "rb")) != NULL) {
         fclose(f);
         return cand;
     }
     for (i = 0; i < ninclude_dirs; i++) {
-        char *c2 = arena_printf(a, "%s/%s", include_dirs[i], name);
+        char *c2 = normalize_path(a, arena_printf(a, "%s/%s", include_dirs[i], name));
         if ((f = fopen(c2, "rb")) != NULL) {
             fclose(f);
             return c2;

@@ -1,0 +1,46 @@
+#!/bin/sh
+# check.sh: the compiler's own output is a golden file. Regenerates the C of
+# every model in models/ and examples/ and fails on any difference from
+# generated/; then compiles each with the strictest flags of DESIGN.md §4.
+# usage: check.sh SPOOL SRC_DIR [--update]
+set -u
+spool=$1
+src=$2
+update=${3:-}
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-gen.XXXXXX") || exit 1
+trap 'rm -rf "$tmp"' EXIT INT TERM
+cd "$src" || exit 1
+pass=0
+fail=0
+for model in models/*.spool examples/*.spool; do
+    [ -f "$model" ] || continue
+    out="$tmp/$(basename "$model" .spool)"
+    mkdir -p "$out"
+    if ! "$spool" compile "$model" -o "$out" 2>"$out.err"; then
+        echo "FAIL $model: spool compile failed"; cat "$out.err"; fail=$((fail + 1)); continue
+    fi
+    for f in "$out"/*; do
+        name=$(basename "$f")
+        if [ "$update" = "--update" ]; then
+            cp "$f" "generated/$name"
+        elif ! diff -u "generated/$name" "$f"; then
+            echo "FAIL $model: generated/$name differs (run tests/generated/check.sh SPOOL . --update, then read the diff)"
+            fail=$((fail + 1)); continue 2
+        fi
+    done
+    # DESIGN.md §4: C99, -Wall -Wextra -Werror -pedantic, math.h only
+    cname=$(ls "$out"/*.c | grep -v _spool.c)
+    if ! cc -std=c99 -Wall -Wextra -Werror -pedantic -Wshadow -c "$cname" -o "$out/model.o"; then
+        echo "FAIL $model: generated C does not compile with -Werror"; fail=$((fail + 1)); continue
+    fi
+    if grep -n '#include' "$cname" | grep -v -e '<math.h>' -e "\"$(basename "$cname" .c).h\""; then
+        echo "FAIL $model: generated model includes more than math.h"; fail=$((fail + 1)); continue
+    fi
+    if grep -n -E '\b(malloc|calloc|realloc|free|printf|fopen|static [a-z_]+ [a-z_]+\[?.*=)' "$cname" | grep -v 'static const double' | grep -v '^.*static double [A-Za-z_]*(' | grep -v '^.*static int [A-Za-z_]*(' ; then
+        echo "FAIL $model: generated model allocates, does I/O or has mutable statics"; fail=$((fail + 1)); continue
+    fi
+    echo "ok   $model"
+    pass=$((pass + 1))
+done
+echo "$pass passed, $fail failed"
+[ "$fail" -eq 0 ]
