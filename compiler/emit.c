@@ -30,6 +30,7 @@ typedef struct Emit {
     int *dparam_order;
     int ndparam;
     int use_pre_copy;                             /* namer: pre(v) reads pre.v, discrete reads d-> */
+    int nnewton;                                  /* unknowns of Newton blocks: warm starts in d */
     CseSet *cse;
 } Emit;
 
@@ -206,8 +207,8 @@ static void emit_header(Emit *em, FILE *f)
     fprintf(f, "#define %s_NU %d  /* inputs */\n", M, em->nu);
     fprintf(f, "#define %s_NY %d  /* outputs */\n", M, em->ny);
     fprintf(f, "#define %s_NP %d  /* parameters */\n", M, em->np);
-    fprintf(f, "#define %s_ND %d  /* discrete memory: %d variables, %d when conditions, %d sample clocks */\n", M,
-            em->nd + nwhen + nevery, em->nd, nwhen, nevery);
+    fprintf(f, "#define %s_ND %d  /* discrete memory: %d variables, %d when conditions, %d sample clocks, %d Newton starts */\n",
+            M, em->nd + nwhen + nevery + em->nnewton, em->nd, nwhen, nevery, em->nnewton);
     fprintf(f, "#define %s_NZ %d  /* zero-crossing functions */\n", M, em->nz);
     fprintf(f, "#define %s_NW %d  /* algebraic variables and derivatives */\n", M, em->nw);
     fprintf(f, "#define %s_STEP %.17g  /* fixed step of %s_step, s */\n\n", M, em->o->step, M);
@@ -233,7 +234,14 @@ static void emit_header(Emit *em, FILE *f)
     for (i = 0; i < fs->nwhens; i++)
         fprintf(f, "    double %s_%d;  /* %s */\n", fs->whens[i].period > 0 ? "next_sample" : "when_pre", i,
                 fs->whens[i].period > 0 ? "next instant of an every block, s" : "condition at the last event, 0 or 1");
-    if (em->nd + fs->nwhens == 0)
+    for (i = 0; i < em->s->nsteps; i++)
+        if (em->s->steps[i].kind == SK_NEWTON) {
+            int j;
+            for (j = 0; j < em->s->steps[i].n; j++)
+                fprintf(f, "    double nw_%s;  /* Newton warm start of %s */\n", em->field[em->s->steps[i].vars[j]],
+                        fs->vars[em->s->steps[i].vars[j]].name);
+        }
+    if (em->nd + fs->nwhens + em->nnewton == 0)
         fputs("    double unused_;  /* C forbids empty structs */\n", f);
     fprintf(f, "} %s_discrete;\n\n", M);
     struct_of(em, f, ROLE_W, "vars", "Algebraic variables and derivatives, as computed by the model.", em->nw);
@@ -243,19 +251,19 @@ static void emit_header(Emit *em, FILE *f)
     fprintf(f, "void %s_inputs_default(double t, const %s_params *p, %s_inputs *u);\n", M, M, M);
     fprintf(f, "void %s_init(double t0, const %s_inputs *u, const %s_params *p, %s_state *x, %s_discrete *d);\n", M, M,
             M, M, M);
-    fprintf(f, "void %s_solve(double t, const %s_state *x, const %s_discrete *d, const %s_inputs *u,\n"
+    fprintf(f, "void %s_solve(double t, const %s_state *x, %s_discrete *d, const %s_inputs *u,\n"
                "    const %s_params *p, %s_vars *w);\n", M, M, M, M, M, M);
-    fprintf(f, "void %s_rhs(double t, const %s_state *x, const %s_discrete *d, const %s_inputs *u,\n"
+    fprintf(f, "void %s_rhs(double t, const %s_state *x, %s_discrete *d, const %s_inputs *u,\n"
                "    const %s_params *p, %s_state *dx);\n", M, M, M, M, M, M);
     fprintf(f, "/* J[i + j*%s_NX] = d dx_i / d x_j (column-major). Returns 0 if no analytic Jacobian. */\n", M);
-    fprintf(f, "int %s_jac(double t, const %s_state *x, const %s_discrete *d, const %s_inputs *u,\n"
+    fprintf(f, "int %s_jac(double t, const %s_state *x, %s_discrete *d, const %s_inputs *u,\n"
                "    const %s_params *p, double *J);\n", M, M, M, M, M);
-    fprintf(f, "void %s_roots(double t, const %s_state *x, const %s_discrete *d, const %s_inputs *u,\n"
+    fprintf(f, "void %s_roots(double t, const %s_state *x, %s_discrete *d, const %s_inputs *u,\n"
                "    const %s_params *p, double *g);\n", M, M, M, M, M);
     fprintf(f, "int %s_event(double t, %s_state *x, %s_discrete *d, const %s_inputs *u, const %s_params *p);\n", M, M,
             M, M, M);
     fprintf(f, "double %s_next_sample(double t, const %s_discrete *d);\n", M, M);
-    fprintf(f, "void %s_outputs_eval(double t, const %s_state *x, const %s_discrete *d, const %s_inputs *u,\n"
+    fprintf(f, "void %s_outputs_eval(double t, const %s_state *x, %s_discrete *d, const %s_inputs *u,\n"
                "    const %s_params *p, %s_outputs *y, %s_vars *w);\n\n", M, M, M, M, M, M, M);
     fprintf(f, "/* Signal tables: model paths and SI units, in struct order. */\n");
     fprintf(f, "extern const char *const %s_state_names[], *const %s_state_units[];\n", M, M);
@@ -385,7 +393,7 @@ static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
         fprintf(f, " %s", fs->vars[st->vars[j]].name);
     fprintf(f, " */\n        double r[%d], J[%d], dz[%d];\n        int it, i, c, m;\n", n, n * n, n);
     for (j = 0; j < n; j++)
-        fprintf(f, "        %s = 0;\n", wref(em, st->vars[j]));
+        fprintf(f, "        %s = d->nw_%s;  /* warm start: the last solution */\n", wref(em, st->vars[j]), em->field[st->vars[j]]);
     fprintf(f, "        for (it = 0; it < %d; it++) {\n", NEWTON_ITERS);
     cse_reset_scope(em->cse);
     for (j = 0; j < n; j++) {
@@ -425,13 +433,17 @@ static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
             n, n, n, n, n, n, n, n, n, n, n, n, n, n, n, n, n, n, n, n, n);
     for (j = 0; j < n; j++)
         fprintf(f, "            %s -= dz[%d];\n", wref(em, st->vars[j]), j);
-    fprintf(f, "        }\n    }\n");
+    fprintf(f, "        }\n");
+    for (j = 0; j < n; j++)
+        fprintf(f, "        if (%s == %s)  /* keep only finite solutions */\n            d->nw_%s = %s;\n", wref(em, st->vars[j]),
+                wref(em, st->vars[j]), em->field[st->vars[j]], wref(em, st->vars[j]));
+    fprintf(f, "    }\n");
 }
 
 static void fn_head(Emit *em, FILE *f, const char *ret, const char *name, const char *rest)
 {
     const char *M = em->M;
-    fprintf(f, "%s %s_%s(double t, const %s_state *x, const %s_discrete *d, const %s_inputs *u,\n"
+    fprintf(f, "%s %s_%s(double t, const %s_state *x, %s_discrete *d, const %s_inputs *u,\n"
                "    const %s_params *p%s)\n{\n",
             ret, M, name, M, M, M, M, rest);
 }
@@ -651,6 +663,15 @@ static void emit_init(Emit *em, FILE *f)
     for (i = 0; i < fs->nwhens; i++)
         if (fs->whens[i].period > 0)
             fprintf(f, "    d->next_sample_%d = t0 + %.17g;\n", i, fs->whens[i].period);
+    if (em->nnewton) {
+        int k;
+        for (i = 0; i < em->s->nsteps; i++)
+            for (k = 0; k < em->s->steps[i].n && em->s->steps[i].kind == SK_NEWTON; k++)
+                fprintf(f, "    d->nw_%s = 0;\n", em->field[em->s->steps[i].vars[k]]);
+        fprintf(f, "    {   /* converge the Newton blocks from a cold start: %d warm-started solves */\n"
+                   "        %s_vars wv;\n        int k;\n        for (k = 0; k < %d; k++)\n"
+                   "            %s_solve(t0, x, d, u, p, &wv);\n    }\n", 8, M, 8, M);
+    }
     /* conditions already true at the start do not fire */
     for (i = 0; i < fs->nwhens && fs->whens[i].period > 0; i++)
         ;
@@ -692,7 +713,7 @@ static void emit_outputs(Emit *em, FILE *f)
     const FlatSystem *fs = em->fs;
     const char *M = em->M;
     int i;
-    fprintf(f, "void %s_outputs_eval(double t, const %s_state *x, const %s_discrete *d, const %s_inputs *u,\n"
+    fprintf(f, "void %s_outputs_eval(double t, const %s_state *x, %s_discrete *d, const %s_inputs *u,\n"
                "    const %s_params *p, %s_outputs *y, %s_vars *wout)\n{\n", M, M, M, M, M, M, M);
     fprintf(f, "    %s_vars wv, *w = wout ? wout : &wv;\n    %s_solve(t, x, d, u, p, w);\n", M, M);
     for (i = 0; i < fs->noutputs; i++) {
@@ -780,9 +801,9 @@ static void emit_glue(Emit *em, FILE *f)
         fprintf(f, "typedef char %s_check_u[sizeof(%s_inputs) == %d * sizeof(double) ? 1 : -1];\n", M, M, em->nu);
     if (fs->noutputs)
         fprintf(f, "typedef char %s_check_y[sizeof(%s_outputs) == %d * sizeof(double) ? 1 : -1];\n", M, M, fs->noutputs);
-    if (em->nd + nwhen)
+    if (em->nd + nwhen + em->nnewton)
         fprintf(f, "typedef char %s_check_d[sizeof(%s_discrete) == %d * sizeof(double) ? 1 : -1];\n", M, M,
-                em->nd + nwhen);
+                em->nd + nwhen + em->nnewton);
     fputc('\n', f);
 
 #define SIGS(title, role, kindcond)                                                      \
@@ -837,7 +858,7 @@ static void emit_glue(Emit *em, FILE *f)
     fprintf(f, "static void g_init(double t0, const double *u, const double *p, double *x, double *d)\n"
                "{\n    %s_init(t0, (const %s_inputs *)(const void *)u, (const %s_params *)(const void *)p,\n"
                "        (%s_state *)(void *)x, (%s_discrete *)(void *)d);\n}\n", M, M, M, M, M);
-#define ARGS "(const %s_state *)(const void *)x, (const %s_discrete *)(const void *)d, (const %s_inputs *)(const void *)u,\n        (const %s_params *)(const void *)p"
+#define ARGS "(const %s_state *)(const void *)x, (%s_discrete *)(void *)(double *)d, (const %s_inputs *)(const void *)u,\n        (const %s_params *)(const void *)p"
     fprintf(f, "static void g_rhs(double t, const double *x, const double *d, const double *u, const double *p, double *dx)\n"
                "{\n    %s_rhs(t, " ARGS ", (%s_state *)(void *)dx);\n}\n", M, M, M, M, M, M);
     fprintf(f, "static void g_jac(double t, const double *x, const double *d, const double *u, const double *p, double *J)\n"
@@ -852,7 +873,8 @@ static void emit_glue(Emit *em, FILE *f)
                "{\n    return %s_next_sample(t, (const %s_discrete *)(const void *)d);\n}\n", M, M);
     fprintf(f, "static void g_outputs(double t, const double *x, const double *d, const double *u, const double *p,\n"
                "    double *y, double *wout)\n{\n    %s_vars w;\n", M);
-    fprintf(f, "    %s_outputs_eval(t, (const %s_state *)(const void *)x, (const %s_discrete *)(const void *)d,\n"
+    fprintf(f, "    /* d is the runtime's own (non-const) array: the model keeps Newton warm starts there */\n");
+    fprintf(f, "    %s_outputs_eval(t, (const %s_state *)(const void *)x, (%s_discrete *)(void *)(double *)d,\n"
                "        (const %s_inputs *)(const void *)u, (const %s_params *)(const void *)p, (%s_outputs *)(void *)y, &w);\n",
             M, M, M, M, M, M);
     fprintf(f, "    if (!wout)\n        return;\n");
@@ -872,8 +894,8 @@ static void emit_glue(Emit *em, FILE *f)
     }
     fprintf(f, "}\n\n");
     fprintf(f, "const SpoolModel %s_model = {\n", M);
-    fprintf(f, "    \"%s\", %d, %d, %d, %d, %d, %d, %d,\n", M, em->nx, em->nu, fs->noutputs, em->np, em->nd + nwhen,
-            em->nz, nw);
+    fprintf(f, "    \"%s\", %d, %d, %d, %d, %d, %d, %d,\n", M, em->nx, em->nu, fs->noutputs, em->np,
+            em->nd + nwhen + em->nnewton, em->nz, nw);
     fprintf(f, "    sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,\n");
     fprintf(f, "    %.17g, %s,\n", em->o->step, has_atol ? "atol" : "NULL");
     fprintf(f, "    g_defaults, g_derive, g_input_defaults, g_init, g_rhs, %s, g_roots, g_event, g_next_sample,\n",
@@ -928,6 +950,9 @@ int emit_model(const Schedule *s, const EmitOptions *o)
     em.nz = s->nroots;
     em.cse = cse_new(em.a);
     assign_fields(&em);
+    for (i = 0; i < s->nsteps; i++)
+        if (s->steps[i].kind == SK_NEWTON)
+            em.nnewton += s->steps[i].n;
     names[0] = arena_printf(em.a, "%s.h", em.M);
     names[1] = arena_printf(em.a, "%s.c", em.M);
     names[2] = arena_printf(em.a, "%s_spool.c", em.M);

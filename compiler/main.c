@@ -20,7 +20,6 @@ typedef struct Args {
     const char *outdir;                           /* compile: -o DIR */
     const char *model;                            /* --model: accepted, not used yet */
     double step;                                  /* --step in seconds; default 1 ms */
-    int single;                                   /* compile --single */
     int dump;                                     /* check: DUMP_* bits */
     char **sim;                                   /* run: options for the simulator (spool_main) */
     int nsim;
@@ -47,7 +46,6 @@ static const char usage_text[] =
     "compile:\n"
     "  -o DIR                output directory (created if missing)\n"
     "  --step H              fixed step of NAME_step (default 1ms; also for run and report)\n"
-    "  --single              single-precision step function\n"
     "run (passed to the simulator):\n"
     "  --solver S            cvode (default), euler, rk4, or rt (the generated step function)\n"
     "  --t0 T, --stop T      start and stop time (default 0 and 1s)\n"
@@ -71,7 +69,7 @@ static const char *const value_what[] = {                                  /* OR
     "a positive number", "a solver (cvode, euler, rk4 or rt)", "NAME=VALUE with a number as value"};
 
 /* What main does with an option. */
-enum { OPT_INCLUDE, OPT_MODEL, OPT_HELP, OPT_VERSION, OPT_OUTDIR, OPT_STEP, OPT_SINGLE, OPT_DUMP, OPT_SIM };
+enum { OPT_INCLUDE, OPT_MODEL, OPT_HELP, OPT_VERSION, OPT_OUTDIR, OPT_STEP, OPT_DUMP, OPT_SIM };
 
 #define ON(c) (1u << (c))
 #define EVERY_CMD (ON(CMD_CHECK) | ON(CMD_COMPILE) | ON(CMD_RUN) | ON(CMD_REPORT))
@@ -96,7 +94,6 @@ static const Option options[] = {
     {"--dump-flat",   OPT_DUMP,    VAL_NONE,     ON(CMD_CHECK), DUMP_FLAT, NULL},
     {"--dump-blt",    OPT_DUMP,    VAL_NONE,     ON(CMD_CHECK), DUMP_BLT, NULL},
     {"-o",            OPT_OUTDIR,  VAL_TEXT,     ON(CMD_COMPILE), 0, NULL},
-    {"--single",      OPT_SINGLE,  VAL_NONE,     ON(CMD_COMPILE), 0, NULL},
     {"--step",        OPT_STEP,    VAL_STEP,     ON(CMD_COMPILE) | ON(CMD_RUN) | ON(CMD_REPORT), 0, NULL},
     {"--solver",      OPT_SIM,     VAL_SOLVER,   ON(CMD_RUN), 0, NULL},
     {"--t0",          OPT_SIM,     VAL_TIME,     ON(CMD_RUN), 0, NULL},
@@ -334,9 +331,6 @@ static int args_parse(Arena *a, Args *o, int argc, char **argv)
             step_text = val;
             o->step = strtod(val, NULL);          /* exact: see seconds_text */
             break;
-        case OPT_SINGLE:
-            o->single = 1;
-            break;
         case OPT_DUMP:
             o->dump |= op->dump;
             break;
@@ -392,7 +386,7 @@ static int spool_pipeline(Arena *a, const Args *o)
     case CMD_COMPILE:                             /* emit.c */
         eo.outdir = o->outdir;
         eo.step = o->step;
-        eo.single = o->single;
+        eo.single = 0;                            /* no option yet: the emitter writes double */
         return driver_compile(s, &eo);
     case CMD_RUN:                                 /* emit.c, then cc and the simulator */
         return driver_build_and_run(s, o->step, o->sim, o->nsim);

@@ -33,7 +33,7 @@ void MassSpring_inputs_default(double t, const MassSpring_params *p, MassSpring_
     (void)t; (void)p; (void)u;
 }
 
-void MassSpring_solve(double t, const MassSpring_state *x, const MassSpring_discrete *d, const MassSpring_inputs *u,
+void MassSpring_solve(double t, const MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u,
     const MassSpring_params *p, MassSpring_vars *w)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
@@ -52,7 +52,7 @@ void MassSpring_init(double t0, const MassSpring_inputs *u, const MassSpring_par
     x->v = 0.0;  /* examples/mass_spring.spool:9 */
 }
 
-void MassSpring_rhs(double t, const MassSpring_state *x, const MassSpring_discrete *d, const MassSpring_inputs *u,
+void MassSpring_rhs(double t, const MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u,
     const MassSpring_params *p, MassSpring_state *dx)
 {
     MassSpring_vars wv;
@@ -61,7 +61,7 @@ void MassSpring_rhs(double t, const MassSpring_state *x, const MassSpring_discre
     dx->v = wv.der_v;
 }
 
-int MassSpring_jac(double t, const MassSpring_state *x, const MassSpring_discrete *d, const MassSpring_inputs *u,
+int MassSpring_jac(double t, const MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u,
     const MassSpring_params *p, double *J)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p;
@@ -72,7 +72,7 @@ int MassSpring_jac(double t, const MassSpring_state *x, const MassSpring_discret
     return 1;
 }
 
-void MassSpring_roots(double t, const MassSpring_state *x, const MassSpring_discrete *d, const MassSpring_inputs *u,
+void MassSpring_roots(double t, const MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u,
     const MassSpring_params *p, double *g)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p;
@@ -93,7 +93,7 @@ double MassSpring_next_sample(double t, const MassSpring_discrete *d)
     return next;
 }
 
-void MassSpring_outputs_eval(double t, const MassSpring_state *x, const MassSpring_discrete *d, const MassSpring_inputs *u,
+void MassSpring_outputs_eval(double t, const MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u,
     const MassSpring_params *p, MassSpring_outputs *y, MassSpring_vars *wout)
 {
     MassSpring_vars wv, *w = wout ? wout : &wv;

@@ -9,7 +9,7 @@
 #define MassSpring_NU 0  /* inputs */
 #define MassSpring_NY 2  /* outputs */
 #define MassSpring_NP 3  /* parameters */
-#define MassSpring_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks */
+#define MassSpring_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 Newton starts */
 #define MassSpring_NZ 0  /* zero-crossing functions */
 #define MassSpring_NW 5  /* algebraic variables and derivatives */
 #define MassSpring_STEP 0.001  /* fixed step of MassSpring_step, s */
@@ -56,18 +56,18 @@ void MassSpring_params_default(MassSpring_params *p);
 void MassSpring_params_derive(MassSpring_params *p);
 void MassSpring_inputs_default(double t, const MassSpring_params *p, MassSpring_inputs *u);
 void MassSpring_init(double t0, const MassSpring_inputs *u, const MassSpring_params *p, MassSpring_state *x, MassSpring_discrete *d);
-void MassSpring_solve(double t, const MassSpring_state *x, const MassSpring_discrete *d, const MassSpring_inputs *u,
+void MassSpring_solve(double t, const MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u,
     const MassSpring_params *p, MassSpring_vars *w);
-void MassSpring_rhs(double t, const MassSpring_state *x, const MassSpring_discrete *d, const MassSpring_inputs *u,
+void MassSpring_rhs(double t, const MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u,
     const MassSpring_params *p, MassSpring_state *dx);
 /* J[i + j*MassSpring_NX] = d dx_i / d x_j (column-major). Returns 0 if no analytic Jacobian. */
-int MassSpring_jac(double t, const MassSpring_state *x, const MassSpring_discrete *d, const MassSpring_inputs *u,
+int MassSpring_jac(double t, const MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u,
     const MassSpring_params *p, double *J);
-void MassSpring_roots(double t, const MassSpring_state *x, const MassSpring_discrete *d, const MassSpring_inputs *u,
+void MassSpring_roots(double t, const MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u,
     const MassSpring_params *p, double *g);
 int MassSpring_event(double t, MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u, const MassSpring_params *p);
 double MassSpring_next_sample(double t, const MassSpring_discrete *d);
-void MassSpring_outputs_eval(double t, const MassSpring_state *x, const MassSpring_discrete *d, const MassSpring_inputs *u,
+void MassSpring_outputs_eval(double t, const MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u,
     const MassSpring_params *p, MassSpring_outputs *y, MassSpring_vars *w);
 
 /* Signal tables: model paths and SI units, in struct order. */

@@ -53,17 +53,17 @@ static void g_init(double t0, const double *u, const double *p, double *x, doubl
 }
 static void g_rhs(double t, const double *x, const double *d, const double *u, const double *p, double *dx)
 {
-    MassSpring_rhs(t, (const MassSpring_state *)(const void *)x, (const MassSpring_discrete *)(const void *)d, (const MassSpring_inputs *)(const void *)u,
+    MassSpring_rhs(t, (const MassSpring_state *)(const void *)x, (MassSpring_discrete *)(void *)(double *)d, (const MassSpring_inputs *)(const void *)u,
         (const MassSpring_params *)(const void *)p, (MassSpring_state *)(void *)dx);
 }
 static void g_jac(double t, const double *x, const double *d, const double *u, const double *p, double *J)
 {
-    (void)MassSpring_jac(t, (const MassSpring_state *)(const void *)x, (const MassSpring_discrete *)(const void *)d, (const MassSpring_inputs *)(const void *)u,
+    (void)MassSpring_jac(t, (const MassSpring_state *)(const void *)x, (MassSpring_discrete *)(void *)(double *)d, (const MassSpring_inputs *)(const void *)u,
         (const MassSpring_params *)(const void *)p, J);
 }
 static void g_roots(double t, const double *x, const double *d, const double *u, const double *p, double *g)
 {
-    MassSpring_roots(t, (const MassSpring_state *)(const void *)x, (const MassSpring_discrete *)(const void *)d, (const MassSpring_inputs *)(const void *)u,
+    MassSpring_roots(t, (const MassSpring_state *)(const void *)x, (MassSpring_discrete *)(void *)(double *)d, (const MassSpring_inputs *)(const void *)u,
         (const MassSpring_params *)(const void *)p, g);
 }
 static int g_event(double t, double *x, double *d, const double *u, const double *p)
@@ -79,7 +79,8 @@ static void g_outputs(double t, const double *x, const double *d, const double *
     double *y, double *wout)
 {
     MassSpring_vars w;
-    MassSpring_outputs_eval(t, (const MassSpring_state *)(const void *)x, (const MassSpring_discrete *)(const void *)d,
+    /* d is the runtime's own (non-const) array: the model keeps Newton warm starts there */
+    MassSpring_outputs_eval(t, (const MassSpring_state *)(const void *)x, (MassSpring_discrete *)(void *)(double *)d,
         (const MassSpring_inputs *)(const void *)u, (const MassSpring_params *)(const void *)p, (MassSpring_outputs *)(void *)y, &w);
     if (!wout)
         return;

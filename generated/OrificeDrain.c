@@ -41,7 +41,7 @@ void OrificeDrain_inputs_default(double t, const OrificeDrain_params *p, Orifice
     (void)t; (void)p; (void)u;
 }
 
-void OrificeDrain_solve(double t, const OrificeDrain_state *x, const OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
+void OrificeDrain_solve(double t, const OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, OrificeDrain_vars *w)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
@@ -64,7 +64,7 @@ void OrificeDrain_init(double t0, const OrificeDrain_inputs *u, const OrificeDra
     x->vol_p = p->vol_p0;  /* models/lib/hydraulics.spool:48 */
 }
 
-void OrificeDrain_rhs(double t, const OrificeDrain_state *x, const OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
+void OrificeDrain_rhs(double t, const OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, OrificeDrain_state *dx)
 {
     OrificeDrain_vars wv;
@@ -72,7 +72,7 @@ void OrificeDrain_rhs(double t, const OrificeDrain_state *x, const OrificeDrain_
     dx->vol_p = wv.der_vol_p;
 }
 
-int OrificeDrain_jac(double t, const OrificeDrain_state *x, const OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
+int OrificeDrain_jac(double t, const OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, double *J)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p;
@@ -95,7 +95,7 @@ int OrificeDrain_jac(double t, const OrificeDrain_state *x, const OrificeDrain_d
     return 1;
 }
 
-void OrificeDrain_roots(double t, const OrificeDrain_state *x, const OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
+void OrificeDrain_roots(double t, const OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, double *g)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p;
@@ -116,7 +116,7 @@ double OrificeDrain_next_sample(double t, const OrificeDrain_discrete *d)
     return next;
 }
 
-void OrificeDrain_outputs_eval(double t, const OrificeDrain_state *x, const OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
+void OrificeDrain_outputs_eval(double t, const OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, OrificeDrain_outputs *y, OrificeDrain_vars *wout)
 {
     OrificeDrain_vars wv, *w = wout ? wout : &wv;

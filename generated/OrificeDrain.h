@@ -9,7 +9,7 @@
 #define OrificeDrain_NU 0  /* inputs */
 #define OrificeDrain_NY 2  /* outputs */
 #define OrificeDrain_NP 11  /* parameters */
-#define OrificeDrain_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks */
+#define OrificeDrain_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 Newton starts */
 #define OrificeDrain_NZ 0  /* zero-crossing functions */
 #define OrificeDrain_NW 7  /* algebraic variables and derivatives */
 #define OrificeDrain_STEP 0.001  /* fixed step of OrificeDrain_step, s */
@@ -65,18 +65,18 @@ void OrificeDrain_params_default(OrificeDrain_params *p);
 void OrificeDrain_params_derive(OrificeDrain_params *p);
 void OrificeDrain_inputs_default(double t, const OrificeDrain_params *p, OrificeDrain_inputs *u);
 void OrificeDrain_init(double t0, const OrificeDrain_inputs *u, const OrificeDrain_params *p, OrificeDrain_state *x, OrificeDrain_discrete *d);
-void OrificeDrain_solve(double t, const OrificeDrain_state *x, const OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
+void OrificeDrain_solve(double t, const OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, OrificeDrain_vars *w);
-void OrificeDrain_rhs(double t, const OrificeDrain_state *x, const OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
+void OrificeDrain_rhs(double t, const OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, OrificeDrain_state *dx);
 /* J[i + j*OrificeDrain_NX] = d dx_i / d x_j (column-major). Returns 0 if no analytic Jacobian. */
-int OrificeDrain_jac(double t, const OrificeDrain_state *x, const OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
+int OrificeDrain_jac(double t, const OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, double *J);
-void OrificeDrain_roots(double t, const OrificeDrain_state *x, const OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
+void OrificeDrain_roots(double t, const OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, double *g);
 int OrificeDrain_event(double t, OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u, const OrificeDrain_params *p);
 double OrificeDrain_next_sample(double t, const OrificeDrain_discrete *d);
-void OrificeDrain_outputs_eval(double t, const OrificeDrain_state *x, const OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
+void OrificeDrain_outputs_eval(double t, const OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, OrificeDrain_outputs *y, OrificeDrain_vars *w);
 
 /* Signal tables: model paths and SI units, in struct order. */

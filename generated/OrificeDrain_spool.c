@@ -69,17 +69,17 @@ static void g_init(double t0, const double *u, const double *p, double *x, doubl
 }
 static void g_rhs(double t, const double *x, const double *d, const double *u, const double *p, double *dx)
 {
-    OrificeDrain_rhs(t, (const OrificeDrain_state *)(const void *)x, (const OrificeDrain_discrete *)(const void *)d, (const OrificeDrain_inputs *)(const void *)u,
+    OrificeDrain_rhs(t, (const OrificeDrain_state *)(const void *)x, (OrificeDrain_discrete *)(void *)(double *)d, (const OrificeDrain_inputs *)(const void *)u,
         (const OrificeDrain_params *)(const void *)p, (OrificeDrain_state *)(void *)dx);
 }
 static void g_jac(double t, const double *x, const double *d, const double *u, const double *p, double *J)
 {
-    (void)OrificeDrain_jac(t, (const OrificeDrain_state *)(const void *)x, (const OrificeDrain_discrete *)(const void *)d, (const OrificeDrain_inputs *)(const void *)u,
+    (void)OrificeDrain_jac(t, (const OrificeDrain_state *)(const void *)x, (OrificeDrain_discrete *)(void *)(double *)d, (const OrificeDrain_inputs *)(const void *)u,
         (const OrificeDrain_params *)(const void *)p, J);
 }
 static void g_roots(double t, const double *x, const double *d, const double *u, const double *p, double *g)
 {
-    OrificeDrain_roots(t, (const OrificeDrain_state *)(const void *)x, (const OrificeDrain_discrete *)(const void *)d, (const OrificeDrain_inputs *)(const void *)u,
+    OrificeDrain_roots(t, (const OrificeDrain_state *)(const void *)x, (OrificeDrain_discrete *)(void *)(double *)d, (const OrificeDrain_inputs *)(const void *)u,
         (const OrificeDrain_params *)(const void *)p, g);
 }
 static int g_event(double t, double *x, double *d, const double *u, const double *p)
@@ -95,7 +95,8 @@ static void g_outputs(double t, const double *x, const double *d, const double *
     double *y, double *wout)
 {
     OrificeDrain_vars w;
-    OrificeDrain_outputs_eval(t, (const OrificeDrain_state *)(const void *)x, (const OrificeDrain_discrete *)(const void *)d,
+    /* d is the runtime's own (non-const) array: the model keeps Newton warm starts there */
+    OrificeDrain_outputs_eval(t, (const OrificeDrain_state *)(const void *)x, (OrificeDrain_discrete *)(void *)(double *)d,
         (const OrificeDrain_inputs *)(const void *)u, (const OrificeDrain_params *)(const void *)p, (OrificeDrain_outputs *)(void *)y, &w);
     if (!wout)
         return;

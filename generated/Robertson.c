@@ -30,7 +30,7 @@ void Robertson_inputs_default(double t, const Robertson_params *p, Robertson_inp
     (void)t; (void)p; (void)u;
 }
 
-void Robertson_solve(double t, const Robertson_state *x, const Robertson_discrete *d, const Robertson_inputs *u,
+void Robertson_solve(double t, const Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u,
     const Robertson_params *p, Robertson_vars *w)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
@@ -57,7 +57,7 @@ void Robertson_init(double t0, const Robertson_inputs *u, const Robertson_params
     }
 }
 
-void Robertson_rhs(double t, const Robertson_state *x, const Robertson_discrete *d, const Robertson_inputs *u,
+void Robertson_rhs(double t, const Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u,
     const Robertson_params *p, Robertson_state *dx)
 {
     Robertson_vars wv;
@@ -67,7 +67,7 @@ void Robertson_rhs(double t, const Robertson_state *x, const Robertson_discrete 
     dx->y3 = wv.der_y3;
 }
 
-int Robertson_jac(double t, const Robertson_state *x, const Robertson_discrete *d, const Robertson_inputs *u,
+int Robertson_jac(double t, const Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u,
     const Robertson_params *p, double *J)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p;
@@ -87,7 +87,7 @@ int Robertson_jac(double t, const Robertson_state *x, const Robertson_discrete *
     return 1;
 }
 
-void Robertson_roots(double t, const Robertson_state *x, const Robertson_discrete *d, const Robertson_inputs *u,
+void Robertson_roots(double t, const Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u,
     const Robertson_params *p, double *g)
 {
     Robertson_vars wv, *w = &wv;
@@ -128,7 +128,7 @@ double Robertson_next_sample(double t, const Robertson_discrete *d)
     return next;
 }
 
-void Robertson_outputs_eval(double t, const Robertson_state *x, const Robertson_discrete *d, const Robertson_inputs *u,
+void Robertson_outputs_eval(double t, const Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u,
     const Robertson_params *p, Robertson_outputs *y, Robertson_vars *wout)
 {
     Robertson_vars wv, *w = wout ? wout : &wv;

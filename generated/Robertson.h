@@ -9,7 +9,7 @@
 #define Robertson_NU 0  /* inputs */
 #define Robertson_NY 3  /* outputs */
 #define Robertson_NP 0  /* parameters */
-#define Robertson_ND 2  /* discrete memory: 0 variables, 2 when conditions, 0 sample clocks */
+#define Robertson_ND 2  /* discrete memory: 0 variables, 2 when conditions, 0 sample clocks, 0 Newton starts */
 #define Robertson_NZ 2  /* zero-crossing functions */
 #define Robertson_NW 6  /* algebraic variables and derivatives */
 #define Robertson_STEP 0.001  /* fixed step of Robertson_step, s */
@@ -58,18 +58,18 @@ void Robertson_params_default(Robertson_params *p);
 void Robertson_params_derive(Robertson_params *p);
 void Robertson_inputs_default(double t, const Robertson_params *p, Robertson_inputs *u);
 void Robertson_init(double t0, const Robertson_inputs *u, const Robertson_params *p, Robertson_state *x, Robertson_discrete *d);
-void Robertson_solve(double t, const Robertson_state *x, const Robertson_discrete *d, const Robertson_inputs *u,
+void Robertson_solve(double t, const Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u,
     const Robertson_params *p, Robertson_vars *w);
-void Robertson_rhs(double t, const Robertson_state *x, const Robertson_discrete *d, const Robertson_inputs *u,
+void Robertson_rhs(double t, const Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u,
     const Robertson_params *p, Robertson_state *dx);
 /* J[i + j*Robertson_NX] = d dx_i / d x_j (column-major). Returns 0 if no analytic Jacobian. */
-int Robertson_jac(double t, const Robertson_state *x, const Robertson_discrete *d, const Robertson_inputs *u,
+int Robertson_jac(double t, const Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u,
     const Robertson_params *p, double *J);
-void Robertson_roots(double t, const Robertson_state *x, const Robertson_discrete *d, const Robertson_inputs *u,
+void Robertson_roots(double t, const Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u,
     const Robertson_params *p, double *g);
 int Robertson_event(double t, Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u, const Robertson_params *p);
 double Robertson_next_sample(double t, const Robertson_discrete *d);
-void Robertson_outputs_eval(double t, const Robertson_state *x, const Robertson_discrete *d, const Robertson_inputs *u,
+void Robertson_outputs_eval(double t, const Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u,
     const Robertson_params *p, Robertson_outputs *y, Robertson_vars *w);
 
 /* Signal tables: model paths and SI units, in struct order. */

@@ -55,17 +55,17 @@ static void g_init(double t0, const double *u, const double *p, double *x, doubl
 }
 static void g_rhs(double t, const double *x, const double *d, const double *u, const double *p, double *dx)
 {
-    Robertson_rhs(t, (const Robertson_state *)(const void *)x, (const Robertson_discrete *)(const void *)d, (const Robertson_inputs *)(const void *)u,
+    Robertson_rhs(t, (const Robertson_state *)(const void *)x, (Robertson_discrete *)(void *)(double *)d, (const Robertson_inputs *)(const void *)u,
         (const Robertson_params *)(const void *)p, (Robertson_state *)(void *)dx);
 }
 static void g_jac(double t, const double *x, const double *d, const double *u, const double *p, double *J)
 {
-    (void)Robertson_jac(t, (const Robertson_state *)(const void *)x, (const Robertson_discrete *)(const void *)d, (const Robertson_inputs *)(const void *)u,
+    (void)Robertson_jac(t, (const Robertson_state *)(const void *)x, (Robertson_discrete *)(void *)(double *)d, (const Robertson_inputs *)(const void *)u,
         (const Robertson_params *)(const void *)p, J);
 }
 static void g_roots(double t, const double *x, const double *d, const double *u, const double *p, double *g)
 {
-    Robertson_roots(t, (const Robertson_state *)(const void *)x, (const Robertson_discrete *)(const void *)d, (const Robertson_inputs *)(const void *)u,
+    Robertson_roots(t, (const Robertson_state *)(const void *)x, (Robertson_discrete *)(void *)(double *)d, (const Robertson_inputs *)(const void *)u,
         (const Robertson_params *)(const void *)p, g);
 }
 static int g_event(double t, double *x, double *d, const double *u, const double *p)
@@ -81,7 +81,8 @@ static void g_outputs(double t, const double *x, const double *d, const double *
     double *y, double *wout)
 {
     Robertson_vars w;
-    Robertson_outputs_eval(t, (const Robertson_state *)(const void *)x, (const Robertson_discrete *)(const void *)d,
+    /* d is the runtime's own (non-const) array: the model keeps Newton warm starts there */
+    Robertson_outputs_eval(t, (const Robertson_state *)(const void *)x, (Robertson_discrete *)(void *)(double *)d,
         (const Robertson_inputs *)(const void *)u, (const Robertson_params *)(const void *)p, (Robertson_outputs *)(void *)y, &w);
     if (!wout)
         return;
