@@ -25,7 +25,7 @@ typedef struct SpoolModel {
     const char *name;
     int n_x, n_u, n_y, n_p, n_d, n_z, n_w;
     const SpoolSignal *states, *inputs, *outputs, *params, *vars;
-    double step;                      /* h baked into step(), seconds; 0 if none */
+    double step;                      /* h baked into rt_step(), seconds; 0 if none */
     const double *atol;               /* per-state absolute tolerance, or NULL */
 
     /* parameter defaults, derived parameters computed */
@@ -47,15 +47,21 @@ typedef struct SpoolModel {
                   const double *p, double *g);
     /* apply when/every bodies whose condition became true (or whose sample
        instant is t); updates x (reinit) and d. Returns 1 if x or any
-       discrete variable changed (the integrator must restart), else 0. */
+       discrete variable changed (the integrator must restart), else 0.
+       The runtime calls it at t0 after init, at every root and sample
+       instant (CVODE), and after every fixed step; it must find out itself
+       which bodies are due (pre-values and next instants kept in d). On 1
+       CVODE is restarted and a second CSV row is written at the same t. */
     int (*event)(double t, double *x, double *d, const double *u, const double *p);
     /* next sample instant of an every-block strictly after t; a huge value if none */
     double (*next_sample)(double t, const double *d);
-    /* outputs y and all variables w (w may be NULL) */
-    void (*outputs)(double t, const double *x, const double *d, const double *u,
-                    const double *p, double *y, double *w);
-    /* one fixed real-time step of length step, or NULL when not generated */
-    void (*step)(double t, double *x, double *d, const double *u, const double *p);
+    /* outputs y and all variables w (w may be NULL). Named eval_outputs, not
+       outputs, because the signal table above is already called outputs. */
+    void (*eval_outputs)(double t, const double *x, const double *d, const double *u,
+                         const double *p, double *y, double *w);
+    /* one fixed real-time step of length step (NAME_step), or NULL when not
+       generated; rt_step because the double step above holds its length */
+    void (*rt_step)(double t, double *x, double *d, const double *u, const double *p);
 } SpoolModel;
 
 /* ---- runtime services (libspoolrt) ---- */
@@ -65,11 +71,11 @@ typedef enum { SPOOL_CVODE, SPOOL_EULER, SPOOL_RK4, SPOOL_RT } SpoolSolver;
 typedef struct SpoolRunOptions {
     SpoolSolver solver;
     double t0, stop;                  /* seconds */
-    double step;                      /* fixed step for euler/rk4 */
-    double sample;                    /* output interval; <= 0: every step (fixed) or stop/500 */
+    double step;                      /* fixed step for euler/rk4; <= 0: the model's step, else 1 ms */
+    double sample;                    /* output interval; <= 0: every step (fixed) or (stop - t0)/500 */
     const double *times;              /* explicit output times (overrides sample), or NULL */
     int ntimes;
-    double rtol, atol;                /* CVODE; atol <= 0: model atol or 1e-8 */
+    double rtol, atol;                /* CVODE; rtol <= 0: 1e-6; atol <= 0: model atol or 1e-8 */
     const char *input_csv;            /* NULL: defaults only */
     const char *output_csv;           /* NULL: stdout */
     int all;                          /* write every variable, not only outputs */

@@ -1,0 +1,411 @@
+/*
+** csv.c: the runtime's CSV input tables and atomically written CSV results.
+** Inputs are matched to the model by column name and interpolated linearly in time.
+*/
+#define _POSIX_C_SOURCE 200809L
+#include "spoolrt.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/types.h>
+#include <unistd.h>
+
+/* ------------------------------------------------------------- reading */
+
+/* The cells of one line, split in place. */
+typedef struct Cells {
+    char **z;
+    int n, cap;
+} Cells;
+
+static int is_blank(int c)
+{
+    return c == ' ' || c == '\t' || c == '\r' || c == '\n';
+}
+
+static char *trim(char *z)
+{
+    char *end;
+    while (is_blank((unsigned char)*z))
+        z++;
+    end = z + strlen(z);
+    while (end > z && is_blank((unsigned char)end[-1]))
+        *--end = '\0';
+    return z;
+}
+
+static int line_is_blank(const char *z)
+{
+    for (; *z; z++)
+        if (!is_blank((unsigned char)*z))
+            return 0;
+    return 1;
+}
+
+/* Split line at commas into trimmed cells. Returns 0, or -1 out of memory. */
+static int split(char *line, Cells *c)
+{
+    char *z = line;
+    c->n = 0;
+    for (;;) {
+        char *comma = strchr(z, ',');
+        if (comma)
+            *comma = '\0';
+        if (c->n == c->cap) {
+            int cap = c->cap ? 2 * c->cap : 16;
+            char **nz = realloc(c->z, (size_t)cap * sizeof *nz);
+            if (!nz)
+                return -1;
+            c->z = nz;
+            c->cap = cap;
+        }
+        c->z[c->n++] = trim(z);
+        if (!comma)
+            return 0;
+        z = comma + 1;
+    }
+}
+
+/* A header cell may be quoted: "piston.x" */
+static char *unquote(char *z)
+{
+    size_t n = strlen(z);
+    if (n >= 2 && z[0] == '"' && z[n - 1] == '"') {
+        z[n - 1] = '\0';
+        return z + 1;
+    }
+    return z;
+}
+
+/* A whole cell as a finite number. */
+static int parse_number(const char *z, double *v)
+{
+    char *end;
+    if (!*z)
+        return -1;
+    errno = 0;
+    *v = strtod(z, &end);
+    if (*end != '\0' || !isfinite(*v))
+        return -1;
+    return 0;
+}
+
+/* Header: time, then one column per signal. Fills tab->ncol and tab->col. */
+static int read_header(SpoolTable *tab, const SpoolModel *m, Cells *c)
+{
+    const char *path = tab->path;
+    int i, j, k;
+
+    for (j = 0; j < c->n; j++) {
+        c->z[j] = unquote(c->z[j]);
+        if (!*c->z[j]) {
+            spool_error("%s:1: column %d of the header has no name", path, j + 1);
+            return 1;
+        }
+    }
+    if (strcmp(c->z[0], "time") != 0) {
+        spool_error("%s:1: the first column must be 'time', not '%s'", path, c->z[0]);
+        return 1;
+    }
+    for (j = 1; j < c->n; j++)
+        for (k = 0; k < j; k++)
+            if (strcmp(c->z[j], c->z[k]) == 0) {
+                spool_error("%s:1: column '%s' appears twice (columns %d and %d)",
+                            path, c->z[j], k + 1, j + 1);
+                return 1;
+            }
+
+    tab->ncol = c->n - 1;
+    for (i = 0; i < m->n_u; i++)
+        tab->col[i] = -1;
+    for (j = 1; j < c->n; j++) {
+        for (i = 0; i < m->n_u; i++)
+            if (strcmp(m->inputs[i].name, c->z[j]) == 0)
+                break;
+        if (i < m->n_u)
+            tab->col[i] = j - 1;
+        else
+            spool_warning("%s:1: column '%s' is not an input of model '%s'; it is ignored",
+                          path, c->z[j], m->name);
+    }
+    return 0;
+}
+
+/* Append one data row; checks cell count, numbers and increasing time. */
+static int read_row(SpoolTable *tab, Cells *c, long ln, int *cap)
+{
+    const char *path = tab->path;
+    int j;
+    double v;
+
+    if (c->n != tab->ncol + 1) {
+        spool_error("%s:%ld: %d cell%s, but the header has %d", path, ln, c->n,
+                    c->n == 1 ? "" : "s", tab->ncol + 1);
+        return 1;
+    }
+    if (tab->nrow == *cap) {
+        int ncap = *cap ? 2 * *cap : 64;
+        double *nt = realloc(tab->time, (size_t)ncap * sizeof *nt);
+        double *nv;
+        if (!nt)
+            goto oom;
+        tab->time = nt;
+        nv = realloc(tab->val, (size_t)ncap * (size_t)(tab->ncol ? tab->ncol : 1) * sizeof *nv);
+        if (!nv)
+            goto oom;
+        tab->val = nv;
+        *cap = ncap;
+    }
+    for (j = 0; j < c->n; j++) {
+        if (parse_number(c->z[j], &v) != 0) {
+            spool_error("%s:%ld: cell %d: '%s' is not a number", path, ln, j + 1, c->z[j]);
+            return 1;
+        }
+        if (j == 0)
+            tab->time[tab->nrow] = v;
+        else
+            tab->val[(size_t)tab->nrow * (size_t)tab->ncol + (size_t)(j - 1)] = v;
+    }
+    if (tab->nrow > 0 && !(tab->time[tab->nrow] > tab->time[tab->nrow - 1])) {
+        spool_error("%s:%ld: time %.10g is not greater than the time %.10g before it",
+                    path, ln, tab->time[tab->nrow], tab->time[tab->nrow - 1]);
+        return 1;
+    }
+    tab->nrow++;
+    return 0;
+oom:
+    spool_error("%s:%ld: out of memory", path, ln);
+    return 1;
+}
+
+int spool_table_read(SpoolTable *tab, const SpoolModel *m, const char *path)
+{
+    FILE *f = NULL;
+    char *line = NULL;
+    size_t linecap = 0;
+    Cells c = { NULL, 0, 0 };
+    long ln = 0;
+    int cap = 0, rc = 1, have_header = 0;
+
+    memset(tab, 0, sizeof *tab);
+    tab->path = path;
+    tab->col = malloc((size_t)(m->n_u ? m->n_u : 1) * sizeof *tab->col);
+    if (!tab->col) {
+        spool_error("%s: out of memory", path);
+        return 1;
+    }
+    f = fopen(path, "r");
+    if (!f) {
+        spool_error("%s: cannot open input: %s", path, strerror(errno));
+        goto done;
+    }
+    while (getline(&line, &linecap, f) != -1) {
+        ln++;
+        if (!have_header) {
+            if (line_is_blank(line)) {
+                spool_error("%s:%ld: expected a header line of signal names, found an empty line", path, ln);
+                goto done;
+            }
+            /* a spreadsheet's UTF-8 byte order mark is not part of 'time' */
+            if (strncmp(line, "\xEF\xBB\xBF", 3) == 0)
+                memmove(line, line + 3, strlen(line + 3) + 1);
+            if (split(line, &c) != 0 || read_header(tab, m, &c) != 0)
+                goto done;
+            have_header = 1;
+            continue;
+        }
+        if (line_is_blank(line))
+            continue;                               /* blank lines, e.g. at the end, carry no data */
+        if (split(line, &c) != 0) {
+            spool_error("%s:%ld: out of memory", path, ln);
+            goto done;
+        }
+        if (read_row(tab, &c, ln, &cap) != 0)
+            goto done;
+    }
+    if (ferror(f)) {
+        spool_error("%s:%ld: read error: %s", path, ln + 1, strerror(errno));
+        goto done;
+    }
+    if (!have_header) {
+        spool_error("%s:1: no header line (the file is empty)", path);
+        goto done;
+    }
+    if (tab->nrow == 0) {
+        spool_error("%s:%ld: the header is not followed by any data row", path, ln);
+        goto done;
+    }
+    rc = 0;
+done:
+    free(c.z);
+    free(line);
+    if (f)
+        fclose(f);
+    if (rc != 0)
+        spool_table_free(tab);
+    return rc;
+}
+
+void spool_table_eval(const SpoolTable *tab, int n_u, double t, double *u)
+{
+    const double *T = tab->time;
+    int n = tab->nrow, lo, hi, i;
+    double a;
+
+    /* find lo with T[lo] <= t < T[lo+1]; outside [T[0], T[n-1]] clamp */
+    if (t <= T[0]) {
+        lo = 0;
+        a = 0;
+    } else if (t >= T[n - 1]) {
+        lo = n - 1;
+        a = 0;
+    } else {
+        lo = 0;
+        hi = n - 1;                                 /* invariant: T[lo] <= t < T[hi] */
+        while (hi - lo > 1) {
+            int mid = lo + (hi - lo) / 2;
+            if (T[mid] <= t)
+                lo = mid;
+            else
+                hi = mid;
+        }
+        a = (t - T[lo]) / (T[lo + 1] - T[lo]);
+    }
+    for (i = 0; i < n_u; i++) {
+        int j = tab->col[i];
+        const double *v0;
+        if (j < 0)
+            continue;
+        v0 = tab->val + (size_t)lo * (size_t)tab->ncol + (size_t)j;
+        u[i] = a == 0 ? v0[0] : v0[0] + a * (v0[tab->ncol] - v0[0]);
+    }
+}
+
+void spool_table_free(SpoolTable *tab)
+{
+    free(tab->time);
+    free(tab->val);
+    free(tab->col);
+    tab->time = tab->val = NULL;
+    tab->col = NULL;
+    tab->nrow = tab->ncol = 0;
+}
+
+/* ------------------------------------------------------------- writing */
+
+int spool_writer_open(SpoolWriter *w, const char *path, const SpoolSignal *sig, int n)
+{
+    int fd, i;
+    mode_t mask;
+
+    w->f = NULL;
+    w->path = path;
+    w->tmp = NULL;
+    if (!path) {
+        w->f = stdout;
+    } else {
+        size_t len = strlen(path);
+        w->tmp = malloc(len + sizeof ".tmpXXXXXX");
+        if (!w->tmp) {
+            spool_error("%s: out of memory", path);
+            return 1;
+        }
+        memcpy(w->tmp, path, len);
+        memcpy(w->tmp + len, ".tmpXXXXXX", sizeof ".tmpXXXXXX");
+        /* same directory as the result, so the final rename cannot cross file systems */
+        fd = mkstemp(w->tmp);
+        if (fd < 0) {
+            spool_error("%s: cannot create a temporary file beside it: %s", path, strerror(errno));
+            free(w->tmp);
+            w->tmp = NULL;
+            return 1;
+        }
+        /* mkstemp makes the file private (0600); give the result the permissions
+           a plain fopen would. umask can only be read by setting it. */
+        mask = umask(022);
+        umask(mask);
+        if (fchmod(fd, 0666 & ~mask) != 0) {
+            spool_error("%s: cannot set permissions: %s", w->tmp, strerror(errno));
+            close(fd);
+            spool_writer_discard(w);
+            return 1;
+        }
+        w->f = fdopen(fd, "w");
+        if (!w->f) {
+            spool_error("%s: cannot open for writing: %s", w->tmp, strerror(errno));
+            close(fd);
+            spool_writer_discard(w);
+            return 1;
+        }
+    }
+    fputs("time", w->f);
+    for (i = 0; i < n; i++) {
+        fputc(',', w->f);
+        fputs(sig[i].name, w->f);
+    }
+    if (fputc('\n', w->f) == EOF) {
+        spool_error("%s: write error: %s", path ? path : "standard output", strerror(errno));
+        spool_writer_discard(w);
+        return 1;
+    }
+    return 0;
+}
+
+int spool_writer_row(SpoolWriter *w, double t, const double *v, int n)
+{
+    int i, bad = fprintf(w->f, "%.10g", t) < 0;
+    for (i = 0; i < n && !bad; i++)
+        bad = fprintf(w->f, ",%.10g", v[i]) < 0;
+    if (bad || fputc('\n', w->f) == EOF) {
+        spool_error("%s: write error: %s", w->path ? w->path : "standard output", strerror(errno));
+        return 1;
+    }
+    return 0;
+}
+
+int spool_writer_commit(SpoolWriter *w)
+{
+    FILE *f = w->f;
+    const char *name = w->path ? w->path : "standard output";
+
+    w->f = NULL;
+    if (fflush(f) != 0 || ferror(f)) {
+        spool_error("%s: write error: %s", name, strerror(errno));
+        if (f != stdout)
+            fclose(f);
+        spool_writer_discard(w);
+        return 1;
+    }
+    if (f == stdout)
+        return 0;
+    if (fclose(f) != 0) {
+        spool_error("%s: write error: %s", name, strerror(errno));
+        spool_writer_discard(w);
+        return 1;
+    }
+    if (rename(w->tmp, w->path) != 0) {
+        spool_error("%s: cannot rename %s onto it: %s", w->path, w->tmp, strerror(errno));
+        spool_writer_discard(w);
+        return 1;
+    }
+    free(w->tmp);
+    w->tmp = NULL;
+    return 0;
+}
+
+void spool_writer_discard(SpoolWriter *w)
+{
+    if (w->f && w->f != stdout)
+        fclose(w->f);
+    else if (w->f)
+        fflush(w->f);
+    w->f = NULL;
+    if (w->tmp) {
+        remove(w->tmp);
+        free(w->tmp);
+        w->tmp = NULL;
+    }
+}

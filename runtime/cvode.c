@@ -1,0 +1,404 @@
+/*
+** cvode.c: offline integration with SUNDIALS CVODE (BDF, Newton, dense LU, analytic Jacobian).
+** Between CVode calls it writes rows at output times and applies events at roots and sample instants.
+*/
+#include "spoolrt.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#if !defined(SUNDIALS_DOUBLE_PRECISION)
+#error "libspoolrt needs SUNDIALS built for double precision: model vectors are double"
+#endif
+
+enum { MAX_STEPS_PER_CALL = 100000 };             /* CVODE's default of 500 is too few for long output intervals */
+
+/* What the CVODE callbacks need; d is constant between events. */
+typedef struct Cv {
+    SpoolSim *s;
+    const SpoolModel *m;
+    double *d;
+    double *u;                        /* inputs at the callback's t */
+    char msg[512];                    /* CVODE's last error message */
+} Cv;
+
+static int all_finite(const double *v, long n)
+{
+    long i;
+    for (i = 0; i < n; i++)
+        if (!isfinite(v[i]))
+            return 0;
+    return 1;
+}
+
+/* A positive return value tells CVODE the failure is recoverable: it retries
+   with a smaller step, which is what a NaN from a too-long trial step needs. */
+static int cv_rhs(sunrealtype t, N_Vector y, N_Vector ydot, void *data)
+{
+    Cv *c = data;
+    double *dx = N_VGetArrayPointer(ydot);
+    spool_sim_inputs(c->s, t, c->u);
+    c->m->rhs(t, N_VGetArrayPointer(y), c->d, c->u, c->s->p, dx);
+    return all_finite(dx, c->m->n_x) ? 0 : 1;
+}
+
+static int cv_jac(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *data,
+                  N_Vector tmp1, N_Vector tmp2, N_Vector tmp3)
+{
+    Cv *c = data;
+    long n = (long)c->m->n_x;
+    (void)fy;
+    (void)tmp1;
+    (void)tmp2;
+    (void)tmp3;
+    /* SUNDIALS dense storage is column-major with leading dimension n,
+       exactly the J[i + j*n_x] layout of the contract; entries the model
+       leaves out are structural zeros */
+    if (SUNMatZero(J) != 0)
+        return -1;
+    spool_sim_inputs(c->s, t, c->u);
+    c->m->jac(t, N_VGetArrayPointer(y), c->d, c->u, c->s->p, SM_DATA_D(J));
+    return all_finite(SM_DATA_D(J), n * n) ? 0 : 1;
+}
+
+static int cv_roots(sunrealtype t, N_Vector y, sunrealtype *g, void *data)
+{
+    Cv *c = data;
+    spool_sim_inputs(c->s, t, c->u);
+    c->m->roots(t, N_VGetArrayPointer(y), c->d, c->u, c->s->p, g);
+    return 0;
+}
+
+/* CVODE's messages: warnings are passed on, errors kept for the one line
+   that reports the failed call. */
+static void cv_message(int code, const char *module, const char *function, char *msg, void *data)
+{
+    Cv *c = data;
+    if (code == CV_WARNING) {
+        spool_sim_warning(c->s, "%s: %s: %s", module, function, msg);
+        return;
+    }
+    snprintf(c->msg, sizeof c->msg, "%s", msg);
+}
+
+static int cv_check(Cv *c, int flag, const char *call)
+{
+    char *name;
+    if (flag >= 0)
+        return 0;
+    name = CVodeGetReturnFlagName(flag);
+    spool_sim_error(c->s, "CVODE: %s failed (%s)%s%s", call, name ? name : "?",
+                    c->msg[0] ? ": " : "", c->msg);
+    free(name);
+    return 1;
+}
+
+static int cv_null(Cv *c, const void *p, const char *call)
+{
+    if (p)
+        return 0;
+    spool_sim_error(c->s, "CVODE: %s failed (out of memory?)", call);
+    return 1;
+}
+
+/* The next sample instant of the model's every-blocks. An output time
+   within a few ulps of it moves onto it: t0 + 6*0.05 and 3*0.1 differ in the
+   last bit and should make one instant, and the model must see its own. */
+static double next_sample(const SpoolModel *m, double t, const double *d, double *tout)
+{
+    double ts = m->next_sample ? m->next_sample(t, d) : HUGE_VAL;
+    if (fabs(ts - *tout) <= 8 * DBL_EPSILON * fabs(*tout))
+        *tout = ts;
+    return ts;
+}
+
+/* The contract wants a later instant; anything else would stall the loop. */
+static void bad_sample(SpoolSim *s, double t, double ts)
+{
+    spool_sim_error(s, "model '%s': next_sample(%.17g) returned %.17g, which is not later",
+                    s->m->name, t, ts);
+}
+
+/* ---------------------------------------------------------------- n_x == 0 */
+
+/* The sign a condition `g < 0` sees. */
+static int below(double g)
+{
+    return g < 0;
+}
+
+static int any_crossed(const double *g0, const double *g1, int n)
+{
+    int i;
+    for (i = 0; i < n; i++)
+        if (below(g0[i]) != below(g1[i]))
+            return 1;
+    return 0;
+}
+
+/* The first t in (lo, hi] where some g changes sign with respect to g0 (at
+   lo), by bisection down to adjacent doubles. g1 holds g at hi and is left
+   at the returned time. */
+static double bisect_roots(Cv *c, double *x, double lo, double hi, const double *g0, double *g1)
+{
+    const SpoolModel *m = c->m;
+    for (;;) {
+        double mid = lo + 0.5 * (hi - lo);
+        if (!(mid > lo && mid < hi))
+            break;
+        spool_sim_inputs(c->s, mid, c->u);
+        m->roots(mid, x, c->d, c->u, c->s->p, g1);
+        if (any_crossed(g0, g1, m->n_z))
+            hi = mid;
+        else
+            lo = mid;
+    }
+    spool_sim_inputs(c->s, hi, c->u);
+    m->roots(hi, x, c->d, c->u, c->s->p, g1);
+    return hi;
+}
+
+/* A model without states: outputs at the output times, events at sample
+   instants and where a zero-crossing function of t and u changes sign. */
+static int solve_algebraic(SpoolSim *s, double *x, double *d)
+{
+    const SpoolModel *m = s->m;
+    const int nz = m->roots ? m->n_z : 0;
+    double *g0 = calloc((size_t)(nz + 1), sizeof *g0);
+    double *g1 = calloc((size_t)(nz + 1), sizeof *g1);
+    double t = s->t0;
+    long iout = 0;
+    int rc = 1;
+    Cv c;
+
+    c.s = s;
+    c.m = m;
+    c.d = d;
+    c.u = s->u;
+    c.msg[0] = '\0';
+    if (!g0 || !g1) {
+        spool_sim_error(s, "out of memory");
+        goto done;
+    }
+    if (nz) {
+        spool_sim_inputs(s, t, c.u);
+        m->roots(t, x, d, c.u, s->p, g0);
+    }
+    while (t < s->stop) {
+        double tout = iout < s->nout ? spool_sim_tout(s, iout) : s->stop;
+        double ts = next_sample(m, t, d, &tout);
+        double target = ts < tout ? ts : tout;
+        int root = 0, at_out, at_sample;
+
+        if (!(ts > t)) {
+            bad_sample(s, t, ts);
+            goto done;
+        }
+
+        if (nz) {
+            spool_sim_inputs(s, target, c.u);
+            m->roots(target, x, d, c.u, s->p, g1);
+            if (any_crossed(g0, g1, nz)) {
+                target = bisect_roots(&c, x, t, target, g0, g1);
+                root = 1;
+            }
+        }
+        t = target;
+        at_out = iout < s->nout && t == tout;
+        at_sample = t == ts;
+        if (at_out || root || at_sample) {
+            if (spool_sim_row(s, t, x, d) != 0)
+                goto done;
+        }
+        if ((root || at_sample) && m->event) {
+            spool_sim_inputs(s, t, c.u);
+            if (m->event(t, x, d, c.u, s->p) && spool_sim_row(s, t, x, d) != 0)
+                goto done;
+        }
+        if (at_out)
+            iout++;
+        if (nz) {
+            spool_sim_inputs(s, t, c.u);
+            m->roots(t, x, d, c.u, s->p, g0);
+        }
+        spool_sim_progress(s, t);
+    }
+    rc = 0;
+done:
+    free(g1);
+    free(g0);
+    return rc;
+}
+
+/* ---------------------------------------------------------------- CVODE */
+
+/*
+** The loop lands on three kinds of instants:
+**   output times     reached with CV_NORMAL, i.e. interpolated from CVODE's
+**                    history, so the output grid does not change the solution;
+**   sample instants  of every-blocks, from m->next_sample; CVODE may not step
+**                    across them (a stop time), since the block changes d there;
+**   roots            of m->roots, located by CVODE.
+** At a sample instant or root a row is written, then m->event runs. Only when
+** it reports a change is CVODE reinitialised (and a second row written at the
+** same time with the values after the event). Events that change nothing keep
+** the integrator's history, so a run with only such events takes the very
+** steps an uninterrupted CVODE run takes.
+*/
+int spool_solve_cvode(SpoolSim *s, double *x, double *d)
+{
+    const SpoolModel *m = s->m;
+    const sunindextype n = (sunindextype)m->n_x;
+    SUNContext ctx = NULL;
+    N_Vector y = NULL, abstol = NULL;
+    SUNMatrix A = NULL;
+    SUNLinearSolver LS = NULL;
+    void *mem = NULL;
+    Cv c;
+    double t = s->t0, tstop = NAN;                /* tstop: the stop time CVODE holds, NAN if none */
+    long iout = 0;
+    int rc = 1, flag, i;
+
+    if (m->n_x == 0)
+        return solve_algebraic(s, x, d);
+
+    c.s = s;
+    c.m = m;
+    c.d = d;
+    c.u = NULL;
+    c.msg[0] = '\0';
+    c.u = calloc((size_t)(m->n_u + 1), sizeof *c.u);
+    if (cv_null(&c, c.u, "allocating inputs"))
+        goto done;
+
+    flag = SUNContext_Create(NULL, &ctx);
+    if (flag != 0) {
+        spool_sim_error(s, "CVODE: SUNContext_Create failed (%d)", flag);
+        goto done;
+    }
+    /* y wraps x: after every CVode call x holds the state at the returned t */
+    y = N_VMake_Serial(n, x, ctx);
+    if (cv_null(&c, y, "N_VMake_Serial"))
+        goto done;
+    mem = CVodeCreate(CV_BDF, ctx);
+    if (cv_null(&c, mem, "CVodeCreate"))
+        goto done;
+    if (cv_check(&c, CVodeSetErrHandlerFn(mem, cv_message, &c), "CVodeSetErrHandlerFn"))
+        goto done;
+    if (cv_check(&c, CVodeInit(mem, cv_rhs, s->t0, y), "CVodeInit"))
+        goto done;
+    if (cv_check(&c, CVodeSetUserData(mem, &c), "CVodeSetUserData"))
+        goto done;
+    if (s->model_atol) {
+        abstol = N_VNew_Serial(n, ctx);
+        if (cv_null(&c, abstol, "N_VNew_Serial"))
+            goto done;
+        for (i = 0; i < m->n_x; i++)
+            NV_Ith_S(abstol, i) = m->atol[i];
+        flag = CVodeSVtolerances(mem, s->rtol, abstol);
+    } else {
+        flag = CVodeSStolerances(mem, s->rtol, s->atol);
+    }
+    if (cv_check(&c, flag, "setting tolerances"))
+        goto done;
+    if (m->n_z > 0 && m->roots &&
+        cv_check(&c, CVodeRootInit(mem, m->n_z, cv_roots), "CVodeRootInit"))
+        goto done;
+    A = SUNDenseMatrix(n, n, ctx);
+    if (cv_null(&c, A, "SUNDenseMatrix"))
+        goto done;
+    LS = SUNLinSol_Dense(y, A, ctx);
+    if (cv_null(&c, LS, "SUNLinSol_Dense"))
+        goto done;
+    if (cv_check(&c, CVodeSetLinearSolver(mem, LS, A), "CVodeSetLinearSolver"))
+        goto done;
+    /* without an analytic Jacobian CVODE falls back to difference quotients */
+    if (m->jac && cv_check(&c, CVodeSetJacFn(mem, cv_jac), "CVodeSetJacFn"))
+        goto done;
+    if (cv_check(&c, CVodeSetMaxNumSteps(mem, MAX_STEPS_PER_CALL), "CVodeSetMaxNumSteps"))
+        goto done;
+
+    while (t < s->stop) {
+        double tout = iout < s->nout ? spool_sim_tout(s, iout) : s->stop;
+        double ts = next_sample(m, t, d, &tout);
+        double target = ts < tout ? ts : tout, tret = t;
+        int at_out, at_sample, root;
+
+        if (!(ts > t)) {
+            bad_sample(s, t, ts);
+            goto done;
+        }
+
+        if (ts <= s->stop && !(ts == tstop)) {
+            if (cv_check(&c, CVodeSetStopTime(mem, ts), "CVodeSetStopTime"))
+                goto done;
+            tstop = ts;
+        }
+        c.msg[0] = '\0';
+        flag = CVode(mem, target, y, &tret, CV_NORMAL);
+        if (flag == CV_TOO_CLOSE) {
+            /* target lies within rounding of t (a root just before a sample
+               instant, say): the state cannot move, so take it as reached
+               and restart CVODE there */
+            tret = target;
+            if (cv_check(&c, CVodeReInit(mem, tret, y), "CVodeReInit"))
+                goto done;
+            tstop = NAN;
+            flag = CV_SUCCESS;
+        }
+        if (cv_check(&c, flag, "CVode")) {
+            spool_sim_error(s, "integration stopped at t = %.10g s", tret);
+            goto done;
+        }
+        if (flag == CV_TSTOP_RETURN) {
+            tstop = NAN;                            /* CVODE drops a stop time once reached */
+            if (tret == t)
+                continue;                           /* a stop time met again at the instant just handled */
+        }
+        t = tret;
+        root = flag == CV_ROOT_RETURN;
+        at_sample = t == ts;
+        at_out = iout < s->nout && t == tout;
+        if (at_out || root || at_sample) {
+            if (spool_sim_row(s, t, x, d) != 0)
+                goto done;
+        }
+        if ((root || at_sample) && m->event) {
+            spool_sim_inputs(s, t, c.u);
+            if (m->event(t, x, d, c.u, s->p)) {
+                if (spool_sim_row(s, t, x, d) != 0)
+                    goto done;
+                if (cv_check(&c, CVodeReInit(mem, t, y), "CVodeReInit"))
+                    goto done;
+                tstop = NAN;                        /* set it again for the restarted integrator */
+            }
+        }
+        if (at_out)
+            iout++;
+        spool_sim_progress(s, t);
+    }
+    rc = 0;
+
+done:
+    if (LS)
+        SUNLinSolFree(LS);
+    if (A)
+        SUNMatDestroy(A);
+    if (abstol)
+        N_VDestroy(abstol);
+    if (mem)
+        CVodeFree(&mem);
+    if (y)
+        N_VDestroy(y);
+    if (ctx)
+        SUNContext_Free(&ctx);
+    free(c.u);
+    return rc;
+}

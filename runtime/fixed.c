@@ -1,0 +1,147 @@
+/*
+** fixed.c: fixed-step simulation: explicit Euler, classic RK4, or the model's own real-time step.
+** Events are evaluated at every step boundary, as on the HIL target.
+*/
+#include "spoolrt.h"
+
+#include <math.h>
+#include <stdlib.h>
+
+/* Whole number of steps of h in span, or -1 if span is not one (to 1e-6 of a step). */
+static long whole_steps(double span, double h)
+{
+    double r = span / h;
+    double k = floor(r + 0.5);
+    return fabs(r - k) <= 1e-6 ? (long)k : -1;
+}
+
+/* The step at whose end output row i is due. */
+static long output_step(const SpoolSim *s, long i)
+{
+    return whole_steps(spool_sim_tout(s, i) - s->t0, s->step);
+}
+
+/* Every output time must fall on a step boundary: rows are written there and nowhere else. */
+static int check_grid(SpoolSim *s, long nstep)
+{
+    long i;
+    if (nstep < 1) {
+        spool_sim_error(s, "the span from %.10g s to %.10g s is not a whole number of steps of %.10g s",
+                        s->t0, s->stop, s->step);
+        return 1;
+    }
+    if (!s->times && whole_steps(s->sample, s->step) < 1) {
+        spool_sim_error(s, "the output interval %.10g s is not a multiple of the step %.10g s",
+                        s->sample, s->step);
+        return 1;
+    }
+    for (i = 0; s->times && i < s->nout; i++)
+        if (output_step(s, i) < 0) {
+            spool_sim_error(s, "output time %.10g s is not a multiple of the step %.10g s after %.10g s",
+                            spool_sim_tout(s, i), s->step, s->t0);
+            return 1;
+        }
+    return 0;
+}
+
+/* x += h * f(t, x) */
+static void euler(SpoolSim *s, double t, double h, double *x, const double *d, double *k1)
+{
+    const SpoolModel *m = s->m;
+    int i;
+    spool_sim_inputs(s, t, s->u);
+    m->rhs(t, x, d, s->u, s->p, k1);
+    for (i = 0; i < m->n_x; i++)
+        x[i] += h * k1[i];
+}
+
+/* classic RK4: x += h/6 (k1 + 2 k2 + 2 k3 + k4), inputs taken at each stage's time */
+static void rk4(SpoolSim *s, double t, double h, double *x, const double *d, double *k)
+{
+    const SpoolModel *m = s->m;
+    const int n = m->n_x;
+    double *k1 = k, *k2 = k + n, *k3 = k + 2 * n, *k4 = k + 3 * n, *xt = k + 4 * n;
+    const double *u = s->u;
+    const double th = t + 0.5 * h, t1 = t + h;
+    int i;
+
+    spool_sim_inputs(s, t, s->u);
+    m->rhs(t, x, d, u, s->p, k1);
+    for (i = 0; i < n; i++)
+        xt[i] = x[i] + 0.5 * h * k1[i];
+    spool_sim_inputs(s, th, s->u);
+    m->rhs(th, xt, d, u, s->p, k2);
+    for (i = 0; i < n; i++)
+        xt[i] = x[i] + 0.5 * h * k2[i];
+    m->rhs(th, xt, d, u, s->p, k3);
+    for (i = 0; i < n; i++)
+        xt[i] = x[i] + h * k3[i];
+    spool_sim_inputs(s, t1, s->u);
+    m->rhs(t1, xt, d, u, s->p, k4);
+    for (i = 0; i < n; i++)
+        x[i] += h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+}
+
+int spool_solve_fixed(SpoolSim *s, double *x, double *d)
+{
+    const SpoolModel *m = s->m;
+    const double h = s->step;
+    const long nstep = whole_steps(s->stop - s->t0, h);
+    double *k = NULL;
+    long n, iout = 0, next_out;
+    int rc = 1, i;
+
+    if (check_grid(s, nstep) != 0)
+        return 1;
+    k = calloc((size_t)(5 * m->n_x + 1), sizeof *k);
+    if (!k) {
+        spool_sim_error(s, "out of memory");
+        return 1;
+    }
+    next_out = s->nout > 0 ? output_step(s, 0) : -1;
+
+    for (n = 1; n <= nstep; n++) {
+        /* times from the step count, not by summing h, so t = stop exactly at the end */
+        const double t = s->t0 + (double)(n - 1) * h;
+        const double t1 = n == nstep ? s->stop : s->t0 + (double)n * h;
+        int changed = 0;
+
+        switch (m->n_x > 0 ? s->solver : SPOOL_RT) {
+        case SPOOL_EULER:
+            euler(s, t, t1 - t, x, d, k);
+            break;
+        case SPOOL_RK4:
+            rk4(s, t, t1 - t, x, d, k);
+            break;
+        default:                                    /* SPOOL_RT: inputs sampled at the step's start */
+            if (!m->rt_step)
+                break;                              /* no states and no step function: events only */
+            spool_sim_inputs(s, t, s->u);
+            m->rt_step(t, x, d, s->u, s->p);
+            break;
+        }
+        for (i = 0; i < m->n_x; i++)
+            if (!isfinite(x[i])) {
+                spool_sim_error(s, "state '%s' became %g at t = %.10g s (is the step %.10g s too long "
+                                "for this model?)", m->states[i].name, x[i], t1, h);
+                goto done;
+            }
+        /* a step function that handles its events itself leaves event() nothing to do */
+        if (m->event) {
+            spool_sim_inputs(s, t1, s->u);
+            changed = m->event(t1, x, d, s->u, s->p);
+        }
+        if (n == next_out || changed) {
+            if (spool_sim_row(s, t1, x, d) != 0)
+                goto done;
+        }
+        if (n == next_out)
+            next_out = ++iout < s->nout ? output_step(s, iout) : -1;
+        if ((n & 255) == 0)
+            spool_sim_progress(s, t1);
+    }
+    rc = 0;
+done:
+    free(k);
+    return rc;
+}

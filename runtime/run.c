@@ -1,0 +1,388 @@
+/*
+** run.c: spool_run, one simulation from options to a finished CSV.
+** Resolves defaults and parameter overrides, initialises the model, dispatches to a solver.
+*/
+#define _POSIX_C_SOURCE 200809L
+#include "spoolrt.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+enum { DEFAULT_OUTPUT_ROWS = 500 };               /* CVODE rows when no --sample is given */
+
+static void vreport(const char *kind, const char *fmt, va_list ap)
+{
+    fprintf(stderr, "spool: %s: ", kind);
+    vfprintf(stderr, fmt, ap);
+    fputc('\n', stderr);
+}
+
+void spool_error(const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vreport("error", fmt, ap);
+    va_end(ap);
+}
+
+void spool_warning(const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vreport("warning", fmt, ap);
+    va_end(ap);
+}
+
+/* A message during a run first ends a progress line redrawn on the terminal. */
+static void break_progress_line(SpoolSim *s)
+{
+    if (s->tty && s->line_open) {
+        fputc('\n', stderr);
+        s->line_open = 0;
+    }
+}
+
+void spool_sim_error(SpoolSim *s, const char *fmt, ...)
+{
+    va_list ap;
+    break_progress_line(s);
+    va_start(ap, fmt);
+    vreport("error", fmt, ap);
+    va_end(ap);
+}
+
+void spool_sim_warning(SpoolSim *s, const char *fmt, ...)
+{
+    va_list ap;
+    break_progress_line(s);
+    va_start(ap, fmt);
+    vreport("warning", fmt, ap);
+    va_end(ap);
+}
+
+static double wall_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+void spool_sim_inputs(const SpoolSim *s, double t, double *u)
+{
+    const SpoolModel *m = s->m;
+    int i;
+    if (m->n_u == 0)
+        return;
+    if (m->input_defaults)
+        m->input_defaults(t, s->p, u);
+    else
+        for (i = 0; i < m->n_u; i++)
+            u[i] = 0;
+    if (s->table)
+        spool_table_eval(s->table, m->n_u, t, u);
+}
+
+int spool_sim_row(SpoolSim *s, double t, const double *x, const double *d)
+{
+    const SpoolModel *m = s->m;
+    spool_sim_inputs(s, t, s->u);
+    m->eval_outputs(t, x, d, s->u, s->p, s->y, s->all ? s->w : NULL);
+    if (s->all)
+        return spool_writer_row(s->out, t, s->w, m->n_w);
+    return spool_writer_row(s->out, t, s->y, m->n_y);
+}
+
+double spool_sim_tout(const SpoolSim *s, long i)
+{
+    if (s->times)
+        return s->times[i];
+    if (i == s->nout - 1)
+        return s->stop;                           /* the last row lands exactly on stop */
+    return s->t0 + (double)(i + 1) * s->sample;
+}
+
+/* Progress appears only once a run has taken more than a second, at most
+   every half second; on a terminal one line is redrawn with \r, in a log
+   a new line is written at most once per tenth of the run. */
+static void progress_line(SpoolSim *s, double t, double now, const char *end)
+{
+    char line[160];
+    double frac = (t - s->t0) / (s->stop - s->t0);
+    snprintf(line, sizeof line, "spool: %s %3.0f%% (t = %.6g s of %.6g s), %.1f s elapsed",
+             s->m->name, 100 * frac, t, s->stop, now - s->wall0);
+    /* a redrawn line is padded so a shorter one covers the longer before it */
+    if (s->tty)
+        fprintf(stderr, "\r%-72s%s", line, end);
+    else
+        fprintf(stderr, "%s%s", line, end);
+    fflush(stderr);
+}
+
+void spool_sim_progress(SpoolSim *s, double t)
+{
+    double now;
+    int decile;
+    if (!s->progress)
+        return;
+    now = wall_now();
+    if (now - s->wall0 < 1.0 || now - s->wall_last < 0.5)
+        return;
+    if (!s->tty) {
+        decile = (int)(10 * (t - s->t0) / (s->stop - s->t0));
+        if (decile <= s->decile_last)
+            return;
+        s->decile_last = decile;
+    }
+    progress_line(s, t, now, s->tty ? "" : "\n");
+    s->wall_last = now;
+    s->shown = 1;
+    s->line_open = s->tty;
+}
+
+/* After a finished run the last line says 100 %; after a failed one an open
+   terminal line is only ended. */
+static void progress_done(SpoolSim *s, int ok)
+{
+    if (s->shown && ok)
+        progress_line(s, s->stop, wall_now(), "\n");
+    else
+        break_progress_line(s);
+    s->line_open = 0;
+}
+
+/* Explicit output times: those after t0, strictly increasing, none after stop. */
+static int resolve_times(SpoolSim *s, double **out)
+{
+    const SpoolRunOptions *o = s->o;
+    double *t = malloc((size_t)o->ntimes * sizeof *t);
+    long n = 0;
+    int i;
+
+    if (!t) {
+        spool_error("out of memory");
+        return 1;
+    }
+    for (i = 1; i < o->ntimes; i++)
+        if (!(o->times[i] > o->times[i - 1])) {
+            spool_error("output times must increase: %.10g follows %.10g", o->times[i], o->times[i - 1]);
+            free(t);
+            return 1;
+        }
+    for (i = 0; i < o->ntimes; i++) {
+        double ti = o->times[i];
+        if (!isfinite(ti) || ti < s->t0 || ti > s->stop) {
+            spool_error("output time %.10g is outside the simulated span [%.10g, %.10g]",
+                        ti, s->t0, s->stop);
+            free(t);
+            return 1;
+        }
+        if (ti > s->t0)                            /* the row at t0 is always written */
+            t[n++] = ti;
+    }
+    *out = t;
+    s->times = t;
+    s->nout = n;
+    return 0;
+}
+
+static int resolve_options(SpoolSim *s)
+{
+    const SpoolModel *m = s->m;
+    const SpoolRunOptions *o = s->o;
+    double r;
+
+    s->solver = o->solver;
+    s->t0 = o->t0;
+    s->stop = o->stop;
+    if (!isfinite(s->t0) || !isfinite(s->stop) || !(s->stop > s->t0)) {
+        spool_error("the stop time %.10g s must come after the start time %.10g s", s->stop, s->t0);
+        return 1;
+    }
+    s->rtol = o->rtol > 0 ? o->rtol : 1e-6;
+    s->model_atol = !(o->atol > 0) && m->atol != NULL;
+    s->atol = o->atol > 0 ? o->atol : 1e-8;
+
+    switch (s->solver) {
+    case SPOOL_CVODE:
+    case SPOOL_EULER:
+    case SPOOL_RK4:
+        if (m->n_x > 0 && !m->rhs) {
+            spool_error("model '%s' has no right-hand side function", m->name);
+            return 1;
+        }
+        break;
+    case SPOOL_RT:
+        if (!m->rt_step) {
+            spool_error("model '%s' has no real-time step function (solver rt); "
+                        "use euler, rk4 or cvode", m->name);
+            return 1;
+        }
+        break;
+    default:
+        spool_error("unknown solver %d", (int)s->solver);
+        return 1;
+    }
+
+    /* the fixed step: given, else the one baked into the model, else 1 ms */
+    s->step = o->step > 0 ? o->step : m->step > 0 ? m->step : 1e-3;
+    if (s->solver == SPOOL_RT) {
+        /* the generated step function integrates over its own, compiled-in h */
+        if (!(m->step > 0)) {
+            spool_error("model '%s' does not say which step its step function takes", m->name);
+            return 1;
+        }
+        if (o->step > 0 && fabs(o->step - m->step) > 1e-9 * m->step) {
+            spool_error("the step function of model '%s' is compiled for a step of %.10g s, "
+                        "not %.10g s", m->name, m->step, o->step);
+            return 1;
+        }
+        s->step = m->step;
+    }
+
+    if (o->times && o->ntimes > 0) {
+        s->sample = 0;
+    } else {
+        s->sample = o->sample > 0 ? o->sample
+                  : s->solver == SPOOL_CVODE ? (s->stop - s->t0) / DEFAULT_OUTPUT_ROWS
+                  : s->step;
+        r = (s->stop - s->t0) / s->sample;
+        if (!(r < 1e9)) {
+            spool_error("an output interval of %.10g s over %.10g s would write more than 1e9 rows",
+                        s->sample, s->stop - s->t0);
+            return 1;
+        }
+        s->nout = (long)ceil(r - 1e-9 * r);       /* a last partial interval still ends on stop */
+        if (s->nout < 1)
+            s->nout = 1;
+    }
+    return 0;
+}
+
+/* --set name=value: names must be parameters of the model */
+static int apply_overrides(const SpoolModel *m, const SpoolRunOptions *o, double *p)
+{
+    int i, j;
+    for (i = 0; i < o->nset; i++) {
+        for (j = 0; j < m->n_p; j++)
+            if (strcmp(m->params[j].name, o->set_names[i]) == 0)
+                break;
+        if (j == m->n_p) {
+            spool_error("model '%s' has no parameter '%s' (--list shows them)", m->name,
+                        o->set_names[i]);
+            return 1;
+        }
+        if (!isfinite(o->set_values[i])) {
+            spool_error("parameter '%s' cannot be set to %g", o->set_names[i], o->set_values[i]);
+            return 1;
+        }
+        p[j] = o->set_values[i];
+    }
+    return 0;
+}
+
+/* calloc of at least one element, so empty vectors are valid pointers */
+static double *vec(int n)
+{
+    return calloc((size_t)(n > 0 ? n : 1), sizeof(double));
+}
+
+int spool_run(const SpoolModel *m, const SpoolRunOptions *o)
+{
+    SpoolSim s;
+    SpoolTable table;
+    SpoolWriter out;
+    double *p = NULL, *x = NULL, *d = NULL, *u = NULL, *y = NULL, *w = NULL, *times = NULL;
+    int rc = 1, have_table = 0, have_out = 0;
+
+    memset(&s, 0, sizeof s);
+    s.m = m;
+    s.o = o;
+    s.all = o->all;
+    if (!m->init || !m->eval_outputs) {
+        spool_error("model '%s' lacks an init or eval_outputs function", m->name);
+        return 1;
+    }
+    if (s.all && m->n_w > 0 && !m->vars) {
+        spool_error("model '%s' has no table of variables for --all", m->name);
+        return 1;
+    }
+    if (resolve_options(&s) != 0)
+        goto done;
+    if (o->times && o->ntimes > 0 && resolve_times(&s, &times) != 0)
+        goto done;
+
+    p = vec(m->n_p);
+    x = vec(m->n_x);
+    d = vec(m->n_d);
+    u = vec(m->n_u);
+    y = vec(m->n_y);
+    w = vec(m->n_w);
+    if (!p || !x || !d || !u || !y || !w) {
+        spool_error("out of memory");
+        goto done;
+    }
+    if (m->defaults)
+        m->defaults(p);
+    if (apply_overrides(m, o, p) != 0)
+        goto done;
+    if (m->derive)
+        m->derive(p);
+    s.p = p;
+    s.u = u;
+    s.y = y;
+    s.w = w;
+
+    if (o->input_csv) {
+        if (spool_table_read(&table, m, o->input_csv) != 0)
+            goto done;
+        have_table = 1;
+        s.table = &table;
+    }
+    if (s.all ? spool_writer_open(&out, o->output_csv, m->vars, m->n_w)
+              : spool_writer_open(&out, o->output_csv, m->outputs, m->n_y))
+        goto done;
+    have_out = 1;
+    s.out = &out;
+
+    s.progress = o->progress;
+    s.tty = isatty(STDERR_FILENO);
+    s.wall0 = s.wall_last = wall_now();
+    s.decile_last = -1;
+
+    spool_sim_inputs(&s, s.t0, u);
+    m->init(s.t0, u, p, x, d);
+    /* t0 is an event instant like any other: every-blocks sampled at t0 and
+       when-conditions true from the start act before the first row */
+    if (m->event)
+        m->event(s.t0, x, d, u, p);
+    if (spool_sim_row(&s, s.t0, x, d) != 0)
+        goto done;
+
+    if (s.solver == SPOOL_CVODE)
+        rc = spool_solve_cvode(&s, x, d);
+    else
+        rc = spool_solve_fixed(&s, x, d);
+    progress_done(&s, rc == 0);
+    if (rc == 0) {
+        have_out = 0;
+        rc = spool_writer_commit(&out);
+    }
+
+done:
+    if (have_out)
+        spool_writer_discard(&out);
+    if (have_table)
+        spool_table_free(&table);
+    free(w);
+    free(y);
+    free(u);
+    free(d);
+    free(x);
+    free(p);
+    free(times);
+    return rc ? 1 : 0;
+}

@@ -1,0 +1,102 @@
+/*
+** spoolrt.h: internal interfaces between the files of libspoolrt.
+** Sections are named after the file that implements them; generated code never includes this.
+*/
+#ifndef SPOOLRT_H
+#define SPOOLRT_H
+
+#include <stdio.h>
+
+#include "spool.h"
+
+#if defined(__GNUC__)
+#define SPOOL_PRINTF_LIKE(f, a) __attribute__((format(printf, f, a)))
+#else
+#define SPOOL_PRINTF_LIKE(f, a)
+#endif
+
+/* ------------------------------------------------------------------ csv.c */
+
+/* An input CSV, read whole: nrow samples of ncol value columns. */
+typedef struct SpoolTable {
+    const char *path;                 /* for messages */
+    int nrow, ncol;
+    double *time;                     /* nrow, strictly increasing */
+    double *val;                      /* nrow * ncol, row-major */
+    int *col;                         /* per model input: its value column, or -1 */
+} SpoolTable;
+
+/* Read and check path against m's inputs. Returns 0, or 1 after an error message. */
+int spool_table_read(SpoolTable *tab, const SpoolModel *m, const char *path);
+/* Overwrite the inputs the table provides with their values at t (linear,
+   clamped at both ends); other entries of u are left alone. */
+void spool_table_eval(const SpoolTable *tab, int n_u, double t, double *u);
+void spool_table_free(SpoolTable *tab);
+
+/* An output CSV being written. With a path it goes to a temporary file that
+   is renamed onto the path by spool_writer_commit, so the path only ever
+   holds a complete result. */
+typedef struct SpoolWriter {
+    FILE *f;
+    const char *path;                 /* NULL: stdout */
+    char *tmp;                        /* temporary file name, NULL for stdout */
+} SpoolWriter;
+
+int spool_writer_open(SpoolWriter *w, const char *path, const SpoolSignal *sig, int n);
+int spool_writer_row(SpoolWriter *w, double t, const double *v, int n);
+int spool_writer_commit(SpoolWriter *w);            /* 0, or 1 after an error message */
+void spool_writer_discard(SpoolWriter *w);          /* remove the temporary file */
+
+/* ------------------------------------------------------------------ run.c */
+
+/* One simulation in progress: the options resolved, the model's vectors and
+   the output schedule. Solvers receive it and write rows through it. */
+typedef struct SpoolSim {
+    const SpoolModel *m;
+    const SpoolRunOptions *o;
+    SpoolSolver solver;
+    double t0, stop;
+    double step;                      /* resolved fixed step (fixed solvers) */
+    double rtol, atol;                /* resolved scalar tolerances (CVODE) */
+    int model_atol;                   /* use m->atol per state */
+    const double *p;                  /* parameters after overrides and derive */
+    const SpoolTable *table;          /* input CSV, or NULL */
+    SpoolWriter *out;
+    /* output schedule: times[0..nout-1], or the grid t0 + (i+1)*sample whose last point is stop */
+    const double *times;
+    double sample;
+    long nout;
+    double *u, *y, *w;                /* scratch for rows */
+    int all;
+    /* progress */
+    int progress, tty, shown;
+    int line_open;                    /* a \r-redrawn progress line awaits its newline */
+    double wall0, wall_last;          /* seconds on the monotonic clock */
+    int decile_last;
+} SpoolSim;
+
+void spool_error(const char *fmt, ...) SPOOL_PRINTF_LIKE(1, 2);
+void spool_warning(const char *fmt, ...) SPOOL_PRINTF_LIKE(1, 2);
+/* messages during a run: like spool_error, but they end a progress line first */
+void spool_sim_error(SpoolSim *s, const char *fmt, ...) SPOOL_PRINTF_LIKE(2, 3);
+void spool_sim_warning(SpoolSim *s, const char *fmt, ...) SPOOL_PRINTF_LIKE(2, 3);
+/* inputs at t: the model's defaults, overwritten by the CSV columns */
+void spool_sim_inputs(const SpoolSim *s, double t, double *u);
+/* write one output row for the state x, d at t; 0, or 1 after an error */
+int spool_sim_row(SpoolSim *s, double t, const double *x, const double *d);
+/* the i-th output time after t0, i in [0, nout) */
+double spool_sim_tout(const SpoolSim *s, long i);
+/* report that simulated time t has been reached */
+void spool_sim_progress(SpoolSim *s, double t);
+
+/* ---------------------------------------------------------------- cvode.c */
+
+/* Integrate from s->t0 (row and initial event already done) to s->stop. */
+int spool_solve_cvode(SpoolSim *s, double *x, double *d);
+
+/* ---------------------------------------------------------------- fixed.c */
+
+/* Euler, RK4 or the model's own step function, at s->step. */
+int spool_solve_fixed(SpoolSim *s, double *x, double *d);
+
+#endif

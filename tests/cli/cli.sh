@@ -1,0 +1,159 @@
+#!/bin/sh
+# cli.sh: tests of the spool command line: exit status, messages, and files written.
+# usage: cli.sh SPOOL [CASE...]  runs case_CASE for each CASE, or every case_ function.
+# shellcheck disable=SC2317  # the case_ functions are called by name
+set -u
+
+spool=$1
+shift
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-cli-XXXXXX") || exit 1
+trap 'rm -rf "$tmp"' EXIT
+failed=0
+
+# run ARGS...: spool ARGS, keeping its output, error and status in $tmp
+run() {
+    "$spool" "$@" >"$tmp/out" 2>"$tmp/err"
+    echo $? >"$tmp/status"
+}
+
+fail() {
+    echo "FAIL ($case): $*"
+    echo "--- stdout:"; cat "$tmp/out"
+    echo "--- stderr:"; cat "$tmp/err"
+    failed=1
+}
+
+status_is() { [ "$(cat "$tmp/status")" = "$1" ] || fail "exit status $(cat "$tmp/status"), expected $1"; }
+out_has() { grep -q -e "$1" "$tmp/out" || fail "standard output lacks '$1'"; }
+err_has() { grep -q -e "$1" "$tmp/err" || fail "standard error lacks '$1'"; }
+err_empty() { [ ! -s "$tmp/err" ] || fail "standard error is not empty"; }
+
+# A complete small model, in a directory whose name holds a blank.
+decay_model() {
+    mkdir -p "$tmp/with blank"
+    cat >"$tmp/with blank/decay.spool" <<'MODEL'
+// first-order decay: x(t) = exp(-k*t)
+model Decay {
+    parameter k: 1/s = 2;
+    state x: 1 = 1;
+    der(x) = -k * x;
+    output y = x;
+}
+MODEL
+    model="$tmp/with blank/decay.spool"
+}
+
+case_help() {
+    run --help
+    status_is 0; err_empty
+    out_has '^usage: spool'
+    for cmd in check compile run report; do out_has "^  $cmd FILE"; done
+    run run --help
+    status_is 0; out_has '^usage: spool'
+}
+
+case_version() {
+    run --version
+    status_is 0; out_has '^spool [0-9]'
+}
+
+case_no_command() {
+    run
+    status_is 1; err_has '^spool: error: missing command'; err_has "spool --help"
+}
+
+case_unknown_command() {
+    run frobnicate x.spool
+    status_is 1; err_has "^spool: error: unknown command 'frobnicate'"; err_has "spool --help"
+}
+
+case_unknown_option() {
+    run check --frobnicate x.spool
+    status_is 1; err_has "^spool: error: unknown option '--frobnicate'"; err_has "spool --help"
+}
+
+case_option_of_other_command() {
+    run check x.spool --stop 1
+    status_is 1; err_has "^spool: error: option '--stop' does not apply to 'spool check'"
+}
+
+case_missing_file() {
+    run check "$tmp/no such file.spool"
+    status_is 1; err_has "^spool: error: cannot open '$tmp/no such file.spool'"
+}
+
+case_missing_argument() {
+    run check
+    status_is 1; err_has '^spool: error: missing model file'; err_has "spool --help"
+    run compile x.spool
+    status_is 1; err_has '^spool: error: missing output directory'
+    run run x.spool --stop
+    status_is 1; err_has "^spool: error: option '--stop' needs"
+}
+
+case_bad_values() {
+    for bad in "--step 1kg" "--step 0" "--stop 2m" "--solver magic" "--rtol -1" \
+               "--times 1,,2" "--set k" "--set =1"; do
+        # shellcheck disable=SC2086
+        run run x.spool $bad
+        status_is 1; err_has '^spool: error: '
+    done
+}
+
+case_compile_error_writes_nothing() {
+    run compile "$tmp/missing.spool" -o "$tmp/gen"
+    status_is 1
+    [ ! -e "$tmp/gen" ] || fail "spool compile created $tmp/gen after an error"
+}
+
+case_check() {
+    decay_model
+    run check "$model"
+    status_is 0; err_empty
+    run check "$model" --dump-ast --dump-flat --dump-blt
+    status_is 0
+    [ -s "$tmp/out" ] || fail "the dumps printed nothing"
+}
+
+case_compile() {
+    decay_model
+    run compile "$model" -o "$tmp/gen dir" --step 0.5ms
+    status_is 0
+    for f in Decay.c Decay.h Decay_spool.c; do
+        [ -f "$tmp/gen dir/$f" ] || fail "spool compile did not write $f"
+    done
+}
+
+case_report() {
+    decay_model
+    run report "$model"
+    status_is 0; out_has 'x'
+}
+
+# A simulator built and run from paths with blanks; its temporary directory removed.
+case_run() {
+    decay_model
+    mkdir -p "$tmp/tmp dir"
+    TMPDIR="$tmp/tmp dir" run run "$model" --stop 10ms --sample 5ms --no-progress \
+        --output "$tmp/with blank/out.csv"
+    status_is 0
+    [ "$(head -n 1 "$tmp/with blank/out.csv")" = "time,y" ] || fail "unexpected CSV header"
+    [ "$(wc -l <"$tmp/with blank/out.csv")" -eq 4 ] || fail "expected rows at 0, 5 and 10 ms"
+    [ -z "$(ls -A "$tmp/tmp dir")" ] || fail "spool run left files in TMPDIR"
+}
+
+# The simulator's own errors and exit status come through.
+case_run_status() {
+    decay_model
+    run run "$model" --t0 1 --stop 500ms
+    status_is 1; err_has 'must come after'
+}
+
+if [ $# -eq 0 ]; then
+    # shellcheck disable=SC2046  # one word per case name
+    set -- $(sed -n 's/^case_\([a-z0-9_]*\)() {$/\1/p' "$0")
+fi
+for case in "$@"; do
+    "case_$case"
+done
+exit $failed
