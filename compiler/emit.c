@@ -255,9 +255,9 @@ static void emit_header(Emit *em, FILE *f)
                "    const %s_params *p, %s_vars *w);\n", M, M, M, M, M, M);
     fprintf(f, "void %s_rhs(double t, const %s_state *x, %s_discrete *d, const %s_inputs *u,\n"
                "    const %s_params *p, %s_state *dx);\n", M, M, M, M, M, M);
-    fprintf(f, "/* J[i + j*%s_NX] = d dx_i / d x_j (column-major). Returns 0 if no analytic Jacobian. */\n", M);
+    fprintf(f, "/* jac[i + j*%s_NX] = d dx_i / d x_j (column-major, as SUNDIALS dense matrices); returns 1. */\n", M);
     fprintf(f, "int %s_jac(double t, const %s_state *x, %s_discrete *d, const %s_inputs *u,\n"
-               "    const %s_params *p, double *J);\n", M, M, M, M, M);
+               "    const %s_params *p, double *jac);\n", M, M, M, M, M);
     fprintf(f, "void %s_roots(double t, const %s_state *x, %s_discrete *d, const %s_inputs *u,\n"
                "    const %s_params *p, double *g);\n", M, M, M, M, M);
     fprintf(f, "int %s_event(double t, %s_state *x, %s_discrete *d, const %s_inputs *u, const %s_params *p);\n", M, M,
@@ -382,30 +382,11 @@ static const char *wref(Emit *em, int v)
     return arena_printf(em->a, "w->%s", em->field[v]);
 }
 
-/* Newton block: n residuals, fixed iteration count, Gaussian elimination
-   with partial pivoting over compile-time bounds. */
-static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
+/* Solve J dz = r in place (row-major J of n*n, r and dz of n; loop variables
+   i, c, m declared by the caller): Gaussian elimination with partial
+   pivoting, every loop bound a compile-time constant. */
+static void emit_dense_solve(FILE *f, int n)
 {
-    const FlatSystem *fs = em->fs;
-    int n = st->n, j, k;
-    fprintf(f, "    {   /* Newton block:");
-    for (j = 0; j < n; j++)
-        fprintf(f, " %s", fs->vars[st->vars[j]].name);
-    fprintf(f, " */\n        double r[%d], J[%d], dz[%d];\n        int it, i, c, m;\n", n, n * n, n);
-    for (j = 0; j < n; j++)
-        fprintf(f, "        %s = d->nw_%s;  /* warm start: the last solution */\n", wref(em, st->vars[j]), em->field[st->vars[j]]);
-    fprintf(f, "        for (it = 0; it < %d; it++) {\n", NEWTON_ITERS);
-    cse_reset_scope(em->cse);
-    for (j = 0; j < n; j++) {
-        const char *tg = arena_printf(em->a, "r[%d]", j);
-        emit_assign(em, f, "            ", tg, st->resid[j], fs->eqs[st->eqs[j]].span);
-    }
-    for (j = 0; j < n; j++)
-        for (k = 0; k < n; k++) {
-            const char *tg = arena_printf(em->a, "J[%d]", j * n + k);
-            emit_assign(em, f, "            ", tg, st->jac[j * n + k], NO_SPAN);
-        }
-    cse_reset_scope(em->cse);
     fprintf(f,
             "            for (c = 0; c < %d; c++) {          /* eliminate column c */\n"
             "                int piv = c;\n"
@@ -431,6 +412,33 @@ static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
             "                dz[i] = acc / J[i * %d + i];\n"
             "            }\n",
             n, n, n, n, n, n, n, n, n, n, n, n, n, n, n, n, n, n, n, n, n);
+}
+
+/* Newton block: n residuals, fixed iteration count, Gaussian elimination
+   with partial pivoting over compile-time bounds. */
+static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
+{
+    const FlatSystem *fs = em->fs;
+    int n = st->n, j, k;
+    fprintf(f, "    {   /* Newton block:");
+    for (j = 0; j < n; j++)
+        fprintf(f, " %s", fs->vars[st->vars[j]].name);
+    fprintf(f, " */\n        double r[%d], J[%d], dz[%d];\n        int it, i, c, m;\n", n, n * n, n);
+    for (j = 0; j < n; j++)
+        fprintf(f, "        %s = d->nw_%s;  /* warm start: the last solution */\n", wref(em, st->vars[j]), em->field[st->vars[j]]);
+    fprintf(f, "        for (it = 0; it < %d; it++) {\n", NEWTON_ITERS);
+    cse_reset_scope(em->cse);
+    for (j = 0; j < n; j++) {
+        const char *tg = arena_printf(em->a, "r[%d]", j);
+        emit_assign(em, f, "            ", tg, st->resid[j], fs->eqs[st->eqs[j]].span);
+    }
+    for (j = 0; j < n; j++)
+        for (k = 0; k < n; k++) {
+            const char *tg = arena_printf(em->a, "J[%d]", j * n + k);
+            emit_assign(em, f, "            ", tg, st->jac[j * n + k], NO_SPAN);
+        }
+    cse_reset_scope(em->cse);
+    emit_dense_solve(f, n);
     for (j = 0; j < n; j++)
         fprintf(f, "            %s -= dz[%d];\n", wref(em, st->vars[j]), j);
     fprintf(f, "        }\n");
@@ -484,14 +492,120 @@ static void emit_rhs(Emit *em, FILE *f)
     fprintf(f, "}\n\n");
 }
 
+/* "<pre><expr><post>" with the CSE temporaries it needs first */
+static void emit_stmt(Emit *em, FILE *f, const char *indent, const char *pre, const Expr *e, const char *post)
+{
+    cse_add_root(em->cse, (Expr *)e);
+    print_expr(em, f, e, indent);
+    fprintf(f, "%s%s", indent, pre);
+    cse_print_c(em->cse, f, e, namer, em, "double");
+    fprintf(f, "%s\n", post);
+}
+
+/* Sensitivity of a known-or-unknown var to the seeded state: "sx[k]" for
+   state k, "sw[k]" for an unknown, NULL for a constant of the step. */
+static const char *sens(Emit *em, int v)
+{
+    if (em->role[v] == ROLE_X)
+        return arena_printf(em->a, "sx[%d]", em->order[v]);
+    if (em->role[v] == ROLE_W)
+        return arena_printf(em->a, "sw[%d]", em->order[v]);
+    return NULL;
+}
+
+typedef struct VarList {
+    int *v;
+    int n, cap;
+    Arena *a;
+} VarList;
+
+static void varlist_add(void *ctx, int var)
+{
+    VarList *l = ctx;
+    l->v = arena_grow(l->a, l->v, &l->cap, l->n + 1, sizeof *l->v);
+    l->v[l->n++] = var;
+}
+
+/* d value / d x_j by the chain rule through every scheduled block (forward
+   mode, one seeded column per state): an assigned var's sensitivity is the
+   sum of its partials times its operands' sensitivities; a Newton block's
+   unknowns solve Jb * s_z = -(partials of the residuals outside the block). */
+static void emit_jac_forward(Emit *em, FILE *f)
+{
+    const Schedule *s = em->s;
+    const FlatSystem *fs = em->fs;
+    int i, j, k;
+    fprintf(f, "    %s_vars wv, *w = &wv;\n    double sx[%d], sw[%d];\n    int col, i, c, m;\n", em->M,
+            em->nx ? em->nx : 1, em->nw ? em->nw : 1);
+    fprintf(f, "    %s_solve(t, x, d, u, p, w);\n", em->M);
+    fprintf(f, "    (void)i; (void)c; (void)m;\n");
+    fprintf(f, "    for (col = 0; col < %d; col++) {\n", em->nx);
+    fprintf(f, "        for (i = 0; i < %d; i++)\n            sx[i] = i == col;\n", em->nx);
+    for (i = 0; i < s->nsteps; i++) {
+        const SchedStep *st = &s->steps[i];
+        VarList vl;
+        cse_reset_scope(em->cse);
+        fputs("        {\n", f);
+        if (st->kind == SK_ASSIGN) {
+            memset(&vl, 0, sizeof vl);
+            vl.a = em->a;
+            expr_each_var(st->value[0], varlist_add, &vl);
+            fprintf(f, "            double acc = 0;\n");
+            for (k = 0; k < vl.n; k++) {
+                const char *sv = sens(em, vl.v[k]);
+                Expr *part;
+                if (!sv)
+                    continue;
+                part = expr_diff(fs->pool, st->value[0], vl.v[k]);
+                if (expr_is_num(part, 0))
+                    continue;
+                emit_stmt(em, f, "            ", "acc += (", part, arena_printf(em->a, ") * %s;", sv));
+            }
+            fprintf(f, "            %s = acc;\n", sens(em, st->vars[0]));
+        } else {
+            int n = st->n;
+            fprintf(f, "            double r[%d], J[%d], dz[%d];\n", n, n * n, n);
+            for (j = 0; j < n; j++) {
+                memset(&vl, 0, sizeof vl);
+                vl.a = em->a;
+                expr_each_var(st->resid[j], varlist_add, &vl);
+                fprintf(f, "            r[%d] = 0;\n", j);
+                for (k = 0; k < vl.n; k++) {
+                    const char *sv = sens(em, vl.v[k]);
+                    int inblock = 0, q;
+                    Expr *part;
+                    for (q = 0; q < n; q++)
+                        inblock |= st->vars[q] == vl.v[k];
+                    if (!sv || inblock)
+                        continue;
+                    part = expr_diff(fs->pool, st->resid[j], vl.v[k]);
+                    if (expr_is_num(part, 0))
+                        continue;
+                    emit_stmt(em, f, "            ", arena_printf(em->a, "r[%d] -= (", j), part, arena_printf(em->a, ") * %s;", sv));
+                }
+                for (k = 0; k < n; k++)
+                    emit_assign(em, f, "            ", arena_printf(em->a, "J[%d]", j * n + k), st->jac[j * n + k], NO_SPAN);
+            }
+            emit_dense_solve(f, n);
+            for (j = 0; j < n; j++)
+                fprintf(f, "            %s = dz[%d];\n", sens(em, st->vars[j]), j);
+        }
+        fputs("        }\n", f);
+    }
+    for (i = 0; i < s->nstates; i++)
+        fprintf(f, "        jac[%d + col * %d] = %s;  /* d der(%s) / d x_col */\n", i, s->nstates,
+                sens(em, fs->vars[s->states[i]].partner), fs->vars[s->states[i]].name);
+    fprintf(f, "    }\n    return 1;\n}\n\n");
+}
+
 static void emit_jac(Emit *em, FILE *f)
 {
     const Schedule *s = em->s;
     int i, j, n = s->nstates;
-    fn_head(em, f, "int", "jac", ", double *J");
+    fn_head(em, f, "int", "jac", ", double *jac");
     fprintf(f, "    (void)t; (void)x; (void)d; (void)u; (void)p;\n");
     if (!s->jac) {
-        fprintf(f, "    (void)J;\n    return 0;  /* Newton blocks: the runtime uses difference quotients */\n}\n\n");
+        emit_jac_forward(em, f);
         return;
     }
     cse_reset_scope(em->cse);
@@ -500,7 +614,7 @@ static void emit_jac(Emit *em, FILE *f)
     for (j = 0; j < n; j++)
         for (i = 0; i < n; i++) {
             const Expr *e = s->jac[i * n + j];
-            const char *tg = arena_printf(em->a, "J[%d]", i + j * n);
+            const char *tg = arena_printf(em->a, "jac[%d]", i + j * n);
             char *cm = arena_printf(em->a, "d der(%s) / d %s", em->fs->vars[s->states[i]].name,
                                     em->fs->vars[s->states[j]].name);
             print_expr(em, f, e, "    ");
@@ -899,7 +1013,7 @@ static void emit_glue(Emit *em, FILE *f)
     fprintf(f, "    sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,\n");
     fprintf(f, "    %.17g, %s,\n", em->o->step, has_atol ? "atol" : "NULL");
     fprintf(f, "    g_defaults, g_derive, g_input_defaults, g_init, g_rhs, %s, g_roots, g_event, g_next_sample,\n",
-            em->s->jac ? "g_jac" : "NULL");
+            "g_jac");
     fprintf(f, "    g_outputs, NULL\n};\n");
 }
 

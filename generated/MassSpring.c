@@ -62,13 +62,13 @@ void MassSpring_rhs(double t, const MassSpring_state *x, MassSpring_discrete *d,
 }
 
 int MassSpring_jac(double t, const MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u,
-    const MassSpring_params *p, double *J)
+    const MassSpring_params *p, double *jac)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p;
-    J[0] = 0.0;  /* d der(x) / d x */
-    J[1] = -p->k/p->m;  /* d der(v) / d x */
-    J[2] = 1.0;  /* d der(x) / d v */
-    J[3] = -p->c/p->m;  /* d der(v) / d v */
+    jac[0] = 0.0;  /* d der(x) / d x */
+    jac[1] = -p->k/p->m;  /* d der(v) / d x */
+    jac[2] = 1.0;  /* d der(x) / d v */
+    jac[3] = -p->c/p->m;  /* d der(v) / d v */
     return 1;
 }
 

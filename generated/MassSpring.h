@@ -60,9 +60,9 @@ void MassSpring_solve(double t, const MassSpring_state *x, MassSpring_discrete *
     const MassSpring_params *p, MassSpring_vars *w);
 void MassSpring_rhs(double t, const MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u,
     const MassSpring_params *p, MassSpring_state *dx);
-/* J[i + j*MassSpring_NX] = d dx_i / d x_j (column-major). Returns 0 if no analytic Jacobian. */
+/* jac[i + j*MassSpring_NX] = d dx_i / d x_j (column-major, as SUNDIALS dense matrices); returns 1. */
 int MassSpring_jac(double t, const MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u,
-    const MassSpring_params *p, double *J);
+    const MassSpring_params *p, double *jac);
 void MassSpring_roots(double t, const MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u,
     const MassSpring_params *p, double *g);
 int MassSpring_event(double t, MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u, const MassSpring_params *p);

@@ -73,7 +73,7 @@ void OrificeDrain_rhs(double t, const OrificeDrain_state *x, OrificeDrain_discre
 }
 
 int OrificeDrain_jac(double t, const OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
-    const OrificeDrain_params *p, double *J)
+    const OrificeDrain_params *p, double *jac)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p;
     const double t22 = x->vol_p + p->vol_pa;
@@ -91,7 +91,7 @@ int OrificeDrain_jac(double t, const OrificeDrain_state *x, OrificeDrain_discret
     const double t82 = sqrt(t81);
     const double t78 = x->vol_p*t53;
     const double t112 = p->vol_beta0*(p->vol_R*(-(p->vol_pa/(t22*t22))*(t24*pow(t23, t24 - 1.0))));
-    J[0] = t35*(-(t53/t82 - t78*((x->vol_p + x->vol_p)/(2.0*t81)/(2.0*t82))/(t82*t82))) + (-(t78/t82 - p->src_Q)*((t112/t32 - t28*(t112/t30 - p->vol_gamma*t29/(t30*t30))/(t32*t32))/p->vol_V));  /* d der(vol.p) / d vol.p */
+    jac[0] = t35*(-(t53/t82 - t78*((x->vol_p + x->vol_p)/(2.0*t81)/(2.0*t82))/(t82*t82))) + (-(t78/t82 - p->src_Q)*((t112/t32 - t28*(t112/t30 - p->vol_gamma*t29/(t30*t30))/(t32*t32))/p->vol_V));  /* d der(vol.p) / d vol.p */
     return 1;
 }
 

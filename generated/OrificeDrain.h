@@ -69,9 +69,9 @@ void OrificeDrain_solve(double t, const OrificeDrain_state *x, OrificeDrain_disc
     const OrificeDrain_params *p, OrificeDrain_vars *w);
 void OrificeDrain_rhs(double t, const OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, OrificeDrain_state *dx);
-/* J[i + j*OrificeDrain_NX] = d dx_i / d x_j (column-major). Returns 0 if no analytic Jacobian. */
+/* jac[i + j*OrificeDrain_NX] = d dx_i / d x_j (column-major, as SUNDIALS dense matrices); returns 1. */
 int OrificeDrain_jac(double t, const OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
-    const OrificeDrain_params *p, double *J);
+    const OrificeDrain_params *p, double *jac);
 void OrificeDrain_roots(double t, const OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, double *g);
 int OrificeDrain_event(double t, OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u, const OrificeDrain_params *p);

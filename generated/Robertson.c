@@ -68,22 +68,22 @@ void Robertson_rhs(double t, const Robertson_state *x, Robertson_discrete *d, co
 }
 
 int Robertson_jac(double t, const Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u,
-    const Robertson_params *p, double *J)
+    const Robertson_params *p, double *jac)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p;
-    J[0] = -0.04;  /* d der(y1) / d y1 */
-    J[1] = 0.04;  /* d der(y2) / d y1 */
-    J[2] = 0.0;  /* d der(y3) / d y1 */
+    jac[0] = -0.04;  /* d der(y1) / d y1 */
+    jac[1] = 0.04;  /* d der(y2) / d y1 */
+    jac[2] = 0.0;  /* d der(y3) / d y1 */
     const double t33 = 10000.0*x->y3;
-    J[3] = t33;  /* d der(y1) / d y2 */
+    jac[3] = t33;  /* d der(y1) / d y2 */
     const double t22 = 30000000.0*x->y2;
     const double t34 = t22 + t22;
-    J[4] = -t33 - t34;  /* d der(y2) / d y2 */
-    J[5] = t34;  /* d der(y3) / d y2 */
+    jac[4] = -t33 - t34;  /* d der(y2) / d y2 */
+    jac[5] = t34;  /* d der(y3) / d y2 */
     const double t16 = 10000.0*x->y2;
-    J[6] = t16;  /* d der(y1) / d y3 */
-    J[7] = -t16;  /* d der(y2) / d y3 */
-    J[8] = 0.0;  /* d der(y3) / d y3 */
+    jac[6] = t16;  /* d der(y1) / d y3 */
+    jac[7] = -t16;  /* d der(y2) / d y3 */
+    jac[8] = 0.0;  /* d der(y3) / d y3 */
     return 1;
 }
 

@@ -62,9 +62,9 @@ void Robertson_solve(double t, const Robertson_state *x, Robertson_discrete *d, 
     const Robertson_params *p, Robertson_vars *w);
 void Robertson_rhs(double t, const Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u,
     const Robertson_params *p, Robertson_state *dx);
-/* J[i + j*Robertson_NX] = d dx_i / d x_j (column-major). Returns 0 if no analytic Jacobian. */
+/* jac[i + j*Robertson_NX] = d dx_i / d x_j (column-major, as SUNDIALS dense matrices); returns 1. */
 int Robertson_jac(double t, const Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u,
-    const Robertson_params *p, double *J);
+    const Robertson_params *p, double *jac);
 void Robertson_roots(double t, const Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u,
     const Robertson_params *p, double *g);
 int Robertson_event(double t, Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u, const Robertson_params *p);

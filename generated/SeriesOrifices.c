@@ -134,11 +134,104 @@ void SeriesOrifices_rhs(double t, const SeriesOrifices_state *x, SeriesOrifices_
 }
 
 int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, SeriesOrifices_discrete *d, const SeriesOrifices_inputs *u,
-    const SeriesOrifices_params *p, double *J)
+    const SeriesOrifices_params *p, double *jac)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p;
-    (void)J;
-    return 0;  /* Newton blocks: the runtime uses difference quotients */
+    SeriesOrifices_vars wv, *w = &wv;
+    double sx[1], sw[6];
+    int col, i, c, m;
+    SeriesOrifices_solve(t, x, d, u, p, w);
+    (void)i; (void)c; (void)m;
+    for (col = 0; col < 1; col++) {
+        for (i = 0; i < 1; i++)
+            sx[i] = i == col;
+        {
+            double acc = 0;
+            acc += (1.0) * sx[0];
+            sw[5] = acc;
+        }
+        {
+            double acc = 0;
+            sw[0] = acc;
+        }
+        {
+            double acc = 0;
+            acc += (1.0) * sx[0];
+            sw[3] = acc;
+        }
+        {
+            double r[2], J[4], dz[2];
+            r[0] = 0;
+            const double t24 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
+            const double t92 = w->supply_out_p - w->o1_b_p;
+            const double t96 = sqrt(p->o1_dp_lam*p->o1_dp_lam + t92*t92);
+            const double t97 = sqrt(t96);
+            const double t93 = t24*t92;
+            const double t110 = 2.0*t96;
+            const double t111 = 2.0*t97;
+            const double t112 = (t97*t97);
+            r[0] -= (-(t24/t97 - t93*((t92 + t92)/t110/t111)/t112)) * sw[0];
+            J[0] = -1.0;
+            const double t124 = -(-t24/t97 - t93*((-t92 - t92)/t110/t111)/t112);
+            J[1] = t124;
+            r[1] = 0;
+            const double t47 = p->o2_A*p->o2_Cd*sqrt(2.0/p->o2_rho);
+            const double t99 = w->o1_b_p - w->o2_b_p;
+            const double t103 = sqrt(p->o2_dp_lam*p->o2_dp_lam + t99*t99);
+            const double t104 = sqrt(t103);
+            const double t100 = t47*t99;
+            const double t128 = 2.0*t103;
+            const double t129 = 2.0*t104;
+            const double t130 = (t104*t104);
+            r[1] -= (-(-t47/t104 - t100*((-t99 - t99)/t128/t129)/t130)) * sw[3];
+            J[2] = -1.0;
+            const double t138 = -(t47/t104 - t100*((t99 + t99)/t128/t129)/t130);
+            J[3] = t138;
+            for (c = 0; c < 2; c++) {          /* eliminate column c */
+                int piv = c;
+                for (i = c + 1; i < 2; i++)
+                    piv = fabs(J[i * 2 + c]) > fabs(J[piv * 2 + c]) ? i : piv;
+                for (m = 0; m < 2; m++) {
+                    double tmp = J[c * 2 + m]; J[c * 2 + m] = J[piv * 2 + m]; J[piv * 2 + m] = tmp;
+                }
+                { double tmp = r[c]; r[c] = r[piv]; r[piv] = tmp; }
+                if (J[c * 2 + c] == 0)
+                    J[c * 2 + c] = 1e-300;
+                for (i = c + 1; i < 2; i++) {
+                    double l = J[i * 2 + c] / J[c * 2 + c];
+                    for (m = c; m < 2; m++)
+                        J[i * 2 + m] -= l * J[c * 2 + m];
+                    r[i] -= l * r[c];
+                }
+            }
+            for (i = 2 - 1; i >= 0; i--) {       /* back substitution */
+                double acc = r[i];
+                for (m = i + 1; m < 2; m++)
+                    acc -= J[i * 2 + m] * dz[m];
+                dz[i] = acc / J[i * 2 + i];
+            }
+            sw[1] = dz[0];
+            sw[2] = dz[1];
+        }
+        {
+            double acc = 0;
+            const double t71 = x->vol_p + p->vol_pa;
+            const double t73 = 1.0/p->vol_gamma;
+            const double t72 = p->vol_pa/t71;
+            const double t166 = p->vol_beta0*(p->vol_R*(-(p->vol_pa/(t71*t71))*(t73*pow(t72, t73 - 1.0))));
+            const double t75 = p->vol_R*pow(t72, t73);
+            const double t78 = p->vol_beta0*t75;
+            const double t79 = p->vol_gamma*t71;
+            const double t81 = 1.0 + t78/t79;
+            const double t77 = p->vol_beta0*(1.0 + t75);
+            acc += (-w->supply_out_q*((t166/t81 - t77*(t166/t79 - p->vol_gamma*t78/(t79*t79))/(t81*t81))/p->vol_V)) * sx[0];
+            const double t84 = t77/t81/p->vol_V;
+            acc += (-t84) * sw[1];
+            sw[4] = acc;
+        }
+        jac[0 + col * 1] = sw[4];  /* d der(vol.p) / d x_col */
+    }
+    return 1;
 }
 
 void SeriesOrifices_roots(double t, const SeriesOrifices_state *x, SeriesOrifices_discrete *d, const SeriesOrifices_inputs *u,

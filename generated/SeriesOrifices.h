@@ -74,9 +74,9 @@ void SeriesOrifices_solve(double t, const SeriesOrifices_state *x, SeriesOrifice
     const SeriesOrifices_params *p, SeriesOrifices_vars *w);
 void SeriesOrifices_rhs(double t, const SeriesOrifices_state *x, SeriesOrifices_discrete *d, const SeriesOrifices_inputs *u,
     const SeriesOrifices_params *p, SeriesOrifices_state *dx);
-/* J[i + j*SeriesOrifices_NX] = d dx_i / d x_j (column-major). Returns 0 if no analytic Jacobian. */
+/* jac[i + j*SeriesOrifices_NX] = d dx_i / d x_j (column-major, as SUNDIALS dense matrices); returns 1. */
 int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, SeriesOrifices_discrete *d, const SeriesOrifices_inputs *u,
-    const SeriesOrifices_params *p, double *J);
+    const SeriesOrifices_params *p, double *jac);
 void SeriesOrifices_roots(double t, const SeriesOrifices_state *x, SeriesOrifices_discrete *d, const SeriesOrifices_inputs *u,
     const SeriesOrifices_params *p, double *g);
 int SeriesOrifices_event(double t, SeriesOrifices_state *x, SeriesOrifices_discrete *d, const SeriesOrifices_inputs *u, const SeriesOrifices_params *p);

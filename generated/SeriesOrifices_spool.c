@@ -134,6 +134,6 @@ const SpoolModel SeriesOrifices_model = {
     "SeriesOrifices", 1, 0, 3, 15, 2, 0, 18,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
-    g_defaults, g_derive, g_input_defaults, g_init, g_rhs, NULL, g_roots, g_event, g_next_sample,
+    g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
     g_outputs, NULL
 };
