@@ -39,6 +39,12 @@ for model in models/*.spool examples/*.spool; do
     if grep -n -E '\b(malloc|calloc|realloc|free|printf|fopen|static [a-z_]+ [a-z_]+\[?.*=)' "$cname" | grep -v 'static const double' | grep -v '^.*static double [A-Za-z_]*(' | grep -v '^.*static int [A-Za-z_]*(' ; then
         echo "FAIL $model: generated model allocates, does I/O or has mutable statics"; fail=$((fail + 1)); continue
     fi
+    # the analytic Jacobian agrees with differences of the right-hand side
+    mname=$(basename "$cname" .c)
+    if ! cc -std=c99 -O1 -I"$out" -I"$src/runtime" -DMODEL_SYM="${mname}_model" "$cname" "$out/${mname}_spool.c" \
+            "$src/tests/generated/jaccheck.c" -lm -o "$out/jaccheck" || ! "$out/jaccheck"; then
+        echo "FAIL $model: Jacobian check"; fail=$((fail + 1)); continue
+    fi
     echo "ok   $model"
     pass=$((pass + 1))
 done

@@ -1,0 +1,73 @@
+/*
+** jaccheck.c: the emitted analytic Jacobian against central differences of
+** the emitted right-hand side, at the start point and at a perturbed point.
+*/
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "spool.h"
+
+extern const SpoolModel MODEL_SYM;
+
+/* Relative agreement expected of a central difference with step
+   h = 1e-6*max(|x|, nominal): truncation O(h^2) and rounding O(eps/h) leave about
+   1e-6 of the column's largest entry; 1e-4 is a wide margin that still
+   catches a wrong partial derivative (those are off by O(1)). */
+#define TOL 1e-4
+
+static int check_at(const SpoolModel *m, double *x, double *d, const double *u, const double *p, const char *where)
+{
+    int n = m->n_x, i, j, bad = 0;
+    double *J = calloc((size_t)(n * n + 1), sizeof *J);
+    double *fp = calloc((size_t)n + 1, sizeof *fp), *fm = calloc((size_t)n + 1, sizeof *fm);
+    m->jac(0, x, d, u, p, J);
+    for (j = 0; j < n; j++) {
+        /* step: 1e-6 of the state's magnitude, or of its nominal size near zero
+           (1 bar for pressures, 1 otherwise), so rounding stays far below TOL */
+        double nominal = m->states[j].unit[0] == 'P' && m->states[j].unit[1] == 'a' ? 1e5 : 1;
+        double x0 = x[j], h = 1e-6 * fmax(fabs(x0), nominal), colmax = 0;
+        x[j] = x0 + h;
+        m->rhs(0, x, d, u, p, fp);
+        x[j] = x0 - h;
+        m->rhs(0, x, d, u, p, fm);
+        x[j] = x0;
+        for (i = 0; i < n; i++) {
+            double fd = (fp[i] - fm[i]) / (2 * h);
+            colmax = fmax(colmax, fmax(fabs(fd), fabs(J[i + j * n])));
+        }
+        for (i = 0; i < n; i++) {
+            double fd = (fp[i] - fm[i]) / (2 * h);
+            if (fabs(fd - J[i + j * n]) > TOL * (colmax + 1e-300) && fabs(fd - J[i + j * n]) > 1e-12) {
+                printf("FAIL %s %s: d der(%s)/d %s analytic %.10g, difference %.10g\n", m->name, where,
+                       m->states[i].name, m->states[j].name, J[i + j * n], fd);
+                bad = 1;
+            }
+        }
+    }
+    free(J);
+    free(fp);
+    free(fm);
+    return bad;
+}
+
+int main(void)
+{
+    const SpoolModel *m = &MODEL_SYM;
+    double *x = calloc((size_t)m->n_x + 1, sizeof *x), *d = calloc((size_t)m->n_d + 1, sizeof *d);
+    double *u = calloc((size_t)m->n_u + 1, sizeof *u), *p = calloc((size_t)m->n_p + 1, sizeof *p);
+    int i, bad;
+    m->defaults(p);
+    m->input_defaults(0, p, u);
+    m->init(0, u, p, x, d);
+    bad = check_at(m, x, d, u, p, "at start");
+    for (i = 0; i < m->n_x; i++)                  /* a second point away from the start */
+        x[i] = x[i] * 1.3 + 0.01 * (fabs(x[i]) + 1e-2) * (i % 2 ? 1 : -1) + 0.5e5 * (m->states[i].unit[0] == 'P');
+    bad |= check_at(m, x, d, u, p, "perturbed");
+    printf("%s: %d states, Jacobian %s\n", m->name, m->n_x, bad ? "WRONG" : "matches differences");
+    free(x);
+    free(d);
+    free(u);
+    free(p);
+    return bad;
+}
