@@ -44,26 +44,37 @@ static const char usage_text[] =
     "  --no-progress   no progress lines on standard error\n"
     "  --list          print the model's signals and parameters\n"
     "  --help          print this text\n"
-    "Times take plain seconds or a unit: 2, 2s, 10ms, 50us.\n";
+    "Times take plain seconds or a unit of time: 2, 2s, 10ms, 50us, 100ns, 1.5min, 2h.\n";
 
-/* A duration: a number of seconds, or a number followed by s, ms or us. */
+/* A duration: a number of seconds, or a number and a unit of time, as
+   `spool run` accepts and passes on: s, ms, us, ns, min, h, with or
+   without a blank between. Small prefixes divide by an exact power of ten,
+   as the compiler does, so both turn "3ms" into the same double. */
 static int parse_duration(const char *z, double *v)
 {
+    static const struct {
+        const char *unit;
+        double mul, div;
+    } units[] = {
+        { "s", 1, 1 }, { "ms", 1, 1e3 }, { "us", 1, 1e6 }, { "ns", 1, 1e9 },
+        { "min", 60, 1 }, { "h", 3600, 1 },
+    };
     char *end;
-    double scale = 1;
-    if (!*z)
-        return -1;
+    size_t i;
+
     *v = strtod(z, &end);
-    if (end == z)
+    if (end == z || !isfinite(*v))
         return -1;
-    if (strcmp(end, "ms") == 0)
-        scale = 1e-3;
-    else if (strcmp(end, "us") == 0)
-        scale = 1e-6;
-    else if (strcmp(end, "s") != 0 && *end != '\0')
-        return -1;
-    *v *= scale;
-    return isfinite(*v) ? 0 : -1;
+    while (*end == ' ')
+        end++;
+    if (*end == '\0')
+        return 0;
+    for (i = 0; i < sizeof units / sizeof units[0]; i++)
+        if (strcmp(end, units[i].unit) == 0) {
+            *v = *v * units[i].mul / units[i].div;
+            return isfinite(*v) ? 0 : -1;
+        }
+    return -1;
 }
 
 static int parse_number(const char *z, double *v)
@@ -239,7 +250,7 @@ int spool_main(const SpoolModel *m, int argc, char **argv)
         case OPT_STOP:
         case OPT_T0:
             if (parse_duration(val, &v) != 0) {
-                bad_value(options[k].name, val, "a time (seconds, or with ms, s or us)");
+                bad_value(options[k].name, val, "a time (seconds, or with s, ms, us, ns, min or h)");
                 goto done;
             }
             if (options[k].id == OPT_STOP) {

@@ -437,6 +437,9 @@ static void test_cli(void)
     ASSERT_NEAR(0.15, last_time(), 0);            /* a last, shorter interval ends on stop */
     ASSERT(5, nrows(&spring_model, "--times 0.1,200ms"));  /* stop defaults to the last time; two rows at the event near 0.159 */
     ASSERT_NEAR(0.2, last_time(), 0);
+    ASSERT(7, nrows(&lag_model, "--stop 0.01min --sample 100000000ns"));  /* 0.6 s every 0.1 s */
+    ASSERT_NEAR(0.6, last_time(), 1e-15);
+    ASSERT(5, nrows(&lag_model, "--stop 0.0001h --sample 0.1s"));          /* 0.36 s: 0, ..., 0.3, 0.36 */
     ASSERT(501, nrows(&lag_model, ""));
     ASSERT(11, nrows(&lag_model, "--t0 1 --stop 2 --sample 0.1"));
 
@@ -466,8 +469,10 @@ static void test_cli(void)
     ASSERT_HAS(err, "spool: error: --step: 'abc' is not a positive duration");
     ASSERT(1, run(&spring_model, "--step -1ms"));
     ASSERT_HAS(err, "spool: error: --step: '-1ms' is not a positive duration");
-    ASSERT(1, run(&spring_model, "--stop 1min"));
-    ASSERT_HAS(err, "spool: error: --stop: '1min' is not a time");
+    ASSERT(1, run(&spring_model, "--stop 1d"));
+    ASSERT_HAS(err, "spool: error: --stop: '1d' is not a time");
+    ASSERT(1, run(&spring_model, "--stop 1kg"));
+    ASSERT_HAS(err, "spool: error: --stop: '1kg' is not a time");
     ASSERT(1, run(&spring_model, "--all=1"));
     ASSERT_HAS(err, "spool: error: --all takes no value");
     ASSERT(1, run(&spring_model, "--solver ode45"));
