@@ -131,6 +131,17 @@ static int read_header(SpoolTable *tab, const SpoolModel *m, Cells *c)
             spool_warning("%s:1: column '%s' is not an input of model '%s'; it is ignored",
                           path, c->z[j], m->name);
     }
+    /* a file given for the inputs must give all of them: a misspelt column
+       silently replaced by a default would be a wrong run (defaults apply
+       only when no input file is given) */
+    for (i = 0; i < m->n_u; i++)
+        if (tab->col[i] < 0) {
+            if (!m->inputs[i].doc || !m->inputs[i].doc[0])
+                spool_error("%s:1: no column for input '%s', which has no default", path, m->inputs[i].name);
+            else
+                spool_error("%s:1: no column for input '%s' of model '%s'", path, m->inputs[i].name, m->name);
+            return 1;
+        }
     return 0;
 }
 

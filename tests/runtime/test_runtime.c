@@ -252,22 +252,19 @@ static void test_input_interp(void)
     csv_free(&c);
 }
 
-/* inputs without a column take the model's defaults (u = 0.5 + t); unknown columns only warn */
+/* an input file must give every input (a misspelt column is an error, not a
+   silent default); without a file, inputs take the model's defaults (u = 0.5 + t) */
 static void test_input_defaults(void)
 {
     const char *in = spath("bogus.csv"), *out = spath("defaults_out.csv");
     char expect[700];
     Csv c;
-    int i;
     write_file(in, "time,bogus\n0,5\n1,6\n");
-    ASSERT(0, run(&lag_model, "--input %s --times 0.25,0.75 --no-progress --output %s", in, out));
+    ASSERT(1, run(&lag_model, "--input %s --times 0.25,0.75 --no-progress --output %s", in, out));
     snprintf(expect, sizeof expect, "spool: warning: %s:1: column 'bogus' is not an input of model 'lag'", in);
     ASSERT_HAS(err, expect);
-    READ_OR_RETURN(&c, out);
-    ASSERT(3, c.nrow);
-    for (i = 0; i < c.nrow; i++)
-        ASSERT_NEAR(0.5 + CSV(&c, i, 0), CSV(&c, i, csv_col(&c, "u_in")), 1e-12);
-    csv_free(&c);
+    ASSERT_HAS(err, "no column for input 'u' of model 'lag'");
+    ASSERT(0, file_exists(out));
     ASSERT(0, run(&lag_model, "--times 0.5 --no-progress --output %s", out));
     READ_OR_RETURN(&c, out);
     ASSERT_NEAR(1.0, CSV(&c, 1, csv_col(&c, "u_in")), 1e-12);
