@@ -35,8 +35,14 @@ esac
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-errors-XXXXXX") || exit 1
 trap 'rm -rf "$tmp"' EXIT
 trap 'exit 1' HUP INT TERM
-mkdir "$tmp/work" "$tmp/tmp" || exit 1
-cp -R "$src"/. "$tmp/work/" || exit 1
+# the corpus without the .err files, which no case reads
+copy_corpus() {
+    mkdir "$tmp/work" "$tmp/tmp" &&
+        (cd "$src" && set -- && for f in *; do
+            case $f in *.err) ;; *) set -- "$@" "$f" ;; esac
+        done && cp -R "$@" "$tmp/work/")
+}
+copy_corpus || exit 1
 listing() { (cd "$tmp/work" && find . -print | LC_ALL=C sort); }
 listing >"$tmp/before"
 
@@ -67,7 +73,7 @@ for name; do
         # shellcheck disable=SC2012 # names for a reader, not parsed
         { diff "$tmp/before" "$tmp/after"; ls -A "$tmp/tmp" | sed 's/^/> (in TMPDIR) /'; } >"$tmp/files"
         # start the next case from a clean copy
-        rm -rf "$tmp/work" "$tmp/tmp" && mkdir "$tmp/work" "$tmp/tmp" && cp -R "$src"/. "$tmp/work/"
+        rm -rf "$tmp/work" "$tmp/tmp" && copy_corpus
     fi
 
     if [ "$update" -eq 1 ]; then
