@@ -279,7 +279,7 @@ static void emit_tables(Emit *em, FILE *f)
 {
     const FlatSystem *fs = em->fs;
     const char *M = em->M;
-    int i, k;
+    int i, k, used = 0;
     for (i = 0; i < fs->ntables; i++) {
         const FlatTable *t = &fs->tables[i];
         int nz = t->dims == 2 ? t->nx * t->ny : t->nx;
@@ -301,11 +301,23 @@ static void emit_tables(Emit *em, FILE *f)
     }
     if (!fs->ntables)
         return;
+    for (i = 0; i < fs->ntables; i++)
+        used |= fs->tables[i].dims == 2 ? 2 : 1;
+    /* interpolation helpers: external (model-prefixed) so that one a model
+       happens not to use is no -Wunused-function error; declared first */
+    fprintf(f, "int %s_find(const double *xs, int n, double x);\n", M);
+    if (used & 1)
+        fprintf(f, "double %s_lin1(const double *xs, const double *zs, int n, double x);\n"
+                   "double %s_slope1(const double *xs, const double *zs, int n, double x);\n", M, M);
+    if (used & 2)
+        fprintf(f, "double %s_lin2(const double *xs, const double *ys, const double *zs, int nx, int ny, int what,\n"
+                   "    double x, double y);\n", M);
+    fputc('\n', f);
     /* interval search with a fixed trip count: same cost for every x */
     fprintf(f,
             "/* index i with xs[i] <= x < xs[i+1] for xs[0] <= x < xs[n-1]: bisection with\n"
             "   ceil(log2(n)) iterations whatever x is (a fixed trip count, no early exit) */\n"
-            "static int %s_find(const double *xs, int n, double x)\n"
+            "int %s_find(const double *xs, int n, double x)\n"
             "{\n"
             "    int lo = 0, hi = n - 1, k, iters = 0;\n"
             "    while ((1 << iters) < n)\n"
@@ -318,9 +330,10 @@ static void emit_tables(Emit *em, FILE *f)
             "    }\n"
             "    return lo;\n"
             "}\n\n", M);
+    if (used & 1)
     fprintf(f,
             "/* 1-D linear interpolation, constant beyond the ends */\n"
-            "static double %s_lin1(const double *xs, const double *zs, int n, double x)\n"
+            "double %s_lin1(const double *xs, const double *zs, int n, double x)\n"
             "{\n"
             "    int i;\n"
             "    if (x <= xs[0])\n"
@@ -330,9 +343,10 @@ static void emit_tables(Emit *em, FILE *f)
             "    i = %s_find(xs, n, x);\n"
             "    return zs[i] + (zs[i + 1] - zs[i]) * (x - xs[i]) / (xs[i + 1] - xs[i]);\n"
             "}\n\n", M, M);
+    if (used & 1)
     fprintf(f,
-            "/* slope of %s_lin1 at x (0 beyond the ends) */\n"
-            "static double %s_slope1(const double *xs, const double *zs, int n, double x)\n"
+            "/* slope of %s_lin1 at x (0 beyond the ends; used by the Jacobian) */\n"
+            "double %s_slope1(const double *xs, const double *zs, int n, double x)\n"
             "{\n"
             "    int i;\n"
             "    if (x <= xs[0] || x >= xs[n - 1])\n"
@@ -340,9 +354,10 @@ static void emit_tables(Emit *em, FILE *f)
             "    i = %s_find(xs, n, x);\n"
             "    return (zs[i + 1] - zs[i]) / (xs[i + 1] - xs[i]);\n"
             "}\n\n", M, M, M);
+    if (used & 2)
     fprintf(f,
             "/* bilinear interpolation on zs[i*ny + j], clamped; what: 0 value, 1 d/dx, 2 d/dy */\n"
-            "static double %s_lin2(const double *xs, const double *ys, const double *zs, int nx, int ny, int what,\n"
+            "double %s_lin2(const double *xs, const double *ys, const double *zs, int nx, int ny, int what,\n"
             "    double x, double y)\n"
             "{\n"
             "    int i, j;\n"
@@ -443,7 +458,7 @@ static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
         fprintf(f, "            %s -= dz[%d];\n", wref(em, st->vars[j]), j);
     fprintf(f, "        }\n");
     for (j = 0; j < n; j++)
-        fprintf(f, "        if (%s == %s)  /* keep only finite solutions */\n            d->nw_%s = %s;\n", wref(em, st->vars[j]),
+        fprintf(f, "        if (%s - %s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */\n            d->nw_%s = %s;\n", wref(em, st->vars[j]),
                 wref(em, st->vars[j]), em->field[st->vars[j]], wref(em, st->vars[j]));
     fprintf(f, "    }\n");
 }

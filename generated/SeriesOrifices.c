@@ -100,9 +100,9 @@ void SeriesOrifices_solve(double t, const SeriesOrifices_state *x, SeriesOrifice
             w->supply_out_q -= dz[0];
             w->o1_b_p -= dz[1];
         }
-        if (w->supply_out_q == w->supply_out_q)  /* keep only finite solutions */
+        if (w->supply_out_q - w->supply_out_q == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             d->nw_supply_out_q = w->supply_out_q;
-        if (w->o1_b_p == w->o1_b_p)  /* keep only finite solutions */
+        if (w->o1_b_p - w->o1_b_p == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             d->nw_o1_b_p = w->o1_b_p;
     }
     const double t71 = x->vol_p + p->vol_pa;
