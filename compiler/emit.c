@@ -31,6 +31,8 @@ typedef struct Emit {
     int ndparam;
     int use_pre_copy;                             /* namer: pre(v) reads pre.v, discrete reads d-> */
     int nnewton;                                  /* unknowns of Newton blocks: warm starts in d */
+    char *core;                                   /* per step: needed by rhs/roots/events */
+    int ncore;
     CseSet *cse;
 } Emit;
 
@@ -129,15 +131,13 @@ static void namer(void *ctx, FILE *f, const Expr *e)
 static void print_expr(Emit *em, FILE *f, const Expr *e, const char *indent)
 {
     cse_emit_needed(em->cse, f, e, namer, em, indent, "double");
-    (void)indent;
 }
 
-static void line_comment(Emit *em, FILE *f, Span s)
+static void line_comment(FILE *f, Span s)
 {
     int line, col;
     const SrcFile *sf = s.file >= 0 ? diag_file(s.file) : NULL;
     diag_line_col(s, &line, &col);
-    (void)em;
     if (sf)
         fprintf(f, "  /* %s:%d */", sf->path, line);
 }
@@ -388,7 +388,7 @@ static void emit_assign(Emit *em, FILE *f, const char *indent, const char *targe
     fprintf(f, "%s%s = ", indent, target);
     cse_print_c(em->cse, f, e, namer, em, "double");
     fputc(';', f);
-    line_comment(em, f, where);
+    line_comment(f, where);
     fputc('\n', f);
 }
 
@@ -397,10 +397,10 @@ static const char *wref(Emit *em, int v)
     return arena_printf(em->a, "w->%s", em->field[v]);
 }
 
-/* Solve J dz = r in place (row-major J of n*n, r and dz of n; loop variables
-   i, c, m declared by the caller): Gaussian elimination with partial
+/* Solve J dz = r in place for nrhs right-hand sides (row-major J of n*n, r
+   and dz of n*nrhs; loop variables i, c, m declared by the caller): Gaussian elimination with partial
    pivoting, every loop bound a compile-time constant. */
-static void emit_dense_solve(FILE *f, int n)
+static void emit_dense_solve(FILE *f, int n, int nrhs)
 {
     fprintf(f,
             "            for (c = 0; c < %d; c++) {          /* eliminate column c */\n"
@@ -410,23 +410,29 @@ static void emit_dense_solve(FILE *f, int n)
             "                for (m = 0; m < %d; m++) {\n"
             "                    double tmp = J[c * %d + m]; J[c * %d + m] = J[piv * %d + m]; J[piv * %d + m] = tmp;\n"
             "                }\n"
-            "                { double tmp = r[c]; r[c] = r[piv]; r[piv] = tmp; }\n"
+            "                for (m = 0; m < %d; m++) {\n"
+            "                    double tmp = r[c * %d + m]; r[c * %d + m] = r[piv * %d + m]; r[piv * %d + m] = tmp;\n"
+            "                }\n"
             "                if (J[c * %d + c] == 0)\n"
             "                    J[c * %d + c] = 1e-300;\n"
             "                for (i = c + 1; i < %d; i++) {\n"
             "                    double l = J[i * %d + c] / J[c * %d + c];\n"
             "                    for (m = c; m < %d; m++)\n"
             "                        J[i * %d + m] -= l * J[c * %d + m];\n"
-            "                    r[i] -= l * r[c];\n"
+            "                    for (m = 0; m < %d; m++)\n"
+            "                        r[i * %d + m] -= l * r[c * %d + m];\n"
             "                }\n"
-            "            }\n"
-            "            for (i = %d - 1; i >= 0; i--) {       /* back substitution */\n"
-            "                double acc = r[i];\n"
-            "                for (m = i + 1; m < %d; m++)\n"
-            "                    acc -= J[i * %d + m] * dz[m];\n"
-            "                dz[i] = acc / J[i * %d + i];\n"
             "            }\n",
-            n, n, n, n, n, n, n, n, n, n, n, n, n, n, n, n, n, n, n, n, n);
+            n, n, n, n, n, n, n, n, n, nrhs, nrhs, nrhs, nrhs, nrhs, n, n, n, n, n, n, n, n, nrhs, nrhs, nrhs);
+    fprintf(f,
+            "            for (i = %d - 1; i >= 0; i--)          /* back substitution */\n"
+            "                for (c = 0; c < %d; c++) {\n"
+            "                    double acc = r[i * %d + c];\n"
+            "                    for (m = i + 1; m < %d; m++)\n"
+            "                        acc -= J[i * %d + m] * dz[m * %d + c];\n"
+            "                    dz[i * %d + c] = acc / J[i * %d + i];\n"
+            "                }\n",
+            n, nrhs, nrhs, n, n, nrhs, nrhs, n);
 }
 
 /* Newton block: n residuals, fixed iteration count, Gaussian elimination
@@ -453,7 +459,7 @@ static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
             emit_assign(em, f, "            ", tg, st->jac[j * n + k], NO_SPAN);
         }
     cse_reset_scope(em->cse);
-    emit_dense_solve(f, n);
+    emit_dense_solve(f, n, 1);
     for (j = 0; j < n; j++)
         fprintf(f, "            %s -= dz[%d];\n", wref(em, st->vars[j]), j);
     fprintf(f, "        }\n");
@@ -471,16 +477,23 @@ static void fn_head(Emit *em, FILE *f, const char *ret, const char *name, const 
             ret, M, name, M, M, M, M, rest);
 }
 
-static void emit_solve(Emit *em, FILE *f)
+/* NAME_solve computes every variable (outputs, --all); the core variant only
+   what the derivatives, zero crossings and events need, for the calls the
+   integrator makes over and over. */
+static void emit_solve(Emit *em, FILE *f, int core_only)
 {
     const Schedule *s = em->s;
     const FlatSystem *fs = em->fs;
     int i;
-    fn_head(em, f, "void", "solve", arena_printf(em->a, ", %s_vars *w", em->M));
+    if (core_only)
+        fputs("static ", f);
+    fn_head(em, f, "void", core_only ? "solve_core" : "solve", arena_printf(em->a, ", %s_vars *w", em->M));
     fprintf(f, "    (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;\n");
     cse_reset_scope(em->cse);
     for (i = 0; i < s->nsteps; i++) {
         const SchedStep *st = &s->steps[i];
+        if (core_only && !em->core[i])
+            continue;
         if (st->kind == SK_ASSIGN)
             emit_assign(em, f, "    ", wref(em, st->vars[0]), st->value[0], fs->eqs[st->eqs[0]].span);
         else {
@@ -491,13 +504,60 @@ static void emit_solve(Emit *em, FILE *f)
     fprintf(f, "}\n\n");
 }
 
+static const char *core_fn(const Emit *em)
+{
+    return em->ncore < em->s->nsteps ? "solve_core" : "solve";
+}
+
+typedef struct CoreCtx {
+    char *need;                                   /* per var */
+} CoreCtx;
+
+static void core_mark(void *ctx, int var)
+{
+    ((CoreCtx *)ctx)->need[var] = 1;
+}
+
+/* Steps the integrator needs: backwards from the derivatives, the zero
+   crossings and the when/every bodies. */
+static void compute_core(Emit *em)
+{
+    const Schedule *s = em->s;
+    const FlatSystem *fs = em->fs;
+    CoreCtx c;
+    int i, j;
+    c.need = arena_alloc(em->a, (size_t)fs->nvars + 1);
+    em->core = arena_alloc(em->a, (size_t)s->nsteps + 1);
+    for (i = 0; i < fs->nvars; i++)
+        c.need[i] = fs->vars[i].kind == VK_DER;
+    for (i = 0; i < s->nroots; i++)
+        expr_each_var(s->roots[i], core_mark, &c);
+    for (i = 0; i < fs->nwhens; i++) {
+        if (fs->whens[i].cond)
+            expr_each_var(fs->whens[i].cond, core_mark, &c);
+        for (j = 0; j < fs->whens[i].nacts; j++)
+            expr_each_var(fs->whens[i].acts[j].value, core_mark, &c);
+    }
+    em->ncore = 0;
+    for (i = s->nsteps - 1; i >= 0; i--) {
+        const SchedStep *st = &s->steps[i];
+        for (j = 0; j < st->n; j++)
+            em->core[i] |= c.need[st->vars[j]];
+        if (!em->core[i])
+            continue;
+        em->ncore++;
+        for (j = 0; j < st->n; j++)
+            expr_each_var(st->kind == SK_ASSIGN ? st->value[j] : st->resid[j], core_mark, &c);
+    }
+}
+
 static void emit_rhs(Emit *em, FILE *f)
 {
     const Schedule *s = em->s;
     const FlatSystem *fs = em->fs;
     int i;
     fn_head(em, f, "void", "rhs", arena_printf(em->a, ", %s_state *dx", em->M));
-    fprintf(f, "    %s_vars wv;\n    %s_solve(t, x, d, u, p, &wv);\n", em->M, em->M);
+    fprintf(f, "    %s_vars wv;\n    %s_%s(t, x, d, u, p, &wv);\n", em->M, em->M, core_fn(em));
     for (i = 0; i < s->nstates; i++) {
         int sv = s->states[i];
         fprintf(f, "    dx->%s = wv.%s;\n", em->field[sv], em->field[fs->vars[sv].partner]);
@@ -517,14 +577,14 @@ static void emit_stmt(Emit *em, FILE *f, const char *indent, const char *pre, co
     fprintf(f, "%s\n", post);
 }
 
-/* Sensitivity of a known-or-unknown var to the seeded state: "sx[k]" for
-   state k, "sw[k]" for an unknown, NULL for a constant of the step. */
+/* Sensitivity of a var to state x_col: "sx[k*NX + col]" for state k,
+   "sw[v*NX + col]" for an unknown, NULL for what is constant in the step. */
 static const char *sens(Emit *em, int v)
 {
     if (em->role[v] == ROLE_X)
-        return arena_printf(em->a, "sx[%d]", em->order[v]);
+        return arena_printf(em->a, "sx[%d + col]", em->order[v] * em->nx);
     if (em->role[v] == ROLE_W)
-        return arena_printf(em->a, "sw[%d]", em->order[v]);
+        return arena_printf(em->a, "sw[%d + col]", em->order[v] * em->nx);
     return NULL;
 }
 
@@ -549,42 +609,54 @@ static void emit_jac_forward(Emit *em, FILE *f)
 {
     const Schedule *s = em->s;
     const FlatSystem *fs = em->fs;
-    int i, j, k;
+    int nx = em->nx, i, j, k;
+    /* sx[k*NX + col], sw[v*NX + col]: d(var) / d(x_col); one pass over the
+       schedule, each partial evaluated once and applied to every column */
     fprintf(f, "    %s_vars wv, *w = &wv;\n    double sx[%d], sw[%d];\n    int col, i, c, m;\n", em->M,
-            em->nx ? em->nx : 1, em->nw ? em->nw : 1);
-    fprintf(f, "    %s_solve(t, x, d, u, p, w);\n", em->M);
+            nx * nx > 0 ? nx * nx : 1, em->nw * nx > 0 ? em->nw * nx : 1);
+    fprintf(f, "    %s_%s(t, x, d, u, p, w);\n", em->M, core_fn(em));
     fprintf(f, "    (void)i; (void)c; (void)m;\n");
-    fprintf(f, "    for (col = 0; col < %d; col++) {\n", em->nx);
-    fprintf(f, "        for (i = 0; i < %d; i++)\n            sx[i] = i == col;\n", em->nx);
+    fprintf(f, "    for (i = 0; i < %d; i++)\n        sx[i] = i / %d == i %% %d;\n", nx * nx, nx, nx);
     for (i = 0; i < s->nsteps; i++) {
         const SchedStep *st = &s->steps[i];
         VarList vl;
+        if (!em->core[i])
+            continue;
         cse_reset_scope(em->cse);
-        fputs("        {\n", f);
+        fputs("    {\n", f);
         if (st->kind == SK_ASSIGN) {
             memset(&vl, 0, sizeof vl);
             vl.a = em->a;
             expr_each_var(st->value[0], varlist_add, &vl);
-            fprintf(f, "            double acc = 0;\n");
-            for (k = 0; k < vl.n; k++) {
-                const char *sv = sens(em, vl.v[k]);
-                Expr *part;
-                if (!sv)
-                    continue;
-                part = expr_diff(fs->pool, st->value[0], vl.v[k]);
-                if (expr_is_num(part, 0))
-                    continue;
-                emit_stmt(em, f, "            ", "acc += (", part, arena_printf(em->a, ") * %s;", sv));
+            {
+                const char **sv = arena_alloc(em->a, sizeof(char *) * (size_t)(vl.n + 1));
+                int np = 0;
+                fprintf(f, "        double part[%d];\n", vl.n ? vl.n : 1);
+                for (k = 0; k < vl.n; k++) {
+                    Expr *part;
+                    if (!sens(em, vl.v[k]))
+                        continue;
+                    part = expr_diff(fs->pool, st->value[0], vl.v[k]);
+                    if (expr_is_num(part, 0))
+                        continue;
+                    emit_stmt(em, f, "        ", arena_printf(em->a, "part[%d] = ", np), part, ";");
+                    sv[np++] = sens(em, vl.v[k]);
+                }
+                fprintf(f, "        for (col = 0; col < %d; col++)\n            %s = 0", nx, sens(em, st->vars[0]));
+                for (k = 0; k < np; k++)
+                    fprintf(f, "\n                + part[%d] * %s", k, sv[k]);
+                if (!np)
+                    fputs(";\n        (void)part", f);
             }
-            fprintf(f, "            %s = acc;\n", sens(em, st->vars[0]));
+            fputs(";\n", f);
         } else {
             int n = st->n;
-            fprintf(f, "            double r[%d], J[%d], dz[%d];\n", n, n * n, n);
+            fprintf(f, "        double r[%d], J[%d], dz[%d];\n", n * nx, n * n, n * nx);
             for (j = 0; j < n; j++) {
                 memset(&vl, 0, sizeof vl);
                 vl.a = em->a;
                 expr_each_var(st->resid[j], varlist_add, &vl);
-                fprintf(f, "            r[%d] = 0;\n", j);
+                fprintf(f, "        for (col = 0; col < %d; col++)\n            r[%d * %d + col] = 0;\n", nx, j, nx);
                 for (k = 0; k < vl.n; k++) {
                     const char *sv = sens(em, vl.v[k]);
                     int inblock = 0, q;
@@ -596,21 +668,24 @@ static void emit_jac_forward(Emit *em, FILE *f)
                     part = expr_diff(fs->pool, st->resid[j], vl.v[k]);
                     if (expr_is_num(part, 0))
                         continue;
-                    emit_stmt(em, f, "            ", arena_printf(em->a, "r[%d] -= (", j), part, arena_printf(em->a, ") * %s;", sv));
+                    emit_stmt(em, f, "        ", "{\n            const double pr = ", part, ";");
+                    fprintf(f, "            for (col = 0; col < %d; col++)\n                r[%d * %d + col] -= pr * %s;\n        }\n",
+                            nx, j, nx, sv);
                 }
                 for (k = 0; k < n; k++)
-                    emit_assign(em, f, "            ", arena_printf(em->a, "J[%d]", j * n + k), st->jac[j * n + k], NO_SPAN);
+                    emit_assign(em, f, "        ", arena_printf(em->a, "J[%d]", j * n + k), st->jac[j * n + k], NO_SPAN);
             }
-            emit_dense_solve(f, n);
+            emit_dense_solve(f, n, nx);
             for (j = 0; j < n; j++)
-                fprintf(f, "            %s = dz[%d];\n", sens(em, st->vars[j]), j);
+                fprintf(f, "        for (col = 0; col < %d; col++)\n            %s = dz[%d * %d + col];\n", nx,
+                        sens(em, st->vars[j]), j, nx);
         }
-        fputs("        }\n", f);
+        fputs("    }\n", f);
     }
     for (i = 0; i < s->nstates; i++)
-        fprintf(f, "        jac[%d + col * %d] = %s;  /* d der(%s) / d x_col */\n", i, s->nstates,
-                sens(em, fs->vars[s->states[i]].partner), fs->vars[s->states[i]].name);
-    fprintf(f, "    }\n    return 1;\n}\n\n");
+        fprintf(f, "    for (col = 0; col < %d; col++)  /* d der(%s) / d x_col */\n        jac[%d + col * %d] = %s;\n",
+                nx, fs->vars[s->states[i]].name, i, nx, sens(em, fs->vars[s->states[i]].partner));
+    fprintf(f, "    return 1;\n}\n");
 }
 
 static void emit_jac(Emit *em, FILE *f)
@@ -646,7 +721,7 @@ static void emit_roots(Emit *em, FILE *f)
     int i;
     fn_head(em, f, "void", "roots", ", double *g");
     if (s->nroots)
-        fprintf(f, "    %s_vars wv, *w = &wv;\n    %s_solve(t, x, d, u, p, w);\n", em->M, em->M);
+        fprintf(f, "    %s_vars wv, *w = &wv;\n    %s_%s(t, x, d, u, p, w);\n", em->M, em->M, core_fn(em));
     else
         fputs("    (void)t; (void)x; (void)d; (void)u; (void)p;\n", f);
     cse_reset_scope(em->cse);
@@ -671,7 +746,7 @@ static void emit_event(Emit *em, FILE *f)
     if (fs->nwhens) {
         fprintf(f, "    %s_vars wv, *w = &wv;\n    %s_discrete pre = *d;\n    double c;\n", M, M);
         fprintf(f, "    (void)c;\n");
-        fprintf(f, "    %s_solve(t, x, d, u, p, w);\n", M);
+        fprintf(f, "    %s_%s(t, x, d, u, p, w);\n", M, core_fn(em));
     } else
         fputs("    (void)t; (void)x; (void)d; (void)u; (void)p;\n", f);
     em->use_pre_copy = 1;
@@ -685,7 +760,7 @@ static void emit_event(Emit *em, FILE *f)
             emit_assign(em, f, "    ", "c", wh->cond, NO_SPAN);
             fprintf(f, "    if (c != 0 && pre.when_pre_%d == 0) {  /* when */", i);
         }
-        line_comment(em, f, wh->span);
+        line_comment(f, wh->span);
         fputc('\n', f);
         for (j = 0; j < wh->nacts; j++)
             emit_assign(em, f, "        ", arena_printf(em->a, "double v%d", j), wh->acts[j].value, wh->acts[j].span);
@@ -704,7 +779,7 @@ static void emit_event(Emit *em, FILE *f)
     em->use_pre_copy = 0;
     fprintf(f, "    return changed;\n}\n\n");
 
-    fprintf(f, "double %s_next_sample(double t, const %s_discrete *d)\n{\n    double next = 1e300;\n", M, M);
+    fprintf(f, "double %s_next_sample(double t, const %s_discrete *d)\n{\n    double next = HUGE_VAL;\n", M, M);
     fprintf(f, "    (void)t; (void)d;\n");
     for (i = 0; i < fs->nwhens; i++)
         if (fs->whens[i].period > 0)
@@ -901,7 +976,9 @@ static void emit_source(Emit *em, FILE *f)
     }
     fprintf(f, "%s};\n\n", fs->noutputs ? "" : "\"\"");
     emit_params(em, f);
-    emit_solve(em, f);
+    emit_solve(em, f, 0);
+    if (em->ncore < em->s->nsteps)
+        emit_solve(em, f, 1);
     emit_init(em, f);
     emit_rhs(em, f);
     emit_jac(em, f);
@@ -1082,6 +1159,7 @@ int emit_model(const Schedule *s, const EmitOptions *o)
     for (i = 0; i < s->nsteps; i++)
         if (s->steps[i].kind == SK_NEWTON)
             em.nnewton += s->steps[i].n;
+    compute_core(&em);
     names[0] = arena_printf(em.a, "%s.h", em.M);
     names[1] = arena_printf(em.a, "%s.c", em.M);
     names[2] = arena_printf(em.a, "%s_spool.c", em.M);

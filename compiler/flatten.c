@@ -358,7 +358,7 @@ static int resolve(Ctx *cx, Inst *in, const char *path, Span s, Ref *out, int re
             return 0;
         }
         if (report)
-            ferr(cx, s, "'%.*s' is a value, it has no members", (int)len, seg);
+            ferr(cx, s, "'%s' is a value, it has no members", sym->name);
         return 0;
     }
 }
@@ -1422,6 +1422,7 @@ FlatSystem *flat_build(Arena *a, Program *prog)
     fs->pool = expr_pool_new(a);
     fs->model = prog->top->name;
     fs->file = prog->main_path;
+    fs->span = prog->top->name_span;
     cx.a = a;
     cx.prog = prog;
     cx.fs = fs;

@@ -36,18 +36,21 @@ static void report_unbalanced(const FlatSystem *fs, const BltGraph *g, const Blt
     int i, shown = 0;
     blt_diagnose(fs->arena, g, r, &d);
     if (neq != nunk)
-        diag_error(model_span, "model '%s' has %d equations for %d unknowns: %s", fs->model, neq, nunk,
-                   neq > nunk ? "too many equations" : "too few equations");
+        diag_error(model_span, "model '%s' has %d equation%s for %d unknown%s: %s", fs->model, neq, neq == 1 ? "" : "s",
+                   nunk, nunk == 1 ? "" : "s", neq > nunk ? "too many equations" : "too few equations");
     else
         diag_error(model_span, "model '%s' is structurally singular: %d equations for %d unknowns, but they do not pair up",
                    fs->model, neq, nunk);
+    /* Dulmage-Mendelsohn: the under-determined part has more unknowns than
+       equations, the over-determined part more equations than unknowns */
     for (i = 0; i < d.nunder_vars && shown < 12; i++, shown++) {
         const FlatVar *v = &fs->vars[unk_var[d.under_vars[i]]];
-        diag_note(v->span, "%s '%s' is not determined by any equation", var_what(v), v->name);
+        diag_note(v->span, "%s '%s' is one of %d unknown%s that share only %d equation%s", var_what(v), v->name,
+                  d.nunder_vars, d.nunder_vars == 1 ? "" : "s", d.nunder_eqs, d.nunder_eqs == 1 ? "" : "s");
     }
-    for (i = 0; i < d.nover_eqs && shown < 12; i++, shown++) {
-        diag_note(fs->eqs[eq_of[d.over_eqs[i]]].span, "this equation is left over (it determines nothing not already determined)");
-    }
+    for (i = 0; i < d.nover_eqs && shown < 12; i++, shown++)
+        diag_note(fs->eqs[eq_of[d.over_eqs[i]]].span, "this is one of %d equations that determine only %d unknown%s",
+                  d.nover_eqs, d.nover_vars, d.nover_vars == 1 ? "" : "s");
     if (d.nunder_vars + d.nover_eqs > shown)
         diag_note(model_span, "and %d more", d.nunder_vars + d.nover_eqs - shown);
 }
@@ -154,12 +157,7 @@ Schedule *sched_build(FlatSystem *fs)
         eq_of[neq++] = i;
     }
     g.neq = neq;
-    model_span = NO_SPAN;
-    for (i = 0; i < fs->nvars; i++)
-        if (fs->vars[i].span.file >= 0) {
-            model_span = fs->vars[i].span;
-            break;
-        }
+    model_span = fs->span;
     if (blt_sort(a, &g, &r) != 0 || neq != nunk) {
         report_unbalanced(fs, &g, &r, unk_var, eq_of, model_span, neq, nunk);
         return NULL;

@@ -378,6 +378,7 @@ typedef struct FlatOutput {
 typedef struct FlatSystem {
     const char *model;                            /* model (top component) name */
     const char *file;                             /* main source path */
+    Span span;                                    /* the model's name in its declaration */
     Arena *arena;
     ExprPool *pool;
     FlatVar *vars;   int nvars, capvars;

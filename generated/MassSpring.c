@@ -44,6 +44,17 @@ void MassSpring_solve(double t, const MassSpring_state *x, MassSpring_discrete *
     w->der_v = w->F/p->m;  /* examples/mass_spring.spool:13 */
 }
 
+static void MassSpring_solve_core(double t, const MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u,
+    const MassSpring_params *p, MassSpring_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
+    const double t15 = x->x*(-p->k) - x->v*p->c;
+    w->F = t15;  /* examples/mass_spring.spool:11 */
+    w->der_x = x->v;  /* examples/mass_spring.spool:12 */
+    const double t22 = w->F/p->m;
+    w->der_v = t22;  /* examples/mass_spring.spool:13 */
+}
+
 void MassSpring_init(double t0, const MassSpring_inputs *u, const MassSpring_params *p, MassSpring_state *x, MassSpring_discrete *d)
 {
     const double t = t0;
@@ -56,7 +67,7 @@ void MassSpring_rhs(double t, const MassSpring_state *x, MassSpring_discrete *d,
     const MassSpring_params *p, MassSpring_state *dx)
 {
     MassSpring_vars wv;
-    MassSpring_solve(t, x, d, u, p, &wv);
+    MassSpring_solve_core(t, x, d, u, p, &wv);
     dx->x = wv.der_x;
     dx->v = wv.der_v;
 }
@@ -88,7 +99,7 @@ int MassSpring_event(double t, MassSpring_state *x, MassSpring_discrete *d, cons
 
 double MassSpring_next_sample(double t, const MassSpring_discrete *d)
 {
-    double next = 1e300;
+    double next = HUGE_VAL;
     (void)t; (void)d;
     return next;
 }

@@ -57,6 +57,24 @@ void OrificeDrain_solve(double t, const OrificeDrain_state *x, OrificeDrain_disc
     w->der_vol_p = p->vol_beta0*(1.0 + t26)/(1.0 + p->vol_beta0*t26/(p->vol_gamma*t22))/p->vol_V*w->vol_a_q;  /* models/lib/hydraulics.spool:50 */
 }
 
+static void OrificeDrain_solve_core(double t, const OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
+    const OrificeDrain_params *p, OrificeDrain_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
+    w->src_out_q = -p->src_Q;  /* models/lib/hydraulics.spool:29 */
+    w->src_out_p = x->vol_p;  /* models/lib/hydraulics.spool:49 */
+    w->orf_b_p = 0.0;  /* models/lib/hydraulics.spool:22 */
+    const double t71 = w->src_out_p - w->orf_b_p;
+    const double t77 = p->orf_A*p->orf_Cd*sqrt(2.0/p->orf_rho)*t71/sqrt(sqrt(p->orf_dp_lam*p->orf_dp_lam + t71*t71));
+    w->orf_a_q = t77;  /* models/lib/hydraulics.spool:62 */
+    const double t85 = -(w->src_out_q + w->orf_a_q);
+    w->vol_a_q = t85;  /* examples/orifice_drain.spool:12 */
+    const double t22 = x->vol_p + p->vol_pa;
+    const double t26 = p->vol_R*pow(p->vol_pa/t22, 1.0/p->vol_gamma);
+    const double t37 = p->vol_beta0*(1.0 + t26)/(1.0 + p->vol_beta0*t26/(p->vol_gamma*t22))/p->vol_V*w->vol_a_q;
+    w->der_vol_p = t37;  /* models/lib/hydraulics.spool:50 */
+}
+
 void OrificeDrain_init(double t0, const OrificeDrain_inputs *u, const OrificeDrain_params *p, OrificeDrain_state *x, OrificeDrain_discrete *d)
 {
     const double t = t0;
@@ -68,7 +86,7 @@ void OrificeDrain_rhs(double t, const OrificeDrain_state *x, OrificeDrain_discre
     const OrificeDrain_params *p, OrificeDrain_state *dx)
 {
     OrificeDrain_vars wv;
-    OrificeDrain_solve(t, x, d, u, p, &wv);
+    OrificeDrain_solve_core(t, x, d, u, p, &wv);
     dx->vol_p = wv.der_vol_p;
 }
 
@@ -111,7 +129,7 @@ int OrificeDrain_event(double t, OrificeDrain_state *x, OrificeDrain_discrete *d
 
 double OrificeDrain_next_sample(double t, const OrificeDrain_discrete *d)
 {
-    double next = 1e300;
+    double next = HUGE_VAL;
     (void)t; (void)d;
     return next;
 }

@@ -42,6 +42,18 @@ void Robertson_solve(double t, const Robertson_state *x, Robertson_discrete *d, 
     w->der_y2 = -w->der_y1 - w->der_y3;  /* examples/robertson.spool:12 */
 }
 
+static void Robertson_solve_core(double t, const Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u,
+    const Robertson_params *p, Robertson_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
+    const double t19 = x->y3*(10000.0*x->y2) - 0.04*x->y1;
+    w->der_y1 = t19;  /* examples/robertson.spool:10 */
+    const double t23 = x->y2*(30000000.0*x->y2);
+    w->der_y3 = t23;  /* examples/robertson.spool:11 */
+    const double t26 = -w->der_y1 - w->der_y3;
+    w->der_y2 = t26;  /* examples/robertson.spool:12 */
+}
+
 void Robertson_init(double t0, const Robertson_inputs *u, const Robertson_params *p, Robertson_state *x, Robertson_discrete *d)
 {
     const double t = t0;
@@ -61,7 +73,7 @@ void Robertson_rhs(double t, const Robertson_state *x, Robertson_discrete *d, co
     const Robertson_params *p, Robertson_state *dx)
 {
     Robertson_vars wv;
-    Robertson_solve(t, x, d, u, p, &wv);
+    Robertson_solve_core(t, x, d, u, p, &wv);
     dx->y1 = wv.der_y1;
     dx->y2 = wv.der_y2;
     dx->y3 = wv.der_y3;
@@ -91,7 +103,7 @@ void Robertson_roots(double t, const Robertson_state *x, Robertson_discrete *d, 
     const Robertson_params *p, double *g)
 {
     Robertson_vars wv, *w = &wv;
-    Robertson_solve(t, x, d, u, p, w);
+    Robertson_solve_core(t, x, d, u, p, w);
     g[0] = x->y1 - 0.0001;
     g[1] = x->y3 - 0.01;
 }
@@ -103,7 +115,7 @@ int Robertson_event(double t, Robertson_state *x, Robertson_discrete *d, const R
     Robertson_discrete pre = *d;
     double c;
     (void)c;
-    Robertson_solve(t, x, d, u, p, w);
+    Robertson_solve_core(t, x, d, u, p, w);
     {
     const double t28 = ((double)(x->y1 < 0.0001));
     c = t28;
@@ -123,7 +135,7 @@ int Robertson_event(double t, Robertson_state *x, Robertson_discrete *d, const R
 
 double Robertson_next_sample(double t, const Robertson_discrete *d)
 {
-    double next = 1e300;
+    double next = HUGE_VAL;
     (void)t; (void)d;
     return next;
 }

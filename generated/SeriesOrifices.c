@@ -81,22 +81,26 @@ void SeriesOrifices_solve(double t, const SeriesOrifices_state *x, SeriesOrifice
                 for (m = 0; m < 2; m++) {
                     double tmp = J[c * 2 + m]; J[c * 2 + m] = J[piv * 2 + m]; J[piv * 2 + m] = tmp;
                 }
-                { double tmp = r[c]; r[c] = r[piv]; r[piv] = tmp; }
+                for (m = 0; m < 1; m++) {
+                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
+                }
                 if (J[c * 2 + c] == 0)
                     J[c * 2 + c] = 1e-300;
                 for (i = c + 1; i < 2; i++) {
                     double l = J[i * 2 + c] / J[c * 2 + c];
                     for (m = c; m < 2; m++)
                         J[i * 2 + m] -= l * J[c * 2 + m];
-                    r[i] -= l * r[c];
+                    for (m = 0; m < 1; m++)
+                        r[i * 1 + m] -= l * r[c * 1 + m];
                 }
             }
-            for (i = 2 - 1; i >= 0; i--) {       /* back substitution */
-                double acc = r[i];
-                for (m = i + 1; m < 2; m++)
-                    acc -= J[i * 2 + m] * dz[m];
-                dz[i] = acc / J[i * 2 + i];
-            }
+            for (i = 2 - 1; i >= 0; i--)          /* back substitution */
+                for (c = 0; c < 1; c++) {
+                    double acc = r[i * 1 + c];
+                    for (m = i + 1; m < 2; m++)
+                        acc -= J[i * 2 + m] * dz[m * 1 + c];
+                    dz[i * 1 + c] = acc / J[i * 2 + i];
+                }
             w->supply_out_q -= dz[0];
             w->o1_b_p -= dz[1];
         }
@@ -108,6 +112,79 @@ void SeriesOrifices_solve(double t, const SeriesOrifices_state *x, SeriesOrifice
     const double t71 = x->vol_p + p->vol_pa;
     const double t75 = p->vol_R*pow(p->vol_pa/t71, 1.0/p->vol_gamma);
     w->der_vol_p = p->vol_beta0*(1.0 + t75)/(1.0 + p->vol_beta0*t75/(p->vol_gamma*t71))/p->vol_V*(-w->supply_out_q);  /* models/lib/hydraulics.spool:50 */
+}
+
+static void SeriesOrifices_solve_core(double t, const SeriesOrifices_state *x, SeriesOrifices_discrete *d, const SeriesOrifices_inputs *u,
+    const SeriesOrifices_params *p, SeriesOrifices_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
+    w->supply_out_p = p->supply_p;  /* models/lib/hydraulics.spool:36 */
+    w->o2_b_p = x->vol_p;  /* models/lib/hydraulics.spool:49 */
+    {   /* Newton block: supply.out.q o1.b.p */
+        double r[2], J[4], dz[2];
+        int it, i, c, m;
+        w->supply_out_q = d->nw_supply_out_q;  /* warm start: the last solution */
+        w->o1_b_p = d->nw_o1_b_p;  /* warm start: the last solution */
+        for (it = 0; it < 12; it++) {
+            const double t24 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
+            const double t92 = w->supply_out_p - w->o1_b_p;
+            const double t93 = t24*t92;
+            const double t96 = sqrt(p->o1_dp_lam*p->o1_dp_lam + t92*t92);
+            const double t97 = sqrt(t96);
+            const double t107 = -w->supply_out_q - t93/t97;
+            r[0] = t107;  /* models/lib/hydraulics.spool:62 */
+            const double t47 = p->o2_A*p->o2_Cd*sqrt(2.0/p->o2_rho);
+            const double t99 = w->o1_b_p - w->o2_b_p;
+            const double t100 = t47*t99;
+            const double t103 = sqrt(p->o2_dp_lam*p->o2_dp_lam + t99*t99);
+            const double t104 = sqrt(t103);
+            const double t125 = -w->supply_out_q - t100/t104;
+            r[1] = t125;  /* models/lib/hydraulics.spool:62 */
+            J[0] = -1.0;
+            const double t124 = -(-t24/t97 - t93*((-t92 - t92)/(2.0*t96)/(2.0*t97))/(t97*t97));
+            J[1] = t124;
+            J[2] = -1.0;
+            const double t138 = -(t47/t104 - t100*((t99 + t99)/(2.0*t103)/(2.0*t104))/(t104*t104));
+            J[3] = t138;
+            for (c = 0; c < 2; c++) {          /* eliminate column c */
+                int piv = c;
+                for (i = c + 1; i < 2; i++)
+                    piv = fabs(J[i * 2 + c]) > fabs(J[piv * 2 + c]) ? i : piv;
+                for (m = 0; m < 2; m++) {
+                    double tmp = J[c * 2 + m]; J[c * 2 + m] = J[piv * 2 + m]; J[piv * 2 + m] = tmp;
+                }
+                for (m = 0; m < 1; m++) {
+                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
+                }
+                if (J[c * 2 + c] == 0)
+                    J[c * 2 + c] = 1e-300;
+                for (i = c + 1; i < 2; i++) {
+                    double l = J[i * 2 + c] / J[c * 2 + c];
+                    for (m = c; m < 2; m++)
+                        J[i * 2 + m] -= l * J[c * 2 + m];
+                    for (m = 0; m < 1; m++)
+                        r[i * 1 + m] -= l * r[c * 1 + m];
+                }
+            }
+            for (i = 2 - 1; i >= 0; i--)          /* back substitution */
+                for (c = 0; c < 1; c++) {
+                    double acc = r[i * 1 + c];
+                    for (m = i + 1; m < 2; m++)
+                        acc -= J[i * 2 + m] * dz[m * 1 + c];
+                    dz[i * 1 + c] = acc / J[i * 2 + i];
+                }
+            w->supply_out_q -= dz[0];
+            w->o1_b_p -= dz[1];
+        }
+        if (w->supply_out_q - w->supply_out_q == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+            d->nw_supply_out_q = w->supply_out_q;
+        if (w->o1_b_p - w->o1_b_p == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+            d->nw_o1_b_p = w->o1_b_p;
+    }
+    const double t71 = x->vol_p + p->vol_pa;
+    const double t75 = p->vol_R*pow(p->vol_pa/t71, 1.0/p->vol_gamma);
+    const double t106 = p->vol_beta0*(1.0 + t75)/(1.0 + p->vol_beta0*t75/(p->vol_gamma*t71))/p->vol_V*(-w->supply_out_q);
+    w->der_vol_p = t106;  /* models/lib/hydraulics.spool:50 */
 }
 
 void SeriesOrifices_init(double t0, const SeriesOrifices_inputs *u, const SeriesOrifices_params *p, SeriesOrifices_state *x, SeriesOrifices_discrete *d)
@@ -129,7 +206,7 @@ void SeriesOrifices_rhs(double t, const SeriesOrifices_state *x, SeriesOrifices_
     const SeriesOrifices_params *p, SeriesOrifices_state *dx)
 {
     SeriesOrifices_vars wv;
-    SeriesOrifices_solve(t, x, d, u, p, &wv);
+    SeriesOrifices_solve_core(t, x, d, u, p, &wv);
     dx->vol_p = wv.der_vol_p;
 }
 
@@ -140,53 +217,61 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, SeriesOrifices_d
     SeriesOrifices_vars wv, *w = &wv;
     double sx[1], sw[6];
     int col, i, c, m;
-    SeriesOrifices_solve(t, x, d, u, p, w);
+    SeriesOrifices_solve_core(t, x, d, u, p, w);
     (void)i; (void)c; (void)m;
-    for (col = 0; col < 1; col++) {
-        for (i = 0; i < 1; i++)
-            sx[i] = i == col;
+    for (i = 0; i < 1; i++)
+        sx[i] = i / 1 == i % 1;
+    {
+        double part[1];
+        for (col = 0; col < 1; col++)
+            sw[0 + col] = 0;
+        (void)part;
+    }
+    {
+        double part[1];
+        part[0] = 1.0;
+        for (col = 0; col < 1; col++)
+            sw[3 + col] = 0
+                + part[0] * sx[0 + col];
+    }
+    {
+        double r[2], J[4], dz[2];
+        for (col = 0; col < 1; col++)
+            r[0 * 1 + col] = 0;
+        const double t24 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
+        const double t92 = w->supply_out_p - w->o1_b_p;
+        const double t96 = sqrt(p->o1_dp_lam*p->o1_dp_lam + t92*t92);
+        const double t97 = sqrt(t96);
+        const double t93 = t24*t92;
+        const double t110 = 2.0*t96;
+        const double t111 = 2.0*t97;
+        const double t112 = (t97*t97);
         {
-            double acc = 0;
-            acc += (1.0) * sx[0];
-            sw[5] = acc;
+            const double pr = -(t24/t97 - t93*((t92 + t92)/t110/t111)/t112);
+            for (col = 0; col < 1; col++)
+                r[0 * 1 + col] -= pr * sw[0 + col];
         }
+        J[0] = -1.0;
+        const double t124 = -(-t24/t97 - t93*((-t92 - t92)/t110/t111)/t112);
+        J[1] = t124;
+        for (col = 0; col < 1; col++)
+            r[1 * 1 + col] = 0;
+        const double t47 = p->o2_A*p->o2_Cd*sqrt(2.0/p->o2_rho);
+        const double t99 = w->o1_b_p - w->o2_b_p;
+        const double t103 = sqrt(p->o2_dp_lam*p->o2_dp_lam + t99*t99);
+        const double t104 = sqrt(t103);
+        const double t100 = t47*t99;
+        const double t128 = 2.0*t103;
+        const double t129 = 2.0*t104;
+        const double t130 = (t104*t104);
         {
-            double acc = 0;
-            sw[0] = acc;
+            const double pr = -(-t47/t104 - t100*((-t99 - t99)/t128/t129)/t130);
+            for (col = 0; col < 1; col++)
+                r[1 * 1 + col] -= pr * sw[3 + col];
         }
-        {
-            double acc = 0;
-            acc += (1.0) * sx[0];
-            sw[3] = acc;
-        }
-        {
-            double r[2], J[4], dz[2];
-            r[0] = 0;
-            const double t24 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
-            const double t92 = w->supply_out_p - w->o1_b_p;
-            const double t96 = sqrt(p->o1_dp_lam*p->o1_dp_lam + t92*t92);
-            const double t97 = sqrt(t96);
-            const double t93 = t24*t92;
-            const double t110 = 2.0*t96;
-            const double t111 = 2.0*t97;
-            const double t112 = (t97*t97);
-            r[0] -= (-(t24/t97 - t93*((t92 + t92)/t110/t111)/t112)) * sw[0];
-            J[0] = -1.0;
-            const double t124 = -(-t24/t97 - t93*((-t92 - t92)/t110/t111)/t112);
-            J[1] = t124;
-            r[1] = 0;
-            const double t47 = p->o2_A*p->o2_Cd*sqrt(2.0/p->o2_rho);
-            const double t99 = w->o1_b_p - w->o2_b_p;
-            const double t103 = sqrt(p->o2_dp_lam*p->o2_dp_lam + t99*t99);
-            const double t104 = sqrt(t103);
-            const double t100 = t47*t99;
-            const double t128 = 2.0*t103;
-            const double t129 = 2.0*t104;
-            const double t130 = (t104*t104);
-            r[1] -= (-(-t47/t104 - t100*((-t99 - t99)/t128/t129)/t130)) * sw[3];
-            J[2] = -1.0;
-            const double t138 = -(t47/t104 - t100*((t99 + t99)/t128/t129)/t130);
-            J[3] = t138;
+        J[2] = -1.0;
+        const double t138 = -(t47/t104 - t100*((t99 + t99)/t128/t129)/t130);
+        J[3] = t138;
             for (c = 0; c < 2; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 2; i++)
@@ -194,46 +279,54 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, SeriesOrifices_d
                 for (m = 0; m < 2; m++) {
                     double tmp = J[c * 2 + m]; J[c * 2 + m] = J[piv * 2 + m]; J[piv * 2 + m] = tmp;
                 }
-                { double tmp = r[c]; r[c] = r[piv]; r[piv] = tmp; }
+                for (m = 0; m < 1; m++) {
+                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
+                }
                 if (J[c * 2 + c] == 0)
                     J[c * 2 + c] = 1e-300;
                 for (i = c + 1; i < 2; i++) {
                     double l = J[i * 2 + c] / J[c * 2 + c];
                     for (m = c; m < 2; m++)
                         J[i * 2 + m] -= l * J[c * 2 + m];
-                    r[i] -= l * r[c];
+                    for (m = 0; m < 1; m++)
+                        r[i * 1 + m] -= l * r[c * 1 + m];
                 }
             }
-            for (i = 2 - 1; i >= 0; i--) {       /* back substitution */
-                double acc = r[i];
-                for (m = i + 1; m < 2; m++)
-                    acc -= J[i * 2 + m] * dz[m];
-                dz[i] = acc / J[i * 2 + i];
-            }
-            sw[1] = dz[0];
-            sw[2] = dz[1];
-        }
-        {
-            double acc = 0;
-            const double t71 = x->vol_p + p->vol_pa;
-            const double t73 = 1.0/p->vol_gamma;
-            const double t72 = p->vol_pa/t71;
-            const double t166 = p->vol_beta0*(p->vol_R*(-(p->vol_pa/(t71*t71))*(t73*pow(t72, t73 - 1.0))));
-            const double t75 = p->vol_R*pow(t72, t73);
-            const double t78 = p->vol_beta0*t75;
-            const double t79 = p->vol_gamma*t71;
-            const double t81 = 1.0 + t78/t79;
-            const double t77 = p->vol_beta0*(1.0 + t75);
-            acc += (-w->supply_out_q*((t166/t81 - t77*(t166/t79 - p->vol_gamma*t78/(t79*t79))/(t81*t81))/p->vol_V)) * sx[0];
-            const double t84 = t77/t81/p->vol_V;
-            acc += (-t84) * sw[1];
-            sw[4] = acc;
-        }
-        jac[0 + col * 1] = sw[4];  /* d der(vol.p) / d x_col */
+            for (i = 2 - 1; i >= 0; i--)          /* back substitution */
+                for (c = 0; c < 1; c++) {
+                    double acc = r[i * 1 + c];
+                    for (m = i + 1; m < 2; m++)
+                        acc -= J[i * 2 + m] * dz[m * 1 + c];
+                    dz[i * 1 + c] = acc / J[i * 2 + i];
+                }
+        for (col = 0; col < 1; col++)
+            sw[1 + col] = dz[0 * 1 + col];
+        for (col = 0; col < 1; col++)
+            sw[2 + col] = dz[1 * 1 + col];
     }
+    {
+        double part[7];
+        const double t71 = x->vol_p + p->vol_pa;
+        const double t73 = 1.0/p->vol_gamma;
+        const double t72 = p->vol_pa/t71;
+        const double t166 = p->vol_beta0*(p->vol_R*(-(p->vol_pa/(t71*t71))*(t73*pow(t72, t73 - 1.0))));
+        const double t75 = p->vol_R*pow(t72, t73);
+        const double t78 = p->vol_beta0*t75;
+        const double t79 = p->vol_gamma*t71;
+        const double t81 = 1.0 + t78/t79;
+        const double t77 = p->vol_beta0*(1.0 + t75);
+        part[0] = -w->supply_out_q*((t166/t81 - t77*(t166/t79 - p->vol_gamma*t78/(t79*t79))/(t81*t81))/p->vol_V);
+        const double t84 = t77/t81/p->vol_V;
+        part[1] = -t84;
+        for (col = 0; col < 1; col++)
+            sw[4 + col] = 0
+                + part[0] * sx[0 + col]
+                + part[1] * sw[1 + col];
+    }
+    for (col = 0; col < 1; col++)  /* d der(vol.p) / d x_col */
+        jac[0 + col * 1] = sw[4 + col];
     return 1;
 }
-
 void SeriesOrifices_roots(double t, const SeriesOrifices_state *x, SeriesOrifices_discrete *d, const SeriesOrifices_inputs *u,
     const SeriesOrifices_params *p, double *g)
 {
@@ -250,7 +343,7 @@ int SeriesOrifices_event(double t, SeriesOrifices_state *x, SeriesOrifices_discr
 
 double SeriesOrifices_next_sample(double t, const SeriesOrifices_discrete *d)
 {
-    double next = 1e300;
+    double next = HUGE_VAL;
     (void)t; (void)d;
     return next;
 }

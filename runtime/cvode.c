@@ -336,10 +336,17 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
             goto done;
         }
 
-        if (ts <= s->stop && !(ts == tstop)) {
-            if (cv_check(&c, CVodeSetStopTime(mem, ts), "CVodeSetStopTime"))
-                goto done;
-            tstop = ts;
+        /* a model with sample clocks always runs under a stop time: the next
+           instant, or the end of the run once the next instant lies beyond it
+           (CVODE 6.4 cannot clear a stop time, and one left behind the current
+           t makes the next CVode call fail) */
+        if (ts < HUGE_VAL) {
+            double want = ts <= s->stop ? ts : s->stop;
+            if (!(want == tstop)) {
+                if (cv_check(&c, CVodeSetStopTime(mem, want), "CVodeSetStopTime"))
+                    goto done;
+                tstop = want;
+            }
         }
         c.msg[0] = '\0';
         flag = CVode(mem, target, y, &tret, CV_NORMAL);

@@ -53,7 +53,7 @@ typedef struct SpoolModel {
        which bodies are due (pre-values and next instants kept in d). On 1
        CVODE is restarted and a second CSV row is written at the same t. */
     int (*event)(double t, double *x, double *d, const double *u, const double *p);
-    /* next sample instant of an every-block strictly after t; a huge value if none */
+    /* next sample instant of an every-block strictly after t; HUGE_VAL if none */
     double (*next_sample)(double t, const double *d);
     /* outputs y and all variables w (w may be NULL). Named eval_outputs, not
        outputs, because the signal table above is already called outputs. */
