@@ -3,7 +3,6 @@
 ** parse -> check -> flatten -> schedule (alias, BLT) -> emit, stopping at the first stage with errors.
 */
 #include "spoolc.h"
-#include "sema_int.h"                             /* sema_add_include_dir */
 
 #include <math.h>
 #include <stdlib.h>
@@ -23,6 +22,8 @@ typedef struct Args {
     int dump;                                     /* check: DUMP_* bits */
     char **sim;                                   /* run: options for the simulator (spool_main) */
     int nsim;
+    const char **include;                         /* -I DIR, in order */
+    int ninclude, capinclude;
 } Args;
 
 static const char usage_text[] =
@@ -319,7 +320,8 @@ static int args_parse(Arena *a, Args *o, int argc, char **argv)
         }
         switch (op->what) {
         case OPT_INCLUDE:
-            sema_add_include_dir(val);
+            o->include = arena_grow(a, o->include, &o->capinclude, o->ninclude + 1, sizeof *o->include);
+            o->include[o->ninclude++] = val;
             break;
         case OPT_MODEL:
             o->model = val;
@@ -372,7 +374,7 @@ static int spool_pipeline(Arena *a, const Args *o)
     ast = parse_file(a, o->file, NO_SPAN);        /* parse.c, lexer.l, parser.y */
     if (diag_errors()) return 1;
     if (o->dump & DUMP_AST) ast_dump(stdout, ast, 0);
-    prog = sema_check(a, ast, o->file);           /* sema.c, units.c */
+    prog = sema_check(a, ast, o->file, o->include, o->ninclude);           /* sema.c, units.c */
     if (diag_errors()) return 1;
     fs = flat_build(a, prog);                     /* flatten.c, expr.c */
     if (diag_errors()) return 1;

@@ -10,15 +10,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-static const char *include_dirs[16];
-static int ninclude_dirs;
-
-void sema_add_include_dir(const char *dir)
-{
-    if (ninclude_dirs < (int)(sizeof include_dirs / sizeof include_dirs[0]))
-        include_dirs[ninclude_dirs++] = dir;
-}
-
 Node *sema_lookup(const Program *p, const char *name)
 {
     int i;
@@ -86,7 +77,7 @@ static char *normalize_path(Arena *a, const char *path)
 }
 
 /* Resolve an import: beside the importing file first, then each -I dir. */
-static char *resolve_import(Arena *a, const char *from, const char *name)
+static char *resolve_import(const Program *p, Arena *a, const char *from, const char *name)
 {
     FILE *f;
     char *cand;
@@ -98,8 +89,8 @@ static char *resolve_import(Arena *a, const char *from, const char *name)
         fclose(f);
         return cand;
     }
-    for (i = 0; i < ninclude_dirs; i++) {
-        char *c2 = normalize_path(a, arena_printf(a, "%s/%s", include_dirs[i], name));
+    for (i = 0; i < p->ninclude; i++) {
+        char *c2 = normalize_path(a, arena_printf(a, "%s/%s", p->include[i], name));
         if ((f = fopen(c2, "rb")) != NULL) {
             fclose(f);
             return c2;
@@ -141,7 +132,7 @@ static void add_file(Program *p, Node *file, const char *path, int depth)
     for (i = 0; i < file->list.n; i++) {
         Node *it = file->list.v[i];
         if (it->kind == NK_IMPORT) {
-            char *ip = resolve_import(p->arena, path, it->str);
+            char *ip = resolve_import(p, p->arena, path, it->str);
             Node *sub;
             if (depth > 32) {
                 diag_error(it->span, "imports nested too deeply");
@@ -232,13 +223,15 @@ static int instance_cycle(Program *p, Node *c, Node **stack, int depth)
     return 0;
 }
 
-Program *sema_check(Arena *a, Node *file, const char *path)
+Program *sema_check(Arena *a, Node *file, const char *path, const char *const *include, int ninclude)
 {
     Program *p = arena_alloc(a, sizeof *p);
     Node *stack[64];
     int i;
     p->arena = a;
     p->main_path = path;
+    p->include = include;
+    p->ninclude = ninclude;
     already_loaded(p, path);
     add_file(p, file, path, 0);
     for (i = 0; i < p->ndecls; i++) {

@@ -15,9 +15,10 @@ struct Program {
     const char **loaded;                          /* real paths of files read */
     int nloaded, caploaded;
     Node *top;                                    /* the model to build */
+    const char *const *include;                   /* -I directories */
+    int ninclude;
 };
 
 Node *sema_lookup(const Program *p, const char *name);
-void sema_add_include_dir(const char *dir);
 
 #endif

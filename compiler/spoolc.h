@@ -391,7 +391,8 @@ typedef struct FlatSystem {
 /* sema.c: names, types, units over the AST of the main file and imports;
    returns the top model node or NULL. Reports through diag. */
 typedef struct Program Program;
-Program *sema_check(Arena *a, Node *file, const char *path);
+/* include: the -I directories searched for imports after the importing file's own */
+Program *sema_check(Arena *a, Node *file, const char *path, const char *const *include, int ninclude);
 /* flatten.c */
 FlatSystem *flat_build(Arena *a, Program *prog);
 int flat_add_var(FlatSystem *fs, const char *name, VarKind k, Span s);
