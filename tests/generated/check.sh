@@ -36,8 +36,18 @@ for model in models/*.spool examples/*.spool; do
     if grep -n '#include' "$cname" | grep -v -e '<math.h>' -e "\"$(basename "$cname" .c).h\""; then
         echo "FAIL $model: generated model includes more than math.h"; fail=$((fail + 1)); continue
     fi
-    if grep -n -E '\b(malloc|calloc|realloc|free|printf|fopen|static [a-z_]+ [a-z_]+\[?.*=)' "$cname" | grep -v 'static const double' | grep -v '^.*static double [A-Za-z_]*(' | grep -v '^.*static int [A-Za-z_]*(' ; then
-        echo "FAIL $model: generated model allocates, does I/O or has mutable statics"; fail=$((fail + 1)); continue
+    # no globals: no bytes in writable sections (.data*, .bss*, common); the
+    # signal-name tables live in .rodata/.data.rel.ro, read-only once relocated
+    if size -A "$out/model.o" | awk '($1 ~ /^\.(data|bss|tbss|tdata)/ && $1 !~ /^\.data\.rel\.ro/ && $2 > 0) { print; bad = 1 }
+                                     END { exit !bad }' ||
+       nm "$out/model.o" | awk '$(NF-1) == "C" { print; bad = 1 } END { exit !bad }'; then
+        echo "FAIL $model: generated model has writable (global or static) data"; fail=$((fail + 1)); continue
+    fi
+    # no allocation, no I/O: everything it calls from outside is <math.h>
+    extern=$(nm -u "$out/model.o" | awk '{ print $NF }' | grep -v -x -E \
+        '(sqrt|exp|log|sin|cos|tan|tanh|atan|atan2|fabs|fmin|fmax|floor|pow)f?' || true)
+    if [ -n "$extern" ]; then
+        echo "FAIL $model: generated model calls outside <math.h>: $extern"; fail=$((fail + 1)); continue
     fi
     # the analytic Jacobian agrees with differences of the right-hand side
     mname=$(basename "$cname" .c)
