@@ -1483,7 +1483,9 @@ void flat_dump(FILE *f, const FlatSystem *fs)
     int i, j;
     char buf[128];
     fprintf(f, "model %s\n", fs->model);
-    fprintf(f, "variables %d\n", fs->nvars);
+    for (i = 0, j = 0; i < fs->nvars; i++)
+        j += fs->vars[i].alias_of < 0;
+    fprintf(f, "variables %d\n", j);
     for (i = 0; i < fs->nvars; i++) {
         const FlatVar *v = &fs->vars[i];
         if (v->alias_of >= 0)
@@ -1505,8 +1507,8 @@ void flat_dump(FILE *f, const FlatSystem *fs)
         fprintf(f, "aliases %d\n", j);
         for (i = 0; i < fs->nvars; i++)
             if (fs->vars[i].alias_of >= 0)
-                fprintf(f, "  %s = %s%s\n", fs->vars[i].name, fs->vars[i].alias_sign < 0 ? "-" : "",
-                        fs->vars[fs->vars[i].alias_of].name);
+                fprintf(f, "  %s = %s%s%s\n", fs->vars[i].name, fs->vars[i].alias_sign < 0 ? "-" : "",
+                        fs->vars[fs->vars[i].alias_of].name, fs->vars[i].is_output ? "  (output)" : "");
     }
     for (i = 0, j = 0; i < fs->neqs; i++)
         j += !fs->eqs[i].removed;
