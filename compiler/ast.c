@@ -55,6 +55,10 @@ void ast_dump(FILE *f, const Node *n, int depth)
     char buf[128];
     if (!n)
         return;
+    if (depth > 1000) {                           /* flatten rejects such nesting; don't overflow the stack here */
+        fprintf(f, "%*s...\n", depth * 2, "");
+        return;
+    }
     diag_line_col(n->span, &line, &col);
     fprintf(f, "%*s%s", depth * 2, "", ast_kind_name(n->kind));
     if (n->kind == NK_BINARY || n->kind == NK_UNARY)

@@ -71,6 +71,8 @@ typedef struct Ctx {
     Elem *elems;   int nelems, capelems;
     Span *reported; int nreported, capreported;
     int fn_depth;
+    int depth;                                    /* conv() nesting: bounded, every later pass recurses too */
+    int too_deep;                                 /* the depth limit was reported */
 } Ctx;
 
 /* ------------------------------------------------------------ helpers */
@@ -890,7 +892,26 @@ static ExprKind binary_kind(int op)
 }
 
 /* Convert an expression in instance (or function) scope, checking units. */
+static TE conv_node(Ctx *cx, Inst *in, FScope *fsc, Node *n);
+
+enum { MAX_EXPR_DEPTH = 1000 };
+
 static TE conv(Ctx *cx, Inst *in, FScope *fsc, Node *n)
+{
+    TE t;
+    if (cx->depth >= MAX_EXPR_DEPTH) {
+        if (!cx->too_deep++)                      /* once: every sibling at the limit would repeat it */
+            ferr(cx, n->span, "expression nested too deeply (more than %d levels); split it with intermediate variables",
+             MAX_EXPR_DEPTH);
+        return te(expr_num(cx->pool, 0), UK_FREE, dim_one());
+    }
+    cx->depth++;
+    t = conv_node(cx, in, fsc, n);
+    cx->depth--;
+    return t;
+}
+
+static TE conv_node(Ctx *cx, Inst *in, FScope *fsc, Node *n)
 {
     Expr *zero = expr_num(cx->pool, 0);
     switch (n->kind) {
@@ -1319,6 +1340,7 @@ static void connection_equations(Ctx *cx)
    not depend on anything that changes, nor on themselves. */
 typedef struct DepCtx {
     FlatSystem *fs;
+    int allow_inputs;                             /* start values may use inputs */
     int bad;
     int first_bad;
 } DepCtx;
@@ -1327,7 +1349,7 @@ static void dep_check(void *ctx, int var)
 {
     DepCtx *d = ctx;
     VarKind k = d->fs->vars[var].kind;
-    if (k != VK_PARAM && k != VK_DPARAM && !d->bad) {
+    if (k != VK_PARAM && k != VK_DPARAM && !(d->allow_inputs && k == VK_INPUT) && !d->bad) {
         d->bad = 1;
         d->first_bad = var;
     }
@@ -1378,6 +1400,42 @@ static void cyc_visit(CycCtx *c, int v)
     c->color[v] = 2;
 }
 
+/* Does e read time? A DAG walk; these value expressions are small. */
+static int mentions_time(Ctx *cx, const Expr *e, const Expr ***seen, int *n, int *cap)
+{
+    int i;
+    if (e->kind == EX_TIME)
+        return 1;
+    for (i = 0; i < *n; i++)
+        if ((*seen)[i] == e)
+            return 0;
+    *seen = arena_grow(cx->a, *seen, cap, *n + 1, sizeof **seen);
+    (*seen)[(*n)++] = e;
+    for (i = 0; i < e->nargs; i++)
+        if (mentions_time(cx, e->a[i], seen, n, cap))
+            return 1;
+    return 0;
+}
+
+/* Parameter values may read parameters only; start values also inputs and
+   time (they are computed once, before any variable has a value). */
+static void check_value_deps(Ctx *cx, FlatVar *v, int is_start)
+{
+    DepCtx d;
+    const Expr **seen = NULL;
+    int n = 0, cap = 0;
+    d.fs = cx->fs;
+    d.allow_inputs = is_start;
+    d.bad = 0;
+    d.first_bad = -1;
+    expr_each_var(v->start, dep_check, &d);
+    if (d.bad)
+        ferr(cx, v->span, "the %s of %s'%s' depends on '%s', which is not a parameter%s", is_start ? "start value" : "value",
+             is_start ? "" : "parameter ", v->name, cx->fs->vars[d.first_bad].name, is_start ? " or an input" : "");
+    else if (!is_start && mentions_time(cx, v->start, &seen, &n, &cap))
+        ferr(cx, v->span, "the value of parameter '%s' depends on time; parameters are constant during a run", v->name);
+}
+
 static void classify_params(Ctx *cx)
 {
     FlatSystem *fs = cx->fs;
@@ -1385,19 +1443,14 @@ static void classify_params(Ctx *cx)
     int i;
     for (i = 0; i < fs->nvars; i++) {
         FlatVar *v = &fs->vars[i];
-        DepCtx d;
         double val;
-        if (v->kind != VK_PARAM || !v->start)
+        if (!v->start || expr_const_value(v->start, &val))
             continue;
-        if (expr_const_value(v->start, &val))
+        if (v->kind == VK_STATE || v->kind == VK_DISCRETE)
+            check_value_deps(cx, v, 1);
+        if (v->kind != VK_PARAM)
             continue;
-        d.fs = fs;
-        d.bad = 0;
-        d.first_bad = -1;
-        expr_each_var(v->start, dep_check, &d);
-        if (d.bad)
-            ferr(cx, v->span, "the value of parameter '%s' depends on '%s', which is not a parameter", v->name,
-                 fs->vars[d.first_bad].name);
+        check_value_deps(cx, v, 0);
         v->kind = VK_DPARAM;
     }
     memset(&c, 0, sizeof c);

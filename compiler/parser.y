@@ -31,7 +31,10 @@ static void spool_yyerror(SPOOL_YYLTYPE *loc, void *scanner, ParseState *ps, con
 {
     (void)ps;
     (void)scanner;
-    diag_error(*loc, "%s", msg);
+    if (strcmp(msg, "memory exhausted") == 0)     /* bison's stack limit, YYMAXDEPTH */
+        diag_error(*loc, "nested too deeply for the parser; split the expression with intermediate variables");
+    else
+        diag_error(*loc, "%s", msg);
 }
 
 #define A (ps->arena)
