@@ -477,7 +477,8 @@ static int csv_numbers(const char *line, int len, double *out, int max, int *bad
    dims 1: two columns x,y.  dims 2: first row "corner,y1,y2..", then "x,z1,z2..". */
 static int load_csv_table(Ctx *cx, const char *name, Span use, int dims, FlatTable *t)
 {
-    const char *dir = cx->fs->file;
+    /* relative to the file that holds the table() call, like imports */
+    const char *dir = use.file >= 0 ? diag_file(use.file)->path : cx->fs->file;
     const char *slash = strrchr(dir, '/');
     char *path = name[0] == '/' || !slash ? arena_strdup(cx->a, name)
                                           : arena_printf(cx->a, "%.*s/%s", (int)(slash - dir), dir, name);

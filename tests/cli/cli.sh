@@ -115,6 +115,16 @@ case_check() {
     [ -s "$tmp/out" ] || fail "the dumps printed nothing"
 }
 
+# A library component's CSV table sits beside the library, not beside the model.
+case_table_beside_library() {
+    mkdir -p "$tmp/lib"
+    printf 'x,y\n0,0\n1,2\n' >"$tmp/lib/curve.csv"
+    printf 'component Ramp { state y = 0; der(y) = table("curve.csv", time); output o = y; }\n' >"$tmp/lib/ramp.spool"
+    printf 'import "lib/ramp.spool";\nmodel UsesRamp { Ramp r; output out = r.o; }\n' >"$tmp/uses.spool"
+    run check "$tmp/uses.spool"
+    status_is 0; err_empty
+}
+
 case_compile() {
     decay_model
     run compile "$model" -o "$tmp/gen dir" --step 0.5ms
