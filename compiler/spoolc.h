@@ -477,12 +477,39 @@ typedef struct Schedule {
 Schedule *sched_build(FlatSystem *fs);            /* NULL after reporting errors */
 void sched_dump_blt(FILE *f, const Schedule *s);
 
+/* ---------------------------------------------------------------- stiff.c */
+
+/* Real-time partition of the states for a fixed step h (DESIGN.md §3). */
+enum { GROUP_EXPLICIT, GROUP_IMPLICIT, GROUP_REDUCED };
+
+typedef struct StiffState {
+    int var;                                      /* VK_STATE var index */
+    double tau;                                   /* fastest time constant it takes part in, s (min over points) */
+    int group;                                    /* GROUP_* */
+    const char *reason;                           /* one line, for spool report */
+} StiffState;
+
+typedef struct StiffResult {
+    int n;                                        /* = Schedule.nstates, same order */
+    StiffState *st;
+    int npoints;                                  /* operating points analysed */
+    double h;                                     /* the step classified for */
+    double h_explicit;                            /* largest stable explicit-Euler step of the full model, s */
+} StiffResult;
+
+/* Classify the states of s for step h from Jacobians sampled along a
+   reference run (file written by a simulator's --jacobians option).
+   Annotations @reduce/@implicit/@explicit override. 0 ok, 1 after an error. */
+int stiff_analyse(Arena *a, const Schedule *s, const char *samples_path, double h, StiffResult *out);
+void stiff_report(FILE *f, const Schedule *s, const StiffResult *r);
+
 /* ----------------------------------------------------------------- emit.c */
 
 typedef struct EmitOptions {
     const char *outdir;
     double step;                                  /* fixed step h for NAME_step, seconds */
     int single;                                   /* single precision */
+    const int *group;                             /* per state (Schedule order): GROUP_*, or NULL: no NAME_step */
 } EmitOptions;
 
 int emit_model(const Schedule *s, const EmitOptions *o);   /* 0 ok */
