@@ -33,6 +33,7 @@ typedef struct Emit {
     int nnewton;                                  /* unknowns of Newton blocks: warm starts in d */
     char *core;                                   /* per step: needed by rhs/roots/events */
     int ncore;
+    int *col_of, *slot, ncol;                     /* sensitivity layout, see sens() */
     CseSet *cse;
 } Emit;
 
@@ -577,14 +578,15 @@ static void emit_stmt(Emit *em, FILE *f, const char *indent, const char *pre, co
     fprintf(f, "%s\n", post);
 }
 
-/* Sensitivity of a var to state x_col: "sx[k*NX + col]" for state k,
-   "sw[v*NX + col]" for an unknown, NULL for what is constant in the step. */
+/* Sensitivity of a var to seeded state number col: "sx[k*NCOL + col]" for
+   seed k, "sw[slot*NCOL + col]" for an unknown of the schedule, NULL for what
+   is constant (parameters, inputs, unseeded states). */
 static const char *sens(Emit *em, int v)
 {
-    if (em->role[v] == ROLE_X)
-        return arena_printf(em->a, "sx[%d + col]", em->order[v] * em->nx);
-    if (em->role[v] == ROLE_W)
-        return arena_printf(em->a, "sw[%d + col]", em->order[v] * em->nx);
+    if (em->col_of[v] >= 0)
+        return arena_printf(em->a, "sx[%d + col]", em->col_of[v] * em->ncol);
+    if (em->slot[v] >= 0)
+        return arena_printf(em->a, "sw[%d + col]", em->slot[v] * em->ncol);
     return NULL;
 }
 
@@ -605,58 +607,51 @@ static void varlist_add(void *ctx, int var)
    mode, one seeded column per state): an assigned var's sensitivity is the
    sum of its partials times its operands' sensitivities; a Newton block's
    unknowns solve Jb * s_z = -(partials of the residuals outside the block). */
-static void emit_jac_forward(Emit *em, FILE *f)
+/* The sensitivity code for the steps of sch selected by mask, after w holds
+   the solution: declares nothing, uses sx, sw, col, i, c, m. */
+static void emit_sens_steps(Emit *em, FILE *f, const Schedule *sch, const char *mask)
 {
-    const Schedule *s = em->s;
     const FlatSystem *fs = em->fs;
-    int nx = em->nx, i, j, k;
-    /* sx[k*NX + col], sw[v*NX + col]: d(var) / d(x_col); one pass over the
-       schedule, each partial evaluated once and applied to every column */
-    fprintf(f, "    %s_vars wv, *w = &wv;\n    double sx[%d], sw[%d];\n    int col, i, c, m;\n", em->M,
-            nx * nx > 0 ? nx * nx : 1, em->nw * nx > 0 ? em->nw * nx : 1);
-    fprintf(f, "    %s_%s(t, x, d, u, p, w);\n", em->M, core_fn(em));
-    fprintf(f, "    (void)i; (void)c; (void)m;\n");
-    fprintf(f, "    for (i = 0; i < %d; i++)\n        sx[i] = i / %d == i %% %d;\n", nx * nx, nx, nx);
-    for (i = 0; i < s->nsteps; i++) {
-        const SchedStep *st = &s->steps[i];
+    int nc = em->ncol, i, j, k;
+    for (i = 0; i < sch->nsteps; i++) {
+        const SchedStep *st = &sch->steps[i];
         VarList vl;
-        if (!em->core[i])
+        if (!mask[i])
             continue;
         cse_reset_scope(em->cse);
         fputs("    {\n", f);
         if (st->kind == SK_ASSIGN) {
+            const char **sv;
+            int np = 0;
             memset(&vl, 0, sizeof vl);
             vl.a = em->a;
             expr_each_var(st->value[0], varlist_add, &vl);
-            {
-                const char **sv = arena_alloc(em->a, sizeof(char *) * (size_t)(vl.n + 1));
-                int np = 0;
-                fprintf(f, "        double part[%d];\n", vl.n ? vl.n : 1);
-                for (k = 0; k < vl.n; k++) {
-                    Expr *part;
-                    if (!sens(em, vl.v[k]))
-                        continue;
-                    part = expr_diff(fs->pool, st->value[0], vl.v[k]);
-                    if (expr_is_num(part, 0))
-                        continue;
-                    emit_stmt(em, f, "        ", arena_printf(em->a, "part[%d] = ", np), part, ";");
-                    sv[np++] = sens(em, vl.v[k]);
-                }
-                fprintf(f, "        for (col = 0; col < %d; col++)\n            %s = 0", nx, sens(em, st->vars[0]));
-                for (k = 0; k < np; k++)
-                    fprintf(f, "\n                + part[%d] * %s", k, sv[k]);
-                if (!np)
-                    fputs(";\n        (void)part", f);
+            sv = arena_alloc(em->a, sizeof(char *) * (size_t)(vl.n + 1));
+            fprintf(f, "        double part[%d];\n", vl.n ? vl.n : 1);
+            for (k = 0; k < vl.n; k++) {
+                Expr *part;
+                if (!sens(em, vl.v[k]))
+                    continue;
+                part = expr_diff(fs->pool, st->value[0], vl.v[k]);
+                if (expr_is_num(part, 0))
+                    continue;
+                emit_stmt(em, f, "        ", arena_printf(em->a, "part[%d] = ", np), part, ";");
+                sv[np++] = sens(em, vl.v[k]);
             }
+            fprintf(f, "        for (col = 0; col < %d; col++)\n            %s = 0", nc, sens(em, st->vars[0]));
+            for (k = 0; k < np; k++)
+                fprintf(f, "\n                + part[%d] * %s", k, sv[k]);
+            if (!np)
+                fputs(";\n        (void)part", f);
             fputs(";\n", f);
         } else {
             int n = st->n;
-            fprintf(f, "        double r[%d], J[%d], dz[%d];\n", n * nx, n * n, n * nx);
+            fprintf(f, "        double r[%d], J[%d], dz[%d];\n", n * nc, n * n, n * nc);
             for (j = 0; j < n; j++) {
                 memset(&vl, 0, sizeof vl);
                 vl.a = em->a;
                 expr_each_var(st->resid[j], varlist_add, &vl);
-                fprintf(f, "        for (col = 0; col < %d; col++)\n            r[%d * %d + col] = 0;\n", nx, j, nx);
+                fprintf(f, "        for (col = 0; col < %d; col++)\n            r[%d * %d + col] = 0;\n", nc, j, nc);
                 for (k = 0; k < vl.n; k++) {
                     const char *sv = sens(em, vl.v[k]);
                     int inblock = 0, q;
@@ -670,18 +665,52 @@ static void emit_jac_forward(Emit *em, FILE *f)
                         continue;
                     emit_stmt(em, f, "        ", "{\n            const double pr = ", part, ";");
                     fprintf(f, "            for (col = 0; col < %d; col++)\n                r[%d * %d + col] -= pr * %s;\n        }\n",
-                            nx, j, nx, sv);
+                            nc, j, nc, sv);
                 }
                 for (k = 0; k < n; k++)
                     emit_assign(em, f, "        ", arena_printf(em->a, "J[%d]", j * n + k), st->jac[j * n + k], NO_SPAN);
             }
-            emit_dense_solve(f, n, nx);
+            emit_dense_solve(f, n, nc);
             for (j = 0; j < n; j++)
-                fprintf(f, "        for (col = 0; col < %d; col++)\n            %s = dz[%d * %d + col];\n", nx,
-                        sens(em, st->vars[j]), j, nx);
+                fprintf(f, "        for (col = 0; col < %d; col++)\n            %s = dz[%d * %d + col];\n", nc,
+                        sens(em, st->vars[j]), j, nc);
         }
         fputs("    }\n", f);
     }
+}
+
+/* Slots for the sensitivities of every unknown the steps of sch solve. */
+static int assign_slots(Emit *em, const Schedule *sch)
+{
+    int i, j, n = 0;
+    for (i = 0; i < em->fs->nvars; i++)
+        em->slot[i] = -1;
+    for (i = 0; i < sch->nsteps; i++)
+        for (j = 0; j < sch->steps[i].n; j++)
+            em->slot[sch->steps[i].vars[j]] = n++;
+    return n;
+}
+
+/* d value / d x_j by the chain rule through every scheduled block (forward
+   mode over all state columns at once): an assigned var's sensitivity is the
+   sum of its partials times its operands' sensitivities; a Newton block's
+   unknowns solve Jb * s_z = -(partials of the residuals outside the block).
+   Each partial is evaluated once and applied to every column. */
+static void emit_jac_forward(Emit *em, FILE *f)
+{
+    const Schedule *s = em->s;
+    const FlatSystem *fs = em->fs;
+    int nx = em->nx, i, nslot;
+    for (i = 0; i < fs->nvars; i++)
+        em->col_of[i] = em->role[i] == ROLE_X ? em->order[i] : -1;
+    em->ncol = nx;
+    nslot = assign_slots(em, s);
+    fprintf(f, "    %s_vars wv, *w = &wv;\n    double sx[%d], sw[%d];\n    int col, i, c, m;\n", em->M,
+            nx * nx > 0 ? nx * nx : 1, nslot * nx > 0 ? nslot * nx : 1);
+    fprintf(f, "    %s_%s(t, x, d, u, p, w);\n", em->M, core_fn(em));
+    fprintf(f, "    (void)i; (void)c; (void)m;\n");
+    fprintf(f, "    for (i = 0; i < %d; i++)\n        sx[i] = i / %d == i %% %d;\n", nx * nx, nx, nx);
+    emit_sens_steps(em, f, s, em->core);
     for (i = 0; i < s->nstates; i++)
         fprintf(f, "    for (col = 0; col < %d; col++)  /* d der(%s) / d x_col */\n        jac[%d + col * %d] = %s;\n",
                 nx, fs->vars[s->states[i]].name, i, nx, sens(em, fs->vars[s->states[i]].partner));
@@ -1160,6 +1189,8 @@ int emit_model(const Schedule *s, const EmitOptions *o)
         if (s->steps[i].kind == SK_NEWTON)
             em.nnewton += s->steps[i].n;
     compute_core(&em);
+    em.col_of = arena_alloc(em.a, sizeof(int) * (size_t)(em.fs->nvars + 1));
+    em.slot = arena_alloc(em.a, sizeof(int) * (size_t)(em.fs->nvars + 1));
     names[0] = arena_printf(em.a, "%s.h", em.M);
     names[1] = arena_printf(em.a, "%s.c", em.M);
     names[2] = arena_printf(em.a, "%s_spool.c", em.M);

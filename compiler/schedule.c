@@ -262,3 +262,45 @@ void sched_dump_blt(FILE *f, const Schedule *s)
         fputc('\n', f);
     }
 }
+
+/* The real-time system: each reduced state becomes an algebraic unknown and
+   its derivative is set to zero (singular perturbation, der(x) = 0), then the
+   system is sorted again; an affine quasi-steady equation is solved
+   symbolically by the same scalar-block rule as any other (eq. 2.23 comes out
+   of eqs. 2.11-2.12 this way). The full system fs is left untouched. */
+Schedule *sched_build_rt(FlatSystem *fs, const Schedule *full, const int *group)
+{
+    Arena *a = fs->arena;
+    FlatSystem *rt = arena_alloc(a, sizeof *rt);
+    Expr **map = arena_alloc(a, sizeof *map * (size_t)(fs->nvars + 1));
+    int i, j, any = 0;
+    *rt = *fs;
+    rt->vars = arena_alloc(a, sizeof *rt->vars * (size_t)(fs->nvars + 1));
+    memcpy(rt->vars, fs->vars, sizeof *rt->vars * (size_t)fs->nvars);
+    rt->capvars = fs->nvars;
+    rt->eqs = arena_alloc(a, sizeof *rt->eqs * (size_t)(fs->neqs + 1));
+    memcpy(rt->eqs, fs->eqs, sizeof *rt->eqs * (size_t)fs->neqs);
+    rt->capeqs = fs->neqs;
+    rt->whens = arena_alloc(a, sizeof *rt->whens * (size_t)(fs->nwhens + 1));
+    for (i = 0; i < fs->nwhens; i++) {
+        rt->whens[i] = fs->whens[i];
+        rt->whens[i].acts = arena_alloc(a, sizeof(FlatAction) * (size_t)(fs->whens[i].nacts + 1));
+        memcpy(rt->whens[i].acts, fs->whens[i].acts, sizeof(FlatAction) * (size_t)fs->whens[i].nacts);
+    }
+    rt->capwhens = fs->nwhens;
+    for (i = 0; i < full->nstates; i++) {
+        int x = full->states[i], dx = fs->vars[x].partner;
+        if (group[i] != GROUP_REDUCED)
+            continue;
+        rt->vars[x].kind = VK_ALG;                /* now an unknown of the quasi-steady equations */
+        rt->vars[dx].kind = VK_PARAM;             /* substituted away below: never read */
+        map[dx] = expr_num(fs->pool, 0);
+        any = 1;
+    }
+    if (any)
+        for (j = 0; j < rt->neqs; j++) {
+            rt->eqs[j].lhs = expr_subst_map(fs->pool, rt->eqs[j].lhs, map, fs->nvars);
+            rt->eqs[j].rhs = expr_subst_map(fs->pool, rt->eqs[j].rhs, map, fs->nvars);
+        }
+    return sched_build(rt);
+}

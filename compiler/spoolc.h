@@ -475,6 +475,9 @@ typedef struct Schedule {
 } Schedule;
 
 Schedule *sched_build(FlatSystem *fs);            /* NULL after reporting errors */
+/* The system NAME_step integrates: states with group[i] == GROUP_REDUCED
+   (full->states order) replaced by their quasi-steady equations. */
+Schedule *sched_build_rt(FlatSystem *fs, const Schedule *full, const int *group);
 void sched_dump_blt(FILE *f, const Schedule *s);
 
 /* ---------------------------------------------------------------- stiff.c */
@@ -510,6 +513,7 @@ typedef struct EmitOptions {
     double step;                                  /* fixed step h for NAME_step, seconds */
     int single;                                   /* single precision */
     const int *group;                             /* per state (Schedule order): GROUP_*, or NULL: no NAME_step */
+    const Schedule *rt;                           /* sched_build_rt of the same groups, with group */
 } EmitOptions;
 
 int emit_model(const Schedule *s, const EmitOptions *o);   /* 0 ok */

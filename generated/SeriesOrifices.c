@@ -224,14 +224,14 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, SeriesOrifices_d
     {
         double part[1];
         for (col = 0; col < 1; col++)
-            sw[0 + col] = 0;
+            sw[1 + col] = 0;
         (void)part;
     }
     {
         double part[1];
         part[0] = 1.0;
         for (col = 0; col < 1; col++)
-            sw[3 + col] = 0
+            sw[2 + col] = 0
                 + part[0] * sx[0 + col];
     }
     {
@@ -249,7 +249,7 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, SeriesOrifices_d
         {
             const double pr = -(t24/t97 - t93*((t92 + t92)/t110/t111)/t112);
             for (col = 0; col < 1; col++)
-                r[0 * 1 + col] -= pr * sw[0 + col];
+                r[0 * 1 + col] -= pr * sw[1 + col];
         }
         J[0] = -1.0;
         const double t124 = -(-t24/t97 - t93*((-t92 - t92)/t110/t111)/t112);
@@ -267,7 +267,7 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, SeriesOrifices_d
         {
             const double pr = -(-t47/t104 - t100*((-t99 - t99)/t128/t129)/t130);
             for (col = 0; col < 1; col++)
-                r[1 * 1 + col] -= pr * sw[3 + col];
+                r[1 * 1 + col] -= pr * sw[2 + col];
         }
         J[2] = -1.0;
         const double t138 = -(t47/t104 - t100*((t99 + t99)/t128/t129)/t130);
@@ -300,9 +300,9 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, SeriesOrifices_d
                     dz[i * 1 + c] = acc / J[i * 2 + i];
                 }
         for (col = 0; col < 1; col++)
-            sw[1 + col] = dz[0 * 1 + col];
+            sw[3 + col] = dz[0 * 1 + col];
         for (col = 0; col < 1; col++)
-            sw[2 + col] = dz[1 * 1 + col];
+            sw[4 + col] = dz[1 * 1 + col];
     }
     {
         double part[7];
@@ -319,12 +319,12 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, SeriesOrifices_d
         const double t84 = t77/t81/p->vol_V;
         part[1] = -t84;
         for (col = 0; col < 1; col++)
-            sw[4 + col] = 0
+            sw[5 + col] = 0
                 + part[0] * sx[0 + col]
-                + part[1] * sw[1 + col];
+                + part[1] * sw[3 + col];
     }
     for (col = 0; col < 1; col++)  /* d der(vol.p) / d x_col */
-        jac[0 + col * 1] = sw[4 + col];
+        jac[0 + col * 1] = sw[5 + col];
     return 1;
 }
 void SeriesOrifices_roots(double t, const SeriesOrifices_state *x, SeriesOrifices_discrete *d, const SeriesOrifices_inputs *u,
