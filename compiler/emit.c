@@ -34,6 +34,11 @@ typedef struct Emit {
     char *core;                                   /* per step: needed by rhs/roots/events */
     int ncore;
     int *col_of, *slot, ncol;                     /* sensitivity layout, see sens() */
+    char *nwvar;                                  /* per var: unknown of some Newton block (warm start in d) */
+    const Schedule *rt;                           /* the real-time system, or NULL: no NAME_step */
+    char *rt_core;                                /* per rt step: needed for the derivatives */
+    char *rt_refresh;                             /* per rt step: needed for the reduced states */
+    int nrefresh;
     CseSet *cse;
 } Emit;
 
@@ -235,13 +240,9 @@ static void emit_header(Emit *em, FILE *f)
     for (i = 0; i < fs->nwhens; i++)
         fprintf(f, "    double %s_%d;  /* %s */\n", fs->whens[i].period > 0 ? "next_sample" : "when_pre", i,
                 fs->whens[i].period > 0 ? "next instant of an every block, s" : "condition at the last event, 0 or 1");
-    for (i = 0; i < em->s->nsteps; i++)
-        if (em->s->steps[i].kind == SK_NEWTON) {
-            int j;
-            for (j = 0; j < em->s->steps[i].n; j++)
-                fprintf(f, "    double nw_%s;  /* Newton warm start of %s */\n", em->field[em->s->steps[i].vars[j]],
-                        fs->vars[em->s->steps[i].vars[j]].name);
-        }
+    for (i = 0; i < fs->nvars; i++)
+        if (em->nwvar[i])
+            fprintf(f, "    double nw_%s;  /* Newton warm start of %s */\n", em->field[i], fs->vars[i].name);
     if (em->nd + fs->nwhens + em->nnewton == 0)
         fputs("    double unused_;  /* C forbids empty structs */\n", f);
     fprintf(f, "} %s_discrete;\n\n", M);
@@ -264,6 +265,10 @@ static void emit_header(Emit *em, FILE *f)
     fprintf(f, "int %s_event(double t, %s_state *x, %s_discrete *d, const %s_inputs *u, const %s_params *p);\n", M, M,
             M, M, M);
     fprintf(f, "double %s_next_sample(double t, const %s_discrete *d);\n", M, M);
+    if (em->rt)
+        fprintf(f, "/* One fixed step of %s_STEP s: the real-time scheme (spool report shows the partition). */\n"
+                   "void %s_step(double t, %s_state *x, %s_discrete *d, const %s_inputs *u, const %s_params *p);\n",
+                M, M, M, M, M, M);
     fprintf(f, "void %s_outputs_eval(double t, const %s_state *x, %s_discrete *d, const %s_inputs *u,\n"
                "    const %s_params *p, %s_outputs *y, %s_vars *w);\n\n", M, M, M, M, M, M, M);
     fprintf(f, "/* Signal tables: model paths and SI units, in struct order. */\n");
@@ -393,9 +398,11 @@ static void emit_assign(Emit *em, FILE *f, const char *indent, const char *targe
     fputc('\n', f);
 }
 
+/* Where a solved unknown is stored: w, or x for a reduced state (the
+   real-time solve writes its quasi-steady value into the state struct). */
 static const char *wref(Emit *em, int v)
 {
-    return arena_printf(em->a, "w->%s", em->field[v]);
+    return arena_printf(em->a, "%s->%s", em->role[v] == ROLE_X ? "x" : "w", em->field[v]);
 }
 
 /* Solve J dz = r in place for nrhs right-hand sides (row-major J of n*n, r
@@ -717,6 +724,162 @@ static void emit_jac_forward(Emit *em, FILE *f)
     fprintf(f, "    return 1;\n}\n");
 }
 
+static void mark_newton(Emit *em, const Schedule *sch)
+{
+    int i, j;
+    for (i = 0; i < sch->nsteps; i++)
+        if (sch->steps[i].kind == SK_NEWTON)
+            for (j = 0; j < sch->steps[i].n; j++)
+                if (!em->nwvar[sch->steps[i].vars[j]]++)
+                    em->nnewton++;
+    for (i = 0; i < em->fs->nvars; i++)
+        em->nwvar[i] = em->nwvar[i] != 0;
+}
+
+/* Backwards over sch from the vars marked in need: which steps are needed. */
+static int mark_needed(Emit *em, const Schedule *sch, char *need, char *mask)
+{
+    CoreCtx c;
+    int i, j, n = 0;
+    c.need = need;
+    for (i = sch->nsteps - 1; i >= 0; i--) {
+        const SchedStep *st = &sch->steps[i];
+        for (j = 0; j < st->n; j++)
+            mask[i] |= need[st->vars[j]];
+        if (!mask[i])
+            continue;
+        n++;
+        for (j = 0; j < st->n; j++)
+            expr_each_var(st->kind == SK_ASSIGN ? st->value[j] : st->resid[j], core_mark, &c);
+    }
+    (void)em;
+    return n;
+}
+
+static int is_reduced(const Emit *em, int v)
+{
+    return em->role[v] == ROLE_X && em->rt->fs->vars[v].kind != VK_STATE;
+}
+
+/* The real-time step needs the derivatives of the integrated states and the
+   quasi-steady values of the reduced ones (so outputs read current values);
+   after the update, only the reduced states are refreshed. */
+static void compute_rt_masks(Emit *em)
+{
+    const Schedule *rt = em->rt;
+    const FlatSystem *fs = em->fs;
+    char *need = arena_alloc(em->a, (size_t)fs->nvars + 1);
+    int i;
+    em->rt_core = arena_alloc(em->a, (size_t)rt->nsteps + 1);
+    em->rt_refresh = arena_alloc(em->a, (size_t)rt->nsteps + 1);
+    for (i = 0; i < rt->nstates; i++)
+        need[fs->vars[rt->states[i]].partner] = 1;
+    for (i = 0; i < fs->nvars; i++)
+        need[i] |= is_reduced(em, i);
+    mark_needed(em, rt, need, em->rt_core);
+    need = arena_alloc(em->a, (size_t)fs->nvars + 1);
+    for (i = 0; i < fs->nvars; i++)
+        need[i] = is_reduced(em, i);
+    em->nrefresh = mark_needed(em, rt, need, em->rt_refresh);
+}
+
+/* static void NAME_rt_NAME(...): the steps of the real-time system in mask;
+   reduced states land in x (aliases of them copied last). */
+static void emit_rt_solve(Emit *em, FILE *f, const char *name, const char *mask)
+{
+    const Schedule *rt = em->rt;
+    const FlatSystem *fs = em->fs, *rfs = rt->fs;
+    const char *M = em->M;
+    int i;
+    fprintf(f, "static void %s_%s(double t, %s_state *x, %s_discrete *d, const %s_inputs *u,\n"
+               "    const %s_params *p, %s_vars *w)\n{\n", M, name, M, M, M, M, M);
+    fprintf(f, "    (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;\n");
+    cse_reset_scope(em->cse);
+    for (i = 0; i < rt->nsteps; i++) {
+        const SchedStep *st = &rt->steps[i];
+        if (!mask[i])
+            continue;
+        if (st->kind == SK_ASSIGN)
+            emit_assign(em, f, "    ", wref(em, st->vars[0]), st->value[0], fs->eqs[st->eqs[0]].span);
+        else {
+            cse_reset_scope(em->cse);
+            emit_newton(em, f, st);
+        }
+    }
+    for (i = 0; i < fs->nvars; i++) {
+        int r = rfs->vars[i].alias_of;
+        if (!is_reduced(em, i) || r < 0)
+            continue;
+        fprintf(f, "    x->%s = %s%s;  /* reduced state, alias of %s */\n", em->field[i],
+                rfs->vars[i].alias_sign < 0 ? "-" : "", wref(em, r), fs->vars[r].name);
+    }
+    fprintf(f, "}\n\n");
+}
+
+/* NAME_step: one step of h. Explicit states by explicit Euler; implicit ones
+   by the linearly implicit Euler method (I - h*J_ii) dx_i = h*f_i, which is
+   L-stable and first order, with J_ii their block of the real-time system's
+   Jacobian (forward sensitivities through the schedule, reduced states
+   included); reduced states by their quasi-steady equations. Every loop
+   has a compile-time trip count. */
+static void emit_step(Emit *em, FILE *f)
+{
+    const Schedule *rt = em->rt;
+    const FlatSystem *fs = em->fs;
+    const char *M = em->M;
+    double h = em->o->step;
+    int *impl = arena_alloc(em->a, sizeof(int) * (size_t)(rt->nstates + 1));
+    int ni = 0, i, j, nslot;
+    emit_rt_solve(em, f, "rt_solve", em->rt_core);
+    if (em->nrefresh)
+        emit_rt_solve(em, f, "rt_refresh", em->rt_refresh);
+    for (i = 0; i < fs->nvars; i++)
+        em->col_of[i] = -1;
+    for (i = 0; i < rt->nstates; i++) {
+        int k, g = GROUP_EXPLICIT;
+        for (k = 0; k < em->s->nstates; k++)
+            if (em->s->states[k] == rt->states[i])
+                g = em->o->group[k];
+        if (g == GROUP_IMPLICIT) {
+            em->col_of[rt->states[i]] = ni;
+            impl[ni++] = rt->states[i];
+        }
+    }
+    fprintf(f, "void %s_step(double t, %s_state *x, %s_discrete *d, const %s_inputs *u, const %s_params *p)\n{\n", M, M,
+            M, M, M);
+    fprintf(f, "    %s_vars wv, *w = &wv;\n", M);
+    fprintf(f, "    %s_rt_solve(t, x, d, u, p, w);\n", M);
+    if (ni) {
+        em->ncol = ni;
+        nslot = assign_slots(em, rt);
+        fprintf(f, "    {   /* linearly implicit Euler on:");
+        for (i = 0; i < ni; i++)
+            fprintf(f, " %s", fs->vars[impl[i]].name);
+        fprintf(f, " */\n");
+        fprintf(f, "    double sx[%d], sw[%d], J[%d], r[%d], dz[%d];\n    int col, i, c, m;\n", ni * ni,
+                nslot * ni > 0 ? nslot * ni : 1, ni * ni, ni, ni);
+        fprintf(f, "    for (i = 0; i < %d; i++)\n        sx[i] = i / %d == i %% %d;\n", ni * ni, ni, ni);
+        emit_sens_steps(em, f, rt, em->rt_core);
+        for (i = 0; i < ni; i++) {
+            const char *dv = sens(em, fs->vars[impl[i]].partner);
+            for (j = 0; j < ni; j++)
+                fprintf(f, "    col = %d;\n    J[%d] = %s - %.17g * %s;\n", j, i * ni + j, i == j ? "1.0" : "0.0", h, dv);
+            fprintf(f, "    r[%d] = %.17g * w->%s;\n", i, h, em->field[fs->vars[impl[i]].partner]);
+        }
+        emit_dense_solve(f, ni, 1);
+        for (i = 0; i < ni; i++)
+            fprintf(f, "    x->%s += dz[%d];\n", em->field[impl[i]], i);
+        fprintf(f, "    }\n");
+    }
+    for (i = 0; i < rt->nstates; i++)
+        if (em->col_of[rt->states[i]] < 0)
+            fprintf(f, "    x->%s += %.17g * w->%s;  /* explicit Euler */\n", em->field[rt->states[i]], h,
+                    em->field[fs->vars[rt->states[i]].partner]);
+    if (em->nrefresh)
+        fprintf(f, "    %s_rt_refresh(t + %.17g, x, d, u, p, w);  /* reduced states at the new point */\n", M, h);
+    fprintf(f, "}\n\n");
+}
+
 static void emit_jac(Emit *em, FILE *f)
 {
     const Schedule *s = em->s;
@@ -898,9 +1061,10 @@ static void emit_init(Emit *em, FILE *f)
             fprintf(f, "    d->next_sample_%d = t0 + %.17g;\n", i, fs->whens[i].period);
     if (em->nnewton) {
         int k;
-        for (i = 0; i < em->s->nsteps; i++)
-            for (k = 0; k < em->s->steps[i].n && em->s->steps[i].kind == SK_NEWTON; k++)
-                fprintf(f, "    d->nw_%s = 0;\n", em->field[em->s->steps[i].vars[k]]);
+        (void)k;
+        for (i = 0; i < fs->nvars; i++)
+            if (em->nwvar[i])
+                fprintf(f, "    d->nw_%s = 0;\n", em->field[i]);
         fprintf(f, "    {   /* converge the Newton blocks from a cold start: %d warm-started solves */\n"
                    "        %s_vars wv;\n        int k;\n        for (k = 0; k < %d; k++)\n"
                    "            %s_solve(t0, x, d, u, p, &wv);\n    }\n", 8, M, 8, M);
@@ -1014,6 +1178,8 @@ static void emit_source(Emit *em, FILE *f)
     emit_roots(em, f);
     emit_event(em, f);
     emit_outputs(em, f);
+    if (em->rt)
+        emit_step(em, f);
 }
 
 /* ------------------------------------------------------------ runtime glue */
@@ -1128,6 +1294,10 @@ static void emit_glue(Emit *em, FILE *f)
         }
     }
     fprintf(f, "}\n\n");
+    if (em->rt)
+        fprintf(f, "static void g_step(double t, double *x, double *d, const double *u, const double *p)\n"
+                   "{\n    %s_step(t, (%s_state *)(void *)x, (%s_discrete *)(void *)d, (const %s_inputs *)(const void *)u,\n"
+                   "        (const %s_params *)(const void *)p);\n}\n\n", M, M, M, M, M);
     fprintf(f, "const SpoolModel %s_model = {\n", M);
     fprintf(f, "    \"%s\", %d, %d, %d, %d, %d, %d, %d,\n", M, em->nx, em->nu, fs->noutputs, em->np,
             em->nd + nwhen + em->nnewton, em->nz, nw);
@@ -1135,7 +1305,7 @@ static void emit_glue(Emit *em, FILE *f)
     fprintf(f, "    %.17g, %s,\n", em->o->step, has_atol ? "atol" : "NULL");
     fprintf(f, "    g_defaults, g_derive, g_input_defaults, g_init, g_rhs, %s, g_roots, g_event, g_next_sample,\n",
             "g_jac");
-    fprintf(f, "    g_outputs, NULL\n};\n");
+    fprintf(f, "    g_outputs, %s\n};\n", em->rt ? "g_step" : "NULL");
 }
 
 /* ------------------------------------------------------------ files */
@@ -1185,10 +1355,14 @@ int emit_model(const Schedule *s, const EmitOptions *o)
     em.nz = s->nroots;
     em.cse = cse_new(em.a);
     assign_fields(&em);
-    for (i = 0; i < s->nsteps; i++)
-        if (s->steps[i].kind == SK_NEWTON)
-            em.nnewton += s->steps[i].n;
+    em.rt = o->group ? o->rt : NULL;
+    em.nwvar = arena_alloc(em.a, (size_t)em.fs->nvars + 1);
+    mark_newton(&em, s);
+    if (em.rt)
+        mark_newton(&em, em.rt);
     compute_core(&em);
+    if (em.rt)
+        compute_rt_masks(&em);
     em.col_of = arena_alloc(em.a, sizeof(int) * (size_t)(em.fs->nvars + 1));
     em.slot = arena_alloc(em.a, sizeof(int) * (size_t)(em.fs->nvars + 1));
     names[0] = arena_printf(em.a, "%s.h", em.M);
