@@ -385,6 +385,7 @@ int driver_build_and_run(const Schedule *s, double step, char **args, int nargs)
 
     if (!(dir = driver_tempdir(a)))
         goto done;
+    memset(&eo, 0, sizeof eo);
     eo.outdir = dir;
     eo.step = step;
     eo.single = 0;                                /* the runtime works in double */

@@ -386,6 +386,7 @@ static int spool_pipeline(Arena *a, const Args *o)
 
     switch (o->cmd) {
     case CMD_COMPILE:                             /* emit.c */
+        memset(&eo, 0, sizeof eo);
         eo.outdir = o->outdir;
         eo.step = o->step;
         eo.single = 0;                            /* no option yet: the emitter writes double */
