@@ -319,23 +319,32 @@ static void emit_tables(Emit *em, FILE *f)
         fprintf(f, "double %s_lin2(const double *xs, const double *ys, const double *zs, int nx, int ny, int what,\n"
                    "    double x, double y);\n", M);
     fputc('\n', f);
-    /* interval search with a fixed trip count: same cost for every x */
-    fprintf(f,
-            "/* index i with xs[i] <= x < xs[i+1] for xs[0] <= x < xs[n-1]: bisection with\n"
-            "   ceil(log2(n)) iterations whatever x is (a fixed trip count, no early exit) */\n"
-            "int %s_find(const double *xs, int n, double x)\n"
-            "{\n"
-            "    int lo = 0, hi = n - 1, k, iters = 0;\n"
-            "    while ((1 << iters) < n)\n"
-            "        iters++;                 /* depends on n only */\n"
-            "    for (k = 0; k < iters; k++) {\n"
-            "        int mid = (lo + hi) / 2;\n"
-            "        int up = x >= xs[mid];\n"
-            "        lo = up ? mid : lo;\n"
-            "        hi = up ? hi : mid;\n"
-            "    }\n"
-            "    return lo;\n"
-            "}\n\n", M);
+    /* interval search with a fixed trip count: enough bisections for the
+       largest table of the model, the same for every call (once hi = lo + 1
+       further iterations change nothing) */
+    for (i = 0, k = 2; i < fs->ntables; i++) {
+        k = fs->tables[i].nx > k ? fs->tables[i].nx : k;
+        k = fs->tables[i].dims == 2 && fs->tables[i].ny > k ? fs->tables[i].ny : k;
+    }
+    {
+        int iters = 0;
+        while ((1 << iters) < k)
+            iters++;
+        fprintf(f,
+                "/* index i with xs[i] <= x < xs[i+1] for xs[0] <= x < xs[n-1]: bisection with\n"
+                "   a fixed trip count whatever x is (%d: ceil(log2) of the largest table, %d points) */\n"
+                "int %s_find(const double *xs, int n, double x)\n"
+                "{\n"
+                "    int lo = 0, hi = n - 1, k;\n"
+                "    for (k = 0; k < %d; k++) {\n"
+                "        int mid = (lo + hi) / 2;\n"
+                "        int up = x >= xs[mid];\n"
+                "        lo = up ? mid : lo;\n"
+                "        hi = up ? hi : mid;\n"
+                "    }\n"
+                "    return lo;\n"
+                "}\n\n", iters, k, M, iters);
+    }
     if (used & 1)
     fprintf(f,
             "/* 1-D linear interpolation, constant beyond the ends */\n"

@@ -49,6 +49,10 @@ for model in models/*.spool examples/*.spool; do
     if [ -n "$extern" ]; then
         echo "FAIL $model: generated model calls outside <math.h>: $extern"; fail=$((fail + 1)); continue
     fi
+    # fixed cost (DESIGN.md §4, issue 3): every loop runs to a literal bound, nothing exits early
+    if ! sh "$src/tests/generated/fixed_loops.sh" "$cname"; then
+        echo "FAIL $model: a loop whose trip count depends on data"; fail=$((fail + 1)); continue
+    fi
     # the analytic Jacobian agrees with differences of the right-hand side
     mname=$(basename "$cname" .c)
     if ! cc -std=c99 -O1 -I"$out" -I"$src/runtime" -DMODEL_SYM="${mname}_model" "$cname" "$out/${mname}_spool.c" \

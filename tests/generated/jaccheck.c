@@ -21,6 +21,8 @@ static int check_at(const SpoolModel *m, double *x, double *d, const double *u, 
     int n = m->n_x, i, j, bad = 0;
     double *J = calloc((size_t)(n * n + 1), sizeof *J);
     double *fp = calloc((size_t)n + 1, sizeof *fp), *fm = calloc((size_t)n + 1, sizeof *fm);
+    double *f0 = calloc((size_t)n + 1, sizeof *f0);
+    m->rhs(0, x, d, u, p, f0);
     m->jac(0, x, d, u, p, J);
     for (j = 0; j < n; j++) {
         /* step: 1e-6 of the state's magnitude, or of its nominal size near zero
@@ -38,6 +40,11 @@ static int check_at(const SpoolModel *m, double *x, double *d, const double *u, 
         }
         for (i = 0; i < n; i++) {
             double fd = (fp[i] - fm[i]) / (2 * h);
+            /* at a switching point (an if, a stop, a clamp) the two one-sided
+               differences disagree: no derivative to compare with there */
+            double fwd = (fp[i] - f0[i]) / h, bwd = (f0[i] - fm[i]) / h;
+            if (fabs(fwd - bwd) > TOL * (fabs(fwd) + fabs(bwd) + colmax + 1e-300))
+                continue;
             if (fabs(fd - J[i + j * n]) > TOL * (colmax + 1e-300) && fabs(fd - J[i + j * n]) > 1e-12) {
                 printf("FAIL %s %s: d der(%s)/d %s analytic %.10g, difference %.10g\n", m->name, where,
                        m->states[i].name, m->states[j].name, J[i + j * n], fd);
@@ -46,6 +53,7 @@ static int check_at(const SpoolModel *m, double *x, double *d, const double *u, 
         }
     }
     free(J);
+    free(f0);
     free(fp);
     free(fm);
     return bad;
