@@ -39,6 +39,9 @@ typedef struct Emit {
     char *rt_core;                                /* per rt step: needed for the derivatives */
     char *rt_refresh;                             /* per rt step: needed for the reduced states */
     int nrefresh;
+    OpCount *count;                               /* when set: count the operations emitted */
+    int mult;                                     /* times the current statement runs (Newton iterations) */
+    int *seen, capseen, gen;                      /* nodes counted in the current CSE scope */
     CseSet *cse;
 } Emit;
 
@@ -396,8 +399,72 @@ static void emit_tables(Emit *em, FILE *f)
 }
 
 /* assignments "target = expr;" with CSE temporaries in one C block */
+/* A new C scope for CSE temporaries; counting follows the same scopes, so a
+   node shared inside one scope is counted once, as it is computed once. */
+static void scope_reset(Emit *em)
+{
+    cse_reset_scope(em->cse);
+    em->gen++;
+}
+
+/* Operations of e not yet computed in this scope, times em->mult. */
+static void count_expr(Emit *em, const Expr *e)
+{
+    OpCount *c = em->count;
+    long m = em->mult > 0 ? em->mult : 1;
+    int i;
+    if (e->id >= em->capseen) {
+        int old = em->capseen;
+        em->seen = arena_grow(em->a, em->seen, &em->capseen, e->id + 1, sizeof *em->seen);
+        memset(em->seen + old, 0, sizeof *em->seen * (size_t)(em->capseen - old));
+    }
+    if (em->seen[e->id] == em->gen)
+        return;
+    em->seen[e->id] = em->gen;
+    for (i = 0; i < e->nargs; i++)
+        count_expr(em, e->a[i]);
+    switch (e->kind) {
+    case EX_NEG: case EX_ADD: case EX_SUB: c->add += m; break;
+    case EX_MUL: c->mul += m; break;
+    case EX_DIV: c->div += m; break;
+    case EX_POW: c->transc += m; break;
+    case EX_LT: case EX_LE: case EX_GT: case EX_GE: case EX_EQ: case EX_NE:
+    case EX_AND: case EX_OR: case EX_NOT: c->cmp += m; break;
+    case EX_CALL:
+        if (e->fn == FN_SQRT)
+            c->sqrt += m;
+        else if (e->fn == FN_ABS || e->fn == FN_SIGN || e->fn == FN_MIN || e->fn == FN_MAX)
+            c->cmp += m;
+        else
+            c->transc += m;
+        break;
+    case EX_TABLE1: case EX_TABLE1D: case EX_TABLE2: case EX_TABLE2DX: case EX_TABLE2DY: {
+        int d2 = e->kind >= EX_TABLE2;                /* clamps, bisection, interpolation */
+        c->cmp += m * ((d2 ? 2 : 1) * 5 + 2);
+        c->add += m * (d2 ? 12 : 3);
+        c->mul += m * (d2 ? 10 : 1);
+        c->div += m * (d2 ? 2 : 1);
+        break;
+    }
+    default:
+        break;
+    }
+}
+
+static void count_fixed(Emit *em, long add, long mul, long div, long cmp)
+{
+    if (!em->count)
+        return;
+    em->count->add += add;
+    em->count->mul += mul;
+    em->count->div += div;
+    em->count->cmp += cmp;
+}
+
 static void emit_assign(Emit *em, FILE *f, const char *indent, const char *target, const Expr *e, Span where)
 {
+    if (em->count)
+        count_expr(em, e);
     cse_add_root(em->cse, (Expr *)e);
     print_expr(em, f, e, indent);
     fprintf(f, "%s%s = ", indent, target);
@@ -417,8 +484,17 @@ static const char *wref(Emit *em, int v)
 /* Solve J dz = r in place for nrhs right-hand sides (row-major J of n*n, r
    and dz of n*nrhs; loop variables i, c, m declared by the caller): Gaussian elimination with partial
    pivoting, every loop bound a compile-time constant. */
-static void emit_dense_solve(FILE *f, int n, int nrhs)
+static void emit_dense_solve(Emit *em, FILE *f, int n, int nrhs)
 {
+    int c, i;
+    long m = em->mult > 0 ? em->mult : 1;
+    for (c = 0; c < n; c++) {                     /* the operations the loops below perform */
+        count_fixed(em, 0, 0, 0, m * (n - c));
+        for (i = c + 1; i < n; i++)
+            count_fixed(em, m * (n - c + nrhs), m * (n - c + nrhs), m, 0);
+    }
+    for (i = 0; i < n; i++)
+        count_fixed(em, m * nrhs * (n - i - 1), m * nrhs * (n - i - 1), m * nrhs, 0);
     fprintf(f,
             "            for (c = 0; c < %d; c++) {          /* eliminate column c */\n"
             "                int piv = c;\n"
@@ -465,7 +541,8 @@ static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
     for (j = 0; j < n; j++)
         fprintf(f, "        %s = d->nw_%s;  /* warm start: the last solution */\n", wref(em, st->vars[j]), em->field[st->vars[j]]);
     fprintf(f, "        for (it = 0; it < %d; it++) {\n", NEWTON_ITERS);
-    cse_reset_scope(em->cse);
+    em->mult = NEWTON_ITERS;                      /* the body below runs that often */
+    scope_reset(em);
     for (j = 0; j < n; j++) {
         const char *tg = arena_printf(em->a, "r[%d]", j);
         emit_assign(em, f, "            ", tg, st->resid[j], fs->eqs[st->eqs[j]].span);
@@ -475,10 +552,12 @@ static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
             const char *tg = arena_printf(em->a, "J[%d]", j * n + k);
             emit_assign(em, f, "            ", tg, st->jac[j * n + k], NO_SPAN);
         }
-    cse_reset_scope(em->cse);
-    emit_dense_solve(f, n, 1);
+    scope_reset(em);
+    emit_dense_solve(em, f, n, 1);
     for (j = 0; j < n; j++)
         fprintf(f, "            %s -= dz[%d];\n", wref(em, st->vars[j]), j);
+    count_fixed(em, (long)NEWTON_ITERS * n, 0, 0, n);
+    em->mult = 1;
     fprintf(f, "        }\n");
     for (j = 0; j < n; j++)
         fprintf(f, "        if (%s - %s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */\n            d->nw_%s = %s;\n", wref(em, st->vars[j]),
@@ -506,7 +585,7 @@ static void emit_solve(Emit *em, FILE *f, int core_only)
         fputs("static ", f);
     fn_head(em, f, "void", core_only ? "solve_core" : "solve", arena_printf(em->a, ", %s_vars *w", em->M));
     fprintf(f, "    (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;\n");
-    cse_reset_scope(em->cse);
+    scope_reset(em);
     for (i = 0; i < s->nsteps; i++) {
         const SchedStep *st = &s->steps[i];
         if (core_only && !em->core[i])
@@ -514,7 +593,7 @@ static void emit_solve(Emit *em, FILE *f, int core_only)
         if (st->kind == SK_ASSIGN)
             emit_assign(em, f, "    ", wref(em, st->vars[0]), st->value[0], fs->eqs[st->eqs[0]].span);
         else {
-            cse_reset_scope(em->cse);
+            scope_reset(em);
             emit_newton(em, f, st);
         }
     }
@@ -587,6 +666,8 @@ static void emit_rhs(Emit *em, FILE *f)
 /* "<pre><expr><post>" with the CSE temporaries it needs first */
 static void emit_stmt(Emit *em, FILE *f, const char *indent, const char *pre, const Expr *e, const char *post)
 {
+    if (em->count)
+        count_expr(em, e);
     cse_add_root(em->cse, (Expr *)e);
     print_expr(em, f, e, indent);
     fprintf(f, "%s%s", indent, pre);
@@ -634,7 +715,7 @@ static void emit_sens_steps(Emit *em, FILE *f, const Schedule *sch, const char *
         VarList vl;
         if (!mask[i])
             continue;
-        cse_reset_scope(em->cse);
+        scope_reset(em);
         fputs("    {\n", f);
         if (st->kind == SK_ASSIGN) {
             const char **sv;
@@ -657,6 +738,7 @@ static void emit_sens_steps(Emit *em, FILE *f, const Schedule *sch, const char *
             fprintf(f, "        for (col = 0; col < %d; col++)\n            %s = 0", nc, sens(em, st->vars[0]));
             for (k = 0; k < np; k++)
                 fprintf(f, "\n                + part[%d] * %s", k, sv[k]);
+            count_fixed(em, (long)nc * np, (long)nc * np, 0, 0);
             if (!np)
                 fputs(";\n        (void)part", f);
             fputs(";\n", f);
@@ -682,11 +764,12 @@ static void emit_sens_steps(Emit *em, FILE *f, const Schedule *sch, const char *
                     emit_stmt(em, f, "        ", "{\n            const double pr = ", part, ";");
                     fprintf(f, "            for (col = 0; col < %d; col++)\n                r[%d * %d + col] -= pr * %s;\n        }\n",
                             nc, j, nc, sv);
+                    count_fixed(em, nc, nc, 0, 0);
                 }
                 for (k = 0; k < n; k++)
                     emit_assign(em, f, "        ", arena_printf(em->a, "J[%d]", j * n + k), st->jac[j * n + k], NO_SPAN);
             }
-            emit_dense_solve(f, n, nc);
+            emit_dense_solve(em, f, n, nc);
             for (j = 0; j < n; j++)
                 fprintf(f, "        for (col = 0; col < %d; col++)\n            %s = dz[%d * %d + col];\n", nc,
                         sens(em, st->vars[j]), j, nc);
@@ -803,7 +886,7 @@ static void emit_rt_solve(Emit *em, FILE *f, const char *name, const char *mask)
     fprintf(f, "static void %s_%s(double t, %s_state *x, %s_discrete *d, const %s_inputs *u,\n"
                "    const %s_params *p, %s_vars *w)\n{\n", M, name, M, M, M, M, M);
     fprintf(f, "    (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;\n");
-    cse_reset_scope(em->cse);
+    scope_reset(em);
     for (i = 0; i < rt->nsteps; i++) {
         const SchedStep *st = &rt->steps[i];
         if (!mask[i])
@@ -811,7 +894,7 @@ static void emit_rt_solve(Emit *em, FILE *f, const char *name, const char *mask)
         if (st->kind == SK_ASSIGN)
             emit_assign(em, f, "    ", wref(em, st->vars[0]), st->value[0], fs->eqs[st->eqs[0]].span);
         else {
-            cse_reset_scope(em->cse);
+            scope_reset(em);
             emit_newton(em, f, st);
         }
     }
@@ -875,15 +958,18 @@ static void emit_step(Emit *em, FILE *f)
                 fprintf(f, "    col = %d;\n    J[%d] = %s - %.17g * %s;\n", j, i * ni + j, i == j ? "1.0" : "0.0", h, dv);
             fprintf(f, "    r[%d] = %.17g * w->%s;\n", i, h, em->field[fs->vars[impl[i]].partner]);
         }
-        emit_dense_solve(f, ni, 1);
+        count_fixed(em, (long)ni * ni + ni, (long)ni * ni + ni, 0, 0);   /* I - h*J, h*f, x += dz */
+        emit_dense_solve(em, f, ni, 1);
         for (i = 0; i < ni; i++)
             fprintf(f, "    x->%s += dz[%d];\n", em->field[impl[i]], i);
         fprintf(f, "    }\n");
     }
     for (i = 0; i < rt->nstates; i++)
-        if (em->col_of[rt->states[i]] < 0)
+        if (em->col_of[rt->states[i]] < 0) {
             fprintf(f, "    x->%s += %.17g * w->%s;  /* explicit Euler */\n", em->field[rt->states[i]], h,
                     em->field[fs->vars[rt->states[i]].partner]);
+            count_fixed(em, 1, 1, 0, 0);
+        }
     if (em->nrefresh)
         fprintf(f, "    %s_rt_refresh(t + %.17g, x, d, u, p, w);  /* reduced states at the new point */\n", M, h);
     fprintf(f, "}\n\n");
@@ -899,7 +985,7 @@ static void emit_jac(Emit *em, FILE *f)
         emit_jac_forward(em, f);
         return;
     }
-    cse_reset_scope(em->cse);
+    scope_reset(em);
     for (i = 0; i < n * n; i++)
         cse_add_root(em->cse, s->jac[i]);
     for (j = 0; j < n; j++)
@@ -925,7 +1011,7 @@ static void emit_roots(Emit *em, FILE *f)
         fprintf(f, "    %s_vars wv, *w = &wv;\n    %s_%s(t, x, d, u, p, w);\n", em->M, em->M, core_fn(em));
     else
         fputs("    (void)t; (void)x; (void)d; (void)u; (void)p;\n", f);
-    cse_reset_scope(em->cse);
+    scope_reset(em);
     for (i = 0; i < s->nroots; i++) {
         const Expr *r = s->roots[i];
         Expr *diff = expr_sub(em->fs->pool, r->a[0], r->a[1]);
@@ -953,7 +1039,7 @@ static void emit_event(Emit *em, FILE *f)
     em->use_pre_copy = 1;
     for (i = 0; i < fs->nwhens; i++) {
         const FlatWhen *wh = &fs->whens[i];
-        cse_reset_scope(em->cse);
+        scope_reset(em);
         fputs("    {\n", f);                        /* own scope for temporaries */
         if (wh->period > 0) {
             fprintf(f, "    if (t >= pre.next_sample_%d - %.17g) {  /* every %g s */", i, wh->period * 1e-9, wh->period);
@@ -1019,7 +1105,7 @@ static void emit_params(Emit *em, FILE *f)
     TopoCtx tc;
     int i;
     fprintf(f, "void %s_params_default(%s_params *p)\n{\n", M, M);
-    cse_reset_scope(em->cse);
+    scope_reset(em);
     for (i = 0; i < fs->nvars; i++)
         if (fs->vars[i].kind == VK_PARAM)
             emit_assign(em, f, "    ", arena_printf(em->a, "p->%s", em->field[i]), fs->vars[i].start, fs->vars[i].span);
@@ -1032,7 +1118,7 @@ static void emit_params(Emit *em, FILE *f)
         if (fs->vars[i].kind == VK_DPARAM)
             topo_visit(&tc, i);
     fprintf(f, "void %s_params_derive(%s_params *p)\n{\n    (void)p;\n", M, M);
-    cse_reset_scope(em->cse);
+    scope_reset(em);
     for (i = 0; i < em->ndparam; i++) {
         int v = em->dparam_order[i];
         emit_assign(em, f, "    ", arena_printf(em->a, "p->%s", em->field[v]), fs->vars[v].start, fs->vars[v].span);
@@ -1041,7 +1127,7 @@ static void emit_params(Emit *em, FILE *f)
 
     fprintf(f, "void %s_inputs_default(double t, const %s_params *p, %s_inputs *u)\n{\n", M, M, M);
     fprintf(f, "    (void)t; (void)p; (void)u;\n");
-    cse_reset_scope(em->cse);
+    scope_reset(em);
     for (i = 0; i < fs->nvars; i++)
         if (fs->vars[i].kind == VK_INPUT)
             emit_assign(em, f, "    ", arena_printf(em->a, "u->%s", em->field[i]),
@@ -1057,7 +1143,7 @@ static void emit_init(Emit *em, FILE *f)
     fprintf(f, "void %s_init(double t0, const %s_inputs *u, const %s_params *p, %s_state *x, %s_discrete *d)\n{\n", M,
             M, M, M, M);
     fprintf(f, "    const double t = t0;\n    (void)u; (void)p; (void)t; (void)d;\n");
-    cse_reset_scope(em->cse);
+    scope_reset(em);
     for (i = 0; i < fs->nvars; i++) {
         const FlatVar *v = &fs->vars[i];
         if (v->kind == VK_STATE)
@@ -1083,7 +1169,7 @@ static void emit_init(Emit *em, FILE *f)
         ;
     if (i < fs->nwhens)
         fprintf(f, "    {\n    %s_vars wv, *w = &wv;\n    %s_solve(t0, x, d, u, p, w);\n", M, M);
-    cse_reset_scope(em->cse);
+    scope_reset(em);
     for (i = 0; i < fs->nwhens; i++)
         if (fs->whens[i].period <= 0) {
             Expr *c = fs->whens[i].cond;
@@ -1317,6 +1403,45 @@ static void emit_glue(Emit *em, FILE *f)
     fprintf(f, "    g_outputs, %s\n};\n", em->rt ? "g_step" : "NULL");
 }
 
+/* The static operation count of NAME_step: the budget a HIL engineer plans
+   against. Counts what the emitter writes, with CSE sharing and loop trip
+   counts, so it is exactly the emitted step's work (calls of the real-time
+   solve included; event handling and outputs are not part of the step). */
+int emit_step_opcount(const Schedule *s, const EmitOptions *o, OpCount *out)
+{
+    Emit em;
+    FILE *sink = tmpfile();
+    memset(out, 0, sizeof *out);
+    if (!sink || !o->group || !o->rt) {
+        if (sink)
+            fclose(sink);
+        return 1;
+    }
+    memset(&em, 0, sizeof em);
+    em.s = s;
+    em.fs = s->fs;
+    em.o = o;
+    em.a = s->fs->arena;
+    em.M = s->fs->model;
+    em.ny = s->fs->noutputs;
+    em.nz = s->nroots;
+    em.cse = cse_new(em.a);
+    em.mult = 1;
+    assign_fields(&em);
+    em.rt = o->rt;
+    em.nwvar = arena_alloc(em.a, (size_t)em.fs->nvars + 1);
+    mark_newton(&em, s);
+    mark_newton(&em, em.rt);
+    compute_core(&em);
+    compute_rt_masks(&em);
+    em.col_of = arena_alloc(em.a, sizeof(int) * (size_t)(em.fs->nvars + 1));
+    em.slot = arena_alloc(em.a, sizeof(int) * (size_t)(em.fs->nvars + 1));
+    em.count = out;
+    emit_step(&em, sink);                         /* rt_solve and rt_refresh are each called once per step */
+    fclose(sink);
+    return 0;
+}
+
 /* ------------------------------------------------------------ files */
 
 typedef struct OutFile {
@@ -1363,6 +1488,7 @@ int emit_model(const Schedule *s, const EmitOptions *o)
     em.ny = s->fs->noutputs;
     em.nz = s->nroots;
     em.cse = cse_new(em.a);
+    em.mult = 1;
     assign_fields(&em);
     em.rt = o->group ? o->rt : NULL;
     em.nwvar = arena_alloc(em.a, (size_t)em.fs->nvars + 1);

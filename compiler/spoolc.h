@@ -496,8 +496,10 @@ typedef struct StiffResult {
     int n;                                        /* = Schedule.nstates, same order */
     StiffState *st;
     int npoints;                                  /* operating points analysed */
+    double t_first, t_last;                       /* the span they sample, s */
     double h;                                     /* the step classified for */
-    double h_explicit;                            /* largest stable explicit-Euler step of the full model, s */
+    double h_explicit;                            /* largest stable explicit-Euler step of the full model, s;
+                                                     0: none (an undamped or growing oscillation), inf: any */
 } StiffResult;
 
 /* Classify the states of s for step h from Jacobians sampled along a
@@ -505,6 +507,10 @@ typedef struct StiffResult {
    Annotations @reduce/@implicit/@explicit override. 0 ok, 1 after an error. */
 int stiff_analyse(Arena *a, const Schedule *s, const char *samples_path, double h, StiffResult *out);
 void stiff_report(FILE *f, const Schedule *s, const StiffResult *r);
+/* Eigenvalues lr[k] + i*li[k] of the n x n column-major J and participation
+   factors P[i + k*n] of state i in mode k (each mode's column sums to 1);
+   the arrays hold n, n and n*n. 0 ok, 1 after an error (LAPACK failed). */
+int stiff_modes(int n, const double *J, double *lr, double *li, double *P);
 
 /* ----------------------------------------------------------------- emit.c */
 
@@ -517,6 +523,12 @@ typedef struct EmitOptions {
 } EmitOptions;
 
 int emit_model(const Schedule *s, const EmitOptions *o);   /* 0 ok */
+
+typedef struct OpCount {
+    long add, mul, div, sqrt, transc, cmp;        /* transc: pow, exp, log, trigonometric */
+} OpCount;
+/* The static operation count of the NAME_step that emit_model would write. */
+int emit_step_opcount(const Schedule *s, const EmitOptions *o, OpCount *out);
 
 /* --------------------------------------------------------------- driver.c */
 
@@ -533,10 +545,15 @@ int driver_compile(const Schedule *s, const EmitOptions *o);
    args[0..nargs-1] (spool_main's), remove the directory. Returns the
    simulator's exit status, or 1 after an error of spool's own. */
 int driver_build_and_run(const Schedule *s, double step, char **args, int nargs);
+/* spool report, spool compile --step: build a simulator of s as spool run
+   does, run it under CVODE (rtol 1e-8) from 0 to horizon with inputs from
+   input_csv (NULL: the model's defaults), sampling the Jacobian at horizon/50
+   intervals, and classify the states for step with stiff_analyse into out
+   (whose strings live in a). model_path names the model in messages.
+   0 ok, 1 after an error. */
+int driver_stiffness(Arena *a, const Schedule *s, const char *model_path, double step, double horizon,
+                     const char *input_csv, StiffResult *out);
 char *driver_tempdir(Arena *a);                   /* mkdtemp under $TMPDIR or /tmp; NULL after an error */
 int driver_remove_tree(const char *path);         /* rm -r, not following links: 0 ok */
-/* The state table of spool report. A stand-in printing each state's name and
-   unit; the partition report (time constants, groups) replaces it. */
-void sched_report(FILE *f, const Schedule *s, double step);
 
 #endif
