@@ -367,70 +367,154 @@ static int driver_simulate(Arena *a, const char *exe, char **args, int nargs)
     return 128 + WTERMSIG(status);
 }
 
-/* While children run, an interrupt from the terminal goes to them; spool
-   itself outlives it to remove the temporary directory. */
-int driver_build_and_run(const Schedule *s, double step, char **args, int nargs)
+/* Emit s into the fresh directory dir and build a simulator there; its
+   path in *exe. 0 ok, 1 after an error. */
+static int driver_build(Arena *a, const Schedule *s, double step, const char *dir, char **exe)
 {
-    struct sigaction ign, old_int, old_quit;
-    Arena *a = arena_new();
     EmitOptions eo;
-    char *dir, *name, *exe;
-    int rc = 1;
+    char *name;
 
-    memset(&ign, 0, sizeof ign);
-    ign.sa_handler = SIG_IGN;
-    sigemptyset(&ign.sa_mask);
-    sigaction(SIGINT, &ign, &old_int);
-    sigaction(SIGQUIT, &ign, &old_quit);
-
-    if (!(dir = driver_tempdir(a)))
-        goto done;
     memset(&eo, 0, sizeof eo);
     eo.outdir = dir;
     eo.step = step;
     eo.single = 0;                                /* the runtime works in double */
+    eo.group = NULL;
     if (emit_model(s, &eo) != 0 || diag_errors()) {
         if (!diag_errors())
             diag_plain_error("cannot write the generated code to '%s'", dir);
-        goto clean;
+        return 1;
     }
     if (!(name = driver_model_name(a, dir))) {
         diag_plain_error("internal error: no single NAME_spool.c in '%s' after emitting", dir);
-        goto clean;
+        return 1;
     }
-    exe = arena_printf(a, "%s/%s", dir, name);
-    if (driver_write_main(arena_printf(a, "%s/%s_main.c", dir, name), name) == 0 &&
-        driver_cc(a, dir, name, exe) == 0)
-        rc = driver_simulate(a, exe, args, nargs);
+    *exe = arena_printf(a, "%s/%s", dir, name);
+    if (driver_write_main(arena_printf(a, "%s/%s_main.c", dir, name), name) != 0 ||
+        driver_cc(a, dir, name, *exe) != 0)
+        return 1;
+    return 0;
+}
 
-clean:
+/* While children run, an interrupt from the terminal goes to them; spool
+   itself outlives it to remove the temporary directory. */
+typedef struct Interrupts {
+    struct sigaction old_int, old_quit;
+} Interrupts;
+
+static void interrupts_to_children(Interrupts *saved)
+{
+    struct sigaction ign;
+    memset(&ign, 0, sizeof ign);
+    ign.sa_handler = SIG_IGN;
+    sigemptyset(&ign.sa_mask);
+    sigaction(SIGINT, &ign, &saved->old_int);
+    sigaction(SIGQUIT, &ign, &saved->old_quit);
+}
+
+static void interrupts_restore(const Interrupts *saved)
+{
+    sigaction(SIGINT, &saved->old_int, NULL);
+    sigaction(SIGQUIT, &saved->old_quit, NULL);
+}
+
+static void driver_clean(const char *dir)
+{
     if (driver_remove_tree(dir) != 0)
         fprintf(stderr, "spool: warning: cannot remove temporary directory '%s'\n", dir);
-done:
-    sigaction(SIGINT, &old_int, NULL);
-    sigaction(SIGQUIT, &old_quit, NULL);
+}
+
+int driver_build_and_run(const Schedule *s, double step, char **args, int nargs)
+{
+    Arena *a = arena_new();
+    Interrupts saved;
+    char *dir, *exe;
+    int rc = 1;
+
+    interrupts_to_children(&saved);
+    if ((dir = driver_tempdir(a)) != NULL) {
+        if (driver_build(a, s, step, dir, &exe) == 0)
+            rc = driver_simulate(a, exe, args, nargs);
+        driver_clean(dir);
+    }
+    interrupts_restore(&saved);
     arena_free(a);
     return rc;
 }
 
-/* ---------------------------------------------------------- state report */
+/* ------------------------------------------------------------- stiffness */
 
-void sched_report(FILE *f, const Schedule *s, double step)
+enum { REFERENCE_SAMPLES = 50 };                  /* Jacobians at t = 0, horizon/50, ..., horizon */
+
+/* Seconds as the shortest %g text that reads back as the same double. */
+static const char *driver_seconds(Arena *a, double x)
 {
-    const FlatSystem *fs = s->fs;
-    char buf[128];
-    int i, w = 5;
+    const char *z = NULL;
+    int prec;
+    for (prec = 15; prec <= 17; prec++) {
+        z = arena_printf(a, "%.*g", prec, x);
+        if (strtod(z, NULL) == x)
+            break;
+    }
+    return z;
+}
 
-    for (i = 0; i < s->nstates; i++) {
-        int n = (int)strlen(fs->vars[s->states[i]].name);
-        if (n > w)
-            w = n;
+/*
+** The reference run is the offline CVODE solution at tight tolerance
+** (rtol 1e-8, the model's atol), so the operating points are those of the
+** true trajectory; the output CSV is thrown away with the directory, the
+** Jacobian file is analysed before that.
+*/
+int driver_stiffness(Arena *a, const Schedule *s, const char *model_path, double step, double horizon,
+                     const char *input_csv, StiffResult *out)
+{
+    Interrupts saved;
+    ArgVec av = {NULL, 0, 0};
+    char *dir, *exe, *jac;
+    int rc = 1, status;
+
+    memset(out, 0, sizeof *out);
+    if (!(horizon > 0) || !isfinite(horizon)) {
+        diag_plain_error("the reference run of '%s' needs a positive horizon, not %g s", model_path, horizon);
+        return 1;
     }
-    fprintf(f, "model %s: %d state%s, step %g s\n", fs->model, s->nstates, s->nstates == 1 ? "" : "s",
-            step);
-    fprintf(f, "  %-*s  unit\n", w, "state");
-    for (i = 0; i < s->nstates; i++) {
-        const FlatVar *v = &fs->vars[s->states[i]];
-        fprintf(f, "  %-*s  %s\n", w, v->name, v->has_unit ? dim_str(v->unit.dim, buf, sizeof buf) : "-");
+    interrupts_to_children(&saved);
+    if (!(dir = driver_tempdir(a)))
+        goto done;
+    jac = arena_printf(a, "%s/jacobians.txt", dir);
+    if (driver_build(a, s, step, dir, &exe) != 0)
+        goto clean;
+    argv_push(a, &av, "--solver");
+    argv_push(a, &av, "cvode");
+    argv_push(a, &av, "--rtol");
+    argv_push(a, &av, "1e-8");
+    argv_push(a, &av, "--t0");
+    argv_push(a, &av, "0");
+    argv_push(a, &av, "--stop");
+    argv_push(a, &av, driver_seconds(a, horizon));
+    argv_push(a, &av, "--sample");
+    argv_push(a, &av, driver_seconds(a, horizon / REFERENCE_SAMPLES));
+    argv_push(a, &av, "--output");
+    argv_push(a, &av, arena_printf(a, "%s/reference.csv", dir));
+    argv_push(a, &av, "--jacobians");
+    argv_push(a, &av, jac);
+    argv_push(a, &av, "--no-progress");
+    if (input_csv) {
+        argv_push(a, &av, "--input");
+        argv_push(a, &av, input_csv);
     }
+    status = driver_simulate(a, exe, av.v, av.n);
+    if (status == 128 + SIGINT) {
+        diag_plain_error("interrupted");
+        goto clean;
+    }
+    if (status != 0) {
+        diag_plain_error("the reference run of '%s' under CVODE failed (exit status %d)", model_path, status);
+        goto clean;
+    }
+    rc = stiff_analyse(a, s, jac, step, out);
+clean:
+    driver_clean(dir);
+done:
+    interrupts_restore(&saved);
+    return rc;
 }

@@ -19,6 +19,8 @@ typedef struct Args {
     const char *outdir;                           /* compile: -o DIR */
     const char *model;                            /* --model: accepted, not used yet */
     double step;                                  /* --step in seconds; default 1 ms */
+    double horizon;                               /* report: --horizon of the reference run, default 0.5 s */
+    const char *input;                            /* report: --input CSV of the reference run, or NULL */
     int dump;                                     /* check: DUMP_* bits */
     char **sim;                                   /* run: options for the simulator (spool_main) */
     int nsim;
@@ -33,7 +35,7 @@ static const char usage_text[] =
     "  check FILE            parse and analyse the model; print diagnostics, exit 1 on errors\n"
     "  compile FILE -o DIR   write DIR/NAME.c, DIR/NAME.h and DIR/NAME_spool.c\n"
     "  run FILE              compile, build a simulator with the C compiler, run it, write CSV\n"
-    "  report FILE           print the model's states\n"
+    "  report FILE           classify the states for the real-time step: time constants, groups\n"
     "\n"
     "Options of every command:\n"
     "  -I DIR                also look for imported files in DIR (repeatable)\n"
@@ -47,6 +49,9 @@ static const char usage_text[] =
     "compile:\n"
     "  -o DIR                output directory (created if missing)\n"
     "  --step H              fixed step of NAME_step (default 1ms; also for run and report)\n"
+    "report (from Jacobians along a CVODE reference run, rtol 1e-8, from t = 0):\n"
+    "  --horizon T           length of the reference run (default 0.5s), sampled 50 times\n"
+    "  --input FILE          input CSV of the reference run (default: the model's input defaults)\n"
     "run (passed to the simulator):\n"
     "  --solver S            cvode (default), euler, rk4, or rt (the generated step function)\n"
     "  --t0 T, --stop T      start and stop time (default 0 and 1s)\n"
@@ -56,6 +61,7 @@ static const char usage_text[] =
     "  --input FILE          input CSV: a 'time' column, then columns named after model inputs\n"
     "  --output FILE, -o FILE  result CSV (default: standard output)\n"
     "  --all                 write every variable, not only the outputs\n"
+    "  --jacobians FILE      also write t, the states and the Jacobian at every output row (spool report reads it)\n"
     "  --set NAME=VALUE      override a parameter, in SI units (repeatable; also -p)\n"
     "  --no-progress         no progress lines on standard error\n"
     "  --list                print the model's signals and parameters instead of running\n"
@@ -70,7 +76,8 @@ static const char *const value_what[] = {                                  /* OR
     "a positive number", "a solver (cvode, euler, rk4 or rt)", "NAME=VALUE with a number as value"};
 
 /* What main does with an option. */
-enum { OPT_INCLUDE, OPT_MODEL, OPT_HELP, OPT_VERSION, OPT_OUTDIR, OPT_STEP, OPT_DUMP, OPT_SIM };
+enum { OPT_INCLUDE, OPT_MODEL, OPT_HELP, OPT_VERSION, OPT_OUTDIR, OPT_STEP, OPT_DUMP, OPT_SIM,
+       OPT_HORIZON, OPT_REPORT_INPUT };
 
 #define ON(c) (1u << (c))
 #define EVERY_CMD (ON(CMD_CHECK) | ON(CMD_COMPILE) | ON(CMD_RUN) | ON(CMD_REPORT))
@@ -96,6 +103,8 @@ static const Option options[] = {
     {"--dump-blt",    OPT_DUMP,    VAL_NONE,     ON(CMD_CHECK), DUMP_BLT, NULL},
     {"-o",            OPT_OUTDIR,  VAL_TEXT,     ON(CMD_COMPILE), 0, NULL},
     {"--step",        OPT_STEP,    VAL_STEP,     ON(CMD_COMPILE) | ON(CMD_RUN) | ON(CMD_REPORT), 0, NULL},
+    {"--horizon",     OPT_HORIZON, VAL_STEP,     ON(CMD_REPORT), 0, NULL},
+    {"--input",       OPT_REPORT_INPUT, VAL_TEXT, ON(CMD_REPORT), 0, NULL},
     {"--solver",      OPT_SIM,     VAL_SOLVER,   ON(CMD_RUN), 0, NULL},
     {"--t0",          OPT_SIM,     VAL_TIME,     ON(CMD_RUN), 0, NULL},
     {"--stop",        OPT_SIM,     VAL_TIME,     ON(CMD_RUN), 0, NULL},
@@ -107,6 +116,7 @@ static const Option options[] = {
     {"--output",      OPT_SIM,     VAL_TEXT,     ON(CMD_RUN), 0, NULL},
     {"-o",            OPT_SIM,     VAL_TEXT,     ON(CMD_RUN), 0, "--output"},
     {"--all",         OPT_SIM,     VAL_NONE,     ON(CMD_RUN), 0, NULL},
+    {"--jacobians",   OPT_SIM,     VAL_TEXT,     ON(CMD_RUN), 0, NULL},
     {"--set",         OPT_SIM,     VAL_SET,      ON(CMD_RUN), 0, NULL},
     {"-p",            OPT_SIM,     VAL_SET,      ON(CMD_RUN), 0, "--set"},
     {"--no-progress", OPT_SIM,     VAL_NONE,     ON(CMD_RUN), 0, NULL},
@@ -260,6 +270,7 @@ static int args_parse(Arena *a, Args *o, int argc, char **argv)
 
     memset(o, 0, sizeof *o);
     o->step = 1e-3;
+    o->horizon = 0.5;
     o->sim = arena_alloc(a, sizeof *o->sim * (size_t)(2 * argc + 2));
 
     icmd = args_command(argc, argv, &help, &version);
@@ -336,6 +347,12 @@ static int args_parse(Arena *a, Args *o, int argc, char **argv)
         case OPT_DUMP:
             o->dump |= op->dump;
             break;
+        case OPT_HORIZON:
+            o->horizon = strtod(val, NULL);       /* exact: see seconds_text */
+            break;
+        case OPT_REPORT_INPUT:
+            o->input = val;
+            break;
         case OPT_SIM:
             o->sim[o->nsim++] = (char *)(op->sim ? op->sim : op->name);
             if (val)
@@ -370,6 +387,7 @@ static int spool_pipeline(Arena *a, const Args *o)
     FlatSystem *fs;
     Schedule *s;
     EmitOptions eo;
+    StiffResult sr;
 
     ast = parse_file(a, o->file, NO_SPAN);        /* parse.c, lexer.l, parser.y */
     if (diag_errors()) return 1;
@@ -393,8 +411,10 @@ static int spool_pipeline(Arena *a, const Args *o)
         return driver_compile(s, &eo);
     case CMD_RUN:                                 /* emit.c, then cc and the simulator */
         return driver_build_and_run(s, o->step, o->sim, o->nsim);
-    case CMD_REPORT:
-        sched_report(stdout, s, o->step);
+    case CMD_REPORT:                              /* a reference run, then stiff.c */
+        if (driver_stiffness(a, s, o->file, o->step, o->horizon, o->input, &sr) != 0)
+            return 1;
+        stiff_report(stdout, s, &sr);
         return 0;
     default:                                      /* check */
         return 0;

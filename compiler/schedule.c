@@ -61,21 +61,104 @@ static Expr *residual(ExprPool *p, const FlatEq *q)
     return expr_sub(p, q->lhs, q->rhs);
 }
 
-/* A scalar block: var = value when the equation is explicit or affine in var. */
-static Expr *solve_scalar(ExprPool *p, const FlatEq *q, int var)
+/* coef*var + rest = 0  ->  var = -rest / coef, when r is affine in var */
+static Expr *solve_affine(ExprPool *p, Expr *r, int var)
 {
     Expr *coef, *rest;
     double c;
+    if (!expr_linear(p, r, var, &coef, &rest))
+        return NULL;
+    if (expr_const_value(coef, &c) && c == 0)
+        return NULL;
+    return expr_div(p, expr_neg(p, rest), coef);
+}
+
+/* e with the node target replaced by with (rebuilt through the simplifying
+   constructors; the expressions here are small, no memo needed). */
+static Expr *replace_node(ExprPool *p, Expr *e, const Expr *target, Expr *with)
+{
+    Expr *a[3] = { NULL, NULL, NULL };
+    int i, changed = 0;
+    if (e == target)
+        return with;
+    for (i = 0; i < e->nargs; i++) {
+        a[i] = replace_node(p, e->a[i], target, with);
+        changed |= a[i] != e->a[i];
+    }
+    if (!changed)
+        return e;
+    switch (e->kind) {
+    case EX_NEG: case EX_NOT: return expr_unary(p, e->kind, a[0]);
+    case EX_IF: return expr_if(p, a[0], a[1], a[2]);
+    case EX_CALL: return expr_call(p, (BuiltinFn)e->fn, e->nargs, a);
+    case EX_TABLE1: case EX_TABLE1D: case EX_TABLE2: case EX_TABLE2DX: case EX_TABLE2DY:
+        return expr_table(p, e->kind, e->table, a[0], e->nargs > 1 ? a[1] : NULL);
+    default: return expr_binary(p, e->kind, a[0], a[1]);
+    }
+}
+
+enum { MAX_PIECE_CONDS = 3 };
+
+/* Conditions of if-expressions in e that depend on var (distinct, at most
+   MAX_PIECE_CONDS + 1 so the caller can tell there were too many). */
+static void piece_conds(Expr *e, int var, Expr **conds, int *n)
+{
+    int i;
+    if (*n > MAX_PIECE_CONDS || !expr_depends(e, var))
+        return;
+    if (e->kind == EX_IF && expr_depends(e->a[0], var)) {
+        for (i = 0; i < *n && conds[i] != e->a[0]; i++)
+            ;
+        if (i == *n)
+            conds[(*n)++] = e->a[0];
+    }
+    for (i = 0; i < e->nargs; i++)
+        piece_conds(e->a[i], var, conds, n);
+}
+
+/* A residual affine in var on each region its if-conditions cut out (end
+   stops, saturations, dead zones): solve every piece, keep the one whose
+   conditions hold at its own solution. The piece with every condition false
+   (the unconstrained one) is tried first and is the fallback. */
+static Expr *solve_piecewise(ExprPool *p, Expr *r, int var)
+{
+    Expr *conds[MAX_PIECE_CONDS + 1], *cand[1 << MAX_PIECE_CONDS], *ok[1 << MAX_PIECE_CONDS], *result;
+    int n = 0, mask, k;
+    piece_conds(r, var, conds, &n);
+    if (n == 0 || n > MAX_PIECE_CONDS)
+        return NULL;
+    for (mask = 0; mask < (1 << n); mask++) {
+        Expr *piece = r, *check = NULL;
+        for (k = 0; k < n; k++)
+            piece = replace_node(p, piece, conds[k], expr_num(p, (mask >> k) & 1));
+        if (!(cand[mask] = solve_affine(p, piece, var)))
+            return NULL;
+        for (k = 0; k < n; k++) {
+            Expr *c = expr_subst(p, conds[k], var, cand[mask]);
+            if (!((mask >> k) & 1))
+                c = expr_unary(p, EX_NOT, c);
+            check = check ? expr_binary(p, EX_AND, check, c) : c;
+        }
+        ok[mask] = check;
+    }
+    result = cand[0];
+    for (mask = (1 << n) - 1; mask >= 1; mask--)
+        result = expr_if(p, ok[mask], cand[mask], result);
+    return expr_if(p, ok[0], cand[0], result);
+}
+
+/* A scalar block: var = value when the equation is explicit, affine in var,
+   or affine piece by piece. */
+static Expr *solve_scalar(ExprPool *p, const FlatEq *q, int var)
+{
+    Expr *v;
     if (q->lhs->kind == EX_VAR && q->lhs->var == var && !expr_depends(q->rhs, var))
         return q->rhs;
     if (q->rhs->kind == EX_VAR && q->rhs->var == var && !expr_depends(q->lhs, var))
         return q->lhs;
-    if (!expr_linear(p, residual(p, q), var, &coef, &rest))
-        return NULL;
-    if (expr_const_value(coef, &c) && c == 0)
-        return NULL;
-    /* coef*var + rest = 0  ->  var = -rest / coef */
-    return expr_div(p, expr_neg(p, rest), coef);
+    if ((v = solve_affine(p, residual(p, q), var)) != NULL)
+        return v;
+    return solve_piecewise(p, residual(p, q), var);
 }
 
 typedef struct RootCtx {
@@ -107,6 +190,98 @@ static void collect_roots(RootCtx *rc, Expr *e)
         collect_roots(rc, e->a[i]);
 }
 
+/* Append one step: var = value. */
+static void add_assign(Schedule *s, int var, int eq, Expr *v, Expr **map, Expr **cmap)
+{
+    FlatSystem *fs = s->fs;
+    Arena *a = fs->arena;
+    SchedStep *st = &s->steps[s->nsteps++];
+    double c;
+    st->kind = SK_ASSIGN;
+    st->n = 1;
+    st->vars = arena_alloc(a, sizeof(int));
+    st->eqs = arena_alloc(a, sizeof(int));
+    st->value = arena_alloc(a, sizeof(Expr *));
+    st->vars[0] = var;
+    st->eqs[0] = eq;
+    st->value[0] = v;
+    map[var] = expr_subst_map(fs->pool, v, map, fs->nvars);
+    if (expr_const_value(v, &c))
+        cmap[var] = expr_num(fs->pool, c);
+}
+
+/* One BLT block -> steps. An algebraic loop is first torn: an equation that
+   gives its unknown explicitly (or affinely) is substituted into the others
+   and computed after them, until one equation is left (solved like any
+   scalar block, piecewise-affine included) or no equation gives way (a
+   Newton block of what remains). */
+static void schedule_block(Schedule *s, int *bv, int *be, int n, Expr **map, Expr **cmap)
+{
+    FlatSystem *fs = s->fs;
+    ExprPool *p = fs->pool;
+    Arena *a = fs->arena;
+    int *tv = arena_alloc(a, sizeof(int) * (size_t)n), *te = arena_alloc(a, sizeof(int) * (size_t)n);
+    Expr **tval = arena_alloc(a, sizeof(Expr *) * (size_t)n);
+    int nt = 0, j, k, pass;
+    SchedStep *st;
+    for (pass = 0; pass < 2 && n > 1; pass++) {   /* 0: direct "x = ..." forms first; 1: affine */
+        int progress = 1;
+        while (progress && n > 1) {
+            progress = 0;
+            for (j = 0; j < n && n > 1; j++) {
+                FlatEq *q = &fs->eqs[be[j]];
+                int var = bv[j];
+                Expr *v = NULL;
+                if (q->lhs->kind == EX_VAR && q->lhs->var == var && !expr_depends(q->rhs, var))
+                    v = q->rhs;
+                else if (q->rhs->kind == EX_VAR && q->rhs->var == var && !expr_depends(q->lhs, var))
+                    v = q->lhs;
+                else if (pass == 1)
+                    v = solve_affine(p, residual(p, q), var);
+                if (!v)
+                    continue;
+                tv[nt] = var;
+                te[nt] = be[j];
+                tval[nt++] = v;
+                for (k = j; k + 1 < n; k++) {     /* drop it from the block */
+                    bv[k] = bv[k + 1];
+                    be[k] = be[k + 1];
+                }
+                n--;
+                for (k = 0; k < n; k++) {         /* and substitute it into the rest */
+                    FlatEq *o = &fs->eqs[be[k]];
+                    o->lhs = expr_subst(p, o->lhs, var, v);
+                    o->rhs = expr_subst(p, o->rhs, var, v);
+                }
+                progress = 1;
+                j--;
+            }
+        }
+    }
+    if (n == 1) {
+        Expr *v = solve_scalar(p, &fs->eqs[be[0]], bv[0]);
+        if (v)
+            add_assign(s, bv[0], be[0], v, map, cmap);
+    }
+    if (n > 1 || s->nsteps == 0 || s->steps[s->nsteps - 1].vars[0] != bv[0] || s->steps[s->nsteps - 1].kind != SK_ASSIGN) {
+        st = &s->steps[s->nsteps++];
+        st->kind = SK_NEWTON;
+        st->n = n;
+        st->vars = bv;
+        st->eqs = be;
+        st->resid = arena_alloc(a, sizeof(Expr *) * (size_t)n);
+        st->jac = arena_alloc(a, sizeof(Expr *) * (size_t)(n * n));
+        for (j = 0; j < n; j++) {
+            st->resid[j] = residual(p, &fs->eqs[be[j]]);
+            for (k = 0; k < n; k++)
+                st->jac[j * n + k] = expr_diff(p, st->resid[j], bv[k]);
+        }
+        s->has_newton = 1;
+    }
+    for (j = nt - 1; j >= 0; j--)                 /* torn unknowns: later ones first */
+        add_assign(s, tv[j], te[j], tval[j], map, cmap);
+}
+
 Schedule *sched_build(FlatSystem *fs)
 {
     Arena *a = fs->arena;
@@ -119,7 +294,7 @@ Schedule *sched_build(FlatSystem *fs)
     BltGraph g;
     BltResult r;
     Span model_span;
-    Expr **map;
+    Expr **map, **cmap;
     RootCtx rc;
 
     s->fs = fs;
@@ -165,37 +340,21 @@ Schedule *sched_build(FlatSystem *fs)
 
     /* blocks -> steps; map[var] = the var's value in terms of knowns (for the Jacobian) */
     map = arena_alloc(a, sizeof *map * (size_t)(fs->nvars + 1));
-    s->steps = arena_alloc(a, sizeof *s->steps * (size_t)(r.nblocks + 1));
+    cmap = arena_alloc(a, sizeof *cmap * (size_t)(fs->nvars + 1));
+    s->steps = arena_alloc(a, sizeof *s->steps * (size_t)(nunk + 1));
     for (i = 0; i < r.nblocks; i++) {
         BltBlock *b = &r.blocks[i];
-        SchedStep *st = &s->steps[s->nsteps++];
-        st->n = b->n;
-        st->vars = arena_alloc(a, sizeof(int) * (size_t)b->n);
-        st->eqs = arena_alloc(a, sizeof(int) * (size_t)b->n);
+        int *bv = arena_alloc(a, sizeof(int) * (size_t)b->n), *be = arena_alloc(a, sizeof(int) * (size_t)b->n);
         for (j = 0; j < b->n; j++) {
-            st->vars[j] = unk_var[b->vars[j]];
-            st->eqs[j] = eq_of[b->eqs[j]];
+            FlatEq *q;
+            bv[j] = unk_var[b->vars[j]];
+            be[j] = eq_of[b->eqs[j]];
+            /* variables already known to be numbers are folded into later equations */
+            q = &fs->eqs[be[j]];
+            q->lhs = expr_subst_map(p, q->lhs, cmap, fs->nvars);
+            q->rhs = expr_subst_map(p, q->rhs, cmap, fs->nvars);
         }
-        if (b->n == 1) {
-            Expr *v = solve_scalar(p, &fs->eqs[st->eqs[0]], st->vars[0]);
-            if (v) {
-                st->kind = SK_ASSIGN;
-                st->value = arena_alloc(a, sizeof(Expr *));
-                st->value[0] = v;
-                map[st->vars[0]] = expr_subst_map(p, v, map, fs->nvars);
-                continue;
-            }
-        }
-        st->kind = SK_NEWTON;
-        st->resid = arena_alloc(a, sizeof(Expr *) * (size_t)b->n);
-        st->jac = arena_alloc(a, sizeof(Expr *) * (size_t)(b->n * b->n));
-        for (j = 0; j < b->n; j++) {
-            int k;
-            st->resid[j] = residual(p, &fs->eqs[st->eqs[j]]);
-            for (k = 0; k < b->n; k++)
-                st->jac[j * b->n + k] = expr_diff(p, st->resid[j], st->vars[k]);
-        }
-        s->has_newton = 1;
+        schedule_block(s, bv, be, b->n, map, cmap);
     }
 
     /* derivatives and their Jacobian, when every block was solved explicitly */

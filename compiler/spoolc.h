@@ -500,6 +500,7 @@ typedef struct StiffResult {
     double h;                                     /* the step classified for */
     double h_explicit;                            /* largest stable explicit-Euler step of the full model, s;
                                                      0: none (an undamped or growing oscillation), inf: any */
+    double t_unstable;                            /* h_explicit 0: the first point that makes it so */
 } StiffResult;
 
 /* Classify the states of s for step h from Jacobians sampled along a

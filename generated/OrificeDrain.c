@@ -49,8 +49,7 @@ void OrificeDrain_solve(double t, const OrificeDrain_state *x, OrificeDrain_disc
     w->src_out_q = -p->src_Q;  /* models/lib/hydraulics.spool:29 */
     w->src_out_p = x->vol_p;  /* models/lib/hydraulics.spool:49 */
     w->orf_b_p = 0.0;  /* models/lib/hydraulics.spool:22 */
-    const double t71 = w->src_out_p - w->orf_b_p;
-    w->orf_a_q = p->orf_A*p->orf_Cd*sqrt(2.0/p->orf_rho)*t71/sqrt(sqrt(p->orf_dp_lam*p->orf_dp_lam + t71*t71));  /* models/lib/hydraulics.spool:62 */
+    w->orf_a_q = p->orf_A*p->orf_Cd*sqrt(2.0/p->orf_rho)*w->src_out_p/sqrt(sqrt(p->orf_dp_lam*p->orf_dp_lam + w->src_out_p*w->src_out_p));  /* models/lib/hydraulics.spool:62 */
     w->vol_a_q = -(w->src_out_q + w->orf_a_q);  /* examples/orifice_drain.spool:12 */
     const double t22 = x->vol_p + p->vol_pa;
     const double t26 = p->vol_R*pow(p->vol_pa/t22, 1.0/p->vol_gamma);
@@ -63,12 +62,10 @@ static void OrificeDrain_solve_core(double t, const OrificeDrain_state *x, Orifi
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
     w->src_out_q = -p->src_Q;  /* models/lib/hydraulics.spool:29 */
     w->src_out_p = x->vol_p;  /* models/lib/hydraulics.spool:49 */
-    w->orf_b_p = 0.0;  /* models/lib/hydraulics.spool:22 */
-    const double t71 = w->src_out_p - w->orf_b_p;
-    const double t77 = p->orf_A*p->orf_Cd*sqrt(2.0/p->orf_rho)*t71/sqrt(sqrt(p->orf_dp_lam*p->orf_dp_lam + t71*t71));
-    w->orf_a_q = t77;  /* models/lib/hydraulics.spool:62 */
-    const double t85 = -(w->src_out_q + w->orf_a_q);
-    w->vol_a_q = t85;  /* examples/orifice_drain.spool:12 */
+    const double t83 = p->orf_A*p->orf_Cd*sqrt(2.0/p->orf_rho)*w->src_out_p/sqrt(sqrt(p->orf_dp_lam*p->orf_dp_lam + w->src_out_p*w->src_out_p));
+    w->orf_a_q = t83;  /* models/lib/hydraulics.spool:62 */
+    const double t91 = -(w->src_out_q + w->orf_a_q);
+    w->vol_a_q = t91;  /* examples/orifice_drain.spool:12 */
     const double t22 = x->vol_p + p->vol_pa;
     const double t26 = p->vol_R*pow(p->vol_pa/t22, 1.0/p->vol_gamma);
     const double t37 = p->vol_beta0*(1.0 + t26)/(1.0 + p->vol_beta0*t26/(p->vol_gamma*t22))/p->vol_V*w->vol_a_q;
@@ -105,11 +102,11 @@ int OrificeDrain_jac(double t, const OrificeDrain_state *x, OrificeDrain_discret
     const double t35 = t28/t32/p->vol_V;
     const double t53 = p->orf_A*p->orf_Cd*sqrt(2.0/p->orf_rho);
     const double t56 = p->orf_dp_lam*p->orf_dp_lam;
-    const double t81 = sqrt(t56 + x->vol_p*x->vol_p);
-    const double t82 = sqrt(t81);
-    const double t78 = x->vol_p*t53;
-    const double t112 = p->vol_beta0*(p->vol_R*(-(p->vol_pa/(t22*t22))*(t24*pow(t23, t24 - 1.0))));
-    jac[0] = t35*(-(t53/t82 - t78*((x->vol_p + x->vol_p)/(2.0*t81)/(2.0*t82))/(t82*t82))) + (-(t78/t82 - p->src_Q)*((t112/t32 - t28*(t112/t30 - p->vol_gamma*t29/(t30*t30))/(t32*t32))/p->vol_V));  /* d der(vol.p) / d vol.p */
+    const double t87 = sqrt(t56 + x->vol_p*x->vol_p);
+    const double t88 = sqrt(t87);
+    const double t84 = x->vol_p*t53;
+    const double t118 = p->vol_beta0*(p->vol_R*(-(p->vol_pa/(t22*t22))*(t24*pow(t23, t24 - 1.0))));
+    jac[0] = t35*(-(t53/t88 - t84*((x->vol_p + x->vol_p)/(2.0*t87)/(2.0*t88))/(t88*t88))) + (-(t84/t88 - p->src_Q)*((t118/t32 - t28*(t118/t30 - p->vol_gamma*t29/(t30*t30))/(t32*t32))/p->vol_V));  /* d der(vol.p) / d vol.p */
     return 1;
 }
 

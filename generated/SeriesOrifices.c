@@ -52,63 +52,62 @@ void SeriesOrifices_solve(double t, const SeriesOrifices_state *x, SeriesOrifice
     w->p_vol = x->vol_p;  /* examples/series_orifices.spool:17 */
     w->supply_out_p = p->supply_p;  /* models/lib/hydraulics.spool:36 */
     w->o2_b_p = x->vol_p;  /* models/lib/hydraulics.spool:49 */
-    {   /* Newton block: supply.out.q o1.b.p */
-        double r[2], J[4], dz[2];
+    {   /* Newton block: o1.b.p */
+        double r[1], J[1], dz[1];
         int it, i, c, m;
-        w->supply_out_q = d->nw_supply_out_q;  /* warm start: the last solution */
         w->o1_b_p = d->nw_o1_b_p;  /* warm start: the last solution */
         for (it = 0; it < 12; it++) {
             const double t92 = w->supply_out_p - w->o1_b_p;
-            r[0] = -w->supply_out_q - p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho)*t92/sqrt(sqrt(p->o1_dp_lam*p->o1_dp_lam + t92*t92));  /* models/lib/hydraulics.spool:62 */
             const double t99 = w->o1_b_p - w->o2_b_p;
-            r[1] = -w->supply_out_q - p->o2_A*p->o2_Cd*sqrt(2.0/p->o2_rho)*t99/sqrt(sqrt(p->o2_dp_lam*p->o2_dp_lam + t99*t99));  /* models/lib/hydraulics.spool:62 */
-            J[0] = -1.0;
+            r[0] = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho)*t92/sqrt(sqrt(p->o1_dp_lam*p->o1_dp_lam + t92*t92)) - p->o2_A*p->o2_Cd*sqrt(2.0/p->o2_rho)*t99/sqrt(sqrt(p->o2_dp_lam*p->o2_dp_lam + t99*t99));  /* models/lib/hydraulics.spool:62 */
             const double t24 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
             const double t96 = sqrt(p->o1_dp_lam*p->o1_dp_lam + t92*t92);
             const double t97 = sqrt(t96);
             const double t93 = t24*t92;
-            J[1] = -(-t24/t97 - t93*((-t92 - t92)/(2.0*t96)/(2.0*t97))/(t97*t97));
-            J[2] = -1.0;
             const double t47 = p->o2_A*p->o2_Cd*sqrt(2.0/p->o2_rho);
             const double t103 = sqrt(p->o2_dp_lam*p->o2_dp_lam + t99*t99);
             const double t104 = sqrt(t103);
             const double t100 = t47*t99;
-            J[3] = -(t47/t104 - t100*((t99 + t99)/(2.0*t103)/(2.0*t104))/(t104*t104));
-            for (c = 0; c < 2; c++) {          /* eliminate column c */
+            J[0] = -t24/t97 - t93*((-t92 - t92)/(2.0*t96)/(2.0*t97))/(t97*t97) - (t47/t104 - t100*((t99 + t99)/(2.0*t103)/(2.0*t104))/(t104*t104));
+            for (c = 0; c < 1; c++) {          /* eliminate column c */
                 int piv = c;
-                for (i = c + 1; i < 2; i++)
-                    piv = fabs(J[i * 2 + c]) > fabs(J[piv * 2 + c]) ? i : piv;
-                for (m = 0; m < 2; m++) {
-                    double tmp = J[c * 2 + m]; J[c * 2 + m] = J[piv * 2 + m]; J[piv * 2 + m] = tmp;
+                for (i = c + 1; i < 1; i++)
+                    piv = fabs(J[i * 1 + c]) > fabs(J[piv * 1 + c]) ? i : piv;
+                for (m = 0; m < 1; m++) {
+                    double tmp = J[c * 1 + m]; J[c * 1 + m] = J[piv * 1 + m]; J[piv * 1 + m] = tmp;
                 }
                 for (m = 0; m < 1; m++) {
                     double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
                 }
-                if (J[c * 2 + c] == 0)
-                    J[c * 2 + c] = 1e-300;
-                for (i = c + 1; i < 2; i++) {
-                    double l = J[i * 2 + c] / J[c * 2 + c];
-                    for (m = c; m < 2; m++)
-                        J[i * 2 + m] -= l * J[c * 2 + m];
+                if (J[c * 1 + c] == 0)
+                    J[c * 1 + c] = 1e-300;
+                for (i = c + 1; i < 1; i++) {
+                    double l = J[i * 1 + c] / J[c * 1 + c];
+                    for (m = c; m < 1; m++)
+                        J[i * 1 + m] -= l * J[c * 1 + m];
                     for (m = 0; m < 1; m++)
                         r[i * 1 + m] -= l * r[c * 1 + m];
                 }
             }
-            for (i = 2 - 1; i >= 0; i--)          /* back substitution */
+            for (i = 1 - 1; i >= 0; i--)          /* back substitution */
                 for (c = 0; c < 1; c++) {
                     double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 2; m++)
-                        acc -= J[i * 2 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 2 + i];
+                    for (m = i + 1; m < 1; m++)
+                        acc -= J[i * 1 + m] * dz[m * 1 + c];
+                    dz[i * 1 + c] = acc / J[i * 1 + i];
                 }
-            w->supply_out_q -= dz[0];
-            w->o1_b_p -= dz[1];
+            w->o1_b_p -= dz[0];
         }
-        if (w->supply_out_q - w->supply_out_q == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
-            d->nw_supply_out_q = w->supply_out_q;
         if (w->o1_b_p - w->o1_b_p == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             d->nw_o1_b_p = w->o1_b_p;
     }
+    const double t24 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
+    const double t92 = w->supply_out_p - w->o1_b_p;
+    const double t93 = t24*t92;
+    const double t96 = sqrt(p->o1_dp_lam*p->o1_dp_lam + t92*t92);
+    const double t97 = sqrt(t96);
+    const double t98 = t93/t97;
+    w->supply_out_q = -t98;  /* models/lib/hydraulics.spool:62 */
     const double t71 = x->vol_p + p->vol_pa;
     const double t75 = p->vol_R*pow(p->vol_pa/t71, 1.0/p->vol_gamma);
     w->der_vol_p = p->vol_beta0*(1.0 + t75)/(1.0 + p->vol_beta0*t75/(p->vol_gamma*t71))/p->vol_V*(-w->supply_out_q);  /* models/lib/hydraulics.spool:50 */
@@ -120,10 +119,9 @@ static void SeriesOrifices_solve_core(double t, const SeriesOrifices_state *x, S
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
     w->supply_out_p = p->supply_p;  /* models/lib/hydraulics.spool:36 */
     w->o2_b_p = x->vol_p;  /* models/lib/hydraulics.spool:49 */
-    {   /* Newton block: supply.out.q o1.b.p */
-        double r[2], J[4], dz[2];
+    {   /* Newton block: o1.b.p */
+        double r[1], J[1], dz[1];
         int it, i, c, m;
-        w->supply_out_q = d->nw_supply_out_q;  /* warm start: the last solution */
         w->o1_b_p = d->nw_o1_b_p;  /* warm start: the last solution */
         for (it = 0; it < 12; it++) {
             const double t24 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
@@ -131,56 +129,56 @@ static void SeriesOrifices_solve_core(double t, const SeriesOrifices_state *x, S
             const double t93 = t24*t92;
             const double t96 = sqrt(p->o1_dp_lam*p->o1_dp_lam + t92*t92);
             const double t97 = sqrt(t96);
-            const double t107 = -w->supply_out_q - t93/t97;
-            r[0] = t107;  /* models/lib/hydraulics.spool:62 */
+            const double t98 = t93/t97;
             const double t47 = p->o2_A*p->o2_Cd*sqrt(2.0/p->o2_rho);
             const double t99 = w->o1_b_p - w->o2_b_p;
             const double t100 = t47*t99;
             const double t103 = sqrt(p->o2_dp_lam*p->o2_dp_lam + t99*t99);
             const double t104 = sqrt(t103);
-            const double t125 = -w->supply_out_q - t100/t104;
-            r[1] = t125;  /* models/lib/hydraulics.spool:62 */
-            J[0] = -1.0;
-            const double t124 = -(-t24/t97 - t93*((-t92 - t92)/(2.0*t96)/(2.0*t97))/(t97*t97));
-            J[1] = t124;
-            J[2] = -1.0;
-            const double t138 = -(t47/t104 - t100*((t99 + t99)/(2.0*t103)/(2.0*t104))/(t104*t104));
-            J[3] = t138;
-            for (c = 0; c < 2; c++) {          /* eliminate column c */
+            const double t111 = t98 - t100/t104;
+            r[0] = t111;  /* models/lib/hydraulics.spool:62 */
+            const double t141 = -t24/t97 - t93*((-t92 - t92)/(2.0*t96)/(2.0*t97))/(t97*t97) - (t47/t104 - t100*((t99 + t99)/(2.0*t103)/(2.0*t104))/(t104*t104));
+            J[0] = t141;
+            for (c = 0; c < 1; c++) {          /* eliminate column c */
                 int piv = c;
-                for (i = c + 1; i < 2; i++)
-                    piv = fabs(J[i * 2 + c]) > fabs(J[piv * 2 + c]) ? i : piv;
-                for (m = 0; m < 2; m++) {
-                    double tmp = J[c * 2 + m]; J[c * 2 + m] = J[piv * 2 + m]; J[piv * 2 + m] = tmp;
+                for (i = c + 1; i < 1; i++)
+                    piv = fabs(J[i * 1 + c]) > fabs(J[piv * 1 + c]) ? i : piv;
+                for (m = 0; m < 1; m++) {
+                    double tmp = J[c * 1 + m]; J[c * 1 + m] = J[piv * 1 + m]; J[piv * 1 + m] = tmp;
                 }
                 for (m = 0; m < 1; m++) {
                     double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
                 }
-                if (J[c * 2 + c] == 0)
-                    J[c * 2 + c] = 1e-300;
-                for (i = c + 1; i < 2; i++) {
-                    double l = J[i * 2 + c] / J[c * 2 + c];
-                    for (m = c; m < 2; m++)
-                        J[i * 2 + m] -= l * J[c * 2 + m];
+                if (J[c * 1 + c] == 0)
+                    J[c * 1 + c] = 1e-300;
+                for (i = c + 1; i < 1; i++) {
+                    double l = J[i * 1 + c] / J[c * 1 + c];
+                    for (m = c; m < 1; m++)
+                        J[i * 1 + m] -= l * J[c * 1 + m];
                     for (m = 0; m < 1; m++)
                         r[i * 1 + m] -= l * r[c * 1 + m];
                 }
             }
-            for (i = 2 - 1; i >= 0; i--)          /* back substitution */
+            for (i = 1 - 1; i >= 0; i--)          /* back substitution */
                 for (c = 0; c < 1; c++) {
                     double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 2; m++)
-                        acc -= J[i * 2 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 2 + i];
+                    for (m = i + 1; m < 1; m++)
+                        acc -= J[i * 1 + m] * dz[m * 1 + c];
+                    dz[i * 1 + c] = acc / J[i * 1 + i];
                 }
-            w->supply_out_q -= dz[0];
-            w->o1_b_p -= dz[1];
+            w->o1_b_p -= dz[0];
         }
-        if (w->supply_out_q - w->supply_out_q == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
-            d->nw_supply_out_q = w->supply_out_q;
         if (w->o1_b_p - w->o1_b_p == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             d->nw_o1_b_p = w->o1_b_p;
     }
+    const double t24 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
+    const double t92 = w->supply_out_p - w->o1_b_p;
+    const double t93 = t24*t92;
+    const double t96 = sqrt(p->o1_dp_lam*p->o1_dp_lam + t92*t92);
+    const double t97 = sqrt(t96);
+    const double t98 = t93/t97;
+    const double t110 = -t98;
+    w->supply_out_q = t110;  /* models/lib/hydraulics.spool:62 */
     const double t71 = x->vol_p + p->vol_pa;
     const double t75 = p->vol_R*pow(p->vol_pa/t71, 1.0/p->vol_gamma);
     const double t106 = p->vol_beta0*(1.0 + t75)/(1.0 + p->vol_beta0*t75/(p->vol_gamma*t71))/p->vol_V*(-w->supply_out_q);
@@ -192,7 +190,6 @@ void SeriesOrifices_init(double t0, const SeriesOrifices_inputs *u, const Series
     const double t = t0;
     (void)u; (void)p; (void)t; (void)d;
     x->vol_p = p->vol_p0;  /* models/lib/hydraulics.spool:48 */
-    d->nw_supply_out_q = 0;
     d->nw_o1_b_p = 0;
     {   /* converge the Newton blocks from a cold start: 8 warm-started solves */
         SeriesOrifices_vars wv;
@@ -235,7 +232,7 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, SeriesOrifices_d
                 + part[0] * sx[0 + col];
     }
     {
-        double r[2], J[4], dz[2];
+        double r[1], J[1], dz[1];
         for (col = 0; col < 1; col++)
             r[0 * 1 + col] = 0;
         const double t24 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
@@ -243,85 +240,96 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, SeriesOrifices_d
         const double t96 = sqrt(p->o1_dp_lam*p->o1_dp_lam + t92*t92);
         const double t97 = sqrt(t96);
         const double t93 = t24*t92;
-        const double t110 = 2.0*t96;
-        const double t111 = 2.0*t97;
-        const double t112 = (t97*t97);
+        const double t132 = 2.0*t96;
+        const double t134 = 2.0*t97;
+        const double t136 = (t97*t97);
         {
-            const double pr = -(t24/t97 - t93*((t92 + t92)/t110/t111)/t112);
+            const double pr = t24/t97 - t93*((t92 + t92)/t132/t134)/t136;
             for (col = 0; col < 1; col++)
                 r[0 * 1 + col] -= pr * sw[1 + col];
         }
-        J[0] = -1.0;
-        const double t124 = -(-t24/t97 - t93*((-t92 - t92)/t110/t111)/t112);
-        J[1] = t124;
-        for (col = 0; col < 1; col++)
-            r[1 * 1 + col] = 0;
         const double t47 = p->o2_A*p->o2_Cd*sqrt(2.0/p->o2_rho);
         const double t99 = w->o1_b_p - w->o2_b_p;
         const double t103 = sqrt(p->o2_dp_lam*p->o2_dp_lam + t99*t99);
         const double t104 = sqrt(t103);
         const double t100 = t47*t99;
-        const double t128 = 2.0*t103;
-        const double t129 = 2.0*t104;
-        const double t130 = (t104*t104);
+        const double t119 = 2.0*t103;
+        const double t121 = 2.0*t104;
+        const double t123 = (t104*t104);
         {
-            const double pr = -(-t47/t104 - t100*((-t99 - t99)/t128/t129)/t130);
+            const double pr = -(-t47/t104 - t100*((-t99 - t99)/t119/t121)/t123);
             for (col = 0; col < 1; col++)
-                r[1 * 1 + col] -= pr * sw[2 + col];
+                r[0 * 1 + col] -= pr * sw[2 + col];
         }
-        J[2] = -1.0;
-        const double t138 = -(t47/t104 - t100*((t99 + t99)/t128/t129)/t130);
-        J[3] = t138;
-            for (c = 0; c < 2; c++) {          /* eliminate column c */
+        const double t141 = -t24/t97 - t93*((-t92 - t92)/t132/t134)/t136 - (t47/t104 - t100*((t99 + t99)/t119/t121)/t123);
+        J[0] = t141;
+            for (c = 0; c < 1; c++) {          /* eliminate column c */
                 int piv = c;
-                for (i = c + 1; i < 2; i++)
-                    piv = fabs(J[i * 2 + c]) > fabs(J[piv * 2 + c]) ? i : piv;
-                for (m = 0; m < 2; m++) {
-                    double tmp = J[c * 2 + m]; J[c * 2 + m] = J[piv * 2 + m]; J[piv * 2 + m] = tmp;
+                for (i = c + 1; i < 1; i++)
+                    piv = fabs(J[i * 1 + c]) > fabs(J[piv * 1 + c]) ? i : piv;
+                for (m = 0; m < 1; m++) {
+                    double tmp = J[c * 1 + m]; J[c * 1 + m] = J[piv * 1 + m]; J[piv * 1 + m] = tmp;
                 }
                 for (m = 0; m < 1; m++) {
                     double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
                 }
-                if (J[c * 2 + c] == 0)
-                    J[c * 2 + c] = 1e-300;
-                for (i = c + 1; i < 2; i++) {
-                    double l = J[i * 2 + c] / J[c * 2 + c];
-                    for (m = c; m < 2; m++)
-                        J[i * 2 + m] -= l * J[c * 2 + m];
+                if (J[c * 1 + c] == 0)
+                    J[c * 1 + c] = 1e-300;
+                for (i = c + 1; i < 1; i++) {
+                    double l = J[i * 1 + c] / J[c * 1 + c];
+                    for (m = c; m < 1; m++)
+                        J[i * 1 + m] -= l * J[c * 1 + m];
                     for (m = 0; m < 1; m++)
                         r[i * 1 + m] -= l * r[c * 1 + m];
                 }
             }
-            for (i = 2 - 1; i >= 0; i--)          /* back substitution */
+            for (i = 1 - 1; i >= 0; i--)          /* back substitution */
                 for (c = 0; c < 1; c++) {
                     double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 2; m++)
-                        acc -= J[i * 2 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 2 + i];
+                    for (m = i + 1; m < 1; m++)
+                        acc -= J[i * 1 + m] * dz[m * 1 + c];
+                    dz[i * 1 + c] = acc / J[i * 1 + i];
                 }
         for (col = 0; col < 1; col++)
             sw[3 + col] = dz[0 * 1 + col];
+    }
+    {
+        double part[6];
+        const double t24 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
+        const double t92 = w->supply_out_p - w->o1_b_p;
+        const double t96 = sqrt(p->o1_dp_lam*p->o1_dp_lam + t92*t92);
+        const double t97 = sqrt(t96);
+        const double t93 = t24*t92;
+        const double t132 = 2.0*t96;
+        const double t134 = 2.0*t97;
+        const double t136 = (t97*t97);
+        const double t157 = t24/t97 - t93*((t92 + t92)/t132/t134)/t136;
+        part[0] = -t157;
+        const double t140 = -t24/t97 - t93*((-t92 - t92)/t132/t134)/t136;
+        part[1] = -t140;
         for (col = 0; col < 1; col++)
-            sw[4 + col] = dz[1 * 1 + col];
+            sw[4 + col] = 0
+                + part[0] * sw[1 + col]
+                + part[1] * sw[3 + col];
     }
     {
         double part[7];
         const double t71 = x->vol_p + p->vol_pa;
         const double t73 = 1.0/p->vol_gamma;
         const double t72 = p->vol_pa/t71;
-        const double t166 = p->vol_beta0*(p->vol_R*(-(p->vol_pa/(t71*t71))*(t73*pow(t72, t73 - 1.0))));
+        const double t179 = p->vol_beta0*(p->vol_R*(-(p->vol_pa/(t71*t71))*(t73*pow(t72, t73 - 1.0))));
         const double t75 = p->vol_R*pow(t72, t73);
         const double t78 = p->vol_beta0*t75;
         const double t79 = p->vol_gamma*t71;
         const double t81 = 1.0 + t78/t79;
         const double t77 = p->vol_beta0*(1.0 + t75);
-        part[0] = -w->supply_out_q*((t166/t81 - t77*(t166/t79 - p->vol_gamma*t78/(t79*t79))/(t81*t81))/p->vol_V);
+        part[0] = -w->supply_out_q*((t179/t81 - t77*(t179/t79 - p->vol_gamma*t78/(t79*t79))/(t81*t81))/p->vol_V);
         const double t84 = t77/t81/p->vol_V;
         part[1] = -t84;
         for (col = 0; col < 1; col++)
             sw[5 + col] = 0
                 + part[0] * sx[0 + col]
-                + part[1] * sw[3 + col];
+                + part[1] * sw[4 + col];
     }
     for (col = 0; col < 1; col++)  /* d der(vol.p) / d x_col */
         jac[0 + col * 1] = sw[5 + col];

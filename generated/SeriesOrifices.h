@@ -9,7 +9,7 @@
 #define SeriesOrifices_NU 0  /* inputs */
 #define SeriesOrifices_NY 3  /* outputs */
 #define SeriesOrifices_NP 15  /* parameters */
-#define SeriesOrifices_ND 2  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 2 Newton starts */
+#define SeriesOrifices_ND 1  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 1 Newton starts */
 #define SeriesOrifices_NZ 0  /* zero-crossing functions */
 #define SeriesOrifices_NW 6  /* algebraic variables and derivatives */
 #define SeriesOrifices_STEP 0.001  /* fixed step of SeriesOrifices_step, s */
@@ -52,7 +52,6 @@ typedef struct SeriesOrifices_outputs {
 
 /* Discrete memory: discrete variables, previous when conditions, next sample instants. */
 typedef struct SeriesOrifices_discrete {
-    double nw_supply_out_q;  /* Newton warm start of supply.out.q */
     double nw_o1_b_p;  /* Newton warm start of o1.b.p */
 } SeriesOrifices_discrete;
 

@@ -11,7 +11,7 @@
 typedef char SeriesOrifices_check_x[sizeof(SeriesOrifices_state) == 1 * sizeof(double) ? 1 : -1];
 typedef char SeriesOrifices_check_p[sizeof(SeriesOrifices_params) == 15 * sizeof(double) ? 1 : -1];
 typedef char SeriesOrifices_check_y[sizeof(SeriesOrifices_outputs) == 3 * sizeof(double) ? 1 : -1];
-typedef char SeriesOrifices_check_d[sizeof(SeriesOrifices_discrete) == 2 * sizeof(double) ? 1 : -1];
+typedef char SeriesOrifices_check_d[sizeof(SeriesOrifices_discrete) == 1 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
     {"vol.p", "Pa", "vol.p0"},
@@ -131,7 +131,7 @@ static void g_outputs(double t, const double *x, const double *d, const double *
 }
 
 const SpoolModel SeriesOrifices_model = {
-    "SeriesOrifices", 1, 0, 3, 15, 2, 0, 18,
+    "SeriesOrifices", 1, 0, 3, 15, 1, 0, 18,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,

@@ -11,7 +11,7 @@
 /* ORDER OPT: the enum, the table below and the switch in spool_main */
 enum {
     OPT_SOLVER, OPT_STEP, OPT_STOP, OPT_T0, OPT_RTOL, OPT_ATOL, OPT_INPUT, OPT_OUTPUT,
-    OPT_SAMPLE, OPT_TIMES, OPT_ALL, OPT_SET, OPT_NO_PROGRESS, OPT_HELP, OPT_LIST
+    OPT_SAMPLE, OPT_TIMES, OPT_ALL, OPT_SET, OPT_NO_PROGRESS, OPT_HELP, OPT_LIST, OPT_JACOBIANS
 };
 
 static const struct {
@@ -25,6 +25,7 @@ static const struct {
     { "--sample", OPT_SAMPLE, 1 },   { "--times", OPT_TIMES, 1 },     { "--all", OPT_ALL, 0 },
     { "--set", OPT_SET, 1 },         { "-p", OPT_SET, 1 },            { "--no-progress", OPT_NO_PROGRESS, 0 },
     { "--help", OPT_HELP, 0 },       { "-h", OPT_HELP, 0 },           { "--list", OPT_LIST, 0 },
+    { "--jacobians", OPT_JACOBIANS, 1 },
 };
 
 static const char usage_text[] =
@@ -40,6 +41,7 @@ static const char usage_text[] =
     "  --input FILE    input CSV: a 'time' column, then columns named after model inputs\n"
     "  --output FILE, -o FILE  result CSV (default: standard output)\n"
     "  --all           write every variable, not only the outputs\n"
+    "  --jacobians FILE  also write t, the states and the Jacobian (column-major) at every output row\n"
     "  --set NAME=VALUE, -p NAME=VALUE  override a parameter (SI units; repeatable)\n"
     "  --no-progress   no progress lines on standard error\n"
     "  --list          print the model's signals and parameters\n"
@@ -276,6 +278,13 @@ int spool_main(const SpoolModel *m, int argc, char **argv)
             break;
         case OPT_OUTPUT:
             o.output_csv = val;
+            break;
+        case OPT_JACOBIANS:
+            if (!*val) {
+                bad_value("--jacobians", val, "a file name");
+                goto done;
+            }
+            o.jacobians = val;
             break;
         case OPT_TIMES:
             free(times);

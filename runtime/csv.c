@@ -1,5 +1,5 @@
 /*
-** csv.c: the runtime's CSV input tables and atomically written CSV results.
+** csv.c: the runtime's CSV input tables and atomically written results (CSV, --jacobians).
 ** Inputs are matched to the model by column name and interpolated linearly in time.
 */
 #define _POSIX_C_SOURCE 200809L
@@ -307,9 +307,9 @@ void spool_table_free(SpoolTable *tab)
 
 /* ------------------------------------------------------------- writing */
 
-int spool_writer_open(SpoolWriter *w, const char *path, const SpoolSignal *sig, int n)
+int spool_writer_create(SpoolWriter *w, const char *path)
 {
-    int fd, i;
+    int fd;
     mode_t mask;
 
     w->f = NULL;
@@ -352,17 +352,31 @@ int spool_writer_open(SpoolWriter *w, const char *path, const SpoolSignal *sig, 
             return 1;
         }
     }
+    return 0;
+}
+
+/* The end of a header line: a failed write discards the file. */
+static int header_done(SpoolWriter *w)
+{
+    if (fputc('\n', w->f) == EOF) {
+        spool_error("%s: write error: %s", w->path ? w->path : "standard output", strerror(errno));
+        spool_writer_discard(w);
+        return 1;
+    }
+    return 0;
+}
+
+int spool_writer_open(SpoolWriter *w, const char *path, const SpoolSignal *sig, int n)
+{
+    int i;
+    if (spool_writer_create(w, path) != 0)
+        return 1;
     fputs("time", w->f);
     for (i = 0; i < n; i++) {
         fputc(',', w->f);
         fputs(sig[i].name, w->f);
     }
-    if (fputc('\n', w->f) == EOF) {
-        spool_error("%s: write error: %s", path ? path : "standard output", strerror(errno));
-        spool_writer_discard(w);
-        return 1;
-    }
-    return 0;
+    return header_done(w);
 }
 
 int spool_writer_row(SpoolWriter *w, double t, const double *v, int n)
@@ -370,6 +384,33 @@ int spool_writer_row(SpoolWriter *w, double t, const double *v, int n)
     int i, bad = fprintf(w->f, "%.10g", t) < 0;
     for (i = 0; i < n && !bad; i++)
         bad = fprintf(w->f, ",%.10g", v[i]) < 0;
+    if (bad || fputc('\n', w->f) == EOF) {
+        spool_error("%s: write error: %s", w->path ? w->path : "standard output", strerror(errno));
+        return 1;
+    }
+    return 0;
+}
+
+int spool_jacobians_open(SpoolWriter *w, const char *path, const SpoolSignal *states, int n)
+{
+    int i;
+    if (spool_writer_create(w, path) != 0)
+        return 1;
+    fprintf(w->f, "# spool jacobians n=%d\n# states", n);
+    for (i = 0; i < n; i++)
+        fprintf(w->f, " %s", states[i].name);
+    return header_done(w);
+}
+
+/* %.17g: the analysis reads back exactly the doubles the model computed */
+int spool_jacobians_row(SpoolWriter *w, double t, const double *x, const double *J, int n)
+{
+    long i, nn = (long)n * n;
+    int bad = fprintf(w->f, "%.17g", t) < 0;
+    for (i = 0; i < n && !bad; i++)
+        bad = fprintf(w->f, " %.17g", x[i]) < 0;
+    for (i = 0; i < nn && !bad; i++)
+        bad = fprintf(w->f, " %.17g", J[i]) < 0;
     if (bad || fputc('\n', w->f) == EOF) {
         spool_error("%s: write error: %s", w->path ? w->path : "standard output", strerror(errno));
         return 1;

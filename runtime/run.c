@@ -86,11 +86,27 @@ void spool_sim_inputs(const SpoolSim *s, double t, double *u)
         spool_table_eval(s->table, m->n_u, t, u);
 }
 
+/* The Jacobian at an output row, for --jacobians. Entries the model leaves
+   out are structural zeros, as in cvode.c's cv_jac. */
+static int jacobian_row(SpoolSim *s, double t, const double *x, const double *d)
+{
+    const SpoolModel *m = s->m;
+    const long nn = (long)m->n_x * m->n_x;
+    long i;
+    for (i = 0; i < nn; i++)
+        s->J[i] = 0;
+    if (m->n_x > 0)
+        m->jac(t, x, d, s->u, s->p, s->J);
+    return spool_jacobians_row(s->jac, t, x, s->J, m->n_x);
+}
+
 int spool_sim_row(SpoolSim *s, double t, const double *x, const double *d)
 {
     const SpoolModel *m = s->m;
     spool_sim_inputs(s, t, s->u);
     m->eval_outputs(t, x, d, s->u, s->p, s->y, s->all ? s->w : NULL);
+    if (s->jac && jacobian_row(s, t, x, d) != 0)
+        return 1;
     if (s->all)
         return spool_writer_row(s->out, t, s->w, m->n_w);
     return spool_writer_row(s->out, t, s->y, m->n_y);
@@ -294,9 +310,9 @@ int spool_run(const SpoolModel *m, const SpoolRunOptions *o)
 {
     SpoolSim s;
     SpoolTable table;
-    SpoolWriter out;
-    double *p = NULL, *x = NULL, *d = NULL, *u = NULL, *y = NULL, *w = NULL, *times = NULL;
-    int rc = 1, have_table = 0, have_out = 0;
+    SpoolWriter out, jac;
+    double *p = NULL, *x = NULL, *d = NULL, *u = NULL, *y = NULL, *w = NULL, *times = NULL, *J = NULL;
+    int rc = 1, have_table = 0, have_out = 0, have_jac = 0;
 
     memset(&s, 0, sizeof s);
     s.m = m;
@@ -308,6 +324,10 @@ int spool_run(const SpoolModel *m, const SpoolRunOptions *o)
     }
     if (s.all && m->n_w > 0 && !m->vars) {
         spool_error("model '%s' has no table of variables for --all", m->name);
+        return 1;
+    }
+    if (o->jacobians && m->n_x > 0 && !m->jac) {
+        spool_error("model '%s' has no Jacobian function for --jacobians", m->name);
         return 1;
     }
     if (resolve_options(&s) != 0)
@@ -347,6 +367,18 @@ int spool_run(const SpoolModel *m, const SpoolRunOptions *o)
         goto done;
     have_out = 1;
     s.out = &out;
+    if (o->jacobians) {
+        J = vec(m->n_x * m->n_x);
+        if (!J) {
+            spool_error("out of memory");
+            goto done;
+        }
+        if (spool_jacobians_open(&jac, o->jacobians, m->states, m->n_x) != 0)
+            goto done;
+        have_jac = 1;
+        s.jac = &jac;
+        s.J = J;
+    }
 
     s.progress = o->progress;
     s.tty = isatty(STDERR_FILENO);
@@ -371,12 +403,19 @@ int spool_run(const SpoolModel *m, const SpoolRunOptions *o)
         have_out = 0;
         rc = spool_writer_commit(&out);
     }
+    if (rc == 0 && have_jac) {
+        have_jac = 0;
+        rc = spool_writer_commit(&jac);
+    }
 
 done:
+    if (have_jac)
+        spool_writer_discard(&jac);
     if (have_out)
         spool_writer_discard(&out);
     if (have_table)
         spool_table_free(&table);
+    free(J);
     free(w);
     free(y);
     free(u);

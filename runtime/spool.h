@@ -78,6 +78,7 @@ typedef struct SpoolRunOptions {
     double rtol, atol;                /* CVODE; rtol <= 0: 1e-6; atol <= 0: model atol or 1e-8 */
     const char *input_csv;            /* NULL: defaults only */
     const char *output_csv;           /* NULL: stdout */
+    const char *jacobians;            /* --jacobians: file of t, x and J at every output row, or NULL */
     int all;                          /* write every variable, not only outputs */
     int progress;                     /* show progress on stderr for runs > 1 s */
     const char **set_names;           /* parameter overrides name=value */

@@ -42,10 +42,21 @@ typedef struct SpoolWriter {
     char *tmp;                        /* temporary file name, NULL for stdout */
 } SpoolWriter;
 
+/* the temporary file (or stdout) without a header; spool_writer_open adds the CSV header */
+int spool_writer_create(SpoolWriter *w, const char *path);
 int spool_writer_open(SpoolWriter *w, const char *path, const SpoolSignal *sig, int n);
 int spool_writer_row(SpoolWriter *w, double t, const double *v, int n);
 int spool_writer_commit(SpoolWriter *w);            /* 0, or 1 after an error message */
 void spool_writer_discard(SpoolWriter *w);          /* remove the temporary file */
+
+/* The --jacobians file, written through a SpoolWriter like a result:
+     # spool jacobians n=N
+     # states NAME_1 ... NAME_N
+     t x_1 ... x_N J_11 J_21 ... J_NN        one line per output row
+   J column-major (J[i + j*N] = d dx_i / d x_j, as SpoolModel.jac fills it),
+   every number %.17g, separated by one blank. */
+int spool_jacobians_open(SpoolWriter *w, const char *path, const SpoolSignal *states, int n);
+int spool_jacobians_row(SpoolWriter *w, double t, const double *x, const double *J, int n);
 
 /* ------------------------------------------------------------------ run.c */
 
@@ -62,6 +73,8 @@ typedef struct SpoolSim {
     const double *p;                  /* parameters after overrides and derive */
     const SpoolTable *table;          /* input CSV, or NULL */
     SpoolWriter *out;
+    SpoolWriter *jac;                 /* --jacobians, or NULL */
+    double *J;                        /* n_x * n_x scratch for it */
     /* output schedule: times[0..nout-1], or the grid t0 + (i+1)*sample whose last point is stop */
     const double *times;
     double sample;

@@ -137,7 +137,49 @@ case_compile() {
 case_report() {
     decay_model
     run report "$model"
-    status_is 0; out_has 'x'
+    status_is 0
+    out_has '^model Decay: 1 state, step 0.001 s$'
+    out_has '^  x      1     0.5      explicit  slow: '
+    out_has '^largest stable explicit-Euler step: 1 s$'
+    out_has '^operating points: 51, t = 0 to 0.5 s$'
+}
+
+# One state of each group: f follows s 100 times faster than a 1 ms step, m about as fast as it.
+case_report_groups() {
+    cat >"$tmp/groups.spool" <<'MODEL'
+model Groups {
+    state s = 1;
+    state m = 0;
+    state f = 0;
+    der(s) = -s;
+    der(m) = -1000*(m - s);
+    der(f) = -1e5*(f - s);
+}
+MODEL
+    run report "$tmp/groups.spool" --step 1ms --horizon 0.1s
+    status_is 0
+    out_has '^  s      -     1        explicit  slow: '
+    out_has '^  m      -     0.001    implicit  stiff: '
+    out_has '^  f      -     1e-05    reduced   fast: '
+    out_has '^groups: 1 explicit, 1 implicit, 1 reduced$'
+    out_has '^operating points: 51, t = 0 to 0.1 s$'
+    run report "$tmp/groups.spool" --step 1us --horizon 0.1s
+    status_is 0; out_has '^groups: 3 explicit, 0 implicit, 0 reduced$'
+    run report "$tmp/groups.spool" --horizon 0
+    status_is 1; err_has "^spool: error: --horizon: '0' is not a positive time"
+    run report "$tmp/groups.spool" --input "$tmp/no such input.csv"
+    status_is 1; err_has 'cannot open input'; err_has 'reference run'
+    run run "$tmp/groups.spool" --horizon 1
+    status_is 1; err_has "option '--horizon' does not apply to 'spool run'"
+}
+
+# SUNDIALS' stiff example: y2 (tau about 0.5 ms) is too fast for an explicit 1 ms step.
+case_report_robertson() {
+    run report "$(dirname "$0")/../../examples/robertson.spool" --step 1ms
+    status_is 0
+    out_has '^  y1  *-  *[0-9.e+-]*  *explicit '
+    out_has '^  y2  *-  *0.000[0-9]*  *implicit '
+    out_has '^  y3  *-  *[0-9.e+-]*  *explicit '
 }
 
 # A simulator built and run from paths with blanks; its temporary directory removed.

@@ -9,7 +9,7 @@ target_link_libraries(test_runtime PRIVATE spoolrt m)
 set(RUNTIME_TEST_CASES
   cvode_spring cvode_events rk4_order euler_order fixed_events rt
   input_interp input_defaults input_cvode csv_errors atomic_output cli
-  every_block algebraic roberts)
+  every_block algebraic roberts jacobians)
 foreach(c ${RUNTIME_TEST_CASES})
   add_test(NAME runtime.${c} COMMAND test_runtime ${c})
   set_tests_properties(runtime.${c} PROPERTIES TIMEOUT 60)

@@ -628,6 +628,141 @@ static void test_roberts(void)
     csv_free(&c);
 }
 
+/* ---------------------------------------------------------------- --jacobians */
+
+/* A --jacobians file read back: its two header lines, then nrow lines of
+   ncol numbers each (t, n states, n*n Jacobian entries). */
+typedef struct JacFile {
+    char head[2][256];
+    int nrow, ncol;                   /* ncol: numbers on the first data line */
+    int ragged;                       /* some line has another count */
+    double v[64][16];
+} JacFile;
+
+static int jac_read(JacFile *j, const char *path)
+{
+    char line[4096];
+    int k = 0;
+    FILE *f = fopen(path, "r");
+    memset(j, 0, sizeof *j);
+    if (!f)
+        return -1;
+    while (fgets(line, sizeof line, f)) {
+        char *p = line, *end;
+        int n = 0;
+        if (k < 2) {
+            size_t len = strcspn(line, "\n");
+            if (len >= sizeof j->head[0])
+                len = sizeof j->head[0] - 1;
+            memcpy(j->head[k], line, len);
+            j->head[k++][len] = '\0';
+            continue;
+        }
+        for (;; n++) {
+            double x = strtod(p, &end);
+            if (end == p)
+                break;
+            if (j->nrow < 64 && n < 16)
+                j->v[j->nrow][n] = x;
+            p = end;
+        }
+        if (j->nrow == 0)
+            j->ncol = n;
+        else if (n != j->ncol)
+            j->ragged = 1;
+        j->nrow++;
+    }
+    fclose(f);
+    return 0;
+}
+
+/*
+** Every output row has its line, with the exact doubles: t and x as the
+** solver left them (compared with the CSV to its 10 digits), J as the
+** model's jac gives it at that t and x (exact: %.17g reads back).
+*/
+static void test_jacobians(void)
+{
+    const char *out = spath("jac_out.csv"), *jf = spath("jac.txt");
+    SpoolModel nojac = spring_model;
+    double J[9], p[4];
+    JacFile j;
+    Csv c;
+    int i, k, same;
+
+    /* spring: J = [0 1; -omega^2 -2 zeta omega], column-major */
+    ASSERT(0, run(&spring_model, "--stop 10ms --sample 5ms --no-progress --output %s --jacobians %s", out, jf));
+    ASSERT(0, jac_read(&j, jf));
+    ASSERT_STR("# spool jacobians n=2", j.head[0]);
+    ASSERT_STR("# states x v", j.head[1]);
+    ASSERT(3, j.nrow);
+    ASSERT(7, j.ncol);
+    ASSERT(0, j.ragged);
+    READ_OR_RETURN(&c, out);
+    ASSERT(c.nrow, j.nrow);
+    for (i = 0; i < c.nrow && i < j.nrow; i++) {
+        ASSERT_NEAR(CSV(&c, i, 0), j.v[i][0], 1e-12);
+        ASSERT_NEAR(CSV(&c, i, 1), j.v[i][1], 1e-9);
+        ASSERT_NEAR(0, j.v[i][3], 0);
+        ASSERT_NEAR(-100, j.v[i][4], 0);
+        ASSERT_NEAR(1, j.v[i][5], 0);
+        ASSERT_NEAR(-2, j.v[i][6], 0);
+    }
+    csv_free(&c);
+
+    /* with events: the second row at an event instant has its line too */
+    ASSERT(0, run(&spring_model, "--stop 200ms --sample 50ms --no-progress --output %s --jacobians %s", out, jf));
+    ASSERT(0, jac_read(&j, jf));
+    READ_OR_RETURN(&c, out);
+    ASSERT(7, c.nrow);                            /* 0, 50, 100, 150 (twice), 200 ms, and the crossing near 159 ms */
+    ASSERT(c.nrow, j.nrow);
+    csv_free(&c);
+
+    /* Robertson: J depends on x, and on the exact x */
+    ASSERT(0, run(&roberts_model, "--rtol 1e-4 --times 0.4,4,40 --no-progress --output %s --jacobians %s", out, jf));
+    ASSERT(0, jac_read(&j, jf));
+    ASSERT_STR("# spool jacobians n=3", j.head[0]);
+    ASSERT_STR("# states y1 y2 y3", j.head[1]);
+    ASSERT(5, j.nrow);                            /* 0, the root y3 = 0.01 near 0.264, 0.4, 4, 40 */
+    ASSERT(13, j.ncol);
+    same = j.nrow == 5 && j.ncol == 13;
+    for (i = 0; i < j.nrow && same; i++) {
+        roberts_model.jac(j.v[i][0], &j.v[i][1], NULL, NULL, NULL, J);
+        for (k = 0; k < 9; k++)
+            same = same && J[k] == j.v[i][4 + k];
+    }
+    ASSERT_TRUE(same);
+    ASSERT_NEAR(0.4, j.v[2][0], 0);
+    ASSERT_TRUE(j.v[2][2] > 0);                   /* y2 has risen: J no longer that of t = 0 */
+
+    /* fixed-step solvers: a line per written step */
+    ASSERT(0, run(&spring_model, "--solver euler --stop 3ms --no-progress --output %s --jacobians=%s", out, jf));
+    ASSERT(0, jac_read(&j, jf));
+    ASSERT(4, j.nrow);
+    ASSERT_NEAR(0.003, j.v[3][0], 1e-15);
+    spring_model.defaults(p);
+    ASSERT_NEAR(p[2], j.v[1][1], 0);              /* x0: one Euler step from rest does not move x */
+
+    /* a failed run leaves neither file, nor a temporary one */
+    remove(jf);
+    remove(out);
+    ASSERT(1, run(&spring_model, "--solver euler --set omega=1000 --step 0.01 --stop 10 --no-progress "
+                  "--output %s --jacobians %s", out, jf));
+    ASSERT(0, file_exists(jf));
+    ASSERT(0, count_files("jac.txt"));
+    ASSERT(0, count_files("jac_out.csv"));
+
+    /* a model without jac, an empty name, a directory that does not exist */
+    nojac.jac = NULL;
+    ASSERT(1, run(&nojac, "--stop 10ms --no-progress --output %s --jacobians %s", out, jf));
+    ASSERT_HAS(err, "spool: error: model 'spring' has no Jacobian function for --jacobians");
+    ASSERT(0, run(&nojac, "--stop 10ms --no-progress --output %s", out));
+    ASSERT(1, run(&spring_model, "--stop 10ms --no-progress --output %s --jacobians=", out));
+    ASSERT_HAS(err, "spool: error: --jacobians: '' is not a file name");
+    ASSERT(1, run(&spring_model, "--stop 10ms --no-progress --output %s --jacobians %s/no/such/j.txt", out, scratch()));
+    ASSERT_HAS(err, "cannot create a temporary file beside it");
+}
+
 /* ---------------------------------------------------------------- main */
 
 static const struct {
@@ -649,6 +784,7 @@ static const struct {
     { "every_block", test_every_block },
     { "algebraic", test_algebraic },
     { "roberts", test_roberts },
+    { "jacobians", test_jacobians },
 };
 
 int main(int argc, char **argv)

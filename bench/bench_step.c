@@ -1,0 +1,75 @@
+/*
+** bench_step.c: nanoseconds per call of a generated NAME_step, as a median
+** over batches; linked with one model's NAME.c and NAME_spool.c (bench/run.sh).
+*/
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+
+#include "spool.h"
+
+extern const SpoolModel MODEL_SYM;
+
+enum { BATCH = 100000, NBATCH = 21 };            /* 2.1e6 steps; the median of 21 batch means */
+
+static double now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int cmp(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+int main(void)
+{
+    const SpoolModel *m = &MODEL_SYM;
+    double *x = calloc((size_t)m->n_x + 1, sizeof *x), *d = calloc((size_t)m->n_d + 1, sizeof *d);
+    double *u = calloc((size_t)m->n_u + 1, sizeof *u), *p = calloc((size_t)m->n_p + 1, sizeof *p);
+    double ns[NBATCH], t = 0, h = m->step, sink = 0;
+    int b, k, i;
+    if (!m->rt_step) {
+        fprintf(stderr, "bench_step: %s has no step function (compile with --step)\n", m->name);
+        return 1;
+    }
+    m->defaults(p);
+    m->input_defaults(0, p, u);
+    m->init(0, u, p, x, d);
+    /* 1: NAME_step alone; 2: the loop a HIL task runs: default inputs (the
+       fill profile table), one step, events (the 1 ms PID) at the boundary */
+    for (i = 0; i < 2; i++) {
+        m->init(0, u, p, x, d);
+        t = 0;
+        for (b = 0; b < NBATCH; b++) {
+            double t0 = now();
+            if (i == 0)
+                for (k = 0; k < BATCH; k++)
+                    m->rt_step(t, x, d, u, p);
+            else
+                for (k = 0; k < BATCH; k++) {
+                    m->input_defaults(t, p, u);
+                    m->rt_step(t, x, d, u, p);
+                    t += h;
+                    m->event(t, x, d, u, p);
+                }
+            ns[b] = (now() - t0) / BATCH * 1e9;
+        }
+        for (k = 0; k < m->n_x; k++)
+            sink += x[k];                         /* keep the work observable */
+        qsort(ns, NBATCH, sizeof *ns, cmp);
+        printf("%s: %s %.1f ns (median of %d batches of %d steps; min %.1f, max %.1f)%s\n", m->name,
+               i == 0 ? "NAME_step          " : "inputs+step+events ", ns[NBATCH / 2], NBATCH, BATCH, ns[0],
+               ns[NBATCH - 1], isfinite(sink) ? "" : " (state not finite!)");
+    }
+    free(x);
+    free(d);
+    free(u);
+    free(p);
+    return 0;
+}
