@@ -369,16 +369,13 @@ static int driver_simulate(Arena *a, const char *exe, char **args, int nargs)
 
 /* Emit s into the fresh directory dir and build a simulator there; its
    path in *exe. 0 ok, 1 after an error. */
-static int driver_build(Arena *a, const Schedule *s, double step, const char *dir, char **exe)
+static int driver_build(Arena *a, const Schedule *s, const EmitOptions *base, const char *dir, char **exe)
 {
-    EmitOptions eo;
+    EmitOptions eo = *base;
     char *name;
 
-    memset(&eo, 0, sizeof eo);
     eo.outdir = dir;
-    eo.step = step;
     eo.single = 0;                                /* the runtime works in double */
-    eo.group = NULL;
     if (emit_model(s, &eo) != 0 || diag_errors()) {
         if (!diag_errors())
             diag_plain_error("cannot write the generated code to '%s'", dir);
@@ -423,7 +420,7 @@ static void driver_clean(const char *dir)
         fprintf(stderr, "spool: warning: cannot remove temporary directory '%s'\n", dir);
 }
 
-int driver_build_and_run(const Schedule *s, double step, char **args, int nargs)
+int driver_build_and_run(const Schedule *s, const EmitOptions *eo, char **args, int nargs)
 {
     Arena *a = arena_new();
     Interrupts saved;
@@ -432,7 +429,7 @@ int driver_build_and_run(const Schedule *s, double step, char **args, int nargs)
 
     interrupts_to_children(&saved);
     if ((dir = driver_tempdir(a)) != NULL) {
-        if (driver_build(a, s, step, dir, &exe) == 0)
+        if (driver_build(a, s, eo, dir, &exe) == 0)
             rc = driver_simulate(a, exe, args, nargs);
         driver_clean(dir);
     }
@@ -469,6 +466,7 @@ int driver_stiffness(Arena *a, const Schedule *s, const char *model_path, double
 {
     Interrupts saved;
     ArgVec av = {NULL, 0, 0};
+    EmitOptions eo;
     char *dir, *exe, *jac;
     int rc = 1, status;
 
@@ -481,7 +479,9 @@ int driver_stiffness(Arena *a, const Schedule *s, const char *model_path, double
     if (!(dir = driver_tempdir(a)))
         goto done;
     jac = arena_printf(a, "%s/jacobians.txt", dir);
-    if (driver_build(a, s, step, dir, &exe) != 0)
+    memset(&eo, 0, sizeof eo);
+    eo.step = step;
+    if (driver_build(a, s, &eo, dir, &exe) != 0)
         goto clean;
     argv_push(a, &av, "--solver");
     argv_push(a, &av, "cvode");

@@ -20,6 +20,7 @@ typedef struct Args {
     const char *model;                            /* --model: accepted, not used yet */
     double step;                                  /* --step in seconds; default 1 ms */
     double horizon;                               /* report: --horizon of the reference run, default 0.5 s */
+    int step_given;                               /* --step on the command line: compile emits NAME_step */
     const char *input;                            /* report: --input CSV of the reference run, or NULL */
     int dump;                                     /* check: DUMP_* bits */
     char **sim;                                   /* run: options for the simulator (spool_main) */
@@ -103,7 +104,7 @@ static const Option options[] = {
     {"--dump-blt",    OPT_DUMP,    VAL_NONE,     ON(CMD_CHECK), DUMP_BLT, NULL},
     {"-o",            OPT_OUTDIR,  VAL_TEXT,     ON(CMD_COMPILE), 0, NULL},
     {"--step",        OPT_STEP,    VAL_STEP,     ON(CMD_COMPILE) | ON(CMD_RUN) | ON(CMD_REPORT), 0, NULL},
-    {"--horizon",     OPT_HORIZON, VAL_STEP,     ON(CMD_REPORT), 0, NULL},
+    {"--horizon",     OPT_HORIZON, VAL_STEP,     ON(CMD_REPORT) | ON(CMD_COMPILE) | ON(CMD_RUN), 0, NULL},
     {"--input",       OPT_REPORT_INPUT, VAL_TEXT, ON(CMD_REPORT), 0, NULL},
     {"--solver",      OPT_SIM,     VAL_SOLVER,   ON(CMD_RUN), 0, NULL},
     {"--t0",          OPT_SIM,     VAL_TIME,     ON(CMD_RUN), 0, NULL},
@@ -343,6 +344,7 @@ static int args_parse(Arena *a, Args *o, int argc, char **argv)
         case OPT_STEP:
             step_text = val;
             o->step = strtod(val, NULL);          /* exact: see seconds_text */
+            o->step_given = 1;
             break;
         case OPT_DUMP:
             o->dump |= op->dump;
@@ -380,6 +382,62 @@ static int args_parse(Arena *a, Args *o, int argc, char **argv)
 
 /* The pipeline: each stage reports through diag, and the next one runs only
    on a clean result. Dumps print as soon as their stage is done. */
+/* spool run --solver rt needs the generated step */
+static int wants_rt(const Args *o)
+{
+    int i;
+    for (i = 0; i < o->nsim; i++)
+        if ((strcmp(o->sim[i], "--solver") == 0 && i + 1 < o->nsim && strcmp(o->sim[i + 1], "rt") == 0) ||
+            strcmp(o->sim[i], "--solver=rt") == 0)
+            return 1;
+    return 0;
+}
+
+static int *stiff_groups(Arena *a, const StiffResult *sr)
+{
+    int *g = arena_alloc(a, sizeof(int) * (size_t)(sr->n + 1)), i;
+    for (i = 0; i < sr->n; i++)
+        g[i] = sr->st[i].group;
+    return g;
+}
+
+/* What replaced each reduced state, and the step's operation budget. */
+static void report_step(const Schedule *s, const EmitOptions *eo)
+{
+    const FlatSystem *fs = s->fs;
+    OpCount c;
+    int i, j, k;
+    for (i = 0; i < s->nstates; i++) {
+        int x = s->states[i];
+        if (eo->group[i] != GROUP_REDUCED)
+            continue;
+        printf("reduced %s:\n", fs->vars[x].name);
+        if (eo->rt->fs->vars[x].alias_of >= 0) {      /* equal (up to sign) to another unknown */
+            int r = eo->rt->fs->vars[x].alias_of;
+            printf("    %s = %s%s\n", fs->vars[x].name, eo->rt->fs->vars[x].alias_sign < 0 ? "-" : "", fs->vars[r].name);
+            x = r;
+        }
+        for (j = 0; j < eo->rt->nsteps; j++)
+            for (k = 0; k < eo->rt->steps[j].n; k++) {
+                const SchedStep *st = &eo->rt->steps[j];
+                if (st->vars[k] != x)
+                    continue;
+                fputs("    ", stdout);
+                if (st->kind == SK_ASSIGN) {
+                    printf("%s := ", fs->vars[x].name);   /* the quasi-steady equation, solved */
+                    expr_print(stdout, st->value[0], flat_name_var, (void *)fs);
+                } else {
+                    printf("Newton (%d iterations) on 0 = ", 12);
+                    expr_print(stdout, st->resid[k], flat_name_var, (void *)fs);
+                }
+                fputc('\n', stdout);
+            }
+    }
+    if (emit_step_opcount(s, eo, &c) == 0)
+        printf("step operations: %ld add/sub, %ld mul, %ld div, %ld sqrt, %ld pow/exp/log/trig, %ld compare\n",
+               c.add, c.mul, c.div, c.sqrt, c.transc, c.cmp);
+}
+
 static int spool_pipeline(Arena *a, const Args *o)
 {
     Node *ast;
@@ -402,19 +460,27 @@ static int spool_pipeline(Arena *a, const Args *o)
     if (!s) INTERNAL("sched_build failed without a diagnostic");
     if (o->dump & DUMP_BLT) sched_dump_blt(stdout, s);
 
-    switch (o->cmd) {
-    case CMD_COMPILE:                             /* emit.c */
-        memset(&eo, 0, sizeof eo);
-        eo.outdir = o->outdir;
-        eo.step = o->step;
-        eo.single = 0;                            /* no option yet: the emitter writes double */
-        return driver_compile(s, &eo);
-    case CMD_RUN:                                 /* emit.c, then cc and the simulator */
-        return driver_build_and_run(s, o->step, o->sim, o->nsim);
-    case CMD_REPORT:                              /* a reference run, then stiff.c */
+    memset(&eo, 0, sizeof eo);
+    eo.outdir = o->outdir;
+    eo.step = o->step;
+    eo.single = 0;                                /* no option yet: the emitter writes double */
+    if (o->cmd == CMD_REPORT || (o->cmd == CMD_COMPILE && o->step_given) || (o->cmd == CMD_RUN && wants_rt(o))) {
+        /* the real-time partition: a reference run, stiff.c, then the reduced system */
         if (driver_stiffness(a, s, o->file, o->step, o->horizon, o->input, &sr) != 0)
             return 1;
+        eo.group = stiff_groups(a, &sr);
+        eo.rt = sched_build_rt(fs, s, eo.group);  /* schedule.c */
+        if (diag_errors()) return 1;
+    }
+
+    switch (o->cmd) {
+    case CMD_COMPILE:                             /* emit.c */
+        return driver_compile(s, &eo);
+    case CMD_RUN:                                 /* emit.c, then cc and the simulator */
+        return driver_build_and_run(s, &eo, o->sim, o->nsim);
+    case CMD_REPORT:
         stiff_report(stdout, s, &sr);
+        report_step(s, &eo);
         return 0;
     default:                                      /* check */
         return 0;

@@ -544,8 +544,9 @@ int driver_compile(const Schedule *s, const EmitOptions *o);
 /* spool run: emit s into a fresh temporary directory, build a simulator from
    it with the system C compiler, run it with the simulator options
    args[0..nargs-1] (spool_main's), remove the directory. Returns the
-   simulator's exit status, or 1 after an error of spool's own. */
-int driver_build_and_run(const Schedule *s, double step, char **args, int nargs);
+   simulator's exit status, or 1 after an error of spool's own. eo gives
+   the step and, for --solver rt, the real-time partition (outdir unused). */
+int driver_build_and_run(const Schedule *s, const EmitOptions *eo, char **args, int nargs);
 /* spool report, spool compile --step: build a simulator of s as spool run
    does, run it under CVODE (rtol 1e-8) from 0 to horizon with inputs from
    input_csv (NULL: the model's defaults), sampling the Jacobian at horizon/50

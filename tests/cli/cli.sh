@@ -169,8 +169,8 @@ MODEL
     status_is 1; err_has "^spool: error: --horizon: '0' is not a positive time"
     run report "$tmp/groups.spool" --input "$tmp/no such input.csv"
     status_is 1; err_has 'cannot open input'; err_has 'reference run'
-    run run "$tmp/groups.spool" --horizon 1
-    status_is 1; err_has "option '--horizon' does not apply to 'spool run'"
+    run check "$tmp/groups.spool" --horizon 1
+    status_is 1; err_has "option '--horizon' does not apply to 'spool check'"
 }
 
 # SUNDIALS' stiff example: y2 (tau about 0.5 ms) is too fast for an explicit 1 ms step.

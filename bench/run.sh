@@ -1,0 +1,35 @@
+#!/bin/sh
+# run.sh: benchmark figures for the real-time step (not a test: it prints).
+#   ns per NAME_step (median over batches, bench_step.c), the static operation
+#   count, whole-run wall time of the fixed-step simulator against CVODE at
+#   rtol 1e-8, and the compile time.
+# usage: bench/run.sh [BUILD_DIR] [MODEL.spool ...]   (default: build, the rig models)
+set -eu
+build=${1:-build}
+[ $# -gt 0 ] && shift
+spool="$build/compiler/spool"
+models=${*:-"models/clutch_rig.spool models/four_rigs.spool"}
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-bench.XXXXXX")
+trap 'rm -rf "$tmp"' EXIT INT TERM
+secs() { date +%s.%N; }
+echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')"
+for model in $models; do
+    out="$tmp/$(basename "$model" .spool)"
+    mkdir -p "$out"
+    t0=$(secs)
+    "$spool" compile "$model" -o "$out" --step 1ms >/dev/null
+    t1=$(secs)
+    echo "$model: spool compile --step 1ms (reference run and analysis included): $(awk "BEGIN { print $t1 - $t0 }") s"
+    "$spool" report "$model" --step 1ms | grep -E '^(groups|step operations)'
+    name=$(basename "$(ls "$out"/*_spool.c)" _spool.c)
+    cc -std=c99 -O2 -I"$out" -Iruntime "$out/$name.c" "$out/${name}_spool.c" bench/bench_step.c \
+        -DMODEL_SYM="${name}_model" -lm -o "$out/bench"
+    "$out/bench"
+    for solver in "rt --step 1ms" "cvode --rtol 1e-8 --atol 1e-10"; do
+        t0=$(secs)
+        # shellcheck disable=SC2086
+        "$spool" run "$model" --solver $solver --stop 2 --sample 0.001 --no-progress --output "$out/run.csv"
+        t1=$(secs)
+        echo "$model: spool run --solver $solver --stop 2: $(awk "BEGIN { print $t1 - $t0 }") s wall (build of the simulator included)"
+    done
+done

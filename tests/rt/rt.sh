@@ -1,0 +1,111 @@
+#!/bin/sh
+# rt.sh: the generated real-time step (spool run --solver rt), case by case.
+# The scheme is checked against its own discrete recursion computed here in
+# awk (so any deviation is a bug, not a truncation error), the partition
+# against the thesis's static spool mapping, and the rig for stability.
+# usage: rt.sh SPOOL SRC_DIR CASE
+set -u
+spool=$1
+src=$2
+case=$3
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-rt.XXXXXX") || exit 1
+trap 'rm -rf "$tmp"' EXIT INT TERM
+pass=0
+fail=0
+ok() { echo "  PASS: $*"; pass=$((pass + 1)); }
+bad() { echo "  FAIL: $*"; fail=$((fail + 1)); }
+
+# Largest |a - b| over rows, b from an awk recursion; columns by name.
+case_implicit() {
+    cat >"$tmp/ms.spool" <<'M'
+// Both states forced into the implicit group.
+model MSImplicit {
+    parameter m: kg = 1 kg;
+    parameter k: N/m = 400 N/m;
+    parameter c: N*s/m = 4 N*s/m;
+    state x: m = 10 mm @implicit;
+    state v: m/s = 0 m/s @implicit;
+    der(x) = v;
+    m*der(v) = -k*x - c*v;
+    output position: m = x;
+    output velocity: m/s = v;
+}
+M
+    "$spool" run "$tmp/ms.spool" --solver rt --step 1ms --stop 0.5 --sample 1ms --output "$tmp/ms.csv" --no-progress \
+        || { bad "spool run --solver rt failed"; return; }
+    # linearly implicit Euler on x' = A x: (I - hA) d = h A x, x += d (exact for
+    # a linear system); the CSV holds 10 digits, so 1e-9 of the amplitude
+    err=$(awk -F, 'NR == 1 { next }
+        NR == 2 { x = 0.01; v = 0; h = 0.001; k = 400; c = 4 }
+        NR > 2 {
+            # A = [0 1; -k -c]; M = I - hA = [1 -h; hk 1+hc]; r = h*(v, -k x - c v)
+            r1 = h * v; r2 = h * (-k * x - c * v)
+            det = 1 * (1 + h * c) + h * h * k
+            d1 = (r1 * (1 + h * c) + h * r2) / det
+            d2 = (r2 - h * k * r1) / det
+            x += d1; v += d2
+        }
+        { e = $2 - x; if (e < 0) e = -e; if (e > m) m = e }
+        END { print m }' "$tmp/ms.csv")
+    awk -v e="$err" 'BEGIN { exit !(e <= 1e-11) }' && ok "implicit group follows (I - hJ) dx = h f exactly: max error $err m (limit 1e-11 m = 1e-9 x0)" \
+        || bad "implicit group: max error $err m"
+}
+
+case_reduced() {
+    cat >"$tmp/fs.spool" <<'M'
+// A fast lag (10 us) reduced to its quasi-steady value, driving a slow one.
+model FastSlow {
+    state a = 0 @reduce;
+    state b = 0 @explicit;
+    der(a) = (1 - a) / 1e-5;
+    der(b) = (2*a - b) / 0.1;
+    output a_out = a;
+    output b_out = b;
+}
+M
+    "$spool" run "$tmp/fs.spool" --solver rt --step 1ms --stop 0.3 --sample 1ms --output "$tmp/fs.csv" --no-progress \
+        || { bad "spool run --solver rt failed"; return; }
+    # reduced: 0 = (1 - a)/1e-5 gives a = 1; explicit Euler: b += h (2a - b)/0.1
+    err=$(awk -F, 'NR == 2 { b = 0 } NR > 2 { b += 0.001 * (2 - b) / 0.1 }
+        NR > 2 { e = $3 - b; if (e < 0) e = -e; if (e > m) m = e; ea = $2 - 1; if (ea < 0) ea = -ea; if (ea > ma) ma = ea }
+        END { print (m > ma ? m : ma) }' "$tmp/fs.csv")
+    awk -v e="$err" 'BEGIN { exit !(e <= 1e-9) }' && ok "reduced state a = 1 and explicit Euler on b: max error $err (limit 1e-9: 10 printed digits)" \
+        || bad "reduced/explicit: max error $err"
+}
+
+# The thesis's reduced spool (eq. 2.23) comes out of eqs. 2.11-2.12 by itself:
+# at a step where the spool is far faster than h the analysis reduces L and
+# v, and the quasi-steady force balance, solved symbolically, is
+# L = (F_mag - K*L_preload - A*P_r)/K between the end stops.
+case_spool_mapping() {
+    "$spool" report "$src/models/clutch_rig.spool" --step 0.25s >"$tmp/report.txt" || { bad "spool report failed"; return; }
+    grep -q '^  prv.L .* reduced ' "$tmp/report.txt" && ok "prv.L is classified reduced at h = 0.25 s" || bad "prv.L not reduced"
+    grep -q '^  prv.v .* reduced ' "$tmp/report.txt" && ok "prv.v is classified reduced at h = 0.25 s" || bad "prv.v not reduced"
+    grep -q '^    prv.v := 0$' "$tmp/report.txt" && ok "der(L) = v = 0 gives v = 0" || bad "no 'prv.v := 0'"
+    # the unconstrained piece, and the fallback: exactly eq. 2.23
+    grep -q 'then (prv.F - prv.K\*prv.L0 - prv.A\*prv.work.p)/prv.K else' "$tmp/report.txt" \
+        && ok "prv.L := (F - K*L0 - A*P)/K inside the stops (eq. 2.23)" || { bad "eq. 2.23 not found"; cat "$tmp/report.txt"; }
+}
+
+# The full rig is stiff: explicit Euler at 1 ms blows up; the generated step
+# at 1 ms stays bounded over the whole profile.
+case_rig_stability() {
+    if "$spool" run "$src/models/clutch_rig.spool" --solver euler --step 1ms --stop 2 --sample 1ms \
+            --output "$tmp/euler.csv" --no-progress 2>"$tmp/euler.err"; then
+        bad "explicit Euler at 1 ms ran to the end"
+    else
+        ok "explicit Euler at 1 ms fails: $(head -n 1 "$tmp/euler.err")"
+    fi
+    "$spool" run "$src/models/clutch_rig.spool" --solver rt --step 1ms --stop 2 --sample 1ms \
+        --output "$tmp/rt.csv" --no-progress || { bad "spool run --solver rt failed"; return; }
+    # bounded: chamber pressure within [-1, 12] bar (the line is at 9 bar), finite everywhere
+    awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
+        { p = $(col["p_chamber"]); if (p != p + 0 || p < -1e5 || p > 1.2e6) bad++ ; n++ }
+        END { exit !(bad == 0 && n == 2001) }' "$tmp/rt.csv" \
+        && ok "the real-time step at 1 ms stays bounded (2001 rows, p_chamber in [-1, 12] bar)" \
+        || bad "the real-time step at 1 ms is not bounded"
+}
+
+case_"$case"
+echo "$pass passed, $fail failed"
+[ "$fail" -eq 0 ]
