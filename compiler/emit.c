@@ -914,6 +914,46 @@ static void emit_rt_solve(Emit *em, FILE *f, const char *name, const char *mask)
    Jacobian (forward sensitivities through the schedule, reduced states
    included); reduced states by their quasi-steady equations. Every loop
    has a compile-time trip count. */
+/* Structure of the implicit block: dep[v*ni + k] is 1 when var v depends
+   (through the real-time schedule) on implicit state k. */
+static char *implicit_deps(Emit *em, const int *impl, int ni)
+{
+    const Schedule *rt = em->rt;
+    const FlatSystem *fs = em->fs;
+    char *dep = arena_alloc(em->a, (size_t)(fs->nvars + 1) * (size_t)(ni + 1));
+    int i, j, k, q;
+    for (k = 0; k < ni; k++)
+        dep[impl[k] * ni + k] = 1;
+    for (i = 0; i < rt->nsteps; i++) {
+        const SchedStep *st = &rt->steps[i];
+        char *acc = arena_alloc(em->a, (size_t)ni + 1);
+        if (!em->rt_core[i])
+            continue;
+        for (j = 0; j < st->n; j++) {
+            VarList vl;
+            memset(&vl, 0, sizeof vl);
+            vl.a = em->a;
+            expr_each_var(st->kind == SK_ASSIGN ? st->value[j] : st->resid[j], varlist_add, &vl);
+            for (q = 0; q < vl.n; q++)
+                for (k = 0; k < ni; k++)
+                    acc[k] |= dep[vl.v[q] * ni + k];
+        }
+        for (j = 0; j < st->n; j++)               /* a Newton block's unknowns share everything */
+            for (k = 0; k < ni; k++)
+                dep[st->vars[j] * ni + k] = acc[k];
+    }
+    return dep;
+}
+
+/* NAME_step: one step of h. Explicit states by explicit Euler; implicit ones
+   by the linearly implicit Euler method (I - h*J_ii) dx_i = h*f_i, which is
+   L-stable and first order, with J_ii their block of the real-time system's
+   Jacobian (forward sensitivities through the schedule, reduced states
+   included); reduced states by their quasi-steady equations. J_ii splits
+   into the independent diagonal blocks its structure allows (four valves on
+   one supply: four small blocks, not one large one), each with its own
+   sensitivities and LU over only the steps that depend on it. Every loop has
+   a compile-time trip count. */
 static void emit_step(Emit *em, FILE *f)
 {
     const Schedule *rt = em->rt;
@@ -921,55 +961,117 @@ static void emit_step(Emit *em, FILE *f)
     const char *M = em->M;
     double h = em->o->step;
     int *impl = arena_alloc(em->a, sizeof(int) * (size_t)(rt->nstates + 1));
-    int ni = 0, i, j, nslot;
+    int *comp, *members, ni = 0, i, j, k, c, ncomp = 0;
+    char *dep;
     emit_rt_solve(em, f, "rt_solve", em->rt_core);
     if (em->nrefresh)
         emit_rt_solve(em, f, "rt_refresh", em->rt_refresh);
-    for (i = 0; i < fs->nvars; i++)
-        em->col_of[i] = -1;
     for (i = 0; i < rt->nstates; i++) {
-        int k, g = GROUP_EXPLICIT;
+        int g = GROUP_EXPLICIT;
         for (k = 0; k < em->s->nstates; k++)
             if (em->s->states[k] == rt->states[i])
                 g = em->o->group[k];
-        if (g == GROUP_IMPLICIT) {
-            em->col_of[rt->states[i]] = ni;
+        if (g == GROUP_IMPLICIT)
             impl[ni++] = rt->states[i];
-        }
+    }
+    /* components of the structure of J_ii (union-find, i ~ j when either depends on the other) */
+    dep = implicit_deps(em, impl, ni);
+    comp = arena_alloc(em->a, sizeof(int) * (size_t)(ni + 1));
+    members = arena_alloc(em->a, sizeof(int) * (size_t)(ni + 1));
+    for (i = 0; i < ni; i++)
+        comp[i] = i;
+    for (i = 0; i < ni; i++)
+        for (j = 0; j < ni; j++)
+            if (dep[fs->vars[impl[i]].partner * ni + j]) {
+                int a = i, b = j;
+                while (comp[a] != a)
+                    a = comp[a];
+                while (comp[b] != b)
+                    b = comp[b];
+                comp[a > b ? a : b] = a < b ? a : b;
+            }
+    for (i = 0; i < ni; i++) {
+        int r = i;
+        while (comp[r] != r)
+            r = comp[r];
+        comp[i] = r;
     }
     fprintf(f, "void %s_step(double t, %s_state *x, %s_discrete *d, const %s_inputs *u, const %s_params *p)\n{\n", M, M,
             M, M, M);
     fprintf(f, "    %s_vars wv, *w = &wv;\n", M);
+    if (ni)
+        fprintf(f, "    double dx[%d];  /* implicit increments: applied after every block is solved at x(t) */\n", ni);
     fprintf(f, "    %s_rt_solve(t, x, d, u, p, w);\n", M);
-    if (ni) {
-        em->ncol = ni;
-        nslot = assign_slots(em, rt);
-        fprintf(f, "    {   /* linearly implicit Euler on:");
+    for (c = 0; c < ni; c++) {
+        char *mask;
+        int nc = 0, nslot = 0;
+        if (comp[c] != c)
+            continue;
+        for (i = 0; i < fs->nvars; i++)
+            em->col_of[i] = -1;
         for (i = 0; i < ni; i++)
-            fprintf(f, " %s", fs->vars[impl[i]].name);
-        fprintf(f, " */\n");
-        fprintf(f, "    double sx[%d], sw[%d], J[%d], r[%d], dz[%d];\n    int col, i, c, m;\n", ni * ni,
-                nslot * ni > 0 ? nslot * ni : 1, ni * ni, ni, ni);
-        fprintf(f, "    for (i = 0; i < %d; i++)\n        sx[i] = i / %d == i %% %d;\n", ni * ni, ni, ni);
-        emit_sens_steps(em, f, rt, em->rt_core);
-        for (i = 0; i < ni; i++) {
-            const char *dv = sens(em, fs->vars[impl[i]].partner);
-            for (j = 0; j < ni; j++)
-                fprintf(f, "    col = %d;\n    J[%d] = %s - %.17g * %s;\n", j, i * ni + j, i == j ? "1.0" : "0.0", h, dv);
-            fprintf(f, "    r[%d] = %.17g * w->%s;\n", i, h, em->field[fs->vars[impl[i]].partner]);
+            if (comp[i] == c) {
+                em->col_of[impl[i]] = nc;
+                members[nc++] = i;
+            }
+        /* steps whose values depend on this block's states, and slots for their unknowns only */
+        mask = arena_alloc(em->a, (size_t)rt->nsteps + 1);
+        for (i = 0; i < fs->nvars; i++)
+            em->slot[i] = -1;
+        for (i = 0; i < rt->nsteps; i++) {
+            const SchedStep *st = &rt->steps[i];
+            int any = 0;
+            if (!em->rt_core[i])
+                continue;
+            for (k = 0; k < nc; k++)
+                any |= dep[st->vars[0] * ni + members[k]];
+            if (!any)
+                continue;
+            mask[i] = 1;
+            for (j = 0; j < st->n; j++)
+                em->slot[st->vars[j]] = nslot++;
         }
-        count_fixed(em, (long)ni * ni + ni, (long)ni * ni + ni, 0, 0);   /* I - h*J, h*f, x += dz */
-        emit_dense_solve(em, f, ni, 1);
-        for (i = 0; i < ni; i++)
-            fprintf(f, "    x->%s += dz[%d];\n", em->field[impl[i]], i);
-        fprintf(f, "    }\n");
+        em->ncol = nc;
+        ncomp++;
+        fprintf(f, "    {   /* linearly implicit Euler, block %d:", ncomp);
+        for (i = 0; i < nc; i++)
+            fprintf(f, " %s", fs->vars[impl[members[i]]].name);
+        fprintf(f, " */\n");
+        fprintf(f, "    double sx[%d], sw[%d], J[%d], r[%d], dz[%d];\n    int col, i, c, m;\n", nc * nc,
+                nslot * nc > 0 ? nslot * nc : 1, nc * nc, nc, nc);
+        fprintf(f, "    for (i = 0; i < %d; i++)\n        sx[i] = i / %d == i %% %d;\n", nc * nc, nc, nc);
+        emit_sens_steps(em, f, rt, mask);
+        for (i = 0; i < nc; i++) {
+            int di = fs->vars[impl[members[i]]].partner;
+            const char *dv = sens(em, di);
+            for (j = 0; j < nc; j++) {
+                if (dv)
+                    fprintf(f, "    col = %d;\n    J[%d] = %s - %.17g * %s;\n", j, i * nc + j, i == j ? "1.0" : "0.0", h, dv);
+                else
+                    fprintf(f, "    J[%d] = %s;\n", i * nc + j, i == j ? "1.0" : "0.0");
+            }
+            fprintf(f, "    r[%d] = %.17g * w->%s;\n", i, h, em->field[di]);
+        }
+        count_fixed(em, (long)nc * nc + nc, (long)nc * nc + nc, 0, 0);   /* I - h*J, h*f, x += dz */
+        emit_dense_solve(em, f, nc, 1);
+        for (i = 0; i < nc; i++)
+            fprintf(f, "    dx[%d] = dz[%d];\n", members[i], i);
+        fprintf(f, "    (void)col;\n    }\n");
     }
-    for (i = 0; i < rt->nstates; i++)
-        if (em->col_of[rt->states[i]] < 0) {
+    for (i = 0; i < ni; i++)
+        fprintf(f, "    x->%s += dx[%d];\n", em->field[impl[i]], i);
+    for (i = 0; i < fs->nvars; i++)
+        em->col_of[i] = -1;
+    for (i = 0; i < rt->nstates; i++) {
+        int implicit = 0;
+        for (k = 0; k < ni; k++)
+            implicit |= impl[k] == rt->states[i];
+        if (!implicit) {
             fprintf(f, "    x->%s += %.17g * w->%s;  /* explicit Euler */\n", em->field[rt->states[i]], h,
                     em->field[fs->vars[rt->states[i]].partner]);
             count_fixed(em, 1, 1, 0, 0);
         }
+    }
     if (em->nrefresh)
         fprintf(f, "    %s_rt_refresh(t + %.17g, x, d, u, p, w);  /* reduced states at the new point */\n", M, h);
     fprintf(f, "}\n\n");

@@ -190,6 +190,8 @@ static void set_unit(FlatVar *v, Node *decl)
 
 /* ------------------------------------------------------ instantiation */
 
+static void instance_annotations(Ctx *cx, Inst *child, Node *m);
+
 /* Create the variables of component comp at path, and of everything inside it. */
 static Inst *instantiate(Ctx *cx, Node *comp, const char *path, Inst *parent, Node *inst_node)
 {
@@ -295,6 +297,7 @@ static Inst *instantiate(Ctx *cx, Node *comp, const char *path, Inst *parent, No
                 break;                            /* reported by sema */
             s = add_sym(cx, in, m->name, SYM_INST, m);
             s->inst = instantiate(cx, t, full, in, m);
+            instance_annotations(cx, s->inst, m);
             break;
         }
         default:
@@ -362,6 +365,40 @@ static int resolve(Ctx *cx, Inst *in, const char *path, Span s, Ref *out, int re
         if (report)
             ferr(cx, s, "'%s' is a value, it has no members", sym->name);
         return 0;
+    }
+}
+
+/* "Valve prv @reduce(L, v);": the user's numerics choice for states of one
+   instance, as @reduce on their declarations would be for every instance. */
+static void instance_annotations(Ctx *cx, Inst *child, Node *m)
+{
+    int i, j;
+    for (i = 0; i < m->annots.n; i++) {
+        Node *an = m->annots.v[i];
+        int kind = strcmp(an->name, "reduce") == 0 ? ANN_REDUCE : strcmp(an->name, "implicit") == 0 ? ANN_IMPLICIT
+                 : strcmp(an->name, "explicit") == 0 ? ANN_EXPLICIT : ANN_NONE;
+        if (kind == ANN_NONE) {
+            ferr(cx, an->name_span, "unknown annotation '@%s' on an instance; known: @reduce(...), @implicit(...), @explicit(...)",
+                 an->name);
+            continue;
+        }
+        if (an->list.n == 0)
+            ferr(cx, an->span, "@%s on an instance names its states: @%s(x, v)", an->name, an->name);
+        for (j = 0; j < an->list.n; j++) {
+            Node *ref = an->list.v[j];
+            Ref r;
+            if (ref->kind != NK_REF) {
+                ferr(cx, ref->span, "@%s takes state names", an->name);
+                continue;
+            }
+            if (!resolve(cx, child, ref->name, ref->span, &r, 1))
+                continue;
+            if (r.var < 0 || cx->fs->vars[r.var].kind != VK_STATE) {
+                ferr(cx, ref->span, "'%s' is not a state of '%s'", ref->name, child->path);
+                continue;
+            }
+            cx->fs->vars[r.var].annot = kind;
+        }
     }
 }
 

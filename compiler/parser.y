@@ -202,7 +202,7 @@ members:
 
 member:
     decl annots ';'                 { $$ = $1; $$->annots = $2; }
-  | instance ';'
+  | instance annots ';'             { $$ = $1; $$->annots = $2; }
   | expr '=' expr ';'               { $$ = mk(ps, NK_EQUATION, @$); $$->a = $1; $$->b = $3; }
   | "connect" '(' refs ')' ';'      { $$ = mk(ps, NK_CONNECT, @$); $$->list = $3; }
   | when_stmt
