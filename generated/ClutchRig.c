@@ -169,21 +169,21 @@ void ClutchRig_params_derive(ClutchRig_params *p)
 void ClutchRig_inputs_default(double t, const ClutchRig_params *p, ClutchRig_inputs *u)
 {
     (void)t; (void)p; (void)u;
-    u->ref = ClutchRig_lin1(ClutchRig_t0_x, ClutchRig_t0_z, 10, t);  /* models/clutch_rig.spool:24 */
+    u->ref = ClutchRig_lin1(ClutchRig_t0_x, ClutchRig_t0_z, 10, t);  /* models/clutch_rig.spool:30 */
 }
 
 void ClutchRig_solve(double t, const ClutchRig_state *x, ClutchRig_discrete *d, const ClutchRig_inputs *u,
     const ClutchRig_params *p, ClutchRig_vars *w)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
-    w->p_chamber = x->piston_P;  /* models/clutch_rig.spool:29 */
-    w->p_ref = u->ref;  /* models/clutch_rig.spool:30 */
-    w->x_piston = x->piston_x;  /* models/clutch_rig.spool:31 */
-    w->L_spool = x->prv_L;  /* models/clutch_rig.spool:34 */
-    w->p_line_out = x->pipe_p;  /* models/clutch_rig.spool:35 */
-    w->D_pump = p->pump_D;  /* models/clutch_rig.spool:37 */
-    w->pid_ref = u->ref;  /* models/clutch_rig.spool:25 */
-    w->pid_p = x->piston_P;  /* models/clutch_rig.spool:26 */
+    w->p_chamber = x->piston_P;  /* models/clutch_rig.spool:35 */
+    w->p_ref = u->ref;  /* models/clutch_rig.spool:36 */
+    w->x_piston = x->piston_x;  /* models/clutch_rig.spool:37 */
+    w->L_spool = x->prv_L;  /* models/clutch_rig.spool:40 */
+    w->p_line_out = x->pipe_p;  /* models/clutch_rig.spool:41 */
+    w->D_pump = p->pump_D;  /* models/clutch_rig.spool:43 */
+    w->pid_ref = u->ref;  /* models/clutch_rig.spool:31 */
+    w->pid_p = x->piston_P;  /* models/clutch_rig.spool:32 */
     w->pump_Q_t = p->pump_D/6.283185307179586*p->pump_N_p;  /* models/lib/hydraulics.spool:94 */
     w->pump_inlet_p = 0.0;  /* models/lib/hydraulics.spool:22 */
     w->pump_out_p = x->pipe_p;  /* models/lib/hydraulics.spool:49 */
@@ -197,7 +197,7 @@ void ClutchRig_solve(double t, const ClutchRig_state *x, ClutchRig_discrete *d, 
     const double t229 = sin(p->prv_theta);
     const double t502 = w->pump_out_p - w->prv_work_p;
     w->prv_supply_q = ((x->prv_L > 0.0) ? 3.14159265358979*x->prv_L*t229*(p->prv_d - x->prv_L*t229*cos(p->prv_theta))*p->prv_Cd*sqrt(2.0/p->prv_rho)*t502/sqrt(sqrt(p->prv_dp_lam*p->prv_dp_lam + t502*t502)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->pipe_a_q = -(w->prv_supply_q + (w->pump_out_q + w->relief_a_q));  /* models/clutch_rig.spool:21 */
+    w->pipe_a_q = -(w->prv_supply_q + (w->pump_out_q + w->relief_a_q));  /* models/clutch_rig.spool:27 */
     const double t120 = x->pipe_p + p->pipe_pa;
     const double t124 = p->pipe_R*pow(p->pipe_pa/t120, 1.0/p->pipe_gamma);
     w->der_pipe_p = p->pipe_beta0*(1.0 + t124)/(1.0 + p->pipe_beta0*t124/(p->pipe_gamma*t120))/p->pipe_V*w->pipe_a_q;  /* models/lib/hydraulics.spool:50 */
@@ -228,15 +228,15 @@ void ClutchRig_solve(double t, const ClutchRig_state *x, ClutchRig_discrete *d, 
     w->der_piston_P = p->piston_beta0*(1.0 + t374)/(1.0 + p->piston_beta0*t374/(p->piston_gamma*t370))/p->piston_V*(-w->prv_work_q - x->piston_v*p->piston_A);  /* models/lib/clutch.spool:70 */
     const double t349 = ((x->piston_x > p->piston_x_fill) ? p->piston_k_pack*t343*(1.0 + (t345*t345)) : 0.0);
     w->piston_T = t349*(p->piston_R_mean*(p->piston_mu*p->piston_n));  /* models/lib/clutch.spool:71 */
-    w->tank_a_q = -(w->prv_tank_q + (w->pump_inlet_q - w->relief_a_q));  /* models/clutch_rig.spool:20 */
+    w->tank_a_q = -(w->prv_tank_q + (w->pump_inlet_q - w->relief_a_q));  /* models/clutch_rig.spool:26 */
 }
 
 static void ClutchRig_solve_core(double t, const ClutchRig_state *x, ClutchRig_discrete *d, const ClutchRig_inputs *u,
     const ClutchRig_params *p, ClutchRig_vars *w)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
-    w->pid_ref = u->ref;  /* models/clutch_rig.spool:25 */
-    w->pid_p = x->piston_P;  /* models/clutch_rig.spool:26 */
+    w->pid_ref = u->ref;  /* models/clutch_rig.spool:31 */
+    w->pid_p = x->piston_P;  /* models/clutch_rig.spool:32 */
     const double t91 = p->pump_D/6.283185307179586*p->pump_N_p;
     w->pump_Q_t = t91;  /* models/lib/hydraulics.spool:94 */
     w->pump_out_p = x->pipe_p;  /* models/lib/hydraulics.spool:49 */
@@ -257,7 +257,7 @@ static void ClutchRig_solve_core(double t, const ClutchRig_state *x, ClutchRig_d
     const double t509 = ((x->prv_L > 0.0) ? 3.14159265358979*x->prv_L*t229*(p->prv_d - t233)*p->prv_Cd*t241*t502/sqrt(sqrt(t245 + t502*t502)) : 0.0);
     w->prv_supply_q = t509;  /* models/lib/hydraulics.spool:166 */
     const double t545 = -(w->prv_supply_q + (w->pump_out_q + w->relief_a_q));
-    w->pipe_a_q = t545;  /* models/clutch_rig.spool:21 */
+    w->pipe_a_q = t545;  /* models/clutch_rig.spool:27 */
     const double t120 = x->pipe_p + p->pipe_pa;
     const double t124 = p->pipe_R*pow(p->pipe_pa/t120, 1.0/p->pipe_gamma);
     const double t135 = p->pipe_beta0*(1.0 + t124)/(1.0 + p->pipe_beta0*t124/(p->pipe_gamma*t120))/p->pipe_V*w->pipe_a_q;
