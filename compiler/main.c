@@ -402,10 +402,9 @@ static int *stiff_groups(Arena *a, const StiffResult *sr)
 }
 
 /* What replaced each reduced state, and the step's operation budget. */
-static void report_step(const Schedule *s, const EmitOptions *eo)
+static void report_reduced(const Schedule *s, const EmitOptions *eo)
 {
     const FlatSystem *fs = s->fs;
-    OpCount c;
     int i, j, k;
     for (i = 0; i < s->nstates; i++) {
         int x = s->states[i];
@@ -433,6 +432,11 @@ static void report_step(const Schedule *s, const EmitOptions *eo)
                 fputc('\n', stdout);
             }
     }
+}
+
+static void report_opcount(const Schedule *s, const EmitOptions *eo)
+{
+    OpCount c;
     if (emit_step_opcount(s, eo, &c) == 0)
         printf("step operations: %ld add/sub, %ld mul, %ld div, %ld sqrt, %ld pow/exp/log/trig, %ld compare\n",
                c.add, c.mul, c.div, c.sqrt, c.transc, c.cmp);
@@ -473,14 +477,20 @@ static int spool_pipeline(Arena *a, const Args *o)
         if (diag_errors()) return 1;
     }
 
+    if (o->cmd == CMD_REPORT) {
+        stiff_report(stdout, s, &sr);
+        report_reduced(s, &eo);                   /* as derived, before the parameter work moves out */
+    }
+    if (o->cmd != CMD_CHECK)
+        sched_hoist_params(s, (Schedule *)eo.rt);  /* schedule.c: parameter work moves to _params_derive */
+
     switch (o->cmd) {
     case CMD_COMPILE:                             /* emit.c */
         return driver_compile(s, &eo);
     case CMD_RUN:                                 /* emit.c, then cc and the simulator */
         return driver_build_and_run(s, &eo, o->sim, o->nsim);
     case CMD_REPORT:
-        stiff_report(stdout, s, &sr);
-        report_step(s, &eo);
+        report_opcount(s, &eo);
         return 0;
     default:                                      /* check */
         return 0;

@@ -2,8 +2,11 @@
 ** schedule.c: from the flat system to ordered computations: alias removal,
 ** balance check, BLT sort, symbolic solve of scalar blocks, Newton blocks.
 */
+#define _POSIX_C_SOURCE 200809L
 #include "spoolc.h"
 
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 typedef struct IncCtx {
@@ -462,4 +465,130 @@ Schedule *sched_build_rt(FlatSystem *fs, const Schedule *full, const int *group)
             rt->eqs[j].rhs = expr_subst_map(fs->pool, rt->eqs[j].rhs, map, fs->nvars);
         }
     return sched_build(rt);
+}
+
+/* ------------------------------------------------ parameter-only subexpressions */
+
+typedef struct Hoist {
+    FlatSystem *fs;
+    signed char *pure;                            /* per node id: 1 param-only, 0 not, -1 unknown */
+    int cappure;
+    Expr **key, **val;                            /* hoisted node -> its derived parameter */
+    int n, cap;
+} Hoist;
+
+static int param_only(Hoist *h, const Expr *e)
+{
+    int i, r;
+    if (e->id >= h->cappure) {
+        int old = h->cappure;
+        h->pure = arena_grow(h->fs->arena, h->pure, &h->cappure, e->id + 1, sizeof *h->pure);
+        memset(h->pure + old, -1, (size_t)(h->cappure - old));
+    }
+    if (h->pure[e->id] >= 0)
+        return h->pure[e->id];
+    switch (e->kind) {
+    case EX_NUM: r = 1; break;
+    case EX_VAR: r = h->fs->vars[e->var].kind == VK_PARAM || h->fs->vars[e->var].kind == VK_DPARAM; break;
+    case EX_TIME: case EX_PRE: r = 0; break;
+    default:
+        r = 1;
+        for (i = 0; i < e->nargs && r; i++)
+            r = param_only(h, e->a[i]);
+    }
+    h->pure[e->id] = (signed char)r;
+    return r;
+}
+
+static Expr *rebuild(ExprPool *p, const Expr *e, Expr **a)
+{
+    switch (e->kind) {
+    case EX_NEG: case EX_NOT: return expr_unary(p, e->kind, a[0]);
+    case EX_IF: return expr_if(p, a[0], a[1], a[2]);
+    case EX_CALL: return expr_call(p, (BuiltinFn)e->fn, e->nargs, a);
+    case EX_TABLE1: case EX_TABLE1D: case EX_TABLE2: case EX_TABLE2DX: case EX_TABLE2DY:
+        return expr_table(p, e->kind, e->table, a[0], e->nargs > 1 ? a[1] : NULL);
+    default: return expr_binary(p, e->kind, a[0], a[1]);
+    }
+}
+
+/* e with every maximal parameter-only subexpression that costs an operation
+   replaced by a derived parameter (computed once in NAME_params_derive). */
+static Expr *hoist(Hoist *h, Expr *e)
+{
+    Expr *a[3] = { NULL, NULL, NULL };
+    int i, changed = 0;
+    if (e->kind == EX_NUM || e->kind == EX_VAR || e->kind == EX_TIME || e->kind == EX_PRE)
+        return e;
+    if (param_only(h, e)) {
+        char *name;
+        size_t len;
+        FILE *mem;
+        int v;
+        for (i = 0; i < h->n; i++)
+            if (h->key[i] == e)
+                return h->val[i];
+        mem = open_memstream(&name, &len);
+        if (!mem)
+            return e;
+        expr_print(mem, e, flat_name_var, h->fs);
+        fclose(mem);
+        v = flat_add_var(h->fs, arena_printf(h->fs->arena, "(%s)", name), VK_DPARAM, NO_SPAN);
+        free(name);
+        h->fs->vars[v].start = e;
+        {
+            int cap = h->cap;
+            h->key = arena_grow(h->fs->arena, h->key, &h->cap, h->n + 1, sizeof *h->key);
+            h->val = arena_grow(h->fs->arena, h->val, &cap, h->n + 1, sizeof *h->val);
+        }
+        h->key[h->n] = e;
+        h->val[h->n] = expr_var(h->fs->pool, v);
+        return h->val[h->n++];
+    }
+    for (i = 0; i < e->nargs; i++) {
+        a[i] = hoist(h, e->a[i]);
+        changed |= a[i] != e->a[i];
+    }
+    return changed ? rebuild(h->fs->pool, e, a) : e;
+}
+
+static void hoist_schedule(Hoist *h, Schedule *s)
+{
+    int i, j;
+    for (i = 0; s && i < s->nsteps; i++) {
+        SchedStep *st = &s->steps[i];
+        for (j = 0; j < st->n; j++) {
+            if (st->kind == SK_ASSIGN)
+                st->value[j] = hoist(h, st->value[j]);
+            else
+                st->resid[j] = hoist(h, st->resid[j]);
+        }
+        for (j = 0; st->kind == SK_NEWTON && j < st->n * st->n; j++)
+            st->jac[j] = hoist(h, st->jac[j]);
+    }
+    for (i = 0; s && i < s->nroots; i++)
+        s->roots[i] = hoist(h, s->roots[i]);
+    for (i = 0; s && s->jac && i < s->nstates * s->nstates; i++)
+        s->jac[i] = hoist(h, s->jac[i]);
+}
+
+/* Move the work that depends on parameters only out of every call: sin of a
+   spool angle, sqrt(2/rho) of an orifice, K/M of a spring become derived
+   parameters. The emitted code reads them from the parameter struct. */
+void sched_hoist_params(Schedule *full, Schedule *rt)
+{
+    Hoist h;
+    memset(&h, 0, sizeof h);
+    h.fs = full->fs;
+    hoist_schedule(&h, full);
+    if (rt) {
+        FlatSystem *rfs = rt->fs;
+        hoist_schedule(&h, rt);
+        /* the new parameters live in full->fs; rt's copy of the variable
+           table gets them too, at the same indices */
+        rfs->vars = arena_grow(rfs->arena, rfs->vars, &rfs->capvars, full->fs->nvars, sizeof *rfs->vars);
+        memcpy(rfs->vars + rfs->nvars, full->fs->vars + rfs->nvars,
+               sizeof *rfs->vars * (size_t)(full->fs->nvars - rfs->nvars));
+        rfs->nvars = full->fs->nvars;
+    }
 }

@@ -478,6 +478,9 @@ Schedule *sched_build(FlatSystem *fs);            /* NULL after reporting errors
 /* The system NAME_step integrates: states with group[i] == GROUP_REDUCED
    (full->states order) replaced by their quasi-steady equations. */
 Schedule *sched_build_rt(FlatSystem *fs, const Schedule *full, const int *group);
+/* Replace parameter-only subexpressions of both schedules by derived
+   parameters (new VK_DPARAM vars of full->fs), so calls don't recompute them. */
+void sched_hoist_params(Schedule *full, Schedule *rt);
 void sched_dump_blt(FILE *f, const Schedule *s);
 
 /* ---------------------------------------------------------------- stiff.c */

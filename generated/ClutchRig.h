@@ -8,7 +8,7 @@
 #define ClutchRig_NX 6  /* states */
 #define ClutchRig_NU 1  /* inputs */
 #define ClutchRig_NY 9  /* outputs */
-#define ClutchRig_NP 94  /* parameters */
+#define ClutchRig_NP 124  /* parameters */
 #define ClutchRig_ND 12  /* discrete memory: 9 variables, 0 when conditions, 3 sample clocks, 0 Newton starts */
 #define ClutchRig_NZ 7  /* zero-crossing functions */
 #define ClutchRig_NW 36  /* algebraic variables and derivatives */
@@ -110,6 +110,36 @@ typedef struct ClutchRig_params {
     double pid_imax;  /* pid.imax [A] default 1.28 */
     double pid_imin;  /* pid.imin [A] default 0.25 */
     double pid_umax;  /* pid.umax [V] default 10 */
+    double _pump_D6_283185307179586pump_N_p;  /* (pump.D/6.283185307179586*pump.N_p) [-] derived: pump.D/6.283185307179586*pump.N_p */
+    double _pump_N_p_pump_K26_283185307179586;  /* (pump.N_p*(pump.K2/6.283185307179586)) [-] derived: pump.N_p*(pump.K2/6.283185307179586) */
+    double _sin_prv_theta;  /* (sin(prv.theta)) [-] derived: sin(prv.theta) */
+    double _cos_prv_theta;  /* (cos(prv.theta)) [-] derived: cos(prv.theta) */
+    double _sqrt_2prv_rho;  /* (sqrt(2/prv.rho)) [-] derived: sqrt(2/prv.rho) */
+    double _prv_dp_lamprv_dp_lam;  /* (prv.dp_lam*prv.dp_lam) [-] derived: prv.dp_lam*prv.dp_lam */
+    double _1pipe_gamma;  /* (1/pipe.gamma) [-] derived: 1/pipe.gamma */
+    double __prv_imaxprv_iminprv_umax;  /* ((prv.imax - prv.imin)/prv.umax) [-] derived: (prv.imax - prv.imin)/prv.umax */
+    double _prv_k_stop;  /* (-prv.k_stop) [-] derived: -prv.k_stop */
+    double _prv_L_max;  /* (-prv.L_max) [-] derived: -prv.L_max */
+    double _piston_k_seat;  /* (-piston.k_seat) [-] derived: -piston.k_seat */
+    double _1piston_gamma;  /* (1/piston.gamma) [-] derived: 1/piston.gamma */
+    double _piston_R_mean_piston_mupiston_n;  /* (piston.R_mean*(piston.mu*piston.n)) [-] derived: piston.R_mean*(piston.mu*piston.n) */
+    double _1pipe_gamma1;  /* (1/pipe.gamma - 1) [-] derived: 1/pipe.gamma - 1 */
+    double __sin_prv_thetacos_prv_theta;  /* (-(sin(prv.theta)*cos(prv.theta))) [-] derived: -(sin(prv.theta)*cos(prv.theta)) */
+    double _3_14159265358979sin_prv_theta;  /* (3.14159265358979*sin(prv.theta)) [-] derived: 3.14159265358979*sin(prv.theta) */
+    double _1prv_v_stop;  /* (1/prv.v_stop) [-] derived: 1/prv.v_stop */
+    double __1prv_v_stop;  /* (-(1/prv.v_stop)) [-] derived: -(1/prv.v_stop) */
+    double _prv_Aprv_M;  /* (-prv.A/prv.M) [-] derived: -prv.A/prv.M */
+    double _piston_K;  /* (-piston.K) [-] derived: -piston.K */
+    double _1piston_dx_ref;  /* (1/piston.dx_ref) [-] derived: 1/piston.dx_ref */
+    double _piston_D;  /* (-piston.D) [-] derived: -piston.D */
+    double _1piston_v_s;  /* (1/piston.v_s) [-] derived: 1/piston.v_s */
+    double _1piston_v_eps;  /* (1/piston.v_eps) [-] derived: 1/piston.v_eps */
+    double _1piston_v_pack;  /* (1/piston.v_pack) [-] derived: 1/piston.v_pack */
+    double __1piston_v_seat;  /* (-(1/piston.v_seat)) [-] derived: -(1/piston.v_seat) */
+    double _sin_prv_thetacos_prv_theta;  /* (sin(prv.theta)*cos(prv.theta)) [-] derived: sin(prv.theta)*cos(prv.theta) */
+    double _3_14159265358979sin_prv_theta_189;  /* (-3.14159265358979*sin(prv.theta)) [-] derived: -3.14159265358979*sin(prv.theta) */
+    double _piston_A;  /* (-piston.A) [-] derived: -piston.A */
+    double _1piston_gamma1;  /* (1/piston.gamma - 1) [-] derived: 1/piston.gamma - 1 */
 } ClutchRig_params;
 
 /* Continuous states. */

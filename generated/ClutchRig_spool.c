@@ -9,7 +9,7 @@
 
 /* the runtime passes plain double arrays: the structs must be exactly that */
 typedef char ClutchRig_check_x[sizeof(ClutchRig_state) == 6 * sizeof(double) ? 1 : -1];
-typedef char ClutchRig_check_p[sizeof(ClutchRig_params) == 94 * sizeof(double) ? 1 : -1];
+typedef char ClutchRig_check_p[sizeof(ClutchRig_params) == 124 * sizeof(double) ? 1 : -1];
 typedef char ClutchRig_check_u[sizeof(ClutchRig_inputs) == 1 * sizeof(double) ? 1 : -1];
 typedef char ClutchRig_check_y[sizeof(ClutchRig_outputs) == 9 * sizeof(double) ? 1 : -1];
 typedef char ClutchRig_check_d[sizeof(ClutchRig_discrete) == 12 * sizeof(double) ? 1 : -1];
@@ -122,6 +122,36 @@ static const SpoolSignal sig_params[] = {
     {"pid.imax", "A", "1.28"},
     {"pid.imin", "A", "0.25"},
     {"pid.umax", "V", "10"},
+    {"(pump.D/6.283185307179586*pump.N_p)", "", "pump.D/6.283185307179586*pump.N_p"},
+    {"(pump.N_p*(pump.K2/6.283185307179586))", "", "pump.N_p*(pump.K2/6.283185307179586)"},
+    {"(sin(prv.theta))", "", "sin(prv.theta)"},
+    {"(cos(prv.theta))", "", "cos(prv.theta)"},
+    {"(sqrt(2/prv.rho))", "", "sqrt(2/prv.rho)"},
+    {"(prv.dp_lam*prv.dp_lam)", "", "prv.dp_lam*prv.dp_lam"},
+    {"(1/pipe.gamma)", "", "1/pipe.gamma"},
+    {"((prv.imax - prv.imin)/prv.umax)", "", "(prv.imax - prv.imin)/prv.umax"},
+    {"(-prv.k_stop)", "", "-prv.k_stop"},
+    {"(-prv.L_max)", "", "-prv.L_max"},
+    {"(-piston.k_seat)", "", "-piston.k_seat"},
+    {"(1/piston.gamma)", "", "1/piston.gamma"},
+    {"(piston.R_mean*(piston.mu*piston.n))", "", "piston.R_mean*(piston.mu*piston.n)"},
+    {"(1/pipe.gamma - 1)", "", "1/pipe.gamma - 1"},
+    {"(-(sin(prv.theta)*cos(prv.theta)))", "", "-(sin(prv.theta)*cos(prv.theta))"},
+    {"(3.14159265358979*sin(prv.theta))", "", "3.14159265358979*sin(prv.theta)"},
+    {"(1/prv.v_stop)", "", "1/prv.v_stop"},
+    {"(-(1/prv.v_stop))", "", "-(1/prv.v_stop)"},
+    {"(-prv.A/prv.M)", "", "-prv.A/prv.M"},
+    {"(-piston.K)", "", "-piston.K"},
+    {"(1/piston.dx_ref)", "", "1/piston.dx_ref"},
+    {"(-piston.D)", "", "-piston.D"},
+    {"(1/piston.v_s)", "", "1/piston.v_s"},
+    {"(1/piston.v_eps)", "", "1/piston.v_eps"},
+    {"(1/piston.v_pack)", "", "1/piston.v_pack"},
+    {"(-(1/piston.v_seat))", "", "-(1/piston.v_seat)"},
+    {"(sin(prv.theta)*cos(prv.theta))", "", "sin(prv.theta)*cos(prv.theta)"},
+    {"(-3.14159265358979*sin(prv.theta))", "", "-3.14159265358979*sin(prv.theta)"},
+    {"(-piston.A)", "", "-piston.A"},
+    {"(1/piston.gamma - 1)", "", "1/piston.gamma - 1"},
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_vars[] = {
@@ -291,7 +321,7 @@ static void g_outputs(double t, const double *x, const double *d, const double *
 }
 
 const SpoolModel ClutchRig_model = {
-    "ClutchRig", 6, 1, 9, 94, 12, 7, 52,
+    "ClutchRig", 6, 1, 9, 124, 12, 7, 52,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,

@@ -8,7 +8,7 @@
 #define FourRigs_NX 21  /* states */
 #define FourRigs_NU 4  /* inputs */
 #define FourRigs_NY 17  /* outputs */
-#define FourRigs_NP 307  /* parameters */
+#define FourRigs_NP 415  /* parameters */
 #define FourRigs_ND 48  /* discrete memory: 36 variables, 0 when conditions, 12 sample clocks, 0 Newton starts */
 #define FourRigs_NZ 25  /* zero-crossing functions */
 #define FourRigs_NW 100  /* algebraic variables and derivatives */
@@ -323,6 +323,114 @@ typedef struct FourRigs_params {
     double pid4_imax;  /* pid4.imax [A] default 1.28 */
     double pid4_imin;  /* pid4.imin [A] default 0.25 */
     double pid4_umax;  /* pid4.umax [V] default 10 */
+    double _pump_D6_283185307179586pump_N_p;  /* (pump.D/6.283185307179586*pump.N_p) [-] derived: pump.D/6.283185307179586*pump.N_p */
+    double _pump_N_p_pump_K26_283185307179586;  /* (pump.N_p*(pump.K2/6.283185307179586)) [-] derived: pump.N_p*(pump.K2/6.283185307179586) */
+    double _sin_prv1_theta;  /* (sin(prv1.theta)) [-] derived: sin(prv1.theta) */
+    double _cos_prv1_theta;  /* (cos(prv1.theta)) [-] derived: cos(prv1.theta) */
+    double _sqrt_2prv1_rho;  /* (sqrt(2/prv1.rho)) [-] derived: sqrt(2/prv1.rho) */
+    double _prv1_dp_lamprv1_dp_lam;  /* (prv1.dp_lam*prv1.dp_lam) [-] derived: prv1.dp_lam*prv1.dp_lam */
+    double _sin_prv2_theta;  /* (sin(prv2.theta)) [-] derived: sin(prv2.theta) */
+    double _cos_prv2_theta;  /* (cos(prv2.theta)) [-] derived: cos(prv2.theta) */
+    double _sqrt_2prv2_rho;  /* (sqrt(2/prv2.rho)) [-] derived: sqrt(2/prv2.rho) */
+    double _prv2_dp_lamprv2_dp_lam;  /* (prv2.dp_lam*prv2.dp_lam) [-] derived: prv2.dp_lam*prv2.dp_lam */
+    double _sin_prv3_theta;  /* (sin(prv3.theta)) [-] derived: sin(prv3.theta) */
+    double _cos_prv3_theta;  /* (cos(prv3.theta)) [-] derived: cos(prv3.theta) */
+    double _sqrt_2prv3_rho;  /* (sqrt(2/prv3.rho)) [-] derived: sqrt(2/prv3.rho) */
+    double _prv3_dp_lamprv3_dp_lam;  /* (prv3.dp_lam*prv3.dp_lam) [-] derived: prv3.dp_lam*prv3.dp_lam */
+    double _sin_prv4_theta;  /* (sin(prv4.theta)) [-] derived: sin(prv4.theta) */
+    double _cos_prv4_theta;  /* (cos(prv4.theta)) [-] derived: cos(prv4.theta) */
+    double _sqrt_2prv4_rho;  /* (sqrt(2/prv4.rho)) [-] derived: sqrt(2/prv4.rho) */
+    double _prv4_dp_lamprv4_dp_lam;  /* (prv4.dp_lam*prv4.dp_lam) [-] derived: prv4.dp_lam*prv4.dp_lam */
+    double _1pipe_gamma;  /* (1/pipe.gamma) [-] derived: 1/pipe.gamma */
+    double __prv1_imaxprv1_iminprv1_umax;  /* ((prv1.imax - prv1.imin)/prv1.umax) [-] derived: (prv1.imax - prv1.imin)/prv1.umax */
+    double _prv1_k_stop;  /* (-prv1.k_stop) [-] derived: -prv1.k_stop */
+    double _prv1_L_max;  /* (-prv1.L_max) [-] derived: -prv1.L_max */
+    double __prv2_imaxprv2_iminprv2_umax;  /* ((prv2.imax - prv2.imin)/prv2.umax) [-] derived: (prv2.imax - prv2.imin)/prv2.umax */
+    double _prv2_k_stop;  /* (-prv2.k_stop) [-] derived: -prv2.k_stop */
+    double _prv2_L_max;  /* (-prv2.L_max) [-] derived: -prv2.L_max */
+    double __prv3_imaxprv3_iminprv3_umax;  /* ((prv3.imax - prv3.imin)/prv3.umax) [-] derived: (prv3.imax - prv3.imin)/prv3.umax */
+    double _prv3_k_stop;  /* (-prv3.k_stop) [-] derived: -prv3.k_stop */
+    double _prv3_L_max;  /* (-prv3.L_max) [-] derived: -prv3.L_max */
+    double __prv4_imaxprv4_iminprv4_umax;  /* ((prv4.imax - prv4.imin)/prv4.umax) [-] derived: (prv4.imax - prv4.imin)/prv4.umax */
+    double _prv4_k_stop;  /* (-prv4.k_stop) [-] derived: -prv4.k_stop */
+    double _prv4_L_max;  /* (-prv4.L_max) [-] derived: -prv4.L_max */
+    double _piston1_k_seat;  /* (-piston1.k_seat) [-] derived: -piston1.k_seat */
+    double _1piston1_gamma;  /* (1/piston1.gamma) [-] derived: 1/piston1.gamma */
+    double _piston1_R_mean_piston1_mupiston1_n;  /* (piston1.R_mean*(piston1.mu*piston1.n)) [-] derived: piston1.R_mean*(piston1.mu*piston1.n) */
+    double _piston2_k_seat;  /* (-piston2.k_seat) [-] derived: -piston2.k_seat */
+    double _1piston2_gamma;  /* (1/piston2.gamma) [-] derived: 1/piston2.gamma */
+    double _piston2_R_mean_piston2_mupiston2_n;  /* (piston2.R_mean*(piston2.mu*piston2.n)) [-] derived: piston2.R_mean*(piston2.mu*piston2.n) */
+    double _piston3_k_seat;  /* (-piston3.k_seat) [-] derived: -piston3.k_seat */
+    double _1piston3_gamma;  /* (1/piston3.gamma) [-] derived: 1/piston3.gamma */
+    double _piston3_R_mean_piston3_mupiston3_n;  /* (piston3.R_mean*(piston3.mu*piston3.n)) [-] derived: piston3.R_mean*(piston3.mu*piston3.n) */
+    double _piston4_k_seat;  /* (-piston4.k_seat) [-] derived: -piston4.k_seat */
+    double _1piston4_gamma;  /* (1/piston4.gamma) [-] derived: 1/piston4.gamma */
+    double _piston4_R_mean_piston4_mupiston4_n;  /* (piston4.R_mean*(piston4.mu*piston4.n)) [-] derived: piston4.R_mean*(piston4.mu*piston4.n) */
+    double _1pipe_gamma1;  /* (1/pipe.gamma - 1) [-] derived: 1/pipe.gamma - 1 */
+    double __sin_prv1_thetacos_prv1_theta;  /* (-(sin(prv1.theta)*cos(prv1.theta))) [-] derived: -(sin(prv1.theta)*cos(prv1.theta)) */
+    double _3_14159265358979sin_prv1_theta;  /* (3.14159265358979*sin(prv1.theta)) [-] derived: 3.14159265358979*sin(prv1.theta) */
+    double __sin_prv2_thetacos_prv2_theta;  /* (-(sin(prv2.theta)*cos(prv2.theta))) [-] derived: -(sin(prv2.theta)*cos(prv2.theta)) */
+    double _3_14159265358979sin_prv2_theta;  /* (3.14159265358979*sin(prv2.theta)) [-] derived: 3.14159265358979*sin(prv2.theta) */
+    double __sin_prv3_thetacos_prv3_theta;  /* (-(sin(prv3.theta)*cos(prv3.theta))) [-] derived: -(sin(prv3.theta)*cos(prv3.theta)) */
+    double _3_14159265358979sin_prv3_theta;  /* (3.14159265358979*sin(prv3.theta)) [-] derived: 3.14159265358979*sin(prv3.theta) */
+    double __sin_prv4_thetacos_prv4_theta;  /* (-(sin(prv4.theta)*cos(prv4.theta))) [-] derived: -(sin(prv4.theta)*cos(prv4.theta)) */
+    double _3_14159265358979sin_prv4_theta;  /* (3.14159265358979*sin(prv4.theta)) [-] derived: 3.14159265358979*sin(prv4.theta) */
+    double _1prv1_v_stop;  /* (1/prv1.v_stop) [-] derived: 1/prv1.v_stop */
+    double __1prv1_v_stop;  /* (-(1/prv1.v_stop)) [-] derived: -(1/prv1.v_stop) */
+    double _prv1_Aprv1_M;  /* (-prv1.A/prv1.M) [-] derived: -prv1.A/prv1.M */
+    double _1prv2_v_stop;  /* (1/prv2.v_stop) [-] derived: 1/prv2.v_stop */
+    double __1prv2_v_stop;  /* (-(1/prv2.v_stop)) [-] derived: -(1/prv2.v_stop) */
+    double _prv2_Aprv2_M;  /* (-prv2.A/prv2.M) [-] derived: -prv2.A/prv2.M */
+    double _1prv3_v_stop;  /* (1/prv3.v_stop) [-] derived: 1/prv3.v_stop */
+    double __1prv3_v_stop;  /* (-(1/prv3.v_stop)) [-] derived: -(1/prv3.v_stop) */
+    double _prv3_Aprv3_M;  /* (-prv3.A/prv3.M) [-] derived: -prv3.A/prv3.M */
+    double _1prv4_v_stop;  /* (1/prv4.v_stop) [-] derived: 1/prv4.v_stop */
+    double __1prv4_v_stop;  /* (-(1/prv4.v_stop)) [-] derived: -(1/prv4.v_stop) */
+    double _prv4_Aprv4_M;  /* (-prv4.A/prv4.M) [-] derived: -prv4.A/prv4.M */
+    double _piston1_K;  /* (-piston1.K) [-] derived: -piston1.K */
+    double _1piston1_dx_ref;  /* (1/piston1.dx_ref) [-] derived: 1/piston1.dx_ref */
+    double _piston1_D;  /* (-piston1.D) [-] derived: -piston1.D */
+    double _1piston1_v_s;  /* (1/piston1.v_s) [-] derived: 1/piston1.v_s */
+    double _1piston1_v_eps;  /* (1/piston1.v_eps) [-] derived: 1/piston1.v_eps */
+    double _1piston1_v_pack;  /* (1/piston1.v_pack) [-] derived: 1/piston1.v_pack */
+    double __1piston1_v_seat;  /* (-(1/piston1.v_seat)) [-] derived: -(1/piston1.v_seat) */
+    double _sin_prv1_thetacos_prv1_theta;  /* (sin(prv1.theta)*cos(prv1.theta)) [-] derived: sin(prv1.theta)*cos(prv1.theta) */
+    double _3_14159265358979sin_prv1_theta_578;  /* (-3.14159265358979*sin(prv1.theta)) [-] derived: -3.14159265358979*sin(prv1.theta) */
+    double _piston1_A;  /* (-piston1.A) [-] derived: -piston1.A */
+    double _1piston1_gamma1;  /* (1/piston1.gamma - 1) [-] derived: 1/piston1.gamma - 1 */
+    double _piston2_K;  /* (-piston2.K) [-] derived: -piston2.K */
+    double _1piston2_dx_ref;  /* (1/piston2.dx_ref) [-] derived: 1/piston2.dx_ref */
+    double _piston2_D;  /* (-piston2.D) [-] derived: -piston2.D */
+    double _1piston2_v_s;  /* (1/piston2.v_s) [-] derived: 1/piston2.v_s */
+    double _1piston2_v_eps;  /* (1/piston2.v_eps) [-] derived: 1/piston2.v_eps */
+    double _1piston2_v_pack;  /* (1/piston2.v_pack) [-] derived: 1/piston2.v_pack */
+    double __1piston2_v_seat;  /* (-(1/piston2.v_seat)) [-] derived: -(1/piston2.v_seat) */
+    double _sin_prv2_thetacos_prv2_theta;  /* (sin(prv2.theta)*cos(prv2.theta)) [-] derived: sin(prv2.theta)*cos(prv2.theta) */
+    double _3_14159265358979sin_prv2_theta_589;  /* (-3.14159265358979*sin(prv2.theta)) [-] derived: -3.14159265358979*sin(prv2.theta) */
+    double _piston2_A;  /* (-piston2.A) [-] derived: -piston2.A */
+    double _1piston2_gamma1;  /* (1/piston2.gamma - 1) [-] derived: 1/piston2.gamma - 1 */
+    double _piston3_K;  /* (-piston3.K) [-] derived: -piston3.K */
+    double _1piston3_dx_ref;  /* (1/piston3.dx_ref) [-] derived: 1/piston3.dx_ref */
+    double _piston3_D;  /* (-piston3.D) [-] derived: -piston3.D */
+    double _1piston3_v_s;  /* (1/piston3.v_s) [-] derived: 1/piston3.v_s */
+    double _1piston3_v_eps;  /* (1/piston3.v_eps) [-] derived: 1/piston3.v_eps */
+    double _1piston3_v_pack;  /* (1/piston3.v_pack) [-] derived: 1/piston3.v_pack */
+    double __1piston3_v_seat;  /* (-(1/piston3.v_seat)) [-] derived: -(1/piston3.v_seat) */
+    double _sin_prv3_thetacos_prv3_theta;  /* (sin(prv3.theta)*cos(prv3.theta)) [-] derived: sin(prv3.theta)*cos(prv3.theta) */
+    double _3_14159265358979sin_prv3_theta_600;  /* (-3.14159265358979*sin(prv3.theta)) [-] derived: -3.14159265358979*sin(prv3.theta) */
+    double _piston3_A;  /* (-piston3.A) [-] derived: -piston3.A */
+    double _1piston3_gamma1;  /* (1/piston3.gamma - 1) [-] derived: 1/piston3.gamma - 1 */
+    double _piston4_K;  /* (-piston4.K) [-] derived: -piston4.K */
+    double _1piston4_dx_ref;  /* (1/piston4.dx_ref) [-] derived: 1/piston4.dx_ref */
+    double _piston4_D;  /* (-piston4.D) [-] derived: -piston4.D */
+    double _1piston4_v_s;  /* (1/piston4.v_s) [-] derived: 1/piston4.v_s */
+    double _1piston4_v_eps;  /* (1/piston4.v_eps) [-] derived: 1/piston4.v_eps */
+    double _1piston4_v_pack;  /* (1/piston4.v_pack) [-] derived: 1/piston4.v_pack */
+    double __1piston4_v_seat;  /* (-(1/piston4.v_seat)) [-] derived: -(1/piston4.v_seat) */
+    double _sin_prv4_thetacos_prv4_theta;  /* (sin(prv4.theta)*cos(prv4.theta)) [-] derived: sin(prv4.theta)*cos(prv4.theta) */
+    double _3_14159265358979sin_prv4_theta_611;  /* (-3.14159265358979*sin(prv4.theta)) [-] derived: -3.14159265358979*sin(prv4.theta) */
+    double _piston4_A;  /* (-piston4.A) [-] derived: -piston4.A */
+    double _1piston4_gamma1;  /* (1/piston4.gamma - 1) [-] derived: 1/piston4.gamma - 1 */
 } FourRigs_params;
 
 /* Continuous states. */

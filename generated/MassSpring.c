@@ -10,8 +10,8 @@ const char *const MassSpring_state_names[] = {"x", "v"};
 const char *const MassSpring_state_units[] = {"m", "m/s"};
 const char *const MassSpring_input_names[] = {""};
 const char *const MassSpring_input_units[] = {""};
-const char *const MassSpring_param_names[] = {"m", "k", "c"};
-const char *const MassSpring_param_units[] = {"kg", "N/m", "N*s/m"};
+const char *const MassSpring_param_names[] = {"m", "k", "c", "(-k)", "(-k/m)", "(-c/m)"};
+const char *const MassSpring_param_units[] = {"kg", "N/m", "N*s/m", "", "", ""};
 const char *const MassSpring_output_names[] = {"position", "velocity"};
 const char *const MassSpring_output_units[] = {"m", "m/s"};
 
@@ -26,6 +26,9 @@ void MassSpring_params_default(MassSpring_params *p)
 void MassSpring_params_derive(MassSpring_params *p)
 {
     (void)p;
+    p->_k = -p->k;
+    p->_km = -p->k/p->m;
+    p->_cm = -p->c/p->m;
 }
 
 void MassSpring_inputs_default(double t, const MassSpring_params *p, MassSpring_inputs *u)
@@ -39,7 +42,7 @@ void MassSpring_solve(double t, const MassSpring_state *x, MassSpring_discrete *
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
     w->position = x->x;  /* examples/mass_spring.spool:14 */
     w->velocity = x->v;  /* examples/mass_spring.spool:15 */
-    w->F = x->x*(-p->k) - x->v*p->c;  /* examples/mass_spring.spool:11 */
+    w->F = x->x*p->_k - x->v*p->c;  /* examples/mass_spring.spool:11 */
     w->der_x = x->v;  /* examples/mass_spring.spool:12 */
     w->der_v = w->F/p->m;  /* examples/mass_spring.spool:13 */
 }
@@ -48,8 +51,8 @@ static void MassSpring_solve_core(double t, const MassSpring_state *x, MassSprin
     const MassSpring_params *p, MassSpring_vars *w)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
-    const double t15 = x->x*(-p->k) - x->v*p->c;
-    w->F = t15;  /* examples/mass_spring.spool:11 */
+    const double t32 = x->x*p->_k - x->v*p->c;
+    w->F = t32;  /* examples/mass_spring.spool:11 */
     w->der_x = x->v;  /* examples/mass_spring.spool:12 */
     const double t22 = w->F/p->m;
     w->der_v = t22;  /* examples/mass_spring.spool:13 */
@@ -77,9 +80,9 @@ int MassSpring_jac(double t, const MassSpring_state *x, MassSpring_discrete *d, 
 {
     (void)t; (void)x; (void)d; (void)u; (void)p;
     jac[0] = 0.0;  /* d der(x) / d x */
-    jac[1] = -p->k/p->m;  /* d der(v) / d x */
+    jac[1] = p->_km;  /* d der(v) / d x */
     jac[2] = 1.0;  /* d der(x) / d v */
-    jac[3] = -p->c/p->m;  /* d der(v) / d v */
+    jac[3] = p->_cm;  /* d der(v) / d v */
     return 1;
 }
 

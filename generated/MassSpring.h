@@ -8,7 +8,7 @@
 #define MassSpring_NX 2  /* states */
 #define MassSpring_NU 0  /* inputs */
 #define MassSpring_NY 2  /* outputs */
-#define MassSpring_NP 3  /* parameters */
+#define MassSpring_NP 6  /* parameters */
 #define MassSpring_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 Newton starts */
 #define MassSpring_NZ 0  /* zero-crossing functions */
 #define MassSpring_NW 5  /* algebraic variables and derivatives */
@@ -19,6 +19,9 @@ typedef struct MassSpring_params {
     double m;  /* m [kg] default 1 */
     double k;  /* k [N/m] default 400 */
     double c;  /* c [N*s/m] default 4 */
+    double _k;  /* (-k) [-] derived: -k */
+    double _km;  /* (-k/m) [-] derived: -k/m */
+    double _cm;  /* (-c/m) [-] derived: -c/m */
 } MassSpring_params;
 
 /* Continuous states. */

@@ -9,7 +9,7 @@
 
 /* the runtime passes plain double arrays: the structs must be exactly that */
 typedef char MassSpring_check_x[sizeof(MassSpring_state) == 2 * sizeof(double) ? 1 : -1];
-typedef char MassSpring_check_p[sizeof(MassSpring_params) == 3 * sizeof(double) ? 1 : -1];
+typedef char MassSpring_check_p[sizeof(MassSpring_params) == 6 * sizeof(double) ? 1 : -1];
 typedef char MassSpring_check_y[sizeof(MassSpring_outputs) == 2 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
@@ -24,6 +24,9 @@ static const SpoolSignal sig_params[] = {
     {"m", "kg", "1"},
     {"k", "N/m", "400"},
     {"c", "N*s/m", "4"},
+    {"(-k)", "", "-k"},
+    {"(-k/m)", "", "-k/m"},
+    {"(-c/m)", "", "-c/m"},
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_vars[] = {
@@ -92,7 +95,7 @@ static void g_outputs(double t, const double *x, const double *d, const double *
 }
 
 const SpoolModel MassSpring_model = {
-    "MassSpring", 2, 0, 2, 3, 0, 0, 5,
+    "MassSpring", 2, 0, 2, 6, 0, 0, 5,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,

@@ -10,8 +10,8 @@ const char *const OrificeDrain_state_names[] = {"vol.p"};
 const char *const OrificeDrain_state_units[] = {"Pa"};
 const char *const OrificeDrain_input_names[] = {""};
 const char *const OrificeDrain_input_units[] = {""};
-const char *const OrificeDrain_param_names[] = {"src.Q", "vol.V", "vol.beta0", "vol.R", "vol.gamma", "vol.pa", "vol.p0", "orf.A", "orf.Cd", "orf.rho", "orf.dp_lam"};
-const char *const OrificeDrain_param_units[] = {"m3/s", "m3", "Pa", "1", "1", "Pa", "Pa", "m2", "1", "kg/m3", "Pa"};
+const char *const OrificeDrain_param_names[] = {"src.Q", "vol.V", "vol.beta0", "vol.R", "vol.gamma", "vol.pa", "vol.p0", "orf.A", "orf.Cd", "orf.rho", "orf.dp_lam", "(-src.Q)", "(orf.A*orf.Cd*sqrt(2/orf.rho))", "(orf.dp_lam*orf.dp_lam)", "(1/vol.gamma)", "(1/vol.gamma - 1)"};
+const char *const OrificeDrain_param_units[] = {"m3/s", "m3", "Pa", "1", "1", "Pa", "Pa", "m2", "1", "kg/m3", "Pa", "", "", "", "", ""};
 const char *const OrificeDrain_output_names[] = {"p", "q"};
 const char *const OrificeDrain_output_units[] = {"Pa", "m3/s"};
 
@@ -34,6 +34,12 @@ void OrificeDrain_params_default(OrificeDrain_params *p)
 void OrificeDrain_params_derive(OrificeDrain_params *p)
 {
     (void)p;
+    p->_src_Q = -p->src_Q;
+    p->_orf_Aorf_Cdsqrt_2orf_rho = p->orf_A*p->orf_Cd*sqrt(2.0/p->orf_rho);
+    p->_orf_dp_lamorf_dp_lam = p->orf_dp_lam*p->orf_dp_lam;
+    p->_1vol_gamma = 1.0/p->vol_gamma;
+    const double t24 = 1.0/p->vol_gamma;
+    p->_1vol_gamma1 = t24 - 1.0;
 }
 
 void OrificeDrain_inputs_default(double t, const OrificeDrain_params *p, OrificeDrain_inputs *u)
@@ -46,30 +52,30 @@ void OrificeDrain_solve(double t, const OrificeDrain_state *x, OrificeDrain_disc
 {
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
     w->p = x->vol_p;  /* examples/orifice_drain.spool:14 */
-    w->src_out_q = -p->src_Q;  /* models/lib/hydraulics.spool:29 */
+    w->src_out_q = p->_src_Q;  /* models/lib/hydraulics.spool:29 */
     w->src_out_p = x->vol_p;  /* models/lib/hydraulics.spool:49 */
     w->orf_b_p = 0.0;  /* models/lib/hydraulics.spool:22 */
-    w->orf_a_q = p->orf_A*p->orf_Cd*sqrt(2.0/p->orf_rho)*w->src_out_p/sqrt(sqrt(p->orf_dp_lam*p->orf_dp_lam + w->src_out_p*w->src_out_p));  /* models/lib/hydraulics.spool:62 */
+    w->orf_a_q = w->src_out_p*p->_orf_Aorf_Cdsqrt_2orf_rho/sqrt(sqrt(w->src_out_p*w->src_out_p + p->_orf_dp_lamorf_dp_lam));  /* models/lib/hydraulics.spool:62 */
     w->vol_a_q = -(w->src_out_q + w->orf_a_q);  /* examples/orifice_drain.spool:12 */
     const double t22 = x->vol_p + p->vol_pa;
-    const double t26 = p->vol_R*pow(p->vol_pa/t22, 1.0/p->vol_gamma);
-    w->der_vol_p = p->vol_beta0*(1.0 + t26)/(1.0 + p->vol_beta0*t26/(p->vol_gamma*t22))/p->vol_V*w->vol_a_q;  /* models/lib/hydraulics.spool:50 */
+    const double t143 = p->vol_R*pow(p->vol_pa/t22, p->_1vol_gamma);
+    w->der_vol_p = w->vol_a_q*(p->vol_beta0*(1.0 + t143)/(1.0 + p->vol_beta0*t143/(p->vol_gamma*t22))/p->vol_V);  /* models/lib/hydraulics.spool:50 */
 }
 
 static void OrificeDrain_solve_core(double t, const OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, OrificeDrain_vars *w)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
-    w->src_out_q = -p->src_Q;  /* models/lib/hydraulics.spool:29 */
+    w->src_out_q = p->_src_Q;  /* models/lib/hydraulics.spool:29 */
     w->src_out_p = x->vol_p;  /* models/lib/hydraulics.spool:49 */
-    const double t83 = p->orf_A*p->orf_Cd*sqrt(2.0/p->orf_rho)*w->src_out_p/sqrt(sqrt(p->orf_dp_lam*p->orf_dp_lam + w->src_out_p*w->src_out_p));
-    w->orf_a_q = t83;  /* models/lib/hydraulics.spool:62 */
+    const double t140 = w->src_out_p*p->_orf_Aorf_Cdsqrt_2orf_rho/sqrt(sqrt(w->src_out_p*w->src_out_p + p->_orf_dp_lamorf_dp_lam));
+    w->orf_a_q = t140;  /* models/lib/hydraulics.spool:62 */
     const double t91 = -(w->src_out_q + w->orf_a_q);
     w->vol_a_q = t91;  /* examples/orifice_drain.spool:12 */
     const double t22 = x->vol_p + p->vol_pa;
-    const double t26 = p->vol_R*pow(p->vol_pa/t22, 1.0/p->vol_gamma);
-    const double t37 = p->vol_beta0*(1.0 + t26)/(1.0 + p->vol_beta0*t26/(p->vol_gamma*t22))/p->vol_V*w->vol_a_q;
-    w->der_vol_p = t37;  /* models/lib/hydraulics.spool:50 */
+    const double t143 = p->vol_R*pow(p->vol_pa/t22, p->_1vol_gamma);
+    const double t151 = w->vol_a_q*(p->vol_beta0*(1.0 + t143)/(1.0 + p->vol_beta0*t143/(p->vol_gamma*t22))/p->vol_V);
+    w->der_vol_p = t151;  /* models/lib/hydraulics.spool:50 */
 }
 
 void OrificeDrain_init(double t0, const OrificeDrain_inputs *u, const OrificeDrain_params *p, OrificeDrain_state *x, OrificeDrain_discrete *d)
@@ -93,20 +99,17 @@ int OrificeDrain_jac(double t, const OrificeDrain_state *x, OrificeDrain_discret
     (void)t; (void)x; (void)d; (void)u; (void)p;
     const double t22 = x->vol_p + p->vol_pa;
     const double t23 = p->vol_pa/t22;
-    const double t24 = 1.0/p->vol_gamma;
-    const double t26 = p->vol_R*pow(t23, t24);
-    const double t28 = p->vol_beta0*(1.0 + t26);
-    const double t29 = p->vol_beta0*t26;
+    const double t143 = p->vol_R*pow(t23, p->_1vol_gamma);
+    const double t145 = p->vol_beta0*(1.0 + t143);
+    const double t146 = p->vol_beta0*t143;
     const double t30 = p->vol_gamma*t22;
-    const double t32 = 1.0 + t29/t30;
-    const double t35 = t28/t32/p->vol_V;
-    const double t53 = p->orf_A*p->orf_Cd*sqrt(2.0/p->orf_rho);
-    const double t56 = p->orf_dp_lam*p->orf_dp_lam;
-    const double t87 = sqrt(t56 + x->vol_p*x->vol_p);
-    const double t88 = sqrt(t87);
-    const double t84 = x->vol_p*t53;
-    const double t118 = p->vol_beta0*(p->vol_R*(-(p->vol_pa/(t22*t22))*(t24*pow(t23, t24 - 1.0))));
-    jac[0] = t35*(-(t53/t88 - t84*((x->vol_p + x->vol_p)/(2.0*t87)/(2.0*t88))/(t88*t88))) + (-(t84/t88 - p->src_Q)*((t118/t32 - t28*(t118/t30 - p->vol_gamma*t29/(t30*t30))/(t32*t32))/p->vol_V));  /* d der(vol.p) / d vol.p */
+    const double t148 = 1.0 + t146/t30;
+    const double t150 = t145/t148/p->vol_V;
+    const double t153 = sqrt(x->vol_p*x->vol_p + p->_orf_dp_lamorf_dp_lam);
+    const double t154 = sqrt(t153);
+    const double t156 = x->vol_p*p->_orf_Aorf_Cdsqrt_2orf_rho;
+    const double t175 = p->vol_beta0*(p->vol_R*(-(p->vol_pa/(t22*t22))*(p->_1vol_gamma*pow(t23, p->_1vol_gamma1))));
+    jac[0] = t150*(-(p->_orf_Aorf_Cdsqrt_2orf_rho/t154 - t156*((x->vol_p + x->vol_p)/(2.0*t153)/(2.0*t154))/(t154*t154))) + (-(t156/t154 - p->src_Q)*((t175/t148 - t145*(t175/t30 - p->vol_gamma*t146/(t30*t30))/(t148*t148))/p->vol_V));  /* d der(vol.p) / d vol.p */
     return 1;
 }
 

@@ -10,8 +10,8 @@ const char *const SeriesOrifices_state_names[] = {"vol.p"};
 const char *const SeriesOrifices_state_units[] = {"Pa"};
 const char *const SeriesOrifices_input_names[] = {""};
 const char *const SeriesOrifices_input_units[] = {""};
-const char *const SeriesOrifices_param_names[] = {"supply.p", "o1.A", "o1.Cd", "o1.rho", "o1.dp_lam", "o2.A", "o2.Cd", "o2.rho", "o2.dp_lam", "vol.V", "vol.beta0", "vol.R", "vol.gamma", "vol.pa", "vol.p0"};
-const char *const SeriesOrifices_param_units[] = {"Pa", "m2", "1", "kg/m3", "Pa", "m2", "1", "kg/m3", "Pa", "m3", "Pa", "1", "1", "Pa", "Pa"};
+const char *const SeriesOrifices_param_names[] = {"supply.p", "o1.A", "o1.Cd", "o1.rho", "o1.dp_lam", "o2.A", "o2.Cd", "o2.rho", "o2.dp_lam", "vol.V", "vol.beta0", "vol.R", "vol.gamma", "vol.pa", "vol.p0", "(o1.A*o1.Cd*sqrt(2/o1.rho))", "(o1.dp_lam*o1.dp_lam)", "(o2.A*o2.Cd*sqrt(2/o2.rho))", "(o2.dp_lam*o2.dp_lam)", "(-(o1.A*o1.Cd*sqrt(2/o1.rho)))", "(1/vol.gamma)"};
+const char *const SeriesOrifices_param_units[] = {"Pa", "m2", "1", "kg/m3", "Pa", "m2", "1", "kg/m3", "Pa", "m3", "Pa", "1", "1", "Pa", "Pa", "", "", "", "", "", ""};
 const char *const SeriesOrifices_output_names[] = {"p_node", "p_vol", "q"};
 const char *const SeriesOrifices_output_units[] = {"Pa", "Pa", "m3/s"};
 
@@ -38,6 +38,13 @@ void SeriesOrifices_params_default(SeriesOrifices_params *p)
 void SeriesOrifices_params_derive(SeriesOrifices_params *p)
 {
     (void)p;
+    p->_o1_Ao1_Cdsqrt_2o1_rho = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
+    p->_o1_dp_lamo1_dp_lam = p->o1_dp_lam*p->o1_dp_lam;
+    p->_o2_Ao2_Cdsqrt_2o2_rho = p->o2_A*p->o2_Cd*sqrt(2.0/p->o2_rho);
+    p->_o2_dp_lamo2_dp_lam = p->o2_dp_lam*p->o2_dp_lam;
+    const double t24 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
+    p->__o1_Ao1_Cdsqrt_2o1_rho = -t24;
+    p->_1vol_gamma = 1.0/p->vol_gamma;
 }
 
 void SeriesOrifices_inputs_default(double t, const SeriesOrifices_params *p, SeriesOrifices_inputs *u)
@@ -59,16 +66,14 @@ void SeriesOrifices_solve(double t, const SeriesOrifices_state *x, SeriesOrifice
         for (it = 0; it < 12; it++) {
             const double t92 = w->supply_out_p - w->o1_b_p;
             const double t99 = w->o1_b_p - w->o2_b_p;
-            r[0] = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho)*t92/sqrt(sqrt(p->o1_dp_lam*p->o1_dp_lam + t92*t92)) - p->o2_A*p->o2_Cd*sqrt(2.0/p->o2_rho)*t99/sqrt(sqrt(p->o2_dp_lam*p->o2_dp_lam + t99*t99));  /* models/lib/hydraulics.spool:62 */
-            const double t24 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
-            const double t96 = sqrt(p->o1_dp_lam*p->o1_dp_lam + t92*t92);
-            const double t97 = sqrt(t96);
-            const double t93 = t24*t92;
-            const double t47 = p->o2_A*p->o2_Cd*sqrt(2.0/p->o2_rho);
-            const double t103 = sqrt(p->o2_dp_lam*p->o2_dp_lam + t99*t99);
-            const double t104 = sqrt(t103);
-            const double t100 = t47*t99;
-            J[0] = -t24/t97 - t93*((-t92 - t92)/(2.0*t96)/(2.0*t97))/(t97*t97) - (t47/t104 - t100*((t99 + t99)/(2.0*t103)/(2.0*t104))/(t104*t104));
+            r[0] = t92*p->_o1_Ao1_Cdsqrt_2o1_rho/sqrt(sqrt(t92*t92 + p->_o1_dp_lamo1_dp_lam)) - t99*p->_o2_Ao2_Cdsqrt_2o2_rho/sqrt(sqrt(t99*t99 + p->_o2_dp_lamo2_dp_lam));  /* models/lib/hydraulics.spool:62 */
+            const double t155 = sqrt(t92*t92 + p->_o1_dp_lamo1_dp_lam);
+            const double t156 = sqrt(t155);
+            const double t152 = t92*p->_o1_Ao1_Cdsqrt_2o1_rho;
+            const double t162 = sqrt(t99*t99 + p->_o2_dp_lamo2_dp_lam);
+            const double t163 = sqrt(t162);
+            const double t159 = t99*p->_o2_Ao2_Cdsqrt_2o2_rho;
+            J[0] = p->__o1_Ao1_Cdsqrt_2o1_rho/t156 - t152*((-t92 - t92)/(2.0*t155)/(2.0*t156))/(t156*t156) - (p->_o2_Ao2_Cdsqrt_2o2_rho/t163 - t159*((t99 + t99)/(2.0*t162)/(2.0*t163))/(t163*t163));
             for (c = 0; c < 1; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 1; i++)
@@ -101,16 +106,15 @@ void SeriesOrifices_solve(double t, const SeriesOrifices_state *x, SeriesOrifice
         if (w->o1_b_p - w->o1_b_p == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             d->nw_o1_b_p = w->o1_b_p;
     }
-    const double t24 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
     const double t92 = w->supply_out_p - w->o1_b_p;
-    const double t93 = t24*t92;
-    const double t96 = sqrt(p->o1_dp_lam*p->o1_dp_lam + t92*t92);
-    const double t97 = sqrt(t96);
-    const double t98 = t93/t97;
-    w->supply_out_q = -t98;  /* models/lib/hydraulics.spool:62 */
+    const double t152 = t92*p->_o1_Ao1_Cdsqrt_2o1_rho;
+    const double t155 = sqrt(t92*t92 + p->_o1_dp_lamo1_dp_lam);
+    const double t156 = sqrt(t155);
+    const double t157 = t152/t156;
+    w->supply_out_q = -t157;  /* models/lib/hydraulics.spool:62 */
     const double t71 = x->vol_p + p->vol_pa;
-    const double t75 = p->vol_R*pow(p->vol_pa/t71, 1.0/p->vol_gamma);
-    w->der_vol_p = p->vol_beta0*(1.0 + t75)/(1.0 + p->vol_beta0*t75/(p->vol_gamma*t71))/p->vol_V*(-w->supply_out_q);  /* models/lib/hydraulics.spool:50 */
+    const double t189 = p->vol_R*pow(p->vol_pa/t71, p->_1vol_gamma);
+    w->der_vol_p = -w->supply_out_q*(p->vol_beta0*(1.0 + t189)/(1.0 + p->vol_beta0*t189/(p->vol_gamma*t71))/p->vol_V);  /* models/lib/hydraulics.spool:50 */
 }
 
 static void SeriesOrifices_solve_core(double t, const SeriesOrifices_state *x, SeriesOrifices_discrete *d, const SeriesOrifices_inputs *u,
@@ -124,21 +128,19 @@ static void SeriesOrifices_solve_core(double t, const SeriesOrifices_state *x, S
         int it, i, c, m;
         w->o1_b_p = d->nw_o1_b_p;  /* warm start: the last solution */
         for (it = 0; it < 12; it++) {
-            const double t24 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
             const double t92 = w->supply_out_p - w->o1_b_p;
-            const double t93 = t24*t92;
-            const double t96 = sqrt(p->o1_dp_lam*p->o1_dp_lam + t92*t92);
-            const double t97 = sqrt(t96);
-            const double t98 = t93/t97;
-            const double t47 = p->o2_A*p->o2_Cd*sqrt(2.0/p->o2_rho);
+            const double t152 = t92*p->_o1_Ao1_Cdsqrt_2o1_rho;
+            const double t155 = sqrt(t92*t92 + p->_o1_dp_lamo1_dp_lam);
+            const double t156 = sqrt(t155);
+            const double t157 = t152/t156;
             const double t99 = w->o1_b_p - w->o2_b_p;
-            const double t100 = t47*t99;
-            const double t103 = sqrt(p->o2_dp_lam*p->o2_dp_lam + t99*t99);
-            const double t104 = sqrt(t103);
-            const double t111 = t98 - t100/t104;
-            r[0] = t111;  /* models/lib/hydraulics.spool:62 */
-            const double t141 = -t24/t97 - t93*((-t92 - t92)/(2.0*t96)/(2.0*t97))/(t97*t97) - (t47/t104 - t100*((t99 + t99)/(2.0*t103)/(2.0*t104))/(t104*t104));
-            J[0] = t141;
+            const double t159 = t99*p->_o2_Ao2_Cdsqrt_2o2_rho;
+            const double t162 = sqrt(t99*t99 + p->_o2_dp_lamo2_dp_lam);
+            const double t163 = sqrt(t162);
+            const double t165 = t157 - t159/t163;
+            r[0] = t165;  /* models/lib/hydraulics.spool:62 */
+            const double t185 = p->__o1_Ao1_Cdsqrt_2o1_rho/t156 - t152*((-t92 - t92)/(2.0*t155)/(2.0*t156))/(t156*t156) - (p->_o2_Ao2_Cdsqrt_2o2_rho/t163 - t159*((t99 + t99)/(2.0*t162)/(2.0*t163))/(t163*t163));
+            J[0] = t185;
             for (c = 0; c < 1; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 1; i++)
@@ -171,18 +173,17 @@ static void SeriesOrifices_solve_core(double t, const SeriesOrifices_state *x, S
         if (w->o1_b_p - w->o1_b_p == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             d->nw_o1_b_p = w->o1_b_p;
     }
-    const double t24 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
     const double t92 = w->supply_out_p - w->o1_b_p;
-    const double t93 = t24*t92;
-    const double t96 = sqrt(p->o1_dp_lam*p->o1_dp_lam + t92*t92);
-    const double t97 = sqrt(t96);
-    const double t98 = t93/t97;
-    const double t110 = -t98;
-    w->supply_out_q = t110;  /* models/lib/hydraulics.spool:62 */
+    const double t152 = t92*p->_o1_Ao1_Cdsqrt_2o1_rho;
+    const double t155 = sqrt(t92*t92 + p->_o1_dp_lamo1_dp_lam);
+    const double t156 = sqrt(t155);
+    const double t157 = t152/t156;
+    const double t186 = -t157;
+    w->supply_out_q = t186;  /* models/lib/hydraulics.spool:62 */
     const double t71 = x->vol_p + p->vol_pa;
-    const double t75 = p->vol_R*pow(p->vol_pa/t71, 1.0/p->vol_gamma);
-    const double t106 = p->vol_beta0*(1.0 + t75)/(1.0 + p->vol_beta0*t75/(p->vol_gamma*t71))/p->vol_V*(-w->supply_out_q);
-    w->der_vol_p = t106;  /* models/lib/hydraulics.spool:50 */
+    const double t189 = p->vol_R*pow(p->vol_pa/t71, p->_1vol_gamma);
+    const double t197 = -w->supply_out_q*(p->vol_beta0*(1.0 + t189)/(1.0 + p->vol_beta0*t189/(p->vol_gamma*t71))/p->vol_V);
+    w->der_vol_p = t197;  /* models/lib/hydraulics.spool:50 */
 }
 
 void SeriesOrifices_init(double t0, const SeriesOrifices_inputs *u, const SeriesOrifices_params *p, SeriesOrifices_state *x, SeriesOrifices_discrete *d)
@@ -235,34 +236,32 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, SeriesOrifices_d
         double r[1], J[1], dz[1];
         for (col = 0; col < 1; col++)
             r[0 * 1 + col] = 0;
-        const double t24 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
         const double t92 = w->supply_out_p - w->o1_b_p;
-        const double t96 = sqrt(p->o1_dp_lam*p->o1_dp_lam + t92*t92);
-        const double t97 = sqrt(t96);
-        const double t93 = t24*t92;
-        const double t132 = 2.0*t96;
-        const double t134 = 2.0*t97;
-        const double t136 = (t97*t97);
+        const double t155 = sqrt(t92*t92 + p->_o1_dp_lamo1_dp_lam);
+        const double t156 = sqrt(t155);
+        const double t152 = t92*p->_o1_Ao1_Cdsqrt_2o1_rho;
+        const double t168 = 2.0*t155;
+        const double t170 = 2.0*t156;
+        const double t173 = (t156*t156);
         {
-            const double pr = t24/t97 - t93*((t92 + t92)/t132/t134)/t136;
+            const double pr = p->_o1_Ao1_Cdsqrt_2o1_rho/t156 - t152*((t92 + t92)/t168/t170)/t173;
             for (col = 0; col < 1; col++)
                 r[0 * 1 + col] -= pr * sw[1 + col];
         }
-        const double t47 = p->o2_A*p->o2_Cd*sqrt(2.0/p->o2_rho);
         const double t99 = w->o1_b_p - w->o2_b_p;
-        const double t103 = sqrt(p->o2_dp_lam*p->o2_dp_lam + t99*t99);
-        const double t104 = sqrt(t103);
-        const double t100 = t47*t99;
-        const double t119 = 2.0*t103;
-        const double t121 = 2.0*t104;
-        const double t123 = (t104*t104);
+        const double t162 = sqrt(t99*t99 + p->_o2_dp_lamo2_dp_lam);
+        const double t163 = sqrt(t162);
+        const double t159 = t99*p->_o2_Ao2_Cdsqrt_2o2_rho;
+        const double t177 = 2.0*t162;
+        const double t179 = 2.0*t163;
+        const double t182 = (t163*t163);
         {
-            const double pr = -(-t47/t104 - t100*((-t99 - t99)/t119/t121)/t123);
+            const double pr = -(-p->_o2_Ao2_Cdsqrt_2o2_rho/t163 - t159*((-t99 - t99)/t177/t179)/t182);
             for (col = 0; col < 1; col++)
                 r[0 * 1 + col] -= pr * sw[2 + col];
         }
-        const double t141 = -t24/t97 - t93*((-t92 - t92)/t132/t134)/t136 - (t47/t104 - t100*((t99 + t99)/t119/t121)/t123);
-        J[0] = t141;
+        const double t185 = p->__o1_Ao1_Cdsqrt_2o1_rho/t156 - t152*((-t92 - t92)/t168/t170)/t173 - (p->_o2_Ao2_Cdsqrt_2o2_rho/t163 - t159*((t99 + t99)/t177/t179)/t182);
+        J[0] = t185;
             for (c = 0; c < 1; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 1; i++)
@@ -294,42 +293,40 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, SeriesOrifices_d
             sw[3 + col] = dz[0 * 1 + col];
     }
     {
-        double part[6];
-        const double t24 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
+        double part[4];
         const double t92 = w->supply_out_p - w->o1_b_p;
-        const double t96 = sqrt(p->o1_dp_lam*p->o1_dp_lam + t92*t92);
-        const double t97 = sqrt(t96);
-        const double t93 = t24*t92;
-        const double t132 = 2.0*t96;
-        const double t134 = 2.0*t97;
-        const double t136 = (t97*t97);
-        const double t157 = t24/t97 - t93*((t92 + t92)/t132/t134)/t136;
-        part[0] = -t157;
-        const double t140 = -t24/t97 - t93*((-t92 - t92)/t132/t134)/t136;
-        part[1] = -t140;
+        const double t155 = sqrt(t92*t92 + p->_o1_dp_lamo1_dp_lam);
+        const double t156 = sqrt(t155);
+        const double t152 = t92*p->_o1_Ao1_Cdsqrt_2o1_rho;
+        const double t168 = 2.0*t155;
+        const double t170 = 2.0*t156;
+        const double t173 = (t156*t156);
+        const double t204 = p->_o1_Ao1_Cdsqrt_2o1_rho/t156 - t152*((t92 + t92)/t168/t170)/t173;
+        part[0] = -t204;
+        const double t174 = t152*((-t92 - t92)/t168/t170)/t173;
+        part[1] = -(-p->_o1_Ao1_Cdsqrt_2o1_rho/t156 - t174);
         for (col = 0; col < 1; col++)
             sw[4 + col] = 0
                 + part[0] * sw[1 + col]
                 + part[1] * sw[3 + col];
     }
     {
-        double part[7];
+        double part[8];
         const double t71 = x->vol_p + p->vol_pa;
-        const double t73 = 1.0/p->vol_gamma;
+        const double t189 = p->vol_R*pow(p->vol_pa/t71, p->_1vol_gamma);
+        const double t196 = p->vol_beta0*(1.0 + t189)/(1.0 + p->vol_beta0*t189/(p->vol_gamma*t71))/p->vol_V;
+        part[0] = -t196;
         const double t72 = p->vol_pa/t71;
-        const double t179 = p->vol_beta0*(p->vol_R*(-(p->vol_pa/(t71*t71))*(t73*pow(t72, t73 - 1.0))));
-        const double t75 = p->vol_R*pow(t72, t73);
-        const double t78 = p->vol_beta0*t75;
+        const double t232 = p->vol_beta0*(p->vol_R*(p->_1vol_gamma*pow(t72, p->_1vol_gamma - 1.0)*(-(p->vol_pa/(t71*t71)))));
+        const double t192 = p->vol_beta0*t189;
         const double t79 = p->vol_gamma*t71;
-        const double t81 = 1.0 + t78/t79;
-        const double t77 = p->vol_beta0*(1.0 + t75);
-        part[0] = -w->supply_out_q*((t179/t81 - t77*(t179/t79 - p->vol_gamma*t78/(t79*t79))/(t81*t81))/p->vol_V);
-        const double t84 = t77/t81/p->vol_V;
-        part[1] = -t84;
+        const double t194 = 1.0 + t192/t79;
+        const double t191 = p->vol_beta0*(1.0 + t189);
+        part[1] = -w->supply_out_q*((t232/t194 - t191*(t232/t79 - p->vol_gamma*t192/(t79*t79))/(t194*t194))/p->vol_V);
         for (col = 0; col < 1; col++)
             sw[5 + col] = 0
-                + part[0] * sx[0 + col]
-                + part[1] * sw[4 + col];
+                + part[0] * sw[4 + col]
+                + part[1] * sx[0 + col];
     }
     for (col = 0; col < 1; col++)  /* d der(vol.p) / d x_col */
         jac[0 + col * 1] = sw[5 + col];

@@ -8,7 +8,7 @@
 #define SeriesOrifices_NX 1  /* states */
 #define SeriesOrifices_NU 0  /* inputs */
 #define SeriesOrifices_NY 3  /* outputs */
-#define SeriesOrifices_NP 15  /* parameters */
+#define SeriesOrifices_NP 21  /* parameters */
 #define SeriesOrifices_ND 1  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 1 Newton starts */
 #define SeriesOrifices_NZ 0  /* zero-crossing functions */
 #define SeriesOrifices_NW 6  /* algebraic variables and derivatives */
@@ -31,6 +31,12 @@ typedef struct SeriesOrifices_params {
     double vol_gamma;  /* vol.gamma [1] default 1.4 */
     double vol_pa;  /* vol.pa [Pa] default 101325 */
     double vol_p0;  /* vol.p0 [Pa] default 0 */
+    double _o1_Ao1_Cdsqrt_2o1_rho;  /* (o1.A*o1.Cd*sqrt(2/o1.rho)) [-] derived: o1.A*o1.Cd*sqrt(2/o1.rho) */
+    double _o1_dp_lamo1_dp_lam;  /* (o1.dp_lam*o1.dp_lam) [-] derived: o1.dp_lam*o1.dp_lam */
+    double _o2_Ao2_Cdsqrt_2o2_rho;  /* (o2.A*o2.Cd*sqrt(2/o2.rho)) [-] derived: o2.A*o2.Cd*sqrt(2/o2.rho) */
+    double _o2_dp_lamo2_dp_lam;  /* (o2.dp_lam*o2.dp_lam) [-] derived: o2.dp_lam*o2.dp_lam */
+    double __o1_Ao1_Cdsqrt_2o1_rho;  /* (-(o1.A*o1.Cd*sqrt(2/o1.rho))) [-] derived: -(o1.A*o1.Cd*sqrt(2/o1.rho)) */
+    double _1vol_gamma;  /* (1/vol.gamma) [-] derived: 1/vol.gamma */
 } SeriesOrifices_params;
 
 /* Continuous states. */

@@ -9,7 +9,7 @@
 
 /* the runtime passes plain double arrays: the structs must be exactly that */
 typedef char SeriesOrifices_check_x[sizeof(SeriesOrifices_state) == 1 * sizeof(double) ? 1 : -1];
-typedef char SeriesOrifices_check_p[sizeof(SeriesOrifices_params) == 15 * sizeof(double) ? 1 : -1];
+typedef char SeriesOrifices_check_p[sizeof(SeriesOrifices_params) == 21 * sizeof(double) ? 1 : -1];
 typedef char SeriesOrifices_check_y[sizeof(SeriesOrifices_outputs) == 3 * sizeof(double) ? 1 : -1];
 typedef char SeriesOrifices_check_d[sizeof(SeriesOrifices_discrete) == 1 * sizeof(double) ? 1 : -1];
 
@@ -36,6 +36,12 @@ static const SpoolSignal sig_params[] = {
     {"vol.gamma", "1", "1.4"},
     {"vol.pa", "Pa", "101325"},
     {"vol.p0", "Pa", "0"},
+    {"(o1.A*o1.Cd*sqrt(2/o1.rho))", "", "o1.A*o1.Cd*sqrt(2/o1.rho)"},
+    {"(o1.dp_lam*o1.dp_lam)", "", "o1.dp_lam*o1.dp_lam"},
+    {"(o2.A*o2.Cd*sqrt(2/o2.rho))", "", "o2.A*o2.Cd*sqrt(2/o2.rho)"},
+    {"(o2.dp_lam*o2.dp_lam)", "", "o2.dp_lam*o2.dp_lam"},
+    {"(-(o1.A*o1.Cd*sqrt(2/o1.rho)))", "", "-(o1.A*o1.Cd*sqrt(2/o1.rho))"},
+    {"(1/vol.gamma)", "", "1/vol.gamma"},
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_vars[] = {
@@ -131,7 +137,7 @@ static void g_outputs(double t, const double *x, const double *d, const double *
 }
 
 const SpoolModel SeriesOrifices_model = {
-    "SeriesOrifices", 1, 0, 3, 15, 1, 0, 18,
+    "SeriesOrifices", 1, 0, 3, 21, 1, 0, 18,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
