@@ -475,6 +475,7 @@ typedef struct Hoist {
     int cappure;
     Expr **key, **val;                            /* hoisted node -> its derived parameter */
     int n, cap;
+    int recip;                                    /* also x / param -> x * (1/param) (real-time code only) */
 } Hoist;
 
 static int param_only(Hoist *h, const Expr *e)
@@ -545,6 +546,10 @@ static Expr *hoist(Hoist *h, Expr *e)
         h->val[h->n] = expr_var(h->fs->pool, v);
         return h->val[h->n++];
     }
+    if (h->recip && e->kind == EX_DIV && param_only(h, e->a[1]))
+        /* a / c = a * (1/c): a multiplication costs a fraction of a division;
+           the result may differ in the last bit, so CVODE's code keeps the division */
+        return expr_mul(h->fs->pool, hoist(h, e->a[0]), hoist(h, expr_div(h->fs->pool, expr_num(h->fs->pool, 1), e->a[1])));
     for (i = 0; i < e->nargs; i++) {
         a[i] = hoist(h, e->a[i]);
         changed |= a[i] != e->a[i];
@@ -583,6 +588,7 @@ void sched_hoist_params(Schedule *full, Schedule *rt)
     hoist_schedule(&h, full);
     if (rt) {
         FlatSystem *rfs = rt->fs;
+        h.recip = 1;
         hoist_schedule(&h, rt);
         /* the new parameters live in full->fs; rt's copy of the variable
            table gets them too, at the same indices */
