@@ -6,7 +6,9 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "spool.h"
 
@@ -66,6 +68,36 @@ int main(void)
         printf("%s: %s %.1f ns (median of %d batches of %d steps; min %.1f, max %.1f)%s\n", m->name,
                i == 0 ? "NAME_step          " : "inputs+step+events ", ns[NBATCH / 2], NBATCH, BATCH, ns[0],
                ns[NBATCH - 1], isfinite(sink) ? "" : " (state not finite!)");
+    }
+    /* the same 2 s scenario, in process: CVODE at the reference tolerance
+       against the fixed-step solver, outputs every 1 ms to a scratch file */
+    {
+        SpoolRunOptions o;
+        double wall[2][3];
+        char path[] = "/tmp/spool-bench-XXXXXX";
+        int fd = mkstemp(path), r, sol;
+        if (fd >= 0)
+            close(fd);
+        for (sol = 0; sol < 2; sol++)
+            for (r = 0; r < 3; r++) {
+                double t0;
+                memset(&o, 0, sizeof o);
+                o.solver = sol == 0 ? SPOOL_CVODE : SPOOL_RT;
+                o.stop = 2;
+                o.sample = 1e-3;
+                o.rtol = 1e-8;
+                o.atol = 1e-10;
+                o.output_csv = path;
+                t0 = now();
+                if (spool_run(m, &o) != 0)
+                    return 1;
+                wall[sol][r] = now() - t0;
+            }
+        unlink(path);
+        qsort(wall[0], 3, sizeof(double), cmp);
+        qsort(wall[1], 3, sizeof(double), cmp);
+        printf("%s: 2 s of simulated time with outputs every 1 ms: CVODE (rtol 1e-8) %.1f ms, fixed step %.1f ms"
+               " (medians of 3); speed-up %.1f\n", m->name, wall[0][1] * 1e3, wall[1][1] * 1e3, wall[0][1] / wall[1][1]);
     }
     free(x);
     free(d);

@@ -1,8 +1,8 @@
 #!/bin/sh
 # run.sh: benchmark figures for the real-time step (not a test: it prints).
 #   ns per NAME_step (median over batches, bench_step.c), the static operation
-#   count, whole-run wall time of the fixed-step simulator against CVODE at
-#   rtol 1e-8, and the compile time.
+#   count, the same scenario under CVODE at rtol 1e-8 against the fixed-step
+#   solver (in process), and the compile time.
 # usage: bench/run.sh [BUILD_DIR] [MODEL.spool ...]   (default: build, the rig models)
 set -eu
 build=${1:-build}
@@ -23,13 +23,7 @@ for model in $models; do
     "$spool" report "$model" --step 1ms | grep -E '^(groups|step operations)'
     name=$(basename "$(ls "$out"/*_spool.c)" _spool.c)
     cc -std=c99 -O2 -I"$out" -Iruntime "$out/$name.c" "$out/${name}_spool.c" bench/bench_step.c \
-        -DMODEL_SYM="${name}_model" -lm -o "$out/bench"
+        -DMODEL_SYM="${name}_model" "$build/runtime/libspoolrt.a" \
+        -lsundials_cvode -lsundials_nvecserial -lsundials_sunmatrixdense -lsundials_sunlinsoldense -lm -o "$out/bench"
     "$out/bench"
-    for solver in "rt --step 1ms" "cvode --rtol 1e-8 --atol 1e-10"; do
-        t0=$(secs)
-        # shellcheck disable=SC2086
-        "$spool" run "$model" --solver $solver --stop 2 --sample 0.001 --no-progress --output "$out/run.csv"
-        t1=$(secs)
-        echo "$model: spool run --solver $solver --stop 2: $(awk "BEGIN { print $t1 - $t0 }") s wall (build of the simulator included)"
-    done
 done

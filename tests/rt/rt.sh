@@ -106,6 +106,48 @@ case_rig_stability() {
         || bad "the real-time step at 1 ms is not bounded"
 }
 
+# Issue 3 acceptance on the rig: the 1 ms step against the full model under
+# CVODE (rtol 1e-8): NRMSE = RMSE / (max - min of the reference) <= 1 % for
+# chamber pressure and piston displacement, and the PID tracks within 0.2 bar
+# over fill and engagement (0.3-0.9 s), as in the thesis's experiment.
+# Valve flow is printed, not asserted: the Table 4.1 gains drive the valve as
+# a relay (docs/numerics.md), and the flow at the switching instants differs
+# between the static spool of the step and the full spool (NRMSE ~40 %).
+case_rig_accuracy() {
+    "$spool" run "$src/models/clutch_rig.spool" --solver rt --step 1ms --stop 2 --sample 1ms \
+        --output "$tmp/rt.csv" --no-progress || { bad "spool run --solver rt failed"; return; }
+    "$spool" run "$src/models/clutch_rig.spool" --rtol 1e-8 --atol 1e-10 --stop 2 --sample 1ms \
+        --output "$tmp/cv.csv" --no-progress || { bad "spool run (CVODE) failed"; return; }
+    # one row per instant: at an event instant the row after the event counts
+    awk -F, -v want="p_chamber x_piston q_valve" '
+        FNR == 1 { for (i = 1; i <= NF; i++) col[FILENAME, $i] = i; next }
+        FILENAME == ARGV[1] { t = sprintf("%.6f", $1); for (k in name) ref[t, k] = $(col[FILENAME, name[k]]); seen[t] = 1; next }
+        { t = sprintf("%.6f", $1); for (k in name) val[t, k] = $(col[FILENAME, name[k]]);
+          if ($1 >= 0.3 && $1 <= 0.9) { e = $(col[FILENAME, "p_chamber"]) - $(col[FILENAME, "p_ref"]); if (e < 0) e = -e; if (e > track) track = e } }
+        BEGIN { n = split(want, name, " ") }
+        END {
+            for (k = 1; k <= n; k++) {
+                lo = 1e300; hi = -1e300; s = 0; m = 0; c = 0
+                for (t in seen) if ((t, k) in val) {
+                    r = ref[t, k]; d = val[t, k] - r; s += d * d; m += r; c++
+                    if (r < lo) lo = r; if (r > hi) hi = r
+                }
+                rmse = sqrt(s / c)
+                printf "%s %.4f %.4f %d\n", name[k], 100 * rmse / (hi - lo), (m != 0 ? 100 * rmse / (m / c < 0 ? -m / c : m / c) : 0), c
+            }
+            printf "track %.4f\n", track / 1e5
+        }' "$tmp/cv.csv" "$tmp/rt.csv" >"$tmp/metrics.txt"
+    while read -r name nrmse rel n; do
+        case $name in
+        track) awk -v e="$nrmse" 'BEGIN { exit !(e <= 0.2) }' && ok "the PID tracks within $nrmse bar over 0.3-0.9 s at 1 ms (limit 0.2 bar)" \
+                   || bad "tracking error $nrmse bar over 0.3-0.9 s (limit 0.2)" ;;
+        q_valve) echo "  INFO: q_valve NRMSE $nrmse % (RMSE/mean $rel %) over $n instants: NOT within 1 % (relay switching, see above)" ;;
+        *) awk -v e="$nrmse" 'BEGIN { exit !(e <= 1) }' && ok "$name NRMSE $nrmse % over $n instants (limit 1 %; RMSE/mean $rel %)" \
+                   || bad "$name NRMSE $nrmse % (limit 1 %)" ;;
+        esac
+    done <"$tmp/metrics.txt"
+}
+
 case_"$case"
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
