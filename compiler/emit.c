@@ -1505,6 +1505,33 @@ static void emit_glue(Emit *em, FILE *f)
     fprintf(f, "    g_outputs, %s\n};\n", em->rt ? "g_step" : "NULL");
 }
 
+/* Everything the emitter derives before writing: fields, Newton warm
+   starts, the steps each entry point needs. */
+static void emit_setup(Emit *em, const Schedule *s, const EmitOptions *o)
+{
+    memset(em, 0, sizeof *em);
+    em->s = s;
+    em->fs = s->fs;
+    em->o = o;
+    em->a = s->fs->arena;
+    em->M = s->fs->model;
+    em->ny = s->fs->noutputs;
+    em->nz = s->nroots;
+    em->cse = cse_new(em->a);
+    em->mult = 1;
+    assign_fields(em);
+    em->rt = o->group ? o->rt : NULL;
+    em->nwvar = arena_alloc(em->a, (size_t)em->fs->nvars + 1);
+    mark_newton(em, s);
+    if (em->rt)
+        mark_newton(em, em->rt);
+    compute_core(em);
+    if (em->rt)
+        compute_rt_masks(em);
+    em->col_of = arena_alloc(em->a, sizeof(int) * (size_t)(em->fs->nvars + 1));
+    em->slot = arena_alloc(em->a, sizeof(int) * (size_t)(em->fs->nvars + 1));
+}
+
 /* The static operation count of NAME_step: the budget a HIL engineer plans
    against. Counts what the emitter writes, with CSE sharing and loop trip
    counts, so it is exactly the emitted step's work (calls of the real-time
@@ -1519,25 +1546,7 @@ int emit_step_opcount(const Schedule *s, const EmitOptions *o, OpCount *out)
             fclose(sink);
         return 1;
     }
-    memset(&em, 0, sizeof em);
-    em.s = s;
-    em.fs = s->fs;
-    em.o = o;
-    em.a = s->fs->arena;
-    em.M = s->fs->model;
-    em.ny = s->fs->noutputs;
-    em.nz = s->nroots;
-    em.cse = cse_new(em.a);
-    em.mult = 1;
-    assign_fields(&em);
-    em.rt = o->rt;
-    em.nwvar = arena_alloc(em.a, (size_t)em.fs->nvars + 1);
-    mark_newton(&em, s);
-    mark_newton(&em, em.rt);
-    compute_core(&em);
-    compute_rt_masks(&em);
-    em.col_of = arena_alloc(em.a, sizeof(int) * (size_t)(em.fs->nvars + 1));
-    em.slot = arena_alloc(em.a, sizeof(int) * (size_t)(em.fs->nvars + 1));
+    emit_setup(&em, s, o);
     em.count = out;
     emit_step(&em, sink);                         /* rt_solve and rt_refresh are each called once per step */
     fclose(sink);
@@ -1580,28 +1589,8 @@ int emit_model(const Schedule *s, const EmitOptions *o)
     OutFile out[3];
     const char *names[3];
     int i, ok = 1;
-    memset(&em, 0, sizeof em);
     memset(out, 0, sizeof out);
-    em.s = s;
-    em.fs = s->fs;
-    em.o = o;
-    em.a = s->fs->arena;
-    em.M = s->fs->model;
-    em.ny = s->fs->noutputs;
-    em.nz = s->nroots;
-    em.cse = cse_new(em.a);
-    em.mult = 1;
-    assign_fields(&em);
-    em.rt = o->group ? o->rt : NULL;
-    em.nwvar = arena_alloc(em.a, (size_t)em.fs->nvars + 1);
-    mark_newton(&em, s);
-    if (em.rt)
-        mark_newton(&em, em.rt);
-    compute_core(&em);
-    if (em.rt)
-        compute_rt_masks(&em);
-    em.col_of = arena_alloc(em.a, sizeof(int) * (size_t)(em.fs->nvars + 1));
-    em.slot = arena_alloc(em.a, sizeof(int) * (size_t)(em.fs->nvars + 1));
+    emit_setup(&em, s, o);
     names[0] = arena_printf(em.a, "%s.h", em.M);
     names[1] = arena_printf(em.a, "%s.c", em.M);
     names[2] = arena_printf(em.a, "%s_spool.c", em.M);

@@ -76,6 +76,8 @@ static Expr *solve_affine(ExprPool *p, Expr *r, int var)
     return expr_div(p, expr_neg(p, rest), coef);
 }
 
+static Expr *rebuild(ExprPool *p, const Expr *e, Expr **a);
+
 /* e with the node target replaced by with (rebuilt through the simplifying
    constructors; the expressions here are small, no memo needed). */
 static Expr *replace_node(ExprPool *p, Expr *e, const Expr *target, Expr *with)
@@ -88,16 +90,7 @@ static Expr *replace_node(ExprPool *p, Expr *e, const Expr *target, Expr *with)
         a[i] = replace_node(p, e->a[i], target, with);
         changed |= a[i] != e->a[i];
     }
-    if (!changed)
-        return e;
-    switch (e->kind) {
-    case EX_NEG: case EX_NOT: return expr_unary(p, e->kind, a[0]);
-    case EX_IF: return expr_if(p, a[0], a[1], a[2]);
-    case EX_CALL: return expr_call(p, (BuiltinFn)e->fn, e->nargs, a);
-    case EX_TABLE1: case EX_TABLE1D: case EX_TABLE2: case EX_TABLE2DX: case EX_TABLE2DY:
-        return expr_table(p, e->kind, e->table, a[0], e->nargs > 1 ? a[1] : NULL);
-    default: return expr_binary(p, e->kind, a[0], a[1]);
-    }
+    return changed ? rebuild(p, e, a) : e;
 }
 
 enum { MAX_PIECE_CONDS = 3 };
@@ -501,6 +494,7 @@ static int param_only(Hoist *h, const Expr *e)
     return r;
 }
 
+/* e's kind over new children a (the simplifying constructors again) */
 static Expr *rebuild(ExprPool *p, const Expr *e, Expr **a)
 {
     switch (e->kind) {
