@@ -1037,10 +1037,11 @@ static void emit_step(Emit *em, FILE *f)
         for (i = 0; i < nc; i++)
             fprintf(f, " %s", fs->vars[impl[members[i]]].name);
         fprintf(f, " */\n");
-        fprintf(f, "    double sx[%d], sw[%d], J[%d], r[%d], dz[%d];\n    int col, i, c, m;\n", nc * nc,
-                nslot * nc > 0 ? nslot * nc : 1, nc * nc, nc, nc);
+        fprintf(f, "    double sx[%d], sw[%d];\n    int col, i, c, m;\n", nc * nc, nslot * nc > 0 ? nslot * nc : 1);
         fprintf(f, "    for (i = 0; i < %d; i++)\n        sx[i] = i / %d == i %% %d;\n", nc * nc, nc, nc);
         emit_sens_steps(em, f, rt, mask);
+        /* a scope of its own: a Newton block's sensitivities above use the same names */
+        fprintf(f, "    {\n    double J[%d], r[%d], dz[%d];\n", nc * nc, nc, nc);
         for (i = 0; i < nc; i++) {
             int di = fs->vars[impl[members[i]]].partner;
             const char *dv = sens(em, di);
@@ -1056,7 +1057,7 @@ static void emit_step(Emit *em, FILE *f)
         emit_dense_solve(em, f, nc, 1);
         for (i = 0; i < nc; i++)
             fprintf(f, "    dx[%d] = dz[%d];\n", members[i], i);
-        fprintf(f, "    (void)col;\n    }\n");
+        fprintf(f, "    }\n    (void)col;\n    }\n");
     }
     for (i = 0; i < ni; i++)
         fprintf(f, "    x->%s += dx[%d];\n", em->field[impl[i]], i);

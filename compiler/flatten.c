@@ -211,6 +211,9 @@ static Inst *instantiate(Ctx *cx, Node *comp, const char *path, Inst *parent, No
         const char *full = m->name ? join(cx, path, m->name) : NULL;
         Sym *s;
         int v;
+        if (m->kind != NK_STATE && m->kind != NK_INSTANCE && m->annots.n > 0)
+            ferr(cx, m->annots.v[0]->span, "annotations apply to states and instances, not to a %s",
+                 ast_kind_name(m->kind));
         switch (m->kind) {
         case NK_PARAM:
             s = add_sym(cx, in, m->name, SYM_PARAM, m);

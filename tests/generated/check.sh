@@ -59,6 +59,18 @@ for model in models/*.spool examples/*.spool; do
             "$src/tests/generated/jaccheck.c" -lm -o "$out/jaccheck" || ! "$out/jaccheck"; then
         echo "FAIL $model: Jacobian check"; fail=$((fail + 1)); continue
     fi
+    # the real-time step of the same model (compile --step runs the stiffness
+    # analysis): -Werror and fixed trip counts hold for NAME_step too
+    mkdir -p "$out/rt"
+    if ! "$spool" compile "$model" -o "$out/rt" --step 1ms 2>"$out.rt.err"; then
+        echo "FAIL $model: spool compile --step 1ms failed"; cat "$out.rt.err"; fail=$((fail + 1)); continue
+    fi
+    if ! grep -q "_step(double t" "$out/rt/$(basename "$cname")" ||
+       ! cc -std=c99 -Wall -Wextra -Werror -pedantic -Wshadow -c "$out/rt/$(basename "$cname")" -o "$out/rt/model.o" ||
+       ! sh "$src/tests/generated/fixed_loops.sh" "$out/rt/$(basename "$cname")"; then
+        echo "FAIL $model: the step function is missing, does not compile with -Werror, or loops on data"
+        fail=$((fail + 1)); continue
+    fi
     echo "ok   $model"
     pass=$((pass + 1))
 done

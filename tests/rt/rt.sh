@@ -74,17 +74,40 @@ M
 }
 
 # The thesis's reduced spool (eq. 2.23) comes out of eqs. 2.11-2.12 by itself:
-# at a step where the spool is far faster than h the analysis reduces L and
-# v, and the quasi-steady force balance, solved symbolically, is
-# L = (F_mag - K*L_preload - A*P_r)/K between the end stops.
+# the library valve on a chamber, no annotations. At a step where the spool
+# is far faster than h (0.1 s here; its poles are ~240 and ~2300 rad/s) the
+# analysis reduces L and v, keeps the chamber pressure (whose mode vanishes
+# when the valve closes) out of the reduced group, and the quasi-steady force
+# balance, solved symbolically, is L = (F_mag - K*L_preload - A*P_r)/K
+# between the end stops.
 case_spool_mapping() {
-    "$spool" report "$src/models/clutch_rig.spool" --step 0.25s >"$tmp/report.txt" || { bad "spool report failed"; return; }
-    grep -q '^  prv.L .* reduced ' "$tmp/report.txt" && ok "prv.L is classified reduced at h = 0.25 s" || bad "prv.L not reduced"
-    grep -q '^  prv.v .* reduced ' "$tmp/report.txt" && ok "prv.v is classified reduced at h = 0.25 s" || bad "prv.v not reduced"
+    cat >"$tmp/valve.spool" <<M
+import "$src/models/lib/hydraulics.spool";
+model ValveOnChamber {
+    PressureSource supply(p = 10 bar);
+    ReducingValve prv;
+    Volume chamber(V = 0.1 L);
+    Tank tank;
+    connect(supply.out, prv.supply);
+    connect(prv.work, chamber.a);
+    connect(prv.tank, tank.a);
+    input u: V = 3 V;
+    prv.u = u;
+    output p: Pa = chamber.p;
+}
+M
+    "$spool" report "$tmp/valve.spool" --step 0.1s >"$tmp/report.txt" || { bad "spool report failed"; return; }
+    grep -q '^  prv.L .* reduced   fast: ' "$tmp/report.txt" && ok "the analysis reduces prv.L at h = 0.1 s" || bad "prv.L not reduced by the analysis"
+    grep -q '^  prv.v .* reduced   fast: ' "$tmp/report.txt" && ok "the analysis reduces prv.v at h = 0.1 s" || bad "prv.v not reduced by the analysis"
+    grep -q '^  chamber.p .* implicit ' "$tmp/report.txt" && ok "the chamber pressure behind the valve stays implicit" \
+        || bad "chamber.p not implicit"
     grep -q '^    prv.v := 0$' "$tmp/report.txt" && ok "der(L) = v = 0 gives v = 0" || bad "no 'prv.v := 0'"
     # the unconstrained piece, and the fallback: exactly eq. 2.23
     grep -q 'then (prv.F - prv.K\*prv.L0 - prv.A\*prv.work.p)/prv.K else' "$tmp/report.txt" \
         && ok "prv.L := (F - K*L0 - A*P)/K inside the stops (eq. 2.23)" || { bad "eq. 2.23 not found"; cat "$tmp/report.txt"; }
+    "$spool" report "$tmp/valve.spool" --step 1ms >"$tmp/report1.txt" || { bad "spool report failed"; return; }
+    grep -q '^  prv.L .* implicit ' "$tmp/report1.txt" && ok "at h = 1 ms the spool is not far faster than the step: implicit" \
+        || bad "prv.L at 1 ms is not implicit"
 }
 
 # The full rig is stiff: explicit Euler at 1 ms blows up; the generated step
