@@ -220,7 +220,10 @@ static void emit_header(Emit *em, FILE *f)
             M, em->nd + nwhen + nevery + em->nnewton, em->nd, nwhen, nevery, em->nnewton);
     fprintf(f, "#define %s_NZ %d  /* zero-crossing functions */\n", M, em->nz);
     fprintf(f, "#define %s_NW %d  /* algebraic variables and derivatives */\n", M, em->nw);
-    fprintf(f, "#define %s_STEP %.17g  /* fixed step of %s_step, s */\n\n", M, em->o->step, M);
+    if (em->rt)
+        fprintf(f, "#define %s_STEP %.17g  /* fixed step of %s_step, s */\n\n", M, em->o->step, M);
+    else
+        fputc('\n', f);                           /* no %s_step: spool compile --step H emits one */
 
     struct_of(em, f, ROLE_P, "params", "Parameters: tunable at run time; call _params_derive after a change.", em->np);
     struct_of(em, f, ROLE_X, "state", "Continuous states.", em->nx);

@@ -12,7 +12,6 @@
 #define ClutchRig_ND 12  /* discrete memory: 9 variables, 0 when conditions, 3 sample clocks, 0 Newton starts */
 #define ClutchRig_NZ 7  /* zero-crossing functions */
 #define ClutchRig_NW 36  /* algebraic variables and derivatives */
-#define ClutchRig_STEP 0.001  /* fixed step of ClutchRig_step, s */
 
 /* Parameters: tunable at run time; call _params_derive after a change. */
 typedef struct ClutchRig_params {

@@ -12,7 +12,6 @@
 #define FourRigs_ND 48  /* discrete memory: 36 variables, 0 when conditions, 12 sample clocks, 0 Newton starts */
 #define FourRigs_NZ 25  /* zero-crossing functions */
 #define FourRigs_NW 100  /* algebraic variables and derivatives */
-#define FourRigs_STEP 0.001  /* fixed step of FourRigs_step, s */
 
 /* Parameters: tunable at run time; call _params_derive after a change. */
 typedef struct FourRigs_params {

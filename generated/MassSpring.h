@@ -12,7 +12,6 @@
 #define MassSpring_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 Newton starts */
 #define MassSpring_NZ 0  /* zero-crossing functions */
 #define MassSpring_NW 5  /* algebraic variables and derivatives */
-#define MassSpring_STEP 0.001  /* fixed step of MassSpring_step, s */
 
 /* Parameters: tunable at run time; call _params_derive after a change. */
 typedef struct MassSpring_params {

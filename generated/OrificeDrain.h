@@ -12,7 +12,6 @@
 #define OrificeDrain_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 Newton starts */
 #define OrificeDrain_NZ 0  /* zero-crossing functions */
 #define OrificeDrain_NW 7  /* algebraic variables and derivatives */
-#define OrificeDrain_STEP 0.001  /* fixed step of OrificeDrain_step, s */
 
 /* Parameters: tunable at run time; call _params_derive after a change. */
 typedef struct OrificeDrain_params {

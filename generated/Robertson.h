@@ -12,7 +12,6 @@
 #define Robertson_ND 2  /* discrete memory: 0 variables, 2 when conditions, 0 sample clocks, 0 Newton starts */
 #define Robertson_NZ 2  /* zero-crossing functions */
 #define Robertson_NW 6  /* algebraic variables and derivatives */
-#define Robertson_STEP 0.001  /* fixed step of Robertson_step, s */
 
 /* Parameters: tunable at run time; call _params_derive after a change. */
 typedef struct Robertson_params {

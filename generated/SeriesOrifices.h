@@ -12,7 +12,6 @@
 #define SeriesOrifices_ND 1  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 1 Newton starts */
 #define SeriesOrifices_NZ 0  /* zero-crossing functions */
 #define SeriesOrifices_NW 6  /* algebraic variables and derivatives */
-#define SeriesOrifices_STEP 0.001  /* fixed step of SeriesOrifices_step, s */
 
 /* Parameters: tunable at run time; call _params_derive after a change. */
 typedef struct SeriesOrifices_params {
