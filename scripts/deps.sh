@@ -13,7 +13,11 @@ missing() {
         command -v "$tool" >/dev/null 2>&1 || m="$m $tool"
     done
     [ -f /usr/include/cvode/cvode.h ] || m="$m SUNDIALS(/usr/include/cvode/cvode.h)"
-    ls /usr/lib/*/liblapack.so /usr/lib/liblapack.so >/dev/null 2>&1 || m="$m LAPACK(liblapack.so)"
+    lapack=""
+    for f in /usr/lib/*/liblapack.so /usr/lib/liblapack.so; do   # any one of them will do
+        [ -e "$f" ] && lapack=$f
+    done
+    [ -n "$lapack" ] || m="$m LAPACK(liblapack.so)"
     echo "$m"
 }
 
