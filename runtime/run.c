@@ -279,6 +279,21 @@ static int resolve_options(SpoolSim *s)
 }
 
 /* --set name=value: names must be parameters of the model */
+/* A parameter computed from others is recomputed by derive(): setting it
+   would silently do nothing, so say which ones to set instead. */
+static int check_overrides_kept(const SpoolModel *m, const SpoolRunOptions *o, const double *p)
+{
+    int i, j;
+    for (i = 0; i < o->nset; i++)
+        for (j = 0; j < m->n_p; j++)
+            if (strcmp(m->params[j].name, o->set_names[i]) == 0 && !(p[j] == o->set_values[i])) {
+                spool_error("parameter '%s' is computed from other parameters (%s); set those instead",
+                            o->set_names[i], m->params[j].doc ? m->params[j].doc : "");
+                return 1;
+            }
+    return 0;
+}
+
 static int apply_overrides(const SpoolModel *m, const SpoolRunOptions *o, double *p)
 {
     int i, j;
@@ -351,6 +366,8 @@ int spool_run(const SpoolModel *m, const SpoolRunOptions *o)
         goto done;
     if (m->derive)
         m->derive(p);
+    if (check_overrides_kept(m, o, p) != 0)
+        goto done;
     s.p = p;
     s.u = u;
     s.y = y;

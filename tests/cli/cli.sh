@@ -115,6 +115,17 @@ case_check() {
     [ -s "$tmp/out" ] || fail "the dumps printed nothing"
 }
 
+# A parameter computed from others cannot be set (derive() would undo it);
+# setting the one it is computed from works.
+case_set_derived_parameter() {
+    printf 'model D { parameter a: 1 = 2; parameter b: 1 = 2*a; state x = 0; der(x) = b; output o = x; }\n' >"$tmp/d.spool"
+    run run "$tmp/d.spool" --set b=5 --stop 0.1 --output "$tmp/d.csv"
+    status_is 1; err_has "parameter 'b' is computed from other parameters (2\*a); set those instead"
+    [ ! -e "$tmp/d.csv" ] || fail "a failed run left $tmp/d.csv"
+    run run "$tmp/d.spool" --set a=5 --stop 0.1 --sample 0.1
+    status_is 0; out_has '^0.1,1$'
+}
+
 # A library component's CSV table sits beside the library, not beside the model.
 case_table_beside_library() {
     mkdir -p "$tmp/lib"
