@@ -554,16 +554,27 @@ static int load_csv_table(Ctx *cx, const char *name, Span use, int dims, FlatTab
         lineno++;
         if (end > pos && !(end - pos == 1 && text[pos] == '\r')) {
             n = csv_numbers(text + pos, end - pos, row, 4096, &bad);
+            if (n < 0 && dims == 2 && nrows == 0 && bad == 0) {
+                /* the y-breakpoint row of a 2-D table may label its corner ("x\y,0,10,20") */
+                const char *comma = memchr(text + pos, ',', (size_t)(end - pos));
+                if (comma) {
+                    int off = (int)(comma + 1 - (text + pos));
+                    n = csv_numbers(comma + 1, end - pos - off, row + 1, 4095, &bad);
+                    if (n >= 0) {
+                        row[0] = 0;
+                        n++;
+                    } else
+                        bad += off;
+                }
+            }
             if (n < 0 && nrows == 0 && lineno == 1 && dims == 1) {
                 /* header line */
             } else if (n < 0) {
-                if (!(dims == 2 && nrows == 0 && lineno == 1)) {
-                    at.lo = pos + bad;
-                    at.hi = at.lo + 1;
-                    diag_error(at, "table file: not a number");
-                    diag_note(use, "table read here");
-                    return 0;
-                }
+                at.lo = pos + bad;
+                at.hi = at.lo + 1;
+                diag_error(at, "table file: not a number");
+                diag_note(use, "table read here");
+                return 0;
             } else {
                 if (n > 4096) {
                     at.lo = pos;

@@ -126,6 +126,15 @@ case_set_derived_parameter() {
     status_is 0; out_has '^0.1,1$'
 }
 
+# A 2-D table's y-breakpoint row may label its corner cell; bilinear
+# interpolation at the cell centre is the mean of the four corners (2.5).
+case_table2_labelled_corner() {
+    printf 'x\\y,0,10\n0,1,2\n1,3,4\n' >"$tmp/map.csv"
+    printf 'model T2 { state z = 0; der(z) = table2("map.csv", 0.5, 5); output o = z; }\n' >"$tmp/t2.spool"
+    run run "$tmp/t2.spool" --stop 1 --sample 1
+    status_is 0; out_has '^1,2.5$'
+}
+
 # A library component's CSV table sits beside the library, not beside the model.
 case_table_beside_library() {
     mkdir -p "$tmp/lib"
