@@ -472,7 +472,21 @@ static int spool_pipeline(Arena *a, const Args *o)
         /* the real-time partition: a reference run, stiff.c, then the reduced system */
         if (driver_stiffness(a, s, o->file, o->step, o->horizon, o->input, &sr) != 0)
             return 1;
-        eo.group = stiff_groups(a, &sr);
+        int *group = stiff_groups(a, &sr);
+        {   /* an annotated reduction whose quasi-steady equation is singular
+               somewhere would divide by zero in the step: refused */
+            int i;
+            for (i = 0; i < sr.n; i++)
+                if (group[i] == GROUP_REDUCED && strstr(sr.st[i].reason, "(warning:")) {
+                    const char *why = strstr(sr.st[i].reason, "(warning:") + 10;
+                    group[i] = sr.st[i].group = GROUP_IMPLICIT;
+                    sr.st[i].reason = arena_printf(a, "annotated @reduce, refused: %.*s", (int)strlen(why) - 1, why);
+                    if (o->cmd != CMD_REPORT)     /* report shows it in its table */
+                        fprintf(stderr, "spool: warning: @reduce of '%s' refused: %.*s; it is integrated implicitly\n",
+                                fs->vars[sr.st[i].var].name, (int)strlen(why) - 1, why);
+                }
+        }
+        eo.group = group;
         eo.rt = sched_build_rt(fs, s, eo.group);  /* schedule.c */
         if (diag_errors()) return 1;
     }

@@ -105,6 +105,12 @@ M
     # the unconstrained piece, and the fallback: exactly eq. 2.23
     grep -q 'then (prv.F - prv.K\*prv.L0 - prv.A\*prv.work.p)/prv.K else' "$tmp/report.txt" \
         && ok "prv.L := (F - K*L0 - A*P)/K inside the stops (eq. 2.23)" || { bad "eq. 2.23 not found"; cat "$tmp/report.txt"; }
+    # @reduce on the chamber pressure is refused: its equation vanishes when the valve closes
+    sed 's/Volume chamber(V = 0.1 L);/Volume chamber(V = 0.1 L) @reduce(p);/' "$tmp/valve.spool" >"$tmp/valve_r.spool"
+    "$spool" compile "$tmp/valve_r.spool" -o "$tmp" --step 0.1s 2>"$tmp/refused.err" || { bad "spool compile failed"; return; }
+    grep -q "^spool: warning: @reduce of 'chamber.p' refused: quasi-steady equation singular" "$tmp/refused.err" \
+        && ok "@reduce of the chamber pressure is refused with a warning; it is integrated implicitly" \
+        || { bad "no refusal"; cat "$tmp/refused.err"; }
     "$spool" report "$tmp/valve.spool" --step 1ms >"$tmp/report1.txt" || { bad "spool report failed"; return; }
     grep -q '^  prv.L .* implicit ' "$tmp/report1.txt" && ok "at h = 1 ms the spool is not far faster than the step: implicit" \
         || bad "prv.L at 1 ms is not implicit"
