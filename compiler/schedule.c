@@ -69,10 +69,15 @@ static Expr *solve_affine(ExprPool *p, Expr *r, int var)
 {
     Expr *coef, *rest;
     double c;
+    /* n/d = 0 with d free of var: solve n = 0 (so (1 - y)/T = 0 gives y = 1, not (1/T)/(1/T)) */
+    while ((r->kind == EX_DIV && !expr_depends(r->a[1], var)) || r->kind == EX_NEG)
+        r = r->a[0];                              /* -r = 0 likewise: r = 0 */
     if (!expr_linear(p, r, var, &coef, &rest))
         return NULL;
     if (expr_const_value(coef, &c) && c == 0)
         return NULL;
+    if (coef->kind == EX_NEG)                     /* -rest / -c = rest / c */
+        return expr_div(p, rest, coef->a[0]);
     return expr_div(p, expr_neg(p, rest), coef);
 }
 
