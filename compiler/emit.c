@@ -578,20 +578,23 @@ static void fn_head(Emit *em, FILE *f, const char *ret, const char *name, const 
 
 /* NAME_solve computes every variable (outputs, --all); the core variant only
    what the derivatives, zero crossings and events need, for the calls the
-   integrator makes over and over. */
+   integrator makes over and over. The core steps depend on no other step, so
+   NAME_solve is the core followed by the rest. */
 static void emit_solve(Emit *em, FILE *f, int core_only)
 {
     const Schedule *s = em->s;
     const FlatSystem *fs = em->fs;
-    int i;
+    int split = em->ncore < s->nsteps, i;
     if (core_only)
         fputs("static ", f);
     fn_head(em, f, "void", core_only ? "solve_core" : "solve", arena_printf(em->a, ", %s_vars *w", em->M));
     fprintf(f, "    (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;\n");
+    if (!core_only && split)
+        fprintf(f, "    %s_solve_core(t, x, d, u, p, w);\n", em->M);
     scope_reset(em);
     for (i = 0; i < s->nsteps; i++) {
         const SchedStep *st = &s->steps[i];
-        if (core_only && !em->core[i])
+        if (split && (core_only ? !em->core[i] : em->core[i]))
             continue;
         if (st->kind == SK_ASSIGN)
             emit_assign(em, f, "    ", wref(em, st->vars[0]), st->value[0], fs->eqs[st->eqs[0]].span);
@@ -1370,9 +1373,9 @@ static void emit_source(Emit *em, FILE *f)
     }
     fprintf(f, "%s};\n\n", fs->noutputs ? "" : "\"\"");
     emit_params(em, f);
-    emit_solve(em, f, 0);
     if (em->ncore < em->s->nsteps)
         emit_solve(em, f, 1);
+    emit_solve(em, f, 0);
     emit_init(em, f);
     emit_rhs(em, f);
     emit_jac(em, f);

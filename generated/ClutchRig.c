@@ -208,26 +208,17 @@ void ClutchRig_inputs_default(double t, const ClutchRig_params *p, ClutchRig_inp
     u->ref = ClutchRig_lin1(ClutchRig_t0_x, ClutchRig_t0_z, 10, t);  /* models/clutch_rig.spool:30 */
 }
 
-void ClutchRig_solve(double t, const ClutchRig_state *x, ClutchRig_discrete *d, const ClutchRig_inputs *u,
+static void ClutchRig_solve_core(double t, const ClutchRig_state *x, ClutchRig_discrete *d, const ClutchRig_inputs *u,
     const ClutchRig_params *p, ClutchRig_vars *w)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
-    w->p_chamber = x->piston_P;  /* models/clutch_rig.spool:35 */
-    w->p_ref = u->ref;  /* models/clutch_rig.spool:36 */
-    w->x_piston = x->piston_x;  /* models/clutch_rig.spool:37 */
-    w->L_spool = x->prv_L;  /* models/clutch_rig.spool:40 */
-    w->p_line_out = x->pipe_p;  /* models/clutch_rig.spool:41 */
-    w->D_pump = p->pump_D;  /* models/clutch_rig.spool:43 */
     w->pid_ref = u->ref;  /* models/clutch_rig.spool:31 */
     w->pid_p = x->piston_P;  /* models/clutch_rig.spool:32 */
     w->pump_Q_t = p->_pump_D6_283185307179586pump_N_p;  /* models/lib/hydraulics.spool:94 */
-    w->pump_inlet_p = 0.0;  /* models/lib/hydraulics.spool:22 */
     w->pump_out_p = x->pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->pump_dP = w->pump_out_p;  /* models/lib/hydraulics.spool:95 */
     w->pump_Q_lk = w->pump_dP*p->pump_K1 + p->_pump_N_p_pump_K26_283185307179586;  /* models/lib/hydraulics.spool:96 */
     w->pump_out_q = -(w->pump_Q_t - w->pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
-    const double t104 = w->pump_Q_t - w->pump_Q_lk;
-    w->pump_inlet_q = t104;  /* models/lib/hydraulics.spool:98 */
     w->relief_a_q = ((w->pump_out_p > p->relief_p_crack) ? p->relief_G*(w->pump_out_p - p->relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
     w->prv_work_p = x->piston_P;  /* models/lib/clutch.spool:57 */
     const double t502 = w->pump_out_p - w->prv_work_p;
@@ -259,72 +250,27 @@ void ClutchRig_solve(double t, const ClutchRig_state *x, ClutchRig_discrete *d, 
     const double t370 = x->piston_P + p->piston_pa;
     const double t876 = p->piston_R*pow(p->piston_pa/t370, p->_1piston_gamma);
     w->der_piston_P = (-w->prv_work_q - x->piston_v*p->piston_A)*(p->piston_beta0*(1.0 + t876)/(1.0 + p->piston_beta0*t876/(p->piston_gamma*t370))/p->piston_V);  /* models/lib/clutch.spool:70 */
-    const double t349 = ((x->piston_x > p->piston_x_fill) ? p->piston_k_pack*t343*(1.0 + (t345*t345)) : 0.0);
-    w->piston_T = t349*p->_piston_R_mean_piston_mupiston_n;  /* models/lib/clutch.spool:71 */
-    w->tank_a_q = -(w->prv_tank_q + (w->pump_inlet_q - w->relief_a_q));  /* models/clutch_rig.spool:26 */
 }
 
-static void ClutchRig_solve_core(double t, const ClutchRig_state *x, ClutchRig_discrete *d, const ClutchRig_inputs *u,
+void ClutchRig_solve(double t, const ClutchRig_state *x, ClutchRig_discrete *d, const ClutchRig_inputs *u,
     const ClutchRig_params *p, ClutchRig_vars *w)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
-    w->pid_ref = u->ref;  /* models/clutch_rig.spool:31 */
-    w->pid_p = x->piston_P;  /* models/clutch_rig.spool:32 */
-    w->pump_Q_t = p->_pump_D6_283185307179586pump_N_p;  /* models/lib/hydraulics.spool:94 */
-    w->pump_out_p = x->pipe_p;  /* models/lib/hydraulics.spool:49 */
-    w->pump_dP = w->pump_out_p;  /* models/lib/hydraulics.spool:95 */
-    const double t816 = w->pump_dP*p->pump_K1 + p->_pump_N_p_pump_K26_283185307179586;
-    w->pump_Q_lk = t816;  /* models/lib/hydraulics.spool:96 */
+    ClutchRig_solve_core(t, x, d, u, p, w);
+    w->p_chamber = x->piston_P;  /* models/clutch_rig.spool:35 */
+    w->p_ref = u->ref;  /* models/clutch_rig.spool:36 */
+    w->x_piston = x->piston_x;  /* models/clutch_rig.spool:37 */
+    w->L_spool = x->prv_L;  /* models/clutch_rig.spool:40 */
+    w->p_line_out = x->pipe_p;  /* models/clutch_rig.spool:41 */
+    w->D_pump = p->pump_D;  /* models/clutch_rig.spool:43 */
+    w->pump_inlet_p = 0.0;  /* models/lib/hydraulics.spool:22 */
     const double t104 = w->pump_Q_t - w->pump_Q_lk;
-    const double t105 = -t104;
-    w->pump_out_q = t105;  /* models/lib/hydraulics.spool:97 */
-    const double t530 = ((w->pump_out_p > p->relief_p_crack) ? p->relief_G*(w->pump_out_p - p->relief_p_crack) : 0.0);
-    w->relief_a_q = t530;  /* models/lib/hydraulics.spool:111 */
-    w->prv_work_p = x->piston_P;  /* models/lib/clutch.spool:57 */
-    const double t502 = w->pump_out_p - w->prv_work_p;
-    const double t821 = x->prv_L*p->_sin_prv_theta*p->_cos_prv_theta;
-    const double t833 = ((x->prv_L > 0.0) ? t502*(p->prv_Cd*(3.14159265358979*x->prv_L*p->_sin_prv_theta*(p->prv_d - t821))*p->_sqrt_2prv_rho)/sqrt(sqrt(t502*t502 + p->_prv_dp_lamprv_dp_lam)) : 0.0);
-    w->prv_supply_q = t833;  /* models/lib/hydraulics.spool:166 */
-    const double t545 = -(w->prv_supply_q + (w->pump_out_q + w->relief_a_q));
-    w->pipe_a_q = t545;  /* models/clutch_rig.spool:27 */
-    const double t120 = x->pipe_p + p->pipe_pa;
-    const double t836 = p->pipe_R*pow(p->pipe_pa/t120, p->_1pipe_gamma);
-    const double t844 = w->pipe_a_q*(p->pipe_beta0*(1.0 + t836)/(1.0 + p->pipe_beta0*t836/(p->pipe_gamma*t120))/p->pipe_V);
-    w->der_pipe_p = t844;  /* models/lib/hydraulics.spool:50 */
-    w->prv_u = d->pid_u_cmd;  /* models/lib/clutch.spool:156 */
-    const double t848 = p->prv_Kf*(p->prv_imin + w->prv_u*p->__prv_imaxprv_iminprv_umax);
-    w->prv_F = t848;  /* models/lib/hydraulics.spool:157 */
-    w->der_prv_L = x->prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t208 = x->prv_v/p->prv_v_stop;
-    const double t857 = ((x->prv_L > p->prv_L_max) ? fmax(1.0 + t208, 0.0)*((x->prv_L - p->prv_L_max)*p->_prv_k_stop) : ((x->prv_L < p->_prv_L_max) ? fmax(1.0 - t208, 0.0)*((x->prv_L + p->prv_L_max)*p->_prv_k_stop) : 0.0));
-    w->prv_F_stop = t857;  /* models/lib/hydraulics.spool:163 */
-    const double t555 = (w->prv_F - p->prv_K*(x->prv_L + p->prv_L0) - x->prv_v*p->prv_D - p->prv_A*w->prv_work_p + w->prv_F_stop)/p->prv_M;
-    w->der_prv_v = t555;  /* models/lib/hydraulics.spool:159 */
-    const double t869 = -((x->prv_L < 0.0) ? w->prv_work_p*(p->_sqrt_2prv_rho*(p->prv_Cd*(-3.14159265358979*x->prv_L*p->_sin_prv_theta*(p->prv_d + t821))))/sqrt(sqrt(w->prv_work_p*w->prv_work_p + p->_prv_dp_lamprv_dp_lam)) : 0.0);
-    w->prv_tank_q = t869;  /* models/lib/hydraulics.spool:168 */
-    const double t518 = -w->prv_tank_q - w->prv_supply_q;
-    w->prv_work_q = t518;  /* models/lib/hydraulics.spool:171 */
-    w->der_piston_x = x->piston_v;  /* models/lib/clutch.spool:58 */
-    const double t300 = x->piston_P + p->piston_P_c;
-    const double t317 = fmax(t300, 0.0);
-    w->piston_Pf = t317;  /* models/lib/clutch.spool:64 */
-    const double t319 = w->piston_Pf*p->piston_k_m;
-    const double t329 = x->piston_v/p->piston_v_s;
-    const double t338 = (t319 + p->piston_c_m + (w->piston_Pf*p->piston_k_s + p->piston_c_s - t319 - p->piston_c_m)*exp(-(t329*t329)))*tanh(x->piston_v/p->piston_v_eps);
-    w->piston_F_drag = t338;  /* models/lib/clutch.spool:65 */
+    w->pump_inlet_q = t104;  /* models/lib/hydraulics.spool:98 */
     const double t343 = x->piston_x - p->piston_x_fill;
     const double t345 = t343/p->piston_dx_ref;
     const double t349 = ((x->piston_x > p->piston_x_fill) ? p->piston_k_pack*t343*(1.0 + (t345*t345)) : 0.0);
-    const double t354 = t349*fmax(1.0 + x->piston_v/p->piston_v_pack, 0.0);
-    w->piston_F_eng = t354;  /* models/lib/clutch.spool:68 */
-    const double t873 = ((x->piston_x < 0.0) ? fmax(1.0 - x->piston_v/p->piston_v_seat, 0.0)*(x->piston_x*p->_piston_k_seat) : 0.0);
-    w->piston_F_seat = t873;  /* models/lib/clutch.spool:69 */
-    const double t593 = (p->piston_A*t300 - p->piston_K*(x->piston_x + p->piston_x0) - x->piston_v*p->piston_D - w->piston_F_drag - w->piston_F_eng + w->piston_F_seat)/p->piston_M;
-    w->der_piston_v = t593;  /* models/lib/clutch.spool:59 */
-    const double t370 = x->piston_P + p->piston_pa;
-    const double t876 = p->piston_R*pow(p->piston_pa/t370, p->_1piston_gamma);
-    const double t884 = (-w->prv_work_q - x->piston_v*p->piston_A)*(p->piston_beta0*(1.0 + t876)/(1.0 + p->piston_beta0*t876/(p->piston_gamma*t370))/p->piston_V);
-    w->der_piston_P = t884;  /* models/lib/clutch.spool:70 */
+    w->piston_T = t349*p->_piston_R_mean_piston_mupiston_n;  /* models/lib/clutch.spool:71 */
+    w->tank_a_q = -(w->prv_tank_q + (w->pump_inlet_q - w->relief_a_q));  /* models/clutch_rig.spool:26 */
 }
 
 void ClutchRig_init(double t0, const ClutchRig_inputs *u, const ClutchRig_params *p, ClutchRig_state *x, ClutchRig_discrete *d)

@@ -36,26 +36,22 @@ void MassSpring_inputs_default(double t, const MassSpring_params *p, MassSpring_
     (void)t; (void)p; (void)u;
 }
 
-void MassSpring_solve(double t, const MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u,
+static void MassSpring_solve_core(double t, const MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u,
     const MassSpring_params *p, MassSpring_vars *w)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
-    w->position = x->x;  /* examples/mass_spring.spool:14 */
-    w->velocity = x->v;  /* examples/mass_spring.spool:15 */
     w->F = x->x*p->_k - x->v*p->c;  /* examples/mass_spring.spool:11 */
     w->der_x = x->v;  /* examples/mass_spring.spool:12 */
     w->der_v = w->F/p->m;  /* examples/mass_spring.spool:13 */
 }
 
-static void MassSpring_solve_core(double t, const MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u,
+void MassSpring_solve(double t, const MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u,
     const MassSpring_params *p, MassSpring_vars *w)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
-    const double t32 = x->x*p->_k - x->v*p->c;
-    w->F = t32;  /* examples/mass_spring.spool:11 */
-    w->der_x = x->v;  /* examples/mass_spring.spool:12 */
-    const double t22 = w->F/p->m;
-    w->der_v = t22;  /* examples/mass_spring.spool:13 */
+    MassSpring_solve_core(t, x, d, u, p, w);
+    w->position = x->x;  /* examples/mass_spring.spool:14 */
+    w->velocity = x->v;  /* examples/mass_spring.spool:15 */
 }
 
 void MassSpring_init(double t0, const MassSpring_inputs *u, const MassSpring_params *p, MassSpring_state *x, MassSpring_discrete *d)

@@ -47,14 +47,12 @@ void OrificeDrain_inputs_default(double t, const OrificeDrain_params *p, Orifice
     (void)t; (void)p; (void)u;
 }
 
-void OrificeDrain_solve(double t, const OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
+static void OrificeDrain_solve_core(double t, const OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, OrificeDrain_vars *w)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
-    w->p = x->vol_p;  /* examples/orifice_drain.spool:14 */
     w->src_out_q = p->_src_Q;  /* models/lib/hydraulics.spool:29 */
     w->src_out_p = x->vol_p;  /* models/lib/hydraulics.spool:49 */
-    w->orf_b_p = 0.0;  /* models/lib/hydraulics.spool:22 */
     w->orf_a_q = w->src_out_p*p->_orf_Aorf_Cdsqrt_2orf_rho/sqrt(sqrt(w->src_out_p*w->src_out_p + p->_orf_dp_lamorf_dp_lam));  /* models/lib/hydraulics.spool:62 */
     w->vol_a_q = -(w->src_out_q + w->orf_a_q);  /* examples/orifice_drain.spool:12 */
     const double t22 = x->vol_p + p->vol_pa;
@@ -62,20 +60,13 @@ void OrificeDrain_solve(double t, const OrificeDrain_state *x, OrificeDrain_disc
     w->der_vol_p = w->vol_a_q*(p->vol_beta0*(1.0 + t143)/(1.0 + p->vol_beta0*t143/(p->vol_gamma*t22))/p->vol_V);  /* models/lib/hydraulics.spool:50 */
 }
 
-static void OrificeDrain_solve_core(double t, const OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
+void OrificeDrain_solve(double t, const OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, OrificeDrain_vars *w)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
-    w->src_out_q = p->_src_Q;  /* models/lib/hydraulics.spool:29 */
-    w->src_out_p = x->vol_p;  /* models/lib/hydraulics.spool:49 */
-    const double t140 = w->src_out_p*p->_orf_Aorf_Cdsqrt_2orf_rho/sqrt(sqrt(w->src_out_p*w->src_out_p + p->_orf_dp_lamorf_dp_lam));
-    w->orf_a_q = t140;  /* models/lib/hydraulics.spool:62 */
-    const double t91 = -(w->src_out_q + w->orf_a_q);
-    w->vol_a_q = t91;  /* examples/orifice_drain.spool:12 */
-    const double t22 = x->vol_p + p->vol_pa;
-    const double t143 = p->vol_R*pow(p->vol_pa/t22, p->_1vol_gamma);
-    const double t151 = w->vol_a_q*(p->vol_beta0*(1.0 + t143)/(1.0 + p->vol_beta0*t143/(p->vol_gamma*t22))/p->vol_V);
-    w->der_vol_p = t151;  /* models/lib/hydraulics.spool:50 */
+    OrificeDrain_solve_core(t, x, d, u, p, w);
+    w->p = x->vol_p;  /* examples/orifice_drain.spool:14 */
+    w->orf_b_p = 0.0;  /* models/lib/hydraulics.spool:22 */
 }
 
 void OrificeDrain_init(double t0, const OrificeDrain_inputs *u, const OrificeDrain_params *p, OrificeDrain_state *x, OrificeDrain_discrete *d)

@@ -30,28 +30,23 @@ void Robertson_inputs_default(double t, const Robertson_params *p, Robertson_inp
     (void)t; (void)p; (void)u;
 }
 
-void Robertson_solve(double t, const Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u,
+static void Robertson_solve_core(double t, const Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u,
     const Robertson_params *p, Robertson_vars *w)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
-    w->y1_out = x->y1;  /* examples/robertson.spool:15 */
-    w->y2_out = x->y2;  /* examples/robertson.spool:16 */
-    w->y3_out = x->y3;  /* examples/robertson.spool:17 */
     w->der_y1 = x->y3*(10000.0*x->y2) - 0.04*x->y1;  /* examples/robertson.spool:10 */
     w->der_y3 = x->y2*(30000000.0*x->y2);  /* examples/robertson.spool:11 */
     w->der_y2 = -w->der_y1 - w->der_y3;  /* examples/robertson.spool:12 */
 }
 
-static void Robertson_solve_core(double t, const Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u,
+void Robertson_solve(double t, const Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u,
     const Robertson_params *p, Robertson_vars *w)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
-    const double t19 = x->y3*(10000.0*x->y2) - 0.04*x->y1;
-    w->der_y1 = t19;  /* examples/robertson.spool:10 */
-    const double t23 = x->y2*(30000000.0*x->y2);
-    w->der_y3 = t23;  /* examples/robertson.spool:11 */
-    const double t26 = -w->der_y1 - w->der_y3;
-    w->der_y2 = t26;  /* examples/robertson.spool:12 */
+    Robertson_solve_core(t, x, d, u, p, w);
+    w->y1_out = x->y1;  /* examples/robertson.spool:15 */
+    w->y2_out = x->y2;  /* examples/robertson.spool:16 */
+    w->y3_out = x->y3;  /* examples/robertson.spool:17 */
 }
 
 void Robertson_init(double t0, const Robertson_inputs *u, const Robertson_params *p, Robertson_state *x, Robertson_discrete *d)

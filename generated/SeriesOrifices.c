@@ -52,11 +52,10 @@ void SeriesOrifices_inputs_default(double t, const SeriesOrifices_params *p, Ser
     (void)t; (void)p; (void)u;
 }
 
-void SeriesOrifices_solve(double t, const SeriesOrifices_state *x, SeriesOrifices_discrete *d, const SeriesOrifices_inputs *u,
+static void SeriesOrifices_solve_core(double t, const SeriesOrifices_state *x, SeriesOrifices_discrete *d, const SeriesOrifices_inputs *u,
     const SeriesOrifices_params *p, SeriesOrifices_vars *w)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
-    w->p_vol = x->vol_p;  /* examples/series_orifices.spool:17 */
     w->supply_out_p = p->supply_p;  /* models/lib/hydraulics.spool:36 */
     w->o2_b_p = x->vol_p;  /* models/lib/hydraulics.spool:49 */
     {   /* Newton block: o1.b.p */
@@ -117,73 +116,12 @@ void SeriesOrifices_solve(double t, const SeriesOrifices_state *x, SeriesOrifice
     w->der_vol_p = -w->supply_out_q*(p->vol_beta0*(1.0 + t189)/(1.0 + p->vol_beta0*t189/(p->vol_gamma*t71))/p->vol_V);  /* models/lib/hydraulics.spool:50 */
 }
 
-static void SeriesOrifices_solve_core(double t, const SeriesOrifices_state *x, SeriesOrifices_discrete *d, const SeriesOrifices_inputs *u,
+void SeriesOrifices_solve(double t, const SeriesOrifices_state *x, SeriesOrifices_discrete *d, const SeriesOrifices_inputs *u,
     const SeriesOrifices_params *p, SeriesOrifices_vars *w)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
-    w->supply_out_p = p->supply_p;  /* models/lib/hydraulics.spool:36 */
-    w->o2_b_p = x->vol_p;  /* models/lib/hydraulics.spool:49 */
-    {   /* Newton block: o1.b.p */
-        double r[1], J[1], dz[1];
-        int it, i, c, m;
-        w->o1_b_p = d->nw_o1_b_p;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t92 = w->supply_out_p - w->o1_b_p;
-            const double t152 = t92*p->_o1_Ao1_Cdsqrt_2o1_rho;
-            const double t155 = sqrt(t92*t92 + p->_o1_dp_lamo1_dp_lam);
-            const double t156 = sqrt(t155);
-            const double t157 = t152/t156;
-            const double t99 = w->o1_b_p - w->o2_b_p;
-            const double t159 = t99*p->_o2_Ao2_Cdsqrt_2o2_rho;
-            const double t162 = sqrt(t99*t99 + p->_o2_dp_lamo2_dp_lam);
-            const double t163 = sqrt(t162);
-            const double t165 = t157 - t159/t163;
-            r[0] = t165;  /* models/lib/hydraulics.spool:62 */
-            const double t185 = p->__o1_Ao1_Cdsqrt_2o1_rho/t156 - t152*((-t92 - t92)/(2.0*t155)/(2.0*t156))/(t156*t156) - (p->_o2_Ao2_Cdsqrt_2o2_rho/t163 - t159*((t99 + t99)/(2.0*t162)/(2.0*t163))/(t163*t163));
-            J[0] = t185;
-            for (c = 0; c < 1; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 1; i++)
-                    piv = fabs(J[i * 1 + c]) > fabs(J[piv * 1 + c]) ? i : piv;
-                for (m = 0; m < 1; m++) {
-                    double tmp = J[c * 1 + m]; J[c * 1 + m] = J[piv * 1 + m]; J[piv * 1 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 1 + c] == 0)
-                    J[c * 1 + c] = 1e-300;
-                for (i = c + 1; i < 1; i++) {
-                    double l = J[i * 1 + c] / J[c * 1 + c];
-                    for (m = c; m < 1; m++)
-                        J[i * 1 + m] -= l * J[c * 1 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 1 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 1; m++)
-                        acc -= J[i * 1 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 1 + i];
-                }
-            w->o1_b_p -= dz[0];
-        }
-        if (w->o1_b_p - w->o1_b_p == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
-            d->nw_o1_b_p = w->o1_b_p;
-    }
-    const double t92 = w->supply_out_p - w->o1_b_p;
-    const double t152 = t92*p->_o1_Ao1_Cdsqrt_2o1_rho;
-    const double t155 = sqrt(t92*t92 + p->_o1_dp_lamo1_dp_lam);
-    const double t156 = sqrt(t155);
-    const double t157 = t152/t156;
-    const double t186 = -t157;
-    w->supply_out_q = t186;  /* models/lib/hydraulics.spool:62 */
-    const double t71 = x->vol_p + p->vol_pa;
-    const double t189 = p->vol_R*pow(p->vol_pa/t71, p->_1vol_gamma);
-    const double t197 = -w->supply_out_q*(p->vol_beta0*(1.0 + t189)/(1.0 + p->vol_beta0*t189/(p->vol_gamma*t71))/p->vol_V);
-    w->der_vol_p = t197;  /* models/lib/hydraulics.spool:50 */
+    SeriesOrifices_solve_core(t, x, d, u, p, w);
+    w->p_vol = x->vol_p;  /* examples/series_orifices.spool:17 */
 }
 
 void SeriesOrifices_init(double t0, const SeriesOrifices_inputs *u, const SeriesOrifices_params *p, SeriesOrifices_state *x, SeriesOrifices_discrete *d)
