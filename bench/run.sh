@@ -17,10 +17,10 @@ for model in $models; do
     out="$tmp/$(basename "$model" .spool)"
     mkdir -p "$out"
     t0=$(secs)
-    "$spool" compile "$model" -o "$out" --step 1ms >/dev/null
+    "$spool" compile "$model" -o "$out" --step 1ms ${SCHEME:+--scheme $SCHEME} >/dev/null
     t1=$(secs)
     echo "$model: spool compile --step 1ms (reference run and analysis included): $(awk "BEGIN { print $t1 - $t0 }") s"
-    "$spool" report "$model" --step 1ms | grep -E '^(groups|step operations)'
+    "$spool" report "$model" --step 1ms ${SCHEME:+--scheme $SCHEME} | grep -E '^(groups|step operations)'
     name=$(basename "$(ls "$out"/*_spool.c)" _spool.c)
     cc -std=c99 -O2 -I"$out" -Iruntime "$out/$name.c" "$out/${name}_spool.c" bench/bench_step.c \
         -DMODEL_SYM="${name}_model" "$build/runtime/libspoolrt.a" \

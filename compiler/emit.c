@@ -464,6 +464,20 @@ static void count_fixed(Emit *em, long add, long mul, long div, long cmp)
     em->count->cmp += cmp;
 }
 
+/* emit_assign for an expression already given to cse_add_root (so that
+   nodes shared with later roots of the same scope get temporaries). */
+static void emit_assign_rooted(Emit *em, FILE *f, const char *indent, const char *target, const Expr *e, Span where)
+{
+    if (em->count)
+        count_expr(em, e);
+    print_expr(em, f, e, indent);
+    fprintf(f, "%s%s = ", indent, target);
+    cse_print_c(em->cse, f, e, namer, em, "double");
+    fputc(';', f);
+    line_comment(f, where);
+    fputc('\n', f);
+}
+
 static void emit_assign(Emit *em, FILE *f, const char *indent, const char *target, const Expr *e, Span where)
 {
     if (em->count)
@@ -960,6 +974,8 @@ static char *implicit_deps(Emit *em, const int *impl, int ni)
    one supply: four small blocks, not one large one), each with its own
    sensitivities and LU over only the steps that depend on it. Every loop has
    a compile-time trip count. */
+static void emit_step_symbolic(Emit *em, FILE *f);
+
 static void emit_step(Emit *em, FILE *f)
 {
     const Schedule *rt = em->rt;
@@ -969,6 +985,10 @@ static void emit_step(Emit *em, FILE *f)
     int *impl = arena_alloc(em->a, sizeof(int) * (size_t)(rt->nstates + 1));
     int *comp, *members, ni = 0, i, j, k, c, ncomp = 0;
     char *dep;
+    if (rt->jac) {
+        emit_step_symbolic(em, f);
+        return;
+    }
     emit_rt_solve(em, f, "rt_solve", em->rt_core);
     if (em->nrefresh)
         emit_rt_solve(em, f, "rt_refresh", em->rt_refresh);
@@ -1081,6 +1101,366 @@ static void emit_step(Emit *em, FILE *f)
     }
     if (em->nrefresh)
         fprintf(f, "    %s_rt_refresh(t + %.17g, x, d, u, p, w);  /* reduced states at the new point */\n", M, h);
+    fprintf(f, "}\n\n");
+}
+
+/* ---------------------------------------------- NAME_step from the symbolic Jacobian */
+
+/* One diagonal block of the implicit states: A = I - gamma*h*J over its
+   members, the structural nonzeros of A with the fill of its LU, and the
+   pivot order (on the diagonal, chosen at compile time). */
+typedef struct LuBlock {
+    int n;
+    int *member;                                  /* rt state index of each member */
+    char *nz;                                     /* n*n row-major: A[i][j] is stored (fill included) */
+    int *order;                                   /* order[s]: the member pivoted at elimination step s */
+    int *pos;                                     /* pos[i]: the step that pivots member i */
+    char *one;                                    /* one[i]: its pivot is exactly 1 (J_ii = 0, never updated) */
+} LuBlock;
+
+/* Minimum-degree (Markowitz) order on the diagonal: at each step the pivot
+   whose row and column have the fewest other nonzeros, so the least fill;
+   the fill it makes is added to nz. */
+static void lu_plan(Emit *em, LuBlock *b)
+{
+    int n = b->n, s, i, j, k;
+    char *done = arena_alloc(em->a, (size_t)n + 1);
+    b->order = arena_alloc(em->a, sizeof(int) * (size_t)(n + 1));
+    b->pos = arena_alloc(em->a, sizeof(int) * (size_t)(n + 1));
+    for (s = 0; s < n; s++) {
+        long best = -1;
+        int pk = -1;
+        for (k = 0; k < n; k++) {
+            long r = 0, c = 0;
+            if (done[k])
+                continue;
+            for (j = 0; j < n; j++)
+                if (!done[j] && j != k) {
+                    r += b->nz[k * n + j];
+                    c += b->nz[j * n + k];
+                }
+            if (pk < 0 || r * c < best) {
+                best = r * c;
+                pk = k;
+            }
+        }
+        done[pk] = 1;
+        b->order[s] = pk;
+        b->pos[pk] = s;
+        for (i = 0; i < n; i++)
+            if (!done[i] && b->nz[i * n + pk])
+                for (j = 0; j < n; j++)
+                    if (!done[j] && b->nz[pk * n + j])
+                        b->nz[i * n + j] = 1;
+    }
+}
+
+/* Straight-line LU of block bi in place over its stored entries
+   a<bi>_<i>_<j>; q<bi>_<k> = 1 / pivot. No loops, no branches on data (a
+   zero pivot is replaced by 1e-300, as in the Newton blocks). */
+static void emit_lu_factor(Emit *em, FILE *f, const LuBlock *b, const char *a, int bi)
+{
+    int n = b->n, s, i, j;
+    for (s = 0; s < n; s++) {
+        int k = b->order[s];
+        if (!b->one[k]) {
+            fprintf(f, "    const double %sq%d_%d = 1.0 / (%s%d_%d_%d != 0 ? %s%d_%d_%d : 1e-300);\n", a, bi, k, a, bi, k, k, a,
+                    bi, k, k);
+            count_fixed(em, 0, 0, 1, 1);
+        }
+        for (i = 0; i < n; i++) {
+            if (b->pos[i] <= s || !b->nz[i * n + k])
+                continue;
+            if (!b->one[k]) {
+                fprintf(f, "    %s%d_%d_%d *= %sq%d_%d;\n", a, bi, i, k, a, bi, k);
+                count_fixed(em, 0, 1, 0, 0);
+            }
+            for (j = 0; j < n; j++)
+                if (b->pos[j] > s && b->nz[k * n + j]) {
+                    fprintf(f, "    %s%d_%d_%d -= %s%d_%d_%d * %s%d_%d_%d;\n", a, bi, i, j, a, bi, i, k, a, bi, k, j);
+                    count_fixed(em, 1, 1, 0, 0);
+                }
+        }
+    }
+}
+
+/* Solve A z = r in place in the array v (v[i] for member i) with the
+   factors of emit_lu_factor: forward over L (unit diagonal), back over U. */
+static void emit_lu_solve(Emit *em, FILE *f, const LuBlock *b, const char *a, int bi, const char *v)
+{
+    int n = b->n, s, i, j;
+    for (s = 0; s < n; s++) {
+        int k = b->order[s];
+        for (i = 0; i < n; i++)
+            if (b->pos[i] > s && b->nz[i * n + k]) {
+                fprintf(f, "    %s[%d] -= %s%d_%d_%d * %s[%d];\n", v, i, a, bi, i, k, v, k);
+                count_fixed(em, 1, 1, 0, 0);
+            }
+    }
+    for (s = n - 1; s >= 0; s--) {
+        int k = b->order[s];
+        for (j = 0; j < n; j++)
+            if (b->pos[j] > s && b->nz[k * n + j]) {
+                fprintf(f, "    %s[%d] -= %s%d_%d_%d * %s[%d];\n", v, k, a, bi, k, j, v, j);
+                count_fixed(em, 1, 1, 0, 0);
+            }
+        if (!b->one[k]) {
+            fprintf(f, "    %s[%d] *= %sq%d_%d;\n", v, k, a, bi, k);
+            count_fixed(em, 0, 1, 0, 0);
+        }
+    }
+}
+
+int emit_step_scheme(const EmitOptions *o)
+{
+    return o->rt && o->rt->jac ? o->scheme : SCHEME_EULER;
+}
+
+/* NAME_step for a real-time system without Newton blocks, from its symbolic
+   derivatives and Jacobian. ROS2 (Verwer, Spee, Blom and Hundsdorfer, SIAM
+   J. Sci. Comput. 20, 1999) with gamma = 1 + 1/sqrt(2):
+       (I - gamma*h*J) k1 = f(t, x)
+       (I - gamma*h*J) k2 = f(t + h, x + h*k1) - 2*k1
+       x(t + h) = x + h*(3/2*k1 + 1/2*k2)
+   It is second order for any matrix in place of J (a W-method), so J may be
+   the block diagonal of the implicit states and zero elsewhere: the explicit
+   states then follow Heun's method, x + h/2*(f(x) + f(x + h*f(x))). It is
+   L-stable. (gamma = 1 - 1/sqrt(2) damps oscillations less, but on the
+   clutch rig its second stage, taken inside an end stop or across stick/slip,
+   threw the piston into a period-2 cycle; this gamma did not.) A step whose
+   second stage is out of proportion to the first (f changed its form inside
+   the step) takes the linearly implicit Euler step (I - h*J) d = f, x + h*d
+   instead: both are computed every step, so the cost does not vary.
+   SCHEME_EULER: that one-stage formula alone (explicit Euler on the explicit
+   states). J and its LU are straight-line code over the structural nonzeros
+   of each diagonal block, pivots on the diagonal in a minimum-degree order
+   chosen at compile time; inputs and discrete values are held over the step. */
+static void emit_step_symbolic(Emit *em, FILE *f)
+{
+    const Schedule *rt = em->rt;
+    const FlatSystem *fs = em->fs;
+    ExprPool *pool = fs->pool;
+    const char *M = em->M;
+    double h = em->o->step;
+    int ros2 = em->o->scheme == SCHEME_ROS2;
+    double gamma = ros2 ? 1.0 + sqrt(0.5) : 1.0;
+    int n = rt->nstates, nn = n > 0 ? n : 1;
+    int *grp = arena_alloc(em->a, sizeof(int) * (size_t)(n + 1));
+    int *comp = arena_alloc(em->a, sizeof(int) * (size_t)(n + 1));
+    int *blk = arena_alloc(em->a, sizeof(int) * (size_t)(n + 1));   /* block of each rt state, or -1 */
+    int *mem = arena_alloc(em->a, sizeof(int) * (size_t)(n + 1));   /* index within its block */
+    LuBlock *b = arena_alloc(em->a, sizeof(LuBlock) * (size_t)(n + 1));
+    int nb = 0, i, j, k;
+
+    for (i = 0; i < n; i++) {
+        grp[i] = GROUP_EXPLICIT;
+        for (k = 0; k < em->s->nstates; k++)
+            if (em->s->states[k] == rt->states[i])
+                grp[i] = em->o->group[k];
+        comp[i] = i;
+        blk[i] = -1;
+    }
+    /* blocks: implicit states linked by a structural nonzero of J either way */
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++)
+            if (grp[i] == GROUP_IMPLICIT && grp[j] == GROUP_IMPLICIT && !expr_is_num(rt->jac[i * n + j], 0)) {
+                int x = i, y = j;
+                while (comp[x] != x)
+                    x = comp[x];
+                while (comp[y] != y)
+                    y = comp[y];
+                comp[x > y ? x : y] = x < y ? x : y;
+            }
+    for (i = 0; i < n; i++) {
+        int r = i;
+        if (grp[i] != GROUP_IMPLICIT)
+            continue;
+        while (comp[r] != r)
+            r = comp[r];
+        if (r == i) {
+            b[nb].member = arena_alloc(em->a, sizeof(int) * (size_t)(n + 1));
+            blk[i] = nb++;
+        } else
+            blk[i] = blk[r];
+        mem[i] = b[blk[i]].n;
+        b[blk[i]].member[b[blk[i]].n++] = i;
+    }
+    for (k = 0; k < nb; k++) {
+        int m = b[k].n;
+        b[k].nz = arena_alloc(em->a, (size_t)(m * m) + 1);
+        for (i = 0; i < m; i++)
+            for (j = 0; j < m; j++)
+                b[k].nz[i * m + j] = i == j || !expr_is_num(rt->jac[b[k].member[i] * n + b[k].member[j]], 0);
+        lu_plan(em, &b[k]);
+        /* a unit pivot: J_ii = 0 and no earlier pivot p updates it (A_ip, A_pi both stored) */
+        b[k].one = arena_alloc(em->a, (size_t)m + 1);
+        for (i = 0; i < m; i++) {
+            int p2, upd = 0;
+            for (p2 = 0; p2 < m; p2++)
+                upd |= b[k].pos[p2] < b[k].pos[i] && b[k].nz[i * m + p2] && b[k].nz[p2 * m + i];
+            b[k].one[i] = !upd && expr_is_num(rt->jac[b[k].member[i] * n + b[k].member[i]], 0);
+        }
+    }
+
+    if (em->nrefresh)
+        emit_rt_solve(em, f, "rt_refresh", em->rt_refresh);
+    if (ros2) {                                   /* the derivatives alone, for the second stage */
+        fprintf(f, "static void %s_rt_der(double t, const %s_state *x, const %s_discrete *d, const %s_inputs *u,\n"
+                   "    const %s_params *p, double *f)\n{\n", M, M, M, M, M);
+        fprintf(f, "    (void)t; (void)x; (void)d; (void)u; (void)p;\n");
+        Expr *const *der = rt->der;
+        scope_reset(em);
+        for (i = 0; i < n; i++)
+            cse_add_root(em->cse, der[i]);
+        for (i = 0; i < n; i++)
+            emit_assign_rooted(em, f, "    ", arena_printf(em->a, "f[%d]", i), der[i], NO_SPAN);
+        fprintf(f, "}\n\n");
+    }
+
+    fprintf(f, "void %s_step(double t, %s_state *x, %s_discrete *d, const %s_inputs *u, const %s_params *p)\n{\n", M, M,
+            M, M, M);
+    fprintf(f, "    double f0[%d];\n", nn);
+    for (k = 0; k < nb; k++) {
+        int m = b[k].n, mat;
+        fprintf(f, "    double k%d[%d];  /* block %d:", k, m, k);
+        for (i = 0; i < m; i++)
+            fprintf(f, " %s", fs->vars[rt->states[b[k].member[i]]].name);
+        fprintf(f, " */\n");
+        for (mat = 0; mat < 1 + ros2; mat++) {
+            int first = 1;
+            for (i = 0; i < m; i++)
+                for (j = 0; j < m; j++)
+                    if (b[k].nz[i * m + j] && !(i == j && b[k].one[i]))
+                        fprintf(f, "%s %s%d_%d_%d = 0", first ? "    double" : ",", mat ? "e" : "a", k, i, j), first = 0;
+            if (!first)
+                fprintf(f, ";\n");
+        }
+        if (ros2)
+            fprintf(f, "    double d%d[%d];  /* the one-stage increment, for a step across a switch */\n", k, m);
+    }
+    fprintf(f, "    (void)d;\n");
+    /* f(t, x) and J in one scope: they share their subexpressions (all
+       roots are counted first, so a node of f that J needs again is named).
+       ROS2 needs I - gamma*h*J and, for a step across a switch, I - h*J. */
+    scope_reset(em);
+    {
+        Expr **root = arena_alloc(em->a, sizeof(Expr *) * (size_t)(n + n * n + 1));
+        const char **tgt = arena_alloc(em->a, sizeof(char *) * (size_t)(n + n * n + 1));
+        char *diag = arena_alloc(em->a, (size_t)(n + n * n + 1));
+        int nr = 0, r;
+        for (i = 0; i < n; i++) {
+            root[nr] = rt->der[i];
+            tgt[nr++] = arena_printf(em->a, "f0[%d]", i);
+        }
+        for (k = 0; k < nb; k++) {
+            int m = b[k].n;
+            for (i = 0; i < m; i++)
+                for (j = 0; j < m; j++) {
+                    Expr *jac = rt->jac[b[k].member[i] * n + b[k].member[j]];
+                    if (!b[k].nz[i * m + j] || expr_is_num(jac, 0)) {
+                        if (i == j && !b[k].one[i]) {
+                            fprintf(f, "    a%d_%d_%d = 1;\n", k, i, j);
+                            if (ros2)
+                                fprintf(f, "    e%d_%d_%d = 1;\n", k, i, j);
+                        }
+                        continue;                 /* fill entries start at 0 */
+                    }
+                    if (!ros2) {
+                        Expr *e = expr_mul(pool, expr_num(pool, -h), jac);
+                        root[nr] = i == j ? expr_add(pool, expr_num(pool, 1), e) : e;
+                        tgt[nr++] = arena_printf(em->a, "a%d_%d_%d", k, i, j);
+                        continue;
+                    }
+                    root[nr] = jac;
+                    diag[nr] = i == j;
+                    tgt[nr++] = arena_printf(em->a, "%d_%d_%d", k, i, j);
+                }
+        }
+        for (r = 0; r < nr; r++)
+            cse_add_root(em->cse, root[r]);
+        for (r = 0; r < nr; r++) {
+            if (r < n || !ros2) {
+                emit_assign_rooted(em, f, "    ", tgt[r], root[r], NO_SPAN);
+                continue;
+            }
+            emit_assign_rooted(em, f, "    ", arena_printf(em->a, "e%s", tgt[r]), root[r], NO_SPAN);
+            fprintf(f, "    a%s = %s%.17g * e%s;\n", tgt[r], diag[r] ? "1 " : "", -gamma * h, tgt[r]);
+            fprintf(f, "    e%s = %s%.17g * e%s;\n", tgt[r], diag[r] ? "1 " : "", -h, tgt[r]);
+            count_fixed(em, 2 * diag[r], 2, 0, 0);
+        }
+    }
+    for (k = 0; k < nb; k++) {
+        fprintf(f, "    /* block %d: LU, then (I - %s*h*J) k1 = f0 */\n", k, ros2 ? "gamma" : "");
+        emit_lu_factor(em, f, &b[k], "a", k);
+        for (i = 0; i < b[k].n; i++)
+            fprintf(f, "    k%d[%d] = f0[%d];\n", k, i, b[k].member[i]);
+        emit_lu_solve(em, f, &b[k], "a", k, arena_printf(em->a, "k%d", k));
+        if (ros2) {
+            fprintf(f, "    /* and (I - h*J) d = f0 */\n");
+            emit_lu_factor(em, f, &b[k], "e", k);
+            for (i = 0; i < b[k].n; i++)
+                fprintf(f, "    d%d[%d] = f0[%d];\n", k, i, b[k].member[i]);
+            emit_lu_solve(em, f, &b[k], "e", k, arena_printf(em->a, "d%d", k));
+        }
+    }
+    if (!ros2) {
+        for (i = 0; i < n; i++) {
+            if (blk[i] >= 0)
+                fprintf(f, "    x->%s += %.17g * k%d[%d];\n", em->field[rt->states[i]], h, blk[i], mem[i]);
+            else
+                fprintf(f, "    x->%s += %.17g * f0[%d];  /* explicit Euler */\n", em->field[rt->states[i]], h, i);
+            count_fixed(em, 1, 1, 0, 0);
+        }
+    } else {
+        fprintf(f, "    {\n    %s_state x1 = *x;\n    double f1[%d];\n", M, nn);
+        for (i = 0; i < n; i++) {
+            if (blk[i] >= 0)
+                fprintf(f, "    x1.%s += %.17g * k%d[%d];\n", em->field[rt->states[i]], h, blk[i], mem[i]);
+            else
+                fprintf(f, "    x1.%s += %.17g * f0[%d];\n", em->field[rt->states[i]], h, i);
+            count_fixed(em, 1, 1, 0, 0);
+        }
+        fprintf(f, "    %s_rt_der(t + %.17g, &x1, d, u, p, f1);\n", M, h);
+        for (k = 0; k < nb; k++) {
+            fprintf(f, "    /* block %d: (I - gamma*h*J) k2 = f1 - 2*k1 */\n    double k2_%d[%d];\n", k, k, b[k].n);
+            for (i = 0; i < b[k].n; i++)
+                fprintf(f, "    k2_%d[%d] = f1[%d] - 2 * k%d[%d];\n", k, i, b[k].member[i], k, i);
+            count_fixed(em, b[k].n, b[k].n, 0, 0);
+            emit_lu_solve(em, f, &b[k], "a", k, arena_printf(em->a, "k2_%d", k));
+        }
+        /* On a linear system, mode by mode, |k1 + k2| <= 1.42 |k1| for every
+           h*lambda in the left half-plane. A state whose second stage is out
+           of that proportion, |k1 + k2| > 2 |k1|, saw f change its form
+           inside the step (an end stop, the seat, stick/slip); its block
+           then takes the one-stage formula for that step, L-stable and first
+           order. (Explicit states: k1 = f0, k1 + k2 = f1 - f0; Heun or Euler
+           state by state.) Measured on the clutch rig, this state-by-state
+           test kept the piston within 0.03 % of CVODE; one test on a norm
+           over all states let a seat contact through (4 %). A smooth
+           solution where some k1 passes through 0 falls back at isolated
+           steps only, a bounded number per unit time, so the order stays 2. */
+        for (k = 0; k < nb; k++) {
+            fprintf(f, "    const int two%d = 1", k);
+            for (i = 0; i < b[k].n; i++)
+                fprintf(f, "\n        && fabs(k%d[%d] + k2_%d[%d]) <= 2 * fabs(k%d[%d])", k, i, k, i, k, i);
+            fprintf(f, ";\n");
+            count_fixed(em, 2L * b[k].n, 1L * b[k].n, 0, 3L * b[k].n);
+        }
+        for (i = 0; i < n; i++) {
+            if (blk[i] >= 0)
+                fprintf(f, "    x->%s += %.17g * (two%d ? 1.5 * k%d[%d] + 0.5 * k2_%d[%d] : d%d[%d]);\n",
+                        em->field[rt->states[i]], h, blk[i], blk[i], mem[i], blk[i], mem[i], blk[i], mem[i]);
+            else
+                fprintf(f, "    x->%s += fabs(f1[%d] - f0[%d]) <= 2 * fabs(f0[%d])  /* Heun, or Euler */\n"
+                           "        ? %.17g * (f0[%d] + f1[%d]) : %.17g * f0[%d];\n",
+                        em->field[rt->states[i]], i, i, i, 0.5 * h, i, i, h, i);
+            count_fixed(em, 3, 4, 0, 4);
+        }
+        fprintf(f, "    }\n");
+    }
+    if (em->nrefresh)
+        fprintf(f, "    {\n    %s_vars wv;\n    %s_rt_refresh(t + %.17g, x, d, u, p, &wv);  /* reduced states at the new point */\n    }\n",
+                M, M, h);
     fprintf(f, "}\n\n");
 }
 

@@ -22,6 +22,7 @@ typedef struct Args {
     double horizon;                               /* report: --horizon of the reference run, default 0.5 s */
     int step_given;                               /* --step on the command line: compile emits NAME_step */
     const char *input;                            /* report: --input CSV of the reference run, or NULL */
+    int scheme;                                   /* --scheme: SCHEME_* of NAME_step */
     int dump;                                     /* check: DUMP_* bits */
     char **sim;                                   /* run: options for the simulator (spool_main) */
     int nsim;
@@ -50,6 +51,8 @@ static const char usage_text[] =
     "compile:\n"
     "  -o DIR                output directory (created if missing)\n"
     "  --step H              fixed step of NAME_step (default 1ms; also for run and report)\n"
+    "  --scheme S            formula of NAME_step: ros2 (default; second order) or euler (linearly\n"
+    "                        implicit Euler, one stage; also for run and report)\n"
     "report (from Jacobians along a CVODE reference run, rtol 1e-8, from t = 0):\n"
     "  --horizon T           length of the reference run (default 0.5s), sampled 50 times\n"
     "  --input FILE          input CSV of the reference run (default: the model's input defaults)\n"
@@ -70,15 +73,16 @@ static const char usage_text[] =
     "Times are seconds or carry a unit: 2, 2s, 1ms, 0.1ms, 100us, 1e-3.\n";
 
 /* How an option's value is checked. ORDER VAL */
-enum { VAL_NONE, VAL_TEXT, VAL_TIME, VAL_STEP, VAL_TIMES, VAL_POSITIVE, VAL_SOLVER, VAL_SET };
+enum { VAL_NONE, VAL_TEXT, VAL_TIME, VAL_STEP, VAL_TIMES, VAL_POSITIVE, VAL_SOLVER, VAL_SET, VAL_SCHEME };
 static const char *const value_what[] = {                                  /* ORDER VAL */
     "", "a value", "a time (seconds, or with a unit: 2s, 10ms, 100us)",
     "a positive time (seconds, or with a unit: 1ms, 0.1ms, 100us)", "a comma-separated list of times",
-    "a positive number", "a solver (cvode, euler, rk4 or rt)", "NAME=VALUE with a number as value"};
+    "a positive number", "a solver (cvode, euler, rk4 or rt)", "NAME=VALUE with a number as value",
+    "a scheme (ros2 or euler)"};
 
 /* What main does with an option. */
 enum { OPT_INCLUDE, OPT_MODEL, OPT_HELP, OPT_VERSION, OPT_OUTDIR, OPT_STEP, OPT_DUMP, OPT_SIM,
-       OPT_HORIZON, OPT_REPORT_INPUT };
+       OPT_HORIZON, OPT_REPORT_INPUT, OPT_SCHEME };
 
 #define ON(c) (1u << (c))
 #define EVERY_CMD (ON(CMD_CHECK) | ON(CMD_COMPILE) | ON(CMD_RUN) | ON(CMD_REPORT))
@@ -105,6 +109,7 @@ static const Option options[] = {
     {"-o",            OPT_OUTDIR,  VAL_TEXT,     ON(CMD_COMPILE), 0, NULL},
     {"--step",        OPT_STEP,    VAL_STEP,     ON(CMD_COMPILE) | ON(CMD_RUN) | ON(CMD_REPORT), 0, NULL},
     {"--horizon",     OPT_HORIZON, VAL_STEP,     ON(CMD_REPORT) | ON(CMD_COMPILE) | ON(CMD_RUN), 0, NULL},
+    {"--scheme",      OPT_SCHEME,  VAL_SCHEME,   ON(CMD_REPORT) | ON(CMD_COMPILE) | ON(CMD_RUN), 0, NULL},
     {"--input",       OPT_REPORT_INPUT, VAL_TEXT, ON(CMD_REPORT), 0, NULL},
     {"--solver",      OPT_SIM,     VAL_SOLVER,   ON(CMD_RUN), 0, NULL},
     {"--t0",          OPT_SIM,     VAL_TIME,     ON(CMD_RUN), 0, NULL},
@@ -223,6 +228,10 @@ static const char *opt_value(Arena *a, const Option *op, const char *v)
         break;
     case VAL_SOLVER:
         if (!strcmp(v, "cvode") || !strcmp(v, "euler") || !strcmp(v, "rk4") || !strcmp(v, "rt"))
+            return v;
+        break;
+    case VAL_SCHEME:
+        if (!strcmp(v, "ros2") || !strcmp(v, "euler"))
             return v;
         break;
     case VAL_SET:
@@ -355,6 +364,9 @@ static int args_parse(Arena *a, Args *o, int argc, char **argv)
         case OPT_REPORT_INPUT:
             o->input = val;
             break;
+        case OPT_SCHEME:
+            o->scheme = strcmp(val, "euler") == 0 ? SCHEME_EULER : SCHEME_ROS2;
+            break;
         case OPT_SIM:
             o->sim[o->nsim++] = (char *)(op->sim ? op->sim : op->name);
             if (val)
@@ -437,9 +449,15 @@ static void report_reduced(const Schedule *s, const EmitOptions *eo)
 static void report_opcount(const Schedule *s, const EmitOptions *eo)
 {
     OpCount c;
-    if (emit_step_opcount(s, eo, &c) == 0)
+    if (emit_step_opcount(s, eo, &c) == 0) {
+        printf("step formula: %s\n", emit_step_scheme(eo) == SCHEME_ROS2
+                   ? "ROS2 (two stages, second order, L-stable; Heun on the explicit states)"
+                   : eo->rt && !eo->rt->jac && eo->scheme == SCHEME_ROS2
+                   ? "linearly implicit Euler (first order, L-stable; the real-time system keeps a Newton block, so no symbolic Jacobian for ROS2)"
+                   : "linearly implicit Euler (one stage, first order, L-stable; explicit Euler on the explicit states)");
         printf("step operations: %ld add/sub, %ld mul, %ld div, %ld sqrt, %ld pow/exp/log/trig, %ld compare\n",
                c.add, c.mul, c.div, c.sqrt, c.transc, c.cmp);
+    }
 }
 
 static int spool_pipeline(Arena *a, const Args *o)
@@ -468,6 +486,7 @@ static int spool_pipeline(Arena *a, const Args *o)
     eo.outdir = o->outdir;
     eo.step = o->step;
     eo.single = 0;                                /* no option yet: the emitter writes double */
+    eo.scheme = o->scheme;
     if (o->cmd == CMD_REPORT || (o->cmd == CMD_COMPILE && o->step_given) || (o->cmd == CMD_RUN && wants_rt(o))) {
         /* the real-time partition: a reference run, stiff.c, then the reduced system */
         if (driver_stiffness(a, s, o->file, o->step, o->horizon, o->input, &sr) != 0)

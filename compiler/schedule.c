@@ -574,6 +574,8 @@ static void hoist_schedule(Hoist *h, Schedule *s)
         s->roots[i] = hoist(h, s->roots[i]);
     for (i = 0; s && s->jac && i < s->nstates * s->nstates; i++)
         s->jac[i] = hoist(h, s->jac[i]);
+    for (i = 0; s && s->der && i < s->nstates; i++)
+        s->der[i] = hoist(h, s->der[i]);
 }
 
 /* Move the work that depends on parameters only out of every call: sin of a

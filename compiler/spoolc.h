@@ -524,7 +524,16 @@ typedef struct EmitOptions {
     int single;                                   /* single precision */
     const int *group;                             /* per state (Schedule order): GROUP_*, or NULL: no NAME_step */
     const Schedule *rt;                           /* sched_build_rt of the same groups, with group */
+    int scheme;                                   /* SCHEME_*: the integration formula of NAME_step */
 } EmitOptions;
+
+/* NAME_step's formula: ROS2 (two stages, second order, L-stable; Heun on the
+   explicit states), or linearly implicit Euler (one stage, first order; explicit
+   Euler on the explicit states). A real-time system that keeps a Newton block
+   has no symbolic Jacobian and always gets the one-stage formula. */
+enum { SCHEME_ROS2, SCHEME_EULER };
+/* The formula emit_model writes for NAME_step under o: SCHEME_*. */
+int emit_step_scheme(const EmitOptions *o);
 
 int emit_model(const Schedule *s, const EmitOptions *o);   /* 0 ok */
 

@@ -122,33 +122,33 @@ void ClutchRig_params_default(ClutchRig_params *p)
     p->piston_n = 10.0;  /* models/lib/clutch.spool:45 */
     p->piston_R_mean = 0.0321;  /* models/lib/clutch.spool:46 */
     p->piston_P0 = 0.0;  /* models/lib/clutch.spool:47 */
-    p->pid_t_start = 0.0;  /* models/lib/clutch.spool:93 */
-    p->pid_t_eng = 0.5;  /* models/lib/clutch.spool:94 */
-    p->pid_t_high = 0.9;  /* models/lib/clutch.spool:95 */
-    p->pid_t_rel = 1.2;  /* models/lib/clutch.spool:96 */
-    p->pid_Ts = 0.001;  /* models/lib/clutch.spool:97 */
-    p->pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:98 */
-    p->pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:99 */
-    p->pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:100 */
-    p->pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:101 */
-    p->pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:102 */
-    p->pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:103 */
-    p->pid_Kp_high = 5.0;  /* models/lib/clutch.spool:104 */
-    p->pid_Ki_high = 4.5;  /* models/lib/clutch.spool:105 */
-    p->pid_Kd_high = 0.25;  /* models/lib/clutch.spool:106 */
-    p->pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:107 */
-    p->pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:108 */
-    p->pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:109 */
-    p->pid_N_d = 100.0;  /* models/lib/clutch.spool:110 */
-    p->pid_u_lo = 0.0;  /* models/lib/clutch.spool:111 */
-    p->pid_u_hi = 7.0;  /* models/lib/clutch.spool:112 */
-    p->pid_K = 1087.6;  /* models/lib/clutch.spool:114 */
-    p->pid_L0 = 0.0067;  /* models/lib/clutch.spool:115 */
-    p->pid_A = 5.0645e-06;  /* models/lib/clutch.spool:116 */
-    p->pid_Kf = 22.7;  /* models/lib/clutch.spool:117 */
-    p->pid_imax = 1.28;  /* models/lib/clutch.spool:118 */
-    p->pid_imin = 0.25;  /* models/lib/clutch.spool:119 */
-    p->pid_umax = 10.0;  /* models/lib/clutch.spool:120 */
+    p->pid_t_start = 0.0;  /* models/lib/clutch.spool:102 */
+    p->pid_t_eng = 0.5;  /* models/lib/clutch.spool:103 */
+    p->pid_t_high = 0.9;  /* models/lib/clutch.spool:104 */
+    p->pid_t_rel = 1.2;  /* models/lib/clutch.spool:105 */
+    p->pid_Ts = 0.001;  /* models/lib/clutch.spool:106 */
+    p->pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:107 */
+    p->pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:108 */
+    p->pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:109 */
+    p->pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:110 */
+    p->pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:111 */
+    p->pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:112 */
+    p->pid_Kp_high = 5.0;  /* models/lib/clutch.spool:113 */
+    p->pid_Ki_high = 4.5;  /* models/lib/clutch.spool:114 */
+    p->pid_Kd_high = 0.25;  /* models/lib/clutch.spool:115 */
+    p->pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:116 */
+    p->pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:117 */
+    p->pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:118 */
+    p->pid_N_d = 2.0;  /* models/lib/clutch.spool:123 */
+    p->pid_u_lo = 0.0;  /* models/lib/clutch.spool:124 */
+    p->pid_u_hi = 7.0;  /* models/lib/clutch.spool:125 */
+    p->pid_K = 1087.6;  /* models/lib/clutch.spool:127 */
+    p->pid_L0 = 0.0067;  /* models/lib/clutch.spool:128 */
+    p->pid_A = 5.0645e-06;  /* models/lib/clutch.spool:129 */
+    p->pid_Kf = 22.7;  /* models/lib/clutch.spool:130 */
+    p->pid_imax = 1.28;  /* models/lib/clutch.spool:131 */
+    p->pid_imin = 0.25;  /* models/lib/clutch.spool:132 */
+    p->pid_umax = 10.0;  /* models/lib/clutch.spool:133 */
     ClutchRig_params_derive(p);
 }
 
@@ -205,15 +205,15 @@ void ClutchRig_params_derive(ClutchRig_params *p)
 void ClutchRig_inputs_default(double t, const ClutchRig_params *p, ClutchRig_inputs *u)
 {
     (void)t; (void)p; (void)u;
-    u->ref = ClutchRig_lin1(ClutchRig_t0_x, ClutchRig_t0_z, 10, t);  /* models/clutch_rig.spool:30 */
+    u->ref = ClutchRig_lin1(ClutchRig_t0_x, ClutchRig_t0_z, 10, t);  /* models/clutch_rig.spool:29 */
 }
 
 static void ClutchRig_solve_core(double t, const ClutchRig_state *x, ClutchRig_discrete *d, const ClutchRig_inputs *u,
     const ClutchRig_params *p, ClutchRig_vars *w)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
-    w->pid_ref = u->ref;  /* models/clutch_rig.spool:31 */
-    w->pid_p = x->piston_P;  /* models/clutch_rig.spool:32 */
+    w->pid_ref = u->ref;  /* models/clutch_rig.spool:30 */
+    w->pid_p = x->piston_P;  /* models/clutch_rig.spool:31 */
     w->pump_Q_t = p->_pump_D6_283185307179586pump_N_p;  /* models/lib/hydraulics.spool:94 */
     w->pump_out_p = x->pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->pump_dP = w->pump_out_p;  /* models/lib/hydraulics.spool:95 */
@@ -223,11 +223,11 @@ static void ClutchRig_solve_core(double t, const ClutchRig_state *x, ClutchRig_d
     w->prv_work_p = x->piston_P;  /* models/lib/clutch.spool:57 */
     const double t502 = w->pump_out_p - w->prv_work_p;
     w->prv_supply_q = ((x->prv_L > 0.0) ? t502*(p->prv_Cd*(3.14159265358979*x->prv_L*p->_sin_prv_theta*(p->prv_d - x->prv_L*p->_sin_prv_theta*p->_cos_prv_theta))*p->_sqrt_2prv_rho)/sqrt(sqrt(t502*t502 + p->_prv_dp_lamprv_dp_lam)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->pipe_a_q = -(w->prv_supply_q + (w->pump_out_q + w->relief_a_q));  /* models/clutch_rig.spool:27 */
+    w->pipe_a_q = -(w->prv_supply_q + (w->pump_out_q + w->relief_a_q));  /* models/clutch_rig.spool:26 */
     const double t120 = x->pipe_p + p->pipe_pa;
     const double t836 = p->pipe_R*pow(p->pipe_pa/t120, p->_1pipe_gamma);
     w->der_pipe_p = w->pipe_a_q*(p->pipe_beta0*(1.0 + t836)/(1.0 + p->pipe_beta0*t836/(p->pipe_gamma*t120))/p->pipe_V);  /* models/lib/hydraulics.spool:50 */
-    w->prv_u = d->pid_u_cmd;  /* models/lib/clutch.spool:156 */
+    w->prv_u = d->pid_u_cmd;  /* models/lib/clutch.spool:169 */
     w->prv_F = p->prv_Kf*(p->prv_imin + w->prv_u*p->__prv_imaxprv_iminprv_umax);  /* models/lib/hydraulics.spool:157 */
     w->der_prv_L = x->prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t208 = x->prv_v/p->prv_v_stop;
@@ -257,12 +257,12 @@ void ClutchRig_solve(double t, const ClutchRig_state *x, ClutchRig_discrete *d, 
 {
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
     ClutchRig_solve_core(t, x, d, u, p, w);
-    w->p_chamber = x->piston_P;  /* models/clutch_rig.spool:35 */
-    w->p_ref = u->ref;  /* models/clutch_rig.spool:36 */
-    w->x_piston = x->piston_x;  /* models/clutch_rig.spool:37 */
-    w->L_spool = x->prv_L;  /* models/clutch_rig.spool:40 */
-    w->p_line_out = x->pipe_p;  /* models/clutch_rig.spool:41 */
-    w->D_pump = p->pump_D;  /* models/clutch_rig.spool:43 */
+    w->p_chamber = x->piston_P;  /* models/clutch_rig.spool:34 */
+    w->p_ref = u->ref;  /* models/clutch_rig.spool:35 */
+    w->x_piston = x->piston_x;  /* models/clutch_rig.spool:36 */
+    w->L_spool = x->prv_L;  /* models/clutch_rig.spool:39 */
+    w->p_line_out = x->pipe_p;  /* models/clutch_rig.spool:40 */
+    w->D_pump = p->pump_D;  /* models/clutch_rig.spool:42 */
     w->pump_inlet_p = 0.0;  /* models/lib/hydraulics.spool:22 */
     const double t104 = w->pump_Q_t - w->pump_Q_lk;
     w->pump_inlet_q = t104;  /* models/lib/hydraulics.spool:98 */
@@ -270,7 +270,7 @@ void ClutchRig_solve(double t, const ClutchRig_state *x, ClutchRig_discrete *d, 
     const double t345 = t343/p->piston_dx_ref;
     const double t349 = ((x->piston_x > p->piston_x_fill) ? p->piston_k_pack*t343*(1.0 + (t345*t345)) : 0.0);
     w->piston_T = t349*p->_piston_R_mean_piston_mupiston_n;  /* models/lib/clutch.spool:71 */
-    w->tank_a_q = -(w->prv_tank_q + (w->pump_inlet_q - w->relief_a_q));  /* models/clutch_rig.spool:26 */
+    w->tank_a_q = -(w->prv_tank_q + (w->pump_inlet_q - w->relief_a_q));  /* models/clutch_rig.spool:25 */
 }
 
 void ClutchRig_init(double t0, const ClutchRig_inputs *u, const ClutchRig_params *p, ClutchRig_state *x, ClutchRig_discrete *d)
@@ -283,15 +283,15 @@ void ClutchRig_init(double t0, const ClutchRig_inputs *u, const ClutchRig_params
     x->piston_x = 0.0;  /* models/lib/clutch.spool:49 */
     x->piston_v = 0.0;  /* models/lib/clutch.spool:50 */
     x->piston_P = p->piston_P0;  /* models/lib/clutch.spool:51 */
-    d->pid_e = 0.0;  /* models/lib/clutch.spool:124 */
-    d->pid_kp = 0.0;  /* models/lib/clutch.spool:125 */
-    d->pid_ki = 0.0;  /* models/lib/clutch.spool:126 */
-    d->pid_kd = 0.0;  /* models/lib/clutch.spool:127 */
-    d->pid_bias = 0.0;  /* models/lib/clutch.spool:128 */
-    d->pid_u_pid = 0.0;  /* models/lib/clutch.spool:129 */
-    d->pid_integ = 0.0;  /* models/lib/clutch.spool:130 */
-    d->pid_e_f = 0.0;  /* models/lib/clutch.spool:131 */
-    d->pid_u_cmd = 0.0;  /* models/lib/clutch.spool:132 */
+    d->pid_e = 0.0;  /* models/lib/clutch.spool:137 */
+    d->pid_kp = 0.0;  /* models/lib/clutch.spool:138 */
+    d->pid_ki = 0.0;  /* models/lib/clutch.spool:139 */
+    d->pid_kd = 0.0;  /* models/lib/clutch.spool:140 */
+    d->pid_p_cmd = 0.0;  /* models/lib/clutch.spool:141 */
+    d->pid_u_pid = 0.0;  /* models/lib/clutch.spool:142 */
+    d->pid_integ = 0.0;  /* models/lib/clutch.spool:143 */
+    d->pid_e_f = 0.0;  /* models/lib/clutch.spool:144 */
+    d->pid_u_cmd = 0.0;  /* models/lib/clutch.spool:145 */
     d->next_sample_0 = t0 + 0.001;
     d->next_sample_1 = t0 + 0.001;
     d->next_sample_2 = t0 + 0.001;
@@ -452,38 +452,38 @@ int ClutchRig_event(double t, ClutchRig_state *x, ClutchRig_discrete *d, const C
     (void)c;
     ClutchRig_solve_core(t, x, d, u, p, w);
     {
-    if (t >= pre.next_sample_0 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:134 */
-        double v0 = (w->pid_ref - w->pid_p)/6894.757293168361;  /* models/lib/clutch.spool:135 */
-        const double t406 = t - p->pid_t_start;
-        double v1 = ((t406 < p->pid_t_eng) ? p->pid_Kp_fill : ((t406 < p->pid_t_high) ? p->pid_Kp_eng : ((t406 < p->pid_t_rel) ? p->pid_Kp_high : p->pid_Kp_dis)));  /* models/lib/clutch.spool:136 */
-        const double t408 = ((double)(t406 < p->pid_t_eng));
-        const double t411 = ((double)(t406 < p->pid_t_high));
-        const double t414 = ((double)(t406 < p->pid_t_rel));
-        double v2 = (t408 ? p->pid_Ki_fill : (t411 ? p->pid_Ki_eng : (t414 ? p->pid_Ki_high : p->pid_Ki_dis)));  /* models/lib/clutch.spool:138 */
-        double v3 = (t408 ? p->pid_Kd_fill : (t411 ? p->pid_Kd_eng : (t414 ? p->pid_Kd_high : p->pid_Kd_dis)));  /* models/lib/clutch.spool:140 */
-        double v4 = ((p->pid_K*p->pid_L0 + w->pid_ref*p->pid_A)/p->pid_Kf - p->pid_imin)*p->pid_umax/(p->pid_imax - p->pid_imin);  /* models/lib/clutch.spool:142 */
+    if (t >= pre.next_sample_0 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:147 */
+        double v0 = (w->pid_ref - w->pid_p)/6894.757293168361;  /* models/lib/clutch.spool:148 */
+        const double t405 = t - p->pid_t_start;
+        double v1 = ((t405 < p->pid_t_eng) ? p->pid_Kp_fill : ((t405 < p->pid_t_high) ? p->pid_Kp_eng : ((t405 < p->pid_t_rel) ? p->pid_Kp_high : p->pid_Kp_dis)));  /* models/lib/clutch.spool:149 */
+        const double t407 = ((double)(t405 < p->pid_t_eng));
+        const double t410 = ((double)(t405 < p->pid_t_high));
+        const double t413 = ((double)(t405 < p->pid_t_rel));
+        double v2 = (t407 ? p->pid_Ki_fill : (t410 ? p->pid_Ki_eng : (t413 ? p->pid_Ki_high : p->pid_Ki_dis)));  /* models/lib/clutch.spool:151 */
+        double v3 = (t407 ? p->pid_Kd_fill : (t410 ? p->pid_Kd_eng : (t413 ? p->pid_Kd_high : p->pid_Kd_dis)));  /* models/lib/clutch.spool:153 */
         if (d->pid_e != v0) { d->pid_e = v0; changed = 1; }
         if (d->pid_kp != v1) { d->pid_kp = v1; changed = 1; }
         if (d->pid_ki != v2) { d->pid_ki = v2; changed = 1; }
         if (d->pid_kd != v3) { d->pid_kd = v3; changed = 1; }
-        if (d->pid_bias != v4) { d->pid_bias = v4; changed = 1; }
         d->next_sample_0 = (floor(t / 0.001 + 0.5) + 1) * 0.001;
     }
     }
     {
-    if (t >= pre.next_sample_1 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:144 */
-        double v0 = d->pid_bias + (d->pid_e*d->pid_kp + pre.pid_integ + d->pid_e*(d->pid_ki*p->pid_Ts) + d->pid_kd*p->pid_N_d*(d->pid_e - pre.pid_e_f));  /* models/lib/clutch.spool:146 */
-        if (d->pid_u_pid != v0) { d->pid_u_pid = v0; changed = 1; }
+    if (t >= pre.next_sample_1 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:156 */
+        double v0 = w->pid_ref + 6894.757293168361*(d->pid_e*d->pid_kp + pre.pid_integ + d->pid_e*(d->pid_ki*p->pid_Ts) + d->pid_kd*p->pid_N_d*(d->pid_e - pre.pid_e_f));  /* models/lib/clutch.spool:158 */
+        double v1 = ((p->pid_K*p->pid_L0 + d->pid_p_cmd*p->pid_A)/p->pid_Kf - p->pid_imin)*p->pid_umax/(p->pid_imax - p->pid_imin);  /* models/lib/clutch.spool:159 */
+        if (d->pid_p_cmd != v0) { d->pid_p_cmd = v0; changed = 1; }
+        if (d->pid_u_pid != v1) { d->pid_u_pid = v1; changed = 1; }
         d->next_sample_1 = (floor(t / 0.001 + 0.5) + 1) * 0.001;
     }
     }
     {
-    if (t >= pre.next_sample_2 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:148 */
-        double v0 = fmin(fmax(d->pid_u_pid, p->pid_u_lo), p->pid_u_hi);  /* models/lib/clutch.spool:149 */
-        const double t459 = d->pid_e*(d->pid_ki*p->pid_Ts);
-        double v1 = ((((d->pid_u_pid > p->pid_u_hi) && (d->pid_e > 0.0)) || ((d->pid_u_pid < p->pid_u_lo) && (d->pid_e < 0.0))) ? pre.pid_integ : pre.pid_integ + t459);  /* models/lib/clutch.spool:152 */
-        const double t465 = d->pid_e - pre.pid_e_f;
-        double v2 = pre.pid_e_f + t465*(p->pid_Ts*p->pid_N_d);  /* models/lib/clutch.spool:154 */
+    if (t >= pre.next_sample_2 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:161 */
+        double v0 = fmin(fmax(d->pid_u_pid, p->pid_u_lo), p->pid_u_hi);  /* models/lib/clutch.spool:162 */
+        const double t442 = d->pid_e*(d->pid_ki*p->pid_Ts);
+        double v1 = ((((d->pid_u_pid > p->pid_u_hi) && (d->pid_e > 0.0)) || ((d->pid_u_pid < p->pid_u_lo) && (d->pid_e < 0.0))) ? pre.pid_integ : pre.pid_integ + t442);  /* models/lib/clutch.spool:165 */
+        const double t448 = d->pid_e - pre.pid_e_f;
+        double v2 = pre.pid_e_f + t448*(p->pid_Ts*p->pid_N_d);  /* models/lib/clutch.spool:167 */
         if (d->pid_u_cmd != v0) { d->pid_u_cmd = v0; changed = 1; }
         if (d->pid_integ != v1) { d->pid_integ = v1; changed = 1; }
         if (d->pid_e_f != v2) { d->pid_e_f = v2; changed = 1; }

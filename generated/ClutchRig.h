@@ -99,7 +99,7 @@ typedef struct ClutchRig_params {
     double pid_Kp_dis;  /* pid.Kp_dis [1] default 5 */
     double pid_Ki_dis;  /* pid.Ki_dis [1/s] default 6 */
     double pid_Kd_dis;  /* pid.Kd_dis [s] default 0.125 */
-    double pid_N_d;  /* pid.N_d [1/s] default 100 */
+    double pid_N_d;  /* pid.N_d [1/s] default 2 */
     double pid_u_lo;  /* pid.u_lo [V] default 0 */
     double pid_u_hi;  /* pid.u_hi [V] default 7 */
     double pid_K;  /* pid.K [N/m] default 1087.6 */
@@ -175,9 +175,9 @@ typedef struct ClutchRig_discrete {
     double pid_kp;  /* pid.kp [1] */
     double pid_ki;  /* pid.ki [1/s] */
     double pid_kd;  /* pid.kd [s] */
-    double pid_bias;  /* pid.bias [V] */
+    double pid_p_cmd;  /* pid.p_cmd [Pa] */
     double pid_u_pid;  /* pid.u_pid [V] */
-    double pid_integ;  /* pid.integ [V] */
+    double pid_integ;  /* pid.integ [1] */
     double pid_e_f;  /* pid.e_f [1] */
     double pid_u_cmd;  /* pid.u_cmd [V] */
     double next_sample_0;  /* next instant of an every block, s */

@@ -112,7 +112,7 @@ static const SpoolSignal sig_params[] = {
     {"pid.Kp_dis", "1", "5"},
     {"pid.Ki_dis", "1/s", "6"},
     {"pid.Kd_dis", "s", "0.125"},
-    {"pid.N_d", "1/s", "100"},
+    {"pid.N_d", "1/s", "2"},
     {"pid.u_lo", "V", "0"},
     {"pid.u_hi", "V", "7"},
     {"pid.K", "N/m", "1087.6"},

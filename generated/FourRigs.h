@@ -231,7 +231,7 @@ typedef struct FourRigs_params {
     double pid1_Kp_dis;  /* pid1.Kp_dis [1] default 5 */
     double pid1_Ki_dis;  /* pid1.Ki_dis [1/s] default 6 */
     double pid1_Kd_dis;  /* pid1.Kd_dis [s] default 0.125 */
-    double pid1_N_d;  /* pid1.N_d [1/s] default 100 */
+    double pid1_N_d;  /* pid1.N_d [1/s] default 2 */
     double pid1_u_lo;  /* pid1.u_lo [V] default 0 */
     double pid1_u_hi;  /* pid1.u_hi [V] default 7 */
     double pid1_K;  /* pid1.K [N/m] default 1087.6 */
@@ -258,7 +258,7 @@ typedef struct FourRigs_params {
     double pid2_Kp_dis;  /* pid2.Kp_dis [1] default 5 */
     double pid2_Ki_dis;  /* pid2.Ki_dis [1/s] default 6 */
     double pid2_Kd_dis;  /* pid2.Kd_dis [s] default 0.125 */
-    double pid2_N_d;  /* pid2.N_d [1/s] default 100 */
+    double pid2_N_d;  /* pid2.N_d [1/s] default 2 */
     double pid2_u_lo;  /* pid2.u_lo [V] default 0 */
     double pid2_u_hi;  /* pid2.u_hi [V] default 7 */
     double pid2_K;  /* pid2.K [N/m] default 1087.6 */
@@ -285,7 +285,7 @@ typedef struct FourRigs_params {
     double pid3_Kp_dis;  /* pid3.Kp_dis [1] default 5 */
     double pid3_Ki_dis;  /* pid3.Ki_dis [1/s] default 6 */
     double pid3_Kd_dis;  /* pid3.Kd_dis [s] default 0.125 */
-    double pid3_N_d;  /* pid3.N_d [1/s] default 100 */
+    double pid3_N_d;  /* pid3.N_d [1/s] default 2 */
     double pid3_u_lo;  /* pid3.u_lo [V] default 0 */
     double pid3_u_hi;  /* pid3.u_hi [V] default 7 */
     double pid3_K;  /* pid3.K [N/m] default 1087.6 */
@@ -312,7 +312,7 @@ typedef struct FourRigs_params {
     double pid4_Kp_dis;  /* pid4.Kp_dis [1] default 5 */
     double pid4_Ki_dis;  /* pid4.Ki_dis [1/s] default 6 */
     double pid4_Kd_dis;  /* pid4.Kd_dis [s] default 0.125 */
-    double pid4_N_d;  /* pid4.N_d [1/s] default 100 */
+    double pid4_N_d;  /* pid4.N_d [1/s] default 2 */
     double pid4_u_lo;  /* pid4.u_lo [V] default 0 */
     double pid4_u_hi;  /* pid4.u_hi [V] default 7 */
     double pid4_K;  /* pid4.K [N/m] default 1087.6 */
@@ -492,36 +492,36 @@ typedef struct FourRigs_discrete {
     double pid1_kp;  /* pid1.kp [1] */
     double pid1_ki;  /* pid1.ki [1/s] */
     double pid1_kd;  /* pid1.kd [s] */
-    double pid1_bias;  /* pid1.bias [V] */
+    double pid1_p_cmd;  /* pid1.p_cmd [Pa] */
     double pid1_u_pid;  /* pid1.u_pid [V] */
-    double pid1_integ;  /* pid1.integ [V] */
+    double pid1_integ;  /* pid1.integ [1] */
     double pid1_e_f;  /* pid1.e_f [1] */
     double pid1_u_cmd;  /* pid1.u_cmd [V] */
     double pid2_e;  /* pid2.e [1] */
     double pid2_kp;  /* pid2.kp [1] */
     double pid2_ki;  /* pid2.ki [1/s] */
     double pid2_kd;  /* pid2.kd [s] */
-    double pid2_bias;  /* pid2.bias [V] */
+    double pid2_p_cmd;  /* pid2.p_cmd [Pa] */
     double pid2_u_pid;  /* pid2.u_pid [V] */
-    double pid2_integ;  /* pid2.integ [V] */
+    double pid2_integ;  /* pid2.integ [1] */
     double pid2_e_f;  /* pid2.e_f [1] */
     double pid2_u_cmd;  /* pid2.u_cmd [V] */
     double pid3_e;  /* pid3.e [1] */
     double pid3_kp;  /* pid3.kp [1] */
     double pid3_ki;  /* pid3.ki [1/s] */
     double pid3_kd;  /* pid3.kd [s] */
-    double pid3_bias;  /* pid3.bias [V] */
+    double pid3_p_cmd;  /* pid3.p_cmd [Pa] */
     double pid3_u_pid;  /* pid3.u_pid [V] */
-    double pid3_integ;  /* pid3.integ [V] */
+    double pid3_integ;  /* pid3.integ [1] */
     double pid3_e_f;  /* pid3.e_f [1] */
     double pid3_u_cmd;  /* pid3.u_cmd [V] */
     double pid4_e;  /* pid4.e [1] */
     double pid4_kp;  /* pid4.kp [1] */
     double pid4_ki;  /* pid4.ki [1/s] */
     double pid4_kd;  /* pid4.kd [s] */
-    double pid4_bias;  /* pid4.bias [V] */
+    double pid4_p_cmd;  /* pid4.p_cmd [Pa] */
     double pid4_u_pid;  /* pid4.u_pid [V] */
-    double pid4_integ;  /* pid4.integ [V] */
+    double pid4_integ;  /* pid4.integ [1] */
     double pid4_e_f;  /* pid4.e_f [1] */
     double pid4_u_cmd;  /* pid4.u_cmd [V] */
     double next_sample_0;  /* next instant of an every block, s */

@@ -239,8 +239,8 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, SeriesOrifices_d
         const double t168 = 2.0*t155;
         const double t170 = 2.0*t156;
         const double t173 = (t156*t156);
-        const double t204 = p->_o1_Ao1_Cdsqrt_2o1_rho/t156 - t152*((t92 + t92)/t168/t170)/t173;
-        part[0] = -t204;
+        const double t210 = p->_o1_Ao1_Cdsqrt_2o1_rho/t156 - t152*((t92 + t92)/t168/t170)/t173;
+        part[0] = -t210;
         const double t174 = t152*((-t92 - t92)/t168/t170)/t173;
         part[1] = -(-p->_o1_Ao1_Cdsqrt_2o1_rho/t156 - t174);
         for (col = 0; col < 1; col++)
@@ -255,12 +255,12 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, SeriesOrifices_d
         const double t196 = p->vol_beta0*(1.0 + t189)/(1.0 + p->vol_beta0*t189/(p->vol_gamma*t71))/p->vol_V;
         part[0] = -t196;
         const double t72 = p->vol_pa/t71;
-        const double t232 = p->vol_beta0*(p->vol_R*(p->_1vol_gamma*pow(t72, p->_1vol_gamma - 1.0)*(-(p->vol_pa/(t71*t71)))));
+        const double t238 = p->vol_beta0*(p->vol_R*(p->_1vol_gamma*pow(t72, p->_1vol_gamma - 1.0)*(-(p->vol_pa/(t71*t71)))));
         const double t192 = p->vol_beta0*t189;
         const double t79 = p->vol_gamma*t71;
         const double t194 = 1.0 + t192/t79;
         const double t191 = p->vol_beta0*(1.0 + t189);
-        part[1] = -w->supply_out_q*((t232/t194 - t191*(t232/t79 - p->vol_gamma*t192/(t79*t79))/(t194*t194))/p->vol_V);
+        part[1] = -w->supply_out_q*((t238/t194 - t191*(t238/t79 - p->vol_gamma*t192/(t79*t79))/(t194*t194))/p->vol_V);
         for (col = 0; col < 1; col++)
             sw[5 + col] = 0
                 + part[0] * sw[4 + col]

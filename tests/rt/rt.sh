@@ -31,8 +31,8 @@ model MSImplicit {
     output velocity: m/s = v;
 }
 M
-    "$spool" run "$tmp/ms.spool" --solver rt --step 1ms --stop 0.5 --sample 1ms --output "$tmp/ms.csv" --no-progress \
-        || { bad "spool run --solver rt failed"; return; }
+    "$spool" run "$tmp/ms.spool" --solver rt --scheme euler --step 1ms --stop 0.5 --sample 1ms --output "$tmp/ms.csv" \
+        --no-progress || { bad "spool run --solver rt --scheme euler failed"; return; }
     # linearly implicit Euler on x' = A x: (I - hA) d = h A x, x += d (exact for
     # a linear system); the CSV holds 10 digits, so 1e-9 of the amplitude
     err=$(awk -F, 'NR == 1 { next }
@@ -47,8 +47,51 @@ M
         }
         { e = $2 - x; if (e < 0) e = -e; if (e > m) m = e }
         END { print m }' "$tmp/ms.csv")
-    awk -v e="$err" 'BEGIN { exit !(e <= 1e-11) }' && ok "implicit group follows (I - hJ) dx = h f exactly: max error $err m (limit 1e-11 m = 1e-9 x0)" \
-        || bad "implicit group: max error $err m"
+    awk -v e="$err" 'BEGIN { exit !(e <= 1e-11) }' && ok "--scheme euler: (I - hJ) dx = h f exactly: max error $err m (limit 1e-11 m = 1e-9 x0)" \
+        || bad "--scheme euler: max error $err m"
+    # ROS2 (the default), gamma = 1 + 1/sqrt(2), with its per-state switch
+    # test |k1 + k2| <= 2 |k1| (else the block takes the Euler increment)
+    "$spool" run "$tmp/ms.spool" --solver rt --step 1ms --stop 0.5 --sample 1ms --output "$tmp/ros.csv" --no-progress \
+        || { bad "spool run --solver rt failed"; return; }
+    err=$(awk -F, 'function ab(z) { return z < 0 ? -z : z }
+        function solve(g, r1, r2) {          # (I - g h A) z = (r1, r2)
+            det = 1 + g * h * c + g * g * h * h * k
+            z1 = (r1 * (1 + g * h * c) + g * h * r2) / det
+            z2 = (r2 - g * h * k * r1) / det
+        }
+        NR == 1 { next }
+        NR == 2 { x = 0.01; v = 0; h = 0.001; k = 400; c = 4; g = 1 + sqrt(0.5) }
+        NR > 2 {
+            solve(g, v, -k * x - c * v); a1 = z1; a2 = z2
+            x1 = x + h * a1; v1 = v + h * a2
+            solve(g, v1 - 2 * a1, -k * x1 - c * v1 - 2 * a2); b1 = z1; b2 = z2
+            solve(1, v, -k * x - c * v); e1 = z1; e2 = z2
+            if (ab(a1 + b1) <= 2 * ab(a1) && ab(a2 + b2) <= 2 * ab(a2)) { x += h * (1.5 * a1 + 0.5 * b1); v += h * (1.5 * a2 + 0.5 * b2); two++ }
+            else { x += h * e1; v += h * e2 }
+        }
+        { e = $2 - x; if (e < 0) e = -e; if (e > m) m = e }
+        END { print m, two + 0, NR - 2 }' "$tmp/ros.csv")
+    set -- $err
+    awk -v e="$1" 'BEGIN { exit !(e <= 1e-11) }' && ok "ROS2 follows its recursion exactly: max error $1 m (limit 1e-11 m); $2 of $3 steps two-stage" \
+        || bad "ROS2: max error $1 m"
+    # and it is second order: against the exact solution at t = 0.5 s, halving h
+    # divides the error by about 4 (Euler: by 2)
+    for hh in 2ms 1ms 0.5ms; do
+        for sch in ros2 euler; do
+            "$spool" run "$tmp/ms.spool" --solver rt --scheme $sch --step $hh --stop 0.5 --times 0.5 \
+                --output "$tmp/o_${sch}_$hh.csv" --no-progress || { bad "spool run --step $hh failed"; return; }
+        done
+    done
+    for sch in ros2 euler; do
+        r=$(for hh in 2ms 1ms 0.5ms; do tail -n 1 "$tmp/o_${sch}_$hh.csv"; done | awk -F, '
+            # exact: x = e^{-2t} (x0 cos wt + 2 x0/w sin wt), w = sqrt(400 - 4)
+            { w = sqrt(396); t = $1; xe = 0.01 * exp(-2 * t) * (cos(w * t) + 2 / w * sin(w * t)); e[NR] = $2 - xe; if (e[NR] < 0) e[NR] = -e[NR] }
+            END { printf "%.3f %.3f", log(e[1] / e[2]) / log(2), log(e[2] / e[3]) / log(2) }')
+        set -- $r
+        if [ $sch = ros2 ]; then lo=1.8; hi=2.3; else lo=0.8; hi=1.3; fi
+        awk -v a="$1" -v b="$2" -v lo=$lo -v hi=$hi 'BEGIN { exit !(a >= lo && a <= hi && b >= lo && b <= hi) }' \
+            && ok "$sch: observed order $1, $2 from h = 2, 1, 0.5 ms (expected $lo-$hi)" || bad "$sch: observed order $1, $2 (expected $lo-$hi)"
+    done
 }
 
 case_reduced() {
@@ -65,11 +108,12 @@ model FastSlow {
 M
     "$spool" run "$tmp/fs.spool" --solver rt --step 1ms --stop 0.3 --sample 1ms --output "$tmp/fs.csv" --no-progress \
         || { bad "spool run --solver rt failed"; return; }
-    # reduced: 0 = (1 - a)/1e-5 gives a = 1; explicit Euler: b += h (2a - b)/0.1
-    err=$(awk -F, 'NR == 2 { b = 0 } NR > 2 { b += 0.001 * (2 - b) / 0.1 }
+    # reduced: 0 = (1 - a)/1e-5 gives a = 1; Heun on b (ROS2 with J = 0 there):
+    # f = (2 - b)/0.1, b += h/2 (f(b) + f(b + h f(b)))
+    err=$(awk -F, 'NR == 2 { b = 0 } NR > 2 { f0 = (2 - b) / 0.1; f1 = (2 - b - 0.001 * f0) / 0.1; b += 0.0005 * (f0 + f1) }
         NR > 2 { e = $3 - b; if (e < 0) e = -e; if (e > m) m = e; ea = $2 - 1; if (ea < 0) ea = -ea; if (ea > ma) ma = ea }
         END { print (m > ma ? m : ma) }' "$tmp/fs.csv")
-    awk -v e="$err" 'BEGIN { exit !(e <= 1e-9) }' && ok "reduced state a = 1 and explicit Euler on b: max error $err (limit 1e-9: 10 printed digits)" \
+    awk -v e="$err" 'BEGIN { exit !(e <= 1e-9) }' && ok "reduced state a = 1 and Heun on b: max error $err (limit 1e-9: 10 printed digits)" \
         || bad "reduced/explicit: max error $err"
 }
 
@@ -137,11 +181,10 @@ case_rig_stability() {
 
 # Issue 3 acceptance on the rig: the 1 ms step against the full model under
 # CVODE (rtol 1e-8): NRMSE = RMSE / (max - min of the reference) <= 1 % for
-# chamber pressure and piston displacement, and the PID tracks within 0.2 bar
-# over fill and engagement (0.3-0.9 s), as in the thesis's experiment.
-# Valve flow is printed, not asserted: the Table 4.1 gains drive the valve as
-# a relay (docs/numerics.md), and the flow at the switching instants differs
-# between the static spool of the step and the full spool (NRMSE ~40 %).
+# chamber pressure, piston displacement and valve flow, and the PID tracks
+# within 0.2 bar over fill and engagement (0.3-0.9 s), as in the thesis's
+# experiment. The limits are the issue's; the CSV's 10 digits and CVODE's
+# rtol 1e-8 are far below them, so what is measured is the step's own error.
 case_rig_accuracy() {
     "$spool" run "$src/models/clutch_rig.spool" --solver rt --step 1ms --stop 2 --sample 1ms \
         --output "$tmp/rt.csv" --no-progress || { bad "spool run --solver rt failed"; return; }
@@ -170,7 +213,6 @@ case_rig_accuracy() {
         case $name in
         track) awk -v e="$nrmse" 'BEGIN { exit !(e <= 0.2) }' && ok "the PID tracks within $nrmse bar over 0.3-0.9 s at 1 ms (limit 0.2 bar)" \
                    || bad "tracking error $nrmse bar over 0.3-0.9 s (limit 0.2)" ;;
-        q_valve) echo "  INFO: q_valve NRMSE $nrmse % (RMSE/mean $rel %) over $n instants: NOT within 1 % (relay switching, see above)" ;;
         *) awk -v e="$nrmse" 'BEGIN { exit !(e <= 1) }' && ok "$name NRMSE $nrmse % over $n instants (limit 1 %; RMSE/mean $rel %)" \
                    || bad "$name NRMSE $nrmse % (limit 1 %)" ;;
         esac
