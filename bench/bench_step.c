@@ -29,9 +29,12 @@ static int cmp(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-int main(void)
+/* usage: bench [--step-only]: --step-only skips the CVODE scenario (for the
+   repeated runs of bench/run.sh) */
+int main(int argc, char **argv)
 {
     const SpoolModel *m = &MODEL_SYM;
+    int step_only = argc > 1 && strcmp(argv[1], "--step-only") == 0;
     double *x = calloc((size_t)m->n_x + 1, sizeof *x), *d = calloc((size_t)m->n_d + 1, sizeof *d);
     double *u = calloc((size_t)m->n_u + 1, sizeof *u), *p = calloc((size_t)m->n_p + 1, sizeof *p);
     double ns[NBATCH], t = 0, h = m->step, sink = 0;
@@ -43,6 +46,15 @@ int main(void)
     m->defaults(p);
     m->input_defaults(0, p, u);
     m->init(0, u, p, x, d);
+    /* warm-up: this machine runs the first fraction of a second of a busy
+       process slower (about 280 against 190 ns per rig step when measured
+       at once); steps for 1 s first, not counted */
+    {
+        double t0 = now();
+        while (now() - t0 < 1.0)
+            for (k = 0; k < 1000; k++)
+                m->rt_step(t, x, d, u, p);
+    }
     /* 1: NAME_step alone; 2: the loop a HIL task runs: default inputs (the
        fill profile table), one step, events (the 1 ms PID) at the boundary */
     for (i = 0; i < 2; i++) {
@@ -71,7 +83,7 @@ int main(void)
     }
     /* the same 2 s scenario, in process: CVODE at the reference tolerance
        against the fixed-step solver, outputs every 1 ms to a scratch file */
-    {
+    if (!step_only) {
         SpoolRunOptions o;
         double wall[2][3];
         char path[] = "/tmp/spool-bench-XXXXXX";

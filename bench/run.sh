@@ -4,6 +4,7 @@
 #   count, the same scenario under CVODE at rtol 1e-8 against the fixed-step
 #   solver (in process), and the compile time.
 # usage: bench/run.sh [BUILD_DIR] [MODEL.spool ...]   (default: build, the rig models)
+#   SCHEME=euler: the one-stage step; RUNS=N: processes for the repeated step figure (9)
 set -eu
 build=${1:-build}
 [ $# -gt 0 ] && shift
@@ -26,4 +27,14 @@ for model in $models; do
         -DMODEL_SYM="${name}_model" "$build/runtime/libspoolrt.a" \
         -lsundials_cvode -lsundials_nvecserial -lsundials_sunmatrixdense -lsundials_sunlinsoldense -lm -o "$out/bench"
     "$out/bench"
+    # This machine's speed changes from one process to the next (two figures,
+    # ~190 and ~270 ns for the rig, were seen minutes apart): the step alone
+    # again in RUNS fresh processes, and the median of their medians.
+    runs=${RUNS:-9}
+    i=0
+    while [ $i -lt "$runs" ]; do
+        "$out/bench" --step-only | awk '/NAME_step/ { print $3 }'
+        i=$((i + 1))
+    done | sort -n | awk -v n="$name" -v r="$runs" '{ v[NR] = $1 }
+        END { printf "%s: NAME_step median of %d processes: %.1f ns (min %.1f, max %.1f)\n", n, r, v[int((NR + 1) / 2)], v[1], v[NR] }'
 done

@@ -1077,6 +1077,13 @@ static Expr *diff_node(Diff *D, Expr *e)
         da = diff_rec(D, a);
         db = diff_rec(D, b);
         if (expr_is_num(db, 0)) {
+            if (a->kind == EX_DIV && expr_is_num(diff_rec(D, a->a[0]), 0)) {
+                /* u = k/w: d(u^n) = n*u^n*(-dw/w), which reuses u^n instead of
+                   a second power (the bulk modulus of eq. 2.22), and is
+                   finite wherever u is */
+                Expr *w = a->a[1];
+                return expr_neg(p, expr_mul(p, expr_mul(p, b, e), expr_div(p, diff_rec(D, w), w)));
+            }
             /* d(u^n) = n*u^(n - 1)*du, n constant in var */
             return expr_mul(p, expr_mul(p, b, expr_pow(p, a, expr_sub(p, b, expr_num(p, 1)))), da);
         }
