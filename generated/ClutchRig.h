@@ -8,7 +8,7 @@
 #define ClutchRig_NX 6  /* states */
 #define ClutchRig_NU 1  /* inputs */
 #define ClutchRig_NY 9  /* outputs */
-#define ClutchRig_NP 124  /* parameters */
+#define ClutchRig_NP 122  /* parameters */
 #define ClutchRig_ND 12  /* discrete memory: 9 variables, 0 when conditions, 3 sample clocks, 0 Newton starts */
 #define ClutchRig_NZ 7  /* zero-crossing functions */
 #define ClutchRig_NW 36  /* algebraic variables and derivatives */
@@ -122,7 +122,6 @@ typedef struct ClutchRig_params {
     double _piston_k_seat;  /* (-piston.k_seat) [-] derived: -piston.k_seat */
     double _1piston_gamma;  /* (1/piston.gamma) [-] derived: 1/piston.gamma */
     double _piston_R_mean_piston_mupiston_n;  /* (piston.R_mean*(piston.mu*piston.n)) [-] derived: piston.R_mean*(piston.mu*piston.n) */
-    double _1pipe_gamma1;  /* (1/pipe.gamma - 1) [-] derived: 1/pipe.gamma - 1 */
     double __sin_prv_thetacos_prv_theta;  /* (-(sin(prv.theta)*cos(prv.theta))) [-] derived: -(sin(prv.theta)*cos(prv.theta)) */
     double _3_14159265358979sin_prv_theta;  /* (3.14159265358979*sin(prv.theta)) [-] derived: 3.14159265358979*sin(prv.theta) */
     double _1prv_v_stop;  /* (1/prv.v_stop) [-] derived: 1/prv.v_stop */
@@ -136,9 +135,8 @@ typedef struct ClutchRig_params {
     double _1piston_v_pack;  /* (1/piston.v_pack) [-] derived: 1/piston.v_pack */
     double __1piston_v_seat;  /* (-(1/piston.v_seat)) [-] derived: -(1/piston.v_seat) */
     double _sin_prv_thetacos_prv_theta;  /* (sin(prv.theta)*cos(prv.theta)) [-] derived: sin(prv.theta)*cos(prv.theta) */
-    double _3_14159265358979sin_prv_theta_189;  /* (-3.14159265358979*sin(prv.theta)) [-] derived: -3.14159265358979*sin(prv.theta) */
+    double _3_14159265358979sin_prv_theta_188;  /* (-3.14159265358979*sin(prv.theta)) [-] derived: -3.14159265358979*sin(prv.theta) */
     double _piston_A;  /* (-piston.A) [-] derived: -piston.A */
-    double _1piston_gamma1;  /* (1/piston.gamma - 1) [-] derived: 1/piston.gamma - 1 */
 } ClutchRig_params;
 
 /* Continuous states. */

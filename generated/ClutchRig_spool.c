@@ -9,7 +9,7 @@
 
 /* the runtime passes plain double arrays: the structs must be exactly that */
 typedef char ClutchRig_check_x[sizeof(ClutchRig_state) == 6 * sizeof(double) ? 1 : -1];
-typedef char ClutchRig_check_p[sizeof(ClutchRig_params) == 124 * sizeof(double) ? 1 : -1];
+typedef char ClutchRig_check_p[sizeof(ClutchRig_params) == 122 * sizeof(double) ? 1 : -1];
 typedef char ClutchRig_check_u[sizeof(ClutchRig_inputs) == 1 * sizeof(double) ? 1 : -1];
 typedef char ClutchRig_check_y[sizeof(ClutchRig_outputs) == 9 * sizeof(double) ? 1 : -1];
 typedef char ClutchRig_check_d[sizeof(ClutchRig_discrete) == 12 * sizeof(double) ? 1 : -1];
@@ -135,7 +135,6 @@ static const SpoolSignal sig_params[] = {
     {"(-piston.k_seat)", "", "-piston.k_seat"},
     {"(1/piston.gamma)", "", "1/piston.gamma"},
     {"(piston.R_mean*(piston.mu*piston.n))", "", "piston.R_mean*(piston.mu*piston.n)"},
-    {"(1/pipe.gamma - 1)", "", "1/pipe.gamma - 1"},
     {"(-(sin(prv.theta)*cos(prv.theta)))", "", "-(sin(prv.theta)*cos(prv.theta))"},
     {"(3.14159265358979*sin(prv.theta))", "", "3.14159265358979*sin(prv.theta)"},
     {"(1/prv.v_stop)", "", "1/prv.v_stop"},
@@ -151,7 +150,6 @@ static const SpoolSignal sig_params[] = {
     {"(sin(prv.theta)*cos(prv.theta))", "", "sin(prv.theta)*cos(prv.theta)"},
     {"(-3.14159265358979*sin(prv.theta))", "", "-3.14159265358979*sin(prv.theta)"},
     {"(-piston.A)", "", "-piston.A"},
-    {"(1/piston.gamma - 1)", "", "1/piston.gamma - 1"},
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_vars[] = {
@@ -321,7 +319,7 @@ static void g_outputs(double t, const double *x, const double *d, const double *
 }
 
 const SpoolModel ClutchRig_model = {
-    "ClutchRig", 6, 1, 9, 124, 12, 7, 52,
+    "ClutchRig", 6, 1, 9, 122, 12, 7, 52,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,

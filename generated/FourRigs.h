@@ -8,7 +8,7 @@
 #define FourRigs_NX 21  /* states */
 #define FourRigs_NU 4  /* inputs */
 #define FourRigs_NY 17  /* outputs */
-#define FourRigs_NP 415  /* parameters */
+#define FourRigs_NP 410  /* parameters */
 #define FourRigs_ND 48  /* discrete memory: 36 variables, 0 when conditions, 12 sample clocks, 0 Newton starts */
 #define FourRigs_NZ 25  /* zero-crossing functions */
 #define FourRigs_NW 100  /* algebraic variables and derivatives */
@@ -365,7 +365,6 @@ typedef struct FourRigs_params {
     double _piston4_k_seat;  /* (-piston4.k_seat) [-] derived: -piston4.k_seat */
     double _1piston4_gamma;  /* (1/piston4.gamma) [-] derived: 1/piston4.gamma */
     double _piston4_R_mean_piston4_mupiston4_n;  /* (piston4.R_mean*(piston4.mu*piston4.n)) [-] derived: piston4.R_mean*(piston4.mu*piston4.n) */
-    double _1pipe_gamma1;  /* (1/pipe.gamma - 1) [-] derived: 1/pipe.gamma - 1 */
     double __sin_prv1_thetacos_prv1_theta;  /* (-(sin(prv1.theta)*cos(prv1.theta))) [-] derived: -(sin(prv1.theta)*cos(prv1.theta)) */
     double _3_14159265358979sin_prv1_theta;  /* (3.14159265358979*sin(prv1.theta)) [-] derived: 3.14159265358979*sin(prv1.theta) */
     double __sin_prv2_thetacos_prv2_theta;  /* (-(sin(prv2.theta)*cos(prv2.theta))) [-] derived: -(sin(prv2.theta)*cos(prv2.theta)) */
@@ -394,9 +393,8 @@ typedef struct FourRigs_params {
     double _1piston1_v_pack;  /* (1/piston1.v_pack) [-] derived: 1/piston1.v_pack */
     double __1piston1_v_seat;  /* (-(1/piston1.v_seat)) [-] derived: -(1/piston1.v_seat) */
     double _sin_prv1_thetacos_prv1_theta;  /* (sin(prv1.theta)*cos(prv1.theta)) [-] derived: sin(prv1.theta)*cos(prv1.theta) */
-    double _3_14159265358979sin_prv1_theta_578;  /* (-3.14159265358979*sin(prv1.theta)) [-] derived: -3.14159265358979*sin(prv1.theta) */
+    double _3_14159265358979sin_prv1_theta_577;  /* (-3.14159265358979*sin(prv1.theta)) [-] derived: -3.14159265358979*sin(prv1.theta) */
     double _piston1_A;  /* (-piston1.A) [-] derived: -piston1.A */
-    double _1piston1_gamma1;  /* (1/piston1.gamma - 1) [-] derived: 1/piston1.gamma - 1 */
     double _piston2_K;  /* (-piston2.K) [-] derived: -piston2.K */
     double _1piston2_dx_ref;  /* (1/piston2.dx_ref) [-] derived: 1/piston2.dx_ref */
     double _piston2_D;  /* (-piston2.D) [-] derived: -piston2.D */
@@ -405,9 +403,8 @@ typedef struct FourRigs_params {
     double _1piston2_v_pack;  /* (1/piston2.v_pack) [-] derived: 1/piston2.v_pack */
     double __1piston2_v_seat;  /* (-(1/piston2.v_seat)) [-] derived: -(1/piston2.v_seat) */
     double _sin_prv2_thetacos_prv2_theta;  /* (sin(prv2.theta)*cos(prv2.theta)) [-] derived: sin(prv2.theta)*cos(prv2.theta) */
-    double _3_14159265358979sin_prv2_theta_589;  /* (-3.14159265358979*sin(prv2.theta)) [-] derived: -3.14159265358979*sin(prv2.theta) */
+    double _3_14159265358979sin_prv2_theta_587;  /* (-3.14159265358979*sin(prv2.theta)) [-] derived: -3.14159265358979*sin(prv2.theta) */
     double _piston2_A;  /* (-piston2.A) [-] derived: -piston2.A */
-    double _1piston2_gamma1;  /* (1/piston2.gamma - 1) [-] derived: 1/piston2.gamma - 1 */
     double _piston3_K;  /* (-piston3.K) [-] derived: -piston3.K */
     double _1piston3_dx_ref;  /* (1/piston3.dx_ref) [-] derived: 1/piston3.dx_ref */
     double _piston3_D;  /* (-piston3.D) [-] derived: -piston3.D */
@@ -416,9 +413,8 @@ typedef struct FourRigs_params {
     double _1piston3_v_pack;  /* (1/piston3.v_pack) [-] derived: 1/piston3.v_pack */
     double __1piston3_v_seat;  /* (-(1/piston3.v_seat)) [-] derived: -(1/piston3.v_seat) */
     double _sin_prv3_thetacos_prv3_theta;  /* (sin(prv3.theta)*cos(prv3.theta)) [-] derived: sin(prv3.theta)*cos(prv3.theta) */
-    double _3_14159265358979sin_prv3_theta_600;  /* (-3.14159265358979*sin(prv3.theta)) [-] derived: -3.14159265358979*sin(prv3.theta) */
+    double _3_14159265358979sin_prv3_theta_597;  /* (-3.14159265358979*sin(prv3.theta)) [-] derived: -3.14159265358979*sin(prv3.theta) */
     double _piston3_A;  /* (-piston3.A) [-] derived: -piston3.A */
-    double _1piston3_gamma1;  /* (1/piston3.gamma - 1) [-] derived: 1/piston3.gamma - 1 */
     double _piston4_K;  /* (-piston4.K) [-] derived: -piston4.K */
     double _1piston4_dx_ref;  /* (1/piston4.dx_ref) [-] derived: 1/piston4.dx_ref */
     double _piston4_D;  /* (-piston4.D) [-] derived: -piston4.D */
@@ -427,9 +423,8 @@ typedef struct FourRigs_params {
     double _1piston4_v_pack;  /* (1/piston4.v_pack) [-] derived: 1/piston4.v_pack */
     double __1piston4_v_seat;  /* (-(1/piston4.v_seat)) [-] derived: -(1/piston4.v_seat) */
     double _sin_prv4_thetacos_prv4_theta;  /* (sin(prv4.theta)*cos(prv4.theta)) [-] derived: sin(prv4.theta)*cos(prv4.theta) */
-    double _3_14159265358979sin_prv4_theta_611;  /* (-3.14159265358979*sin(prv4.theta)) [-] derived: -3.14159265358979*sin(prv4.theta) */
+    double _3_14159265358979sin_prv4_theta_607;  /* (-3.14159265358979*sin(prv4.theta)) [-] derived: -3.14159265358979*sin(prv4.theta) */
     double _piston4_A;  /* (-piston4.A) [-] derived: -piston4.A */
-    double _1piston4_gamma1;  /* (1/piston4.gamma - 1) [-] derived: 1/piston4.gamma - 1 */
 } FourRigs_params;
 
 /* Continuous states. */

@@ -9,7 +9,7 @@
 
 /* the runtime passes plain double arrays: the structs must be exactly that */
 typedef char FourRigs_check_x[sizeof(FourRigs_state) == 21 * sizeof(double) ? 1 : -1];
-typedef char FourRigs_check_p[sizeof(FourRigs_params) == 415 * sizeof(double) ? 1 : -1];
+typedef char FourRigs_check_p[sizeof(FourRigs_params) == 410 * sizeof(double) ? 1 : -1];
 typedef char FourRigs_check_u[sizeof(FourRigs_inputs) == 4 * sizeof(double) ? 1 : -1];
 typedef char FourRigs_check_y[sizeof(FourRigs_outputs) == 17 * sizeof(double) ? 1 : -1];
 typedef char FourRigs_check_d[sizeof(FourRigs_discrete) == 48 * sizeof(double) ? 1 : -1];
@@ -396,7 +396,6 @@ static const SpoolSignal sig_params[] = {
     {"(-piston4.k_seat)", "", "-piston4.k_seat"},
     {"(1/piston4.gamma)", "", "1/piston4.gamma"},
     {"(piston4.R_mean*(piston4.mu*piston4.n))", "", "piston4.R_mean*(piston4.mu*piston4.n)"},
-    {"(1/pipe.gamma - 1)", "", "1/pipe.gamma - 1"},
     {"(-(sin(prv1.theta)*cos(prv1.theta)))", "", "-(sin(prv1.theta)*cos(prv1.theta))"},
     {"(3.14159265358979*sin(prv1.theta))", "", "3.14159265358979*sin(prv1.theta)"},
     {"(-(sin(prv2.theta)*cos(prv2.theta)))", "", "-(sin(prv2.theta)*cos(prv2.theta))"},
@@ -427,7 +426,6 @@ static const SpoolSignal sig_params[] = {
     {"(sin(prv1.theta)*cos(prv1.theta))", "", "sin(prv1.theta)*cos(prv1.theta)"},
     {"(-3.14159265358979*sin(prv1.theta))", "", "-3.14159265358979*sin(prv1.theta)"},
     {"(-piston1.A)", "", "-piston1.A"},
-    {"(1/piston1.gamma - 1)", "", "1/piston1.gamma - 1"},
     {"(-piston2.K)", "", "-piston2.K"},
     {"(1/piston2.dx_ref)", "", "1/piston2.dx_ref"},
     {"(-piston2.D)", "", "-piston2.D"},
@@ -438,7 +436,6 @@ static const SpoolSignal sig_params[] = {
     {"(sin(prv2.theta)*cos(prv2.theta))", "", "sin(prv2.theta)*cos(prv2.theta)"},
     {"(-3.14159265358979*sin(prv2.theta))", "", "-3.14159265358979*sin(prv2.theta)"},
     {"(-piston2.A)", "", "-piston2.A"},
-    {"(1/piston2.gamma - 1)", "", "1/piston2.gamma - 1"},
     {"(-piston3.K)", "", "-piston3.K"},
     {"(1/piston3.dx_ref)", "", "1/piston3.dx_ref"},
     {"(-piston3.D)", "", "-piston3.D"},
@@ -449,7 +446,6 @@ static const SpoolSignal sig_params[] = {
     {"(sin(prv3.theta)*cos(prv3.theta))", "", "sin(prv3.theta)*cos(prv3.theta)"},
     {"(-3.14159265358979*sin(prv3.theta))", "", "-3.14159265358979*sin(prv3.theta)"},
     {"(-piston3.A)", "", "-piston3.A"},
-    {"(1/piston3.gamma - 1)", "", "1/piston3.gamma - 1"},
     {"(-piston4.K)", "", "-piston4.K"},
     {"(1/piston4.dx_ref)", "", "1/piston4.dx_ref"},
     {"(-piston4.D)", "", "-piston4.D"},
@@ -460,7 +456,6 @@ static const SpoolSignal sig_params[] = {
     {"(sin(prv4.theta)*cos(prv4.theta))", "", "sin(prv4.theta)*cos(prv4.theta)"},
     {"(-3.14159265358979*sin(prv4.theta))", "", "-3.14159265358979*sin(prv4.theta)"},
     {"(-piston4.A)", "", "-piston4.A"},
-    {"(1/piston4.gamma - 1)", "", "1/piston4.gamma - 1"},
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_vars[] = {
@@ -810,7 +805,7 @@ static void g_outputs(double t, const double *x, const double *d, const double *
 }
 
 const SpoolModel FourRigs_model = {
-    "FourRigs", 21, 4, 17, 415, 48, 25, 138,
+    "FourRigs", 21, 4, 17, 410, 48, 25, 138,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,

@@ -10,8 +10,8 @@ const char *const OrificeDrain_state_names[] = {"vol.p"};
 const char *const OrificeDrain_state_units[] = {"Pa"};
 const char *const OrificeDrain_input_names[] = {""};
 const char *const OrificeDrain_input_units[] = {""};
-const char *const OrificeDrain_param_names[] = {"src.Q", "vol.V", "vol.beta0", "vol.R", "vol.gamma", "vol.pa", "vol.p0", "orf.A", "orf.Cd", "orf.rho", "orf.dp_lam", "(-src.Q)", "(orf.A*orf.Cd*sqrt(2/orf.rho))", "(orf.dp_lam*orf.dp_lam)", "(1/vol.gamma)", "(1/vol.gamma - 1)"};
-const char *const OrificeDrain_param_units[] = {"m3/s", "m3", "Pa", "1", "1", "Pa", "Pa", "m2", "1", "kg/m3", "Pa", "", "", "", "", ""};
+const char *const OrificeDrain_param_names[] = {"src.Q", "vol.V", "vol.beta0", "vol.R", "vol.gamma", "vol.pa", "vol.p0", "orf.A", "orf.Cd", "orf.rho", "orf.dp_lam", "(-src.Q)", "(orf.A*orf.Cd*sqrt(2/orf.rho))", "(orf.dp_lam*orf.dp_lam)", "(1/vol.gamma)"};
+const char *const OrificeDrain_param_units[] = {"m3/s", "m3", "Pa", "1", "1", "Pa", "Pa", "m2", "1", "kg/m3", "Pa", "", "", "", ""};
 const char *const OrificeDrain_output_names[] = {"p", "q"};
 const char *const OrificeDrain_output_units[] = {"Pa", "m3/s"};
 
@@ -38,8 +38,6 @@ void OrificeDrain_params_derive(OrificeDrain_params *p)
     p->_orf_Aorf_Cdsqrt_2orf_rho = p->orf_A*p->orf_Cd*sqrt(2.0/p->orf_rho);
     p->_orf_dp_lamorf_dp_lam = p->orf_dp_lam*p->orf_dp_lam;
     p->_1vol_gamma = 1.0/p->vol_gamma;
-    const double t24 = 1.0/p->vol_gamma;
-    p->_1vol_gamma1 = t24 - 1.0;
 }
 
 void OrificeDrain_inputs_default(double t, const OrificeDrain_params *p, OrificeDrain_inputs *u)
@@ -89,8 +87,8 @@ int OrificeDrain_jac(double t, const OrificeDrain_state *x, OrificeDrain_discret
 {
     (void)t; (void)x; (void)d; (void)u; (void)p;
     const double t22 = x->vol_p + p->vol_pa;
-    const double t23 = p->vol_pa/t22;
-    const double t143 = p->vol_R*pow(t23, p->_1vol_gamma);
+    const double t142 = pow(p->vol_pa/t22, p->_1vol_gamma);
+    const double t143 = p->vol_R*t142;
     const double t145 = p->vol_beta0*(1.0 + t143);
     const double t146 = p->vol_beta0*t143;
     const double t30 = p->vol_gamma*t22;
@@ -99,8 +97,8 @@ int OrificeDrain_jac(double t, const OrificeDrain_state *x, OrificeDrain_discret
     const double t153 = sqrt(x->vol_p*x->vol_p + p->_orf_dp_lamorf_dp_lam);
     const double t154 = sqrt(t153);
     const double t156 = x->vol_p*p->_orf_Aorf_Cdsqrt_2orf_rho;
-    const double t175 = p->vol_beta0*(p->vol_R*(-(p->vol_pa/(t22*t22))*(p->_1vol_gamma*pow(t23, p->_1vol_gamma1))));
-    jac[0] = t150*(-(p->_orf_Aorf_Cdsqrt_2orf_rho/t154 - t156*((x->vol_p + x->vol_p)/(2.0*t153)/(2.0*t154))/(t154*t154))) + (-(t156/t154 - p->src_Q)*((t175/t148 - t145*(t175/t30 - p->vol_gamma*t146/(t30*t30))/(t148*t148))/p->vol_V));  /* d der(vol.p) / d vol.p */
+    const double t174 = p->vol_beta0*(p->vol_R*(-(1.0/t22*(p->_1vol_gamma*t142))));
+    jac[0] = t150*(-(p->_orf_Aorf_Cdsqrt_2orf_rho/t154 - t156*((x->vol_p + x->vol_p)/(2.0*t153)/(2.0*t154))/(t154*t154))) + (-(t156/t154 - p->src_Q)*((t174/t148 - t145*(t174/t30 - p->vol_gamma*t146/(t30*t30))/(t148*t148))/p->vol_V));  /* d der(vol.p) / d vol.p */
     return 1;
 }
 

@@ -8,7 +8,7 @@
 #define OrificeDrain_NX 1  /* states */
 #define OrificeDrain_NU 0  /* inputs */
 #define OrificeDrain_NY 2  /* outputs */
-#define OrificeDrain_NP 16  /* parameters */
+#define OrificeDrain_NP 15  /* parameters */
 #define OrificeDrain_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 Newton starts */
 #define OrificeDrain_NZ 0  /* zero-crossing functions */
 #define OrificeDrain_NW 7  /* algebraic variables and derivatives */
@@ -30,7 +30,6 @@ typedef struct OrificeDrain_params {
     double _orf_Aorf_Cdsqrt_2orf_rho;  /* (orf.A*orf.Cd*sqrt(2/orf.rho)) [-] derived: orf.A*orf.Cd*sqrt(2/orf.rho) */
     double _orf_dp_lamorf_dp_lam;  /* (orf.dp_lam*orf.dp_lam) [-] derived: orf.dp_lam*orf.dp_lam */
     double _1vol_gamma;  /* (1/vol.gamma) [-] derived: 1/vol.gamma */
-    double _1vol_gamma1;  /* (1/vol.gamma - 1) [-] derived: 1/vol.gamma - 1 */
 } OrificeDrain_params;
 
 /* Continuous states. */

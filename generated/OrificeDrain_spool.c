@@ -9,7 +9,7 @@
 
 /* the runtime passes plain double arrays: the structs must be exactly that */
 typedef char OrificeDrain_check_x[sizeof(OrificeDrain_state) == 1 * sizeof(double) ? 1 : -1];
-typedef char OrificeDrain_check_p[sizeof(OrificeDrain_params) == 16 * sizeof(double) ? 1 : -1];
+typedef char OrificeDrain_check_p[sizeof(OrificeDrain_params) == 15 * sizeof(double) ? 1 : -1];
 typedef char OrificeDrain_check_y[sizeof(OrificeDrain_outputs) == 2 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
@@ -35,7 +35,6 @@ static const SpoolSignal sig_params[] = {
     {"(orf.A*orf.Cd*sqrt(2/orf.rho))", "", "orf.A*orf.Cd*sqrt(2/orf.rho)"},
     {"(orf.dp_lam*orf.dp_lam)", "", "orf.dp_lam*orf.dp_lam"},
     {"(1/vol.gamma)", "", "1/vol.gamma"},
-    {"(1/vol.gamma - 1)", "", "1/vol.gamma - 1"},
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_vars[] = {
@@ -122,7 +121,7 @@ static void g_outputs(double t, const double *x, const double *d, const double *
 }
 
 const SpoolModel OrificeDrain_model = {
-    "OrificeDrain", 1, 0, 2, 16, 0, 0, 14,
+    "OrificeDrain", 1, 0, 2, 15, 0, 0, 14,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,

@@ -254,8 +254,8 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, SeriesOrifices_d
         const double t189 = p->vol_R*pow(p->vol_pa/t71, p->_1vol_gamma);
         const double t196 = p->vol_beta0*(1.0 + t189)/(1.0 + p->vol_beta0*t189/(p->vol_gamma*t71))/p->vol_V;
         part[0] = -t196;
-        const double t72 = p->vol_pa/t71;
-        const double t238 = p->vol_beta0*(p->vol_R*(p->_1vol_gamma*pow(t72, p->_1vol_gamma - 1.0)*(-(p->vol_pa/(t71*t71)))));
+        const double t188 = pow(p->vol_pa/t71, p->_1vol_gamma);
+        const double t238 = p->vol_beta0*(p->vol_R*(-(p->_1vol_gamma*t188*(1.0/t71))));
         const double t192 = p->vol_beta0*t189;
         const double t79 = p->vol_gamma*t71;
         const double t194 = 1.0 + t192/t79;

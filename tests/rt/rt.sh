@@ -185,11 +185,14 @@ case_rig_stability() {
 # within 0.2 bar over fill and engagement (0.3-0.9 s), as in the thesis's
 # experiment. The limits are the issue's; the CSV's 10 digits and CVODE's
 # rtol 1e-8 are far below them, so what is measured is the step's own error.
-case_rig_accuracy() {
-    "$spool" run "$src/models/clutch_rig.spool" --solver rt --step 1ms --stop 2 --sample 1ms \
-        --output "$tmp/rt.csv" --no-progress || { bad "spool run --solver rt failed"; return; }
-    "$spool" run "$src/models/clutch_rig.spool" --rtol 1e-8 --atol 1e-10 --stop 2 --sample 1ms \
-        --output "$tmp/cv.csv" --no-progress || { bad "spool run (CVODE) failed"; return; }
+# rig_metrics MODEL [OPTION...]: the 1 ms step against CVODE (rtol 1e-8) over the 2 s
+# profile into $tmp/metrics.txt: "name NRMSE% RMSE/mean% instants" for the
+# chamber pressure, piston travel and valve flow, then "track BAR".
+rig_metrics() {
+    "$spool" run "$@" --solver rt --step 1ms --stop 2 --sample 1ms \
+        --output "$tmp/rt.csv" --no-progress || { bad "spool run --solver rt failed"; return 1; }
+    "$spool" run "$@" --rtol 1e-8 --atol 1e-10 --stop 2 --sample 1ms \
+        --output "$tmp/cv.csv" --no-progress || { bad "spool run (CVODE) failed"; return 1; }
     # one row per instant: at an event instant the row after the event counts
     awk -F, -v want="p_chamber x_piston q_valve" '
         FNR == 1 { for (i = 1; i <= NF; i++) col[FILENAME, $i] = i; next }
@@ -209,6 +212,10 @@ case_rig_accuracy() {
             }
             printf "track %.4f\n", track / 1e5
         }' "$tmp/cv.csv" "$tmp/rt.csv" >"$tmp/metrics.txt"
+}
+
+case_rig_accuracy() {
+    rig_metrics "$src/models/clutch_rig.spool" || return
     while read -r name nrmse rel n; do
         case $name in
         track) awk -v e="$nrmse" 'BEGIN { exit !(e <= 0.2) }' && ok "the PID tracks within $nrmse bar over 0.3-0.9 s at 1 ms (limit 0.2 bar)" \
@@ -217,6 +224,46 @@ case_rig_accuracy() {
                    || bad "$name NRMSE $nrmse % (limit 1 %)" ;;
         esac
     done <"$tmp/metrics.txt"
+}
+
+# The thesis's reduced-order system (eqs. 2.23-2.24) in the step: the rig
+# with its valve annotated @reduce(L, v), against the full model under CVODE.
+# Pressure and travel stay within the 1 % of rig_accuracy; the flow is
+# printed: the static spool drops the spool's lag, which is why the rig
+# leaves the spool to the analysis.
+case_rig_annotated() {
+    sed 's/^    ReducingValve prv;/    ReducingValve prv @reduce(L, v);/' "$src/models/clutch_rig.spool" >"$tmp/rig_r.spool"
+    grep -q 'prv @reduce(L, v);' "$tmp/rig_r.spool" || { bad "could not annotate the rig's valve"; return; }
+    "$spool" report "$tmp/rig_r.spool" -I "$src/models" --step 1ms >"$tmp/report.txt" || { bad "spool report failed"; return; }
+    grep -q '^  prv.L .* reduced   annotated @reduce' "$tmp/report.txt" && ok "prv.L reduced by the annotation" || bad "prv.L not reduced"
+    rig_metrics "$tmp/rig_r.spool" -I "$src/models" || return
+    while read -r name nrmse rel n; do
+        case $name in
+        p_chamber|x_piston) awk -v e="$nrmse" 'BEGIN { exit !(e <= 1) }' && ok "static spool: $name NRMSE $nrmse % (limit 1 %)" \
+                   || bad "static spool: $name NRMSE $nrmse % (limit 1 %)" ;;
+        q_valve) echo "  INFO: static spool: q_valve NRMSE $nrmse % (the full spool in the step: see rig_accuracy)" ;;
+        esac
+    done <"$tmp/metrics.txt"
+}
+
+# The rig's step is straight-line code: no loop at all in NAME_step, and its
+# Jacobian and LU stored only at the structural nonzeros of the implicit
+# block (with the fill of the compile-time pivot order).
+case_straight_line() {
+    "$spool" compile "$src/models/clutch_rig.spool" -o "$tmp/gen" --step 1ms >/dev/null || { bad "spool compile failed"; return; }
+    sed -n '/^void ClutchRig_step(/,/^}/p' "$tmp/gen/ClutchRig.c" >"$tmp/step.c"
+    [ -s "$tmp/step.c" ] || { bad "no ClutchRig_step in the generated code"; return; }
+    # code only: comments dropped (they may say "for")
+    sed -e 's|/\*.*\*/||g' "$tmp/step.c" >"$tmp/code.c"
+    if grep -nE '\b(for|while|do|goto)\b' "$tmp/code.c" >"$tmp/loops.txt"; then
+        bad "ClutchRig_step has loops: $(head -n 2 "$tmp/loops.txt")"
+    else
+        ok "ClutchRig_step has no loop ($(wc -l <"$tmp/step.c") lines)"
+    fi
+    # implicit block of 5 states: the entries of I - gamma*h*J it stores
+    stored=$(grep -oE '\ba0_[0-4]_[0-4]\b' "$tmp/step.c" | sort -u | wc -l)
+    awk -v n="$stored" 'BEGIN { exit !(n > 5 && n < 25) }' && ok "the LU stores $stored of the 25 entries of the 5x5 block" \
+        || bad "the LU stores $stored of 25 entries (dense, or no block)"
 }
 
 case_"$case"
