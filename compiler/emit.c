@@ -42,6 +42,8 @@ typedef struct Emit {
     OpCount *count;                               /* when set: count the operations emitted */
     int mult;                                     /* times the current statement runs (Newton iterations) */
     int *seen, capseen, gen;                      /* nodes counted in the current CSE scope */
+    int gen_outer;                                /* and in the block that encloses it (a Newton loop's) */
+    int gen_last;                                 /* the largest generation given out */
     CseSet *cse;
 } Emit;
 
@@ -407,7 +409,7 @@ static void emit_tables(Emit *em, FILE *f)
 static void scope_reset(Emit *em)
 {
     cse_reset_scope(em->cse);
-    em->gen++;
+    em->gen = ++em->gen_last;
 }
 
 /* Operations of e not yet computed in this scope, times em->mult. */
@@ -421,7 +423,7 @@ static void count_expr(Emit *em, const Expr *e)
         em->seen = arena_grow(em->a, em->seen, &em->capseen, e->id + 1, sizeof *em->seen);
         memset(em->seen + old, 0, sizeof *em->seen * (size_t)(em->capseen - old));
     }
-    if (em->seen[e->id] == em->gen)
+    if (em->seen[e->id] == em->gen || (em->gen_outer && em->seen[e->id] == em->gen_outer))
         return;
     em->seen[e->id] = em->gen;
     for (i = 0; i < e->nargs; i++)
@@ -550,7 +552,7 @@ static void emit_dense_solve(Emit *em, FILE *f, int n, int nrhs)
 static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
 {
     const FlatSystem *fs = em->fs;
-    int n = st->n, j, k;
+    int n = st->n, j, k, saved, gen_outer;
     fprintf(f, "    {   /* Newton block:");
     for (j = 0; j < n; j++)
         fprintf(f, " %s", fs->vars[st->vars[j]].name);
@@ -559,7 +561,12 @@ static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
         fprintf(f, "        %s = d->nw_%s;  /* warm start: the last solution */\n", wref(em, st->vars[j]), em->field[st->vars[j]]);
     fprintf(f, "        for (it = 0; it < %d; it++) {\n", NEWTON_ITERS);
     em->mult = NEWTON_ITERS;                      /* the body below runs that often */
-    scope_reset(em);
+    /* a nested C block: what the enclosing code named is visible in it, what
+       it names is not visible after it (counted: its own generation) */
+    saved = cse_enter(em->cse);
+    gen_outer = em->gen_outer;
+    em->gen_outer = em->gen;
+    em->gen = ++em->gen_last;
     for (j = 0; j < n; j++) {
         const char *tg = arena_printf(em->a, "r[%d]", j);
         emit_assign(em, f, "            ", tg, st->resid[j], fs->eqs[st->eqs[j]].span);
@@ -575,6 +582,9 @@ static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
         fprintf(f, "            %s -= dz[%d];\n", wref(em, st->vars[j]), j);
     count_fixed(em, (long)NEWTON_ITERS * n, 0, 0, n);
     em->mult = 1;
+    cse_leave(em->cse, saved);
+    em->gen = em->gen_outer;
+    em->gen_outer = gen_outer;
     fprintf(f, "        }\n");
     for (j = 0; j < n; j++)
         fprintf(f, "        if (%s - %s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */\n            d->nw_%s = %s;\n", wref(em, st->vars[j]),
@@ -612,10 +622,8 @@ static void emit_solve(Emit *em, FILE *f, int core_only)
             continue;
         if (st->kind == SK_ASSIGN)
             emit_assign(em, f, "    ", wref(em, st->vars[0]), st->value[0], fs->eqs[st->eqs[0]].span);
-        else {
-            scope_reset(em);
+        else
             emit_newton(em, f, st);
-        }
     }
     fprintf(f, "}\n\n");
 }
@@ -913,10 +921,8 @@ static void emit_rt_solve(Emit *em, FILE *f, const char *name, const char *mask)
             continue;
         if (st->kind == SK_ASSIGN)
             emit_assign(em, f, "    ", wref(em, st->vars[0]), st->value[0], fs->eqs[st->eqs[0]].span);
-        else {
-            scope_reset(em);
+        else
             emit_newton(em, f, st);
-        }
     }
     for (i = 0; i < fs->nvars; i++) {
         int r = rfs->vars[i].alias_of;
@@ -926,6 +932,113 @@ static void emit_rt_solve(Emit *em, FILE *f, const char *name, const char *mask)
                 rfs->vars[i].alias_sign < 0 ? "-" : "", wref(em, r), fs->vars[r].name);
     }
     fprintf(f, "}\n\n");
+}
+
+/* ------------------------------------------------ straight-line sparse LU */
+
+/* One diagonal block of the implicit states: A = I - gamma*h*J over its
+   members, the structural nonzeros of A with the fill of its LU, and the
+   pivot order (on the diagonal, chosen at compile time). */
+typedef struct LuBlock {
+    int n;
+    int *member;                                  /* rt state index of each member */
+    char *nz;                                     /* n*n row-major: A[i][j] is stored (fill included) */
+    int *order;                                   /* order[s]: the member pivoted at elimination step s */
+    int *pos;                                     /* pos[i]: the step that pivots member i */
+    char *one;                                    /* one[i]: its pivot is exactly 1 (J_ii = 0, never updated) */
+} LuBlock;
+
+/* Minimum-degree (Markowitz) order on the diagonal: at each step the pivot
+   whose row and column have the fewest other nonzeros, so the least fill;
+   the fill it makes is added to nz. */
+static void lu_plan(Emit *em, LuBlock *b)
+{
+    int n = b->n, s, i, j, k;
+    char *done = arena_alloc(em->a, (size_t)n + 1);
+    b->order = arena_alloc(em->a, sizeof(int) * (size_t)(n + 1));
+    b->pos = arena_alloc(em->a, sizeof(int) * (size_t)(n + 1));
+    for (s = 0; s < n; s++) {
+        long best = -1;
+        int pk = -1;
+        for (k = 0; k < n; k++) {
+            long r = 0, c = 0;
+            if (done[k])
+                continue;
+            for (j = 0; j < n; j++)
+                if (!done[j] && j != k) {
+                    r += b->nz[k * n + j];
+                    c += b->nz[j * n + k];
+                }
+            if (pk < 0 || r * c < best) {
+                best = r * c;
+                pk = k;
+            }
+        }
+        done[pk] = 1;
+        b->order[s] = pk;
+        b->pos[pk] = s;
+        for (i = 0; i < n; i++)
+            if (!done[i] && b->nz[i * n + pk])
+                for (j = 0; j < n; j++)
+                    if (!done[j] && b->nz[pk * n + j])
+                        b->nz[i * n + j] = 1;
+    }
+}
+
+/* Straight-line LU of block bi in place over its stored entries
+   a<bi>_<i>_<j>; q<bi>_<k> = 1 / pivot. No loops, no branches on data (a
+   zero pivot is replaced by 1e-300, as in the Newton blocks). */
+static void emit_lu_factor(Emit *em, FILE *f, const LuBlock *b, const char *a, int bi)
+{
+    int n = b->n, s, i, j;
+    for (s = 0; s < n; s++) {
+        int k = b->order[s];
+        if (!b->one[k]) {
+            fprintf(f, "    const double %sq%d_%d = 1.0 / (%s%d_%d_%d != 0 ? %s%d_%d_%d : 1e-300);\n", a, bi, k, a, bi, k, k, a,
+                    bi, k, k);
+            count_fixed(em, 0, 0, 1, 1);
+        }
+        for (i = 0; i < n; i++) {
+            if (b->pos[i] <= s || !b->nz[i * n + k])
+                continue;
+            if (!b->one[k]) {
+                fprintf(f, "    %s%d_%d_%d *= %sq%d_%d;\n", a, bi, i, k, a, bi, k);
+                count_fixed(em, 0, 1, 0, 0);
+            }
+            for (j = 0; j < n; j++)
+                if (b->pos[j] > s && b->nz[k * n + j]) {
+                    fprintf(f, "    %s%d_%d_%d -= %s%d_%d_%d * %s%d_%d_%d;\n", a, bi, i, j, a, bi, i, k, a, bi, k, j);
+                    count_fixed(em, 1, 1, 0, 0);
+                }
+        }
+    }
+}
+
+/* Solve A z = r in place in the array v (v[i] for member i) with the
+   factors of emit_lu_factor: forward over L (unit diagonal), back over U. */
+static void emit_lu_solve(Emit *em, FILE *f, const LuBlock *b, const char *a, int bi, const char *v)
+{
+    int n = b->n, s, i, j;
+    for (s = 0; s < n; s++) {
+        int k = b->order[s];
+        for (i = 0; i < n; i++)
+            if (b->pos[i] > s && b->nz[i * n + k]) {
+                fprintf(f, "    %s[%d] -= %s%d_%d_%d * %s[%d];\n", v, i, a, bi, i, k, v, k);
+                count_fixed(em, 1, 1, 0, 0);
+            }
+    }
+    for (s = n - 1; s >= 0; s--) {
+        int k = b->order[s];
+        for (j = 0; j < n; j++)
+            if (b->pos[j] > s && b->nz[k * n + j]) {
+                fprintf(f, "    %s[%d] -= %s%d_%d_%d * %s[%d];\n", v, k, a, bi, k, j, v, j);
+                count_fixed(em, 1, 1, 0, 0);
+            }
+        if (!b->one[k]) {
+            fprintf(f, "    %s[%d] *= %sq%d_%d;\n", v, k, a, bi, k);
+            count_fixed(em, 0, 1, 0, 0);
+        }
+    }
 }
 
 /* NAME_step: one step of h. Explicit states by explicit Euler; implicit ones
@@ -1066,23 +1179,47 @@ static void emit_step(Emit *em, FILE *f)
         fprintf(f, "    double sx[%d], sw[%d];\n    int col, i, c, m;\n", nc * nc, nslot * nc > 0 ? nslot * nc : 1);
         fprintf(f, "    for (i = 0; i < %d; i++)\n        sx[i] = i / %d == i %% %d;\n", nc * nc, nc, nc);
         emit_sens_steps(em, f, rt, mask);
-        /* a scope of its own: a Newton block's sensitivities above use the same names */
-        fprintf(f, "    {\n    double J[%d], r[%d], dz[%d];\n", nc * nc, nc, nc);
-        for (i = 0; i < nc; i++) {
-            int di = fs->vars[impl[members[i]]].partner;
-            const char *dv = sens(em, di);
-            for (j = 0; j < nc; j++) {
-                if (dv)
-                    fprintf(f, "    col = %d;\n    J[%d] = %s - %.17g * %s;\n", j, i * nc + j, i == j ? "1.0" : "0.0", h, dv);
-                else
-                    fprintf(f, "    J[%d] = %s;\n", i * nc + j, i == j ? "1.0" : "0.0");
+        /* I - h*J over the block's structural nonzeros (what its derivatives
+           depend on through the schedule), factorised as straight-line code
+           in a compile-time pivot order, as in emit_step_symbolic; a scope of
+           its own: a Newton block's sensitivities above use the same names */
+        {
+            LuBlock lb;
+            int first = 1;
+            memset(&lb, 0, sizeof lb);
+            lb.n = nc;
+            lb.nz = arena_alloc(em->a, (size_t)(nc * nc) + 1);
+            lb.one = arena_alloc(em->a, (size_t)nc + 1);
+            for (i = 0; i < nc; i++)
+                for (j = 0; j < nc; j++)
+                    lb.nz[i * nc + j] = i == j || dep[fs->vars[impl[members[i]]].partner * ni + members[j]];
+            lu_plan(em, &lb);
+            fprintf(f, "    {\n    double r[%d];\n", nc);
+            for (i = 0; i < nc; i++)
+                for (j = 0; j < nc; j++)
+                    if (lb.nz[i * nc + j])
+                        fprintf(f, "%s a%d_%d_%d", first ? "    double" : ",", ncomp, i, j), first = 0;
+            fprintf(f, ";\n");
+            for (i = 0; i < nc; i++) {
+                int di = fs->vars[impl[members[i]]].partner;
+                const char *dv = sens(em, di);
+                for (j = 0; j < nc; j++) {
+                    if (!lb.nz[i * nc + j])
+                        continue;
+                    if (dv)
+                        fprintf(f, "    col = %d;\n    a%d_%d_%d = %s - %.17g * %s;\n", j, ncomp, i, j, i == j ? "1.0" : "0.0", h, dv);
+                    else
+                        fprintf(f, "    a%d_%d_%d = %s;\n", ncomp, i, j, i == j ? "1.0" : "0.0");
+                    count_fixed(em, 1, 1, 0, 0);
+                }
+                fprintf(f, "    r[%d] = %.17g * w->%s;\n", i, h, em->field[di]);
+                count_fixed(em, 1, 1, 0, 0);                  /* h*f, x += dz */
             }
-            fprintf(f, "    r[%d] = %.17g * w->%s;\n", i, h, em->field[di]);
+            emit_lu_factor(em, f, &lb, "a", ncomp);
+            emit_lu_solve(em, f, &lb, "a", ncomp, "r");
+            for (i = 0; i < nc; i++)
+                fprintf(f, "    dx[%d] = r[%d];\n", members[i], i);
         }
-        count_fixed(em, (long)nc * nc + nc, (long)nc * nc + nc, 0, 0);   /* I - h*J, h*f, x += dz */
-        emit_dense_solve(em, f, nc, 1);
-        for (i = 0; i < nc; i++)
-            fprintf(f, "    dx[%d] = dz[%d];\n", members[i], i);
         fprintf(f, "    }\n    (void)col;\n    }\n");
     }
     for (i = 0; i < ni; i++)
@@ -1105,111 +1242,6 @@ static void emit_step(Emit *em, FILE *f)
 }
 
 /* ---------------------------------------------- NAME_step from the symbolic Jacobian */
-
-/* One diagonal block of the implicit states: A = I - gamma*h*J over its
-   members, the structural nonzeros of A with the fill of its LU, and the
-   pivot order (on the diagonal, chosen at compile time). */
-typedef struct LuBlock {
-    int n;
-    int *member;                                  /* rt state index of each member */
-    char *nz;                                     /* n*n row-major: A[i][j] is stored (fill included) */
-    int *order;                                   /* order[s]: the member pivoted at elimination step s */
-    int *pos;                                     /* pos[i]: the step that pivots member i */
-    char *one;                                    /* one[i]: its pivot is exactly 1 (J_ii = 0, never updated) */
-} LuBlock;
-
-/* Minimum-degree (Markowitz) order on the diagonal: at each step the pivot
-   whose row and column have the fewest other nonzeros, so the least fill;
-   the fill it makes is added to nz. */
-static void lu_plan(Emit *em, LuBlock *b)
-{
-    int n = b->n, s, i, j, k;
-    char *done = arena_alloc(em->a, (size_t)n + 1);
-    b->order = arena_alloc(em->a, sizeof(int) * (size_t)(n + 1));
-    b->pos = arena_alloc(em->a, sizeof(int) * (size_t)(n + 1));
-    for (s = 0; s < n; s++) {
-        long best = -1;
-        int pk = -1;
-        for (k = 0; k < n; k++) {
-            long r = 0, c = 0;
-            if (done[k])
-                continue;
-            for (j = 0; j < n; j++)
-                if (!done[j] && j != k) {
-                    r += b->nz[k * n + j];
-                    c += b->nz[j * n + k];
-                }
-            if (pk < 0 || r * c < best) {
-                best = r * c;
-                pk = k;
-            }
-        }
-        done[pk] = 1;
-        b->order[s] = pk;
-        b->pos[pk] = s;
-        for (i = 0; i < n; i++)
-            if (!done[i] && b->nz[i * n + pk])
-                for (j = 0; j < n; j++)
-                    if (!done[j] && b->nz[pk * n + j])
-                        b->nz[i * n + j] = 1;
-    }
-}
-
-/* Straight-line LU of block bi in place over its stored entries
-   a<bi>_<i>_<j>; q<bi>_<k> = 1 / pivot. No loops, no branches on data (a
-   zero pivot is replaced by 1e-300, as in the Newton blocks). */
-static void emit_lu_factor(Emit *em, FILE *f, const LuBlock *b, const char *a, int bi)
-{
-    int n = b->n, s, i, j;
-    for (s = 0; s < n; s++) {
-        int k = b->order[s];
-        if (!b->one[k]) {
-            fprintf(f, "    const double %sq%d_%d = 1.0 / (%s%d_%d_%d != 0 ? %s%d_%d_%d : 1e-300);\n", a, bi, k, a, bi, k, k, a,
-                    bi, k, k);
-            count_fixed(em, 0, 0, 1, 1);
-        }
-        for (i = 0; i < n; i++) {
-            if (b->pos[i] <= s || !b->nz[i * n + k])
-                continue;
-            if (!b->one[k]) {
-                fprintf(f, "    %s%d_%d_%d *= %sq%d_%d;\n", a, bi, i, k, a, bi, k);
-                count_fixed(em, 0, 1, 0, 0);
-            }
-            for (j = 0; j < n; j++)
-                if (b->pos[j] > s && b->nz[k * n + j]) {
-                    fprintf(f, "    %s%d_%d_%d -= %s%d_%d_%d * %s%d_%d_%d;\n", a, bi, i, j, a, bi, i, k, a, bi, k, j);
-                    count_fixed(em, 1, 1, 0, 0);
-                }
-        }
-    }
-}
-
-/* Solve A z = r in place in the array v (v[i] for member i) with the
-   factors of emit_lu_factor: forward over L (unit diagonal), back over U. */
-static void emit_lu_solve(Emit *em, FILE *f, const LuBlock *b, const char *a, int bi, const char *v)
-{
-    int n = b->n, s, i, j;
-    for (s = 0; s < n; s++) {
-        int k = b->order[s];
-        for (i = 0; i < n; i++)
-            if (b->pos[i] > s && b->nz[i * n + k]) {
-                fprintf(f, "    %s[%d] -= %s%d_%d_%d * %s[%d];\n", v, i, a, bi, i, k, v, k);
-                count_fixed(em, 1, 1, 0, 0);
-            }
-    }
-    for (s = n - 1; s >= 0; s--) {
-        int k = b->order[s];
-        for (j = 0; j < n; j++)
-            if (b->pos[j] > s && b->nz[k * n + j]) {
-                fprintf(f, "    %s[%d] -= %s%d_%d_%d * %s[%d];\n", v, k, a, bi, k, j, v, j);
-                count_fixed(em, 1, 1, 0, 0);
-            }
-        if (!b->one[k]) {
-            fprintf(f, "    %s[%d] *= %sq%d_%d;\n", v, k, a, bi, k);
-            count_fixed(em, 0, 1, 0, 0);
-        }
-    }
-}
 
 int emit_step_scheme(const EmitOptions *o)
 {

@@ -1372,12 +1372,14 @@ void expr_print(FILE *f, const Expr *e, ExprNamer name, void *ctx)
 struct CseSet {
     Memo uses;                                    /* node -> i: parent edges, j: scope when emitted */
     int scope;                                    /* current scope number, from 1 */
+    int outer;                                    /* the enclosing scope (cse_enter), or 0 */
+    int last;                                     /* the largest scope number given out */
 };
 
 static int cse_emitted(const CseSet *s, const Expr *e)
 {
     MemoSlot *m = memo_find(&s->uses, node_key(e));
-    return m && m->j == s->scope;
+    return m && (m->j == s->scope || (s->outer && m->j == s->outer));
 }
 
 /* In C, everything but + - * / and unary operators prints self-bracketed. */
@@ -1645,7 +1647,7 @@ CseSet *cse_new(Arena *a)
 {
     CseSet *s = arena_alloc(a, sizeof *s);
     memo_init(&s->uses, a);
-    s->scope = 1;
+    s->scope = s->last = 1;
     return s;
 }
 
@@ -1735,5 +1737,19 @@ void cse_print_c(CseSet *s, FILE *f, const Expr *e, ExprNamer name, void *ctx, c
 
 void cse_reset_scope(CseSet *s)
 {
-    s->scope++;
+    s->scope = ++s->last;
+}
+
+int cse_enter(CseSet *s)
+{
+    int saved = s->outer;
+    s->outer = s->scope;
+    s->scope = ++s->last;
+    return saved;
+}
+
+void cse_leave(CseSet *s, int saved)
+{
+    s->scope = s->outer;
+    s->outer = saved;
 }

@@ -310,6 +310,12 @@ void cse_emit_needed(CseSet *s, FILE *f, const Expr *e, ExprNamer name, void *ct
                      const char *indent, const char *real);
 void cse_print_c(CseSet *s, FILE *f, const Expr *e, ExprNamer name, void *ctx, const char *real);
 void cse_reset_scope(CseSet *s);                  /* forget emitted temporaries (new C block) */
+/* A C block nested in the current one: the temporaries emitted so far stay
+   visible in it, the ones it emits are forgotten at cse_leave (give it what
+   cse_enter returned); one level is remembered (an inner cse_reset_scope
+   keeps the enclosing block's temporaries visible). */
+int cse_enter(CseSet *s);
+void cse_leave(CseSet *s, int saved);
 
 /* --------------------------------------------------------------- flatten.c */
 

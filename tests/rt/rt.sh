@@ -266,6 +266,50 @@ case_straight_line() {
         || bad "the LU stores $stored of 25 entries (dense, or no block)"
 }
 
+# A real-time system that keeps a Newton block (a reduced state whose
+# quasi-steady equation is cubic) has no symbolic Jacobian: its step is the
+# linearly implicit Euler step through forward sensitivities, its LU still
+# straight-line over the block's structure. Against CVODE (rtol 1e-10) it is
+# first order: halving h halves the error.
+case_newton_path() {
+    cat >"$tmp/np.spool" <<'M'
+// A fast nonlinear lag (1 us) reduced by Newton, driving a stiff pair.
+model NewtonPath {
+    state z = 0 @reduce;
+    state y = 0 @implicit;
+    state w = 1 @implicit;
+    der(z) = (1 + 0.5*sin(time/(0.1 s)) - z - 0.2*z^3 - 0.1*w) / 1e-6;
+    der(y) = (z - y) / 1e-4;
+    der(w) = (y - w) / 0.05;
+    output y_out = y;
+    output w_out = w;
+}
+M
+    "$spool" report "$tmp/np.spool" --step 1ms >"$tmp/report.txt" || { bad "spool report failed"; return; }
+    grep -q '^step formula: linearly implicit Euler .*Newton block' "$tmp/report.txt" \
+        && ok "the report names the one-stage formula (a Newton block)" || bad "wrong step formula: $(grep formula "$tmp/report.txt")"
+    "$spool" run "$tmp/np.spool" --rtol 1e-10 --atol 1e-12 --stop 1 --sample 10ms --output "$tmp/cv.csv" --no-progress \
+        || { bad "spool run (CVODE) failed"; return; }
+    for hh in 1ms 0.5ms; do
+        "$spool" run "$tmp/np.spool" --solver rt --step $hh --stop 1 --sample 10ms --output "$tmp/rt_$hh.csv" --no-progress \
+            || { bad "spool run --solver rt --step $hh failed"; return; }
+    done
+    # largest |error| in w over the rows (same 10 ms grid, no events)
+    e1=$(paste -d, "$tmp/cv.csv" "$tmp/rt_1ms.csv" | awk -F, 'NR > 1 { d = $3 - $6; if (d < 0) d = -d; if (d > m) m = d } END { print m }')
+    e2=$(paste -d, "$tmp/cv.csv" "$tmp/rt_0.5ms.csv" | awk -F, 'NR > 1 { d = $3 - $6; if (d < 0) d = -d; if (d > m) m = d } END { print m }')
+    # first order: about h/(2*tau) = 1 % of w's excursion (~0.5) per time constant
+    awk -v a="$e1" 'BEGIN { exit !(a < 5e-3) }' && ok "w within $e1 of CVODE at 1 ms (limit 5e-3: h/(2 tau) of its ~0.5 excursion)" || bad "w error $e1 at 1 ms"
+    awk -v a="$e1" -v b="$e2" 'BEGIN { r = a / b; exit !(r > 1.7 && r < 2.3) }' \
+        && ok "first order: error $e1 at 1 ms, $e2 at 0.5 ms (ratio 1.7-2.3 expected)" || bad "errors $e1, $e2: not first order"
+    # the rig at 20 ms reduces its spool and piston velocities, the latter by
+    # Newton between assignments that share subexpressions with the code
+    # before the block: the C must declare each temporary once (it did not)
+    "$spool" compile "$src/models/clutch_rig.spool" -o "$tmp/rig20" --step 20ms >/dev/null || { bad "spool compile --step 20ms failed"; return; }
+    grep -q 'Newton block' "$tmp/rig20/ClutchRig.c" || { bad "no Newton block in the rig at 20 ms"; return; }
+    cc -std=c99 -Wall -Wextra -Werror -pedantic -Wshadow -c "$tmp/rig20/ClutchRig.c" -o "$tmp/rig20/m.o" \
+        && ok "the rig's 20 ms step, with a Newton block, compiles with -Werror -Wshadow" || bad "the rig's 20 ms step does not compile"
+}
+
 case_"$case"
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
