@@ -193,25 +193,12 @@ rig_metrics() {
         --output "$tmp/rt.csv" --no-progress || { bad "spool run --solver rt failed"; return 1; }
     "$spool" run "$@" --rtol 1e-8 --atol 1e-10 --stop 2 --sample 1ms \
         --output "$tmp/cv.csv" --no-progress || { bad "spool run (CVODE) failed"; return 1; }
-    # one row per instant: at an event instant the row after the event counts
-    awk -F, -v want="p_chamber x_piston q_valve" '
-        FNR == 1 { for (i = 1; i <= NF; i++) col[FILENAME, $i] = i; next }
-        FILENAME == ARGV[1] { t = sprintf("%.6f", $1); for (k in name) ref[t, k] = $(col[FILENAME, name[k]]); seen[t] = 1; next }
-        { t = sprintf("%.6f", $1); for (k in name) val[t, k] = $(col[FILENAME, name[k]]);
-          if ($1 >= 0.3 && $1 <= 0.9) { e = $(col[FILENAME, "p_chamber"]) - $(col[FILENAME, "p_ref"]); if (e < 0) e = -e; if (e > track) track = e } }
-        BEGIN { n = split(want, name, " ") }
-        END {
-            for (k = 1; k <= n; k++) {
-                lo = 1e300; hi = -1e300; s = 0; m = 0; c = 0
-                for (t in seen) if ((t, k) in val) {
-                    r = ref[t, k]; d = val[t, k] - r; s += d * d; m += r; c++
-                    if (r < lo) lo = r; if (r > hi) hi = r
-                }
-                rmse = sqrt(s / c)
-                printf "%s %.4f %.4f %d\n", name[k], 100 * rmse / (hi - lo), (m != 0 ? 100 * rmse / (m / c < 0 ? -m / c : m / c) : 0), c
-            }
-            printf "track %.4f\n", track / 1e5
-        }' "$tmp/cv.csv" "$tmp/rt.csv" >"$tmp/metrics.txt"
+    sh "$src/scripts/nrmse.sh" "$tmp/cv.csv" "$tmp/rt.csv" p_chamber x_piston q_valve >"$tmp/metrics.txt" \
+        || { bad "scripts/nrmse.sh failed"; return 1; }
+    # largest |p_chamber - p_ref| of the step over fill and engagement
+    awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
+        $1 >= 0.3 && $1 <= 0.9 { e = $(col["p_chamber"]) - $(col["p_ref"]); if (e < 0) e = -e; if (e > m) m = e }
+        END { printf "track %.4f\n", m / 1e5 }' "$tmp/rt.csv" >>"$tmp/metrics.txt"
 }
 
 case_rig_accuracy() {
