@@ -934,6 +934,22 @@ static void emit_rt_solve(Emit *em, FILE *f, const char *name, const char *mask)
     fprintf(f, "}\n\n");
 }
 
+/* Union-find over indices 0..n-1 (comp[i] = i at the start): the diagonal
+   blocks of an implicit group; a root is the smallest index of its set. */
+static int uf_find(const int *comp, int a)
+{
+    while (comp[a] != a)
+        a = comp[a];
+    return a;
+}
+
+static void uf_union(int *comp, int a, int b)
+{
+    a = uf_find(comp, a);
+    b = uf_find(comp, b);
+    comp[a > b ? a : b] = a < b ? a : b;
+}
+
 /* ------------------------------------------------ straight-line sparse LU */
 
 /* One diagonal block of the implicit states: A = I - gamma*h*J over its
@@ -1121,20 +1137,10 @@ static void emit_step(Emit *em, FILE *f)
         comp[i] = i;
     for (i = 0; i < ni; i++)
         for (j = 0; j < ni; j++)
-            if (dep[fs->vars[impl[i]].partner * ni + j]) {
-                int a = i, b = j;
-                while (comp[a] != a)
-                    a = comp[a];
-                while (comp[b] != b)
-                    b = comp[b];
-                comp[a > b ? a : b] = a < b ? a : b;
-            }
-    for (i = 0; i < ni; i++) {
-        int r = i;
-        while (comp[r] != r)
-            r = comp[r];
-        comp[i] = r;
-    }
+            if (dep[fs->vars[impl[i]].partner * ni + j])
+                uf_union(comp, i, j);
+    for (i = 0; i < ni; i++)
+        comp[i] = uf_find(comp, i);
     fprintf(f, "void %s_step(double t, %s_state *x, %s_discrete *d, const %s_inputs *u, const %s_params *p)\n{\n", M, M,
             M, M, M);
     fprintf(f, "    %s_vars wv, *w = &wv;\n", M);
@@ -1295,20 +1301,12 @@ static void emit_step_symbolic(Emit *em, FILE *f)
     /* blocks: implicit states linked by a structural nonzero of J either way */
     for (i = 0; i < n; i++)
         for (j = 0; j < n; j++)
-            if (grp[i] == GROUP_IMPLICIT && grp[j] == GROUP_IMPLICIT && !expr_is_num(rt->jac[i * n + j], 0)) {
-                int x = i, y = j;
-                while (comp[x] != x)
-                    x = comp[x];
-                while (comp[y] != y)
-                    y = comp[y];
-                comp[x > y ? x : y] = x < y ? x : y;
-            }
+            if (grp[i] == GROUP_IMPLICIT && grp[j] == GROUP_IMPLICIT && !expr_is_num(rt->jac[i * n + j], 0))
+                uf_union(comp, i, j);
     for (i = 0; i < n; i++) {
-        int r = i;
+        int r = uf_find(comp, i);
         if (grp[i] != GROUP_IMPLICIT)
             continue;
-        while (comp[r] != r)
-            r = comp[r];
         if (r == i) {
             b[nb].member = arena_alloc(em->a, sizeof(int) * (size_t)(n + 1));
             blk[i] = nb++;
