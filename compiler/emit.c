@@ -1254,6 +1254,62 @@ int emit_step_scheme(const EmitOptions *o)
     return o->rt && o->rt->jac ? o->scheme : SCHEME_EULER;
 }
 
+/* The implicit blocks of the symbolic step: states of the real-time system
+   (rt order) linked by a structural nonzero of J either way; per block its
+   members, pattern with fill, pivot order and unit pivots. blk[i]: the block
+   of rt state i or -1, mem[i]: its index in the block. Returns the count. */
+static int plan_blocks(Emit *em, int *blk, int *mem, LuBlock *b)
+{
+    const Schedule *rt = em->rt;
+    int n = rt->nstates;
+    int *grp = arena_alloc(em->a, sizeof(int) * (size_t)(n + 1));
+    int *comp = arena_alloc(em->a, sizeof(int) * (size_t)(n + 1));
+    int nb = 0, i, j, k;
+
+    for (i = 0; i < n; i++) {
+        grp[i] = GROUP_EXPLICIT;
+        for (k = 0; k < em->s->nstates; k++)
+            if (em->s->states[k] == rt->states[i])
+                grp[i] = em->o->group[k];
+        comp[i] = i;
+        blk[i] = -1;
+    }
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++)
+            if (grp[i] == GROUP_IMPLICIT && grp[j] == GROUP_IMPLICIT && !expr_is_num(rt->jac[i * n + j], 0))
+                uf_union(comp, i, j);
+    for (i = 0; i < n; i++) {
+        int r = uf_find(comp, i);
+        if (grp[i] != GROUP_IMPLICIT)
+            continue;
+        if (r == i) {
+            memset(&b[nb], 0, sizeof b[nb]);
+            b[nb].member = arena_alloc(em->a, sizeof(int) * (size_t)(n + 1));
+            blk[i] = nb++;
+        } else
+            blk[i] = blk[r];
+        mem[i] = b[blk[i]].n;
+        b[blk[i]].member[b[blk[i]].n++] = i;
+    }
+    for (k = 0; k < nb; k++) {
+        int m = b[k].n;
+        b[k].nz = arena_alloc(em->a, (size_t)(m * m) + 1);
+        for (i = 0; i < m; i++)
+            for (j = 0; j < m; j++)
+                b[k].nz[i * m + j] = i == j || !expr_is_num(rt->jac[b[k].member[i] * n + b[k].member[j]], 0);
+        lu_plan(em, &b[k]);
+        /* a unit pivot: J_ii = 0 and no earlier pivot p updates it (A_ip, A_pi both stored) */
+        b[k].one = arena_alloc(em->a, (size_t)m + 1);
+        for (i = 0; i < m; i++) {
+            int p2, upd = 0;
+            for (p2 = 0; p2 < m; p2++)
+                upd |= b[k].pos[p2] < b[k].pos[i] && b[k].nz[i * m + p2] && b[k].nz[p2 * m + i];
+            b[k].one[i] = !upd && expr_is_num(rt->jac[b[k].member[i] * n + b[k].member[i]], 0);
+        }
+    }
+    return nb;
+}
+
 /* NAME_step for a real-time system without Newton blocks, from its symbolic
    derivatives and Jacobian. ROS2 (Verwer, Spee, Blom and Hundsdorfer, SIAM
    J. Sci. Comput. 20, 1999) with gamma = 1 + 1/sqrt(2):
@@ -1283,54 +1339,10 @@ static void emit_step_symbolic(Emit *em, FILE *f)
     int ros2 = em->o->scheme == SCHEME_ROS2;
     double gamma = ros2 ? 1.0 + sqrt(0.5) : 1.0;
     int n = rt->nstates, nn = n > 0 ? n : 1;
-    int *grp = arena_alloc(em->a, sizeof(int) * (size_t)(n + 1));
-    int *comp = arena_alloc(em->a, sizeof(int) * (size_t)(n + 1));
     int *blk = arena_alloc(em->a, sizeof(int) * (size_t)(n + 1));   /* block of each rt state, or -1 */
     int *mem = arena_alloc(em->a, sizeof(int) * (size_t)(n + 1));   /* index within its block */
     LuBlock *b = arena_alloc(em->a, sizeof(LuBlock) * (size_t)(n + 1));
-    int nb = 0, i, j, k;
-
-    for (i = 0; i < n; i++) {
-        grp[i] = GROUP_EXPLICIT;
-        for (k = 0; k < em->s->nstates; k++)
-            if (em->s->states[k] == rt->states[i])
-                grp[i] = em->o->group[k];
-        comp[i] = i;
-        blk[i] = -1;
-    }
-    /* blocks: implicit states linked by a structural nonzero of J either way */
-    for (i = 0; i < n; i++)
-        for (j = 0; j < n; j++)
-            if (grp[i] == GROUP_IMPLICIT && grp[j] == GROUP_IMPLICIT && !expr_is_num(rt->jac[i * n + j], 0))
-                uf_union(comp, i, j);
-    for (i = 0; i < n; i++) {
-        int r = uf_find(comp, i);
-        if (grp[i] != GROUP_IMPLICIT)
-            continue;
-        if (r == i) {
-            b[nb].member = arena_alloc(em->a, sizeof(int) * (size_t)(n + 1));
-            blk[i] = nb++;
-        } else
-            blk[i] = blk[r];
-        mem[i] = b[blk[i]].n;
-        b[blk[i]].member[b[blk[i]].n++] = i;
-    }
-    for (k = 0; k < nb; k++) {
-        int m = b[k].n;
-        b[k].nz = arena_alloc(em->a, (size_t)(m * m) + 1);
-        for (i = 0; i < m; i++)
-            for (j = 0; j < m; j++)
-                b[k].nz[i * m + j] = i == j || !expr_is_num(rt->jac[b[k].member[i] * n + b[k].member[j]], 0);
-        lu_plan(em, &b[k]);
-        /* a unit pivot: J_ii = 0 and no earlier pivot p updates it (A_ip, A_pi both stored) */
-        b[k].one = arena_alloc(em->a, (size_t)m + 1);
-        for (i = 0; i < m; i++) {
-            int p2, upd = 0;
-            for (p2 = 0; p2 < m; p2++)
-                upd |= b[k].pos[p2] < b[k].pos[i] && b[k].nz[i * m + p2] && b[k].nz[p2 * m + i];
-            b[k].one[i] = !upd && expr_is_num(rt->jac[b[k].member[i] * n + b[k].member[i]], 0);
-        }
-    }
+    int nb = plan_blocks(em, blk, mem, b), i, j, k;
 
     if (em->nrefresh)
         emit_rt_solve(em, f, "rt_refresh", em->rt_refresh);
@@ -1968,6 +1980,30 @@ int emit_step_opcount(const Schedule *s, const EmitOptions *o, OpCount *out)
     emit_step(&em, sink);                         /* rt_solve and rt_refresh are each called once per step */
     fclose(sink);
     return 0;
+}
+
+int emit_step_blocks(const Schedule *s, const EmitOptions *o, int *blk, int *pos)
+{
+    Emit em;
+    int *rblk, *mem, nb, i, k;
+    LuBlock *b;
+    if (!o->group || !o->rt || !o->rt->jac)
+        return -1;
+    emit_setup(&em, s, o);
+    rblk = arena_alloc(em.a, sizeof(int) * (size_t)(o->rt->nstates + 1));
+    mem = arena_alloc(em.a, sizeof(int) * (size_t)(o->rt->nstates + 1));
+    b = arena_alloc(em.a, sizeof(LuBlock) * (size_t)(o->rt->nstates + 1));
+    nb = plan_blocks(&em, rblk, mem, b);
+    for (k = 0; k < s->nstates; k++) {
+        blk[k] = -1;
+        pos[k] = 0;
+        for (i = 0; i < o->rt->nstates; i++)
+            if (o->rt->states[i] == s->states[k] && rblk[i] >= 0) {
+                blk[k] = rblk[i];
+                pos[k] = b[rblk[i]].pos[mem[i]];
+            }
+    }
+    return nb;
 }
 
 /* ------------------------------------------------------------ files */

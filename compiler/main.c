@@ -460,6 +460,42 @@ static void report_opcount(const Schedule *s, const EmitOptions *eo)
     }
 }
 
+/* The step's fixed pivot order at the sampled points (stiff_pivot_check):
+   a line per block for report; for compile and run a warning where it is
+   unsafe (a pivot below 1e-8: I - c*J nearly singular in that order). */
+static void check_pivots(Arena *a, const Schedule *s, const StiffResult *sr, const EmitOptions *eo, int print)
+{
+    const FlatSystem *fs = s->fs;
+    int *blk = arena_alloc(a, sizeof(int) * (size_t)(s->nstates + 1));
+    int *pos = arena_alloc(a, sizeof(int) * (size_t)(s->nstates + 1));
+    int nb = emit_step_blocks(s, eo, blk, pos), used, b, i;
+    double ch[2], *piv, *growth;
+    int nch = 0;
+    if (nb <= 0)
+        return;
+    if (emit_step_scheme(eo) == SCHEME_ROS2)
+        ch[nch++] = (1 + sqrt(0.5)) * eo->step;   /* I - gamma*h*J */
+    ch[nch++] = eo->step;                         /* I - h*J */
+    piv = arena_alloc(a, sizeof(double) * (size_t)(nb + 1));
+    growth = arena_alloc(a, sizeof(double) * (size_t)(nb + 1));
+    used = stiff_pivot_check(s, sr, eo->group, blk, pos, nb, ch, nch, piv, growth);
+    for (b = 0; b < nb; b++) {
+        int bad = piv[b] < 1e-8, m = 0;
+        for (i = 0; i < s->nstates; i++)
+            m += blk[i] == b;
+        if (print) {
+            printf("block %d (%d state%s:", b, m, m == 1 ? "" : "s");
+            for (i = 0; i < s->nstates; i++)
+                if (blk[i] == b)
+                    printf(" %s", fs->vars[s->states[i]].name);
+            printf("): fixed pivot order, |pivot| from %.3g to %.3g over %d points%s\n", piv[b], growth[b], used,
+                   bad ? " (warning: nearly singular in this order)" : "");
+        } else if (bad)
+            fprintf(stderr, "spool: warning: block %d of the step's LU has a pivot of %.3g at a sampled point: "
+                            "its fixed pivot order is unsafe there\n", b, piv[b]);
+    }
+}
+
 static int spool_pipeline(Arena *a, const Args *o)
 {
     Node *ast;
@@ -517,6 +553,8 @@ static int spool_pipeline(Arena *a, const Args *o)
     if (o->cmd != CMD_CHECK)
         sched_hoist_params(s, (Schedule *)eo.rt);  /* schedule.c: parameter work moves to _params_derive */
 
+    if (eo.group && o->cmd != CMD_REPORT)
+        check_pivots(a, s, &sr, &eo, 0);
     switch (o->cmd) {
     case CMD_COMPILE:                             /* emit.c */
         return driver_compile(s, &eo);
@@ -524,6 +562,7 @@ static int spool_pipeline(Arena *a, const Args *o)
         return driver_build_and_run(s, &eo, o->sim, o->nsim);
     case CMD_REPORT:
         report_opcount(s, &eo);
+        check_pivots(a, s, &sr, &eo, 1);
         return 0;
     default:                                      /* check */
         return 0;

@@ -510,6 +510,7 @@ typedef struct StiffResult {
     double h_explicit;                            /* largest stable explicit-Euler step of the full model, s;
                                                      0: none (an undamped or growing oscillation), inf: any */
     double t_unstable;                            /* h_explicit 0: the first point that makes it so */
+    double *J;                                    /* the sampled Jacobians, npoints of n*n column-major */
 } StiffResult;
 
 /* Classify the states of s for step h from Jacobians sampled along a
@@ -521,6 +522,14 @@ void stiff_report(FILE *f, const Schedule *s, const StiffResult *r);
    factors P[i + k*n] of state i in mode k (each mode's column sums to 1);
    the arrays hold n, n and n*n. 0 ok, 1 after an error (LAPACK failed). */
 int stiff_modes(int n, const double *J, double *lr, double *li, double *P);
+/* The LU without pivoting that NAME_step does, at every sampled point (the
+   reduced system's Jacobian: a Schur complement where states are reduced):
+   for each of the nb blocks (blk[i] per state, -1: none; pos[i] its pivot
+   step) and each c in ch[0..nch-1], the LU of I - c*J_bb. lo[b], hi[b]:
+   the smallest and largest |pivot| over the points (scale-free: compare
+   with 1). Returns the points used. */
+int stiff_pivot_check(const Schedule *s, const StiffResult *r, const int *group, const int *blk, const int *pos,
+                      int nb, const double *ch, int nch, double *lo, double *hi);
 
 /* ----------------------------------------------------------------- emit.c */
 
@@ -540,6 +549,10 @@ typedef struct EmitOptions {
 enum { SCHEME_ROS2, SCHEME_EULER };
 /* The formula emit_model writes for NAME_step under o: SCHEME_*. */
 int emit_step_scheme(const EmitOptions *o);
+/* The implicit blocks of the symbolic NAME_step: per state of s (Schedule
+   order) its block blk[i] (-1: not in one) and its pivot step pos[i]. The
+   number of blocks, or -1 where the step is the sensitivity-based one. */
+int emit_step_blocks(const Schedule *s, const EmitOptions *o, int *blk, int *pos);
 
 int emit_model(const Schedule *s, const EmitOptions *o);   /* 0 ok */
 

@@ -53,6 +53,8 @@ extern void dgeev_(const char *jobvl, const char *jobvr, const int *n, double *a
 extern void dgesvd_(const char *jobu, const char *jobvt, const int *m, const int *n, double *a,
                     const int *lda, double *s, double *u, const int *ldu, double *vt, const int *ldvt,
                     double *work, const int *lwork, int *info, size_t ljobu, size_t ljobvt);
+extern void dgesv_(const int *n, const int *nrhs, double *a, const int *lda, int *ipiv, double *b,
+                   const int *ldb, int *info);
 
 /* ------------------------------------------------------------- modes */
 
@@ -463,6 +465,7 @@ int stiff_analyse(Arena *a, const Schedule *s, const char *samples_path, double 
     if (samples_read(a, samples_path, s, &sm) != 0)
         return 1;
     out->npoints = sm.npoints;
+    out->J = sm.J;
     out->t_first = sm.t[0];
     out->t_last = sm.t[sm.npoints - 1];
 
@@ -604,4 +607,97 @@ void stiff_report(FILE *f, const Schedule *s, const StiffResult *r)
         fprintf(f, "largest stable explicit-Euler step: %.3g s\n", r->h_explicit);
     fprintf(f, "operating points: %d, t = %g to %g s\n", r->npoints, r->t_first, r->t_last);
     arena_free(a);
+}
+
+/* ------------------------------------------------------ static pivots */
+
+/*
+** The step's LU takes its pivots on the diagonal in an order fixed at
+** compile time (emit.c). At every sampled point: the Jacobian of the
+** real-time system on the integrated states (with reduced states R, the
+** Schur complement J_II - J_IR J_RR^-1 J_RI of the sampled full Jacobian),
+** then for each block and each c in ch[0..nch-1] the LU of I - c*J_bb in
+** that order, without pivoting. Its pivots (the diagonal of U) do not
+** change when the states are rescaled (a diagonal similarity), so they
+** compare with 1, the identity's: the smallest over the points is lo[b],
+** the largest hi[b]. A point whose J_RR is singular is skipped. Returns
+** the points used.
+*/
+int stiff_pivot_check(const Schedule *s, const StiffResult *r, const int *group, const int *blk, const int *pos,
+                      int nb, const double *ch, int nch, double *lo, double *hi)
+{
+    const int n = r->n;
+    Arena *a = arena_new();
+    int *iI = arena_alloc(a, sizeof(int) * (size_t)(n + 1)), *iR = arena_alloc(a, sizeof(int) * (size_t)(n + 1));
+    int *ipiv = arena_alloc(a, sizeof(int) * (size_t)(n + 1));
+    double *Jrt = arena_alloc(a, sizeof(double) * (size_t)(n * n + 1));
+    double *JRR = arena_alloc(a, sizeof(double) * (size_t)(n * n + 1));
+    double *X = arena_alloc(a, sizeof(double) * (size_t)(n * n + 1));
+    double *A = arena_alloc(a, sizeof(double) * (size_t)(n * n + 1));
+    int *mem = arena_alloc(a, sizeof(int) * (size_t)(n + 1));
+    int nI = 0, nR = 0, pt, used = 0, b, i, j, k, q, c;
+    (void)s;
+    for (i = 0; i < n; i++) {
+        if (group[i] == GROUP_REDUCED)
+            iR[nR++] = i;
+        else
+            iI[nI++] = i;
+    }
+    for (b = 0; b < nb; b++) {
+        lo[b] = INFINITY;
+        hi[b] = 0;
+    }
+    for (pt = 0; pt < r->npoints; pt++) {
+        const double *J = r->J + (size_t)pt * (size_t)n * (size_t)n;     /* column-major: J[i + j*n] */
+        int info = 0;
+        /* Jrt (full-state indices, n x n, only I rows and columns used) */
+        for (i = 0; i < nI; i++)
+            for (j = 0; j < nI; j++)
+                Jrt[iI[i] + iI[j] * n] = J[iI[i] + iI[j] * n];
+        if (nR > 0) {
+            for (i = 0; i < nR; i++) {
+                for (j = 0; j < nR; j++)
+                    JRR[i + j * nR] = J[iR[i] + iR[j] * n];
+                for (j = 0; j < nI; j++)
+                    X[i + j * nR] = J[iR[i] + iI[j] * n];
+            }
+            dgesv_(&nR, &nI, JRR, &nR, ipiv, X, &nR, &info);
+            if (info != 0)
+                continue;
+            for (i = 0; i < nI; i++)
+                for (j = 0; j < nI; j++) {
+                    double acc = 0;
+                    for (k = 0; k < nR; k++)
+                        acc += J[iI[i] + iR[k] * n] * X[k + j * nR];
+                    Jrt[iI[i] + iI[j] * n] -= acc;
+                }
+        }
+        used++;
+        for (b = 0; b < nb; b++) {
+            int m = 0;
+            for (i = 0; i < n; i++)          /* members in pivot order */
+                if (blk[i] == b)
+                    m++;
+            for (i = 0; i < n; i++)
+                if (blk[i] == b)
+                    mem[pos[i]] = i;
+            for (c = 0; c < nch; c++) {
+                for (i = 0; i < m; i++)
+                    for (j = 0; j < m; j++)
+                        A[i + j * m] = (i == j) - ch[c] * Jrt[mem[i] + mem[j] * n];
+                for (k = 0; k < m; k++) {
+                    double d = fabs(A[k + k * m]);
+                    lo[b] = fmin(lo[b], d);
+                    hi[b] = fmax(hi[b], d);
+                    for (q = k + 1; q < m; q++) {
+                        double l = A[k + k * m] != 0 ? A[q + k * m] / A[k + k * m] : 0;
+                        for (j = k + 1; j < m; j++)
+                            A[q + j * m] -= l * A[k + j * m];
+                    }
+                }
+            }
+        }
+    }
+    arena_free(a);
+    return used;
 }

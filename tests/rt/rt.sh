@@ -297,6 +297,30 @@ M
         && ok "the rig's 20 ms step, with a Newton block, compiles with -Werror -Wshadow" || bad "the rig's 20 ms step does not compile"
 }
 
+# The fixed pivot order is checked at the sampled points: the rig's pivots
+# stay near or above 1 (I - gamma*h*J of a damped system); a saddle whose
+# k = 1/(gamma*h) makes I - gamma*h*J singular draws a warning.
+case_pivots() {
+    "$spool" report "$src/models/clutch_rig.spool" --step 1ms >"$tmp/report.txt" || { bad "spool report failed"; return; }
+    lo=$(sed -n 's/^block 0 .*|pivot| from \([^ ]*\) to .*/\1/p' "$tmp/report.txt")
+    [ -n "$lo" ] || { bad "no pivot line for block 0"; return; }
+    awk -v v="$lo" 'BEGIN { exit !(v >= 0.5) }' && ok "the rig's smallest pivot is $lo (limit 0.5: I - gamma*h*J of a damped block)" \
+        || bad "the rig's smallest pivot is $lo"
+    cat >"$tmp/saddle.spool" <<'M'
+model Saddle {
+    parameter k = 585.786437626905;   // 1/((1 + 1/sqrt(2))*1 ms): I - gamma*h*J is singular
+    state x = 1 @implicit;
+    state y = 0 @implicit;
+    der(x) = k*y;
+    der(y) = k*x;
+    output xo = x;
+}
+M
+    "$spool" compile "$tmp/saddle.spool" -o "$tmp/sad" --step 1ms --horizon 10ms 2>"$tmp/sad.err" || { bad "spool compile failed"; return; }
+    grep -q "^spool: warning: block 0 of the step's LU has a pivot of" "$tmp/sad.err" \
+        && ok "a singular I - gamma*h*J draws a warning at compile time" || { bad "no warning"; cat "$tmp/sad.err"; }
+}
+
 case_"$case"
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
