@@ -482,15 +482,8 @@ static void emit_assign_rooted(Emit *em, FILE *f, const char *indent, const char
 
 static void emit_assign(Emit *em, FILE *f, const char *indent, const char *target, const Expr *e, Span where)
 {
-    if (em->count)
-        count_expr(em, e);
     cse_add_root(em->cse, (Expr *)e);
-    print_expr(em, f, e, indent);
-    fprintf(f, "%s%s = ", indent, target);
-    cse_print_c(em->cse, f, e, namer, em, "double");
-    fputc(';', f);
-    line_comment(f, where);
-    fputc('\n', f);
+    emit_assign_rooted(em, f, indent, target, e, where);
 }
 
 /* Where a solved unknown is stored: w, or x for a reduced state (the
