@@ -989,6 +989,7 @@ int expr_linear(ExprPool *p, Expr *e, int var, Expr **coef, Expr **rest)
 typedef struct Diff {
     ExprPool *p;
     int var;
+    int secant;                                   /* tanh by its secant through 0 (expr_diff_secant) */
     Memo memo;                                    /* node -> derivative (e1) */
 } Diff;
 
@@ -1019,6 +1020,9 @@ static Expr *diff_call(Diff *D, Expr *e)
         /* d tan(u) = (1 + tan(u)^2)*du */
         return expr_mul(p, expr_add(p, one, expr_pow(p, e, expr_num(p, 2))), du);
     case FN_TANH:
+        if (D->secant)
+            /* tanh(u)/u, 1 at u = 0 */
+            return expr_mul(p, expr_if(p, expr_binary(p, EX_EQ, u, expr_num(p, 0)), one, expr_div(p, e, u)), du);
         /* d tanh(u) = (1 - tanh(u)^2)*du */
         return expr_mul(p, expr_sub(p, one, expr_pow(p, e, expr_num(p, 2))), du);
     case FN_ATAN:
@@ -1129,16 +1133,27 @@ static Expr *diff_rec(Diff *D, Expr *e)
     return r;
 }
 
-Expr *expr_diff(ExprPool *p, Expr *e, int var)
+static Expr *diff_with(ExprPool *p, Expr *e, int var, int secant)
 {
     Diff D;
     Expr *r;
     D.p = p;
     D.var = var;
+    D.secant = secant;
     memo_init(&D.memo, NULL);
     r = diff_rec(&D, e);
     memo_free(&D.memo);
     return r;
+}
+
+Expr *expr_diff(ExprPool *p, Expr *e, int var)
+{
+    return diff_with(p, e, var, 0);
+}
+
+Expr *expr_diff_secant(ExprPool *p, Expr *e, int var)
+{
+    return diff_with(p, e, var, 1);
 }
 
 /* ----------------------------------------------------------------- printing */

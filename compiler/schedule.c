@@ -462,7 +462,18 @@ Schedule *sched_build_rt(FlatSystem *fs, const Schedule *full, const int *group)
             rt->eqs[j].lhs = expr_subst_map(fs->pool, rt->eqs[j].lhs, map, fs->nvars);
             rt->eqs[j].rhs = expr_subst_map(fs->pool, rt->eqs[j].rhs, map, fs->nvars);
         }
-    return sched_build(rt);
+    {
+        /* The step's matrix need not be the exact Jacobian (ROS2 is a
+           W-method): tanh enters it by its secant through 0, tanh(u)/u, not
+           its tangent, which is ~0 outside a friction law's smoothing band
+           and lets the step jump across stick/slip (docs/numerics.md §9). */
+        Schedule *r = sched_build(rt);
+        if (r && r->jac)
+            for (i = 0; i < r->nstates; i++)
+                for (j = 0; j < r->nstates; j++)
+                    r->jac[i * r->nstates + j] = expr_diff_secant(fs->pool, r->der[i], r->states[j]);
+        return r;
+    }
 }
 
 /* ------------------------------------------------ parameter-only subexpressions */

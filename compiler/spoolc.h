@@ -273,6 +273,9 @@ double expr_eval_tab(const Expr *e, const double *vars, double t, ExprTableEval 
 
 /* Symbolic derivative de/dvar; conditions of EX_IF are held constant. */
 Expr *expr_diff(ExprPool *p, Expr *e, int var);
+/* expr_diff, but tanh(u) by its secant through 0: d tanh(u) -> tanh(u)/u du
+   (1 at u = 0). Not a derivative: the matrix of the real-time step. */
+Expr *expr_diff_secant(ExprPool *p, Expr *e, int var);
 
 const char *expr_fn_name(BuiltinFn fn);           /* "sqrt", ... */
 int expr_fn_lookup(const char *name, int *nargs); /* -1 if not a builtin */

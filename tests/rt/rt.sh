@@ -185,11 +185,11 @@ case_rig_stability() {
 # within 0.2 bar over fill and engagement (0.3-0.9 s), as in the thesis's
 # experiment. The limits are the issue's; the CSV's 10 digits and CVODE's
 # rtol 1e-8 are far below them, so what is measured is the step's own error.
-# rig_metrics MODEL [OPTION...]: the 1 ms step against CVODE (rtol 1e-8) over the 2 s
+# rig_metrics MODEL [OPTION...]: the 1 ms step (RIG_STEP: another) against CVODE (rtol 1e-8) over the 2 s
 # profile into $tmp/metrics.txt: "name NRMSE% RMSE/mean% instants" for the
 # chamber pressure, piston travel and valve flow, then "track BAR".
 rig_metrics() {
-    "$spool" run "$@" --solver rt --step 1ms --stop 2 --sample 1ms \
+    "$spool" run "$@" --solver rt --step "${RIG_STEP:-1ms}" --stop 2 --sample 1ms \
         --output "$tmp/rt.csv" --no-progress || { bad "spool run --solver rt failed"; return 1; }
     "$spool" run "$@" --rtol 1e-8 --atol 1e-10 --stop 2 --sample 1ms \
         --output "$tmp/cv.csv" --no-progress || { bad "spool run (CVODE) failed"; return 1; }
@@ -209,6 +209,21 @@ case_rig_accuracy() {
                    || bad "tracking error $nrmse bar over 0.3-0.9 s (limit 0.2)" ;;
         *) awk -v e="$nrmse" 'BEGIN { exit !(e <= 1) }' && ok "$name NRMSE $nrmse % over $n instants (limit 1 %; RMSE/mean $rel %)" \
                    || bad "$name NRMSE $nrmse % (limit 1 %)" ;;
+        esac
+    done <"$tmp/metrics.txt"
+}
+
+# The same limits at 0.1 ms, the step the thesis's simulations needed: a
+# smaller step must not do worse (with the exact tangent of the seal
+# friction's tanh in the step's matrix, the piston chattered at 0.1 ms and
+# the flow was 11 % off; docs/numerics.md §9).
+case_rig_fine() {
+    RIG_STEP=0.1ms rig_metrics "$src/models/clutch_rig.spool" || return
+    while read -r name nrmse rel n; do
+        case $name in
+        track) ;;
+        *) awk -v e="$nrmse" 'BEGIN { exit !(e <= 1) }' && ok "0.1 ms: $name NRMSE $nrmse % (limit 1 %)" \
+                   || bad "0.1 ms: $name NRMSE $nrmse % (limit 1 %)" ;;
         esac
     done <"$tmp/metrics.txt"
 }
