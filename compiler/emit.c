@@ -1343,12 +1343,11 @@ static void emit_step_symbolic(Emit *em, FILE *f)
         fprintf(f, "static void %s_rt_der(double t, const %s_state *x, const %s_discrete *d, const %s_inputs *u,\n"
                    "    const %s_params *p, double *f)\n{\n", M, M, M, M, M);
         fprintf(f, "    (void)t; (void)x; (void)d; (void)u; (void)p;\n");
-        Expr *const *der = rt->der;
         scope_reset(em);
         for (i = 0; i < n; i++)
-            cse_add_root(em->cse, der[i]);
+            cse_add_root(em->cse, rt->der[i]);
         for (i = 0; i < n; i++)
-            emit_assign_rooted(em, f, "    ", arena_printf(em->a, "f[%d]", i), der[i], NO_SPAN);
+            emit_assign_rooted(em, f, "    ", arena_printf(em->a, "f[%d]", i), rt->der[i], NO_SPAN);
         fprintf(f, "}\n\n");
     }
 
