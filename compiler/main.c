@@ -55,7 +55,8 @@ static const char usage_text[] =
     "                        implicit Euler, one stage; also for run and report)\n"
     "report (from Jacobians along a CVODE reference run, rtol 1e-8, from t = 0):\n"
     "  --horizon T           length of the reference run (default 0.5s), sampled 50 times\n"
-    "  --input FILE          input CSV of the reference run (default: the model's input defaults)\n"
+    "  --input FILE          input CSV of the reference run (default: the model's input defaults;\n"
+    "                        also for compile --step, and run --solver rt takes its own --input)\n"
     "run (passed to the simulator):\n"
     "  --solver S            cvode (default), euler, rk4, or rt (the generated step function)\n"
     "  --t0 T, --stop T      start and stop time (default 0 and 1s)\n"
@@ -110,7 +111,7 @@ static const Option options[] = {
     {"--step",        OPT_STEP,    VAL_STEP,     ON(CMD_COMPILE) | ON(CMD_RUN) | ON(CMD_REPORT), 0, NULL},
     {"--horizon",     OPT_HORIZON, VAL_STEP,     ON(CMD_REPORT) | ON(CMD_COMPILE) | ON(CMD_RUN), 0, NULL},
     {"--scheme",      OPT_SCHEME,  VAL_SCHEME,   ON(CMD_REPORT) | ON(CMD_COMPILE) | ON(CMD_RUN), 0, NULL},
-    {"--input",       OPT_REPORT_INPUT, VAL_TEXT, ON(CMD_REPORT), 0, NULL},
+    {"--input",       OPT_REPORT_INPUT, VAL_TEXT, ON(CMD_REPORT) | ON(CMD_COMPILE), 0, NULL},
     {"--solver",      OPT_SIM,     VAL_SOLVER,   ON(CMD_RUN), 0, NULL},
     {"--t0",          OPT_SIM,     VAL_TIME,     ON(CMD_RUN), 0, NULL},
     {"--stop",        OPT_SIM,     VAL_TIME,     ON(CMD_RUN), 0, NULL},
@@ -371,6 +372,8 @@ static int args_parse(Arena *a, Args *o, int argc, char **argv)
             o->sim[o->nsim++] = (char *)(op->sim ? op->sim : op->name);
             if (val)
                 o->sim[o->nsim++] = (char *)val;
+            if (strcmp(op->name, "--input") == 0)
+                o->input = val;                   /* run --solver rt: the reference run sees it too */
             break;
         default:                                  /* help, version: done in the first pass */
             break;
