@@ -193,6 +193,32 @@ MODEL
     status_is 1; err_has "option '--horizon' does not apply to 'spool check'"
 }
 
+# The reference run of compile --step and run --solver rt reads --input too:
+# an input that drives a state's fast mode changes the partition.
+case_reference_input() {
+    cat >"$tmp/drive.spool" <<'MODEL'
+model Drive {
+    input u = 0;
+    state x = 0;
+    der(x) = -(1 + 1e4*u)*x + 1;
+    output y = x;
+}
+MODEL
+    printf 'time,u\n0,1\n1,1\n' >"$tmp/u1.csv"
+    run report "$tmp/drive.spool" --step 1ms --horizon 0.1s
+    status_is 0; out_has '^  x .* explicit '
+    run report "$tmp/drive.spool" --step 1ms --horizon 0.1s --input "$tmp/u1.csv"
+    status_is 0; out_has '^  x .* reduced '
+    run compile "$tmp/drive.spool" -o "$tmp/drive" --step 1ms --horizon 0.1s --input "$tmp/u1.csv"
+    status_is 0
+    grep -q 'reduced state\|x->x = ' "$tmp/drive/Drive.c" || fail "compile --input did not reduce x"
+    run compile "$tmp/drive.spool" -o "$tmp/drive2" --step 1ms --input "$tmp/no such.csv"
+    status_is 1; err_has 'cannot open input'
+    [ ! -e "$tmp/drive2/Drive.c" ] || fail "a failed compile wrote Drive.c"
+    run run "$tmp/drive.spool" --solver rt --stop 0.01 --input "$tmp/u1.csv" --no-progress
+    status_is 0; out_has '^0.01,'
+}
+
 # SUNDIALS' stiff example: y2 (tau about 0.5 ms) is too fast for an explicit 1 ms step.
 case_report_robertson() {
     run report "$(dirname "$0")/../../examples/robertson.spool" --step 1ms
