@@ -211,7 +211,7 @@ MODEL
     status_is 0; out_has '^  x .* reduced '
     run compile "$tmp/drive.spool" -o "$tmp/drive" --step 1ms --horizon 0.1s --input "$tmp/u1.csv"
     status_is 0
-    grep -q 'reduced state\|x->x = ' "$tmp/drive/Drive.c" || fail "compile --input did not reduce x"
+    grep -q 'Drive_rt_refresh' "$tmp/drive/Drive.c" || fail "compile --input did not reduce x (no Drive_rt_refresh)"
     run compile "$tmp/drive.spool" -o "$tmp/drive2" --step 1ms --input "$tmp/no such.csv"
     status_is 1; err_has 'cannot open input'
     [ ! -e "$tmp/drive2/Drive.c" ] || fail "a failed compile wrote Drive.c"
