@@ -1303,6 +1303,24 @@ static int plan_blocks(Emit *em, int *blk, int *mem, LuBlock *b)
     return nb;
 }
 
+/* target.x += h*k1 for the implicit states (block blk[i], index mem[i]) and
+   h*f0 for the explicit ones, explicit ones commented with note: the
+   one-stage step's update, or ROS2's stage point x1. */
+static void emit_first_stage_point(Emit *em, FILE *f, const char *target, const int *blk, const int *mem,
+                                   const char *note)
+{
+    const Schedule *rt = em->rt;
+    double h = em->o->step;
+    int i;
+    for (i = 0; i < rt->nstates; i++) {
+        if (blk[i] >= 0)
+            fprintf(f, "    %s%s += %.17g * k%d[%d];\n", target, em->field[rt->states[i]], h, blk[i], mem[i]);
+        else
+            fprintf(f, "    %s%s += %.17g * f0[%d];%s\n", target, em->field[rt->states[i]], h, i, note);
+        count_fixed(em, 1, 1, 0, 0);
+    }
+}
+
 /* NAME_step for a real-time system without Newton blocks, from its symbolic
    derivatives and Jacobian. ROS2 (Verwer, Spee, Blom and Hundsdorfer, SIAM
    J. Sci. Comput. 20, 1999) with gamma = 1 + 1/sqrt(2):
@@ -1437,23 +1455,11 @@ static void emit_step_symbolic(Emit *em, FILE *f)
             emit_lu_solve(em, f, &b[k], "e", k, arena_printf(em->a, "d%d", k));
         }
     }
-    if (!ros2) {
-        for (i = 0; i < n; i++) {
-            if (blk[i] >= 0)
-                fprintf(f, "    x->%s += %.17g * k%d[%d];\n", em->field[rt->states[i]], h, blk[i], mem[i]);
-            else
-                fprintf(f, "    x->%s += %.17g * f0[%d];  /* explicit Euler */\n", em->field[rt->states[i]], h, i);
-            count_fixed(em, 1, 1, 0, 0);
-        }
-    } else {
+    if (!ros2)
+        emit_first_stage_point(em, f, "x->", blk, mem, "  /* explicit Euler */");
+    else {
         fprintf(f, "    {\n    %s_state x1 = *x;\n    double f1[%d];\n", M, nn);
-        for (i = 0; i < n; i++) {
-            if (blk[i] >= 0)
-                fprintf(f, "    x1.%s += %.17g * k%d[%d];\n", em->field[rt->states[i]], h, blk[i], mem[i]);
-            else
-                fprintf(f, "    x1.%s += %.17g * f0[%d];\n", em->field[rt->states[i]], h, i);
-            count_fixed(em, 1, 1, 0, 0);
-        }
+        emit_first_stage_point(em, f, "x1.", blk, mem, "");
         fprintf(f, "    %s_rt_der(t + %.17g, &x1, d, u, p, f1);\n", M, h);
         for (k = 0; k < nb; k++) {
             fprintf(f, "    /* block %d: (I - gamma*h*J) k2 = f1 - 2*k1 */\n    double k2_%d[%d];\n", k, k, b[k].n);
