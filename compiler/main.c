@@ -472,18 +472,18 @@ static void check_pivots(Arena *a, const Schedule *s, const StiffResult *sr, con
     int *blk = arena_alloc(a, sizeof(int) * (size_t)(s->nstates + 1));
     int *pos = arena_alloc(a, sizeof(int) * (size_t)(s->nstates + 1));
     int nb = emit_step_blocks(s, eo, blk, pos), used, b, i;
-    double ch[2], *piv, *growth;
+    double ch[2], *lo, *hi;
     int nch = 0;
     if (nb <= 0)
         return;
     if (emit_step_scheme(eo) == SCHEME_ROS2)
         ch[nch++] = (1 + sqrt(0.5)) * eo->step;   /* I - gamma*h*J */
     ch[nch++] = eo->step;                         /* I - h*J */
-    piv = arena_alloc(a, sizeof(double) * (size_t)(nb + 1));
-    growth = arena_alloc(a, sizeof(double) * (size_t)(nb + 1));
-    used = stiff_pivot_check(s, sr, eo->group, blk, pos, nb, ch, nch, piv, growth);
+    lo = arena_alloc(a, sizeof(double) * (size_t)(nb + 1));
+    hi = arena_alloc(a, sizeof(double) * (size_t)(nb + 1));
+    used = stiff_pivot_check(sr, eo->group, blk, pos, nb, ch, nch, lo, hi);
     for (b = 0; b < nb; b++) {
-        int bad = piv[b] < 1e-8, m = 0;
+        int bad = lo[b] < 1e-8, m = 0;
         for (i = 0; i < s->nstates; i++)
             m += blk[i] == b;
         if (print) {
@@ -491,11 +491,11 @@ static void check_pivots(Arena *a, const Schedule *s, const StiffResult *sr, con
             for (i = 0; i < s->nstates; i++)
                 if (blk[i] == b)
                     printf(" %s", fs->vars[s->states[i]].name);
-            printf("): fixed pivot order, |pivot| from %.3g to %.3g over %d points%s\n", piv[b], growth[b], used,
+            printf("): fixed pivot order, |pivot| from %.3g to %.3g over %d points%s\n", lo[b], hi[b], used,
                    bad ? " (warning: nearly singular in this order)" : "");
         } else if (bad)
             fprintf(stderr, "spool: warning: block %d of the step's LU has a pivot of %.3g at a sampled point: "
-                            "its fixed pivot order is unsafe there\n", b, piv[b]);
+                            "its fixed pivot order is unsafe there\n", b, lo[b]);
     }
 }
 

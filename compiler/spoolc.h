@@ -531,8 +531,8 @@ int stiff_modes(int n, const double *J, double *lr, double *li, double *P);
    step) and each c in ch[0..nch-1], the LU of I - c*J_bb. lo[b], hi[b]:
    the smallest and largest |pivot| over the points (scale-free: compare
    with 1). Returns the points used. */
-int stiff_pivot_check(const Schedule *s, const StiffResult *r, const int *group, const int *blk, const int *pos,
-                      int nb, const double *ch, int nch, double *lo, double *hi);
+int stiff_pivot_check(const StiffResult *r, const int *group, const int *blk, const int *pos, int nb,
+                      const double *ch, int nch, double *lo, double *hi);
 
 /* ----------------------------------------------------------------- emit.c */
 

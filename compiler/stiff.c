@@ -623,8 +623,8 @@ void stiff_report(FILE *f, const Schedule *s, const StiffResult *r)
 ** the largest hi[b]. A point whose J_RR is singular is skipped. Returns
 ** the points used.
 */
-int stiff_pivot_check(const Schedule *s, const StiffResult *r, const int *group, const int *blk, const int *pos,
-                      int nb, const double *ch, int nch, double *lo, double *hi)
+int stiff_pivot_check(const StiffResult *r, const int *group, const int *blk, const int *pos, int nb,
+                      const double *ch, int nch, double *lo, double *hi)
 {
     const int n = r->n;
     Arena *a = arena_new();
@@ -634,15 +634,22 @@ int stiff_pivot_check(const Schedule *s, const StiffResult *r, const int *group,
     double *JRR = arena_alloc(a, sizeof(double) * (size_t)(n * n + 1));
     double *X = arena_alloc(a, sizeof(double) * (size_t)(n * n + 1));
     double *A = arena_alloc(a, sizeof(double) * (size_t)(n * n + 1));
-    int *mem = arena_alloc(a, sizeof(int) * (size_t)(n + 1));
+    int *ord = arena_alloc(a, sizeof(int) * (size_t)(n + 1));        /* block by block, in pivot order */
+    int *start = arena_alloc(a, sizeof(int) * (size_t)(nb + 1)), *cnt = arena_alloc(a, sizeof(int) * (size_t)(nb + 1));
     int nI = 0, nR = 0, pt, used = 0, b, i, j, k, q, c;
-    (void)s;
     for (i = 0; i < n; i++) {
         if (group[i] == GROUP_REDUCED)
             iR[nR++] = i;
         else
             iI[nI++] = i;
+        if (blk[i] >= 0)
+            cnt[blk[i]]++;
     }
+    for (b = 1; b < nb; b++)
+        start[b] = start[b - 1] + cnt[b - 1];
+    for (i = 0; i < n; i++)
+        if (blk[i] >= 0)
+            ord[start[blk[i]] + pos[i]] = i;
     for (b = 0; b < nb; b++) {
         lo[b] = INFINITY;
         hi[b] = 0;
@@ -674,13 +681,7 @@ int stiff_pivot_check(const Schedule *s, const StiffResult *r, const int *group,
         }
         used++;
         for (b = 0; b < nb; b++) {
-            int m = 0;
-            for (i = 0; i < n; i++)          /* members in pivot order */
-                if (blk[i] == b)
-                    m++;
-            for (i = 0; i < n; i++)
-                if (blk[i] == b)
-                    mem[pos[i]] = i;
+            const int m = cnt[b], *mem = ord + start[b];
             for (c = 0; c < nch; c++) {
                 for (i = 0; i < m; i++)
                     for (j = 0; j < m; j++)
