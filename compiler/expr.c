@@ -600,9 +600,14 @@ static Expr *expr_call1(ExprPool *p, BuiltinFn fn, Expr *a)
 }
 
 /* e with its children replaced by kids[0..nargs-1], through the simplifying
-   constructors. */
-static Expr *expr_rebuild(ExprPool *p, Expr *e, Expr **kids)
+   constructors; e itself where no child changed. */
+Expr *expr_rebuild(ExprPool *p, Expr *e, Expr **kids)
 {
+    int i, changed = 0;
+    for (i = 0; i < e->nargs; i++)
+        changed |= kids[i] != e->a[i];
+    if (!changed)
+        return e;
     switch (e->kind) {
     case EX_NUM: case EX_VAR: case EX_TIME: case EX_PRE:
         return e;
@@ -684,7 +689,7 @@ void expr_each_var(const Expr *e, void (*fn)(void *ctx, int var), void *ctx)
 
 typedef struct Subst {
     ExprPool *p;
-    int var;                                      /* expr_subst: the one var */
+    const Expr *target;                           /* expr_replace: the one node */
     Expr *with;
     Expr **map;                                   /* expr_subst_map: per var or NULL */
     int nvars;
@@ -696,32 +701,34 @@ static Expr *subst_rec(Subst *S, Expr *e)
     Expr *kids[3];
     Expr *r;
     MemoSlot *m;
-    int i, changed = 0;
-    if (e->kind == EX_VAR) {
-        if (S->map)
-            return e->var >= 0 && e->var < S->nvars && S->map[e->var] ? S->map[e->var] : e;
-        return e->var == S->var ? S->with : e;
-    }
+    int i;
+    if (!S->map && e == S->target)
+        return S->with;
+    if (e->kind == EX_VAR && S->map)
+        return e->var >= 0 && e->var < S->nvars && S->map[e->var] ? S->map[e->var] : e;
     if (e->nargs == 0)
         return e;
     if ((m = memo_find(&S->memo, node_key(e))) != NULL)
         return m->e1;
-    for (i = 0; i < e->nargs; i++) {
+    for (i = 0; i < e->nargs; i++)
         kids[i] = subst_rec(S, e->a[i]);
-        changed |= kids[i] != e->a[i];
-    }
-    r = changed ? expr_rebuild(S->p, e, kids) : e;
+    r = expr_rebuild(S->p, e, kids);
     memo_put(&S->memo, node_key(e))->e1 = r;
     return r;
 }
 
 Expr *expr_subst(ExprPool *p, Expr *e, int var, Expr *with)
 {
+    return expr_replace(p, e, expr_var(p, var), with);   /* hash-consed: the var's one node */
+}
+
+Expr *expr_replace(ExprPool *p, Expr *e, const Expr *target, Expr *with)
+{
     Subst S;
     Expr *r;
     memset(&S, 0, sizeof S);
     S.p = p;
-    S.var = var;
+    S.target = target;
     S.with = with;
     memo_init(&S.memo, NULL);
     r = subst_rec(&S, e);

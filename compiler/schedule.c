@@ -81,23 +81,6 @@ static Expr *solve_affine(ExprPool *p, Expr *r, int var)
     return expr_div(p, expr_neg(p, rest), coef);
 }
 
-static Expr *rebuild(ExprPool *p, const Expr *e, Expr **a);
-
-/* e with the node target replaced by with (rebuilt through the simplifying
-   constructors; the expressions here are small, no memo needed). */
-static Expr *replace_node(ExprPool *p, Expr *e, const Expr *target, Expr *with)
-{
-    Expr *a[3] = { NULL, NULL, NULL };
-    int i, changed = 0;
-    if (e == target)
-        return with;
-    for (i = 0; i < e->nargs; i++) {
-        a[i] = replace_node(p, e->a[i], target, with);
-        changed |= a[i] != e->a[i];
-    }
-    return changed ? rebuild(p, e, a) : e;
-}
-
 enum { MAX_PIECE_CONDS = 3 };
 
 /* Conditions of if-expressions in e that depend on var (distinct, at most
@@ -131,7 +114,7 @@ static Expr *solve_piecewise(ExprPool *p, Expr *r, int var)
     for (mask = 0; mask < (1 << n); mask++) {
         Expr *piece = r, *check = NULL;
         for (k = 0; k < n; k++)
-            piece = replace_node(p, piece, conds[k], expr_num(p, (mask >> k) & 1));
+            piece = expr_replace(p, piece, conds[k], expr_num(p, (mask >> k) & 1));
         if (!(cand[mask] = solve_affine(p, piece, var)))
             return NULL;
         for (k = 0; k < n; k++) {
@@ -510,25 +493,12 @@ static int param_only(Hoist *h, const Expr *e)
     return r;
 }
 
-/* e's kind over new children a (the simplifying constructors again) */
-static Expr *rebuild(ExprPool *p, const Expr *e, Expr **a)
-{
-    switch (e->kind) {
-    case EX_NEG: case EX_NOT: return expr_unary(p, e->kind, a[0]);
-    case EX_IF: return expr_if(p, a[0], a[1], a[2]);
-    case EX_CALL: return expr_call(p, (BuiltinFn)e->fn, e->nargs, a);
-    case EX_TABLE1: case EX_TABLE1D: case EX_TABLE2: case EX_TABLE2DX: case EX_TABLE2DY:
-        return expr_table(p, e->kind, e->table, a[0], e->nargs > 1 ? a[1] : NULL);
-    default: return expr_binary(p, e->kind, a[0], a[1]);
-    }
-}
-
 /* e with every maximal parameter-only subexpression that costs an operation
    replaced by a derived parameter (computed once in NAME_params_derive). */
 static Expr *hoist(Hoist *h, Expr *e)
 {
     Expr *a[3] = { NULL, NULL, NULL };
-    int i, changed = 0;
+    int i;
     if (e->kind == EX_NUM || e->kind == EX_VAR || e->kind == EX_TIME || e->kind == EX_PRE)
         return e;
     if (param_only(h, e)) {
@@ -560,11 +530,9 @@ static Expr *hoist(Hoist *h, Expr *e)
         /* a / c = a * (1/c): a multiplication costs a fraction of a division;
            the result may differ in the last bit, so CVODE's code keeps the division */
         return expr_mul(h->fs->pool, hoist(h, e->a[0]), hoist(h, expr_div(h->fs->pool, expr_num(h->fs->pool, 1), e->a[1])));
-    for (i = 0; i < e->nargs; i++) {
+    for (i = 0; i < e->nargs; i++)
         a[i] = hoist(h, e->a[i]);
-        changed |= a[i] != e->a[i];
-    }
-    return changed ? rebuild(h->fs->pool, e, a) : e;
+    return expr_rebuild(h->fs->pool, e, a);
 }
 
 static void hoist_schedule(Hoist *h, Schedule *s)

@@ -256,6 +256,11 @@ void expr_each_var(const Expr *e, void (*fn)(void *ctx, int var), void *ctx);
 Expr *expr_subst(ExprPool *p, Expr *e, int var, Expr *with);
 /* Replace every EX_VAR v for which map[v] != NULL by map[v]. */
 Expr *expr_subst_map(ExprPool *p, Expr *e, Expr **map, int nvars);
+/* e with every occurrence of the node target replaced by with. */
+Expr *expr_replace(ExprPool *p, Expr *e, const Expr *target, Expr *with);
+/* e's kind over the children kids[0..nargs-1] (the simplifying constructors);
+   e itself where no child changed. */
+Expr *expr_rebuild(ExprPool *p, Expr *e, Expr **kids);
 /* If e is affine in var, e = coef*var + rest, with coef and rest free of var:
    returns 1 and sets *coef, *rest. Otherwise 0. */
 int expr_linear(ExprPool *p, Expr *e, int var, Expr **coef, Expr **rest);
