@@ -266,7 +266,8 @@ static void schedule_block(Schedule *s, int *bv, int *be, int n, Expr **map, Exp
         add_assign(s, tv[j], te[j], tval[j], map, cmap);
 }
 
-Schedule *sched_build(FlatSystem *fs)
+/* sched_build, with diff for the Jacobian's entries */
+static Schedule *build(FlatSystem *fs, Expr *(*diff)(ExprPool *, Expr *, int))
 {
     Arena *a = fs->arena;
     ExprPool *p = fs->pool;
@@ -351,7 +352,7 @@ Schedule *sched_build(FlatSystem *fs)
         s->jac = arena_alloc(a, sizeof(Expr *) * (size_t)(s->nstates * s->nstates + 1));
         for (i = 0; i < s->nstates; i++)
             for (j = 0; j < s->nstates; j++)
-                s->jac[i * s->nstates + j] = expr_diff(p, s->der[i], s->states[j]);
+                s->jac[i * s->nstates + j] = diff(p, s->der[i], s->states[j]);
     }
     s->value_of = map;
 
@@ -406,6 +407,11 @@ void sched_dump_blt(FILE *f, const Schedule *s)
     }
 }
 
+Schedule *sched_build(FlatSystem *fs)
+{
+    return build(fs, expr_diff);
+}
+
 /* The real-time system: each reduced state becomes an algebraic unknown and
    its derivative is set to zero (singular perturbation, der(x) = 0), then the
    system is sorted again; an affine quasi-steady equation is solved
@@ -445,18 +451,11 @@ Schedule *sched_build_rt(FlatSystem *fs, const Schedule *full, const int *group)
             rt->eqs[j].lhs = expr_subst_map(fs->pool, rt->eqs[j].lhs, map, fs->nvars);
             rt->eqs[j].rhs = expr_subst_map(fs->pool, rt->eqs[j].rhs, map, fs->nvars);
         }
-    {
-        /* The step's matrix need not be the exact Jacobian (ROS2 is a
-           W-method): tanh enters it by its secant through 0, tanh(u)/u, not
-           its tangent, which is ~0 outside a friction law's smoothing band
-           and lets the step jump across stick/slip (docs/numerics.md §9). */
-        Schedule *r = sched_build(rt);
-        if (r && r->jac)
-            for (i = 0; i < r->nstates; i++)
-                for (j = 0; j < r->nstates; j++)
-                    r->jac[i * r->nstates + j] = expr_diff_secant(fs->pool, r->der[i], r->states[j]);
-        return r;
-    }
+    /* The step's matrix need not be the exact Jacobian (ROS2 is a W-method):
+       tanh enters it by its secant through 0, tanh(u)/u, not its tangent,
+       which is ~0 outside a friction law's smoothing band and lets the step
+       jump across stick/slip (docs/numerics.md §9). */
+    return build(rt, expr_diff_secant);
 }
 
 /* ------------------------------------------------ parameter-only subexpressions */
