@@ -375,7 +375,6 @@ static int driver_build(Arena *a, const Schedule *s, const EmitOptions *base, co
     char *name;
 
     eo.outdir = dir;
-    eo.single = 0;                                /* the runtime works in double */
     if (emit_model(s, &eo) != 0 || diag_errors()) {
         if (!diag_errors())
             diag_plain_error("cannot write the generated code to '%s'", dir);
@@ -442,8 +441,7 @@ int driver_build_and_run(const Schedule *s, const EmitOptions *eo, char **args, 
 
 enum { REFERENCE_SAMPLES = 50 };                  /* Jacobians at t = 0, horizon/50, ..., horizon */
 
-/* Seconds as the shortest %g text that reads back as the same double. */
-static const char *driver_seconds(Arena *a, double x)
+const char *driver_seconds(Arena *a, double x)
 {
     const char *z = NULL;
     int prec;

@@ -13,7 +13,6 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-enum { NEWTON_ITERS = 12 };                       /* fixed count: same cost every call */
 
 typedef enum { ROLE_NONE, ROLE_X, ROLE_W, ROLE_P, ROLE_U, ROLE_D } Role;
 

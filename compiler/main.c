@@ -179,19 +179,6 @@ static int is_number(const char *z, double *v)
     return end != z && *end == '\0' && isfinite(*v);
 }
 
-/* Seconds as the shortest text that reads back as the same double. */
-static const char *seconds_text(Arena *a, double x)
-{
-    const char *z = NULL;
-    int prec;
-    for (prec = 15; prec <= 17; prec++) {
-        z = arena_printf(a, "%.*g", prec, x);
-        if (strtod(z, NULL) == x)
-            break;
-    }
-    return z;
-}
-
 /* Check an option's value and return it in the form the simulator takes
    (times in plain seconds); NULL after an error. */
 static const char *opt_value(Arena *a, const Option *op, const char *v)
@@ -207,7 +194,7 @@ static const char *opt_value(Arena *a, const Option *op, const char *v)
     case VAL_TIME:
     case VAL_STEP:
         if (driver_parse_duration(v, &x) && (op->val == VAL_TIME || x > 0))
-            return seconds_text(a, x);
+            return driver_seconds(a, x);
         break;
     case VAL_TIMES: {
         const char *p = v, *out = "";
@@ -216,7 +203,7 @@ static const char *opt_value(Arena *a, const Option *op, const char *v)
             char *item = arena_strndup(a, p, n);
             if (!driver_parse_duration(item, &x))
                 break;
-            out = arena_printf(a, "%s%s%s", out, *out ? "," : "", seconds_text(a, x));
+            out = arena_printf(a, "%s%s%s", out, *out ? "," : "", driver_seconds(a, x));
             if (!p[n])
                 return out;
             p += n + 1;
@@ -353,14 +340,14 @@ static int args_parse(Arena *a, Args *o, int argc, char **argv)
             break;
         case OPT_STEP:
             step_text = val;
-            o->step = strtod(val, NULL);          /* exact: see seconds_text */
+            o->step = strtod(val, NULL);          /* exact: see driver_seconds */
             o->step_given = 1;
             break;
         case OPT_DUMP:
             o->dump |= op->dump;
             break;
         case OPT_HORIZON:
-            o->horizon = strtod(val, NULL);       /* exact: see seconds_text */
+            o->horizon = strtod(val, NULL);       /* exact: see driver_seconds */
             break;
         case OPT_REPORT_INPUT:
             o->input = val;
@@ -402,9 +389,8 @@ static int wants_rt(const Args *o)
 {
     int i;
     for (i = 0; i < o->nsim; i++)
-        if ((strcmp(o->sim[i], "--solver") == 0 && i + 1 < o->nsim && strcmp(o->sim[i + 1], "rt") == 0) ||
-            strcmp(o->sim[i], "--solver=rt") == 0)
-            return 1;
+        if (strcmp(o->sim[i], "--solver") == 0 && i + 1 < o->nsim && strcmp(o->sim[i + 1], "rt") == 0)
+            return 1;                             /* args_parse splits "--solver=rt" */
     return 0;
 }
 
@@ -441,7 +427,7 @@ static void report_reduced(const Schedule *s, const EmitOptions *eo)
                     printf("%s := ", fs->vars[x].name);   /* the quasi-steady equation, solved */
                     expr_print(stdout, st->value[0], flat_name_var, (void *)fs);
                 } else {
-                    printf("Newton (%d iterations) on 0 = ", 12);
+                    printf("Newton (%d iterations) on 0 = ", NEWTON_ITERS);
                     expr_print(stdout, st->resid[k], flat_name_var, (void *)fs);
                 }
                 fputc('\n', stdout);
@@ -524,7 +510,6 @@ static int spool_pipeline(Arena *a, const Args *o)
     memset(&eo, 0, sizeof eo);
     eo.outdir = o->outdir;
     eo.step = o->step;
-    eo.single = 0;                                /* no option yet: the emitter writes double */
     eo.scheme = o->scheme;
     if (o->cmd == CMD_REPORT || (o->cmd == CMD_COMPILE && o->step_given) || (o->cmd == CMD_RUN && wants_rt(o))) {
         /* the real-time partition: a reference run, stiff.c, then the reduced system */

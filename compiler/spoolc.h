@@ -541,10 +541,11 @@ int stiff_pivot_check(const StiffResult *r, const int *group, const int *blk, co
 
 /* ----------------------------------------------------------------- emit.c */
 
+enum { NEWTON_ITERS = 12 };                       /* Newton blocks: fixed count, same cost every call */
+
 typedef struct EmitOptions {
     const char *outdir;
     double step;                                  /* fixed step h for NAME_step, seconds */
-    int single;                                   /* single precision */
     const int *group;                             /* per state (Schedule order): GROUP_*, or NULL: no NAME_step */
     const Schedule *rt;                           /* sched_build_rt of the same groups, with group */
     int scheme;                                   /* SCHEME_*: the integration formula of NAME_step */
@@ -578,6 +579,8 @@ int emit_step_opcount(const Schedule *s, const EmitOptions *o, OpCount *out);
 /* A duration: plain seconds or a number with a time unit ("2", "2s", "1ms",
    "0.1ms", "100us", "1e-3", "1min"). 1 and *seconds set, or 0 if malformed. */
 int driver_parse_duration(const char *text, double *seconds);
+/* Seconds as the shortest %g text that reads back as the same double. */
+const char *driver_seconds(Arena *a, double x);
 /* spool compile: create o->outdir if missing and emit into it. 0 ok. */
 int driver_compile(const Schedule *s, const EmitOptions *o);
 /* spool run: emit s into a fresh temporary directory, build a simulator from
