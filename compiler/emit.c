@@ -1473,11 +1473,11 @@ static void emit_step_symbolic(Emit *em, FILE *f)
            inside the step (an end stop, the seat, stick/slip); its block
            then takes the one-stage formula for that step, L-stable and first
            order. (Explicit states: k1 = f0, k1 + k2 = f1 - f0; Heun or Euler
-           state by state.) Measured on the clutch rig, this state-by-state
-           test kept the piston within 0.03 % of CVODE; one test on a norm
-           over all states let a seat contact through (4 %). A smooth
-           solution where some k1 passes through 0 falls back at isolated
-           steps only, a bounded number per unit time, so the order stays 2. */
+           state by state; one test on a norm over all states let the rig's
+           seat contact through.) The test is per component, not per mode, so
+           it also fires on smooth steps: 16 of 500 on a damped mass-spring,
+           1099 of 2000 on the clutch rig, mostly from the spool's L and v
+           (docs/numerics.md §9 has the figures). */
         for (k = 0; k < nb; k++) {
             fprintf(f, "    const int two%d = 1", k);
             for (i = 0; i < b[k].n; i++)
