@@ -10,11 +10,16 @@
 
 extern const SpoolModel MODEL_SYM;
 
-/* Relative agreement expected of a central difference with step
-   h = 1e-6*max(|x|, nominal): truncation O(h^2) and rounding O(eps/h) leave about
-   1e-6 of the column's largest entry; 1e-4 is a wide margin that still
-   catches a wrong partial derivative (those are off by O(1)). */
+/* Each entry against its own size: a central difference with step
+   h = 1e-6*max(|x|, nominal) carries truncation O(h^2), about 1e-12 of the
+   entry, and rounding of about eps*|f_i|/h in row i. An entry passes within
+   TOL of its own magnitude plus ROUND times that rounding bound: 1e-4 still
+   catches a wrong partial derivative (those are off by O(1)), and a small
+   entry in a column with a large one is checked as strictly as the large one. */
 #define TOL 1e-4
+#define ROUND 100.0
+
+static int checked, skipped;                      /* entries compared, entries at a switch */
 
 static int check_at(const SpoolModel *m, double *x, double *d, const double *u, const double *p, const char *where)
 {
@@ -28,7 +33,7 @@ static int check_at(const SpoolModel *m, double *x, double *d, const double *u, 
         /* step: 1e-6 of the state's magnitude, or of its nominal size near zero
            (1 bar for pressures, 1 otherwise), so rounding stays far below TOL */
         double nominal = m->states[j].unit[0] == 'P' && m->states[j].unit[1] == 'a' ? 1e5 : 1;
-        double x0 = x[j], h = 1e-6 * fmax(fabs(x0), nominal), colmax = 0;
+        double x0 = x[j], h = 1e-6 * fmax(fabs(x0), nominal);
         x[j] = x0 + h;
         m->rhs(0, x, d, u, p, fp);
         x[j] = x0 - h;
@@ -36,16 +41,17 @@ static int check_at(const SpoolModel *m, double *x, double *d, const double *u, 
         x[j] = x0;
         for (i = 0; i < n; i++) {
             double fd = (fp[i] - fm[i]) / (2 * h);
-            colmax = fmax(colmax, fmax(fabs(fd), fabs(J[i + j * n])));
-        }
-        for (i = 0; i < n; i++) {
-            double fd = (fp[i] - fm[i]) / (2 * h);
+            double round = ROUND * 2.2e-16 * (fabs(fp[i]) + fabs(fm[i]) + fabs(f0[i])) / h;
+            double tol = TOL * fmax(fabs(fd), fabs(J[i + j * n])) + round + 1e-12;
             /* at a switching point (an if, a stop, a clamp) the two one-sided
                differences disagree: no derivative to compare with there */
             double fwd = (fp[i] - f0[i]) / h, bwd = (f0[i] - fm[i]) / h;
-            if (fabs(fwd - bwd) > TOL * (fabs(fwd) + fabs(bwd) + colmax + 1e-300))
+            if (fabs(fwd - bwd) > TOL * (fabs(fwd) + fabs(bwd)) + 2 * round + 1e-12) {
+                skipped++;
                 continue;
-            if (fabs(fd - J[i + j * n]) > TOL * (colmax + 1e-300) && fabs(fd - J[i + j * n]) > 1e-12) {
+            }
+            checked++;
+            if (fabs(fd - J[i + j * n]) > tol) {
                 printf("FAIL %s %s: d der(%s)/d %s analytic %.10g, difference %.10g\n", m->name, where,
                        m->states[i].name, m->states[j].name, J[i + j * n], fd);
                 bad = 1;
@@ -72,7 +78,10 @@ int main(void)
     for (i = 0; i < m->n_x; i++)                  /* a second point away from the start */
         x[i] = x[i] * 1.3 + 0.01 * (fabs(x[i]) + 1e-2) * (i % 2 ? 1 : -1) + 0.5e5 * (m->states[i].unit[0] == 'P');
     bad |= check_at(m, x, d, u, p, "perturbed");
-    printf("%s: %d states, Jacobian %s\n", m->name, m->n_x, bad ? "WRONG" : "matches differences");
+    if (checked == 0)                             /* every entry at a switch: nothing was tested */
+        bad = 1;
+    printf("%s: %d states, Jacobian %s (%d entries compared, %d at a switch)\n", m->name, m->n_x,
+           bad ? "WRONG" : "matches differences", checked, skipped);
     free(x);
     free(d);
     free(u);
