@@ -96,7 +96,8 @@ case_bad_values() {
                "--times 1,,2" "--set k" "--set =1"; do
         # shellcheck disable=SC2086
         run run x.spool $bad
-        status_is 1; err_has '^spool: error: '
+        # the option's own message (the missing x.spool would also fail)
+        status_is 1; err_has "^spool: error: ${bad%% *}: '${bad#* }' is not "
     done
 }
 
@@ -252,6 +253,7 @@ if [ $# -eq 0 ]; then
     set -- $(sed -n 's/^case_\([a-z0-9_]*\)() {$/\1/p' "$0")
 fi
 for case in "$@"; do
+    command -v "case_$case" >/dev/null 2>&1 || { echo "cli.sh: no case '$case'"; exit 2; }
     "case_$case"
 done
 exit $failed

@@ -166,8 +166,10 @@ case_rig_stability() {
     if "$spool" run "$src/models/clutch_rig.spool" --solver euler --step 1ms --stop 2 --sample 1ms \
             --output "$tmp/euler.csv" --no-progress 2>"$tmp/euler.err"; then
         bad "explicit Euler at 1 ms ran to the end"
-    else
+    elif grep -q "became .* at t = " "$tmp/euler.err"; then
         ok "explicit Euler at 1 ms fails: $(head -n 1 "$tmp/euler.err")"
+    else
+        bad "explicit Euler at 1 ms stopped, but not by a diverging state: $(head -n 1 "$tmp/euler.err")"
     fi
     "$spool" run "$src/models/clutch_rig.spool" --solver rt --step 1ms --stop 2 --sample 1ms \
         --output "$tmp/rt.csv" --no-progress || { bad "spool run --solver rt failed"; return; }
@@ -195,6 +197,8 @@ rig_metrics() {
         --output "$tmp/cv.csv" --no-progress || { bad "spool run (CVODE) failed"; return 1; }
     sh "$src/scripts/nrmse.sh" "$tmp/cv.csv" "$tmp/rt.csv" p_chamber x_piston q_valve >"$tmp/metrics.txt" \
         || { bad "scripts/nrmse.sh failed"; return 1; }
+    # every instant of the 1 ms grid compared, none missing from either file
+    awk '$4 != 2001 { exit 1 }' "$tmp/metrics.txt" || { bad "not 2001 common instants: $(cat "$tmp/metrics.txt")"; return 1; }
     # largest |p_chamber - p_ref| of the step over fill and engagement
     awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
         $1 >= 0.3 && $1 <= 0.9 { e = $(col["p_chamber"]) - $(col["p_ref"]); if (e < 0) e = -e; if (e > m) m = e }
@@ -243,7 +247,10 @@ case_rig_annotated() {
         case $name in
         p_chamber|x_piston) awk -v e="$nrmse" 'BEGIN { exit !(e <= 1) }' && ok "static spool: $name NRMSE $nrmse % (limit 1 %)" \
                    || bad "static spool: $name NRMSE $nrmse % (limit 1 %)" ;;
-        q_valve) echo "  INFO: static spool: q_valve NRMSE $nrmse % (the full spool in the step: see rig_accuracy)" ;;
+        # the reason the rig leaves the spool implicit: the static mapping drops
+        # its lag, and the flow shows it (measured 2.6 %, the full spool's 0.61 %)
+        q_valve) awk -v e="$nrmse" 'BEGIN { exit !(e > 1) }' && ok "static spool: q_valve NRMSE $nrmse %, above the 1 % the full spool meets" \
+                   || bad "static spool: q_valve NRMSE $nrmse % (the reduction no longer costs flow accuracy: revisit the rig's choice)" ;;
         esac
     done <"$tmp/metrics.txt"
 }
@@ -264,8 +271,11 @@ case_straight_line() {
     fi
     # implicit block of 5 states: the entries of I - gamma*h*J it stores
     stored=$(grep -oE '\ba0_[0-4]_[0-4]\b' "$tmp/step.c" | sort -u | wc -l)
-    awk -v n="$stored" 'BEGIN { exit !(n > 5 && n < 25) }' && ok "the LU stores $stored of the 25 entries of the 5x5 block" \
-        || bad "the LU stores $stored of 25 entries (dense, or no block)"
+    # the block (L, v of the spool; x, v, P of the piston): J is nonzero at
+    # L-v, v-L, v-v, v-P, x-v', v'-x, v'-v', v'-P, P-L, P-v', P-P; the diagonals of
+    # L and x are exactly 1 (unit pivots, not stored); no fill in the compiled order
+    [ "$stored" -eq 11 ] && ok "the LU stores $stored of the 25 entries of the 5x5 block" \
+        || bad "the LU stores $stored of 25 entries (expected 11)"
 }
 
 # A real-time system that keeps a Newton block (a reduced state whose
@@ -336,6 +346,7 @@ M
         && ok "a singular I - gamma*h*J draws a warning at compile time" || { bad "no warning"; cat "$tmp/sad.err"; }
 }
 
+command -v "case_$case" >/dev/null 2>&1 || { echo "rt.sh: no case '$case'"; exit 2; }
 case_"$case"
 echo "$pass passed, $fail failed"
-[ "$fail" -eq 0 ]
+[ "$fail" -eq 0 ] && [ "$pass" -gt 0 ]
