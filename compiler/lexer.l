@@ -83,18 +83,21 @@ static int quantity(const char *text, int nlen, const char *w, YYSTYPE *lval, YY
 {
     char buf[64];
     Unit u;
-    const char *bad = NULL;
+    const char *bad = NULL, *why = NULL;
     int ulo = loc->lo + (int)(w - text);
     size_t n = (size_t)nlen < sizeof buf - 1 ? (size_t)nlen : sizeof buf - 1;
     memcpy(buf, text, n);
     buf[n] = '\0';
     lval->lit.value = strtod(buf, NULL);
     lval->lit.unit_span = here(loc, ulo, loc->hi);
-    if (!unit_parse(w, &u, &bad)) {
+    if (!unit_parse_why(w, &u, &bad, &why)) {
         const char *b = bad ? bad : w;
         int blo = ulo + (int)(b - w);
         int bl = (int)word_len(b);
-        diag_error(here(loc, blo, blo + (bl ? bl : 1)), "unknown unit '%.*s'", bl ? bl : (int)strlen(b), b);
+        if (why)                                  /* the unit parser said what is wrong */
+            diag_error(here(loc, blo, blo + (bl ? bl : 1)), "%s", why);
+        else
+            diag_error(here(loc, blo, blo + (bl ? bl : 1)), "unknown unit '%.*s'", bl ? bl : (int)strlen(b), b);
         u = unit_one();
     }
     lval->lit.unit = u;

@@ -67,6 +67,18 @@ static Node *decl(ParseState *ps, NodeKind k, Span s, const char *name, Span ns,
     return n;
 }
 
+/* a*b or a/b of two unit nodes, refused as units.c refuses it in literals */
+static Node *unit_combine(Node *a, Node *b, int op, Span s)
+{
+    const char *why = unit_combine_error(a->unit, b->unit);
+    if (why)
+        diag_error(a->unit.offset != 0 ? a->span : b->span, "%s", why);
+    else
+        a->unit = op == '*' ? unit_mul(a->unit, b->unit) : unit_div(a->unit, b->unit);
+    a->span = s;
+    return a;
+}
+
 /* A unit expression node: NK_STR carrying a Unit. */
 static Node *unit_word(ParseState *ps, const char *w, Span s)
 {
@@ -288,8 +300,8 @@ opt_unit:
 
 unit:
     uterm
-  | unit '*' uterm                  { $$ = $1; $$->unit = unit_mul($1->unit, $3->unit); $$->span = @$; }
-  | unit '/' uterm                  { $$ = $1; $$->unit = unit_div($1->unit, $3->unit); $$->span = @$; }
+  | unit '*' uterm                  { $$ = unit_combine($1, $3, '*', @$); }
+  | unit '/' uterm                  { $$ = unit_combine($1, $3, '/', @$); }
     ;
 
 uterm:
@@ -306,7 +318,11 @@ uterm:
 sint:
     TK_NUMBER                       { $$ = $1; }
   | '-' TK_NUMBER                   { $$ = -$2; }
-  | '(' sint '/' TK_NUMBER ')'      { $$ = $4 != 0 ? $2 / $4 : 0; }
+  | '(' sint '/' TK_NUMBER ')'      {
+                                      if ($4 == 0)
+                                          diag_error(@4, "zero denominator in the exponent");
+                                      $$ = $4 != 0 ? $2 / $4 : 0;
+                                    }
     ;
 
 /* expr -> if expr then expr else expr | expr binop expr | unop expr | primary */

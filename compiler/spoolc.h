@@ -92,10 +92,15 @@ typedef enum {
 int unit_lookup(const char *name, Unit *out);     /* one unit word such as "bar", "cm3", "rpm"; 0 if unknown */
 int unit_parse(const char *text, Unit *out, const char **bad); /* "N/m", "L/min", "kg/m^3", "1" */
 /* unit_parse that also says why it failed: *why is a static message such as
-   "unknown unit" or "... cannot be combined with others; use K"; *bad points
-   into text at the offending word or character (at the NUL if text ended). */
+   "... cannot be combined with others; use K", or NULL for a word that is no
+   unit; *bad points into text at the offending word or character (at the NUL
+   if text ended). */
 int unit_parse_why(const char *text, Unit *out, const char **bad, const char **why);
 Unit unit_one(void);
+/* The message for a product or quotient of a and b that must not be formed
+   (an absolute temperature with an offset, degC, combined with anything),
+   or NULL; units.c's parser and the declared-unit grammar both ask it. */
+const char *unit_combine_error(Unit a, Unit b);
 Unit unit_mul(Unit a, Unit b);
 Unit unit_div(Unit a, Unit b);
 Unit unit_pow(Unit a, double p);

@@ -357,7 +357,7 @@ static int up_atom(UnitParser *up, Unit *out, const char **off)
     while (up_is_alnum(*up->p))
         up->p++;
     if (!unit_lookup_n(s, (size_t)(up->p - s), out))
-        return up_fail(up, s, "unknown unit");
+        return up_fail(up, s, NULL);  /* the caller names the word */
     if (out->offset != 0)
         *off = s;
     return 1;
@@ -395,12 +395,18 @@ static int up_unit(UnitParser *up, Unit *out, const char **off)
         up->p++;
         if (!up_factor(up, &rhs, &roff))
             return 0;
-        /* degC/s would silently become K/s; make the author write K */
-        if (*off || roff)
-            return up_fail(up, *off ? *off : roff,
-                           "an absolute temperature unit cannot be combined with others; use K");
+        if (unit_combine_error(*out, rhs))
+            return up_fail(up, *off ? *off : roff, unit_combine_error(*out, rhs));
         *out = op == '*' ? unit_mul(*out, rhs) : unit_div(*out, rhs);
     }
+}
+
+const char *unit_combine_error(Unit a, Unit b)
+{
+    /* degC/s would silently become K/s; make the author write K */
+    if (a.offset != 0 || b.offset != 0)
+        return "an absolute temperature unit cannot be combined with others; use K";
+    return NULL;
 }
 
 int unit_parse_why(const char *text, Unit *out, const char **bad, const char **why)

@@ -215,7 +215,7 @@ static void test_parse(void)
         const char *bad = NULL, *why = NULL, *t = "kg/quux";
         ASSERT(0, unit_parse_why(t, &u, &bad, &why));
         ASSERT(3, (int)(bad - t));
-        ASSERT_STR("unknown unit", why);
+        ASSERT(1, why == NULL);                  /* a word that is no unit: the caller names it */
         t = "J/degC";
         ASSERT(0, unit_parse_why(t, &u, &bad, &why));
         ASSERT(2, (int)(bad - t));
