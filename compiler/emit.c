@@ -431,7 +431,20 @@ static void count_expr(Emit *em, const Expr *e)
     case EX_NEG: case EX_ADD: case EX_SUB: c->add += m; break;
     case EX_MUL: c->mul += m; break;
     case EX_DIV: c->div += m; break;
-    case EX_POW: c->transc += m; break;
+    case EX_POW: {                                /* as c_pow prints it (expr.c) */
+        double k = e->a[1]->kind == EX_NUM ? e->a[1]->num : 0;
+        if (e->a[1]->kind != EX_NUM || !(k == 2 || k == 3 || k == -1 || k == -2 || k == 0.5))
+            c->transc += m;
+        else if (k == 0.5)
+            c->sqrt += m;
+        else if (k == 2 || k == 3)
+            c->mul += m * (long)(k - 1);
+        else {
+            c->div += m;
+            c->mul += m * (k == -2);
+        }
+        break;
+    }
     case EX_LT: case EX_LE: case EX_GT: case EX_GE: case EX_EQ: case EX_NE:
     case EX_AND: case EX_OR: case EX_NOT: c->cmp += m; break;
     case EX_CALL:
@@ -559,15 +572,19 @@ static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
     gen_outer = em->gen_outer;
     em->gen_outer = em->gen;
     em->gen = ++em->gen_last;
-    for (j = 0; j < n; j++) {
-        const char *tg = arena_printf(em->a, "r[%d]", j);
-        emit_assign(em, f, "            ", tg, st->resid[j], fs->eqs[st->eqs[j]].span);
-    }
+    /* residuals and Jacobian share their subexpressions: every root is
+       counted before any is printed */
     for (j = 0; j < n; j++)
-        for (k = 0; k < n; k++) {
-            const char *tg = arena_printf(em->a, "J[%d]", j * n + k);
-            emit_assign(em, f, "            ", tg, st->jac[j * n + k], NO_SPAN);
-        }
+        cse_add_root(em->cse, st->resid[j]);
+    for (j = 0; j < n * n; j++)
+        cse_add_root(em->cse, st->jac[j]);
+    for (j = 0; j < n; j++)
+        emit_assign_rooted(em, f, "            ", arena_printf(em->a, "r[%d]", j), st->resid[j],
+                           fs->eqs[st->eqs[j]].span);
+    for (j = 0; j < n; j++)
+        for (k = 0; k < n; k++)
+            emit_assign_rooted(em, f, "            ", arena_printf(em->a, "J[%d]", j * n + k), st->jac[j * n + k],
+                               NO_SPAN);
     scope_reset(em);
     emit_dense_solve(em, f, n, 1);
     for (j = 0; j < n; j++)
