@@ -32,6 +32,8 @@ typedef struct Emit {
     int nnewton;                                  /* unknowns of Newton blocks: warm starts in d */
     char *core;                                   /* per step: needed by rhs/roots/events */
     int ncore;
+    char *evmask;                                 /* per step: needed by the events' conditions and actions */
+    int nevent;
     int *col_of, *slot, ncol;                     /* sensitivity layout, see sens() */
     char *nwvar;                                  /* per var: unknown of some Newton block (warm start in d) */
     const Schedule *rt;                           /* the real-time system, or NULL: no NAME_step */
@@ -613,27 +615,40 @@ static void fn_head(Emit *em, FILE *f, const char *ret, const char *name, const 
    what the derivatives, zero crossings and events need, for the calls the
    integrator makes over and over. The core steps depend on no other step, so
    NAME_solve is the core followed by the rest. */
+/* The steps of sch selected by mask (all when mask is NULL), in order, in
+   one CSE scope: assignments and Newton blocks. */
+static void emit_steps(Emit *em, FILE *f, const Schedule *sch, const char *mask)
+{
+    int i;
+    scope_reset(em);
+    for (i = 0; i < sch->nsteps; i++) {
+        const SchedStep *st = &sch->steps[i];
+        if (mask && !mask[i])
+            continue;
+        if (st->kind == SK_ASSIGN)
+            emit_assign(em, f, "    ", wref(em, st->vars[0]), st->value[0], em->fs->eqs[st->eqs[0]].span);
+        else
+            emit_newton(em, f, st);
+    }
+}
+
 static void emit_solve(Emit *em, FILE *f, int core_only)
 {
     const Schedule *s = em->s;
-    const FlatSystem *fs = em->fs;
     int split = em->ncore < s->nsteps, i;
+    char *mask = NULL;
     if (core_only)
         fputs("static ", f);
     fn_head(em, f, "void", core_only ? "solve_core" : "solve", arena_printf(em->a, ", %s_vars *w", em->M));
     fprintf(f, "    (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;\n");
     if (!core_only && split)
         fprintf(f, "    %s_solve_core(t, x, d, u, p, w);\n", em->M);
-    scope_reset(em);
-    for (i = 0; i < s->nsteps; i++) {
-        const SchedStep *st = &s->steps[i];
-        if (split && (core_only ? !em->core[i] : em->core[i]))
-            continue;
-        if (st->kind == SK_ASSIGN)
-            emit_assign(em, f, "    ", wref(em, st->vars[0]), st->value[0], fs->eqs[st->eqs[0]].span);
-        else
-            emit_newton(em, f, st);
+    if (split) {
+        mask = arena_alloc(em->a, (size_t)s->nsteps + 1);
+        for (i = 0; i < s->nsteps; i++)
+            mask[i] = core_only ? em->core[i] : !em->core[i];
     }
+    emit_steps(em, f, s, mask);
     fprintf(f, "}\n\n");
 }
 
@@ -651,37 +666,51 @@ static void core_mark(void *ctx, int var)
     ((CoreCtx *)ctx)->need[var] = 1;
 }
 
-/* Steps the integrator needs: backwards from the derivatives, the zero
-   crossings and the when/every bodies. */
+/* mask the steps of sch that compute a var in need, and what they read in
+   turn (need grows); returns how many. */
+static int mark_needed(const Schedule *sch, char *need, char *mask)
+{
+    CoreCtx c;
+    int i, j, n = 0;
+    c.need = need;
+    for (i = sch->nsteps - 1; i >= 0; i--) {
+        const SchedStep *st = &sch->steps[i];
+        for (j = 0; j < st->n; j++)
+            mask[i] |= need[st->vars[j]];
+        if (!mask[i])
+            continue;
+        n++;
+        for (j = 0; j < st->n; j++)
+            expr_each_var(st->kind == SK_ASSIGN ? st->value[j] : st->resid[j], core_mark, &c);
+    }
+    return n;
+}
+
+/* The steps the integrator needs (core: backwards from the derivatives and
+   the zero crossings) and those NAME_event needs (from the when conditions
+   and the when/every bodies); NAME_event computes its own. */
 static void compute_core(Emit *em)
 {
     const Schedule *s = em->s;
     const FlatSystem *fs = em->fs;
-    CoreCtx c;
+    CoreCtx c, e;
     int i, j;
     c.need = arena_alloc(em->a, (size_t)fs->nvars + 1);
-    em->core = arena_alloc(em->a, (size_t)s->nsteps + 1);
+    e.need = arena_alloc(em->a, (size_t)fs->nvars + 1);
     for (i = 0; i < fs->nvars; i++)
         c.need[i] = fs->vars[i].kind == VK_DER;
     for (i = 0; i < s->nroots; i++)
         expr_each_var(s->roots[i], core_mark, &c);
     for (i = 0; i < fs->nwhens; i++) {
         if (fs->whens[i].cond)
-            expr_each_var(fs->whens[i].cond, core_mark, &c);
+            expr_each_var(fs->whens[i].cond, core_mark, &e);
         for (j = 0; j < fs->whens[i].nacts; j++)
-            expr_each_var(fs->whens[i].acts[j].value, core_mark, &c);
+            expr_each_var(fs->whens[i].acts[j].value, core_mark, &e);
     }
-    em->ncore = 0;
-    for (i = s->nsteps - 1; i >= 0; i--) {
-        const SchedStep *st = &s->steps[i];
-        for (j = 0; j < st->n; j++)
-            em->core[i] |= c.need[st->vars[j]];
-        if (!em->core[i])
-            continue;
-        em->ncore++;
-        for (j = 0; j < st->n; j++)
-            expr_each_var(st->kind == SK_ASSIGN ? st->value[j] : st->resid[j], core_mark, &c);
-    }
+    em->core = arena_alloc(em->a, (size_t)s->nsteps + 1);
+    em->ncore = mark_needed(s, c.need, em->core);
+    em->evmask = arena_alloc(em->a, (size_t)s->nsteps + 1);
+    em->nevent = mark_needed(s, e.need, em->evmask);
 }
 
 static void emit_rhs(Emit *em, FILE *f)
@@ -866,24 +895,6 @@ static void mark_newton(Emit *em, const Schedule *sch)
 }
 
 /* Backwards over sch from the vars marked in need: which steps are needed. */
-static int mark_needed(Emit *em, const Schedule *sch, char *need, char *mask)
-{
-    CoreCtx c;
-    int i, j, n = 0;
-    c.need = need;
-    for (i = sch->nsteps - 1; i >= 0; i--) {
-        const SchedStep *st = &sch->steps[i];
-        for (j = 0; j < st->n; j++)
-            mask[i] |= need[st->vars[j]];
-        if (!mask[i])
-            continue;
-        n++;
-        for (j = 0; j < st->n; j++)
-            expr_each_var(st->kind == SK_ASSIGN ? st->value[j] : st->resid[j], core_mark, &c);
-    }
-    (void)em;
-    return n;
-}
 
 static int is_reduced(const Emit *em, int v)
 {
@@ -905,11 +916,11 @@ static void compute_rt_masks(Emit *em)
         need[fs->vars[rt->states[i]].partner] = 1;
     for (i = 0; i < fs->nvars; i++)
         need[i] |= is_reduced(em, i);
-    mark_needed(em, rt, need, em->rt_core);
+    mark_needed(rt, need, em->rt_core);
     need = arena_alloc(em->a, (size_t)fs->nvars + 1);
     for (i = 0; i < fs->nvars; i++)
         need[i] = is_reduced(em, i);
-    em->nrefresh = mark_needed(em, rt, need, em->rt_refresh);
+    em->nrefresh = mark_needed(rt, need, em->rt_refresh);
 }
 
 /* static void NAME_rt_NAME(...): the steps of the real-time system in mask;
@@ -923,16 +934,7 @@ static void emit_rt_solve(Emit *em, FILE *f, const char *name, const char *mask)
     fprintf(f, "static void %s_%s(double t, %s_state *x, %s_discrete *d, const %s_inputs *u,\n"
                "    const %s_params *p, %s_vars *w)\n{\n", M, name, M, M, M, M, M);
     fprintf(f, "    (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;\n");
-    scope_reset(em);
-    for (i = 0; i < rt->nsteps; i++) {
-        const SchedStep *st = &rt->steps[i];
-        if (!mask[i])
-            continue;
-        if (st->kind == SK_ASSIGN)
-            emit_assign(em, f, "    ", wref(em, st->vars[0]), st->value[0], fs->eqs[st->eqs[0]].span);
-        else
-            emit_newton(em, f, st);
-    }
+    emit_steps(em, f, rt, mask);
     for (i = 0; i < fs->nvars; i++) {
         int r = rfs->vars[i].alias_of;
         if (!is_reduced(em, i) || r < 0)
@@ -1567,6 +1569,18 @@ static void emit_roots(Emit *em, FILE *f)
     fprintf(f, "}\n\n");
 }
 
+/* static NAME_solve_event: the steps the when conditions and bodies read */
+static void emit_solve_event(Emit *em, FILE *f)
+{
+    if (!em->fs->nwhens || !em->nevent)
+        return;
+    fputs("static ", f);
+    fn_head(em, f, "void", "solve_event", arena_printf(em->a, ", %s_vars *w", em->M));
+    fprintf(f, "    (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;\n");
+    emit_steps(em, f, em->s, em->evmask);
+    fprintf(f, "}\n\n");
+}
+
 static void emit_event(Emit *em, FILE *f)
 {
     const FlatSystem *fs = em->fs;
@@ -1577,8 +1591,9 @@ static void emit_event(Emit *em, FILE *f)
     fprintf(f, "    int changed = 0;\n");
     if (fs->nwhens) {
         fprintf(f, "    %s_vars wv, *w = &wv;\n    %s_discrete pre = *d;\n    double c;\n", M, M);
-        fprintf(f, "    (void)c;\n");
-        fprintf(f, "    %s_%s(t, x, d, u, p, w);\n", M, core_fn(em));
+        fprintf(f, "    (void)c; (void)w; (void)t; (void)x; (void)u; (void)p;\n");
+        if (em->nevent)
+            fprintf(f, "    %s_solve_event(t, x, d, u, p, w);\n", M);
     } else
         fputs("    (void)t; (void)x; (void)d; (void)u; (void)p;\n", f);
     em->use_pre_copy = 1;
@@ -1816,6 +1831,7 @@ static void emit_source(Emit *em, FILE *f)
     emit_rhs(em, f);
     emit_jac(em, f);
     emit_roots(em, f);
+    emit_solve_event(em, f);
     emit_event(em, f);
     emit_outputs(em, f);
     if (em->rt)

@@ -208,8 +208,6 @@ static void ClutchRig_solve_core(double t, const ClutchRig_state *x, ClutchRig_d
     const ClutchRig_params *p, ClutchRig_vars *w)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
-    w->pid_ref = u->ref;  /* models/clutch_rig.spool:30 */
-    w->pid_p = x->piston_P;  /* models/clutch_rig.spool:31 */
     w->pump_Q_t = p->_pump_D6_283185307179586pump_N_p;  /* models/lib/hydraulics.spool:94 */
     w->pump_out_p = x->pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->pump_dP = w->pump_out_p;  /* models/lib/hydraulics.spool:95 */
@@ -259,6 +257,8 @@ void ClutchRig_solve(double t, const ClutchRig_state *x, ClutchRig_discrete *d, 
     w->L_spool = x->prv_L;  /* models/clutch_rig.spool:39 */
     w->p_line_out = x->pipe_p;  /* models/clutch_rig.spool:40 */
     w->D_pump = p->pump_D;  /* models/clutch_rig.spool:42 */
+    w->pid_ref = u->ref;  /* models/clutch_rig.spool:30 */
+    w->pid_p = x->piston_P;  /* models/clutch_rig.spool:31 */
     w->pump_inlet_p = 0.0;  /* models/lib/hydraulics.spool:22 */
     const double t104 = w->pump_Q_t - w->pump_Q_lk;
     w->pump_inlet_q = t104;  /* models/lib/hydraulics.spool:98 */
@@ -439,14 +439,22 @@ void ClutchRig_roots(double t, const ClutchRig_state *x, ClutchRig_discrete *d, 
     g[6] = x->piston_x;
 }
 
+static void ClutchRig_solve_event(double t, const ClutchRig_state *x, ClutchRig_discrete *d, const ClutchRig_inputs *u,
+    const ClutchRig_params *p, ClutchRig_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
+    w->pid_ref = u->ref;  /* models/clutch_rig.spool:30 */
+    w->pid_p = x->piston_P;  /* models/clutch_rig.spool:31 */
+}
+
 int ClutchRig_event(double t, ClutchRig_state *x, ClutchRig_discrete *d, const ClutchRig_inputs *u, const ClutchRig_params *p)
 {
     int changed = 0;
     ClutchRig_vars wv, *w = &wv;
     ClutchRig_discrete pre = *d;
     double c;
-    (void)c;
-    ClutchRig_solve_core(t, x, d, u, p, w);
+    (void)c; (void)w; (void)t; (void)x; (void)u; (void)p;
+    ClutchRig_solve_event(t, x, d, u, p, w);
     {
     if (t >= pre.next_sample_0 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:147 */
         double v0 = (w->pid_ref - w->pid_p)/6894.757293168361;  /* models/lib/clutch.spool:148 */

@@ -526,14 +526,6 @@ static void FourRigs_solve_core(double t, const FourRigs_state *x, FourRigs_disc
     const FourRigs_params *p, FourRigs_vars *w)
 {
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
-    w->pid1_ref = u->ref1;  /* models/four_rigs.spool:37 */
-    w->pid2_ref = u->ref2;  /* models/four_rigs.spool:38 */
-    w->pid3_ref = u->ref3;  /* models/four_rigs.spool:39 */
-    w->pid4_ref = u->ref4;  /* models/four_rigs.spool:40 */
-    w->pid1_p = x->piston1_P;  /* models/four_rigs.spool:41 */
-    w->pid2_p = x->piston2_P;  /* models/four_rigs.spool:42 */
-    w->pid3_p = x->piston3_P;  /* models/four_rigs.spool:43 */
-    w->pid4_p = x->piston4_P;  /* models/four_rigs.spool:44 */
     w->pump_Q_t = p->_pump_D6_283185307179586pump_N_p;  /* models/lib/hydraulics.spool:94 */
     w->pump_out_p = x->pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->pump_dP = w->pump_out_p;  /* models/lib/hydraulics.spool:95 */
@@ -668,6 +660,14 @@ void FourRigs_solve(double t, const FourRigs_state *x, FourRigs_discrete *d, con
     w->x_piston2 = x->piston2_x;  /* models/four_rigs.spool:60 */
     w->x_piston3 = x->piston3_x;  /* models/four_rigs.spool:61 */
     w->x_piston4 = x->piston4_x;  /* models/four_rigs.spool:62 */
+    w->pid1_ref = u->ref1;  /* models/four_rigs.spool:37 */
+    w->pid2_ref = u->ref2;  /* models/four_rigs.spool:38 */
+    w->pid3_ref = u->ref3;  /* models/four_rigs.spool:39 */
+    w->pid4_ref = u->ref4;  /* models/four_rigs.spool:40 */
+    w->pid1_p = x->piston1_P;  /* models/four_rigs.spool:41 */
+    w->pid2_p = x->piston2_P;  /* models/four_rigs.spool:42 */
+    w->pid3_p = x->piston3_P;  /* models/four_rigs.spool:43 */
+    w->pid4_p = x->piston4_P;  /* models/four_rigs.spool:44 */
     w->pump_inlet_p = 0.0;  /* models/lib/hydraulics.spool:22 */
     const double t142 = w->pump_Q_t - w->pump_Q_lk;
     w->pump_inlet_q = t142;  /* models/lib/hydraulics.spool:98 */
@@ -1544,14 +1544,28 @@ void FourRigs_roots(double t, const FourRigs_state *x, FourRigs_discrete *d, con
     g[24] = x->piston4_x;
 }
 
+static void FourRigs_solve_event(double t, const FourRigs_state *x, FourRigs_discrete *d, const FourRigs_inputs *u,
+    const FourRigs_params *p, FourRigs_vars *w)
+{
+    (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
+    w->pid1_ref = u->ref1;  /* models/four_rigs.spool:37 */
+    w->pid2_ref = u->ref2;  /* models/four_rigs.spool:38 */
+    w->pid3_ref = u->ref3;  /* models/four_rigs.spool:39 */
+    w->pid4_ref = u->ref4;  /* models/four_rigs.spool:40 */
+    w->pid1_p = x->piston1_P;  /* models/four_rigs.spool:41 */
+    w->pid2_p = x->piston2_P;  /* models/four_rigs.spool:42 */
+    w->pid3_p = x->piston3_P;  /* models/four_rigs.spool:43 */
+    w->pid4_p = x->piston4_P;  /* models/four_rigs.spool:44 */
+}
+
 int FourRigs_event(double t, FourRigs_state *x, FourRigs_discrete *d, const FourRigs_inputs *u, const FourRigs_params *p)
 {
     int changed = 0;
     FourRigs_vars wv, *w = &wv;
     FourRigs_discrete pre = *d;
     double c;
-    (void)c;
-    FourRigs_solve_core(t, x, d, u, p, w);
+    (void)c; (void)w; (void)t; (void)x; (void)u; (void)p;
+    FourRigs_solve_event(t, x, d, u, p, w);
     {
     if (t >= pre.next_sample_0 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:147 */
         double v0 = (w->pid1_ref - w->pid1_p)/6894.757293168361;  /* models/lib/clutch.spool:148 */

@@ -109,8 +109,7 @@ int Robertson_event(double t, Robertson_state *x, Robertson_discrete *d, const R
     Robertson_vars wv, *w = &wv;
     Robertson_discrete pre = *d;
     double c;
-    (void)c;
-    Robertson_solve_core(t, x, d, u, p, w);
+    (void)c; (void)w; (void)t; (void)x; (void)u; (void)p;
     {
     const double t28 = ((double)(x->y1 < 0.0001));
     c = t28;
