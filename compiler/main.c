@@ -520,13 +520,13 @@ static int spool_pipeline(Arena *a, const Args *o)
                somewhere would divide by zero in the step: refused */
             int i;
             for (i = 0; i < sr.n; i++)
-                if (group[i] == GROUP_REDUCED && strstr(sr.st[i].reason, "(warning:")) {
-                    const char *why = strstr(sr.st[i].reason, "(warning:") + 10;
+                if (group[i] == GROUP_REDUCED && sr.st[i].singular) {
+                    const char *why = arena_printf(a, "quasi-steady equation singular at t = %.6g s", sr.st[i].singular_t);
                     group[i] = sr.st[i].group = GROUP_IMPLICIT;
-                    sr.st[i].reason = arena_printf(a, "annotated @reduce, refused: %.*s", (int)strlen(why) - 1, why);
+                    sr.st[i].reason = arena_printf(a, "annotated @reduce, refused: %s", why);
                     if (o->cmd != CMD_REPORT)     /* report shows it in its table */
-                        fprintf(stderr, "spool: warning: @reduce of '%s' refused: %.*s; it is integrated implicitly\n",
-                                fs->vars[sr.st[i].var].name, (int)strlen(why) - 1, why);
+                        fprintf(stderr, "spool: warning: @reduce of '%s' refused: %s; it is integrated implicitly\n",
+                                fs->vars[sr.st[i].var].name, why);
                 }
         }
         eo.group = group;

@@ -512,6 +512,8 @@ typedef struct StiffState {
     double tau;                                   /* fastest time constant it takes part in, s (min over points) */
     int group;                                    /* GROUP_* */
     const char *reason;                           /* one line, for spool report */
+    int singular;                                 /* annotated @reduce, quasi-steady equation singular at singular_t */
+    double singular_t;
 } StiffState;
 
 typedef struct StiffResult {

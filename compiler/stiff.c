@@ -422,6 +422,8 @@ static void reduced_set(Arena *a, const Schedule *s, const Samples *sm, int *inR
                     if (!warned[R[x]]) {
                         q->reason = arena_printf(a, "annotated @reduce (warning: quasi-steady equation "
                                                  "singular at t = %.6g s)", t);
+                        q->singular = 1;
+                        q->singular_t = t;
                         warned[R[x]] = 1;
                     }
                     continue;
@@ -439,6 +441,8 @@ static void reduced_set(Arena *a, const Schedule *s, const Samples *sm, int *inR
                     if (!warned[R[x]]) {
                         st[R[x]].reason = arena_printf(a, "annotated @reduce (warning: quasi-steady equation "
                                                        "singular at t = %.6g s)", t);
+                        st[R[x]].singular = 1;
+                        st[R[x]].singular_t = t;
                         warned[R[x]] = 1;
                     }
             }
