@@ -223,7 +223,11 @@ int spool_table_read(SpoolTable *tab, const SpoolModel *m, const char *path)
             /* a spreadsheet's UTF-8 byte order mark is not part of 'time' */
             if (strncmp(line, "\xEF\xBB\xBF", 3) == 0)
                 memmove(line, line + 3, strlen(line + 3) + 1);
-            if (split(line, &c) != 0 || read_header(tab, m, &c) != 0)
+            if (split(line, &c) != 0) {
+                spool_error("%s:%ld: out of memory", path, ln);
+                goto done;
+            }
+            if (read_header(tab, m, &c) != 0)
                 goto done;
             have_header = 1;
             continue;

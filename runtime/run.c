@@ -416,13 +416,14 @@ int spool_run(const SpoolModel *m, const SpoolRunOptions *o)
     else
         rc = spool_solve_fixed(&s, x, d);
     progress_done(&s, rc == 0);
-    if (rc == 0) {
-        have_out = 0;
-        rc = spool_writer_commit(&out);
-    }
+    /* the side file first: the result appears only when both are complete */
     if (rc == 0 && have_jac) {
         have_jac = 0;
         rc = spool_writer_commit(&jac);
+    }
+    if (rc == 0) {
+        have_out = 0;
+        rc = spool_writer_commit(&out);
     }
 
 done:
