@@ -1012,6 +1012,18 @@ static void lu_plan(Emit *em, LuBlock *b)
     }
 }
 
+/* one[i] set where J_ii is structurally 0 on entry: kept only where no
+   earlier pivot p updates A_ii (A_ip and A_pi both stored), so the pivot
+   is exactly 1 and is neither inverted nor stored. */
+static void lu_units(LuBlock *b)
+{
+    int n = b->n, i, p;
+    for (i = 0; i < n; i++)
+        for (p = 0; p < n && b->one[i]; p++)
+            if (b->pos[p] < b->pos[i] && b->nz[i * n + p] && b->nz[p * n + i])
+                b->one[i] = 0;
+}
+
 /* Straight-line LU of block bi in place over its stored entries
    a<bi>_<i>_<j>; q<bi>_<k> = 1 / pivot. No loops, no branches on data (a
    zero pivot is replaced by 1e-300, as in the Newton blocks). */
@@ -1074,6 +1086,16 @@ static void emit_lu_solve(Emit *em, FILE *f, const LuBlock *b, const char *a, in
    Jacobian (forward sensitivities through the schedule, reduced states
    included); reduced states by their quasi-steady equations. Every loop
    has a compile-time trip count. */
+/* The group of the real-time system's state i (rt order). */
+static int rt_group(const Emit *em, int i)
+{
+    int k;
+    for (k = 0; k < em->s->nstates; k++)
+        if (em->s->states[k] == em->rt->states[i])
+            return em->o->group[k];
+    return GROUP_EXPLICIT;
+}
+
 /* Structure of the implicit block: dep[v*ni + k] is 1 when var v depends
    (through the real-time schedule) on implicit state k. */
 static char *implicit_deps(Emit *em, const int *impl, int ni)
@@ -1132,14 +1154,9 @@ static void emit_step(Emit *em, FILE *f)
     emit_rt_solve(em, f, "rt_solve", em->rt_core);
     if (em->nrefresh)
         emit_rt_solve(em, f, "rt_refresh", em->rt_refresh);
-    for (i = 0; i < rt->nstates; i++) {
-        int g = GROUP_EXPLICIT;
-        for (k = 0; k < em->s->nstates; k++)
-            if (em->s->states[k] == rt->states[i])
-                g = em->o->group[k];
-        if (g == GROUP_IMPLICIT)
+    for (i = 0; i < rt->nstates; i++)
+        if (rt_group(em, i) == GROUP_IMPLICIT)
             impl[ni++] = rt->states[i];
-    }
     /* components of the structure of J_ii (union-find, i ~ j when either depends on the other) */
     dep = implicit_deps(em, impl, ni);
     comp = arena_alloc(em->a, sizeof(int) * (size_t)(ni + 1));
@@ -1207,21 +1224,25 @@ static void emit_step(Emit *em, FILE *f)
             lb.n = nc;
             lb.nz = arena_alloc(em->a, (size_t)(nc * nc) + 1);
             lb.one = arena_alloc(em->a, (size_t)nc + 1);
-            for (i = 0; i < nc; i++)
+            for (i = 0; i < nc; i++) {
                 for (j = 0; j < nc; j++)
                     lb.nz[i * nc + j] = i == j || dep[fs->vars[impl[members[i]]].partner * ni + members[j]];
+                lb.one[i] = !dep[fs->vars[impl[members[i]]].partner * ni + members[i]];
+            }
             lu_plan(em, &lb);
+            lu_units(&lb);
             fprintf(f, "    {\n    double r[%d];\n", nc);
             for (i = 0; i < nc; i++)
                 for (j = 0; j < nc; j++)
-                    if (lb.nz[i * nc + j])
+                    if (lb.nz[i * nc + j] && !(i == j && lb.one[i]))
                         fprintf(f, "%s a%d_%d_%d", first ? "    double" : ",", ncomp, i, j), first = 0;
-            fprintf(f, ";\n");
+            if (!first)
+                fprintf(f, ";\n");
             for (i = 0; i < nc; i++) {
                 int di = fs->vars[impl[members[i]]].partner;
                 const char *dv = sens(em, di);
                 for (j = 0; j < nc; j++) {
-                    if (!lb.nz[i * nc + j])
+                    if (!lb.nz[i * nc + j] || (i == j && lb.one[i]))
                         continue;
                     if (dv)
                         fprintf(f, "    col = %d;\n    a%d_%d_%d = %s - %.17g * %s;\n", j, ncomp, i, j, i == j ? "1.0" : "0.0", h, dv);
@@ -1241,8 +1262,6 @@ static void emit_step(Emit *em, FILE *f)
     }
     for (i = 0; i < ni; i++)
         fprintf(f, "    x->%s += dx[%d];\n", em->field[impl[i]], i);
-    for (i = 0; i < fs->nvars; i++)
-        em->col_of[i] = -1;
     for (i = 0; i < rt->nstates; i++) {
         int implicit = 0;
         for (k = 0; k < ni; k++)
@@ -1278,10 +1297,7 @@ static int plan_blocks(Emit *em, int *blk, int *mem, LuBlock *b)
     int nb = 0, i, j, k;
 
     for (i = 0; i < n; i++) {
-        grp[i] = GROUP_EXPLICIT;
-        for (k = 0; k < em->s->nstates; k++)
-            if (em->s->states[k] == rt->states[i])
-                grp[i] = em->o->group[k];
+        grp[i] = rt_group(em, i);
         comp[i] = i;
         blk[i] = -1;
     }
@@ -1309,14 +1325,10 @@ static int plan_blocks(Emit *em, int *blk, int *mem, LuBlock *b)
             for (j = 0; j < m; j++)
                 b[k].nz[i * m + j] = i == j || !expr_is_num(rt->jac[b[k].member[i] * n + b[k].member[j]], 0);
         lu_plan(em, &b[k]);
-        /* a unit pivot: J_ii = 0 and no earlier pivot p updates it (A_ip, A_pi both stored) */
         b[k].one = arena_alloc(em->a, (size_t)m + 1);
-        for (i = 0; i < m; i++) {
-            int p2, upd = 0;
-            for (p2 = 0; p2 < m; p2++)
-                upd |= b[k].pos[p2] < b[k].pos[i] && b[k].nz[i * m + p2] && b[k].nz[p2 * m + i];
-            b[k].one[i] = !upd && expr_is_num(rt->jac[b[k].member[i] * n + b[k].member[i]], 0);
-        }
+        for (i = 0; i < m; i++)
+            b[k].one[i] = expr_is_num(rt->jac[b[k].member[i] * n + b[k].member[i]], 0);
+        lu_units(&b[k]);
     }
     return nb;
 }
