@@ -12,10 +12,6 @@
 
 #define PI 3.14159265358979323846
 
-#define ASSERT_HAS(s, sub) do { const char *s_ = (s), *b_ = (sub); check_count++; \
-    if (!s_ || !strstr(s_, b_)) { check_failures++; fprintf(stderr, "%s:%d: expected text containing \"%s\", got \"%s\"\n", \
-        __FILE__, __LINE__, b_, s_ ? s_ : "(null)"); } } while (0)
-#define ASSERT_TRUE(cond) ASSERT(1, !!(cond))
 /* read a result; a test cannot go on without one */
 #define READ_OR_RETURN(c, path) do { ASSERT(0, csv_read(c, path)); if ((c)->nrow == 0) { csv_free(c); return; } } while (0)
 

@@ -20,4 +20,10 @@ static int check_failures, check_count;
     if (!a_ || strcmp(e_, a_) != 0) { check_failures++; fprintf(stderr, "%s:%d: expected \"%s\", got \"%s\" (%s)\n", \
         __FILE__, __LINE__, e_, a_ ? a_ : "(null)", #actual); } } while (0)
 #define CHECK_DONE() (printf("%d checks, %d failed\n", check_count, check_failures), check_failures ? 1 : 0)
+/* s contains sub; cond holds */
+#define ASSERT_HAS(s, sub) do { const char *s_ = (s), *b_ = (sub); check_count++; \
+    if (!s_ || !strstr(s_, b_)) { check_failures++; fprintf(stderr, "%s:%d: expected text containing \"%s\", got \"%s\"\n", \
+        __FILE__, __LINE__, b_, s_ ? s_ : "(null)"); } } while (0)
+#define ASSERT_TRUE(cond) ASSERT(1, !!(cond))
+
 #endif

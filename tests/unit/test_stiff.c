@@ -10,10 +10,6 @@
 #include <stdlib.h>
 #include <unistd.h>
 
-#define ASSERT_HAS(s, sub) do { const char *s_ = (s), *b_ = (sub); check_count++; \
-    if (!s_ || !strstr(s_, b_)) { check_failures++; fprintf(stderr, "%s:%d: expected text containing \"%s\", got \"%s\"\n", \
-        __FILE__, __LINE__, b_, s_ ? s_ : "(null)"); } } while (0)
-#define ASSERT_TRUE(cond) ASSERT(1, !!(cond))
 
 static Arena *arena;
 static char dir[512];
