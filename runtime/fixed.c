@@ -89,6 +89,7 @@ int spool_solve_fixed(SpoolSim *s, double *x, double *d)
     const long nstep = whole_steps(s->stop - s->t0, h);
     double *k = NULL;
     long n, iout = 0, next_out;
+    double u_at = NAN;                              /* the time s->u holds the inputs of */
     int rc = 1, i;
 
     if (check_grid(s, nstep) != 0)
@@ -116,7 +117,8 @@ int spool_solve_fixed(SpoolSim *s, double *x, double *d)
         default:                                    /* SPOOL_RT: inputs sampled at the step's start */
             if (!m->rt_step)
                 break;                              /* no states and no step function: events only */
-            spool_sim_inputs(s, t, s->u);
+            if (u_at != t)                          /* else the last step's events left them at t */
+                spool_sim_inputs(s, t, s->u);
             m->rt_step(t, x, d, s->u, s->p);
             break;
         }
@@ -129,6 +131,7 @@ int spool_solve_fixed(SpoolSim *s, double *x, double *d)
         /* a step function that handles its events itself leaves event() nothing to do */
         if (m->event) {
             spool_sim_inputs(s, t1, s->u);
+            u_at = t1;
             changed = m->event(t1, x, d, s->u, s->p);
         }
         if (n == next_out || changed) {
