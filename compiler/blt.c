@@ -338,6 +338,33 @@ static int *collect_marked(Arena *a, const char *mark, int n, int *count)
     return p;
 }
 
+/* Dulmage-Mendelsohn reach on g (rows -> columns): from every row whose
+   row_mate is -1, along alternating paths (a column, then the row matched
+   to it in col_mate). Marks the rows and columns reached (cleared first). */
+static void dm_reach(const Csr *g, const int *row_mate, const int *col_mate, int nrow, int ncol, char *row_mark,
+                     char *col_mark, int *queue)
+{
+    int head = 0, tail = 0, i, k;
+    memset(row_mark, 0, (size_t)nrow + 1);
+    memset(col_mark, 0, (size_t)ncol + 1);
+    for (i = 0; i < nrow; i++)
+        if (row_mate[i] < 0) {
+            row_mark[i] = 1;
+            queue[tail++] = i;
+        }
+    while (head < tail) {
+        int row = queue[head++];
+        for (k = g->off[row]; k < g->off[row + 1]; k++) {
+            int col = g->col[k], mate = col_mate[col];
+            col_mark[col] = 1;
+            if (mate >= 0 && !row_mark[mate]) {
+                row_mark[mate] = 1;
+                queue[tail++] = mate;
+            }
+        }
+    }
+}
+
 /*
 ** Dulmage-Mendelsohn coarse decomposition from a maximum matching.
 **
@@ -354,7 +381,7 @@ static int *collect_marked(Arena *a, const char *mark, int n, int *count)
 void blt_diagnose(Arena *a, const BltGraph *g, const BltResult *r, BltDiagnosis *out)
 {
     Csr c, t;
-    int neq = g->neq, nvar = g->nvar, i, k, head, tail;
+    int neq = g->neq, nvar = g->nvar;
     char *eq_mark = xmalloc((size_t)neq + 1);
     char *var_mark = xmalloc((size_t)nvar + 1);
     int *queue = xmalloc(((size_t)(neq > nvar ? neq : nvar) + 1) * sizeof *queue);
@@ -362,49 +389,13 @@ void blt_diagnose(Arena *a, const BltGraph *g, const BltResult *r, BltDiagnosis 
     csr_from_graph(g, &c);
     csr_transpose(&c, &t);
 
-    /* over-determined: queue of equations */
-    memset(eq_mark, 0, (size_t)neq + 1);
-    memset(var_mark, 0, (size_t)nvar + 1);
-    head = tail = 0;
-    for (i = 0; i < neq; i++)
-        if (r->match_var[i] < 0) {
-            eq_mark[i] = 1;
-            queue[tail++] = i;
-        }
-    while (head < tail) {
-        int e = queue[head++];
-        for (k = c.off[e]; k < c.off[e + 1]; k++) {
-            int v = c.col[k], mate = r->match_eq[v];
-            var_mark[v] = 1;
-            if (mate >= 0 && !eq_mark[mate]) {
-                eq_mark[mate] = 1;
-                queue[tail++] = mate;
-            }
-        }
-    }
+    /* over-determined: from the unmatched equations, alternating paths */
+    dm_reach(&c, r->match_var, r->match_eq, neq, nvar, eq_mark, var_mark, queue);
     out->over_eqs = collect_marked(a, eq_mark, neq, &out->nover_eqs);
     out->over_vars = collect_marked(a, var_mark, nvar, &out->nover_vars);
 
-    /* under-determined: queue of unknowns */
-    memset(eq_mark, 0, (size_t)neq + 1);
-    memset(var_mark, 0, (size_t)nvar + 1);
-    head = tail = 0;
-    for (i = 0; i < nvar; i++)
-        if (r->match_eq[i] < 0) {
-            var_mark[i] = 1;
-            queue[tail++] = i;
-        }
-    while (head < tail) {
-        int v = queue[head++];
-        for (k = t.off[v]; k < t.off[v + 1]; k++) {
-            int e = t.col[k], mate = r->match_var[e];
-            eq_mark[e] = 1;
-            if (mate >= 0 && !var_mark[mate]) {
-                var_mark[mate] = 1;
-                queue[tail++] = mate;
-            }
-        }
-    }
+    /* under-determined: the same from the unmatched unknowns, on the transpose */
+    dm_reach(&t, r->match_eq, r->match_var, nvar, neq, var_mark, eq_mark, queue);
     out->under_eqs = collect_marked(a, eq_mark, neq, &out->nunder_eqs);
     out->under_vars = collect_marked(a, var_mark, nvar, &out->nunder_vars);
 
