@@ -312,7 +312,14 @@ uterm:
                                           diag_error(@1, "a unit cannot be the number %g; write 1 for a dimensionless quantity", $1);
                                     }
   | '(' unit ')'                    { $$ = $2; $$->span = @$; }
-  | uterm '^' sint                  { $$ = $1; $$->unit = unit_pow($1->unit, $3); $$->span = @$; }
+  | uterm '^' sint                  {
+                                      $$ = $1;
+                                      if (unit_pow_error($1->unit))
+                                          diag_error(@1, "%s", unit_pow_error($1->unit));
+                                      else
+                                          $$->unit = unit_pow($1->unit, $3);
+                                      $$->span = @$;
+                                    }
     ;
 
 sint:

@@ -101,6 +101,8 @@ Unit unit_one(void);
    (an absolute temperature with an offset, degC, combined with anything),
    or NULL; units.c's parser and the declared-unit grammar both ask it. */
 const char *unit_combine_error(Unit a, Unit b);
+/* The same for a power of a. */
+const char *unit_pow_error(Unit a);
 Unit unit_mul(Unit a, Unit b);
 Unit unit_div(Unit a, Unit b);
 Unit unit_pow(Unit a, double p);

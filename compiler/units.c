@@ -374,8 +374,8 @@ static int up_factor(UnitParser *up, Unit *out, const char **off)
     up->p++;
     if (!up_exponent(up, &e))
         return 0;
-    if (*off)
-        return up_fail(up, *off, "an absolute temperature unit cannot be raised to a power; use K");
+    if (unit_pow_error(*out))
+        return up_fail(up, *off, unit_pow_error(*out));
     *out = unit_pow(*out, e);
     return 1;
 }
@@ -399,6 +399,11 @@ static int up_unit(UnitParser *up, Unit *out, const char **off)
             return up_fail(up, *off ? *off : roff, unit_combine_error(*out, rhs));
         *out = op == '*' ? unit_mul(*out, rhs) : unit_div(*out, rhs);
     }
+}
+
+const char *unit_pow_error(Unit a)
+{
+    return a.offset != 0 ? "an absolute temperature unit cannot be raised to a power; use K" : NULL;
 }
 
 const char *unit_combine_error(Unit a, Unit b)
