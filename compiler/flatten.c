@@ -407,13 +407,14 @@ static void instance_annotations(Ctx *cx, Inst *child, Node *m)
 
 /* ------------------------------------------------------ units */
 
-/* a +, -, comparison, equation or branch pair: both sides share one unit */
-static TE unify(Ctx *cx, TE a, TE b, Span s, const char *what)
+/* a +, -, comparison, equation or branch pair: both sides share one unit;
+   sides[0] and sides[1] name them in the message */
+static TE unify_sides(Ctx *cx, TE a, TE b, Span s, const char *what, const char *const sides[2])
 {
     if (a.k == UK_KNOWN && b.k == UK_KNOWN) {
         if (!dim_eq(a.d, b.d))
-            ferr(cx, s, "unit mismatch%s%s: left side is %s, right side is %s", what[0] ? " in " : "", what,
-                 ustr(cx, a), ustr(cx, b));
+            ferr(cx, s, "unit mismatch%s%s: %s is %s, %s is %s", what[0] ? " in " : "", what, sides[0], ustr(cx, a),
+                 sides[1], ustr(cx, b));
         return a;
     }
     if (a.k == UK_KNOWN)
@@ -421,6 +422,12 @@ static TE unify(Ctx *cx, TE a, TE b, Span s, const char *what)
     if (b.k == UK_KNOWN)
         return b;
     return a.k == UK_FREE ? a : b;
+}
+
+static TE unify(Ctx *cx, TE a, TE b, Span s, const char *what)
+{
+    static const char *const sides[2] = {"left side", "right side"};
+    return unify_sides(cx, a, b, s, what, sides);
 }
 
 static TE te_mul(TE a, TE b, Expr *e, int div)
@@ -1043,7 +1050,8 @@ static TE conv_node(Ctx *cx, Inst *in, FScope *fsc, Node *n)
     }
     case NK_IF: {
         TE c = conv(cx, in, fsc, n->a), t = conv(cx, in, fsc, n->b), f = conv(cx, in, fsc, n->c);
-        TE u = unify(cx, t, f, span_join(n->b->span, n->c->span), "if branches");
+        static const char *const branches[2] = {"then branch", "else branch"};
+        TE u = unify_sides(cx, t, f, span_join(n->b->span, n->c->span), "if branches", branches);
         (void)c;
         return te(expr_if(cx->pool, c.e, t.e, f.e), u.k, u.d);
     }

@@ -61,7 +61,10 @@ Node *parse_file(Arena *a, const char *path, Span from)
     if (fseek(f, 0, SEEK_END) != 0 || (n = ftell(f)) < 0 || fseek(f, 0, SEEK_SET) != 0 ||
         n > 64L * 1024 * 1024) {
         fclose(f);
-        diag_plain_error("cannot read '%s': not a regular file or too large", path);
+        if (from.file >= 0)                       /* at the import that named it, as for a missing file */
+            diag_error(from, "cannot read '%s': not a regular file or too large", path);
+        else
+            diag_plain_error("cannot read '%s': not a regular file or too large", path);
         return NULL;
     }
     text = arena_alloc(a, (size_t)n + 1);

@@ -48,8 +48,11 @@ static void report_unbalanced(const FlatSystem *fs, const BltGraph *g, const Blt
        equations, the over-determined part more equations than unknowns */
     for (i = 0; i < d.nunder_vars && shown < 12; i++, shown++) {
         const FlatVar *v = &fs->vars[unk_var[d.under_vars[i]]];
-        diag_note(v->span, "%s '%s' is one of %d unknown%s that share only %d equation%s", var_what(v), v->name,
-                  d.nunder_vars, d.nunder_vars == 1 ? "" : "s", d.nunder_eqs, d.nunder_eqs == 1 ? "" : "s");
+        if (d.nunder_vars == 1 && d.nunder_eqs == 0)
+            diag_note(v->span, "%s '%s' is in no equation that could determine it", var_what(v), v->name);
+        else
+            diag_note(v->span, "%s '%s' is one of %d unknown%s that share only %d equation%s", var_what(v), v->name,
+                      d.nunder_vars, d.nunder_vars == 1 ? "" : "s", d.nunder_eqs, d.nunder_eqs == 1 ? "" : "s");
     }
     for (i = 0; i < d.nover_eqs && shown < 12; i++, shown++)
         diag_note(fs->eqs[eq_of[d.over_eqs[i]]].span, "this is one of %d equations that determine only %d unknown%s",
@@ -373,7 +376,8 @@ void sched_dump_blt(FILE *f, const Schedule *s)
 {
     const FlatSystem *fs = s->fs;
     int i, j, k;
-    fprintf(f, "model %s: %d states, %d blocks, %d zero crossings\n", fs->model, s->nstates, s->nsteps, s->nroots);
+    fprintf(f, "model %s: %d state%s, %d block%s, %d zero crossing%s\n", fs->model, s->nstates, s->nstates == 1 ? "" : "s",
+            s->nsteps, s->nsteps == 1 ? "" : "s", s->nroots, s->nroots == 1 ? "" : "s");
     for (i = 0; i < s->nsteps; i++) {
         const SchedStep *st = &s->steps[i];
         fprintf(f, "block %d: %s", i + 1, st->kind == SK_ASSIGN ? "solve" : "newton");

@@ -80,7 +80,7 @@ int main(void)
     bad |= check_at(m, x, d, u, p, "perturbed");
     if (checked == 0)                             /* every entry at a switch: nothing was tested */
         bad = 1;
-    printf("%s: %d states, Jacobian %s (%d entries compared, %d at a switch)\n", m->name, m->n_x,
+    printf("%s: %d state%s, Jacobian %s (%d entries compared, %d at a switch)\n", m->name, m->n_x, m->n_x == 1 ? "" : "s",
            bad ? "WRONG" : "matches differences", checked, skipped);
     free(x);
     free(d);
