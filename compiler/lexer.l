@@ -199,6 +199,12 @@ UNIT    {WORD}{UPOW}?([*/]{WORD}{UPOW}?)*
 ">"                     { return TK_GT; }
 [-+*/^(){}\[\],;:=.@]   { return yytext[0]; }
 
+[\xC2-\xF4][\x80-\xBF]{1,3} {
+                          /* one UTF-8 character, one error (not one per byte) */
+                          diag_error(*yylloc, "stray character '%s' in model (a model is ASCII outside comments "
+                                     "and strings)", yytext);
+                        }
+
 .                       {
                           unsigned char c = (unsigned char)yytext[0];
                           if (c >= 32 && c < 127)
