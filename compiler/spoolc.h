@@ -545,6 +545,10 @@ int stiff_modes(int n, const double *J, double *lr, double *li, double *P);
    step) and each c in ch[0..nch-1], the LU of I - c*J_bb. lo[b], hi[b]:
    the smallest and largest |pivot| over the points (scale-free: compare
    with 1). Returns the points used. */
+/* The groups of r for EmitOptions.group, after refusing every annotated
+   @reduce whose quasi-steady equation is singular (made implicit, the reason
+   in r's table; with warn also on stderr). Allocated in a. */
+int *stiff_groups(Arena *a, const FlatSystem *fs, StiffResult *r, int warn);
 int stiff_pivot_check(const StiffResult *r, const int *group, const int *blk, const int *pos, int nb,
                       const double *ch, int nch, double *lo, double *hi);
 
@@ -579,6 +583,45 @@ typedef struct OpCount {
 } OpCount;
 /* The static operation count of the NAME_step that emit_model would write. */
 int emit_step_opcount(const Schedule *s, const EmitOptions *o, OpCount *out);
+
+/* ------------------------------------------------------------- options.c */
+
+/* The spool command line, for main.c. */
+typedef enum { CMD_NONE, CMD_CHECK, CMD_COMPILE, CMD_RUN, CMD_REPORT, CMD__COUNT } Command;  /* ORDER CMD */
+extern const char *const opt_command_names[];       /* ORDER CMD */
+enum { DUMP_AST = 1, DUMP_FLAT = 2, DUMP_BLT = 4 };
+
+typedef struct Args {
+    Command cmd;
+    const char *file;                             /* the model file */
+    const char *outdir;                           /* compile: -o DIR */
+    const char *model;                            /* --model: accepted, not used yet */
+    double step;                                  /* --step in seconds; default 1 ms */
+    double horizon;                               /* report: --horizon of the reference run, default 0.5 s */
+    int step_given;                               /* --step on the command line: compile emits NAME_step */
+    const char *input;                            /* report: --input CSV of the reference run, or NULL */
+    int scheme;                                   /* --scheme: SCHEME_* of NAME_step */
+    int dump;                                     /* check: DUMP_* bits */
+    int solver_rt;                                /* run --solver rt: the generated step is needed */
+    char **sim;                                   /* run: options for the simulator (spool_main) */
+    int nsim;
+    const char **include;                         /* -I DIR, in order */
+    int ninclude, capinclude;
+} Args;
+/* Fill o from argv. Returns -1 to go on with the pipeline, or the exit
+   status: 0 after --help or --version, 1 after a mistake (reported). */
+int opt_parse(Arena *a, Args *o, int argc, char **argv);
+
+/* -------------------------------------------------------------- report.c */
+
+/* What spool report prints after stiff_report (main.c's pipeline). */
+/* Each reduced state's replacement: the quasi-steady equation, solved or Newton. */
+void report_reduced(const Schedule *s, const EmitOptions *eo);
+/* The formula of NAME_step and its static operation count. */
+void report_opcount(const Schedule *s, const EmitOptions *eo);
+/* The step's fixed pivot order at the sampled points (stiff_pivot_check): with
+   print, a line per block; otherwise a warning on stderr where it is unsafe. */
+void report_pivots(Arena *a, const Schedule *s, const StiffResult *sr, const EmitOptions *eo, int print);
 
 /* --------------------------------------------------------------- driver.c */
 

@@ -706,3 +706,25 @@ int stiff_pivot_check(const StiffResult *r, const int *group, const int *blk, co
     arena_free(a);
     return used;
 }
+
+/* The groups of sr as the emitter takes them (EmitOptions.group). An
+   annotated reduction whose quasi-steady equation is singular somewhere would
+   divide by zero in the step: it is refused, the state integrated implicitly,
+   with the reason in sr's table and, with warn, a warning on stderr. */
+int *stiff_groups(Arena *a, const FlatSystem *fs, StiffResult *sr, int warn)
+{
+    int *g = arena_alloc(a, sizeof(int) * (size_t)(sr->n + 1)), i;
+    for (i = 0; i < sr->n; i++) {
+        StiffState *st = &sr->st[i];
+        if (st->group == GROUP_REDUCED && st->singular) {
+            const char *why = arena_printf(a, "quasi-steady equation singular at t = %.6g s", st->singular_t);
+            st->group = GROUP_IMPLICIT;
+            st->reason = arena_printf(a, "annotated @reduce, refused: %s", why);
+            if (warn)
+                fprintf(stderr, "spool: warning: @reduce of '%s' refused: %s; it is integrated implicitly\n",
+                        fs->vars[st->var].name, why);
+        }
+        g[i] = st->group;
+    }
+    return g;
+}
