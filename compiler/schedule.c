@@ -552,8 +552,11 @@ static void hoist_schedule(Hoist *h, Schedule *s)
         for (j = 0; st->kind == SK_NEWTON && j < st->n * st->n; j++)
             st->jac[j] = hoist(h, st->jac[j]);
     }
-    for (i = 0; s && i < s->nroots; i++)
-        s->roots[i] = hoist(h, s->roots[i]);
+    for (i = 0; s && i < s->nroots; i++) {       /* a relation of parameters alone stays whole: its g is a - b */
+        Expr *r = hoist(h, s->roots[i]);
+        if (r->kind >= EX_LT && r->kind <= EX_NE)
+            s->roots[i] = r;
+    }
     for (i = 0; s && s->jac && i < s->nstates * s->nstates; i++)
         s->jac[i] = hoist(h, s->jac[i]);
     for (i = 0; s && s->der && i < s->nstates; i++)
