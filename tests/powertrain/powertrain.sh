@@ -162,6 +162,57 @@ M
         && ok "driver: $(cat "$tmp/r") (limit 0.05 m/s)" || bad "driver: $(cat "$tmp/r")"
 }
 
+# The shift schedule (models/lib/shift.spool) at 50 % throttle on a speed ramp
+# of 1.7 km/h per second up to 60 s and down again: each shift at the first
+# 10 ms sample past its speed (20, 40, 60 km/h up; 45, 30, 12 km/h down),
+# computed here; no other change of gear.
+case_shift_schedule() {
+    cat >"$tmp/m.spool" <<M
+import "$src/models/lib/shift.spool";
+model Ramp {
+    ShiftSchedule tcu;
+    tcu.v = if time < 60 s then (1.7 km/h)*time/(1 s) else (1.7 km/h)*(120 s - time)/(1 s);
+    tcu.throttle = 0.5;
+    output gear: 1 = tcu.gear;
+}
+M
+    "$spool" run "$tmp/m.spool" --stop 120 --sample 0.01 --no-progress -o "$tmp/c.csv" || { bad "spool run failed"; return; }
+    awk -F, 'NR > 2 && $2 != g { printf "%s:%d ", $1, $2 } { g = $2 }' "$tmp/c.csv" >"$tmp/got"
+    awk 'BEGIN { # the first sample k/100 s past each crossing of v = 1.7 t (up) or 1.7 (120 - t) (down)
+        split("20 40 60", up, " "); split("45 30 12", dn, " ")
+        for (i = 1; i <= 3; i++) { t = up[i] / 1.7; k = int(t * 100) + 1; printf "%.2f:%d ", k / 100, i + 1 }
+        for (i = 1; i <= 3; i++) { t = 120 - dn[i] / 1.7; k = int(t * 100) + 1; printf "%.2f:%d ", k / 100, 4 - i } }' |
+        sed 's/\.\([0-9]\)0:/.\1:/g; s/\.00:/:/g' >"$tmp/want"
+    [ "$(cat "$tmp/got")" = "$(cat "$tmp/want")" ] && ok "shifts at $(cat "$tmp/got")" \
+        || bad "shifts at $(cat "$tmp/got"), expected $(cat "$tmp/want")"
+}
+
+# The hysteresis and the hold: a speed that wanders 19-21 km/h around the
+# 1-2 up-shift speed (20 km/h) shifts up once and never back (2-1 is at
+# 12 km/h); a step from 0 to 50 km/h shifts 1-2 at once and 2-3 only t_hold
+# = 1.5 s later (within one 10 ms sample).
+case_shift_hysteresis() {
+    cat >"$tmp/m.spool" <<M
+import "$src/models/lib/shift.spool";
+model Wander {
+    ShiftSchedule a;
+    ShiftSchedule b;
+    a.v = 20 km/h + (1 km/h)*sin(2*time/(1 s));
+    a.throttle = 0.5;
+    b.v = if time < 1 s then 0 km/h else 50 km/h;
+    b.throttle = 0.5;
+    output ga: 1 = a.gear;
+    output gb: 1 = b.gear;
+}
+M
+    "$spool" run "$tmp/m.spool" --stop 30 --sample 0.01 --no-progress -o "$tmp/c.csv" || { bad "spool run failed"; return; }
+    n=$(awk -F, 'NR > 2 && $2 != g { n++ } { g = $2 } END { print n + 0 }' "$tmp/c.csv")
+    [ "$n" = 1 ] && ok "around the 1-2 speed: $n change of gear" || bad "around the 1-2 speed: $n changes of gear, expected 1"
+    awk -F, 'NR > 2 && $3 != g { t[$3] = $1 } { g = $3 }
+        END { d = t[3] - t[2]; printf "1-2 at %s s, 2-3 at %s s, %.3f s apart", t[2], t[3], d; exit !(d >= 1.5 - 1e-9 && d <= 1.51 + 1e-9 && t[2] <= 1.01 + 1e-9) }' \
+        "$tmp/c.csv" >"$tmp/r" && ok "hold: $(cat "$tmp/r") (limit 1.5 to 1.51 s)" || bad "hold: $(cat "$tmp/r")"
+}
+
 type "case_$case" >/dev/null 2>&1 || { echo "powertrain.sh: unknown case '$case'" >&2; exit 2; }
 echo "powertrain.$case:"
 "case_$case"
