@@ -537,18 +537,20 @@ int stiff_analyse(Arena *a, const Schedule *s, const char *samples_path, double 
 void stiff_report(FILE *f, const Schedule *s, const StiffResult *r);
 /* Eigenvalues lr[k] + i*li[k] of the n x n column-major J and participation
    factors P[i + k*n] of state i in mode k (each mode's column sums to 1);
-   the arrays hold n, n and n*n. 0 ok, 1 after an error (LAPACK failed). */
-int stiff_modes(int n, const double *J, double *lr, double *li, double *P);
+   the arrays hold n, n and n*n. R, if not NULL (n*n): |r_ik|, the modulus of
+   state i's component of mode k's unit right eigenvector. 0 ok, 1 after an
+   error (LAPACK failed). */
+int stiff_modes(int n, const double *J, double *lr, double *li, double *P, double *R);
+/* The groups of r for EmitOptions.group, after refusing every annotated
+   @reduce whose quasi-steady equation is singular (made implicit, the reason
+   in r's table; with warn also on stderr). Allocated in a. */
+int *stiff_groups(Arena *a, const FlatSystem *fs, StiffResult *r, int warn);
 /* The LU without pivoting that NAME_step does, at every sampled point (the
    reduced system's Jacobian: a Schur complement where states are reduced):
    for each of the nb blocks (blk[i] per state, -1: none; pos[i] its pivot
    step) and each c in ch[0..nch-1], the LU of I - c*J_bb. lo[b], hi[b]:
    the smallest and largest |pivot| over the points (scale-free: compare
    with 1). Returns the points used. */
-/* The groups of r for EmitOptions.group, after refusing every annotated
-   @reduce whose quasi-steady equation is singular (made implicit, the reason
-   in r's table; with warn also on stderr). Allocated in a. */
-int *stiff_groups(Arena *a, const FlatSystem *fs, StiffResult *r, int warn);
 int stiff_pivot_check(const StiffResult *r, const int *group, const int *blk, const int *pos, int nb,
                       const double *ch, int nch, double *lo, double *hi);
 

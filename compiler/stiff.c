@@ -15,6 +15,14 @@
 **   P_PART       a state takes part in mode k when its participation factor
 **                p_ik >= 0.1 (and always in its own most participating mode,
 **                so a state spread thinly over many modes is not left without any);
+**   R_MOVE       a state is moved by mode k when its component of the mode's
+**                right eigenvector, in units of the state's largest magnitude
+**                along the reference run, is at least 0.1 of the largest such
+**                component: a mode that moves a state counts for that state's
+**                fastest time constant even where its participation is small
+**                (HIRES: the fast mode (1, -1) in (y7, y8) has p = 0.02 in y7),
+**                so a fast subspace is never split between the explicit and
+**                the implicit group;
 **   EXPLICIT_MAX explicit when h*|lambda| <= 0.5 in every mode it takes part in, at
 **                every point: explicit Euler's local error (h*lambda)^2/2 is at most
 **                1/8 of the mode per step, and a real or well-damped mode is well
@@ -35,6 +43,7 @@
 ** Everything between explicit and reduced is implicit: stiff, not reducible.
 */
 #define P_PART 0.1
+#define R_MOVE 0.1
 #define EXPLICIT_MAX 0.5
 #define REDUCE_MIN 5.0
 #define COND_MAX 1e8
@@ -71,9 +80,11 @@ extern void dgesv_(const int *n, const int *nrhs, double *a, const int *lda, int
 ** lambda, conj(lambda) as two columns re, im of the first one's vector (the
 ** second's is the conjugate); its left vectors u satisfy u^H J = lambda u^H,
 ** so l = conj(u), and |l_i r_i| = |u_i| |r_i| for both members of the pair.
+** With R not NULL, also R[i + k*n] = |r_ik|, the modulus of state i's
+** component of mode k's right eigenvector (dgeev's are of unit length).
 ** Returns 0, or 1 if LAPACK failed (reported).
 */
-int stiff_modes(int n, const double *J, double *lr, double *li, double *P)
+int stiff_modes(int n, const double *J, double *lr, double *li, double *P, double *R)
 {
     double *a, *vl, *vr, *work, wq;
     int i, k, info = 0, lwork = -1;
@@ -103,8 +114,14 @@ int stiff_modes(int n, const double *J, double *lr, double *li, double *P)
         double *pk = P + (size_t)k * n, sum = 0;
         for (i = 0; i < n; i++) {
             double r = vr[i + (size_t)k * n], l = vl[i + (size_t)k * n];
+            double rm = pair ? hypot(r, vr[i + (size_t)(k + 1) * n]) : fabs(r);
+            if (R) {
+                R[i + (size_t)k * n] = rm;
+                if (pair)
+                    R[i + (size_t)(k + 1) * n] = rm;
+            }
             if (pair)
-                pk[i] = hypot(l, vl[i + (size_t)(k + 1) * n]) * hypot(r, vr[i + (size_t)(k + 1) * n]);
+                pk[i] = hypot(l, vl[i + (size_t)(k + 1) * n]) * rm;
             else
                 pk[i] = fabs(l * r);
             sum += pk[i];
@@ -137,6 +154,7 @@ int stiff_modes(int n, const double *J, double *lr, double *li, double *P)
 typedef struct Samples {
     int n, npoints, cap;
     double *t;
+    double *x;                                    /* the states at each point, n per point */
     double *J;
 } Samples;
 
@@ -280,11 +298,13 @@ static int samples_read(Arena *a, const char *path, const Schedule *s, Samples *
             continue;
         }
         if (sm->npoints == sm->cap) {
-            int oldcap = sm->cap;
+            int oldcap = sm->cap, xcap = sm->cap;
             sm->t = arena_grow(a, sm->t, &oldcap, sm->npoints + 1, sizeof *sm->t);
+            sm->x = arena_grow(a, sm->x, &xcap, sm->npoints + 1, (size_t)n * sizeof *sm->x);
             sm->J = arena_grow(a, sm->J, &sm->cap, sm->npoints + 1, (size_t)n * (size_t)n * sizeof *sm->J);
         }
         sm->t[sm->npoints] = row[0];
+        memcpy(sm->x + (size_t)sm->npoints * (size_t)n, row + 1, (size_t)n * sizeof *row);
         memcpy(sm->J + (size_t)sm->npoints * (size_t)n * (size_t)n, row + 1 + n, (size_t)n * (size_t)n * sizeof *row);
         sm->npoints++;
     }
@@ -458,7 +478,7 @@ int stiff_analyse(Arena *a, const Schedule *s, const char *samples_path, double 
     const FlatSystem *fs = s->fs;
     const int n = s->nstates;
     Samples sm;
-    double *lr, *li, *P, *fast, *slow, *pmax;
+    double *lr, *li, *P, *R, *scale, *fast, *slow, *pmax;
     int *inR, pt, i, k;
 
     memset(out, 0, sizeof *out);
@@ -476,20 +496,35 @@ int stiff_analyse(Arena *a, const Schedule *s, const char *samples_path, double 
     lr = arena_alloc(a, (size_t)(n + 1) * sizeof *lr);
     li = arena_alloc(a, (size_t)(n + 1) * sizeof *li);
     P = arena_alloc(a, ((size_t)n * n + 1) * sizeof *P);
+    R = arena_alloc(a, ((size_t)n * n + 1) * sizeof *R);
+    scale = arena_alloc(a, (size_t)(n + 1) * sizeof *scale);   /* per state: largest |x| along the run, else 1 */
     fast = arena_alloc(a, (size_t)(n + 1) * sizeof *fast);   /* per state: max |lambda| of its modes */
     slow = arena_alloc(a, (size_t)(n + 1) * sizeof *slow);   /* per state: min |lambda| of its modes */
     pmax = arena_alloc(a, (size_t)(n + 1) * sizeof *pmax);
     inR = arena_alloc(a, (size_t)(n + 1) * sizeof *inR);
-    for (i = 0; i < n; i++)
+    for (i = 0; i < n; i++) {
         slow[i] = INFINITY;
+        scale[i] = 0;
+        for (pt = 0; pt < sm.npoints; pt++)
+            scale[i] = fmax(scale[i], fabs(sm.x[(size_t)pt * n + i]));
+        if (!(scale[i] > 0) || !isfinite(scale[i]))
+            scale[i] = 1;                         /* zero all along: its own unit */
+    }
 
     for (pt = 0; pt < sm.npoints; pt++) {
         const double *J = sm.J + (size_t)pt * n * n;
         double norm = 0;
         int j;
 
-        if (stiff_modes(n, J, lr, li, P) != 0)
+        if (stiff_modes(n, J, lr, li, P, R) != 0)
             return 1;
+        for (k = 0; k < n; k++) {                 /* R: the right vectors in the states' scales, largest 1 */
+            double *rk = R + (size_t)k * n, big = 0;
+            for (i = 0; i < n; i++)
+                big = fmax(big, rk[i] /= scale[i]);
+            for (i = 0; i < n; i++)
+                rk[i] = big > 0 ? rk[i] / big : 0;
+        }
         for (j = 0; j < n; j++) {                 /* ||J||_1: largest column sum */
             double c = 0;
             for (i = 0; i < n; i++)
@@ -518,6 +553,8 @@ int stiff_analyse(Arena *a, const Schedule *s, const char *samples_path, double 
             }
             for (i = 0; i < n; i++) {
                 double p = P[i + (size_t)k * n];
+                if (R[i + (size_t)k * n] >= R_MOVE && mag > fast[i])
+                    fast[i] = mag;                /* moved by it: not explicit if it is fast */
                 if (p < P_PART && p < pmax[i])
                     continue;
                 if (mag > fast[i])

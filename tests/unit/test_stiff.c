@@ -122,7 +122,7 @@ static void test_modes(void)
     for (i = 0; i < 3; i++)
         for (k = 0; k < 3; k++)
             Jc[i + k * 3] = Jr[i * 3 + k];
-    ASSERT(0, stiff_modes(3, Jc, lr, li, P));
+    ASSERT(0, stiff_modes(3, Jc, lr, li, P, NULL));
     for (k = 0; k < 3; k++) {
         double complex r[3], l[3], lam = lr[k] + I * li[k];
         double w[3], tot = 0;
@@ -150,7 +150,7 @@ static void test_modes(void)
     {
         const double w0 = 1000, zeta = 0.05;
         double J2[4] = { 0, -w0 * w0, 1, -2 * zeta * w0 }, l2[2], i2[2], P2[4];
-        ASSERT(0, stiff_modes(2, J2, l2, i2, P2));
+        ASSERT(0, stiff_modes(2, J2, l2, i2, P2, NULL));
         for (i = 0; i < 4; i++)
             ASSERT_NEAR(0.5, P2[i], 1e-12);
         ASSERT_NEAR(-zeta * w0, l2[0], 1e-9);
@@ -160,7 +160,7 @@ static void test_modes(void)
     /* a diagonal matrix: each state is its own mode */
     {
         double J3[9] = { -3, 0, 0, 0, -1e5, 0, 0, 0, -7 }, l3[3], i3[3], P3[9];
-        ASSERT(0, stiff_modes(3, J3, l3, i3, P3));
+        ASSERT(0, stiff_modes(3, J3, l3, i3, P3, NULL));
         for (k = 0; k < 3; k++) {
             int who = l3[k] == -3 ? 0 : l3[k] == -1e5 ? 1 : 2;
             for (i = 0; i < 3; i++)
@@ -171,7 +171,7 @@ static void test_modes(void)
     /* an exact Jordan block: l and r share no entry; the weights still sum to 1 */
     {
         double J4[4] = { -2, 0, 1, -2 }, l4[2], i4[2], P4[4];
-        ASSERT(0, stiff_modes(2, J4, l4, i4, P4));
+        ASSERT(0, stiff_modes(2, J4, l4, i4, P4, NULL));
         ASSERT_NEAR(1, P4[0] + P4[1], 1e-12);
         ASSERT_NEAR(1, P4[2] + P4[3], 1e-12);
     }

@@ -1,0 +1,54 @@
+#!/bin/sh
+# stiff.sh: problems of the Bari test set for IVP solvers (F. Mazzia, C.
+# Magherini et al., "Test Set for IVP Solvers", Univ. of Bari), written as
+# Spool models in this folder, against the reference solutions the test set
+# publishes, and the real-time step's partition and verification on them.
+# usage: stiff.sh SPOOL SRC_DIR CASE
+set -u
+spool=$1
+src=$2
+case=$3
+here="$src/tests/stiff"
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-stiff.XXXXXX") || exit 1
+trap 'rm -rf "$tmp"' EXIT INT TERM
+pass=0
+fail=0
+ok() { echo "  PASS: $*"; pass=$((pass + 1)); }
+bad() { echo "  FAIL: $*"; fail=$((fail + 1)); }
+
+# HIRES at t = 321.8122 under CVODE (rtol 1e-10, atol 1e-12) against the test
+# set's reference solution (its 'hires' problem description): every
+# component within 1e-6 relative (the CSV keeps 10 digits; CVODE's global
+# error at rtol 1e-10 over the horizon is some 1e-8 here).
+case_hires_reference() {
+    "$spool" run "$here/hires.spool" --stop 321.8122 --times 321.8122 --rtol 1e-10 --atol 1e-12 --no-progress \
+        -o "$tmp/c.csv" || { bad "spool run failed"; return; }
+    awk -F, 'BEGIN { split("0.7371312573325668e-3 0.1442485726316185e-3 0.5888729740967575e-4 0.1175651343283149e-2 " \
+                           "0.2386356198831331e-2 0.6238968252742796e-2 0.2849998395185769e-2 0.2850001604814231e-2", r, " ") }
+        $1 == 321.8122 { for (i = 1; i <= 8; i++) { e = ($(i + 1) - r[i]) / r[i]; if (e < 0) e = -e; if (e > m) { m = e; w = i } } n++ }
+        END { printf "%.3g (y%d)", m, w; exit !(n == 1 && m <= 1e-6) }' "$tmp/c.csv" >"$tmp/r" \
+        && ok "HIRES at 321.8122 against the reference: worst relative error $(cat "$tmp/r") (limit 1e-6)" \
+        || bad "HIRES against the reference: $(cat "$tmp/r")"
+}
+
+# The real-time partition at h = 10 ms: HIRES's fast mode is (1, -1) in
+# (y7, y8), so y7 and y8 are in one group, and the step conserves y7 + y8 to
+# rounding (1e-9 of it: both are integrated by the same linear formula, which
+# keeps every linear invariant of the right-hand side).
+case_hires_partition() {
+    "$spool" report "$here/hires.spool" --step 10ms --horizon 321.8122 >"$tmp/rep" 2>&1 || { bad "spool report failed"; cat "$tmp/rep"; return; }
+    g7=$(awk '$1 == "y7" { print $4 }' "$tmp/rep")
+    g8=$(awk '$1 == "y8" { print $4 }' "$tmp/rep")
+    [ -n "$g7" ] && [ "$g7" = "$g8" ] && ok "y7 and y8 in one group: $g7" || bad "y7 is $g7, y8 is $g8"
+    "$spool" run "$here/hires.spool" --solver rt --step 10ms --horizon 321.8122 --stop 321.81 --sample 1 --no-progress \
+        -o "$tmp/rt.csv" 2>"$tmp/err" || { bad "spool run --solver rt failed: $(cat "$tmp/err")"; return; }
+    awk -F, 'NR > 1 { e = $10 - 0.0057; if (e < 0) e = -e; if (e > m) m = e; n++ } END { printf "%.3g over %d rows", m, n; exit !(n == 323 && m <= 0.0057e-9) }' \
+        "$tmp/rt.csv" >"$tmp/r" && ok "y7 + y8 conserved by the step: max drift $(cat "$tmp/r") (limit 5.7e-12)" \
+        || bad "y7 + y8 drifts: $(cat "$tmp/r")"
+}
+
+type "case_$case" >/dev/null 2>&1 || { echo "stiff.sh: unknown case '$case'" >&2; exit 2; }
+echo "stiff.$case:"
+"case_$case"
+echo "$pass passed, $fail failed"
+[ "$fail" -eq 0 ] && [ "$pass" -gt 0 ]
