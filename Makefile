@@ -41,10 +41,10 @@ demo: build
 	$(SPOOL) run "$(DEMO_MODEL)" --stop 2 --sample 1ms --rtol 1e-8 --atol 1e-10 --no-progress --output "$(DEMO_CSV)"
 	@echo "demo: first rows of the result (CVODE, the full model):"
 	@head -n 6 "$(DEMO_CSV)"
-	@echo "demo: the real-time partition at 1 ms, and the HIL C code in $(DEMO_HIL)/:"
-	$(SPOOL) report "$(DEMO_MODEL)" --step 1ms
-	$(SPOOL) compile "$(DEMO_MODEL)" -o "$(DEMO_HIL)" --step 1ms
-	$(SPOOL) run "$(DEMO_MODEL)" --solver rt --step 1ms --stop 2 --sample 1ms --no-progress --output "$(DEMO_RT_CSV)"
+	@echo "demo: the real-time partition at 1 ms, its verification over the 2 s, and the HIL C code in $(DEMO_HIL)/:"
+	$(SPOOL) report "$(DEMO_MODEL)" --step 1ms --horizon 2
+	$(SPOOL) compile "$(DEMO_MODEL)" -o "$(DEMO_HIL)" --step 1ms --horizon 2
+	$(SPOOL) run "$(DEMO_MODEL)" --solver rt --step 1ms --horizon 2 --stop 2 --sample 1ms --no-progress --output "$(DEMO_RT_CSV)"
 	@echo "demo: the 1 ms step against CVODE, every column: NRMSE %, RMSE/mean %, instants"
 	@sh scripts/nrmse.sh "$(DEMO_CSV)" "$(DEMO_RT_CSV)" $$(head -n 1 "$(DEMO_CSV)" | cut -d, -f2- | tr , ' ')
 	@echo "demo: $(DEMO_MODEL) simulated for 2 s: $(DEMO_CSV) (CVODE), $(DEMO_RT_CSV) (NAME_step at 1 ms)"

@@ -516,3 +516,78 @@ done:
     interrupts_restore(&saved);
     return rc;
 }
+
+/* ------------------------------------------------------------- verification */
+
+enum { VERIFY_ROWS = 1000 };                      /* instants compared, at most (about) */
+
+static void verify_args(Arena *a, ArgVec *av, const char *solver, const VerifyResult *r, const char *out,
+                        const char *input_csv)
+{
+    const char *fixed[] = {"--solver", solver, "--t0", "0", "--all", "--no-progress", "--output", out};
+    size_t i;
+    for (i = 0; i < sizeof fixed / sizeof fixed[0]; i++)
+        argv_push(a, av, fixed[i]);
+    argv_push(a, av, "--stop");
+    argv_push(a, av, driver_seconds(a, r->stop));
+    argv_push(a, av, "--sample");
+    argv_push(a, av, driver_seconds(a, r->sample));
+    if (strcmp(solver, "cvode") == 0) {
+        argv_push(a, av, "--rtol");
+        argv_push(a, av, "1e-8");
+    }
+    if (input_csv) {
+        argv_push(a, av, "--input");
+        argv_push(a, av, input_csv);
+    }
+}
+
+/*
+** The verification runs the simulator twice on the same grid, a multiple of
+** the step: once under CVODE at the reference run's tolerance, once with
+** NAME_step; then verify_compare. The step's run may fail (a NaN, a
+** diverging state): that is a finding, not an error of spool's.
+*/
+int driver_verify(Arena *a, const Schedule *s, const EmitOptions *eo, const char *model_path, double horizon,
+                  const char *input_csv, VerifyResult *out)
+{
+    Interrupts saved;
+    ArgVec ref = {NULL, 0, 0}, run = {NULL, 0, 0};
+    char *dir, *exe, *ref_csv, *run_csv;
+    double nsteps = floor(horizon / eo->step + 1e-9), every;
+    int rc = 1, status;
+
+    if (nsteps < 1) {
+        diag_plain_error("the verification of '%s' needs a horizon of at least one step (%g s), not %g s", model_path,
+                         eo->step, horizon);
+        return 1;
+    }
+    every = ceil(nsteps / VERIFY_ROWS);
+    out->stop = nsteps * eo->step;
+    out->sample = every * eo->step;
+    out->failed = 0;
+    interrupts_to_children(&saved);
+    if (!(dir = driver_tempdir(a)))
+        goto done;
+    ref_csv = arena_printf(a, "%s/reference.csv", dir);
+    run_csv = arena_printf(a, "%s/step.csv", dir);
+    if (driver_build(a, s, eo, dir, &exe) != 0)
+        goto clean;
+    verify_args(a, &ref, "cvode", out, ref_csv, input_csv);
+    status = driver_simulate(a, exe, ref.v, ref.n);
+    if (status == 0) {
+        verify_args(a, &run, "rt", out, run_csv, input_csv);
+        if (driver_simulate(a, exe, run.v, run.n) != 0)
+            out->failed = 1;
+        rc = out->failed ? 0 : verify_compare(a, ref_csv, run_csv, out);
+    } else if (status == 128 + SIGINT)
+        diag_plain_error("interrupted");
+    else
+        diag_plain_error("the verification's CVODE run of '%s' failed (exit status %d)", model_path, status);
+clean:
+    driver_clean(dir);
+done:
+    interrupts_restore(&saved);
+    return rc;
+}
+

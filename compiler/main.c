@@ -18,6 +18,7 @@ static int spool_pipeline(Arena *a, const Args *o)
     Schedule *s;
     EmitOptions eo;
     StiffResult sr;
+    Verification ver;
 
     ast = parse_file(a, o->file, NO_SPAN);        /* parse.c, lexer.l, parser.y */
     if (diag_errors()) return 1;
@@ -43,6 +44,15 @@ static int spool_pipeline(Arena *a, const Args *o)
         eo.group = stiff_groups(a, fs, &sr, o->cmd != CMD_REPORT);   /* stiff.c: the groups, refused @reduce */
         eo.rt = sched_build_rt(fs, s, eo.group);  /* schedule.c */
         if (diag_errors()) return 1;
+        ver.tol = o->verify_tol;
+        ver.strict = o->verify_strict;
+        if (!o->no_verify && verify_step(a, fs, s, &eo, o->file, o->horizon, o->input, &ver) != 0)   /* verify.c */
+            return 1;
+        if (!o->no_verify && o->cmd != CMD_REPORT && verify_exceeds(&ver)) {
+            verify_print(stderr, a, &ver, o->step, 0);
+            if (ver.strict)
+                return 1;                         /* compile writes nothing, run runs nothing */
+        }
     }
 
     if (o->cmd == CMD_REPORT) {
@@ -62,7 +72,9 @@ static int spool_pipeline(Arena *a, const Args *o)
     case CMD_REPORT:
         report_opcount(s, &eo);
         report_pivots(a, s, &sr, &eo, 1);
-        return 0;
+        if (!o->no_verify)
+            verify_print(stdout, a, &ver, o->step, 1);
+        return ver.strict && verify_exceeds(&ver);
     default:                                      /* check */
         return 0;
     }

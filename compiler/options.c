@@ -36,6 +36,10 @@ static const char usage_text[] =
     "  --horizon T           length of the reference run (default 0.5s), sampled 50 times\n"
     "  --input FILE          input CSV of the reference run (default: the model's input defaults;\n"
     "                        also for compile --step, and run --solver rt takes its own --input)\n"
+    "  --verify-tol X        the step is run against CVODE over the horizon (also for compile --step\n"
+    "                        and run --solver rt); above an NRMSE of X (0.01 or 1%) on a state or\n"
+    "                        output, refuse: no code is written (default: warn above 1%)\n"
+    "  --no-verify           skip that run\n"
     "run (passed to the simulator):\n"
     "  --solver S            cvode (default), euler, rk4, or rt (the generated step function)\n"
     "  --t0 T, --stop T      start and stop time (default 0 and 1s)\n"
@@ -53,16 +57,16 @@ static const char usage_text[] =
     "Times are seconds or carry a unit: 2, 2s, 1ms, 0.1ms, 100us, 1e-3.\n";
 
 /* How an option's value is checked. ORDER VAL */
-enum { VAL_NONE, VAL_TEXT, VAL_TIME, VAL_STEP, VAL_TIMES, VAL_POSITIVE, VAL_SOLVER, VAL_SET, VAL_SCHEME };
+enum { VAL_NONE, VAL_TEXT, VAL_TIME, VAL_STEP, VAL_TIMES, VAL_POSITIVE, VAL_SOLVER, VAL_SET, VAL_SCHEME, VAL_FRACTION };
 static const char *const value_what[] = {                                  /* ORDER VAL */
     "", "a value", "a time (seconds, or with a unit: 2s, 10ms, 100us)",
     "a positive time (seconds, or with a unit: 1ms, 0.1ms, 100us)", "a comma-separated list of times",
     "a positive number", "a solver (cvode, euler, rk4 or rt)", "NAME=VALUE with a number as value",
-    "a scheme (ros2 or euler)"};
+    "a scheme (ros2 or euler)", "a positive fraction or percentage (0.01, 1%)"};
 
 /* What main does with an option. */
 enum { OPT_INCLUDE, OPT_MODEL, OPT_HELP, OPT_VERSION, OPT_OUTDIR, OPT_STEP, OPT_DUMP, OPT_SIM,
-       OPT_HORIZON, OPT_REPORT_INPUT, OPT_SCHEME };
+       OPT_HORIZON, OPT_REPORT_INPUT, OPT_SCHEME, OPT_VERIFY_TOL, OPT_NO_VERIFY };
 
 #define ON(c) (1u << (c))
 #define EVERY_CMD (ON(CMD_CHECK) | ON(CMD_COMPILE) | ON(CMD_RUN) | ON(CMD_REPORT))
@@ -91,6 +95,8 @@ static const Option options[] = {
     {"--horizon",     OPT_HORIZON, VAL_STEP,     ON(CMD_REPORT) | ON(CMD_COMPILE) | ON(CMD_RUN), 0, NULL},
     {"--scheme",      OPT_SCHEME,  VAL_SCHEME,   ON(CMD_REPORT) | ON(CMD_COMPILE) | ON(CMD_RUN), 0, NULL},
     {"--input",       OPT_REPORT_INPUT, VAL_TEXT, ON(CMD_REPORT) | ON(CMD_COMPILE), 0, NULL},
+    {"--verify-tol",  OPT_VERIFY_TOL, VAL_FRACTION, ON(CMD_REPORT) | ON(CMD_COMPILE) | ON(CMD_RUN), 0, NULL},
+    {"--no-verify",   OPT_NO_VERIFY, VAL_NONE,   ON(CMD_REPORT) | ON(CMD_COMPILE) | ON(CMD_RUN), 0, NULL},
     {"--solver",      OPT_SIM,     VAL_SOLVER,   ON(CMD_RUN), 0, NULL},
     {"--t0",          OPT_SIM,     VAL_TIME,     ON(CMD_RUN), 0, NULL},
     {"--stop",        OPT_SIM,     VAL_TIME,     ON(CMD_RUN), 0, NULL},
@@ -201,6 +207,13 @@ static const char *opt_value(Arena *a, const Option *op, const char *v)
         if (!strcmp(v, "ros2") || !strcmp(v, "euler"))
             return v;
         break;
+    case VAL_FRACTION: {                          /* 0.01 or 1% */
+        size_t n = strlen(v);
+        char *num = arena_strndup(a, v, n && v[n - 1] == '%' ? n - 1 : n);
+        if (is_number(num, &x) && x > 0)
+            return arena_printf(a, "%.17g", n && v[n - 1] == '%' ? x / 100 : x);
+        break;
+    }
     case VAL_SET:
         eq = strchr(v, '=');
         if (eq && eq != v && is_number(eq + 1, &x))
@@ -248,6 +261,7 @@ int opt_parse(Arena *a, Args *o, int argc, char **argv)
     memset(o, 0, sizeof *o);
     o->step = 1e-3;
     o->horizon = 0.5;
+    o->verify_tol = 0.01;
     o->sim = arena_alloc(a, sizeof *o->sim * (size_t)(2 * argc + 2));
 
     icmd = args_command(argc, argv, &help, &version);
@@ -330,6 +344,13 @@ int opt_parse(Arena *a, Args *o, int argc, char **argv)
             break;
         case OPT_REPORT_INPUT:
             o->input = val;
+            break;
+        case OPT_VERIFY_TOL:
+            o->verify_tol = strtod(val, NULL);
+            o->verify_strict = 1;
+            break;
+        case OPT_NO_VERIFY:
+            o->no_verify = 1;
             break;
         case OPT_SCHEME:
             o->scheme = strcmp(val, "euler") == 0 ? SCHEME_EULER : SCHEME_ROS2;

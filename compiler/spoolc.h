@@ -586,6 +586,44 @@ typedef struct OpCount {
 /* The static operation count of the NAME_step that emit_model would write. */
 int emit_step_opcount(const Schedule *s, const EmitOptions *o, OpCount *out);
 
+/* -------------------------------------------------------------- verify.c */
+
+/* The generated step against CVODE over the reference horizon (docs/numerics.md §9). */
+typedef struct VerifyResult {
+    int n;                                        /* signals: the states, then the outputs */
+    int nstates;
+    const char **name;
+    double *nrmse;                                /* per signal: RMSE / range of the reference (inf: not finite) */
+    int judged;                                   /* signals judged[..n-1] are held to the limit: the outputs (all if none) */
+    int worst;                                    /* the judged signal of the largest, -1: none */
+    int rows;                                     /* instants compared */
+    int failed;                                   /* the step's run failed (exit status != 0) */
+    double stop, sample;                          /* the span 0..stop, every sample s */
+} VerifyResult;
+/* r's signals: the states and outputs of s (nrmse unset). */
+void verify_signals(Arena *a, const Schedule *s, VerifyResult *r);
+/* NRMSE of every signal of r, run against ref, on their common instants
+   (the last row of an instant). 0 ok, 1 after an error (reported). */
+int verify_compare(Arena *a, const char *ref_path, const char *run_path, VerifyResult *r);
+typedef struct Verification {
+    double tol;                                   /* the limit on every signal's NRMSE (--verify-tol; 0.01) */
+    int strict;                                   /* --verify-tol given: above it, no code is written */
+    VerifyResult main;                            /* the step as compiled */
+    int nalt;                                     /* above the limit: the same with one group made implicit */
+    int alt_from[2];                              /* GROUP_EXPLICIT, GROUP_REDUCED: the group made implicit */
+    VerifyResult alt[2];
+} Verification;
+/* Verify the step of eo (its groups and rt schedule) against CVODE from 0
+   to horizon, with input (NULL: the input defaults); above v->tol also with
+   each of the explicit and reduced groups made implicit. 0 ok, 1 after an
+   error (reported). */
+int verify_step(Arena *a, FlatSystem *fs, const Schedule *s, const EmitOptions *eo, const char *path, double horizon,
+                const char *input, Verification *v);
+int verify_exceeds(const Verification *v);        /* the step failed, or a signal is above v->tol */
+/* One line (full: and a line per signal, for spool report; else prefixed
+   "spool: " for a warning on stderr), then the attribution runs. */
+void verify_print(FILE *f, Arena *a, const Verification *v, double step, int full);
+
 /* ------------------------------------------------------------- options.c */
 
 /* The spool command line, for main.c. */
@@ -603,6 +641,9 @@ typedef struct Args {
     int step_given;                               /* --step on the command line: compile emits NAME_step */
     const char *input;                            /* report: --input CSV of the reference run, or NULL */
     int scheme;                                   /* --scheme: SCHEME_* of NAME_step */
+    double verify_tol;                            /* --verify-tol: the step's NRMSE limit (default 0.01) */
+    int verify_strict;                            /* --verify-tol given: refuse above it */
+    int no_verify;                                /* --no-verify */
     int dump;                                     /* check: DUMP_* bits */
     int solver_rt;                                /* run --solver rt: the generated step is needed */
     char **sim;                                   /* run: options for the simulator (spool_main) */
@@ -651,6 +692,13 @@ int driver_build_and_run(const Schedule *s, const EmitOptions *eo, char **args, 
    0 ok, 1 after an error. */
 int driver_stiffness(Arena *a, const Schedule *s, const char *model_path, double step, double horizon,
                      const char *input_csv, StiffResult *out);
+/* spool compile --step, report --step, run --solver rt: emit s with eo's step,
+   run it under CVODE (rtol 1e-8) and with the step from 0 over the whole
+   steps within horizon, and compare (verify_compare) into out, whose
+   signals verify_signals set. 0 ok (out->failed if the step's run failed),
+   1 after an error. */
+int driver_verify(Arena *a, const Schedule *s, const EmitOptions *eo, const char *model_path, double horizon,
+                  const char *input_csv, VerifyResult *out);
 char *driver_tempdir(Arena *a);                   /* mkdtemp under $TMPDIR or /tmp; NULL after an error */
 int driver_remove_tree(const char *path);         /* rm -r, not following links: 0 ok */
 

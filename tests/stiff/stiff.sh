@@ -47,6 +47,41 @@ case_hires_partition() {
         || bad "y7 + y8 drifts: $(cat "$tmp/r")"
 }
 
+# The verification catches a wrong partition and names the group: HIRES with
+# y7 forced explicit (the split that the mode rule now avoids) is 7 % NRMSE
+# from CVODE at 10 ms; compile --verify-tol 1% refuses (exit 1, nothing
+# written) and notes that the explicit group made implicit brings it below
+# the limit; without --verify-tol it warns and writes the code.
+case_hires_verify() {
+    sed 's/state y7: 1 = 0;/state y7: 1 = 0 @explicit;/' "$here/hires.spool" >"$tmp/split.spool"
+    grep -q '@explicit' "$tmp/split.spool" || { bad "could not annotate y7"; return; }
+    "$spool" compile "$tmp/split.spool" -o "$tmp/out" --step 10ms --horizon 321.8122 --verify-tol 1% 2>"$tmp/err"
+    rc=$?
+    [ "$rc" = 1 ] && [ ! -e "$tmp/out" ] && ok "refused with --verify-tol 1%: exit 1, no output directory" \
+        || bad "--verify-tol 1%: exit $rc, output $(ls "$tmp/out" 2>&1)"
+    grep -q '^spool: error: verification: .*worst NRMSE [0-9.]* % (o[78]), limit 1 %; no code is written$' "$tmp/err" \
+        && ok "message: $(head -n 1 "$tmp/err")" || bad "message: $(cat "$tmp/err")"
+    n=$(sed -n 's/^spool: note: with the explicit states implicit instead: worst NRMSE \([0-9.e-]*\) % .*/\1/p' "$tmp/err")
+    awk -v n="$n" 'BEGIN { exit !(n != "" && n < 1) }' && ok "attributed to the explicit group: $n % once it is implicit" \
+        || bad "attribution: $(cat "$tmp/err")"
+    "$spool" compile "$tmp/split.spool" -o "$tmp/out" --step 10ms --horizon 321.8122 2>"$tmp/err"
+    rc=$?
+    [ "$rc" = 0 ] && [ -s "$tmp/out/Hires.c" ] && grep -q '^spool: warning: verification: ' "$tmp/err" \
+        && ok "without --verify-tol: a warning, the code written" || bad "without --verify-tol: exit $rc, $(cat "$tmp/err")"
+}
+
+# The clutch rig's 1 ms step verified over the 2 s of its scenario: every
+# output within the default 1 % (the states are printed, not held to it: the
+# piston's velocity through stick/slip is ~9 % NRMSE).
+case_rig_verify() {
+    "$spool" report "$src/models/clutch_rig.spool" --step 1ms --horizon 2 >"$tmp/rep" 2>&1 || { bad "spool report failed: $(tail -3 "$tmp/rep")"; return; }
+    line=$(grep '^verification: ' "$tmp/rep")
+    echo "$line" | grep -q 'from 0 to 2 s, 2001 instants: worst NRMSE [0-9.]* % ([a-z_]*), limit 1 %$' \
+        && ok "$line" || bad "$line"
+    n=$(awk '$1 == "output" { n++ } END { print n + 0 }' "$tmp/rep")
+    [ "$n" = 9 ] && ok "9 outputs compared" || bad "$n outputs compared, the rig has 9"
+}
+
 type "case_$case" >/dev/null 2>&1 || { echo "stiff.sh: unknown case '$case'" >&2; exit 2; }
 echo "stiff.$case:"
 "case_$case"
