@@ -82,6 +82,52 @@ case_rig_verify() {
     [ "$n" = 9 ] && ok "9 outputs compared" || bad "$n outputs compared, the rig has 9"
 }
 
+# VDPOL at t = 2 under CVODE (rtol 1e-10) against the test set's reference
+# solution: within 1e-6 relative (the jumps make the global error some 1e-8).
+case_vdpol_reference() {
+    "$spool" run "$here/vdpol.spool" --stop 2 --times 2 --rtol 1e-10 --atol 1e-10 --no-progress -o "$tmp/c.csv" \
+        || { bad "spool run failed"; return; }
+    awk -F, '$1 == 2 { a = ($2 - 1.706167732170483) / 1.706167732170483; b = ($3 + 0.8928097010247975) / 0.8928097010247975
+                       if (a < 0) a = -a; if (b < 0) b = -b; m = a > b ? a : b; n++ }
+        END { printf "%.3g", m; exit !(n == 1 && m <= 1e-6) }' "$tmp/c.csv" >"$tmp/r" \
+        && ok "VDPOL at t = 2 against the reference: worst relative error $(cat "$tmp/r") (limit 1e-6)" \
+        || bad "VDPOL against the reference: $(cat "$tmp/r")"
+}
+
+# No reduced step is delivered across the fold: over a horizon that reaches
+# the first jump (t = 0.8), the step that follows y2 := y1/(1 - y1^2) past
+# |y1| = 1 is far from CVODE, and compile --verify-tol 1% refuses it (exit 1,
+# nothing written); over 0.5 s, before the fold, the reduction is verified.
+case_vdpol_fold() {
+    "$spool" compile "$here/vdpol.spool" -o "$tmp/out" --step 1e-4 --horizon 2 --verify-tol 1% 2>"$tmp/err"
+    rc=$?
+    [ "$rc" = 1 ] && [ ! -e "$tmp/out" ] && grep -q '^spool: error: verification: .*limit 1 %; no code is written$' "$tmp/err" \
+        && ok "over 2 s: refused, $(head -n 1 "$tmp/err" | sed 's/.*instants: //')" || bad "over 2 s: exit $rc, $(cat "$tmp/err")"
+    "$spool" report "$here/vdpol.spool" --step 1e-4 --horizon 0.5 >"$tmp/rep" 2>&1 || { bad "spool report failed"; return; }
+    grep -q '^  y2 .* reduced ' "$tmp/rep" && grep -q '^verification: .*, limit 1 %$' "$tmp/rep" \
+        && ok "over 0.5 s: reduced, $(grep '^verification' "$tmp/rep" | sed 's/.*instants: //')" || bad "over 0.5 s: $(cat "$tmp/rep")"
+}
+
+# The step converges at second order on a smooth stiff problem: VDPOL with
+# eps = 1e-2 (mu = 10), both states @implicit, at t = 2 against CVODE (rtol
+# 1e-11): halving h from 1 ms divides the error by 2^p with p in [1.8, 2.3].
+case_vdpol_order() {
+    sed 's/eps: 1 = 1e-6/eps: 1 = 1e-2/; s/state y1: 1 = 2;/state y1: 1 = 2 @implicit;/; s/state y2: 1 = 0;/state y2: 1 = 0 @implicit;/' \
+        "$here/vdpol.spool" >"$tmp/v.spool"
+    "$spool" run "$tmp/v.spool" --stop 2 --times 2 --rtol 1e-11 --atol 1e-11 --no-progress -o "$tmp/ref.csv" || { bad "CVODE run failed"; return; }
+    ref=$(awk -F, '$1 == 2 { print $2 }' "$tmp/ref.csv")
+    errs=""
+    for h in 1e-3 5e-4 2.5e-4; do
+        "$spool" run "$tmp/v.spool" --solver rt --step $h --stop 2 --times 2 --no-verify --no-progress -o "$tmp/rt.csv" \
+            || { bad "--solver rt --step $h failed"; return; }
+        errs="$errs $(awk -F, -v r="$ref" '$1 == 2 { e = $2 - r; if (e < 0) e = -e; print e }' "$tmp/rt.csv")"
+    done
+    set -- $errs
+    awk -v a="$1" -v b="$2" -v c="$3" 'BEGIN { p = log(a / b) / log(2); q = log(b / c) / log(2)
+            printf "errors %.3g %.3g %.3g, orders %.2f %.2f", a, b, c, p, q; exit !(p >= 1.8 && p <= 2.3 && q >= 1.8 && q <= 2.3) }' >"$tmp/r" \
+        && ok "ROS2 on VDPOL mu = 10: $(cat "$tmp/r")" || bad "ROS2 on VDPOL mu = 10: $(cat "$tmp/r")"
+}
+
 type "case_$case" >/dev/null 2>&1 || { echo "stiff.sh: unknown case '$case'" >&2; exit 2; }
 echo "stiff.$case:"
 "case_$case"
