@@ -1125,6 +1125,8 @@ static void bind_value(Ctx *cx, Inst *in, Sym *s, const char *what)
             diag_note(s->decl->name_span, "'%s' declared here", s->name);
     }
     v->start = t.e;
+    v->start_given = mod != NULL || !in->parent;  /* not a component's default */
+    v->start_span = val->span;
 }
 
 static int find_var_action(Ctx *cx, Inst *in, Node *ref, int want_state, int *var)

@@ -1,6 +1,6 @@
 /*
 ** main.c: the spool command. Reads the command line, then runs the pipeline
-** parse -> check -> flatten -> schedule (alias, BLT) -> emit, stopping at the first stage with errors.
+** parse -> check -> flatten -> alias -> index -> schedule (BLT) -> emit, stopping at the first stage with errors.
 */
 #include "spoolc.h"
 
@@ -11,7 +11,7 @@
 typedef enum { CMD_NONE, CMD_CHECK, CMD_COMPILE, CMD_RUN, CMD_REPORT, CMD__COUNT } Command;  /* ORDER CMD */
 static const char *const command_names[] = {"", "check", "compile", "run", "report"};     /* ORDER CMD */
 
-enum { DUMP_AST = 1, DUMP_FLAT = 2, DUMP_BLT = 4 };
+enum { DUMP_AST = 1, DUMP_FLAT = 2, DUMP_BLT = 4, DUMP_ALIAS = 8, DUMP_INDEX = 16 };
 
 typedef struct Args {
     Command cmd;
@@ -46,7 +46,9 @@ static const char usage_text[] =
     "\n"
     "check:\n"
     "  --dump-ast            print the syntax tree\n"
-    "  --dump-flat           print the flat system after alias elimination\n"
+    "  --dump-flat           print the flat system as flattening made it\n"
+    "  --dump-alias          print the flat system after alias elimination\n"
+    "  --dump-index          print the equations index reduction differentiated and the states it chose\n"
     "  --dump-blt            print the BLT blocks in evaluation order\n"
     "compile:\n"
     "  -o DIR                output directory (created if missing)\n"
@@ -107,6 +109,8 @@ static const Option options[] = {
     {"--dump-ast",    OPT_DUMP,    VAL_NONE,     ON(CMD_CHECK), DUMP_AST, NULL},
     {"--dump-flat",   OPT_DUMP,    VAL_NONE,     ON(CMD_CHECK), DUMP_FLAT, NULL},
     {"--dump-blt",    OPT_DUMP,    VAL_NONE,     ON(CMD_CHECK), DUMP_BLT, NULL},
+    {"--dump-alias",  OPT_DUMP,    VAL_NONE,     ON(CMD_CHECK), DUMP_ALIAS, NULL},
+    {"--dump-index",  OPT_DUMP,    VAL_NONE,     ON(CMD_CHECK), DUMP_INDEX, NULL},
     {"-o",            OPT_OUTDIR,  VAL_TEXT,     ON(CMD_COMPILE), 0, NULL},
     {"--step",        OPT_STEP,    VAL_STEP,     ON(CMD_COMPILE) | ON(CMD_RUN) | ON(CMD_REPORT), 0, NULL},
     {"--horizon",     OPT_HORIZON, VAL_STEP,     ON(CMD_REPORT) | ON(CMD_COMPILE) | ON(CMD_RUN), 0, NULL},
@@ -490,6 +494,7 @@ static int spool_pipeline(Arena *a, const Args *o)
     Node *ast;
     Program *prog;
     FlatSystem *fs;
+    IndexResult *ir;
     Schedule *s;
     EmitOptions eo;
     StiffResult sr;
@@ -501,10 +506,17 @@ static int spool_pipeline(Arena *a, const Args *o)
     if (diag_errors()) return 1;
     fs = flat_build(a, prog);                     /* flatten.c, expr.c */
     if (diag_errors()) return 1;
-    s = sched_build(fs);                          /* alias.c, blt.c, schedule.c */
     if (o->dump & DUMP_FLAT) flat_dump(stdout, fs);
+    alias_eliminate(fs);                          /* alias.c */
+    if (o->dump & DUMP_ALIAS) flat_dump(stdout, fs);
+    ir = index_reduce(fs);                        /* index.c, blt.c */
+    if (diag_errors()) return 1;
+    if (o->dump & DUMP_INDEX) index_dump(stdout, fs, ir);
+    s = sched_build(fs);                          /* schedule.c, blt.c */
     if (diag_errors()) return 1;
     if (!s) INTERNAL("sched_build failed without a diagnostic");
+    index_check_starts(s);                        /* index.c: start values of the states it dropped */
+    if (diag_errors()) return 1;
     if (o->dump & DUMP_BLT) sched_dump_blt(stdout, s);
 
     memset(&eo, 0, sizeof eo);
@@ -536,6 +548,7 @@ static int spool_pipeline(Arena *a, const Args *o)
 
     if (o->cmd == CMD_REPORT) {
         stiff_report(stdout, s, &sr);
+        index_summary(stdout, fs);                /* index.c: the states index reduction chose */
         report_reduced(s, &eo);                   /* as derived, before the parameter work moves out */
     }
     if (o->cmd != CMD_CHECK)

@@ -1,6 +1,7 @@
 /*
-** schedule.c: from the flat system to ordered computations: alias removal,
-** balance check, BLT sort, symbolic solve of scalar blocks, Newton blocks.
+** schedule.c: from the flat system (after alias elimination and index
+** reduction) to ordered computations: balance check, BLT sort, symbolic solve
+** of scalar blocks, Newton blocks.
 */
 #define _POSIX_C_SOURCE 200809L
 #include "spoolc.h"
@@ -286,7 +287,6 @@ static Schedule *build(FlatSystem *fs, Expr *(*diff)(ExprPool *, Expr *, int))
     RootCtx rc;
 
     s->fs = fs;
-    alias_eliminate(fs);
     for (i = 0; i < fs->nvars; i++) {
         FlatVar *v = &fs->vars[i];
         unk[i] = -1;
@@ -378,6 +378,7 @@ void sched_dump_blt(FILE *f, const Schedule *s)
     int i, j, k;
     fprintf(f, "model %s: %d state%s, %d block%s, %d zero crossing%s\n", fs->model, s->nstates, s->nstates == 1 ? "" : "s",
             s->nsteps, s->nsteps == 1 ? "" : "s", s->nroots, s->nroots == 1 ? "" : "s");
+    index_summary(f, fs);
     for (i = 0; i < s->nsteps; i++) {
         const SchedStep *st = &s->steps[i];
         fprintf(f, "block %d: %s", i + 1, st->kind == SK_ASSIGN ? "solve" : "newton");
@@ -458,7 +459,9 @@ Schedule *sched_build_rt(FlatSystem *fs, const Schedule *full, const int *group)
     /* The step's matrix need not be the exact Jacobian (ROS2 is a W-method):
        tanh enters it by its secant through 0, tanh(u)/u, not its tangent,
        which is ~0 outside a friction law's smoothing band and lets the step
-       jump across stick/slip (docs/numerics.md §9). */
+       jump across stick/slip (docs/numerics.md §9). A reduced state may
+       now equal another unknown: alias elimination again, on the copy. */
+    alias_eliminate(rt);
     return build(rt, expr_diff_secant);
 }
 

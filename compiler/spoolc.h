@@ -359,6 +359,9 @@ typedef struct FlatVar {
     int alias_of;                                 /* -1, or var it was replaced by (alias elimination) */
     double alias_sign;                            /* this = alias_sign * alias_of */
     double atol;                                  /* @atol of a state, 0: default */
+    int start_given;                              /* start set by a modifier or in the model itself */
+    Span start_span;                              /* the start value's expression */
+    int index_role;                               /* IX_*: what index reduction made of it */
 } FlatVar;
 
 typedef struct FlatEq {
@@ -422,6 +425,33 @@ void flat_name_var(void *fs, FILE *f, const Expr *e);   /* ExprNamer printing mo
 
 /* alias.c: remove a = b and a = -b equations between unknowns */
 void alias_eliminate(FlatSystem *fs);
+
+/* ---------------------------------------------------------------- index.c */
+
+/* What index reduction made of a variable (FlatVar.index_role). */
+enum { IX_NONE, IX_KEPT, IX_DROPPED, IX_DUMMY };
+
+typedef struct IndexResult {
+    int reduced;                                  /* 1: equations were differentiated */
+    int *eqs, neqs;                               /* the equations added (FlatSystem.eqs indices) */
+    int *src;                                     /* per added equation: the one it is d/dt of */
+    int *level;                                   /* per added equation: times differentiated */
+    int *vars, nvars;                             /* the derivative unknowns added */
+} IndexResult;
+
+/* Pantelides's algorithm, then dummy derivatives (Mattsson-Soderlind): where
+   constraints between states keep equations and unknowns from pairing up,
+   differentiate them and make some states algebraic. Leaves fs as it is when
+   the system pairs up already or is singular for another reason (sched_build
+   then reports it). Errors through diag. */
+IndexResult *index_reduce(FlatSystem *fs);
+void index_dump(FILE *f, const FlatSystem *fs, const IndexResult *r);
+/* The states kept and dropped, one line, or nothing without index reduction. */
+void index_summary(FILE *f, const FlatSystem *fs);
+struct Schedule;
+/* The start values given for dropped states against what the constraints
+   make of the kept states' start values (at t = 0, default parameters). */
+void index_check_starts(const struct Schedule *s);
 
 /* ------------------------------------------------------------------ blt.c */
 

@@ -1,9 +1,10 @@
 #!/bin/sh
 # run.sh: golden stage dumps. For every model file examples/*.spool and
-# models/*.spool, the output of `spool check FILE --dump-ast`, `--dump-flat` and
-# `--dump-blt`, run from the repository root, must equal the golden files
-# tests/golden/DIR_NAME.ast, .flat and .blt (examples/robertson.spool ->
-# examples_robertson.flat). See README.md.
+# models/*.spool, the output of `spool check FILE --dump-ast`, `--dump-flat`,
+# `--dump-alias`, `--dump-index` and `--dump-blt`, run from the repository
+# root, must equal the golden files tests/golden/DIR_NAME.ast, .flat, .alias,
+# .index and .blt (examples/robertson.spool -> examples_robertson.flat). See
+# README.md.
 #
 # usage: run.sh SPOOL REPO_ROOT [--update]
 #   Prints a diff -u for each dump that differs, then "N passed, N failed".
@@ -37,7 +38,7 @@ for model in examples/*.spool models/*.spool; do
     [ -f "$model" ] || continue
     base=$(echo "${model%.spool}" | tr / _)
     echo "$base" >>"$tmp/names"
-    for dump in ast flat blt; do
+    for dump in ast flat alias index blt; do
         want=$golden/$base.$dump
         "$spool" check "$model" --dump-$dump >"$tmp/out" 2>"$tmp/err" </dev/null
         status=$?
@@ -65,7 +66,7 @@ for model in examples/*.spool models/*.spool; do
 done
 
 # goldens whose model file is gone
-for f in "$golden"/*.ast "$golden"/*.flat "$golden"/*.blt; do
+for f in "$golden"/*.ast "$golden"/*.flat "$golden"/*.alias "$golden"/*.index "$golden"/*.blt; do
     [ -f "$f" ] || continue
     b=${f##*/}
     b=${b%.*}
