@@ -657,7 +657,7 @@ static const char *with_unit(Arena *a, const FlatVar *v, double x)
     char buf[64];
     if (!v->has_unit || dim_is_one(v->unit.dim))
         return arena_printf(a, "%.10g", x);
-    return arena_printf(a, "%.10g %s", x, dim_str(v->unit.dim, buf, sizeof buf));
+    return arena_printf(a, "%.10g [%s]", x, dim_str(v->unit.dim, buf, sizeof buf));
 }
 
 /* A dropped state is computed from the kept ones; a start value the user

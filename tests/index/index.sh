@@ -1,0 +1,95 @@
+#!/bin/sh
+# index.sh: index reduction (compiler/index.c), case by case. Models with
+# constraints between states (ideal gear, planetary set, locked clutches)
+# are checked against closed forms: they fail to compile at all without it.
+# usage: index.sh SPOOL SRC_DIR CASE
+set -u
+spool=$1
+src=$2
+case=$3
+dir=$src/tests/index
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-index.XXXXXX") || exit 1
+trap 'rm -rf "$tmp"' EXIT INT TERM
+pass=0
+fail=0
+ok() { echo "  PASS: $*"; pass=$((pass + 1)); }
+bad() { echo "  FAIL: $*"; fail=$((fail + 1)); }
+
+# Largest relative error of column $2 of CSV $1 against the awk expression
+# $3 of t (rows with t = 0 skipped: the closed forms are 0 or 0/0 there).
+max_rel() {
+    awk -F, -v col="$2" 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == col) c = i; next }
+        $1 > 0 { t = $1; want = '"$3"'; e = ($c - want) / want; if (e < 0) e = -e; if (e > m) m = e; n++ }
+        END { if (!c || n < 10) print "nan"; else printf "%.3g\n", m }' "$1"
+}
+le() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a != "nan" && a + 0 <= b + 0) }'; }
+
+# w1(t) = T t / (J1 + J2/r^2) with T = 20 N*m, J1 = 0.1, J2 = 0.5 kg*m^2,
+# r = 3.2 (gear_pair.spool); w2 = w1 / r.
+W1='20 * t / (0.1 + 0.5 / (3.2 * 3.2))'
+
+case_gear_cvode() {
+    "$spool" check "$dir/gear_pair.spool" --dump-index >"$tmp/ix" || { bad "spool check failed"; return; }
+    grep -qx "states kept 1: i1.w" "$tmp/ix" && grep -qx "states dropped (algebraic) 1: i2.w" "$tmp/ix" \
+        && ok "--dump-index: i1.w kept (declared first), i2.w dropped" || { bad "states chosen:"; cat "$tmp/ix"; }
+    "$spool" run "$dir/gear_pair.spool" --stop 2 --sample 0.05 --rtol 1e-10 --atol 1e-12 --no-progress \
+        --output "$tmp/cv.csv" || { bad "spool run failed"; return; }
+    # the system is w1' = constant: CVODE at rtol 1e-10 is exact up to its
+    # error control, the CSV holds 10 digits (5e-10 relative)
+    e=$(max_rel "$tmp/cv.csv" w1 "$W1")
+    le "$e" 1e-8 && ok "CVODE (rtol 1e-10, atol 1e-12): w1 = T t/(J1 + J2/r^2) within $e relative (limit 1e-8)" \
+        || bad "CVODE: w1 relative error $e"
+    e=$(max_rel "$tmp/cv.csv" w2 "($W1) / 3.2")
+    le "$e" 1e-8 && ok "CVODE: the dropped state w2 = w1/r within $e relative" || bad "CVODE: w2 relative error $e"
+}
+
+case_gear_rt() {
+    "$spool" run "$dir/gear_pair.spool" --solver rt --step 1ms --stop 2 --sample 1ms --no-progress \
+        --output "$tmp/rt.csv" || { bad "spool run --solver rt failed"; return; }
+    # a constant derivative is integrated exactly by the step's formula
+    # (Heun here: the state is explicit); only rounding and the CSV's 10 digits
+    e=$(max_rel "$tmp/rt.csv" w1 "$W1")
+    le "$e" 1e-8 && ok "--solver rt at 1 ms: w1 within $e relative (limit 1e-8)" || bad "rt: w1 relative error $e"
+    e=$(max_rel "$tmp/rt.csv" w2 "($W1) / 3.2")
+    le "$e" 1e-8 && ok "--solver rt: w2 = w1/r within $e relative" || bad "rt: w2 relative error $e"
+    "$spool" report "$dir/gear_pair.spool" --step 1ms >"$tmp/rep" || { bad "spool report failed"; return; }
+    grep -qx "index reduction: states i1.w; dropped (algebraic) i2.w" "$tmp/rep" \
+        && ok "spool report names the states index reduction chose" || { bad "report:"; cat "$tmp/rep"; }
+    grep -q "^  i1.w " "$tmp/rep" && ! grep -q "^  i2.w " "$tmp/rep" \
+        && ok "spool report classifies i1.w only" || bad "report's table holds i2.w or lacks i1.w"
+}
+
+case_planetary() {
+    "$spool" run "$dir/planetary_ring_held.spool" --stop 1 --sample 0.05 --rtol 1e-10 --atol 1e-12 --no-progress \
+        --output "$tmp/pl.csv" || { bad "spool run failed"; return; }
+    # ring held: (S + R) w_c = S w_s, so w_s / w_c = 1 + R/S = 134/56; the
+    # ratio is computed from the constraint, so only the CSV's 10 digits
+    e=$(max_rel "$tmp/pl.csv" ratio "1 + 78 / 56")
+    le "$e" 1e-9 && ok "ring held: w_sun/w_carrier = 1 + R/S within $e relative (limit 1e-9)" || bad "ratio error $e"
+}
+
+# Gear ratios of the 4-speed from the tooth counts S1 = 56, R1 = 78, S2 = 42,
+# R2 = 88 (thesis §2.2.6, Table 3.1 engagements; four_speed.spool).
+case_four_speed() {
+    for g in 1 2 3 4; do
+        case $g in
+        1) exact='1 + 78 / 56'; pub=2.393 ;;
+        2) exact='1 + 78 / 56 - 78 * 88 / (56 * (42 + 88))'; pub=1.450 ;;
+        3) exact='1'; pub=1.000 ;;
+        4) exact='88 / (42 + 88)'; pub=0.677 ;;
+        esac
+        "$spool" run "$dir/four_speed_gear$g.spool" --stop 1 --sample 0.05 --rtol 1e-10 --atol 1e-12 --no-progress \
+            --output "$tmp/g$g.csv" || { bad "gear $g: spool run failed"; continue; }
+        e=$(max_rel "$tmp/g$g.csv" ratio "$exact")
+        le "$e" 1e-9 && ok "gear $g: w_in/w_out = $exact within $e relative (limit 1e-9)" || bad "gear $g: ratio error $e"
+        # to the 4 digits the thesis and NOTES.md print: within half a unit of the last
+        r=$(awk -F, 'NR == 2 { next } NR == 1 { for (i = 1; i <= NF; i++) if ($i == "ratio") c = i; next } { print $c; exit }' "$tmp/g$g.csv")
+        awk -v r="$r" -v p="$pub" 'BEGIN { d = r - p; if (d < 0) d = -d; exit !(d <= 0.0005) }' \
+            && ok "gear $g: ratio $r is $pub to 4 digits" || bad "gear $g: ratio $r, published $pub"
+    done
+}
+
+command -v "case_$case" >/dev/null 2>&1 || { echo "index.sh: no case '$case'"; exit 2; }
+case_"$case"
+echo "$pass passed, $fail failed"
+[ "$fail" -eq 0 ] && [ "$pass" -gt 0 ]
