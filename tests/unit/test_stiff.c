@@ -15,7 +15,7 @@ static Arena *arena;
 static char dir[512];
 static FILE *diag_out;
 
-/* parse -> check -> flatten -> schedule, or NULL with the diagnostics on stderr */
+/* parse -> check -> flatten -> alias -> index -> schedule, or NULL with the diagnostics on stderr */
 static const Schedule *build(const char *src)
 {
     Node *ast = parse_string(arena, "test.spool", src);
@@ -28,6 +28,10 @@ static const Schedule *build(const char *src)
         return NULL;
     fs = flat_build(arena, prog);
     if (diag_errors() || !fs)
+        return NULL;
+    alias_eliminate(fs);                          /* the stages of spool_pipeline */
+    index_reduce(fs);
+    if (diag_errors())
         return NULL;
     return sched_build(fs);
 }
