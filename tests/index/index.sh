@@ -89,6 +89,53 @@ case_four_speed() {
     done
 }
 
+# A lock between two inertias: w = T t / (J1 + J2), T = 6 N*m, J1 = 0.2,
+# J2 = 0.4 kg*m^2; the torque through the clutch J2 dw/dt = 4 N*m. i2 has a
+# start value from its modifier, i1 only the component's default: i2 is kept.
+case_locked_pair() {
+    "$spool" check "$dir/locked_pair.spool" --dump-index >"$tmp/ix" || { bad "spool check failed"; return; }
+    grep -qx "states kept 1: i2.w" "$tmp/ix" && grep -qx "states dropped (algebraic) 1: i1.w" "$tmp/ix" \
+        && ok "the state with a user-given start value (i2.w) is kept, though declared last" \
+        || { bad "states chosen:"; cat "$tmp/ix"; }
+    "$spool" run "$dir/locked_pair.spool" --stop 1 --sample 0.05 --rtol 1e-10 --atol 1e-12 --no-progress \
+        --output "$tmp/lk.csv" || { bad "spool run failed"; return; }
+    for col in w1 w2; do
+        e=$(max_rel "$tmp/lk.csv" $col '6 * t / (0.2 + 0.4)')
+        le "$e" 1e-8 && ok "CVODE (rtol 1e-10): $col = T t/(J1 + J2) within $e relative (limit 1e-8)" || bad "$col error $e"
+    done
+    e=$(max_rel "$tmp/lk.csv" tau_i2 '4')
+    le "$e" 1e-9 && ok "torque through the lock J2 T/(J1 + J2) = 4 N*m within $e relative" || bad "tau_i2 error $e"
+}
+
+# An angle-level gear between shafts with angle and speed states: index 3,
+# differentiated twice; T = 1 N*m, J1 = 1, J2 = 3 kg*m^2, r = 2.
+case_position_gear() {
+    "$spool" check "$dir/position_gear.spool" --dump-index >"$tmp/ix" || { bad "spool check failed"; return; }
+    grep -q "(order 2)$" "$tmp/ix" && grep -qx "states kept 2: s1.phi s1.w" "$tmp/ix" \
+        && grep -qx "states dropped (algebraic) 2: s2.phi s2.w" "$tmp/ix" \
+        && ok "the constraint is differentiated twice; s1.phi and s1.w are kept" || { bad "--dump-index:"; cat "$tmp/ix"; }
+    "$spool" run "$dir/position_gear.spool" --stop 1 --sample 0.05 --rtol 1e-10 --atol 1e-12 --no-progress \
+        --output "$tmp/pg.csv" || { bad "spool run failed"; return; }
+    e=$(max_rel "$tmp/pg.csv" w1 't / (1 + 3 / 4)')
+    le "$e" 1e-8 && ok "CVODE (rtol 1e-10): w1 = T t/(J1 + J2/r^2) within $e relative (limit 1e-8)" || bad "w1 error $e"
+    e=$(max_rel "$tmp/pg.csv" phi2 't * t / (2 * 2 * (1 + 3 / 4))')
+    le "$e" 1e-8 && ok "the dropped angle phi2 = T t^2/(2 r J) within $e relative" || bad "phi2 error $e"
+    "$spool" run "$dir/position_gear.spool" --solver rt --step 1ms --stop 1 --sample 1ms --no-progress \
+        --output "$tmp/pgrt.csv" || { bad "spool run --solver rt failed"; return; }
+    # w1' is constant: Heun is exact for w1. For phi1 the first step's stage
+    # derivatives are 0 and h*a, so the step's switch test takes the Euler
+    # increment there (numerics.md §9) and phi stays behind by h^2 a/2 for
+    # good: for phi2 = phi1/r that is (1 ms)^2/(1.75*2*2) = 1.43e-7 rad;
+    # the limit 1.5e-7 rad leaves room for the CSV's 10 digits only
+    e=$(max_rel "$tmp/pgrt.csv" w1 't / (1 + 3 / 4)')
+    le "$e" 1e-8 && ok "--solver rt at 1 ms: w1 within $e relative (limit 1e-8)" || bad "rt w1 error $e"
+    e=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "phi2") c = i; next }
+        { t = $1; d = $c - t * t / (2 * 2 * (1 + 3 / 4)); if (d < 0) d = -d; if (d > m) m = d; n++ }
+        END { if (!c || n < 1000) print "nan"; else printf "%.3g\n", m }' "$tmp/pgrt.csv")
+    le "$e" 1.5e-7 && ok "--solver rt at 1 ms: phi2 within $e rad (limit 1.5e-7 rad: the first step's Euler increment)" \
+        || bad "rt phi2 error $e rad"
+}
+
 command -v "case_$case" >/dev/null 2>&1 || { echo "index.sh: no case '$case'"; exit 2; }
 case_"$case"
 echo "$pass passed, $fail failed"
