@@ -202,8 +202,9 @@ static void add_assign(Schedule *s, int var, int eq, Expr *v, Expr **map, Expr *
    gives its unknown explicitly (or affinely) is substituted into the others
    and computed after them, until one equation is left (solved like any
    scalar block, piecewise-affine included) or no equation gives way (a
-   Newton block of what remains). */
-static void schedule_block(Schedule *s, int *bv, int *be, int n, Expr **map, Expr **cmap)
+   Newton block of what remains). Tearing rewrites eqs, the schedule's own
+   copy of the flat system's equations. */
+static void schedule_block(Schedule *s, FlatEq *eqs, int *bv, int *be, int n, Expr **map, Expr **cmap)
 {
     FlatSystem *fs = s->fs;
     ExprPool *p = fs->pool;
@@ -217,7 +218,7 @@ static void schedule_block(Schedule *s, int *bv, int *be, int n, Expr **map, Exp
         while (progress && n > 1) {
             progress = 0;
             for (j = 0; j < n && n > 1; j++) {
-                FlatEq *q = &fs->eqs[be[j]];
+                FlatEq *q = &eqs[be[j]];
                 int var = bv[j];
                 Expr *v = NULL;
                 if (q->lhs->kind == EX_VAR && q->lhs->var == var && !expr_depends(q->rhs, var))
@@ -237,7 +238,7 @@ static void schedule_block(Schedule *s, int *bv, int *be, int n, Expr **map, Exp
                 }
                 n--;
                 for (k = 0; k < n; k++) {         /* and substitute it into the rest */
-                    FlatEq *o = &fs->eqs[be[k]];
+                    FlatEq *o = &eqs[be[k]];
                     o->lhs = expr_subst(p, o->lhs, var, v);
                     o->rhs = expr_subst(p, o->rhs, var, v);
                 }
@@ -247,7 +248,7 @@ static void schedule_block(Schedule *s, int *bv, int *be, int n, Expr **map, Exp
         }
     }
     if (n == 1) {
-        Expr *v = solve_scalar(p, &fs->eqs[be[0]], bv[0]);
+        Expr *v = solve_scalar(p, &eqs[be[0]], bv[0]);
         if (v)
             add_assign(s, bv[0], be[0], v, map, cmap);
     }
@@ -260,7 +261,7 @@ static void schedule_block(Schedule *s, int *bv, int *be, int n, Expr **map, Exp
         st->resid = arena_alloc(a, sizeof(Expr *) * (size_t)n);
         st->jac = arena_alloc(a, sizeof(Expr *) * (size_t)(n * n));
         for (j = 0; j < n; j++) {
-            st->resid[j] = residual(p, &fs->eqs[be[j]]);
+            st->resid[j] = residual(p, &eqs[be[j]]);
             for (k = 0; k < n; k++)
                 st->jac[j * n + k] = expr_diff(p, st->resid[j], bv[k]);
         }
@@ -285,8 +286,10 @@ static Schedule *build(FlatSystem *fs, Expr *(*diff)(ExprPool *, Expr *, int))
     Span model_span;
     Expr **map, **cmap;
     RootCtx rc;
+    FlatEq *eqs = arena_alloc(a, sizeof *eqs * (size_t)(fs->neqs + 1));   /* torn here, fs->eqs left as given */
 
     s->fs = fs;
+    memcpy(eqs, fs->eqs, sizeof *eqs * (size_t)fs->neqs);
     for (i = 0; i < fs->nvars; i++) {
         FlatVar *v = &fs->vars[i];
         unk[i] = -1;
@@ -338,11 +341,11 @@ static Schedule *build(FlatSystem *fs, Expr *(*diff)(ExprPool *, Expr *, int))
             bv[j] = unk_var[b->vars[j]];
             be[j] = eq_of[b->eqs[j]];
             /* variables already known to be numbers are folded into later equations */
-            q = &fs->eqs[be[j]];
+            q = &eqs[be[j]];
             q->lhs = expr_subst_map(p, q->lhs, cmap, fs->nvars);
             q->rhs = expr_subst_map(p, q->rhs, cmap, fs->nvars);
         }
-        schedule_block(s, bv, be, b->n, map, cmap);
+        schedule_block(s, eqs, bv, be, b->n, map, cmap);
     }
 
     /* derivatives and their Jacobian, when every block was solved explicitly */
