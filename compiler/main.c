@@ -46,7 +46,7 @@ static const char usage_text[] =
     "\n"
     "check:\n"
     "  --dump-ast            print the syntax tree\n"
-    "  --dump-flat           print the flat system as flattening made it\n"
+    "  --dump-flat           print the flat system after alias elimination\n"
     "  --dump-alias          print the flat system after alias elimination\n"
     "  --dump-index          print the equations index reduction differentiated and the states it chose\n"
     "  --dump-blt            print the BLT blocks in evaluation order\n"
