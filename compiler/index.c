@@ -32,7 +32,7 @@ typedef struct Pan {
     int *dummy;                                   /* per var: chosen as a dummy derivative */
     FlatEq *eqs;                                  /* all equations, flat ones first */
     int neq;
-    int *deq, *src, *level, *ceq, **inc, *ninc;
+    int *deq, *src, *level, **inc, *ninc;
     int stamp;
     int *lv, nlv, *le, nle;                       /* the colored vars and equations */
     int err;
@@ -86,7 +86,7 @@ static int dt_var(Pan *P, int v)
         fs->vars[d].has_unit = 1;
     }
     P->elig[d] = 1;
-    P->dvar[d] = P->lower[d] = P->assign[d] = -1;
+    P->dvar[d] = P->assign[d] = -1;
     P->cvar[d] = 0;
     P->lower[d] = v;
     P->order[d] = P->order[v] + 1;
@@ -151,7 +151,6 @@ static int dt_equation(Pan *P, int e)
     P->deq[d] = -1;
     P->src[d] = e;
     P->level[d] = P->level[e] + 1;
-    P->ceq[d] = 0;
     P->deq[e] = d;
     set_incidence(P, d);
     return d;
@@ -163,8 +162,7 @@ static int dt_equation(Pan *P, int e)
 static int augment(Pan *P, int e)
 {
     int k;
-    P->ceq[e] = P->stamp;
-    P->le[P->nle++] = e;
+    P->le[P->nle++] = e;                        /* each equation once: only its var leads here */
     for (k = 0; k < P->ninc[e]; k++) {
         int v = P->inc[e][k];
         if (highest(P, v) && P->assign[v] < 0) {
@@ -252,7 +250,7 @@ static double *eval_point(const FlatSystem *fs, int n)
    algebraic unknowns, of states whose start value is a component's
    default, of states whose start value the user gave; among equals the one
    declared last. The states left are those declared first. */
-static int pref_cmp_ctx(const Pan *P, int a, int b)
+static int pref_cmp(const Pan *P, int a, int b)
 {
     const FlatSystem *fs = P->fs;
     int ka, kb, ba = P->base[a], bb = P->base[b];
@@ -271,7 +269,7 @@ static void sort_pref(const Pan *P, int *v, int n)
     int i, j;
     for (i = 1; i < n; i++) {
         int x = v[i];
-        for (j = i; j > 0 && pref_cmp_ctx(P, v[j - 1], x) > 0; j--)
+        for (j = i; j > 0 && pref_cmp(P, v[j - 1], x) > 0; j--)
             v[j] = v[j - 1];
         v[j] = x;
     }
@@ -520,7 +518,7 @@ static void pan_init(Pan *P, FlatSystem *fs)
     P->elig = IARR(P->capv); P->dvar = IARR(P->capv); P->lower = IARR(P->capv); P->order = IARR(P->capv);
     P->base = IARR(P->capv); P->assign = IARR(P->capv); P->cvar = IARR(P->capv); P->dummy = IARR(P->capv);
     P->lv = IARR(P->capv);
-    P->deq = IARR(P->cape); P->src = IARR(P->cape); P->level = IARR(P->cape); P->ceq = IARR(P->cape);
+    P->deq = IARR(P->cape); P->src = IARR(P->cape); P->level = IARR(P->cape);
     P->ninc = IARR(P->cape); P->le = IARR(P->cape);
 #undef IARR
     P->inc = arena_alloc(a, sizeof(int *) * (size_t)P->cape);
