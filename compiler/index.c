@@ -457,7 +457,7 @@ static int assign_kinds(Pan *P)
 }
 
 /* Does the system pair up with states as knowns, and with each state and
-   its derivative as one unknown? Sets *plain and *family. */
+   its derivative as one unknown? Sets *plain, and *family when *plain is 0. */
 static void pairing(FlatSystem *fs, int *plain, int *family)
 {
     Arena *a = fs->arena;
@@ -496,10 +496,10 @@ static void pairing(FlatSystem *fs, int *plain, int *family)
         }
         g.neq = neq;
         i = blt_sort(a, &g, &r) == 0 && neq == nunk;
-        if (pass == 0)
-            *plain = i;
-        else
+        if (pass == 1)
             *family = i;
+        else if ((*plain = i) != 0)
+            break;                                /* pairs up: the second test is not needed */
     }
 }
 
@@ -549,7 +549,7 @@ IndexResult *index_reduce(FlatSystem *fs)
 {
     IndexResult *r = arena_alloc(fs->arena, sizeof *r);
     Pan P;
-    int plain, family, i, w;
+    int plain, family = 0, i, w;
     pairing(fs, &plain, &family);
     if (plain || !family)
         return r;                                 /* nothing to do, or sched_build explains it */
