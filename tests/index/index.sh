@@ -69,14 +69,16 @@ case_planetary() {
 }
 
 # Gear ratios of the 4-speed from the tooth counts S1 = 56, R1 = 78, S2 = 42,
-# R2 = 88 (thesis §2.2.6, Table 3.1 engagements; four_speed.spool).
+# R2 = 88 (thesis §2.2.6, Table 3.1 engagements; four_speed.spool), and
+# reverse (NOTES.md: -2.095).
 case_four_speed() {
-    for g in 1 2 3 4; do
+    for g in 1 2 3 4 R; do
         case $g in
         1) exact='1 + 78 / 56'; pub=2.393 ;;
         2) exact='1 + 78 / 56 - 78 * 88 / (56 * (42 + 88))'; pub=1.450 ;;
         3) exact='1'; pub=1.000 ;;
         4) exact='88 / (42 + 88)'; pub=0.677 ;;
+        R) exact='-88 / 42'; pub=-2.095 ;;
         esac
         "$spool" run "$dir/four_speed_gear$g.spool" --stop 1 --sample 0.05 --rtol 1e-10 --atol 1e-12 --no-progress \
             --output "$tmp/g$g.csv" || { bad "gear $g: spool run failed"; continue; }
