@@ -34,7 +34,7 @@ typedef struct Pan {
     int neq;
     int *deq, *src, *level, **inc, *ninc;
     int stamp;
-    int *lv, nlv, *le, nle;                       /* the colored vars and equations */
+    int *lv, nlv, *le, nle;                       /* the coloured vars and equations */
     int err;
 } Pan;
 
