@@ -91,6 +91,16 @@ case_four_speed() {
     done
 }
 
+# TorqueInput from the model input T = 10 N*m/s * t (its default; an
+# equation, not a constraint, reads it, so nothing needs its derivative).
+case_torque_input() {
+    "$spool" run "$dir/gear_torque_input.spool" --stop 1 --sample 0.05 --rtol 1e-10 --atol 1e-12 --no-progress \
+        --output "$tmp/ti.csv" || { bad "spool run failed"; return; }
+    e=$(max_rel "$tmp/ti.csv" w1 '10 * t * t / (2 * (0.1 + 0.5 / (3.2 * 3.2)))')
+    le "$e" 1e-8 && ok "CVODE (rtol 1e-10): w1 = k t^2/(2 (J1 + J2/r^2)) within $e relative (limit 1e-8)" \
+        || bad "w1 error $e"
+}
+
 # A lock between two inertias: w = T t / (J1 + J2), T = 6 N*m, J1 = 0.2,
 # J2 = 0.4 kg*m^2; the torque through the clutch J2 dw/dt = 4 N*m. i2 has a
 # start value from its modifier, i1 only the component's default: i2 is kept.
