@@ -1,6 +1,6 @@
 /*
-** main.c: the spool command: the pipeline parse -> check -> flatten -> schedule (alias, BLT)
-** -> emit, stopping at the first stage with errors. Options are read in options.c.
+** main.c: the spool command: the pipeline parse -> check -> flatten -> alias -> index ->
+** schedule (BLT) -> emit, stopping at the first stage with errors. Options are read in options.c.
 */
 #include "spoolc.h"
 
@@ -15,6 +15,7 @@ static int spool_pipeline(Arena *a, const Args *o)
     Node *ast;
     Program *prog;
     FlatSystem *fs;
+    IndexResult *ir;
     Schedule *s;
     EmitOptions eo;
     StiffResult sr;
@@ -27,10 +28,17 @@ static int spool_pipeline(Arena *a, const Args *o)
     if (diag_errors()) return 1;
     fs = flat_build(a, prog);                     /* flatten.c, expr.c */
     if (diag_errors()) return 1;
-    s = sched_build(fs);                          /* alias.c, blt.c, schedule.c */
     if (o->dump & DUMP_FLAT) flat_dump(stdout, fs);
+    alias_eliminate(fs);                          /* alias.c */
+    if (o->dump & DUMP_ALIAS) flat_dump(stdout, fs);
+    ir = index_reduce(fs);                        /* index.c, blt.c */
+    if (diag_errors()) return 1;
+    if (o->dump & DUMP_INDEX) index_dump(stdout, fs, ir);
+    s = sched_build(fs);                          /* schedule.c, blt.c */
     if (diag_errors()) return 1;
     if (!s) INTERNAL("sched_build failed without a diagnostic");
+    index_check_starts(s);                        /* index.c: start values of the states it dropped */
+    if (diag_errors()) return 1;
     if (o->dump & DUMP_BLT) sched_dump_blt(stdout, s);
 
     memset(&eo, 0, sizeof eo);
@@ -57,6 +65,7 @@ static int spool_pipeline(Arena *a, const Args *o)
 
     if (o->cmd == CMD_REPORT) {
         stiff_report(stdout, s, &sr);
+        index_summary(stdout, fs);                /* index.c: the states index reduction chose */
         report_reduced(s, &eo);                   /* as derived, before the parameter work moves out */
     }
     if (o->cmd != CMD_CHECK)

@@ -25,7 +25,9 @@ static const char usage_text[] =
     "\n"
     "check:\n"
     "  --dump-ast            print the syntax tree\n"
-    "  --dump-flat           print the flat system after alias elimination\n"
+    "  --dump-flat           print the flat system as flattening made it\n"
+    "  --dump-alias          print the flat system after alias elimination\n"
+    "  --dump-index          print the equations index reduction differentiated and the states it chose\n"
     "  --dump-blt            print the BLT blocks in evaluation order\n"
     "compile:\n"
     "  -o DIR                output directory (created if missing)\n"
@@ -90,6 +92,8 @@ static const Option options[] = {
     {"--dump-ast",    OPT_DUMP,    VAL_NONE,     ON(CMD_CHECK), DUMP_AST, NULL},
     {"--dump-flat",   OPT_DUMP,    VAL_NONE,     ON(CMD_CHECK), DUMP_FLAT, NULL},
     {"--dump-blt",    OPT_DUMP,    VAL_NONE,     ON(CMD_CHECK), DUMP_BLT, NULL},
+    {"--dump-alias",  OPT_DUMP,    VAL_NONE,     ON(CMD_CHECK), DUMP_ALIAS, NULL},
+    {"--dump-index",  OPT_DUMP,    VAL_NONE,     ON(CMD_CHECK), DUMP_INDEX, NULL},
     {"-o",            OPT_OUTDIR,  VAL_TEXT,     ON(CMD_COMPILE), 0, NULL},
     {"--step",        OPT_STEP,    VAL_STEP,     ON(CMD_COMPILE) | ON(CMD_RUN) | ON(CMD_REPORT), 0, NULL},
     {"--horizon",     OPT_HORIZON, VAL_STEP,     ON(CMD_REPORT) | ON(CMD_COMPILE) | ON(CMD_RUN), 0, NULL},

@@ -1,6 +1,7 @@
 /*
-** schedule.c: from the flat system to ordered computations: alias removal,
-** balance check, BLT sort, symbolic solve of scalar blocks, Newton blocks.
+** schedule.c: from the flat system (after alias elimination and index
+** reduction) to ordered computations: balance check, BLT sort, symbolic solve
+** of scalar blocks, Newton blocks.
 */
 #define _POSIX_C_SOURCE 200809L
 #include "spoolc.h"
@@ -201,8 +202,9 @@ static void add_assign(Schedule *s, int var, int eq, Expr *v, Expr **map, Expr *
    gives its unknown explicitly (or affinely) is substituted into the others
    and computed after them, until one equation is left (solved like any
    scalar block, piecewise-affine included) or no equation gives way (a
-   Newton block of what remains). */
-static void schedule_block(Schedule *s, int *bv, int *be, int n, Expr **map, Expr **cmap)
+   Newton block of what remains). Tearing rewrites eqs, the schedule's own
+   copy of the flat system's equations. */
+static void schedule_block(Schedule *s, FlatEq *eqs, int *bv, int *be, int n, Expr **map, Expr **cmap)
 {
     FlatSystem *fs = s->fs;
     ExprPool *p = fs->pool;
@@ -216,7 +218,7 @@ static void schedule_block(Schedule *s, int *bv, int *be, int n, Expr **map, Exp
         while (progress && n > 1) {
             progress = 0;
             for (j = 0; j < n && n > 1; j++) {
-                FlatEq *q = &fs->eqs[be[j]];
+                FlatEq *q = &eqs[be[j]];
                 int var = bv[j];
                 Expr *v = NULL;
                 if (q->lhs->kind == EX_VAR && q->lhs->var == var && !expr_depends(q->rhs, var))
@@ -236,7 +238,7 @@ static void schedule_block(Schedule *s, int *bv, int *be, int n, Expr **map, Exp
                 }
                 n--;
                 for (k = 0; k < n; k++) {         /* and substitute it into the rest */
-                    FlatEq *o = &fs->eqs[be[k]];
+                    FlatEq *o = &eqs[be[k]];
                     o->lhs = expr_subst(p, o->lhs, var, v);
                     o->rhs = expr_subst(p, o->rhs, var, v);
                 }
@@ -246,7 +248,7 @@ static void schedule_block(Schedule *s, int *bv, int *be, int n, Expr **map, Exp
         }
     }
     if (n == 1) {
-        Expr *v = solve_scalar(p, &fs->eqs[be[0]], bv[0]);
+        Expr *v = solve_scalar(p, &eqs[be[0]], bv[0]);
         if (v)
             add_assign(s, bv[0], be[0], v, map, cmap);
     }
@@ -259,7 +261,7 @@ static void schedule_block(Schedule *s, int *bv, int *be, int n, Expr **map, Exp
         st->resid = arena_alloc(a, sizeof(Expr *) * (size_t)n);
         st->jac = arena_alloc(a, sizeof(Expr *) * (size_t)(n * n));
         for (j = 0; j < n; j++) {
-            st->resid[j] = residual(p, &fs->eqs[be[j]]);
+            st->resid[j] = residual(p, &eqs[be[j]]);
             for (k = 0; k < n; k++)
                 st->jac[j * n + k] = expr_diff(p, st->resid[j], bv[k]);
         }
@@ -284,9 +286,10 @@ static Schedule *build(FlatSystem *fs, Expr *(*diff)(ExprPool *, Expr *, int))
     Span model_span;
     Expr **map, **cmap;
     RootCtx rc;
+    FlatEq *eqs = arena_alloc(a, sizeof *eqs * (size_t)(fs->neqs + 1));   /* torn here, fs->eqs left as given */
 
     s->fs = fs;
-    alias_eliminate(fs);
+    memcpy(eqs, fs->eqs, sizeof *eqs * (size_t)fs->neqs);
     for (i = 0; i < fs->nvars; i++) {
         FlatVar *v = &fs->vars[i];
         unk[i] = -1;
@@ -338,11 +341,11 @@ static Schedule *build(FlatSystem *fs, Expr *(*diff)(ExprPool *, Expr *, int))
             bv[j] = unk_var[b->vars[j]];
             be[j] = eq_of[b->eqs[j]];
             /* variables already known to be numbers are folded into later equations */
-            q = &fs->eqs[be[j]];
+            q = &eqs[be[j]];
             q->lhs = expr_subst_map(p, q->lhs, cmap, fs->nvars);
             q->rhs = expr_subst_map(p, q->rhs, cmap, fs->nvars);
         }
-        schedule_block(s, bv, be, b->n, map, cmap);
+        schedule_block(s, eqs, bv, be, b->n, map, cmap);
     }
 
     /* derivatives and their Jacobian, when every block was solved explicitly */
@@ -378,6 +381,7 @@ void sched_dump_blt(FILE *f, const Schedule *s)
     int i, j, k;
     fprintf(f, "model %s: %d state%s, %d block%s, %d zero crossing%s\n", fs->model, s->nstates, s->nstates == 1 ? "" : "s",
             s->nsteps, s->nsteps == 1 ? "" : "s", s->nroots, s->nroots == 1 ? "" : "s");
+    index_summary(f, fs);
     for (i = 0; i < s->nsteps; i++) {
         const SchedStep *st = &s->steps[i];
         fprintf(f, "block %d: %s", i + 1, st->kind == SK_ASSIGN ? "solve" : "newton");
@@ -458,7 +462,9 @@ Schedule *sched_build_rt(FlatSystem *fs, const Schedule *full, const int *group)
     /* The step's matrix need not be the exact Jacobian (ROS2 is a W-method):
        tanh enters it by its secant through 0, tanh(u)/u, not its tangent,
        which is ~0 outside a friction law's smoothing band and lets the step
-       jump across stick/slip (docs/numerics.md §9). */
+       jump across stick/slip (docs/numerics.md §9). A reduced state may
+       now equal another unknown: alias elimination again, on the copy. */
+    alias_eliminate(rt);
     return build(rt, expr_diff_secant);
 }
 
