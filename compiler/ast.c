@@ -10,7 +10,8 @@ static const char *const kind_names[NK__COUNT] = {   /* ORDER NK */
     "file", "import", "connector", "connvar", "function", "formal", "component",
     "parameter", "port", "input", "output", "state", "var", "discrete", "instance",
     "modifier", "equation", "connect", "when", "every", "assign", "reinit", "annot",
-    "num", "ref", "time", "unary", "binary", "if", "call", "table", "matrix", "row", "str"
+    "num", "ref", "time", "unary", "binary", "if", "call", "table", "matrix", "row", "str",
+    "enum", "extends", "for", "array"
 };
 
 const char *ast_kind_name(NodeKind k)

@@ -58,7 +58,7 @@ static const char *sanitize(Arena *a, const char *name)
         char c = name[i];
         if ((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_')
             out[k++] = c;
-        else if (c == '.' || c == '(')
+        else if (c == '.' || c == '(' || c == '[')   /* "c[2].n" -> c_2_n */
             out[k++] = '_';
     }
     out[k] = '\0';
@@ -1613,7 +1613,10 @@ static void emit_event(Emit *em, FILE *f)
         const FlatWhen *wh = &fs->whens[i];
         scope_reset(em);
         fputs("    {\n", f);                        /* own scope for temporaries */
-        if (wh->period > 0) {
+        if (wh->period > 0 && wh->period_var >= 0) {   /* every Ts: the parameter's value */
+            const char *P = arena_printf(em->a, "p->%s", em->field[wh->period_var]);
+            fprintf(f, "    if (t >= pre.next_sample_%d - 1e-9 * %s) {  /* every %s */", i, P, fs->vars[wh->period_var].name);
+        } else if (wh->period > 0) {
             fprintf(f, "    if (t >= pre.next_sample_%d - %.17g) {  /* every %g s */", i, wh->period * 1e-9, wh->period);
         } else {
             emit_assign(em, f, "    ", "c", wh->cond, NO_SPAN);
@@ -1628,7 +1631,10 @@ static void emit_event(Emit *em, FILE *f)
             const char *tgt = arena_printf(em->a, "%s->%s", act->is_reinit ? "x" : "d", em->field[act->var]);
             fprintf(f, "        if (%s != v%d) { %s = v%d; changed = 1; }\n", tgt, j, tgt, j);
         }
-        if (wh->period > 0)
+        if (wh->period > 0 && wh->period_var >= 0) {
+            const char *P = arena_printf(em->a, "p->%s", em->field[wh->period_var]);
+            fprintf(f, "        d->next_sample_%d = %s > 0 ? (floor(t / %s + 0.5) + 1) * %s : HUGE_VAL;\n", i, P, P, P);
+        } else if (wh->period > 0)
             fprintf(f, "        d->next_sample_%d = (floor(t / %.17g + 0.5) + 1) * %.17g;\n", i, wh->period, wh->period);
         fprintf(f, "    }\n");
         if (wh->period <= 0)
@@ -1724,7 +1730,10 @@ static void emit_init(Emit *em, FILE *f)
             emit_assign(em, f, "    ", arena_printf(em->a, "d->%s", em->field[i]), v->start, v->span);
     }
     for (i = 0; i < fs->nwhens; i++)
-        if (fs->whens[i].period > 0)
+        if (fs->whens[i].period > 0 && fs->whens[i].period_var >= 0) {  /* a period --set to <= 0: never */
+            const char *P = arena_printf(em->a, "p->%s", em->field[fs->whens[i].period_var]);
+            fprintf(f, "    d->next_sample_%d = %s > 0 ? t0 + %s : HUGE_VAL;\n", i, P, P);
+        } else if (fs->whens[i].period > 0)
             fprintf(f, "    d->next_sample_%d = t0 + %.17g;\n", i, fs->whens[i].period);
     if (em->nnewton) {
         int k;

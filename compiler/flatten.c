@@ -24,21 +24,32 @@ typedef struct Port {
 } Port;
 
 typedef struct Sym {
-    const char *name;
+    const char *name;                             /* "x", or "x[2]" for an array element */
     SymKind kind;
     Node *decl;
     int var;                                      /* flat var, for value symbols */
     Port *port;
     Inst *inst;
+    int elem, nelem;                              /* element elem (1-based) of an array of nelem; 0, 0: scalar */
 } Sym;
+
+typedef struct Arr {                              /* an array member of an instance: elements name[1..n] */
+    const char *name;
+    int n;
+    Node *decl;
+} Arr;
 
 struct Inst {
     const char *path;                             /* "" for the top model */
     Node *comp;
     Inst *parent;
     Node *inst_node;                              /* NK_INSTANCE in the parent, or NULL */
+    int elem, nelem;                              /* element elem (1-based) of an instance array of nelem, or 0, 0 */
+    NodeList *members;                            /* comp's members with what it extends (members_of) */
     Sym *syms;
     int nsyms, capsyms;
+    Arr *arrs;
+    int narrs, caparrs;
 };
 
 /* A typed expression: the DAG node and what is known of its unit. */
@@ -46,6 +57,7 @@ typedef struct TE {
     Expr *e;
     UnitKnow k;
     Dim d;
+    Node *ty;                                     /* NULL: Real; &Ctx.int_type: Integer; an NK_ENUM */
 } TE;
 
 typedef struct FScope {                           /* a user function's formals bound to arguments */
@@ -73,6 +85,11 @@ typedef struct Ctx {
     int fn_depth;
     int depth;                                    /* conv() nesting: bounded, every later pass recurses too */
     int too_deep;                                 /* the depth limit was reported */
+    Node **mc_comp;  NodeList **mc_list; int nmc, capmc, capmc2;   /* members_of's cache */
+    int ext_depth;
+    const char **loop_name; double *loop_val; int nloop, caploop, caploop2;  /* for variables in scope */
+    Node **vtype;    int capvtype;                /* per var: TE.ty of its declaration */
+    Node int_type;                                /* the type Integer (TE.ty) */
 } Ctx;
 
 /* ------------------------------------------------------------ helpers */
@@ -111,6 +128,7 @@ static TE te(Expr *e, UnitKnow k, Dim d)
     t.e = e;
     t.k = k;
     t.d = d;
+    t.ty = NULL;
     return t;
 }
 
@@ -190,122 +208,362 @@ static void set_unit(FlatVar *v, Node *decl)
 
 /* ------------------------------------------------------ instantiation */
 
-static void instance_annotations(Ctx *cx, Inst *child, Node *m);
+/* Members that declare a name (a for loop's name is its variable's). */
+static int declares(const Node *m)
+{
+    return m->name && m->kind != NK_EQUATION && m->kind != NK_CONNECT && m->kind != NK_WHEN && m->kind != NK_EVERY &&
+           m->kind != NK_FOR && m->kind != NK_EXTENDS;
+}
 
-/* Create the variables of component comp at path, and of everything inside it. */
-static Inst *instantiate(Ctx *cx, Node *comp, const char *path, Inst *parent, Node *inst_node)
+static int takes_modifier(const Node *m)
+{
+    return m->kind == NK_PARAM || m->kind == NK_STATE || m->kind == NK_DISCRETE;
+}
+
+static Node *find_mod_in(const NodeList *mods, const char *name)
+{
+    int i;
+    for (i = 0; i < mods->n; i++)
+        if (strcmp(mods->v[i]->name, name) == 0)
+            return mods->v[i];
+    return NULL;
+}
+
+/* Rule (extends): "extends Base(k = v);" puts Base's members, their defaults
+   replaced by the modifiers, where it stands; a later declaration of an
+   inherited name, of the same kind, replaces the inherited one (a new
+   default, unit or start value). Memoised per component; sema rejected cycles. */
+static NodeList *members_of(Ctx *cx, Node *comp)
+{
+    NodeList *out;
+    char *inherited = NULL;
+    int capinh = 0, i, j, k;
+    for (i = 0; i < cx->nmc; i++)
+        if (cx->mc_comp[i] == comp)
+            return cx->mc_list[i];
+    out = arena_alloc(cx->a, sizeof *out);
+    if (cx->ext_depth > 64)
+        return out;
+    cx->ext_depth++;
+    for (i = 0; i < comp->list.n; i++) {
+        Node *m = comp->list.v[i];
+        if (m->kind == NK_EXTENDS) {
+            Node *base = sema_lookup(cx->prog, m->str);
+            NodeList *bl;
+            if (!base || base->kind != NK_COMPONENT)
+                continue;                         /* reported by sema */
+            bl = members_of(cx, base);
+            for (j = 0; j < m->list.n; j++) {
+                Node *mod = m->list.v[j];
+                for (k = 0; k < bl->n; k++)
+                    if (takes_modifier(bl->v[k]) && strcmp(bl->v[k]->name, mod->name) == 0)
+                        break;
+                if (k == bl->n && ferr(cx, mod->name_span, "'%s' has no parameter '%s'", base->name, mod->name))
+                    diag_note(base->name_span, "'%s' is declared here", base->name);
+            }
+            for (k = 0; k < bl->n; k++) {
+                Node *bm = bl->v[k];
+                Node *mod = takes_modifier(bm) ? find_mod_in(&m->list, bm->name) : NULL;
+                if (mod) {
+                    Node *c = arena_alloc(cx->a, sizeof *c);
+                    *c = *bm;
+                    c->a = mod->a;
+                    bm = c;
+                }
+                ast_push(cx->a, out, bm);
+                inherited = arena_grow(cx->a, inherited, &capinh, out->n, 1);
+                inherited[out->n - 1] = 1;
+            }
+            continue;
+        }
+        if (declares(m)) {
+            for (j = 0; j < out->n; j++)
+                if (inherited[j] && declares(out->v[j]) && strcmp(out->v[j]->name, m->name) == 0)
+                    break;
+            if (j < out->n) {
+                if (out->v[j]->kind != m->kind) {
+                    if (ferr(cx, m->name_span, "'%s' redeclares an inherited %s as a %s; an override keeps the kind",
+                             m->name, ast_kind_name(out->v[j]->kind), ast_kind_name(m->kind)))
+                        diag_note(out->v[j]->name_span, "the inherited '%s' is declared here", m->name);
+                } else {
+                    out->v[j] = m;
+                    inherited[j] = 0;
+                }
+                continue;
+            }
+        }
+        ast_push(cx->a, out, m);
+        inherited = arena_grow(cx->a, inherited, &capinh, out->n, 1);
+        inherited[out->n - 1] = 0;
+    }
+    cx->ext_depth--;
+    cx->mc_comp = arena_grow(cx->a, cx->mc_comp, &cx->capmc, cx->nmc + 1, sizeof *cx->mc_comp);
+    cx->mc_list = arena_grow(cx->a, cx->mc_list, &cx->capmc2, cx->nmc + 1, sizeof *cx->mc_list);
+    cx->mc_comp[cx->nmc] = comp;
+    cx->mc_list[cx->nmc++] = out;
+    return out;
+}
+
+/* The declaration of name among in's members, or NULL. */
+static Node *find_decl(Inst *in, const char *name)
+{
+    int i;
+    for (i = 0; i < in->members->n; i++)
+        if (declares(in->members->v[i]) && strcmp(in->members->v[i]->name, name) == 0)
+            return in->members->v[i];
+    return NULL;
+}
+
+static Arr *find_arr(Inst *in, const char *name, size_t len)
+{
+    int i;
+    for (i = 0; i < in->narrs; i++)
+        if (strlen(in->arrs[i].name) == len && memcmp(in->arrs[i].name, name, len) == 0)
+            return &in->arrs[i];
+    return NULL;
+}
+
+/* The modifier of parameter name given where instance in was declared, or NULL. */
+static Node *find_modifier(Inst *in, const char *name)
+{
+    if (!in->inst_node)
+        return NULL;
+    return find_mod_in(&in->inst_node->list, name);
+}
+
+/* Rule (constants of the structure): array sizes, for ranges and indices are
+   evaluated on the syntax tree, before any value is bound: numbers, for
+   variables, and parameters of the instance (their modifier, else their
+   default), combined with + - * / ^. 1 and *out, or 0 when not constant. */
+static int ceval(Ctx *cx, Inst *in, Node *n, double *out, int depth)
+{
+    double a, b;
+    int i;
+    if (!in || depth > 64)
+        return 0;
+    switch (n->kind) {
+    case NK_NUM:
+        *out = n->num;
+        return 1;
+    case NK_UNARY:
+        if (n->op != OP_NEG || !ceval(cx, in, n->a, &a, depth + 1))
+            return 0;
+        *out = -a;
+        return 1;
+    case NK_BINARY:
+        if (!ceval(cx, in, n->a, &a, depth + 1) || !ceval(cx, in, n->b, &b, depth + 1))
+            return 0;
+        switch (n->op) {
+        case OP_ADD: *out = a + b; return 1;
+        case OP_SUB: *out = a - b; return 1;
+        case OP_MUL: *out = a * b; return 1;
+        case OP_DIV: *out = a / b; return 1;
+        case OP_POW: *out = pow(a, b); return 1;
+        default: return 0;
+        }
+    case NK_REF: {
+        Node *m, *mod;
+        if (n->list.n || strchr(n->name, '.'))
+            return 0;
+        for (i = cx->nloop - 1; i >= 0; i--)
+            if (strcmp(cx->loop_name[i], n->name) == 0) {
+                *out = cx->loop_val[i];
+                return 1;
+            }
+        m = find_decl(in, n->name);
+        if (!m || m->kind != NK_PARAM || m->c)
+            return 0;
+        if ((mod = find_modifier(in, n->name)) != NULL) {
+            Node *v = mod->a;
+            if (v->kind == NK_ARRAY && in->elem > 0 && v->list.n == in->nelem)
+                v = v->list.v[in->elem - 1];
+            return ceval(cx, in->parent, v, out, depth + 1);
+        }
+        return m->a && ceval(cx, in, m->a, out, depth + 1);
+    }
+    default:
+        return 0;
+    }
+}
+
+static int is_int(double v)
+{
+    return v == floor(v) && fabs(v) < 1e9;
+}
+
+static void instance_annotations(Ctx *cx, Inst *child, Node *m);
+static Inst *instantiate(Ctx *cx, Node *comp, const char *path, Inst *parent, Node *inst_node, int elem, int nelem);
+
+static void set_type(Ctx *cx, int var, Node *m)
+{
+    Node *ty;
+    FlatVar *v = &cx->fs->vars[var];
+    if (m->has_unit || !m->str)
+        return;
+    ty = strcmp(m->str, "Integer") == 0 ? &cx->int_type : sema_lookup(cx->prog, m->str);
+    if (!ty)
+        return;                                   /* reported by sema */
+    cx->vtype = arena_grow(cx->a, cx->vtype, &cx->capvtype, var + 1, sizeof *cx->vtype);
+    cx->vtype[var] = ty;
+    v->unit = unit_one();
+    v->has_unit = 1;
+    v->type_name = ty == &cx->int_type ? "Integer" : ty->name;
+}
+
+/* One member of in, named lname ("x", or "x[2]": element elem of nelem). */
+static void inst_member(Ctx *cx, Inst *in, Node *m, const char *lname, int elem, int nelem)
 {
     FlatSystem *fs = cx->fs;
+    const char *full = join(cx, in->path, lname);
+    int top = in->parent == NULL;
+    Sym *s = NULL;
+    int v, j;
+    switch (m->kind) {
+    case NK_PARAM:
+        s = add_sym(cx, in, lname, SYM_PARAM, m);
+        s->var = flat_add_var(fs, full, VK_PARAM, m->name_span);
+        set_unit(&fs->vars[s->var], m);
+        set_type(cx, s->var, m);
+        break;
+    case NK_STATE:
+        s = add_sym(cx, in, lname, SYM_STATE, m);
+        s->var = flat_add_var(fs, full, VK_STATE, m->name_span);
+        set_unit(&fs->vars[s->var], m);
+        v = flat_add_var(fs, arena_printf(cx->a, "der(%s)", full), VK_DER, m->name_span);
+        fs->vars[v].partner = s->var;
+        fs->vars[s->var].partner = v;
+        if (fs->vars[s->var].has_unit) {
+            Unit per_s = unit_one();
+            per_s.dim.e[DIM_S] = -1;
+            fs->vars[v].unit = unit_mul(fs->vars[s->var].unit, per_s);
+            fs->vars[v].has_unit = 1;
+        }
+        for (j = 0; j < m->annots.n; j++) {
+            Node *an = m->annots.v[j];
+            if (strcmp(an->name, "reduce") == 0)
+                fs->vars[s->var].annot = ANN_REDUCE;
+            else if (strcmp(an->name, "implicit") == 0)
+                fs->vars[s->var].annot = ANN_IMPLICIT;
+            else if (strcmp(an->name, "explicit") == 0)
+                fs->vars[s->var].annot = ANN_EXPLICIT;
+            else if (strcmp(an->name, "atol") != 0)
+                ferr(cx, an->name_span, "unknown annotation '@%s'; known: @reduce, @implicit, @explicit, @atol(value)", an->name);
+        }
+        break;
+    case NK_VAR:
+        s = add_sym(cx, in, lname, SYM_VAR, m);
+        s->var = flat_add_var(fs, full, VK_ALG, m->name_span);
+        set_unit(&fs->vars[s->var], m);
+        break;
+    case NK_INPUT:
+        s = add_sym(cx, in, lname, SYM_INPUT, m);
+        s->var = flat_add_var(fs, full, top ? VK_INPUT : VK_ALG, m->name_span);
+        set_unit(&fs->vars[s->var], m);
+        break;
+    case NK_OUTPUT:
+        s = add_sym(cx, in, lname, SYM_OUTPUT, m);
+        s->var = flat_add_var(fs, full, VK_ALG, m->name_span);
+        set_unit(&fs->vars[s->var], m);
+        set_type(cx, s->var, m);
+        if (top) {
+            FlatOutput *o;
+            fs->outputs = arena_grow(cx->a, fs->outputs, &fs->capoutputs, fs->noutputs + 1, sizeof *fs->outputs);
+            o = &fs->outputs[fs->noutputs++];
+            o->name = full;
+            o->var = s->var;
+            fs->vars[s->var].is_output = 1;
+        }
+        break;
+    case NK_DISCRETE:
+        s = add_sym(cx, in, lname, SYM_DISCRETE, m);
+        s->var = flat_add_var(fs, full, VK_DISCRETE, m->name_span);
+        set_unit(&fs->vars[s->var], m);
+        set_type(cx, s->var, m);
+        break;
+    case NK_PORT: {
+        Node *conn = sema_lookup(cx->prog, m->str);
+        Port *p;
+        if (!conn || conn->kind != NK_CONNECTOR)
+            break;                                /* reported by sema */
+        p = arena_alloc(cx->a, sizeof *p);
+        p->path = full;
+        p->conn = conn;
+        p->id = cx->nports;
+        p->vars = arena_alloc(cx->a, sizeof(int) * (size_t)(conn->list.n + 1));
+        for (j = 0; j < conn->list.n; j++) {
+            Node *cv = conn->list.v[j];
+            p->vars[j] = flat_add_var(fs, join(cx, full, cv->name), VK_ALG, m->name_span);
+            set_unit(&fs->vars[p->vars[j]], cv);
+        }
+        cx->ports = arena_grow(cx->a, cx->ports, &cx->capports, cx->nports + 1, sizeof *cx->ports);
+        cx->ports[cx->nports++] = p;
+        s = add_sym(cx, in, lname, SYM_PORT, m);
+        s->port = p;
+        break;
+    }
+    case NK_INSTANCE: {
+        Node *t = sema_lookup(cx->prog, m->str);
+        if (!t || t->kind != NK_COMPONENT)
+            break;                                /* reported by sema */
+        s = add_sym(cx, in, lname, SYM_INST, m);
+        s->inst = instantiate(cx, t, full, in, m, elem, nelem);
+        instance_annotations(cx, s->inst, m);
+        break;
+    }
+    default:
+        break;
+    }
+    if (s) {
+        s->elem = elem;
+        s->nelem = nelem;
+    }
+}
+
+/* Rule (arrays): "T x[n]" declares the scalars x[1] .. x[n], n a constant
+   positive integer (ceval); each is a member of its own, named so in the
+   flat system ("c[2].n"). */
+static void inst_array(Ctx *cx, Inst *in, Node *m)
+{
+    double n;
+    int k;
+    if (!ceval(cx, in, m->c, &n, 0) || !is_int(n) || n < 1 || n > 100000) {
+        ferr(cx, m->c->span, "the size of array '%s' must be a positive integer constant: numbers and parameters "
+                             "with constant values", m->name);
+        return;
+    }
+    in->arrs = arena_grow(cx->a, in->arrs, &in->caparrs, in->narrs + 1, sizeof *in->arrs);
+    in->arrs[in->narrs].name = m->name;
+    in->arrs[in->narrs].n = (int)n;
+    in->arrs[in->narrs].decl = m;
+    in->narrs++;
+    for (k = 1; k <= (int)n; k++)
+        inst_member(cx, in, m, arena_printf(cx->a, "%s[%d]", m->name, k), k, (int)n);
+}
+
+/* Create the variables of component comp at path, and of everything inside it. */
+static Inst *instantiate(Ctx *cx, Node *comp, const char *path, Inst *parent, Node *inst_node, int elem, int nelem)
+{
     Inst *in = arena_alloc(cx->a, sizeof *in);
-    int top = parent == NULL;
-    int i, j;
+    int i;
     in->path = path;
     in->comp = comp;
     in->parent = parent;
     in->inst_node = inst_node;
+    in->elem = elem;
+    in->nelem = nelem;
+    in->members = members_of(cx, comp);
     cx->insts = arena_grow(cx->a, cx->insts, &cx->capinsts, cx->ninsts + 1, sizeof *cx->insts);
     cx->insts[cx->ninsts++] = in;
 
-    for (i = 0; i < comp->list.n; i++) {
-        Node *m = comp->list.v[i];
-        const char *full = m->name ? join(cx, path, m->name) : NULL;
-        Sym *s;
-        int v;
+    for (i = 0; i < in->members->n; i++) {
+        Node *m = in->members->v[i];
         if (m->kind != NK_STATE && m->kind != NK_INSTANCE && m->annots.n > 0)
             ferr(cx, m->annots.v[0]->span, "annotations apply to states and instances, not to a %s",
                  ast_kind_name(m->kind));
-        switch (m->kind) {
-        case NK_PARAM:
-            s = add_sym(cx, in, m->name, SYM_PARAM, m);
-            s->var = flat_add_var(fs, full, VK_PARAM, m->name_span);
-            set_unit(&fs->vars[s->var], m);
-            break;
-        case NK_STATE:
-            s = add_sym(cx, in, m->name, SYM_STATE, m);
-            s->var = flat_add_var(fs, full, VK_STATE, m->name_span);
-            set_unit(&fs->vars[s->var], m);
-            v = flat_add_var(fs, arena_printf(cx->a, "der(%s)", full), VK_DER, m->name_span);
-            fs->vars[v].partner = s->var;
-            fs->vars[s->var].partner = v;
-            if (fs->vars[s->var].has_unit) {
-                Unit per_s = unit_one();
-                per_s.dim.e[DIM_S] = -1;
-                fs->vars[v].unit = unit_mul(fs->vars[s->var].unit, per_s);
-                fs->vars[v].has_unit = 1;
-            }
-            for (j = 0; j < m->annots.n; j++) {
-                Node *an = m->annots.v[j];
-                if (strcmp(an->name, "reduce") == 0)
-                    fs->vars[s->var].annot = ANN_REDUCE;
-                else if (strcmp(an->name, "implicit") == 0)
-                    fs->vars[s->var].annot = ANN_IMPLICIT;
-                else if (strcmp(an->name, "explicit") == 0)
-                    fs->vars[s->var].annot = ANN_EXPLICIT;
-                else if (strcmp(an->name, "atol") != 0)
-                    ferr(cx, an->name_span, "unknown annotation '@%s'; known: @reduce, @implicit, @explicit, @atol(value)", an->name);
-            }
-            break;
-        case NK_VAR:
-            s = add_sym(cx, in, m->name, SYM_VAR, m);
-            s->var = flat_add_var(fs, full, VK_ALG, m->name_span);
-            set_unit(&fs->vars[s->var], m);
-            break;
-        case NK_INPUT:
-            s = add_sym(cx, in, m->name, SYM_INPUT, m);
-            s->var = flat_add_var(fs, full, top ? VK_INPUT : VK_ALG, m->name_span);
-            set_unit(&fs->vars[s->var], m);
-            break;
-        case NK_OUTPUT:
-            s = add_sym(cx, in, m->name, SYM_OUTPUT, m);
-            s->var = flat_add_var(fs, full, VK_ALG, m->name_span);
-            set_unit(&fs->vars[s->var], m);
-            if (top) {
-                FlatOutput *o;
-                fs->outputs = arena_grow(cx->a, fs->outputs, &fs->capoutputs, fs->noutputs + 1, sizeof *fs->outputs);
-                o = &fs->outputs[fs->noutputs++];
-                o->name = full;
-                o->var = s->var;
-                fs->vars[s->var].is_output = 1;
-            }
-            break;
-        case NK_DISCRETE:
-            s = add_sym(cx, in, m->name, SYM_DISCRETE, m);
-            s->var = flat_add_var(fs, full, VK_DISCRETE, m->name_span);
-            set_unit(&fs->vars[s->var], m);
-            break;
-        case NK_PORT: {
-            Node *conn = sema_lookup(cx->prog, m->str);
-            Port *p;
-            if (!conn || conn->kind != NK_CONNECTOR)
-                break;                            /* reported by sema */
-            p = arena_alloc(cx->a, sizeof *p);
-            p->path = full;
-            p->conn = conn;
-            p->id = cx->nports;
-            p->vars = arena_alloc(cx->a, sizeof(int) * (size_t)(conn->list.n + 1));
-            for (j = 0; j < conn->list.n; j++) {
-                Node *cv = conn->list.v[j];
-                p->vars[j] = flat_add_var(fs, join(cx, full, cv->name), VK_ALG, m->name_span);
-                set_unit(&fs->vars[p->vars[j]], cv);
-            }
-            cx->ports = arena_grow(cx->a, cx->ports, &cx->capports, cx->nports + 1, sizeof *cx->ports);
-            cx->ports[cx->nports++] = p;
-            s = add_sym(cx, in, m->name, SYM_PORT, m);
-            s->port = p;
-            break;
-        }
-        case NK_INSTANCE: {
-            Node *t = sema_lookup(cx->prog, m->str);
-            if (!t || t->kind != NK_COMPONENT)
-                break;                            /* reported by sema */
-            s = add_sym(cx, in, m->name, SYM_INST, m);
-            s->inst = instantiate(cx, t, full, in, m);
-            instance_annotations(cx, s->inst, m);
-            break;
-        }
-        default:
-            break;
-        }
+        if (m->c && declares(m))
+            inst_array(cx, in, m);
+        else
+            inst_member(cx, in, m, m->name, 0, 0);
     }
     return in;
 }
@@ -331,7 +589,15 @@ static int resolve(Ctx *cx, Inst *in, const char *path, Span s, Ref *out, int re
         size_t len = dot ? (size_t)(dot - seg) : strlen(seg);
         Sym *sym = find_sym(cur, seg, len);
         if (!sym) {
-            if (report) {
+            const char *br = memchr(seg, '[', len);
+            Arr *arr = find_arr(cur, seg, br ? (size_t)(br - seg) : len);
+            if (report && arr && br)
+                ferr(cx, s, "index %.*s is out of range: '%s' has elements 1 to %d", (int)(len - (size_t)(br - seg) - 2),
+                     br + 1, arr->name, arr->n);
+            else if (report && arr)
+                ferr(cx, s, "'%s' is an array of %d; name one element: %s[1] to %s[%d]", arr->name, arr->n, arr->name,
+                     arr->name, arr->n);
+            else if (report) {
                 if (cur == in)
                     ferr(cx, s, "unknown name '%.*s'", (int)len, seg);
                 else
@@ -369,6 +635,34 @@ static int resolve(Ctx *cx, Inst *in, const char *path, Span s, Ref *out, int re
             ferr(cx, s, "'%s' is a value, it has no members", sym->name);
         return 0;
     }
+}
+
+/* The path a reference names with its indices evaluated (ceval): "c[].n"
+   with the index i = 2 is "c[2].n". NULL after an error. */
+static const char *ref_path(Ctx *cx, Inst *in, Node *ref)
+{
+    const char *p = ref->name, *out = "";
+    int k = 0;
+    if (ref->list.n == 0)
+        return ref->name;
+    while (*p) {
+        const char *br = strstr(p, "[]");
+        double v;
+        Node *ix;
+        if (!br) {
+            out = arena_printf(cx->a, "%s%s", out, p);
+            break;
+        }
+        ix = ref->list.v[k++];
+        if (!ceval(cx, in, ix, &v, 0) || !is_int(v)) {
+            ferr(cx, ix->span, "an array index must be a constant integer: a number, a parameter with a constant value "
+                               "or a for variable");
+            return NULL;
+        }
+        out = arena_printf(cx->a, "%s%.*s[%d]", out, (int)(br - p), p, (int)v);
+        p = br + 2;
+    }
+    return out;
 }
 
 /* "Valve prv @reduce(L, v);": the user's numerics choice for states of one
@@ -461,7 +755,9 @@ static TE var_te(Ctx *cx, int v)
 {
     FlatVar *fv = &cx->fs->vars[v];
     Expr *e = expr_var(cx->pool, v);
-    return fv->has_unit ? known(e, fv->unit.dim) : te(e, UK_FREE, dim_one());
+    TE t = fv->has_unit ? known(e, fv->unit.dim) : te(e, UK_FREE, dim_one());
+    t.ty = v < cx->capvtype ? cx->vtype[v] : NULL;
+    return t;
 }
 
 /* ------------------------------------------------------ tables */
@@ -779,6 +1075,119 @@ static TE conv_table(Ctx *cx, Inst *in, FScope *fsc, Node *n, int dims)
 
 /* ------------------------------------------------------ expressions */
 
+static const char *ty_name(Ctx *cx, TE t)
+{
+    if (!t.ty)
+        return "a Real value";
+    if (t.ty == &cx->int_type)
+        return "an Integer value";
+    return arena_printf(cx->a, "a %s value", t.ty->name);
+}
+
+/* + - * of two Integers is an Integer; anything else Real */
+static Node *int_of(Ctx *cx, TE a, TE b)
+{
+    return a.ty == &cx->int_type && b.ty == &cx->int_type ? &cx->int_type : NULL;
+}
+
+static void not_enum(Ctx *cx, TE a, Span s)
+{
+    if (a.ty && a.ty != &cx->int_type)
+        ferr(cx, s, "arithmetic on %s; enumeration values are only compared (==, !=, <, ...) and assigned",
+             ty_name(cx, a));
+}
+
+/* Enumeration literals are the numbers 1, 2, ... in declaration order. */
+static TE enum_literal(Ctx *cx, Node *en, const char *lit, Span s)
+{
+    TE t;
+    int i;
+    for (i = 0; i < en->list.n; i++)
+        if (strcmp(en->list.v[i]->name, lit) == 0)
+            break;
+    if (i == en->list.n) {
+        char buf[512];
+        int k, o = 0;
+        buf[0] = '\0';
+        for (k = 0; k < en->list.n && o < (int)sizeof buf - 64; k++)
+            o += snprintf(buf + o, sizeof buf - (size_t)o, "%s%s", k ? ", " : "", en->list.v[k]->name);
+        if (ferr(cx, s, "'%s' has no literal '%s'; its literals are %s", en->name, lit, buf))
+            diag_note(en->name_span, "'%s' is declared here", en->name);
+        i = 0;
+    }
+    t = te_lit(expr_num(cx->pool, i + 1));
+    t.ty = en;
+    return t;
+}
+
+/* Check a value for a variable of type ty (NULL: Real takes any number). */
+static void check_type(Ctx *cx, Node *ty, TE val, Span s, const char *what, const char *name)
+{
+    if (!ty || val.ty == ty)
+        return;
+    if (ty == &cx->int_type)
+        ferr(cx, s, "%s '%s' is an Integer and its value is %s; an Integer takes whole numbers, Integer variables "
+                    "and +, -, *, min, max, abs of them", what, name, ty_name(cx, val));
+    else
+        ferr(cx, s, "%s '%s' is a %s and its value is %s; write a literal such as %s.%s", what, name, ty->name,
+             ty_name(cx, val), ty->name, ty->list.n ? ty->list.v[0]->name : "?");
+}
+
+static TE conv(Ctx *cx, Inst *in, FScope *fsc, Node *n);
+
+/* sum(x): the sum of the elements of the array x (a path to it: sum(pack.n)) */
+static TE conv_sum(Ctx *cx, Inst *in, FScope *fsc, Node *n)
+{
+    Node *ref = n->list.n == 1 ? n->list.v[0] : NULL;
+    Inst *owner = in;
+    const char *name, *dot;
+    Arr *arr;
+    TE acc;
+    int k;
+    (void)fsc;
+    if (!ref || ref->kind != NK_REF || ref->list.n) {
+        ferr(cx, n->span, "sum() takes the name of an array: sum(x)");
+        return te(expr_num(cx->pool, 0), UK_FREE, dim_one());
+    }
+    name = ref->name;
+    dot = strrchr(name, '.');
+    if (dot) {
+        Ref r;
+        const char *pre = arena_strndup(cx->a, name, (size_t)(dot - name));
+        if (!resolve(cx, in, pre, ref->span, &r, 1))
+            return te(expr_num(cx->pool, 0), UK_FREE, dim_one());
+        if (r.sym->kind != SYM_INST) {
+            ferr(cx, n->span, "sum() takes the name of an array: sum(x)");
+            return te(expr_num(cx->pool, 0), UK_FREE, dim_one());
+        }
+        owner = r.sym->inst;
+        name = dot + 1;
+    }
+    arr = find_arr(owner, name, strlen(name));
+    if (!arr) {
+        ferr(cx, n->span, "sum() takes the name of an array: sum(x)");
+        return te(expr_num(cx->pool, 0), UK_FREE, dim_one());
+    }
+    for (k = 1; k <= arr->n; k++) {
+        Node el;
+        TE t;
+        memset(&el, 0, sizeof el);
+        el.kind = NK_REF;
+        el.span = ref->span;
+        el.name = arena_printf(cx->a, "%s[%d]", ref->name, k);
+        t = conv(cx, in, NULL, &el);
+        if (k == 1)
+            acc = t;
+        else {
+            TE u = unify(cx, acc, t, n->span, "");
+            Node *ty = int_of(cx, acc, t);
+            acc = te(expr_add(cx->pool, acc.e, t.e), u.k, u.d);
+            acc.ty = ty;
+        }
+    }
+    return acc;
+}
+
 static TE conv_call(Ctx *cx, Inst *in, FScope *fsc, Node *n)
 {
     Expr *zero = expr_num(cx->pool, 0);
@@ -797,8 +1206,11 @@ static TE conv_call(Ctx *cx, Inst *in, FScope *fsc, Node *n)
             ferr(cx, n->span, "%s() cannot be used inside a function", n->name);
             return te(zero, UK_FREE, dim_one());
         }
-        if (!resolve(cx, in, n->list.v[0]->name, n->list.v[0]->span, &r, 1) || r.var < 0)
-            return te(zero, UK_FREE, dim_one());
+        {
+            const char *path = ref_path(cx, in, n->list.v[0]);
+            if (!path || !resolve(cx, in, path, n->list.v[0]->span, &r, 1) || r.var < 0)
+                return te(zero, UK_FREE, dim_one());
+        }
         if (is_der) {
             FlatVar *v = &cx->fs->vars[r.var];
             if (v->kind != VK_STATE) {
@@ -815,11 +1227,13 @@ static TE conv_call(Ctx *cx, Inst *in, FScope *fsc, Node *n)
             return te(zero, UK_FREE, dim_one());
         }
         {
-            TE t = var_te(cx, r.var);
+            TE t = var_te(cx, r.var);            /* keeps the variable's type */
             t.e = expr_pre(cx->pool, r.var);
             return t;
         }
     }
+    if (strcmp(n->name, "sum") == 0)
+        return conv_sum(cx, in, fsc, n);
     if (strcmp(n->name, "table") == 0)
         return conv_table(cx, in, fsc, n, 1);
     if (strcmp(n->name, "table2") == 0)
@@ -857,14 +1271,19 @@ static TE conv_call(Ctx *cx, Inst *in, FScope *fsc, Node *n)
                 if (args[0].k == UK_KNOWN)
                     return known(e, dim_pow(args[0].d, 0.5));
                 return te(e, args[0].k, dim_one());
-            case FN_ABS:
-                return te(e, args[0].k, args[0].d);
+            case FN_ABS: {
+                TE t = te(e, args[0].k, args[0].d);
+                t.ty = args[0].ty == &cx->int_type ? args[0].ty : NULL;
+                return t;
+            }
             case FN_SIGN:
                 return te_lit(e);
             case FN_MIN:
             case FN_MAX: {
                 TE u = unify(cx, args[0], args[1], n->span, n->name);
-                return te(e, u.k, u.d);
+                TE t = te(e, u.k, u.d);
+                t.ty = int_of(cx, args[0], args[1]);
+                return t;
             }
             case FN_ATAN2: {
                 TE u = unify(cx, args[0], args[1], n->span, "atan2");
@@ -974,10 +1393,15 @@ static TE conv_node(Ctx *cx, Inst *in, FScope *fsc, Node *n)
 {
     Expr *zero = expr_num(cx->pool, 0);
     switch (n->kind) {
-    case NK_NUM:
+    case NK_NUM: {
+        TE t;
         if (n->has_unit)
             return known(expr_num(cx->pool, n->num), n->unit.dim);
-        return te_lit(expr_num(cx->pool, n->num));
+        t = te_lit(expr_num(cx->pool, n->num));
+        if (is_int(n->num))
+            t.ty = &cx->int_type;
+        return t;
+    }
     case NK_TIME: {
         Dim d = dim_one();
         if (fsc) {
@@ -999,8 +1423,24 @@ static TE conv_node(Ctx *cx, Inst *in, FScope *fsc, Node *n)
         }
         if (strcmp(n->name, "pi") == 0 && !find_sym(in, "pi", 2))
             return te_lit(expr_num(cx->pool, 3.14159265358979323846));
-        if (!resolve(cx, in, n->name, n->span, &r, 1))
-            return te(zero, UK_FREE, dim_one());
+        if (!n->list.n)
+            for (i = cx->nloop - 1; i >= 0; i--)
+                if (strcmp(cx->loop_name[i], n->name) == 0) {
+                    TE t = te_lit(expr_num(cx->pool, cx->loop_val[i]));
+                    t.ty = &cx->int_type;
+                    return t;
+                }
+        {
+            const char *dot = strchr(n->name, '.');
+            Node *en = dot && !n->list.n ? sema_lookup(cx->prog, arena_strndup(cx->a, n->name, (size_t)(dot - n->name))) : NULL;
+            if (en && en->kind == NK_ENUM && !find_sym(in, en->name, strlen(en->name)))
+                return enum_literal(cx, en, dot + 1, n->span);
+        }
+        {
+            const char *path = ref_path(cx, in, n);
+            if (!path || !resolve(cx, in, path, n->span, &r, 1))
+                return te(zero, UK_FREE, dim_one());
+        }
         if (r.var < 0) {
             ferr(cx, n->span, "'%s' is a %s, not a value", n->name, r.sym->kind == SYM_PORT ? "port" : "component instance");
             return te(zero, UK_FREE, dim_one());
@@ -1009,8 +1449,12 @@ static TE conv_node(Ctx *cx, Inst *in, FScope *fsc, Node *n)
     }
     case NK_UNARY: {
         TE a = conv(cx, in, fsc, n->a);
-        if (n->op == OP_NEG)
-            return te(expr_neg(cx->pool, a.e), a.k, a.d);
+        if (n->op == OP_NEG) {
+            TE t = te(expr_neg(cx->pool, a.e), a.k, a.d);
+            not_enum(cx, a, n->span);
+            t.ty = a.ty == &cx->int_type ? a.ty : NULL;
+            return t;
+        }
         return te_lit(expr_unary(cx->pool, EX_NOT, a.e));
     }
     case NK_BINARY: {
@@ -1030,21 +1474,35 @@ static TE conv_node(Ctx *cx, Inst *in, FScope *fsc, Node *n)
             return te(e, a.k, a.d);
         }
         e = expr_binary(cx->pool, binary_kind(n->op), a.e, b.e);
+        if (n->op != OP_AND && n->op != OP_OR && !(n->op >= OP_LT && n->op <= OP_NE)) {
+            not_enum(cx, a, n->a->span);
+            not_enum(cx, b, n->b->span);
+        }
         switch (n->op) {
         case OP_ADD:
         case OP_SUB: {
             TE u = unify(cx, a, b, n->span, "");
-            return te(e, u.k, u.d);
+            TE t = te(e, u.k, u.d);
+            t.ty = int_of(cx, a, b);
+            return t;
         }
-        case OP_MUL:
-            return te_mul(a, b, e, 0);
+        case OP_MUL: {
+            TE t = te_mul(a, b, e, 0);
+            t.ty = int_of(cx, a, b);
+            return t;
+        }
         case OP_DIV:
             return te_mul(a, b, e, 1);
         case OP_AND:
         case OP_OR:
             return te_lit(e);
         default:                                  /* relations */
-            unify(cx, a, b, n->span, "comparison");
+            if ((a.ty && a.ty != &cx->int_type) || (b.ty && b.ty != &cx->int_type)) {
+                if (a.ty != b.ty)
+                    ferr(cx, n->span, "comparison of %s with %s; an enumeration value compares only with values of "
+                                      "its own type", ty_name(cx, a), ty_name(cx, b));
+            } else
+                unify(cx, a, b, n->span, "comparison");
             return te_lit(e);
         }
     }
@@ -1052,8 +1510,12 @@ static TE conv_node(Ctx *cx, Inst *in, FScope *fsc, Node *n)
         TE c = conv(cx, in, fsc, n->a), t = conv(cx, in, fsc, n->b), f = conv(cx, in, fsc, n->c);
         static const char *const branches[2] = {"then branch", "else branch"};
         TE u = unify_sides(cx, t, f, span_join(n->b->span, n->c->span), "if branches", branches);
-        (void)c;
-        return te(expr_if(cx->pool, c.e, t.e, f.e), u.k, u.d);
+        TE r = te(expr_if(cx->pool, c.e, t.e, f.e), u.k, u.d);
+        r.ty = t.ty == f.ty ? t.ty : NULL;
+        if (t.ty != f.ty && ((t.ty && t.ty != &cx->int_type) || (f.ty && f.ty != &cx->int_type)))
+            ferr(cx, span_join(n->b->span, n->c->span), "the branches of an if are %s and %s; an enumeration value "
+                 "mixes only with values of its own type", ty_name(cx, t), ty_name(cx, f));
+        return r;
     }
     case NK_CALL:
         return conv_call(cx, in, fsc, n);
@@ -1063,6 +1525,10 @@ static TE conv_node(Ctx *cx, Inst *in, FScope *fsc, Node *n)
     case NK_MATRIX:
         ferr(cx, n->span, "a bracketed list is only allowed as table data");
         return te(zero, UK_FREE, dim_one());
+    case NK_ARRAY:
+        ferr(cx, n->span, "a list {...} is only allowed as the value of an array, or in a modifier of an array "
+                          "of instances (one value per element)");
+        return te(zero, UK_FREE, dim_one());
     default:
         INTERNAL("conv: unexpected node %s", ast_kind_name(n->kind));
     }
@@ -1070,17 +1536,6 @@ static TE conv_node(Ctx *cx, Inst *in, FScope *fsc, Node *n)
 
 /* ------------------------------------------------------ declarations */
 
-/* The modifier of parameter name given where instance in was declared, or NULL. */
-static Node *find_modifier(Inst *in, const char *name)
-{
-    int i;
-    if (!in->inst_node)
-        return NULL;
-    for (i = 0; i < in->inst_node->list.n; i++)
-        if (strcmp(in->inst_node->list.v[i]->name, name) == 0)
-            return in->inst_node->list.v[i];
-    return NULL;
-}
 
 static void check_modifiers(Ctx *cx, Inst *in)
 {
@@ -1089,12 +1544,12 @@ static void check_modifiers(Ctx *cx, Inst *in)
         return;
     for (i = 0; i < in->inst_node->list.n; i++) {
         Node *mod = in->inst_node->list.v[i];
-        Sym *s = find_sym(in, mod->name, strlen(mod->name));
+        Node *d = find_decl(in, mod->name);
         int j;
-        if (!s || (s->kind != SYM_PARAM && s->kind != SYM_STATE && s->kind != SYM_DISCRETE)) {
+        if (!d || !takes_modifier(d)) {
             if (ferr(cx, mod->name_span, "'%s' has no parameter '%s'", in->comp->name, mod->name)) {
-                if (s)
-                    diag_note(s->decl->name_span, "'%s' is not a parameter, state or discrete variable", mod->name);
+                if (d)
+                    diag_note(d->name_span, "'%s' is not a parameter, state or discrete variable", mod->name);
                 else
                     diag_note(in->comp->name_span, "'%s' is declared here", in->comp->name);
             }
@@ -1111,13 +1566,36 @@ static void check_modifiers(Ctx *cx, Inst *in)
 static void bind_value(Ctx *cx, Inst *in, Sym *s, const char *what)
 {
     FlatVar *v = &cx->fs->vars[s->var];
-    Node *mod = find_modifier(in, s->name);
+    Node *mod = find_modifier(in, s->decl->name);
     Node *val = mod ? mod->a : s->decl->a;
     Inst *scope = mod ? in->parent : in;
     TE t;
     if (!val)
         return;
+    /* Rule (per-element values): a list in the modifier of an instance array
+       gives element k its k-th value; a list as an array's value (or its
+       modifier) gives its element k the k-th; a single value serves all. */
+    if (mod && val->kind == NK_ARRAY && in->elem > 0) {
+        if (val->list.n != in->nelem) {
+            ferr(cx, val->span, "wrong number of values: '%s' has %d elements, the modifier of '%s' gives %d",
+                 in->inst_node->name, in->nelem, s->decl->name, val->list.n);
+            v->start = expr_num(cx->pool, 0);    /* reported: no "has no value" after it */
+            return;
+        }
+        val = val->list.v[in->elem - 1];
+    }
+    if (val->kind == NK_ARRAY && s->elem > 0) {
+        if (val->list.n != s->nelem) {
+            ferr(cx, val->span, "wrong number of values: '%s' has %d elements, its %s gives %d", s->decl->name,
+                 s->nelem, mod ? "modifier" : "value", val->list.n);
+            v->start = expr_num(cx->pool, 0);    /* reported: no "has no value" after it */
+            return;
+        }
+        val = val->list.v[s->elem - 1];
+    }
     t = conv(cx, scope, NULL, val);
+    if (s->var < cx->capvtype && cx->vtype[s->var])
+        check_type(cx, cx->vtype[s->var], t, val->span, what, s->name);
     if (v->has_unit && t.k == UK_KNOWN && !dim_eq(v->unit.dim, t.d)) {
         TE du = known(NULL, v->unit.dim);
         if (ferr(cx, val->span, "unit mismatch: %s '%s' has unit %s, its %s has unit %s", what, s->name, ustr(cx, du),
@@ -1131,7 +1609,8 @@ static int find_var_action(Ctx *cx, Inst *in, Node *ref, int want_state, int *va
 {
     Ref r;
     FlatVar *v;
-    if (!resolve(cx, in, ref->name, ref->span, &r, 1) || r.var < 0)
+    const char *path = ref_path(cx, in, ref);
+    if (!path || !resolve(cx, in, path, ref->span, &r, 1) || r.var < 0)
         return 0;
     v = &cx->fs->vars[r.var];
     if (want_state && v->kind != VK_STATE) {
@@ -1147,6 +1626,25 @@ static int find_var_action(Ctx *cx, Inst *in, Node *ref, int want_state, int *va
     return 1;
 }
 
+/* The value of a parameter expression from the values bound so far
+   (defaults and modifiers, parameters of parameters followed): 1 and *out, or 0. */
+static int param_value(Ctx *cx, Expr *e, double *out)
+{
+    FlatSystem *fs = cx->fs;
+    int round, i;
+    for (round = 0; round < 16; round++) {
+        Expr **map;
+        if (expr_const_value(e, out))
+            return 1;
+        map = arena_alloc(cx->a, sizeof *map * (size_t)(fs->nvars + 1));
+        for (i = 0; i < fs->nvars; i++)
+            if (fs->vars[i].kind == VK_PARAM && fs->vars[i].start)
+                map[i] = fs->vars[i].start;
+        e = expr_subst_map(cx->pool, e, map, fs->nvars);
+    }
+    return 0;
+}
+
 static void conv_when(Ctx *cx, Inst *in, Node *m)
 {
     FlatSystem *fs = cx->fs;
@@ -1154,15 +1652,25 @@ static void conv_when(Ctx *cx, Inst *in, Node *m)
     int i;
     memset(&w, 0, sizeof w);
     w.span = m->span;
+    w.period_var = -1;
     if (m->kind == NK_EVERY) {
         TE p = conv(cx, in, NULL, m->a);
         Dim sec = dim_one();
+        int ok;
         sec.e[DIM_S] = 1;
         if (p.k == UK_KNOWN && !dim_eq(p.d, sec))
             ferr(cx, m->a->span, "the period of 'every' must be a time, got %s", ustr(cx, p));
-        if (!expr_const_value(p.e, &w.period) || !(w.period > 0)) {
-            ferr(cx, m->a->span, "the period of 'every' must be a positive constant");
+        /* Rule (every Ts): a constant, or one parameter whose value the
+           generated code reads once at init (--set changes it) */
+        ok = expr_const_value(p.e, &w.period);
+        if (!ok && p.e->kind == EX_VAR && cx->fs->vars[p.e->var].kind == VK_PARAM) {
+            ok = param_value(cx, p.e, &w.period);
+            w.period_var = p.e->var;
+        }
+        if (!ok || !(w.period > 0)) {
+            ferr(cx, m->a->span, "the period of 'every' must be a positive constant or a parameter with a positive value");
             w.period = 1;
+            w.period_var = -1;
         }
     } else {
         w.cond = conv(cx, in, NULL, m->a).e;
@@ -1179,6 +1687,7 @@ static void conv_when(Ctx *cx, Inst *in, Node *m)
         {
             TE target = var_te(cx, var);
             unify(cx, target, val, st->span, st->kind == NK_REINIT ? "reinit" : "assignment");
+            check_type(cx, target.ty, val, st->b->span, "discrete variable", cx->fs->vars[var].name);
         }
         act->is_reinit = st->kind == NK_REINIT;
         act->var = var;
@@ -1206,7 +1715,8 @@ static void conv_connect(Ctx *cx, Inst *in, Node *m)
         Ref r;
         Elem *e;
         int k, id;
-        if (!resolve(cx, in, ref->name, ref->span, &r, 1))
+        const char *path = ref_path(cx, in, ref);
+        if (!path || !resolve(cx, in, path, ref->span, &r, 1))
             continue;
         if (!r.sym || r.sym->kind != SYM_PORT || r.var >= 0) {
             ferr(cx, ref->span, "'%s' is not a port", ref->name);
@@ -1254,6 +1764,56 @@ static void conv_connect(Ctx *cx, Inst *in, Node *m)
     }
 }
 
+static void conv_member(Ctx *cx, Inst *in, Node *m);
+
+/* Rule (for): "for i in a:b { ... }" converts its body once for each
+   integer i from a to b (none if b < a), i a constant there; a and b are
+   constant integers (ceval), which may use enclosing for variables. */
+static void conv_for(Ctx *cx, Inst *in, Node *m)
+{
+    double lo, hi, k;
+    int i;
+    if (!ceval(cx, in, m->a, &lo, 0) || !ceval(cx, in, m->b, &hi, 0) || !is_int(lo) || !is_int(hi)) {
+        ferr(cx, span_join(m->a->span, m->b->span), "the range of a for loop must be constant integers: numbers, "
+             "parameters with constant values or enclosing for variables");
+        return;
+    }
+    cx->loop_name = arena_grow(cx->a, cx->loop_name, &cx->caploop, cx->nloop + 1, sizeof *cx->loop_name);
+    cx->loop_val = arena_grow(cx->a, cx->loop_val, &cx->caploop2, cx->nloop + 1, sizeof *cx->loop_val);
+    cx->loop_name[cx->nloop] = m->name;
+    cx->nloop++;
+    for (k = lo; k <= hi; k++) {
+        cx->loop_val[cx->nloop - 1] = k;
+        for (i = 0; i < m->list.n; i++)
+            conv_member(cx, in, m->list.v[i]);
+    }
+    cx->nloop--;
+}
+
+static void conv_member(Ctx *cx, Inst *in, Node *m)
+{
+    switch (m->kind) {
+    case NK_EQUATION: {
+        TE l = conv(cx, in, NULL, m->a), r = conv(cx, in, NULL, m->b);
+        unify(cx, l, r, m->span, "");
+        add_eq(cx, l.e, r.e, m->span);
+        break;
+    }
+    case NK_CONNECT:
+        conv_connect(cx, in, m);
+        break;
+    case NK_WHEN:
+    case NK_EVERY:
+        conv_when(cx, in, m);
+        break;
+    case NK_FOR:
+        conv_for(cx, in, m);
+        break;
+    default:
+        break;
+    }
+}
+
 static void conv_instance(Ctx *cx, Inst *in)
 {
     FlatSystem *fs = cx->fs;
@@ -1293,7 +1853,9 @@ static void conv_instance(Ctx *cx, Inst *in)
                 ferr(cx, s->decl->name_span, "discrete variable '%s' has no start value", s->name);
             break;
         case SYM_INPUT:
-            if (s->decl->a) {
+            if (s->decl->a && in->parent && in->comp->flag) {
+                /* a model used as a component: its inputs are the parent's to define, the default is not used */
+            } else if (s->decl->a) {
                 if (in->parent) {
                     ferr(cx, s->decl->a->span, "only the model's inputs have defaults; "
                                                "give '%s' a value with an equation in the enclosing component", s->name);
@@ -1313,6 +1875,7 @@ static void conv_instance(Ctx *cx, Inst *in)
                 TE t = conv(cx, in, NULL, s->decl->a);
                 TE lhs = var_te(cx, s->var);
                 unify(cx, lhs, t, s->decl->span, "");
+                check_type(cx, lhs.ty, t, s->decl->a->span, "output", s->name);
                 add_eq(cx, lhs.e, t.e, s->decl->span);
             }
             break;
@@ -1320,26 +1883,8 @@ static void conv_instance(Ctx *cx, Inst *in)
             break;
         }
     }
-    for (i = 0; i < in->comp->list.n; i++) {
-        Node *m = in->comp->list.v[i];
-        switch (m->kind) {
-        case NK_EQUATION: {
-            TE l = conv(cx, in, NULL, m->a), r = conv(cx, in, NULL, m->b);
-            unify(cx, l, r, m->span, "");
-            add_eq(cx, l.e, r.e, m->span);
-            break;
-        }
-        case NK_CONNECT:
-            conv_connect(cx, in, m);
-            break;
-        case NK_WHEN:
-        case NK_EVERY:
-            conv_when(cx, in, m);
-            break;
-        default:
-            break;
-        }
-    }
+    for (i = 0; i < in->members->n; i++)
+        conv_member(cx, in, in->members->v[i]);
 }
 
 /* Connection sets -> equal potentials and flow sums (inside +, outside -).
@@ -1540,7 +2085,7 @@ FlatSystem *flat_build(Arena *a, Program *prog)
     cx.prog = prog;
     cx.fs = fs;
     cx.pool = fs->pool;
-    instantiate(&cx, prog->top, "", NULL, NULL);
+    instantiate(&cx, prog->top, "", NULL, NULL, 0, 0);
     for (i = 0; i < cx.ninsts; i++)
         conv_instance(&cx, cx.insts[i]);
     connection_equations(&cx);
@@ -1604,7 +2149,9 @@ void flat_dump(FILE *f, const FlatSystem *fs)
         if (v->alias_of >= 0)
             continue;
         fprintf(f, "  %-10s %s", kind_word(v->kind), v->name);
-        if (v->has_unit)
+        if (v->type_name)
+            fprintf(f, " : %s", v->type_name);
+        else if (v->has_unit)
             fprintf(f, " [%s]", dim_str(v->unit.dim, buf, sizeof buf));
         if (v->start) {
             fputs(" = ", f);
@@ -1642,7 +2189,9 @@ void flat_dump(FILE *f, const FlatSystem *fs)
         fprintf(f, "events %d\n", fs->nwhens);
         for (i = 0; i < fs->nwhens; i++) {
             const FlatWhen *w = &fs->whens[i];
-            if (w->period > 0)
+            if (w->period > 0 && w->period_var >= 0)
+                fprintf(f, "  every %s (%g s at compile time)\n", fs->vars[w->period_var].name, w->period);
+            else if (w->period > 0)
                 fprintf(f, "  every %g s\n", w->period);
             else {
                 fputs("  when ", f);

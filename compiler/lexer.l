@@ -96,6 +96,11 @@ static int quantity(const char *text, int nlen, const char *w, YYSTYPE *lval, YY
         int bl = (int)word_len(b);
         if (why)                                  /* the unit parser said what is wrong */
             diag_error(here(loc, blo, blo + (bl ? bl : 1)), "%s", why);
+        else if (b > w + 1 && (b[-1] == '*' || b[-1] == '/') && bl > 0)
+            /* "2 m*k": a variable glued to the unit; say how to write the product */
+            diag_error(here(loc, blo, blo + bl), "unknown unit '%.*s' in '%.*s %s'; to %s (%.*s %.*s) by '%.*s', "
+                       "write a space: %.*s %.*s %c %s", bl, b, nlen, text, w, b[-1] == '*' ? "multiply" : "divide",
+                       nlen, text, (int)(b - 1 - w), w, bl, b, nlen, text, (int)(b - 1 - w), w, b[-1], b);
         else
             diag_error(here(loc, blo, blo + (bl ? bl : 1)), "unknown unit '%.*s'", bl ? bl : (int)strlen(b), b);
         u = unit_one();
@@ -145,6 +150,28 @@ UNIT    {WORD}{UPOW}?([*/]{WORD}{UPOW}?)*
                               yylval->num = strtod(yytext, NULL);
                               return TK_NUMBER;
                           }
+                          {
+                              /* "600 N*m*max(a, b)": a word followed by '(' is a call, never a unit word */
+                              const char *src = diag_file(yyextra->file)->text;
+                              int next = yyextra->offset, cut = (int)yyleng;
+                              while (src[next] == ' ' || src[next] == '\t')
+                                  next++;
+                              if (src[next] == '(') {
+                                  while (cut > nlen && word_len(yytext + cut - 1) > 0)
+                                      cut--;
+                                  if (cut > nlen && (yytext[cut - 1] == '*' || yytext[cut - 1] == '/'))
+                                      cut--;
+                                  if (cut <= (int)(w - yytext))
+                                      cut = nlen;       /* no unit left: the number alone */
+                                  yyextra->offset -= (int)yyleng - cut;
+                                  yylloc->hi = yyextra->offset;
+                                  yyless(cut);
+                                  if (cut == nlen) {
+                                      yylval->num = strtod(yytext, NULL);
+                                      return TK_NUMBER;
+                                  }
+                              }
+                          }
                           return quantity(yytext, nlen, w, yylval, yylloc);
                         }
 {NUM}                   { yylval->num = strtod(yytext, NULL); return TK_NUMBER; }
@@ -174,6 +201,10 @@ UNIT    {WORD}{UPOW}?([*/]{WORD}{UPOW}?)*
 "or"|"||"               { return TK_OR; }
 "not"|"!"               { return TK_NOT; }
 "time"                  { return TK_TIME; }
+"for"                   { return TK_FOR; }
+"extends"               { return TK_EXTENDS; }
+"type"                  { return TK_TYPE; }
+"enum"                  { return TK_ENUM; }
 
 {WORD}                  { yylval->str = arena_strndup(yyextra->arena, yytext, yyleng); return TK_IDENT; }
 

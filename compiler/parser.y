@@ -53,12 +53,27 @@ static Node *binop(ParseState *ps, int op, Node *a, Node *b, Span s)
     return n;
 }
 
+/* A word that is no unit (unit_word's flag 1) is reported where it cannot be
+   a type: inside a unit expression, or declaring what takes no type. */
+static void unit_unknown(Node *u)
+{
+    if (u->flag) {
+        diag_error(u->span, "unknown unit '%s'", u->str);
+        u->flag = 0;
+        u->unit = unit_one();
+    }
+}
+
 static Node *decl(ParseState *ps, NodeKind k, Span s, const char *name, Span ns, Node *unit, Node *val)
 {
     Node *n = mk(ps, k, s);
     n->name = name;
     n->name_span = ns;
-    if (unit) {
+    if (unit && unit->flag && (k == NK_PARAM || k == NK_DISCRETE || k == NK_OUTPUT)) {
+        n->str = unit->str;                      /* a type name (Integer, an enum): sema resolves it */
+        n->unit_span = unit->span;
+    } else if (unit) {
+        unit_unknown(unit);
         n->unit = unit->unit;
         n->has_unit = 1;
         n->unit_span = unit->span;
@@ -67,10 +82,21 @@ static Node *decl(ParseState *ps, NodeKind k, Span s, const char *name, Span ns,
     return n;
 }
 
+/* decl() for a declarator "name" or "name[size]" (NK_REF, c: size) */
+static Node *decl_d(ParseState *ps, NodeKind k, Span s, Node *d, Node *unit, Node *val)
+{
+    Node *n = decl(ps, k, s, d->name, d->name_span, unit, val);
+    n->c = d->c;
+    return n;
+}
+
 /* a*b or a/b of two unit nodes, refused as units.c refuses it in literals */
 static Node *unit_combine(Node *a, Node *b, int op, Span s)
 {
-    const char *why = unit_combine_error(a->unit, b->unit);
+    const char *why;
+    unit_unknown(a);
+    unit_unknown(b);
+    why = unit_combine_error(a->unit, b->unit);
     if (why)
         diag_error(a->unit.offset != 0 ? a->span : b->span, "%s", why);
     else
@@ -86,7 +112,7 @@ static Node *unit_word(ParseState *ps, const char *w, Span s)
     Unit u;
     const char *bad = NULL;
     if (!unit_parse(w, &u, &bad)) {
-        diag_error(s, "unknown unit '%s'", w);
+        n->flag = 1;                              /* no unit: a type name, or unit_unknown reports it */
         u = unit_one();
     }
     n->unit = u;
@@ -118,6 +144,7 @@ static Node *unit_word(ParseState *ps, const char *w, Span s)
 %token TK_WHEN "when" TK_EVERY "every" TK_REINIT "reinit"
 %token TK_IF "if" TK_THEN "then" TK_ELSE "else" TK_TIME "time"
 %token TK_AND "and" TK_OR "or" TK_NOT "not"
+%token TK_FOR "for" TK_EXTENDS "extends" TK_TYPE "type" TK_ENUM "enum"
 %token TK_LE "<=" TK_GE ">=" TK_EQ "==" TK_NE "!=" TK_LT "<" TK_GT ">"
 %token <num> TK_NUMBER "number"
 %token <lit> TK_QUANTITY "number with unit"
@@ -125,7 +152,9 @@ static Node *unit_word(ParseState *ps, const char *w, Span s)
 
 %type <node> item connector connvar function formal component member decl instance modifier
 %type <node> when_stmt expr primary ref unit uterm matrix row annot opt_unit
+%type <node> enum_type dname for_member extends_member for_item
 %type <list> items connvars formals formal_list members modifiers modifier_list refs args arg_list
+%type <list> enum_literals for_items
 %type <list> stmts rows row_elems annots
 %type <num> sint
 
@@ -157,6 +186,7 @@ item:
   | connector
   | function
   | component
+  | enum_type
   | error ';'                       { $$ = NULL; yyerrok; }
   | error '}'                       { $$ = NULL; yyerrok; }
     ;
@@ -218,22 +248,73 @@ member:
   | expr '=' expr ';'               { $$ = mk(ps, NK_EQUATION, @$); $$->a = $1; $$->b = $3; }
   | "connect" '(' refs ')' ';'      { $$ = mk(ps, NK_CONNECT, @$); $$->list = $3; }
   | when_stmt
+  | for_member
+  | extends_member
   | error ';'                       { $$ = NULL; yyerrok; }
     ;
 
+/* for_member -> FOR name in expr : expr { members }   ('in' is no keyword: ports are often called in) */
+for_member:
+    "for" TK_IDENT TK_IDENT expr ':' expr '{' for_items '}'
+                                    {
+                                      if (strcmp($3, "in") != 0)
+                                          diag_error(@3, "syntax error, unexpected identifier '%s', expecting 'in'", $3);
+                                      $$ = mk(ps, NK_FOR, @$); $$->name = $2; $$->name_span = @2;
+                                      $$->a = $4; $$->b = $6; $$->list = $8;
+                                    }
+    ;
+
+/* a for loop holds equations, connections, events and for loops, no declarations */
+for_items:
+    %empty                          { memset(&$$, 0, sizeof $$); }
+  | for_items for_item              { $$ = $1; if ($2) ast_push(A, &$$, $2); }
+    ;
+
+for_item:
+    expr '=' expr ';'               { $$ = mk(ps, NK_EQUATION, @$); $$->a = $1; $$->b = $3; }
+  | "connect" '(' refs ')' ';'      { $$ = mk(ps, NK_CONNECT, @$); $$->list = $3; }
+  | when_stmt
+  | for_member
+  | error ';'                       { $$ = NULL; yyerrok; }
+    ;
+
+/* extends_member -> EXTENDS Type [( modifiers )] ; */
+extends_member:
+    "extends" TK_IDENT ';'          { $$ = mk(ps, NK_EXTENDS, @$); $$->str = $2; $$->unit_span = @2; }
+  | "extends" TK_IDENT '(' modifiers ')' ';'
+                                    { $$ = mk(ps, NK_EXTENDS, @$); $$->str = $2; $$->unit_span = @2; $$->list = $4; }
+    ;
+
+/* enum_type -> TYPE name = ENUM ( literal, ... ) ; */
+enum_type:
+    "type" TK_IDENT '=' "enum" '(' enum_literals ')' ';'
+                                    { $$ = mk(ps, NK_ENUM, @$); $$->name = $2; $$->name_span = @2; $$->list = $6; }
+    ;
+
+enum_literals:
+    TK_IDENT                        { Node *l = mk(ps, NK_REF, @1); l->name = $1; memset(&$$, 0, sizeof $$); ast_push(A, &$$, l); }
+  | enum_literals ',' TK_IDENT      { Node *l = mk(ps, NK_REF, @3); l->name = $3; $$ = $1; ast_push(A, &$$, l); }
+    ;
+
+/* dname -> name | name [ size ] : a declarator */
+dname:
+    TK_IDENT                        { $$ = mk(ps, NK_REF, @$); $$->name = $1; }
+  | TK_IDENT '[' expr ']'           { $$ = mk(ps, NK_REF, @$); $$->name = $1; $$->name_span = @1; $$->c = $3; }
+    ;
+
 decl:
-    "parameter" TK_IDENT opt_unit           { $$ = decl(ps, NK_PARAM, @$, $2, @2, $3, NULL); }
-  | "parameter" TK_IDENT opt_unit '=' expr  { $$ = decl(ps, NK_PARAM, @$, $2, @2, $3, $5); }
+    "parameter" dname opt_unit              { $$ = decl_d(ps, NK_PARAM, @$, $2, $3, NULL); }
+  | "parameter" dname opt_unit '=' expr     { $$ = decl_d(ps, NK_PARAM, @$, $2, $3, $5); }
   | "port" TK_IDENT ':' TK_IDENT            { $$ = decl(ps, NK_PORT, @$, $2, @2, NULL, NULL); $$->str = $4; $$->unit_span = @4; }
-  | "input" TK_IDENT opt_unit               { $$ = decl(ps, NK_INPUT, @$, $2, @2, $3, NULL); }
-  | "input" TK_IDENT opt_unit '=' expr      { $$ = decl(ps, NK_INPUT, @$, $2, @2, $3, $5); }
-  | "output" TK_IDENT opt_unit              { $$ = decl(ps, NK_OUTPUT, @$, $2, @2, $3, NULL); }
-  | "output" TK_IDENT opt_unit '=' expr     { $$ = decl(ps, NK_OUTPUT, @$, $2, @2, $3, $5); }
-  | "state" TK_IDENT opt_unit               { $$ = decl(ps, NK_STATE, @$, $2, @2, $3, NULL); }
-  | "state" TK_IDENT opt_unit '=' expr      { $$ = decl(ps, NK_STATE, @$, $2, @2, $3, $5); }
-  | "var" TK_IDENT opt_unit                 { $$ = decl(ps, NK_VAR, @$, $2, @2, $3, NULL); }
-  | "discrete" TK_IDENT opt_unit            { $$ = decl(ps, NK_DISCRETE, @$, $2, @2, $3, NULL); }
-  | "discrete" TK_IDENT opt_unit '=' expr   { $$ = decl(ps, NK_DISCRETE, @$, $2, @2, $3, $5); }
+  | "input" dname opt_unit                  { $$ = decl_d(ps, NK_INPUT, @$, $2, $3, NULL); }
+  | "input" dname opt_unit '=' expr         { $$ = decl_d(ps, NK_INPUT, @$, $2, $3, $5); }
+  | "output" dname opt_unit                 { $$ = decl_d(ps, NK_OUTPUT, @$, $2, $3, NULL); }
+  | "output" dname opt_unit '=' expr        { $$ = decl_d(ps, NK_OUTPUT, @$, $2, $3, $5); }
+  | "state" dname opt_unit                  { $$ = decl_d(ps, NK_STATE, @$, $2, $3, NULL); }
+  | "state" dname opt_unit '=' expr         { $$ = decl_d(ps, NK_STATE, @$, $2, $3, $5); }
+  | "var" dname opt_unit                    { $$ = decl_d(ps, NK_VAR, @$, $2, $3, NULL); }
+  | "discrete" dname opt_unit               { $$ = decl_d(ps, NK_DISCRETE, @$, $2, $3, NULL); }
+  | "discrete" dname opt_unit '=' expr      { $$ = decl_d(ps, NK_DISCRETE, @$, $2, $3, $5); }
     ;
 
 annots:
@@ -249,9 +330,9 @@ annot:
 
 /* instance -> Type name [( modifiers )] */
 instance:
-    TK_IDENT TK_IDENT               { $$ = mk(ps, NK_INSTANCE, @$); $$->str = $1; $$->unit_span = @1; $$->name = $2; $$->name_span = @2; }
-  | TK_IDENT TK_IDENT '(' modifiers ')'
-                                    { $$ = mk(ps, NK_INSTANCE, @$); $$->str = $1; $$->unit_span = @1; $$->name = $2; $$->name_span = @2; $$->list = $4; }
+    TK_IDENT dname                  { $$ = mk(ps, NK_INSTANCE, @$); $$->str = $1; $$->unit_span = @1; $$->name = $2->name; $$->name_span = $2->name_span; $$->c = $2->c; }
+  | TK_IDENT dname '(' modifiers ')'
+                                    { $$ = mk(ps, NK_INSTANCE, @$); $$->str = $1; $$->unit_span = @1; $$->name = $2->name; $$->name_span = $2->name_span; $$->c = $2->c; $$->list = $4; }
     ;
 
 modifiers:
@@ -290,6 +371,7 @@ refs:
 ref:
     TK_IDENT                        { $$ = mk(ps, NK_REF, @$); $$->name = $1; $$->name_span = @$; }
   | ref '.' TK_IDENT                { $$ = $1; $$->name = arena_printf(A, "%s.%s", $1->name, $3); $$->span = @$; $$->name_span = @$; }
+  | ref '[' expr ']'                { $$ = $1; $$->name = arena_printf(A, "%s[]", $1->name); ast_push(A, &$$->list, $3); $$->span = @$; $$->name_span = @$; }
     ;
 
 /* units in declarations: ": N/m", ": kg/m^3", ": 1" */
@@ -311,9 +393,10 @@ uterm:
                                       if ($1 != 1.0)
                                           diag_error(@1, "a unit cannot be the number %g; write 1 for a dimensionless quantity", $1);
                                     }
-  | '(' unit ')'                    { $$ = $2; $$->span = @$; }
+  | '(' unit ')'                    { $$ = $2; unit_unknown($$); $$->span = @$; }
   | uterm '^' sint                  {
                                       $$ = $1;
+                                      unit_unknown($1);
                                       if (unit_pow_error($1->unit))
                                           diag_error(@1, "%s", unit_pow_error($1->unit));
                                       else
@@ -369,6 +452,7 @@ primary:
   | ref '(' args ')'                { $$ = mk(ps, NK_CALL, @$); $$->name = $1->name; $$->name_span = $1->span; $$->list = $3; }
   | '(' expr ')'                    { $$ = $2; }
   | matrix
+  | '{' arg_list '}'                { $$ = mk(ps, NK_ARRAY, @$); $$->list = $2; }
     ;
 
 args:

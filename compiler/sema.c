@@ -25,6 +25,7 @@ static const char *decl_what(const Node *n)
     case NK_CONNECTOR: return "connector";
     case NK_FUNCTION: return "function";
     case NK_COMPONENT: return n->flag ? "model" : "component";
+    case NK_ENUM: return "enumeration type";
     default: return "declaration";
     }
 }
@@ -149,19 +150,38 @@ static void add_file(Program *p, Node *file, const char *path, int depth)
     }
 }
 
+/* Members that declare a name (a for loop's name is its variable's). */
+static int declares(const Node *m)
+{
+    return m->name && m->kind != NK_EQUATION && m->kind != NK_CONNECT && m->kind != NK_WHEN && m->kind != NK_EVERY &&
+           m->kind != NK_FOR && m->kind != NK_EXTENDS;
+}
+
 /* Member names are unique within a component; types named exist. */
 static void check_component(Program *p, Node *c)
 {
     int i, j;
     for (i = 0; i < c->list.n; i++) {
         Node *m = c->list.v[i];
-        if (!m->name || m->kind == NK_EQUATION || m->kind == NK_CONNECT || m->kind == NK_WHEN ||
-            m->kind == NK_EVERY)
+        if (m->kind == NK_EXTENDS) {
+            Node *t = sema_lookup(p, m->str);
+            if (!t)
+                diag_error(m->unit_span, "unknown component type '%s'", m->str);
+            else if (t->kind != NK_COMPONENT)
+                diag_error(m->unit_span, "'%s' is a %s, not a component", m->str, decl_what(t));
             continue;
+        }
+        if (!declares(m))
+            continue;
+        /* a type in place of a unit: Integer or an enumeration (parser.y's decl) */
+        if (!m->has_unit && m->str && (m->kind == NK_PARAM || m->kind == NK_DISCRETE || m->kind == NK_OUTPUT)) {
+            Node *t = sema_lookup(p, m->str);
+            if (strcmp(m->str, "Integer") != 0 && (!t || t->kind != NK_ENUM))
+                diag_error(m->unit_span, "unknown unit '%s'", m->str);
+        }
         for (j = 0; j < i; j++) {
             Node *o = c->list.v[j];
-            if (o->name && o->kind != NK_EQUATION && o->kind != NK_CONNECT && o->kind != NK_WHEN &&
-                o->kind != NK_EVERY && strcmp(o->name, m->name) == 0) {
+            if (declares(o) && strcmp(o->name, m->name) == 0) {
                 diag_error(m->name_span, "duplicate name '%s' in %s '%s'", m->name, decl_what(c), c->name);
                 diag_note(o->name_span, "previous declaration of '%s' is here", o->name);
                 break;
@@ -181,6 +201,42 @@ static void check_component(Program *p, Node *c)
                 diag_error(m->unit_span, "'%s' is a %s, not a connector", m->str, decl_what(t));
         }
     }
+}
+
+static void check_enum(Node *e)
+{
+    int i, j;
+    for (i = 0; i < e->list.n; i++)
+        for (j = 0; j < i; j++)
+            if (strcmp(e->list.v[i]->name, e->list.v[j]->name) == 0) {
+                diag_error(e->list.v[i]->span, "duplicate literal '%s' in enumeration '%s'", e->list.v[i]->name, e->name);
+                break;
+            }
+}
+
+/* A component may not extend itself, directly or through others. */
+static int extends_cycle(Program *p, Node *c, Node **stack, int depth)
+{
+    int i, k;
+    for (k = 0; k < depth; k++)
+        if (stack[k] == c) {
+            diag_error(c->name_span, "component '%s' extends itself", c->name);
+            for (i = k + 1; i < depth; i++)
+                diag_note(stack[i]->name_span, "through '%s'", stack[i]->name);
+            return 1;
+        }
+    if (depth >= 64)
+        return 0;
+    stack[depth] = c;
+    for (i = 0; i < c->list.n; i++) {
+        Node *m = c->list.v[i];
+        Node *t;
+        if (m->kind != NK_EXTENDS || !(t = sema_lookup(p, m->str)) || t->kind != NK_COMPONENT)
+            continue;
+        if (extends_cycle(p, t, stack, depth + 1))
+            return 1;
+    }
+    return 0;
 }
 
 static void check_function(Node *f)
@@ -215,7 +271,8 @@ static int instance_cycle(Program *p, Node *c, Node **stack, int depth)
     for (i = 0; i < c->list.n; i++) {
         Node *m = c->list.v[i];
         Node *t;
-        if (m->kind != NK_INSTANCE || !(t = sema_lookup(p, m->str)) || t->kind != NK_COMPONENT)
+        if ((m->kind != NK_INSTANCE && m->kind != NK_EXTENDS) || !(t = sema_lookup(p, m->str)) ||
+            t->kind != NK_COMPONENT)
             continue;
         if (instance_cycle(p, t, stack, depth + 1))
             return 1;
@@ -240,10 +297,16 @@ Program *sema_check(Arena *a, Node *file, const char *path, const char *const *i
             check_component(p, d);
         else if (d->kind == NK_FUNCTION)
             check_function(d);
+        else if (d->kind == NK_ENUM)
+            check_enum(d);
     }
     for (i = 0; i < p->ndecls; i++)
-        if (p->decls[i]->kind == NK_COMPONENT && instance_cycle(p, p->decls[i], stack, 0))
+        if (p->decls[i]->kind == NK_COMPONENT && extends_cycle(p, p->decls[i], stack, 0))
             break;
+    if (i == p->ndecls)                           /* an extends cycle would be reported twice */
+        for (i = 0; i < p->ndecls; i++)
+            if (p->decls[i]->kind == NK_COMPONENT && instance_cycle(p, p->decls[i], stack, 0))
+                break;
     /* the top model: the last 'model' of the main file */
     for (i = 0; i < file->list.n; i++) {
         Node *it = file->list.v[i];

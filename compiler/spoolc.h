@@ -144,7 +144,7 @@ typedef enum {                                    /* ORDER NK */
     NK_ANNOT,         /* name: reduce/implicit/explicit/..., list: args */
     /* expressions */
     NK_NUM,           /* num (already SI), unit: literal unit if any, flag: 1 if it had a unit */
-    NK_REF,           /* name: dotted path as written ("a.b.c") */
+    NK_REF,           /* name: dotted path as written ("a.b.c"); "c[].n" with list: the index expressions */
     NK_TIME,
     NK_UNARY,         /* op: '-', '!', a */
     NK_BINARY,        /* op: TOKEN kind of operator, a, b */
@@ -154,6 +154,10 @@ typedef enum {                                    /* ORDER NK */
     NK_MATRIX,        /* list of NK_ROW */
     NK_ROW,           /* list of NK_NUM expressions */
     NK_STR,           /* str */
+    NK_ENUM,          /* name, list: NK_REF literals (type NAME = enum(a, b, ...)) */
+    NK_EXTENDS,       /* str: base component, list: NK_MODIFIER */
+    NK_FOR,           /* name: loop variable, a, b: first and last value, list: members */
+    NK_ARRAY,         /* list: elements ({7, 7, 5, 10}) */
     NK__COUNT
 } NodeKind;
 
@@ -174,7 +178,7 @@ struct Node {
     Unit unit;                                    /* declared or literal unit */
     int has_unit;
     Span unit_span;
-    Node *a, *b, *c;
+    Node *a, *b, *c;                              /* declarations and instances: c is the array size or NULL */
     NodeList list;
     NodeList annots;                              /* @reduce etc. on declarations */
 };
@@ -359,6 +363,7 @@ typedef struct FlatVar {
     int alias_of;                                 /* -1, or var it was replaced by (alias elimination) */
     double alias_sign;                            /* this = alias_sign * alias_of */
     double atol;                                  /* @atol of a state, 0: default */
+    const char *type_name;                        /* "Integer", an enumeration's name, or NULL: Real */
 } FlatVar;
 
 typedef struct FlatEq {
@@ -376,7 +381,8 @@ typedef struct FlatAction {                       /* one statement of a when or 
 
 typedef struct FlatWhen {
     Expr *cond;                                   /* fires when it becomes true */
-    double period;                                /* > 0: an 'every' block instead */
+    double period;                                /* > 0: an 'every' block instead (its value at compile time) */
+    int period_var;                               /* an every block's parameter period: its var, else -1 */
     FlatAction *acts;
     int nacts;
     Span span;
