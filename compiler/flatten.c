@@ -1515,6 +1515,8 @@ static TE conv_node(Ctx *cx, Inst *in, FScope *fsc, Node *n)
         if (t.ty != f.ty && ((t.ty && t.ty != &cx->int_type) || (f.ty && f.ty != &cx->int_type)))
             ferr(cx, span_join(n->b->span, n->c->span), "the branches of an if are %s and %s; an enumeration value "
                  "mixes only with values of its own type", ty_name(cx, t), ty_name(cx, f));
+        if (t.ty != f.ty)                         /* reported once: the enumeration branch's type stands */
+            r.ty = t.ty && t.ty != &cx->int_type ? t.ty : f.ty && f.ty != &cx->int_type ? f.ty : NULL;
         return r;
     }
     case NK_CALL:
@@ -1562,6 +1564,20 @@ static void check_modifiers(Ctx *cx, Inst *in)
     }
 }
 
+/* Element s->elem of a list given to the array s belongs to (the list itself
+   for a scalar; conv refuses it there), or NULL after a wrong count. */
+static Node *elem_value(Ctx *cx, Sym *s, Node *val, const char *what)
+{
+    if (val->kind != NK_ARRAY || s->elem == 0)
+        return val;
+    if (val->list.n != s->nelem) {
+        ferr(cx, val->span, "wrong number of values: '%s' has %d elements, its %s gives %d", s->decl->name, s->nelem,
+             what, val->list.n);
+        return NULL;
+    }
+    return val->list.v[s->elem - 1];
+}
+
 /* The value of a parameter or start of a state: modifier (parent scope) or default. */
 static void bind_value(Ctx *cx, Inst *in, Sym *s, const char *what)
 {
@@ -1584,14 +1600,9 @@ static void bind_value(Ctx *cx, Inst *in, Sym *s, const char *what)
         }
         val = val->list.v[in->elem - 1];
     }
-    if (val->kind == NK_ARRAY && s->elem > 0) {
-        if (val->list.n != s->nelem) {
-            ferr(cx, val->span, "wrong number of values: '%s' has %d elements, its %s gives %d", s->decl->name,
-                 s->nelem, mod ? "modifier" : "value", val->list.n);
-            v->start = expr_num(cx->pool, 0);    /* reported: no "has no value" after it */
-            return;
-        }
-        val = val->list.v[s->elem - 1];
+    if (!(val = elem_value(cx, s, val, mod ? "modifier" : "value"))) {
+        v->start = expr_num(cx->pool, 0);        /* reported: no "has no value" after it */
+        return;
     }
     t = conv(cx, scope, NULL, val);
     if (s->var < cx->capvtype && cx->vtype[s->var])
@@ -1860,10 +1871,11 @@ static void conv_instance(Ctx *cx, Inst *in)
                     ferr(cx, s->decl->a->span, "only the model's inputs have defaults; "
                                                "give '%s' a value with an equation in the enclosing component", s->name);
                 } else {
-                    TE t = conv(cx, in, NULL, s->decl->a);
-                    if (v->has_unit && t.k == UK_KNOWN && !dim_eq(v->unit.dim, t.d)) {
+                    Node *val = elem_value(cx, s, s->decl->a, "default");
+                    TE t = val ? conv(cx, in, NULL, val) : te(expr_num(cx->pool, 0), UK_FREE, dim_one());
+                    if (val && v->has_unit && t.k == UK_KNOWN && !dim_eq(v->unit.dim, t.d)) {
                         TE du = known(NULL, v->unit.dim);
-                        ferr(cx, s->decl->a->span, "unit mismatch: input '%s' has unit %s, its default has unit %s",
+                        ferr(cx, val->span, "unit mismatch: input '%s' has unit %s, its default has unit %s",
                              s->name, ustr(cx, du), ustr(cx, t));
                     }
                     v->start = t.e;
@@ -1871,8 +1883,9 @@ static void conv_instance(Ctx *cx, Inst *in)
             }
             break;
         case SYM_OUTPUT:
-            if (s->decl->a) {
-                TE t = conv(cx, in, NULL, s->decl->a);
+            if (s->decl->a && elem_value(cx, s, s->decl->a, "value")) {
+                Node *val = elem_value(cx, s, s->decl->a, "value");
+                TE t = conv(cx, in, NULL, val);
                 TE lhs = var_te(cx, s->var);
                 unify(cx, lhs, t, s->decl->span, "");
                 check_type(cx, lhs.ty, t, s->decl->a->span, "output", s->name);

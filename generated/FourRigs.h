@@ -38,426 +38,426 @@ typedef struct FourRigs_params {
     double pipe_p0;  /* pipe.p0 [Pa] derived: p_line */
     double relief_p_crack;  /* relief.p_crack [Pa] derived: p_line */
     double relief_G;  /* relief.G [m3/(s*Pa)] default 4.166666666666667e-09 */
-    double prv1_M;  /* prv1.M [kg] default 0.002 */
-    double prv1_K;  /* prv1.K [N/m] default 1087.6 */
-    double prv1_L0;  /* prv1.L0 [m] default 0.0067 */
-    double prv1_A;  /* prv1.A [m2] default 5.0645e-06 */
-    double prv1_Kf;  /* prv1.Kf [N/A] default 22.7 */
-    double prv1_imax;  /* prv1.imax [A] default 1.28 */
-    double prv1_imin;  /* prv1.imin [A] default 0.25 */
-    double prv1_umax;  /* prv1.umax [V] default 10 */
-    double prv1_theta;  /* prv1.theta [1] default 0.5235987755982988 */
-    double prv1_Cd;  /* prv1.Cd [1] default 0.7 */
-    double prv1_rho;  /* prv1.rho [kg/m3] default 880 */
-    double prv1_d;  /* prv1.d [m] derived: sqrt(4*prv1.A/3.141592653589793) */
-    double prv1_D;  /* prv1.D [N*s/m] default 5 */
-    double prv1_L_max;  /* prv1.L_max [m] default 0.0005 */
-    double prv1_k_stop;  /* prv1.k_stop [N/m] default 1000000 */
-    double prv1_v_stop;  /* prv1.v_stop [m/s] default 0.1 */
-    double prv1_dp_lam;  /* prv1.dp_lam [Pa] default 10000 */
-    double prv2_M;  /* prv2.M [kg] default 0.002 */
-    double prv2_K;  /* prv2.K [N/m] default 1087.6 */
-    double prv2_L0;  /* prv2.L0 [m] default 0.0067 */
-    double prv2_A;  /* prv2.A [m2] default 5.0645e-06 */
-    double prv2_Kf;  /* prv2.Kf [N/A] default 22.7 */
-    double prv2_imax;  /* prv2.imax [A] default 1.28 */
-    double prv2_imin;  /* prv2.imin [A] default 0.25 */
-    double prv2_umax;  /* prv2.umax [V] default 10 */
-    double prv2_theta;  /* prv2.theta [1] default 0.5235987755982988 */
-    double prv2_Cd;  /* prv2.Cd [1] default 0.7 */
-    double prv2_rho;  /* prv2.rho [kg/m3] default 880 */
-    double prv2_d;  /* prv2.d [m] derived: sqrt(4*prv2.A/3.141592653589793) */
-    double prv2_D;  /* prv2.D [N*s/m] default 5 */
-    double prv2_L_max;  /* prv2.L_max [m] default 0.0005 */
-    double prv2_k_stop;  /* prv2.k_stop [N/m] default 1000000 */
-    double prv2_v_stop;  /* prv2.v_stop [m/s] default 0.1 */
-    double prv2_dp_lam;  /* prv2.dp_lam [Pa] default 10000 */
-    double prv3_M;  /* prv3.M [kg] default 0.002 */
-    double prv3_K;  /* prv3.K [N/m] default 1087.6 */
-    double prv3_L0;  /* prv3.L0 [m] default 0.0067 */
-    double prv3_A;  /* prv3.A [m2] default 5.0645e-06 */
-    double prv3_Kf;  /* prv3.Kf [N/A] default 22.7 */
-    double prv3_imax;  /* prv3.imax [A] default 1.28 */
-    double prv3_imin;  /* prv3.imin [A] default 0.25 */
-    double prv3_umax;  /* prv3.umax [V] default 10 */
-    double prv3_theta;  /* prv3.theta [1] default 0.5235987755982988 */
-    double prv3_Cd;  /* prv3.Cd [1] default 0.7 */
-    double prv3_rho;  /* prv3.rho [kg/m3] default 880 */
-    double prv3_d;  /* prv3.d [m] derived: sqrt(4*prv3.A/3.141592653589793) */
-    double prv3_D;  /* prv3.D [N*s/m] default 5 */
-    double prv3_L_max;  /* prv3.L_max [m] default 0.0005 */
-    double prv3_k_stop;  /* prv3.k_stop [N/m] default 1000000 */
-    double prv3_v_stop;  /* prv3.v_stop [m/s] default 0.1 */
-    double prv3_dp_lam;  /* prv3.dp_lam [Pa] default 10000 */
-    double prv4_M;  /* prv4.M [kg] default 0.002 */
-    double prv4_K;  /* prv4.K [N/m] default 1087.6 */
-    double prv4_L0;  /* prv4.L0 [m] default 0.0067 */
-    double prv4_A;  /* prv4.A [m2] default 5.0645e-06 */
-    double prv4_Kf;  /* prv4.Kf [N/A] default 22.7 */
-    double prv4_imax;  /* prv4.imax [A] default 1.28 */
-    double prv4_imin;  /* prv4.imin [A] default 0.25 */
-    double prv4_umax;  /* prv4.umax [V] default 10 */
-    double prv4_theta;  /* prv4.theta [1] default 0.5235987755982988 */
-    double prv4_Cd;  /* prv4.Cd [1] default 0.7 */
-    double prv4_rho;  /* prv4.rho [kg/m3] default 880 */
-    double prv4_d;  /* prv4.d [m] derived: sqrt(4*prv4.A/3.141592653589793) */
-    double prv4_D;  /* prv4.D [N*s/m] default 5 */
-    double prv4_L_max;  /* prv4.L_max [m] default 0.0005 */
-    double prv4_k_stop;  /* prv4.k_stop [N/m] default 1000000 */
-    double prv4_v_stop;  /* prv4.v_stop [m/s] default 0.1 */
-    double prv4_dp_lam;  /* prv4.dp_lam [Pa] default 10000 */
-    double piston1_M;  /* piston1.M [kg] default 0.4 */
-    double piston1_A;  /* piston1.A [m2] default 0.00628 */
-    double piston1_K;  /* piston1.K [N/m] default 242640 */
-    double piston1_x0;  /* piston1.x0 [m] default 0.0015928 */
-    double piston1_D;  /* piston1.D [N*s/m] default 135.4 */
-    double piston1_k_m;  /* piston1.k_m [m2] default 0.001517 */
-    double piston1_c_m;  /* piston1.c_m [N] default 5.22 */
-    double piston1_k_s;  /* piston1.k_s [m2] default 0.00153 */
-    double piston1_c_s;  /* piston1.c_s [N] default 5.26 */
-    double piston1_P_c;  /* piston1.P_c [Pa] default 0 */
-    double piston1_v_eps;  /* piston1.v_eps [m/s] default 0.0001 */
-    double piston1_v_s;  /* piston1.v_s [m/s] default 0.001 */
-    double piston1_V;  /* piston1.V [m3] default 0.00039999999999999996 */
-    double piston1_beta0;  /* piston1.beta0 [Pa] default 1700000000 */
-    double piston1_R;  /* piston1.R [1] default 0.06 */
-    double piston1_gamma;  /* piston1.gamma [1] default 1.4 */
-    double piston1_pa;  /* piston1.pa [Pa] default 101325 */
-    double piston1_x_fill;  /* piston1.x_fill [m] default 0.0007 */
-    double piston1_k_pack;  /* piston1.k_pack [N/m] default 20000000 */
-    double piston1_dx_ref;  /* piston1.dx_ref [m] default 5e-05 */
-    double piston1_v_pack;  /* piston1.v_pack [m/s] default 0.01 */
-    double piston1_k_seat;  /* piston1.k_seat [N/m] default 100000000 */
-    double piston1_v_seat;  /* piston1.v_seat [m/s] default 0.01 */
-    double piston1_mu;  /* piston1.mu [1] default 0.12 */
-    double piston1_n;  /* piston1.n [1] default 10 */
-    double piston1_R_mean;  /* piston1.R_mean [m] default 0.0321 */
-    double piston1_P0;  /* piston1.P0 [Pa] default 0 */
-    double piston2_M;  /* piston2.M [kg] default 0.4 */
-    double piston2_A;  /* piston2.A [m2] default 0.00628 */
-    double piston2_K;  /* piston2.K [N/m] default 242640 */
-    double piston2_x0;  /* piston2.x0 [m] default 0.0015928 */
-    double piston2_D;  /* piston2.D [N*s/m] default 135.4 */
-    double piston2_k_m;  /* piston2.k_m [m2] default 0.001517 */
-    double piston2_c_m;  /* piston2.c_m [N] default 5.22 */
-    double piston2_k_s;  /* piston2.k_s [m2] default 0.00153 */
-    double piston2_c_s;  /* piston2.c_s [N] default 5.26 */
-    double piston2_P_c;  /* piston2.P_c [Pa] default 0 */
-    double piston2_v_eps;  /* piston2.v_eps [m/s] default 0.0001 */
-    double piston2_v_s;  /* piston2.v_s [m/s] default 0.001 */
-    double piston2_V;  /* piston2.V [m3] default 0.00039999999999999996 */
-    double piston2_beta0;  /* piston2.beta0 [Pa] default 1700000000 */
-    double piston2_R;  /* piston2.R [1] default 0.06 */
-    double piston2_gamma;  /* piston2.gamma [1] default 1.4 */
-    double piston2_pa;  /* piston2.pa [Pa] default 101325 */
-    double piston2_x_fill;  /* piston2.x_fill [m] default 0.0007 */
-    double piston2_k_pack;  /* piston2.k_pack [N/m] default 20000000 */
-    double piston2_dx_ref;  /* piston2.dx_ref [m] default 5e-05 */
-    double piston2_v_pack;  /* piston2.v_pack [m/s] default 0.01 */
-    double piston2_k_seat;  /* piston2.k_seat [N/m] default 100000000 */
-    double piston2_v_seat;  /* piston2.v_seat [m/s] default 0.01 */
-    double piston2_mu;  /* piston2.mu [1] default 0.12 */
-    double piston2_n;  /* piston2.n [1] default 10 */
-    double piston2_R_mean;  /* piston2.R_mean [m] default 0.0321 */
-    double piston2_P0;  /* piston2.P0 [Pa] default 0 */
-    double piston3_M;  /* piston3.M [kg] default 0.4 */
-    double piston3_A;  /* piston3.A [m2] default 0.00628 */
-    double piston3_K;  /* piston3.K [N/m] default 242640 */
-    double piston3_x0;  /* piston3.x0 [m] default 0.0015928 */
-    double piston3_D;  /* piston3.D [N*s/m] default 135.4 */
-    double piston3_k_m;  /* piston3.k_m [m2] default 0.001517 */
-    double piston3_c_m;  /* piston3.c_m [N] default 5.22 */
-    double piston3_k_s;  /* piston3.k_s [m2] default 0.00153 */
-    double piston3_c_s;  /* piston3.c_s [N] default 5.26 */
-    double piston3_P_c;  /* piston3.P_c [Pa] default 0 */
-    double piston3_v_eps;  /* piston3.v_eps [m/s] default 0.0001 */
-    double piston3_v_s;  /* piston3.v_s [m/s] default 0.001 */
-    double piston3_V;  /* piston3.V [m3] default 0.00039999999999999996 */
-    double piston3_beta0;  /* piston3.beta0 [Pa] default 1700000000 */
-    double piston3_R;  /* piston3.R [1] default 0.06 */
-    double piston3_gamma;  /* piston3.gamma [1] default 1.4 */
-    double piston3_pa;  /* piston3.pa [Pa] default 101325 */
-    double piston3_x_fill;  /* piston3.x_fill [m] default 0.0007 */
-    double piston3_k_pack;  /* piston3.k_pack [N/m] default 20000000 */
-    double piston3_dx_ref;  /* piston3.dx_ref [m] default 5e-05 */
-    double piston3_v_pack;  /* piston3.v_pack [m/s] default 0.01 */
-    double piston3_k_seat;  /* piston3.k_seat [N/m] default 100000000 */
-    double piston3_v_seat;  /* piston3.v_seat [m/s] default 0.01 */
-    double piston3_mu;  /* piston3.mu [1] default 0.12 */
-    double piston3_n;  /* piston3.n [1] default 10 */
-    double piston3_R_mean;  /* piston3.R_mean [m] default 0.0321 */
-    double piston3_P0;  /* piston3.P0 [Pa] default 0 */
-    double piston4_M;  /* piston4.M [kg] default 0.4 */
-    double piston4_A;  /* piston4.A [m2] default 0.00628 */
-    double piston4_K;  /* piston4.K [N/m] default 242640 */
-    double piston4_x0;  /* piston4.x0 [m] default 0.0015928 */
-    double piston4_D;  /* piston4.D [N*s/m] default 135.4 */
-    double piston4_k_m;  /* piston4.k_m [m2] default 0.001517 */
-    double piston4_c_m;  /* piston4.c_m [N] default 5.22 */
-    double piston4_k_s;  /* piston4.k_s [m2] default 0.00153 */
-    double piston4_c_s;  /* piston4.c_s [N] default 5.26 */
-    double piston4_P_c;  /* piston4.P_c [Pa] default 0 */
-    double piston4_v_eps;  /* piston4.v_eps [m/s] default 0.0001 */
-    double piston4_v_s;  /* piston4.v_s [m/s] default 0.001 */
-    double piston4_V;  /* piston4.V [m3] default 0.00039999999999999996 */
-    double piston4_beta0;  /* piston4.beta0 [Pa] default 1700000000 */
-    double piston4_R;  /* piston4.R [1] default 0.06 */
-    double piston4_gamma;  /* piston4.gamma [1] default 1.4 */
-    double piston4_pa;  /* piston4.pa [Pa] default 101325 */
-    double piston4_x_fill;  /* piston4.x_fill [m] default 0.0007 */
-    double piston4_k_pack;  /* piston4.k_pack [N/m] default 20000000 */
-    double piston4_dx_ref;  /* piston4.dx_ref [m] default 5e-05 */
-    double piston4_v_pack;  /* piston4.v_pack [m/s] default 0.01 */
-    double piston4_k_seat;  /* piston4.k_seat [N/m] default 100000000 */
-    double piston4_v_seat;  /* piston4.v_seat [m/s] default 0.01 */
-    double piston4_mu;  /* piston4.mu [1] default 0.12 */
-    double piston4_n;  /* piston4.n [1] default 10 */
-    double piston4_R_mean;  /* piston4.R_mean [m] default 0.0321 */
-    double piston4_P0;  /* piston4.P0 [Pa] default 0 */
-    double pid1_t_start;  /* pid1.t_start [s] default 0 */
-    double pid1_t_eng;  /* pid1.t_eng [s] default 0.5 */
-    double pid1_t_high;  /* pid1.t_high [s] default 0.9 */
-    double pid1_t_rel;  /* pid1.t_rel [s] default 1.2 */
-    double pid1_Ts;  /* pid1.Ts [s] default 0.001 */
-    double pid1_Kp_fill;  /* pid1.Kp_fill [1] default 6 */
-    double pid1_Ki_fill;  /* pid1.Ki_fill [1/s] default 5.5 */
-    double pid1_Kd_fill;  /* pid1.Kd_fill [s] default 0.075 */
-    double pid1_Kp_eng;  /* pid1.Kp_eng [1] default 8 */
-    double pid1_Ki_eng;  /* pid1.Ki_eng [1/s] default 7.5 */
-    double pid1_Kd_eng;  /* pid1.Kd_eng [s] default 0.25 */
-    double pid1_Kp_high;  /* pid1.Kp_high [1] default 5 */
-    double pid1_Ki_high;  /* pid1.Ki_high [1/s] default 4.5 */
-    double pid1_Kd_high;  /* pid1.Kd_high [s] default 0.25 */
-    double pid1_Kp_dis;  /* pid1.Kp_dis [1] default 5 */
-    double pid1_Ki_dis;  /* pid1.Ki_dis [1/s] default 6 */
-    double pid1_Kd_dis;  /* pid1.Kd_dis [s] default 0.125 */
-    double pid1_N_d;  /* pid1.N_d [1/s] default 2 */
-    double pid1_u_lo;  /* pid1.u_lo [V] default 0 */
-    double pid1_u_hi;  /* pid1.u_hi [V] default 7 */
-    double pid1_K;  /* pid1.K [N/m] default 1087.6 */
-    double pid1_L0;  /* pid1.L0 [m] default 0.0067 */
-    double pid1_A;  /* pid1.A [m2] default 5.0645e-06 */
-    double pid1_Kf;  /* pid1.Kf [N/A] default 22.7 */
-    double pid1_imax;  /* pid1.imax [A] default 1.28 */
-    double pid1_imin;  /* pid1.imin [A] default 0.25 */
-    double pid1_umax;  /* pid1.umax [V] default 10 */
-    double pid2_t_start;  /* pid2.t_start [s] default 0.1 */
-    double pid2_t_eng;  /* pid2.t_eng [s] default 0.5 */
-    double pid2_t_high;  /* pid2.t_high [s] default 0.9 */
-    double pid2_t_rel;  /* pid2.t_rel [s] default 1.2 */
-    double pid2_Ts;  /* pid2.Ts [s] default 0.001 */
-    double pid2_Kp_fill;  /* pid2.Kp_fill [1] default 6 */
-    double pid2_Ki_fill;  /* pid2.Ki_fill [1/s] default 5.5 */
-    double pid2_Kd_fill;  /* pid2.Kd_fill [s] default 0.075 */
-    double pid2_Kp_eng;  /* pid2.Kp_eng [1] default 8 */
-    double pid2_Ki_eng;  /* pid2.Ki_eng [1/s] default 7.5 */
-    double pid2_Kd_eng;  /* pid2.Kd_eng [s] default 0.25 */
-    double pid2_Kp_high;  /* pid2.Kp_high [1] default 5 */
-    double pid2_Ki_high;  /* pid2.Ki_high [1/s] default 4.5 */
-    double pid2_Kd_high;  /* pid2.Kd_high [s] default 0.25 */
-    double pid2_Kp_dis;  /* pid2.Kp_dis [1] default 5 */
-    double pid2_Ki_dis;  /* pid2.Ki_dis [1/s] default 6 */
-    double pid2_Kd_dis;  /* pid2.Kd_dis [s] default 0.125 */
-    double pid2_N_d;  /* pid2.N_d [1/s] default 2 */
-    double pid2_u_lo;  /* pid2.u_lo [V] default 0 */
-    double pid2_u_hi;  /* pid2.u_hi [V] default 7 */
-    double pid2_K;  /* pid2.K [N/m] default 1087.6 */
-    double pid2_L0;  /* pid2.L0 [m] default 0.0067 */
-    double pid2_A;  /* pid2.A [m2] default 5.0645e-06 */
-    double pid2_Kf;  /* pid2.Kf [N/A] default 22.7 */
-    double pid2_imax;  /* pid2.imax [A] default 1.28 */
-    double pid2_imin;  /* pid2.imin [A] default 0.25 */
-    double pid2_umax;  /* pid2.umax [V] default 10 */
-    double pid3_t_start;  /* pid3.t_start [s] default 0.2 */
-    double pid3_t_eng;  /* pid3.t_eng [s] default 0.5 */
-    double pid3_t_high;  /* pid3.t_high [s] default 0.9 */
-    double pid3_t_rel;  /* pid3.t_rel [s] default 1.2 */
-    double pid3_Ts;  /* pid3.Ts [s] default 0.001 */
-    double pid3_Kp_fill;  /* pid3.Kp_fill [1] default 6 */
-    double pid3_Ki_fill;  /* pid3.Ki_fill [1/s] default 5.5 */
-    double pid3_Kd_fill;  /* pid3.Kd_fill [s] default 0.075 */
-    double pid3_Kp_eng;  /* pid3.Kp_eng [1] default 8 */
-    double pid3_Ki_eng;  /* pid3.Ki_eng [1/s] default 7.5 */
-    double pid3_Kd_eng;  /* pid3.Kd_eng [s] default 0.25 */
-    double pid3_Kp_high;  /* pid3.Kp_high [1] default 5 */
-    double pid3_Ki_high;  /* pid3.Ki_high [1/s] default 4.5 */
-    double pid3_Kd_high;  /* pid3.Kd_high [s] default 0.25 */
-    double pid3_Kp_dis;  /* pid3.Kp_dis [1] default 5 */
-    double pid3_Ki_dis;  /* pid3.Ki_dis [1/s] default 6 */
-    double pid3_Kd_dis;  /* pid3.Kd_dis [s] default 0.125 */
-    double pid3_N_d;  /* pid3.N_d [1/s] default 2 */
-    double pid3_u_lo;  /* pid3.u_lo [V] default 0 */
-    double pid3_u_hi;  /* pid3.u_hi [V] default 7 */
-    double pid3_K;  /* pid3.K [N/m] default 1087.6 */
-    double pid3_L0;  /* pid3.L0 [m] default 0.0067 */
-    double pid3_A;  /* pid3.A [m2] default 5.0645e-06 */
-    double pid3_Kf;  /* pid3.Kf [N/A] default 22.7 */
-    double pid3_imax;  /* pid3.imax [A] default 1.28 */
-    double pid3_imin;  /* pid3.imin [A] default 0.25 */
-    double pid3_umax;  /* pid3.umax [V] default 10 */
-    double pid4_t_start;  /* pid4.t_start [s] default 0.3 */
-    double pid4_t_eng;  /* pid4.t_eng [s] default 0.5 */
-    double pid4_t_high;  /* pid4.t_high [s] default 0.9 */
-    double pid4_t_rel;  /* pid4.t_rel [s] default 1.2 */
-    double pid4_Ts;  /* pid4.Ts [s] default 0.001 */
-    double pid4_Kp_fill;  /* pid4.Kp_fill [1] default 6 */
-    double pid4_Ki_fill;  /* pid4.Ki_fill [1/s] default 5.5 */
-    double pid4_Kd_fill;  /* pid4.Kd_fill [s] default 0.075 */
-    double pid4_Kp_eng;  /* pid4.Kp_eng [1] default 8 */
-    double pid4_Ki_eng;  /* pid4.Ki_eng [1/s] default 7.5 */
-    double pid4_Kd_eng;  /* pid4.Kd_eng [s] default 0.25 */
-    double pid4_Kp_high;  /* pid4.Kp_high [1] default 5 */
-    double pid4_Ki_high;  /* pid4.Ki_high [1/s] default 4.5 */
-    double pid4_Kd_high;  /* pid4.Kd_high [s] default 0.25 */
-    double pid4_Kp_dis;  /* pid4.Kp_dis [1] default 5 */
-    double pid4_Ki_dis;  /* pid4.Ki_dis [1/s] default 6 */
-    double pid4_Kd_dis;  /* pid4.Kd_dis [s] default 0.125 */
-    double pid4_N_d;  /* pid4.N_d [1/s] default 2 */
-    double pid4_u_lo;  /* pid4.u_lo [V] default 0 */
-    double pid4_u_hi;  /* pid4.u_hi [V] default 7 */
-    double pid4_K;  /* pid4.K [N/m] default 1087.6 */
-    double pid4_L0;  /* pid4.L0 [m] default 0.0067 */
-    double pid4_A;  /* pid4.A [m2] default 5.0645e-06 */
-    double pid4_Kf;  /* pid4.Kf [N/A] default 22.7 */
-    double pid4_imax;  /* pid4.imax [A] default 1.28 */
-    double pid4_imin;  /* pid4.imin [A] default 0.25 */
-    double pid4_umax;  /* pid4.umax [V] default 10 */
+    double prv_1_M;  /* prv[1].M [kg] default 0.002 */
+    double prv_1_K;  /* prv[1].K [N/m] default 1087.6 */
+    double prv_1_L0;  /* prv[1].L0 [m] default 0.0067 */
+    double prv_1_A;  /* prv[1].A [m2] default 5.0645e-06 */
+    double prv_1_Kf;  /* prv[1].Kf [N/A] default 22.7 */
+    double prv_1_imax;  /* prv[1].imax [A] default 1.28 */
+    double prv_1_imin;  /* prv[1].imin [A] default 0.25 */
+    double prv_1_umax;  /* prv[1].umax [V] default 10 */
+    double prv_1_theta;  /* prv[1].theta [1] default 0.5235987755982988 */
+    double prv_1_Cd;  /* prv[1].Cd [1] default 0.7 */
+    double prv_1_rho;  /* prv[1].rho [kg/m3] default 880 */
+    double prv_1_d;  /* prv[1].d [m] derived: sqrt(4*prv[1].A/3.141592653589793) */
+    double prv_1_D;  /* prv[1].D [N*s/m] default 5 */
+    double prv_1_L_max;  /* prv[1].L_max [m] default 0.0005 */
+    double prv_1_k_stop;  /* prv[1].k_stop [N/m] default 1000000 */
+    double prv_1_v_stop;  /* prv[1].v_stop [m/s] default 0.1 */
+    double prv_1_dp_lam;  /* prv[1].dp_lam [Pa] default 10000 */
+    double prv_2_M;  /* prv[2].M [kg] default 0.002 */
+    double prv_2_K;  /* prv[2].K [N/m] default 1087.6 */
+    double prv_2_L0;  /* prv[2].L0 [m] default 0.0067 */
+    double prv_2_A;  /* prv[2].A [m2] default 5.0645e-06 */
+    double prv_2_Kf;  /* prv[2].Kf [N/A] default 22.7 */
+    double prv_2_imax;  /* prv[2].imax [A] default 1.28 */
+    double prv_2_imin;  /* prv[2].imin [A] default 0.25 */
+    double prv_2_umax;  /* prv[2].umax [V] default 10 */
+    double prv_2_theta;  /* prv[2].theta [1] default 0.5235987755982988 */
+    double prv_2_Cd;  /* prv[2].Cd [1] default 0.7 */
+    double prv_2_rho;  /* prv[2].rho [kg/m3] default 880 */
+    double prv_2_d;  /* prv[2].d [m] derived: sqrt(4*prv[2].A/3.141592653589793) */
+    double prv_2_D;  /* prv[2].D [N*s/m] default 5 */
+    double prv_2_L_max;  /* prv[2].L_max [m] default 0.0005 */
+    double prv_2_k_stop;  /* prv[2].k_stop [N/m] default 1000000 */
+    double prv_2_v_stop;  /* prv[2].v_stop [m/s] default 0.1 */
+    double prv_2_dp_lam;  /* prv[2].dp_lam [Pa] default 10000 */
+    double prv_3_M;  /* prv[3].M [kg] default 0.002 */
+    double prv_3_K;  /* prv[3].K [N/m] default 1087.6 */
+    double prv_3_L0;  /* prv[3].L0 [m] default 0.0067 */
+    double prv_3_A;  /* prv[3].A [m2] default 5.0645e-06 */
+    double prv_3_Kf;  /* prv[3].Kf [N/A] default 22.7 */
+    double prv_3_imax;  /* prv[3].imax [A] default 1.28 */
+    double prv_3_imin;  /* prv[3].imin [A] default 0.25 */
+    double prv_3_umax;  /* prv[3].umax [V] default 10 */
+    double prv_3_theta;  /* prv[3].theta [1] default 0.5235987755982988 */
+    double prv_3_Cd;  /* prv[3].Cd [1] default 0.7 */
+    double prv_3_rho;  /* prv[3].rho [kg/m3] default 880 */
+    double prv_3_d;  /* prv[3].d [m] derived: sqrt(4*prv[3].A/3.141592653589793) */
+    double prv_3_D;  /* prv[3].D [N*s/m] default 5 */
+    double prv_3_L_max;  /* prv[3].L_max [m] default 0.0005 */
+    double prv_3_k_stop;  /* prv[3].k_stop [N/m] default 1000000 */
+    double prv_3_v_stop;  /* prv[3].v_stop [m/s] default 0.1 */
+    double prv_3_dp_lam;  /* prv[3].dp_lam [Pa] default 10000 */
+    double prv_4_M;  /* prv[4].M [kg] default 0.002 */
+    double prv_4_K;  /* prv[4].K [N/m] default 1087.6 */
+    double prv_4_L0;  /* prv[4].L0 [m] default 0.0067 */
+    double prv_4_A;  /* prv[4].A [m2] default 5.0645e-06 */
+    double prv_4_Kf;  /* prv[4].Kf [N/A] default 22.7 */
+    double prv_4_imax;  /* prv[4].imax [A] default 1.28 */
+    double prv_4_imin;  /* prv[4].imin [A] default 0.25 */
+    double prv_4_umax;  /* prv[4].umax [V] default 10 */
+    double prv_4_theta;  /* prv[4].theta [1] default 0.5235987755982988 */
+    double prv_4_Cd;  /* prv[4].Cd [1] default 0.7 */
+    double prv_4_rho;  /* prv[4].rho [kg/m3] default 880 */
+    double prv_4_d;  /* prv[4].d [m] derived: sqrt(4*prv[4].A/3.141592653589793) */
+    double prv_4_D;  /* prv[4].D [N*s/m] default 5 */
+    double prv_4_L_max;  /* prv[4].L_max [m] default 0.0005 */
+    double prv_4_k_stop;  /* prv[4].k_stop [N/m] default 1000000 */
+    double prv_4_v_stop;  /* prv[4].v_stop [m/s] default 0.1 */
+    double prv_4_dp_lam;  /* prv[4].dp_lam [Pa] default 10000 */
+    double piston_1_M;  /* piston[1].M [kg] default 0.4 */
+    double piston_1_A;  /* piston[1].A [m2] default 0.00628 */
+    double piston_1_K;  /* piston[1].K [N/m] default 242640 */
+    double piston_1_x0;  /* piston[1].x0 [m] default 0.0015928 */
+    double piston_1_D;  /* piston[1].D [N*s/m] default 135.4 */
+    double piston_1_k_m;  /* piston[1].k_m [m2] default 0.001517 */
+    double piston_1_c_m;  /* piston[1].c_m [N] default 5.22 */
+    double piston_1_k_s;  /* piston[1].k_s [m2] default 0.00153 */
+    double piston_1_c_s;  /* piston[1].c_s [N] default 5.26 */
+    double piston_1_P_c;  /* piston[1].P_c [Pa] default 0 */
+    double piston_1_v_eps;  /* piston[1].v_eps [m/s] default 0.0001 */
+    double piston_1_v_s;  /* piston[1].v_s [m/s] default 0.001 */
+    double piston_1_V;  /* piston[1].V [m3] default 0.00039999999999999996 */
+    double piston_1_beta0;  /* piston[1].beta0 [Pa] default 1700000000 */
+    double piston_1_R;  /* piston[1].R [1] default 0.06 */
+    double piston_1_gamma;  /* piston[1].gamma [1] default 1.4 */
+    double piston_1_pa;  /* piston[1].pa [Pa] default 101325 */
+    double piston_1_x_fill;  /* piston[1].x_fill [m] default 0.0007 */
+    double piston_1_k_pack;  /* piston[1].k_pack [N/m] default 20000000 */
+    double piston_1_dx_ref;  /* piston[1].dx_ref [m] default 5e-05 */
+    double piston_1_v_pack;  /* piston[1].v_pack [m/s] default 0.01 */
+    double piston_1_k_seat;  /* piston[1].k_seat [N/m] default 100000000 */
+    double piston_1_v_seat;  /* piston[1].v_seat [m/s] default 0.01 */
+    double piston_1_mu;  /* piston[1].mu [1] default 0.12 */
+    double piston_1_n;  /* piston[1].n [1] default 10 */
+    double piston_1_R_mean;  /* piston[1].R_mean [m] default 0.0321 */
+    double piston_1_P0;  /* piston[1].P0 [Pa] default 0 */
+    double piston_2_M;  /* piston[2].M [kg] default 0.4 */
+    double piston_2_A;  /* piston[2].A [m2] default 0.00628 */
+    double piston_2_K;  /* piston[2].K [N/m] default 242640 */
+    double piston_2_x0;  /* piston[2].x0 [m] default 0.0015928 */
+    double piston_2_D;  /* piston[2].D [N*s/m] default 135.4 */
+    double piston_2_k_m;  /* piston[2].k_m [m2] default 0.001517 */
+    double piston_2_c_m;  /* piston[2].c_m [N] default 5.22 */
+    double piston_2_k_s;  /* piston[2].k_s [m2] default 0.00153 */
+    double piston_2_c_s;  /* piston[2].c_s [N] default 5.26 */
+    double piston_2_P_c;  /* piston[2].P_c [Pa] default 0 */
+    double piston_2_v_eps;  /* piston[2].v_eps [m/s] default 0.0001 */
+    double piston_2_v_s;  /* piston[2].v_s [m/s] default 0.001 */
+    double piston_2_V;  /* piston[2].V [m3] default 0.00039999999999999996 */
+    double piston_2_beta0;  /* piston[2].beta0 [Pa] default 1700000000 */
+    double piston_2_R;  /* piston[2].R [1] default 0.06 */
+    double piston_2_gamma;  /* piston[2].gamma [1] default 1.4 */
+    double piston_2_pa;  /* piston[2].pa [Pa] default 101325 */
+    double piston_2_x_fill;  /* piston[2].x_fill [m] default 0.0007 */
+    double piston_2_k_pack;  /* piston[2].k_pack [N/m] default 20000000 */
+    double piston_2_dx_ref;  /* piston[2].dx_ref [m] default 5e-05 */
+    double piston_2_v_pack;  /* piston[2].v_pack [m/s] default 0.01 */
+    double piston_2_k_seat;  /* piston[2].k_seat [N/m] default 100000000 */
+    double piston_2_v_seat;  /* piston[2].v_seat [m/s] default 0.01 */
+    double piston_2_mu;  /* piston[2].mu [1] default 0.12 */
+    double piston_2_n;  /* piston[2].n [1] default 10 */
+    double piston_2_R_mean;  /* piston[2].R_mean [m] default 0.0321 */
+    double piston_2_P0;  /* piston[2].P0 [Pa] default 0 */
+    double piston_3_M;  /* piston[3].M [kg] default 0.4 */
+    double piston_3_A;  /* piston[3].A [m2] default 0.00628 */
+    double piston_3_K;  /* piston[3].K [N/m] default 242640 */
+    double piston_3_x0;  /* piston[3].x0 [m] default 0.0015928 */
+    double piston_3_D;  /* piston[3].D [N*s/m] default 135.4 */
+    double piston_3_k_m;  /* piston[3].k_m [m2] default 0.001517 */
+    double piston_3_c_m;  /* piston[3].c_m [N] default 5.22 */
+    double piston_3_k_s;  /* piston[3].k_s [m2] default 0.00153 */
+    double piston_3_c_s;  /* piston[3].c_s [N] default 5.26 */
+    double piston_3_P_c;  /* piston[3].P_c [Pa] default 0 */
+    double piston_3_v_eps;  /* piston[3].v_eps [m/s] default 0.0001 */
+    double piston_3_v_s;  /* piston[3].v_s [m/s] default 0.001 */
+    double piston_3_V;  /* piston[3].V [m3] default 0.00039999999999999996 */
+    double piston_3_beta0;  /* piston[3].beta0 [Pa] default 1700000000 */
+    double piston_3_R;  /* piston[3].R [1] default 0.06 */
+    double piston_3_gamma;  /* piston[3].gamma [1] default 1.4 */
+    double piston_3_pa;  /* piston[3].pa [Pa] default 101325 */
+    double piston_3_x_fill;  /* piston[3].x_fill [m] default 0.0007 */
+    double piston_3_k_pack;  /* piston[3].k_pack [N/m] default 20000000 */
+    double piston_3_dx_ref;  /* piston[3].dx_ref [m] default 5e-05 */
+    double piston_3_v_pack;  /* piston[3].v_pack [m/s] default 0.01 */
+    double piston_3_k_seat;  /* piston[3].k_seat [N/m] default 100000000 */
+    double piston_3_v_seat;  /* piston[3].v_seat [m/s] default 0.01 */
+    double piston_3_mu;  /* piston[3].mu [1] default 0.12 */
+    double piston_3_n;  /* piston[3].n [1] default 10 */
+    double piston_3_R_mean;  /* piston[3].R_mean [m] default 0.0321 */
+    double piston_3_P0;  /* piston[3].P0 [Pa] default 0 */
+    double piston_4_M;  /* piston[4].M [kg] default 0.4 */
+    double piston_4_A;  /* piston[4].A [m2] default 0.00628 */
+    double piston_4_K;  /* piston[4].K [N/m] default 242640 */
+    double piston_4_x0;  /* piston[4].x0 [m] default 0.0015928 */
+    double piston_4_D;  /* piston[4].D [N*s/m] default 135.4 */
+    double piston_4_k_m;  /* piston[4].k_m [m2] default 0.001517 */
+    double piston_4_c_m;  /* piston[4].c_m [N] default 5.22 */
+    double piston_4_k_s;  /* piston[4].k_s [m2] default 0.00153 */
+    double piston_4_c_s;  /* piston[4].c_s [N] default 5.26 */
+    double piston_4_P_c;  /* piston[4].P_c [Pa] default 0 */
+    double piston_4_v_eps;  /* piston[4].v_eps [m/s] default 0.0001 */
+    double piston_4_v_s;  /* piston[4].v_s [m/s] default 0.001 */
+    double piston_4_V;  /* piston[4].V [m3] default 0.00039999999999999996 */
+    double piston_4_beta0;  /* piston[4].beta0 [Pa] default 1700000000 */
+    double piston_4_R;  /* piston[4].R [1] default 0.06 */
+    double piston_4_gamma;  /* piston[4].gamma [1] default 1.4 */
+    double piston_4_pa;  /* piston[4].pa [Pa] default 101325 */
+    double piston_4_x_fill;  /* piston[4].x_fill [m] default 0.0007 */
+    double piston_4_k_pack;  /* piston[4].k_pack [N/m] default 20000000 */
+    double piston_4_dx_ref;  /* piston[4].dx_ref [m] default 5e-05 */
+    double piston_4_v_pack;  /* piston[4].v_pack [m/s] default 0.01 */
+    double piston_4_k_seat;  /* piston[4].k_seat [N/m] default 100000000 */
+    double piston_4_v_seat;  /* piston[4].v_seat [m/s] default 0.01 */
+    double piston_4_mu;  /* piston[4].mu [1] default 0.12 */
+    double piston_4_n;  /* piston[4].n [1] default 10 */
+    double piston_4_R_mean;  /* piston[4].R_mean [m] default 0.0321 */
+    double piston_4_P0;  /* piston[4].P0 [Pa] default 0 */
+    double pid_1_t_start;  /* pid[1].t_start [s] default 0 */
+    double pid_1_t_eng;  /* pid[1].t_eng [s] default 0.5 */
+    double pid_1_t_high;  /* pid[1].t_high [s] default 0.9 */
+    double pid_1_t_rel;  /* pid[1].t_rel [s] default 1.2 */
+    double pid_1_Ts;  /* pid[1].Ts [s] default 0.001 */
+    double pid_1_Kp_fill;  /* pid[1].Kp_fill [1] default 6 */
+    double pid_1_Ki_fill;  /* pid[1].Ki_fill [1/s] default 5.5 */
+    double pid_1_Kd_fill;  /* pid[1].Kd_fill [s] default 0.075 */
+    double pid_1_Kp_eng;  /* pid[1].Kp_eng [1] default 8 */
+    double pid_1_Ki_eng;  /* pid[1].Ki_eng [1/s] default 7.5 */
+    double pid_1_Kd_eng;  /* pid[1].Kd_eng [s] default 0.25 */
+    double pid_1_Kp_high;  /* pid[1].Kp_high [1] default 5 */
+    double pid_1_Ki_high;  /* pid[1].Ki_high [1/s] default 4.5 */
+    double pid_1_Kd_high;  /* pid[1].Kd_high [s] default 0.25 */
+    double pid_1_Kp_dis;  /* pid[1].Kp_dis [1] default 5 */
+    double pid_1_Ki_dis;  /* pid[1].Ki_dis [1/s] default 6 */
+    double pid_1_Kd_dis;  /* pid[1].Kd_dis [s] default 0.125 */
+    double pid_1_N_d;  /* pid[1].N_d [1/s] default 2 */
+    double pid_1_u_lo;  /* pid[1].u_lo [V] default 0 */
+    double pid_1_u_hi;  /* pid[1].u_hi [V] default 7 */
+    double pid_1_K;  /* pid[1].K [N/m] default 1087.6 */
+    double pid_1_L0;  /* pid[1].L0 [m] default 0.0067 */
+    double pid_1_A;  /* pid[1].A [m2] default 5.0645e-06 */
+    double pid_1_Kf;  /* pid[1].Kf [N/A] default 22.7 */
+    double pid_1_imax;  /* pid[1].imax [A] default 1.28 */
+    double pid_1_imin;  /* pid[1].imin [A] default 0.25 */
+    double pid_1_umax;  /* pid[1].umax [V] default 10 */
+    double pid_2_t_start;  /* pid[2].t_start [s] default 0.1 */
+    double pid_2_t_eng;  /* pid[2].t_eng [s] default 0.5 */
+    double pid_2_t_high;  /* pid[2].t_high [s] default 0.9 */
+    double pid_2_t_rel;  /* pid[2].t_rel [s] default 1.2 */
+    double pid_2_Ts;  /* pid[2].Ts [s] default 0.001 */
+    double pid_2_Kp_fill;  /* pid[2].Kp_fill [1] default 6 */
+    double pid_2_Ki_fill;  /* pid[2].Ki_fill [1/s] default 5.5 */
+    double pid_2_Kd_fill;  /* pid[2].Kd_fill [s] default 0.075 */
+    double pid_2_Kp_eng;  /* pid[2].Kp_eng [1] default 8 */
+    double pid_2_Ki_eng;  /* pid[2].Ki_eng [1/s] default 7.5 */
+    double pid_2_Kd_eng;  /* pid[2].Kd_eng [s] default 0.25 */
+    double pid_2_Kp_high;  /* pid[2].Kp_high [1] default 5 */
+    double pid_2_Ki_high;  /* pid[2].Ki_high [1/s] default 4.5 */
+    double pid_2_Kd_high;  /* pid[2].Kd_high [s] default 0.25 */
+    double pid_2_Kp_dis;  /* pid[2].Kp_dis [1] default 5 */
+    double pid_2_Ki_dis;  /* pid[2].Ki_dis [1/s] default 6 */
+    double pid_2_Kd_dis;  /* pid[2].Kd_dis [s] default 0.125 */
+    double pid_2_N_d;  /* pid[2].N_d [1/s] default 2 */
+    double pid_2_u_lo;  /* pid[2].u_lo [V] default 0 */
+    double pid_2_u_hi;  /* pid[2].u_hi [V] default 7 */
+    double pid_2_K;  /* pid[2].K [N/m] default 1087.6 */
+    double pid_2_L0;  /* pid[2].L0 [m] default 0.0067 */
+    double pid_2_A;  /* pid[2].A [m2] default 5.0645e-06 */
+    double pid_2_Kf;  /* pid[2].Kf [N/A] default 22.7 */
+    double pid_2_imax;  /* pid[2].imax [A] default 1.28 */
+    double pid_2_imin;  /* pid[2].imin [A] default 0.25 */
+    double pid_2_umax;  /* pid[2].umax [V] default 10 */
+    double pid_3_t_start;  /* pid[3].t_start [s] default 0.2 */
+    double pid_3_t_eng;  /* pid[3].t_eng [s] default 0.5 */
+    double pid_3_t_high;  /* pid[3].t_high [s] default 0.9 */
+    double pid_3_t_rel;  /* pid[3].t_rel [s] default 1.2 */
+    double pid_3_Ts;  /* pid[3].Ts [s] default 0.001 */
+    double pid_3_Kp_fill;  /* pid[3].Kp_fill [1] default 6 */
+    double pid_3_Ki_fill;  /* pid[3].Ki_fill [1/s] default 5.5 */
+    double pid_3_Kd_fill;  /* pid[3].Kd_fill [s] default 0.075 */
+    double pid_3_Kp_eng;  /* pid[3].Kp_eng [1] default 8 */
+    double pid_3_Ki_eng;  /* pid[3].Ki_eng [1/s] default 7.5 */
+    double pid_3_Kd_eng;  /* pid[3].Kd_eng [s] default 0.25 */
+    double pid_3_Kp_high;  /* pid[3].Kp_high [1] default 5 */
+    double pid_3_Ki_high;  /* pid[3].Ki_high [1/s] default 4.5 */
+    double pid_3_Kd_high;  /* pid[3].Kd_high [s] default 0.25 */
+    double pid_3_Kp_dis;  /* pid[3].Kp_dis [1] default 5 */
+    double pid_3_Ki_dis;  /* pid[3].Ki_dis [1/s] default 6 */
+    double pid_3_Kd_dis;  /* pid[3].Kd_dis [s] default 0.125 */
+    double pid_3_N_d;  /* pid[3].N_d [1/s] default 2 */
+    double pid_3_u_lo;  /* pid[3].u_lo [V] default 0 */
+    double pid_3_u_hi;  /* pid[3].u_hi [V] default 7 */
+    double pid_3_K;  /* pid[3].K [N/m] default 1087.6 */
+    double pid_3_L0;  /* pid[3].L0 [m] default 0.0067 */
+    double pid_3_A;  /* pid[3].A [m2] default 5.0645e-06 */
+    double pid_3_Kf;  /* pid[3].Kf [N/A] default 22.7 */
+    double pid_3_imax;  /* pid[3].imax [A] default 1.28 */
+    double pid_3_imin;  /* pid[3].imin [A] default 0.25 */
+    double pid_3_umax;  /* pid[3].umax [V] default 10 */
+    double pid_4_t_start;  /* pid[4].t_start [s] default 0.3 */
+    double pid_4_t_eng;  /* pid[4].t_eng [s] default 0.5 */
+    double pid_4_t_high;  /* pid[4].t_high [s] default 0.9 */
+    double pid_4_t_rel;  /* pid[4].t_rel [s] default 1.2 */
+    double pid_4_Ts;  /* pid[4].Ts [s] default 0.001 */
+    double pid_4_Kp_fill;  /* pid[4].Kp_fill [1] default 6 */
+    double pid_4_Ki_fill;  /* pid[4].Ki_fill [1/s] default 5.5 */
+    double pid_4_Kd_fill;  /* pid[4].Kd_fill [s] default 0.075 */
+    double pid_4_Kp_eng;  /* pid[4].Kp_eng [1] default 8 */
+    double pid_4_Ki_eng;  /* pid[4].Ki_eng [1/s] default 7.5 */
+    double pid_4_Kd_eng;  /* pid[4].Kd_eng [s] default 0.25 */
+    double pid_4_Kp_high;  /* pid[4].Kp_high [1] default 5 */
+    double pid_4_Ki_high;  /* pid[4].Ki_high [1/s] default 4.5 */
+    double pid_4_Kd_high;  /* pid[4].Kd_high [s] default 0.25 */
+    double pid_4_Kp_dis;  /* pid[4].Kp_dis [1] default 5 */
+    double pid_4_Ki_dis;  /* pid[4].Ki_dis [1/s] default 6 */
+    double pid_4_Kd_dis;  /* pid[4].Kd_dis [s] default 0.125 */
+    double pid_4_N_d;  /* pid[4].N_d [1/s] default 2 */
+    double pid_4_u_lo;  /* pid[4].u_lo [V] default 0 */
+    double pid_4_u_hi;  /* pid[4].u_hi [V] default 7 */
+    double pid_4_K;  /* pid[4].K [N/m] default 1087.6 */
+    double pid_4_L0;  /* pid[4].L0 [m] default 0.0067 */
+    double pid_4_A;  /* pid[4].A [m2] default 5.0645e-06 */
+    double pid_4_Kf;  /* pid[4].Kf [N/A] default 22.7 */
+    double pid_4_imax;  /* pid[4].imax [A] default 1.28 */
+    double pid_4_imin;  /* pid[4].imin [A] default 0.25 */
+    double pid_4_umax;  /* pid[4].umax [V] default 10 */
     double _pump_D6_283185307179586pump_N_p;  /* (pump.D/6.283185307179586*pump.N_p) [-] derived: pump.D/6.283185307179586*pump.N_p */
     double _pump_N_p_pump_K26_283185307179586;  /* (pump.N_p*(pump.K2/6.283185307179586)) [-] derived: pump.N_p*(pump.K2/6.283185307179586) */
-    double _sin_prv1_theta;  /* (sin(prv1.theta)) [-] derived: sin(prv1.theta) */
-    double _cos_prv1_theta;  /* (cos(prv1.theta)) [-] derived: cos(prv1.theta) */
-    double _sqrt_2prv1_rho;  /* (sqrt(2/prv1.rho)) [-] derived: sqrt(2/prv1.rho) */
-    double _prv1_dp_lamprv1_dp_lam;  /* (prv1.dp_lam*prv1.dp_lam) [-] derived: prv1.dp_lam*prv1.dp_lam */
-    double _sin_prv2_theta;  /* (sin(prv2.theta)) [-] derived: sin(prv2.theta) */
-    double _cos_prv2_theta;  /* (cos(prv2.theta)) [-] derived: cos(prv2.theta) */
-    double _sqrt_2prv2_rho;  /* (sqrt(2/prv2.rho)) [-] derived: sqrt(2/prv2.rho) */
-    double _prv2_dp_lamprv2_dp_lam;  /* (prv2.dp_lam*prv2.dp_lam) [-] derived: prv2.dp_lam*prv2.dp_lam */
-    double _sin_prv3_theta;  /* (sin(prv3.theta)) [-] derived: sin(prv3.theta) */
-    double _cos_prv3_theta;  /* (cos(prv3.theta)) [-] derived: cos(prv3.theta) */
-    double _sqrt_2prv3_rho;  /* (sqrt(2/prv3.rho)) [-] derived: sqrt(2/prv3.rho) */
-    double _prv3_dp_lamprv3_dp_lam;  /* (prv3.dp_lam*prv3.dp_lam) [-] derived: prv3.dp_lam*prv3.dp_lam */
-    double _sin_prv4_theta;  /* (sin(prv4.theta)) [-] derived: sin(prv4.theta) */
-    double _cos_prv4_theta;  /* (cos(prv4.theta)) [-] derived: cos(prv4.theta) */
-    double _sqrt_2prv4_rho;  /* (sqrt(2/prv4.rho)) [-] derived: sqrt(2/prv4.rho) */
-    double _prv4_dp_lamprv4_dp_lam;  /* (prv4.dp_lam*prv4.dp_lam) [-] derived: prv4.dp_lam*prv4.dp_lam */
+    double _sin_prv_1_theta;  /* (sin(prv[1].theta)) [-] derived: sin(prv[1].theta) */
+    double _cos_prv_1_theta;  /* (cos(prv[1].theta)) [-] derived: cos(prv[1].theta) */
+    double _sqrt_2prv_1_rho;  /* (sqrt(2/prv[1].rho)) [-] derived: sqrt(2/prv[1].rho) */
+    double _prv_1_dp_lamprv_1_dp_lam;  /* (prv[1].dp_lam*prv[1].dp_lam) [-] derived: prv[1].dp_lam*prv[1].dp_lam */
+    double _sin_prv_2_theta;  /* (sin(prv[2].theta)) [-] derived: sin(prv[2].theta) */
+    double _cos_prv_2_theta;  /* (cos(prv[2].theta)) [-] derived: cos(prv[2].theta) */
+    double _sqrt_2prv_2_rho;  /* (sqrt(2/prv[2].rho)) [-] derived: sqrt(2/prv[2].rho) */
+    double _prv_2_dp_lamprv_2_dp_lam;  /* (prv[2].dp_lam*prv[2].dp_lam) [-] derived: prv[2].dp_lam*prv[2].dp_lam */
+    double _sin_prv_3_theta;  /* (sin(prv[3].theta)) [-] derived: sin(prv[3].theta) */
+    double _cos_prv_3_theta;  /* (cos(prv[3].theta)) [-] derived: cos(prv[3].theta) */
+    double _sqrt_2prv_3_rho;  /* (sqrt(2/prv[3].rho)) [-] derived: sqrt(2/prv[3].rho) */
+    double _prv_3_dp_lamprv_3_dp_lam;  /* (prv[3].dp_lam*prv[3].dp_lam) [-] derived: prv[3].dp_lam*prv[3].dp_lam */
+    double _sin_prv_4_theta;  /* (sin(prv[4].theta)) [-] derived: sin(prv[4].theta) */
+    double _cos_prv_4_theta;  /* (cos(prv[4].theta)) [-] derived: cos(prv[4].theta) */
+    double _sqrt_2prv_4_rho;  /* (sqrt(2/prv[4].rho)) [-] derived: sqrt(2/prv[4].rho) */
+    double _prv_4_dp_lamprv_4_dp_lam;  /* (prv[4].dp_lam*prv[4].dp_lam) [-] derived: prv[4].dp_lam*prv[4].dp_lam */
     double _1pipe_gamma;  /* (1/pipe.gamma) [-] derived: 1/pipe.gamma */
-    double __prv1_imaxprv1_iminprv1_umax;  /* ((prv1.imax - prv1.imin)/prv1.umax) [-] derived: (prv1.imax - prv1.imin)/prv1.umax */
-    double _prv1_k_stop;  /* (-prv1.k_stop) [-] derived: -prv1.k_stop */
-    double _prv1_L_max;  /* (-prv1.L_max) [-] derived: -prv1.L_max */
-    double __prv2_imaxprv2_iminprv2_umax;  /* ((prv2.imax - prv2.imin)/prv2.umax) [-] derived: (prv2.imax - prv2.imin)/prv2.umax */
-    double _prv2_k_stop;  /* (-prv2.k_stop) [-] derived: -prv2.k_stop */
-    double _prv2_L_max;  /* (-prv2.L_max) [-] derived: -prv2.L_max */
-    double __prv3_imaxprv3_iminprv3_umax;  /* ((prv3.imax - prv3.imin)/prv3.umax) [-] derived: (prv3.imax - prv3.imin)/prv3.umax */
-    double _prv3_k_stop;  /* (-prv3.k_stop) [-] derived: -prv3.k_stop */
-    double _prv3_L_max;  /* (-prv3.L_max) [-] derived: -prv3.L_max */
-    double __prv4_imaxprv4_iminprv4_umax;  /* ((prv4.imax - prv4.imin)/prv4.umax) [-] derived: (prv4.imax - prv4.imin)/prv4.umax */
-    double _prv4_k_stop;  /* (-prv4.k_stop) [-] derived: -prv4.k_stop */
-    double _prv4_L_max;  /* (-prv4.L_max) [-] derived: -prv4.L_max */
-    double _piston1_k_seat;  /* (-piston1.k_seat) [-] derived: -piston1.k_seat */
-    double _1piston1_gamma;  /* (1/piston1.gamma) [-] derived: 1/piston1.gamma */
-    double _piston1_R_mean_piston1_mupiston1_n;  /* (piston1.R_mean*(piston1.mu*piston1.n)) [-] derived: piston1.R_mean*(piston1.mu*piston1.n) */
-    double _piston2_k_seat;  /* (-piston2.k_seat) [-] derived: -piston2.k_seat */
-    double _1piston2_gamma;  /* (1/piston2.gamma) [-] derived: 1/piston2.gamma */
-    double _piston2_R_mean_piston2_mupiston2_n;  /* (piston2.R_mean*(piston2.mu*piston2.n)) [-] derived: piston2.R_mean*(piston2.mu*piston2.n) */
-    double _piston3_k_seat;  /* (-piston3.k_seat) [-] derived: -piston3.k_seat */
-    double _1piston3_gamma;  /* (1/piston3.gamma) [-] derived: 1/piston3.gamma */
-    double _piston3_R_mean_piston3_mupiston3_n;  /* (piston3.R_mean*(piston3.mu*piston3.n)) [-] derived: piston3.R_mean*(piston3.mu*piston3.n) */
-    double _piston4_k_seat;  /* (-piston4.k_seat) [-] derived: -piston4.k_seat */
-    double _1piston4_gamma;  /* (1/piston4.gamma) [-] derived: 1/piston4.gamma */
-    double _piston4_R_mean_piston4_mupiston4_n;  /* (piston4.R_mean*(piston4.mu*piston4.n)) [-] derived: piston4.R_mean*(piston4.mu*piston4.n) */
-    double __sin_prv1_thetacos_prv1_theta;  /* (-(sin(prv1.theta)*cos(prv1.theta))) [-] derived: -(sin(prv1.theta)*cos(prv1.theta)) */
-    double _3_14159265358979sin_prv1_theta;  /* (3.14159265358979*sin(prv1.theta)) [-] derived: 3.14159265358979*sin(prv1.theta) */
-    double __sin_prv2_thetacos_prv2_theta;  /* (-(sin(prv2.theta)*cos(prv2.theta))) [-] derived: -(sin(prv2.theta)*cos(prv2.theta)) */
-    double _3_14159265358979sin_prv2_theta;  /* (3.14159265358979*sin(prv2.theta)) [-] derived: 3.14159265358979*sin(prv2.theta) */
-    double __sin_prv3_thetacos_prv3_theta;  /* (-(sin(prv3.theta)*cos(prv3.theta))) [-] derived: -(sin(prv3.theta)*cos(prv3.theta)) */
-    double _3_14159265358979sin_prv3_theta;  /* (3.14159265358979*sin(prv3.theta)) [-] derived: 3.14159265358979*sin(prv3.theta) */
-    double __sin_prv4_thetacos_prv4_theta;  /* (-(sin(prv4.theta)*cos(prv4.theta))) [-] derived: -(sin(prv4.theta)*cos(prv4.theta)) */
-    double _3_14159265358979sin_prv4_theta;  /* (3.14159265358979*sin(prv4.theta)) [-] derived: 3.14159265358979*sin(prv4.theta) */
-    double _1prv1_v_stop;  /* (1/prv1.v_stop) [-] derived: 1/prv1.v_stop */
-    double __1prv1_v_stop;  /* (-(1/prv1.v_stop)) [-] derived: -(1/prv1.v_stop) */
-    double _prv1_Aprv1_M;  /* (-prv1.A/prv1.M) [-] derived: -prv1.A/prv1.M */
-    double _1prv2_v_stop;  /* (1/prv2.v_stop) [-] derived: 1/prv2.v_stop */
-    double __1prv2_v_stop;  /* (-(1/prv2.v_stop)) [-] derived: -(1/prv2.v_stop) */
-    double _prv2_Aprv2_M;  /* (-prv2.A/prv2.M) [-] derived: -prv2.A/prv2.M */
-    double _1prv3_v_stop;  /* (1/prv3.v_stop) [-] derived: 1/prv3.v_stop */
-    double __1prv3_v_stop;  /* (-(1/prv3.v_stop)) [-] derived: -(1/prv3.v_stop) */
-    double _prv3_Aprv3_M;  /* (-prv3.A/prv3.M) [-] derived: -prv3.A/prv3.M */
-    double _1prv4_v_stop;  /* (1/prv4.v_stop) [-] derived: 1/prv4.v_stop */
-    double __1prv4_v_stop;  /* (-(1/prv4.v_stop)) [-] derived: -(1/prv4.v_stop) */
-    double _prv4_Aprv4_M;  /* (-prv4.A/prv4.M) [-] derived: -prv4.A/prv4.M */
-    double _piston1_K;  /* (-piston1.K) [-] derived: -piston1.K */
-    double _1piston1_dx_ref;  /* (1/piston1.dx_ref) [-] derived: 1/piston1.dx_ref */
-    double _piston1_D;  /* (-piston1.D) [-] derived: -piston1.D */
-    double _1piston1_v_s;  /* (1/piston1.v_s) [-] derived: 1/piston1.v_s */
-    double _1piston1_v_eps;  /* (1/piston1.v_eps) [-] derived: 1/piston1.v_eps */
-    double _1piston1_v_pack;  /* (1/piston1.v_pack) [-] derived: 1/piston1.v_pack */
-    double __1piston1_v_seat;  /* (-(1/piston1.v_seat)) [-] derived: -(1/piston1.v_seat) */
-    double _sin_prv1_thetacos_prv1_theta;  /* (sin(prv1.theta)*cos(prv1.theta)) [-] derived: sin(prv1.theta)*cos(prv1.theta) */
-    double _3_14159265358979sin_prv1_theta_577;  /* (-3.14159265358979*sin(prv1.theta)) [-] derived: -3.14159265358979*sin(prv1.theta) */
-    double _piston1_A;  /* (-piston1.A) [-] derived: -piston1.A */
-    double _piston2_K;  /* (-piston2.K) [-] derived: -piston2.K */
-    double _1piston2_dx_ref;  /* (1/piston2.dx_ref) [-] derived: 1/piston2.dx_ref */
-    double _piston2_D;  /* (-piston2.D) [-] derived: -piston2.D */
-    double _1piston2_v_s;  /* (1/piston2.v_s) [-] derived: 1/piston2.v_s */
-    double _1piston2_v_eps;  /* (1/piston2.v_eps) [-] derived: 1/piston2.v_eps */
-    double _1piston2_v_pack;  /* (1/piston2.v_pack) [-] derived: 1/piston2.v_pack */
-    double __1piston2_v_seat;  /* (-(1/piston2.v_seat)) [-] derived: -(1/piston2.v_seat) */
-    double _sin_prv2_thetacos_prv2_theta;  /* (sin(prv2.theta)*cos(prv2.theta)) [-] derived: sin(prv2.theta)*cos(prv2.theta) */
-    double _3_14159265358979sin_prv2_theta_587;  /* (-3.14159265358979*sin(prv2.theta)) [-] derived: -3.14159265358979*sin(prv2.theta) */
-    double _piston2_A;  /* (-piston2.A) [-] derived: -piston2.A */
-    double _piston3_K;  /* (-piston3.K) [-] derived: -piston3.K */
-    double _1piston3_dx_ref;  /* (1/piston3.dx_ref) [-] derived: 1/piston3.dx_ref */
-    double _piston3_D;  /* (-piston3.D) [-] derived: -piston3.D */
-    double _1piston3_v_s;  /* (1/piston3.v_s) [-] derived: 1/piston3.v_s */
-    double _1piston3_v_eps;  /* (1/piston3.v_eps) [-] derived: 1/piston3.v_eps */
-    double _1piston3_v_pack;  /* (1/piston3.v_pack) [-] derived: 1/piston3.v_pack */
-    double __1piston3_v_seat;  /* (-(1/piston3.v_seat)) [-] derived: -(1/piston3.v_seat) */
-    double _sin_prv3_thetacos_prv3_theta;  /* (sin(prv3.theta)*cos(prv3.theta)) [-] derived: sin(prv3.theta)*cos(prv3.theta) */
-    double _3_14159265358979sin_prv3_theta_597;  /* (-3.14159265358979*sin(prv3.theta)) [-] derived: -3.14159265358979*sin(prv3.theta) */
-    double _piston3_A;  /* (-piston3.A) [-] derived: -piston3.A */
-    double _piston4_K;  /* (-piston4.K) [-] derived: -piston4.K */
-    double _1piston4_dx_ref;  /* (1/piston4.dx_ref) [-] derived: 1/piston4.dx_ref */
-    double _piston4_D;  /* (-piston4.D) [-] derived: -piston4.D */
-    double _1piston4_v_s;  /* (1/piston4.v_s) [-] derived: 1/piston4.v_s */
-    double _1piston4_v_eps;  /* (1/piston4.v_eps) [-] derived: 1/piston4.v_eps */
-    double _1piston4_v_pack;  /* (1/piston4.v_pack) [-] derived: 1/piston4.v_pack */
-    double __1piston4_v_seat;  /* (-(1/piston4.v_seat)) [-] derived: -(1/piston4.v_seat) */
-    double _sin_prv4_thetacos_prv4_theta;  /* (sin(prv4.theta)*cos(prv4.theta)) [-] derived: sin(prv4.theta)*cos(prv4.theta) */
-    double _3_14159265358979sin_prv4_theta_607;  /* (-3.14159265358979*sin(prv4.theta)) [-] derived: -3.14159265358979*sin(prv4.theta) */
-    double _piston4_A;  /* (-piston4.A) [-] derived: -piston4.A */
+    double __prv_1_imaxprv_1_iminprv_1_umax;  /* ((prv[1].imax - prv[1].imin)/prv[1].umax) [-] derived: (prv[1].imax - prv[1].imin)/prv[1].umax */
+    double _prv_1_k_stop;  /* (-prv[1].k_stop) [-] derived: -prv[1].k_stop */
+    double _prv_1_L_max;  /* (-prv[1].L_max) [-] derived: -prv[1].L_max */
+    double __prv_2_imaxprv_2_iminprv_2_umax;  /* ((prv[2].imax - prv[2].imin)/prv[2].umax) [-] derived: (prv[2].imax - prv[2].imin)/prv[2].umax */
+    double _prv_2_k_stop;  /* (-prv[2].k_stop) [-] derived: -prv[2].k_stop */
+    double _prv_2_L_max;  /* (-prv[2].L_max) [-] derived: -prv[2].L_max */
+    double __prv_3_imaxprv_3_iminprv_3_umax;  /* ((prv[3].imax - prv[3].imin)/prv[3].umax) [-] derived: (prv[3].imax - prv[3].imin)/prv[3].umax */
+    double _prv_3_k_stop;  /* (-prv[3].k_stop) [-] derived: -prv[3].k_stop */
+    double _prv_3_L_max;  /* (-prv[3].L_max) [-] derived: -prv[3].L_max */
+    double __prv_4_imaxprv_4_iminprv_4_umax;  /* ((prv[4].imax - prv[4].imin)/prv[4].umax) [-] derived: (prv[4].imax - prv[4].imin)/prv[4].umax */
+    double _prv_4_k_stop;  /* (-prv[4].k_stop) [-] derived: -prv[4].k_stop */
+    double _prv_4_L_max;  /* (-prv[4].L_max) [-] derived: -prv[4].L_max */
+    double _piston_1_k_seat;  /* (-piston[1].k_seat) [-] derived: -piston[1].k_seat */
+    double _1piston_1_gamma;  /* (1/piston[1].gamma) [-] derived: 1/piston[1].gamma */
+    double _piston_1_R_mean_piston_1_mupiston_1_n;  /* (piston[1].R_mean*(piston[1].mu*piston[1].n)) [-] derived: piston[1].R_mean*(piston[1].mu*piston[1].n) */
+    double _piston_2_k_seat;  /* (-piston[2].k_seat) [-] derived: -piston[2].k_seat */
+    double _1piston_2_gamma;  /* (1/piston[2].gamma) [-] derived: 1/piston[2].gamma */
+    double _piston_2_R_mean_piston_2_mupiston_2_n;  /* (piston[2].R_mean*(piston[2].mu*piston[2].n)) [-] derived: piston[2].R_mean*(piston[2].mu*piston[2].n) */
+    double _piston_3_k_seat;  /* (-piston[3].k_seat) [-] derived: -piston[3].k_seat */
+    double _1piston_3_gamma;  /* (1/piston[3].gamma) [-] derived: 1/piston[3].gamma */
+    double _piston_3_R_mean_piston_3_mupiston_3_n;  /* (piston[3].R_mean*(piston[3].mu*piston[3].n)) [-] derived: piston[3].R_mean*(piston[3].mu*piston[3].n) */
+    double _piston_4_k_seat;  /* (-piston[4].k_seat) [-] derived: -piston[4].k_seat */
+    double _1piston_4_gamma;  /* (1/piston[4].gamma) [-] derived: 1/piston[4].gamma */
+    double _piston_4_R_mean_piston_4_mupiston_4_n;  /* (piston[4].R_mean*(piston[4].mu*piston[4].n)) [-] derived: piston[4].R_mean*(piston[4].mu*piston[4].n) */
+    double __sin_prv_1_thetacos_prv_1_theta;  /* (-(sin(prv[1].theta)*cos(prv[1].theta))) [-] derived: -(sin(prv[1].theta)*cos(prv[1].theta)) */
+    double _3_14159265358979sin_prv_1_theta;  /* (3.14159265358979*sin(prv[1].theta)) [-] derived: 3.14159265358979*sin(prv[1].theta) */
+    double __sin_prv_2_thetacos_prv_2_theta;  /* (-(sin(prv[2].theta)*cos(prv[2].theta))) [-] derived: -(sin(prv[2].theta)*cos(prv[2].theta)) */
+    double _3_14159265358979sin_prv_2_theta;  /* (3.14159265358979*sin(prv[2].theta)) [-] derived: 3.14159265358979*sin(prv[2].theta) */
+    double __sin_prv_3_thetacos_prv_3_theta;  /* (-(sin(prv[3].theta)*cos(prv[3].theta))) [-] derived: -(sin(prv[3].theta)*cos(prv[3].theta)) */
+    double _3_14159265358979sin_prv_3_theta;  /* (3.14159265358979*sin(prv[3].theta)) [-] derived: 3.14159265358979*sin(prv[3].theta) */
+    double __sin_prv_4_thetacos_prv_4_theta;  /* (-(sin(prv[4].theta)*cos(prv[4].theta))) [-] derived: -(sin(prv[4].theta)*cos(prv[4].theta)) */
+    double _3_14159265358979sin_prv_4_theta;  /* (3.14159265358979*sin(prv[4].theta)) [-] derived: 3.14159265358979*sin(prv[4].theta) */
+    double _1prv_1_v_stop;  /* (1/prv[1].v_stop) [-] derived: 1/prv[1].v_stop */
+    double __1prv_1_v_stop;  /* (-(1/prv[1].v_stop)) [-] derived: -(1/prv[1].v_stop) */
+    double _prv_1_Aprv_1_M;  /* (-prv[1].A/prv[1].M) [-] derived: -prv[1].A/prv[1].M */
+    double _1prv_2_v_stop;  /* (1/prv[2].v_stop) [-] derived: 1/prv[2].v_stop */
+    double __1prv_2_v_stop;  /* (-(1/prv[2].v_stop)) [-] derived: -(1/prv[2].v_stop) */
+    double _prv_2_Aprv_2_M;  /* (-prv[2].A/prv[2].M) [-] derived: -prv[2].A/prv[2].M */
+    double _1prv_3_v_stop;  /* (1/prv[3].v_stop) [-] derived: 1/prv[3].v_stop */
+    double __1prv_3_v_stop;  /* (-(1/prv[3].v_stop)) [-] derived: -(1/prv[3].v_stop) */
+    double _prv_3_Aprv_3_M;  /* (-prv[3].A/prv[3].M) [-] derived: -prv[3].A/prv[3].M */
+    double _1prv_4_v_stop;  /* (1/prv[4].v_stop) [-] derived: 1/prv[4].v_stop */
+    double __1prv_4_v_stop;  /* (-(1/prv[4].v_stop)) [-] derived: -(1/prv[4].v_stop) */
+    double _prv_4_Aprv_4_M;  /* (-prv[4].A/prv[4].M) [-] derived: -prv[4].A/prv[4].M */
+    double _piston_1_K;  /* (-piston[1].K) [-] derived: -piston[1].K */
+    double _1piston_1_dx_ref;  /* (1/piston[1].dx_ref) [-] derived: 1/piston[1].dx_ref */
+    double _piston_1_D;  /* (-piston[1].D) [-] derived: -piston[1].D */
+    double _1piston_1_v_s;  /* (1/piston[1].v_s) [-] derived: 1/piston[1].v_s */
+    double _1piston_1_v_eps;  /* (1/piston[1].v_eps) [-] derived: 1/piston[1].v_eps */
+    double _1piston_1_v_pack;  /* (1/piston[1].v_pack) [-] derived: 1/piston[1].v_pack */
+    double __1piston_1_v_seat;  /* (-(1/piston[1].v_seat)) [-] derived: -(1/piston[1].v_seat) */
+    double _sin_prv_1_thetacos_prv_1_theta;  /* (sin(prv[1].theta)*cos(prv[1].theta)) [-] derived: sin(prv[1].theta)*cos(prv[1].theta) */
+    double _3_14159265358979sin_prv_1_theta_577;  /* (-3.14159265358979*sin(prv[1].theta)) [-] derived: -3.14159265358979*sin(prv[1].theta) */
+    double _piston_1_A;  /* (-piston[1].A) [-] derived: -piston[1].A */
+    double _piston_2_K;  /* (-piston[2].K) [-] derived: -piston[2].K */
+    double _1piston_2_dx_ref;  /* (1/piston[2].dx_ref) [-] derived: 1/piston[2].dx_ref */
+    double _piston_2_D;  /* (-piston[2].D) [-] derived: -piston[2].D */
+    double _1piston_2_v_s;  /* (1/piston[2].v_s) [-] derived: 1/piston[2].v_s */
+    double _1piston_2_v_eps;  /* (1/piston[2].v_eps) [-] derived: 1/piston[2].v_eps */
+    double _1piston_2_v_pack;  /* (1/piston[2].v_pack) [-] derived: 1/piston[2].v_pack */
+    double __1piston_2_v_seat;  /* (-(1/piston[2].v_seat)) [-] derived: -(1/piston[2].v_seat) */
+    double _sin_prv_2_thetacos_prv_2_theta;  /* (sin(prv[2].theta)*cos(prv[2].theta)) [-] derived: sin(prv[2].theta)*cos(prv[2].theta) */
+    double _3_14159265358979sin_prv_2_theta_587;  /* (-3.14159265358979*sin(prv[2].theta)) [-] derived: -3.14159265358979*sin(prv[2].theta) */
+    double _piston_2_A;  /* (-piston[2].A) [-] derived: -piston[2].A */
+    double _piston_3_K;  /* (-piston[3].K) [-] derived: -piston[3].K */
+    double _1piston_3_dx_ref;  /* (1/piston[3].dx_ref) [-] derived: 1/piston[3].dx_ref */
+    double _piston_3_D;  /* (-piston[3].D) [-] derived: -piston[3].D */
+    double _1piston_3_v_s;  /* (1/piston[3].v_s) [-] derived: 1/piston[3].v_s */
+    double _1piston_3_v_eps;  /* (1/piston[3].v_eps) [-] derived: 1/piston[3].v_eps */
+    double _1piston_3_v_pack;  /* (1/piston[3].v_pack) [-] derived: 1/piston[3].v_pack */
+    double __1piston_3_v_seat;  /* (-(1/piston[3].v_seat)) [-] derived: -(1/piston[3].v_seat) */
+    double _sin_prv_3_thetacos_prv_3_theta;  /* (sin(prv[3].theta)*cos(prv[3].theta)) [-] derived: sin(prv[3].theta)*cos(prv[3].theta) */
+    double _3_14159265358979sin_prv_3_theta_597;  /* (-3.14159265358979*sin(prv[3].theta)) [-] derived: -3.14159265358979*sin(prv[3].theta) */
+    double _piston_3_A;  /* (-piston[3].A) [-] derived: -piston[3].A */
+    double _piston_4_K;  /* (-piston[4].K) [-] derived: -piston[4].K */
+    double _1piston_4_dx_ref;  /* (1/piston[4].dx_ref) [-] derived: 1/piston[4].dx_ref */
+    double _piston_4_D;  /* (-piston[4].D) [-] derived: -piston[4].D */
+    double _1piston_4_v_s;  /* (1/piston[4].v_s) [-] derived: 1/piston[4].v_s */
+    double _1piston_4_v_eps;  /* (1/piston[4].v_eps) [-] derived: 1/piston[4].v_eps */
+    double _1piston_4_v_pack;  /* (1/piston[4].v_pack) [-] derived: 1/piston[4].v_pack */
+    double __1piston_4_v_seat;  /* (-(1/piston[4].v_seat)) [-] derived: -(1/piston[4].v_seat) */
+    double _sin_prv_4_thetacos_prv_4_theta;  /* (sin(prv[4].theta)*cos(prv[4].theta)) [-] derived: sin(prv[4].theta)*cos(prv[4].theta) */
+    double _3_14159265358979sin_prv_4_theta_607;  /* (-3.14159265358979*sin(prv[4].theta)) [-] derived: -3.14159265358979*sin(prv[4].theta) */
+    double _piston_4_A;  /* (-piston[4].A) [-] derived: -piston[4].A */
 } FourRigs_params;
 
 /* Continuous states. */
 typedef struct FourRigs_state {
     double pipe_p;  /* pipe.p [Pa] */
-    double prv1_L;  /* prv1.L [m] */
-    double prv1_v;  /* prv1.v [m/s] */
-    double prv2_L;  /* prv2.L [m] */
-    double prv2_v;  /* prv2.v [m/s] */
-    double prv3_L;  /* prv3.L [m] */
-    double prv3_v;  /* prv3.v [m/s] */
-    double prv4_L;  /* prv4.L [m] */
-    double prv4_v;  /* prv4.v [m/s] */
-    double piston1_x;  /* piston1.x [m] */
-    double piston1_v;  /* piston1.v [m/s] */
-    double piston1_P;  /* piston1.P [Pa] */
-    double piston2_x;  /* piston2.x [m] */
-    double piston2_v;  /* piston2.v [m/s] */
-    double piston2_P;  /* piston2.P [Pa] */
-    double piston3_x;  /* piston3.x [m] */
-    double piston3_v;  /* piston3.v [m/s] */
-    double piston3_P;  /* piston3.P [Pa] */
-    double piston4_x;  /* piston4.x [m] */
-    double piston4_v;  /* piston4.v [m/s] */
-    double piston4_P;  /* piston4.P [Pa] */
+    double prv_1_L;  /* prv[1].L [m] */
+    double prv_1_v;  /* prv[1].v [m/s] */
+    double prv_2_L;  /* prv[2].L [m] */
+    double prv_2_v;  /* prv[2].v [m/s] */
+    double prv_3_L;  /* prv[3].L [m] */
+    double prv_3_v;  /* prv[3].v [m/s] */
+    double prv_4_L;  /* prv[4].L [m] */
+    double prv_4_v;  /* prv[4].v [m/s] */
+    double piston_1_x;  /* piston[1].x [m] */
+    double piston_1_v;  /* piston[1].v [m/s] */
+    double piston_1_P;  /* piston[1].P [Pa] */
+    double piston_2_x;  /* piston[2].x [m] */
+    double piston_2_v;  /* piston[2].v [m/s] */
+    double piston_2_P;  /* piston[2].P [Pa] */
+    double piston_3_x;  /* piston[3].x [m] */
+    double piston_3_v;  /* piston[3].v [m/s] */
+    double piston_3_P;  /* piston[3].P [Pa] */
+    double piston_4_x;  /* piston[4].x [m] */
+    double piston_4_v;  /* piston[4].v [m/s] */
+    double piston_4_P;  /* piston[4].P [Pa] */
 } FourRigs_state;
 
 /* Inputs. */
 typedef struct FourRigs_inputs {
-    double ref1;  /* ref1 [Pa] */
-    double ref2;  /* ref2 [Pa] */
-    double ref3;  /* ref3 [Pa] */
-    double ref4;  /* ref4 [Pa] */
+    double ref_1;  /* ref[1] [Pa] */
+    double ref_2;  /* ref[2] [Pa] */
+    double ref_3;  /* ref[3] [Pa] */
+    double ref_4;  /* ref[4] [Pa] */
 } FourRigs_inputs;
 
 /* Outputs. */
@@ -483,42 +483,42 @@ typedef struct FourRigs_outputs {
 
 /* Discrete memory: discrete variables, previous when conditions, next sample instants. */
 typedef struct FourRigs_discrete {
-    double pid1_e;  /* pid1.e [1] */
-    double pid1_kp;  /* pid1.kp [1] */
-    double pid1_ki;  /* pid1.ki [1/s] */
-    double pid1_kd;  /* pid1.kd [s] */
-    double pid1_p_cmd;  /* pid1.p_cmd [Pa] */
-    double pid1_u_pid;  /* pid1.u_pid [V] */
-    double pid1_integ;  /* pid1.integ [1] */
-    double pid1_e_f;  /* pid1.e_f [1] */
-    double pid1_u_cmd;  /* pid1.u_cmd [V] */
-    double pid2_e;  /* pid2.e [1] */
-    double pid2_kp;  /* pid2.kp [1] */
-    double pid2_ki;  /* pid2.ki [1/s] */
-    double pid2_kd;  /* pid2.kd [s] */
-    double pid2_p_cmd;  /* pid2.p_cmd [Pa] */
-    double pid2_u_pid;  /* pid2.u_pid [V] */
-    double pid2_integ;  /* pid2.integ [1] */
-    double pid2_e_f;  /* pid2.e_f [1] */
-    double pid2_u_cmd;  /* pid2.u_cmd [V] */
-    double pid3_e;  /* pid3.e [1] */
-    double pid3_kp;  /* pid3.kp [1] */
-    double pid3_ki;  /* pid3.ki [1/s] */
-    double pid3_kd;  /* pid3.kd [s] */
-    double pid3_p_cmd;  /* pid3.p_cmd [Pa] */
-    double pid3_u_pid;  /* pid3.u_pid [V] */
-    double pid3_integ;  /* pid3.integ [1] */
-    double pid3_e_f;  /* pid3.e_f [1] */
-    double pid3_u_cmd;  /* pid3.u_cmd [V] */
-    double pid4_e;  /* pid4.e [1] */
-    double pid4_kp;  /* pid4.kp [1] */
-    double pid4_ki;  /* pid4.ki [1/s] */
-    double pid4_kd;  /* pid4.kd [s] */
-    double pid4_p_cmd;  /* pid4.p_cmd [Pa] */
-    double pid4_u_pid;  /* pid4.u_pid [V] */
-    double pid4_integ;  /* pid4.integ [1] */
-    double pid4_e_f;  /* pid4.e_f [1] */
-    double pid4_u_cmd;  /* pid4.u_cmd [V] */
+    double pid_1_e;  /* pid[1].e [1] */
+    double pid_1_kp;  /* pid[1].kp [1] */
+    double pid_1_ki;  /* pid[1].ki [1/s] */
+    double pid_1_kd;  /* pid[1].kd [s] */
+    double pid_1_p_cmd;  /* pid[1].p_cmd [Pa] */
+    double pid_1_u_pid;  /* pid[1].u_pid [V] */
+    double pid_1_integ;  /* pid[1].integ [1] */
+    double pid_1_e_f;  /* pid[1].e_f [1] */
+    double pid_1_u_cmd;  /* pid[1].u_cmd [V] */
+    double pid_2_e;  /* pid[2].e [1] */
+    double pid_2_kp;  /* pid[2].kp [1] */
+    double pid_2_ki;  /* pid[2].ki [1/s] */
+    double pid_2_kd;  /* pid[2].kd [s] */
+    double pid_2_p_cmd;  /* pid[2].p_cmd [Pa] */
+    double pid_2_u_pid;  /* pid[2].u_pid [V] */
+    double pid_2_integ;  /* pid[2].integ [1] */
+    double pid_2_e_f;  /* pid[2].e_f [1] */
+    double pid_2_u_cmd;  /* pid[2].u_cmd [V] */
+    double pid_3_e;  /* pid[3].e [1] */
+    double pid_3_kp;  /* pid[3].kp [1] */
+    double pid_3_ki;  /* pid[3].ki [1/s] */
+    double pid_3_kd;  /* pid[3].kd [s] */
+    double pid_3_p_cmd;  /* pid[3].p_cmd [Pa] */
+    double pid_3_u_pid;  /* pid[3].u_pid [V] */
+    double pid_3_integ;  /* pid[3].integ [1] */
+    double pid_3_e_f;  /* pid[3].e_f [1] */
+    double pid_3_u_cmd;  /* pid[3].u_cmd [V] */
+    double pid_4_e;  /* pid[4].e [1] */
+    double pid_4_kp;  /* pid[4].kp [1] */
+    double pid_4_ki;  /* pid[4].ki [1/s] */
+    double pid_4_kd;  /* pid[4].kd [s] */
+    double pid_4_p_cmd;  /* pid[4].p_cmd [Pa] */
+    double pid_4_u_pid;  /* pid[4].u_pid [V] */
+    double pid_4_integ;  /* pid[4].integ [1] */
+    double pid_4_e_f;  /* pid[4].e_f [1] */
+    double pid_4_u_cmd;  /* pid[4].u_cmd [V] */
     double next_sample_0;  /* next instant of an every block, s */
     double next_sample_1;  /* next instant of an every block, s */
     double next_sample_2;  /* next instant of an every block, s */
@@ -546,82 +546,82 @@ typedef struct FourRigs_vars {
     double der_pipe_p;  /* der(pipe.p) [Pa/s] */
     double relief_a_q;  /* relief.a.q [m3/s] */
     double tank_a_q;  /* tank.a.q [m3/s] */
-    double prv1_supply_q;  /* prv1.supply.q [m3/s] */
-    double prv1_work_p;  /* prv1.work.p [Pa] */
-    double prv1_work_q;  /* prv1.work.q [m3/s] */
-    double prv1_tank_q;  /* prv1.tank.q [m3/s] */
-    double prv1_u;  /* prv1.u [V] */
-    double der_prv1_L;  /* der(prv1.L) [m/s] */
-    double der_prv1_v;  /* der(prv1.v) [m/s^2] */
-    double prv1_F;  /* prv1.F [N] */
-    double prv1_F_stop;  /* prv1.F_stop [N] */
-    double prv2_supply_q;  /* prv2.supply.q [m3/s] */
-    double prv2_work_p;  /* prv2.work.p [Pa] */
-    double prv2_work_q;  /* prv2.work.q [m3/s] */
-    double prv2_tank_q;  /* prv2.tank.q [m3/s] */
-    double prv2_u;  /* prv2.u [V] */
-    double der_prv2_L;  /* der(prv2.L) [m/s] */
-    double der_prv2_v;  /* der(prv2.v) [m/s^2] */
-    double prv2_F;  /* prv2.F [N] */
-    double prv2_F_stop;  /* prv2.F_stop [N] */
-    double prv3_supply_q;  /* prv3.supply.q [m3/s] */
-    double prv3_work_p;  /* prv3.work.p [Pa] */
-    double prv3_work_q;  /* prv3.work.q [m3/s] */
-    double prv3_tank_q;  /* prv3.tank.q [m3/s] */
-    double prv3_u;  /* prv3.u [V] */
-    double der_prv3_L;  /* der(prv3.L) [m/s] */
-    double der_prv3_v;  /* der(prv3.v) [m/s^2] */
-    double prv3_F;  /* prv3.F [N] */
-    double prv3_F_stop;  /* prv3.F_stop [N] */
-    double prv4_supply_q;  /* prv4.supply.q [m3/s] */
-    double prv4_work_p;  /* prv4.work.p [Pa] */
-    double prv4_work_q;  /* prv4.work.q [m3/s] */
-    double prv4_tank_q;  /* prv4.tank.q [m3/s] */
-    double prv4_u;  /* prv4.u [V] */
-    double der_prv4_L;  /* der(prv4.L) [m/s] */
-    double der_prv4_v;  /* der(prv4.v) [m/s^2] */
-    double prv4_F;  /* prv4.F [N] */
-    double prv4_F_stop;  /* prv4.F_stop [N] */
-    double der_piston1_x;  /* der(piston1.x) [m/s] */
-    double der_piston1_v;  /* der(piston1.v) [m/s^2] */
-    double der_piston1_P;  /* der(piston1.P) [Pa/s] */
-    double piston1_F_drag;  /* piston1.F_drag [N] */
-    double piston1_F_eng;  /* piston1.F_eng [N] */
-    double piston1_F_seat;  /* piston1.F_seat [N] */
-    double piston1_Pf;  /* piston1.Pf [Pa] */
-    double piston1_T;  /* piston1.T [N*m] */
-    double der_piston2_x;  /* der(piston2.x) [m/s] */
-    double der_piston2_v;  /* der(piston2.v) [m/s^2] */
-    double der_piston2_P;  /* der(piston2.P) [Pa/s] */
-    double piston2_F_drag;  /* piston2.F_drag [N] */
-    double piston2_F_eng;  /* piston2.F_eng [N] */
-    double piston2_F_seat;  /* piston2.F_seat [N] */
-    double piston2_Pf;  /* piston2.Pf [Pa] */
-    double piston2_T;  /* piston2.T [N*m] */
-    double der_piston3_x;  /* der(piston3.x) [m/s] */
-    double der_piston3_v;  /* der(piston3.v) [m/s^2] */
-    double der_piston3_P;  /* der(piston3.P) [Pa/s] */
-    double piston3_F_drag;  /* piston3.F_drag [N] */
-    double piston3_F_eng;  /* piston3.F_eng [N] */
-    double piston3_F_seat;  /* piston3.F_seat [N] */
-    double piston3_Pf;  /* piston3.Pf [Pa] */
-    double piston3_T;  /* piston3.T [N*m] */
-    double der_piston4_x;  /* der(piston4.x) [m/s] */
-    double der_piston4_v;  /* der(piston4.v) [m/s^2] */
-    double der_piston4_P;  /* der(piston4.P) [Pa/s] */
-    double piston4_F_drag;  /* piston4.F_drag [N] */
-    double piston4_F_eng;  /* piston4.F_eng [N] */
-    double piston4_F_seat;  /* piston4.F_seat [N] */
-    double piston4_Pf;  /* piston4.Pf [Pa] */
-    double piston4_T;  /* piston4.T [N*m] */
-    double pid1_ref;  /* pid1.ref [Pa] */
-    double pid1_p;  /* pid1.p [Pa] */
-    double pid2_ref;  /* pid2.ref [Pa] */
-    double pid2_p;  /* pid2.p [Pa] */
-    double pid3_ref;  /* pid3.ref [Pa] */
-    double pid3_p;  /* pid3.p [Pa] */
-    double pid4_ref;  /* pid4.ref [Pa] */
-    double pid4_p;  /* pid4.p [Pa] */
+    double prv_1_supply_q;  /* prv[1].supply.q [m3/s] */
+    double prv_1_work_p;  /* prv[1].work.p [Pa] */
+    double prv_1_work_q;  /* prv[1].work.q [m3/s] */
+    double prv_1_tank_q;  /* prv[1].tank.q [m3/s] */
+    double prv_1_u;  /* prv[1].u [V] */
+    double der_prv_1_L;  /* der(prv[1].L) [m/s] */
+    double der_prv_1_v;  /* der(prv[1].v) [m/s^2] */
+    double prv_1_F;  /* prv[1].F [N] */
+    double prv_1_F_stop;  /* prv[1].F_stop [N] */
+    double prv_2_supply_q;  /* prv[2].supply.q [m3/s] */
+    double prv_2_work_p;  /* prv[2].work.p [Pa] */
+    double prv_2_work_q;  /* prv[2].work.q [m3/s] */
+    double prv_2_tank_q;  /* prv[2].tank.q [m3/s] */
+    double prv_2_u;  /* prv[2].u [V] */
+    double der_prv_2_L;  /* der(prv[2].L) [m/s] */
+    double der_prv_2_v;  /* der(prv[2].v) [m/s^2] */
+    double prv_2_F;  /* prv[2].F [N] */
+    double prv_2_F_stop;  /* prv[2].F_stop [N] */
+    double prv_3_supply_q;  /* prv[3].supply.q [m3/s] */
+    double prv_3_work_p;  /* prv[3].work.p [Pa] */
+    double prv_3_work_q;  /* prv[3].work.q [m3/s] */
+    double prv_3_tank_q;  /* prv[3].tank.q [m3/s] */
+    double prv_3_u;  /* prv[3].u [V] */
+    double der_prv_3_L;  /* der(prv[3].L) [m/s] */
+    double der_prv_3_v;  /* der(prv[3].v) [m/s^2] */
+    double prv_3_F;  /* prv[3].F [N] */
+    double prv_3_F_stop;  /* prv[3].F_stop [N] */
+    double prv_4_supply_q;  /* prv[4].supply.q [m3/s] */
+    double prv_4_work_p;  /* prv[4].work.p [Pa] */
+    double prv_4_work_q;  /* prv[4].work.q [m3/s] */
+    double prv_4_tank_q;  /* prv[4].tank.q [m3/s] */
+    double prv_4_u;  /* prv[4].u [V] */
+    double der_prv_4_L;  /* der(prv[4].L) [m/s] */
+    double der_prv_4_v;  /* der(prv[4].v) [m/s^2] */
+    double prv_4_F;  /* prv[4].F [N] */
+    double prv_4_F_stop;  /* prv[4].F_stop [N] */
+    double der_piston_1_x;  /* der(piston[1].x) [m/s] */
+    double der_piston_1_v;  /* der(piston[1].v) [m/s^2] */
+    double der_piston_1_P;  /* der(piston[1].P) [Pa/s] */
+    double piston_1_F_drag;  /* piston[1].F_drag [N] */
+    double piston_1_F_eng;  /* piston[1].F_eng [N] */
+    double piston_1_F_seat;  /* piston[1].F_seat [N] */
+    double piston_1_Pf;  /* piston[1].Pf [Pa] */
+    double piston_1_T;  /* piston[1].T [N*m] */
+    double der_piston_2_x;  /* der(piston[2].x) [m/s] */
+    double der_piston_2_v;  /* der(piston[2].v) [m/s^2] */
+    double der_piston_2_P;  /* der(piston[2].P) [Pa/s] */
+    double piston_2_F_drag;  /* piston[2].F_drag [N] */
+    double piston_2_F_eng;  /* piston[2].F_eng [N] */
+    double piston_2_F_seat;  /* piston[2].F_seat [N] */
+    double piston_2_Pf;  /* piston[2].Pf [Pa] */
+    double piston_2_T;  /* piston[2].T [N*m] */
+    double der_piston_3_x;  /* der(piston[3].x) [m/s] */
+    double der_piston_3_v;  /* der(piston[3].v) [m/s^2] */
+    double der_piston_3_P;  /* der(piston[3].P) [Pa/s] */
+    double piston_3_F_drag;  /* piston[3].F_drag [N] */
+    double piston_3_F_eng;  /* piston[3].F_eng [N] */
+    double piston_3_F_seat;  /* piston[3].F_seat [N] */
+    double piston_3_Pf;  /* piston[3].Pf [Pa] */
+    double piston_3_T;  /* piston[3].T [N*m] */
+    double der_piston_4_x;  /* der(piston[4].x) [m/s] */
+    double der_piston_4_v;  /* der(piston[4].v) [m/s^2] */
+    double der_piston_4_P;  /* der(piston[4].P) [Pa/s] */
+    double piston_4_F_drag;  /* piston[4].F_drag [N] */
+    double piston_4_F_eng;  /* piston[4].F_eng [N] */
+    double piston_4_F_seat;  /* piston[4].F_seat [N] */
+    double piston_4_Pf;  /* piston[4].Pf [Pa] */
+    double piston_4_T;  /* piston[4].T [N*m] */
+    double pid_1_ref;  /* pid[1].ref [Pa] */
+    double pid_1_p;  /* pid[1].p [Pa] */
+    double pid_2_ref;  /* pid[2].ref [Pa] */
+    double pid_2_p;  /* pid[2].p [Pa] */
+    double pid_3_ref;  /* pid[3].ref [Pa] */
+    double pid_3_p;  /* pid[3].p [Pa] */
+    double pid_4_ref;  /* pid[4].ref [Pa] */
+    double pid_4_p;  /* pid[4].p [Pa] */
     double p_line_out;  /* p_line_out [Pa] */
     double p_chamber1;  /* p_chamber1 [Pa] */
     double p_chamber2;  /* p_chamber2 [Pa] */
