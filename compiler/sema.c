@@ -250,7 +250,8 @@ static void check_function(Node *f)
                 break;
             }
     if (expr_fn_lookup(f->name, &i) >= 0 || strcmp(f->name, "der") == 0 || strcmp(f->name, "pre") == 0 ||
-        strcmp(f->name, "table") == 0 || strcmp(f->name, "table2") == 0 || strcmp(f->name, "pow") == 0)
+        strcmp(f->name, "table") == 0 || strcmp(f->name, "table2") == 0 || strcmp(f->name, "pow") == 0 ||
+        strcmp(f->name, "sum") == 0)
         diag_error(f->name_span, "function '%s' would hide the built-in of that name", f->name);
 }
 
