@@ -90,6 +90,7 @@ typedef struct Ctx {
     const char **loop_name; double *loop_val; int nloop, caploop, caploop2;  /* for variables in scope */
     Node **vtype;    int capvtype;                /* per var: TE.ty of its declaration */
     Node int_type;                                /* the type Integer (TE.ty) */
+    double loop_mult;                             /* passes of the enclosing for loops (1 outside) */
 } Ctx;
 
 /* ------------------------------------------------------------ helpers */
@@ -684,11 +685,12 @@ static void instance_annotations(Ctx *cx, Inst *child, Node *m)
         for (j = 0; j < an->list.n; j++) {
             Node *ref = an->list.v[j];
             Ref r;
+            const char *path;
             if (ref->kind != NK_REF) {
                 ferr(cx, ref->span, "@%s takes state names", an->name);
                 continue;
             }
-            if (!resolve(cx, child, ref->name, ref->span, &r, 1))
+            if (!(path = ref_path(cx, child, ref)) || !resolve(cx, child, path, ref->span, &r, 1))
                 continue;
             if (r.var < 0 || cx->fs->vars[r.var].kind != VK_STATE) {
                 ferr(cx, ref->span, "'%s' is not a state of '%s'", ref->name, child->path);
@@ -1782,22 +1784,30 @@ static void conv_member(Ctx *cx, Inst *in, Node *m);
    constant integers (ceval), which may use enclosing for variables. */
 static void conv_for(Ctx *cx, Inst *in, Node *m)
 {
-    double lo, hi, k;
+    double lo, hi, k, saved;
     int i;
     if (!ceval(cx, in, m->a, &lo, 0) || !ceval(cx, in, m->b, &hi, 0) || !is_int(lo) || !is_int(hi)) {
         ferr(cx, span_join(m->a->span, m->b->span), "the range of a for loop must be constant integers: numbers, "
              "parameters with constant values or enclosing for variables");
         return;
     }
+    if ((hi - lo + 1) * cx->loop_mult > 100000) { /* each pass converts the body: bound the work */
+        ferr(cx, span_join(m->a->span, m->b->span), "a for loop runs at most 100000 times, nested loops counted "
+             "together; this one would run %.0f", (hi - lo + 1) * cx->loop_mult);
+        return;
+    }
     cx->loop_name = arena_grow(cx->a, cx->loop_name, &cx->caploop, cx->nloop + 1, sizeof *cx->loop_name);
     cx->loop_val = arena_grow(cx->a, cx->loop_val, &cx->caploop2, cx->nloop + 1, sizeof *cx->loop_val);
     cx->loop_name[cx->nloop] = m->name;
     cx->nloop++;
+    saved = cx->loop_mult;
+    cx->loop_mult *= hi >= lo ? hi - lo + 1 : 1;
     for (k = lo; k <= hi; k++) {
         cx->loop_val[cx->nloop - 1] = k;
         for (i = 0; i < m->list.n; i++)
             conv_member(cx, in, m->list.v[i]);
     }
+    cx->loop_mult = saved;
     cx->nloop--;
 }
 
@@ -2095,6 +2105,7 @@ FlatSystem *flat_build(Arena *a, Program *prog)
     fs->file = prog->main_path;
     fs->span = prog->top->name_span;
     cx.a = a;
+    cx.loop_mult = 1;
     cx.prog = prog;
     cx.fs = fs;
     cx.pool = fs->pool;
