@@ -1,6 +1,7 @@
 /*
 ** flatten.c: instantiate the top model into one flat system of variables and
-** equations over the expression DAG, checking names and units on the way.
+** equations over the expression DAG, checking names, units and the Integer and
+** enumeration types on the way; extends, arrays and for loops are expanded here.
 */
 #define _POSIX_C_SOURCE 200809L
 #include "spoolc.h"
