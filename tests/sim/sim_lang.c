@@ -30,13 +30,18 @@ static int run_example(const char *name, const char *const *extra, Csv *c)
     return csv_read(sc_tmp(out), c);
 }
 
-static void check_arrays(void)
+/* n4: c[4].n as run (10, or 20 through --set 'c[4].n=20': a flat name with brackets) */
+static void check_arrays(const char *set, double n4)
 {
-    static const char *const extra[] = { "--stop", "0.3", "--sample", "0.05", "--rtol", "1e-10", "--atol", "1e-6",
-                                         "--no-progress", NULL };
+    const char *extra[] = { "--stop", "0.3", "--sample", "0.05", "--rtol", "1e-10", "--atol", "1e-6",
+                            "--no-progress", NULL, NULL, NULL };
     Csv c;
     double worst = 0;
     int i, ip, it, is;
+    if (set) {
+        extra[9] = "--set";
+        extra[10] = set;
+    }
     if (run_example("examples/arrays.spool", extra, &c) != 0)
         return;
     ip = csv_col(&c, "p1");
@@ -46,15 +51,16 @@ static void check_arrays(void)
         double t = csv_at(&c, i, 0);
         double p = 10e5 * (1 - exp(-t / 0.1));   /* each pack: R*C = 0.1 s, supply 10 bar */
         /* torque = n * 2 N*m/bar * p: c[4].n = 10 (the 4th modifier value); the total weighs
-           the packs' n = 7, 7, 5, 10 by 0.1, 0.2, 0.3, 0.4: 7.6 * 2e-5 N*m/Pa * p */
+           the packs' n = 7, 7, 5, n4 by 0.1, 0.2, 0.3, 0.4 (7.6 * 2e-5 N*m/Pa * p for n4 = 10) */
         worst = fmax(worst, fabs(csv_at(&c, i, ip) - p) / 10e5);
-        worst = fmax(worst, fabs(csv_at(&c, i, it) - 10 * 2e-5 * p) / (10 * 2e-5 * 10e5));
-        worst = fmax(worst, fabs(csv_at(&c, i, is) - 7.6 * 2e-5 * p) / (7.6 * 2e-5 * 10e5));
+        double wsum = 0.1 * 7 + 0.2 * 7 + 0.3 * 5 + 0.4 * n4;
+        worst = fmax(worst, fabs(csv_at(&c, i, it) - n4 * 2e-5 * p) / (n4 * 2e-5 * 10e5));
+        worst = fmax(worst, fabs(csv_at(&c, i, is) - wsum * 2e-5 * p) / (wsum * 2e-5 * 10e5));
     }
     /* rtol 1e-10 and atol 1e-6 Pa on 1e6 Pa: errors near 1e-9 of full scale; 1e-7 leaves room
        for the error's growth over the run and would still catch one wrong modifier value (0.1) */
-    sc_check(c.nrow == 7 && worst < 1e-7, "arrays: %d rows, max error / full scale = %.3g (limit 1e-7)", c.nrow,
-             worst);
+    sc_check(c.nrow == 7 && worst < 1e-7, "arrays, c[4].n = %g: %d rows, max error / full scale = %.3g (limit 1e-7)",
+             n4, c.nrow, worst);
     csv_free(&c);
 }
 
@@ -127,7 +133,8 @@ static void check_gearbox(const char *ts_text, double ts)
 int main(int argc, char **argv)
 {
     sc_init(argc, argv, "lang");
-    check_arrays();
+    check_arrays(NULL, 10);
+    check_arrays("c[4].n=20", 20);
     check_inherit();
     check_gearbox(NULL, 0.01);
     check_gearbox("0.02", 0.02);                  /* the period is read at init: --set changes it */
