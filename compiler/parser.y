@@ -305,7 +305,7 @@ dname:
 decl:
     "parameter" dname opt_unit              { $$ = decl_d(ps, NK_PARAM, @$, $2, $3, NULL); }
   | "parameter" dname opt_unit '=' expr     { $$ = decl_d(ps, NK_PARAM, @$, $2, $3, $5); }
-  | "port" TK_IDENT ':' TK_IDENT            { $$ = decl(ps, NK_PORT, @$, $2, @2, NULL, NULL); $$->str = $4; $$->unit_span = @4; }
+  | "port" dname ':' TK_IDENT               { $$ = decl_d(ps, NK_PORT, @$, $2, NULL, NULL); $$->str = $4; $$->unit_span = @4; }
   | "input" dname opt_unit                  { $$ = decl_d(ps, NK_INPUT, @$, $2, $3, NULL); }
   | "input" dname opt_unit '=' expr         { $$ = decl_d(ps, NK_INPUT, @$, $2, $3, $5); }
   | "output" dname opt_unit                 { $$ = decl_d(ps, NK_OUTPUT, @$, $2, $3, NULL); }

@@ -2,7 +2,8 @@
 ** sim_lang.c: the language examples simulated against closed forms: examples/arrays.spool
 ** (an instance array with per-element modifiers, for loops, sum), examples/inherit.spool
 ** (extends, a model used as a component) and examples/gearbox.spool (an enumeration, Integers,
-** every with a parameter period, changed with --set; "0.5 N*m*max(...)" read as a call).
+** every with a parameter period, changed with --set; "0.5 N*m*max(...)" read as a call), and
+** an array of ports connected in a for loop.
 */
 #define _POSIX_C_SOURCE 200809L
 #include "simcheck.h"
@@ -130,6 +131,54 @@ static void check_gearbox(const char *ts_text, double ts)
     csv_free(&c);
 }
 
+static const char star_model[] =
+    "// Three sources into a star of resistors through an array of ports (tests/sim/sim_lang.c).\n"
+    "connector Pin { potential v: V; flow i: A; }\n"
+    "component R { parameter G: 1/ohm = 1 / 1 ohm; port a: Pin; port b: Pin; a.i = G * (a.v - b.v); a.i + b.i = 0; }\n"
+    "component Star {\n"
+    "    port leg[3]: Pin;\n"
+    "    port c: Pin;\n"
+    "    R r[3](G = {1 / 1 ohm, 1 / 2 ohm, 1 / 4 ohm});\n"
+    "    for i in 1:3 { connect(leg[i], r[i].a); connect(r[i].b, c); }\n"
+    "}\n"
+    "component Src { parameter U: V = 1 V; port p: Pin; p.v = U; }\n"
+    "model Net {\n"
+    "    Star s;\n"
+    "    Src u[3](U = {1 V, 2 V, 3 V});\n"
+    "    for i in 1:3 { connect(u[i].p, s.leg[i]); }\n"
+    "    output vc: V = s.c.v;\n"
+    "    output i1: A = s.leg[1].i;\n"
+    "}\n";
+
+/* The star's centre, open (its flow is 0): vc = sum(G_k U_k) / sum(G_k) = 2.75 / 1.75 V; the
+   flow into leg 1 is G_1 (U_1 - vc). Algebraic, so exact up to the CSV's 10 significant digits
+   (5e-10 relative): 1e-9. */
+static void check_port_array(void)
+{
+    const char *args[] = { "star.spool", "--stop", "1", "--sample", "1", "--no-progress", "--output", NULL, NULL };
+    Csv c;
+    int rc, i, iv, ii;
+    double worst = 0, vc = 2.75 / 1.75;
+    if (sc_write(sc_tmp("star.spool"), star_model) != 0) {
+        sc_check(0, "write star.spool");
+        return;
+    }
+    args[0] = sc_tmp("star.spool");
+    args[7] = sc_tmp("star.csv");
+    rc = sc_run(NULL, "star.err", args);
+    if (!sc_check(rc == 0, "star: spool run exits 0 (got %d)", rc) || csv_read(sc_tmp("star.csv"), &c) != 0)
+        return;
+    iv = csv_col(&c, "vc");
+    ii = csv_col(&c, "i1");
+    for (i = 0; i < c.nrow && iv > 0 && ii > 0; i++) {
+        worst = fmax(worst, fabs(csv_at(&c, i, iv) - vc));
+        worst = fmax(worst, fabs(csv_at(&c, i, ii) - (1 - vc)));
+    }
+    sc_check(c.nrow == 2 && worst < 1e-9, "star (port array leg[3]): %d rows, max |error| = %.3g (limit 1e-9)",
+             c.nrow, worst);
+    csv_free(&c);
+}
+
 int main(int argc, char **argv)
 {
     sc_init(argc, argv, "lang");
@@ -138,5 +187,6 @@ int main(int argc, char **argv)
     check_inherit();
     check_gearbox(NULL, 0.01);
     check_gearbox("0.02", 0.02);                  /* the period is read at init: --set changes it */
+    check_port_array();
     return sc_finish();
 }
