@@ -9,7 +9,7 @@
 static const char *const kind_names[NK__COUNT] = {   /* ORDER NK */
     "file", "import", "connector", "connvar", "function", "formal", "component",
     "parameter", "port", "input", "output", "state", "var", "discrete", "instance",
-    "modifier", "equation", "connect", "when", "every", "assign", "reinit", "annot",
+    "modifier", "equation", "connect", "when", "every", "assign", "reinit", "annot", "initial",
     "num", "ref", "time", "unary", "binary", "if", "call", "table", "matrix", "row", "str"
 };
 

@@ -274,6 +274,13 @@ static void emit_header(Emit *em, FILE *f)
     fprintf(f, "int %s_event(double t, %s_state *x, %s_discrete *d, const %s_inputs *u, const %s_params *p);\n", M, M,
             M, M, M);
     fprintf(f, "double %s_next_sample(double t, const %s_discrete *d);\n", M, M);
+    if (em->s->ninit)
+        fprintf(f, "/* After %s_init: 0 if its Newton iteration on the initial equations converged, else 1 + the\n"
+                   "   released state (%s_init_states) with the largest last correction; res[0..%d] = the\n"
+                   "   residuals of the initial equations, res[%d..%d] = the last Newton corrections. */\n"
+                   "int %s_init_check(double t0, const %s_inputs *u, const %s_params *p, %s_state *x, %s_discrete *d,\n"
+                   "    double *res);\n",
+                M, M, em->s->ninit - 1, em->s->ninit, 2 * em->s->ninit - 1, M, M, M, M, M);
     if (em->rt)
         fprintf(f, "/* One fixed step of %s_STEP s: the real-time scheme (spool report shows the partition). */\n"
                    "void %s_step(double t, %s_state *x, %s_discrete *d, const %s_inputs *u, const %s_params *p);\n",
@@ -1707,6 +1714,57 @@ static void emit_params(Emit *em, FILE *f)
     fprintf(f, "}\n\n");
 }
 
+enum { INIT_ITERS = 20 };                          /* NAME_init's Newton iterations on the initial equations */
+
+/* static NAME_init_newton: the residuals of the initial equations at x and
+   the Newton correction dz (x - dz is the next iterate): the symbolic
+   Jacobian of the residuals in terms of the states, or, with a Newton block
+   in the model, forward differences of NAME_solve's results (step 1e-7
+   times max(|x_j|, 1)). */
+static void emit_init_newton(Emit *em, FILE *f)
+{
+    const Schedule *s = em->s;
+    const FlatSystem *fs = em->fs;
+    const char *M = em->M;
+    int n = s->ninit, i, j;
+    fprintf(f, "static void %s_init_newton(double t, const %s_inputs *u, const %s_params *p, %s_state *x,\n"
+               "    %s_discrete *d, double *res, double *dz)\n{\n", M, M, M, M, M);
+    fprintf(f, "    double r[%d], J[%d];\n    int i, c, m;\n", n, n * n);
+    fprintf(f, "    (void)t; (void)u; (void)p; (void)x; (void)d;\n");
+    scope_reset(em);
+    if (s->init_jac) {
+        for (i = 0; i < n; i++)
+            cse_add_root(em->cse, s->init_resid[i]);
+        for (i = 0; i < n * n; i++)
+            cse_add_root(em->cse, s->init_jac[i]);
+        for (i = 0; i < n; i++)
+            emit_assign_rooted(em, f, "    ", arena_printf(em->a, "r[%d]", i), s->init_resid[i], fs->ieqs[s->init_eq[i]].span);
+        for (i = 0; i < n * n; i++)
+            emit_assign_rooted(em, f, "    ", arena_printf(em->a, "J[%d]", i), s->init_jac[i], NO_SPAN);
+    } else {
+        fprintf(f, "    %s_vars wv, *w = &wv;\n    %s_solve(t, x, d, u, p, w);\n", M, M);
+        for (i = 0; i < n; i++)
+            emit_assign(em, f, "    ", arena_printf(em->a, "r[%d]", i), s->init_resid[i], fs->ieqs[s->init_eq[i]].span);
+        for (j = 0; j < n; j++) {
+            const char *xf = em->field[s->init_state[j]];
+            fprintf(f, "    {   /* column %d: d r / d %s */\n", j, fs->vars[s->init_state[j]].name);
+            fprintf(f, "        double xj = x->%s, h = 1e-7 * (fabs(xj) > 1 ? fabs(xj) : 1);\n", xf);
+            fprintf(f, "        x->%s = xj + h;\n        %s_solve(t, x, d, u, p, w);\n", xf, M);
+            scope_reset(em);
+            for (i = 0; i < n; i++) {
+                emit_assign(em, f, "        ", arena_printf(em->a, "double rp%d", i), s->init_resid[i], NO_SPAN);
+                fprintf(f, "        J[%d] = (rp%d - r[%d]) / h;\n", i * n + j, i, i);
+            }
+            fprintf(f, "        x->%s = xj;\n    }\n", xf);
+            scope_reset(em);
+        }
+    }
+    fprintf(f, "    for (i = 0; i < %d; i++)\n        res[i] = r[i];\n", n);
+    em->mult = 1;
+    emit_dense_solve(em, f, n, 1);
+    fprintf(f, "}\n\n");
+}
+
 static void emit_init(Emit *em, FILE *f)
 {
     const FlatSystem *fs = em->fs;
@@ -1736,6 +1794,20 @@ static void emit_init(Emit *em, FILE *f)
                    "        %s_vars wv;\n        int k;\n        for (k = 0; k < %d; k++)\n"
                    "            %s_solve(t0, x, d, u, p, &wv);\n    }\n", 8, M, 8, M);
     }
+    if (em->s->ninit) {
+        const Schedule *s = em->s;
+        int n = s->ninit;
+        fprintf(f, "    {   /* initial equations: %d Newton iterations from the start values (%s_init_check tells) */\n"
+                   "        double r[%d], dz[%d];\n        int it;\n        for (it = 0; it < %d; it++) {\n"
+                   "            %s_init_newton(t0, u, p, x, d, r, dz);\n", INIT_ITERS, M, n, n, INIT_ITERS, M);
+        fprintf(f, "            if (!(");
+        for (i = 0; i < n; i++)
+            fprintf(f, "%sdz[%d] - dz[%d] == 0", i ? " && " : "", i, i);
+        fprintf(f, "))\n                break;  /* keep the last finite iterate for %s_init_check to report */\n", M);
+        for (i = 0; i < n; i++)
+            fprintf(f, "            x->%s -= dz[%d];\n", em->field[s->init_state[i]], i);
+        fprintf(f, "        }\n    }\n");
+    }
     /* conditions already true at the start do not fire */
     for (i = 0; i < fs->nwhens && fs->whens[i].period > 0; i++)
         ;
@@ -1753,6 +1825,28 @@ static void emit_init(Emit *em, FILE *f)
     if (i < fs->nwhens)
         fputs("    }\n", f);
     fprintf(f, "}\n\n");
+}
+
+/* NAME_init_check: converged when the Newton correction from NAME_init's
+   result is below 1e-6 of (|x_j| + the state's atol) for every released state */
+static void emit_init_check(Emit *em, FILE *f)
+{
+    const Schedule *s = em->s;
+    const char *M = em->M;
+    int n = s->ninit, j;
+    if (!n)
+        return;
+    fprintf(f, "int %s_init_check(double t0, const %s_inputs *u, const %s_params *p, %s_state *x, %s_discrete *d,\n"
+               "    double *res)\n{\n    double dz[%d], q, worst = 0;\n    int k = 0;\n"
+               "    %s_init_newton(t0, u, p, x, d, res, dz);\n", M, M, M, M, M, n, M);
+    for (j = 0; j < n; j++) {
+        const FlatVar *v = &em->fs->vars[s->init_state[j]];
+        fprintf(f, "    res[%d] = dz[%d];\n", n + j, j);
+        fprintf(f, "    q = fabs(dz[%d]) / (1e-6 * (fabs(x->%s) + %.17g));\n", j, em->field[s->init_state[j]],
+                v->atol > 0 ? v->atol : 1e-8);
+        fprintf(f, "    if (!(q <= 1) && (k == 0 || q > worst)) { k = %d; worst = q; }  /* the first NaN stays */\n", j + 1);
+    }
+    fprintf(f, "    return k;\n}\n\n");
 }
 
 /* value of var v given w and x: follows aliases */
@@ -1839,7 +1933,10 @@ static void emit_source(Emit *em, FILE *f)
     if (em->ncore < em->s->nsteps)
         emit_solve(em, f, 1);
     emit_solve(em, f, 0);
+    if (em->s->ninit)
+        emit_init_newton(em, f);
     emit_init(em, f);
+    emit_init_check(em, f);
     emit_rhs(em, f);
     emit_jac(em, f);
     emit_roots(em, f);
@@ -1966,6 +2063,37 @@ static void emit_glue(Emit *em, FILE *f)
         fprintf(f, "static void g_step(double t, double *x, double *d, const double *u, const double *p)\n"
                    "{\n    %s_step(t, (%s_state *)(void *)x, (%s_discrete *)(void *)d, (const %s_inputs *)(const void *)u,\n"
                    "        (const %s_params *)(const void *)p);\n}\n\n", M, M, M, M, M);
+    if (em->s->ninit) {
+        const Schedule *s = em->s;
+        fprintf(f, "static const SpoolSignal sig_ieqs[] = {\n");
+        for (i = 0; i < s->ninit; i++) {
+            const FlatEq *q = &fs->ieqs[s->init_eq[i]];
+            int line, col;
+            char *txt;
+            size_t len;
+            FILE *mem = open_memstream(&txt, &len);
+            if (!mem)
+                INTERNAL("out of memory");
+            expr_print(mem, q->lhs, flat_name_var, (void *)fs);
+            fputs(" = ", mem);
+            expr_print(mem, q->rhs, flat_name_var, (void *)fs);
+            fclose(mem);
+            diag_line_col(q->span, &line, &col);
+            fputs("    {", f);
+            c_string(f, txt);
+            free(txt);
+            fputs(", \"\", ", f);
+            c_string(f, arena_printf(em->a, "%s:%d", q->span.file >= 0 ? diag_file(q->span.file)->path : "?", line));
+            fputs("},\n", f);
+        }
+        fprintf(f, "    {NULL, NULL, NULL}\n};\nstatic const int ieq_state[] = {");
+        for (i = 0; i < s->ninit; i++)
+            fprintf(f, "%s%d", i ? ", " : "", em->order[s->init_state[i]]);
+        fprintf(f, "};\n");
+        fprintf(f, "static int g_init_check(double t0, const double *u, const double *p, double *x, double *d, double *res)\n"
+                   "{\n    return %s_init_check(t0, (const %s_inputs *)(const void *)u, (const %s_params *)(const void *)p,\n"
+                   "        (%s_state *)(void *)x, (%s_discrete *)(void *)d, res);\n}\n\n", M, M, M, M, M);
+    }
     fprintf(f, "const SpoolModel %s_model = {\n", M);
     fprintf(f, "    \"%s\", %d, %d, %d, %d, %d, %d, %d,\n", M, em->nx, em->nu, fs->noutputs, em->np,
             em->nd + nwhen + em->nnewton, em->nz, nw);
@@ -1973,7 +2101,10 @@ static void emit_glue(Emit *em, FILE *f)
     fprintf(f, "    %.17g, %s,\n", em->o->step, has_atol ? "atol" : "NULL");
     fprintf(f, "    g_defaults, g_derive, g_input_defaults, g_init, g_rhs, %s, g_roots, g_event, g_next_sample,\n",
             "g_jac");
-    fprintf(f, "    g_outputs, %s\n};\n", em->rt ? "g_step" : "NULL");
+    fprintf(f, "    g_outputs, %s", em->rt ? "g_step" : "NULL");
+    if (em->s->ninit)
+        fprintf(f, ",\n    %d, sig_ieqs, ieq_state, g_init_check", em->s->ninit);
+    fprintf(f, "\n};\n");
 }
 
 /* Everything the emitter derives before writing: fields, Newton warm

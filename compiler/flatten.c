@@ -1254,6 +1254,45 @@ static void conv_connect(Ctx *cx, Inst *in, Node *m)
     }
 }
 
+/* initial equation { l = r; ... } -> fs->ieqs, unit-checked as equations
+   are; they hold at t0 only (sched_init_system pairs each with a state). */
+static void conv_initial(Ctx *cx, Inst *in, Node *m)
+{
+    FlatSystem *fs = cx->fs;
+    int i;
+    for (i = 0; i < m->list.n; i++) {
+        Node *q = m->list.v[i];
+        TE l = conv(cx, in, NULL, q->a), r = conv(cx, in, NULL, q->b);
+        FlatEq *e;
+        unify(cx, l, r, q->span, "");
+        fs->ieqs = arena_grow(cx->a, fs->ieqs, &fs->capieqs, fs->nieqs + 1, sizeof *fs->ieqs);
+        e = &fs->ieqs[fs->nieqs++];
+        memset(e, 0, sizeof *e);
+        e->lhs = l.e;
+        e->rhs = r.e;
+        e->span = q->span;
+    }
+}
+
+/* A state without a start value needs an initial equation: without any in
+   the model that is the old error at once; with some, sched_init_system
+   checks that one determines it, and 0 is Newton's first guess. */
+static void check_no_start(Ctx *cx)
+{
+    FlatSystem *fs = cx->fs;
+    int i;
+    for (i = 0; i < fs->nvars; i++) {
+        FlatVar *v = &fs->vars[i];
+        if (v->kind != VK_STATE || !v->no_start)
+            continue;
+        if (fs->nieqs == 0) {
+            const char *dot = strrchr(v->name, '.');
+            ferr(cx, v->span, "state '%s' has no start value", dot ? dot + 1 : v->name);
+        } else
+            v->start = expr_num(fs->pool, 0);
+    }
+}
+
 static void conv_instance(Ctx *cx, Inst *in)
 {
     FlatSystem *fs = cx->fs;
@@ -1272,7 +1311,7 @@ static void conv_instance(Ctx *cx, Inst *in)
         case SYM_STATE:
             bind_value(cx, in, s, "state");
             if (!v->start)
-                ferr(cx, s->decl->name_span, "state '%s' has no start value", s->name);
+                v->no_start = 1;                  /* an error unless initial equations exist: flat_build */
             {
                 int j;
                 for (j = 0; j < s->decl->annots.n; j++) {
@@ -1335,6 +1374,9 @@ static void conv_instance(Ctx *cx, Inst *in)
         case NK_WHEN:
         case NK_EVERY:
             conv_when(cx, in, m);
+            break;
+        case NK_INITIAL:
+            conv_initial(cx, in, m);
             break;
         default:
             break;
@@ -1544,6 +1586,7 @@ FlatSystem *flat_build(Arena *a, Program *prog)
     for (i = 0; i < cx.ninsts; i++)
         conv_instance(&cx, cx.insts[i]);
     connection_equations(&cx);
+    check_no_start(&cx);
     classify_params(&cx);
     return fs;
 }
@@ -1637,6 +1680,19 @@ void flat_dump(FILE *f, const FlatSystem *fs)
         fputs(" = ", f);
         expr_print(f, q->rhs, flat_name_var, (void *)fs);
         fprintf(f, "    // %s:%d\n", q->span.file >= 0 ? diag_file(q->span.file)->path : "?", line);
+    }
+    if (fs->nieqs) {
+        fprintf(f, "initial equations %d\n", fs->nieqs);
+        for (i = 0; i < fs->nieqs; i++) {
+            const FlatEq *q = &fs->ieqs[i];
+            int line, col;
+            diag_line_col(q->span, &line, &col);
+            fputs("  ", f);
+            expr_print(f, q->lhs, flat_name_var, (void *)fs);
+            fputs(" = ", f);
+            expr_print(f, q->rhs, flat_name_var, (void *)fs);
+            fprintf(f, "    // %s:%d\n", q->span.file >= 0 ? diag_file(q->span.file)->path : "?", line);
+        }
     }
     if (fs->nwhens) {
         fprintf(f, "events %d\n", fs->nwhens);

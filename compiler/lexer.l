@@ -167,6 +167,7 @@ UNIT    {WORD}{UPOW}?([*/]{WORD}{UPOW}?)*
 "when"                  { return TK_WHEN; }
 "every"                 { return TK_EVERY; }
 "reinit"                { return TK_REINIT; }
+"initial"               { return TK_INITIAL; }
 "if"                    { return TK_IF; }
 "then"                  { return TK_THEN; }
 "else"                  { return TK_ELSE; }

@@ -116,6 +116,7 @@ static Node *unit_word(ParseState *ps, const char *w, Span s)
 %token TK_PARAMETER "parameter" TK_PORT "port" TK_INPUT "input" TK_OUTPUT "output"
 %token TK_STATE "state" TK_VAR "var" TK_DISCRETE "discrete" TK_CONNECT "connect"
 %token TK_WHEN "when" TK_EVERY "every" TK_REINIT "reinit"
+%token TK_INITIAL "initial"
 %token TK_IF "if" TK_THEN "then" TK_ELSE "else" TK_TIME "time"
 %token TK_AND "and" TK_OR "or" TK_NOT "not"
 %token TK_LE "<=" TK_GE ">=" TK_EQ "==" TK_NE "!=" TK_LT "<" TK_GT ">"
@@ -124,9 +125,9 @@ static Node *unit_word(ParseState *ps, const char *w, Span s)
 %token <str> TK_IDENT "identifier" TK_STRING "string"
 
 %type <node> item connector connvar function formal component member decl instance modifier
-%type <node> when_stmt expr primary ref unit uterm matrix row annot opt_unit
+%type <node> initial_sec when_stmt expr primary ref unit uterm matrix row annot opt_unit
 %type <list> items connvars formals formal_list members modifiers modifier_list refs args arg_list
-%type <list> stmts rows row_elems annots
+%type <list> ieqs stmts rows row_elems annots
 %type <num> sint
 
 /* precedence, lowest first */
@@ -218,7 +219,24 @@ member:
   | expr '=' expr ';'               { $$ = mk(ps, NK_EQUATION, @$); $$->a = $1; $$->b = $3; }
   | "connect" '(' refs ')' ';'      { $$ = mk(ps, NK_CONNECT, @$); $$->list = $3; }
   | when_stmt
+  | initial_sec
   | error ';'                       { $$ = NULL; yyerrok; }
+    ;
+
+/* initial_sec -> INITIAL equation { expr = expr ; ... }: equations that hold
+   at t0 only; 'equation' is not reserved, the action checks the word */
+initial_sec:
+    "initial" TK_IDENT '{' ieqs '}' {
+                                      $$ = mk(ps, NK_INITIAL, @$); $$->list = $4;
+                                      if (strcmp($2, "equation") != 0)
+                                          diag_error(@2, "expected 'equation' after 'initial', found '%s'", $2);
+                                    }
+    ;
+
+ieqs:
+    %empty                          { memset(&$$, 0, sizeof $$); }
+  | ieqs expr '=' expr ';'          { Node *n = mk(ps, NK_EQUATION, span_join(@2, @5)); n->a = $2; n->b = $4; $$ = $1; ast_push(A, &$$, n); }
+  | ieqs error ';'                  { $$ = $1; yyerrok; }
     ;
 
 decl:

@@ -372,6 +372,33 @@ static Schedule *build(FlatSystem *fs, Expr *(*diff)(ExprPool *, Expr *, int))
     return s;
 }
 
+/* the initial system: released states, residuals, Jacobian */
+static void sched_dump_init(FILE *f, const Schedule *s)
+{
+    const FlatSystem *fs = s->fs;
+    int i, j;
+    if (!s->ninit)
+        return;
+    fprintf(f, "initial: newton");
+    for (i = 0; i < s->ninit; i++)
+        fprintf(f, "%s%s", i ? ", " : " ", fs->vars[s->init_state[i]].name);
+    fprintf(f, "%s\n", s->init_jac ? "" : " (finite-difference Jacobian)");
+    for (i = 0; i < s->ninit; i++) {
+        const FlatEq *q = &fs->ieqs[s->init_eq[i]];
+        int line, col;
+        diag_line_col(q->span, &line, &col);
+        fputs("    0 = ", f);
+        expr_print(f, s->init_resid[i], flat_name_var, (void *)fs);
+        fprintf(f, "    // %s:%d\n", q->span.file >= 0 ? diag_file(q->span.file)->path : "?", line);
+    }
+    for (i = 0; s->init_jac && i < s->ninit; i++)
+        for (j = 0; j < s->ninit; j++) {
+            fprintf(f, "    d r%d / d %s = ", i + 1, fs->vars[s->init_state[j]].name);
+            expr_print(f, s->init_jac[i * s->ninit + j], flat_name_var, (void *)fs);
+            fputc('\n', f);
+        }
+}
+
 void sched_dump_blt(FILE *f, const Schedule *s)
 {
     const FlatSystem *fs = s->fs;
@@ -409,11 +436,244 @@ void sched_dump_blt(FILE *f, const Schedule *s)
         expr_print(f, s->roots[i], flat_name_var, (void *)fs);
         fputc('\n', f);
     }
+    sched_dump_init(f, s);
+}
+
+/* ------------------------------------------------------- the initial system */
+
+/* Matching of the system at t0: model equations then initial equations
+   against derivatives and variables then states (unknowns at t0 too). */
+typedef struct InitMatch {
+    int **adj, *deg;                              /* equation -> unknowns */
+    int *meq;                                     /* per unknown: its equation or -1 */
+    int *mun;                                     /* per equation: its unknown or -1 */
+    int *seen, stamp;                             /* per unknown (augment) or equation (steal) */
+    const char *want;                             /* per unknown: a free one may end a path */
+    int **tadj, *tdeg;                            /* unknown -> equations */
+    const char *fixable;                          /* per unknown: a state a start value may fix */
+    int nun;                                      /* unknowns; seen[nun + e] marks equation e */
+} InitMatch;
+
+/* An augmenting path from equation e to a free unknown that want allows. */
+static int init_augment(InitMatch *m, int e)
+{
+    int k;
+    for (k = 0; k < m->deg[e]; k++) {
+        int u = m->adj[e][k];
+        if (m->seen[u] == m->stamp || (m->meq[u] < 0 && !m->want[u]))
+            continue;
+        m->seen[u] = m->stamp;
+        if (m->meq[u] < 0 || init_augment(m, m->meq[u])) {
+            m->meq[u] = e;
+            m->mun[e] = u;
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* Give the free unknown u an equation by taking it from another unknown,
+   which takes one in turn, until a state with a start value lets go. */
+static int init_steal(InitMatch *m, int u)
+{
+    int k;
+    for (k = 0; k < m->tdeg[u]; k++) {
+        int e = m->tadj[u][k], v = m->mun[e];
+        if (m->seen[m->nun + e] == m->stamp)
+            continue;
+        m->seen[m->nun + e] = m->stamp;
+        if (v >= 0 && (m->fixable[v] || init_steal(m, v))) {
+            if (m->fixable[v] && m->meq[v] == e)
+                m->meq[v] = -1;
+            m->mun[e] = u;
+            m->meq[u] = e;
+            return 1;
+        }
+    }
+    return 0;
+}
+
+static void init_inc(void *ctx, int var)
+{
+    IncCtx *c = ctx;
+    if (c->unk[var] < 0)
+        return;
+    c->row = arena_grow(c->a, c->row, &c->cap, c->n + 1, sizeof *c->row);
+    c->row[c->n++] = c->unk[var];
+}
+
+/* Initial equations: at t0 the states are unknowns too. Each state is fixed
+   by its start value unless an initial equation releases it; the model's
+   equations keep determining the derivatives and variables, so the initial
+   equations must pair up with distinct states through the model's equations
+   (a maximum matching: the model's equations to the derivatives and
+   variables, then each initial equation by an augmenting path to a free
+   state, a state without a start value preferred; a state without one left
+   free takes another's equation by an alternating path). An initial
+   equation without a path is one too many; a state without a start value
+   left over has one too few. The residuals are the initial equations with
+   every unknown replaced by its value in terms of the states (symbolic
+   Jacobian for NAME_init's Newton iteration), or, with a Newton block in the
+   model, as they read after NAME_solve (finite-difference Jacobian). */
+static int sched_init_system(Schedule *s)
+{
+    FlatSystem *fs = s->fs;
+    Arena *a = fs->arena;
+    ExprPool *p = fs->pool;
+    int nv = fs->nvars, i, j, k, nun = 0, nmod = 0, ne, bad = 0;
+    int *unk = arena_alloc(a, sizeof(int) * (size_t)(nv + 1));
+    int *var_of = arena_alloc(a, sizeof(int) * (size_t)(nv + 1));
+    char *want, *fixable;
+    Expr **amap = arena_alloc(a, sizeof(Expr *) * (size_t)(nv + 1));
+    InitMatch m;
+    int any_alias = 0, no_start = 0;
+
+    for (i = 0; i < nv; i++) {                    /* aliases removed since flatten */
+        const FlatVar *v = &fs->vars[i];
+        if (v->alias_of >= 0) {
+            amap[i] = v->alias_sign < 0 ? expr_neg(p, expr_var(p, v->alias_of)) : expr_var(p, v->alias_of);
+            any_alias = 1;
+        }
+        no_start |= v->kind == VK_STATE && v->no_start;
+    }
+    if (fs->nieqs == 0 && !no_start)
+        return 1;
+    for (i = 0; any_alias && i < fs->nieqs; i++) {
+        fs->ieqs[i].lhs = expr_subst_map(p, fs->ieqs[i].lhs, amap, nv);
+        fs->ieqs[i].rhs = expr_subst_map(p, fs->ieqs[i].rhs, amap, nv);
+    }
+    for (i = 0; i < nv; i++) {                    /* derivatives and variables, then states */
+        const FlatVar *v = &fs->vars[i];
+        unk[i] = -1;
+        if ((v->kind == VK_ALG && v->alias_of < 0) || v->kind == VK_DER)
+            var_of[unk[i] = nun++] = i;
+    }
+    for (i = 0; i < nv; i++)
+        if (fs->vars[i].kind == VK_STATE)
+            var_of[unk[i] = nun++] = i;
+    for (i = 0; i < fs->neqs; i++)
+        nmod += !fs->eqs[i].removed;
+    ne = nmod + fs->nieqs;
+    memset(&m, 0, sizeof m);
+    m.adj = arena_alloc(a, sizeof(int *) * (size_t)(ne + 1));
+    m.deg = arena_alloc(a, sizeof(int) * (size_t)(ne + 1));
+    m.mun = arena_alloc(a, sizeof(int) * (size_t)(ne + 1));
+    m.meq = arena_alloc(a, sizeof(int) * (size_t)(nun + 1));
+    m.seen = arena_alloc(a, sizeof(int) * (size_t)(nun + ne + 1));
+    m.tdeg = arena_alloc(a, sizeof(int) * (size_t)(nun + 1));
+    m.tadj = arena_alloc(a, sizeof(int *) * (size_t)(nun + 1));
+    want = arena_alloc(a, (size_t)nun + 1);
+    fixable = arena_alloc(a, (size_t)nun + 1);
+    m.want = want;
+    m.fixable = fixable;
+    m.nun = nun;
+    for (i = 0, k = 0; i < fs->neqs + fs->nieqs; i++) {
+        const FlatEq *q = i < fs->neqs ? &fs->eqs[i] : &fs->ieqs[i - fs->neqs];
+        IncCtx c;
+        if (i < fs->neqs && q->removed)
+            continue;
+        memset(&c, 0, sizeof c);
+        c.fs = fs;
+        c.unk = unk;
+        c.a = a;
+        expr_each_var(q->lhs, init_inc, &c);
+        expr_each_var(q->rhs, init_inc, &c);
+        m.adj[k] = c.row;
+        m.deg[k] = c.n;
+        m.mun[k++] = -1;
+    }
+    for (i = 0; i < nun; i++)
+        m.meq[i] = -1;
+    for (i = 0; i < ne; i++)                      /* transposed incidence */
+        for (j = 0; j < m.deg[i]; j++)
+            m.tdeg[m.adj[i][j]]++;
+    for (i = 0; i < nun; i++) {
+        m.tadj[i] = arena_alloc(a, sizeof(int) * (size_t)(m.tdeg[i] + 1));
+        m.tdeg[i] = 0;
+    }
+    for (i = 0; i < ne; i++)
+        for (j = 0; j < m.deg[i]; j++) {
+            int u = m.adj[i][j];
+            m.tadj[u][m.tdeg[u]++] = i;
+        }
+    for (i = 0; i < nun; i++) {
+        const FlatVar *v = &fs->vars[var_of[i]];
+        want[i] = v->kind != VK_STATE;
+        fixable[i] = v->kind == VK_STATE && !v->no_start;
+    }
+    for (i = 0; i < nmod; i++) {                  /* the model's own matching (balanced: sched_build) */
+        m.stamp++;
+        if (!init_augment(&m, i))
+            INTERNAL("the model's equations do not match at t0");
+    }
+    for (i = nmod; i < ne; i++) {
+        int found;
+        for (j = 0; j < nun; j++)                 /* states without a start value first */
+            want[j] = fs->vars[var_of[j]].kind == VK_STATE && fs->vars[var_of[j]].no_start;
+        m.stamp++;
+        found = init_augment(&m, i);
+        for (j = 0; j < nun; j++)
+            want[j] = fs->vars[var_of[j]].kind == VK_STATE;
+        if (!found) {
+            m.stamp++;
+            found = init_augment(&m, i);
+        }
+        if (!found) {
+            const FlatEq *q = &fs->ieqs[i - nmod];
+            int shown = 0;
+            diag_error(q->span, "too many initial equations: no state is left for this one to determine");
+            for (j = 0; j < nun && shown < 4; j++)   /* the states it reached, each taken */
+                if (fs->vars[var_of[j]].kind == VK_STATE && m.seen[j] == m.stamp && m.meq[j] >= nmod) {
+                    diag_note(fs->ieqs[m.meq[j] - nmod].span, "state '%s' is determined at t0 by this initial equation",
+                              fs->vars[var_of[j]].name);
+                    shown++;
+                }
+            if (!shown)
+                diag_note(q->span, "no state reaches it through the model's equations");
+            bad = 1;
+        }
+    }
+    for (i = 0; i < nun; i++) {                   /* states without a start value left over */
+        const FlatVar *v = &fs->vars[var_of[i]];
+        if (v->kind != VK_STATE || !v->no_start || m.meq[i] >= 0)
+            continue;
+        m.stamp++;
+        if (!init_steal(&m, i)) {
+            diag_error(v->span, "too few initial equations: state '%s' has no start value and no initial equation determines it",
+                       v->name);
+            bad = 1;
+        }
+    }
+    if (bad)
+        return 0;
+
+    s->ninit = fs->nieqs;
+    s->init_state = arena_alloc(a, sizeof(int) * (size_t)(s->ninit + 1));
+    s->init_eq = arena_alloc(a, sizeof(int) * (size_t)(s->ninit + 1));
+    s->init_resid = arena_alloc(a, sizeof(Expr *) * (size_t)(s->ninit + 1));
+    for (i = 0, k = 0; i < nun; i++)              /* the released states, in declaration order */
+        if (fs->vars[var_of[i]].kind == VK_STATE && m.meq[i] >= 0)
+            s->init_state[k++] = var_of[i];
+    if (k != s->ninit)
+        INTERNAL("%d states released by %d initial equations", k, s->ninit);
+    for (i = 0; i < s->ninit; i++) {
+        Expr *r = residual(p, &fs->ieqs[i]);
+        s->init_eq[i] = i;
+        s->init_resid[i] = s->has_newton ? r : expr_subst_map(p, r, s->value_of, nv);
+    }
+    if (!s->has_newton) {
+        s->init_jac = arena_alloc(a, sizeof(Expr *) * (size_t)(s->ninit * s->ninit + 1));
+        for (i = 0; i < s->ninit; i++)
+            for (j = 0; j < s->ninit; j++)
+                s->init_jac[i * s->ninit + j] = expr_diff(p, s->init_resid[i], s->init_state[j]);
+    }
+    return 1;
 }
 
 Schedule *sched_build(FlatSystem *fs)
 {
-    return build(fs, expr_diff);
+    Schedule *s = build(fs, expr_diff);
+    return s && sched_init_system(s) ? s : NULL;
 }
 
 /* The real-time system: each reduced state becomes an algebraic unknown and

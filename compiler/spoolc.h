@@ -142,6 +142,7 @@ typedef enum {                                    /* ORDER NK */
     NK_ASSIGN,        /* a: NK_REF target, b: value */
     NK_REINIT,        /* a: NK_REF state, b: value */
     NK_ANNOT,         /* name: reduce/implicit/explicit/..., list: args */
+    NK_INITIAL,       /* list: NK_EQUATION, the equations of an 'initial equation' section */
     /* expressions */
     NK_NUM,           /* num (already SI), unit: literal unit if any, flag: 1 if it had a unit */
     NK_REF,           /* name: dotted path as written ("a.b.c") */
@@ -359,6 +360,7 @@ typedef struct FlatVar {
     int alias_of;                                 /* -1, or var it was replaced by (alias elimination) */
     double alias_sign;                            /* this = alias_sign * alias_of */
     double atol;                                  /* @atol of a state, 0: default */
+    int no_start;                                 /* state declared without a start value: an initial equation must determine it (start 0 is Newton's guess) */
 } FlatVar;
 
 typedef struct FlatEq {
@@ -407,6 +409,7 @@ typedef struct FlatSystem {
     FlatWhen *whens; int nwhens, capwhens;
     FlatTable *tables; int ntables, captables;
     FlatOutput *outputs; int noutputs, capoutputs;
+    FlatEq *ieqs;    int nieqs, capieqs;          /* initial equations: hold at t0 only */
 } FlatSystem;
 
 /* sema.c: names, types, units over the AST of the main file and imports;
@@ -493,6 +496,15 @@ typedef struct Schedule {
     Expr **value_of;                              /* per var: explicit value in knowns, or NULL */
     int nroots;
     Expr **roots;                                 /* zero-crossing functions */
+    /* the initial system (sched_init_system): ninit initial equations, each
+       releasing one state from its start value; init_resid in terms of
+       states and knowns when init_jac is set (no Newton block), else in
+       terms of the variables NAME_solve computes (finite differences) */
+    int ninit;
+    int *init_state;                              /* released state (var index), per initial equation */
+    int *init_eq;                                 /* index into fs->ieqs, in the same order */
+    Expr **init_resid;
+    Expr **init_jac;                              /* ninit*ninit row-major d resid_i / d state_j, or NULL */
 } Schedule;
 
 Schedule *sched_build(FlatSystem *fs);            /* NULL after reporting errors */

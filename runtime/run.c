@@ -321,6 +321,30 @@ static double *vec(int n)
     return calloc((size_t)(n > 0 ? n : 1), sizeof(double));
 }
 
+/* The initial equations' Newton iteration did not converge: say which
+   state moved last and by how much, and each equation's residual. */
+static int init_failed(const SpoolModel *m, double t0, const double *u, const double *p, double *x, double *d)
+{
+    double *res = vec(2 * m->n_ieq);
+    int k, i;
+    if (!res) {
+        spool_error("out of memory");
+        return 1;
+    }
+    k = m->init_check(t0, u, p, x, d, res);
+    if (k > 0) {
+        int xi = m->ieq_state[k - 1];
+        spool_error("the initial equations did not converge from the start values: state '%s' = %.10g %s, "
+                    "last Newton correction %.3g %s",
+                    m->states[xi].name, x[xi], m->states[xi].unit, res[m->n_ieq + k - 1], m->states[xi].unit);
+        for (i = 0; i < m->n_ieq; i++)
+            fprintf(stderr, "  %s: initial equation %s: residual %.3g\n", m->ieqs[i].doc, m->ieqs[i].name, res[i]);
+        fprintf(stderr, "  (the start values are the iteration's first guess: start nearer the solution)\n");
+    }
+    free(res);
+    return k > 0;
+}
+
 int spool_run(const SpoolModel *m, const SpoolRunOptions *o)
 {
     SpoolSim s;
@@ -379,6 +403,13 @@ int spool_run(const SpoolModel *m, const SpoolRunOptions *o)
         have_table = 1;
         s.table = &table;
     }
+    /* the initial equations are solved before any output exists */
+    if (m->init_check) {
+        spool_sim_inputs(&s, s.t0, u);
+        m->init(s.t0, u, p, x, d);
+        if (init_failed(m, s.t0, u, p, x, d))
+            goto done;
+    }
     if (s.all ? spool_writer_open(&out, o->output_csv, m->vars, m->n_w)
               : spool_writer_open(&out, o->output_csv, m->outputs, m->n_y))
         goto done;
@@ -402,8 +433,10 @@ int spool_run(const SpoolModel *m, const SpoolRunOptions *o)
     s.wall0 = s.wall_last = wall_now();
     s.decile_last = -1;
 
-    spool_sim_inputs(&s, s.t0, u);
-    m->init(s.t0, u, p, x, d);
+    if (!m->init_check) {
+        spool_sim_inputs(&s, s.t0, u);
+        m->init(s.t0, u, p, x, d);
+    }
     /* t0 is an event instant like any other: every-blocks sampled at t0 and
        when-conditions true from the start act before the first row */
     if (m->event)

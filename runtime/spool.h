@@ -62,6 +62,16 @@ typedef struct SpoolModel {
     /* one fixed real-time step of length step (NAME_step), or NULL when not
        generated; rt_step because the double step above holds its length */
     void (*rt_step)(double t, double *x, double *d, const double *u, const double *p);
+    /* initial equations (0 and NULLs without): n_ieq of them, each as its
+       text (name), "" and "file:line" (doc); ieq_state[k] is the index in x
+       of the k-th state they released from its start value. init_check,
+       called after init: 0 if init's Newton iteration converged, else 1 +
+       the k of the state with the largest last correction; res[0..n_ieq-1]
+       the residuals, res[n_ieq..2*n_ieq-1] the last corrections. */
+    int n_ieq;
+    const SpoolSignal *ieqs;
+    const int *ieq_state;
+    int (*init_check)(double t0, const double *u, const double *p, double *x, double *d, double *res);
 } SpoolModel;
 
 /* ---- runtime services (libspoolrt) ---- */
