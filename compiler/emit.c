@@ -1798,14 +1798,14 @@ static void emit_init(Emit *em, FILE *f)
         const Schedule *s = em->s;
         int n = s->ninit;
         fprintf(f, "    {   /* initial equations: %d Newton iterations from the start values (%s_init_check tells) */\n"
-                   "        double r[%d], dz[%d];\n        int it;\n        for (it = 0; it < %d; it++) {\n"
+                   "        double r[%d], dz[%d];\n        int it, live = 1;\n        for (it = 0; it < %d; it++) {\n"
                    "            %s_init_newton(t0, u, p, x, d, r, dz);\n", INIT_ITERS, M, n, n, INIT_ITERS, M);
-        fprintf(f, "            if (!(");
+        fprintf(f, "            live = live && ");
         for (i = 0; i < n; i++)
             fprintf(f, "%sdz[%d] - dz[%d] == 0", i ? " && " : "", i, i);
-        fprintf(f, "))\n                break;  /* keep the last finite iterate for %s_init_check to report */\n", M);
+        fprintf(f, ";  /* keep the last finite iterate for %s_init_check to report */\n", M);
         for (i = 0; i < n; i++)
-            fprintf(f, "            x->%s -= dz[%d];\n", em->field[s->init_state[i]], i);
+            fprintf(f, "            x->%s -= live ? dz[%d] : 0;\n", em->field[s->init_state[i]], i);
         fprintf(f, "        }\n    }\n");
     }
     /* conditions already true at the start do not fire */

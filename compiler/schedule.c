@@ -623,8 +623,8 @@ static int sched_init_system(Schedule *s)
             int shown = 0;
             diag_error(q->span, "too many initial equations: no state is left for this one to determine");
             for (j = 0; j < nun && shown < 4; j++)   /* the states it reached, each taken */
-                if (fs->vars[var_of[j]].kind == VK_STATE && m.seen[j] == m.stamp && m.meq[j] >= nmod) {
-                    diag_note(fs->ieqs[m.meq[j] - nmod].span, "state '%s' is determined at t0 by this initial equation",
+                if (fs->vars[var_of[j]].kind == VK_STATE && m.seen[j] == m.stamp) {
+                    diag_note(fs->vars[var_of[j]].span, "state '%s', which it could determine, is determined at t0 by another initial equation",
                               fs->vars[var_of[j]].name);
                     shown++;
                 }
