@@ -5,7 +5,7 @@ add_library(simcheck STATIC simcheck.c)
 target_link_libraries(simcheck PUBLIC m)
 target_compile_options(simcheck PRIVATE -Werror -pedantic)
 
-foreach(t robertson mass_spring orifice_drain inputs output sampled steady_start)
+foreach(t robertson mass_spring orifice_drain inputs output sampled steady_start rig_steady)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sim_${t}.c)
     add_executable(sim_${t} sim_${t}.c)
     target_link_libraries(sim_${t} PRIVATE simcheck)
