@@ -1,0 +1,8 @@
+# Clutches that lock and release (models/lib/clutch_lock.spool): check_clutch runs
+# tests/clutch/lock_release.spool under CVODE and at the 1 ms real-time step.
+add_executable(check_clutch check_clutch.c)
+target_include_directories(check_clutch PRIVATE ${PROJECT_SOURCE_DIR}/tests/sim)
+target_link_libraries(check_clutch PRIVATE simcheck)
+target_compile_options(check_clutch PRIVATE -Werror -pedantic)
+add_test(NAME clutch.lock_release COMMAND check_clutch $<TARGET_FILE:spool> ${PROJECT_SOURCE_DIR})
+set_tests_properties(clutch.lock_release PROPERTIES TIMEOUT 120 LABELS clutch)
