@@ -67,7 +67,23 @@ static Expr *residual(ExprPool *p, const FlatEq *q)
     return expr_sub(p, q->lhs, q->rhs);
 }
 
-/* coef*var + rest = 0  ->  var = -rest / coef, when r is affine in var */
+/* Can c be zero in some mode: a zero, or an if with a zero branch, as a
+   factor? (tau = if locked then s else f is affine in s with the
+   coefficient if locked then 1 else 0: solving it for s divides by zero
+   while slipping.) Sums are not examined. */
+static int coef_may_vanish(const Expr *c)
+{
+    switch (c->kind) {
+    case EX_NUM: return c->num == 0;
+    case EX_IF: return coef_may_vanish(c->a[1]) || coef_may_vanish(c->a[2]);
+    case EX_MUL: return coef_may_vanish(c->a[0]) || coef_may_vanish(c->a[1]);
+    case EX_NEG: case EX_DIV: return coef_may_vanish(c->a[0]);
+    default: return 0;
+    }
+}
+
+/* coef*var + rest = 0  ->  var = -rest / coef, when r is affine in var
+   with a coefficient that no mode makes zero */
 static Expr *solve_affine(ExprPool *p, Expr *r, int var)
 {
     Expr *coef, *rest;
@@ -77,7 +93,7 @@ static Expr *solve_affine(ExprPool *p, Expr *r, int var)
         r = r->a[0];                              /* -r = 0 likewise: r = 0 */
     if (!expr_linear(p, r, var, &coef, &rest))
         return NULL;
-    if (expr_const_value(coef, &c) && c == 0)
+    if ((expr_const_value(coef, &c) && c == 0) || coef_may_vanish(coef))
         return NULL;
     if (coef->kind == EX_NEG)                     /* -rest / -c = rest / c */
         return expr_div(p, rest, coef->a[0]);
@@ -197,6 +213,29 @@ static void add_assign(Schedule *s, int var, int eq, Expr *v, Expr **map, Expr *
         cmap[var] = expr_num(fs->pool, c);
 }
 
+/* Equation be[j] gives no affine value for its matched unknown bv[j]: find
+   another unknown bv[k] of the block that it does give, whose own equation
+   be[k] mentions bv[j], and swap the two unknowns (the block's matching
+   stays perfect). Returns k, or -1. */
+static int retear(ExprPool *p, FlatSystem *fs, int *bv, const int *be, int n, int j)
+{
+    Expr *r = residual(p, &fs->eqs[be[j]]);
+    int k;
+    for (k = 0; k < n; k++) {
+        const FlatEq *o = &fs->eqs[be[k]];
+        int t;
+        if (k == j || !expr_depends(r, bv[k]) || !(expr_depends(o->lhs, bv[j]) || expr_depends(o->rhs, bv[j])))
+            continue;
+        if (!solve_affine(p, r, bv[k]))
+            continue;
+        t = bv[j];
+        bv[j] = bv[k];
+        bv[k] = t;
+        return k;
+    }
+    return -1;
+}
+
 /* One BLT block -> steps. An algebraic loop is first torn: an equation that
    gives its unknown explicitly (or affinely) is substituted into the others
    and computed after them, until one equation is left (solved like any
@@ -223,8 +262,10 @@ static void schedule_block(Schedule *s, int *bv, int *be, int n, Expr **map, Exp
                     v = q->rhs;
                 else if (q->rhs->kind == EX_VAR && q->rhs->var == var && !expr_depends(q->lhs, var))
                     v = q->lhs;
-                else if (pass == 1)
+                else if (pass == 1 && !(v = solve_affine(p, residual(p, q), var)) && (k = retear(p, fs, bv, be, n, j)) >= 0) {
+                    var = bv[j];                  /* q now gives another unknown of the block */
                     v = solve_affine(p, residual(p, q), var);
+                }
                 if (!v)
                     continue;
                 tv[nt] = var;
