@@ -129,5 +129,27 @@ int main(int argc, char **argv)
              "1 ms step releases at driving torque %.6g N*m (rel %.2e, limit 1 %%)", rt.tin_rel, sc_relerr(rt.tin_rel, tin_rel));
     sc_check(isfinite(rt.end_wa) && sc_relerr(rt.end_wa, cv.end_wa) <= 0.01,
              "stable: w_a(0.6 s) = %.6g rad/s at 1 ms, %.6g under CVODE (limit 1 %%)", rt.end_wa, cv.end_wa);
+
+    /* The overload (tests/clutch/overload.spool): finite from the first call (the tearing once
+       divided by the torque equation's coefficient of s, 0 while slipping). Locked, the clutch
+       would hold Ja*300/(Ja + Jb) = 100 N*m > 83.46 N*m. At 1 ms it releases at the step after
+       the lock and slips on backwards. Under CVODE the release is not seen (no event
+       iteration at the lock instant, docs/language.md): only finiteness is checked there. */
+    {
+        const char *a[] = { sc_src("tests/clutch/overload.spool"), "--stop", "0.05", "--sample", "1e-3", "--output",
+                            "over_cv.csv", NULL };
+        const char *b[] = { sc_src("tests/clutch/overload.spool"), "--solver", "rt", "--stop", "0.05", "--sample", "1e-3",
+                            "--output", "over_rt.csv", NULL };
+        Run ov;
+        rc = sc_run(NULL, "over_cv.txt", a);
+        if (sc_check(rc == 0, "overload under CVODE exits 0 (%d; see over_cv.txt)", rc) && scan(sc_tmp("over_cv.csv"), 0, &ov) == 0)
+            sc_check(isfinite(ov.end_wa) && ov.nl == 1, "overload under CVODE: finite (w_a(0.05 s) = %g), %d lock", ov.end_wa,
+                     ov.nl);
+        rc = sc_run(NULL, "over_rt.txt", b);
+        if (sc_check(rc == 0, "overload at 1 ms exits 0 (%d)", rc) && scan(sc_tmp("over_rt.csv"), 0, &ov) == 0)
+            sc_check(ov.nl == 1 && ov.nr == 1 && ov.t_rel > ov.t_lock && ov.t_rel - ov.t_lock <= 1.5e-3,
+                     "overload at 1 ms: lock at %g s, release at %g s (one step later), %d lock, %d release", ov.t_lock,
+                     ov.t_rel, ov.nl, ov.nr);
+    }
     return sc_finish();
 }

@@ -78,5 +78,25 @@ int main(int argc, char **argv)
         sc_check(!sc_exists(sc_tmp("bad.csv")), "no output file after the failure");
         free(err);
     }
+
+    /* Through a Newton block: the residual der(y) = (z - y)/T is read after NAME_solve and
+       differentiated by forward differences; z^3 + z = 10 has the root z = 2, so y(0) = 2. The
+       difference quotient of a residual linear in y is exact to rounding: 1e-10 as above. */
+    {
+        const char *a[] = { sc_src("tests/sim/models/steady_newton.spool"), "--stop", "0.1", "--sample", "0.05", "--output",
+                            "newton.csv", NULL };
+        rc = sc_run(NULL, "newton.txt", a);
+    }
+    if (sc_check(rc == 0, "the model with a Newton block runs (exit %d)", rc) && csv_read(sc_tmp("newton.csv"), &c) == 0) {
+        int iyo = csv_col(&c, "yo"), izo = csv_col(&c, "zo");
+        if (iyo >= 0 && izo >= 0) {
+            sc_check(sc_relerr(csv_at(&c, 0, iyo), 2) <= 1e-10 && sc_relerr(csv_at(&c, 0, izo), 2) <= 1e-10,
+                     "through a Newton block: y(0) = %.10g, z(0) = %.10g, both 2 (limit 1e-10)", csv_at(&c, 0, iyo),
+                     csv_at(&c, 0, izo));
+            sc_check(sc_relerr(csv_at(&c, c.nrow - 1, iyo), 2) <= 1e-10, "and y stays at 2 (%.10g at the end)",
+                     csv_at(&c, c.nrow - 1, iyo));
+        }
+        csv_free(&c);
+    }
     return sc_finish();
 }
