@@ -132,9 +132,9 @@ int main(int argc, char **argv)
 
     /* The overload (tests/clutch/overload.spool): finite from the first call (the tearing once
        divided by the torque equation's coefficient of s, 0 while slipping). Locked, the clutch
-       would hold Ja*300/(Ja + Jb) = 100 N*m > 83.46 N*m. At 1 ms it releases at the step after
-       the lock and slips on backwards. Under CVODE the release is not seen (no event
-       iteration at the lock instant, docs/language.md): only finiteness is checked there. */
+       would hold Ja*300/(Ja + Jb) = 100 N*m > 83.46 N*m: it must let go at once. Under CVODE
+       at the root t_check = 1 us after the lock (the runtime does not iterate events at one
+       instant, so the clutch asks for that root itself), at 1 ms at the step after the lock. */
     {
         const char *a[] = { sc_src("tests/clutch/overload.spool"), "--stop", "0.05", "--sample", "1e-3", "--output",
                             "over_cv.csv", NULL };
@@ -143,8 +143,9 @@ int main(int argc, char **argv)
         Run ov;
         rc = sc_run(NULL, "over_cv.txt", a);
         if (sc_check(rc == 0, "overload under CVODE exits 0 (%d; see over_cv.txt)", rc) && scan(sc_tmp("over_cv.csv"), 0, &ov) == 0)
-            sc_check(isfinite(ov.end_wa) && ov.nl == 1, "overload under CVODE: finite (w_a(0.05 s) = %g), %d lock", ov.end_wa,
-                     ov.nl);
+            sc_check(isfinite(ov.end_wa) && ov.nl == 1 && ov.nr == 1 && ov.t_rel > ov.t_lock && ov.t_rel - ov.t_lock <= 2e-6,
+                     "overload under CVODE: finite (w_a(0.05 s) = %g), lock at %.9g s, release at %.9g s, %d lock, %d release",
+                     ov.end_wa, ov.t_lock, ov.t_rel, ov.nl, ov.nr);
         rc = sc_run(NULL, "over_rt.txt", b);
         if (sc_check(rc == 0, "overload at 1 ms exits 0 (%d)", rc) && scan(sc_tmp("over_rt.csv"), 0, &ov) == 0)
             sc_check(ov.nl == 1 && ov.nr == 1 && ov.t_rel > ov.t_lock && ov.t_rel - ov.t_lock <= 1.5e-3,
