@@ -661,16 +661,20 @@ static int sched_init_system(Schedule *s)
         }
         if (!found) {
             const FlatEq *q = &fs->ieqs[i - nmod];
-            int shown = 0;
-            diag_error(q->span, "too many initial equations: no state is left for this one to determine");
+            int shown = 0, reached = 0;
+            for (j = 0; j < nun; j++)
+                reached += fs->vars[var_of[j]].kind == VK_STATE && m.seen[j] == m.stamp;
+            if (!reached)                         /* inconsistent: it constrains no state at all */
+                diag_error(q->span, "this initial equation determines no state: nothing it mentions depends on a state "
+                                    "through the model's equations");
+            else
+                diag_error(q->span, "too many initial equations: no state is left for this one to determine");
             for (j = 0; j < nun && shown < 4; j++)   /* the states it reached, each taken */
                 if (fs->vars[var_of[j]].kind == VK_STATE && m.seen[j] == m.stamp) {
                     diag_note(fs->vars[var_of[j]].span, "state '%s', which it could determine, is determined at t0 by another initial equation",
                               fs->vars[var_of[j]].name);
                     shown++;
                 }
-            if (!shown)
-                diag_note(q->span, "no state reaches it through the model's equations");
             bad = 1;
         }
     }
