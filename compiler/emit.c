@@ -275,12 +275,12 @@ static void emit_header(Emit *em, FILE *f)
             M, M, M);
     fprintf(f, "double %s_next_sample(double t, const %s_discrete *d);\n", M, M);
     if (em->s->ninit)
-        fprintf(f, "/* After %s_init: 0 if its Newton iteration on the initial equations converged, else 1 + the\n"
-                   "   released state (%s_init_states) with the largest last correction; res[0..%d] = the\n"
-                   "   residuals of the initial equations, res[%d..%d] = the last Newton corrections. */\n"
+        fprintf(f, "/* After %s_init: 0 if its Newton iteration on the initial equations converged, else 1 + k\n"
+                   "   for the k-th state they released (in state order) with the largest last correction;\n"
+                   "   res[0..%d] = the residuals of the initial equations, res[%d..%d] = the last corrections. */\n"
                    "int %s_init_check(double t0, const %s_inputs *u, const %s_params *p, %s_state *x, %s_discrete *d,\n"
                    "    double *res);\n",
-                M, M, em->s->ninit - 1, em->s->ninit, 2 * em->s->ninit - 1, M, M, M, M, M);
+                M, em->s->ninit - 1, em->s->ninit, 2 * em->s->ninit - 1, M, M, M, M, M);
     if (em->rt)
         fprintf(f, "/* One fixed step of %s_STEP s: the real-time scheme (spool report shows the partition). */\n"
                    "void %s_step(double t, %s_state *x, %s_discrete *d, const %s_inputs *u, const %s_params *p);\n",

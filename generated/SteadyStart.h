@@ -98,9 +98,9 @@ void SteadyStart_roots(double t, const SteadyStart_state *x, SteadyStart_discret
     const SteadyStart_params *p, double *g);
 int SteadyStart_event(double t, SteadyStart_state *x, SteadyStart_discrete *d, const SteadyStart_inputs *u, const SteadyStart_params *p);
 double SteadyStart_next_sample(double t, const SteadyStart_discrete *d);
-/* After SteadyStart_init: 0 if its Newton iteration on the initial equations converged, else 1 + the
-   released state (SteadyStart_init_states) with the largest last correction; res[0..1] = the
-   residuals of the initial equations, res[2..3] = the last Newton corrections. */
+/* After SteadyStart_init: 0 if its Newton iteration on the initial equations converged, else 1 + k
+   for the k-th state they released (in state order) with the largest last correction;
+   res[0..1] = the residuals of the initial equations, res[2..3] = the last corrections. */
 int SteadyStart_init_check(double t0, const SteadyStart_inputs *u, const SteadyStart_params *p, SteadyStart_state *x, SteadyStart_discrete *d,
     double *res);
 void SteadyStart_outputs_eval(double t, const SteadyStart_state *x, SteadyStart_discrete *d, const SteadyStart_inputs *u,
