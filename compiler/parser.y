@@ -142,6 +142,7 @@ static Node *unit_word(ParseState *ps, const char *w, Span s)
 %token TK_PARAMETER "parameter" TK_PORT "port" TK_INPUT "input" TK_OUTPUT "output"
 %token TK_STATE "state" TK_VAR "var" TK_DISCRETE "discrete" TK_CONNECT "connect"
 %token TK_WHEN "when" TK_EVERY "every" TK_REINIT "reinit"
+%token TK_INITIAL "initial"
 %token TK_IF "if" TK_THEN "then" TK_ELSE "else" TK_TIME "time"
 %token TK_AND "and" TK_OR "or" TK_NOT "not"
 %token TK_FOR "for" TK_EXTENDS "extends" TK_TYPE "type" TK_ENUM "enum"
@@ -151,11 +152,11 @@ static Node *unit_word(ParseState *ps, const char *w, Span s)
 %token <str> TK_IDENT "identifier" TK_STRING "string"
 
 %type <node> item connector connvar function formal component member decl instance modifier
-%type <node> when_stmt expr primary ref unit uterm matrix row annot opt_unit
+%type <node> initial_sec when_stmt expr primary ref unit uterm matrix row annot opt_unit
 %type <node> enum_type dname for_member extends_member for_item
 %type <list> items connvars formals formal_list members modifiers modifier_list refs args arg_list
 %type <list> enum_literals for_items
-%type <list> stmts rows row_elems annots
+%type <list> ieqs stmts rows row_elems annots
 %type <num> sint
 
 /* precedence, lowest first */
@@ -250,7 +251,24 @@ member:
   | when_stmt
   | for_member
   | extends_member
+  | initial_sec
   | error ';'                       { $$ = NULL; yyerrok; }
+    ;
+
+/* initial_sec -> INITIAL equation { expr = expr ; ... }: equations that hold
+   at t0 only; 'equation' is not reserved, the action checks the word */
+initial_sec:
+    "initial" TK_IDENT '{' ieqs '}' {
+                                      $$ = mk(ps, NK_INITIAL, @$); $$->list = $4;
+                                      if (strcmp($2, "equation") != 0)
+                                          diag_error(@2, "expected 'equation' after 'initial', found '%s'", $2);
+                                    }
+    ;
+
+ieqs:
+    %empty                          { memset(&$$, 0, sizeof $$); }
+  | ieqs expr '=' expr ';'          { Node *n = mk(ps, NK_EQUATION, span_join(@2, @5)); n->a = $2; n->b = $4; $$ = $1; ast_push(A, &$$, n); }
+  | ieqs error ';'                  { $$ = $1; yyerrok; }
     ;
 
 /* for_member -> FOR name in expr : expr { members }   ('in' is no keyword: ports are often called in) */
