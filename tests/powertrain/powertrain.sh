@@ -23,9 +23,9 @@ case_coastdown() {
 import "$lib";
 model Coast {
     Vehicle car(v0 = 30 m/s);
-    TorqueSource drive;
+    TorqueInput drive;
     connect(drive.flange, car.axle);
-    drive.tau = 0 N*m;
+    drive.T = 0 N*m;
     car.brake = 0;
     output v: m/s = car.v;
 }
@@ -51,9 +51,9 @@ case_road_load() {
 import "$lib";
 model Load {
     Vehicle car(v0 = 91.25 km/h);
-    TorqueSource drive;
+    TorqueInput drive;
     connect(drive.flange, car.axle);
-    drive.tau = 0 N*m;
+    drive.T = 0 N*m;
     car.brake = 0;
     output F_R: N = car.F_R;
 }
@@ -143,12 +143,12 @@ case_driver() {
 import "$lib";
 model Follow {
     Vehicle car;
-    TorqueSource drive;
+    TorqueInput drive;
     Driver driver;
     connect(drive.flange, car.axle);
     driver.v_ref = if time < 60 s then 10 m/s else 5 m/s;
     driver.v = car.v;
-    drive.tau = driver.throttle*2000 N*m;
+    drive.T = driver.throttle*2000 N*m;
     car.brake = driver.brake;
     output v: m/s = car.v;
     output brake: 1 = driver.brake;
