@@ -214,31 +214,6 @@ static void check_enum(Node *e)
             }
 }
 
-/* A component may not extend itself, directly or through others. */
-static int extends_cycle(Program *p, Node *c, Node **stack, int depth)
-{
-    int i, k;
-    for (k = 0; k < depth; k++)
-        if (stack[k] == c) {
-            diag_error(c->name_span, "component '%s' extends itself", c->name);
-            for (i = k + 1; i < depth; i++)
-                diag_note(stack[i]->name_span, "through '%s'", stack[i]->name);
-            return 1;
-        }
-    if (depth >= 64)
-        return 0;
-    stack[depth] = c;
-    for (i = 0; i < c->list.n; i++) {
-        Node *m = c->list.v[i];
-        Node *t;
-        if (m->kind != NK_EXTENDS || !(t = sema_lookup(p, m->str)) || t->kind != NK_COMPONENT)
-            continue;
-        if (extends_cycle(p, t, stack, depth + 1))
-            return 1;
-    }
-    return 0;
-}
-
 static void check_function(Node *f)
 {
     int i, j;
@@ -255,13 +230,14 @@ static void check_function(Node *f)
         diag_error(f->name_span, "function '%s' would hide the built-in of that name", f->name);
 }
 
-/* A component may not contain itself, directly or through others. */
-static int instance_cycle(Program *p, Node *c, Node **stack, int depth)
+/* A component may not contain (or, with extends_only, extend) itself,
+   directly or through others: its instances and extends, or extends alone. */
+static int member_cycle(Program *p, Node *c, Node **stack, int depth, int extends_only)
 {
     int i, k;
     for (k = 0; k < depth; k++)
         if (stack[k] == c) {
-            diag_error(c->name_span, "component '%s' contains itself", c->name);
+            diag_error(c->name_span, "component '%s' %s itself", c->name, extends_only ? "extends" : "contains");
             for (i = k + 1; i < depth; i++)
                 diag_note(stack[i]->name_span, "through '%s'", stack[i]->name);
             return 1;
@@ -272,10 +248,10 @@ static int instance_cycle(Program *p, Node *c, Node **stack, int depth)
     for (i = 0; i < c->list.n; i++) {
         Node *m = c->list.v[i];
         Node *t;
-        if ((m->kind != NK_INSTANCE && m->kind != NK_EXTENDS) || !(t = sema_lookup(p, m->str)) ||
+        if ((m->kind != NK_EXTENDS && (extends_only || m->kind != NK_INSTANCE)) || !(t = sema_lookup(p, m->str)) ||
             t->kind != NK_COMPONENT)
             continue;
-        if (instance_cycle(p, t, stack, depth + 1))
+        if (member_cycle(p, t, stack, depth + 1, extends_only))
             return 1;
     }
     return 0;
@@ -302,11 +278,11 @@ Program *sema_check(Arena *a, Node *file, const char *path, const char *const *i
             check_enum(d);
     }
     for (i = 0; i < p->ndecls; i++)
-        if (p->decls[i]->kind == NK_COMPONENT && extends_cycle(p, p->decls[i], stack, 0))
+        if (p->decls[i]->kind == NK_COMPONENT && member_cycle(p, p->decls[i], stack, 0, 1))
             break;
     if (i == p->ndecls)                           /* an extends cycle would be reported twice */
         for (i = 0; i < p->ndecls; i++)
-            if (p->decls[i]->kind == NK_COMPONENT && instance_cycle(p, p->decls[i], stack, 0))
+            if (p->decls[i]->kind == NK_COMPONENT && member_cycle(p, p->decls[i], stack, 0, 0))
                 break;
     /* the top model: the last 'model' of the main file */
     for (i = 0; i < file->list.n; i++) {
