@@ -25,4 +25,5 @@ enable_testing()
 
 add_subdirectory(runtime)
 add_subdirectory(compiler)
+add_subdirectory(compare)                         # spool diff, plot, golden
 add_subdirectory(tests)

@@ -18,7 +18,7 @@ target_link_libraries(spoolc PUBLIC LAPACK::LAPACK m)
 set_source_files_properties(${FLEX_spool_lexer_OUTPUTS} PROPERTIES COMPILE_OPTIONS "-Wno-unused-function;-Wno-sign-compare")
 
 add_executable(spool main.c)
-target_link_libraries(spool PRIVATE spoolc)
+target_link_libraries(spool PRIVATE spoolcmp spoolc)
 # Where `spool run` finds the runtime to link a simulator with.
 target_compile_definitions(spoolc PRIVATE
   SPOOL_RUNTIME_INCLUDE="${PROJECT_SOURCE_DIR}/runtime"

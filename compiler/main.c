@@ -3,6 +3,7 @@
 ** -> emit, stopping at the first stage with errors. Options are read in options.c.
 */
 #include "spoolc.h"
+#include "compare.h"                              /* diff, plot, golden */
 
 #include <math.h>
 #include <stdlib.h>
@@ -74,7 +75,13 @@ int main(int argc, char **argv)
     Args o;
     int rc = opt_parse(a, &o, argc, argv);
 
-    if (rc < 0)
+    if (rc < 0 && o.cmd == CMD_DIFF)
+        rc = cmp_diff(a, &o);                     /* compare/: no model involved */
+    else if (rc < 0 && o.cmd == CMD_PLOT)
+        rc = cmp_plot(a, &o);
+    else if (rc < 0 && o.cmd == CMD_GOLDEN)
+        rc = cmp_golden(a, &o, spool_pipeline);   /* the pipeline as for run, then diff */
+    else if (rc < 0)
         rc = spool_pipeline(a, &o);
     if (fflush(stdout) != 0 || ferror(stdout)) {
         diag_plain_error("cannot write to standard output");

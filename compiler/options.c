@@ -8,15 +8,22 @@
 #include <stdlib.h>
 #include <string.h>
 
-const char *const opt_command_names[] = {"", "check", "compile", "run", "report"};     /* ORDER CMD */
+const char *const opt_command_names[] = {"", "check", "compile", "run", "report", "diff", "plot", "golden"};  /* ORDER CMD */
 static const char usage_text[] =
     "usage: spool COMMAND FILE [options]\n"
+    "       spool diff REF.csv RUN.csv [options]\n"
+    "       spool plot RUN.csv [REF.csv] -o FILE.svg [--signals a,b,...]\n"
+    "       spool golden FILE GOLDEN.csv [options]\n"
     "\n"
     "Commands:\n"
     "  check FILE            parse and analyse the model; print diagnostics, exit 1 on errors\n"
     "  compile FILE -o DIR   write DIR/NAME.c, DIR/NAME.h and DIR/NAME_spool.c\n"
     "  run FILE              compile, build a simulator with the C compiler, run it, write CSV\n"
     "  report FILE           classify the states for the real-time step: time constants, groups\n"
+    "  diff REF RUN          compare two result CSVs inside a tolerance tube; exit 0 all signals\n"
+    "                        pass, 1 one fails, 2 bad input (docs/regression.md)\n"
+    "  plot RUN [REF]        plot results as SVG\n"
+    "  golden FILE GOLDEN    run the model (run's options) and diff its result against GOLDEN\n"
     "\n"
     "Options of every command:\n"
     "  -I DIR                also look for imported files in DIR (repeatable)\n"
@@ -49,23 +56,41 @@ static const char usage_text[] =
     "  --set NAME=VALUE      override a parameter, in SI units (repeatable; also -p)\n"
     "  --no-progress         no progress lines on standard error\n"
     "  --list                print the model's signals and parameters instead of running\n"
+    "diff and golden (the tolerances of every signal; a tolerance file sets them per signal):\n"
+    "  --tol FILE            tolerance file: lines 'GLOB key=value...' (docs/regression.md)\n"
+    "  --abs A, --rel R      value tolerance abs + rel*|ref| (default 0 and 1e-3)\n"
+    "  --time-tol T          width of the tube in time around REF's steps and kinks (default 0)\n"
+    "  --nrmse N             also bound the NRMSE, RMSE/(max-min of REF): 0.01 or 1%\n"
+    "  --signals a,b,...     compare (plot) only these signals; globs such as p_* allowed\n"
+    "  --report DIR          write DIR/index.html with a plot per failing signal\n"
+    "  --report-all          ... and per passing signal\n"
+    "  --update              golden: rewrite GOLDEN with the new result, print what changed\n"
+    "plot:\n"
+    "  -o FILE, --output FILE  the SVG to write\n"
     "\n"
     "Times are seconds or carry a unit: 2, 2s, 1ms, 0.1ms, 100us, 1e-3.\n";
 
 /* How an option's value is checked. ORDER VAL */
-enum { VAL_NONE, VAL_TEXT, VAL_TIME, VAL_STEP, VAL_TIMES, VAL_POSITIVE, VAL_SOLVER, VAL_SET, VAL_SCHEME };
+enum { VAL_NONE, VAL_TEXT, VAL_TIME, VAL_STEP, VAL_TIMES, VAL_POSITIVE, VAL_SOLVER, VAL_SET, VAL_SCHEME,
+       VAL_NONNEG, VAL_TIME_NONNEG, VAL_FRACTION };
 static const char *const value_what[] = {                                  /* ORDER VAL */
     "", "a value", "a time (seconds, or with a unit: 2s, 10ms, 100us)",
     "a positive time (seconds, or with a unit: 1ms, 0.1ms, 100us)", "a comma-separated list of times",
     "a positive number", "a solver (cvode, euler, rk4 or rt)", "NAME=VALUE with a number as value",
-    "a scheme (ros2 or euler)"};
+    "a scheme (ros2 or euler)", "a non-negative number",
+    "a non-negative time (seconds, or with a unit: 2ms, 100us)", "a fraction or a percentage (0.01, 1%)"};
 
 /* What main does with an option. */
 enum { OPT_INCLUDE, OPT_MODEL, OPT_HELP, OPT_VERSION, OPT_OUTDIR, OPT_STEP, OPT_DUMP, OPT_SIM,
-       OPT_HORIZON, OPT_REPORT_INPUT, OPT_SCHEME };
+       OPT_HORIZON, OPT_REPORT_INPUT, OPT_SCHEME, OPT_TOLFILE, OPT_ABS, OPT_REL, OPT_TIME_TOL, OPT_NRMSE,
+       OPT_SIGNALS, OPT_REPORT_DIR, OPT_REPORT_ALL, OPT_PLOT_OUT, OPT_UPDATE };
 
 #define ON(c) (1u << (c))
 #define EVERY_CMD (ON(CMD_CHECK) | ON(CMD_COMPILE) | ON(CMD_RUN) | ON(CMD_REPORT))
+#define MODEL_CMD (EVERY_CMD | ON(CMD_GOLDEN))        /* the commands that read a model */
+#define ANY_CMD (MODEL_CMD | ON(CMD_DIFF) | ON(CMD_PLOT) | ON(CMD_NONE))
+#define DIFF_CMD (ON(CMD_DIFF) | ON(CMD_GOLDEN))        /* the commands that compare */
+#define SIM_CMD (ON(CMD_RUN) | ON(CMD_GOLDEN))          /* the commands that run the simulator */
 
 typedef struct Option {
     const char *name;
@@ -78,35 +103,46 @@ typedef struct Option {
 
 /* An option may appear twice for different commands (-o); both take a value. */
 static const Option options[] = {
-    {"-I",            OPT_INCLUDE, VAL_TEXT,     EVERY_CMD, 0, NULL},
-    {"--model",       OPT_MODEL,   VAL_TEXT,     EVERY_CMD, 0, NULL},
-    {"--help",        OPT_HELP,    VAL_NONE,     EVERY_CMD | ON(CMD_NONE), 0, NULL},
-    {"-h",            OPT_HELP,    VAL_NONE,     EVERY_CMD | ON(CMD_NONE), 0, NULL},
-    {"--version",     OPT_VERSION, VAL_NONE,     EVERY_CMD | ON(CMD_NONE), 0, NULL},
+    {"-I",            OPT_INCLUDE, VAL_TEXT,     MODEL_CMD, 0, NULL},
+    {"--model",       OPT_MODEL,   VAL_TEXT,     MODEL_CMD, 0, NULL},
+    {"--help",        OPT_HELP,    VAL_NONE,     ANY_CMD, 0, NULL},
+    {"-h",            OPT_HELP,    VAL_NONE,     ANY_CMD, 0, NULL},
+    {"--version",     OPT_VERSION, VAL_NONE,     ANY_CMD, 0, NULL},
     {"--dump-ast",    OPT_DUMP,    VAL_NONE,     ON(CMD_CHECK), DUMP_AST, NULL},
     {"--dump-flat",   OPT_DUMP,    VAL_NONE,     ON(CMD_CHECK), DUMP_FLAT, NULL},
     {"--dump-blt",    OPT_DUMP,    VAL_NONE,     ON(CMD_CHECK), DUMP_BLT, NULL},
     {"-o",            OPT_OUTDIR,  VAL_TEXT,     ON(CMD_COMPILE), 0, NULL},
-    {"--step",        OPT_STEP,    VAL_STEP,     ON(CMD_COMPILE) | ON(CMD_RUN) | ON(CMD_REPORT), 0, NULL},
-    {"--horizon",     OPT_HORIZON, VAL_STEP,     ON(CMD_REPORT) | ON(CMD_COMPILE) | ON(CMD_RUN), 0, NULL},
-    {"--scheme",      OPT_SCHEME,  VAL_SCHEME,   ON(CMD_REPORT) | ON(CMD_COMPILE) | ON(CMD_RUN), 0, NULL},
+    {"--step",        OPT_STEP,    VAL_STEP,     ON(CMD_COMPILE) | SIM_CMD | ON(CMD_REPORT), 0, NULL},
+    {"--horizon",     OPT_HORIZON, VAL_STEP,     ON(CMD_REPORT) | ON(CMD_COMPILE) | SIM_CMD, 0, NULL},
+    {"--scheme",      OPT_SCHEME,  VAL_SCHEME,   ON(CMD_REPORT) | ON(CMD_COMPILE) | SIM_CMD, 0, NULL},
     {"--input",       OPT_REPORT_INPUT, VAL_TEXT, ON(CMD_REPORT) | ON(CMD_COMPILE), 0, NULL},
-    {"--solver",      OPT_SIM,     VAL_SOLVER,   ON(CMD_RUN), 0, NULL},
-    {"--t0",          OPT_SIM,     VAL_TIME,     ON(CMD_RUN), 0, NULL},
-    {"--stop",        OPT_SIM,     VAL_TIME,     ON(CMD_RUN), 0, NULL},
-    {"--rtol",        OPT_SIM,     VAL_POSITIVE, ON(CMD_RUN), 0, NULL},
-    {"--atol",        OPT_SIM,     VAL_POSITIVE, ON(CMD_RUN), 0, NULL},
-    {"--sample",      OPT_SIM,     VAL_STEP,     ON(CMD_RUN), 0, NULL},
-    {"--times",       OPT_SIM,     VAL_TIMES,    ON(CMD_RUN), 0, NULL},
-    {"--input",       OPT_SIM,     VAL_TEXT,     ON(CMD_RUN), 0, NULL},
+    {"--solver",      OPT_SIM,     VAL_SOLVER,   SIM_CMD, 0, NULL},
+    {"--t0",          OPT_SIM,     VAL_TIME,     SIM_CMD, 0, NULL},
+    {"--stop",        OPT_SIM,     VAL_TIME,     SIM_CMD, 0, NULL},
+    {"--rtol",        OPT_SIM,     VAL_POSITIVE, SIM_CMD, 0, NULL},
+    {"--atol",        OPT_SIM,     VAL_POSITIVE, SIM_CMD, 0, NULL},
+    {"--sample",      OPT_SIM,     VAL_STEP,     SIM_CMD, 0, NULL},
+    {"--times",       OPT_SIM,     VAL_TIMES,    SIM_CMD, 0, NULL},
+    {"--input",       OPT_SIM,     VAL_TEXT,     SIM_CMD, 0, NULL},
     {"--output",      OPT_SIM,     VAL_TEXT,     ON(CMD_RUN), 0, NULL},
     {"-o",            OPT_SIM,     VAL_TEXT,     ON(CMD_RUN), 0, "--output"},
-    {"--all",         OPT_SIM,     VAL_NONE,     ON(CMD_RUN), 0, NULL},
+    {"--all",         OPT_SIM,     VAL_NONE,     SIM_CMD, 0, NULL},
     {"--jacobians",   OPT_SIM,     VAL_TEXT,     ON(CMD_RUN), 0, NULL},
-    {"--set",         OPT_SIM,     VAL_SET,      ON(CMD_RUN), 0, NULL},
-    {"-p",            OPT_SIM,     VAL_SET,      ON(CMD_RUN), 0, "--set"},
-    {"--no-progress", OPT_SIM,     VAL_NONE,     ON(CMD_RUN), 0, NULL},
+    {"--set",         OPT_SIM,     VAL_SET,      SIM_CMD, 0, NULL},
+    {"-p",            OPT_SIM,     VAL_SET,      SIM_CMD, 0, "--set"},
+    {"--no-progress", OPT_SIM,     VAL_NONE,     SIM_CMD, 0, NULL},
     {"--list",        OPT_SIM,     VAL_NONE,     ON(CMD_RUN), 0, NULL},
+    {"--tol",         OPT_TOLFILE, VAL_TEXT,     DIFF_CMD, 0, NULL},
+    {"--abs",         OPT_ABS,     VAL_NONNEG,   DIFF_CMD, 0, NULL},
+    {"--rel",         OPT_REL,     VAL_NONNEG,   DIFF_CMD, 0, NULL},
+    {"--time-tol",    OPT_TIME_TOL, VAL_TIME_NONNEG, DIFF_CMD, 0, NULL},
+    {"--nrmse",       OPT_NRMSE,   VAL_FRACTION, DIFF_CMD, 0, NULL},
+    {"--signals",     OPT_SIGNALS, VAL_TEXT,     DIFF_CMD | ON(CMD_PLOT), 0, NULL},
+    {"--report-all",  OPT_REPORT_ALL, VAL_NONE,  DIFF_CMD, 0, NULL},
+    {"--report",      OPT_REPORT_DIR, VAL_TEXT,  DIFF_CMD, 0, NULL},
+    {"-o",            OPT_PLOT_OUT, VAL_TEXT,    ON(CMD_PLOT), 0, NULL},
+    {"--output",      OPT_PLOT_OUT, VAL_TEXT,    ON(CMD_PLOT), 0, NULL},
+    {"--update",      OPT_UPDATE,  VAL_NONE,     ON(CMD_GOLDEN), 0, NULL},
 };
 enum { NOPTIONS = sizeof options / sizeof options[0] };
 
@@ -201,6 +237,21 @@ static const char *opt_value(Arena *a, const Option *op, const char *v)
         if (!strcmp(v, "ros2") || !strcmp(v, "euler"))
             return v;
         break;
+    case VAL_NONNEG:
+        if (is_number(v, &x) && x >= 0)
+            return v;
+        break;
+    case VAL_TIME_NONNEG:
+        if (driver_parse_duration(v, &x) && x >= 0)
+            return driver_seconds(a, x);
+        break;
+    case VAL_FRACTION: {                          /* 0.01 or 1% */
+        size_t n = strlen(v);
+        int pct = n > 1 && v[n - 1] == '%';
+        if (is_number(pct ? arena_strndup(a, v, n - 1) : v, &x) && x >= 0)
+            return driver_seconds(a, pct ? x / 100 : x);
+        break;
+    }
     case VAL_SET:
         eq = strchr(v, '=');
         if (eq && eq != v && is_number(eq + 1, &x))
@@ -260,7 +311,7 @@ int opt_parse(Arena *a, Args *o, int argc, char **argv)
         return 0;
     }
     if (!icmd) {
-        diag_plain_error("missing command: check, compile, run or report");
+        diag_plain_error("missing command: check, compile, run, report, diff, plot or golden");
         return args_fail();
     }
     for (i = 1; i < CMD__COUNT; i++)
@@ -282,6 +333,14 @@ int opt_parse(Arena *a, Args *o, int argc, char **argv)
             continue;
         }
         if (only_files || arg[0] != '-' || arg[1] == '\0') {
+            if (o->file && !o->file2 && o->cmd >= CMD_DIFF) {   /* diff, plot, golden: a second file */
+                o->file2 = arg;
+                continue;
+            }
+            if (o->file && o->cmd >= CMD_DIFF) {
+                diag_plain_error("unexpected argument '%s': spool %s takes two files", arg, opt_command_names[o->cmd]);
+                return args_fail();
+            }
             if (o->file) {
                 diag_plain_error("unexpected argument '%s': spool %s takes one model file",
                                  arg, opt_command_names[o->cmd]);
@@ -334,6 +393,37 @@ int opt_parse(Arena *a, Args *o, int argc, char **argv)
         case OPT_SCHEME:
             o->scheme = strcmp(val, "euler") == 0 ? SCHEME_EULER : SCHEME_ROS2;
             break;
+        case OPT_TOLFILE:
+            o->tolfile = val;
+            break;
+        case OPT_ABS:
+        case OPT_REL:
+        case OPT_TIME_TOL:
+        case OPT_NRMSE: {
+            static const unsigned bit[] = {1, 2, 4, 8};   /* TOL_ABS, TOL_REL, TOL_TIME, TOL_NRMSE of compare.h */
+            double x = strtod(val, NULL);         /* exact: see driver_seconds */
+            o->tol_given |= bit[op->what - OPT_ABS];
+            if (op->what == OPT_ABS) o->abs = x;
+            else if (op->what == OPT_REL) o->rel = x;
+            else if (op->what == OPT_TIME_TOL) o->time_tol = x;
+            else o->nrmse = x;
+            break;
+        }
+        case OPT_SIGNALS:
+            o->signals = val;
+            break;
+        case OPT_REPORT_DIR:
+            o->report = val;
+            break;
+        case OPT_REPORT_ALL:
+            o->report_all = 1;
+            break;
+        case OPT_PLOT_OUT:
+            o->output = val;
+            break;
+        case OPT_UPDATE:
+            o->update = 1;
+            break;
         case OPT_SIM:
             o->sim[o->nsim++] = (char *)(op->sim ? op->sim : op->name);
             if (val)
@@ -348,6 +438,18 @@ int opt_parse(Arena *a, Args *o, int argc, char **argv)
         }
     }
 
+    if (o->cmd == CMD_DIFF && !o->file2) {
+        diag_plain_error("missing file%s: spool diff REF.csv RUN.csv", o->file ? "" : "s");
+        return args_fail();
+    }
+    if (o->cmd == CMD_PLOT && (!o->file || !o->output)) {
+        diag_plain_error("missing %s: spool plot RUN.csv [REF.csv] -o FILE.svg", o->file ? "output file" : "result file");
+        return args_fail();
+    }
+    if (o->cmd == CMD_GOLDEN && !o->file2) {
+        diag_plain_error("missing %s: spool golden FILE GOLDEN.csv", o->file ? "golden file" : "model file");
+        return args_fail();
+    }
     if (!o->file) {
         diag_plain_error("missing model file: spool %s FILE", opt_command_names[o->cmd]);
         return args_fail();
@@ -356,7 +458,7 @@ int opt_parse(Arena *a, Args *o, int argc, char **argv)
         diag_plain_error("missing output directory: spool compile FILE -o DIR");
         return args_fail();
     }
-    if (o->cmd == CMD_RUN && step_text) {         /* euler and rk4 step as well as NAME_step */
+    if ((o->cmd == CMD_RUN || o->cmd == CMD_GOLDEN) && step_text) {         /* euler and rk4 step as well as NAME_step */
         o->sim[o->nsim++] = "--step";
         o->sim[o->nsim++] = (char *)step_text;
     }

@@ -587,7 +587,8 @@ int emit_step_opcount(const Schedule *s, const EmitOptions *o, OpCount *out);
 /* ------------------------------------------------------------- options.c */
 
 /* The spool command line, for main.c. */
-typedef enum { CMD_NONE, CMD_CHECK, CMD_COMPILE, CMD_RUN, CMD_REPORT, CMD__COUNT } Command;  /* ORDER CMD */
+typedef enum { CMD_NONE, CMD_CHECK, CMD_COMPILE, CMD_RUN, CMD_REPORT, CMD_DIFF, CMD_PLOT, CMD_GOLDEN,
+               CMD__COUNT } Command;  /* ORDER CMD */
 extern const char *const opt_command_names[];       /* ORDER CMD */
 enum { DUMP_AST = 1, DUMP_FLAT = 2, DUMP_BLT = 4 };
 
@@ -607,6 +608,16 @@ typedef struct Args {
     int nsim;
     const char **include;                         /* -I DIR, in order */
     int ninclude, capinclude;
+    /* diff, plot, golden (compare/): file is REF, RUN or the model */
+    const char *file2;                            /* diff: RUN; plot: REF (or NULL); golden: the golden CSV */
+    const char *tolfile;                          /* --tol FILE */
+    double abs, rel, time_tol, nrmse;             /* --abs, --rel, --time-tol, --nrmse (a fraction) */
+    unsigned tol_given;                           /* which of them were given: TOL_* bits of compare.h */
+    const char *signals;                          /* --signals a,b,... (globs) */
+    const char *report;                           /* --report DIR */
+    int report_all;                               /* --report-all: passing signals too */
+    const char *output;                           /* plot: -o FILE.svg */
+    int update;                                   /* golden --update */
 } Args;
 /* Fill o from argv. Returns -1 to go on with the pipeline, or the exit
    status: 0 after --help or --version, 1 after a mistake (reported). */

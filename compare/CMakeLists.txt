@@ -1,0 +1,4 @@
+# The comparison of results: spool diff, plot and golden (compare.h).
+add_library(spoolcmp STATIC table.c tolerance.c tube.c plot.c html.c cmd.c)
+target_include_directories(spoolcmp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(spoolcmp PUBLIC spoolc m)

@@ -1,0 +1,344 @@
+/*
+** table.c: result CSVs read fast for comparison: the file mapped into memory, each cell parsed
+** in place (exact decimal fast path, strtod beyond it), every mistake reported as file:line:col.
+*/
+#define _POSIX_C_SOURCE 200809L
+#include "compare.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+void table_error(const char *path, const char *text, size_t len, long line, int col,
+                 const char *fmt, ...)
+{
+    va_list ap;
+    size_t bol = 0, eol, n;
+    long l;
+
+    fprintf(stderr, "%s:%ld:%d: error: ", path, line, col > 0 ? col : 1);
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fputc('\n', stderr);
+    if (!text || col <= 0)
+        return;
+    for (l = 1; l < line && bol < len; bol++)     /* the start of the line */
+        if (text[bol] == '\n')
+            l++;
+    for (eol = bol; eol < len && text[eol] != '\n' && text[eol] != '\r'; eol++)
+        ;
+    n = eol - bol;
+    if (n == 0 || (size_t)col > n + 1)
+        return;
+    if (n > 160 && (size_t)col < 150)             /* a long row: its start is enough */
+        n = 160;
+    fprintf(stderr, "    %.*s\n    %*s^\n", (int)n, text + bol, col - 1, "");
+}
+
+/* 10^0 .. 10^22 are exact doubles. */
+static const double pow10_exact[] = {
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11,
+    1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+
+/* A number from p (before end): decimal digits into a 64-bit mantissa; when
+   it is below 2^53 and the power of ten at most 22, m*10^e (or m/10^-e) is
+   one correctly rounded operation on exact operands (Clinger's fast path),
+   the same double strtod gives. Everything else (more digits, nan, inf, hex)
+   goes to strtod on a copy. Returns the end of the number, or NULL. */
+static const char *num_parse(const char *p, const char *end, double *out)
+{
+    const char *s = p, *digits;
+    unsigned long long m = 0;
+    int neg = 0, nd = 0, e = 0, frac = 0, ex = 0, exneg = 0;
+
+    if (p < end && (*p == '-' || *p == '+'))
+        neg = *p++ == '-';
+    digits = p;
+    while (p < end && *p >= '0' && *p <= '9') {
+        if (nd < 19) {
+            m = m * 10 + (unsigned)(*p - '0');
+            if (m) nd++;
+        } else {
+            nd = 99;
+        }
+        p++;
+    }
+    if (p < end && *p == '.') {
+        p++;
+        while (p < end && *p >= '0' && *p <= '9') {
+            if (nd < 19) {
+                m = m * 10 + (unsigned)(*p - '0');
+                if (m) nd++;
+                frac++;
+            } else {
+                nd = 99;
+            }
+            p++;
+        }
+    }
+    if (p == digits || (p == digits + 1 && *digits == '.'))
+        goto slow;                                /* nan, inf, or not a number */
+    if (p < end && (*p == 'e' || *p == 'E')) {
+        const char *q = p + 1;
+        if (q < end && (*q == '-' || *q == '+'))
+            exneg = *q++ == '-';
+        if (q == end || *q < '0' || *q > '9')
+            return NULL;
+        while (q < end && *q >= '0' && *q <= '9') {
+            if (ex < 10000)
+                ex = ex * 10 + (*q - '0');
+            q++;
+        }
+        p = q;
+    }
+    e = (exneg ? -ex : ex) - frac;
+    if (nd > 19 || m > (1ull << 53) || e < -22 || e > 22)
+        goto slow;
+    *out = e >= 0 ? (double)m * pow10_exact[e] : (double)m / pow10_exact[-e];
+    if (neg)
+        *out = -*out;
+    return p;
+slow: {
+        char buf[128], *stop;
+        size_t n = 0;
+        while (s + n < end && n < sizeof buf - 1 && s[n] != ',' && s[n] != '\n' && s[n] != '\r'
+               && s[n] != ' ' && s[n] != '\t')
+            n++;
+        if (n == 0 || n == sizeof buf - 1)
+            return NULL;
+        memcpy(buf, s, n);
+        buf[n] = '\0';
+        *out = strtod(buf, &stop);
+        if (stop == buf)
+            return NULL;
+        return s + (stop - buf);
+    }
+}
+
+static void table_clear(Table *t)
+{
+    int j;
+    for (j = 0; j < t->ncol; j++) {
+        free(t->name ? t->name[j] : NULL);
+        free(t->col ? t->col[j] : NULL);
+    }
+    free(t->name);
+    free(t->col);
+    t->name = NULL;
+    t->col = NULL;
+    t->ncol = 0;
+    t->nrow = 0;
+}
+
+/* The header: names split at commas, trimmed; none empty, none twice, one
+   of them "time". Returns the offset after the header line, or -1. */
+static long table_header(Table *t, const char *z, size_t len)
+{
+    size_t i = 0, eol;
+    int j, k, cap = 0;
+
+    for (eol = 0; eol < len && z[eol] != '\n'; eol++)
+        ;
+    for (;;) {
+        size_t a = i, b;
+        while (a < eol && (z[a] == ' ' || z[a] == '\t'))
+            a++;
+        for (b = a; b < eol && z[b] != ','; b++)
+            ;
+        i = b;
+        while (b > a && (z[b - 1] == ' ' || z[b - 1] == '\t' || z[b - 1] == '\r'))
+            b--;
+        if (b == a) {
+            table_error(t->path, z, len, 1, (int)a + 1, "empty column name in the header");
+            return -1;
+        }
+        if (t->ncol == cap) {
+            cap = cap ? 2 * cap : 16;
+            t->name = xrealloc(t->name, (size_t)cap * sizeof *t->name);
+        }
+        t->name[t->ncol] = xmalloc(b - a + 1);
+        memcpy(t->name[t->ncol], z + a, b - a);
+        t->name[t->ncol][b - a] = '\0';
+        for (k = 0; k < t->ncol; k++)
+            if (strcmp(t->name[k], t->name[t->ncol]) == 0) {
+                table_error(t->path, z, len, 1, (int)a + 1, "column '%s' appears twice in the header", t->name[k]);
+                t->ncol++;
+                return -1;
+            }
+        t->ncol++;
+        if (i >= eol)
+            break;
+        i++;                                      /* the comma */
+    }
+    t->tcol = -1;
+    for (j = 0; j < t->ncol; j++)
+        if (strcmp(t->name[j], "time") == 0)
+            t->tcol = j;
+    if (t->tcol < 0) {
+        table_error(t->path, z, len, 1, 1, "no 'time' column in the header");
+        return -1;
+    }
+    return eol < len ? (long)eol + 1 : (long)len;
+}
+
+/* The rows: ncol numbers each, time never decreasing. 0 or -1. */
+static int table_rows(Table *t, const char *z, size_t len, size_t start)
+{
+    const char *p = z + start, *end = z + len;
+    long line = 2, cap = 0;
+    int j;
+    double tprev = -INFINITY;
+
+    t->col = calloc((size_t)t->ncol, sizeof *t->col);
+    if (!t->col)
+        INTERNAL("out of memory");
+    cap = (long)(len - start) / (long)(2 * t->ncol) + 16;   /* a row has at least two bytes a cell */
+    if (cap > 1 << 20)
+        cap = 1 << 20;
+    for (j = 0; j < t->ncol; j++)
+        t->col[j] = xmalloc((size_t)cap * sizeof **t->col);
+    while (p < end) {
+        const char *bol = p;
+        if (*p == '\n' || (*p == '\r' && p + 1 < end && p[1] == '\n')) {
+            const char *q = p;                    /* blank lines may only end the file */
+            while (q < end && (*q == '\n' || *q == '\r' || *q == ' ' || *q == '\t'))
+                q++;
+            if (q == end)
+                break;
+            table_error(t->path, z, len, line, 1, "empty line between rows");
+            return -1;
+        }
+        if (t->nrow == cap) {
+            cap *= 2;
+            for (j = 0; j < t->ncol; j++)
+                t->col[j] = xrealloc(t->col[j], (size_t)cap * sizeof **t->col);
+        }
+        for (j = 0; j < t->ncol; j++) {
+            const char *q;
+            double v;
+            while (p < end && (*p == ' ' || *p == '\t'))
+                p++;
+            if (p == end || *p == ',' || *p == '\n' || *p == '\r') {
+                if (p == end || *p != ',')
+                    table_error(t->path, z, len, line, (int)(p - bol) + 1,
+                                "row has %d cells, the header %d", j, t->ncol);
+                else
+                    table_error(t->path, z, len, line, (int)(p - bol) + 1, "empty cell (column '%s')", t->name[j]);
+                return -1;
+            }
+            q = num_parse(p, end, &v);
+            if (q) {
+                while (q < end && (*q == ' ' || *q == '\t'))
+                    q++;
+                if (q < end && *q != ',' && *q != '\n' && *q != '\r')
+                    q = NULL;
+            }
+            if (!q) {
+                const char *w = p;
+                while (w < end && *w != ',' && *w != '\n' && *w != '\r')
+                    w++;
+                table_error(t->path, z, len, line, (int)(p - bol) + 1, "cell '%.*s' (column '%s') is not a number",
+                            (int)(w - p > 40 ? 40 : w - p), p, t->name[j]);
+                return -1;
+            }
+            t->col[j][t->nrow] = v;
+            p = q;
+            if (j + 1 < t->ncol) {
+                if (p == end || *p != ',') {
+                    table_error(t->path, z, len, line, (int)(p - bol) + 1,
+                                "row has %d cells, the header %d", j + 1, t->ncol);
+                    return -1;
+                }
+                p++;
+            }
+        }
+        if (p < end && *p == '\r')
+            p++;
+        if (p < end && *p != '\n') {
+            table_error(t->path, z, len, line, (int)(p - bol) + 1, "row has more than the header's %d cells", t->ncol);
+            return -1;
+        }
+        if (p < end)
+            p++;
+        {
+            double tt = t->col[t->tcol][t->nrow];
+            if (!isfinite(tt)) {
+                table_error(t->path, z, len, line, 1, "time is not a finite number");
+                return -1;
+            }
+            if (tt < tprev) {
+                table_error(t->path, z, len, line, 1, "time %.10g is less than the time %.10g before it", tt, tprev);
+                return -1;
+            }
+            tprev = tt;
+        }
+        t->nrow++;
+        line++;
+    }
+    if (t->nrow == 0) {
+        table_error(t->path, z, len, 2, 0, "no rows after the header");
+        return -1;
+    }
+    return 0;
+}
+
+int table_read(const char *path, Table *t)
+{
+    int fd;
+    struct stat st;
+    const char *z;
+    size_t len;
+    long start;
+    int rc = CMP_BAD_INPUT;
+
+    memset(t, 0, sizeof *t);
+    t->path = path;
+    fd = open(path, O_RDONLY);
+    if (fd < 0 || fstat(fd, &st) != 0) {
+        fprintf(stderr, "spool: error: cannot read '%s': %s\n", path, strerror(errno));
+            if (fd >= 0)
+            close(fd);
+        return CMP_BAD_INPUT;
+    }
+    if (!S_ISREG(st.st_mode) || st.st_size == 0) {
+        fprintf(stderr, "%s:1:1: error: %s\n", path, S_ISREG(st.st_mode) ? "empty file: expected a header line of signal names" : "not a regular file");
+            close(fd);
+        return CMP_BAD_INPUT;
+    }
+    len = (size_t)st.st_size;
+    z = mmap(NULL, len, PROT_READ, MAP_PRIVATE, fd, 0);
+    close(fd);
+    if (z == MAP_FAILED) {
+        fprintf(stderr, "spool: error: cannot map '%s': %s\n", path, strerror(errno));
+            return CMP_BAD_INPUT;
+    }
+    posix_madvise((void *)z, len, POSIX_MADV_SEQUENTIAL);
+    start = table_header(t, z, len);
+    if (start >= 0 && table_rows(t, z, len, (size_t)start) == 0)
+        rc = 0;
+    munmap((void *)z, len);
+    if (rc != 0)
+        table_clear(t);
+    return rc;
+}
+
+void table_free(Table *t)
+{
+    table_clear(t);
+}
+
+int table_col(const Table *t, const char *name)
+{
+    int j;
+    for (j = 0; j < t->ncol; j++)
+        if (strcmp(t->name[j], name) == 0)
+            return j;
+    return -1;
+}
