@@ -7,6 +7,7 @@
 
 #include <errno.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -87,6 +88,46 @@ static void cmp_print(Arena *a, const SigResult *r, int width)
     printf(" over %ld instants\n", r->nrmse_n);
 }
 
+/* The signals lo..hi-1 of res compared (a thread's share). */
+typedef struct TubeJob {
+    const Table *ref, *run;
+    const Align *al;
+    SigResult *res;
+    int lo, hi;
+} TubeJob;
+
+static void *cmp_job(void *arg)
+{
+    TubeJob *j = arg;
+    int i;
+    for (i = j->lo; i < j->hi; i++)
+        if (j->res[i].jrun >= 0)
+            tube_signal(j->ref, j->run, j->al, &j->res[i], NULL);
+    return NULL;
+}
+
+/* All signals of res, in two threads (the machine's usual two cores). */
+static void cmp_signals(const Table *ref, const Table *run, const Align *al, SigResult *res, int nres)
+{
+    TubeJob job[2];
+    pthread_t th;
+    int k, threaded;
+    for (k = 0; k < 2; k++) {
+        job[k].ref = ref;
+        job[k].run = run;
+        job[k].al = al;
+        job[k].res = res;
+        job[k].lo = k == 0 ? 0 : nres / 2;
+        job[k].hi = k == 0 ? nres / 2 : nres;
+    }
+    threaded = nres > 1 && pthread_create(&th, NULL, cmp_job, &job[1]) == 0;
+    cmp_job(&job[0]);
+    if (threaded)
+        pthread_join(th, NULL);
+    else
+        cmp_job(&job[1]);
+}
+
 /* The comparison of two files read: the lines, the verdict, the report.
    Used by spool diff and spool golden. */
 static int cmp_tables(Arena *a, const Args *o, const Table *ref, const Table *run, int quiet_pass)
@@ -124,13 +165,13 @@ static int cmp_tables(Arena *a, const Args *o, const Table *ref, const Table *ru
         r->tol = tol_for(&ts, r->name, tol_default, &over);
         if (r->tol.ignore)
             continue;
-        if (r->jrun >= 0)
-            tube_signal(ref, run, &al, r, NULL);
         if ((int)strlen(r->name) > width)
             width = (int)strlen(r->name);
-        nfail += !r->pass;
         nres++;
     }
+    cmp_signals(ref, run, &al, res, nres);
+    for (j = 0; j < nres; j++)
+        nfail += !res[j].pass;
     for (j = 0; j < nres; j++)
         if (!(quiet_pass && res[j].pass))
             cmp_print(a, &res[j], width);
@@ -181,12 +222,8 @@ int cmp_diff(Arena *a, const Args *o)
     Table ref, run;
     int rc;
 
-    if ((rc = table_read(o->file, &ref)) != 0)
+    if ((rc = table_read_two(o->file, &ref, o->file2, &run)) != 0)
         return rc;
-    if ((rc = table_read(o->file2, &run)) != 0) {
-        table_free(&ref);
-        return rc;
-    }
     rc = cmp_tables(a, o, &ref, &run, 0);
     table_free(&ref);
     table_free(&run);
@@ -206,12 +243,8 @@ int cmp_plot(Arena *a, const Args *o)
 
     memset(&ref, 0, sizeof ref);
     memset(&al, 0, sizeof al);
-    if ((rc = table_read(o->file, &run)) != 0)
+    if ((rc = have_ref ? table_read_two(o->file, &run, o->file2, &ref) : table_read(o->file, &run)) != 0)
         return rc;
-    if (have_ref && (rc = table_read(o->file2, &ref)) != 0) {
-        table_free(&run);
-        return rc;
-    }
     if (o->signals && (rc = cmp_check_list(a, o->signals, &run)) != 0)
         goto done;
     p = arena_alloc(a, (size_t)run.ncol * sizeof *p);

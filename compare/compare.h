@@ -22,18 +22,17 @@ typedef struct Table {
     int tcol;                                     /* the index of "time" */
     long nrow;
     double **col;                                 /* col[j][i]: column j, row i (line i + 2) */
+    char *err;                                    /* the message of a failed read, until printed */
 } Table;
 
 /* Read path into t. 0, or CMP_BAD_INPUT after a "path:line:col: error:"
    message on stderr (unreadable, empty, no time column, a cell that is not
    a number, a ragged row, time decreasing). */
 int table_read(const char *path, Table *t);
+/* Both at once (a thread each); the messages in the order a, b. */
+int table_read_two(const char *path_a, Table *a, const char *path_b, Table *b);
 void table_free(Table *t);
 int table_col(const Table *t, const char *name);  /* -1 if absent */
-/* "path:line:col: error: message", the line and a caret under col (1-based;
-   0: no caret), as diag prints for a model. */
-void table_error(const char *path, const char *text, size_t len, long line, int col,
-                 const char *fmt, ...) PRINTF_LIKE(6, 7);
 
 /* ----------------------------------------------------------- tolerance.c */
 

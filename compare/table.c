@@ -8,6 +8,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
@@ -15,18 +16,23 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-void table_error(const char *path, const char *text, size_t len, long line, int col,
-                 const char *fmt, ...)
+/* "path:line:col: error: message", the line and a caret under col (1-based;
+   0: no caret), as diag prints for a model; kept in t->err until
+   table_read prints it (two files read at once report in order). */
+static void table_error(Table *t, const char *text, size_t len, long line, int col, const char *fmt, ...)
+    PRINTF_LIKE(6, 7);
+static void table_error(Table *t, const char *text, size_t len, long line, int col, const char *fmt, ...)
 {
     va_list ap;
-    size_t bol = 0, eol, n;
+    size_t bol = 0, eol, n, used;
     long l;
+    char msg[512];
 
-    fprintf(stderr, "%s:%ld:%d: error: ", path, line, col > 0 ? col : 1);
     va_start(ap, fmt);
-    vfprintf(stderr, fmt, ap);
+    vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
-    fputc('\n', stderr);
+    t->err = xmalloc(strlen(t->path) + sizeof msg + 2 * 170 + 64);
+    used = (size_t)sprintf(t->err, "%s:%ld:%d: error: %s\n", t->path, line, col > 0 ? col : 1, msg);
     if (!text || col <= 0)
         return;
     for (l = 1; l < line && bol < len; bol++)     /* the start of the line */
@@ -37,9 +43,11 @@ void table_error(const char *path, const char *text, size_t len, long line, int 
     n = eol - bol;
     if (n == 0 || (size_t)col > n + 1)
         return;
-    if (n > 160 && (size_t)col < 150)             /* a long row: its start is enough */
+    if (n > 160)                                  /* a long row: its start is enough */
         n = 160;
-    fprintf(stderr, "    %.*s\n    %*s^\n", (int)n, text + bol, col - 1, "");
+    if ((size_t)col > 160)
+        return;
+    sprintf(t->err + used, "    %.*s\n    %*s^\n", (int)n, text + bol, col - 1, "");
 }
 
 /* 10^0 .. 10^22 are exact doubles. */
@@ -54,57 +62,41 @@ static const double pow10_exact[] = {
    goes to strtod on a copy. Returns the end of the number, or NULL. */
 static const char *num_parse(const char *p, const char *end, double *out)
 {
-    const char *s = p, *digits;
+    const char *s = p, *q, *f;
     unsigned long long m = 0;
-    int neg = 0, nd = 0, e = 0, frac = 0, ex = 0, exneg = 0;
+    int neg = 0, nd, frac = 0, ex = 0, exneg = 0, e;
 
     if (p < end && (*p == '-' || *p == '+'))
         neg = *p++ == '-';
-    digits = p;
-    while (p < end && *p >= '0' && *p <= '9') {
-        if (nd < 19) {
-            m = m * 10 + (unsigned)(*p - '0');
-            if (m) nd++;
-        } else {
-            nd = 99;
-        }
-        p++;
+    for (q = p; q < end && (unsigned)(*q - '0') < 10; q++)
+        m = m * 10 + (unsigned)(*q - '0');
+    nd = (int)(q - p);
+    if (q < end && *q == '.') {
+        for (f = ++q; q < end && (unsigned)(*q - '0') < 10; q++)
+            m = m * 10 + (unsigned)(*q - '0');
+        frac = (int)(q - f);
+        nd += frac;
     }
-    if (p < end && *p == '.') {
-        p++;
-        while (p < end && *p >= '0' && *p <= '9') {
-            if (nd < 19) {
-                m = m * 10 + (unsigned)(*p - '0');
-                if (m) nd++;
-                frac++;
-            } else {
-                nd = 99;
-            }
-            p++;
-        }
-    }
-    if (p == digits || (p == digits + 1 && *digits == '.'))
+    if (nd == 0)
         goto slow;                                /* nan, inf, or not a number */
-    if (p < end && (*p == 'e' || *p == 'E')) {
-        const char *q = p + 1;
-        if (q < end && (*q == '-' || *q == '+'))
-            exneg = *q++ == '-';
-        if (q == end || *q < '0' || *q > '9')
+    if (q < end && (*q == 'e' || *q == 'E')) {
+        const char *x = q + 1;
+        if (x < end && (*x == '-' || *x == '+'))
+            exneg = *x++ == '-';
+        if (x == end || (unsigned)(*x - '0') >= 10)
             return NULL;
-        while (q < end && *q >= '0' && *q <= '9') {
+        for (; x < end && (unsigned)(*x - '0') < 10; x++)
             if (ex < 10000)
-                ex = ex * 10 + (*q - '0');
-            q++;
-        }
-        p = q;
+                ex = ex * 10 + (*x - '0');
+        q = x;
     }
     e = (exneg ? -ex : ex) - frac;
     if (nd > 19 || m > (1ull << 53) || e < -22 || e > 22)
-        goto slow;
+        goto slow;                                /* 19 digits cannot overflow 64 bits */
     *out = e >= 0 ? (double)m * pow10_exact[e] : (double)m / pow10_exact[-e];
     if (neg)
         *out = -*out;
-    return p;
+    return q;
 slow: {
         char buf[128], *stop;
         size_t n = 0;
@@ -156,7 +148,7 @@ static long table_header(Table *t, const char *z, size_t len)
         while (b > a && (z[b - 1] == ' ' || z[b - 1] == '\t' || z[b - 1] == '\r'))
             b--;
         if (b == a) {
-            table_error(t->path, z, len, 1, (int)a + 1, "empty column name in the header");
+            table_error(t, z, len, 1, (int)a + 1, "empty column name in the header");
             return -1;
         }
         if (t->ncol == cap) {
@@ -168,7 +160,7 @@ static long table_header(Table *t, const char *z, size_t len)
         t->name[t->ncol][b - a] = '\0';
         for (k = 0; k < t->ncol; k++)
             if (strcmp(t->name[k], t->name[t->ncol]) == 0) {
-                table_error(t->path, z, len, 1, (int)a + 1, "column '%s' appears twice in the header", t->name[k]);
+                table_error(t, z, len, 1, (int)a + 1, "column '%s' appears twice in the header", t->name[k]);
                 t->ncol++;
                 return -1;
             }
@@ -182,7 +174,7 @@ static long table_header(Table *t, const char *z, size_t len)
         if (strcmp(t->name[j], "time") == 0)
             t->tcol = j;
     if (t->tcol < 0) {
-        table_error(t->path, z, len, 1, 1, "no 'time' column in the header");
+        table_error(t, z, len, 1, 1, "no 'time' column in the header");
         return -1;
     }
     return eol < len ? (long)eol + 1 : (long)len;
@@ -199,9 +191,14 @@ static int table_rows(Table *t, const char *z, size_t len, size_t start)
     t->col = calloc((size_t)t->ncol, sizeof *t->col);
     if (!t->col)
         INTERNAL("out of memory");
-    cap = (long)(len - start) / (long)(2 * t->ncol) + 16;   /* a row has at least two bytes a cell */
-    if (cap > 1 << 20)
-        cap = 1 << 20;
+    {                                             /* the rows: at most the lines left, plus one unterminated */
+        const char *z1 = z + start, *nl;
+        cap = 1;
+        while ((nl = memchr(z1, '\n', (size_t)(end - z1))) != NULL) {
+            cap++;
+            z1 = nl + 1;
+        }
+    }
     for (j = 0; j < t->ncol; j++)
         t->col[j] = xmalloc((size_t)cap * sizeof **t->col);
     while (p < end) {
@@ -212,7 +209,7 @@ static int table_rows(Table *t, const char *z, size_t len, size_t start)
                 q++;
             if (q == end)
                 break;
-            table_error(t->path, z, len, line, 1, "empty line between rows");
+            table_error(t, z, len, line, 1, "empty line between rows");
             return -1;
         }
         if (t->nrow == cap) {
@@ -227,10 +224,10 @@ static int table_rows(Table *t, const char *z, size_t len, size_t start)
                 p++;
             if (p == end || *p == ',' || *p == '\n' || *p == '\r') {
                 if (p == end || *p != ',')
-                    table_error(t->path, z, len, line, (int)(p - bol) + 1,
+                    table_error(t, z, len, line, (int)(p - bol) + 1,
                                 "row has %d cells, the header %d", j, t->ncol);
                 else
-                    table_error(t->path, z, len, line, (int)(p - bol) + 1, "empty cell (column '%s')", t->name[j]);
+                    table_error(t, z, len, line, (int)(p - bol) + 1, "empty cell (column '%s')", t->name[j]);
                 return -1;
             }
             q = num_parse(p, end, &v);
@@ -244,7 +241,7 @@ static int table_rows(Table *t, const char *z, size_t len, size_t start)
                 const char *w = p;
                 while (w < end && *w != ',' && *w != '\n' && *w != '\r')
                     w++;
-                table_error(t->path, z, len, line, (int)(p - bol) + 1, "cell '%.*s' (column '%s') is not a number",
+                table_error(t, z, len, line, (int)(p - bol) + 1, "cell '%.*s' (column '%s') is not a number",
                             (int)(w - p > 40 ? 40 : w - p), p, t->name[j]);
                 return -1;
             }
@@ -252,7 +249,7 @@ static int table_rows(Table *t, const char *z, size_t len, size_t start)
             p = q;
             if (j + 1 < t->ncol) {
                 if (p == end || *p != ',') {
-                    table_error(t->path, z, len, line, (int)(p - bol) + 1,
+                    table_error(t, z, len, line, (int)(p - bol) + 1,
                                 "row has %d cells, the header %d", j + 1, t->ncol);
                     return -1;
                 }
@@ -262,7 +259,7 @@ static int table_rows(Table *t, const char *z, size_t len, size_t start)
         if (p < end && *p == '\r')
             p++;
         if (p < end && *p != '\n') {
-            table_error(t->path, z, len, line, (int)(p - bol) + 1, "row has more than the header's %d cells", t->ncol);
+            table_error(t, z, len, line, (int)(p - bol) + 1, "row has more than the header's %d cells", t->ncol);
             return -1;
         }
         if (p < end)
@@ -270,11 +267,11 @@ static int table_rows(Table *t, const char *z, size_t len, size_t start)
         {
             double tt = t->col[t->tcol][t->nrow];
             if (!isfinite(tt)) {
-                table_error(t->path, z, len, line, 1, "time is not a finite number");
+                table_error(t, z, len, line, 1, "time is not a finite number");
                 return -1;
             }
             if (tt < tprev) {
-                table_error(t->path, z, len, line, 1, "time %.10g is less than the time %.10g before it", tt, tprev);
+                table_error(t, z, len, line, 1, "time %.10g is less than the time %.10g before it", tt, tprev);
                 return -1;
             }
             tprev = tt;
@@ -283,13 +280,25 @@ static int table_rows(Table *t, const char *z, size_t len, size_t start)
         line++;
     }
     if (t->nrow == 0) {
-        table_error(t->path, z, len, 2, 0, "no rows after the header");
+        table_error(t, z, len, 2, 0, "no rows after the header");
         return -1;
     }
     return 0;
 }
 
-int table_read(const char *path, Table *t)
+/* A message without a line, kept in t->err as table_error's. */
+static void table_say(Table *t, const char *fmt, ...) PRINTF_LIKE(2, 3);
+static void table_say(Table *t, const char *fmt, ...)
+{
+    va_list ap;
+    t->err = xmalloc(strlen(t->path) + 600);
+    va_start(ap, fmt);
+    vsnprintf(t->err, strlen(t->path) + 600, fmt, ap);
+    va_end(ap);
+}
+
+/* table_read without printing: the message stays in t->err. */
+static int table_load(const char *path, Table *t)
 {
     int fd;
     struct stat st;
@@ -302,21 +311,25 @@ int table_read(const char *path, Table *t)
     t->path = path;
     fd = open(path, O_RDONLY);
     if (fd < 0 || fstat(fd, &st) != 0) {
-        fprintf(stderr, "spool: error: cannot read '%s': %s\n", path, strerror(errno));
+        table_say(t, "spool: error: cannot read '%s': %s\n", path, strerror(errno));
             if (fd >= 0)
             close(fd);
         return CMP_BAD_INPUT;
     }
     if (!S_ISREG(st.st_mode) || st.st_size == 0) {
-        fprintf(stderr, "%s:1:1: error: %s\n", path, S_ISREG(st.st_mode) ? "empty file: expected a header line of signal names" : "not a regular file");
+        table_say(t, "%s:1:1: error: %s\n", path, S_ISREG(st.st_mode) ? "empty file: expected a header line of signal names" : "not a regular file");
             close(fd);
         return CMP_BAD_INPUT;
     }
     len = (size_t)st.st_size;
+#ifdef MAP_POPULATE
+    z = mmap(NULL, len, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);   /* one fault for the file, not one a page */
+#else
     z = mmap(NULL, len, PROT_READ, MAP_PRIVATE, fd, 0);
+#endif
     close(fd);
     if (z == MAP_FAILED) {
-        fprintf(stderr, "spool: error: cannot map '%s': %s\n", path, strerror(errno));
+        table_say(t, "spool: error: cannot map '%s': %s\n", path, strerror(errno));
             return CMP_BAD_INPUT;
     }
     posix_madvise((void *)z, len, POSIX_MADV_SEQUENTIAL);
@@ -329,9 +342,65 @@ int table_read(const char *path, Table *t)
     return rc;
 }
 
+static void table_print_error(Table *t)
+{
+    if (t->err) {
+        fputs(t->err, stderr);
+        free(t->err);
+        t->err = NULL;
+    }
+}
+
+int table_read(const char *path, Table *t)
+{
+    int rc = table_load(path, t);
+    table_print_error(t);
+    return rc;
+}
+
+typedef struct TableJob {
+    const char *path;
+    Table *t;
+    int rc;
+} TableJob;
+
+static void *table_job(void *arg)
+{
+    TableJob *j = arg;
+    j->rc = table_load(j->path, j->t);
+    return NULL;
+}
+
+int table_read_two(const char *path_a, Table *a, const char *path_b, Table *b)
+{
+    TableJob jb;
+    pthread_t th;
+    int ra, threaded;
+
+    jb.path = path_b;
+    jb.t = b;
+    jb.rc = 0;
+    threaded = pthread_create(&th, NULL, table_job, &jb) == 0;
+    ra = table_load(path_a, a);
+    if (threaded)
+        pthread_join(th, NULL);
+    else
+        table_job(&jb);
+    table_print_error(a);                         /* in the order of the command line */
+    table_print_error(b);
+    if (ra || jb.rc) {
+        if (!ra) table_clear(a);
+        if (!jb.rc) table_clear(b);
+        return CMP_BAD_INPUT;
+    }
+    return 0;
+}
+
 void table_free(Table *t)
 {
     table_clear(t);
+    free(t->err);
+    t->err = NULL;
 }
 
 int table_col(const Table *t, const char *name)

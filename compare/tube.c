@@ -8,6 +8,10 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* without a call into libm in the inner loops; no NaN reaches them */
+#define MIN(a, b) ((a) < (b) ? (a) : (b))
+#define MAX(a, b) ((a) > (b) ? (a) : (b))
+
 /* Rows within eps of each other are one instant: the files print 10
    significant digits, so the same instant computed two ways may differ by
    one unit in the last digit (1e-6 s at 1877 s), far below any step. */
@@ -106,7 +110,7 @@ void tube_trace_free(TubeTrace *tr)
 
 /* REF at time s by linear interpolation from the last row at or before s
    (after its event, if it has one) to the next; *seg moves forward only. */
-static int tube_ref_at(const double *t, const double *y, long n, double s, long *seg, double *v)
+static inline int tube_ref_at(const double *t, const double *y, long n, double s, long *seg, double *v)
 {
     if (s < t[0] || s > t[n - 1])
         return 0;
@@ -205,12 +209,12 @@ void tube_signal(const Table *ref, const Table *run, const Align *al, SigResult 
             lo = y[qmin[hmin]];
         /* and its ends */
         if (tube_ref_at(tt, y, nr, t - dt, &seg_lo, &v))
-            lo = fmin(lo, v), hi = fmax(hi, v);
+            lo = MIN(lo, v), hi = MAX(hi, v);
         if (tube_ref_at(tt, y, nr, t + dt, &seg_hi, &v))
-            lo = fmin(lo, v), hi = fmax(hi, v);
+            lo = MIN(lo, v), hi = MAX(hi, v);
         if (lo > hi)
             continue;                             /* outside REF's span */
-        tol = r->tol.abs + r->tol.rel * fmax(fabs(lo), fabs(hi));
+        tol = r->tol.abs + r->tol.rel * MAX(fabs(lo), fabs(hi));
         if (tr) {
             tr->lo[u] = lo - tol;
             tr->hi[u] = hi + tol;
@@ -264,8 +268,8 @@ void tube_signal(const Table *ref, const Table *run, const Align *al, SigResult 
             double rv = y[al->ref_b[u]], d = vals[nv - 1] - rv;
             sum2 += d * d;
             sumr += rv;
-            rlo = fmin(rlo, rv);
-            rhi = fmax(rhi, rv);
+            rlo = MIN(rlo, rv);
+            rhi = MAX(rhi, rv);
             nsum++;
         }
     }

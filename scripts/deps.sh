@@ -9,7 +9,7 @@ packages=$(sed 's/#.*//' "$here/packages.txt" | tr -s ' \t\n' '   ' | sed 's/^ /
 # The missing pieces as a word list, empty when all are there.
 missing() {
     m=""
-    for tool in cmake make flex bison cc; do
+    for tool in cmake make flex bison cc xmllint; do
         command -v "$tool" >/dev/null 2>&1 || m="$m $tool"
     done
     [ -f /usr/include/cvode/cvode.h ] || m="$m SUNDIALS(/usr/include/cvode/cvode.h)"
