@@ -17,6 +17,11 @@ DEMO_MODEL ?= $(firstword $(wildcard models/clutch_rig.spool examples/series_ori
 DEMO_CSV   ?= $(BUILD)/demo.csv
 DEMO_RT_CSV ?= $(BUILD)/demo-rt.csv
 DEMO_HIL   ?= $(BUILD)/demo-hil
+DEMO_SVG   ?= $(BUILD)/demo.svg
+# The rig's pictures and tolerances; another model: every signal, the default tolerances.
+comma      := ,
+DEMO_SIGNALS ?= $(if $(findstring clutch_rig,$(DEMO_MODEL)),p_chamber$(comma)x_piston$(comma)q_valve)
+DEMO_TOL   ?= $(if $(findstring clutch_rig,$(DEMO_MODEL)),models/clutch_rig_rt.tol)
 
 .PHONY: all deps configure build demo check sanitize clean
 
@@ -45,9 +50,10 @@ demo: build
 	$(SPOOL) report "$(DEMO_MODEL)" --step 1ms
 	$(SPOOL) compile "$(DEMO_MODEL)" -o "$(DEMO_HIL)" --step 1ms
 	$(SPOOL) run "$(DEMO_MODEL)" --solver rt --step 1ms --stop 2 --sample 1ms --no-progress --output "$(DEMO_RT_CSV)"
-	@echo "demo: the 1 ms step against CVODE, every column: NRMSE %, RMSE/mean %, instants"
-	@sh scripts/nrmse.sh "$(DEMO_CSV)" "$(DEMO_RT_CSV)" $$(head -n 1 "$(DEMO_CSV)" | cut -d, -f2- | tr , ' ')
-	@echo "demo: $(DEMO_MODEL) simulated for 2 s: $(DEMO_CSV) (CVODE), $(DEMO_RT_CSV) (NAME_step at 1 ms)"
+	@echo "demo: the 1 ms step against CVODE inside the tolerance tube$(if $(DEMO_TOL), of $(DEMO_TOL)) (spool diff):"
+	-$(SPOOL) diff "$(DEMO_CSV)" "$(DEMO_RT_CSV)" $(if $(DEMO_TOL),--tol "$(DEMO_TOL)")
+	$(SPOOL) plot "$(DEMO_RT_CSV)" "$(DEMO_CSV)" $(if $(DEMO_SIGNALS),--signals "$(DEMO_SIGNALS)") -o "$(DEMO_SVG)"
+	@echo "demo: $(DEMO_MODEL) simulated for 2 s: $(DEMO_CSV) (CVODE), $(DEMO_RT_CSV) (NAME_step at 1 ms), both in $(DEMO_SVG)"
 
 # The same tests with AddressSanitizer and UndefinedBehaviorSanitizer.
 sanitize: deps

@@ -128,7 +128,8 @@ int html_report(const char *dir, const char *refpath, const char *runpath, const
           ".verdict { font-size: 18px; font-weight: bold; padding: 8px 12px; display: inline-block; border-radius: 4px; }\n"
           ".ok { background: #dff3e3; color: #1d6b2f; } .bad { background: #fbe0e0; color: #a12222; }\n"
           "table { border-collapse: collapse; margin-top: 14px; font-size: 13px; }\n"
-          "th, td { border-bottom: 1px solid #ddd; padding: 4px 10px; text-align: right; }\n"
+          "th, td { border-bottom: 1px solid #ddd; padding: 4px 10px; text-align: right; white-space: nowrap; }\n"
+          "td.over { color: #a12222; font-weight: bold; background: #fdf0f0; }\n"
           "th { background: #f2f2f2; } td.name, th.name { text-align: left; font-family: monospace; }\n"
           "td.pass { color: #1d6b2f; font-weight: bold; text-align: center; } td.fail { color: #a12222; font-weight: bold; text-align: center; }\n"
           ".note { color: #555; font-size: 13px; max-width: 900px; }\n"
@@ -164,10 +165,11 @@ int html_report(const char *dir, const char *refpath, const char *runpath, const
             html_num(f, r->worst_t);
             fputs(" s</td>", f);
         } else {
-            fputs("<td>", f); html_num(f, r->worst_dev);
+            const char *over = r->outside ? " class=\"over\"" : "";
+            fprintf(f, "<td%s>", over); html_num(f, r->worst_dev);
             fputs("</td><td>", f); html_num(f, r->worst_t);
-            fputs("</td><td>", f); html_num(f, r->worst_ratio);
-            fprintf(f, "</td><td>%ld of %ld</td><td>", r->outside, r->checked);
+            fprintf(f, "</td><td%s>", over); html_num(f, r->worst_ratio);
+            fprintf(f, "</td><td%s>%ld of %ld</td><td%s>", over, r->outside, r->checked, r->nrmse_ok ? "" : " class=\"over\"");
             html_num(f, 100 * r->nrmse);
             fputs("</td><td>", f);
             if (r->tol.nrmse >= 0) html_num(f, 100 * r->tol.nrmse); else fputs("-", f);
