@@ -282,6 +282,29 @@ M
     grep -q 'is unchanged' "$tmp/err" && ok "broken model: golden unchanged" || { fail "broken model"; show; }
 }
 
+# examples/golden_project from outside, as a user's project: its two golden
+# tests pass; with the model changed (discharge coefficient 0.6 -> 0.66, 10 %
+# more outflow) they fail naming the signals; spool-update-goldens accepts the
+# change, and they pass again.
+case_cmake_example() {
+    cp -r "$src/examples/golden_project" "$tmp/proj"
+    cmake -S "$tmp/proj" -B "$tmp/proj/build" -DSPOOL_ROOT="$src" -DSPOOL_EXECUTABLE="$spool" >"$tmp/out" 2>&1 \
+        || { fail "cmake configure"; cat "$tmp/out"; return; }
+    ctest --test-dir "$tmp/proj/build" >"$tmp/out" 2>&1 && grep -q '100% tests passed, 0 tests failed out of 2' "$tmp/out" \
+        && ok "both golden tests pass" || { fail "golden tests"; cat "$tmp/out"; return; }
+    sed -i 's/parameter Cd: 1 = 0.6;/parameter Cd: 1 = 0.66;/' "$tmp/proj/tank.spool"
+    grep -q 'Cd: 1 = 0.66' "$tmp/proj/tank.spool" || { fail "could not change the model"; return; }
+    ctest --test-dir "$tmp/proj/build" --output-on-failure >"$tmp/out" 2>&1
+    grep -q '0% tests passed, 2 tests failed out of 2' "$tmp/out" && ok "both fail after the change" || { fail "not both failed"; cat "$tmp/out"; }
+    grep -q '^FAIL  outflow ' "$tmp/out" && grep -q '^FAIL  level ' "$tmp/out" && ok "failures name level and outflow" \
+        || { fail "signals not named"; cat "$tmp/out"; }
+    [ -f "$tmp/proj/build/tank_nominal-report/index.html" ] && xmllint --noout "$tmp/proj/build/tank_nominal-report/index.html" \
+        && ok "report written" || fail "no report"
+    cmake --build "$tmp/proj/build" --target spool-update-goldens >"$tmp/out" 2>&1 && grep -q 'rewritten' "$tmp/out" \
+        && ok "spool-update-goldens" || { fail "update"; cat "$tmp/out"; }
+    ctest --test-dir "$tmp/proj/build" >"$tmp/out" 2>&1 && ok "pass after the update" || { fail "after update"; cat "$tmp/out"; }
+}
+
 # tests/diff/bad: exit 2, nothing on stdout, stderr as NAME.err.
 bad_case() {
     name=$1
