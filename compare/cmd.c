@@ -15,7 +15,7 @@
 
 /* The defaults of a signal no option and no tolerance file line sets:
    0.1 % of the reference in value, nothing in time, no NRMSE bound. */
-static const Tol tol_default = {0, 1e-3, 0, -1, 0};
+static const Tol tol_default = {0, 1e-3, 0, -1, 0, 0};
 
 /* Does name match one of the comma-separated globs of list? */
 static int cmp_in_list(Arena *a, const char *list, const char *name)
@@ -83,9 +83,12 @@ static void cmp_print(Arena *a, const SigResult *r, int width)
     if (r->outside)
         printf(", outside the tube at %ld of %ld instants", r->outside, r->checked);
     printf("  NRMSE %s %%", cmp_num(a, 100 * r->nrmse));
-    if (r->tol.nrmse >= 0)
+    if (r->tol.nrmse >= 0 && !r->tol.nrmse_mean)
         printf(" (limit %s %%)", cmp_num(a, 100 * r->tol.nrmse));
-    printf(" over %ld instants\n", r->nrmse_n);
+    printf(" over %ld instants, RMSE/mean %s %%", r->nrmse_n, cmp_num(a, 100 * r->rmse_mean));
+    if (r->tol.nrmse >= 0 && r->tol.nrmse_mean)
+        printf(" (limit %s %%)", cmp_num(a, 100 * r->tol.nrmse));
+    printf("\n");
 }
 
 /* The signals lo..hi-1 of res compared (a thread's share). */

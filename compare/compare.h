@@ -41,6 +41,7 @@ int table_col(const Table *t, const char *name);  /* -1 if absent */
 typedef struct Tol {
     double abs, rel, time_tol, nrmse;
     int ignore;                                   /* not compared */
+    int nrmse_mean;                               /* the bound is on RMSE/|mean of REF| (the DCT paper's form), not RMSE/range */
 } Tol;
 
 /* One line of a tolerance file: a glob and the keys it sets. */
@@ -50,7 +51,7 @@ typedef struct TolRule {
     unsigned mask;                                /* TOL_* bits */
     long line;
 } TolRule;
-enum { TOL_ABS = 1, TOL_REL = 2, TOL_TIME = 4, TOL_NRMSE = 8, TOL_IGNORE = 16 };
+enum { TOL_ABS = 1, TOL_REL = 2, TOL_TIME = 4, TOL_NRMSE = 8, TOL_IGNORE = 16, TOL_NRMSE_BY = 32 };
 
 typedef struct TolSet {
     TolRule *rule;

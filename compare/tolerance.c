@@ -39,6 +39,7 @@ static Tol tol_apply(Tol t, const Tol *set, unsigned mask)
     if (mask & TOL_TIME) t.time_tol = set->time_tol;
     if (mask & TOL_NRMSE) t.nrmse = set->nrmse;
     if (mask & TOL_IGNORE) t.ignore = set->ignore;
+    if (mask & TOL_NRMSE_BY) t.nrmse_mean = set->nrmse_mean;
     return t;
 }
 
@@ -105,7 +106,7 @@ static Span tol_span(int file, const char *text, const char *lo, const char *hi)
 static int tol_line(Arena *a, TolSet *ts, int file, const char *text, char *z, long line)
 {
     static const struct { const char *name; unsigned bit; } keys[] = {
-        {"abs", TOL_ABS}, {"rel", TOL_REL}, {"time-tol", TOL_TIME}, {"nrmse", TOL_NRMSE}};
+        {"abs", TOL_ABS}, {"rel", TOL_REL}, {"time-tol", TOL_TIME}, {"nrmse", TOL_NRMSE}, {"nrmse-by", TOL_NRMSE_BY}};
     TolRule r;
     char *p = z, *g;
     size_t k;
@@ -148,7 +149,7 @@ static int tol_line(Arena *a, TolSet *ts, int file, const char *text, char *z, l
             if ((size_t)(eq - w) == strlen(keys[k].name) && strncmp(w, keys[k].name, (size_t)(eq - w)) == 0)
                 break;
         if (k == sizeof keys / sizeof keys[0]) {
-            diag_error(tol_span(file, text, w, eq), "unknown key '%.*s': abs, rel, time-tol, nrmse or ignore",
+            diag_error(tol_span(file, text, w, eq), "unknown key '%.*s': abs, rel, time-tol, nrmse, nrmse-by or ignore",
                        (int)(eq - w), w);
             return -1;
         }
@@ -169,6 +170,17 @@ static int tol_line(Arena *a, TolSet *ts, int file, const char *text, char *z, l
         }
         save = *we;
         *we = '\0';
+        if (keys[k].bit == TOL_NRMSE_BY) {
+            if (strcmp(eq + 1, "range") != 0 && strcmp(eq + 1, "mean") != 0) {
+                diag_error(tol_span(file, text, eq + 1, we), "nrmse-by: '%s' is not 'range' or 'mean'", eq + 1);
+                *we = save;
+                return -1;
+            }
+            r.set.nrmse_mean = strcmp(eq + 1, "mean") == 0;
+            r.mask |= TOL_NRMSE_BY;
+            *we = save;
+            continue;
+        }
         if (!tol_value(eq + 1, (int)keys[k].bit, &v, &why)) {
             diag_error(tol_span(file, text, eq + 1, we), "%s: '%s' is not %s", keys[k].name, eq + 1, why);
             *we = save;

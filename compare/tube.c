@@ -285,6 +285,9 @@ void tube_signal(const Table *ref, const Table *run, const Align *al, SigResult 
         r->nrmse = range > 0 ? r->rmse / range : r->rmse == 0 ? 0 : INFINITY;
         r->rmse_mean = mean > 0 ? r->rmse / mean : r->rmse == 0 ? 0 : INFINITY;
     }
-    r->nrmse_ok = r->tol.nrmse < 0 || (isfinite(r->nrmse) && r->nrmse <= r->tol.nrmse);
+    {
+        double m = r->tol.nrmse_mean ? r->rmse_mean : r->nrmse;
+        r->nrmse_ok = r->tol.nrmse < 0 || (isfinite(m) && m <= r->tol.nrmse);
+    }
     r->pass = !r->nan_ref && !r->nan_run && r->outside == 0 && r->nrmse_ok && r->checked > 0;
 }

@@ -195,8 +195,14 @@ rig_metrics() {
         --output "$tmp/rt.csv" --no-progress || { bad "spool run --solver rt failed"; return 1; }
     "$spool" run "$@" --rtol 1e-8 --atol 1e-10 --stop 2 --sample 1ms \
         --output "$tmp/cv.csv" --no-progress || { bad "spool run (CVODE) failed"; return 1; }
-    sh "$src/scripts/nrmse.sh" "$tmp/cv.csv" "$tmp/rt.csv" p_chamber x_piston q_valve >"$tmp/metrics.txt" \
-        || { bad "scripts/nrmse.sh failed"; return 1; }
+    # spool diff's NRMSE (RMSE / range of the reference, on the instants both
+    # files have, after an event); its tube is opened wide: only the NRMSE counts here
+    "$spool" diff "$tmp/cv.csv" "$tmp/rt.csv" --signals p_chamber,x_piston,q_valve --abs 1e30 >"$tmp/diff.txt" \
+        || { bad "spool diff failed: $(cat "$tmp/diff.txt")"; return 1; }
+    awk '$1 == "PASS" { for (i = 3; i < NF; i++) if ($i == "NRMSE") e = $(i + 1); else if ($i == "over") n = $(i + 1)
+                        else if ($i == "RMSE/mean") m = $(i + 1); print $2, e, m, n }' \
+        "$tmp/diff.txt" >"$tmp/metrics.txt"
+    [ "$(wc -l <"$tmp/metrics.txt")" = 3 ] || { bad "no NRMSE of three signals in: $(cat "$tmp/diff.txt")"; return 1; }
     # every instant of the 1 ms grid compared, none missing from either file
     awk '$4 != 2001 { exit 1 }' "$tmp/metrics.txt" || { bad "not 2001 common instants: $(cat "$tmp/metrics.txt")"; return 1; }
     # largest |p_chamber - p_ref| of the step over fill and engagement
