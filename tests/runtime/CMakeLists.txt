@@ -3,7 +3,7 @@
 set(RUNTIME_TEST_MODELS model_spring.c model_lag.c model_zoh.c model_roberts.c model_clock.c)
 
 add_executable(test_runtime test_runtime.c harness.c ${RUNTIME_TEST_MODELS})
-target_link_libraries(test_runtime PRIVATE spoolrt m)
+target_link_libraries(test_runtime PRIVATE spoolrt spoolcmp m)   # spoolcmp: the CSV reader
 
 # one ctest entry per case; `test_runtime` alone runs them all
 set(RUNTIME_TEST_CASES

@@ -4,6 +4,7 @@
 */
 #define _POSIX_C_SOURCE 200809L
 #include "harness.h"
+#include "compare.h"                              /* table_read: the CSV reader of spool diff */
 
 #include <dirent.h>
 #include <fcntl.h>
@@ -134,62 +135,34 @@ int run(const SpoolModel *m, const char *fmt, ...)
     return rc;
 }
 
-static int split_line(char *line, char **cell, int max)
-{
-    int n = 0;
-    char *p = line;
-    line[strcspn(line, "\r\n")] = '\0';
-    for (;;) {
-        char *comma = strchr(p, ',');
-        if (n < max)
-            cell[n] = p;
-        n++;
-        if (!comma)
-            return n;
-        *comma = '\0';
-        p = comma + 1;
-    }
-}
-
+/* A result CSV through compare/table.c, the reader spool diff uses (its
+   messages: file:line:col on stderr), copied into the row-major Csv. */
 int csv_read(Csv *c, const char *path)
 {
-    FILE *f = fopen(path, "r");
-    char *line = NULL, *cell[256];
-    size_t cap = 0;
-    int i, n, rowcap = 0;
+    Table t;
+    long i;
+    int j;
 
     memset(c, 0, sizeof *c);
-    if (!f)
+    if (table_read(path, &t) != 0)
         return -1;
-    if (getline(&line, &cap, f) < 0) {
-        fclose(f);
-        free(line);
+    c->ncol = t.ncol;
+    c->nrow = (int)t.nrow;
+    c->name = calloc((size_t)t.ncol, sizeof *c->name);
+    c->v = malloc((size_t)t.nrow * (size_t)t.ncol * sizeof *c->v);
+    if (!c->name || !c->v) {
+        table_free(&t);
+        csv_free(c);
         return -1;
     }
-    c->ncol = split_line(line, cell, 256);
-    c->name = calloc((size_t)c->ncol, sizeof *c->name);
-    for (i = 0; i < c->ncol; i++) {
-        c->name[i] = malloc(strlen(cell[i]) + 1);
-        strcpy(c->name[i], cell[i]);
+    for (j = 0; j < t.ncol; j++) {
+        c->name[j] = malloc(strlen(t.name[j]) + 1);
+        if (c->name[j])
+            strcpy(c->name[j], t.name[j]);
+        for (i = 0; i < t.nrow; i++)
+            c->v[(size_t)i * (size_t)t.ncol + (size_t)j] = t.col[j][i];
     }
-    while (getline(&line, &cap, f) >= 0) {
-        n = split_line(line, cell, 256);
-        if (n != c->ncol) {
-            fprintf(stderr, "%s: row %d has %d cells, header %d\n", path, c->nrow + 2, n, c->ncol);
-            fclose(f);
-            free(line);
-            return -1;
-        }
-        if (c->nrow == rowcap) {
-            rowcap = rowcap ? 2 * rowcap : 256;
-            c->v = realloc(c->v, (size_t)rowcap * (size_t)c->ncol * sizeof *c->v);
-        }
-        for (i = 0; i < n; i++)
-            CSV(c, c->nrow, i) = strtod(cell[i], NULL);
-        c->nrow++;
-    }
-    free(line);
-    fclose(f);
+    table_free(&t);
     return 0;
 }
 

@@ -2,7 +2,7 @@
 # a closed form or a published reference at a stated tolerance. Arguments: the spool binary and
 # the source tree; everything they write goes to a mkdtemp directory.
 add_library(simcheck STATIC simcheck.c)
-target_link_libraries(simcheck PUBLIC m)
+target_link_libraries(simcheck PUBLIC spoolcmp m)     # spoolcmp: the CSV reader of spool diff
 target_compile_options(simcheck PRIVATE -Werror -pedantic)
 
 foreach(t robertson mass_spring orifice_drain inputs output sampled)

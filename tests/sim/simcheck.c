@@ -4,6 +4,7 @@
 */
 #define _XOPEN_SOURCE 700              /* realpath, mkdtemp, getline */
 #include "simcheck.h"
+#include "compare.h"                              /* table_read: the CSV reader of spool diff */
 
 #include <dirent.h>
 #include <errno.h>
@@ -24,101 +25,35 @@ static int g_pass, g_fail;
 
 /* ------------------------------------------------------------- CSV */
 
-static int split_line(char *line, char ***cells, int *n)
-{
-    int cap = 8;
-    char *z = line, **c = malloc((size_t)cap * sizeof *c);
-    if (!c)
-        return -1;
-    *n = 0;
-    for (;;) {
-        char *comma = strchr(z, ',');
-        size_t len;
-        if (comma)
-            *comma = '\0';
-        len = strlen(z);
-        while (len > 0 && (z[len - 1] == '\n' || z[len - 1] == '\r'))
-            z[--len] = '\0';
-        if (*n == cap) {
-            char **nc = realloc(c, (size_t)(cap *= 2) * sizeof *nc);
-            if (!nc) {
-                free(c);
-                return -1;
-            }
-            c = nc;
-        }
-        c[(*n)++] = z;
-        if (!comma)
-            break;
-        z = comma + 1;
-    }
-    *cells = c;
-    return 0;
-}
-
+/* A result CSV through compare/table.c, the reader spool diff uses (its
+   messages: file:line:col on stderr), copied into the row-major Csv. */
 int csv_read(const char *path, Csv *c)
 {
-    FILE *f = fopen(path, "r");
-    char *line = NULL, **cells = NULL;
-    size_t cap = 0;
-    long ln = 0;
-    int n, i, rc = 1, rowcap = 0;
+    Table t;
+    long i;
+    int j;
 
     memset(c, 0, sizeof *c);
-    if (!f) {
-        printf("  cannot open %s: %s\n", path, strerror(errno));
+    if (table_read(path, &t) != 0)
+        return 1;
+    c->ncol = t.ncol;
+    c->nrow = (int)t.nrow;
+    c->name = calloc((size_t)t.ncol, sizeof *c->name);
+    c->v = malloc((size_t)t.nrow * (size_t)t.ncol * sizeof *c->v);
+    if (!c->name || !c->v) {
+        table_free(&t);
+        csv_free(c);
         return 1;
     }
-    while (getline(&line, &cap, f) != -1) {
-        ln++;
-        if (split_line(line, &cells, &n) != 0)
-            goto done;
-        if (ln == 1) {
-            c->ncol = n;
-            c->name = calloc((size_t)n, sizeof *c->name);
-            if (!c->name)
-                goto done;
-            for (i = 0; i < n; i++)
-                if (!(c->name[i] = strdup(cells[i])))
-                    goto done;
-        } else {
-            if (n != c->ncol) {
-                printf("  %s:%ld: %d cells, header has %d\n", path, ln, n, c->ncol);
-                goto done;
-            }
-            if (c->nrow == rowcap) {
-                double *nv;
-                rowcap = rowcap ? 2 * rowcap : 256;
-                nv = realloc(c->v, (size_t)rowcap * (size_t)c->ncol * sizeof *nv);
-                if (!nv)
-                    goto done;
-                c->v = nv;
-            }
-            for (i = 0; i < n; i++) {
-                char *end;
-                double x = strtod(cells[i], &end);
-                if (end == cells[i] || *end != '\0') {
-                    printf("  %s:%ld: cell %d '%s' is not a number\n", path, ln, i + 1, cells[i]);
-                    goto done;
-                }
-                c->v[(size_t)c->nrow * (size_t)c->ncol + (size_t)i] = x;
-            }
-            c->nrow++;
-        }
-        free(cells);
-        cells = NULL;
+    for (j = 0; j < t.ncol; j++) {
+        c->name[j] = malloc(strlen(t.name[j]) + 1);
+        if (c->name[j])
+            strcpy(c->name[j], t.name[j]);
+        for (i = 0; i < t.nrow; i++)
+            c->v[(size_t)i * (size_t)t.ncol + (size_t)j] = t.col[j][i];
     }
-    if (ln == 0)
-        printf("  %s: empty file\n", path);
-    else
-        rc = 0;
-done:
-    free(cells);
-    free(line);
-    fclose(f);
-    if (rc != 0)
-        csv_free(c);
-    return rc;
+    table_free(&t);
+    return 0;
 }
 
 int csv_col(const Csv *c, const char *name)
