@@ -12,3 +12,7 @@ foreach(f ${diff_bad})
   add_test(NAME diff.bad.${c} COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/diff.sh $<TARGET_FILE:spool> ${PROJECT_SOURCE_DIR} bad ${c})
 endforeach()
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS diff.sh)
+# the reader's fast number parser against strtod, bit for bit
+add_executable(parse_exact parse_exact.c)
+target_link_libraries(parse_exact PRIVATE spoolcmp)
+add_test(NAME diff.parse_exact COMMAND parse_exact ${CMAKE_CURRENT_BINARY_DIR}/parse_exact.csv)
