@@ -75,6 +75,9 @@ int main(int argc, char **argv)
     Args o;
     int rc = opt_parse(a, &o, argc, argv);
 
+    if (rc == 1 && o.cmd >= CMD_DIFF)
+        rc = CMP_BAD_INPUT;                       /* diff's 1 means a signal failed */
+
     if (rc < 0 && o.cmd == CMD_DIFF)
         rc = cmp_diff(a, &o);                     /* compare/: no model involved */
     else if (rc < 0 && o.cmd == CMD_PLOT)

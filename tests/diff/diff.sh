@@ -305,6 +305,20 @@ case_cmake_example() {
     ctest --test-dir "$tmp/proj/build" >"$tmp/out" 2>&1 && ok "pass after the update" || { fail "after update"; cat "$tmp/out"; }
 }
 
+# Command-line mistakes of diff, plot and golden are bad input too: exit 2,
+# not the 1 that means a signal failed.
+case_usage() {
+    make_ref
+    for args in "diff $tmp/ref.csv" "diff $tmp/ref.csv $tmp/ref.csv $tmp/ref.csv" "diff $tmp/ref.csv $tmp/ref.csv --rel -1" \
+                "diff $tmp/ref.csv $tmp/ref.csv --nrmse x" "diff $tmp/ref.csv $tmp/ref.csv -I dir" "plot $tmp/ref.csv" \
+                "golden $tmp/model.spool"; do
+        # shellcheck disable=SC2086  # the words of args are the arguments
+        "$spool" $args >"$tmp/out" 2>"$tmp/err"
+        rc=$?
+        [ $rc = 2 ] && grep -q '^spool: error: ' "$tmp/err" && ok "spool $args: exit 2" || { fail "spool $args: exit $rc"; show; }
+    done
+}
+
 # tests/diff/bad: exit 2, nothing on stdout, stderr as NAME.err.
 bad_case() {
     name=$1
