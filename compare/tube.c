@@ -81,6 +81,7 @@ int tube_align(const Table *ref, const Table *run, Align *al)
     if (al->t0 > al->t1 + eps) {
         fprintf(stderr, "spool: error: %s (%.10g to %.10g s) and %s (%.10g to %.10g s) have no time in common\n",
                 ref->path, tr[0], tr[nr - 1], run->path, tn[0], tn[nn - 1]);
+        tube_align_free(al);
         return CMP_BAD_INPUT;
     }
     return 0;
