@@ -33,6 +33,9 @@ int table_read(const char *path, Table *t);
 int table_read_two(const char *path_a, Table *a, const char *path_b, Table *b);
 void table_free(Table *t);
 int table_col(const Table *t, const char *name);  /* -1 if absent */
+/* bytes of memory for a large array, in huge pages where the kernel offers
+   them (fewer page faults); free() releases it. Aborts when out of memory. */
+void *table_big(size_t bytes);
 
 /* ----------------------------------------------------------- tolerance.c */
 

@@ -3,6 +3,7 @@
 ** in place (exact decimal fast path, strtod beyond it), every mistake reported as file:line:col.
 */
 #define _POSIX_C_SOURCE 200809L
+#define _DEFAULT_SOURCE                               /* madvise(MADV_HUGEPAGE) */
 #include "compare.h"
 
 #include <errno.h>
@@ -114,6 +115,24 @@ slow: {
     }
 }
 
+/* A large array (a column, an alignment) in 2 MB pages where the kernel offers
+   them on request (transparent huge pages, "madvise"): a 1.9 M-row column
+   then faults 8 times instead of 3700, a tenth of the reading's time. */
+void *table_big(size_t bytes)
+{
+#ifdef MADV_HUGEPAGE
+    if (bytes >= (size_t)4 << 20) {
+        size_t page = (size_t)2 << 20, round = (bytes + page - 1) / page * page;
+        void *p;
+        if (posix_memalign(&p, page, round) == 0) {
+            madvise(p, round, MADV_HUGEPAGE);
+            return p;
+        }
+    }
+#endif
+    return xmalloc(bytes);
+}
+
 static void table_clear(Table *t)
 {
     int j;
@@ -200,7 +219,7 @@ static int table_rows(Table *t, const char *z, size_t len, size_t start)
         }
     }
     for (j = 0; j < t->ncol; j++)
-        t->col[j] = xmalloc((size_t)cap * sizeof **t->col);
+        t->col[j] = table_big((size_t)cap * sizeof **t->col);
     while (p < end) {
         const char *bol = p;
         if (*p == '\n' || (*p == '\r' && p + 1 < end && p[1] == '\n')) {

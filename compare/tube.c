@@ -40,12 +40,12 @@ int tube_align(const Table *ref, const Table *run, Align *al)
     double eps = tube_eps(ref, run);
 
     memset(al, 0, sizeof *al);
-    al->t = xmalloc((size_t)cap * sizeof *al->t);
-    al->ref_a = xmalloc((size_t)cap * sizeof *al->ref_a);
-    al->ref_b = xmalloc((size_t)cap * sizeof *al->ref_b);
-    al->run_a = xmalloc((size_t)cap * sizeof *al->run_a);
-    al->run_b = xmalloc((size_t)cap * sizeof *al->run_b);
-    al->run_w = xmalloc((size_t)cap * sizeof *al->run_w);
+    al->t = table_big((size_t)cap * sizeof *al->t);
+    al->ref_a = table_big((size_t)cap * sizeof *al->ref_a);
+    al->ref_b = table_big((size_t)cap * sizeof *al->ref_b);
+    al->run_a = table_big((size_t)cap * sizeof *al->run_a);
+    al->run_b = table_big((size_t)cap * sizeof *al->run_b);
+    al->run_w = table_big((size_t)cap * sizeof *al->run_w);
     al->t0 = fmax(tr[0], tn[0]);
     al->t1 = fmin(tr[nr - 1], tn[nn - 1]);
     while (i < nr || k < nn) {
