@@ -214,8 +214,11 @@ case_rig() {
     [ ! -f "$tmp/report/p_ref.svg" ] && ok "no plot of the passing p_ref" || fail "p_ref plotted without --report-all"
     n=$(grep -c '<svg xmlns' "$tmp/report/index.html")
     [ "$n" -ge 7 ] && ok "$n plots inline" || fail "$n plots inline, expected 7 failing signals at least"
-    ! grep -q -i -e '<script' -e 'http://[a-z]' "$tmp/report/index.html" | grep -v w3.org \
-        && ok "no script" || fail "script in report"
+    if grep -o -i -e '<script' -e 'src="[^"]*"' -e 'href="http[^"]*"' "$tmp/report/index.html"; then
+        fail "the report loads something"
+    else
+        ok "no script, nothing loaded"
+    fi
 }
 
 # --report-all on identical files: a page that says PASS, a plot per signal,
@@ -277,9 +280,11 @@ M
     [ $? = 0 ] && ok "the updated golden passes" || { fail "after update"; show; }
     # a model that does not compile leaves the golden alone
     echo 'model Broken { state x: 1 = 1; }' >"$tmp/broken.spool"
+    cp "$g" "$tmp/before.csv"
     "$spool" golden "$tmp/broken.spool" "$g" --update >"$tmp/out" 2>"$tmp/err"
-    [ $? = 2 ] && cmp -s "$g" "$tmp/g2.csv" 2>/dev/null || true
-    grep -q 'is unchanged' "$tmp/err" && ok "broken model: golden unchanged" || { fail "broken model"; show; }
+    rc=$?
+    [ $rc = 2 ] && cmp -s "$g" "$tmp/before.csv" && grep -q 'is unchanged' "$tmp/err" \
+        && ok "broken model: exit 2, golden unchanged" || { fail "broken model: exit $rc"; show; }
 }
 
 # examples/golden_project from outside, as a user's project: its two golden
