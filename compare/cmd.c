@@ -156,6 +156,14 @@ static int cmp_tables(Arena *a, const Args *o, const Table *ref, const Table *ru
     over.set.nrmse = o->nrmse;
     if ((rc = tube_align(ref, run, &al)) != 0)
         return rc;
+    for (j = 0; j < ts.nrule; j++) {              /* a rule that matches nothing is likely a typo */
+        int k, hit = 0;
+        for (k = 0; k < ref->ncol && !hit; k++)
+            hit = k != ref->tcol && tol_glob(ts.rule[j].glob, ref->name[k]);
+        if (!hit)
+            fprintf(stderr, "%s:%ld:1: warning: '%s' matches no signal of %s\n", o->tolfile, ts.rule[j].line,
+                    ts.rule[j].glob, ref->path);
+    }
 
     res = arena_alloc(a, (size_t)ref->ncol * sizeof *res);
     for (j = 0; j < ref->ncol; j++) {

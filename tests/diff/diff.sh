@@ -173,14 +173,17 @@ case_tolerance_file() {
     cat >"$tmp/t.tol" <<'TOL'
 # every signal: tight
 *     abs=1e-6 rel=0      # a comment after the keys
-[rw]  abs=0.001
+?     abs=0.001           # one-letter names: r, s, w
 r     abs=5 mm            # r is in metres: 0.005
 w     ignore
+x_*   abs=1               # matches nothing: a warning
 TOL
     sd "$tmp/ref.csv" "$tmp/run.csv" --tol "$tmp/t.tol"
     status_is 0
     out_has '^PASS  r .*of tol 0.005)'
+    out_has '^PASS  s .*of tol 0.001)'
     out_lacks ' w '
+    grep -q "t.tol:6:1: warning: 'x_\*' matches no signal of " "$tmp/err" && ok "unmatched rule warned" || { fail "no warning"; show; }
     # the command line wins over the file
     sd "$tmp/ref.csv" "$tmp/run.csv" --tol "$tmp/t.tol" --abs 1e-3
     status_is 1
