@@ -1,14 +1,15 @@
 # A user's regression suite for Spool models: each test runs a model and compares
 # its result with a golden CSV (cmake/SpoolGolden.cmake, docs/regression.md).
-#   cmake -S . -B build -DSPOOL_ROOT=/path/to/spool [-DSPOOL_EXECUTABLE=/path/to/spool]
+#   cmake -S . -B build -DSpool_DIR=/path/to/spool/cmake [-DSPOOL_EXECUTABLE=/path/to/spool]
 #   ctest --test-dir build                      # the regression tests
 #   cmake --build build --target spool-update-goldens   # accept new results
 cmake_minimum_required(VERSION 3.18)
 project(tank_regression NONE)                     # no compiler of its own: spool builds the simulators
 
-set(SPOOL_ROOT "${CMAKE_CURRENT_LIST_DIR}/../.." CACHE PATH "Spool's source tree (holds cmake/SpoolGolden.cmake)")
-list(APPEND CMAKE_MODULE_PATH "${SPOOL_ROOT}/cmake")
-include(SpoolGolden)
+# Spool's CMake package: spool_add_golden_test. Without find_package the module
+# can be included directly: list(APPEND CMAKE_MODULE_PATH /path/to/spool/cmake),
+# include(SpoolGolden).
+find_package(Spool REQUIRED)
 enable_testing()
 
 # The tank at its nominal outlet, and with a smaller one (a variant of the same model).

@@ -290,13 +290,14 @@ M
         && ok "broken model: exit 2, golden unchanged" || { fail "broken model: exit $rc"; show; }
 }
 
-# examples/golden_project from outside, as a user's project: its two golden
+# examples/golden_project from outside, as a user's project (find_package(Spool)
+# with Spool_DIR, the spool under test as SPOOL_EXECUTABLE): its two golden
 # tests pass; with the model changed (discharge coefficient 0.6 -> 0.66, 10 %
 # more outflow) they fail naming the signals; spool-update-goldens accepts the
 # change, and they pass again.
 case_cmake_example() {
     cp -r "$src/examples/golden_project" "$tmp/proj"
-    cmake -S "$tmp/proj" -B "$tmp/proj/build" -DSPOOL_ROOT="$src" -DSPOOL_EXECUTABLE="$spool" >"$tmp/out" 2>&1 \
+    cmake -S "$tmp/proj" -B "$tmp/proj/build" -DSpool_DIR="$src/cmake" -DSPOOL_EXECUTABLE="$spool" >"$tmp/out" 2>&1 \
         || { fail "cmake configure"; cat "$tmp/out"; return; }
     ctest --test-dir "$tmp/proj/build" >"$tmp/out" 2>&1 && grep -q '100% tests passed, 0 tests failed out of 2' "$tmp/out" \
         && ok "both golden tests pass" || { fail "golden tests"; cat "$tmp/out"; return; }
