@@ -248,6 +248,14 @@ case_plot() {
     make_shifted 0.52 run.csv
     "$spool" plot "$tmp/run.csv" "$tmp/ref.csv" -o "$tmp/q.svg" 2>"$tmp/err" || { fail "spool plot with REF"; cat "$tmp/err"; return; }
     [ "$(grep -c '<path fill="none"' "$tmp/q.svg")" = 6 ] && ok "three panels of two curves" || fail "expected six curves"
+    # 200001 rows of a fast sine: decimated per pixel column (at most four points
+    # each of the 806 columns, 3224 in all), so the file stays small: under 100 kB
+    awk 'BEGIN { print "time,f"; for (i = 0; i <= 200000; i++) printf "%.10g,%.10g\n", i / 1e5, sin(i / 30) }' >"$tmp/big.csv"
+    "$spool" plot "$tmp/big.csv" -o "$tmp/big.svg" 2>"$tmp/err" || { fail "plot of 200001 rows"; cat "$tmp/err"; return; }
+    n=$(grep -o ' L' "$tmp/big.svg" | wc -l)
+    size=$(wc -c <"$tmp/big.svg")
+    [ "$n" -le 3224 ] && [ "$size" -lt 100000 ] && ok "200001 rows: $n line segments, $size bytes" \
+        || fail "200001 rows: $n line segments, $size bytes"
     "$spool" plot "$tmp/ref.csv" --signals nosuch -o "$tmp/n.svg" >"$tmp/out" 2>"$tmp/err"
     [ $? = 2 ] && grep -q "matches no signal" "$tmp/err" && [ ! -f "$tmp/n.svg" ] && ok "unknown signal: exit 2, no file" || fail "unknown signal"
 }
