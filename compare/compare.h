@@ -128,6 +128,7 @@ typedef struct PlotPanel {
     const double *ref, *run;                      /* NULL: not drawn */
     const double *lo, *hi;                        /* the tube, NULL: none */
     const char *ref_label, *run_label;
+    const char *tube_label;                       /* NULL: "tube" */
     double mark_t;                                /* a vertical marker (the worst instant), NAN: none */
 } PlotPanel;
 

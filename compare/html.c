@@ -66,6 +66,7 @@ static void html_plots(FILE *f, const Table *ref, const Table *run, const Align 
     p[1].lo = ntol;
     p[1].hi = tr.tol;
     p[1].run_label = "deviation";
+    p[1].tube_label = "tolerance";
     if (!zoom) {
         plot_svg(f, p, 2, 900, 250, 0, 0);
     } else {

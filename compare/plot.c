@@ -226,7 +226,7 @@ static void plot_panel(FILE *f, const PlotPanel *p, double y, int width, int hei
     /* the legend, right-aligned above the frame */
     lx = fr.x0 + fr.w;
     for (k = 2; k >= 0; k--) {
-        const char *label = k == 0 ? (p->lo ? "tube" : NULL) : k == 1 ? (p->ref ? p->ref_label : NULL) : (p->run ? p->run_label : NULL);
+        const char *label = k == 0 ? (p->lo ? (p->tube_label ? p->tube_label : "tube") : NULL) : k == 1 ? (p->ref ? p->ref_label : NULL) : (p->run ? p->run_label : NULL);
         const char *color = k == 0 ? plot_tube_color : k == 1 ? plot_ref_color : plot_run_color;
         double wlab;
         if (!label)
