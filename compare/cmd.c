@@ -206,11 +206,11 @@ static int cmp_tables(Arena *a, const Args *o, const Table *ref, const Table *ru
     if (nres == 0 && span_ok)
         printf("spool diff: no signal compared\n");
     else if (nfail == 0 && !span_ok)
-        printf("spool diff: RUN does not cover the time span of REF (%d signal%s pass where it does)\n",
-               nres, nres == 1 ? "" : "s");
+        printf("spool diff: RUN does not cover the time span of REF (%d signal%s where it does)\n",
+               nres, nres == 1 ? " passes" : "s pass");
     else if (nfail == 0)
-        printf("spool diff: %d signal%s pass (%s: %ld rows, %s: %ld rows, %ld instants, %ld in common)\n",
-               nres, nres == 1 ? "" : "s", ref->path, ref->nrow, run->path, run->nrow, al.n, al.ncommon);
+        printf("spool diff: %d signal%s (%s: %ld rows, %s: %ld rows, %ld instants, %ld in common)\n",
+               nres, nres == 1 ? " passes" : "s pass", ref->path, ref->nrow, run->path, run->nrow, al.n, al.ncommon);
     else {
         printf("spool diff: %d of %d signal%s fail%s", nfail, nres, nres == 1 ? "" : "s", nfail == 1 ? "s" : "");
         const char *sep = ": ";
