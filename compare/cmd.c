@@ -222,7 +222,7 @@ static int cmp_tables(Arena *a, const Args *o, const Table *ref, const Table *ru
         printf("%s\n", span_ok ? "" : "; and RUN does not cover the time span of REF");
     }
     rc = nfail || !span_ok ? CMP_FAIL : CMP_PASS;
-    if (o->report && html_report(o->report, ref->path, run->path, ref, run, &al, res, nres, o->report_all) != 0)
+    if (o->report && html_report(o->report, ref->path, run->path, ref, run, &al, res, nres, o->report_all, span_ok) != 0)
         rc = CMP_BAD_INPUT;
     tube_align_free(&al);
     return rc;

@@ -141,9 +141,10 @@ void plot_svg(FILE *f, const PlotPanel *p, int npanel, int width, int height, do
 /* --------------------------------------------------------------- html.c */
 
 /* Write DIR/index.html (self-contained: the SVGs inline, no script) and
-   DIR/NAME.svg for each signal shown. 0, or 1 after an error message. */
+   DIR/NAME.svg for each signal shown; span_ok 0: RUN does not cover REF's
+   time span. 0, or 1 after an error message. */
 int html_report(const char *dir, const char *refpath, const char *runpath, const Table *ref,
-                const Table *run, const Align *al, SigResult *res, int nres, int all);
+                const Table *run, const Align *al, SigResult *res, int nres, int all, int span_ok);
 
 /* ---------------------------------------------------------------- cmd.c */
 

@@ -82,7 +82,7 @@ static void html_plots(FILE *f, const Table *ref, const Table *run, const Align 
 }
 
 int html_report(const char *dir, const char *refpath, const char *runpath, const Table *ref,
-                const Table *run, const Align *al, SigResult *res, int nres, int all)
+                const Table *run, const Align *al, SigResult *res, int nres, int all, int span_ok)
 {
     char *path, *tmp, fname[300];
     FILE *f;
@@ -141,8 +141,13 @@ int html_report(const char *dir, const char *refpath, const char *runpath, const
     fprintf(f, "</b> (%ld rows): %ld instants, %ld in both files</p>\n", run->nrow, al->n, al->ncommon);
     if (nfail)
         fprintf(f, "<p class=\"verdict bad\">FAIL: %d of %d signals outside their tolerance</p>\n", nfail, nres);
-    else
+    else if (span_ok)
         fprintf(f, "<p class=\"verdict ok\">PASS: all %d signals within their tolerance</p>\n", nres);
+    if (!span_ok) {
+        const double *tr = ref->col[ref->tcol], *tn = run->col[run->tcol];
+        fprintf(f, "<p class=\"verdict bad\">FAIL: the run covers %.10g to %.10g s, the reference %.10g to %.10g s</p>\n",
+                tn[0], tn[run->nrow - 1], tr[0], tr[ref->nrow - 1]);
+    }
 
     fputs("<table>\n<tr><th class=\"name\">signal</th><th>verdict</th><th>worst deviation</th><th>at t (s)</th>"
           "<th>of tolerance</th><th>instants outside</th><th>NRMSE %</th><th>NRMSE limit %</th>"

@@ -151,6 +151,9 @@ case_short_run() {
     status_is 1
     out_has '^FAIL  time span: RUN covers 0 to 0.57 s, REF 0 to 1 s'
     out_has '^spool diff: RUN does not cover the time span of REF (3 signals pass where it does)'
+    sd "$tmp/ref.csv" "$tmp/run.csv" --report "$tmp/rep"
+    grep -q 'FAIL: the run covers 0 to 0.57 s, the reference 0 to 1 s' "$tmp/rep/index.html" \
+        && ! grep -q 'PASS: all' "$tmp/rep/index.html" && ok "the report says the span fails" || fail "report of a short run"
 }
 
 # NRMSE: w shifted by 0.05 everywhere is 2.5 % of its range of 2: passes a
