@@ -77,6 +77,8 @@ case_event_shift() {
     sd "$tmp/ref.csv" "$tmp/run.csv" --time-tol 30ms
     status_is 0
     out_has '^PASS  s '
+    sd "$tmp/ref.csv" "$tmp/run.csv" --time-tol 10ms   # the grid's resolution: see above
+    status_is 0
     sd "$tmp/ref.csv" "$tmp/run.csv" --time-tol 5ms
     status_is 1
     out_has '^FAIL  s  *dev -1 at t=0.51 s'
