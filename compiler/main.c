@@ -1,6 +1,7 @@
 /*
 ** main.c: the spool command: the pipeline parse -> check -> flatten -> schedule (alias, BLT)
-** -> emit, stopping at the first stage with errors. Options are read in options.c.
+** -> emit, stopping at the first stage with errors. Options are read in options.c; diff, plot
+** and golden (which runs the pipeline first) compare results in compare/.
 */
 #include "spoolc.h"
 #include "compare.h"                              /* diff, plot, golden */
