@@ -30,6 +30,11 @@ typedef struct Emit {
     int ndparam;
     int use_pre_copy;                             /* namer: pre(v) reads pre.v, discrete reads d-> */
     int nnewton;                                  /* unknowns of Newton blocks: warm starts in d */
+    Expr **held;                                  /* held relations, d->rel_k (numerics.md §6) */
+    int nheld, capheld;
+    int *held_slot, capslot;                      /* per node id: k + 1, or 0 */
+    char *held_seen;                              /* per node id: visited by collect_held */
+    int live;                                     /* print relations as computed (event updates) */
     char *core;                                   /* per step: needed by rhs/roots/events */
     int ncore;
     char *evmask;                                 /* per step: needed by the events' conditions and actions */
@@ -103,7 +108,7 @@ static void namer(void *ctx, FILE *f, const Expr *e)
         fputs("t", f);
         return;
     case EX_PRE:
-        fprintf(f, em->use_pre_copy ? "pre.%s" : "d->%s", em->field[v]);
+        fprintf(f, em->use_pre_copy ? "pre->%s" : "d->%s", em->field[v]);
         return;
     case EX_VAR:
         switch (em->role[v]) {
@@ -219,8 +224,8 @@ static void emit_header(Emit *em, FILE *f)
     fprintf(f, "#define %s_NU %d  /* inputs */\n", M, em->nu);
     fprintf(f, "#define %s_NY %d  /* outputs */\n", M, em->ny);
     fprintf(f, "#define %s_NP %d  /* parameters */\n", M, em->np);
-    fprintf(f, "#define %s_ND %d  /* discrete memory: %d variables, %d when conditions, %d sample clocks, %d Newton starts */\n",
-            M, em->nd + nwhen + nevery + em->nnewton, em->nd, nwhen, nevery, em->nnewton);
+    fprintf(f, "#define %s_ND %d  /* discrete memory: %d variables, %d when conditions, %d sample clocks, %d held relations, %d Newton starts */\n",
+            M, em->nd + nwhen + nevery + em->nheld + em->nnewton, em->nd, nwhen, nevery, em->nheld, em->nnewton);
     fprintf(f, "#define %s_NZ %d  /* zero-crossing functions */\n", M, em->nz);
     fprintf(f, "#define %s_NW %d  /* algebraic variables and derivatives */\n", M, em->nw);
     if (em->rt)
@@ -240,7 +245,8 @@ static void emit_header(Emit *em, FILE *f)
     if (fs->noutputs == 0)
         fputs("    double unused_;  /* C forbids empty structs */\n", f);
     fprintf(f, "} %s_outputs;\n\n", M);
-    fprintf(f, "/* Discrete memory: discrete variables, previous when conditions, next sample instants. */\n");
+    fprintf(f, "/* Discrete memory: discrete variables, previous when conditions, next sample instants,\n"
+               "   held relations (changed only by %s_event), Newton warm starts. */\n", M);
     fprintf(f, "typedef struct %s_discrete {\n", M);
     for (i = 0; i < fs->nvars; i++)
         if (em->role[i] == ROLE_D)
@@ -249,10 +255,15 @@ static void emit_header(Emit *em, FILE *f)
     for (i = 0; i < fs->nwhens; i++)
         fprintf(f, "    double %s_%d;  /* %s */\n", fs->whens[i].period > 0 ? "next_sample" : "when_pre", i,
                 fs->whens[i].period > 0 ? "next instant of an every block, s" : "condition at the last event, 0 or 1");
+    for (i = 0; i < em->nheld; i++) {
+        fprintf(f, "    double rel_%d;  /* held relation ", i);
+        expr_print(f, em->held[i], flat_name_var, (void *)fs);
+        fputs(", 0 or 1 */\n", f);
+    }
     for (i = 0; i < fs->nvars; i++)
         if (em->nwvar[i])
             fprintf(f, "    double nw_%s;  /* Newton warm start of %s */\n", em->field[i], fs->vars[i].name);
-    if (em->nd + fs->nwhens + em->nnewton == 0)
+    if (em->nd + fs->nwhens + em->nheld + em->nnewton == 0)
         fputs("    double unused_;  /* C forbids empty structs */\n", f);
     fprintf(f, "} %s_discrete;\n\n", M);
     struct_of(em, f, ROLE_W, "vars", "Algebraic variables and derivatives, as computed by the model.", em->nw);
@@ -271,8 +282,13 @@ static void emit_header(Emit *em, FILE *f)
                "    const %s_params *p, double *jac);\n", M, M, M, M, M);
     fprintf(f, "void %s_roots(double t, const %s_state *x, %s_discrete *d, const %s_inputs *u,\n"
                "    const %s_params *p, double *g);\n", M, M, M, M, M);
+    fprintf(f, "/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */\n");
     fprintf(f, "int %s_event(double t, %s_state *x, %s_discrete *d, const %s_inputs *u, const %s_params *p);\n", M, M,
             M, M, M);
+    fprintf(f, "/* After %s_event returned -1: flip[k] = 1 for each condition (whens, then held relations)\n"
+               "   that still changes over four more iterations. */\n", M);
+    fprintf(f, "void %s_event_flips(double t, %s_state *x, %s_discrete *d, const %s_inputs *u, const %s_params *p,\n"
+               "    int *flip);\n", M, M, M, M, M);
     fprintf(f, "double %s_next_sample(double t, const %s_discrete *d);\n", M, M);
     if (em->rt)
         fprintf(f, "/* One fixed step of %s_STEP s: the real-time scheme (spool report shows the partition). */\n"
@@ -404,6 +420,60 @@ static void emit_tables(Emit *em, FILE *f)
             "}\n\n", M, M, M);
 }
 
+/* The slot of a held relation, -1 for any other node (and for every
+   node while the event code prints relations as computed). */
+static int held_of(void *ctx, const Expr *e)
+{
+    const Emit *em = ctx;
+    if (em->live || e->id >= em->capslot)
+        return -1;
+    return em->held_slot[e->id] - 1;
+}
+
+/* Held relations: every continuous <, <=, >, >= in the solved blocks,
+   residuals, derivatives and Jacobians of both systems (the operands'
+   own relations too), each once. == and != are computed where they are
+   used (a held x == 0 would be false for good). */
+static void collect_held(Emit *em, Expr *e)
+{
+    int i;
+    if (!e || e->nargs == 0)
+        return;
+    if (e->id >= em->capslot) {
+        int old = em->capslot, cap = em->capslot;
+        em->held_slot = arena_grow(em->a, em->held_slot, &em->capslot, e->id + 1, sizeof *em->held_slot);
+        em->held_seen = arena_grow(em->a, em->held_seen, &cap, e->id + 1, 1);
+        memset(em->held_slot + old, 0, sizeof *em->held_slot * (size_t)(em->capslot - old));
+        memset(em->held_seen + old, 0, (size_t)(em->capslot - old));
+    }
+    if (em->held_seen[e->id])
+        return;
+    em->held_seen[e->id] = 1;
+    if (e->kind >= EX_LT && e->kind <= EX_GE && sched_continuous(em->fs, e)) {
+        em->held = arena_grow(em->a, em->held, &em->capheld, em->nheld + 1, sizeof *em->held);
+        em->held[em->nheld++] = e;
+        em->held_slot[e->id] = em->nheld;
+    }
+    for (i = 0; i < e->nargs; i++)
+        collect_held(em, e->a[i]);
+}
+
+static void collect_held_schedule(Emit *em, const Schedule *sch)
+{
+    int i, j;
+    for (i = 0; i < sch->nsteps; i++) {
+        const SchedStep *st = &sch->steps[i];
+        for (j = 0; j < st->n; j++)
+            collect_held(em, st->kind == SK_ASSIGN ? st->value[j] : st->resid[j]);
+        for (j = 0; st->kind == SK_NEWTON && j < st->n * st->n; j++)
+            collect_held(em, st->jac[j]);
+    }
+    for (i = 0; sch->der && i < sch->nstates; i++)
+        collect_held(em, sch->der[i]);
+    for (i = 0; sch->jac && i < sch->nstates * sch->nstates; i++)
+        collect_held(em, sch->jac[i]);
+}
+
 /* assignments "target = expr;" with CSE temporaries in one C block */
 /* A new C scope for CSE temporaries; counting follows the same scopes, so a
    node shared inside one scope is counted once, as it is computed once. */
@@ -427,6 +497,8 @@ static void count_expr(Emit *em, const Expr *e)
     if (em->seen[e->id] == em->gen || (em->gen_outer && em->seen[e->id] == em->gen_outer))
         return;
     em->seen[e->id] = em->gen;
+    if (held_of(em, e) >= 0)
+        return;                                   /* read from d: no operation */
     for (i = 0; i < e->nargs; i++)
         count_expr(em, e->a[i]);
     switch (e->kind) {
@@ -701,6 +773,8 @@ static void compute_core(Emit *em)
         c.need[i] = fs->vars[i].kind == VK_DER;
     for (i = 0; i < s->nroots; i++)
         expr_each_var(s->roots[i], core_mark, &c);
+    for (i = 0; i < em->nheld; i++)
+        expr_each_var(em->held[i], core_mark, &e);
     for (i = 0; i < fs->nwhens; i++) {
         if (fs->whens[i].cond)
             expr_each_var(fs->whens[i].cond, core_mark, &e);
@@ -1581,10 +1655,10 @@ static void emit_roots(Emit *em, FILE *f)
     fprintf(f, "}\n\n");
 }
 
-/* static NAME_solve_event: the steps the when conditions and bodies read */
+/* static NAME_solve_event: the steps the held relations, when conditions and bodies read */
 static void emit_solve_event(Emit *em, FILE *f)
 {
-    if (!em->fs->nwhens || !em->nevent)
+    if (!(em->fs->nwhens || em->nheld) || !em->nevent)
         return;
     fputs("static ", f);
     fn_head(em, f, "void", "solve_event", arena_printf(em->a, ", %s_vars *w", em->M));
@@ -1593,31 +1667,63 @@ static void emit_solve_event(Emit *em, FILE *f)
     fprintf(f, "}\n\n");
 }
 
+/* static NAME_held_update: every held relation computed from w (solved with
+   the held values); 1 if one changed, flip[NWHEN + k] set for it. */
+static void emit_held_update(Emit *em, FILE *f)
+{
+    const char *M = em->M;
+    int k;
+    if (!em->nheld)
+        return;
+    fprintf(f, "static int %s_held_update(double t, const %s_state *x, %s_discrete *d, const %s_inputs *u,\n"
+               "    const %s_params *p, const %s_vars *w, int *flip)\n{\n    int changed = 0;\n    double c;\n",
+            M, M, M, M, M, M);
+    fprintf(f, "    (void)t; (void)x; (void)u; (void)p; (void)w;\n");
+    em->live = 1;
+    scope_reset(em);
+    for (k = 0; k < em->nheld; k++) {
+        emit_assign(em, f, "    ", "c", em->held[k], NO_SPAN);
+        fprintf(f, "    if (d->rel_%d != c) {\n        d->rel_%d = c;\n        changed = 1;\n"
+                   "        if (flip)\n            flip[%d] = 1;\n    }\n", k, k, em->fs->nwhens + k);
+    }
+    em->live = 0;
+    fprintf(f, "    return changed;\n}\n\n");
+}
+
+/* One pass of the event iteration (numerics.md §6): solve with the held
+   relations, update them; if none changed, the when conditions (edges
+   against when_pre) and the every blocks due. Returns 1 if a held relation,
+   a discrete variable or a state changed: the caller iterates. */
 static void emit_event(Emit *em, FILE *f)
 {
     const FlatSystem *fs = em->fs;
     const char *M = em->M;
     int i, j;
-    fprintf(f, "int %s_event(double t, %s_state *x, %s_discrete *d, const %s_inputs *u, const %s_params *p)\n{\n", M,
-            M, M, M, M);
-    fprintf(f, "    int changed = 0;\n");
-    if (fs->nwhens) {
-        fprintf(f, "    %s_vars wv, *w = &wv;\n    %s_discrete pre = *d;\n    double c;\n", M, M);
-        fprintf(f, "    (void)c; (void)w; (void)t; (void)x; (void)u; (void)p;\n");
-        if (em->nevent)
-            fprintf(f, "    %s_solve_event(t, x, d, u, p, w);\n", M);
-    } else
-        fputs("    (void)t; (void)x; (void)d; (void)u; (void)p;\n", f);
+    fprintf(f, "static int %s_event_once(double t, %s_state *x, %s_discrete *d, const %s_inputs *u,\n"
+               "    const %s_params *p, const %s_discrete *pre, int *flip)\n{\n", M, M, M, M, M, M);
+    fprintf(f, "    int changed = 0;\n    %s_vars wv, *w = &wv;\n", M);
+    fprintf(f, "    (void)w; (void)t; (void)x; (void)d; (void)u; (void)p; (void)pre; (void)flip;\n");
+    if (em->nevent)
+        fprintf(f, "    %s_solve_event(t, x, d, u, p, w);\n", M);
+    if (em->nheld)
+        fprintf(f, "    if (%s_held_update(t, x, d, u, p, w, flip))\n"
+                   "        return 1;  /* the conditions read the new branches after the next solve */\n", M);
     em->use_pre_copy = 1;
+    em->live = 1;
+    /* every condition from the same solve, before any body runs: a body
+       that makes another condition true fires it in the next pass */
+    scope_reset(em);
+    for (i = 0; i < fs->nwhens; i++)
+        if (fs->whens[i].period <= 0)
+            emit_assign(em, f, "    ", arena_printf(em->a, "const double c%d", i), fs->whens[i].cond, fs->whens[i].span);
     for (i = 0; i < fs->nwhens; i++) {
         const FlatWhen *wh = &fs->whens[i];
         scope_reset(em);
         fputs("    {\n", f);                        /* own scope for temporaries */
         if (wh->period > 0) {
-            fprintf(f, "    if (t >= pre.next_sample_%d - %.17g) {  /* every %g s */", i, wh->period * 1e-9, wh->period);
+            fprintf(f, "    if (t >= d->next_sample_%d - %.17g) {  /* every %g s */", i, wh->period * 1e-9, wh->period);
         } else {
-            emit_assign(em, f, "    ", "c", wh->cond, NO_SPAN);
-            fprintf(f, "    if (c != 0 && pre.when_pre_%d == 0) {  /* when */", i);
+            fprintf(f, "    if (c%d != 0 && d->when_pre_%d == 0) {  /* when */", i, i);
         }
         line_comment(f, wh->span);
         fputc('\n', f);
@@ -1626,17 +1732,31 @@ static void emit_event(Emit *em, FILE *f)
         for (j = 0; j < wh->nacts; j++) {
             const FlatAction *act = &wh->acts[j];
             const char *tgt = arena_printf(em->a, "%s->%s", act->is_reinit ? "x" : "d", em->field[act->var]);
-            fprintf(f, "        if (%s != v%d) { %s = v%d; changed = 1; }\n", tgt, j, tgt, j);
+            fprintf(f, "        if (%s != v%d) {\n            %s = v%d;\n            changed = 1;\n"
+                       "            if (flip)\n                flip[%d] = 1;\n        }\n", tgt, j, tgt, j, i);
         }
         if (wh->period > 0)
             fprintf(f, "        d->next_sample_%d = (floor(t / %.17g + 0.5) + 1) * %.17g;\n", i, wh->period, wh->period);
         fprintf(f, "    }\n");
         if (wh->period <= 0)
-            fprintf(f, "    d->when_pre_%d = c != 0;\n", i);
+            fprintf(f, "    d->when_pre_%d = c%d != 0;\n", i, i);
         fputs("    }\n", f);
     }
+    em->live = 0;
     em->use_pre_copy = 0;
     fprintf(f, "    return changed;\n}\n\n");
+
+    fprintf(f, "int %s_event(double t, %s_state *x, %s_discrete *d, const %s_inputs *u, const %s_params *p)\n{\n", M,
+            M, M, M, M);
+    fprintf(f, "    const %s_discrete pre = *d;  /* pre(): the values before this instant */\n", M);
+    fprintf(f, "    int it, again = 1, changed = 0;\n");
+    fprintf(f, "    for (it = 0; it < %d; it++)  /* until nothing changes; a fixed bound */\n"
+               "        if (again) {\n            again = %s_event_once(t, x, d, u, p, &pre, (int *)0);\n"
+               "            changed |= again;\n        }\n", EVENT_ITERS, M);
+    fprintf(f, "    return again ? -1 : changed;\n}\n\n");
+    fprintf(f, "void %s_event_flips(double t, %s_state *x, %s_discrete *d, const %s_inputs *u, const %s_params *p,\n"
+               "    int *flip)\n{\n    const %s_discrete pre = *d;\n    int it;\n", M, M, M, M, M, M);
+    fprintf(f, "    for (it = 0; it < 4; it++)\n        (void)%s_event_once(t, x, d, u, p, &pre, flip);\n}\n\n", M);
 
     fprintf(f, "double %s_next_sample(double t, const %s_discrete *d)\n{\n    double next = HUGE_VAL;\n", M, M);
     fprintf(f, "    (void)t; (void)d;\n");
@@ -1726,6 +1846,8 @@ static void emit_init(Emit *em, FILE *f)
     for (i = 0; i < fs->nwhens; i++)
         if (fs->whens[i].period > 0)
             fprintf(f, "    d->next_sample_%d = t0 + %.17g;\n", i, fs->whens[i].period);
+    for (i = 0; i < em->nheld; i++)
+        fprintf(f, "    d->rel_%d = 0;\n", i);
     if (em->nnewton) {
         int k;
         (void)k;
@@ -1736,11 +1858,18 @@ static void emit_init(Emit *em, FILE *f)
                    "        %s_vars wv;\n        int k;\n        for (k = 0; k < %d; k++)\n"
                    "            %s_solve(t0, x, d, u, p, &wv);\n    }\n", 8, M, 8, M);
     }
+    /* held relations: from 0, settled as an event iteration settles them */
+    if (em->nheld) {
+        fprintf(f, "    {\n    %s_vars wv;\n    int k, again = 1;\n    for (k = 0; k < %d; k++)\n        if (again) {\n"
+                   "            %s_solve(t0, x, d, u, p, &wv);\n            again = %s_held_update(t0, x, d, u, p, &wv, (int *)0);\n"
+                   "        }\n    }\n", M, EVENT_ITERS, M, M);
+    }
     /* conditions already true at the start do not fire */
     for (i = 0; i < fs->nwhens && fs->whens[i].period > 0; i++)
         ;
     if (i < fs->nwhens)
         fprintf(f, "    {\n    %s_vars wv, *w = &wv;\n    %s_solve(t0, x, d, u, p, w);\n", M, M);
+    em->live = 1;
     scope_reset(em);
     for (i = 0; i < fs->nwhens; i++)
         if (fs->whens[i].period <= 0) {
@@ -1748,6 +1877,7 @@ static void emit_init(Emit *em, FILE *f)
             emit_assign(em, f, "    ", arena_printf(em->a, "d->when_pre_%d", i),
                         expr_if(fs->pool, c, expr_num(fs->pool, 1), expr_num(fs->pool, 0)), fs->whens[i].span);
         }
+    em->live = 0;
     for (i = 0; i < fs->nwhens && fs->whens[i].period > 0; i++)
         ;
     if (i < fs->nwhens)
@@ -1839,6 +1969,7 @@ static void emit_source(Emit *em, FILE *f)
     if (em->ncore < em->s->nsteps)
         emit_solve(em, f, 1);
     emit_solve(em, f, 0);
+    emit_held_update(em, f);
     emit_init(em, f);
     emit_rhs(em, f);
     emit_jac(em, f);
@@ -1870,9 +2001,9 @@ static void emit_glue(Emit *em, FILE *f)
         fprintf(f, "typedef char %s_check_u[sizeof(%s_inputs) == %d * sizeof(double) ? 1 : -1];\n", M, M, em->nu);
     if (fs->noutputs)
         fprintf(f, "typedef char %s_check_y[sizeof(%s_outputs) == %d * sizeof(double) ? 1 : -1];\n", M, M, fs->noutputs);
-    if (em->nd + nwhen + em->nnewton)
+    if (em->nd + nwhen + em->nheld + em->nnewton)
         fprintf(f, "typedef char %s_check_d[sizeof(%s_discrete) == %d * sizeof(double) ? 1 : -1];\n", M, M,
-                em->nd + nwhen + em->nnewton);
+                em->nd + nwhen + em->nheld + em->nnewton);
     fputc('\n', f);
 
 #define SIGS(title, role, kindcond)                                                      \
@@ -1909,6 +2040,44 @@ static void emit_glue(Emit *em, FILE *f)
         c_string(f, unit_text(em->a, &fs->vars[fs->outputs[i].var]));
         fputs(", \"\"},\n", f);
     }
+    fputs("    {NULL, NULL, NULL}\n};\n", f);
+    /* the conditions the event iteration names when it does not settle */
+    fprintf(f, "static const SpoolSignal sig_conds[] = {\n");
+    for (i = 0; i < fs->nwhens; i++) {
+        const FlatWhen *wh = &fs->whens[i];
+        int line, col;
+        diag_line_col(wh->span, &line, &col);
+        if (wh->period > 0)
+            fprintf(f, "    {\"every %g s\", \"\", ", wh->period);
+        else {
+            char *txt;
+            size_t len;
+            FILE *mem = open_memstream(&txt, &len);
+            if (mem) {
+                expr_print(mem, wh->cond, flat_name_var, (void *)fs);
+                fclose(mem);
+                fputs("    {", f);
+                c_string(f, arena_printf(em->a, "when %s", txt));
+                fputs(", \"\", ", f);
+                free(txt);
+            }
+        }
+        c_string(f, wh->span.file >= 0 ? arena_printf(em->a, "%s:%d", diag_file(wh->span.file)->path, line) : "");
+        fputs("},\n", f);
+    }
+    for (i = 0; i < em->nheld; i++) {
+        char *txt;
+        size_t len;
+        FILE *mem = open_memstream(&txt, &len);
+        if (!mem)
+            continue;
+        expr_print(mem, em->held[i], flat_name_var, (void *)fs);
+        fclose(mem);
+        fputs("    {", f);
+        c_string(f, arena_printf(em->a, "relation %s", txt));
+        fputs(", \"\", \"\"},\n", f);
+        free(txt);
+    }
     fputs("    {NULL, NULL, NULL}\n};\n\n", f);
     for (i = 0; i < fs->nvars; i++)
         has_atol |= fs->vars[i].kind == VK_STATE && fs->vars[i].atol > 0;
@@ -1938,6 +2107,9 @@ static void emit_glue(Emit *em, FILE *f)
     fprintf(f, "static int g_event(double t, double *x, double *d, const double *u, const double *p)\n"
                "{\n    return %s_event(t, (%s_state *)(void *)x, (%s_discrete *)(void *)d, (const %s_inputs *)(const void *)u,\n"
                "        (const %s_params *)(const void *)p);\n}\n", M, M, M, M, M);
+    fprintf(f, "static void g_event_flips(double t, double *x, double *d, const double *u, const double *p, int *flip)\n"
+               "{\n    %s_event_flips(t, (%s_state *)(void *)x, (%s_discrete *)(void *)d, (const %s_inputs *)(const void *)u,\n"
+               "        (const %s_params *)(const void *)p, flip);\n}\n", M, M, M, M, M);
     fprintf(f, "static double g_next_sample(double t, const double *d)\n"
                "{\n    return %s_next_sample(t, (const %s_discrete *)(const void *)d);\n}\n", M, M);
     fprintf(f, "static void g_outputs(double t, const double *x, const double *d, const double *u, const double *p,\n"
@@ -1968,12 +2140,12 @@ static void emit_glue(Emit *em, FILE *f)
                    "        (const %s_params *)(const void *)p);\n}\n\n", M, M, M, M, M);
     fprintf(f, "const SpoolModel %s_model = {\n", M);
     fprintf(f, "    \"%s\", %d, %d, %d, %d, %d, %d, %d,\n", M, em->nx, em->nu, fs->noutputs, em->np,
-            em->nd + nwhen + em->nnewton, em->nz, nw);
+            em->nd + nwhen + em->nheld + em->nnewton, em->nz, nw);
     fprintf(f, "    sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,\n");
     fprintf(f, "    %.17g, %s,\n", em->o->step, has_atol ? "atol" : "NULL");
     fprintf(f, "    g_defaults, g_derive, g_input_defaults, g_init, g_rhs, %s, g_roots, g_event, g_next_sample,\n",
             "g_jac");
-    fprintf(f, "    g_outputs, %s\n};\n", em->rt ? "g_step" : "NULL");
+    fprintf(f, "    g_outputs, %s,\n    %d, sig_conds, g_event_flips\n};\n", em->rt ? "g_step" : "NULL", fs->nwhens + em->nheld);
 }
 
 /* Everything the emitter derives before writing: fields, Newton warm
@@ -1996,6 +2168,10 @@ static void emit_setup(Emit *em, const Schedule *s, const EmitOptions *o)
     mark_newton(em, s);
     if (em->rt)
         mark_newton(em, em->rt);
+    collect_held_schedule(em, s);
+    if (em->rt)
+        collect_held_schedule(em, em->rt);
+    cse_set_held(em->cse, held_of, em);
     compute_core(em);
     if (em->rt)
         compute_rt_masks(em);

@@ -1396,7 +1396,23 @@ struct CseSet {
     int scope;                                    /* current scope number, from 1 */
     int outer;                                    /* the enclosing scope (cse_enter), or 0 */
     int last;                                     /* the largest scope number given out */
+    ExprHeld held;                                /* relations read from memory, or NULL */
+    void *held_ctx;
 };
+
+void cse_set_held(CseSet *s, ExprHeld held, void *ctx)
+{
+    s->held = held;
+    s->held_ctx = ctx;
+}
+
+/* The slot of a relation the C code reads instead of computing, or -1. */
+static int held_slot(const CseSet *s, const Expr *e)
+{
+    if (!s || !s->held || e->kind < EX_LT || e->kind > EX_NE)
+        return -1;
+    return s->held(s->held_ctx, e);
+}
 
 static int cse_emitted(const CseSet *s, const Expr *e)
 {
@@ -1580,6 +1596,10 @@ static void cprint(Printer *pr, const Expr *e, int boolean)
         fprintf(f, "t%d", e->id);
         return;
     }
+    if (held_slot(pr->cse, e) >= 0) {             /* a held relation: its value in memory, 0 or 1 */
+        fprintf(f, "d->rel_%d", held_slot(pr->cse, e));
+        return;
+    }
     prec = c_prec(pr, e);
     switch (e->kind) {
     case EX_NUM:
@@ -1708,7 +1728,7 @@ static void cse_count(CseSet *s, const Expr *e, int w)
     fresh = memo_find(&s->uses, node_key(e)) == NULL;
     m = memo_put(&s->uses, node_key(e));
     m->i += w;
-    if (!fresh)
+    if (!fresh || held_slot(s, e) >= 0)           /* a held relation's operands are not computed */
         return;
     for (i = 0; i < e->nargs; i++)
         cse_count(s, e->a[i], cse_weight(e, i));
@@ -1723,7 +1743,7 @@ static void cse_emit_rec(CseSet *s, Printer *pr, Memo *seen, const Expr *e, cons
 {
     MemoSlot *m;
     int i;
-    if (cse_trivial(e) || cse_emitted(s, e) || !memo_add(seen, node_key(e)))
+    if (cse_trivial(e) || cse_emitted(s, e) || !memo_add(seen, node_key(e)) || held_slot(s, e) >= 0)
         return;
     /* operands first: a temporary is declared after those it uses */
     for (i = 0; i < e->nargs; i++)

@@ -156,7 +156,29 @@ typedef struct RootCtx {
     int nseen, capseen;
 } RootCtx;
 
-/* Collect relations (zero-crossing candidates) below e; DAG-aware. */
+/* Does e change between events: does it read a state, an unknown, an
+   input, time or a table of those? Relations over parameters and discrete
+   variables only change at events and need no zero crossing. */
+int sched_continuous(const FlatSystem *fs, const Expr *e)
+{
+    int i;
+    switch (e->kind) {
+    case EX_NUM: case EX_PRE: return 0;
+    case EX_TIME: return 1;
+    case EX_VAR: {
+        VarKind k = fs->vars[e->var].kind;
+        return k != VK_PARAM && k != VK_DPARAM && k != VK_DISCRETE;
+    }
+    default:
+        for (i = 0; i < e->nargs; i++)
+            if (sched_continuous(fs, e->a[i]))
+                return 1;
+        return 0;
+    }
+}
+
+/* Collect relations (zero-crossing candidates) below e, those inside a
+   relation's operands too (each is held on its own); DAG-aware. */
 static void collect_roots(RootCtx *rc, Expr *e)
 {
     int i;
@@ -167,14 +189,60 @@ static void collect_roots(RootCtx *rc, Expr *e)
             return;
     rc->seen = arena_grow(rc->a, rc->seen, &rc->capseen, rc->nseen + 1, sizeof *rc->seen);
     rc->seen[rc->nseen++] = e;
-    if (e->kind >= EX_LT && e->kind <= EX_NE) {
+    if (e->kind >= EX_LT && e->kind <= EX_NE && sched_continuous(rc->s->fs, e)) {
         Schedule *s = rc->s;
         s->roots = arena_grow(rc->a, s->roots, &rc->cap, s->nroots + 1, sizeof *s->roots);
         s->roots[s->nroots++] = e;
-        return;                                   /* the operands' own relations don't switch alone */
     }
     for (i = 0; i < e->nargs; i++)
         collect_roots(rc, e->a[i]);
+}
+
+typedef struct Unswitch {
+    FlatSystem *fs;
+    Expr **done;                                  /* per node id: its rewrite, or NULL */
+    int cap;
+} Unswitch;
+
+/* abs, sign, min and max of a continuous argument as if-expressions over
+   relations, so every switch is a held relation with a zero crossing
+   (numerics.md §6):
+     abs(u) = if u < 0 then -u else u
+     sign(u) = if u > 0 then 1 else if u < 0 then -1 else 0
+     min(a, b) = if a < b then a else b,  max(a, b) = if a > b then a else b
+   (the derivatives of expr_diff select with the same relations). */
+static Expr *unswitch(Unswitch *us, Expr *e)
+{
+    ExprPool *p = us->fs->pool;
+    Expr *kids[3] = { NULL, NULL, NULL }, *r;
+    int i;
+    if (e->nargs == 0)
+        return e;
+    if (e->id < us->cap && us->done[e->id])
+        return us->done[e->id];
+    for (i = 0; i < e->nargs; i++)
+        kids[i] = unswitch(us, e->a[i]);
+    r = expr_rebuild(p, e, kids);
+    if (r->kind == EX_CALL && sched_continuous(us->fs, r)) {
+        Expr *u = r->a[0], *zero = expr_num(p, 0);
+        switch (r->fn) {
+        case FN_ABS: r = expr_if(p, expr_binary(p, EX_LT, u, zero), expr_neg(p, u), u); break;
+        case FN_SIGN:
+            r = expr_if(p, expr_binary(p, EX_GT, u, zero), expr_num(p, 1),
+                        expr_if(p, expr_binary(p, EX_LT, u, zero), expr_num(p, -1), zero));
+            break;
+        case FN_MIN: r = expr_if(p, expr_binary(p, EX_LT, u, r->a[1]), u, r->a[1]); break;
+        case FN_MAX: r = expr_if(p, expr_binary(p, EX_GT, u, r->a[1]), u, r->a[1]); break;
+        default: break;
+        }
+    }
+    if (e->id >= us->cap) {
+        int old = us->cap;
+        us->done = arena_grow(us->fs->arena, us->done, &us->cap, e->id + 1, sizeof *us->done);
+        memset(us->done + old, 0, sizeof *us->done * (size_t)(us->cap - old));
+    }
+    us->done[e->id] = r;
+    return r;
 }
 
 /* Append one step: var = value. */
@@ -287,6 +355,16 @@ static Schedule *build(FlatSystem *fs, Expr *(*diff)(ExprPool *, Expr *, int))
 
     s->fs = fs;
     alias_eliminate(fs);
+    {
+        Unswitch us;
+        memset(&us, 0, sizeof us);
+        us.fs = fs;
+        for (i = 0; i < fs->neqs; i++)
+            if (!fs->eqs[i].removed) {
+                fs->eqs[i].lhs = unswitch(&us, fs->eqs[i].lhs);
+                fs->eqs[i].rhs = unswitch(&us, fs->eqs[i].rhs);
+            }
+    }
     for (i = 0; i < fs->nvars; i++) {
         FlatVar *v = &fs->vars[i];
         unk[i] = -1;

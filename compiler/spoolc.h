@@ -331,6 +331,12 @@ void cse_reset_scope(CseSet *s);                  /* forget emitted temporaries 
    keeps the enclosing block's temporaries visible). */
 int cse_enter(CseSet *s);
 void cse_leave(CseSet *s, int saved);
+/* Held relations (numerics.md §6): held(ctx, e) gives the slot k of a
+   relation whose value the C code reads as d->rel_k instead of computing
+   it, or -1; NULL (the default) computes every relation. Counting and
+   temporaries skip a held relation's operands. */
+typedef int (*ExprHeld)(void *ctx, const Expr *e);
+void cse_set_held(CseSet *s, ExprHeld held, void *ctx);
 
 /* --------------------------------------------------------------- flatten.c */
 
@@ -496,6 +502,8 @@ typedef struct Schedule {
 } Schedule;
 
 Schedule *sched_build(FlatSystem *fs);            /* NULL after reporting errors */
+/* e reads a state, unknown, input or time (changes between events) */
+int sched_continuous(const FlatSystem *fs, const Expr *e);
 /* The system NAME_step integrates: states with group[i] == GROUP_REDUCED
    (full->states order) replaced by their quasi-steady equations. */
 Schedule *sched_build_rt(FlatSystem *fs, const Schedule *full, const int *group);
@@ -551,6 +559,7 @@ int stiff_pivot_check(const StiffResult *r, const int *group, const int *blk, co
 /* ----------------------------------------------------------------- emit.c */
 
 enum { NEWTON_ITERS = 12 };                       /* Newton blocks: fixed count, same cost every call */
+enum { EVENT_ITERS = 20 };                        /* NAME_event: passes of the event iteration at most */
 
 typedef struct EmitOptions {
     const char *outdir;

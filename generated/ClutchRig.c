@@ -182,8 +182,8 @@ void ClutchRig_params_derive(ClutchRig_params *p)
     p->__sin_prv_thetacos_prv_theta = -(t229*t232);
     p->_3_14159265358979sin_prv_theta = 3.14159265358979*t229;
     p->_1prv_v_stop = 1.0/p->prv_v_stop;
-    const double t690 = 1.0/p->prv_v_stop;
-    p->__1prv_v_stop = -t690;
+    const double t705 = 1.0/p->prv_v_stop;
+    p->__1prv_v_stop = -t705;
     p->_prv_Aprv_M = -p->prv_A/p->prv_M;
     p->_piston_K = -p->piston_K;
     p->_1piston_dx_ref = 1.0/p->piston_dx_ref;
@@ -192,8 +192,8 @@ void ClutchRig_params_derive(ClutchRig_params *p)
     p->_1piston_v_eps = 1.0/p->piston_v_eps;
     p->_1piston_v_pack = 1.0/p->piston_v_pack;
     p->__1piston_v_seat = -(1.0/p->piston_v_seat);
-    const double t652 = t229*t232;
-    p->_sin_prv_thetacos_prv_theta = t652;
+    const double t669 = t229*t232;
+    p->_sin_prv_thetacos_prv_theta = t669;
     p->_3_14159265358979sin_prv_theta_188 = -3.14159265358979*t229;
     p->_piston_A = -p->piston_A;
 }
@@ -213,37 +213,37 @@ static void ClutchRig_solve_core(double t, const ClutchRig_state *x, ClutchRig_d
     w->pump_dP = w->pump_out_p;  /* models/lib/hydraulics.spool:95 */
     w->pump_Q_lk = w->pump_dP*p->pump_K1 + p->_pump_N_p_pump_K26_283185307179586;  /* models/lib/hydraulics.spool:96 */
     w->pump_out_q = -(w->pump_Q_t - w->pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
-    w->relief_a_q = ((w->pump_out_p > p->relief_p_crack) ? p->relief_G*(w->pump_out_p - p->relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
+    w->relief_a_q = (d->rel_0 ? p->relief_G*(w->pump_out_p - p->relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
     w->prv_work_p = x->piston_P;  /* models/lib/clutch.spool:57 */
     const double t502 = w->pump_out_p - w->prv_work_p;
-    w->prv_supply_q = ((x->prv_L > 0.0) ? t502*(p->prv_Cd*(3.14159265358979*x->prv_L*p->_sin_prv_theta*(p->prv_d - x->prv_L*p->_sin_prv_theta*p->_cos_prv_theta))*p->_sqrt_2prv_rho)/sqrt(sqrt(t502*t502 + p->_prv_dp_lamprv_dp_lam)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->prv_supply_q = (d->rel_1 ? t502*(p->prv_Cd*(3.14159265358979*x->prv_L*p->_sin_prv_theta*(p->prv_d - x->prv_L*p->_sin_prv_theta*p->_cos_prv_theta))*p->_sqrt_2prv_rho)/sqrt(sqrt(t502*t502 + p->_prv_dp_lamprv_dp_lam)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pipe_a_q = -(w->prv_supply_q + (w->pump_out_q + w->relief_a_q));  /* models/clutch_rig.spool:26 */
     const double t120 = x->pipe_p + p->pipe_pa;
-    const double t838 = p->pipe_R*pow(p->pipe_pa/t120, p->_1pipe_gamma);
-    w->der_pipe_p = w->pipe_a_q*(p->pipe_beta0*(1.0 + t838)/(1.0 + p->pipe_beta0*t838/(p->pipe_gamma*t120))/p->pipe_V);  /* models/lib/hydraulics.spool:50 */
+    const double t850 = p->pipe_R*pow(p->pipe_pa/t120, p->_1pipe_gamma);
+    w->der_pipe_p = w->pipe_a_q*(p->pipe_beta0*(1.0 + t850)/(1.0 + p->pipe_beta0*t850/(p->pipe_gamma*t120))/p->pipe_V);  /* models/lib/hydraulics.spool:50 */
     w->prv_u = d->pid_u_cmd;  /* models/lib/clutch.spool:169 */
     w->prv_F = p->prv_Kf*(p->prv_imin + w->prv_u*p->__prv_imaxprv_iminprv_umax);  /* models/lib/hydraulics.spool:157 */
     w->der_prv_L = x->prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t208 = x->prv_v/p->prv_v_stop;
-    w->prv_F_stop = ((x->prv_L > p->prv_L_max) ? fmax(1.0 + t208, 0.0)*((x->prv_L - p->prv_L_max)*p->_prv_k_stop) : ((x->prv_L < p->_prv_L_max) ? fmax(1.0 - t208, 0.0)*((x->prv_L + p->prv_L_max)*p->_prv_k_stop) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->prv_F_stop = (d->rel_2 ? (d->rel_3 ? 1.0 + t208 : 0.0)*((x->prv_L - p->prv_L_max)*p->_prv_k_stop) : (d->rel_4 ? (d->rel_5 ? 1.0 - t208 : 0.0)*((x->prv_L + p->prv_L_max)*p->_prv_k_stop) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_prv_v = (w->prv_F - p->prv_K*(x->prv_L + p->prv_L0) - x->prv_v*p->prv_D - p->prv_A*w->prv_work_p + w->prv_F_stop)/p->prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t823 = x->prv_L*p->_sin_prv_theta*p->_cos_prv_theta;
-    w->prv_tank_q = -((x->prv_L < 0.0) ? w->prv_work_p*(p->_sqrt_2prv_rho*(p->prv_Cd*(-3.14159265358979*x->prv_L*p->_sin_prv_theta*(p->prv_d + t823))))/sqrt(sqrt(w->prv_work_p*w->prv_work_p + p->_prv_dp_lamprv_dp_lam)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t835 = x->prv_L*p->_sin_prv_theta*p->_cos_prv_theta;
+    w->prv_tank_q = -(d->rel_6 ? w->prv_work_p*(p->_sqrt_2prv_rho*(p->prv_Cd*(-3.14159265358979*x->prv_L*p->_sin_prv_theta*(p->prv_d + t835))))/sqrt(sqrt(w->prv_work_p*w->prv_work_p + p->_prv_dp_lamprv_dp_lam)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->prv_work_q = -w->prv_tank_q - w->prv_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_piston_x = x->piston_v;  /* models/lib/clutch.spool:58 */
-    w->piston_Pf = fmax(x->piston_P + p->piston_P_c, 0.0);  /* models/lib/clutch.spool:64 */
+    w->piston_Pf = (d->rel_7 ? x->piston_P + p->piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
     const double t319 = w->piston_Pf*p->piston_k_m;
     const double t329 = x->piston_v/p->piston_v_s;
     w->piston_F_drag = (t319 + p->piston_c_m + (w->piston_Pf*p->piston_k_s + p->piston_c_s - t319 - p->piston_c_m)*exp(-(t329*t329)))*tanh(x->piston_v/p->piston_v_eps);  /* models/lib/clutch.spool:65 */
     const double t343 = x->piston_x - p->piston_x_fill;
     const double t345 = t343/p->piston_dx_ref;
-    w->piston_F_eng = ((x->piston_x > p->piston_x_fill) ? p->piston_k_pack*t343*(1.0 + (t345*t345)) : 0.0)*fmax(1.0 + x->piston_v/p->piston_v_pack, 0.0);  /* models/lib/clutch.spool:68 */
-    w->piston_F_seat = ((x->piston_x < 0.0) ? fmax(1.0 - x->piston_v/p->piston_v_seat, 0.0)*(x->piston_x*p->_piston_k_seat) : 0.0);  /* models/lib/clutch.spool:69 */
+    w->piston_F_eng = (d->rel_8 ? p->piston_k_pack*t343*(1.0 + (t345*t345)) : 0.0)*(d->rel_9 ? 1.0 + x->piston_v/p->piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    w->piston_F_seat = (d->rel_10 ? (d->rel_11 ? 1.0 - x->piston_v/p->piston_v_seat : 0.0)*(x->piston_x*p->_piston_k_seat) : 0.0);  /* models/lib/clutch.spool:69 */
     const double t300 = x->piston_P + p->piston_P_c;
     w->der_piston_v = (p->piston_A*t300 - p->piston_K*(x->piston_x + p->piston_x0) - x->piston_v*p->piston_D - w->piston_F_drag - w->piston_F_eng + w->piston_F_seat)/p->piston_M;  /* models/lib/clutch.spool:59 */
     const double t370 = x->piston_P + p->piston_pa;
-    const double t878 = p->piston_R*pow(p->piston_pa/t370, p->_1piston_gamma);
-    w->der_piston_P = (-w->prv_work_q - x->piston_v*p->piston_A)*(p->piston_beta0*(1.0 + t878)/(1.0 + p->piston_beta0*t878/(p->piston_gamma*t370))/p->piston_V);  /* models/lib/clutch.spool:70 */
+    const double t890 = p->piston_R*pow(p->piston_pa/t370, p->_1piston_gamma);
+    w->der_piston_P = (-w->prv_work_q - x->piston_v*p->piston_A)*(p->piston_beta0*(1.0 + t890)/(1.0 + p->piston_beta0*t890/(p->piston_gamma*t370))/p->piston_V);  /* models/lib/clutch.spool:70 */
 }
 
 void ClutchRig_solve(double t, const ClutchRig_state *x, ClutchRig_discrete *d, const ClutchRig_inputs *u,
@@ -264,9 +264,123 @@ void ClutchRig_solve(double t, const ClutchRig_state *x, ClutchRig_discrete *d, 
     w->pump_inlet_q = t104;  /* models/lib/hydraulics.spool:98 */
     const double t343 = x->piston_x - p->piston_x_fill;
     const double t345 = t343/p->piston_dx_ref;
-    const double t349 = ((x->piston_x > p->piston_x_fill) ? p->piston_k_pack*t343*(1.0 + (t345*t345)) : 0.0);
+    const double t349 = (d->rel_8 ? p->piston_k_pack*t343*(1.0 + (t345*t345)) : 0.0);
     w->piston_T = t349*p->_piston_R_mean_piston_mupiston_n;  /* models/lib/clutch.spool:71 */
     w->tank_a_q = -(w->prv_tank_q + (w->pump_inlet_q - w->relief_a_q));  /* models/clutch_rig.spool:25 */
+}
+
+static int ClutchRig_held_update(double t, const ClutchRig_state *x, ClutchRig_discrete *d, const ClutchRig_inputs *u,
+    const ClutchRig_params *p, const ClutchRig_vars *w, int *flip)
+{
+    int changed = 0;
+    double c;
+    (void)t; (void)x; (void)u; (void)p; (void)w;
+    const double t544 = ((double)(w->pump_out_p > p->relief_p_crack));
+    c = t544;
+    if (d->rel_0 != c) {
+        d->rel_0 = c;
+        changed = 1;
+        if (flip)
+            flip[3] = 1;
+    }
+    const double t222 = ((double)(x->prv_L > 0.0));
+    c = t222;
+    if (d->rel_1 != c) {
+        d->rel_1 = c;
+        changed = 1;
+        if (flip)
+            flip[4] = 1;
+    }
+    const double t202 = ((double)(x->prv_L > p->prv_L_max));
+    c = t202;
+    if (d->rel_2 != c) {
+        d->rel_2 = c;
+        changed = 1;
+        if (flip)
+            flip[5] = 1;
+    }
+    const double t208 = x->prv_v/p->prv_v_stop;
+    const double t523 = ((double)(1.0 + t208 > 0.0));
+    c = t523;
+    if (d->rel_3 != c) {
+        d->rel_3 = c;
+        changed = 1;
+        if (flip)
+            flip[6] = 1;
+    }
+    const double t867 = ((double)(x->prv_L < p->_prv_L_max));
+    c = t867;
+    if (d->rel_4 != c) {
+        d->rel_4 = c;
+        changed = 1;
+        if (flip)
+            flip[7] = 1;
+    }
+    const double t526 = ((double)(1.0 - t208 > 0.0));
+    c = t526;
+    if (d->rel_5 != c) {
+        d->rel_5 = c;
+        changed = 1;
+        if (flip)
+            flip[8] = 1;
+    }
+    const double t252 = ((double)(x->prv_L < 0.0));
+    c = t252;
+    if (d->rel_6 != c) {
+        d->rel_6 = c;
+        changed = 1;
+        if (flip)
+            flip[9] = 1;
+    }
+    const double t300 = x->piston_P + p->piston_P_c;
+    const double t531 = ((double)(t300 > 0.0));
+    c = t531;
+    if (d->rel_7 != c) {
+        d->rel_7 = c;
+        changed = 1;
+        if (flip)
+            flip[10] = 1;
+    }
+    const double t342 = ((double)(x->piston_x > p->piston_x_fill));
+    c = t342;
+    if (d->rel_8 != c) {
+        d->rel_8 = c;
+        changed = 1;
+        if (flip)
+            flip[11] = 1;
+    }
+    const double t533 = ((double)(1.0 + x->piston_v/p->piston_v_pack > 0.0));
+    c = t533;
+    if (d->rel_9 != c) {
+        d->rel_9 = c;
+        changed = 1;
+        if (flip)
+            flip[12] = 1;
+    }
+    const double t355 = ((double)(x->piston_x < 0.0));
+    c = t355;
+    if (d->rel_10 != c) {
+        d->rel_10 = c;
+        changed = 1;
+        if (flip)
+            flip[13] = 1;
+    }
+    const double t536 = ((double)(1.0 - x->piston_v/p->piston_v_seat > 0.0));
+    c = t536;
+    if (d->rel_11 != c) {
+        d->rel_11 = c;
+        changed = 1;
+        if (flip)
+            flip[14] = 1;
+    }
+    c = ((double)(x->pipe_p > p->relief_p_crack));
+    if (d->rel_12 != c) {
+        d->rel_12 = c;
+        changed = 1;
+        if (flip)
+            flip[15] = 1;
+    }
+    return changed;
 }
 
 void ClutchRig_init(double t0, const ClutchRig_inputs *u, const ClutchRig_params *p, ClutchRig_state *x, ClutchRig_discrete *d)
@@ -291,6 +405,28 @@ void ClutchRig_init(double t0, const ClutchRig_inputs *u, const ClutchRig_params
     d->next_sample_0 = t0 + 0.001;
     d->next_sample_1 = t0 + 0.001;
     d->next_sample_2 = t0 + 0.001;
+    d->rel_0 = 0;
+    d->rel_1 = 0;
+    d->rel_2 = 0;
+    d->rel_3 = 0;
+    d->rel_4 = 0;
+    d->rel_5 = 0;
+    d->rel_6 = 0;
+    d->rel_7 = 0;
+    d->rel_8 = 0;
+    d->rel_9 = 0;
+    d->rel_10 = 0;
+    d->rel_11 = 0;
+    d->rel_12 = 0;
+    {
+    ClutchRig_vars wv;
+    int k, again = 1;
+    for (k = 0; k < 20; k++)
+        if (again) {
+            ClutchRig_solve(t0, x, d, u, p, &wv);
+            again = ClutchRig_held_update(t0, x, d, u, p, &wv, (int *)0);
+        }
+    }
 }
 
 void ClutchRig_rhs(double t, const ClutchRig_state *x, ClutchRig_discrete *d, const ClutchRig_inputs *u,
@@ -311,67 +447,60 @@ int ClutchRig_jac(double t, const ClutchRig_state *x, ClutchRig_discrete *d, con
 {
     (void)t; (void)x; (void)d; (void)u; (void)p;
     const double t120 = x->pipe_p + p->pipe_pa;
-    const double t837 = pow(p->pipe_pa/t120, p->_1pipe_gamma);
-    const double t838 = p->pipe_R*t837;
-    const double t840 = p->pipe_beta0*(1.0 + t838);
-    const double t841 = p->pipe_beta0*t838;
+    const double t849 = pow(p->pipe_pa/t120, p->_1pipe_gamma);
+    const double t850 = p->pipe_R*t849;
+    const double t852 = p->pipe_beta0*(1.0 + t850);
+    const double t853 = p->pipe_beta0*t850;
     const double t128 = p->pipe_gamma*t120;
-    const double t843 = 1.0 + t841/t128;
-    const double t845 = t840/t843/p->pipe_V;
-    const double t531 = ((double)(x->pipe_p > p->relief_p_crack));
-    const double t222 = ((double)(x->prv_L > 0.0));
-    const double t820 = 3.14159265358979*x->prv_L*p->_sin_prv_theta;
-    const double t823 = x->prv_L*p->_sin_prv_theta*p->_cos_prv_theta;
-    const double t824 = p->prv_d - t823;
-    const double t828 = p->prv_Cd*(t820*t824)*p->_sqrt_2prv_rho;
-    const double t535 = x->pipe_p - x->piston_P;
-    const double t890 = sqrt(t535*t535 + p->_prv_dp_lamprv_dp_lam);
-    const double t891 = sqrt(t890);
-    const double t893 = t535*t828;
-    const double t894 = 2.0*t890;
-    const double t896 = 2.0*t891;
-    const double t899 = (t891*t891);
-    const double t902 = (t222 ? t828/t891 - t893*((t535 + t535)/t894/t896)/t899 : 0.0);
-    const double t907 = (t222 ? t893/t891 : 0.0);
-    const double t917 = p->pipe_beta0*(p->pipe_R*(-(1.0/t120*(p->_1pipe_gamma*t837))));
-    jac[0] = t845*(-(p->pump_K1 + (t531 ? p->relief_G : 0.0) + t902)) + (-(t907 + ((t531 ? p->relief_G*(x->pipe_p - p->relief_p_crack) : 0.0) - (p->_pump_D6_283185307179586pump_N_p - (x->pipe_p*p->pump_K1 + p->_pump_N_p_pump_K26_283185307179586))))*((t917/t843 - t840*(t917/t128 - p->pipe_gamma*t841/(t128*t128))/(t843*t843))/p->pipe_V));  /* d der(pipe.p) / d pipe.p */
+    const double t855 = 1.0 + t853/t128;
+    const double t857 = t852/t855/p->pipe_V;
+    const double t832 = 3.14159265358979*x->prv_L*p->_sin_prv_theta;
+    const double t835 = x->prv_L*p->_sin_prv_theta*p->_cos_prv_theta;
+    const double t836 = p->prv_d - t835;
+    const double t840 = p->prv_Cd*(t832*t836)*p->_sqrt_2prv_rho;
+    const double t552 = x->pipe_p - x->piston_P;
+    const double t902 = sqrt(t552*t552 + p->_prv_dp_lamprv_dp_lam);
+    const double t903 = sqrt(t902);
+    const double t905 = t552*t840;
+    const double t906 = 2.0*t902;
+    const double t908 = 2.0*t903;
+    const double t911 = (t903*t903);
+    const double t914 = (d->rel_1 ? t840/t903 - t905*((t552 + t552)/t906/t908)/t911 : 0.0);
+    const double t919 = (d->rel_1 ? t905/t903 : 0.0);
+    const double t929 = p->pipe_beta0*(p->pipe_R*(-(1.0/t120*(p->_1pipe_gamma*t849))));
+    jac[0] = t857*(-(p->pump_K1 + (d->rel_12 ? p->relief_G : 0.0) + t914)) + (-(t919 + ((d->rel_12 ? p->relief_G*(x->pipe_p - p->relief_p_crack) : 0.0) - (p->_pump_D6_283185307179586pump_N_p - (x->pipe_p*p->pump_K1 + p->_pump_N_p_pump_K26_283185307179586))))*((t929/t855 - t852*(t929/t128 - p->pipe_gamma*t853/(t128*t128))/(t855*t855))/p->pipe_V));  /* d der(pipe.p) / d pipe.p */
     jac[1] = 0.0;  /* d der(prv.L) / d pipe.p */
     jac[2] = 0.0;  /* d der(prv.v) / d pipe.p */
     jac[3] = 0.0;  /* d der(piston.x) / d pipe.p */
     jac[4] = 0.0;  /* d der(piston.v) / d pipe.p */
     const double t370 = x->piston_P + p->piston_pa;
-    const double t877 = pow(p->piston_pa/t370, p->_1piston_gamma);
-    const double t878 = p->piston_R*t877;
-    const double t880 = p->piston_beta0*(1.0 + t878);
-    const double t881 = p->piston_beta0*t878;
+    const double t889 = pow(p->piston_pa/t370, p->_1piston_gamma);
+    const double t890 = p->piston_R*t889;
+    const double t892 = p->piston_beta0*(1.0 + t890);
+    const double t893 = p->piston_beta0*t890;
     const double t378 = p->piston_gamma*t370;
-    const double t883 = 1.0 + t881/t378;
-    const double t885 = t880/t883/p->piston_V;
-    jac[5] = t885*t902;  /* d der(piston.P) / d pipe.p */
-    const double t939 = (t222 ? t535*(p->_sqrt_2prv_rho*(p->prv_Cd*(t820*p->__sin_prv_thetacos_prv_theta + t824*p->_3_14159265358979sin_prv_theta)))/t891 : 0.0);
-    jac[6] = t845*(-t939);  /* d der(pipe.p) / d prv.L */
+    const double t895 = 1.0 + t893/t378;
+    const double t897 = t892/t895/p->piston_V;
+    jac[5] = t897*t914;  /* d der(piston.P) / d pipe.p */
+    const double t951 = (d->rel_1 ? t552*(p->_sqrt_2prv_rho*(p->prv_Cd*(t832*p->__sin_prv_thetacos_prv_theta + t836*p->_3_14159265358979sin_prv_theta)))/t903 : 0.0);
+    jac[6] = t857*(-t951);  /* d der(pipe.p) / d prv.L */
     jac[7] = 0.0;  /* d der(prv.L) / d prv.L */
-    const double t202 = ((double)(x->prv_L > p->prv_L_max));
     const double t208 = x->prv_v/p->prv_v_stop;
-    const double t209 = 1.0 + t208;
-    const double t210 = fmax(t209, 0.0);
-    const double t855 = ((double)(x->prv_L < p->_prv_L_max));
-    const double t216 = 1.0 - t208;
-    const double t217 = fmax(t216, 0.0);
-    jac[8] = ((t202 ? t210*p->_prv_k_stop : (t855 ? t217*p->_prv_k_stop : 0.0)) - p->prv_K)/p->prv_M;  /* d der(prv.v) / d prv.L */
+    const double t524 = (d->rel_3 ? 1.0 + t208 : 0.0);
+    const double t527 = (d->rel_5 ? 1.0 - t208 : 0.0);
+    jac[8] = ((d->rel_2 ? t524*p->_prv_k_stop : (d->rel_4 ? t527*p->_prv_k_stop : 0.0)) - p->prv_K)/p->prv_M;  /* d der(prv.v) / d prv.L */
     jac[9] = 0.0;  /* d der(piston.x) / d prv.L */
     jac[10] = 0.0;  /* d der(piston.v) / d prv.L */
-    const double t252 = ((double)(x->prv_L < 0.0));
-    const double t860 = -3.14159265358979*x->prv_L*p->_sin_prv_theta;
-    const double t861 = p->prv_d + t823;
-    const double t1013 = sqrt(x->piston_P*x->piston_P + p->_prv_dp_lamprv_dp_lam);
-    const double t1014 = sqrt(t1013);
-    jac[11] = t885*(-((t252 ? x->piston_P*(p->_sqrt_2prv_rho*(p->prv_Cd*(t860*p->_sin_prv_thetacos_prv_theta + t861*p->_3_14159265358979sin_prv_theta_188)))/t1014 : 0.0) - t939));  /* d der(piston.P) / d prv.L */
+    const double t872 = -3.14159265358979*x->prv_L*p->_sin_prv_theta;
+    const double t873 = p->prv_d + t835;
+    const double t1025 = sqrt(x->piston_P*x->piston_P + p->_prv_dp_lamprv_dp_lam);
+    const double t1026 = sqrt(t1025);
+    jac[11] = t897*(-((d->rel_6 ? x->piston_P*(p->_sqrt_2prv_rho*(p->prv_Cd*(t872*p->_sin_prv_thetacos_prv_theta + t873*p->_3_14159265358979sin_prv_theta_188)))/t1026 : 0.0) - t951));  /* d der(piston.P) / d prv.L */
     jac[12] = 0.0;  /* d der(pipe.p) / d prv.v */
     jac[13] = 1.0;  /* d der(prv.L) / d prv.v */
-    const double t852 = (x->prv_L - p->prv_L_max)*p->_prv_k_stop;
-    const double t856 = (x->prv_L + p->prv_L_max)*p->_prv_k_stop;
-    jac[14] = ((t202 ? t852*((t209 > 0.0) ? p->_1prv_v_stop : 0.0) : (t855 ? t856*((t216 > 0.0) ? p->__1prv_v_stop : 0.0) : 0.0)) - p->prv_D)/p->prv_M;  /* d der(prv.v) / d prv.v */
+    const double t864 = (x->prv_L - p->prv_L_max)*p->_prv_k_stop;
+    const double t868 = (x->prv_L + p->prv_L_max)*p->_prv_k_stop;
+    jac[14] = ((d->rel_2 ? t864*(d->rel_3 ? p->_1prv_v_stop : 0.0) : (d->rel_4 ? t868*(d->rel_5 ? p->__1prv_v_stop : 0.0) : 0.0)) - p->prv_D)/p->prv_M;  /* d der(prv.v) / d prv.v */
     jac[15] = 0.0;  /* d der(piston.x) / d prv.v */
     jac[16] = 0.0;  /* d der(piston.v) / d prv.v */
     jac[17] = 0.0;  /* d der(piston.P) / d prv.v */
@@ -379,17 +508,13 @@ int ClutchRig_jac(double t, const ClutchRig_state *x, ClutchRig_discrete *d, con
     jac[19] = 0.0;  /* d der(prv.L) / d piston.x */
     jac[20] = 0.0;  /* d der(prv.v) / d piston.x */
     jac[21] = 0.0;  /* d der(piston.x) / d piston.x */
-    const double t352 = 1.0 + x->piston_v/p->piston_v_pack;
-    const double t353 = fmax(t352, 0.0);
-    const double t342 = ((double)(x->piston_x > p->piston_x_fill));
+    const double t534 = (d->rel_9 ? 1.0 + x->piston_v/p->piston_v_pack : 0.0);
     const double t343 = x->piston_x - p->piston_x_fill;
     const double t345 = t343/p->piston_dx_ref;
     const double t347 = 1.0 + (t345*t345);
     const double t344 = p->piston_k_pack*t343;
-    const double t355 = ((double)(x->piston_x < 0.0));
-    const double t361 = 1.0 - x->piston_v/p->piston_v_seat;
-    const double t362 = fmax(t361, 0.0);
-    jac[22] = (p->_piston_K - t353*(t342 ? p->piston_k_pack*t347 + t344*(2.0*t345*p->_1piston_dx_ref) : 0.0) + (t355 ? t362*p->_piston_k_seat : 0.0))/p->piston_M;  /* d der(piston.v) / d piston.x */
+    const double t537 = (d->rel_11 ? 1.0 - x->piston_v/p->piston_v_seat : 0.0);
+    jac[22] = (p->_piston_K - t534*(d->rel_8 ? p->piston_k_pack*t347 + t344*(2.0*t345*p->_1piston_dx_ref) : 0.0) + (d->rel_10 ? t537*p->_piston_k_seat : 0.0))/p->piston_M;  /* d der(piston.v) / d piston.x */
     jac[23] = 0.0;  /* d der(piston.P) / d piston.x */
     jac[24] = 0.0;  /* d der(pipe.p) / d piston.v */
     jac[25] = 0.0;  /* d der(prv.L) / d piston.v */
@@ -397,28 +522,28 @@ int ClutchRig_jac(double t, const ClutchRig_state *x, ClutchRig_discrete *d, con
     jac[27] = 1.0;  /* d der(piston.x) / d piston.v */
     const double t337 = tanh(x->piston_v/p->piston_v_eps);
     const double t300 = x->piston_P + p->piston_P_c;
-    const double t317 = fmax(t300, 0.0);
-    const double t582 = t317*p->piston_k_m;
-    const double t587 = p->piston_c_s + t317*p->piston_k_s - t582 - p->piston_c_m;
+    const double t532 = (d->rel_7 ? t300 : 0.0);
+    const double t599 = p->piston_k_m*t532;
+    const double t604 = p->piston_c_s + p->piston_k_s*t532 - t599 - p->piston_c_m;
     const double t329 = x->piston_v/p->piston_v_s;
     const double t332 = exp(-(t329*t329));
-    const double t349 = (t342 ? t344*t347 : 0.0);
-    const double t873 = x->piston_x*p->_piston_k_seat;
-    jac[28] = (p->_piston_D - (t337*(t587*(t332*(-(2.0*t329*p->_1piston_v_s)))) + (p->piston_c_m + t582 + t332*t587)*((1.0 - (t337*t337))*p->_1piston_v_eps)) - t349*((t352 > 0.0) ? p->_1piston_v_pack : 0.0) + (t355 ? t873*((t361 > 0.0) ? p->__1piston_v_seat : 0.0) : 0.0))/p->piston_M;  /* d der(piston.v) / d piston.v */
-    jac[29] = t885*p->_piston_A;  /* d der(piston.P) / d piston.v */
-    const double t949 = (t222 ? -t828/t891 - t893*((-t535 - t535)/t894/t896)/t899 : 0.0);
-    jac[30] = t845*(-t949);  /* d der(pipe.p) / d piston.P */
+    const double t349 = (d->rel_8 ? t344*t347 : 0.0);
+    const double t885 = x->piston_x*p->_piston_k_seat;
+    jac[28] = (p->_piston_D - (t337*(t604*(t332*(-(2.0*t329*p->_1piston_v_s)))) + (p->piston_c_m + t599 + t332*t604)*((1.0 - (t337*t337))*p->_1piston_v_eps)) - t349*(d->rel_9 ? p->_1piston_v_pack : 0.0) + (d->rel_10 ? t885*(d->rel_11 ? p->__1piston_v_seat : 0.0) : 0.0))/p->piston_M;  /* d der(piston.v) / d piston.v */
+    jac[29] = t897*p->_piston_A;  /* d der(piston.P) / d piston.v */
+    const double t961 = (d->rel_1 ? -t840/t903 - t905*((-t552 - t552)/t906/t908)/t911 : 0.0);
+    jac[30] = t857*(-t961);  /* d der(pipe.p) / d piston.P */
     jac[31] = 0.0;  /* d der(prv.L) / d piston.P */
     jac[32] = p->_prv_Aprv_M;  /* d der(prv.v) / d piston.P */
     jac[33] = 0.0;  /* d der(piston.x) / d piston.P */
-    const double t753 = ((t300 > 0.0) ? 1.0 : 0.0);
-    const double t754 = p->piston_k_m*t753;
-    jac[34] = (p->piston_A - t337*(t754 + t332*(p->piston_k_s*t753 - t754)))/p->piston_M;  /* d der(piston.v) / d piston.P */
-    const double t864 = p->_sqrt_2prv_rho*(p->prv_Cd*(t860*t861));
-    const double t1023 = x->piston_P*t864;
+    const double t765 = (d->rel_7 ? 1.0 : 0.0);
+    const double t766 = p->piston_k_m*t765;
+    jac[34] = (p->piston_A - t337*(t766 + t332*(p->piston_k_s*t765 - t766)))/p->piston_M;  /* d der(piston.v) / d piston.P */
+    const double t876 = p->_sqrt_2prv_rho*(p->prv_Cd*(t872*t873));
+    const double t1035 = x->piston_P*t876;
     const double t384 = x->piston_v*p->piston_A;
-    const double t1045 = p->piston_beta0*(p->piston_R*(-(1.0/t370*(p->_1piston_gamma*t877))));
-    jac[35] = t885*(-((t252 ? t864/t1014 - t1023*((x->piston_P + x->piston_P)/(2.0*t1013)/(2.0*t1014))/(t1014*t1014) : 0.0) - t949)) + (-((t252 ? t1023/t1014 : 0.0) - t907) - t384)*((t1045/t883 - t880*(t1045/t378 - p->piston_gamma*t881/(t378*t378))/(t883*t883))/p->piston_V);  /* d der(piston.P) / d piston.P */
+    const double t1057 = p->piston_beta0*(p->piston_R*(-(1.0/t370*(p->_1piston_gamma*t889))));
+    jac[35] = t897*(-((d->rel_6 ? t876/t1026 - t1035*((x->piston_P + x->piston_P)/(2.0*t1025)/(2.0*t1026))/(t1026*t1026) : 0.0) - t961)) + (-((d->rel_6 ? t1035/t1026 : 0.0) - t919) - t384)*((t1057/t895 - t892*(t1057/t378 - p->piston_gamma*t893/(t378*t378))/(t895*t895))/p->piston_V);  /* d der(piston.P) / d piston.P */
     return 1;
 }
 
@@ -427,16 +552,27 @@ void ClutchRig_roots(double t, const ClutchRig_state *x, ClutchRig_discrete *d, 
 {
     ClutchRig_vars wv, *w = &wv;
     ClutchRig_solve_core(t, x, d, u, p, w);
-    const double t528 = w->pump_out_p - p->relief_p_crack;
-    g[0] = t528;
+    const double t545 = w->pump_out_p - p->relief_p_crack;
+    g[0] = t545;
     g[1] = x->prv_L;
     const double t205 = x->prv_L - p->prv_L_max;
     g[2] = t205;
-    g[3] = x->prv_L - p->_prv_L_max;
-    g[4] = x->prv_L;
+    const double t208 = x->prv_v/p->prv_v_stop;
+    const double t209 = 1.0 + t208;
+    g[3] = t209;
+    g[4] = x->prv_L - p->_prv_L_max;
+    const double t216 = 1.0 - t208;
+    g[5] = t216;
+    g[6] = x->prv_L;
+    const double t300 = x->piston_P + p->piston_P_c;
+    g[7] = t300;
     const double t343 = x->piston_x - p->piston_x_fill;
-    g[5] = t343;
-    g[6] = x->piston_x;
+    g[8] = t343;
+    const double t352 = 1.0 + x->piston_v/p->piston_v_pack;
+    g[9] = t352;
+    g[10] = x->piston_x;
+    const double t361 = 1.0 - x->piston_v/p->piston_v_seat;
+    g[11] = t361;
 }
 
 static void ClutchRig_solve_event(double t, const ClutchRig_state *x, ClutchRig_discrete *d, const ClutchRig_inputs *u,
@@ -445,18 +581,20 @@ static void ClutchRig_solve_event(double t, const ClutchRig_state *x, ClutchRig_
     (void)t; (void)x; (void)d; (void)u; (void)p; (void)w;
     w->pid_ref = u->ref;  /* models/clutch_rig.spool:30 */
     w->pid_p = x->piston_P;  /* models/clutch_rig.spool:31 */
+    w->pump_out_p = x->pipe_p;  /* models/lib/hydraulics.spool:49 */
 }
 
-int ClutchRig_event(double t, ClutchRig_state *x, ClutchRig_discrete *d, const ClutchRig_inputs *u, const ClutchRig_params *p)
+static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete *d, const ClutchRig_inputs *u,
+    const ClutchRig_params *p, const ClutchRig_discrete *pre, int *flip)
 {
     int changed = 0;
     ClutchRig_vars wv, *w = &wv;
-    ClutchRig_discrete pre = *d;
-    double c;
-    (void)c; (void)w; (void)t; (void)x; (void)u; (void)p;
+    (void)w; (void)t; (void)x; (void)d; (void)u; (void)p; (void)pre; (void)flip;
     ClutchRig_solve_event(t, x, d, u, p, w);
+    if (ClutchRig_held_update(t, x, d, u, p, w, flip))
+        return 1;  /* the conditions read the new branches after the next solve */
     {
-    if (t >= pre.next_sample_0 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:147 */
+    if (t >= d->next_sample_0 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:147 */
         double v0 = (w->pid_ref - w->pid_p)/6894.757293168361;  /* models/lib/clutch.spool:148 */
         const double t405 = t - p->pid_t_start;
         double v1 = ((t405 < p->pid_t_eng) ? p->pid_Kp_fill : ((t405 < p->pid_t_high) ? p->pid_Kp_eng : ((t405 < p->pid_t_rel) ? p->pid_Kp_high : p->pid_Kp_dis)));  /* models/lib/clutch.spool:149 */
@@ -465,36 +603,102 @@ int ClutchRig_event(double t, ClutchRig_state *x, ClutchRig_discrete *d, const C
         const double t413 = ((double)(t405 < p->pid_t_rel));
         double v2 = (t407 ? p->pid_Ki_fill : (t410 ? p->pid_Ki_eng : (t413 ? p->pid_Ki_high : p->pid_Ki_dis)));  /* models/lib/clutch.spool:151 */
         double v3 = (t407 ? p->pid_Kd_fill : (t410 ? p->pid_Kd_eng : (t413 ? p->pid_Kd_high : p->pid_Kd_dis)));  /* models/lib/clutch.spool:153 */
-        if (d->pid_e != v0) { d->pid_e = v0; changed = 1; }
-        if (d->pid_kp != v1) { d->pid_kp = v1; changed = 1; }
-        if (d->pid_ki != v2) { d->pid_ki = v2; changed = 1; }
-        if (d->pid_kd != v3) { d->pid_kd = v3; changed = 1; }
+        if (d->pid_e != v0) {
+            d->pid_e = v0;
+            changed = 1;
+            if (flip)
+                flip[0] = 1;
+        }
+        if (d->pid_kp != v1) {
+            d->pid_kp = v1;
+            changed = 1;
+            if (flip)
+                flip[0] = 1;
+        }
+        if (d->pid_ki != v2) {
+            d->pid_ki = v2;
+            changed = 1;
+            if (flip)
+                flip[0] = 1;
+        }
+        if (d->pid_kd != v3) {
+            d->pid_kd = v3;
+            changed = 1;
+            if (flip)
+                flip[0] = 1;
+        }
         d->next_sample_0 = (floor(t / 0.001 + 0.5) + 1) * 0.001;
     }
     }
     {
-    if (t >= pre.next_sample_1 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:156 */
-        double v0 = w->pid_ref + 6894.757293168361*(d->pid_e*d->pid_kp + pre.pid_integ + d->pid_e*(d->pid_ki*p->pid_Ts) + d->pid_kd*p->pid_N_d*(d->pid_e - pre.pid_e_f));  /* models/lib/clutch.spool:158 */
+    if (t >= d->next_sample_1 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:156 */
+        double v0 = w->pid_ref + 6894.757293168361*(d->pid_e*d->pid_kp + pre->pid_integ + d->pid_e*(d->pid_ki*p->pid_Ts) + d->pid_kd*p->pid_N_d*(d->pid_e - pre->pid_e_f));  /* models/lib/clutch.spool:158 */
         double v1 = ((p->pid_K*p->pid_L0 + d->pid_p_cmd*p->pid_A)/p->pid_Kf - p->pid_imin)*p->pid_umax/(p->pid_imax - p->pid_imin);  /* models/lib/clutch.spool:159 */
-        if (d->pid_p_cmd != v0) { d->pid_p_cmd = v0; changed = 1; }
-        if (d->pid_u_pid != v1) { d->pid_u_pid = v1; changed = 1; }
+        if (d->pid_p_cmd != v0) {
+            d->pid_p_cmd = v0;
+            changed = 1;
+            if (flip)
+                flip[1] = 1;
+        }
+        if (d->pid_u_pid != v1) {
+            d->pid_u_pid = v1;
+            changed = 1;
+            if (flip)
+                flip[1] = 1;
+        }
         d->next_sample_1 = (floor(t / 0.001 + 0.5) + 1) * 0.001;
     }
     }
     {
-    if (t >= pre.next_sample_2 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:161 */
+    if (t >= d->next_sample_2 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:161 */
         double v0 = fmin(fmax(d->pid_u_pid, p->pid_u_lo), p->pid_u_hi);  /* models/lib/clutch.spool:162 */
         const double t442 = d->pid_e*(d->pid_ki*p->pid_Ts);
-        double v1 = ((((d->pid_u_pid > p->pid_u_hi) && (d->pid_e > 0.0)) || ((d->pid_u_pid < p->pid_u_lo) && (d->pid_e < 0.0))) ? pre.pid_integ : pre.pid_integ + t442);  /* models/lib/clutch.spool:165 */
-        const double t448 = d->pid_e - pre.pid_e_f;
-        double v2 = pre.pid_e_f + t448*(p->pid_Ts*p->pid_N_d);  /* models/lib/clutch.spool:167 */
-        if (d->pid_u_cmd != v0) { d->pid_u_cmd = v0; changed = 1; }
-        if (d->pid_integ != v1) { d->pid_integ = v1; changed = 1; }
-        if (d->pid_e_f != v2) { d->pid_e_f = v2; changed = 1; }
+        double v1 = ((((d->pid_u_pid > p->pid_u_hi) && (d->pid_e > 0.0)) || ((d->pid_u_pid < p->pid_u_lo) && (d->pid_e < 0.0))) ? pre->pid_integ : pre->pid_integ + t442);  /* models/lib/clutch.spool:165 */
+        const double t448 = d->pid_e - pre->pid_e_f;
+        double v2 = pre->pid_e_f + t448*(p->pid_Ts*p->pid_N_d);  /* models/lib/clutch.spool:167 */
+        if (d->pid_u_cmd != v0) {
+            d->pid_u_cmd = v0;
+            changed = 1;
+            if (flip)
+                flip[2] = 1;
+        }
+        if (d->pid_integ != v1) {
+            d->pid_integ = v1;
+            changed = 1;
+            if (flip)
+                flip[2] = 1;
+        }
+        if (d->pid_e_f != v2) {
+            d->pid_e_f = v2;
+            changed = 1;
+            if (flip)
+                flip[2] = 1;
+        }
         d->next_sample_2 = (floor(t / 0.001 + 0.5) + 1) * 0.001;
     }
     }
     return changed;
+}
+
+int ClutchRig_event(double t, ClutchRig_state *x, ClutchRig_discrete *d, const ClutchRig_inputs *u, const ClutchRig_params *p)
+{
+    const ClutchRig_discrete pre = *d;  /* pre(): the values before this instant */
+    int it, again = 1, changed = 0;
+    for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
+        if (again) {
+            again = ClutchRig_event_once(t, x, d, u, p, &pre, (int *)0);
+            changed |= again;
+        }
+    return again ? -1 : changed;
+}
+
+void ClutchRig_event_flips(double t, ClutchRig_state *x, ClutchRig_discrete *d, const ClutchRig_inputs *u, const ClutchRig_params *p,
+    int *flip)
+{
+    const ClutchRig_discrete pre = *d;
+    int it;
+    for (it = 0; it < 4; it++)
+        (void)ClutchRig_event_once(t, x, d, u, p, &pre, flip);
 }
 
 double ClutchRig_next_sample(double t, const ClutchRig_discrete *d)

@@ -9,8 +9,8 @@
 #define ClutchRig_NU 1  /* inputs */
 #define ClutchRig_NY 9  /* outputs */
 #define ClutchRig_NP 122  /* parameters */
-#define ClutchRig_ND 12  /* discrete memory: 9 variables, 0 when conditions, 3 sample clocks, 0 Newton starts */
-#define ClutchRig_NZ 7  /* zero-crossing functions */
+#define ClutchRig_ND 25  /* discrete memory: 9 variables, 0 when conditions, 3 sample clocks, 13 held relations, 0 Newton starts */
+#define ClutchRig_NZ 12  /* zero-crossing functions */
 #define ClutchRig_NW 36  /* algebraic variables and derivatives */
 
 /* Parameters: tunable at run time; call _params_derive after a change. */
@@ -167,7 +167,8 @@ typedef struct ClutchRig_outputs {
     double D_pump;  /* D_pump [m3] */
 } ClutchRig_outputs;
 
-/* Discrete memory: discrete variables, previous when conditions, next sample instants. */
+/* Discrete memory: discrete variables, previous when conditions, next sample instants,
+   held relations (changed only by ClutchRig_event), Newton warm starts. */
 typedef struct ClutchRig_discrete {
     double pid_e;  /* pid.e [1] */
     double pid_kp;  /* pid.kp [1] */
@@ -181,6 +182,19 @@ typedef struct ClutchRig_discrete {
     double next_sample_0;  /* next instant of an every block, s */
     double next_sample_1;  /* next instant of an every block, s */
     double next_sample_2;  /* next instant of an every block, s */
+    double rel_0;  /* held relation pump.out.p > relief.p_crack, 0 or 1 */
+    double rel_1;  /* held relation prv.L > 0, 0 or 1 */
+    double rel_2;  /* held relation prv.L > prv.L_max, 0 or 1 */
+    double rel_3;  /* held relation 1 + prv.v/prv.v_stop > 0, 0 or 1 */
+    double rel_4;  /* held relation prv.L < (-prv.L_max), 0 or 1 */
+    double rel_5;  /* held relation 1 - prv.v/prv.v_stop > 0, 0 or 1 */
+    double rel_6;  /* held relation prv.L < 0, 0 or 1 */
+    double rel_7;  /* held relation piston.P + piston.P_c > 0, 0 or 1 */
+    double rel_8;  /* held relation piston.x > piston.x_fill, 0 or 1 */
+    double rel_9;  /* held relation 1 + piston.v/piston.v_pack > 0, 0 or 1 */
+    double rel_10;  /* held relation piston.x < 0, 0 or 1 */
+    double rel_11;  /* held relation 1 - piston.v/piston.v_seat > 0, 0 or 1 */
+    double rel_12;  /* held relation pipe.p > relief.p_crack, 0 or 1 */
 } ClutchRig_discrete;
 
 /* Algebraic variables and derivatives, as computed by the model. */
@@ -236,7 +250,12 @@ int ClutchRig_jac(double t, const ClutchRig_state *x, ClutchRig_discrete *d, con
     const ClutchRig_params *p, double *jac);
 void ClutchRig_roots(double t, const ClutchRig_state *x, ClutchRig_discrete *d, const ClutchRig_inputs *u,
     const ClutchRig_params *p, double *g);
+/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
 int ClutchRig_event(double t, ClutchRig_state *x, ClutchRig_discrete *d, const ClutchRig_inputs *u, const ClutchRig_params *p);
+/* After ClutchRig_event returned -1: flip[k] = 1 for each condition (whens, then held relations)
+   that still changes over four more iterations. */
+void ClutchRig_event_flips(double t, ClutchRig_state *x, ClutchRig_discrete *d, const ClutchRig_inputs *u, const ClutchRig_params *p,
+    int *flip);
 double ClutchRig_next_sample(double t, const ClutchRig_discrete *d);
 void ClutchRig_outputs_eval(double t, const ClutchRig_state *x, ClutchRig_discrete *d, const ClutchRig_inputs *u,
     const ClutchRig_params *p, ClutchRig_outputs *y, ClutchRig_vars *w);

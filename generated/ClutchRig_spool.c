@@ -12,7 +12,7 @@ typedef char ClutchRig_check_x[sizeof(ClutchRig_state) == 6 * sizeof(double) ? 1
 typedef char ClutchRig_check_p[sizeof(ClutchRig_params) == 122 * sizeof(double) ? 1 : -1];
 typedef char ClutchRig_check_u[sizeof(ClutchRig_inputs) == 1 * sizeof(double) ? 1 : -1];
 typedef char ClutchRig_check_y[sizeof(ClutchRig_outputs) == 9 * sizeof(double) ? 1 : -1];
-typedef char ClutchRig_check_d[sizeof(ClutchRig_discrete) == 12 * sizeof(double) ? 1 : -1];
+typedef char ClutchRig_check_d[sizeof(ClutchRig_discrete) == 25 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
     {"pipe.p", "Pa", "pipe.p0"},
@@ -219,6 +219,25 @@ static const SpoolSignal sig_outputs[] = {
     {"D_pump", "m3", ""},
     {NULL, NULL, NULL}
 };
+static const SpoolSignal sig_conds[] = {
+    {"every 0.001 s", "", "models/lib/clutch.spool:147"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:156"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:161"},
+    {"relation pump.out.p > relief.p_crack", "", ""},
+    {"relation prv.L > 0", "", ""},
+    {"relation prv.L > prv.L_max", "", ""},
+    {"relation 1 + prv.v/prv.v_stop > 0", "", ""},
+    {"relation prv.L < (-prv.L_max)", "", ""},
+    {"relation 1 - prv.v/prv.v_stop > 0", "", ""},
+    {"relation prv.L < 0", "", ""},
+    {"relation piston.P + piston.P_c > 0", "", ""},
+    {"relation piston.x > piston.x_fill", "", ""},
+    {"relation 1 + piston.v/piston.v_pack > 0", "", ""},
+    {"relation piston.x < 0", "", ""},
+    {"relation 1 - piston.v/piston.v_seat > 0", "", ""},
+    {"relation pipe.p > relief.p_crack", "", ""},
+    {NULL, NULL, NULL}
+};
 
 static void g_defaults(double *p) { ClutchRig_params_default((ClutchRig_params *)(void *)p); }
 static void g_derive(double *p) { ClutchRig_params_derive((ClutchRig_params *)(void *)p); }
@@ -250,6 +269,11 @@ static int g_event(double t, double *x, double *d, const double *u, const double
 {
     return ClutchRig_event(t, (ClutchRig_state *)(void *)x, (ClutchRig_discrete *)(void *)d, (const ClutchRig_inputs *)(const void *)u,
         (const ClutchRig_params *)(const void *)p);
+}
+static void g_event_flips(double t, double *x, double *d, const double *u, const double *p, int *flip)
+{
+    ClutchRig_event_flips(t, (ClutchRig_state *)(void *)x, (ClutchRig_discrete *)(void *)d, (const ClutchRig_inputs *)(const void *)u,
+        (const ClutchRig_params *)(const void *)p, flip);
 }
 static double g_next_sample(double t, const double *d)
 {
@@ -319,9 +343,10 @@ static void g_outputs(double t, const double *x, const double *d, const double *
 }
 
 const SpoolModel ClutchRig_model = {
-    "ClutchRig", 6, 1, 9, 122, 12, 7, 52,
+    "ClutchRig", 6, 1, 9, 122, 25, 12, 52,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
-    g_outputs, NULL
+    g_outputs, NULL,
+    16, sig_conds, g_event_flips
 };

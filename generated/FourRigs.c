@@ -452,20 +452,20 @@ void FourRigs_params_derive(FourRigs_params *p)
     p->__sin_prv4_thetacos_prv4_theta = -(t580*t583);
     p->_3_14159265358979sin_prv4_theta = 3.14159265358979*t580;
     p->_1prv1_v_stop = 1.0/p->prv1_v_stop;
-    const double t1986 = 1.0/p->prv1_v_stop;
-    p->__1prv1_v_stop = -t1986;
+    const double t2052 = 1.0/p->prv1_v_stop;
+    p->__1prv1_v_stop = -t2052;
     p->_prv1_Aprv1_M = -p->prv1_A/p->prv1_M;
     p->_1prv2_v_stop = 1.0/p->prv2_v_stop;
-    const double t2011 = 1.0/p->prv2_v_stop;
-    p->__1prv2_v_stop = -t2011;
+    const double t2075 = 1.0/p->prv2_v_stop;
+    p->__1prv2_v_stop = -t2075;
     p->_prv2_Aprv2_M = -p->prv2_A/p->prv2_M;
     p->_1prv3_v_stop = 1.0/p->prv3_v_stop;
-    const double t2036 = 1.0/p->prv3_v_stop;
-    p->__1prv3_v_stop = -t2036;
+    const double t2098 = 1.0/p->prv3_v_stop;
+    p->__1prv3_v_stop = -t2098;
     p->_prv3_Aprv3_M = -p->prv3_A/p->prv3_M;
     p->_1prv4_v_stop = 1.0/p->prv4_v_stop;
-    const double t2061 = 1.0/p->prv4_v_stop;
-    p->__1prv4_v_stop = -t2061;
+    const double t2121 = 1.0/p->prv4_v_stop;
+    p->__1prv4_v_stop = -t2121;
     p->_prv4_Aprv4_M = -p->prv4_A/p->prv4_M;
     p->_piston1_K = -p->piston1_K;
     p->_1piston1_dx_ref = 1.0/p->piston1_dx_ref;
@@ -474,8 +474,8 @@ void FourRigs_params_derive(FourRigs_params *p)
     p->_1piston1_v_eps = 1.0/p->piston1_v_eps;
     p->_1piston1_v_pack = 1.0/p->piston1_v_pack;
     p->__1piston1_v_seat = -(1.0/p->piston1_v_seat);
-    const double t1873 = t267*t270;
-    p->_sin_prv1_thetacos_prv1_theta = t1873;
+    const double t1941 = t267*t270;
+    p->_sin_prv1_thetacos_prv1_theta = t1941;
     p->_3_14159265358979sin_prv1_theta_577 = -3.14159265358979*t267;
     p->_piston1_A = -p->piston1_A;
     p->_piston2_K = -p->piston2_K;
@@ -485,8 +485,8 @@ void FourRigs_params_derive(FourRigs_params *p)
     p->_1piston2_v_eps = 1.0/p->piston2_v_eps;
     p->_1piston2_v_pack = 1.0/p->piston2_v_pack;
     p->__1piston2_v_seat = -(1.0/p->piston2_v_seat);
-    const double t1886 = t372*t375;
-    p->_sin_prv2_thetacos_prv2_theta = t1886;
+    const double t1954 = t372*t375;
+    p->_sin_prv2_thetacos_prv2_theta = t1954;
     p->_3_14159265358979sin_prv2_theta_587 = -3.14159265358979*t372;
     p->_piston2_A = -p->piston2_A;
     p->_piston3_K = -p->piston3_K;
@@ -496,8 +496,8 @@ void FourRigs_params_derive(FourRigs_params *p)
     p->_1piston3_v_eps = 1.0/p->piston3_v_eps;
     p->_1piston3_v_pack = 1.0/p->piston3_v_pack;
     p->__1piston3_v_seat = -(1.0/p->piston3_v_seat);
-    const double t1899 = t476*t479;
-    p->_sin_prv3_thetacos_prv3_theta = t1899;
+    const double t1967 = t476*t479;
+    p->_sin_prv3_thetacos_prv3_theta = t1967;
     p->_3_14159265358979sin_prv3_theta_597 = -3.14159265358979*t476;
     p->_piston3_A = -p->piston3_A;
     p->_piston4_K = -p->piston4_K;
@@ -507,8 +507,8 @@ void FourRigs_params_derive(FourRigs_params *p)
     p->_1piston4_v_eps = 1.0/p->piston4_v_eps;
     p->_1piston4_v_pack = 1.0/p->piston4_v_pack;
     p->__1piston4_v_seat = -(1.0/p->piston4_v_seat);
-    const double t1912 = t580*t583;
-    p->_sin_prv4_thetacos_prv4_theta = t1912;
+    const double t1980 = t580*t583;
+    p->_sin_prv4_thetacos_prv4_theta = t1980;
     p->_3_14159265358979sin_prv4_theta_607 = -3.14159265358979*t580;
     p->_piston4_A = -p->piston4_A;
 }
@@ -531,115 +531,115 @@ static void FourRigs_solve_core(double t, const FourRigs_state *x, FourRigs_disc
     w->pump_dP = w->pump_out_p;  /* models/lib/hydraulics.spool:95 */
     w->pump_Q_lk = w->pump_dP*p->pump_K1 + p->_pump_N_p_pump_K26_283185307179586;  /* models/lib/hydraulics.spool:96 */
     w->pump_out_q = -(w->pump_Q_t - w->pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
-    w->relief_a_q = ((w->pump_out_p > p->relief_p_crack) ? p->relief_G*(w->pump_out_p - p->relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
+    w->relief_a_q = (d->rel_0 ? p->relief_G*(w->pump_out_p - p->relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
     w->prv1_work_p = x->piston1_P;  /* models/lib/clutch.spool:57 */
     const double t1435 = w->pump_out_p - w->prv1_work_p;
-    w->prv1_supply_q = ((x->prv1_L > 0.0) ? t1435*(p->prv1_Cd*(3.14159265358979*x->prv1_L*p->_sin_prv1_theta*(p->prv1_d - x->prv1_L*p->_sin_prv1_theta*p->_cos_prv1_theta))*p->_sqrt_2prv1_rho)/sqrt(sqrt(t1435*t1435 + p->_prv1_dp_lamprv1_dp_lam)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->prv1_supply_q = (d->rel_1 ? t1435*(p->prv1_Cd*(3.14159265358979*x->prv1_L*p->_sin_prv1_theta*(p->prv1_d - x->prv1_L*p->_sin_prv1_theta*p->_cos_prv1_theta))*p->_sqrt_2prv1_rho)/sqrt(sqrt(t1435*t1435 + p->_prv1_dp_lamprv1_dp_lam)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->prv2_work_p = x->piston2_P;  /* models/lib/clutch.spool:57 */
     const double t1452 = w->pump_out_p - w->prv2_work_p;
-    w->prv2_supply_q = ((x->prv2_L > 0.0) ? t1452*(p->prv2_Cd*(3.14159265358979*x->prv2_L*p->_sin_prv2_theta*(p->prv2_d - x->prv2_L*p->_sin_prv2_theta*p->_cos_prv2_theta))*p->_sqrt_2prv2_rho)/sqrt(sqrt(t1452*t1452 + p->_prv2_dp_lamprv2_dp_lam)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->prv2_supply_q = (d->rel_2 ? t1452*(p->prv2_Cd*(3.14159265358979*x->prv2_L*p->_sin_prv2_theta*(p->prv2_d - x->prv2_L*p->_sin_prv2_theta*p->_cos_prv2_theta))*p->_sqrt_2prv2_rho)/sqrt(sqrt(t1452*t1452 + p->_prv2_dp_lamprv2_dp_lam)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->prv3_work_p = x->piston3_P;  /* models/lib/clutch.spool:57 */
     const double t1469 = w->pump_out_p - w->prv3_work_p;
-    w->prv3_supply_q = ((x->prv3_L > 0.0) ? t1469*(p->prv3_Cd*(3.14159265358979*x->prv3_L*p->_sin_prv3_theta*(p->prv3_d - x->prv3_L*p->_sin_prv3_theta*p->_cos_prv3_theta))*p->_sqrt_2prv3_rho)/sqrt(sqrt(t1469*t1469 + p->_prv3_dp_lamprv3_dp_lam)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->prv3_supply_q = (d->rel_3 ? t1469*(p->prv3_Cd*(3.14159265358979*x->prv3_L*p->_sin_prv3_theta*(p->prv3_d - x->prv3_L*p->_sin_prv3_theta*p->_cos_prv3_theta))*p->_sqrt_2prv3_rho)/sqrt(sqrt(t1469*t1469 + p->_prv3_dp_lamprv3_dp_lam)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->prv4_work_p = x->piston4_P;  /* models/lib/clutch.spool:57 */
     const double t1486 = w->pump_out_p - w->prv4_work_p;
-    w->prv4_supply_q = ((x->prv4_L > 0.0) ? t1486*(p->prv4_Cd*(3.14159265358979*x->prv4_L*p->_sin_prv4_theta*(p->prv4_d - x->prv4_L*p->_sin_prv4_theta*p->_cos_prv4_theta))*p->_sqrt_2prv4_rho)/sqrt(sqrt(t1486*t1486 + p->_prv4_dp_lamprv4_dp_lam)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->prv4_supply_q = (d->rel_4 ? t1486*(p->prv4_Cd*(3.14159265358979*x->prv4_L*p->_sin_prv4_theta*(p->prv4_d - x->prv4_L*p->_sin_prv4_theta*p->_cos_prv4_theta))*p->_sqrt_2prv4_rho)/sqrt(sqrt(t1486*t1486 + p->_prv4_dp_lamprv4_dp_lam)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pipe_a_q = -(w->prv4_supply_q + (w->prv3_supply_q + (w->prv2_supply_q + (w->prv1_supply_q + (w->pump_out_q + w->relief_a_q)))));  /* models/four_rigs.spool:27 */
     const double t158 = x->pipe_p + p->pipe_pa;
-    const double t2602 = p->pipe_R*pow(p->pipe_pa/t158, p->_1pipe_gamma);
-    w->der_pipe_p = w->pipe_a_q*(p->pipe_beta0*(1.0 + t2602)/(1.0 + p->pipe_beta0*t2602/(p->pipe_gamma*t158))/p->pipe_V);  /* models/lib/hydraulics.spool:50 */
+    const double t2650 = p->pipe_R*pow(p->pipe_pa/t158, p->_1pipe_gamma);
+    w->der_pipe_p = w->pipe_a_q*(p->pipe_beta0*(1.0 + t2650)/(1.0 + p->pipe_beta0*t2650/(p->pipe_gamma*t158))/p->pipe_V);  /* models/lib/hydraulics.spool:50 */
     w->prv1_u = d->pid1_u_cmd;  /* models/lib/clutch.spool:169 */
     w->prv1_F = p->prv1_Kf*(p->prv1_imin + w->prv1_u*p->__prv1_imaxprv1_iminprv1_umax);  /* models/lib/hydraulics.spool:157 */
     w->der_prv1_L = x->prv1_v;  /* models/lib/hydraulics.spool:158 */
     const double t246 = x->prv1_v/p->prv1_v_stop;
-    w->prv1_F_stop = ((x->prv1_L > p->prv1_L_max) ? fmax(1.0 + t246, 0.0)*((x->prv1_L - p->prv1_L_max)*p->_prv1_k_stop) : ((x->prv1_L < p->_prv1_L_max) ? fmax(1.0 - t246, 0.0)*((x->prv1_L + p->prv1_L_max)*p->_prv1_k_stop) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->prv1_F_stop = (d->rel_5 ? (d->rel_6 ? 1.0 + t246 : 0.0)*((x->prv1_L - p->prv1_L_max)*p->_prv1_k_stop) : (d->rel_7 ? (d->rel_8 ? 1.0 - t246 : 0.0)*((x->prv1_L + p->prv1_L_max)*p->_prv1_k_stop) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_prv1_v = (w->prv1_F - p->prv1_K*(x->prv1_L + p->prv1_L0) - x->prv1_v*p->prv1_D - p->prv1_A*w->prv1_work_p + w->prv1_F_stop)/p->prv1_M;  /* models/lib/hydraulics.spool:159 */
-    const double t2536 = x->prv1_L*p->_sin_prv1_theta*p->_cos_prv1_theta;
-    w->prv1_tank_q = -((x->prv1_L < 0.0) ? w->prv1_work_p*(p->_sqrt_2prv1_rho*(p->prv1_Cd*(-3.14159265358979*x->prv1_L*p->_sin_prv1_theta*(p->prv1_d + t2536))))/sqrt(sqrt(w->prv1_work_p*w->prv1_work_p + p->_prv1_dp_lamprv1_dp_lam)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t2584 = x->prv1_L*p->_sin_prv1_theta*p->_cos_prv1_theta;
+    w->prv1_tank_q = -(d->rel_9 ? w->prv1_work_p*(p->_sqrt_2prv1_rho*(p->prv1_Cd*(-3.14159265358979*x->prv1_L*p->_sin_prv1_theta*(p->prv1_d + t2584))))/sqrt(sqrt(w->prv1_work_p*w->prv1_work_p + p->_prv1_dp_lamprv1_dp_lam)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->prv1_work_q = -w->prv1_tank_q - w->prv1_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->prv2_u = d->pid2_u_cmd;  /* models/lib/clutch.spool:169 */
     w->prv2_F = p->prv2_Kf*(p->prv2_imin + w->prv2_u*p->__prv2_imaxprv2_iminprv2_umax);  /* models/lib/hydraulics.spool:157 */
     w->der_prv2_L = x->prv2_v;  /* models/lib/hydraulics.spool:158 */
     const double t352 = x->prv2_v/p->prv2_v_stop;
-    w->prv2_F_stop = ((x->prv2_L > p->prv2_L_max) ? fmax(1.0 + t352, 0.0)*((x->prv2_L - p->prv2_L_max)*p->_prv2_k_stop) : ((x->prv2_L < p->_prv2_L_max) ? fmax(1.0 - t352, 0.0)*((x->prv2_L + p->prv2_L_max)*p->_prv2_k_stop) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->prv2_F_stop = (d->rel_10 ? (d->rel_11 ? 1.0 + t352 : 0.0)*((x->prv2_L - p->prv2_L_max)*p->_prv2_k_stop) : (d->rel_12 ? (d->rel_13 ? 1.0 - t352 : 0.0)*((x->prv2_L + p->prv2_L_max)*p->_prv2_k_stop) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_prv2_v = (w->prv2_F - p->prv2_K*(x->prv2_L + p->prv2_L0) - x->prv2_v*p->prv2_D - p->prv2_A*w->prv2_work_p + w->prv2_F_stop)/p->prv2_M;  /* models/lib/hydraulics.spool:159 */
-    const double t2553 = x->prv2_L*p->_sin_prv2_theta*p->_cos_prv2_theta;
-    w->prv2_tank_q = -((x->prv2_L < 0.0) ? w->prv2_work_p*(p->_sqrt_2prv2_rho*(p->prv2_Cd*(-3.14159265358979*x->prv2_L*p->_sin_prv2_theta*(p->prv2_d + t2553))))/sqrt(sqrt(w->prv2_work_p*w->prv2_work_p + p->_prv2_dp_lamprv2_dp_lam)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t2601 = x->prv2_L*p->_sin_prv2_theta*p->_cos_prv2_theta;
+    w->prv2_tank_q = -(d->rel_14 ? w->prv2_work_p*(p->_sqrt_2prv2_rho*(p->prv2_Cd*(-3.14159265358979*x->prv2_L*p->_sin_prv2_theta*(p->prv2_d + t2601))))/sqrt(sqrt(w->prv2_work_p*w->prv2_work_p + p->_prv2_dp_lamprv2_dp_lam)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->prv2_work_q = -w->prv2_tank_q - w->prv2_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->prv3_u = d->pid3_u_cmd;  /* models/lib/clutch.spool:169 */
     w->prv3_F = p->prv3_Kf*(p->prv3_imin + w->prv3_u*p->__prv3_imaxprv3_iminprv3_umax);  /* models/lib/hydraulics.spool:157 */
     w->der_prv3_L = x->prv3_v;  /* models/lib/hydraulics.spool:158 */
     const double t456 = x->prv3_v/p->prv3_v_stop;
-    w->prv3_F_stop = ((x->prv3_L > p->prv3_L_max) ? fmax(1.0 + t456, 0.0)*((x->prv3_L - p->prv3_L_max)*p->_prv3_k_stop) : ((x->prv3_L < p->_prv3_L_max) ? fmax(1.0 - t456, 0.0)*((x->prv3_L + p->prv3_L_max)*p->_prv3_k_stop) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->prv3_F_stop = (d->rel_15 ? (d->rel_16 ? 1.0 + t456 : 0.0)*((x->prv3_L - p->prv3_L_max)*p->_prv3_k_stop) : (d->rel_17 ? (d->rel_18 ? 1.0 - t456 : 0.0)*((x->prv3_L + p->prv3_L_max)*p->_prv3_k_stop) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_prv3_v = (w->prv3_F - p->prv3_K*(x->prv3_L + p->prv3_L0) - x->prv3_v*p->prv3_D - p->prv3_A*w->prv3_work_p + w->prv3_F_stop)/p->prv3_M;  /* models/lib/hydraulics.spool:159 */
-    const double t2570 = x->prv3_L*p->_sin_prv3_theta*p->_cos_prv3_theta;
-    w->prv3_tank_q = -((x->prv3_L < 0.0) ? w->prv3_work_p*(p->_sqrt_2prv3_rho*(p->prv3_Cd*(-3.14159265358979*x->prv3_L*p->_sin_prv3_theta*(p->prv3_d + t2570))))/sqrt(sqrt(w->prv3_work_p*w->prv3_work_p + p->_prv3_dp_lamprv3_dp_lam)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t2618 = x->prv3_L*p->_sin_prv3_theta*p->_cos_prv3_theta;
+    w->prv3_tank_q = -(d->rel_19 ? w->prv3_work_p*(p->_sqrt_2prv3_rho*(p->prv3_Cd*(-3.14159265358979*x->prv3_L*p->_sin_prv3_theta*(p->prv3_d + t2618))))/sqrt(sqrt(w->prv3_work_p*w->prv3_work_p + p->_prv3_dp_lamprv3_dp_lam)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->prv3_work_q = -w->prv3_tank_q - w->prv3_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->prv4_u = d->pid4_u_cmd;  /* models/lib/clutch.spool:169 */
     w->prv4_F = p->prv4_Kf*(p->prv4_imin + w->prv4_u*p->__prv4_imaxprv4_iminprv4_umax);  /* models/lib/hydraulics.spool:157 */
     w->der_prv4_L = x->prv4_v;  /* models/lib/hydraulics.spool:158 */
     const double t560 = x->prv4_v/p->prv4_v_stop;
-    w->prv4_F_stop = ((x->prv4_L > p->prv4_L_max) ? fmax(1.0 + t560, 0.0)*((x->prv4_L - p->prv4_L_max)*p->_prv4_k_stop) : ((x->prv4_L < p->_prv4_L_max) ? fmax(1.0 - t560, 0.0)*((x->prv4_L + p->prv4_L_max)*p->_prv4_k_stop) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->prv4_F_stop = (d->rel_20 ? (d->rel_21 ? 1.0 + t560 : 0.0)*((x->prv4_L - p->prv4_L_max)*p->_prv4_k_stop) : (d->rel_22 ? (d->rel_23 ? 1.0 - t560 : 0.0)*((x->prv4_L + p->prv4_L_max)*p->_prv4_k_stop) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_prv4_v = (w->prv4_F - p->prv4_K*(x->prv4_L + p->prv4_L0) - x->prv4_v*p->prv4_D - p->prv4_A*w->prv4_work_p + w->prv4_F_stop)/p->prv4_M;  /* models/lib/hydraulics.spool:159 */
-    const double t2587 = x->prv4_L*p->_sin_prv4_theta*p->_cos_prv4_theta;
-    w->prv4_tank_q = -((x->prv4_L < 0.0) ? w->prv4_work_p*(p->_sqrt_2prv4_rho*(p->prv4_Cd*(-3.14159265358979*x->prv4_L*p->_sin_prv4_theta*(p->prv4_d + t2587))))/sqrt(sqrt(w->prv4_work_p*w->prv4_work_p + p->_prv4_dp_lamprv4_dp_lam)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t2635 = x->prv4_L*p->_sin_prv4_theta*p->_cos_prv4_theta;
+    w->prv4_tank_q = -(d->rel_24 ? w->prv4_work_p*(p->_sqrt_2prv4_rho*(p->prv4_Cd*(-3.14159265358979*x->prv4_L*p->_sin_prv4_theta*(p->prv4_d + t2635))))/sqrt(sqrt(w->prv4_work_p*w->prv4_work_p + p->_prv4_dp_lamprv4_dp_lam)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->prv4_work_q = -w->prv4_tank_q - w->prv4_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_piston1_x = x->piston1_v;  /* models/lib/clutch.spool:58 */
-    w->piston1_Pf = fmax(x->piston1_P + p->piston1_P_c, 0.0);  /* models/lib/clutch.spool:64 */
+    w->piston1_Pf = (d->rel_25 ? x->piston1_P + p->piston1_P_c : 0.0);  /* models/lib/clutch.spool:64 */
     const double t669 = w->piston1_Pf*p->piston1_k_m;
     const double t679 = x->piston1_v/p->piston1_v_s;
     w->piston1_F_drag = (t669 + p->piston1_c_m + (w->piston1_Pf*p->piston1_k_s + p->piston1_c_s - t669 - p->piston1_c_m)*exp(-(t679*t679)))*tanh(x->piston1_v/p->piston1_v_eps);  /* models/lib/clutch.spool:65 */
     const double t693 = x->piston1_x - p->piston1_x_fill;
     const double t695 = t693/p->piston1_dx_ref;
-    w->piston1_F_eng = ((x->piston1_x > p->piston1_x_fill) ? p->piston1_k_pack*t693*(1.0 + (t695*t695)) : 0.0)*fmax(1.0 + x->piston1_v/p->piston1_v_pack, 0.0);  /* models/lib/clutch.spool:68 */
-    w->piston1_F_seat = ((x->piston1_x < 0.0) ? fmax(1.0 - x->piston1_v/p->piston1_v_seat, 0.0)*(x->piston1_x*p->_piston1_k_seat) : 0.0);  /* models/lib/clutch.spool:69 */
+    w->piston1_F_eng = (d->rel_26 ? p->piston1_k_pack*t693*(1.0 + (t695*t695)) : 0.0)*(d->rel_27 ? 1.0 + x->piston1_v/p->piston1_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    w->piston1_F_seat = (d->rel_28 ? (d->rel_29 ? 1.0 - x->piston1_v/p->piston1_v_seat : 0.0)*(x->piston1_x*p->_piston1_k_seat) : 0.0);  /* models/lib/clutch.spool:69 */
     const double t650 = x->piston1_P + p->piston1_P_c;
     w->der_piston1_v = (p->piston1_A*t650 - p->piston1_K*(x->piston1_x + p->piston1_x0) - x->piston1_v*p->piston1_D - w->piston1_F_drag - w->piston1_F_eng + w->piston1_F_seat)/p->piston1_M;  /* models/lib/clutch.spool:59 */
     const double t720 = x->piston1_P + p->piston1_pa;
-    const double t2717 = p->piston1_R*pow(p->piston1_pa/t720, p->_1piston1_gamma);
-    w->der_piston1_P = (-w->prv1_work_q - x->piston1_v*p->piston1_A)*(p->piston1_beta0*(1.0 + t2717)/(1.0 + p->piston1_beta0*t2717/(p->piston1_gamma*t720))/p->piston1_V);  /* models/lib/clutch.spool:70 */
+    const double t2765 = p->piston1_R*pow(p->piston1_pa/t720, p->_1piston1_gamma);
+    w->der_piston1_P = (-w->prv1_work_q - x->piston1_v*p->piston1_A)*(p->piston1_beta0*(1.0 + t2765)/(1.0 + p->piston1_beta0*t2765/(p->piston1_gamma*t720))/p->piston1_V);  /* models/lib/clutch.spool:70 */
     w->der_piston2_x = x->piston2_v;  /* models/lib/clutch.spool:58 */
-    w->piston2_Pf = fmax(x->piston2_P + p->piston2_P_c, 0.0);  /* models/lib/clutch.spool:64 */
+    w->piston2_Pf = (d->rel_30 ? x->piston2_P + p->piston2_P_c : 0.0);  /* models/lib/clutch.spool:64 */
     const double t772 = w->piston2_Pf*p->piston2_k_m;
     const double t782 = x->piston2_v/p->piston2_v_s;
     w->piston2_F_drag = (t772 + p->piston2_c_m + (w->piston2_Pf*p->piston2_k_s + p->piston2_c_s - t772 - p->piston2_c_m)*exp(-(t782*t782)))*tanh(x->piston2_v/p->piston2_v_eps);  /* models/lib/clutch.spool:65 */
     const double t796 = x->piston2_x - p->piston2_x_fill;
     const double t798 = t796/p->piston2_dx_ref;
-    w->piston2_F_eng = ((x->piston2_x > p->piston2_x_fill) ? p->piston2_k_pack*t796*(1.0 + (t798*t798)) : 0.0)*fmax(1.0 + x->piston2_v/p->piston2_v_pack, 0.0);  /* models/lib/clutch.spool:68 */
-    w->piston2_F_seat = ((x->piston2_x < 0.0) ? fmax(1.0 - x->piston2_v/p->piston2_v_seat, 0.0)*(x->piston2_x*p->_piston2_k_seat) : 0.0);  /* models/lib/clutch.spool:69 */
+    w->piston2_F_eng = (d->rel_31 ? p->piston2_k_pack*t796*(1.0 + (t798*t798)) : 0.0)*(d->rel_32 ? 1.0 + x->piston2_v/p->piston2_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    w->piston2_F_seat = (d->rel_33 ? (d->rel_34 ? 1.0 - x->piston2_v/p->piston2_v_seat : 0.0)*(x->piston2_x*p->_piston2_k_seat) : 0.0);  /* models/lib/clutch.spool:69 */
     const double t753 = x->piston2_P + p->piston2_P_c;
     w->der_piston2_v = (p->piston2_A*t753 - p->piston2_K*(x->piston2_x + p->piston2_x0) - x->piston2_v*p->piston2_D - w->piston2_F_drag - w->piston2_F_eng + w->piston2_F_seat)/p->piston2_M;  /* models/lib/clutch.spool:59 */
     const double t823 = x->piston2_P + p->piston2_pa;
-    const double t2734 = p->piston2_R*pow(p->piston2_pa/t823, p->_1piston2_gamma);
-    w->der_piston2_P = (-w->prv2_work_q - x->piston2_v*p->piston2_A)*(p->piston2_beta0*(1.0 + t2734)/(1.0 + p->piston2_beta0*t2734/(p->piston2_gamma*t823))/p->piston2_V);  /* models/lib/clutch.spool:70 */
+    const double t2782 = p->piston2_R*pow(p->piston2_pa/t823, p->_1piston2_gamma);
+    w->der_piston2_P = (-w->prv2_work_q - x->piston2_v*p->piston2_A)*(p->piston2_beta0*(1.0 + t2782)/(1.0 + p->piston2_beta0*t2782/(p->piston2_gamma*t823))/p->piston2_V);  /* models/lib/clutch.spool:70 */
     w->der_piston3_x = x->piston3_v;  /* models/lib/clutch.spool:58 */
-    w->piston3_Pf = fmax(x->piston3_P + p->piston3_P_c, 0.0);  /* models/lib/clutch.spool:64 */
+    w->piston3_Pf = (d->rel_35 ? x->piston3_P + p->piston3_P_c : 0.0);  /* models/lib/clutch.spool:64 */
     const double t875 = w->piston3_Pf*p->piston3_k_m;
     const double t885 = x->piston3_v/p->piston3_v_s;
     w->piston3_F_drag = (t875 + p->piston3_c_m + (w->piston3_Pf*p->piston3_k_s + p->piston3_c_s - t875 - p->piston3_c_m)*exp(-(t885*t885)))*tanh(x->piston3_v/p->piston3_v_eps);  /* models/lib/clutch.spool:65 */
     const double t899 = x->piston3_x - p->piston3_x_fill;
     const double t901 = t899/p->piston3_dx_ref;
-    w->piston3_F_eng = ((x->piston3_x > p->piston3_x_fill) ? p->piston3_k_pack*t899*(1.0 + (t901*t901)) : 0.0)*fmax(1.0 + x->piston3_v/p->piston3_v_pack, 0.0);  /* models/lib/clutch.spool:68 */
-    w->piston3_F_seat = ((x->piston3_x < 0.0) ? fmax(1.0 - x->piston3_v/p->piston3_v_seat, 0.0)*(x->piston3_x*p->_piston3_k_seat) : 0.0);  /* models/lib/clutch.spool:69 */
+    w->piston3_F_eng = (d->rel_36 ? p->piston3_k_pack*t899*(1.0 + (t901*t901)) : 0.0)*(d->rel_37 ? 1.0 + x->piston3_v/p->piston3_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    w->piston3_F_seat = (d->rel_38 ? (d->rel_39 ? 1.0 - x->piston3_v/p->piston3_v_seat : 0.0)*(x->piston3_x*p->_piston3_k_seat) : 0.0);  /* models/lib/clutch.spool:69 */
     const double t856 = x->piston3_P + p->piston3_P_c;
     w->der_piston3_v = (p->piston3_A*t856 - p->piston3_K*(x->piston3_x + p->piston3_x0) - x->piston3_v*p->piston3_D - w->piston3_F_drag - w->piston3_F_eng + w->piston3_F_seat)/p->piston3_M;  /* models/lib/clutch.spool:59 */
     const double t926 = x->piston3_P + p->piston3_pa;
-    const double t2751 = p->piston3_R*pow(p->piston3_pa/t926, p->_1piston3_gamma);
-    w->der_piston3_P = (-w->prv3_work_q - x->piston3_v*p->piston3_A)*(p->piston3_beta0*(1.0 + t2751)/(1.0 + p->piston3_beta0*t2751/(p->piston3_gamma*t926))/p->piston3_V);  /* models/lib/clutch.spool:70 */
+    const double t2799 = p->piston3_R*pow(p->piston3_pa/t926, p->_1piston3_gamma);
+    w->der_piston3_P = (-w->prv3_work_q - x->piston3_v*p->piston3_A)*(p->piston3_beta0*(1.0 + t2799)/(1.0 + p->piston3_beta0*t2799/(p->piston3_gamma*t926))/p->piston3_V);  /* models/lib/clutch.spool:70 */
     w->der_piston4_x = x->piston4_v;  /* models/lib/clutch.spool:58 */
-    w->piston4_Pf = fmax(x->piston4_P + p->piston4_P_c, 0.0);  /* models/lib/clutch.spool:64 */
+    w->piston4_Pf = (d->rel_40 ? x->piston4_P + p->piston4_P_c : 0.0);  /* models/lib/clutch.spool:64 */
     const double t978 = w->piston4_Pf*p->piston4_k_m;
     const double t988 = x->piston4_v/p->piston4_v_s;
     w->piston4_F_drag = (t978 + p->piston4_c_m + (w->piston4_Pf*p->piston4_k_s + p->piston4_c_s - t978 - p->piston4_c_m)*exp(-(t988*t988)))*tanh(x->piston4_v/p->piston4_v_eps);  /* models/lib/clutch.spool:65 */
     const double t1002 = x->piston4_x - p->piston4_x_fill;
     const double t1004 = t1002/p->piston4_dx_ref;
-    w->piston4_F_eng = ((x->piston4_x > p->piston4_x_fill) ? p->piston4_k_pack*t1002*(1.0 + (t1004*t1004)) : 0.0)*fmax(1.0 + x->piston4_v/p->piston4_v_pack, 0.0);  /* models/lib/clutch.spool:68 */
-    w->piston4_F_seat = ((x->piston4_x < 0.0) ? fmax(1.0 - x->piston4_v/p->piston4_v_seat, 0.0)*(x->piston4_x*p->_piston4_k_seat) : 0.0);  /* models/lib/clutch.spool:69 */
+    w->piston4_F_eng = (d->rel_41 ? p->piston4_k_pack*t1002*(1.0 + (t1004*t1004)) : 0.0)*(d->rel_42 ? 1.0 + x->piston4_v/p->piston4_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    w->piston4_F_seat = (d->rel_43 ? (d->rel_44 ? 1.0 - x->piston4_v/p->piston4_v_seat : 0.0)*(x->piston4_x*p->_piston4_k_seat) : 0.0);  /* models/lib/clutch.spool:69 */
     const double t959 = x->piston4_P + p->piston4_P_c;
     w->der_piston4_v = (p->piston4_A*t959 - p->piston4_K*(x->piston4_x + p->piston4_x0) - x->piston4_v*p->piston4_D - w->piston4_F_drag - w->piston4_F_eng + w->piston4_F_seat)/p->piston4_M;  /* models/lib/clutch.spool:59 */
     const double t1029 = x->piston4_P + p->piston4_pa;
-    const double t2768 = p->piston4_R*pow(p->piston4_pa/t1029, p->_1piston4_gamma);
-    w->der_piston4_P = (-w->prv4_work_q - x->piston4_v*p->piston4_A)*(p->piston4_beta0*(1.0 + t2768)/(1.0 + p->piston4_beta0*t2768/(p->piston4_gamma*t1029))/p->piston4_V);  /* models/lib/clutch.spool:70 */
+    const double t2816 = p->piston4_R*pow(p->piston4_pa/t1029, p->_1piston4_gamma);
+    w->der_piston4_P = (-w->prv4_work_q - x->piston4_v*p->piston4_A)*(p->piston4_beta0*(1.0 + t2816)/(1.0 + p->piston4_beta0*t2816/(p->piston4_gamma*t1029))/p->piston4_V);  /* models/lib/clutch.spool:70 */
 }
 
 void FourRigs_solve(double t, const FourRigs_state *x, FourRigs_discrete *d, const FourRigs_inputs *u,
@@ -673,21 +673,405 @@ void FourRigs_solve(double t, const FourRigs_state *x, FourRigs_discrete *d, con
     w->pump_inlet_q = t142;  /* models/lib/hydraulics.spool:98 */
     const double t693 = x->piston1_x - p->piston1_x_fill;
     const double t695 = t693/p->piston1_dx_ref;
-    const double t699 = ((x->piston1_x > p->piston1_x_fill) ? p->piston1_k_pack*t693*(1.0 + (t695*t695)) : 0.0);
+    const double t699 = (d->rel_26 ? p->piston1_k_pack*t693*(1.0 + (t695*t695)) : 0.0);
     w->piston1_T = t699*p->_piston1_R_mean_piston1_mupiston1_n;  /* models/lib/clutch.spool:71 */
     const double t796 = x->piston2_x - p->piston2_x_fill;
     const double t798 = t796/p->piston2_dx_ref;
-    const double t802 = ((x->piston2_x > p->piston2_x_fill) ? p->piston2_k_pack*t796*(1.0 + (t798*t798)) : 0.0);
+    const double t802 = (d->rel_31 ? p->piston2_k_pack*t796*(1.0 + (t798*t798)) : 0.0);
     w->piston2_T = t802*p->_piston2_R_mean_piston2_mupiston2_n;  /* models/lib/clutch.spool:71 */
     const double t899 = x->piston3_x - p->piston3_x_fill;
     const double t901 = t899/p->piston3_dx_ref;
-    const double t905 = ((x->piston3_x > p->piston3_x_fill) ? p->piston3_k_pack*t899*(1.0 + (t901*t901)) : 0.0);
+    const double t905 = (d->rel_36 ? p->piston3_k_pack*t899*(1.0 + (t901*t901)) : 0.0);
     w->piston3_T = t905*p->_piston3_R_mean_piston3_mupiston3_n;  /* models/lib/clutch.spool:71 */
     const double t1002 = x->piston4_x - p->piston4_x_fill;
     const double t1004 = t1002/p->piston4_dx_ref;
-    const double t1008 = ((x->piston4_x > p->piston4_x_fill) ? p->piston4_k_pack*t1002*(1.0 + (t1004*t1004)) : 0.0);
+    const double t1008 = (d->rel_41 ? p->piston4_k_pack*t1002*(1.0 + (t1004*t1004)) : 0.0);
     w->piston4_T = t1008*p->_piston4_R_mean_piston4_mupiston4_n;  /* models/lib/clutch.spool:71 */
     w->tank_a_q = -(w->prv4_tank_q + (w->prv3_tank_q + (w->prv2_tank_q + (w->prv1_tank_q + (w->pump_inlet_q - w->relief_a_q)))));  /* models/four_rigs.spool:26 */
+}
+
+static int FourRigs_held_update(double t, const FourRigs_state *x, FourRigs_discrete *d, const FourRigs_inputs *u,
+    const FourRigs_params *p, const FourRigs_vars *w, int *flip)
+{
+    int changed = 0;
+    double c;
+    (void)t; (void)x; (void)u; (void)p; (void)w;
+    const double t1588 = ((double)(w->pump_out_p > p->relief_p_crack));
+    c = t1588;
+    if (d->rel_0 != c) {
+        d->rel_0 = c;
+        changed = 1;
+        if (flip)
+            flip[12] = 1;
+    }
+    const double t260 = ((double)(x->prv1_L > 0.0));
+    c = t260;
+    if (d->rel_1 != c) {
+        d->rel_1 = c;
+        changed = 1;
+        if (flip)
+            flip[13] = 1;
+    }
+    const double t366 = ((double)(x->prv2_L > 0.0));
+    c = t366;
+    if (d->rel_2 != c) {
+        d->rel_2 = c;
+        changed = 1;
+        if (flip)
+            flip[14] = 1;
+    }
+    const double t470 = ((double)(x->prv3_L > 0.0));
+    c = t470;
+    if (d->rel_3 != c) {
+        d->rel_3 = c;
+        changed = 1;
+        if (flip)
+            flip[15] = 1;
+    }
+    const double t574 = ((double)(x->prv4_L > 0.0));
+    c = t574;
+    if (d->rel_4 != c) {
+        d->rel_4 = c;
+        changed = 1;
+        if (flip)
+            flip[16] = 1;
+    }
+    const double t240 = ((double)(x->prv1_L > p->prv1_L_max));
+    c = t240;
+    if (d->rel_5 != c) {
+        d->rel_5 = c;
+        changed = 1;
+        if (flip)
+            flip[17] = 1;
+    }
+    const double t246 = x->prv1_v/p->prv1_v_stop;
+    const double t1516 = ((double)(1.0 + t246 > 0.0));
+    c = t1516;
+    if (d->rel_6 != c) {
+        d->rel_6 = c;
+        changed = 1;
+        if (flip)
+            flip[18] = 1;
+    }
+    const double t2667 = ((double)(x->prv1_L < p->_prv1_L_max));
+    c = t2667;
+    if (d->rel_7 != c) {
+        d->rel_7 = c;
+        changed = 1;
+        if (flip)
+            flip[19] = 1;
+    }
+    const double t1519 = ((double)(1.0 - t246 > 0.0));
+    c = t1519;
+    if (d->rel_8 != c) {
+        d->rel_8 = c;
+        changed = 1;
+        if (flip)
+            flip[20] = 1;
+    }
+    const double t290 = ((double)(x->prv1_L < 0.0));
+    c = t290;
+    if (d->rel_9 != c) {
+        d->rel_9 = c;
+        changed = 1;
+        if (flip)
+            flip[21] = 1;
+    }
+    const double t346 = ((double)(x->prv2_L > p->prv2_L_max));
+    c = t346;
+    if (d->rel_10 != c) {
+        d->rel_10 = c;
+        changed = 1;
+        if (flip)
+            flip[22] = 1;
+    }
+    const double t352 = x->prv2_v/p->prv2_v_stop;
+    const double t1524 = ((double)(1.0 + t352 > 0.0));
+    c = t1524;
+    if (d->rel_11 != c) {
+        d->rel_11 = c;
+        changed = 1;
+        if (flip)
+            flip[23] = 1;
+    }
+    const double t2692 = ((double)(x->prv2_L < p->_prv2_L_max));
+    c = t2692;
+    if (d->rel_12 != c) {
+        d->rel_12 = c;
+        changed = 1;
+        if (flip)
+            flip[24] = 1;
+    }
+    const double t1527 = ((double)(1.0 - t352 > 0.0));
+    c = t1527;
+    if (d->rel_13 != c) {
+        d->rel_13 = c;
+        changed = 1;
+        if (flip)
+            flip[25] = 1;
+    }
+    const double t395 = ((double)(x->prv2_L < 0.0));
+    c = t395;
+    if (d->rel_14 != c) {
+        d->rel_14 = c;
+        changed = 1;
+        if (flip)
+            flip[26] = 1;
+    }
+    const double t450 = ((double)(x->prv3_L > p->prv3_L_max));
+    c = t450;
+    if (d->rel_15 != c) {
+        d->rel_15 = c;
+        changed = 1;
+        if (flip)
+            flip[27] = 1;
+    }
+    const double t456 = x->prv3_v/p->prv3_v_stop;
+    const double t1532 = ((double)(1.0 + t456 > 0.0));
+    c = t1532;
+    if (d->rel_16 != c) {
+        d->rel_16 = c;
+        changed = 1;
+        if (flip)
+            flip[28] = 1;
+    }
+    const double t2717 = ((double)(x->prv3_L < p->_prv3_L_max));
+    c = t2717;
+    if (d->rel_17 != c) {
+        d->rel_17 = c;
+        changed = 1;
+        if (flip)
+            flip[29] = 1;
+    }
+    const double t1535 = ((double)(1.0 - t456 > 0.0));
+    c = t1535;
+    if (d->rel_18 != c) {
+        d->rel_18 = c;
+        changed = 1;
+        if (flip)
+            flip[30] = 1;
+    }
+    const double t499 = ((double)(x->prv3_L < 0.0));
+    c = t499;
+    if (d->rel_19 != c) {
+        d->rel_19 = c;
+        changed = 1;
+        if (flip)
+            flip[31] = 1;
+    }
+    const double t554 = ((double)(x->prv4_L > p->prv4_L_max));
+    c = t554;
+    if (d->rel_20 != c) {
+        d->rel_20 = c;
+        changed = 1;
+        if (flip)
+            flip[32] = 1;
+    }
+    const double t560 = x->prv4_v/p->prv4_v_stop;
+    const double t1540 = ((double)(1.0 + t560 > 0.0));
+    c = t1540;
+    if (d->rel_21 != c) {
+        d->rel_21 = c;
+        changed = 1;
+        if (flip)
+            flip[33] = 1;
+    }
+    const double t2742 = ((double)(x->prv4_L < p->_prv4_L_max));
+    c = t2742;
+    if (d->rel_22 != c) {
+        d->rel_22 = c;
+        changed = 1;
+        if (flip)
+            flip[34] = 1;
+    }
+    const double t1543 = ((double)(1.0 - t560 > 0.0));
+    c = t1543;
+    if (d->rel_23 != c) {
+        d->rel_23 = c;
+        changed = 1;
+        if (flip)
+            flip[35] = 1;
+    }
+    const double t603 = ((double)(x->prv4_L < 0.0));
+    c = t603;
+    if (d->rel_24 != c) {
+        d->rel_24 = c;
+        changed = 1;
+        if (flip)
+            flip[36] = 1;
+    }
+    const double t650 = x->piston1_P + p->piston1_P_c;
+    const double t1548 = ((double)(t650 > 0.0));
+    c = t1548;
+    if (d->rel_25 != c) {
+        d->rel_25 = c;
+        changed = 1;
+        if (flip)
+            flip[37] = 1;
+    }
+    const double t692 = ((double)(x->piston1_x > p->piston1_x_fill));
+    c = t692;
+    if (d->rel_26 != c) {
+        d->rel_26 = c;
+        changed = 1;
+        if (flip)
+            flip[38] = 1;
+    }
+    const double t1550 = ((double)(1.0 + x->piston1_v/p->piston1_v_pack > 0.0));
+    c = t1550;
+    if (d->rel_27 != c) {
+        d->rel_27 = c;
+        changed = 1;
+        if (flip)
+            flip[39] = 1;
+    }
+    const double t705 = ((double)(x->piston1_x < 0.0));
+    c = t705;
+    if (d->rel_28 != c) {
+        d->rel_28 = c;
+        changed = 1;
+        if (flip)
+            flip[40] = 1;
+    }
+    const double t1553 = ((double)(1.0 - x->piston1_v/p->piston1_v_seat > 0.0));
+    c = t1553;
+    if (d->rel_29 != c) {
+        d->rel_29 = c;
+        changed = 1;
+        if (flip)
+            flip[41] = 1;
+    }
+    const double t753 = x->piston2_P + p->piston2_P_c;
+    const double t1557 = ((double)(t753 > 0.0));
+    c = t1557;
+    if (d->rel_30 != c) {
+        d->rel_30 = c;
+        changed = 1;
+        if (flip)
+            flip[42] = 1;
+    }
+    const double t795 = ((double)(x->piston2_x > p->piston2_x_fill));
+    c = t795;
+    if (d->rel_31 != c) {
+        d->rel_31 = c;
+        changed = 1;
+        if (flip)
+            flip[43] = 1;
+    }
+    const double t1559 = ((double)(1.0 + x->piston2_v/p->piston2_v_pack > 0.0));
+    c = t1559;
+    if (d->rel_32 != c) {
+        d->rel_32 = c;
+        changed = 1;
+        if (flip)
+            flip[44] = 1;
+    }
+    const double t808 = ((double)(x->piston2_x < 0.0));
+    c = t808;
+    if (d->rel_33 != c) {
+        d->rel_33 = c;
+        changed = 1;
+        if (flip)
+            flip[45] = 1;
+    }
+    const double t1562 = ((double)(1.0 - x->piston2_v/p->piston2_v_seat > 0.0));
+    c = t1562;
+    if (d->rel_34 != c) {
+        d->rel_34 = c;
+        changed = 1;
+        if (flip)
+            flip[46] = 1;
+    }
+    const double t856 = x->piston3_P + p->piston3_P_c;
+    const double t1566 = ((double)(t856 > 0.0));
+    c = t1566;
+    if (d->rel_35 != c) {
+        d->rel_35 = c;
+        changed = 1;
+        if (flip)
+            flip[47] = 1;
+    }
+    const double t898 = ((double)(x->piston3_x > p->piston3_x_fill));
+    c = t898;
+    if (d->rel_36 != c) {
+        d->rel_36 = c;
+        changed = 1;
+        if (flip)
+            flip[48] = 1;
+    }
+    const double t1568 = ((double)(1.0 + x->piston3_v/p->piston3_v_pack > 0.0));
+    c = t1568;
+    if (d->rel_37 != c) {
+        d->rel_37 = c;
+        changed = 1;
+        if (flip)
+            flip[49] = 1;
+    }
+    const double t911 = ((double)(x->piston3_x < 0.0));
+    c = t911;
+    if (d->rel_38 != c) {
+        d->rel_38 = c;
+        changed = 1;
+        if (flip)
+            flip[50] = 1;
+    }
+    const double t1571 = ((double)(1.0 - x->piston3_v/p->piston3_v_seat > 0.0));
+    c = t1571;
+    if (d->rel_39 != c) {
+        d->rel_39 = c;
+        changed = 1;
+        if (flip)
+            flip[51] = 1;
+    }
+    const double t959 = x->piston4_P + p->piston4_P_c;
+    const double t1575 = ((double)(t959 > 0.0));
+    c = t1575;
+    if (d->rel_40 != c) {
+        d->rel_40 = c;
+        changed = 1;
+        if (flip)
+            flip[52] = 1;
+    }
+    const double t1001 = ((double)(x->piston4_x > p->piston4_x_fill));
+    c = t1001;
+    if (d->rel_41 != c) {
+        d->rel_41 = c;
+        changed = 1;
+        if (flip)
+            flip[53] = 1;
+    }
+    const double t1577 = ((double)(1.0 + x->piston4_v/p->piston4_v_pack > 0.0));
+    c = t1577;
+    if (d->rel_42 != c) {
+        d->rel_42 = c;
+        changed = 1;
+        if (flip)
+            flip[54] = 1;
+    }
+    const double t1014 = ((double)(x->piston4_x < 0.0));
+    c = t1014;
+    if (d->rel_43 != c) {
+        d->rel_43 = c;
+        changed = 1;
+        if (flip)
+            flip[55] = 1;
+    }
+    const double t1580 = ((double)(1.0 - x->piston4_v/p->piston4_v_seat > 0.0));
+    c = t1580;
+    if (d->rel_44 != c) {
+        d->rel_44 = c;
+        changed = 1;
+        if (flip)
+            flip[56] = 1;
+    }
+    c = ((double)(x->pipe_p > p->relief_p_crack));
+    if (d->rel_45 != c) {
+        d->rel_45 = c;
+        changed = 1;
+        if (flip)
+            flip[57] = 1;
+    }
+    return changed;
 }
 
 void FourRigs_init(double t0, const FourRigs_inputs *u, const FourRigs_params *p, FourRigs_state *x, FourRigs_discrete *d)
@@ -763,6 +1147,61 @@ void FourRigs_init(double t0, const FourRigs_inputs *u, const FourRigs_params *p
     d->next_sample_9 = t0 + 0.001;
     d->next_sample_10 = t0 + 0.001;
     d->next_sample_11 = t0 + 0.001;
+    d->rel_0 = 0;
+    d->rel_1 = 0;
+    d->rel_2 = 0;
+    d->rel_3 = 0;
+    d->rel_4 = 0;
+    d->rel_5 = 0;
+    d->rel_6 = 0;
+    d->rel_7 = 0;
+    d->rel_8 = 0;
+    d->rel_9 = 0;
+    d->rel_10 = 0;
+    d->rel_11 = 0;
+    d->rel_12 = 0;
+    d->rel_13 = 0;
+    d->rel_14 = 0;
+    d->rel_15 = 0;
+    d->rel_16 = 0;
+    d->rel_17 = 0;
+    d->rel_18 = 0;
+    d->rel_19 = 0;
+    d->rel_20 = 0;
+    d->rel_21 = 0;
+    d->rel_22 = 0;
+    d->rel_23 = 0;
+    d->rel_24 = 0;
+    d->rel_25 = 0;
+    d->rel_26 = 0;
+    d->rel_27 = 0;
+    d->rel_28 = 0;
+    d->rel_29 = 0;
+    d->rel_30 = 0;
+    d->rel_31 = 0;
+    d->rel_32 = 0;
+    d->rel_33 = 0;
+    d->rel_34 = 0;
+    d->rel_35 = 0;
+    d->rel_36 = 0;
+    d->rel_37 = 0;
+    d->rel_38 = 0;
+    d->rel_39 = 0;
+    d->rel_40 = 0;
+    d->rel_41 = 0;
+    d->rel_42 = 0;
+    d->rel_43 = 0;
+    d->rel_44 = 0;
+    d->rel_45 = 0;
+    {
+    FourRigs_vars wv;
+    int k, again = 1;
+    for (k = 0; k < 20; k++)
+        if (again) {
+            FourRigs_solve(t0, x, d, u, p, &wv);
+            again = FourRigs_held_update(t0, x, d, u, p, &wv, (int *)0);
+        }
+    }
 }
 
 void FourRigs_rhs(double t, const FourRigs_state *x, FourRigs_discrete *d, const FourRigs_inputs *u,
@@ -798,72 +1237,67 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
 {
     (void)t; (void)x; (void)d; (void)u; (void)p;
     const double t158 = x->pipe_p + p->pipe_pa;
-    const double t2601 = pow(p->pipe_pa/t158, p->_1pipe_gamma);
-    const double t2602 = p->pipe_R*t2601;
-    const double t2604 = p->pipe_beta0*(1.0 + t2602);
-    const double t2605 = p->pipe_beta0*t2602;
+    const double t2649 = pow(p->pipe_pa/t158, p->_1pipe_gamma);
+    const double t2650 = p->pipe_R*t2649;
+    const double t2652 = p->pipe_beta0*(1.0 + t2650);
+    const double t2653 = p->pipe_beta0*t2650;
     const double t166 = p->pipe_gamma*t158;
-    const double t2607 = 1.0 + t2605/t166;
-    const double t2609 = t2604/t2607/p->pipe_V;
-    const double t1524 = ((double)(x->pipe_p > p->relief_p_crack));
-    const double t260 = ((double)(x->prv1_L > 0.0));
-    const double t2533 = 3.14159265358979*x->prv1_L*p->_sin_prv1_theta;
-    const double t2536 = x->prv1_L*p->_sin_prv1_theta*p->_cos_prv1_theta;
-    const double t2537 = p->prv1_d - t2536;
-    const double t2541 = p->prv1_Cd*(t2533*t2537)*p->_sqrt_2prv1_rho;
-    const double t1528 = x->pipe_p - x->piston1_P;
-    const double t2780 = sqrt(t1528*t1528 + p->_prv1_dp_lamprv1_dp_lam);
-    const double t2781 = sqrt(t2780);
-    const double t2783 = t1528*t2541;
-    const double t2784 = 2.0*t2780;
-    const double t2786 = 2.0*t2781;
-    const double t2789 = (t2781*t2781);
-    const double t2792 = (t260 ? t2541/t2781 - t2783*((t1528 + t1528)/t2784/t2786)/t2789 : 0.0);
-    const double t366 = ((double)(x->prv2_L > 0.0));
-    const double t2550 = 3.14159265358979*x->prv2_L*p->_sin_prv2_theta;
-    const double t2553 = x->prv2_L*p->_sin_prv2_theta*p->_cos_prv2_theta;
-    const double t2554 = p->prv2_d - t2553;
-    const double t2558 = p->prv2_Cd*(t2550*t2554)*p->_sqrt_2prv2_rho;
-    const double t1536 = x->pipe_p - x->piston2_P;
-    const double t2795 = sqrt(t1536*t1536 + p->_prv2_dp_lamprv2_dp_lam);
-    const double t2796 = sqrt(t2795);
-    const double t2798 = t1536*t2558;
-    const double t2799 = 2.0*t2795;
-    const double t2801 = 2.0*t2796;
-    const double t2804 = (t2796*t2796);
-    const double t2807 = (t366 ? t2558/t2796 - t2798*((t1536 + t1536)/t2799/t2801)/t2804 : 0.0);
-    const double t470 = ((double)(x->prv3_L > 0.0));
-    const double t2567 = 3.14159265358979*x->prv3_L*p->_sin_prv3_theta;
-    const double t2570 = x->prv3_L*p->_sin_prv3_theta*p->_cos_prv3_theta;
-    const double t2571 = p->prv3_d - t2570;
-    const double t2575 = p->prv3_Cd*(t2567*t2571)*p->_sqrt_2prv3_rho;
-    const double t1544 = x->pipe_p - x->piston3_P;
-    const double t2810 = sqrt(t1544*t1544 + p->_prv3_dp_lamprv3_dp_lam);
-    const double t2811 = sqrt(t2810);
-    const double t2813 = t1544*t2575;
-    const double t2814 = 2.0*t2810;
-    const double t2816 = 2.0*t2811;
-    const double t2819 = (t2811*t2811);
-    const double t2822 = (t470 ? t2575/t2811 - t2813*((t1544 + t1544)/t2814/t2816)/t2819 : 0.0);
-    const double t574 = ((double)(x->prv4_L > 0.0));
-    const double t2584 = 3.14159265358979*x->prv4_L*p->_sin_prv4_theta;
-    const double t2587 = x->prv4_L*p->_sin_prv4_theta*p->_cos_prv4_theta;
-    const double t2588 = p->prv4_d - t2587;
-    const double t2592 = p->prv4_Cd*(t2584*t2588)*p->_sqrt_2prv4_rho;
-    const double t1552 = x->pipe_p - x->piston4_P;
-    const double t2825 = sqrt(t1552*t1552 + p->_prv4_dp_lamprv4_dp_lam);
-    const double t2826 = sqrt(t2825);
-    const double t2828 = t1552*t2592;
-    const double t2829 = 2.0*t2825;
-    const double t2831 = 2.0*t2826;
-    const double t2834 = (t2826*t2826);
-    const double t2837 = (t574 ? t2592/t2826 - t2828*((t1552 + t1552)/t2829/t2831)/t2834 : 0.0);
-    const double t2842 = (t574 ? t2828/t2826 : 0.0);
-    const double t2844 = (t470 ? t2813/t2811 : 0.0);
-    const double t2846 = (t366 ? t2798/t2796 : 0.0);
-    const double t2848 = (t260 ? t2783/t2781 : 0.0);
-    const double t2861 = p->pipe_beta0*(p->pipe_R*(-(1.0/t158*(p->_1pipe_gamma*t2601))));
-    jac[0] = t2609*(-(p->pump_K1 + (t1524 ? p->relief_G : 0.0) + t2792 + t2807 + t2822 + t2837)) + (-(t2842 + (t2844 + (t2846 + (t2848 + ((t1524 ? p->relief_G*(x->pipe_p - p->relief_p_crack) : 0.0) - (p->_pump_D6_283185307179586pump_N_p - (x->pipe_p*p->pump_K1 + p->_pump_N_p_pump_K26_283185307179586)))))))*((t2861/t2607 - t2604*(t2861/t166 - p->pipe_gamma*t2605/(t166*t166))/(t2607*t2607))/p->pipe_V));  /* d der(pipe.p) / d pipe.p */
+    const double t2655 = 1.0 + t2653/t166;
+    const double t2657 = t2652/t2655/p->pipe_V;
+    const double t2581 = 3.14159265358979*x->prv1_L*p->_sin_prv1_theta;
+    const double t2584 = x->prv1_L*p->_sin_prv1_theta*p->_cos_prv1_theta;
+    const double t2585 = p->prv1_d - t2584;
+    const double t2589 = p->prv1_Cd*(t2581*t2585)*p->_sqrt_2prv1_rho;
+    const double t1596 = x->pipe_p - x->piston1_P;
+    const double t2828 = sqrt(t1596*t1596 + p->_prv1_dp_lamprv1_dp_lam);
+    const double t2829 = sqrt(t2828);
+    const double t2831 = t1596*t2589;
+    const double t2832 = 2.0*t2828;
+    const double t2834 = 2.0*t2829;
+    const double t2837 = (t2829*t2829);
+    const double t2840 = (d->rel_1 ? t2589/t2829 - t2831*((t1596 + t1596)/t2832/t2834)/t2837 : 0.0);
+    const double t2598 = 3.14159265358979*x->prv2_L*p->_sin_prv2_theta;
+    const double t2601 = x->prv2_L*p->_sin_prv2_theta*p->_cos_prv2_theta;
+    const double t2602 = p->prv2_d - t2601;
+    const double t2606 = p->prv2_Cd*(t2598*t2602)*p->_sqrt_2prv2_rho;
+    const double t1604 = x->pipe_p - x->piston2_P;
+    const double t2843 = sqrt(t1604*t1604 + p->_prv2_dp_lamprv2_dp_lam);
+    const double t2844 = sqrt(t2843);
+    const double t2846 = t1604*t2606;
+    const double t2847 = 2.0*t2843;
+    const double t2849 = 2.0*t2844;
+    const double t2852 = (t2844*t2844);
+    const double t2855 = (d->rel_2 ? t2606/t2844 - t2846*((t1604 + t1604)/t2847/t2849)/t2852 : 0.0);
+    const double t2615 = 3.14159265358979*x->prv3_L*p->_sin_prv3_theta;
+    const double t2618 = x->prv3_L*p->_sin_prv3_theta*p->_cos_prv3_theta;
+    const double t2619 = p->prv3_d - t2618;
+    const double t2623 = p->prv3_Cd*(t2615*t2619)*p->_sqrt_2prv3_rho;
+    const double t1612 = x->pipe_p - x->piston3_P;
+    const double t2858 = sqrt(t1612*t1612 + p->_prv3_dp_lamprv3_dp_lam);
+    const double t2859 = sqrt(t2858);
+    const double t2861 = t1612*t2623;
+    const double t2862 = 2.0*t2858;
+    const double t2864 = 2.0*t2859;
+    const double t2867 = (t2859*t2859);
+    const double t2870 = (d->rel_3 ? t2623/t2859 - t2861*((t1612 + t1612)/t2862/t2864)/t2867 : 0.0);
+    const double t2632 = 3.14159265358979*x->prv4_L*p->_sin_prv4_theta;
+    const double t2635 = x->prv4_L*p->_sin_prv4_theta*p->_cos_prv4_theta;
+    const double t2636 = p->prv4_d - t2635;
+    const double t2640 = p->prv4_Cd*(t2632*t2636)*p->_sqrt_2prv4_rho;
+    const double t1620 = x->pipe_p - x->piston4_P;
+    const double t2873 = sqrt(t1620*t1620 + p->_prv4_dp_lamprv4_dp_lam);
+    const double t2874 = sqrt(t2873);
+    const double t2876 = t1620*t2640;
+    const double t2877 = 2.0*t2873;
+    const double t2879 = 2.0*t2874;
+    const double t2882 = (t2874*t2874);
+    const double t2885 = (d->rel_4 ? t2640/t2874 - t2876*((t1620 + t1620)/t2877/t2879)/t2882 : 0.0);
+    const double t2890 = (d->rel_4 ? t2876/t2874 : 0.0);
+    const double t2892 = (d->rel_3 ? t2861/t2859 : 0.0);
+    const double t2894 = (d->rel_2 ? t2846/t2844 : 0.0);
+    const double t2896 = (d->rel_1 ? t2831/t2829 : 0.0);
+    const double t2909 = p->pipe_beta0*(p->pipe_R*(-(1.0/t158*(p->_1pipe_gamma*t2649))));
+    jac[0] = t2657*(-(p->pump_K1 + (d->rel_45 ? p->relief_G : 0.0) + t2840 + t2855 + t2870 + t2885)) + (-(t2890 + (t2892 + (t2894 + (t2896 + ((d->rel_45 ? p->relief_G*(x->pipe_p - p->relief_p_crack) : 0.0) - (p->_pump_D6_283185307179586pump_N_p - (x->pipe_p*p->pump_K1 + p->_pump_N_p_pump_K26_283185307179586)))))))*((t2909/t2655 - t2652*(t2909/t166 - p->pipe_gamma*t2653/(t166*t166))/(t2655*t2655))/p->pipe_V));  /* d der(pipe.p) / d pipe.p */
     jac[1] = 0.0;  /* d der(prv1.L) / d pipe.p */
     jac[2] = 0.0;  /* d der(prv1.v) / d pipe.p */
     jac[3] = 0.0;  /* d der(prv2.L) / d pipe.p */
@@ -875,58 +1309,54 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[9] = 0.0;  /* d der(piston1.x) / d pipe.p */
     jac[10] = 0.0;  /* d der(piston1.v) / d pipe.p */
     const double t720 = x->piston1_P + p->piston1_pa;
-    const double t2716 = pow(p->piston1_pa/t720, p->_1piston1_gamma);
-    const double t2717 = p->piston1_R*t2716;
-    const double t2719 = p->piston1_beta0*(1.0 + t2717);
-    const double t2720 = p->piston1_beta0*t2717;
+    const double t2764 = pow(p->piston1_pa/t720, p->_1piston1_gamma);
+    const double t2765 = p->piston1_R*t2764;
+    const double t2767 = p->piston1_beta0*(1.0 + t2765);
+    const double t2768 = p->piston1_beta0*t2765;
     const double t728 = p->piston1_gamma*t720;
-    const double t2722 = 1.0 + t2720/t728;
-    const double t2724 = t2719/t2722/p->piston1_V;
-    jac[11] = t2724*t2792;  /* d der(piston1.P) / d pipe.p */
+    const double t2770 = 1.0 + t2768/t728;
+    const double t2772 = t2767/t2770/p->piston1_V;
+    jac[11] = t2772*t2840;  /* d der(piston1.P) / d pipe.p */
     jac[12] = 0.0;  /* d der(piston2.x) / d pipe.p */
     jac[13] = 0.0;  /* d der(piston2.v) / d pipe.p */
     const double t823 = x->piston2_P + p->piston2_pa;
-    const double t2733 = pow(p->piston2_pa/t823, p->_1piston2_gamma);
-    const double t2734 = p->piston2_R*t2733;
-    const double t2736 = p->piston2_beta0*(1.0 + t2734);
-    const double t2737 = p->piston2_beta0*t2734;
+    const double t2781 = pow(p->piston2_pa/t823, p->_1piston2_gamma);
+    const double t2782 = p->piston2_R*t2781;
+    const double t2784 = p->piston2_beta0*(1.0 + t2782);
+    const double t2785 = p->piston2_beta0*t2782;
     const double t831 = p->piston2_gamma*t823;
-    const double t2739 = 1.0 + t2737/t831;
-    const double t2741 = t2736/t2739/p->piston2_V;
-    jac[14] = t2741*t2807;  /* d der(piston2.P) / d pipe.p */
+    const double t2787 = 1.0 + t2785/t831;
+    const double t2789 = t2784/t2787/p->piston2_V;
+    jac[14] = t2789*t2855;  /* d der(piston2.P) / d pipe.p */
     jac[15] = 0.0;  /* d der(piston3.x) / d pipe.p */
     jac[16] = 0.0;  /* d der(piston3.v) / d pipe.p */
     const double t926 = x->piston3_P + p->piston3_pa;
-    const double t2750 = pow(p->piston3_pa/t926, p->_1piston3_gamma);
-    const double t2751 = p->piston3_R*t2750;
-    const double t2753 = p->piston3_beta0*(1.0 + t2751);
-    const double t2754 = p->piston3_beta0*t2751;
+    const double t2798 = pow(p->piston3_pa/t926, p->_1piston3_gamma);
+    const double t2799 = p->piston3_R*t2798;
+    const double t2801 = p->piston3_beta0*(1.0 + t2799);
+    const double t2802 = p->piston3_beta0*t2799;
     const double t934 = p->piston3_gamma*t926;
-    const double t2756 = 1.0 + t2754/t934;
-    const double t2758 = t2753/t2756/p->piston3_V;
-    jac[17] = t2758*t2822;  /* d der(piston3.P) / d pipe.p */
+    const double t2804 = 1.0 + t2802/t934;
+    const double t2806 = t2801/t2804/p->piston3_V;
+    jac[17] = t2806*t2870;  /* d der(piston3.P) / d pipe.p */
     jac[18] = 0.0;  /* d der(piston4.x) / d pipe.p */
     jac[19] = 0.0;  /* d der(piston4.v) / d pipe.p */
     const double t1029 = x->piston4_P + p->piston4_pa;
-    const double t2767 = pow(p->piston4_pa/t1029, p->_1piston4_gamma);
-    const double t2768 = p->piston4_R*t2767;
-    const double t2770 = p->piston4_beta0*(1.0 + t2768);
-    const double t2771 = p->piston4_beta0*t2768;
+    const double t2815 = pow(p->piston4_pa/t1029, p->_1piston4_gamma);
+    const double t2816 = p->piston4_R*t2815;
+    const double t2818 = p->piston4_beta0*(1.0 + t2816);
+    const double t2819 = p->piston4_beta0*t2816;
     const double t1037 = p->piston4_gamma*t1029;
-    const double t2773 = 1.0 + t2771/t1037;
-    const double t2775 = t2770/t2773/p->piston4_V;
-    jac[20] = t2775*t2837;  /* d der(piston4.P) / d pipe.p */
-    const double t2883 = (t260 ? t1528*(p->_sqrt_2prv1_rho*(p->prv1_Cd*(t2533*p->__sin_prv1_thetacos_prv1_theta + t2537*p->_3_14159265358979sin_prv1_theta)))/t2781 : 0.0);
-    jac[21] = t2609*(-t2883);  /* d der(pipe.p) / d prv1.L */
+    const double t2821 = 1.0 + t2819/t1037;
+    const double t2823 = t2818/t2821/p->piston4_V;
+    jac[20] = t2823*t2885;  /* d der(piston4.P) / d pipe.p */
+    const double t2931 = (d->rel_1 ? t1596*(p->_sqrt_2prv1_rho*(p->prv1_Cd*(t2581*p->__sin_prv1_thetacos_prv1_theta + t2585*p->_3_14159265358979sin_prv1_theta)))/t2829 : 0.0);
+    jac[21] = t2657*(-t2931);  /* d der(pipe.p) / d prv1.L */
     jac[22] = 0.0;  /* d der(prv1.L) / d prv1.L */
-    const double t240 = ((double)(x->prv1_L > p->prv1_L_max));
     const double t246 = x->prv1_v/p->prv1_v_stop;
-    const double t247 = 1.0 + t246;
-    const double t248 = fmax(t247, 0.0);
-    const double t2619 = ((double)(x->prv1_L < p->_prv1_L_max));
-    const double t254 = 1.0 - t246;
-    const double t255 = fmax(t254, 0.0);
-    jac[23] = ((t240 ? t248*p->_prv1_k_stop : (t2619 ? t255*p->_prv1_k_stop : 0.0)) - p->prv1_K)/p->prv1_M;  /* d der(prv1.v) / d prv1.L */
+    const double t1517 = (d->rel_6 ? 1.0 + t246 : 0.0);
+    const double t1520 = (d->rel_8 ? 1.0 - t246 : 0.0);
+    jac[23] = ((d->rel_5 ? t1517*p->_prv1_k_stop : (d->rel_7 ? t1520*p->_prv1_k_stop : 0.0)) - p->prv1_K)/p->prv1_M;  /* d der(prv1.v) / d prv1.L */
     jac[24] = 0.0;  /* d der(prv2.L) / d prv1.L */
     jac[25] = 0.0;  /* d der(prv2.v) / d prv1.L */
     jac[26] = 0.0;  /* d der(prv3.L) / d prv1.L */
@@ -935,12 +1365,11 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[29] = 0.0;  /* d der(prv4.v) / d prv1.L */
     jac[30] = 0.0;  /* d der(piston1.x) / d prv1.L */
     jac[31] = 0.0;  /* d der(piston1.v) / d prv1.L */
-    const double t290 = ((double)(x->prv1_L < 0.0));
-    const double t2624 = -3.14159265358979*x->prv1_L*p->_sin_prv1_theta;
-    const double t2625 = p->prv1_d + t2536;
-    const double t3074 = sqrt(x->piston1_P*x->piston1_P + p->_prv1_dp_lamprv1_dp_lam);
-    const double t3075 = sqrt(t3074);
-    jac[32] = t2724*(-((t290 ? x->piston1_P*(p->_sqrt_2prv1_rho*(p->prv1_Cd*(t2624*p->_sin_prv1_thetacos_prv1_theta + t2625*p->_3_14159265358979sin_prv1_theta_577)))/t3075 : 0.0) - t2883));  /* d der(piston1.P) / d prv1.L */
+    const double t2672 = -3.14159265358979*x->prv1_L*p->_sin_prv1_theta;
+    const double t2673 = p->prv1_d + t2584;
+    const double t3122 = sqrt(x->piston1_P*x->piston1_P + p->_prv1_dp_lamprv1_dp_lam);
+    const double t3123 = sqrt(t3122);
+    jac[32] = t2772*(-((d->rel_9 ? x->piston1_P*(p->_sqrt_2prv1_rho*(p->prv1_Cd*(t2672*p->_sin_prv1_thetacos_prv1_theta + t2673*p->_3_14159265358979sin_prv1_theta_577)))/t3123 : 0.0) - t2931));  /* d der(piston1.P) / d prv1.L */
     jac[33] = 0.0;  /* d der(piston2.x) / d prv1.L */
     jac[34] = 0.0;  /* d der(piston2.v) / d prv1.L */
     jac[35] = 0.0;  /* d der(piston2.P) / d prv1.L */
@@ -952,9 +1381,9 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[41] = 0.0;  /* d der(piston4.P) / d prv1.L */
     jac[42] = 0.0;  /* d der(pipe.p) / d prv1.v */
     jac[43] = 1.0;  /* d der(prv1.L) / d prv1.v */
-    const double t2616 = (x->prv1_L - p->prv1_L_max)*p->_prv1_k_stop;
-    const double t2620 = (x->prv1_L + p->prv1_L_max)*p->_prv1_k_stop;
-    jac[44] = ((t240 ? t2616*((t247 > 0.0) ? p->_1prv1_v_stop : 0.0) : (t2619 ? t2620*((t254 > 0.0) ? p->__1prv1_v_stop : 0.0) : 0.0)) - p->prv1_D)/p->prv1_M;  /* d der(prv1.v) / d prv1.v */
+    const double t2664 = (x->prv1_L - p->prv1_L_max)*p->_prv1_k_stop;
+    const double t2668 = (x->prv1_L + p->prv1_L_max)*p->_prv1_k_stop;
+    jac[44] = ((d->rel_5 ? t2664*(d->rel_6 ? p->_1prv1_v_stop : 0.0) : (d->rel_7 ? t2668*(d->rel_8 ? p->__1prv1_v_stop : 0.0) : 0.0)) - p->prv1_D)/p->prv1_M;  /* d der(prv1.v) / d prv1.v */
     jac[45] = 0.0;  /* d der(prv2.L) / d prv1.v */
     jac[46] = 0.0;  /* d der(prv2.v) / d prv1.v */
     jac[47] = 0.0;  /* d der(prv3.L) / d prv1.v */
@@ -973,19 +1402,15 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[60] = 0.0;  /* d der(piston4.x) / d prv1.v */
     jac[61] = 0.0;  /* d der(piston4.v) / d prv1.v */
     jac[62] = 0.0;  /* d der(piston4.P) / d prv1.v */
-    const double t2895 = (t366 ? t1536*(p->_sqrt_2prv2_rho*(p->prv2_Cd*(t2550*p->__sin_prv2_thetacos_prv2_theta + t2554*p->_3_14159265358979sin_prv2_theta)))/t2796 : 0.0);
-    jac[63] = t2609*(-t2895);  /* d der(pipe.p) / d prv2.L */
+    const double t2943 = (d->rel_2 ? t1604*(p->_sqrt_2prv2_rho*(p->prv2_Cd*(t2598*p->__sin_prv2_thetacos_prv2_theta + t2602*p->_3_14159265358979sin_prv2_theta)))/t2844 : 0.0);
+    jac[63] = t2657*(-t2943);  /* d der(pipe.p) / d prv2.L */
     jac[64] = 0.0;  /* d der(prv1.L) / d prv2.L */
     jac[65] = 0.0;  /* d der(prv1.v) / d prv2.L */
     jac[66] = 0.0;  /* d der(prv2.L) / d prv2.L */
-    const double t346 = ((double)(x->prv2_L > p->prv2_L_max));
     const double t352 = x->prv2_v/p->prv2_v_stop;
-    const double t353 = 1.0 + t352;
-    const double t354 = fmax(t353, 0.0);
-    const double t2644 = ((double)(x->prv2_L < p->_prv2_L_max));
-    const double t360 = 1.0 - t352;
-    const double t361 = fmax(t360, 0.0);
-    jac[67] = ((t346 ? t354*p->_prv2_k_stop : (t2644 ? t361*p->_prv2_k_stop : 0.0)) - p->prv2_K)/p->prv2_M;  /* d der(prv2.v) / d prv2.L */
+    const double t1525 = (d->rel_11 ? 1.0 + t352 : 0.0);
+    const double t1528 = (d->rel_13 ? 1.0 - t352 : 0.0);
+    jac[67] = ((d->rel_10 ? t1525*p->_prv2_k_stop : (d->rel_12 ? t1528*p->_prv2_k_stop : 0.0)) - p->prv2_K)/p->prv2_M;  /* d der(prv2.v) / d prv2.L */
     jac[68] = 0.0;  /* d der(prv3.L) / d prv2.L */
     jac[69] = 0.0;  /* d der(prv3.v) / d prv2.L */
     jac[70] = 0.0;  /* d der(prv4.L) / d prv2.L */
@@ -995,12 +1420,11 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[74] = 0.0;  /* d der(piston1.P) / d prv2.L */
     jac[75] = 0.0;  /* d der(piston2.x) / d prv2.L */
     jac[76] = 0.0;  /* d der(piston2.v) / d prv2.L */
-    const double t395 = ((double)(x->prv2_L < 0.0));
-    const double t2649 = -3.14159265358979*x->prv2_L*p->_sin_prv2_theta;
-    const double t2650 = p->prv2_d + t2553;
-    const double t3163 = sqrt(x->piston2_P*x->piston2_P + p->_prv2_dp_lamprv2_dp_lam);
-    const double t3164 = sqrt(t3163);
-    jac[77] = t2741*(-((t395 ? x->piston2_P*(p->_sqrt_2prv2_rho*(p->prv2_Cd*(t2649*p->_sin_prv2_thetacos_prv2_theta + t2650*p->_3_14159265358979sin_prv2_theta_587)))/t3164 : 0.0) - t2895));  /* d der(piston2.P) / d prv2.L */
+    const double t2697 = -3.14159265358979*x->prv2_L*p->_sin_prv2_theta;
+    const double t2698 = p->prv2_d + t2601;
+    const double t3211 = sqrt(x->piston2_P*x->piston2_P + p->_prv2_dp_lamprv2_dp_lam);
+    const double t3212 = sqrt(t3211);
+    jac[77] = t2789*(-((d->rel_14 ? x->piston2_P*(p->_sqrt_2prv2_rho*(p->prv2_Cd*(t2697*p->_sin_prv2_thetacos_prv2_theta + t2698*p->_3_14159265358979sin_prv2_theta_587)))/t3212 : 0.0) - t2943));  /* d der(piston2.P) / d prv2.L */
     jac[78] = 0.0;  /* d der(piston3.x) / d prv2.L */
     jac[79] = 0.0;  /* d der(piston3.v) / d prv2.L */
     jac[80] = 0.0;  /* d der(piston3.P) / d prv2.L */
@@ -1011,9 +1435,9 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[85] = 0.0;  /* d der(prv1.L) / d prv2.v */
     jac[86] = 0.0;  /* d der(prv1.v) / d prv2.v */
     jac[87] = 1.0;  /* d der(prv2.L) / d prv2.v */
-    const double t2641 = (x->prv2_L - p->prv2_L_max)*p->_prv2_k_stop;
-    const double t2645 = (x->prv2_L + p->prv2_L_max)*p->_prv2_k_stop;
-    jac[88] = ((t346 ? t2641*((t353 > 0.0) ? p->_1prv2_v_stop : 0.0) : (t2644 ? t2645*((t360 > 0.0) ? p->__1prv2_v_stop : 0.0) : 0.0)) - p->prv2_D)/p->prv2_M;  /* d der(prv2.v) / d prv2.v */
+    const double t2689 = (x->prv2_L - p->prv2_L_max)*p->_prv2_k_stop;
+    const double t2693 = (x->prv2_L + p->prv2_L_max)*p->_prv2_k_stop;
+    jac[88] = ((d->rel_10 ? t2689*(d->rel_11 ? p->_1prv2_v_stop : 0.0) : (d->rel_12 ? t2693*(d->rel_13 ? p->__1prv2_v_stop : 0.0) : 0.0)) - p->prv2_D)/p->prv2_M;  /* d der(prv2.v) / d prv2.v */
     jac[89] = 0.0;  /* d der(prv3.L) / d prv2.v */
     jac[90] = 0.0;  /* d der(prv3.v) / d prv2.v */
     jac[91] = 0.0;  /* d der(prv4.L) / d prv2.v */
@@ -1030,21 +1454,17 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[102] = 0.0;  /* d der(piston4.x) / d prv2.v */
     jac[103] = 0.0;  /* d der(piston4.v) / d prv2.v */
     jac[104] = 0.0;  /* d der(piston4.P) / d prv2.v */
-    const double t2907 = (t470 ? t1544*(p->_sqrt_2prv3_rho*(p->prv3_Cd*(t2567*p->__sin_prv3_thetacos_prv3_theta + t2571*p->_3_14159265358979sin_prv3_theta)))/t2811 : 0.0);
-    jac[105] = t2609*(-t2907);  /* d der(pipe.p) / d prv3.L */
+    const double t2955 = (d->rel_3 ? t1612*(p->_sqrt_2prv3_rho*(p->prv3_Cd*(t2615*p->__sin_prv3_thetacos_prv3_theta + t2619*p->_3_14159265358979sin_prv3_theta)))/t2859 : 0.0);
+    jac[105] = t2657*(-t2955);  /* d der(pipe.p) / d prv3.L */
     jac[106] = 0.0;  /* d der(prv1.L) / d prv3.L */
     jac[107] = 0.0;  /* d der(prv1.v) / d prv3.L */
     jac[108] = 0.0;  /* d der(prv2.L) / d prv3.L */
     jac[109] = 0.0;  /* d der(prv2.v) / d prv3.L */
     jac[110] = 0.0;  /* d der(prv3.L) / d prv3.L */
-    const double t450 = ((double)(x->prv3_L > p->prv3_L_max));
     const double t456 = x->prv3_v/p->prv3_v_stop;
-    const double t457 = 1.0 + t456;
-    const double t458 = fmax(t457, 0.0);
-    const double t2669 = ((double)(x->prv3_L < p->_prv3_L_max));
-    const double t464 = 1.0 - t456;
-    const double t465 = fmax(t464, 0.0);
-    jac[111] = ((t450 ? t458*p->_prv3_k_stop : (t2669 ? t465*p->_prv3_k_stop : 0.0)) - p->prv3_K)/p->prv3_M;  /* d der(prv3.v) / d prv3.L */
+    const double t1533 = (d->rel_16 ? 1.0 + t456 : 0.0);
+    const double t1536 = (d->rel_18 ? 1.0 - t456 : 0.0);
+    jac[111] = ((d->rel_15 ? t1533*p->_prv3_k_stop : (d->rel_17 ? t1536*p->_prv3_k_stop : 0.0)) - p->prv3_K)/p->prv3_M;  /* d der(prv3.v) / d prv3.L */
     jac[112] = 0.0;  /* d der(prv4.L) / d prv3.L */
     jac[113] = 0.0;  /* d der(prv4.v) / d prv3.L */
     jac[114] = 0.0;  /* d der(piston1.x) / d prv3.L */
@@ -1055,12 +1475,11 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[119] = 0.0;  /* d der(piston2.P) / d prv3.L */
     jac[120] = 0.0;  /* d der(piston3.x) / d prv3.L */
     jac[121] = 0.0;  /* d der(piston3.v) / d prv3.L */
-    const double t499 = ((double)(x->prv3_L < 0.0));
-    const double t2674 = -3.14159265358979*x->prv3_L*p->_sin_prv3_theta;
-    const double t2675 = p->prv3_d + t2570;
-    const double t3252 = sqrt(x->piston3_P*x->piston3_P + p->_prv3_dp_lamprv3_dp_lam);
-    const double t3253 = sqrt(t3252);
-    jac[122] = t2758*(-((t499 ? x->piston3_P*(p->_sqrt_2prv3_rho*(p->prv3_Cd*(t2674*p->_sin_prv3_thetacos_prv3_theta + t2675*p->_3_14159265358979sin_prv3_theta_597)))/t3253 : 0.0) - t2907));  /* d der(piston3.P) / d prv3.L */
+    const double t2722 = -3.14159265358979*x->prv3_L*p->_sin_prv3_theta;
+    const double t2723 = p->prv3_d + t2618;
+    const double t3300 = sqrt(x->piston3_P*x->piston3_P + p->_prv3_dp_lamprv3_dp_lam);
+    const double t3301 = sqrt(t3300);
+    jac[122] = t2806*(-((d->rel_19 ? x->piston3_P*(p->_sqrt_2prv3_rho*(p->prv3_Cd*(t2722*p->_sin_prv3_thetacos_prv3_theta + t2723*p->_3_14159265358979sin_prv3_theta_597)))/t3301 : 0.0) - t2955));  /* d der(piston3.P) / d prv3.L */
     jac[123] = 0.0;  /* d der(piston4.x) / d prv3.L */
     jac[124] = 0.0;  /* d der(piston4.v) / d prv3.L */
     jac[125] = 0.0;  /* d der(piston4.P) / d prv3.L */
@@ -1070,9 +1489,9 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[129] = 0.0;  /* d der(prv2.L) / d prv3.v */
     jac[130] = 0.0;  /* d der(prv2.v) / d prv3.v */
     jac[131] = 1.0;  /* d der(prv3.L) / d prv3.v */
-    const double t2666 = (x->prv3_L - p->prv3_L_max)*p->_prv3_k_stop;
-    const double t2670 = (x->prv3_L + p->prv3_L_max)*p->_prv3_k_stop;
-    jac[132] = ((t450 ? t2666*((t457 > 0.0) ? p->_1prv3_v_stop : 0.0) : (t2669 ? t2670*((t464 > 0.0) ? p->__1prv3_v_stop : 0.0) : 0.0)) - p->prv3_D)/p->prv3_M;  /* d der(prv3.v) / d prv3.v */
+    const double t2714 = (x->prv3_L - p->prv3_L_max)*p->_prv3_k_stop;
+    const double t2718 = (x->prv3_L + p->prv3_L_max)*p->_prv3_k_stop;
+    jac[132] = ((d->rel_15 ? t2714*(d->rel_16 ? p->_1prv3_v_stop : 0.0) : (d->rel_17 ? t2718*(d->rel_18 ? p->__1prv3_v_stop : 0.0) : 0.0)) - p->prv3_D)/p->prv3_M;  /* d der(prv3.v) / d prv3.v */
     jac[133] = 0.0;  /* d der(prv4.L) / d prv3.v */
     jac[134] = 0.0;  /* d der(prv4.v) / d prv3.v */
     jac[135] = 0.0;  /* d der(piston1.x) / d prv3.v */
@@ -1087,8 +1506,8 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[144] = 0.0;  /* d der(piston4.x) / d prv3.v */
     jac[145] = 0.0;  /* d der(piston4.v) / d prv3.v */
     jac[146] = 0.0;  /* d der(piston4.P) / d prv3.v */
-    const double t2919 = (t574 ? t1552*(p->_sqrt_2prv4_rho*(p->prv4_Cd*(t2584*p->__sin_prv4_thetacos_prv4_theta + t2588*p->_3_14159265358979sin_prv4_theta)))/t2826 : 0.0);
-    jac[147] = t2609*(-t2919);  /* d der(pipe.p) / d prv4.L */
+    const double t2967 = (d->rel_4 ? t1620*(p->_sqrt_2prv4_rho*(p->prv4_Cd*(t2632*p->__sin_prv4_thetacos_prv4_theta + t2636*p->_3_14159265358979sin_prv4_theta)))/t2874 : 0.0);
+    jac[147] = t2657*(-t2967);  /* d der(pipe.p) / d prv4.L */
     jac[148] = 0.0;  /* d der(prv1.L) / d prv4.L */
     jac[149] = 0.0;  /* d der(prv1.v) / d prv4.L */
     jac[150] = 0.0;  /* d der(prv2.L) / d prv4.L */
@@ -1096,14 +1515,10 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[152] = 0.0;  /* d der(prv3.L) / d prv4.L */
     jac[153] = 0.0;  /* d der(prv3.v) / d prv4.L */
     jac[154] = 0.0;  /* d der(prv4.L) / d prv4.L */
-    const double t554 = ((double)(x->prv4_L > p->prv4_L_max));
     const double t560 = x->prv4_v/p->prv4_v_stop;
-    const double t561 = 1.0 + t560;
-    const double t562 = fmax(t561, 0.0);
-    const double t2694 = ((double)(x->prv4_L < p->_prv4_L_max));
-    const double t568 = 1.0 - t560;
-    const double t569 = fmax(t568, 0.0);
-    jac[155] = ((t554 ? t562*p->_prv4_k_stop : (t2694 ? t569*p->_prv4_k_stop : 0.0)) - p->prv4_K)/p->prv4_M;  /* d der(prv4.v) / d prv4.L */
+    const double t1541 = (d->rel_21 ? 1.0 + t560 : 0.0);
+    const double t1544 = (d->rel_23 ? 1.0 - t560 : 0.0);
+    jac[155] = ((d->rel_20 ? t1541*p->_prv4_k_stop : (d->rel_22 ? t1544*p->_prv4_k_stop : 0.0)) - p->prv4_K)/p->prv4_M;  /* d der(prv4.v) / d prv4.L */
     jac[156] = 0.0;  /* d der(piston1.x) / d prv4.L */
     jac[157] = 0.0;  /* d der(piston1.v) / d prv4.L */
     jac[158] = 0.0;  /* d der(piston1.P) / d prv4.L */
@@ -1115,12 +1530,11 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[164] = 0.0;  /* d der(piston3.P) / d prv4.L */
     jac[165] = 0.0;  /* d der(piston4.x) / d prv4.L */
     jac[166] = 0.0;  /* d der(piston4.v) / d prv4.L */
-    const double t603 = ((double)(x->prv4_L < 0.0));
-    const double t2699 = -3.14159265358979*x->prv4_L*p->_sin_prv4_theta;
-    const double t2700 = p->prv4_d + t2587;
-    const double t3341 = sqrt(x->piston4_P*x->piston4_P + p->_prv4_dp_lamprv4_dp_lam);
-    const double t3342 = sqrt(t3341);
-    jac[167] = t2775*(-((t603 ? x->piston4_P*(p->_sqrt_2prv4_rho*(p->prv4_Cd*(t2699*p->_sin_prv4_thetacos_prv4_theta + t2700*p->_3_14159265358979sin_prv4_theta_607)))/t3342 : 0.0) - t2919));  /* d der(piston4.P) / d prv4.L */
+    const double t2747 = -3.14159265358979*x->prv4_L*p->_sin_prv4_theta;
+    const double t2748 = p->prv4_d + t2635;
+    const double t3389 = sqrt(x->piston4_P*x->piston4_P + p->_prv4_dp_lamprv4_dp_lam);
+    const double t3390 = sqrt(t3389);
+    jac[167] = t2823*(-((d->rel_24 ? x->piston4_P*(p->_sqrt_2prv4_rho*(p->prv4_Cd*(t2747*p->_sin_prv4_thetacos_prv4_theta + t2748*p->_3_14159265358979sin_prv4_theta_607)))/t3390 : 0.0) - t2967));  /* d der(piston4.P) / d prv4.L */
     jac[168] = 0.0;  /* d der(pipe.p) / d prv4.v */
     jac[169] = 0.0;  /* d der(prv1.L) / d prv4.v */
     jac[170] = 0.0;  /* d der(prv1.v) / d prv4.v */
@@ -1129,9 +1543,9 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[173] = 0.0;  /* d der(prv3.L) / d prv4.v */
     jac[174] = 0.0;  /* d der(prv3.v) / d prv4.v */
     jac[175] = 1.0;  /* d der(prv4.L) / d prv4.v */
-    const double t2691 = (x->prv4_L - p->prv4_L_max)*p->_prv4_k_stop;
-    const double t2695 = (x->prv4_L + p->prv4_L_max)*p->_prv4_k_stop;
-    jac[176] = ((t554 ? t2691*((t561 > 0.0) ? p->_1prv4_v_stop : 0.0) : (t2694 ? t2695*((t568 > 0.0) ? p->__1prv4_v_stop : 0.0) : 0.0)) - p->prv4_D)/p->prv4_M;  /* d der(prv4.v) / d prv4.v */
+    const double t2739 = (x->prv4_L - p->prv4_L_max)*p->_prv4_k_stop;
+    const double t2743 = (x->prv4_L + p->prv4_L_max)*p->_prv4_k_stop;
+    jac[176] = ((d->rel_20 ? t2739*(d->rel_21 ? p->_1prv4_v_stop : 0.0) : (d->rel_22 ? t2743*(d->rel_23 ? p->__1prv4_v_stop : 0.0) : 0.0)) - p->prv4_D)/p->prv4_M;  /* d der(prv4.v) / d prv4.v */
     jac[177] = 0.0;  /* d der(piston1.x) / d prv4.v */
     jac[178] = 0.0;  /* d der(piston1.v) / d prv4.v */
     jac[179] = 0.0;  /* d der(piston1.P) / d prv4.v */
@@ -1154,17 +1568,13 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[196] = 0.0;  /* d der(prv4.L) / d piston1.x */
     jac[197] = 0.0;  /* d der(prv4.v) / d piston1.x */
     jac[198] = 0.0;  /* d der(piston1.x) / d piston1.x */
-    const double t702 = 1.0 + x->piston1_v/p->piston1_v_pack;
-    const double t703 = fmax(t702, 0.0);
-    const double t692 = ((double)(x->piston1_x > p->piston1_x_fill));
+    const double t1551 = (d->rel_27 ? 1.0 + x->piston1_v/p->piston1_v_pack : 0.0);
     const double t693 = x->piston1_x - p->piston1_x_fill;
     const double t695 = t693/p->piston1_dx_ref;
     const double t697 = 1.0 + (t695*t695);
     const double t694 = p->piston1_k_pack*t693;
-    const double t705 = ((double)(x->piston1_x < 0.0));
-    const double t711 = 1.0 - x->piston1_v/p->piston1_v_seat;
-    const double t712 = fmax(t711, 0.0);
-    jac[199] = (p->_piston1_K - t703*(t692 ? p->piston1_k_pack*t697 + t694*(2.0*t695*p->_1piston1_dx_ref) : 0.0) + (t705 ? t712*p->_piston1_k_seat : 0.0))/p->piston1_M;  /* d der(piston1.v) / d piston1.x */
+    const double t1554 = (d->rel_29 ? 1.0 - x->piston1_v/p->piston1_v_seat : 0.0);
+    jac[199] = (p->_piston1_K - t1551*(d->rel_26 ? p->piston1_k_pack*t697 + t694*(2.0*t695*p->_1piston1_dx_ref) : 0.0) + (d->rel_28 ? t1554*p->_piston1_k_seat : 0.0))/p->piston1_M;  /* d der(piston1.v) / d piston1.x */
     jac[200] = 0.0;  /* d der(piston1.P) / d piston1.x */
     jac[201] = 0.0;  /* d der(piston2.x) / d piston1.x */
     jac[202] = 0.0;  /* d der(piston2.v) / d piston1.x */
@@ -1187,15 +1597,15 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[219] = 1.0;  /* d der(piston1.x) / d piston1.v */
     const double t687 = tanh(x->piston1_v/p->piston1_v_eps);
     const double t650 = x->piston1_P + p->piston1_P_c;
-    const double t667 = fmax(t650, 0.0);
-    const double t1695 = t667*p->piston1_k_m;
-    const double t1700 = p->piston1_c_s + t667*p->piston1_k_s - t1695 - p->piston1_c_m;
+    const double t1549 = (d->rel_25 ? t650 : 0.0);
+    const double t1763 = p->piston1_k_m*t1549;
+    const double t1768 = p->piston1_c_s + p->piston1_k_s*t1549 - t1763 - p->piston1_c_m;
     const double t679 = x->piston1_v/p->piston1_v_s;
     const double t682 = exp(-(t679*t679));
-    const double t699 = (t692 ? t694*t697 : 0.0);
-    const double t2712 = x->piston1_x*p->_piston1_k_seat;
-    jac[220] = (p->_piston1_D - (t687*(t1700*(t682*(-(2.0*t679*p->_1piston1_v_s)))) + (p->piston1_c_m + t1695 + t682*t1700)*((1.0 - (t687*t687))*p->_1piston1_v_eps)) - t699*((t702 > 0.0) ? p->_1piston1_v_pack : 0.0) + (t705 ? t2712*((t711 > 0.0) ? p->__1piston1_v_seat : 0.0) : 0.0))/p->piston1_M;  /* d der(piston1.v) / d piston1.v */
-    jac[221] = t2724*p->_piston1_A;  /* d der(piston1.P) / d piston1.v */
+    const double t699 = (d->rel_26 ? t694*t697 : 0.0);
+    const double t2760 = x->piston1_x*p->_piston1_k_seat;
+    jac[220] = (p->_piston1_D - (t687*(t1768*(t682*(-(2.0*t679*p->_1piston1_v_s)))) + (p->piston1_c_m + t1763 + t682*t1768)*((1.0 - (t687*t687))*p->_1piston1_v_eps)) - t699*(d->rel_27 ? p->_1piston1_v_pack : 0.0) + (d->rel_28 ? t2760*(d->rel_29 ? p->__1piston1_v_seat : 0.0) : 0.0))/p->piston1_M;  /* d der(piston1.v) / d piston1.v */
+    jac[221] = t2772*p->_piston1_A;  /* d der(piston1.P) / d piston1.v */
     jac[222] = 0.0;  /* d der(piston2.x) / d piston1.v */
     jac[223] = 0.0;  /* d der(piston2.v) / d piston1.v */
     jac[224] = 0.0;  /* d der(piston2.P) / d piston1.v */
@@ -1205,8 +1615,8 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[228] = 0.0;  /* d der(piston4.x) / d piston1.v */
     jac[229] = 0.0;  /* d der(piston4.v) / d piston1.v */
     jac[230] = 0.0;  /* d der(piston4.P) / d piston1.v */
-    const double t2929 = (t260 ? -t2541/t2781 - t2783*((-t1528 - t1528)/t2784/t2786)/t2789 : 0.0);
-    jac[231] = t2609*(-t2929);  /* d der(pipe.p) / d piston1.P */
+    const double t2977 = (d->rel_1 ? -t2589/t2829 - t2831*((-t1596 - t1596)/t2832/t2834)/t2837 : 0.0);
+    jac[231] = t2657*(-t2977);  /* d der(pipe.p) / d piston1.P */
     jac[232] = 0.0;  /* d der(prv1.L) / d piston1.P */
     jac[233] = p->_prv1_Aprv1_M;  /* d der(prv1.v) / d piston1.P */
     jac[234] = 0.0;  /* d der(prv2.L) / d piston1.P */
@@ -1216,14 +1626,14 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[238] = 0.0;  /* d der(prv4.L) / d piston1.P */
     jac[239] = 0.0;  /* d der(prv4.v) / d piston1.P */
     jac[240] = 0.0;  /* d der(piston1.x) / d piston1.P */
-    const double t2124 = ((t650 > 0.0) ? 1.0 : 0.0);
-    const double t2125 = p->piston1_k_m*t2124;
-    jac[241] = (p->piston1_A - t687*(t2125 + t682*(p->piston1_k_s*t2124 - t2125)))/p->piston1_M;  /* d der(piston1.v) / d piston1.P */
-    const double t2628 = p->_sqrt_2prv1_rho*(p->prv1_Cd*(t2624*t2625));
-    const double t3084 = x->piston1_P*t2628;
+    const double t2181 = (d->rel_25 ? 1.0 : 0.0);
+    const double t2182 = p->piston1_k_m*t2181;
+    jac[241] = (p->piston1_A - t687*(t2182 + t682*(p->piston1_k_s*t2181 - t2182)))/p->piston1_M;  /* d der(piston1.v) / d piston1.P */
+    const double t2676 = p->_sqrt_2prv1_rho*(p->prv1_Cd*(t2672*t2673));
+    const double t3132 = x->piston1_P*t2676;
     const double t734 = x->piston1_v*p->piston1_A;
-    const double t3106 = p->piston1_beta0*(p->piston1_R*(-(1.0/t720*(p->_1piston1_gamma*t2716))));
-    jac[242] = t2724*(-((t290 ? t2628/t3075 - t3084*((x->piston1_P + x->piston1_P)/(2.0*t3074)/(2.0*t3075))/(t3075*t3075) : 0.0) - t2929)) + (-((t290 ? t3084/t3075 : 0.0) - t2848) - t734)*((t3106/t2722 - t2719*(t3106/t728 - p->piston1_gamma*t2720/(t728*t728))/(t2722*t2722))/p->piston1_V);  /* d der(piston1.P) / d piston1.P */
+    const double t3154 = p->piston1_beta0*(p->piston1_R*(-(1.0/t720*(p->_1piston1_gamma*t2764))));
+    jac[242] = t2772*(-((d->rel_9 ? t2676/t3123 - t3132*((x->piston1_P + x->piston1_P)/(2.0*t3122)/(2.0*t3123))/(t3123*t3123) : 0.0) - t2977)) + (-((d->rel_9 ? t3132/t3123 : 0.0) - t2896) - t734)*((t3154/t2770 - t2767*(t3154/t728 - p->piston1_gamma*t2768/(t728*t728))/(t2770*t2770))/p->piston1_V);  /* d der(piston1.P) / d piston1.P */
     jac[243] = 0.0;  /* d der(piston2.x) / d piston1.P */
     jac[244] = 0.0;  /* d der(piston2.v) / d piston1.P */
     jac[245] = 0.0;  /* d der(piston2.P) / d piston1.P */
@@ -1246,17 +1656,13 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[262] = 0.0;  /* d der(piston1.v) / d piston2.x */
     jac[263] = 0.0;  /* d der(piston1.P) / d piston2.x */
     jac[264] = 0.0;  /* d der(piston2.x) / d piston2.x */
-    const double t805 = 1.0 + x->piston2_v/p->piston2_v_pack;
-    const double t806 = fmax(t805, 0.0);
-    const double t795 = ((double)(x->piston2_x > p->piston2_x_fill));
+    const double t1560 = (d->rel_32 ? 1.0 + x->piston2_v/p->piston2_v_pack : 0.0);
     const double t796 = x->piston2_x - p->piston2_x_fill;
     const double t798 = t796/p->piston2_dx_ref;
     const double t800 = 1.0 + (t798*t798);
     const double t797 = p->piston2_k_pack*t796;
-    const double t808 = ((double)(x->piston2_x < 0.0));
-    const double t814 = 1.0 - x->piston2_v/p->piston2_v_seat;
-    const double t815 = fmax(t814, 0.0);
-    jac[265] = (p->_piston2_K - t806*(t795 ? p->piston2_k_pack*t800 + t797*(2.0*t798*p->_1piston2_dx_ref) : 0.0) + (t808 ? t815*p->_piston2_k_seat : 0.0))/p->piston2_M;  /* d der(piston2.v) / d piston2.x */
+    const double t1563 = (d->rel_34 ? 1.0 - x->piston2_v/p->piston2_v_seat : 0.0);
+    jac[265] = (p->_piston2_K - t1560*(d->rel_31 ? p->piston2_k_pack*t800 + t797*(2.0*t798*p->_1piston2_dx_ref) : 0.0) + (d->rel_33 ? t1563*p->_piston2_k_seat : 0.0))/p->piston2_M;  /* d der(piston2.v) / d piston2.x */
     jac[266] = 0.0;  /* d der(piston2.P) / d piston2.x */
     jac[267] = 0.0;  /* d der(piston3.x) / d piston2.x */
     jac[268] = 0.0;  /* d der(piston3.v) / d piston2.x */
@@ -1279,23 +1685,23 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[285] = 1.0;  /* d der(piston2.x) / d piston2.v */
     const double t790 = tanh(x->piston2_v/p->piston2_v_eps);
     const double t753 = x->piston2_P + p->piston2_P_c;
-    const double t770 = fmax(t753, 0.0);
-    const double t1714 = t770*p->piston2_k_m;
-    const double t1719 = p->piston2_c_s + t770*p->piston2_k_s - t1714 - p->piston2_c_m;
+    const double t1558 = (d->rel_30 ? t753 : 0.0);
+    const double t1782 = p->piston2_k_m*t1558;
+    const double t1787 = p->piston2_c_s + p->piston2_k_s*t1558 - t1782 - p->piston2_c_m;
     const double t782 = x->piston2_v/p->piston2_v_s;
     const double t785 = exp(-(t782*t782));
-    const double t802 = (t795 ? t797*t800 : 0.0);
-    const double t2729 = x->piston2_x*p->_piston2_k_seat;
-    jac[286] = (p->_piston2_D - (t790*(t1719*(t785*(-(2.0*t782*p->_1piston2_v_s)))) + (p->piston2_c_m + t1714 + t785*t1719)*((1.0 - (t790*t790))*p->_1piston2_v_eps)) - t802*((t805 > 0.0) ? p->_1piston2_v_pack : 0.0) + (t808 ? t2729*((t814 > 0.0) ? p->__1piston2_v_seat : 0.0) : 0.0))/p->piston2_M;  /* d der(piston2.v) / d piston2.v */
-    jac[287] = t2741*p->_piston2_A;  /* d der(piston2.P) / d piston2.v */
+    const double t802 = (d->rel_31 ? t797*t800 : 0.0);
+    const double t2777 = x->piston2_x*p->_piston2_k_seat;
+    jac[286] = (p->_piston2_D - (t790*(t1787*(t785*(-(2.0*t782*p->_1piston2_v_s)))) + (p->piston2_c_m + t1782 + t785*t1787)*((1.0 - (t790*t790))*p->_1piston2_v_eps)) - t802*(d->rel_32 ? p->_1piston2_v_pack : 0.0) + (d->rel_33 ? t2777*(d->rel_34 ? p->__1piston2_v_seat : 0.0) : 0.0))/p->piston2_M;  /* d der(piston2.v) / d piston2.v */
+    jac[287] = t2789*p->_piston2_A;  /* d der(piston2.P) / d piston2.v */
     jac[288] = 0.0;  /* d der(piston3.x) / d piston2.v */
     jac[289] = 0.0;  /* d der(piston3.v) / d piston2.v */
     jac[290] = 0.0;  /* d der(piston3.P) / d piston2.v */
     jac[291] = 0.0;  /* d der(piston4.x) / d piston2.v */
     jac[292] = 0.0;  /* d der(piston4.v) / d piston2.v */
     jac[293] = 0.0;  /* d der(piston4.P) / d piston2.v */
-    const double t2939 = (t366 ? -t2558/t2796 - t2798*((-t1536 - t1536)/t2799/t2801)/t2804 : 0.0);
-    jac[294] = t2609*(-t2939);  /* d der(pipe.p) / d piston2.P */
+    const double t2987 = (d->rel_2 ? -t2606/t2844 - t2846*((-t1604 - t1604)/t2847/t2849)/t2852 : 0.0);
+    jac[294] = t2657*(-t2987);  /* d der(pipe.p) / d piston2.P */
     jac[295] = 0.0;  /* d der(prv1.L) / d piston2.P */
     jac[296] = 0.0;  /* d der(prv1.v) / d piston2.P */
     jac[297] = 0.0;  /* d der(prv2.L) / d piston2.P */
@@ -1308,14 +1714,14 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[304] = 0.0;  /* d der(piston1.v) / d piston2.P */
     jac[305] = 0.0;  /* d der(piston1.P) / d piston2.P */
     jac[306] = 0.0;  /* d der(piston2.x) / d piston2.P */
-    const double t2238 = ((t753 > 0.0) ? 1.0 : 0.0);
-    const double t2239 = p->piston2_k_m*t2238;
-    jac[307] = (p->piston2_A - t790*(t2239 + t785*(p->piston2_k_s*t2238 - t2239)))/p->piston2_M;  /* d der(piston2.v) / d piston2.P */
-    const double t2653 = p->_sqrt_2prv2_rho*(p->prv2_Cd*(t2649*t2650));
-    const double t3173 = x->piston2_P*t2653;
+    const double t2292 = (d->rel_30 ? 1.0 : 0.0);
+    const double t2293 = p->piston2_k_m*t2292;
+    jac[307] = (p->piston2_A - t790*(t2293 + t785*(p->piston2_k_s*t2292 - t2293)))/p->piston2_M;  /* d der(piston2.v) / d piston2.P */
+    const double t2701 = p->_sqrt_2prv2_rho*(p->prv2_Cd*(t2697*t2698));
+    const double t3221 = x->piston2_P*t2701;
     const double t837 = x->piston2_v*p->piston2_A;
-    const double t3195 = p->piston2_beta0*(p->piston2_R*(-(1.0/t823*(p->_1piston2_gamma*t2733))));
-    jac[308] = t2741*(-((t395 ? t2653/t3164 - t3173*((x->piston2_P + x->piston2_P)/(2.0*t3163)/(2.0*t3164))/(t3164*t3164) : 0.0) - t2939)) + (-((t395 ? t3173/t3164 : 0.0) - t2846) - t837)*((t3195/t2739 - t2736*(t3195/t831 - p->piston2_gamma*t2737/(t831*t831))/(t2739*t2739))/p->piston2_V);  /* d der(piston2.P) / d piston2.P */
+    const double t3243 = p->piston2_beta0*(p->piston2_R*(-(1.0/t823*(p->_1piston2_gamma*t2781))));
+    jac[308] = t2789*(-((d->rel_14 ? t2701/t3212 - t3221*((x->piston2_P + x->piston2_P)/(2.0*t3211)/(2.0*t3212))/(t3212*t3212) : 0.0) - t2987)) + (-((d->rel_14 ? t3221/t3212 : 0.0) - t2894) - t837)*((t3243/t2787 - t2784*(t3243/t831 - p->piston2_gamma*t2785/(t831*t831))/(t2787*t2787))/p->piston2_V);  /* d der(piston2.P) / d piston2.P */
     jac[309] = 0.0;  /* d der(piston3.x) / d piston2.P */
     jac[310] = 0.0;  /* d der(piston3.v) / d piston2.P */
     jac[311] = 0.0;  /* d der(piston3.P) / d piston2.P */
@@ -1338,17 +1744,13 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[328] = 0.0;  /* d der(piston2.v) / d piston3.x */
     jac[329] = 0.0;  /* d der(piston2.P) / d piston3.x */
     jac[330] = 0.0;  /* d der(piston3.x) / d piston3.x */
-    const double t908 = 1.0 + x->piston3_v/p->piston3_v_pack;
-    const double t909 = fmax(t908, 0.0);
-    const double t898 = ((double)(x->piston3_x > p->piston3_x_fill));
+    const double t1569 = (d->rel_37 ? 1.0 + x->piston3_v/p->piston3_v_pack : 0.0);
     const double t899 = x->piston3_x - p->piston3_x_fill;
     const double t901 = t899/p->piston3_dx_ref;
     const double t903 = 1.0 + (t901*t901);
     const double t900 = p->piston3_k_pack*t899;
-    const double t911 = ((double)(x->piston3_x < 0.0));
-    const double t917 = 1.0 - x->piston3_v/p->piston3_v_seat;
-    const double t918 = fmax(t917, 0.0);
-    jac[331] = (p->_piston3_K - t909*(t898 ? p->piston3_k_pack*t903 + t900*(2.0*t901*p->_1piston3_dx_ref) : 0.0) + (t911 ? t918*p->_piston3_k_seat : 0.0))/p->piston3_M;  /* d der(piston3.v) / d piston3.x */
+    const double t1572 = (d->rel_39 ? 1.0 - x->piston3_v/p->piston3_v_seat : 0.0);
+    jac[331] = (p->_piston3_K - t1569*(d->rel_36 ? p->piston3_k_pack*t903 + t900*(2.0*t901*p->_1piston3_dx_ref) : 0.0) + (d->rel_38 ? t1572*p->_piston3_k_seat : 0.0))/p->piston3_M;  /* d der(piston3.v) / d piston3.x */
     jac[332] = 0.0;  /* d der(piston3.P) / d piston3.x */
     jac[333] = 0.0;  /* d der(piston4.x) / d piston3.x */
     jac[334] = 0.0;  /* d der(piston4.v) / d piston3.x */
@@ -1371,20 +1773,20 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[351] = 1.0;  /* d der(piston3.x) / d piston3.v */
     const double t893 = tanh(x->piston3_v/p->piston3_v_eps);
     const double t856 = x->piston3_P + p->piston3_P_c;
-    const double t873 = fmax(t856, 0.0);
-    const double t1733 = t873*p->piston3_k_m;
-    const double t1738 = p->piston3_c_s + t873*p->piston3_k_s - t1733 - p->piston3_c_m;
+    const double t1567 = (d->rel_35 ? t856 : 0.0);
+    const double t1801 = p->piston3_k_m*t1567;
+    const double t1806 = p->piston3_c_s + p->piston3_k_s*t1567 - t1801 - p->piston3_c_m;
     const double t885 = x->piston3_v/p->piston3_v_s;
     const double t888 = exp(-(t885*t885));
-    const double t905 = (t898 ? t900*t903 : 0.0);
-    const double t2746 = x->piston3_x*p->_piston3_k_seat;
-    jac[352] = (p->_piston3_D - (t893*(t1738*(t888*(-(2.0*t885*p->_1piston3_v_s)))) + (p->piston3_c_m + t1733 + t888*t1738)*((1.0 - (t893*t893))*p->_1piston3_v_eps)) - t905*((t908 > 0.0) ? p->_1piston3_v_pack : 0.0) + (t911 ? t2746*((t917 > 0.0) ? p->__1piston3_v_seat : 0.0) : 0.0))/p->piston3_M;  /* d der(piston3.v) / d piston3.v */
-    jac[353] = t2758*p->_piston3_A;  /* d der(piston3.P) / d piston3.v */
+    const double t905 = (d->rel_36 ? t900*t903 : 0.0);
+    const double t2794 = x->piston3_x*p->_piston3_k_seat;
+    jac[352] = (p->_piston3_D - (t893*(t1806*(t888*(-(2.0*t885*p->_1piston3_v_s)))) + (p->piston3_c_m + t1801 + t888*t1806)*((1.0 - (t893*t893))*p->_1piston3_v_eps)) - t905*(d->rel_37 ? p->_1piston3_v_pack : 0.0) + (d->rel_38 ? t2794*(d->rel_39 ? p->__1piston3_v_seat : 0.0) : 0.0))/p->piston3_M;  /* d der(piston3.v) / d piston3.v */
+    jac[353] = t2806*p->_piston3_A;  /* d der(piston3.P) / d piston3.v */
     jac[354] = 0.0;  /* d der(piston4.x) / d piston3.v */
     jac[355] = 0.0;  /* d der(piston4.v) / d piston3.v */
     jac[356] = 0.0;  /* d der(piston4.P) / d piston3.v */
-    const double t2949 = (t470 ? -t2575/t2811 - t2813*((-t1544 - t1544)/t2814/t2816)/t2819 : 0.0);
-    jac[357] = t2609*(-t2949);  /* d der(pipe.p) / d piston3.P */
+    const double t2997 = (d->rel_3 ? -t2623/t2859 - t2861*((-t1612 - t1612)/t2862/t2864)/t2867 : 0.0);
+    jac[357] = t2657*(-t2997);  /* d der(pipe.p) / d piston3.P */
     jac[358] = 0.0;  /* d der(prv1.L) / d piston3.P */
     jac[359] = 0.0;  /* d der(prv1.v) / d piston3.P */
     jac[360] = 0.0;  /* d der(prv2.L) / d piston3.P */
@@ -1400,14 +1802,14 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[370] = 0.0;  /* d der(piston2.v) / d piston3.P */
     jac[371] = 0.0;  /* d der(piston2.P) / d piston3.P */
     jac[372] = 0.0;  /* d der(piston3.x) / d piston3.P */
-    const double t2352 = ((t856 > 0.0) ? 1.0 : 0.0);
-    const double t2353 = p->piston3_k_m*t2352;
-    jac[373] = (p->piston3_A - t893*(t2353 + t888*(p->piston3_k_s*t2352 - t2353)))/p->piston3_M;  /* d der(piston3.v) / d piston3.P */
-    const double t2678 = p->_sqrt_2prv3_rho*(p->prv3_Cd*(t2674*t2675));
-    const double t3262 = x->piston3_P*t2678;
+    const double t2403 = (d->rel_35 ? 1.0 : 0.0);
+    const double t2404 = p->piston3_k_m*t2403;
+    jac[373] = (p->piston3_A - t893*(t2404 + t888*(p->piston3_k_s*t2403 - t2404)))/p->piston3_M;  /* d der(piston3.v) / d piston3.P */
+    const double t2726 = p->_sqrt_2prv3_rho*(p->prv3_Cd*(t2722*t2723));
+    const double t3310 = x->piston3_P*t2726;
     const double t940 = x->piston3_v*p->piston3_A;
-    const double t3284 = p->piston3_beta0*(p->piston3_R*(-(1.0/t926*(p->_1piston3_gamma*t2750))));
-    jac[374] = t2758*(-((t499 ? t2678/t3253 - t3262*((x->piston3_P + x->piston3_P)/(2.0*t3252)/(2.0*t3253))/(t3253*t3253) : 0.0) - t2949)) + (-((t499 ? t3262/t3253 : 0.0) - t2844) - t940)*((t3284/t2756 - t2753*(t3284/t934 - p->piston3_gamma*t2754/(t934*t934))/(t2756*t2756))/p->piston3_V);  /* d der(piston3.P) / d piston3.P */
+    const double t3332 = p->piston3_beta0*(p->piston3_R*(-(1.0/t926*(p->_1piston3_gamma*t2798))));
+    jac[374] = t2806*(-((d->rel_19 ? t2726/t3301 - t3310*((x->piston3_P + x->piston3_P)/(2.0*t3300)/(2.0*t3301))/(t3301*t3301) : 0.0) - t2997)) + (-((d->rel_19 ? t3310/t3301 : 0.0) - t2892) - t940)*((t3332/t2804 - t2801*(t3332/t934 - p->piston3_gamma*t2802/(t934*t934))/(t2804*t2804))/p->piston3_V);  /* d der(piston3.P) / d piston3.P */
     jac[375] = 0.0;  /* d der(piston4.x) / d piston3.P */
     jac[376] = 0.0;  /* d der(piston4.v) / d piston3.P */
     jac[377] = 0.0;  /* d der(piston4.P) / d piston3.P */
@@ -1430,17 +1832,13 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[394] = 0.0;  /* d der(piston3.v) / d piston4.x */
     jac[395] = 0.0;  /* d der(piston3.P) / d piston4.x */
     jac[396] = 0.0;  /* d der(piston4.x) / d piston4.x */
-    const double t1011 = 1.0 + x->piston4_v/p->piston4_v_pack;
-    const double t1012 = fmax(t1011, 0.0);
-    const double t1001 = ((double)(x->piston4_x > p->piston4_x_fill));
+    const double t1578 = (d->rel_42 ? 1.0 + x->piston4_v/p->piston4_v_pack : 0.0);
     const double t1002 = x->piston4_x - p->piston4_x_fill;
     const double t1004 = t1002/p->piston4_dx_ref;
     const double t1006 = 1.0 + (t1004*t1004);
     const double t1003 = p->piston4_k_pack*t1002;
-    const double t1014 = ((double)(x->piston4_x < 0.0));
-    const double t1020 = 1.0 - x->piston4_v/p->piston4_v_seat;
-    const double t1021 = fmax(t1020, 0.0);
-    jac[397] = (p->_piston4_K - t1012*(t1001 ? p->piston4_k_pack*t1006 + t1003*(2.0*t1004*p->_1piston4_dx_ref) : 0.0) + (t1014 ? t1021*p->_piston4_k_seat : 0.0))/p->piston4_M;  /* d der(piston4.v) / d piston4.x */
+    const double t1581 = (d->rel_44 ? 1.0 - x->piston4_v/p->piston4_v_seat : 0.0);
+    jac[397] = (p->_piston4_K - t1578*(d->rel_41 ? p->piston4_k_pack*t1006 + t1003*(2.0*t1004*p->_1piston4_dx_ref) : 0.0) + (d->rel_43 ? t1581*p->_piston4_k_seat : 0.0))/p->piston4_M;  /* d der(piston4.v) / d piston4.x */
     jac[398] = 0.0;  /* d der(piston4.P) / d piston4.x */
     jac[399] = 0.0;  /* d der(pipe.p) / d piston4.v */
     jac[400] = 0.0;  /* d der(prv1.L) / d piston4.v */
@@ -1463,17 +1861,17 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[417] = 1.0;  /* d der(piston4.x) / d piston4.v */
     const double t996 = tanh(x->piston4_v/p->piston4_v_eps);
     const double t959 = x->piston4_P + p->piston4_P_c;
-    const double t976 = fmax(t959, 0.0);
-    const double t1752 = t976*p->piston4_k_m;
-    const double t1757 = p->piston4_c_s + t976*p->piston4_k_s - t1752 - p->piston4_c_m;
+    const double t1576 = (d->rel_40 ? t959 : 0.0);
+    const double t1820 = p->piston4_k_m*t1576;
+    const double t1825 = p->piston4_c_s + p->piston4_k_s*t1576 - t1820 - p->piston4_c_m;
     const double t988 = x->piston4_v/p->piston4_v_s;
     const double t991 = exp(-(t988*t988));
-    const double t1008 = (t1001 ? t1003*t1006 : 0.0);
-    const double t2763 = x->piston4_x*p->_piston4_k_seat;
-    jac[418] = (p->_piston4_D - (t996*(t1757*(t991*(-(2.0*t988*p->_1piston4_v_s)))) + (p->piston4_c_m + t1752 + t991*t1757)*((1.0 - (t996*t996))*p->_1piston4_v_eps)) - t1008*((t1011 > 0.0) ? p->_1piston4_v_pack : 0.0) + (t1014 ? t2763*((t1020 > 0.0) ? p->__1piston4_v_seat : 0.0) : 0.0))/p->piston4_M;  /* d der(piston4.v) / d piston4.v */
-    jac[419] = t2775*p->_piston4_A;  /* d der(piston4.P) / d piston4.v */
-    const double t2959 = (t574 ? -t2592/t2826 - t2828*((-t1552 - t1552)/t2829/t2831)/t2834 : 0.0);
-    jac[420] = t2609*(-t2959);  /* d der(pipe.p) / d piston4.P */
+    const double t1008 = (d->rel_41 ? t1003*t1006 : 0.0);
+    const double t2811 = x->piston4_x*p->_piston4_k_seat;
+    jac[418] = (p->_piston4_D - (t996*(t1825*(t991*(-(2.0*t988*p->_1piston4_v_s)))) + (p->piston4_c_m + t1820 + t991*t1825)*((1.0 - (t996*t996))*p->_1piston4_v_eps)) - t1008*(d->rel_42 ? p->_1piston4_v_pack : 0.0) + (d->rel_43 ? t2811*(d->rel_44 ? p->__1piston4_v_seat : 0.0) : 0.0))/p->piston4_M;  /* d der(piston4.v) / d piston4.v */
+    jac[419] = t2823*p->_piston4_A;  /* d der(piston4.P) / d piston4.v */
+    const double t3007 = (d->rel_4 ? -t2640/t2874 - t2876*((-t1620 - t1620)/t2877/t2879)/t2882 : 0.0);
+    jac[420] = t2657*(-t3007);  /* d der(pipe.p) / d piston4.P */
     jac[421] = 0.0;  /* d der(prv1.L) / d piston4.P */
     jac[422] = 0.0;  /* d der(prv1.v) / d piston4.P */
     jac[423] = 0.0;  /* d der(prv2.L) / d piston4.P */
@@ -1492,14 +1890,14 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     jac[436] = 0.0;  /* d der(piston3.v) / d piston4.P */
     jac[437] = 0.0;  /* d der(piston3.P) / d piston4.P */
     jac[438] = 0.0;  /* d der(piston4.x) / d piston4.P */
-    const double t2466 = ((t959 > 0.0) ? 1.0 : 0.0);
-    const double t2467 = p->piston4_k_m*t2466;
-    jac[439] = (p->piston4_A - t996*(t2467 + t991*(p->piston4_k_s*t2466 - t2467)))/p->piston4_M;  /* d der(piston4.v) / d piston4.P */
-    const double t2703 = p->_sqrt_2prv4_rho*(p->prv4_Cd*(t2699*t2700));
-    const double t3351 = x->piston4_P*t2703;
+    const double t2514 = (d->rel_40 ? 1.0 : 0.0);
+    const double t2515 = p->piston4_k_m*t2514;
+    jac[439] = (p->piston4_A - t996*(t2515 + t991*(p->piston4_k_s*t2514 - t2515)))/p->piston4_M;  /* d der(piston4.v) / d piston4.P */
+    const double t2751 = p->_sqrt_2prv4_rho*(p->prv4_Cd*(t2747*t2748));
+    const double t3399 = x->piston4_P*t2751;
     const double t1043 = x->piston4_v*p->piston4_A;
-    const double t3373 = p->piston4_beta0*(p->piston4_R*(-(1.0/t1029*(p->_1piston4_gamma*t2767))));
-    jac[440] = t2775*(-((t603 ? t2703/t3342 - t3351*((x->piston4_P + x->piston4_P)/(2.0*t3341)/(2.0*t3342))/(t3342*t3342) : 0.0) - t2959)) + (-((t603 ? t3351/t3342 : 0.0) - t2842) - t1043)*((t3373/t2773 - t2770*(t3373/t1037 - p->piston4_gamma*t2771/(t1037*t1037))/(t2773*t2773))/p->piston4_V);  /* d der(piston4.P) / d piston4.P */
+    const double t3421 = p->piston4_beta0*(p->piston4_R*(-(1.0/t1029*(p->_1piston4_gamma*t2815))));
+    jac[440] = t2823*(-((d->rel_24 ? t2751/t3390 - t3399*((x->piston4_P + x->piston4_P)/(2.0*t3389)/(2.0*t3390))/(t3390*t3390) : 0.0) - t3007)) + (-((d->rel_24 ? t3399/t3390 : 0.0) - t2890) - t1043)*((t3421/t2821 - t2818*(t3421/t1037 - p->piston4_gamma*t2819/(t1037*t1037))/(t2821*t2821))/p->piston4_V);  /* d der(piston4.P) / d piston4.P */
     return 1;
 }
 
@@ -1508,40 +1906,84 @@ void FourRigs_roots(double t, const FourRigs_state *x, FourRigs_discrete *d, con
 {
     FourRigs_vars wv, *w = &wv;
     FourRigs_solve_core(t, x, d, u, p, w);
-    const double t1521 = w->pump_out_p - p->relief_p_crack;
-    g[0] = t1521;
+    const double t1589 = w->pump_out_p - p->relief_p_crack;
+    g[0] = t1589;
     g[1] = x->prv1_L;
     g[2] = x->prv2_L;
     g[3] = x->prv3_L;
     g[4] = x->prv4_L;
     const double t243 = x->prv1_L - p->prv1_L_max;
     g[5] = t243;
-    g[6] = x->prv1_L - p->_prv1_L_max;
-    g[7] = x->prv1_L;
+    const double t246 = x->prv1_v/p->prv1_v_stop;
+    const double t247 = 1.0 + t246;
+    g[6] = t247;
+    g[7] = x->prv1_L - p->_prv1_L_max;
+    const double t254 = 1.0 - t246;
+    g[8] = t254;
+    g[9] = x->prv1_L;
     const double t349 = x->prv2_L - p->prv2_L_max;
-    g[8] = t349;
-    g[9] = x->prv2_L - p->_prv2_L_max;
-    g[10] = x->prv2_L;
+    g[10] = t349;
+    const double t352 = x->prv2_v/p->prv2_v_stop;
+    const double t353 = 1.0 + t352;
+    g[11] = t353;
+    g[12] = x->prv2_L - p->_prv2_L_max;
+    const double t360 = 1.0 - t352;
+    g[13] = t360;
+    g[14] = x->prv2_L;
     const double t453 = x->prv3_L - p->prv3_L_max;
-    g[11] = t453;
-    g[12] = x->prv3_L - p->_prv3_L_max;
-    g[13] = x->prv3_L;
+    g[15] = t453;
+    const double t456 = x->prv3_v/p->prv3_v_stop;
+    const double t457 = 1.0 + t456;
+    g[16] = t457;
+    g[17] = x->prv3_L - p->_prv3_L_max;
+    const double t464 = 1.0 - t456;
+    g[18] = t464;
+    g[19] = x->prv3_L;
     const double t557 = x->prv4_L - p->prv4_L_max;
-    g[14] = t557;
-    g[15] = x->prv4_L - p->_prv4_L_max;
-    g[16] = x->prv4_L;
+    g[20] = t557;
+    const double t560 = x->prv4_v/p->prv4_v_stop;
+    const double t561 = 1.0 + t560;
+    g[21] = t561;
+    g[22] = x->prv4_L - p->_prv4_L_max;
+    const double t568 = 1.0 - t560;
+    g[23] = t568;
+    g[24] = x->prv4_L;
+    const double t650 = x->piston1_P + p->piston1_P_c;
+    g[25] = t650;
     const double t693 = x->piston1_x - p->piston1_x_fill;
-    g[17] = t693;
-    g[18] = x->piston1_x;
+    g[26] = t693;
+    const double t702 = 1.0 + x->piston1_v/p->piston1_v_pack;
+    g[27] = t702;
+    g[28] = x->piston1_x;
+    const double t711 = 1.0 - x->piston1_v/p->piston1_v_seat;
+    g[29] = t711;
+    const double t753 = x->piston2_P + p->piston2_P_c;
+    g[30] = t753;
     const double t796 = x->piston2_x - p->piston2_x_fill;
-    g[19] = t796;
-    g[20] = x->piston2_x;
+    g[31] = t796;
+    const double t805 = 1.0 + x->piston2_v/p->piston2_v_pack;
+    g[32] = t805;
+    g[33] = x->piston2_x;
+    const double t814 = 1.0 - x->piston2_v/p->piston2_v_seat;
+    g[34] = t814;
+    const double t856 = x->piston3_P + p->piston3_P_c;
+    g[35] = t856;
     const double t899 = x->piston3_x - p->piston3_x_fill;
-    g[21] = t899;
-    g[22] = x->piston3_x;
+    g[36] = t899;
+    const double t908 = 1.0 + x->piston3_v/p->piston3_v_pack;
+    g[37] = t908;
+    g[38] = x->piston3_x;
+    const double t917 = 1.0 - x->piston3_v/p->piston3_v_seat;
+    g[39] = t917;
+    const double t959 = x->piston4_P + p->piston4_P_c;
+    g[40] = t959;
     const double t1002 = x->piston4_x - p->piston4_x_fill;
-    g[23] = t1002;
-    g[24] = x->piston4_x;
+    g[41] = t1002;
+    const double t1011 = 1.0 + x->piston4_v/p->piston4_v_pack;
+    g[42] = t1011;
+    g[43] = x->piston4_x;
+    const double t1020 = 1.0 - x->piston4_v/p->piston4_v_seat;
+    g[44] = t1020;
 }
 
 static void FourRigs_solve_event(double t, const FourRigs_state *x, FourRigs_discrete *d, const FourRigs_inputs *u,
@@ -1556,18 +1998,20 @@ static void FourRigs_solve_event(double t, const FourRigs_state *x, FourRigs_dis
     w->pid2_p = x->piston2_P;  /* models/four_rigs.spool:42 */
     w->pid3_p = x->piston3_P;  /* models/four_rigs.spool:43 */
     w->pid4_p = x->piston4_P;  /* models/four_rigs.spool:44 */
+    w->pump_out_p = x->pipe_p;  /* models/lib/hydraulics.spool:49 */
 }
 
-int FourRigs_event(double t, FourRigs_state *x, FourRigs_discrete *d, const FourRigs_inputs *u, const FourRigs_params *p)
+static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d, const FourRigs_inputs *u,
+    const FourRigs_params *p, const FourRigs_discrete *pre, int *flip)
 {
     int changed = 0;
     FourRigs_vars wv, *w = &wv;
-    FourRigs_discrete pre = *d;
-    double c;
-    (void)c; (void)w; (void)t; (void)x; (void)u; (void)p;
+    (void)w; (void)t; (void)x; (void)d; (void)u; (void)p; (void)pre; (void)flip;
     FourRigs_solve_event(t, x, d, u, p, w);
+    if (FourRigs_held_update(t, x, d, u, p, w, flip))
+        return 1;  /* the conditions read the new branches after the next solve */
     {
-    if (t >= pre.next_sample_0 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:147 */
+    if (t >= d->next_sample_0 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:147 */
         double v0 = (w->pid1_ref - w->pid1_p)/6894.757293168361;  /* models/lib/clutch.spool:148 */
         const double t1065 = t - p->pid1_t_start;
         double v1 = ((t1065 < p->pid1_t_eng) ? p->pid1_Kp_fill : ((t1065 < p->pid1_t_high) ? p->pid1_Kp_eng : ((t1065 < p->pid1_t_rel) ? p->pid1_Kp_high : p->pid1_Kp_dis)));  /* models/lib/clutch.spool:149 */
@@ -1576,37 +2020,82 @@ int FourRigs_event(double t, FourRigs_state *x, FourRigs_discrete *d, const Four
         const double t1073 = ((double)(t1065 < p->pid1_t_rel));
         double v2 = (t1067 ? p->pid1_Ki_fill : (t1070 ? p->pid1_Ki_eng : (t1073 ? p->pid1_Ki_high : p->pid1_Ki_dis)));  /* models/lib/clutch.spool:151 */
         double v3 = (t1067 ? p->pid1_Kd_fill : (t1070 ? p->pid1_Kd_eng : (t1073 ? p->pid1_Kd_high : p->pid1_Kd_dis)));  /* models/lib/clutch.spool:153 */
-        if (d->pid1_e != v0) { d->pid1_e = v0; changed = 1; }
-        if (d->pid1_kp != v1) { d->pid1_kp = v1; changed = 1; }
-        if (d->pid1_ki != v2) { d->pid1_ki = v2; changed = 1; }
-        if (d->pid1_kd != v3) { d->pid1_kd = v3; changed = 1; }
+        if (d->pid1_e != v0) {
+            d->pid1_e = v0;
+            changed = 1;
+            if (flip)
+                flip[0] = 1;
+        }
+        if (d->pid1_kp != v1) {
+            d->pid1_kp = v1;
+            changed = 1;
+            if (flip)
+                flip[0] = 1;
+        }
+        if (d->pid1_ki != v2) {
+            d->pid1_ki = v2;
+            changed = 1;
+            if (flip)
+                flip[0] = 1;
+        }
+        if (d->pid1_kd != v3) {
+            d->pid1_kd = v3;
+            changed = 1;
+            if (flip)
+                flip[0] = 1;
+        }
         d->next_sample_0 = (floor(t / 0.001 + 0.5) + 1) * 0.001;
     }
     }
     {
-    if (t >= pre.next_sample_1 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:156 */
-        double v0 = w->pid1_ref + 6894.757293168361*(d->pid1_e*d->pid1_kp + pre.pid1_integ + d->pid1_e*(d->pid1_ki*p->pid1_Ts) + d->pid1_kd*p->pid1_N_d*(d->pid1_e - pre.pid1_e_f));  /* models/lib/clutch.spool:158 */
+    if (t >= d->next_sample_1 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:156 */
+        double v0 = w->pid1_ref + 6894.757293168361*(d->pid1_e*d->pid1_kp + pre->pid1_integ + d->pid1_e*(d->pid1_ki*p->pid1_Ts) + d->pid1_kd*p->pid1_N_d*(d->pid1_e - pre->pid1_e_f));  /* models/lib/clutch.spool:158 */
         double v1 = ((p->pid1_K*p->pid1_L0 + d->pid1_p_cmd*p->pid1_A)/p->pid1_Kf - p->pid1_imin)*p->pid1_umax/(p->pid1_imax - p->pid1_imin);  /* models/lib/clutch.spool:159 */
-        if (d->pid1_p_cmd != v0) { d->pid1_p_cmd = v0; changed = 1; }
-        if (d->pid1_u_pid != v1) { d->pid1_u_pid = v1; changed = 1; }
+        if (d->pid1_p_cmd != v0) {
+            d->pid1_p_cmd = v0;
+            changed = 1;
+            if (flip)
+                flip[1] = 1;
+        }
+        if (d->pid1_u_pid != v1) {
+            d->pid1_u_pid = v1;
+            changed = 1;
+            if (flip)
+                flip[1] = 1;
+        }
         d->next_sample_1 = (floor(t / 0.001 + 0.5) + 1) * 0.001;
     }
     }
     {
-    if (t >= pre.next_sample_2 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:161 */
+    if (t >= d->next_sample_2 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:161 */
         double v0 = fmin(fmax(d->pid1_u_pid, p->pid1_u_lo), p->pid1_u_hi);  /* models/lib/clutch.spool:162 */
         const double t1102 = d->pid1_e*(d->pid1_ki*p->pid1_Ts);
-        double v1 = ((((d->pid1_u_pid > p->pid1_u_hi) && (d->pid1_e > 0.0)) || ((d->pid1_u_pid < p->pid1_u_lo) && (d->pid1_e < 0.0))) ? pre.pid1_integ : pre.pid1_integ + t1102);  /* models/lib/clutch.spool:165 */
-        const double t1108 = d->pid1_e - pre.pid1_e_f;
-        double v2 = pre.pid1_e_f + t1108*(p->pid1_Ts*p->pid1_N_d);  /* models/lib/clutch.spool:167 */
-        if (d->pid1_u_cmd != v0) { d->pid1_u_cmd = v0; changed = 1; }
-        if (d->pid1_integ != v1) { d->pid1_integ = v1; changed = 1; }
-        if (d->pid1_e_f != v2) { d->pid1_e_f = v2; changed = 1; }
+        double v1 = ((((d->pid1_u_pid > p->pid1_u_hi) && (d->pid1_e > 0.0)) || ((d->pid1_u_pid < p->pid1_u_lo) && (d->pid1_e < 0.0))) ? pre->pid1_integ : pre->pid1_integ + t1102);  /* models/lib/clutch.spool:165 */
+        const double t1108 = d->pid1_e - pre->pid1_e_f;
+        double v2 = pre->pid1_e_f + t1108*(p->pid1_Ts*p->pid1_N_d);  /* models/lib/clutch.spool:167 */
+        if (d->pid1_u_cmd != v0) {
+            d->pid1_u_cmd = v0;
+            changed = 1;
+            if (flip)
+                flip[2] = 1;
+        }
+        if (d->pid1_integ != v1) {
+            d->pid1_integ = v1;
+            changed = 1;
+            if (flip)
+                flip[2] = 1;
+        }
+        if (d->pid1_e_f != v2) {
+            d->pid1_e_f = v2;
+            changed = 1;
+            if (flip)
+                flip[2] = 1;
+        }
         d->next_sample_2 = (floor(t / 0.001 + 0.5) + 1) * 0.001;
     }
     }
     {
-    if (t >= pre.next_sample_3 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:147 */
+    if (t >= d->next_sample_3 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:147 */
         double v0 = (w->pid2_ref - w->pid2_p)/6894.757293168361;  /* models/lib/clutch.spool:148 */
         const double t1151 = t - p->pid2_t_start;
         double v1 = ((t1151 < p->pid2_t_eng) ? p->pid2_Kp_fill : ((t1151 < p->pid2_t_high) ? p->pid2_Kp_eng : ((t1151 < p->pid2_t_rel) ? p->pid2_Kp_high : p->pid2_Kp_dis)));  /* models/lib/clutch.spool:149 */
@@ -1615,37 +2104,82 @@ int FourRigs_event(double t, FourRigs_state *x, FourRigs_discrete *d, const Four
         const double t1159 = ((double)(t1151 < p->pid2_t_rel));
         double v2 = (t1153 ? p->pid2_Ki_fill : (t1156 ? p->pid2_Ki_eng : (t1159 ? p->pid2_Ki_high : p->pid2_Ki_dis)));  /* models/lib/clutch.spool:151 */
         double v3 = (t1153 ? p->pid2_Kd_fill : (t1156 ? p->pid2_Kd_eng : (t1159 ? p->pid2_Kd_high : p->pid2_Kd_dis)));  /* models/lib/clutch.spool:153 */
-        if (d->pid2_e != v0) { d->pid2_e = v0; changed = 1; }
-        if (d->pid2_kp != v1) { d->pid2_kp = v1; changed = 1; }
-        if (d->pid2_ki != v2) { d->pid2_ki = v2; changed = 1; }
-        if (d->pid2_kd != v3) { d->pid2_kd = v3; changed = 1; }
+        if (d->pid2_e != v0) {
+            d->pid2_e = v0;
+            changed = 1;
+            if (flip)
+                flip[3] = 1;
+        }
+        if (d->pid2_kp != v1) {
+            d->pid2_kp = v1;
+            changed = 1;
+            if (flip)
+                flip[3] = 1;
+        }
+        if (d->pid2_ki != v2) {
+            d->pid2_ki = v2;
+            changed = 1;
+            if (flip)
+                flip[3] = 1;
+        }
+        if (d->pid2_kd != v3) {
+            d->pid2_kd = v3;
+            changed = 1;
+            if (flip)
+                flip[3] = 1;
+        }
         d->next_sample_3 = (floor(t / 0.001 + 0.5) + 1) * 0.001;
     }
     }
     {
-    if (t >= pre.next_sample_4 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:156 */
-        double v0 = w->pid2_ref + 6894.757293168361*(d->pid2_e*d->pid2_kp + pre.pid2_integ + d->pid2_e*(d->pid2_ki*p->pid2_Ts) + d->pid2_kd*p->pid2_N_d*(d->pid2_e - pre.pid2_e_f));  /* models/lib/clutch.spool:158 */
+    if (t >= d->next_sample_4 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:156 */
+        double v0 = w->pid2_ref + 6894.757293168361*(d->pid2_e*d->pid2_kp + pre->pid2_integ + d->pid2_e*(d->pid2_ki*p->pid2_Ts) + d->pid2_kd*p->pid2_N_d*(d->pid2_e - pre->pid2_e_f));  /* models/lib/clutch.spool:158 */
         double v1 = ((p->pid2_K*p->pid2_L0 + d->pid2_p_cmd*p->pid2_A)/p->pid2_Kf - p->pid2_imin)*p->pid2_umax/(p->pid2_imax - p->pid2_imin);  /* models/lib/clutch.spool:159 */
-        if (d->pid2_p_cmd != v0) { d->pid2_p_cmd = v0; changed = 1; }
-        if (d->pid2_u_pid != v1) { d->pid2_u_pid = v1; changed = 1; }
+        if (d->pid2_p_cmd != v0) {
+            d->pid2_p_cmd = v0;
+            changed = 1;
+            if (flip)
+                flip[4] = 1;
+        }
+        if (d->pid2_u_pid != v1) {
+            d->pid2_u_pid = v1;
+            changed = 1;
+            if (flip)
+                flip[4] = 1;
+        }
         d->next_sample_4 = (floor(t / 0.001 + 0.5) + 1) * 0.001;
     }
     }
     {
-    if (t >= pre.next_sample_5 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:161 */
+    if (t >= d->next_sample_5 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:161 */
         double v0 = fmin(fmax(d->pid2_u_pid, p->pid2_u_lo), p->pid2_u_hi);  /* models/lib/clutch.spool:162 */
         const double t1188 = d->pid2_e*(d->pid2_ki*p->pid2_Ts);
-        double v1 = ((((d->pid2_u_pid > p->pid2_u_hi) && (d->pid2_e > 0.0)) || ((d->pid2_u_pid < p->pid2_u_lo) && (d->pid2_e < 0.0))) ? pre.pid2_integ : pre.pid2_integ + t1188);  /* models/lib/clutch.spool:165 */
-        const double t1194 = d->pid2_e - pre.pid2_e_f;
-        double v2 = pre.pid2_e_f + t1194*(p->pid2_Ts*p->pid2_N_d);  /* models/lib/clutch.spool:167 */
-        if (d->pid2_u_cmd != v0) { d->pid2_u_cmd = v0; changed = 1; }
-        if (d->pid2_integ != v1) { d->pid2_integ = v1; changed = 1; }
-        if (d->pid2_e_f != v2) { d->pid2_e_f = v2; changed = 1; }
+        double v1 = ((((d->pid2_u_pid > p->pid2_u_hi) && (d->pid2_e > 0.0)) || ((d->pid2_u_pid < p->pid2_u_lo) && (d->pid2_e < 0.0))) ? pre->pid2_integ : pre->pid2_integ + t1188);  /* models/lib/clutch.spool:165 */
+        const double t1194 = d->pid2_e - pre->pid2_e_f;
+        double v2 = pre->pid2_e_f + t1194*(p->pid2_Ts*p->pid2_N_d);  /* models/lib/clutch.spool:167 */
+        if (d->pid2_u_cmd != v0) {
+            d->pid2_u_cmd = v0;
+            changed = 1;
+            if (flip)
+                flip[5] = 1;
+        }
+        if (d->pid2_integ != v1) {
+            d->pid2_integ = v1;
+            changed = 1;
+            if (flip)
+                flip[5] = 1;
+        }
+        if (d->pid2_e_f != v2) {
+            d->pid2_e_f = v2;
+            changed = 1;
+            if (flip)
+                flip[5] = 1;
+        }
         d->next_sample_5 = (floor(t / 0.001 + 0.5) + 1) * 0.001;
     }
     }
     {
-    if (t >= pre.next_sample_6 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:147 */
+    if (t >= d->next_sample_6 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:147 */
         double v0 = (w->pid3_ref - w->pid3_p)/6894.757293168361;  /* models/lib/clutch.spool:148 */
         const double t1237 = t - p->pid3_t_start;
         double v1 = ((t1237 < p->pid3_t_eng) ? p->pid3_Kp_fill : ((t1237 < p->pid3_t_high) ? p->pid3_Kp_eng : ((t1237 < p->pid3_t_rel) ? p->pid3_Kp_high : p->pid3_Kp_dis)));  /* models/lib/clutch.spool:149 */
@@ -1654,37 +2188,82 @@ int FourRigs_event(double t, FourRigs_state *x, FourRigs_discrete *d, const Four
         const double t1245 = ((double)(t1237 < p->pid3_t_rel));
         double v2 = (t1239 ? p->pid3_Ki_fill : (t1242 ? p->pid3_Ki_eng : (t1245 ? p->pid3_Ki_high : p->pid3_Ki_dis)));  /* models/lib/clutch.spool:151 */
         double v3 = (t1239 ? p->pid3_Kd_fill : (t1242 ? p->pid3_Kd_eng : (t1245 ? p->pid3_Kd_high : p->pid3_Kd_dis)));  /* models/lib/clutch.spool:153 */
-        if (d->pid3_e != v0) { d->pid3_e = v0; changed = 1; }
-        if (d->pid3_kp != v1) { d->pid3_kp = v1; changed = 1; }
-        if (d->pid3_ki != v2) { d->pid3_ki = v2; changed = 1; }
-        if (d->pid3_kd != v3) { d->pid3_kd = v3; changed = 1; }
+        if (d->pid3_e != v0) {
+            d->pid3_e = v0;
+            changed = 1;
+            if (flip)
+                flip[6] = 1;
+        }
+        if (d->pid3_kp != v1) {
+            d->pid3_kp = v1;
+            changed = 1;
+            if (flip)
+                flip[6] = 1;
+        }
+        if (d->pid3_ki != v2) {
+            d->pid3_ki = v2;
+            changed = 1;
+            if (flip)
+                flip[6] = 1;
+        }
+        if (d->pid3_kd != v3) {
+            d->pid3_kd = v3;
+            changed = 1;
+            if (flip)
+                flip[6] = 1;
+        }
         d->next_sample_6 = (floor(t / 0.001 + 0.5) + 1) * 0.001;
     }
     }
     {
-    if (t >= pre.next_sample_7 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:156 */
-        double v0 = w->pid3_ref + 6894.757293168361*(d->pid3_e*d->pid3_kp + pre.pid3_integ + d->pid3_e*(d->pid3_ki*p->pid3_Ts) + d->pid3_kd*p->pid3_N_d*(d->pid3_e - pre.pid3_e_f));  /* models/lib/clutch.spool:158 */
+    if (t >= d->next_sample_7 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:156 */
+        double v0 = w->pid3_ref + 6894.757293168361*(d->pid3_e*d->pid3_kp + pre->pid3_integ + d->pid3_e*(d->pid3_ki*p->pid3_Ts) + d->pid3_kd*p->pid3_N_d*(d->pid3_e - pre->pid3_e_f));  /* models/lib/clutch.spool:158 */
         double v1 = ((p->pid3_K*p->pid3_L0 + d->pid3_p_cmd*p->pid3_A)/p->pid3_Kf - p->pid3_imin)*p->pid3_umax/(p->pid3_imax - p->pid3_imin);  /* models/lib/clutch.spool:159 */
-        if (d->pid3_p_cmd != v0) { d->pid3_p_cmd = v0; changed = 1; }
-        if (d->pid3_u_pid != v1) { d->pid3_u_pid = v1; changed = 1; }
+        if (d->pid3_p_cmd != v0) {
+            d->pid3_p_cmd = v0;
+            changed = 1;
+            if (flip)
+                flip[7] = 1;
+        }
+        if (d->pid3_u_pid != v1) {
+            d->pid3_u_pid = v1;
+            changed = 1;
+            if (flip)
+                flip[7] = 1;
+        }
         d->next_sample_7 = (floor(t / 0.001 + 0.5) + 1) * 0.001;
     }
     }
     {
-    if (t >= pre.next_sample_8 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:161 */
+    if (t >= d->next_sample_8 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:161 */
         double v0 = fmin(fmax(d->pid3_u_pid, p->pid3_u_lo), p->pid3_u_hi);  /* models/lib/clutch.spool:162 */
         const double t1274 = d->pid3_e*(d->pid3_ki*p->pid3_Ts);
-        double v1 = ((((d->pid3_u_pid > p->pid3_u_hi) && (d->pid3_e > 0.0)) || ((d->pid3_u_pid < p->pid3_u_lo) && (d->pid3_e < 0.0))) ? pre.pid3_integ : pre.pid3_integ + t1274);  /* models/lib/clutch.spool:165 */
-        const double t1280 = d->pid3_e - pre.pid3_e_f;
-        double v2 = pre.pid3_e_f + t1280*(p->pid3_Ts*p->pid3_N_d);  /* models/lib/clutch.spool:167 */
-        if (d->pid3_u_cmd != v0) { d->pid3_u_cmd = v0; changed = 1; }
-        if (d->pid3_integ != v1) { d->pid3_integ = v1; changed = 1; }
-        if (d->pid3_e_f != v2) { d->pid3_e_f = v2; changed = 1; }
+        double v1 = ((((d->pid3_u_pid > p->pid3_u_hi) && (d->pid3_e > 0.0)) || ((d->pid3_u_pid < p->pid3_u_lo) && (d->pid3_e < 0.0))) ? pre->pid3_integ : pre->pid3_integ + t1274);  /* models/lib/clutch.spool:165 */
+        const double t1280 = d->pid3_e - pre->pid3_e_f;
+        double v2 = pre->pid3_e_f + t1280*(p->pid3_Ts*p->pid3_N_d);  /* models/lib/clutch.spool:167 */
+        if (d->pid3_u_cmd != v0) {
+            d->pid3_u_cmd = v0;
+            changed = 1;
+            if (flip)
+                flip[8] = 1;
+        }
+        if (d->pid3_integ != v1) {
+            d->pid3_integ = v1;
+            changed = 1;
+            if (flip)
+                flip[8] = 1;
+        }
+        if (d->pid3_e_f != v2) {
+            d->pid3_e_f = v2;
+            changed = 1;
+            if (flip)
+                flip[8] = 1;
+        }
         d->next_sample_8 = (floor(t / 0.001 + 0.5) + 1) * 0.001;
     }
     }
     {
-    if (t >= pre.next_sample_9 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:147 */
+    if (t >= d->next_sample_9 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:147 */
         double v0 = (w->pid4_ref - w->pid4_p)/6894.757293168361;  /* models/lib/clutch.spool:148 */
         const double t1323 = t - p->pid4_t_start;
         double v1 = ((t1323 < p->pid4_t_eng) ? p->pid4_Kp_fill : ((t1323 < p->pid4_t_high) ? p->pid4_Kp_eng : ((t1323 < p->pid4_t_rel) ? p->pid4_Kp_high : p->pid4_Kp_dis)));  /* models/lib/clutch.spool:149 */
@@ -1693,36 +2272,102 @@ int FourRigs_event(double t, FourRigs_state *x, FourRigs_discrete *d, const Four
         const double t1331 = ((double)(t1323 < p->pid4_t_rel));
         double v2 = (t1325 ? p->pid4_Ki_fill : (t1328 ? p->pid4_Ki_eng : (t1331 ? p->pid4_Ki_high : p->pid4_Ki_dis)));  /* models/lib/clutch.spool:151 */
         double v3 = (t1325 ? p->pid4_Kd_fill : (t1328 ? p->pid4_Kd_eng : (t1331 ? p->pid4_Kd_high : p->pid4_Kd_dis)));  /* models/lib/clutch.spool:153 */
-        if (d->pid4_e != v0) { d->pid4_e = v0; changed = 1; }
-        if (d->pid4_kp != v1) { d->pid4_kp = v1; changed = 1; }
-        if (d->pid4_ki != v2) { d->pid4_ki = v2; changed = 1; }
-        if (d->pid4_kd != v3) { d->pid4_kd = v3; changed = 1; }
+        if (d->pid4_e != v0) {
+            d->pid4_e = v0;
+            changed = 1;
+            if (flip)
+                flip[9] = 1;
+        }
+        if (d->pid4_kp != v1) {
+            d->pid4_kp = v1;
+            changed = 1;
+            if (flip)
+                flip[9] = 1;
+        }
+        if (d->pid4_ki != v2) {
+            d->pid4_ki = v2;
+            changed = 1;
+            if (flip)
+                flip[9] = 1;
+        }
+        if (d->pid4_kd != v3) {
+            d->pid4_kd = v3;
+            changed = 1;
+            if (flip)
+                flip[9] = 1;
+        }
         d->next_sample_9 = (floor(t / 0.001 + 0.5) + 1) * 0.001;
     }
     }
     {
-    if (t >= pre.next_sample_10 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:156 */
-        double v0 = w->pid4_ref + 6894.757293168361*(d->pid4_e*d->pid4_kp + pre.pid4_integ + d->pid4_e*(d->pid4_ki*p->pid4_Ts) + d->pid4_kd*p->pid4_N_d*(d->pid4_e - pre.pid4_e_f));  /* models/lib/clutch.spool:158 */
+    if (t >= d->next_sample_10 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:156 */
+        double v0 = w->pid4_ref + 6894.757293168361*(d->pid4_e*d->pid4_kp + pre->pid4_integ + d->pid4_e*(d->pid4_ki*p->pid4_Ts) + d->pid4_kd*p->pid4_N_d*(d->pid4_e - pre->pid4_e_f));  /* models/lib/clutch.spool:158 */
         double v1 = ((p->pid4_K*p->pid4_L0 + d->pid4_p_cmd*p->pid4_A)/p->pid4_Kf - p->pid4_imin)*p->pid4_umax/(p->pid4_imax - p->pid4_imin);  /* models/lib/clutch.spool:159 */
-        if (d->pid4_p_cmd != v0) { d->pid4_p_cmd = v0; changed = 1; }
-        if (d->pid4_u_pid != v1) { d->pid4_u_pid = v1; changed = 1; }
+        if (d->pid4_p_cmd != v0) {
+            d->pid4_p_cmd = v0;
+            changed = 1;
+            if (flip)
+                flip[10] = 1;
+        }
+        if (d->pid4_u_pid != v1) {
+            d->pid4_u_pid = v1;
+            changed = 1;
+            if (flip)
+                flip[10] = 1;
+        }
         d->next_sample_10 = (floor(t / 0.001 + 0.5) + 1) * 0.001;
     }
     }
     {
-    if (t >= pre.next_sample_11 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:161 */
+    if (t >= d->next_sample_11 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:161 */
         double v0 = fmin(fmax(d->pid4_u_pid, p->pid4_u_lo), p->pid4_u_hi);  /* models/lib/clutch.spool:162 */
         const double t1360 = d->pid4_e*(d->pid4_ki*p->pid4_Ts);
-        double v1 = ((((d->pid4_u_pid > p->pid4_u_hi) && (d->pid4_e > 0.0)) || ((d->pid4_u_pid < p->pid4_u_lo) && (d->pid4_e < 0.0))) ? pre.pid4_integ : pre.pid4_integ + t1360);  /* models/lib/clutch.spool:165 */
-        const double t1366 = d->pid4_e - pre.pid4_e_f;
-        double v2 = pre.pid4_e_f + t1366*(p->pid4_Ts*p->pid4_N_d);  /* models/lib/clutch.spool:167 */
-        if (d->pid4_u_cmd != v0) { d->pid4_u_cmd = v0; changed = 1; }
-        if (d->pid4_integ != v1) { d->pid4_integ = v1; changed = 1; }
-        if (d->pid4_e_f != v2) { d->pid4_e_f = v2; changed = 1; }
+        double v1 = ((((d->pid4_u_pid > p->pid4_u_hi) && (d->pid4_e > 0.0)) || ((d->pid4_u_pid < p->pid4_u_lo) && (d->pid4_e < 0.0))) ? pre->pid4_integ : pre->pid4_integ + t1360);  /* models/lib/clutch.spool:165 */
+        const double t1366 = d->pid4_e - pre->pid4_e_f;
+        double v2 = pre->pid4_e_f + t1366*(p->pid4_Ts*p->pid4_N_d);  /* models/lib/clutch.spool:167 */
+        if (d->pid4_u_cmd != v0) {
+            d->pid4_u_cmd = v0;
+            changed = 1;
+            if (flip)
+                flip[11] = 1;
+        }
+        if (d->pid4_integ != v1) {
+            d->pid4_integ = v1;
+            changed = 1;
+            if (flip)
+                flip[11] = 1;
+        }
+        if (d->pid4_e_f != v2) {
+            d->pid4_e_f = v2;
+            changed = 1;
+            if (flip)
+                flip[11] = 1;
+        }
         d->next_sample_11 = (floor(t / 0.001 + 0.5) + 1) * 0.001;
     }
     }
     return changed;
+}
+
+int FourRigs_event(double t, FourRigs_state *x, FourRigs_discrete *d, const FourRigs_inputs *u, const FourRigs_params *p)
+{
+    const FourRigs_discrete pre = *d;  /* pre(): the values before this instant */
+    int it, again = 1, changed = 0;
+    for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
+        if (again) {
+            again = FourRigs_event_once(t, x, d, u, p, &pre, (int *)0);
+            changed |= again;
+        }
+    return again ? -1 : changed;
+}
+
+void FourRigs_event_flips(double t, FourRigs_state *x, FourRigs_discrete *d, const FourRigs_inputs *u, const FourRigs_params *p,
+    int *flip)
+{
+    const FourRigs_discrete pre = *d;
+    int it;
+    for (it = 0; it < 4; it++)
+        (void)FourRigs_event_once(t, x, d, u, p, &pre, flip);
 }
 
 double FourRigs_next_sample(double t, const FourRigs_discrete *d)

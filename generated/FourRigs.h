@@ -9,8 +9,8 @@
 #define FourRigs_NU 4  /* inputs */
 #define FourRigs_NY 17  /* outputs */
 #define FourRigs_NP 410  /* parameters */
-#define FourRigs_ND 48  /* discrete memory: 36 variables, 0 when conditions, 12 sample clocks, 0 Newton starts */
-#define FourRigs_NZ 25  /* zero-crossing functions */
+#define FourRigs_ND 94  /* discrete memory: 36 variables, 0 when conditions, 12 sample clocks, 46 held relations, 0 Newton starts */
+#define FourRigs_NZ 45  /* zero-crossing functions */
 #define FourRigs_NW 100  /* algebraic variables and derivatives */
 
 /* Parameters: tunable at run time; call _params_derive after a change. */
@@ -481,7 +481,8 @@ typedef struct FourRigs_outputs {
     double q_valve4;  /* q_valve4 [m3/s] */
 } FourRigs_outputs;
 
-/* Discrete memory: discrete variables, previous when conditions, next sample instants. */
+/* Discrete memory: discrete variables, previous when conditions, next sample instants,
+   held relations (changed only by FourRigs_event), Newton warm starts. */
 typedef struct FourRigs_discrete {
     double pid1_e;  /* pid1.e [1] */
     double pid1_kp;  /* pid1.kp [1] */
@@ -531,6 +532,52 @@ typedef struct FourRigs_discrete {
     double next_sample_9;  /* next instant of an every block, s */
     double next_sample_10;  /* next instant of an every block, s */
     double next_sample_11;  /* next instant of an every block, s */
+    double rel_0;  /* held relation pump.out.p > relief.p_crack, 0 or 1 */
+    double rel_1;  /* held relation prv1.L > 0, 0 or 1 */
+    double rel_2;  /* held relation prv2.L > 0, 0 or 1 */
+    double rel_3;  /* held relation prv3.L > 0, 0 or 1 */
+    double rel_4;  /* held relation prv4.L > 0, 0 or 1 */
+    double rel_5;  /* held relation prv1.L > prv1.L_max, 0 or 1 */
+    double rel_6;  /* held relation 1 + prv1.v/prv1.v_stop > 0, 0 or 1 */
+    double rel_7;  /* held relation prv1.L < (-prv1.L_max), 0 or 1 */
+    double rel_8;  /* held relation 1 - prv1.v/prv1.v_stop > 0, 0 or 1 */
+    double rel_9;  /* held relation prv1.L < 0, 0 or 1 */
+    double rel_10;  /* held relation prv2.L > prv2.L_max, 0 or 1 */
+    double rel_11;  /* held relation 1 + prv2.v/prv2.v_stop > 0, 0 or 1 */
+    double rel_12;  /* held relation prv2.L < (-prv2.L_max), 0 or 1 */
+    double rel_13;  /* held relation 1 - prv2.v/prv2.v_stop > 0, 0 or 1 */
+    double rel_14;  /* held relation prv2.L < 0, 0 or 1 */
+    double rel_15;  /* held relation prv3.L > prv3.L_max, 0 or 1 */
+    double rel_16;  /* held relation 1 + prv3.v/prv3.v_stop > 0, 0 or 1 */
+    double rel_17;  /* held relation prv3.L < (-prv3.L_max), 0 or 1 */
+    double rel_18;  /* held relation 1 - prv3.v/prv3.v_stop > 0, 0 or 1 */
+    double rel_19;  /* held relation prv3.L < 0, 0 or 1 */
+    double rel_20;  /* held relation prv4.L > prv4.L_max, 0 or 1 */
+    double rel_21;  /* held relation 1 + prv4.v/prv4.v_stop > 0, 0 or 1 */
+    double rel_22;  /* held relation prv4.L < (-prv4.L_max), 0 or 1 */
+    double rel_23;  /* held relation 1 - prv4.v/prv4.v_stop > 0, 0 or 1 */
+    double rel_24;  /* held relation prv4.L < 0, 0 or 1 */
+    double rel_25;  /* held relation piston1.P + piston1.P_c > 0, 0 or 1 */
+    double rel_26;  /* held relation piston1.x > piston1.x_fill, 0 or 1 */
+    double rel_27;  /* held relation 1 + piston1.v/piston1.v_pack > 0, 0 or 1 */
+    double rel_28;  /* held relation piston1.x < 0, 0 or 1 */
+    double rel_29;  /* held relation 1 - piston1.v/piston1.v_seat > 0, 0 or 1 */
+    double rel_30;  /* held relation piston2.P + piston2.P_c > 0, 0 or 1 */
+    double rel_31;  /* held relation piston2.x > piston2.x_fill, 0 or 1 */
+    double rel_32;  /* held relation 1 + piston2.v/piston2.v_pack > 0, 0 or 1 */
+    double rel_33;  /* held relation piston2.x < 0, 0 or 1 */
+    double rel_34;  /* held relation 1 - piston2.v/piston2.v_seat > 0, 0 or 1 */
+    double rel_35;  /* held relation piston3.P + piston3.P_c > 0, 0 or 1 */
+    double rel_36;  /* held relation piston3.x > piston3.x_fill, 0 or 1 */
+    double rel_37;  /* held relation 1 + piston3.v/piston3.v_pack > 0, 0 or 1 */
+    double rel_38;  /* held relation piston3.x < 0, 0 or 1 */
+    double rel_39;  /* held relation 1 - piston3.v/piston3.v_seat > 0, 0 or 1 */
+    double rel_40;  /* held relation piston4.P + piston4.P_c > 0, 0 or 1 */
+    double rel_41;  /* held relation piston4.x > piston4.x_fill, 0 or 1 */
+    double rel_42;  /* held relation 1 + piston4.v/piston4.v_pack > 0, 0 or 1 */
+    double rel_43;  /* held relation piston4.x < 0, 0 or 1 */
+    double rel_44;  /* held relation 1 - piston4.v/piston4.v_seat > 0, 0 or 1 */
+    double rel_45;  /* held relation pipe.p > relief.p_crack, 0 or 1 */
 } FourRigs_discrete;
 
 /* Algebraic variables and derivatives, as computed by the model. */
@@ -650,7 +697,12 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     const FourRigs_params *p, double *jac);
 void FourRigs_roots(double t, const FourRigs_state *x, FourRigs_discrete *d, const FourRigs_inputs *u,
     const FourRigs_params *p, double *g);
+/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
 int FourRigs_event(double t, FourRigs_state *x, FourRigs_discrete *d, const FourRigs_inputs *u, const FourRigs_params *p);
+/* After FourRigs_event returned -1: flip[k] = 1 for each condition (whens, then held relations)
+   that still changes over four more iterations. */
+void FourRigs_event_flips(double t, FourRigs_state *x, FourRigs_discrete *d, const FourRigs_inputs *u, const FourRigs_params *p,
+    int *flip);
 double FourRigs_next_sample(double t, const FourRigs_discrete *d);
 void FourRigs_outputs_eval(double t, const FourRigs_state *x, FourRigs_discrete *d, const FourRigs_inputs *u,
     const FourRigs_params *p, FourRigs_outputs *y, FourRigs_vars *w);

@@ -12,7 +12,7 @@ typedef char FourRigs_check_x[sizeof(FourRigs_state) == 21 * sizeof(double) ? 1 
 typedef char FourRigs_check_p[sizeof(FourRigs_params) == 410 * sizeof(double) ? 1 : -1];
 typedef char FourRigs_check_u[sizeof(FourRigs_inputs) == 4 * sizeof(double) ? 1 : -1];
 typedef char FourRigs_check_y[sizeof(FourRigs_outputs) == 17 * sizeof(double) ? 1 : -1];
-typedef char FourRigs_check_d[sizeof(FourRigs_discrete) == 48 * sizeof(double) ? 1 : -1];
+typedef char FourRigs_check_d[sizeof(FourRigs_discrete) == 94 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
     {"pipe.p", "Pa", "pipe.p0"},
@@ -619,6 +619,67 @@ static const SpoolSignal sig_outputs[] = {
     {"q_valve4", "m3/s", ""},
     {NULL, NULL, NULL}
 };
+static const SpoolSignal sig_conds[] = {
+    {"every 0.001 s", "", "models/lib/clutch.spool:147"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:156"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:161"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:147"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:156"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:161"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:147"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:156"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:161"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:147"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:156"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:161"},
+    {"relation pump.out.p > relief.p_crack", "", ""},
+    {"relation prv1.L > 0", "", ""},
+    {"relation prv2.L > 0", "", ""},
+    {"relation prv3.L > 0", "", ""},
+    {"relation prv4.L > 0", "", ""},
+    {"relation prv1.L > prv1.L_max", "", ""},
+    {"relation 1 + prv1.v/prv1.v_stop > 0", "", ""},
+    {"relation prv1.L < (-prv1.L_max)", "", ""},
+    {"relation 1 - prv1.v/prv1.v_stop > 0", "", ""},
+    {"relation prv1.L < 0", "", ""},
+    {"relation prv2.L > prv2.L_max", "", ""},
+    {"relation 1 + prv2.v/prv2.v_stop > 0", "", ""},
+    {"relation prv2.L < (-prv2.L_max)", "", ""},
+    {"relation 1 - prv2.v/prv2.v_stop > 0", "", ""},
+    {"relation prv2.L < 0", "", ""},
+    {"relation prv3.L > prv3.L_max", "", ""},
+    {"relation 1 + prv3.v/prv3.v_stop > 0", "", ""},
+    {"relation prv3.L < (-prv3.L_max)", "", ""},
+    {"relation 1 - prv3.v/prv3.v_stop > 0", "", ""},
+    {"relation prv3.L < 0", "", ""},
+    {"relation prv4.L > prv4.L_max", "", ""},
+    {"relation 1 + prv4.v/prv4.v_stop > 0", "", ""},
+    {"relation prv4.L < (-prv4.L_max)", "", ""},
+    {"relation 1 - prv4.v/prv4.v_stop > 0", "", ""},
+    {"relation prv4.L < 0", "", ""},
+    {"relation piston1.P + piston1.P_c > 0", "", ""},
+    {"relation piston1.x > piston1.x_fill", "", ""},
+    {"relation 1 + piston1.v/piston1.v_pack > 0", "", ""},
+    {"relation piston1.x < 0", "", ""},
+    {"relation 1 - piston1.v/piston1.v_seat > 0", "", ""},
+    {"relation piston2.P + piston2.P_c > 0", "", ""},
+    {"relation piston2.x > piston2.x_fill", "", ""},
+    {"relation 1 + piston2.v/piston2.v_pack > 0", "", ""},
+    {"relation piston2.x < 0", "", ""},
+    {"relation 1 - piston2.v/piston2.v_seat > 0", "", ""},
+    {"relation piston3.P + piston3.P_c > 0", "", ""},
+    {"relation piston3.x > piston3.x_fill", "", ""},
+    {"relation 1 + piston3.v/piston3.v_pack > 0", "", ""},
+    {"relation piston3.x < 0", "", ""},
+    {"relation 1 - piston3.v/piston3.v_seat > 0", "", ""},
+    {"relation piston4.P + piston4.P_c > 0", "", ""},
+    {"relation piston4.x > piston4.x_fill", "", ""},
+    {"relation 1 + piston4.v/piston4.v_pack > 0", "", ""},
+    {"relation piston4.x < 0", "", ""},
+    {"relation 1 - piston4.v/piston4.v_seat > 0", "", ""},
+    {"relation pipe.p > relief.p_crack", "", ""},
+    {NULL, NULL, NULL}
+};
 
 static void g_defaults(double *p) { FourRigs_params_default((FourRigs_params *)(void *)p); }
 static void g_derive(double *p) { FourRigs_params_derive((FourRigs_params *)(void *)p); }
@@ -650,6 +711,11 @@ static int g_event(double t, double *x, double *d, const double *u, const double
 {
     return FourRigs_event(t, (FourRigs_state *)(void *)x, (FourRigs_discrete *)(void *)d, (const FourRigs_inputs *)(const void *)u,
         (const FourRigs_params *)(const void *)p);
+}
+static void g_event_flips(double t, double *x, double *d, const double *u, const double *p, int *flip)
+{
+    FourRigs_event_flips(t, (FourRigs_state *)(void *)x, (FourRigs_discrete *)(void *)d, (const FourRigs_inputs *)(const void *)u,
+        (const FourRigs_params *)(const void *)p, flip);
 }
 static double g_next_sample(double t, const double *d)
 {
@@ -805,9 +871,10 @@ static void g_outputs(double t, const double *x, const double *d, const double *
 }
 
 const SpoolModel FourRigs_model = {
-    "FourRigs", 21, 4, 17, 410, 48, 25, 138,
+    "FourRigs", 21, 4, 17, 410, 94, 45, 138,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
-    g_outputs, NULL
+    g_outputs, NULL,
+    58, sig_conds, g_event_flips
 };

@@ -89,11 +89,34 @@ void MassSpring_roots(double t, const MassSpring_state *x, MassSpring_discrete *
     (void)g;
 }
 
-int MassSpring_event(double t, MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u, const MassSpring_params *p)
+static int MassSpring_event_once(double t, MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u,
+    const MassSpring_params *p, const MassSpring_discrete *pre, int *flip)
 {
     int changed = 0;
-    (void)t; (void)x; (void)d; (void)u; (void)p;
+    MassSpring_vars wv, *w = &wv;
+    (void)w; (void)t; (void)x; (void)d; (void)u; (void)p; (void)pre; (void)flip;
     return changed;
+}
+
+int MassSpring_event(double t, MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u, const MassSpring_params *p)
+{
+    const MassSpring_discrete pre = *d;  /* pre(): the values before this instant */
+    int it, again = 1, changed = 0;
+    for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
+        if (again) {
+            again = MassSpring_event_once(t, x, d, u, p, &pre, (int *)0);
+            changed |= again;
+        }
+    return again ? -1 : changed;
+}
+
+void MassSpring_event_flips(double t, MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u, const MassSpring_params *p,
+    int *flip)
+{
+    const MassSpring_discrete pre = *d;
+    int it;
+    for (it = 0; it < 4; it++)
+        (void)MassSpring_event_once(t, x, d, u, p, &pre, flip);
 }
 
 double MassSpring_next_sample(double t, const MassSpring_discrete *d)

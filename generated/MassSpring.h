@@ -9,7 +9,7 @@
 #define MassSpring_NU 0  /* inputs */
 #define MassSpring_NY 2  /* outputs */
 #define MassSpring_NP 6  /* parameters */
-#define MassSpring_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 Newton starts */
+#define MassSpring_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 held relations, 0 Newton starts */
 #define MassSpring_NZ 0  /* zero-crossing functions */
 #define MassSpring_NW 5  /* algebraic variables and derivatives */
 
@@ -40,7 +40,8 @@ typedef struct MassSpring_outputs {
     double velocity;  /* velocity [m/s] */
 } MassSpring_outputs;
 
-/* Discrete memory: discrete variables, previous when conditions, next sample instants. */
+/* Discrete memory: discrete variables, previous when conditions, next sample instants,
+   held relations (changed only by MassSpring_event), Newton warm starts. */
 typedef struct MassSpring_discrete {
     double unused_;  /* C forbids empty structs */
 } MassSpring_discrete;
@@ -67,7 +68,12 @@ int MassSpring_jac(double t, const MassSpring_state *x, MassSpring_discrete *d, 
     const MassSpring_params *p, double *jac);
 void MassSpring_roots(double t, const MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u,
     const MassSpring_params *p, double *g);
+/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
 int MassSpring_event(double t, MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u, const MassSpring_params *p);
+/* After MassSpring_event returned -1: flip[k] = 1 for each condition (whens, then held relations)
+   that still changes over four more iterations. */
+void MassSpring_event_flips(double t, MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u, const MassSpring_params *p,
+    int *flip);
 double MassSpring_next_sample(double t, const MassSpring_discrete *d);
 void MassSpring_outputs_eval(double t, const MassSpring_state *x, MassSpring_discrete *d, const MassSpring_inputs *u,
     const MassSpring_params *p, MassSpring_outputs *y, MassSpring_vars *w);

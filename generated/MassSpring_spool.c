@@ -42,6 +42,9 @@ static const SpoolSignal sig_outputs[] = {
     {"velocity", "m/s", ""},
     {NULL, NULL, NULL}
 };
+static const SpoolSignal sig_conds[] = {
+    {NULL, NULL, NULL}
+};
 
 static void g_defaults(double *p) { MassSpring_params_default((MassSpring_params *)(void *)p); }
 static void g_derive(double *p) { MassSpring_params_derive((MassSpring_params *)(void *)p); }
@@ -74,6 +77,11 @@ static int g_event(double t, double *x, double *d, const double *u, const double
     return MassSpring_event(t, (MassSpring_state *)(void *)x, (MassSpring_discrete *)(void *)d, (const MassSpring_inputs *)(const void *)u,
         (const MassSpring_params *)(const void *)p);
 }
+static void g_event_flips(double t, double *x, double *d, const double *u, const double *p, int *flip)
+{
+    MassSpring_event_flips(t, (MassSpring_state *)(void *)x, (MassSpring_discrete *)(void *)d, (const MassSpring_inputs *)(const void *)u,
+        (const MassSpring_params *)(const void *)p, flip);
+}
 static double g_next_sample(double t, const double *d)
 {
     return MassSpring_next_sample(t, (const MassSpring_discrete *)(const void *)d);
@@ -99,5 +107,6 @@ const SpoolModel MassSpring_model = {
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
-    g_outputs, NULL
+    g_outputs, NULL,
+    0, sig_conds, g_event_flips
 };

@@ -109,11 +109,34 @@ void OrificeDrain_roots(double t, const OrificeDrain_state *x, OrificeDrain_disc
     (void)g;
 }
 
-int OrificeDrain_event(double t, OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u, const OrificeDrain_params *p)
+static int OrificeDrain_event_once(double t, OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
+    const OrificeDrain_params *p, const OrificeDrain_discrete *pre, int *flip)
 {
     int changed = 0;
-    (void)t; (void)x; (void)d; (void)u; (void)p;
+    OrificeDrain_vars wv, *w = &wv;
+    (void)w; (void)t; (void)x; (void)d; (void)u; (void)p; (void)pre; (void)flip;
     return changed;
+}
+
+int OrificeDrain_event(double t, OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u, const OrificeDrain_params *p)
+{
+    const OrificeDrain_discrete pre = *d;  /* pre(): the values before this instant */
+    int it, again = 1, changed = 0;
+    for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
+        if (again) {
+            again = OrificeDrain_event_once(t, x, d, u, p, &pre, (int *)0);
+            changed |= again;
+        }
+    return again ? -1 : changed;
+}
+
+void OrificeDrain_event_flips(double t, OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u, const OrificeDrain_params *p,
+    int *flip)
+{
+    const OrificeDrain_discrete pre = *d;
+    int it;
+    for (it = 0; it < 4; it++)
+        (void)OrificeDrain_event_once(t, x, d, u, p, &pre, flip);
 }
 
 double OrificeDrain_next_sample(double t, const OrificeDrain_discrete *d)

@@ -9,7 +9,7 @@
 #define OrificeDrain_NU 0  /* inputs */
 #define OrificeDrain_NY 2  /* outputs */
 #define OrificeDrain_NP 15  /* parameters */
-#define OrificeDrain_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 Newton starts */
+#define OrificeDrain_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 held relations, 0 Newton starts */
 #define OrificeDrain_NZ 0  /* zero-crossing functions */
 #define OrificeDrain_NW 7  /* algebraic variables and derivatives */
 
@@ -48,7 +48,8 @@ typedef struct OrificeDrain_outputs {
     double q;  /* q [m3/s] */
 } OrificeDrain_outputs;
 
-/* Discrete memory: discrete variables, previous when conditions, next sample instants. */
+/* Discrete memory: discrete variables, previous when conditions, next sample instants,
+   held relations (changed only by OrificeDrain_event), Newton warm starts. */
 typedef struct OrificeDrain_discrete {
     double unused_;  /* C forbids empty structs */
 } OrificeDrain_discrete;
@@ -77,7 +78,12 @@ int OrificeDrain_jac(double t, const OrificeDrain_state *x, OrificeDrain_discret
     const OrificeDrain_params *p, double *jac);
 void OrificeDrain_roots(double t, const OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, double *g);
+/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
 int OrificeDrain_event(double t, OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u, const OrificeDrain_params *p);
+/* After OrificeDrain_event returned -1: flip[k] = 1 for each condition (whens, then held relations)
+   that still changes over four more iterations. */
+void OrificeDrain_event_flips(double t, OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u, const OrificeDrain_params *p,
+    int *flip);
 double OrificeDrain_next_sample(double t, const OrificeDrain_discrete *d);
 void OrificeDrain_outputs_eval(double t, const OrificeDrain_state *x, OrificeDrain_discrete *d, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, OrificeDrain_outputs *y, OrificeDrain_vars *w);

@@ -59,6 +59,9 @@ static const SpoolSignal sig_outputs[] = {
     {"q", "m3/s", ""},
     {NULL, NULL, NULL}
 };
+static const SpoolSignal sig_conds[] = {
+    {NULL, NULL, NULL}
+};
 
 static void g_defaults(double *p) { OrificeDrain_params_default((OrificeDrain_params *)(void *)p); }
 static void g_derive(double *p) { OrificeDrain_params_derive((OrificeDrain_params *)(void *)p); }
@@ -90,6 +93,11 @@ static int g_event(double t, double *x, double *d, const double *u, const double
 {
     return OrificeDrain_event(t, (OrificeDrain_state *)(void *)x, (OrificeDrain_discrete *)(void *)d, (const OrificeDrain_inputs *)(const void *)u,
         (const OrificeDrain_params *)(const void *)p);
+}
+static void g_event_flips(double t, double *x, double *d, const double *u, const double *p, int *flip)
+{
+    OrificeDrain_event_flips(t, (OrificeDrain_state *)(void *)x, (OrificeDrain_discrete *)(void *)d, (const OrificeDrain_inputs *)(const void *)u,
+        (const OrificeDrain_params *)(const void *)p, flip);
 }
 static double g_next_sample(double t, const double *d)
 {
@@ -125,5 +133,6 @@ const SpoolModel OrificeDrain_model = {
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
-    g_outputs, NULL
+    g_outputs, NULL,
+    0, sig_conds, g_event_flips
 };

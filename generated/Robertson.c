@@ -103,28 +103,48 @@ void Robertson_roots(double t, const Robertson_state *x, Robertson_discrete *d, 
     g[1] = x->y3 - 0.01;
 }
 
-int Robertson_event(double t, Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u, const Robertson_params *p)
+static int Robertson_event_once(double t, Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u,
+    const Robertson_params *p, const Robertson_discrete *pre, int *flip)
 {
     int changed = 0;
     Robertson_vars wv, *w = &wv;
-    Robertson_discrete pre = *d;
-    double c;
-    (void)c; (void)w; (void)t; (void)x; (void)u; (void)p;
-    {
+    (void)w; (void)t; (void)x; (void)d; (void)u; (void)p; (void)pre; (void)flip;
     const double t28 = ((double)(x->y1 < 0.0001));
-    c = t28;
-    if (c != 0 && pre.when_pre_0 == 0) {  /* when */  /* examples/robertson.spool:13 */
+    const double c0 = t28;  /* examples/robertson.spool:13 */
+    const double t30 = ((double)(x->y3 > 0.01));
+    const double c1 = t30;  /* examples/robertson.spool:14 */
+    {
+    if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* examples/robertson.spool:13 */
     }
-    d->when_pre_0 = c != 0;
+    d->when_pre_0 = c0 != 0;
     }
     {
-    const double t30 = ((double)(x->y3 > 0.01));
-    c = t30;
-    if (c != 0 && pre.when_pre_1 == 0) {  /* when */  /* examples/robertson.spool:14 */
+    if (c1 != 0 && d->when_pre_1 == 0) {  /* when */  /* examples/robertson.spool:14 */
     }
-    d->when_pre_1 = c != 0;
+    d->when_pre_1 = c1 != 0;
     }
     return changed;
+}
+
+int Robertson_event(double t, Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u, const Robertson_params *p)
+{
+    const Robertson_discrete pre = *d;  /* pre(): the values before this instant */
+    int it, again = 1, changed = 0;
+    for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
+        if (again) {
+            again = Robertson_event_once(t, x, d, u, p, &pre, (int *)0);
+            changed |= again;
+        }
+    return again ? -1 : changed;
+}
+
+void Robertson_event_flips(double t, Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u, const Robertson_params *p,
+    int *flip)
+{
+    const Robertson_discrete pre = *d;
+    int it;
+    for (it = 0; it < 4; it++)
+        (void)Robertson_event_once(t, x, d, u, p, &pre, flip);
 }
 
 double Robertson_next_sample(double t, const Robertson_discrete *d)

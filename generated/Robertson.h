@@ -9,7 +9,7 @@
 #define Robertson_NU 0  /* inputs */
 #define Robertson_NY 3  /* outputs */
 #define Robertson_NP 0  /* parameters */
-#define Robertson_ND 2  /* discrete memory: 0 variables, 2 when conditions, 0 sample clocks, 0 Newton starts */
+#define Robertson_ND 2  /* discrete memory: 0 variables, 2 when conditions, 0 sample clocks, 0 held relations, 0 Newton starts */
 #define Robertson_NZ 2  /* zero-crossing functions */
 #define Robertson_NW 6  /* algebraic variables and derivatives */
 
@@ -37,7 +37,8 @@ typedef struct Robertson_outputs {
     double y3_out;  /* y3_out [-] */
 } Robertson_outputs;
 
-/* Discrete memory: discrete variables, previous when conditions, next sample instants. */
+/* Discrete memory: discrete variables, previous when conditions, next sample instants,
+   held relations (changed only by Robertson_event), Newton warm starts. */
 typedef struct Robertson_discrete {
     double when_pre_0;  /* condition at the last event, 0 or 1 */
     double when_pre_1;  /* condition at the last event, 0 or 1 */
@@ -66,7 +67,12 @@ int Robertson_jac(double t, const Robertson_state *x, Robertson_discrete *d, con
     const Robertson_params *p, double *jac);
 void Robertson_roots(double t, const Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u,
     const Robertson_params *p, double *g);
+/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
 int Robertson_event(double t, Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u, const Robertson_params *p);
+/* After Robertson_event returned -1: flip[k] = 1 for each condition (whens, then held relations)
+   that still changes over four more iterations. */
+void Robertson_event_flips(double t, Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u, const Robertson_params *p,
+    int *flip);
 double Robertson_next_sample(double t, const Robertson_discrete *d);
 void Robertson_outputs_eval(double t, const Robertson_state *x, Robertson_discrete *d, const Robertson_inputs *u,
     const Robertson_params *p, Robertson_outputs *y, Robertson_vars *w);

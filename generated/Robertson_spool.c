@@ -39,6 +39,11 @@ static const SpoolSignal sig_outputs[] = {
     {"y3_out", "", ""},
     {NULL, NULL, NULL}
 };
+static const SpoolSignal sig_conds[] = {
+    {"when y1 < 0.0001", "", "examples/robertson.spool:13"},
+    {"when y3 > 0.01", "", "examples/robertson.spool:14"},
+    {NULL, NULL, NULL}
+};
 
 static const double atol[] = {1e-08, 1e-14, 9.9999999999999995e-07};
 
@@ -73,6 +78,11 @@ static int g_event(double t, double *x, double *d, const double *u, const double
     return Robertson_event(t, (Robertson_state *)(void *)x, (Robertson_discrete *)(void *)d, (const Robertson_inputs *)(const void *)u,
         (const Robertson_params *)(const void *)p);
 }
+static void g_event_flips(double t, double *x, double *d, const double *u, const double *p, int *flip)
+{
+    Robertson_event_flips(t, (Robertson_state *)(void *)x, (Robertson_discrete *)(void *)d, (const Robertson_inputs *)(const void *)u,
+        (const Robertson_params *)(const void *)p, flip);
+}
 static double g_next_sample(double t, const double *d)
 {
     return Robertson_next_sample(t, (const Robertson_discrete *)(const void *)d);
@@ -99,5 +109,6 @@ const SpoolModel Robertson_model = {
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, atol,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
-    g_outputs, NULL
+    g_outputs, NULL,
+    2, sig_conds, g_event_flips
 };

@@ -277,11 +277,34 @@ void SeriesOrifices_roots(double t, const SeriesOrifices_state *x, SeriesOrifice
     (void)g;
 }
 
-int SeriesOrifices_event(double t, SeriesOrifices_state *x, SeriesOrifices_discrete *d, const SeriesOrifices_inputs *u, const SeriesOrifices_params *p)
+static int SeriesOrifices_event_once(double t, SeriesOrifices_state *x, SeriesOrifices_discrete *d, const SeriesOrifices_inputs *u,
+    const SeriesOrifices_params *p, const SeriesOrifices_discrete *pre, int *flip)
 {
     int changed = 0;
-    (void)t; (void)x; (void)d; (void)u; (void)p;
+    SeriesOrifices_vars wv, *w = &wv;
+    (void)w; (void)t; (void)x; (void)d; (void)u; (void)p; (void)pre; (void)flip;
     return changed;
+}
+
+int SeriesOrifices_event(double t, SeriesOrifices_state *x, SeriesOrifices_discrete *d, const SeriesOrifices_inputs *u, const SeriesOrifices_params *p)
+{
+    const SeriesOrifices_discrete pre = *d;  /* pre(): the values before this instant */
+    int it, again = 1, changed = 0;
+    for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
+        if (again) {
+            again = SeriesOrifices_event_once(t, x, d, u, p, &pre, (int *)0);
+            changed |= again;
+        }
+    return again ? -1 : changed;
+}
+
+void SeriesOrifices_event_flips(double t, SeriesOrifices_state *x, SeriesOrifices_discrete *d, const SeriesOrifices_inputs *u, const SeriesOrifices_params *p,
+    int *flip)
+{
+    const SeriesOrifices_discrete pre = *d;
+    int it;
+    for (it = 0; it < 4; it++)
+        (void)SeriesOrifices_event_once(t, x, d, u, p, &pre, flip);
 }
 
 double SeriesOrifices_next_sample(double t, const SeriesOrifices_discrete *d)

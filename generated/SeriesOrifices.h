@@ -9,7 +9,7 @@
 #define SeriesOrifices_NU 0  /* inputs */
 #define SeriesOrifices_NY 3  /* outputs */
 #define SeriesOrifices_NP 21  /* parameters */
-#define SeriesOrifices_ND 1  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 1 Newton starts */
+#define SeriesOrifices_ND 1  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 held relations, 1 Newton starts */
 #define SeriesOrifices_NZ 0  /* zero-crossing functions */
 #define SeriesOrifices_NW 6  /* algebraic variables and derivatives */
 
@@ -55,7 +55,8 @@ typedef struct SeriesOrifices_outputs {
     double q;  /* q [m3/s] */
 } SeriesOrifices_outputs;
 
-/* Discrete memory: discrete variables, previous when conditions, next sample instants. */
+/* Discrete memory: discrete variables, previous when conditions, next sample instants,
+   held relations (changed only by SeriesOrifices_event), Newton warm starts. */
 typedef struct SeriesOrifices_discrete {
     double nw_o1_b_p;  /* Newton warm start of o1.b.p */
 } SeriesOrifices_discrete;
@@ -83,7 +84,12 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, SeriesOrifices_d
     const SeriesOrifices_params *p, double *jac);
 void SeriesOrifices_roots(double t, const SeriesOrifices_state *x, SeriesOrifices_discrete *d, const SeriesOrifices_inputs *u,
     const SeriesOrifices_params *p, double *g);
+/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
 int SeriesOrifices_event(double t, SeriesOrifices_state *x, SeriesOrifices_discrete *d, const SeriesOrifices_inputs *u, const SeriesOrifices_params *p);
+/* After SeriesOrifices_event returned -1: flip[k] = 1 for each condition (whens, then held relations)
+   that still changes over four more iterations. */
+void SeriesOrifices_event_flips(double t, SeriesOrifices_state *x, SeriesOrifices_discrete *d, const SeriesOrifices_inputs *u, const SeriesOrifices_params *p,
+    int *flip);
 double SeriesOrifices_next_sample(double t, const SeriesOrifices_discrete *d);
 void SeriesOrifices_outputs_eval(double t, const SeriesOrifices_state *x, SeriesOrifices_discrete *d, const SeriesOrifices_inputs *u,
     const SeriesOrifices_params *p, SeriesOrifices_outputs *y, SeriesOrifices_vars *w);

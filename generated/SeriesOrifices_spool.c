@@ -71,6 +71,9 @@ static const SpoolSignal sig_outputs[] = {
     {"q", "m3/s", ""},
     {NULL, NULL, NULL}
 };
+static const SpoolSignal sig_conds[] = {
+    {NULL, NULL, NULL}
+};
 
 static void g_defaults(double *p) { SeriesOrifices_params_default((SeriesOrifices_params *)(void *)p); }
 static void g_derive(double *p) { SeriesOrifices_params_derive((SeriesOrifices_params *)(void *)p); }
@@ -102,6 +105,11 @@ static int g_event(double t, double *x, double *d, const double *u, const double
 {
     return SeriesOrifices_event(t, (SeriesOrifices_state *)(void *)x, (SeriesOrifices_discrete *)(void *)d, (const SeriesOrifices_inputs *)(const void *)u,
         (const SeriesOrifices_params *)(const void *)p);
+}
+static void g_event_flips(double t, double *x, double *d, const double *u, const double *p, int *flip)
+{
+    SeriesOrifices_event_flips(t, (SeriesOrifices_state *)(void *)x, (SeriesOrifices_discrete *)(void *)d, (const SeriesOrifices_inputs *)(const void *)u,
+        (const SeriesOrifices_params *)(const void *)p, flip);
 }
 static double g_next_sample(double t, const double *d)
 {
@@ -141,5 +149,6 @@ const SpoolModel SeriesOrifices_model = {
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
-    g_outputs, NULL
+    g_outputs, NULL,
+    0, sig_conds, g_event_flips
 };

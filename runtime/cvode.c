@@ -218,8 +218,10 @@ static int solve_algebraic(SpoolSim *s, double *x, double *d)
                 goto done;
         }
         if ((root || at_sample) && m->event) {
+            int ev;
             spool_sim_inputs(s, t, c.u);
-            if (m->event(t, x, d, c.u, s->p) && spool_sim_row(s, t, x, d) != 0)
+            ev = spool_sim_event(s, t, x, d, c.u);
+            if (ev < 0 || (ev && spool_sim_row(s, t, x, d) != 0))
                 goto done;
         }
         if (at_out)
@@ -238,6 +240,67 @@ done:
 }
 
 /* ---------------------------------------------------------------- CVODE */
+
+/* Scratch of the crossing-side search. */
+typedef struct Side {
+    int *dir;                         /* CVODE's rootsfound: +1 rising, -1 falling, 0 */
+    double *g;
+    N_Vector ytry;
+} Side;
+
+/* Does every function CVODE reports crossed have the sign of its crossing? */
+static int on_side(const double *g, const int *dir, int n)
+{
+    int k;
+    for (k = 0; k < n; k++)
+        if ((dir[k] > 0 && !(g[k] > 0)) || (dir[k] < 0 && !(g[k] < 0)))
+            return 0;
+    return 1;
+}
+
+/*
+** CVODE's root lies within its tolerance of the crossing, on either side
+** of it or on zero, so g there can still give the relation its old value
+** (x > 0.5 false at x = 0.5 exactly) and the event would be lost. The
+** crossing's direction is known (rootsfound), so the event instant moves
+** forward along CVODE's own interpolant, within the step it took and the
+** fuzz CVodeGetDky allows past it, by 1, 2, 4, ... ulps of t, to the first
+** point where every crossed function has its new sign: the state the
+** event sees agrees with the crossing. t and x are left alone when no
+** such point is found (the event is then evaluated at CVODE's root).
+*/
+static int cross_side(Cv *c, void *mem, Side *sd, double *t, double *x)
+{
+    const SpoolModel *m = c->m;
+    const int nz = m->n_z;
+    double tn, hu, tmax, dt, *xt = N_VGetArrayPointer(sd->ytry);
+    int k;
+    if (cv_check(c, CVodeGetRootInfo(mem, sd->dir), "CVodeGetRootInfo"))
+        return 1;
+    spool_sim_inputs(c->s, *t, c->u);
+    m->roots(*t, x, c->d, c->u, c->s->p, sd->g);
+    if (on_side(sd->g, sd->dir, nz))
+        return 0;
+    if (CVodeGetCurrentTime(mem, &tn) < 0 || CVodeGetLastStep(mem, &hu) < 0)
+        return 0;
+    tmax = tn + 50 * DBL_EPSILON * (fabs(tn) + fabs(hu));   /* half of CVodeGetDky's fuzz */
+    dt = fabs(*t) * DBL_EPSILON > DBL_MIN ? fabs(*t) * DBL_EPSILON : DBL_MIN;
+    for (k = 0; k < 1100; k++, dt *= 2) {
+        double tt = *t + dt < tmax ? *t + dt : tmax;
+        if (!(tt > *t) || CVodeGetDky(mem, tt, 0, sd->ytry) < 0)
+            return 0;
+        spool_sim_inputs(c->s, tt, c->u);
+        m->roots(tt, xt, c->d, c->u, c->s->p, sd->g);
+        if (on_side(sd->g, sd->dir, nz)) {
+            *t = tt;
+            memcpy(x, xt, sizeof *x * (size_t)m->n_x);
+            return 0;
+        }
+        if (tt >= tmax)
+            return 0;
+    }
+    return 0;
+}
 
 /*
 ** The loop lands on three kinds of instants:
@@ -262,6 +325,7 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     SUNLinearSolver LS = NULL;
     void *mem = NULL;
     Cv c;
+    Side sd;
     double t = s->t0, tstop = NAN;                /* tstop: the stop time CVODE holds, NAN if none */
     long iout = 0;
     int rc = 1, flag, i;
@@ -275,7 +339,11 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     c.u = NULL;
     c.msg[0] = '\0';
     c.u = calloc((size_t)(m->n_u + 1), sizeof *c.u);
-    if (cv_null(&c, c.u, "allocating inputs"))
+    sd.dir = calloc((size_t)(m->n_z + 1), sizeof *sd.dir);
+    sd.g = calloc((size_t)(m->n_z + 1), sizeof *sd.g);
+    sd.ytry = NULL;
+    if (cv_null(&c, c.u, "allocating inputs") || cv_null(&c, sd.dir, "allocating roots") ||
+        cv_null(&c, sd.g, "allocating roots"))
         goto done;
 
     flag = SUNContext_Create(NULL, &ctx);
@@ -286,6 +354,9 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     /* y wraps x: after every CVode call x holds the state at the returned t */
     y = N_VMake_Serial(n, x, ctx);
     if (cv_null(&c, y, "N_VMake_Serial"))
+        goto done;
+    sd.ytry = N_VNew_Serial(n, ctx);
+    if (cv_null(&c, sd.ytry, "N_VNew_Serial"))
         goto done;
     mem = CVodeCreate(CV_BDF, ctx);
     if (cv_null(&c, mem, "CVodeCreate"))
@@ -371,15 +442,21 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
         }
         t = tret;
         root = flag == CV_ROOT_RETURN;
+        if (root && cross_side(&c, mem, &sd, &t, x) != 0)
+            goto done;
         at_sample = t == ts;
-        at_out = iout < s->nout && t == tout;
+        at_out = iout < s->nout && (t == tout || (root && t > tout));   /* a root moved onto its new side */
         if (at_out || root || at_sample) {
             if (spool_sim_row(s, t, x, d) != 0)
                 goto done;
         }
         if ((root || at_sample) && m->event) {
+            int ev;
             spool_sim_inputs(s, t, c.u);
-            if (m->event(t, x, d, c.u, s->p)) {
+            ev = spool_sim_event(s, t, x, d, c.u);
+            if (ev < 0)
+                goto done;
+            if (ev) {
                 if (spool_sim_row(s, t, x, d) != 0)
                     goto done;
                 if (cv_check(&c, CVodeReInit(mem, t, y), "CVodeReInit"))
@@ -402,10 +479,14 @@ done:
         N_VDestroy(abstol);
     if (mem)
         CVodeFree(&mem);
+    if (sd.ytry)
+        N_VDestroy(sd.ytry);
     if (y)
         N_VDestroy(y);
     if (ctx)
         SUNContext_Free(&ctx);
+    free(sd.g);
+    free(sd.dir);
     free(c.u);
     return rc;
 }

@@ -132,7 +132,9 @@ int spool_solve_fixed(SpoolSim *s, double *x, double *d)
         if (m->event) {
             spool_sim_inputs(s, t1, s->u);
             u_at = t1;
-            changed = m->event(t1, x, d, s->u, s->p);
+            changed = spool_sim_event(s, t1, x, d, s->u);
+            if (changed < 0)
+                goto done;
         }
         if (n == next_out || changed) {
             if (spool_sim_row(s, t1, x, d) != 0)

@@ -112,6 +112,37 @@ int spool_sim_row(SpoolSim *s, double t, const double *x, const double *d)
     return spool_writer_row(s->out, t, s->y, m->n_y);
 }
 
+int spool_sim_event(SpoolSim *s, double t, double *x, double *d, const double *u)
+{
+    const SpoolModel *m = s->m;
+    int r, k, n = 0;
+    int *flip;
+    char list[1024];
+    size_t len = 0;
+    if (!m->event)
+        return 0;
+    r = m->event(t, x, d, u, s->p);
+    if (r >= 0)
+        return r != 0;
+    list[0] = '\0';
+    flip = m->n_cond > 0 && m->event_flips ? calloc((size_t)m->n_cond, sizeof *flip) : NULL;
+    if (flip) {
+        m->event_flips(t, x, d, u, s->p, flip);
+        for (k = 0; k < m->n_cond && len + 4 < sizeof list; k++) {
+            const SpoolSignal *c = &m->conds[k];
+            if (!flip[k])
+                continue;
+            snprintf(list + len, sizeof list - len, "%s'%s'%s%s%s", n++ ? ", " : "", c->name,
+                     c->doc && c->doc[0] ? " (" : "", c->doc ? c->doc : "", c->doc && c->doc[0] ? ")" : "");
+            len = strlen(list);
+        }
+        free(flip);
+    }
+    spool_sim_error(s, "model '%s': the event iteration at t = %.10g s does not settle (no fixed point in its "
+                    "bound of passes)%s%s", m->name, t, n ? "; still changing: " : "", list);
+    return -1;
+}
+
 double spool_sim_tout(const SpoolSim *s, long i)
 {
     if (s->times)
@@ -406,8 +437,8 @@ int spool_run(const SpoolModel *m, const SpoolRunOptions *o)
     m->init(s.t0, u, p, x, d);
     /* t0 is an event instant like any other: every-blocks sampled at t0 and
        when-conditions true from the start act before the first row */
-    if (m->event)
-        m->event(s.t0, x, d, u, p);
+    if (spool_sim_event(&s, s.t0, x, d, u) < 0)
+        goto done;
     if (spool_sim_row(&s, s.t0, x, d) != 0)
         goto done;
 

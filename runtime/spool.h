@@ -51,7 +51,9 @@ typedef struct SpoolModel {
        The runtime calls it at t0 after init, at every root and sample
        instant (CVODE), and after every fixed step; it must find out itself
        which bodies are due (pre-values and next instants kept in d). On 1
-       CVODE is restarted and a second CSV row is written at the same t. */
+       CVODE is restarted and a second CSV row is written at the same t.
+       It iterates until nothing changes (held relations included); -1 if
+       that did not happen within its bound: the run stops with an error. */
     int (*event)(double t, double *x, double *d, const double *u, const double *p);
     /* next sample instant of an every-block strictly after t; HUGE_VAL if none */
     double (*next_sample)(double t, const double *d);
@@ -62,6 +64,15 @@ typedef struct SpoolModel {
     /* one fixed real-time step of length step (NAME_step), or NULL when not
        generated; rt_step because the double step above holds its length */
     void (*rt_step)(double t, double *x, double *d, const double *u, const double *p);
+    /* The conditions of the event iteration, for its message when event()
+       returns -1 (it did not settle in its bound): n_cond signals, name the
+       condition's text, doc its source line; the when and every blocks in
+       declaration order, then the held relations. May be 0 and NULL. */
+    int n_cond;
+    const SpoolSignal *conds;
+    /* after event() returned -1: flip[k] = 1 (flip holds n_cond) for each
+       condition still changing over a few more passes; may be NULL */
+    void (*event_flips)(double t, double *x, double *d, const double *u, const double *p, int *flip);
 } SpoolModel;
 
 /* ---- runtime services (libspoolrt) ---- */

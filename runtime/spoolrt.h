@@ -99,6 +99,10 @@ void spool_sim_inputs(const SpoolSim *s, double t, double *u);
 int spool_sim_row(SpoolSim *s, double t, const double *x, const double *d);
 /* the i-th output time after t0, i in [0, nout) */
 double spool_sim_tout(const SpoolSim *s, long i);
+/* m->event at t with the inputs u (at t): 1 if it changed x or d, 0 if not,
+   -1 after an error message naming the conditions that keep changing when
+   the event iteration did not settle */
+int spool_sim_event(SpoolSim *s, double t, double *x, double *d, const double *u);
 /* report that simulated time t has been reached */
 void spool_sim_progress(SpoolSim *s, double t);
 

@@ -1,0 +1,138 @@
+#!/bin/sh
+# events.sh: when-events and held relations (docs/numerics.md §6), case by case:
+# crossings located and fired once at any tolerance, the fixed-step solvers
+# at the first step boundary after the crossing, chained whens in one
+# instant, a bouncing ball against its closed form, a mode switch that no
+# longer chatters, and the message of an event iteration that does not settle.
+# usage: events.sh SPOOL SRC_DIR CASE
+set -u
+spool=$1
+src=$2
+case=$3
+dir=$src/tests/events
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-events.XXXXXX") || exit 1
+trap 'rm -rf "$tmp"' EXIT INT TERM
+pass=0
+fail=0
+ok() { echo "  PASS: $*"; pass=$((pass + 1)); }
+bad() { echo "  FAIL: $*"; fail=$((fail + 1)); }
+
+# The last row's columns n (times fired) and t_fire of a run.
+last_fire() {
+    awk -F, 'NR > 1 { n = $2; t = $3 } END { printf "%s %s", n, t }' "$1"
+}
+
+# when x > 0.5 on x' = 1 - x fires once, at ln 2 within 20*rtol. The root
+# lies on CVODE's solution, so its error is the solution's: an error dx in x
+# moves the crossing by dx/0.5. atol = rtol/10 keeps x (about 0.5) to its
+# relative tolerance; with atol = rtol, CVODE's own error in x at rtol 1e-8 is
+# 1.2e-7 (12 rtol) and the crossing 2.4e-7 s off. Measured: 0.65, 0.05, 1.2
+# and 6.4 rtol at rtol 1e-4, 1e-6, 1e-8, 1e-10.
+case_exp_cvode() {
+    for rtol in 1e-4 1e-6 1e-8 1e-10; do
+        atol=$(awk -v r="$rtol" 'BEGIN { print r / 10 }')
+        "$spool" run "$dir/exp_rise.spool" --stop 1 --sample 1 --rtol "$rtol" --atol "$atol" --output "$tmp/e.csv" --no-progress \
+            || { bad "rtol $rtol: spool run failed"; continue; }
+        set -- $(last_fire "$tmp/e.csv")
+        awk -v n="$1" -v t="$2" -v r="$rtol" 'BEGIN { d = t - log(2); if (d < 0) d = -d; exit !(n == 1 && d <= 20 * r) }' \
+            && ok "rtol $rtol: fired $1 time at t = $2 (ln 2 = 0.693147181, limit 20*rtol)" \
+            || bad "rtol $rtol: fired $1 times, t_fire = $2"
+    done
+}
+
+# when x > 0.25 m on x' = 1 m/s: once, at 0.25 s within 1e-9 s (CVODE's
+# root tolerance is ~1e-14 s here; the run prints 10 digits).
+case_linear_cvode() {
+    for rtol in 1e-4 1e-6 1e-8 1e-10; do
+        "$spool" run "$dir/linear_ramp.spool" --stop 1 --sample 1 --rtol "$rtol" --output "$tmp/l.csv" --no-progress \
+            || { bad "rtol $rtol: spool run failed"; continue; }
+        set -- $(last_fire "$tmp/l.csv")
+        awk -v n="$1" -v t="$2" 'BEGIN { d = t - 0.25; if (d < 0) d = -d; exit !(n == 1 && d <= 1e-9) }' \
+            && ok "rtol $rtol: fired $1 time at t = $2 s (limit 1e-9 s)" || bad "rtol $rtol: fired $1 times, t_fire = $2"
+    done
+}
+
+# Fixed steps: events at step boundaries. The when fires once, at the first
+# row (every step is a row) whose x is past the threshold, and that row lies
+# within three steps of the exact crossing (1 ms steps; Euler's x runs ahead
+# of the exact one on x' = 1 - x and crosses 0.14 ms early).
+fixed_case() {
+    model=$1 thr=$2 texact=$3
+    shift 3
+    for solver in euler rk4 rt; do
+        "$spool" run "$dir/$model" --solver "$solver" --step 1ms --stop 1 --sample 1ms --all --output "$tmp/f.csv" \
+            --no-progress || { bad "$solver: spool run failed"; continue; }
+        # --all columns: time, x, then the outputs' variables n, t_fire
+        # the CSV has 10 digits: lo is the first row with x within 1e-9 of
+        # the threshold or past it, hi the first row surely past it
+        res=$(awk -F, -v thr="$thr" 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
+            lo == "" && $(c["x"]) >= thr - 1e-9 { lo = $1 }
+            hi == "" && $(c["x"]) > thr + 1e-9 { hi = $1 }
+            { n = $(c["n"]); tf = $(c["t_fire"]) }
+            END { printf "%s %s %s %s", n, tf, lo, hi }' "$tmp/f.csv")
+        set -- $res
+        awk -v n="$1" -v tf="$2" -v lo="$3" -v hi="$4" -v te="$texact" \
+            'BEGIN { d = tf - te; if (d < 0) d = -d; exit !(n == 1 && tf >= lo && tf <= hi && d <= 0.003) }' \
+            && ok "$solver: fired $1 time at t = $2 s, the first boundary with x past $thr (rows $3..$4 s; exact crossing $texact s)" \
+            || bad "$solver: fired $1 times at $2 s; first boundary past the threshold in $3..$4 s"
+    done
+}
+case_exp_fixed() { fixed_case exp_rise.spool 0.5 0.69314718056; }
+case_linear_fixed() { fixed_case linear_ramp.spool 0.25 0.25; }
+
+# The second when (declared first) reads the discrete variable the first one
+# sets: it fires in the same instant (tb = ta exactly), once; ta is the
+# crossing at 0.25 s (CVODE, within 1e-9 s) or the next step boundary (RK4).
+case_chained() {
+    for solver in cvode rk4; do
+        "$spool" run "$dir/chained.spool" --solver "$solver" --stop 1 --sample 0.5 --output "$tmp/c.csv" --no-progress \
+            || { bad "$solver: spool run failed"; continue; }
+        set -- $(awk -F, 'NR > 1 { a = $2; b = $3; ta = $4; tb = $5 } END { printf "%s %s %s %s", a, b, ta, tb }' "$tmp/c.csv")
+        awk -v a="$1" -v b="$2" -v ta="$3" -v tb="$4" -v s="$solver" \
+            'BEGIN { d = ta - 0.25; exit !(a == 1 && b == 1 && ta == tb && d >= -1e-9 && d <= (s == "cvode" ? 1e-9 : 0.0010001)) }' \
+            && ok "$solver: a set at $3 s, b counted once at $4 s, the same instant" \
+            || bad "$solver: a = $1, b = $2, t_a = $3, t_b = $4"
+    done
+}
+
+# Bounce k at t1 (1 + 2 (e + ... + e^(k-1))), t1 = sqrt(2 h0 / g): six before
+# 3 s (the seventh is at 3.117 s). Each impact within 1e-6 s of that
+# (rtol 1e-8: the impact times carry CVODE's error, a few 1e-8 s), and the
+# count exact.
+case_ball() {
+    "$spool" run "$dir/ball.spool" --stop 3 --sample 0.01 --rtol 1e-8 --output "$tmp/b.csv" --no-progress \
+        || { bad "spool run failed"; return; }
+    res=$(awk -F, 'function ab(z) { return z < 0 ? -z : z }
+        NR == 1 { t1 = sqrt(2 * 1 / 9.81); e = 0.8; next }
+        NR > 2 && $3 != last {
+            k++; s = 0; p = 1
+            for (i = 1; i < k; i++) { p *= e; s += p }
+            te = t1 * (1 + 2 * s); d = ab($1 - te); if (d > m) m = d
+        }
+        { last = $3 }
+        END { printf "%d %.3g", k, m }' "$tmp/b.csv")
+    set -- $res
+    [ "$1" = 6 ] && awk -v m="$2" 'BEGIN { exit !(m <= 1e-6) }' \
+        && ok "6 bounces before 3 s, each within $2 s of the closed form (limit 1e-6 s)" \
+        || bad "$1 bounces, largest deviation $2 s"
+}
+
+# An event iteration without a fixed point is a run-time error that names
+# the conditions, exit status 1, no result file.
+case_no_fixed_point() {
+    for solver in cvode rk4; do
+        "$spool" run "$dir/toggle.spool" --solver "$solver" --stop 1 --output "$tmp/t.csv" --no-progress 2>"$tmp/err"
+        rc=$?
+        if [ "$rc" = 1 ] && [ ! -e "$tmp/t.csv" ] \
+            && grep -q "the event iteration at t = 0.5.* does not settle" "$tmp/err" \
+            && grep -q "'when x > 0.5 && a < 0.5' (.*toggle.spool:6), 'when x > 0.5 && a > 0.5' (.*toggle.spool:7)" "$tmp/err"; then
+            ok "$solver: exit 1, no CSV, the message names both whens: $(cat "$tmp/err")"
+        else
+            bad "$solver: exit $rc, message: $(cat "$tmp/err")"
+        fi
+    done
+}
+
+"case_$case"
+echo "$pass passed, $fail failed"
+[ "$fail" = 0 ] && [ "$pass" -gt 0 ]
