@@ -19,6 +19,7 @@
 #endif
 
 enum { MAX_STEPS_PER_CALL = 100000 };             /* CVODE's default of 500 is too few for long output intervals */
+enum { MAX_ROOT_STORM = 1000 };                   /* roots within 1e-9 of the span in a row: a sliding mode */
 
 /* What the CVODE callbacks need; d is constant between events. */
 typedef struct Cv {
@@ -327,6 +328,8 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     Cv c;
     Side sd;
     double t = s->t0, tstop = NAN;                /* tstop: the stop time CVODE holds, NAN if none */
+    double storm_t = s->t0;                       /* start of the current run of close roots */
+    long storm_n = 0;
     long iout = 0;
     int rc = 1, flag, i;
 
@@ -444,6 +447,20 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
         root = flag == CV_ROOT_RETURN;
         if (root && cross_side(&c, mem, &sd, &t, x) != 0)
             goto done;
+        /* held relations switch only at events: a relation whose new branch
+           drives its function straight back (Coulomb friction at rest) is a
+           sliding mode, and its roots crowd together without end (Zeno) */
+        if (root) {
+            if (t - storm_t > 1e-9 * (s->stop - s->t0)) {
+                storm_t = t;
+                storm_n = 0;
+            } else if (++storm_n >= MAX_ROOT_STORM) {
+                spool_sim_error(s, "model '%s': %d zero crossings within %.3g s at t = %.10g s: a relation switches "
+                                "back and forth (a sliding mode, such as Coulomb friction at rest); model the mode "
+                                "it slides in (a stick state) instead", m->name, MAX_ROOT_STORM, t - storm_t, t);
+                goto done;
+            }
+        }
         at_sample = t == ts;
         at_out = iout < s->nout && (t == tout || (root && t > tout));   /* a root moved onto its new side */
         if (at_out || root || at_sample) {

@@ -133,6 +133,24 @@ case_no_fixed_point() {
     done
 }
 
+# Coulomb friction at rest is a sliding mode: held sign(v) flips, the force
+# drives v straight back, and the roots crowd together without end. Before
+# held relations CVODE gave up (CV_TOO_MUCH_WORK at t = 0.0758 s, 8 rows);
+# held, without a guard, 1.2 million events in 20 s and no end. The run
+# stops with a message instead, after 1000 roots within 1e-9 of the span,
+# quickly (limit 60 s).
+case_sliding_mode() {
+    start=$(date +%s)
+    "$spool" run "$dir/coulomb.spool" --stop 2 --sample 1 --output "$tmp/s.csv" --no-progress 2>"$tmp/err"
+    rc=$?
+    took=$(( $(date +%s) - start ))
+    if [ "$rc" = 1 ] && [ "$took" -le 60 ] && grep -q "1000 zero crossings within .* at t = 0.0757.*sliding mode" "$tmp/err"; then
+        ok "exit 1 after $took s: $(cat "$tmp/err")"
+    else
+        bad "exit $rc after $took s: $(cat "$tmp/err")"
+    fi
+}
+
 "case_$case"
 echo "$pass passed, $fail failed"
 [ "$fail" = 0 ] && [ "$pass" -gt 0 ]
