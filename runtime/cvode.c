@@ -129,25 +129,26 @@ static void bad_sample(SpoolSim *s, double t, double ts)
 
 /* ---------------------------------------------------------------- n_x == 0 */
 
-/* The sign a condition `g < 0` sees. */
-static int below(double g)
+/* The side of zero g is on; 0 is a side of its own: a held relation
+   x > 0 changes both where x reaches 0 (x >= 0) and where it leaves it. */
+static int side(double g)
 {
-    return g < 0;
+    return (g > 0) - (g < 0);
 }
 
 static int any_crossed(const double *g0, const double *g1, int n)
 {
     int i;
     for (i = 0; i < n; i++)
-        if (below(g0[i]) != below(g1[i]))
+        if (side(g0[i]) != side(g1[i]))
             return 1;
     return 0;
 }
 
-/* The first t in (lo, hi] where some g changes sign with respect to g0 (at
+/* The first t in (lo, hi] where some g changes side with respect to g0 (at
    lo), by bisection down to adjacent doubles. g1 holds g at hi and is left
-   at the returned time. */
-static double bisect_roots(Cv *c, double *x, double lo, double hi, const double *g0, double *g1)
+   at the returned time; g0 may be overwritten (the caller recomputes it). */
+static double bisect_roots(Cv *c, double *x, double lo, double hi, double *g0, double *g1)
 {
     const SpoolModel *m = c->m;
     for (;;) {
@@ -163,6 +164,26 @@ static double bisect_roots(Cv *c, double *x, double lo, double hi, const double 
     }
     spool_sim_inputs(c->s, hi, c->u);
     m->roots(hi, x, c->d, c->u, c->s->p, g1);
+    /* a function that passes through 0 at hi (t - 0.237) leaves it at the
+       next double: one event there, not one on 0 and one just after */
+    {
+        double t2 = nextafter(hi, HUGE_VAL);
+        int i, zero = 0, through = 1;
+        for (i = 0; i < m->n_z; i++)
+            zero |= g1[i] == 0 && side(g0[i]) != 0;
+        if (zero) {
+            spool_sim_inputs(c->s, t2, c->u);
+            m->roots(t2, x, c->d, c->u, c->s->p, g0);
+            for (i = 0; i < m->n_z; i++)
+                if (g1[i] == 0 && g0[i] == 0)
+                    through = 0;
+            if (through) {
+                memcpy(g1, g0, sizeof *g1 * (size_t)m->n_z);
+                return t2;
+            }
+            spool_sim_inputs(c->s, hi, c->u);
+        }
+    }
     return hi;
 }
 
@@ -212,7 +233,7 @@ static int solve_algebraic(SpoolSim *s, double *x, double *d)
             }
         }
         t = target;
-        at_out = iout < s->nout && t == tout;
+        at_out = iout < s->nout && t >= tout;     /* a root just past zero may step over tout by an ulp */
         at_sample = t == ts;
         if (at_out || root || at_sample) {
             if (spool_sim_row(s, t, x, d) != 0)
@@ -242,12 +263,33 @@ done:
 
 /* ---------------------------------------------------------------- CVODE */
 
+typedef struct Side Side;
+static int leave_zero(Cv *c, Side *sd, double *t, double *x, double *d, int *moved);
+
+/* After CVODE (re)starts at t: while an event where a function leaves zero
+   changes something, write the row after it and restart there (bounded:
+   each pass needs a function that is 0 at the new restart). */
+static int restart_off_zero(Cv *c, void *mem, Side *sd, double *t, double *x, double *d, N_Vector y)
+{
+    int pass, moved;
+    for (pass = 0; pass < 8; pass++) {
+        if (leave_zero(c, sd, t, x, d, &moved) != 0)
+            return 1;
+        if (!moved)
+            return 0;
+        if (spool_sim_row(c->s, *t, x, d) != 0 || cv_check(c, CVodeReInit(mem, *t, y), "CVodeReInit"))
+            return 1;
+    }
+    return 0;
+}
+
 /* Scratch of the crossing-side search. */
-typedef struct Side {
+struct Side {
     int *dir;                         /* CVODE's rootsfound: +1 rising, -1 falling, 0 */
     double *g;
+    double *f;                        /* n_x: the derivatives, for leave_zero */
     N_Vector ytry;
-} Side;
+};
 
 /* Does every function CVODE reports crossed have the sign of its crossing? */
 static int on_side(const double *g, const int *dir, int n)
@@ -257,6 +299,57 @@ static int on_side(const double *g, const int *dir, int n)
         if ((dir[k] > 0 && !(g[k] > 0)) || (dir[k] < 0 && !(g[k] < 0)))
             return 0;
     return 1;
+}
+
+/*
+** A zero-crossing function exactly 0 where CVODE starts or restarts (x = 0
+** at t0 under sign(x); a reinit(v, 0)) is one CVODE watches only from its
+** first nonzero value on: it would leave zero unreported, and a held
+** relation (x > 0) keep the value it had at 0. Look ahead along x' by 1, 2,
+** 4, ... ulps of the span, up to 1e-9 of it: at the first point where such a
+** function has left zero, run the event there (the state by explicit Euler
+** over that dt). If it changes something, that point becomes the restart:
+** t, x moved, *moved set; else nothing moves. d is the caller's.
+*/
+static int leave_zero(Cv *c, Side *sd, double *t, double *x, double *d, int *moved)
+{
+    SpoolSim *s = c->s;
+    const SpoolModel *m = c->m;
+    const int nz = m->n_z, nx = m->n_x;
+    double *xt = N_VGetArrayPointer(sd->ytry), span = s->stop - s->t0, dt;
+    int k, i, any = 0, ev;
+    *moved = 0;
+    spool_sim_inputs(s, *t, c->u);
+    m->roots(*t, x, d, c->u, s->p, sd->g);
+    for (k = 0; k < nz; k++)
+        any |= (sd->dir[k] = sd->g[k] == 0);
+    if (!any)
+        return 0;
+    m->rhs(*t, x, d, c->u, s->p, sd->f);
+    for (dt = span * DBL_EPSILON; dt <= 1e-9 * span; dt *= 2) {
+        double tt = *t + dt;
+        int left = 0;
+        if (!(tt > *t))
+            continue;
+        for (i = 0; i < nx; i++)
+            xt[i] = x[i] + dt * sd->f[i];
+        spool_sim_inputs(s, tt, c->u);
+        m->roots(tt, xt, d, c->u, s->p, sd->g);
+        for (k = 0; k < nz; k++)
+            left |= sd->dir[k] && sd->g[k] != 0;
+        if (!left)
+            continue;
+        ev = spool_sim_event(s, tt, xt, d, c->u);
+        if (ev < 0)
+            return 1;
+        if (ev) {
+            *t = tt;
+            memcpy(x, xt, sizeof *x * (size_t)nx);
+            *moved = 1;
+        }
+        return 0;
+    }
+    return 0;
 }
 
 /*
@@ -344,9 +437,10 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     c.u = calloc((size_t)(m->n_u + 1), sizeof *c.u);
     sd.dir = calloc((size_t)(m->n_z + 1), sizeof *sd.dir);
     sd.g = calloc((size_t)(m->n_z + 1), sizeof *sd.g);
+    sd.f = calloc((size_t)(m->n_x + 1), sizeof *sd.f);
     sd.ytry = NULL;
     if (cv_null(&c, c.u, "allocating inputs") || cv_null(&c, sd.dir, "allocating roots") ||
-        cv_null(&c, sd.g, "allocating roots"))
+        cv_null(&c, sd.g, "allocating roots") || cv_null(&c, sd.f, "allocating roots"))
         goto done;
 
     flag = SUNContext_Create(NULL, &ctx);
@@ -385,6 +479,10 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     if (m->n_z > 0 && m->roots &&
         cv_check(&c, CVodeRootInit(mem, m->n_z, cv_roots), "CVodeRootInit"))
         goto done;
+    /* a zero-crossing function that is 0 where CVODE restarts is no mistake
+       of the model: reinit(v, 0) at a stick leaves v*dir at 0 until it slips */
+    if (m->n_z > 0 && m->roots && cv_check(&c, CVodeSetNoInactiveRootWarn(mem), "CVodeSetNoInactiveRootWarn"))
+        goto done;
     A = SUNDenseMatrix(n, n, ctx);
     if (cv_null(&c, A, "SUNDenseMatrix"))
         goto done;
@@ -399,6 +497,8 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     if (cv_check(&c, CVodeSetMaxNumSteps(mem, MAX_STEPS_PER_CALL), "CVodeSetMaxNumSteps"))
         goto done;
 
+    if (m->n_z > 0 && m->roots && restart_off_zero(&c, mem, &sd, &t, x, d, y) != 0)
+        goto done;
     while (t < s->stop) {
         double tout = iout < s->nout ? spool_sim_tout(s, iout) : s->stop;
         double ts = next_sample(m, t, d, &tout);
@@ -479,6 +579,8 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
                 if (cv_check(&c, CVodeReInit(mem, t, y), "CVodeReInit"))
                     goto done;
                 tstop = NAN;                        /* set it again for the restarted integrator */
+                if (m->roots && restart_off_zero(&c, mem, &sd, &t, x, d, y) != 0)
+                    goto done;
             }
         }
         if (at_out)
@@ -502,6 +604,7 @@ done:
         N_VDestroy(y);
     if (ctx)
         SUNContext_Free(&ctx);
+    free(sd.f);
     free(sd.g);
     free(sd.dir);
     free(c.u);

@@ -151,6 +151,48 @@ case_sliding_mode() {
     fi
 }
 
+# Stick-slip written with whens (stick_slip.spool): breakaway where the
+# push F0 sin(2 pi t) passes Fc, at asin(Fc/F0)/(2 pi) + k/2 s exactly (the
+# root of a function of time: within 1e-9 s), six of them in 3 s, each
+# followed by one stick; the number of event instants is bounded (about 3
+# per half period: breakaway, push falling below Fc, stick; 17 measured,
+# limit 20 in 3 s). Before, every breakaway was missed: the condition F > Fc read false
+# at CVODE's root, and the mass stayed stuck for the whole run (10 rows).
+case_stick_slip() {
+    "$spool" run "$dir/stick_slip.spool" --stop 3 --sample 0.5 --output "$tmp/ss.csv" --no-progress 2>"$tmp/err" \
+        || { bad "spool run failed: $(cat "$tmp/err")"; return; }
+    [ -s "$tmp/err" ] && bad "warnings: $(cat "$tmp/err")"
+    res=$(awk -F, 'function ab(z) { return z < 0 ? -z : z }
+        NR == 1 { next }
+        { t = $1 }
+        t != last && (t * 2) != int(t * 2) { inst++ }                       # instants off the 0.5 s grid
+        NR > 2 && $3 == 0 && ps == 1 {                                      # stuck -> sliding
+            te = atan2(2 / 3, sqrt(1 - 4 / 9)) / (2 * 3.14159265358979) + nb * 0.5
+            d = ab(t - te); if (d > m) m = d; nb++
+        }
+        { ps = $3; last = t; n = $4 }
+        END { printf "%d %d %d %.3g", nb, n, inst, m }' "$tmp/ss.csv")
+    set -- $res
+    [ "$1" = 6 ] && [ "$2" = 5 ] && [ "$3" -le 20 ] && awk -v m="$4" 'BEGIN { exit !(m <= 1e-9) }' \
+        && ok "6 breakaways (largest deviation $4 s from asin(Fc/F0)/(2 pi) + k/2), 5 sticks, $3 event instants in 3 s" \
+        || bad "$1 breakaways, $2 sticks, $3 event instants, deviation $4 s"
+}
+
+# A function that is 0 where the integrator starts (x = 0, u = 0 at t0)
+# leaves zero without crossing it, which CVODE does not report: the runtime
+# looks ahead and the held relations take their new values just after t0
+# (within 1e-9 of the span). Checked at the first output row, 0.5 s.
+case_leave_zero() {
+    "$spool" run "$dir/from_zero.spool" --stop 1 --sample 0.5 --output "$tmp/z.csv" --no-progress \
+        || { bad "from_zero: spool run failed"; return; }
+    awk -F, '$1 == 0.5 { exit !($2 == 1 && $3 == -1) }' "$tmp/z.csv" \
+        && ok "state from 0 downwards: x < 0 and sign(x) = -1 at 0.5 s" || bad "from_zero: $(cat "$tmp/z.csv")"
+    "$spool" run "$dir/from_zero_input.spool" --stop 0.5 --sample 0.25 --output "$tmp/u.csv" --no-progress \
+        || { bad "from_zero_input: spool run failed"; return; }
+    awk -F, '$1 == 0.25 { exit !($2 == 1 && $3 == 1) }' "$tmp/u.csv" \
+        && ok "no states, input from 0 upwards: sign(u) = 1, abs(u) = 1 at 0.25 s" || bad "from_zero_input: $(cat "$tmp/u.csv")"
+}
+
 "case_$case"
 echo "$pass passed, $fail failed"
 [ "$fail" = 0 ] && [ "$pass" -gt 0 ]
