@@ -193,6 +193,34 @@ case_leave_zero() {
         && ok "no states, input from 0 upwards: sign(u) = 1, abs(u) = 1 at 0.25 s" || bad "from_zero_input: $(cat "$tmp/u.csv")"
 }
 
+# A relation on the unknown of a Newton block, 0 = z^3 + z - (if z > 1
+# then 3 else 1)*x with x = t: held, the block iterates on the branch of the
+# last event, z stays on z^3 + z = x until it reaches 1 (at t = 2 s), then
+# jumps to z^3 + z = 3x. Checked against those roots (Newton in awk) at 1, 2
+# (both rows) and 3 s within 1e-8 (the CSV's digits), under CVODE. Before,
+# the relation computed inside the iterations let the block jump to the
+# other consistent root (z^3 + z = 3x with z > 1) at 0.68 s.
+case_newton_held() {
+    "$spool" run "$dir/newton_held.spool" --stop 3 --sample 1 --output "$tmp/n.csv" --no-progress \
+        || { bad "spool run failed"; return; }
+    res=$(awk -F, 'function root(c,   z, i) { z = 1; for (i = 0; i < 60; i++) z -= (z^3 + z - c) / (3*z^2 + 1); return z }
+        function ab(v) { return v < 0 ? -v : v }
+        NR == 1 { next }
+        { k++; t[k] = $1; z[k] = $2 }
+        END {
+            if (k != 5) { print "rows " k; exit }
+            e = ab(z[2] - root(1)); m = e
+            e = ab(z[3] - 1); if (e > m) m = e
+            e = ab(z[4] - root(6)); if (e > m) m = e
+            e = ab(z[5] - root(9)); if (e > m) m = e
+            printf "%.3g %s %s", m, t[3], t[4]
+        }' "$tmp/n.csv")
+    set -- $res
+    [ "$2" = 2 ] && [ "$3" = 2 ] && awk -v m="$1" 'BEGIN { exit !(m <= 1e-8) }' \
+        && ok "z on z^3 + z = x to t = 2 s, then on z^3 + z = 3x; largest deviation $1" \
+        || bad "deviation/rows: $res; $(cat "$tmp/n.csv")"
+}
+
 "case_$case"
 echo "$pass passed, $fail failed"
 [ "$fail" = 0 ] && [ "$pass" -gt 0 ]
