@@ -34,6 +34,7 @@ typedef struct Emit {
     int nheld, capheld;
     int *held_slot, capslot;                      /* per node id: k + 1, or 0 */
     char *held_seen;                              /* per node id: visited by collect_held */
+    char *feeds;                                  /* per var: read by a held relation or when condition */
     int live;                                     /* print relations as computed (event updates) */
     char *core;                                   /* per step: needed by rhs/roots/events */
     int ncore;
@@ -785,6 +786,15 @@ static void compute_core(Emit *em)
     em->ncore = mark_needed(s, c.need, em->core);
     em->evmask = arena_alloc(em->a, (size_t)s->nsteps + 1);
     em->nevent = mark_needed(s, e.need, em->evmask);
+    /* what the relations and conditions read, through the blocks: an event
+       assignment to anything else needs no further pass */
+    e.need = em->feeds = arena_alloc(em->a, (size_t)fs->nvars + 1);
+    for (i = 0; i < em->nheld; i++)
+        expr_each_var(em->held[i], core_mark, &e);
+    for (i = 0; i < fs->nwhens; i++)
+        if (fs->whens[i].cond)
+            expr_each_var(fs->whens[i].cond, core_mark, &e);
+    (void)mark_needed(s, e.need, arena_alloc(em->a, (size_t)s->nsteps + 1));
 }
 
 static void emit_rhs(Emit *em, FILE *f)
@@ -1693,7 +1703,9 @@ static void emit_held_update(Emit *em, FILE *f)
 /* One pass of the event iteration (numerics.md §6): solve with the held
    relations, update them; if none changed, the when conditions (edges
    against when_pre) and the every blocks due. Returns 1 if a held relation,
-   a discrete variable or a state changed: the caller iterates. */
+   a discrete variable or a state changed, plus 2 if that may change a held
+   relation or a condition (the caller iterates); an assignment to what no
+   relation or condition reads (the PID's command) needs no further pass. */
 static void emit_event(Emit *em, FILE *f)
 {
     const FlatSystem *fs = em->fs;
@@ -1707,7 +1719,7 @@ static void emit_event(Emit *em, FILE *f)
         fprintf(f, "    %s_solve_event(t, x, d, u, p, w);\n", M);
     if (em->nheld)
         fprintf(f, "    if (%s_held_update(t, x, d, u, p, w, flip))\n"
-                   "        return 1;  /* the conditions read the new branches after the next solve */\n", M);
+                   "        return 3;  /* the conditions read the new branches after the next solve */\n", M);
     em->use_pre_copy = 1;
     em->live = 1;
     /* every condition from the same solve, before any body runs: a body
@@ -1732,8 +1744,9 @@ static void emit_event(Emit *em, FILE *f)
         for (j = 0; j < wh->nacts; j++) {
             const FlatAction *act = &wh->acts[j];
             const char *tgt = arena_printf(em->a, "%s->%s", act->is_reinit ? "x" : "d", em->field[act->var]);
-            fprintf(f, "        if (%s != v%d) {\n            %s = v%d;\n            changed = 1;\n"
-                       "            if (flip)\n                flip[%d] = 1;\n        }\n", tgt, j, tgt, j, i);
+            fprintf(f, "        if (%s != v%d) {\n            %s = v%d;\n            changed |= %d;\n"
+                       "            if (flip)\n                flip[%d] = 1;\n        }\n", tgt, j, tgt, j,
+                    em->feeds[act->var] ? 3 : 1, i);
         }
         if (wh->period > 0)
             fprintf(f, "        d->next_sample_%d = (floor(t / %.17g + 0.5) + 1) * %.17g;\n", i, wh->period, wh->period);
@@ -1751,8 +1764,8 @@ static void emit_event(Emit *em, FILE *f)
     fprintf(f, "    const %s_discrete pre = *d;  /* pre(): the values before this instant */\n", M);
     fprintf(f, "    int it, again = 1, changed = 0;\n");
     fprintf(f, "    for (it = 0; it < %d; it++)  /* until nothing changes; a fixed bound */\n"
-               "        if (again) {\n            again = %s_event_once(t, x, d, u, p, &pre, (int *)0);\n"
-               "            changed |= again;\n        }\n", EVENT_ITERS, M);
+               "        if (again) {\n            const int r = %s_event_once(t, x, d, u, p, &pre, (int *)0);\n"
+               "            changed |= r & 1;\n            again = r >> 1;\n        }\n", EVENT_ITERS, M);
     fprintf(f, "    return again ? -1 : changed;\n}\n\n");
     fprintf(f, "void %s_event_flips(double t, %s_state *x, %s_discrete *d, const %s_inputs *u, const %s_params *p,\n"
                "    int *flip)\n{\n    const %s_discrete pre = *d;\n    int it;\n", M, M, M, M, M, M);

@@ -592,7 +592,7 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
     (void)w; (void)t; (void)x; (void)d; (void)u; (void)p; (void)pre; (void)flip;
     ClutchRig_solve_event(t, x, d, u, p, w);
     if (ClutchRig_held_update(t, x, d, u, p, w, flip))
-        return 1;  /* the conditions read the new branches after the next solve */
+        return 3;  /* the conditions read the new branches after the next solve */
     {
     if (t >= d->next_sample_0 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:147 */
         double v0 = (w->pid_ref - w->pid_p)/6894.757293168361;  /* models/lib/clutch.spool:148 */
@@ -605,25 +605,25 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
         double v3 = (t407 ? p->pid_Kd_fill : (t410 ? p->pid_Kd_eng : (t413 ? p->pid_Kd_high : p->pid_Kd_dis)));  /* models/lib/clutch.spool:153 */
         if (d->pid_e != v0) {
             d->pid_e = v0;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[0] = 1;
         }
         if (d->pid_kp != v1) {
             d->pid_kp = v1;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[0] = 1;
         }
         if (d->pid_ki != v2) {
             d->pid_ki = v2;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[0] = 1;
         }
         if (d->pid_kd != v3) {
             d->pid_kd = v3;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[0] = 1;
         }
@@ -636,13 +636,13 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
         double v1 = ((p->pid_K*p->pid_L0 + d->pid_p_cmd*p->pid_A)/p->pid_Kf - p->pid_imin)*p->pid_umax/(p->pid_imax - p->pid_imin);  /* models/lib/clutch.spool:159 */
         if (d->pid_p_cmd != v0) {
             d->pid_p_cmd = v0;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[1] = 1;
         }
         if (d->pid_u_pid != v1) {
             d->pid_u_pid = v1;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[1] = 1;
         }
@@ -658,19 +658,19 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
         double v2 = pre->pid_e_f + t448*(p->pid_Ts*p->pid_N_d);  /* models/lib/clutch.spool:167 */
         if (d->pid_u_cmd != v0) {
             d->pid_u_cmd = v0;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[2] = 1;
         }
         if (d->pid_integ != v1) {
             d->pid_integ = v1;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[2] = 1;
         }
         if (d->pid_e_f != v2) {
             d->pid_e_f = v2;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[2] = 1;
         }
@@ -686,8 +686,9 @@ int ClutchRig_event(double t, ClutchRig_state *x, ClutchRig_discrete *d, const C
     int it, again = 1, changed = 0;
     for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
         if (again) {
-            again = ClutchRig_event_once(t, x, d, u, p, &pre, (int *)0);
-            changed |= again;
+            const int r = ClutchRig_event_once(t, x, d, u, p, &pre, (int *)0);
+            changed |= r & 1;
+            again = r >> 1;
         }
     return again ? -1 : changed;
 }

@@ -2009,7 +2009,7 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     (void)w; (void)t; (void)x; (void)d; (void)u; (void)p; (void)pre; (void)flip;
     FourRigs_solve_event(t, x, d, u, p, w);
     if (FourRigs_held_update(t, x, d, u, p, w, flip))
-        return 1;  /* the conditions read the new branches after the next solve */
+        return 3;  /* the conditions read the new branches after the next solve */
     {
     if (t >= d->next_sample_0 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:147 */
         double v0 = (w->pid1_ref - w->pid1_p)/6894.757293168361;  /* models/lib/clutch.spool:148 */
@@ -2022,25 +2022,25 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
         double v3 = (t1067 ? p->pid1_Kd_fill : (t1070 ? p->pid1_Kd_eng : (t1073 ? p->pid1_Kd_high : p->pid1_Kd_dis)));  /* models/lib/clutch.spool:153 */
         if (d->pid1_e != v0) {
             d->pid1_e = v0;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[0] = 1;
         }
         if (d->pid1_kp != v1) {
             d->pid1_kp = v1;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[0] = 1;
         }
         if (d->pid1_ki != v2) {
             d->pid1_ki = v2;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[0] = 1;
         }
         if (d->pid1_kd != v3) {
             d->pid1_kd = v3;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[0] = 1;
         }
@@ -2053,13 +2053,13 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
         double v1 = ((p->pid1_K*p->pid1_L0 + d->pid1_p_cmd*p->pid1_A)/p->pid1_Kf - p->pid1_imin)*p->pid1_umax/(p->pid1_imax - p->pid1_imin);  /* models/lib/clutch.spool:159 */
         if (d->pid1_p_cmd != v0) {
             d->pid1_p_cmd = v0;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[1] = 1;
         }
         if (d->pid1_u_pid != v1) {
             d->pid1_u_pid = v1;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[1] = 1;
         }
@@ -2075,19 +2075,19 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
         double v2 = pre->pid1_e_f + t1108*(p->pid1_Ts*p->pid1_N_d);  /* models/lib/clutch.spool:167 */
         if (d->pid1_u_cmd != v0) {
             d->pid1_u_cmd = v0;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[2] = 1;
         }
         if (d->pid1_integ != v1) {
             d->pid1_integ = v1;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[2] = 1;
         }
         if (d->pid1_e_f != v2) {
             d->pid1_e_f = v2;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[2] = 1;
         }
@@ -2106,25 +2106,25 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
         double v3 = (t1153 ? p->pid2_Kd_fill : (t1156 ? p->pid2_Kd_eng : (t1159 ? p->pid2_Kd_high : p->pid2_Kd_dis)));  /* models/lib/clutch.spool:153 */
         if (d->pid2_e != v0) {
             d->pid2_e = v0;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[3] = 1;
         }
         if (d->pid2_kp != v1) {
             d->pid2_kp = v1;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[3] = 1;
         }
         if (d->pid2_ki != v2) {
             d->pid2_ki = v2;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[3] = 1;
         }
         if (d->pid2_kd != v3) {
             d->pid2_kd = v3;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[3] = 1;
         }
@@ -2137,13 +2137,13 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
         double v1 = ((p->pid2_K*p->pid2_L0 + d->pid2_p_cmd*p->pid2_A)/p->pid2_Kf - p->pid2_imin)*p->pid2_umax/(p->pid2_imax - p->pid2_imin);  /* models/lib/clutch.spool:159 */
         if (d->pid2_p_cmd != v0) {
             d->pid2_p_cmd = v0;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[4] = 1;
         }
         if (d->pid2_u_pid != v1) {
             d->pid2_u_pid = v1;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[4] = 1;
         }
@@ -2159,19 +2159,19 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
         double v2 = pre->pid2_e_f + t1194*(p->pid2_Ts*p->pid2_N_d);  /* models/lib/clutch.spool:167 */
         if (d->pid2_u_cmd != v0) {
             d->pid2_u_cmd = v0;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[5] = 1;
         }
         if (d->pid2_integ != v1) {
             d->pid2_integ = v1;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[5] = 1;
         }
         if (d->pid2_e_f != v2) {
             d->pid2_e_f = v2;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[5] = 1;
         }
@@ -2190,25 +2190,25 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
         double v3 = (t1239 ? p->pid3_Kd_fill : (t1242 ? p->pid3_Kd_eng : (t1245 ? p->pid3_Kd_high : p->pid3_Kd_dis)));  /* models/lib/clutch.spool:153 */
         if (d->pid3_e != v0) {
             d->pid3_e = v0;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[6] = 1;
         }
         if (d->pid3_kp != v1) {
             d->pid3_kp = v1;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[6] = 1;
         }
         if (d->pid3_ki != v2) {
             d->pid3_ki = v2;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[6] = 1;
         }
         if (d->pid3_kd != v3) {
             d->pid3_kd = v3;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[6] = 1;
         }
@@ -2221,13 +2221,13 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
         double v1 = ((p->pid3_K*p->pid3_L0 + d->pid3_p_cmd*p->pid3_A)/p->pid3_Kf - p->pid3_imin)*p->pid3_umax/(p->pid3_imax - p->pid3_imin);  /* models/lib/clutch.spool:159 */
         if (d->pid3_p_cmd != v0) {
             d->pid3_p_cmd = v0;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[7] = 1;
         }
         if (d->pid3_u_pid != v1) {
             d->pid3_u_pid = v1;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[7] = 1;
         }
@@ -2243,19 +2243,19 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
         double v2 = pre->pid3_e_f + t1280*(p->pid3_Ts*p->pid3_N_d);  /* models/lib/clutch.spool:167 */
         if (d->pid3_u_cmd != v0) {
             d->pid3_u_cmd = v0;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[8] = 1;
         }
         if (d->pid3_integ != v1) {
             d->pid3_integ = v1;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[8] = 1;
         }
         if (d->pid3_e_f != v2) {
             d->pid3_e_f = v2;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[8] = 1;
         }
@@ -2274,25 +2274,25 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
         double v3 = (t1325 ? p->pid4_Kd_fill : (t1328 ? p->pid4_Kd_eng : (t1331 ? p->pid4_Kd_high : p->pid4_Kd_dis)));  /* models/lib/clutch.spool:153 */
         if (d->pid4_e != v0) {
             d->pid4_e = v0;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[9] = 1;
         }
         if (d->pid4_kp != v1) {
             d->pid4_kp = v1;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[9] = 1;
         }
         if (d->pid4_ki != v2) {
             d->pid4_ki = v2;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[9] = 1;
         }
         if (d->pid4_kd != v3) {
             d->pid4_kd = v3;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[9] = 1;
         }
@@ -2305,13 +2305,13 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
         double v1 = ((p->pid4_K*p->pid4_L0 + d->pid4_p_cmd*p->pid4_A)/p->pid4_Kf - p->pid4_imin)*p->pid4_umax/(p->pid4_imax - p->pid4_imin);  /* models/lib/clutch.spool:159 */
         if (d->pid4_p_cmd != v0) {
             d->pid4_p_cmd = v0;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[10] = 1;
         }
         if (d->pid4_u_pid != v1) {
             d->pid4_u_pid = v1;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[10] = 1;
         }
@@ -2327,19 +2327,19 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
         double v2 = pre->pid4_e_f + t1366*(p->pid4_Ts*p->pid4_N_d);  /* models/lib/clutch.spool:167 */
         if (d->pid4_u_cmd != v0) {
             d->pid4_u_cmd = v0;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[11] = 1;
         }
         if (d->pid4_integ != v1) {
             d->pid4_integ = v1;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[11] = 1;
         }
         if (d->pid4_e_f != v2) {
             d->pid4_e_f = v2;
-            changed = 1;
+            changed |= 1;
             if (flip)
                 flip[11] = 1;
         }
@@ -2355,8 +2355,9 @@ int FourRigs_event(double t, FourRigs_state *x, FourRigs_discrete *d, const Four
     int it, again = 1, changed = 0;
     for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
         if (again) {
-            again = FourRigs_event_once(t, x, d, u, p, &pre, (int *)0);
-            changed |= again;
+            const int r = FourRigs_event_once(t, x, d, u, p, &pre, (int *)0);
+            changed |= r & 1;
+            again = r >> 1;
         }
     return again ? -1 : changed;
 }

@@ -104,8 +104,9 @@ int MassSpring_event(double t, MassSpring_state *x, MassSpring_discrete *d, cons
     int it, again = 1, changed = 0;
     for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
         if (again) {
-            again = MassSpring_event_once(t, x, d, u, p, &pre, (int *)0);
-            changed |= again;
+            const int r = MassSpring_event_once(t, x, d, u, p, &pre, (int *)0);
+            changed |= r & 1;
+            again = r >> 1;
         }
     return again ? -1 : changed;
 }

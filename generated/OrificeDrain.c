@@ -124,8 +124,9 @@ int OrificeDrain_event(double t, OrificeDrain_state *x, OrificeDrain_discrete *d
     int it, again = 1, changed = 0;
     for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
         if (again) {
-            again = OrificeDrain_event_once(t, x, d, u, p, &pre, (int *)0);
-            changed |= again;
+            const int r = OrificeDrain_event_once(t, x, d, u, p, &pre, (int *)0);
+            changed |= r & 1;
+            again = r >> 1;
         }
     return again ? -1 : changed;
 }

@@ -132,8 +132,9 @@ int Robertson_event(double t, Robertson_state *x, Robertson_discrete *d, const R
     int it, again = 1, changed = 0;
     for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
         if (again) {
-            again = Robertson_event_once(t, x, d, u, p, &pre, (int *)0);
-            changed |= again;
+            const int r = Robertson_event_once(t, x, d, u, p, &pre, (int *)0);
+            changed |= r & 1;
+            again = r >> 1;
         }
     return again ? -1 : changed;
 }

@@ -292,8 +292,9 @@ int SeriesOrifices_event(double t, SeriesOrifices_state *x, SeriesOrifices_discr
     int it, again = 1, changed = 0;
     for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
         if (again) {
-            again = SeriesOrifices_event_once(t, x, d, u, p, &pre, (int *)0);
-            changed |= again;
+            const int r = SeriesOrifices_event_once(t, x, d, u, p, &pre, (int *)0);
+            changed |= r & 1;
+            again = r >> 1;
         }
     return again ? -1 : changed;
 }
