@@ -4,7 +4,7 @@
 #   include(SpoolGolden)
 #   enable_testing()
 #   spool_add_golden_test(NAME MODEL model.spool GOLDEN ref.csv
-#                         [TOL file.tol] [INCLUDE dir...] [ARGS run-option...])
+#                         [TOL file.tol] [INCLUDE dir...] [NO_UPDATE] [ARGS run-option...])
 #
 # Each call adds the test NAME: `spool golden MODEL GOLDEN --tol TOL ARGS...`, which
 # runs the model (ARGS are spool run's options: --stop, --sample, --set, --solver ...),
@@ -35,7 +35,7 @@ if(NOT TARGET spool-update-goldens)
 endif()
 
 function(spool_add_golden_test)
-  cmake_parse_arguments(PARSE_ARGV 0 SG "" "NAME;MODEL;GOLDEN;TOL" "INCLUDE;ARGS")
+  cmake_parse_arguments(PARSE_ARGV 0 SG "NO_UPDATE" "NAME;MODEL;GOLDEN;TOL" "INCLUDE;ARGS")
   foreach(req NAME MODEL GOLDEN)
     if(NOT SG_${req})
       message(FATAL_ERROR "spool_add_golden_test: ${req} is required")
@@ -61,7 +61,11 @@ function(spool_add_golden_test)
   list(APPEND cmd ${SG_ARGS})
   add_test(NAME ${SG_NAME} COMMAND ${cmd} --report "${CMAKE_CURRENT_BINARY_DIR}/${SG_NAME}-report")
   set_tests_properties(${SG_NAME} PROPERTIES LABELS spool-golden)
-  add_custom_target(${SG_NAME}-update COMMAND ${cmd} --update VERBATIM
-                    COMMENT "spool golden --update: ${SG_GOLDEN}")
-  add_dependencies(spool-update-goldens ${SG_NAME}-update)
+  # NO_UPDATE: the golden is another test's (a real-time run against the
+  # CVODE golden): rewriting it from this run would replace the reference
+  if(NOT SG_NO_UPDATE)
+    add_custom_target(${SG_NAME}-update COMMAND ${cmd} --update VERBATIM
+                      COMMENT "spool golden --update: ${SG_GOLDEN}")
+    add_dependencies(spool-update-goldens ${SG_NAME}-update)
+  endif()
 endfunction()

@@ -9,8 +9,8 @@
 #define FourRigs_NU 4  /* inputs */
 #define FourRigs_NY 17  /* outputs */
 #define FourRigs_NP 410  /* parameters */
-#define FourRigs_ND 48  /* discrete memory: 36 variables, 0 when conditions, 12 sample clocks, 0 Newton starts */
-#define FourRigs_NZ 25  /* zero-crossing functions */
+#define FourRigs_ND 94  /* discrete memory: 36 variables, 0 when conditions, 12 sample clocks, 46 held relations, 0 Newton starts */
+#define FourRigs_NZ 45  /* zero-crossing functions */
 #define FourRigs_NW 100  /* algebraic variables and derivatives */
 
 /* Parameters: tunable at run time; call _params_derive after a change. */
@@ -481,7 +481,8 @@ typedef struct FourRigs_outputs {
     double q_valve4;  /* q_valve4 [m3/s] */
 } FourRigs_outputs;
 
-/* Discrete memory: discrete variables, previous when conditions, next sample instants. */
+/* Discrete memory: discrete variables, previous when conditions, next sample instants,
+   held relations (changed only by FourRigs_event), Newton warm starts. */
 typedef struct FourRigs_discrete {
     double pid_1_e;  /* pid[1].e [1] */
     double pid_1_kp;  /* pid[1].kp [1] */
@@ -531,6 +532,52 @@ typedef struct FourRigs_discrete {
     double next_sample_9;  /* next instant of an every block, s */
     double next_sample_10;  /* next instant of an every block, s */
     double next_sample_11;  /* next instant of an every block, s */
+    double rel_0;  /* held relation pump.out.p > relief.p_crack, 0 or 1 */
+    double rel_1;  /* held relation prv[1].L > 0, 0 or 1 */
+    double rel_2;  /* held relation prv[2].L > 0, 0 or 1 */
+    double rel_3;  /* held relation prv[3].L > 0, 0 or 1 */
+    double rel_4;  /* held relation prv[4].L > 0, 0 or 1 */
+    double rel_5;  /* held relation prv[1].L > prv[1].L_max, 0 or 1 */
+    double rel_6;  /* held relation 1 + prv[1].v/prv[1].v_stop > 0, 0 or 1 */
+    double rel_7;  /* held relation prv[1].L < (-prv[1].L_max), 0 or 1 */
+    double rel_8;  /* held relation 1 - prv[1].v/prv[1].v_stop > 0, 0 or 1 */
+    double rel_9;  /* held relation prv[1].L < 0, 0 or 1 */
+    double rel_10;  /* held relation prv[2].L > prv[2].L_max, 0 or 1 */
+    double rel_11;  /* held relation 1 + prv[2].v/prv[2].v_stop > 0, 0 or 1 */
+    double rel_12;  /* held relation prv[2].L < (-prv[2].L_max), 0 or 1 */
+    double rel_13;  /* held relation 1 - prv[2].v/prv[2].v_stop > 0, 0 or 1 */
+    double rel_14;  /* held relation prv[2].L < 0, 0 or 1 */
+    double rel_15;  /* held relation prv[3].L > prv[3].L_max, 0 or 1 */
+    double rel_16;  /* held relation 1 + prv[3].v/prv[3].v_stop > 0, 0 or 1 */
+    double rel_17;  /* held relation prv[3].L < (-prv[3].L_max), 0 or 1 */
+    double rel_18;  /* held relation 1 - prv[3].v/prv[3].v_stop > 0, 0 or 1 */
+    double rel_19;  /* held relation prv[3].L < 0, 0 or 1 */
+    double rel_20;  /* held relation prv[4].L > prv[4].L_max, 0 or 1 */
+    double rel_21;  /* held relation 1 + prv[4].v/prv[4].v_stop > 0, 0 or 1 */
+    double rel_22;  /* held relation prv[4].L < (-prv[4].L_max), 0 or 1 */
+    double rel_23;  /* held relation 1 - prv[4].v/prv[4].v_stop > 0, 0 or 1 */
+    double rel_24;  /* held relation prv[4].L < 0, 0 or 1 */
+    double rel_25;  /* held relation piston[1].P + piston[1].P_c > 0, 0 or 1 */
+    double rel_26;  /* held relation piston[1].x > piston[1].x_fill, 0 or 1 */
+    double rel_27;  /* held relation 1 + piston[1].v/piston[1].v_pack > 0, 0 or 1 */
+    double rel_28;  /* held relation piston[1].x < 0, 0 or 1 */
+    double rel_29;  /* held relation 1 - piston[1].v/piston[1].v_seat > 0, 0 or 1 */
+    double rel_30;  /* held relation piston[2].P + piston[2].P_c > 0, 0 or 1 */
+    double rel_31;  /* held relation piston[2].x > piston[2].x_fill, 0 or 1 */
+    double rel_32;  /* held relation 1 + piston[2].v/piston[2].v_pack > 0, 0 or 1 */
+    double rel_33;  /* held relation piston[2].x < 0, 0 or 1 */
+    double rel_34;  /* held relation 1 - piston[2].v/piston[2].v_seat > 0, 0 or 1 */
+    double rel_35;  /* held relation piston[3].P + piston[3].P_c > 0, 0 or 1 */
+    double rel_36;  /* held relation piston[3].x > piston[3].x_fill, 0 or 1 */
+    double rel_37;  /* held relation 1 + piston[3].v/piston[3].v_pack > 0, 0 or 1 */
+    double rel_38;  /* held relation piston[3].x < 0, 0 or 1 */
+    double rel_39;  /* held relation 1 - piston[3].v/piston[3].v_seat > 0, 0 or 1 */
+    double rel_40;  /* held relation piston[4].P + piston[4].P_c > 0, 0 or 1 */
+    double rel_41;  /* held relation piston[4].x > piston[4].x_fill, 0 or 1 */
+    double rel_42;  /* held relation 1 + piston[4].v/piston[4].v_pack > 0, 0 or 1 */
+    double rel_43;  /* held relation piston[4].x < 0, 0 or 1 */
+    double rel_44;  /* held relation 1 - piston[4].v/piston[4].v_seat > 0, 0 or 1 */
+    double rel_45;  /* held relation pipe.p > relief.p_crack, 0 or 1 */
 } FourRigs_discrete;
 
 /* Algebraic variables and derivatives, as computed by the model. */
@@ -650,7 +697,12 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     const FourRigs_params *p, double *jac);
 void FourRigs_roots(double t, const FourRigs_state *x, FourRigs_discrete *d, const FourRigs_inputs *u,
     const FourRigs_params *p, double *g);
+/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
 int FourRigs_event(double t, FourRigs_state *x, FourRigs_discrete *d, const FourRigs_inputs *u, const FourRigs_params *p);
+/* After FourRigs_event returned -1: flip[k] = 1 for each condition (whens, then held relations)
+   that still changes over four more iterations. */
+void FourRigs_event_flips(double t, FourRigs_state *x, FourRigs_discrete *d, const FourRigs_inputs *u, const FourRigs_params *p,
+    int *flip);
 double FourRigs_next_sample(double t, const FourRigs_discrete *d);
 void FourRigs_outputs_eval(double t, const FourRigs_state *x, FourRigs_discrete *d, const FourRigs_inputs *u,
     const FourRigs_params *p, FourRigs_outputs *y, FourRigs_vars *w);

@@ -12,7 +12,7 @@ typedef char FourRigs_check_x[sizeof(FourRigs_state) == 21 * sizeof(double) ? 1 
 typedef char FourRigs_check_p[sizeof(FourRigs_params) == 410 * sizeof(double) ? 1 : -1];
 typedef char FourRigs_check_u[sizeof(FourRigs_inputs) == 4 * sizeof(double) ? 1 : -1];
 typedef char FourRigs_check_y[sizeof(FourRigs_outputs) == 17 * sizeof(double) ? 1 : -1];
-typedef char FourRigs_check_d[sizeof(FourRigs_discrete) == 48 * sizeof(double) ? 1 : -1];
+typedef char FourRigs_check_d[sizeof(FourRigs_discrete) == 94 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
     {"pipe.p", "Pa", "pipe.p0"},
@@ -619,6 +619,67 @@ static const SpoolSignal sig_outputs[] = {
     {"q_valve4", "m3/s", ""},
     {NULL, NULL, NULL}
 };
+static const SpoolSignal sig_conds[] = {
+    {"every 0.001 s", "", "models/lib/clutch.spool:147"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:156"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:161"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:147"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:156"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:161"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:147"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:156"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:161"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:147"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:156"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:161"},
+    {"relation pump.out.p > relief.p_crack", "", ""},
+    {"relation prv[1].L > 0", "", ""},
+    {"relation prv[2].L > 0", "", ""},
+    {"relation prv[3].L > 0", "", ""},
+    {"relation prv[4].L > 0", "", ""},
+    {"relation prv[1].L > prv[1].L_max", "", ""},
+    {"relation 1 + prv[1].v/prv[1].v_stop > 0", "", ""},
+    {"relation prv[1].L < (-prv[1].L_max)", "", ""},
+    {"relation 1 - prv[1].v/prv[1].v_stop > 0", "", ""},
+    {"relation prv[1].L < 0", "", ""},
+    {"relation prv[2].L > prv[2].L_max", "", ""},
+    {"relation 1 + prv[2].v/prv[2].v_stop > 0", "", ""},
+    {"relation prv[2].L < (-prv[2].L_max)", "", ""},
+    {"relation 1 - prv[2].v/prv[2].v_stop > 0", "", ""},
+    {"relation prv[2].L < 0", "", ""},
+    {"relation prv[3].L > prv[3].L_max", "", ""},
+    {"relation 1 + prv[3].v/prv[3].v_stop > 0", "", ""},
+    {"relation prv[3].L < (-prv[3].L_max)", "", ""},
+    {"relation 1 - prv[3].v/prv[3].v_stop > 0", "", ""},
+    {"relation prv[3].L < 0", "", ""},
+    {"relation prv[4].L > prv[4].L_max", "", ""},
+    {"relation 1 + prv[4].v/prv[4].v_stop > 0", "", ""},
+    {"relation prv[4].L < (-prv[4].L_max)", "", ""},
+    {"relation 1 - prv[4].v/prv[4].v_stop > 0", "", ""},
+    {"relation prv[4].L < 0", "", ""},
+    {"relation piston[1].P + piston[1].P_c > 0", "", ""},
+    {"relation piston[1].x > piston[1].x_fill", "", ""},
+    {"relation 1 + piston[1].v/piston[1].v_pack > 0", "", ""},
+    {"relation piston[1].x < 0", "", ""},
+    {"relation 1 - piston[1].v/piston[1].v_seat > 0", "", ""},
+    {"relation piston[2].P + piston[2].P_c > 0", "", ""},
+    {"relation piston[2].x > piston[2].x_fill", "", ""},
+    {"relation 1 + piston[2].v/piston[2].v_pack > 0", "", ""},
+    {"relation piston[2].x < 0", "", ""},
+    {"relation 1 - piston[2].v/piston[2].v_seat > 0", "", ""},
+    {"relation piston[3].P + piston[3].P_c > 0", "", ""},
+    {"relation piston[3].x > piston[3].x_fill", "", ""},
+    {"relation 1 + piston[3].v/piston[3].v_pack > 0", "", ""},
+    {"relation piston[3].x < 0", "", ""},
+    {"relation 1 - piston[3].v/piston[3].v_seat > 0", "", ""},
+    {"relation piston[4].P + piston[4].P_c > 0", "", ""},
+    {"relation piston[4].x > piston[4].x_fill", "", ""},
+    {"relation 1 + piston[4].v/piston[4].v_pack > 0", "", ""},
+    {"relation piston[4].x < 0", "", ""},
+    {"relation 1 - piston[4].v/piston[4].v_seat > 0", "", ""},
+    {"relation pipe.p > relief.p_crack", "", ""},
+    {NULL, NULL, NULL}
+};
 
 static void g_defaults(double *p) { FourRigs_params_default((FourRigs_params *)(void *)p); }
 static void g_derive(double *p) { FourRigs_params_derive((FourRigs_params *)(void *)p); }
@@ -650,6 +711,11 @@ static int g_event(double t, double *x, double *d, const double *u, const double
 {
     return FourRigs_event(t, (FourRigs_state *)(void *)x, (FourRigs_discrete *)(void *)d, (const FourRigs_inputs *)(const void *)u,
         (const FourRigs_params *)(const void *)p);
+}
+static void g_event_flips(double t, double *x, double *d, const double *u, const double *p, int *flip)
+{
+    FourRigs_event_flips(t, (FourRigs_state *)(void *)x, (FourRigs_discrete *)(void *)d, (const FourRigs_inputs *)(const void *)u,
+        (const FourRigs_params *)(const void *)p, flip);
 }
 static double g_next_sample(double t, const double *d)
 {
@@ -805,9 +871,11 @@ static void g_outputs(double t, const double *x, const double *d, const double *
 }
 
 const SpoolModel FourRigs_model = {
-    "FourRigs", 21, 4, 17, 410, 48, 25, 138,
+    "FourRigs", 21, 4, 17, 410, 94, 45, 138,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
-    g_outputs, NULL
+    g_outputs, NULL,
+    0, NULL, NULL, NULL,
+    58, sig_conds, g_event_flips
 };

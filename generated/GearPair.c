@@ -96,11 +96,35 @@ void GearPair_roots(double t, const GearPair_state *x, GearPair_discrete *d, con
     (void)g;
 }
 
-int GearPair_event(double t, GearPair_state *x, GearPair_discrete *d, const GearPair_inputs *u, const GearPair_params *p)
+static int GearPair_event_once(double t, GearPair_state *x, GearPair_discrete *d, const GearPair_inputs *u,
+    const GearPair_params *p, const GearPair_discrete *pre, int *flip)
 {
     int changed = 0;
-    (void)t; (void)x; (void)d; (void)u; (void)p;
+    GearPair_vars wv, *w = &wv;
+    (void)w; (void)t; (void)x; (void)d; (void)u; (void)p; (void)pre; (void)flip;
     return changed;
+}
+
+int GearPair_event(double t, GearPair_state *x, GearPair_discrete *d, const GearPair_inputs *u, const GearPair_params *p)
+{
+    const GearPair_discrete pre = *d;  /* pre(): the values before this instant */
+    int it, again = 1, changed = 0;
+    for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
+        if (again) {
+            const int r = GearPair_event_once(t, x, d, u, p, &pre, (int *)0);
+            changed |= r & 1;
+            again = r >> 1;
+        }
+    return again ? -1 : changed;
+}
+
+void GearPair_event_flips(double t, GearPair_state *x, GearPair_discrete *d, const GearPair_inputs *u, const GearPair_params *p,
+    int *flip)
+{
+    const GearPair_discrete pre = *d;
+    int it;
+    for (it = 0; it < 4; it++)
+        (void)GearPair_event_once(t, x, d, u, p, &pre, flip);
 }
 
 double GearPair_next_sample(double t, const GearPair_discrete *d)

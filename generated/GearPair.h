@@ -9,7 +9,7 @@
 #define GearPair_NU 0  /* inputs */
 #define GearPair_NY 3  /* outputs */
 #define GearPair_NP 7  /* parameters */
-#define GearPair_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 Newton starts */
+#define GearPair_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 held relations, 0 Newton starts */
 #define GearPair_NZ 0  /* zero-crossing functions */
 #define GearPair_NW 15  /* algebraic variables and derivatives */
 
@@ -41,7 +41,8 @@ typedef struct GearPair_outputs {
     double tau_gear;  /* tau_gear [N*m] */
 } GearPair_outputs;
 
-/* Discrete memory: discrete variables, previous when conditions, next sample instants. */
+/* Discrete memory: discrete variables, previous when conditions, next sample instants,
+   held relations (changed only by GearPair_event), Newton warm starts. */
 typedef struct GearPair_discrete {
     double unused_;  /* C forbids empty structs */
 } GearPair_discrete;
@@ -78,7 +79,12 @@ int GearPair_jac(double t, const GearPair_state *x, GearPair_discrete *d, const 
     const GearPair_params *p, double *jac);
 void GearPair_roots(double t, const GearPair_state *x, GearPair_discrete *d, const GearPair_inputs *u,
     const GearPair_params *p, double *g);
+/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
 int GearPair_event(double t, GearPair_state *x, GearPair_discrete *d, const GearPair_inputs *u, const GearPair_params *p);
+/* After GearPair_event returned -1: flip[k] = 1 for each condition (whens, then held relations)
+   that still changes over four more iterations. */
+void GearPair_event_flips(double t, GearPair_state *x, GearPair_discrete *d, const GearPair_inputs *u, const GearPair_params *p,
+    int *flip);
 double GearPair_next_sample(double t, const GearPair_discrete *d);
 void GearPair_outputs_eval(double t, const GearPair_state *x, GearPair_discrete *d, const GearPair_inputs *u,
     const GearPair_params *p, GearPair_outputs *y, GearPair_vars *w);

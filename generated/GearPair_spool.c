@@ -60,6 +60,9 @@ static const SpoolSignal sig_outputs[] = {
     {"tau_gear", "N*m", ""},
     {NULL, NULL, NULL}
 };
+static const SpoolSignal sig_conds[] = {
+    {NULL, NULL, NULL}
+};
 
 static void g_defaults(double *p) { GearPair_params_default((GearPair_params *)(void *)p); }
 static void g_derive(double *p) { GearPair_params_derive((GearPair_params *)(void *)p); }
@@ -91,6 +94,11 @@ static int g_event(double t, double *x, double *d, const double *u, const double
 {
     return GearPair_event(t, (GearPair_state *)(void *)x, (GearPair_discrete *)(void *)d, (const GearPair_inputs *)(const void *)u,
         (const GearPair_params *)(const void *)p);
+}
+static void g_event_flips(double t, double *x, double *d, const double *u, const double *p, int *flip)
+{
+    GearPair_event_flips(t, (GearPair_state *)(void *)x, (GearPair_discrete *)(void *)d, (const GearPair_inputs *)(const void *)u,
+        (const GearPair_params *)(const void *)p, flip);
 }
 static double g_next_sample(double t, const double *d)
 {
@@ -134,5 +142,7 @@ const SpoolModel GearPair_model = {
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
-    g_outputs, NULL
+    g_outputs, NULL,
+    0, NULL, NULL, NULL,
+    0, sig_conds, g_event_flips
 };

@@ -84,25 +84,61 @@ void Gearbox_roots(double t, const Gearbox_state *x, Gearbox_discrete *d, const 
     (void)g;
 }
 
-int Gearbox_event(double t, Gearbox_state *x, Gearbox_discrete *d, const Gearbox_inputs *u, const Gearbox_params *p)
+static int Gearbox_event_once(double t, Gearbox_state *x, Gearbox_discrete *d, const Gearbox_inputs *u,
+    const Gearbox_params *p, const Gearbox_discrete *pre, int *flip)
 {
     int changed = 0;
     Gearbox_vars wv, *w = &wv;
-    Gearbox_discrete pre = *d;
-    double c;
-    (void)c; (void)w; (void)t; (void)x; (void)u; (void)p;
+    (void)w; (void)t; (void)x; (void)d; (void)u; (void)p; (void)pre; (void)flip;
     {
-    if (t >= pre.next_sample_0 - 1e-9 * p->Ts) {  /* every Ts */  /* examples/gearbox.spool:12 */
-        double v0 = 1.0 + pre.ticks;  /* examples/gearbox.spool:13 */
-        double v1 = ((pre.ticks < 2.0) ? 1.0 : ((pre.ticks < 4.0) ? 2.0 : ((pre.ticks < 5.0) ? 3.0 : 4.0)));  /* examples/gearbox.spool:14 */
-        double v2 = ((3.0 == pre.phase) ? 2.0 : pre.gear);  /* examples/gearbox.spool:16 */
-        if (d->ticks != v0) { d->ticks = v0; changed = 1; }
-        if (d->phase != v1) { d->phase = v1; changed = 1; }
-        if (d->gear != v2) { d->gear = v2; changed = 1; }
+    if (t >= d->next_sample_0 - 1e-9 * p->Ts) {  /* every Ts */  /* examples/gearbox.spool:12 */
+        double v0 = 1.0 + pre->ticks;  /* examples/gearbox.spool:13 */
+        double v1 = ((pre->ticks < 2.0) ? 1.0 : ((pre->ticks < 4.0) ? 2.0 : ((pre->ticks < 5.0) ? 3.0 : 4.0)));  /* examples/gearbox.spool:14 */
+        double v2 = ((3.0 == pre->phase) ? 2.0 : pre->gear);  /* examples/gearbox.spool:16 */
+        if (d->ticks != v0) {
+            d->ticks = v0;
+            changed |= 1;
+            if (flip)
+                flip[0] = 1;
+        }
+        if (d->phase != v1) {
+            d->phase = v1;
+            changed |= 1;
+            if (flip)
+                flip[0] = 1;
+        }
+        if (d->gear != v2) {
+            d->gear = v2;
+            changed |= 1;
+            if (flip)
+                flip[0] = 1;
+        }
         d->next_sample_0 = p->Ts > 0 ? (floor(t / p->Ts + 0.5) + 1) * p->Ts : HUGE_VAL;
     }
     }
     return changed;
+}
+
+int Gearbox_event(double t, Gearbox_state *x, Gearbox_discrete *d, const Gearbox_inputs *u, const Gearbox_params *p)
+{
+    const Gearbox_discrete pre = *d;  /* pre(): the values before this instant */
+    int it, again = 1, changed = 0;
+    for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
+        if (again) {
+            const int r = Gearbox_event_once(t, x, d, u, p, &pre, (int *)0);
+            changed |= r & 1;
+            again = r >> 1;
+        }
+    return again ? -1 : changed;
+}
+
+void Gearbox_event_flips(double t, Gearbox_state *x, Gearbox_discrete *d, const Gearbox_inputs *u, const Gearbox_params *p,
+    int *flip)
+{
+    const Gearbox_discrete pre = *d;
+    int it;
+    for (it = 0; it < 4; it++)
+        (void)Gearbox_event_once(t, x, d, u, p, &pre, flip);
 }
 
 double Gearbox_next_sample(double t, const Gearbox_discrete *d)

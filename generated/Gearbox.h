@@ -9,7 +9,7 @@
 #define Gearbox_NU 0  /* inputs */
 #define Gearbox_NY 5  /* outputs */
 #define Gearbox_NP 1  /* parameters */
-#define Gearbox_ND 4  /* discrete memory: 3 variables, 0 when conditions, 1 sample clocks, 0 Newton starts */
+#define Gearbox_ND 4  /* discrete memory: 3 variables, 0 when conditions, 1 sample clocks, 0 held relations, 0 Newton starts */
 #define Gearbox_NZ 0  /* zero-crossing functions */
 #define Gearbox_NW 6  /* algebraic variables and derivatives */
 
@@ -37,7 +37,8 @@ typedef struct Gearbox_outputs {
     double speed;  /* speed [m/s] */
 } Gearbox_outputs;
 
-/* Discrete memory: discrete variables, previous when conditions, next sample instants. */
+/* Discrete memory: discrete variables, previous when conditions, next sample instants,
+   held relations (changed only by Gearbox_event), Newton warm starts. */
 typedef struct Gearbox_discrete {
     double ticks;  /* ticks [1] */
     double phase;  /* phase [1] */
@@ -68,7 +69,12 @@ int Gearbox_jac(double t, const Gearbox_state *x, Gearbox_discrete *d, const Gea
     const Gearbox_params *p, double *jac);
 void Gearbox_roots(double t, const Gearbox_state *x, Gearbox_discrete *d, const Gearbox_inputs *u,
     const Gearbox_params *p, double *g);
+/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
 int Gearbox_event(double t, Gearbox_state *x, Gearbox_discrete *d, const Gearbox_inputs *u, const Gearbox_params *p);
+/* After Gearbox_event returned -1: flip[k] = 1 for each condition (whens, then held relations)
+   that still changes over four more iterations. */
+void Gearbox_event_flips(double t, Gearbox_state *x, Gearbox_discrete *d, const Gearbox_inputs *u, const Gearbox_params *p,
+    int *flip);
 double Gearbox_next_sample(double t, const Gearbox_discrete *d);
 void Gearbox_outputs_eval(double t, const Gearbox_state *x, Gearbox_discrete *d, const Gearbox_inputs *u,
     const Gearbox_params *p, Gearbox_outputs *y, Gearbox_vars *w);

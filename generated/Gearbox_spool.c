@@ -41,6 +41,10 @@ static const SpoolSignal sig_outputs[] = {
     {"speed", "m/s", ""},
     {NULL, NULL, NULL}
 };
+static const SpoolSignal sig_conds[] = {
+    {"every 0.01 s", "", "examples/gearbox.spool:12"},
+    {NULL, NULL, NULL}
+};
 
 static void g_defaults(double *p) { Gearbox_params_default((Gearbox_params *)(void *)p); }
 static void g_derive(double *p) { Gearbox_params_derive((Gearbox_params *)(void *)p); }
@@ -73,6 +77,11 @@ static int g_event(double t, double *x, double *d, const double *u, const double
     return Gearbox_event(t, (Gearbox_state *)(void *)x, (Gearbox_discrete *)(void *)d, (const Gearbox_inputs *)(const void *)u,
         (const Gearbox_params *)(const void *)p);
 }
+static void g_event_flips(double t, double *x, double *d, const double *u, const double *p, int *flip)
+{
+    Gearbox_event_flips(t, (Gearbox_state *)(void *)x, (Gearbox_discrete *)(void *)d, (const Gearbox_inputs *)(const void *)u,
+        (const Gearbox_params *)(const void *)p, flip);
+}
 static double g_next_sample(double t, const double *d)
 {
     return Gearbox_next_sample(t, (const Gearbox_discrete *)(const void *)d);
@@ -99,5 +108,7 @@ const SpoolModel Gearbox_model = {
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
-    g_outputs, NULL
+    g_outputs, NULL,
+    0, NULL, NULL, NULL,
+    1, sig_conds, g_event_flips
 };

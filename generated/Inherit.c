@@ -91,11 +91,35 @@ void Inherit_roots(double t, const Inherit_state *x, Inherit_discrete *d, const 
     (void)g;
 }
 
-int Inherit_event(double t, Inherit_state *x, Inherit_discrete *d, const Inherit_inputs *u, const Inherit_params *p)
+static int Inherit_event_once(double t, Inherit_state *x, Inherit_discrete *d, const Inherit_inputs *u,
+    const Inherit_params *p, const Inherit_discrete *pre, int *flip)
 {
     int changed = 0;
-    (void)t; (void)x; (void)d; (void)u; (void)p;
+    Inherit_vars wv, *w = &wv;
+    (void)w; (void)t; (void)x; (void)d; (void)u; (void)p; (void)pre; (void)flip;
     return changed;
+}
+
+int Inherit_event(double t, Inherit_state *x, Inherit_discrete *d, const Inherit_inputs *u, const Inherit_params *p)
+{
+    const Inherit_discrete pre = *d;  /* pre(): the values before this instant */
+    int it, again = 1, changed = 0;
+    for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
+        if (again) {
+            const int r = Inherit_event_once(t, x, d, u, p, &pre, (int *)0);
+            changed |= r & 1;
+            again = r >> 1;
+        }
+    return again ? -1 : changed;
+}
+
+void Inherit_event_flips(double t, Inherit_state *x, Inherit_discrete *d, const Inherit_inputs *u, const Inherit_params *p,
+    int *flip)
+{
+    const Inherit_discrete pre = *d;
+    int it;
+    for (it = 0; it < 4; it++)
+        (void)Inherit_event_once(t, x, d, u, p, &pre, flip);
 }
 
 double Inherit_next_sample(double t, const Inherit_discrete *d)

@@ -9,7 +9,7 @@
 #define Inherit_NU 0  /* inputs */
 #define Inherit_NY 2  /* outputs */
 #define Inherit_NP 8  /* parameters */
-#define Inherit_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 Newton starts */
+#define Inherit_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 held relations, 0 Newton starts */
 #define Inherit_NZ 0  /* zero-crossing functions */
 #define Inherit_NW 5  /* algebraic variables and derivatives */
 
@@ -42,7 +42,8 @@ typedef struct Inherit_outputs {
     double slow_y;  /* slow_y [1] */
 } Inherit_outputs;
 
-/* Discrete memory: discrete variables, previous when conditions, next sample instants. */
+/* Discrete memory: discrete variables, previous when conditions, next sample instants,
+   held relations (changed only by Inherit_event), Newton warm starts. */
 typedef struct Inherit_discrete {
     double unused_;  /* C forbids empty structs */
 } Inherit_discrete;
@@ -69,7 +70,12 @@ int Inherit_jac(double t, const Inherit_state *x, Inherit_discrete *d, const Inh
     const Inherit_params *p, double *jac);
 void Inherit_roots(double t, const Inherit_state *x, Inherit_discrete *d, const Inherit_inputs *u,
     const Inherit_params *p, double *g);
+/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
 int Inherit_event(double t, Inherit_state *x, Inherit_discrete *d, const Inherit_inputs *u, const Inherit_params *p);
+/* After Inherit_event returned -1: flip[k] = 1 for each condition (whens, then held relations)
+   that still changes over four more iterations. */
+void Inherit_event_flips(double t, Inherit_state *x, Inherit_discrete *d, const Inherit_inputs *u, const Inherit_params *p,
+    int *flip);
 double Inherit_next_sample(double t, const Inherit_discrete *d);
 void Inherit_outputs_eval(double t, const Inherit_state *x, Inherit_discrete *d, const Inherit_inputs *u,
     const Inherit_params *p, Inherit_outputs *y, Inherit_vars *w);

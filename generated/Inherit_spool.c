@@ -47,6 +47,9 @@ static const SpoolSignal sig_outputs[] = {
     {"slow_y", "1", ""},
     {NULL, NULL, NULL}
 };
+static const SpoolSignal sig_conds[] = {
+    {NULL, NULL, NULL}
+};
 
 static void g_defaults(double *p) { Inherit_params_default((Inherit_params *)(void *)p); }
 static void g_derive(double *p) { Inherit_params_derive((Inherit_params *)(void *)p); }
@@ -79,6 +82,11 @@ static int g_event(double t, double *x, double *d, const double *u, const double
     return Inherit_event(t, (Inherit_state *)(void *)x, (Inherit_discrete *)(void *)d, (const Inherit_inputs *)(const void *)u,
         (const Inherit_params *)(const void *)p);
 }
+static void g_event_flips(double t, double *x, double *d, const double *u, const double *p, int *flip)
+{
+    Inherit_event_flips(t, (Inherit_state *)(void *)x, (Inherit_discrete *)(void *)d, (const Inherit_inputs *)(const void *)u,
+        (const Inherit_params *)(const void *)p, flip);
+}
 static double g_next_sample(double t, const double *d)
 {
     return Inherit_next_sample(t, (const Inherit_discrete *)(const void *)d);
@@ -107,5 +115,7 @@ const SpoolModel Inherit_model = {
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
-    g_outputs, NULL
+    g_outputs, NULL,
+    0, NULL, NULL, NULL,
+    0, sig_conds, g_event_flips
 };

@@ -140,11 +140,35 @@ void Packs_roots(double t, const Packs_state *x, Packs_discrete *d, const Packs_
     (void)g;
 }
 
-int Packs_event(double t, Packs_state *x, Packs_discrete *d, const Packs_inputs *u, const Packs_params *p)
+static int Packs_event_once(double t, Packs_state *x, Packs_discrete *d, const Packs_inputs *u,
+    const Packs_params *p, const Packs_discrete *pre, int *flip)
 {
     int changed = 0;
-    (void)t; (void)x; (void)d; (void)u; (void)p;
+    Packs_vars wv, *w = &wv;
+    (void)w; (void)t; (void)x; (void)d; (void)u; (void)p; (void)pre; (void)flip;
     return changed;
+}
+
+int Packs_event(double t, Packs_state *x, Packs_discrete *d, const Packs_inputs *u, const Packs_params *p)
+{
+    const Packs_discrete pre = *d;  /* pre(): the values before this instant */
+    int it, again = 1, changed = 0;
+    for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
+        if (again) {
+            const int r = Packs_event_once(t, x, d, u, p, &pre, (int *)0);
+            changed |= r & 1;
+            again = r >> 1;
+        }
+    return again ? -1 : changed;
+}
+
+void Packs_event_flips(double t, Packs_state *x, Packs_discrete *d, const Packs_inputs *u, const Packs_params *p,
+    int *flip)
+{
+    const Packs_discrete pre = *d;
+    int it;
+    for (it = 0; it < 4; it++)
+        (void)Packs_event_once(t, x, d, u, p, &pre, flip);
 }
 
 double Packs_next_sample(double t, const Packs_discrete *d)

@@ -9,7 +9,7 @@
 #define Packs_NU 0  /* inputs */
 #define Packs_NY 3  /* outputs */
 #define Packs_NP 26  /* parameters */
-#define Packs_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 Newton starts */
+#define Packs_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 held relations, 0 Newton starts */
 #define Packs_NZ 0  /* zero-crossing functions */
 #define Packs_NW 20  /* algebraic variables and derivatives */
 
@@ -63,7 +63,8 @@ typedef struct Packs_outputs {
     double total;  /* total [N*m] */
 } Packs_outputs;
 
-/* Discrete memory: discrete variables, previous when conditions, next sample instants. */
+/* Discrete memory: discrete variables, previous when conditions, next sample instants,
+   held relations (changed only by Packs_event), Newton warm starts. */
 typedef struct Packs_discrete {
     double unused_;  /* C forbids empty structs */
 } Packs_discrete;
@@ -105,7 +106,12 @@ int Packs_jac(double t, const Packs_state *x, Packs_discrete *d, const Packs_inp
     const Packs_params *p, double *jac);
 void Packs_roots(double t, const Packs_state *x, Packs_discrete *d, const Packs_inputs *u,
     const Packs_params *p, double *g);
+/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
 int Packs_event(double t, Packs_state *x, Packs_discrete *d, const Packs_inputs *u, const Packs_params *p);
+/* After Packs_event returned -1: flip[k] = 1 for each condition (whens, then held relations)
+   that still changes over four more iterations. */
+void Packs_event_flips(double t, Packs_state *x, Packs_discrete *d, const Packs_inputs *u, const Packs_params *p,
+    int *flip);
 double Packs_next_sample(double t, const Packs_discrete *d);
 void Packs_outputs_eval(double t, const Packs_state *x, Packs_discrete *d, const Packs_inputs *u,
     const Packs_params *p, Packs_outputs *y, Packs_vars *w);

@@ -85,6 +85,9 @@ static const SpoolSignal sig_outputs[] = {
     {"total", "N*m", ""},
     {NULL, NULL, NULL}
 };
+static const SpoolSignal sig_conds[] = {
+    {NULL, NULL, NULL}
+};
 
 static void g_defaults(double *p) { Packs_params_default((Packs_params *)(void *)p); }
 static void g_derive(double *p) { Packs_params_derive((Packs_params *)(void *)p); }
@@ -116,6 +119,11 @@ static int g_event(double t, double *x, double *d, const double *u, const double
 {
     return Packs_event(t, (Packs_state *)(void *)x, (Packs_discrete *)(void *)d, (const Packs_inputs *)(const void *)u,
         (const Packs_params *)(const void *)p);
+}
+static void g_event_flips(double t, double *x, double *d, const double *u, const double *p, int *flip)
+{
+    Packs_event_flips(t, (Packs_state *)(void *)x, (Packs_discrete *)(void *)d, (const Packs_inputs *)(const void *)u,
+        (const Packs_params *)(const void *)p, flip);
 }
 static double g_next_sample(double t, const double *d)
 {
@@ -162,5 +170,7 @@ const SpoolModel Packs_model = {
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
-    g_outputs, NULL
+    g_outputs, NULL,
+    0, NULL, NULL, NULL,
+    0, sig_conds, g_event_flips
 };

@@ -237,11 +237,35 @@ void SteadyStart_roots(double t, const SteadyStart_state *x, SteadyStart_discret
     (void)g;
 }
 
-int SteadyStart_event(double t, SteadyStart_state *x, SteadyStart_discrete *d, const SteadyStart_inputs *u, const SteadyStart_params *p)
+static int SteadyStart_event_once(double t, SteadyStart_state *x, SteadyStart_discrete *d, const SteadyStart_inputs *u,
+    const SteadyStart_params *p, const SteadyStart_discrete *pre, int *flip)
 {
     int changed = 0;
-    (void)t; (void)x; (void)d; (void)u; (void)p;
+    SteadyStart_vars wv, *w = &wv;
+    (void)w; (void)t; (void)x; (void)d; (void)u; (void)p; (void)pre; (void)flip;
     return changed;
+}
+
+int SteadyStart_event(double t, SteadyStart_state *x, SteadyStart_discrete *d, const SteadyStart_inputs *u, const SteadyStart_params *p)
+{
+    const SteadyStart_discrete pre = *d;  /* pre(): the values before this instant */
+    int it, again = 1, changed = 0;
+    for (it = 0; it < 20; it++)  /* until nothing changes; a fixed bound */
+        if (again) {
+            const int r = SteadyStart_event_once(t, x, d, u, p, &pre, (int *)0);
+            changed |= r & 1;
+            again = r >> 1;
+        }
+    return again ? -1 : changed;
+}
+
+void SteadyStart_event_flips(double t, SteadyStart_state *x, SteadyStart_discrete *d, const SteadyStart_inputs *u, const SteadyStart_params *p,
+    int *flip)
+{
+    const SteadyStart_discrete pre = *d;
+    int it;
+    for (it = 0; it < 4; it++)
+        (void)SteadyStart_event_once(t, x, d, u, p, &pre, flip);
 }
 
 double SteadyStart_next_sample(double t, const SteadyStart_discrete *d)

@@ -9,7 +9,7 @@
 #define SteadyStart_NU 0  /* inputs */
 #define SteadyStart_NY 4  /* outputs */
 #define SteadyStart_NP 25  /* parameters */
-#define SteadyStart_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 Newton starts */
+#define SteadyStart_ND 0  /* discrete memory: 0 variables, 0 when conditions, 0 sample clocks, 0 held relations, 0 Newton starts */
 #define SteadyStart_NZ 0  /* zero-crossing functions */
 #define SteadyStart_NW 13  /* algebraic variables and derivatives */
 
@@ -61,7 +61,8 @@ typedef struct SteadyStart_outputs {
     double dy;  /* dy [1/s] */
 } SteadyStart_outputs;
 
-/* Discrete memory: discrete variables, previous when conditions, next sample instants. */
+/* Discrete memory: discrete variables, previous when conditions, next sample instants,
+   held relations (changed only by SteadyStart_event), Newton warm starts. */
 typedef struct SteadyStart_discrete {
     double unused_;  /* C forbids empty structs */
 } SteadyStart_discrete;
@@ -96,7 +97,12 @@ int SteadyStart_jac(double t, const SteadyStart_state *x, SteadyStart_discrete *
     const SteadyStart_params *p, double *jac);
 void SteadyStart_roots(double t, const SteadyStart_state *x, SteadyStart_discrete *d, const SteadyStart_inputs *u,
     const SteadyStart_params *p, double *g);
+/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
 int SteadyStart_event(double t, SteadyStart_state *x, SteadyStart_discrete *d, const SteadyStart_inputs *u, const SteadyStart_params *p);
+/* After SteadyStart_event returned -1: flip[k] = 1 for each condition (whens, then held relations)
+   that still changes over four more iterations. */
+void SteadyStart_event_flips(double t, SteadyStart_state *x, SteadyStart_discrete *d, const SteadyStart_inputs *u, const SteadyStart_params *p,
+    int *flip);
 double SteadyStart_next_sample(double t, const SteadyStart_discrete *d);
 /* After SteadyStart_init: 0 if its Newton iteration on the initial equations converged, else 1 + k
    for the k-th state they released (in state order) with the largest last correction;

@@ -81,6 +81,9 @@ static const SpoolSignal sig_outputs[] = {
     {"dy", "1/s", ""},
     {NULL, NULL, NULL}
 };
+static const SpoolSignal sig_conds[] = {
+    {NULL, NULL, NULL}
+};
 
 static void g_defaults(double *p) { SteadyStart_params_default((SteadyStart_params *)(void *)p); }
 static void g_derive(double *p) { SteadyStart_params_derive((SteadyStart_params *)(void *)p); }
@@ -112,6 +115,11 @@ static int g_event(double t, double *x, double *d, const double *u, const double
 {
     return SteadyStart_event(t, (SteadyStart_state *)(void *)x, (SteadyStart_discrete *)(void *)d, (const SteadyStart_inputs *)(const void *)u,
         (const SteadyStart_params *)(const void *)p);
+}
+static void g_event_flips(double t, double *x, double *d, const double *u, const double *p, int *flip)
+{
+    SteadyStart_event_flips(t, (SteadyStart_state *)(void *)x, (SteadyStart_discrete *)(void *)d, (const SteadyStart_inputs *)(const void *)u,
+        (const SteadyStart_params *)(const void *)p, flip);
 }
 static double g_next_sample(double t, const double *d)
 {
@@ -169,5 +177,6 @@ const SpoolModel SteadyStart_model = {
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
     g_outputs, NULL,
-    2, sig_ieqs, ieq_state, g_init_check
+    2, sig_ieqs, ieq_state, g_init_check,
+    0, sig_conds, g_event_flips
 };

@@ -19,6 +19,7 @@
 #endif
 
 enum { MAX_STEPS_PER_CALL = 100000 };             /* CVODE's default of 500 is too few for long output intervals */
+enum { MAX_ROOT_STORM = 1000 };                   /* roots within 1e-9 of the span in a row: a sliding mode */
 
 /* What the CVODE callbacks need; d is constant between events. */
 typedef struct Cv {
@@ -128,25 +129,26 @@ static void bad_sample(SpoolSim *s, double t, double ts)
 
 /* ---------------------------------------------------------------- n_x == 0 */
 
-/* The sign a condition `g < 0` sees. */
-static int below(double g)
+/* The side of zero g is on; 0 is a side of its own: a held relation
+   x > 0 changes both where x reaches 0 (x >= 0) and where it leaves it. */
+static int side(double g)
 {
-    return g < 0;
+    return (g > 0) - (g < 0);
 }
 
 static int any_crossed(const double *g0, const double *g1, int n)
 {
     int i;
     for (i = 0; i < n; i++)
-        if (below(g0[i]) != below(g1[i]))
+        if (side(g0[i]) != side(g1[i]))
             return 1;
     return 0;
 }
 
-/* The first t in (lo, hi] where some g changes sign with respect to g0 (at
+/* The first t in (lo, hi] where some g changes side with respect to g0 (at
    lo), by bisection down to adjacent doubles. g1 holds g at hi and is left
-   at the returned time. */
-static double bisect_roots(Cv *c, double *x, double lo, double hi, const double *g0, double *g1)
+   at the returned time; g0 may be overwritten (the caller recomputes it). */
+static double bisect_roots(Cv *c, double *x, double lo, double hi, double *g0, double *g1)
 {
     const SpoolModel *m = c->m;
     for (;;) {
@@ -162,6 +164,26 @@ static double bisect_roots(Cv *c, double *x, double lo, double hi, const double 
     }
     spool_sim_inputs(c->s, hi, c->u);
     m->roots(hi, x, c->d, c->u, c->s->p, g1);
+    /* a function that passes through 0 at hi (t - 0.237) leaves it at the
+       next double: one event there, not one on 0 and one just after */
+    {
+        double t2 = nextafter(hi, HUGE_VAL);
+        int i, zero = 0, through = 1;
+        for (i = 0; i < m->n_z; i++)
+            zero |= g1[i] == 0 && side(g0[i]) != 0;
+        if (zero) {
+            spool_sim_inputs(c->s, t2, c->u);
+            m->roots(t2, x, c->d, c->u, c->s->p, g0);
+            for (i = 0; i < m->n_z; i++)
+                if (g1[i] == 0 && g0[i] == 0)
+                    through = 0;
+            if (through) {
+                memcpy(g1, g0, sizeof *g1 * (size_t)m->n_z);
+                return t2;
+            }
+            spool_sim_inputs(c->s, hi, c->u);
+        }
+    }
     return hi;
 }
 
@@ -211,15 +233,17 @@ static int solve_algebraic(SpoolSim *s, double *x, double *d)
             }
         }
         t = target;
-        at_out = iout < s->nout && t == tout;
+        at_out = iout < s->nout && t >= tout;     /* a root just past zero may step over tout by an ulp */
         at_sample = t == ts;
         if (at_out || root || at_sample) {
             if (spool_sim_row(s, t, x, d) != 0)
                 goto done;
         }
         if ((root || at_sample) && m->event) {
+            int ev;
             spool_sim_inputs(s, t, c.u);
-            if (m->event(t, x, d, c.u, s->p) && spool_sim_row(s, t, x, d) != 0)
+            ev = spool_sim_event(s, t, x, d, c.u);
+            if (ev < 0 || (ev && spool_sim_row(s, t, x, d) != 0))
                 goto done;
         }
         if (at_out)
@@ -238,6 +262,139 @@ done:
 }
 
 /* ---------------------------------------------------------------- CVODE */
+
+typedef struct Side Side;
+static int leave_zero(Cv *c, Side *sd, double *t, double *x, double *d, int *moved);
+
+/* After CVODE (re)starts at t: while an event where a function leaves zero
+   changes something, write the row after it and restart there (bounded:
+   each pass needs a function that is 0 at the new restart). */
+static int restart_off_zero(Cv *c, void *mem, Side *sd, double *t, double *x, double *d, N_Vector y)
+{
+    int pass, moved;
+    for (pass = 0; pass < 8; pass++) {
+        if (leave_zero(c, sd, t, x, d, &moved) != 0)
+            return 1;
+        if (!moved)
+            return 0;
+        if (spool_sim_row(c->s, *t, x, d) != 0 || cv_check(c, CVodeReInit(mem, *t, y), "CVodeReInit"))
+            return 1;
+    }
+    return 0;
+}
+
+/* Scratch of the crossing-side search. */
+struct Side {
+    int *dir;                         /* CVODE's rootsfound: +1 rising, -1 falling, 0 */
+    double *g;
+    double *f;                        /* n_x: the derivatives, for leave_zero */
+    N_Vector ytry;
+};
+
+/* Does every function CVODE reports crossed have the sign of its crossing? */
+static int on_side(const double *g, const int *dir, int n)
+{
+    int k;
+    for (k = 0; k < n; k++)
+        if ((dir[k] > 0 && !(g[k] > 0)) || (dir[k] < 0 && !(g[k] < 0)))
+            return 0;
+    return 1;
+}
+
+/*
+** A zero-crossing function exactly 0 where CVODE starts or restarts (x = 0
+** at t0 under sign(x); a reinit(v, 0)) is one CVODE watches only from its
+** first nonzero value on: it would leave zero unreported, and a held
+** relation (x > 0) keep the value it had at 0. Look ahead along x' by 1, 2,
+** 4, ... ulps of the span, up to 1e-9 of it: at the first point where such a
+** function has left zero, run the event there (the state by explicit Euler
+** over that dt). If it changes something, that point becomes the restart:
+** t, x moved, *moved set; else nothing moves. d is the caller's.
+*/
+static int leave_zero(Cv *c, Side *sd, double *t, double *x, double *d, int *moved)
+{
+    SpoolSim *s = c->s;
+    const SpoolModel *m = c->m;
+    const int nz = m->n_z, nx = m->n_x;
+    double *xt = N_VGetArrayPointer(sd->ytry), span = s->stop - s->t0, dt;
+    int k, i, any = 0, ev;
+    *moved = 0;
+    spool_sim_inputs(s, *t, c->u);
+    m->roots(*t, x, d, c->u, s->p, sd->g);
+    for (k = 0; k < nz; k++)
+        any |= (sd->dir[k] = sd->g[k] == 0);
+    if (!any)
+        return 0;
+    m->rhs(*t, x, d, c->u, s->p, sd->f);
+    for (dt = span * DBL_EPSILON; dt <= 1e-9 * span; dt *= 2) {
+        double tt = *t + dt;
+        int left = 0;
+        if (!(tt > *t))
+            continue;
+        for (i = 0; i < nx; i++)
+            xt[i] = x[i] + dt * sd->f[i];
+        spool_sim_inputs(s, tt, c->u);
+        m->roots(tt, xt, d, c->u, s->p, sd->g);
+        for (k = 0; k < nz; k++)
+            left |= sd->dir[k] && sd->g[k] != 0;
+        if (!left)
+            continue;
+        ev = spool_sim_event(s, tt, xt, d, c->u);
+        if (ev < 0)
+            return 1;
+        if (ev) {
+            *t = tt;
+            memcpy(x, xt, sizeof *x * (size_t)nx);
+            *moved = 1;
+        }
+        return 0;
+    }
+    return 0;
+}
+
+/*
+** CVODE's root lies within its tolerance of the crossing, on either side
+** of it or on zero, so g there can still give the relation its old value
+** (x > 0.5 false at x = 0.5 exactly) and the event would be lost. The
+** crossing's direction is known (rootsfound), so the event instant moves
+** forward along CVODE's own interpolant, within the step it took and the
+** fuzz CVodeGetDky allows past it, by 1, 2, 4, ... ulps of t, to the first
+** point where every crossed function has its new sign: the state the
+** event sees agrees with the crossing. t and x are left alone when no
+** such point is found (the event is then evaluated at CVODE's root).
+*/
+static int cross_side(Cv *c, void *mem, Side *sd, double *t, double *x)
+{
+    const SpoolModel *m = c->m;
+    const int nz = m->n_z;
+    double tn, hu, tmax, dt, *xt = N_VGetArrayPointer(sd->ytry);
+    int k;
+    if (cv_check(c, CVodeGetRootInfo(mem, sd->dir), "CVodeGetRootInfo"))
+        return 1;
+    spool_sim_inputs(c->s, *t, c->u);
+    m->roots(*t, x, c->d, c->u, c->s->p, sd->g);
+    if (on_side(sd->g, sd->dir, nz))
+        return 0;
+    if (CVodeGetCurrentTime(mem, &tn) < 0 || CVodeGetLastStep(mem, &hu) < 0)
+        return 0;
+    tmax = tn + 50 * DBL_EPSILON * (fabs(tn) + fabs(hu));   /* half of CVodeGetDky's fuzz */
+    dt = fabs(*t) * DBL_EPSILON > DBL_MIN ? fabs(*t) * DBL_EPSILON : DBL_MIN;
+    for (k = 0; k < 1100; k++, dt *= 2) {
+        double tt = *t + dt < tmax ? *t + dt : tmax;
+        if (!(tt > *t) || CVodeGetDky(mem, tt, 0, sd->ytry) < 0)
+            return 0;
+        spool_sim_inputs(c->s, tt, c->u);
+        m->roots(tt, xt, c->d, c->u, c->s->p, sd->g);
+        if (on_side(sd->g, sd->dir, nz)) {
+            *t = tt;
+            memcpy(x, xt, sizeof *x * (size_t)m->n_x);
+            return 0;
+        }
+        if (tt >= tmax)
+            return 0;
+    }
+    return 0;
+}
 
 /*
 ** The loop lands on three kinds of instants:
@@ -262,7 +419,10 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     SUNLinearSolver LS = NULL;
     void *mem = NULL;
     Cv c;
+    Side sd;
     double t = s->t0, tstop = NAN;                /* tstop: the stop time CVODE holds, NAN if none */
+    double storm_t = s->t0;                       /* start of the current run of close roots */
+    long storm_n = 0;
     long iout = 0;
     int rc = 1, flag, i;
 
@@ -275,7 +435,12 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     c.u = NULL;
     c.msg[0] = '\0';
     c.u = calloc((size_t)(m->n_u + 1), sizeof *c.u);
-    if (cv_null(&c, c.u, "allocating inputs"))
+    sd.dir = calloc((size_t)(m->n_z + 1), sizeof *sd.dir);
+    sd.g = calloc((size_t)(m->n_z + 1), sizeof *sd.g);
+    sd.f = calloc((size_t)(m->n_x + 1), sizeof *sd.f);
+    sd.ytry = NULL;
+    if (cv_null(&c, c.u, "allocating inputs") || cv_null(&c, sd.dir, "allocating roots") ||
+        cv_null(&c, sd.g, "allocating roots") || cv_null(&c, sd.f, "allocating roots"))
         goto done;
 
     flag = SUNContext_Create(NULL, &ctx);
@@ -286,6 +451,9 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     /* y wraps x: after every CVode call x holds the state at the returned t */
     y = N_VMake_Serial(n, x, ctx);
     if (cv_null(&c, y, "N_VMake_Serial"))
+        goto done;
+    sd.ytry = N_VNew_Serial(n, ctx);
+    if (cv_null(&c, sd.ytry, "N_VNew_Serial"))
         goto done;
     mem = CVodeCreate(CV_BDF, ctx);
     if (cv_null(&c, mem, "CVodeCreate"))
@@ -311,6 +479,10 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     if (m->n_z > 0 && m->roots &&
         cv_check(&c, CVodeRootInit(mem, m->n_z, cv_roots), "CVodeRootInit"))
         goto done;
+    /* a zero-crossing function that is 0 where CVODE restarts is no mistake
+       of the model: reinit(v, 0) at a stick leaves v*dir at 0 until it slips */
+    if (m->n_z > 0 && m->roots && cv_check(&c, CVodeSetNoInactiveRootWarn(mem), "CVodeSetNoInactiveRootWarn"))
+        goto done;
     A = SUNDenseMatrix(n, n, ctx);
     if (cv_null(&c, A, "SUNDenseMatrix"))
         goto done;
@@ -325,6 +497,8 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     if (cv_check(&c, CVodeSetMaxNumSteps(mem, MAX_STEPS_PER_CALL), "CVodeSetMaxNumSteps"))
         goto done;
 
+    if (m->n_z > 0 && m->roots && restart_off_zero(&c, mem, &sd, &t, x, d, y) != 0)
+        goto done;
     while (t < s->stop) {
         double tout = iout < s->nout ? spool_sim_tout(s, iout) : s->stop;
         double ts = next_sample(m, t, d, &tout);
@@ -371,20 +545,42 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
         }
         t = tret;
         root = flag == CV_ROOT_RETURN;
+        if (root && cross_side(&c, mem, &sd, &t, x) != 0)
+            goto done;
+        /* held relations switch only at events: a relation whose new branch
+           drives its function straight back (Coulomb friction at rest) is a
+           sliding mode, and its roots crowd together without end (Zeno) */
+        if (root) {
+            if (t - storm_t > 1e-9 * (s->stop - s->t0)) {
+                storm_t = t;
+                storm_n = 0;
+            } else if (++storm_n >= MAX_ROOT_STORM) {
+                spool_sim_error(s, "model '%s': %d zero crossings within %.3g s at t = %.10g s: a relation switches "
+                                "back and forth (a sliding mode, such as Coulomb friction at rest); model the mode "
+                                "it slides in (a stick state) instead", m->name, MAX_ROOT_STORM, t - storm_t, t);
+                goto done;
+            }
+        }
         at_sample = t == ts;
-        at_out = iout < s->nout && t == tout;
+        at_out = iout < s->nout && (t == tout || (root && t > tout));   /* a root moved onto its new side */
         if (at_out || root || at_sample) {
             if (spool_sim_row(s, t, x, d) != 0)
                 goto done;
         }
         if ((root || at_sample) && m->event) {
+            int ev;
             spool_sim_inputs(s, t, c.u);
-            if (m->event(t, x, d, c.u, s->p)) {
+            ev = spool_sim_event(s, t, x, d, c.u);
+            if (ev < 0)
+                goto done;
+            if (ev) {
                 if (spool_sim_row(s, t, x, d) != 0)
                     goto done;
                 if (cv_check(&c, CVodeReInit(mem, t, y), "CVodeReInit"))
                     goto done;
                 tstop = NAN;                        /* set it again for the restarted integrator */
+                if (m->roots && restart_off_zero(&c, mem, &sd, &t, x, d, y) != 0)
+                    goto done;
             }
         }
         if (at_out)
@@ -402,10 +598,15 @@ done:
         N_VDestroy(abstol);
     if (mem)
         CVodeFree(&mem);
+    if (sd.ytry)
+        N_VDestroy(sd.ytry);
     if (y)
         N_VDestroy(y);
     if (ctx)
         SUNContext_Free(&ctx);
+    free(sd.f);
+    free(sd.g);
+    free(sd.dir);
     free(c.u);
     return rc;
 }

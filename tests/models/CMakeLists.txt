@@ -13,5 +13,5 @@ spool_add_golden_test(NAME model.clutch_rig MODEL ${PROJECT_SOURCE_DIR}/models/c
 # The real-time step at 1 ms against the same CVODE golden, inside the rig's
 # tolerances for the step (models/clutch_rig_rt.tol; issue 3's 1 % NRMSE).
 spool_add_golden_test(NAME model.clutch_rig_rt MODEL ${PROJECT_SOURCE_DIR}/models/clutch_rig.spool
-                      GOLDEN golden/clutch_rig.csv TOL ${PROJECT_SOURCE_DIR}/models/clutch_rig_rt.tol
+                      GOLDEN golden/clutch_rig.csv TOL ${PROJECT_SOURCE_DIR}/models/clutch_rig_rt.tol NO_UPDATE
                       ARGS --solver rt --step 1ms --stop 2 --sample 10ms)
