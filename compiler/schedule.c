@@ -398,7 +398,8 @@ static Schedule *build(FlatSystem *fs, Expr *(*diff)(ExprPool *, Expr *, int))
     FlatEq *eqs = arena_alloc(a, sizeof *eqs * (size_t)(fs->neqs + 1));   /* torn here, fs->eqs left as given */
 
     s->fs = fs;
-    memcpy(eqs, fs->eqs, sizeof *eqs * (size_t)fs->neqs);
+    if (fs->neqs)                                 /* memcpy from NULL is undefined even for 0 bytes */
+        memcpy(eqs, fs->eqs, sizeof *eqs * (size_t)fs->neqs);
     {   /* abs, sign, min, max of continuous arguments as ifs over relations (held between events) */
         Unswitch us;
         memset(&us, 0, sizeof us);
@@ -819,13 +820,15 @@ Schedule *sched_build_rt(FlatSystem *fs, const Schedule *full, const int *group)
     memcpy(rt->vars, fs->vars, sizeof *rt->vars * (size_t)fs->nvars);
     rt->capvars = fs->nvars;
     rt->eqs = arena_alloc(a, sizeof *rt->eqs * (size_t)(fs->neqs + 1));
-    memcpy(rt->eqs, fs->eqs, sizeof *rt->eqs * (size_t)fs->neqs);
+    if (fs->neqs)
+        memcpy(rt->eqs, fs->eqs, sizeof *rt->eqs * (size_t)fs->neqs);
     rt->capeqs = fs->neqs;
     rt->whens = arena_alloc(a, sizeof *rt->whens * (size_t)(fs->nwhens + 1));
     for (i = 0; i < fs->nwhens; i++) {
         rt->whens[i] = fs->whens[i];
         rt->whens[i].acts = arena_alloc(a, sizeof(FlatAction) * (size_t)(fs->whens[i].nacts + 1));
-        memcpy(rt->whens[i].acts, fs->whens[i].acts, sizeof(FlatAction) * (size_t)fs->whens[i].nacts);
+        if (fs->whens[i].nacts)
+            memcpy(rt->whens[i].acts, fs->whens[i].acts, sizeof(FlatAction) * (size_t)fs->whens[i].nacts);
     }
     rt->capwhens = fs->nwhens;
     for (i = 0; i < full->nstates; i++) {
