@@ -543,17 +543,18 @@ static void verify_args(Arena *a, ArgVec *av, const char *solver, const VerifyRe
 }
 
 /*
-** The verification runs the simulator twice on the same grid, a multiple of
-** the step: once under CVODE at the reference run's tolerance, once with
-** NAME_step; then verify_compare. The step's run may fail (a NaN, a
-** diverging state): that is a finding, not an error of spool's.
+** The verification's two runs on the same grid, a multiple of the step:
+** the model under CVODE at the reference run's tolerance into dir/reference.csv,
+** then NAME_step into dir/step.csv (verify.c compares them). The step's run
+** may fail (a NaN, a diverging state): that is a finding, not an error of
+** spool's (out->failed).
 */
-int driver_verify(Arena *a, const Schedule *s, const EmitOptions *eo, const char *model_path, double horizon,
-                  const char *input_csv, VerifyResult *out)
+int driver_verify_runs(Arena *a, const Schedule *s, const EmitOptions *eo, const char *model_path, const char *dir,
+                       double horizon, const char *input_csv, VerifyResult *out)
 {
     Interrupts saved;
     ArgVec ref = {NULL, 0, 0}, run = {NULL, 0, 0};
-    char *dir, *exe, *ref_csv, *run_csv;
+    char *exe;
     double nsteps = floor(horizon / eo->step + 1e-9), every;
     int rc = 1, status;
 
@@ -567,27 +568,19 @@ int driver_verify(Arena *a, const Schedule *s, const EmitOptions *eo, const char
     out->sample = every * eo->step;
     out->failed = 0;
     interrupts_to_children(&saved);
-    if (!(dir = driver_tempdir(a)))
-        goto done;
-    ref_csv = arena_printf(a, "%s/reference.csv", dir);
-    run_csv = arena_printf(a, "%s/step.csv", dir);
     if (driver_build(a, s, eo, dir, &exe) != 0)
-        goto clean;
-    verify_args(a, &ref, "cvode", out, ref_csv, input_csv);
+        goto done;
+    verify_args(a, &ref, "cvode", out, arena_printf(a, "%s/reference.csv", dir), input_csv);
     status = driver_simulate(a, exe, ref.v, ref.n);
     if (status == 0) {
-        verify_args(a, &run, "rt", out, run_csv, input_csv);
-        if (driver_simulate(a, exe, run.v, run.n) != 0)
-            out->failed = 1;
-        rc = out->failed ? 0 : verify_compare(a, ref_csv, run_csv, out);
+        verify_args(a, &run, "rt", out, arena_printf(a, "%s/step.csv", dir), input_csv);
+        out->failed = driver_simulate(a, exe, run.v, run.n) != 0;
+        rc = 0;
     } else if (status == 128 + SIGINT)
         diag_plain_error("interrupted");
     else
         diag_plain_error("the verification's CVODE run of '%s' failed (exit status %d)", model_path, status);
-clean:
-    driver_clean(dir);
 done:
     interrupts_restore(&saved);
     return rc;
 }
-

@@ -760,13 +760,13 @@ int driver_build_and_run(const Schedule *s, const EmitOptions *eo, char **args, 
    0 ok, 1 after an error. */
 int driver_stiffness(Arena *a, const Schedule *s, const char *model_path, double step, double horizon,
                      const char *input_csv, StiffResult *out);
-/* spool compile --step, report --step, run --solver rt: emit s with eo's step,
-   run it under CVODE (rtol 1e-8) and with the step from 0 over the whole
-   steps within horizon, and compare (verify_compare) into out, whose
-   signals verify_signals set. 0 ok (out->failed if the step's run failed),
-   1 after an error. */
-int driver_verify(Arena *a, const Schedule *s, const EmitOptions *eo, const char *model_path, double horizon,
-                  const char *input_csv, VerifyResult *out);
+/* The verification's runs (verify.c): emit s with eo's step into dir, run it
+   under CVODE (rtol 1e-8) into dir/reference.csv and with the step into
+   dir/step.csv, from 0 over the whole steps within horizon, on out's grid
+   (set here: out->stop, out->sample). 0 ok (out->failed if the step's run
+   failed), 1 after an error. */
+int driver_verify_runs(Arena *a, const Schedule *s, const EmitOptions *eo, const char *model_path, const char *dir,
+                       double horizon, const char *input_csv, VerifyResult *out);
 char *driver_tempdir(Arena *a);                   /* mkdtemp under $TMPDIR or /tmp; NULL after an error */
 int driver_remove_tree(const char *path);         /* rm -r, not following links: 0 ok */
 

@@ -158,6 +158,23 @@ int verify_compare(Arena *a, const char *ref_path, const char *run_path, VerifyR
     return 0;
 }
 
+/* The step of eo run and compared with CVODE into r, in a temporary
+   directory of its own. 0 ok, 1 after an error. */
+static int verify_run(Arena *a, const Schedule *s, const EmitOptions *eo, const char *path, double horizon,
+                      const char *input, VerifyResult *r)
+{
+    char *dir = driver_tempdir(a);
+    int rc = 1;
+    if (!dir)
+        return 1;
+    if (driver_verify_runs(a, s, eo, path, dir, horizon, input, r) == 0)
+        rc = r->failed ? 0 : verify_compare(a, arena_printf(a, "%s/reference.csv", dir),
+                                            arena_printf(a, "%s/step.csv", dir), r);
+    if (driver_remove_tree(dir) != 0)
+        fprintf(stderr, "spool: warning: cannot remove temporary directory '%s'\n", dir);
+    return rc;
+}
+
 /* The states and outputs of s, the signals a verification compares. */
 void verify_signals(Arena *a, const Schedule *s, VerifyResult *r)
 {
@@ -203,7 +220,7 @@ int verify_step(Arena *a, FlatSystem *fs, const Schedule *s, const EmitOptions *
     int k;
 
     verify_signals(a, s, &v->main);
-    if (driver_verify(a, s, eo, path, horizon, input, &v->main) != 0)
+    if (verify_run(a, s, eo, path, horizon, input, &v->main) != 0)
         return 1;
     v->nalt = 0;
     if (!verify_exceeds(v))
@@ -219,7 +236,7 @@ int verify_step(Arena *a, FlatSystem *fs, const Schedule *s, const EmitOptions *
         if (diag_errors())
             return 1;
         verify_signals(a, s, r);
-        if (driver_verify(a, s, &alt, path, horizon, input, r) != 0)
+        if (verify_run(a, s, &alt, path, horizon, input, r) != 0)
             return 1;
         v->alt_from[v->nalt++] = from[k];
     }
