@@ -1,6 +1,6 @@
 /*
 ** verify.c: how far the generated real-time step is from CVODE. Reads the two result CSVs of a
-** verification run (driver_verify) and computes the NRMSE of every state and output.
+** verification run (driver_verify_runs) and computes the NRMSE of every state and output.
 */
 #define _POSIX_C_SOURCE 200809L               /* getline */
 #include "spoolc.h"
