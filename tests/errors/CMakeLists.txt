@@ -6,11 +6,11 @@ foreach(path ${error_cases})
   get_filename_component(name ${path} NAME_WE)
   add_test(NAME errors.${name}
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run.sh $<TARGET_FILE:spool> ${CMAKE_CURRENT_SOURCE_DIR} ${name})
-  set_tests_properties(errors.${name} PROPERTIES TIMEOUT 30)
+  set_tests_properties(errors.${name} PROPERTIES TIMEOUT ${SPOOL_T30})
 endforeach()
 
 add_executable(spool_mutate mutate.c)
 add_test(NAME errors.mutate
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/mutate.sh $<TARGET_FILE:spool> $<TARGET_FILE:spool_mutate>
                  ${PROJECT_SOURCE_DIR} 200 1)
-set_tests_properties(errors.mutate PROPERTIES TIMEOUT 120)
+set_tests_properties(errors.mutate PROPERTIES TIMEOUT ${SPOOL_T120})

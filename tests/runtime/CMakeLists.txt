@@ -12,7 +12,7 @@ set(RUNTIME_TEST_CASES
   every_block algebraic roberts jacobians)
 foreach(c ${RUNTIME_TEST_CASES})
   add_test(NAME runtime.${c} COMMAND test_runtime ${c})
-  set_tests_properties(runtime.${c} PROPERTIES TIMEOUT 60)
+  set_tests_properties(runtime.${c} PROPERTIES TIMEOUT ${SPOOL_T60})
 endforeach()
 
 # A linked simulator, as `spool run` builds one: main() is spool_main.

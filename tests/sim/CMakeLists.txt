@@ -12,7 +12,7 @@ foreach(t robertson mass_spring orifice_drain inputs output sampled lang steady_
     target_compile_options(sim_${t} PRIVATE -Werror -pedantic)
     add_test(NAME sim.${t} COMMAND sim_${t} $<TARGET_FILE:spool> ${PROJECT_SOURCE_DIR})
     # spool run builds a simulator with the C compiler: a few seconds per check
-    set_tests_properties(sim.${t} PROPERTIES TIMEOUT 120 LABELS sim)
+    set_tests_properties(sim.${t} PROPERTIES TIMEOUT ${SPOOL_T120} LABELS sim)
   endif()
 endforeach()
 
