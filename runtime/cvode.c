@@ -301,6 +301,19 @@ static int on_side(const double *g, const int *dir, int n)
     return 1;
 }
 
+/* Is some zero-crossing function exactly 0 at t (after an event that
+   changed nothing)? */
+static int stays_zero(Cv *c, Side *sd, double t, double *x, double *d)
+{
+    int k;
+    spool_sim_inputs(c->s, t, c->u);
+    c->m->roots(t, x, d, c->u, c->s->p, sd->g);
+    for (k = 0; k < c->m->n_z; k++)
+        if (sd->g[k] == 0)
+            return 1;
+    return 0;
+}
+
 /*
 ** A zero-crossing function exactly 0 where CVODE starts or restarts (x = 0
 ** at t0 under sign(x); a reinit(v, 0)) is one CVODE watches only from its
@@ -580,6 +593,15 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
                     goto done;
                 tstop = NAN;                        /* set it again for the restarted integrator */
                 if (m->roots && restart_off_zero(&c, mem, &sd, &t, x, d, y) != 0)
+                    goto done;
+            } else if (root && stays_zero(&c, &sd, t, x, d)) {
+                /* a crossed function that stays 0 (abs(w) once w is held at
+                   0): CVODE would stop on it ("root found at and very near
+                   t"); restarted, it ignores it until it leaves zero */
+                if (cv_check(&c, CVodeReInit(mem, t, y), "CVodeReInit"))
+                    goto done;
+                tstop = NAN;
+                if (restart_off_zero(&c, mem, &sd, &t, x, d, y) != 0)
                     goto done;
             }
         }

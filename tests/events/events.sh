@@ -200,6 +200,18 @@ case_leave_zero() {
 # (both rows) and 3 s within 1e-8 (the CSV's digits), under CVODE. Before,
 # the relation computed inside the iterations let the block jump to the
 # other consistent root (z^3 + z = 3x with z > 1) at 0.68 s.
+# A function that reaches 0 at a root and stays there (abs(w) with w = 0
+# from 1 s on): the run goes on past it (CVODE stopped with "root found at
+# and very near t" before), and E = integral of |w| = 0.5 from 1 s on
+# (within 1e-7: rtol 1e-8 over the ramp).
+case_stays_zero() {
+    "$spool" run "$dir/stays_zero.spool" --stop 2 --sample 0.5 --rtol 1e-8 --output "$tmp/s.csv" --no-progress 2>"$tmp/err" \
+        || { bad "stays_zero: spool run failed: $(cat "$tmp/err")"; return; }
+    awk -F, '$1 == 2 { e = $2 - 0.5; if (e < 0) e = -e; ok = e <= 1e-7 } END { exit !ok }' "$tmp/s.csv" \
+        && ok "past the root where abs(w) stays 0: E(2) = $(awk -F, '$1 == 2 { print $2 }' "$tmp/s.csv")" \
+        || bad "stays_zero: $(cat "$tmp/s.csv")"
+}
+
 case_newton_held() {
     "$spool" run "$dir/newton_held.spool" --stop 3 --sample 1 --output "$tmp/n.csv" --no-progress \
         || { bad "spool run failed"; return; }
