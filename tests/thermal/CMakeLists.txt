@@ -1,0 +1,7 @@
+# Thermal library and DCT checks: check_thermal runs tests/thermal/*.spool against closed forms.
+add_executable(check_thermal check_thermal.c)
+target_include_directories(check_thermal PRIVATE ${PROJECT_SOURCE_DIR}/tests/sim)
+target_link_libraries(check_thermal PRIVATE simcheck)
+target_compile_options(check_thermal PRIVATE -Werror -pedantic)
+add_test(NAME thermal.library COMMAND check_thermal $<TARGET_FILE:spool> ${PROJECT_SOURCE_DIR})
+set_tests_properties(thermal.library PROPERTIES TIMEOUT 120 LABELS thermal)
