@@ -1,0 +1,139 @@
+/*
+** check_wet.c: the wet clutch of models/lib/clutch_wet.spool (Rotational flanges, the lock's
+** constraint differentiated by index reduction) in tests/at4/wet_lock_release.spool and
+** tests/at4/wet_overload.spool. Under CVODE: the inertias synchronise at the speed momentum
+** conservation gives, the slip (here the speeds' difference itself) stays below 1e-9 rad/s while
+** locked, the release comes when the torque passed reaches the static capacity of eq. 2.25 within
+** 1 %, with one lock, one release and a bounded number of event instants. At the 1 ms real-time
+** step: the same lock and release, the slip below 1e-3 rad/s from 20 ms after the lock.
+*/
+#define _POSIX_C_SOURCE 200809L
+#include "simcheck.h"
+
+#include <math.h>
+#include <stdio.h>
+
+/* tests/at4/wet_lock_release.spool and models/lib/clutch_wet.spool, SI units */
+static const double JA = 0.05, JB = 0.1, WA0 = 100, WB0 = 0;
+static const double MU_S = 0.13, N_PL = 10, R_MEAN = 0.0321, F_MAX = 2000;
+static const double T_RAMP = 0.3, K_RAMP = 1000;
+
+typedef struct Run { double t_lock, t_rel, tin_rel, tau_rel, w_lock, slip, slip_after, end_wa; int nl, nr, nev; } Run;
+
+/* One run: lock and release instants, worst slip while locked (all of it, and from skip
+   seconds after the lock on), event instants (rows repeating a time). */
+static int scan(const char *csv, double skip, Run *r)
+{
+    Csv c;
+    int i, was = 0, kt, kwa, kwb, ks, ktau, ktin, klk, knl, knr;
+    r->t_lock = r->t_rel = -1;
+    r->tin_rel = r->tau_rel = r->w_lock = r->slip = r->slip_after = 0;
+    r->nev = 0;
+    if (csv_read(csv, &c) != 0)
+        return 1;
+    kt = csv_col(&c, "time"); kwa = csv_col(&c, "w_a"); kwb = csv_col(&c, "w_b"); ks = csv_col(&c, "slip");
+    ktau = csv_col(&c, "tau"); ktin = csv_col(&c, "tau_in"); klk = csv_col(&c, "locked");
+    knl = csv_col(&c, "n_lock"); knr = csv_col(&c, "n_release");
+    if (kt < 0 || kwa < 0 || kwb < 0 || ks < 0 || ktau < 0 || ktin < 0 || klk < 0 || knl < 0 || knr < 0 || c.nrow < 2) {
+        csv_free(&c);
+        return 1;
+    }
+    for (i = 0; i < c.nrow; i++) {
+        double t = csv_at(&c, i, kt);
+        int lk = csv_at(&c, i, klk) > 0.5;
+        if (i > 0 && t == csv_at(&c, i - 1, kt))
+            r->nev++;
+        if (lk && !was && r->t_lock < 0) {
+            r->t_lock = t;
+            r->w_lock = csv_at(&c, i, kwb);
+        }
+        if (!lk && was && r->t_rel < 0) {
+            r->t_rel = t;
+            r->tin_rel = csv_at(&c, i, ktin);
+            r->tau_rel = csv_at(&c, i - 1, ktau);
+        }
+        if (lk && r->t_rel < 0) {
+            double s = fabs(csv_at(&c, i, ks));
+            r->slip = fmax(r->slip, s);
+            if (t >= r->t_lock + skip)
+                r->slip_after = fmax(r->slip_after, s);
+        }
+        was = lk;
+    }
+    r->nl = (int)csv_at(&c, c.nrow - 1, knl);
+    r->nr = (int)csv_at(&c, c.nrow - 1, knr);
+    r->end_wa = csv_at(&c, c.nrow - 1, kwa);
+    csv_free(&c);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    const double cap = MU_S * N_PL * R_MEAN * F_MAX;          /* eq. 2.25 at full force */
+    const double tin_rel = cap * (JA + JB) / JB;              /* the ramp's torque that loads the clutch to cap */
+    const double w_sync = (JA * WA0 + JB * WB0) / (JA + JB);  /* momentum before the ramp starts */
+    Run cv, rt, ov;
+    int rc;
+
+    sc_init(argc, argv, "at4_wet");
+    printf("capacity %.6g N*m, release at driving torque %.6g N*m (t = %.6g s), synchronous speed %.10g rad/s\n", cap,
+           tin_rel, T_RAMP + tin_rel / K_RAMP, w_sync);
+    {
+        const char *a[] = { sc_src("tests/at4/wet_lock_release.spool"), "--rtol", "1e-10", "--stop", "0.6", "--sample",
+                            "1e-3", "--output", "cvode.csv", NULL };
+        rc = sc_run(NULL, "cvode.txt", a);
+    }
+    if (!sc_check(rc == 0, "CVODE run exits 0 (%d)", rc) || !sc_check(scan(sc_tmp("cvode.csv"), 0, &cv) == 0, "CVODE CSV read"))
+        return sc_finish();
+    printf("CVODE: lock at %.9g s, release at %.9g s (driving %.6g N*m, held %.6g N*m), %d event instants, slip %.3g rad/s\n",
+           cv.t_lock, cv.t_rel, cv.tin_rel, cv.tau_rel, cv.nev, cv.slip);
+    sc_check(cv.t_lock > 0 && cv.t_lock < T_RAMP, "the clutch locks before the ramp (at %g s)", cv.t_lock);
+    /* rtol 1e-10 on the integration; the CSV's 10 digits add 5e-11 relative */
+    sc_check(sc_relerr(cv.w_lock, w_sync) <= 1e-9, "locked speed %.10g rad/s, momentum gives %.10g (rel %.2e, limit 1e-9)",
+             cv.w_lock, w_sync, sc_relerr(cv.w_lock, w_sync));
+    /* the slip is the difference of the two inertias' states: what the lock's root left
+       (rounding of 33 rad/s, ~1e-14) decaying with T_lock; 1e-9 rad/s is 3e-11 of the speed */
+    sc_check(cv.slip <= 1e-9, "slip while locked at most %.3g rad/s (limit 1e-9)", cv.slip);
+    sc_check(cv.t_rel > 0 && sc_relerr(cv.tin_rel, tin_rel) <= 0.01,
+             "release at driving torque %.6g N*m, capacity gives %.6g (rel %.2e, limit 1 %%)", cv.tin_rel, tin_rel,
+             sc_relerr(cv.tin_rel, tin_rel));
+    sc_check(sc_relerr(cv.tau_rel, cap) <= 0.01, "held %.6g N*m when it let go, capacity %.6g N*m (limit 1 %%)", cv.tau_rel,
+             cap);
+    /* one lock and one release; each is one instant with a second row, plus the ramp's and the
+       checks' own roots */
+    sc_check(cv.nl == 1 && cv.nr == 1 && cv.nev <= 4, "%d lock, %d release, %d event instants with a change (limit 4)",
+             cv.nl, cv.nr, cv.nev);
+
+    {
+        const char *a[] = { sc_src("tests/at4/wet_lock_release.spool"), "--solver", "rt", "--step", "1ms", "--stop", "0.6",
+                            "--sample", "1e-3", "--output", "rt.csv", NULL };
+        rc = sc_run(NULL, "rt.txt", a);
+    }
+    if (!sc_check(rc == 0, "1 ms real-time run exits 0 (%d)", rc) || !sc_check(scan(sc_tmp("rt.csv"), 0.02, &rt) == 0, "rt CSV read"))
+        return sc_finish();
+    printf("1 ms step: lock at %.6g s, release at %.6g s (driving %.6g N*m), slip at lock %.3g, 20 ms after %.3g rad/s\n",
+           rt.t_lock, rt.t_rel, rt.tin_rel, rt.slip, rt.slip_after);
+    sc_check(rt.nl == 1 && rt.nr == 1, "1 ms step: %d lock, %d release", rt.nl, rt.nr);
+    sc_check(fabs(rt.t_lock - cv.t_lock) <= 2e-3, "1 ms step locks within 2 steps of CVODE (%g s vs %g s)", rt.t_lock,
+             cv.t_lock);
+    /* the step that crosses zero leaves up to one step's change of slip (0.3 rad/s here), which
+       decays with T_lock = 1 ms: after 20 ms it is far below 1e-3 rad/s */
+    sc_check(rt.slip_after <= 1e-3, "1 ms step, locked: slip from 20 ms after the lock %.3g rad/s (limit 1e-3)",
+             rt.slip_after);
+    /* the release instant is a step boundary: the ramp moves 1 N*m per step, 0.8 % of the torque */
+    sc_check(rt.t_rel > 0 && sc_relerr(rt.tin_rel, tin_rel) <= 0.01,
+             "1 ms step releases at driving torque %.6g N*m (rel %.2e, limit 1 %%)", rt.tin_rel, sc_relerr(rt.tin_rel, tin_rel));
+    sc_check(isfinite(rt.end_wa) && sc_relerr(rt.end_wa, cv.end_wa) <= 0.01,
+             "stable: w_a(0.6 s) = %.6g rad/s at 1 ms, %.6g under CVODE (limit 1 %%)", rt.end_wa, cv.end_wa);
+
+    {
+        const char *a[] = { sc_src("tests/at4/wet_overload.spool"), "--stop", "0.05", "--sample", "1e-3", "--output",
+                            "over_cv.csv", NULL };
+        rc = sc_run(NULL, "over_cv.txt", a);
+        if (sc_check(rc == 0, "overload under CVODE exits 0 (%d)", rc) && scan(sc_tmp("over_cv.csv"), 0, &ov) == 0)
+            sc_check(isfinite(ov.end_wa) && ov.nl == 1 && ov.nr == 1 && ov.t_rel > ov.t_lock && ov.t_rel - ov.t_lock <= 2e-6,
+                     "overload under CVODE: lock at %.9g s, release at %.9g s, %d lock, %d release", ov.t_lock, ov.t_rel,
+                     ov.nl, ov.nr);
+    }
+    return sc_finish();
+}
