@@ -237,6 +237,19 @@ static int retear(ExprPool *p, FlatSystem *fs, int *bv, const int *be, int n, in
     return -1;
 }
 
+/* Nodes of e written out as a tree (shared subexpressions counted at each
+   use, as emitted), counting stops past cap. */
+static long tree_size(const Expr *e, long cap)
+{
+    long n = 1;
+    int i;
+    for (i = 0; i < e->nargs && n <= cap; i++)
+        n += tree_size(e->a[i], cap - n);
+    return n;
+}
+
+enum { MAX_TORN_SIZE = 300 };
+
 /* One BLT block -> steps. An algebraic loop is first torn: an equation that
    gives its unknown explicitly (or affinely) is substituted into the others
    and computed after them, until one equation is left (solved like any
@@ -268,7 +281,11 @@ static void schedule_block(Schedule *s, FlatEq *eqs, int *bv, int *be, int n, Ex
                     var = bv[j];                  /* q now gives another unknown of the block */
                     v = solve_affine(p, residual(p, q), var);
                 }
-                if (!v)
+                /* a value that substitution has grown past MAX_TORN_SIZE nodes stays
+                   in the block: torn further, the loop of a gear train's accelerations
+                   and torques grows exponentially (models/at4.spool: 975 MB of
+                   --dump-blt before the limit) */
+                if (!v || tree_size(v, MAX_TORN_SIZE) > MAX_TORN_SIZE)
                     continue;
                 tv[nt] = var;
                 te[nt] = be[j];

@@ -1,0 +1,115 @@
+#!/bin/sh
+# at4.sh: models/at4.spool, the thesis's 4-speed automatic powertrain, case
+# by case (tests/at4/CMakeLists.txt adds one ctest per case_NAME).
+# usage: at4.sh SPOOL SRC_DIR CASE
+set -u
+spool=$1
+src=$2
+case=$3
+dir=$src/tests/at4
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-at4.XXXXXX") || exit 1
+trap 'rm -rf "$tmp"' EXIT INT TERM
+pass=0
+fail=0
+ok() { echo "  PASS: $*"; pass=$((pass + 1)); }
+bad() { echo "  FAIL: $*"; fail=$((fail + 1)); }
+le() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a != "" && a != "nan" && a + 0 <= b + 0) }'; }
+
+# Per gear, from the rows 0.5 s after the gear's two clutches (Table 3.1)
+# locked, the other two released, output above 1 rad/s: the largest error of
+# w_turbine/w_output against the tooth counts' ratio, the mean torque ratio
+# |T_clutch|/T_in of each clutch, the time from the gear's command to its
+# lock. Prints "g nrows ratio_err t_shift C1R C123 C34 C24", one line a gear.
+analyse() {
+    awk -F, 'BEGIN {
+        ex[1] = 1 + 78/56; ex[2] = 1 + 78/56 - 78*88/(56*(42+88)); ex[3] = 1; ex[4] = 88/(42+88)
+        e[1] = "1100"; e[2] = "0101"; e[3] = "0110"; e[4] = "0011" }
+    NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
+    { t = $c["time"]; g = $c["gear"] + 0
+      lk = sprintf("%d%d%d%d", $c["lk_C1R"] > 0.5, $c["lk_C123"] > 0.5, $c["lk_C34"] > 0.5, $c["lk_C24"] > 0.5)
+      if (g != pg) { tcmd[g] = t; pg = g; done[g] = 0; seq = seq g }
+      if (lk == e[g] && !done[g]) { done[g] = 1; tdone[g] = t }
+      if (lk == e[g] && done[g] && t > tdone[g] + 0.5 && $c["w_output"] > 1 && $c["T_in"] > 5) {
+          r = $c["w_turbine"] / $c["w_output"]; d = (r - ex[g]) / ex[g]; if (d < 0) d = -d
+          if (d > rerr[g]) rerr[g] = d
+          n[g]++; tin = $c["T_in"]
+          a1[g] += abs($c["T_C1R"])/tin; a2[g] += abs($c["T_C123"])/tin
+          a3[g] += abs($c["T_C34"])/tin; a4[g] += abs($c["T_C24"])/tin } }
+    function abs(x) { return x < 0 ? -x : x }
+    END { for (g = 1; g <= 4; g++)
+            if (n[g] > 0) printf "%d %d %.3g %.4f %.4f %.4f %.4f %.4f\n", g, n[g], rerr[g], done[g] ? tdone[g] - tcmd[g] : 99,
+                                 a1[g]/n[g], a2[g]/n[g], a3[g]/n[g], a4[g]/n[g]
+            else printf "%d 0 nan 99 0 0 0 0\n", g
+          print "seq " seq }' "$1"
+}
+
+# A launch and the up-shifts 1-2, 2-3, 3-4 on a speed ramp (at4_ramp.spool),
+# under CVODE (rtol 1e-6).
+case_ramp() {
+    "$spool" run "$dir/at4_ramp.spool" --stop 40 --sample 0.01 --rtol 1e-6 --no-progress \
+        --output "$tmp/r.csv" || { bad "spool run failed"; return; }
+    analyse "$tmp/r.csv" >"$tmp/an" || { bad "analysis failed"; return; }
+    cat "$tmp/an"
+    grep -qx "seq 1234" "$tmp/an" && ok "gear sequence 1 2 3 4" || bad "gear sequence: $(grep seq "$tmp/an")"
+    # Table 3.2 (NOTES.md): the torque each applied clutch carries per unit input torque
+    for g in 1 2 3 4; do
+        set -- $(awk -v g=$g '$1 == g' "$tmp/an")
+        [ $# -eq 8 ] || { bad "gear $g: no analysis"; continue; }
+        n=$2; rerr=$3; tsh=$4; t1r=$5; t123=$6; t34=$7; t24=$8
+        case $g in
+        1) pub=2.393; want="$t1r 1.393 C1R $t123 1 C123" ;;
+        2) pub=1.450; want="$t24 0.450 C24 $t123 1 C123" ;;
+        3) pub=1.000; want="$t123 0.418 C123 $t34 0.582 C34" ;;
+        4) pub=0.677; want="$t24 0.323 C24 $t34 1 C34" ;;
+        esac
+        # locked: the ratio comes from the constraints index reduction derived
+        # from the planetary sets; CVODE's rtol 1e-6 on the states, far inside 0.1 %
+        [ "$n" -ge 100 ] && le "$rerr" 1e-3 \
+            && ok "gear $g locked: w_turbine/w_output = tooth counts' ratio ($pub) within $rerr over $n rows (limit 0.1 %)" \
+            || bad "gear $g: ratio error $rerr over $n rows"
+        set -- $want
+        # 2 %: the thesis's ratios hold at zero accelerations; on the ramp the
+        # planetary members' assumed inertias take part (0.5 % for C1R in 1st)
+        while [ $# -ge 3 ]; do
+            e=$(awk -v a="$1" -v b="$2" 'BEGIN { d = (a - b) / b; if (d < 0) d = -d; printf "%.3g", d }')
+            le "$e" 0.02 && ok "gear $g: $3 carries $1 of the input torque, Table 3.2 $2 (rel $e, limit 2 %)" \
+                || bad "gear $g: $3 carries $1, Table 3.2 $2 (rel $e)"
+            shift 3
+        done
+        [ $g -eq 1 ] && continue
+        le "$tsh" 1 && ok "shift $((g - 1))-$g: command to both clutches of gear $g locked in $tsh s (limit 1 s)" \
+            || bad "shift $((g - 1))-$g took $tsh s"
+    done
+    e=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next } END { d = $c["v_vehicle"] - 25; if (d < 0) d = -d; print d }' "$tmp/r.csv")
+    le "$e" 0.5 && ok "speed held at 25 m/s in 4th: error $e m/s at 40 s (limit 0.5 m/s)" || bad "speed error $e m/s at 40 s"
+}
+
+# The FTP-75 (at4_ftp75.spool) over its first 200 s (the whole 1877 s cycle
+# takes minutes under CVODE on this machine; its figures are in the report):
+# the thesis's RMS speed error below 1 m/s, the engine at most 2800 rpm; the
+# shift count and the time in each gear printed.
+case_ftp75_200s() {
+    "$spool" run "$src/models/at4_ftp75.spool" --stop 200 --sample 0.1 --rtol 1e-6 --no-progress \
+        --output "$tmp/f.csv" || { bad "spool run failed"; return; }
+    awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
+        { t = $c["time"]; if (t == pt) next; dt = t - pt
+          e = $c["v_vehicle"] - $c["v_ref"]; se += e*e*dt; T += dt
+          w = $c["w_engine"]; if (w > wmax) wmax = w
+          g = $c["gear"] + 0; tg[pg] += dt
+          if (NR > 2 && g != pg) { ns++; if (g > pg) nu++; else nd++ }
+          pg = g; pt = t }
+        END { printf "%.4f %.1f %d %d %d %.1f %.1f %.1f %.1f %.1f\n", sqrt(se/T), wmax*60/(2*3.14159265358979), ns, nu, nd,
+              tg[1], tg[2], tg[3], tg[4], T }' "$tmp/f.csv" >"$tmp/fa"
+    set -- $(cat "$tmp/fa")
+    [ $# -eq 10 ] || { bad "analysis failed"; return; }
+    echo "  $10 s: $3 shifts ($4 up, $5 down); time in gear 1: $6 s, 2: $7 s, 3: $8 s, 4: $9 s"
+    le 199.9 "${10}" && ok "the run reaches 200 s" || bad "run ended at ${10} s"
+    le "$1" 1 && ok "RMS speed error $1 m/s (limit 1 m/s, the thesis's figure)" || bad "RMS speed error $1 m/s"
+    le "$2" 2800 && ok "max engine speed $2 rpm (limit 2800 rpm)" || bad "max engine speed $2 rpm"
+    [ "$4" -ge 3 ] && ok "$4 up-shifts" || bad "only $4 up-shifts"
+}
+
+command -v "case_$case" >/dev/null 2>&1 || { echo "at4.sh: no case '$case'"; exit 2; }
+case_"$case"
+echo "$pass passed, $fail failed"
+[ "$fail" -eq 0 ] && [ "$pass" -gt 0 ]
