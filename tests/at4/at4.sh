@@ -94,7 +94,7 @@ case_ftp75_200s() {
     awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
         { t = $c["time"]; if (t == pt) next; dt = t - pt
           e = $c["v_vehicle"] - $c["v_ref"]; se += e*e*dt; T += dt
-          w = $c["w_engine"]; if (w > wmax) wmax = w
+          w = $c["w_engine"] + 0; if (w > wmax) wmax = w
           g = $c["gear"] + 0; tg[pg] += dt
           if (NR > 2 && g != pg) { ns++; if (g > pg) nu++; else nd++ }
           pg = g; pt = t }
@@ -102,11 +102,34 @@ case_ftp75_200s() {
               tg[1], tg[2], tg[3], tg[4], T }' "$tmp/f.csv" >"$tmp/fa"
     set -- $(cat "$tmp/fa")
     [ $# -eq 10 ] || { bad "analysis failed"; return; }
-    echo "  $10 s: $3 shifts ($4 up, $5 down); time in gear 1: $6 s, 2: $7 s, 3: $8 s, 4: $9 s"
+    echo "  ${10} s: $3 shifts ($4 up, $5 down); time in gear 1: $6 s, 2: $7 s, 3: $8 s, 4: $9 s"
     le 199.9 "${10}" && ok "the run reaches 200 s" || bad "run ended at ${10} s"
     le "$1" 1 && ok "RMS speed error $1 m/s (limit 1 m/s, the thesis's figure)" || bad "RMS speed error $1 m/s"
     le "$2" 2800 && ok "max engine speed $2 rpm (limit 2800 rpm)" || bad "max engine speed $2 rpm"
     [ "$4" -ge 3 ] && ok "$4 up-shifts" || bad "only $4 up-shifts"
+}
+
+# The 1 ms real-time step (--solver rt) on the FTP-75's first 100 s against
+# CVODE (rtol 1e-8): NRMSE (RMS difference over the CVODE range, on the
+# sample times both CSVs hold, the first row of each) at most 1 % on
+# v_vehicle, w_engine and w_turbine, 2 % on each clutch pressure (issue 8's
+# limits); the same sequence of gears.
+case_ftp75_rt_100s() {
+    "$spool" run "$src/models/at4_ftp75.spool" --stop 100 --sample 0.1 --rtol 1e-8 --no-progress \
+        --output "$tmp/cv.csv" || { bad "CVODE run failed"; return; }
+    "$spool" run "$src/models/at4_ftp75.spool" --solver rt --step 1ms --stop 100 --sample 0.1 --no-progress \
+        --output "$tmp/rt.csv" || { bad "spool run --solver rt failed"; return; }
+    for k in v_vehicle:1 w_engine:1 w_turbine:1 p_C1R:2 p_C123:2 p_C34:2 p_C24:2; do
+        col=${k%:*}; lim=${k#*:}
+        e=$(awk -F, -v k="$col" 'FNR == 1 { f++; for (i = 1; i <= NF; i++) if ($i == k) c[f] = i; next }
+            f == 1 { if (!($1 in r)) { x = $c[1] + 0; r[$1] = x; if (n == 0 || x < mn) mn = x; if (n == 0 || x > mx) mx = x; n++ }; next }
+            ($1 in r) && !($1 in seen) { seen[$1] = 1; d = $c[2] - r[$1]; se += d*d; m++ }
+            END { if (m < 900 || mx <= mn) print "nan"; else printf "%.3g", 100*sqrt(se/m)/(mx - mn) }' "$tmp/cv.csv" "$tmp/rt.csv")
+        le "$e" "$lim" && ok "1 ms step: $col NRMSE $e % against CVODE (limit $lim %)" || bad "1 ms step: $col NRMSE $e %"
+    done
+    seq() { awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "gear") c = i; next } $c != g { g = $c; s = s g } END { print s }' "$1"; }
+    a=$(seq "$tmp/cv.csv"); b=$(seq "$tmp/rt.csv")
+    [ -n "$a" ] && [ "$a" = "$b" ] && ok "the same gear sequence ($a)" || bad "gear sequences differ: CVODE $a, 1 ms $b"
 }
 
 command -v "case_$case" >/dev/null 2>&1 || { echo "at4.sh: no case '$case'"; exit 2; }
