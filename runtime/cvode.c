@@ -607,6 +607,10 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
         }
         if (at_out)
             iout++;
+        /* a crossing whose function stayed at 0 can lie past more than one
+           output time when moved onto its new side: those rows are the one at t */
+        while (iout < s->nout && spool_sim_tout(s, iout) < t)
+            iout++;
         spool_sim_progress(s, t);
     }
     rc = 0;
