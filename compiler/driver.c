@@ -13,6 +13,9 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#if defined(__linux__)
+#include <sys/prctl.h>
+#endif
 #include <sys/types.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -130,8 +133,28 @@ int driver_compile(const Schedule *s, const EmitOptions *o)
    Returns its pid, or -1 with errno set when it could not be started; a
    failed exec is told apart from a program failing by sending exec's errno
    back through a close-on-exec pipe. */
+/*
+** The child being waited for and the stop signal spool received, for the
+** signal handler: the one piece of process state of the compiler, since a
+** handler has no other way to reach them.
+*/
+static volatile sig_atomic_t driver_child, driver_stop;
+
+static void driver_on_signal(int sig)
+{
+    driver_stop = sig;
+    if (driver_child > 0)
+        kill((pid_t)driver_child, sig);
+}
+
+int driver_signalled(void)
+{
+    return driver_stop;
+}
+
 static pid_t driver_spawn(char *const argv[], int out_fd)
 {
+    sigset_t block, oldmask;
     struct sigaction dfl;
     int pfd[2], err = 0;
     ssize_t n;
@@ -145,9 +168,16 @@ static pid_t driver_spawn(char *const argv[], int out_fd)
     }
     fflush(stdout);
     fflush(stderr);
+    /* no stop signal between fork and driver_child knowing the pid */
+    sigemptyset(&block);
+    sigaddset(&block, SIGINT);
+    sigaddset(&block, SIGTERM);
+    sigaddset(&block, SIGHUP);
+    sigprocmask(SIG_BLOCK, &block, &oldmask);
     pid = fork();
     if (pid < 0) {
         err = errno;
+        sigprocmask(SIG_SETMASK, &oldmask, NULL);
         goto fail;
     }
     if (pid == 0) {
@@ -156,6 +186,13 @@ static pid_t driver_spawn(char *const argv[], int out_fd)
         sigemptyset(&dfl.sa_mask);
         sigaction(SIGINT, &dfl, NULL);
         sigaction(SIGQUIT, &dfl, NULL);
+        sigaction(SIGTERM, &dfl, NULL);
+        sigaction(SIGHUP, &dfl, NULL);
+#if defined(__linux__)
+        /* spool killed outright (SIGKILL) takes the child with it */
+        prctl(PR_SET_PDEATHSIG, SIGTERM);
+#endif
+        sigprocmask(SIG_SETMASK, &oldmask, NULL);
         close(pfd[0]);
         if (out_fd >= 0 && (dup2(out_fd, STDOUT_FILENO) < 0 || dup2(out_fd, STDERR_FILENO) < 0))
             err = errno;
@@ -168,6 +205,8 @@ static pid_t driver_spawn(char *const argv[], int out_fd)
         }
         _exit(127);
     }
+    driver_child = pid;
+    sigprocmask(SIG_SETMASK, &oldmask, NULL);
     close(pfd[1]);
     do
         n = read(pfd[0], &err, sizeof err);
@@ -193,8 +232,11 @@ static int driver_wait(pid_t pid)
 {
     int status;
     while (waitpid(pid, &status, 0) < 0)
-        if (errno != EINTR)
+        if (errno != EINTR) {
+            driver_child = 0;
             return -1;
+        }
+    driver_child = 0;
     return status;
 }
 
@@ -361,7 +403,7 @@ static int driver_simulate(Arena *a, const char *exe, char **args, int nargs)
     }
     if (WIFEXITED(status))
         return WEXITSTATUS(status);
-    if (WTERMSIG(status) != SIGINT)
+    if (WTERMSIG(status) != SIGINT && WTERMSIG(status) != driver_stop)
         diag_plain_error("the simulator was killed by signal %d (%s)", WTERMSIG(status),
                          strsignal(WTERMSIG(status)));
     return 128 + WTERMSIG(status);
@@ -391,26 +433,60 @@ static int driver_build(Arena *a, const Schedule *s, const EmitOptions *base, co
     return 0;
 }
 
-/* While children run, an interrupt from the terminal goes to them; spool
-   itself outlives it to remove the temporary directory. */
+/* While children run, SIGINT, SIGTERM and SIGHUP are passed on to them
+   (driver_on_signal) and spool outlives them to remove the temporary
+   directory; it then exits with 128 + the signal (main.c). */
 typedef struct Interrupts {
-    struct sigaction old_int, old_quit;
+    struct sigaction old_int, old_quit, old_term, old_hup;
 } Interrupts;
 
 static void interrupts_to_children(Interrupts *saved)
 {
-    struct sigaction ign;
+    struct sigaction ign, fwd;
     memset(&ign, 0, sizeof ign);
     ign.sa_handler = SIG_IGN;
     sigemptyset(&ign.sa_mask);
-    sigaction(SIGINT, &ign, &saved->old_int);
+    memset(&fwd, 0, sizeof fwd);
+    fwd.sa_handler = driver_on_signal;
+    sigfillset(&fwd.sa_mask);
     sigaction(SIGQUIT, &ign, &saved->old_quit);
+    sigaction(SIGINT, &fwd, &saved->old_int);
+    sigaction(SIGTERM, &fwd, &saved->old_term);
+    sigaction(SIGHUP, &fwd, &saved->old_hup);
+    if (saved->old_hup.sa_handler == SIG_IGN)     /* under nohup */
+        sigaction(SIGHUP, &ign, NULL);
 }
 
 static void interrupts_restore(const Interrupts *saved)
 {
     sigaction(SIGINT, &saved->old_int, NULL);
     sigaction(SIGQUIT, &saved->old_quit, NULL);
+    sigaction(SIGTERM, &saved->old_term, NULL);
+    sigaction(SIGHUP, &saved->old_hup, NULL);
+}
+
+/* Outputs of the run (--output, --jacobians) that are one of the files the
+   compiler read (the model, its imports, table CSVs): refused before
+   anything is built or written. Files compared by device and inode. */
+static int driver_check_outputs(char **args, int nargs)
+{
+    int i, k;
+    for (i = 0; i + 1 < nargs; i++) {
+        struct stat so, sf;
+        if (strcmp(args[i], "--output") != 0 && strcmp(args[i], "--jacobians") != 0)
+            continue;
+        if (stat(args[i + 1], &so) != 0)
+            continue;                             /* a new file is none of them */
+        for (k = 0; k < diag_nfiles(); k++) {
+            const char *f = diag_file(k)->path;
+            if (f && stat(f, &sf) == 0 && sf.st_dev == so.st_dev && sf.st_ino == so.st_ino) {
+                diag_plain_error("%s %s is '%s', which the model was read from; nothing is written", args[i],
+                                 args[i + 1], f);
+                return 1;
+            }
+        }
+    }
+    return 0;
 }
 
 static void driver_clean(const char *dir)
@@ -426,14 +502,24 @@ int driver_build_and_run(const Schedule *s, const EmitOptions *eo, char **args, 
     char *dir, *exe;
     int rc = 1;
 
+    if (driver_check_outputs(args, nargs) != 0) {
+        arena_free(a);
+        return 1;
+    }
     interrupts_to_children(&saved);
     if ((dir = driver_tempdir(a)) != NULL) {
-        if (driver_build(a, s, eo, dir, &exe) == 0)
+        if (driver_build(a, s, eo, dir, &exe) == 0 && !driver_stop)
             rc = driver_simulate(a, exe, args, nargs);
         driver_clean(dir);
     }
     interrupts_restore(&saved);
     arena_free(a);
+    if (driver_stop) {
+        fprintf(stderr, "spool: stopped by %s: the simulator was stopped with it, its temporary files and the "
+                        "build directory are removed, the previous output (if any) is kept\n",
+                strsignal(driver_stop));
+        rc = 128 + driver_stop;
+    }
     return rc;
 }
 
@@ -501,7 +587,7 @@ int driver_stiffness(Arena *a, const Schedule *s, const char *model_path, double
         argv_push(a, &av, input_csv);
     }
     status = driver_simulate(a, exe, av.v, av.n);
-    if (status == 128 + SIGINT) {
+    if (status == 128 + SIGINT || driver_stop) {
         diag_plain_error("interrupted");
         goto clean;
     }
@@ -580,7 +666,7 @@ int driver_verify(Arena *a, const Schedule *s, const EmitOptions *eo, const char
         if (driver_simulate(a, exe, run.v, run.n) != 0)
             out->failed = 1;
         rc = out->failed ? 0 : verify_compare(a, ref_csv, run_csv, out);
-    } else if (status == 128 + SIGINT)
+    } else if (status == 128 + SIGINT || driver_stop)
         diag_plain_error("interrupted");
     else
         diag_plain_error("the verification's CVODE run of '%s' failed (exit status %d)", model_path, status);

@@ -108,6 +108,8 @@ int main(int argc, char **argv)
         rc = cmp_golden(a, &o, spool_pipeline);   /* the pipeline as for run, then diff */
     else if (rc < 0)
         rc = spool_pipeline(a, &o);
+    if (driver_signalled() && rc != 0)
+        rc = 128 + driver_signalled();            /* driver.c stopped its children and cleaned up */
     if (fflush(stdout) != 0 || ferror(stdout)) {
         diag_plain_error("cannot write to standard output");
         rc = 1;

@@ -63,6 +63,8 @@ static const char usage_text[] =
     "  --jacobians FILE      also write t, the states and the Jacobian at every output row (spool report reads it)\n"
     "  --set NAME=VALUE      override a parameter, in SI units (repeatable; also -p)\n"
     "  --no-progress         no progress lines on standard error\n"
+    "  --allow-nonfinite     write NaN/Inf values instead of stopping (exit 1) at the first one\n"
+    "  --max-rows N          bound on the rows written, event rows included (default 2e7)\n"
     "  --list                print the model's signals and parameters instead of running\n"
     "diff and golden (the tolerances of every signal; a tolerance file sets them per signal):\n"
     "  --tol FILE            tolerance file: lines 'GLOB key=value...' (docs/regression.md)\n"
@@ -143,6 +145,8 @@ static const Option options[] = {
     {"--set",         OPT_SIM,     VAL_SET,      SIM_CMD, 0, NULL},
     {"-p",            OPT_SIM,     VAL_SET,      SIM_CMD, 0, "--set"},
     {"--no-progress", OPT_SIM,     VAL_NONE,     SIM_CMD, 0, NULL},
+    {"--allow-nonfinite", OPT_SIM, VAL_NONE,     ON(CMD_RUN), 0, NULL},
+    {"--max-rows",    OPT_SIM,     VAL_POSITIVE, ON(CMD_RUN), 0, NULL},
     {"--list",        OPT_SIM,     VAL_NONE,     ON(CMD_RUN), 0, NULL},
     {"--tol",         OPT_TOLFILE, VAL_TEXT,     DIFF_CMD, 0, NULL},
     {"--abs",         OPT_ABS,     VAL_NONNEG,   DIFF_CMD, 0, NULL},

@@ -398,7 +398,8 @@ static Schedule *build(FlatSystem *fs, Expr *(*diff)(ExprPool *, Expr *, int))
     FlatEq *eqs = arena_alloc(a, sizeof *eqs * (size_t)(fs->neqs + 1));   /* torn here, fs->eqs left as given */
 
     s->fs = fs;
-    memcpy(eqs, fs->eqs, sizeof *eqs * (size_t)fs->neqs);
+    if (fs->neqs > 0)                             /* a model without equations has fs->eqs NULL */
+        memcpy(eqs, fs->eqs, sizeof *eqs * (size_t)fs->neqs);
     {   /* abs, sign, min, max of continuous arguments as ifs over relations (held between events) */
         Unswitch us;
         memset(&us, 0, sizeof us);

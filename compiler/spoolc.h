@@ -752,6 +752,7 @@ int driver_compile(const Schedule *s, const EmitOptions *o);
    simulator's exit status, or 1 after an error of spool's own. eo gives
    the step and, for --solver rt, the real-time partition (outdir unused). */
 int driver_build_and_run(const Schedule *s, const EmitOptions *eo, char **args, int nargs);
+int driver_signalled(void);                        /* the SIGINT/SIGTERM/SIGHUP that stopped a child, or 0 */
 /* spool report, spool compile --step: build a simulator of s as spool run
    does, run it under CVODE (rtol 1e-8) from 0 to horizon with inputs from
    input_csv (NULL: the model's defaults), sampling the Jacobian at horizon/50

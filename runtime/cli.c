@@ -11,7 +11,8 @@
 /* ORDER OPT: the enum, the table below and the switch in spool_main */
 enum {
     OPT_SOLVER, OPT_STEP, OPT_STOP, OPT_T0, OPT_RTOL, OPT_ATOL, OPT_INPUT, OPT_OUTPUT,
-    OPT_SAMPLE, OPT_TIMES, OPT_ALL, OPT_SET, OPT_NO_PROGRESS, OPT_HELP, OPT_LIST, OPT_JACOBIANS
+    OPT_SAMPLE, OPT_TIMES, OPT_ALL, OPT_SET, OPT_NO_PROGRESS, OPT_HELP, OPT_LIST, OPT_JACOBIANS,
+    OPT_ALLOW_NONFINITE, OPT_MAX_ROWS
 };
 
 static const struct {
@@ -26,6 +27,7 @@ static const struct {
     { "--set", OPT_SET, 1 },         { "-p", OPT_SET, 1 },            { "--no-progress", OPT_NO_PROGRESS, 0 },
     { "--help", OPT_HELP, 0 },       { "-h", OPT_HELP, 0 },           { "--list", OPT_LIST, 0 },
     { "--jacobians", OPT_JACOBIANS, 1 },
+    { "--allow-nonfinite", OPT_ALLOW_NONFINITE, 0 }, { "--max-rows", OPT_MAX_ROWS, 1 },
 };
 
 static const char usage_text[] =
@@ -44,6 +46,8 @@ static const char usage_text[] =
     "  --jacobians FILE  also write t, the states and the Jacobian (column-major) at every output row\n"
     "  --set NAME=VALUE, -p NAME=VALUE  override a parameter (SI units; repeatable)\n"
     "  --no-progress   no progress lines on standard error\n"
+    "  --allow-nonfinite  write NaN and Inf values instead of stopping at the first one\n"
+    "  --max-rows N    bound on the rows written, event rows included (default 2e7)\n"
     "  --list          print the model's signals and parameters\n"
     "  --help          print this text\n"
     "Times take plain seconds or a unit of time: 2, 2s, 10ms, 50us, 100ns, 1.5min, 2h.\n";
@@ -318,6 +322,16 @@ int spool_main(const SpoolModel *m, int argc, char **argv)
         case OPT_NO_PROGRESS:
             o.progress = 0;
             break;
+        case OPT_ALLOW_NONFINITE:
+            o.allow_nonfinite = 1;
+            break;
+        case OPT_MAX_ROWS:
+            if (parse_number(val, &v) != 0 || !(v >= 1)) {
+                bad_value("--max-rows", val, "a number of rows, at least 1");
+                goto done;
+            }
+            o.max_rows = v;
+            break;
         case OPT_HELP:
             help = 1;
             break;
@@ -346,6 +360,7 @@ int spool_main(const SpoolModel *m, int argc, char **argv)
     o.set_names = (const char **)set_names;
     o.set_values = set_values;
     o.nset = nset;
+    spool_writer_signals();
     rc = spool_run(m, &o);
 
 done:

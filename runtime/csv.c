@@ -3,10 +3,12 @@
 ** Inputs are matched to the model by column name and interpolated linearly in time.
 */
 #define _POSIX_C_SOURCE 200809L
+#define _XOPEN_SOURCE 700                        /* realpath */
 #include "spoolrt.h"
 
 #include <errno.h>
 #include <math.h>
+#include <signal.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -311,24 +313,212 @@ void spool_table_free(SpoolTable *tab)
 
 /* ------------------------------------------------------------- writing */
 
+/*
+** Temporary files in progress, for the signal handler: SIGINT, SIGTERM or
+** SIGHUP removes them (unlink is async-signal-safe) and the process then
+** dies of the signal, so a simulator stopped by a signal (or by spool, its
+** parent) never renames a result into place and its parent sees 128+signal.
+** The one piece of process state of libspoolrt; at most MAX_TEMPS at once.
+*/
+enum { MAX_TEMPS = 4 };
+static char *volatile temps[MAX_TEMPS];
+static volatile sig_atomic_t stopped;
+
+static void on_stop_signal(int sig)
+{
+    int i;
+    stopped = 1;
+    for (i = 0; i < MAX_TEMPS; i++)
+        if (temps[i])
+            unlink(temps[i]);
+    signal(sig, SIG_DFL);
+    raise(sig);
+}
+
+void spool_writer_signals(void)
+{
+    static const int sigs[] = { SIGINT, SIGTERM, SIGHUP };
+    struct sigaction sa, old;
+    size_t i;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_stop_signal;
+    sigfillset(&sa.sa_mask);
+    for (i = 0; i < sizeof sigs / sizeof sigs[0]; i++)
+        if (sigaction(sigs[i], NULL, &old) == 0 && old.sa_handler != SIG_IGN)   /* nohup stays nohup */
+            sigaction(sigs[i], &sa, NULL);
+}
+
+void spool_writer_register(char *tmp)
+{
+    int i;
+    for (i = 0; i < MAX_TEMPS; i++)
+        if (!temps[i]) {
+            temps[i] = tmp;
+            return;
+        }
+}
+
+void spool_writer_unregister(const char *tmp)
+{
+    int i;
+    for (i = 0; i < MAX_TEMPS; i++)
+        if (temps[i] == tmp)
+            temps[i] = NULL;
+}
+
+int spool_writer_stopped(void)
+{
+    return stopped != 0;
+}
+
+/* The canonical name of path, which need not exist: realpath of it, else
+   of its directory with the last component appended. Fresh, or NULL. */
+static char *canonical(const char *path)
+{
+    char *r = realpath(path, NULL), *dir, *slash, *out;
+    const char *base;
+    size_t n;
+    if (r)
+        return r;
+    n = strlen(path);
+    dir = malloc(n + 2);
+    if (!dir)
+        return NULL;
+    memcpy(dir, path, n + 1);
+    slash = strrchr(dir, '/');
+    if (slash == dir) {
+        base = path + 1;
+        strcpy(dir, "/");
+    } else if (slash) {
+        *slash = '\0';
+        base = path + (slash - dir) + 1;
+    } else {
+        base = path;
+        strcpy(dir, ".");
+    }
+    r = realpath(dir, NULL);
+    free(dir);
+    if (!r)
+        return NULL;
+    out = malloc(strlen(r) + strlen(base) + 2);
+    if (out)
+        sprintf(out, "%s/%s", strcmp(r, "/") == 0 ? "" : r, base);
+    free(r);
+    return out;
+}
+
+/* Do a and b name one file? Existing files by device and inode, others by canonical name. */
+static int same_file(const char *a, const char *b)
+{
+    struct stat sa, sb;
+    char *ca, *cb;
+    int same;
+    if (stat(a, &sa) == 0 && stat(b, &sb) == 0)
+        return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+    ca = canonical(a);
+    cb = canonical(b);
+    same = ca && cb ? strcmp(ca, cb) == 0 : strcmp(a, b) == 0;
+    free(ca);
+    free(cb);
+    return same;
+}
+
+int spool_outputs_check(const SpoolRunOptions *o)
+{
+    if (o->output_csv && o->input_csv && same_file(o->output_csv, o->input_csv)) {
+        spool_error("%s: the output is the input file (--input %s); nothing is written", o->output_csv, o->input_csv);
+        return 1;
+    }
+    if (o->jacobians && o->input_csv && same_file(o->jacobians, o->input_csv)) {
+        spool_error("%s: the --jacobians file is the input file (--input %s); nothing is written", o->jacobians,
+                    o->input_csv);
+        return 1;
+    }
+    if (o->jacobians && o->output_csv && same_file(o->jacobians, o->output_csv)) {
+        spool_error("%s: the --jacobians file is the output file (--output %s); nothing is written", o->jacobians,
+                    o->output_csv);
+        return 1;
+    }
+    return 0;
+}
+
+/* A path written in place, without a temporary file: a FIFO or character
+   device (a pipe, a terminal, /dev/null), or a name under /dev/ or
+   /proc/self/fd/ (/dev/stdout: the shell's redirection must stay the file it
+   opened). A block device, directory or socket is refused (-1). 0: a regular
+   file or nothing yet, replaced atomically. */
+static int direct_kind(const char *path, const struct stat *st, int exists)
+{
+    if (strncmp(path, "/dev/", 5) == 0 || strncmp(path, "/proc/self/fd/", 14) == 0)
+        return exists && (S_ISDIR(st->st_mode) || S_ISBLK(st->st_mode)) ? -1 : 1;
+    if (!exists || S_ISREG(st->st_mode))
+        return 0;
+    if (S_ISFIFO(st->st_mode) || S_ISCHR(st->st_mode))
+        return 1;
+    return -1;
+}
+
 int spool_writer_create(SpoolWriter *w, const char *path)
 {
-    int fd;
-    mode_t mask;
+    struct stat st;
+    int fd, exists, kind;
+    mode_t mask, mode;
 
     w->f = NULL;
     w->path = path;
     w->tmp = NULL;
+    w->target = NULL;
+    w->direct = 0;
     if (!path) {
         w->f = stdout;
-    } else {
-        size_t len = strlen(path);
+        return 0;
+    }
+    exists = stat(path, &st) == 0;              /* through symbolic links: the file they name */
+    if (!exists && errno != ENOENT) {
+        spool_error("%s: cannot write the output: %s", path, strerror(errno));
+        return 1;
+    }
+    kind = direct_kind(path, &st, exists);
+    if (kind < 0) {
+        spool_error("%s: is a %s, not a file to write a result to; nothing is written", path,
+                    S_ISDIR(st.st_mode) ? "directory" : S_ISBLK(st.st_mode) ? "block device" : "special file");
+        return 1;
+    }
+    if (kind > 0) {
+        w->direct = 1;
+        w->f = fopen(path, "w");
+        if (!w->f) {
+            spool_error("%s: cannot open for writing: %s", path, strerror(errno));
+            return 1;
+        }
+        return 0;
+    }
+    /* a symbolic link is written through: its target is replaced, beside itself */
+    w->target = realpath(path, NULL);
+    if (!w->target) {
+        struct stat lst;
+        if (lstat(path, &lst) == 0 && S_ISLNK(lst.st_mode)) {
+            spool_error("%s: is a symbolic link to a missing file; nothing is written", path);
+            return 1;
+        }
+        w->target = malloc(strlen(path) + 1);
+        if (w->target)
+            strcpy(w->target, path);
+    }
+    if (!w->target) {
+        spool_error("%s: out of memory", path);
+        return 1;
+    }
+    {
+        size_t len = strlen(w->target);
         w->tmp = malloc(len + sizeof ".tmpXXXXXX");
         if (!w->tmp) {
             spool_error("%s: out of memory", path);
+            free(w->target);
+            w->target = NULL;
             return 1;
         }
-        memcpy(w->tmp, path, len);
+        memcpy(w->tmp, w->target, len);
         memcpy(w->tmp + len, ".tmpXXXXXX", sizeof ".tmpXXXXXX");
         /* same directory as the result, so the final rename cannot cross file systems */
         fd = mkstemp(w->tmp);
@@ -336,13 +526,17 @@ int spool_writer_create(SpoolWriter *w, const char *path)
             spool_error("%s: cannot create a temporary file beside it: %s", path, strerror(errno));
             free(w->tmp);
             w->tmp = NULL;
+            free(w->target);
+            w->target = NULL;
             return 1;
         }
-        /* mkstemp makes the file private (0600); give the result the permissions
-           a plain fopen would. umask can only be read by setting it. */
+        spool_writer_register(w->tmp);
+        /* mkstemp makes the file private (0600): a file replaced keeps its mode,
+           a new one gets what a plain fopen would. umask can only be read by setting it. */
         mask = umask(022);
         umask(mask);
-        if (fchmod(fd, 0666 & ~mask) != 0) {
+        mode = exists ? (st.st_mode & 07777) : (0666 & ~mask);
+        if (fchmod(fd, mode) != 0) {
             spool_error("%s: cannot set permissions: %s", w->tmp, strerror(errno));
             close(fd);
             spool_writer_discard(w);
@@ -442,13 +636,22 @@ int spool_writer_commit(SpoolWriter *w)
         spool_writer_discard(w);
         return 1;
     }
-    if (rename(w->tmp, w->path) != 0) {
-        spool_error("%s: cannot rename %s onto it: %s", w->path, w->tmp, strerror(errno));
+    if (w->direct)
+        return 0;
+    /* a run ended by a signal never puts its result in place (spool_writer_register) */
+    if (spool_writer_stopped() || rename(w->tmp, w->target) != 0) {
+        if (spool_writer_stopped())
+            spool_error("%s: the run was stopped by a signal; the previous file is kept", w->path);
+        else
+            spool_error("%s: cannot rename %s onto it: %s", w->target, w->tmp, strerror(errno));
         spool_writer_discard(w);
         return 1;
     }
+    spool_writer_unregister(w->tmp);
     free(w->tmp);
     w->tmp = NULL;
+    free(w->target);
+    w->target = NULL;
     return 0;
 }
 
@@ -461,7 +664,10 @@ void spool_writer_discard(SpoolWriter *w)
     w->f = NULL;
     if (w->tmp) {
         remove(w->tmp);
+        spool_writer_unregister(w->tmp);
         free(w->tmp);
         w->tmp = NULL;
     }
+    free(w->target);
+    w->target = NULL;
 }

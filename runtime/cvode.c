@@ -28,6 +28,9 @@ typedef struct Cv {
     double *d;
     double *u;                        /* inputs at the callback's t */
     char msg[512];                    /* CVODE's last error message */
+    N_Vector y;                       /* the state vector, for cv_explain */
+    int bad;                          /* first state whose derivative was not finite, or -1 */
+    double bad_t, bad_v;              /* where, and its value */
 } Cv;
 
 static int all_finite(const double *v, long n)
@@ -39,6 +42,109 @@ static int all_finite(const double *v, long n)
     return 1;
 }
 
+/* ---------------------------------------------------- failures, in the model's terms */
+
+/* Keep the latest non-finite derivative the right-hand side gave, for the
+   message if CVODE gives up (it first retries with smaller steps). */
+static void cv_note_nonfinite(Cv *c, double t, const double *dx)
+{
+    int i;
+    for (i = 0; i < c->m->n_x; i++)
+        if (!isfinite(dx[i])) {
+            c->bad = i;
+            c->bad_t = t;
+            c->bad_v = dx[i];
+            return;
+        }
+}
+
+/* The state with the largest weighted local error estimate of the last
+   (failed) step, or -1 if CVODE cannot tell. */
+static int cv_worst_state(void *mem, const SpoolModel *m, SUNContext ctx, double *err)
+{
+    N_Vector e = N_VNew_Serial((sunindextype)m->n_x, ctx), w = N_VNew_Serial((sunindextype)m->n_x, ctx);
+    int i, worst = -1;
+    double big = -1;
+    if (e && w && CVodeGetEstLocalErrors(mem, e) == CV_SUCCESS && CVodeGetErrWeights(mem, w) == CV_SUCCESS)
+        for (i = 0; i < m->n_x; i++) {
+            double v = fabs(NV_Ith_S(e, i) * NV_Ith_S(w, i));
+            if (!(v <= big)) {                     /* a NaN estimate is the worst */
+                big = v;
+                worst = i;
+                *err = NV_Ith_S(e, i);
+            }
+        }
+    if (e)
+        N_VDestroy(e);
+    if (w)
+        N_VDestroy(w);
+    return worst;
+}
+
+/* For a failed corrector: the state whose weighted derivative at CVODE's
+   current point is largest (the one running away), or -1. */
+static int cv_fastest_state(Cv *c, void *mem, SUNContext ctx, double t, double *rate)
+{
+    const SpoolModel *m = c->m;
+    N_Vector f = N_VNew_Serial((sunindextype)m->n_x, ctx), w = N_VNew_Serial((sunindextype)m->n_x, ctx);
+    int i, worst = -1;
+    double big = -1;
+    if (f && w && CVodeGetErrWeights(mem, w) == CV_SUCCESS) {
+        spool_sim_inputs(c->s, t, c->u);
+        m->rhs(t, N_VGetArrayPointer(c->y), c->d, c->u, c->s->p, N_VGetArrayPointer(f));
+        for (i = 0; i < m->n_x; i++) {
+            double v = fabs(NV_Ith_S(f, i) * NV_Ith_S(w, i));
+            if (!(v <= big)) {
+                big = v;
+                worst = i;
+                *rate = NV_Ith_S(f, i);
+            }
+        }
+    }
+    if (f)
+        N_VDestroy(f);
+    if (w)
+        N_VDestroy(w);
+    return worst;
+}
+
+/* A failed CVode call said in the model's terms: which state, at what time
+   and step size; CVODE's own text follows on a second line. */
+static void cv_explain(Cv *c, void *mem, SUNContext ctx, int flag, double tret)
+{
+    SpoolSim *s = c->s;
+    const SpoolModel *m = c->m;
+    char *name = CVodeGetReturnFlagName(flag);
+    double tcur = tret, h = 0, err = 0;
+    int k;
+    CVodeGetCurrentTime(mem, &tcur);
+    CVodeGetCurrentStep(mem, &h);
+    if ((flag == CV_FIRST_RHSFUNC_ERR || flag == CV_REPTD_RHSFUNC_ERR || flag == CV_RHSFUNC_FAIL ||
+         flag == CV_CONV_FAILURE) && c->bad >= 0)
+        spool_sim_error(s, "derivative of state '%s' of model '%s' is %g at t = %.10g s (CVODE %s, step %.3g s); "
+                        "the run stops and no result is written", m->states[c->bad].name, m->name, c->bad_v,
+                        c->bad_t, name ? name : "?", h);
+    else if (flag == CV_CONV_FAILURE && (k = cv_fastest_state(c, mem, ctx, tcur, &err)) >= 0)
+        spool_sim_error(s, "CVODE %s at t = %.10g s, step %.3g s: state '%s' of model '%s' changes fastest "
+                        "(derivative %.3g %s/s at %s = %.10g %s); the run stops and no result is written",
+                        name ? name : "?", tcur, h, m->states[k].name, m->name, err, m->states[k].unit,
+                        m->states[k].name, NV_Ith_S(c->y, k), m->states[k].unit);
+    else if ((flag == CV_ERR_FAILURE || flag == CV_TOO_MUCH_WORK) &&
+             (k = cv_worst_state(mem, m, ctx, &err)) >= 0)
+        spool_sim_error(s, "CVODE %s at t = %.10g s, step %.3g s: state '%s' of model '%s' has the largest "
+                        "error estimate (%.3g %s, = %.10g %s); the run stops and no result is written",
+                        name ? name : "?", tcur, h, m->states[k].name, m->name, err, m->states[k].unit,
+                        NV_Ith_S(c->y, k), m->states[k].unit);
+    else
+        spool_sim_error(s, "CVODE %s at t = %.10g s, step %.3g s; the run stops and no result is written",
+                        name ? name : "?", tcur, h);
+    if (c->msg[0])
+        fprintf(stderr, "  CVODE: %s\n", c->msg);
+    for (k = 0; k < s->o->nset; k++)
+        fprintf(stderr, "  parameter set: %s = %.10g\n", s->o->set_names[k], s->o->set_values[k]);
+    free(name);
+}
+
 /* A positive return value tells CVODE the failure is recoverable: it retries
    with a smaller step, which is what a NaN from a too-long trial step needs. */
 static int cv_rhs(sunrealtype t, N_Vector y, N_Vector ydot, void *data)
@@ -47,7 +153,10 @@ static int cv_rhs(sunrealtype t, N_Vector y, N_Vector ydot, void *data)
     double *dx = N_VGetArrayPointer(ydot);
     spool_sim_inputs(c->s, t, c->u);
     c->m->rhs(t, N_VGetArrayPointer(y), c->d, c->u, c->s->p, dx);
-    return all_finite(dx, c->m->n_x) ? 0 : 1;
+    if (all_finite(dx, c->m->n_x))
+        return 0;
+    cv_note_nonfinite(c, t, dx);
+    return 1;
 }
 
 static int cv_jac(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *data,
@@ -205,6 +314,8 @@ static int solve_algebraic(SpoolSim *s, double *x, double *d)
     c.d = d;
     c.u = s->u;
     c.msg[0] = '\0';
+    c.bad = -1;
+    c.y = NULL;
     if (!g0 || !g1) {
         spool_sim_error(s, "out of memory");
         goto done;
@@ -434,6 +545,8 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     c.d = d;
     c.u = NULL;
     c.msg[0] = '\0';
+    c.bad = -1;
+    c.y = NULL;
     c.u = calloc((size_t)(m->n_u + 1), sizeof *c.u);
     sd.dir = calloc((size_t)(m->n_z + 1), sizeof *sd.dir);
     sd.g = calloc((size_t)(m->n_z + 1), sizeof *sd.g);
@@ -452,6 +565,7 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     y = N_VMake_Serial(n, x, ctx);
     if (cv_null(&c, y, "N_VMake_Serial"))
         goto done;
+    c.y = y;
     sd.ytry = N_VNew_Serial(n, ctx);
     if (cv_null(&c, sd.ytry, "N_VNew_Serial"))
         goto done;
@@ -534,8 +648,8 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
             tstop = NAN;
             flag = CV_SUCCESS;
         }
-        if (cv_check(&c, flag, "CVode")) {
-            spool_sim_error(s, "integration stopped at t = %.10g s", tret);
+        if (flag < 0) {
+            cv_explain(&c, mem, ctx, flag, tret);
             goto done;
         }
         if (flag == CV_TSTOP_RETURN) {

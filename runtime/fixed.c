@@ -44,19 +44,29 @@ static int check_grid(SpoolSim *s, long nstep)
     return 0;
 }
 
-/* x += h * f(t, x) */
-static void euler(SpoolSim *s, double t, double h, double *x, const double *d, double *k1)
+/* A derivative that is NaN or infinite at t ends the run (spool_sim_finite). */
+static int finite_rhs(SpoolSim *s, double t, const double *k)
+{
+    return spool_sim_finite(s, t, "derivative of state", s->m->states, k, s->m->n_x);
+}
+
+/* x += h * f(t, x); 0, or 1 after a non-finite derivative */
+static int euler(SpoolSim *s, double t, double h, double *x, const double *d, double *k1)
 {
     const SpoolModel *m = s->m;
     int i;
     spool_sim_inputs(s, t, s->u);
     m->rhs(t, x, d, s->u, s->p, k1);
+    if (finite_rhs(s, t, k1) != 0)
+        return 1;
     for (i = 0; i < m->n_x; i++)
         x[i] += h * k1[i];
+    return 0;
 }
 
-/* classic RK4: x += h/6 (k1 + 2 k2 + 2 k3 + k4), inputs taken at each stage's time */
-static void rk4(SpoolSim *s, double t, double h, double *x, const double *d, double *k)
+/* classic RK4: x += h/6 (k1 + 2 k2 + 2 k3 + k4), inputs taken at each stage's time;
+   0, or 1 after a non-finite stage derivative */
+static int rk4(SpoolSim *s, double t, double h, double *x, const double *d, double *k)
 {
     const SpoolModel *m = s->m;
     const int n = m->n_x;
@@ -67,19 +77,28 @@ static void rk4(SpoolSim *s, double t, double h, double *x, const double *d, dou
 
     spool_sim_inputs(s, t, s->u);
     m->rhs(t, x, d, u, s->p, k1);
+    if (finite_rhs(s, t, k1) != 0)
+        return 1;
     for (i = 0; i < n; i++)
         xt[i] = x[i] + 0.5 * h * k1[i];
     spool_sim_inputs(s, th, s->u);
     m->rhs(th, xt, d, u, s->p, k2);
+    if (finite_rhs(s, th, k2) != 0)
+        return 1;
     for (i = 0; i < n; i++)
         xt[i] = x[i] + 0.5 * h * k2[i];
     m->rhs(th, xt, d, u, s->p, k3);
+    if (finite_rhs(s, th, k3) != 0)
+        return 1;
     for (i = 0; i < n; i++)
         xt[i] = x[i] + h * k3[i];
     spool_sim_inputs(s, t1, s->u);
     m->rhs(t1, xt, d, u, s->p, k4);
+    if (finite_rhs(s, t1, k4) != 0)
+        return 1;
     for (i = 0; i < n; i++)
         x[i] += h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+    return 0;
 }
 
 int spool_solve_fixed(SpoolSim *s, double *x, double *d)
@@ -109,10 +128,12 @@ int spool_solve_fixed(SpoolSim *s, double *x, double *d)
 
         switch (m->n_x > 0 ? s->solver : SPOOL_RT) {
         case SPOOL_EULER:
-            euler(s, t, t1 - t, x, d, k);
+            if (euler(s, t, t1 - t, x, d, k) != 0)
+                goto done;
             break;
         case SPOOL_RK4:
-            rk4(s, t, t1 - t, x, d, k);
+            if (rk4(s, t, t1 - t, x, d, k) != 0)
+                goto done;
             break;
         default:                                    /* SPOOL_RT: inputs sampled at the step's start */
             if (!m->rt_step)
@@ -122,10 +143,10 @@ int spool_solve_fixed(SpoolSim *s, double *x, double *d)
             m->rt_step(t, x, d, s->u, s->p);
             break;
         }
-        for (i = 0; i < m->n_x; i++)
+        for (i = 0; i < m->n_x && !s->allow_nonfinite; i++)
             if (!isfinite(x[i])) {
                 spool_sim_error(s, "state '%s' became %g at t = %.10g s (is the step %.10g s too long "
-                                "for this model?)", m->states[i].name, x[i], t1, h);
+                                "for this model?); no result is written", m->states[i].name, x[i], t1, h);
                 goto done;
             }
         /* a step function that handles its events itself leaves event() nothing to do */

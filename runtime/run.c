@@ -5,6 +5,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "spoolrt.h"
 
+#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdlib.h>
@@ -13,6 +14,7 @@
 #include <unistd.h>
 
 enum { DEFAULT_OUTPUT_ROWS = 500 };               /* CVODE rows when no --sample is given */
+#define DEFAULT_MAX_ROWS 20000000L                /* rows written at most without --max-rows */
 
 static void vreport(const char *kind, const char *fmt, va_list ap)
 {
@@ -100,11 +102,73 @@ static int jacobian_row(SpoolSim *s, double t, const double *x, const double *d)
     return spool_jacobians_row(s->jac, t, x, s->J, m->n_x);
 }
 
+int spool_sim_finite(SpoolSim *s, double t, const char *what, const SpoolSignal *sig, const double *v, int n)
+{
+    const SpoolModel *m = s->m;
+    int i, k;
+    if (s->allow_nonfinite)
+        return 0;
+    for (i = 0; i < n; i++)
+        if (!isfinite(v[i]))
+            break;
+    if (i == n)
+        return 0;
+    spool_sim_error(s, "%s '%s' of model '%s' is %g at t = %.10g s; the run stops and no result is written "
+                    "(--allow-nonfinite writes such rows)", what, sig[i].name, m->name, v[i], t);
+    /* the inputs at t, which the value depends on (the parameters are --list's, with --set's changes) */
+    if (m->n_u > 0) {
+        double *u = calloc((size_t)m->n_u, sizeof *u);
+        if (u) {
+            spool_sim_inputs(s, t, u);
+            fprintf(stderr, "  inputs at t:");
+            for (k = 0; k < m->n_u && k < 16; k++)
+                fprintf(stderr, " %s = %.10g", m->inputs[k].name, u[k]);
+            fprintf(stderr, "%s\n", m->n_u > 16 ? " ..." : "");
+            free(u);
+        }
+    }
+    for (k = 0; k < s->o->nset; k++)
+        fprintf(stderr, "  parameter set: %s = %.10g\n", s->o->set_names[k], s->o->set_values[k]);
+    return 1;
+}
+
+/* Rows written so far against the bound: a regular grid is checked before
+   the run (resolve_options); event rows only show as the run goes, so once
+   ROW_PROJECTION rows are written the rate so far projects the total. */
+enum { ROW_PROJECTION = 100000 };
+
+static int row_limit(SpoolSim *s, double t)
+{
+    double projected;
+    s->rows++;
+    if (s->rows > s->max_rows) {
+        spool_sim_error(s, "the run has written %ld rows by t = %.10g s, the bound (--max-rows %ld); "
+                        "no result is written", s->rows - 1, t, s->max_rows);
+        return 1;
+    }
+    if (s->rows >= ROW_PROJECTION && (s->rows & (s->rows - 1)) == 0 && t > s->t0) {
+        projected = (double)s->rows * (s->stop - s->t0) / (t - s->t0);
+        if (projected > (double)s->max_rows) {
+            spool_sim_error(s, "at t = %.10g s the run has written %ld rows (event rows included); at that rate "
+                            "it would write about %.3g rows up to %.10g s, more than the bound (--max-rows %ld); "
+                            "no result is written", t, s->rows, projected, s->stop, s->max_rows);
+            return 1;
+        }
+    }
+    return 0;
+}
+
 int spool_sim_row(SpoolSim *s, double t, const double *x, const double *d)
 {
     const SpoolModel *m = s->m;
+    if (row_limit(s, t) != 0)
+        return 1;
     spool_sim_inputs(s, t, s->u);
     m->eval_outputs(t, x, d, s->u, s->p, s->y, s->all ? s->w : NULL);
+    if (spool_sim_finite(s, t, "state", m->states, x, m->n_x) != 0 ||
+        spool_sim_finite(s, t, "output", m->outputs, s->y, m->n_y) != 0 ||
+        (s->all && spool_sim_finite(s, t, "variable", m->vars, s->w, m->n_w) != 0))
+        return 1;
     if (s->jac && jacobian_row(s, t, x, d) != 0)
         return 1;
     if (s->all)
@@ -243,6 +307,9 @@ static int resolve_options(SpoolSim *s)
     double r;
 
     s->solver = o->solver;
+    s->allow_nonfinite = o->allow_nonfinite;
+    /* the bound on rows: --max-rows, else DEFAULT_MAX_ROWS (about 2 GB of a ten-column CSV) */
+    s->max_rows = o->max_rows >= 1 ? (o->max_rows < 9e18 ? (long)o->max_rows : LONG_MAX) : DEFAULT_MAX_ROWS;
     s->t0 = o->t0;
     s->stop = o->stop;
     if (!isfinite(s->t0) || !isfinite(s->stop) || !(s->stop > s->t0)) {
@@ -297,9 +364,9 @@ static int resolve_options(SpoolSim *s)
                   : s->solver == SPOOL_CVODE ? (s->stop - s->t0) / DEFAULT_OUTPUT_ROWS
                   : s->step;
         r = (s->stop - s->t0) / s->sample;
-        if (!(r < 1e9)) {
-            spool_error("an output interval of %.10g s over %.10g s would write more than 1e9 rows",
-                        s->sample, s->stop - s->t0);
+        if (!(r < (double)s->max_rows)) {
+            spool_error("an output interval of %.10g s over %.10g s would write %.3g rows, more than the bound "
+                        "(--max-rows %ld); nothing is written", s->sample, s->stop - s->t0, r, s->max_rows);
             return 1;
         }
         s->nout = (long)ceil(r - 1e-9 * r);       /* a last partial interval still ends on stop */
@@ -400,6 +467,8 @@ int spool_run(const SpoolModel *m, const SpoolRunOptions *o)
         spool_error("model '%s' has no Jacobian function for --jacobians", m->name);
         return 1;
     }
+    if (spool_outputs_check(o) != 0)
+        return 1;
     if (resolve_options(&s) != 0)
         goto done;
     if (o->times && o->ntimes > 0 && resolve_times(&s, &times) != 0)

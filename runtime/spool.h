@@ -105,6 +105,8 @@ typedef struct SpoolRunOptions {
     const char **set_names;           /* parameter overrides name=value */
     const double *set_values;
     int nset;
+    int allow_nonfinite;              /* --allow-nonfinite: write NaN/Inf rows instead of stopping */
+    double max_rows;                  /* --max-rows: bound on written rows, event rows included; <= 0: default */
 } SpoolRunOptions;
 
 /* Run a simulation and write the CSV. Returns 0, or 1 after printing an

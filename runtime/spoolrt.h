@@ -39,8 +39,22 @@ void spool_table_free(SpoolTable *tab);
 typedef struct SpoolWriter {
     FILE *f;
     const char *path;                 /* NULL: stdout */
-    char *tmp;                        /* temporary file name, NULL for stdout */
+    char *tmp;                        /* temporary file name, NULL for stdout or a direct write */
+    char *target;                     /* what is renamed onto: path, or the end of its symbolic links */
+    int direct;                       /* a FIFO, character device or /dev/ name: written in place */
 } SpoolWriter;
+
+/* Refuse (1 after an error) an output that is an input or the other output:
+   the run's files compared after symbolic links (dev and inode when they exist). */
+int spool_outputs_check(const SpoolRunOptions *o);
+
+/* SIGINT, SIGTERM and SIGHUP remove the registered temporary files and end
+   the process by the signal (spool_main installs it); register/unregister
+   are done by spool_writer_create, commit and discard */
+void spool_writer_signals(void);
+void spool_writer_register(char *tmp);
+void spool_writer_unregister(const char *tmp);
+int spool_writer_stopped(void);
 
 /* the temporary file (or stdout) without a header; spool_writer_open adds the CSV header */
 int spool_writer_create(SpoolWriter *w, const char *path);
@@ -86,6 +100,9 @@ typedef struct SpoolSim {
     int line_open;                    /* a \r-redrawn progress line awaits its newline */
     double wall0, wall_last;          /* seconds on the monotonic clock */
     int decile_last;
+    /* safety: see spool_sim_finite and spool_sim_row */
+    int allow_nonfinite;
+    long rows, max_rows;              /* rows written (all files' rows count once), their bound */
 } SpoolSim;
 
 void spool_error(const char *fmt, ...) SPOOL_PRINTF_LIKE(1, 2);
@@ -97,6 +114,10 @@ void spool_sim_warning(SpoolSim *s, const char *fmt, ...) SPOOL_PRINTF_LIKE(2, 3
 void spool_sim_inputs(const SpoolSim *s, double t, double *u);
 /* write one output row for the state x, d at t; 0, or 1 after an error */
 int spool_sim_row(SpoolSim *s, double t, const double *x, const double *d);
+/* 0 if v[0..n-1] are finite (or --allow-nonfinite), else 1 after an error
+   naming the first non-finite entry (what: "state", "output", "derivative of
+   state", ...), the time and the model's inputs at t */
+int spool_sim_finite(SpoolSim *s, double t, const char *what, const SpoolSignal *sig, const double *v, int n);
 /* the i-th output time after t0, i in [0, nout) */
 double spool_sim_tout(const SpoolSim *s, long i);
 /* m->event at t with the inputs u (at t): 1 if it changed x or d, 0 if not,

@@ -59,8 +59,10 @@ case_gear_rt() {
         && ok "spool report classifies i1.w only" || bad "report's table holds i2.w or lacks i1.w"
 }
 
+# The ratio outputs are 0/0 at rest (t = 0): --allow-nonfinite writes that row, max_rel skips it.
 case_planetary() {
     "$spool" run "$dir/planetary_ring_held.spool" --stop 1 --sample 0.05 --rtol 1e-10 --atol 1e-12 --no-progress \
+        --allow-nonfinite \
         --output "$tmp/pl.csv" || { bad "spool run failed"; return; }
     # ring held: (S + R) w_c = S w_s, so w_s / w_c = 1 + R/S = 134/56; the
     # ratio is computed from the constraint, so only the CSV's 10 digits
@@ -81,6 +83,7 @@ case_four_speed() {
         R) exact='-88 / 42'; pub=-2.095 ;;
         esac
         "$spool" run "$dir/four_speed_gear$g.spool" --stop 1 --sample 0.05 --rtol 1e-10 --atol 1e-12 --no-progress \
+            --allow-nonfinite \
             --output "$tmp/g$g.csv" || { bad "gear $g: spool run failed"; continue; }
         e=$(max_rel "$tmp/g$g.csv" ratio "$exact")
         le "$e" 1e-9 && ok "gear $g: w_in/w_out = $exact within $e relative (limit 1e-9)" || bad "gear $g: ratio error $e"

@@ -166,7 +166,7 @@ case_rig_stability() {
     if "$spool" run "$src/models/clutch_rig.spool" --solver euler --step 1ms --stop 2 --sample 1ms \
             --output "$tmp/euler.csv" --no-progress 2>"$tmp/euler.err"; then
         bad "explicit Euler at 1 ms ran to the end"
-    elif grep -q "became .* at t = " "$tmp/euler.err"; then
+    elif grep -q -e "became .* at t = " -e "state .* is -*[nai][anf][nf] at t = " "$tmp/euler.err"; then
         ok "explicit Euler at 1 ms fails: $(head -n 1 "$tmp/euler.err")"
     else
         bad "explicit Euler at 1 ms stopped, but not by a diverging state: $(head -n 1 "$tmp/euler.err")"

@@ -346,20 +346,22 @@ static void test_atomic_output(void)
 
     /* Euler at omega*h = 10 grows 10x a step: the run fails mid-way, after many rows */
     ASSERT(1, run(&spring_model, "--solver euler --set omega=1000 --step 0.01 --stop 10 --no-progress --output %s", out));
-    ASSERT_HAS(err, "spool: error: state '");
+    ASSERT_HAS(err, "spool: error: derivative of state 'v' of model 'spring' is ");
     ASSERT_HAS(err, "inf at t = ");
     ASSERT(0, file_exists(out));
     ASSERT(0, count_files("atomic.csv"));
 
     /* CVODE gives up mid-run on a growing oscillation (zeta < 0), after rows at t = 0 ... 12 */
     ASSERT(1, run(&spring_model, "--set zeta=-3 --stop 100 --no-progress --output %s", out));
-    ASSERT_HAS(err, "spool: error: CVODE: CVode failed (CV_");
-    ASSERT_HAS(err, "spool: error: integration stopped at t = ");
+    /* named in the model's terms: the state, the time, the parameters set (issue 12) */
+    ASSERT_HAS(err, "spool: error: derivative of state 'v' of model 'spring' is -inf at t = 12.");
+    ASSERT_HAS(err, "(CVODE CV_REPTD_RHSFUNC_ERR, step ");
+    ASSERT_HAS(err, "parameter set: zeta = -3");
     ASSERT(0, file_exists(out));
     ASSERT(0, count_files("atomic.csv"));
     /* and at its first call: tau = 0 makes the right-hand side infinite */
     ASSERT(1, run(&lag_model, "--set tau=0 --no-progress --output %s", out));
-    ASSERT_HAS(err, "spool: error: CVODE: CVode failed (CV_FIRST_RHSFUNC_ERR)");
+    ASSERT_HAS(err, "spool: error: derivative of state 'x' of model 'lag' is inf at t = 0 s (CVODE CV_FIRST_RHSFUNC_ERR");
     ASSERT(0, count_files("atomic.csv"));
 
     /* an earlier result survives a failed run untouched */

@@ -1,0 +1,227 @@
+#!/bin/sh
+# safety.sh: spool run as a hostile user tries it (issue 12): non-finite values, outputs that
+# would overwrite inputs, signals, row bounds, parameter bounds, FIFOs. Each case failed before
+# the fix it tests. usage: safety.sh SPOOL [CASE...]
+# shellcheck disable=SC2317  # the case_ functions are called by name
+set -u
+
+spool=$1
+shift
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-safety-XXXXXX") || exit 1
+trap 'rm -rf "$tmp"' EXIT
+failed=0
+
+run() {
+    "$spool" "$@" >"$tmp/out" 2>"$tmp/err"
+    echo $? >"$tmp/status"
+}
+fail() {
+    echo "FAIL ($case): $*"
+    echo "--- stdout:"; head -n 20 "$tmp/out"
+    echo "--- stderr:"; head -n 20 "$tmp/err"
+    failed=1
+}
+status_is() { [ "$(cat "$tmp/status")" = "$1" ] || fail "exit status $(cat "$tmp/status"), expected $1"; }
+err_has() { grep -q -e "$1" "$tmp/err" || fail "standard error lacks '$1'"; }
+absent() { [ ! -e "$1" ] || fail "'$1' exists"; }
+no_temp() { ls "$tmp" | grep -q 'tmp......$' && fail "a temporary output file was left: $(ls "$tmp")"; true; }
+
+# An output sqrt(x), 1/x with x = 1 - t: inf at t = 1, NaN after.
+nan_out_model() {
+    cat >"$tmp/nanout.spool" <<'MODEL'
+model NanOut {
+    state x = 1;
+    der(x) = -1;
+    output y = sqrt(x);
+    output r = 1/x;
+}
+MODEL
+}
+# der(z) = sqrt(x) with x crossing 0 at t = 1.
+nan_der_model() {
+    cat >"$tmp/nander.spool" <<'MODEL'
+model NanDer {
+    state x = 1;
+    state z = 0;
+    der(x) = -1;
+    der(z) = sqrt(x);
+    output zo = z;
+}
+MODEL
+}
+
+case_nonfinite_output() {
+    nan_out_model
+    for solver in cvode euler rk4 rt; do
+        run run "$tmp/nanout.spool" --solver $solver --stop 2 --sample 0.5 --no-progress -o "$tmp/o.csv"
+        status_is 1
+        err_has "output '[ry]' of model 'NanOut' is -*[nai][anf][nf] at t = 1 s"
+        err_has 'no result is written'
+        absent "$tmp/o.csv"; no_temp
+    done
+    # the opt-out writes them
+    run run "$tmp/nanout.spool" --stop 2 --sample 0.5 --no-progress --allow-nonfinite -o "$tmp/o.csv"
+    status_is 0
+    grep -q '^2,-*nan,-1$' "$tmp/o.csv" || fail "--allow-nonfinite did not write the NaN row"
+}
+
+case_nonfinite_derivative() {
+    nan_der_model
+    for solver in euler rk4; do
+        run run "$tmp/nander.spool" --solver $solver --stop 2 --sample 0.5 --no-progress -o "$tmp/o.csv"
+        status_is 1
+        err_has "derivative of state 'z' of model 'NanDer' is -*nan at t = 1.0"
+        absent "$tmp/o.csv"; no_temp
+    done
+    run run "$tmp/nander.spool" --stop 2 --sample 0.5 --no-progress -o "$tmp/o.csv"
+    status_is 1
+    err_has "model 'NanDer' is -*nan at t = 1 s"
+    absent "$tmp/o.csv"; no_temp
+}
+
+# der(z) = 1/x with x crossing 0: CVODE's corrector fails; the message names the state and time.
+case_cvode_failure_named() {
+    cat >"$tmp/inv.spool" <<'MODEL'
+model Inv {
+    state x = 1;
+    state z = 0;
+    der(x) = -1;
+    der(z) = 1/x;
+    output zo = z;
+}
+MODEL
+    run run "$tmp/inv.spool" --stop 2 --sample 0.5 --no-progress -o "$tmp/o.csv"
+    status_is 1
+    err_has "CVODE CV_CONV_FAILURE at t = 1 s, step .*: state 'z' of model 'Inv'"
+    absent "$tmp/o.csv"; no_temp
+}
+
+decay_model() {
+    cat >"$tmp/decay.spool" <<'MODEL'
+model Decay {
+    input u = 0;
+    parameter k: 1/s = 2;
+    state x: 1 = 1;
+    der(x) = -k * x + u;
+    output y = x;
+}
+MODEL
+    printf 'time,u\n0,0\n1,0\n' >"$tmp/in.csv"
+}
+
+# An output that is one of the run's inputs or the other output: exit 1, nothing written.
+case_output_is_input() {
+    decay_model
+    cp "$tmp/in.csv" "$tmp/in.orig"; cp "$tmp/decay.spool" "$tmp/decay.orig"
+    run run "$tmp/decay.spool" --input "$tmp/in.csv" -o "$tmp/in.csv" --no-progress
+    status_is 1; err_has 'the output is the input file'
+    cmp -s "$tmp/in.csv" "$tmp/in.orig" || fail "-o the --input file changed it"
+    run run "$tmp/decay.spool" -o "$tmp/decay.spool" --no-progress
+    status_is 1; err_has 'which the model was read from'
+    cmp -s "$tmp/decay.spool" "$tmp/decay.orig" || fail "-o the model changed it"
+    # through another name of the input (a symbolic link)
+    ln -s in.csv "$tmp/alias.csv"
+    run run "$tmp/decay.spool" --input "$tmp/in.csv" -o "$tmp/alias.csv" --no-progress
+    status_is 1; err_has 'the output is the input file'
+    cmp -s "$tmp/in.csv" "$tmp/in.orig" || fail "-o a link to the --input file changed it"
+    run run "$tmp/decay.spool" -o "$tmp/a.csv" --jacobians "$tmp/a.csv" --no-progress
+    status_is 1; err_has 'the --jacobians file is the output file'
+    absent "$tmp/a.csv"; no_temp
+}
+
+# An imported file and a table CSV are inputs too.
+case_output_is_import() {
+    mkdir -p "$tmp/lib"
+    cat >"$tmp/lib/gain.spool" <<'MODEL'
+component Gain {
+    parameter g = 2;
+}
+MODEL
+    printf '0,0\n1,1\n' >"$tmp/lib/tab.csv"
+    cat >"$tmp/top.spool" <<'MODEL'
+import "lib/gain.spool";
+model Top {
+    Gain a;
+    output y = a.g * table("lib/tab.csv", time);
+}
+MODEL
+    cp "$tmp/lib/gain.spool" "$tmp/gain.orig"; cp "$tmp/lib/tab.csv" "$tmp/tab.orig"
+    run run "$tmp/top.spool" --no-progress --stop 0.5 --sample 0.25
+    status_is 0
+    run run "$tmp/top.spool" -o "$tmp/lib/gain.spool" --no-progress
+    status_is 1; err_has 'which the model was read from'
+    cmp -s "$tmp/lib/gain.spool" "$tmp/gain.orig" || fail "-o the import changed it"
+    run run "$tmp/top.spool" --jacobians "$tmp/lib/tab.csv" --no-progress
+    status_is 1; err_has 'which the model was read from'
+    cmp -s "$tmp/lib/tab.csv" "$tmp/tab.orig" || fail "--jacobians the table changed it"
+}
+
+# A symbolic link is written through to its target (the link stays a link); the mode of a file
+# replaced is kept; a FIFO and /dev/stdout are written in place; a directory is refused.
+case_output_special() {
+    decay_model
+    echo old >"$tmp/target.csv"; chmod 640 "$tmp/target.csv"
+    ln -s target.csv "$tmp/link.csv"
+    run run "$tmp/decay.spool" -o "$tmp/link.csv" --no-progress --stop 0.1 --sample 0.05
+    status_is 0
+    [ -L "$tmp/link.csv" ] || fail "the symbolic link was replaced"
+    [ "$(head -n 1 "$tmp/target.csv")" = "time,y" ] || fail "the link's target was not written"
+    [ "$(stat -c %a "$tmp/target.csv")" = 640 ] || fail "the mode of the replaced file changed"
+    mkfifo "$tmp/fifo"
+    cat "$tmp/fifo" >"$tmp/fifo.out" &
+    reader=$!
+    run run "$tmp/decay.spool" -o "$tmp/fifo" --no-progress --stop 0.1 --sample 0.05
+    wait $reader
+    status_is 0
+    [ -p "$tmp/fifo" ] || fail "the FIFO was replaced"
+    [ "$(wc -l <"$tmp/fifo.out")" -eq 4 ] || fail "the FIFO's reader did not get the 4 lines"
+    "$spool" run "$tmp/decay.spool" -o /dev/stdout --no-progress --stop 0.1 --sample 0.05 >"$tmp/out" 2>"$tmp/err"
+    echo $? >"$tmp/status"
+    status_is 0
+    [ "$(wc -l <"$tmp/out")" -eq 4 ] || fail "-o /dev/stdout did not write the 4 lines"
+    mkdir "$tmp/dir.csv"
+    run run "$tmp/decay.spool" -o "$tmp/dir.csv" --no-progress
+    status_is 1; err_has 'is a directory'
+    no_temp
+}
+
+# The kill test: a 1000 s run over an existing result, stopped after 2 s; the previous result
+# intact, no temporary file or directory left, the simulator gone, exit 128 + the signal.
+# SIGINT goes to the process group (as Ctrl-C does), SIGTERM to spool alone.
+kill_test() {
+    sig=$1 target=$2 want=$3
+    decay_model
+    mkdir -p "$tmp/tmpdir"
+    echo previous >"$tmp/res.csv"
+    TMPDIR="$tmp/tmpdir" setsid "$spool" run "$tmp/decay.spool" -o "$tmp/res.csv" --no-progress \
+        --stop 1000 --sample 1e-4 >"$tmp/out" 2>"$tmp/err" &
+    pid=$!
+    sleep 2
+    ls "$tmp" | grep -q 'res.csv.tmp' || fail "after 2 s the run has no temporary output (too fast a machine?)"
+    if [ "$target" = group ]; then kill -"$sig" -"$pid"; else kill -"$sig" "$pid"; fi
+    wait "$pid"
+    echo $? >"$tmp/status"
+    status_is "$want"
+    sleep 1                                       # a stray simulator would rename by now
+    [ "$(cat "$tmp/res.csv")" = previous ] || fail "the previous result was overwritten"
+    no_temp
+    [ -z "$(ls -A "$tmp/tmpdir")" ] || fail "the build directory was left: $(ls "$tmp/tmpdir")"
+    pgrep -f "$tmp/tmpdir" >/dev/null && fail "the simulator still runs"
+    err_has 'previous output (if any) is kept'
+}
+case_kill_sigint() {
+    kill_test INT group 130
+}
+case_kill_sigterm() {
+    kill_test TERM spool 143
+}
+
+if [ $# -eq 0 ]; then
+    # shellcheck disable=SC2046  # one word per case name
+    set -- $(sed -n 's/^case_\([a-z0-9_]*\)() {$/\1/p' "$0")
+fi
+for case in "$@"; do
+    command -v "case_$case" >/dev/null 2>&1 || { echo "safety.sh: no case '$case'"; exit 2; }
+    "case_$case"
+done
+exit $failed
