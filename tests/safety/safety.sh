@@ -216,6 +216,37 @@ case_kill_sigterm() {
     kill_test TERM spool 143
 }
 
+# Event rows count against the row bound: an every-block at 1 ms over a huge span stops within
+# seconds (the rate after 131072 rows projects the total), --max-rows bounds and raises it, and
+# a grid too fine is refused before anything is written.
+case_row_bound() {
+    cat >"$tmp/tick.spool" <<'MODEL'
+model Tick {
+    discrete n = 0;
+    state x = 0;
+    der(x) = 1;
+    every 1 ms {
+        n = n + 1;
+    }
+    output y = n;
+}
+MODEL
+    run run "$tmp/tick.spool" --stop 1e6 --no-progress -o "$tmp/t.csv"
+    status_is 1; err_has 'event rows included); at that rate it would write about 2e+09 rows'
+    absent "$tmp/t.csv"; no_temp
+    run run "$tmp/tick.spool" --stop 1 --sample 0.5 --no-progress --max-rows 100 -o "$tmp/t.csv"
+    status_is 1; err_has 'has written 100 rows by t = 0.05 s, the bound (--max-rows 100)'
+    absent "$tmp/t.csv"
+    # the header, the row at t0 and two rows per event (before and after it) at 1 ms ... 1 s: 2002 lines
+    run run "$tmp/tick.spool" --stop 1 --sample 0.5 --no-progress --max-rows 5000 -o "$tmp/t.csv"
+    status_is 0
+    [ "$(wc -l <"$tmp/t.csv")" -eq 2002 ] || fail "expected 2002 lines, got $(wc -l <"$tmp/t.csv")"
+    rm -f "$tmp/t.csv"
+    run run "$tmp/tick.spool" --stop 1e300 --sample 1ms --no-progress -o "$tmp/t.csv"
+    status_is 1; err_has 'would write 1e+303 rows, more than the bound'
+    absent "$tmp/t.csv"
+}
+
 if [ $# -eq 0 ]; then
     # shellcheck disable=SC2046  # one word per case name
     set -- $(sed -n 's/^case_\([a-z0-9_]*\)() {$/\1/p' "$0")
