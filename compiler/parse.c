@@ -2,6 +2,7 @@
 ** parse.c: load a source file and run the scanner and parser over it.
 ** Each call owns its own scanner: there is no parser state outside it.
 */
+#define _POSIX_C_SOURCE 200809L                  /* open_regular: O_CLOEXEC, fdopen */
 #include "spoolc.h"
 #include "parse_int.h"
 #include "parser.h"
@@ -10,8 +11,11 @@
 #include "lexer.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 static Node *parse_text(Arena *a, int file, const char *text, int len)
 {
@@ -43,14 +47,43 @@ static Node *parse_text(Arena *a, int file, const char *text, int len)
 
 /* Read the whole file into the arena; NUL bytes are rejected by the scanner
    as stray bytes, so the text may be treated as a C string for printing. */
+/* Open path for reading only if it is a regular file: opening a FIFO
+   without O_NONBLOCK would wait for a writer, and a device never ends.
+   NULL with errno set (EINVAL for a file that is not regular). */
+static FILE *open_regular(const char *path)
+{
+    struct stat st;
+    FILE *f;
+    int fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0)
+        return NULL;
+    if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || fcntl(fd, F_SETFL, 0) != 0) {
+        int err = fstat(fd, &st) == 0 && !S_ISREG(st.st_mode) ? EINVAL : errno;
+        close(fd);
+        errno = err;
+        return NULL;
+    }
+    f = fdopen(fd, "rb");
+    if (!f)
+        close(fd);
+    return f;
+}
+
 Node *parse_file(Arena *a, const char *path, Span from)
 {
-    FILE *f = fopen(path, "rb");
+    FILE *f = open_regular(path);
     char *text;
     long n;
     size_t got;
     int file;
 
+    if (!f && errno == EINVAL) {
+        if (from.file >= 0)
+            diag_error(from, "cannot read '%s': not a regular file", path);
+        else
+            diag_plain_error("cannot read '%s': not a regular file", path);
+        return NULL;
+    }
     if (!f) {
         if (from.file >= 0)
             diag_error(from, "cannot open '%s': %s", path, strerror(errno));

@@ -9,6 +9,7 @@
 #include <limits.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 Node *sema_lookup(const Program *p, const char *name)
 {
@@ -80,22 +81,18 @@ static char *normalize_path(Arena *a, const char *path)
 /* Resolve an import: beside the importing file first, then each -I dir. */
 static char *resolve_import(const Program *p, Arena *a, const char *from, const char *name)
 {
-    FILE *f;
     char *cand;
     int i;
     if (name[0] == '/')
         return arena_strdup(a, name);
+    /* access, not fopen: opening a FIFO to probe it would wait for a writer */
     cand = normalize_path(a, arena_printf(a, "%s/%s", dir_of(a, from), name));
-    if ((f = fopen(cand, "rb")) != NULL) {
-        fclose(f);
+    if (access(cand, R_OK) == 0)
         return cand;
-    }
     for (i = 0; i < p->ninclude; i++) {
         char *c2 = normalize_path(a, arena_printf(a, "%s/%s", p->include[i], name));
-        if ((f = fopen(c2, "rb")) != NULL) {
-            fclose(f);
+        if (access(c2, R_OK) == 0)
             return c2;
-        }
     }
     return cand;                                  /* reported by parse_file */
 }

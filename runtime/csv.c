@@ -201,6 +201,7 @@ int spool_table_read(SpoolTable *tab, const SpoolModel *m, const char *path)
     size_t linecap = 0;
     Cells c = { NULL, 0, 0 };
     long ln = 0;
+    ssize_t got;
     int cap = 0, rc = 1, have_header = 0;
 
     memset(tab, 0, sizeof *tab);
@@ -215,8 +216,14 @@ int spool_table_read(SpoolTable *tab, const SpoolModel *m, const char *path)
         spool_error("%s: cannot open input: %s", path, strerror(errno));
         goto done;
     }
-    while (getline(&line, &linecap, f) != -1) {
+    while ((got = getline(&line, &linecap, f)) != -1) {
         ln++;
+        /* a NUL byte would end the cell early ("16\0 00" read as 16) */
+        if (strlen(line) != (size_t)got) {
+            spool_error("%s:%ld: a NUL byte at column %d; the file is not a text CSV", path, ln,
+                        (int)strlen(line) + 1);
+            goto done;
+        }
         if (!have_header) {
             if (line_is_blank(line)) {
                 spool_error("%s:%ld: expected a header line of signal names, found an empty line", path, ln);

@@ -247,6 +247,28 @@ MODEL
     absent "$tmp/t.csv"
 }
 
+# Importing a FIFO, or checking one, refuses it at once instead of waiting for a writer
+# (timeout 10 s: a hang fails the case, a refusal takes milliseconds).
+case_import_fifo() {
+    mkfifo "$tmp/lib.spool"
+    printf 'import "lib.spool";\nmodel M {\n    input u = 0;\n    output y = u;\n}\n' >"$tmp/imp.spool"
+    timeout 10 "$spool" check "$tmp/imp.spool" >"$tmp/out" 2>"$tmp/err"
+    echo $? >"$tmp/status"
+    status_is 1
+    err_has "imp.spool:1:1: error: cannot read '.*lib.spool': not a regular file"
+    timeout 10 "$spool" check "$tmp/lib.spool" >"$tmp/out" 2>"$tmp/err"
+    echo $? >"$tmp/status"
+    status_is 1; err_has "cannot read '.*lib.spool': not a regular file"
+}
+
+# A NUL byte inside a CSV cell ("16\0 00") is refused with file:line, not read as 16.
+case_csv_nul() {
+    decay_model
+    printf 'time,u\n0,16\000 00\n1,0\n' >"$tmp/nul.csv"
+    run run "$tmp/decay.spool" --input "$tmp/nul.csv" --no-progress
+    status_is 1; err_has 'nul.csv:2: a NUL byte at column 5'
+}
+
 if [ $# -eq 0 ]; then
     # shellcheck disable=SC2046  # one word per case name
     set -- $(sed -n 's/^case_\([a-z0-9_]*\)() {$/\1/p' "$0")
