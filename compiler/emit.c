@@ -2044,6 +2044,41 @@ static void emit_outputs(Emit *em, FILE *f)
     fprintf(f, "}\n\n");
 }
 
+/* Does some parameter declare bounds (@min, @max, @positive)? */
+static int param_bounds_used(const FlatSystem *fs, const Emit *em)
+{
+    int i;
+    for (i = 0; i < fs->nvars; i++)
+        if (em->role[i] == ROLE_P && fs->vars[i].has_bounds)
+            return 1;
+    return 0;
+}
+
+/* p_lo, p_hi: the bounds of every parameter in sig_params order, for the
+   runtime's check after --set and derive; -DBL_MAX/DBL_MAX (as literals) for none. */
+static void emit_param_bounds(Emit *em, FILE *f)
+{
+    const FlatSystem *fs = em->fs;
+    int i, k, n;
+    if (!param_bounds_used(fs, em))
+        return;
+    fputs("#define NO_BOUND 1.7976931348623157e308       /* DBL_MAX: no bound */\n", f);
+    for (k = 0; k < 2; k++) {
+        fprintf(f, "static const double p_%s[] = {", k ? "hi" : "lo");
+        for (i = 0, n = 0; i < fs->nvars; i++)
+            if (em->role[i] == ROLE_P) {
+                double b = k ? fs->vars[i].hi : fs->vars[i].lo;
+                fputs(n++ % 6 ? " " : "\n    ", f);
+                if (!fs->vars[i].has_bounds || isinf(b))
+                    fputs(k ? "NO_BOUND," : "-NO_BOUND,", f);
+                else
+                    fprintf(f, "%.17g,", b);
+            }
+        fputs("\n    0\n};\n", f);
+    }
+    fputs("#undef NO_BOUND\n", f);
+}
+
 static void name_table(Emit *em, FILE *f, const char *what, Role r)
 {
     const FlatSystem *fs = em->fs;
@@ -2156,6 +2191,7 @@ static void emit_glue(Emit *em, FILE *f)
     SIGS("params", ROLE_P, em->role[i] == ROLE_P)
     SIGS("vars", ROLE_W, fs->vars[i].kind == VK_STATE || fs->vars[i].kind == VK_ALG)
 #undef SIGS
+    emit_param_bounds(em, f);
     for (i = 0; i < fs->nvars; i++)
         if (fs->vars[i].kind == VK_STATE || fs->vars[i].kind == VK_ALG)
             nw++;
@@ -2308,7 +2344,8 @@ static void emit_glue(Emit *em, FILE *f)
         fprintf(f, "    %d, sig_ieqs, ieq_state, g_init_check,\n", em->s->ninit);
     else
         fprintf(f, "    0, NULL, NULL, NULL,\n");
-    fprintf(f, "    %d, sig_conds, g_event_flips\n};\n", fs->nwhens + em->nheld);
+    fprintf(f, "    %d, sig_conds, g_event_flips,\n", fs->nwhens + em->nheld);
+    fprintf(f, "    %s\n};\n", param_bounds_used(fs, em) ? "p_lo, p_hi" : "NULL, NULL");
 }
 
 /* Everything the emitter derives before writing: fields, Newton warm

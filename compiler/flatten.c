@@ -559,7 +559,7 @@ static Inst *instantiate(Ctx *cx, Node *comp, const char *path, Inst *parent, No
 
     for (i = 0; i < in->members->n; i++) {
         Node *m = in->members->v[i];
-        if (m->kind != NK_STATE && m->kind != NK_INSTANCE && m->annots.n > 0)
+        if (m->kind != NK_STATE && m->kind != NK_INSTANCE && m->kind != NK_PARAM && m->annots.n > 0)
             ferr(cx, m->annots.v[0]->span, "annotations apply to states and instances, not to a %s",
                  ast_kind_name(m->kind));
         if (m->c && declares(m))
@@ -1862,6 +1862,64 @@ static void conv_initial(Ctx *cx, Inst *in, Node *m)
     }
 }
 
+
+/* The text of a parameter's bounds, "> 0", ">= 1e-06, <= 1", for messages. */
+static const char *bounds_text(Ctx *cx, const FlatVar *v)
+{
+    const char *lo = v->lo == nextafter(0.0, 1.0) ? "> 0" : v->lo > -HUGE_VAL ? arena_printf(cx->a, ">= %g", v->lo) : NULL;
+    const char *hi = v->hi < HUGE_VAL ? arena_printf(cx->a, "<= %g", v->hi) : NULL;
+    return lo && hi ? arena_printf(cx->a, "%s and %s", lo, hi) : lo ? lo : hi ? hi : "";
+}
+
+/*
+** Rule: a parameter may declare bounds: @min(X) (value >= X), @max(X)
+** (value <= X), @positive (value > 0), X a constant in SI units or with a
+** unit (1 bar). A value known here (the default or a modifier) outside them
+** is an error at that value; the runtime checks every parameter again after
+** --set and the derived parameters (run.c).
+*/
+static void param_bounds(Ctx *cx, Inst *in, Sym *s, FlatVar *v)
+{
+    int j;
+    double c;
+    v->lo = -HUGE_VAL;
+    v->hi = HUGE_VAL;
+    for (j = 0; j < s->decl->annots.n; j++) {
+        Node *an = s->decl->annots.v[j];
+        double b;
+        int is_min = strcmp(an->name, "min") == 0, is_max = strcmp(an->name, "max") == 0;
+        if (strcmp(an->name, "positive") == 0 && an->list.n == 0) {
+            v->lo = v->lo > nextafter(0.0, 1.0) ? v->lo : nextafter(0.0, 1.0);
+        } else if (is_min || is_max) {
+            if (an->list.n != 1 || !expr_const_value(conv(cx, in, NULL, an->list.v[0]).e, &b) || !isfinite(b)) {
+                ferr(cx, an->span, "@%s takes one constant", an->name);
+                continue;
+            }
+            if (is_min && b > v->lo)
+                v->lo = b;
+            if (is_max && b < v->hi)
+                v->hi = b;
+        } else {
+            ferr(cx, an->name_span, "unknown annotation '@%s' on a parameter; known: @min(value), @max(value), @positive",
+                 an->name);
+            continue;
+        }
+        v->has_bounds = 1;
+    }
+    if (!v->has_bounds)
+        return;
+    if (v->lo > v->hi) {
+        ferr(cx, s->decl->annots.v[0]->span, "the bounds of parameter '%s' leave no value (%s)", s->name,
+             bounds_text(cx, v));
+        return;
+    }
+    if (v->start && expr_const_value(v->start, &c) && !(c >= v->lo && c <= v->hi)) {
+        ferr(cx, v->start_span.file >= 0 ? v->start_span : s->decl->name_span,
+             "parameter '%s' = %g is outside its bounds: it must be %s", v->name, c, bounds_text(cx, v));
+        diag_note(s->decl->annots.v[0]->span, "bounds declared here");
+    }
+}
+
 /* A state without a start value needs an initial equation: without any in
    the model that is the old error at once; with some, sched_init_system
    checks that one determines it, and 0 is Newton's first guess. */
@@ -1892,6 +1950,7 @@ static void conv_instance(Ctx *cx, Inst *in)
         switch (s->kind) {
         case SYM_PARAM:
             bind_value(cx, in, s, "parameter");
+            param_bounds(cx, in, s, v);
             if (!v->start && ferr(cx, s->decl->name_span, "parameter '%s' has no value", s->name) && in->inst_node)
                 diag_note(in->inst_node->name_span, "give it one with a modifier: %s %s(%s = ...)", in->comp->name,
                           in->inst_node->name, s->name);

@@ -375,6 +375,8 @@ typedef struct FlatVar {
     int index_role;                               /* IX_*: what index reduction made of it */
     const char *type_name;                        /* "Integer", an enumeration's name, or NULL: Real */
     int no_start;                                 /* state declared without a start value: an initial equation must determine it (start 0 is Newton's guess) */
+    int has_bounds;                               /* parameter with @min/@max/@positive: lo <= value <= hi */
+    double lo, hi;                                /* @positive is lo = the least positive double */
 } FlatVar;
 
 typedef struct FlatEq {

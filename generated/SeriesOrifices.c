@@ -42,8 +42,8 @@ void SeriesOrifices_params_derive(SeriesOrifices_params *p)
     p->_o1_dp_lamo1_dp_lam = p->o1_dp_lam*p->o1_dp_lam;
     p->_o2_Ao2_Cdsqrt_2o2_rho = p->o2_A*p->o2_Cd*sqrt(2.0/p->o2_rho);
     p->_o2_dp_lamo2_dp_lam = p->o2_dp_lam*p->o2_dp_lam;
-    const double t24 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
-    p->__o1_Ao1_Cdsqrt_2o1_rho = -t24;
+    const double t25 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
+    p->__o1_Ao1_Cdsqrt_2o1_rho = -t25;
     p->_1vol_gamma = 1.0/p->vol_gamma;
 }
 

@@ -65,6 +65,22 @@ static const SpoolSignal sig_vars[] = {
     {"q", "m3/s", ""},
     {NULL, NULL, NULL}
 };
+#define NO_BOUND 1.7976931348623157e308       /* DBL_MAX: no bound */
+static const double p_lo[] = {
+    -NO_BOUND, 4.9406564584124654e-324, 4.9406564584124654e-324, 4.9406564584124654e-324, -NO_BOUND, 4.9406564584124654e-324,
+    4.9406564584124654e-324, 4.9406564584124654e-324, -NO_BOUND, 4.9406564584124654e-324, 4.9406564584124654e-324, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    0
+};
+static const double p_hi[] = {
+    NO_BOUND, NO_BOUND, 1, NO_BOUND, NO_BOUND, NO_BOUND,
+    1, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND,
+    0
+};
+#undef NO_BOUND
 static const SpoolSignal sig_outputs[] = {
     {"p_node", "Pa", ""},
     {"p_vol", "Pa", ""},
@@ -151,5 +167,6 @@ const SpoolModel SeriesOrifices_model = {
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
     g_outputs, NULL,
     0, NULL, NULL, NULL,
-    0, sig_conds, g_event_flips
+    0, sig_conds, g_event_flips,
+    p_lo, p_hi
 };

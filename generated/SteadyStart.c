@@ -46,8 +46,8 @@ void SteadyStart_params_derive(SteadyStart_params *p)
     p->_o2_dp_lamo2_dp_lam = p->o2_dp_lam*p->o2_dp_lam;
     p->_1vol_gamma = 1.0/p->vol_gamma;
     p->_2lag_k = 2.0*p->lag_k;
-    const double t28 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
-    p->__o1_Ao1_Cdsqrt_2o1_rho = -t28;
+    const double t29 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
+    p->__o1_Ao1_Cdsqrt_2o1_rho = -t29;
     p->_1lag_T = -1.0/p->lag_T;
 }
 
@@ -106,17 +106,17 @@ static void SteadyStart_init_newton(double t, const SteadyStart_inputs *u, const
     const double t83 = p->o2_dp_lam*p->o2_dp_lam;
     const double t144 = sqrt(t83 + x->vol_p*x->vol_p);
     const double t145 = sqrt(t144);
-    const double t28 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
+    const double t29 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
     const double t127 = p->src_p - x->vol_p;
-    const double t128 = t28*t127;
-    const double t31 = p->o1_dp_lam*p->o1_dp_lam;
-    const double t131 = sqrt(t31 + t127*t127);
+    const double t128 = t29*t127;
+    const double t32 = p->o1_dp_lam*p->o1_dp_lam;
+    const double t131 = sqrt(t32 + t127*t127);
     const double t132 = sqrt(t131);
     const double t150 = -(t141/t145 - t128/t132);
     r[0] = t65*t150;  /* examples/steady_start.spool:30 */
     const double t152 = 2.0*p->lag_k;
     r[1] = (t152 - x->lag_y)/p->lag_T;  /* examples/steady_start.spool:31 */
-    const double t155 = -t28;
+    const double t155 = -t29;
     const double t193 = p->vol_beta0*(p->vol_R*(-(1.0/t52*(t54*t55))));
     J[0] = t65*(-(t80/t145 - t141*((x->vol_p + x->vol_p)/(2.0*t144)/(2.0*t145))/(t145*t145) - (t155/t132 - t128*((-t127 - t127)/(2.0*t131)/(2.0*t132))/(t132*t132)))) + t150*((t193/t62 - t58*(t193/t60 - p->vol_gamma*t59/(t60*t60))/(t62*t62))/p->vol_V);
     J[1] = 0.0;

@@ -5,6 +5,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "spoolrt.h"
 
+#include <float.h>
 #include <limits.h>
 #include <math.h>
 #include <stdarg.h>
@@ -392,6 +393,33 @@ static int check_overrides_kept(const SpoolModel *m, const SpoolRunOptions *o, c
     return 0;
 }
 
+/* Every parameter inside its declared bounds, after --set and derive(): a
+   negative volume or mass would run to meaningless results. */
+static int check_bounds(const SpoolModel *m, const SpoolRunOptions *o, const double *p)
+{
+    int j, i, set;
+    char lo[48] = "", hi[48] = "";
+    if (!m->p_lo || !m->p_hi)
+        return 0;
+    for (j = 0; j < m->n_p; j++) {
+        if (p[j] >= m->p_lo[j] && p[j] <= m->p_hi[j])
+            continue;
+        for (i = 0, set = 0; i < o->nset; i++)
+            set |= strcmp(o->set_names[i], m->params[j].name) == 0;
+        if (m->p_lo[j] > 0 && nextafter(m->p_lo[j], 0) == 0)
+            snprintf(lo, sizeof lo, "> 0");
+        else if (m->p_lo[j] > -DBL_MAX)
+            snprintf(lo, sizeof lo, ">= %.10g", m->p_lo[j]);
+        if (m->p_hi[j] < DBL_MAX)
+            snprintf(hi, sizeof hi, "<= %.10g", m->p_hi[j]);
+        spool_error("parameter '%s' = %.10g%s%s is outside its bounds: it must be %s%s%s (%s); nothing is run",
+                    m->params[j].name, p[j], m->params[j].unit[0] ? " " : "", m->params[j].unit, lo, lo[0] && hi[0] ? " and " : "", hi,
+                    set ? "set by --set" : "computed from other parameters or its default");
+        return 1;
+    }
+    return 0;
+}
+
 static int apply_overrides(const SpoolModel *m, const SpoolRunOptions *o, double *p)
 {
     int i, j;
@@ -490,7 +518,7 @@ int spool_run(const SpoolModel *m, const SpoolRunOptions *o)
         goto done;
     if (m->derive)
         m->derive(p);
-    if (check_overrides_kept(m, o, p) != 0)
+    if (check_overrides_kept(m, o, p) != 0 || check_bounds(m, o, p) != 0)
         goto done;
     s.p = p;
     s.u = u;

@@ -83,6 +83,10 @@ typedef struct SpoolModel {
     /* after event() returned -1: flip[k] = 1 (flip holds n_cond) for each
        condition still changing over a few more passes; may be NULL */
     void (*event_flips)(double t, double *x, double *d, const double *u, const double *p, int *flip);
+    /* Parameter bounds (@min, @max, @positive), n_p each, or NULL for none:
+       p_lo[j] <= p[j] <= p_hi[j]; @positive is p_lo = the least positive
+       double (4.9e-324), so that >= means > 0; -DBL_MAX/DBL_MAX: unbounded */
+    const double *p_lo, *p_hi;
 } SpoolModel;
 
 /* ---- runtime services (libspoolrt) ---- */

@@ -269,6 +269,20 @@ case_csv_nul() {
     status_is 1; err_has 'nul.csv:2: a NUL byte at column 5'
 }
 
+# Parameter bounds: the library's Volume declares V @positive, Orifice Cd @positive @max(1);
+# --set outside them is refused before anything runs, inside them runs.
+case_parameter_bounds() {
+    rig="$(dirname "$0")/../../models/clutch_rig.spool"
+    run run "$rig" --set pipe.V=-1e-3 --stop 1ms --no-progress -o "$tmp/r.csv"
+    status_is 1
+    err_has "parameter 'pipe.V' = -0.001 m3 is outside its bounds: it must be > 0 (set by --set); nothing is run"
+    absent "$tmp/r.csv"; no_temp
+    run run "$rig" --set pipe.V=0 --stop 1ms --no-progress -o "$tmp/r.csv"
+    status_is 1; err_has "it must be > 0"
+    run run "$rig" --set pipe.V=2e-3 --stop 1ms --sample 1ms --no-progress -o "$tmp/r.csv"
+    status_is 0
+}
+
 if [ $# -eq 0 ]; then
     # shellcheck disable=SC2046  # one word per case name
     set -- $(sed -n 's/^case_\([a-z0-9_]*\)() {$/\1/p' "$0")
