@@ -14,6 +14,12 @@ if(SPOOL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
+# The fuzz build (tests/fuzz/fuzz.sh configures it with clang): the front end instrumented for libFuzzer.
+option(SPOOL_FUZZ "Build the libFuzzer target spool_fuzz (clang only)" OFF)
+if(SPOOL_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 add_compile_options(-Wall -Wextra)
 
 find_package(FLEX 2.6 REQUIRED)

@@ -413,7 +413,8 @@ static int check_bounds(const SpoolModel *m, const SpoolRunOptions *o, const dou
         if (m->p_hi[j] < DBL_MAX)
             snprintf(hi, sizeof hi, "<= %.10g", m->p_hi[j]);
         spool_error("parameter '%s' = %.10g%s%s is outside its bounds: it must be %s%s%s (%s); nothing is run",
-                    m->params[j].name, p[j], m->params[j].unit[0] ? " " : "", m->params[j].unit, lo, lo[0] && hi[0] ? " and " : "", hi,
+                    m->params[j].name, p[j], m->params[j].unit[0] && strcmp(m->params[j].unit, "1") != 0 ? " " : "",
+                    strcmp(m->params[j].unit, "1") != 0 ? m->params[j].unit : "", lo, lo[0] && hi[0] ? " and " : "", hi,
                     set ? "set by --set" : "computed from other parameters or its default");
         return 1;
     }
