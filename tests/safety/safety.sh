@@ -283,6 +283,16 @@ case_parameter_bounds() {
     status_is 0
 }
 
+# A model without equations: schedule.c copied from fs->eqs == NULL with length 0, which UBSan
+# reports (this case fails in the sanitizer build, make sanitize, without the guard).
+case_no_equations() {
+    printf 'model M {\n    input u = 0;\n}\n' >"$tmp/empty.spool"
+    run check "$tmp/empty.spool"
+    status_is 0
+    run compile "$tmp/empty.spool" -o "$tmp/empty"
+    status_is 0
+}
+
 if [ $# -eq 0 ]; then
     # shellcheck disable=SC2046  # one word per case name
     set -- $(sed -n 's/^case_\([a-z0-9_]*\)() {$/\1/p' "$0")
