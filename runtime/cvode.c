@@ -126,15 +126,17 @@ static void cv_explain(Cv *c, void *mem, SUNContext ctx, int flag, double tret)
                         c->bad_t, name ? name : "?", h);
     else if (flag == CV_CONV_FAILURE && (k = cv_fastest_state(c, mem, ctx, tcur, &err)) >= 0)
         spool_sim_error(s, "CVODE %s at t = %.10g s, step %.3g s: state '%s' of model '%s' changes fastest "
-                        "(derivative %.3g %s/s at %s = %.10g %s); the run stops and no result is written",
-                        name ? name : "?", tcur, h, m->states[k].name, m->name, err, m->states[k].unit,
-                        m->states[k].name, NV_Ith_S(c->y, k), m->states[k].unit);
+                        "(derivative %.3g %s/s at %s = %.10g%s%s); the run stops and no result is written",
+                        name ? name : "?", tcur, h, m->states[k].name, m->name, err,
+                        m->states[k].unit[0] ? m->states[k].unit : "1", m->states[k].name, NV_Ith_S(c->y, k),
+                        m->states[k].unit[0] ? " " : "", m->states[k].unit);
     else if ((flag == CV_ERR_FAILURE || flag == CV_TOO_MUCH_WORK) &&
              (k = cv_worst_state(mem, m, ctx, &err)) >= 0)
         spool_sim_error(s, "CVODE %s at t = %.10g s, step %.3g s: state '%s' of model '%s' has the largest "
-                        "error estimate (%.3g %s, = %.10g %s); the run stops and no result is written",
-                        name ? name : "?", tcur, h, m->states[k].name, m->name, err, m->states[k].unit,
-                        NV_Ith_S(c->y, k), m->states[k].unit);
+                        "error estimate (%.3g%s%s, at %s = %.10g%s%s); the run stops and no result is written",
+                        name ? name : "?", tcur, h, m->states[k].name, m->name, err,
+                        m->states[k].unit[0] ? " " : "", m->states[k].unit, m->states[k].name, NV_Ith_S(c->y, k),
+                        m->states[k].unit[0] ? " " : "", m->states[k].unit);
     else
         spool_sim_error(s, "CVODE %s at t = %.10g s, step %.3g s; the run stops and no result is written",
                         name ? name : "?", tcur, h);

@@ -293,6 +293,24 @@ case_no_equations() {
     status_is 0
 }
 
+# CVODE's step limit (100000 steps per output interval) on a fast oscillator: the message names
+# the state with the largest error estimate, the time and the step; no file is left.
+case_cvode_too_much_work() {
+    cat >"$tmp/osc.spool" <<'MODEL'
+model Osc {
+    state x = 1;
+    state v = 0;
+    der(x) = v;
+    der(v) = -1e8 * x;
+    output y = x;
+}
+MODEL
+    run run "$tmp/osc.spool" --stop 100 --sample 100 --rtol 1e-10 --no-progress -o "$tmp/o.csv"
+    status_is 1
+    err_has "CVODE CV_TOO_MUCH_WORK at t = .* s, step .* s: state '[xv]' of model 'Osc' has the largest error estimate"
+    absent "$tmp/o.csv"; no_temp
+}
+
 if [ $# -eq 0 ]; then
     # shellcheck disable=SC2046  # one word per case name
     set -- $(sed -n 's/^case_\([a-z0-9_]*\)() {$/\1/p' "$0")
