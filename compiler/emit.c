@@ -206,6 +206,8 @@ static void struct_of(Emit *em, FILE *f, Role r, const char *tname, const char *
     fprintf(f, "} %s_%s;\n\n", em->M, tname);
 }
 
+static int emit_jac_is_sparse(const Schedule *s);
+
 static void emit_header(Emit *em, FILE *f)
 {
     const FlatSystem *fs = em->fs;
@@ -283,6 +285,15 @@ static void emit_header(Emit *em, FILE *f)
                "    const %s_params *p, double *jac);\n", M, M, M, M, M);
     fprintf(f, "void %s_roots(double t, const %s_state *x, %s_discrete *d, const %s_inputs *u,\n"
                "    const %s_params *p, double *g);\n", M, M, M, M, M);
+    if (emit_jac_is_sparse(em->s)) {
+        fprintf(f, "/* The Jacobian over its %zu structural nonzeros, compressed sparse column (as SUNDIALS'\n"
+                   "   CSC matrices): column j's entries are val[k], row rowval[k], for k in colptr[j] ..\n"
+                   "   colptr[j+1]-1 (colptr has %s_NX + 1 entries, rowval %s_JAC_NNZ). */\n", em->s->jac_nnz, M, M);
+        fprintf(f, "#define %s_JAC_NNZ %zu\n", M, em->s->jac_nnz);
+        fprintf(f, "void %s_jac_pattern(long *colptr, long *rowval);\n", M);
+        fprintf(f, "int %s_jac_csc(double t, const %s_state *x, %s_discrete *d, const %s_inputs *u,\n"
+                   "    const %s_params *p, double *val);\n", M, M, M, M, M);
+    }
     fprintf(f, "/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */\n");
     fprintf(f, "int %s_event(double t, %s_state *x, %s_discrete *d, const %s_inputs *u, const %s_params *p);\n", M, M,
             M, M, M);
@@ -469,6 +480,7 @@ static void collect_held(Emit *em, Expr *e)
 static void collect_held_schedule(Emit *em, const Schedule *sch)
 {
     int i, j;
+    size_t k;
     for (i = 0; i < sch->nsteps; i++) {
         const SchedStep *st = &sch->steps[i];
         for (j = 0; j < st->n; j++)
@@ -480,6 +492,8 @@ static void collect_held_schedule(Emit *em, const Schedule *sch)
         collect_held(em, sch->der[i]);
     for (i = 0; sch->jac && i < sch->nstates * sch->nstates; i++)
         collect_held(em, sch->jac[i]);
+    for (k = 0; !sch->jac && sch->jac_val && k < sch->jac_nnz; k++)
+        collect_held(em, sch->jac_val[k]);
 }
 
 /* assignments "target = expr;" with CSE temporaries in one C block */
@@ -1625,12 +1639,115 @@ static void emit_step_symbolic(Emit *em, FILE *f)
     fprintf(f, "}\n\n");
 }
 
+/* A Jacobian of more than EMIT_JAC_SPARSE_MIN states is emitted over its
+   structural nonzeros (NAME_jac zeroes the dense matrix and sets them;
+   NAME_jac_csc fills their values in CSC order, NAME_jac_pattern their
+   positions), so the C grows with the nonzeros, not with nstates^2. */
+#define EMIT_JAC_SPARSE_MIN 16
+
+static int emit_jac_is_sparse(const Schedule *s)
+{
+    return s->jac_colptr && s->nstates > EMIT_JAC_SPARSE_MIN;
+}
+
+/* Rule: the nonzeros are emitted in parts of EMIT_JAC_PART of them (CSC
+   order), each a static function with its own CSE scope writing val[0..]:
+   gcc's time grows faster than linearly with a function's size, so one
+   function holding every nonzero of a 1000-state chain takes minutes at -O2.
+   NAME_jac_csc calls each part on its slice of val; NAME_jac calls it on a
+   local buffer and scatters into the dense matrix, so the expressions are
+   emitted once. */
+#define EMIT_JAC_PART 128
+
+static void emit_jac_parts(Emit *em, FILE *f)
+{
+    const Schedule *s = em->s;
+    size_t k, k0;
+    int j = 0, part;
+    for (k0 = 0, part = 0; k0 < s->jac_nnz; k0 += EMIT_JAC_PART, part++) {
+        size_t k1 = k0 + EMIT_JAC_PART < s->jac_nnz ? k0 + EMIT_JAC_PART : s->jac_nnz;
+        fprintf(f, "static ");
+        fn_head(em, f, "void", arena_printf(em->a, "jac_part%d", part), ", double *val");
+        fprintf(f, "    (void)t; (void)x; (void)d; (void)u; (void)p;\n");
+        scope_reset(em);
+        for (k = k0; k < k1; k++)
+            cse_add_root(em->cse, s->jac_val[k]);
+        for (k = k0; k < k1; k++) {
+            const Expr *e = s->jac_val[k];
+            int i = s->jac_row[k];
+            while (s->jac_colptr[j + 1] <= k)
+                j++;
+            print_expr(em, f, e, "    ");
+            fprintf(f, "    val[%zu] = ", k - k0);
+            cse_print_c(em->cse, f, e, namer, em, "double");
+            fprintf(f, ";  /* d der(%s) / d %s */\n", em->fs->vars[s->states[i]].name,
+                    em->fs->vars[s->states[j]].name);
+        }
+        fprintf(f, "}\n\n");
+    }
+}
+
+static void emit_jac_scatter(Emit *em, FILE *f)
+{
+    const Schedule *s = em->s;
+    size_t n = (size_t)s->nstates, k, k0;
+    int j = 0, part;
+    fprintf(f, "    /* dense position i + j*%zu of each nonzero, in CSC order */\n", n);
+    fprintf(f, "    static const long at[%zu] = {", s->jac_nnz ? s->jac_nnz : 1);
+    for (k = 0; k < s->jac_nnz; k++) {
+        while (s->jac_colptr[j + 1] <= k)
+            j++;
+        fprintf(f, "%s%zu", k ? (k % 12 ? ", " : ",\n        ") : "", (size_t)s->jac_row[k] + (size_t)j * n);
+    }
+    fprintf(f, "%s};\n    double val[%d];\n    long r, c, k;\n", s->jac_nnz ? "" : "0", EMIT_JAC_PART);
+    fprintf(f, "    for (c = 0; c < %zu; c++)\n        for (r = 0; r < %zu; r++)\n            jac[r + c * %zuL] = 0.0;\n", n,
+            n, n);
+    for (k0 = 0, part = 0; k0 < s->jac_nnz; k0 += EMIT_JAC_PART, part++) {
+        size_t k1 = k0 + EMIT_JAC_PART < s->jac_nnz ? k0 + EMIT_JAC_PART : s->jac_nnz;
+        fprintf(f, "    %s_jac_part%d(t, x, d, u, p, val);\n", em->M, part);
+        fprintf(f, "    for (k = 0; k < %zu; k++)\n        jac[at[%zu + k]] = val[k];\n", k1 - k0, k0);
+    }
+    fprintf(f, "    (void)k; (void)val;\n    return 1;\n}\n\n");
+}
+
+/* NAME_jac_pattern and NAME_jac_csc: the sparse form, for SUNDIALS' CSC matrices */
+static void emit_jac_csc(Emit *em, FILE *f)
+{
+    const Schedule *s = em->s;
+    size_t k;
+    int j;
+    if (!emit_jac_is_sparse(s))
+        return;
+    fprintf(f, "void %s_jac_pattern(long *colptr, long *rowval)\n{\n", em->M);
+    fprintf(f, "    static const long cp[%d] = {", s->nstates + 1);
+    for (j = 0; j <= s->nstates; j++)
+        fprintf(f, "%s%zu", j ? (j % 16 ? ", " : ",\n        ") : "", s->jac_colptr[j]);
+    fprintf(f, "};\n    static const long rv[%zu] = {", s->jac_nnz ? s->jac_nnz : 1);
+    for (k = 0; k < s->jac_nnz; k++)
+        fprintf(f, "%s%d", k ? (k % 16 ? ", " : ",\n        ") : "", s->jac_row[k]);
+    if (!s->jac_nnz)
+        fprintf(f, "0");
+    fprintf(f, "};\n    long k;\n    for (k = 0; k < %d; k++)\n        colptr[k] = cp[k];\n", s->nstates + 1);
+    fprintf(f, "    for (k = 0; k < %zu; k++)\n        rowval[k] = rv[k];\n}\n\n", s->jac_nnz);
+    fn_head(em, f, "int", "jac_csc", ", double *val");
+    for (k = 0, j = 0; k < s->jac_nnz; k += EMIT_JAC_PART, j++)
+        fprintf(f, "    %s_jac_part%d(t, x, d, u, p, val + %zu);\n", em->M, j, k);
+    fprintf(f, "    (void)t; (void)x; (void)d; (void)u; (void)p; (void)val;\n");
+    fprintf(f, "    return 1;\n}\n\n");
+}
+
 static void emit_jac(Emit *em, FILE *f)
 {
     const Schedule *s = em->s;
     int i, j, n = s->nstates;
+    if (emit_jac_is_sparse(s))
+        emit_jac_parts(em, f);
     fn_head(em, f, "int", "jac", ", double *jac");
     fprintf(f, "    (void)t; (void)x; (void)d; (void)u; (void)p;\n");
+    if (emit_jac_is_sparse(s)) {
+        emit_jac_scatter(em, f);
+        return;
+    }
     if (!s->jac) {
         emit_jac_forward(em, f);
         return;
@@ -2100,6 +2217,7 @@ static void emit_source(Emit *em, FILE *f)
     emit_init_check(em, f);
     emit_rhs(em, f);
     emit_jac(em, f);
+    emit_jac_csc(em, f);
     emit_roots(em, f);
     emit_solve_event(em, f);
     emit_event(em, f);
@@ -2228,6 +2346,9 @@ static void emit_glue(Emit *em, FILE *f)
                "{\n    %s_rhs(t, " ARGS ", (%s_state *)(void *)dx);\n}\n", M, M, M, M, M, M);
     fprintf(f, "static void g_jac(double t, const double *x, const double *d, const double *u, const double *p, double *J)\n"
                "{\n    (void)%s_jac(t, " ARGS ", J);\n}\n", M, M, M, M, M);
+    if (emit_jac_is_sparse(em->s))
+        fprintf(f, "static void g_jac_csc(double t, const double *x, const double *d, const double *u, const double *p,\n"
+                   "    double *val)\n{\n    (void)%s_jac_csc(t, " ARGS ", val);\n}\n", M, M, M, M, M);
     fprintf(f, "static void g_roots(double t, const double *x, const double *d, const double *u, const double *p, double *g)\n"
                "{\n    %s_roots(t, " ARGS ", g);\n}\n", M, M, M, M, M);
 #undef ARGS
@@ -2308,7 +2429,11 @@ static void emit_glue(Emit *em, FILE *f)
         fprintf(f, "    %d, sig_ieqs, ieq_state, g_init_check,\n", em->s->ninit);
     else
         fprintf(f, "    0, NULL, NULL, NULL,\n");
-    fprintf(f, "    %d, sig_conds, g_event_flips\n};\n", fs->nwhens + em->nheld);
+    fprintf(f, "    %d, sig_conds, g_event_flips,\n", fs->nwhens + em->nheld);
+    if (emit_jac_is_sparse(em->s))
+        fprintf(f, "    %zu, %s_jac_pattern, g_jac_csc\n};\n", em->s->jac_nnz, M);
+    else
+        fprintf(f, "    0, NULL, NULL\n};\n");
 }
 
 /* Everything the emitter derives before writing: fields, Newton warm

@@ -6,6 +6,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "spoolc.h"
 
+#include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -169,8 +170,8 @@ typedef struct RootCtx {
     Schedule *s;
     Arena *a;
     int cap;
-    Expr **seen;
-    int nseen, capseen;
+    unsigned char *seen;                          /* per node id: visited */
+    int capseen;
 } RootCtx;
 
 /* Does e change between events: does it read a state, an unknown, an
@@ -201,11 +202,12 @@ static void collect_roots(RootCtx *rc, Expr *e)
     int i;
     if (!e || e->kind == EX_NUM || e->kind == EX_VAR || e->kind == EX_TIME || e->kind == EX_PRE)
         return;
-    for (i = 0; i < rc->nseen; i++)
-        if (rc->seen[i] == e)
-            return;
-    rc->seen = arena_grow(rc->a, rc->seen, &rc->capseen, rc->nseen + 1, sizeof *rc->seen);
-    rc->seen[rc->nseen++] = e;
+    /* visited nodes marked by id (arena memory is zeroed): linear in the DAG */
+    if (e->id >= rc->capseen)
+        rc->seen = arena_grow(rc->a, rc->seen, &rc->capseen, e->id + 1, sizeof *rc->seen);
+    if (rc->seen[e->id])
+        return;
+    rc->seen[e->id] = 1;
     if (e->kind >= EX_LT && e->kind <= EX_NE && sched_continuous(rc->s->fs, e)) {
         Schedule *s = rc->s;
         s->roots = arena_grow(rc->a, s->roots, &rc->cap, s->nroots + 1, sizeof *s->roots);
@@ -380,6 +382,96 @@ static void schedule_block(Schedule *s, FlatEq *eqs, int *bv, int *be, int n, Ex
         add_assign(s, tv[j], te[j], tval[j], map, cmap);
 }
 
+typedef struct JacRow {
+    const int *state_of;                          /* per var: state index, or -1 */
+    int *cols, ncols, capcols;                    /* the states one derivative reads */
+    Arena *a;
+} JacRow;
+
+static void jac_row_var(void *ctx, int var)
+{
+    JacRow *r = ctx;
+    int j = r->state_of[var];
+    if (j < 0)
+        return;
+    r->cols = arena_grow(r->a, r->cols, &r->capcols, r->ncols + 1, sizeof *r->cols);
+    r->cols[r->ncols++] = j;
+}
+
+static int cmp_int(const void *x, const void *y)
+{
+    int a = *(const int *)x, b = *(const int *)y;
+    return (a > b) - (a < b);
+}
+
+/* Rule: the Jacobian d der_i / d x_j is differentiated only where der_i
+   reads x_j (its structural nonzeros, found by one walk of each derivative),
+   so the work is the size of the derivatives, not nstates^2 symbolic
+   derivatives; an entry that differentiates to the number 0 is dropped.
+   Stored in CSC (s->jac_*), and dense (s->jac, zeros the number 0) up to
+   SCHED_JAC_DENSE_MAX states. */
+static void sparse_jacobian(Schedule *s, Expr *(*diff)(ExprPool *, Expr *, int))
+{
+    FlatSystem *fs = s->fs;
+    Arena *a = fs->arena;
+    ExprPool *p = fs->pool;
+    size_t n = (size_t)s->nstates, k, nnz = 0;
+    int *state_of = arena_alloc(a, sizeof(int) * (size_t)(fs->nvars + 1));
+    int *trow = NULL, *tcol = NULL, cap = 0, cap2 = 0, cap3 = 0, i, c;
+    Expr **tval = NULL, *zero = expr_num(p, 0);
+    size_t *next;
+    JacRow r;
+    for (i = 0; i < fs->nvars; i++)
+        state_of[i] = -1;
+    for (i = 0; i < s->nstates; i++)
+        state_of[s->states[i]] = i;
+    memset(&r, 0, sizeof r);
+    r.state_of = state_of;
+    r.a = a;
+    for (i = 0; i < s->nstates; i++) {
+        r.ncols = 0;
+        expr_each_var(s->der[i], jac_row_var, &r);
+        qsort(r.cols, (size_t)r.ncols, sizeof *r.cols, cmp_int);
+        for (c = 0; c < r.ncols; c++) {
+            Expr *d = diff(p, s->der[i], s->states[r.cols[c]]);
+            if (expr_is_num(d, 0))
+                continue;
+            if (nnz >= (size_t)INT_MAX)
+                INTERNAL("the Jacobian has more than %d structural nonzeros", INT_MAX);
+            trow = arena_grow(a, trow, &cap, (int)nnz + 1, sizeof *trow);
+            tcol = arena_grow(a, tcol, &cap2, (int)nnz + 1, sizeof *tcol);
+            tval = arena_grow(a, tval, &cap3, (int)nnz + 1, sizeof *tval);
+            trow[nnz] = i;
+            tcol[nnz] = r.cols[c];
+            tval[nnz] = d;
+            nnz++;
+        }
+    }
+    /* rows were visited in order: a counting sort by column keeps them ascending */
+    s->jac_nnz = nnz;
+    s->jac_colptr = arena_alloc(a, sizeof(size_t) * (n + 1));
+    s->jac_row = arena_alloc(a, sizeof(int) * (nnz + 1));
+    s->jac_val = arena_alloc(a, sizeof(Expr *) * (nnz + 1));
+    next = arena_alloc(a, sizeof(size_t) * (n + 1));
+    for (k = 0; k < nnz; k++)
+        s->jac_colptr[tcol[k] + 1]++;
+    for (k = 0; k < n; k++)
+        s->jac_colptr[k + 1] += s->jac_colptr[k];
+    memcpy(next, s->jac_colptr, sizeof(size_t) * n);
+    for (k = 0; k < nnz; k++) {
+        size_t at = next[tcol[k]]++;
+        s->jac_row[at] = trow[k];
+        s->jac_val[at] = tval[k];
+    }
+    if (n > SCHED_JAC_DENSE_MAX)
+        return;
+    s->jac = arena_alloc(a, sizeof(Expr *) * (n * n + 1));
+    for (k = 0; k < n * n; k++)
+        s->jac[k] = zero;
+    for (k = 0; k < nnz; k++)
+        s->jac[(size_t)trow[k] * n + (size_t)tcol[k]] = tval[k];
+}
+
 /* sched_build, with diff for the Jacobian's entries */
 static Schedule *build(FlatSystem *fs, Expr *(*diff)(ExprPool *, Expr *, int))
 {
@@ -473,12 +565,8 @@ static Schedule *build(FlatSystem *fs, Expr *(*diff)(ExprPool *, Expr *, int))
         int dv = fs->vars[s->states[i]].partner;
         s->der[i] = map[dv] ? map[dv] : expr_var(p, dv);
     }
-    if (!s->has_newton) {
-        s->jac = arena_alloc(a, sizeof(Expr *) * (size_t)(s->nstates * s->nstates + 1));
-        for (i = 0; i < s->nstates; i++)
-            for (j = 0; j < s->nstates; j++)
-                s->jac[i * s->nstates + j] = diff(p, s->der[i], s->states[j]);
-    }
+    if (!s->has_newton)
+        sparse_jacobian(s, diff);
     s->value_of = map;
 
     /* zero crossings: every relation in the equations and when conditions */
@@ -930,6 +1018,7 @@ static Expr *hoist(Hoist *h, Expr *e)
 static void hoist_schedule(Hoist *h, Schedule *s)
 {
     int i, j;
+    size_t k;
     for (i = 0; s && i < s->nsteps; i++) {
         SchedStep *st = &s->steps[i];
         for (j = 0; j < st->n; j++) {
@@ -948,6 +1037,8 @@ static void hoist_schedule(Hoist *h, Schedule *s)
     }
     for (i = 0; s && s->jac && i < s->nstates * s->nstates; i++)
         s->jac[i] = hoist(h, s->jac[i]);
+    for (k = 0; s && s->jac_val && k < s->jac_nnz; k++)
+        s->jac_val[k] = hoist(h, s->jac_val[k]);
     for (i = 0; s && s->der && i < s->nstates; i++)
         s->der[i] = hoist(h, s->der[i]);
 }

@@ -533,8 +533,19 @@ typedef struct Schedule {
     int nstates;
     int *states;                                  /* VK_STATE var indices, in state order */
     Expr **der;                                   /* per state: derivative, in terms of states/params/inputs */
-    Expr **jac;                                   /* nstates*nstates row-major d der_i / d x_j, or NULL */
+    Expr **jac;                                   /* nstates*nstates row-major d der_i / d x_j, or NULL
+                                                     (also NULL above SCHED_JAC_DENSE_MAX states: jac_val) */
     int has_newton;                               /* some block needs Newton: no symbolic jac yet */
+    /* The same Jacobian over its structural nonzeros (d der_i / d x_j where
+       der_i reads x_j and the derivative is not the number 0), compressed
+       sparse column as SUNDIALS' CSC matrices: column j holds
+       jac_val[k], row jac_row[k], for k in jac_colptr[j] .. jac_colptr[j+1]-1,
+       rows ascending. Set whenever the symbolic Jacobian is (jac_colptr NULL
+       otherwise). */
+    size_t jac_nnz;
+    size_t *jac_colptr;                           /* nstates + 1 */
+    int *jac_row;
+    Expr **jac_val;
     Expr **value_of;                              /* per var: explicit value in knowns, or NULL */
     int nroots;
     Expr **roots;                                 /* zero-crossing functions */
@@ -550,6 +561,9 @@ typedef struct Schedule {
 } Schedule;
 
 Schedule *sched_build(FlatSystem *fs);            /* NULL after reporting errors */
+/* The dense s->jac is kept up to this many states (its n*n pointers); above
+   it only the sparse form (jac_colptr, jac_row, jac_val) exists. */
+#define SCHED_JAC_DENSE_MAX 1024
 /* e reads a state, unknown, input or time (changes between events) */
 int sched_continuous(const FlatSystem *fs, const Expr *e);
 /* The system NAME_step integrates: states with group[i] == GROUP_REDUCED

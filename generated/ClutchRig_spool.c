@@ -349,5 +349,6 @@ const SpoolModel ClutchRig_model = {
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
     g_outputs, NULL,
     0, NULL, NULL, NULL,
-    16, sig_conds, g_event_flips
+    16, sig_conds, g_event_flips,
+    0, NULL, NULL
 };

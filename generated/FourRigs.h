@@ -697,6 +697,13 @@ int FourRigs_jac(double t, const FourRigs_state *x, FourRigs_discrete *d, const 
     const FourRigs_params *p, double *jac);
 void FourRigs_roots(double t, const FourRigs_state *x, FourRigs_discrete *d, const FourRigs_inputs *u,
     const FourRigs_params *p, double *g);
+/* The Jacobian over its 57 structural nonzeros, compressed sparse column (as SUNDIALS'
+   CSC matrices): column j's entries are val[k], row rowval[k], for k in colptr[j] ..
+   colptr[j+1]-1 (colptr has FourRigs_NX + 1 entries, rowval FourRigs_JAC_NNZ). */
+#define FourRigs_JAC_NNZ 57
+void FourRigs_jac_pattern(long *colptr, long *rowval);
+int FourRigs_jac_csc(double t, const FourRigs_state *x, FourRigs_discrete *d, const FourRigs_inputs *u,
+    const FourRigs_params *p, double *val);
 /* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
 int FourRigs_event(double t, FourRigs_state *x, FourRigs_discrete *d, const FourRigs_inputs *u, const FourRigs_params *p);
 /* After FourRigs_event returned -1: flip[k] = 1 for each condition (whens, then held relations)

@@ -702,6 +702,12 @@ static void g_jac(double t, const double *x, const double *d, const double *u, c
     (void)FourRigs_jac(t, (const FourRigs_state *)(const void *)x, (FourRigs_discrete *)(void *)(double *)d, (const FourRigs_inputs *)(const void *)u,
         (const FourRigs_params *)(const void *)p, J);
 }
+static void g_jac_csc(double t, const double *x, const double *d, const double *u, const double *p,
+    double *val)
+{
+    (void)FourRigs_jac_csc(t, (const FourRigs_state *)(const void *)x, (FourRigs_discrete *)(void *)(double *)d, (const FourRigs_inputs *)(const void *)u,
+        (const FourRigs_params *)(const void *)p, val);
+}
 static void g_roots(double t, const double *x, const double *d, const double *u, const double *p, double *g)
 {
     FourRigs_roots(t, (const FourRigs_state *)(const void *)x, (FourRigs_discrete *)(void *)(double *)d, (const FourRigs_inputs *)(const void *)u,
@@ -877,5 +883,6 @@ const SpoolModel FourRigs_model = {
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
     g_outputs, NULL,
     0, NULL, NULL, NULL,
-    58, sig_conds, g_event_flips
+    58, sig_conds, g_event_flips,
+    57, FourRigs_jac_pattern, g_jac_csc
 };

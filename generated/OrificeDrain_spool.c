@@ -135,5 +135,6 @@ const SpoolModel OrificeDrain_model = {
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
     g_outputs, NULL,
     0, NULL, NULL, NULL,
-    0, sig_conds, g_event_flips
+    0, sig_conds, g_event_flips,
+    0, NULL, NULL
 };

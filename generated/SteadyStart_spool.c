@@ -178,5 +178,6 @@ const SpoolModel SteadyStart_model = {
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
     g_outputs, NULL,
     2, sig_ieqs, ieq_state, g_init_check,
-    0, sig_conds, g_event_flips
+    0, sig_conds, g_event_flips,
+    0, NULL, NULL
 };

@@ -83,6 +83,14 @@ typedef struct SpoolModel {
     /* after event() returned -1: flip[k] = 1 (flip holds n_cond) for each
        condition still changing over a few more passes; may be NULL */
     void (*event_flips)(double t, double *x, double *d, const double *u, const double *p, int *flip);
+    /* The Jacobian over its jac_nnz structural nonzeros, compressed sparse
+       column (as SUNDIALS' CSC matrices), for models emitted sparse (more
+       than 16 states with a symbolic Jacobian; else 0 and NULLs): column j
+       holds val[k], row rowval[k], k in colptr[j] .. colptr[j+1]-1. */
+    long jac_nnz;
+    void (*jac_pattern)(long *colptr, long *rowval);
+    void (*jac_csc)(double t, const double *x, const double *d, const double *u,
+                    const double *p, double *val);
 } SpoolModel;
 
 /* ---- runtime services (libspoolrt) ---- */

@@ -20,6 +20,7 @@ extern const SpoolModel MODEL_SYM;
 #define ROUND 100.0
 
 static int checked, skipped;                      /* entries compared, entries at a switch */
+static int checked_sparse;                        /* CSC entries compared with the dense ones */
 
 static int check_at(const SpoolModel *m, double *x, double *d, const double *u, const double *p, const char *where)
 {
@@ -58,6 +59,42 @@ static int check_at(const SpoolModel *m, double *x, double *d, const double *u, 
             }
         }
     }
+    /* the sparse form (models of more than 16 states): every structural
+       nonzero equals the dense entry just compared (the same expression,
+       so to the last bit), every entry outside the pattern is exactly 0,
+       and the pattern is CSC (colptr ascending, rows ascending in a column) */
+    if (m->jac_csc) {
+        long *cp = calloc((size_t)n + 1, sizeof *cp), *rv = calloc((size_t)m->jac_nnz + 1, sizeof *rv), k;
+        double *val = calloc((size_t)m->jac_nnz + 1, sizeof *val);
+        char *in = calloc((size_t)n * (size_t)n + 1, 1);
+        m->jac_pattern(cp, rv);
+        m->jac_csc(0, x, d, u, p, val);
+        if (cp[0] != 0 || cp[n] != m->jac_nnz) {
+            printf("FAIL %s %s: CSC colptr[0] = %ld, colptr[n] = %ld, nnz %ld\n", m->name, where, cp[0], cp[n], m->jac_nnz);
+            bad = 1;
+        }
+        for (j = 0; j < n && !bad; j++)
+            for (k = cp[j]; k < cp[j + 1]; k++) {
+                i = (int)rv[k];
+                if (i < 0 || i >= n || (k > cp[j] && rv[k - 1] >= i) || val[k] != J[i + j * n]) {
+                    printf("FAIL %s %s: CSC entry %ld (row %d, column %d) %.17g, dense %.17g\n", m->name, where, k, i, j,
+                           val[k], i >= 0 && i < n ? J[i + j * n] : 0.0);
+                    bad = 1;
+                    break;
+                }
+                in[i + (size_t)j * (size_t)n] = 1;
+                checked_sparse++;
+            }
+        for (i = 0; i < n * n && !bad; i++)
+            if (!in[i] && J[i] != 0) {
+                printf("FAIL %s %s: dense entry %d is %g outside the sparse pattern\n", m->name, where, i, J[i]);
+                bad = 1;
+            }
+        free(cp);
+        free(rv);
+        free(val);
+        free(in);
+    }
     free(J);
     free(f0);
     free(fp);
@@ -80,8 +117,10 @@ int main(void)
     bad |= check_at(m, x, d, u, p, "perturbed");
     if (checked == 0)                             /* every entry at a switch: nothing was tested */
         bad = 1;
-    printf("%s: %d state%s, Jacobian %s (%d entries compared, %d at a switch)\n", m->name, m->n_x, m->n_x == 1 ? "" : "s",
-           bad ? "WRONG" : "matches differences", checked, skipped);
+    if (m->jac_csc && checked_sparse == 0)       /* a sparse form with nothing in it */
+        bad = 1;
+    printf("%s: %d state%s, Jacobian %s (%d entries compared, %d at a switch, %d CSC entries)\n", m->name, m->n_x,
+           m->n_x == 1 ? "" : "s", bad ? "WRONG" : "matches differences", checked, skipped, checked_sparse);
     free(x);
     free(d);
     free(u);
