@@ -18,7 +18,7 @@ add_compile_options(-Wall -Wextra)
 
 find_package(FLEX 2.6 REQUIRED)
 find_package(BISON 3.7 REQUIRED)
-find_package(SUNDIALS 6 REQUIRED COMPONENTS cvode nvecserial sunmatrixdense sunlinsoldense)
+find_package(SUNDIALS 6 REQUIRED COMPONENTS cvode nvecserial sunmatrixdense sunlinsoldense sunmatrixsparse sunlinsolklu)
 find_package(LAPACK REQUIRED)                     # stiff.c: dgeev, dgesvd
 
 enable_testing()

@@ -25,7 +25,7 @@ for model in $models; do
     name=$(basename "$(ls "$out"/*_spool.c)" _spool.c)
     cc -std=c99 -O2 -I"$out" -Iruntime "$out/$name.c" "$out/${name}_spool.c" bench/bench_step.c \
         -DMODEL_SYM="${name}_model" "$build/runtime/libspoolrt.a" \
-        -lsundials_cvode -lsundials_nvecserial -lsundials_sunmatrixdense -lsundials_sunlinsoldense -lm -o "$out/bench"
+        -lsundials_cvode -lsundials_nvecserial -lsundials_sunmatrixdense -lsundials_sunlinsoldense -lsundials_sunmatrixsparse -lsundials_sunlinsolklu -lm -o "$out/bench"
     "$out/bench"
     # This machine's speed changes from one process to the next (two figures,
     # ~190 and ~270 ns for the rig, were seen minutes apart): the step alone

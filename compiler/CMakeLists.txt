@@ -23,7 +23,7 @@ target_link_libraries(spool PRIVATE spoolcmp spoolc)
 target_compile_definitions(spoolc PRIVATE
   SPOOL_RUNTIME_INCLUDE="${PROJECT_SOURCE_DIR}/runtime"
   SPOOL_RUNTIME_LIB="$<TARGET_FILE:spoolrt>"
-  SPOOL_SUNDIALS_LIBS="$<TARGET_LINKER_FILE:SUNDIALS::cvode_shared> $<TARGET_LINKER_FILE:SUNDIALS::nvecserial_shared> $<TARGET_LINKER_FILE:SUNDIALS::sunmatrixdense_shared> $<TARGET_LINKER_FILE:SUNDIALS::sunlinsoldense_shared>"
+  SPOOL_SUNDIALS_LIBS="$<TARGET_LINKER_FILE:SUNDIALS::cvode_shared> $<TARGET_LINKER_FILE:SUNDIALS::nvecserial_shared> $<TARGET_LINKER_FILE:SUNDIALS::sunmatrixdense_shared> $<TARGET_LINKER_FILE:SUNDIALS::sunlinsoldense_shared> $<TARGET_LINKER_FILE:SUNDIALS::sunmatrixsparse_shared> $<TARGET_LINKER_FILE:SUNDIALS::sunlinsolklu_shared>"
   SPOOL_CC="${CMAKE_C_COMPILER}"
   # a sanitizer-built runtime needs the sanitizer runtime in the simulator too
   SPOOL_SIM_FLAGS="$<$<BOOL:${SPOOL_SANITIZE}>:-fsanitize=address,undefined>")

@@ -12,7 +12,9 @@
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
 #include <sunlinsol/sunlinsol_dense.h>
+#include <sunlinsol/sunlinsol_klu.h>
 #include <sunmatrix/sunmatrix_dense.h>
+#include <sunmatrix/sunmatrix_sparse.h>
 
 #if !defined(SUNDIALS_DOUBLE_PRECISION)
 #error "libspoolrt needs SUNDIALS built for double precision: model vectors are double"
@@ -28,6 +30,7 @@ typedef struct Cv {
     double *d;
     double *u;                        /* inputs at the callback's t */
     char msg[512];                    /* CVODE's last error message */
+    long *jcp, *jrv;                  /* KLU: the model's CSC pattern (jac_pattern), or NULL */
 } Cv;
 
 static int all_finite(const double *v, long n)
@@ -67,6 +70,110 @@ static int cv_jac(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *dat
     spool_sim_inputs(c->s, t, c->u);
     c->m->jac(t, N_VGetArrayPointer(y), c->d, c->u, c->s->p, SM_DATA_D(J));
     return all_finite(SM_DATA_D(J), n * n) ? 0 : 1;
+}
+
+static int cv_check(Cv *c, int flag, const char *call);
+static int cv_null(Cv *c, const void *p, const char *call);
+
+/* The sparse Jacobian for KLU: the model's CSC pattern and its values. */
+static int cv_jac_sparse(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix J, void *data,
+                         N_Vector tmp1, N_Vector tmp2, N_Vector tmp3)
+{
+    Cv *c = data;
+    long n = (long)c->m->n_x, k;
+    sunindextype *cp = SUNSparseMatrix_IndexPointers(J), *rv = SUNSparseMatrix_IndexValues(J);
+    (void)fy;
+    (void)tmp1;
+    (void)tmp2;
+    (void)tmp3;
+    for (k = 0; k <= n; k++)
+        cp[k] = (sunindextype)c->jcp[k];
+    for (k = 0; k < c->m->jac_nnz; k++)
+        rv[k] = (sunindextype)c->jrv[k];
+    spool_sim_inputs(c->s, t, c->u);
+    c->m->jac_csc(t, N_VGetArrayPointer(y), c->d, c->u, c->s->p, SUNSparseMatrix_Data(J));
+    return all_finite(SUNSparseMatrix_Data(J), c->m->jac_nnz) ? 0 : 1;
+}
+
+/* Rule: CVODE's linear solver is KLU on the model's CSC Jacobian when the
+   model was emitted sparse and has at least SPOOL_KLU_MIN states (measured:
+   docs/numerics.md §6), dense LU otherwise; SPOOL_LINSOL=dense or klu in the
+   environment overrides the choice (for that measurement). */
+enum { SPOOL_KLU_MIN = 32 };
+
+static int setup_linear_solver(Cv *c, void *mem, N_Vector y, SUNContext ctx, SUNMatrix *A, SUNLinearSolver *LS)
+{
+    const SpoolModel *m = c->m;
+    const sunindextype n = (sunindextype)m->n_x;
+    const char *force = getenv("SPOOL_LINSOL");
+    int klu = m->jac_csc && m->jac_pattern && m->jac_nnz > 0 && m->n_x >= SPOOL_KLU_MIN;
+    if (force && strcmp(force, "dense") == 0)
+        klu = 0;
+    else if (force && strcmp(force, "klu") == 0)
+        klu = m->jac_csc && m->jac_pattern && m->jac_nnz > 0;
+    if (klu) {
+        c->jcp = calloc((size_t)m->n_x + 1, sizeof *c->jcp);
+        c->jrv = calloc((size_t)m->jac_nnz + 1, sizeof *c->jrv);
+        if (cv_null(c, c->jcp, "allocating the Jacobian pattern") || cv_null(c, c->jrv, "allocating the Jacobian pattern"))
+            return 1;
+        m->jac_pattern(c->jcp, c->jrv);
+        *A = SUNSparseMatrix(n, n, (sunindextype)m->jac_nnz, CSC_MAT, ctx);
+        if (cv_null(c, *A, "SUNSparseMatrix"))
+            return 1;
+        *LS = SUNLinSol_KLU(y, *A, ctx);
+        if (cv_null(c, *LS, "SUNLinSol_KLU"))
+            return 1;
+        if (cv_check(c, CVodeSetLinearSolver(mem, *LS, *A), "CVodeSetLinearSolver"))
+            return 1;
+        return cv_check(c, CVodeSetJacFn(mem, cv_jac_sparse), "CVodeSetJacFn");
+    }
+    *A = SUNDenseMatrix(n, n, ctx);
+    if (cv_null(c, *A, "SUNDenseMatrix"))
+        return 1;
+    *LS = SUNLinSol_Dense(y, *A, ctx);
+    if (cv_null(c, *LS, "SUNLinSol_Dense"))
+        return 1;
+    if (cv_check(c, CVodeSetLinearSolver(mem, *LS, *A), "CVodeSetLinearSolver"))
+        return 1;
+    /* without an analytic Jacobian CVODE falls back to difference quotients */
+    return m->jac && cv_check(c, CVodeSetJacFn(mem, cv_jac), "CVodeSetJacFn");
+}
+
+/* After an error test or convergence failure: the state with the largest
+   weighted local error estimate, for the message (CVODE's own names none). */
+static void name_failed_state(Cv *c, void *mem, int flag)
+{
+    const SpoolModel *m = c->m;
+    N_Vector w, e;
+    SUNContext ctx = NULL;   /* its own: the vectors are only read here */
+    int i, worst = -1;
+    double big = -1;
+    if (flag != CV_ERR_FAILURE && flag != CV_CONV_FAILURE)
+        return;
+    if (SUNContext_Create(NULL, &ctx) != 0)
+        return;
+    w = N_VNew_Serial((sunindextype)m->n_x, ctx);
+    e = N_VNew_Serial((sunindextype)m->n_x, ctx);
+    if (w && e && CVodeGetErrWeights(mem, w) == CV_SUCCESS && CVodeGetEstLocalErrors(mem, e) == CV_SUCCESS) {
+        for (i = 0; i < m->n_x; i++) {
+            double v = fabs(NV_Ith_S(e, i) * NV_Ith_S(w, i));
+            if (v > big || !isfinite(v)) {
+                big = v;
+                worst = i;
+                if (!isfinite(v))
+                    break;
+            }
+        }
+    }
+    if (worst >= 0)
+        spool_sim_error(c->s, "the %s failed in state %s: its weighted local error estimate is %.3g "
+                        "(1 is the tolerance rtol*|x| + atol)",
+                        flag == CV_ERR_FAILURE ? "error test" : "Newton iteration", m->states[worst].name, big);
+    if (w)
+        N_VDestroy(w);
+    if (e)
+        N_VDestroy(e);
+    SUNContext_Free(&ctx);
 }
 
 static int cv_roots(sunrealtype t, N_Vector y, sunrealtype *g, void *data)
@@ -434,6 +541,7 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     c.d = d;
     c.u = NULL;
     c.msg[0] = '\0';
+    c.jcp = c.jrv = NULL;
     c.u = calloc((size_t)(m->n_u + 1), sizeof *c.u);
     sd.dir = calloc((size_t)(m->n_z + 1), sizeof *sd.dir);
     sd.g = calloc((size_t)(m->n_z + 1), sizeof *sd.g);
@@ -483,16 +591,7 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
        of the model: reinit(v, 0) at a stick leaves v*dir at 0 until it slips */
     if (m->n_z > 0 && m->roots && cv_check(&c, CVodeSetNoInactiveRootWarn(mem), "CVodeSetNoInactiveRootWarn"))
         goto done;
-    A = SUNDenseMatrix(n, n, ctx);
-    if (cv_null(&c, A, "SUNDenseMatrix"))
-        goto done;
-    LS = SUNLinSol_Dense(y, A, ctx);
-    if (cv_null(&c, LS, "SUNLinSol_Dense"))
-        goto done;
-    if (cv_check(&c, CVodeSetLinearSolver(mem, LS, A), "CVodeSetLinearSolver"))
-        goto done;
-    /* without an analytic Jacobian CVODE falls back to difference quotients */
-    if (m->jac && cv_check(&c, CVodeSetJacFn(mem, cv_jac), "CVodeSetJacFn"))
+    if (setup_linear_solver(&c, mem, y, ctx, &A, &LS))
         goto done;
     if (cv_check(&c, CVodeSetMaxNumSteps(mem, MAX_STEPS_PER_CALL), "CVodeSetMaxNumSteps"))
         goto done;
@@ -535,6 +634,7 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
             flag = CV_SUCCESS;
         }
         if (cv_check(&c, flag, "CVode")) {
+            name_failed_state(&c, mem, flag);
             spool_sim_error(s, "integration stopped at t = %.10g s", tret);
             goto done;
         }
@@ -590,6 +690,8 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
     rc = 0;
 
 done:
+    free(c.jcp);
+    free(c.jrv);
     if (LS)
         SUNLinSolFree(LS);
     if (A)
