@@ -157,10 +157,25 @@ static int declares(const Node *m)
            m->kind != NK_FOR && m->kind != NK_EXTENDS;
 }
 
-/* Member names are unique within a component; types named exist. */
+static unsigned name_hash(const char *s)
+{
+    unsigned h = 2166136261u;
+    for (; *s; s++)
+        h = (h ^ (unsigned char)*s) * 16777619u;
+    return h;
+}
+
+/* Member names are unique within a component; types named exist. The
+   first declaration of each name is found in a hash table (open
+   addressing, at most half full), so a component of n members costs n. */
 static void check_component(Program *p, Node *c)
 {
-    int i, j;
+    int i;
+    size_t cap = 16, at;
+    Node **first;
+    while (cap < 2 * (size_t)c->list.n)
+        cap *= 2;
+    first = arena_alloc(p->arena, cap * sizeof *first);
     for (i = 0; i < c->list.n; i++) {
         Node *m = c->list.v[i];
         if (m->kind == NK_EXTENDS) {
@@ -179,13 +194,15 @@ static void check_component(Program *p, Node *c)
             if (strcmp(m->str, "Integer") != 0 && (!t || t->kind != NK_ENUM))
                 diag_error(m->unit_span, "unknown unit '%s'", m->str);
         }
-        for (j = 0; j < i; j++) {
-            Node *o = c->list.v[j];
-            if (declares(o) && strcmp(o->name, m->name) == 0) {
-                diag_error(m->name_span, "duplicate name '%s' in %s '%s'", m->name, decl_what(c), c->name);
-                diag_note(o->name_span, "previous declaration of '%s' is here", o->name);
+        for (at = name_hash(m->name) & (cap - 1); first[at]; at = (at + 1) & (cap - 1))
+            if (strcmp(first[at]->name, m->name) == 0)
                 break;
-            }
+        if (first[at]) {
+            Node *o = first[at];
+            diag_error(m->name_span, "duplicate name '%s' in %s '%s'", m->name, decl_what(c), c->name);
+            diag_note(o->name_span, "previous declaration of '%s' is here", o->name);
+        } else {
+            first[at] = m;
         }
         if (m->kind == NK_INSTANCE) {
             Node *t = sema_lookup(p, m->str);
