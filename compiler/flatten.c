@@ -49,6 +49,7 @@ struct Inst {
     NodeList *members;                            /* comp's members with what it extends (members_of) */
     Sym *syms;
     int nsyms, capsyms;
+    int *symtab, capsymtab;                       /* hash of syms by name: index + 1, 0 empty, at most half full */
     Arr *arrs;
     int narrs, caparrs;
 };
@@ -178,9 +179,41 @@ static void add_eq(Ctx *cx, Expr *lhs, Expr *rhs, Span s)
     q->span = s;
 }
 
+static unsigned sym_hash(const char *name, size_t len)
+{
+    unsigned h = 2166136261u;
+    size_t i;
+    for (i = 0; i < len; i++)
+        h = (h ^ (unsigned char)name[i]) * 16777619u;
+    return h;
+}
+
+/* slot of name in in->symtab: its first symbol, or the empty slot to take */
+static int sym_slot(const Inst *in, const char *name, size_t len)
+{
+    int at = (int)(sym_hash(name, len) & (unsigned)(in->capsymtab - 1)), k;
+    while ((k = in->symtab[at]) != 0) {
+        const char *n = in->syms[k - 1].name;
+        if (strncmp(n, name, len) == 0 && n[len] == '\0')
+            return at;
+        at = (at + 1) & (in->capsymtab - 1);
+    }
+    return at;
+}
+
+/* enter symbol i (an index into in->syms); the first of a name stays */
+static void sym_enter(Inst *in, int i)
+{
+    const char *name = in->syms[i].name;
+    int at = sym_slot(in, name, strlen(name));
+    if (!in->symtab[at])
+        in->symtab[at] = i + 1;
+}
+
 static Sym *add_sym(Ctx *cx, Inst *in, const char *name, SymKind k, Node *decl)
 {
     Sym *s;
+    int i;
     in->syms = arena_grow(cx->a, in->syms, &in->capsyms, in->nsyms + 1, sizeof *in->syms);
     s = &in->syms[in->nsyms++];
     memset(s, 0, sizeof *s);
@@ -188,16 +221,25 @@ static Sym *add_sym(Ctx *cx, Inst *in, const char *name, SymKind k, Node *decl)
     s->kind = k;
     s->decl = decl;
     s->var = -1;
+    /* the lookup table: rebuilt twice as large when it would be half full */
+    if (2 * in->nsyms > in->capsymtab) {
+        in->capsymtab = in->capsymtab ? 2 * in->capsymtab : 16;
+        in->symtab = arena_alloc(cx->a, sizeof *in->symtab * (size_t)in->capsymtab);
+        for (i = 0; i < in->nsyms; i++)
+            sym_enter(in, i);
+    } else {
+        sym_enter(in, in->nsyms - 1);
+    }
     return s;
 }
 
 static Sym *find_sym(Inst *in, const char *name, size_t len)
 {
-    int i;
-    for (i = 0; i < in->nsyms; i++)
-        if (strlen(in->syms[i].name) == len && memcmp(in->syms[i].name, name, len) == 0)
-            return &in->syms[i];
-    return NULL;
+    int k;
+    if (!in->symtab)
+        return NULL;
+    k = in->symtab[sym_slot(in, name, len)];
+    return k ? &in->syms[k - 1] : NULL;
 }
 
 static void set_unit(FlatVar *v, Node *decl)
