@@ -72,10 +72,25 @@ static const char *sanitize(Arena *a, const char *name)
 }
 
 /* Field names unique within each struct. */
+static unsigned field_hash(int role, const char *s)
+{
+    unsigned h = 2166136261u ^ (unsigned)role;
+    for (; *s; s++)
+        h = (h ^ (unsigned char)*s) * 16777619u;
+    return h;
+}
+
 static void assign_fields(Emit *em)
 {
     const FlatSystem *fs = em->fs;
     int i, j;
+    /* the fields given so far, by role and name (index + 1, at most half
+       full): a name already taken in its struct gets _i, in linear time */
+    size_t cap = 16, at;
+    int *taken;
+    while (cap < 2 * (size_t)fs->nvars)
+        cap *= 2;
+    taken = arena_alloc(em->a, sizeof *taken * cap);
     em->field = arena_alloc(em->a, sizeof(char *) * (size_t)(fs->nvars + 1));
     em->role = arena_alloc(em->a, sizeof(Role) * (size_t)(fs->nvars + 1));
     em->order = arena_alloc(em->a, sizeof(int) * (size_t)(fs->nvars + 1));
@@ -92,11 +107,15 @@ static void assign_fields(Emit *em)
         }
         em->role[i] = r;
         em->field[i] = sanitize(em->a, v->name);
-        for (j = 0; j < i; j++)
-            if (em->role[j] == r && strcmp(em->field[j], em->field[i]) == 0) {
-                em->field[i] = arena_printf(em->a, "%s_%d", em->field[i], i);
+        for (at = field_hash(r, em->field[i]) & (cap - 1); (j = taken[at]) != 0; at = (at + 1) & (cap - 1))
+            if (em->role[j - 1] == r && strcmp(em->field[j - 1], em->field[i]) == 0)
                 break;
-            }
+        if (j) {
+            em->field[i] = arena_printf(em->a, "%s_%d", em->field[i], i);
+            for (at = field_hash(r, em->field[i]) & (cap - 1); taken[at]; at = (at + 1) & (cap - 1))
+                ;
+        }
+        taken[at] = i + 1;
     }
 }
 
