@@ -93,7 +93,7 @@ void *arena_alloc(Arena *a, size_t n)
 char *arena_strndup(Arena *a, const char *s, size_t n)
 {
     char *p = arena_alloc(a, n + 1);
-    memcpy(p, s, n);
+    mem_copy(p, s, n);
     p[n] = '\0';
     return p;
 }
@@ -131,7 +131,7 @@ void *arena_grow(Arena *a, void *p, int *cap, int need, size_t elem)
         ncap *= 2;
     q = arena_alloc(a, (size_t)ncap * elem);
     if (p)
-        memcpy(q, p, (size_t)*cap * elem);
+        mem_copy(q, p, (size_t)*cap * elem);
     *cap = ncap;
     return q;
 }

@@ -51,7 +51,7 @@ static void csr_from_graph(const BltGraph *g, Csr *c)
                 INTERNAL("equation %d mentions unknown %d of %d", e, v, g->nvar);
             c->col[n++] = v;
         }
-        qsort(c->col + lo, (size_t)(n - lo), sizeof *c->col, cmp_int);
+        sort_n(c->col + lo, (size_t)(n - lo), sizeof *c->col, cmp_int);
         end = n;
         for (k = n = lo; k < end; k++)            /* drop repeats */
             if (k == lo || c->col[k] != c->col[n - 1])
@@ -74,7 +74,7 @@ static void csr_transpose(const Csr *c, Csr *t)
         fill[c->col[k] + 1]++;
     for (v = 0; v < c->ncol; v++)
         fill[v + 1] += fill[v];
-    memcpy(t->off, fill, ((size_t)c->ncol + 1) * sizeof *t->off);
+    mem_copy(t->off, fill, ((size_t)c->ncol + 1) * sizeof *t->off);
     for (e = 0; e < c->nrow; e++)             /* rows visited in order: columns come out sorted */
         for (k = c->off[e]; k < c->off[e + 1]; k++)
             t->col[fill[c->col[k]]++] = e;
@@ -260,7 +260,7 @@ static void blt_components(Arena *a, const Csr *c, const int *match_var, const i
                     onstack[y] = 0;
                     eqs[nplaced++] = y;
                 } while (eqs[nplaced - 1] != x);
-                qsort(eqs + lo, (size_t)(nplaced - lo), sizeof *eqs, cmp_int);
+                sort_n(eqs + lo, (size_t)(nplaced - lo), sizeof *eqs, cmp_int);
                 size[nblocks++] = nplaced - lo;
             }
             if (--top >= 0 && low[x] < low[call[top]])

@@ -35,10 +35,10 @@ int diag_add_file(const char *path, const char *text, int len)
     }
     f = xmalloc(sizeof *f + plen + 1 + (size_t)len + 1);
     p = (char *)(f + 1);
-    memcpy(p, path, plen + 1);
+    mem_copy(p, path, plen + 1);
     f->path = p;
     p += plen + 1;
-    memcpy(p, text, (size_t)len);
+    mem_copy(p, text, (size_t)len);
     p[len] = '\0';
     f->text = p;
     f->len = len;

@@ -153,7 +153,7 @@ static unsigned expr_hash(const Expr *t)
 {
     uint64_t h = 1469598103934665603ull, bits;
     int i;
-    memcpy(&bits, &t->num, sizeof bits);
+    mem_copy(&bits, &t->num, sizeof bits);
     h = hash_word(h, (uint64_t)t->kind);
     h = hash_word(h, (uint64_t)(unsigned)t->fn);
     h = hash_word(h, (uint64_t)(unsigned)t->nargs);

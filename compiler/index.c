@@ -301,7 +301,7 @@ static int select_columns(Pan *P, const double *J, int m, const int *cols, int n
                 best = i;
         if (best < 0 || !(fabs(w[best]) > 1e-10 * scale))
             continue;                             /* dependent on the columns chosen */
-        memcpy(basis + nb * m, w, sizeof *w * (size_t)m);
+        mem_copy(basis + nb * m, w, sizeof *w * (size_t)m);
         piv[nb++] = best;
         P->dummy[cols[c]] = 1;
     }
@@ -537,7 +537,7 @@ static void pan_init(Pan *P, FlatSystem *fs)
             P->base[v->partner] = i;
         }
     }
-    memcpy(P->eqs, fs->eqs, sizeof(FlatEq) * (size_t)fs->neqs);
+    mem_copy(P->eqs, fs->eqs, sizeof(FlatEq) * (size_t)fs->neqs);
     P->neq = fs->neqs;
     for (i = 0; i < fs->neqs; i++) {
         P->deq[i] = P->src[i] = -1;

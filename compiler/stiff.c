@@ -98,7 +98,7 @@ int stiff_modes(int n, const double *J, double *lr, double *li, double *P, doubl
     a = xmalloc(3 * nn * sizeof *a);
     vl = a + nn;
     vr = vl + nn;
-    memcpy(a, J, nn * sizeof *a);
+    mem_copy(a, J, nn * sizeof *a);
     dgeev_("V", "V", &n, a, &n, lr, li, vl, &n, vr, &n, &wq, &lwork, &info, 1, 1);
     lwork = info == 0 ? (int)wq : 4 * n;
     if (lwork < 4 * n)
@@ -143,7 +143,7 @@ int stiff_modes(int n, const double *J, double *lr, double *li, double *P, doubl
         for (i = 0; i < n; i++)
             pk[i] = sum > 0 ? pk[i] / sum : 1.0 / n;
         if (pair) {
-            memcpy(pk + n, pk, (size_t)n * sizeof *pk);
+            mem_copy(pk + n, pk, (size_t)n * sizeof *pk);
             k++;
         }
     }
@@ -307,8 +307,8 @@ static int samples_read(Arena *a, const char *path, const Schedule *s, Samples *
             sm->J = arena_grow(a, sm->J, &sm->cap, sm->npoints + 1, (size_t)n * (size_t)n * sizeof *sm->J);
         }
         sm->t[sm->npoints] = row[0];
-        memcpy(sm->x + (size_t)sm->npoints * (size_t)n, row + 1, (size_t)n * sizeof *row);
-        memcpy(sm->J + (size_t)sm->npoints * (size_t)n * (size_t)n, row + 1 + n, (size_t)n * (size_t)n * sizeof *row);
+        mem_copy(sm->x + (size_t)sm->npoints * (size_t)n, row + 1, (size_t)n * sizeof *row);
+        mem_copy(sm->J + (size_t)sm->npoints * (size_t)n * (size_t)n, row + 1 + n, (size_t)n * (size_t)n * sizeof *row);
         sm->npoints++;
     }
     if (lineno < 2 && samples_header(path, l1, l2, s) != 0)

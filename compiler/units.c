@@ -488,7 +488,7 @@ static void dim_cat(char *buf, size_t n, size_t *len, const char *s)
     size_t k = strlen(s);
     if (*len + 1 < n) {
         size_t room = n - 1 - *len;
-        memcpy(buf + *len, s, k < room ? k : room);
+        mem_copy(buf + *len, s, k < room ? k : room);
         *len += k < room ? k : room;
         buf[*len] = '\0';
     }

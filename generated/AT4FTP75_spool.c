@@ -672,5 +672,6 @@ const SpoolModel AT4FTP75_model = {
     g_outputs, NULL,
     0, NULL, NULL, NULL,
     49, sig_conds, g_event_flips,
-    p_lo, p_hi
+    p_lo, p_hi,
+    0, NULL, NULL
 };

@@ -662,5 +662,6 @@ const SpoolModel AT4_model = {
     g_outputs, NULL,
     0, NULL, NULL, NULL,
     49, sig_conds, g_event_flips,
-    p_lo, p_hi
+    p_lo, p_hi,
+    0, NULL, NULL
 };

@@ -400,5 +400,6 @@ const SpoolModel ClutchRig_model = {
     g_outputs, NULL,
     0, NULL, NULL, NULL,
     16, sig_conds, g_event_flips,
-    p_lo, p_hi
+    p_lo, p_hi,
+    0, NULL, NULL
 };

@@ -485,6 +485,13 @@ int Dct_jac(double t, const Dct_state *x, Dct_discrete *d, const Dct_inputs *u,
     const Dct_params *p, double *jac);
 void Dct_roots(double t, const Dct_state *x, Dct_discrete *d, const Dct_inputs *u,
     const Dct_params *p, double *g);
+/* The Jacobian over its 55 structural nonzeros, compressed sparse column (as SUNDIALS'
+   CSC matrices): column j's entries are val[k], row rowval[k], for k in colptr[j] ..
+   colptr[j+1]-1 (colptr has Dct_NX + 1 entries, rowval Dct_JAC_NNZ). */
+#define Dct_JAC_NNZ 55
+void Dct_jac_pattern(long *colptr, long *rowval);
+int Dct_jac_csc(double t, const Dct_state *x, Dct_discrete *d, const Dct_inputs *u,
+    const Dct_params *p, double *val);
 /* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
 int Dct_event(double t, Dct_state *x, Dct_discrete *d, const Dct_inputs *u, const Dct_params *p);
 /* After Dct_event returned -1: flip[k] = 1 for each condition (whens, then held relations)

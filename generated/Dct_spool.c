@@ -651,6 +651,12 @@ static void g_jac(double t, const double *x, const double *d, const double *u, c
     (void)Dct_jac(t, (const Dct_state *)(const void *)x, (Dct_discrete *)(void *)(double *)d, (const Dct_inputs *)(const void *)u,
         (const Dct_params *)(const void *)p, J);
 }
+static void g_jac_csc(double t, const double *x, const double *d, const double *u, const double *p,
+    double *val)
+{
+    (void)Dct_jac_csc(t, (const Dct_state *)(const void *)x, (Dct_discrete *)(void *)(double *)d, (const Dct_inputs *)(const void *)u,
+        (const Dct_params *)(const void *)p, val);
+}
 static void g_roots(double t, const double *x, const double *d, const double *u, const double *p, double *g)
 {
     Dct_roots(t, (const Dct_state *)(const void *)x, (Dct_discrete *)(void *)(double *)d, (const Dct_inputs *)(const void *)u,
@@ -876,5 +882,6 @@ const SpoolModel Dct_model = {
     g_outputs, NULL,
     0, NULL, NULL, NULL,
     35, sig_conds, g_event_flips,
-    p_lo, p_hi
+    p_lo, p_hi,
+    55, Dct_jac_pattern, g_jac_csc
 };

@@ -848,6 +848,12 @@ static void g_jac(double t, const double *x, const double *d, const double *u, c
     (void)FourRigs_jac(t, (const FourRigs_state *)(const void *)x, (FourRigs_discrete *)(void *)(double *)d, (const FourRigs_inputs *)(const void *)u,
         (const FourRigs_params *)(const void *)p, J);
 }
+static void g_jac_csc(double t, const double *x, const double *d, const double *u, const double *p,
+    double *val)
+{
+    (void)FourRigs_jac_csc(t, (const FourRigs_state *)(const void *)x, (FourRigs_discrete *)(void *)(double *)d, (const FourRigs_inputs *)(const void *)u,
+        (const FourRigs_params *)(const void *)p, val);
+}
 static void g_roots(double t, const double *x, const double *d, const double *u, const double *p, double *g)
 {
     FourRigs_roots(t, (const FourRigs_state *)(const void *)x, (FourRigs_discrete *)(void *)(double *)d, (const FourRigs_inputs *)(const void *)u,
@@ -1024,5 +1030,6 @@ const SpoolModel FourRigs_model = {
     g_outputs, NULL,
     0, NULL, NULL, NULL,
     58, sig_conds, g_event_flips,
-    p_lo, p_hi
+    p_lo, p_hi,
+    57, FourRigs_jac_pattern, g_jac_csc
 };

@@ -157,5 +157,6 @@ const SpoolModel GearPair_model = {
     g_outputs, NULL,
     0, NULL, NULL, NULL,
     0, sig_conds, g_event_flips,
-    p_lo, p_hi
+    p_lo, p_hi,
+    0, NULL, NULL
 };

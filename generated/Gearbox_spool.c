@@ -111,5 +111,6 @@ const SpoolModel Gearbox_model = {
     g_outputs, NULL,
     0, NULL, NULL, NULL,
     1, sig_conds, g_event_flips,
-    NULL, NULL
+    NULL, NULL,
+    0, NULL, NULL
 };

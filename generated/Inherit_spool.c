@@ -118,5 +118,6 @@ const SpoolModel Inherit_model = {
     g_outputs, NULL,
     0, NULL, NULL, NULL,
     0, sig_conds, g_event_flips,
-    NULL, NULL
+    NULL, NULL,
+    0, NULL, NULL
 };

@@ -110,5 +110,6 @@ const SpoolModel MassSpring_model = {
     g_outputs, NULL,
     0, NULL, NULL, NULL,
     0, sig_conds, g_event_flips,
-    NULL, NULL
+    NULL, NULL,
+    0, NULL, NULL
 };

@@ -112,5 +112,6 @@ const SpoolModel Robertson_model = {
     g_outputs, NULL,
     0, NULL, NULL, NULL,
     2, sig_conds, g_event_flips,
-    NULL, NULL
+    NULL, NULL,
+    0, NULL, NULL
 };

@@ -168,5 +168,6 @@ const SpoolModel SeriesOrifices_model = {
     g_outputs, NULL,
     0, NULL, NULL, NULL,
     0, sig_conds, g_event_flips,
-    p_lo, p_hi
+    p_lo, p_hi,
+    0, NULL, NULL
 };

@@ -197,5 +197,6 @@ const SpoolModel SteadyStart_model = {
     g_outputs, NULL,
     2, sig_ieqs, ieq_state, g_init_check,
     0, sig_conds, g_event_flips,
-    p_lo, p_hi
+    p_lo, p_hi,
+    0, NULL, NULL
 };

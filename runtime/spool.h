@@ -87,6 +87,14 @@ typedef struct SpoolModel {
        p_lo[j] <= p[j] <= p_hi[j]; @positive is p_lo = the least positive
        double (4.9e-324), so that >= means > 0; -DBL_MAX/DBL_MAX: unbounded */
     const double *p_lo, *p_hi;
+    /* The Jacobian over its jac_nnz structural nonzeros, compressed sparse
+       column (as SUNDIALS' CSC matrices), for models emitted sparse (more
+       than 16 states with a symbolic Jacobian; else 0 and NULLs): column j
+       holds val[k], row rowval[k], k in colptr[j] .. colptr[j+1]-1. */
+    long jac_nnz;
+    void (*jac_pattern)(long *colptr, long *rowval);
+    void (*jac_csc)(double t, const double *x, const double *d, const double *u,
+                    const double *p, double *val);
 } SpoolModel;
 
 /* ---- runtime services (libspoolrt) ---- */

@@ -21,6 +21,6 @@ if(SPOOL_CLANG)
              COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/fuzz.sh ${SPOOL_CLANG} ${PROJECT_SOURCE_DIR}
                      ${CMAKE_CURRENT_BINARY_DIR} 60)
     # the build (about a minute) and the 60 s run
-    set_tests_properties(fuzz.frontend PROPERTIES TIMEOUT 600)
+    set_tests_properties(fuzz.frontend PROPERTIES TIMEOUT ${SPOOL_T600})
   endif()
 endif()
