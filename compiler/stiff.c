@@ -37,9 +37,6 @@
 **                1, so the choice of units does not matter), has a condition number
 **                below 1e8 at every point: a Newton solve then keeps at least half of
 **                the double's 16 digits;
-**   fold         the quasi-steady manifold of R is crossed by the run where
-**                det J_RR changes sign between two points: past that point
-**                the reduced solution is on another branch (or none);
 **   ZERO_ABS, ZERO_REL  an eigenvalue with |lambda| < 1e-12 /s, or below 1e-13 times
 **                the point's ||J||_1 (the rounding of the eigenvalue solver), is an
 **                integrator: lambda = 0, tau = inf.
@@ -477,79 +474,6 @@ static void reduced_set(Arena *a, const Schedule *s, const Samples *sm, int *inR
 /* ------------------------------------------------------------- analysis */
 
 
-/* det of the m x m column-major B (destroyed): LU with partial pivoting. */
-static double det_lu(double *B, int m)
-{
-    double det = 1;
-    int i, j, k;
-    for (k = 0; k < m; k++) {
-        int p = k;
-        for (i = k + 1; i < m; i++)
-            if (fabs(B[i + (size_t)k * m]) > fabs(B[p + (size_t)k * m]))
-                p = i;
-        if (B[p + (size_t)k * m] == 0)
-            return 0;
-        if (p != k) {
-            for (j = 0; j < m; j++) {
-                double z = B[k + (size_t)j * m];
-                B[k + (size_t)j * m] = B[p + (size_t)j * m];
-                B[p + (size_t)j * m] = z;
-            }
-            det = -det;
-        }
-        det *= B[k + (size_t)k * m];
-        for (i = k + 1; i < m; i++) {
-            double f = B[i + (size_t)k * m] / B[k + (size_t)k * m];
-            for (j = k + 1; j < m; j++)
-                B[i + (size_t)j * m] -= f * B[k + (size_t)j * m];
-        }
-    }
-    return det;
-}
-
-/*
-** A fold of the quasi-steady manifold along the run: det J_RR of the
-** candidates (not annotated) changes sign between two points. Then every
-** candidate is integrated implicitly instead: the reduction would be valid
-** only on one side, and the step cannot tell when it has passed it. (A fold
-** that the run jumps across without a sign change, VDPOL's, is not seen
-** here: the verification of the step over a horizon that reaches it is what
-** catches it; docs/numerics.md §8.)
-*/
-static void fold_check(Arena *a, const Schedule *s, const Samples *sm, int *inR, StiffState *st)
-{
-    const FlatSystem *fs = s->fs;
-    const int n = sm->n;
-    int *R = arena_alloc(a, (size_t)(n + 1) * sizeof *R), m = 0, i, x, y, pt, flip = -1;
-    double *B = arena_alloc(a, ((size_t)n * n + 1) * sizeof *B), prev = 0;
-
-    for (i = 0; i < n; i++)                       /* the candidates: an annotated @reduce is the author's call */
-        if (inR[i] && fs->vars[s->states[i]].annot != ANN_REDUCE)
-            R[m++] = i;
-    if (m == 0)
-        return;
-    for (pt = 0; pt < sm->npoints; pt++) {
-        const double *J = sm->J + (size_t)pt * n * n;
-        double d;
-        for (x = 0; x < m; x++)
-            for (y = 0; y < m; y++)
-                B[x + (size_t)y * m] = J[R[x] + (size_t)R[y] * n];
-        d = det_lu(B, m);
-        if (pt > 0 && flip < 0 && ((d > 0 && prev < 0) || (d < 0 && prev > 0)))
-            flip = pt;
-        prev = d;
-    }
-    if (flip < 0)
-        return;
-    for (x = 0; x < m; x++) {
-        StiffState *q = &st[R[x]];
-        inR[R[x]] = 0;
-        q->group = GROUP_IMPLICIT;
-        q->reason = arena_printf(a, "quasi-steady equations fold: det of their Jacobian changes sign between t = %.6g and %.6g s",
-                                 sm->t[flip - 1], sm->t[flip]);
-    }
-}
-
 int stiff_analyse(Arena *a, const Schedule *s, const char *samples_path, double h, StiffResult *out)
 {
     const FlatSystem *fs = s->fs;
@@ -673,7 +597,6 @@ int stiff_analyse(Arena *a, const Schedule *s, const char *samples_path, double 
         }
     }
     reduced_set(a, s, &sm, inR, out->st);
-    fold_check(a, s, &sm, inR, out->st);
     return 0;
 }
 
