@@ -1080,8 +1080,9 @@ void sched_hoist_params(Schedule *full, Schedule *rt)
         /* the new parameters live in full->fs; rt's copy of the variable
            table gets them too, at the same indices */
         rfs->vars = arena_grow(rfs->arena, rfs->vars, &rfs->capvars, full->fs->nvars, sizeof *rfs->vars);
-        mem_copy(rfs->vars + rfs->nvars, full->fs->vars + rfs->nvars,
-               sizeof *rfs->vars * (size_t)(full->fs->nvars - rfs->nvars));
+        if (full->fs->nvars > rfs->nvars)        /* both tables may be NULL in a model with no variables */
+            mem_copy(rfs->vars + rfs->nvars, full->fs->vars + rfs->nvars,
+                     sizeof *rfs->vars * (size_t)(full->fs->nvars - rfs->nvars));
         rfs->nvars = full->fs->nvars;
     }
 }
