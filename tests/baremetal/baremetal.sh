@@ -15,12 +15,7 @@ model=$3
 for tool in arm-none-eabi-gcc arm-none-eabi-ld arm-none-eabi-nm arm-none-eabi-objdump; do
     command -v $tool >/dev/null 2>&1 || { echo "SKIP: $tool not installed (gcc-arm-none-eabi)"; exit 77; }
 done
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-bm.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-pass=0
-fail=0
-ok() { echo "  PASS: $*"; pass=$((pass + 1)); }
-bad() { echo "  FAIL: $*"; fail=$((fail + 1)); }
+. "$(dirname "$0")/../lib/case.sh"
 flags="-mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb -O2 -std=c99 -Wall -Wextra -Werror"
 # the functions of C99's <math.h> for double (the generated code uses double only)
 mathfns=" acos asin atan atan2 cos sin tan acosh asinh atanh cosh sinh tanh exp exp2 expm1 frexp ldexp log
@@ -31,8 +26,7 @@ mathfns=$(echo "$mathfns" | tr '\n' ' ')          # one blank between names, als
 support=" memcpy memset memmove memcmp "
 
 finish() {
-    echo "baremetal $model: $pass passed, $fail failed"
-    [ $fail = 0 ] && [ $pass -gt 0 ]
+    verdict
     exit $?
 }
 

@@ -7,12 +7,7 @@ set -u
 spool=$1
 src=$2
 case=$3
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-contract.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-pass=0
-fail=0
-ok() { echo "  PASS: $*"; pass=$((pass + 1)); }
-bad() { echo "  FAIL: $*"; fail=$((fail + 1)); }
+. "$(dirname "$0")/../lib/case.sh"
 cd "$src" || exit 1
 
 # compile MODEL.spool into $tmp/NAME (plain) and $tmp/NAME_step (--step 1ms)
@@ -134,7 +129,4 @@ M
     [ ! -e "$tmp/out.csv" ] && ok "no result written" || bad "a result was written after the NaN"
 }
 
-command -v "case_$case" >/dev/null 2>&1 || { echo "contract.sh: no case '$case'"; exit 2; }
-case_"$case"
-echo "$pass passed, $fail failed"
-[ "$fail" -eq 0 ] && [ "$pass" -gt 0 ]
+run_case "$case"

@@ -9,12 +9,7 @@
 set -u
 spool=$1
 src=$2
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-demo.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-pass=0
-fail=0
-ok() { echo "  PASS: $*"; pass=$((pass + 1)); }
-bad() { echo "  FAIL: $*"; fail=$((fail + 1)); }
+. "$(dirname "$0")/../lib/case.sh"
 cd "$src" || exit 1
 if sh scripts/demo_ftp75.sh "$spool" "$tmp/out" 8 >"$tmp/log" 2>&1; then ok "demo_ftp75.sh exits 0"; else bad "demo_ftp75.sh failed"; fi
 cat "$tmp/log"
@@ -37,5 +32,4 @@ for s in v_vehicle w_engine w_turbine; do
     awk -v s="$s" '$1 == "NRMSE" && $2 == s ":" { found = 1; exit !($3 + 0 <= 1) } END { if (!found) exit 1 }' "$tmp/log" \
         && ok "NRMSE of $s printed and at most 1 %" || bad "NRMSE of $s missing or above 1 %"
 done
-echo "$pass passed, $fail failed"
-[ "$fail" -eq 0 ] && [ "$pass" -gt 0 ]
+verdict

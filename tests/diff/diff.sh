@@ -7,20 +7,16 @@ set -u
 spool=$1
 src=$2
 case=$3
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-diff.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-failed=0
-fail() { echo "FAIL ($case): $*"; failed=1; }
-ok() { echo "  PASS: $*"; }
+. "$(dirname "$0")/../lib/case.sh"
 
 # sd ARGS...: spool diff, keeping output, error and status in $tmp
 sd() {
     "$spool" diff "$@" >"$tmp/out" 2>"$tmp/err"
     echo $? >"$tmp/status"
 }
-status_is() { [ "$(cat "$tmp/status")" = "$1" ] && ok "exit status $1" || { fail "exit status $(cat "$tmp/status"), expected $1"; show; }; }
-out_has() { grep -q -e "$1" "$tmp/out" && ok "output has '$1'" || { fail "output lacks '$1'"; show; }; }
-out_lacks() { ! grep -q -e "$1" "$tmp/out" && ok "output lacks '$1'" || { fail "output has '$1'"; show; }; }
+status_is() { [ "$(cat "$tmp/status")" = "$1" ] && ok "exit status $1" || { bad "exit status $(cat "$tmp/status"), expected $1"; show; }; }
+out_has() { grep -q -e "$1" "$tmp/out" && ok "output has '$1'" || { bad "output lacks '$1'"; show; }; }
+out_lacks() { ! grep -q -e "$1" "$tmp/out" && ok "output lacks '$1'" || { bad "output has '$1'"; show; }; }
 show() { echo "--- stdout:"; cat "$tmp/out"; echo "--- stderr:"; cat "$tmp/err"; }
 
 # A reference of three signals over 0..1 s at 10 ms: a ramp r, a step s at
@@ -108,7 +104,7 @@ case_kink_shift() {
 case_event_rows() {
     make_ref
     awk -F, 'NR > 1 && $1 == 0.5 { n++; if (n == 1) next } { print }' "$tmp/ref.csv" >"$tmp/run.csv"
-    [ "$(grep -c '^0.5,' "$tmp/run.csv")" = 1 ] || fail "the run should have one row at 0.5"
+    [ "$(grep -c '^0.5,' "$tmp/run.csv")" = 1 ] || bad "the run should have one row at 0.5"
     sd "$tmp/ref.csv" "$tmp/run.csv" --rel 0
     status_is 0
     out_has '^PASS  s '
@@ -155,7 +151,7 @@ case_short_run() {
     out_has '^spool diff: RUN does not cover the time span of REF (3 signals pass where it does)'
     sd "$tmp/ref.csv" "$tmp/run.csv" --report "$tmp/rep"
     grep -q 'FAIL: the run covers 0 to 0.57 s, the reference 0 to 1 s' "$tmp/rep/index.html" \
-        && ! grep -q 'PASS: all' "$tmp/rep/index.html" && ok "the report says the span fails" || fail "report of a short run"
+        && ! grep -q 'PASS: all' "$tmp/rep/index.html" && ok "the report says the span fails" || bad "report of a short run"
 }
 
 # NRMSE: w shifted by 0.05 everywhere is 2.5 % of its range of 2: passes a
@@ -188,7 +184,7 @@ TOL
     out_has '^PASS  r .*of tol 0.005)'
     out_has '^PASS  s .*of tol 0.001)'
     out_lacks ' w '
-    grep -q "t.tol:6:1: warning: 'x_\*' matches no signal of " "$tmp/err" && ok "unmatched rule warned" || { fail "no warning"; show; }
+    grep -q "t.tol:6:1: warning: 'x_\*' matches no signal of " "$tmp/err" && ok "unmatched rule warned" || { bad "no warning"; show; }
     # the command line wins over the file
     sd "$tmp/ref.csv" "$tmp/run.csv" --tol "$tmp/t.tol" --abs 1e-3
     status_is 1
@@ -205,9 +201,9 @@ TOL
 # flow is 14 % off (NRMSE) and q_valve fails.
 case_rig() {
     rig="$src/models/clutch_rig.spool"
-    "$spool" run "$rig" --rtol 1e-8 --atol 1e-10 --stop 2 --sample 1ms --output "$tmp/cv.csv" --no-progress || { fail "CVODE run"; return; }
-    "$spool" run "$rig" --solver rt --step 1ms --stop 2 --sample 1ms --output "$tmp/rt.csv" --no-progress || { fail "rt run"; return; }
-    "$spool" run "$rig" --solver rt --step 1ms --stop 2 --sample 1ms --output "$tmp/d25.csv" --no-progress --set prv.D=2.5 || { fail "rt run D=2.5"; return; }
+    "$spool" run "$rig" --rtol 1e-8 --atol 1e-10 --stop 2 --sample 1ms --output "$tmp/cv.csv" --no-progress || { bad "CVODE run"; return; }
+    "$spool" run "$rig" --solver rt --step 1ms --stop 2 --sample 1ms --output "$tmp/rt.csv" --no-progress || { bad "rt run"; return; }
+    "$spool" run "$rig" --solver rt --step 1ms --stop 2 --sample 1ms --output "$tmp/d25.csv" --no-progress --set prv.D=2.5 || { bad "rt run D=2.5"; return; }
     sd "$tmp/cv.csv" "$tmp/rt.csv" --tol "$src/models/clutch_rig_rt.tol"
     status_is 0
     out_has '^PASS  q_valve .*over 2001 instants'
@@ -216,14 +212,14 @@ case_rig() {
     out_has '^FAIL  q_valve .*NRMSE 1[0-9.]* % (limit 1 %)'
     out_has 'signals fail: .*q_valve'
     # the report of the failing run: well-formed XHTML with an SVG per failing signal
-    [ -f "$tmp/report/index.html" ] || { fail "no report"; return; }
-    xmllint --noout "$tmp/report/index.html" "$tmp/report/"*.svg && ok "report and SVGs well formed" || fail "xmllint"
-    [ -f "$tmp/report/q_valve.svg" ] && ok "q_valve.svg" || fail "no q_valve.svg"
-    [ ! -f "$tmp/report/p_ref.svg" ] && ok "no plot of the passing p_ref" || fail "p_ref plotted without --report-all"
+    [ -f "$tmp/report/index.html" ] || { bad "no report"; return; }
+    xmllint --noout "$tmp/report/index.html" "$tmp/report/"*.svg && ok "report and SVGs well formed" || bad "xmllint"
+    [ -f "$tmp/report/q_valve.svg" ] && ok "q_valve.svg" || bad "no q_valve.svg"
+    [ ! -f "$tmp/report/p_ref.svg" ] && ok "no plot of the passing p_ref" || bad "p_ref plotted without --report-all"
     n=$(grep -c '<svg xmlns' "$tmp/report/index.html")
-    [ "$n" -ge 7 ] && ok "$n plots inline" || fail "$n plots inline, expected 7 failing signals at least"
+    [ "$n" -ge 7 ] && ok "$n plots inline" || bad "$n plots inline, expected 7 failing signals at least"
     if grep -o -i -e '<script' -e 'src="[^"]*"' -e 'href="http[^"]*"' "$tmp/report/index.html"; then
-        fail "the report loads something"
+        bad "the report loads something"
     else
         ok "no script, nothing loaded"
     fi
@@ -236,10 +232,10 @@ case_report() {
     sd "$tmp/ref.csv" "$tmp/ref.csv" --report "$tmp/rep" --report-all
     status_is 0
     xmllint --noout "$tmp/rep/index.html" "$tmp/rep/r.svg" "$tmp/rep/s.svg" "$tmp/rep/w.svg" \
-        && ok "well formed" || fail "xmllint"
-    grep -q 'PASS: all 3 signals' "$tmp/rep/index.html" && ok "verdict" || fail "no verdict"
+        && ok "well formed" || bad "xmllint"
+    grep -q 'PASS: all 3 signals' "$tmp/rep/index.html" && ok "verdict" || bad "no verdict"
     if grep -o -i -e '<script' -e 'src="[^"]*"' -e 'href="http[^"]*"' "$tmp/rep/index.html"; then
-        fail "the page loads something"
+        bad "the page loads something"
     else
         ok "self-contained"
     fi
@@ -247,22 +243,22 @@ case_report() {
 
 case_plot() {
     make_ref
-    "$spool" plot "$tmp/ref.csv" --signals 'r,s' -o "$tmp/p.svg" 2>"$tmp/err" || { fail "spool plot"; cat "$tmp/err"; return; }
-    xmllint --noout "$tmp/p.svg" && ok "well formed" || fail "xmllint"
-    [ "$(grep -c '<path fill="none"' "$tmp/p.svg")" = 2 ] && ok "two curves" || fail "expected two curves"
+    "$spool" plot "$tmp/ref.csv" --signals 'r,s' -o "$tmp/p.svg" 2>"$tmp/err" || { bad "spool plot"; cat "$tmp/err"; return; }
+    xmllint --noout "$tmp/p.svg" && ok "well formed" || bad "xmllint"
+    [ "$(grep -c '<path fill="none"' "$tmp/p.svg")" = 2 ] && ok "two curves" || bad "expected two curves"
     make_shifted 0.52 run.csv
-    "$spool" plot "$tmp/run.csv" "$tmp/ref.csv" -o "$tmp/q.svg" 2>"$tmp/err" || { fail "spool plot with REF"; cat "$tmp/err"; return; }
-    [ "$(grep -c '<path fill="none"' "$tmp/q.svg")" = 6 ] && ok "three panels of two curves" || fail "expected six curves"
+    "$spool" plot "$tmp/run.csv" "$tmp/ref.csv" -o "$tmp/q.svg" 2>"$tmp/err" || { bad "spool plot with REF"; cat "$tmp/err"; return; }
+    [ "$(grep -c '<path fill="none"' "$tmp/q.svg")" = 6 ] && ok "three panels of two curves" || bad "expected six curves"
     # 200001 rows of a fast sine: decimated per pixel column (at most four points
     # each of the 806 columns, 3224 in all), so the file stays small: under 100 kB
     awk 'BEGIN { print "time,f"; for (i = 0; i <= 200000; i++) printf "%.10g,%.10g\n", i / 1e5, sin(i / 30) }' >"$tmp/big.csv"
-    "$spool" plot "$tmp/big.csv" -o "$tmp/big.svg" 2>"$tmp/err" || { fail "plot of 200001 rows"; cat "$tmp/err"; return; }
+    "$spool" plot "$tmp/big.csv" -o "$tmp/big.svg" 2>"$tmp/err" || { bad "plot of 200001 rows"; cat "$tmp/err"; return; }
     n=$(grep -o ' L' "$tmp/big.svg" | wc -l)
     size=$(wc -c <"$tmp/big.svg")
     [ "$n" -le 3224 ] && [ "$size" -lt 100000 ] && ok "200001 rows: $n line segments, $size bytes" \
-        || fail "200001 rows: $n line segments, $size bytes"
+        || bad "200001 rows: $n line segments, $size bytes"
     "$spool" plot "$tmp/ref.csv" --signals nosuch -o "$tmp/n.svg" >"$tmp/out" 2>"$tmp/err"
-    [ $? = 2 ] && grep -q "matches no signal" "$tmp/err" && [ ! -f "$tmp/n.svg" ] && ok "unknown signal: exit 2, no file" || fail "unknown signal"
+    [ $? = 2 ] && grep -q "matches no signal" "$tmp/err" && [ ! -f "$tmp/n.svg" ] && ok "unknown signal: exit 2, no file" || bad "unknown signal"
 }
 
 # spool golden: create, compare, change, update (atomic rename, what changed).
@@ -278,29 +274,29 @@ model Decay {
 M
     g="$tmp/decay.csv"
     "$spool" golden "$tmp/decay.spool" "$g" --stop 1 --sample 10ms >"$tmp/out" 2>"$tmp/err"
-    [ $? = 2 ] && grep -q 'does not exist; run with --update' "$tmp/err" && ok "no golden: exit 2" || { fail "no golden"; show; }
+    [ $? = 2 ] && grep -q 'does not exist; run with --update' "$tmp/err" && ok "no golden: exit 2" || { bad "no golden"; show; }
     "$spool" golden "$tmp/decay.spool" "$g" --stop 1 --sample 10ms --update >"$tmp/out" 2>"$tmp/err"
-    [ $? = 0 ] && grep -q "created: 101 rows, 1 signals" "$tmp/out" && ok "created" || { fail "create"; show; }
+    [ $? = 0 ] && grep -q "created: 101 rows, 1 signals" "$tmp/out" && ok "created" || { bad "create"; show; }
     "$spool" golden "$tmp/decay.spool" "$g" --stop 1 --sample 10ms >"$tmp/out" 2>"$tmp/err"
-    [ $? = 0 ] && grep -q '^PASS  y ' "$tmp/out" && ok "same model passes" || { fail "same"; show; }
+    [ $? = 0 ] && grep -q '^PASS  y ' "$tmp/out" && ok "same model passes" || { bad "same"; show; }
     cp "$g" "$tmp/old.csv"
     "$spool" golden "$tmp/decay.spool" "$g" --stop 1 --sample 10ms --set k=2.2 >"$tmp/out" 2>"$tmp/err"
-    [ $? = 1 ] && grep -q '^FAIL  y ' "$tmp/out" && ok "k = 2.2 fails" || { fail "changed"; show; }
-    cmp -s "$g" "$tmp/old.csv" && ok "golden untouched by a failing comparison" || fail "golden changed"
+    [ $? = 1 ] && grep -q '^FAIL  y ' "$tmp/out" && ok "k = 2.2 fails" || { bad "changed"; show; }
+    cmp -s "$g" "$tmp/old.csv" && ok "golden untouched by a failing comparison" || bad "golden changed"
     "$spool" golden "$tmp/decay.spool" "$g" --stop 1 --sample 10ms --set k=2.2 --update >"$tmp/out" 2>"$tmp/err"
     [ $? = 0 ] && grep -q '^FAIL  y ' "$tmp/out" && grep -q 'rewritten; the lines above are what changed' "$tmp/out" \
-        && ok "update prints the change" || { fail "update"; show; }
-    ! cmp -s "$g" "$tmp/old.csv" && ok "golden rewritten" || fail "golden not rewritten"
-    [ -z "$(ls "$tmp" | grep '\.new')" ] && ok "no temporary left" || fail "temporary left: $(ls "$tmp")"
+        && ok "update prints the change" || { bad "update"; show; }
+    ! cmp -s "$g" "$tmp/old.csv" && ok "golden rewritten" || bad "golden not rewritten"
+    [ -z "$(ls "$tmp" | grep '\.new')" ] && ok "no temporary left" || bad "temporary left: $(ls "$tmp")"
     "$spool" golden "$tmp/decay.spool" "$g" --stop 1 --sample 10ms --set k=2.2 >"$tmp/out" 2>"$tmp/err"
-    [ $? = 0 ] && ok "the updated golden passes" || { fail "after update"; show; }
+    [ $? = 0 ] && ok "the updated golden passes" || { bad "after update"; show; }
     # a model that does not compile leaves the golden alone
     echo 'model Broken { state x: 1 = 1; }' >"$tmp/broken.spool"
     cp "$g" "$tmp/before.csv"
     "$spool" golden "$tmp/broken.spool" "$g" --update >"$tmp/out" 2>"$tmp/err"
     rc=$?
     [ $rc = 2 ] && cmp -s "$g" "$tmp/before.csv" && grep -q 'is unchanged' "$tmp/err" \
-        && ok "broken model: exit 2, golden unchanged" || { fail "broken model: exit $rc"; show; }
+        && ok "broken model: exit 2, golden unchanged" || { bad "broken model: exit $rc"; show; }
 }
 
 # examples/golden_project from outside, as a user's project (find_package(Spool)
@@ -311,20 +307,20 @@ M
 case_cmake_example() {
     cp -r "$src/examples/golden_project" "$tmp/proj"
     cmake -S "$tmp/proj" -B "$tmp/proj/build" -DSpool_DIR="$src/cmake" -DSPOOL_EXECUTABLE="$spool" >"$tmp/out" 2>&1 \
-        || { fail "cmake configure"; cat "$tmp/out"; return; }
+        || { bad "cmake configure"; cat "$tmp/out"; return; }
     ctest --test-dir "$tmp/proj/build" >"$tmp/out" 2>&1 && grep -q '100% tests passed, 0 tests failed out of 2' "$tmp/out" \
-        && ok "both golden tests pass" || { fail "golden tests"; cat "$tmp/out"; return; }
+        && ok "both golden tests pass" || { bad "golden tests"; cat "$tmp/out"; return; }
     sed -i 's/parameter Cd: 1 = 0.6;/parameter Cd: 1 = 0.66;/' "$tmp/proj/tank.spool"
-    grep -q 'Cd: 1 = 0.66' "$tmp/proj/tank.spool" || { fail "could not change the model"; return; }
+    grep -q 'Cd: 1 = 0.66' "$tmp/proj/tank.spool" || { bad "could not change the model"; return; }
     ctest --test-dir "$tmp/proj/build" --output-on-failure >"$tmp/out" 2>&1
-    grep -q '0% tests passed, 2 tests failed out of 2' "$tmp/out" && ok "both fail after the change" || { fail "not both failed"; cat "$tmp/out"; }
+    grep -q '0% tests passed, 2 tests failed out of 2' "$tmp/out" && ok "both fail after the change" || { bad "not both failed"; cat "$tmp/out"; }
     grep -q '^FAIL  outflow ' "$tmp/out" && grep -q '^FAIL  level ' "$tmp/out" && ok "failures name level and outflow" \
-        || { fail "signals not named"; cat "$tmp/out"; }
+        || { bad "signals not named"; cat "$tmp/out"; }
     [ -f "$tmp/proj/build/tank_nominal-report/index.html" ] && xmllint --noout "$tmp/proj/build/tank_nominal-report/index.html" \
-        && ok "report written" || fail "no report"
+        && ok "report written" || bad "no report"
     cmake --build "$tmp/proj/build" --target spool-update-goldens >"$tmp/out" 2>&1 && grep -q 'rewritten' "$tmp/out" \
-        && ok "spool-update-goldens" || { fail "update"; cat "$tmp/out"; }
-    ctest --test-dir "$tmp/proj/build" >"$tmp/out" 2>&1 && ok "pass after the update" || { fail "after update"; cat "$tmp/out"; }
+        && ok "spool-update-goldens" || { bad "update"; cat "$tmp/out"; }
+    ctest --test-dir "$tmp/proj/build" >"$tmp/out" 2>&1 && ok "pass after the update" || { bad "after update"; cat "$tmp/out"; }
 }
 
 # Command-line mistakes of diff, plot and golden are bad input too: exit 2,
@@ -337,7 +333,7 @@ case_usage() {
         # shellcheck disable=SC2086  # the words of args are the arguments
         "$spool" $args >"$tmp/out" 2>"$tmp/err"
         rc=$?
-        [ $rc = 2 ] && grep -q '^spool: error: ' "$tmp/err" && ok "spool $args: exit 2" || { fail "spool $args: exit $rc"; show; }
+        [ $rc = 2 ] && grep -q '^spool: error: ' "$tmp/err" && ok "spool $args: exit 2" || { bad "spool $args: exit $rc"; show; }
     done
 }
 
@@ -356,16 +352,13 @@ bad_case() {
     fi
     echo $? >"$tmp/status"
     status_is 2
-    [ ! -s "$tmp/out" ] && ok "nothing on stdout" || { fail "output on stdout"; show; }
-    diff -u "$name.err" "$tmp/err" && ok "stderr is $name.err" || fail "stderr differs from $name.err"
+    [ ! -s "$tmp/out" ] && ok "nothing on stdout" || { bad "output on stdout"; show; }
+    diff -u "$name.err" "$tmp/err" && ok "stderr is $name.err" || bad "stderr differs from $name.err"
 }
 
 if [ "$case" = bad ]; then
     bad_case "$4"
-elif command -v "case_$case" >/dev/null 2>&1; then
-    "case_$case"
+    verdict
 else
-    echo "diff.sh: no case '$case'" >&2
-    exit 2
+    run_case "$case"
 fi
-exit $failed

@@ -14,14 +14,9 @@ case $spool in
 /*) ;;
 *) spool=$(pwd)/$spool ;;
 esac
+. "$(dirname "$0")/../lib/case.sh"
 cd "$repo" || exit 1
 doc=docs/variants.md
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-variants-XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-pass=0
-fail=0
-ok() { echo "  PASS: $*"; pass=$((pass + 1)); }
-bad() { echo "  FAIL: $*"; fail=$((fail + 1)); }
 
 # tmp/xK.name holds FILE, tmp/xK.text the block without its first line
 awk -v dir="$tmp" '
@@ -65,5 +60,4 @@ if "$spool" compile models/at6.spool -o "$tmp/c" 2>"$tmp/compile.log" &&
 else
     bad "models/at6.spool does not compile"; cat "$tmp/compile.log"
 fi
-echo "$pass passed, $fail failed"
-[ "$fail" -eq 0 ] && [ "$pass" -gt 0 ]
+verdict

@@ -10,12 +10,7 @@ spool=$1
 src=$2
 case=$3
 dir=$src/tests/events
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-events.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-pass=0
-fail=0
-ok() { echo "  PASS: $*"; pass=$((pass + 1)); }
-bad() { echo "  FAIL: $*"; fail=$((fail + 1)); }
+. "$(dirname "$0")/../lib/case.sh"
 
 # The last row's columns n (times fired) and t_fire of a run.
 last_fire() {
@@ -233,6 +228,4 @@ case_newton_held() {
         || bad "deviation/rows: $res; $(cat "$tmp/n.csv")"
 }
 
-"case_$case"
-echo "$pass passed, $fail failed"
-[ "$fail" = 0 ] && [ "$pass" -gt 0 ]
+run_case "$case"

@@ -7,12 +7,7 @@ spool=$1
 src=$2
 cc=$3
 case=$4
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-hil.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-pass=0
-fail=0
-ok() { echo "  PASS: $*"; pass=$((pass + 1)); }
-bad() { echo "  FAIL: $*"; fail=$((fail + 1)); }
+. "$(dirname "$0")/../lib/case.sh"
 rig=$src/models/clutch_rig.spool
 
 # The rig's runner and the client, built once per case.
@@ -124,6 +119,4 @@ case_command() {
         bad "an unknown option not refused"
 }
 
-"case_$case"
-echo "hil.$case: $pass passed, $fail failed"
-[ $fail = 0 ] && [ $pass -gt 0 ]
+run_case "$case"

@@ -8,12 +8,7 @@ spool=$1
 src=$2
 case=$3
 dir=$src/tests/index
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-index.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-pass=0
-fail=0
-ok() { echo "  PASS: $*"; pass=$((pass + 1)); }
-bad() { echo "  FAIL: $*"; fail=$((fail + 1)); }
+. "$(dirname "$0")/../lib/case.sh"
 
 # Largest relative error of column $2 of CSV $1 against the awk expression
 # $3 of t (rows with t = 0 skipped: the closed forms are 0 or 0/0 there).
@@ -22,7 +17,6 @@ max_rel() {
         $1 > 0 { t = $1; want = '"$3"'; e = ($c - want) / want; if (e < 0) e = -e; if (e > m) m = e; n++ }
         END { if (!c || n < 10) print "nan"; else printf "%.3g\n", m }' "$1"
 }
-le() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a != "nan" && a + 0 <= b + 0) }'; }
 
 # w1(t) = T t / (J1 + J2/r^2) with T = 20 N*m, J1 = 0.1, J2 = 0.5 kg*m^2,
 # r = 3.2 (gear_pair.spool); w2 = w1 / r.
@@ -151,7 +145,4 @@ case_position_gear() {
         || bad "rt phi2 error $e rad"
 }
 
-command -v "case_$case" >/dev/null 2>&1 || { echo "index.sh: no case '$case'"; exit 2; }
-case_"$case"
-echo "$pass passed, $fail failed"
-[ "$fail" -eq 0 ] && [ "$pass" -gt 0 ]
+run_case "$case"

@@ -7,12 +7,7 @@ set -u
 spool=$1
 src=$2
 case=$3
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-pt.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-pass=0
-fail=0
-ok() { echo "  PASS: $*"; pass=$((pass + 1)); }
-bad() { echo "  FAIL: $*"; fail=$((fail + 1)); }
+. "$(dirname "$0")/../lib/case.sh"
 lib="$src/models/lib/powertrain.spool"
 
 # Coasting from 30 m/s on a level road: M v' = -(K_r M g + rho C_f A_f v^2/2)
@@ -213,8 +208,4 @@ M
         "$tmp/c.csv" >"$tmp/r" && ok "hold: $(cat "$tmp/r") (limit 1.5 to 1.51 s)" || bad "hold: $(cat "$tmp/r")"
 }
 
-type "case_$case" >/dev/null 2>&1 || { echo "powertrain.sh: unknown case '$case'" >&2; exit 2; }
-echo "powertrain.$case:"
-"case_$case"
-echo "$pass passed, $fail failed"
-[ "$fail" -eq 0 ] && [ "$pass" -gt 0 ]
+run_case "$case"

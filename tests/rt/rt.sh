@@ -8,12 +8,7 @@ set -u
 spool=$1
 src=$2
 case=$3
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-rt.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-pass=0
-fail=0
-ok() { echo "  PASS: $*"; pass=$((pass + 1)); }
-bad() { echo "  FAIL: $*"; fail=$((fail + 1)); }
+. "$(dirname "$0")/../lib/case.sh"
 
 # Largest |a - b| over rows, b from an awk recursion; columns by name.
 case_implicit() {
@@ -353,7 +348,4 @@ M
         && ok "a singular I - gamma*h*J draws a warning at compile time" || { bad "no warning"; cat "$tmp/sad.err"; }
 }
 
-command -v "case_$case" >/dev/null 2>&1 || { echo "rt.sh: no case '$case'"; exit 2; }
-case_"$case"
-echo "$pass passed, $fail failed"
-[ "$fail" -eq 0 ] && [ "$pass" -gt 0 ]
+run_case "$case"
