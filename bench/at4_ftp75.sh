@@ -5,7 +5,8 @@
 # under CVODE takes over an hour of CPU on this machine (each 1 ms sample is
 # an event that restarts the integrator). Prints the wall time, the RMS speed
 # error, the highest engine speed, the shifts and the time in each gear, and
-# the shift quality of every type (tests/at4/at4.sh's shiftq).
+# the shift quality of every type (tests/lib/ftp75.awk and shiftq.awk, as
+# tests/at4/at4.sh).
 # usage: bench/at4_ftp75.sh [BUILD_DIR]   SOLVER=cvode for CVODE (rtol 1e-6) instead of the 1 ms step
 set -eu
 build=${1:-build}
@@ -18,15 +19,7 @@ t0=$(date +%s.%N)
 "$spool" run models/at4_ftp75.spool $args --stop 1877 --sample 0.01 --no-progress --output "$tmp/f.csv"
 t1=$(date +%s.%N)
 echo "at4_ftp75 ($solver): 1877 s in $(awk "BEGIN { print $t1 - $t0 }") s wall (compile, analysis and run)"
-awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
-    { t = $c["time"]; if (t == pt) next; dt = t - pt
-      e = $c["v_vehicle"] - $c["v_ref"]; se += e*e*dt; T += dt
-      w = $c["w_engine"] + 0; if (w > wmax) wmax = w
-      g = $c["gear"] + 0; tg[pg] += dt
-      if (NR > 2 && g != pg) { ns++; if (g > pg) nu++; else nd++ }
-      pg = g; pt = t }
-    END { printf "to %.1f s: RMS speed error %.4f m/s, max engine speed %.1f rpm, %d shifts (%d up, %d down), time in gear 1/2/3/4: %.1f / %.1f / %.1f / %.1f s\n",
-          T, sqrt(se/T), wmax*60/(2*3.14159265358979), ns, nu, nd, tg[1], tg[2], tg[3], tg[4] }' "$tmp/f.csv"
-sed -n '/^shiftq() {/,/^}/p' tests/at4/at4.sh >"$tmp/sq.sh"
-echo 'shiftq "$1"' >>"$tmp/sq.sh"
-sh "$tmp/sq.sh" "$tmp/f.csv" | grep -v '^shift .*: whole'
+set -- $(awk -f tests/lib/ftp75.awk "$tmp/f.csv")
+printf 'to %s s: RMS speed error %s m/s, max engine speed %s rpm, %s shifts (%s up, %s down), time in gear 1/2/3/4: %s / %s / %s / %s s\n' \
+    "${10}" "$1" "$2" "$3" "$4" "$5" "$6" "$7" "$8" "$9"
+awk -f tests/lib/shiftq.awk "$tmp/f.csv" | grep -v '^shift .*: whole'

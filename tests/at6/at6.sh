@@ -8,13 +8,8 @@ spool=$1
 src=$2
 case=$3
 dir=$src/tests/at6
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/spool-at6.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-pass=0
-fail=0
-ok() { echo "  PASS: $*"; pass=$((pass + 1)); }
-bad() { echo "  FAIL: $*"; fail=$((fail + 1)); }
-le() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a != "" && a != "nan" && a + 0 <= b + 0) }'; }
+. "$(dirname "$0")/../lib/case.sh"
+lib=$src/tests/lib
 
 # The expected ratios w_turbine/w_output, from the tooth counts alone (the
 # same numbers as models/at6.spool; docs/variants.md derives the forms).
@@ -128,14 +123,10 @@ case_upshift_rt() {
     check_upshift "$tmp/rt.csv" 1e-5 "1 ms step"
     for k in v_vehicle:1 w_engine:1 w_turbine:1 p_A:2 p_B:2 p_E:2 p_C:2 p_D:2; do
         col=${k%:*}; lim=${k#*:}
-        e=$(awk -F, -v k="$col" 'FNR == 1 { f++; for (i = 1; i <= NF; i++) if ($i == k) c[f] = i; next }
-            f == 1 { if (!($1 in r)) { x = $c[1] + 0; r[$1] = x; if (n == 0 || x < mn) mn = x; if (n == 0 || x > mx) mx = x; n++ }; next }
-            ($1 in r) && !($1 in seen) { seen[$1] = 1; d = $c[2] - r[$1]; se += d*d; m++ }
-            END { if (m < 3000 || mx <= mn) print "nan"; else printf "%.3g", 100*sqrt(se/m)/(mx - mn) }' "$tmp/cv.csv" "$tmp/rt.csv")
+        e=$(awk -v k="$col" -v min=3000 -f "$lib/nrmse.awk" "$tmp/cv.csv" "$tmp/rt.csv")
         le "$e" "$lim" && ok "1 ms step: $col NRMSE $e % against CVODE (limit $lim %)" || bad "1 ms step: $col NRMSE $e %"
     done
-    seq() { awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "gear") c = i; next } $c != g { g = $c; s = s g } END { print s }' "$1"; }
-    a=$(seq "$tmp/cv.csv"); b=$(seq "$tmp/rt.csv")
+    a=$(awk -f "$lib/gears.awk" "$tmp/cv.csv"); b=$(awk -f "$lib/gears.awk" "$tmp/rt.csv")
     [ -n "$a" ] && [ "$a" = "$b" ] && ok "the same gear sequence ($a)" || bad "gear sequences differ: CVODE $a, 1 ms $b"
 }
 
@@ -168,7 +159,4 @@ case_energy() {
     [ "$7" = 2 ] && ok "the run ends in 2nd after the 1-2 shift" || bad "the run ends in gear $7"
 }
 
-command -v "case_$case" >/dev/null 2>&1 || { echo "at6.sh: no case '$case'"; exit 2; }
-case_"$case"
-echo "$pass passed, $fail failed"
-[ "$fail" -eq 0 ] && [ "$pass" -gt 0 ]
+run_case "$case"
