@@ -636,6 +636,29 @@ int spool_jacobians_row(SpoolWriter *w, double t, const double *x, const double 
     return 0;
 }
 
+/* The writer lets go of its temporary file (no longer removed at a signal) and of the target. */
+static void writer_forget(SpoolWriter *w)
+{
+    if (w->tmp) {
+        spool_writer_unregister(w->tmp);
+        free(w->tmp);
+        w->tmp = NULL;
+    }
+    free(w->target);
+    w->target = NULL;
+}
+
+/* The closed temporary file renamed to `to`, the result or its .partial.csv, and forgotten;
+   a run ended by a signal never puts a file in place (spool_writer_register). 0, or 1 with
+   the temporary file still the writer's (errno: rename's) for the caller to report and discard. */
+static int writer_move(SpoolWriter *w, const char *to)
+{
+    if (spool_writer_stopped() || rename(w->tmp, to) != 0)
+        return 1;
+    writer_forget(w);
+    return 0;
+}
+
 int spool_writer_commit(SpoolWriter *w)
 {
     FILE *f = w->f;
@@ -658,8 +681,7 @@ int spool_writer_commit(SpoolWriter *w)
     }
     if (w->direct)
         return 0;
-    /* a run ended by a signal never puts its result in place (spool_writer_register) */
-    if (spool_writer_stopped() || rename(w->tmp, w->target) != 0) {
+    if (writer_move(w, w->target) != 0) {
         if (spool_writer_stopped())
             spool_error("%s: the run was stopped by a signal; the previous file is kept", w->path);
         else
@@ -667,11 +689,6 @@ int spool_writer_commit(SpoolWriter *w)
         spool_writer_discard(w);
         return 1;
     }
-    spool_writer_unregister(w->tmp);
-    free(w->tmp);
-    w->tmp = NULL;
-    free(w->target);
-    w->target = NULL;
     return 0;
 }
 
@@ -693,18 +710,13 @@ int spool_writer_keep_partial(SpoolWriter *w, char **kept)
     FILE *f = w->f;
     *kept = NULL;
     w->f = NULL;
-    if (!name || fclose(f) != 0 || spool_writer_stopped() || rename(w->tmp, name) != 0) {
+    if (!name || fclose(f) != 0 || writer_move(w, name) != 0) {
         if (name)
             spool_error("%s: cannot keep the rows before the failure: %s", name, strerror(errno));
         free(name);
         spool_writer_discard(w);
         return 1;
     }
-    spool_writer_unregister(w->tmp);
-    free(w->tmp);
-    w->tmp = NULL;
-    free(w->target);
-    w->target = NULL;
     *kept = name;
     return 0;
 }
@@ -716,12 +728,7 @@ void spool_writer_discard(SpoolWriter *w)
     else if (w->f)
         fflush(w->f);
     w->f = NULL;
-    if (w->tmp) {
+    if (w->tmp)
         remove(w->tmp);
-        spool_writer_unregister(w->tmp);
-        free(w->tmp);
-        w->tmp = NULL;
-    }
-    free(w->target);
-    w->target = NULL;
+    writer_forget(w);
 }
