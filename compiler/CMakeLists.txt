@@ -5,13 +5,17 @@ BISON_TARGET(spool_parser parser.y ${CMAKE_CURRENT_BINARY_DIR}/parser.c
              DEFINES_FILE ${CMAKE_CURRENT_BINARY_DIR}/parser.h)
 ADD_FLEX_BISON_DEPENDENCY(spool_lexer spool_parser)
 
-# Everything but main.c, so unit tests and the fuzz target link the same code.
+# Everything but main.c, so unit tests and the fuzz target link the same code. The result CSV
+# reader of spool diff (compare/table.c) is here too, for verify.c: spoolcmp links spoolc.
+find_package(Threads REQUIRED)                    # table_read_two reads two files at once
 add_library(spoolc STATIC
   arena.c diag.c units.c ast.c parse.c
   ${FLEX_spool_lexer_OUTPUTS} ${BISON_spool_parser_OUTPUTS}
   sema.c flatten.c alias.c index.c expr.c blt.c schedule.c stiff.c rtplan.c emit.c driver.c
-  options.c report.c verify.c fmu.c)
+  options.c report.c verify.c fmu.c ${PROJECT_SOURCE_DIR}/compare/table.c)
 target_include_directories(spoolc PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
+target_include_directories(spoolc PRIVATE ${PROJECT_SOURCE_DIR}/compare)
+target_link_libraries(spoolc PUBLIC Threads::Threads)
 # LAPACK: eigenvalues and singular values of the sampled Jacobians (stiff.c)
 target_link_libraries(spoolc PUBLIC LAPACK::LAPACK m)
 # libzip: the archive of spool fmu (fmu.c)

@@ -757,7 +757,7 @@ typedef struct VerifyResult {
 void verify_signals(Arena *a, const Schedule *s, VerifyResult *r);
 /* NRMSE of every signal of r, run against ref, on their common instants
    (the last row of an instant). 0 ok, 1 after an error (reported). */
-int verify_compare(Arena *a, const char *ref_path, const char *run_path, VerifyResult *r);
+int verify_compare(const char *ref_path, const char *run_path, VerifyResult *r);
 typedef struct Verification {
     double tol;                                   /* the limit on every signal's NRMSE (--verify-tol; 0.01) */
     int strict;                                   /* --verify-tol given: above it, no code is written */

@@ -2,102 +2,10 @@
 ** verify.c: how far the generated real-time step is from CVODE. Reads the two result CSVs of a
 ** verification run (driver_verify_runs) and computes the NRMSE of every state and output.
 */
-#define _POSIX_C_SOURCE 200809L               /* getline */
 #include "spoolc.h"
+#include "table.h"                                /* compare/table.c, the reader of spool diff */
 
-#include <errno.h>
-#include <stdio.h>
-#include <sys/types.h>
 #include <math.h>
-#include <stdlib.h>
-#include <string.h>
-
-/* One result CSV in memory: the header's names and the rows, the last row
-   of each instant only (an event writes a row before and one after it). */
-typedef struct Table {
-    int ncol, nrow, cap;
-    char **name;
-    double *v;                                    /* nrow * ncol, row-major; column 0 is time */
-} Table;
-
-/* Split line at commas in place; the fields in *out (arena). */
-static int split_fields(Arena *a, char *line, char ***out)
-{
-    int n = 1, i;
-    char *p;
-    for (p = line; *p; p++)
-        n += *p == ',';
-    *out = arena_alloc(a, sizeof **out * (size_t)n);
-    for (i = 0, p = line; i < n; i++) {
-        char *c = strchr(p, ',');
-        if (c)
-            *c = '\0';
-        (*out)[i] = p;
-        p = c ? c + 1 : p + strlen(p);
-    }
-    return n;
-}
-
-static int table_read(Arena *a, const char *path, Table *t)
-{
-    FILE *f = fopen(path, "rb");
-    char *line = NULL;
-    size_t cap = 0;
-    ssize_t len;
-    int lineno = 0, rc = 1;
-
-    memset(t, 0, sizeof *t);
-    if (!f) {
-        diag_plain_error("cannot read '%s': %s", path, strerror(errno));
-        return 1;
-    }
-    while ((len = getline(&line, &cap, f)) >= 0) {
-        char **fld;
-        int n, i;
-        lineno++;
-        while (len > 0 && (line[len - 1] == '\n' || line[len - 1] == '\r'))
-            line[--len] = '\0';
-        if (lineno == 1) {
-            t->ncol = split_fields(a, arena_strndup(a, line, (size_t)len), &t->name);
-            continue;
-        }
-        n = split_fields(a, line, &fld);
-        if (n != t->ncol) {
-            diag_plain_error("%s:%d: %d fields, the header has %d", path, lineno, n, t->ncol);
-            goto done;
-        }
-        if (t->nrow > 0 && strtod(fld[0], NULL) == t->v[(size_t)(t->nrow - 1) * t->ncol])
-            t->nrow--;                            /* the same instant again: the row after an event */
-        t->v = arena_grow(a, t->v, &t->cap, (t->nrow + 1) * t->ncol, sizeof *t->v);
-        for (i = 0; i < n; i++) {
-            char *end;
-            t->v[(size_t)t->nrow * t->ncol + i] = strtod(fld[i], &end);
-            if (end == fld[i]) {
-                diag_plain_error("%s:%d: field %d is not a number: '%s'", path, lineno, i + 1, fld[i]);
-                goto done;
-            }
-        }
-        t->nrow++;
-    }
-    rc = ferror(f) ? (diag_plain_error("cannot read '%s': %s", path, strerror(errno)), 1) : 0;
-    if (rc == 0 && t->ncol == 0) {
-        diag_plain_error("%s: empty result", path);
-        rc = 1;
-    }
-done:
-    free(line);
-    fclose(f);
-    return rc;
-}
-
-static int table_column(const Table *t, const char *name)
-{
-    int i;
-    for (i = 1; i < t->ncol; i++)
-        if (strcmp(t->name[i], name) == 0)
-            return i;
-    return -1;
-}
 
 /*
 ** NRMSE_i = sqrt(mean over the common instants of (run - ref)^2) / (max - min of ref),
@@ -105,26 +13,34 @@ static int table_column(const Table *t, const char *name)
 ** reference is measured against its magnitude instead (against 1 if it is 0).
 ** A non-finite value of the run makes the signal's NRMSE infinite.
 */
-int verify_compare(Arena *a, const char *ref_path, const char *run_path, VerifyResult *r)
+int verify_compare(const char *ref_path, const char *run_path, VerifyResult *r)
 {
     Table ref, run;
-    int i, j, k;
+    int i, rc = 1;
+    long j, k;
 
-    if (table_read(a, ref_path, &ref) != 0 || table_read(a, run_path, &run) != 0)
+    if (table_read_two(ref_path, &ref, run_path, &run) != 0)
         return 1;
     r->rows = 0;
     r->worst = -1;
     for (i = 0; i < r->n; i++) {
-        int cr = table_column(&ref, r->name[i]), cu = table_column(&run, r->name[i]);
+        int cr = table_col(&ref, r->name[i]), cu = table_col(&run, r->name[i]);
+        const double *tref = ref.col[ref.tcol], *trun = run.col[run.tcol];
         double lo = INFINITY, hi = -INFINITY, big = 0, sum = 0;
         int m = 0;
-        if (cr < 0 || cu < 0) {
+        if (cr < 0 || cu < 0 || cr == ref.tcol || cu == run.tcol) {
             diag_plain_error("internal error: signal '%s' missing from a verification result", r->name[i]);
-            return 1;
+            goto done;
         }
         for (j = 0, k = 0; j < ref.nrow && k < run.nrow;) {
-            double tr = ref.v[(size_t)j * ref.ncol], tu = run.v[(size_t)k * run.ncol];
-            double tol = 1e-9 * fmax(fabs(tr), 1e-3);
+            double tr, tu, tol;
+            while (j + 1 < ref.nrow && tref[j + 1] == tref[j])
+                j++;                              /* of an event's rows, the one after it */
+            while (k + 1 < run.nrow && trun[k + 1] == trun[k])
+                k++;
+            tr = tref[j];
+            tu = trun[k];
+            tol = 1e-9 * fmax(fabs(tr), 1e-3);
             if (tr < tu - tol) {
                 j++;
                 continue;
@@ -134,7 +50,7 @@ int verify_compare(Arena *a, const char *ref_path, const char *run_path, VerifyR
                 continue;
             }
             {
-                double x = ref.v[(size_t)j * ref.ncol + cr], y = run.v[(size_t)k * run.ncol + cu];
+                double x = ref.col[cr][j], y = run.col[cu][k];
                 lo = fmin(lo, x);
                 hi = fmax(hi, x);
                 big = fmax(big, fabs(x));
@@ -146,7 +62,7 @@ int verify_compare(Arena *a, const char *ref_path, const char *run_path, VerifyR
         }
         if (m == 0) {
             diag_plain_error("internal error: no common instants in the verification results");
-            return 1;
+            goto done;
         }
         r->rows = m;
         r->nrmse[i] = sqrt(sum / m) / (hi > lo ? hi - lo : big > 0 ? big : 1);
@@ -155,7 +71,11 @@ int verify_compare(Arena *a, const char *ref_path, const char *run_path, VerifyR
         if (i >= r->judged && (r->worst < 0 || r->nrmse[i] > r->nrmse[r->worst]))
             r->worst = i;
     }
-    return 0;
+    rc = 0;
+done:
+    table_free(&ref);
+    table_free(&run);
+    return rc;
 }
 
 /* The step of eo run and compared with CVODE into r, in a temporary
@@ -168,7 +88,7 @@ static int verify_run(Arena *a, const Schedule *s, const EmitOptions *eo, const 
     if (!dir)
         return 1;
     if (driver_verify_runs(a, s, eo, path, dir, horizon, input, r) == 0)
-        rc = r->failed ? 0 : verify_compare(a, arena_printf(a, "%s/reference.csv", dir),
+        rc = r->failed ? 0 : verify_compare(arena_printf(a, "%s/reference.csv", dir),
                                             arena_printf(a, "%s/step.csv", dir), r);
     if (driver_remove_tree(dir) != 0)
         fprintf(stderr, "spool: warning: cannot remove temporary directory '%s'\n", dir);
