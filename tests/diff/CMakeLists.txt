@@ -1,17 +1,11 @@
 # spool diff, plot and golden: one ctest test per case_NAME of diff.sh, and
 # one per bad input in bad/ (NAME.err beside NAME.csv, NAME.tol or NAME.args).
-file(STRINGS diff.sh diff_cases REGEX "^case_[a-z0-9_]+\\(\\) {$")
-foreach(line ${diff_cases})
-  string(REGEX REPLACE "^case_([a-z0-9_]+).*" "\\1" c "${line}")
-  add_test(NAME diff.${c} COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/diff.sh $<TARGET_FILE:spool> ${PROJECT_SOURCE_DIR} ${c})
-  set_tests_properties(diff.${c} PROPERTIES TIMEOUT ${SPOOL_T120})
-endforeach()
+spool_case_tests(diff.sh TIMEOUT ${SPOOL_T120} ARGS $<TARGET_FILE:spool> ${PROJECT_SOURCE_DIR})
 file(GLOB diff_bad RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/bad CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bad/*.err)
 foreach(f ${diff_bad})
   string(REGEX REPLACE "\\.err$" "" c "${f}")
   add_test(NAME diff.bad.${c} COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/diff.sh $<TARGET_FILE:spool> ${PROJECT_SOURCE_DIR} bad ${c})
 endforeach()
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS diff.sh)
 # the report in a headless browser (Debian's chromium, scripts/packages.txt); without it, no test
 find_program(SPOOL_CHROMIUM NAMES chromium chromium-browser)
 if(SPOOL_CHROMIUM)
