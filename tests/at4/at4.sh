@@ -43,47 +43,8 @@ analyse() {
           print "seq " seq }' "$1"
 }
 
-# Shift quality (issue 8): per shift, from the command (gear changes) to the
-# new gear's two clutches locked, the other two released ("whole"), and the
-# torque + inertia phases: from the earlier of the torque phase's start
-# (shift_phase 2) and the speed ratio's departure by 2 % from the old gear's
-# (a down-shift's inertia phase begins in the fill), to the same end.
-# Prints "shift A-B at T s: ..." per shift and "type A-B n N max_whole W
-# max_ti X mean_whole . mean_ti . thesis W_th X_th" per type.
-shiftq() {
-    awk '
-# shift quality from a result CSV of at4 (columns time, gear, shift_phase,
-# lk_*, w_turbine, w_output): one line per shift, then one per type.
-BEGIN { FS = ","
-    ex[1] = 1 + 78/56; ex[2] = 1 + 78/56 - 78*88/(56*(42+88)); ex[3] = 1; ex[4] = 88/(42+88)
-    e[1] = "1100"; e[2] = "0101"; e[3] = "0110"; e[4] = "0011"
-    th["1-2"] = "0.94 0.23"; th["2-3"] = "0.844 0.141"; th["3-4"] = "1.55 0.145"
-    th["2-1"] = "0.725 0.229"; th["3-2"] = "1.15 0.25"; th["4-3"] = "0.847 0.244" }
-NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
-{ t = $c["time"] + 0; g = $c["gear"] + 0; ph = $c["shift_phase"] + 0
-  lk = sprintf("%d%d%d%d", $c["lk_C1R"] > 0.5, $c["lk_C123"] > 0.5, $c["lk_C34"] > 0.5, $c["lk_C24"] > 0.5)
-  if (NR == 2) { pg = g; next }
-  if (g != pg) {
-      if (open) { printf "shift %s at %.3f s: superseded before it completed\n", ty, tc; bad++ }
-      ty = pg "-" g; tc = t; open = 1; tti = -1; gold = pg; gnew = g; pg = g }
-  if (!open) next
-  wo = $c["w_output"] + 0; r = (wo > 5) ? $c["w_turbine"]/wo : ex[gold]
-  d = (r - ex[gold])/ex[gold]; if (d < 0) d = -d
-  if (tti < 0 && (ph == 2 || d > 0.02)) tti = t
-  if (lk == e[gnew]) {
-      if (tti < 0) tti = t
-      w = t - tc; ti = t - tti; open = 0
-      printf "shift %s at %.3f s: whole %.3f s, torque+inertia %.3f s\n", ty, tc, w, ti
-      n[ty]++; if (w > mw[ty]) mw[ty] = w; if (ti > mti[ty]) mti[ty] = ti; sw[ty] += w; sti[ty] += ti } }
-END { if (open) printf "shift %s at %.3f s: not complete at the end\n", ty, tc
-      split("1-2 2-3 3-4 4-3 3-2 2-1", ord, " ")
-      for (k = 1; k <= 6; k++) { ty = ord[k]; split(th[ty], a, " ")
-          if (n[ty] > 0) printf "type %s n %d max_whole %.3f max_ti %.3f mean_whole %.3f mean_ti %.3f thesis %s %s\n",
-                                ty, n[ty], mw[ty], mti[ty], sw[ty]/n[ty], sti[ty]/n[ty], a[1], a[2]
-          else printf "type %s n 0 max_whole nan max_ti nan mean_whole nan mean_ti nan thesis %s %s\n", ty, a[1], a[2] }
-      printf "superseded %d\n", bad + 0 }
-    ' "$1"
-}
+# Shift quality (issue 8), one line per shift and one per type: tests/lib/shiftq.awk.
+shiftq() { awk -f "$src/tests/lib/shiftq.awk" "$1"; }
 
 # Asserts the issue's limits on every type in the shiftq output $1 (whole
 # < 1 s, torque + inertia < 0.5 s) and that the types $2... occurred.
@@ -164,15 +125,7 @@ case_ramp() {
 case_ftp75() {
     "$spool" run "$src/models/at4_ftp75.spool" --stop 60 --sample 0.01 --rtol 1e-6 --no-progress \
         --output "$tmp/cv.csv" || { bad "spool run failed"; return; }
-    awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
-        { t = $c["time"]; if (t == pt) next; dt = t - pt
-          e = $c["v_vehicle"] - $c["v_ref"]; se += e*e*dt; T += dt
-          w = $c["w_engine"] + 0; if (w > wmax) wmax = w
-          g = $c["gear"] + 0; tg[pg] += dt
-          if (NR > 2 && g != pg) { ns++; if (g > pg) nu++; else nd++ }
-          pg = g; pt = t }
-        END { printf "%.4f %.1f %d %d %d %.1f %.1f %.1f %.1f %.1f\n", sqrt(se/T), wmax*60/(2*3.14159265358979), ns, nu, nd,
-              tg[1], tg[2], tg[3], tg[4], T }' "$tmp/cv.csv" >"$tmp/fa"
+    awk -f "$src/tests/lib/ftp75.awk" "$tmp/cv.csv" >"$tmp/fa"
     set -- $(cat "$tmp/fa")
     [ $# -eq 10 ] || { bad "analysis failed"; return; }
     echo "  ${10} s: $3 shifts ($4 up, $5 down); time in gear 1: $6 s, 2: $7 s, 3: $8 s, 4: $9 s"
@@ -187,14 +140,10 @@ case_ftp75() {
         --output "$tmp/rt.csv" || { bad "spool run --solver rt failed"; return; }
     for k in v_vehicle:1 w_engine:1 w_turbine:1 p_C1R:2 p_C123:2 p_C34:2 p_C24:2; do
         col=${k%:*}; lim=${k#*:}
-        e=$(awk -F, -v k="$col" 'FNR == 1 { f++; for (i = 1; i <= NF; i++) if ($i == k) c[f] = i; next }
-            f == 1 { if (!($1 in r)) { x = $c[1] + 0; r[$1] = x; if (n == 0 || x < mn) mn = x; if (n == 0 || x > mx) mx = x; n++ }; next }
-            ($1 in r) && !($1 in seen) { seen[$1] = 1; d = $c[2] - r[$1]; se += d*d; m++ }
-            END { if (m < 5000 || mx <= mn) print "nan"; else printf "%.3g", 100*sqrt(se/m)/(mx - mn) }' "$tmp/cv.csv" "$tmp/rt.csv")
+        e=$(awk -v k="$col" -v min=5000 -f "$src/tests/lib/nrmse.awk" "$tmp/cv.csv" "$tmp/rt.csv")
         le "$e" "$lim" && ok "1 ms step: $col NRMSE $e % against CVODE (limit $lim %)" || bad "1 ms step: $col NRMSE $e %"
     done
-    seq() { awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "gear") c = i; next } $1 > 60 { exit } $c != g { g = $c; s = s g } END { print s }' "$1"; }
-    a=$(seq "$tmp/cv.csv"); b=$(seq "$tmp/rt.csv")
+    a=$(awk -v until=60 -f "$src/tests/lib/gears.awk" "$tmp/cv.csv"); b=$(awk -v until=60 -f "$src/tests/lib/gears.awk" "$tmp/rt.csv")
     [ -n "$a" ] && [ "$a" = "$b" ] && ok "the same gear sequence ($a)" || bad "gear sequences differ: CVODE $a, 1 ms $b"
     echo "  the 1 ms step, 140 s:"
     shiftq "$tmp/rt.csv" >"$tmp/sqr" || { bad "shift analysis failed"; return; }
