@@ -14,7 +14,7 @@
 
 extern const SpoolModel MODEL_SYM;
 
-enum { BATCH = 100000, NBATCH = 21 };            /* 2.1e6 steps; the median of 21 batch means */
+enum { BATCH_MAX = 100000, BATCH_MIN = 1000, NBATCH = 21 }; /* the median of 21 batch means */
 
 static double now(void)
 {
@@ -38,6 +38,7 @@ int main(int argc, char **argv)
     double *x = calloc((size_t)m->n_x + 1, sizeof *x), *d = calloc((size_t)m->n_d + 1, sizeof *d);
     double *u = calloc((size_t)m->n_u + 1, sizeof *u), *p = calloc((size_t)m->n_p + 1, sizeof *p);
     double ns[NBATCH], t = 0, h = m->step, sink = 0;
+    long batch = BATCH_MAX, warm = 0;
     int b, k, i, status = 0;                      /* the steps' statuses, or-ed: a HIL task tests each */
     if (!m->rt_step) {
         fprintf(stderr, "bench_step: %s has no step function (compile with --step)\n", m->name);
@@ -48,12 +49,17 @@ int main(int argc, char **argv)
     m->init(0, u, p, x, d);
     /* warm-up: this machine runs the first fraction of a second of a busy
        process slower (about 280 against 190 ns per rig step when measured
-       at once); steps for 1 s first, not counted */
+       at once); steps for 1 s first, not counted. The steps it took size
+       the batches: about 20 ms each (BATCH_MAX for the rig; a step of
+       10 us, as the 4-speed had, would otherwise take 40 s per figure) */
     {
         double t0 = now();
-        while (now() - t0 < 1.0)
-            for (k = 0; k < 1000; k++)
+        while (now() - t0 < 1.0) {
+            for (k = 0; k < 100; k++)
                 status |= m->rt_step(t, x, d, u, p);
+            warm += 100;
+        }
+        batch = warm / 50 < BATCH_MIN ? BATCH_MIN : warm / 50 > BATCH_MAX ? BATCH_MAX : warm / 50;
     }
     /* 1: NAME_step alone; 2: the loop a HIL task runs: default inputs (the
        fill profile table), one step, events (the 1 ms PID) at the boundary */
@@ -63,22 +69,22 @@ int main(int argc, char **argv)
         for (b = 0; b < NBATCH; b++) {
             double t0 = now();
             if (i == 0)
-                for (k = 0; k < BATCH; k++)
+                for (k = 0; k < batch; k++)
                     status |= m->rt_step(t, x, d, u, p);
             else
-                for (k = 0; k < BATCH; k++) {
+                for (k = 0; k < batch; k++) {
                     m->input_defaults(t, p, u);
                     status |= m->rt_step(t, x, d, u, p);
                     t += h;
                     m->event(t, x, d, u, p);
                 }
-            ns[b] = (now() - t0) / BATCH * 1e9;
+            ns[b] = (now() - t0) / (double)batch * 1e9;
         }
         for (k = 0; k < m->n_x; k++)
             sink += x[k];                         /* keep the work observable */
         qsort(ns, NBATCH, sizeof *ns, cmp);
-        printf("%s: %s %.1f ns (median of %d batches of %d steps; min %.1f, max %.1f)%s\n", m->name,
-               i == 0 ? "NAME_step          " : "inputs+step+events ", ns[NBATCH / 2], NBATCH, BATCH, ns[0],
+        printf("%s: %s %.1f ns (median of %d batches of %ld steps; min %.1f, max %.1f)%s\n", m->name,
+               i == 0 ? "NAME_step          " : "inputs+step+events ", ns[NBATCH / 2], NBATCH, batch, ns[0],
                ns[NBATCH - 1], isfinite(sink) && !status ? "" : " (a step reported a non-finite value!)");
     }
     /* the same 2 s scenario, in process: CVODE at the reference tolerance

@@ -54,6 +54,7 @@ typedef struct Emit {
     int gen_outer;                                /* and in the block that encloses it (a Newton loop's) */
     int gen_last;                                 /* the largest generation given out */
     CseSet *cse;
+    int *aff_tag, *aff_val, capaff, aff_gen;      /* newton_linear's memo, by node id */
 } Emit;
 
 /* ------------------------------------------------------------ names */
@@ -765,20 +766,91 @@ static void emit_dense_solve(Emit *em, FILE *f, int n, int nrhs)
             n, nrhs, nrhs, n, n, nrhs, nrhs, n);
 }
 
+/* How e depends on the unknowns of Newton step st: 0 not at all, 1
+   affinely (sums, negations, products and quotients by what does not read
+   them, branches on conditions that do not), 2 otherwise. A held relation
+   is read from d, a constant here. Memoised by node id for this step. */
+static int affine_rec(Emit *em, const SchedStep *st, const Expr *e)
+{
+    int r = 0, r0, r1, i;
+    if (e->id >= em->capaff) {
+        int cap = em->capaff;                     /* both grow alike; arena memory is zeroed */
+        em->aff_tag = arena_grow(em->a, em->aff_tag, &em->capaff, e->id + 1, sizeof *em->aff_tag);
+        em->aff_val = arena_grow(em->a, em->aff_val, &cap, e->id + 1, sizeof *em->aff_val);
+    }
+    if (em->aff_tag[e->id] == em->aff_gen)
+        return em->aff_val[e->id];
+    if (held_of(em, e) >= 0)
+        r = 0;
+    else
+        switch (e->kind) {
+        case EX_VAR:
+            for (i = 0; i < st->n; i++)
+                r |= st->vars[i] == e->var;
+            break;
+        case EX_NEG:
+            r = affine_rec(em, st, e->a[0]);
+            break;
+        case EX_ADD: case EX_SUB:
+            r0 = affine_rec(em, st, e->a[0]);
+            r1 = affine_rec(em, st, e->a[1]);
+            r = r0 > r1 ? r0 : r1;
+            break;
+        case EX_MUL:
+            r0 = affine_rec(em, st, e->a[0]);
+            r1 = affine_rec(em, st, e->a[1]);
+            r = r0 == 0 ? r1 : r1 == 0 ? r0 : 2;
+            break;
+        case EX_DIV:
+            r0 = affine_rec(em, st, e->a[0]);
+            r = affine_rec(em, st, e->a[1]) ? 2 : r0;
+            break;
+        case EX_IF:
+            r0 = affine_rec(em, st, e->a[1]);
+            r1 = affine_rec(em, st, e->a[2]);
+            r = affine_rec(em, st, e->a[0]) ? 2 : r0 > r1 ? r0 : r1;
+            break;
+        default:
+            for (i = 0; i < e->nargs; i++)
+                r |= affine_rec(em, st, e->a[i]) ? 2 : 0;
+            break;
+        }
+    em->aff_tag[e->id] = em->aff_gen;
+    em->aff_val[e->id] = r;
+    return r;
+}
+
+/* A Newton block whose residuals are affine in its unknowns is linear: one
+   solve from 0 is its exact solution, no iterations (the clutches' torques
+   and the accelerations of a gear train: 1 solve, not NEWTON_ITERS). */
+static int newton_linear(Emit *em, const SchedStep *st)
+{
+    int j;
+    em->aff_gen++;
+    for (j = 0; j < st->n; j++)
+        if (affine_rec(em, st, st->resid[j]) > 1)
+            return 0;
+    return 1;
+}
+
 /* Newton block: n residuals, fixed iteration count, Gaussian elimination
    with partial pivoting over compile-time bounds. */
 static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
 {
     const FlatSystem *fs = em->fs;
-    int n = st->n, j, k, saved, gen_outer;
-    fprintf(f, "    {   /* Newton block:");
+    int n = st->n, lin = newton_linear(em, st), iters = lin ? 1 : NEWTON_ITERS, j, k, saved, gen_outer;
+    fprintf(f, "    {   /* %s:", lin ? "linear block (residuals affine in its unknowns), solved once from 0" : "Newton block");
     for (j = 0; j < n; j++)
         fprintf(f, " %s", fs->vars[st->vars[j]].name);
-    fprintf(f, " */\n        double r[%d], J[%d], dz[%d];\n        int it, i, c, m;\n", n, n * n, n);
+    fprintf(f, " */\n        double r[%d], J[%d], dz[%d];\n        int %si, c, m;\n", n, n * n, n, lin ? "" : "it, ");
     for (j = 0; j < n; j++)
-        fprintf(f, "        %s = wk->nw_%s;  /* warm start: the last solution */\n", wref(em, st->vars[j]), em->field[st->vars[j]]);
-    fprintf(f, "        for (it = 0; it < %d; it++) {\n", NEWTON_ITERS);
-    em->mult = NEWTON_ITERS;                      /* the body below runs that often */
+        if (lin)
+            fprintf(f, "        %s = 0.0;\n", wref(em, st->vars[j]));
+        else
+            fprintf(f, "        %s = wk->nw_%s;  /* warm start: the last solution */\n", wref(em, st->vars[j]),
+                    em->field[st->vars[j]]);
+    fprintf(f, lin ? "        {\n" : "        for (it = 0; it < %d; it++) {\n", NEWTON_ITERS);
+    em->mult = iters;                             /* the body below runs that often */
     /* a nested C block: what the enclosing code named is visible in it, what
        it names is not visible after it (counted: its own generation) */
     saved = cse_enter(em->cse);
@@ -802,7 +874,7 @@ static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
     emit_dense_solve(em, f, n, 1);
     for (j = 0; j < n; j++)
         fprintf(f, "            %s -= dz[%d];\n", wref(em, st->vars[j]), j);
-    count_fixed(em, (long)NEWTON_ITERS * n, 0, 0, n);
+    count_fixed(em, (long)iters * n, 0, 0, n);
     em->mult = 1;
     cse_leave(em->cse, saved);
     em->gen = em->gen_outer;
@@ -1298,18 +1370,272 @@ static void emit_step_status(Emit *em, FILE *f)
 
 static void emit_step_sens(Emit *em, FILE *f);
 
-/* The step's functions, their temporaries named by what they compute (an
-   edit elsewhere in the model does not rename them). */
 static void emit_step(Emit *em, FILE *f)
 {
-    cse_set_stable(em->cse, 1);
     if (em->plan->symbolic)
         emit_step_symbolic(em, f);
     else
         emit_step_sens(em, f);
-    cse_set_stable(em->cse, 0);
 }
 
+/* ------------------------------------- the one-stage step's sparse sensitivities */
+
+/* The one-stage step of a real-time system with Newton blocks (no symbolic
+   Jacobian) gets J_ii by forward sensitivities through the schedule. They
+   are sparse: a variable depends on a few implicit states (one clutch's
+   valve and piston, not the other three), so each variable carries only the
+   columns it depends on, each one straight-line statement into sw[] (no
+   loop over every column), and the values and the partials are printed in
+   one function, one CSE scope, so a partial reuses what its value computed
+   (exp(u) once for u and for d/du). Columns: the implicit states in plan
+   order (p->imp), every block at once; blocks never share a column. */
+enum { SENS_NONE = -1, SENS_ONE = -2 };           /* idx: no sensitivity; the seed (exactly 1) */
+
+typedef struct SensPart {
+    int res;                                      /* the residual (Newton step), 0 for an assignment */
+    int var;                                      /* the operand */
+    Expr *part;                                   /* d value / d var, or d resid / d var */
+} SensPart;
+
+typedef struct StepSens {
+    int nc;                                       /* columns: the implicit states */
+    int *idx;                                     /* per var * nc + col: sw slot, SENS_ONE or SENS_NONE */
+    int nsw;
+    SensPart **part;                              /* per rt step: its partials */
+    int *npart;
+    int **cols;                                   /* per Newton step: its unknowns' columns */
+    int *ncols;
+} StepSens;
+
+static int sens_any(const StepSens *ss, int v)
+{
+    int k;
+    for (k = 0; k < ss->nc; k++)
+        if (ss->idx[v * ss->nc + k] != SENS_NONE)
+            return 1;
+    return 0;
+}
+
+static void sens_part_add(Emit *em, StepSens *ss, int i, int *cap, int res, int var, Expr *part)
+{
+    ss->part[i] = arena_grow(em->a, ss->part[i], cap, ss->npart[i] + 1, sizeof **ss->part);
+    ss->part[i][ss->npart[i]].res = res;
+    ss->part[i][ss->npart[i]].var = var;
+    ss->part[i][ss->npart[i]].part = part;
+    ss->npart[i]++;
+}
+
+/* The partials of expression e (step i, residual res) by every operand that
+   carries a column, the structural zeros left out; skip: a Newton block's
+   own unknowns (solved for, not propagated). */
+static void sens_parts_of(Emit *em, StepSens *ss, int i, int *cap, int res, Expr *e, const SchedStep *skip)
+{
+    VarList vl;
+    int k, q;
+    memset(&vl, 0, sizeof vl);
+    vl.a = em->a;
+    expr_each_var(e, varlist_add, &vl);
+    for (k = 0; k < vl.n; k++) {
+        int inblock = 0;
+        Expr *part;
+        for (q = 0; skip && q < skip->n; q++)
+            inblock |= skip->vars[q] == vl.v[k];
+        if (inblock || !sens_any(ss, vl.v[k]))
+            continue;
+        part = expr_diff(em->fs->pool, e, vl.v[k]);
+        if (!expr_is_num(part, 0))
+            sens_part_add(em, ss, i, cap, res, vl.v[k], part);
+    }
+}
+
+/* Which (var, column) pairs are nonzero, in schedule order, and the sw slot
+   of each; the partials of every step in mask. */
+static void sens_plan(Emit *em, StepSens *ss, const char *mask)
+{
+    const Schedule *rt = em->rt;
+    const RtPlan *p = em->plan;
+    int nc = p->ni, nv = em->fs->nvars, i, j, k, q;
+    ss->nc = nc;
+    ss->idx = arena_alloc(em->a, sizeof(int) * ((size_t)nv * (size_t)nc + 1));
+    for (i = 0; i < nv * nc; i++)
+        ss->idx[i] = SENS_NONE;
+    for (i = 0; i < rt->nstates; i++)
+        if (p->imp[i] >= 0)
+            ss->idx[rt->states[i] * nc + p->imp[i]] = SENS_ONE;
+    ss->part = arena_alloc(em->a, sizeof(SensPart *) * (size_t)(rt->nsteps + 1));
+    ss->npart = arena_alloc(em->a, sizeof(int) * (size_t)(rt->nsteps + 1));
+    ss->cols = arena_alloc(em->a, sizeof(int *) * (size_t)(rt->nsteps + 1));
+    ss->ncols = arena_alloc(em->a, sizeof(int) * (size_t)(rt->nsteps + 1));
+    for (i = 0; i < rt->nsteps; i++) {
+        const SchedStep *st = &rt->steps[i];
+        int cap = 0;
+        if (!mask[i])
+            continue;
+        if (st->kind == SK_ASSIGN) {
+            int v = st->vars[0];
+            sens_parts_of(em, ss, i, &cap, 0, st->value[0], NULL);
+            for (k = 0; k < nc; k++)
+                for (q = 0; q < ss->npart[i]; q++)
+                    if (ss->idx[ss->part[i][q].var * nc + k] != SENS_NONE) {
+                        ss->idx[v * nc + k] = ss->nsw++;
+                        break;
+                    }
+        } else {
+            char *in = arena_alloc(em->a, (size_t)nc + 1);
+            for (j = 0; j < st->n; j++)
+                sens_parts_of(em, ss, i, &cap, j, st->resid[j], st);
+            for (q = 0; q < ss->npart[i]; q++)
+                for (k = 0; k < nc; k++)
+                    in[k] |= ss->idx[ss->part[i][q].var * nc + k] != SENS_NONE;
+            ss->cols[i] = arena_alloc(em->a, sizeof(int) * (size_t)(nc + 1));
+            for (k = 0; k < nc; k++)
+                if (in[k])
+                    ss->cols[i][ss->ncols[i]++] = k;
+            for (j = 0; j < st->n; j++)           /* a block's unknowns share its columns */
+                for (q = 0; q < ss->ncols[i]; q++)
+                    ss->idx[st->vars[j] * nc + ss->cols[i][q]] = ss->nsw++;
+        }
+    }
+}
+
+/* "const double NAME = e;" with the temporaries it needs, and a comment */
+static void emit_named(Emit *em, FILE *f, const char *indent, const char *name, const Expr *e, const char *note)
+{
+    if (em->count)
+        count_expr(em, e);
+    print_expr(em, f, e, indent);
+    fprintf(f, "%sconst double %s = ", indent, name);
+    cse_print_c(em->cse, f, e, namer, em, "double");
+    fprintf(f, ";  /* %s */\n", note);
+}
+
+/* The sum over the partials q (names pn[q]) of step i (residual res) of
+   part * s(operand, col), as C text with its operation count; NULL when no
+   term is nonzero. neg: the negated sum. */
+static const char *sens_sum(Emit *em, const StepSens *ss, int i, int res, int col, const char *const *pn, int neg)
+{
+    const char *s = NULL;
+    int q, nterm = 0, nmul = 0;
+    for (q = 0; q < ss->npart[i]; q++) {
+        const SensPart *sp = &ss->part[i][q];
+        int at = ss->idx[sp->var * ss->nc + col];
+        const char *term;
+        if (sp->res != res || at == SENS_NONE)
+            continue;
+        if (at == SENS_ONE)
+            term = pn[q];
+        else {
+            term = arena_printf(em->a, "%s*sw[%d]", pn[q], at);
+            nmul++;
+        }
+        s = s ? arena_printf(em->a, "%s %c %s", s, neg ? '-' : '+', term)
+              : arena_printf(em->a, "%s%s", neg ? "-" : "", term);
+        nterm++;
+    }
+    count_fixed(em, nterm - (nterm > 0) + (neg && nterm > 0), nmul, 0, 0);
+    return s;
+}
+
+/* The partials of step i as named constants ds_<step>_<k>; names in pn. */
+static const char **sens_emit_parts(Emit *em, FILE *f, const StepSens *ss, int i, const char *indent)
+{
+    const FlatSystem *fs = em->fs;
+    const SchedStep *st = &em->rt->steps[i];
+    const char **pn = arena_alloc(em->a, sizeof(char *) * (size_t)(ss->npart[i] + 1));
+    int q;
+    for (q = 0; q < ss->npart[i]; q++) {
+        const SensPart *sp = &ss->part[i][q];
+        pn[q] = arena_printf(em->a, "ds_%d_%d", i, q);
+        emit_named(em, f, indent, pn[q], sp->part,
+                   st->kind == SK_ASSIGN
+                       ? arena_printf(em->a, "d %s / d %s", fs->vars[st->vars[0]].name, fs->vars[sp->var].name)
+                       : arena_printf(em->a, "d r%d / d %s", sp->res, fs->vars[sp->var].name));
+    }
+    return pn;
+}
+
+/* A Newton block of the step with the sensitivities of its unknowns: J s_z =
+   -(d r / d u) s_u over the block's columns. Linear (newton_linear): one
+   solve of J [z0 | s_z] = [r(0) | -(d r / d u) s_u] from z = 0, the solution
+   and the sensitivities from one elimination; otherwise the iterations of
+   emit_newton first, then J at the solution and the sensitivities. */
+static void emit_newton_sens(Emit *em, FILE *f, const StepSens *ss, int i)
+{
+    const FlatSystem *fs = em->fs;
+    const SchedStep *st = &em->rt->steps[i];
+    int n = st->n, lin = newton_linear(em, st), nc = ss->ncols[i], R = nc + lin, j, k, q, saved, gen_outer;
+    const char **pn;
+    if (!lin)
+        emit_newton(em, f, st);
+    if (R == 0)
+        return;
+    fprintf(f, "    {   /* %s:", lin ? "linear block (its Jacobian reads none of its unknowns), solved once from 0"
+                                     : "sensitivities of the Newton block");
+    for (j = 0; j < n; j++)
+        fprintf(f, " %s", fs->vars[st->vars[j]].name);
+    fprintf(f, " */\n        double r[%d], J[%d], dz[%d];\n        int i, c, m;\n", n * R, n * n, n * R);
+    if (lin)
+        for (j = 0; j < n; j++)
+            fprintf(f, "        %s = 0.0;\n", wref(em, st->vars[j]));
+    saved = cse_enter(em->cse);
+    gen_outer = em->gen_outer;
+    em->gen_outer = em->gen;
+    em->gen = ++em->gen_last;
+    for (j = 0; lin && j < n; j++)
+        cse_add_root(em->cse, st->resid[j]);
+    for (j = 0; j < n * n; j++)
+        cse_add_root(em->cse, st->jac[j]);
+    for (q = 0; q < ss->npart[i]; q++)
+        cse_add_root(em->cse, ss->part[i][q].part);
+    for (j = 0; lin && j < n; j++)
+        emit_assign_rooted(em, f, "        ", arena_printf(em->a, "r[%d]", j * R), st->resid[j], fs->eqs[st->eqs[j]].span);
+    pn = sens_emit_parts(em, f, ss, i, "        ");
+    for (j = 0; j < n; j++)
+        for (k = 0; k < nc; k++) {
+            const char *s = sens_sum(em, ss, i, j, ss->cols[i][k], pn, 1);
+            fprintf(f, "        r[%d] = %s;\n", j * R + lin + k, s ? s : "0.0");
+        }
+    for (j = 0; j < n * n; j++)
+        emit_assign_rooted(em, f, "        ", arena_printf(em->a, "J[%d]", j), st->jac[j], NO_SPAN);
+    scope_reset(em);
+    emit_dense_solve(em, f, n, R);
+    for (j = 0; lin && j < n; j++) {
+        fprintf(f, "        %s = -dz[%d];\n", wref(em, st->vars[j]), j * R);
+        count_fixed(em, 1, 0, 0, 0);
+    }
+    for (j = 0; j < n; j++)
+        for (k = 0; k < nc; k++)
+            fprintf(f, "        sw[%d] = dz[%d];  /* d %s / d %s */\n", ss->idx[st->vars[j] * ss->nc + ss->cols[i][k]],
+                    j * R + lin + k, fs->vars[st->vars[j]].name, fs->vars[em->plan->impl[ss->cols[i][k]]].name);
+    cse_leave(em->cse, saved);
+    em->gen = em->gen_outer;
+    em->gen_outer = gen_outer;
+    for (j = 0; lin && j < n; j++)
+        fprintf(f, "        if (%s - %s == 0)  /* the other functions' warm start: finite solutions only */\n"
+                   "            wk->nw_%s = %s;\n", wref(em, st->vars[j]), wref(em, st->vars[j]), em->field[st->vars[j]],
+                wref(em, st->vars[j]));
+    fprintf(f, "    }\n");
+}
+
+/* The reduced states that are aliases of solved unknowns, copied into x. */
+static void emit_reduced_aliases(Emit *em, FILE *f)
+{
+    const FlatSystem *fs = em->fs, *rfs = em->rt->fs;
+    int i;
+    for (i = 0; i < fs->nvars; i++) {
+        int r = rfs->vars[i].alias_of;
+        if (!is_reduced(em, i) || r < 0)
+            continue;
+        fprintf(f, "    x->%s = %s%s;  /* reduced state, alias of %s */\n", em->field[i],
+                rfs->vars[i].alias_sign < 0 ? "-" : "", wref(em, r), fs->vars[r].name);
+    }
+}
+
+/* NAME_step of the one-stage formula with sensitivities (see StepSens):
+   the real-time system's steps, each followed by the sensitivities of what
+   it solved; then per block of the plan I - h*J_bb over its stored entries,
+   its straight-line LU and solve; the increments applied after every block
+   is solved at x(t). */
 static void emit_step_sens(Emit *em, FILE *f)
 {
     const Schedule *rt = em->rt;
@@ -1317,67 +1643,69 @@ static void emit_step_sens(Emit *em, FILE *f)
     const RtPlan *p = em->plan;
     const char *M = em->M;
     static const char *const mat_a[1] = {"a"};
-    int ni = p->ni, i, j, k, bi;
-    emit_rt_solve(em, f, "rt_solve", em->rt_core);
+    StepSens ss;
+    int ni = p->ni, i, j, q, bi;
+    memset(&ss, 0, sizeof ss);
+    sens_plan(em, &ss, em->rt_core);
     if (em->nrefresh)
         emit_rt_solve(em, f, "rt_refresh", em->rt_refresh);
     fprintf(f, "int %s_step(double t, %s)\n{\n", M, model_args(em, 1, 0));
     fprintf(f, "    %s_vars wv, *w = &wv;\n", M);
+    fprintf(f, "    double sw[%d];  /* the nonzero sensitivities d var / d x_implicit */\n", ss.nsw ? ss.nsw : 1);
     if (ni)
         fprintf(f, "    double dx[%d];  /* implicit increments: applied after every block is solved at x(t) */\n", ni);
-    fprintf(f, "    %s_rt_solve(t, x, d, wk, u, p, q, w);\n", M);
+    fprintf(f, "    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)sw;\n");
+    /* one scope: every root counted before any is printed, so values and
+       partials share their temporaries */
+    scope_reset(em);
+    for (i = 0; i < rt->nsteps; i++) {
+        if (!em->rt_core[i] || rt->steps[i].kind != SK_ASSIGN)
+            continue;
+        cse_add_root(em->cse, rt->steps[i].value[0]);
+        for (q = 0; q < ss.npart[i]; q++)
+            cse_add_root(em->cse, ss.part[i][q].part);
+    }
+    for (i = 0; i < rt->nsteps; i++) {
+        const SchedStep *st = &rt->steps[i];
+        if (!em->rt_core[i])
+            continue;
+        if (st->kind == SK_ASSIGN) {
+            const char **pn;
+            int k;
+            emit_assign_rooted(em, f, "    ", wref(em, st->vars[0]), st->value[0], fs->eqs[st->eqs[0]].span);
+            pn = sens_emit_parts(em, f, &ss, i, "    ");
+            for (k = 0; k < ss.nc; k++) {
+                int at = ss.idx[st->vars[0] * ss.nc + k];
+                if (at >= 0)
+                    fprintf(f, "    sw[%d] = %s;\n", at, sens_sum(em, &ss, i, 0, k, pn, 0));
+            }
+        } else
+            emit_newton_sens(em, f, &ss, i);
+    }
+    emit_reduced_aliases(em, f);
     for (bi = 0; bi < p->nb; bi++) {
         const RtBlock *b = &p->b[bi];
-        char *mask;
-        int nc = b->n, nslot = 0;
-        for (i = 0; i < fs->nvars; i++)
-            em->col_of[i] = -1;
-        for (i = 0; i < nc; i++)
-            em->col_of[rt->states[b->member[i]]] = i;
-        /* steps whose values depend on this block's states, and slots for their unknowns only */
-        mask = arena_alloc(em->a, (size_t)rt->nsteps + 1);
-        for (i = 0; i < fs->nvars; i++)
-            em->slot[i] = -1;
-        for (i = 0; i < rt->nsteps; i++) {
-            const SchedStep *st = &rt->steps[i];
-            int any = 0;
-            if (!em->rt_core[i])
-                continue;
-            for (k = 0; k < nc; k++)
-                any |= rtplan_dep(p, st->vars[0], p->imp[b->member[k]]);
-            if (!any)
-                continue;
-            mask[i] = 1;
-            for (j = 0; j < st->n; j++)
-                em->slot[st->vars[j]] = nslot++;
-        }
-        em->ncol = nc;
+        int nc = b->n;
         fprintf(f, "    {   /* linearly implicit Euler, block %d:", bi);
         for (i = 0; i < nc; i++)
             fprintf(f, " %s", fs->vars[rt->states[b->member[i]]].name);
-        fprintf(f, " */\n");
-        fprintf(f, "    double sx[%d], sw[%d];\n    int col, i, c, m;\n", nc * nc, nslot * nc > 0 ? nslot * nc : 1);
-        fprintf(f, "    for (i = 0; i < %d; i++)\n        sx[i] = i / %d == i %% %d;\n", nc * nc, nc, nc);
-        emit_sens_steps(em, f, rt, mask);
+        fprintf(f, " */\n    double r[%d];\n", nc);
         /* I - h*J over the block's stored entries (what its derivatives
            depend on through the schedule, with the fill of the plan's pivot
-           order), factorised as straight-line code as in emit_step_symbolic;
-           a scope of its own: a Newton block's sensitivities above use the
-           same names */
-        fprintf(f, "    {\n    double r[%d];\n", nc);
+           order), factorised as straight-line code as in emit_step_symbolic */
         emit_lu_decls(em, f, b, mat_a, 1, "");
         for (i = 0; i < nc; i++) {
             int ri = b->member[i], di = fs->vars[rt->states[ri]].partner;
-            const char *dv = sens(em, di);
             for (j = 0; j < nc; j++) {
+                int at = ss.idx[di * ss.nc + p->imp[b->member[j]]];
                 if (!b->nz[i * nc + j] || (i == j && b->one[i]))
                     continue;
-                if (dv)
-                    fprintf(f, "    col = %d;\n    %s = %s - %s_STEP * %s;\n", j, lu_entry(em, b, "a", i, j),
-                            i == j ? "1.0" : "0.0", M, dv);
-                else
+                if (at >= 0) {
+                    fprintf(f, "    %s = %s - %s_STEP * sw[%d];\n", lu_entry(em, b, "a", i, j), i == j ? "1.0" : "0.0",
+                            M, at);
+                    count_fixed(em, 1, 1, 0, 0);
+                } else
                     fprintf(f, "    %s = %s;\n", lu_entry(em, b, "a", i, j), i == j ? "1.0" : "0.0");
-                count_fixed(em, 1, 1, 0, 0);
             }
             fprintf(f, "    r[%d] = %s_STEP * w->%s;", i, M, em->field[di]);
             line_comment(f, p->span[ri]);
@@ -1388,7 +1716,7 @@ static void emit_step_sens(Emit *em, FILE *f)
         emit_lu_solve(em, f, b, "a", "r");
         for (i = 0; i < nc; i++)
             fprintf(f, "    dx[%d] = r[%d];\n", p->imp[b->member[i]], i);
-        fprintf(f, "    }\n    (void)col;\n    }\n");
+        fprintf(f, "    }\n");
     }
     for (i = 0; i < ni; i++)
         fprintf(f, "    x->%s += dx[%d];\n", em->field[p->impl[i]], i);
@@ -2504,6 +2832,10 @@ static void emit_setup(Emit *em, const Schedule *s, const EmitOptions *o)
     em->ny = s->fs->noutputs;
     em->nz = s->nroots;
     em->cse = cse_new(em->a);
+    /* every temporary named by what it computes (t_<hex>), not by its node
+       number: an edit elsewhere in the model, or what the compiler built
+       before emitting (the verification's schedules), does not rename it */
+    cse_set_stable(em->cse, 1);
     em->mult = 1;
     assign_fields(em);
     em->rt = o->group ? o->rt : NULL;

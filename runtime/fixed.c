@@ -177,7 +177,7 @@ int spool_solve_fixed(SpoolSim *s, double *x, double *d)
         /* times from the step count, not by summing h, so t = stop exactly at the end */
         const double t = s->t0 + (double)(n - 1) * h;
         const double t1 = n == nstep ? s->stop : s->t0 + (double)n * h;
-        int changed = 0;
+        int changed = 0, check = 1;               /* check: look for a non-finite state */
         double *x0 = k + 5 * m->n_x, *scale = k + 6 * m->n_x;
 
         for (i = 0; i < m->n_x; i++) {
@@ -198,11 +198,14 @@ int spool_solve_fixed(SpoolSim *s, double *x, double *d)
                 break;                              /* no states and no step function: events only */
             if (u_at != t)                          /* else the last step's events left them at t */
                 spool_sim_inputs(s, t, s->u);
-            if (m->rt_step(t, x, d, s->u, s->p) != 0 && rt_status(s, t, x) != 0)
+            /* the status says whether a state is not finite: the states
+               are searched for it only then (one test per step, not n_x) */
+            check = m->rt_step(t, x, d, s->u, s->p) != 0;
+            if (check && rt_status(s, t, x) != 0)
                 goto done;
             break;
         }
-        for (i = 0; i < m->n_x && !s->allow_nonfinite; i++)
+        for (i = 0; check && i < m->n_x && !s->allow_nonfinite; i++)
             if (!isfinite(x[i])) {
                 spool_sim_error(s, "state '%s' became %g at t = %.10g s (is the step %.10g s too long "
                                 "for this model?); the run stops", m->states[i].name, x[i], t1, h);
