@@ -833,6 +833,48 @@ static int newton_linear(Emit *em, const SchedStep *st)
     return 1;
 }
 
+/* emit_dense_solve as straight-line code (for the step's linear blocks):
+   the same partial pivoting (the pivot row a data-dependent index, every
+   statement run on every call), the rows swapped from column c on (the
+   multipliers are not kept), one reciprocal per pivot instead of a
+   division per entry of the back substitution. Declares what it uses. */
+static void emit_dense_solve_line(Emit *em, FILE *f, int n, int nrhs)
+{
+    int c, i, m;
+    fprintf(f, "        {   /* Gaussian elimination, partial pivoting, straight-line */\n"
+               "        int piv;\n        double tmp, l, qd[%d];\n", n);
+    for (c = 0; c < n; c++) {
+        fprintf(f, "        piv = %d;\n", c);
+        for (i = c + 1; i < n; i++)
+            fprintf(f, "        piv = fabs(J[%d]) > fabs(J[piv * %d + %d]) ? %d : piv;\n", i * n + c, n, c, i);
+        for (m = c; m < n && c < n - 1; m++)
+            fprintf(f, "        tmp = J[%d]; J[%d] = J[piv * %d + %d]; J[piv * %d + %d] = tmp;\n", c * n + m, c * n + m, n,
+                    m, n, m);
+        for (m = 0; m < nrhs && c < n - 1; m++)
+            fprintf(f, "        tmp = r[%d]; r[%d] = r[piv * %d + %d]; r[piv * %d + %d] = tmp;\n", c * nrhs + m,
+                    c * nrhs + m, nrhs, m, nrhs, m);
+        fprintf(f, "        qd[%d] = 1.0 / (J[%d] != 0 ? J[%d] : 1e-300);\n", c, c * n + c, c * n + c);
+        count_fixed(em, 0, 0, 1, n - c);
+        for (i = c + 1; i < n; i++) {
+            fprintf(f, "        l = J[%d] * qd[%d];\n", i * n + c, c);
+            for (m = c + 1; m < n; m++)
+                fprintf(f, "        J[%d] -= l * J[%d];\n", i * n + m, c * n + m);
+            for (m = 0; m < nrhs; m++)
+                fprintf(f, "        r[%d] -= l * r[%d];\n", i * nrhs + m, c * nrhs + m);
+            count_fixed(em, n - c - 1 + nrhs, n - c + nrhs, 0, 0);
+        }
+    }
+    for (i = n - 1; i >= 0; i--)                  /* back substitution */
+        for (c = 0; c < nrhs; c++) {
+            fprintf(f, "        dz[%d] = (r[%d]", i * nrhs + c, i * nrhs + c);
+            for (m = i + 1; m < n; m++)
+                fprintf(f, " - J[%d] * dz[%d]", i * n + m, m * nrhs + c);
+            fprintf(f, ") * qd[%d];\n", i);
+            count_fixed(em, n - i - 1, n - i, 0, 0);
+        }
+    fprintf(f, "        }\n");
+}
+
 /* Newton block: n residuals, fixed iteration count, Gaussian elimination
    with partial pivoting over compile-time bounds. */
 static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
@@ -842,7 +884,9 @@ static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
     fprintf(f, "    {   /* %s:", lin ? "linear block (residuals affine in its unknowns), solved once from 0" : "Newton block");
     for (j = 0; j < n; j++)
         fprintf(f, " %s", fs->vars[st->vars[j]].name);
-    fprintf(f, " */\n        double r[%d], J[%d], dz[%d];\n        int %si, c, m;\n", n, n * n, n, lin ? "" : "it, ");
+    fprintf(f, " */\n        double r[%d], J[%d], dz[%d];\n", n, n * n, n);
+    if (!lin)
+        fprintf(f, "        int it, i, c, m;\n");
     for (j = 0; j < n; j++)
         if (lin)
             fprintf(f, "        %s = 0.0;\n", wref(em, st->vars[j]));
@@ -871,7 +915,10 @@ static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
             emit_assign_rooted(em, f, "            ", arena_printf(em->a, "J[%d]", j * n + k), st->jac[j * n + k],
                                NO_SPAN);
     scope_reset(em);
-    emit_dense_solve(em, f, n, 1);
+    if (lin)
+        emit_dense_solve_line(em, f, n, 1);
+    else
+        emit_dense_solve(em, f, n, 1);
     for (j = 0; j < n; j++)
         fprintf(f, "            %s -= dz[%d];\n", wref(em, st->vars[j]), j);
     count_fixed(em, (long)iters * n, 0, 0, n);
@@ -1448,13 +1495,41 @@ static void sens_parts_of(Emit *em, StepSens *ss, int i, int *cap, int res, Expr
     }
 }
 
+typedef struct FeedCtx {
+    char *feeds;
+} FeedCtx;
+
+static void feed_mark(void *ctx, int var)
+{
+    ((FeedCtx *)ctx)->feeds[var] = 1;
+}
+
 /* Which (var, column) pairs are nonzero, in schedule order, and the sw slot
-   of each; the partials of every step in mask. */
+   of each; the partials of every step in mask that feeds an implicit
+   state's derivative (what only the explicit states' derivatives read needs
+   no sensitivity: the line pressure's flows). */
 static void sens_plan(Emit *em, StepSens *ss, const char *mask)
 {
     const Schedule *rt = em->rt;
     const RtPlan *p = em->plan;
     int nc = p->ni, nv = em->fs->nvars, i, j, k, q;
+    FeedCtx fc;
+    fc.feeds = arena_alloc(em->a, (size_t)nv + 1);
+    for (i = 0; i < rt->nstates; i++)
+        if (p->imp[i] >= 0)
+            fc.feeds[em->fs->vars[rt->states[i]].partner] = 1;
+    for (i = rt->nsteps - 1; i >= 0; i--) {      /* backwards: what the marked steps read */
+        const SchedStep *st = &rt->steps[i];
+        int any = 0;
+        for (j = 0; j < st->n; j++)
+            any |= fc.feeds[st->vars[j]];
+        if (!mask[i] || !any)
+            continue;
+        for (j = 0; j < st->n; j++) {
+            fc.feeds[st->vars[j]] = 1;
+            expr_each_var(st->kind == SK_ASSIGN ? st->value[j] : st->resid[j], feed_mark, &fc);
+        }
+    }
     ss->nc = nc;
     ss->idx = arena_alloc(em->a, sizeof(int) * ((size_t)nv * (size_t)nc + 1));
     for (i = 0; i < nv * nc; i++)
@@ -1469,7 +1544,7 @@ static void sens_plan(Emit *em, StepSens *ss, const char *mask)
     for (i = 0; i < rt->nsteps; i++) {
         const SchedStep *st = &rt->steps[i];
         int cap = 0;
-        if (!mask[i])
+        if (!mask[i] || !fc.feeds[st->vars[0]])
             continue;
         if (st->kind == SK_ASSIGN) {
             int v = st->vars[0];
@@ -1573,7 +1648,9 @@ static void emit_newton_sens(Emit *em, FILE *f, const StepSens *ss, int i)
                                      : "sensitivities of the Newton block");
     for (j = 0; j < n; j++)
         fprintf(f, " %s", fs->vars[st->vars[j]].name);
-    fprintf(f, " */\n        double r[%d], J[%d], dz[%d];\n        int i, c, m;\n", n * R, n * n, n * R);
+    fprintf(f, " */\n        double r[%d], J[%d], dz[%d];\n", n * R, n * n, n * R);
+    if (!lin)
+        fprintf(f, "        int i, c, m;\n");
     if (lin)
         for (j = 0; j < n; j++)
             fprintf(f, "        %s = 0.0;\n", wref(em, st->vars[j]));
@@ -1598,7 +1675,10 @@ static void emit_newton_sens(Emit *em, FILE *f, const StepSens *ss, int i)
     for (j = 0; j < n * n; j++)
         emit_assign_rooted(em, f, "        ", arena_printf(em->a, "J[%d]", j), st->jac[j], NO_SPAN);
     scope_reset(em);
-    emit_dense_solve(em, f, n, R);
+    if (lin)
+        emit_dense_solve_line(em, f, n, R);
+    else
+        emit_dense_solve(em, f, n, R);
     for (j = 0; lin && j < n; j++) {
         fprintf(f, "        %s = -dz[%d];\n", wref(em, st->vars[j]), j * R);
         count_fixed(em, 1, 0, 0, 0);

@@ -539,9 +539,12 @@ Expr *expr_if(ExprPool *p, Expr *c, Expr *t, Expr *e)
     /* if n then a else b = a if n != 0 (NaN counts as true, as in C), else b */
     if (c->kind == EX_NUM)
         return c->num != 0 ? t : e;
-    /* if c then x else x = x */
+    /* if c then x else x = x; if c then 0 else -0 = 0 (a derivative of
+       "if c then -u else u" by what u does not read: the sign of a zero) */
     if (t == e)
         return t;
+    if (expr_is_num(t, 0) && expr_is_num(e, 0))
+        return expr_num(p, 0);
     return mk(p, EX_IF, 3, c, t, e);
 }
 
