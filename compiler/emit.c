@@ -875,25 +875,35 @@ static void emit_dense_solve_line(Emit *em, FILE *f, int n, int nrhs)
     fprintf(f, "        }\n");
 }
 
-/* Newton block: n residuals, fixed iteration count, Gaussian elimination
-   with partial pivoting over compile-time bounds. */
+/* A linear block's iterations: the solve from 0, then one refinement with
+   the residual at that solution. One solve alone is exact in exact
+   arithmetic, but AT4's clutch block (a locked clutch's stiff coefficient)
+   then leaves rounding noise that a central difference of the right-hand
+   side sees (tests/generated's Jacobian check: 3e-7 where the derivative is
+   0); the refinement removes it. NAME_step's own solve needs none (its
+   error is the step's, orders above rounding). */
+enum { LINEAR_ITERS = 2 };
+
+/* Newton block: n residuals, fixed iteration count (LINEAR_ITERS for a
+   linear one), Gaussian elimination with partial pivoting over
+   compile-time bounds (straight-line for a linear one). */
 static void emit_newton(Emit *em, FILE *f, const SchedStep *st)
 {
     const FlatSystem *fs = em->fs;
-    int n = st->n, lin = newton_linear(em, st), iters = lin ? 1 : NEWTON_ITERS, j, k, saved, gen_outer;
-    fprintf(f, "    {   /* %s:", lin ? "linear block (residuals affine in its unknowns), solved once from 0" : "Newton block");
+    int n = st->n, lin = newton_linear(em, st), iters = lin ? LINEAR_ITERS : NEWTON_ITERS, j, k, saved, gen_outer;
+    fprintf(f, "    {   /* %s:", lin ? "linear block (residuals affine in its unknowns): a solve from 0 and one refinement"
+                                     : "Newton block");
     for (j = 0; j < n; j++)
         fprintf(f, " %s", fs->vars[st->vars[j]].name);
     fprintf(f, " */\n        double r[%d], J[%d], dz[%d];\n", n, n * n, n);
-    if (!lin)
-        fprintf(f, "        int it, i, c, m;\n");
+    fprintf(f, lin ? "        int it;\n" : "        int it, i, c, m;\n");
     for (j = 0; j < n; j++)
         if (lin)
             fprintf(f, "        %s = 0.0;\n", wref(em, st->vars[j]));
         else
             fprintf(f, "        %s = wk->nw_%s;  /* warm start: the last solution */\n", wref(em, st->vars[j]),
                     em->field[st->vars[j]]);
-    fprintf(f, lin ? "        {\n" : "        for (it = 0; it < %d; it++) {\n", NEWTON_ITERS);
+    fprintf(f, "        for (it = 0; it < %d; it++) {\n", iters);
     em->mult = iters;                             /* the body below runs that often */
     /* a nested C block: what the enclosing code named is visible in it, what
        it names is not visible after it (counted: its own generation) */
@@ -1644,7 +1654,7 @@ static void emit_newton_sens(Emit *em, FILE *f, const StepSens *ss, int i)
         emit_newton(em, f, st);
     if (R == 0)
         return;
-    fprintf(f, "    {   /* %s:", lin ? "linear block (its Jacobian reads none of its unknowns), solved once from 0"
+    fprintf(f, "    {   /* %s:", lin ? "linear block (residuals affine in its unknowns), solved once from 0 with its sensitivities"
                                      : "sensitivities of the Newton block");
     for (j = 0; j < n; j++)
         fprintf(f, " %s", fs->vars[st->vars[j]].name);

@@ -517,11 +517,11 @@ void AT4_params_derive(const AT4_params *p, AT4_derived *q)
     q->c34_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->c24_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->line_pump_d_mg = 2.0*p->line_pump_r_a1;  /* models/lib/hydraulics.spool:81 */
-    const double t742 = p->line_pump_r_a2 - p->line_pump_e_g;
-    q->line_pump_D = 3.141592653589793*p->line_pump_b_g*((p->line_pump_r_a1*p->line_pump_r_a1) - (t742*t742));  /* models/lib/hydraulics.spool:84 */
+    const double t_a60847 = p->line_pump_r_a2 - p->line_pump_e_g;
+    q->line_pump_D = 3.141592653589793*p->line_pump_b_g*((p->line_pump_r_a1*p->line_pump_r_a1) - (t_a60847*t_a60847));  /* models/lib/hydraulics.spool:84 */
     q->line_pump_K2 = 0.02*q->line_pump_D;  /* models/lib/hydraulics.spool:82 */
-    const double t760 = p->line_pump_e_c/p->line_pump_c_r;
-    q->line_pump_K1 = 31.41592653589793*q->line_pump_d_mg*(p->line_pump_c_r*p->line_pump_c_r*p->line_pump_c_r)/(p->line_pump_mu*(p->line_pump_d_d - p->line_pump_d_s))*(1.0 + 1.5*(t760*t760*t760));  /* models/lib/hydraulics.spool:88 */
+    const double t_4c842a = p->line_pump_e_c/p->line_pump_c_r;
+    q->line_pump_K1 = 31.41592653589793*q->line_pump_d_mg*(p->line_pump_c_r*p->line_pump_c_r*p->line_pump_c_r)/(p->line_pump_mu*(p->line_pump_d_d - p->line_pump_d_s))*(1.0 + 1.5*(t_4c842a*t_4c842a*t_4c842a));  /* models/lib/hydraulics.spool:88 */
     q->line_pipe_p0 = p->line_p_line;  /* models/lib/hydraulics.spool:46 */
     q->line_relief_p_crack = p->line_p_line;  /* models/lib/hydraulics.spool:106 */
     q->a1r_prv_d = sqrt(4.0*p->a1r_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
@@ -553,62 +553,74 @@ void AT4_params_derive(const AT4_params *p, AT4_derived *q)
     q->q_36 = p->c24_mu_1 - p->c24_mu_0;
     q->q_37 = p->c1r_mu_1 - p->c1r_mu_0;
     q->q_38 = p->c34_mu_1 - p->c34_mu_0;
-    const double t3407 = 1.0 + p->p2_S/p->p2_R;
-    q->q_39 = 1.0 - (t3407 + p->p1_S*t3407/p->p1_R);
-    const double t336 = p->p2_S + p->p2_R;
-    const double t3418 = 1.0 - (t3407 + p->p1_S*t3407/p->p1_R);
-    q->q_40 = t336 - p->p2_S*(-(p->p2_S*((p->p1_S*(-p->ring1_J)/p->p1_R - p->ring1_J)/t3418)/p->p2_R)/p->sun2_J);
+    const double t_13d376 = 1.0 + p->p2_S/p->p2_R;
+    q->q_39 = 1.0 - (t_13d376 + p->p1_S*t_13d376/p->p1_R);
+    const double t_edc697 = p->p2_S + p->p2_R;
+    const double t_fd033c = 1.0 - (t_13d376 + p->p1_S*t_13d376/p->p1_R);
+    q->q_40 = t_edc697 - p->p2_S*(-(p->p2_S*((p->p1_S*(-p->ring1_J)/p->p1_R - p->ring1_J)/t_fd033c)/p->p2_R)/p->sun2_J);
     q->q_41 = p->c123_mu_1 - p->c123_mu_0;
-    const double t3032 = 1.0/p->veh_r_r;
-    q->q_42 = p->out_J - (-(p->veh_M*(1.0/p->fd_r/t3032))/t3032/p->fd_r);
-    q->q_43 = ((double)(p->gear_fixed > 0.5));
-    q->q_44 = q->c1r_mu_s*p->c1r_n*p->c1r_R_mean;
-    q->q_45 = q->c123_mu_s*p->c123_n*p->c123_R_mean;
-    q->q_46 = q->c34_mu_s*p->c34_n*p->c34_R_mean;
-    q->q_47 = q->c24_mu_s*p->c24_n*p->c24_R_mean;
-    q->q_48 = q->line_pump_D/6.283185307179586*p->line_pump_N_p;
-    q->q_49 = p->line_pump_N_p*(q->line_pump_K2/6.283185307179586);
-    q->q_50 = sin(p->a1r_prv_theta);
-    q->q_51 = cos(p->a1r_prv_theta);
-    q->q_52 = sqrt(2.0/p->a1r_prv_rho);
-    q->q_53 = p->a1r_prv_dp_lam*p->a1r_prv_dp_lam;
-    q->q_54 = sin(p->a123_prv_theta);
-    q->q_55 = cos(p->a123_prv_theta);
-    q->q_56 = sqrt(2.0/p->a123_prv_rho);
-    q->q_57 = p->a123_prv_dp_lam*p->a123_prv_dp_lam;
-    q->q_58 = sin(p->a34_prv_theta);
-    q->q_59 = cos(p->a34_prv_theta);
-    q->q_60 = sqrt(2.0/p->a34_prv_rho);
-    q->q_61 = p->a34_prv_dp_lam*p->a34_prv_dp_lam;
-    q->q_62 = sin(p->a24_prv_theta);
-    q->q_63 = cos(p->a24_prv_theta);
-    q->q_64 = sqrt(2.0/p->a24_prv_rho);
-    q->q_65 = p->a24_prv_dp_lam*p->a24_prv_dp_lam;
-    q->q_66 = 1.0/p->line_pipe_gamma;
-    q->q_67 = (p->a1r_prv_imax - p->a1r_prv_imin)/p->a1r_prv_umax;
-    q->q_68 = -p->a1r_prv_k_stop;
-    q->q_69 = -p->a1r_prv_L_max;
-    q->q_70 = -p->a1r_piston_k_seat;
-    q->q_71 = 1.0/p->a1r_piston_gamma;
-    q->q_72 = q->a1r_piston_R_mean*(p->a1r_piston_mu*q->a1r_piston_n);
-    q->q_73 = (p->a123_prv_imax - p->a123_prv_imin)/p->a123_prv_umax;
-    q->q_74 = -p->a123_prv_k_stop;
-    q->q_75 = -p->a123_prv_L_max;
-    q->q_76 = -p->a123_piston_k_seat;
-    q->q_77 = 1.0/p->a123_piston_gamma;
-    q->q_78 = q->a123_piston_R_mean*(p->a123_piston_mu*q->a123_piston_n);
-    q->q_79 = (p->a34_prv_imax - p->a34_prv_imin)/p->a34_prv_umax;
-    q->q_80 = -p->a34_prv_k_stop;
-    q->q_81 = -p->a34_prv_L_max;
-    q->q_82 = -p->a34_piston_k_seat;
-    q->q_83 = 1.0/p->a34_piston_gamma;
-    q->q_84 = q->a34_piston_R_mean*(p->a34_piston_mu*q->a34_piston_n);
-    q->q_85 = (p->a24_prv_imax - p->a24_prv_imin)/p->a24_prv_umax;
-    q->q_86 = -p->a24_prv_k_stop;
-    q->q_87 = -p->a24_prv_L_max;
-    q->q_88 = -p->a24_piston_k_seat;
-    q->q_89 = 1.0/p->a24_piston_gamma;
-    q->q_90 = q->a24_piston_R_mean*(p->a24_piston_mu*q->a24_piston_n);
+    const double t_e3a368 = 1.0/p->veh_r_r;
+    const double t_81b4b5 = t_edc697 - p->p2_S*(-(p->p2_S*((p->p1_S*(-p->ring1_J)/p->p1_R - p->ring1_J)/t_fd033c)/p->p2_R)/p->sun2_J);
+    q->q_42 = (p->p2_R + p->p2_S*(-(p->p2_S*(-(p->out_J - (-(p->veh_M*(1.0/p->fd_r/t_e3a368))/t_e3a368/p->fd_r))/t_fd033c)/p->p2_R)/p->sun2_J))/t_81b4b5;
+    const double t_60ab37 = p->out_J - (-(p->veh_M*(1.0/p->fd_r/t_e3a368))/t_e3a368/p->fd_r);
+    const double t_c54d4c = (p->p2_R + p->p2_S*(-(p->p2_S*(-t_60ab37/t_fd033c)/p->p2_R)/p->sun2_J))/t_81b4b5;
+    const double t_f2bfc2 = p->ring1_J*t_c54d4c;
+    const double t_cf983b = -(t_60ab37 - (p->p1_S*(-t_f2bfc2)/p->p1_R - t_f2bfc2))/t_fd033c;
+    q->q_43 = -(-(p->p1_S*(-(t_f2bfc2 - (t_cf983b + p->p2_S*t_cf983b/p->p2_R)))/p->p1_R)/p->sun1_J);
+    q->q_44 = -t_c54d4c;
+    const double t_3a3ea0 = p->p2_S*t_cf983b/p->p2_R;
+    q->q_45 = -t_3a3ea0/p->sun2_J;
+    const double t_e04442 = p->p1_S + p->p1_R;
+    const double t_eb6e82 = -(p->p1_S*(-(t_f2bfc2 - (t_cf983b + t_3a3ea0)))/p->p1_R)/p->sun1_J;
+    q->q_46 = t_e04442 - (p->p1_R*t_c54d4c + p->p1_S*t_eb6e82);
+    q->q_47 = ((double)(p->gear_fixed > 0.5));
+    q->q_48 = q->c1r_mu_s*p->c1r_n*p->c1r_R_mean;
+    q->q_49 = q->c123_mu_s*p->c123_n*p->c123_R_mean;
+    q->q_50 = q->c34_mu_s*p->c34_n*p->c34_R_mean;
+    q->q_51 = q->c24_mu_s*p->c24_n*p->c24_R_mean;
+    q->q_52 = q->line_pump_D/6.283185307179586*p->line_pump_N_p;
+    q->q_53 = p->line_pump_N_p*(q->line_pump_K2/6.283185307179586);
+    q->q_54 = sin(p->a1r_prv_theta);
+    q->q_55 = cos(p->a1r_prv_theta);
+    q->q_56 = sqrt(2.0/p->a1r_prv_rho);
+    q->q_57 = p->a1r_prv_dp_lam*p->a1r_prv_dp_lam;
+    q->q_58 = sin(p->a123_prv_theta);
+    q->q_59 = cos(p->a123_prv_theta);
+    q->q_60 = sqrt(2.0/p->a123_prv_rho);
+    q->q_61 = p->a123_prv_dp_lam*p->a123_prv_dp_lam;
+    q->q_62 = sin(p->a34_prv_theta);
+    q->q_63 = cos(p->a34_prv_theta);
+    q->q_64 = sqrt(2.0/p->a34_prv_rho);
+    q->q_65 = p->a34_prv_dp_lam*p->a34_prv_dp_lam;
+    q->q_66 = sin(p->a24_prv_theta);
+    q->q_67 = cos(p->a24_prv_theta);
+    q->q_68 = sqrt(2.0/p->a24_prv_rho);
+    q->q_69 = p->a24_prv_dp_lam*p->a24_prv_dp_lam;
+    q->q_70 = 1.0/p->line_pipe_gamma;
+    q->q_71 = (p->a1r_prv_imax - p->a1r_prv_imin)/p->a1r_prv_umax;
+    q->q_72 = -p->a1r_prv_k_stop;
+    q->q_73 = -p->a1r_prv_L_max;
+    q->q_74 = -p->a1r_piston_k_seat;
+    q->q_75 = 1.0/p->a1r_piston_gamma;
+    q->q_76 = q->a1r_piston_R_mean*(p->a1r_piston_mu*q->a1r_piston_n);
+    q->q_77 = (p->a123_prv_imax - p->a123_prv_imin)/p->a123_prv_umax;
+    q->q_78 = -p->a123_prv_k_stop;
+    q->q_79 = -p->a123_prv_L_max;
+    q->q_80 = -p->a123_piston_k_seat;
+    q->q_81 = 1.0/p->a123_piston_gamma;
+    q->q_82 = q->a123_piston_R_mean*(p->a123_piston_mu*q->a123_piston_n);
+    q->q_83 = (p->a34_prv_imax - p->a34_prv_imin)/p->a34_prv_umax;
+    q->q_84 = -p->a34_prv_k_stop;
+    q->q_85 = -p->a34_prv_L_max;
+    q->q_86 = -p->a34_piston_k_seat;
+    q->q_87 = 1.0/p->a34_piston_gamma;
+    q->q_88 = q->a34_piston_R_mean*(p->a34_piston_mu*q->a34_piston_n);
+    q->q_89 = (p->a24_prv_imax - p->a24_prv_imin)/p->a24_prv_umax;
+    q->q_90 = -p->a24_prv_k_stop;
+    q->q_91 = -p->a24_prv_L_max;
+    q->q_92 = -p->a24_piston_k_seat;
+    q->q_93 = 1.0/p->a24_piston_gamma;
+    q->q_94 = q->a24_piston_R_mean*(p->a24_piston_mu*q->a24_piston_n);
 }
 
 void AT4_inputs_default(double t, const AT4_params *p, const AT4_derived *q, AT4_inputs *u)
@@ -628,180 +640,216 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
     w->fd_b_w = w->out_b_w/p->fd_r;  /* models/lib/driveline.spool:29 */
     w->veh_v = w->fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1404 = t1402/p->a123_piston_dx_ref;
-    w->c123_F = (d->rel_0 ? p->a123_piston_k_pack*t1402*(1.0 + (t1404*t1404)) : 0.0)*(d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    w->c123_F = (d->rel_0 ? p->a123_piston_k_pack*t_7127f6*(1.0 + (t_ecc36b*t_ecc36b)) : 0.0)*(d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
     w->c123_w_rel = w->turbine_b_w - w->sun1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->veh_RR = tanh(w->veh_v/p->veh_v_eps)*q->q_29;  /* models/lib/powertrain.spool:105 */
     w->veh_WR = (d->rel_2 ? -w->veh_v : w->veh_v)*(w->veh_v*q->q_30)/2.0;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
     w->veh_brake = fmin(fmax(-d->drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:140 */
-    const double t380 = tanh(w->veh_v/p->veh_v_eps);
-    w->veh_F_b = t380*(w->veh_brake*p->veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
+    const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+    w->veh_F_b = t_9a2626*(w->veh_brake*p->veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
     w->veh_F_R = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));  /* models/lib/powertrain.spool:109 */
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2095 = t2093/p->a24_piston_dx_ref;
-    w->c24_F = (d->rel_3 ? p->a24_piston_k_pack*t2093*(1.0 + (t2095*t2095)) : 0.0)*(d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    w->c24_F = (d->rel_3 ? p->a24_piston_k_pack*t_0f5474*(1.0 + (t_dbd57b*t_dbd57b)) : 0.0)*(d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
     w->sun2_a_w = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;  /* models/lib/driveline.spool:41 */
     w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1048 = t1046/p->a1r_piston_dx_ref;
-    w->c1r_F = (d->rel_5 ? p->a1r_piston_k_pack*t1046*(1.0 + (t1048*t1048)) : 0.0)*(d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    w->c1r_F = (d->rel_5 ? p->a1r_piston_k_pack*t_f857d9*(1.0 + (t_9bf71c*t_9bf71c)) : 0.0)*(d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
     w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1750 = t1748/p->a34_piston_dx_ref;
-    w->c34_F = (d->rel_7 ? p->a34_piston_k_pack*t1748*(1.0 + (t1750*t1750)) : 0.0)*(d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    w->c34_F = (d->rel_7 ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0)*(d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
     w->c34_w_rel = w->turbine_b_w - w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
     w->tc_sr = w->tc_turbine_w/(d->rel_9 ? w->eng_flange_w : p->tc_w_min);  /* models/lib/powertrain.spool:72 */
-    const double t223 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-    const double t4616 = t223/q->q_35;
-    w->tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t223/p->tc_sr_blend)*(t4616*t4616)));  /* models/lib/powertrain.spool:73 */
+    const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+    const double t_2d611c = t_a3de1b/q->q_35;
+    w->tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t_a3de1b/p->tc_sr_blend)*(t_2d611c*t_2d611c)));  /* models/lib/powertrain.spool:73 */
     w->tc_turbine_tau = -(w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c)) + (1.0 - w->tc_lam)*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t)));  /* models/lib/powertrain.spool:75 */
-    {   /* Newton block: c1r.s c123.s c34.s c24.s der(out.a.w) */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: c1r.s c123.s c34.s c24.s der(out.a.w) */
         double r[5], J[25], dz[5];
-        int it, i, c, m;
-        w->c1r_s = wk->nw_c1r_s;  /* warm start: the last solution */
-        w->c123_s = wk->nw_c123_s;  /* warm start: the last solution */
-        w->c34_s = wk->nw_c34_s;  /* warm start: the last solution */
-        w->c24_s = wk->nw_c24_s;  /* warm start: the last solution */
-        w->der_out_a_w = wk->nw_der_out_a_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t661 = ((double)(d->c24_locked > 0.5));
-            const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-            const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-            const double t4628 = (t661 ? w->c24_s : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36)))));
-            const double t4635 = p->out_J*w->der_out_a_w - (-(w->veh_F_R + p->veh_M*(w->der_out_a_w/p->fd_r/q->q_28))/q->q_28/p->fd_r);
-            const double t434 = ((double)(d->c1r_locked > 0.5));
-            const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-            const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-            const double t4643 = (t434 ? w->c1r_s : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37)))));
-            const double t586 = ((double)(d->c34_locked > 0.5));
-            const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-            const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-            const double t4651 = (t586 ? w->c34_s : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38)))));
-            const double t4652 = t4643 - t4651;
-            const double t4669 = (p->p2_R*w->der_out_a_w + p->p2_S*(-(t4628 + p->p2_S*(-(t4635 - (p->p1_S*(-t4652)/p->p1_R - t4652))/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            r[0] = t4669 - (t434 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);  /* models/lib/clutch_wet.spool:48 */
-            const double t510 = ((double)(d->c123_locked > 0.5));
-            const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-            const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-            const double t4678 = (t510 ? w->c123_s : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41)))));
-            const double t4682 = (-(t4651 + t4678) - w->tc_turbine_tau)/p->turbine_J;
-            const double t4683 = p->ring1_J*t4669;
-            const double t4686 = t4643 + (t4683 - t4651);
-            const double t4693 = -(t4635 - (p->p1_S*(-t4686)/p->p1_R - t4686))/q->q_39;
-            const double t4695 = p->p2_S*t4693/p->p2_R;
-            const double t4705 = -(p->p1_S*(-(t4643 + (t4683 + (-t4651 - (t4693 + t4695)))))/p->p1_R - t4678)/p->sun1_J;
-            r[1] = t4682 - t4705 - (t510 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);  /* models/lib/clutch_wet.spool:48 */
-            r[2] = t4682 - t4669 - (t586 ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);  /* models/lib/clutch_wet.spool:48 */
-            r[3] = -(t4628 + t4695)/p->sun2_J - (t661 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);  /* models/lib/clutch_wet.spool:48 */
-            r[4] = w->der_out_a_w*q->q_27 - (p->p1_R*t4669 + p->p1_S*t4705);  /* models/lib/driveline.spool:41 */
-            const double t4724 = d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37)))));
-            const double t4725 = (t434 ? 1.0 : t4724);
-            const double t4731 = d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38)))));
-            const double t4732 = (t586 ? 0.0 : t4731);
-            const double t4733 = t4725 - t4732;
-            const double t4746 = d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36)))));
-            const double t4747 = (t661 ? 0.0 : t4746);
-            const double t4752 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t4733)/p->p1_R - t4733)/q->q_39)/p->p2_R + t4747)/p->sun2_J)/q->q_40;
-            J[0] = t4752 - (t434 ? 0.0 : 1.0);
-            const double t4754 = (t434 ? 0.0 : t4724);
-            const double t4755 = t4754 - t4732;
-            const double t4759 = p->p1_S*(-t4755)/p->p1_R - t4755;
-            const double t4762 = p->p2_S*(t4759/q->q_39)/p->p2_R;
-            const double t4767 = p->p2_S*(-(t4747 + t4762)/p->sun2_J)/q->q_40;
-            J[1] = t4767;
-            const double t4768 = (t586 ? 1.0 : t4731);
-            const double t4769 = t4754 - t4768;
-            const double t4781 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t4769)/p->p1_R - t4769)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-            J[2] = t4781;
-            const double t4782 = (t661 ? 1.0 : t4746);
-            const double t4787 = p->p2_S*(-(t4762 + t4782)/p->sun2_J)/q->q_40;
-            J[3] = t4787;
-            const double t4799 = (p->p2_R + p->p2_S*(-(t4747 + p->p2_S*(-(q->q_42 - t4759)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            J[4] = t4799;
-            const double t4805 = d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41)))));
-            const double t4806 = (t510 ? 0.0 : t4805);
-            const double t4809 = -(t4732 + t4806)/p->turbine_J;
-            const double t4810 = p->ring1_J*t4752;
-            const double t4811 = -t4732;
-            const double t4813 = t4725 + (t4810 - t4732);
-            const double t4818 = (p->p1_S*(-t4813)/p->p1_R - t4813)/q->q_39;
-            const double t4820 = p->p2_S*t4818/p->p2_R;
-            const double t4830 = -(p->p1_S*(-(t4725 + (t4810 + (t4811 - (t4818 + t4820)))))/p->p1_R - t4806)/p->sun1_J;
-            J[5] = t4809 - t4830;
-            const double t4832 = (t510 ? 1.0 : t4805);
-            const double t4835 = -(t4732 + t4832)/p->turbine_J;
-            const double t4836 = p->ring1_J*t4767;
-            const double t4838 = t4754 + (t4836 - t4732);
-            const double t4843 = (p->p1_S*(-t4838)/p->p1_R - t4838)/q->q_39;
-            const double t4845 = p->p2_S*t4843/p->p2_R;
-            const double t4855 = -(p->p1_S*(-(t4754 + (t4836 + (t4811 - (t4843 + t4845)))))/p->p1_R - t4832)/p->sun1_J;
-            J[6] = t4835 - t4855 - (t510 ? 0.0 : 1.0);
-            const double t4860 = -(t4768 + t4806)/p->turbine_J;
-            const double t4861 = p->ring1_J*t4781;
-            const double t4864 = t4754 + (t4861 - t4768);
-            const double t4869 = (p->p1_S*(-t4864)/p->p1_R - t4864)/q->q_39;
-            const double t4871 = p->p2_S*t4869/p->p2_R;
-            const double t4881 = -(p->p1_S*(-(t4754 + (t4861 + (-t4768 - (t4869 + t4871)))))/p->p1_R - t4806)/p->sun1_J;
-            J[7] = t4860 - t4881;
-            const double t4883 = p->ring1_J*t4787;
-            const double t4885 = t4754 + (t4883 - t4732);
-            const double t4890 = (p->p1_S*(-t4885)/p->p1_R - t4885)/q->q_39;
-            const double t4892 = p->p2_S*t4890/p->p2_R;
-            const double t4902 = -(p->p1_S*(-(t4754 + (t4883 + (t4811 - (t4890 + t4892)))))/p->p1_R - t4806)/p->sun1_J;
-            J[8] = t4809 - t4902;
-            const double t4904 = p->ring1_J*t4799;
-            const double t4906 = t4754 + (t4904 - t4732);
-            const double t4913 = -(q->q_42 - (p->p1_S*(-t4906)/p->p1_R - t4906))/q->q_39;
-            const double t4915 = p->p2_S*t4913/p->p2_R;
-            const double t4925 = -(p->p1_S*(-(t4754 + (t4904 + (t4811 - (t4913 + t4915)))))/p->p1_R - t4806)/p->sun1_J;
-            J[9] = t4809 - t4925;
-            J[10] = t4809 - t4752;
-            J[11] = t4835 - t4767;
-            J[12] = t4860 - t4781 - (t586 ? 0.0 : 1.0);
-            J[13] = t4809 - t4787;
-            J[14] = t4809 - t4799;
-            J[15] = -(t4747 + t4820)/p->sun2_J;
-            J[16] = -(t4747 + t4845)/p->sun2_J;
-            J[17] = -(t4747 + t4871)/p->sun2_J;
-            J[18] = -(t4782 + t4892)/p->sun2_J - (t661 ? 0.0 : 1.0);
-            J[19] = -(t4747 + t4915)/p->sun2_J;
-            J[20] = -(p->p1_S*t4830 + p->p1_R*t4752);
-            J[21] = -(p->p1_S*t4855 + p->p1_R*t4767);
-            J[22] = -(p->p1_S*t4881 + p->p1_R*t4781);
-            J[23] = -(p->p1_S*t4902 + p->p1_R*t4787);
-            J[24] = q->q_27 - (p->p1_S*t4925 + p->p1_R*t4799);
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 5 + i];
-                }
+        int it;
+        w->c1r_s = 0.0;
+        w->c123_s = 0.0;
+        w->c34_s = 0.0;
+        w->c24_s = 0.0;
+        w->der_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_678b62 = ((double)(d->c24_locked > 0.5));
+            const double t_092b75 = (t_678b62 ? w->c24_s : d->c24_dir*((d->rel_12 ? w->c24_F : 0.0)*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu)*q->q_36)))));
+            const double t_30e575 = p->out_J*w->der_out_a_w - (-(w->veh_F_R + p->veh_M*(w->der_out_a_w/p->fd_r/q->q_28))/q->q_28/p->fd_r);
+            const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+            const double t_9094d8 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*((d->rel_14 ? w->c1r_F : 0.0)*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu)*q->q_37)))));
+            const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+            const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*((d->rel_16 ? w->c34_F : 0.0)*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38)))));
+            const double t_0befda = t_9094d8 - t_97f35e;
+            const double t_92d1af = (p->p2_R*w->der_out_a_w + p->p2_S*(-(t_092b75 + p->p2_S*(-(t_30e575 - (p->p1_S*(-t_0befda)/p->p1_R - t_0befda))/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
+            r[0] = t_92d1af - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);  /* models/lib/clutch_wet.spool:48 */
+            const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+            const double t_3e0eeb = (t_e4b1b8 ? w->c123_s : d->c123_dir*((d->rel_18 ? w->c123_F : 0.0)*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu)*q->q_41)))));
+            const double t_2c74d6 = (-(t_97f35e + t_3e0eeb) - w->tc_turbine_tau)/p->turbine_J;
+            const double t_116675 = p->ring1_J*t_92d1af;
+            const double t_4a1994 = t_9094d8 + (t_116675 - t_97f35e);
+            const double t_3dc9a3 = -(t_30e575 - (p->p1_S*(-t_4a1994)/p->p1_R - t_4a1994))/q->q_39;
+            const double t_4625e8 = p->p2_S*t_3dc9a3/p->p2_R;
+            const double t_4ac3ec = -(p->p1_S*(-(t_9094d8 + (t_116675 + (-t_97f35e - (t_3dc9a3 + t_4625e8)))))/p->p1_R - t_3e0eeb)/p->sun1_J;
+            r[1] = t_2c74d6 - t_4ac3ec - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);  /* models/lib/clutch_wet.spool:48 */
+            r[2] = t_2c74d6 - t_92d1af - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);  /* models/lib/clutch_wet.spool:48 */
+            r[3] = -(t_092b75 + t_4625e8)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);  /* models/lib/clutch_wet.spool:48 */
+            r[4] = w->der_out_a_w*q->q_27 - (p->p1_R*t_92d1af + p->p1_S*t_4ac3ec);  /* models/lib/driveline.spool:41 */
+            const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+            const double t_8da645 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_be97be)/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            J[0] = t_8da645 - (t_4a7a45 ? 0.0 : 1.0);
+            J[1] = 0.0;
+            const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+            const double t_c2d4a5 = p->p2_S*(-(p->p2_S*((t_68697b + p->p1_S*t_68697b/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            J[2] = t_c2d4a5;
+            const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+            const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
+            J[3] = t_7b2a94;
+            J[4] = q->q_42;
+            const double t_3e6e87 = p->ring1_J*t_8da645;
+            const double t_97ed7a = t_be97be + t_3e6e87;
+            const double t_4fd6ea = (p->p1_S*(-t_97ed7a)/p->p1_R - t_97ed7a)/q->q_39;
+            const double t_4b4404 = p->p2_S*t_4fd6ea/p->p2_R;
+            const double t_145bd3 = -(p->p1_S*(-(t_be97be + (t_3e6e87 - (t_4fd6ea + t_4b4404))))/p->p1_R)/p->sun1_J;
+            J[5] = -t_145bd3;
+            const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+            const double t_f7a2ee = -t_0c7a03/p->turbine_J;
+            const double t_413964 = t_0c7a03/p->sun1_J;
+            J[6] = t_f7a2ee - t_413964 - (t_e4b1b8 ? 0.0 : 1.0);
+            const double t_6a6955 = -t_68697b;
+            const double t_77ecf4 = t_6a6955/p->turbine_J;
+            const double t_c83a57 = p->ring1_J*t_c2d4a5;
+            const double t_0d5e91 = t_c83a57 - t_68697b;
+            const double t_89fd0f = (p->p1_S*(-t_0d5e91)/p->p1_R - t_0d5e91)/q->q_39;
+            const double t_dd8f92 = p->p2_S*t_89fd0f/p->p2_R;
+            const double t_bb3aa3 = -(p->p1_S*(-(t_c83a57 + (t_6a6955 - (t_89fd0f + t_dd8f92))))/p->p1_R)/p->sun1_J;
+            J[7] = t_77ecf4 - t_bb3aa3;
+            const double t_e793ae = p->ring1_J*t_7b2a94;
+            const double t_0715fc = (p->p1_S*(-t_e793ae)/p->p1_R - t_e793ae)/q->q_39;
+            const double t_b2e599 = p->p2_S*t_0715fc/p->p2_R;
+            const double t_1d4001 = -(p->p1_S*(-(t_e793ae - (t_0715fc + t_b2e599)))/p->p1_R)/p->sun1_J;
+            J[8] = -t_1d4001;
+            J[9] = q->q_43;
+            J[10] = -t_8da645;
+            J[11] = t_f7a2ee;
+            J[12] = t_77ecf4 - t_c2d4a5 - (t_8c5ebf ? 0.0 : 1.0);
+            J[13] = -t_7b2a94;
+            J[14] = q->q_44;
+            J[15] = -t_4b4404/p->sun2_J;
+            J[16] = 0.0;
+            J[17] = -t_dd8f92/p->sun2_J;
+            J[18] = -(t_668325 + t_b2e599)/p->sun2_J - (t_678b62 ? 0.0 : 1.0);
+            J[19] = q->q_45;
+            J[20] = -(p->p1_S*t_145bd3 + p->p1_R*t_8da645);
+            J[21] = -(p->p1_S*t_413964);
+            J[22] = -(p->p1_S*t_bb3aa3 + p->p1_R*t_c2d4a5);
+            J[23] = -(p->p1_S*t_1d4001 + p->p1_R*t_7b2a94);
+            J[24] = q->q_46;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[5];
+        piv = 0;
+        piv = fabs(J[5]) > fabs(J[piv * 5 + 0]) ? 1 : piv;
+        piv = fabs(J[10]) > fabs(J[piv * 5 + 0]) ? 2 : piv;
+        piv = fabs(J[15]) > fabs(J[piv * 5 + 0]) ? 3 : piv;
+        piv = fabs(J[20]) > fabs(J[piv * 5 + 0]) ? 4 : piv;
+        tmp = J[0]; J[0] = J[piv * 5 + 0]; J[piv * 5 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[5] * qd[0];
+        J[6] -= l * J[1];
+        J[7] -= l * J[2];
+        J[8] -= l * J[3];
+        J[9] -= l * J[4];
+        r[1] -= l * r[0];
+        l = J[10] * qd[0];
+        J[11] -= l * J[1];
+        J[12] -= l * J[2];
+        J[13] -= l * J[3];
+        J[14] -= l * J[4];
+        r[2] -= l * r[0];
+        l = J[15] * qd[0];
+        J[16] -= l * J[1];
+        J[17] -= l * J[2];
+        J[18] -= l * J[3];
+        J[19] -= l * J[4];
+        r[3] -= l * r[0];
+        l = J[20] * qd[0];
+        J[21] -= l * J[1];
+        J[22] -= l * J[2];
+        J[23] -= l * J[3];
+        J[24] -= l * J[4];
+        r[4] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[11]) > fabs(J[piv * 5 + 1]) ? 2 : piv;
+        piv = fabs(J[16]) > fabs(J[piv * 5 + 1]) ? 3 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 5 + 1]) ? 4 : piv;
+        tmp = J[6]; J[6] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[7]; J[7] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[8]; J[8] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[9]; J[9] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[6] != 0 ? J[6] : 1e-300);
+        l = J[11] * qd[1];
+        J[12] -= l * J[7];
+        J[13] -= l * J[8];
+        J[14] -= l * J[9];
+        r[2] -= l * r[1];
+        l = J[16] * qd[1];
+        J[17] -= l * J[7];
+        J[18] -= l * J[8];
+        J[19] -= l * J[9];
+        r[3] -= l * r[1];
+        l = J[21] * qd[1];
+        J[22] -= l * J[7];
+        J[23] -= l * J[8];
+        J[24] -= l * J[9];
+        r[4] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[17]) > fabs(J[piv * 5 + 2]) ? 3 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 5 + 2]) ? 4 : piv;
+        tmp = J[12]; J[12] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[13]; J[13] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[14]; J[14] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[12] != 0 ? J[12] : 1e-300);
+        l = J[17] * qd[2];
+        J[18] -= l * J[13];
+        J[19] -= l * J[14];
+        r[3] -= l * r[2];
+        l = J[22] * qd[2];
+        J[23] -= l * J[13];
+        J[24] -= l * J[14];
+        r[4] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[23]) > fabs(J[piv * 5 + 3]) ? 4 : piv;
+        tmp = J[18]; J[18] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[19]; J[19] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[18] != 0 ? J[18] : 1e-300);
+        l = J[23] * qd[3];
+        J[24] -= l * J[19];
+        r[4] -= l * r[3];
+        piv = 4;
+        qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        dz[4] = (r[4]) * qd[4];
+        dz[3] = (r[3] - J[19] * dz[4]) * qd[3];
+        dz[2] = (r[2] - J[13] * dz[3] - J[14] * dz[4]) * qd[2];
+        dz[1] = (r[1] - J[7] * dz[2] - J[8] * dz[3] - J[9] * dz[4]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4]) * qd[0];
+        }
             w->c1r_s -= dz[0];
             w->c123_s -= dz[1];
             w->c34_s -= dz[2];
@@ -819,46 +867,38 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t3585 = w->der_out_a_w/p->fd_r;
-    w->der_fd_b_w = t3585;  /* models/lib/driveline.spool:29 */
+    const double t_5dac79 = w->der_out_a_w/p->fd_r;
+    w->der_fd_b_w = t_5dac79;  /* models/lib/driveline.spool:29 */
     w->der_veh_v = w->der_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t3028 = p->p2_R*w->der_out_a_w;
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-    const double t4628 = (t661 ? w->c24_s : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36)))));
-    const double t3284 = p->out_J*w->der_out_a_w;
-    const double t434 = ((double)(d->c1r_locked > 0.5));
-    const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-    const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-    const double t4643 = (t434 ? w->c1r_s : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37)))));
-    const double t586 = ((double)(d->c34_locked > 0.5));
-    const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-    const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-    const double t4651 = (t586 ? w->c34_s : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38)))));
-    const double t4652 = t4643 - t4651;
-    const double t4656 = p->p1_S*(-t4652)/p->p1_R - t4652;
-    w->der_ring1_a_w = (t3028 + p->p2_S*(-(t4628 + p->p2_S*(-(t3284 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28/p->fd_r) - t4656)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;  /* models/lib/driveline.spool:41 */
-    const double t4972 = t3284 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28/p->fd_r);
-    const double t4985 = t4643 + (p->ring1_J*w->der_ring1_a_w - t4651);
-    w->p2_ring_tau = -(t4972 - (p->p1_S*(-t4985)/p->p1_R - t4985))/q->q_39;  /* models/at4.spool:83 */
-    const double t3288 = p->ring1_J*w->der_ring1_a_w;
-    const double t4684 = -t4651;
-    w->p1_ring_tau = -(t4643 + (t3288 + (t4684 - (w->p2_ring_tau + p->p2_S*w->p2_ring_tau/p->p2_R))));  /* models/at4.spool:80 */
-    const double t510 = ((double)(d->c123_locked > 0.5));
-    const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-    const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-    const double t4678 = (t510 ? w->c123_s : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41)))));
-    w->sun1_a_tau = -(p->p1_S*w->p1_ring_tau/p->p1_R - t4678);  /* models/at4.spool:79 */
-    const double t4680 = -(t4651 + t4678);
-    w->turbine_b_tau = t4680;  /* models/at4.spool:78 */
+    const double t_26bce7 = p->p2_R*w->der_out_a_w;
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_092b75 = (t_678b62 ? w->c24_s : d->c24_dir*((d->rel_12 ? w->c24_F : 0.0)*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu)*q->q_36)))));
+    const double t_c7d4b4 = p->out_J*w->der_out_a_w;
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    const double t_9094d8 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*((d->rel_14 ? w->c1r_F : 0.0)*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu)*q->q_37)))));
+    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+    const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*((d->rel_16 ? w->c34_F : 0.0)*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38)))));
+    const double t_0befda = t_9094d8 - t_97f35e;
+    const double t_dc4e63 = p->p1_S*(-t_0befda)/p->p1_R - t_0befda;
+    w->der_ring1_a_w = (t_26bce7 + p->p2_S*(-(t_092b75 + p->p2_S*(-(t_c7d4b4 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28/p->fd_r) - t_dc4e63)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;  /* models/lib/driveline.spool:41 */
+    const double t_d207f3 = t_c7d4b4 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28/p->fd_r);
+    const double t_2358f2 = t_9094d8 + (p->ring1_J*w->der_ring1_a_w - t_97f35e);
+    w->p2_ring_tau = -(t_d207f3 - (p->p1_S*(-t_2358f2)/p->p1_R - t_2358f2))/q->q_39;  /* models/at4.spool:83 */
+    const double t_059bde = p->ring1_J*w->der_ring1_a_w;
+    const double t_a83c01 = -t_97f35e;
+    w->p1_ring_tau = -(t_9094d8 + (t_059bde + (t_a83c01 - (w->p2_ring_tau + p->p2_S*w->p2_ring_tau/p->p2_R))));  /* models/at4.spool:80 */
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    const double t_3e0eeb = (t_e4b1b8 ? w->c123_s : d->c123_dir*((d->rel_18 ? w->c123_F : 0.0)*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu)*q->q_41)))));
+    w->sun1_a_tau = -(p->p1_S*w->p1_ring_tau/p->p1_R - t_3e0eeb);  /* models/at4.spool:79 */
+    const double t_eb5b50 = -(t_97f35e + t_3e0eeb);
+    w->turbine_b_tau = t_eb5b50;  /* models/at4.spool:78 */
     w->der_sun1_w = w->sun1_a_tau/p->sun1_J;  /* models/lib/driveline.spool:21 */
     w->der_turbine_w = (w->turbine_b_tau - w->tc_turbine_tau)/p->turbine_J;  /* models/lib/driveline.spool:21 */
     w->der_ring1_w = w->der_ring1_a_w;  /* models/lib/driveline.spool:19 */
-    w->c24_a_tau = t4628;  /* models/lib/clutch_wet.spool:49 */
-    w->c34_a_tau = t4651;  /* models/lib/clutch_wet.spool:49 */
-    w->c123_a_tau = t4678;  /* models/lib/clutch_wet.spool:49 */
-    w->c1r_a_tau = t4643;  /* models/lib/clutch_wet.spool:49 */
+    w->c24_a_tau = t_092b75;  /* models/lib/clutch_wet.spool:49 */
+    w->c34_a_tau = t_97f35e;  /* models/lib/clutch_wet.spool:49 */
+    w->c123_a_tau = t_3e0eeb;  /* models/lib/clutch_wet.spool:49 */
+    w->c1r_a_tau = t_9094d8;  /* models/lib/clutch_wet.spool:49 */
     w->a123_w_drum = x->turbine_w;  /* models/at4.spool:95 */
     w->a34_w_drum = x->turbine_w;  /* models/at4.spool:96 */
     w->eng_throttle = fmin(fmax(d->drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:139 */
@@ -867,126 +907,130 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     w->eng_T_f = x->eng_w*p->eng_c_f1 + p->eng_c_f0;  /* models/lib/powertrain.spool:36 */
     w->der_W_eng = x->eng_w*(w->eng_T_e - w->eng_T_f);  /* models/at4.spool:116 */
     w->der_W_cl = w->c1r_w_rel*w->c1r_a_tau + w->c123_w_rel*w->c123_a_tau + w->c34_w_rel*w->c34_a_tau + w->c24_w_rel*w->c24_a_tau;  /* models/at4.spool:117 */
-    const double t233 = 1.0 - w->tc_lam;
-    const double t2785 = w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c));
-    w->eng_flange_tau = -(t233*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p)) + t2785);  /* models/lib/powertrain.spool:74 */
+    const double t_3c8796 = 1.0 - w->tc_lam;
+    const double t_5b9013 = w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c));
+    w->eng_flange_tau = -(t_3c8796*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p)) + t_5b9013);  /* models/lib/powertrain.spool:74 */
     w->der_W_tc = w->eng_flange_w*(-w->eng_flange_tau) - w->tc_turbine_w*(-w->tc_turbine_tau);  /* models/at4.spool:118 */
     w->der_W_rd = w->veh_v*w->veh_F_R;  /* models/at4.spool:119 */
-    const double t134 = w->eng_T_e - w->eng_T_f;
-    w->der_eng_w = (t134 + w->eng_flange_tau)/p->eng_J;  /* models/lib/powertrain.spool:38 */
-    w->c1r_cap = t3074*q->q_44;  /* models/lib/clutch_wet.spool:46 */
-    w->c123_cap = t3088*q->q_45;  /* models/lib/clutch_wet.spool:46 */
-    w->c34_cap = t3102*q->q_46;  /* models/lib/clutch_wet.spool:46 */
-    w->c24_cap = t3116*q->q_47;  /* models/lib/clutch_wet.spool:46 */
-    w->line_pump_Q_t = q->q_48;  /* models/lib/hydraulics.spool:94 */
+    const double t_ed9359 = w->eng_T_e - w->eng_T_f;
+    w->der_eng_w = (t_ed9359 + w->eng_flange_tau)/p->eng_J;  /* models/lib/powertrain.spool:38 */
+    const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+    w->c1r_cap = t_617f1a*q->q_48;  /* models/lib/clutch_wet.spool:46 */
+    const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+    w->c123_cap = t_77b9f5*q->q_49;  /* models/lib/clutch_wet.spool:46 */
+    const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+    w->c34_cap = t_d12b4e*q->q_50;  /* models/lib/clutch_wet.spool:46 */
+    const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+    w->c24_cap = t_c409d5*q->q_51;  /* models/lib/clutch_wet.spool:46 */
+    w->line_pump_Q_t = q->q_52;  /* models/lib/hydraulics.spool:94 */
     w->line_pump_out_p = x->line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->line_pump_dP = w->line_pump_out_p;  /* models/lib/hydraulics.spool:95 */
-    w->line_pump_Q_lk = w->line_pump_dP*q->line_pump_K1 + q->q_49;  /* models/lib/hydraulics.spool:96 */
+    w->line_pump_Q_lk = w->line_pump_dP*q->line_pump_K1 + q->q_53;  /* models/lib/hydraulics.spool:96 */
     w->line_pump_out_q = -(w->line_pump_Q_t - w->line_pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
     w->line_relief_a_q = (d->rel_20 ? p->line_relief_G*(w->line_pump_out_p - q->line_relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
     w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:57 */
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2821 = w->line_pump_out_p - w->a1r_p;
-    w->a1r_supply_q = (d->rel_21 ? t2821*(p->a1r_prv_Cd*(3.14159265358979*x->a1r_prv_L*q->q_50*(q->a1r_prv_d - x->a1r_prv_L*q->q_50*q->q_51))*q->q_52)/sqrt(sqrt(t2821*t2821 + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_6849a3 = w->line_pump_out_p - w->a1r_p;
+    w->a1r_supply_q = (d->rel_21 ? t_6849a3*(p->a1r_prv_Cd*(3.14159265358979*x->a1r_prv_L*q->q_54*(q->a1r_prv_d - x->a1r_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t_6849a3*t_6849a3 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->a123_P_c = p->a123_head_A*(w->a123_w_drum*(w->a123_w_drum*p->a123_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:57 */
     w->a123_p = w->a123_head_piston_p - w->a123_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2850 = w->line_pump_out_p - w->a123_p;
-    w->a123_supply_q = (d->rel_22 ? t2850*(p->a123_prv_Cd*(3.14159265358979*x->a123_prv_L*q->q_54*(q->a123_prv_d - x->a123_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t2850*t2850 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_a60720 = w->line_pump_out_p - w->a123_p;
+    w->a123_supply_q = (d->rel_22 ? t_a60720*(p->a123_prv_Cd*(3.14159265358979*x->a123_prv_L*q->q_58*(q->a123_prv_d - x->a123_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t_a60720*t_a60720 + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->a34_P_c = p->a34_head_A*(w->a34_w_drum*(w->a34_w_drum*p->a34_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:57 */
     w->a34_p = w->a34_head_piston_p - w->a34_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2879 = w->line_pump_out_p - w->a34_p;
-    w->a34_supply_q = (d->rel_23 ? t2879*(p->a34_prv_Cd*(3.14159265358979*x->a34_prv_L*q->q_58*(q->a34_prv_d - x->a34_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t2879*t2879 + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_a6dcb0 = w->line_pump_out_p - w->a34_p;
+    w->a34_supply_q = (d->rel_23 ? t_a6dcb0*(p->a34_prv_Cd*(3.14159265358979*x->a34_prv_L*q->q_62*(q->a34_prv_d - x->a34_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t_a6dcb0*t_a6dcb0 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:57 */
     w->a24_p = w->a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2908 = w->line_pump_out_p - w->a24_p;
-    w->a24_supply_q = (d->rel_24 ? t2908*(p->a24_prv_Cd*(3.14159265358979*x->a24_prv_L*q->q_62*(q->a24_prv_d - x->a24_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t2908*t2908 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_39bcd8 = w->line_pump_out_p - w->a24_p;
+    w->a24_supply_q = (d->rel_24 ? t_39bcd8*(p->a24_prv_Cd*(3.14159265358979*x->a24_prv_L*q->q_66*(q->a24_prv_d - x->a24_prv_L*q->q_66*q->q_67))*q->q_68)/sqrt(sqrt(t_39bcd8*t_39bcd8 + q->q_69)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->line_out_q = -(w->a24_supply_q + (w->a34_supply_q + (w->a1r_supply_q + w->a123_supply_q)));  /* models/at4.spool:92 */
     w->line_pipe_a_q = -(w->line_pump_out_q + w->line_relief_a_q - w->line_out_q);  /* models/lib/clutch_actuator.spool:95 */
-    const double t798 = x->line_pipe_p + p->line_pipe_pa;
-    const double t5084 = p->line_pipe_R*pow(p->line_pipe_pa/t798, q->q_66);
-    w->der_line_pipe_p = w->line_pipe_a_q*(p->line_pipe_beta0*(1.0 + t5084)/(1.0 + p->line_pipe_beta0*t5084/(p->line_pipe_gamma*t798))/p->line_pipe_V);  /* models/lib/hydraulics.spool:50 */
+    const double t_9713a2 = x->line_pipe_p + p->line_pipe_pa;
+    const double t_3b493a = p->line_pipe_R*pow(p->line_pipe_pa/t_9713a2, q->q_70);
+    w->der_line_pipe_p = w->line_pipe_a_q*(p->line_pipe_beta0*(1.0 + t_3b493a)/(1.0 + p->line_pipe_beta0*t_3b493a/(p->line_pipe_gamma*t_9713a2))/p->line_pipe_V);  /* models/lib/hydraulics.spool:50 */
     w->a1r_prv_u = d->a1r_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->a1r_prv_F = p->a1r_prv_Kf*(p->a1r_prv_imin + w->a1r_prv_u*q->q_67);  /* models/lib/hydraulics.spool:157 */
+    w->a1r_prv_F = p->a1r_prv_Kf*(p->a1r_prv_imin + w->a1r_prv_u*q->q_71);  /* models/lib/hydraulics.spool:157 */
     w->der_a1r_prv_L = x->a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t897 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    w->a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t897 : 0.0)*((x->a1r_prv_L - p->a1r_prv_L_max)*q->q_68) : (d->rel_27 ? (d->rel_28 ? 1.0 - t897 : 0.0)*((x->a1r_prv_L + p->a1r_prv_L_max)*q->q_68) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    w->a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t_e8f8c6 : 0.0)*((x->a1r_prv_L - p->a1r_prv_L_max)*q->q_72) : (d->rel_27 ? (d->rel_28 ? 1.0 - t_e8f8c6 : 0.0)*((x->a1r_prv_L + p->a1r_prv_L_max)*q->q_72) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_a1r_prv_v = (w->a1r_prv_F_stop + (w->a1r_prv_F - p->a1r_prv_K*(x->a1r_prv_L + p->a1r_prv_L0) - x->a1r_prv_v*p->a1r_prv_D - w->a1r_p*p->a1r_prv_A))/p->a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5018 = x->a1r_prv_L*q->q_50*q->q_51;
-    w->a1r_tank_q = -(d->rel_29 ? w->a1r_p*(q->q_52*(p->a1r_prv_Cd*(-3.14159265358979*x->a1r_prv_L*q->q_50*(q->a1r_prv_d + t5018))))/sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_b67957 = x->a1r_prv_L*q->q_54*q->q_55;
+    w->a1r_tank_q = -(d->rel_29 ? w->a1r_p*(q->q_56*(p->a1r_prv_Cd*(-3.14159265358979*x->a1r_prv_L*q->q_54*(q->a1r_prv_d + t_b67957))))/sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a1r_prv_work_q = -w->a1r_tank_q - w->a1r_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a1r_piston_x = x->a1r_piston_v;  /* models/lib/clutch.spool:58 */
     w->a1r_piston_Pf = (d->rel_30 ? x->a1r_piston_P + p->a1r_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1022 = w->a1r_piston_Pf*p->a1r_piston_k_m;
-    const double t1032 = x->a1r_piston_v/p->a1r_piston_v_s;
-    w->a1r_piston_F_drag = (t1022 + p->a1r_piston_c_m + (w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t1022 - p->a1r_piston_c_m)*exp(-(t1032*t1032)))*tanh(x->a1r_piston_v/p->a1r_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0)*(x->a1r_piston_x*q->q_70) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1003 = x->a1r_piston_P + p->a1r_piston_P_c;
-    w->der_a1r_piston_v = (w->a1r_piston_F_seat + (p->a1r_piston_A*t1003 - p->a1r_piston_K*(x->a1r_piston_x + p->a1r_piston_x0) - x->a1r_piston_v*p->a1r_piston_D - w->a1r_piston_F_drag - w->c1r_F))/p->a1r_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1073 = x->a1r_piston_P + p->a1r_piston_pa;
-    const double t5124 = p->a1r_piston_R*pow(p->a1r_piston_pa/t1073, q->q_71);
-    w->der_a1r_piston_P = (-w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A)*(p->a1r_piston_beta0*(1.0 + t5124)/(1.0 + p->a1r_piston_beta0*t5124/(p->a1r_piston_gamma*t1073))/p->a1r_piston_V);  /* models/lib/clutch.spool:70 */
+    const double t_390a5a = w->a1r_piston_Pf*p->a1r_piston_k_m;
+    const double t_e18bd2 = x->a1r_piston_v/p->a1r_piston_v_s;
+    w->a1r_piston_F_drag = (t_390a5a + p->a1r_piston_c_m + (w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t_390a5a - p->a1r_piston_c_m)*exp(-(t_e18bd2*t_e18bd2)))*tanh(x->a1r_piston_v/p->a1r_piston_v_eps);  /* models/lib/clutch.spool:65 */
+    w->a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0)*(x->a1r_piston_x*q->q_74) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_de6b70 = x->a1r_piston_P + p->a1r_piston_P_c;
+    w->der_a1r_piston_v = (w->a1r_piston_F_seat + (p->a1r_piston_A*t_de6b70 - p->a1r_piston_K*(x->a1r_piston_x + p->a1r_piston_x0) - x->a1r_piston_v*p->a1r_piston_D - w->a1r_piston_F_drag - w->c1r_F))/p->a1r_piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_c2dd11 = x->a1r_piston_P + p->a1r_piston_pa;
+    const double t_d0a961 = p->a1r_piston_R*pow(p->a1r_piston_pa/t_c2dd11, q->q_75);
+    w->der_a1r_piston_P = (-w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A)*(p->a1r_piston_beta0*(1.0 + t_d0a961)/(1.0 + p->a1r_piston_beta0*t_d0a961/(p->a1r_piston_gamma*t_c2dd11))/p->a1r_piston_V);  /* models/lib/clutch.spool:70 */
     w->a123_prv_u = d->a123_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->a123_prv_F = p->a123_prv_Kf*(p->a123_prv_imin + w->a123_prv_u*q->q_73);  /* models/lib/hydraulics.spool:157 */
+    w->a123_prv_F = p->a123_prv_Kf*(p->a123_prv_imin + w->a123_prv_u*q->q_77);  /* models/lib/hydraulics.spool:157 */
     w->der_a123_prv_L = x->a123_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1270 = x->a123_prv_v/p->a123_prv_v_stop;
-    w->a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t1270 : 0.0)*((x->a123_prv_L - p->a123_prv_L_max)*q->q_74) : (d->rel_35 ? (d->rel_36 ? 1.0 - t1270 : 0.0)*((x->a123_prv_L + p->a123_prv_L_max)*q->q_74) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
+    w->a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t_454850 : 0.0)*((x->a123_prv_L - p->a123_prv_L_max)*q->q_78) : (d->rel_35 ? (d->rel_36 ? 1.0 - t_454850 : 0.0)*((x->a123_prv_L + p->a123_prv_L_max)*q->q_78) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_a123_prv_v = (w->a123_prv_F_stop + (w->a123_prv_F - p->a123_prv_K*(x->a123_prv_L + p->a123_prv_L0) - x->a123_prv_v*p->a123_prv_D - w->a123_p*p->a123_prv_A))/p->a123_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5035 = x->a123_prv_L*q->q_54*q->q_55;
-    w->a123_tank_q = -(d->rel_37 ? w->a123_p*(q->q_56*(p->a123_prv_Cd*(-3.14159265358979*x->a123_prv_L*q->q_54*(q->a123_prv_d + t5035))))/sqrt(sqrt(w->a123_p*w->a123_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_83ef13 = x->a123_prv_L*q->q_58*q->q_59;
+    w->a123_tank_q = -(d->rel_37 ? w->a123_p*(q->q_60*(p->a123_prv_Cd*(-3.14159265358979*x->a123_prv_L*q->q_58*(q->a123_prv_d + t_83ef13))))/sqrt(sqrt(w->a123_p*w->a123_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a123_prv_work_q = -w->a123_tank_q - w->a123_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a123_piston_x = x->a123_piston_v;  /* models/lib/clutch.spool:58 */
     w->a123_piston_Pf = (d->rel_38 ? x->a123_piston_P + p->a123_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1378 = w->a123_piston_Pf*p->a123_piston_k_m;
-    const double t1388 = x->a123_piston_v/p->a123_piston_v_s;
-    w->a123_piston_F_drag = (t1378 + p->a123_piston_c_m + (w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t1378 - p->a123_piston_c_m)*exp(-(t1388*t1388)))*tanh(x->a123_piston_v/p->a123_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0)*(x->a123_piston_x*q->q_76) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1359 = x->a123_piston_P + p->a123_piston_P_c;
-    w->der_a123_piston_v = (w->a123_piston_F_seat + (p->a123_piston_A*t1359 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - x->a123_piston_v*p->a123_piston_D - w->a123_piston_F_drag - w->c123_F))/p->a123_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1429 = x->a123_piston_P + p->a123_piston_pa;
-    const double t5166 = p->a123_piston_R*pow(p->a123_piston_pa/t1429, q->q_77);
-    w->der_a123_piston_P = (-w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A)*(p->a123_piston_beta0*(1.0 + t5166)/(1.0 + p->a123_piston_beta0*t5166/(p->a123_piston_gamma*t1429))/p->a123_piston_V);  /* models/lib/clutch.spool:70 */
+    const double t_174f7b = w->a123_piston_Pf*p->a123_piston_k_m;
+    const double t_9d830d = x->a123_piston_v/p->a123_piston_v_s;
+    w->a123_piston_F_drag = (t_174f7b + p->a123_piston_c_m + (w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t_174f7b - p->a123_piston_c_m)*exp(-(t_9d830d*t_9d830d)))*tanh(x->a123_piston_v/p->a123_piston_v_eps);  /* models/lib/clutch.spool:65 */
+    w->a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0)*(x->a123_piston_x*q->q_80) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_657391 = x->a123_piston_P + p->a123_piston_P_c;
+    w->der_a123_piston_v = (w->a123_piston_F_seat + (p->a123_piston_A*t_657391 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - x->a123_piston_v*p->a123_piston_D - w->a123_piston_F_drag - w->c123_F))/p->a123_piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_2c3b49 = x->a123_piston_P + p->a123_piston_pa;
+    const double t_63d785 = p->a123_piston_R*pow(p->a123_piston_pa/t_2c3b49, q->q_81);
+    w->der_a123_piston_P = (-w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A)*(p->a123_piston_beta0*(1.0 + t_63d785)/(1.0 + p->a123_piston_beta0*t_63d785/(p->a123_piston_gamma*t_2c3b49))/p->a123_piston_V);  /* models/lib/clutch.spool:70 */
     w->a34_prv_u = d->a34_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->a34_prv_F = p->a34_prv_Kf*(p->a34_prv_imin + w->a34_prv_u*q->q_79);  /* models/lib/hydraulics.spool:157 */
+    w->a34_prv_F = p->a34_prv_Kf*(p->a34_prv_imin + w->a34_prv_u*q->q_83);  /* models/lib/hydraulics.spool:157 */
     w->der_a34_prv_L = x->a34_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1616 = x->a34_prv_v/p->a34_prv_v_stop;
-    w->a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t1616 : 0.0)*((x->a34_prv_L - p->a34_prv_L_max)*q->q_80) : (d->rel_43 ? (d->rel_44 ? 1.0 - t1616 : 0.0)*((x->a34_prv_L + p->a34_prv_L_max)*q->q_80) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
+    w->a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t_4004cc : 0.0)*((x->a34_prv_L - p->a34_prv_L_max)*q->q_84) : (d->rel_43 ? (d->rel_44 ? 1.0 - t_4004cc : 0.0)*((x->a34_prv_L + p->a34_prv_L_max)*q->q_84) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_a34_prv_v = (w->a34_prv_F_stop + (w->a34_prv_F - p->a34_prv_K*(x->a34_prv_L + p->a34_prv_L0) - x->a34_prv_v*p->a34_prv_D - w->a34_p*p->a34_prv_A))/p->a34_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5052 = x->a34_prv_L*q->q_58*q->q_59;
-    w->a34_tank_q = -(d->rel_45 ? w->a34_p*(q->q_60*(p->a34_prv_Cd*(-3.14159265358979*x->a34_prv_L*q->q_58*(q->a34_prv_d + t5052))))/sqrt(sqrt(w->a34_p*w->a34_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_64de81 = x->a34_prv_L*q->q_62*q->q_63;
+    w->a34_tank_q = -(d->rel_45 ? w->a34_p*(q->q_64*(p->a34_prv_Cd*(-3.14159265358979*x->a34_prv_L*q->q_62*(q->a34_prv_d + t_64de81))))/sqrt(sqrt(w->a34_p*w->a34_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a34_prv_work_q = -w->a34_tank_q - w->a34_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a34_piston_x = x->a34_piston_v;  /* models/lib/clutch.spool:58 */
     w->a34_piston_Pf = (d->rel_46 ? x->a34_piston_P + p->a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1724 = w->a34_piston_Pf*p->a34_piston_k_m;
-    const double t1734 = x->a34_piston_v/p->a34_piston_v_s;
-    w->a34_piston_F_drag = (t1724 + p->a34_piston_c_m + (w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t1724 - p->a34_piston_c_m)*exp(-(t1734*t1734)))*tanh(x->a34_piston_v/p->a34_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0)*(x->a34_piston_x*q->q_82) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1705 = x->a34_piston_P + p->a34_piston_P_c;
-    w->der_a34_piston_v = (w->a34_piston_F_seat + (p->a34_piston_A*t1705 - p->a34_piston_K*(x->a34_piston_x + p->a34_piston_x0) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F))/p->a34_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1775 = x->a34_piston_P + p->a34_piston_pa;
-    const double t5208 = p->a34_piston_R*pow(p->a34_piston_pa/t1775, q->q_83);
-    w->der_a34_piston_P = (-w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A)*(p->a34_piston_beta0*(1.0 + t5208)/(1.0 + p->a34_piston_beta0*t5208/(p->a34_piston_gamma*t1775))/p->a34_piston_V);  /* models/lib/clutch.spool:70 */
+    const double t_d32e82 = w->a34_piston_Pf*p->a34_piston_k_m;
+    const double t_515770 = x->a34_piston_v/p->a34_piston_v_s;
+    w->a34_piston_F_drag = (t_d32e82 + p->a34_piston_c_m + (w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t_d32e82 - p->a34_piston_c_m)*exp(-(t_515770*t_515770)))*tanh(x->a34_piston_v/p->a34_piston_v_eps);  /* models/lib/clutch.spool:65 */
+    w->a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0)*(x->a34_piston_x*q->q_86) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
+    w->der_a34_piston_v = (w->a34_piston_F_seat + (p->a34_piston_A*t_d21364 - p->a34_piston_K*(x->a34_piston_x + p->a34_piston_x0) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F))/p->a34_piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_7a73bb = x->a34_piston_P + p->a34_piston_pa;
+    const double t_070a6c = p->a34_piston_R*pow(p->a34_piston_pa/t_7a73bb, q->q_87);
+    w->der_a34_piston_P = (-w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A)*(p->a34_piston_beta0*(1.0 + t_070a6c)/(1.0 + p->a34_piston_beta0*t_070a6c/(p->a34_piston_gamma*t_7a73bb))/p->a34_piston_V);  /* models/lib/clutch.spool:70 */
     w->a24_prv_u = d->a24_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->a24_prv_F = p->a24_prv_Kf*(p->a24_prv_imin + w->a24_prv_u*q->q_85);  /* models/lib/hydraulics.spool:157 */
+    w->a24_prv_F = p->a24_prv_Kf*(p->a24_prv_imin + w->a24_prv_u*q->q_89);  /* models/lib/hydraulics.spool:157 */
     w->der_a24_prv_L = x->a24_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1961 = x->a24_prv_v/p->a24_prv_v_stop;
-    w->a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t1961 : 0.0)*((x->a24_prv_L - p->a24_prv_L_max)*q->q_86) : (d->rel_51 ? (d->rel_52 ? 1.0 - t1961 : 0.0)*((x->a24_prv_L + p->a24_prv_L_max)*q->q_86) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
+    w->a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t_8f2ff3 : 0.0)*((x->a24_prv_L - p->a24_prv_L_max)*q->q_90) : (d->rel_51 ? (d->rel_52 ? 1.0 - t_8f2ff3 : 0.0)*((x->a24_prv_L + p->a24_prv_L_max)*q->q_90) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_a24_prv_v = (w->a24_prv_F_stop + (w->a24_prv_F - p->a24_prv_K*(x->a24_prv_L + p->a24_prv_L0) - x->a24_prv_v*p->a24_prv_D - w->a24_p*p->a24_prv_A))/p->a24_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5069 = x->a24_prv_L*q->q_62*q->q_63;
-    w->a24_tank_q = -(d->rel_53 ? w->a24_p*(q->q_64*(p->a24_prv_Cd*(-3.14159265358979*x->a24_prv_L*q->q_62*(q->a24_prv_d + t5069))))/sqrt(sqrt(w->a24_p*w->a24_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_8ed018 = x->a24_prv_L*q->q_66*q->q_67;
+    w->a24_tank_q = -(d->rel_53 ? w->a24_p*(q->q_68*(p->a24_prv_Cd*(-3.14159265358979*x->a24_prv_L*q->q_66*(q->a24_prv_d + t_8ed018))))/sqrt(sqrt(w->a24_p*w->a24_p + q->q_69)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a24_prv_work_q = -w->a24_tank_q - w->a24_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a24_piston_x = x->a24_piston_v;  /* models/lib/clutch.spool:58 */
     w->a24_piston_Pf = (d->rel_54 ? x->a24_piston_P + p->a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t2069 = w->a24_piston_Pf*p->a24_piston_k_m;
-    const double t2079 = x->a24_piston_v/p->a24_piston_v_s;
-    w->a24_piston_F_drag = (t2069 + p->a24_piston_c_m + (w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t2069 - p->a24_piston_c_m)*exp(-(t2079*t2079)))*tanh(x->a24_piston_v/p->a24_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0)*(x->a24_piston_x*q->q_88) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t2050 = x->a24_piston_P + p->a24_piston_P_c;
-    w->der_a24_piston_v = (w->a24_piston_F_seat + (p->a24_piston_A*t2050 - p->a24_piston_K*(x->a24_piston_x + p->a24_piston_x0) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F))/p->a24_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t2120 = x->a24_piston_P + p->a24_piston_pa;
-    const double t5250 = p->a24_piston_R*pow(p->a24_piston_pa/t2120, q->q_89);
-    w->der_a24_piston_P = (-w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A)*(p->a24_piston_beta0*(1.0 + t5250)/(1.0 + p->a24_piston_beta0*t5250/(p->a24_piston_gamma*t2120))/p->a24_piston_V);  /* models/lib/clutch.spool:70 */
+    const double t_bac41f = w->a24_piston_Pf*p->a24_piston_k_m;
+    const double t_9e8132 = x->a24_piston_v/p->a24_piston_v_s;
+    w->a24_piston_F_drag = (t_bac41f + p->a24_piston_c_m + (w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t_bac41f - p->a24_piston_c_m)*exp(-(t_9e8132*t_9e8132)))*tanh(x->a24_piston_v/p->a24_piston_v_eps);  /* models/lib/clutch.spool:65 */
+    w->a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0)*(x->a24_piston_x*q->q_92) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
+    w->der_a24_piston_v = (w->a24_piston_F_seat + (p->a24_piston_A*t_dde85c - p->a24_piston_K*(x->a24_piston_x + p->a24_piston_x0) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F))/p->a24_piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_fe4a45 = x->a24_piston_P + p->a24_piston_pa;
+    const double t_afee45 = p->a24_piston_R*pow(p->a24_piston_pa/t_fe4a45, q->q_93);
+    w->der_a24_piston_P = (-w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A)*(p->a24_piston_beta0*(1.0 + t_afee45)/(1.0 + p->a24_piston_beta0*t_afee45/(p->a24_piston_gamma*t_fe4a45))/p->a24_piston_V);  /* models/lib/clutch.spool:70 */
 }
 
 static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
@@ -1004,23 +1048,22 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->der_housing_flange_w = 0.0;  /* models/lib/driveline.spool:49 */
     w->sun2_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->sun1_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
-    const double t3328 = p->p2_S*w->p2_ring_tau/p->p2_R;
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-    const double t4628 = (t661 ? w->c24_s : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36)))));
-    w->sun2_a_tau = -(t3328 + t4628);  /* models/at4.spool:81 */
-    const double t4970 = -(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28;
-    w->fd_b_tau = t4970;  /* models/lib/powertrain.spool:111 */
+    const double t_ffbfca = p->p2_S*w->p2_ring_tau/p->p2_R;
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+    const double t_092b75 = (t_678b62 ? w->c24_s : d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu)*q->q_36)))));
+    w->sun2_a_tau = -(t_ffbfca + t_092b75);  /* models/at4.spool:81 */
+    const double t_1bf738 = -(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28;
+    w->fd_b_tau = t_1bf738;  /* models/lib/powertrain.spool:111 */
     w->out_b_tau = w->fd_b_tau/p->fd_r;  /* models/lib/driveline.spool:30 */
-    const double t3333 = w->p2_ring_tau + t3328;
-    w->p2_carrier_tau = -t3333;  /* models/lib/driveline.spool:43 */
-    w->p2_sun_tau = t3328;  /* models/lib/driveline.spool:42 */
-    const double t3317 = p->p1_S*w->p1_ring_tau/p->p1_R;
-    w->p1_carrier_tau = -(w->p1_ring_tau + t3317);  /* models/lib/driveline.spool:43 */
-    w->p1_sun_tau = t3317;  /* models/lib/driveline.spool:42 */
-    const double t3284 = p->out_J*w->der_out_a_w;
-    w->out_a_tau = t3284 - w->out_b_tau;  /* models/lib/driveline.spool:21 */
+    const double t_6e1112 = w->p2_ring_tau + t_ffbfca;
+    w->p2_carrier_tau = -t_6e1112;  /* models/lib/driveline.spool:43 */
+    w->p2_sun_tau = t_ffbfca;  /* models/lib/driveline.spool:42 */
+    const double t_236d32 = p->p1_S*w->p1_ring_tau/p->p1_R;
+    w->p1_carrier_tau = -(w->p1_ring_tau + t_236d32);  /* models/lib/driveline.spool:43 */
+    w->p1_sun_tau = t_236d32;  /* models/lib/driveline.spool:42 */
+    const double t_c7d4b4 = p->out_J*w->der_out_a_w;
+    w->out_a_tau = t_c7d4b4 - w->out_b_tau;  /* models/lib/driveline.spool:21 */
     w->der_sun2_w = w->sun2_a_tau/p->sun2_J;  /* models/lib/driveline.spool:21 */
     w->der_c24_w_rel = w->der_sun2_w;  /* models/lib/clutch_wet.spool:47 */
     w->der_c34_w_rel = w->der_turbine_w - w->der_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
@@ -1049,7 +1092,7 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->a1r_w_drum = 0.0;  /* models/at4.spool:94 */
     w->a24_w_drum = 0.0;  /* models/at4.spool:97 */
     w->sch_gear = d->sch_g;  /* models/lib/shift.spool:46 */
-    w->ctl_gear_cmd = (q->q_43 ? p->gear_fixed : w->sch_gear);  /* models/at4.spool:99 */
+    w->ctl_gear_cmd = (q->q_47 ? p->gear_fixed : w->sch_gear);  /* models/at4.spool:99 */
     w->ctl_w_in = x->turbine_w;  /* models/at4.spool:101 */
     w->ctl_w_out = w->out_w;  /* models/at4.spool:102 */
     w->sun1_b_w = x->sun1_w;  /* models/lib/driveline.spool:20 */
@@ -1057,26 +1100,26 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->sun2_b_w = w->sun2_w;  /* models/lib/driveline.spool:20 */
     w->line_p = x->line_pipe_p;  /* models/lib/clutch_actuator.spool:96 */
     w->line_pump_inlet_p = 0.0;  /* models/lib/hydraulics.spool:22 */
-    const double t782 = w->line_pump_Q_t - w->line_pump_Q_lk;
-    w->line_pump_inlet_q = t782;  /* models/lib/hydraulics.spool:98 */
+    const double t_81c81a = w->line_pump_Q_t - w->line_pump_Q_lk;
+    w->line_pump_inlet_q = t_81c81a;  /* models/lib/hydraulics.spool:98 */
     w->a1r_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
     w->a24_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1048 = t1046/p->a1r_piston_dx_ref;
-    const double t1052 = (d->rel_5 ? p->a1r_piston_k_pack*t1046*(1.0 + (t1048*t1048)) : 0.0);
-    w->a1r_piston_T = t1052*q->q_72;  /* models/lib/clutch.spool:71 */
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1404 = t1402/p->a123_piston_dx_ref;
-    const double t1408 = (d->rel_0 ? p->a123_piston_k_pack*t1402*(1.0 + (t1404*t1404)) : 0.0);
-    w->a123_piston_T = t1408*q->q_78;  /* models/lib/clutch.spool:71 */
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1750 = t1748/p->a34_piston_dx_ref;
-    const double t1754 = (d->rel_7 ? p->a34_piston_k_pack*t1748*(1.0 + (t1750*t1750)) : 0.0);
-    w->a34_piston_T = t1754*q->q_84;  /* models/lib/clutch.spool:71 */
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2095 = t2093/p->a24_piston_dx_ref;
-    const double t2099 = (d->rel_3 ? p->a24_piston_k_pack*t2093*(1.0 + (t2095*t2095)) : 0.0);
-    w->a24_piston_T = t2099*q->q_90;  /* models/lib/clutch.spool:71 */
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    const double t_3aaba7 = (d->rel_5 ? p->a1r_piston_k_pack*t_f857d9*(1.0 + (t_9bf71c*t_9bf71c)) : 0.0);
+    w->a1r_piston_T = t_3aaba7*q->q_76;  /* models/lib/clutch.spool:71 */
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    const double t_4a1329 = (d->rel_0 ? p->a123_piston_k_pack*t_7127f6*(1.0 + (t_ecc36b*t_ecc36b)) : 0.0);
+    w->a123_piston_T = t_4a1329*q->q_82;  /* models/lib/clutch.spool:71 */
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    const double t_7633df = (d->rel_7 ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);
+    w->a34_piston_T = t_7633df*q->q_88;  /* models/lib/clutch.spool:71 */
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    const double t_6aeb6e = (d->rel_3 ? p->a24_piston_k_pack*t_0f5474*(1.0 + (t_dbd57b*t_dbd57b)) : 0.0);
+    w->a24_piston_T = t_6aeb6e*q->q_94;  /* models/lib/clutch.spool:71 */
     w->a1r_p_ref = d->ctl_r1;  /* models/lib/shift.spool:226 */
     w->a123_p_ref = d->ctl_r2;  /* models/lib/shift.spool:227 */
     w->a34_p_ref = d->ctl_r3;  /* models/lib/shift.spool:228 */
@@ -1094,464 +1137,464 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
     int changed = 0;
     double c;
     (void)t; (void)x; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t1401 = ((double)(x->a123_piston_x > p->a123_piston_x_fill));
-    c = t1401;
+    const double t_4500fc = ((double)(x->a123_piston_x > p->a123_piston_x_fill));
+    c = t_4500fc;
     if (d->rel_0 != c) {
         d->rel_0 = c;
         changed = 1;
         if (flip)
             flip[31] = 1;
     }
-    const double t3156 = ((double)(1.0 + x->a123_piston_v/p->a123_piston_v_pack > 0.0));
-    c = t3156;
+    const double t_d60d18 = ((double)(1.0 + x->a123_piston_v/p->a123_piston_v_pack > 0.0));
+    c = t_d60d18;
     if (d->rel_1 != c) {
         d->rel_1 = c;
         changed = 1;
         if (flip)
             flip[32] = 1;
     }
-    const double t3069 = ((double)(w->veh_v < 0.0));
-    c = t3069;
+    const double t_d363d5 = ((double)(w->veh_v < 0.0));
+    c = t_d363d5;
     if (d->rel_2 != c) {
         d->rel_2 = c;
         changed = 1;
         if (flip)
             flip[33] = 1;
     }
-    const double t2092 = ((double)(x->a24_piston_x > p->a24_piston_x_fill));
-    c = t2092;
+    const double t_4a277e = ((double)(x->a24_piston_x > p->a24_piston_x_fill));
+    c = t_4a277e;
     if (d->rel_3 != c) {
         d->rel_3 = c;
         changed = 1;
         if (flip)
             flip[34] = 1;
     }
-    const double t3190 = ((double)(1.0 + x->a24_piston_v/p->a24_piston_v_pack > 0.0));
-    c = t3190;
+    const double t_b07873 = ((double)(1.0 + x->a24_piston_v/p->a24_piston_v_pack > 0.0));
+    c = t_b07873;
     if (d->rel_4 != c) {
         d->rel_4 = c;
         changed = 1;
         if (flip)
             flip[35] = 1;
     }
-    const double t1045 = ((double)(x->a1r_piston_x > p->a1r_piston_x_fill));
-    c = t1045;
+    const double t_532513 = ((double)(x->a1r_piston_x > p->a1r_piston_x_fill));
+    c = t_532513;
     if (d->rel_5 != c) {
         d->rel_5 = c;
         changed = 1;
         if (flip)
             flip[36] = 1;
     }
-    const double t3139 = ((double)(1.0 + x->a1r_piston_v/p->a1r_piston_v_pack > 0.0));
-    c = t3139;
+    const double t_f99d91 = ((double)(1.0 + x->a1r_piston_v/p->a1r_piston_v_pack > 0.0));
+    c = t_f99d91;
     if (d->rel_6 != c) {
         d->rel_6 = c;
         changed = 1;
         if (flip)
             flip[37] = 1;
     }
-    const double t1747 = ((double)(x->a34_piston_x > p->a34_piston_x_fill));
-    c = t1747;
+    const double t_00b24a = ((double)(x->a34_piston_x > p->a34_piston_x_fill));
+    c = t_00b24a;
     if (d->rel_7 != c) {
         d->rel_7 = c;
         changed = 1;
         if (flip)
             flip[38] = 1;
     }
-    const double t3173 = ((double)(1.0 + x->a34_piston_v/p->a34_piston_v_pack > 0.0));
-    c = t3173;
+    const double t_8963da = ((double)(1.0 + x->a34_piston_v/p->a34_piston_v_pack > 0.0));
+    c = t_8963da;
     if (d->rel_8 != c) {
         d->rel_8 = c;
         changed = 1;
         if (flip)
             flip[39] = 1;
     }
-    const double t3065 = ((double)(w->eng_flange_w > p->tc_w_min));
-    c = t3065;
+    const double t_0a0a63 = ((double)(w->eng_flange_w > p->tc_w_min));
+    c = t_0a0a63;
     if (d->rel_9 != c) {
         d->rel_9 = c;
         changed = 1;
         if (flip)
             flip[40] = 1;
     }
-    const double t4612 = ((double)(w->tc_sr <= q->q_33));
-    c = t4612;
+    const double t_f6bbb2 = ((double)(w->tc_sr <= q->q_33));
+    c = t_f6bbb2;
     if (d->rel_10 != c) {
         d->rel_10 = c;
         changed = 1;
         if (flip)
             flip[41] = 1;
     }
-    const double t4614 = ((double)(w->tc_sr >= q->q_34));
-    c = t4614;
+    const double t_814a88 = ((double)(w->tc_sr >= q->q_34));
+    c = t_814a88;
     if (d->rel_11 != c) {
         d->rel_11 = c;
         changed = 1;
         if (flip)
             flip[42] = 1;
     }
-    const double t3115 = ((double)(w->c24_F > 0.0));
-    c = t3115;
+    const double t_0ea2a3 = ((double)(w->c24_F > 0.0));
+    c = t_0ea2a3;
     if (d->rel_12 != c) {
         d->rel_12 = c;
         changed = 1;
         if (flip)
             flip[43] = 1;
     }
-    const double t707 = ((double)(w->c24_w_rel < 0.0));
-    c = t707;
+    const double t_6d0c37 = ((double)(w->c24_w_rel < 0.0));
+    c = t_6d0c37;
     if (d->rel_13 != c) {
         d->rel_13 = c;
         changed = 1;
         if (flip)
             flip[44] = 1;
     }
-    const double t3073 = ((double)(w->c1r_F > 0.0));
-    c = t3073;
+    const double t_67a72c = ((double)(w->c1r_F > 0.0));
+    c = t_67a72c;
     if (d->rel_14 != c) {
         d->rel_14 = c;
         changed = 1;
         if (flip)
             flip[45] = 1;
     }
-    const double t481 = ((double)(w->c1r_w_rel < 0.0));
-    c = t481;
+    const double t_0d6284 = ((double)(w->c1r_w_rel < 0.0));
+    c = t_0d6284;
     if (d->rel_15 != c) {
         d->rel_15 = c;
         changed = 1;
         if (flip)
             flip[46] = 1;
     }
-    const double t3101 = ((double)(w->c34_F > 0.0));
-    c = t3101;
+    const double t_446cfc = ((double)(w->c34_F > 0.0));
+    c = t_446cfc;
     if (d->rel_16 != c) {
         d->rel_16 = c;
         changed = 1;
         if (flip)
             flip[47] = 1;
     }
-    const double t632 = ((double)(w->c34_w_rel < 0.0));
-    c = t632;
+    const double t_ed0bd2 = ((double)(w->c34_w_rel < 0.0));
+    c = t_ed0bd2;
     if (d->rel_17 != c) {
         d->rel_17 = c;
         changed = 1;
         if (flip)
             flip[48] = 1;
     }
-    const double t3087 = ((double)(w->c123_F > 0.0));
-    c = t3087;
+    const double t_9e6246 = ((double)(w->c123_F > 0.0));
+    c = t_9e6246;
     if (d->rel_18 != c) {
         d->rel_18 = c;
         changed = 1;
         if (flip)
             flip[49] = 1;
     }
-    const double t556 = ((double)(w->c123_w_rel < 0.0));
-    c = t556;
+    const double t_70c2a8 = ((double)(w->c123_w_rel < 0.0));
+    c = t_70c2a8;
     if (d->rel_19 != c) {
         d->rel_19 = c;
         changed = 1;
         if (flip)
             flip[50] = 1;
     }
-    const double t4311 = ((double)(w->line_pump_out_p > q->line_relief_p_crack));
-    c = t4311;
+    const double t_c577cd = ((double)(w->line_pump_out_p > q->line_relief_p_crack));
+    c = t_c577cd;
     if (d->rel_20 != c) {
         d->rel_20 = c;
         changed = 1;
         if (flip)
             flip[51] = 1;
     }
-    const double t911 = ((double)(x->a1r_prv_L > 0.0));
-    c = t911;
+    const double t_1b6b74 = ((double)(x->a1r_prv_L > 0.0));
+    c = t_1b6b74;
     if (d->rel_21 != c) {
         d->rel_21 = c;
         changed = 1;
         if (flip)
             flip[52] = 1;
     }
-    const double t1284 = ((double)(x->a123_prv_L > 0.0));
-    c = t1284;
+    const double t_647c06 = ((double)(x->a123_prv_L > 0.0));
+    c = t_647c06;
     if (d->rel_22 != c) {
         d->rel_22 = c;
         changed = 1;
         if (flip)
             flip[53] = 1;
     }
-    const double t1630 = ((double)(x->a34_prv_L > 0.0));
-    c = t1630;
+    const double t_dc11e8 = ((double)(x->a34_prv_L > 0.0));
+    c = t_dc11e8;
     if (d->rel_23 != c) {
         d->rel_23 = c;
         changed = 1;
         if (flip)
             flip[54] = 1;
     }
-    const double t1975 = ((double)(x->a24_prv_L > 0.0));
-    c = t1975;
+    const double t_0340f2 = ((double)(x->a24_prv_L > 0.0));
+    c = t_0340f2;
     if (d->rel_24 != c) {
         d->rel_24 = c;
         changed = 1;
         if (flip)
             flip[55] = 1;
     }
-    const double t891 = ((double)(x->a1r_prv_L > p->a1r_prv_L_max));
-    c = t891;
+    const double t_8eb221 = ((double)(x->a1r_prv_L > p->a1r_prv_L_max));
+    c = t_8eb221;
     if (d->rel_25 != c) {
         d->rel_25 = c;
         changed = 1;
         if (flip)
             flip[56] = 1;
     }
-    const double t897 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    const double t3129 = ((double)(1.0 + t897 > 0.0));
-    c = t3129;
+    const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    const double t_fcde35 = ((double)(1.0 + t_e8f8c6 > 0.0));
+    c = t_fcde35;
     if (d->rel_26 != c) {
         d->rel_26 = c;
         changed = 1;
         if (flip)
             flip[57] = 1;
     }
-    const double t5101 = ((double)(x->a1r_prv_L < q->q_69));
-    c = t5101;
+    const double t_976e03 = ((double)(x->a1r_prv_L < q->q_73));
+    c = t_976e03;
     if (d->rel_27 != c) {
         d->rel_27 = c;
         changed = 1;
         if (flip)
             flip[58] = 1;
     }
-    const double t3132 = ((double)(1.0 - t897 > 0.0));
-    c = t3132;
+    const double t_584aa9 = ((double)(1.0 - t_e8f8c6 > 0.0));
+    c = t_584aa9;
     if (d->rel_28 != c) {
         d->rel_28 = c;
         changed = 1;
         if (flip)
             flip[59] = 1;
     }
-    const double t941 = ((double)(x->a1r_prv_L < 0.0));
-    c = t941;
+    const double t_4a4ed6 = ((double)(x->a1r_prv_L < 0.0));
+    c = t_4a4ed6;
     if (d->rel_29 != c) {
         d->rel_29 = c;
         changed = 1;
         if (flip)
             flip[60] = 1;
     }
-    const double t1003 = x->a1r_piston_P + p->a1r_piston_P_c;
-    const double t3137 = ((double)(t1003 > 0.0));
-    c = t3137;
+    const double t_de6b70 = x->a1r_piston_P + p->a1r_piston_P_c;
+    const double t_06005b = ((double)(t_de6b70 > 0.0));
+    c = t_06005b;
     if (d->rel_30 != c) {
         d->rel_30 = c;
         changed = 1;
         if (flip)
             flip[61] = 1;
     }
-    const double t1058 = ((double)(x->a1r_piston_x < 0.0));
-    c = t1058;
+    const double t_792e05 = ((double)(x->a1r_piston_x < 0.0));
+    c = t_792e05;
     if (d->rel_31 != c) {
         d->rel_31 = c;
         changed = 1;
         if (flip)
             flip[62] = 1;
     }
-    const double t3142 = ((double)(1.0 - x->a1r_piston_v/p->a1r_piston_v_seat > 0.0));
-    c = t3142;
+    const double t_75de33 = ((double)(1.0 - x->a1r_piston_v/p->a1r_piston_v_seat > 0.0));
+    c = t_75de33;
     if (d->rel_32 != c) {
         d->rel_32 = c;
         changed = 1;
         if (flip)
             flip[63] = 1;
     }
-    const double t1264 = ((double)(x->a123_prv_L > p->a123_prv_L_max));
-    c = t1264;
+    const double t_c8a3b8 = ((double)(x->a123_prv_L > p->a123_prv_L_max));
+    c = t_c8a3b8;
     if (d->rel_33 != c) {
         d->rel_33 = c;
         changed = 1;
         if (flip)
             flip[64] = 1;
     }
-    const double t1270 = x->a123_prv_v/p->a123_prv_v_stop;
-    const double t3146 = ((double)(1.0 + t1270 > 0.0));
-    c = t3146;
+    const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
+    const double t_381f1d = ((double)(1.0 + t_454850 > 0.0));
+    c = t_381f1d;
     if (d->rel_34 != c) {
         d->rel_34 = c;
         changed = 1;
         if (flip)
             flip[65] = 1;
     }
-    const double t5143 = ((double)(x->a123_prv_L < q->q_75));
-    c = t5143;
+    const double t_f7959e = ((double)(x->a123_prv_L < q->q_79));
+    c = t_f7959e;
     if (d->rel_35 != c) {
         d->rel_35 = c;
         changed = 1;
         if (flip)
             flip[66] = 1;
     }
-    const double t3149 = ((double)(1.0 - t1270 > 0.0));
-    c = t3149;
+    const double t_bd1eaa = ((double)(1.0 - t_454850 > 0.0));
+    c = t_bd1eaa;
     if (d->rel_36 != c) {
         d->rel_36 = c;
         changed = 1;
         if (flip)
             flip[67] = 1;
     }
-    const double t1313 = ((double)(x->a123_prv_L < 0.0));
-    c = t1313;
+    const double t_3d527c = ((double)(x->a123_prv_L < 0.0));
+    c = t_3d527c;
     if (d->rel_37 != c) {
         d->rel_37 = c;
         changed = 1;
         if (flip)
             flip[68] = 1;
     }
-    const double t1359 = x->a123_piston_P + p->a123_piston_P_c;
-    const double t3154 = ((double)(t1359 > 0.0));
-    c = t3154;
+    const double t_657391 = x->a123_piston_P + p->a123_piston_P_c;
+    const double t_b42d6b = ((double)(t_657391 > 0.0));
+    c = t_b42d6b;
     if (d->rel_38 != c) {
         d->rel_38 = c;
         changed = 1;
         if (flip)
             flip[69] = 1;
     }
-    const double t1414 = ((double)(x->a123_piston_x < 0.0));
-    c = t1414;
+    const double t_5bc47d = ((double)(x->a123_piston_x < 0.0));
+    c = t_5bc47d;
     if (d->rel_39 != c) {
         d->rel_39 = c;
         changed = 1;
         if (flip)
             flip[70] = 1;
     }
-    const double t3159 = ((double)(1.0 - x->a123_piston_v/p->a123_piston_v_seat > 0.0));
-    c = t3159;
+    const double t_cf421a = ((double)(1.0 - x->a123_piston_v/p->a123_piston_v_seat > 0.0));
+    c = t_cf421a;
     if (d->rel_40 != c) {
         d->rel_40 = c;
         changed = 1;
         if (flip)
             flip[71] = 1;
     }
-    const double t1610 = ((double)(x->a34_prv_L > p->a34_prv_L_max));
-    c = t1610;
+    const double t_6ea4ba = ((double)(x->a34_prv_L > p->a34_prv_L_max));
+    c = t_6ea4ba;
     if (d->rel_41 != c) {
         d->rel_41 = c;
         changed = 1;
         if (flip)
             flip[72] = 1;
     }
-    const double t1616 = x->a34_prv_v/p->a34_prv_v_stop;
-    const double t3163 = ((double)(1.0 + t1616 > 0.0));
-    c = t3163;
+    const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
+    const double t_4ffed4 = ((double)(1.0 + t_4004cc > 0.0));
+    c = t_4ffed4;
     if (d->rel_42 != c) {
         d->rel_42 = c;
         changed = 1;
         if (flip)
             flip[73] = 1;
     }
-    const double t5185 = ((double)(x->a34_prv_L < q->q_81));
-    c = t5185;
+    const double t_73775c = ((double)(x->a34_prv_L < q->q_85));
+    c = t_73775c;
     if (d->rel_43 != c) {
         d->rel_43 = c;
         changed = 1;
         if (flip)
             flip[74] = 1;
     }
-    const double t3166 = ((double)(1.0 - t1616 > 0.0));
-    c = t3166;
+    const double t_b95f00 = ((double)(1.0 - t_4004cc > 0.0));
+    c = t_b95f00;
     if (d->rel_44 != c) {
         d->rel_44 = c;
         changed = 1;
         if (flip)
             flip[75] = 1;
     }
-    const double t1659 = ((double)(x->a34_prv_L < 0.0));
-    c = t1659;
+    const double t_89b69a = ((double)(x->a34_prv_L < 0.0));
+    c = t_89b69a;
     if (d->rel_45 != c) {
         d->rel_45 = c;
         changed = 1;
         if (flip)
             flip[76] = 1;
     }
-    const double t1705 = x->a34_piston_P + p->a34_piston_P_c;
-    const double t3171 = ((double)(t1705 > 0.0));
-    c = t3171;
+    const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
+    const double t_42d579 = ((double)(t_d21364 > 0.0));
+    c = t_42d579;
     if (d->rel_46 != c) {
         d->rel_46 = c;
         changed = 1;
         if (flip)
             flip[77] = 1;
     }
-    const double t1760 = ((double)(x->a34_piston_x < 0.0));
-    c = t1760;
+    const double t_961ed4 = ((double)(x->a34_piston_x < 0.0));
+    c = t_961ed4;
     if (d->rel_47 != c) {
         d->rel_47 = c;
         changed = 1;
         if (flip)
             flip[78] = 1;
     }
-    const double t3176 = ((double)(1.0 - x->a34_piston_v/p->a34_piston_v_seat > 0.0));
-    c = t3176;
+    const double t_92d3a1 = ((double)(1.0 - x->a34_piston_v/p->a34_piston_v_seat > 0.0));
+    c = t_92d3a1;
     if (d->rel_48 != c) {
         d->rel_48 = c;
         changed = 1;
         if (flip)
             flip[79] = 1;
     }
-    const double t1955 = ((double)(x->a24_prv_L > p->a24_prv_L_max));
-    c = t1955;
+    const double t_c49bcd = ((double)(x->a24_prv_L > p->a24_prv_L_max));
+    c = t_c49bcd;
     if (d->rel_49 != c) {
         d->rel_49 = c;
         changed = 1;
         if (flip)
             flip[80] = 1;
     }
-    const double t1961 = x->a24_prv_v/p->a24_prv_v_stop;
-    const double t3180 = ((double)(1.0 + t1961 > 0.0));
-    c = t3180;
+    const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
+    const double t_d41dd8 = ((double)(1.0 + t_8f2ff3 > 0.0));
+    c = t_d41dd8;
     if (d->rel_50 != c) {
         d->rel_50 = c;
         changed = 1;
         if (flip)
             flip[81] = 1;
     }
-    const double t5227 = ((double)(x->a24_prv_L < q->q_87));
-    c = t5227;
+    const double t_76d84e = ((double)(x->a24_prv_L < q->q_91));
+    c = t_76d84e;
     if (d->rel_51 != c) {
         d->rel_51 = c;
         changed = 1;
         if (flip)
             flip[82] = 1;
     }
-    const double t3183 = ((double)(1.0 - t1961 > 0.0));
-    c = t3183;
+    const double t_c81c1b = ((double)(1.0 - t_8f2ff3 > 0.0));
+    c = t_c81c1b;
     if (d->rel_52 != c) {
         d->rel_52 = c;
         changed = 1;
         if (flip)
             flip[83] = 1;
     }
-    const double t2004 = ((double)(x->a24_prv_L < 0.0));
-    c = t2004;
+    const double t_2a2ce4 = ((double)(x->a24_prv_L < 0.0));
+    c = t_2a2ce4;
     if (d->rel_53 != c) {
         d->rel_53 = c;
         changed = 1;
         if (flip)
             flip[84] = 1;
     }
-    const double t2050 = x->a24_piston_P + p->a24_piston_P_c;
-    const double t3188 = ((double)(t2050 > 0.0));
-    c = t3188;
+    const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
+    const double t_7a5c4b = ((double)(t_dde85c > 0.0));
+    c = t_7a5c4b;
     if (d->rel_54 != c) {
         d->rel_54 = c;
         changed = 1;
         if (flip)
             flip[85] = 1;
     }
-    const double t2105 = ((double)(x->a24_piston_x < 0.0));
-    c = t2105;
+    const double t_e52b66 = ((double)(x->a24_piston_x < 0.0));
+    c = t_e52b66;
     if (d->rel_55 != c) {
         d->rel_55 = c;
         changed = 1;
         if (flip)
             flip[86] = 1;
     }
-    const double t3193 = ((double)(1.0 - x->a24_piston_v/p->a24_piston_v_seat > 0.0));
-    c = t3193;
+    const double t_2e1563 = ((double)(1.0 - x->a24_piston_v/p->a24_piston_v_seat > 0.0));
+    c = t_2e1563;
     if (d->rel_56 != c) {
         d->rel_56 = c;
         changed = 1;
@@ -1565,27 +1608,27 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[88] = 1;
     }
-    const double t3233 = ((double)(x->eng_w > p->tc_w_min));
-    c = t3233;
+    const double t_53e42e = ((double)(x->eng_w > p->tc_w_min));
+    c = t_53e42e;
     if (d->rel_58 != c) {
         d->rel_58 = c;
         changed = 1;
         if (flip)
             flip[89] = 1;
     }
-    const double t3235 = x->turbine_w/(t3233 ? x->eng_w : p->tc_w_min);
-    c = ((double)(t3235 >= q->q_34));
+    const double t_57530f = x->turbine_w/(t_53e42e ? x->eng_w : p->tc_w_min);
+    c = ((double)(t_57530f >= q->q_34));
     if (d->rel_59 != c) {
         d->rel_59 = c;
         changed = 1;
         if (flip)
             flip[90] = 1;
     }
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1750 = t1748/p->a34_piston_dx_ref;
-    const double t1754 = (t1747 ? p->a34_piston_k_pack*t1748*(1.0 + (t1750*t1750)) : 0.0);
-    const double t3175 = t1754*(t3173 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
-    c = ((double)(t3175 > 0.0));
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    const double t_7633df = (t_00b24a ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);
+    const double t_74817e = t_7633df*(t_8963da ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
+    c = ((double)(t_74817e > 0.0));
     if (d->rel_60 != c) {
         d->rel_60 = c;
         changed = 1;
@@ -1599,11 +1642,11 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[92] = 1;
     }
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1404 = t1402/p->a123_piston_dx_ref;
-    const double t1408 = (t1401 ? p->a123_piston_k_pack*t1402*(1.0 + (t1404*t1404)) : 0.0);
-    const double t3158 = t1408*(t3156 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
-    c = ((double)(t3158 > 0.0));
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    const double t_4a1329 = (t_4500fc ? p->a123_piston_k_pack*t_7127f6*(1.0 + (t_ecc36b*t_ecc36b)) : 0.0);
+    const double t_eaf1f6 = t_4a1329*(t_d60d18 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
+    c = ((double)(t_eaf1f6 > 0.0));
     if (d->rel_62 != c) {
         d->rel_62 = c;
         changed = 1;
@@ -1617,11 +1660,11 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[94] = 1;
     }
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1048 = t1046/p->a1r_piston_dx_ref;
-    const double t1052 = (t1045 ? p->a1r_piston_k_pack*t1046*(1.0 + (t1048*t1048)) : 0.0);
-    const double t3141 = t1052*(t3139 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
-    c = ((double)(t3141 > 0.0));
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    const double t_3aaba7 = (t_532513 ? p->a1r_piston_k_pack*t_f857d9*(1.0 + (t_9bf71c*t_9bf71c)) : 0.0);
+    const double t_d3fc18 = t_3aaba7*(t_f99d91 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
+    c = ((double)(t_d3fc18 > 0.0));
     if (d->rel_64 != c) {
         d->rel_64 = c;
         changed = 1;
@@ -1635,11 +1678,11 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[96] = 1;
     }
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2095 = t2093/p->a24_piston_dx_ref;
-    const double t2099 = (t2092 ? p->a24_piston_k_pack*t2093*(1.0 + (t2095*t2095)) : 0.0);
-    const double t3192 = t2099*(t3190 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
-    c = ((double)(t3192 > 0.0));
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    const double t_6aeb6e = (t_4a277e ? p->a24_piston_k_pack*t_0f5474*(1.0 + (t_dbd57b*t_dbd57b)) : 0.0);
+    const double t_b9ebe3 = t_6aeb6e*(t_b07873 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
+    c = ((double)(t_b9ebe3 > 0.0));
     if (d->rel_66 != c) {
         d->rel_66 = c;
         changed = 1;
@@ -1653,8 +1696,8 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[98] = 1;
     }
-    const double t5301 = (x->sun1_w*p->p1_S + x->ring1_w*p->p1_R)/q->q_27;
-    c = ((double)(t5301/p->fd_r/q->q_28 < 0.0));
+    const double t_f25a9b = (x->sun1_w*p->p1_S + x->ring1_w*p->p1_R)/q->q_27;
+    c = ((double)(t_f25a9b/p->fd_r/q->q_28 < 0.0));
     if (d->rel_68 != c) {
         d->rel_68 = c;
         changed = 1;
@@ -1906,20 +1949,20 @@ void AT4_init(double t0, const AT4_inputs *u, const AT4_params *p, const AT4_der
     AT4_solve(t0, x, d, wk, u, p, q, w);
     d->when_pre_0 = (((d->c1r_locked + w->c1r_w_rel*d->c1r_dir <= 0.0) && (t >= d->c1r_t_released + p->c1r_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_1 = (((w->c1r_cap > p->c1r_cap_min) && (d->c1r_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t434 = ((double)(d->c1r_locked > 0.5));
-    d->when_pre_2 = (((t434 && (t >= p->c1r_t_check + d->c1r_t_locked)) && (fabs(w->c1r_a_tau) > w->c1r_cap + (1.0 - d->c1r_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    d->when_pre_2 = (((t_4a7a45 && (t >= p->c1r_t_check + d->c1r_t_locked)) && (fabs(w->c1r_a_tau) > w->c1r_cap + (1.0 - d->c1r_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_3 = (((d->c123_locked + w->c123_w_rel*d->c123_dir <= 0.0) && (t >= d->c123_t_released + p->c123_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_4 = (((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t510 = ((double)(d->c123_locked > 0.5));
-    d->when_pre_5 = (((t510 && (t >= p->c123_t_check + d->c123_t_locked)) && (fabs(w->c123_a_tau) > w->c123_cap + (1.0 - d->c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    d->when_pre_5 = (((t_e4b1b8 && (t >= p->c123_t_check + d->c123_t_locked)) && (fabs(w->c123_a_tau) > w->c123_cap + (1.0 - d->c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_6 = (((d->c34_locked + w->c34_w_rel*d->c34_dir <= 0.0) && (t >= d->c34_t_released + p->c34_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_7 = (((w->c34_cap > p->c34_cap_min) && (d->c34_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t586 = ((double)(d->c34_locked > 0.5));
-    d->when_pre_8 = (((t586 && (t >= p->c34_t_check + d->c34_t_locked)) && (fabs(w->c34_a_tau) > w->c34_cap + (1.0 - d->c34_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+    d->when_pre_8 = (((t_8c5ebf && (t >= p->c34_t_check + d->c34_t_locked)) && (fabs(w->c34_a_tau) > w->c34_cap + (1.0 - d->c34_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_9 = (((d->c24_locked + w->c24_w_rel*d->c24_dir <= 0.0) && (t >= d->c24_t_released + p->c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_10 = (((w->c24_cap > p->c24_cap_min) && (d->c24_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    d->when_pre_11 = (((t661 && (t >= p->c24_t_check + d->c24_t_locked)) && (fabs(w->c24_a_tau) > w->c24_cap + (1.0 - d->c24_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    d->when_pre_11 = (((t_678b62 && (t >= p->c24_t_check + d->c24_t_locked)) && (fabs(w->c24_a_tau) > w->c24_cap + (1.0 - d->c24_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     }
 }
 
@@ -2009,8 +2052,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t3775 = 1.0/p->fd_r;
-        part[0] = t3775;
+        const double t_22be13 = 1.0/p->fd_r;
+        part[0] = t_22be13;
         for (col = 0; col < 29; col++)
             sw[145 + col] = 0
                 + part[0] * sw[116 + col];
@@ -2024,14 +2067,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3157 = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
-        const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-        const double t1403 = p->a123_piston_k_pack*t1402;
-        const double t1404 = t1402/p->a123_piston_dx_ref;
-        const double t1406 = 1.0 + (t1404*t1404);
-        part[0] = t3157*(d->rel_0 ? t1403*(1.0/p->a123_piston_dx_ref*(2.0*t1404)) + p->a123_piston_k_pack*t1406 : 0.0);
-        const double t1408 = (d->rel_0 ? t1403*t1406 : 0.0);
-        part[1] = t1408*(d->rel_1 ? 1.0/p->a123_piston_v_pack : 0.0);
+        const double t_e005d2 = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
+        const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+        const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
+        const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+        const double t_3e7387 = 1.0 + (t_ecc36b*t_ecc36b);
+        part[0] = t_e005d2*(d->rel_0 ? t_eefa7d*(1.0/p->a123_piston_dx_ref*(2.0*t_ecc36b)) + p->a123_piston_k_pack*t_3e7387 : 0.0);
+        const double t_4a1329 = (d->rel_0 ? t_eefa7d*t_3e7387 : 0.0);
+        part[1] = t_4a1329*(d->rel_1 ? 1.0/p->a123_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[348 + col] = 0
                 + part[0] * sx[348 + col]
@@ -2055,17 +2098,17 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t380 = tanh(w->veh_v/p->veh_v_eps);
-        part[0] = q->q_29*(1.0/p->veh_v_eps*(1.0 - (t380*t380)));
+        const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+        part[0] = q->q_29*(1.0/p->veh_v_eps*(1.0 - (t_9a2626*t_9a2626)));
         for (col = 0; col < 29; col++)
             sw[464 + col] = 0
                 + part[0] * sw[174 + col];
     }
     {
         double part[2];
-        const double t3070 = (d->rel_2 ? -w->veh_v : w->veh_v);
-        const double t4603 = w->veh_v*q->q_30;
-        part[0] = (t3070*q->q_30 + t4603*(d->rel_2 ? -1.0 : 1.0))/2.0;
+        const double t_6c8827 = (d->rel_2 ? -w->veh_v : w->veh_v);
+        const double t_4ab35c = w->veh_v*q->q_30;
+        part[0] = (t_6c8827*q->q_30 + t_4ab35c*(d->rel_2 ? -1.0 : 1.0))/2.0;
         for (col = 0; col < 29; col++)
             sw[493 + col] = 0
                 + part[0] * sw[174 + col];
@@ -2084,11 +2127,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t398 = w->veh_brake*p->veh_F_brake_max;
-        const double t380 = tanh(w->veh_v/p->veh_v_eps);
-        const double t5536 = 1.0/p->veh_v_eps*(1.0 - (t380*t380));
-        part[0] = t398*t5536;
-        part[1] = t380*p->veh_F_brake_max;
+        const double t_71c184 = w->veh_brake*p->veh_F_brake_max;
+        const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+        const double t_308aff = 1.0/p->veh_v_eps*(1.0 - (t_9a2626*t_9a2626));
+        part[0] = t_71c184*t_308aff;
+        part[1] = t_9a2626*p->veh_F_brake_max;
         for (col = 0; col < 29; col++)
             sw[580 + col] = 0
                 + part[0] * sw[174 + col]
@@ -2109,14 +2152,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3191 = (d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
-        const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-        const double t2094 = p->a24_piston_k_pack*t2093;
-        const double t2095 = t2093/p->a24_piston_dx_ref;
-        const double t2097 = 1.0 + (t2095*t2095);
-        part[0] = t3191*(d->rel_3 ? t2094*(1.0/p->a24_piston_dx_ref*(2.0*t2095)) + p->a24_piston_k_pack*t2097 : 0.0);
-        const double t2099 = (d->rel_3 ? t2094*t2097 : 0.0);
-        part[1] = t2099*(d->rel_4 ? 1.0/p->a24_piston_v_pack : 0.0);
+        const double t_e8f0a1 = (d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
+        const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+        const double t_023156 = p->a24_piston_k_pack*t_0f5474;
+        const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+        const double t_b331d8 = 1.0 + (t_dbd57b*t_dbd57b);
+        part[0] = t_e8f0a1*(d->rel_3 ? t_023156*(1.0/p->a24_piston_dx_ref*(2.0*t_dbd57b)) + p->a24_piston_k_pack*t_b331d8 : 0.0);
+        const double t_6aeb6e = (d->rel_3 ? t_023156*t_b331d8 : 0.0);
+        part[1] = t_6aeb6e*(d->rel_4 ? 1.0/p->a24_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[638 + col] = 0
                 + part[0] * sx[638 + col]
@@ -2140,14 +2183,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3140 = (d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
-        const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-        const double t1047 = p->a1r_piston_k_pack*t1046;
-        const double t1048 = t1046/p->a1r_piston_dx_ref;
-        const double t1050 = 1.0 + (t1048*t1048);
-        part[0] = t3140*(d->rel_5 ? t1047*(1.0/p->a1r_piston_dx_ref*(2.0*t1048)) + p->a1r_piston_k_pack*t1050 : 0.0);
-        const double t1052 = (d->rel_5 ? t1047*t1050 : 0.0);
-        part[1] = t1052*(d->rel_6 ? 1.0/p->a1r_piston_v_pack : 0.0);
+        const double t_27fe48 = (d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
+        const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+        const double t_d28da7 = p->a1r_piston_k_pack*t_f857d9;
+        const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+        const double t_4a77f0 = 1.0 + (t_9bf71c*t_9bf71c);
+        part[0] = t_27fe48*(d->rel_5 ? t_d28da7*(1.0/p->a1r_piston_dx_ref*(2.0*t_9bf71c)) + p->a1r_piston_k_pack*t_4a77f0 : 0.0);
+        const double t_3aaba7 = (d->rel_5 ? t_d28da7*t_4a77f0 : 0.0);
+        part[1] = t_3aaba7*(d->rel_6 ? 1.0/p->a1r_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[812 + col] = 0
                 + part[0] * sx[203 + col]
@@ -2162,14 +2205,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3174 = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
-        const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-        const double t1749 = p->a34_piston_k_pack*t1748;
-        const double t1750 = t1748/p->a34_piston_dx_ref;
-        const double t1752 = 1.0 + (t1750*t1750);
-        part[0] = t3174*(d->rel_7 ? t1749*(1.0/p->a34_piston_dx_ref*(2.0*t1750)) + p->a34_piston_k_pack*t1752 : 0.0);
-        const double t1754 = (d->rel_7 ? t1749*t1752 : 0.0);
-        part[1] = t1754*(d->rel_8 ? 1.0/p->a34_piston_v_pack : 0.0);
+        const double t_c3845b = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
+        const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+        const double t_f21531 = p->a34_piston_k_pack*t_2bb1a0;
+        const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+        const double t_e5d9fd = 1.0 + (t_6135c0*t_6135c0);
+        part[0] = t_c3845b*(d->rel_7 ? t_f21531*(1.0/p->a34_piston_dx_ref*(2.0*t_6135c0)) + p->a34_piston_k_pack*t_e5d9fd : 0.0);
+        const double t_7633df = (d->rel_7 ? t_f21531*t_e5d9fd : 0.0);
+        part[1] = t_7633df*(d->rel_8 ? 1.0/p->a34_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[870 + col] = 0
                 + part[0] * sx[493 + col]
@@ -2200,9 +2243,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t3066 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
-        part[0] = 1.0/t3066;
-        part[1] = -(w->tc_turbine_w*(d->rel_9 ? 1.0 : 0.0)/(t3066*t3066));
+        const double t_78c263 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
+        part[0] = 1.0/t_78c263;
+        part[1] = -(w->tc_turbine_w*(d->rel_9 ? 1.0 : 0.0)/(t_78c263*t_78c263));
         for (col = 0; col < 29; col++)
             sw[986 + col] = 0
                 + part[0] * sw[957 + col]
@@ -2210,29 +2253,29 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t223 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-        const double t229 = 3.0 - t223/p->tc_sr_blend;
-        const double t4616 = t223/q->q_35;
-        const double t4617 = (t4616*t4616);
-        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t229*(1.0/q->q_35*(2.0*t4616)) + t4617*(-(1.0/p->tc_sr_blend))));
+        const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+        const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
+        const double t_2d611c = t_a3de1b/q->q_35;
+        const double t_b1b212 = (t_2d611c*t_2d611c);
+        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t_a138e3*(1.0/q->q_35*(2.0*t_2d611c)) + t_b1b212*(-(1.0/p->tc_sr_blend))));
         for (col = 0; col < 29; col++)
             sw[1015 + col] = 0
                 + part[0] * sw[986 + col];
     }
     {
         double part[9];
-        const double t2784 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c);
-        const double t2794 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t);
-        part[0] = -(t2784 - t2794);
-        const double t233 = 1.0 - w->tc_lam;
-        const double t2787 = w->eng_flange_w*p->tc_a_t;
-        const double t2777 = w->eng_flange_w*p->tc_a_c;
-        part[1] = -(t233*(w->tc_turbine_w*p->tc_b_t + (t2787 + t2787)) + w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t2777 + t2777)));
-        const double t2789 = w->eng_flange_w*p->tc_b_t;
-        const double t2792 = w->tc_turbine_w*p->tc_c_t;
-        const double t2779 = w->eng_flange_w*p->tc_b_c;
-        const double t2782 = w->tc_turbine_w*p->tc_c_c;
-        part[2] = -(t233*(t2789 + (t2792 + t2792)) + w->tc_lam*(t2779 + (t2782 + t2782)));
+        const double t_941187 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c);
+        const double t_fe53b2 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t);
+        part[0] = -(t_941187 - t_fe53b2);
+        const double t_3c8796 = 1.0 - w->tc_lam;
+        const double t_2973d0 = w->eng_flange_w*p->tc_a_t;
+        const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
+        part[1] = -(t_3c8796*(w->tc_turbine_w*p->tc_b_t + (t_2973d0 + t_2973d0)) + w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t_cf0bd8 + t_cf0bd8)));
+        const double t_7e40d0 = w->eng_flange_w*p->tc_b_t;
+        const double t_a2ad68 = w->tc_turbine_w*p->tc_c_t;
+        const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
+        const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
+        part[2] = -(t_3c8796*(t_7e40d0 + (t_a2ad68 + t_a2ad68)) + w->tc_lam*(t_ddfbc3 + (t_09a0b7 + t_09a0b7)));
         for (col = 0; col < 29; col++)
             sw[1044 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -2243,411 +2286,367 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         double r[145], J[25], dz[145];
         for (col = 0; col < 29; col++)
             r[0 * 29 + col] = 0;
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t4724 = d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37)))));
-        const double t4754 = (t434 ? 0.0 : t4724);
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t4731 = d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38)))));
-        const double t4732 = (t586 ? 0.0 : t4731);
-        const double t4755 = t4754 - t4732;
-        const double t4759 = p->p1_S*(-t4755)/p->p1_R - t4755;
-        const double t4762 = p->p2_S*(t4759/q->q_39)/p->p2_R;
-        const double t661 = ((double)(d->c24_locked > 0.5));
-        const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t4745 = t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-        const double t4625 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
+        const double t_678b62 = ((double)(d->c24_locked > 0.5));
+        const double t_c31e9e = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu)*q->q_36));
         {
-            const double pr = p->p2_S*(-(t4762 + (t661 ? 0.0 : d->c24_dir*(t4745 + t4625*(d->rel_12 ? 1.0 : 0.0))))/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(t_678b62 ? 0.0 : d->c24_dir*(t_c31e9e*(d->rel_12 ? 1.0 : 0.0)))/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[638 + col];
         }
+        const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+        const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
         {
-            const double pr = p->p2_S*(-(t4762 + (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)))))))))/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(t_678b62 ? 0.0 : d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t_0e1762*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))))/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t4746 = d->c24_dir*t4745;
-        const double t4747 = (t661 ? 0.0 : t4746);
         {
-            const double pr = p->p2_S*(-(t4747 + p->p2_S*(-(-(-1.0/q->q_28/p->fd_r) - t4759)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(p->p2_S*(-1.0/q->q_28/p->fd_r/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t4723 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t4640 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t5675 = (t434 ? 0.0 : d->c1r_dir*(t4723 + t4640*(d->rel_14 ? 1.0 : 0.0))) - t4732;
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_c3be84 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu)*q->q_37));
+        const double t_6a220b = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_c3be84*(d->rel_14 ? 1.0 : 0.0)));
         {
-            const double pr = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5675)/p->p1_R - t5675)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_6a220b)/p->p1_R - t_6a220b)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t5701 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)))))))) - t4732;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_0629df = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_a766ec*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
         {
-            const double pr = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5701)/p->p1_R - t5701)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40 - (t434 ? -1.0/p->c1r_T_lock : 0.0);
+            const double pr = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_0629df)/p->p1_R - t_0629df)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40 - (t_4a7a45 ? -1.0/p->c1r_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t4730 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t4648 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t5721 = t4754 - (t586 ? 0.0 : d->c34_dir*(t4730 + t4648*(d->rel_16 ? 1.0 : 0.0)));
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38));
+        const double t_e5e909 = (t_8c5ebf ? 0.0 : d->c34_dir*(t_fa409c*(d->rel_16 ? 1.0 : 0.0)));
         {
-            const double pr = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5721)/p->p1_R - t5721)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(p->p2_S*((t_e5e909 + p->p1_S*t_e5e909/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5745 = t4754 - (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_a2efca = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
         {
-            const double pr = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5745)/p->p1_R - t5745)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(p->p2_S*((t_a2efca + p->p1_S*t_a2efca/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t4725 = (t434 ? 1.0 : t4724);
-        const double t4733 = t4725 - t4732;
-        const double t4752 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t4733)/p->p1_R - t4733)/q->q_39)/p->p2_R + t4747)/p->sun2_J)/q->q_40;
-        const double t4753 = t4752 - (t434 ? 0.0 : 1.0);
-        J[0] = t4753;
-        const double t4767 = p->p2_S*(-(t4747 + t4762)/p->sun2_J)/q->q_40;
-        J[1] = t4767;
-        const double t4768 = (t586 ? 1.0 : t4731);
-        const double t4769 = t4754 - t4768;
-        const double t4781 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t4769)/p->p1_R - t4769)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        J[2] = t4781;
-        const double t4782 = (t661 ? 1.0 : t4746);
-        const double t4787 = p->p2_S*(-(t4762 + t4782)/p->sun2_J)/q->q_40;
-        J[3] = t4787;
-        const double t4799 = (p->p2_R + p->p2_S*(-(t4747 + p->p2_S*(-(q->q_42 - t4759)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-        J[4] = t4799;
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        const double t_8da645 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_be97be)/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_6960c2 = t_8da645 - (t_4a7a45 ? 0.0 : 1.0);
+        J[0] = t_6960c2;
+        J[1] = 0.0;
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        const double t_c2d4a5 = p->p2_S*(-(p->p2_S*((t_68697b + p->p1_S*t_68697b/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        J[2] = t_c2d4a5;
+        const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+        const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
+        J[3] = t_7b2a94;
+        J[4] = q->q_42;
         for (col = 0; col < 29; col++)
             r[1 * 29 + col] = 0;
-        const double t510 = ((double)(d->c123_locked > 0.5));
-        const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t4805 = d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41)))));
-        const double t4806 = (t510 ? 0.0 : t4805);
-        const double t5720 = (t586 ? 0.0 : d->c34_dir*(t4730 + t4648*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5734 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5721)/p->p1_R - t5721)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t5759 = p->ring1_J*t5734;
-        const double t5761 = t4754 + (t5759 - t5720);
-        const double t5767 = (p->p1_S*(-t5761)/p->p1_R - t5761)/q->q_39;
+        const double t_1e8d3a = -t_e5e909;
+        const double t_b88d1d = p->p2_S*(-(p->p2_S*((t_e5e909 + p->p1_S*t_e5e909/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_7c8fa5 = p->ring1_J*t_b88d1d;
+        const double t_01f7b1 = t_7c8fa5 - t_e5e909;
+        const double t_b4d3ec = (p->p1_S*(-t_01f7b1)/p->p1_R - t_01f7b1)/q->q_39;
         {
-            const double pr = -(t4806 + t5720)/p->turbine_J - (-(p->p1_S*(-(t4754 + (t5759 + (-t5720 - (t5767 + p->p2_S*t5767/p->p2_R)))))/p->p1_R - t4806)/p->sun1_J);
+            const double pr = t_1e8d3a/p->turbine_J - (-(p->p1_S*(-(t_7c8fa5 + (t_1e8d3a - (t_b4d3ec + p->p2_S*t_b4d3ec/p->p2_R))))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5744 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        const double t5758 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5745)/p->p1_R - t5745)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t5785 = p->ring1_J*t5758;
-        const double t5787 = t4754 + (t5785 - t5744);
-        const double t5793 = (p->p1_S*(-t5787)/p->p1_R - t5787)/q->q_39;
+        const double t_e6d07c = -t_a2efca;
+        const double t_2faf69 = p->p2_S*(-(p->p2_S*((t_a2efca + p->p1_S*t_a2efca/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_e8797d = p->ring1_J*t_2faf69;
+        const double t_d27e99 = t_e8797d - t_a2efca;
+        const double t_8207de = (p->p1_S*(-t_d27e99)/p->p1_R - t_d27e99)/q->q_39;
         {
-            const double pr = -(t4806 + t5744)/p->turbine_J - (-(p->p1_S*(-(t4754 + (t5785 + (-t5744 - (t5793 + p->p2_S*t5793/p->p2_R)))))/p->p1_R - t4806)/p->sun1_J);
+            const double pr = t_e6d07c/p->turbine_J - (-(p->p1_S*(-(t_e8797d + (t_e6d07c - (t_8207de + p->p2_S*t_8207de/p->p2_R))))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t4804 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t4675 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-        const double t5815 = (t510 ? 0.0 : d->c123_dir*(t4804 + t4675*(d->rel_18 ? 1.0 : 0.0)));
-        const double t4836 = p->ring1_J*t4767;
-        const double t4811 = -t4732;
-        const double t4838 = t4754 + (t4836 - t4732);
-        const double t4843 = (p->p1_S*(-t4838)/p->p1_R - t4838)/q->q_39;
-        const double t4845 = p->p2_S*t4843/p->p2_R;
-        const double t4852 = p->p1_S*(-(t4754 + (t4836 + (t4811 - (t4843 + t4845)))))/p->p1_R;
+        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+        const double t_f7ff07 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu)*q->q_41));
+        const double t_035e27 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_f7ff07*(d->rel_18 ? 1.0 : 0.0)));
         {
-            const double pr = -(t4732 + t5815)/p->turbine_J - (-(t4852 - t5815)/p->sun1_J);
+            const double pr = -t_035e27/p->turbine_J - t_035e27/p->sun1_J;
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t5835 = (t510 ? 0.0 : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t3093*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
+        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t_7c9809 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
         {
-            const double pr = -(t4732 + t5835)/p->turbine_J - (-(t4852 - t5835)/p->sun1_J) - (t510 ? -1.0/p->c123_T_lock : 0.0);
+            const double pr = -t_7c9809/p->turbine_J - t_7c9809/p->sun1_J - (t_e4b1b8 ? -1.0/p->c123_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t4808 = -(t4732 + t4806);
         {
-            const double pr = (t4808 - 1.0)/p->turbine_J - (-(t4852 - t4806)/p->sun1_J);
+            const double pr = -1.0/p->turbine_J;
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[1044 + col];
         }
-        const double t4809 = t4808/p->turbine_J;
-        const double t5674 = (t434 ? 0.0 : d->c1r_dir*(t4723 + t4640*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5688 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5675)/p->p1_R - t5675)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t5850 = p->ring1_J*t5688;
-        const double t5852 = t5674 + (t5850 - t4732);
-        const double t5858 = (p->p1_S*(-t5852)/p->p1_R - t5852)/q->q_39;
+        const double t_a0ff86 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_6a220b)/p->p1_R - t_6a220b)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_93f12c = p->ring1_J*t_a0ff86;
+        const double t_2fdffa = t_6a220b + t_93f12c;
+        const double t_eb8db4 = (p->p1_S*(-t_2fdffa)/p->p1_R - t_2fdffa)/q->q_39;
         {
-            const double pr = t4809 - (-(p->p1_S*(-(t5674 + (t5850 + (t4811 - (t5858 + p->p2_S*t5858/p->p2_R)))))/p->p1_R - t4806)/p->sun1_J);
+            const double pr = -(-(p->p1_S*(-(t_6a220b + (t_93f12c - (t_eb8db4 + p->p2_S*t_eb8db4/p->p2_R))))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t5700 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
-        const double t5714 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5701)/p->p1_R - t5701)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t5872 = p->ring1_J*t5714;
-        const double t5874 = t5700 + (t5872 - t4732);
-        const double t5880 = (p->p1_S*(-t5874)/p->p1_R - t5874)/q->q_39;
+        const double t_ab0f05 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_0629df)/p->p1_R - t_0629df)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_3c26eb = p->ring1_J*t_ab0f05;
+        const double t_80b631 = t_0629df + t_3c26eb;
+        const double t_936fec = (p->p1_S*(-t_80b631)/p->p1_R - t_80b631)/q->q_39;
         {
-            const double pr = t4809 - (-(p->p1_S*(-(t5700 + (t5872 + (t4811 - (t5880 + p->p2_S*t5880/p->p2_R)))))/p->p1_R - t4806)/p->sun1_J);
+            const double pr = -(-(p->p1_S*(-(t_0629df + (t_3c26eb - (t_936fec + p->p2_S*t_936fec/p->p2_R))))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t5641 = p->p2_S*(-(t4762 + (t661 ? 0.0 : d->c24_dir*(t4745 + t4625*(d->rel_12 ? 1.0 : 0.0))))/p->sun2_J)/q->q_40;
-        const double t5894 = p->ring1_J*t5641;
-        const double t5896 = t4754 + (t5894 - t4732);
-        const double t5902 = (p->p1_S*(-t5896)/p->p1_R - t5896)/q->q_39;
+        const double t_c4efa0 = p->p2_S*(-(t_678b62 ? 0.0 : d->c24_dir*(t_c31e9e*(d->rel_12 ? 1.0 : 0.0)))/p->sun2_J)/q->q_40;
+        const double t_df18ff = p->ring1_J*t_c4efa0;
+        const double t_e5a391 = (p->p1_S*(-t_df18ff)/p->p1_R - t_df18ff)/q->q_39;
         {
-            const double pr = t4809 - (-(p->p1_S*(-(t4754 + (t5894 + (t4811 - (t5902 + p->p2_S*t5902/p->p2_R)))))/p->p1_R - t4806)/p->sun1_J);
+            const double pr = -(-(p->p1_S*(-(t_df18ff - (t_e5a391 + p->p2_S*t_e5a391/p->p2_R)))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t5656 = p->p2_S*(-(t4762 + (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)))))))))/p->sun2_J)/q->q_40;
-        const double t5916 = p->ring1_J*t5656;
-        const double t5918 = t4754 + (t5916 - t4732);
-        const double t5924 = (p->p1_S*(-t5918)/p->p1_R - t5918)/q->q_39;
+        const double t_c1ce59 = p->p2_S*(-(t_678b62 ? 0.0 : d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t_0e1762*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))))/p->sun2_J)/q->q_40;
+        const double t_63a8a5 = p->ring1_J*t_c1ce59;
+        const double t_e5e8a2 = (p->p1_S*(-t_63a8a5)/p->p1_R - t_63a8a5)/q->q_39;
         {
-            const double pr = t4809 - (-(p->p1_S*(-(t4754 + (t5916 + (t4811 - (t5924 + p->p2_S*t5924/p->p2_R)))))/p->p1_R - t4806)/p->sun1_J);
+            const double pr = -(-(p->p1_S*(-(t_63a8a5 - (t_e5e8a2 + p->p2_S*t_e5e8a2/p->p2_R)))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t5659 = -(-1.0/q->q_28/p->fd_r);
-        const double t5669 = p->p2_S*(-(t4747 + p->p2_S*(-(t5659 - t4759)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t5938 = p->ring1_J*t5669;
-        const double t5940 = t4754 + (t5938 - t4732);
-        const double t5947 = -(t5659 - (p->p1_S*(-t5940)/p->p1_R - t5940))/q->q_39;
+        const double t_930509 = -1.0/q->q_28/p->fd_r;
+        const double t_76f1db = p->p2_S*(-(p->p2_S*(t_930509/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_993994 = p->ring1_J*t_76f1db;
+        const double t_303f04 = -(-t_930509 - (p->p1_S*(-t_993994)/p->p1_R - t_993994))/q->q_39;
         {
-            const double pr = t4809 - (-(p->p1_S*(-(t4754 + (t5938 + (t4811 - (t5947 + p->p2_S*t5947/p->p2_R)))))/p->p1_R - t4806)/p->sun1_J);
+            const double pr = -(-(p->p1_S*(-(t_993994 - (t_303f04 + p->p2_S*t_303f04/p->p2_R)))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t4810 = p->ring1_J*t4752;
-        const double t4813 = t4725 + (t4810 - t4732);
-        const double t4818 = (p->p1_S*(-t4813)/p->p1_R - t4813)/q->q_39;
-        const double t4820 = p->p2_S*t4818/p->p2_R;
-        const double t4830 = -(p->p1_S*(-(t4725 + (t4810 + (t4811 - (t4818 + t4820)))))/p->p1_R - t4806)/p->sun1_J;
-        const double t4831 = t4809 - t4830;
-        J[5] = t4831;
-        const double t4832 = (t510 ? 1.0 : t4805);
-        const double t4835 = -(t4732 + t4832)/p->turbine_J;
-        const double t4855 = -(t4852 - t4832)/p->sun1_J;
-        const double t4857 = t4835 - t4855 - (t510 ? 0.0 : 1.0);
-        J[6] = t4857;
-        const double t4860 = -(t4768 + t4806)/p->turbine_J;
-        const double t4861 = p->ring1_J*t4781;
-        const double t4864 = t4754 + (t4861 - t4768);
-        const double t4869 = (p->p1_S*(-t4864)/p->p1_R - t4864)/q->q_39;
-        const double t4871 = p->p2_S*t4869/p->p2_R;
-        const double t4881 = -(p->p1_S*(-(t4754 + (t4861 + (-t4768 - (t4869 + t4871)))))/p->p1_R - t4806)/p->sun1_J;
-        const double t4882 = t4860 - t4881;
-        J[7] = t4882;
-        const double t4883 = p->ring1_J*t4787;
-        const double t4885 = t4754 + (t4883 - t4732);
-        const double t4890 = (p->p1_S*(-t4885)/p->p1_R - t4885)/q->q_39;
-        const double t4892 = p->p2_S*t4890/p->p2_R;
-        const double t4902 = -(p->p1_S*(-(t4754 + (t4883 + (t4811 - (t4890 + t4892)))))/p->p1_R - t4806)/p->sun1_J;
-        const double t4903 = t4809 - t4902;
-        J[8] = t4903;
-        const double t4904 = p->ring1_J*t4799;
-        const double t4906 = t4754 + (t4904 - t4732);
-        const double t4913 = -(q->q_42 - (p->p1_S*(-t4906)/p->p1_R - t4906))/q->q_39;
-        const double t4915 = p->p2_S*t4913/p->p2_R;
-        const double t4925 = -(p->p1_S*(-(t4754 + (t4904 + (t4811 - (t4913 + t4915)))))/p->p1_R - t4806)/p->sun1_J;
-        const double t4926 = t4809 - t4925;
-        J[9] = t4926;
+        const double t_3e6e87 = p->ring1_J*t_8da645;
+        const double t_97ed7a = t_be97be + t_3e6e87;
+        const double t_4fd6ea = (p->p1_S*(-t_97ed7a)/p->p1_R - t_97ed7a)/q->q_39;
+        const double t_4b4404 = p->p2_S*t_4fd6ea/p->p2_R;
+        const double t_145bd3 = -(p->p1_S*(-(t_be97be + (t_3e6e87 - (t_4fd6ea + t_4b4404))))/p->p1_R)/p->sun1_J;
+        const double t_05ae05 = -t_145bd3;
+        J[5] = t_05ae05;
+        const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+        const double t_f7a2ee = -t_0c7a03/p->turbine_J;
+        const double t_413964 = t_0c7a03/p->sun1_J;
+        const double t_02c160 = t_f7a2ee - t_413964 - (t_e4b1b8 ? 0.0 : 1.0);
+        J[6] = t_02c160;
+        const double t_6a6955 = -t_68697b;
+        const double t_77ecf4 = t_6a6955/p->turbine_J;
+        const double t_c83a57 = p->ring1_J*t_c2d4a5;
+        const double t_0d5e91 = t_c83a57 - t_68697b;
+        const double t_89fd0f = (p->p1_S*(-t_0d5e91)/p->p1_R - t_0d5e91)/q->q_39;
+        const double t_dd8f92 = p->p2_S*t_89fd0f/p->p2_R;
+        const double t_bb3aa3 = -(p->p1_S*(-(t_c83a57 + (t_6a6955 - (t_89fd0f + t_dd8f92))))/p->p1_R)/p->sun1_J;
+        const double t_8500ce = t_77ecf4 - t_bb3aa3;
+        J[7] = t_8500ce;
+        const double t_e793ae = p->ring1_J*t_7b2a94;
+        const double t_0715fc = (p->p1_S*(-t_e793ae)/p->p1_R - t_e793ae)/q->q_39;
+        const double t_b2e599 = p->p2_S*t_0715fc/p->p2_R;
+        const double t_1d4001 = -(p->p1_S*(-(t_e793ae - (t_0715fc + t_b2e599)))/p->p1_R)/p->sun1_J;
+        const double t_7aa75c = -t_1d4001;
+        J[8] = t_7aa75c;
+        J[9] = q->q_43;
         for (col = 0; col < 29; col++)
             r[2 * 29 + col] = 0;
-        const double t5783 = -(t4806 + t5720)/p->turbine_J;
+        const double t_35b5a1 = t_1e8d3a/p->turbine_J;
         {
-            const double pr = t5783 - t5734;
+            const double pr = t_35b5a1 - t_b88d1d;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5809 = -(t4806 + t5744)/p->turbine_J;
+        const double t_dc7e5e = t_e6d07c/p->turbine_J;
         {
-            const double pr = t5809 - t5758 - (t586 ? -1.0/p->c34_T_lock : 0.0);
+            const double pr = t_dc7e5e - t_2faf69 - (t_8c5ebf ? -1.0/p->c34_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t5822 = -(t4732 + t5815)/p->turbine_J;
+        const double t_9a6ea9 = -t_035e27/p->turbine_J;
         {
-            const double pr = t5822 - t4767;
+            const double pr = t_9a6ea9;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t5841 = -(t4732 + t5835)/p->turbine_J;
+        const double t_46cdb4 = -t_7c9809/p->turbine_J;
         {
-            const double pr = t5841 - t4767;
+            const double pr = t_46cdb4;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t5848 = (t4808 - 1.0)/p->turbine_J;
+        const double t_527953 = -1.0/p->turbine_J;
         {
-            const double pr = t5848 - t4767;
+            const double pr = t_527953;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[1044 + col];
         }
         {
-            const double pr = t4809 - t5641;
+            const double pr = -t_c4efa0;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[638 + col];
         }
         {
-            const double pr = t4809 - t5656;
+            const double pr = -t_c1ce59;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[725 + col];
         }
         {
-            const double pr = t4809 - t5669;
+            const double pr = -t_76f1db;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[609 + col];
         }
         {
-            const double pr = t4809 - t5688;
+            const double pr = -t_a0ff86;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[812 + col];
         }
         {
-            const double pr = t4809 - t5714;
+            const double pr = -t_ab0f05;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t4927 = t4809 - t4752;
-        J[10] = t4927;
-        const double t4928 = t4835 - t4767;
-        J[11] = t4928;
-        const double t4930 = t4860 - t4781 - (t586 ? 0.0 : 1.0);
-        J[12] = t4930;
-        const double t4931 = t4809 - t4787;
-        J[13] = t4931;
-        const double t4932 = t4809 - t4799;
-        J[14] = t4932;
+        const double t_56332c = -t_8da645;
+        J[10] = t_56332c;
+        J[11] = t_f7a2ee;
+        const double t_f5bd2c = t_77ecf4 - t_c2d4a5 - (t_8c5ebf ? 0.0 : 1.0);
+        J[12] = t_f5bd2c;
+        const double t_e89861 = -t_7b2a94;
+        J[13] = t_e89861;
+        J[14] = q->q_44;
         for (col = 0; col < 29; col++)
             r[3 * 29 + col] = 0;
-        const double t5635 = (t661 ? 0.0 : d->c24_dir*(t4745 + t4625*(d->rel_12 ? 1.0 : 0.0)));
-        const double t5904 = p->p2_S*t5902/p->p2_R;
+        const double t_10b3d0 = (t_678b62 ? 0.0 : d->c24_dir*(t_c31e9e*(d->rel_12 ? 1.0 : 0.0)));
+        const double t_068a1f = p->p2_S*t_e5a391/p->p2_R;
         {
-            const double pr = -(t5635 + t5904)/p->sun2_J;
+            const double pr = -(t_10b3d0 + t_068a1f)/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t5651 = (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))));
-        const double t5926 = p->p2_S*t5924/p->p2_R;
+        const double t_94d63c = (t_678b62 ? 0.0 : d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t_0e1762*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))));
+        const double t_f491e6 = p->p2_S*t_e5e8a2/p->p2_R;
         {
-            const double pr = -(t5651 + t5926)/p->sun2_J - (t661 ? -1.0/p->c24_T_lock : 0.0);
+            const double pr = -(t_94d63c + t_f491e6)/p->sun2_J - (t_678b62 ? -1.0/p->c24_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t5949 = p->p2_S*t5947/p->p2_R;
+        const double t_3abb4b = p->p2_S*t_303f04/p->p2_R;
         {
-            const double pr = -(t4747 + t5949)/p->sun2_J;
+            const double pr = -t_3abb4b/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t5860 = p->p2_S*t5858/p->p2_R;
+        const double t_23605d = p->p2_S*t_eb8db4/p->p2_R;
         {
-            const double pr = -(t4747 + t5860)/p->sun2_J;
+            const double pr = -t_23605d/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t5882 = p->p2_S*t5880/p->p2_R;
+        const double t_83cadd = p->p2_S*t_936fec/p->p2_R;
         {
-            const double pr = -(t4747 + t5882)/p->sun2_J;
+            const double pr = -t_83cadd/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t5769 = p->p2_S*t5767/p->p2_R;
+        const double t_6db7b5 = p->p2_S*t_b4d3ec/p->p2_R;
         {
-            const double pr = -(t4747 + t5769)/p->sun2_J;
+            const double pr = -t_6db7b5/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5795 = p->p2_S*t5793/p->p2_R;
+        const double t_87a2e0 = p->p2_S*t_8207de/p->p2_R;
         {
-            const double pr = -(t4747 + t5795)/p->sun2_J;
+            const double pr = -t_87a2e0/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t4935 = -(t4747 + t4820)/p->sun2_J;
-        J[15] = t4935;
-        const double t4938 = -(t4747 + t4845)/p->sun2_J;
-        J[16] = t4938;
-        const double t4941 = -(t4747 + t4871)/p->sun2_J;
-        J[17] = t4941;
-        const double t4945 = -(t4782 + t4892)/p->sun2_J - (t661 ? 0.0 : 1.0);
-        J[18] = t4945;
-        const double t4948 = -(t4747 + t4915)/p->sun2_J;
-        J[19] = t4948;
+        const double t_f12496 = -t_4b4404/p->sun2_J;
+        J[15] = t_f12496;
+        J[16] = 0.0;
+        const double t_d3a686 = -t_dd8f92/p->sun2_J;
+        J[17] = t_d3a686;
+        const double t_5a3c9d = -(t_668325 + t_b2e599)/p->sun2_J - (t_678b62 ? 0.0 : 1.0);
+        J[18] = t_5a3c9d;
+        J[19] = q->q_45;
         for (col = 0; col < 29; col++)
             r[4 * 29 + col] = 0;
-        const double t5914 = -(p->p1_S*(-(t4754 + (t5894 + (t4811 - (t5902 + t5904)))))/p->p1_R - t4806)/p->sun1_J;
+        const double t_1bcac2 = -(p->p1_S*(-(t_df18ff - (t_e5a391 + t_068a1f)))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t5914 + p->p1_R*t5641);
+            const double pr = -(p->p1_S*t_1bcac2 + p->p1_R*t_c4efa0);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t5936 = -(p->p1_S*(-(t4754 + (t5916 + (t4811 - (t5924 + t5926)))))/p->p1_R - t4806)/p->sun1_J;
+        const double t_bee6e4 = -(p->p1_S*(-(t_63a8a5 - (t_e5e8a2 + t_f491e6)))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t5936 + p->p1_R*t5656);
+            const double pr = -(p->p1_S*t_bee6e4 + p->p1_R*t_c1ce59);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t5959 = -(p->p1_S*(-(t4754 + (t5938 + (t4811 - (t5947 + t5949)))))/p->p1_R - t4806)/p->sun1_J;
+        const double t_9c87e1 = -(p->p1_S*(-(t_993994 - (t_303f04 + t_3abb4b)))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t5959 + p->p1_R*t5669);
+            const double pr = -(p->p1_S*t_9c87e1 + p->p1_R*t_76f1db);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t5870 = -(p->p1_S*(-(t5674 + (t5850 + (t4811 - (t5858 + t5860)))))/p->p1_R - t4806)/p->sun1_J;
+        const double t_662b8d = -(p->p1_S*(-(t_6a220b + (t_93f12c - (t_eb8db4 + t_23605d))))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t5870 + p->p1_R*t5688);
+            const double pr = -(p->p1_S*t_662b8d + p->p1_R*t_a0ff86);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t5892 = -(p->p1_S*(-(t5700 + (t5872 + (t4811 - (t5880 + t5882)))))/p->p1_R - t4806)/p->sun1_J;
+        const double t_82007a = -(p->p1_S*(-(t_0629df + (t_3c26eb - (t_936fec + t_83cadd))))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t5892 + p->p1_R*t5714);
+            const double pr = -(p->p1_S*t_82007a + p->p1_R*t_ab0f05);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t5780 = -(p->p1_S*(-(t4754 + (t5759 + (-t5720 - (t5767 + t5769)))))/p->p1_R - t4806)/p->sun1_J;
+        const double t_cdde34 = -(p->p1_S*(-(t_7c8fa5 + (t_1e8d3a - (t_b4d3ec + t_6db7b5))))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t5780 + p->p1_R*t5734);
+            const double pr = -(p->p1_S*t_cdde34 + p->p1_R*t_b88d1d);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5806 = -(p->p1_S*(-(t4754 + (t5785 + (-t5744 - (t5793 + t5795)))))/p->p1_R - t4806)/p->sun1_J;
+        const double t_fc81db = -(p->p1_S*(-(t_e8797d + (t_e6d07c - (t_8207de + t_87a2e0))))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t5806 + p->p1_R*t5758);
+            const double pr = -(p->p1_S*t_fc81db + p->p1_R*t_2faf69);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t4954 = p->p1_R*t4767;
-        const double t5819 = -(t4852 - t5815)/p->sun1_J;
+        const double t_4a6fbe = t_035e27/p->sun1_J;
         {
-            const double pr = -(t4954 + p->p1_S*t5819);
+            const double pr = -(p->p1_S*t_4a6fbe);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t5838 = -(t4852 - t5835)/p->sun1_J;
+        const double t_c3d5c1 = t_7c9809/p->sun1_J;
         {
-            const double pr = -(t4954 + p->p1_S*t5838);
+            const double pr = -(p->p1_S*t_c3d5c1);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t4952 = -(p->p1_S*t4830 + p->p1_R*t4752);
-        J[20] = t4952;
-        const double t4956 = -(p->p1_S*t4855 + t4954);
-        J[21] = t4956;
-        const double t4960 = -(p->p1_S*t4881 + p->p1_R*t4781);
-        J[22] = t4960;
-        const double t4964 = -(p->p1_S*t4902 + p->p1_R*t4787);
-        J[23] = t4964;
-        const double t4968 = q->q_27 - (p->p1_S*t4925 + p->p1_R*t4799);
-        J[24] = t4968;
+        const double t_f0bcfb = -(p->p1_S*t_145bd3 + p->p1_R*t_8da645);
+        J[20] = t_f0bcfb;
+        const double t_8765e6 = -(p->p1_S*t_413964);
+        J[21] = t_8765e6;
+        const double t_521285 = -(p->p1_S*t_bb3aa3 + p->p1_R*t_c2d4a5);
+        J[22] = t_521285;
+        const double t_a9dba6 = -(p->p1_S*t_1d4001 + p->p1_R*t_7b2a94);
+        J[23] = t_a9dba6;
+        J[24] = q->q_46;
             for (c = 0; c < 5; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 5; i++)
@@ -2688,84 +2687,66 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t3775 = 1.0/p->fd_r;
-        part[0] = t3775;
+        const double t_22be13 = 1.0/p->fd_r;
+        part[0] = t_22be13;
         for (col = 0; col < 29; col++)
             sw[1247 + col] = 0
                 + part[0] * sw[1218 + col];
     }
     {
         double part[2];
-        const double t5517 = 1.0/q->q_28;
-        part[0] = t5517;
+        const double t_0e6043 = 1.0/q->q_28;
+        part[0] = t_0e6043;
         for (col = 0; col < 29; col++)
             sw[1276 + col] = 0
                 + part[0] * sw[1247 + col];
     }
     {
         double part[44];
-        const double t661 = ((double)(d->c24_locked > 0.5));
-        const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t4745 = t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-        const double t4746 = d->c24_dir*t4745;
-        const double t4747 = (t661 ? 0.0 : t4746);
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t4723 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t4724 = d->c1r_dir*t4723;
-        const double t4754 = (t434 ? 0.0 : t4724);
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t4730 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t4731 = d->c34_dir*t4730;
-        const double t4732 = (t586 ? 0.0 : t4731);
-        const double t4755 = t4754 - t4732;
-        const double t4759 = p->p1_S*(-t4755)/p->p1_R - t4755;
-        part[0] = (p->p2_R + p->p2_S*(-(t4747 + p->p2_S*(-(p->out_J - t4759)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-        const double t4762 = p->p2_S*(t4759/q->q_39)/p->p2_R;
-        const double t4782 = (t661 ? 1.0 : t4746);
-        const double t4787 = p->p2_S*(-(t4762 + t4782)/p->sun2_J)/q->q_40;
-        part[1] = t4787;
-        const double t4625 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
-        const double t5635 = (t661 ? 0.0 : d->c24_dir*(t4745 + t4625*(d->rel_12 ? 1.0 : 0.0)));
-        const double t5641 = p->p2_S*(-(t4762 + t5635)/p->sun2_J)/q->q_40;
-        part[2] = t5641;
-        const double t5651 = (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))));
-        const double t5656 = p->p2_S*(-(t4762 + t5651)/p->sun2_J)/q->q_40;
-        part[3] = t5656;
-        const double t5659 = -(-1.0/q->q_28/p->fd_r);
-        const double t5669 = p->p2_S*(-(t4747 + p->p2_S*(-(t5659 - t4759)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[4] = t5669;
-        part[5] = p->p2_S*(-(t4747 + p->p2_S*(-(-(-p->veh_M/q->q_28/p->fd_r) - t4759)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t4725 = (t434 ? 1.0 : t4724);
-        const double t4733 = t4725 - t4732;
-        const double t4752 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t4733)/p->p1_R - t4733)/q->q_39)/p->p2_R + t4747)/p->sun2_J)/q->q_40;
-        part[6] = t4752;
-        const double t4640 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t5674 = (t434 ? 0.0 : d->c1r_dir*(t4723 + t4640*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5675 = t5674 - t4732;
-        const double t5688 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5675)/p->p1_R - t5675)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[7] = t5688;
-        const double t5700 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
-        const double t5701 = t5700 - t4732;
-        const double t5714 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5701)/p->p1_R - t5701)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[8] = t5714;
-        const double t4768 = (t586 ? 1.0 : t4731);
-        const double t4769 = t4754 - t4768;
-        const double t4781 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t4769)/p->p1_R - t4769)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[9] = t4781;
-        const double t4648 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t5720 = (t586 ? 0.0 : d->c34_dir*(t4730 + t4648*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5721 = t4754 - t5720;
-        const double t5734 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5721)/p->p1_R - t5721)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[10] = t5734;
-        const double t5744 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        const double t5745 = t4754 - t5744;
-        const double t5758 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5745)/p->p1_R - t5745)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[11] = t5758;
+        part[0] = (p->p2_R + p->p2_S*(-(p->p2_S*(-p->out_J/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
+        const double t_678b62 = ((double)(d->c24_locked > 0.5));
+        const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+        const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
+        part[1] = t_7b2a94;
+        const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+        const double t_c31e9e = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t_0e1762*q->q_36));
+        const double t_10b3d0 = (t_678b62 ? 0.0 : d->c24_dir*(t_c31e9e*(d->rel_12 ? 1.0 : 0.0)));
+        const double t_c4efa0 = p->p2_S*(-t_10b3d0/p->sun2_J)/q->q_40;
+        part[2] = t_c4efa0;
+        const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+        const double t_94d63c = (t_678b62 ? 0.0 : d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t_0e1762*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))));
+        const double t_c1ce59 = p->p2_S*(-t_94d63c/p->sun2_J)/q->q_40;
+        part[3] = t_c1ce59;
+        const double t_930509 = -1.0/q->q_28/p->fd_r;
+        const double t_76f1db = p->p2_S*(-(p->p2_S*(t_930509/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[4] = t_76f1db;
+        part[5] = p->p2_S*(-(p->p2_S*(-p->veh_M/q->q_28/p->fd_r/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        const double t_8da645 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_be97be)/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[6] = t_8da645;
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_c3be84 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t_a766ec*q->q_37));
+        const double t_6a220b = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_c3be84*(d->rel_14 ? 1.0 : 0.0)));
+        const double t_a0ff86 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_6a220b)/p->p1_R - t_6a220b)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[7] = t_a0ff86;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_0629df = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_a766ec*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
+        const double t_ab0f05 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_0629df)/p->p1_R - t_0629df)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[8] = t_ab0f05;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        const double t_c2d4a5 = p->p2_S*(-(p->p2_S*((t_68697b + p->p1_S*t_68697b/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[9] = t_c2d4a5;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_e5e909 = (t_8c5ebf ? 0.0 : d->c34_dir*(t_fa409c*(d->rel_16 ? 1.0 : 0.0)));
+        const double t_b88d1d = p->p2_S*(-(p->p2_S*((t_e5e909 + p->p1_S*t_e5e909/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[10] = t_b88d1d;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_a2efca = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
+        const double t_2faf69 = p->p2_S*(-(p->p2_S*((t_a2efca + p->p1_S*t_a2efca/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[11] = t_2faf69;
         for (col = 0; col < 29; col++)
             sw[1305 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -2783,55 +2764,41 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[32];
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t4723 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t4724 = d->c1r_dir*t4723;
-        const double t4754 = (t434 ? 0.0 : t4724);
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t4730 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t4731 = d->c34_dir*t4730;
-        const double t4732 = (t586 ? 0.0 : t4731);
-        const double t4755 = t4754 - t4732;
-        const double t4759 = p->p1_S*(-t4755)/p->p1_R - t4755;
-        const double t6034 = -(p->out_J - t4759)/q->q_39;
-        part[0] = t6034;
-        const double t5659 = -(-1.0/q->q_28/p->fd_r);
-        const double t5662 = -(t5659 - t4759)/q->q_39;
-        part[1] = t5662;
-        const double t6049 = -(-(-p->veh_M/q->q_28/p->fd_r) - t4759)/q->q_39;
-        part[2] = t6049;
-        const double t4725 = (t434 ? 1.0 : t4724);
-        const double t4733 = t4725 - t4732;
-        const double t4738 = (p->p1_S*(-t4733)/p->p1_R - t4733)/q->q_39;
-        part[3] = t4738;
-        const double t4640 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t5674 = (t434 ? 0.0 : d->c1r_dir*(t4723 + t4640*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5675 = t5674 - t4732;
-        const double t5681 = (p->p1_S*(-t5675)/p->p1_R - t5675)/q->q_39;
-        part[4] = t5681;
-        const double t5700 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
-        const double t5701 = t5700 - t4732;
-        const double t5707 = (p->p1_S*(-t5701)/p->p1_R - t5701)/q->q_39;
-        part[5] = t5707;
-        const double t6060 = t4754 + (p->ring1_J - t4732);
-        part[6] = (p->p1_S*(-t6060)/p->p1_R - t6060)/q->q_39;
-        const double t4768 = (t586 ? 1.0 : t4731);
-        const double t4769 = t4754 - t4768;
-        const double t4774 = (p->p1_S*(-t4769)/p->p1_R - t4769)/q->q_39;
-        part[7] = t4774;
-        const double t4648 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t5720 = (t586 ? 0.0 : d->c34_dir*(t4730 + t4648*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5721 = t4754 - t5720;
-        const double t5727 = (p->p1_S*(-t5721)/p->p1_R - t5721)/q->q_39;
-        part[8] = t5727;
-        const double t5744 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        const double t5745 = t4754 - t5744;
-        const double t5751 = (p->p1_S*(-t5745)/p->p1_R - t5745)/q->q_39;
-        part[9] = t5751;
+        const double t_ef7944 = -p->out_J/q->q_39;
+        part[0] = t_ef7944;
+        const double t_930509 = -1.0/q->q_28/p->fd_r;
+        const double t_49ced9 = t_930509/q->q_39;
+        part[1] = t_49ced9;
+        const double t_5c354f = -p->veh_M/q->q_28/p->fd_r/q->q_39;
+        part[2] = t_5c354f;
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        const double t_1a0266 = (p->p1_S*(-t_be97be)/p->p1_R - t_be97be)/q->q_39;
+        part[3] = t_1a0266;
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_c3be84 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t_a766ec*q->q_37));
+        const double t_6a220b = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_c3be84*(d->rel_14 ? 1.0 : 0.0)));
+        const double t_4c7a87 = (p->p1_S*(-t_6a220b)/p->p1_R - t_6a220b)/q->q_39;
+        part[4] = t_4c7a87;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_0629df = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_a766ec*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
+        const double t_332bc3 = (p->p1_S*(-t_0629df)/p->p1_R - t_0629df)/q->q_39;
+        part[5] = t_332bc3;
+        const double t_4688dc = p->p1_S*(-p->ring1_J)/p->p1_R - p->ring1_J;
+        part[6] = t_4688dc/q->q_39;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        const double t_4ef4d8 = (t_68697b + p->p1_S*t_68697b/p->p1_R)/q->q_39;
+        part[7] = t_4ef4d8;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_e5e909 = (t_8c5ebf ? 0.0 : d->c34_dir*(t_fa409c*(d->rel_16 ? 1.0 : 0.0)));
+        const double t_8ae911 = (t_e5e909 + p->p1_S*t_e5e909/p->p1_R)/q->q_39;
+        part[8] = t_8ae911;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_a2efca = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
+        const double t_85f824 = (t_a2efca + p->p1_S*t_a2efca/p->p1_R)/q->q_39;
+        part[9] = t_85f824;
         for (col = 0; col < 29; col++)
             sw[1334 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -2847,50 +2814,32 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[25];
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t4723 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t4724 = d->c1r_dir*t4723;
-        const double t4725 = (t434 ? 1.0 : t4724);
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t4730 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t4731 = d->c34_dir*t4730;
-        const double t4732 = (t586 ? 0.0 : t4731);
-        const double t4733 = t4725 - t4732;
-        const double t4734 = -t4733;
-        part[0] = t4734;
-        const double t4640 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t5674 = (t434 ? 0.0 : d->c1r_dir*(t4723 + t4640*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5675 = t5674 - t4732;
-        const double t5676 = -t5675;
-        part[1] = t5676;
-        const double t5700 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
-        const double t5701 = t5700 - t4732;
-        const double t5702 = -t5701;
-        part[2] = t5702;
-        const double t4754 = (t434 ? 0.0 : t4724);
-        const double t6060 = t4754 + (p->ring1_J - t4732);
-        const double t6061 = -t6060;
-        part[3] = t6061;
-        const double t4768 = (t586 ? 1.0 : t4731);
-        const double t4769 = t4754 - t4768;
-        const double t4770 = -t4769;
-        part[4] = t4770;
-        const double t4648 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t5720 = (t586 ? 0.0 : d->c34_dir*(t4730 + t4648*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5721 = t4754 - t5720;
-        const double t5722 = -t5721;
-        part[5] = t5722;
-        const double t5744 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        const double t5745 = t4754 - t5744;
-        const double t5746 = -t5745;
-        part[6] = t5746;
-        const double t4811 = -t4732;
-        const double t3407 = 1.0 + p->p2_S/p->p2_R;
-        part[7] = -(t4754 + (t4811 - t3407));
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        const double t_a5a118 = -t_be97be;
+        part[0] = t_a5a118;
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_c3be84 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t_a766ec*q->q_37));
+        const double t_6a220b = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_c3be84*(d->rel_14 ? 1.0 : 0.0)));
+        const double t_b8bbd1 = -t_6a220b;
+        part[1] = t_b8bbd1;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_0629df = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_a766ec*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
+        const double t_b851cd = -t_0629df;
+        part[2] = t_b851cd;
+        part[3] = -p->ring1_J;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        part[4] = t_68697b;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_e5e909 = (t_8c5ebf ? 0.0 : d->c34_dir*(t_fa409c*(d->rel_16 ? 1.0 : 0.0)));
+        part[5] = t_e5e909;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_a2efca = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
+        part[6] = t_a2efca;
+        const double t_13d376 = 1.0 + p->p2_S/p->p2_R;
+        part[7] = t_13d376;
         for (col = 0; col < 29; col++)
             sw[1392 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -2904,20 +2853,17 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[13];
-        const double t510 = ((double)(d->c123_locked > 0.5));
-        const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t4804 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t4805 = d->c123_dir*t4804;
-        const double t4806 = (t510 ? 0.0 : t4805);
-        part[0] = -(p->p1_S/p->p1_R - t4806);
-        const double t4832 = (t510 ? 1.0 : t4805);
-        part[1] = t4832;
-        const double t4675 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-        const double t5815 = (t510 ? 0.0 : d->c123_dir*(t4804 + t4675*(d->rel_18 ? 1.0 : 0.0)));
-        part[2] = t5815;
-        const double t5835 = (t510 ? 0.0 : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t3093*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
-        part[3] = t5835;
+        part[0] = -(p->p1_S/p->p1_R);
+        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+        const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+        part[1] = t_0c7a03;
+        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t_f7ff07 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t_b1693f*q->q_41));
+        const double t_035e27 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_f7ff07*(d->rel_18 ? 1.0 : 0.0)));
+        part[2] = t_035e27;
+        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t_7c9809 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
+        part[3] = t_7c9809;
         for (col = 0; col < 29; col++)
             sw[1421 + col] = 0
                 + part[0] * sw[1392 + col]
@@ -2927,38 +2873,32 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[20];
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t4730 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t4731 = d->c34_dir*t4730;
-        const double t4768 = (t586 ? 1.0 : t4731);
-        const double t510 = ((double)(d->c123_locked > 0.5));
-        const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t4804 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t4805 = d->c123_dir*t4804;
-        const double t4806 = (t510 ? 0.0 : t4805);
-        const double t4859 = -(t4768 + t4806);
-        part[0] = t4859;
-        const double t4648 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t5720 = (t586 ? 0.0 : d->c34_dir*(t4730 + t4648*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5782 = -(t4806 + t5720);
-        part[1] = t5782;
-        const double t5744 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        const double t5808 = -(t4806 + t5744);
-        part[2] = t5808;
-        const double t4732 = (t586 ? 0.0 : t4731);
-        const double t4832 = (t510 ? 1.0 : t4805);
-        const double t4834 = -(t4732 + t4832);
-        part[3] = t4834;
-        const double t4675 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-        const double t5815 = (t510 ? 0.0 : d->c123_dir*(t4804 + t4675*(d->rel_18 ? 1.0 : 0.0)));
-        const double t5821 = -(t4732 + t5815);
-        part[4] = t5821;
-        const double t5835 = (t510 ? 0.0 : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t3093*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
-        const double t5840 = -(t4732 + t5835);
-        part[5] = t5840;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        const double t_6a6955 = -t_68697b;
+        part[0] = t_6a6955;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_e5e909 = (t_8c5ebf ? 0.0 : d->c34_dir*(t_fa409c*(d->rel_16 ? 1.0 : 0.0)));
+        const double t_1e8d3a = -t_e5e909;
+        part[1] = t_1e8d3a;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_a2efca = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
+        const double t_e6d07c = -t_a2efca;
+        part[2] = t_e6d07c;
+        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+        const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+        const double t_60b1b6 = -t_0c7a03;
+        part[3] = t_60b1b6;
+        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t_f7ff07 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t_b1693f*q->q_41));
+        const double t_035e27 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_f7ff07*(d->rel_18 ? 1.0 : 0.0)));
+        const double t_1b9970 = -t_035e27;
+        part[4] = t_1b9970;
+        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t_7c9809 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
+        const double t_a36e83 = -t_7c9809;
+        part[5] = t_a36e83;
         for (col = 0; col < 29; col++)
             sw[1450 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -2978,7 +2918,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[3];
         part[0] = 1.0/p->turbine_J;
-        part[1] = -1.0/p->turbine_J;
+        const double t_527953 = -1.0/p->turbine_J;
+        part[1] = t_527953;
         for (col = 0; col < 29; col++)
             sw[1740 + col] = 0
                 + part[0] * sw[1450 + col]
@@ -2993,18 +2934,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t661 = ((double)(d->c24_locked > 0.5));
-        const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t4745 = t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-        const double t4746 = d->c24_dir*t4745;
-        const double t4782 = (t661 ? 1.0 : t4746);
-        part[0] = t4782;
-        const double t4625 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
-        const double t5635 = (t661 ? 0.0 : d->c24_dir*(t4745 + t4625*(d->rel_12 ? 1.0 : 0.0)));
-        part[1] = t5635;
-        const double t5651 = (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))));
-        part[2] = t5651;
+        const double t_678b62 = ((double)(d->c24_locked > 0.5));
+        const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+        part[0] = t_668325;
+        const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+        const double t_c31e9e = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t_0e1762*q->q_36));
+        const double t_10b3d0 = (t_678b62 ? 0.0 : d->c24_dir*(t_c31e9e*(d->rel_12 ? 1.0 : 0.0)));
+        part[1] = t_10b3d0;
+        const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+        const double t_94d63c = (t_678b62 ? 0.0 : d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t_0e1762*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))));
+        part[2] = t_94d63c;
         for (col = 0; col < 29; col++)
             sw[2059 + col] = 0
                 + part[0] * sw[1189 + col]
@@ -3013,18 +2952,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t4730 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t4731 = d->c34_dir*t4730;
-        const double t4768 = (t586 ? 1.0 : t4731);
-        part[0] = t4768;
-        const double t4648 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t5720 = (t586 ? 0.0 : d->c34_dir*(t4730 + t4648*(d->rel_16 ? 1.0 : 0.0)));
-        part[1] = t5720;
-        const double t5744 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        part[2] = t5744;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        part[0] = t_68697b;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_e5e909 = (t_8c5ebf ? 0.0 : d->c34_dir*(t_fa409c*(d->rel_16 ? 1.0 : 0.0)));
+        part[1] = t_e5e909;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_a2efca = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
+        part[2] = t_a2efca;
         for (col = 0; col < 29; col++)
             sw[2088 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3033,18 +2970,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t510 = ((double)(d->c123_locked > 0.5));
-        const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t4804 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t4805 = d->c123_dir*t4804;
-        const double t4832 = (t510 ? 1.0 : t4805);
-        part[0] = t4832;
-        const double t4675 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-        const double t5815 = (t510 ? 0.0 : d->c123_dir*(t4804 + t4675*(d->rel_18 ? 1.0 : 0.0)));
-        part[1] = t5815;
-        const double t5835 = (t510 ? 0.0 : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t3093*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
-        part[2] = t5835;
+        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+        const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+        part[0] = t_0c7a03;
+        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t_f7ff07 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t_b1693f*q->q_41));
+        const double t_035e27 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_f7ff07*(d->rel_18 ? 1.0 : 0.0)));
+        part[1] = t_035e27;
+        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t_7c9809 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
+        part[2] = t_7c9809;
         for (col = 0; col < 29; col++)
             sw[2117 + col] = 0
                 + part[0] * sw[1131 + col]
@@ -3053,18 +2988,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t4723 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t4724 = d->c1r_dir*t4723;
-        const double t4725 = (t434 ? 1.0 : t4724);
-        part[0] = t4725;
-        const double t4640 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t5674 = (t434 ? 0.0 : d->c1r_dir*(t4723 + t4640*(d->rel_14 ? 1.0 : 0.0)));
-        part[1] = t5674;
-        const double t5700 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
-        part[2] = t5700;
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        part[0] = t_be97be;
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_c3be84 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t_a766ec*q->q_37));
+        const double t_6a220b = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_c3be84*(d->rel_14 ? 1.0 : 0.0)));
+        part[1] = t_6a220b;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_0629df = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_a766ec*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
+        part[2] = t_0629df;
         for (col = 0; col < 29; col++)
             sw[2146 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3100,8 +3033,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t181 = w->eng_T_max - p->eng_T_idle;
-        part[0] = t181;
+        const double t_2b8926 = w->eng_T_max - p->eng_T_idle;
+        part[0] = t_2b8926;
         part[1] = w->eng_throttle;
         for (col = 0; col < 29; col++)
             sw[2900 + col] = 0
@@ -3117,8 +3050,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t134 = w->eng_T_e - w->eng_T_f;
-        part[0] = t134;
+        const double t_ed9359 = w->eng_T_e - w->eng_T_f;
+        part[0] = t_ed9359;
         part[1] = x->eng_w;
         part[2] = -x->eng_w;
         for (col = 0; col < 29; col++)
@@ -3150,20 +3083,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2777 = w->eng_flange_w*p->tc_a_c;
-        const double t2779 = w->eng_flange_w*p->tc_b_c;
-        const double t2782 = w->tc_turbine_w*p->tc_c_c;
-        const double t2784 = w->eng_flange_w*t2777 + w->tc_turbine_w*t2779 + w->tc_turbine_w*t2782;
-        const double t2775 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p);
-        part[0] = -(t2784 - t2775);
-        const double t5618 = w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t2777 + t2777));
-        const double t233 = 1.0 - w->tc_lam;
-        const double t2768 = w->eng_flange_w*p->tc_a_p;
-        part[1] = -(t5618 + t233*(w->tc_turbine_w*p->tc_b_p + (t2768 + t2768)));
-        const double t5626 = w->tc_lam*(t2779 + (t2782 + t2782));
-        const double t2770 = w->eng_flange_w*p->tc_b_p;
-        const double t2773 = w->tc_turbine_w*p->tc_c_p;
-        part[2] = -(t5626 + t233*(t2770 + (t2773 + t2773)));
+        const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
+        const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
+        const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
+        const double t_941187 = w->eng_flange_w*t_cf0bd8 + w->tc_turbine_w*t_ddfbc3 + w->tc_turbine_w*t_09a0b7;
+        const double t_d70739 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p);
+        part[0] = -(t_941187 - t_d70739);
+        const double t_d6ef0b = w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t_cf0bd8 + t_cf0bd8));
+        const double t_3c8796 = 1.0 - w->tc_lam;
+        const double t_8b7bce = w->eng_flange_w*p->tc_a_p;
+        part[1] = -(t_d6ef0b + t_3c8796*(w->tc_turbine_w*p->tc_b_p + (t_8b7bce + t_8b7bce)));
+        const double t_487cee = w->tc_lam*(t_ddfbc3 + (t_09a0b7 + t_09a0b7));
+        const double t_0e0d4a = w->eng_flange_w*p->tc_b_p;
+        const double t_72431e = w->tc_turbine_w*p->tc_c_p;
+        part[2] = -(t_487cee + t_3c8796*(t_0e0d4a + (t_72431e + t_72431e)));
         for (col = 0; col < 29; col++)
             sw[3016 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -3196,8 +3129,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         double part[4];
         part[0] = 1.0/p->eng_J;
         part[1] = -1.0/p->eng_J;
-        const double t6098 = 1.0/p->eng_J;
-        part[2] = t6098;
+        const double t_4251f9 = 1.0/p->eng_J;
+        part[2] = t_4251f9;
         for (col = 0; col < 29; col++)
             sw[3103 + col] = 0
                 + part[0] * sw[2900 + col]
@@ -3206,32 +3139,32 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t5670 = (d->rel_14 ? 1.0 : 0.0);
-        part[0] = q->q_44*t5670;
+        const double t_a5e48d = (d->rel_14 ? 1.0 : 0.0);
+        part[0] = q->q_48*t_a5e48d;
         for (col = 0; col < 29; col++)
             sw[3219 + col] = 0
                 + part[0] * sw[812 + col];
     }
     {
         double part[2];
-        const double t5811 = (d->rel_18 ? 1.0 : 0.0);
-        part[0] = q->q_45*t5811;
+        const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
+        part[0] = q->q_49*t_ab134c;
         for (col = 0; col < 29; col++)
             sw[3248 + col] = 0
                 + part[0] * sw[348 + col];
     }
     {
         double part[2];
-        const double t5716 = (d->rel_16 ? 1.0 : 0.0);
-        part[0] = q->q_46*t5716;
+        const double t_108a9d = (d->rel_16 ? 1.0 : 0.0);
+        part[0] = q->q_50*t_108a9d;
         for (col = 0; col < 29; col++)
             sw[3277 + col] = 0
                 + part[0] * sw[870 + col];
     }
     {
         double part[2];
-        const double t5631 = (d->rel_12 ? 1.0 : 0.0);
-        part[0] = q->q_47*t5631;
+        const double t_91ae6d = (d->rel_12 ? 1.0 : 0.0);
+        part[0] = q->q_51*t_91ae6d;
         for (col = 0; col < 29; col++)
             sw[3306 + col] = 0
                 + part[0] * sw[638 + col];
@@ -3295,20 +3228,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2821 = w->line_pump_out_p - w->a1r_p;
-        const double t5015 = 3.14159265358979*x->a1r_prv_L*q->q_50;
-        const double t5018 = x->a1r_prv_L*q->q_50*q->q_51;
-        const double t5019 = q->a1r_prv_d - t5018;
-        const double t5028 = sqrt(sqrt(t2821*t2821 + q->q_53));
-        part[0] = (d->rel_21 ? t2821*(q->q_52*(p->a1r_prv_Cd*(t5015*(-(q->q_50*q->q_51)) + t5019*(3.14159265358979*q->q_50))))/t5028 : 0.0);
-        const double t5023 = p->a1r_prv_Cd*(t5015*t5019)*q->q_52;
-        const double t5024 = t2821*t5023;
-        const double t5027 = sqrt(t2821*t2821 + q->q_53);
-        part[1] = (d->rel_21 ? t5023/t5028 - t5024*((t2821 + t2821)/(2.0*t5027)/(2.0*t5028))/(t5028*t5028) : 0.0);
-        const double t6114 = 2.0*t5027;
-        const double t6115 = 2.0*t5028;
-        const double t6116 = (t5028*t5028);
-        part[2] = (d->rel_21 ? -t5023/t5028 - t5024*((-t2821 - t2821)/t6114/t6115)/t6116 : 0.0);
+        const double t_6849a3 = w->line_pump_out_p - w->a1r_p;
+        const double t_ddec72 = 3.14159265358979*x->a1r_prv_L*q->q_54;
+        const double t_b67957 = x->a1r_prv_L*q->q_54*q->q_55;
+        const double t_8281c4 = q->a1r_prv_d - t_b67957;
+        const double t_529f57 = sqrt(sqrt(t_6849a3*t_6849a3 + q->q_57));
+        part[0] = (d->rel_21 ? t_6849a3*(q->q_56*(p->a1r_prv_Cd*(t_ddec72*(-(q->q_54*q->q_55)) + t_8281c4*(3.14159265358979*q->q_54))))/t_529f57 : 0.0);
+        const double t_eccc1f = p->a1r_prv_Cd*(t_ddec72*t_8281c4)*q->q_56;
+        const double t_e70e53 = t_6849a3*t_eccc1f;
+        const double t_1cd3e1 = sqrt(t_6849a3*t_6849a3 + q->q_57);
+        part[1] = (d->rel_21 ? t_eccc1f/t_529f57 - t_e70e53*((t_6849a3 + t_6849a3)/(2.0*t_1cd3e1)/(2.0*t_529f57))/(t_529f57*t_529f57) : 0.0);
+        const double t_3da168 = 2.0*t_1cd3e1;
+        const double t_4818a3 = 2.0*t_529f57;
+        const double t_a1ed9d = (t_529f57*t_529f57);
+        part[2] = (d->rel_21 ? -t_eccc1f/t_529f57 - t_e70e53*((-t_6849a3 - t_6849a3)/t_3da168/t_4818a3)/t_a1ed9d : 0.0);
         for (col = 0; col < 29; col++)
             sw[3683 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3317,8 +3250,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t2867 = w->a123_w_drum*p->a123_head_rho;
-        part[0] = p->a123_head_A*(t2867 + t2867)/12.566370614359172;
+        const double t_d868cd = w->a123_w_drum*p->a123_head_rho;
+        part[0] = p->a123_head_A*(t_d868cd + t_d868cd)/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3712 + col] = 0
                 + part[0] * sw[2639 + col];
@@ -3341,20 +3274,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2850 = w->line_pump_out_p - w->a123_p;
-        const double t5032 = 3.14159265358979*x->a123_prv_L*q->q_54;
-        const double t5035 = x->a123_prv_L*q->q_54*q->q_55;
-        const double t5036 = q->a123_prv_d - t5035;
-        const double t5045 = sqrt(sqrt(t2850*t2850 + q->q_57));
-        part[0] = (d->rel_22 ? t2850*(q->q_56*(p->a123_prv_Cd*(t5032*(-(q->q_54*q->q_55)) + t5036*(3.14159265358979*q->q_54))))/t5045 : 0.0);
-        const double t5040 = p->a123_prv_Cd*(t5032*t5036)*q->q_56;
-        const double t5041 = t2850*t5040;
-        const double t5044 = sqrt(t2850*t2850 + q->q_57);
-        part[1] = (d->rel_22 ? t5040/t5045 - t5041*((t2850 + t2850)/(2.0*t5044)/(2.0*t5045))/(t5045*t5045) : 0.0);
-        const double t6150 = 2.0*t5044;
-        const double t6151 = 2.0*t5045;
-        const double t6152 = (t5045*t5045);
-        part[2] = (d->rel_22 ? -t5040/t5045 - t5041*((-t2850 - t2850)/t6150/t6151)/t6152 : 0.0);
+        const double t_a60720 = w->line_pump_out_p - w->a123_p;
+        const double t_494007 = 3.14159265358979*x->a123_prv_L*q->q_58;
+        const double t_83ef13 = x->a123_prv_L*q->q_58*q->q_59;
+        const double t_1c4848 = q->a123_prv_d - t_83ef13;
+        const double t_8d7661 = sqrt(sqrt(t_a60720*t_a60720 + q->q_61));
+        part[0] = (d->rel_22 ? t_a60720*(q->q_60*(p->a123_prv_Cd*(t_494007*(-(q->q_58*q->q_59)) + t_1c4848*(3.14159265358979*q->q_58))))/t_8d7661 : 0.0);
+        const double t_17c747 = p->a123_prv_Cd*(t_494007*t_1c4848)*q->q_60;
+        const double t_eab59e = t_a60720*t_17c747;
+        const double t_52ed88 = sqrt(t_a60720*t_a60720 + q->q_61);
+        part[1] = (d->rel_22 ? t_17c747/t_8d7661 - t_eab59e*((t_a60720 + t_a60720)/(2.0*t_52ed88)/(2.0*t_8d7661))/(t_8d7661*t_8d7661) : 0.0);
+        const double t_c9e7aa = 2.0*t_52ed88;
+        const double t_5549d9 = 2.0*t_8d7661;
+        const double t_95c2e3 = (t_8d7661*t_8d7661);
+        part[2] = (d->rel_22 ? -t_17c747/t_8d7661 - t_eab59e*((-t_a60720 - t_a60720)/t_c9e7aa/t_5549d9)/t_95c2e3 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3799 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3363,8 +3296,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t2896 = w->a34_w_drum*p->a34_head_rho;
-        part[0] = p->a34_head_A*(t2896 + t2896)/12.566370614359172;
+        const double t_57e526 = w->a34_w_drum*p->a34_head_rho;
+        part[0] = p->a34_head_A*(t_57e526 + t_57e526)/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3828 + col] = 0
                 + part[0] * sw[2668 + col];
@@ -3387,20 +3320,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2879 = w->line_pump_out_p - w->a34_p;
-        const double t5049 = 3.14159265358979*x->a34_prv_L*q->q_58;
-        const double t5052 = x->a34_prv_L*q->q_58*q->q_59;
-        const double t5053 = q->a34_prv_d - t5052;
-        const double t5062 = sqrt(sqrt(t2879*t2879 + q->q_61));
-        part[0] = (d->rel_23 ? t2879*(q->q_60*(p->a34_prv_Cd*(t5049*(-(q->q_58*q->q_59)) + t5053*(3.14159265358979*q->q_58))))/t5062 : 0.0);
-        const double t5057 = p->a34_prv_Cd*(t5049*t5053)*q->q_60;
-        const double t5058 = t2879*t5057;
-        const double t5061 = sqrt(t2879*t2879 + q->q_61);
-        part[1] = (d->rel_23 ? t5057/t5062 - t5058*((t2879 + t2879)/(2.0*t5061)/(2.0*t5062))/(t5062*t5062) : 0.0);
-        const double t6185 = 2.0*t5061;
-        const double t6186 = 2.0*t5062;
-        const double t6187 = (t5062*t5062);
-        part[2] = (d->rel_23 ? -t5057/t5062 - t5058*((-t2879 - t2879)/t6185/t6186)/t6187 : 0.0);
+        const double t_a6dcb0 = w->line_pump_out_p - w->a34_p;
+        const double t_f9b7ed = 3.14159265358979*x->a34_prv_L*q->q_62;
+        const double t_64de81 = x->a34_prv_L*q->q_62*q->q_63;
+        const double t_feff61 = q->a34_prv_d - t_64de81;
+        const double t_e2b649 = sqrt(sqrt(t_a6dcb0*t_a6dcb0 + q->q_65));
+        part[0] = (d->rel_23 ? t_a6dcb0*(q->q_64*(p->a34_prv_Cd*(t_f9b7ed*(-(q->q_62*q->q_63)) + t_feff61*(3.14159265358979*q->q_62))))/t_e2b649 : 0.0);
+        const double t_9a2a02 = p->a34_prv_Cd*(t_f9b7ed*t_feff61)*q->q_64;
+        const double t_1d184e = t_a6dcb0*t_9a2a02;
+        const double t_b577cc = sqrt(t_a6dcb0*t_a6dcb0 + q->q_65);
+        part[1] = (d->rel_23 ? t_9a2a02/t_e2b649 - t_1d184e*((t_a6dcb0 + t_a6dcb0)/(2.0*t_b577cc)/(2.0*t_e2b649))/(t_e2b649*t_e2b649) : 0.0);
+        const double t_501532 = 2.0*t_b577cc;
+        const double t_3f2b92 = 2.0*t_e2b649;
+        const double t_84b1f8 = (t_e2b649*t_e2b649);
+        part[2] = (d->rel_23 ? -t_9a2a02/t_e2b649 - t_1d184e*((-t_a6dcb0 - t_a6dcb0)/t_501532/t_3f2b92)/t_84b1f8 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3915 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3423,20 +3356,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2908 = w->line_pump_out_p - w->a24_p;
-        const double t5066 = 3.14159265358979*x->a24_prv_L*q->q_62;
-        const double t5069 = x->a24_prv_L*q->q_62*q->q_63;
-        const double t5070 = q->a24_prv_d - t5069;
-        const double t5079 = sqrt(sqrt(t2908*t2908 + q->q_65));
-        part[0] = (d->rel_24 ? t2908*(q->q_64*(p->a24_prv_Cd*(t5066*(-(q->q_62*q->q_63)) + t5070*(3.14159265358979*q->q_62))))/t5079 : 0.0);
-        const double t5074 = p->a24_prv_Cd*(t5066*t5070)*q->q_64;
-        const double t5075 = t2908*t5074;
-        const double t5078 = sqrt(t2908*t2908 + q->q_65);
-        part[1] = (d->rel_24 ? t5074/t5079 - t5075*((t2908 + t2908)/(2.0*t5078)/(2.0*t5079))/(t5079*t5079) : 0.0);
-        const double t6217 = 2.0*t5078;
-        const double t6218 = 2.0*t5079;
-        const double t6219 = (t5079*t5079);
-        part[2] = (d->rel_24 ? -t5074/t5079 - t5075*((-t2908 - t2908)/t6217/t6218)/t6219 : 0.0);
+        const double t_39bcd8 = w->line_pump_out_p - w->a24_p;
+        const double t_ba54fd = 3.14159265358979*x->a24_prv_L*q->q_66;
+        const double t_8ed018 = x->a24_prv_L*q->q_66*q->q_67;
+        const double t_2abca0 = q->a24_prv_d - t_8ed018;
+        const double t_dedad5 = sqrt(sqrt(t_39bcd8*t_39bcd8 + q->q_69));
+        part[0] = (d->rel_24 ? t_39bcd8*(q->q_68*(p->a24_prv_Cd*(t_ba54fd*(-(q->q_66*q->q_67)) + t_2abca0*(3.14159265358979*q->q_66))))/t_dedad5 : 0.0);
+        const double t_1f08ae = p->a24_prv_Cd*(t_ba54fd*t_2abca0)*q->q_68;
+        const double t_c3ad8b = t_39bcd8*t_1f08ae;
+        const double t_c74ada = sqrt(t_39bcd8*t_39bcd8 + q->q_69);
+        part[1] = (d->rel_24 ? t_1f08ae/t_dedad5 - t_c3ad8b*((t_39bcd8 + t_39bcd8)/(2.0*t_c74ada)/(2.0*t_dedad5))/(t_dedad5*t_dedad5) : 0.0);
+        const double t_323716 = 2.0*t_c74ada;
+        const double t_04caaf = 2.0*t_dedad5;
+        const double t_d31199 = (t_dedad5*t_dedad5);
+        part[2] = (d->rel_24 ? -t_1f08ae/t_dedad5 - t_c3ad8b*((-t_39bcd8 - t_39bcd8)/t_323716/t_04caaf)/t_d31199 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4031 + col] = 0
                 + part[0] * sx[580 + col]
@@ -3469,17 +3402,17 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t798 = x->line_pipe_p + p->line_pipe_pa;
-        const double t5084 = p->line_pipe_R*pow(p->line_pipe_pa/t798, q->q_66);
-        const double t5091 = p->line_pipe_beta0*(1.0 + t5084)/(1.0 + p->line_pipe_beta0*t5084/(p->line_pipe_gamma*t798))/p->line_pipe_V;
-        part[0] = t5091;
-        const double t5083 = pow(p->line_pipe_pa/t798, q->q_66);
-        const double t6251 = p->line_pipe_beta0*(p->line_pipe_R*(-(q->q_66*t5083*(1.0/t798))));
-        const double t5087 = p->line_pipe_beta0*t5084;
-        const double t806 = p->line_pipe_gamma*t798;
-        const double t5089 = 1.0 + t5087/t806;
-        const double t5086 = p->line_pipe_beta0*(1.0 + t5084);
-        part[1] = w->line_pipe_a_q*((t6251/t5089 - t5086*(t6251/t806 - p->line_pipe_gamma*t5087/(t806*t806))/(t5089*t5089))/p->line_pipe_V);
+        const double t_9713a2 = x->line_pipe_p + p->line_pipe_pa;
+        const double t_3b493a = p->line_pipe_R*pow(p->line_pipe_pa/t_9713a2, q->q_70);
+        const double t_b9a9a6 = p->line_pipe_beta0*(1.0 + t_3b493a)/(1.0 + p->line_pipe_beta0*t_3b493a/(p->line_pipe_gamma*t_9713a2))/p->line_pipe_V;
+        part[0] = t_b9a9a6;
+        const double t_3f5200 = pow(p->line_pipe_pa/t_9713a2, q->q_70);
+        const double t_266e9c = p->line_pipe_beta0*(p->line_pipe_R*(-(q->q_70*t_3f5200*(1.0/t_9713a2))));
+        const double t_02ce1f = p->line_pipe_beta0*t_3b493a;
+        const double t_5f9496 = p->line_pipe_gamma*t_9713a2;
+        const double t_16631c = 1.0 + t_02ce1f/t_5f9496;
+        const double t_2472da = p->line_pipe_beta0*(1.0 + t_3b493a);
+        part[1] = w->line_pipe_a_q*((t_266e9c/t_16631c - t_2472da*(t_266e9c/t_5f9496 - p->line_pipe_gamma*t_02ce1f/(t_5f9496*t_5f9496))/(t_16631c*t_16631c))/p->line_pipe_V);
         for (col = 0; col < 29; col++)
             sw[4118 + col] = 0
                 + part[0] * sw[4089 + col]
@@ -3493,7 +3426,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        part[0] = p->a1r_prv_Kf*q->q_67;
+        part[0] = p->a1r_prv_Kf*q->q_71;
         for (col = 0; col < 29; col++)
             sw[4176 + col] = 0
                 + part[0] * sw[4147 + col];
@@ -3507,14 +3440,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t897 = x->a1r_prv_v/p->a1r_prv_v_stop;
-        const double t3130 = (d->rel_26 ? 1.0 + t897 : 0.0);
-        const double t3133 = (d->rel_28 ? 1.0 - t897 : 0.0);
-        part[0] = (d->rel_25 ? t3130*q->q_68 : (d->rel_27 ? t3133*q->q_68 : 0.0));
-        const double t5098 = (x->a1r_prv_L - p->a1r_prv_L_max)*q->q_68;
-        const double t6268 = 1.0/p->a1r_prv_v_stop;
-        const double t5102 = (x->a1r_prv_L + p->a1r_prv_L_max)*q->q_68;
-        part[1] = (d->rel_25 ? t5098*(d->rel_26 ? t6268 : 0.0) : (d->rel_27 ? t5102*(d->rel_28 ? -t6268 : 0.0) : 0.0));
+        const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
+        const double t_ddf944 = (d->rel_26 ? 1.0 + t_e8f8c6 : 0.0);
+        const double t_3e5259 = (d->rel_28 ? 1.0 - t_e8f8c6 : 0.0);
+        part[0] = (d->rel_25 ? t_ddf944*q->q_72 : (d->rel_27 ? t_3e5259*q->q_72 : 0.0));
+        const double t_16bc29 = (x->a1r_prv_L - p->a1r_prv_L_max)*q->q_72;
+        const double t_495767 = 1.0/p->a1r_prv_v_stop;
+        const double t_8395f6 = (x->a1r_prv_L + p->a1r_prv_L_max)*q->q_72;
+        part[1] = (d->rel_25 ? t_16bc29*(d->rel_26 ? t_495767 : 0.0) : (d->rel_27 ? t_8395f6*(d->rel_28 ? -t_495767 : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[4234 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3523,8 +3456,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[10];
         part[0] = 1.0/p->a1r_prv_M;
-        const double t6277 = 1.0/p->a1r_prv_M;
-        part[1] = t6277;
+        const double t_5f14eb = 1.0/p->a1r_prv_M;
+        part[1] = t_5f14eb;
         part[2] = -p->a1r_prv_K/p->a1r_prv_M;
         part[3] = -p->a1r_prv_D/p->a1r_prv_M;
         part[4] = -p->a1r_prv_A/p->a1r_prv_M;
@@ -3538,16 +3471,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t5106 = -3.14159265358979*x->a1r_prv_L*q->q_50;
-        const double t6105 = q->q_50*q->q_51;
-        const double t5018 = x->a1r_prv_L*q->q_50*q->q_51;
-        const double t5107 = q->a1r_prv_d + t5018;
-        const double t5114 = sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_53));
-        part[0] = -(d->rel_29 ? w->a1r_p*(q->q_52*(p->a1r_prv_Cd*(t5106*t6105 + t5107*(-3.14159265358979*q->q_50))))/t5114 : 0.0);
-        const double t5110 = q->q_52*(p->a1r_prv_Cd*(t5106*t5107));
-        const double t5111 = w->a1r_p*t5110;
-        const double t5113 = sqrt(w->a1r_p*w->a1r_p + q->q_53);
-        part[1] = -(d->rel_29 ? t5110/t5114 - t5111*((w->a1r_p + w->a1r_p)/(2.0*t5113)/(2.0*t5114))/(t5114*t5114) : 0.0);
+        const double t_4ef379 = -3.14159265358979*x->a1r_prv_L*q->q_54;
+        const double t_854d8a = q->q_54*q->q_55;
+        const double t_b67957 = x->a1r_prv_L*q->q_54*q->q_55;
+        const double t_d6170d = q->a1r_prv_d + t_b67957;
+        const double t_672192 = sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_57));
+        part[0] = -(d->rel_29 ? w->a1r_p*(q->q_56*(p->a1r_prv_Cd*(t_4ef379*t_854d8a + t_d6170d*(-3.14159265358979*q->q_54))))/t_672192 : 0.0);
+        const double t_2e9469 = q->q_56*(p->a1r_prv_Cd*(t_4ef379*t_d6170d));
+        const double t_037aaa = w->a1r_p*t_2e9469;
+        const double t_03d0a0 = sqrt(w->a1r_p*w->a1r_p + q->q_57);
+        part[1] = -(d->rel_29 ? t_2e9469/t_672192 - t_037aaa*((w->a1r_p + w->a1r_p)/(2.0*t_03d0a0)/(2.0*t_672192))/(t_672192*t_672192) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4292 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3578,14 +3511,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t1040 = tanh(x->a1r_piston_v/p->a1r_piston_v_eps);
-        const double t1032 = x->a1r_piston_v/p->a1r_piston_v_s;
-        const double t1035 = exp(-(t1032*t1032));
-        part[0] = t1040*(p->a1r_piston_k_m + t1035*(p->a1r_piston_k_s - p->a1r_piston_k_m));
-        const double t1022 = w->a1r_piston_Pf*p->a1r_piston_k_m;
-        const double t1030 = w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t1022 - p->a1r_piston_c_m;
-        const double t1037 = t1022 + p->a1r_piston_c_m + t1030*t1035;
-        part[1] = t1037*((1.0 - (t1040*t1040))*(1.0/p->a1r_piston_v_eps)) + t1040*(t1030*(t1035*(-(1.0/p->a1r_piston_v_s*(2.0*t1032)))));
+        const double t_5543b1 = tanh(x->a1r_piston_v/p->a1r_piston_v_eps);
+        const double t_e18bd2 = x->a1r_piston_v/p->a1r_piston_v_s;
+        const double t_8743e6 = exp(-(t_e18bd2*t_e18bd2));
+        part[0] = t_5543b1*(p->a1r_piston_k_m + t_8743e6*(p->a1r_piston_k_s - p->a1r_piston_k_m));
+        const double t_390a5a = w->a1r_piston_Pf*p->a1r_piston_k_m;
+        const double t_151365 = w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t_390a5a - p->a1r_piston_c_m;
+        const double t_7e4c32 = t_390a5a + p->a1r_piston_c_m + t_151365*t_8743e6;
+        part[1] = t_7e4c32*((1.0 - (t_5543b1*t_5543b1))*(1.0/p->a1r_piston_v_eps)) + t_5543b1*(t_151365*(t_8743e6*(-(1.0/p->a1r_piston_v_s*(2.0*t_e18bd2)))));
         for (col = 0; col < 29; col++)
             sw[4408 + col] = 0
                 + part[0] * sw[4379 + col]
@@ -3593,10 +3526,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3143 = (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0);
-        part[0] = (d->rel_31 ? t3143*q->q_70 : 0.0);
-        const double t5119 = x->a1r_piston_x*q->q_70;
-        part[1] = (d->rel_31 ? t5119*(d->rel_32 ? -(1.0/p->a1r_piston_v_seat) : 0.0) : 0.0);
+        const double t_d659fd = (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0);
+        part[0] = (d->rel_31 ? t_d659fd*q->q_74 : 0.0);
+        const double t_a94826 = x->a1r_piston_x*q->q_74;
+        part[1] = (d->rel_31 ? t_a94826*(d->rel_32 ? -(1.0/p->a1r_piston_v_seat) : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4437 + col] = 0
                 + part[0] * sx[203 + col]
@@ -3609,8 +3542,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         part[2] = -p->a1r_piston_K/p->a1r_piston_M;
         part[3] = -p->a1r_piston_D/p->a1r_piston_M;
         part[4] = -1.0/p->a1r_piston_M;
-        const double t6342 = -1.0/p->a1r_piston_M;
-        part[5] = t6342;
+        const double t_cad429 = -1.0/p->a1r_piston_M;
+        part[5] = t_cad429;
         for (col = 0; col < 29; col++)
             sw[4466 + col] = 0
                 + part[0] * sw[4437 + col]
@@ -3622,19 +3555,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t1073 = x->a1r_piston_P + p->a1r_piston_pa;
-        const double t5124 = p->a1r_piston_R*pow(p->a1r_piston_pa/t1073, q->q_71);
-        const double t5131 = p->a1r_piston_beta0*(1.0 + t5124)/(1.0 + p->a1r_piston_beta0*t5124/(p->a1r_piston_gamma*t1073))/p->a1r_piston_V;
-        part[0] = -t5131;
-        part[1] = t5131*(-p->a1r_piston_A);
-        const double t2845 = -w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A;
-        const double t5123 = pow(p->a1r_piston_pa/t1073, q->q_71);
-        const double t6357 = p->a1r_piston_beta0*(p->a1r_piston_R*(-(q->q_71*t5123*(1.0/t1073))));
-        const double t5127 = p->a1r_piston_beta0*t5124;
-        const double t1081 = p->a1r_piston_gamma*t1073;
-        const double t5129 = 1.0 + t5127/t1081;
-        const double t5126 = p->a1r_piston_beta0*(1.0 + t5124);
-        part[2] = t2845*((t6357/t5129 - t5126*(t6357/t1081 - p->a1r_piston_gamma*t5127/(t1081*t1081))/(t5129*t5129))/p->a1r_piston_V);
+        const double t_c2dd11 = x->a1r_piston_P + p->a1r_piston_pa;
+        const double t_d0a961 = p->a1r_piston_R*pow(p->a1r_piston_pa/t_c2dd11, q->q_75);
+        const double t_8cfecf = p->a1r_piston_beta0*(1.0 + t_d0a961)/(1.0 + p->a1r_piston_beta0*t_d0a961/(p->a1r_piston_gamma*t_c2dd11))/p->a1r_piston_V;
+        part[0] = -t_8cfecf;
+        part[1] = t_8cfecf*(-p->a1r_piston_A);
+        const double t_19dc13 = -w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A;
+        const double t_f7c420 = pow(p->a1r_piston_pa/t_c2dd11, q->q_75);
+        const double t_5471d2 = p->a1r_piston_beta0*(p->a1r_piston_R*(-(q->q_75*t_f7c420*(1.0/t_c2dd11))));
+        const double t_da3541 = p->a1r_piston_beta0*t_d0a961;
+        const double t_087ca1 = p->a1r_piston_gamma*t_c2dd11;
+        const double t_850f41 = 1.0 + t_da3541/t_087ca1;
+        const double t_cd55d0 = p->a1r_piston_beta0*(1.0 + t_d0a961);
+        part[2] = t_19dc13*((t_5471d2/t_850f41 - t_cd55d0*(t_5471d2/t_087ca1 - p->a1r_piston_gamma*t_da3541/(t_087ca1*t_087ca1))/(t_850f41*t_850f41))/p->a1r_piston_V);
         for (col = 0; col < 29; col++)
             sw[4495 + col] = 0
                 + part[0] * sw[4321 + col]
@@ -3649,7 +3582,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        part[0] = p->a123_prv_Kf*q->q_73;
+        part[0] = p->a123_prv_Kf*q->q_77;
         for (col = 0; col < 29; col++)
             sw[4582 + col] = 0
                 + part[0] * sw[4553 + col];
@@ -3663,14 +3596,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t1270 = x->a123_prv_v/p->a123_prv_v_stop;
-        const double t3147 = (d->rel_34 ? 1.0 + t1270 : 0.0);
-        const double t3150 = (d->rel_36 ? 1.0 - t1270 : 0.0);
-        part[0] = (d->rel_33 ? t3147*q->q_74 : (d->rel_35 ? t3150*q->q_74 : 0.0));
-        const double t5140 = (x->a123_prv_L - p->a123_prv_L_max)*q->q_74;
-        const double t6374 = 1.0/p->a123_prv_v_stop;
-        const double t5144 = (x->a123_prv_L + p->a123_prv_L_max)*q->q_74;
-        part[1] = (d->rel_33 ? t5140*(d->rel_34 ? t6374 : 0.0) : (d->rel_35 ? t5144*(d->rel_36 ? -t6374 : 0.0) : 0.0));
+        const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
+        const double t_508939 = (d->rel_34 ? 1.0 + t_454850 : 0.0);
+        const double t_0535e6 = (d->rel_36 ? 1.0 - t_454850 : 0.0);
+        part[0] = (d->rel_33 ? t_508939*q->q_78 : (d->rel_35 ? t_0535e6*q->q_78 : 0.0));
+        const double t_af8433 = (x->a123_prv_L - p->a123_prv_L_max)*q->q_78;
+        const double t_d1f5d5 = 1.0/p->a123_prv_v_stop;
+        const double t_e16560 = (x->a123_prv_L + p->a123_prv_L_max)*q->q_78;
+        part[1] = (d->rel_33 ? t_af8433*(d->rel_34 ? t_d1f5d5 : 0.0) : (d->rel_35 ? t_e16560*(d->rel_36 ? -t_d1f5d5 : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[4640 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3679,8 +3612,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[10];
         part[0] = 1.0/p->a123_prv_M;
-        const double t6383 = 1.0/p->a123_prv_M;
-        part[1] = t6383;
+        const double t_e7084e = 1.0/p->a123_prv_M;
+        part[1] = t_e7084e;
         part[2] = -p->a123_prv_K/p->a123_prv_M;
         part[3] = -p->a123_prv_D/p->a123_prv_M;
         part[4] = -p->a123_prv_A/p->a123_prv_M;
@@ -3694,16 +3627,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t5148 = -3.14159265358979*x->a123_prv_L*q->q_54;
-        const double t6141 = q->q_54*q->q_55;
-        const double t5035 = x->a123_prv_L*q->q_54*q->q_55;
-        const double t5149 = q->a123_prv_d + t5035;
-        const double t5156 = sqrt(sqrt(w->a123_p*w->a123_p + q->q_57));
-        part[0] = -(d->rel_37 ? w->a123_p*(q->q_56*(p->a123_prv_Cd*(t5148*t6141 + t5149*(-3.14159265358979*q->q_54))))/t5156 : 0.0);
-        const double t5152 = q->q_56*(p->a123_prv_Cd*(t5148*t5149));
-        const double t5153 = w->a123_p*t5152;
-        const double t5155 = sqrt(w->a123_p*w->a123_p + q->q_57);
-        part[1] = -(d->rel_37 ? t5152/t5156 - t5153*((w->a123_p + w->a123_p)/(2.0*t5155)/(2.0*t5156))/(t5156*t5156) : 0.0);
+        const double t_9fce06 = -3.14159265358979*x->a123_prv_L*q->q_58;
+        const double t_289797 = q->q_58*q->q_59;
+        const double t_83ef13 = x->a123_prv_L*q->q_58*q->q_59;
+        const double t_2f3899 = q->a123_prv_d + t_83ef13;
+        const double t_55dad4 = sqrt(sqrt(w->a123_p*w->a123_p + q->q_61));
+        part[0] = -(d->rel_37 ? w->a123_p*(q->q_60*(p->a123_prv_Cd*(t_9fce06*t_289797 + t_2f3899*(-3.14159265358979*q->q_58))))/t_55dad4 : 0.0);
+        const double t_a88d1a = q->q_60*(p->a123_prv_Cd*(t_9fce06*t_2f3899));
+        const double t_8d6688 = w->a123_p*t_a88d1a;
+        const double t_2d0f2d = sqrt(w->a123_p*w->a123_p + q->q_61);
+        part[1] = -(d->rel_37 ? t_a88d1a/t_55dad4 - t_8d6688*((w->a123_p + w->a123_p)/(2.0*t_2d0f2d)/(2.0*t_55dad4))/(t_55dad4*t_55dad4) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4698 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3734,14 +3667,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t1396 = tanh(x->a123_piston_v/p->a123_piston_v_eps);
-        const double t1388 = x->a123_piston_v/p->a123_piston_v_s;
-        const double t1391 = exp(-(t1388*t1388));
-        part[0] = t1396*(p->a123_piston_k_m + t1391*(p->a123_piston_k_s - p->a123_piston_k_m));
-        const double t1378 = w->a123_piston_Pf*p->a123_piston_k_m;
-        const double t1386 = w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t1378 - p->a123_piston_c_m;
-        const double t1393 = t1378 + p->a123_piston_c_m + t1386*t1391;
-        part[1] = t1393*((1.0 - (t1396*t1396))*(1.0/p->a123_piston_v_eps)) + t1396*(t1386*(t1391*(-(1.0/p->a123_piston_v_s*(2.0*t1388)))));
+        const double t_ce2891 = tanh(x->a123_piston_v/p->a123_piston_v_eps);
+        const double t_9d830d = x->a123_piston_v/p->a123_piston_v_s;
+        const double t_8415cc = exp(-(t_9d830d*t_9d830d));
+        part[0] = t_ce2891*(p->a123_piston_k_m + t_8415cc*(p->a123_piston_k_s - p->a123_piston_k_m));
+        const double t_174f7b = w->a123_piston_Pf*p->a123_piston_k_m;
+        const double t_e3711b = w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t_174f7b - p->a123_piston_c_m;
+        const double t_26e04d = t_174f7b + p->a123_piston_c_m + t_e3711b*t_8415cc;
+        part[1] = t_26e04d*((1.0 - (t_ce2891*t_ce2891))*(1.0/p->a123_piston_v_eps)) + t_ce2891*(t_e3711b*(t_8415cc*(-(1.0/p->a123_piston_v_s*(2.0*t_9d830d)))));
         for (col = 0; col < 29; col++)
             sw[4814 + col] = 0
                 + part[0] * sw[4785 + col]
@@ -3749,10 +3682,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3160 = (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0);
-        part[0] = (d->rel_39 ? t3160*q->q_76 : 0.0);
-        const double t5161 = x->a123_piston_x*q->q_76;
-        part[1] = (d->rel_39 ? t5161*(d->rel_40 ? -(1.0/p->a123_piston_v_seat) : 0.0) : 0.0);
+        const double t_b23572 = (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0);
+        part[0] = (d->rel_39 ? t_b23572*q->q_80 : 0.0);
+        const double t_acbfa8 = x->a123_piston_x*q->q_80;
+        part[1] = (d->rel_39 ? t_acbfa8*(d->rel_40 ? -(1.0/p->a123_piston_v_seat) : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4843 + col] = 0
                 + part[0] * sx[348 + col]
@@ -3765,8 +3698,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         part[2] = -p->a123_piston_K/p->a123_piston_M;
         part[3] = -p->a123_piston_D/p->a123_piston_M;
         part[4] = -1.0/p->a123_piston_M;
-        const double t6448 = -1.0/p->a123_piston_M;
-        part[5] = t6448;
+        const double t_c2f7b6 = -1.0/p->a123_piston_M;
+        part[5] = t_c2f7b6;
         for (col = 0; col < 29; col++)
             sw[4872 + col] = 0
                 + part[0] * sw[4843 + col]
@@ -3778,19 +3711,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t1429 = x->a123_piston_P + p->a123_piston_pa;
-        const double t5166 = p->a123_piston_R*pow(p->a123_piston_pa/t1429, q->q_77);
-        const double t5173 = p->a123_piston_beta0*(1.0 + t5166)/(1.0 + p->a123_piston_beta0*t5166/(p->a123_piston_gamma*t1429))/p->a123_piston_V;
-        part[0] = -t5173;
-        part[1] = t5173*(-p->a123_piston_A);
-        const double t2874 = -w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A;
-        const double t5165 = pow(p->a123_piston_pa/t1429, q->q_77);
-        const double t6463 = p->a123_piston_beta0*(p->a123_piston_R*(-(q->q_77*t5165*(1.0/t1429))));
-        const double t5169 = p->a123_piston_beta0*t5166;
-        const double t1437 = p->a123_piston_gamma*t1429;
-        const double t5171 = 1.0 + t5169/t1437;
-        const double t5168 = p->a123_piston_beta0*(1.0 + t5166);
-        part[2] = t2874*((t6463/t5171 - t5168*(t6463/t1437 - p->a123_piston_gamma*t5169/(t1437*t1437))/(t5171*t5171))/p->a123_piston_V);
+        const double t_2c3b49 = x->a123_piston_P + p->a123_piston_pa;
+        const double t_63d785 = p->a123_piston_R*pow(p->a123_piston_pa/t_2c3b49, q->q_81);
+        const double t_a6039a = p->a123_piston_beta0*(1.0 + t_63d785)/(1.0 + p->a123_piston_beta0*t_63d785/(p->a123_piston_gamma*t_2c3b49))/p->a123_piston_V;
+        part[0] = -t_a6039a;
+        part[1] = t_a6039a*(-p->a123_piston_A);
+        const double t_19a4da = -w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A;
+        const double t_f61e27 = pow(p->a123_piston_pa/t_2c3b49, q->q_81);
+        const double t_6f9b9e = p->a123_piston_beta0*(p->a123_piston_R*(-(q->q_81*t_f61e27*(1.0/t_2c3b49))));
+        const double t_94cd2c = p->a123_piston_beta0*t_63d785;
+        const double t_0dc195 = p->a123_piston_gamma*t_2c3b49;
+        const double t_7a6697 = 1.0 + t_94cd2c/t_0dc195;
+        const double t_4793c3 = p->a123_piston_beta0*(1.0 + t_63d785);
+        part[2] = t_19a4da*((t_6f9b9e/t_7a6697 - t_4793c3*(t_6f9b9e/t_0dc195 - p->a123_piston_gamma*t_94cd2c/(t_0dc195*t_0dc195))/(t_7a6697*t_7a6697))/p->a123_piston_V);
         for (col = 0; col < 29; col++)
             sw[4901 + col] = 0
                 + part[0] * sw[4727 + col]
@@ -3805,7 +3738,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        part[0] = p->a34_prv_Kf*q->q_79;
+        part[0] = p->a34_prv_Kf*q->q_83;
         for (col = 0; col < 29; col++)
             sw[4988 + col] = 0
                 + part[0] * sw[4959 + col];
@@ -3819,14 +3752,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t1616 = x->a34_prv_v/p->a34_prv_v_stop;
-        const double t3164 = (d->rel_42 ? 1.0 + t1616 : 0.0);
-        const double t3167 = (d->rel_44 ? 1.0 - t1616 : 0.0);
-        part[0] = (d->rel_41 ? t3164*q->q_80 : (d->rel_43 ? t3167*q->q_80 : 0.0));
-        const double t5182 = (x->a34_prv_L - p->a34_prv_L_max)*q->q_80;
-        const double t6480 = 1.0/p->a34_prv_v_stop;
-        const double t5186 = (x->a34_prv_L + p->a34_prv_L_max)*q->q_80;
-        part[1] = (d->rel_41 ? t5182*(d->rel_42 ? t6480 : 0.0) : (d->rel_43 ? t5186*(d->rel_44 ? -t6480 : 0.0) : 0.0));
+        const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
+        const double t_8cf9ad = (d->rel_42 ? 1.0 + t_4004cc : 0.0);
+        const double t_db82b6 = (d->rel_44 ? 1.0 - t_4004cc : 0.0);
+        part[0] = (d->rel_41 ? t_8cf9ad*q->q_84 : (d->rel_43 ? t_db82b6*q->q_84 : 0.0));
+        const double t_63bd74 = (x->a34_prv_L - p->a34_prv_L_max)*q->q_84;
+        const double t_0f989a = 1.0/p->a34_prv_v_stop;
+        const double t_6639aa = (x->a34_prv_L + p->a34_prv_L_max)*q->q_84;
+        part[1] = (d->rel_41 ? t_63bd74*(d->rel_42 ? t_0f989a : 0.0) : (d->rel_43 ? t_6639aa*(d->rel_44 ? -t_0f989a : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[5046 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3835,8 +3768,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[10];
         part[0] = 1.0/p->a34_prv_M;
-        const double t6489 = 1.0/p->a34_prv_M;
-        part[1] = t6489;
+        const double t_62702c = 1.0/p->a34_prv_M;
+        part[1] = t_62702c;
         part[2] = -p->a34_prv_K/p->a34_prv_M;
         part[3] = -p->a34_prv_D/p->a34_prv_M;
         part[4] = -p->a34_prv_A/p->a34_prv_M;
@@ -3850,16 +3783,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t5190 = -3.14159265358979*x->a34_prv_L*q->q_58;
-        const double t6176 = q->q_58*q->q_59;
-        const double t5052 = x->a34_prv_L*q->q_58*q->q_59;
-        const double t5191 = q->a34_prv_d + t5052;
-        const double t5198 = sqrt(sqrt(w->a34_p*w->a34_p + q->q_61));
-        part[0] = -(d->rel_45 ? w->a34_p*(q->q_60*(p->a34_prv_Cd*(t5190*t6176 + t5191*(-3.14159265358979*q->q_58))))/t5198 : 0.0);
-        const double t5194 = q->q_60*(p->a34_prv_Cd*(t5190*t5191));
-        const double t5195 = w->a34_p*t5194;
-        const double t5197 = sqrt(w->a34_p*w->a34_p + q->q_61);
-        part[1] = -(d->rel_45 ? t5194/t5198 - t5195*((w->a34_p + w->a34_p)/(2.0*t5197)/(2.0*t5198))/(t5198*t5198) : 0.0);
+        const double t_97787a = -3.14159265358979*x->a34_prv_L*q->q_62;
+        const double t_a95cf1 = q->q_62*q->q_63;
+        const double t_64de81 = x->a34_prv_L*q->q_62*q->q_63;
+        const double t_33d95c = q->a34_prv_d + t_64de81;
+        const double t_9414a1 = sqrt(sqrt(w->a34_p*w->a34_p + q->q_65));
+        part[0] = -(d->rel_45 ? w->a34_p*(q->q_64*(p->a34_prv_Cd*(t_97787a*t_a95cf1 + t_33d95c*(-3.14159265358979*q->q_62))))/t_9414a1 : 0.0);
+        const double t_95bdb3 = q->q_64*(p->a34_prv_Cd*(t_97787a*t_33d95c));
+        const double t_92e36c = w->a34_p*t_95bdb3;
+        const double t_1983fa = sqrt(w->a34_p*w->a34_p + q->q_65);
+        part[1] = -(d->rel_45 ? t_95bdb3/t_9414a1 - t_92e36c*((w->a34_p + w->a34_p)/(2.0*t_1983fa)/(2.0*t_9414a1))/(t_9414a1*t_9414a1) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5104 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3890,14 +3823,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t1742 = tanh(x->a34_piston_v/p->a34_piston_v_eps);
-        const double t1734 = x->a34_piston_v/p->a34_piston_v_s;
-        const double t1737 = exp(-(t1734*t1734));
-        part[0] = t1742*(p->a34_piston_k_m + t1737*(p->a34_piston_k_s - p->a34_piston_k_m));
-        const double t1724 = w->a34_piston_Pf*p->a34_piston_k_m;
-        const double t1732 = w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t1724 - p->a34_piston_c_m;
-        const double t1739 = t1724 + p->a34_piston_c_m + t1732*t1737;
-        part[1] = t1739*((1.0 - (t1742*t1742))*(1.0/p->a34_piston_v_eps)) + t1742*(t1732*(t1737*(-(1.0/p->a34_piston_v_s*(2.0*t1734)))));
+        const double t_0f3abe = tanh(x->a34_piston_v/p->a34_piston_v_eps);
+        const double t_515770 = x->a34_piston_v/p->a34_piston_v_s;
+        const double t_746992 = exp(-(t_515770*t_515770));
+        part[0] = t_0f3abe*(p->a34_piston_k_m + t_746992*(p->a34_piston_k_s - p->a34_piston_k_m));
+        const double t_d32e82 = w->a34_piston_Pf*p->a34_piston_k_m;
+        const double t_078e91 = w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t_d32e82 - p->a34_piston_c_m;
+        const double t_ce8f25 = t_d32e82 + p->a34_piston_c_m + t_078e91*t_746992;
+        part[1] = t_ce8f25*((1.0 - (t_0f3abe*t_0f3abe))*(1.0/p->a34_piston_v_eps)) + t_0f3abe*(t_078e91*(t_746992*(-(1.0/p->a34_piston_v_s*(2.0*t_515770)))));
         for (col = 0; col < 29; col++)
             sw[5220 + col] = 0
                 + part[0] * sw[5191 + col]
@@ -3905,10 +3838,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3177 = (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0);
-        part[0] = (d->rel_47 ? t3177*q->q_82 : 0.0);
-        const double t5203 = x->a34_piston_x*q->q_82;
-        part[1] = (d->rel_47 ? t5203*(d->rel_48 ? -(1.0/p->a34_piston_v_seat) : 0.0) : 0.0);
+        const double t_a4f0ad = (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0);
+        part[0] = (d->rel_47 ? t_a4f0ad*q->q_86 : 0.0);
+        const double t_bf5fd2 = x->a34_piston_x*q->q_86;
+        part[1] = (d->rel_47 ? t_bf5fd2*(d->rel_48 ? -(1.0/p->a34_piston_v_seat) : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5249 + col] = 0
                 + part[0] * sx[493 + col]
@@ -3921,8 +3854,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         part[2] = -p->a34_piston_K/p->a34_piston_M;
         part[3] = -p->a34_piston_D/p->a34_piston_M;
         part[4] = -1.0/p->a34_piston_M;
-        const double t6554 = -1.0/p->a34_piston_M;
-        part[5] = t6554;
+        const double t_9b24d8 = -1.0/p->a34_piston_M;
+        part[5] = t_9b24d8;
         for (col = 0; col < 29; col++)
             sw[5278 + col] = 0
                 + part[0] * sw[5249 + col]
@@ -3934,19 +3867,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t1775 = x->a34_piston_P + p->a34_piston_pa;
-        const double t5208 = p->a34_piston_R*pow(p->a34_piston_pa/t1775, q->q_83);
-        const double t5215 = p->a34_piston_beta0*(1.0 + t5208)/(1.0 + p->a34_piston_beta0*t5208/(p->a34_piston_gamma*t1775))/p->a34_piston_V;
-        part[0] = -t5215;
-        part[1] = t5215*(-p->a34_piston_A);
-        const double t2903 = -w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A;
-        const double t5207 = pow(p->a34_piston_pa/t1775, q->q_83);
-        const double t6569 = p->a34_piston_beta0*(p->a34_piston_R*(-(q->q_83*t5207*(1.0/t1775))));
-        const double t5211 = p->a34_piston_beta0*t5208;
-        const double t1783 = p->a34_piston_gamma*t1775;
-        const double t5213 = 1.0 + t5211/t1783;
-        const double t5210 = p->a34_piston_beta0*(1.0 + t5208);
-        part[2] = t2903*((t6569/t5213 - t5210*(t6569/t1783 - p->a34_piston_gamma*t5211/(t1783*t1783))/(t5213*t5213))/p->a34_piston_V);
+        const double t_7a73bb = x->a34_piston_P + p->a34_piston_pa;
+        const double t_070a6c = p->a34_piston_R*pow(p->a34_piston_pa/t_7a73bb, q->q_87);
+        const double t_36b4b7 = p->a34_piston_beta0*(1.0 + t_070a6c)/(1.0 + p->a34_piston_beta0*t_070a6c/(p->a34_piston_gamma*t_7a73bb))/p->a34_piston_V;
+        part[0] = -t_36b4b7;
+        part[1] = t_36b4b7*(-p->a34_piston_A);
+        const double t_63879d = -w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A;
+        const double t_bf0aa7 = pow(p->a34_piston_pa/t_7a73bb, q->q_87);
+        const double t_3e9304 = p->a34_piston_beta0*(p->a34_piston_R*(-(q->q_87*t_bf0aa7*(1.0/t_7a73bb))));
+        const double t_e67220 = p->a34_piston_beta0*t_070a6c;
+        const double t_19292d = p->a34_piston_gamma*t_7a73bb;
+        const double t_aa546c = 1.0 + t_e67220/t_19292d;
+        const double t_2a909c = p->a34_piston_beta0*(1.0 + t_070a6c);
+        part[2] = t_63879d*((t_3e9304/t_aa546c - t_2a909c*(t_3e9304/t_19292d - p->a34_piston_gamma*t_e67220/(t_19292d*t_19292d))/(t_aa546c*t_aa546c))/p->a34_piston_V);
         for (col = 0; col < 29; col++)
             sw[5307 + col] = 0
                 + part[0] * sw[5133 + col]
@@ -3961,7 +3894,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        part[0] = p->a24_prv_Kf*q->q_85;
+        part[0] = p->a24_prv_Kf*q->q_89;
         for (col = 0; col < 29; col++)
             sw[5394 + col] = 0
                 + part[0] * sw[5365 + col];
@@ -3975,14 +3908,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t1961 = x->a24_prv_v/p->a24_prv_v_stop;
-        const double t3181 = (d->rel_50 ? 1.0 + t1961 : 0.0);
-        const double t3184 = (d->rel_52 ? 1.0 - t1961 : 0.0);
-        part[0] = (d->rel_49 ? t3181*q->q_86 : (d->rel_51 ? t3184*q->q_86 : 0.0));
-        const double t5224 = (x->a24_prv_L - p->a24_prv_L_max)*q->q_86;
-        const double t6586 = 1.0/p->a24_prv_v_stop;
-        const double t5228 = (x->a24_prv_L + p->a24_prv_L_max)*q->q_86;
-        part[1] = (d->rel_49 ? t5224*(d->rel_50 ? t6586 : 0.0) : (d->rel_51 ? t5228*(d->rel_52 ? -t6586 : 0.0) : 0.0));
+        const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
+        const double t_5a8155 = (d->rel_50 ? 1.0 + t_8f2ff3 : 0.0);
+        const double t_728406 = (d->rel_52 ? 1.0 - t_8f2ff3 : 0.0);
+        part[0] = (d->rel_49 ? t_5a8155*q->q_90 : (d->rel_51 ? t_728406*q->q_90 : 0.0));
+        const double t_7e19cf = (x->a24_prv_L - p->a24_prv_L_max)*q->q_90;
+        const double t_002222 = 1.0/p->a24_prv_v_stop;
+        const double t_e0dc23 = (x->a24_prv_L + p->a24_prv_L_max)*q->q_90;
+        part[1] = (d->rel_49 ? t_7e19cf*(d->rel_50 ? t_002222 : 0.0) : (d->rel_51 ? t_e0dc23*(d->rel_52 ? -t_002222 : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[5452 + col] = 0
                 + part[0] * sx[580 + col]
@@ -3991,8 +3924,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[10];
         part[0] = 1.0/p->a24_prv_M;
-        const double t6595 = 1.0/p->a24_prv_M;
-        part[1] = t6595;
+        const double t_836b98 = 1.0/p->a24_prv_M;
+        part[1] = t_836b98;
         part[2] = -p->a24_prv_K/p->a24_prv_M;
         part[3] = -p->a24_prv_D/p->a24_prv_M;
         part[4] = -p->a24_prv_A/p->a24_prv_M;
@@ -4006,16 +3939,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t5232 = -3.14159265358979*x->a24_prv_L*q->q_62;
-        const double t6208 = q->q_62*q->q_63;
-        const double t5069 = x->a24_prv_L*q->q_62*q->q_63;
-        const double t5233 = q->a24_prv_d + t5069;
-        const double t5240 = sqrt(sqrt(w->a24_p*w->a24_p + q->q_65));
-        part[0] = -(d->rel_53 ? w->a24_p*(q->q_64*(p->a24_prv_Cd*(t5232*t6208 + t5233*(-3.14159265358979*q->q_62))))/t5240 : 0.0);
-        const double t5236 = q->q_64*(p->a24_prv_Cd*(t5232*t5233));
-        const double t5237 = w->a24_p*t5236;
-        const double t5239 = sqrt(w->a24_p*w->a24_p + q->q_65);
-        part[1] = -(d->rel_53 ? t5236/t5240 - t5237*((w->a24_p + w->a24_p)/(2.0*t5239)/(2.0*t5240))/(t5240*t5240) : 0.0);
+        const double t_ba5531 = -3.14159265358979*x->a24_prv_L*q->q_66;
+        const double t_d381b8 = q->q_66*q->q_67;
+        const double t_8ed018 = x->a24_prv_L*q->q_66*q->q_67;
+        const double t_6465fd = q->a24_prv_d + t_8ed018;
+        const double t_36f63f = sqrt(sqrt(w->a24_p*w->a24_p + q->q_69));
+        part[0] = -(d->rel_53 ? w->a24_p*(q->q_68*(p->a24_prv_Cd*(t_ba5531*t_d381b8 + t_6465fd*(-3.14159265358979*q->q_66))))/t_36f63f : 0.0);
+        const double t_d95b53 = q->q_68*(p->a24_prv_Cd*(t_ba5531*t_6465fd));
+        const double t_a7d0c3 = w->a24_p*t_d95b53;
+        const double t_975888 = sqrt(w->a24_p*w->a24_p + q->q_69);
+        part[1] = -(d->rel_53 ? t_d95b53/t_36f63f - t_a7d0c3*((w->a24_p + w->a24_p)/(2.0*t_975888)/(2.0*t_36f63f))/(t_36f63f*t_36f63f) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5510 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4046,14 +3979,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t2087 = tanh(x->a24_piston_v/p->a24_piston_v_eps);
-        const double t2079 = x->a24_piston_v/p->a24_piston_v_s;
-        const double t2082 = exp(-(t2079*t2079));
-        part[0] = t2087*(p->a24_piston_k_m + t2082*(p->a24_piston_k_s - p->a24_piston_k_m));
-        const double t2069 = w->a24_piston_Pf*p->a24_piston_k_m;
-        const double t2077 = w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t2069 - p->a24_piston_c_m;
-        const double t2084 = t2069 + p->a24_piston_c_m + t2077*t2082;
-        part[1] = t2084*((1.0 - (t2087*t2087))*(1.0/p->a24_piston_v_eps)) + t2087*(t2077*(t2082*(-(1.0/p->a24_piston_v_s*(2.0*t2079)))));
+        const double t_4295a6 = tanh(x->a24_piston_v/p->a24_piston_v_eps);
+        const double t_9e8132 = x->a24_piston_v/p->a24_piston_v_s;
+        const double t_9705c5 = exp(-(t_9e8132*t_9e8132));
+        part[0] = t_4295a6*(p->a24_piston_k_m + t_9705c5*(p->a24_piston_k_s - p->a24_piston_k_m));
+        const double t_bac41f = w->a24_piston_Pf*p->a24_piston_k_m;
+        const double t_579302 = w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t_bac41f - p->a24_piston_c_m;
+        const double t_91609f = t_bac41f + p->a24_piston_c_m + t_579302*t_9705c5;
+        part[1] = t_91609f*((1.0 - (t_4295a6*t_4295a6))*(1.0/p->a24_piston_v_eps)) + t_4295a6*(t_579302*(t_9705c5*(-(1.0/p->a24_piston_v_s*(2.0*t_9e8132)))));
         for (col = 0; col < 29; col++)
             sw[5626 + col] = 0
                 + part[0] * sw[5597 + col]
@@ -4061,10 +3994,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3194 = (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0);
-        part[0] = (d->rel_55 ? t3194*q->q_88 : 0.0);
-        const double t5245 = x->a24_piston_x*q->q_88;
-        part[1] = (d->rel_55 ? t5245*(d->rel_56 ? -(1.0/p->a24_piston_v_seat) : 0.0) : 0.0);
+        const double t_dc35f2 = (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0);
+        part[0] = (d->rel_55 ? t_dc35f2*q->q_92 : 0.0);
+        const double t_a65020 = x->a24_piston_x*q->q_92;
+        part[1] = (d->rel_55 ? t_a65020*(d->rel_56 ? -(1.0/p->a24_piston_v_seat) : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5655 + col] = 0
                 + part[0] * sx[638 + col]
@@ -4077,8 +4010,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         part[2] = -p->a24_piston_K/p->a24_piston_M;
         part[3] = -p->a24_piston_D/p->a24_piston_M;
         part[4] = -1.0/p->a24_piston_M;
-        const double t6660 = -1.0/p->a24_piston_M;
-        part[5] = t6660;
+        const double t_e7c8ff = -1.0/p->a24_piston_M;
+        part[5] = t_e7c8ff;
         for (col = 0; col < 29; col++)
             sw[5684 + col] = 0
                 + part[0] * sw[5655 + col]
@@ -4090,19 +4023,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t2120 = x->a24_piston_P + p->a24_piston_pa;
-        const double t5250 = p->a24_piston_R*pow(p->a24_piston_pa/t2120, q->q_89);
-        const double t5257 = p->a24_piston_beta0*(1.0 + t5250)/(1.0 + p->a24_piston_beta0*t5250/(p->a24_piston_gamma*t2120))/p->a24_piston_V;
-        part[0] = -t5257;
-        part[1] = t5257*(-p->a24_piston_A);
-        const double t2932 = -w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A;
-        const double t5249 = pow(p->a24_piston_pa/t2120, q->q_89);
-        const double t6675 = p->a24_piston_beta0*(p->a24_piston_R*(-(q->q_89*t5249*(1.0/t2120))));
-        const double t5253 = p->a24_piston_beta0*t5250;
-        const double t2128 = p->a24_piston_gamma*t2120;
-        const double t5255 = 1.0 + t5253/t2128;
-        const double t5252 = p->a24_piston_beta0*(1.0 + t5250);
-        part[2] = t2932*((t6675/t5255 - t5252*(t6675/t2128 - p->a24_piston_gamma*t5253/(t2128*t2128))/(t5255*t5255))/p->a24_piston_V);
+        const double t_fe4a45 = x->a24_piston_P + p->a24_piston_pa;
+        const double t_afee45 = p->a24_piston_R*pow(p->a24_piston_pa/t_fe4a45, q->q_93);
+        const double t_3d25be = p->a24_piston_beta0*(1.0 + t_afee45)/(1.0 + p->a24_piston_beta0*t_afee45/(p->a24_piston_gamma*t_fe4a45))/p->a24_piston_V;
+        part[0] = -t_3d25be;
+        part[1] = t_3d25be*(-p->a24_piston_A);
+        const double t_e26e8c = -w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A;
+        const double t_8a6e56 = pow(p->a24_piston_pa/t_fe4a45, q->q_93);
+        const double t_f474f2 = p->a24_piston_beta0*(p->a24_piston_R*(-(q->q_93*t_8a6e56*(1.0/t_fe4a45))));
+        const double t_1f93f0 = p->a24_piston_beta0*t_afee45;
+        const double t_84a5e2 = p->a24_piston_gamma*t_fe4a45;
+        const double t_8e0838 = 1.0 + t_1f93f0/t_84a5e2;
+        const double t_bb1483 = p->a24_piston_beta0*(1.0 + t_afee45);
+        part[2] = t_e26e8c*((t_f474f2/t_8e0838 - t_bb1483*(t_f474f2/t_84a5e2 - p->a24_piston_gamma*t_1f93f0/(t_84a5e2*t_84a5e2))/(t_8e0838*t_8e0838))/p->a24_piston_V);
         for (col = 0; col < 29; col++)
             sw[5713 + col] = 0
                 + part[0] * sw[5539 + col]
@@ -4174,23 +4107,23 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
 {
     AT4_vars wv, *w = &wv;
     AT4_solve_core(t, x, d, wk, u, p, q, w);
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    g[0] = t1402;
-    const double t1411 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
-    g[1] = t1411;
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    g[0] = t_7127f6;
+    const double t_c9f9ca = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
+    g[1] = t_c9f9ca;
     g[2] = w->veh_v;
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    g[3] = t2093;
-    const double t2102 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
-    g[4] = t2102;
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    g[5] = t1046;
-    const double t1055 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
-    g[6] = t1055;
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    g[7] = t1748;
-    const double t1757 = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
-    g[8] = t1757;
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    g[3] = t_0f5474;
+    const double t_6ae30a = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
+    g[4] = t_6ae30a;
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    g[5] = t_f857d9;
+    const double t_2b6ad1 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
+    g[6] = t_2b6ad1;
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    g[7] = t_2bb1a0;
+    const double t_37ebfd = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
+    g[8] = t_37ebfd;
     g[9] = w->eng_flange_w - p->tc_w_min;
     g[10] = w->tc_sr - q->q_33;
     g[11] = w->tc_sr - q->q_34;
@@ -4202,108 +4135,108 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
     g[17] = w->c34_w_rel;
     g[18] = w->c123_F;
     g[19] = w->c123_w_rel;
-    const double t4312 = w->line_pump_out_p - q->line_relief_p_crack;
-    g[20] = t4312;
+    const double t_188723 = w->line_pump_out_p - q->line_relief_p_crack;
+    g[20] = t_188723;
     g[21] = x->a1r_prv_L;
     g[22] = x->a123_prv_L;
     g[23] = x->a34_prv_L;
     g[24] = x->a24_prv_L;
-    const double t894 = x->a1r_prv_L - p->a1r_prv_L_max;
-    g[25] = t894;
-    const double t897 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    const double t898 = 1.0 + t897;
-    g[26] = t898;
-    g[27] = x->a1r_prv_L - q->q_69;
-    const double t905 = 1.0 - t897;
-    g[28] = t905;
+    const double t_e14143 = x->a1r_prv_L - p->a1r_prv_L_max;
+    g[25] = t_e14143;
+    const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    const double t_4deaa2 = 1.0 + t_e8f8c6;
+    g[26] = t_4deaa2;
+    g[27] = x->a1r_prv_L - q->q_73;
+    const double t_59feff = 1.0 - t_e8f8c6;
+    g[28] = t_59feff;
     g[29] = x->a1r_prv_L;
-    const double t1003 = x->a1r_piston_P + p->a1r_piston_P_c;
-    g[30] = t1003;
+    const double t_de6b70 = x->a1r_piston_P + p->a1r_piston_P_c;
+    g[30] = t_de6b70;
     g[31] = x->a1r_piston_x;
-    const double t1064 = 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat;
-    g[32] = t1064;
-    const double t1267 = x->a123_prv_L - p->a123_prv_L_max;
-    g[33] = t1267;
-    const double t1270 = x->a123_prv_v/p->a123_prv_v_stop;
-    const double t1271 = 1.0 + t1270;
-    g[34] = t1271;
-    g[35] = x->a123_prv_L - q->q_75;
-    const double t1278 = 1.0 - t1270;
-    g[36] = t1278;
+    const double t_3e67c3 = 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat;
+    g[32] = t_3e67c3;
+    const double t_c23ebe = x->a123_prv_L - p->a123_prv_L_max;
+    g[33] = t_c23ebe;
+    const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
+    const double t_eeeefa = 1.0 + t_454850;
+    g[34] = t_eeeefa;
+    g[35] = x->a123_prv_L - q->q_79;
+    const double t_59f03b = 1.0 - t_454850;
+    g[36] = t_59f03b;
     g[37] = x->a123_prv_L;
-    const double t1359 = x->a123_piston_P + p->a123_piston_P_c;
-    g[38] = t1359;
+    const double t_657391 = x->a123_piston_P + p->a123_piston_P_c;
+    g[38] = t_657391;
     g[39] = x->a123_piston_x;
-    const double t1420 = 1.0 - x->a123_piston_v/p->a123_piston_v_seat;
-    g[40] = t1420;
-    const double t1613 = x->a34_prv_L - p->a34_prv_L_max;
-    g[41] = t1613;
-    const double t1616 = x->a34_prv_v/p->a34_prv_v_stop;
-    const double t1617 = 1.0 + t1616;
-    g[42] = t1617;
-    g[43] = x->a34_prv_L - q->q_81;
-    const double t1624 = 1.0 - t1616;
-    g[44] = t1624;
+    const double t_3a69a0 = 1.0 - x->a123_piston_v/p->a123_piston_v_seat;
+    g[40] = t_3a69a0;
+    const double t_130894 = x->a34_prv_L - p->a34_prv_L_max;
+    g[41] = t_130894;
+    const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
+    const double t_b24453 = 1.0 + t_4004cc;
+    g[42] = t_b24453;
+    g[43] = x->a34_prv_L - q->q_85;
+    const double t_7bffc2 = 1.0 - t_4004cc;
+    g[44] = t_7bffc2;
     g[45] = x->a34_prv_L;
-    const double t1705 = x->a34_piston_P + p->a34_piston_P_c;
-    g[46] = t1705;
+    const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
+    g[46] = t_d21364;
     g[47] = x->a34_piston_x;
-    const double t1766 = 1.0 - x->a34_piston_v/p->a34_piston_v_seat;
-    g[48] = t1766;
-    const double t1958 = x->a24_prv_L - p->a24_prv_L_max;
-    g[49] = t1958;
-    const double t1961 = x->a24_prv_v/p->a24_prv_v_stop;
-    const double t1962 = 1.0 + t1961;
-    g[50] = t1962;
-    g[51] = x->a24_prv_L - q->q_87;
-    const double t1969 = 1.0 - t1961;
-    g[52] = t1969;
+    const double t_874532 = 1.0 - x->a34_piston_v/p->a34_piston_v_seat;
+    g[48] = t_874532;
+    const double t_9cbb6b = x->a24_prv_L - p->a24_prv_L_max;
+    g[49] = t_9cbb6b;
+    const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
+    const double t_fbc110 = 1.0 + t_8f2ff3;
+    g[50] = t_fbc110;
+    g[51] = x->a24_prv_L - q->q_91;
+    const double t_b0e37d = 1.0 - t_8f2ff3;
+    g[52] = t_b0e37d;
     g[53] = x->a24_prv_L;
-    const double t2050 = x->a24_piston_P + p->a24_piston_P_c;
-    g[54] = t2050;
+    const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
+    g[54] = t_dde85c;
     g[55] = x->a24_piston_x;
-    const double t2111 = 1.0 - x->a24_piston_v/p->a24_piston_v_seat;
-    g[56] = t2111;
-    const double t460 = d->c1r_locked + w->c1r_w_rel*d->c1r_dir;
-    g[57] = t460;
-    const double t465 = d->c1r_t_released + p->c1r_t_check;
-    g[58] = t - t465;
+    const double t_9d4894 = 1.0 - x->a24_piston_v/p->a24_piston_v_seat;
+    g[56] = t_9d4894;
+    const double t_823dfc = d->c1r_locked + w->c1r_w_rel*d->c1r_dir;
+    g[57] = t_823dfc;
+    const double t_b1a992 = d->c1r_t_released + p->c1r_t_check;
+    g[58] = t - t_b1a992;
     g[59] = w->c1r_cap - p->c1r_cap_min;
-    const double t483 = p->c1r_t_check + d->c1r_t_locked;
-    g[60] = t - t483;
-    const double t2944 = fabs(w->c1r_a_tau);
-    const double t488 = w->c1r_cap + (1.0 - d->c1r_locked);
-    g[61] = t2944 - t488;
-    const double t536 = d->c123_locked + w->c123_w_rel*d->c123_dir;
-    g[62] = t536;
-    const double t540 = d->c123_t_released + p->c123_t_check;
-    g[63] = t - t540;
+    const double t_4f3bba = p->c1r_t_check + d->c1r_t_locked;
+    g[60] = t - t_4f3bba;
+    const double t_1e4791 = fabs(w->c1r_a_tau);
+    const double t_d0e7b9 = w->c1r_cap + (1.0 - d->c1r_locked);
+    g[61] = t_1e4791 - t_d0e7b9;
+    const double t_35fc5b = d->c123_locked + w->c123_w_rel*d->c123_dir;
+    g[62] = t_35fc5b;
+    const double t_023cab = d->c123_t_released + p->c123_t_check;
+    g[63] = t - t_023cab;
     g[64] = w->c123_cap - p->c123_cap_min;
-    const double t558 = p->c123_t_check + d->c123_t_locked;
-    g[65] = t - t558;
-    const double t2949 = fabs(w->c123_a_tau);
-    const double t563 = w->c123_cap + (1.0 - d->c123_locked);
-    g[66] = t2949 - t563;
-    const double t612 = d->c34_locked + w->c34_w_rel*d->c34_dir;
-    g[67] = t612;
-    const double t616 = d->c34_t_released + p->c34_t_check;
-    g[68] = t - t616;
+    const double t_115dd0 = p->c123_t_check + d->c123_t_locked;
+    g[65] = t - t_115dd0;
+    const double t_a21f37 = fabs(w->c123_a_tau);
+    const double t_3fefdb = w->c123_cap + (1.0 - d->c123_locked);
+    g[66] = t_a21f37 - t_3fefdb;
+    const double t_f08db4 = d->c34_locked + w->c34_w_rel*d->c34_dir;
+    g[67] = t_f08db4;
+    const double t_778596 = d->c34_t_released + p->c34_t_check;
+    g[68] = t - t_778596;
     g[69] = w->c34_cap - p->c34_cap_min;
-    const double t634 = p->c34_t_check + d->c34_t_locked;
-    g[70] = t - t634;
-    const double t2954 = fabs(w->c34_a_tau);
-    const double t639 = w->c34_cap + (1.0 - d->c34_locked);
-    g[71] = t2954 - t639;
-    const double t687 = d->c24_locked + w->c24_w_rel*d->c24_dir;
-    g[72] = t687;
-    const double t691 = d->c24_t_released + p->c24_t_check;
-    g[73] = t - t691;
+    const double t_886720 = p->c34_t_check + d->c34_t_locked;
+    g[70] = t - t_886720;
+    const double t_1e62e0 = fabs(w->c34_a_tau);
+    const double t_9839af = w->c34_cap + (1.0 - d->c34_locked);
+    g[71] = t_1e62e0 - t_9839af;
+    const double t_3d1c62 = d->c24_locked + w->c24_w_rel*d->c24_dir;
+    g[72] = t_3d1c62;
+    const double t_d25c23 = d->c24_t_released + p->c24_t_check;
+    g[73] = t - t_d25c23;
     g[74] = w->c24_cap - p->c24_cap_min;
-    const double t709 = p->c24_t_check + d->c24_t_locked;
-    g[75] = t - t709;
-    const double t2959 = fabs(w->c24_a_tau);
-    const double t714 = w->c24_cap + (1.0 - d->c24_locked);
-    g[76] = t2959 - t714;
+    const double t_2032ff = p->c24_t_check + d->c24_t_locked;
+    g[75] = t - t_2032ff;
+    const double t_51ea8b = fabs(w->c24_a_tau);
+    const double t_9d5884 = w->c24_cap + (1.0 - d->c24_locked);
+    g[76] = t_51ea8b - t_9d5884;
 }
 
 static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
@@ -4312,288 +4245,317 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->sun1_a_w = x->sun1_w;  /* models/lib/driveline.spool:19 */
     w->ring1_a_w = x->ring1_w;  /* models/lib/driveline.spool:19 */
-    const double t4597 = (w->sun1_a_w*p->p1_S + w->ring1_a_w*p->p1_R)/q->q_27;
-    w->out_a_w = t4597;  /* models/lib/driveline.spool:41 */
+    const double t_507259 = (w->sun1_a_w*p->p1_S + w->ring1_a_w*p->p1_R)/q->q_27;
+    w->out_a_w = t_507259;  /* models/lib/driveline.spool:41 */
     w->out_w = w->out_a_w;  /* models/lib/driveline.spool:19 */
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
-    const double t3205 = w->out_b_w/p->fd_r;
-    w->fd_b_w = t3205;  /* models/lib/driveline.spool:29 */
-    const double t4599 = w->fd_b_w/q->q_28;
-    w->veh_v = t4599;  /* models/lib/powertrain.spool:110 */
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1403 = p->a123_piston_k_pack*t1402;
-    const double t1404 = t1402/p->a123_piston_dx_ref;
-    const double t1406 = 1.0 + (t1404*t1404);
-    const double t1408 = (d->rel_0 ? t1403*t1406 : 0.0);
-    const double t1411 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
-    const double t3157 = (d->rel_1 ? t1411 : 0.0);
-    const double t3158 = t1408*t3157;
-    w->c123_F = t3158;  /* models/lib/clutch.spool:68 */
+    const double t_5c4318 = w->out_b_w/p->fd_r;
+    w->fd_b_w = t_5c4318;  /* models/lib/driveline.spool:29 */
+    const double t_76dbb7 = w->fd_b_w/q->q_28;
+    w->veh_v = t_76dbb7;  /* models/lib/powertrain.spool:110 */
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
+    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    const double t_3e7387 = 1.0 + (t_ecc36b*t_ecc36b);
+    const double t_4a1329 = (d->rel_0 ? t_eefa7d*t_3e7387 : 0.0);
+    const double t_c9f9ca = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
+    const double t_e005d2 = (d->rel_1 ? t_c9f9ca : 0.0);
+    const double t_eaf1f6 = t_4a1329*t_e005d2;
+    w->c123_F = t_eaf1f6;  /* models/lib/clutch.spool:68 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
-    const double t2811 = w->turbine_b_w - w->sun1_a_w;
-    w->c123_w_rel = t2811;  /* models/lib/clutch_wet.spool:47 */
-    const double t380 = tanh(w->veh_v/p->veh_v_eps);
-    const double t4601 = t380*q->q_29;
-    w->veh_RR = t4601;  /* models/lib/powertrain.spool:105 */
-    const double t3070 = (d->rel_2 ? -w->veh_v : w->veh_v);
-    const double t4603 = w->veh_v*q->q_30;
-    const double t4605 = t3070*t4603/2.0;
-    w->veh_WR = t4605;  /* models/lib/powertrain.spool:106 */
+    const double t_69f794 = w->turbine_b_w - w->sun1_a_w;
+    w->c123_w_rel = t_69f794;  /* models/lib/clutch_wet.spool:47 */
+    const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+    const double t_f1aca3 = t_9a2626*q->q_29;
+    w->veh_RR = t_f1aca3;  /* models/lib/powertrain.spool:105 */
+    const double t_6c8827 = (d->rel_2 ? -w->veh_v : w->veh_v);
+    const double t_4ab35c = w->veh_v*q->q_30;
+    const double t_2ce243 = t_6c8827*t_4ab35c/2.0;
+    w->veh_WR = t_2ce243;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
-    const double t2614 = fmin(fmax(-d->drv_u, 0.0), 1.0);
-    w->veh_brake = t2614;  /* models/lib/powertrain.spool:140 */
-    const double t398 = w->veh_brake*p->veh_F_brake_max;
-    const double t399 = t380*t398;
-    w->veh_F_b = t399;  /* models/lib/powertrain.spool:108 */
-    const double t402 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
-    w->veh_F_R = t402;  /* models/lib/powertrain.spool:109 */
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2094 = p->a24_piston_k_pack*t2093;
-    const double t2095 = t2093/p->a24_piston_dx_ref;
-    const double t2097 = 1.0 + (t2095*t2095);
-    const double t2099 = (d->rel_3 ? t2094*t2097 : 0.0);
-    const double t2102 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
-    const double t3191 = (d->rel_4 ? t2102 : 0.0);
-    const double t3192 = t2099*t3191;
-    w->c24_F = t3192;  /* models/lib/clutch.spool:68 */
-    const double t4610 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;
-    w->sun2_a_w = t4610;  /* models/lib/driveline.spool:41 */
+    const double t_57d5f2 = fmin(fmax(-d->drv_u, 0.0), 1.0);
+    w->veh_brake = t_57d5f2;  /* models/lib/powertrain.spool:140 */
+    const double t_71c184 = w->veh_brake*p->veh_F_brake_max;
+    const double t_1c30af = t_9a2626*t_71c184;
+    w->veh_F_b = t_1c30af;  /* models/lib/powertrain.spool:108 */
+    const double t_1e33c6 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
+    w->veh_F_R = t_1e33c6;  /* models/lib/powertrain.spool:109 */
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t_023156 = p->a24_piston_k_pack*t_0f5474;
+    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    const double t_b331d8 = 1.0 + (t_dbd57b*t_dbd57b);
+    const double t_6aeb6e = (d->rel_3 ? t_023156*t_b331d8 : 0.0);
+    const double t_6ae30a = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
+    const double t_e8f0a1 = (d->rel_4 ? t_6ae30a : 0.0);
+    const double t_b9ebe3 = t_6aeb6e*t_e8f0a1;
+    w->c24_F = t_b9ebe3;  /* models/lib/clutch.spool:68 */
+    const double t_436b74 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;
+    w->sun2_a_w = t_436b74;  /* models/lib/driveline.spool:41 */
     w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1047 = p->a1r_piston_k_pack*t1046;
-    const double t1048 = t1046/p->a1r_piston_dx_ref;
-    const double t1050 = 1.0 + (t1048*t1048);
-    const double t1052 = (d->rel_5 ? t1047*t1050 : 0.0);
-    const double t1055 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
-    const double t3140 = (d->rel_6 ? t1055 : 0.0);
-    const double t3141 = t1052*t3140;
-    w->c1r_F = t3141;  /* models/lib/clutch.spool:68 */
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t_d28da7 = p->a1r_piston_k_pack*t_f857d9;
+    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    const double t_4a77f0 = 1.0 + (t_9bf71c*t_9bf71c);
+    const double t_3aaba7 = (d->rel_5 ? t_d28da7*t_4a77f0 : 0.0);
+    const double t_2b6ad1 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
+    const double t_27fe48 = (d->rel_6 ? t_2b6ad1 : 0.0);
+    const double t_d3fc18 = t_3aaba7*t_27fe48;
+    w->c1r_F = t_d3fc18;  /* models/lib/clutch.spool:68 */
     w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1749 = p->a34_piston_k_pack*t1748;
-    const double t1750 = t1748/p->a34_piston_dx_ref;
-    const double t1752 = 1.0 + (t1750*t1750);
-    const double t1754 = (d->rel_7 ? t1749*t1752 : 0.0);
-    const double t1757 = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
-    const double t3174 = (d->rel_8 ? t1757 : 0.0);
-    const double t3175 = t1754*t3174;
-    w->c34_F = t3175;  /* models/lib/clutch.spool:68 */
-    const double t2812 = w->turbine_b_w - w->ring1_a_w;
-    w->c34_w_rel = t2812;  /* models/lib/clutch_wet.spool:47 */
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t_f21531 = p->a34_piston_k_pack*t_2bb1a0;
+    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    const double t_e5d9fd = 1.0 + (t_6135c0*t_6135c0);
+    const double t_7633df = (d->rel_7 ? t_f21531*t_e5d9fd : 0.0);
+    const double t_37ebfd = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
+    const double t_c3845b = (d->rel_8 ? t_37ebfd : 0.0);
+    const double t_74817e = t_7633df*t_c3845b;
+    w->c34_F = t_74817e;  /* models/lib/clutch.spool:68 */
+    const double t_e2d722 = w->turbine_b_w - w->ring1_a_w;
+    w->c34_w_rel = t_e2d722;  /* models/lib/clutch_wet.spool:47 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
-    const double t3066 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
-    const double t3067 = w->tc_turbine_w/t3066;
-    w->tc_sr = t3067;  /* models/lib/powertrain.spool:72 */
-    const double t223 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-    const double t229 = 3.0 - t223/p->tc_sr_blend;
-    const double t4616 = t223/q->q_35;
-    const double t4617 = (t4616*t4616);
-    const double t4620 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t229*t4617));
-    w->tc_lam = t4620;  /* models/lib/powertrain.spool:73 */
-    const double t2777 = w->eng_flange_w*p->tc_a_c;
-    const double t2779 = w->eng_flange_w*p->tc_b_c;
-    const double t2782 = w->tc_turbine_w*p->tc_c_c;
-    const double t2784 = w->eng_flange_w*t2777 + w->tc_turbine_w*t2779 + w->tc_turbine_w*t2782;
-    const double t2785 = w->tc_lam*t2784;
-    const double t233 = 1.0 - w->tc_lam;
-    const double t2787 = w->eng_flange_w*p->tc_a_t;
-    const double t2789 = w->eng_flange_w*p->tc_b_t;
-    const double t2792 = w->tc_turbine_w*p->tc_c_t;
-    const double t2794 = w->eng_flange_w*t2787 + w->tc_turbine_w*t2789 + w->tc_turbine_w*t2792;
-    const double t3249 = -(t2785 + t233*t2794);
-    w->tc_turbine_tau = t3249;  /* models/lib/powertrain.spool:75 */
-    {   /* Newton block: c1r.s c123.s c34.s c24.s der(out.a.w) */
+    const double t_78c263 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
+    const double t_0e9e79 = w->tc_turbine_w/t_78c263;
+    w->tc_sr = t_0e9e79;  /* models/lib/powertrain.spool:72 */
+    const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+    const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
+    const double t_2d611c = t_a3de1b/q->q_35;
+    const double t_b1b212 = (t_2d611c*t_2d611c);
+    const double t_241b50 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t_a138e3*t_b1b212));
+    w->tc_lam = t_241b50;  /* models/lib/powertrain.spool:73 */
+    const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
+    const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
+    const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
+    const double t_941187 = w->eng_flange_w*t_cf0bd8 + w->tc_turbine_w*t_ddfbc3 + w->tc_turbine_w*t_09a0b7;
+    const double t_5b9013 = w->tc_lam*t_941187;
+    const double t_3c8796 = 1.0 - w->tc_lam;
+    const double t_2973d0 = w->eng_flange_w*p->tc_a_t;
+    const double t_7e40d0 = w->eng_flange_w*p->tc_b_t;
+    const double t_a2ad68 = w->tc_turbine_w*p->tc_c_t;
+    const double t_fe53b2 = w->eng_flange_w*t_2973d0 + w->tc_turbine_w*t_7e40d0 + w->tc_turbine_w*t_a2ad68;
+    const double t_74f37f = -(t_5b9013 + t_3c8796*t_fe53b2);
+    w->tc_turbine_tau = t_74f37f;  /* models/lib/powertrain.spool:75 */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: c1r.s c123.s c34.s c24.s der(out.a.w) */
         double r[5], J[25], dz[5];
-        int it, i, c, m;
-        w->c1r_s = wk->nw_c1r_s;  /* warm start: the last solution */
-        w->c123_s = wk->nw_c123_s;  /* warm start: the last solution */
-        w->c34_s = wk->nw_c34_s;  /* warm start: the last solution */
-        w->c24_s = wk->nw_c24_s;  /* warm start: the last solution */
-        w->der_out_a_w = wk->nw_der_out_a_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t3028 = p->p2_R*w->der_out_a_w;
-            const double t661 = ((double)(d->c24_locked > 0.5));
-            const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-            const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-            const double t4625 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
-            const double t4628 = (t661 ? w->c24_s : d->c24_dir*(t3116*t4625));
-            const double t3284 = p->out_J*w->der_out_a_w;
-            const double t3585 = w->der_out_a_w/p->fd_r;
-            const double t4635 = t3284 - (-(w->veh_F_R + p->veh_M*(t3585/q->q_28))/q->q_28/p->fd_r);
-            const double t434 = ((double)(d->c1r_locked > 0.5));
-            const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-            const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-            const double t4640 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-            const double t4643 = (t434 ? w->c1r_s : d->c1r_dir*(t3074*t4640));
-            const double t586 = ((double)(d->c34_locked > 0.5));
-            const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-            const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-            const double t4648 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-            const double t4651 = (t586 ? w->c34_s : d->c34_dir*(t3102*t4648));
-            const double t4652 = t4643 - t4651;
-            const double t4656 = p->p1_S*(-t4652)/p->p1_R - t4652;
-            const double t4669 = (t3028 + p->p2_S*(-(t4628 + p->p2_S*(-(t4635 - t4656)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            const double t4670 = t4669 - (t434 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
-            r[0] = t4670;  /* models/lib/clutch_wet.spool:48 */
-            const double t510 = ((double)(d->c123_locked > 0.5));
-            const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-            const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-            const double t4675 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-            const double t4678 = (t510 ? w->c123_s : d->c123_dir*(t3088*t4675));
-            const double t4680 = -(t4651 + t4678);
-            const double t4682 = (t4680 - w->tc_turbine_tau)/p->turbine_J;
-            const double t4683 = p->ring1_J*t4669;
-            const double t4684 = -t4651;
-            const double t4686 = t4643 + (t4683 - t4651);
-            const double t4693 = -(t4635 - (p->p1_S*(-t4686)/p->p1_R - t4686))/q->q_39;
-            const double t4695 = p->p2_S*t4693/p->p2_R;
-            const double t4705 = -(p->p1_S*(-(t4643 + (t4683 + (t4684 - (t4693 + t4695)))))/p->p1_R - t4678)/p->sun1_J;
-            const double t4707 = t4682 - t4705 - (t510 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
-            r[1] = t4707;  /* models/lib/clutch_wet.spool:48 */
-            const double t4709 = t4682 - t4669 - (t586 ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
-            r[2] = t4709;  /* models/lib/clutch_wet.spool:48 */
-            const double t4713 = -(t4628 + t4695)/p->sun2_J - (t661 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
-            r[3] = t4713;  /* models/lib/clutch_wet.spool:48 */
-            const double t4718 = w->der_out_a_w*q->q_27 - (p->p1_R*t4669 + p->p1_S*t4705);
-            r[4] = t4718;  /* models/lib/driveline.spool:41 */
-            const double t4723 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-            const double t4724 = d->c1r_dir*t4723;
-            const double t4725 = (t434 ? 1.0 : t4724);
-            const double t4730 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-            const double t4731 = d->c34_dir*t4730;
-            const double t4732 = (t586 ? 0.0 : t4731);
-            const double t4733 = t4725 - t4732;
-            const double t4734 = -t4733;
-            const double t4738 = (p->p1_S*t4734/p->p1_R - t4733)/q->q_39;
-            const double t4745 = t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-            const double t4746 = d->c24_dir*t4745;
-            const double t4747 = (t661 ? 0.0 : t4746);
-            const double t4752 = p->p2_S*(-(p->p2_S*t4738/p->p2_R + t4747)/p->sun2_J)/q->q_40;
-            const double t4753 = t4752 - (t434 ? 0.0 : 1.0);
-            J[0] = t4753;
-            const double t4754 = (t434 ? 0.0 : t4724);
-            const double t4755 = t4754 - t4732;
-            const double t4759 = p->p1_S*(-t4755)/p->p1_R - t4755;
-            const double t4762 = p->p2_S*(t4759/q->q_39)/p->p2_R;
-            const double t4767 = p->p2_S*(-(t4747 + t4762)/p->sun2_J)/q->q_40;
-            J[1] = t4767;
-            const double t4768 = (t586 ? 1.0 : t4731);
-            const double t4769 = t4754 - t4768;
-            const double t4770 = -t4769;
-            const double t4774 = (p->p1_S*t4770/p->p1_R - t4769)/q->q_39;
-            const double t4781 = p->p2_S*(-(t4747 + p->p2_S*t4774/p->p2_R)/p->sun2_J)/q->q_40;
-            J[2] = t4781;
-            const double t4782 = (t661 ? 1.0 : t4746);
-            const double t4787 = p->p2_S*(-(t4762 + t4782)/p->sun2_J)/q->q_40;
-            J[3] = t4787;
-            const double t4799 = (p->p2_R + p->p2_S*(-(t4747 + p->p2_S*(-(q->q_42 - t4759)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            J[4] = t4799;
-            const double t4804 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-            const double t4805 = d->c123_dir*t4804;
-            const double t4806 = (t510 ? 0.0 : t4805);
-            const double t4808 = -(t4732 + t4806);
-            const double t4809 = t4808/p->turbine_J;
-            const double t4810 = p->ring1_J*t4752;
-            const double t4811 = -t4732;
-            const double t4813 = t4725 + (t4810 - t4732);
-            const double t4818 = (p->p1_S*(-t4813)/p->p1_R - t4813)/q->q_39;
-            const double t4820 = p->p2_S*t4818/p->p2_R;
-            const double t4830 = -(p->p1_S*(-(t4725 + (t4810 + (t4811 - (t4818 + t4820)))))/p->p1_R - t4806)/p->sun1_J;
-            const double t4831 = t4809 - t4830;
-            J[5] = t4831;
-            const double t4832 = (t510 ? 1.0 : t4805);
-            const double t4834 = -(t4732 + t4832);
-            const double t4835 = t4834/p->turbine_J;
-            const double t4836 = p->ring1_J*t4767;
-            const double t4838 = t4754 + (t4836 - t4732);
-            const double t4843 = (p->p1_S*(-t4838)/p->p1_R - t4838)/q->q_39;
-            const double t4845 = p->p2_S*t4843/p->p2_R;
-            const double t4852 = p->p1_S*(-(t4754 + (t4836 + (t4811 - (t4843 + t4845)))))/p->p1_R;
-            const double t4855 = -(t4852 - t4832)/p->sun1_J;
-            const double t4857 = t4835 - t4855 - (t510 ? 0.0 : 1.0);
-            J[6] = t4857;
-            const double t4859 = -(t4768 + t4806);
-            const double t4860 = t4859/p->turbine_J;
-            const double t4861 = p->ring1_J*t4781;
-            const double t4864 = t4754 + (t4861 - t4768);
-            const double t4869 = (p->p1_S*(-t4864)/p->p1_R - t4864)/q->q_39;
-            const double t4871 = p->p2_S*t4869/p->p2_R;
-            const double t4881 = -(p->p1_S*(-(t4754 + (t4861 + (-t4768 - (t4869 + t4871)))))/p->p1_R - t4806)/p->sun1_J;
-            const double t4882 = t4860 - t4881;
-            J[7] = t4882;
-            const double t4883 = p->ring1_J*t4787;
-            const double t4885 = t4754 + (t4883 - t4732);
-            const double t4890 = (p->p1_S*(-t4885)/p->p1_R - t4885)/q->q_39;
-            const double t4892 = p->p2_S*t4890/p->p2_R;
-            const double t4902 = -(p->p1_S*(-(t4754 + (t4883 + (t4811 - (t4890 + t4892)))))/p->p1_R - t4806)/p->sun1_J;
-            const double t4903 = t4809 - t4902;
-            J[8] = t4903;
-            const double t4904 = p->ring1_J*t4799;
-            const double t4906 = t4754 + (t4904 - t4732);
-            const double t4913 = -(q->q_42 - (p->p1_S*(-t4906)/p->p1_R - t4906))/q->q_39;
-            const double t4915 = p->p2_S*t4913/p->p2_R;
-            const double t4925 = -(p->p1_S*(-(t4754 + (t4904 + (t4811 - (t4913 + t4915)))))/p->p1_R - t4806)/p->sun1_J;
-            const double t4926 = t4809 - t4925;
-            J[9] = t4926;
-            const double t4927 = t4809 - t4752;
-            J[10] = t4927;
-            const double t4928 = t4835 - t4767;
-            J[11] = t4928;
-            const double t4930 = t4860 - t4781 - (t586 ? 0.0 : 1.0);
-            J[12] = t4930;
-            const double t4931 = t4809 - t4787;
-            J[13] = t4931;
-            const double t4932 = t4809 - t4799;
-            J[14] = t4932;
-            const double t4935 = -(t4747 + t4820)/p->sun2_J;
-            J[15] = t4935;
-            const double t4938 = -(t4747 + t4845)/p->sun2_J;
-            J[16] = t4938;
-            const double t4941 = -(t4747 + t4871)/p->sun2_J;
-            J[17] = t4941;
-            const double t4945 = -(t4782 + t4892)/p->sun2_J - (t661 ? 0.0 : 1.0);
-            J[18] = t4945;
-            const double t4948 = -(t4747 + t4915)/p->sun2_J;
-            J[19] = t4948;
-            const double t4952 = -(p->p1_S*t4830 + p->p1_R*t4752);
-            J[20] = t4952;
-            const double t4954 = p->p1_R*t4767;
-            const double t4956 = -(p->p1_S*t4855 + t4954);
-            J[21] = t4956;
-            const double t4960 = -(p->p1_S*t4881 + p->p1_R*t4781);
-            J[22] = t4960;
-            const double t4964 = -(p->p1_S*t4902 + p->p1_R*t4787);
-            J[23] = t4964;
-            const double t4968 = q->q_27 - (p->p1_S*t4925 + p->p1_R*t4799);
-            J[24] = t4968;
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 5 + i];
-                }
+        int it;
+        w->c1r_s = 0.0;
+        w->c123_s = 0.0;
+        w->c34_s = 0.0;
+        w->c24_s = 0.0;
+        w->der_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_26bce7 = p->p2_R*w->der_out_a_w;
+            const double t_678b62 = ((double)(d->c24_locked > 0.5));
+            const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+            const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+            const double t_c31e9e = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t_0e1762*q->q_36));
+            const double t_092b75 = (t_678b62 ? w->c24_s : d->c24_dir*(t_c409d5*t_c31e9e));
+            const double t_c7d4b4 = p->out_J*w->der_out_a_w;
+            const double t_5dac79 = w->der_out_a_w/p->fd_r;
+            const double t_30e575 = t_c7d4b4 - (-(w->veh_F_R + p->veh_M*(t_5dac79/q->q_28))/q->q_28/p->fd_r);
+            const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+            const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+            const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+            const double t_c3be84 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t_a766ec*q->q_37));
+            const double t_9094d8 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(t_617f1a*t_c3be84));
+            const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+            const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+            const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+            const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+            const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*t_fa409c));
+            const double t_0befda = t_9094d8 - t_97f35e;
+            const double t_dc4e63 = p->p1_S*(-t_0befda)/p->p1_R - t_0befda;
+            const double t_92d1af = (t_26bce7 + p->p2_S*(-(t_092b75 + p->p2_S*(-(t_30e575 - t_dc4e63)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
+            const double t_3a169c = t_92d1af - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
+            r[0] = t_3a169c;  /* models/lib/clutch_wet.spool:48 */
+            const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+            const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+            const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+            const double t_f7ff07 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t_b1693f*q->q_41));
+            const double t_3e0eeb = (t_e4b1b8 ? w->c123_s : d->c123_dir*(t_77b9f5*t_f7ff07));
+            const double t_eb5b50 = -(t_97f35e + t_3e0eeb);
+            const double t_2c74d6 = (t_eb5b50 - w->tc_turbine_tau)/p->turbine_J;
+            const double t_116675 = p->ring1_J*t_92d1af;
+            const double t_a83c01 = -t_97f35e;
+            const double t_4a1994 = t_9094d8 + (t_116675 - t_97f35e);
+            const double t_3dc9a3 = -(t_30e575 - (p->p1_S*(-t_4a1994)/p->p1_R - t_4a1994))/q->q_39;
+            const double t_4625e8 = p->p2_S*t_3dc9a3/p->p2_R;
+            const double t_4ac3ec = -(p->p1_S*(-(t_9094d8 + (t_116675 + (t_a83c01 - (t_3dc9a3 + t_4625e8)))))/p->p1_R - t_3e0eeb)/p->sun1_J;
+            const double t_bfb38b = t_2c74d6 - t_4ac3ec - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
+            r[1] = t_bfb38b;  /* models/lib/clutch_wet.spool:48 */
+            const double t_df484e = t_2c74d6 - t_92d1af - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
+            r[2] = t_df484e;  /* models/lib/clutch_wet.spool:48 */
+            const double t_53dc54 = -(t_092b75 + t_4625e8)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
+            r[3] = t_53dc54;  /* models/lib/clutch_wet.spool:48 */
+            const double t_b82270 = w->der_out_a_w*q->q_27 - (p->p1_R*t_92d1af + p->p1_S*t_4ac3ec);
+            r[4] = t_b82270;  /* models/lib/driveline.spool:41 */
+            const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+            const double t_a5a118 = -t_be97be;
+            const double t_1a0266 = (p->p1_S*t_a5a118/p->p1_R - t_be97be)/q->q_39;
+            const double t_8da645 = p->p2_S*(-(p->p2_S*t_1a0266/p->p2_R)/p->sun2_J)/q->q_40;
+            const double t_6960c2 = t_8da645 - (t_4a7a45 ? 0.0 : 1.0);
+            J[0] = t_6960c2;
+            J[1] = 0.0;
+            const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+            const double t_4ef4d8 = (t_68697b + p->p1_S*t_68697b/p->p1_R)/q->q_39;
+            const double t_c2d4a5 = p->p2_S*(-(p->p2_S*t_4ef4d8/p->p2_R)/p->sun2_J)/q->q_40;
+            J[2] = t_c2d4a5;
+            const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+            const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
+            J[3] = t_7b2a94;
+            J[4] = q->q_42;
+            const double t_3e6e87 = p->ring1_J*t_8da645;
+            const double t_97ed7a = t_be97be + t_3e6e87;
+            const double t_4fd6ea = (p->p1_S*(-t_97ed7a)/p->p1_R - t_97ed7a)/q->q_39;
+            const double t_4b4404 = p->p2_S*t_4fd6ea/p->p2_R;
+            const double t_145bd3 = -(p->p1_S*(-(t_be97be + (t_3e6e87 - (t_4fd6ea + t_4b4404))))/p->p1_R)/p->sun1_J;
+            const double t_05ae05 = -t_145bd3;
+            J[5] = t_05ae05;
+            const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+            const double t_60b1b6 = -t_0c7a03;
+            const double t_f7a2ee = t_60b1b6/p->turbine_J;
+            const double t_413964 = t_0c7a03/p->sun1_J;
+            const double t_02c160 = t_f7a2ee - t_413964 - (t_e4b1b8 ? 0.0 : 1.0);
+            J[6] = t_02c160;
+            const double t_6a6955 = -t_68697b;
+            const double t_77ecf4 = t_6a6955/p->turbine_J;
+            const double t_c83a57 = p->ring1_J*t_c2d4a5;
+            const double t_0d5e91 = t_c83a57 - t_68697b;
+            const double t_89fd0f = (p->p1_S*(-t_0d5e91)/p->p1_R - t_0d5e91)/q->q_39;
+            const double t_dd8f92 = p->p2_S*t_89fd0f/p->p2_R;
+            const double t_bb3aa3 = -(p->p1_S*(-(t_c83a57 + (t_6a6955 - (t_89fd0f + t_dd8f92))))/p->p1_R)/p->sun1_J;
+            const double t_8500ce = t_77ecf4 - t_bb3aa3;
+            J[7] = t_8500ce;
+            const double t_e793ae = p->ring1_J*t_7b2a94;
+            const double t_0715fc = (p->p1_S*(-t_e793ae)/p->p1_R - t_e793ae)/q->q_39;
+            const double t_b2e599 = p->p2_S*t_0715fc/p->p2_R;
+            const double t_1d4001 = -(p->p1_S*(-(t_e793ae - (t_0715fc + t_b2e599)))/p->p1_R)/p->sun1_J;
+            const double t_7aa75c = -t_1d4001;
+            J[8] = t_7aa75c;
+            J[9] = q->q_43;
+            const double t_56332c = -t_8da645;
+            J[10] = t_56332c;
+            J[11] = t_f7a2ee;
+            const double t_f5bd2c = t_77ecf4 - t_c2d4a5 - (t_8c5ebf ? 0.0 : 1.0);
+            J[12] = t_f5bd2c;
+            const double t_e89861 = -t_7b2a94;
+            J[13] = t_e89861;
+            J[14] = q->q_44;
+            const double t_f12496 = -t_4b4404/p->sun2_J;
+            J[15] = t_f12496;
+            J[16] = 0.0;
+            const double t_d3a686 = -t_dd8f92/p->sun2_J;
+            J[17] = t_d3a686;
+            const double t_5a3c9d = -(t_668325 + t_b2e599)/p->sun2_J - (t_678b62 ? 0.0 : 1.0);
+            J[18] = t_5a3c9d;
+            J[19] = q->q_45;
+            const double t_f0bcfb = -(p->p1_S*t_145bd3 + p->p1_R*t_8da645);
+            J[20] = t_f0bcfb;
+            const double t_8765e6 = -(p->p1_S*t_413964);
+            J[21] = t_8765e6;
+            const double t_521285 = -(p->p1_S*t_bb3aa3 + p->p1_R*t_c2d4a5);
+            J[22] = t_521285;
+            const double t_a9dba6 = -(p->p1_S*t_1d4001 + p->p1_R*t_7b2a94);
+            J[23] = t_a9dba6;
+            J[24] = q->q_46;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[5];
+        piv = 0;
+        piv = fabs(J[5]) > fabs(J[piv * 5 + 0]) ? 1 : piv;
+        piv = fabs(J[10]) > fabs(J[piv * 5 + 0]) ? 2 : piv;
+        piv = fabs(J[15]) > fabs(J[piv * 5 + 0]) ? 3 : piv;
+        piv = fabs(J[20]) > fabs(J[piv * 5 + 0]) ? 4 : piv;
+        tmp = J[0]; J[0] = J[piv * 5 + 0]; J[piv * 5 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[5] * qd[0];
+        J[6] -= l * J[1];
+        J[7] -= l * J[2];
+        J[8] -= l * J[3];
+        J[9] -= l * J[4];
+        r[1] -= l * r[0];
+        l = J[10] * qd[0];
+        J[11] -= l * J[1];
+        J[12] -= l * J[2];
+        J[13] -= l * J[3];
+        J[14] -= l * J[4];
+        r[2] -= l * r[0];
+        l = J[15] * qd[0];
+        J[16] -= l * J[1];
+        J[17] -= l * J[2];
+        J[18] -= l * J[3];
+        J[19] -= l * J[4];
+        r[3] -= l * r[0];
+        l = J[20] * qd[0];
+        J[21] -= l * J[1];
+        J[22] -= l * J[2];
+        J[23] -= l * J[3];
+        J[24] -= l * J[4];
+        r[4] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[11]) > fabs(J[piv * 5 + 1]) ? 2 : piv;
+        piv = fabs(J[16]) > fabs(J[piv * 5 + 1]) ? 3 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 5 + 1]) ? 4 : piv;
+        tmp = J[6]; J[6] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[7]; J[7] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[8]; J[8] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[9]; J[9] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[6] != 0 ? J[6] : 1e-300);
+        l = J[11] * qd[1];
+        J[12] -= l * J[7];
+        J[13] -= l * J[8];
+        J[14] -= l * J[9];
+        r[2] -= l * r[1];
+        l = J[16] * qd[1];
+        J[17] -= l * J[7];
+        J[18] -= l * J[8];
+        J[19] -= l * J[9];
+        r[3] -= l * r[1];
+        l = J[21] * qd[1];
+        J[22] -= l * J[7];
+        J[23] -= l * J[8];
+        J[24] -= l * J[9];
+        r[4] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[17]) > fabs(J[piv * 5 + 2]) ? 3 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 5 + 2]) ? 4 : piv;
+        tmp = J[12]; J[12] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[13]; J[13] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[14]; J[14] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[12] != 0 ? J[12] : 1e-300);
+        l = J[17] * qd[2];
+        J[18] -= l * J[13];
+        J[19] -= l * J[14];
+        r[3] -= l * r[2];
+        l = J[22] * qd[2];
+        J[23] -= l * J[13];
+        J[24] -= l * J[14];
+        r[4] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[23]) > fabs(J[piv * 5 + 3]) ? 4 : piv;
+        tmp = J[18]; J[18] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[19]; J[19] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[18] != 0 ? J[18] : 1e-300);
+        l = J[23] * qd[3];
+        J[24] -= l * J[19];
+        r[4] -= l * r[3];
+        piv = 4;
+        qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        dz[4] = (r[4]) * qd[4];
+        dz[3] = (r[3] - J[19] * dz[4]) * qd[3];
+        dz[2] = (r[2] - J[13] * dz[3] - J[14] * dz[4]) * qd[2];
+        dz[1] = (r[1] - J[7] * dz[2] - J[8] * dz[3] - J[9] * dz[4]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4]) * qd[0];
+        }
             w->c1r_s -= dz[0];
             w->c123_s -= dz[1];
             w->c34_s -= dz[2];
@@ -4611,65 +4573,65 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-    const double t4625 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
-    const double t4628 = (t661 ? w->c24_s : d->c24_dir*(t3116*t4625));
-    w->c24_a_tau = t4628;  /* models/lib/clutch_wet.spool:49 */
-    const double t586 = ((double)(d->c34_locked > 0.5));
-    const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-    const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-    const double t4648 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-    const double t4651 = (t586 ? w->c34_s : d->c34_dir*(t3102*t4648));
-    w->c34_a_tau = t4651;  /* models/lib/clutch_wet.spool:49 */
-    const double t510 = ((double)(d->c123_locked > 0.5));
-    const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-    const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-    const double t4675 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-    const double t4678 = (t510 ? w->c123_s : d->c123_dir*(t3088*t4675));
-    w->c123_a_tau = t4678;  /* models/lib/clutch_wet.spool:49 */
-    const double t434 = ((double)(d->c1r_locked > 0.5));
-    const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-    const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-    const double t4640 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-    const double t4643 = (t434 ? w->c1r_s : d->c1r_dir*(t3074*t4640));
-    w->c1r_a_tau = t4643;  /* models/lib/clutch_wet.spool:49 */
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+    const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+    const double t_c31e9e = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t_0e1762*q->q_36));
+    const double t_092b75 = (t_678b62 ? w->c24_s : d->c24_dir*(t_c409d5*t_c31e9e));
+    w->c24_a_tau = t_092b75;  /* models/lib/clutch_wet.spool:49 */
+    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+    const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+    const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+    const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+    const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*t_fa409c));
+    w->c34_a_tau = t_97f35e;  /* models/lib/clutch_wet.spool:49 */
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+    const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+    const double t_f7ff07 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t_b1693f*q->q_41));
+    const double t_3e0eeb = (t_e4b1b8 ? w->c123_s : d->c123_dir*(t_77b9f5*t_f7ff07));
+    w->c123_a_tau = t_3e0eeb;  /* models/lib/clutch_wet.spool:49 */
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+    const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+    const double t_c3be84 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t_a766ec*q->q_37));
+    const double t_9094d8 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(t_617f1a*t_c3be84));
+    w->c1r_a_tau = t_9094d8;  /* models/lib/clutch_wet.spool:49 */
     w->drv_v_ref = u->v_ref;  /* models/at4.spool:86 */
     w->drv_v = w->veh_v;  /* models/at4.spool:87 */
     w->sch_v = w->veh_v;  /* models/at4.spool:90 */
     w->a123_w_drum = x->turbine_w;  /* models/at4.spool:95 */
     w->a34_w_drum = x->turbine_w;  /* models/at4.spool:96 */
     w->sch_gear = d->sch_g;  /* models/lib/shift.spool:46 */
-    const double t5002 = (q->q_43 ? p->gear_fixed : w->sch_gear);
-    w->ctl_gear_cmd = t5002;  /* models/at4.spool:99 */
+    const double t_39758a = (q->q_47 ? p->gear_fixed : w->sch_gear);
+    w->ctl_gear_cmd = t_39758a;  /* models/at4.spool:99 */
     w->ctl_w_in = x->turbine_w;  /* models/at4.spool:101 */
     w->ctl_w_out = w->out_w;  /* models/at4.spool:102 */
-    const double t2611 = fmin(fmax(d->drv_u, 0.0), 1.0);
-    w->eng_throttle = t2611;  /* models/lib/powertrain.spool:139 */
-    const double t5004 = t3074*q->q_44;
-    w->c1r_cap = t5004;  /* models/lib/clutch_wet.spool:46 */
-    const double t5006 = t3088*q->q_45;
-    w->c123_cap = t5006;  /* models/lib/clutch_wet.spool:46 */
-    const double t5008 = t3102*q->q_46;
-    w->c34_cap = t5008;  /* models/lib/clutch_wet.spool:46 */
-    const double t5010 = t3116*q->q_47;
-    w->c24_cap = t5010;  /* models/lib/clutch_wet.spool:46 */
+    const double t_1d170c = fmin(fmax(d->drv_u, 0.0), 1.0);
+    w->eng_throttle = t_1d170c;  /* models/lib/powertrain.spool:139 */
+    const double t_8c6b38 = t_617f1a*q->q_48;
+    w->c1r_cap = t_8c6b38;  /* models/lib/clutch_wet.spool:46 */
+    const double t_5c5a08 = t_77b9f5*q->q_49;
+    w->c123_cap = t_5c5a08;  /* models/lib/clutch_wet.spool:46 */
+    const double t_4d7461 = t_d12b4e*q->q_50;
+    w->c34_cap = t_4d7461;  /* models/lib/clutch_wet.spool:46 */
+    const double t_240128 = t_c409d5*q->q_51;
+    w->c24_cap = t_240128;  /* models/lib/clutch_wet.spool:46 */
     w->line_pump_out_p = x->line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:57 */
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2867 = w->a123_w_drum*p->a123_head_rho;
-    const double t2870 = p->a123_head_A*(w->a123_w_drum*t2867)/12.566370614359172;
-    w->a123_P_c = t2870;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_d868cd = w->a123_w_drum*p->a123_head_rho;
+    const double t_0d2a47 = p->a123_head_A*(w->a123_w_drum*t_d868cd)/12.566370614359172;
+    w->a123_P_c = t_0d2a47;  /* models/lib/clutch_actuator.spool:28 */
     w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:57 */
-    const double t4332 = w->a123_head_piston_p - w->a123_P_c;
-    w->a123_p = t4332;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2896 = w->a34_w_drum*p->a34_head_rho;
-    const double t2899 = p->a34_head_A*(w->a34_w_drum*t2896)/12.566370614359172;
-    w->a34_P_c = t2899;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_d7d272 = w->a123_head_piston_p - w->a123_P_c;
+    w->a123_p = t_d7d272;  /* models/lib/clutch_actuator.spool:29 */
+    const double t_57e526 = w->a34_w_drum*p->a34_head_rho;
+    const double t_5ed267 = p->a34_head_A*(w->a34_w_drum*t_57e526)/12.566370614359172;
+    w->a34_P_c = t_5ed267;  /* models/lib/clutch_actuator.spool:28 */
     w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:57 */
-    const double t4348 = w->a34_head_piston_p - w->a34_P_c;
-    w->a34_p = t4348;  /* models/lib/clutch_actuator.spool:29 */
+    const double t_8384ef = w->a34_head_piston_p - w->a34_P_c;
+    w->a34_p = t_8384ef;  /* models/lib/clutch_actuator.spool:29 */
     w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:57 */
     w->a24_p = w->a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     w->a1r_p_ref = d->ctl_r1;  /* models/lib/shift.spool:226 */
@@ -4688,61 +4650,61 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     AT4_solve_event(t, x, d, wk, u, p, q, w);
     if (AT4_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
-    const double t460 = d->c1r_locked + w->c1r_w_rel*d->c1r_dir;
-    const double t465 = d->c1r_t_released + p->c1r_t_check;
-    const double t467 = ((double)((t460 <= 0.0) && (t >= t465)));
-    const double c0 = t467;  /* models/lib/clutch_wet.spool:62 */
-    const double t480 = ((double)((w->c1r_cap > p->c1r_cap_min) && (d->c1r_locked < 0.5)));
-    const double c1 = t480;  /* models/lib/clutch_wet.spool:71 */
-    const double t434 = ((double)(d->c1r_locked > 0.5));
-    const double t483 = p->c1r_t_check + d->c1r_t_locked;
-    const double t2944 = fabs(w->c1r_a_tau);
-    const double t488 = w->c1r_cap + (1.0 - d->c1r_locked);
-    const double t2946 = ((double)((t434 && (t >= t483)) && (t2944 > t488)));
-    const double c2 = t2946;  /* models/lib/clutch_wet.spool:77 */
-    const double t536 = d->c123_locked + w->c123_w_rel*d->c123_dir;
-    const double t540 = d->c123_t_released + p->c123_t_check;
-    const double t542 = ((double)((t536 <= 0.0) && (t >= t540)));
-    const double c3 = t542;  /* models/lib/clutch_wet.spool:62 */
-    const double t555 = ((double)((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)));
-    const double c4 = t555;  /* models/lib/clutch_wet.spool:71 */
-    const double t510 = ((double)(d->c123_locked > 0.5));
-    const double t558 = p->c123_t_check + d->c123_t_locked;
-    const double t2949 = fabs(w->c123_a_tau);
-    const double t563 = w->c123_cap + (1.0 - d->c123_locked);
-    const double t2951 = ((double)((t510 && (t >= t558)) && (t2949 > t563)));
-    const double c5 = t2951;  /* models/lib/clutch_wet.spool:77 */
-    const double t612 = d->c34_locked + w->c34_w_rel*d->c34_dir;
-    const double t616 = d->c34_t_released + p->c34_t_check;
-    const double t618 = ((double)((t612 <= 0.0) && (t >= t616)));
-    const double c6 = t618;  /* models/lib/clutch_wet.spool:62 */
-    const double t631 = ((double)((w->c34_cap > p->c34_cap_min) && (d->c34_locked < 0.5)));
-    const double c7 = t631;  /* models/lib/clutch_wet.spool:71 */
-    const double t586 = ((double)(d->c34_locked > 0.5));
-    const double t634 = p->c34_t_check + d->c34_t_locked;
-    const double t2954 = fabs(w->c34_a_tau);
-    const double t639 = w->c34_cap + (1.0 - d->c34_locked);
-    const double t2956 = ((double)((t586 && (t >= t634)) && (t2954 > t639)));
-    const double c8 = t2956;  /* models/lib/clutch_wet.spool:77 */
-    const double t687 = d->c24_locked + w->c24_w_rel*d->c24_dir;
-    const double t691 = d->c24_t_released + p->c24_t_check;
-    const double t693 = ((double)((t687 <= 0.0) && (t >= t691)));
-    const double c9 = t693;  /* models/lib/clutch_wet.spool:62 */
-    const double t706 = ((double)((w->c24_cap > p->c24_cap_min) && (d->c24_locked < 0.5)));
-    const double c10 = t706;  /* models/lib/clutch_wet.spool:71 */
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    const double t709 = p->c24_t_check + d->c24_t_locked;
-    const double t2959 = fabs(w->c24_a_tau);
-    const double t714 = w->c24_cap + (1.0 - d->c24_locked);
-    const double t2961 = ((double)((t661 && (t >= t709)) && (t2959 > t714)));
-    const double c11 = t2961;  /* models/lib/clutch_wet.spool:77 */
+    const double t_823dfc = d->c1r_locked + w->c1r_w_rel*d->c1r_dir;
+    const double t_b1a992 = d->c1r_t_released + p->c1r_t_check;
+    const double t_f04cd7 = ((double)((t_823dfc <= 0.0) && (t >= t_b1a992)));
+    const double c0 = t_f04cd7;  /* models/lib/clutch_wet.spool:62 */
+    const double t_1912f9 = ((double)((w->c1r_cap > p->c1r_cap_min) && (d->c1r_locked < 0.5)));
+    const double c1 = t_1912f9;  /* models/lib/clutch_wet.spool:71 */
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    const double t_4f3bba = p->c1r_t_check + d->c1r_t_locked;
+    const double t_1e4791 = fabs(w->c1r_a_tau);
+    const double t_d0e7b9 = w->c1r_cap + (1.0 - d->c1r_locked);
+    const double t_d001f8 = ((double)((t_4a7a45 && (t >= t_4f3bba)) && (t_1e4791 > t_d0e7b9)));
+    const double c2 = t_d001f8;  /* models/lib/clutch_wet.spool:77 */
+    const double t_35fc5b = d->c123_locked + w->c123_w_rel*d->c123_dir;
+    const double t_023cab = d->c123_t_released + p->c123_t_check;
+    const double t_41714e = ((double)((t_35fc5b <= 0.0) && (t >= t_023cab)));
+    const double c3 = t_41714e;  /* models/lib/clutch_wet.spool:62 */
+    const double t_adea2b = ((double)((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)));
+    const double c4 = t_adea2b;  /* models/lib/clutch_wet.spool:71 */
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    const double t_115dd0 = p->c123_t_check + d->c123_t_locked;
+    const double t_a21f37 = fabs(w->c123_a_tau);
+    const double t_3fefdb = w->c123_cap + (1.0 - d->c123_locked);
+    const double t_6d2af5 = ((double)((t_e4b1b8 && (t >= t_115dd0)) && (t_a21f37 > t_3fefdb)));
+    const double c5 = t_6d2af5;  /* models/lib/clutch_wet.spool:77 */
+    const double t_f08db4 = d->c34_locked + w->c34_w_rel*d->c34_dir;
+    const double t_778596 = d->c34_t_released + p->c34_t_check;
+    const double t_6f4280 = ((double)((t_f08db4 <= 0.0) && (t >= t_778596)));
+    const double c6 = t_6f4280;  /* models/lib/clutch_wet.spool:62 */
+    const double t_e55d38 = ((double)((w->c34_cap > p->c34_cap_min) && (d->c34_locked < 0.5)));
+    const double c7 = t_e55d38;  /* models/lib/clutch_wet.spool:71 */
+    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+    const double t_886720 = p->c34_t_check + d->c34_t_locked;
+    const double t_1e62e0 = fabs(w->c34_a_tau);
+    const double t_9839af = w->c34_cap + (1.0 - d->c34_locked);
+    const double t_08548c = ((double)((t_8c5ebf && (t >= t_886720)) && (t_1e62e0 > t_9839af)));
+    const double c8 = t_08548c;  /* models/lib/clutch_wet.spool:77 */
+    const double t_3d1c62 = d->c24_locked + w->c24_w_rel*d->c24_dir;
+    const double t_d25c23 = d->c24_t_released + p->c24_t_check;
+    const double t_c8aa05 = ((double)((t_3d1c62 <= 0.0) && (t >= t_d25c23)));
+    const double c9 = t_c8aa05;  /* models/lib/clutch_wet.spool:62 */
+    const double t_6ac1e8 = ((double)((w->c24_cap > p->c24_cap_min) && (d->c24_locked < 0.5)));
+    const double c10 = t_6ac1e8;  /* models/lib/clutch_wet.spool:71 */
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_2032ff = p->c24_t_check + d->c24_t_locked;
+    const double t_51ea8b = fabs(w->c24_a_tau);
+    const double t_9d5884 = w->c24_cap + (1.0 - d->c24_locked);
+    const double t_cc1ec2 = ((double)((t_678b62 && (t >= t_2032ff)) && (t_51ea8b > t_9d5884)));
+    const double c11 = t_cc1ec2;  /* models/lib/clutch_wet.spool:77 */
     {
     if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t469 = ((double)(w->c1r_cap > p->c1r_cap_min));
-        double v0 = (t469 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t469 ? d->c1r_dir : -d->c1r_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t469 ? t : d->c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t469 ? 1.0 + pre->c1r_n_lock : pre->c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_b807d8 = ((double)(w->c1r_cap > p->c1r_cap_min));
+        double v0 = (t_b807d8 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_b807d8 ? d->c1r_dir : -d->c1r_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_b807d8 ? t : d->c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_b807d8 ? 1.0 + pre->c1r_n_lock : pre->c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c1r_locked != v0) {
             d->c1r_locked = v0;
             changed |= 3;
@@ -4772,9 +4734,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c1 != 0 && d->when_pre_1 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t481 = ((double)(w->c1r_w_rel < 0.0));
-        const double t482 = (t481 ? -1.0 : 1.0);
-        double v0 = t482;  /* models/lib/clutch_wet.spool:72 */
+        const double t_0d6284 = ((double)(w->c1r_w_rel < 0.0));
+        const double t_24fd05 = (t_0d6284 ? -1.0 : 1.0);
+        double v0 = t_24fd05;  /* models/lib/clutch_wet.spool:72 */
         if (d->c1r_dir != v0) {
             d->c1r_dir = v0;
             changed |= 3;
@@ -4819,11 +4781,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c3 != 0 && d->when_pre_3 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t544 = ((double)(w->c123_cap > p->c123_cap_min));
-        double v0 = (t544 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t544 ? d->c123_dir : -d->c123_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t544 ? t : d->c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t544 ? 1.0 + pre->c123_n_lock : pre->c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_1d035e = ((double)(w->c123_cap > p->c123_cap_min));
+        double v0 = (t_1d035e ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_1d035e ? d->c123_dir : -d->c123_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_1d035e ? t : d->c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_1d035e ? 1.0 + pre->c123_n_lock : pre->c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c123_locked != v0) {
             d->c123_locked = v0;
             changed |= 3;
@@ -4853,9 +4815,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c4 != 0 && d->when_pre_4 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t556 = ((double)(w->c123_w_rel < 0.0));
-        const double t557 = (t556 ? -1.0 : 1.0);
-        double v0 = t557;  /* models/lib/clutch_wet.spool:72 */
+        const double t_70c2a8 = ((double)(w->c123_w_rel < 0.0));
+        const double t_9d4ef5 = (t_70c2a8 ? -1.0 : 1.0);
+        double v0 = t_9d4ef5;  /* models/lib/clutch_wet.spool:72 */
         if (d->c123_dir != v0) {
             d->c123_dir = v0;
             changed |= 3;
@@ -4900,11 +4862,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c6 != 0 && d->when_pre_6 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t620 = ((double)(w->c34_cap > p->c34_cap_min));
-        double v0 = (t620 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t620 ? d->c34_dir : -d->c34_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t620 ? t : d->c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t620 ? 1.0 + pre->c34_n_lock : pre->c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_fb69d0 = ((double)(w->c34_cap > p->c34_cap_min));
+        double v0 = (t_fb69d0 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_fb69d0 ? d->c34_dir : -d->c34_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_fb69d0 ? t : d->c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_fb69d0 ? 1.0 + pre->c34_n_lock : pre->c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c34_locked != v0) {
             d->c34_locked = v0;
             changed |= 3;
@@ -4934,9 +4896,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c7 != 0 && d->when_pre_7 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t632 = ((double)(w->c34_w_rel < 0.0));
-        const double t633 = (t632 ? -1.0 : 1.0);
-        double v0 = t633;  /* models/lib/clutch_wet.spool:72 */
+        const double t_ed0bd2 = ((double)(w->c34_w_rel < 0.0));
+        const double t_005aad = (t_ed0bd2 ? -1.0 : 1.0);
+        double v0 = t_005aad;  /* models/lib/clutch_wet.spool:72 */
         if (d->c34_dir != v0) {
             d->c34_dir = v0;
             changed |= 3;
@@ -4981,11 +4943,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c9 != 0 && d->when_pre_9 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t695 = ((double)(w->c24_cap > p->c24_cap_min));
-        double v0 = (t695 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t695 ? d->c24_dir : -d->c24_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t695 ? t : d->c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t695 ? 1.0 + pre->c24_n_lock : pre->c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_9b6dbb = ((double)(w->c24_cap > p->c24_cap_min));
+        double v0 = (t_9b6dbb ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_9b6dbb ? d->c24_dir : -d->c24_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_9b6dbb ? t : d->c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_9b6dbb ? 1.0 + pre->c24_n_lock : pre->c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c24_locked != v0) {
             d->c24_locked = v0;
             changed |= 3;
@@ -5015,9 +4977,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c10 != 0 && d->when_pre_10 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t707 = ((double)(w->c24_w_rel < 0.0));
-        const double t708 = (t707 ? -1.0 : 1.0);
-        double v0 = t708;  /* models/lib/clutch_wet.spool:72 */
+        const double t_6d0c37 = ((double)(w->c24_w_rel < 0.0));
+        const double t_8bf133 = (t_6d0c37 ? -1.0 : 1.0);
+        double v0 = t_8bf133;  /* models/lib/clutch_wet.spool:72 */
         if (d->c24_dir != v0) {
             d->c24_dir = v0;
             changed |= 3;
@@ -5063,15 +5025,15 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_12 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
         double v0 = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2966 = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);
-        double v1 = (t2966 - w->a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1119 = t - p->a1r_pid_t_start;
-        double v2 = ((t1119 < p->a1r_pid_t_eng) ? p->a1r_pid_Kp_fill : ((t1119 < p->a1r_pid_t_high) ? p->a1r_pid_Kp_eng : ((t1119 < p->a1r_pid_t_rel) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1121 = ((double)(t1119 < p->a1r_pid_t_eng));
-        const double t1124 = ((double)(t1119 < p->a1r_pid_t_high));
-        const double t1127 = ((double)(t1119 < p->a1r_pid_t_rel));
-        double v3 = (t1121 ? p->a1r_pid_Ki_fill : (t1124 ? p->a1r_pid_Ki_eng : (t1127 ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1121 ? p->a1r_pid_Kd_fill : (t1124 ? p->a1r_pid_Kd_eng : (t1127 ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+        const double t_39f59f = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);
+        double v1 = (t_39f59f - w->a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
+        const double t_bd725c = t - p->a1r_pid_t_start;
+        double v2 = ((t_bd725c < p->a1r_pid_t_eng) ? p->a1r_pid_Kp_fill : ((t_bd725c < p->a1r_pid_t_high) ? p->a1r_pid_Kp_eng : ((t_bd725c < p->a1r_pid_t_rel) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
+        const double t_5d44e1 = ((double)(t_bd725c < p->a1r_pid_t_eng));
+        const double t_587068 = ((double)(t_bd725c < p->a1r_pid_t_high));
+        const double t_6a619a = ((double)(t_bd725c < p->a1r_pid_t_rel));
+        double v3 = (t_5d44e1 ? p->a1r_pid_Ki_fill : (t_587068 ? p->a1r_pid_Ki_eng : (t_6a619a ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
+        double v4 = (t_5d44e1 ? p->a1r_pid_Kd_fill : (t_587068 ? p->a1r_pid_Kd_eng : (t_6a619a ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
         if (d->a1r_pid_ref_ok != v0) {
             d->a1r_pid_ref_ok = v0;
             changed |= 1;
@@ -5127,11 +5089,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_14 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->a1r_pid_e) < p->a1r_pid_e_max) ? fmin(fmax(d->a1r_pid_u_pid, p->a1r_pid_u_lo), p->a1r_pid_u_hi) : pre->a1r_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1186 = ((double)(fabs(d->a1r_pid_e) < p->a1r_pid_e_max));
-        const double t1156 = d->a1r_pid_e*(d->a1r_pid_ki*p->a1r_pid_Ts);
-        double v1 = ((!(fabs(pre->a1r_pid_integ) <= p->a1r_pid_integ_max)) ? 0.0 : ((!t1186) ? pre->a1r_pid_integ : ((((d->a1r_pid_u_pid > p->a1r_pid_u_hi) && (d->a1r_pid_e > 0.0)) || ((d->a1r_pid_u_pid < p->a1r_pid_u_lo) && (d->a1r_pid_e < 0.0))) ? pre->a1r_pid_integ : fmin(fmax(pre->a1r_pid_integ + t1156, -p->a1r_pid_integ_max), p->a1r_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1162 = d->a1r_pid_e - pre->a1r_pid_e_f;
-        double v2 = ((!(fabs(pre->a1r_pid_e_f) <= p->a1r_pid_e_max)) ? 0.0 : (t1186 ? pre->a1r_pid_e_f + t1162*(p->a1r_pid_Ts*p->a1r_pid_N_d) : pre->a1r_pid_e_f));  /* models/lib/clutch.spool:184 */
+        const double t_af5b52 = ((double)(fabs(d->a1r_pid_e) < p->a1r_pid_e_max));
+        const double t_41091c = d->a1r_pid_e*(d->a1r_pid_ki*p->a1r_pid_Ts);
+        double v1 = ((!(fabs(pre->a1r_pid_integ) <= p->a1r_pid_integ_max)) ? 0.0 : ((!t_af5b52) ? pre->a1r_pid_integ : ((((d->a1r_pid_u_pid > p->a1r_pid_u_hi) && (d->a1r_pid_e > 0.0)) || ((d->a1r_pid_u_pid < p->a1r_pid_u_lo) && (d->a1r_pid_e < 0.0))) ? pre->a1r_pid_integ : fmin(fmax(pre->a1r_pid_integ + t_41091c, -p->a1r_pid_integ_max), p->a1r_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_c1ec80 = d->a1r_pid_e - pre->a1r_pid_e_f;
+        double v2 = ((!(fabs(pre->a1r_pid_e_f) <= p->a1r_pid_e_max)) ? 0.0 : (t_af5b52 ? pre->a1r_pid_e_f + t_c1ec80*(p->a1r_pid_Ts*p->a1r_pid_N_d) : pre->a1r_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->a1r_pid_u_cmd != v0) {
             d->a1r_pid_u_cmd = v0;
             changed |= 1;
@@ -5156,15 +5118,15 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_15 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
         double v0 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2971 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);
-        double v1 = (t2971 - w->a123_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1464 = t - p->a123_pid_t_start;
-        double v2 = ((t1464 < p->a123_pid_t_eng) ? p->a123_pid_Kp_fill : ((t1464 < p->a123_pid_t_high) ? p->a123_pid_Kp_eng : ((t1464 < p->a123_pid_t_rel) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1466 = ((double)(t1464 < p->a123_pid_t_eng));
-        const double t1469 = ((double)(t1464 < p->a123_pid_t_high));
-        const double t1472 = ((double)(t1464 < p->a123_pid_t_rel));
-        double v3 = (t1466 ? p->a123_pid_Ki_fill : (t1469 ? p->a123_pid_Ki_eng : (t1472 ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1466 ? p->a123_pid_Kd_fill : (t1469 ? p->a123_pid_Kd_eng : (t1472 ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+        const double t_709792 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);
+        double v1 = (t_709792 - w->a123_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
+        const double t_55d485 = t - p->a123_pid_t_start;
+        double v2 = ((t_55d485 < p->a123_pid_t_eng) ? p->a123_pid_Kp_fill : ((t_55d485 < p->a123_pid_t_high) ? p->a123_pid_Kp_eng : ((t_55d485 < p->a123_pid_t_rel) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
+        const double t_40a508 = ((double)(t_55d485 < p->a123_pid_t_eng));
+        const double t_6bab6c = ((double)(t_55d485 < p->a123_pid_t_high));
+        const double t_584d6e = ((double)(t_55d485 < p->a123_pid_t_rel));
+        double v3 = (t_40a508 ? p->a123_pid_Ki_fill : (t_6bab6c ? p->a123_pid_Ki_eng : (t_584d6e ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
+        double v4 = (t_40a508 ? p->a123_pid_Kd_fill : (t_6bab6c ? p->a123_pid_Kd_eng : (t_584d6e ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
         if (d->a123_pid_ref_ok != v0) {
             d->a123_pid_ref_ok = v0;
             changed |= 1;
@@ -5220,11 +5182,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->a123_pid_e) < p->a123_pid_e_max) ? fmin(fmax(d->a123_pid_u_pid, p->a123_pid_u_lo), p->a123_pid_u_hi) : pre->a123_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1531 = ((double)(fabs(d->a123_pid_e) < p->a123_pid_e_max));
-        const double t1501 = d->a123_pid_e*(d->a123_pid_ki*p->a123_pid_Ts);
-        double v1 = ((!(fabs(pre->a123_pid_integ) <= p->a123_pid_integ_max)) ? 0.0 : ((!t1531) ? pre->a123_pid_integ : ((((d->a123_pid_u_pid > p->a123_pid_u_hi) && (d->a123_pid_e > 0.0)) || ((d->a123_pid_u_pid < p->a123_pid_u_lo) && (d->a123_pid_e < 0.0))) ? pre->a123_pid_integ : fmin(fmax(pre->a123_pid_integ + t1501, -p->a123_pid_integ_max), p->a123_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1507 = d->a123_pid_e - pre->a123_pid_e_f;
-        double v2 = ((!(fabs(pre->a123_pid_e_f) <= p->a123_pid_e_max)) ? 0.0 : (t1531 ? pre->a123_pid_e_f + t1507*(p->a123_pid_Ts*p->a123_pid_N_d) : pre->a123_pid_e_f));  /* models/lib/clutch.spool:184 */
+        const double t_53c3b6 = ((double)(fabs(d->a123_pid_e) < p->a123_pid_e_max));
+        const double t_e4e328 = d->a123_pid_e*(d->a123_pid_ki*p->a123_pid_Ts);
+        double v1 = ((!(fabs(pre->a123_pid_integ) <= p->a123_pid_integ_max)) ? 0.0 : ((!t_53c3b6) ? pre->a123_pid_integ : ((((d->a123_pid_u_pid > p->a123_pid_u_hi) && (d->a123_pid_e > 0.0)) || ((d->a123_pid_u_pid < p->a123_pid_u_lo) && (d->a123_pid_e < 0.0))) ? pre->a123_pid_integ : fmin(fmax(pre->a123_pid_integ + t_e4e328, -p->a123_pid_integ_max), p->a123_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_7d8975 = d->a123_pid_e - pre->a123_pid_e_f;
+        double v2 = ((!(fabs(pre->a123_pid_e_f) <= p->a123_pid_e_max)) ? 0.0 : (t_53c3b6 ? pre->a123_pid_e_f + t_7d8975*(p->a123_pid_Ts*p->a123_pid_N_d) : pre->a123_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->a123_pid_u_cmd != v0) {
             d->a123_pid_u_cmd = v0;
             changed |= 1;
@@ -5249,15 +5211,15 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_18 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
         double v0 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2976 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);
-        double v1 = (t2976 - w->a34_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1810 = t - p->a34_pid_t_start;
-        double v2 = ((t1810 < p->a34_pid_t_eng) ? p->a34_pid_Kp_fill : ((t1810 < p->a34_pid_t_high) ? p->a34_pid_Kp_eng : ((t1810 < p->a34_pid_t_rel) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1812 = ((double)(t1810 < p->a34_pid_t_eng));
-        const double t1815 = ((double)(t1810 < p->a34_pid_t_high));
-        const double t1818 = ((double)(t1810 < p->a34_pid_t_rel));
-        double v3 = (t1812 ? p->a34_pid_Ki_fill : (t1815 ? p->a34_pid_Ki_eng : (t1818 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1812 ? p->a34_pid_Kd_fill : (t1815 ? p->a34_pid_Kd_eng : (t1818 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+        const double t_1a41c2 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);
+        double v1 = (t_1a41c2 - w->a34_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
+        const double t_a39325 = t - p->a34_pid_t_start;
+        double v2 = ((t_a39325 < p->a34_pid_t_eng) ? p->a34_pid_Kp_fill : ((t_a39325 < p->a34_pid_t_high) ? p->a34_pid_Kp_eng : ((t_a39325 < p->a34_pid_t_rel) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
+        const double t_d7d77d = ((double)(t_a39325 < p->a34_pid_t_eng));
+        const double t_3fdf69 = ((double)(t_a39325 < p->a34_pid_t_high));
+        const double t_ebe101 = ((double)(t_a39325 < p->a34_pid_t_rel));
+        double v3 = (t_d7d77d ? p->a34_pid_Ki_fill : (t_3fdf69 ? p->a34_pid_Ki_eng : (t_ebe101 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
+        double v4 = (t_d7d77d ? p->a34_pid_Kd_fill : (t_3fdf69 ? p->a34_pid_Kd_eng : (t_ebe101 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
         if (d->a34_pid_ref_ok != v0) {
             d->a34_pid_ref_ok = v0;
             changed |= 1;
@@ -5313,11 +5275,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_20 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->a34_pid_e) < p->a34_pid_e_max) ? fmin(fmax(d->a34_pid_u_pid, p->a34_pid_u_lo), p->a34_pid_u_hi) : pre->a34_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1877 = ((double)(fabs(d->a34_pid_e) < p->a34_pid_e_max));
-        const double t1847 = d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts);
-        double v1 = ((!(fabs(pre->a34_pid_integ) <= p->a34_pid_integ_max)) ? 0.0 : ((!t1877) ? pre->a34_pid_integ : ((((d->a34_pid_u_pid > p->a34_pid_u_hi) && (d->a34_pid_e > 0.0)) || ((d->a34_pid_u_pid < p->a34_pid_u_lo) && (d->a34_pid_e < 0.0))) ? pre->a34_pid_integ : fmin(fmax(pre->a34_pid_integ + t1847, -p->a34_pid_integ_max), p->a34_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1853 = d->a34_pid_e - pre->a34_pid_e_f;
-        double v2 = ((!(fabs(pre->a34_pid_e_f) <= p->a34_pid_e_max)) ? 0.0 : (t1877 ? pre->a34_pid_e_f + t1853*(p->a34_pid_Ts*p->a34_pid_N_d) : pre->a34_pid_e_f));  /* models/lib/clutch.spool:184 */
+        const double t_e319a7 = ((double)(fabs(d->a34_pid_e) < p->a34_pid_e_max));
+        const double t_7e441b = d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts);
+        double v1 = ((!(fabs(pre->a34_pid_integ) <= p->a34_pid_integ_max)) ? 0.0 : ((!t_e319a7) ? pre->a34_pid_integ : ((((d->a34_pid_u_pid > p->a34_pid_u_hi) && (d->a34_pid_e > 0.0)) || ((d->a34_pid_u_pid < p->a34_pid_u_lo) && (d->a34_pid_e < 0.0))) ? pre->a34_pid_integ : fmin(fmax(pre->a34_pid_integ + t_7e441b, -p->a34_pid_integ_max), p->a34_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_edfc9e = d->a34_pid_e - pre->a34_pid_e_f;
+        double v2 = ((!(fabs(pre->a34_pid_e_f) <= p->a34_pid_e_max)) ? 0.0 : (t_e319a7 ? pre->a34_pid_e_f + t_edfc9e*(p->a34_pid_Ts*p->a34_pid_N_d) : pre->a34_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->a34_pid_u_cmd != v0) {
             d->a34_pid_u_cmd = v0;
             changed |= 1;
@@ -5342,15 +5304,15 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_21 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
         double v0 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2981 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);
-        double v1 = (t2981 - w->a24_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t2155 = t - p->a24_pid_t_start;
-        double v2 = ((t2155 < p->a24_pid_t_eng) ? p->a24_pid_Kp_fill : ((t2155 < p->a24_pid_t_high) ? p->a24_pid_Kp_eng : ((t2155 < p->a24_pid_t_rel) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t2157 = ((double)(t2155 < p->a24_pid_t_eng));
-        const double t2160 = ((double)(t2155 < p->a24_pid_t_high));
-        const double t2163 = ((double)(t2155 < p->a24_pid_t_rel));
-        double v3 = (t2157 ? p->a24_pid_Ki_fill : (t2160 ? p->a24_pid_Ki_eng : (t2163 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t2157 ? p->a24_pid_Kd_fill : (t2160 ? p->a24_pid_Kd_eng : (t2163 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+        const double t_696c49 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);
+        double v1 = (t_696c49 - w->a24_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
+        const double t_6ebf60 = t - p->a24_pid_t_start;
+        double v2 = ((t_6ebf60 < p->a24_pid_t_eng) ? p->a24_pid_Kp_fill : ((t_6ebf60 < p->a24_pid_t_high) ? p->a24_pid_Kp_eng : ((t_6ebf60 < p->a24_pid_t_rel) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
+        const double t_2b6cce = ((double)(t_6ebf60 < p->a24_pid_t_eng));
+        const double t_d7b46b = ((double)(t_6ebf60 < p->a24_pid_t_high));
+        const double t_4970a0 = ((double)(t_6ebf60 < p->a24_pid_t_rel));
+        double v3 = (t_2b6cce ? p->a24_pid_Ki_fill : (t_d7b46b ? p->a24_pid_Ki_eng : (t_4970a0 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
+        double v4 = (t_2b6cce ? p->a24_pid_Kd_fill : (t_d7b46b ? p->a24_pid_Kd_eng : (t_4970a0 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
         if (d->a24_pid_ref_ok != v0) {
             d->a24_pid_ref_ok = v0;
             changed |= 1;
@@ -5406,11 +5368,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->a24_pid_e) < p->a24_pid_e_max) ? fmin(fmax(d->a24_pid_u_pid, p->a24_pid_u_lo), p->a24_pid_u_hi) : pre->a24_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t2222 = ((double)(fabs(d->a24_pid_e) < p->a24_pid_e_max));
-        const double t2192 = d->a24_pid_e*(d->a24_pid_ki*p->a24_pid_Ts);
-        double v1 = ((!(fabs(pre->a24_pid_integ) <= p->a24_pid_integ_max)) ? 0.0 : ((!t2222) ? pre->a24_pid_integ : ((((d->a24_pid_u_pid > p->a24_pid_u_hi) && (d->a24_pid_e > 0.0)) || ((d->a24_pid_u_pid < p->a24_pid_u_lo) && (d->a24_pid_e < 0.0))) ? pre->a24_pid_integ : fmin(fmax(pre->a24_pid_integ + t2192, -p->a24_pid_integ_max), p->a24_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t2198 = d->a24_pid_e - pre->a24_pid_e_f;
-        double v2 = ((!(fabs(pre->a24_pid_e_f) <= p->a24_pid_e_max)) ? 0.0 : (t2222 ? pre->a24_pid_e_f + t2198*(p->a24_pid_Ts*p->a24_pid_N_d) : pre->a24_pid_e_f));  /* models/lib/clutch.spool:184 */
+        const double t_9f651b = ((double)(fabs(d->a24_pid_e) < p->a24_pid_e_max));
+        const double t_2bb92d = d->a24_pid_e*(d->a24_pid_ki*p->a24_pid_Ts);
+        double v1 = ((!(fabs(pre->a24_pid_integ) <= p->a24_pid_integ_max)) ? 0.0 : ((!t_9f651b) ? pre->a24_pid_integ : ((((d->a24_pid_u_pid > p->a24_pid_u_hi) && (d->a24_pid_e > 0.0)) || ((d->a24_pid_u_pid < p->a24_pid_u_lo) && (d->a24_pid_e < 0.0))) ? pre->a24_pid_integ : fmin(fmax(pre->a24_pid_integ + t_2bb92d, -p->a24_pid_integ_max), p->a24_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_c5c4e5 = d->a24_pid_e - pre->a24_pid_e_f;
+        double v2 = ((!(fabs(pre->a24_pid_e_f) <= p->a24_pid_e_max)) ? 0.0 : (t_9f651b ? pre->a24_pid_e_f + t_c5c4e5*(p->a24_pid_Ts*p->a24_pid_N_d) : pre->a24_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->a24_pid_u_cmd != v0) {
             d->a24_pid_u_cmd = v0;
             changed |= 1;
@@ -5434,10 +5396,10 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_24 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:175 */
-        const double t2280 = t - d->ctl_t_ph;
-        const double t2298 = 1.0 + p->ctl_R1/p->ctl_S1;
-        const double t2301 = p->ctl_S2 + p->ctl_R2;
-        double v0 = ((d->ctl_ph < 0.5) ? ((fabs(w->ctl_gear_cmd - d->ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->ctl_ph < 1.5) ? ((t2280 >= p->ctl_t_fill) ? 2.0 : 1.0) : ((d->ctl_ph < 2.5) ? ((t2280 >= p->ctl_t_torque) ? 3.0 : 2.0) : ((d->ctl_ph < 3.5) ? (((fabs(w->ctl_w_in - w->ctl_w_out*((d->ctl_g_to < 1.5) ? t2298 : ((d->ctl_g_to < 2.5) ? t2298 - p->ctl_R1*p->ctl_R2/(p->ctl_S1*t2301) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t2301)))) < fmax(p->ctl_sync_tol*fabs(w->ctl_w_in), p->ctl_w_sync_min)) || (t2280 >= p->ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t2280 >= p->ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:176 */
+        const double t_4ff675 = t - d->ctl_t_ph;
+        const double t_c8feea = 1.0 + p->ctl_R1/p->ctl_S1;
+        const double t_622230 = p->ctl_S2 + p->ctl_R2;
+        double v0 = ((d->ctl_ph < 0.5) ? ((fabs(w->ctl_gear_cmd - d->ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->ctl_ph < 1.5) ? ((t_4ff675 >= p->ctl_t_fill) ? 2.0 : 1.0) : ((d->ctl_ph < 2.5) ? ((t_4ff675 >= p->ctl_t_torque) ? 3.0 : 2.0) : ((d->ctl_ph < 3.5) ? (((fabs(w->ctl_w_in - w->ctl_w_out*((d->ctl_g_to < 1.5) ? t_c8feea : ((d->ctl_g_to < 2.5) ? t_c8feea - p->ctl_R1*p->ctl_R2/(p->ctl_S1*t_622230) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t_622230)))) < fmax(p->ctl_sync_tol*fabs(w->ctl_w_in), p->ctl_w_sync_min)) || (t_4ff675 >= p->ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t_4ff675 >= p->ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:176 */
         if (d->ctl_nxt != v0) {
             d->ctl_nxt = v0;
             changed |= 1;
@@ -5450,32 +5412,32 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_25 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:184 */
         double v0 = ((fabs(d->ctl_nxt - d->ctl_ph) > 0.5) ? t : d->ctl_t_ph);  /* models/lib/shift.spool:185 */
-        const double t2272 = ((double)(d->ctl_ph < 0.5));
-        double v1 = ((t2272 && (d->ctl_nxt > 0.5)) ? ((w->ctl_gear_cmd > d->ctl_g_cur) ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0) : d->ctl_g_to);  /* models/lib/shift.spool:186 */
-        const double t2336 = ((double)(t2272 && (d->ctl_nxt > 0.5)));
-        const double t2337 = ((double)(w->ctl_gear_cmd > d->ctl_g_cur));
-        double v2 = (t2336 ? (t2337 ? 1.0 : 0.0) : d->ctl_s_up);  /* models/lib/shift.spool:187 */
-        double v3 = (t2336 ? q->ctl_p_full : d->ctl_p_off0);  /* models/lib/shift.spool:188 */
-        const double t2340 = (t2337 ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0);
-        double v4 = (t2336 ? ((t2340 < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0)) + 2.0*((t2340 < 3.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0)) + 3.0*((t2340 > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0)) + 4.0*(((t2340 > 1.5) && (t2340 < 2.5)) ? 1.0 : ((t2340 > 3.5) ? 1.0 : 0.0))*(1.0 - (((d->ctl_g_cur > 1.5) && (d->ctl_g_cur < 2.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0))) : d->ctl_k_on);  /* models/lib/shift.spool:189 */
-        const double t2360 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2348 = ((t2340 < 1.5) ? 1.0 : 0.0);
-        const double t2362 = ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0);
-        const double t2350 = ((t2340 < 3.5) ? 1.0 : 0.0);
-        const double t2364 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2352 = ((t2340 > 2.5) ? 1.0 : 0.0);
-        const double t2370 = (((d->ctl_g_cur > 1.5) && (d->ctl_g_cur < 2.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2358 = (((t2340 > 1.5) && (t2340 < 2.5)) ? 1.0 : ((t2340 > 3.5) ? 1.0 : 0.0));
-        double v5 = (t2336 ? t2360*(1.0 - t2348) + 2.0*t2362*(1.0 - t2350) + 3.0*t2364*(1.0 - t2352) + 4.0*t2370*(1.0 - t2358) : d->ctl_k_off);  /* models/lib/shift.spool:190 */
-        const double t2278 = ((double)(d->ctl_ph < 1.5));
-        double v6 = ((t2278 && ((d->ctl_nxt > 1.5) && (d->ctl_nxt < 2.5))) ? -w->tc_turbine_tau : d->ctl_T0);  /* models/lib/shift.spool:191 */
-        const double t2285 = ((double)(d->ctl_ph < 2.5));
-        const double t2298 = 1.0 + p->ctl_R1/p->ctl_S1;
-        const double t2301 = p->ctl_S2 + p->ctl_R2;
-        const double t2310 = w->ctl_w_out*((d->ctl_g_to < 1.5) ? t2298 : ((d->ctl_g_to < 2.5) ? t2298 - p->ctl_R1*p->ctl_R2/(p->ctl_S1*t2301) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t2301)));
-        double v7 = ((t2285 && ((d->ctl_nxt > 2.5) && (d->ctl_nxt < 3.5))) ? t2310 - w->ctl_w_in : d->ctl_dw);  /* models/lib/shift.spool:192 */
-        const double t2290 = ((double)(d->ctl_ph < 3.5));
-        double v8 = ((t2290 && (d->ctl_nxt > 3.5)) ? d->ctl_p_on : d->ctl_p_on3);  /* models/lib/shift.spool:193 */
+        const double t_93dd48 = ((double)(d->ctl_ph < 0.5));
+        double v1 = ((t_93dd48 && (d->ctl_nxt > 0.5)) ? ((w->ctl_gear_cmd > d->ctl_g_cur) ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0) : d->ctl_g_to);  /* models/lib/shift.spool:186 */
+        const double t_150ada = ((double)(t_93dd48 && (d->ctl_nxt > 0.5)));
+        const double t_caa10d = ((double)(w->ctl_gear_cmd > d->ctl_g_cur));
+        double v2 = (t_150ada ? (t_caa10d ? 1.0 : 0.0) : d->ctl_s_up);  /* models/lib/shift.spool:187 */
+        double v3 = (t_150ada ? q->ctl_p_full : d->ctl_p_off0);  /* models/lib/shift.spool:188 */
+        const double t_ee628b = (t_caa10d ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0);
+        double v4 = (t_150ada ? ((t_ee628b < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0)) + 2.0*((t_ee628b < 3.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0)) + 3.0*((t_ee628b > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0)) + 4.0*(((t_ee628b > 1.5) && (t_ee628b < 2.5)) ? 1.0 : ((t_ee628b > 3.5) ? 1.0 : 0.0))*(1.0 - (((d->ctl_g_cur > 1.5) && (d->ctl_g_cur < 2.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0))) : d->ctl_k_on);  /* models/lib/shift.spool:189 */
+        const double t_878805 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t_0a0f83 = ((t_ee628b < 1.5) ? 1.0 : 0.0);
+        const double t_c81a8b = ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0);
+        const double t_e397a7 = ((t_ee628b < 3.5) ? 1.0 : 0.0);
+        const double t_65bc77 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t_4af7ae = ((t_ee628b > 2.5) ? 1.0 : 0.0);
+        const double t_179c6e = (((d->ctl_g_cur > 1.5) && (d->ctl_g_cur < 2.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t_d42c1e = (((t_ee628b > 1.5) && (t_ee628b < 2.5)) ? 1.0 : ((t_ee628b > 3.5) ? 1.0 : 0.0));
+        double v5 = (t_150ada ? t_878805*(1.0 - t_0a0f83) + 2.0*t_c81a8b*(1.0 - t_e397a7) + 3.0*t_65bc77*(1.0 - t_4af7ae) + 4.0*t_179c6e*(1.0 - t_d42c1e) : d->ctl_k_off);  /* models/lib/shift.spool:190 */
+        const double t_aab9c6 = ((double)(d->ctl_ph < 1.5));
+        double v6 = ((t_aab9c6 && ((d->ctl_nxt > 1.5) && (d->ctl_nxt < 2.5))) ? -w->tc_turbine_tau : d->ctl_T0);  /* models/lib/shift.spool:191 */
+        const double t_ac06b8 = ((double)(d->ctl_ph < 2.5));
+        const double t_c8feea = 1.0 + p->ctl_R1/p->ctl_S1;
+        const double t_622230 = p->ctl_S2 + p->ctl_R2;
+        const double t_9bc456 = w->ctl_w_out*((d->ctl_g_to < 1.5) ? t_c8feea : ((d->ctl_g_to < 2.5) ? t_c8feea - p->ctl_R1*p->ctl_R2/(p->ctl_S1*t_622230) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t_622230)));
+        double v7 = ((t_ac06b8 && ((d->ctl_nxt > 2.5) && (d->ctl_nxt < 3.5))) ? t_9bc456 - w->ctl_w_in : d->ctl_dw);  /* models/lib/shift.spool:192 */
+        const double t_3a89db = ((double)(d->ctl_ph < 3.5));
+        double v8 = ((t_3a89db && (d->ctl_nxt > 3.5)) ? d->ctl_p_on : d->ctl_p_on3);  /* models/lib/shift.spool:193 */
         double v9 = (((d->ctl_nxt < 0.5) && (d->ctl_ph > 3.5)) ? d->ctl_g_to : d->ctl_g_cur);  /* models/lib/shift.spool:194 */
         double v10 = d->ctl_nxt;  /* models/lib/shift.spool:195 */
         if (d->ctl_t_ph != v0) {
@@ -5549,43 +5511,43 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_26 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:197 */
-        const double t2272 = ((double)(d->ctl_ph < 0.5));
-        const double t2278 = ((double)(d->ctl_ph < 1.5));
-        const double t2285 = ((double)(d->ctl_ph < 2.5));
-        const double t2280 = t - d->ctl_t_ph;
-        const double t2428 = ((double)(d->ctl_k_on < 1.5));
-        const double t2296 = ((double)(d->ctl_g_to < 1.5));
-        const double t2430 = ((double)(d->ctl_k_on < 2.5));
-        const double t2305 = ((double)(d->ctl_g_to < 3.5));
-        const double t2432 = ((double)(d->ctl_k_on < 3.5));
-        const double t2299 = ((double)(d->ctl_g_to < 2.5));
-        const double t2297 = p->ctl_R1/p->ctl_S1;
-        const double t2444 = p->ctl_S1 + p->ctl_R1;
-        const double t2301 = p->ctl_S2 + p->ctl_R2;
-        const double t2302 = p->ctl_S1*t2301;
-        const double t2456 = (((t2428 ? (t2296 ? 1.0 : 0.0) : (t2430 ? (t2305 ? 1.0 : 0.0) : (t2432 ? ((d->ctl_g_to > 2.5) ? 1.0 : 0.0) : ((t2299 && (d->ctl_g_to > 1.5)) ? 1.0 : ((d->ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t2428 ? t2297 : (t2430 ? (t2299 ? 1.0 : p->ctl_S1/t2444) : (t2432 ? (t2305 ? p->ctl_R1/t2444 : 1.0) : (t2299 ? p->ctl_R1*p->ctl_S2/t2302 : p->ctl_S2/t2301)))));
-        const double t2471 = p->ctl_A*(p->ctl_mu*(t2428 ? p->ctl_nr1 : (t2430 ? p->ctl_nr2 : (t2432 ? p->ctl_nr3 : p->ctl_nr4))));
-        const double t2290 = ((double)(d->ctl_ph < 3.5));
-        double v0 = (t2272 ? p->ctl_p_release : (t2278 ? p->ctl_p_fill : (t2285 ? fmax(p->ctl_p_fill, p->ctl_p_touch + fabs(d->ctl_T0*(fmin(t2280/p->ctl_t_torque, 1.0)*t2456))/t2471) : (t2290 ? fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t2456*(fabs(d->ctl_T0) + p->ctl_J_in*fabs(d->ctl_dw)/p->ctl_t_inertia))/t2471 + q->ctl_p_full*(fmax(t2280 - p->ctl_t_inertia, 0.0)/(p->ctl_t_inertia_max - p->ctl_t_inertia))) : d->ctl_p_on3 + fmin(t2280/p->ctl_t_apply, 1.0)*(q->ctl_p_full - d->ctl_p_on3)))));  /* models/lib/shift.spool:199 */
-        const double t2513 = ((double)(d->ctl_k_off < 1.5));
-        const double t2360 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2514 = ((double)(d->ctl_k_off < 2.5));
-        const double t2361 = ((double)(d->ctl_g_cur < 3.5));
-        const double t2362 = (t2361 ? 1.0 : 0.0);
-        const double t2515 = ((double)(d->ctl_k_off < 3.5));
-        const double t2364 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2366 = ((double)(d->ctl_g_cur < 2.5));
-        const double t2370 = (((d->ctl_g_cur > 1.5) && t2366) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2445 = p->ctl_S1/t2444;
-        const double t2447 = p->ctl_R1/t2444;
-        const double t2450 = p->ctl_R1*p->ctl_S2/t2302;
-        const double t2451 = p->ctl_S2/t2301;
-        const double t2526 = (((t2513 ? t2360 : (t2514 ? t2362 : (t2515 ? t2364 : t2370))) < 0.5) ? 0.0 : (t2513 ? t2297 : (t2514 ? (t2366 ? 1.0 : t2445) : (t2515 ? (t2361 ? t2447 : 1.0) : (t2366 ? t2450 : t2451)))));
-        const double t2505 = ((double)(d->ctl_s_up > 0.5));
-        const double t2533 = p->ctl_A*(p->ctl_mu*(t2513 ? p->ctl_nr1 : (t2514 ? p->ctl_nr2 : (t2515 ? p->ctl_nr3 : p->ctl_nr4))));
-        const double t2427 = fmin(t2280/p->ctl_t_torque, 1.0);
-        const double t2475 = fabs(d->ctl_T0);
-        double v1 = (t2272 ? p->ctl_p_release : (t2278 ? d->ctl_p_off0 + fmin(t2280/(p->ctl_t_fill/2.0), 1.0)*(fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t2526*(t2505 ? p->ctl_c_hold*fabs(-w->tc_turbine_tau) : p->ctl_c_flare*fmax(-w->tc_turbine_tau, 0.0)))/t2533) - d->ctl_p_off0) : (t2285 ? p->ctl_p_touch + fabs(t2526*(1.0 - t2427)*(t2505 ? t2475 : p->ctl_c_flare*fmax(d->ctl_T0, 0.0)))/t2533 : p->ctl_p_release)));  /* models/lib/shift.spool:207 */
+        const double t_93dd48 = ((double)(d->ctl_ph < 0.5));
+        const double t_aab9c6 = ((double)(d->ctl_ph < 1.5));
+        const double t_ac06b8 = ((double)(d->ctl_ph < 2.5));
+        const double t_4ff675 = t - d->ctl_t_ph;
+        const double t_f24395 = ((double)(d->ctl_k_on < 1.5));
+        const double t_67c335 = ((double)(d->ctl_g_to < 1.5));
+        const double t_37e07f = ((double)(d->ctl_k_on < 2.5));
+        const double t_087780 = ((double)(d->ctl_g_to < 3.5));
+        const double t_b80c60 = ((double)(d->ctl_k_on < 3.5));
+        const double t_e9b15f = ((double)(d->ctl_g_to < 2.5));
+        const double t_c79878 = p->ctl_R1/p->ctl_S1;
+        const double t_44c03f = p->ctl_S1 + p->ctl_R1;
+        const double t_622230 = p->ctl_S2 + p->ctl_R2;
+        const double t_9e599d = p->ctl_S1*t_622230;
+        const double t_136c47 = (((t_f24395 ? (t_67c335 ? 1.0 : 0.0) : (t_37e07f ? (t_087780 ? 1.0 : 0.0) : (t_b80c60 ? ((d->ctl_g_to > 2.5) ? 1.0 : 0.0) : ((t_e9b15f && (d->ctl_g_to > 1.5)) ? 1.0 : ((d->ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t_f24395 ? t_c79878 : (t_37e07f ? (t_e9b15f ? 1.0 : p->ctl_S1/t_44c03f) : (t_b80c60 ? (t_087780 ? p->ctl_R1/t_44c03f : 1.0) : (t_e9b15f ? p->ctl_R1*p->ctl_S2/t_9e599d : p->ctl_S2/t_622230)))));
+        const double t_cf2bd5 = p->ctl_A*(p->ctl_mu*(t_f24395 ? p->ctl_nr1 : (t_37e07f ? p->ctl_nr2 : (t_b80c60 ? p->ctl_nr3 : p->ctl_nr4))));
+        const double t_3a89db = ((double)(d->ctl_ph < 3.5));
+        double v0 = (t_93dd48 ? p->ctl_p_release : (t_aab9c6 ? p->ctl_p_fill : (t_ac06b8 ? fmax(p->ctl_p_fill, p->ctl_p_touch + fabs(d->ctl_T0*(fmin(t_4ff675/p->ctl_t_torque, 1.0)*t_136c47))/t_cf2bd5) : (t_3a89db ? fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t_136c47*(fabs(d->ctl_T0) + p->ctl_J_in*fabs(d->ctl_dw)/p->ctl_t_inertia))/t_cf2bd5 + q->ctl_p_full*(fmax(t_4ff675 - p->ctl_t_inertia, 0.0)/(p->ctl_t_inertia_max - p->ctl_t_inertia))) : d->ctl_p_on3 + fmin(t_4ff675/p->ctl_t_apply, 1.0)*(q->ctl_p_full - d->ctl_p_on3)))));  /* models/lib/shift.spool:199 */
+        const double t_8fe6ed = ((double)(d->ctl_k_off < 1.5));
+        const double t_878805 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t_66a5f7 = ((double)(d->ctl_k_off < 2.5));
+        const double t_44fe7b = ((double)(d->ctl_g_cur < 3.5));
+        const double t_c81a8b = (t_44fe7b ? 1.0 : 0.0);
+        const double t_b089e8 = ((double)(d->ctl_k_off < 3.5));
+        const double t_65bc77 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t_544c18 = ((double)(d->ctl_g_cur < 2.5));
+        const double t_179c6e = (((d->ctl_g_cur > 1.5) && t_544c18) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t_8a2426 = p->ctl_S1/t_44c03f;
+        const double t_89963c = p->ctl_R1/t_44c03f;
+        const double t_02af2a = p->ctl_R1*p->ctl_S2/t_9e599d;
+        const double t_6663ee = p->ctl_S2/t_622230;
+        const double t_4d34a0 = (((t_8fe6ed ? t_878805 : (t_66a5f7 ? t_c81a8b : (t_b089e8 ? t_65bc77 : t_179c6e))) < 0.5) ? 0.0 : (t_8fe6ed ? t_c79878 : (t_66a5f7 ? (t_544c18 ? 1.0 : t_8a2426) : (t_b089e8 ? (t_44fe7b ? t_89963c : 1.0) : (t_544c18 ? t_02af2a : t_6663ee)))));
+        const double t_858e04 = ((double)(d->ctl_s_up > 0.5));
+        const double t_f8cab5 = p->ctl_A*(p->ctl_mu*(t_8fe6ed ? p->ctl_nr1 : (t_66a5f7 ? p->ctl_nr2 : (t_b089e8 ? p->ctl_nr3 : p->ctl_nr4))));
+        const double t_2c8d89 = fmin(t_4ff675/p->ctl_t_torque, 1.0);
+        const double t_d3efd6 = fabs(d->ctl_T0);
+        double v1 = (t_93dd48 ? p->ctl_p_release : (t_aab9c6 ? d->ctl_p_off0 + fmin(t_4ff675/(p->ctl_t_fill/2.0), 1.0)*(fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t_4d34a0*(t_858e04 ? p->ctl_c_hold*fabs(-w->tc_turbine_tau) : p->ctl_c_flare*fmax(-w->tc_turbine_tau, 0.0)))/t_f8cab5) - d->ctl_p_off0) : (t_ac06b8 ? p->ctl_p_touch + fabs(t_4d34a0*(1.0 - t_2c8d89)*(t_858e04 ? t_d3efd6 : p->ctl_c_flare*fmax(d->ctl_T0, 0.0)))/t_f8cab5 : p->ctl_p_release)));  /* models/lib/shift.spool:207 */
         if (d->ctl_p_on != v0) {
             d->ctl_p_on = v0;
             changed |= 1;
@@ -5603,24 +5565,24 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_27 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:215 */
-        const double t2428 = ((double)(d->ctl_k_on < 1.5));
-        const double t2555 = ((double)(d->ctl_ph > 0.5));
-        const double t2513 = ((double)(d->ctl_k_off < 1.5));
-        const double t2360 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        double v0 = (((t2428 && (d->ctl_k_on > 0.5)) && t2555) ? d->ctl_p_on : ((t2555 && (t2513 && (d->ctl_k_off > 0.5))) ? d->ctl_p_off : p->ctl_p_release + t2360*(q->ctl_p_full - p->ctl_p_release)));  /* models/lib/shift.spool:217 */
-        const double t2430 = ((double)(d->ctl_k_on < 2.5));
-        const double t2514 = ((double)(d->ctl_k_off < 2.5));
-        const double t2361 = ((double)(d->ctl_g_cur < 3.5));
-        const double t2362 = (t2361 ? 1.0 : 0.0);
-        const double t2560 = q->ctl_p_full - p->ctl_p_release;
-        double v1 = ((t2555 && (t2430 && (d->ctl_k_on > 1.5))) ? d->ctl_p_on : ((t2555 && (t2514 && (d->ctl_k_off > 1.5))) ? d->ctl_p_off : p->ctl_p_release + t2362*t2560));  /* models/lib/shift.spool:219 */
-        const double t2432 = ((double)(d->ctl_k_on < 3.5));
-        const double t2515 = ((double)(d->ctl_k_off < 3.5));
-        const double t2364 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        double v2 = ((t2555 && (t2432 && (d->ctl_k_on > 2.5))) ? d->ctl_p_on : ((t2555 && (t2515 && (d->ctl_k_off > 2.5))) ? d->ctl_p_off : p->ctl_p_release + t2364*t2560));  /* models/lib/shift.spool:221 */
-        const double t2366 = ((double)(d->ctl_g_cur < 2.5));
-        const double t2370 = (((d->ctl_g_cur > 1.5) && t2366) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        double v3 = ((t2555 && (d->ctl_k_on > 3.5)) ? d->ctl_p_on : ((t2555 && (d->ctl_k_off > 3.5)) ? d->ctl_p_off : p->ctl_p_release + t2370*t2560));  /* models/lib/shift.spool:223 */
+        const double t_f24395 = ((double)(d->ctl_k_on < 1.5));
+        const double t_c9610a = ((double)(d->ctl_ph > 0.5));
+        const double t_8fe6ed = ((double)(d->ctl_k_off < 1.5));
+        const double t_878805 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        double v0 = (((t_f24395 && (d->ctl_k_on > 0.5)) && t_c9610a) ? d->ctl_p_on : ((t_c9610a && (t_8fe6ed && (d->ctl_k_off > 0.5))) ? d->ctl_p_off : p->ctl_p_release + t_878805*(q->ctl_p_full - p->ctl_p_release)));  /* models/lib/shift.spool:217 */
+        const double t_37e07f = ((double)(d->ctl_k_on < 2.5));
+        const double t_66a5f7 = ((double)(d->ctl_k_off < 2.5));
+        const double t_44fe7b = ((double)(d->ctl_g_cur < 3.5));
+        const double t_c81a8b = (t_44fe7b ? 1.0 : 0.0);
+        const double t_4c2c30 = q->ctl_p_full - p->ctl_p_release;
+        double v1 = ((t_c9610a && (t_37e07f && (d->ctl_k_on > 1.5))) ? d->ctl_p_on : ((t_c9610a && (t_66a5f7 && (d->ctl_k_off > 1.5))) ? d->ctl_p_off : p->ctl_p_release + t_c81a8b*t_4c2c30));  /* models/lib/shift.spool:219 */
+        const double t_b80c60 = ((double)(d->ctl_k_on < 3.5));
+        const double t_b089e8 = ((double)(d->ctl_k_off < 3.5));
+        const double t_65bc77 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        double v2 = ((t_c9610a && (t_b80c60 && (d->ctl_k_on > 2.5))) ? d->ctl_p_on : ((t_c9610a && (t_b089e8 && (d->ctl_k_off > 2.5))) ? d->ctl_p_off : p->ctl_p_release + t_65bc77*t_4c2c30));  /* models/lib/shift.spool:221 */
+        const double t_544c18 = ((double)(d->ctl_g_cur < 2.5));
+        const double t_179c6e = (((d->ctl_g_cur > 1.5) && t_544c18) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        double v3 = ((t_c9610a && (d->ctl_k_on > 3.5)) ? d->ctl_p_on : ((t_c9610a && (d->ctl_k_off > 3.5)) ? d->ctl_p_off : p->ctl_p_release + t_179c6e*t_4c2c30));  /* models/lib/shift.spool:223 */
         if (d->ctl_r1 != v0) {
             d->ctl_r1 = v0;
             changed |= 1;
@@ -5651,9 +5613,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_28 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/powertrain.spool:135 */
         double v0 = p->drv_Kp*(w->drv_v_ref - w->drv_v) + p->drv_Ki*d->drv_integ;  /* models/lib/powertrain.spool:136 */
-        const double t2598 = w->drv_v_ref - w->drv_v;
-        const double t2603 = p->drv_Kp*t2598 + p->drv_Ki*d->drv_integ;
-        double v1 = ((fabs(t2603) < 1.0) ? d->drv_integ + 0.01*t2598 : d->drv_integ);  /* models/lib/powertrain.spool:137 */
+        const double t_344420 = w->drv_v_ref - w->drv_v;
+        const double t_defb47 = p->drv_Kp*t_344420 + p->drv_Ki*d->drv_integ;
+        double v1 = ((fabs(t_defb47) < 1.0) ? d->drv_integ + 0.01*t_344420 : d->drv_integ);  /* models/lib/powertrain.spool:137 */
         if (d->drv_u != v0) {
             d->drv_u = v0;
             changed |= 3;
@@ -5671,8 +5633,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_29 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/shift.spool:36 */
-        const double t2628 = ((double)(d->sch_g < 2.5));
-        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < p->sch_n_gears) && (w->sch_v > ((d->sch_g < 1.5) ? AT4_lin1(AT4_t1_x, AT4_t1_z, 3, w->eng_throttle) : (t2628 ? AT4_lin1(AT4_t2_x, AT4_t2_z, 3, w->eng_throttle) : AT4_lin1(AT4_t3_x, AT4_t3_z, 3, w->eng_throttle))))) ? 1.0 + d->sch_g : (((d->sch_g > 1.0) && (w->sch_v < (t2628 ? AT4_lin1(AT4_t4_x, AT4_t4_z, 3, w->eng_throttle) : ((d->sch_g < 3.5) ? AT4_lin1(AT4_t5_x, AT4_t5_z, 3, w->eng_throttle) : AT4_lin1(AT4_t6_x, AT4_t6_z, 3, w->eng_throttle))))) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift.spool:37 */
+        const double t_aecc25 = ((double)(d->sch_g < 2.5));
+        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < p->sch_n_gears) && (w->sch_v > ((d->sch_g < 1.5) ? AT4_lin1(AT4_t1_x, AT4_t1_z, 3, w->eng_throttle) : (t_aecc25 ? AT4_lin1(AT4_t2_x, AT4_t2_z, 3, w->eng_throttle) : AT4_lin1(AT4_t3_x, AT4_t3_z, 3, w->eng_throttle))))) ? 1.0 + d->sch_g : (((d->sch_g > 1.0) && (w->sch_v < (t_aecc25 ? AT4_lin1(AT4_t4_x, AT4_t4_z, 3, w->eng_throttle) : ((d->sch_g < 3.5) ? AT4_lin1(AT4_t5_x, AT4_t5_z, 3, w->eng_throttle) : AT4_lin1(AT4_t6_x, AT4_t6_z, 3, w->eng_throttle))))) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift.spool:37 */
         if (d->sch_cmd != v0) {
             d->sch_cmd = v0;
             changed |= 1;

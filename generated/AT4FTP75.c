@@ -755,11 +755,11 @@ void AT4FTP75_params_derive(const AT4FTP75_params *p, AT4FTP75_derived *q)
     q->pt_c34_mu_s = p->pt_mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->pt_c24_mu_s = p->pt_mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->pt_line_pump_d_mg = 2.0*p->pt_line_pump_r_a1;  /* models/lib/hydraulics.spool:81 */
-    const double t760 = p->pt_line_pump_r_a2 - p->pt_line_pump_e_g;
-    q->pt_line_pump_D = 3.141592653589793*p->pt_line_pump_b_g*((p->pt_line_pump_r_a1*p->pt_line_pump_r_a1) - (t760*t760));  /* models/lib/hydraulics.spool:84 */
+    const double t_e6b082 = p->pt_line_pump_r_a2 - p->pt_line_pump_e_g;
+    q->pt_line_pump_D = 3.141592653589793*p->pt_line_pump_b_g*((p->pt_line_pump_r_a1*p->pt_line_pump_r_a1) - (t_e6b082*t_e6b082));  /* models/lib/hydraulics.spool:84 */
     q->pt_line_pump_K2 = 0.02*q->pt_line_pump_D;  /* models/lib/hydraulics.spool:82 */
-    const double t778 = p->pt_line_pump_e_c/p->pt_line_pump_c_r;
-    q->pt_line_pump_K1 = 31.41592653589793*q->pt_line_pump_d_mg*(p->pt_line_pump_c_r*p->pt_line_pump_c_r*p->pt_line_pump_c_r)/(p->pt_line_pump_mu*(p->pt_line_pump_d_d - p->pt_line_pump_d_s))*(1.0 + 1.5*(t778*t778*t778));  /* models/lib/hydraulics.spool:88 */
+    const double t_e0f351 = p->pt_line_pump_e_c/p->pt_line_pump_c_r;
+    q->pt_line_pump_K1 = 31.41592653589793*q->pt_line_pump_d_mg*(p->pt_line_pump_c_r*p->pt_line_pump_c_r*p->pt_line_pump_c_r)/(p->pt_line_pump_mu*(p->pt_line_pump_d_d - p->pt_line_pump_d_s))*(1.0 + 1.5*(t_e0f351*t_e0f351*t_e0f351));  /* models/lib/hydraulics.spool:88 */
     q->pt_line_pipe_p0 = p->pt_line_p_line;  /* models/lib/hydraulics.spool:46 */
     q->pt_line_relief_p_crack = p->pt_line_p_line;  /* models/lib/hydraulics.spool:106 */
     q->pt_a1r_prv_d = sqrt(4.0*p->pt_a1r_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
@@ -791,62 +791,74 @@ void AT4FTP75_params_derive(const AT4FTP75_params *p, AT4FTP75_derived *q)
     q->q_36 = p->pt_c24_mu_1 - p->pt_c24_mu_0;
     q->q_37 = p->pt_c1r_mu_1 - p->pt_c1r_mu_0;
     q->q_38 = p->pt_c34_mu_1 - p->pt_c34_mu_0;
-    const double t3433 = 1.0 + p->pt_p2_S/p->pt_p2_R;
-    q->q_39 = 1.0 - (t3433 + p->pt_p1_S*t3433/p->pt_p1_R);
-    const double t355 = p->pt_p2_S + p->pt_p2_R;
-    const double t3444 = 1.0 - (t3433 + p->pt_p1_S*t3433/p->pt_p1_R);
-    q->q_40 = t355 - p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J)/t3444)/p->pt_p2_R)/p->pt_sun2_J);
+    const double t_d18d01 = 1.0 + p->pt_p2_S/p->pt_p2_R;
+    q->q_39 = 1.0 - (t_d18d01 + p->pt_p1_S*t_d18d01/p->pt_p1_R);
+    const double t_0d0d54 = p->pt_p2_S + p->pt_p2_R;
+    const double t_ecf278 = 1.0 - (t_d18d01 + p->pt_p1_S*t_d18d01/p->pt_p1_R);
+    q->q_40 = t_0d0d54 - p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J)/t_ecf278)/p->pt_p2_R)/p->pt_sun2_J);
     q->q_41 = p->pt_c123_mu_1 - p->pt_c123_mu_0;
-    const double t3058 = 1.0/p->pt_veh_r_r;
-    q->q_42 = p->pt_out_J - (-(p->pt_veh_M*(1.0/p->pt_fd_r/t3058))/t3058/p->pt_fd_r);
-    q->q_43 = ((double)(p->pt_gear_fixed > 0.5));
-    q->q_44 = q->pt_c1r_mu_s*p->pt_c1r_n*p->pt_c1r_R_mean;
-    q->q_45 = q->pt_c123_mu_s*p->pt_c123_n*p->pt_c123_R_mean;
-    q->q_46 = q->pt_c34_mu_s*p->pt_c34_n*p->pt_c34_R_mean;
-    q->q_47 = q->pt_c24_mu_s*p->pt_c24_n*p->pt_c24_R_mean;
-    q->q_48 = q->pt_line_pump_D/6.283185307179586*p->pt_line_pump_N_p;
-    q->q_49 = p->pt_line_pump_N_p*(q->pt_line_pump_K2/6.283185307179586);
-    q->q_50 = sin(p->pt_a1r_prv_theta);
-    q->q_51 = cos(p->pt_a1r_prv_theta);
-    q->q_52 = sqrt(2.0/p->pt_a1r_prv_rho);
-    q->q_53 = p->pt_a1r_prv_dp_lam*p->pt_a1r_prv_dp_lam;
-    q->q_54 = sin(p->pt_a123_prv_theta);
-    q->q_55 = cos(p->pt_a123_prv_theta);
-    q->q_56 = sqrt(2.0/p->pt_a123_prv_rho);
-    q->q_57 = p->pt_a123_prv_dp_lam*p->pt_a123_prv_dp_lam;
-    q->q_58 = sin(p->pt_a34_prv_theta);
-    q->q_59 = cos(p->pt_a34_prv_theta);
-    q->q_60 = sqrt(2.0/p->pt_a34_prv_rho);
-    q->q_61 = p->pt_a34_prv_dp_lam*p->pt_a34_prv_dp_lam;
-    q->q_62 = sin(p->pt_a24_prv_theta);
-    q->q_63 = cos(p->pt_a24_prv_theta);
-    q->q_64 = sqrt(2.0/p->pt_a24_prv_rho);
-    q->q_65 = p->pt_a24_prv_dp_lam*p->pt_a24_prv_dp_lam;
-    q->q_66 = 1.0/p->pt_line_pipe_gamma;
-    q->q_67 = (p->pt_a1r_prv_imax - p->pt_a1r_prv_imin)/p->pt_a1r_prv_umax;
-    q->q_68 = -p->pt_a1r_prv_k_stop;
-    q->q_69 = -p->pt_a1r_prv_L_max;
-    q->q_70 = -p->pt_a1r_piston_k_seat;
-    q->q_71 = 1.0/p->pt_a1r_piston_gamma;
-    q->q_72 = q->pt_a1r_piston_R_mean*(p->pt_a1r_piston_mu*q->pt_a1r_piston_n);
-    q->q_73 = (p->pt_a123_prv_imax - p->pt_a123_prv_imin)/p->pt_a123_prv_umax;
-    q->q_74 = -p->pt_a123_prv_k_stop;
-    q->q_75 = -p->pt_a123_prv_L_max;
-    q->q_76 = -p->pt_a123_piston_k_seat;
-    q->q_77 = 1.0/p->pt_a123_piston_gamma;
-    q->q_78 = q->pt_a123_piston_R_mean*(p->pt_a123_piston_mu*q->pt_a123_piston_n);
-    q->q_79 = (p->pt_a34_prv_imax - p->pt_a34_prv_imin)/p->pt_a34_prv_umax;
-    q->q_80 = -p->pt_a34_prv_k_stop;
-    q->q_81 = -p->pt_a34_prv_L_max;
-    q->q_82 = -p->pt_a34_piston_k_seat;
-    q->q_83 = 1.0/p->pt_a34_piston_gamma;
-    q->q_84 = q->pt_a34_piston_R_mean*(p->pt_a34_piston_mu*q->pt_a34_piston_n);
-    q->q_85 = (p->pt_a24_prv_imax - p->pt_a24_prv_imin)/p->pt_a24_prv_umax;
-    q->q_86 = -p->pt_a24_prv_k_stop;
-    q->q_87 = -p->pt_a24_prv_L_max;
-    q->q_88 = -p->pt_a24_piston_k_seat;
-    q->q_89 = 1.0/p->pt_a24_piston_gamma;
-    q->q_90 = q->pt_a24_piston_R_mean*(p->pt_a24_piston_mu*q->pt_a24_piston_n);
+    const double t_145968 = 1.0/p->pt_veh_r_r;
+    const double t_ea23f1 = t_0d0d54 - p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J)/t_ecf278)/p->pt_p2_R)/p->pt_sun2_J);
+    q->q_42 = (p->pt_p2_R + p->pt_p2_S*(-(p->pt_p2_S*(-(p->pt_out_J - (-(p->pt_veh_M*(1.0/p->pt_fd_r/t_145968))/t_145968/p->pt_fd_r))/t_ecf278)/p->pt_p2_R)/p->pt_sun2_J))/t_ea23f1;
+    const double t_7abc2a = p->pt_out_J - (-(p->pt_veh_M*(1.0/p->pt_fd_r/t_145968))/t_145968/p->pt_fd_r);
+    const double t_f8e2dd = (p->pt_p2_R + p->pt_p2_S*(-(p->pt_p2_S*(-t_7abc2a/t_ecf278)/p->pt_p2_R)/p->pt_sun2_J))/t_ea23f1;
+    const double t_a79ed5 = p->pt_ring1_J*t_f8e2dd;
+    const double t_430855 = -(t_7abc2a - (p->pt_p1_S*(-t_a79ed5)/p->pt_p1_R - t_a79ed5))/t_ecf278;
+    q->q_43 = -(-(p->pt_p1_S*(-(t_a79ed5 - (t_430855 + p->pt_p2_S*t_430855/p->pt_p2_R)))/p->pt_p1_R)/p->pt_sun1_J);
+    q->q_44 = -t_f8e2dd;
+    const double t_7c768a = p->pt_p2_S*t_430855/p->pt_p2_R;
+    q->q_45 = -t_7c768a/p->pt_sun2_J;
+    const double t_968b38 = p->pt_p1_S + p->pt_p1_R;
+    const double t_b4027b = -(p->pt_p1_S*(-(t_a79ed5 - (t_430855 + t_7c768a)))/p->pt_p1_R)/p->pt_sun1_J;
+    q->q_46 = t_968b38 - (p->pt_p1_R*t_f8e2dd + p->pt_p1_S*t_b4027b);
+    q->q_47 = ((double)(p->pt_gear_fixed > 0.5));
+    q->q_48 = q->pt_c1r_mu_s*p->pt_c1r_n*p->pt_c1r_R_mean;
+    q->q_49 = q->pt_c123_mu_s*p->pt_c123_n*p->pt_c123_R_mean;
+    q->q_50 = q->pt_c34_mu_s*p->pt_c34_n*p->pt_c34_R_mean;
+    q->q_51 = q->pt_c24_mu_s*p->pt_c24_n*p->pt_c24_R_mean;
+    q->q_52 = q->pt_line_pump_D/6.283185307179586*p->pt_line_pump_N_p;
+    q->q_53 = p->pt_line_pump_N_p*(q->pt_line_pump_K2/6.283185307179586);
+    q->q_54 = sin(p->pt_a1r_prv_theta);
+    q->q_55 = cos(p->pt_a1r_prv_theta);
+    q->q_56 = sqrt(2.0/p->pt_a1r_prv_rho);
+    q->q_57 = p->pt_a1r_prv_dp_lam*p->pt_a1r_prv_dp_lam;
+    q->q_58 = sin(p->pt_a123_prv_theta);
+    q->q_59 = cos(p->pt_a123_prv_theta);
+    q->q_60 = sqrt(2.0/p->pt_a123_prv_rho);
+    q->q_61 = p->pt_a123_prv_dp_lam*p->pt_a123_prv_dp_lam;
+    q->q_62 = sin(p->pt_a34_prv_theta);
+    q->q_63 = cos(p->pt_a34_prv_theta);
+    q->q_64 = sqrt(2.0/p->pt_a34_prv_rho);
+    q->q_65 = p->pt_a34_prv_dp_lam*p->pt_a34_prv_dp_lam;
+    q->q_66 = sin(p->pt_a24_prv_theta);
+    q->q_67 = cos(p->pt_a24_prv_theta);
+    q->q_68 = sqrt(2.0/p->pt_a24_prv_rho);
+    q->q_69 = p->pt_a24_prv_dp_lam*p->pt_a24_prv_dp_lam;
+    q->q_70 = 1.0/p->pt_line_pipe_gamma;
+    q->q_71 = (p->pt_a1r_prv_imax - p->pt_a1r_prv_imin)/p->pt_a1r_prv_umax;
+    q->q_72 = -p->pt_a1r_prv_k_stop;
+    q->q_73 = -p->pt_a1r_prv_L_max;
+    q->q_74 = -p->pt_a1r_piston_k_seat;
+    q->q_75 = 1.0/p->pt_a1r_piston_gamma;
+    q->q_76 = q->pt_a1r_piston_R_mean*(p->pt_a1r_piston_mu*q->pt_a1r_piston_n);
+    q->q_77 = (p->pt_a123_prv_imax - p->pt_a123_prv_imin)/p->pt_a123_prv_umax;
+    q->q_78 = -p->pt_a123_prv_k_stop;
+    q->q_79 = -p->pt_a123_prv_L_max;
+    q->q_80 = -p->pt_a123_piston_k_seat;
+    q->q_81 = 1.0/p->pt_a123_piston_gamma;
+    q->q_82 = q->pt_a123_piston_R_mean*(p->pt_a123_piston_mu*q->pt_a123_piston_n);
+    q->q_83 = (p->pt_a34_prv_imax - p->pt_a34_prv_imin)/p->pt_a34_prv_umax;
+    q->q_84 = -p->pt_a34_prv_k_stop;
+    q->q_85 = -p->pt_a34_prv_L_max;
+    q->q_86 = -p->pt_a34_piston_k_seat;
+    q->q_87 = 1.0/p->pt_a34_piston_gamma;
+    q->q_88 = q->pt_a34_piston_R_mean*(p->pt_a34_piston_mu*q->pt_a34_piston_n);
+    q->q_89 = (p->pt_a24_prv_imax - p->pt_a24_prv_imin)/p->pt_a24_prv_umax;
+    q->q_90 = -p->pt_a24_prv_k_stop;
+    q->q_91 = -p->pt_a24_prv_L_max;
+    q->q_92 = -p->pt_a24_piston_k_seat;
+    q->q_93 = 1.0/p->pt_a24_piston_gamma;
+    q->q_94 = q->pt_a24_piston_R_mean*(p->pt_a24_piston_mu*q->pt_a24_piston_n);
 }
 
 void AT4FTP75_inputs_default(double t, const AT4FTP75_params *p, const AT4FTP75_derived *q, AT4FTP75_inputs *u)
@@ -865,180 +877,216 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     w->pt_out_b_w = w->pt_out_w;  /* models/lib/driveline.spool:20 */
     w->pt_fd_b_w = w->pt_out_b_w/p->pt_fd_r;  /* models/lib/driveline.spool:29 */
     w->pt_veh_v = w->pt_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t1420 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t1422 = t1420/p->pt_a123_piston_dx_ref;
-    w->pt_c123_F = (d->rel_0 ? p->pt_a123_piston_k_pack*t1420*(1.0 + (t1422*t1422)) : 0.0)*(d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
+    w->pt_c123_F = (d->rel_0 ? p->pt_a123_piston_k_pack*t_0e4916*(1.0 + (t_dd9903*t_dd9903)) : 0.0)*(d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
     w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
     w->pt_c123_w_rel = w->pt_turbine_b_w - w->pt_sun1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->pt_veh_RR = tanh(w->pt_veh_v/p->pt_veh_v_eps)*q->q_29;  /* models/lib/powertrain.spool:105 */
     w->pt_veh_WR = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v)*(w->pt_veh_v*q->q_30)/2.0;  /* models/lib/powertrain.spool:106 */
     w->pt_veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
     w->pt_veh_brake = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:140 */
-    const double t399 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-    w->pt_veh_F_b = t399*(w->pt_veh_brake*p->pt_veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
+    const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+    w->pt_veh_F_b = t_4901d7*(w->pt_veh_brake*p->pt_veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
     w->pt_veh_F_R = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_RR + w->pt_veh_WR));  /* models/lib/powertrain.spool:109 */
-    const double t2111 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t2113 = t2111/p->pt_a24_piston_dx_ref;
-    w->pt_c24_F = (d->rel_3 ? p->pt_a24_piston_k_pack*t2111*(1.0 + (t2113*t2113)) : 0.0)*(d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+    w->pt_c24_F = (d->rel_3 ? p->pt_a24_piston_k_pack*t_7283e3*(1.0 + (t_f3b357*t_f3b357)) : 0.0)*(d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
     w->pt_sun2_a_w = (w->pt_ring1_a_w*q->q_32 - w->pt_out_a_w*p->pt_p2_R)/p->pt_p2_S;  /* models/lib/driveline.spool:41 */
     w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1064 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t1066 = t1064/p->pt_a1r_piston_dx_ref;
-    w->pt_c1r_F = (d->rel_5 ? p->pt_a1r_piston_k_pack*t1064*(1.0 + (t1066*t1066)) : 0.0)*(d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
+    w->pt_c1r_F = (d->rel_5 ? p->pt_a1r_piston_k_pack*t_6e8f1f*(1.0 + (t_c678ed*t_c678ed)) : 0.0)*(d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
     w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1766 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t1768 = t1766/p->pt_a34_piston_dx_ref;
-    w->pt_c34_F = (d->rel_7 ? p->pt_a34_piston_k_pack*t1766*(1.0 + (t1768*t1768)) : 0.0)*(d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
+    w->pt_c34_F = (d->rel_7 ? p->pt_a34_piston_k_pack*t_d074f7*(1.0 + (t_655116*t_655116)) : 0.0)*(d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
     w->pt_c34_w_rel = w->pt_turbine_b_w - w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->pt_eng_flange_w = x->pt_eng_w;  /* models/lib/powertrain.spool:37 */
     w->pt_tc_turbine_w = x->pt_turbine_w;  /* models/lib/driveline.spool:19 */
     w->pt_tc_sr = w->pt_tc_turbine_w/(d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);  /* models/lib/powertrain.spool:72 */
-    const double t242 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-    const double t4642 = t242/q->q_35;
-    w->pt_tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t242/p->pt_tc_sr_blend)*(t4642*t4642)));  /* models/lib/powertrain.spool:73 */
+    const double t_410d09 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
+    const double t_dfd6df = t_410d09/q->q_35;
+    w->pt_tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t_410d09/p->pt_tc_sr_blend)*(t_dfd6df*t_dfd6df)));  /* models/lib/powertrain.spool:73 */
     w->pt_tc_turbine_tau = -(w->pt_tc_lam*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c)) + (1.0 - w->pt_tc_lam)*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_t) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_t) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_t)));  /* models/lib/powertrain.spool:75 */
-    {   /* Newton block: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
         double r[5], J[25], dz[5];
-        int it, i, c, m;
-        w->pt_c1r_s = wk->nw_pt_c1r_s;  /* warm start: the last solution */
-        w->pt_c123_s = wk->nw_pt_c123_s;  /* warm start: the last solution */
-        w->pt_c34_s = wk->nw_pt_c34_s;  /* warm start: the last solution */
-        w->pt_c24_s = wk->nw_pt_c24_s;  /* warm start: the last solution */
-        w->der_pt_out_a_w = wk->nw_der_pt_out_a_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t679 = ((double)(d->pt_c24_locked > 0.5));
-            const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-            const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-            const double t4654 = (t679 ? w->pt_c24_s : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36)))));
-            const double t4661 = p->pt_out_J*w->der_pt_out_a_w - (-(w->pt_veh_F_R + p->pt_veh_M*(w->der_pt_out_a_w/p->pt_fd_r/q->q_28))/q->q_28/p->pt_fd_r);
-            const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-            const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-            const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-            const double t4669 = (t453 ? w->pt_c1r_s : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37)))));
-            const double t604 = ((double)(d->pt_c34_locked > 0.5));
-            const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-            const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-            const double t4677 = (t604 ? w->pt_c34_s : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38)))));
-            const double t4678 = t4669 - t4677;
-            const double t4695 = (p->pt_p2_R*w->der_pt_out_a_w + p->pt_p2_S*(-(t4654 + p->pt_p2_S*(-(t4661 - (p->pt_p1_S*(-t4678)/p->pt_p1_R - t4678))/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            r[0] = t4695 - (t453 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);  /* models/lib/clutch_wet.spool:48 */
-            const double t528 = ((double)(d->pt_c123_locked > 0.5));
-            const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-            const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-            const double t4704 = (t528 ? w->pt_c123_s : d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41)))));
-            const double t4708 = (-(t4677 + t4704) - w->pt_tc_turbine_tau)/p->pt_turbine_J;
-            const double t4709 = p->pt_ring1_J*t4695;
-            const double t4712 = t4669 + (t4709 - t4677);
-            const double t4719 = -(t4661 - (p->pt_p1_S*(-t4712)/p->pt_p1_R - t4712))/q->q_39;
-            const double t4721 = p->pt_p2_S*t4719/p->pt_p2_R;
-            const double t4731 = -(p->pt_p1_S*(-(t4669 + (t4709 + (-t4677 - (t4719 + t4721)))))/p->pt_p1_R - t4704)/p->pt_sun1_J;
-            r[1] = t4708 - t4731 - (t528 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);  /* models/lib/clutch_wet.spool:48 */
-            r[2] = t4708 - t4695 - (t604 ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);  /* models/lib/clutch_wet.spool:48 */
-            r[3] = -(t4654 + t4721)/p->pt_sun2_J - (t679 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);  /* models/lib/clutch_wet.spool:48 */
-            r[4] = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_R*t4695 + p->pt_p1_S*t4731);  /* models/lib/driveline.spool:41 */
-            const double t4750 = d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37)))));
-            const double t4751 = (t453 ? 1.0 : t4750);
-            const double t4757 = d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38)))));
-            const double t4758 = (t604 ? 0.0 : t4757);
-            const double t4759 = t4751 - t4758;
-            const double t4772 = d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36)))));
-            const double t4773 = (t679 ? 0.0 : t4772);
-            const double t4778 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t4759)/p->pt_p1_R - t4759)/q->q_39)/p->pt_p2_R + t4773)/p->pt_sun2_J)/q->q_40;
-            J[0] = t4778 - (t453 ? 0.0 : 1.0);
-            const double t4780 = (t453 ? 0.0 : t4750);
-            const double t4781 = t4780 - t4758;
-            const double t4785 = p->pt_p1_S*(-t4781)/p->pt_p1_R - t4781;
-            const double t4788 = p->pt_p2_S*(t4785/q->q_39)/p->pt_p2_R;
-            const double t4793 = p->pt_p2_S*(-(t4773 + t4788)/p->pt_sun2_J)/q->q_40;
-            J[1] = t4793;
-            const double t4794 = (t604 ? 1.0 : t4757);
-            const double t4795 = t4780 - t4794;
-            const double t4807 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t4795)/p->pt_p1_R - t4795)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-            J[2] = t4807;
-            const double t4808 = (t679 ? 1.0 : t4772);
-            const double t4813 = p->pt_p2_S*(-(t4788 + t4808)/p->pt_sun2_J)/q->q_40;
-            J[3] = t4813;
-            const double t4825 = (p->pt_p2_R + p->pt_p2_S*(-(t4773 + p->pt_p2_S*(-(q->q_42 - t4785)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            J[4] = t4825;
-            const double t4831 = d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41)))));
-            const double t4832 = (t528 ? 0.0 : t4831);
-            const double t4835 = -(t4758 + t4832)/p->pt_turbine_J;
-            const double t4836 = p->pt_ring1_J*t4778;
-            const double t4837 = -t4758;
-            const double t4839 = t4751 + (t4836 - t4758);
-            const double t4844 = (p->pt_p1_S*(-t4839)/p->pt_p1_R - t4839)/q->q_39;
-            const double t4846 = p->pt_p2_S*t4844/p->pt_p2_R;
-            const double t4856 = -(p->pt_p1_S*(-(t4751 + (t4836 + (t4837 - (t4844 + t4846)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
-            J[5] = t4835 - t4856;
-            const double t4858 = (t528 ? 1.0 : t4831);
-            const double t4861 = -(t4758 + t4858)/p->pt_turbine_J;
-            const double t4862 = p->pt_ring1_J*t4793;
-            const double t4864 = t4780 + (t4862 - t4758);
-            const double t4869 = (p->pt_p1_S*(-t4864)/p->pt_p1_R - t4864)/q->q_39;
-            const double t4871 = p->pt_p2_S*t4869/p->pt_p2_R;
-            const double t4881 = -(p->pt_p1_S*(-(t4780 + (t4862 + (t4837 - (t4869 + t4871)))))/p->pt_p1_R - t4858)/p->pt_sun1_J;
-            J[6] = t4861 - t4881 - (t528 ? 0.0 : 1.0);
-            const double t4886 = -(t4794 + t4832)/p->pt_turbine_J;
-            const double t4887 = p->pt_ring1_J*t4807;
-            const double t4890 = t4780 + (t4887 - t4794);
-            const double t4895 = (p->pt_p1_S*(-t4890)/p->pt_p1_R - t4890)/q->q_39;
-            const double t4897 = p->pt_p2_S*t4895/p->pt_p2_R;
-            const double t4907 = -(p->pt_p1_S*(-(t4780 + (t4887 + (-t4794 - (t4895 + t4897)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
-            J[7] = t4886 - t4907;
-            const double t4909 = p->pt_ring1_J*t4813;
-            const double t4911 = t4780 + (t4909 - t4758);
-            const double t4916 = (p->pt_p1_S*(-t4911)/p->pt_p1_R - t4911)/q->q_39;
-            const double t4918 = p->pt_p2_S*t4916/p->pt_p2_R;
-            const double t4928 = -(p->pt_p1_S*(-(t4780 + (t4909 + (t4837 - (t4916 + t4918)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
-            J[8] = t4835 - t4928;
-            const double t4930 = p->pt_ring1_J*t4825;
-            const double t4932 = t4780 + (t4930 - t4758);
-            const double t4939 = -(q->q_42 - (p->pt_p1_S*(-t4932)/p->pt_p1_R - t4932))/q->q_39;
-            const double t4941 = p->pt_p2_S*t4939/p->pt_p2_R;
-            const double t4951 = -(p->pt_p1_S*(-(t4780 + (t4930 + (t4837 - (t4939 + t4941)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
-            J[9] = t4835 - t4951;
-            J[10] = t4835 - t4778;
-            J[11] = t4861 - t4793;
-            J[12] = t4886 - t4807 - (t604 ? 0.0 : 1.0);
-            J[13] = t4835 - t4813;
-            J[14] = t4835 - t4825;
-            J[15] = -(t4773 + t4846)/p->pt_sun2_J;
-            J[16] = -(t4773 + t4871)/p->pt_sun2_J;
-            J[17] = -(t4773 + t4897)/p->pt_sun2_J;
-            J[18] = -(t4808 + t4918)/p->pt_sun2_J - (t679 ? 0.0 : 1.0);
-            J[19] = -(t4773 + t4941)/p->pt_sun2_J;
-            J[20] = -(p->pt_p1_S*t4856 + p->pt_p1_R*t4778);
-            J[21] = -(p->pt_p1_S*t4881 + p->pt_p1_R*t4793);
-            J[22] = -(p->pt_p1_S*t4907 + p->pt_p1_R*t4807);
-            J[23] = -(p->pt_p1_S*t4928 + p->pt_p1_R*t4813);
-            J[24] = q->q_27 - (p->pt_p1_S*t4951 + p->pt_p1_R*t4825);
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 5 + i];
-                }
+        int it;
+        w->pt_c1r_s = 0.0;
+        w->pt_c123_s = 0.0;
+        w->pt_c34_s = 0.0;
+        w->pt_c24_s = 0.0;
+        w->der_pt_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+            const double t_79f542 = (t_639b38 ? w->pt_c24_s : d->pt_c24_dir*((d->rel_12 ? w->pt_c24_F : 0.0)*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu)*q->q_36)))));
+            const double t_f5793e = p->pt_out_J*w->der_pt_out_a_w - (-(w->pt_veh_F_R + p->pt_veh_M*(w->der_pt_out_a_w/p->pt_fd_r/q->q_28))/q->q_28/p->pt_fd_r);
+            const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+            const double t_4f99f4 = (t_6512d9 ? w->pt_c1r_s : d->pt_c1r_dir*((d->rel_14 ? w->pt_c1r_F : 0.0)*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu)*q->q_37)))));
+            const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+            const double t_a728ad = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*((d->rel_16 ? w->pt_c34_F : 0.0)*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu)*q->q_38)))));
+            const double t_012aa9 = t_4f99f4 - t_a728ad;
+            const double t_56edc9 = (p->pt_p2_R*w->der_pt_out_a_w + p->pt_p2_S*(-(t_79f542 + p->pt_p2_S*(-(t_f5793e - (p->pt_p1_S*(-t_012aa9)/p->pt_p1_R - t_012aa9))/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
+            r[0] = t_56edc9 - (t_6512d9 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);  /* models/lib/clutch_wet.spool:48 */
+            const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+            const double t_46db1b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*((d->rel_18 ? w->pt_c123_F : 0.0)*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41)))));
+            const double t_af0cd3 = (-(t_a728ad + t_46db1b) - w->pt_tc_turbine_tau)/p->pt_turbine_J;
+            const double t_5aae1d = p->pt_ring1_J*t_56edc9;
+            const double t_705146 = t_4f99f4 + (t_5aae1d - t_a728ad);
+            const double t_f9dc75 = -(t_f5793e - (p->pt_p1_S*(-t_705146)/p->pt_p1_R - t_705146))/q->q_39;
+            const double t_ad4853 = p->pt_p2_S*t_f9dc75/p->pt_p2_R;
+            const double t_89644a = -(p->pt_p1_S*(-(t_4f99f4 + (t_5aae1d + (-t_a728ad - (t_f9dc75 + t_ad4853)))))/p->pt_p1_R - t_46db1b)/p->pt_sun1_J;
+            r[1] = t_af0cd3 - t_89644a - (t_924339 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);  /* models/lib/clutch_wet.spool:48 */
+            r[2] = t_af0cd3 - t_56edc9 - (t_3ce48b ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);  /* models/lib/clutch_wet.spool:48 */
+            r[3] = -(t_79f542 + t_ad4853)/p->pt_sun2_J - (t_639b38 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);  /* models/lib/clutch_wet.spool:48 */
+            r[4] = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_R*t_56edc9 + p->pt_p1_S*t_89644a);  /* models/lib/driveline.spool:41 */
+            const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+            const double t_f89e89 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            J[0] = t_f89e89 - (t_6512d9 ? 0.0 : 1.0);
+            J[1] = 0.0;
+            const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+            const double t_2fee51 = p->pt_p2_S*(-(p->pt_p2_S*((t_c50277 + p->pt_p1_S*t_c50277/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            J[2] = t_2fee51;
+            const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
+            const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
+            J[3] = t_0e6fa0;
+            J[4] = q->q_42;
+            const double t_73266d = p->pt_ring1_J*t_f89e89;
+            const double t_4dcad9 = t_1e7a4a + t_73266d;
+            const double t_b8f077 = (p->pt_p1_S*(-t_4dcad9)/p->pt_p1_R - t_4dcad9)/q->q_39;
+            const double t_f95c6f = p->pt_p2_S*t_b8f077/p->pt_p2_R;
+            const double t_fba742 = -(p->pt_p1_S*(-(t_1e7a4a + (t_73266d - (t_b8f077 + t_f95c6f))))/p->pt_p1_R)/p->pt_sun1_J;
+            J[5] = -t_fba742;
+            const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+            const double t_cdba5b = -t_cd5e52/p->pt_turbine_J;
+            const double t_64e4ef = t_cd5e52/p->pt_sun1_J;
+            J[6] = t_cdba5b - t_64e4ef - (t_924339 ? 0.0 : 1.0);
+            const double t_c5f6c3 = -t_c50277;
+            const double t_a6ab03 = t_c5f6c3/p->pt_turbine_J;
+            const double t_63c1dc = p->pt_ring1_J*t_2fee51;
+            const double t_506fc5 = t_63c1dc - t_c50277;
+            const double t_965b7c = (p->pt_p1_S*(-t_506fc5)/p->pt_p1_R - t_506fc5)/q->q_39;
+            const double t_df36ba = p->pt_p2_S*t_965b7c/p->pt_p2_R;
+            const double t_731a56 = -(p->pt_p1_S*(-(t_63c1dc + (t_c5f6c3 - (t_965b7c + t_df36ba))))/p->pt_p1_R)/p->pt_sun1_J;
+            J[7] = t_a6ab03 - t_731a56;
+            const double t_3278f5 = p->pt_ring1_J*t_0e6fa0;
+            const double t_7d09b2 = (p->pt_p1_S*(-t_3278f5)/p->pt_p1_R - t_3278f5)/q->q_39;
+            const double t_d06320 = p->pt_p2_S*t_7d09b2/p->pt_p2_R;
+            const double t_a268bb = -(p->pt_p1_S*(-(t_3278f5 - (t_7d09b2 + t_d06320)))/p->pt_p1_R)/p->pt_sun1_J;
+            J[8] = -t_a268bb;
+            J[9] = q->q_43;
+            J[10] = -t_f89e89;
+            J[11] = t_cdba5b;
+            J[12] = t_a6ab03 - t_2fee51 - (t_3ce48b ? 0.0 : 1.0);
+            J[13] = -t_0e6fa0;
+            J[14] = q->q_44;
+            J[15] = -t_f95c6f/p->pt_sun2_J;
+            J[16] = 0.0;
+            J[17] = -t_df36ba/p->pt_sun2_J;
+            J[18] = -(t_5a1892 + t_d06320)/p->pt_sun2_J - (t_639b38 ? 0.0 : 1.0);
+            J[19] = q->q_45;
+            J[20] = -(p->pt_p1_S*t_fba742 + p->pt_p1_R*t_f89e89);
+            J[21] = -(p->pt_p1_S*t_64e4ef);
+            J[22] = -(p->pt_p1_S*t_731a56 + p->pt_p1_R*t_2fee51);
+            J[23] = -(p->pt_p1_S*t_a268bb + p->pt_p1_R*t_0e6fa0);
+            J[24] = q->q_46;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[5];
+        piv = 0;
+        piv = fabs(J[5]) > fabs(J[piv * 5 + 0]) ? 1 : piv;
+        piv = fabs(J[10]) > fabs(J[piv * 5 + 0]) ? 2 : piv;
+        piv = fabs(J[15]) > fabs(J[piv * 5 + 0]) ? 3 : piv;
+        piv = fabs(J[20]) > fabs(J[piv * 5 + 0]) ? 4 : piv;
+        tmp = J[0]; J[0] = J[piv * 5 + 0]; J[piv * 5 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[5] * qd[0];
+        J[6] -= l * J[1];
+        J[7] -= l * J[2];
+        J[8] -= l * J[3];
+        J[9] -= l * J[4];
+        r[1] -= l * r[0];
+        l = J[10] * qd[0];
+        J[11] -= l * J[1];
+        J[12] -= l * J[2];
+        J[13] -= l * J[3];
+        J[14] -= l * J[4];
+        r[2] -= l * r[0];
+        l = J[15] * qd[0];
+        J[16] -= l * J[1];
+        J[17] -= l * J[2];
+        J[18] -= l * J[3];
+        J[19] -= l * J[4];
+        r[3] -= l * r[0];
+        l = J[20] * qd[0];
+        J[21] -= l * J[1];
+        J[22] -= l * J[2];
+        J[23] -= l * J[3];
+        J[24] -= l * J[4];
+        r[4] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[11]) > fabs(J[piv * 5 + 1]) ? 2 : piv;
+        piv = fabs(J[16]) > fabs(J[piv * 5 + 1]) ? 3 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 5 + 1]) ? 4 : piv;
+        tmp = J[6]; J[6] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[7]; J[7] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[8]; J[8] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[9]; J[9] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[6] != 0 ? J[6] : 1e-300);
+        l = J[11] * qd[1];
+        J[12] -= l * J[7];
+        J[13] -= l * J[8];
+        J[14] -= l * J[9];
+        r[2] -= l * r[1];
+        l = J[16] * qd[1];
+        J[17] -= l * J[7];
+        J[18] -= l * J[8];
+        J[19] -= l * J[9];
+        r[3] -= l * r[1];
+        l = J[21] * qd[1];
+        J[22] -= l * J[7];
+        J[23] -= l * J[8];
+        J[24] -= l * J[9];
+        r[4] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[17]) > fabs(J[piv * 5 + 2]) ? 3 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 5 + 2]) ? 4 : piv;
+        tmp = J[12]; J[12] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[13]; J[13] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[14]; J[14] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[12] != 0 ? J[12] : 1e-300);
+        l = J[17] * qd[2];
+        J[18] -= l * J[13];
+        J[19] -= l * J[14];
+        r[3] -= l * r[2];
+        l = J[22] * qd[2];
+        J[23] -= l * J[13];
+        J[24] -= l * J[14];
+        r[4] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[23]) > fabs(J[piv * 5 + 3]) ? 4 : piv;
+        tmp = J[18]; J[18] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[19]; J[19] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[18] != 0 ? J[18] : 1e-300);
+        l = J[23] * qd[3];
+        J[24] -= l * J[19];
+        r[4] -= l * r[3];
+        piv = 4;
+        qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        dz[4] = (r[4]) * qd[4];
+        dz[3] = (r[3] - J[19] * dz[4]) * qd[3];
+        dz[2] = (r[2] - J[13] * dz[3] - J[14] * dz[4]) * qd[2];
+        dz[1] = (r[1] - J[7] * dz[2] - J[8] * dz[3] - J[9] * dz[4]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4]) * qd[0];
+        }
             w->pt_c1r_s -= dz[0];
             w->pt_c123_s -= dz[1];
             w->pt_c34_s -= dz[2];
@@ -1056,46 +1104,38 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
         if (w->der_pt_out_a_w - w->der_pt_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_pt_out_a_w = w->der_pt_out_a_w;
     }
-    const double t3611 = w->der_pt_out_a_w/p->pt_fd_r;
-    w->der_pt_fd_b_w = t3611;  /* models/lib/driveline.spool:29 */
+    const double t_c9d377 = w->der_pt_out_a_w/p->pt_fd_r;
+    w->der_pt_fd_b_w = t_c9d377;  /* models/lib/driveline.spool:29 */
     w->der_pt_veh_v = w->der_pt_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t3054 = p->pt_p2_R*w->der_pt_out_a_w;
-    const double t679 = ((double)(d->pt_c24_locked > 0.5));
-    const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-    const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-    const double t4654 = (t679 ? w->pt_c24_s : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36)))));
-    const double t3310 = p->pt_out_J*w->der_pt_out_a_w;
-    const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-    const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-    const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-    const double t4669 = (t453 ? w->pt_c1r_s : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37)))));
-    const double t604 = ((double)(d->pt_c34_locked > 0.5));
-    const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-    const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-    const double t4677 = (t604 ? w->pt_c34_s : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38)))));
-    const double t4678 = t4669 - t4677;
-    const double t4682 = p->pt_p1_S*(-t4678)/p->pt_p1_R - t4678;
-    w->der_pt_ring1_a_w = (t3054 + p->pt_p2_S*(-(t4654 + p->pt_p2_S*(-(t3310 - (-(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28/p->pt_fd_r) - t4682)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;  /* models/lib/driveline.spool:41 */
-    const double t4998 = t3310 - (-(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28/p->pt_fd_r);
-    const double t5011 = t4669 + (p->pt_ring1_J*w->der_pt_ring1_a_w - t4677);
-    w->pt_p2_ring_tau = -(t4998 - (p->pt_p1_S*(-t5011)/p->pt_p1_R - t5011))/q->q_39;  /* models/at4.spool:83 */
-    const double t3314 = p->pt_ring1_J*w->der_pt_ring1_a_w;
-    const double t4710 = -t4677;
-    w->pt_p1_ring_tau = -(t4669 + (t3314 + (t4710 - (w->pt_p2_ring_tau + p->pt_p2_S*w->pt_p2_ring_tau/p->pt_p2_R))));  /* models/at4.spool:80 */
-    const double t528 = ((double)(d->pt_c123_locked > 0.5));
-    const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-    const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-    const double t4704 = (t528 ? w->pt_c123_s : d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41)))));
-    w->pt_sun1_a_tau = -(p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R - t4704);  /* models/at4.spool:79 */
-    const double t4706 = -(t4677 + t4704);
-    w->pt_turbine_b_tau = t4706;  /* models/at4.spool:78 */
+    const double t_63adfc = p->pt_p2_R*w->der_pt_out_a_w;
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    const double t_79f542 = (t_639b38 ? w->pt_c24_s : d->pt_c24_dir*((d->rel_12 ? w->pt_c24_F : 0.0)*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu)*q->q_36)))));
+    const double t_1c7c1f = p->pt_out_J*w->der_pt_out_a_w;
+    const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+    const double t_4f99f4 = (t_6512d9 ? w->pt_c1r_s : d->pt_c1r_dir*((d->rel_14 ? w->pt_c1r_F : 0.0)*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu)*q->q_37)))));
+    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+    const double t_a728ad = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*((d->rel_16 ? w->pt_c34_F : 0.0)*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu)*q->q_38)))));
+    const double t_012aa9 = t_4f99f4 - t_a728ad;
+    const double t_cbd0f1 = p->pt_p1_S*(-t_012aa9)/p->pt_p1_R - t_012aa9;
+    w->der_pt_ring1_a_w = (t_63adfc + p->pt_p2_S*(-(t_79f542 + p->pt_p2_S*(-(t_1c7c1f - (-(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28/p->pt_fd_r) - t_cbd0f1)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;  /* models/lib/driveline.spool:41 */
+    const double t_6855eb = t_1c7c1f - (-(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28/p->pt_fd_r);
+    const double t_8dec44 = t_4f99f4 + (p->pt_ring1_J*w->der_pt_ring1_a_w - t_a728ad);
+    w->pt_p2_ring_tau = -(t_6855eb - (p->pt_p1_S*(-t_8dec44)/p->pt_p1_R - t_8dec44))/q->q_39;  /* models/at4.spool:83 */
+    const double t_5d48b9 = p->pt_ring1_J*w->der_pt_ring1_a_w;
+    const double t_39c4c6 = -t_a728ad;
+    w->pt_p1_ring_tau = -(t_4f99f4 + (t_5d48b9 + (t_39c4c6 - (w->pt_p2_ring_tau + p->pt_p2_S*w->pt_p2_ring_tau/p->pt_p2_R))));  /* models/at4.spool:80 */
+    const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+    const double t_46db1b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*((d->rel_18 ? w->pt_c123_F : 0.0)*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41)))));
+    w->pt_sun1_a_tau = -(p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R - t_46db1b);  /* models/at4.spool:79 */
+    const double t_0f331b = -(t_a728ad + t_46db1b);
+    w->pt_turbine_b_tau = t_0f331b;  /* models/at4.spool:78 */
     w->der_pt_sun1_w = w->pt_sun1_a_tau/p->pt_sun1_J;  /* models/lib/driveline.spool:21 */
     w->der_pt_turbine_w = (w->pt_turbine_b_tau - w->pt_tc_turbine_tau)/p->pt_turbine_J;  /* models/lib/driveline.spool:21 */
     w->der_pt_ring1_w = w->der_pt_ring1_a_w;  /* models/lib/driveline.spool:19 */
-    w->pt_c24_a_tau = t4654;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c34_a_tau = t4677;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c123_a_tau = t4704;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c1r_a_tau = t4669;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c24_a_tau = t_79f542;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c34_a_tau = t_a728ad;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c123_a_tau = t_46db1b;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c1r_a_tau = t_4f99f4;  /* models/lib/clutch_wet.spool:49 */
     w->pt_a123_w_drum = x->pt_turbine_w;  /* models/at4.spool:95 */
     w->pt_a34_w_drum = x->pt_turbine_w;  /* models/at4.spool:96 */
     w->pt_eng_throttle = fmin(fmax(d->pt_drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:139 */
@@ -1104,126 +1144,130 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     w->pt_eng_T_f = x->pt_eng_w*p->pt_eng_c_f1 + p->pt_eng_c_f0;  /* models/lib/powertrain.spool:36 */
     w->der_pt_W_eng = x->pt_eng_w*(w->pt_eng_T_e - w->pt_eng_T_f);  /* models/at4.spool:116 */
     w->der_pt_W_cl = w->pt_c1r_w_rel*w->pt_c1r_a_tau + w->pt_c123_w_rel*w->pt_c123_a_tau + w->pt_c34_w_rel*w->pt_c34_a_tau + w->pt_c24_w_rel*w->pt_c24_a_tau;  /* models/at4.spool:117 */
-    const double t252 = 1.0 - w->pt_tc_lam;
-    const double t2803 = w->pt_tc_lam*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c));
-    w->pt_eng_flange_tau = -(t252*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_p) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_p) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_p)) + t2803);  /* models/lib/powertrain.spool:74 */
+    const double t_373b2e = 1.0 - w->pt_tc_lam;
+    const double t_e8968b = w->pt_tc_lam*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c));
+    w->pt_eng_flange_tau = -(t_373b2e*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_p) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_p) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_p)) + t_e8968b);  /* models/lib/powertrain.spool:74 */
     w->der_pt_W_tc = w->pt_eng_flange_w*(-w->pt_eng_flange_tau) - w->pt_tc_turbine_w*(-w->pt_tc_turbine_tau);  /* models/at4.spool:118 */
     w->der_pt_W_rd = w->pt_veh_v*w->pt_veh_F_R;  /* models/at4.spool:119 */
-    const double t153 = w->pt_eng_T_e - w->pt_eng_T_f;
-    w->der_pt_eng_w = (t153 + w->pt_eng_flange_tau)/p->pt_eng_J;  /* models/lib/powertrain.spool:38 */
-    w->pt_c1r_cap = t3100*q->q_44;  /* models/lib/clutch_wet.spool:46 */
-    w->pt_c123_cap = t3114*q->q_45;  /* models/lib/clutch_wet.spool:46 */
-    w->pt_c34_cap = t3128*q->q_46;  /* models/lib/clutch_wet.spool:46 */
-    w->pt_c24_cap = t3142*q->q_47;  /* models/lib/clutch_wet.spool:46 */
-    w->pt_line_pump_Q_t = q->q_48;  /* models/lib/hydraulics.spool:94 */
+    const double t_021bdc = w->pt_eng_T_e - w->pt_eng_T_f;
+    w->der_pt_eng_w = (t_021bdc + w->pt_eng_flange_tau)/p->pt_eng_J;  /* models/lib/powertrain.spool:38 */
+    const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+    w->pt_c1r_cap = t_2021c2*q->q_48;  /* models/lib/clutch_wet.spool:46 */
+    const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+    w->pt_c123_cap = t_e21b5c*q->q_49;  /* models/lib/clutch_wet.spool:46 */
+    const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+    w->pt_c34_cap = t_07bc59*q->q_50;  /* models/lib/clutch_wet.spool:46 */
+    const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+    w->pt_c24_cap = t_5b2f84*q->q_51;  /* models/lib/clutch_wet.spool:46 */
+    w->pt_line_pump_Q_t = q->q_52;  /* models/lib/hydraulics.spool:94 */
     w->pt_line_pump_out_p = x->pt_line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->pt_line_pump_dP = w->pt_line_pump_out_p;  /* models/lib/hydraulics.spool:95 */
-    w->pt_line_pump_Q_lk = w->pt_line_pump_dP*q->pt_line_pump_K1 + q->q_49;  /* models/lib/hydraulics.spool:96 */
+    w->pt_line_pump_Q_lk = w->pt_line_pump_dP*q->pt_line_pump_K1 + q->q_53;  /* models/lib/hydraulics.spool:96 */
     w->pt_line_pump_out_q = -(w->pt_line_pump_Q_t - w->pt_line_pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
     w->pt_line_relief_a_q = (d->rel_20 ? p->pt_line_relief_G*(w->pt_line_pump_out_p - q->pt_line_relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
     w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:57 */
     w->pt_a1r_p = w->pt_a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2839 = w->pt_line_pump_out_p - w->pt_a1r_p;
-    w->pt_a1r_supply_q = (d->rel_21 ? t2839*(p->pt_a1r_prv_Cd*(3.14159265358979*x->pt_a1r_prv_L*q->q_50*(q->pt_a1r_prv_d - x->pt_a1r_prv_L*q->q_50*q->q_51))*q->q_52)/sqrt(sqrt(t2839*t2839 + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_13edf5 = w->pt_line_pump_out_p - w->pt_a1r_p;
+    w->pt_a1r_supply_q = (d->rel_21 ? t_13edf5*(p->pt_a1r_prv_Cd*(3.14159265358979*x->pt_a1r_prv_L*q->q_54*(q->pt_a1r_prv_d - x->pt_a1r_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t_13edf5*t_13edf5 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_a123_P_c = p->pt_a123_head_A*(w->pt_a123_w_drum*(w->pt_a123_w_drum*p->pt_a123_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:57 */
     w->pt_a123_p = w->pt_a123_head_piston_p - w->pt_a123_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2868 = w->pt_line_pump_out_p - w->pt_a123_p;
-    w->pt_a123_supply_q = (d->rel_22 ? t2868*(p->pt_a123_prv_Cd*(3.14159265358979*x->pt_a123_prv_L*q->q_54*(q->pt_a123_prv_d - x->pt_a123_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t2868*t2868 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_c29fce = w->pt_line_pump_out_p - w->pt_a123_p;
+    w->pt_a123_supply_q = (d->rel_22 ? t_c29fce*(p->pt_a123_prv_Cd*(3.14159265358979*x->pt_a123_prv_L*q->q_58*(q->pt_a123_prv_d - x->pt_a123_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t_c29fce*t_c29fce + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_a34_P_c = p->pt_a34_head_A*(w->pt_a34_w_drum*(w->pt_a34_w_drum*p->pt_a34_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:57 */
     w->pt_a34_p = w->pt_a34_head_piston_p - w->pt_a34_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2897 = w->pt_line_pump_out_p - w->pt_a34_p;
-    w->pt_a34_supply_q = (d->rel_23 ? t2897*(p->pt_a34_prv_Cd*(3.14159265358979*x->pt_a34_prv_L*q->q_58*(q->pt_a34_prv_d - x->pt_a34_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t2897*t2897 + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_5a4cf4 = w->pt_line_pump_out_p - w->pt_a34_p;
+    w->pt_a34_supply_q = (d->rel_23 ? t_5a4cf4*(p->pt_a34_prv_Cd*(3.14159265358979*x->pt_a34_prv_L*q->q_62*(q->pt_a34_prv_d - x->pt_a34_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t_5a4cf4*t_5a4cf4 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:57 */
     w->pt_a24_p = w->pt_a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2926 = w->pt_line_pump_out_p - w->pt_a24_p;
-    w->pt_a24_supply_q = (d->rel_24 ? t2926*(p->pt_a24_prv_Cd*(3.14159265358979*x->pt_a24_prv_L*q->q_62*(q->pt_a24_prv_d - x->pt_a24_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t2926*t2926 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_d74171 = w->pt_line_pump_out_p - w->pt_a24_p;
+    w->pt_a24_supply_q = (d->rel_24 ? t_d74171*(p->pt_a24_prv_Cd*(3.14159265358979*x->pt_a24_prv_L*q->q_66*(q->pt_a24_prv_d - x->pt_a24_prv_L*q->q_66*q->q_67))*q->q_68)/sqrt(sqrt(t_d74171*t_d74171 + q->q_69)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_line_out_q = -(w->pt_a24_supply_q + (w->pt_a34_supply_q + (w->pt_a1r_supply_q + w->pt_a123_supply_q)));  /* models/at4.spool:92 */
     w->pt_line_pipe_a_q = -(w->pt_line_pump_out_q + w->pt_line_relief_a_q - w->pt_line_out_q);  /* models/lib/clutch_actuator.spool:95 */
-    const double t816 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
-    const double t5110 = p->pt_line_pipe_R*pow(p->pt_line_pipe_pa/t816, q->q_66);
-    w->der_pt_line_pipe_p = w->pt_line_pipe_a_q*(p->pt_line_pipe_beta0*(1.0 + t5110)/(1.0 + p->pt_line_pipe_beta0*t5110/(p->pt_line_pipe_gamma*t816))/p->pt_line_pipe_V);  /* models/lib/hydraulics.spool:50 */
+    const double t_935fc5 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
+    const double t_11ac56 = p->pt_line_pipe_R*pow(p->pt_line_pipe_pa/t_935fc5, q->q_70);
+    w->der_pt_line_pipe_p = w->pt_line_pipe_a_q*(p->pt_line_pipe_beta0*(1.0 + t_11ac56)/(1.0 + p->pt_line_pipe_beta0*t_11ac56/(p->pt_line_pipe_gamma*t_935fc5))/p->pt_line_pipe_V);  /* models/lib/hydraulics.spool:50 */
     w->pt_a1r_prv_u = d->pt_a1r_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->pt_a1r_prv_F = p->pt_a1r_prv_Kf*(p->pt_a1r_prv_imin + w->pt_a1r_prv_u*q->q_67);  /* models/lib/hydraulics.spool:157 */
+    w->pt_a1r_prv_F = p->pt_a1r_prv_Kf*(p->pt_a1r_prv_imin + w->pt_a1r_prv_u*q->q_71);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a1r_prv_L = x->pt_a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t915 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-    w->pt_a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t915 : 0.0)*((x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_68) : (d->rel_27 ? (d->rel_28 ? 1.0 - t915 : 0.0)*((x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_68) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+    w->pt_a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t_b6de64 : 0.0)*((x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_72) : (d->rel_27 ? (d->rel_28 ? 1.0 - t_b6de64 : 0.0)*((x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_72) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_pt_a1r_prv_v = (w->pt_a1r_prv_F_stop + (w->pt_a1r_prv_F - p->pt_a1r_prv_K*(x->pt_a1r_prv_L + p->pt_a1r_prv_L0) - x->pt_a1r_prv_v*p->pt_a1r_prv_D - w->pt_a1r_p*p->pt_a1r_prv_A))/p->pt_a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5044 = x->pt_a1r_prv_L*q->q_50*q->q_51;
-    w->pt_a1r_tank_q = -(d->rel_29 ? w->pt_a1r_p*(q->q_52*(p->pt_a1r_prv_Cd*(-3.14159265358979*x->pt_a1r_prv_L*q->q_50*(q->pt_a1r_prv_d + t5044))))/sqrt(sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_5d7899 = x->pt_a1r_prv_L*q->q_54*q->q_55;
+    w->pt_a1r_tank_q = -(d->rel_29 ? w->pt_a1r_p*(q->q_56*(p->pt_a1r_prv_Cd*(-3.14159265358979*x->pt_a1r_prv_L*q->q_54*(q->pt_a1r_prv_d + t_5d7899))))/sqrt(sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a1r_prv_work_q = -w->pt_a1r_tank_q - w->pt_a1r_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_pt_a1r_piston_x = x->pt_a1r_piston_v;  /* models/lib/clutch.spool:58 */
     w->pt_a1r_piston_Pf = (d->rel_30 ? x->pt_a1r_piston_P + p->pt_a1r_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1040 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
-    const double t1050 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
-    w->pt_a1r_piston_F_drag = (t1040 + p->pt_a1r_piston_c_m + (w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t1040 - p->pt_a1r_piston_c_m)*exp(-(t1050*t1050)))*tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->pt_a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0)*(x->pt_a1r_piston_x*q->q_70) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1021 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
-    w->der_pt_a1r_piston_v = (w->pt_a1r_piston_F_seat + (p->pt_a1r_piston_A*t1021 - p->pt_a1r_piston_K*(x->pt_a1r_piston_x + p->pt_a1r_piston_x0) - x->pt_a1r_piston_v*p->pt_a1r_piston_D - w->pt_a1r_piston_F_drag - w->pt_c1r_F))/p->pt_a1r_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1091 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
-    const double t5150 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t1091, q->q_71);
-    w->der_pt_a1r_piston_P = (-w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A)*(p->pt_a1r_piston_beta0*(1.0 + t5150)/(1.0 + p->pt_a1r_piston_beta0*t5150/(p->pt_a1r_piston_gamma*t1091))/p->pt_a1r_piston_V);  /* models/lib/clutch.spool:70 */
+    const double t_7c7342 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
+    const double t_ccd4c1 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
+    w->pt_a1r_piston_F_drag = (t_7c7342 + p->pt_a1r_piston_c_m + (w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t_7c7342 - p->pt_a1r_piston_c_m)*exp(-(t_ccd4c1*t_ccd4c1)))*tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);  /* models/lib/clutch.spool:65 */
+    w->pt_a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0)*(x->pt_a1r_piston_x*q->q_74) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_7f5a45 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
+    w->der_pt_a1r_piston_v = (w->pt_a1r_piston_F_seat + (p->pt_a1r_piston_A*t_7f5a45 - p->pt_a1r_piston_K*(x->pt_a1r_piston_x + p->pt_a1r_piston_x0) - x->pt_a1r_piston_v*p->pt_a1r_piston_D - w->pt_a1r_piston_F_drag - w->pt_c1r_F))/p->pt_a1r_piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_1168b3 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
+    const double t_c745c5 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t_1168b3, q->q_75);
+    w->der_pt_a1r_piston_P = (-w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A)*(p->pt_a1r_piston_beta0*(1.0 + t_c745c5)/(1.0 + p->pt_a1r_piston_beta0*t_c745c5/(p->pt_a1r_piston_gamma*t_1168b3))/p->pt_a1r_piston_V);  /* models/lib/clutch.spool:70 */
     w->pt_a123_prv_u = d->pt_a123_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->pt_a123_prv_F = p->pt_a123_prv_Kf*(p->pt_a123_prv_imin + w->pt_a123_prv_u*q->q_73);  /* models/lib/hydraulics.spool:157 */
+    w->pt_a123_prv_F = p->pt_a123_prv_Kf*(p->pt_a123_prv_imin + w->pt_a123_prv_u*q->q_77);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a123_prv_L = x->pt_a123_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1288 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-    w->pt_a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t1288 : 0.0)*((x->pt_a123_prv_L - p->pt_a123_prv_L_max)*q->q_74) : (d->rel_35 ? (d->rel_36 ? 1.0 - t1288 : 0.0)*((x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_74) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+    w->pt_a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t_73d738 : 0.0)*((x->pt_a123_prv_L - p->pt_a123_prv_L_max)*q->q_78) : (d->rel_35 ? (d->rel_36 ? 1.0 - t_73d738 : 0.0)*((x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_78) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_pt_a123_prv_v = (w->pt_a123_prv_F_stop + (w->pt_a123_prv_F - p->pt_a123_prv_K*(x->pt_a123_prv_L + p->pt_a123_prv_L0) - x->pt_a123_prv_v*p->pt_a123_prv_D - w->pt_a123_p*p->pt_a123_prv_A))/p->pt_a123_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5061 = x->pt_a123_prv_L*q->q_54*q->q_55;
-    w->pt_a123_tank_q = -(d->rel_37 ? w->pt_a123_p*(q->q_56*(p->pt_a123_prv_Cd*(-3.14159265358979*x->pt_a123_prv_L*q->q_54*(q->pt_a123_prv_d + t5061))))/sqrt(sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_63b085 = x->pt_a123_prv_L*q->q_58*q->q_59;
+    w->pt_a123_tank_q = -(d->rel_37 ? w->pt_a123_p*(q->q_60*(p->pt_a123_prv_Cd*(-3.14159265358979*x->pt_a123_prv_L*q->q_58*(q->pt_a123_prv_d + t_63b085))))/sqrt(sqrt(w->pt_a123_p*w->pt_a123_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a123_prv_work_q = -w->pt_a123_tank_q - w->pt_a123_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_pt_a123_piston_x = x->pt_a123_piston_v;  /* models/lib/clutch.spool:58 */
     w->pt_a123_piston_Pf = (d->rel_38 ? x->pt_a123_piston_P + p->pt_a123_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1396 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
-    const double t1406 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
-    w->pt_a123_piston_F_drag = (t1396 + p->pt_a123_piston_c_m + (w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t1396 - p->pt_a123_piston_c_m)*exp(-(t1406*t1406)))*tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->pt_a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0)*(x->pt_a123_piston_x*q->q_76) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1377 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
-    w->der_pt_a123_piston_v = (w->pt_a123_piston_F_seat + (p->pt_a123_piston_A*t1377 - p->pt_a123_piston_K*(x->pt_a123_piston_x + p->pt_a123_piston_x0) - x->pt_a123_piston_v*p->pt_a123_piston_D - w->pt_a123_piston_F_drag - w->pt_c123_F))/p->pt_a123_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1447 = x->pt_a123_piston_P + p->pt_a123_piston_pa;
-    const double t5192 = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t1447, q->q_77);
-    w->der_pt_a123_piston_P = (-w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A)*(p->pt_a123_piston_beta0*(1.0 + t5192)/(1.0 + p->pt_a123_piston_beta0*t5192/(p->pt_a123_piston_gamma*t1447))/p->pt_a123_piston_V);  /* models/lib/clutch.spool:70 */
+    const double t_11c785 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
+    const double t_415900 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
+    w->pt_a123_piston_F_drag = (t_11c785 + p->pt_a123_piston_c_m + (w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t_11c785 - p->pt_a123_piston_c_m)*exp(-(t_415900*t_415900)))*tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);  /* models/lib/clutch.spool:65 */
+    w->pt_a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0)*(x->pt_a123_piston_x*q->q_80) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_0bc3bc = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
+    w->der_pt_a123_piston_v = (w->pt_a123_piston_F_seat + (p->pt_a123_piston_A*t_0bc3bc - p->pt_a123_piston_K*(x->pt_a123_piston_x + p->pt_a123_piston_x0) - x->pt_a123_piston_v*p->pt_a123_piston_D - w->pt_a123_piston_F_drag - w->pt_c123_F))/p->pt_a123_piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_d846cc = x->pt_a123_piston_P + p->pt_a123_piston_pa;
+    const double t_c5271e = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t_d846cc, q->q_81);
+    w->der_pt_a123_piston_P = (-w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A)*(p->pt_a123_piston_beta0*(1.0 + t_c5271e)/(1.0 + p->pt_a123_piston_beta0*t_c5271e/(p->pt_a123_piston_gamma*t_d846cc))/p->pt_a123_piston_V);  /* models/lib/clutch.spool:70 */
     w->pt_a34_prv_u = d->pt_a34_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->pt_a34_prv_F = p->pt_a34_prv_Kf*(p->pt_a34_prv_imin + w->pt_a34_prv_u*q->q_79);  /* models/lib/hydraulics.spool:157 */
+    w->pt_a34_prv_F = p->pt_a34_prv_Kf*(p->pt_a34_prv_imin + w->pt_a34_prv_u*q->q_83);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a34_prv_L = x->pt_a34_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1634 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-    w->pt_a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t1634 : 0.0)*((x->pt_a34_prv_L - p->pt_a34_prv_L_max)*q->q_80) : (d->rel_43 ? (d->rel_44 ? 1.0 - t1634 : 0.0)*((x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_80) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+    w->pt_a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t_c1328e : 0.0)*((x->pt_a34_prv_L - p->pt_a34_prv_L_max)*q->q_84) : (d->rel_43 ? (d->rel_44 ? 1.0 - t_c1328e : 0.0)*((x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_84) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_pt_a34_prv_v = (w->pt_a34_prv_F_stop + (w->pt_a34_prv_F - p->pt_a34_prv_K*(x->pt_a34_prv_L + p->pt_a34_prv_L0) - x->pt_a34_prv_v*p->pt_a34_prv_D - w->pt_a34_p*p->pt_a34_prv_A))/p->pt_a34_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5078 = x->pt_a34_prv_L*q->q_58*q->q_59;
-    w->pt_a34_tank_q = -(d->rel_45 ? w->pt_a34_p*(q->q_60*(p->pt_a34_prv_Cd*(-3.14159265358979*x->pt_a34_prv_L*q->q_58*(q->pt_a34_prv_d + t5078))))/sqrt(sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_0ad03d = x->pt_a34_prv_L*q->q_62*q->q_63;
+    w->pt_a34_tank_q = -(d->rel_45 ? w->pt_a34_p*(q->q_64*(p->pt_a34_prv_Cd*(-3.14159265358979*x->pt_a34_prv_L*q->q_62*(q->pt_a34_prv_d + t_0ad03d))))/sqrt(sqrt(w->pt_a34_p*w->pt_a34_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a34_prv_work_q = -w->pt_a34_tank_q - w->pt_a34_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_pt_a34_piston_x = x->pt_a34_piston_v;  /* models/lib/clutch.spool:58 */
     w->pt_a34_piston_Pf = (d->rel_46 ? x->pt_a34_piston_P + p->pt_a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1742 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
-    const double t1752 = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
-    w->pt_a34_piston_F_drag = (t1742 + p->pt_a34_piston_c_m + (w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t1742 - p->pt_a34_piston_c_m)*exp(-(t1752*t1752)))*tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->pt_a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0)*(x->pt_a34_piston_x*q->q_82) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1723 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
-    w->der_pt_a34_piston_v = (w->pt_a34_piston_F_seat + (p->pt_a34_piston_A*t1723 - p->pt_a34_piston_K*(x->pt_a34_piston_x + p->pt_a34_piston_x0) - x->pt_a34_piston_v*p->pt_a34_piston_D - w->pt_a34_piston_F_drag - w->pt_c34_F))/p->pt_a34_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1793 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
-    const double t5234 = p->pt_a34_piston_R*pow(p->pt_a34_piston_pa/t1793, q->q_83);
-    w->der_pt_a34_piston_P = (-w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A)*(p->pt_a34_piston_beta0*(1.0 + t5234)/(1.0 + p->pt_a34_piston_beta0*t5234/(p->pt_a34_piston_gamma*t1793))/p->pt_a34_piston_V);  /* models/lib/clutch.spool:70 */
+    const double t_a0ff4a = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
+    const double t_06fdfb = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
+    w->pt_a34_piston_F_drag = (t_a0ff4a + p->pt_a34_piston_c_m + (w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t_a0ff4a - p->pt_a34_piston_c_m)*exp(-(t_06fdfb*t_06fdfb)))*tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);  /* models/lib/clutch.spool:65 */
+    w->pt_a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0)*(x->pt_a34_piston_x*q->q_86) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_3d7c21 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
+    w->der_pt_a34_piston_v = (w->pt_a34_piston_F_seat + (p->pt_a34_piston_A*t_3d7c21 - p->pt_a34_piston_K*(x->pt_a34_piston_x + p->pt_a34_piston_x0) - x->pt_a34_piston_v*p->pt_a34_piston_D - w->pt_a34_piston_F_drag - w->pt_c34_F))/p->pt_a34_piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_d05052 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
+    const double t_522e31 = p->pt_a34_piston_R*pow(p->pt_a34_piston_pa/t_d05052, q->q_87);
+    w->der_pt_a34_piston_P = (-w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A)*(p->pt_a34_piston_beta0*(1.0 + t_522e31)/(1.0 + p->pt_a34_piston_beta0*t_522e31/(p->pt_a34_piston_gamma*t_d05052))/p->pt_a34_piston_V);  /* models/lib/clutch.spool:70 */
     w->pt_a24_prv_u = d->pt_a24_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->pt_a24_prv_F = p->pt_a24_prv_Kf*(p->pt_a24_prv_imin + w->pt_a24_prv_u*q->q_85);  /* models/lib/hydraulics.spool:157 */
+    w->pt_a24_prv_F = p->pt_a24_prv_Kf*(p->pt_a24_prv_imin + w->pt_a24_prv_u*q->q_89);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a24_prv_L = x->pt_a24_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1979 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-    w->pt_a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t1979 : 0.0)*((x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_86) : (d->rel_51 ? (d->rel_52 ? 1.0 - t1979 : 0.0)*((x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_86) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+    w->pt_a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t_8286df : 0.0)*((x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_90) : (d->rel_51 ? (d->rel_52 ? 1.0 - t_8286df : 0.0)*((x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_90) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_pt_a24_prv_v = (w->pt_a24_prv_F_stop + (w->pt_a24_prv_F - p->pt_a24_prv_K*(x->pt_a24_prv_L + p->pt_a24_prv_L0) - x->pt_a24_prv_v*p->pt_a24_prv_D - w->pt_a24_p*p->pt_a24_prv_A))/p->pt_a24_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5095 = x->pt_a24_prv_L*q->q_62*q->q_63;
-    w->pt_a24_tank_q = -(d->rel_53 ? w->pt_a24_p*(q->q_64*(p->pt_a24_prv_Cd*(-3.14159265358979*x->pt_a24_prv_L*q->q_62*(q->pt_a24_prv_d + t5095))))/sqrt(sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_d27daf = x->pt_a24_prv_L*q->q_66*q->q_67;
+    w->pt_a24_tank_q = -(d->rel_53 ? w->pt_a24_p*(q->q_68*(p->pt_a24_prv_Cd*(-3.14159265358979*x->pt_a24_prv_L*q->q_66*(q->pt_a24_prv_d + t_d27daf))))/sqrt(sqrt(w->pt_a24_p*w->pt_a24_p + q->q_69)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a24_prv_work_q = -w->pt_a24_tank_q - w->pt_a24_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_pt_a24_piston_x = x->pt_a24_piston_v;  /* models/lib/clutch.spool:58 */
     w->pt_a24_piston_Pf = (d->rel_54 ? x->pt_a24_piston_P + p->pt_a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t2087 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
-    const double t2097 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
-    w->pt_a24_piston_F_drag = (t2087 + p->pt_a24_piston_c_m + (w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t2087 - p->pt_a24_piston_c_m)*exp(-(t2097*t2097)))*tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->pt_a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0)*(x->pt_a24_piston_x*q->q_88) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t2068 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
-    w->der_pt_a24_piston_v = (w->pt_a24_piston_F_seat + (p->pt_a24_piston_A*t2068 - p->pt_a24_piston_K*(x->pt_a24_piston_x + p->pt_a24_piston_x0) - x->pt_a24_piston_v*p->pt_a24_piston_D - w->pt_a24_piston_F_drag - w->pt_c24_F))/p->pt_a24_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t2138 = x->pt_a24_piston_P + p->pt_a24_piston_pa;
-    const double t5276 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t2138, q->q_89);
-    w->der_pt_a24_piston_P = (-w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A)*(p->pt_a24_piston_beta0*(1.0 + t5276)/(1.0 + p->pt_a24_piston_beta0*t5276/(p->pt_a24_piston_gamma*t2138))/p->pt_a24_piston_V);  /* models/lib/clutch.spool:70 */
+    const double t_2d6711 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
+    const double t_97b3b4 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
+    w->pt_a24_piston_F_drag = (t_2d6711 + p->pt_a24_piston_c_m + (w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t_2d6711 - p->pt_a24_piston_c_m)*exp(-(t_97b3b4*t_97b3b4)))*tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);  /* models/lib/clutch.spool:65 */
+    w->pt_a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0)*(x->pt_a24_piston_x*q->q_92) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_6d3bfb = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
+    w->der_pt_a24_piston_v = (w->pt_a24_piston_F_seat + (p->pt_a24_piston_A*t_6d3bfb - p->pt_a24_piston_K*(x->pt_a24_piston_x + p->pt_a24_piston_x0) - x->pt_a24_piston_v*p->pt_a24_piston_D - w->pt_a24_piston_F_drag - w->pt_c24_F))/p->pt_a24_piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_3bb07a = x->pt_a24_piston_P + p->pt_a24_piston_pa;
+    const double t_3262e7 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t_3bb07a, q->q_93);
+    w->der_pt_a24_piston_P = (-w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A)*(p->pt_a24_piston_beta0*(1.0 + t_3262e7)/(1.0 + p->pt_a24_piston_beta0*t_3262e7/(p->pt_a24_piston_gamma*t_3bb07a))/p->pt_a24_piston_V);  /* models/lib/clutch.spool:70 */
 }
 
 static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
@@ -1241,23 +1285,22 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->der_pt_housing_flange_w = 0.0;  /* models/lib/driveline.spool:49 */
     w->pt_sun2_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->pt_sun1_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
-    const double t3354 = p->pt_p2_S*w->pt_p2_ring_tau/p->pt_p2_R;
-    const double t679 = ((double)(d->pt_c24_locked > 0.5));
-    const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-    const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-    const double t4654 = (t679 ? w->pt_c24_s : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36)))));
-    w->pt_sun2_a_tau = -(t3354 + t4654);  /* models/at4.spool:81 */
-    const double t4996 = -(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28;
-    w->pt_fd_b_tau = t4996;  /* models/lib/powertrain.spool:111 */
+    const double t_2c0449 = p->pt_p2_S*w->pt_p2_ring_tau/p->pt_p2_R;
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+    const double t_79f542 = (t_639b38 ? w->pt_c24_s : d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu)*q->q_36)))));
+    w->pt_sun2_a_tau = -(t_2c0449 + t_79f542);  /* models/at4.spool:81 */
+    const double t_d1ef18 = -(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28;
+    w->pt_fd_b_tau = t_d1ef18;  /* models/lib/powertrain.spool:111 */
     w->pt_out_b_tau = w->pt_fd_b_tau/p->pt_fd_r;  /* models/lib/driveline.spool:30 */
-    const double t3359 = w->pt_p2_ring_tau + t3354;
-    w->pt_p2_carrier_tau = -t3359;  /* models/lib/driveline.spool:43 */
-    w->pt_p2_sun_tau = t3354;  /* models/lib/driveline.spool:42 */
-    const double t3343 = p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R;
-    w->pt_p1_carrier_tau = -(w->pt_p1_ring_tau + t3343);  /* models/lib/driveline.spool:43 */
-    w->pt_p1_sun_tau = t3343;  /* models/lib/driveline.spool:42 */
-    const double t3310 = p->pt_out_J*w->der_pt_out_a_w;
-    w->pt_out_a_tau = t3310 - w->pt_out_b_tau;  /* models/lib/driveline.spool:21 */
+    const double t_ab1102 = w->pt_p2_ring_tau + t_2c0449;
+    w->pt_p2_carrier_tau = -t_ab1102;  /* models/lib/driveline.spool:43 */
+    w->pt_p2_sun_tau = t_2c0449;  /* models/lib/driveline.spool:42 */
+    const double t_ca649d = p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R;
+    w->pt_p1_carrier_tau = -(w->pt_p1_ring_tau + t_ca649d);  /* models/lib/driveline.spool:43 */
+    w->pt_p1_sun_tau = t_ca649d;  /* models/lib/driveline.spool:42 */
+    const double t_1c7c1f = p->pt_out_J*w->der_pt_out_a_w;
+    w->pt_out_a_tau = t_1c7c1f - w->pt_out_b_tau;  /* models/lib/driveline.spool:21 */
     w->der_pt_sun2_w = w->pt_sun2_a_tau/p->pt_sun2_J;  /* models/lib/driveline.spool:21 */
     w->der_pt_c24_w_rel = w->der_pt_sun2_w;  /* models/lib/clutch_wet.spool:47 */
     w->der_pt_c34_w_rel = w->der_pt_turbine_w - w->der_pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
@@ -1285,7 +1328,7 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->pt_a1r_w_drum = 0.0;  /* models/at4.spool:94 */
     w->pt_a24_w_drum = 0.0;  /* models/at4.spool:97 */
     w->pt_sch_gear = d->pt_sch_g;  /* models/lib/shift.spool:46 */
-    w->pt_ctl_gear_cmd = (q->q_43 ? p->pt_gear_fixed : w->pt_sch_gear);  /* models/at4.spool:99 */
+    w->pt_ctl_gear_cmd = (q->q_47 ? p->pt_gear_fixed : w->pt_sch_gear);  /* models/at4.spool:99 */
     w->pt_ctl_w_in = x->pt_turbine_w;  /* models/at4.spool:101 */
     w->pt_ctl_w_out = w->pt_out_w;  /* models/at4.spool:102 */
     w->pt_sun1_b_w = x->pt_sun1_w;  /* models/lib/driveline.spool:20 */
@@ -1293,26 +1336,26 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->pt_sun2_b_w = w->pt_sun2_w;  /* models/lib/driveline.spool:20 */
     w->pt_line_p = x->pt_line_pipe_p;  /* models/lib/clutch_actuator.spool:96 */
     w->pt_line_pump_inlet_p = 0.0;  /* models/lib/hydraulics.spool:22 */
-    const double t800 = w->pt_line_pump_Q_t - w->pt_line_pump_Q_lk;
-    w->pt_line_pump_inlet_q = t800;  /* models/lib/hydraulics.spool:98 */
+    const double t_d8d206 = w->pt_line_pump_Q_t - w->pt_line_pump_Q_lk;
+    w->pt_line_pump_inlet_q = t_d8d206;  /* models/lib/hydraulics.spool:98 */
     w->pt_a1r_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a24_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
-    const double t1064 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t1066 = t1064/p->pt_a1r_piston_dx_ref;
-    const double t1070 = (d->rel_5 ? p->pt_a1r_piston_k_pack*t1064*(1.0 + (t1066*t1066)) : 0.0);
-    w->pt_a1r_piston_T = t1070*q->q_72;  /* models/lib/clutch.spool:71 */
-    const double t1420 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t1422 = t1420/p->pt_a123_piston_dx_ref;
-    const double t1426 = (d->rel_0 ? p->pt_a123_piston_k_pack*t1420*(1.0 + (t1422*t1422)) : 0.0);
-    w->pt_a123_piston_T = t1426*q->q_78;  /* models/lib/clutch.spool:71 */
-    const double t1766 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t1768 = t1766/p->pt_a34_piston_dx_ref;
-    const double t1772 = (d->rel_7 ? p->pt_a34_piston_k_pack*t1766*(1.0 + (t1768*t1768)) : 0.0);
-    w->pt_a34_piston_T = t1772*q->q_84;  /* models/lib/clutch.spool:71 */
-    const double t2111 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t2113 = t2111/p->pt_a24_piston_dx_ref;
-    const double t2117 = (d->rel_3 ? p->pt_a24_piston_k_pack*t2111*(1.0 + (t2113*t2113)) : 0.0);
-    w->pt_a24_piston_T = t2117*q->q_90;  /* models/lib/clutch.spool:71 */
+    const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
+    const double t_e2e2e3 = (d->rel_5 ? p->pt_a1r_piston_k_pack*t_6e8f1f*(1.0 + (t_c678ed*t_c678ed)) : 0.0);
+    w->pt_a1r_piston_T = t_e2e2e3*q->q_76;  /* models/lib/clutch.spool:71 */
+    const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
+    const double t_acee0a = (d->rel_0 ? p->pt_a123_piston_k_pack*t_0e4916*(1.0 + (t_dd9903*t_dd9903)) : 0.0);
+    w->pt_a123_piston_T = t_acee0a*q->q_82;  /* models/lib/clutch.spool:71 */
+    const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
+    const double t_31288d = (d->rel_7 ? p->pt_a34_piston_k_pack*t_d074f7*(1.0 + (t_655116*t_655116)) : 0.0);
+    w->pt_a34_piston_T = t_31288d*q->q_88;  /* models/lib/clutch.spool:71 */
+    const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+    const double t_8d5707 = (d->rel_3 ? p->pt_a24_piston_k_pack*t_7283e3*(1.0 + (t_f3b357*t_f3b357)) : 0.0);
+    w->pt_a24_piston_T = t_8d5707*q->q_94;  /* models/lib/clutch.spool:71 */
     w->pt_a1r_p_ref = d->pt_ctl_r1;  /* models/lib/shift.spool:226 */
     w->pt_a123_p_ref = d->pt_ctl_r2;  /* models/lib/shift.spool:227 */
     w->pt_a34_p_ref = d->pt_ctl_r3;  /* models/lib/shift.spool:228 */
@@ -1330,464 +1373,464 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
     int changed = 0;
     double c;
     (void)t; (void)x; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t1419 = ((double)(x->pt_a123_piston_x > p->pt_a123_piston_x_fill));
-    c = t1419;
+    const double t_3d4848 = ((double)(x->pt_a123_piston_x > p->pt_a123_piston_x_fill));
+    c = t_3d4848;
     if (d->rel_0 != c) {
         d->rel_0 = c;
         changed = 1;
         if (flip)
             flip[31] = 1;
     }
-    const double t3182 = ((double)(1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack > 0.0));
-    c = t3182;
+    const double t_1d439b = ((double)(1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack > 0.0));
+    c = t_1d439b;
     if (d->rel_1 != c) {
         d->rel_1 = c;
         changed = 1;
         if (flip)
             flip[32] = 1;
     }
-    const double t3095 = ((double)(w->pt_veh_v < 0.0));
-    c = t3095;
+    const double t_ae65e9 = ((double)(w->pt_veh_v < 0.0));
+    c = t_ae65e9;
     if (d->rel_2 != c) {
         d->rel_2 = c;
         changed = 1;
         if (flip)
             flip[33] = 1;
     }
-    const double t2110 = ((double)(x->pt_a24_piston_x > p->pt_a24_piston_x_fill));
-    c = t2110;
+    const double t_b4407d = ((double)(x->pt_a24_piston_x > p->pt_a24_piston_x_fill));
+    c = t_b4407d;
     if (d->rel_3 != c) {
         d->rel_3 = c;
         changed = 1;
         if (flip)
             flip[34] = 1;
     }
-    const double t3216 = ((double)(1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack > 0.0));
-    c = t3216;
+    const double t_dfb5d5 = ((double)(1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack > 0.0));
+    c = t_dfb5d5;
     if (d->rel_4 != c) {
         d->rel_4 = c;
         changed = 1;
         if (flip)
             flip[35] = 1;
     }
-    const double t1063 = ((double)(x->pt_a1r_piston_x > p->pt_a1r_piston_x_fill));
-    c = t1063;
+    const double t_cbc921 = ((double)(x->pt_a1r_piston_x > p->pt_a1r_piston_x_fill));
+    c = t_cbc921;
     if (d->rel_5 != c) {
         d->rel_5 = c;
         changed = 1;
         if (flip)
             flip[36] = 1;
     }
-    const double t3165 = ((double)(1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack > 0.0));
-    c = t3165;
+    const double t_0d2864 = ((double)(1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack > 0.0));
+    c = t_0d2864;
     if (d->rel_6 != c) {
         d->rel_6 = c;
         changed = 1;
         if (flip)
             flip[37] = 1;
     }
-    const double t1765 = ((double)(x->pt_a34_piston_x > p->pt_a34_piston_x_fill));
-    c = t1765;
+    const double t_66c681 = ((double)(x->pt_a34_piston_x > p->pt_a34_piston_x_fill));
+    c = t_66c681;
     if (d->rel_7 != c) {
         d->rel_7 = c;
         changed = 1;
         if (flip)
             flip[38] = 1;
     }
-    const double t3199 = ((double)(1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack > 0.0));
-    c = t3199;
+    const double t_0b2db5 = ((double)(1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack > 0.0));
+    c = t_0b2db5;
     if (d->rel_8 != c) {
         d->rel_8 = c;
         changed = 1;
         if (flip)
             flip[39] = 1;
     }
-    const double t3091 = ((double)(w->pt_eng_flange_w > p->pt_tc_w_min));
-    c = t3091;
+    const double t_407a79 = ((double)(w->pt_eng_flange_w > p->pt_tc_w_min));
+    c = t_407a79;
     if (d->rel_9 != c) {
         d->rel_9 = c;
         changed = 1;
         if (flip)
             flip[40] = 1;
     }
-    const double t4638 = ((double)(w->pt_tc_sr <= q->q_33));
-    c = t4638;
+    const double t_856bf3 = ((double)(w->pt_tc_sr <= q->q_33));
+    c = t_856bf3;
     if (d->rel_10 != c) {
         d->rel_10 = c;
         changed = 1;
         if (flip)
             flip[41] = 1;
     }
-    const double t4640 = ((double)(w->pt_tc_sr >= q->q_34));
-    c = t4640;
+    const double t_94ce45 = ((double)(w->pt_tc_sr >= q->q_34));
+    c = t_94ce45;
     if (d->rel_11 != c) {
         d->rel_11 = c;
         changed = 1;
         if (flip)
             flip[42] = 1;
     }
-    const double t3141 = ((double)(w->pt_c24_F > 0.0));
-    c = t3141;
+    const double t_3c2eb3 = ((double)(w->pt_c24_F > 0.0));
+    c = t_3c2eb3;
     if (d->rel_12 != c) {
         d->rel_12 = c;
         changed = 1;
         if (flip)
             flip[43] = 1;
     }
-    const double t725 = ((double)(w->pt_c24_w_rel < 0.0));
-    c = t725;
+    const double t_09daf8 = ((double)(w->pt_c24_w_rel < 0.0));
+    c = t_09daf8;
     if (d->rel_13 != c) {
         d->rel_13 = c;
         changed = 1;
         if (flip)
             flip[44] = 1;
     }
-    const double t3099 = ((double)(w->pt_c1r_F > 0.0));
-    c = t3099;
+    const double t_bfa671 = ((double)(w->pt_c1r_F > 0.0));
+    c = t_bfa671;
     if (d->rel_14 != c) {
         d->rel_14 = c;
         changed = 1;
         if (flip)
             flip[45] = 1;
     }
-    const double t499 = ((double)(w->pt_c1r_w_rel < 0.0));
-    c = t499;
+    const double t_bdea65 = ((double)(w->pt_c1r_w_rel < 0.0));
+    c = t_bdea65;
     if (d->rel_15 != c) {
         d->rel_15 = c;
         changed = 1;
         if (flip)
             flip[46] = 1;
     }
-    const double t3127 = ((double)(w->pt_c34_F > 0.0));
-    c = t3127;
+    const double t_b25abf = ((double)(w->pt_c34_F > 0.0));
+    c = t_b25abf;
     if (d->rel_16 != c) {
         d->rel_16 = c;
         changed = 1;
         if (flip)
             flip[47] = 1;
     }
-    const double t650 = ((double)(w->pt_c34_w_rel < 0.0));
-    c = t650;
+    const double t_13fa09 = ((double)(w->pt_c34_w_rel < 0.0));
+    c = t_13fa09;
     if (d->rel_17 != c) {
         d->rel_17 = c;
         changed = 1;
         if (flip)
             flip[48] = 1;
     }
-    const double t3113 = ((double)(w->pt_c123_F > 0.0));
-    c = t3113;
+    const double t_9a7424 = ((double)(w->pt_c123_F > 0.0));
+    c = t_9a7424;
     if (d->rel_18 != c) {
         d->rel_18 = c;
         changed = 1;
         if (flip)
             flip[49] = 1;
     }
-    const double t574 = ((double)(w->pt_c123_w_rel < 0.0));
-    c = t574;
+    const double t_6f656d = ((double)(w->pt_c123_w_rel < 0.0));
+    c = t_6f656d;
     if (d->rel_19 != c) {
         d->rel_19 = c;
         changed = 1;
         if (flip)
             flip[50] = 1;
     }
-    const double t4337 = ((double)(w->pt_line_pump_out_p > q->pt_line_relief_p_crack));
-    c = t4337;
+    const double t_c787fb = ((double)(w->pt_line_pump_out_p > q->pt_line_relief_p_crack));
+    c = t_c787fb;
     if (d->rel_20 != c) {
         d->rel_20 = c;
         changed = 1;
         if (flip)
             flip[51] = 1;
     }
-    const double t929 = ((double)(x->pt_a1r_prv_L > 0.0));
-    c = t929;
+    const double t_5067a9 = ((double)(x->pt_a1r_prv_L > 0.0));
+    c = t_5067a9;
     if (d->rel_21 != c) {
         d->rel_21 = c;
         changed = 1;
         if (flip)
             flip[52] = 1;
     }
-    const double t1302 = ((double)(x->pt_a123_prv_L > 0.0));
-    c = t1302;
+    const double t_ae8feb = ((double)(x->pt_a123_prv_L > 0.0));
+    c = t_ae8feb;
     if (d->rel_22 != c) {
         d->rel_22 = c;
         changed = 1;
         if (flip)
             flip[53] = 1;
     }
-    const double t1648 = ((double)(x->pt_a34_prv_L > 0.0));
-    c = t1648;
+    const double t_aff23d = ((double)(x->pt_a34_prv_L > 0.0));
+    c = t_aff23d;
     if (d->rel_23 != c) {
         d->rel_23 = c;
         changed = 1;
         if (flip)
             flip[54] = 1;
     }
-    const double t1993 = ((double)(x->pt_a24_prv_L > 0.0));
-    c = t1993;
+    const double t_0e5dc7 = ((double)(x->pt_a24_prv_L > 0.0));
+    c = t_0e5dc7;
     if (d->rel_24 != c) {
         d->rel_24 = c;
         changed = 1;
         if (flip)
             flip[55] = 1;
     }
-    const double t909 = ((double)(x->pt_a1r_prv_L > p->pt_a1r_prv_L_max));
-    c = t909;
+    const double t_afd95d = ((double)(x->pt_a1r_prv_L > p->pt_a1r_prv_L_max));
+    c = t_afd95d;
     if (d->rel_25 != c) {
         d->rel_25 = c;
         changed = 1;
         if (flip)
             flip[56] = 1;
     }
-    const double t915 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-    const double t3155 = ((double)(1.0 + t915 > 0.0));
-    c = t3155;
+    const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+    const double t_d3fc20 = ((double)(1.0 + t_b6de64 > 0.0));
+    c = t_d3fc20;
     if (d->rel_26 != c) {
         d->rel_26 = c;
         changed = 1;
         if (flip)
             flip[57] = 1;
     }
-    const double t5127 = ((double)(x->pt_a1r_prv_L < q->q_69));
-    c = t5127;
+    const double t_913ee2 = ((double)(x->pt_a1r_prv_L < q->q_73));
+    c = t_913ee2;
     if (d->rel_27 != c) {
         d->rel_27 = c;
         changed = 1;
         if (flip)
             flip[58] = 1;
     }
-    const double t3158 = ((double)(1.0 - t915 > 0.0));
-    c = t3158;
+    const double t_b3f424 = ((double)(1.0 - t_b6de64 > 0.0));
+    c = t_b3f424;
     if (d->rel_28 != c) {
         d->rel_28 = c;
         changed = 1;
         if (flip)
             flip[59] = 1;
     }
-    const double t959 = ((double)(x->pt_a1r_prv_L < 0.0));
-    c = t959;
+    const double t_119c9f = ((double)(x->pt_a1r_prv_L < 0.0));
+    c = t_119c9f;
     if (d->rel_29 != c) {
         d->rel_29 = c;
         changed = 1;
         if (flip)
             flip[60] = 1;
     }
-    const double t1021 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
-    const double t3163 = ((double)(t1021 > 0.0));
-    c = t3163;
+    const double t_7f5a45 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
+    const double t_02d632 = ((double)(t_7f5a45 > 0.0));
+    c = t_02d632;
     if (d->rel_30 != c) {
         d->rel_30 = c;
         changed = 1;
         if (flip)
             flip[61] = 1;
     }
-    const double t1076 = ((double)(x->pt_a1r_piston_x < 0.0));
-    c = t1076;
+    const double t_7dea85 = ((double)(x->pt_a1r_piston_x < 0.0));
+    c = t_7dea85;
     if (d->rel_31 != c) {
         d->rel_31 = c;
         changed = 1;
         if (flip)
             flip[62] = 1;
     }
-    const double t3168 = ((double)(1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat > 0.0));
-    c = t3168;
+    const double t_aa84f0 = ((double)(1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat > 0.0));
+    c = t_aa84f0;
     if (d->rel_32 != c) {
         d->rel_32 = c;
         changed = 1;
         if (flip)
             flip[63] = 1;
     }
-    const double t1282 = ((double)(x->pt_a123_prv_L > p->pt_a123_prv_L_max));
-    c = t1282;
+    const double t_729286 = ((double)(x->pt_a123_prv_L > p->pt_a123_prv_L_max));
+    c = t_729286;
     if (d->rel_33 != c) {
         d->rel_33 = c;
         changed = 1;
         if (flip)
             flip[64] = 1;
     }
-    const double t1288 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-    const double t3172 = ((double)(1.0 + t1288 > 0.0));
-    c = t3172;
+    const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+    const double t_db243e = ((double)(1.0 + t_73d738 > 0.0));
+    c = t_db243e;
     if (d->rel_34 != c) {
         d->rel_34 = c;
         changed = 1;
         if (flip)
             flip[65] = 1;
     }
-    const double t5169 = ((double)(x->pt_a123_prv_L < q->q_75));
-    c = t5169;
+    const double t_96d4cb = ((double)(x->pt_a123_prv_L < q->q_79));
+    c = t_96d4cb;
     if (d->rel_35 != c) {
         d->rel_35 = c;
         changed = 1;
         if (flip)
             flip[66] = 1;
     }
-    const double t3175 = ((double)(1.0 - t1288 > 0.0));
-    c = t3175;
+    const double t_cfb9f4 = ((double)(1.0 - t_73d738 > 0.0));
+    c = t_cfb9f4;
     if (d->rel_36 != c) {
         d->rel_36 = c;
         changed = 1;
         if (flip)
             flip[67] = 1;
     }
-    const double t1331 = ((double)(x->pt_a123_prv_L < 0.0));
-    c = t1331;
+    const double t_634c59 = ((double)(x->pt_a123_prv_L < 0.0));
+    c = t_634c59;
     if (d->rel_37 != c) {
         d->rel_37 = c;
         changed = 1;
         if (flip)
             flip[68] = 1;
     }
-    const double t1377 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
-    const double t3180 = ((double)(t1377 > 0.0));
-    c = t3180;
+    const double t_0bc3bc = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
+    const double t_48bc1e = ((double)(t_0bc3bc > 0.0));
+    c = t_48bc1e;
     if (d->rel_38 != c) {
         d->rel_38 = c;
         changed = 1;
         if (flip)
             flip[69] = 1;
     }
-    const double t1432 = ((double)(x->pt_a123_piston_x < 0.0));
-    c = t1432;
+    const double t_d14901 = ((double)(x->pt_a123_piston_x < 0.0));
+    c = t_d14901;
     if (d->rel_39 != c) {
         d->rel_39 = c;
         changed = 1;
         if (flip)
             flip[70] = 1;
     }
-    const double t3185 = ((double)(1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat > 0.0));
-    c = t3185;
+    const double t_cc43fb = ((double)(1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat > 0.0));
+    c = t_cc43fb;
     if (d->rel_40 != c) {
         d->rel_40 = c;
         changed = 1;
         if (flip)
             flip[71] = 1;
     }
-    const double t1628 = ((double)(x->pt_a34_prv_L > p->pt_a34_prv_L_max));
-    c = t1628;
+    const double t_ec23d6 = ((double)(x->pt_a34_prv_L > p->pt_a34_prv_L_max));
+    c = t_ec23d6;
     if (d->rel_41 != c) {
         d->rel_41 = c;
         changed = 1;
         if (flip)
             flip[72] = 1;
     }
-    const double t1634 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-    const double t3189 = ((double)(1.0 + t1634 > 0.0));
-    c = t3189;
+    const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+    const double t_9c0ab2 = ((double)(1.0 + t_c1328e > 0.0));
+    c = t_9c0ab2;
     if (d->rel_42 != c) {
         d->rel_42 = c;
         changed = 1;
         if (flip)
             flip[73] = 1;
     }
-    const double t5211 = ((double)(x->pt_a34_prv_L < q->q_81));
-    c = t5211;
+    const double t_a756f9 = ((double)(x->pt_a34_prv_L < q->q_85));
+    c = t_a756f9;
     if (d->rel_43 != c) {
         d->rel_43 = c;
         changed = 1;
         if (flip)
             flip[74] = 1;
     }
-    const double t3192 = ((double)(1.0 - t1634 > 0.0));
-    c = t3192;
+    const double t_8ce07e = ((double)(1.0 - t_c1328e > 0.0));
+    c = t_8ce07e;
     if (d->rel_44 != c) {
         d->rel_44 = c;
         changed = 1;
         if (flip)
             flip[75] = 1;
     }
-    const double t1677 = ((double)(x->pt_a34_prv_L < 0.0));
-    c = t1677;
+    const double t_2c0417 = ((double)(x->pt_a34_prv_L < 0.0));
+    c = t_2c0417;
     if (d->rel_45 != c) {
         d->rel_45 = c;
         changed = 1;
         if (flip)
             flip[76] = 1;
     }
-    const double t1723 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
-    const double t3197 = ((double)(t1723 > 0.0));
-    c = t3197;
+    const double t_3d7c21 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
+    const double t_7423cd = ((double)(t_3d7c21 > 0.0));
+    c = t_7423cd;
     if (d->rel_46 != c) {
         d->rel_46 = c;
         changed = 1;
         if (flip)
             flip[77] = 1;
     }
-    const double t1778 = ((double)(x->pt_a34_piston_x < 0.0));
-    c = t1778;
+    const double t_d74e35 = ((double)(x->pt_a34_piston_x < 0.0));
+    c = t_d74e35;
     if (d->rel_47 != c) {
         d->rel_47 = c;
         changed = 1;
         if (flip)
             flip[78] = 1;
     }
-    const double t3202 = ((double)(1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat > 0.0));
-    c = t3202;
+    const double t_09932a = ((double)(1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat > 0.0));
+    c = t_09932a;
     if (d->rel_48 != c) {
         d->rel_48 = c;
         changed = 1;
         if (flip)
             flip[79] = 1;
     }
-    const double t1973 = ((double)(x->pt_a24_prv_L > p->pt_a24_prv_L_max));
-    c = t1973;
+    const double t_bed6e6 = ((double)(x->pt_a24_prv_L > p->pt_a24_prv_L_max));
+    c = t_bed6e6;
     if (d->rel_49 != c) {
         d->rel_49 = c;
         changed = 1;
         if (flip)
             flip[80] = 1;
     }
-    const double t1979 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-    const double t3206 = ((double)(1.0 + t1979 > 0.0));
-    c = t3206;
+    const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+    const double t_9bfbe4 = ((double)(1.0 + t_8286df > 0.0));
+    c = t_9bfbe4;
     if (d->rel_50 != c) {
         d->rel_50 = c;
         changed = 1;
         if (flip)
             flip[81] = 1;
     }
-    const double t5253 = ((double)(x->pt_a24_prv_L < q->q_87));
-    c = t5253;
+    const double t_e468e3 = ((double)(x->pt_a24_prv_L < q->q_91));
+    c = t_e468e3;
     if (d->rel_51 != c) {
         d->rel_51 = c;
         changed = 1;
         if (flip)
             flip[82] = 1;
     }
-    const double t3209 = ((double)(1.0 - t1979 > 0.0));
-    c = t3209;
+    const double t_e4ef49 = ((double)(1.0 - t_8286df > 0.0));
+    c = t_e4ef49;
     if (d->rel_52 != c) {
         d->rel_52 = c;
         changed = 1;
         if (flip)
             flip[83] = 1;
     }
-    const double t2022 = ((double)(x->pt_a24_prv_L < 0.0));
-    c = t2022;
+    const double t_289b29 = ((double)(x->pt_a24_prv_L < 0.0));
+    c = t_289b29;
     if (d->rel_53 != c) {
         d->rel_53 = c;
         changed = 1;
         if (flip)
             flip[84] = 1;
     }
-    const double t2068 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
-    const double t3214 = ((double)(t2068 > 0.0));
-    c = t3214;
+    const double t_6d3bfb = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
+    const double t_be7a37 = ((double)(t_6d3bfb > 0.0));
+    c = t_be7a37;
     if (d->rel_54 != c) {
         d->rel_54 = c;
         changed = 1;
         if (flip)
             flip[85] = 1;
     }
-    const double t2123 = ((double)(x->pt_a24_piston_x < 0.0));
-    c = t2123;
+    const double t_bf1f9d = ((double)(x->pt_a24_piston_x < 0.0));
+    c = t_bf1f9d;
     if (d->rel_55 != c) {
         d->rel_55 = c;
         changed = 1;
         if (flip)
             flip[86] = 1;
     }
-    const double t3219 = ((double)(1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat > 0.0));
-    c = t3219;
+    const double t_c9e21b = ((double)(1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat > 0.0));
+    c = t_c9e21b;
     if (d->rel_56 != c) {
         d->rel_56 = c;
         changed = 1;
@@ -1801,27 +1844,27 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[88] = 1;
     }
-    const double t3259 = ((double)(x->pt_eng_w > p->pt_tc_w_min));
-    c = t3259;
+    const double t_312e9f = ((double)(x->pt_eng_w > p->pt_tc_w_min));
+    c = t_312e9f;
     if (d->rel_58 != c) {
         d->rel_58 = c;
         changed = 1;
         if (flip)
             flip[89] = 1;
     }
-    const double t3261 = x->pt_turbine_w/(t3259 ? x->pt_eng_w : p->pt_tc_w_min);
-    c = ((double)(t3261 >= q->q_34));
+    const double t_f5a94c = x->pt_turbine_w/(t_312e9f ? x->pt_eng_w : p->pt_tc_w_min);
+    c = ((double)(t_f5a94c >= q->q_34));
     if (d->rel_59 != c) {
         d->rel_59 = c;
         changed = 1;
         if (flip)
             flip[90] = 1;
     }
-    const double t1766 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t1768 = t1766/p->pt_a34_piston_dx_ref;
-    const double t1772 = (t1765 ? p->pt_a34_piston_k_pack*t1766*(1.0 + (t1768*t1768)) : 0.0);
-    const double t3201 = t1772*(t3199 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
-    c = ((double)(t3201 > 0.0));
+    const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
+    const double t_31288d = (t_66c681 ? p->pt_a34_piston_k_pack*t_d074f7*(1.0 + (t_655116*t_655116)) : 0.0);
+    const double t_f766a2 = t_31288d*(t_0b2db5 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
+    c = ((double)(t_f766a2 > 0.0));
     if (d->rel_60 != c) {
         d->rel_60 = c;
         changed = 1;
@@ -1835,11 +1878,11 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[92] = 1;
     }
-    const double t1420 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t1422 = t1420/p->pt_a123_piston_dx_ref;
-    const double t1426 = (t1419 ? p->pt_a123_piston_k_pack*t1420*(1.0 + (t1422*t1422)) : 0.0);
-    const double t3184 = t1426*(t3182 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
-    c = ((double)(t3184 > 0.0));
+    const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
+    const double t_acee0a = (t_3d4848 ? p->pt_a123_piston_k_pack*t_0e4916*(1.0 + (t_dd9903*t_dd9903)) : 0.0);
+    const double t_61dc79 = t_acee0a*(t_1d439b ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
+    c = ((double)(t_61dc79 > 0.0));
     if (d->rel_62 != c) {
         d->rel_62 = c;
         changed = 1;
@@ -1853,11 +1896,11 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[94] = 1;
     }
-    const double t1064 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t1066 = t1064/p->pt_a1r_piston_dx_ref;
-    const double t1070 = (t1063 ? p->pt_a1r_piston_k_pack*t1064*(1.0 + (t1066*t1066)) : 0.0);
-    const double t3167 = t1070*(t3165 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
-    c = ((double)(t3167 > 0.0));
+    const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
+    const double t_e2e2e3 = (t_cbc921 ? p->pt_a1r_piston_k_pack*t_6e8f1f*(1.0 + (t_c678ed*t_c678ed)) : 0.0);
+    const double t_2ad66a = t_e2e2e3*(t_0d2864 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
+    c = ((double)(t_2ad66a > 0.0));
     if (d->rel_64 != c) {
         d->rel_64 = c;
         changed = 1;
@@ -1871,11 +1914,11 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[96] = 1;
     }
-    const double t2111 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t2113 = t2111/p->pt_a24_piston_dx_ref;
-    const double t2117 = (t2110 ? p->pt_a24_piston_k_pack*t2111*(1.0 + (t2113*t2113)) : 0.0);
-    const double t3218 = t2117*(t3216 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
-    c = ((double)(t3218 > 0.0));
+    const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+    const double t_8d5707 = (t_b4407d ? p->pt_a24_piston_k_pack*t_7283e3*(1.0 + (t_f3b357*t_f3b357)) : 0.0);
+    const double t_ae13e0 = t_8d5707*(t_dfb5d5 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
+    c = ((double)(t_ae13e0 > 0.0));
     if (d->rel_66 != c) {
         d->rel_66 = c;
         changed = 1;
@@ -1889,8 +1932,8 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[98] = 1;
     }
-    const double t5327 = (x->pt_sun1_w*p->pt_p1_S + x->pt_ring1_w*p->pt_p1_R)/q->q_27;
-    c = ((double)(t5327/p->pt_fd_r/q->q_28 < 0.0));
+    const double t_9560c8 = (x->pt_sun1_w*p->pt_p1_S + x->pt_ring1_w*p->pt_p1_R)/q->q_27;
+    c = ((double)(t_9560c8/p->pt_fd_r/q->q_28 < 0.0));
     if (d->rel_68 != c) {
         d->rel_68 = c;
         changed = 1;
@@ -2142,20 +2185,20 @@ void AT4FTP75_init(double t0, const AT4FTP75_inputs *u, const AT4FTP75_params *p
     AT4FTP75_solve(t0, x, d, wk, u, p, q, w);
     d->when_pre_0 = (((d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir <= 0.0) && (t >= d->pt_c1r_t_released + p->pt_c1r_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_1 = (((w->pt_c1r_cap > p->pt_c1r_cap_min) && (d->pt_c1r_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-    d->when_pre_2 = (((t453 && (t >= p->pt_c1r_t_check + d->pt_c1r_t_locked)) && (fabs(w->pt_c1r_a_tau) > w->pt_c1r_cap + (1.0 - d->pt_c1r_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+    d->when_pre_2 = (((t_6512d9 && (t >= p->pt_c1r_t_check + d->pt_c1r_t_locked)) && (fabs(w->pt_c1r_a_tau) > w->pt_c1r_cap + (1.0 - d->pt_c1r_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_3 = (((d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir <= 0.0) && (t >= d->pt_c123_t_released + p->pt_c123_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_4 = (((w->pt_c123_cap > p->pt_c123_cap_min) && (d->pt_c123_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t528 = ((double)(d->pt_c123_locked > 0.5));
-    d->when_pre_5 = (((t528 && (t >= p->pt_c123_t_check + d->pt_c123_t_locked)) && (fabs(w->pt_c123_a_tau) > w->pt_c123_cap + (1.0 - d->pt_c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+    d->when_pre_5 = (((t_924339 && (t >= p->pt_c123_t_check + d->pt_c123_t_locked)) && (fabs(w->pt_c123_a_tau) > w->pt_c123_cap + (1.0 - d->pt_c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_6 = (((d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir <= 0.0) && (t >= d->pt_c34_t_released + p->pt_c34_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_7 = (((w->pt_c34_cap > p->pt_c34_cap_min) && (d->pt_c34_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t604 = ((double)(d->pt_c34_locked > 0.5));
-    d->when_pre_8 = (((t604 && (t >= p->pt_c34_t_check + d->pt_c34_t_locked)) && (fabs(w->pt_c34_a_tau) > w->pt_c34_cap + (1.0 - d->pt_c34_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+    d->when_pre_8 = (((t_3ce48b && (t >= p->pt_c34_t_check + d->pt_c34_t_locked)) && (fabs(w->pt_c34_a_tau) > w->pt_c34_cap + (1.0 - d->pt_c34_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_9 = (((d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir <= 0.0) && (t >= d->pt_c24_t_released + p->pt_c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_10 = (((w->pt_c24_cap > p->pt_c24_cap_min) && (d->pt_c24_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t679 = ((double)(d->pt_c24_locked > 0.5));
-    d->when_pre_11 = (((t679 && (t >= p->pt_c24_t_check + d->pt_c24_t_locked)) && (fabs(w->pt_c24_a_tau) > w->pt_c24_cap + (1.0 - d->pt_c24_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    d->when_pre_11 = (((t_639b38 && (t >= p->pt_c24_t_check + d->pt_c24_t_locked)) && (fabs(w->pt_c24_a_tau) > w->pt_c24_cap + (1.0 - d->pt_c24_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     }
 }
 
@@ -2245,8 +2288,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        const double t3801 = 1.0/p->pt_fd_r;
-        part[0] = t3801;
+        const double t_65e9e1 = 1.0/p->pt_fd_r;
+        part[0] = t_65e9e1;
         for (col = 0; col < 29; col++)
             sw[174 + col] = 0
                 + part[0] * sw[145 + col];
@@ -2260,14 +2303,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t3183 = (d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
-        const double t1420 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-        const double t1421 = p->pt_a123_piston_k_pack*t1420;
-        const double t1422 = t1420/p->pt_a123_piston_dx_ref;
-        const double t1424 = 1.0 + (t1422*t1422);
-        part[0] = t3183*(d->rel_0 ? t1421*(1.0/p->pt_a123_piston_dx_ref*(2.0*t1422)) + p->pt_a123_piston_k_pack*t1424 : 0.0);
-        const double t1426 = (d->rel_0 ? t1421*t1424 : 0.0);
-        part[1] = t1426*(d->rel_1 ? 1.0/p->pt_a123_piston_v_pack : 0.0);
+        const double t_8af8a6 = (d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
+        const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+        const double t_c4e069 = p->pt_a123_piston_k_pack*t_0e4916;
+        const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
+        const double t_c47fdf = 1.0 + (t_dd9903*t_dd9903);
+        part[0] = t_8af8a6*(d->rel_0 ? t_c4e069*(1.0/p->pt_a123_piston_dx_ref*(2.0*t_dd9903)) + p->pt_a123_piston_k_pack*t_c47fdf : 0.0);
+        const double t_acee0a = (d->rel_0 ? t_c4e069*t_c47fdf : 0.0);
+        part[1] = t_acee0a*(d->rel_1 ? 1.0/p->pt_a123_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[348 + col] = 0
                 + part[0] * sx[348 + col]
@@ -2291,17 +2334,17 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t399 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-        part[0] = q->q_29*(1.0/p->pt_veh_v_eps*(1.0 - (t399*t399)));
+        const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+        part[0] = q->q_29*(1.0/p->pt_veh_v_eps*(1.0 - (t_4901d7*t_4901d7)));
         for (col = 0; col < 29; col++)
             sw[464 + col] = 0
                 + part[0] * sw[203 + col];
     }
     {
         double part[2];
-        const double t3096 = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
-        const double t4629 = w->pt_veh_v*q->q_30;
-        part[0] = (t3096*q->q_30 + t4629*(d->rel_2 ? -1.0 : 1.0))/2.0;
+        const double t_fad9df = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
+        const double t_36859c = w->pt_veh_v*q->q_30;
+        part[0] = (t_fad9df*q->q_30 + t_36859c*(d->rel_2 ? -1.0 : 1.0))/2.0;
         for (col = 0; col < 29; col++)
             sw[493 + col] = 0
                 + part[0] * sw[203 + col];
@@ -2320,11 +2363,11 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t417 = w->pt_veh_brake*p->pt_veh_F_brake_max;
-        const double t399 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-        const double t5562 = 1.0/p->pt_veh_v_eps*(1.0 - (t399*t399));
-        part[0] = t417*t5562;
-        part[1] = t399*p->pt_veh_F_brake_max;
+        const double t_7e6403 = w->pt_veh_brake*p->pt_veh_F_brake_max;
+        const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+        const double t_03882b = 1.0/p->pt_veh_v_eps*(1.0 - (t_4901d7*t_4901d7));
+        part[0] = t_7e6403*t_03882b;
+        part[1] = t_4901d7*p->pt_veh_F_brake_max;
         for (col = 0; col < 29; col++)
             sw[580 + col] = 0
                 + part[0] * sw[203 + col]
@@ -2345,14 +2388,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t3217 = (d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
-        const double t2111 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-        const double t2112 = p->pt_a24_piston_k_pack*t2111;
-        const double t2113 = t2111/p->pt_a24_piston_dx_ref;
-        const double t2115 = 1.0 + (t2113*t2113);
-        part[0] = t3217*(d->rel_3 ? t2112*(1.0/p->pt_a24_piston_dx_ref*(2.0*t2113)) + p->pt_a24_piston_k_pack*t2115 : 0.0);
-        const double t2117 = (d->rel_3 ? t2112*t2115 : 0.0);
-        part[1] = t2117*(d->rel_4 ? 1.0/p->pt_a24_piston_v_pack : 0.0);
+        const double t_ba18f5 = (d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
+        const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+        const double t_6c8bb3 = p->pt_a24_piston_k_pack*t_7283e3;
+        const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+        const double t_071292 = 1.0 + (t_f3b357*t_f3b357);
+        part[0] = t_ba18f5*(d->rel_3 ? t_6c8bb3*(1.0/p->pt_a24_piston_dx_ref*(2.0*t_f3b357)) + p->pt_a24_piston_k_pack*t_071292 : 0.0);
+        const double t_8d5707 = (d->rel_3 ? t_6c8bb3*t_071292 : 0.0);
+        part[1] = t_8d5707*(d->rel_4 ? 1.0/p->pt_a24_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[638 + col] = 0
                 + part[0] * sx[638 + col]
@@ -2376,14 +2419,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t3166 = (d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
-        const double t1064 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-        const double t1065 = p->pt_a1r_piston_k_pack*t1064;
-        const double t1066 = t1064/p->pt_a1r_piston_dx_ref;
-        const double t1068 = 1.0 + (t1066*t1066);
-        part[0] = t3166*(d->rel_5 ? t1065*(1.0/p->pt_a1r_piston_dx_ref*(2.0*t1066)) + p->pt_a1r_piston_k_pack*t1068 : 0.0);
-        const double t1070 = (d->rel_5 ? t1065*t1068 : 0.0);
-        part[1] = t1070*(d->rel_6 ? 1.0/p->pt_a1r_piston_v_pack : 0.0);
+        const double t_85341a = (d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
+        const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+        const double t_b3ede0 = p->pt_a1r_piston_k_pack*t_6e8f1f;
+        const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
+        const double t_214536 = 1.0 + (t_c678ed*t_c678ed);
+        part[0] = t_85341a*(d->rel_5 ? t_b3ede0*(1.0/p->pt_a1r_piston_dx_ref*(2.0*t_c678ed)) + p->pt_a1r_piston_k_pack*t_214536 : 0.0);
+        const double t_e2e2e3 = (d->rel_5 ? t_b3ede0*t_214536 : 0.0);
+        part[1] = t_e2e2e3*(d->rel_6 ? 1.0/p->pt_a1r_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[812 + col] = 0
                 + part[0] * sx[203 + col]
@@ -2398,14 +2441,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t3200 = (d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
-        const double t1766 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-        const double t1767 = p->pt_a34_piston_k_pack*t1766;
-        const double t1768 = t1766/p->pt_a34_piston_dx_ref;
-        const double t1770 = 1.0 + (t1768*t1768);
-        part[0] = t3200*(d->rel_7 ? t1767*(1.0/p->pt_a34_piston_dx_ref*(2.0*t1768)) + p->pt_a34_piston_k_pack*t1770 : 0.0);
-        const double t1772 = (d->rel_7 ? t1767*t1770 : 0.0);
-        part[1] = t1772*(d->rel_8 ? 1.0/p->pt_a34_piston_v_pack : 0.0);
+        const double t_3924fe = (d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
+        const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+        const double t_7964b4 = p->pt_a34_piston_k_pack*t_d074f7;
+        const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
+        const double t_de2ff4 = 1.0 + (t_655116*t_655116);
+        part[0] = t_3924fe*(d->rel_7 ? t_7964b4*(1.0/p->pt_a34_piston_dx_ref*(2.0*t_655116)) + p->pt_a34_piston_k_pack*t_de2ff4 : 0.0);
+        const double t_31288d = (d->rel_7 ? t_7964b4*t_de2ff4 : 0.0);
+        part[1] = t_31288d*(d->rel_8 ? 1.0/p->pt_a34_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[870 + col] = 0
                 + part[0] * sx[493 + col]
@@ -2436,9 +2479,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t3092 = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
-        part[0] = 1.0/t3092;
-        part[1] = -(w->pt_tc_turbine_w*(d->rel_9 ? 1.0 : 0.0)/(t3092*t3092));
+        const double t_a8575f = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
+        part[0] = 1.0/t_a8575f;
+        part[1] = -(w->pt_tc_turbine_w*(d->rel_9 ? 1.0 : 0.0)/(t_a8575f*t_a8575f));
         for (col = 0; col < 29; col++)
             sw[986 + col] = 0
                 + part[0] * sw[957 + col]
@@ -2446,29 +2489,29 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t242 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-        const double t248 = 3.0 - t242/p->pt_tc_sr_blend;
-        const double t4642 = t242/q->q_35;
-        const double t4643 = (t4642*t4642);
-        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t248*(1.0/q->q_35*(2.0*t4642)) + t4643*(-(1.0/p->pt_tc_sr_blend))));
+        const double t_410d09 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
+        const double t_c80b76 = 3.0 - t_410d09/p->pt_tc_sr_blend;
+        const double t_dfd6df = t_410d09/q->q_35;
+        const double t_a3e8b0 = (t_dfd6df*t_dfd6df);
+        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t_c80b76*(1.0/q->q_35*(2.0*t_dfd6df)) + t_a3e8b0*(-(1.0/p->pt_tc_sr_blend))));
         for (col = 0; col < 29; col++)
             sw[1015 + col] = 0
                 + part[0] * sw[986 + col];
     }
     {
         double part[9];
-        const double t2802 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c);
-        const double t2812 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_t) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_t) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_t);
-        part[0] = -(t2802 - t2812);
-        const double t252 = 1.0 - w->pt_tc_lam;
-        const double t2805 = w->pt_eng_flange_w*p->pt_tc_a_t;
-        const double t2795 = w->pt_eng_flange_w*p->pt_tc_a_c;
-        part[1] = -(t252*(w->pt_tc_turbine_w*p->pt_tc_b_t + (t2805 + t2805)) + w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t2795 + t2795)));
-        const double t2807 = w->pt_eng_flange_w*p->pt_tc_b_t;
-        const double t2810 = w->pt_tc_turbine_w*p->pt_tc_c_t;
-        const double t2797 = w->pt_eng_flange_w*p->pt_tc_b_c;
-        const double t2800 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-        part[2] = -(t252*(t2807 + (t2810 + t2810)) + w->pt_tc_lam*(t2797 + (t2800 + t2800)));
+        const double t_f73908 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c);
+        const double t_11486a = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_t) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_t) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_t);
+        part[0] = -(t_f73908 - t_11486a);
+        const double t_373b2e = 1.0 - w->pt_tc_lam;
+        const double t_94dca0 = w->pt_eng_flange_w*p->pt_tc_a_t;
+        const double t_b298db = w->pt_eng_flange_w*p->pt_tc_a_c;
+        part[1] = -(t_373b2e*(w->pt_tc_turbine_w*p->pt_tc_b_t + (t_94dca0 + t_94dca0)) + w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t_b298db + t_b298db)));
+        const double t_5ad8ca = w->pt_eng_flange_w*p->pt_tc_b_t;
+        const double t_4fafaf = w->pt_tc_turbine_w*p->pt_tc_c_t;
+        const double t_314715 = w->pt_eng_flange_w*p->pt_tc_b_c;
+        const double t_462c67 = w->pt_tc_turbine_w*p->pt_tc_c_c;
+        part[2] = -(t_373b2e*(t_5ad8ca + (t_4fafaf + t_4fafaf)) + w->pt_tc_lam*(t_314715 + (t_462c67 + t_462c67)));
         for (col = 0; col < 29; col++)
             sw[1044 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -2479,411 +2522,367 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         double r[145], J[25], dz[145];
         for (col = 0; col < 29; col++)
             r[0 * 29 + col] = 0;
-        const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t4750 = d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37)))));
-        const double t4780 = (t453 ? 0.0 : t4750);
-        const double t604 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t4757 = d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38)))));
-        const double t4758 = (t604 ? 0.0 : t4757);
-        const double t4781 = t4780 - t4758;
-        const double t4785 = p->pt_p1_S*(-t4781)/p->pt_p1_R - t4781;
-        const double t4788 = p->pt_p2_S*(t4785/q->q_39)/p->pt_p2_R;
-        const double t679 = ((double)(d->pt_c24_locked > 0.5));
-        const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-        const double t4771 = t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
-        const double t4651 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36));
+        const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+        const double t_bbf19e = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu)*q->q_36));
         {
-            const double pr = p->pt_p2_S*(-(t4788 + (t679 ? 0.0 : d->pt_c24_dir*(t4771 + t4651*(d->rel_12 ? 1.0 : 0.0))))/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(t_639b38 ? 0.0 : d->pt_c24_dir*(t_bbf19e*(d->rel_12 ? 1.0 : 0.0)))/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[638 + col];
         }
+        const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+        const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
         {
-            const double pr = p->pt_p2_S*(-(t4788 + (t679 ? 0.0 : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t3147*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))))))))/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(t_639b38 ? 0.0 : d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu))))))))/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t4772 = d->pt_c24_dir*t4771;
-        const double t4773 = (t679 ? 0.0 : t4772);
         {
-            const double pr = p->pt_p2_S*(-(t4773 + p->pt_p2_S*(-(-(-1.0/q->q_28/p->pt_fd_r) - t4785)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(p->pt_p2_S*(-1.0/q->q_28/p->pt_fd_r/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t4749 = t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t4666 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-        const double t5701 = (t453 ? 0.0 : d->pt_c1r_dir*(t4749 + t4666*(d->rel_14 ? 1.0 : 0.0))) - t4758;
+        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t_e14a01 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu)*q->q_37));
+        const double t_e128ec = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_e14a01*(d->rel_14 ? 1.0 : 0.0)));
         {
-            const double pr = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t5701)/p->pt_p1_R - t5701)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_e128ec)/p->pt_p1_R - t_e128ec)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t5727 = (t453 ? 0.0 : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t3105*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)))))))) - t4758;
+        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t_ad2946 = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
         {
-            const double pr = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t5727)/p->pt_p1_R - t5727)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40 - (t453 ? -1.0/p->pt_c1r_T_lock : 0.0);
+            const double pr = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_ad2946)/p->pt_p1_R - t_ad2946)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40 - (t_6512d9 ? -1.0/p->pt_c1r_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t4756 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t4674 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-        const double t5747 = t4780 - (t604 ? 0.0 : d->pt_c34_dir*(t4756 + t4674*(d->rel_16 ? 1.0 : 0.0)));
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_4da594 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu)*q->q_38));
+        const double t_d4baf5 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_4da594*(d->rel_16 ? 1.0 : 0.0)));
         {
-            const double pr = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t5747)/p->pt_p1_R - t5747)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(p->pt_p2_S*((t_d4baf5 + p->pt_p1_S*t_d4baf5/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5771 = t4780 - (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t_0f06a4 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
         {
-            const double pr = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t5771)/p->pt_p1_R - t5771)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(p->pt_p2_S*((t_0f06a4 + p->pt_p1_S*t_0f06a4/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t4751 = (t453 ? 1.0 : t4750);
-        const double t4759 = t4751 - t4758;
-        const double t4778 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t4759)/p->pt_p1_R - t4759)/q->q_39)/p->pt_p2_R + t4773)/p->pt_sun2_J)/q->q_40;
-        const double t4779 = t4778 - (t453 ? 0.0 : 1.0);
-        J[0] = t4779;
-        const double t4793 = p->pt_p2_S*(-(t4773 + t4788)/p->pt_sun2_J)/q->q_40;
-        J[1] = t4793;
-        const double t4794 = (t604 ? 1.0 : t4757);
-        const double t4795 = t4780 - t4794;
-        const double t4807 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t4795)/p->pt_p1_R - t4795)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        J[2] = t4807;
-        const double t4808 = (t679 ? 1.0 : t4772);
-        const double t4813 = p->pt_p2_S*(-(t4788 + t4808)/p->pt_sun2_J)/q->q_40;
-        J[3] = t4813;
-        const double t4825 = (p->pt_p2_R + p->pt_p2_S*(-(t4773 + p->pt_p2_S*(-(q->q_42 - t4785)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-        J[4] = t4825;
+        const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+        const double t_f89e89 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_1fb6a6 = t_f89e89 - (t_6512d9 ? 0.0 : 1.0);
+        J[0] = t_1fb6a6;
+        J[1] = 0.0;
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        const double t_2fee51 = p->pt_p2_S*(-(p->pt_p2_S*((t_c50277 + p->pt_p1_S*t_c50277/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        J[2] = t_2fee51;
+        const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
+        const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
+        J[3] = t_0e6fa0;
+        J[4] = q->q_42;
         for (col = 0; col < 29; col++)
             r[1 * 29 + col] = 0;
-        const double t528 = ((double)(d->pt_c123_locked > 0.5));
-        const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t4831 = d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41)))));
-        const double t4832 = (t528 ? 0.0 : t4831);
-        const double t5746 = (t604 ? 0.0 : d->pt_c34_dir*(t4756 + t4674*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5760 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t5747)/p->pt_p1_R - t5747)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t5785 = p->pt_ring1_J*t5760;
-        const double t5787 = t4780 + (t5785 - t5746);
-        const double t5793 = (p->pt_p1_S*(-t5787)/p->pt_p1_R - t5787)/q->q_39;
+        const double t_7fc3a1 = -t_d4baf5;
+        const double t_f236d0 = p->pt_p2_S*(-(p->pt_p2_S*((t_d4baf5 + p->pt_p1_S*t_d4baf5/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_61eca1 = p->pt_ring1_J*t_f236d0;
+        const double t_377fe2 = t_61eca1 - t_d4baf5;
+        const double t_7820cb = (p->pt_p1_S*(-t_377fe2)/p->pt_p1_R - t_377fe2)/q->q_39;
         {
-            const double pr = -(t4832 + t5746)/p->pt_turbine_J - (-(p->pt_p1_S*(-(t4780 + (t5785 + (-t5746 - (t5793 + p->pt_p2_S*t5793/p->pt_p2_R)))))/p->pt_p1_R - t4832)/p->pt_sun1_J);
+            const double pr = t_7fc3a1/p->pt_turbine_J - (-(p->pt_p1_S*(-(t_61eca1 + (t_7fc3a1 - (t_7820cb + p->pt_p2_S*t_7820cb/p->pt_p2_R))))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5770 = (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
-        const double t5784 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t5771)/p->pt_p1_R - t5771)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t5811 = p->pt_ring1_J*t5784;
-        const double t5813 = t4780 + (t5811 - t5770);
-        const double t5819 = (p->pt_p1_S*(-t5813)/p->pt_p1_R - t5813)/q->q_39;
+        const double t_e6973c = -t_0f06a4;
+        const double t_c28b5b = p->pt_p2_S*(-(p->pt_p2_S*((t_0f06a4 + p->pt_p1_S*t_0f06a4/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_22fd7c = p->pt_ring1_J*t_c28b5b;
+        const double t_8bf3d4 = t_22fd7c - t_0f06a4;
+        const double t_c8d8c5 = (p->pt_p1_S*(-t_8bf3d4)/p->pt_p1_R - t_8bf3d4)/q->q_39;
         {
-            const double pr = -(t4832 + t5770)/p->pt_turbine_J - (-(p->pt_p1_S*(-(t4780 + (t5811 + (-t5770 - (t5819 + p->pt_p2_S*t5819/p->pt_p2_R)))))/p->pt_p1_R - t4832)/p->pt_sun1_J);
+            const double pr = t_e6973c/p->pt_turbine_J - (-(p->pt_p1_S*(-(t_22fd7c + (t_e6973c - (t_c8d8c5 + p->pt_p2_S*t_c8d8c5/p->pt_p2_R))))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t4830 = t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-        const double t4701 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41));
-        const double t5841 = (t528 ? 0.0 : d->pt_c123_dir*(t4830 + t4701*(d->rel_18 ? 1.0 : 0.0)));
-        const double t4862 = p->pt_ring1_J*t4793;
-        const double t4837 = -t4758;
-        const double t4864 = t4780 + (t4862 - t4758);
-        const double t4869 = (p->pt_p1_S*(-t4864)/p->pt_p1_R - t4864)/q->q_39;
-        const double t4871 = p->pt_p2_S*t4869/p->pt_p2_R;
-        const double t4878 = p->pt_p1_S*(-(t4780 + (t4862 + (t4837 - (t4869 + t4871)))))/p->pt_p1_R;
+        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+        const double t_1d4199 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41));
+        const double t_cd4b38 = (t_924339 ? 0.0 : d->pt_c123_dir*(t_1d4199*(d->rel_18 ? 1.0 : 0.0)));
         {
-            const double pr = -(t4758 + t5841)/p->pt_turbine_J - (-(t4878 - t5841)/p->pt_sun1_J);
+            const double pr = -t_cd4b38/p->pt_turbine_J - t_cd4b38/p->pt_sun1_J;
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t5861 = (t528 ? 0.0 : d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t3119*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu))))))));
+        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+        const double t_d1c40e = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu))))))));
         {
-            const double pr = -(t4758 + t5861)/p->pt_turbine_J - (-(t4878 - t5861)/p->pt_sun1_J) - (t528 ? -1.0/p->pt_c123_T_lock : 0.0);
+            const double pr = -t_d1c40e/p->pt_turbine_J - t_d1c40e/p->pt_sun1_J - (t_924339 ? -1.0/p->pt_c123_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t4834 = -(t4758 + t4832);
         {
-            const double pr = (t4834 - 1.0)/p->pt_turbine_J - (-(t4878 - t4832)/p->pt_sun1_J);
+            const double pr = -1.0/p->pt_turbine_J;
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[1044 + col];
         }
-        const double t4835 = t4834/p->pt_turbine_J;
-        const double t5700 = (t453 ? 0.0 : d->pt_c1r_dir*(t4749 + t4666*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5714 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t5701)/p->pt_p1_R - t5701)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t5876 = p->pt_ring1_J*t5714;
-        const double t5878 = t5700 + (t5876 - t4758);
-        const double t5884 = (p->pt_p1_S*(-t5878)/p->pt_p1_R - t5878)/q->q_39;
+        const double t_53575f = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_e128ec)/p->pt_p1_R - t_e128ec)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_cd17be = p->pt_ring1_J*t_53575f;
+        const double t_bc0b1f = t_e128ec + t_cd17be;
+        const double t_f7fba9 = (p->pt_p1_S*(-t_bc0b1f)/p->pt_p1_R - t_bc0b1f)/q->q_39;
         {
-            const double pr = t4835 - (-(p->pt_p1_S*(-(t5700 + (t5876 + (t4837 - (t5884 + p->pt_p2_S*t5884/p->pt_p2_R)))))/p->pt_p1_R - t4832)/p->pt_sun1_J);
+            const double pr = -(-(p->pt_p1_S*(-(t_e128ec + (t_cd17be - (t_f7fba9 + p->pt_p2_S*t_f7fba9/p->pt_p2_R))))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t5726 = (t453 ? 0.0 : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t3105*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
-        const double t5740 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t5727)/p->pt_p1_R - t5727)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t5898 = p->pt_ring1_J*t5740;
-        const double t5900 = t5726 + (t5898 - t4758);
-        const double t5906 = (p->pt_p1_S*(-t5900)/p->pt_p1_R - t5900)/q->q_39;
+        const double t_289cf3 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_ad2946)/p->pt_p1_R - t_ad2946)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_5d6fc7 = p->pt_ring1_J*t_289cf3;
+        const double t_7cddd1 = t_ad2946 + t_5d6fc7;
+        const double t_fddafe = (p->pt_p1_S*(-t_7cddd1)/p->pt_p1_R - t_7cddd1)/q->q_39;
         {
-            const double pr = t4835 - (-(p->pt_p1_S*(-(t5726 + (t5898 + (t4837 - (t5906 + p->pt_p2_S*t5906/p->pt_p2_R)))))/p->pt_p1_R - t4832)/p->pt_sun1_J);
+            const double pr = -(-(p->pt_p1_S*(-(t_ad2946 + (t_5d6fc7 - (t_fddafe + p->pt_p2_S*t_fddafe/p->pt_p2_R))))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t5667 = p->pt_p2_S*(-(t4788 + (t679 ? 0.0 : d->pt_c24_dir*(t4771 + t4651*(d->rel_12 ? 1.0 : 0.0))))/p->pt_sun2_J)/q->q_40;
-        const double t5920 = p->pt_ring1_J*t5667;
-        const double t5922 = t4780 + (t5920 - t4758);
-        const double t5928 = (p->pt_p1_S*(-t5922)/p->pt_p1_R - t5922)/q->q_39;
+        const double t_749a10 = p->pt_p2_S*(-(t_639b38 ? 0.0 : d->pt_c24_dir*(t_bbf19e*(d->rel_12 ? 1.0 : 0.0)))/p->pt_sun2_J)/q->q_40;
+        const double t_38b3f8 = p->pt_ring1_J*t_749a10;
+        const double t_24ab68 = (p->pt_p1_S*(-t_38b3f8)/p->pt_p1_R - t_38b3f8)/q->q_39;
         {
-            const double pr = t4835 - (-(p->pt_p1_S*(-(t4780 + (t5920 + (t4837 - (t5928 + p->pt_p2_S*t5928/p->pt_p2_R)))))/p->pt_p1_R - t4832)/p->pt_sun1_J);
+            const double pr = -(-(p->pt_p1_S*(-(t_38b3f8 - (t_24ab68 + p->pt_p2_S*t_24ab68/p->pt_p2_R)))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t5682 = p->pt_p2_S*(-(t4788 + (t679 ? 0.0 : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t3147*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))))))))/p->pt_sun2_J)/q->q_40;
-        const double t5942 = p->pt_ring1_J*t5682;
-        const double t5944 = t4780 + (t5942 - t4758);
-        const double t5950 = (p->pt_p1_S*(-t5944)/p->pt_p1_R - t5944)/q->q_39;
+        const double t_d69f27 = p->pt_p2_S*(-(t_639b38 ? 0.0 : d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu))))))))/p->pt_sun2_J)/q->q_40;
+        const double t_c7ad2c = p->pt_ring1_J*t_d69f27;
+        const double t_c2821f = (p->pt_p1_S*(-t_c7ad2c)/p->pt_p1_R - t_c7ad2c)/q->q_39;
         {
-            const double pr = t4835 - (-(p->pt_p1_S*(-(t4780 + (t5942 + (t4837 - (t5950 + p->pt_p2_S*t5950/p->pt_p2_R)))))/p->pt_p1_R - t4832)/p->pt_sun1_J);
+            const double pr = -(-(p->pt_p1_S*(-(t_c7ad2c - (t_c2821f + p->pt_p2_S*t_c2821f/p->pt_p2_R)))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t5685 = -(-1.0/q->q_28/p->pt_fd_r);
-        const double t5695 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*(-(t5685 - t4785)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t5964 = p->pt_ring1_J*t5695;
-        const double t5966 = t4780 + (t5964 - t4758);
-        const double t5973 = -(t5685 - (p->pt_p1_S*(-t5966)/p->pt_p1_R - t5966))/q->q_39;
+        const double t_e3a737 = -1.0/q->q_28/p->pt_fd_r;
+        const double t_dc6db5 = p->pt_p2_S*(-(p->pt_p2_S*(t_e3a737/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_73caff = p->pt_ring1_J*t_dc6db5;
+        const double t_08a689 = -(-t_e3a737 - (p->pt_p1_S*(-t_73caff)/p->pt_p1_R - t_73caff))/q->q_39;
         {
-            const double pr = t4835 - (-(p->pt_p1_S*(-(t4780 + (t5964 + (t4837 - (t5973 + p->pt_p2_S*t5973/p->pt_p2_R)))))/p->pt_p1_R - t4832)/p->pt_sun1_J);
+            const double pr = -(-(p->pt_p1_S*(-(t_73caff - (t_08a689 + p->pt_p2_S*t_08a689/p->pt_p2_R)))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t4836 = p->pt_ring1_J*t4778;
-        const double t4839 = t4751 + (t4836 - t4758);
-        const double t4844 = (p->pt_p1_S*(-t4839)/p->pt_p1_R - t4839)/q->q_39;
-        const double t4846 = p->pt_p2_S*t4844/p->pt_p2_R;
-        const double t4856 = -(p->pt_p1_S*(-(t4751 + (t4836 + (t4837 - (t4844 + t4846)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
-        const double t4857 = t4835 - t4856;
-        J[5] = t4857;
-        const double t4858 = (t528 ? 1.0 : t4831);
-        const double t4861 = -(t4758 + t4858)/p->pt_turbine_J;
-        const double t4881 = -(t4878 - t4858)/p->pt_sun1_J;
-        const double t4883 = t4861 - t4881 - (t528 ? 0.0 : 1.0);
-        J[6] = t4883;
-        const double t4886 = -(t4794 + t4832)/p->pt_turbine_J;
-        const double t4887 = p->pt_ring1_J*t4807;
-        const double t4890 = t4780 + (t4887 - t4794);
-        const double t4895 = (p->pt_p1_S*(-t4890)/p->pt_p1_R - t4890)/q->q_39;
-        const double t4897 = p->pt_p2_S*t4895/p->pt_p2_R;
-        const double t4907 = -(p->pt_p1_S*(-(t4780 + (t4887 + (-t4794 - (t4895 + t4897)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
-        const double t4908 = t4886 - t4907;
-        J[7] = t4908;
-        const double t4909 = p->pt_ring1_J*t4813;
-        const double t4911 = t4780 + (t4909 - t4758);
-        const double t4916 = (p->pt_p1_S*(-t4911)/p->pt_p1_R - t4911)/q->q_39;
-        const double t4918 = p->pt_p2_S*t4916/p->pt_p2_R;
-        const double t4928 = -(p->pt_p1_S*(-(t4780 + (t4909 + (t4837 - (t4916 + t4918)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
-        const double t4929 = t4835 - t4928;
-        J[8] = t4929;
-        const double t4930 = p->pt_ring1_J*t4825;
-        const double t4932 = t4780 + (t4930 - t4758);
-        const double t4939 = -(q->q_42 - (p->pt_p1_S*(-t4932)/p->pt_p1_R - t4932))/q->q_39;
-        const double t4941 = p->pt_p2_S*t4939/p->pt_p2_R;
-        const double t4951 = -(p->pt_p1_S*(-(t4780 + (t4930 + (t4837 - (t4939 + t4941)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
-        const double t4952 = t4835 - t4951;
-        J[9] = t4952;
+        const double t_73266d = p->pt_ring1_J*t_f89e89;
+        const double t_4dcad9 = t_1e7a4a + t_73266d;
+        const double t_b8f077 = (p->pt_p1_S*(-t_4dcad9)/p->pt_p1_R - t_4dcad9)/q->q_39;
+        const double t_f95c6f = p->pt_p2_S*t_b8f077/p->pt_p2_R;
+        const double t_fba742 = -(p->pt_p1_S*(-(t_1e7a4a + (t_73266d - (t_b8f077 + t_f95c6f))))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_349f26 = -t_fba742;
+        J[5] = t_349f26;
+        const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+        const double t_cdba5b = -t_cd5e52/p->pt_turbine_J;
+        const double t_64e4ef = t_cd5e52/p->pt_sun1_J;
+        const double t_f36dc4 = t_cdba5b - t_64e4ef - (t_924339 ? 0.0 : 1.0);
+        J[6] = t_f36dc4;
+        const double t_c5f6c3 = -t_c50277;
+        const double t_a6ab03 = t_c5f6c3/p->pt_turbine_J;
+        const double t_63c1dc = p->pt_ring1_J*t_2fee51;
+        const double t_506fc5 = t_63c1dc - t_c50277;
+        const double t_965b7c = (p->pt_p1_S*(-t_506fc5)/p->pt_p1_R - t_506fc5)/q->q_39;
+        const double t_df36ba = p->pt_p2_S*t_965b7c/p->pt_p2_R;
+        const double t_731a56 = -(p->pt_p1_S*(-(t_63c1dc + (t_c5f6c3 - (t_965b7c + t_df36ba))))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_a9eac2 = t_a6ab03 - t_731a56;
+        J[7] = t_a9eac2;
+        const double t_3278f5 = p->pt_ring1_J*t_0e6fa0;
+        const double t_7d09b2 = (p->pt_p1_S*(-t_3278f5)/p->pt_p1_R - t_3278f5)/q->q_39;
+        const double t_d06320 = p->pt_p2_S*t_7d09b2/p->pt_p2_R;
+        const double t_a268bb = -(p->pt_p1_S*(-(t_3278f5 - (t_7d09b2 + t_d06320)))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_71ed73 = -t_a268bb;
+        J[8] = t_71ed73;
+        J[9] = q->q_43;
         for (col = 0; col < 29; col++)
             r[2 * 29 + col] = 0;
-        const double t5809 = -(t4832 + t5746)/p->pt_turbine_J;
+        const double t_7bcdae = t_7fc3a1/p->pt_turbine_J;
         {
-            const double pr = t5809 - t5760;
+            const double pr = t_7bcdae - t_f236d0;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5835 = -(t4832 + t5770)/p->pt_turbine_J;
+        const double t_af410b = t_e6973c/p->pt_turbine_J;
         {
-            const double pr = t5835 - t5784 - (t604 ? -1.0/p->pt_c34_T_lock : 0.0);
+            const double pr = t_af410b - t_c28b5b - (t_3ce48b ? -1.0/p->pt_c34_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t5848 = -(t4758 + t5841)/p->pt_turbine_J;
+        const double t_34e2c1 = -t_cd4b38/p->pt_turbine_J;
         {
-            const double pr = t5848 - t4793;
+            const double pr = t_34e2c1;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t5867 = -(t4758 + t5861)/p->pt_turbine_J;
+        const double t_5be09a = -t_d1c40e/p->pt_turbine_J;
         {
-            const double pr = t5867 - t4793;
+            const double pr = t_5be09a;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t5874 = (t4834 - 1.0)/p->pt_turbine_J;
+        const double t_867681 = -1.0/p->pt_turbine_J;
         {
-            const double pr = t5874 - t4793;
+            const double pr = t_867681;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[1044 + col];
         }
         {
-            const double pr = t4835 - t5667;
+            const double pr = -t_749a10;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[638 + col];
         }
         {
-            const double pr = t4835 - t5682;
+            const double pr = -t_d69f27;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[725 + col];
         }
         {
-            const double pr = t4835 - t5695;
+            const double pr = -t_dc6db5;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[609 + col];
         }
         {
-            const double pr = t4835 - t5714;
+            const double pr = -t_53575f;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[812 + col];
         }
         {
-            const double pr = t4835 - t5740;
+            const double pr = -t_289cf3;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t4953 = t4835 - t4778;
-        J[10] = t4953;
-        const double t4954 = t4861 - t4793;
-        J[11] = t4954;
-        const double t4956 = t4886 - t4807 - (t604 ? 0.0 : 1.0);
-        J[12] = t4956;
-        const double t4957 = t4835 - t4813;
-        J[13] = t4957;
-        const double t4958 = t4835 - t4825;
-        J[14] = t4958;
+        const double t_8ea1fc = -t_f89e89;
+        J[10] = t_8ea1fc;
+        J[11] = t_cdba5b;
+        const double t_92c1b3 = t_a6ab03 - t_2fee51 - (t_3ce48b ? 0.0 : 1.0);
+        J[12] = t_92c1b3;
+        const double t_45acb8 = -t_0e6fa0;
+        J[13] = t_45acb8;
+        J[14] = q->q_44;
         for (col = 0; col < 29; col++)
             r[3 * 29 + col] = 0;
-        const double t5661 = (t679 ? 0.0 : d->pt_c24_dir*(t4771 + t4651*(d->rel_12 ? 1.0 : 0.0)));
-        const double t5930 = p->pt_p2_S*t5928/p->pt_p2_R;
+        const double t_f60ab0 = (t_639b38 ? 0.0 : d->pt_c24_dir*(t_bbf19e*(d->rel_12 ? 1.0 : 0.0)));
+        const double t_3ecbf8 = p->pt_p2_S*t_24ab68/p->pt_p2_R;
         {
-            const double pr = -(t5661 + t5930)/p->pt_sun2_J;
+            const double pr = -(t_f60ab0 + t_3ecbf8)/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t5677 = (t679 ? 0.0 : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t3147*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu))))))));
-        const double t5952 = p->pt_p2_S*t5950/p->pt_p2_R;
+        const double t_2260d7 = (t_639b38 ? 0.0 : d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu))))))));
+        const double t_250043 = p->pt_p2_S*t_c2821f/p->pt_p2_R;
         {
-            const double pr = -(t5677 + t5952)/p->pt_sun2_J - (t679 ? -1.0/p->pt_c24_T_lock : 0.0);
+            const double pr = -(t_2260d7 + t_250043)/p->pt_sun2_J - (t_639b38 ? -1.0/p->pt_c24_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t5975 = p->pt_p2_S*t5973/p->pt_p2_R;
+        const double t_b4ec2e = p->pt_p2_S*t_08a689/p->pt_p2_R;
         {
-            const double pr = -(t4773 + t5975)/p->pt_sun2_J;
+            const double pr = -t_b4ec2e/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t5886 = p->pt_p2_S*t5884/p->pt_p2_R;
+        const double t_c49078 = p->pt_p2_S*t_f7fba9/p->pt_p2_R;
         {
-            const double pr = -(t4773 + t5886)/p->pt_sun2_J;
+            const double pr = -t_c49078/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t5908 = p->pt_p2_S*t5906/p->pt_p2_R;
+        const double t_641f83 = p->pt_p2_S*t_fddafe/p->pt_p2_R;
         {
-            const double pr = -(t4773 + t5908)/p->pt_sun2_J;
+            const double pr = -t_641f83/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t5795 = p->pt_p2_S*t5793/p->pt_p2_R;
+        const double t_afa0ba = p->pt_p2_S*t_7820cb/p->pt_p2_R;
         {
-            const double pr = -(t4773 + t5795)/p->pt_sun2_J;
+            const double pr = -t_afa0ba/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5821 = p->pt_p2_S*t5819/p->pt_p2_R;
+        const double t_bf430a = p->pt_p2_S*t_c8d8c5/p->pt_p2_R;
         {
-            const double pr = -(t4773 + t5821)/p->pt_sun2_J;
+            const double pr = -t_bf430a/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t4961 = -(t4773 + t4846)/p->pt_sun2_J;
-        J[15] = t4961;
-        const double t4964 = -(t4773 + t4871)/p->pt_sun2_J;
-        J[16] = t4964;
-        const double t4967 = -(t4773 + t4897)/p->pt_sun2_J;
-        J[17] = t4967;
-        const double t4971 = -(t4808 + t4918)/p->pt_sun2_J - (t679 ? 0.0 : 1.0);
-        J[18] = t4971;
-        const double t4974 = -(t4773 + t4941)/p->pt_sun2_J;
-        J[19] = t4974;
+        const double t_400ab3 = -t_f95c6f/p->pt_sun2_J;
+        J[15] = t_400ab3;
+        J[16] = 0.0;
+        const double t_837443 = -t_df36ba/p->pt_sun2_J;
+        J[17] = t_837443;
+        const double t_608bbc = -(t_5a1892 + t_d06320)/p->pt_sun2_J - (t_639b38 ? 0.0 : 1.0);
+        J[18] = t_608bbc;
+        J[19] = q->q_45;
         for (col = 0; col < 29; col++)
             r[4 * 29 + col] = 0;
-        const double t5940 = -(p->pt_p1_S*(-(t4780 + (t5920 + (t4837 - (t5928 + t5930)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
+        const double t_3582c7 = -(p->pt_p1_S*(-(t_38b3f8 - (t_24ab68 + t_3ecbf8)))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t5940 + p->pt_p1_R*t5667);
+            const double pr = -(p->pt_p1_S*t_3582c7 + p->pt_p1_R*t_749a10);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t5962 = -(p->pt_p1_S*(-(t4780 + (t5942 + (t4837 - (t5950 + t5952)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
+        const double t_d9bb53 = -(p->pt_p1_S*(-(t_c7ad2c - (t_c2821f + t_250043)))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t5962 + p->pt_p1_R*t5682);
+            const double pr = -(p->pt_p1_S*t_d9bb53 + p->pt_p1_R*t_d69f27);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t5985 = -(p->pt_p1_S*(-(t4780 + (t5964 + (t4837 - (t5973 + t5975)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
+        const double t_b1dc5e = -(p->pt_p1_S*(-(t_73caff - (t_08a689 + t_b4ec2e)))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t5985 + p->pt_p1_R*t5695);
+            const double pr = -(p->pt_p1_S*t_b1dc5e + p->pt_p1_R*t_dc6db5);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t5896 = -(p->pt_p1_S*(-(t5700 + (t5876 + (t4837 - (t5884 + t5886)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
+        const double t_bbd19e = -(p->pt_p1_S*(-(t_e128ec + (t_cd17be - (t_f7fba9 + t_c49078))))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t5896 + p->pt_p1_R*t5714);
+            const double pr = -(p->pt_p1_S*t_bbd19e + p->pt_p1_R*t_53575f);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t5918 = -(p->pt_p1_S*(-(t5726 + (t5898 + (t4837 - (t5906 + t5908)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
+        const double t_f38ba2 = -(p->pt_p1_S*(-(t_ad2946 + (t_5d6fc7 - (t_fddafe + t_641f83))))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t5918 + p->pt_p1_R*t5740);
+            const double pr = -(p->pt_p1_S*t_f38ba2 + p->pt_p1_R*t_289cf3);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t5806 = -(p->pt_p1_S*(-(t4780 + (t5785 + (-t5746 - (t5793 + t5795)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
+        const double t_6111ee = -(p->pt_p1_S*(-(t_61eca1 + (t_7fc3a1 - (t_7820cb + t_afa0ba))))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t5806 + p->pt_p1_R*t5760);
+            const double pr = -(p->pt_p1_S*t_6111ee + p->pt_p1_R*t_f236d0);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5832 = -(p->pt_p1_S*(-(t4780 + (t5811 + (-t5770 - (t5819 + t5821)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
+        const double t_c62473 = -(p->pt_p1_S*(-(t_22fd7c + (t_e6973c - (t_c8d8c5 + t_bf430a))))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t5832 + p->pt_p1_R*t5784);
+            const double pr = -(p->pt_p1_S*t_c62473 + p->pt_p1_R*t_c28b5b);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t4980 = p->pt_p1_R*t4793;
-        const double t5845 = -(t4878 - t5841)/p->pt_sun1_J;
+        const double t_33a4e4 = t_cd4b38/p->pt_sun1_J;
         {
-            const double pr = -(t4980 + p->pt_p1_S*t5845);
+            const double pr = -(p->pt_p1_S*t_33a4e4);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t5864 = -(t4878 - t5861)/p->pt_sun1_J;
+        const double t_615461 = t_d1c40e/p->pt_sun1_J;
         {
-            const double pr = -(t4980 + p->pt_p1_S*t5864);
+            const double pr = -(p->pt_p1_S*t_615461);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t4978 = -(p->pt_p1_S*t4856 + p->pt_p1_R*t4778);
-        J[20] = t4978;
-        const double t4982 = -(p->pt_p1_S*t4881 + t4980);
-        J[21] = t4982;
-        const double t4986 = -(p->pt_p1_S*t4907 + p->pt_p1_R*t4807);
-        J[22] = t4986;
-        const double t4990 = -(p->pt_p1_S*t4928 + p->pt_p1_R*t4813);
-        J[23] = t4990;
-        const double t4994 = q->q_27 - (p->pt_p1_S*t4951 + p->pt_p1_R*t4825);
-        J[24] = t4994;
+        const double t_65ae2f = -(p->pt_p1_S*t_fba742 + p->pt_p1_R*t_f89e89);
+        J[20] = t_65ae2f;
+        const double t_d1b6ee = -(p->pt_p1_S*t_64e4ef);
+        J[21] = t_d1b6ee;
+        const double t_52907b = -(p->pt_p1_S*t_731a56 + p->pt_p1_R*t_2fee51);
+        J[22] = t_52907b;
+        const double t_e43da2 = -(p->pt_p1_S*t_a268bb + p->pt_p1_R*t_0e6fa0);
+        J[23] = t_e43da2;
+        J[24] = q->q_46;
             for (c = 0; c < 5; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 5; i++)
@@ -2924,84 +2923,66 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        const double t3801 = 1.0/p->pt_fd_r;
-        part[0] = t3801;
+        const double t_65e9e1 = 1.0/p->pt_fd_r;
+        part[0] = t_65e9e1;
         for (col = 0; col < 29; col++)
             sw[1247 + col] = 0
                 + part[0] * sw[1218 + col];
     }
     {
         double part[2];
-        const double t5543 = 1.0/q->q_28;
-        part[0] = t5543;
+        const double t_0e6043 = 1.0/q->q_28;
+        part[0] = t_0e6043;
         for (col = 0; col < 29; col++)
             sw[1276 + col] = 0
                 + part[0] * sw[1247 + col];
     }
     {
         double part[44];
-        const double t679 = ((double)(d->pt_c24_locked > 0.5));
-        const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-        const double t4771 = t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
-        const double t4772 = d->pt_c24_dir*t4771;
-        const double t4773 = (t679 ? 0.0 : t4772);
-        const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t4749 = t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t4750 = d->pt_c1r_dir*t4749;
-        const double t4780 = (t453 ? 0.0 : t4750);
-        const double t604 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t4756 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t4757 = d->pt_c34_dir*t4756;
-        const double t4758 = (t604 ? 0.0 : t4757);
-        const double t4781 = t4780 - t4758;
-        const double t4785 = p->pt_p1_S*(-t4781)/p->pt_p1_R - t4781;
-        part[0] = (p->pt_p2_R + p->pt_p2_S*(-(t4773 + p->pt_p2_S*(-(p->pt_out_J - t4785)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-        const double t4788 = p->pt_p2_S*(t4785/q->q_39)/p->pt_p2_R;
-        const double t4808 = (t679 ? 1.0 : t4772);
-        const double t4813 = p->pt_p2_S*(-(t4788 + t4808)/p->pt_sun2_J)/q->q_40;
-        part[1] = t4813;
-        const double t4651 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36));
-        const double t5661 = (t679 ? 0.0 : d->pt_c24_dir*(t4771 + t4651*(d->rel_12 ? 1.0 : 0.0)));
-        const double t5667 = p->pt_p2_S*(-(t4788 + t5661)/p->pt_sun2_J)/q->q_40;
-        part[2] = t5667;
-        const double t5677 = (t679 ? 0.0 : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t3147*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu))))))));
-        const double t5682 = p->pt_p2_S*(-(t4788 + t5677)/p->pt_sun2_J)/q->q_40;
-        part[3] = t5682;
-        const double t5685 = -(-1.0/q->q_28/p->pt_fd_r);
-        const double t5695 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*(-(t5685 - t4785)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[4] = t5695;
-        part[5] = p->pt_p2_S*(-(t4773 + p->pt_p2_S*(-(-(-p->pt_veh_M/q->q_28/p->pt_fd_r) - t4785)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t4751 = (t453 ? 1.0 : t4750);
-        const double t4759 = t4751 - t4758;
-        const double t4778 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t4759)/p->pt_p1_R - t4759)/q->q_39)/p->pt_p2_R + t4773)/p->pt_sun2_J)/q->q_40;
-        part[6] = t4778;
-        const double t4666 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-        const double t5700 = (t453 ? 0.0 : d->pt_c1r_dir*(t4749 + t4666*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5701 = t5700 - t4758;
-        const double t5714 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t5701)/p->pt_p1_R - t5701)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[7] = t5714;
-        const double t5726 = (t453 ? 0.0 : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t3105*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
-        const double t5727 = t5726 - t4758;
-        const double t5740 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t5727)/p->pt_p1_R - t5727)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[8] = t5740;
-        const double t4794 = (t604 ? 1.0 : t4757);
-        const double t4795 = t4780 - t4794;
-        const double t4807 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t4795)/p->pt_p1_R - t4795)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[9] = t4807;
-        const double t4674 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-        const double t5746 = (t604 ? 0.0 : d->pt_c34_dir*(t4756 + t4674*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5747 = t4780 - t5746;
-        const double t5760 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t5747)/p->pt_p1_R - t5747)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[10] = t5760;
-        const double t5770 = (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
-        const double t5771 = t4780 - t5770;
-        const double t5784 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t5771)/p->pt_p1_R - t5771)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[11] = t5784;
+        part[0] = (p->pt_p2_R + p->pt_p2_S*(-(p->pt_p2_S*(-p->pt_out_J/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
+        const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+        const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
+        const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
+        part[1] = t_0e6fa0;
+        const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+        const double t_bbf19e = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t_857bb3*q->q_36));
+        const double t_f60ab0 = (t_639b38 ? 0.0 : d->pt_c24_dir*(t_bbf19e*(d->rel_12 ? 1.0 : 0.0)));
+        const double t_749a10 = p->pt_p2_S*(-t_f60ab0/p->pt_sun2_J)/q->q_40;
+        part[2] = t_749a10;
+        const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+        const double t_2260d7 = (t_639b38 ? 0.0 : d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu))))))));
+        const double t_d69f27 = p->pt_p2_S*(-t_2260d7/p->pt_sun2_J)/q->q_40;
+        part[3] = t_d69f27;
+        const double t_e3a737 = -1.0/q->q_28/p->pt_fd_r;
+        const double t_dc6db5 = p->pt_p2_S*(-(p->pt_p2_S*(t_e3a737/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[4] = t_dc6db5;
+        part[5] = p->pt_p2_S*(-(p->pt_p2_S*(-p->pt_veh_M/q->q_28/p->pt_fd_r/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+        const double t_f89e89 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[6] = t_f89e89;
+        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t_e14a01 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t_336a3b*q->q_37));
+        const double t_e128ec = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_e14a01*(d->rel_14 ? 1.0 : 0.0)));
+        const double t_53575f = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_e128ec)/p->pt_p1_R - t_e128ec)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[7] = t_53575f;
+        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t_ad2946 = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
+        const double t_289cf3 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_ad2946)/p->pt_p1_R - t_ad2946)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[8] = t_289cf3;
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        const double t_2fee51 = p->pt_p2_S*(-(p->pt_p2_S*((t_c50277 + p->pt_p1_S*t_c50277/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[9] = t_2fee51;
+        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t_4da594 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t_cf164e*q->q_38));
+        const double t_d4baf5 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_4da594*(d->rel_16 ? 1.0 : 0.0)));
+        const double t_f236d0 = p->pt_p2_S*(-(p->pt_p2_S*((t_d4baf5 + p->pt_p1_S*t_d4baf5/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[10] = t_f236d0;
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_0f06a4 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
+        const double t_c28b5b = p->pt_p2_S*(-(p->pt_p2_S*((t_0f06a4 + p->pt_p1_S*t_0f06a4/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[11] = t_c28b5b;
         for (col = 0; col < 29; col++)
             sw[1305 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3019,55 +3000,41 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[32];
-        const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t4749 = t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t4750 = d->pt_c1r_dir*t4749;
-        const double t4780 = (t453 ? 0.0 : t4750);
-        const double t604 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t4756 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t4757 = d->pt_c34_dir*t4756;
-        const double t4758 = (t604 ? 0.0 : t4757);
-        const double t4781 = t4780 - t4758;
-        const double t4785 = p->pt_p1_S*(-t4781)/p->pt_p1_R - t4781;
-        const double t6060 = -(p->pt_out_J - t4785)/q->q_39;
-        part[0] = t6060;
-        const double t5685 = -(-1.0/q->q_28/p->pt_fd_r);
-        const double t5688 = -(t5685 - t4785)/q->q_39;
-        part[1] = t5688;
-        const double t6075 = -(-(-p->pt_veh_M/q->q_28/p->pt_fd_r) - t4785)/q->q_39;
-        part[2] = t6075;
-        const double t4751 = (t453 ? 1.0 : t4750);
-        const double t4759 = t4751 - t4758;
-        const double t4764 = (p->pt_p1_S*(-t4759)/p->pt_p1_R - t4759)/q->q_39;
-        part[3] = t4764;
-        const double t4666 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-        const double t5700 = (t453 ? 0.0 : d->pt_c1r_dir*(t4749 + t4666*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5701 = t5700 - t4758;
-        const double t5707 = (p->pt_p1_S*(-t5701)/p->pt_p1_R - t5701)/q->q_39;
-        part[4] = t5707;
-        const double t5726 = (t453 ? 0.0 : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t3105*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
-        const double t5727 = t5726 - t4758;
-        const double t5733 = (p->pt_p1_S*(-t5727)/p->pt_p1_R - t5727)/q->q_39;
-        part[5] = t5733;
-        const double t6086 = t4780 + (p->pt_ring1_J - t4758);
-        part[6] = (p->pt_p1_S*(-t6086)/p->pt_p1_R - t6086)/q->q_39;
-        const double t4794 = (t604 ? 1.0 : t4757);
-        const double t4795 = t4780 - t4794;
-        const double t4800 = (p->pt_p1_S*(-t4795)/p->pt_p1_R - t4795)/q->q_39;
-        part[7] = t4800;
-        const double t4674 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-        const double t5746 = (t604 ? 0.0 : d->pt_c34_dir*(t4756 + t4674*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5747 = t4780 - t5746;
-        const double t5753 = (p->pt_p1_S*(-t5747)/p->pt_p1_R - t5747)/q->q_39;
-        part[8] = t5753;
-        const double t5770 = (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
-        const double t5771 = t4780 - t5770;
-        const double t5777 = (p->pt_p1_S*(-t5771)/p->pt_p1_R - t5771)/q->q_39;
-        part[9] = t5777;
+        const double t_8e18c5 = -p->pt_out_J/q->q_39;
+        part[0] = t_8e18c5;
+        const double t_e3a737 = -1.0/q->q_28/p->pt_fd_r;
+        const double t_abab11 = t_e3a737/q->q_39;
+        part[1] = t_abab11;
+        const double t_8b5d31 = -p->pt_veh_M/q->q_28/p->pt_fd_r/q->q_39;
+        part[2] = t_8b5d31;
+        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+        const double t_abfbd1 = (p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39;
+        part[3] = t_abfbd1;
+        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t_e14a01 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t_336a3b*q->q_37));
+        const double t_e128ec = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_e14a01*(d->rel_14 ? 1.0 : 0.0)));
+        const double t_644f74 = (p->pt_p1_S*(-t_e128ec)/p->pt_p1_R - t_e128ec)/q->q_39;
+        part[4] = t_644f74;
+        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t_ad2946 = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
+        const double t_5b7408 = (p->pt_p1_S*(-t_ad2946)/p->pt_p1_R - t_ad2946)/q->q_39;
+        part[5] = t_5b7408;
+        const double t_a7b15e = p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J;
+        part[6] = t_a7b15e/q->q_39;
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        const double t_1d64e0 = (t_c50277 + p->pt_p1_S*t_c50277/p->pt_p1_R)/q->q_39;
+        part[7] = t_1d64e0;
+        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t_4da594 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t_cf164e*q->q_38));
+        const double t_d4baf5 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_4da594*(d->rel_16 ? 1.0 : 0.0)));
+        const double t_72d27f = (t_d4baf5 + p->pt_p1_S*t_d4baf5/p->pt_p1_R)/q->q_39;
+        part[8] = t_72d27f;
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_0f06a4 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
+        const double t_413642 = (t_0f06a4 + p->pt_p1_S*t_0f06a4/p->pt_p1_R)/q->q_39;
+        part[9] = t_413642;
         for (col = 0; col < 29; col++)
             sw[1334 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3083,50 +3050,32 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[25];
-        const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t4749 = t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t4750 = d->pt_c1r_dir*t4749;
-        const double t4751 = (t453 ? 1.0 : t4750);
-        const double t604 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t4756 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t4757 = d->pt_c34_dir*t4756;
-        const double t4758 = (t604 ? 0.0 : t4757);
-        const double t4759 = t4751 - t4758;
-        const double t4760 = -t4759;
-        part[0] = t4760;
-        const double t4666 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-        const double t5700 = (t453 ? 0.0 : d->pt_c1r_dir*(t4749 + t4666*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5701 = t5700 - t4758;
-        const double t5702 = -t5701;
-        part[1] = t5702;
-        const double t5726 = (t453 ? 0.0 : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t3105*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
-        const double t5727 = t5726 - t4758;
-        const double t5728 = -t5727;
-        part[2] = t5728;
-        const double t4780 = (t453 ? 0.0 : t4750);
-        const double t6086 = t4780 + (p->pt_ring1_J - t4758);
-        const double t6087 = -t6086;
-        part[3] = t6087;
-        const double t4794 = (t604 ? 1.0 : t4757);
-        const double t4795 = t4780 - t4794;
-        const double t4796 = -t4795;
-        part[4] = t4796;
-        const double t4674 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-        const double t5746 = (t604 ? 0.0 : d->pt_c34_dir*(t4756 + t4674*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5747 = t4780 - t5746;
-        const double t5748 = -t5747;
-        part[5] = t5748;
-        const double t5770 = (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
-        const double t5771 = t4780 - t5770;
-        const double t5772 = -t5771;
-        part[6] = t5772;
-        const double t4837 = -t4758;
-        const double t3433 = 1.0 + p->pt_p2_S/p->pt_p2_R;
-        part[7] = -(t4780 + (t4837 - t3433));
+        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+        const double t_16f405 = -t_1e7a4a;
+        part[0] = t_16f405;
+        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t_e14a01 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t_336a3b*q->q_37));
+        const double t_e128ec = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_e14a01*(d->rel_14 ? 1.0 : 0.0)));
+        const double t_669ed3 = -t_e128ec;
+        part[1] = t_669ed3;
+        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t_ad2946 = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
+        const double t_6f2156 = -t_ad2946;
+        part[2] = t_6f2156;
+        part[3] = -p->pt_ring1_J;
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        part[4] = t_c50277;
+        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t_4da594 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t_cf164e*q->q_38));
+        const double t_d4baf5 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_4da594*(d->rel_16 ? 1.0 : 0.0)));
+        part[5] = t_d4baf5;
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_0f06a4 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
+        part[6] = t_0f06a4;
+        const double t_d18d01 = 1.0 + p->pt_p2_S/p->pt_p2_R;
+        part[7] = t_d18d01;
         for (col = 0; col < 29; col++)
             sw[1392 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3140,20 +3089,17 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[13];
-        const double t528 = ((double)(d->pt_c123_locked > 0.5));
-        const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t4830 = t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-        const double t4831 = d->pt_c123_dir*t4830;
-        const double t4832 = (t528 ? 0.0 : t4831);
-        part[0] = -(p->pt_p1_S/p->pt_p1_R - t4832);
-        const double t4858 = (t528 ? 1.0 : t4831);
-        part[1] = t4858;
-        const double t4701 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41));
-        const double t5841 = (t528 ? 0.0 : d->pt_c123_dir*(t4830 + t4701*(d->rel_18 ? 1.0 : 0.0)));
-        part[2] = t5841;
-        const double t5861 = (t528 ? 0.0 : d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t3119*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu))))))));
-        part[3] = t5861;
+        part[0] = -(p->pt_p1_S/p->pt_p1_R);
+        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+        const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+        part[1] = t_cd5e52;
+        const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+        const double t_1d4199 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t_5986ee*q->q_41));
+        const double t_cd4b38 = (t_924339 ? 0.0 : d->pt_c123_dir*(t_1d4199*(d->rel_18 ? 1.0 : 0.0)));
+        part[2] = t_cd4b38;
+        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t_d1c40e = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu))))))));
+        part[3] = t_d1c40e;
         for (col = 0; col < 29; col++)
             sw[1421 + col] = 0
                 + part[0] * sw[1392 + col]
@@ -3163,38 +3109,32 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[20];
-        const double t604 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t4756 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t4757 = d->pt_c34_dir*t4756;
-        const double t4794 = (t604 ? 1.0 : t4757);
-        const double t528 = ((double)(d->pt_c123_locked > 0.5));
-        const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t4830 = t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-        const double t4831 = d->pt_c123_dir*t4830;
-        const double t4832 = (t528 ? 0.0 : t4831);
-        const double t4885 = -(t4794 + t4832);
-        part[0] = t4885;
-        const double t4674 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-        const double t5746 = (t604 ? 0.0 : d->pt_c34_dir*(t4756 + t4674*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5808 = -(t4832 + t5746);
-        part[1] = t5808;
-        const double t5770 = (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
-        const double t5834 = -(t4832 + t5770);
-        part[2] = t5834;
-        const double t4758 = (t604 ? 0.0 : t4757);
-        const double t4858 = (t528 ? 1.0 : t4831);
-        const double t4860 = -(t4758 + t4858);
-        part[3] = t4860;
-        const double t4701 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41));
-        const double t5841 = (t528 ? 0.0 : d->pt_c123_dir*(t4830 + t4701*(d->rel_18 ? 1.0 : 0.0)));
-        const double t5847 = -(t4758 + t5841);
-        part[4] = t5847;
-        const double t5861 = (t528 ? 0.0 : d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t3119*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu))))))));
-        const double t5866 = -(t4758 + t5861);
-        part[5] = t5866;
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        const double t_c5f6c3 = -t_c50277;
+        part[0] = t_c5f6c3;
+        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t_4da594 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t_cf164e*q->q_38));
+        const double t_d4baf5 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_4da594*(d->rel_16 ? 1.0 : 0.0)));
+        const double t_7fc3a1 = -t_d4baf5;
+        part[1] = t_7fc3a1;
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_0f06a4 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
+        const double t_e6973c = -t_0f06a4;
+        part[2] = t_e6973c;
+        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+        const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+        const double t_a7ca7e = -t_cd5e52;
+        part[3] = t_a7ca7e;
+        const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+        const double t_1d4199 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t_5986ee*q->q_41));
+        const double t_cd4b38 = (t_924339 ? 0.0 : d->pt_c123_dir*(t_1d4199*(d->rel_18 ? 1.0 : 0.0)));
+        const double t_b0aca9 = -t_cd4b38;
+        part[4] = t_b0aca9;
+        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t_d1c40e = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu))))))));
+        const double t_a932bc = -t_d1c40e;
+        part[5] = t_a932bc;
         for (col = 0; col < 29; col++)
             sw[1450 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3214,7 +3154,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[3];
         part[0] = 1.0/p->pt_turbine_J;
-        part[1] = -1.0/p->pt_turbine_J;
+        const double t_867681 = -1.0/p->pt_turbine_J;
+        part[1] = t_867681;
         for (col = 0; col < 29; col++)
             sw[1740 + col] = 0
                 + part[0] * sw[1450 + col]
@@ -3229,18 +3170,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t679 = ((double)(d->pt_c24_locked > 0.5));
-        const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-        const double t4771 = t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
-        const double t4772 = d->pt_c24_dir*t4771;
-        const double t4808 = (t679 ? 1.0 : t4772);
-        part[0] = t4808;
-        const double t4651 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36));
-        const double t5661 = (t679 ? 0.0 : d->pt_c24_dir*(t4771 + t4651*(d->rel_12 ? 1.0 : 0.0)));
-        part[1] = t5661;
-        const double t5677 = (t679 ? 0.0 : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t3147*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu))))))));
-        part[2] = t5677;
+        const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+        const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
+        part[0] = t_5a1892;
+        const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+        const double t_bbf19e = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t_857bb3*q->q_36));
+        const double t_f60ab0 = (t_639b38 ? 0.0 : d->pt_c24_dir*(t_bbf19e*(d->rel_12 ? 1.0 : 0.0)));
+        part[1] = t_f60ab0;
+        const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+        const double t_2260d7 = (t_639b38 ? 0.0 : d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu))))))));
+        part[2] = t_2260d7;
         for (col = 0; col < 29; col++)
             sw[2059 + col] = 0
                 + part[0] * sw[1189 + col]
@@ -3249,18 +3188,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t604 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t4756 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t4757 = d->pt_c34_dir*t4756;
-        const double t4794 = (t604 ? 1.0 : t4757);
-        part[0] = t4794;
-        const double t4674 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-        const double t5746 = (t604 ? 0.0 : d->pt_c34_dir*(t4756 + t4674*(d->rel_16 ? 1.0 : 0.0)));
-        part[1] = t5746;
-        const double t5770 = (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
-        part[2] = t5770;
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        part[0] = t_c50277;
+        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t_4da594 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t_cf164e*q->q_38));
+        const double t_d4baf5 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_4da594*(d->rel_16 ? 1.0 : 0.0)));
+        part[1] = t_d4baf5;
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_0f06a4 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
+        part[2] = t_0f06a4;
         for (col = 0; col < 29; col++)
             sw[2088 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3269,18 +3206,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t528 = ((double)(d->pt_c123_locked > 0.5));
-        const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t4830 = t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-        const double t4831 = d->pt_c123_dir*t4830;
-        const double t4858 = (t528 ? 1.0 : t4831);
-        part[0] = t4858;
-        const double t4701 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41));
-        const double t5841 = (t528 ? 0.0 : d->pt_c123_dir*(t4830 + t4701*(d->rel_18 ? 1.0 : 0.0)));
-        part[1] = t5841;
-        const double t5861 = (t528 ? 0.0 : d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t3119*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu))))))));
-        part[2] = t5861;
+        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+        const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+        part[0] = t_cd5e52;
+        const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+        const double t_1d4199 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t_5986ee*q->q_41));
+        const double t_cd4b38 = (t_924339 ? 0.0 : d->pt_c123_dir*(t_1d4199*(d->rel_18 ? 1.0 : 0.0)));
+        part[1] = t_cd4b38;
+        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t_d1c40e = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu))))))));
+        part[2] = t_d1c40e;
         for (col = 0; col < 29; col++)
             sw[2117 + col] = 0
                 + part[0] * sw[1131 + col]
@@ -3289,18 +3224,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t4749 = t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t4750 = d->pt_c1r_dir*t4749;
-        const double t4751 = (t453 ? 1.0 : t4750);
-        part[0] = t4751;
-        const double t4666 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-        const double t5700 = (t453 ? 0.0 : d->pt_c1r_dir*(t4749 + t4666*(d->rel_14 ? 1.0 : 0.0)));
-        part[1] = t5700;
-        const double t5726 = (t453 ? 0.0 : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t3105*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
-        part[2] = t5726;
+        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+        part[0] = t_1e7a4a;
+        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t_e14a01 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t_336a3b*q->q_37));
+        const double t_e128ec = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_e14a01*(d->rel_14 ? 1.0 : 0.0)));
+        part[1] = t_e128ec;
+        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t_ad2946 = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
+        part[2] = t_ad2946;
         for (col = 0; col < 29; col++)
             sw[2146 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3336,8 +3269,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t200 = w->pt_eng_T_max - p->pt_eng_T_idle;
-        part[0] = t200;
+        const double t_215cc9 = w->pt_eng_T_max - p->pt_eng_T_idle;
+        part[0] = t_215cc9;
         part[1] = w->pt_eng_throttle;
         for (col = 0; col < 29; col++)
             sw[2871 + col] = 0
@@ -3353,8 +3286,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t153 = w->pt_eng_T_e - w->pt_eng_T_f;
-        part[0] = t153;
+        const double t_021bdc = w->pt_eng_T_e - w->pt_eng_T_f;
+        part[0] = t_021bdc;
         part[1] = x->pt_eng_w;
         part[2] = -x->pt_eng_w;
         for (col = 0; col < 29; col++)
@@ -3386,20 +3319,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t2795 = w->pt_eng_flange_w*p->pt_tc_a_c;
-        const double t2797 = w->pt_eng_flange_w*p->pt_tc_b_c;
-        const double t2800 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-        const double t2802 = w->pt_eng_flange_w*t2795 + w->pt_tc_turbine_w*t2797 + w->pt_tc_turbine_w*t2800;
-        const double t2793 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_p) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_p) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_p);
-        part[0] = -(t2802 - t2793);
-        const double t5644 = w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t2795 + t2795));
-        const double t252 = 1.0 - w->pt_tc_lam;
-        const double t2786 = w->pt_eng_flange_w*p->pt_tc_a_p;
-        part[1] = -(t5644 + t252*(w->pt_tc_turbine_w*p->pt_tc_b_p + (t2786 + t2786)));
-        const double t5652 = w->pt_tc_lam*(t2797 + (t2800 + t2800));
-        const double t2788 = w->pt_eng_flange_w*p->pt_tc_b_p;
-        const double t2791 = w->pt_tc_turbine_w*p->pt_tc_c_p;
-        part[2] = -(t5652 + t252*(t2788 + (t2791 + t2791)));
+        const double t_b298db = w->pt_eng_flange_w*p->pt_tc_a_c;
+        const double t_314715 = w->pt_eng_flange_w*p->pt_tc_b_c;
+        const double t_462c67 = w->pt_tc_turbine_w*p->pt_tc_c_c;
+        const double t_f73908 = w->pt_eng_flange_w*t_b298db + w->pt_tc_turbine_w*t_314715 + w->pt_tc_turbine_w*t_462c67;
+        const double t_3077bb = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_p) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_p) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_p);
+        part[0] = -(t_f73908 - t_3077bb);
+        const double t_779b3a = w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t_b298db + t_b298db));
+        const double t_373b2e = 1.0 - w->pt_tc_lam;
+        const double t_a0bdda = w->pt_eng_flange_w*p->pt_tc_a_p;
+        part[1] = -(t_779b3a + t_373b2e*(w->pt_tc_turbine_w*p->pt_tc_b_p + (t_a0bdda + t_a0bdda)));
+        const double t_fb46ae = w->pt_tc_lam*(t_314715 + (t_462c67 + t_462c67));
+        const double t_8fd5e8 = w->pt_eng_flange_w*p->pt_tc_b_p;
+        const double t_478f1d = w->pt_tc_turbine_w*p->pt_tc_c_p;
+        part[2] = -(t_fb46ae + t_373b2e*(t_8fd5e8 + (t_478f1d + t_478f1d)));
         for (col = 0; col < 29; col++)
             sw[2987 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -3432,8 +3365,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         double part[4];
         part[0] = 1.0/p->pt_eng_J;
         part[1] = -1.0/p->pt_eng_J;
-        const double t6124 = 1.0/p->pt_eng_J;
-        part[2] = t6124;
+        const double t_2168ff = 1.0/p->pt_eng_J;
+        part[2] = t_2168ff;
         for (col = 0; col < 29; col++)
             sw[3074 + col] = 0
                 + part[0] * sw[2871 + col]
@@ -3442,32 +3375,32 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        const double t5696 = (d->rel_14 ? 1.0 : 0.0);
-        part[0] = q->q_44*t5696;
+        const double t_b3a704 = (d->rel_14 ? 1.0 : 0.0);
+        part[0] = q->q_48*t_b3a704;
         for (col = 0; col < 29; col++)
             sw[3190 + col] = 0
                 + part[0] * sw[812 + col];
     }
     {
         double part[2];
-        const double t5837 = (d->rel_18 ? 1.0 : 0.0);
-        part[0] = q->q_45*t5837;
+        const double t_591df3 = (d->rel_18 ? 1.0 : 0.0);
+        part[0] = q->q_49*t_591df3;
         for (col = 0; col < 29; col++)
             sw[3219 + col] = 0
                 + part[0] * sw[348 + col];
     }
     {
         double part[2];
-        const double t5742 = (d->rel_16 ? 1.0 : 0.0);
-        part[0] = q->q_46*t5742;
+        const double t_d00ac9 = (d->rel_16 ? 1.0 : 0.0);
+        part[0] = q->q_50*t_d00ac9;
         for (col = 0; col < 29; col++)
             sw[3248 + col] = 0
                 + part[0] * sw[870 + col];
     }
     {
         double part[2];
-        const double t5657 = (d->rel_12 ? 1.0 : 0.0);
-        part[0] = q->q_47*t5657;
+        const double t_c3ea54 = (d->rel_12 ? 1.0 : 0.0);
+        part[0] = q->q_51*t_c3ea54;
         for (col = 0; col < 29; col++)
             sw[3277 + col] = 0
                 + part[0] * sw[638 + col];
@@ -3531,20 +3464,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t2839 = w->pt_line_pump_out_p - w->pt_a1r_p;
-        const double t5041 = 3.14159265358979*x->pt_a1r_prv_L*q->q_50;
-        const double t5044 = x->pt_a1r_prv_L*q->q_50*q->q_51;
-        const double t5045 = q->pt_a1r_prv_d - t5044;
-        const double t5054 = sqrt(sqrt(t2839*t2839 + q->q_53));
-        part[0] = (d->rel_21 ? t2839*(q->q_52*(p->pt_a1r_prv_Cd*(t5041*(-(q->q_50*q->q_51)) + t5045*(3.14159265358979*q->q_50))))/t5054 : 0.0);
-        const double t5049 = p->pt_a1r_prv_Cd*(t5041*t5045)*q->q_52;
-        const double t5050 = t2839*t5049;
-        const double t5053 = sqrt(t2839*t2839 + q->q_53);
-        part[1] = (d->rel_21 ? t5049/t5054 - t5050*((t2839 + t2839)/(2.0*t5053)/(2.0*t5054))/(t5054*t5054) : 0.0);
-        const double t6140 = 2.0*t5053;
-        const double t6141 = 2.0*t5054;
-        const double t6142 = (t5054*t5054);
-        part[2] = (d->rel_21 ? -t5049/t5054 - t5050*((-t2839 - t2839)/t6140/t6141)/t6142 : 0.0);
+        const double t_13edf5 = w->pt_line_pump_out_p - w->pt_a1r_p;
+        const double t_28cae4 = 3.14159265358979*x->pt_a1r_prv_L*q->q_54;
+        const double t_5d7899 = x->pt_a1r_prv_L*q->q_54*q->q_55;
+        const double t_de8321 = q->pt_a1r_prv_d - t_5d7899;
+        const double t_ac1baa = sqrt(sqrt(t_13edf5*t_13edf5 + q->q_57));
+        part[0] = (d->rel_21 ? t_13edf5*(q->q_56*(p->pt_a1r_prv_Cd*(t_28cae4*(-(q->q_54*q->q_55)) + t_de8321*(3.14159265358979*q->q_54))))/t_ac1baa : 0.0);
+        const double t_325aa0 = p->pt_a1r_prv_Cd*(t_28cae4*t_de8321)*q->q_56;
+        const double t_06d004 = t_13edf5*t_325aa0;
+        const double t_d4f373 = sqrt(t_13edf5*t_13edf5 + q->q_57);
+        part[1] = (d->rel_21 ? t_325aa0/t_ac1baa - t_06d004*((t_13edf5 + t_13edf5)/(2.0*t_d4f373)/(2.0*t_ac1baa))/(t_ac1baa*t_ac1baa) : 0.0);
+        const double t_675d8d = 2.0*t_d4f373;
+        const double t_457be6 = 2.0*t_ac1baa;
+        const double t_c20dd4 = (t_ac1baa*t_ac1baa);
+        part[2] = (d->rel_21 ? -t_325aa0/t_ac1baa - t_06d004*((-t_13edf5 - t_13edf5)/t_675d8d/t_457be6)/t_c20dd4 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3654 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3553,8 +3486,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t2885 = w->pt_a123_w_drum*p->pt_a123_head_rho;
-        part[0] = p->pt_a123_head_A*(t2885 + t2885)/12.566370614359172;
+        const double t_b3bf30 = w->pt_a123_w_drum*p->pt_a123_head_rho;
+        part[0] = p->pt_a123_head_A*(t_b3bf30 + t_b3bf30)/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3683 + col] = 0
                 + part[0] * sw[2610 + col];
@@ -3577,20 +3510,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t2868 = w->pt_line_pump_out_p - w->pt_a123_p;
-        const double t5058 = 3.14159265358979*x->pt_a123_prv_L*q->q_54;
-        const double t5061 = x->pt_a123_prv_L*q->q_54*q->q_55;
-        const double t5062 = q->pt_a123_prv_d - t5061;
-        const double t5071 = sqrt(sqrt(t2868*t2868 + q->q_57));
-        part[0] = (d->rel_22 ? t2868*(q->q_56*(p->pt_a123_prv_Cd*(t5058*(-(q->q_54*q->q_55)) + t5062*(3.14159265358979*q->q_54))))/t5071 : 0.0);
-        const double t5066 = p->pt_a123_prv_Cd*(t5058*t5062)*q->q_56;
-        const double t5067 = t2868*t5066;
-        const double t5070 = sqrt(t2868*t2868 + q->q_57);
-        part[1] = (d->rel_22 ? t5066/t5071 - t5067*((t2868 + t2868)/(2.0*t5070)/(2.0*t5071))/(t5071*t5071) : 0.0);
-        const double t6176 = 2.0*t5070;
-        const double t6177 = 2.0*t5071;
-        const double t6178 = (t5071*t5071);
-        part[2] = (d->rel_22 ? -t5066/t5071 - t5067*((-t2868 - t2868)/t6176/t6177)/t6178 : 0.0);
+        const double t_c29fce = w->pt_line_pump_out_p - w->pt_a123_p;
+        const double t_1c080b = 3.14159265358979*x->pt_a123_prv_L*q->q_58;
+        const double t_63b085 = x->pt_a123_prv_L*q->q_58*q->q_59;
+        const double t_b26477 = q->pt_a123_prv_d - t_63b085;
+        const double t_071c65 = sqrt(sqrt(t_c29fce*t_c29fce + q->q_61));
+        part[0] = (d->rel_22 ? t_c29fce*(q->q_60*(p->pt_a123_prv_Cd*(t_1c080b*(-(q->q_58*q->q_59)) + t_b26477*(3.14159265358979*q->q_58))))/t_071c65 : 0.0);
+        const double t_7812c9 = p->pt_a123_prv_Cd*(t_1c080b*t_b26477)*q->q_60;
+        const double t_a34c13 = t_c29fce*t_7812c9;
+        const double t_75c0c3 = sqrt(t_c29fce*t_c29fce + q->q_61);
+        part[1] = (d->rel_22 ? t_7812c9/t_071c65 - t_a34c13*((t_c29fce + t_c29fce)/(2.0*t_75c0c3)/(2.0*t_071c65))/(t_071c65*t_071c65) : 0.0);
+        const double t_d3df5e = 2.0*t_75c0c3;
+        const double t_795f07 = 2.0*t_071c65;
+        const double t_c79f89 = (t_071c65*t_071c65);
+        part[2] = (d->rel_22 ? -t_7812c9/t_071c65 - t_a34c13*((-t_c29fce - t_c29fce)/t_d3df5e/t_795f07)/t_c79f89 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3770 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3599,8 +3532,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t2914 = w->pt_a34_w_drum*p->pt_a34_head_rho;
-        part[0] = p->pt_a34_head_A*(t2914 + t2914)/12.566370614359172;
+        const double t_4b8f40 = w->pt_a34_w_drum*p->pt_a34_head_rho;
+        part[0] = p->pt_a34_head_A*(t_4b8f40 + t_4b8f40)/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3799 + col] = 0
                 + part[0] * sw[2639 + col];
@@ -3623,20 +3556,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t2897 = w->pt_line_pump_out_p - w->pt_a34_p;
-        const double t5075 = 3.14159265358979*x->pt_a34_prv_L*q->q_58;
-        const double t5078 = x->pt_a34_prv_L*q->q_58*q->q_59;
-        const double t5079 = q->pt_a34_prv_d - t5078;
-        const double t5088 = sqrt(sqrt(t2897*t2897 + q->q_61));
-        part[0] = (d->rel_23 ? t2897*(q->q_60*(p->pt_a34_prv_Cd*(t5075*(-(q->q_58*q->q_59)) + t5079*(3.14159265358979*q->q_58))))/t5088 : 0.0);
-        const double t5083 = p->pt_a34_prv_Cd*(t5075*t5079)*q->q_60;
-        const double t5084 = t2897*t5083;
-        const double t5087 = sqrt(t2897*t2897 + q->q_61);
-        part[1] = (d->rel_23 ? t5083/t5088 - t5084*((t2897 + t2897)/(2.0*t5087)/(2.0*t5088))/(t5088*t5088) : 0.0);
-        const double t6211 = 2.0*t5087;
-        const double t6212 = 2.0*t5088;
-        const double t6213 = (t5088*t5088);
-        part[2] = (d->rel_23 ? -t5083/t5088 - t5084*((-t2897 - t2897)/t6211/t6212)/t6213 : 0.0);
+        const double t_5a4cf4 = w->pt_line_pump_out_p - w->pt_a34_p;
+        const double t_794768 = 3.14159265358979*x->pt_a34_prv_L*q->q_62;
+        const double t_0ad03d = x->pt_a34_prv_L*q->q_62*q->q_63;
+        const double t_593151 = q->pt_a34_prv_d - t_0ad03d;
+        const double t_4495e7 = sqrt(sqrt(t_5a4cf4*t_5a4cf4 + q->q_65));
+        part[0] = (d->rel_23 ? t_5a4cf4*(q->q_64*(p->pt_a34_prv_Cd*(t_794768*(-(q->q_62*q->q_63)) + t_593151*(3.14159265358979*q->q_62))))/t_4495e7 : 0.0);
+        const double t_6205d4 = p->pt_a34_prv_Cd*(t_794768*t_593151)*q->q_64;
+        const double t_154369 = t_5a4cf4*t_6205d4;
+        const double t_9b0be8 = sqrt(t_5a4cf4*t_5a4cf4 + q->q_65);
+        part[1] = (d->rel_23 ? t_6205d4/t_4495e7 - t_154369*((t_5a4cf4 + t_5a4cf4)/(2.0*t_9b0be8)/(2.0*t_4495e7))/(t_4495e7*t_4495e7) : 0.0);
+        const double t_a8698c = 2.0*t_9b0be8;
+        const double t_b71bdf = 2.0*t_4495e7;
+        const double t_bcca09 = (t_4495e7*t_4495e7);
+        part[2] = (d->rel_23 ? -t_6205d4/t_4495e7 - t_154369*((-t_5a4cf4 - t_5a4cf4)/t_a8698c/t_b71bdf)/t_bcca09 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3886 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3659,20 +3592,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t2926 = w->pt_line_pump_out_p - w->pt_a24_p;
-        const double t5092 = 3.14159265358979*x->pt_a24_prv_L*q->q_62;
-        const double t5095 = x->pt_a24_prv_L*q->q_62*q->q_63;
-        const double t5096 = q->pt_a24_prv_d - t5095;
-        const double t5105 = sqrt(sqrt(t2926*t2926 + q->q_65));
-        part[0] = (d->rel_24 ? t2926*(q->q_64*(p->pt_a24_prv_Cd*(t5092*(-(q->q_62*q->q_63)) + t5096*(3.14159265358979*q->q_62))))/t5105 : 0.0);
-        const double t5100 = p->pt_a24_prv_Cd*(t5092*t5096)*q->q_64;
-        const double t5101 = t2926*t5100;
-        const double t5104 = sqrt(t2926*t2926 + q->q_65);
-        part[1] = (d->rel_24 ? t5100/t5105 - t5101*((t2926 + t2926)/(2.0*t5104)/(2.0*t5105))/(t5105*t5105) : 0.0);
-        const double t6243 = 2.0*t5104;
-        const double t6244 = 2.0*t5105;
-        const double t6245 = (t5105*t5105);
-        part[2] = (d->rel_24 ? -t5100/t5105 - t5101*((-t2926 - t2926)/t6243/t6244)/t6245 : 0.0);
+        const double t_d74171 = w->pt_line_pump_out_p - w->pt_a24_p;
+        const double t_93e433 = 3.14159265358979*x->pt_a24_prv_L*q->q_66;
+        const double t_d27daf = x->pt_a24_prv_L*q->q_66*q->q_67;
+        const double t_577ffe = q->pt_a24_prv_d - t_d27daf;
+        const double t_26558f = sqrt(sqrt(t_d74171*t_d74171 + q->q_69));
+        part[0] = (d->rel_24 ? t_d74171*(q->q_68*(p->pt_a24_prv_Cd*(t_93e433*(-(q->q_66*q->q_67)) + t_577ffe*(3.14159265358979*q->q_66))))/t_26558f : 0.0);
+        const double t_4cbbcd = p->pt_a24_prv_Cd*(t_93e433*t_577ffe)*q->q_68;
+        const double t_72efd0 = t_d74171*t_4cbbcd;
+        const double t_1d4256 = sqrt(t_d74171*t_d74171 + q->q_69);
+        part[1] = (d->rel_24 ? t_4cbbcd/t_26558f - t_72efd0*((t_d74171 + t_d74171)/(2.0*t_1d4256)/(2.0*t_26558f))/(t_26558f*t_26558f) : 0.0);
+        const double t_869eb4 = 2.0*t_1d4256;
+        const double t_dcc517 = 2.0*t_26558f;
+        const double t_cc1311 = (t_26558f*t_26558f);
+        part[2] = (d->rel_24 ? -t_4cbbcd/t_26558f - t_72efd0*((-t_d74171 - t_d74171)/t_869eb4/t_dcc517)/t_cc1311 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4002 + col] = 0
                 + part[0] * sx[580 + col]
@@ -3705,17 +3638,17 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t816 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
-        const double t5110 = p->pt_line_pipe_R*pow(p->pt_line_pipe_pa/t816, q->q_66);
-        const double t5117 = p->pt_line_pipe_beta0*(1.0 + t5110)/(1.0 + p->pt_line_pipe_beta0*t5110/(p->pt_line_pipe_gamma*t816))/p->pt_line_pipe_V;
-        part[0] = t5117;
-        const double t5109 = pow(p->pt_line_pipe_pa/t816, q->q_66);
-        const double t6277 = p->pt_line_pipe_beta0*(p->pt_line_pipe_R*(-(q->q_66*t5109*(1.0/t816))));
-        const double t5113 = p->pt_line_pipe_beta0*t5110;
-        const double t824 = p->pt_line_pipe_gamma*t816;
-        const double t5115 = 1.0 + t5113/t824;
-        const double t5112 = p->pt_line_pipe_beta0*(1.0 + t5110);
-        part[1] = w->pt_line_pipe_a_q*((t6277/t5115 - t5112*(t6277/t824 - p->pt_line_pipe_gamma*t5113/(t824*t824))/(t5115*t5115))/p->pt_line_pipe_V);
+        const double t_935fc5 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
+        const double t_11ac56 = p->pt_line_pipe_R*pow(p->pt_line_pipe_pa/t_935fc5, q->q_70);
+        const double t_5eb59c = p->pt_line_pipe_beta0*(1.0 + t_11ac56)/(1.0 + p->pt_line_pipe_beta0*t_11ac56/(p->pt_line_pipe_gamma*t_935fc5))/p->pt_line_pipe_V;
+        part[0] = t_5eb59c;
+        const double t_0654bf = pow(p->pt_line_pipe_pa/t_935fc5, q->q_70);
+        const double t_131602 = p->pt_line_pipe_beta0*(p->pt_line_pipe_R*(-(q->q_70*t_0654bf*(1.0/t_935fc5))));
+        const double t_11e36b = p->pt_line_pipe_beta0*t_11ac56;
+        const double t_c58a92 = p->pt_line_pipe_gamma*t_935fc5;
+        const double t_972550 = 1.0 + t_11e36b/t_c58a92;
+        const double t_31aec1 = p->pt_line_pipe_beta0*(1.0 + t_11ac56);
+        part[1] = w->pt_line_pipe_a_q*((t_131602/t_972550 - t_31aec1*(t_131602/t_c58a92 - p->pt_line_pipe_gamma*t_11e36b/(t_c58a92*t_c58a92))/(t_972550*t_972550))/p->pt_line_pipe_V);
         for (col = 0; col < 29; col++)
             sw[4089 + col] = 0
                 + part[0] * sw[4060 + col]
@@ -3729,7 +3662,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        part[0] = p->pt_a1r_prv_Kf*q->q_67;
+        part[0] = p->pt_a1r_prv_Kf*q->q_71;
         for (col = 0; col < 29; col++)
             sw[4147 + col] = 0
                 + part[0] * sw[4118 + col];
@@ -3743,14 +3676,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t915 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-        const double t3156 = (d->rel_26 ? 1.0 + t915 : 0.0);
-        const double t3159 = (d->rel_28 ? 1.0 - t915 : 0.0);
-        part[0] = (d->rel_25 ? t3156*q->q_68 : (d->rel_27 ? t3159*q->q_68 : 0.0));
-        const double t5124 = (x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_68;
-        const double t6294 = 1.0/p->pt_a1r_prv_v_stop;
-        const double t5128 = (x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_68;
-        part[1] = (d->rel_25 ? t5124*(d->rel_26 ? t6294 : 0.0) : (d->rel_27 ? t5128*(d->rel_28 ? -t6294 : 0.0) : 0.0));
+        const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+        const double t_6b7b10 = (d->rel_26 ? 1.0 + t_b6de64 : 0.0);
+        const double t_a9e89a = (d->rel_28 ? 1.0 - t_b6de64 : 0.0);
+        part[0] = (d->rel_25 ? t_6b7b10*q->q_72 : (d->rel_27 ? t_a9e89a*q->q_72 : 0.0));
+        const double t_c92ce9 = (x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_72;
+        const double t_1550ae = 1.0/p->pt_a1r_prv_v_stop;
+        const double t_4e13e7 = (x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_72;
+        part[1] = (d->rel_25 ? t_c92ce9*(d->rel_26 ? t_1550ae : 0.0) : (d->rel_27 ? t_4e13e7*(d->rel_28 ? -t_1550ae : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[4205 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3759,8 +3692,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[10];
         part[0] = 1.0/p->pt_a1r_prv_M;
-        const double t6303 = 1.0/p->pt_a1r_prv_M;
-        part[1] = t6303;
+        const double t_973e61 = 1.0/p->pt_a1r_prv_M;
+        part[1] = t_973e61;
         part[2] = -p->pt_a1r_prv_K/p->pt_a1r_prv_M;
         part[3] = -p->pt_a1r_prv_D/p->pt_a1r_prv_M;
         part[4] = -p->pt_a1r_prv_A/p->pt_a1r_prv_M;
@@ -3774,16 +3707,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t5132 = -3.14159265358979*x->pt_a1r_prv_L*q->q_50;
-        const double t6131 = q->q_50*q->q_51;
-        const double t5044 = x->pt_a1r_prv_L*q->q_50*q->q_51;
-        const double t5133 = q->pt_a1r_prv_d + t5044;
-        const double t5140 = sqrt(sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53));
-        part[0] = -(d->rel_29 ? w->pt_a1r_p*(q->q_52*(p->pt_a1r_prv_Cd*(t5132*t6131 + t5133*(-3.14159265358979*q->q_50))))/t5140 : 0.0);
-        const double t5136 = q->q_52*(p->pt_a1r_prv_Cd*(t5132*t5133));
-        const double t5137 = w->pt_a1r_p*t5136;
-        const double t5139 = sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53);
-        part[1] = -(d->rel_29 ? t5136/t5140 - t5137*((w->pt_a1r_p + w->pt_a1r_p)/(2.0*t5139)/(2.0*t5140))/(t5140*t5140) : 0.0);
+        const double t_7ff774 = -3.14159265358979*x->pt_a1r_prv_L*q->q_54;
+        const double t_854d8a = q->q_54*q->q_55;
+        const double t_5d7899 = x->pt_a1r_prv_L*q->q_54*q->q_55;
+        const double t_40a194 = q->pt_a1r_prv_d + t_5d7899;
+        const double t_dd93b5 = sqrt(sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_57));
+        part[0] = -(d->rel_29 ? w->pt_a1r_p*(q->q_56*(p->pt_a1r_prv_Cd*(t_7ff774*t_854d8a + t_40a194*(-3.14159265358979*q->q_54))))/t_dd93b5 : 0.0);
+        const double t_cc2a33 = q->q_56*(p->pt_a1r_prv_Cd*(t_7ff774*t_40a194));
+        const double t_620a47 = w->pt_a1r_p*t_cc2a33;
+        const double t_dd547d = sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_57);
+        part[1] = -(d->rel_29 ? t_cc2a33/t_dd93b5 - t_620a47*((w->pt_a1r_p + w->pt_a1r_p)/(2.0*t_dd547d)/(2.0*t_dd93b5))/(t_dd93b5*t_dd93b5) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4263 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3814,14 +3747,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t1058 = tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);
-        const double t1050 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
-        const double t1053 = exp(-(t1050*t1050));
-        part[0] = t1058*(p->pt_a1r_piston_k_m + t1053*(p->pt_a1r_piston_k_s - p->pt_a1r_piston_k_m));
-        const double t1040 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
-        const double t1048 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t1040 - p->pt_a1r_piston_c_m;
-        const double t1055 = t1040 + p->pt_a1r_piston_c_m + t1048*t1053;
-        part[1] = t1055*((1.0 - (t1058*t1058))*(1.0/p->pt_a1r_piston_v_eps)) + t1058*(t1048*(t1053*(-(1.0/p->pt_a1r_piston_v_s*(2.0*t1050)))));
+        const double t_942af6 = tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);
+        const double t_ccd4c1 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
+        const double t_5b5707 = exp(-(t_ccd4c1*t_ccd4c1));
+        part[0] = t_942af6*(p->pt_a1r_piston_k_m + t_5b5707*(p->pt_a1r_piston_k_s - p->pt_a1r_piston_k_m));
+        const double t_7c7342 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
+        const double t_c0b4ee = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t_7c7342 - p->pt_a1r_piston_c_m;
+        const double t_020de1 = t_7c7342 + p->pt_a1r_piston_c_m + t_c0b4ee*t_5b5707;
+        part[1] = t_020de1*((1.0 - (t_942af6*t_942af6))*(1.0/p->pt_a1r_piston_v_eps)) + t_942af6*(t_c0b4ee*(t_5b5707*(-(1.0/p->pt_a1r_piston_v_s*(2.0*t_ccd4c1)))));
         for (col = 0; col < 29; col++)
             sw[4379 + col] = 0
                 + part[0] * sw[4350 + col]
@@ -3829,10 +3762,10 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t3169 = (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0);
-        part[0] = (d->rel_31 ? t3169*q->q_70 : 0.0);
-        const double t5145 = x->pt_a1r_piston_x*q->q_70;
-        part[1] = (d->rel_31 ? t5145*(d->rel_32 ? -(1.0/p->pt_a1r_piston_v_seat) : 0.0) : 0.0);
+        const double t_533d58 = (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0);
+        part[0] = (d->rel_31 ? t_533d58*q->q_74 : 0.0);
+        const double t_054fb6 = x->pt_a1r_piston_x*q->q_74;
+        part[1] = (d->rel_31 ? t_054fb6*(d->rel_32 ? -(1.0/p->pt_a1r_piston_v_seat) : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4408 + col] = 0
                 + part[0] * sx[203 + col]
@@ -3845,8 +3778,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         part[2] = -p->pt_a1r_piston_K/p->pt_a1r_piston_M;
         part[3] = -p->pt_a1r_piston_D/p->pt_a1r_piston_M;
         part[4] = -1.0/p->pt_a1r_piston_M;
-        const double t6368 = -1.0/p->pt_a1r_piston_M;
-        part[5] = t6368;
+        const double t_e43353 = -1.0/p->pt_a1r_piston_M;
+        part[5] = t_e43353;
         for (col = 0; col < 29; col++)
             sw[4437 + col] = 0
                 + part[0] * sw[4408 + col]
@@ -3858,19 +3791,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t1091 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
-        const double t5150 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t1091, q->q_71);
-        const double t5157 = p->pt_a1r_piston_beta0*(1.0 + t5150)/(1.0 + p->pt_a1r_piston_beta0*t5150/(p->pt_a1r_piston_gamma*t1091))/p->pt_a1r_piston_V;
-        part[0] = -t5157;
-        part[1] = t5157*(-p->pt_a1r_piston_A);
-        const double t2863 = -w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A;
-        const double t5149 = pow(p->pt_a1r_piston_pa/t1091, q->q_71);
-        const double t6383 = p->pt_a1r_piston_beta0*(p->pt_a1r_piston_R*(-(q->q_71*t5149*(1.0/t1091))));
-        const double t5153 = p->pt_a1r_piston_beta0*t5150;
-        const double t1099 = p->pt_a1r_piston_gamma*t1091;
-        const double t5155 = 1.0 + t5153/t1099;
-        const double t5152 = p->pt_a1r_piston_beta0*(1.0 + t5150);
-        part[2] = t2863*((t6383/t5155 - t5152*(t6383/t1099 - p->pt_a1r_piston_gamma*t5153/(t1099*t1099))/(t5155*t5155))/p->pt_a1r_piston_V);
+        const double t_1168b3 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
+        const double t_c745c5 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t_1168b3, q->q_75);
+        const double t_03a232 = p->pt_a1r_piston_beta0*(1.0 + t_c745c5)/(1.0 + p->pt_a1r_piston_beta0*t_c745c5/(p->pt_a1r_piston_gamma*t_1168b3))/p->pt_a1r_piston_V;
+        part[0] = -t_03a232;
+        part[1] = t_03a232*(-p->pt_a1r_piston_A);
+        const double t_dc144b = -w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A;
+        const double t_e11dd6 = pow(p->pt_a1r_piston_pa/t_1168b3, q->q_75);
+        const double t_eac635 = p->pt_a1r_piston_beta0*(p->pt_a1r_piston_R*(-(q->q_75*t_e11dd6*(1.0/t_1168b3))));
+        const double t_17b36e = p->pt_a1r_piston_beta0*t_c745c5;
+        const double t_c450d6 = p->pt_a1r_piston_gamma*t_1168b3;
+        const double t_b718e5 = 1.0 + t_17b36e/t_c450d6;
+        const double t_b88267 = p->pt_a1r_piston_beta0*(1.0 + t_c745c5);
+        part[2] = t_dc144b*((t_eac635/t_b718e5 - t_b88267*(t_eac635/t_c450d6 - p->pt_a1r_piston_gamma*t_17b36e/(t_c450d6*t_c450d6))/(t_b718e5*t_b718e5))/p->pt_a1r_piston_V);
         for (col = 0; col < 29; col++)
             sw[4466 + col] = 0
                 + part[0] * sw[4292 + col]
@@ -3885,7 +3818,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        part[0] = p->pt_a123_prv_Kf*q->q_73;
+        part[0] = p->pt_a123_prv_Kf*q->q_77;
         for (col = 0; col < 29; col++)
             sw[4553 + col] = 0
                 + part[0] * sw[4524 + col];
@@ -3899,14 +3832,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t1288 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-        const double t3173 = (d->rel_34 ? 1.0 + t1288 : 0.0);
-        const double t3176 = (d->rel_36 ? 1.0 - t1288 : 0.0);
-        part[0] = (d->rel_33 ? t3173*q->q_74 : (d->rel_35 ? t3176*q->q_74 : 0.0));
-        const double t5166 = (x->pt_a123_prv_L - p->pt_a123_prv_L_max)*q->q_74;
-        const double t6400 = 1.0/p->pt_a123_prv_v_stop;
-        const double t5170 = (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_74;
-        part[1] = (d->rel_33 ? t5166*(d->rel_34 ? t6400 : 0.0) : (d->rel_35 ? t5170*(d->rel_36 ? -t6400 : 0.0) : 0.0));
+        const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+        const double t_9f9da0 = (d->rel_34 ? 1.0 + t_73d738 : 0.0);
+        const double t_deab42 = (d->rel_36 ? 1.0 - t_73d738 : 0.0);
+        part[0] = (d->rel_33 ? t_9f9da0*q->q_78 : (d->rel_35 ? t_deab42*q->q_78 : 0.0));
+        const double t_4499d0 = (x->pt_a123_prv_L - p->pt_a123_prv_L_max)*q->q_78;
+        const double t_d915f3 = 1.0/p->pt_a123_prv_v_stop;
+        const double t_819b0c = (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_78;
+        part[1] = (d->rel_33 ? t_4499d0*(d->rel_34 ? t_d915f3 : 0.0) : (d->rel_35 ? t_819b0c*(d->rel_36 ? -t_d915f3 : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[4611 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3915,8 +3848,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[10];
         part[0] = 1.0/p->pt_a123_prv_M;
-        const double t6409 = 1.0/p->pt_a123_prv_M;
-        part[1] = t6409;
+        const double t_62c3aa = 1.0/p->pt_a123_prv_M;
+        part[1] = t_62c3aa;
         part[2] = -p->pt_a123_prv_K/p->pt_a123_prv_M;
         part[3] = -p->pt_a123_prv_D/p->pt_a123_prv_M;
         part[4] = -p->pt_a123_prv_A/p->pt_a123_prv_M;
@@ -3930,16 +3863,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t5174 = -3.14159265358979*x->pt_a123_prv_L*q->q_54;
-        const double t6167 = q->q_54*q->q_55;
-        const double t5061 = x->pt_a123_prv_L*q->q_54*q->q_55;
-        const double t5175 = q->pt_a123_prv_d + t5061;
-        const double t5182 = sqrt(sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57));
-        part[0] = -(d->rel_37 ? w->pt_a123_p*(q->q_56*(p->pt_a123_prv_Cd*(t5174*t6167 + t5175*(-3.14159265358979*q->q_54))))/t5182 : 0.0);
-        const double t5178 = q->q_56*(p->pt_a123_prv_Cd*(t5174*t5175));
-        const double t5179 = w->pt_a123_p*t5178;
-        const double t5181 = sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57);
-        part[1] = -(d->rel_37 ? t5178/t5182 - t5179*((w->pt_a123_p + w->pt_a123_p)/(2.0*t5181)/(2.0*t5182))/(t5182*t5182) : 0.0);
+        const double t_9fa93e = -3.14159265358979*x->pt_a123_prv_L*q->q_58;
+        const double t_289797 = q->q_58*q->q_59;
+        const double t_63b085 = x->pt_a123_prv_L*q->q_58*q->q_59;
+        const double t_d8fb4a = q->pt_a123_prv_d + t_63b085;
+        const double t_8b8c6c = sqrt(sqrt(w->pt_a123_p*w->pt_a123_p + q->q_61));
+        part[0] = -(d->rel_37 ? w->pt_a123_p*(q->q_60*(p->pt_a123_prv_Cd*(t_9fa93e*t_289797 + t_d8fb4a*(-3.14159265358979*q->q_58))))/t_8b8c6c : 0.0);
+        const double t_c37e79 = q->q_60*(p->pt_a123_prv_Cd*(t_9fa93e*t_d8fb4a));
+        const double t_1ea2eb = w->pt_a123_p*t_c37e79;
+        const double t_2627ba = sqrt(w->pt_a123_p*w->pt_a123_p + q->q_61);
+        part[1] = -(d->rel_37 ? t_c37e79/t_8b8c6c - t_1ea2eb*((w->pt_a123_p + w->pt_a123_p)/(2.0*t_2627ba)/(2.0*t_8b8c6c))/(t_8b8c6c*t_8b8c6c) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4669 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3970,14 +3903,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t1414 = tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);
-        const double t1406 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
-        const double t1409 = exp(-(t1406*t1406));
-        part[0] = t1414*(p->pt_a123_piston_k_m + t1409*(p->pt_a123_piston_k_s - p->pt_a123_piston_k_m));
-        const double t1396 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
-        const double t1404 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t1396 - p->pt_a123_piston_c_m;
-        const double t1411 = t1396 + p->pt_a123_piston_c_m + t1404*t1409;
-        part[1] = t1411*((1.0 - (t1414*t1414))*(1.0/p->pt_a123_piston_v_eps)) + t1414*(t1404*(t1409*(-(1.0/p->pt_a123_piston_v_s*(2.0*t1406)))));
+        const double t_646b6c = tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);
+        const double t_415900 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
+        const double t_dedc61 = exp(-(t_415900*t_415900));
+        part[0] = t_646b6c*(p->pt_a123_piston_k_m + t_dedc61*(p->pt_a123_piston_k_s - p->pt_a123_piston_k_m));
+        const double t_11c785 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
+        const double t_9de004 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t_11c785 - p->pt_a123_piston_c_m;
+        const double t_7b44ac = t_11c785 + p->pt_a123_piston_c_m + t_9de004*t_dedc61;
+        part[1] = t_7b44ac*((1.0 - (t_646b6c*t_646b6c))*(1.0/p->pt_a123_piston_v_eps)) + t_646b6c*(t_9de004*(t_dedc61*(-(1.0/p->pt_a123_piston_v_s*(2.0*t_415900)))));
         for (col = 0; col < 29; col++)
             sw[4785 + col] = 0
                 + part[0] * sw[4756 + col]
@@ -3985,10 +3918,10 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t3186 = (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0);
-        part[0] = (d->rel_39 ? t3186*q->q_76 : 0.0);
-        const double t5187 = x->pt_a123_piston_x*q->q_76;
-        part[1] = (d->rel_39 ? t5187*(d->rel_40 ? -(1.0/p->pt_a123_piston_v_seat) : 0.0) : 0.0);
+        const double t_a3ffdf = (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0);
+        part[0] = (d->rel_39 ? t_a3ffdf*q->q_80 : 0.0);
+        const double t_7941a0 = x->pt_a123_piston_x*q->q_80;
+        part[1] = (d->rel_39 ? t_7941a0*(d->rel_40 ? -(1.0/p->pt_a123_piston_v_seat) : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4814 + col] = 0
                 + part[0] * sx[348 + col]
@@ -4001,8 +3934,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         part[2] = -p->pt_a123_piston_K/p->pt_a123_piston_M;
         part[3] = -p->pt_a123_piston_D/p->pt_a123_piston_M;
         part[4] = -1.0/p->pt_a123_piston_M;
-        const double t6474 = -1.0/p->pt_a123_piston_M;
-        part[5] = t6474;
+        const double t_da74b4 = -1.0/p->pt_a123_piston_M;
+        part[5] = t_da74b4;
         for (col = 0; col < 29; col++)
             sw[4843 + col] = 0
                 + part[0] * sw[4814 + col]
@@ -4014,19 +3947,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t1447 = x->pt_a123_piston_P + p->pt_a123_piston_pa;
-        const double t5192 = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t1447, q->q_77);
-        const double t5199 = p->pt_a123_piston_beta0*(1.0 + t5192)/(1.0 + p->pt_a123_piston_beta0*t5192/(p->pt_a123_piston_gamma*t1447))/p->pt_a123_piston_V;
-        part[0] = -t5199;
-        part[1] = t5199*(-p->pt_a123_piston_A);
-        const double t2892 = -w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A;
-        const double t5191 = pow(p->pt_a123_piston_pa/t1447, q->q_77);
-        const double t6489 = p->pt_a123_piston_beta0*(p->pt_a123_piston_R*(-(q->q_77*t5191*(1.0/t1447))));
-        const double t5195 = p->pt_a123_piston_beta0*t5192;
-        const double t1455 = p->pt_a123_piston_gamma*t1447;
-        const double t5197 = 1.0 + t5195/t1455;
-        const double t5194 = p->pt_a123_piston_beta0*(1.0 + t5192);
-        part[2] = t2892*((t6489/t5197 - t5194*(t6489/t1455 - p->pt_a123_piston_gamma*t5195/(t1455*t1455))/(t5197*t5197))/p->pt_a123_piston_V);
+        const double t_d846cc = x->pt_a123_piston_P + p->pt_a123_piston_pa;
+        const double t_c5271e = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t_d846cc, q->q_81);
+        const double t_98aae9 = p->pt_a123_piston_beta0*(1.0 + t_c5271e)/(1.0 + p->pt_a123_piston_beta0*t_c5271e/(p->pt_a123_piston_gamma*t_d846cc))/p->pt_a123_piston_V;
+        part[0] = -t_98aae9;
+        part[1] = t_98aae9*(-p->pt_a123_piston_A);
+        const double t_9264c4 = -w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A;
+        const double t_3515fc = pow(p->pt_a123_piston_pa/t_d846cc, q->q_81);
+        const double t_2b4e5e = p->pt_a123_piston_beta0*(p->pt_a123_piston_R*(-(q->q_81*t_3515fc*(1.0/t_d846cc))));
+        const double t_739363 = p->pt_a123_piston_beta0*t_c5271e;
+        const double t_99565e = p->pt_a123_piston_gamma*t_d846cc;
+        const double t_d2a2fa = 1.0 + t_739363/t_99565e;
+        const double t_68f09c = p->pt_a123_piston_beta0*(1.0 + t_c5271e);
+        part[2] = t_9264c4*((t_2b4e5e/t_d2a2fa - t_68f09c*(t_2b4e5e/t_99565e - p->pt_a123_piston_gamma*t_739363/(t_99565e*t_99565e))/(t_d2a2fa*t_d2a2fa))/p->pt_a123_piston_V);
         for (col = 0; col < 29; col++)
             sw[4872 + col] = 0
                 + part[0] * sw[4698 + col]
@@ -4041,7 +3974,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        part[0] = p->pt_a34_prv_Kf*q->q_79;
+        part[0] = p->pt_a34_prv_Kf*q->q_83;
         for (col = 0; col < 29; col++)
             sw[4959 + col] = 0
                 + part[0] * sw[4930 + col];
@@ -4055,14 +3988,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t1634 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-        const double t3190 = (d->rel_42 ? 1.0 + t1634 : 0.0);
-        const double t3193 = (d->rel_44 ? 1.0 - t1634 : 0.0);
-        part[0] = (d->rel_41 ? t3190*q->q_80 : (d->rel_43 ? t3193*q->q_80 : 0.0));
-        const double t5208 = (x->pt_a34_prv_L - p->pt_a34_prv_L_max)*q->q_80;
-        const double t6506 = 1.0/p->pt_a34_prv_v_stop;
-        const double t5212 = (x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_80;
-        part[1] = (d->rel_41 ? t5208*(d->rel_42 ? t6506 : 0.0) : (d->rel_43 ? t5212*(d->rel_44 ? -t6506 : 0.0) : 0.0));
+        const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+        const double t_de5104 = (d->rel_42 ? 1.0 + t_c1328e : 0.0);
+        const double t_0fac3c = (d->rel_44 ? 1.0 - t_c1328e : 0.0);
+        part[0] = (d->rel_41 ? t_de5104*q->q_84 : (d->rel_43 ? t_0fac3c*q->q_84 : 0.0));
+        const double t_9e4f39 = (x->pt_a34_prv_L - p->pt_a34_prv_L_max)*q->q_84;
+        const double t_6b7d8c = 1.0/p->pt_a34_prv_v_stop;
+        const double t_fd3d45 = (x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_84;
+        part[1] = (d->rel_41 ? t_9e4f39*(d->rel_42 ? t_6b7d8c : 0.0) : (d->rel_43 ? t_fd3d45*(d->rel_44 ? -t_6b7d8c : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[5017 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4071,8 +4004,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[10];
         part[0] = 1.0/p->pt_a34_prv_M;
-        const double t6515 = 1.0/p->pt_a34_prv_M;
-        part[1] = t6515;
+        const double t_41c6b7 = 1.0/p->pt_a34_prv_M;
+        part[1] = t_41c6b7;
         part[2] = -p->pt_a34_prv_K/p->pt_a34_prv_M;
         part[3] = -p->pt_a34_prv_D/p->pt_a34_prv_M;
         part[4] = -p->pt_a34_prv_A/p->pt_a34_prv_M;
@@ -4086,16 +4019,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t5216 = -3.14159265358979*x->pt_a34_prv_L*q->q_58;
-        const double t6202 = q->q_58*q->q_59;
-        const double t5078 = x->pt_a34_prv_L*q->q_58*q->q_59;
-        const double t5217 = q->pt_a34_prv_d + t5078;
-        const double t5224 = sqrt(sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61));
-        part[0] = -(d->rel_45 ? w->pt_a34_p*(q->q_60*(p->pt_a34_prv_Cd*(t5216*t6202 + t5217*(-3.14159265358979*q->q_58))))/t5224 : 0.0);
-        const double t5220 = q->q_60*(p->pt_a34_prv_Cd*(t5216*t5217));
-        const double t5221 = w->pt_a34_p*t5220;
-        const double t5223 = sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61);
-        part[1] = -(d->rel_45 ? t5220/t5224 - t5221*((w->pt_a34_p + w->pt_a34_p)/(2.0*t5223)/(2.0*t5224))/(t5224*t5224) : 0.0);
+        const double t_020089 = -3.14159265358979*x->pt_a34_prv_L*q->q_62;
+        const double t_a95cf1 = q->q_62*q->q_63;
+        const double t_0ad03d = x->pt_a34_prv_L*q->q_62*q->q_63;
+        const double t_a22094 = q->pt_a34_prv_d + t_0ad03d;
+        const double t_75fec1 = sqrt(sqrt(w->pt_a34_p*w->pt_a34_p + q->q_65));
+        part[0] = -(d->rel_45 ? w->pt_a34_p*(q->q_64*(p->pt_a34_prv_Cd*(t_020089*t_a95cf1 + t_a22094*(-3.14159265358979*q->q_62))))/t_75fec1 : 0.0);
+        const double t_30dc68 = q->q_64*(p->pt_a34_prv_Cd*(t_020089*t_a22094));
+        const double t_b83080 = w->pt_a34_p*t_30dc68;
+        const double t_c752d2 = sqrt(w->pt_a34_p*w->pt_a34_p + q->q_65);
+        part[1] = -(d->rel_45 ? t_30dc68/t_75fec1 - t_b83080*((w->pt_a34_p + w->pt_a34_p)/(2.0*t_c752d2)/(2.0*t_75fec1))/(t_75fec1*t_75fec1) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5075 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4126,14 +4059,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t1760 = tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);
-        const double t1752 = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
-        const double t1755 = exp(-(t1752*t1752));
-        part[0] = t1760*(p->pt_a34_piston_k_m + t1755*(p->pt_a34_piston_k_s - p->pt_a34_piston_k_m));
-        const double t1742 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
-        const double t1750 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t1742 - p->pt_a34_piston_c_m;
-        const double t1757 = t1742 + p->pt_a34_piston_c_m + t1750*t1755;
-        part[1] = t1757*((1.0 - (t1760*t1760))*(1.0/p->pt_a34_piston_v_eps)) + t1760*(t1750*(t1755*(-(1.0/p->pt_a34_piston_v_s*(2.0*t1752)))));
+        const double t_151b4e = tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);
+        const double t_06fdfb = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
+        const double t_077cae = exp(-(t_06fdfb*t_06fdfb));
+        part[0] = t_151b4e*(p->pt_a34_piston_k_m + t_077cae*(p->pt_a34_piston_k_s - p->pt_a34_piston_k_m));
+        const double t_a0ff4a = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
+        const double t_9a6127 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t_a0ff4a - p->pt_a34_piston_c_m;
+        const double t_d32270 = t_a0ff4a + p->pt_a34_piston_c_m + t_9a6127*t_077cae;
+        part[1] = t_d32270*((1.0 - (t_151b4e*t_151b4e))*(1.0/p->pt_a34_piston_v_eps)) + t_151b4e*(t_9a6127*(t_077cae*(-(1.0/p->pt_a34_piston_v_s*(2.0*t_06fdfb)))));
         for (col = 0; col < 29; col++)
             sw[5191 + col] = 0
                 + part[0] * sw[5162 + col]
@@ -4141,10 +4074,10 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t3203 = (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0);
-        part[0] = (d->rel_47 ? t3203*q->q_82 : 0.0);
-        const double t5229 = x->pt_a34_piston_x*q->q_82;
-        part[1] = (d->rel_47 ? t5229*(d->rel_48 ? -(1.0/p->pt_a34_piston_v_seat) : 0.0) : 0.0);
+        const double t_680413 = (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0);
+        part[0] = (d->rel_47 ? t_680413*q->q_86 : 0.0);
+        const double t_dc22f7 = x->pt_a34_piston_x*q->q_86;
+        part[1] = (d->rel_47 ? t_dc22f7*(d->rel_48 ? -(1.0/p->pt_a34_piston_v_seat) : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5220 + col] = 0
                 + part[0] * sx[493 + col]
@@ -4157,8 +4090,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         part[2] = -p->pt_a34_piston_K/p->pt_a34_piston_M;
         part[3] = -p->pt_a34_piston_D/p->pt_a34_piston_M;
         part[4] = -1.0/p->pt_a34_piston_M;
-        const double t6580 = -1.0/p->pt_a34_piston_M;
-        part[5] = t6580;
+        const double t_882a35 = -1.0/p->pt_a34_piston_M;
+        part[5] = t_882a35;
         for (col = 0; col < 29; col++)
             sw[5249 + col] = 0
                 + part[0] * sw[5220 + col]
@@ -4170,19 +4103,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t1793 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
-        const double t5234 = p->pt_a34_piston_R*pow(p->pt_a34_piston_pa/t1793, q->q_83);
-        const double t5241 = p->pt_a34_piston_beta0*(1.0 + t5234)/(1.0 + p->pt_a34_piston_beta0*t5234/(p->pt_a34_piston_gamma*t1793))/p->pt_a34_piston_V;
-        part[0] = -t5241;
-        part[1] = t5241*(-p->pt_a34_piston_A);
-        const double t2921 = -w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A;
-        const double t5233 = pow(p->pt_a34_piston_pa/t1793, q->q_83);
-        const double t6595 = p->pt_a34_piston_beta0*(p->pt_a34_piston_R*(-(q->q_83*t5233*(1.0/t1793))));
-        const double t5237 = p->pt_a34_piston_beta0*t5234;
-        const double t1801 = p->pt_a34_piston_gamma*t1793;
-        const double t5239 = 1.0 + t5237/t1801;
-        const double t5236 = p->pt_a34_piston_beta0*(1.0 + t5234);
-        part[2] = t2921*((t6595/t5239 - t5236*(t6595/t1801 - p->pt_a34_piston_gamma*t5237/(t1801*t1801))/(t5239*t5239))/p->pt_a34_piston_V);
+        const double t_d05052 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
+        const double t_522e31 = p->pt_a34_piston_R*pow(p->pt_a34_piston_pa/t_d05052, q->q_87);
+        const double t_ee1898 = p->pt_a34_piston_beta0*(1.0 + t_522e31)/(1.0 + p->pt_a34_piston_beta0*t_522e31/(p->pt_a34_piston_gamma*t_d05052))/p->pt_a34_piston_V;
+        part[0] = -t_ee1898;
+        part[1] = t_ee1898*(-p->pt_a34_piston_A);
+        const double t_18bdfc = -w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A;
+        const double t_df21ed = pow(p->pt_a34_piston_pa/t_d05052, q->q_87);
+        const double t_fdc9d3 = p->pt_a34_piston_beta0*(p->pt_a34_piston_R*(-(q->q_87*t_df21ed*(1.0/t_d05052))));
+        const double t_31e48f = p->pt_a34_piston_beta0*t_522e31;
+        const double t_7b7dd0 = p->pt_a34_piston_gamma*t_d05052;
+        const double t_6ac5fd = 1.0 + t_31e48f/t_7b7dd0;
+        const double t_fbb44f = p->pt_a34_piston_beta0*(1.0 + t_522e31);
+        part[2] = t_18bdfc*((t_fdc9d3/t_6ac5fd - t_fbb44f*(t_fdc9d3/t_7b7dd0 - p->pt_a34_piston_gamma*t_31e48f/(t_7b7dd0*t_7b7dd0))/(t_6ac5fd*t_6ac5fd))/p->pt_a34_piston_V);
         for (col = 0; col < 29; col++)
             sw[5278 + col] = 0
                 + part[0] * sw[5104 + col]
@@ -4197,7 +4130,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        part[0] = p->pt_a24_prv_Kf*q->q_85;
+        part[0] = p->pt_a24_prv_Kf*q->q_89;
         for (col = 0; col < 29; col++)
             sw[5365 + col] = 0
                 + part[0] * sw[5336 + col];
@@ -4211,14 +4144,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t1979 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-        const double t3207 = (d->rel_50 ? 1.0 + t1979 : 0.0);
-        const double t3210 = (d->rel_52 ? 1.0 - t1979 : 0.0);
-        part[0] = (d->rel_49 ? t3207*q->q_86 : (d->rel_51 ? t3210*q->q_86 : 0.0));
-        const double t5250 = (x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_86;
-        const double t6612 = 1.0/p->pt_a24_prv_v_stop;
-        const double t5254 = (x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_86;
-        part[1] = (d->rel_49 ? t5250*(d->rel_50 ? t6612 : 0.0) : (d->rel_51 ? t5254*(d->rel_52 ? -t6612 : 0.0) : 0.0));
+        const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+        const double t_8dc3d3 = (d->rel_50 ? 1.0 + t_8286df : 0.0);
+        const double t_767633 = (d->rel_52 ? 1.0 - t_8286df : 0.0);
+        part[0] = (d->rel_49 ? t_8dc3d3*q->q_90 : (d->rel_51 ? t_767633*q->q_90 : 0.0));
+        const double t_2a5526 = (x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_90;
+        const double t_86b920 = 1.0/p->pt_a24_prv_v_stop;
+        const double t_7f36d9 = (x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_90;
+        part[1] = (d->rel_49 ? t_2a5526*(d->rel_50 ? t_86b920 : 0.0) : (d->rel_51 ? t_7f36d9*(d->rel_52 ? -t_86b920 : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[5423 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4227,8 +4160,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[10];
         part[0] = 1.0/p->pt_a24_prv_M;
-        const double t6621 = 1.0/p->pt_a24_prv_M;
-        part[1] = t6621;
+        const double t_951e54 = 1.0/p->pt_a24_prv_M;
+        part[1] = t_951e54;
         part[2] = -p->pt_a24_prv_K/p->pt_a24_prv_M;
         part[3] = -p->pt_a24_prv_D/p->pt_a24_prv_M;
         part[4] = -p->pt_a24_prv_A/p->pt_a24_prv_M;
@@ -4242,16 +4175,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t5258 = -3.14159265358979*x->pt_a24_prv_L*q->q_62;
-        const double t6234 = q->q_62*q->q_63;
-        const double t5095 = x->pt_a24_prv_L*q->q_62*q->q_63;
-        const double t5259 = q->pt_a24_prv_d + t5095;
-        const double t5266 = sqrt(sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65));
-        part[0] = -(d->rel_53 ? w->pt_a24_p*(q->q_64*(p->pt_a24_prv_Cd*(t5258*t6234 + t5259*(-3.14159265358979*q->q_62))))/t5266 : 0.0);
-        const double t5262 = q->q_64*(p->pt_a24_prv_Cd*(t5258*t5259));
-        const double t5263 = w->pt_a24_p*t5262;
-        const double t5265 = sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65);
-        part[1] = -(d->rel_53 ? t5262/t5266 - t5263*((w->pt_a24_p + w->pt_a24_p)/(2.0*t5265)/(2.0*t5266))/(t5266*t5266) : 0.0);
+        const double t_2b37ae = -3.14159265358979*x->pt_a24_prv_L*q->q_66;
+        const double t_d381b8 = q->q_66*q->q_67;
+        const double t_d27daf = x->pt_a24_prv_L*q->q_66*q->q_67;
+        const double t_0a20ef = q->pt_a24_prv_d + t_d27daf;
+        const double t_efc094 = sqrt(sqrt(w->pt_a24_p*w->pt_a24_p + q->q_69));
+        part[0] = -(d->rel_53 ? w->pt_a24_p*(q->q_68*(p->pt_a24_prv_Cd*(t_2b37ae*t_d381b8 + t_0a20ef*(-3.14159265358979*q->q_66))))/t_efc094 : 0.0);
+        const double t_113b93 = q->q_68*(p->pt_a24_prv_Cd*(t_2b37ae*t_0a20ef));
+        const double t_f19d32 = w->pt_a24_p*t_113b93;
+        const double t_6c84d7 = sqrt(w->pt_a24_p*w->pt_a24_p + q->q_69);
+        part[1] = -(d->rel_53 ? t_113b93/t_efc094 - t_f19d32*((w->pt_a24_p + w->pt_a24_p)/(2.0*t_6c84d7)/(2.0*t_efc094))/(t_efc094*t_efc094) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5481 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4282,14 +4215,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t2105 = tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);
-        const double t2097 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
-        const double t2100 = exp(-(t2097*t2097));
-        part[0] = t2105*(p->pt_a24_piston_k_m + t2100*(p->pt_a24_piston_k_s - p->pt_a24_piston_k_m));
-        const double t2087 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
-        const double t2095 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t2087 - p->pt_a24_piston_c_m;
-        const double t2102 = t2087 + p->pt_a24_piston_c_m + t2095*t2100;
-        part[1] = t2102*((1.0 - (t2105*t2105))*(1.0/p->pt_a24_piston_v_eps)) + t2105*(t2095*(t2100*(-(1.0/p->pt_a24_piston_v_s*(2.0*t2097)))));
+        const double t_c8739a = tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);
+        const double t_97b3b4 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
+        const double t_76ed11 = exp(-(t_97b3b4*t_97b3b4));
+        part[0] = t_c8739a*(p->pt_a24_piston_k_m + t_76ed11*(p->pt_a24_piston_k_s - p->pt_a24_piston_k_m));
+        const double t_2d6711 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
+        const double t_9f0e2b = w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t_2d6711 - p->pt_a24_piston_c_m;
+        const double t_ddbdb5 = t_2d6711 + p->pt_a24_piston_c_m + t_9f0e2b*t_76ed11;
+        part[1] = t_ddbdb5*((1.0 - (t_c8739a*t_c8739a))*(1.0/p->pt_a24_piston_v_eps)) + t_c8739a*(t_9f0e2b*(t_76ed11*(-(1.0/p->pt_a24_piston_v_s*(2.0*t_97b3b4)))));
         for (col = 0; col < 29; col++)
             sw[5597 + col] = 0
                 + part[0] * sw[5568 + col]
@@ -4297,10 +4230,10 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t3220 = (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0);
-        part[0] = (d->rel_55 ? t3220*q->q_88 : 0.0);
-        const double t5271 = x->pt_a24_piston_x*q->q_88;
-        part[1] = (d->rel_55 ? t5271*(d->rel_56 ? -(1.0/p->pt_a24_piston_v_seat) : 0.0) : 0.0);
+        const double t_720975 = (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0);
+        part[0] = (d->rel_55 ? t_720975*q->q_92 : 0.0);
+        const double t_95e7cf = x->pt_a24_piston_x*q->q_92;
+        part[1] = (d->rel_55 ? t_95e7cf*(d->rel_56 ? -(1.0/p->pt_a24_piston_v_seat) : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5626 + col] = 0
                 + part[0] * sx[638 + col]
@@ -4313,8 +4246,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         part[2] = -p->pt_a24_piston_K/p->pt_a24_piston_M;
         part[3] = -p->pt_a24_piston_D/p->pt_a24_piston_M;
         part[4] = -1.0/p->pt_a24_piston_M;
-        const double t6686 = -1.0/p->pt_a24_piston_M;
-        part[5] = t6686;
+        const double t_006aef = -1.0/p->pt_a24_piston_M;
+        part[5] = t_006aef;
         for (col = 0; col < 29; col++)
             sw[5655 + col] = 0
                 + part[0] * sw[5626 + col]
@@ -4326,19 +4259,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t2138 = x->pt_a24_piston_P + p->pt_a24_piston_pa;
-        const double t5276 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t2138, q->q_89);
-        const double t5283 = p->pt_a24_piston_beta0*(1.0 + t5276)/(1.0 + p->pt_a24_piston_beta0*t5276/(p->pt_a24_piston_gamma*t2138))/p->pt_a24_piston_V;
-        part[0] = -t5283;
-        part[1] = t5283*(-p->pt_a24_piston_A);
-        const double t2950 = -w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A;
-        const double t5275 = pow(p->pt_a24_piston_pa/t2138, q->q_89);
-        const double t6701 = p->pt_a24_piston_beta0*(p->pt_a24_piston_R*(-(q->q_89*t5275*(1.0/t2138))));
-        const double t5279 = p->pt_a24_piston_beta0*t5276;
-        const double t2146 = p->pt_a24_piston_gamma*t2138;
-        const double t5281 = 1.0 + t5279/t2146;
-        const double t5278 = p->pt_a24_piston_beta0*(1.0 + t5276);
-        part[2] = t2950*((t6701/t5281 - t5278*(t6701/t2146 - p->pt_a24_piston_gamma*t5279/(t2146*t2146))/(t5281*t5281))/p->pt_a24_piston_V);
+        const double t_3bb07a = x->pt_a24_piston_P + p->pt_a24_piston_pa;
+        const double t_3262e7 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t_3bb07a, q->q_93);
+        const double t_e5bc84 = p->pt_a24_piston_beta0*(1.0 + t_3262e7)/(1.0 + p->pt_a24_piston_beta0*t_3262e7/(p->pt_a24_piston_gamma*t_3bb07a))/p->pt_a24_piston_V;
+        part[0] = -t_e5bc84;
+        part[1] = t_e5bc84*(-p->pt_a24_piston_A);
+        const double t_840388 = -w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A;
+        const double t_2dc277 = pow(p->pt_a24_piston_pa/t_3bb07a, q->q_93);
+        const double t_edefce = p->pt_a24_piston_beta0*(p->pt_a24_piston_R*(-(q->q_93*t_2dc277*(1.0/t_3bb07a))));
+        const double t_93c63e = p->pt_a24_piston_beta0*t_3262e7;
+        const double t_947e27 = p->pt_a24_piston_gamma*t_3bb07a;
+        const double t_9618d5 = 1.0 + t_93c63e/t_947e27;
+        const double t_efe912 = p->pt_a24_piston_beta0*(1.0 + t_3262e7);
+        part[2] = t_840388*((t_edefce/t_9618d5 - t_efe912*(t_edefce/t_947e27 - p->pt_a24_piston_gamma*t_93c63e/(t_947e27*t_947e27))/(t_9618d5*t_9618d5))/p->pt_a24_piston_V);
         for (col = 0; col < 29; col++)
             sw[5684 + col] = 0
                 + part[0] * sw[5510 + col]
@@ -4410,23 +4343,23 @@ void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *
 {
     AT4FTP75_vars wv, *w = &wv;
     AT4FTP75_solve_core(t, x, d, wk, u, p, q, w);
-    const double t1420 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    g[0] = t1420;
-    const double t1429 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
-    g[1] = t1429;
+    const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    g[0] = t_0e4916;
+    const double t_e944c5 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
+    g[1] = t_e944c5;
     g[2] = w->pt_veh_v;
-    const double t2111 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    g[3] = t2111;
-    const double t2120 = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
-    g[4] = t2120;
-    const double t1064 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    g[5] = t1064;
-    const double t1073 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
-    g[6] = t1073;
-    const double t1766 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    g[7] = t1766;
-    const double t1775 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
-    g[8] = t1775;
+    const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    g[3] = t_7283e3;
+    const double t_5e10c0 = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
+    g[4] = t_5e10c0;
+    const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    g[5] = t_6e8f1f;
+    const double t_91af8f = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
+    g[6] = t_91af8f;
+    const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    g[7] = t_d074f7;
+    const double t_525bf3 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
+    g[8] = t_525bf3;
     g[9] = w->pt_eng_flange_w - p->pt_tc_w_min;
     g[10] = w->pt_tc_sr - q->q_33;
     g[11] = w->pt_tc_sr - q->q_34;
@@ -4438,400 +4371,429 @@ void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *
     g[17] = w->pt_c34_w_rel;
     g[18] = w->pt_c123_F;
     g[19] = w->pt_c123_w_rel;
-    const double t4338 = w->pt_line_pump_out_p - q->pt_line_relief_p_crack;
-    g[20] = t4338;
+    const double t_da04ed = w->pt_line_pump_out_p - q->pt_line_relief_p_crack;
+    g[20] = t_da04ed;
     g[21] = x->pt_a1r_prv_L;
     g[22] = x->pt_a123_prv_L;
     g[23] = x->pt_a34_prv_L;
     g[24] = x->pt_a24_prv_L;
-    const double t912 = x->pt_a1r_prv_L - p->pt_a1r_prv_L_max;
-    g[25] = t912;
-    const double t915 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-    const double t916 = 1.0 + t915;
-    g[26] = t916;
-    g[27] = x->pt_a1r_prv_L - q->q_69;
-    const double t923 = 1.0 - t915;
-    g[28] = t923;
+    const double t_aa250f = x->pt_a1r_prv_L - p->pt_a1r_prv_L_max;
+    g[25] = t_aa250f;
+    const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+    const double t_d118af = 1.0 + t_b6de64;
+    g[26] = t_d118af;
+    g[27] = x->pt_a1r_prv_L - q->q_73;
+    const double t_f1ee42 = 1.0 - t_b6de64;
+    g[28] = t_f1ee42;
     g[29] = x->pt_a1r_prv_L;
-    const double t1021 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
-    g[30] = t1021;
+    const double t_7f5a45 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
+    g[30] = t_7f5a45;
     g[31] = x->pt_a1r_piston_x;
-    const double t1082 = 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat;
-    g[32] = t1082;
-    const double t1285 = x->pt_a123_prv_L - p->pt_a123_prv_L_max;
-    g[33] = t1285;
-    const double t1288 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-    const double t1289 = 1.0 + t1288;
-    g[34] = t1289;
-    g[35] = x->pt_a123_prv_L - q->q_75;
-    const double t1296 = 1.0 - t1288;
-    g[36] = t1296;
+    const double t_bf5ba0 = 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat;
+    g[32] = t_bf5ba0;
+    const double t_29f598 = x->pt_a123_prv_L - p->pt_a123_prv_L_max;
+    g[33] = t_29f598;
+    const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+    const double t_2434c2 = 1.0 + t_73d738;
+    g[34] = t_2434c2;
+    g[35] = x->pt_a123_prv_L - q->q_79;
+    const double t_2e803f = 1.0 - t_73d738;
+    g[36] = t_2e803f;
     g[37] = x->pt_a123_prv_L;
-    const double t1377 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
-    g[38] = t1377;
+    const double t_0bc3bc = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
+    g[38] = t_0bc3bc;
     g[39] = x->pt_a123_piston_x;
-    const double t1438 = 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat;
-    g[40] = t1438;
-    const double t1631 = x->pt_a34_prv_L - p->pt_a34_prv_L_max;
-    g[41] = t1631;
-    const double t1634 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-    const double t1635 = 1.0 + t1634;
-    g[42] = t1635;
-    g[43] = x->pt_a34_prv_L - q->q_81;
-    const double t1642 = 1.0 - t1634;
-    g[44] = t1642;
+    const double t_1000cc = 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat;
+    g[40] = t_1000cc;
+    const double t_f512a4 = x->pt_a34_prv_L - p->pt_a34_prv_L_max;
+    g[41] = t_f512a4;
+    const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+    const double t_dfb324 = 1.0 + t_c1328e;
+    g[42] = t_dfb324;
+    g[43] = x->pt_a34_prv_L - q->q_85;
+    const double t_7a592d = 1.0 - t_c1328e;
+    g[44] = t_7a592d;
     g[45] = x->pt_a34_prv_L;
-    const double t1723 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
-    g[46] = t1723;
+    const double t_3d7c21 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
+    g[46] = t_3d7c21;
     g[47] = x->pt_a34_piston_x;
-    const double t1784 = 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat;
-    g[48] = t1784;
-    const double t1976 = x->pt_a24_prv_L - p->pt_a24_prv_L_max;
-    g[49] = t1976;
-    const double t1979 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-    const double t1980 = 1.0 + t1979;
-    g[50] = t1980;
-    g[51] = x->pt_a24_prv_L - q->q_87;
-    const double t1987 = 1.0 - t1979;
-    g[52] = t1987;
+    const double t_965f90 = 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat;
+    g[48] = t_965f90;
+    const double t_893bc4 = x->pt_a24_prv_L - p->pt_a24_prv_L_max;
+    g[49] = t_893bc4;
+    const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+    const double t_144cc1 = 1.0 + t_8286df;
+    g[50] = t_144cc1;
+    g[51] = x->pt_a24_prv_L - q->q_91;
+    const double t_142b24 = 1.0 - t_8286df;
+    g[52] = t_142b24;
     g[53] = x->pt_a24_prv_L;
-    const double t2068 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
-    g[54] = t2068;
+    const double t_6d3bfb = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
+    g[54] = t_6d3bfb;
     g[55] = x->pt_a24_piston_x;
-    const double t2129 = 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat;
-    g[56] = t2129;
-    const double t479 = d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir;
-    g[57] = t479;
-    const double t483 = d->pt_c1r_t_released + p->pt_c1r_t_check;
-    g[58] = t - t483;
+    const double t_342c1d = 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat;
+    g[56] = t_342c1d;
+    const double t_017fa5 = d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir;
+    g[57] = t_017fa5;
+    const double t_f3d4d9 = d->pt_c1r_t_released + p->pt_c1r_t_check;
+    g[58] = t - t_f3d4d9;
     g[59] = w->pt_c1r_cap - p->pt_c1r_cap_min;
-    const double t501 = p->pt_c1r_t_check + d->pt_c1r_t_locked;
-    g[60] = t - t501;
-    const double t2962 = fabs(w->pt_c1r_a_tau);
-    const double t506 = w->pt_c1r_cap + (1.0 - d->pt_c1r_locked);
-    g[61] = t2962 - t506;
-    const double t554 = d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir;
-    g[62] = t554;
-    const double t558 = d->pt_c123_t_released + p->pt_c123_t_check;
-    g[63] = t - t558;
+    const double t_c6c35d = p->pt_c1r_t_check + d->pt_c1r_t_locked;
+    g[60] = t - t_c6c35d;
+    const double t_b09e2a = fabs(w->pt_c1r_a_tau);
+    const double t_33db35 = w->pt_c1r_cap + (1.0 - d->pt_c1r_locked);
+    g[61] = t_b09e2a - t_33db35;
+    const double t_349ff4 = d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir;
+    g[62] = t_349ff4;
+    const double t_bd1848 = d->pt_c123_t_released + p->pt_c123_t_check;
+    g[63] = t - t_bd1848;
     g[64] = w->pt_c123_cap - p->pt_c123_cap_min;
-    const double t576 = p->pt_c123_t_check + d->pt_c123_t_locked;
-    g[65] = t - t576;
-    const double t2967 = fabs(w->pt_c123_a_tau);
-    const double t581 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
-    g[66] = t2967 - t581;
-    const double t630 = d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir;
-    g[67] = t630;
-    const double t634 = d->pt_c34_t_released + p->pt_c34_t_check;
-    g[68] = t - t634;
+    const double t_c8ef9e = p->pt_c123_t_check + d->pt_c123_t_locked;
+    g[65] = t - t_c8ef9e;
+    const double t_ca6499 = fabs(w->pt_c123_a_tau);
+    const double t_071df6 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
+    g[66] = t_ca6499 - t_071df6;
+    const double t_83a7de = d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir;
+    g[67] = t_83a7de;
+    const double t_1b5e5b = d->pt_c34_t_released + p->pt_c34_t_check;
+    g[68] = t - t_1b5e5b;
     g[69] = w->pt_c34_cap - p->pt_c34_cap_min;
-    const double t652 = p->pt_c34_t_check + d->pt_c34_t_locked;
-    g[70] = t - t652;
-    const double t2972 = fabs(w->pt_c34_a_tau);
-    const double t657 = w->pt_c34_cap + (1.0 - d->pt_c34_locked);
-    g[71] = t2972 - t657;
-    const double t705 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
-    g[72] = t705;
-    const double t709 = d->pt_c24_t_released + p->pt_c24_t_check;
-    g[73] = t - t709;
+    const double t_e73aba = p->pt_c34_t_check + d->pt_c34_t_locked;
+    g[70] = t - t_e73aba;
+    const double t_02965c = fabs(w->pt_c34_a_tau);
+    const double t_c6408c = w->pt_c34_cap + (1.0 - d->pt_c34_locked);
+    g[71] = t_02965c - t_c6408c;
+    const double t_979bd7 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
+    g[72] = t_979bd7;
+    const double t_7482ae = d->pt_c24_t_released + p->pt_c24_t_check;
+    g[73] = t - t_7482ae;
     g[74] = w->pt_c24_cap - p->pt_c24_cap_min;
-    const double t727 = p->pt_c24_t_check + d->pt_c24_t_locked;
-    g[75] = t - t727;
-    const double t2977 = fabs(w->pt_c24_a_tau);
-    const double t732 = w->pt_c24_cap + (1.0 - d->pt_c24_locked);
-    g[76] = t2977 - t732;
+    const double t_09d71d = p->pt_c24_t_check + d->pt_c24_t_locked;
+    g[75] = t - t_09d71d;
+    const double t_1eb98e = fabs(w->pt_c24_a_tau);
+    const double t_690be0 = w->pt_c24_cap + (1.0 - d->pt_c24_locked);
+    g[76] = t_1eb98e - t_690be0;
 }
 
 static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
     const AT4FTP75_params *p, const AT4FTP75_derived *q, AT4FTP75_vars *w)
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t37 = AT4FTP75_lin1(AT4FTP75_t0_x, AT4FTP75_t0_z, 1878, t);
-    w->pt_v_ref = t37;  /* models/at4_ftp75.spool:8 */
+    const double t_abc0a8 = AT4FTP75_lin1(AT4FTP75_t0_x, AT4FTP75_t0_z, 1878, t);
+    w->pt_v_ref = t_abc0a8;  /* models/at4_ftp75.spool:8 */
     w->pt_sun1_a_w = x->pt_sun1_w;  /* models/lib/driveline.spool:19 */
     w->pt_ring1_a_w = x->pt_ring1_w;  /* models/lib/driveline.spool:19 */
-    const double t4623 = (w->pt_sun1_a_w*p->pt_p1_S + w->pt_ring1_a_w*p->pt_p1_R)/q->q_27;
-    w->pt_out_a_w = t4623;  /* models/lib/driveline.spool:41 */
+    const double t_b63cfd = (w->pt_sun1_a_w*p->pt_p1_S + w->pt_ring1_a_w*p->pt_p1_R)/q->q_27;
+    w->pt_out_a_w = t_b63cfd;  /* models/lib/driveline.spool:41 */
     w->pt_out_w = w->pt_out_a_w;  /* models/lib/driveline.spool:19 */
     w->pt_out_b_w = w->pt_out_w;  /* models/lib/driveline.spool:20 */
-    const double t3231 = w->pt_out_b_w/p->pt_fd_r;
-    w->pt_fd_b_w = t3231;  /* models/lib/driveline.spool:29 */
-    const double t4625 = w->pt_fd_b_w/q->q_28;
-    w->pt_veh_v = t4625;  /* models/lib/powertrain.spool:110 */
-    const double t1420 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t1421 = p->pt_a123_piston_k_pack*t1420;
-    const double t1422 = t1420/p->pt_a123_piston_dx_ref;
-    const double t1424 = 1.0 + (t1422*t1422);
-    const double t1426 = (d->rel_0 ? t1421*t1424 : 0.0);
-    const double t1429 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
-    const double t3183 = (d->rel_1 ? t1429 : 0.0);
-    const double t3184 = t1426*t3183;
-    w->pt_c123_F = t3184;  /* models/lib/clutch.spool:68 */
+    const double t_800209 = w->pt_out_b_w/p->pt_fd_r;
+    w->pt_fd_b_w = t_800209;  /* models/lib/driveline.spool:29 */
+    const double t_8e6e3b = w->pt_fd_b_w/q->q_28;
+    w->pt_veh_v = t_8e6e3b;  /* models/lib/powertrain.spool:110 */
+    const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t_c4e069 = p->pt_a123_piston_k_pack*t_0e4916;
+    const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
+    const double t_c47fdf = 1.0 + (t_dd9903*t_dd9903);
+    const double t_acee0a = (d->rel_0 ? t_c4e069*t_c47fdf : 0.0);
+    const double t_e944c5 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
+    const double t_8af8a6 = (d->rel_1 ? t_e944c5 : 0.0);
+    const double t_61dc79 = t_acee0a*t_8af8a6;
+    w->pt_c123_F = t_61dc79;  /* models/lib/clutch.spool:68 */
     w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
-    const double t2829 = w->pt_turbine_b_w - w->pt_sun1_a_w;
-    w->pt_c123_w_rel = t2829;  /* models/lib/clutch_wet.spool:47 */
-    const double t399 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-    const double t4627 = t399*q->q_29;
-    w->pt_veh_RR = t4627;  /* models/lib/powertrain.spool:105 */
-    const double t3096 = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
-    const double t4629 = w->pt_veh_v*q->q_30;
-    const double t4631 = t3096*t4629/2.0;
-    w->pt_veh_WR = t4631;  /* models/lib/powertrain.spool:106 */
+    const double t_9cdfd4 = w->pt_turbine_b_w - w->pt_sun1_a_w;
+    w->pt_c123_w_rel = t_9cdfd4;  /* models/lib/clutch_wet.spool:47 */
+    const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+    const double t_535fb9 = t_4901d7*q->q_29;
+    w->pt_veh_RR = t_535fb9;  /* models/lib/powertrain.spool:105 */
+    const double t_fad9df = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
+    const double t_36859c = w->pt_veh_v*q->q_30;
+    const double t_9e890e = t_fad9df*t_36859c/2.0;
+    w->pt_veh_WR = t_9e890e;  /* models/lib/powertrain.spool:106 */
     w->pt_veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
-    const double t2632 = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);
-    w->pt_veh_brake = t2632;  /* models/lib/powertrain.spool:140 */
-    const double t417 = w->pt_veh_brake*p->pt_veh_F_brake_max;
-    const double t418 = t399*t417;
-    w->pt_veh_F_b = t418;  /* models/lib/powertrain.spool:108 */
-    const double t421 = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_RR + w->pt_veh_WR));
-    w->pt_veh_F_R = t421;  /* models/lib/powertrain.spool:109 */
-    const double t2111 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t2112 = p->pt_a24_piston_k_pack*t2111;
-    const double t2113 = t2111/p->pt_a24_piston_dx_ref;
-    const double t2115 = 1.0 + (t2113*t2113);
-    const double t2117 = (d->rel_3 ? t2112*t2115 : 0.0);
-    const double t2120 = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
-    const double t3217 = (d->rel_4 ? t2120 : 0.0);
-    const double t3218 = t2117*t3217;
-    w->pt_c24_F = t3218;  /* models/lib/clutch.spool:68 */
-    const double t4636 = (w->pt_ring1_a_w*q->q_32 - w->pt_out_a_w*p->pt_p2_R)/p->pt_p2_S;
-    w->pt_sun2_a_w = t4636;  /* models/lib/driveline.spool:41 */
+    const double t_9f5364 = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);
+    w->pt_veh_brake = t_9f5364;  /* models/lib/powertrain.spool:140 */
+    const double t_7e6403 = w->pt_veh_brake*p->pt_veh_F_brake_max;
+    const double t_f564d0 = t_4901d7*t_7e6403;
+    w->pt_veh_F_b = t_f564d0;  /* models/lib/powertrain.spool:108 */
+    const double t_08e199 = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_RR + w->pt_veh_WR));
+    w->pt_veh_F_R = t_08e199;  /* models/lib/powertrain.spool:109 */
+    const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t_6c8bb3 = p->pt_a24_piston_k_pack*t_7283e3;
+    const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+    const double t_071292 = 1.0 + (t_f3b357*t_f3b357);
+    const double t_8d5707 = (d->rel_3 ? t_6c8bb3*t_071292 : 0.0);
+    const double t_5e10c0 = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
+    const double t_ba18f5 = (d->rel_4 ? t_5e10c0 : 0.0);
+    const double t_ae13e0 = t_8d5707*t_ba18f5;
+    w->pt_c24_F = t_ae13e0;  /* models/lib/clutch.spool:68 */
+    const double t_bfa768 = (w->pt_ring1_a_w*q->q_32 - w->pt_out_a_w*p->pt_p2_R)/p->pt_p2_S;
+    w->pt_sun2_a_w = t_bfa768;  /* models/lib/driveline.spool:41 */
     w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1064 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t1065 = p->pt_a1r_piston_k_pack*t1064;
-    const double t1066 = t1064/p->pt_a1r_piston_dx_ref;
-    const double t1068 = 1.0 + (t1066*t1066);
-    const double t1070 = (d->rel_5 ? t1065*t1068 : 0.0);
-    const double t1073 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
-    const double t3166 = (d->rel_6 ? t1073 : 0.0);
-    const double t3167 = t1070*t3166;
-    w->pt_c1r_F = t3167;  /* models/lib/clutch.spool:68 */
+    const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t_b3ede0 = p->pt_a1r_piston_k_pack*t_6e8f1f;
+    const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
+    const double t_214536 = 1.0 + (t_c678ed*t_c678ed);
+    const double t_e2e2e3 = (d->rel_5 ? t_b3ede0*t_214536 : 0.0);
+    const double t_91af8f = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
+    const double t_85341a = (d->rel_6 ? t_91af8f : 0.0);
+    const double t_2ad66a = t_e2e2e3*t_85341a;
+    w->pt_c1r_F = t_2ad66a;  /* models/lib/clutch.spool:68 */
     w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1766 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t1767 = p->pt_a34_piston_k_pack*t1766;
-    const double t1768 = t1766/p->pt_a34_piston_dx_ref;
-    const double t1770 = 1.0 + (t1768*t1768);
-    const double t1772 = (d->rel_7 ? t1767*t1770 : 0.0);
-    const double t1775 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
-    const double t3200 = (d->rel_8 ? t1775 : 0.0);
-    const double t3201 = t1772*t3200;
-    w->pt_c34_F = t3201;  /* models/lib/clutch.spool:68 */
-    const double t2830 = w->pt_turbine_b_w - w->pt_ring1_a_w;
-    w->pt_c34_w_rel = t2830;  /* models/lib/clutch_wet.spool:47 */
+    const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t_7964b4 = p->pt_a34_piston_k_pack*t_d074f7;
+    const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
+    const double t_de2ff4 = 1.0 + (t_655116*t_655116);
+    const double t_31288d = (d->rel_7 ? t_7964b4*t_de2ff4 : 0.0);
+    const double t_525bf3 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
+    const double t_3924fe = (d->rel_8 ? t_525bf3 : 0.0);
+    const double t_f766a2 = t_31288d*t_3924fe;
+    w->pt_c34_F = t_f766a2;  /* models/lib/clutch.spool:68 */
+    const double t_c68ff4 = w->pt_turbine_b_w - w->pt_ring1_a_w;
+    w->pt_c34_w_rel = t_c68ff4;  /* models/lib/clutch_wet.spool:47 */
     w->pt_eng_flange_w = x->pt_eng_w;  /* models/lib/powertrain.spool:37 */
     w->pt_tc_turbine_w = x->pt_turbine_w;  /* models/lib/driveline.spool:19 */
-    const double t3092 = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
-    const double t3093 = w->pt_tc_turbine_w/t3092;
-    w->pt_tc_sr = t3093;  /* models/lib/powertrain.spool:72 */
-    const double t242 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-    const double t248 = 3.0 - t242/p->pt_tc_sr_blend;
-    const double t4642 = t242/q->q_35;
-    const double t4643 = (t4642*t4642);
-    const double t4646 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t248*t4643));
-    w->pt_tc_lam = t4646;  /* models/lib/powertrain.spool:73 */
-    const double t2795 = w->pt_eng_flange_w*p->pt_tc_a_c;
-    const double t2797 = w->pt_eng_flange_w*p->pt_tc_b_c;
-    const double t2800 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-    const double t2802 = w->pt_eng_flange_w*t2795 + w->pt_tc_turbine_w*t2797 + w->pt_tc_turbine_w*t2800;
-    const double t2803 = w->pt_tc_lam*t2802;
-    const double t252 = 1.0 - w->pt_tc_lam;
-    const double t2805 = w->pt_eng_flange_w*p->pt_tc_a_t;
-    const double t2807 = w->pt_eng_flange_w*p->pt_tc_b_t;
-    const double t2810 = w->pt_tc_turbine_w*p->pt_tc_c_t;
-    const double t2812 = w->pt_eng_flange_w*t2805 + w->pt_tc_turbine_w*t2807 + w->pt_tc_turbine_w*t2810;
-    const double t3275 = -(t2803 + t252*t2812);
-    w->pt_tc_turbine_tau = t3275;  /* models/lib/powertrain.spool:75 */
-    {   /* Newton block: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
+    const double t_a8575f = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
+    const double t_9aed1e = w->pt_tc_turbine_w/t_a8575f;
+    w->pt_tc_sr = t_9aed1e;  /* models/lib/powertrain.spool:72 */
+    const double t_410d09 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
+    const double t_c80b76 = 3.0 - t_410d09/p->pt_tc_sr_blend;
+    const double t_dfd6df = t_410d09/q->q_35;
+    const double t_a3e8b0 = (t_dfd6df*t_dfd6df);
+    const double t_0bd6c4 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t_c80b76*t_a3e8b0));
+    w->pt_tc_lam = t_0bd6c4;  /* models/lib/powertrain.spool:73 */
+    const double t_b298db = w->pt_eng_flange_w*p->pt_tc_a_c;
+    const double t_314715 = w->pt_eng_flange_w*p->pt_tc_b_c;
+    const double t_462c67 = w->pt_tc_turbine_w*p->pt_tc_c_c;
+    const double t_f73908 = w->pt_eng_flange_w*t_b298db + w->pt_tc_turbine_w*t_314715 + w->pt_tc_turbine_w*t_462c67;
+    const double t_e8968b = w->pt_tc_lam*t_f73908;
+    const double t_373b2e = 1.0 - w->pt_tc_lam;
+    const double t_94dca0 = w->pt_eng_flange_w*p->pt_tc_a_t;
+    const double t_5ad8ca = w->pt_eng_flange_w*p->pt_tc_b_t;
+    const double t_4fafaf = w->pt_tc_turbine_w*p->pt_tc_c_t;
+    const double t_11486a = w->pt_eng_flange_w*t_94dca0 + w->pt_tc_turbine_w*t_5ad8ca + w->pt_tc_turbine_w*t_4fafaf;
+    const double t_64f972 = -(t_e8968b + t_373b2e*t_11486a);
+    w->pt_tc_turbine_tau = t_64f972;  /* models/lib/powertrain.spool:75 */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
         double r[5], J[25], dz[5];
-        int it, i, c, m;
-        w->pt_c1r_s = wk->nw_pt_c1r_s;  /* warm start: the last solution */
-        w->pt_c123_s = wk->nw_pt_c123_s;  /* warm start: the last solution */
-        w->pt_c34_s = wk->nw_pt_c34_s;  /* warm start: the last solution */
-        w->pt_c24_s = wk->nw_pt_c24_s;  /* warm start: the last solution */
-        w->der_pt_out_a_w = wk->nw_der_pt_out_a_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t3054 = p->pt_p2_R*w->der_pt_out_a_w;
-            const double t679 = ((double)(d->pt_c24_locked > 0.5));
-            const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-            const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-            const double t4651 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36));
-            const double t4654 = (t679 ? w->pt_c24_s : d->pt_c24_dir*(t3142*t4651));
-            const double t3310 = p->pt_out_J*w->der_pt_out_a_w;
-            const double t3611 = w->der_pt_out_a_w/p->pt_fd_r;
-            const double t4661 = t3310 - (-(w->pt_veh_F_R + p->pt_veh_M*(t3611/q->q_28))/q->q_28/p->pt_fd_r);
-            const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-            const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-            const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-            const double t4666 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-            const double t4669 = (t453 ? w->pt_c1r_s : d->pt_c1r_dir*(t3100*t4666));
-            const double t604 = ((double)(d->pt_c34_locked > 0.5));
-            const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-            const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-            const double t4674 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-            const double t4677 = (t604 ? w->pt_c34_s : d->pt_c34_dir*(t3128*t4674));
-            const double t4678 = t4669 - t4677;
-            const double t4682 = p->pt_p1_S*(-t4678)/p->pt_p1_R - t4678;
-            const double t4695 = (t3054 + p->pt_p2_S*(-(t4654 + p->pt_p2_S*(-(t4661 - t4682)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            const double t4696 = t4695 - (t453 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);
-            r[0] = t4696;  /* models/lib/clutch_wet.spool:48 */
-            const double t528 = ((double)(d->pt_c123_locked > 0.5));
-            const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-            const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-            const double t4701 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41));
-            const double t4704 = (t528 ? w->pt_c123_s : d->pt_c123_dir*(t3114*t4701));
-            const double t4706 = -(t4677 + t4704);
-            const double t4708 = (t4706 - w->pt_tc_turbine_tau)/p->pt_turbine_J;
-            const double t4709 = p->pt_ring1_J*t4695;
-            const double t4710 = -t4677;
-            const double t4712 = t4669 + (t4709 - t4677);
-            const double t4719 = -(t4661 - (p->pt_p1_S*(-t4712)/p->pt_p1_R - t4712))/q->q_39;
-            const double t4721 = p->pt_p2_S*t4719/p->pt_p2_R;
-            const double t4731 = -(p->pt_p1_S*(-(t4669 + (t4709 + (t4710 - (t4719 + t4721)))))/p->pt_p1_R - t4704)/p->pt_sun1_J;
-            const double t4733 = t4708 - t4731 - (t528 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);
-            r[1] = t4733;  /* models/lib/clutch_wet.spool:48 */
-            const double t4735 = t4708 - t4695 - (t604 ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);
-            r[2] = t4735;  /* models/lib/clutch_wet.spool:48 */
-            const double t4739 = -(t4654 + t4721)/p->pt_sun2_J - (t679 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);
-            r[3] = t4739;  /* models/lib/clutch_wet.spool:48 */
-            const double t4744 = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_R*t4695 + p->pt_p1_S*t4731);
-            r[4] = t4744;  /* models/lib/driveline.spool:41 */
-            const double t4749 = t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-            const double t4750 = d->pt_c1r_dir*t4749;
-            const double t4751 = (t453 ? 1.0 : t4750);
-            const double t4756 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-            const double t4757 = d->pt_c34_dir*t4756;
-            const double t4758 = (t604 ? 0.0 : t4757);
-            const double t4759 = t4751 - t4758;
-            const double t4760 = -t4759;
-            const double t4764 = (p->pt_p1_S*t4760/p->pt_p1_R - t4759)/q->q_39;
-            const double t4771 = t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
-            const double t4772 = d->pt_c24_dir*t4771;
-            const double t4773 = (t679 ? 0.0 : t4772);
-            const double t4778 = p->pt_p2_S*(-(p->pt_p2_S*t4764/p->pt_p2_R + t4773)/p->pt_sun2_J)/q->q_40;
-            const double t4779 = t4778 - (t453 ? 0.0 : 1.0);
-            J[0] = t4779;
-            const double t4780 = (t453 ? 0.0 : t4750);
-            const double t4781 = t4780 - t4758;
-            const double t4785 = p->pt_p1_S*(-t4781)/p->pt_p1_R - t4781;
-            const double t4788 = p->pt_p2_S*(t4785/q->q_39)/p->pt_p2_R;
-            const double t4793 = p->pt_p2_S*(-(t4773 + t4788)/p->pt_sun2_J)/q->q_40;
-            J[1] = t4793;
-            const double t4794 = (t604 ? 1.0 : t4757);
-            const double t4795 = t4780 - t4794;
-            const double t4796 = -t4795;
-            const double t4800 = (p->pt_p1_S*t4796/p->pt_p1_R - t4795)/q->q_39;
-            const double t4807 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*t4800/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-            J[2] = t4807;
-            const double t4808 = (t679 ? 1.0 : t4772);
-            const double t4813 = p->pt_p2_S*(-(t4788 + t4808)/p->pt_sun2_J)/q->q_40;
-            J[3] = t4813;
-            const double t4825 = (p->pt_p2_R + p->pt_p2_S*(-(t4773 + p->pt_p2_S*(-(q->q_42 - t4785)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            J[4] = t4825;
-            const double t4830 = t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-            const double t4831 = d->pt_c123_dir*t4830;
-            const double t4832 = (t528 ? 0.0 : t4831);
-            const double t4834 = -(t4758 + t4832);
-            const double t4835 = t4834/p->pt_turbine_J;
-            const double t4836 = p->pt_ring1_J*t4778;
-            const double t4837 = -t4758;
-            const double t4839 = t4751 + (t4836 - t4758);
-            const double t4844 = (p->pt_p1_S*(-t4839)/p->pt_p1_R - t4839)/q->q_39;
-            const double t4846 = p->pt_p2_S*t4844/p->pt_p2_R;
-            const double t4856 = -(p->pt_p1_S*(-(t4751 + (t4836 + (t4837 - (t4844 + t4846)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
-            const double t4857 = t4835 - t4856;
-            J[5] = t4857;
-            const double t4858 = (t528 ? 1.0 : t4831);
-            const double t4860 = -(t4758 + t4858);
-            const double t4861 = t4860/p->pt_turbine_J;
-            const double t4862 = p->pt_ring1_J*t4793;
-            const double t4864 = t4780 + (t4862 - t4758);
-            const double t4869 = (p->pt_p1_S*(-t4864)/p->pt_p1_R - t4864)/q->q_39;
-            const double t4871 = p->pt_p2_S*t4869/p->pt_p2_R;
-            const double t4878 = p->pt_p1_S*(-(t4780 + (t4862 + (t4837 - (t4869 + t4871)))))/p->pt_p1_R;
-            const double t4881 = -(t4878 - t4858)/p->pt_sun1_J;
-            const double t4883 = t4861 - t4881 - (t528 ? 0.0 : 1.0);
-            J[6] = t4883;
-            const double t4885 = -(t4794 + t4832);
-            const double t4886 = t4885/p->pt_turbine_J;
-            const double t4887 = p->pt_ring1_J*t4807;
-            const double t4890 = t4780 + (t4887 - t4794);
-            const double t4895 = (p->pt_p1_S*(-t4890)/p->pt_p1_R - t4890)/q->q_39;
-            const double t4897 = p->pt_p2_S*t4895/p->pt_p2_R;
-            const double t4907 = -(p->pt_p1_S*(-(t4780 + (t4887 + (-t4794 - (t4895 + t4897)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
-            const double t4908 = t4886 - t4907;
-            J[7] = t4908;
-            const double t4909 = p->pt_ring1_J*t4813;
-            const double t4911 = t4780 + (t4909 - t4758);
-            const double t4916 = (p->pt_p1_S*(-t4911)/p->pt_p1_R - t4911)/q->q_39;
-            const double t4918 = p->pt_p2_S*t4916/p->pt_p2_R;
-            const double t4928 = -(p->pt_p1_S*(-(t4780 + (t4909 + (t4837 - (t4916 + t4918)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
-            const double t4929 = t4835 - t4928;
-            J[8] = t4929;
-            const double t4930 = p->pt_ring1_J*t4825;
-            const double t4932 = t4780 + (t4930 - t4758);
-            const double t4939 = -(q->q_42 - (p->pt_p1_S*(-t4932)/p->pt_p1_R - t4932))/q->q_39;
-            const double t4941 = p->pt_p2_S*t4939/p->pt_p2_R;
-            const double t4951 = -(p->pt_p1_S*(-(t4780 + (t4930 + (t4837 - (t4939 + t4941)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
-            const double t4952 = t4835 - t4951;
-            J[9] = t4952;
-            const double t4953 = t4835 - t4778;
-            J[10] = t4953;
-            const double t4954 = t4861 - t4793;
-            J[11] = t4954;
-            const double t4956 = t4886 - t4807 - (t604 ? 0.0 : 1.0);
-            J[12] = t4956;
-            const double t4957 = t4835 - t4813;
-            J[13] = t4957;
-            const double t4958 = t4835 - t4825;
-            J[14] = t4958;
-            const double t4961 = -(t4773 + t4846)/p->pt_sun2_J;
-            J[15] = t4961;
-            const double t4964 = -(t4773 + t4871)/p->pt_sun2_J;
-            J[16] = t4964;
-            const double t4967 = -(t4773 + t4897)/p->pt_sun2_J;
-            J[17] = t4967;
-            const double t4971 = -(t4808 + t4918)/p->pt_sun2_J - (t679 ? 0.0 : 1.0);
-            J[18] = t4971;
-            const double t4974 = -(t4773 + t4941)/p->pt_sun2_J;
-            J[19] = t4974;
-            const double t4978 = -(p->pt_p1_S*t4856 + p->pt_p1_R*t4778);
-            J[20] = t4978;
-            const double t4980 = p->pt_p1_R*t4793;
-            const double t4982 = -(p->pt_p1_S*t4881 + t4980);
-            J[21] = t4982;
-            const double t4986 = -(p->pt_p1_S*t4907 + p->pt_p1_R*t4807);
-            J[22] = t4986;
-            const double t4990 = -(p->pt_p1_S*t4928 + p->pt_p1_R*t4813);
-            J[23] = t4990;
-            const double t4994 = q->q_27 - (p->pt_p1_S*t4951 + p->pt_p1_R*t4825);
-            J[24] = t4994;
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 5 + i];
-                }
+        int it;
+        w->pt_c1r_s = 0.0;
+        w->pt_c123_s = 0.0;
+        w->pt_c34_s = 0.0;
+        w->pt_c24_s = 0.0;
+        w->der_pt_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_63adfc = p->pt_p2_R*w->der_pt_out_a_w;
+            const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+            const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+            const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+            const double t_bbf19e = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t_857bb3*q->q_36));
+            const double t_79f542 = (t_639b38 ? w->pt_c24_s : d->pt_c24_dir*(t_5b2f84*t_bbf19e));
+            const double t_1c7c1f = p->pt_out_J*w->der_pt_out_a_w;
+            const double t_c9d377 = w->der_pt_out_a_w/p->pt_fd_r;
+            const double t_f5793e = t_1c7c1f - (-(w->pt_veh_F_R + p->pt_veh_M*(t_c9d377/q->q_28))/q->q_28/p->pt_fd_r);
+            const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+            const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+            const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+            const double t_e14a01 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t_336a3b*q->q_37));
+            const double t_4f99f4 = (t_6512d9 ? w->pt_c1r_s : d->pt_c1r_dir*(t_2021c2*t_e14a01));
+            const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+            const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+            const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+            const double t_4da594 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t_cf164e*q->q_38));
+            const double t_a728ad = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(t_07bc59*t_4da594));
+            const double t_012aa9 = t_4f99f4 - t_a728ad;
+            const double t_cbd0f1 = p->pt_p1_S*(-t_012aa9)/p->pt_p1_R - t_012aa9;
+            const double t_56edc9 = (t_63adfc + p->pt_p2_S*(-(t_79f542 + p->pt_p2_S*(-(t_f5793e - t_cbd0f1)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
+            const double t_92e257 = t_56edc9 - (t_6512d9 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);
+            r[0] = t_92e257;  /* models/lib/clutch_wet.spool:48 */
+            const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+            const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+            const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+            const double t_1d4199 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t_5986ee*q->q_41));
+            const double t_46db1b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*(t_e21b5c*t_1d4199));
+            const double t_0f331b = -(t_a728ad + t_46db1b);
+            const double t_af0cd3 = (t_0f331b - w->pt_tc_turbine_tau)/p->pt_turbine_J;
+            const double t_5aae1d = p->pt_ring1_J*t_56edc9;
+            const double t_39c4c6 = -t_a728ad;
+            const double t_705146 = t_4f99f4 + (t_5aae1d - t_a728ad);
+            const double t_f9dc75 = -(t_f5793e - (p->pt_p1_S*(-t_705146)/p->pt_p1_R - t_705146))/q->q_39;
+            const double t_ad4853 = p->pt_p2_S*t_f9dc75/p->pt_p2_R;
+            const double t_89644a = -(p->pt_p1_S*(-(t_4f99f4 + (t_5aae1d + (t_39c4c6 - (t_f9dc75 + t_ad4853)))))/p->pt_p1_R - t_46db1b)/p->pt_sun1_J;
+            const double t_bd04d2 = t_af0cd3 - t_89644a - (t_924339 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);
+            r[1] = t_bd04d2;  /* models/lib/clutch_wet.spool:48 */
+            const double t_eae190 = t_af0cd3 - t_56edc9 - (t_3ce48b ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);
+            r[2] = t_eae190;  /* models/lib/clutch_wet.spool:48 */
+            const double t_a899cf = -(t_79f542 + t_ad4853)/p->pt_sun2_J - (t_639b38 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);
+            r[3] = t_a899cf;  /* models/lib/clutch_wet.spool:48 */
+            const double t_8aaa37 = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_R*t_56edc9 + p->pt_p1_S*t_89644a);
+            r[4] = t_8aaa37;  /* models/lib/driveline.spool:41 */
+            const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+            const double t_16f405 = -t_1e7a4a;
+            const double t_abfbd1 = (p->pt_p1_S*t_16f405/p->pt_p1_R - t_1e7a4a)/q->q_39;
+            const double t_f89e89 = p->pt_p2_S*(-(p->pt_p2_S*t_abfbd1/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double t_1fb6a6 = t_f89e89 - (t_6512d9 ? 0.0 : 1.0);
+            J[0] = t_1fb6a6;
+            J[1] = 0.0;
+            const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+            const double t_1d64e0 = (t_c50277 + p->pt_p1_S*t_c50277/p->pt_p1_R)/q->q_39;
+            const double t_2fee51 = p->pt_p2_S*(-(p->pt_p2_S*t_1d64e0/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            J[2] = t_2fee51;
+            const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
+            const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
+            J[3] = t_0e6fa0;
+            J[4] = q->q_42;
+            const double t_73266d = p->pt_ring1_J*t_f89e89;
+            const double t_4dcad9 = t_1e7a4a + t_73266d;
+            const double t_b8f077 = (p->pt_p1_S*(-t_4dcad9)/p->pt_p1_R - t_4dcad9)/q->q_39;
+            const double t_f95c6f = p->pt_p2_S*t_b8f077/p->pt_p2_R;
+            const double t_fba742 = -(p->pt_p1_S*(-(t_1e7a4a + (t_73266d - (t_b8f077 + t_f95c6f))))/p->pt_p1_R)/p->pt_sun1_J;
+            const double t_349f26 = -t_fba742;
+            J[5] = t_349f26;
+            const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+            const double t_a7ca7e = -t_cd5e52;
+            const double t_cdba5b = t_a7ca7e/p->pt_turbine_J;
+            const double t_64e4ef = t_cd5e52/p->pt_sun1_J;
+            const double t_f36dc4 = t_cdba5b - t_64e4ef - (t_924339 ? 0.0 : 1.0);
+            J[6] = t_f36dc4;
+            const double t_c5f6c3 = -t_c50277;
+            const double t_a6ab03 = t_c5f6c3/p->pt_turbine_J;
+            const double t_63c1dc = p->pt_ring1_J*t_2fee51;
+            const double t_506fc5 = t_63c1dc - t_c50277;
+            const double t_965b7c = (p->pt_p1_S*(-t_506fc5)/p->pt_p1_R - t_506fc5)/q->q_39;
+            const double t_df36ba = p->pt_p2_S*t_965b7c/p->pt_p2_R;
+            const double t_731a56 = -(p->pt_p1_S*(-(t_63c1dc + (t_c5f6c3 - (t_965b7c + t_df36ba))))/p->pt_p1_R)/p->pt_sun1_J;
+            const double t_a9eac2 = t_a6ab03 - t_731a56;
+            J[7] = t_a9eac2;
+            const double t_3278f5 = p->pt_ring1_J*t_0e6fa0;
+            const double t_7d09b2 = (p->pt_p1_S*(-t_3278f5)/p->pt_p1_R - t_3278f5)/q->q_39;
+            const double t_d06320 = p->pt_p2_S*t_7d09b2/p->pt_p2_R;
+            const double t_a268bb = -(p->pt_p1_S*(-(t_3278f5 - (t_7d09b2 + t_d06320)))/p->pt_p1_R)/p->pt_sun1_J;
+            const double t_71ed73 = -t_a268bb;
+            J[8] = t_71ed73;
+            J[9] = q->q_43;
+            const double t_8ea1fc = -t_f89e89;
+            J[10] = t_8ea1fc;
+            J[11] = t_cdba5b;
+            const double t_92c1b3 = t_a6ab03 - t_2fee51 - (t_3ce48b ? 0.0 : 1.0);
+            J[12] = t_92c1b3;
+            const double t_45acb8 = -t_0e6fa0;
+            J[13] = t_45acb8;
+            J[14] = q->q_44;
+            const double t_400ab3 = -t_f95c6f/p->pt_sun2_J;
+            J[15] = t_400ab3;
+            J[16] = 0.0;
+            const double t_837443 = -t_df36ba/p->pt_sun2_J;
+            J[17] = t_837443;
+            const double t_608bbc = -(t_5a1892 + t_d06320)/p->pt_sun2_J - (t_639b38 ? 0.0 : 1.0);
+            J[18] = t_608bbc;
+            J[19] = q->q_45;
+            const double t_65ae2f = -(p->pt_p1_S*t_fba742 + p->pt_p1_R*t_f89e89);
+            J[20] = t_65ae2f;
+            const double t_d1b6ee = -(p->pt_p1_S*t_64e4ef);
+            J[21] = t_d1b6ee;
+            const double t_52907b = -(p->pt_p1_S*t_731a56 + p->pt_p1_R*t_2fee51);
+            J[22] = t_52907b;
+            const double t_e43da2 = -(p->pt_p1_S*t_a268bb + p->pt_p1_R*t_0e6fa0);
+            J[23] = t_e43da2;
+            J[24] = q->q_46;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[5];
+        piv = 0;
+        piv = fabs(J[5]) > fabs(J[piv * 5 + 0]) ? 1 : piv;
+        piv = fabs(J[10]) > fabs(J[piv * 5 + 0]) ? 2 : piv;
+        piv = fabs(J[15]) > fabs(J[piv * 5 + 0]) ? 3 : piv;
+        piv = fabs(J[20]) > fabs(J[piv * 5 + 0]) ? 4 : piv;
+        tmp = J[0]; J[0] = J[piv * 5 + 0]; J[piv * 5 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[5] * qd[0];
+        J[6] -= l * J[1];
+        J[7] -= l * J[2];
+        J[8] -= l * J[3];
+        J[9] -= l * J[4];
+        r[1] -= l * r[0];
+        l = J[10] * qd[0];
+        J[11] -= l * J[1];
+        J[12] -= l * J[2];
+        J[13] -= l * J[3];
+        J[14] -= l * J[4];
+        r[2] -= l * r[0];
+        l = J[15] * qd[0];
+        J[16] -= l * J[1];
+        J[17] -= l * J[2];
+        J[18] -= l * J[3];
+        J[19] -= l * J[4];
+        r[3] -= l * r[0];
+        l = J[20] * qd[0];
+        J[21] -= l * J[1];
+        J[22] -= l * J[2];
+        J[23] -= l * J[3];
+        J[24] -= l * J[4];
+        r[4] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[11]) > fabs(J[piv * 5 + 1]) ? 2 : piv;
+        piv = fabs(J[16]) > fabs(J[piv * 5 + 1]) ? 3 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 5 + 1]) ? 4 : piv;
+        tmp = J[6]; J[6] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[7]; J[7] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[8]; J[8] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[9]; J[9] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[6] != 0 ? J[6] : 1e-300);
+        l = J[11] * qd[1];
+        J[12] -= l * J[7];
+        J[13] -= l * J[8];
+        J[14] -= l * J[9];
+        r[2] -= l * r[1];
+        l = J[16] * qd[1];
+        J[17] -= l * J[7];
+        J[18] -= l * J[8];
+        J[19] -= l * J[9];
+        r[3] -= l * r[1];
+        l = J[21] * qd[1];
+        J[22] -= l * J[7];
+        J[23] -= l * J[8];
+        J[24] -= l * J[9];
+        r[4] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[17]) > fabs(J[piv * 5 + 2]) ? 3 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 5 + 2]) ? 4 : piv;
+        tmp = J[12]; J[12] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[13]; J[13] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[14]; J[14] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[12] != 0 ? J[12] : 1e-300);
+        l = J[17] * qd[2];
+        J[18] -= l * J[13];
+        J[19] -= l * J[14];
+        r[3] -= l * r[2];
+        l = J[22] * qd[2];
+        J[23] -= l * J[13];
+        J[24] -= l * J[14];
+        r[4] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[23]) > fabs(J[piv * 5 + 3]) ? 4 : piv;
+        tmp = J[18]; J[18] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[19]; J[19] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[18] != 0 ? J[18] : 1e-300);
+        l = J[23] * qd[3];
+        J[24] -= l * J[19];
+        r[4] -= l * r[3];
+        piv = 4;
+        qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        dz[4] = (r[4]) * qd[4];
+        dz[3] = (r[3] - J[19] * dz[4]) * qd[3];
+        dz[2] = (r[2] - J[13] * dz[3] - J[14] * dz[4]) * qd[2];
+        dz[1] = (r[1] - J[7] * dz[2] - J[8] * dz[3] - J[9] * dz[4]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4]) * qd[0];
+        }
             w->pt_c1r_s -= dz[0];
             w->pt_c123_s -= dz[1];
             w->pt_c34_s -= dz[2];
@@ -4849,64 +4811,64 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
         if (w->der_pt_out_a_w - w->der_pt_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_pt_out_a_w = w->der_pt_out_a_w;
     }
-    const double t679 = ((double)(d->pt_c24_locked > 0.5));
-    const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-    const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-    const double t4651 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36));
-    const double t4654 = (t679 ? w->pt_c24_s : d->pt_c24_dir*(t3142*t4651));
-    w->pt_c24_a_tau = t4654;  /* models/lib/clutch_wet.spool:49 */
-    const double t604 = ((double)(d->pt_c34_locked > 0.5));
-    const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-    const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-    const double t4674 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-    const double t4677 = (t604 ? w->pt_c34_s : d->pt_c34_dir*(t3128*t4674));
-    w->pt_c34_a_tau = t4677;  /* models/lib/clutch_wet.spool:49 */
-    const double t528 = ((double)(d->pt_c123_locked > 0.5));
-    const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-    const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-    const double t4701 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41));
-    const double t4704 = (t528 ? w->pt_c123_s : d->pt_c123_dir*(t3114*t4701));
-    w->pt_c123_a_tau = t4704;  /* models/lib/clutch_wet.spool:49 */
-    const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-    const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-    const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-    const double t4666 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-    const double t4669 = (t453 ? w->pt_c1r_s : d->pt_c1r_dir*(t3100*t4666));
-    w->pt_c1r_a_tau = t4669;  /* models/lib/clutch_wet.spool:49 */
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+    const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+    const double t_bbf19e = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t_857bb3*q->q_36));
+    const double t_79f542 = (t_639b38 ? w->pt_c24_s : d->pt_c24_dir*(t_5b2f84*t_bbf19e));
+    w->pt_c24_a_tau = t_79f542;  /* models/lib/clutch_wet.spool:49 */
+    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+    const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+    const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+    const double t_4da594 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t_cf164e*q->q_38));
+    const double t_a728ad = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(t_07bc59*t_4da594));
+    w->pt_c34_a_tau = t_a728ad;  /* models/lib/clutch_wet.spool:49 */
+    const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+    const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+    const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+    const double t_1d4199 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t_5986ee*q->q_41));
+    const double t_46db1b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*(t_e21b5c*t_1d4199));
+    w->pt_c123_a_tau = t_46db1b;  /* models/lib/clutch_wet.spool:49 */
+    const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+    const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+    const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+    const double t_e14a01 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t_336a3b*q->q_37));
+    const double t_4f99f4 = (t_6512d9 ? w->pt_c1r_s : d->pt_c1r_dir*(t_2021c2*t_e14a01));
+    w->pt_c1r_a_tau = t_4f99f4;  /* models/lib/clutch_wet.spool:49 */
     w->pt_drv_v = w->pt_veh_v;  /* models/at4.spool:87 */
     w->pt_sch_v = w->pt_veh_v;  /* models/at4.spool:90 */
     w->pt_a123_w_drum = x->pt_turbine_w;  /* models/at4.spool:95 */
     w->pt_a34_w_drum = x->pt_turbine_w;  /* models/at4.spool:96 */
     w->pt_sch_gear = d->pt_sch_g;  /* models/lib/shift.spool:46 */
-    const double t5028 = (q->q_43 ? p->pt_gear_fixed : w->pt_sch_gear);
-    w->pt_ctl_gear_cmd = t5028;  /* models/at4.spool:99 */
+    const double t_4bbf4a = (q->q_47 ? p->pt_gear_fixed : w->pt_sch_gear);
+    w->pt_ctl_gear_cmd = t_4bbf4a;  /* models/at4.spool:99 */
     w->pt_ctl_w_in = x->pt_turbine_w;  /* models/at4.spool:101 */
     w->pt_ctl_w_out = w->pt_out_w;  /* models/at4.spool:102 */
-    const double t2629 = fmin(fmax(d->pt_drv_u, 0.0), 1.0);
-    w->pt_eng_throttle = t2629;  /* models/lib/powertrain.spool:139 */
-    const double t5030 = t3100*q->q_44;
-    w->pt_c1r_cap = t5030;  /* models/lib/clutch_wet.spool:46 */
-    const double t5032 = t3114*q->q_45;
-    w->pt_c123_cap = t5032;  /* models/lib/clutch_wet.spool:46 */
-    const double t5034 = t3128*q->q_46;
-    w->pt_c34_cap = t5034;  /* models/lib/clutch_wet.spool:46 */
-    const double t5036 = t3142*q->q_47;
-    w->pt_c24_cap = t5036;  /* models/lib/clutch_wet.spool:46 */
+    const double t_6419a5 = fmin(fmax(d->pt_drv_u, 0.0), 1.0);
+    w->pt_eng_throttle = t_6419a5;  /* models/lib/powertrain.spool:139 */
+    const double t_2fc9c9 = t_2021c2*q->q_48;
+    w->pt_c1r_cap = t_2fc9c9;  /* models/lib/clutch_wet.spool:46 */
+    const double t_918d22 = t_e21b5c*q->q_49;
+    w->pt_c123_cap = t_918d22;  /* models/lib/clutch_wet.spool:46 */
+    const double t_c08216 = t_07bc59*q->q_50;
+    w->pt_c34_cap = t_c08216;  /* models/lib/clutch_wet.spool:46 */
+    const double t_f330d3 = t_5b2f84*q->q_51;
+    w->pt_c24_cap = t_f330d3;  /* models/lib/clutch_wet.spool:46 */
     w->pt_line_pump_out_p = x->pt_line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:57 */
     w->pt_a1r_p = w->pt_a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2885 = w->pt_a123_w_drum*p->pt_a123_head_rho;
-    const double t2888 = p->pt_a123_head_A*(w->pt_a123_w_drum*t2885)/12.566370614359172;
-    w->pt_a123_P_c = t2888;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_b3bf30 = w->pt_a123_w_drum*p->pt_a123_head_rho;
+    const double t_5fdc92 = p->pt_a123_head_A*(w->pt_a123_w_drum*t_b3bf30)/12.566370614359172;
+    w->pt_a123_P_c = t_5fdc92;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:57 */
-    const double t4358 = w->pt_a123_head_piston_p - w->pt_a123_P_c;
-    w->pt_a123_p = t4358;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2914 = w->pt_a34_w_drum*p->pt_a34_head_rho;
-    const double t2917 = p->pt_a34_head_A*(w->pt_a34_w_drum*t2914)/12.566370614359172;
-    w->pt_a34_P_c = t2917;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_1c5a59 = w->pt_a123_head_piston_p - w->pt_a123_P_c;
+    w->pt_a123_p = t_1c5a59;  /* models/lib/clutch_actuator.spool:29 */
+    const double t_4b8f40 = w->pt_a34_w_drum*p->pt_a34_head_rho;
+    const double t_80225b = p->pt_a34_head_A*(w->pt_a34_w_drum*t_4b8f40)/12.566370614359172;
+    w->pt_a34_P_c = t_80225b;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:57 */
-    const double t4374 = w->pt_a34_head_piston_p - w->pt_a34_P_c;
-    w->pt_a34_p = t4374;  /* models/lib/clutch_actuator.spool:29 */
+    const double t_ebab22 = w->pt_a34_head_piston_p - w->pt_a34_P_c;
+    w->pt_a34_p = t_ebab22;  /* models/lib/clutch_actuator.spool:29 */
     w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:57 */
     w->pt_a24_p = w->pt_a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     w->pt_a1r_p_ref = d->pt_ctl_r1;  /* models/lib/shift.spool:226 */
@@ -4925,61 +4887,61 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     AT4FTP75_solve_event(t, x, d, wk, u, p, q, w);
     if (AT4FTP75_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
-    const double t479 = d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir;
-    const double t483 = d->pt_c1r_t_released + p->pt_c1r_t_check;
-    const double t485 = ((double)((t479 <= 0.0) && (t >= t483)));
-    const double c0 = t485;  /* models/lib/clutch_wet.spool:62 */
-    const double t498 = ((double)((w->pt_c1r_cap > p->pt_c1r_cap_min) && (d->pt_c1r_locked < 0.5)));
-    const double c1 = t498;  /* models/lib/clutch_wet.spool:71 */
-    const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-    const double t501 = p->pt_c1r_t_check + d->pt_c1r_t_locked;
-    const double t2962 = fabs(w->pt_c1r_a_tau);
-    const double t506 = w->pt_c1r_cap + (1.0 - d->pt_c1r_locked);
-    const double t2964 = ((double)((t453 && (t >= t501)) && (t2962 > t506)));
-    const double c2 = t2964;  /* models/lib/clutch_wet.spool:77 */
-    const double t554 = d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir;
-    const double t558 = d->pt_c123_t_released + p->pt_c123_t_check;
-    const double t560 = ((double)((t554 <= 0.0) && (t >= t558)));
-    const double c3 = t560;  /* models/lib/clutch_wet.spool:62 */
-    const double t573 = ((double)((w->pt_c123_cap > p->pt_c123_cap_min) && (d->pt_c123_locked < 0.5)));
-    const double c4 = t573;  /* models/lib/clutch_wet.spool:71 */
-    const double t528 = ((double)(d->pt_c123_locked > 0.5));
-    const double t576 = p->pt_c123_t_check + d->pt_c123_t_locked;
-    const double t2967 = fabs(w->pt_c123_a_tau);
-    const double t581 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
-    const double t2969 = ((double)((t528 && (t >= t576)) && (t2967 > t581)));
-    const double c5 = t2969;  /* models/lib/clutch_wet.spool:77 */
-    const double t630 = d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir;
-    const double t634 = d->pt_c34_t_released + p->pt_c34_t_check;
-    const double t636 = ((double)((t630 <= 0.0) && (t >= t634)));
-    const double c6 = t636;  /* models/lib/clutch_wet.spool:62 */
-    const double t649 = ((double)((w->pt_c34_cap > p->pt_c34_cap_min) && (d->pt_c34_locked < 0.5)));
-    const double c7 = t649;  /* models/lib/clutch_wet.spool:71 */
-    const double t604 = ((double)(d->pt_c34_locked > 0.5));
-    const double t652 = p->pt_c34_t_check + d->pt_c34_t_locked;
-    const double t2972 = fabs(w->pt_c34_a_tau);
-    const double t657 = w->pt_c34_cap + (1.0 - d->pt_c34_locked);
-    const double t2974 = ((double)((t604 && (t >= t652)) && (t2972 > t657)));
-    const double c8 = t2974;  /* models/lib/clutch_wet.spool:77 */
-    const double t705 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
-    const double t709 = d->pt_c24_t_released + p->pt_c24_t_check;
-    const double t711 = ((double)((t705 <= 0.0) && (t >= t709)));
-    const double c9 = t711;  /* models/lib/clutch_wet.spool:62 */
-    const double t724 = ((double)((w->pt_c24_cap > p->pt_c24_cap_min) && (d->pt_c24_locked < 0.5)));
-    const double c10 = t724;  /* models/lib/clutch_wet.spool:71 */
-    const double t679 = ((double)(d->pt_c24_locked > 0.5));
-    const double t727 = p->pt_c24_t_check + d->pt_c24_t_locked;
-    const double t2977 = fabs(w->pt_c24_a_tau);
-    const double t732 = w->pt_c24_cap + (1.0 - d->pt_c24_locked);
-    const double t2979 = ((double)((t679 && (t >= t727)) && (t2977 > t732)));
-    const double c11 = t2979;  /* models/lib/clutch_wet.spool:77 */
+    const double t_017fa5 = d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir;
+    const double t_f3d4d9 = d->pt_c1r_t_released + p->pt_c1r_t_check;
+    const double t_13888b = ((double)((t_017fa5 <= 0.0) && (t >= t_f3d4d9)));
+    const double c0 = t_13888b;  /* models/lib/clutch_wet.spool:62 */
+    const double t_bbb474 = ((double)((w->pt_c1r_cap > p->pt_c1r_cap_min) && (d->pt_c1r_locked < 0.5)));
+    const double c1 = t_bbb474;  /* models/lib/clutch_wet.spool:71 */
+    const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+    const double t_c6c35d = p->pt_c1r_t_check + d->pt_c1r_t_locked;
+    const double t_b09e2a = fabs(w->pt_c1r_a_tau);
+    const double t_33db35 = w->pt_c1r_cap + (1.0 - d->pt_c1r_locked);
+    const double t_56d9c2 = ((double)((t_6512d9 && (t >= t_c6c35d)) && (t_b09e2a > t_33db35)));
+    const double c2 = t_56d9c2;  /* models/lib/clutch_wet.spool:77 */
+    const double t_349ff4 = d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir;
+    const double t_bd1848 = d->pt_c123_t_released + p->pt_c123_t_check;
+    const double t_077bbd = ((double)((t_349ff4 <= 0.0) && (t >= t_bd1848)));
+    const double c3 = t_077bbd;  /* models/lib/clutch_wet.spool:62 */
+    const double t_b8e3ea = ((double)((w->pt_c123_cap > p->pt_c123_cap_min) && (d->pt_c123_locked < 0.5)));
+    const double c4 = t_b8e3ea;  /* models/lib/clutch_wet.spool:71 */
+    const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+    const double t_c8ef9e = p->pt_c123_t_check + d->pt_c123_t_locked;
+    const double t_ca6499 = fabs(w->pt_c123_a_tau);
+    const double t_071df6 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
+    const double t_1a4d9b = ((double)((t_924339 && (t >= t_c8ef9e)) && (t_ca6499 > t_071df6)));
+    const double c5 = t_1a4d9b;  /* models/lib/clutch_wet.spool:77 */
+    const double t_83a7de = d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir;
+    const double t_1b5e5b = d->pt_c34_t_released + p->pt_c34_t_check;
+    const double t_587f90 = ((double)((t_83a7de <= 0.0) && (t >= t_1b5e5b)));
+    const double c6 = t_587f90;  /* models/lib/clutch_wet.spool:62 */
+    const double t_82a044 = ((double)((w->pt_c34_cap > p->pt_c34_cap_min) && (d->pt_c34_locked < 0.5)));
+    const double c7 = t_82a044;  /* models/lib/clutch_wet.spool:71 */
+    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+    const double t_e73aba = p->pt_c34_t_check + d->pt_c34_t_locked;
+    const double t_02965c = fabs(w->pt_c34_a_tau);
+    const double t_c6408c = w->pt_c34_cap + (1.0 - d->pt_c34_locked);
+    const double t_bbbeca = ((double)((t_3ce48b && (t >= t_e73aba)) && (t_02965c > t_c6408c)));
+    const double c8 = t_bbbeca;  /* models/lib/clutch_wet.spool:77 */
+    const double t_979bd7 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
+    const double t_7482ae = d->pt_c24_t_released + p->pt_c24_t_check;
+    const double t_05f9c8 = ((double)((t_979bd7 <= 0.0) && (t >= t_7482ae)));
+    const double c9 = t_05f9c8;  /* models/lib/clutch_wet.spool:62 */
+    const double t_2b5547 = ((double)((w->pt_c24_cap > p->pt_c24_cap_min) && (d->pt_c24_locked < 0.5)));
+    const double c10 = t_2b5547;  /* models/lib/clutch_wet.spool:71 */
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    const double t_09d71d = p->pt_c24_t_check + d->pt_c24_t_locked;
+    const double t_1eb98e = fabs(w->pt_c24_a_tau);
+    const double t_690be0 = w->pt_c24_cap + (1.0 - d->pt_c24_locked);
+    const double t_58edaf = ((double)((t_639b38 && (t >= t_09d71d)) && (t_1eb98e > t_690be0)));
+    const double c11 = t_58edaf;  /* models/lib/clutch_wet.spool:77 */
     {
     if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t487 = ((double)(w->pt_c1r_cap > p->pt_c1r_cap_min));
-        double v0 = (t487 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t487 ? d->pt_c1r_dir : -d->pt_c1r_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t487 ? t : d->pt_c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t487 ? 1.0 + pre->pt_c1r_n_lock : pre->pt_c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_6c68bb = ((double)(w->pt_c1r_cap > p->pt_c1r_cap_min));
+        double v0 = (t_6c68bb ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_6c68bb ? d->pt_c1r_dir : -d->pt_c1r_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_6c68bb ? t : d->pt_c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_6c68bb ? 1.0 + pre->pt_c1r_n_lock : pre->pt_c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->pt_c1r_locked != v0) {
             d->pt_c1r_locked = v0;
             changed |= 3;
@@ -5009,9 +4971,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c1 != 0 && d->when_pre_1 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t499 = ((double)(w->pt_c1r_w_rel < 0.0));
-        const double t500 = (t499 ? -1.0 : 1.0);
-        double v0 = t500;  /* models/lib/clutch_wet.spool:72 */
+        const double t_bdea65 = ((double)(w->pt_c1r_w_rel < 0.0));
+        const double t_689440 = (t_bdea65 ? -1.0 : 1.0);
+        double v0 = t_689440;  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c1r_dir != v0) {
             d->pt_c1r_dir = v0;
             changed |= 3;
@@ -5056,11 +5018,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c3 != 0 && d->when_pre_3 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t562 = ((double)(w->pt_c123_cap > p->pt_c123_cap_min));
-        double v0 = (t562 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t562 ? d->pt_c123_dir : -d->pt_c123_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t562 ? t : d->pt_c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t562 ? 1.0 + pre->pt_c123_n_lock : pre->pt_c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_fde9ac = ((double)(w->pt_c123_cap > p->pt_c123_cap_min));
+        double v0 = (t_fde9ac ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_fde9ac ? d->pt_c123_dir : -d->pt_c123_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_fde9ac ? t : d->pt_c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_fde9ac ? 1.0 + pre->pt_c123_n_lock : pre->pt_c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->pt_c123_locked != v0) {
             d->pt_c123_locked = v0;
             changed |= 3;
@@ -5090,9 +5052,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c4 != 0 && d->when_pre_4 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t574 = ((double)(w->pt_c123_w_rel < 0.0));
-        const double t575 = (t574 ? -1.0 : 1.0);
-        double v0 = t575;  /* models/lib/clutch_wet.spool:72 */
+        const double t_6f656d = ((double)(w->pt_c123_w_rel < 0.0));
+        const double t_6a9c4c = (t_6f656d ? -1.0 : 1.0);
+        double v0 = t_6a9c4c;  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c123_dir != v0) {
             d->pt_c123_dir = v0;
             changed |= 3;
@@ -5137,11 +5099,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c6 != 0 && d->when_pre_6 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t638 = ((double)(w->pt_c34_cap > p->pt_c34_cap_min));
-        double v0 = (t638 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t638 ? d->pt_c34_dir : -d->pt_c34_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t638 ? t : d->pt_c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t638 ? 1.0 + pre->pt_c34_n_lock : pre->pt_c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_2d13ee = ((double)(w->pt_c34_cap > p->pt_c34_cap_min));
+        double v0 = (t_2d13ee ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_2d13ee ? d->pt_c34_dir : -d->pt_c34_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_2d13ee ? t : d->pt_c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_2d13ee ? 1.0 + pre->pt_c34_n_lock : pre->pt_c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->pt_c34_locked != v0) {
             d->pt_c34_locked = v0;
             changed |= 3;
@@ -5171,9 +5133,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c7 != 0 && d->when_pre_7 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t650 = ((double)(w->pt_c34_w_rel < 0.0));
-        const double t651 = (t650 ? -1.0 : 1.0);
-        double v0 = t651;  /* models/lib/clutch_wet.spool:72 */
+        const double t_13fa09 = ((double)(w->pt_c34_w_rel < 0.0));
+        const double t_c3b242 = (t_13fa09 ? -1.0 : 1.0);
+        double v0 = t_c3b242;  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c34_dir != v0) {
             d->pt_c34_dir = v0;
             changed |= 3;
@@ -5218,11 +5180,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c9 != 0 && d->when_pre_9 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t713 = ((double)(w->pt_c24_cap > p->pt_c24_cap_min));
-        double v0 = (t713 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t713 ? d->pt_c24_dir : -d->pt_c24_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t713 ? t : d->pt_c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t713 ? 1.0 + pre->pt_c24_n_lock : pre->pt_c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_df0e80 = ((double)(w->pt_c24_cap > p->pt_c24_cap_min));
+        double v0 = (t_df0e80 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_df0e80 ? d->pt_c24_dir : -d->pt_c24_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_df0e80 ? t : d->pt_c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_df0e80 ? 1.0 + pre->pt_c24_n_lock : pre->pt_c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->pt_c24_locked != v0) {
             d->pt_c24_locked = v0;
             changed |= 3;
@@ -5252,9 +5214,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c10 != 0 && d->when_pre_10 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t725 = ((double)(w->pt_c24_w_rel < 0.0));
-        const double t726 = (t725 ? -1.0 : 1.0);
-        double v0 = t726;  /* models/lib/clutch_wet.spool:72 */
+        const double t_09daf8 = ((double)(w->pt_c24_w_rel < 0.0));
+        const double t_02d9f8 = (t_09daf8 ? -1.0 : 1.0);
+        double v0 = t_02d9f8;  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c24_dir != v0) {
             d->pt_c24_dir = v0;
             changed |= 3;
@@ -5300,15 +5262,15 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_12 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
         double v0 = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2984 = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);
-        double v1 = (t2984 - w->pt_a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1137 = t - p->pt_a1r_pid_t_start;
-        double v2 = ((t1137 < p->pt_a1r_pid_t_eng) ? p->pt_a1r_pid_Kp_fill : ((t1137 < p->pt_a1r_pid_t_high) ? p->pt_a1r_pid_Kp_eng : ((t1137 < p->pt_a1r_pid_t_rel) ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1139 = ((double)(t1137 < p->pt_a1r_pid_t_eng));
-        const double t1142 = ((double)(t1137 < p->pt_a1r_pid_t_high));
-        const double t1145 = ((double)(t1137 < p->pt_a1r_pid_t_rel));
-        double v3 = (t1139 ? p->pt_a1r_pid_Ki_fill : (t1142 ? p->pt_a1r_pid_Ki_eng : (t1145 ? p->pt_a1r_pid_Ki_high : p->pt_a1r_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1139 ? p->pt_a1r_pid_Kd_fill : (t1142 ? p->pt_a1r_pid_Kd_eng : (t1145 ? p->pt_a1r_pid_Kd_high : p->pt_a1r_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+        const double t_86cd0a = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);
+        double v1 = (t_86cd0a - w->pt_a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
+        const double t_ac0a98 = t - p->pt_a1r_pid_t_start;
+        double v2 = ((t_ac0a98 < p->pt_a1r_pid_t_eng) ? p->pt_a1r_pid_Kp_fill : ((t_ac0a98 < p->pt_a1r_pid_t_high) ? p->pt_a1r_pid_Kp_eng : ((t_ac0a98 < p->pt_a1r_pid_t_rel) ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
+        const double t_789ce9 = ((double)(t_ac0a98 < p->pt_a1r_pid_t_eng));
+        const double t_09d309 = ((double)(t_ac0a98 < p->pt_a1r_pid_t_high));
+        const double t_5155cc = ((double)(t_ac0a98 < p->pt_a1r_pid_t_rel));
+        double v3 = (t_789ce9 ? p->pt_a1r_pid_Ki_fill : (t_09d309 ? p->pt_a1r_pid_Ki_eng : (t_5155cc ? p->pt_a1r_pid_Ki_high : p->pt_a1r_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
+        double v4 = (t_789ce9 ? p->pt_a1r_pid_Kd_fill : (t_09d309 ? p->pt_a1r_pid_Kd_eng : (t_5155cc ? p->pt_a1r_pid_Kd_high : p->pt_a1r_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
         if (d->pt_a1r_pid_ref_ok != v0) {
             d->pt_a1r_pid_ref_ok = v0;
             changed |= 1;
@@ -5364,11 +5326,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_14 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max) ? fmin(fmax(d->pt_a1r_pid_u_pid, p->pt_a1r_pid_u_lo), p->pt_a1r_pid_u_hi) : pre->pt_a1r_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1204 = ((double)(fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max));
-        const double t1174 = d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a1r_pid_integ) <= p->pt_a1r_pid_integ_max)) ? 0.0 : ((!t1204) ? pre->pt_a1r_pid_integ : ((((d->pt_a1r_pid_u_pid > p->pt_a1r_pid_u_hi) && (d->pt_a1r_pid_e > 0.0)) || ((d->pt_a1r_pid_u_pid < p->pt_a1r_pid_u_lo) && (d->pt_a1r_pid_e < 0.0))) ? pre->pt_a1r_pid_integ : fmin(fmax(pre->pt_a1r_pid_integ + t1174, -p->pt_a1r_pid_integ_max), p->pt_a1r_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1180 = d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a1r_pid_e_f) <= p->pt_a1r_pid_e_max)) ? 0.0 : (t1204 ? pre->pt_a1r_pid_e_f + t1180*(p->pt_a1r_pid_Ts*p->pt_a1r_pid_N_d) : pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:184 */
+        const double t_ee9189 = ((double)(fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max));
+        const double t_4408d0 = d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts);
+        double v1 = ((!(fabs(pre->pt_a1r_pid_integ) <= p->pt_a1r_pid_integ_max)) ? 0.0 : ((!t_ee9189) ? pre->pt_a1r_pid_integ : ((((d->pt_a1r_pid_u_pid > p->pt_a1r_pid_u_hi) && (d->pt_a1r_pid_e > 0.0)) || ((d->pt_a1r_pid_u_pid < p->pt_a1r_pid_u_lo) && (d->pt_a1r_pid_e < 0.0))) ? pre->pt_a1r_pid_integ : fmin(fmax(pre->pt_a1r_pid_integ + t_4408d0, -p->pt_a1r_pid_integ_max), p->pt_a1r_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_0179f8 = d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f;
+        double v2 = ((!(fabs(pre->pt_a1r_pid_e_f) <= p->pt_a1r_pid_e_max)) ? 0.0 : (t_ee9189 ? pre->pt_a1r_pid_e_f + t_0179f8*(p->pt_a1r_pid_Ts*p->pt_a1r_pid_N_d) : pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->pt_a1r_pid_u_cmd != v0) {
             d->pt_a1r_pid_u_cmd = v0;
             changed |= 1;
@@ -5393,15 +5355,15 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_15 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
         double v0 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2989 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);
-        double v1 = (t2989 - w->pt_a123_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1482 = t - p->pt_a123_pid_t_start;
-        double v2 = ((t1482 < p->pt_a123_pid_t_eng) ? p->pt_a123_pid_Kp_fill : ((t1482 < p->pt_a123_pid_t_high) ? p->pt_a123_pid_Kp_eng : ((t1482 < p->pt_a123_pid_t_rel) ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1484 = ((double)(t1482 < p->pt_a123_pid_t_eng));
-        const double t1487 = ((double)(t1482 < p->pt_a123_pid_t_high));
-        const double t1490 = ((double)(t1482 < p->pt_a123_pid_t_rel));
-        double v3 = (t1484 ? p->pt_a123_pid_Ki_fill : (t1487 ? p->pt_a123_pid_Ki_eng : (t1490 ? p->pt_a123_pid_Ki_high : p->pt_a123_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1484 ? p->pt_a123_pid_Kd_fill : (t1487 ? p->pt_a123_pid_Kd_eng : (t1490 ? p->pt_a123_pid_Kd_high : p->pt_a123_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+        const double t_35d5c2 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);
+        double v1 = (t_35d5c2 - w->pt_a123_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
+        const double t_a135e2 = t - p->pt_a123_pid_t_start;
+        double v2 = ((t_a135e2 < p->pt_a123_pid_t_eng) ? p->pt_a123_pid_Kp_fill : ((t_a135e2 < p->pt_a123_pid_t_high) ? p->pt_a123_pid_Kp_eng : ((t_a135e2 < p->pt_a123_pid_t_rel) ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
+        const double t_834d18 = ((double)(t_a135e2 < p->pt_a123_pid_t_eng));
+        const double t_0a0f12 = ((double)(t_a135e2 < p->pt_a123_pid_t_high));
+        const double t_625ed7 = ((double)(t_a135e2 < p->pt_a123_pid_t_rel));
+        double v3 = (t_834d18 ? p->pt_a123_pid_Ki_fill : (t_0a0f12 ? p->pt_a123_pid_Ki_eng : (t_625ed7 ? p->pt_a123_pid_Ki_high : p->pt_a123_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
+        double v4 = (t_834d18 ? p->pt_a123_pid_Kd_fill : (t_0a0f12 ? p->pt_a123_pid_Kd_eng : (t_625ed7 ? p->pt_a123_pid_Kd_high : p->pt_a123_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
         if (d->pt_a123_pid_ref_ok != v0) {
             d->pt_a123_pid_ref_ok = v0;
             changed |= 1;
@@ -5457,11 +5419,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max) ? fmin(fmax(d->pt_a123_pid_u_pid, p->pt_a123_pid_u_lo), p->pt_a123_pid_u_hi) : pre->pt_a123_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1549 = ((double)(fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max));
-        const double t1519 = d->pt_a123_pid_e*(d->pt_a123_pid_ki*p->pt_a123_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a123_pid_integ) <= p->pt_a123_pid_integ_max)) ? 0.0 : ((!t1549) ? pre->pt_a123_pid_integ : ((((d->pt_a123_pid_u_pid > p->pt_a123_pid_u_hi) && (d->pt_a123_pid_e > 0.0)) || ((d->pt_a123_pid_u_pid < p->pt_a123_pid_u_lo) && (d->pt_a123_pid_e < 0.0))) ? pre->pt_a123_pid_integ : fmin(fmax(pre->pt_a123_pid_integ + t1519, -p->pt_a123_pid_integ_max), p->pt_a123_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1525 = d->pt_a123_pid_e - pre->pt_a123_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a123_pid_e_f) <= p->pt_a123_pid_e_max)) ? 0.0 : (t1549 ? pre->pt_a123_pid_e_f + t1525*(p->pt_a123_pid_Ts*p->pt_a123_pid_N_d) : pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:184 */
+        const double t_0e7264 = ((double)(fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max));
+        const double t_8c4124 = d->pt_a123_pid_e*(d->pt_a123_pid_ki*p->pt_a123_pid_Ts);
+        double v1 = ((!(fabs(pre->pt_a123_pid_integ) <= p->pt_a123_pid_integ_max)) ? 0.0 : ((!t_0e7264) ? pre->pt_a123_pid_integ : ((((d->pt_a123_pid_u_pid > p->pt_a123_pid_u_hi) && (d->pt_a123_pid_e > 0.0)) || ((d->pt_a123_pid_u_pid < p->pt_a123_pid_u_lo) && (d->pt_a123_pid_e < 0.0))) ? pre->pt_a123_pid_integ : fmin(fmax(pre->pt_a123_pid_integ + t_8c4124, -p->pt_a123_pid_integ_max), p->pt_a123_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_c881ef = d->pt_a123_pid_e - pre->pt_a123_pid_e_f;
+        double v2 = ((!(fabs(pre->pt_a123_pid_e_f) <= p->pt_a123_pid_e_max)) ? 0.0 : (t_0e7264 ? pre->pt_a123_pid_e_f + t_c881ef*(p->pt_a123_pid_Ts*p->pt_a123_pid_N_d) : pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->pt_a123_pid_u_cmd != v0) {
             d->pt_a123_pid_u_cmd = v0;
             changed |= 1;
@@ -5486,15 +5448,15 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_18 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
         double v0 = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2994 = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);
-        double v1 = (t2994 - w->pt_a34_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1828 = t - p->pt_a34_pid_t_start;
-        double v2 = ((t1828 < p->pt_a34_pid_t_eng) ? p->pt_a34_pid_Kp_fill : ((t1828 < p->pt_a34_pid_t_high) ? p->pt_a34_pid_Kp_eng : ((t1828 < p->pt_a34_pid_t_rel) ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1830 = ((double)(t1828 < p->pt_a34_pid_t_eng));
-        const double t1833 = ((double)(t1828 < p->pt_a34_pid_t_high));
-        const double t1836 = ((double)(t1828 < p->pt_a34_pid_t_rel));
-        double v3 = (t1830 ? p->pt_a34_pid_Ki_fill : (t1833 ? p->pt_a34_pid_Ki_eng : (t1836 ? p->pt_a34_pid_Ki_high : p->pt_a34_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1830 ? p->pt_a34_pid_Kd_fill : (t1833 ? p->pt_a34_pid_Kd_eng : (t1836 ? p->pt_a34_pid_Kd_high : p->pt_a34_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+        const double t_0828ab = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);
+        double v1 = (t_0828ab - w->pt_a34_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
+        const double t_dd271d = t - p->pt_a34_pid_t_start;
+        double v2 = ((t_dd271d < p->pt_a34_pid_t_eng) ? p->pt_a34_pid_Kp_fill : ((t_dd271d < p->pt_a34_pid_t_high) ? p->pt_a34_pid_Kp_eng : ((t_dd271d < p->pt_a34_pid_t_rel) ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
+        const double t_a77707 = ((double)(t_dd271d < p->pt_a34_pid_t_eng));
+        const double t_5de0d5 = ((double)(t_dd271d < p->pt_a34_pid_t_high));
+        const double t_f846ac = ((double)(t_dd271d < p->pt_a34_pid_t_rel));
+        double v3 = (t_a77707 ? p->pt_a34_pid_Ki_fill : (t_5de0d5 ? p->pt_a34_pid_Ki_eng : (t_f846ac ? p->pt_a34_pid_Ki_high : p->pt_a34_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
+        double v4 = (t_a77707 ? p->pt_a34_pid_Kd_fill : (t_5de0d5 ? p->pt_a34_pid_Kd_eng : (t_f846ac ? p->pt_a34_pid_Kd_high : p->pt_a34_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
         if (d->pt_a34_pid_ref_ok != v0) {
             d->pt_a34_pid_ref_ok = v0;
             changed |= 1;
@@ -5550,11 +5512,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_20 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max) ? fmin(fmax(d->pt_a34_pid_u_pid, p->pt_a34_pid_u_lo), p->pt_a34_pid_u_hi) : pre->pt_a34_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1895 = ((double)(fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max));
-        const double t1865 = d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a34_pid_integ) <= p->pt_a34_pid_integ_max)) ? 0.0 : ((!t1895) ? pre->pt_a34_pid_integ : ((((d->pt_a34_pid_u_pid > p->pt_a34_pid_u_hi) && (d->pt_a34_pid_e > 0.0)) || ((d->pt_a34_pid_u_pid < p->pt_a34_pid_u_lo) && (d->pt_a34_pid_e < 0.0))) ? pre->pt_a34_pid_integ : fmin(fmax(pre->pt_a34_pid_integ + t1865, -p->pt_a34_pid_integ_max), p->pt_a34_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1871 = d->pt_a34_pid_e - pre->pt_a34_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a34_pid_e_f) <= p->pt_a34_pid_e_max)) ? 0.0 : (t1895 ? pre->pt_a34_pid_e_f + t1871*(p->pt_a34_pid_Ts*p->pt_a34_pid_N_d) : pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:184 */
+        const double t_043efd = ((double)(fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max));
+        const double t_047291 = d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts);
+        double v1 = ((!(fabs(pre->pt_a34_pid_integ) <= p->pt_a34_pid_integ_max)) ? 0.0 : ((!t_043efd) ? pre->pt_a34_pid_integ : ((((d->pt_a34_pid_u_pid > p->pt_a34_pid_u_hi) && (d->pt_a34_pid_e > 0.0)) || ((d->pt_a34_pid_u_pid < p->pt_a34_pid_u_lo) && (d->pt_a34_pid_e < 0.0))) ? pre->pt_a34_pid_integ : fmin(fmax(pre->pt_a34_pid_integ + t_047291, -p->pt_a34_pid_integ_max), p->pt_a34_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_bdd850 = d->pt_a34_pid_e - pre->pt_a34_pid_e_f;
+        double v2 = ((!(fabs(pre->pt_a34_pid_e_f) <= p->pt_a34_pid_e_max)) ? 0.0 : (t_043efd ? pre->pt_a34_pid_e_f + t_bdd850*(p->pt_a34_pid_Ts*p->pt_a34_pid_N_d) : pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->pt_a34_pid_u_cmd != v0) {
             d->pt_a34_pid_u_cmd = v0;
             changed |= 1;
@@ -5579,15 +5541,15 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_21 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
         double v0 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2999 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);
-        double v1 = (t2999 - w->pt_a24_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t2173 = t - p->pt_a24_pid_t_start;
-        double v2 = ((t2173 < p->pt_a24_pid_t_eng) ? p->pt_a24_pid_Kp_fill : ((t2173 < p->pt_a24_pid_t_high) ? p->pt_a24_pid_Kp_eng : ((t2173 < p->pt_a24_pid_t_rel) ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t2175 = ((double)(t2173 < p->pt_a24_pid_t_eng));
-        const double t2178 = ((double)(t2173 < p->pt_a24_pid_t_high));
-        const double t2181 = ((double)(t2173 < p->pt_a24_pid_t_rel));
-        double v3 = (t2175 ? p->pt_a24_pid_Ki_fill : (t2178 ? p->pt_a24_pid_Ki_eng : (t2181 ? p->pt_a24_pid_Ki_high : p->pt_a24_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t2175 ? p->pt_a24_pid_Kd_fill : (t2178 ? p->pt_a24_pid_Kd_eng : (t2181 ? p->pt_a24_pid_Kd_high : p->pt_a24_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+        const double t_6a4195 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);
+        double v1 = (t_6a4195 - w->pt_a24_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
+        const double t_600a1e = t - p->pt_a24_pid_t_start;
+        double v2 = ((t_600a1e < p->pt_a24_pid_t_eng) ? p->pt_a24_pid_Kp_fill : ((t_600a1e < p->pt_a24_pid_t_high) ? p->pt_a24_pid_Kp_eng : ((t_600a1e < p->pt_a24_pid_t_rel) ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
+        const double t_adf22a = ((double)(t_600a1e < p->pt_a24_pid_t_eng));
+        const double t_a34ce5 = ((double)(t_600a1e < p->pt_a24_pid_t_high));
+        const double t_24e2ed = ((double)(t_600a1e < p->pt_a24_pid_t_rel));
+        double v3 = (t_adf22a ? p->pt_a24_pid_Ki_fill : (t_a34ce5 ? p->pt_a24_pid_Ki_eng : (t_24e2ed ? p->pt_a24_pid_Ki_high : p->pt_a24_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
+        double v4 = (t_adf22a ? p->pt_a24_pid_Kd_fill : (t_a34ce5 ? p->pt_a24_pid_Kd_eng : (t_24e2ed ? p->pt_a24_pid_Kd_high : p->pt_a24_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
         if (d->pt_a24_pid_ref_ok != v0) {
             d->pt_a24_pid_ref_ok = v0;
             changed |= 1;
@@ -5643,11 +5605,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max) ? fmin(fmax(d->pt_a24_pid_u_pid, p->pt_a24_pid_u_lo), p->pt_a24_pid_u_hi) : pre->pt_a24_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t2240 = ((double)(fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max));
-        const double t2210 = d->pt_a24_pid_e*(d->pt_a24_pid_ki*p->pt_a24_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a24_pid_integ) <= p->pt_a24_pid_integ_max)) ? 0.0 : ((!t2240) ? pre->pt_a24_pid_integ : ((((d->pt_a24_pid_u_pid > p->pt_a24_pid_u_hi) && (d->pt_a24_pid_e > 0.0)) || ((d->pt_a24_pid_u_pid < p->pt_a24_pid_u_lo) && (d->pt_a24_pid_e < 0.0))) ? pre->pt_a24_pid_integ : fmin(fmax(pre->pt_a24_pid_integ + t2210, -p->pt_a24_pid_integ_max), p->pt_a24_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t2216 = d->pt_a24_pid_e - pre->pt_a24_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a24_pid_e_f) <= p->pt_a24_pid_e_max)) ? 0.0 : (t2240 ? pre->pt_a24_pid_e_f + t2216*(p->pt_a24_pid_Ts*p->pt_a24_pid_N_d) : pre->pt_a24_pid_e_f));  /* models/lib/clutch.spool:184 */
+        const double t_86c92c = ((double)(fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max));
+        const double t_ae5f0d = d->pt_a24_pid_e*(d->pt_a24_pid_ki*p->pt_a24_pid_Ts);
+        double v1 = ((!(fabs(pre->pt_a24_pid_integ) <= p->pt_a24_pid_integ_max)) ? 0.0 : ((!t_86c92c) ? pre->pt_a24_pid_integ : ((((d->pt_a24_pid_u_pid > p->pt_a24_pid_u_hi) && (d->pt_a24_pid_e > 0.0)) || ((d->pt_a24_pid_u_pid < p->pt_a24_pid_u_lo) && (d->pt_a24_pid_e < 0.0))) ? pre->pt_a24_pid_integ : fmin(fmax(pre->pt_a24_pid_integ + t_ae5f0d, -p->pt_a24_pid_integ_max), p->pt_a24_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_49dbe3 = d->pt_a24_pid_e - pre->pt_a24_pid_e_f;
+        double v2 = ((!(fabs(pre->pt_a24_pid_e_f) <= p->pt_a24_pid_e_max)) ? 0.0 : (t_86c92c ? pre->pt_a24_pid_e_f + t_49dbe3*(p->pt_a24_pid_Ts*p->pt_a24_pid_N_d) : pre->pt_a24_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->pt_a24_pid_u_cmd != v0) {
             d->pt_a24_pid_u_cmd = v0;
             changed |= 1;
@@ -5671,10 +5633,10 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_24 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:175 */
-        const double t2298 = t - d->pt_ctl_t_ph;
-        const double t2316 = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
-        const double t2319 = p->pt_ctl_S2 + p->pt_ctl_R2;
-        double v0 = ((d->pt_ctl_ph < 0.5) ? ((fabs(w->pt_ctl_gear_cmd - d->pt_ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->pt_ctl_ph < 1.5) ? ((t2298 >= p->pt_ctl_t_fill) ? 2.0 : 1.0) : ((d->pt_ctl_ph < 2.5) ? ((t2298 >= p->pt_ctl_t_torque) ? 3.0 : 2.0) : ((d->pt_ctl_ph < 3.5) ? (((fabs(w->pt_ctl_w_in - w->pt_ctl_w_out*((d->pt_ctl_g_to < 1.5) ? t2316 : ((d->pt_ctl_g_to < 2.5) ? t2316 - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t2319) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t2319)))) < fmax(p->pt_ctl_sync_tol*fabs(w->pt_ctl_w_in), p->pt_ctl_w_sync_min)) || (t2298 >= p->pt_ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t2298 >= p->pt_ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:176 */
+        const double t_9adf03 = t - d->pt_ctl_t_ph;
+        const double t_33813a = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
+        const double t_a15f7a = p->pt_ctl_S2 + p->pt_ctl_R2;
+        double v0 = ((d->pt_ctl_ph < 0.5) ? ((fabs(w->pt_ctl_gear_cmd - d->pt_ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->pt_ctl_ph < 1.5) ? ((t_9adf03 >= p->pt_ctl_t_fill) ? 2.0 : 1.0) : ((d->pt_ctl_ph < 2.5) ? ((t_9adf03 >= p->pt_ctl_t_torque) ? 3.0 : 2.0) : ((d->pt_ctl_ph < 3.5) ? (((fabs(w->pt_ctl_w_in - w->pt_ctl_w_out*((d->pt_ctl_g_to < 1.5) ? t_33813a : ((d->pt_ctl_g_to < 2.5) ? t_33813a - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t_a15f7a) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t_a15f7a)))) < fmax(p->pt_ctl_sync_tol*fabs(w->pt_ctl_w_in), p->pt_ctl_w_sync_min)) || (t_9adf03 >= p->pt_ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t_9adf03 >= p->pt_ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:176 */
         if (d->pt_ctl_nxt != v0) {
             d->pt_ctl_nxt = v0;
             changed |= 1;
@@ -5687,32 +5649,32 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_25 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:184 */
         double v0 = ((fabs(d->pt_ctl_nxt - d->pt_ctl_ph) > 0.5) ? t : d->pt_ctl_t_ph);  /* models/lib/shift.spool:185 */
-        const double t2290 = ((double)(d->pt_ctl_ph < 0.5));
-        double v1 = ((t2290 && (d->pt_ctl_nxt > 0.5)) ? ((w->pt_ctl_gear_cmd > d->pt_ctl_g_cur) ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0) : d->pt_ctl_g_to);  /* models/lib/shift.spool:186 */
-        const double t2354 = ((double)(t2290 && (d->pt_ctl_nxt > 0.5)));
-        const double t2355 = ((double)(w->pt_ctl_gear_cmd > d->pt_ctl_g_cur));
-        double v2 = (t2354 ? (t2355 ? 1.0 : 0.0) : d->pt_ctl_s_up);  /* models/lib/shift.spool:187 */
-        double v3 = (t2354 ? q->pt_ctl_p_full : d->pt_ctl_p_off0);  /* models/lib/shift.spool:188 */
-        const double t2358 = (t2355 ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0);
-        double v4 = (t2354 ? ((t2358 < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0)) + 2.0*((t2358 < 3.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0)) + 3.0*((t2358 > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0)) + 4.0*(((t2358 > 1.5) && (t2358 < 2.5)) ? 1.0 : ((t2358 > 3.5) ? 1.0 : 0.0))*(1.0 - (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0))) : d->pt_ctl_k_on);  /* models/lib/shift.spool:189 */
-        const double t2378 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2366 = ((t2358 < 1.5) ? 1.0 : 0.0);
-        const double t2380 = ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0);
-        const double t2368 = ((t2358 < 3.5) ? 1.0 : 0.0);
-        const double t2382 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2370 = ((t2358 > 2.5) ? 1.0 : 0.0);
-        const double t2388 = (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2376 = (((t2358 > 1.5) && (t2358 < 2.5)) ? 1.0 : ((t2358 > 3.5) ? 1.0 : 0.0));
-        double v5 = (t2354 ? t2378*(1.0 - t2366) + 2.0*t2380*(1.0 - t2368) + 3.0*t2382*(1.0 - t2370) + 4.0*t2388*(1.0 - t2376) : d->pt_ctl_k_off);  /* models/lib/shift.spool:190 */
-        const double t2296 = ((double)(d->pt_ctl_ph < 1.5));
-        double v6 = ((t2296 && ((d->pt_ctl_nxt > 1.5) && (d->pt_ctl_nxt < 2.5))) ? -w->pt_tc_turbine_tau : d->pt_ctl_T0);  /* models/lib/shift.spool:191 */
-        const double t2303 = ((double)(d->pt_ctl_ph < 2.5));
-        const double t2316 = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
-        const double t2319 = p->pt_ctl_S2 + p->pt_ctl_R2;
-        const double t2328 = w->pt_ctl_w_out*((d->pt_ctl_g_to < 1.5) ? t2316 : ((d->pt_ctl_g_to < 2.5) ? t2316 - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t2319) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t2319)));
-        double v7 = ((t2303 && ((d->pt_ctl_nxt > 2.5) && (d->pt_ctl_nxt < 3.5))) ? t2328 - w->pt_ctl_w_in : d->pt_ctl_dw);  /* models/lib/shift.spool:192 */
-        const double t2308 = ((double)(d->pt_ctl_ph < 3.5));
-        double v8 = ((t2308 && (d->pt_ctl_nxt > 3.5)) ? d->pt_ctl_p_on : d->pt_ctl_p_on3);  /* models/lib/shift.spool:193 */
+        const double t_826158 = ((double)(d->pt_ctl_ph < 0.5));
+        double v1 = ((t_826158 && (d->pt_ctl_nxt > 0.5)) ? ((w->pt_ctl_gear_cmd > d->pt_ctl_g_cur) ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0) : d->pt_ctl_g_to);  /* models/lib/shift.spool:186 */
+        const double t_33f922 = ((double)(t_826158 && (d->pt_ctl_nxt > 0.5)));
+        const double t_f656af = ((double)(w->pt_ctl_gear_cmd > d->pt_ctl_g_cur));
+        double v2 = (t_33f922 ? (t_f656af ? 1.0 : 0.0) : d->pt_ctl_s_up);  /* models/lib/shift.spool:187 */
+        double v3 = (t_33f922 ? q->pt_ctl_p_full : d->pt_ctl_p_off0);  /* models/lib/shift.spool:188 */
+        const double t_28ee86 = (t_f656af ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0);
+        double v4 = (t_33f922 ? ((t_28ee86 < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0)) + 2.0*((t_28ee86 < 3.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0)) + 3.0*((t_28ee86 > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0)) + 4.0*(((t_28ee86 > 1.5) && (t_28ee86 < 2.5)) ? 1.0 : ((t_28ee86 > 3.5) ? 1.0 : 0.0))*(1.0 - (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0))) : d->pt_ctl_k_on);  /* models/lib/shift.spool:189 */
+        const double t_48f590 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t_29077c = ((t_28ee86 < 1.5) ? 1.0 : 0.0);
+        const double t_114a06 = ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0);
+        const double t_402b03 = ((t_28ee86 < 3.5) ? 1.0 : 0.0);
+        const double t_8b9604 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t_1d08c9 = ((t_28ee86 > 2.5) ? 1.0 : 0.0);
+        const double t_bc5c59 = (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t_93ad3a = (((t_28ee86 > 1.5) && (t_28ee86 < 2.5)) ? 1.0 : ((t_28ee86 > 3.5) ? 1.0 : 0.0));
+        double v5 = (t_33f922 ? t_48f590*(1.0 - t_29077c) + 2.0*t_114a06*(1.0 - t_402b03) + 3.0*t_8b9604*(1.0 - t_1d08c9) + 4.0*t_bc5c59*(1.0 - t_93ad3a) : d->pt_ctl_k_off);  /* models/lib/shift.spool:190 */
+        const double t_807656 = ((double)(d->pt_ctl_ph < 1.5));
+        double v6 = ((t_807656 && ((d->pt_ctl_nxt > 1.5) && (d->pt_ctl_nxt < 2.5))) ? -w->pt_tc_turbine_tau : d->pt_ctl_T0);  /* models/lib/shift.spool:191 */
+        const double t_928aa8 = ((double)(d->pt_ctl_ph < 2.5));
+        const double t_33813a = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
+        const double t_a15f7a = p->pt_ctl_S2 + p->pt_ctl_R2;
+        const double t_c08f74 = w->pt_ctl_w_out*((d->pt_ctl_g_to < 1.5) ? t_33813a : ((d->pt_ctl_g_to < 2.5) ? t_33813a - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t_a15f7a) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t_a15f7a)));
+        double v7 = ((t_928aa8 && ((d->pt_ctl_nxt > 2.5) && (d->pt_ctl_nxt < 3.5))) ? t_c08f74 - w->pt_ctl_w_in : d->pt_ctl_dw);  /* models/lib/shift.spool:192 */
+        const double t_84486b = ((double)(d->pt_ctl_ph < 3.5));
+        double v8 = ((t_84486b && (d->pt_ctl_nxt > 3.5)) ? d->pt_ctl_p_on : d->pt_ctl_p_on3);  /* models/lib/shift.spool:193 */
         double v9 = (((d->pt_ctl_nxt < 0.5) && (d->pt_ctl_ph > 3.5)) ? d->pt_ctl_g_to : d->pt_ctl_g_cur);  /* models/lib/shift.spool:194 */
         double v10 = d->pt_ctl_nxt;  /* models/lib/shift.spool:195 */
         if (d->pt_ctl_t_ph != v0) {
@@ -5786,43 +5748,43 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_26 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:197 */
-        const double t2290 = ((double)(d->pt_ctl_ph < 0.5));
-        const double t2296 = ((double)(d->pt_ctl_ph < 1.5));
-        const double t2303 = ((double)(d->pt_ctl_ph < 2.5));
-        const double t2298 = t - d->pt_ctl_t_ph;
-        const double t2446 = ((double)(d->pt_ctl_k_on < 1.5));
-        const double t2314 = ((double)(d->pt_ctl_g_to < 1.5));
-        const double t2448 = ((double)(d->pt_ctl_k_on < 2.5));
-        const double t2323 = ((double)(d->pt_ctl_g_to < 3.5));
-        const double t2450 = ((double)(d->pt_ctl_k_on < 3.5));
-        const double t2317 = ((double)(d->pt_ctl_g_to < 2.5));
-        const double t2315 = p->pt_ctl_R1/p->pt_ctl_S1;
-        const double t2462 = p->pt_ctl_S1 + p->pt_ctl_R1;
-        const double t2319 = p->pt_ctl_S2 + p->pt_ctl_R2;
-        const double t2320 = p->pt_ctl_S1*t2319;
-        const double t2474 = (((t2446 ? (t2314 ? 1.0 : 0.0) : (t2448 ? (t2323 ? 1.0 : 0.0) : (t2450 ? ((d->pt_ctl_g_to > 2.5) ? 1.0 : 0.0) : ((t2317 && (d->pt_ctl_g_to > 1.5)) ? 1.0 : ((d->pt_ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t2446 ? t2315 : (t2448 ? (t2317 ? 1.0 : p->pt_ctl_S1/t2462) : (t2450 ? (t2323 ? p->pt_ctl_R1/t2462 : 1.0) : (t2317 ? p->pt_ctl_R1*p->pt_ctl_S2/t2320 : p->pt_ctl_S2/t2319)))));
-        const double t2489 = p->pt_ctl_A*(p->pt_ctl_mu*(t2446 ? p->pt_ctl_nr1 : (t2448 ? p->pt_ctl_nr2 : (t2450 ? p->pt_ctl_nr3 : p->pt_ctl_nr4))));
-        const double t2308 = ((double)(d->pt_ctl_ph < 3.5));
-        double v0 = (t2290 ? p->pt_ctl_p_release : (t2296 ? p->pt_ctl_p_fill : (t2303 ? fmax(p->pt_ctl_p_fill, p->pt_ctl_p_touch + fabs(d->pt_ctl_T0*(fmin(t2298/p->pt_ctl_t_torque, 1.0)*t2474))/t2489) : (t2308 ? fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t2474*(fabs(d->pt_ctl_T0) + p->pt_ctl_J_in*fabs(d->pt_ctl_dw)/p->pt_ctl_t_inertia))/t2489 + q->pt_ctl_p_full*(fmax(t2298 - p->pt_ctl_t_inertia, 0.0)/(p->pt_ctl_t_inertia_max - p->pt_ctl_t_inertia))) : d->pt_ctl_p_on3 + fmin(t2298/p->pt_ctl_t_apply, 1.0)*(q->pt_ctl_p_full - d->pt_ctl_p_on3)))));  /* models/lib/shift.spool:199 */
-        const double t2531 = ((double)(d->pt_ctl_k_off < 1.5));
-        const double t2378 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2532 = ((double)(d->pt_ctl_k_off < 2.5));
-        const double t2379 = ((double)(d->pt_ctl_g_cur < 3.5));
-        const double t2380 = (t2379 ? 1.0 : 0.0);
-        const double t2533 = ((double)(d->pt_ctl_k_off < 3.5));
-        const double t2382 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2384 = ((double)(d->pt_ctl_g_cur < 2.5));
-        const double t2388 = (((d->pt_ctl_g_cur > 1.5) && t2384) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2463 = p->pt_ctl_S1/t2462;
-        const double t2465 = p->pt_ctl_R1/t2462;
-        const double t2468 = p->pt_ctl_R1*p->pt_ctl_S2/t2320;
-        const double t2469 = p->pt_ctl_S2/t2319;
-        const double t2544 = (((t2531 ? t2378 : (t2532 ? t2380 : (t2533 ? t2382 : t2388))) < 0.5) ? 0.0 : (t2531 ? t2315 : (t2532 ? (t2384 ? 1.0 : t2463) : (t2533 ? (t2379 ? t2465 : 1.0) : (t2384 ? t2468 : t2469)))));
-        const double t2523 = ((double)(d->pt_ctl_s_up > 0.5));
-        const double t2551 = p->pt_ctl_A*(p->pt_ctl_mu*(t2531 ? p->pt_ctl_nr1 : (t2532 ? p->pt_ctl_nr2 : (t2533 ? p->pt_ctl_nr3 : p->pt_ctl_nr4))));
-        const double t2445 = fmin(t2298/p->pt_ctl_t_torque, 1.0);
-        const double t2493 = fabs(d->pt_ctl_T0);
-        double v1 = (t2290 ? p->pt_ctl_p_release : (t2296 ? d->pt_ctl_p_off0 + fmin(t2298/(p->pt_ctl_t_fill/2.0), 1.0)*(fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t2544*(t2523 ? p->pt_ctl_c_hold*fabs(-w->pt_tc_turbine_tau) : p->pt_ctl_c_flare*fmax(-w->pt_tc_turbine_tau, 0.0)))/t2551) - d->pt_ctl_p_off0) : (t2303 ? p->pt_ctl_p_touch + fabs(t2544*(1.0 - t2445)*(t2523 ? t2493 : p->pt_ctl_c_flare*fmax(d->pt_ctl_T0, 0.0)))/t2551 : p->pt_ctl_p_release)));  /* models/lib/shift.spool:207 */
+        const double t_826158 = ((double)(d->pt_ctl_ph < 0.5));
+        const double t_807656 = ((double)(d->pt_ctl_ph < 1.5));
+        const double t_928aa8 = ((double)(d->pt_ctl_ph < 2.5));
+        const double t_9adf03 = t - d->pt_ctl_t_ph;
+        const double t_b0a142 = ((double)(d->pt_ctl_k_on < 1.5));
+        const double t_46b645 = ((double)(d->pt_ctl_g_to < 1.5));
+        const double t_91d12c = ((double)(d->pt_ctl_k_on < 2.5));
+        const double t_0c6d90 = ((double)(d->pt_ctl_g_to < 3.5));
+        const double t_a9fa1f = ((double)(d->pt_ctl_k_on < 3.5));
+        const double t_aeb20f = ((double)(d->pt_ctl_g_to < 2.5));
+        const double t_ce55a6 = p->pt_ctl_R1/p->pt_ctl_S1;
+        const double t_0b3b15 = p->pt_ctl_S1 + p->pt_ctl_R1;
+        const double t_a15f7a = p->pt_ctl_S2 + p->pt_ctl_R2;
+        const double t_0d7267 = p->pt_ctl_S1*t_a15f7a;
+        const double t_35479a = (((t_b0a142 ? (t_46b645 ? 1.0 : 0.0) : (t_91d12c ? (t_0c6d90 ? 1.0 : 0.0) : (t_a9fa1f ? ((d->pt_ctl_g_to > 2.5) ? 1.0 : 0.0) : ((t_aeb20f && (d->pt_ctl_g_to > 1.5)) ? 1.0 : ((d->pt_ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t_b0a142 ? t_ce55a6 : (t_91d12c ? (t_aeb20f ? 1.0 : p->pt_ctl_S1/t_0b3b15) : (t_a9fa1f ? (t_0c6d90 ? p->pt_ctl_R1/t_0b3b15 : 1.0) : (t_aeb20f ? p->pt_ctl_R1*p->pt_ctl_S2/t_0d7267 : p->pt_ctl_S2/t_a15f7a)))));
+        const double t_4ca9c1 = p->pt_ctl_A*(p->pt_ctl_mu*(t_b0a142 ? p->pt_ctl_nr1 : (t_91d12c ? p->pt_ctl_nr2 : (t_a9fa1f ? p->pt_ctl_nr3 : p->pt_ctl_nr4))));
+        const double t_84486b = ((double)(d->pt_ctl_ph < 3.5));
+        double v0 = (t_826158 ? p->pt_ctl_p_release : (t_807656 ? p->pt_ctl_p_fill : (t_928aa8 ? fmax(p->pt_ctl_p_fill, p->pt_ctl_p_touch + fabs(d->pt_ctl_T0*(fmin(t_9adf03/p->pt_ctl_t_torque, 1.0)*t_35479a))/t_4ca9c1) : (t_84486b ? fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t_35479a*(fabs(d->pt_ctl_T0) + p->pt_ctl_J_in*fabs(d->pt_ctl_dw)/p->pt_ctl_t_inertia))/t_4ca9c1 + q->pt_ctl_p_full*(fmax(t_9adf03 - p->pt_ctl_t_inertia, 0.0)/(p->pt_ctl_t_inertia_max - p->pt_ctl_t_inertia))) : d->pt_ctl_p_on3 + fmin(t_9adf03/p->pt_ctl_t_apply, 1.0)*(q->pt_ctl_p_full - d->pt_ctl_p_on3)))));  /* models/lib/shift.spool:199 */
+        const double t_d0ea49 = ((double)(d->pt_ctl_k_off < 1.5));
+        const double t_48f590 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t_a1e3cb = ((double)(d->pt_ctl_k_off < 2.5));
+        const double t_200d84 = ((double)(d->pt_ctl_g_cur < 3.5));
+        const double t_114a06 = (t_200d84 ? 1.0 : 0.0);
+        const double t_4114dc = ((double)(d->pt_ctl_k_off < 3.5));
+        const double t_8b9604 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t_aafac3 = ((double)(d->pt_ctl_g_cur < 2.5));
+        const double t_bc5c59 = (((d->pt_ctl_g_cur > 1.5) && t_aafac3) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t_df7f6d = p->pt_ctl_S1/t_0b3b15;
+        const double t_b1f801 = p->pt_ctl_R1/t_0b3b15;
+        const double t_72b2f2 = p->pt_ctl_R1*p->pt_ctl_S2/t_0d7267;
+        const double t_af31b8 = p->pt_ctl_S2/t_a15f7a;
+        const double t_8124ca = (((t_d0ea49 ? t_48f590 : (t_a1e3cb ? t_114a06 : (t_4114dc ? t_8b9604 : t_bc5c59))) < 0.5) ? 0.0 : (t_d0ea49 ? t_ce55a6 : (t_a1e3cb ? (t_aafac3 ? 1.0 : t_df7f6d) : (t_4114dc ? (t_200d84 ? t_b1f801 : 1.0) : (t_aafac3 ? t_72b2f2 : t_af31b8)))));
+        const double t_0e2e63 = ((double)(d->pt_ctl_s_up > 0.5));
+        const double t_f33e65 = p->pt_ctl_A*(p->pt_ctl_mu*(t_d0ea49 ? p->pt_ctl_nr1 : (t_a1e3cb ? p->pt_ctl_nr2 : (t_4114dc ? p->pt_ctl_nr3 : p->pt_ctl_nr4))));
+        const double t_d714c1 = fmin(t_9adf03/p->pt_ctl_t_torque, 1.0);
+        const double t_7e2398 = fabs(d->pt_ctl_T0);
+        double v1 = (t_826158 ? p->pt_ctl_p_release : (t_807656 ? d->pt_ctl_p_off0 + fmin(t_9adf03/(p->pt_ctl_t_fill/2.0), 1.0)*(fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t_8124ca*(t_0e2e63 ? p->pt_ctl_c_hold*fabs(-w->pt_tc_turbine_tau) : p->pt_ctl_c_flare*fmax(-w->pt_tc_turbine_tau, 0.0)))/t_f33e65) - d->pt_ctl_p_off0) : (t_928aa8 ? p->pt_ctl_p_touch + fabs(t_8124ca*(1.0 - t_d714c1)*(t_0e2e63 ? t_7e2398 : p->pt_ctl_c_flare*fmax(d->pt_ctl_T0, 0.0)))/t_f33e65 : p->pt_ctl_p_release)));  /* models/lib/shift.spool:207 */
         if (d->pt_ctl_p_on != v0) {
             d->pt_ctl_p_on = v0;
             changed |= 1;
@@ -5840,24 +5802,24 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_27 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:215 */
-        const double t2446 = ((double)(d->pt_ctl_k_on < 1.5));
-        const double t2573 = ((double)(d->pt_ctl_ph > 0.5));
-        const double t2531 = ((double)(d->pt_ctl_k_off < 1.5));
-        const double t2378 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        double v0 = (((t2446 && (d->pt_ctl_k_on > 0.5)) && t2573) ? d->pt_ctl_p_on : ((t2573 && (t2531 && (d->pt_ctl_k_off > 0.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2378*(q->pt_ctl_p_full - p->pt_ctl_p_release)));  /* models/lib/shift.spool:217 */
-        const double t2448 = ((double)(d->pt_ctl_k_on < 2.5));
-        const double t2532 = ((double)(d->pt_ctl_k_off < 2.5));
-        const double t2379 = ((double)(d->pt_ctl_g_cur < 3.5));
-        const double t2380 = (t2379 ? 1.0 : 0.0);
-        const double t2578 = q->pt_ctl_p_full - p->pt_ctl_p_release;
-        double v1 = ((t2573 && (t2448 && (d->pt_ctl_k_on > 1.5))) ? d->pt_ctl_p_on : ((t2573 && (t2532 && (d->pt_ctl_k_off > 1.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2380*t2578));  /* models/lib/shift.spool:219 */
-        const double t2450 = ((double)(d->pt_ctl_k_on < 3.5));
-        const double t2533 = ((double)(d->pt_ctl_k_off < 3.5));
-        const double t2382 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        double v2 = ((t2573 && (t2450 && (d->pt_ctl_k_on > 2.5))) ? d->pt_ctl_p_on : ((t2573 && (t2533 && (d->pt_ctl_k_off > 2.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2382*t2578));  /* models/lib/shift.spool:221 */
-        const double t2384 = ((double)(d->pt_ctl_g_cur < 2.5));
-        const double t2388 = (((d->pt_ctl_g_cur > 1.5) && t2384) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        double v3 = ((t2573 && (d->pt_ctl_k_on > 3.5)) ? d->pt_ctl_p_on : ((t2573 && (d->pt_ctl_k_off > 3.5)) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2388*t2578));  /* models/lib/shift.spool:223 */
+        const double t_b0a142 = ((double)(d->pt_ctl_k_on < 1.5));
+        const double t_4a79ba = ((double)(d->pt_ctl_ph > 0.5));
+        const double t_d0ea49 = ((double)(d->pt_ctl_k_off < 1.5));
+        const double t_48f590 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        double v0 = (((t_b0a142 && (d->pt_ctl_k_on > 0.5)) && t_4a79ba) ? d->pt_ctl_p_on : ((t_4a79ba && (t_d0ea49 && (d->pt_ctl_k_off > 0.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t_48f590*(q->pt_ctl_p_full - p->pt_ctl_p_release)));  /* models/lib/shift.spool:217 */
+        const double t_91d12c = ((double)(d->pt_ctl_k_on < 2.5));
+        const double t_a1e3cb = ((double)(d->pt_ctl_k_off < 2.5));
+        const double t_200d84 = ((double)(d->pt_ctl_g_cur < 3.5));
+        const double t_114a06 = (t_200d84 ? 1.0 : 0.0);
+        const double t_0c83ca = q->pt_ctl_p_full - p->pt_ctl_p_release;
+        double v1 = ((t_4a79ba && (t_91d12c && (d->pt_ctl_k_on > 1.5))) ? d->pt_ctl_p_on : ((t_4a79ba && (t_a1e3cb && (d->pt_ctl_k_off > 1.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t_114a06*t_0c83ca));  /* models/lib/shift.spool:219 */
+        const double t_a9fa1f = ((double)(d->pt_ctl_k_on < 3.5));
+        const double t_4114dc = ((double)(d->pt_ctl_k_off < 3.5));
+        const double t_8b9604 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        double v2 = ((t_4a79ba && (t_a9fa1f && (d->pt_ctl_k_on > 2.5))) ? d->pt_ctl_p_on : ((t_4a79ba && (t_4114dc && (d->pt_ctl_k_off > 2.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t_8b9604*t_0c83ca));  /* models/lib/shift.spool:221 */
+        const double t_aafac3 = ((double)(d->pt_ctl_g_cur < 2.5));
+        const double t_bc5c59 = (((d->pt_ctl_g_cur > 1.5) && t_aafac3) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        double v3 = ((t_4a79ba && (d->pt_ctl_k_on > 3.5)) ? d->pt_ctl_p_on : ((t_4a79ba && (d->pt_ctl_k_off > 3.5)) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t_bc5c59*t_0c83ca));  /* models/lib/shift.spool:223 */
         if (d->pt_ctl_r1 != v0) {
             d->pt_ctl_r1 = v0;
             changed |= 1;
@@ -5888,9 +5850,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_28 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/powertrain.spool:135 */
         double v0 = p->pt_drv_Ki*d->pt_drv_integ + p->pt_drv_Kp*(w->pt_v_ref - w->pt_drv_v);  /* models/lib/powertrain.spool:136 */
-        const double t3018 = w->pt_v_ref - w->pt_drv_v;
-        const double t3020 = p->pt_drv_Ki*d->pt_drv_integ + p->pt_drv_Kp*t3018;
-        double v1 = ((fabs(t3020) < 1.0) ? d->pt_drv_integ + 0.01*t3018 : d->pt_drv_integ);  /* models/lib/powertrain.spool:137 */
+        const double t_4b6ca7 = w->pt_v_ref - w->pt_drv_v;
+        const double t_8432e2 = p->pt_drv_Ki*d->pt_drv_integ + p->pt_drv_Kp*t_4b6ca7;
+        double v1 = ((fabs(t_8432e2) < 1.0) ? d->pt_drv_integ + 0.01*t_4b6ca7 : d->pt_drv_integ);  /* models/lib/powertrain.spool:137 */
         if (d->pt_drv_u != v0) {
             d->pt_drv_u = v0;
             changed |= 3;
@@ -5908,8 +5870,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_29 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/shift.spool:36 */
-        const double t2646 = ((double)(d->pt_sch_g < 2.5));
-        double v0 = ((t - d->pt_sch_t_last < p->pt_sch_t_hold) ? d->pt_sch_g : (((d->pt_sch_g < p->pt_sch_n_gears) && (w->pt_sch_v > ((d->pt_sch_g < 1.5) ? AT4FTP75_lin1(AT4FTP75_t2_x, AT4FTP75_t2_z, 3, w->pt_eng_throttle) : (t2646 ? AT4FTP75_lin1(AT4FTP75_t3_x, AT4FTP75_t3_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t4_x, AT4FTP75_t4_z, 3, w->pt_eng_throttle))))) ? 1.0 + d->pt_sch_g : (((d->pt_sch_g > 1.0) && (w->pt_sch_v < (t2646 ? AT4FTP75_lin1(AT4FTP75_t5_x, AT4FTP75_t5_z, 3, w->pt_eng_throttle) : ((d->pt_sch_g < 3.5) ? AT4FTP75_lin1(AT4FTP75_t6_x, AT4FTP75_t6_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t7_x, AT4FTP75_t7_z, 3, w->pt_eng_throttle))))) ? d->pt_sch_g - 1.0 : d->pt_sch_g)));  /* models/lib/shift.spool:37 */
+        const double t_46dc8d = ((double)(d->pt_sch_g < 2.5));
+        double v0 = ((t - d->pt_sch_t_last < p->pt_sch_t_hold) ? d->pt_sch_g : (((d->pt_sch_g < p->pt_sch_n_gears) && (w->pt_sch_v > ((d->pt_sch_g < 1.5) ? AT4FTP75_lin1(AT4FTP75_t2_x, AT4FTP75_t2_z, 3, w->pt_eng_throttle) : (t_46dc8d ? AT4FTP75_lin1(AT4FTP75_t3_x, AT4FTP75_t3_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t4_x, AT4FTP75_t4_z, 3, w->pt_eng_throttle))))) ? 1.0 + d->pt_sch_g : (((d->pt_sch_g > 1.0) && (w->pt_sch_v < (t_46dc8d ? AT4FTP75_lin1(AT4FTP75_t5_x, AT4FTP75_t5_z, 3, w->pt_eng_throttle) : ((d->pt_sch_g < 3.5) ? AT4FTP75_lin1(AT4FTP75_t6_x, AT4FTP75_t6_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t7_x, AT4FTP75_t7_z, 3, w->pt_eng_throttle))))) ? d->pt_sch_g - 1.0 : d->pt_sch_g)));  /* models/lib/shift.spool:37 */
         if (d->pt_sch_cmd != v0) {
             d->pt_sch_cmd = v0;
             changed |= 1;

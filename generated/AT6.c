@@ -225,8 +225,8 @@ void AT6_params_derive(const AT6_params *p, AT6_derived *q)
     q->ac_p0 = p->p_line*(((q->gear0 > 1.5) && (q->gear0 < 2.5)) ? 1.0 : ((q->gear0 > 5.5) ? 1.0 : 0.0));  /* models/lib/clutch_wet.spool:93 */
     q->ad_p0 = p->p_line*((q->gear0 < 1.5) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:93 */
     q->q_15 = q->rav_pd_R*((q->rav_ps_S + q->rav_ps_R)/q->rav_ps_R) - (q->rav_pd_R - q->rav_pd_S);
-    const double t359 = q->rav_ps_S + q->rav_ps_R;
-    q->q_16 = t359;
+    const double t_bb134b = q->rav_ps_S + q->rav_ps_R;
+    q->q_16 = t_bb134b;
     q->q_17 = 1.0/p->veh_r_r;
     q->q_18 = p->tc_sr_switch - p->tc_sr_blend;
     q->q_19 = p->tc_sr_switch + p->tc_sr_blend;
@@ -238,22 +238,39 @@ void AT6_params_derive(const AT6_params *p, AT6_derived *q)
     q->q_25 = p->cb_mu_1 - p->cb_mu_0;
     q->q_26 = p->ca_mu_1 - p->ca_mu_0;
     q->q_27 = p->ce_mu_1 - p->ce_mu_0;
-    const double t337 = p->p1_S + p->p1_R;
-    q->q_28 = t337*((p->p1_S*(-p->turbine_J)/p->p1_R - p->turbine_J)/p->car1_J) - p->p1_R;
+    const double t_e04442 = p->p1_S + p->p1_R;
+    q->q_28 = t_e04442*((p->p1_S*(-p->turbine_J)/p->p1_R - p->turbine_J)/p->car1_J) - p->p1_R;
     q->q_29 = p->bc_mu_1 - p->bc_mu_0;
     q->q_30 = p->bd_mu_1 - p->bd_mu_0;
     q->q_31 = -q->rav_pd_S;
-    const double t382 = q->rav_pd_R - q->rav_pd_S;
-    q->q_32 = t382;
-    const double t1207 = 1.0/p->veh_r_r;
-    q->q_33 = p->out_J - (-(p->veh_M*(1.0/p->fd_r/t1207))/t1207/p->fd_r);
-    const double t4 = ((double)(p->gear_fixed > 0.5));
-    q->q_34 = t4;
-    q->q_35 = q->ca_mu_s*p->ca_n*p->ca_R_mean;
-    q->q_36 = q->cb_mu_s*p->cb_n*p->cb_R_mean;
-    q->q_37 = q->ce_mu_s*p->ce_n*p->ce_R_mean;
-    q->q_38 = q->bc_mu_s*p->bc_n*p->bc_R_mean;
-    q->q_39 = q->bd_mu_s*p->bd_n*p->bd_R_mean;
+    const double t_21a34c = q->rav_pd_R - q->rav_pd_S;
+    q->q_32 = t_21a34c;
+    q->q_33 = -(-(-(q->rav_pd_S*(-(q->rav_ps_R*(-p->sunl_J)/q->rav_ps_S)))/q->rav_pd_R)/p->suns_J);
+    const double t_e3a368 = 1.0/p->veh_r_r;
+    q->q_34 = -(-(-(q->rav_pd_S*(-(p->out_J - (-(p->veh_M*(1.0/p->fd_r/t_e3a368))/t_e3a368/p->fd_r))))/q->rav_pd_R)/p->suns_J);
+    const double t_3cff93 = q->rav_ps_R*(-p->sunl_J)/q->rav_ps_S;
+    const double t_102712 = -(q->rav_pd_S*(-t_3cff93))/q->rav_pd_R;
+    q->q_35 = -(-(-(t_3cff93 - p->sunl_J) - (t_102712 - t_3cff93))/p->car2_J);
+    const double t_60ab37 = p->out_J - (-(p->veh_M*(1.0/p->fd_r/t_e3a368))/t_e3a368/p->fd_r);
+    const double t_53f2d8 = -(q->rav_pd_S*(-t_60ab37))/q->rav_pd_R;
+    q->q_36 = -((t_53f2d8 - t_60ab37)/p->car2_J);
+    const double t_f9f5b1 = -(-(t_3cff93 - p->sunl_J) - (t_102712 - t_3cff93))/p->car2_J;
+    q->q_37 = t_f9f5b1;
+    const double t_869dbf = (t_53f2d8 - t_60ab37)/p->car2_J;
+    q->q_38 = t_869dbf;
+    q->q_39 = t_bb134b*t_f9f5b1 - q->rav_ps_S;
+    q->q_40 = t_bb134b*t_869dbf - q->rav_ps_R;
+    const double t_fdcd67 = -t_102712/p->suns_J;
+    q->q_41 = -q->rav_pd_S*t_fdcd67 - t_21a34c*t_f9f5b1;
+    const double t_6c0ee1 = -t_53f2d8/p->suns_J;
+    q->q_42 = q->rav_pd_R + (-q->rav_pd_S*t_6c0ee1) - t_21a34c*t_869dbf;
+    const double t_5945e7 = ((double)(p->gear_fixed > 0.5));
+    q->q_43 = t_5945e7;
+    q->q_44 = q->ca_mu_s*p->ca_n*p->ca_R_mean;
+    q->q_45 = q->cb_mu_s*p->cb_n*p->cb_R_mean;
+    q->q_46 = q->ce_mu_s*p->ce_n*p->ce_R_mean;
+    q->q_47 = q->bc_mu_s*p->bc_n*p->bc_R_mean;
+    q->q_48 = q->bd_mu_s*p->bd_n*p->bd_R_mean;
 }
 
 void AT6_inputs_default(double t, const AT6_params *p, const AT6_derived *q, AT6_inputs *u)
@@ -269,8 +286,8 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
     w->sunl_a_w = x->sunl_w;  /* models/lib/driveline.spool:19 */
     w->suns_a_w = x->suns_w;  /* models/lib/driveline.spool:19 */
     w->car2_a_w = -(q->rav_pd_R*(-(w->sunl_a_w*q->rav_ps_S)/q->rav_ps_R) - w->suns_a_w*q->rav_pd_S)/q->q_15;  /* models/lib/ravigneaux.spool:23 */
-    const double t1106 = w->sunl_a_w*q->rav_ps_S;
-    w->out_a_w = (w->car2_a_w*q->q_16 - t1106)/q->rav_ps_R;  /* models/lib/driveline.spool:41 */
+    const double t_dbe4e5 = w->sunl_a_w*q->rav_ps_S;
+    w->out_a_w = (w->car2_a_w*q->q_16 - t_dbe4e5)/q->rav_ps_R;  /* models/lib/driveline.spool:41 */
     w->out_w = w->out_a_w;  /* models/lib/driveline.spool:19 */
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
     w->fd_b_w = w->out_b_w/p->fd_r;  /* models/lib/driveline.spool:29 */
@@ -281,13 +298,13 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
     w->tc_sr = w->tc_turbine_w/(d->rel_0 ? w->eng_flange_w : p->tc_w_min);  /* models/lib/powertrain.spool:72 */
-    const double t234 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-    const double t2540 = t234/q->q_20;
-    w->tc_lam = (d->rel_1 ? 0.0 : (d->rel_2 ? 1.0 : (3.0 - t234/p->tc_sr_blend)*(t2540*t2540)));  /* models/lib/powertrain.spool:73 */
+    const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+    const double t_de3246 = t_a3de1b/q->q_20;
+    w->tc_lam = (d->rel_1 ? 0.0 : (d->rel_2 ? 1.0 : (3.0 - t_a3de1b/p->tc_sr_blend)*(t_de3246*t_de3246)));  /* models/lib/powertrain.spool:73 */
     w->eng_flange_tau = -((1.0 - w->tc_lam)*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p)) + w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c)));  /* models/lib/powertrain.spool:74 */
-    const double t1089 = w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c));
-    const double t244 = 1.0 - w->tc_lam;
-    w->tc_turbine_tau = -(t1089 + t244*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t)));  /* models/lib/powertrain.spool:75 */
+    const double t_5b9013 = w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c));
+    const double t_3c8796 = 1.0 - w->tc_lam;
+    w->tc_turbine_tau = -(t_5b9013 + t_3c8796*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t)));  /* models/lib/powertrain.spool:75 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
     w->car1_a_w = w->turbine_b_w*p->p1_R/q->q_21;  /* models/lib/driveline.spool:41 */
     w->ca_F = (d->rel_3 ? x->aa_p*p->aa_A - p->aa_F_spring : 0.0);  /* models/lib/clutch_wet.spool:98 */
@@ -304,189 +321,330 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
     w->veh_WR = (d->rel_8 ? -w->veh_v : w->veh_v)*(w->veh_v*q->q_23)/2.0;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_24;  /* models/lib/powertrain.spool:107 */
     w->veh_brake = fmin(fmax(-d->drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:140 */
-    const double t422 = tanh(w->veh_v/p->veh_v_eps);
-    w->veh_F_b = t422*(w->veh_brake*p->veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
+    const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+    w->veh_F_b = t_9a2626*(w->veh_brake*p->veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
     w->veh_F_R = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));  /* models/lib/powertrain.spool:109 */
-    {   /* Newton block: ca.s cb.s ce.s bc.s bd.s der(sunl.a.w) der(out.a.w) */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: ca.s cb.s ce.s bc.s bd.s der(sunl.a.w) der(out.a.w) */
         double r[7], J[49], dz[7];
-        int it, i, c, m;
-        w->ca_s = wk->nw_ca_s;  /* warm start: the last solution */
-        w->cb_s = wk->nw_cb_s;  /* warm start: the last solution */
-        w->ce_s = wk->nw_ce_s;  /* warm start: the last solution */
-        w->bc_s = wk->nw_bc_s;  /* warm start: the last solution */
-        w->bd_s = wk->nw_bd_s;  /* warm start: the last solution */
-        w->der_sunl_a_w = wk->nw_der_sunl_a_w;  /* warm start: the last solution */
-        w->der_out_a_w = wk->nw_der_out_a_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t566 = ((double)(d->cb_locked > 0.5));
-            const double t1275 = (d->rel_9 ? w->cb_F : 0.0);
-            const double t1280 = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-            const double t2561 = (t566 ? w->cb_s : d->cb_dir*(t1275*(p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t1280*q->q_25)))));
-            const double t480 = ((double)(d->ca_locked > 0.5));
-            const double t1261 = (d->rel_11 ? w->ca_F : 0.0);
-            const double t1266 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-            const double t2569 = (t480 ? w->ca_s : d->ca_dir*(t1261*(p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t1266*q->q_26)))));
-            const double t644 = ((double)(d->ce_locked > 0.5));
-            const double t1289 = (d->rel_13 ? w->ce_F : 0.0);
-            const double t1294 = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-            const double t2577 = (t644 ? w->ce_s : d->ce_dir*(t1289*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t1294*q->q_27)))));
-            const double t2578 = w->tc_turbine_tau + t2577;
-            const double t2590 = -(q->q_21*(-(t2561 + (t2569 - (p->p1_S*(-t2578)/p->p1_R - t2578)))/p->car1_J))/q->q_28;
-            const double t2593 = t2577 + (w->tc_turbine_tau + p->turbine_J*t2590);
-            const double t2601 = -(t2561 + (t2569 - (p->p1_S*(-t2593)/p->p1_R - t2593)))/p->car1_J;
-            const double t726 = ((double)(d->bc_locked > 0.5));
-            const double t1303 = (d->rel_15 ? w->bc_F : 0.0);
-            const double t1308 = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
-            const double t2611 = (t726 ? w->bc_s : d->bc_dir*(t1303*(p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t1308*q->q_29))))) + (p->sunl_J*w->der_sunl_a_w - t2561);
-            const double t2614 = q->rav_ps_R*(-t2611)/q->rav_ps_S;
-            const double t2622 = t2614 + (p->out_J*w->der_out_a_w - (-(w->veh_F_R + p->veh_M*(w->der_out_a_w/p->fd_r/q->q_17))/q->q_17/p->fd_r));
-            const double t2626 = -(q->rav_pd_S*(-t2622))/q->rav_pd_R;
-            const double t2629 = -(t2626 - t2569)/p->suns_J;
-            r[0] = t2601 - t2629 - (t480 ? -w->ca_w_rel/p->ca_T_lock : w->ca_s);  /* models/lib/clutch_wet.spool:48 */
-            r[1] = t2601 - w->der_sunl_a_w - (t566 ? -w->cb_w_rel/p->cb_T_lock : w->cb_s);  /* models/lib/clutch_wet.spool:48 */
-            const double t804 = ((double)(d->bd_locked > 0.5));
-            const double t1317 = (d->rel_17 ? w->bd_F : 0.0);
-            const double t1322 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
-            const double t2649 = -((t804 ? w->bd_s : d->bd_dir*(t1317*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - t1322*q->q_30))))) + (-(t2614 - t2611) - (t2626 - t2622) - t2577))/p->car2_J;
-            r[2] = t2590 - t2649 - (t644 ? -w->ce_w_rel/p->ce_T_lock : w->ce_s);  /* models/lib/clutch_wet.spool:48 */
-            r[3] = w->der_sunl_a_w - (t726 ? -w->bc_w_rel/p->bc_T_lock : w->bc_s);  /* models/lib/clutch_wet.spool:48 */
-            r[4] = t2649 - (t804 ? -w->bd_w_rel/p->bd_T_lock : w->bd_s);  /* models/lib/clutch_wet.spool:48 */
-            r[5] = q->q_16*t2649 - (q->rav_ps_S*w->der_sunl_a_w + q->rav_ps_R*w->der_out_a_w);  /* models/lib/driveline.spool:41 */
-            r[6] = q->rav_pd_R*w->der_out_a_w + t2629*q->q_31 - t2649*q->q_32;  /* models/lib/ravigneaux.spool:23 */
-            const double t2666 = d->cb_dir*(t1275*(p->cb_R_mean*(p->cb_n*(-(t1280*(-(d->rel_10 ? -0.0 : 0.0)/p->cb_w_mu)*q->q_25)))));
-            const double t2667 = (t566 ? 0.0 : t2666);
-            const double t2673 = d->ca_dir*(t1261*(p->ca_R_mean*(p->ca_n*(-(t1266*(-(d->rel_12 ? -0.0 : 0.0)/p->ca_w_mu)*q->q_26)))));
-            const double t2674 = (t480 ? 1.0 : t2673);
-            const double t2680 = d->ce_dir*(t1289*(p->ce_R_mean*(p->ce_n*(-(t1294*(-(d->rel_14 ? -0.0 : 0.0)/p->ce_w_mu)*q->q_27)))));
-            const double t2681 = (t644 ? 0.0 : t2680);
-            const double t2685 = p->p1_S*(-t2681)/p->p1_R - t2681;
-            const double t2692 = -(q->q_21*(-(t2667 + (t2674 - t2685))/p->car1_J))/q->q_28;
-            const double t2694 = t2681 + p->turbine_J*t2692;
-            const double t2702 = -(t2667 + (t2674 - (p->p1_S*(-t2694)/p->p1_R - t2694)))/p->car1_J;
-            const double t2708 = d->bc_dir*(t1303*(p->bc_R_mean*(p->bc_n*(-(t1308*(-(d->rel_16 ? -0.0 : 0.0)/p->bc_w_mu)*q->q_29)))));
-            const double t2709 = (t726 ? 0.0 : t2708);
-            const double t2710 = t2709 - t2667;
-            const double t2713 = q->rav_ps_R*(-t2710)/q->rav_ps_S;
-            const double t2717 = -(q->rav_pd_S*(-t2713))/q->rav_pd_R;
-            const double t2720 = -(t2717 - t2674)/p->suns_J;
-            J[0] = t2702 - t2720 - (t480 ? 0.0 : 1.0);
-            const double t2723 = (t566 ? 1.0 : t2666);
-            const double t2724 = (t480 ? 0.0 : t2673);
-            const double t2725 = t2724 - t2685;
-            const double t2731 = -(q->q_21*(-(t2723 + t2725)/p->car1_J))/q->q_28;
-            const double t2733 = t2681 + p->turbine_J*t2731;
-            const double t2741 = -(t2723 + (t2724 - (p->p1_S*(-t2733)/p->p1_R - t2733)))/p->car1_J;
-            const double t2742 = t2709 - t2723;
-            const double t2745 = q->rav_ps_R*(-t2742)/q->rav_ps_S;
-            const double t2749 = -(q->rav_pd_S*(-t2745))/q->rav_pd_R;
-            const double t2752 = -(t2749 - t2724)/p->suns_J;
-            J[1] = t2741 - t2752;
-            const double t2754 = (t644 ? 1.0 : t2680);
-            const double t2765 = -(q->q_21*(-(t2667 + (t2724 - (p->p1_S*(-t2754)/p->p1_R - t2754)))/p->car1_J))/q->q_28;
-            const double t2767 = t2754 + p->turbine_J*t2765;
-            const double t2775 = -(t2667 + (t2724 - (p->p1_S*(-t2767)/p->p1_R - t2767)))/p->car1_J;
-            const double t2778 = -(t2717 - t2724)/p->suns_J;
-            J[2] = t2775 - t2778;
-            const double t2785 = -(q->q_21*(-(t2667 + t2725)/p->car1_J))/q->q_28;
-            const double t2787 = t2681 + p->turbine_J*t2785;
-            const double t2795 = -(t2667 + (t2724 - (p->p1_S*(-t2787)/p->p1_R - t2787)))/p->car1_J;
-            const double t2797 = (t726 ? 1.0 : t2708) - t2667;
-            const double t2800 = q->rav_ps_R*(-t2797)/q->rav_ps_S;
-            const double t2804 = -(q->rav_pd_S*(-t2800))/q->rav_pd_R;
-            const double t2807 = -(t2804 - t2724)/p->suns_J;
-            J[3] = t2795 - t2807;
-            J[4] = t2795 - t2778;
-            const double t2811 = t2709 + (p->sunl_J - t2667);
-            const double t2814 = q->rav_ps_R*(-t2811)/q->rav_ps_S;
-            const double t2818 = -(q->rav_pd_S*(-t2814))/q->rav_pd_R;
-            const double t2821 = -(t2818 - t2724)/p->suns_J;
-            J[5] = t2795 - t2821;
-            const double t2824 = t2713 + q->q_33;
-            const double t2828 = -(q->rav_pd_S*(-t2824))/q->rav_pd_R;
-            const double t2831 = -(t2828 - t2724)/p->suns_J;
-            J[6] = t2795 - t2831;
-            J[7] = t2702;
-            J[8] = t2741 - (t566 ? 0.0 : 1.0);
-            J[9] = t2775;
-            J[10] = t2795;
-            J[11] = t2795;
-            J[12] = t2795 - 1.0;
-            J[13] = t2795;
-            const double t2836 = -(t2713 - t2710);
-            const double t2838 = t2836 - (t2717 - t2713);
-            const double t2839 = t2838 - t2681;
-            const double t2845 = d->bd_dir*(t1317*(p->bd_R_mean*(p->bd_n*(-(t1322*(-(d->rel_18 ? -0.0 : 0.0)/p->bd_w_mu)*q->q_30)))));
-            const double t2846 = (t804 ? 0.0 : t2845);
-            const double t2849 = -(t2839 + t2846)/p->car2_J;
-            J[14] = t2692 - t2849;
-            const double t2858 = -(t2846 + (-(t2745 - t2742) - (t2749 - t2745) - t2681))/p->car2_J;
-            J[15] = t2731 - t2858;
-            const double t2863 = -(t2846 + (t2838 - t2754))/p->car2_J;
-            J[16] = t2765 - t2863 - (t644 ? 0.0 : 1.0);
-            const double t2873 = -(t2846 + (-(t2800 - t2797) - (t2804 - t2800) - t2681))/p->car2_J;
-            J[17] = t2785 - t2873;
-            const double t2878 = -(t2839 + (t804 ? 1.0 : t2845))/p->car2_J;
-            J[18] = t2785 - t2878;
-            const double t2887 = -(t2846 + (-(t2814 - t2811) - (t2818 - t2814) - t2681))/p->car2_J;
-            J[19] = t2785 - t2887;
-            const double t2894 = -(t2846 + (t2836 - (t2828 - t2824) - t2681))/p->car2_J;
-            J[20] = t2785 - t2894;
+        int it;
+        w->ca_s = 0.0;
+        w->cb_s = 0.0;
+        w->ce_s = 0.0;
+        w->bc_s = 0.0;
+        w->bd_s = 0.0;
+        w->der_sunl_a_w = 0.0;
+        w->der_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_253878 = ((double)(d->cb_locked > 0.5));
+            const double t_d5cbec = (t_253878 ? w->cb_s : d->cb_dir*((d->rel_9 ? w->cb_F : 0.0)*(p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu)*q->q_25)))));
+            const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+            const double t_043995 = (t_c1e0fe ? w->ca_s : d->ca_dir*((d->rel_11 ? w->ca_F : 0.0)*(p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu)*q->q_26)))));
+            const double t_e528ae = ((double)(d->ce_locked > 0.5));
+            const double t_a53c34 = (t_e528ae ? w->ce_s : d->ce_dir*((d->rel_13 ? w->ce_F : 0.0)*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu)*q->q_27)))));
+            const double t_4bbd14 = w->tc_turbine_tau + t_a53c34;
+            const double t_8c0083 = -(q->q_21*(-(t_d5cbec + (t_043995 - (p->p1_S*(-t_4bbd14)/p->p1_R - t_4bbd14)))/p->car1_J))/q->q_28;
+            const double t_e2c63e = t_a53c34 + (w->tc_turbine_tau + p->turbine_J*t_8c0083);
+            const double t_f20794 = -(t_d5cbec + (t_043995 - (p->p1_S*(-t_e2c63e)/p->p1_R - t_e2c63e)))/p->car1_J;
+            const double t_125253 = ((double)(d->bc_locked > 0.5));
+            const double t_f28ceb = (t_125253 ? w->bc_s : d->bc_dir*((d->rel_15 ? w->bc_F : 0.0)*(p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu)*q->q_29))))) + (p->sunl_J*w->der_sunl_a_w - t_d5cbec);
+            const double t_63d707 = q->rav_ps_R*(-t_f28ceb)/q->rav_ps_S;
+            const double t_236e6d = t_63d707 + (p->out_J*w->der_out_a_w - (-(w->veh_F_R + p->veh_M*(w->der_out_a_w/p->fd_r/q->q_17))/q->q_17/p->fd_r));
+            const double t_11c81b = -(q->rav_pd_S*(-t_236e6d))/q->rav_pd_R;
+            const double t_e834cd = -(t_11c81b - t_043995)/p->suns_J;
+            r[0] = t_f20794 - t_e834cd - (t_c1e0fe ? -w->ca_w_rel/p->ca_T_lock : w->ca_s);  /* models/lib/clutch_wet.spool:48 */
+            r[1] = t_f20794 - w->der_sunl_a_w - (t_253878 ? -w->cb_w_rel/p->cb_T_lock : w->cb_s);  /* models/lib/clutch_wet.spool:48 */
+            const double t_c524cd = ((double)(d->bd_locked > 0.5));
+            const double t_bfc1cd = -((t_c524cd ? w->bd_s : d->bd_dir*((d->rel_17 ? w->bd_F : 0.0)*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu)*q->q_30))))) + (-(t_63d707 - t_f28ceb) - (t_11c81b - t_236e6d) - t_a53c34))/p->car2_J;
+            r[2] = t_8c0083 - t_bfc1cd - (t_e528ae ? -w->ce_w_rel/p->ce_T_lock : w->ce_s);  /* models/lib/clutch_wet.spool:48 */
+            r[3] = w->der_sunl_a_w - (t_125253 ? -w->bc_w_rel/p->bc_T_lock : w->bc_s);  /* models/lib/clutch_wet.spool:48 */
+            r[4] = t_bfc1cd - (t_c524cd ? -w->bd_w_rel/p->bd_T_lock : w->bd_s);  /* models/lib/clutch_wet.spool:48 */
+            r[5] = q->q_16*t_bfc1cd - (q->rav_ps_S*w->der_sunl_a_w + q->rav_ps_R*w->der_out_a_w);  /* models/lib/driveline.spool:41 */
+            r[6] = q->rav_pd_R*w->der_out_a_w + t_e834cd*q->q_31 - t_bfc1cd*q->q_32;  /* models/lib/ravigneaux.spool:23 */
+            const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
+            const double t_944fcc = -(-t_64f2ea/p->car1_J*q->q_21)/q->q_28;
+            const double t_56e09b = p->turbine_J*t_944fcc;
+            const double t_10f172 = -(t_64f2ea - (p->p1_S*(-t_56e09b)/p->p1_R - t_56e09b))/p->car1_J;
+            const double t_31b074 = t_64f2ea/p->suns_J;
+            J[0] = t_10f172 - t_31b074 - (t_c1e0fe ? 0.0 : 1.0);
+            const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
+            const double t_c60172 = -(-t_f7c2a0/p->car1_J*q->q_21)/q->q_28;
+            const double t_89781e = p->turbine_J*t_c60172;
+            const double t_c15eea = -(t_f7c2a0 - (p->p1_S*(-t_89781e)/p->p1_R - t_89781e))/p->car1_J;
+            const double t_596fea = q->rav_ps_R*t_f7c2a0/q->rav_ps_S;
+            const double t_c4c542 = -(q->rav_pd_S*(-t_596fea))/q->rav_pd_R;
+            const double t_f4eba1 = -t_c4c542/p->suns_J;
+            J[1] = t_c15eea - t_f4eba1;
+            const double t_267281 = (t_e528ae ? 1.0 : 0.0);
+            const double t_dcc8fd = -((p->p1_S*(-t_267281)/p->p1_R - t_267281)/p->car1_J*q->q_21)/q->q_28;
+            const double t_551788 = t_267281 + p->turbine_J*t_dcc8fd;
+            const double t_93954e = (p->p1_S*(-t_551788)/p->p1_R - t_551788)/p->car1_J;
+            J[2] = t_93954e;
+            const double t_34f961 = (t_125253 ? 1.0 : 0.0);
+            const double t_64e6ab = q->rav_ps_R*(-t_34f961)/q->rav_ps_S;
+            const double t_98e4d7 = -(q->rav_pd_S*(-t_64e6ab))/q->rav_pd_R;
+            const double t_35bfdb = -t_98e4d7/p->suns_J;
+            J[3] = -t_35bfdb;
+            J[4] = 0.0;
+            J[5] = q->q_33;
+            J[6] = q->q_34;
+            J[7] = t_10f172;
+            J[8] = t_c15eea - (t_253878 ? 0.0 : 1.0);
+            J[9] = t_93954e;
+            J[10] = 0.0;
+            J[11] = 0.0;
+            J[12] = -1.0;
+            J[13] = 0.0;
+            J[14] = t_944fcc;
+            const double t_60619c = -(-(t_f7c2a0 + t_596fea) - (t_c4c542 - t_596fea))/p->car2_J;
+            J[15] = t_c60172 - t_60619c;
+            const double t_e19cb0 = t_267281/p->car2_J;
+            J[16] = t_dcc8fd - t_e19cb0 - (t_e528ae ? 0.0 : 1.0);
+            const double t_be5d18 = -(-(t_64e6ab - t_34f961) - (t_98e4d7 - t_64e6ab))/p->car2_J;
+            J[17] = -t_be5d18;
+            const double t_4901ff = -(t_c524cd ? 1.0 : 0.0)/p->car2_J;
+            J[18] = -t_4901ff;
+            J[19] = q->q_35;
+            J[20] = q->q_36;
             J[21] = 0.0;
             J[22] = 0.0;
             J[23] = 0.0;
-            J[24] = -(t726 ? 0.0 : 1.0);
+            J[24] = -(t_125253 ? 0.0 : 1.0);
             J[25] = 0.0;
             J[26] = 1.0;
             J[27] = 0.0;
-            J[28] = t2849;
-            J[29] = t2858;
-            J[30] = t2863;
-            J[31] = t2873;
-            J[32] = t2878 - (t804 ? 0.0 : 1.0);
-            J[33] = t2887;
-            J[34] = t2894;
-            J[35] = q->q_16*t2849;
-            J[36] = q->q_16*t2858;
-            J[37] = q->q_16*t2863;
-            J[38] = q->q_16*t2873;
-            J[39] = q->q_16*t2878;
-            J[40] = q->q_16*t2887 - q->rav_ps_S;
-            J[41] = q->q_16*t2894 - q->rav_ps_R;
-            J[42] = q->q_31*t2720 - q->q_32*t2849;
-            J[43] = q->q_31*t2752 - q->q_32*t2858;
-            const double t2912 = q->q_31*t2778;
-            J[44] = t2912 - q->q_32*t2863;
-            J[45] = q->q_31*t2807 - q->q_32*t2873;
-            J[46] = t2912 - q->q_32*t2878;
-            J[47] = q->q_31*t2821 - q->q_32*t2887;
-            J[48] = q->rav_pd_R + q->q_31*t2831 - q->q_32*t2894;
-            for (c = 0; c < 7; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 7; i++)
-                    piv = fabs(J[i * 7 + c]) > fabs(J[piv * 7 + c]) ? i : piv;
-                for (m = 0; m < 7; m++) {
-                    double tmp = J[c * 7 + m]; J[c * 7 + m] = J[piv * 7 + m]; J[piv * 7 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 7 + c] == 0)
-                    J[c * 7 + c] = 1e-300;
-                for (i = c + 1; i < 7; i++) {
-                    double l = J[i * 7 + c] / J[c * 7 + c];
-                    for (m = c; m < 7; m++)
-                        J[i * 7 + m] -= l * J[c * 7 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 7 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 7; m++)
-                        acc -= J[i * 7 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 7 + i];
-                }
+            J[28] = 0.0;
+            J[29] = t_60619c;
+            J[30] = t_e19cb0;
+            J[31] = t_be5d18;
+            J[32] = t_4901ff - (t_c524cd ? 0.0 : 1.0);
+            J[33] = q->q_37;
+            J[34] = q->q_38;
+            J[35] = 0.0;
+            J[36] = t_60619c*q->q_16;
+            J[37] = t_e19cb0*q->q_16;
+            J[38] = t_be5d18*q->q_16;
+            J[39] = t_4901ff*q->q_16;
+            J[40] = q->q_39;
+            J[41] = q->q_40;
+            J[42] = t_31b074*q->q_31;
+            J[43] = t_f4eba1*q->q_31 - t_60619c*q->q_32;
+            J[44] = -(t_e19cb0*q->q_32);
+            J[45] = t_35bfdb*q->q_31 - t_be5d18*q->q_32;
+            J[46] = -(t_4901ff*q->q_32);
+            J[47] = q->q_41;
+            J[48] = q->q_42;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[7];
+        piv = 0;
+        piv = fabs(J[7]) > fabs(J[piv * 7 + 0]) ? 1 : piv;
+        piv = fabs(J[14]) > fabs(J[piv * 7 + 0]) ? 2 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 7 + 0]) ? 3 : piv;
+        piv = fabs(J[28]) > fabs(J[piv * 7 + 0]) ? 4 : piv;
+        piv = fabs(J[35]) > fabs(J[piv * 7 + 0]) ? 5 : piv;
+        piv = fabs(J[42]) > fabs(J[piv * 7 + 0]) ? 6 : piv;
+        tmp = J[0]; J[0] = J[piv * 7 + 0]; J[piv * 7 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 7 + 1]; J[piv * 7 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 7 + 2]; J[piv * 7 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 7 + 3]; J[piv * 7 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[5]; J[5] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[6]; J[6] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[7] * qd[0];
+        J[8] -= l * J[1];
+        J[9] -= l * J[2];
+        J[10] -= l * J[3];
+        J[11] -= l * J[4];
+        J[12] -= l * J[5];
+        J[13] -= l * J[6];
+        r[1] -= l * r[0];
+        l = J[14] * qd[0];
+        J[15] -= l * J[1];
+        J[16] -= l * J[2];
+        J[17] -= l * J[3];
+        J[18] -= l * J[4];
+        J[19] -= l * J[5];
+        J[20] -= l * J[6];
+        r[2] -= l * r[0];
+        l = J[21] * qd[0];
+        J[22] -= l * J[1];
+        J[23] -= l * J[2];
+        J[24] -= l * J[3];
+        J[25] -= l * J[4];
+        J[26] -= l * J[5];
+        J[27] -= l * J[6];
+        r[3] -= l * r[0];
+        l = J[28] * qd[0];
+        J[29] -= l * J[1];
+        J[30] -= l * J[2];
+        J[31] -= l * J[3];
+        J[32] -= l * J[4];
+        J[33] -= l * J[5];
+        J[34] -= l * J[6];
+        r[4] -= l * r[0];
+        l = J[35] * qd[0];
+        J[36] -= l * J[1];
+        J[37] -= l * J[2];
+        J[38] -= l * J[3];
+        J[39] -= l * J[4];
+        J[40] -= l * J[5];
+        J[41] -= l * J[6];
+        r[5] -= l * r[0];
+        l = J[42] * qd[0];
+        J[43] -= l * J[1];
+        J[44] -= l * J[2];
+        J[45] -= l * J[3];
+        J[46] -= l * J[4];
+        J[47] -= l * J[5];
+        J[48] -= l * J[6];
+        r[6] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[15]) > fabs(J[piv * 7 + 1]) ? 2 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 7 + 1]) ? 3 : piv;
+        piv = fabs(J[29]) > fabs(J[piv * 7 + 1]) ? 4 : piv;
+        piv = fabs(J[36]) > fabs(J[piv * 7 + 1]) ? 5 : piv;
+        piv = fabs(J[43]) > fabs(J[piv * 7 + 1]) ? 6 : piv;
+        tmp = J[8]; J[8] = J[piv * 7 + 1]; J[piv * 7 + 1] = tmp;
+        tmp = J[9]; J[9] = J[piv * 7 + 2]; J[piv * 7 + 2] = tmp;
+        tmp = J[10]; J[10] = J[piv * 7 + 3]; J[piv * 7 + 3] = tmp;
+        tmp = J[11]; J[11] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[12]; J[12] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[13]; J[13] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[8] != 0 ? J[8] : 1e-300);
+        l = J[15] * qd[1];
+        J[16] -= l * J[9];
+        J[17] -= l * J[10];
+        J[18] -= l * J[11];
+        J[19] -= l * J[12];
+        J[20] -= l * J[13];
+        r[2] -= l * r[1];
+        l = J[22] * qd[1];
+        J[23] -= l * J[9];
+        J[24] -= l * J[10];
+        J[25] -= l * J[11];
+        J[26] -= l * J[12];
+        J[27] -= l * J[13];
+        r[3] -= l * r[1];
+        l = J[29] * qd[1];
+        J[30] -= l * J[9];
+        J[31] -= l * J[10];
+        J[32] -= l * J[11];
+        J[33] -= l * J[12];
+        J[34] -= l * J[13];
+        r[4] -= l * r[1];
+        l = J[36] * qd[1];
+        J[37] -= l * J[9];
+        J[38] -= l * J[10];
+        J[39] -= l * J[11];
+        J[40] -= l * J[12];
+        J[41] -= l * J[13];
+        r[5] -= l * r[1];
+        l = J[43] * qd[1];
+        J[44] -= l * J[9];
+        J[45] -= l * J[10];
+        J[46] -= l * J[11];
+        J[47] -= l * J[12];
+        J[48] -= l * J[13];
+        r[6] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[23]) > fabs(J[piv * 7 + 2]) ? 3 : piv;
+        piv = fabs(J[30]) > fabs(J[piv * 7 + 2]) ? 4 : piv;
+        piv = fabs(J[37]) > fabs(J[piv * 7 + 2]) ? 5 : piv;
+        piv = fabs(J[44]) > fabs(J[piv * 7 + 2]) ? 6 : piv;
+        tmp = J[16]; J[16] = J[piv * 7 + 2]; J[piv * 7 + 2] = tmp;
+        tmp = J[17]; J[17] = J[piv * 7 + 3]; J[piv * 7 + 3] = tmp;
+        tmp = J[18]; J[18] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[19]; J[19] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[20]; J[20] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[16] != 0 ? J[16] : 1e-300);
+        l = J[23] * qd[2];
+        J[24] -= l * J[17];
+        J[25] -= l * J[18];
+        J[26] -= l * J[19];
+        J[27] -= l * J[20];
+        r[3] -= l * r[2];
+        l = J[30] * qd[2];
+        J[31] -= l * J[17];
+        J[32] -= l * J[18];
+        J[33] -= l * J[19];
+        J[34] -= l * J[20];
+        r[4] -= l * r[2];
+        l = J[37] * qd[2];
+        J[38] -= l * J[17];
+        J[39] -= l * J[18];
+        J[40] -= l * J[19];
+        J[41] -= l * J[20];
+        r[5] -= l * r[2];
+        l = J[44] * qd[2];
+        J[45] -= l * J[17];
+        J[46] -= l * J[18];
+        J[47] -= l * J[19];
+        J[48] -= l * J[20];
+        r[6] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[31]) > fabs(J[piv * 7 + 3]) ? 4 : piv;
+        piv = fabs(J[38]) > fabs(J[piv * 7 + 3]) ? 5 : piv;
+        piv = fabs(J[45]) > fabs(J[piv * 7 + 3]) ? 6 : piv;
+        tmp = J[24]; J[24] = J[piv * 7 + 3]; J[piv * 7 + 3] = tmp;
+        tmp = J[25]; J[25] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[26]; J[26] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[27]; J[27] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        l = J[31] * qd[3];
+        J[32] -= l * J[25];
+        J[33] -= l * J[26];
+        J[34] -= l * J[27];
+        r[4] -= l * r[3];
+        l = J[38] * qd[3];
+        J[39] -= l * J[25];
+        J[40] -= l * J[26];
+        J[41] -= l * J[27];
+        r[5] -= l * r[3];
+        l = J[45] * qd[3];
+        J[46] -= l * J[25];
+        J[47] -= l * J[26];
+        J[48] -= l * J[27];
+        r[6] -= l * r[3];
+        piv = 4;
+        piv = fabs(J[39]) > fabs(J[piv * 7 + 4]) ? 5 : piv;
+        piv = fabs(J[46]) > fabs(J[piv * 7 + 4]) ? 6 : piv;
+        tmp = J[32]; J[32] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[33]; J[33] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[34]; J[34] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[4]; r[4] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[4] = 1.0 / (J[32] != 0 ? J[32] : 1e-300);
+        l = J[39] * qd[4];
+        J[40] -= l * J[33];
+        J[41] -= l * J[34];
+        r[5] -= l * r[4];
+        l = J[46] * qd[4];
+        J[47] -= l * J[33];
+        J[48] -= l * J[34];
+        r[6] -= l * r[4];
+        piv = 5;
+        piv = fabs(J[47]) > fabs(J[piv * 7 + 5]) ? 6 : piv;
+        tmp = J[40]; J[40] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[41]; J[41] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[5]; r[5] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[5] = 1.0 / (J[40] != 0 ? J[40] : 1e-300);
+        l = J[47] * qd[5];
+        J[48] -= l * J[41];
+        r[6] -= l * r[5];
+        piv = 6;
+        qd[6] = 1.0 / (J[48] != 0 ? J[48] : 1e-300);
+        dz[6] = (r[6]) * qd[6];
+        dz[5] = (r[5] - J[41] * dz[6]) * qd[5];
+        dz[4] = (r[4] - J[33] * dz[5] - J[34] * dz[6]) * qd[4];
+        dz[3] = (r[3] - J[25] * dz[4] - J[26] * dz[5] - J[27] * dz[6]) * qd[3];
+        dz[2] = (r[2] - J[17] * dz[3] - J[18] * dz[4] - J[19] * dz[5] - J[20] * dz[6]) * qd[2];
+        dz[1] = (r[1] - J[9] * dz[2] - J[10] * dz[3] - J[11] * dz[4] - J[12] * dz[5] - J[13] * dz[6]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4] - J[5] * dz[5] - J[6] * dz[6]) * qd[0];
+        }
             w->ca_s -= dz[0];
             w->cb_s -= dz[1];
             w->ce_s -= dz[2];
@@ -510,47 +668,37 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t566 = ((double)(d->cb_locked > 0.5));
-    const double t1275 = (d->rel_9 ? w->cb_F : 0.0);
-    const double t1280 = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-    const double t2561 = (t566 ? w->cb_s : d->cb_dir*(t1275*(p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t1280*q->q_25)))));
-    const double t480 = ((double)(d->ca_locked > 0.5));
-    const double t1261 = (d->rel_11 ? w->ca_F : 0.0);
-    const double t1266 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-    const double t2569 = (t480 ? w->ca_s : d->ca_dir*(t1261*(p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t1266*q->q_26)))));
-    const double t644 = ((double)(d->ce_locked > 0.5));
-    const double t1289 = (d->rel_13 ? w->ce_F : 0.0);
-    const double t1294 = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-    const double t2577 = (t644 ? w->ce_s : d->ce_dir*(t1289*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t1294*q->q_27)))));
-    const double t2578 = w->tc_turbine_tau + t2577;
-    const double t2590 = -(q->q_21*(-(t2561 + (t2569 - (p->p1_S*(-t2578)/p->p1_R - t2578)))/p->car1_J))/q->q_28;
-    w->der_turbine_b_w = t2590;  /* models/lib/driveline.spool:41 */
-    const double t1748 = w->der_out_a_w/p->fd_r;
-    w->der_fd_b_w = t1748;  /* models/lib/driveline.spool:29 */
+    const double t_253878 = ((double)(d->cb_locked > 0.5));
+    const double t_d5cbec = (t_253878 ? w->cb_s : d->cb_dir*((d->rel_9 ? w->cb_F : 0.0)*(p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu)*q->q_25)))));
+    const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+    const double t_043995 = (t_c1e0fe ? w->ca_s : d->ca_dir*((d->rel_11 ? w->ca_F : 0.0)*(p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu)*q->q_26)))));
+    const double t_e528ae = ((double)(d->ce_locked > 0.5));
+    const double t_a53c34 = (t_e528ae ? w->ce_s : d->ce_dir*((d->rel_13 ? w->ce_F : 0.0)*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu)*q->q_27)))));
+    const double t_4bbd14 = w->tc_turbine_tau + t_a53c34;
+    const double t_8c0083 = -(q->q_21*(-(t_d5cbec + (t_043995 - (p->p1_S*(-t_4bbd14)/p->p1_R - t_4bbd14)))/p->car1_J))/q->q_28;
+    w->der_turbine_b_w = t_8c0083;  /* models/lib/driveline.spool:41 */
+    const double t_5dac79 = w->der_out_a_w/p->fd_r;
+    w->der_fd_b_w = t_5dac79;  /* models/lib/driveline.spool:29 */
     w->der_veh_v = w->der_fd_b_w/q->q_17;  /* models/lib/powertrain.spool:110 */
-    const double t726 = ((double)(d->bc_locked > 0.5));
-    const double t1303 = (d->rel_15 ? w->bc_F : 0.0);
-    const double t1308 = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
-    const double t2611 = (t726 ? w->bc_s : d->bc_dir*(t1303*(p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t1308*q->q_29))))) + (p->sunl_J*w->der_sunl_a_w - t2561);
-    const double t2614 = q->rav_ps_R*(-t2611)/q->rav_ps_S;
-    const double t1474 = p->out_J*w->der_out_a_w;
-    w->rav_pd_ring_tau = -(t2614 + (t1474 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_17/p->fd_r)));  /* models/lib/ravigneaux.spool:48 */
-    w->suns_a_tau = -(-(q->rav_pd_S*w->rav_pd_ring_tau)/q->rav_pd_R - t2569);  /* models/at6.spool:83 */
+    const double t_125253 = ((double)(d->bc_locked > 0.5));
+    const double t_f28ceb = (t_125253 ? w->bc_s : d->bc_dir*((d->rel_15 ? w->bc_F : 0.0)*(p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu)*q->q_29))))) + (p->sunl_J*w->der_sunl_a_w - t_d5cbec);
+    const double t_63d707 = q->rav_ps_R*(-t_f28ceb)/q->rav_ps_S;
+    const double t_c7d4b4 = p->out_J*w->der_out_a_w;
+    w->rav_pd_ring_tau = -(t_63d707 + (t_c7d4b4 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_17/p->fd_r)));  /* models/lib/ravigneaux.spool:48 */
+    w->suns_a_tau = -(-(q->rav_pd_S*w->rav_pd_ring_tau)/q->rav_pd_R - t_043995);  /* models/at6.spool:83 */
     w->der_suns_w = w->suns_a_tau/p->suns_J;  /* models/lib/driveline.spool:21 */
     w->der_turbine_w = w->der_turbine_b_w;  /* models/lib/driveline.spool:20 */
     w->der_sunl_w = w->der_sunl_a_w;  /* models/lib/driveline.spool:19 */
-    const double t804 = ((double)(d->bd_locked > 0.5));
-    const double t1317 = (d->rel_17 ? w->bd_F : 0.0);
-    const double t1322 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
-    const double t2641 = (t804 ? w->bd_s : d->bd_dir*(t1317*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - t1322*q->q_30)))));
-    w->bd_a_tau = t2641;  /* models/lib/clutch_wet.spool:49 */
-    const double t2609 = (t726 ? w->bc_s : d->bc_dir*(t1303*(p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t1308*q->q_29)))));
-    w->bc_a_tau = t2609;  /* models/lib/clutch_wet.spool:49 */
-    w->ce_a_tau = t2577;  /* models/lib/clutch_wet.spool:49 */
-    w->cb_a_tau = t2561;  /* models/lib/clutch_wet.spool:49 */
-    w->ca_a_tau = t2569;  /* models/lib/clutch_wet.spool:49 */
+    const double t_c524cd = ((double)(d->bd_locked > 0.5));
+    const double t_704fd1 = (t_c524cd ? w->bd_s : d->bd_dir*((d->rel_17 ? w->bd_F : 0.0)*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu)*q->q_30)))));
+    w->bd_a_tau = t_704fd1;  /* models/lib/clutch_wet.spool:49 */
+    const double t_9014ad = (t_125253 ? w->bc_s : d->bc_dir*((d->rel_15 ? w->bc_F : 0.0)*(p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu)*q->q_29)))));
+    w->bc_a_tau = t_9014ad;  /* models/lib/clutch_wet.spool:49 */
+    w->ce_a_tau = t_a53c34;  /* models/lib/clutch_wet.spool:49 */
+    w->cb_a_tau = t_d5cbec;  /* models/lib/clutch_wet.spool:49 */
+    w->ca_a_tau = t_043995;  /* models/lib/clutch_wet.spool:49 */
     w->sch_gear = d->sch_g;  /* models/lib/shift6.spool:46 */
-    w->g = (q->q_34 ? p->gear_fixed : w->sch_gear);  /* models/at6.spool:97 */
+    w->g = (q->q_43 ? p->gear_fixed : w->sch_gear);  /* models/at6.spool:97 */
     w->aa_p_ref = p->p_line*(d->rel_19 ? 1.0 : 0.0);  /* models/at6.spool:98 */
     w->ab_p_ref = p->p_line*((d->rel_20 && d->rel_21) ? 1.0 : ((d->rel_22 && d->rel_23) ? 1.0 : 0.0));  /* models/at6.spool:99 */
     w->ae_p_ref = p->p_line*(d->rel_24 ? 1.0 : 0.0);  /* models/at6.spool:100 */
@@ -558,11 +706,16 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
     w->ad_p_ref = p->p_line*(d->rel_28 ? 1.0 : 0.0);  /* models/at6.spool:102 */
     w->eng_T_f = x->eng_w*p->eng_c_f1 + p->eng_c_f0;  /* models/lib/powertrain.spool:36 */
     w->der_eng_w = (w->eng_T_e - w->eng_T_f + w->eng_flange_tau)/p->eng_J;  /* models/lib/powertrain.spool:38 */
-    w->ca_cap = t1261*q->q_35;  /* models/lib/clutch_wet.spool:46 */
-    w->cb_cap = t1275*q->q_36;  /* models/lib/clutch_wet.spool:46 */
-    w->ce_cap = t1289*q->q_37;  /* models/lib/clutch_wet.spool:46 */
-    w->bc_cap = t1303*q->q_38;  /* models/lib/clutch_wet.spool:46 */
-    w->bd_cap = t1317*q->q_39;  /* models/lib/clutch_wet.spool:46 */
+    const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
+    w->ca_cap = t_8d9d1c*q->q_44;  /* models/lib/clutch_wet.spool:46 */
+    const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
+    w->cb_cap = t_a6a4e6*q->q_45;  /* models/lib/clutch_wet.spool:46 */
+    const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
+    w->ce_cap = t_934ee0*q->q_46;  /* models/lib/clutch_wet.spool:46 */
+    const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
+    w->bc_cap = t_be725a*q->q_47;  /* models/lib/clutch_wet.spool:46 */
+    const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
+    w->bd_cap = t_d70a16*q->q_48;  /* models/lib/clutch_wet.spool:46 */
     w->der_aa_p = (w->aa_p_ref - x->aa_p)/p->aa_T_p;  /* models/lib/clutch_wet.spool:97 */
     w->der_ab_p = (w->ab_p_ref - x->ab_p)/p->ab_T_p;  /* models/lib/clutch_wet.spool:97 */
     w->der_ae_p = (w->ae_p_ref - x->ae_p)/p->ae_T_p;  /* models/lib/clutch_wet.spool:97 */
@@ -590,8 +743,8 @@ static void AT6_solve(double t, const AT6_state *x, const AT6_discrete *d, AT6_w
     w->lk_E = d->ce_locked;  /* models/at6.spool:121 */
     w->lk_C = d->bc_locked;  /* models/at6.spool:122 */
     w->lk_D = d->bd_locked;  /* models/at6.spool:123 */
-    const double t46 = x->eng_w*p->eng_c_f1 + p->eng_c_f0;
-    w->P_engine = x->eng_w*(w->eng_T_e - t46);  /* models/at6.spool:130 */
+    const double t_24ea29 = x->eng_w*p->eng_c_f1 + p->eng_c_f0;
+    w->P_engine = x->eng_w*(w->eng_T_e - t_24ea29);  /* models/at6.spool:130 */
     w->P_converter = x->eng_w*(-w->eng_flange_tau) - x->turbine_w*(-w->tc_turbine_tau);  /* models/at6.spool:131 */
     w->p1_sun_w = 0.0;  /* models/lib/driveline.spool:49 */
     w->car1_w = w->car1_a_w;  /* models/lib/driveline.spool:19 */
@@ -601,56 +754,51 @@ static void AT6_solve(double t, const AT6_state *x, const AT6_discrete *d, AT6_w
     w->car1_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->car2_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->suns_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
-    const double t726 = ((double)(d->bc_locked > 0.5));
-    const double t1303 = (d->rel_15 ? w->bc_F : 0.0);
-    const double t1308 = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
-    const double t2609 = (t726 ? w->bc_s : d->bc_dir*(t1303*(p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t1308*q->q_29)))));
-    const double t566 = ((double)(d->cb_locked > 0.5));
-    const double t1275 = (d->rel_9 ? w->cb_F : 0.0);
-    const double t1280 = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-    const double t2561 = (t566 ? w->cb_s : d->cb_dir*(t1275*(p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t1280*q->q_25)))));
-    const double t2611 = t2609 + (p->sunl_J*w->der_sunl_a_w - t2561);
-    const double t2614 = q->rav_ps_R*(-t2611)/q->rav_ps_S;
-    const double t2643 = -(t2614 - t2611);
-    const double t1530 = -(q->rav_pd_S*w->rav_pd_ring_tau)/q->rav_pd_R;
-    w->rav_carrier_tau = t2643 - (w->rav_pd_ring_tau + t1530);  /* models/lib/ravigneaux.spool:47 */
-    const double t804 = ((double)(d->bd_locked > 0.5));
-    const double t1317 = (d->rel_17 ? w->bd_F : 0.0);
-    const double t1322 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
-    const double t2641 = (t804 ? w->bd_s : d->bd_dir*(t1317*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - t1322*q->q_30)))));
-    const double t644 = ((double)(d->ce_locked > 0.5));
-    const double t1289 = (d->rel_13 ? w->ce_F : 0.0);
-    const double t1294 = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-    const double t2577 = (t644 ? w->ce_s : d->ce_dir*(t1289*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t1294*q->q_27)))));
-    w->car2_a_tau = -(t2641 + (w->rav_carrier_tau - t2577));  /* models/at6.spool:85 */
-    const double t2612 = -t2611;
-    w->rav_sun_l_tau = t2612;  /* models/at6.spool:84 */
-    const double t480 = ((double)(d->ca_locked > 0.5));
-    const double t1261 = (d->rel_11 ? w->ca_F : 0.0);
-    const double t1266 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-    const double t2569 = (t480 ? w->ca_s : d->ca_dir*(t1261*(p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t1266*q->q_26)))));
-    const double t2939 = w->tc_turbine_tau + p->turbine_J*w->der_turbine_b_w + t2577;
-    w->car1_a_tau = -(t2561 + (t2569 - (p->p1_S*(-t2939)/p->p1_R - t2939)));  /* models/at6.spool:82 */
-    const double t2940 = -t2939;
-    w->p1_ring_tau = t2940;  /* models/at6.spool:80 */
-    const double t2928 = -(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_17;
-    w->fd_b_tau = t2928;  /* models/lib/powertrain.spool:111 */
+    const double t_125253 = ((double)(d->bc_locked > 0.5));
+    const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
+    const double t_9014ad = (t_125253 ? w->bc_s : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu)*q->q_29)))));
+    const double t_253878 = ((double)(d->cb_locked > 0.5));
+    const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
+    const double t_d5cbec = (t_253878 ? w->cb_s : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu)*q->q_25)))));
+    const double t_f28ceb = t_9014ad + (p->sunl_J*w->der_sunl_a_w - t_d5cbec);
+    const double t_63d707 = q->rav_ps_R*(-t_f28ceb)/q->rav_ps_S;
+    const double t_db3712 = -(t_63d707 - t_f28ceb);
+    const double t_85240d = -(q->rav_pd_S*w->rav_pd_ring_tau)/q->rav_pd_R;
+    w->rav_carrier_tau = t_db3712 - (w->rav_pd_ring_tau + t_85240d);  /* models/lib/ravigneaux.spool:47 */
+    const double t_c524cd = ((double)(d->bd_locked > 0.5));
+    const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
+    const double t_704fd1 = (t_c524cd ? w->bd_s : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu)*q->q_30)))));
+    const double t_e528ae = ((double)(d->ce_locked > 0.5));
+    const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
+    const double t_a53c34 = (t_e528ae ? w->ce_s : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu)*q->q_27)))));
+    w->car2_a_tau = -(t_704fd1 + (w->rav_carrier_tau - t_a53c34));  /* models/at6.spool:85 */
+    const double t_628a7a = -t_f28ceb;
+    w->rav_sun_l_tau = t_628a7a;  /* models/at6.spool:84 */
+    const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+    const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
+    const double t_043995 = (t_c1e0fe ? w->ca_s : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu)*q->q_26)))));
+    const double t_890bb6 = w->tc_turbine_tau + p->turbine_J*w->der_turbine_b_w + t_a53c34;
+    w->car1_a_tau = -(t_d5cbec + (t_043995 - (p->p1_S*(-t_890bb6)/p->p1_R - t_890bb6)));  /* models/at6.spool:82 */
+    const double t_ce136b = -t_890bb6;
+    w->p1_ring_tau = t_ce136b;  /* models/at6.spool:80 */
+    const double t_828240 = -(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_17;
+    w->fd_b_tau = t_828240;  /* models/lib/powertrain.spool:111 */
     w->out_b_tau = w->fd_b_tau/p->fd_r;  /* models/lib/driveline.spool:30 */
-    const double t1535 = w->rav_pd_ring_tau + t1530;
-    w->rav_pd_carrier_tau = -t1535;  /* models/lib/ravigneaux.spool:25 */
-    w->rav_sun_s_tau = t1530;  /* models/lib/ravigneaux.spool:24 */
+    const double t_77b28f = w->rav_pd_ring_tau + t_85240d;
+    w->rav_pd_carrier_tau = -t_77b28f;  /* models/lib/ravigneaux.spool:25 */
+    w->rav_sun_s_tau = t_85240d;  /* models/lib/ravigneaux.spool:24 */
     w->rav_ps_carrier_tau = -(w->rav_sun_l_tau + q->rav_ps_R*w->rav_sun_l_tau/q->rav_ps_S);  /* models/lib/driveline.spool:43 */
-    const double t1521 = q->rav_ps_R*w->rav_sun_l_tau/q->rav_ps_S;
-    w->rav_ps_ring_tau = t1521;  /* models/lib/driveline.spool:42 */
+    const double t_199d68 = q->rav_ps_R*w->rav_sun_l_tau/q->rav_ps_S;
+    w->rav_ps_ring_tau = t_199d68;  /* models/lib/driveline.spool:42 */
     w->p1_carrier_tau = -(w->p1_ring_tau + p->p1_S*w->p1_ring_tau/p->p1_R);  /* models/lib/driveline.spool:43 */
-    const double t1512 = p->p1_S*w->p1_ring_tau/p->p1_R;
-    w->p1_sun_tau = t1512;  /* models/lib/driveline.spool:42 */
-    const double t1474 = p->out_J*w->der_out_a_w;
-    w->out_a_tau = t1474 - w->out_b_tau;  /* models/lib/driveline.spool:21 */
+    const double t_236d32 = p->p1_S*w->p1_ring_tau/p->p1_R;
+    w->p1_sun_tau = t_236d32;  /* models/lib/driveline.spool:42 */
+    const double t_c7d4b4 = p->out_J*w->der_out_a_w;
+    w->out_a_tau = t_c7d4b4 - w->out_b_tau;  /* models/lib/driveline.spool:21 */
     w->der_car2_w = w->car2_a_tau/p->car2_J;  /* models/lib/driveline.spool:21 */
     w->der_car1_w = w->car1_a_tau/p->car1_J;  /* models/lib/driveline.spool:21 */
-    const double t1483 = w->tc_turbine_tau + p->turbine_J*w->der_turbine_b_w;
-    w->turbine_b_tau = t1483;  /* models/lib/driveline.spool:21 */
+    const double t_95d013 = w->tc_turbine_tau + p->turbine_J*w->der_turbine_b_w;
+    w->turbine_b_tau = t_95d013;  /* models/lib/driveline.spool:21 */
     w->der_bd_w_rel = w->der_car2_w;  /* models/lib/clutch_wet.spool:47 */
     w->der_bc_w_rel = w->der_sunl_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->der_ce_w_rel = w->der_turbine_b_w - w->der_car2_w;  /* models/lib/clutch_wet.spool:47 */
@@ -681,232 +829,232 @@ static int AT6_held_update(double t, const AT6_state *x, AT6_discrete *d, AT6_wo
     int changed = 0;
     double c;
     (void)t; (void)x; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t1252 = ((double)(w->eng_flange_w > p->tc_w_min));
-    c = t1252;
+    const double t_0a0a63 = ((double)(w->eng_flange_w > p->tc_w_min));
+    c = t_0a0a63;
     if (d->rel_0 != c) {
         d->rel_0 = c;
         changed = 1;
         if (flip)
             flip[18] = 1;
     }
-    const double t2536 = ((double)(w->tc_sr <= q->q_18));
-    c = t2536;
+    const double t_ecd942 = ((double)(w->tc_sr <= q->q_18));
+    c = t_ecd942;
     if (d->rel_1 != c) {
         d->rel_1 = c;
         changed = 1;
         if (flip)
             flip[19] = 1;
     }
-    const double t2538 = ((double)(w->tc_sr >= q->q_19));
-    c = t2538;
+    const double t_4b1a46 = ((double)(w->tc_sr >= q->q_19));
+    c = t_4b1a46;
     if (d->rel_2 != c) {
         d->rel_2 = c;
         changed = 1;
         if (flip)
             flip[20] = 1;
     }
-    const double t1330 = ((double)(x->aa_p*p->aa_A - p->aa_F_spring > 0.0));
-    c = t1330;
+    const double t_606c27 = ((double)(x->aa_p*p->aa_A - p->aa_F_spring > 0.0));
+    c = t_606c27;
     if (d->rel_3 != c) {
         d->rel_3 = c;
         changed = 1;
         if (flip)
             flip[21] = 1;
     }
-    const double t1332 = ((double)(x->ab_p*p->ab_A - p->ab_F_spring > 0.0));
-    c = t1332;
+    const double t_b6c150 = ((double)(x->ab_p*p->ab_A - p->ab_F_spring > 0.0));
+    c = t_b6c150;
     if (d->rel_4 != c) {
         d->rel_4 = c;
         changed = 1;
         if (flip)
             flip[22] = 1;
     }
-    const double t1334 = ((double)(x->ae_p*p->ae_A - p->ae_F_spring > 0.0));
-    c = t1334;
+    const double t_300239 = ((double)(x->ae_p*p->ae_A - p->ae_F_spring > 0.0));
+    c = t_300239;
     if (d->rel_5 != c) {
         d->rel_5 = c;
         changed = 1;
         if (flip)
             flip[23] = 1;
     }
-    const double t1336 = ((double)(x->ac_p*p->ac_A - p->ac_F_spring > 0.0));
-    c = t1336;
+    const double t_898273 = ((double)(x->ac_p*p->ac_A - p->ac_F_spring > 0.0));
+    c = t_898273;
     if (d->rel_6 != c) {
         d->rel_6 = c;
         changed = 1;
         if (flip)
             flip[24] = 1;
     }
-    const double t1338 = ((double)(x->ad_p*p->ad_A - p->ad_F_spring > 0.0));
-    c = t1338;
+    const double t_6362c5 = ((double)(x->ad_p*p->ad_A - p->ad_F_spring > 0.0));
+    c = t_6362c5;
     if (d->rel_7 != c) {
         d->rel_7 = c;
         changed = 1;
         if (flip)
             flip[25] = 1;
     }
-    const double t1256 = ((double)(w->veh_v < 0.0));
-    c = t1256;
+    const double t_d363d5 = ((double)(w->veh_v < 0.0));
+    c = t_d363d5;
     if (d->rel_8 != c) {
         d->rel_8 = c;
         changed = 1;
         if (flip)
             flip[26] = 1;
     }
-    const double t1274 = ((double)(w->cb_F > 0.0));
-    c = t1274;
+    const double t_f24147 = ((double)(w->cb_F > 0.0));
+    c = t_f24147;
     if (d->rel_9 != c) {
         d->rel_9 = c;
         changed = 1;
         if (flip)
             flip[27] = 1;
     }
-    const double t612 = ((double)(w->cb_w_rel < 0.0));
-    c = t612;
+    const double t_6f32f8 = ((double)(w->cb_w_rel < 0.0));
+    c = t_6f32f8;
     if (d->rel_10 != c) {
         d->rel_10 = c;
         changed = 1;
         if (flip)
             flip[28] = 1;
     }
-    const double t1260 = ((double)(w->ca_F > 0.0));
-    c = t1260;
+    const double t_63e44b = ((double)(w->ca_F > 0.0));
+    c = t_63e44b;
     if (d->rel_11 != c) {
         d->rel_11 = c;
         changed = 1;
         if (flip)
             flip[29] = 1;
     }
-    const double t527 = ((double)(w->ca_w_rel < 0.0));
-    c = t527;
+    const double t_fe953a = ((double)(w->ca_w_rel < 0.0));
+    c = t_fe953a;
     if (d->rel_12 != c) {
         d->rel_12 = c;
         changed = 1;
         if (flip)
             flip[30] = 1;
     }
-    const double t1288 = ((double)(w->ce_F > 0.0));
-    c = t1288;
+    const double t_8e4d2e = ((double)(w->ce_F > 0.0));
+    c = t_8e4d2e;
     if (d->rel_13 != c) {
         d->rel_13 = c;
         changed = 1;
         if (flip)
             flip[31] = 1;
     }
-    const double t690 = ((double)(w->ce_w_rel < 0.0));
-    c = t690;
+    const double t_462531 = ((double)(w->ce_w_rel < 0.0));
+    c = t_462531;
     if (d->rel_14 != c) {
         d->rel_14 = c;
         changed = 1;
         if (flip)
             flip[32] = 1;
     }
-    const double t1302 = ((double)(w->bc_F > 0.0));
-    c = t1302;
+    const double t_0808c9 = ((double)(w->bc_F > 0.0));
+    c = t_0808c9;
     if (d->rel_15 != c) {
         d->rel_15 = c;
         changed = 1;
         if (flip)
             flip[33] = 1;
     }
-    const double t772 = ((double)(w->bc_w_rel < 0.0));
-    c = t772;
+    const double t_7a436c = ((double)(w->bc_w_rel < 0.0));
+    c = t_7a436c;
     if (d->rel_16 != c) {
         d->rel_16 = c;
         changed = 1;
         if (flip)
             flip[34] = 1;
     }
-    const double t1316 = ((double)(w->bd_F > 0.0));
-    c = t1316;
+    const double t_49fbd0 = ((double)(w->bd_F > 0.0));
+    c = t_49fbd0;
     if (d->rel_17 != c) {
         d->rel_17 = c;
         changed = 1;
         if (flip)
             flip[35] = 1;
     }
-    const double t850 = ((double)(w->bd_w_rel < 0.0));
-    c = t850;
+    const double t_ca739f = ((double)(w->bd_w_rel < 0.0));
+    c = t_ca739f;
     if (d->rel_18 != c) {
         d->rel_18 = c;
         changed = 1;
         if (flip)
             flip[36] = 1;
     }
-    const double t127 = ((double)(w->g < 4.5));
-    c = t127;
+    const double t_c0b09e = ((double)(w->g < 4.5));
+    c = t_c0b09e;
     if (d->rel_19 != c) {
         d->rel_19 = c;
         changed = 1;
         if (flip)
             flip[37] = 1;
     }
-    const double t132 = ((double)(w->g > 2.5));
-    c = t132;
+    const double t_b05e37 = ((double)(w->g > 2.5));
+    c = t_b05e37;
     if (d->rel_20 != c) {
         d->rel_20 = c;
         changed = 1;
         if (flip)
             flip[38] = 1;
     }
-    const double t134 = ((double)(w->g < 3.5));
-    c = t134;
+    const double t_cec4da = ((double)(w->g < 3.5));
+    c = t_cec4da;
     if (d->rel_21 != c) {
         d->rel_21 = c;
         changed = 1;
         if (flip)
             flip[39] = 1;
     }
-    const double t136 = ((double)(w->g > 4.5));
-    c = t136;
+    const double t_41dae8 = ((double)(w->g > 4.5));
+    c = t_41dae8;
     if (d->rel_22 != c) {
         d->rel_22 = c;
         changed = 1;
         if (flip)
             flip[40] = 1;
     }
-    const double t138 = ((double)(w->g < 5.5));
-    c = t138;
+    const double t_b89b11 = ((double)(w->g < 5.5));
+    c = t_b89b11;
     if (d->rel_23 != c) {
         d->rel_23 = c;
         changed = 1;
         if (flip)
             flip[41] = 1;
     }
-    const double t144 = ((double)(w->g > 3.5));
-    c = t144;
+    const double t_d9f028 = ((double)(w->g > 3.5));
+    c = t_d9f028;
     if (d->rel_24 != c) {
         d->rel_24 = c;
         changed = 1;
         if (flip)
             flip[42] = 1;
     }
-    const double t149 = ((double)(w->g > 1.5));
-    c = t149;
+    const double t_b94d2d = ((double)(w->g > 1.5));
+    c = t_b94d2d;
     if (d->rel_25 != c) {
         d->rel_25 = c;
         changed = 1;
         if (flip)
             flip[43] = 1;
     }
-    const double t150 = ((double)(w->g < 2.5));
-    c = t150;
+    const double t_86fabd = ((double)(w->g < 2.5));
+    c = t_86fabd;
     if (d->rel_26 != c) {
         d->rel_26 = c;
         changed = 1;
         if (flip)
             flip[44] = 1;
     }
-    const double t152 = ((double)(w->g > 5.5));
-    c = t152;
+    const double t_370df7 = ((double)(w->g > 5.5));
+    c = t_370df7;
     if (d->rel_27 != c) {
         d->rel_27 = c;
         changed = 1;
         if (flip)
             flip[45] = 1;
     }
-    const double t157 = ((double)(w->g < 1.5));
-    c = t157;
+    const double t_08a407 = ((double)(w->g < 1.5));
+    c = t_08a407;
     if (d->rel_28 != c) {
         d->rel_28 = c;
         changed = 1;
@@ -920,24 +1068,24 @@ static int AT6_held_update(double t, const AT6_state *x, AT6_discrete *d, AT6_wo
         if (flip)
             flip[47] = 1;
     }
-    const double t1377 = ((double)(x->eng_w > p->tc_w_min));
-    c = t1377;
+    const double t_53e42e = ((double)(x->eng_w > p->tc_w_min));
+    c = t_53e42e;
     if (d->rel_30 != c) {
         d->rel_30 = c;
         changed = 1;
         if (flip)
             flip[48] = 1;
     }
-    const double t1379 = x->turbine_w/(t1377 ? x->eng_w : p->tc_w_min);
-    c = ((double)(t1379 >= q->q_19));
+    const double t_57530f = x->turbine_w/(t_53e42e ? x->eng_w : p->tc_w_min);
+    c = ((double)(t_57530f >= q->q_19));
     if (d->rel_31 != c) {
         d->rel_31 = c;
         changed = 1;
         if (flip)
             flip[49] = 1;
     }
-    const double t1333 = (t1332 ? x->ab_p*p->ab_A - p->ab_F_spring : 0.0);
-    c = ((double)(t1333 > 0.0));
+    const double t_c3c4ff = (t_b6c150 ? x->ab_p*p->ab_A - p->ab_F_spring : 0.0);
+    c = ((double)(t_c3c4ff > 0.0));
     if (d->rel_32 != c) {
         d->rel_32 = c;
         changed = 1;
@@ -951,24 +1099,24 @@ static int AT6_held_update(double t, const AT6_state *x, AT6_discrete *d, AT6_wo
         if (flip)
             flip[51] = 1;
     }
-    const double t1331 = (t1330 ? x->aa_p*p->aa_A - p->aa_F_spring : 0.0);
-    c = ((double)(t1331 > 0.0));
+    const double t_3d05c9 = (t_606c27 ? x->aa_p*p->aa_A - p->aa_F_spring : 0.0);
+    c = ((double)(t_3d05c9 > 0.0));
     if (d->rel_34 != c) {
         d->rel_34 = c;
         changed = 1;
         if (flip)
             flip[52] = 1;
     }
-    const double t2972 = x->turbine_w*p->p1_R/q->q_21;
-    c = ((double)(t2972 - x->suns_w < 0.0));
+    const double t_462590 = x->turbine_w*p->p1_R/q->q_21;
+    c = ((double)(t_462590 - x->suns_w < 0.0));
     if (d->rel_35 != c) {
         d->rel_35 = c;
         changed = 1;
         if (flip)
             flip[53] = 1;
     }
-    const double t1335 = (t1334 ? x->ae_p*p->ae_A - p->ae_F_spring : 0.0);
-    c = ((double)(t1335 > 0.0));
+    const double t_234805 = (t_300239 ? x->ae_p*p->ae_A - p->ae_F_spring : 0.0);
+    c = ((double)(t_234805 > 0.0));
     if (d->rel_36 != c) {
         d->rel_36 = c;
         changed = 1;
@@ -982,17 +1130,17 @@ static int AT6_held_update(double t, const AT6_state *x, AT6_discrete *d, AT6_wo
         if (flip)
             flip[55] = 1;
     }
-    const double t1355 = x->sunl_w*q->rav_ps_S;
-    const double t3001 = -(q->rav_pd_R*(-t1355/q->rav_ps_R) - x->suns_w*q->rav_pd_S)/q->q_15;
-    c = ((double)((q->q_16*t3001 - t1355)/q->rav_ps_R/p->fd_r/q->q_17 < 0.0));
+    const double t_688115 = x->sunl_w*q->rav_ps_S;
+    const double t_a1414e = -(q->rav_pd_R*(-t_688115/q->rav_ps_R) - x->suns_w*q->rav_pd_S)/q->q_15;
+    c = ((double)((q->q_16*t_a1414e - t_688115)/q->rav_ps_R/p->fd_r/q->q_17 < 0.0));
     if (d->rel_38 != c) {
         d->rel_38 = c;
         changed = 1;
         if (flip)
             flip[56] = 1;
     }
-    const double t1337 = (t1336 ? x->ac_p*p->ac_A - p->ac_F_spring : 0.0);
-    c = ((double)(t1337 > 0.0));
+    const double t_a07001 = (t_898273 ? x->ac_p*p->ac_A - p->ac_F_spring : 0.0);
+    c = ((double)(t_a07001 > 0.0));
     if (d->rel_39 != c) {
         d->rel_39 = c;
         changed = 1;
@@ -1018,36 +1166,36 @@ void AT6_init(double t0, const AT6_inputs *u, const AT6_params *p, const AT6_der
     x->turbine_w = 0.0;  /* models/lib/driveline.spool:18 */
     x->suns_w = 0.0;  /* models/lib/driveline.spool:18 */
     x->sunl_w = 0.0;  /* models/lib/driveline.spool:18 */
-    const double t464 = ((q->gear0 < 4.5) ? 1.0 : 0.0);
-    d->ca_locked = t464;  /* models/lib/clutch_wet.spool:37 */
+    const double t_bfad7f = ((q->gear0 < 4.5) ? 1.0 : 0.0);
+    d->ca_locked = t_bfad7f;  /* models/lib/clutch_wet.spool:37 */
     d->ca_dir = p->ca_dir0;  /* models/lib/clutch_wet.spool:38 */
     d->ca_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
     d->ca_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
     d->ca_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
     d->ca_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
-    const double t551 = (((q->gear0 > 2.5) && (q->gear0 < 3.5)) ? 1.0 : (((q->gear0 > 4.5) && (q->gear0 < 5.5)) ? 1.0 : 0.0));
-    d->cb_locked = t551;  /* models/lib/clutch_wet.spool:37 */
+    const double t_edd2ed = (((q->gear0 > 2.5) && (q->gear0 < 3.5)) ? 1.0 : (((q->gear0 > 4.5) && (q->gear0 < 5.5)) ? 1.0 : 0.0));
+    d->cb_locked = t_edd2ed;  /* models/lib/clutch_wet.spool:37 */
     d->cb_dir = p->cb_dir0;  /* models/lib/clutch_wet.spool:38 */
     d->cb_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
     d->cb_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
     d->cb_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
     d->cb_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
-    const double t629 = ((q->gear0 > 3.5) ? 1.0 : 0.0);
-    d->ce_locked = t629;  /* models/lib/clutch_wet.spool:37 */
+    const double t_381cf4 = ((q->gear0 > 3.5) ? 1.0 : 0.0);
+    d->ce_locked = t_381cf4;  /* models/lib/clutch_wet.spool:37 */
     d->ce_dir = p->ce_dir0;  /* models/lib/clutch_wet.spool:38 */
     d->ce_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
     d->ce_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
     d->ce_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
     d->ce_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
-    const double t711 = (((q->gear0 > 1.5) && (q->gear0 < 2.5)) ? 1.0 : ((q->gear0 > 5.5) ? 1.0 : 0.0));
-    d->bc_locked = t711;  /* models/lib/clutch_wet.spool:37 */
+    const double t_af5538 = (((q->gear0 > 1.5) && (q->gear0 < 2.5)) ? 1.0 : ((q->gear0 > 5.5) ? 1.0 : 0.0));
+    d->bc_locked = t_af5538;  /* models/lib/clutch_wet.spool:37 */
     d->bc_dir = p->bc_dir0;  /* models/lib/clutch_wet.spool:38 */
     d->bc_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
     d->bc_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
     d->bc_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
     d->bc_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
-    const double t789 = ((q->gear0 < 1.5) ? 1.0 : 0.0);
-    d->bd_locked = t789;  /* models/lib/clutch_wet.spool:37 */
+    const double t_680039 = ((q->gear0 < 1.5) ? 1.0 : 0.0);
+    d->bd_locked = t_680039;  /* models/lib/clutch_wet.spool:37 */
     d->bd_dir = p->bd_dir0;  /* models/lib/clutch_wet.spool:38 */
     d->bd_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
     d->bd_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
@@ -1134,24 +1282,24 @@ void AT6_init(double t0, const AT6_inputs *u, const AT6_params *p, const AT6_der
     AT6_solve(t0, x, d, wk, u, p, q, w);
     d->when_pre_0 = (((d->ca_locked + w->ca_w_rel*d->ca_dir <= 0.0) && (t >= d->ca_t_released + p->ca_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_1 = (((w->ca_cap > p->ca_cap_min) && (d->ca_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t480 = ((double)(d->ca_locked > 0.5));
-    d->when_pre_2 = (((t480 && (t >= p->ca_t_check + d->ca_t_locked)) && (fabs(w->ca_a_tau) > w->ca_cap + (1.0 - d->ca_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+    d->when_pre_2 = (((t_c1e0fe && (t >= p->ca_t_check + d->ca_t_locked)) && (fabs(w->ca_a_tau) > w->ca_cap + (1.0 - d->ca_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_3 = (((d->cb_locked + w->cb_w_rel*d->cb_dir <= 0.0) && (t >= d->cb_t_released + p->cb_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_4 = (((w->cb_cap > p->cb_cap_min) && (d->cb_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t566 = ((double)(d->cb_locked > 0.5));
-    d->when_pre_5 = (((t566 && (t >= p->cb_t_check + d->cb_t_locked)) && (fabs(w->cb_a_tau) > w->cb_cap + (1.0 - d->cb_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_253878 = ((double)(d->cb_locked > 0.5));
+    d->when_pre_5 = (((t_253878 && (t >= p->cb_t_check + d->cb_t_locked)) && (fabs(w->cb_a_tau) > w->cb_cap + (1.0 - d->cb_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_6 = (((d->ce_locked + w->ce_w_rel*d->ce_dir <= 0.0) && (t >= d->ce_t_released + p->ce_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_7 = (((w->ce_cap > p->ce_cap_min) && (d->ce_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t644 = ((double)(d->ce_locked > 0.5));
-    d->when_pre_8 = (((t644 && (t >= p->ce_t_check + d->ce_t_locked)) && (fabs(w->ce_a_tau) > w->ce_cap + (1.0 - d->ce_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_e528ae = ((double)(d->ce_locked > 0.5));
+    d->when_pre_8 = (((t_e528ae && (t >= p->ce_t_check + d->ce_t_locked)) && (fabs(w->ce_a_tau) > w->ce_cap + (1.0 - d->ce_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_9 = (((d->bc_locked + w->bc_w_rel*d->bc_dir <= 0.0) && (t >= d->bc_t_released + p->bc_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_10 = (((w->bc_cap > p->bc_cap_min) && (d->bc_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t726 = ((double)(d->bc_locked > 0.5));
-    d->when_pre_11 = (((t726 && (t >= p->bc_t_check + d->bc_t_locked)) && (fabs(w->bc_a_tau) > w->bc_cap + (1.0 - d->bc_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_125253 = ((double)(d->bc_locked > 0.5));
+    d->when_pre_11 = (((t_125253 && (t >= p->bc_t_check + d->bc_t_locked)) && (fabs(w->bc_a_tau) > w->bc_cap + (1.0 - d->bc_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_12 = (((d->bd_locked + w->bd_w_rel*d->bd_dir <= 0.0) && (t >= d->bd_t_released + p->bd_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_13 = (((w->bd_cap > p->bd_cap_min) && (d->bd_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t804 = ((double)(d->bd_locked > 0.5));
-    d->when_pre_14 = (((t804 && (t >= p->bd_t_check + d->bd_t_locked)) && (fabs(w->bd_a_tau) > w->bd_cap + (1.0 - d->bd_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_c524cd = ((double)(d->bd_locked > 0.5));
+    d->when_pre_14 = (((t_c524cd && (t >= p->bd_t_check + d->bd_t_locked)) && (fabs(w->bd_a_tau) > w->bd_cap + (1.0 - d->bd_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     }
 }
 
@@ -1208,8 +1356,8 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     {
         double part[5];
         part[0] = q->q_16/q->rav_ps_R;
-        const double t3125 = -q->rav_ps_S/q->rav_ps_R;
-        part[1] = t3125;
+        const double t_9d00ea = -q->rav_ps_S/q->rav_ps_R;
+        part[1] = t_9d00ea;
         for (col = 0; col < 9; col++)
             sw[27 + col] = 0
                 + part[0] * sw[18 + col]
@@ -1231,8 +1379,8 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[2];
-        const double t1958 = 1.0/p->fd_r;
-        part[0] = t1958;
+        const double t_22be13 = 1.0/p->fd_r;
+        part[0] = t_22be13;
         for (col = 0; col < 9; col++)
             sw[54 + col] = 0
                 + part[0] * sw[45 + col];
@@ -1259,8 +1407,8 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[3];
-        const double t193 = w->eng_T_max - p->eng_T_idle;
-        part[0] = t193;
+        const double t_2b8926 = w->eng_T_max - p->eng_T_idle;
+        part[0] = t_2b8926;
         part[1] = w->eng_throttle;
         for (col = 0; col < 9; col++)
             sw[225 + col] = 0
@@ -1283,9 +1431,9 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[3];
-        const double t1253 = (d->rel_0 ? w->eng_flange_w : p->tc_w_min);
-        part[0] = 1.0/t1253;
-        part[1] = -(w->tc_turbine_w*(d->rel_0 ? 1.0 : 0.0)/(t1253*t1253));
+        const double t_78c263 = (d->rel_0 ? w->eng_flange_w : p->tc_w_min);
+        part[0] = 1.0/t_78c263;
+        part[1] = -(w->tc_turbine_w*(d->rel_0 ? 1.0 : 0.0)/(t_78c263*t_78c263));
         for (col = 0; col < 9; col++)
             sw[261 + col] = 0
                 + part[0] * sw[252 + col]
@@ -1293,29 +1441,29 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[6];
-        const double t234 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-        const double t240 = 3.0 - t234/p->tc_sr_blend;
-        const double t2540 = t234/q->q_20;
-        const double t2541 = (t2540*t2540);
-        part[0] = (d->rel_1 ? 0.0 : (d->rel_2 ? 0.0 : t240*(1.0/q->q_20*(2.0*t2540)) + t2541*(-(1.0/p->tc_sr_blend))));
+        const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+        const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
+        const double t_de3246 = t_a3de1b/q->q_20;
+        const double t_7382a8 = (t_de3246*t_de3246);
+        part[0] = (d->rel_1 ? 0.0 : (d->rel_2 ? 0.0 : t_a138e3*(1.0/q->q_20*(2.0*t_de3246)) + t_7382a8*(-(1.0/p->tc_sr_blend))));
         for (col = 0; col < 9; col++)
             sw[270 + col] = 0
                 + part[0] * sw[261 + col];
     }
     {
         double part[9];
-        const double t1088 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c);
-        const double t1079 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p);
-        part[0] = -(t1088 - t1079);
-        const double t1081 = w->eng_flange_w*p->tc_a_c;
-        const double t244 = 1.0 - w->tc_lam;
-        const double t1072 = w->eng_flange_w*p->tc_a_p;
-        part[1] = -(w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t1081 + t1081)) + t244*(w->tc_turbine_w*p->tc_b_p + (t1072 + t1072)));
-        const double t1083 = w->eng_flange_w*p->tc_b_c;
-        const double t1086 = w->tc_turbine_w*p->tc_c_c;
-        const double t1074 = w->eng_flange_w*p->tc_b_p;
-        const double t1077 = w->tc_turbine_w*p->tc_c_p;
-        part[2] = -(w->tc_lam*(t1083 + (t1086 + t1086)) + t244*(t1074 + (t1077 + t1077)));
+        const double t_941187 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c);
+        const double t_d70739 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p);
+        part[0] = -(t_941187 - t_d70739);
+        const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
+        const double t_3c8796 = 1.0 - w->tc_lam;
+        const double t_8b7bce = w->eng_flange_w*p->tc_a_p;
+        part[1] = -(w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t_cf0bd8 + t_cf0bd8)) + t_3c8796*(w->tc_turbine_w*p->tc_b_p + (t_8b7bce + t_8b7bce)));
+        const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
+        const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
+        const double t_0e0d4a = w->eng_flange_w*p->tc_b_p;
+        const double t_72431e = w->tc_turbine_w*p->tc_c_p;
+        part[2] = -(w->tc_lam*(t_ddfbc3 + (t_09a0b7 + t_09a0b7)) + t_3c8796*(t_0e0d4a + (t_72431e + t_72431e)));
         for (col = 0; col < 9; col++)
             sw[279 + col] = 0
                 + part[0] * sw[270 + col]
@@ -1324,20 +1472,20 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[9];
-        const double t1081 = w->eng_flange_w*p->tc_a_c;
-        const double t1083 = w->eng_flange_w*p->tc_b_c;
-        const double t1086 = w->tc_turbine_w*p->tc_c_c;
-        const double t1088 = w->eng_flange_w*t1081 + w->tc_turbine_w*t1083 + w->tc_turbine_w*t1086;
-        const double t1098 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t);
-        part[0] = -(t1088 - t1098);
-        const double t3159 = w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t1081 + t1081));
-        const double t244 = 1.0 - w->tc_lam;
-        const double t1091 = w->eng_flange_w*p->tc_a_t;
-        part[1] = -(t3159 + t244*(w->tc_turbine_w*p->tc_b_t + (t1091 + t1091)));
-        const double t3168 = w->tc_lam*(t1083 + (t1086 + t1086));
-        const double t1093 = w->eng_flange_w*p->tc_b_t;
-        const double t1096 = w->tc_turbine_w*p->tc_c_t;
-        part[2] = -(t3168 + t244*(t1093 + (t1096 + t1096)));
+        const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
+        const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
+        const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
+        const double t_941187 = w->eng_flange_w*t_cf0bd8 + w->tc_turbine_w*t_ddfbc3 + w->tc_turbine_w*t_09a0b7;
+        const double t_fe53b2 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t);
+        part[0] = -(t_941187 - t_fe53b2);
+        const double t_d6ef0b = w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t_cf0bd8 + t_cf0bd8));
+        const double t_3c8796 = 1.0 - w->tc_lam;
+        const double t_2973d0 = w->eng_flange_w*p->tc_a_t;
+        part[1] = -(t_d6ef0b + t_3c8796*(w->tc_turbine_w*p->tc_b_t + (t_2973d0 + t_2973d0)));
+        const double t_487cee = w->tc_lam*(t_ddfbc3 + (t_09a0b7 + t_09a0b7));
+        const double t_7e40d0 = w->eng_flange_w*p->tc_b_t;
+        const double t_a2ad68 = w->tc_turbine_w*p->tc_c_t;
+        part[2] = -(t_487cee + t_3c8796*(t_7e40d0 + (t_a2ad68 + t_a2ad68)));
         for (col = 0; col < 9; col++)
             sw[288 + col] = 0
                 + part[0] * sw[270 + col]
@@ -1436,17 +1584,17 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[3];
-        const double t422 = tanh(w->veh_v/p->veh_v_eps);
-        part[0] = q->q_22*(1.0/p->veh_v_eps*(1.0 - (t422*t422)));
+        const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+        part[0] = q->q_22*(1.0/p->veh_v_eps*(1.0 - (t_9a2626*t_9a2626)));
         for (col = 0; col < 9; col++)
             sw[477 + col] = 0
                 + part[0] * sw[63 + col];
     }
     {
         double part[2];
-        const double t1257 = (d->rel_8 ? -w->veh_v : w->veh_v);
-        const double t2550 = w->veh_v*q->q_23;
-        part[0] = (t1257*q->q_23 + t2550*(d->rel_8 ? -1.0 : 1.0))/2.0;
+        const double t_6c8827 = (d->rel_8 ? -w->veh_v : w->veh_v);
+        const double t_e5043d = w->veh_v*q->q_23;
+        part[0] = (t_6c8827*q->q_23 + t_e5043d*(d->rel_8 ? -1.0 : 1.0))/2.0;
         for (col = 0; col < 9; col++)
             sw[486 + col] = 0
                 + part[0] * sw[63 + col];
@@ -1465,11 +1613,11 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[4];
-        const double t440 = w->veh_brake*p->veh_F_brake_max;
-        const double t422 = tanh(w->veh_v/p->veh_v_eps);
-        const double t3199 = 1.0/p->veh_v_eps*(1.0 - (t422*t422));
-        part[0] = t440*t3199;
-        part[1] = t422*p->veh_F_brake_max;
+        const double t_71c184 = w->veh_brake*p->veh_F_brake_max;
+        const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+        const double t_308aff = 1.0/p->veh_v_eps*(1.0 - (t_9a2626*t_9a2626));
+        part[0] = t_71c184*t_308aff;
+        part[1] = t_9a2626*p->veh_F_brake_max;
         for (col = 0; col < 9; col++)
             sw[513 + col] = 0
                 + part[0] * sw[63 + col]
@@ -1492,536 +1640,480 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         double r[63], J[49], dz[63];
         for (col = 0; col < 9; col++)
             r[0 * 9 + col] = 0;
-        const double t566 = ((double)(d->cb_locked > 0.5));
-        const double t1275 = (d->rel_9 ? w->cb_F : 0.0);
-        const double t1280 = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-        const double t2665 = t1275*(p->cb_R_mean*(p->cb_n*(-(t1280*(-(d->rel_10 ? -0.0 : 0.0)/p->cb_w_mu)*q->q_25))));
-        const double t2558 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t1280*q->q_25));
-        const double t3213 = (t566 ? 0.0 : d->cb_dir*(t2665 + t2558*(d->rel_9 ? 1.0 : 0.0)));
-        const double t480 = ((double)(d->ca_locked > 0.5));
-        const double t1261 = (d->rel_11 ? w->ca_F : 0.0);
-        const double t1266 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-        const double t2673 = d->ca_dir*(t1261*(p->ca_R_mean*(p->ca_n*(-(t1266*(-(d->rel_12 ? -0.0 : 0.0)/p->ca_w_mu)*q->q_26)))));
-        const double t2724 = (t480 ? 0.0 : t2673);
-        const double t644 = ((double)(d->ce_locked > 0.5));
-        const double t1289 = (d->rel_13 ? w->ce_F : 0.0);
-        const double t1294 = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-        const double t2680 = d->ce_dir*(t1289*(p->ce_R_mean*(p->ce_n*(-(t1294*(-(d->rel_14 ? -0.0 : 0.0)/p->ce_w_mu)*q->q_27)))));
-        const double t2681 = (t644 ? 0.0 : t2680);
-        const double t2685 = p->p1_S*(-t2681)/p->p1_R - t2681;
-        const double t2725 = t2724 - t2685;
-        const double t3234 = t2681 + p->turbine_J*(-(q->q_21*(-(t2725 + t3213)/p->car1_J))/q->q_28);
-        const double t726 = ((double)(d->bc_locked > 0.5));
-        const double t1303 = (d->rel_15 ? w->bc_F : 0.0);
-        const double t1308 = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
-        const double t2708 = d->bc_dir*(t1303*(p->bc_R_mean*(p->bc_n*(-(t1308*(-(d->rel_16 ? -0.0 : 0.0)/p->bc_w_mu)*q->q_29)))));
-        const double t2709 = (t726 ? 0.0 : t2708);
+        const double t_253878 = ((double)(d->cb_locked > 0.5));
+        const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu)*q->q_25));
+        const double t_541c85 = (t_253878 ? 0.0 : d->cb_dir*(t_e14e86*(d->rel_9 ? 1.0 : 0.0)));
+        const double t_89ad91 = p->turbine_J*(-(q->q_21*(-t_541c85/p->car1_J))/q->q_28);
         {
-            const double pr = -(t3213 + (t2724 - (p->p1_S*(-t3234)/p->p1_R - t3234)))/p->car1_J - (-(-(q->rav_pd_S*(-(q->rav_ps_R*(-(t2709 - t3213))/q->rav_ps_S)))/q->rav_pd_R - t2724)/p->suns_J);
+            const double pr = -(t_541c85 - (p->p1_S*(-t_89ad91)/p->p1_R - t_89ad91))/p->car1_J - (-(-(q->rav_pd_S*(-(q->rav_ps_R*t_541c85/q->rav_ps_S)))/q->rav_pd_R)/p->suns_J);
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[378 + col];
         }
-        const double t3253 = (t566 ? 0.0 : d->cb_dir*(t1275*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t1280*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu))))))));
-        const double t3273 = t2681 + p->turbine_J*(-(q->q_21*(-(t2725 + t3253)/p->car1_J))/q->q_28);
+        const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
+        const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
+        const double t_5af30b = (t_253878 ? 0.0 : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t_52834e*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu))))))));
+        const double t_379189 = p->turbine_J*(-(q->q_21*(-t_5af30b/p->car1_J))/q->q_28);
         {
-            const double pr = -(t3253 + (t2724 - (p->p1_S*(-t3273)/p->p1_R - t3273)))/p->car1_J - (-(-(q->rav_pd_S*(-(q->rav_ps_R*(-(t2709 - t3253))/q->rav_ps_S)))/q->rav_pd_R - t2724)/p->suns_J);
+            const double pr = -(t_5af30b - (p->p1_S*(-t_379189)/p->p1_R - t_379189))/p->car1_J - (-(-(q->rav_pd_S*(-(q->rav_ps_R*t_5af30b/q->rav_ps_S)))/q->rav_pd_R)/p->suns_J);
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[387 + col];
         }
-        const double t2666 = d->cb_dir*t2665;
-        const double t2667 = (t566 ? 0.0 : t2666);
-        const double t2672 = t1261*(p->ca_R_mean*(p->ca_n*(-(t1266*(-(d->rel_12 ? -0.0 : 0.0)/p->ca_w_mu)*q->q_26))));
-        const double t2566 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t1266*q->q_26));
-        const double t3287 = (t480 ? 0.0 : d->ca_dir*(t2672 + t2566*(d->rel_11 ? 1.0 : 0.0)));
-        const double t3300 = t2681 + p->turbine_J*(-(q->q_21*(-(t2667 + (t3287 - t2685))/p->car1_J))/q->q_28);
-        const double t2710 = t2709 - t2667;
-        const double t2713 = q->rav_ps_R*(-t2710)/q->rav_ps_S;
-        const double t2717 = -(q->rav_pd_S*(-t2713))/q->rav_pd_R;
+        const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+        const double t_181314 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu)*q->q_26));
+        const double t_85a2ad = (t_c1e0fe ? 0.0 : d->ca_dir*(t_181314*(d->rel_11 ? 1.0 : 0.0)));
+        const double t_792ddd = p->turbine_J*(-(q->q_21*(-t_85a2ad/p->car1_J))/q->q_28);
         {
-            const double pr = -(t2667 + (t3287 - (p->p1_S*(-t3300)/p->p1_R - t3300)))/p->car1_J - (-(t2717 - t3287)/p->suns_J);
+            const double pr = -(t_85a2ad - (p->p1_S*(-t_792ddd)/p->p1_R - t_792ddd))/p->car1_J - t_85a2ad/p->suns_J;
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[351 + col];
         }
-        const double t3321 = (t480 ? 0.0 : d->ca_dir*(t1261*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t1266*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu))))))));
-        const double t3333 = t2681 + p->turbine_J*(-(q->q_21*(-(t2667 + (t3321 - t2685))/p->car1_J))/q->q_28);
+        const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
+        const double t_9026c6 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
+        const double t_c198ef = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t_9026c6*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu))))))));
+        const double t_8ae0f4 = p->turbine_J*(-(q->q_21*(-t_c198ef/p->car1_J))/q->q_28);
         {
-            const double pr = -(t2667 + (t3321 - (p->p1_S*(-t3333)/p->p1_R - t3333)))/p->car1_J - (-(t2717 - t3321)/p->suns_J) - (t480 ? -1.0/p->ca_T_lock : 0.0);
+            const double pr = -(t_c198ef - (p->p1_S*(-t_8ae0f4)/p->p1_R - t_8ae0f4))/p->car1_J - t_c198ef/p->suns_J - (t_c1e0fe ? -1.0/p->ca_T_lock : 0.0);
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[360 + col];
         }
-        const double t2679 = t1289*(p->ce_R_mean*(p->ce_n*(-(t1294*(-(d->rel_14 ? -0.0 : 0.0)/p->ce_w_mu)*q->q_27))));
-        const double t2574 = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t1294*q->q_27));
-        const double t3348 = (t644 ? 0.0 : d->ce_dir*(t2679 + t2574*(d->rel_13 ? 1.0 : 0.0)));
-        const double t3361 = t3348 + p->turbine_J*(-(q->q_21*(-(t2667 + (t2724 - (p->p1_S*(-t3348)/p->p1_R - t3348)))/p->car1_J))/q->q_28);
-        const double t2778 = -(t2717 - t2724)/p->suns_J;
+        const double t_e528ae = ((double)(d->ce_locked > 0.5));
+        const double t_01ef6c = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu)*q->q_27));
+        const double t_55b64a = (t_e528ae ? 0.0 : d->ce_dir*(t_01ef6c*(d->rel_13 ? 1.0 : 0.0)));
+        const double t_1be0c8 = t_55b64a + p->turbine_J*(-(q->q_21*((p->p1_S*(-t_55b64a)/p->p1_R - t_55b64a)/p->car1_J))/q->q_28);
         {
-            const double pr = -(t2667 + (t2724 - (p->p1_S*(-t3361)/p->p1_R - t3361)))/p->car1_J - t2778;
+            const double pr = (p->p1_S*(-t_1be0c8)/p->p1_R - t_1be0c8)/p->car1_J;
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[405 + col];
         }
-        const double t3380 = (t644 ? 0.0 : d->ce_dir*(t1289*(p->ce_R_mean*(p->ce_n*(-(q->q_27*(t1294*(-(d->rel_14 ? -1.0 : 1.0)/p->ce_w_mu))))))));
-        const double t3393 = t3380 + p->turbine_J*(-(q->q_21*(-(t2667 + (t2724 - (p->p1_S*(-t3380)/p->p1_R - t3380)))/p->car1_J))/q->q_28);
+        const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
+        const double t_bf59be = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
+        const double t_04d35d = (t_e528ae ? 0.0 : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_bf59be*(-(d->rel_14 ? -1.0 : 1.0)/p->ce_w_mu))))))));
+        const double t_3dff47 = t_04d35d + p->turbine_J*(-(q->q_21*((p->p1_S*(-t_04d35d)/p->p1_R - t_04d35d)/p->car1_J))/q->q_28);
         {
-            const double pr = -(t2667 + (t2724 - (p->p1_S*(-t3393)/p->p1_R - t3393)))/p->car1_J - t2778;
+            const double pr = (p->p1_S*(-t_3dff47)/p->p1_R - t_3dff47)/p->car1_J;
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[414 + col];
         }
-        const double t3403 = 1.0 + t2681;
-        const double t3417 = t2681 + (1.0 + p->turbine_J*(-(q->q_21*(-(t2667 + (t2724 - (p->p1_S*(-t3403)/p->p1_R - t3403)))/p->car1_J))/q->q_28));
+        const double t_ea2c15 = 1.0 + p->turbine_J*(-(q->q_21*((-p->p1_S/p->p1_R - 1.0)/p->car1_J))/q->q_28);
         {
-            const double pr = -(t2667 + (t2724 - (p->p1_S*(-t3417)/p->p1_R - t3417)))/p->car1_J - t2778;
+            const double pr = (p->p1_S*(-t_ea2c15)/p->p1_R - t_ea2c15)/p->car1_J;
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[288 + col];
         }
-        const double t2785 = -(q->q_21*(-(t2667 + t2725)/p->car1_J))/q->q_28;
-        const double t2787 = t2681 + p->turbine_J*t2785;
-        const double t2795 = -(t2667 + (t2724 - (p->p1_S*(-t2787)/p->p1_R - t2787)))/p->car1_J;
-        const double t2707 = t1303*(p->bc_R_mean*(p->bc_n*(-(t1308*(-(d->rel_16 ? -0.0 : 0.0)/p->bc_w_mu)*q->q_29))));
-        const double t2606 = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t1308*q->q_29));
+        const double t_125253 = ((double)(d->bc_locked > 0.5));
+        const double t_9d300a = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu)*q->q_29));
         {
-            const double pr = t2795 - (-(-(q->rav_pd_S*(-(q->rav_ps_R*(-((t726 ? 0.0 : d->bc_dir*(t2707 + t2606*(d->rel_15 ? 1.0 : 0.0))) - t2667))/q->rav_ps_S)))/q->rav_pd_R - t2724)/p->suns_J);
+            const double pr = -(-(-(q->rav_pd_S*(-(q->rav_ps_R*(-(t_125253 ? 0.0 : d->bc_dir*(t_9d300a*(d->rel_15 ? 1.0 : 0.0))))/q->rav_ps_S)))/q->rav_pd_R)/p->suns_J);
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[432 + col];
         }
+        const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
+        const double t_c3c93c = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
         {
-            const double pr = t2795 - (-(-(q->rav_pd_S*(-(q->rav_ps_R*(-((t726 ? 0.0 : d->bc_dir*(t1303*(p->bc_R_mean*(p->bc_n*(-(q->q_29*(t1308*(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu)))))))) - t2667))/q->rav_ps_S)))/q->rav_pd_R - t2724)/p->suns_J);
+            const double pr = -(-(-(q->rav_pd_S*(-(q->rav_ps_R*(-(t_125253 ? 0.0 : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(-(q->q_29*(t_c3c93c*(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu)))))))))/q->rav_ps_S)))/q->rav_pd_R)/p->suns_J);
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[441 + col];
         }
         {
-            const double pr = t2795 - (-(-(q->rav_pd_S*(-(t2713 - (-1.0/q->q_17/p->fd_r))))/q->rav_pd_R - t2724)/p->suns_J);
+            const double pr = -(-(-(q->rav_pd_S*(-1.0/q->q_17/p->fd_r))/q->rav_pd_R)/p->suns_J);
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[522 + col];
         }
-        const double t2674 = (t480 ? 1.0 : t2673);
-        const double t2692 = -(q->q_21*(-(t2667 + (t2674 - t2685))/p->car1_J))/q->q_28;
-        const double t2694 = t2681 + p->turbine_J*t2692;
-        const double t2702 = -(t2667 + (t2674 - (p->p1_S*(-t2694)/p->p1_R - t2694)))/p->car1_J;
-        const double t2720 = -(t2717 - t2674)/p->suns_J;
-        const double t2722 = t2702 - t2720 - (t480 ? 0.0 : 1.0);
-        J[0] = t2722;
-        const double t2723 = (t566 ? 1.0 : t2666);
-        const double t2731 = -(q->q_21*(-(t2723 + t2725)/p->car1_J))/q->q_28;
-        const double t2733 = t2681 + p->turbine_J*t2731;
-        const double t2741 = -(t2723 + (t2724 - (p->p1_S*(-t2733)/p->p1_R - t2733)))/p->car1_J;
-        const double t2742 = t2709 - t2723;
-        const double t2745 = q->rav_ps_R*(-t2742)/q->rav_ps_S;
-        const double t2749 = -(q->rav_pd_S*(-t2745))/q->rav_pd_R;
-        const double t2752 = -(t2749 - t2724)/p->suns_J;
-        const double t2753 = t2741 - t2752;
-        J[1] = t2753;
-        const double t2754 = (t644 ? 1.0 : t2680);
-        const double t2765 = -(q->q_21*(-(t2667 + (t2724 - (p->p1_S*(-t2754)/p->p1_R - t2754)))/p->car1_J))/q->q_28;
-        const double t2767 = t2754 + p->turbine_J*t2765;
-        const double t2775 = -(t2667 + (t2724 - (p->p1_S*(-t2767)/p->p1_R - t2767)))/p->car1_J;
-        const double t2779 = t2775 - t2778;
-        J[2] = t2779;
-        const double t2797 = (t726 ? 1.0 : t2708) - t2667;
-        const double t2800 = q->rav_ps_R*(-t2797)/q->rav_ps_S;
-        const double t2804 = -(q->rav_pd_S*(-t2800))/q->rav_pd_R;
-        const double t2807 = -(t2804 - t2724)/p->suns_J;
-        const double t2808 = t2795 - t2807;
-        J[3] = t2808;
-        const double t2809 = t2795 - t2778;
-        J[4] = t2809;
-        const double t2811 = t2709 + (p->sunl_J - t2667);
-        const double t2814 = q->rav_ps_R*(-t2811)/q->rav_ps_S;
-        const double t2818 = -(q->rav_pd_S*(-t2814))/q->rav_pd_R;
-        const double t2821 = -(t2818 - t2724)/p->suns_J;
-        const double t2822 = t2795 - t2821;
-        J[5] = t2822;
-        const double t2824 = t2713 + q->q_33;
-        const double t2828 = -(q->rav_pd_S*(-t2824))/q->rav_pd_R;
-        const double t2831 = -(t2828 - t2724)/p->suns_J;
-        const double t2832 = t2795 - t2831;
-        J[6] = t2832;
+        const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
+        const double t_944fcc = -(-t_64f2ea/p->car1_J*q->q_21)/q->q_28;
+        const double t_56e09b = p->turbine_J*t_944fcc;
+        const double t_10f172 = -(t_64f2ea - (p->p1_S*(-t_56e09b)/p->p1_R - t_56e09b))/p->car1_J;
+        const double t_31b074 = t_64f2ea/p->suns_J;
+        const double t_c10936 = t_10f172 - t_31b074 - (t_c1e0fe ? 0.0 : 1.0);
+        J[0] = t_c10936;
+        const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
+        const double t_c60172 = -(-t_f7c2a0/p->car1_J*q->q_21)/q->q_28;
+        const double t_89781e = p->turbine_J*t_c60172;
+        const double t_c15eea = -(t_f7c2a0 - (p->p1_S*(-t_89781e)/p->p1_R - t_89781e))/p->car1_J;
+        const double t_596fea = q->rav_ps_R*t_f7c2a0/q->rav_ps_S;
+        const double t_c4c542 = -(q->rav_pd_S*(-t_596fea))/q->rav_pd_R;
+        const double t_f4eba1 = -t_c4c542/p->suns_J;
+        const double t_d99487 = t_c15eea - t_f4eba1;
+        J[1] = t_d99487;
+        const double t_267281 = (t_e528ae ? 1.0 : 0.0);
+        const double t_dcc8fd = -((p->p1_S*(-t_267281)/p->p1_R - t_267281)/p->car1_J*q->q_21)/q->q_28;
+        const double t_551788 = t_267281 + p->turbine_J*t_dcc8fd;
+        const double t_93954e = (p->p1_S*(-t_551788)/p->p1_R - t_551788)/p->car1_J;
+        J[2] = t_93954e;
+        const double t_34f961 = (t_125253 ? 1.0 : 0.0);
+        const double t_64e6ab = q->rav_ps_R*(-t_34f961)/q->rav_ps_S;
+        const double t_98e4d7 = -(q->rav_pd_S*(-t_64e6ab))/q->rav_pd_R;
+        const double t_35bfdb = -t_98e4d7/p->suns_J;
+        const double t_d2c948 = -t_35bfdb;
+        J[3] = t_d2c948;
+        J[4] = 0.0;
+        J[5] = q->q_33;
+        J[6] = q->q_34;
         for (col = 0; col < 9; col++)
             r[1 * 9 + col] = 0;
-        const double t3242 = -(t3213 + (t2724 - (p->p1_S*(-t3234)/p->p1_R - t3234)))/p->car1_J;
+        const double t_d17d17 = -(t_541c85 - (p->p1_S*(-t_89ad91)/p->p1_R - t_89ad91))/p->car1_J;
         {
-            const double pr = t3242;
+            const double pr = t_d17d17;
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[378 + col];
         }
-        const double t3281 = -(t3253 + (t2724 - (p->p1_S*(-t3273)/p->p1_R - t3273)))/p->car1_J;
+        const double t_84513d = -(t_5af30b - (p->p1_S*(-t_379189)/p->p1_R - t_379189))/p->car1_J;
         {
-            const double pr = t3281 - (t566 ? -1.0/p->cb_T_lock : 0.0);
+            const double pr = t_84513d - (t_253878 ? -1.0/p->cb_T_lock : 0.0);
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[387 + col];
         }
-        const double t3308 = -(t2667 + (t3287 - (p->p1_S*(-t3300)/p->p1_R - t3300)))/p->car1_J;
+        const double t_21d4e4 = -(t_85a2ad - (p->p1_S*(-t_792ddd)/p->p1_R - t_792ddd))/p->car1_J;
         {
-            const double pr = t3308;
+            const double pr = t_21d4e4;
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[351 + col];
         }
-        const double t3341 = -(t2667 + (t3321 - (p->p1_S*(-t3333)/p->p1_R - t3333)))/p->car1_J;
+        const double t_c155ee = -(t_c198ef - (p->p1_S*(-t_8ae0f4)/p->p1_R - t_8ae0f4))/p->car1_J;
         {
-            const double pr = t3341;
+            const double pr = t_c155ee;
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[360 + col];
         }
-        const double t3369 = -(t2667 + (t2724 - (p->p1_S*(-t3361)/p->p1_R - t3361)))/p->car1_J;
+        const double t_feb403 = (p->p1_S*(-t_1be0c8)/p->p1_R - t_1be0c8)/p->car1_J;
         {
-            const double pr = t3369;
+            const double pr = t_feb403;
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[405 + col];
         }
-        const double t3401 = -(t2667 + (t2724 - (p->p1_S*(-t3393)/p->p1_R - t3393)))/p->car1_J;
+        const double t_89d75d = (p->p1_S*(-t_3dff47)/p->p1_R - t_3dff47)/p->car1_J;
         {
-            const double pr = t3401;
+            const double pr = t_89d75d;
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[414 + col];
         }
-        const double t3425 = -(t2667 + (t2724 - (p->p1_S*(-t3417)/p->p1_R - t3417)))/p->car1_J;
+        const double t_500f5f = (p->p1_S*(-t_ea2c15)/p->p1_R - t_ea2c15)/p->car1_J;
         {
-            const double pr = t3425;
+            const double pr = t_500f5f;
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[288 + col];
         }
-        J[7] = t2702;
-        const double t2833 = t2741 - (t566 ? 0.0 : 1.0);
-        J[8] = t2833;
-        J[9] = t2775;
-        J[10] = t2795;
-        J[11] = t2795;
-        const double t2834 = t2795 - 1.0;
-        J[12] = t2834;
-        J[13] = t2795;
+        J[7] = t_10f172;
+        const double t_47c014 = t_c15eea - (t_253878 ? 0.0 : 1.0);
+        J[8] = t_47c014;
+        J[9] = t_93954e;
+        J[10] = 0.0;
+        J[11] = 0.0;
+        J[12] = -1.0;
+        J[13] = 0.0;
         for (col = 0; col < 9; col++)
             r[2 * 9 + col] = 0;
-        const double t3232 = -(q->q_21*(-(t2725 + t3213)/p->car1_J))/q->q_28;
-        const double t804 = ((double)(d->bd_locked > 0.5));
-        const double t1317 = (d->rel_17 ? w->bd_F : 0.0);
-        const double t1322 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
-        const double t2845 = d->bd_dir*(t1317*(p->bd_R_mean*(p->bd_n*(-(t1322*(-(d->rel_18 ? -0.0 : 0.0)/p->bd_w_mu)*q->q_30)))));
-        const double t2846 = (t804 ? 0.0 : t2845);
-        const double t3215 = t2709 - t3213;
-        const double t3218 = q->rav_ps_R*(-t3215)/q->rav_ps_S;
-        const double t3222 = -(q->rav_pd_S*(-t3218))/q->rav_pd_R;
+        const double t_9acab5 = -(q->q_21*(-t_541c85/p->car1_J))/q->q_28;
+        const double t_522e86 = q->rav_ps_R*t_541c85/q->rav_ps_S;
+        const double t_343ab7 = -(q->rav_pd_S*(-t_522e86))/q->rav_pd_R;
         {
-            const double pr = t3232 - (-(t2846 + (-(t3218 - t3215) - (t3222 - t3218) - t2681))/p->car2_J);
+            const double pr = t_9acab5 - (-(-(t_541c85 + t_522e86) - (t_343ab7 - t_522e86))/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[378 + col];
         }
-        const double t3271 = -(q->q_21*(-(t2725 + t3253)/p->car1_J))/q->q_28;
-        const double t3255 = t2709 - t3253;
-        const double t3258 = q->rav_ps_R*(-t3255)/q->rav_ps_S;
-        const double t3262 = -(q->rav_pd_S*(-t3258))/q->rav_pd_R;
+        const double t_8b8c72 = -(q->q_21*(-t_5af30b/p->car1_J))/q->q_28;
+        const double t_b59dfc = q->rav_ps_R*t_5af30b/q->rav_ps_S;
+        const double t_45e172 = -(q->rav_pd_S*(-t_b59dfc))/q->rav_pd_R;
         {
-            const double pr = t3271 - (-(t2846 + (-(t3258 - t3255) - (t3262 - t3258) - t2681))/p->car2_J);
+            const double pr = t_8b8c72 - (-(-(t_5af30b + t_b59dfc) - (t_45e172 - t_b59dfc))/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[387 + col];
         }
-        const double t3298 = -(q->q_21*(-(t2667 + (t3287 - t2685))/p->car1_J))/q->q_28;
-        const double t2836 = -(t2713 - t2710);
-        const double t2838 = t2836 - (t2717 - t2713);
-        const double t2839 = t2838 - t2681;
-        const double t2849 = -(t2839 + t2846)/p->car2_J;
+        const double t_56adc1 = -(q->q_21*(-t_85a2ad/p->car1_J))/q->q_28;
         {
-            const double pr = t3298 - t2849;
+            const double pr = t_56adc1;
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[351 + col];
         }
-        const double t3331 = -(q->q_21*(-(t2667 + (t3321 - t2685))/p->car1_J))/q->q_28;
+        const double t_7c9a0a = -(q->q_21*(-t_c198ef/p->car1_J))/q->q_28;
         {
-            const double pr = t3331 - t2849;
+            const double pr = t_7c9a0a;
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[360 + col];
         }
-        const double t3414 = -(q->q_21*(-(t2667 + (t2724 - (p->p1_S*(-t3403)/p->p1_R - t3403)))/p->car1_J))/q->q_28;
+        const double t_62120d = -(q->q_21*((-p->p1_S/p->p1_R - 1.0)/p->car1_J))/q->q_28;
         {
-            const double pr = t3414 - t2849;
+            const double pr = t_62120d;
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[288 + col];
         }
-        const double t3359 = -(q->q_21*(-(t2667 + (t2724 - (p->p1_S*(-t3348)/p->p1_R - t3348)))/p->car1_J))/q->q_28;
+        const double t_0ff611 = -(q->q_21*((p->p1_S*(-t_55b64a)/p->p1_R - t_55b64a)/p->car1_J))/q->q_28;
         {
-            const double pr = t3359 - (-(t2846 + (t2838 - t3348))/p->car2_J);
+            const double pr = t_0ff611 - t_55b64a/p->car2_J;
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[405 + col];
         }
-        const double t3391 = -(q->q_21*(-(t2667 + (t2724 - (p->p1_S*(-t3380)/p->p1_R - t3380)))/p->car1_J))/q->q_28;
+        const double t_e26afd = -(q->q_21*((p->p1_S*(-t_04d35d)/p->p1_R - t_04d35d)/p->car1_J))/q->q_28;
         {
-            const double pr = t3391 - (-(t2846 + (t2838 - t3380))/p->car2_J) - (t644 ? -1.0/p->ce_T_lock : 0.0);
+            const double pr = t_e26afd - t_04d35d/p->car2_J - (t_e528ae ? -1.0/p->ce_T_lock : 0.0);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[414 + col];
         }
-        const double t2844 = t1317*(p->bd_R_mean*(p->bd_n*(-(t1322*(-(d->rel_18 ? -0.0 : 0.0)/p->bd_w_mu)*q->q_30))));
-        const double t2638 = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - t1322*q->q_30));
+        const double t_c524cd = ((double)(d->bd_locked > 0.5));
+        const double t_3497dc = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu)*q->q_30));
         {
-            const double pr = t2785 - (-(t2839 + (t804 ? 0.0 : d->bd_dir*(t2844 + t2638*(d->rel_17 ? 1.0 : 0.0))))/p->car2_J);
+            const double pr = -(-(t_c524cd ? 0.0 : d->bd_dir*(t_3497dc*(d->rel_17 ? 1.0 : 0.0)))/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[450 + col];
         }
+        const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
+        const double t_b03f11 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
         {
-            const double pr = t2785 - (-(t2839 + (t804 ? 0.0 : d->bd_dir*(t1317*(p->bd_R_mean*(p->bd_n*(-(q->q_30*(t1322*(-(d->rel_18 ? -1.0 : 1.0)/p->bd_w_mu)))))))))/p->car2_J);
+            const double pr = -(-(t_c524cd ? 0.0 : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(-(q->q_30*(t_b03f11*(-(d->rel_18 ? -1.0 : 1.0)/p->bd_w_mu))))))))/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[459 + col];
         }
-        const double t3432 = (t726 ? 0.0 : d->bc_dir*(t2707 + t2606*(d->rel_15 ? 1.0 : 0.0))) - t2667;
-        const double t3435 = q->rav_ps_R*(-t3432)/q->rav_ps_S;
-        const double t3439 = -(q->rav_pd_S*(-t3435))/q->rav_pd_R;
+        const double t_48b282 = (t_125253 ? 0.0 : d->bc_dir*(t_9d300a*(d->rel_15 ? 1.0 : 0.0)));
+        const double t_ed49c8 = q->rav_ps_R*(-t_48b282)/q->rav_ps_S;
+        const double t_bf622b = -(q->rav_pd_S*(-t_ed49c8))/q->rav_pd_R;
         {
-            const double pr = t2785 - (-(t2846 + (-(t3435 - t3432) - (t3439 - t3435) - t2681))/p->car2_J);
+            const double pr = -(-(-(t_ed49c8 - t_48b282) - (t_bf622b - t_ed49c8))/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[432 + col];
         }
-        const double t3454 = (t726 ? 0.0 : d->bc_dir*(t1303*(p->bc_R_mean*(p->bc_n*(-(q->q_29*(t1308*(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu)))))))) - t2667;
-        const double t3457 = q->rav_ps_R*(-t3454)/q->rav_ps_S;
-        const double t3461 = -(q->rav_pd_S*(-t3457))/q->rav_pd_R;
+        const double t_7a9d4e = (t_125253 ? 0.0 : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(-(q->q_29*(t_c3c93c*(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu))))))));
+        const double t_c6aad8 = q->rav_ps_R*(-t_7a9d4e)/q->rav_ps_S;
+        const double t_4135ac = -(q->rav_pd_S*(-t_c6aad8))/q->rav_pd_R;
         {
-            const double pr = t2785 - (-(t2846 + (-(t3457 - t3454) - (t3461 - t3457) - t2681))/p->car2_J);
+            const double pr = -(-(-(t_c6aad8 - t_7a9d4e) - (t_4135ac - t_c6aad8))/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[441 + col];
         }
-        const double t3469 = t2713 - (-1.0/q->q_17/p->fd_r);
-        const double t3473 = -(q->rav_pd_S*(-t3469))/q->rav_pd_R;
+        const double t_e9b72f = -1.0/q->q_17/p->fd_r;
+        const double t_3a4562 = -(q->rav_pd_S*t_e9b72f)/q->rav_pd_R;
         {
-            const double pr = t2785 - (-(t2846 + (t2836 - (t3473 - t3469) - t2681))/p->car2_J);
+            const double pr = -((t_e9b72f + t_3a4562)/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[522 + col];
         }
-        const double t2850 = t2692 - t2849;
-        J[14] = t2850;
-        const double t2858 = -(t2846 + (-(t2745 - t2742) - (t2749 - t2745) - t2681))/p->car2_J;
-        const double t2859 = t2731 - t2858;
-        J[15] = t2859;
-        const double t2863 = -(t2846 + (t2838 - t2754))/p->car2_J;
-        const double t2865 = t2765 - t2863 - (t644 ? 0.0 : 1.0);
-        J[16] = t2865;
-        const double t2873 = -(t2846 + (-(t2800 - t2797) - (t2804 - t2800) - t2681))/p->car2_J;
-        const double t2874 = t2785 - t2873;
-        J[17] = t2874;
-        const double t2878 = -(t2839 + (t804 ? 1.0 : t2845))/p->car2_J;
-        const double t2879 = t2785 - t2878;
-        J[18] = t2879;
-        const double t2887 = -(t2846 + (-(t2814 - t2811) - (t2818 - t2814) - t2681))/p->car2_J;
-        const double t2888 = t2785 - t2887;
-        J[19] = t2888;
-        const double t2894 = -(t2846 + (t2836 - (t2828 - t2824) - t2681))/p->car2_J;
-        const double t2895 = t2785 - t2894;
-        J[20] = t2895;
+        J[14] = t_944fcc;
+        const double t_60619c = -(-(t_f7c2a0 + t_596fea) - (t_c4c542 - t_596fea))/p->car2_J;
+        const double t_4be8c1 = t_c60172 - t_60619c;
+        J[15] = t_4be8c1;
+        const double t_e19cb0 = t_267281/p->car2_J;
+        const double t_98c2a1 = t_dcc8fd - t_e19cb0 - (t_e528ae ? 0.0 : 1.0);
+        J[16] = t_98c2a1;
+        const double t_be5d18 = -(-(t_64e6ab - t_34f961) - (t_98e4d7 - t_64e6ab))/p->car2_J;
+        const double t_b9cde8 = -t_be5d18;
+        J[17] = t_b9cde8;
+        const double t_4901ff = -(t_c524cd ? 1.0 : 0.0)/p->car2_J;
+        const double t_9cf029 = -t_4901ff;
+        J[18] = t_9cf029;
+        J[19] = q->q_35;
+        J[20] = q->q_36;
         for (col = 0; col < 9; col++)
             r[3 * 9 + col] = 0;
         {
-            const double pr = -(t726 ? -1.0/p->bc_T_lock : 0.0);
+            const double pr = -(t_125253 ? -1.0/p->bc_T_lock : 0.0);
             for (col = 0; col < 9; col++)
                 r[3 * 9 + col] -= pr * sw[441 + col];
         }
         J[21] = 0.0;
         J[22] = 0.0;
         J[23] = 0.0;
-        const double t1573 = -(t726 ? 0.0 : 1.0);
-        J[24] = t1573;
+        const double t_c99626 = -(t_125253 ? 0.0 : 1.0);
+        J[24] = t_c99626;
         J[25] = 0.0;
         J[26] = 1.0;
         J[27] = 0.0;
         for (col = 0; col < 9; col++)
             r[4 * 9 + col] = 0;
-        const double t3522 = -(t2839 + (t804 ? 0.0 : d->bd_dir*(t2844 + t2638*(d->rel_17 ? 1.0 : 0.0))))/p->car2_J;
+        const double t_9cd5f4 = -(t_c524cd ? 0.0 : d->bd_dir*(t_3497dc*(d->rel_17 ? 1.0 : 0.0)))/p->car2_J;
         {
-            const double pr = t3522;
+            const double pr = t_9cd5f4;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[450 + col];
         }
-        const double t3536 = -(t2839 + (t804 ? 0.0 : d->bd_dir*(t1317*(p->bd_R_mean*(p->bd_n*(-(q->q_30*(t1322*(-(d->rel_18 ? -1.0 : 1.0)/p->bd_w_mu)))))))))/p->car2_J;
+        const double t_180661 = -(t_c524cd ? 0.0 : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(-(q->q_30*(t_b03f11*(-(d->rel_18 ? -1.0 : 1.0)/p->bd_w_mu))))))))/p->car2_J;
         {
-            const double pr = t3536 - (t804 ? -1.0/p->bd_T_lock : 0.0);
+            const double pr = t_180661 - (t_c524cd ? -1.0/p->bd_T_lock : 0.0);
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[459 + col];
         }
-        const double t3545 = -(t2846 + (-(t3435 - t3432) - (t3439 - t3435) - t2681))/p->car2_J;
+        const double t_87a77a = -(-(t_ed49c8 - t_48b282) - (t_bf622b - t_ed49c8))/p->car2_J;
         {
-            const double pr = t3545;
+            const double pr = t_87a77a;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[432 + col];
         }
-        const double t3554 = -(t2846 + (-(t3457 - t3454) - (t3461 - t3457) - t2681))/p->car2_J;
+        const double t_f7de85 = -(-(t_c6aad8 - t_7a9d4e) - (t_4135ac - t_c6aad8))/p->car2_J;
         {
-            const double pr = t3554;
+            const double pr = t_f7de85;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[441 + col];
         }
-        const double t3488 = -(t2846 + (-(t3218 - t3215) - (t3222 - t3218) - t2681))/p->car2_J;
+        const double t_d1ba6c = -(-(t_541c85 + t_522e86) - (t_343ab7 - t_522e86))/p->car2_J;
         {
-            const double pr = t3488;
+            const double pr = t_d1ba6c;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[378 + col];
         }
-        const double t3497 = -(t2846 + (-(t3258 - t3255) - (t3262 - t3258) - t2681))/p->car2_J;
+        const double t_896b2a = -(-(t_5af30b + t_b59dfc) - (t_45e172 - t_b59dfc))/p->car2_J;
         {
-            const double pr = t3497;
+            const double pr = t_896b2a;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[387 + col];
         }
-        const double t3561 = -(t2846 + (t2836 - (t3473 - t3469) - t2681))/p->car2_J;
+        const double t_6a29ba = (t_e9b72f + t_3a4562)/p->car2_J;
         {
-            const double pr = t3561;
+            const double pr = t_6a29ba;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[522 + col];
         }
-        const double t3505 = -(t2846 + (t2838 - t3348))/p->car2_J;
+        const double t_fd9457 = t_55b64a/p->car2_J;
         {
-            const double pr = t3505;
+            const double pr = t_fd9457;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[405 + col];
         }
-        const double t3512 = -(t2846 + (t2838 - t3380))/p->car2_J;
+        const double t_83646e = t_04d35d/p->car2_J;
         {
-            const double pr = t3512;
+            const double pr = t_83646e;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[414 + col];
         }
-        J[28] = t2849;
-        J[29] = t2858;
-        J[30] = t2863;
-        J[31] = t2873;
-        const double t2896 = t2878 - (t804 ? 0.0 : 1.0);
-        J[32] = t2896;
-        J[33] = t2887;
-        J[34] = t2894;
+        J[28] = 0.0;
+        J[29] = t_60619c;
+        J[30] = t_e19cb0;
+        J[31] = t_be5d18;
+        const double t_c0af93 = t_4901ff - (t_c524cd ? 0.0 : 1.0);
+        J[32] = t_c0af93;
+        J[33] = q->q_37;
+        J[34] = q->q_38;
         for (col = 0; col < 9; col++)
             r[5 * 9 + col] = 0;
         {
-            const double pr = q->q_16*t3522;
+            const double pr = q->q_16*t_9cd5f4;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[450 + col];
         }
         {
-            const double pr = q->q_16*t3536;
+            const double pr = q->q_16*t_180661;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[459 + col];
         }
         {
-            const double pr = q->q_16*t3545;
+            const double pr = q->q_16*t_87a77a;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[432 + col];
         }
         {
-            const double pr = q->q_16*t3554;
+            const double pr = q->q_16*t_f7de85;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[441 + col];
         }
         {
-            const double pr = q->q_16*t3488;
+            const double pr = q->q_16*t_d1ba6c;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[378 + col];
         }
         {
-            const double pr = q->q_16*t3497;
+            const double pr = q->q_16*t_896b2a;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[387 + col];
         }
         {
-            const double pr = q->q_16*t3561;
+            const double pr = q->q_16*t_6a29ba;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[522 + col];
         }
         {
-            const double pr = q->q_16*t3505;
+            const double pr = q->q_16*t_fd9457;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[405 + col];
         }
         {
-            const double pr = q->q_16*t3512;
+            const double pr = q->q_16*t_83646e;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[414 + col];
         }
-        const double t2897 = q->q_16*t2849;
-        J[35] = t2897;
-        const double t2898 = q->q_16*t2858;
-        J[36] = t2898;
-        const double t2899 = q->q_16*t2863;
-        J[37] = t2899;
-        const double t2900 = q->q_16*t2873;
-        J[38] = t2900;
-        const double t2901 = q->q_16*t2878;
-        J[39] = t2901;
-        const double t2903 = q->q_16*t2887 - q->rav_ps_S;
-        J[40] = t2903;
-        const double t2905 = q->q_16*t2894 - q->rav_ps_R;
-        J[41] = t2905;
+        J[35] = 0.0;
+        const double t_9033b0 = t_60619c*q->q_16;
+        J[36] = t_9033b0;
+        const double t_de8532 = t_e19cb0*q->q_16;
+        J[37] = t_de8532;
+        const double t_f6094e = t_be5d18*q->q_16;
+        J[38] = t_f6094e;
+        const double t_d4135f = t_4901ff*q->q_16;
+        J[39] = t_d4135f;
+        J[40] = q->q_39;
+        J[41] = q->q_40;
         for (col = 0; col < 9; col++)
             r[6 * 9 + col] = 0;
-        const double t3442 = -(t3439 - t2724)/p->suns_J;
+        const double t_22c178 = -t_bf622b/p->suns_J;
         {
-            const double pr = q->q_31*t3442 - q->q_32*t3545;
+            const double pr = q->q_31*t_22c178 - q->q_32*t_87a77a;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[432 + col];
         }
-        const double t3464 = -(t3461 - t2724)/p->suns_J;
+        const double t_d46109 = -t_4135ac/p->suns_J;
         {
-            const double pr = q->q_31*t3464 - q->q_32*t3554;
+            const double pr = q->q_31*t_d46109 - q->q_32*t_f7de85;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[441 + col];
         }
-        const double t3225 = -(t3222 - t2724)/p->suns_J;
+        const double t_f4b0d0 = -t_343ab7/p->suns_J;
         {
-            const double pr = q->q_31*t3225 - q->q_32*t3488;
+            const double pr = q->q_31*t_f4b0d0 - q->q_32*t_d1ba6c;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[378 + col];
         }
-        const double t3265 = -(t3262 - t2724)/p->suns_J;
+        const double t_648dc5 = -t_45e172/p->suns_J;
         {
-            const double pr = q->q_31*t3265 - q->q_32*t3497;
+            const double pr = q->q_31*t_648dc5 - q->q_32*t_896b2a;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[387 + col];
         }
-        const double t3476 = -(t3473 - t2724)/p->suns_J;
+        const double t_2bc877 = -t_3a4562/p->suns_J;
         {
-            const double pr = q->q_31*t3476 - q->q_32*t3561;
+            const double pr = q->q_31*t_2bc877 - q->q_32*t_6a29ba;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[522 + col];
         }
-        const double t3291 = -(t2717 - t3287)/p->suns_J;
-        const double t2907 = q->q_32*t2849;
+        const double t_4e9d6f = t_85a2ad/p->suns_J;
         {
-            const double pr = q->q_31*t3291 - t2907;
+            const double pr = q->q_31*t_4e9d6f;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[351 + col];
         }
-        const double t3324 = -(t2717 - t3321)/p->suns_J;
+        const double t_b71839 = t_c198ef/p->suns_J;
         {
-            const double pr = q->q_31*t3324 - t2907;
+            const double pr = q->q_31*t_b71839;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[360 + col];
         }
-        const double t2912 = q->q_31*t2778;
         {
-            const double pr = t2912 - q->q_32*t3522;
+            const double pr = -(q->q_32*t_9cd5f4);
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[450 + col];
         }
         {
-            const double pr = t2912 - q->q_32*t3536;
+            const double pr = -(q->q_32*t_180661);
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[459 + col];
         }
         {
-            const double pr = t2912 - q->q_32*t3505;
+            const double pr = -(q->q_32*t_fd9457);
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[405 + col];
         }
         {
-            const double pr = t2912 - q->q_32*t3512;
+            const double pr = -(q->q_32*t_83646e);
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[414 + col];
         }
-        const double t2908 = q->q_31*t2720 - t2907;
-        J[42] = t2908;
-        const double t2911 = q->q_31*t2752 - q->q_32*t2858;
-        J[43] = t2911;
-        const double t2914 = t2912 - q->q_32*t2863;
-        J[44] = t2914;
-        const double t2917 = q->q_31*t2807 - q->q_32*t2873;
-        J[45] = t2917;
-        const double t2919 = t2912 - q->q_32*t2878;
-        J[46] = t2919;
-        const double t2922 = q->q_31*t2821 - q->q_32*t2887;
-        J[47] = t2922;
-        const double t2926 = q->rav_pd_R + q->q_31*t2831 - q->q_32*t2894;
-        J[48] = t2926;
+        const double t_933d81 = t_31b074*q->q_31;
+        J[42] = t_933d81;
+        const double t_abdda2 = t_f4eba1*q->q_31 - t_60619c*q->q_32;
+        J[43] = t_abdda2;
+        const double t_6114cb = -(t_e19cb0*q->q_32);
+        J[44] = t_6114cb;
+        const double t_2fb9b9 = t_35bfdb*q->q_31 - t_be5d18*q->q_32;
+        J[45] = t_2fb9b9;
+        const double t_d86ff0 = -(t_4901ff*q->q_32);
+        J[46] = t_d86ff0;
+        J[47] = q->q_41;
+        J[48] = q->q_42;
             for (c = 0; c < 7; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 7; i++)
@@ -2066,59 +2158,47 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[36];
-        const double t566 = ((double)(d->cb_locked > 0.5));
-        const double t1275 = (d->rel_9 ? w->cb_F : 0.0);
-        const double t1280 = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-        const double t2665 = t1275*(p->cb_R_mean*(p->cb_n*(-(t1280*(-(d->rel_10 ? -0.0 : 0.0)/p->cb_w_mu)*q->q_25))));
-        const double t2666 = d->cb_dir*t2665;
-        const double t2723 = (t566 ? 1.0 : t2666);
-        const double t480 = ((double)(d->ca_locked > 0.5));
-        const double t1261 = (d->rel_11 ? w->ca_F : 0.0);
-        const double t1266 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-        const double t2672 = t1261*(p->ca_R_mean*(p->ca_n*(-(t1266*(-(d->rel_12 ? -0.0 : 0.0)/p->ca_w_mu)*q->q_26))));
-        const double t2673 = d->ca_dir*t2672;
-        const double t2724 = (t480 ? 0.0 : t2673);
-        const double t644 = ((double)(d->ce_locked > 0.5));
-        const double t1289 = (d->rel_13 ? w->ce_F : 0.0);
-        const double t1294 = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-        const double t2679 = t1289*(p->ce_R_mean*(p->ce_n*(-(t1294*(-(d->rel_14 ? -0.0 : 0.0)/p->ce_w_mu)*q->q_27))));
-        const double t2680 = d->ce_dir*t2679;
-        const double t2681 = (t644 ? 0.0 : t2680);
-        const double t2685 = p->p1_S*(-t2681)/p->p1_R - t2681;
-        const double t2725 = t2724 - t2685;
-        const double t2731 = -(q->q_21*(-(t2723 + t2725)/p->car1_J))/q->q_28;
-        part[0] = t2731;
-        const double t2558 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t1280*q->q_25));
-        const double t3213 = (t566 ? 0.0 : d->cb_dir*(t2665 + t2558*(d->rel_9 ? 1.0 : 0.0)));
-        const double t3232 = -(q->q_21*(-(t2725 + t3213)/p->car1_J))/q->q_28;
-        part[1] = t3232;
-        const double t3253 = (t566 ? 0.0 : d->cb_dir*(t1275*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t1280*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu))))))));
-        const double t3271 = -(q->q_21*(-(t2725 + t3253)/p->car1_J))/q->q_28;
-        part[2] = t3271;
-        const double t2667 = (t566 ? 0.0 : t2666);
-        const double t2674 = (t480 ? 1.0 : t2673);
-        const double t2692 = -(q->q_21*(-(t2667 + (t2674 - t2685))/p->car1_J))/q->q_28;
-        part[3] = t2692;
-        const double t2566 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t1266*q->q_26));
-        const double t3287 = (t480 ? 0.0 : d->ca_dir*(t2672 + t2566*(d->rel_11 ? 1.0 : 0.0)));
-        const double t3298 = -(q->q_21*(-(t2667 + (t3287 - t2685))/p->car1_J))/q->q_28;
-        part[4] = t3298;
-        const double t3321 = (t480 ? 0.0 : d->ca_dir*(t1261*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t1266*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu))))))));
-        const double t3331 = -(q->q_21*(-(t2667 + (t3321 - t2685))/p->car1_J))/q->q_28;
-        part[5] = t3331;
-        const double t3403 = 1.0 + t2681;
-        const double t3414 = -(q->q_21*(-(t2667 + (t2724 - (p->p1_S*(-t3403)/p->p1_R - t3403)))/p->car1_J))/q->q_28;
-        part[6] = t3414;
-        const double t2754 = (t644 ? 1.0 : t2680);
-        const double t2765 = -(q->q_21*(-(t2667 + (t2724 - (p->p1_S*(-t2754)/p->p1_R - t2754)))/p->car1_J))/q->q_28;
-        part[7] = t2765;
-        const double t2574 = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t1294*q->q_27));
-        const double t3348 = (t644 ? 0.0 : d->ce_dir*(t2679 + t2574*(d->rel_13 ? 1.0 : 0.0)));
-        const double t3359 = -(q->q_21*(-(t2667 + (t2724 - (p->p1_S*(-t3348)/p->p1_R - t3348)))/p->car1_J))/q->q_28;
-        part[8] = t3359;
-        const double t3380 = (t644 ? 0.0 : d->ce_dir*(t1289*(p->ce_R_mean*(p->ce_n*(-(q->q_27*(t1294*(-(d->rel_14 ? -1.0 : 1.0)/p->ce_w_mu))))))));
-        const double t3391 = -(q->q_21*(-(t2667 + (t2724 - (p->p1_S*(-t3380)/p->p1_R - t3380)))/p->car1_J))/q->q_28;
-        part[9] = t3391;
+        const double t_253878 = ((double)(d->cb_locked > 0.5));
+        const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
+        const double t_c60172 = -(-t_f7c2a0/p->car1_J*q->q_21)/q->q_28;
+        part[0] = t_c60172;
+        const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
+        const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t_52834e*q->q_25));
+        const double t_541c85 = (t_253878 ? 0.0 : d->cb_dir*(t_e14e86*(d->rel_9 ? 1.0 : 0.0)));
+        const double t_9acab5 = -(q->q_21*(-t_541c85/p->car1_J))/q->q_28;
+        part[1] = t_9acab5;
+        const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
+        const double t_5af30b = (t_253878 ? 0.0 : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t_52834e*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu))))))));
+        const double t_8b8c72 = -(q->q_21*(-t_5af30b/p->car1_J))/q->q_28;
+        part[2] = t_8b8c72;
+        const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+        const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
+        const double t_944fcc = -(-t_64f2ea/p->car1_J*q->q_21)/q->q_28;
+        part[3] = t_944fcc;
+        const double t_9026c6 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
+        const double t_181314 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t_9026c6*q->q_26));
+        const double t_85a2ad = (t_c1e0fe ? 0.0 : d->ca_dir*(t_181314*(d->rel_11 ? 1.0 : 0.0)));
+        const double t_56adc1 = -(q->q_21*(-t_85a2ad/p->car1_J))/q->q_28;
+        part[4] = t_56adc1;
+        const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
+        const double t_c198ef = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t_9026c6*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu))))))));
+        const double t_7c9a0a = -(q->q_21*(-t_c198ef/p->car1_J))/q->q_28;
+        part[5] = t_7c9a0a;
+        const double t_62120d = -(q->q_21*((-p->p1_S/p->p1_R - 1.0)/p->car1_J))/q->q_28;
+        part[6] = t_62120d;
+        const double t_e528ae = ((double)(d->ce_locked > 0.5));
+        const double t_267281 = (t_e528ae ? 1.0 : 0.0);
+        const double t_dcc8fd = -((p->p1_S*(-t_267281)/p->p1_R - t_267281)/p->car1_J*q->q_21)/q->q_28;
+        part[7] = t_dcc8fd;
+        const double t_bf59be = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
+        const double t_01ef6c = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t_bf59be*q->q_27));
+        const double t_55b64a = (t_e528ae ? 0.0 : d->ce_dir*(t_01ef6c*(d->rel_13 ? 1.0 : 0.0)));
+        const double t_0ff611 = -(q->q_21*((p->p1_S*(-t_55b64a)/p->p1_R - t_55b64a)/p->car1_J))/q->q_28;
+        part[8] = t_0ff611;
+        const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
+        const double t_04d35d = (t_e528ae ? 0.0 : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_bf59be*(-(d->rel_14 ? -1.0 : 1.0)/p->ce_w_mu))))))));
+        const double t_e26afd = -(q->q_21*((p->p1_S*(-t_04d35d)/p->p1_R - t_04d35d)/p->car1_J))/q->q_28;
+        part[9] = t_e26afd;
         for (col = 0; col < 9; col++)
             sw[603 + col] = 0
                 + part[0] * sw[549 + col]
@@ -2134,74 +2214,61 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[2];
-        const double t1958 = 1.0/p->fd_r;
-        part[0] = t1958;
+        const double t_22be13 = 1.0/p->fd_r;
+        part[0] = t_22be13;
         for (col = 0; col < 9; col++)
             sw[612 + col] = 0
                 + part[0] * sw[594 + col];
     }
     {
         double part[2];
-        const double t3133 = 1.0/q->q_17;
-        part[0] = t3133;
+        const double t_115123 = 1.0/q->q_17;
+        part[0] = t_115123;
         for (col = 0; col < 9; col++)
             sw[621 + col] = 0
                 + part[0] * sw[612 + col];
     }
     {
         double part[31];
-        const double t726 = ((double)(d->bc_locked > 0.5));
-        const double t1303 = (d->rel_15 ? w->bc_F : 0.0);
-        const double t1308 = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
-        const double t2707 = t1303*(p->bc_R_mean*(p->bc_n*(-(t1308*(-(d->rel_16 ? -0.0 : 0.0)/p->bc_w_mu)*q->q_29))));
-        const double t2708 = d->bc_dir*t2707;
-        const double t566 = ((double)(d->cb_locked > 0.5));
-        const double t1275 = (d->rel_9 ? w->cb_F : 0.0);
-        const double t1280 = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-        const double t2665 = t1275*(p->cb_R_mean*(p->cb_n*(-(t1280*(-(d->rel_10 ? -0.0 : 0.0)/p->cb_w_mu)*q->q_25))));
-        const double t2666 = d->cb_dir*t2665;
-        const double t2667 = (t566 ? 0.0 : t2666);
-        const double t2797 = (t726 ? 1.0 : t2708) - t2667;
-        const double t2800 = q->rav_ps_R*(-t2797)/q->rav_ps_S;
-        const double t2801 = -t2800;
-        part[0] = t2801;
-        const double t2606 = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t1308*q->q_29));
-        const double t3432 = (t726 ? 0.0 : d->bc_dir*(t2707 + t2606*(d->rel_15 ? 1.0 : 0.0))) - t2667;
-        const double t3435 = q->rav_ps_R*(-t3432)/q->rav_ps_S;
-        const double t3436 = -t3435;
-        part[1] = t3436;
-        const double t3454 = (t726 ? 0.0 : d->bc_dir*(t1303*(p->bc_R_mean*(p->bc_n*(-(q->q_29*(t1308*(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu)))))))) - t2667;
-        const double t3457 = q->rav_ps_R*(-t3454)/q->rav_ps_S;
-        const double t3458 = -t3457;
-        part[2] = t3458;
-        const double t2709 = (t726 ? 0.0 : t2708);
-        const double t2811 = t2709 + (p->sunl_J - t2667);
-        const double t2814 = q->rav_ps_R*(-t2811)/q->rav_ps_S;
-        const double t2815 = -t2814;
-        part[3] = t2815;
-        const double t2723 = (t566 ? 1.0 : t2666);
-        const double t2742 = t2709 - t2723;
-        const double t2745 = q->rav_ps_R*(-t2742)/q->rav_ps_S;
-        const double t2746 = -t2745;
-        part[4] = t2746;
-        const double t2558 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t1280*q->q_25));
-        const double t3213 = (t566 ? 0.0 : d->cb_dir*(t2665 + t2558*(d->rel_9 ? 1.0 : 0.0)));
-        const double t3215 = t2709 - t3213;
-        const double t3218 = q->rav_ps_R*(-t3215)/q->rav_ps_S;
-        const double t3219 = -t3218;
-        part[5] = t3219;
-        const double t3253 = (t566 ? 0.0 : d->cb_dir*(t1275*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t1280*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu))))))));
-        const double t3255 = t2709 - t3253;
-        const double t3258 = q->rav_ps_R*(-t3255)/q->rav_ps_S;
-        const double t3259 = -t3258;
-        part[6] = t3259;
-        const double t2710 = t2709 - t2667;
-        const double t2713 = q->rav_ps_R*(-t2710)/q->rav_ps_S;
-        part[7] = -(p->out_J + t2713);
-        const double t3469 = t2713 - (-1.0/q->q_17/p->fd_r);
-        const double t3470 = -t3469;
-        part[8] = t3470;
-        part[9] = -(t2713 - (-p->veh_M/q->q_17/p->fd_r));
+        const double t_125253 = ((double)(d->bc_locked > 0.5));
+        const double t_34f961 = (t_125253 ? 1.0 : 0.0);
+        const double t_64e6ab = q->rav_ps_R*(-t_34f961)/q->rav_ps_S;
+        const double t_85ae0d = -t_64e6ab;
+        part[0] = t_85ae0d;
+        const double t_c3c93c = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
+        const double t_9d300a = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t_c3c93c*q->q_29));
+        const double t_48b282 = (t_125253 ? 0.0 : d->bc_dir*(t_9d300a*(d->rel_15 ? 1.0 : 0.0)));
+        const double t_ed49c8 = q->rav_ps_R*(-t_48b282)/q->rav_ps_S;
+        const double t_1465f1 = -t_ed49c8;
+        part[1] = t_1465f1;
+        const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
+        const double t_7a9d4e = (t_125253 ? 0.0 : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(-(q->q_29*(t_c3c93c*(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu))))))));
+        const double t_c6aad8 = q->rav_ps_R*(-t_7a9d4e)/q->rav_ps_S;
+        const double t_c08d1c = -t_c6aad8;
+        part[2] = t_c08d1c;
+        const double t_3cff93 = q->rav_ps_R*(-p->sunl_J)/q->rav_ps_S;
+        const double t_aa949b = -t_3cff93;
+        part[3] = t_aa949b;
+        const double t_253878 = ((double)(d->cb_locked > 0.5));
+        const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
+        const double t_596fea = q->rav_ps_R*t_f7c2a0/q->rav_ps_S;
+        const double t_a197cc = -t_596fea;
+        part[4] = t_a197cc;
+        const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
+        const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t_52834e*q->q_25));
+        const double t_541c85 = (t_253878 ? 0.0 : d->cb_dir*(t_e14e86*(d->rel_9 ? 1.0 : 0.0)));
+        const double t_522e86 = q->rav_ps_R*t_541c85/q->rav_ps_S;
+        const double t_a4a7fb = -t_522e86;
+        part[5] = t_a4a7fb;
+        const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
+        const double t_5af30b = (t_253878 ? 0.0 : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t_52834e*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu))))))));
+        const double t_b59dfc = q->rav_ps_R*t_5af30b/q->rav_ps_S;
+        const double t_7c99cb = -t_b59dfc;
+        part[6] = t_7c99cb;
+        part[7] = -p->out_J;
+        const double t_e9b72f = -1.0/q->q_17/p->fd_r;
+        part[8] = t_e9b72f;
+        part[9] = -p->veh_M/q->q_17/p->fd_r;
         for (col = 0; col < 9; col++)
             sw[630 + col] = 0
                 + part[0] * sw[567 + col]
@@ -2217,20 +2284,17 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[13];
-        const double t480 = ((double)(d->ca_locked > 0.5));
-        const double t1261 = (d->rel_11 ? w->ca_F : 0.0);
-        const double t1266 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-        const double t2672 = t1261*(p->ca_R_mean*(p->ca_n*(-(t1266*(-(d->rel_12 ? -0.0 : 0.0)/p->ca_w_mu)*q->q_26))));
-        const double t2673 = d->ca_dir*t2672;
-        const double t2724 = (t480 ? 0.0 : t2673);
-        part[0] = -(-q->rav_pd_S/q->rav_pd_R - t2724);
-        const double t2674 = (t480 ? 1.0 : t2673);
-        part[1] = t2674;
-        const double t2566 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t1266*q->q_26));
-        const double t3287 = (t480 ? 0.0 : d->ca_dir*(t2672 + t2566*(d->rel_11 ? 1.0 : 0.0)));
-        part[2] = t3287;
-        const double t3321 = (t480 ? 0.0 : d->ca_dir*(t1261*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t1266*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu))))))));
-        part[3] = t3321;
+        part[0] = -(-q->rav_pd_S/q->rav_pd_R);
+        const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+        const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
+        part[1] = t_64f2ea;
+        const double t_9026c6 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
+        const double t_181314 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t_9026c6*q->q_26));
+        const double t_85a2ad = (t_c1e0fe ? 0.0 : d->ca_dir*(t_181314*(d->rel_11 ? 1.0 : 0.0)));
+        part[2] = t_85a2ad;
+        const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
+        const double t_c198ef = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t_9026c6*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu))))))));
+        part[3] = t_c198ef;
         for (col = 0; col < 9; col++)
             sw[666 + col] = 0
                 + part[0] * sw[630 + col]
@@ -2261,18 +2325,16 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[10];
-        const double t804 = ((double)(d->bd_locked > 0.5));
-        const double t1317 = (d->rel_17 ? w->bd_F : 0.0);
-        const double t1322 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
-        const double t2844 = t1317*(p->bd_R_mean*(p->bd_n*(-(t1322*(-(d->rel_18 ? -0.0 : 0.0)/p->bd_w_mu)*q->q_30))));
-        const double t2845 = d->bd_dir*t2844;
-        const double t2875 = (t804 ? 1.0 : t2845);
-        part[0] = t2875;
-        const double t2638 = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - t1322*q->q_30));
-        const double t3519 = (t804 ? 0.0 : d->bd_dir*(t2844 + t2638*(d->rel_17 ? 1.0 : 0.0)));
-        part[1] = t3519;
-        const double t3533 = (t804 ? 0.0 : d->bd_dir*(t1317*(p->bd_R_mean*(p->bd_n*(-(q->q_30*(t1322*(-(d->rel_18 ? -1.0 : 1.0)/p->bd_w_mu))))))));
-        part[2] = t3533;
+        const double t_c524cd = ((double)(d->bd_locked > 0.5));
+        const double t_8cb7a5 = (t_c524cd ? 1.0 : 0.0);
+        part[0] = t_8cb7a5;
+        const double t_b03f11 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
+        const double t_3497dc = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - t_b03f11*q->q_30));
+        const double t_29cbd5 = (t_c524cd ? 0.0 : d->bd_dir*(t_3497dc*(d->rel_17 ? 1.0 : 0.0)));
+        part[1] = t_29cbd5;
+        const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
+        const double t_b7bef2 = (t_c524cd ? 0.0 : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(-(q->q_30*(t_b03f11*(-(d->rel_18 ? -1.0 : 1.0)/p->bd_w_mu))))))));
+        part[2] = t_b7bef2;
         for (col = 0; col < 9; col++)
             sw[918 + col] = 0
                 + part[0] * sw[576 + col]
@@ -2281,18 +2343,16 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[10];
-        const double t726 = ((double)(d->bc_locked > 0.5));
-        const double t1303 = (d->rel_15 ? w->bc_F : 0.0);
-        const double t1308 = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
-        const double t2707 = t1303*(p->bc_R_mean*(p->bc_n*(-(t1308*(-(d->rel_16 ? -0.0 : 0.0)/p->bc_w_mu)*q->q_29))));
-        const double t2708 = d->bc_dir*t2707;
-        const double t2796 = (t726 ? 1.0 : t2708);
-        part[0] = t2796;
-        const double t2606 = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t1308*q->q_29));
-        const double t3431 = (t726 ? 0.0 : d->bc_dir*(t2707 + t2606*(d->rel_15 ? 1.0 : 0.0)));
-        part[1] = t3431;
-        const double t3453 = (t726 ? 0.0 : d->bc_dir*(t1303*(p->bc_R_mean*(p->bc_n*(-(q->q_29*(t1308*(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu))))))));
-        part[2] = t3453;
+        const double t_125253 = ((double)(d->bc_locked > 0.5));
+        const double t_34f961 = (t_125253 ? 1.0 : 0.0);
+        part[0] = t_34f961;
+        const double t_c3c93c = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
+        const double t_9d300a = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t_c3c93c*q->q_29));
+        const double t_48b282 = (t_125253 ? 0.0 : d->bc_dir*(t_9d300a*(d->rel_15 ? 1.0 : 0.0)));
+        part[1] = t_48b282;
+        const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
+        const double t_7a9d4e = (t_125253 ? 0.0 : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(-(q->q_29*(t_c3c93c*(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu))))))));
+        part[2] = t_7a9d4e;
         for (col = 0; col < 9; col++)
             sw[927 + col] = 0
                 + part[0] * sw[567 + col]
@@ -2301,18 +2361,16 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[10];
-        const double t644 = ((double)(d->ce_locked > 0.5));
-        const double t1289 = (d->rel_13 ? w->ce_F : 0.0);
-        const double t1294 = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-        const double t2679 = t1289*(p->ce_R_mean*(p->ce_n*(-(t1294*(-(d->rel_14 ? -0.0 : 0.0)/p->ce_w_mu)*q->q_27))));
-        const double t2680 = d->ce_dir*t2679;
-        const double t2754 = (t644 ? 1.0 : t2680);
-        part[0] = t2754;
-        const double t2574 = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t1294*q->q_27));
-        const double t3348 = (t644 ? 0.0 : d->ce_dir*(t2679 + t2574*(d->rel_13 ? 1.0 : 0.0)));
-        part[1] = t3348;
-        const double t3380 = (t644 ? 0.0 : d->ce_dir*(t1289*(p->ce_R_mean*(p->ce_n*(-(q->q_27*(t1294*(-(d->rel_14 ? -1.0 : 1.0)/p->ce_w_mu))))))));
-        part[2] = t3380;
+        const double t_e528ae = ((double)(d->ce_locked > 0.5));
+        const double t_267281 = (t_e528ae ? 1.0 : 0.0);
+        part[0] = t_267281;
+        const double t_bf59be = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
+        const double t_01ef6c = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t_bf59be*q->q_27));
+        const double t_55b64a = (t_e528ae ? 0.0 : d->ce_dir*(t_01ef6c*(d->rel_13 ? 1.0 : 0.0)));
+        part[1] = t_55b64a;
+        const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
+        const double t_04d35d = (t_e528ae ? 0.0 : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_bf59be*(-(d->rel_14 ? -1.0 : 1.0)/p->ce_w_mu))))))));
+        part[2] = t_04d35d;
         for (col = 0; col < 9; col++)
             sw[936 + col] = 0
                 + part[0] * sw[558 + col]
@@ -2321,18 +2379,16 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[10];
-        const double t566 = ((double)(d->cb_locked > 0.5));
-        const double t1275 = (d->rel_9 ? w->cb_F : 0.0);
-        const double t1280 = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-        const double t2665 = t1275*(p->cb_R_mean*(p->cb_n*(-(t1280*(-(d->rel_10 ? -0.0 : 0.0)/p->cb_w_mu)*q->q_25))));
-        const double t2666 = d->cb_dir*t2665;
-        const double t2723 = (t566 ? 1.0 : t2666);
-        part[0] = t2723;
-        const double t2558 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t1280*q->q_25));
-        const double t3213 = (t566 ? 0.0 : d->cb_dir*(t2665 + t2558*(d->rel_9 ? 1.0 : 0.0)));
-        part[1] = t3213;
-        const double t3253 = (t566 ? 0.0 : d->cb_dir*(t1275*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t1280*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu))))))));
-        part[2] = t3253;
+        const double t_253878 = ((double)(d->cb_locked > 0.5));
+        const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
+        part[0] = t_f7c2a0;
+        const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
+        const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t_52834e*q->q_25));
+        const double t_541c85 = (t_253878 ? 0.0 : d->cb_dir*(t_e14e86*(d->rel_9 ? 1.0 : 0.0)));
+        part[1] = t_541c85;
+        const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
+        const double t_5af30b = (t_253878 ? 0.0 : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t_52834e*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu))))))));
+        part[2] = t_5af30b;
         for (col = 0; col < 9; col++)
             sw[945 + col] = 0
                 + part[0] * sw[549 + col]
@@ -2341,18 +2397,16 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[10];
-        const double t480 = ((double)(d->ca_locked > 0.5));
-        const double t1261 = (d->rel_11 ? w->ca_F : 0.0);
-        const double t1266 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-        const double t2672 = t1261*(p->ca_R_mean*(p->ca_n*(-(t1266*(-(d->rel_12 ? -0.0 : 0.0)/p->ca_w_mu)*q->q_26))));
-        const double t2673 = d->ca_dir*t2672;
-        const double t2674 = (t480 ? 1.0 : t2673);
-        part[0] = t2674;
-        const double t2566 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t1266*q->q_26));
-        const double t3287 = (t480 ? 0.0 : d->ca_dir*(t2672 + t2566*(d->rel_11 ? 1.0 : 0.0)));
-        part[1] = t3287;
-        const double t3321 = (t480 ? 0.0 : d->ca_dir*(t1261*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t1266*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu))))))));
-        part[2] = t3321;
+        const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+        const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
+        part[0] = t_64f2ea;
+        const double t_9026c6 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
+        const double t_181314 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t_9026c6*q->q_26));
+        const double t_85a2ad = (t_c1e0fe ? 0.0 : d->ca_dir*(t_181314*(d->rel_11 ? 1.0 : 0.0)));
+        part[1] = t_85a2ad;
+        const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
+        const double t_c198ef = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t_9026c6*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu))))))));
+        part[2] = t_c198ef;
         for (col = 0; col < 9; col++)
             sw[954 + col] = 0
                 + part[0] * sw[540 + col]
@@ -2367,7 +2421,7 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[3];
-        part[0] = (q->q_34 ? 0.0 : 1.0);
+        part[0] = (q->q_43 ? 0.0 : 1.0);
         for (col = 0; col < 9; col++)
             sw[1035 + col] = 0
                 + part[0] * sw[1026 + col];
@@ -2413,8 +2467,8 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         double part[4];
         part[0] = 1.0/p->eng_J;
         part[1] = -1.0/p->eng_J;
-        const double t3623 = 1.0/p->eng_J;
-        part[2] = t3623;
+        const double t_4251f9 = 1.0/p->eng_J;
+        part[2] = t_4251f9;
         for (col = 0; col < 9; col++)
             sw[1098 + col] = 0
                 + part[0] * sw[225 + col]
@@ -2423,40 +2477,40 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[2];
-        const double t3283 = (d->rel_11 ? 1.0 : 0.0);
-        part[0] = q->q_35*t3283;
+        const double t_7ce178 = (d->rel_11 ? 1.0 : 0.0);
+        part[0] = q->q_44*t_7ce178;
         for (col = 0; col < 9; col++)
             sw[1143 + col] = 0
                 + part[0] * sw[351 + col];
     }
     {
         double part[2];
-        const double t3209 = (d->rel_9 ? 1.0 : 0.0);
-        part[0] = q->q_36*t3209;
+        const double t_81d4b2 = (d->rel_9 ? 1.0 : 0.0);
+        part[0] = q->q_45*t_81d4b2;
         for (col = 0; col < 9; col++)
             sw[1152 + col] = 0
                 + part[0] * sw[378 + col];
     }
     {
         double part[2];
-        const double t3344 = (d->rel_13 ? 1.0 : 0.0);
-        part[0] = q->q_37*t3344;
+        const double t_eac669 = (d->rel_13 ? 1.0 : 0.0);
+        part[0] = q->q_46*t_eac669;
         for (col = 0; col < 9; col++)
             sw[1161 + col] = 0
                 + part[0] * sw[405 + col];
     }
     {
         double part[2];
-        const double t3427 = (d->rel_15 ? 1.0 : 0.0);
-        part[0] = q->q_38*t3427;
+        const double t_f77108 = (d->rel_15 ? 1.0 : 0.0);
+        part[0] = q->q_47*t_f77108;
         for (col = 0; col < 9; col++)
             sw[1170 + col] = 0
                 + part[0] * sw[432 + col];
     }
     {
         double part[2];
-        const double t3515 = (d->rel_17 ? 1.0 : 0.0);
-        part[0] = q->q_39*t3515;
+        const double t_82945d = (d->rel_17 ? 1.0 : 0.0);
+        part[0] = q->q_48*t_82945d;
         for (col = 0; col < 9; col++)
             sw[1179 + col] = 0
                 + part[0] * sw[450 + col];
@@ -2534,16 +2588,16 @@ void AT6_roots(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk
     g[0] = w->eng_flange_w - p->tc_w_min;
     g[1] = w->tc_sr - q->q_18;
     g[2] = w->tc_sr - q->q_19;
-    const double t876 = x->aa_p*p->aa_A - p->aa_F_spring;
-    g[3] = t876;
-    const double t887 = x->ab_p*p->ab_A - p->ab_F_spring;
-    g[4] = t887;
-    const double t898 = x->ae_p*p->ae_A - p->ae_F_spring;
-    g[5] = t898;
-    const double t909 = x->ac_p*p->ac_A - p->ac_F_spring;
-    g[6] = t909;
-    const double t920 = x->ad_p*p->ad_A - p->ad_F_spring;
-    g[7] = t920;
+    const double t_c297c6 = x->aa_p*p->aa_A - p->aa_F_spring;
+    g[3] = t_c297c6;
+    const double t_67d359 = x->ab_p*p->ab_A - p->ab_F_spring;
+    g[4] = t_67d359;
+    const double t_872e63 = x->ae_p*p->ae_A - p->ae_F_spring;
+    g[5] = t_872e63;
+    const double t_b48cb6 = x->ac_p*p->ac_A - p->ac_F_spring;
+    g[6] = t_b48cb6;
+    const double t_281e8c = x->ad_p*p->ad_A - p->ad_F_spring;
+    g[7] = t_281e8c;
     g[8] = w->veh_v;
     g[9] = w->cb_F;
     g[10] = w->cb_w_rel;
@@ -2558,68 +2612,68 @@ void AT6_roots(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk
     g[19] = w->g - 4.5;
     g[20] = w->g - 2.5;
     g[21] = w->g - 3.5;
-    const double t3648 = w->g - 4.5;
-    g[22] = t3648;
+    const double t_089c62 = w->g - 4.5;
+    g[22] = t_089c62;
     g[23] = w->g - 5.5;
-    const double t3650 = w->g - 3.5;
-    g[24] = t3650;
+    const double t_c218e6 = w->g - 3.5;
+    g[24] = t_c218e6;
     g[25] = w->g - 1.5;
-    const double t3649 = w->g - 2.5;
-    g[26] = t3649;
-    const double t3651 = w->g - 5.5;
-    g[27] = t3651;
-    const double t3652 = w->g - 1.5;
-    g[28] = t3652;
-    const double t506 = d->ca_locked + w->ca_w_rel*d->ca_dir;
-    g[29] = t506;
-    const double t511 = d->ca_t_released + p->ca_t_check;
-    g[30] = t - t511;
+    const double t_8f39e9 = w->g - 2.5;
+    g[26] = t_8f39e9;
+    const double t_348e25 = w->g - 5.5;
+    g[27] = t_348e25;
+    const double t_589a0b = w->g - 1.5;
+    g[28] = t_589a0b;
+    const double t_f748ae = d->ca_locked + w->ca_w_rel*d->ca_dir;
+    g[29] = t_f748ae;
+    const double t_98d8a7 = d->ca_t_released + p->ca_t_check;
+    g[30] = t - t_98d8a7;
     g[31] = w->ca_cap - p->ca_cap_min;
-    const double t529 = p->ca_t_check + d->ca_t_locked;
-    g[32] = t - t529;
-    const double t1141 = fabs(w->ca_a_tau);
-    const double t534 = w->ca_cap + (1.0 - d->ca_locked);
-    g[33] = t1141 - t534;
-    const double t592 = d->cb_locked + w->cb_w_rel*d->cb_dir;
-    g[34] = t592;
-    const double t596 = d->cb_t_released + p->cb_t_check;
-    g[35] = t - t596;
+    const double t_b5fa11 = p->ca_t_check + d->ca_t_locked;
+    g[32] = t - t_b5fa11;
+    const double t_683b37 = fabs(w->ca_a_tau);
+    const double t_01c90c = w->ca_cap + (1.0 - d->ca_locked);
+    g[33] = t_683b37 - t_01c90c;
+    const double t_e59ac4 = d->cb_locked + w->cb_w_rel*d->cb_dir;
+    g[34] = t_e59ac4;
+    const double t_8bddc8 = d->cb_t_released + p->cb_t_check;
+    g[35] = t - t_8bddc8;
     g[36] = w->cb_cap - p->cb_cap_min;
-    const double t614 = p->cb_t_check + d->cb_t_locked;
-    g[37] = t - t614;
-    const double t1146 = fabs(w->cb_a_tau);
-    const double t619 = w->cb_cap + (1.0 - d->cb_locked);
-    g[38] = t1146 - t619;
-    const double t670 = d->ce_locked + w->ce_w_rel*d->ce_dir;
-    g[39] = t670;
-    const double t674 = d->ce_t_released + p->ce_t_check;
-    g[40] = t - t674;
+    const double t_6c8d5c = p->cb_t_check + d->cb_t_locked;
+    g[37] = t - t_6c8d5c;
+    const double t_089d86 = fabs(w->cb_a_tau);
+    const double t_97791a = w->cb_cap + (1.0 - d->cb_locked);
+    g[38] = t_089d86 - t_97791a;
+    const double t_c447c9 = d->ce_locked + w->ce_w_rel*d->ce_dir;
+    g[39] = t_c447c9;
+    const double t_deaf3e = d->ce_t_released + p->ce_t_check;
+    g[40] = t - t_deaf3e;
     g[41] = w->ce_cap - p->ce_cap_min;
-    const double t692 = p->ce_t_check + d->ce_t_locked;
-    g[42] = t - t692;
-    const double t1151 = fabs(w->ce_a_tau);
-    const double t697 = w->ce_cap + (1.0 - d->ce_locked);
-    g[43] = t1151 - t697;
-    const double t752 = d->bc_locked + w->bc_w_rel*d->bc_dir;
-    g[44] = t752;
-    const double t756 = d->bc_t_released + p->bc_t_check;
-    g[45] = t - t756;
+    const double t_180acb = p->ce_t_check + d->ce_t_locked;
+    g[42] = t - t_180acb;
+    const double t_cde828 = fabs(w->ce_a_tau);
+    const double t_faa38f = w->ce_cap + (1.0 - d->ce_locked);
+    g[43] = t_cde828 - t_faa38f;
+    const double t_4b9c01 = d->bc_locked + w->bc_w_rel*d->bc_dir;
+    g[44] = t_4b9c01;
+    const double t_f5af58 = d->bc_t_released + p->bc_t_check;
+    g[45] = t - t_f5af58;
     g[46] = w->bc_cap - p->bc_cap_min;
-    const double t774 = p->bc_t_check + d->bc_t_locked;
-    g[47] = t - t774;
-    const double t1156 = fabs(w->bc_a_tau);
-    const double t779 = w->bc_cap + (1.0 - d->bc_locked);
-    g[48] = t1156 - t779;
-    const double t830 = d->bd_locked + w->bd_w_rel*d->bd_dir;
-    g[49] = t830;
-    const double t834 = d->bd_t_released + p->bd_t_check;
-    g[50] = t - t834;
+    const double t_837149 = p->bc_t_check + d->bc_t_locked;
+    g[47] = t - t_837149;
+    const double t_c635e1 = fabs(w->bc_a_tau);
+    const double t_048d7e = w->bc_cap + (1.0 - d->bc_locked);
+    g[48] = t_c635e1 - t_048d7e;
+    const double t_361442 = d->bd_locked + w->bd_w_rel*d->bd_dir;
+    g[49] = t_361442;
+    const double t_7f1fd4 = d->bd_t_released + p->bd_t_check;
+    g[50] = t - t_7f1fd4;
     g[51] = w->bd_cap - p->bd_cap_min;
-    const double t852 = p->bd_t_check + d->bd_t_locked;
-    g[52] = t - t852;
-    const double t1161 = fabs(w->bd_a_tau);
-    const double t857 = w->bd_cap + (1.0 - d->bd_locked);
-    g[53] = t1161 - t857;
+    const double t_9ed21d = p->bd_t_check + d->bd_t_locked;
+    g[52] = t - t_9ed21d;
+    const double t_b08667 = fabs(w->bd_a_tau);
+    const double t_e30387 = w->bd_cap + (1.0 - d->bd_locked);
+    g[53] = t_b08667 - t_e30387;
 }
 
 static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
@@ -2628,324 +2682,454 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->sunl_a_w = x->sunl_w;  /* models/lib/driveline.spool:19 */
     w->suns_a_w = x->suns_w;  /* models/lib/driveline.spool:19 */
-    const double t1106 = w->sunl_a_w*q->rav_ps_S;
-    const double t2528 = -(q->rav_pd_R*(-t1106/q->rav_ps_R) - w->suns_a_w*q->rav_pd_S)/q->q_15;
-    w->car2_a_w = t2528;  /* models/lib/ravigneaux.spool:23 */
-    const double t2532 = (w->car2_a_w*q->q_16 - t1106)/q->rav_ps_R;
-    w->out_a_w = t2532;  /* models/lib/driveline.spool:41 */
+    const double t_dbe4e5 = w->sunl_a_w*q->rav_ps_S;
+    const double t_87fdaf = -(q->rav_pd_R*(-t_dbe4e5/q->rav_ps_R) - w->suns_a_w*q->rav_pd_S)/q->q_15;
+    w->car2_a_w = t_87fdaf;  /* models/lib/ravigneaux.spool:23 */
+    const double t_9388e2 = (w->car2_a_w*q->q_16 - t_dbe4e5)/q->rav_ps_R;
+    w->out_a_w = t_9388e2;  /* models/lib/driveline.spool:41 */
     w->out_w = w->out_a_w;  /* models/lib/driveline.spool:19 */
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
-    const double t1367 = w->out_b_w/p->fd_r;
-    w->fd_b_w = t1367;  /* models/lib/driveline.spool:29 */
-    const double t2534 = w->fd_b_w/q->q_17;
-    w->veh_v = t2534;  /* models/lib/powertrain.spool:110 */
-    const double t936 = fmin(fmax(d->drv_u, 0.0), 1.0);
-    w->eng_throttle = t936;  /* models/lib/powertrain.spool:139 */
+    const double t_5c4318 = w->out_b_w/p->fd_r;
+    w->fd_b_w = t_5c4318;  /* models/lib/driveline.spool:29 */
+    const double t_c49a37 = w->fd_b_w/q->q_17;
+    w->veh_v = t_c49a37;  /* models/lib/powertrain.spool:110 */
+    const double t_1d170c = fmin(fmax(d->drv_u, 0.0), 1.0);
+    w->eng_throttle = t_1d170c;  /* models/lib/powertrain.spool:139 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
-    const double t1253 = (d->rel_0 ? w->eng_flange_w : p->tc_w_min);
-    const double t1254 = w->tc_turbine_w/t1253;
-    w->tc_sr = t1254;  /* models/lib/powertrain.spool:72 */
-    const double t234 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-    const double t240 = 3.0 - t234/p->tc_sr_blend;
-    const double t2540 = t234/q->q_20;
-    const double t2541 = (t2540*t2540);
-    const double t2544 = (d->rel_1 ? 0.0 : (d->rel_2 ? 1.0 : t240*t2541));
-    w->tc_lam = t2544;  /* models/lib/powertrain.spool:73 */
-    const double t1081 = w->eng_flange_w*p->tc_a_c;
-    const double t1083 = w->eng_flange_w*p->tc_b_c;
-    const double t1086 = w->tc_turbine_w*p->tc_c_c;
-    const double t1088 = w->eng_flange_w*t1081 + w->tc_turbine_w*t1083 + w->tc_turbine_w*t1086;
-    const double t1089 = w->tc_lam*t1088;
-    const double t244 = 1.0 - w->tc_lam;
-    const double t1091 = w->eng_flange_w*p->tc_a_t;
-    const double t1093 = w->eng_flange_w*p->tc_b_t;
-    const double t1096 = w->tc_turbine_w*p->tc_c_t;
-    const double t1098 = w->eng_flange_w*t1091 + w->tc_turbine_w*t1093 + w->tc_turbine_w*t1096;
-    const double t1415 = -(t1089 + t244*t1098);
-    w->tc_turbine_tau = t1415;  /* models/lib/powertrain.spool:75 */
+    const double t_78c263 = (d->rel_0 ? w->eng_flange_w : p->tc_w_min);
+    const double t_0e9e79 = w->tc_turbine_w/t_78c263;
+    w->tc_sr = t_0e9e79;  /* models/lib/powertrain.spool:72 */
+    const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+    const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
+    const double t_de3246 = t_a3de1b/q->q_20;
+    const double t_7382a8 = (t_de3246*t_de3246);
+    const double t_c60b35 = (d->rel_1 ? 0.0 : (d->rel_2 ? 1.0 : t_a138e3*t_7382a8));
+    w->tc_lam = t_c60b35;  /* models/lib/powertrain.spool:73 */
+    const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
+    const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
+    const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
+    const double t_941187 = w->eng_flange_w*t_cf0bd8 + w->tc_turbine_w*t_ddfbc3 + w->tc_turbine_w*t_09a0b7;
+    const double t_5b9013 = w->tc_lam*t_941187;
+    const double t_3c8796 = 1.0 - w->tc_lam;
+    const double t_2973d0 = w->eng_flange_w*p->tc_a_t;
+    const double t_7e40d0 = w->eng_flange_w*p->tc_b_t;
+    const double t_a2ad68 = w->tc_turbine_w*p->tc_c_t;
+    const double t_fe53b2 = w->eng_flange_w*t_2973d0 + w->tc_turbine_w*t_7e40d0 + w->tc_turbine_w*t_a2ad68;
+    const double t_74f37f = -(t_5b9013 + t_3c8796*t_fe53b2);
+    w->tc_turbine_tau = t_74f37f;  /* models/lib/powertrain.spool:75 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
-    const double t2546 = w->turbine_b_w*p->p1_R/q->q_21;
-    w->car1_a_w = t2546;  /* models/lib/driveline.spool:41 */
-    const double t876 = x->aa_p*p->aa_A - p->aa_F_spring;
-    const double t1331 = (d->rel_3 ? t876 : 0.0);
-    w->ca_F = t1331;  /* models/lib/clutch_wet.spool:98 */
-    const double t1124 = w->car1_a_w - w->suns_a_w;
-    w->ca_w_rel = t1124;  /* models/lib/clutch_wet.spool:47 */
-    const double t887 = x->ab_p*p->ab_A - p->ab_F_spring;
-    const double t1333 = (d->rel_4 ? t887 : 0.0);
-    w->cb_F = t1333;  /* models/lib/clutch_wet.spool:98 */
-    const double t1125 = w->car1_a_w - w->sunl_a_w;
-    w->cb_w_rel = t1125;  /* models/lib/clutch_wet.spool:47 */
-    const double t898 = x->ae_p*p->ae_A - p->ae_F_spring;
-    const double t1335 = (d->rel_5 ? t898 : 0.0);
-    w->ce_F = t1335;  /* models/lib/clutch_wet.spool:98 */
-    const double t1126 = w->turbine_b_w - w->car2_a_w;
-    w->ce_w_rel = t1126;  /* models/lib/clutch_wet.spool:47 */
-    const double t909 = x->ac_p*p->ac_A - p->ac_F_spring;
-    const double t1337 = (d->rel_6 ? t909 : 0.0);
-    w->bc_F = t1337;  /* models/lib/clutch_wet.spool:98 */
+    const double t_1b2adc = w->turbine_b_w*p->p1_R/q->q_21;
+    w->car1_a_w = t_1b2adc;  /* models/lib/driveline.spool:41 */
+    const double t_c297c6 = x->aa_p*p->aa_A - p->aa_F_spring;
+    const double t_3d05c9 = (d->rel_3 ? t_c297c6 : 0.0);
+    w->ca_F = t_3d05c9;  /* models/lib/clutch_wet.spool:98 */
+    const double t_df632b = w->car1_a_w - w->suns_a_w;
+    w->ca_w_rel = t_df632b;  /* models/lib/clutch_wet.spool:47 */
+    const double t_67d359 = x->ab_p*p->ab_A - p->ab_F_spring;
+    const double t_c3c4ff = (d->rel_4 ? t_67d359 : 0.0);
+    w->cb_F = t_c3c4ff;  /* models/lib/clutch_wet.spool:98 */
+    const double t_c9d946 = w->car1_a_w - w->sunl_a_w;
+    w->cb_w_rel = t_c9d946;  /* models/lib/clutch_wet.spool:47 */
+    const double t_872e63 = x->ae_p*p->ae_A - p->ae_F_spring;
+    const double t_234805 = (d->rel_5 ? t_872e63 : 0.0);
+    w->ce_F = t_234805;  /* models/lib/clutch_wet.spool:98 */
+    const double t_963c01 = w->turbine_b_w - w->car2_a_w;
+    w->ce_w_rel = t_963c01;  /* models/lib/clutch_wet.spool:47 */
+    const double t_b48cb6 = x->ac_p*p->ac_A - p->ac_F_spring;
+    const double t_a07001 = (d->rel_6 ? t_b48cb6 : 0.0);
+    w->bc_F = t_a07001;  /* models/lib/clutch_wet.spool:98 */
     w->bc_w_rel = w->sunl_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t920 = x->ad_p*p->ad_A - p->ad_F_spring;
-    const double t1339 = (d->rel_7 ? t920 : 0.0);
-    w->bd_F = t1339;  /* models/lib/clutch_wet.spool:98 */
+    const double t_281e8c = x->ad_p*p->ad_A - p->ad_F_spring;
+    const double t_cfa780 = (d->rel_7 ? t_281e8c : 0.0);
+    w->bd_F = t_cfa780;  /* models/lib/clutch_wet.spool:98 */
     w->bd_w_rel = w->car2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t422 = tanh(w->veh_v/p->veh_v_eps);
-    const double t2548 = t422*q->q_22;
-    w->veh_RR = t2548;  /* models/lib/powertrain.spool:105 */
-    const double t1257 = (d->rel_8 ? -w->veh_v : w->veh_v);
-    const double t2550 = w->veh_v*q->q_23;
-    const double t2552 = t1257*t2550/2.0;
-    w->veh_WR = t2552;  /* models/lib/powertrain.spool:106 */
+    const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+    const double t_f89695 = t_9a2626*q->q_22;
+    w->veh_RR = t_f89695;  /* models/lib/powertrain.spool:105 */
+    const double t_6c8827 = (d->rel_8 ? -w->veh_v : w->veh_v);
+    const double t_e5043d = w->veh_v*q->q_23;
+    const double t_f789e2 = t_6c8827*t_e5043d/2.0;
+    w->veh_WR = t_f789e2;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_24;  /* models/lib/powertrain.spool:107 */
-    const double t939 = fmin(fmax(-d->drv_u, 0.0), 1.0);
-    w->veh_brake = t939;  /* models/lib/powertrain.spool:140 */
-    const double t440 = w->veh_brake*p->veh_F_brake_max;
-    const double t441 = t422*t440;
-    w->veh_F_b = t441;  /* models/lib/powertrain.spool:108 */
-    const double t444 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
-    w->veh_F_R = t444;  /* models/lib/powertrain.spool:109 */
-    {   /* Newton block: ca.s cb.s ce.s bc.s bd.s der(sunl.a.w) der(out.a.w) */
+    const double t_57d5f2 = fmin(fmax(-d->drv_u, 0.0), 1.0);
+    w->veh_brake = t_57d5f2;  /* models/lib/powertrain.spool:140 */
+    const double t_71c184 = w->veh_brake*p->veh_F_brake_max;
+    const double t_1c30af = t_9a2626*t_71c184;
+    w->veh_F_b = t_1c30af;  /* models/lib/powertrain.spool:108 */
+    const double t_1e33c6 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
+    w->veh_F_R = t_1e33c6;  /* models/lib/powertrain.spool:109 */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: ca.s cb.s ce.s bc.s bd.s der(sunl.a.w) der(out.a.w) */
         double r[7], J[49], dz[7];
-        int it, i, c, m;
-        w->ca_s = wk->nw_ca_s;  /* warm start: the last solution */
-        w->cb_s = wk->nw_cb_s;  /* warm start: the last solution */
-        w->ce_s = wk->nw_ce_s;  /* warm start: the last solution */
-        w->bc_s = wk->nw_bc_s;  /* warm start: the last solution */
-        w->bd_s = wk->nw_bd_s;  /* warm start: the last solution */
-        w->der_sunl_a_w = wk->nw_der_sunl_a_w;  /* warm start: the last solution */
-        w->der_out_a_w = wk->nw_der_out_a_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t566 = ((double)(d->cb_locked > 0.5));
-            const double t1275 = (d->rel_9 ? w->cb_F : 0.0);
-            const double t1280 = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-            const double t2558 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t1280*q->q_25));
-            const double t2561 = (t566 ? w->cb_s : d->cb_dir*(t1275*t2558));
-            const double t480 = ((double)(d->ca_locked > 0.5));
-            const double t1261 = (d->rel_11 ? w->ca_F : 0.0);
-            const double t1266 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-            const double t2566 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t1266*q->q_26));
-            const double t2569 = (t480 ? w->ca_s : d->ca_dir*(t1261*t2566));
-            const double t644 = ((double)(d->ce_locked > 0.5));
-            const double t1289 = (d->rel_13 ? w->ce_F : 0.0);
-            const double t1294 = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-            const double t2574 = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t1294*q->q_27));
-            const double t2577 = (t644 ? w->ce_s : d->ce_dir*(t1289*t2574));
-            const double t2578 = w->tc_turbine_tau + t2577;
-            const double t2590 = -(q->q_21*(-(t2561 + (t2569 - (p->p1_S*(-t2578)/p->p1_R - t2578)))/p->car1_J))/q->q_28;
-            const double t2593 = t2577 + (w->tc_turbine_tau + p->turbine_J*t2590);
-            const double t2601 = -(t2561 + (t2569 - (p->p1_S*(-t2593)/p->p1_R - t2593)))/p->car1_J;
-            const double t726 = ((double)(d->bc_locked > 0.5));
-            const double t1303 = (d->rel_15 ? w->bc_F : 0.0);
-            const double t1308 = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
-            const double t2606 = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t1308*q->q_29));
-            const double t2609 = (t726 ? w->bc_s : d->bc_dir*(t1303*t2606));
-            const double t2611 = t2609 + (p->sunl_J*w->der_sunl_a_w - t2561);
-            const double t2612 = -t2611;
-            const double t2614 = q->rav_ps_R*t2612/q->rav_ps_S;
-            const double t1474 = p->out_J*w->der_out_a_w;
-            const double t1748 = w->der_out_a_w/p->fd_r;
-            const double t2622 = t2614 + (t1474 - (-(w->veh_F_R + p->veh_M*(t1748/q->q_17))/q->q_17/p->fd_r));
-            const double t2626 = -(q->rav_pd_S*(-t2622))/q->rav_pd_R;
-            const double t2629 = -(t2626 - t2569)/p->suns_J;
-            const double t2631 = t2601 - t2629 - (t480 ? -w->ca_w_rel/p->ca_T_lock : w->ca_s);
-            r[0] = t2631;  /* models/lib/clutch_wet.spool:48 */
-            const double t2633 = t2601 - w->der_sunl_a_w - (t566 ? -w->cb_w_rel/p->cb_T_lock : w->cb_s);
-            r[1] = t2633;  /* models/lib/clutch_wet.spool:48 */
-            const double t804 = ((double)(d->bd_locked > 0.5));
-            const double t1317 = (d->rel_17 ? w->bd_F : 0.0);
-            const double t1322 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
-            const double t2638 = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - t1322*q->q_30));
-            const double t2641 = (t804 ? w->bd_s : d->bd_dir*(t1317*t2638));
-            const double t2643 = -(t2614 - t2611);
-            const double t2649 = -(t2641 + (t2643 - (t2626 - t2622) - t2577))/p->car2_J;
-            const double t2651 = t2590 - t2649 - (t644 ? -w->ce_w_rel/p->ce_T_lock : w->ce_s);
-            r[2] = t2651;  /* models/lib/clutch_wet.spool:48 */
-            const double t1570 = w->der_sunl_a_w - (t726 ? -w->bc_w_rel/p->bc_T_lock : w->bc_s);
-            r[3] = t1570;  /* models/lib/clutch_wet.spool:48 */
-            const double t2652 = t2649 - (t804 ? -w->bd_w_rel/p->bd_T_lock : w->bd_s);
-            r[4] = t2652;  /* models/lib/clutch_wet.spool:48 */
-            const double t2654 = q->q_16*t2649 - (q->rav_ps_S*w->der_sunl_a_w + q->rav_ps_R*w->der_out_a_w);
-            r[5] = t2654;  /* models/lib/driveline.spool:41 */
-            const double t2660 = q->rav_pd_R*w->der_out_a_w + t2629*q->q_31 - t2649*q->q_32;
-            r[6] = t2660;  /* models/lib/ravigneaux.spool:23 */
-            const double t2665 = t1275*(p->cb_R_mean*(p->cb_n*(-(t1280*(-(d->rel_10 ? -0.0 : 0.0)/p->cb_w_mu)*q->q_25))));
-            const double t2666 = d->cb_dir*t2665;
-            const double t2667 = (t566 ? 0.0 : t2666);
-            const double t2672 = t1261*(p->ca_R_mean*(p->ca_n*(-(t1266*(-(d->rel_12 ? -0.0 : 0.0)/p->ca_w_mu)*q->q_26))));
-            const double t2673 = d->ca_dir*t2672;
-            const double t2674 = (t480 ? 1.0 : t2673);
-            const double t2679 = t1289*(p->ce_R_mean*(p->ce_n*(-(t1294*(-(d->rel_14 ? -0.0 : 0.0)/p->ce_w_mu)*q->q_27))));
-            const double t2680 = d->ce_dir*t2679;
-            const double t2681 = (t644 ? 0.0 : t2680);
-            const double t2685 = p->p1_S*(-t2681)/p->p1_R - t2681;
-            const double t2692 = -(q->q_21*(-(t2667 + (t2674 - t2685))/p->car1_J))/q->q_28;
-            const double t2694 = t2681 + p->turbine_J*t2692;
-            const double t2702 = -(t2667 + (t2674 - (p->p1_S*(-t2694)/p->p1_R - t2694)))/p->car1_J;
-            const double t2707 = t1303*(p->bc_R_mean*(p->bc_n*(-(t1308*(-(d->rel_16 ? -0.0 : 0.0)/p->bc_w_mu)*q->q_29))));
-            const double t2708 = d->bc_dir*t2707;
-            const double t2709 = (t726 ? 0.0 : t2708);
-            const double t2710 = t2709 - t2667;
-            const double t2713 = q->rav_ps_R*(-t2710)/q->rav_ps_S;
-            const double t2717 = -(q->rav_pd_S*(-t2713))/q->rav_pd_R;
-            const double t2720 = -(t2717 - t2674)/p->suns_J;
-            const double t2722 = t2702 - t2720 - (t480 ? 0.0 : 1.0);
-            J[0] = t2722;
-            const double t2723 = (t566 ? 1.0 : t2666);
-            const double t2724 = (t480 ? 0.0 : t2673);
-            const double t2725 = t2724 - t2685;
-            const double t2731 = -(q->q_21*(-(t2723 + t2725)/p->car1_J))/q->q_28;
-            const double t2733 = t2681 + p->turbine_J*t2731;
-            const double t2741 = -(t2723 + (t2724 - (p->p1_S*(-t2733)/p->p1_R - t2733)))/p->car1_J;
-            const double t2742 = t2709 - t2723;
-            const double t2745 = q->rav_ps_R*(-t2742)/q->rav_ps_S;
-            const double t2746 = -t2745;
-            const double t2749 = -(q->rav_pd_S*t2746)/q->rav_pd_R;
-            const double t2752 = -(t2749 - t2724)/p->suns_J;
-            const double t2753 = t2741 - t2752;
-            J[1] = t2753;
-            const double t2754 = (t644 ? 1.0 : t2680);
-            const double t2765 = -(q->q_21*(-(t2667 + (t2724 - (p->p1_S*(-t2754)/p->p1_R - t2754)))/p->car1_J))/q->q_28;
-            const double t2767 = t2754 + p->turbine_J*t2765;
-            const double t2775 = -(t2667 + (t2724 - (p->p1_S*(-t2767)/p->p1_R - t2767)))/p->car1_J;
-            const double t2778 = -(t2717 - t2724)/p->suns_J;
-            const double t2779 = t2775 - t2778;
-            J[2] = t2779;
-            const double t2785 = -(q->q_21*(-(t2667 + t2725)/p->car1_J))/q->q_28;
-            const double t2787 = t2681 + p->turbine_J*t2785;
-            const double t2795 = -(t2667 + (t2724 - (p->p1_S*(-t2787)/p->p1_R - t2787)))/p->car1_J;
-            const double t2796 = (t726 ? 1.0 : t2708);
-            const double t2797 = t2796 - t2667;
-            const double t2800 = q->rav_ps_R*(-t2797)/q->rav_ps_S;
-            const double t2801 = -t2800;
-            const double t2804 = -(q->rav_pd_S*t2801)/q->rav_pd_R;
-            const double t2807 = -(t2804 - t2724)/p->suns_J;
-            const double t2808 = t2795 - t2807;
-            J[3] = t2808;
-            const double t2809 = t2795 - t2778;
-            J[4] = t2809;
-            const double t2811 = t2709 + (p->sunl_J - t2667);
-            const double t2814 = q->rav_ps_R*(-t2811)/q->rav_ps_S;
-            const double t2815 = -t2814;
-            const double t2818 = -(q->rav_pd_S*t2815)/q->rav_pd_R;
-            const double t2821 = -(t2818 - t2724)/p->suns_J;
-            const double t2822 = t2795 - t2821;
-            J[5] = t2822;
-            const double t2824 = t2713 + q->q_33;
-            const double t2828 = -(q->rav_pd_S*(-t2824))/q->rav_pd_R;
-            const double t2831 = -(t2828 - t2724)/p->suns_J;
-            const double t2832 = t2795 - t2831;
-            J[6] = t2832;
-            J[7] = t2702;
-            const double t2833 = t2741 - (t566 ? 0.0 : 1.0);
-            J[8] = t2833;
-            J[9] = t2775;
-            J[10] = t2795;
-            J[11] = t2795;
-            const double t2834 = t2795 - 1.0;
-            J[12] = t2834;
-            J[13] = t2795;
-            const double t2836 = -(t2713 - t2710);
-            const double t2838 = t2836 - (t2717 - t2713);
-            const double t2839 = t2838 - t2681;
-            const double t2844 = t1317*(p->bd_R_mean*(p->bd_n*(-(t1322*(-(d->rel_18 ? -0.0 : 0.0)/p->bd_w_mu)*q->q_30))));
-            const double t2845 = d->bd_dir*t2844;
-            const double t2846 = (t804 ? 0.0 : t2845);
-            const double t2849 = -(t2839 + t2846)/p->car2_J;
-            const double t2850 = t2692 - t2849;
-            J[14] = t2850;
-            const double t2858 = -(t2846 + (-(t2745 - t2742) - (t2749 - t2745) - t2681))/p->car2_J;
-            const double t2859 = t2731 - t2858;
-            J[15] = t2859;
-            const double t2863 = -(t2846 + (t2838 - t2754))/p->car2_J;
-            const double t2865 = t2765 - t2863 - (t644 ? 0.0 : 1.0);
-            J[16] = t2865;
-            const double t2873 = -(t2846 + (-(t2800 - t2797) - (t2804 - t2800) - t2681))/p->car2_J;
-            const double t2874 = t2785 - t2873;
-            J[17] = t2874;
-            const double t2875 = (t804 ? 1.0 : t2845);
-            const double t2878 = -(t2839 + t2875)/p->car2_J;
-            const double t2879 = t2785 - t2878;
-            J[18] = t2879;
-            const double t2887 = -(t2846 + (-(t2814 - t2811) - (t2818 - t2814) - t2681))/p->car2_J;
-            const double t2888 = t2785 - t2887;
-            J[19] = t2888;
-            const double t2894 = -(t2846 + (t2836 - (t2828 - t2824) - t2681))/p->car2_J;
-            const double t2895 = t2785 - t2894;
-            J[20] = t2895;
+        int it;
+        w->ca_s = 0.0;
+        w->cb_s = 0.0;
+        w->ce_s = 0.0;
+        w->bc_s = 0.0;
+        w->bd_s = 0.0;
+        w->der_sunl_a_w = 0.0;
+        w->der_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_253878 = ((double)(d->cb_locked > 0.5));
+            const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
+            const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
+            const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t_52834e*q->q_25));
+            const double t_d5cbec = (t_253878 ? w->cb_s : d->cb_dir*(t_a6a4e6*t_e14e86));
+            const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+            const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
+            const double t_9026c6 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
+            const double t_181314 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t_9026c6*q->q_26));
+            const double t_043995 = (t_c1e0fe ? w->ca_s : d->ca_dir*(t_8d9d1c*t_181314));
+            const double t_e528ae = ((double)(d->ce_locked > 0.5));
+            const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
+            const double t_bf59be = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
+            const double t_01ef6c = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t_bf59be*q->q_27));
+            const double t_a53c34 = (t_e528ae ? w->ce_s : d->ce_dir*(t_934ee0*t_01ef6c));
+            const double t_4bbd14 = w->tc_turbine_tau + t_a53c34;
+            const double t_8c0083 = -(q->q_21*(-(t_d5cbec + (t_043995 - (p->p1_S*(-t_4bbd14)/p->p1_R - t_4bbd14)))/p->car1_J))/q->q_28;
+            const double t_e2c63e = t_a53c34 + (w->tc_turbine_tau + p->turbine_J*t_8c0083);
+            const double t_f20794 = -(t_d5cbec + (t_043995 - (p->p1_S*(-t_e2c63e)/p->p1_R - t_e2c63e)))/p->car1_J;
+            const double t_125253 = ((double)(d->bc_locked > 0.5));
+            const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
+            const double t_c3c93c = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
+            const double t_9d300a = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t_c3c93c*q->q_29));
+            const double t_9014ad = (t_125253 ? w->bc_s : d->bc_dir*(t_be725a*t_9d300a));
+            const double t_f28ceb = t_9014ad + (p->sunl_J*w->der_sunl_a_w - t_d5cbec);
+            const double t_628a7a = -t_f28ceb;
+            const double t_63d707 = q->rav_ps_R*t_628a7a/q->rav_ps_S;
+            const double t_c7d4b4 = p->out_J*w->der_out_a_w;
+            const double t_5dac79 = w->der_out_a_w/p->fd_r;
+            const double t_236e6d = t_63d707 + (t_c7d4b4 - (-(w->veh_F_R + p->veh_M*(t_5dac79/q->q_17))/q->q_17/p->fd_r));
+            const double t_11c81b = -(q->rav_pd_S*(-t_236e6d))/q->rav_pd_R;
+            const double t_e834cd = -(t_11c81b - t_043995)/p->suns_J;
+            const double t_50555f = t_f20794 - t_e834cd - (t_c1e0fe ? -w->ca_w_rel/p->ca_T_lock : w->ca_s);
+            r[0] = t_50555f;  /* models/lib/clutch_wet.spool:48 */
+            const double t_855896 = t_f20794 - w->der_sunl_a_w - (t_253878 ? -w->cb_w_rel/p->cb_T_lock : w->cb_s);
+            r[1] = t_855896;  /* models/lib/clutch_wet.spool:48 */
+            const double t_c524cd = ((double)(d->bd_locked > 0.5));
+            const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
+            const double t_b03f11 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
+            const double t_3497dc = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - t_b03f11*q->q_30));
+            const double t_704fd1 = (t_c524cd ? w->bd_s : d->bd_dir*(t_d70a16*t_3497dc));
+            const double t_db3712 = -(t_63d707 - t_f28ceb);
+            const double t_bfc1cd = -(t_704fd1 + (t_db3712 - (t_11c81b - t_236e6d) - t_a53c34))/p->car2_J;
+            const double t_b04b7b = t_8c0083 - t_bfc1cd - (t_e528ae ? -w->ce_w_rel/p->ce_T_lock : w->ce_s);
+            r[2] = t_b04b7b;  /* models/lib/clutch_wet.spool:48 */
+            const double t_043c4a = w->der_sunl_a_w - (t_125253 ? -w->bc_w_rel/p->bc_T_lock : w->bc_s);
+            r[3] = t_043c4a;  /* models/lib/clutch_wet.spool:48 */
+            const double t_a6956f = t_bfc1cd - (t_c524cd ? -w->bd_w_rel/p->bd_T_lock : w->bd_s);
+            r[4] = t_a6956f;  /* models/lib/clutch_wet.spool:48 */
+            const double t_0bbd60 = q->q_16*t_bfc1cd - (q->rav_ps_S*w->der_sunl_a_w + q->rav_ps_R*w->der_out_a_w);
+            r[5] = t_0bbd60;  /* models/lib/driveline.spool:41 */
+            const double t_6e24a8 = q->rav_pd_R*w->der_out_a_w + t_e834cd*q->q_31 - t_bfc1cd*q->q_32;
+            r[6] = t_6e24a8;  /* models/lib/ravigneaux.spool:23 */
+            const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
+            const double t_944fcc = -(-t_64f2ea/p->car1_J*q->q_21)/q->q_28;
+            const double t_56e09b = p->turbine_J*t_944fcc;
+            const double t_10f172 = -(t_64f2ea - (p->p1_S*(-t_56e09b)/p->p1_R - t_56e09b))/p->car1_J;
+            const double t_31b074 = t_64f2ea/p->suns_J;
+            const double t_c10936 = t_10f172 - t_31b074 - (t_c1e0fe ? 0.0 : 1.0);
+            J[0] = t_c10936;
+            const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
+            const double t_c60172 = -(-t_f7c2a0/p->car1_J*q->q_21)/q->q_28;
+            const double t_89781e = p->turbine_J*t_c60172;
+            const double t_c15eea = -(t_f7c2a0 - (p->p1_S*(-t_89781e)/p->p1_R - t_89781e))/p->car1_J;
+            const double t_596fea = q->rav_ps_R*t_f7c2a0/q->rav_ps_S;
+            const double t_a197cc = -t_596fea;
+            const double t_c4c542 = -(q->rav_pd_S*t_a197cc)/q->rav_pd_R;
+            const double t_f4eba1 = -t_c4c542/p->suns_J;
+            const double t_d99487 = t_c15eea - t_f4eba1;
+            J[1] = t_d99487;
+            const double t_267281 = (t_e528ae ? 1.0 : 0.0);
+            const double t_dcc8fd = -((p->p1_S*(-t_267281)/p->p1_R - t_267281)/p->car1_J*q->q_21)/q->q_28;
+            const double t_551788 = t_267281 + p->turbine_J*t_dcc8fd;
+            const double t_93954e = (p->p1_S*(-t_551788)/p->p1_R - t_551788)/p->car1_J;
+            J[2] = t_93954e;
+            const double t_34f961 = (t_125253 ? 1.0 : 0.0);
+            const double t_64e6ab = q->rav_ps_R*(-t_34f961)/q->rav_ps_S;
+            const double t_85ae0d = -t_64e6ab;
+            const double t_98e4d7 = -(q->rav_pd_S*t_85ae0d)/q->rav_pd_R;
+            const double t_35bfdb = -t_98e4d7/p->suns_J;
+            const double t_d2c948 = -t_35bfdb;
+            J[3] = t_d2c948;
+            J[4] = 0.0;
+            J[5] = q->q_33;
+            J[6] = q->q_34;
+            J[7] = t_10f172;
+            const double t_47c014 = t_c15eea - (t_253878 ? 0.0 : 1.0);
+            J[8] = t_47c014;
+            J[9] = t_93954e;
+            J[10] = 0.0;
+            J[11] = 0.0;
+            J[12] = -1.0;
+            J[13] = 0.0;
+            J[14] = t_944fcc;
+            const double t_60619c = -(-(t_f7c2a0 + t_596fea) - (t_c4c542 - t_596fea))/p->car2_J;
+            const double t_4be8c1 = t_c60172 - t_60619c;
+            J[15] = t_4be8c1;
+            const double t_e19cb0 = t_267281/p->car2_J;
+            const double t_98c2a1 = t_dcc8fd - t_e19cb0 - (t_e528ae ? 0.0 : 1.0);
+            J[16] = t_98c2a1;
+            const double t_be5d18 = -(-(t_64e6ab - t_34f961) - (t_98e4d7 - t_64e6ab))/p->car2_J;
+            const double t_b9cde8 = -t_be5d18;
+            J[17] = t_b9cde8;
+            const double t_8cb7a5 = (t_c524cd ? 1.0 : 0.0);
+            const double t_4901ff = -t_8cb7a5/p->car2_J;
+            const double t_9cf029 = -t_4901ff;
+            J[18] = t_9cf029;
+            J[19] = q->q_35;
+            J[20] = q->q_36;
             J[21] = 0.0;
             J[22] = 0.0;
             J[23] = 0.0;
-            const double t1573 = -(t726 ? 0.0 : 1.0);
-            J[24] = t1573;
+            const double t_c99626 = -(t_125253 ? 0.0 : 1.0);
+            J[24] = t_c99626;
             J[25] = 0.0;
             J[26] = 1.0;
             J[27] = 0.0;
-            J[28] = t2849;
-            J[29] = t2858;
-            J[30] = t2863;
-            J[31] = t2873;
-            const double t2896 = t2878 - (t804 ? 0.0 : 1.0);
-            J[32] = t2896;
-            J[33] = t2887;
-            J[34] = t2894;
-            const double t2897 = q->q_16*t2849;
-            J[35] = t2897;
-            const double t2898 = q->q_16*t2858;
-            J[36] = t2898;
-            const double t2899 = q->q_16*t2863;
-            J[37] = t2899;
-            const double t2900 = q->q_16*t2873;
-            J[38] = t2900;
-            const double t2901 = q->q_16*t2878;
-            J[39] = t2901;
-            const double t2903 = q->q_16*t2887 - q->rav_ps_S;
-            J[40] = t2903;
-            const double t2905 = q->q_16*t2894 - q->rav_ps_R;
-            J[41] = t2905;
-            const double t2907 = q->q_32*t2849;
-            const double t2908 = q->q_31*t2720 - t2907;
-            J[42] = t2908;
-            const double t2911 = q->q_31*t2752 - q->q_32*t2858;
-            J[43] = t2911;
-            const double t2912 = q->q_31*t2778;
-            const double t2914 = t2912 - q->q_32*t2863;
-            J[44] = t2914;
-            const double t2917 = q->q_31*t2807 - q->q_32*t2873;
-            J[45] = t2917;
-            const double t2919 = t2912 - q->q_32*t2878;
-            J[46] = t2919;
-            const double t2922 = q->q_31*t2821 - q->q_32*t2887;
-            J[47] = t2922;
-            const double t2926 = q->rav_pd_R + q->q_31*t2831 - q->q_32*t2894;
-            J[48] = t2926;
-            for (c = 0; c < 7; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 7; i++)
-                    piv = fabs(J[i * 7 + c]) > fabs(J[piv * 7 + c]) ? i : piv;
-                for (m = 0; m < 7; m++) {
-                    double tmp = J[c * 7 + m]; J[c * 7 + m] = J[piv * 7 + m]; J[piv * 7 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 7 + c] == 0)
-                    J[c * 7 + c] = 1e-300;
-                for (i = c + 1; i < 7; i++) {
-                    double l = J[i * 7 + c] / J[c * 7 + c];
-                    for (m = c; m < 7; m++)
-                        J[i * 7 + m] -= l * J[c * 7 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 7 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 7; m++)
-                        acc -= J[i * 7 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 7 + i];
-                }
+            J[28] = 0.0;
+            J[29] = t_60619c;
+            J[30] = t_e19cb0;
+            J[31] = t_be5d18;
+            const double t_c0af93 = t_4901ff - (t_c524cd ? 0.0 : 1.0);
+            J[32] = t_c0af93;
+            J[33] = q->q_37;
+            J[34] = q->q_38;
+            J[35] = 0.0;
+            const double t_9033b0 = t_60619c*q->q_16;
+            J[36] = t_9033b0;
+            const double t_de8532 = t_e19cb0*q->q_16;
+            J[37] = t_de8532;
+            const double t_f6094e = t_be5d18*q->q_16;
+            J[38] = t_f6094e;
+            const double t_d4135f = t_4901ff*q->q_16;
+            J[39] = t_d4135f;
+            J[40] = q->q_39;
+            J[41] = q->q_40;
+            const double t_933d81 = t_31b074*q->q_31;
+            J[42] = t_933d81;
+            const double t_abdda2 = t_f4eba1*q->q_31 - t_60619c*q->q_32;
+            J[43] = t_abdda2;
+            const double t_6114cb = -(t_e19cb0*q->q_32);
+            J[44] = t_6114cb;
+            const double t_2fb9b9 = t_35bfdb*q->q_31 - t_be5d18*q->q_32;
+            J[45] = t_2fb9b9;
+            const double t_d86ff0 = -(t_4901ff*q->q_32);
+            J[46] = t_d86ff0;
+            J[47] = q->q_41;
+            J[48] = q->q_42;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[7];
+        piv = 0;
+        piv = fabs(J[7]) > fabs(J[piv * 7 + 0]) ? 1 : piv;
+        piv = fabs(J[14]) > fabs(J[piv * 7 + 0]) ? 2 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 7 + 0]) ? 3 : piv;
+        piv = fabs(J[28]) > fabs(J[piv * 7 + 0]) ? 4 : piv;
+        piv = fabs(J[35]) > fabs(J[piv * 7 + 0]) ? 5 : piv;
+        piv = fabs(J[42]) > fabs(J[piv * 7 + 0]) ? 6 : piv;
+        tmp = J[0]; J[0] = J[piv * 7 + 0]; J[piv * 7 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 7 + 1]; J[piv * 7 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 7 + 2]; J[piv * 7 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 7 + 3]; J[piv * 7 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[5]; J[5] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[6]; J[6] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[7] * qd[0];
+        J[8] -= l * J[1];
+        J[9] -= l * J[2];
+        J[10] -= l * J[3];
+        J[11] -= l * J[4];
+        J[12] -= l * J[5];
+        J[13] -= l * J[6];
+        r[1] -= l * r[0];
+        l = J[14] * qd[0];
+        J[15] -= l * J[1];
+        J[16] -= l * J[2];
+        J[17] -= l * J[3];
+        J[18] -= l * J[4];
+        J[19] -= l * J[5];
+        J[20] -= l * J[6];
+        r[2] -= l * r[0];
+        l = J[21] * qd[0];
+        J[22] -= l * J[1];
+        J[23] -= l * J[2];
+        J[24] -= l * J[3];
+        J[25] -= l * J[4];
+        J[26] -= l * J[5];
+        J[27] -= l * J[6];
+        r[3] -= l * r[0];
+        l = J[28] * qd[0];
+        J[29] -= l * J[1];
+        J[30] -= l * J[2];
+        J[31] -= l * J[3];
+        J[32] -= l * J[4];
+        J[33] -= l * J[5];
+        J[34] -= l * J[6];
+        r[4] -= l * r[0];
+        l = J[35] * qd[0];
+        J[36] -= l * J[1];
+        J[37] -= l * J[2];
+        J[38] -= l * J[3];
+        J[39] -= l * J[4];
+        J[40] -= l * J[5];
+        J[41] -= l * J[6];
+        r[5] -= l * r[0];
+        l = J[42] * qd[0];
+        J[43] -= l * J[1];
+        J[44] -= l * J[2];
+        J[45] -= l * J[3];
+        J[46] -= l * J[4];
+        J[47] -= l * J[5];
+        J[48] -= l * J[6];
+        r[6] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[15]) > fabs(J[piv * 7 + 1]) ? 2 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 7 + 1]) ? 3 : piv;
+        piv = fabs(J[29]) > fabs(J[piv * 7 + 1]) ? 4 : piv;
+        piv = fabs(J[36]) > fabs(J[piv * 7 + 1]) ? 5 : piv;
+        piv = fabs(J[43]) > fabs(J[piv * 7 + 1]) ? 6 : piv;
+        tmp = J[8]; J[8] = J[piv * 7 + 1]; J[piv * 7 + 1] = tmp;
+        tmp = J[9]; J[9] = J[piv * 7 + 2]; J[piv * 7 + 2] = tmp;
+        tmp = J[10]; J[10] = J[piv * 7 + 3]; J[piv * 7 + 3] = tmp;
+        tmp = J[11]; J[11] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[12]; J[12] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[13]; J[13] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[8] != 0 ? J[8] : 1e-300);
+        l = J[15] * qd[1];
+        J[16] -= l * J[9];
+        J[17] -= l * J[10];
+        J[18] -= l * J[11];
+        J[19] -= l * J[12];
+        J[20] -= l * J[13];
+        r[2] -= l * r[1];
+        l = J[22] * qd[1];
+        J[23] -= l * J[9];
+        J[24] -= l * J[10];
+        J[25] -= l * J[11];
+        J[26] -= l * J[12];
+        J[27] -= l * J[13];
+        r[3] -= l * r[1];
+        l = J[29] * qd[1];
+        J[30] -= l * J[9];
+        J[31] -= l * J[10];
+        J[32] -= l * J[11];
+        J[33] -= l * J[12];
+        J[34] -= l * J[13];
+        r[4] -= l * r[1];
+        l = J[36] * qd[1];
+        J[37] -= l * J[9];
+        J[38] -= l * J[10];
+        J[39] -= l * J[11];
+        J[40] -= l * J[12];
+        J[41] -= l * J[13];
+        r[5] -= l * r[1];
+        l = J[43] * qd[1];
+        J[44] -= l * J[9];
+        J[45] -= l * J[10];
+        J[46] -= l * J[11];
+        J[47] -= l * J[12];
+        J[48] -= l * J[13];
+        r[6] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[23]) > fabs(J[piv * 7 + 2]) ? 3 : piv;
+        piv = fabs(J[30]) > fabs(J[piv * 7 + 2]) ? 4 : piv;
+        piv = fabs(J[37]) > fabs(J[piv * 7 + 2]) ? 5 : piv;
+        piv = fabs(J[44]) > fabs(J[piv * 7 + 2]) ? 6 : piv;
+        tmp = J[16]; J[16] = J[piv * 7 + 2]; J[piv * 7 + 2] = tmp;
+        tmp = J[17]; J[17] = J[piv * 7 + 3]; J[piv * 7 + 3] = tmp;
+        tmp = J[18]; J[18] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[19]; J[19] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[20]; J[20] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[16] != 0 ? J[16] : 1e-300);
+        l = J[23] * qd[2];
+        J[24] -= l * J[17];
+        J[25] -= l * J[18];
+        J[26] -= l * J[19];
+        J[27] -= l * J[20];
+        r[3] -= l * r[2];
+        l = J[30] * qd[2];
+        J[31] -= l * J[17];
+        J[32] -= l * J[18];
+        J[33] -= l * J[19];
+        J[34] -= l * J[20];
+        r[4] -= l * r[2];
+        l = J[37] * qd[2];
+        J[38] -= l * J[17];
+        J[39] -= l * J[18];
+        J[40] -= l * J[19];
+        J[41] -= l * J[20];
+        r[5] -= l * r[2];
+        l = J[44] * qd[2];
+        J[45] -= l * J[17];
+        J[46] -= l * J[18];
+        J[47] -= l * J[19];
+        J[48] -= l * J[20];
+        r[6] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[31]) > fabs(J[piv * 7 + 3]) ? 4 : piv;
+        piv = fabs(J[38]) > fabs(J[piv * 7 + 3]) ? 5 : piv;
+        piv = fabs(J[45]) > fabs(J[piv * 7 + 3]) ? 6 : piv;
+        tmp = J[24]; J[24] = J[piv * 7 + 3]; J[piv * 7 + 3] = tmp;
+        tmp = J[25]; J[25] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[26]; J[26] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[27]; J[27] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        l = J[31] * qd[3];
+        J[32] -= l * J[25];
+        J[33] -= l * J[26];
+        J[34] -= l * J[27];
+        r[4] -= l * r[3];
+        l = J[38] * qd[3];
+        J[39] -= l * J[25];
+        J[40] -= l * J[26];
+        J[41] -= l * J[27];
+        r[5] -= l * r[3];
+        l = J[45] * qd[3];
+        J[46] -= l * J[25];
+        J[47] -= l * J[26];
+        J[48] -= l * J[27];
+        r[6] -= l * r[3];
+        piv = 4;
+        piv = fabs(J[39]) > fabs(J[piv * 7 + 4]) ? 5 : piv;
+        piv = fabs(J[46]) > fabs(J[piv * 7 + 4]) ? 6 : piv;
+        tmp = J[32]; J[32] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[33]; J[33] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[34]; J[34] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[4]; r[4] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[4] = 1.0 / (J[32] != 0 ? J[32] : 1e-300);
+        l = J[39] * qd[4];
+        J[40] -= l * J[33];
+        J[41] -= l * J[34];
+        r[5] -= l * r[4];
+        l = J[46] * qd[4];
+        J[47] -= l * J[33];
+        J[48] -= l * J[34];
+        r[6] -= l * r[4];
+        piv = 5;
+        piv = fabs(J[47]) > fabs(J[piv * 7 + 5]) ? 6 : piv;
+        tmp = J[40]; J[40] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[41]; J[41] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[5]; r[5] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[5] = 1.0 / (J[40] != 0 ? J[40] : 1e-300);
+        l = J[47] * qd[5];
+        J[48] -= l * J[41];
+        r[6] -= l * r[5];
+        piv = 6;
+        qd[6] = 1.0 / (J[48] != 0 ? J[48] : 1e-300);
+        dz[6] = (r[6]) * qd[6];
+        dz[5] = (r[5] - J[41] * dz[6]) * qd[5];
+        dz[4] = (r[4] - J[33] * dz[5] - J[34] * dz[6]) * qd[4];
+        dz[3] = (r[3] - J[25] * dz[4] - J[26] * dz[5] - J[27] * dz[6]) * qd[3];
+        dz[2] = (r[2] - J[17] * dz[3] - J[18] * dz[4] - J[19] * dz[5] - J[20] * dz[6]) * qd[2];
+        dz[1] = (r[1] - J[9] * dz[2] - J[10] * dz[3] - J[11] * dz[4] - J[12] * dz[5] - J[13] * dz[6]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4] - J[5] * dz[5] - J[6] * dz[6]) * qd[0];
+        }
             w->ca_s -= dz[0];
             w->cb_s -= dz[1];
             w->ce_s -= dz[2];
@@ -2969,52 +3153,52 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t804 = ((double)(d->bd_locked > 0.5));
-    const double t1317 = (d->rel_17 ? w->bd_F : 0.0);
-    const double t1322 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
-    const double t2638 = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - t1322*q->q_30));
-    const double t2641 = (t804 ? w->bd_s : d->bd_dir*(t1317*t2638));
-    w->bd_a_tau = t2641;  /* models/lib/clutch_wet.spool:49 */
-    const double t726 = ((double)(d->bc_locked > 0.5));
-    const double t1303 = (d->rel_15 ? w->bc_F : 0.0);
-    const double t1308 = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
-    const double t2606 = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t1308*q->q_29));
-    const double t2609 = (t726 ? w->bc_s : d->bc_dir*(t1303*t2606));
-    w->bc_a_tau = t2609;  /* models/lib/clutch_wet.spool:49 */
-    const double t644 = ((double)(d->ce_locked > 0.5));
-    const double t1289 = (d->rel_13 ? w->ce_F : 0.0);
-    const double t1294 = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-    const double t2574 = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t1294*q->q_27));
-    const double t2577 = (t644 ? w->ce_s : d->ce_dir*(t1289*t2574));
-    w->ce_a_tau = t2577;  /* models/lib/clutch_wet.spool:49 */
-    const double t566 = ((double)(d->cb_locked > 0.5));
-    const double t1275 = (d->rel_9 ? w->cb_F : 0.0);
-    const double t1280 = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-    const double t2558 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t1280*q->q_25));
-    const double t2561 = (t566 ? w->cb_s : d->cb_dir*(t1275*t2558));
-    w->cb_a_tau = t2561;  /* models/lib/clutch_wet.spool:49 */
-    const double t480 = ((double)(d->ca_locked > 0.5));
-    const double t1261 = (d->rel_11 ? w->ca_F : 0.0);
-    const double t1266 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-    const double t2566 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t1266*q->q_26));
-    const double t2569 = (t480 ? w->ca_s : d->ca_dir*(t1261*t2566));
-    w->ca_a_tau = t2569;  /* models/lib/clutch_wet.spool:49 */
+    const double t_c524cd = ((double)(d->bd_locked > 0.5));
+    const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
+    const double t_b03f11 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
+    const double t_3497dc = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - t_b03f11*q->q_30));
+    const double t_704fd1 = (t_c524cd ? w->bd_s : d->bd_dir*(t_d70a16*t_3497dc));
+    w->bd_a_tau = t_704fd1;  /* models/lib/clutch_wet.spool:49 */
+    const double t_125253 = ((double)(d->bc_locked > 0.5));
+    const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
+    const double t_c3c93c = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
+    const double t_9d300a = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t_c3c93c*q->q_29));
+    const double t_9014ad = (t_125253 ? w->bc_s : d->bc_dir*(t_be725a*t_9d300a));
+    w->bc_a_tau = t_9014ad;  /* models/lib/clutch_wet.spool:49 */
+    const double t_e528ae = ((double)(d->ce_locked > 0.5));
+    const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
+    const double t_bf59be = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
+    const double t_01ef6c = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t_bf59be*q->q_27));
+    const double t_a53c34 = (t_e528ae ? w->ce_s : d->ce_dir*(t_934ee0*t_01ef6c));
+    w->ce_a_tau = t_a53c34;  /* models/lib/clutch_wet.spool:49 */
+    const double t_253878 = ((double)(d->cb_locked > 0.5));
+    const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
+    const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
+    const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t_52834e*q->q_25));
+    const double t_d5cbec = (t_253878 ? w->cb_s : d->cb_dir*(t_a6a4e6*t_e14e86));
+    w->cb_a_tau = t_d5cbec;  /* models/lib/clutch_wet.spool:49 */
+    const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+    const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
+    const double t_9026c6 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
+    const double t_181314 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t_9026c6*q->q_26));
+    const double t_043995 = (t_c1e0fe ? w->ca_s : d->ca_dir*(t_8d9d1c*t_181314));
+    w->ca_a_tau = t_043995;  /* models/lib/clutch_wet.spool:49 */
     w->drv_v_ref = u->v_ref;  /* models/at6.spool:90 */
     w->drv_v = w->veh_v;  /* models/at6.spool:91 */
     w->sch_v = w->veh_v;  /* models/at6.spool:94 */
     w->sch_gear = d->sch_g;  /* models/lib/shift6.spool:46 */
-    const double t2948 = (q->q_34 ? p->gear_fixed : w->sch_gear);
-    w->g = t2948;  /* models/at6.spool:97 */
-    const double t2950 = t1261*q->q_35;
-    w->ca_cap = t2950;  /* models/lib/clutch_wet.spool:46 */
-    const double t2952 = t1275*q->q_36;
-    w->cb_cap = t2952;  /* models/lib/clutch_wet.spool:46 */
-    const double t2954 = t1289*q->q_37;
-    w->ce_cap = t2954;  /* models/lib/clutch_wet.spool:46 */
-    const double t2956 = t1303*q->q_38;
-    w->bc_cap = t2956;  /* models/lib/clutch_wet.spool:46 */
-    const double t2958 = t1317*q->q_39;
-    w->bd_cap = t2958;  /* models/lib/clutch_wet.spool:46 */
+    const double t_2677c0 = (q->q_43 ? p->gear_fixed : w->sch_gear);
+    w->g = t_2677c0;  /* models/at6.spool:97 */
+    const double t_bf0a0a = t_8d9d1c*q->q_44;
+    w->ca_cap = t_bf0a0a;  /* models/lib/clutch_wet.spool:46 */
+    const double t_c3be77 = t_a6a4e6*q->q_45;
+    w->cb_cap = t_c3be77;  /* models/lib/clutch_wet.spool:46 */
+    const double t_ab5f03 = t_934ee0*q->q_46;
+    w->ce_cap = t_ab5f03;  /* models/lib/clutch_wet.spool:46 */
+    const double t_6b758b = t_be725a*q->q_47;
+    w->bc_cap = t_6b758b;  /* models/lib/clutch_wet.spool:46 */
+    const double t_371bc3 = t_d70a16*q->q_48;
+    w->bd_cap = t_371bc3;  /* models/lib/clutch_wet.spool:46 */
 }
 
 static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
@@ -3027,73 +3211,73 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     AT6_solve_event(t, x, d, wk, u, p, q, w);
     if (AT6_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
-    const double t506 = d->ca_locked + w->ca_w_rel*d->ca_dir;
-    const double t511 = d->ca_t_released + p->ca_t_check;
-    const double t513 = ((double)((t506 <= 0.0) && (t >= t511)));
-    const double c0 = t513;  /* models/lib/clutch_wet.spool:62 */
-    const double t526 = ((double)((w->ca_cap > p->ca_cap_min) && (d->ca_locked < 0.5)));
-    const double c1 = t526;  /* models/lib/clutch_wet.spool:71 */
-    const double t480 = ((double)(d->ca_locked > 0.5));
-    const double t529 = p->ca_t_check + d->ca_t_locked;
-    const double t1141 = fabs(w->ca_a_tau);
-    const double t534 = w->ca_cap + (1.0 - d->ca_locked);
-    const double t1143 = ((double)((t480 && (t >= t529)) && (t1141 > t534)));
-    const double c2 = t1143;  /* models/lib/clutch_wet.spool:77 */
-    const double t592 = d->cb_locked + w->cb_w_rel*d->cb_dir;
-    const double t596 = d->cb_t_released + p->cb_t_check;
-    const double t598 = ((double)((t592 <= 0.0) && (t >= t596)));
-    const double c3 = t598;  /* models/lib/clutch_wet.spool:62 */
-    const double t611 = ((double)((w->cb_cap > p->cb_cap_min) && (d->cb_locked < 0.5)));
-    const double c4 = t611;  /* models/lib/clutch_wet.spool:71 */
-    const double t566 = ((double)(d->cb_locked > 0.5));
-    const double t614 = p->cb_t_check + d->cb_t_locked;
-    const double t1146 = fabs(w->cb_a_tau);
-    const double t619 = w->cb_cap + (1.0 - d->cb_locked);
-    const double t1148 = ((double)((t566 && (t >= t614)) && (t1146 > t619)));
-    const double c5 = t1148;  /* models/lib/clutch_wet.spool:77 */
-    const double t670 = d->ce_locked + w->ce_w_rel*d->ce_dir;
-    const double t674 = d->ce_t_released + p->ce_t_check;
-    const double t676 = ((double)((t670 <= 0.0) && (t >= t674)));
-    const double c6 = t676;  /* models/lib/clutch_wet.spool:62 */
-    const double t689 = ((double)((w->ce_cap > p->ce_cap_min) && (d->ce_locked < 0.5)));
-    const double c7 = t689;  /* models/lib/clutch_wet.spool:71 */
-    const double t644 = ((double)(d->ce_locked > 0.5));
-    const double t692 = p->ce_t_check + d->ce_t_locked;
-    const double t1151 = fabs(w->ce_a_tau);
-    const double t697 = w->ce_cap + (1.0 - d->ce_locked);
-    const double t1153 = ((double)((t644 && (t >= t692)) && (t1151 > t697)));
-    const double c8 = t1153;  /* models/lib/clutch_wet.spool:77 */
-    const double t752 = d->bc_locked + w->bc_w_rel*d->bc_dir;
-    const double t756 = d->bc_t_released + p->bc_t_check;
-    const double t758 = ((double)((t752 <= 0.0) && (t >= t756)));
-    const double c9 = t758;  /* models/lib/clutch_wet.spool:62 */
-    const double t771 = ((double)((w->bc_cap > p->bc_cap_min) && (d->bc_locked < 0.5)));
-    const double c10 = t771;  /* models/lib/clutch_wet.spool:71 */
-    const double t726 = ((double)(d->bc_locked > 0.5));
-    const double t774 = p->bc_t_check + d->bc_t_locked;
-    const double t1156 = fabs(w->bc_a_tau);
-    const double t779 = w->bc_cap + (1.0 - d->bc_locked);
-    const double t1158 = ((double)((t726 && (t >= t774)) && (t1156 > t779)));
-    const double c11 = t1158;  /* models/lib/clutch_wet.spool:77 */
-    const double t830 = d->bd_locked + w->bd_w_rel*d->bd_dir;
-    const double t834 = d->bd_t_released + p->bd_t_check;
-    const double t836 = ((double)((t830 <= 0.0) && (t >= t834)));
-    const double c12 = t836;  /* models/lib/clutch_wet.spool:62 */
-    const double t849 = ((double)((w->bd_cap > p->bd_cap_min) && (d->bd_locked < 0.5)));
-    const double c13 = t849;  /* models/lib/clutch_wet.spool:71 */
-    const double t804 = ((double)(d->bd_locked > 0.5));
-    const double t852 = p->bd_t_check + d->bd_t_locked;
-    const double t1161 = fabs(w->bd_a_tau);
-    const double t857 = w->bd_cap + (1.0 - d->bd_locked);
-    const double t1163 = ((double)((t804 && (t >= t852)) && (t1161 > t857)));
-    const double c14 = t1163;  /* models/lib/clutch_wet.spool:77 */
+    const double t_f748ae = d->ca_locked + w->ca_w_rel*d->ca_dir;
+    const double t_98d8a7 = d->ca_t_released + p->ca_t_check;
+    const double t_8b34ef = ((double)((t_f748ae <= 0.0) && (t >= t_98d8a7)));
+    const double c0 = t_8b34ef;  /* models/lib/clutch_wet.spool:62 */
+    const double t_0f7516 = ((double)((w->ca_cap > p->ca_cap_min) && (d->ca_locked < 0.5)));
+    const double c1 = t_0f7516;  /* models/lib/clutch_wet.spool:71 */
+    const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+    const double t_b5fa11 = p->ca_t_check + d->ca_t_locked;
+    const double t_683b37 = fabs(w->ca_a_tau);
+    const double t_01c90c = w->ca_cap + (1.0 - d->ca_locked);
+    const double t_e964a7 = ((double)((t_c1e0fe && (t >= t_b5fa11)) && (t_683b37 > t_01c90c)));
+    const double c2 = t_e964a7;  /* models/lib/clutch_wet.spool:77 */
+    const double t_e59ac4 = d->cb_locked + w->cb_w_rel*d->cb_dir;
+    const double t_8bddc8 = d->cb_t_released + p->cb_t_check;
+    const double t_f0eb65 = ((double)((t_e59ac4 <= 0.0) && (t >= t_8bddc8)));
+    const double c3 = t_f0eb65;  /* models/lib/clutch_wet.spool:62 */
+    const double t_fe5b7f = ((double)((w->cb_cap > p->cb_cap_min) && (d->cb_locked < 0.5)));
+    const double c4 = t_fe5b7f;  /* models/lib/clutch_wet.spool:71 */
+    const double t_253878 = ((double)(d->cb_locked > 0.5));
+    const double t_6c8d5c = p->cb_t_check + d->cb_t_locked;
+    const double t_089d86 = fabs(w->cb_a_tau);
+    const double t_97791a = w->cb_cap + (1.0 - d->cb_locked);
+    const double t_67121e = ((double)((t_253878 && (t >= t_6c8d5c)) && (t_089d86 > t_97791a)));
+    const double c5 = t_67121e;  /* models/lib/clutch_wet.spool:77 */
+    const double t_c447c9 = d->ce_locked + w->ce_w_rel*d->ce_dir;
+    const double t_deaf3e = d->ce_t_released + p->ce_t_check;
+    const double t_bb302e = ((double)((t_c447c9 <= 0.0) && (t >= t_deaf3e)));
+    const double c6 = t_bb302e;  /* models/lib/clutch_wet.spool:62 */
+    const double t_f355da = ((double)((w->ce_cap > p->ce_cap_min) && (d->ce_locked < 0.5)));
+    const double c7 = t_f355da;  /* models/lib/clutch_wet.spool:71 */
+    const double t_e528ae = ((double)(d->ce_locked > 0.5));
+    const double t_180acb = p->ce_t_check + d->ce_t_locked;
+    const double t_cde828 = fabs(w->ce_a_tau);
+    const double t_faa38f = w->ce_cap + (1.0 - d->ce_locked);
+    const double t_dddfb1 = ((double)((t_e528ae && (t >= t_180acb)) && (t_cde828 > t_faa38f)));
+    const double c8 = t_dddfb1;  /* models/lib/clutch_wet.spool:77 */
+    const double t_4b9c01 = d->bc_locked + w->bc_w_rel*d->bc_dir;
+    const double t_f5af58 = d->bc_t_released + p->bc_t_check;
+    const double t_f5735d = ((double)((t_4b9c01 <= 0.0) && (t >= t_f5af58)));
+    const double c9 = t_f5735d;  /* models/lib/clutch_wet.spool:62 */
+    const double t_72b2a0 = ((double)((w->bc_cap > p->bc_cap_min) && (d->bc_locked < 0.5)));
+    const double c10 = t_72b2a0;  /* models/lib/clutch_wet.spool:71 */
+    const double t_125253 = ((double)(d->bc_locked > 0.5));
+    const double t_837149 = p->bc_t_check + d->bc_t_locked;
+    const double t_c635e1 = fabs(w->bc_a_tau);
+    const double t_048d7e = w->bc_cap + (1.0 - d->bc_locked);
+    const double t_394d85 = ((double)((t_125253 && (t >= t_837149)) && (t_c635e1 > t_048d7e)));
+    const double c11 = t_394d85;  /* models/lib/clutch_wet.spool:77 */
+    const double t_361442 = d->bd_locked + w->bd_w_rel*d->bd_dir;
+    const double t_7f1fd4 = d->bd_t_released + p->bd_t_check;
+    const double t_d3faaf = ((double)((t_361442 <= 0.0) && (t >= t_7f1fd4)));
+    const double c12 = t_d3faaf;  /* models/lib/clutch_wet.spool:62 */
+    const double t_85ad58 = ((double)((w->bd_cap > p->bd_cap_min) && (d->bd_locked < 0.5)));
+    const double c13 = t_85ad58;  /* models/lib/clutch_wet.spool:71 */
+    const double t_c524cd = ((double)(d->bd_locked > 0.5));
+    const double t_9ed21d = p->bd_t_check + d->bd_t_locked;
+    const double t_b08667 = fabs(w->bd_a_tau);
+    const double t_e30387 = w->bd_cap + (1.0 - d->bd_locked);
+    const double t_6661a2 = ((double)((t_c524cd && (t >= t_9ed21d)) && (t_b08667 > t_e30387)));
+    const double c14 = t_6661a2;  /* models/lib/clutch_wet.spool:77 */
     {
     if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t515 = ((double)(w->ca_cap > p->ca_cap_min));
-        double v0 = (t515 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t515 ? d->ca_dir : -d->ca_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t515 ? t : d->ca_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t515 ? 1.0 + pre->ca_n_lock : pre->ca_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_a5d0bc = ((double)(w->ca_cap > p->ca_cap_min));
+        double v0 = (t_a5d0bc ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_a5d0bc ? d->ca_dir : -d->ca_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_a5d0bc ? t : d->ca_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_a5d0bc ? 1.0 + pre->ca_n_lock : pre->ca_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->ca_locked != v0) {
             d->ca_locked = v0;
             changed |= 3;
@@ -3123,9 +3307,9 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     }
     {
     if (c1 != 0 && d->when_pre_1 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t527 = ((double)(w->ca_w_rel < 0.0));
-        const double t528 = (t527 ? -1.0 : 1.0);
-        double v0 = t528;  /* models/lib/clutch_wet.spool:72 */
+        const double t_fe953a = ((double)(w->ca_w_rel < 0.0));
+        const double t_763cdd = (t_fe953a ? -1.0 : 1.0);
+        double v0 = t_763cdd;  /* models/lib/clutch_wet.spool:72 */
         if (d->ca_dir != v0) {
             d->ca_dir = v0;
             changed |= 3;
@@ -3170,11 +3354,11 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     }
     {
     if (c3 != 0 && d->when_pre_3 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t600 = ((double)(w->cb_cap > p->cb_cap_min));
-        double v0 = (t600 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t600 ? d->cb_dir : -d->cb_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t600 ? t : d->cb_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t600 ? 1.0 + pre->cb_n_lock : pre->cb_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_777a86 = ((double)(w->cb_cap > p->cb_cap_min));
+        double v0 = (t_777a86 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_777a86 ? d->cb_dir : -d->cb_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_777a86 ? t : d->cb_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_777a86 ? 1.0 + pre->cb_n_lock : pre->cb_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->cb_locked != v0) {
             d->cb_locked = v0;
             changed |= 3;
@@ -3204,9 +3388,9 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     }
     {
     if (c4 != 0 && d->when_pre_4 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t612 = ((double)(w->cb_w_rel < 0.0));
-        const double t613 = (t612 ? -1.0 : 1.0);
-        double v0 = t613;  /* models/lib/clutch_wet.spool:72 */
+        const double t_6f32f8 = ((double)(w->cb_w_rel < 0.0));
+        const double t_e57a7a = (t_6f32f8 ? -1.0 : 1.0);
+        double v0 = t_e57a7a;  /* models/lib/clutch_wet.spool:72 */
         if (d->cb_dir != v0) {
             d->cb_dir = v0;
             changed |= 3;
@@ -3251,11 +3435,11 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     }
     {
     if (c6 != 0 && d->when_pre_6 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t678 = ((double)(w->ce_cap > p->ce_cap_min));
-        double v0 = (t678 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t678 ? d->ce_dir : -d->ce_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t678 ? t : d->ce_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t678 ? 1.0 + pre->ce_n_lock : pre->ce_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_ebbac5 = ((double)(w->ce_cap > p->ce_cap_min));
+        double v0 = (t_ebbac5 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_ebbac5 ? d->ce_dir : -d->ce_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_ebbac5 ? t : d->ce_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_ebbac5 ? 1.0 + pre->ce_n_lock : pre->ce_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->ce_locked != v0) {
             d->ce_locked = v0;
             changed |= 3;
@@ -3285,9 +3469,9 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     }
     {
     if (c7 != 0 && d->when_pre_7 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t690 = ((double)(w->ce_w_rel < 0.0));
-        const double t691 = (t690 ? -1.0 : 1.0);
-        double v0 = t691;  /* models/lib/clutch_wet.spool:72 */
+        const double t_462531 = ((double)(w->ce_w_rel < 0.0));
+        const double t_2aa148 = (t_462531 ? -1.0 : 1.0);
+        double v0 = t_2aa148;  /* models/lib/clutch_wet.spool:72 */
         if (d->ce_dir != v0) {
             d->ce_dir = v0;
             changed |= 3;
@@ -3332,11 +3516,11 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     }
     {
     if (c9 != 0 && d->when_pre_9 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t760 = ((double)(w->bc_cap > p->bc_cap_min));
-        double v0 = (t760 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t760 ? d->bc_dir : -d->bc_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t760 ? t : d->bc_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t760 ? 1.0 + pre->bc_n_lock : pre->bc_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_47adce = ((double)(w->bc_cap > p->bc_cap_min));
+        double v0 = (t_47adce ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_47adce ? d->bc_dir : -d->bc_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_47adce ? t : d->bc_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_47adce ? 1.0 + pre->bc_n_lock : pre->bc_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->bc_locked != v0) {
             d->bc_locked = v0;
             changed |= 3;
@@ -3366,9 +3550,9 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     }
     {
     if (c10 != 0 && d->when_pre_10 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t772 = ((double)(w->bc_w_rel < 0.0));
-        const double t773 = (t772 ? -1.0 : 1.0);
-        double v0 = t773;  /* models/lib/clutch_wet.spool:72 */
+        const double t_7a436c = ((double)(w->bc_w_rel < 0.0));
+        const double t_4d7a1b = (t_7a436c ? -1.0 : 1.0);
+        double v0 = t_4d7a1b;  /* models/lib/clutch_wet.spool:72 */
         if (d->bc_dir != v0) {
             d->bc_dir = v0;
             changed |= 3;
@@ -3413,11 +3597,11 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     }
     {
     if (c12 != 0 && d->when_pre_12 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t838 = ((double)(w->bd_cap > p->bd_cap_min));
-        double v0 = (t838 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t838 ? d->bd_dir : -d->bd_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t838 ? t : d->bd_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t838 ? 1.0 + pre->bd_n_lock : pre->bd_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_d3cd9b = ((double)(w->bd_cap > p->bd_cap_min));
+        double v0 = (t_d3cd9b ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_d3cd9b ? d->bd_dir : -d->bd_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_d3cd9b ? t : d->bd_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_d3cd9b ? 1.0 + pre->bd_n_lock : pre->bd_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->bd_locked != v0) {
             d->bd_locked = v0;
             changed |= 3;
@@ -3447,9 +3631,9 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     }
     {
     if (c13 != 0 && d->when_pre_13 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t850 = ((double)(w->bd_w_rel < 0.0));
-        const double t851 = (t850 ? -1.0 : 1.0);
-        double v0 = t851;  /* models/lib/clutch_wet.spool:72 */
+        const double t_ca739f = ((double)(w->bd_w_rel < 0.0));
+        const double t_31f3d7 = (t_ca739f ? -1.0 : 1.0);
+        double v0 = t_31f3d7;  /* models/lib/clutch_wet.spool:72 */
         if (d->bd_dir != v0) {
             d->bd_dir = v0;
             changed |= 3;
@@ -3495,9 +3679,9 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     {
     if (t >= d->next_sample_15 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/powertrain.spool:135 */
         double v0 = p->drv_Kp*(w->drv_v_ref - w->drv_v) + p->drv_Ki*d->drv_integ;  /* models/lib/powertrain.spool:136 */
-        const double t923 = w->drv_v_ref - w->drv_v;
-        const double t928 = p->drv_Kp*t923 + p->drv_Ki*d->drv_integ;
-        double v1 = ((fabs(t928) < 1.0) ? d->drv_integ + 0.01*t923 : d->drv_integ);  /* models/lib/powertrain.spool:137 */
+        const double t_344420 = w->drv_v_ref - w->drv_v;
+        const double t_defb47 = p->drv_Kp*t_344420 + p->drv_Ki*d->drv_integ;
+        double v1 = ((fabs(t_defb47) < 1.0) ? d->drv_integ + 0.01*t_344420 : d->drv_integ);  /* models/lib/powertrain.spool:137 */
         if (d->drv_u != v0) {
             d->drv_u = v0;
             changed |= 3;
@@ -3515,10 +3699,10 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     }
     {
     if (t >= d->next_sample_16 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/shift6.spool:36 */
-        const double t954 = ((double)(d->sch_g < 2.5));
-        const double t959 = ((double)(d->sch_g < 3.5));
-        const double t964 = ((double)(d->sch_g < 4.5));
-        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < 6.0) && (w->sch_v > ((d->sch_g < 1.5) ? AT6_lin1(AT6_t1_x, AT6_t1_z, 3, w->eng_throttle) : (t954 ? AT6_lin1(AT6_t2_x, AT6_t2_z, 3, w->eng_throttle) : (t959 ? AT6_lin1(AT6_t3_x, AT6_t3_z, 3, w->eng_throttle) : (t964 ? AT6_lin1(AT6_t4_x, AT6_t4_z, 3, w->eng_throttle) : AT6_lin1(AT6_t5_x, AT6_t5_z, 3, w->eng_throttle))))))) ? 1.0 + d->sch_g : (((d->sch_g > 1.0) && (w->sch_v < (t954 ? AT6_lin1(AT6_t6_x, AT6_t6_z, 3, w->eng_throttle) : (t959 ? AT6_lin1(AT6_t7_x, AT6_t7_z, 3, w->eng_throttle) : (t964 ? AT6_lin1(AT6_t8_x, AT6_t8_z, 3, w->eng_throttle) : ((d->sch_g < 5.5) ? AT6_lin1(AT6_t9_x, AT6_t9_z, 3, w->eng_throttle) : AT6_lin1(AT6_t10_x, AT6_t10_z, 3, w->eng_throttle))))))) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift6.spool:37 */
+        const double t_aecc25 = ((double)(d->sch_g < 2.5));
+        const double t_fde312 = ((double)(d->sch_g < 3.5));
+        const double t_0659a6 = ((double)(d->sch_g < 4.5));
+        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < 6.0) && (w->sch_v > ((d->sch_g < 1.5) ? AT6_lin1(AT6_t1_x, AT6_t1_z, 3, w->eng_throttle) : (t_aecc25 ? AT6_lin1(AT6_t2_x, AT6_t2_z, 3, w->eng_throttle) : (t_fde312 ? AT6_lin1(AT6_t3_x, AT6_t3_z, 3, w->eng_throttle) : (t_0659a6 ? AT6_lin1(AT6_t4_x, AT6_t4_z, 3, w->eng_throttle) : AT6_lin1(AT6_t5_x, AT6_t5_z, 3, w->eng_throttle))))))) ? 1.0 + d->sch_g : (((d->sch_g > 1.0) && (w->sch_v < (t_aecc25 ? AT6_lin1(AT6_t6_x, AT6_t6_z, 3, w->eng_throttle) : (t_fde312 ? AT6_lin1(AT6_t7_x, AT6_t7_z, 3, w->eng_throttle) : (t_0659a6 ? AT6_lin1(AT6_t8_x, AT6_t8_z, 3, w->eng_throttle) : ((d->sch_g < 5.5) ? AT6_lin1(AT6_t9_x, AT6_t9_z, 3, w->eng_throttle) : AT6_lin1(AT6_t10_x, AT6_t10_z, 3, w->eng_throttle))))))) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift6.spool:37 */
         if (d->sch_cmd != v0) {
             d->sch_cmd = v0;
             changed |= 1;

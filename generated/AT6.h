@@ -9,7 +9,7 @@
 #define AT6_NU 1  /* inputs */
 #define AT6_NY 22  /* outputs */
 #define AT6_NP 106  /* tunable parameters (AT6_params) */
-#define AT6_NQ 40  /* values derived from them (AT6_derived) */
+#define AT6_NQ 49  /* values derived from them (AT6_derived) */
 #define AT6_ND 94  /* discrete memory: 35 variables, 15 when conditions, 3 sample clocks, 41 held relations */
 #define AT6_NK 7  /* solver work area (AT6_work): Newton warm starts */
 #define AT6_NZ 54  /* zero-crossing functions */
@@ -174,13 +174,22 @@ typedef struct AT6_derived {
     double q_30;  /* [1] hoisted: bd.mu_1 - bd.mu_0 */
     double q_31;  /* [1] hoisted: -rav.pd.S */
     double q_32;  /* [1] hoisted: rav.pd.R - rav.pd.S */
-    double q_33;  /* [kg*m2] hoisted: out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r) */
-    double q_34;  /* [unit not inferred: a variable in it has none] hoisted: gear_fixed > 0.5 */
-    double q_35;  /* [m] hoisted: ca.mu_s*ca.n*ca.R_mean */
-    double q_36;  /* [m] hoisted: cb.mu_s*cb.n*cb.R_mean */
-    double q_37;  /* [m] hoisted: ce.mu_s*ce.n*ce.R_mean */
-    double q_38;  /* [m] hoisted: bc.mu_s*bc.n*bc.R_mean */
-    double q_39;  /* [m] hoisted: bd.mu_s*bd.n*bd.R_mean */
+    double q_33;  /* [1] hoisted: -(-(-(rav.pd.S*(-(rav.ps.R*(-sunl.J)/rav.ps.S)))/rav.pd.R)/suns.J) */
+    double q_34;  /* [1] hoisted: -(-(-(rav.pd.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.pd.R)/suns.J) */
+    double q_35;  /* [1] hoisted: -(-(-(rav.ps.R*(-sunl.J)/rav.ps.S - sunl.J) - (-(rav.pd.S*(-(rav.ps.R*(-sunl.J)/rav.ps.S)))/rav.pd.R - rav.ps.R*(-sunl.J)/rav.ps.S))/car2.J) */
+    double q_36;  /* [1] hoisted: -((-(rav.pd.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.pd.R - (out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/car2.J) */
+    double q_37;  /* [1] hoisted: -(-(rav.ps.R*(-sunl.J)/rav.ps.S - sunl.J) - (-(rav.pd.S*(-(rav.ps.R*(-sunl.J)/rav.ps.S)))/rav.pd.R - rav.ps.R*(-sunl.J)/rav.ps.S))/car2.J */
+    double q_38;  /* [1] hoisted: (-(rav.pd.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.pd.R - (out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/car2.J */
+    double q_39;  /* [1] hoisted: (rav.ps.S + rav.ps.R)*(-(-(rav.ps.R*(-sunl.J)/rav.ps.S - sunl.J) - (-(rav.pd.S*(-(rav.ps.R*(-sunl.J)/rav.ps.S)))/rav.pd.R - rav.ps.R*(-sunl.J)/rav.ps.S))/car2.J) - rav.ps.S */
+    double q_40;  /* [1] hoisted: (rav.ps.S + rav.ps.R)*((-(rav.pd.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.pd.R - (out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/car2.J) - rav.ps.R */
+    double q_41;  /* [1] hoisted: -rav.pd.S*(-(-(rav.pd.S*(-(rav.ps.R*(-sunl.J)/rav.ps.S)))/rav.pd.R)/suns.J) - (rav.pd.R - rav.pd.S)*(-(-(rav.ps.R*(-sunl.J)/rav.ps.S - sunl.J) - (-(rav.pd.S*(-(rav.ps.R*(-sunl.J)/rav.ps.S)))/rav.pd.R - rav.ps.R*(-sunl.J)/rav.ps.S))/car2.J) */
+    double q_42;  /* [1] hoisted: rav.pd.R + (-rav.pd.S*(-(-(rav.pd.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.pd.R)/suns.J)) - (rav.pd.R - rav.pd.S)*((-(rav.pd.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.pd.R - (out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/car2.J) */
+    double q_43;  /* [unit not inferred: a variable in it has none] hoisted: gear_fixed > 0.5 */
+    double q_44;  /* [m] hoisted: ca.mu_s*ca.n*ca.R_mean */
+    double q_45;  /* [m] hoisted: cb.mu_s*cb.n*cb.R_mean */
+    double q_46;  /* [m] hoisted: ce.mu_s*ce.n*ce.R_mean */
+    double q_47;  /* [m] hoisted: bc.mu_s*bc.n*bc.R_mean */
+    double q_48;  /* [m] hoisted: bd.mu_s*bd.n*bd.R_mean */
 } AT6_derived;
 
 /* Continuous states. */

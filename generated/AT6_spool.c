@@ -12,7 +12,7 @@ typedef char AT6_check_x[sizeof(AT6_state) == 9 * sizeof(double) ? 1 : -1];
 typedef char AT6_check_p[sizeof(AT6_params) == 106 * sizeof(double) ? 1 : -1];
 typedef char AT6_check_u[sizeof(AT6_inputs) == 1 * sizeof(double) ? 1 : -1];
 typedef char AT6_check_y[sizeof(AT6_outputs) == 22 * sizeof(double) ? 1 : -1];
-typedef char AT6_check_q[sizeof(AT6_derived) == 40 * sizeof(double) ? 1 : -1];
+typedef char AT6_check_q[sizeof(AT6_derived) == 49 * sizeof(double) ? 1 : -1];
 typedef char AT6_check_d[sizeof(AT6_discrete) == 94 * sizeof(double) ? 1 : -1];
 typedef char AT6_check_k[sizeof(AT6_work) == 7 * sizeof(double) ? 1 : -1];
 
@@ -172,7 +172,16 @@ static const SpoolSignal sig_params[] = {
     {"(bd.mu_1 - bd.mu_0)", "", "bd.mu_1 - bd.mu_0"},
     {"(-rav.pd.S)", "", "-rav.pd.S"},
     {"(rav.pd.R - rav.pd.S)", "", "rav.pd.R - rav.pd.S"},
-    {"(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))", "", "out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)"},
+    {"(-(-(-(rav.pd.S*(-(rav.ps.R*(-sunl.J)/rav.ps.S)))/rav.pd.R)/suns.J))", "", "-(-(-(rav.pd.S*(-(rav.ps.R*(-sunl.J)/rav.ps.S)))/rav.pd.R)/suns.J)"},
+    {"(-(-(-(rav.pd.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.pd.R)/suns.J))", "", "-(-(-(rav.pd.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.pd.R)/suns.J)"},
+    {"(-(-(-(rav.ps.R*(-sunl.J)/rav.ps.S - sunl.J) - (-(rav.pd.S*(-(rav.ps.R*(-sunl.J)/rav.ps.S)))/rav.pd.R - rav.ps.R*(-sunl.J)/rav.ps.S))/car2.J))", "", "-(-(-(rav.ps.R*(-sunl.J)/rav.ps.S - sunl.J) - (-(rav.pd.S*(-(rav.ps.R*(-sunl.J)/rav.ps.S)))/rav.pd.R - rav.ps.R*(-sunl.J)/rav.ps.S))/car2.J)"},
+    {"(-((-(rav.pd.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.pd.R - (out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/car2.J))", "", "-((-(rav.pd.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.pd.R - (out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/car2.J)"},
+    {"(-(-(rav.ps.R*(-sunl.J)/rav.ps.S - sunl.J) - (-(rav.pd.S*(-(rav.ps.R*(-sunl.J)/rav.ps.S)))/rav.pd.R - rav.ps.R*(-sunl.J)/rav.ps.S))/car2.J)", "", "-(-(rav.ps.R*(-sunl.J)/rav.ps.S - sunl.J) - (-(rav.pd.S*(-(rav.ps.R*(-sunl.J)/rav.ps.S)))/rav.pd.R - rav.ps.R*(-sunl.J)/rav.ps.S))/car2.J"},
+    {"((-(rav.pd.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.pd.R - (out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/car2.J)", "", "(-(rav.pd.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.pd.R - (out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/car2.J"},
+    {"((rav.ps.S + rav.ps.R)*(-(-(rav.ps.R*(-sunl.J)/rav.ps.S - sunl.J) - (-(rav.pd.S*(-(rav.ps.R*(-sunl.J)/rav.ps.S)))/rav.pd.R - rav.ps.R*(-sunl.J)/rav.ps.S))/car2.J) - rav.ps.S)", "", "(rav.ps.S + rav.ps.R)*(-(-(rav.ps.R*(-sunl.J)/rav.ps.S - sunl.J) - (-(rav.pd.S*(-(rav.ps.R*(-sunl.J)/rav.ps.S)))/rav.pd.R - rav.ps.R*(-sunl.J)/rav.ps.S))/car2.J) - rav.ps.S"},
+    {"((rav.ps.S + rav.ps.R)*((-(rav.pd.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.pd.R - (out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/car2.J) - rav.ps.R)", "", "(rav.ps.S + rav.ps.R)*((-(rav.pd.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.pd.R - (out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/car2.J) - rav.ps.R"},
+    {"(-rav.pd.S*(-(-(rav.pd.S*(-(rav.ps.R*(-sunl.J)/rav.ps.S)))/rav.pd.R)/suns.J) - (rav.pd.R - rav.pd.S)*(-(-(rav.ps.R*(-sunl.J)/rav.ps.S - sunl.J) - (-(rav.pd.S*(-(rav.ps.R*(-sunl.J)/rav.ps.S)))/rav.pd.R - rav.ps.R*(-sunl.J)/rav.ps.S))/car2.J))", "", "-rav.pd.S*(-(-(rav.pd.S*(-(rav.ps.R*(-sunl.J)/rav.ps.S)))/rav.pd.R)/suns.J) - (rav.pd.R - rav.pd.S)*(-(-(rav.ps.R*(-sunl.J)/rav.ps.S - sunl.J) - (-(rav.pd.S*(-(rav.ps.R*(-sunl.J)/rav.ps.S)))/rav.pd.R - rav.ps.R*(-sunl.J)/rav.ps.S))/car2.J)"},
+    {"(rav.pd.R + (-rav.pd.S*(-(-(rav.pd.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.pd.R)/suns.J)) - (rav.pd.R - rav.pd.S)*((-(rav.pd.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.pd.R - (out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/car2.J))", "", "rav.pd.R + (-rav.pd.S*(-(-(rav.pd.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.pd.R)/suns.J)) - (rav.pd.R - rav.pd.S)*((-(rav.pd.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.pd.R - (out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/car2.J)"},
     {"(gear_fixed > 0.5)", "", "gear_fixed > 0.5"},
     {"(ca.mu_s*ca.n*ca.R_mean)", "", "ca.mu_s*ca.n*ca.R_mean"},
     {"(cb.mu_s*cb.n*cb.R_mean)", "", "cb.mu_s*cb.n*cb.R_mean"},
@@ -406,7 +415,8 @@ static const double p_lo[] = {
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
-    -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     0
 };
 static const double p_hi[] = {
@@ -434,7 +444,8 @@ static const double p_hi[] = {
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
-    NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     0
 };
 #undef NO_BOUND
@@ -780,7 +791,7 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
 }
 
 const SpoolModel AT6_model = {
-    "AT6", 9, 1, 22, 146, 101, 54, 196,
+    "AT6", 9, 1, 22, 155, 101, 54, 196,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
@@ -789,5 +800,5 @@ const SpoolModel AT6_model = {
     59, sig_conds, g_event_flips,
     p_lo, p_hi,
     0, NULL, NULL,
-    40, 7  /* n_derived (of n_p), n_work (of n_d) */
+    49, 7  /* n_derived (of n_p), n_work (of n_d) */
 };

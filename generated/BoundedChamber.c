@@ -30,8 +30,8 @@ void BoundedChamber_params_derive(const BoundedChamber_params *p, BoundedChamber
 {
     (void)p; (void)q;
     q->q_0 = p->beta/p->V*p->Cd*p->A*sqrt(2.0*p->ps/p->rho);
-    const double t26 = p->beta/p->V*p->Cd*p->A*sqrt(2.0*p->ps/p->rho);
-    q->q_1 = -t26/p->ps;
+    const double t_7ac89e = p->beta/p->V*p->Cd*p->A*sqrt(2.0*p->ps/p->rho);
+    q->q_1 = -t_7ac89e/p->ps;
 }
 
 void BoundedChamber_inputs_default(double t, const BoundedChamber_params *p, const BoundedChamber_derived *q, BoundedChamber_inputs *u)

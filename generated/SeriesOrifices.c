@@ -42,8 +42,8 @@ void SeriesOrifices_params_derive(const SeriesOrifices_params *p, SeriesOrifices
     q->q_1 = p->o1_dp_lam*p->o1_dp_lam;
     q->q_2 = p->o2_A*p->o2_Cd*sqrt(2.0/p->o2_rho);
     q->q_3 = p->o2_dp_lam*p->o2_dp_lam;
-    const double t25 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
-    q->q_4 = -t25;
+    const double t_bca1e0 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
+    q->q_4 = -t_bca1e0;
     q->q_5 = 1.0/p->vol_gamma;
 }
 
@@ -63,16 +63,16 @@ static void SeriesOrifices_solve_core(double t, const SeriesOrifices_state *x, c
         int it, i, c, m;
         w->o1_b_p = wk->nw_o1_b_p;  /* warm start: the last solution */
         for (it = 0; it < 12; it++) {
-            const double t92 = w->supply_out_p - w->o1_b_p;
-            const double t152 = t92*q->q_0;
-            const double t155 = sqrt(t92*t92 + q->q_1);
-            const double t156 = sqrt(t155);
-            const double t99 = w->o1_b_p - w->o2_b_p;
-            const double t159 = t99*q->q_2;
-            const double t162 = sqrt(t99*t99 + q->q_3);
-            const double t163 = sqrt(t162);
-            r[0] = t152/t156 - t159/t163;  /* models/lib/hydraulics.spool:62 */
-            J[0] = q->q_4/t156 - t152*((-t92 - t92)/(2.0*t155)/(2.0*t156))/(t156*t156) - (q->q_2/t163 - t159*((t99 + t99)/(2.0*t162)/(2.0*t163))/(t163*t163));
+            const double t_a5dc2b = w->supply_out_p - w->o1_b_p;
+            const double t_9451cf = t_a5dc2b*q->q_0;
+            const double t_bd0f7b = sqrt(t_a5dc2b*t_a5dc2b + q->q_1);
+            const double t_b2b955 = sqrt(t_bd0f7b);
+            const double t_7423cf = w->o1_b_p - w->o2_b_p;
+            const double t_46a155 = t_7423cf*q->q_2;
+            const double t_b11ebd = sqrt(t_7423cf*t_7423cf + q->q_3);
+            const double t_0883b0 = sqrt(t_b11ebd);
+            r[0] = t_9451cf/t_b2b955 - t_46a155/t_0883b0;  /* models/lib/hydraulics.spool:62 */
+            J[0] = q->q_4/t_b2b955 - t_9451cf*((-t_a5dc2b - t_a5dc2b)/(2.0*t_bd0f7b)/(2.0*t_b2b955))/(t_b2b955*t_b2b955) - (q->q_2/t_0883b0 - t_46a155*((t_7423cf + t_7423cf)/(2.0*t_b11ebd)/(2.0*t_0883b0))/(t_0883b0*t_0883b0));
             for (c = 0; c < 1; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 1; i++)
@@ -105,15 +105,15 @@ static void SeriesOrifices_solve_core(double t, const SeriesOrifices_state *x, c
         if (w->o1_b_p - w->o1_b_p == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_o1_b_p = w->o1_b_p;
     }
-    const double t92 = w->supply_out_p - w->o1_b_p;
-    const double t152 = t92*q->q_0;
-    const double t155 = sqrt(t92*t92 + q->q_1);
-    const double t156 = sqrt(t155);
-    const double t157 = t152/t156;
-    w->supply_out_q = -t157;  /* models/lib/hydraulics.spool:62 */
-    const double t71 = x->vol_p + p->vol_pa;
-    const double t189 = p->vol_R*pow(p->vol_pa/t71, q->q_5);
-    w->der_vol_p = -w->supply_out_q*(p->vol_beta0*(1.0 + t189)/(1.0 + p->vol_beta0*t189/(p->vol_gamma*t71))/p->vol_V);  /* models/lib/hydraulics.spool:50 */
+    const double t_a5dc2b = w->supply_out_p - w->o1_b_p;
+    const double t_9451cf = t_a5dc2b*q->q_0;
+    const double t_bd0f7b = sqrt(t_a5dc2b*t_a5dc2b + q->q_1);
+    const double t_b2b955 = sqrt(t_bd0f7b);
+    const double t_ea3d01 = t_9451cf/t_b2b955;
+    w->supply_out_q = -t_ea3d01;  /* models/lib/hydraulics.spool:62 */
+    const double t_4c93a7 = x->vol_p + p->vol_pa;
+    const double t_4cbe8e = p->vol_R*pow(p->vol_pa/t_4c93a7, q->q_5);
+    w->der_vol_p = -w->supply_out_q*(p->vol_beta0*(1.0 + t_4cbe8e)/(1.0 + p->vol_beta0*t_4cbe8e/(p->vol_gamma*t_4c93a7))/p->vol_V);  /* models/lib/hydraulics.spool:50 */
 }
 
 static void SeriesOrifices_solve(double t, const SeriesOrifices_state *x, const SeriesOrifices_discrete *d, SeriesOrifices_work *wk, const SeriesOrifices_inputs *u,
@@ -175,32 +175,32 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, const SeriesOrif
         double r[1], J[1], dz[1];
         for (col = 0; col < 1; col++)
             r[0 * 1 + col] = 0;
-        const double t92 = w->supply_out_p - w->o1_b_p;
-        const double t155 = sqrt(t92*t92 + q->q_1);
-        const double t156 = sqrt(t155);
-        const double t152 = t92*q->q_0;
-        const double t168 = 2.0*t155;
-        const double t170 = 2.0*t156;
-        const double t173 = (t156*t156);
+        const double t_a5dc2b = w->supply_out_p - w->o1_b_p;
+        const double t_bd0f7b = sqrt(t_a5dc2b*t_a5dc2b + q->q_1);
+        const double t_b2b955 = sqrt(t_bd0f7b);
+        const double t_9451cf = t_a5dc2b*q->q_0;
+        const double t_00fda6 = 2.0*t_bd0f7b;
+        const double t_01b732 = 2.0*t_b2b955;
+        const double t_5f6c90 = (t_b2b955*t_b2b955);
         {
-            const double pr = q->q_0/t156 - t152*((t92 + t92)/t168/t170)/t173;
+            const double pr = q->q_0/t_b2b955 - t_9451cf*((t_a5dc2b + t_a5dc2b)/t_00fda6/t_01b732)/t_5f6c90;
             for (col = 0; col < 1; col++)
                 r[0 * 1 + col] -= pr * sw[1 + col];
         }
-        const double t99 = w->o1_b_p - w->o2_b_p;
-        const double t162 = sqrt(t99*t99 + q->q_3);
-        const double t163 = sqrt(t162);
-        const double t159 = t99*q->q_2;
-        const double t177 = 2.0*t162;
-        const double t179 = 2.0*t163;
-        const double t182 = (t163*t163);
+        const double t_7423cf = w->o1_b_p - w->o2_b_p;
+        const double t_b11ebd = sqrt(t_7423cf*t_7423cf + q->q_3);
+        const double t_0883b0 = sqrt(t_b11ebd);
+        const double t_46a155 = t_7423cf*q->q_2;
+        const double t_a275bb = 2.0*t_b11ebd;
+        const double t_517167 = 2.0*t_0883b0;
+        const double t_29e639 = (t_0883b0*t_0883b0);
         {
-            const double pr = -(-q->q_2/t163 - t159*((-t99 - t99)/t177/t179)/t182);
+            const double pr = -(-q->q_2/t_0883b0 - t_46a155*((-t_7423cf - t_7423cf)/t_a275bb/t_517167)/t_29e639);
             for (col = 0; col < 1; col++)
                 r[0 * 1 + col] -= pr * sw[2 + col];
         }
-        const double t185 = q->q_4/t156 - t152*((-t92 - t92)/t168/t170)/t173 - (q->q_2/t163 - t159*((t99 + t99)/t177/t179)/t182);
-        J[0] = t185;
+        const double t_b2032d = q->q_4/t_b2b955 - t_9451cf*((-t_a5dc2b - t_a5dc2b)/t_00fda6/t_01b732)/t_5f6c90 - (q->q_2/t_0883b0 - t_46a155*((t_7423cf + t_7423cf)/t_a275bb/t_517167)/t_29e639);
+        J[0] = t_b2032d;
             for (c = 0; c < 1; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 1; i++)
@@ -233,17 +233,17 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, const SeriesOrif
     }
     {
         double part[4];
-        const double t92 = w->supply_out_p - w->o1_b_p;
-        const double t155 = sqrt(t92*t92 + q->q_1);
-        const double t156 = sqrt(t155);
-        const double t152 = t92*q->q_0;
-        const double t168 = 2.0*t155;
-        const double t170 = 2.0*t156;
-        const double t173 = (t156*t156);
-        const double t210 = q->q_0/t156 - t152*((t92 + t92)/t168/t170)/t173;
-        part[0] = -t210;
-        const double t174 = t152*((-t92 - t92)/t168/t170)/t173;
-        part[1] = -(-q->q_0/t156 - t174);
+        const double t_a5dc2b = w->supply_out_p - w->o1_b_p;
+        const double t_bd0f7b = sqrt(t_a5dc2b*t_a5dc2b + q->q_1);
+        const double t_b2b955 = sqrt(t_bd0f7b);
+        const double t_9451cf = t_a5dc2b*q->q_0;
+        const double t_00fda6 = 2.0*t_bd0f7b;
+        const double t_01b732 = 2.0*t_b2b955;
+        const double t_5f6c90 = (t_b2b955*t_b2b955);
+        const double t_10a802 = q->q_0/t_b2b955 - t_9451cf*((t_a5dc2b + t_a5dc2b)/t_00fda6/t_01b732)/t_5f6c90;
+        part[0] = -t_10a802;
+        const double t_48f94a = t_9451cf*((-t_a5dc2b - t_a5dc2b)/t_00fda6/t_01b732)/t_5f6c90;
+        part[1] = -(-q->q_0/t_b2b955 - t_48f94a);
         for (col = 0; col < 1; col++)
             sw[4 + col] = 0
                 + part[0] * sw[1 + col]
@@ -251,17 +251,17 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, const SeriesOrif
     }
     {
         double part[8];
-        const double t71 = x->vol_p + p->vol_pa;
-        const double t189 = p->vol_R*pow(p->vol_pa/t71, q->q_5);
-        const double t196 = p->vol_beta0*(1.0 + t189)/(1.0 + p->vol_beta0*t189/(p->vol_gamma*t71))/p->vol_V;
-        part[0] = -t196;
-        const double t188 = pow(p->vol_pa/t71, q->q_5);
-        const double t238 = p->vol_beta0*(p->vol_R*(-(q->q_5*t188*(1.0/t71))));
-        const double t192 = p->vol_beta0*t189;
-        const double t79 = p->vol_gamma*t71;
-        const double t194 = 1.0 + t192/t79;
-        const double t191 = p->vol_beta0*(1.0 + t189);
-        part[1] = -w->supply_out_q*((t238/t194 - t191*(t238/t79 - p->vol_gamma*t192/(t79*t79))/(t194*t194))/p->vol_V);
+        const double t_4c93a7 = x->vol_p + p->vol_pa;
+        const double t_4cbe8e = p->vol_R*pow(p->vol_pa/t_4c93a7, q->q_5);
+        const double t_966d1e = p->vol_beta0*(1.0 + t_4cbe8e)/(1.0 + p->vol_beta0*t_4cbe8e/(p->vol_gamma*t_4c93a7))/p->vol_V;
+        part[0] = -t_966d1e;
+        const double t_510c1b = pow(p->vol_pa/t_4c93a7, q->q_5);
+        const double t_2fd089 = p->vol_beta0*(p->vol_R*(-(q->q_5*t_510c1b*(1.0/t_4c93a7))));
+        const double t_9005eb = p->vol_beta0*t_4cbe8e;
+        const double t_68a96a = p->vol_gamma*t_4c93a7;
+        const double t_60855a = 1.0 + t_9005eb/t_68a96a;
+        const double t_519efd = p->vol_beta0*(1.0 + t_4cbe8e);
+        part[1] = -w->supply_out_q*((t_2fd089/t_60855a - t_519efd*(t_2fd089/t_68a96a - p->vol_gamma*t_9005eb/(t_68a96a*t_68a96a))/(t_60855a*t_60855a))/p->vol_V);
         for (col = 0; col < 1; col++)
             sw[5 + col] = 0
                 + part[0] * sw[4 + col]

@@ -46,8 +46,8 @@ void SteadyStart_params_derive(const SteadyStart_params *p, SteadyStart_derived 
     q->q_3 = p->o2_dp_lam*p->o2_dp_lam;
     q->q_4 = 1.0/p->vol_gamma;
     q->q_5 = 2.0*p->lag_k;
-    const double t29 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
-    q->q_6 = -t29;
+    const double t_bca1e0 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
+    q->q_6 = -t_bca1e0;
     q->q_7 = -1.0/p->lag_T;
 }
 
@@ -62,13 +62,13 @@ static void SteadyStart_solve_core(double t, const SteadyStart_state *x, const S
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->src_out_p = p->src_p;  /* models/lib/hydraulics.spool:36 */
     w->o1_b_p = x->vol_p;  /* models/lib/hydraulics.spool:49 */
-    const double t107 = w->src_out_p - w->o1_b_p;
-    w->src_out_q = -(t107*q->q_0/sqrt(sqrt(t107*t107 + q->q_1)));  /* models/lib/hydraulics.spool:62 */
+    const double t_9b025e = w->src_out_p - w->o1_b_p;
+    w->src_out_q = -(t_9b025e*q->q_0/sqrt(sqrt(t_9b025e*t_9b025e + q->q_1)));  /* models/lib/hydraulics.spool:62 */
     w->o2_a_q = w->o1_b_p*q->q_2/sqrt(sqrt(w->o1_b_p*w->o1_b_p + q->q_3));  /* models/lib/hydraulics.spool:62 */
     w->vol_a_q = -(w->o2_a_q + w->src_out_q);  /* examples/steady_start.spool:26 */
-    const double t52 = x->vol_p + p->vol_pa;
-    const double t227 = p->vol_R*pow(p->vol_pa/t52, q->q_4);
-    w->der_vol_p = w->vol_a_q*(p->vol_beta0*(1.0 + t227)/(1.0 + p->vol_beta0*t227/(p->vol_gamma*t52))/p->vol_V);  /* models/lib/hydraulics.spool:50 */
+    const double t_4c93a7 = x->vol_p + p->vol_pa;
+    const double t_7c6936 = p->vol_R*pow(p->vol_pa/t_4c93a7, q->q_4);
+    w->der_vol_p = w->vol_a_q*(p->vol_beta0*(1.0 + t_7c6936)/(1.0 + p->vol_beta0*t_7c6936/(p->vol_gamma*t_4c93a7))/p->vol_V);  /* models/lib/hydraulics.spool:50 */
     w->der_lag_y = (q->q_5 - x->lag_y)/p->lag_T;  /* examples/steady_start.spool:15 */
 }
 
@@ -91,38 +91,38 @@ static void SteadyStart_init_newton(double t, const SteadyStart_inputs *u, const
     double r[2], J[4];
     int i, c, m;
     (void)t; (void)u; (void)p; (void)q; (void)x; (void)d; (void)wk;
-    const double t52 = x->vol_p + p->vol_pa;
-    const double t53 = p->vol_pa/t52;
-    const double t54 = 1.0/p->vol_gamma;
-    const double t55 = pow(t53, t54);
-    const double t56 = p->vol_R*t55;
-    const double t58 = p->vol_beta0*(1.0 + t56);
-    const double t59 = p->vol_beta0*t56;
-    const double t60 = p->vol_gamma*t52;
-    const double t62 = 1.0 + t59/t60;
-    const double t65 = t58/t62/p->vol_V;
-    const double t80 = p->o2_A*p->o2_Cd*sqrt(2.0/p->o2_rho);
-    const double t141 = x->vol_p*t80;
-    const double t83 = p->o2_dp_lam*p->o2_dp_lam;
-    const double t144 = sqrt(t83 + x->vol_p*x->vol_p);
-    const double t145 = sqrt(t144);
-    const double t29 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
-    const double t127 = p->src_p - x->vol_p;
-    const double t128 = t29*t127;
-    const double t32 = p->o1_dp_lam*p->o1_dp_lam;
-    const double t131 = sqrt(t32 + t127*t127);
-    const double t132 = sqrt(t131);
-    const double t150 = -(t141/t145 - t128/t132);
-    r[0] = t65*t150;  /* examples/steady_start.spool:30 */
-    const double t152 = 2.0*p->lag_k;
-    r[1] = (t152 - x->lag_y)/p->lag_T;  /* examples/steady_start.spool:31 */
-    const double t155 = -t29;
-    const double t193 = p->vol_beta0*(p->vol_R*(-(1.0/t52*(t54*t55))));
-    J[0] = t65*(-(t80/t145 - t141*((x->vol_p + x->vol_p)/(2.0*t144)/(2.0*t145))/(t145*t145) - (t155/t132 - t128*((-t127 - t127)/(2.0*t131)/(2.0*t132))/(t132*t132)))) + t150*((t193/t62 - t58*(t193/t60 - p->vol_gamma*t59/(t60*t60))/(t62*t62))/p->vol_V);
+    const double t_4c93a7 = x->vol_p + p->vol_pa;
+    const double t_6f012c = p->vol_pa/t_4c93a7;
+    const double t_4001c1 = 1.0/p->vol_gamma;
+    const double t_494bb1 = pow(t_6f012c, t_4001c1);
+    const double t_92ad6c = p->vol_R*t_494bb1;
+    const double t_34e069 = p->vol_beta0*(1.0 + t_92ad6c);
+    const double t_de900a = p->vol_beta0*t_92ad6c;
+    const double t_68a96a = p->vol_gamma*t_4c93a7;
+    const double t_ddecf7 = 1.0 + t_de900a/t_68a96a;
+    const double t_7178d0 = t_34e069/t_ddecf7/p->vol_V;
+    const double t_a6280a = p->o2_A*p->o2_Cd*sqrt(2.0/p->o2_rho);
+    const double t_814fd4 = x->vol_p*t_a6280a;
+    const double t_42d6bf = p->o2_dp_lam*p->o2_dp_lam;
+    const double t_6d6831 = sqrt(t_42d6bf + x->vol_p*x->vol_p);
+    const double t_4b9595 = sqrt(t_6d6831);
+    const double t_bca1e0 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
+    const double t_e56ceb = p->src_p - x->vol_p;
+    const double t_e11bcd = t_bca1e0*t_e56ceb;
+    const double t_fc53bf = p->o1_dp_lam*p->o1_dp_lam;
+    const double t_6c1114 = sqrt(t_fc53bf + t_e56ceb*t_e56ceb);
+    const double t_656e47 = sqrt(t_6c1114);
+    const double t_f7dde8 = -(t_814fd4/t_4b9595 - t_e11bcd/t_656e47);
+    r[0] = t_7178d0*t_f7dde8;  /* examples/steady_start.spool:30 */
+    const double t_80e354 = 2.0*p->lag_k;
+    r[1] = (t_80e354 - x->lag_y)/p->lag_T;  /* examples/steady_start.spool:31 */
+    const double t_3147eb = -t_bca1e0;
+    const double t_e0d50d = p->vol_beta0*(p->vol_R*(-(1.0/t_4c93a7*(t_4001c1*t_494bb1))));
+    J[0] = t_7178d0*(-(t_a6280a/t_4b9595 - t_814fd4*((x->vol_p + x->vol_p)/(2.0*t_6d6831)/(2.0*t_4b9595))/(t_4b9595*t_4b9595) - (t_3147eb/t_656e47 - t_e11bcd*((-t_e56ceb - t_e56ceb)/(2.0*t_6c1114)/(2.0*t_656e47))/(t_656e47*t_656e47)))) + t_f7dde8*((t_e0d50d/t_ddecf7 - t_34e069*(t_e0d50d/t_68a96a - p->vol_gamma*t_de900a/(t_68a96a*t_68a96a))/(t_ddecf7*t_ddecf7))/p->vol_V);
     J[1] = 0.0;
     J[2] = 0.0;
-    const double t209 = -1.0/p->lag_T;
-    J[3] = t209;
+    const double t_2c8899 = -1.0/p->lag_T;
+    J[3] = t_2c8899;
     for (i = 0; i < 2; i++)
         res[i] = r[i];
             for (c = 0; c < 2; c++) {          /* eliminate column c */
@@ -201,30 +201,30 @@ int SteadyStart_jac(double t, const SteadyStart_state *x, const SteadyStart_disc
     const SteadyStart_params *p, const SteadyStart_derived *q, double *jac)
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;
-    const double t52 = x->vol_p + p->vol_pa;
-    const double t53 = p->vol_pa/t52;
-    const double t226 = pow(t53, q->q_4);
-    const double t227 = p->vol_R*t226;
-    const double t229 = p->vol_beta0*(1.0 + t227);
-    const double t230 = p->vol_beta0*t227;
-    const double t60 = p->vol_gamma*t52;
-    const double t232 = 1.0 + t230/t60;
-    const double t234 = t229/t232/p->vol_V;
-    const double t142 = x->vol_p*x->vol_p;
-    const double t240 = sqrt(t142 + q->q_3);
-    const double t241 = sqrt(t240);
-    const double t243 = x->vol_p*q->q_2;
-    const double t171 = x->vol_p + x->vol_p;
-    const double t127 = p->src_p - x->vol_p;
-    const double t129 = t127*t127;
-    const double t254 = sqrt(t129 + q->q_1);
-    const double t255 = sqrt(t254);
-    const double t257 = t127*q->q_0;
-    const double t159 = -t127 - t127;
-    const double t188 = 1.0/t52;
-    const double t277 = p->vol_beta0*(p->vol_R*(-(t188*(q->q_4*t226))));
-    const double t194 = (t60*t60);
-    jac[0] = t234*(-(q->q_2/t241 - t243*(t171/(2.0*t240)/(2.0*t241))/(t241*t241) - (q->q_6/t255 - t257*(t159/(2.0*t254)/(2.0*t255))/(t255*t255)))) + (-(t243/t241 - t257/t255)*((t277/t232 - t229*(t277/t60 - p->vol_gamma*t230/t194)/(t232*t232))/p->vol_V));  /* d der(vol.p) / d vol.p */
+    const double t_4c93a7 = x->vol_p + p->vol_pa;
+    const double t_6f012c = p->vol_pa/t_4c93a7;
+    const double t_794bf9 = pow(t_6f012c, q->q_4);
+    const double t_7c6936 = p->vol_R*t_794bf9;
+    const double t_69b798 = p->vol_beta0*(1.0 + t_7c6936);
+    const double t_24177c = p->vol_beta0*t_7c6936;
+    const double t_68a96a = p->vol_gamma*t_4c93a7;
+    const double t_b93c7d = 1.0 + t_24177c/t_68a96a;
+    const double t_15721e = t_69b798/t_b93c7d/p->vol_V;
+    const double t_c89c77 = x->vol_p*x->vol_p;
+    const double t_a46e6c = sqrt(t_c89c77 + q->q_3);
+    const double t_3bef36 = sqrt(t_a46e6c);
+    const double t_37ecd8 = x->vol_p*q->q_2;
+    const double t_d2709d = x->vol_p + x->vol_p;
+    const double t_e56ceb = p->src_p - x->vol_p;
+    const double t_781677 = t_e56ceb*t_e56ceb;
+    const double t_bf83d5 = sqrt(t_781677 + q->q_1);
+    const double t_9210bf = sqrt(t_bf83d5);
+    const double t_486140 = t_e56ceb*q->q_0;
+    const double t_b96dbb = -t_e56ceb - t_e56ceb;
+    const double t_3977a8 = 1.0/t_4c93a7;
+    const double t_01691d = p->vol_beta0*(p->vol_R*(-(t_3977a8*(q->q_4*t_794bf9))));
+    const double t_e85147 = (t_68a96a*t_68a96a);
+    jac[0] = t_15721e*(-(q->q_2/t_3bef36 - t_37ecd8*(t_d2709d/(2.0*t_a46e6c)/(2.0*t_3bef36))/(t_3bef36*t_3bef36) - (q->q_6/t_9210bf - t_486140*(t_b96dbb/(2.0*t_bf83d5)/(2.0*t_9210bf))/(t_9210bf*t_9210bf)))) + (-(t_37ecd8/t_3bef36 - t_486140/t_9210bf)*((t_01691d/t_b93c7d - t_69b798*(t_01691d/t_68a96a - p->vol_gamma*t_24177c/t_e85147)/(t_b93c7d*t_b93c7d))/p->vol_V));  /* d der(vol.p) / d vol.p */
     jac[1] = 0.0;  /* d der(lag.y) / d vol.p */
     jac[2] = 0.0;  /* d der(vol.p) / d lag.y */
     jac[3] = q->q_7;  /* d der(lag.y) / d lag.y */

@@ -517,11 +517,11 @@ void AT4_params_derive(const AT4_params *p, AT4_derived *q)
     q->c34_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->c24_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->line_pump_d_mg = 2.0*p->line_pump_r_a1;  /* models/lib/hydraulics.spool:81 */
-    const double t742 = p->line_pump_r_a2 - p->line_pump_e_g;
-    q->line_pump_D = 3.141592653589793*p->line_pump_b_g*((p->line_pump_r_a1*p->line_pump_r_a1) - (t742*t742));  /* models/lib/hydraulics.spool:84 */
+    const double t_a60847 = p->line_pump_r_a2 - p->line_pump_e_g;
+    q->line_pump_D = 3.141592653589793*p->line_pump_b_g*((p->line_pump_r_a1*p->line_pump_r_a1) - (t_a60847*t_a60847));  /* models/lib/hydraulics.spool:84 */
     q->line_pump_K2 = 0.02*q->line_pump_D;  /* models/lib/hydraulics.spool:82 */
-    const double t760 = p->line_pump_e_c/p->line_pump_c_r;
-    q->line_pump_K1 = 31.41592653589793*q->line_pump_d_mg*(p->line_pump_c_r*p->line_pump_c_r*p->line_pump_c_r)/(p->line_pump_mu*(p->line_pump_d_d - p->line_pump_d_s))*(1.0 + 1.5*(t760*t760*t760));  /* models/lib/hydraulics.spool:88 */
+    const double t_4c842a = p->line_pump_e_c/p->line_pump_c_r;
+    q->line_pump_K1 = 31.41592653589793*q->line_pump_d_mg*(p->line_pump_c_r*p->line_pump_c_r*p->line_pump_c_r)/(p->line_pump_mu*(p->line_pump_d_d - p->line_pump_d_s))*(1.0 + 1.5*(t_4c842a*t_4c842a*t_4c842a));  /* models/lib/hydraulics.spool:88 */
     q->line_pipe_p0 = p->line_p_line;  /* models/lib/hydraulics.spool:46 */
     q->line_relief_p_crack = p->line_p_line;  /* models/lib/hydraulics.spool:106 */
     q->a1r_prv_d = sqrt(4.0*p->a1r_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
@@ -553,122 +553,141 @@ void AT4_params_derive(const AT4_params *p, AT4_derived *q)
     q->q_36 = p->c24_mu_1 - p->c24_mu_0;
     q->q_37 = p->c1r_mu_1 - p->c1r_mu_0;
     q->q_38 = p->c34_mu_1 - p->c34_mu_0;
-    const double t3407 = 1.0 + p->p2_S/p->p2_R;
-    q->q_39 = 1.0 - (t3407 + p->p1_S*t3407/p->p1_R);
-    const double t336 = p->p2_S + p->p2_R;
-    const double t3418 = 1.0 - (t3407 + p->p1_S*t3407/p->p1_R);
-    q->q_40 = t336 - p->p2_S*(-(p->p2_S*((p->p1_S*(-p->ring1_J)/p->p1_R - p->ring1_J)/t3418)/p->p2_R)/p->sun2_J);
+    const double t_13d376 = 1.0 + p->p2_S/p->p2_R;
+    q->q_39 = 1.0 - (t_13d376 + p->p1_S*t_13d376/p->p1_R);
+    const double t_edc697 = p->p2_S + p->p2_R;
+    const double t_fd033c = 1.0 - (t_13d376 + p->p1_S*t_13d376/p->p1_R);
+    q->q_40 = t_edc697 - p->p2_S*(-(p->p2_S*((p->p1_S*(-p->ring1_J)/p->p1_R - p->ring1_J)/t_fd033c)/p->p2_R)/p->sun2_J);
     q->q_41 = p->c123_mu_1 - p->c123_mu_0;
-    const double t3032 = 1.0/p->veh_r_r;
-    q->q_42 = p->out_J - (-(p->veh_M*(1.0/p->fd_r/t3032))/t3032/p->fd_r);
-    q->q_43 = ((double)(p->gear_fixed > 0.5));
-    q->q_44 = q->c1r_mu_s*p->c1r_n*p->c1r_R_mean;
-    q->q_45 = q->c123_mu_s*p->c123_n*p->c123_R_mean;
-    q->q_46 = q->c34_mu_s*p->c34_n*p->c34_R_mean;
-    q->q_47 = q->c24_mu_s*p->c24_n*p->c24_R_mean;
-    q->q_48 = q->line_pump_D/6.283185307179586*p->line_pump_N_p;
-    q->q_49 = p->line_pump_N_p*(q->line_pump_K2/6.283185307179586);
-    q->q_50 = sin(p->a1r_prv_theta);
-    q->q_51 = cos(p->a1r_prv_theta);
-    q->q_52 = sqrt(2.0/p->a1r_prv_rho);
-    q->q_53 = p->a1r_prv_dp_lam*p->a1r_prv_dp_lam;
-    q->q_54 = sin(p->a123_prv_theta);
-    q->q_55 = cos(p->a123_prv_theta);
-    q->q_56 = sqrt(2.0/p->a123_prv_rho);
-    q->q_57 = p->a123_prv_dp_lam*p->a123_prv_dp_lam;
-    q->q_58 = sin(p->a34_prv_theta);
-    q->q_59 = cos(p->a34_prv_theta);
-    q->q_60 = sqrt(2.0/p->a34_prv_rho);
-    q->q_61 = p->a34_prv_dp_lam*p->a34_prv_dp_lam;
-    q->q_62 = sin(p->a24_prv_theta);
-    q->q_63 = cos(p->a24_prv_theta);
-    q->q_64 = sqrt(2.0/p->a24_prv_rho);
-    q->q_65 = p->a24_prv_dp_lam*p->a24_prv_dp_lam;
-    q->q_66 = 1.0/p->line_pipe_gamma;
-    q->q_67 = (p->a1r_prv_imax - p->a1r_prv_imin)/p->a1r_prv_umax;
-    q->q_68 = -p->a1r_prv_k_stop;
-    q->q_69 = -p->a1r_prv_L_max;
-    q->q_70 = -p->a1r_piston_k_seat;
-    q->q_71 = 1.0/p->a1r_piston_gamma;
-    q->q_72 = q->a1r_piston_R_mean*(p->a1r_piston_mu*q->a1r_piston_n);
-    q->q_73 = (p->a123_prv_imax - p->a123_prv_imin)/p->a123_prv_umax;
-    q->q_74 = -p->a123_prv_k_stop;
-    q->q_75 = -p->a123_prv_L_max;
-    q->q_76 = -p->a123_piston_k_seat;
-    q->q_77 = 1.0/p->a123_piston_gamma;
-    q->q_78 = q->a123_piston_R_mean*(p->a123_piston_mu*q->a123_piston_n);
-    q->q_79 = (p->a34_prv_imax - p->a34_prv_imin)/p->a34_prv_umax;
-    q->q_80 = -p->a34_prv_k_stop;
-    q->q_81 = -p->a34_prv_L_max;
-    q->q_82 = -p->a34_piston_k_seat;
-    q->q_83 = 1.0/p->a34_piston_gamma;
-    q->q_84 = q->a34_piston_R_mean*(p->a34_piston_mu*q->a34_piston_n);
-    q->q_85 = (p->a24_prv_imax - p->a24_prv_imin)/p->a24_prv_umax;
-    q->q_86 = -p->a24_prv_k_stop;
-    q->q_87 = -p->a24_prv_L_max;
-    q->q_88 = -p->a24_piston_k_seat;
-    q->q_89 = 1.0/p->a24_piston_gamma;
-    q->q_90 = q->a24_piston_R_mean*(p->a24_piston_mu*q->a24_piston_n);
-    q->q_91 = 1.0/p->a123_piston_dx_ref;
-    q->q_92 = 1.0/p->a123_piston_v_pack;
-    const double t317 = p->p1_S + p->p1_R;
-    q->q_93 = 1.0/t317;
-    q->q_94 = 1.0/p->p2_S;
-    q->q_95 = 1.0/p->a24_piston_dx_ref;
-    q->q_96 = 1.0/p->a24_piston_v_pack;
-    const double t3775 = 1.0/p->fd_r;
-    q->q_97 = t3775;
-    q->q_98 = 1.0/t3032;
-    q->q_99 = 1.0/p->veh_v_eps;
-    q->q_100 = 1.0/p->a1r_piston_dx_ref;
-    q->q_101 = 1.0/p->a1r_piston_v_pack;
-    q->q_102 = 1.0/p->a34_piston_dx_ref;
-    q->q_103 = 1.0/p->a34_piston_v_pack;
-    const double t224 = 2.0*p->tc_sr_blend;
-    q->q_104 = 1.0/t224;
-    q->q_105 = 1.0/p->tc_sr_blend;
-    q->q_106 = 1.0/p->ring1_J;
-    q->q_107 = 1.0/p->c1r_w_mu;
-    q->q_108 = 1.0/p->p1_S;
-    q->q_109 = 1.0/p->turbine_J;
-    q->q_110 = 1.0/p->c34_w_mu;
-    q->q_111 = 1.0/p->c123_w_mu;
-    q->q_112 = 1.0/p->c123_T_lock;
-    q->q_113 = 1.0/p->p2_R;
-    q->q_114 = 1.0/p->c1r_T_lock;
-    q->q_115 = 1.0/p->c34_T_lock;
-    q->q_116 = 1.0/p->c24_T_lock;
-    q->q_117 = 1.0/p->c24_w_mu;
-    q->q_118 = 1.0/p->eng_J;
-    q->q_119 = 1.0/p->line_pipe_V;
-    q->q_120 = 1.0/p->a1r_prv_v_stop;
-    q->q_121 = 1.0/p->a1r_prv_M;
-    q->q_122 = 1.0/p->a1r_piston_v_s;
-    q->q_123 = 1.0/p->a1r_piston_v_eps;
-    q->q_124 = 1.0/p->a1r_piston_v_seat;
-    q->q_125 = 1.0/p->a1r_piston_M;
-    q->q_126 = 1.0/p->a1r_piston_V;
-    q->q_127 = 1.0/p->a123_prv_v_stop;
-    q->q_128 = 1.0/p->a123_prv_M;
-    q->q_129 = 1.0/p->a123_piston_v_s;
-    q->q_130 = 1.0/p->a123_piston_v_eps;
-    q->q_131 = 1.0/p->a123_piston_v_seat;
-    q->q_132 = 1.0/p->a123_piston_M;
-    q->q_133 = 1.0/p->a123_piston_V;
-    q->q_134 = 1.0/p->a34_prv_v_stop;
-    q->q_135 = 1.0/p->a34_prv_M;
-    q->q_136 = 1.0/p->a34_piston_v_s;
-    q->q_137 = 1.0/p->a34_piston_v_eps;
-    q->q_138 = 1.0/p->a34_piston_v_seat;
-    q->q_139 = 1.0/p->a34_piston_M;
-    q->q_140 = 1.0/p->a34_piston_V;
-    q->q_141 = 1.0/p->a24_prv_v_stop;
-    q->q_142 = 1.0/p->a24_prv_M;
-    q->q_143 = 1.0/p->a24_piston_v_s;
-    q->q_144 = 1.0/p->a24_piston_v_eps;
-    q->q_145 = 1.0/p->a24_piston_v_seat;
-    q->q_146 = 1.0/p->a24_piston_M;
-    q->q_147 = 1.0/p->a24_piston_V;
+    const double t_e3a368 = 1.0/p->veh_r_r;
+    const double t_81b4b5 = t_edc697 - p->p2_S*(-(p->p2_S*((p->p1_S*(-p->ring1_J)/p->p1_R - p->ring1_J)/t_fd033c)/p->p2_R)/p->sun2_J);
+    q->q_42 = (p->p2_R + p->p2_S*(-(p->p2_S*(-(p->out_J - (-(p->veh_M*(1.0/p->fd_r/t_e3a368))/t_e3a368/p->fd_r))/t_fd033c)/p->p2_R)/p->sun2_J))/t_81b4b5;
+    const double t_60ab37 = p->out_J - (-(p->veh_M*(1.0/p->fd_r/t_e3a368))/t_e3a368/p->fd_r);
+    const double t_c54d4c = (p->p2_R + p->p2_S*(-(p->p2_S*(-t_60ab37/t_fd033c)/p->p2_R)/p->sun2_J))/t_81b4b5;
+    const double t_f2bfc2 = p->ring1_J*t_c54d4c;
+    const double t_cf983b = -(t_60ab37 - (p->p1_S*(-t_f2bfc2)/p->p1_R - t_f2bfc2))/t_fd033c;
+    q->q_43 = -(-(p->p1_S*(-(t_f2bfc2 - (t_cf983b + p->p2_S*t_cf983b/p->p2_R)))/p->p1_R)/p->sun1_J);
+    q->q_44 = -t_c54d4c;
+    const double t_3a3ea0 = p->p2_S*t_cf983b/p->p2_R;
+    q->q_45 = -t_3a3ea0/p->sun2_J;
+    const double t_e04442 = p->p1_S + p->p1_R;
+    const double t_eb6e82 = -(p->p1_S*(-(t_f2bfc2 - (t_cf983b + t_3a3ea0)))/p->p1_R)/p->sun1_J;
+    q->q_46 = t_e04442 - (p->p1_R*t_c54d4c + p->p1_S*t_eb6e82);
+    q->q_47 = ((double)(p->gear_fixed > 0.5));
+    q->q_48 = q->c1r_mu_s*p->c1r_n*p->c1r_R_mean;
+    q->q_49 = q->c123_mu_s*p->c123_n*p->c123_R_mean;
+    q->q_50 = q->c34_mu_s*p->c34_n*p->c34_R_mean;
+    q->q_51 = q->c24_mu_s*p->c24_n*p->c24_R_mean;
+    q->q_52 = q->line_pump_D/6.283185307179586*p->line_pump_N_p;
+    q->q_53 = p->line_pump_N_p*(q->line_pump_K2/6.283185307179586);
+    q->q_54 = sin(p->a1r_prv_theta);
+    q->q_55 = cos(p->a1r_prv_theta);
+    q->q_56 = sqrt(2.0/p->a1r_prv_rho);
+    q->q_57 = p->a1r_prv_dp_lam*p->a1r_prv_dp_lam;
+    q->q_58 = sin(p->a123_prv_theta);
+    q->q_59 = cos(p->a123_prv_theta);
+    q->q_60 = sqrt(2.0/p->a123_prv_rho);
+    q->q_61 = p->a123_prv_dp_lam*p->a123_prv_dp_lam;
+    q->q_62 = sin(p->a34_prv_theta);
+    q->q_63 = cos(p->a34_prv_theta);
+    q->q_64 = sqrt(2.0/p->a34_prv_rho);
+    q->q_65 = p->a34_prv_dp_lam*p->a34_prv_dp_lam;
+    q->q_66 = sin(p->a24_prv_theta);
+    q->q_67 = cos(p->a24_prv_theta);
+    q->q_68 = sqrt(2.0/p->a24_prv_rho);
+    q->q_69 = p->a24_prv_dp_lam*p->a24_prv_dp_lam;
+    q->q_70 = 1.0/p->line_pipe_gamma;
+    q->q_71 = (p->a1r_prv_imax - p->a1r_prv_imin)/p->a1r_prv_umax;
+    q->q_72 = -p->a1r_prv_k_stop;
+    q->q_73 = -p->a1r_prv_L_max;
+    q->q_74 = -p->a1r_piston_k_seat;
+    q->q_75 = 1.0/p->a1r_piston_gamma;
+    q->q_76 = q->a1r_piston_R_mean*(p->a1r_piston_mu*q->a1r_piston_n);
+    q->q_77 = (p->a123_prv_imax - p->a123_prv_imin)/p->a123_prv_umax;
+    q->q_78 = -p->a123_prv_k_stop;
+    q->q_79 = -p->a123_prv_L_max;
+    q->q_80 = -p->a123_piston_k_seat;
+    q->q_81 = 1.0/p->a123_piston_gamma;
+    q->q_82 = q->a123_piston_R_mean*(p->a123_piston_mu*q->a123_piston_n);
+    q->q_83 = (p->a34_prv_imax - p->a34_prv_imin)/p->a34_prv_umax;
+    q->q_84 = -p->a34_prv_k_stop;
+    q->q_85 = -p->a34_prv_L_max;
+    q->q_86 = -p->a34_piston_k_seat;
+    q->q_87 = 1.0/p->a34_piston_gamma;
+    q->q_88 = q->a34_piston_R_mean*(p->a34_piston_mu*q->a34_piston_n);
+    q->q_89 = (p->a24_prv_imax - p->a24_prv_imin)/p->a24_prv_umax;
+    q->q_90 = -p->a24_prv_k_stop;
+    q->q_91 = -p->a24_prv_L_max;
+    q->q_92 = -p->a24_piston_k_seat;
+    q->q_93 = 1.0/p->a24_piston_gamma;
+    q->q_94 = q->a24_piston_R_mean*(p->a24_piston_mu*q->a24_piston_n);
+    q->q_95 = 1.0/p->a123_piston_dx_ref;
+    q->q_96 = 1.0/p->a123_piston_v_pack;
+    q->q_97 = 1.0/t_e04442;
+    q->q_98 = 1.0/p->p2_S;
+    q->q_99 = 1.0/p->a24_piston_dx_ref;
+    q->q_100 = 1.0/p->a24_piston_v_pack;
+    const double t_22be13 = 1.0/p->fd_r;
+    q->q_101 = t_22be13;
+    q->q_102 = 1.0/t_e3a368;
+    q->q_103 = 1.0/p->veh_v_eps;
+    q->q_104 = 1.0/p->a1r_piston_dx_ref;
+    q->q_105 = 1.0/p->a1r_piston_v_pack;
+    q->q_106 = 1.0/p->a34_piston_dx_ref;
+    q->q_107 = 1.0/p->a34_piston_v_pack;
+    const double t_66c66a = 2.0*p->tc_sr_blend;
+    q->q_108 = 1.0/t_66c66a;
+    q->q_109 = 1.0/p->tc_sr_blend;
+    q->q_110 = 1.0/p->ring1_J;
+    q->q_111 = 1.0/p->c1r_w_mu;
+    q->q_112 = 1.0/p->p1_S;
+    q->q_113 = 1.0/p->turbine_J;
+    q->q_114 = 1.0/p->c34_w_mu;
+    q->q_115 = 1.0/p->c123_w_mu;
+    q->q_116 = 1.0/p->c123_T_lock;
+    q->q_117 = 1.0/p->p2_R;
+    q->q_118 = 1.0/p->c1r_T_lock;
+    q->q_119 = 1.0/p->c34_T_lock;
+    q->q_120 = 1.0/p->c24_T_lock;
+    q->q_121 = 1.0/p->c24_w_mu;
+    const double t_f03e10 = -t_60ab37;
+    q->q_122 = (p->p2_S*t_f03e10/p->p2_R - t_60ab37)/p->ring1_J;
+    const double t_4ef356 = (p->p2_S*t_f03e10/p->p2_R - t_60ab37)/p->ring1_J;
+    q->q_123 = -t_4ef356;
+    const double t_c4345b = p->p2_S*t_f03e10/p->p2_R;
+    q->q_124 = -t_c4345b;
+    q->q_125 = t_e04442 - p->p1_R*t_4ef356;
+    q->q_126 = t_edc697*t_4ef356 - p->p2_R;
+    q->q_127 = 1.0/p->eng_J;
+    q->q_128 = 1.0/p->line_pipe_V;
+    q->q_129 = 1.0/p->a1r_prv_v_stop;
+    q->q_130 = 1.0/p->a1r_prv_M;
+    q->q_131 = 1.0/p->a1r_piston_v_s;
+    q->q_132 = 1.0/p->a1r_piston_v_eps;
+    q->q_133 = 1.0/p->a1r_piston_v_seat;
+    q->q_134 = 1.0/p->a1r_piston_M;
+    q->q_135 = 1.0/p->a1r_piston_V;
+    q->q_136 = 1.0/p->a123_prv_v_stop;
+    q->q_137 = 1.0/p->a123_prv_M;
+    q->q_138 = 1.0/p->a123_piston_v_s;
+    q->q_139 = 1.0/p->a123_piston_v_eps;
+    q->q_140 = 1.0/p->a123_piston_v_seat;
+    q->q_141 = 1.0/p->a123_piston_M;
+    q->q_142 = 1.0/p->a123_piston_V;
+    q->q_143 = 1.0/p->a34_prv_v_stop;
+    q->q_144 = 1.0/p->a34_prv_M;
+    q->q_145 = 1.0/p->a34_piston_v_s;
+    q->q_146 = 1.0/p->a34_piston_v_eps;
+    q->q_147 = 1.0/p->a34_piston_v_seat;
+    q->q_148 = 1.0/p->a34_piston_M;
+    q->q_149 = 1.0/p->a34_piston_V;
+    q->q_150 = 1.0/p->a24_prv_v_stop;
+    q->q_151 = 1.0/p->a24_prv_M;
+    q->q_152 = 1.0/p->a24_piston_v_s;
+    q->q_153 = 1.0/p->a24_piston_v_eps;
+    q->q_154 = 1.0/p->a24_piston_v_seat;
+    q->q_155 = 1.0/p->a24_piston_M;
+    q->q_156 = 1.0/p->a24_piston_V;
 }
 
 void AT4_inputs_default(double t, const AT4_params *p, const AT4_derived *q, AT4_inputs *u)
@@ -688,180 +707,216 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
     w->fd_b_w = w->out_b_w/p->fd_r;  /* models/lib/driveline.spool:29 */
     w->veh_v = w->fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1404 = t1402/p->a123_piston_dx_ref;
-    w->c123_F = (d->rel_0 ? p->a123_piston_k_pack*t1402*(1.0 + (t1404*t1404)) : 0.0)*(d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    w->c123_F = (d->rel_0 ? p->a123_piston_k_pack*t_7127f6*(1.0 + (t_ecc36b*t_ecc36b)) : 0.0)*(d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
     w->c123_w_rel = w->turbine_b_w - w->sun1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->veh_RR = tanh(w->veh_v/p->veh_v_eps)*q->q_29;  /* models/lib/powertrain.spool:105 */
     w->veh_WR = (d->rel_2 ? -w->veh_v : w->veh_v)*(w->veh_v*q->q_30)/2.0;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
     w->veh_brake = fmin(fmax(-d->drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:140 */
-    const double t380 = tanh(w->veh_v/p->veh_v_eps);
-    w->veh_F_b = t380*(w->veh_brake*p->veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
+    const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+    w->veh_F_b = t_9a2626*(w->veh_brake*p->veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
     w->veh_F_R = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));  /* models/lib/powertrain.spool:109 */
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2095 = t2093/p->a24_piston_dx_ref;
-    w->c24_F = (d->rel_3 ? p->a24_piston_k_pack*t2093*(1.0 + (t2095*t2095)) : 0.0)*(d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    w->c24_F = (d->rel_3 ? p->a24_piston_k_pack*t_0f5474*(1.0 + (t_dbd57b*t_dbd57b)) : 0.0)*(d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
     w->sun2_a_w = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;  /* models/lib/driveline.spool:41 */
     w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1048 = t1046/p->a1r_piston_dx_ref;
-    w->c1r_F = (d->rel_5 ? p->a1r_piston_k_pack*t1046*(1.0 + (t1048*t1048)) : 0.0)*(d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    w->c1r_F = (d->rel_5 ? p->a1r_piston_k_pack*t_f857d9*(1.0 + (t_9bf71c*t_9bf71c)) : 0.0)*(d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
     w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1750 = t1748/p->a34_piston_dx_ref;
-    w->c34_F = (d->rel_7 ? p->a34_piston_k_pack*t1748*(1.0 + (t1750*t1750)) : 0.0)*(d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    w->c34_F = (d->rel_7 ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0)*(d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
     w->c34_w_rel = w->turbine_b_w - w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
     w->tc_sr = w->tc_turbine_w/(d->rel_9 ? w->eng_flange_w : p->tc_w_min);  /* models/lib/powertrain.spool:72 */
-    const double t223 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-    const double t6402 = t223/q->q_35;
-    w->tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t223/p->tc_sr_blend)*(t6402*t6402)));  /* models/lib/powertrain.spool:73 */
+    const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+    const double t_2d611c = t_a3de1b/q->q_35;
+    w->tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t_a3de1b/p->tc_sr_blend)*(t_2d611c*t_2d611c)));  /* models/lib/powertrain.spool:73 */
     w->tc_turbine_tau = -(w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c)) + (1.0 - w->tc_lam)*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t)));  /* models/lib/powertrain.spool:75 */
-    {   /* Newton block: c1r.s c123.s c34.s c24.s der(out.a.w) */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: c1r.s c123.s c34.s c24.s der(out.a.w) */
         double r[5], J[25], dz[5];
-        int it, i, c, m;
-        w->c1r_s = wk->nw_c1r_s;  /* warm start: the last solution */
-        w->c123_s = wk->nw_c123_s;  /* warm start: the last solution */
-        w->c34_s = wk->nw_c34_s;  /* warm start: the last solution */
-        w->c24_s = wk->nw_c24_s;  /* warm start: the last solution */
-        w->der_out_a_w = wk->nw_der_out_a_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t661 = ((double)(d->c24_locked > 0.5));
-            const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-            const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-            const double t6414 = (t661 ? w->c24_s : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36)))));
-            const double t6421 = p->out_J*w->der_out_a_w - (-(w->veh_F_R + p->veh_M*(w->der_out_a_w/p->fd_r/q->q_28))/q->q_28/p->fd_r);
-            const double t434 = ((double)(d->c1r_locked > 0.5));
-            const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-            const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-            const double t6429 = (t434 ? w->c1r_s : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37)))));
-            const double t586 = ((double)(d->c34_locked > 0.5));
-            const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-            const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-            const double t6437 = (t586 ? w->c34_s : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38)))));
-            const double t6438 = t6429 - t6437;
-            const double t6455 = (p->p2_R*w->der_out_a_w + p->p2_S*(-(t6414 + p->p2_S*(-(t6421 - (p->p1_S*(-t6438)/p->p1_R - t6438))/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            r[0] = t6455 - (t434 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);  /* models/lib/clutch_wet.spool:48 */
-            const double t510 = ((double)(d->c123_locked > 0.5));
-            const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-            const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-            const double t6464 = (t510 ? w->c123_s : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41)))));
-            const double t6468 = (-(t6437 + t6464) - w->tc_turbine_tau)/p->turbine_J;
-            const double t6469 = p->ring1_J*t6455;
-            const double t6472 = t6429 + (t6469 - t6437);
-            const double t6479 = -(t6421 - (p->p1_S*(-t6472)/p->p1_R - t6472))/q->q_39;
-            const double t6481 = p->p2_S*t6479/p->p2_R;
-            const double t6491 = -(p->p1_S*(-(t6429 + (t6469 + (-t6437 - (t6479 + t6481)))))/p->p1_R - t6464)/p->sun1_J;
-            r[1] = t6468 - t6491 - (t510 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);  /* models/lib/clutch_wet.spool:48 */
-            r[2] = t6468 - t6455 - (t586 ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);  /* models/lib/clutch_wet.spool:48 */
-            r[3] = -(t6414 + t6481)/p->sun2_J - (t661 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);  /* models/lib/clutch_wet.spool:48 */
-            r[4] = w->der_out_a_w*q->q_27 - (p->p1_R*t6455 + p->p1_S*t6491);  /* models/lib/driveline.spool:41 */
-            const double t6510 = d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37)))));
-            const double t6511 = (t434 ? 1.0 : t6510);
-            const double t6517 = d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38)))));
-            const double t6518 = (t586 ? 0.0 : t6517);
-            const double t6519 = t6511 - t6518;
-            const double t6532 = d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36)))));
-            const double t6533 = (t661 ? 0.0 : t6532);
-            const double t6538 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t6519)/p->p1_R - t6519)/q->q_39)/p->p2_R + t6533)/p->sun2_J)/q->q_40;
-            J[0] = t6538 - (t434 ? 0.0 : 1.0);
-            const double t6540 = (t434 ? 0.0 : t6510);
-            const double t6541 = t6540 - t6518;
-            const double t6545 = p->p1_S*(-t6541)/p->p1_R - t6541;
-            const double t6548 = p->p2_S*(t6545/q->q_39)/p->p2_R;
-            const double t6553 = p->p2_S*(-(t6533 + t6548)/p->sun2_J)/q->q_40;
-            J[1] = t6553;
-            const double t6554 = (t586 ? 1.0 : t6517);
-            const double t6555 = t6540 - t6554;
-            const double t6567 = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t6555)/p->p1_R - t6555)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-            J[2] = t6567;
-            const double t6568 = (t661 ? 1.0 : t6532);
-            const double t6573 = p->p2_S*(-(t6548 + t6568)/p->sun2_J)/q->q_40;
-            J[3] = t6573;
-            const double t6585 = (p->p2_R + p->p2_S*(-(t6533 + p->p2_S*(-(q->q_42 - t6545)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            J[4] = t6585;
-            const double t6591 = d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41)))));
-            const double t6592 = (t510 ? 0.0 : t6591);
-            const double t6595 = -(t6518 + t6592)/p->turbine_J;
-            const double t6596 = p->ring1_J*t6538;
-            const double t6597 = -t6518;
-            const double t6599 = t6511 + (t6596 - t6518);
-            const double t6604 = (p->p1_S*(-t6599)/p->p1_R - t6599)/q->q_39;
-            const double t6606 = p->p2_S*t6604/p->p2_R;
-            const double t6616 = -(p->p1_S*(-(t6511 + (t6596 + (t6597 - (t6604 + t6606)))))/p->p1_R - t6592)/p->sun1_J;
-            J[5] = t6595 - t6616;
-            const double t6618 = (t510 ? 1.0 : t6591);
-            const double t6621 = -(t6518 + t6618)/p->turbine_J;
-            const double t6622 = p->ring1_J*t6553;
-            const double t6624 = t6540 + (t6622 - t6518);
-            const double t6629 = (p->p1_S*(-t6624)/p->p1_R - t6624)/q->q_39;
-            const double t6631 = p->p2_S*t6629/p->p2_R;
-            const double t6641 = -(p->p1_S*(-(t6540 + (t6622 + (t6597 - (t6629 + t6631)))))/p->p1_R - t6618)/p->sun1_J;
-            J[6] = t6621 - t6641 - (t510 ? 0.0 : 1.0);
-            const double t6646 = -(t6554 + t6592)/p->turbine_J;
-            const double t6647 = p->ring1_J*t6567;
-            const double t6650 = t6540 + (t6647 - t6554);
-            const double t6655 = (p->p1_S*(-t6650)/p->p1_R - t6650)/q->q_39;
-            const double t6657 = p->p2_S*t6655/p->p2_R;
-            const double t6667 = -(p->p1_S*(-(t6540 + (t6647 + (-t6554 - (t6655 + t6657)))))/p->p1_R - t6592)/p->sun1_J;
-            J[7] = t6646 - t6667;
-            const double t6669 = p->ring1_J*t6573;
-            const double t6671 = t6540 + (t6669 - t6518);
-            const double t6676 = (p->p1_S*(-t6671)/p->p1_R - t6671)/q->q_39;
-            const double t6678 = p->p2_S*t6676/p->p2_R;
-            const double t6688 = -(p->p1_S*(-(t6540 + (t6669 + (t6597 - (t6676 + t6678)))))/p->p1_R - t6592)/p->sun1_J;
-            J[8] = t6595 - t6688;
-            const double t6690 = p->ring1_J*t6585;
-            const double t6692 = t6540 + (t6690 - t6518);
-            const double t6699 = -(q->q_42 - (p->p1_S*(-t6692)/p->p1_R - t6692))/q->q_39;
-            const double t6701 = p->p2_S*t6699/p->p2_R;
-            const double t6711 = -(p->p1_S*(-(t6540 + (t6690 + (t6597 - (t6699 + t6701)))))/p->p1_R - t6592)/p->sun1_J;
-            J[9] = t6595 - t6711;
-            J[10] = t6595 - t6538;
-            J[11] = t6621 - t6553;
-            J[12] = t6646 - t6567 - (t586 ? 0.0 : 1.0);
-            J[13] = t6595 - t6573;
-            J[14] = t6595 - t6585;
-            J[15] = -(t6533 + t6606)/p->sun2_J;
-            J[16] = -(t6533 + t6631)/p->sun2_J;
-            J[17] = -(t6533 + t6657)/p->sun2_J;
-            J[18] = -(t6568 + t6678)/p->sun2_J - (t661 ? 0.0 : 1.0);
-            J[19] = -(t6533 + t6701)/p->sun2_J;
-            J[20] = -(p->p1_S*t6616 + p->p1_R*t6538);
-            J[21] = -(p->p1_S*t6641 + p->p1_R*t6553);
-            J[22] = -(p->p1_S*t6667 + p->p1_R*t6567);
-            J[23] = -(p->p1_S*t6688 + p->p1_R*t6573);
-            J[24] = q->q_27 - (p->p1_S*t6711 + p->p1_R*t6585);
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 5 + i];
-                }
+        int it;
+        w->c1r_s = 0.0;
+        w->c123_s = 0.0;
+        w->c34_s = 0.0;
+        w->c24_s = 0.0;
+        w->der_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_678b62 = ((double)(d->c24_locked > 0.5));
+            const double t_092b75 = (t_678b62 ? w->c24_s : d->c24_dir*((d->rel_12 ? w->c24_F : 0.0)*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu)*q->q_36)))));
+            const double t_30e575 = p->out_J*w->der_out_a_w - (-(w->veh_F_R + p->veh_M*(w->der_out_a_w/p->fd_r/q->q_28))/q->q_28/p->fd_r);
+            const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+            const double t_9094d8 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*((d->rel_14 ? w->c1r_F : 0.0)*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu)*q->q_37)))));
+            const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+            const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*((d->rel_16 ? w->c34_F : 0.0)*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38)))));
+            const double t_0befda = t_9094d8 - t_97f35e;
+            const double t_92d1af = (p->p2_R*w->der_out_a_w + p->p2_S*(-(t_092b75 + p->p2_S*(-(t_30e575 - (p->p1_S*(-t_0befda)/p->p1_R - t_0befda))/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
+            r[0] = t_92d1af - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);  /* models/lib/clutch_wet.spool:48 */
+            const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+            const double t_3e0eeb = (t_e4b1b8 ? w->c123_s : d->c123_dir*((d->rel_18 ? w->c123_F : 0.0)*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu)*q->q_41)))));
+            const double t_2c74d6 = (-(t_97f35e + t_3e0eeb) - w->tc_turbine_tau)/p->turbine_J;
+            const double t_116675 = p->ring1_J*t_92d1af;
+            const double t_4a1994 = t_9094d8 + (t_116675 - t_97f35e);
+            const double t_3dc9a3 = -(t_30e575 - (p->p1_S*(-t_4a1994)/p->p1_R - t_4a1994))/q->q_39;
+            const double t_4625e8 = p->p2_S*t_3dc9a3/p->p2_R;
+            const double t_4ac3ec = -(p->p1_S*(-(t_9094d8 + (t_116675 + (-t_97f35e - (t_3dc9a3 + t_4625e8)))))/p->p1_R - t_3e0eeb)/p->sun1_J;
+            r[1] = t_2c74d6 - t_4ac3ec - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);  /* models/lib/clutch_wet.spool:48 */
+            r[2] = t_2c74d6 - t_92d1af - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);  /* models/lib/clutch_wet.spool:48 */
+            r[3] = -(t_092b75 + t_4625e8)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);  /* models/lib/clutch_wet.spool:48 */
+            r[4] = w->der_out_a_w*q->q_27 - (p->p1_R*t_92d1af + p->p1_S*t_4ac3ec);  /* models/lib/driveline.spool:41 */
+            const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+            const double t_8da645 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_be97be)/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            J[0] = t_8da645 - (t_4a7a45 ? 0.0 : 1.0);
+            J[1] = 0.0;
+            const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+            const double t_c2d4a5 = p->p2_S*(-(p->p2_S*((t_68697b + p->p1_S*t_68697b/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            J[2] = t_c2d4a5;
+            const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+            const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
+            J[3] = t_7b2a94;
+            J[4] = q->q_42;
+            const double t_3e6e87 = p->ring1_J*t_8da645;
+            const double t_97ed7a = t_be97be + t_3e6e87;
+            const double t_4fd6ea = (p->p1_S*(-t_97ed7a)/p->p1_R - t_97ed7a)/q->q_39;
+            const double t_4b4404 = p->p2_S*t_4fd6ea/p->p2_R;
+            const double t_145bd3 = -(p->p1_S*(-(t_be97be + (t_3e6e87 - (t_4fd6ea + t_4b4404))))/p->p1_R)/p->sun1_J;
+            J[5] = -t_145bd3;
+            const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+            const double t_f7a2ee = -t_0c7a03/p->turbine_J;
+            const double t_413964 = t_0c7a03/p->sun1_J;
+            J[6] = t_f7a2ee - t_413964 - (t_e4b1b8 ? 0.0 : 1.0);
+            const double t_6a6955 = -t_68697b;
+            const double t_77ecf4 = t_6a6955/p->turbine_J;
+            const double t_c83a57 = p->ring1_J*t_c2d4a5;
+            const double t_0d5e91 = t_c83a57 - t_68697b;
+            const double t_89fd0f = (p->p1_S*(-t_0d5e91)/p->p1_R - t_0d5e91)/q->q_39;
+            const double t_dd8f92 = p->p2_S*t_89fd0f/p->p2_R;
+            const double t_bb3aa3 = -(p->p1_S*(-(t_c83a57 + (t_6a6955 - (t_89fd0f + t_dd8f92))))/p->p1_R)/p->sun1_J;
+            J[7] = t_77ecf4 - t_bb3aa3;
+            const double t_e793ae = p->ring1_J*t_7b2a94;
+            const double t_0715fc = (p->p1_S*(-t_e793ae)/p->p1_R - t_e793ae)/q->q_39;
+            const double t_b2e599 = p->p2_S*t_0715fc/p->p2_R;
+            const double t_1d4001 = -(p->p1_S*(-(t_e793ae - (t_0715fc + t_b2e599)))/p->p1_R)/p->sun1_J;
+            J[8] = -t_1d4001;
+            J[9] = q->q_43;
+            J[10] = -t_8da645;
+            J[11] = t_f7a2ee;
+            J[12] = t_77ecf4 - t_c2d4a5 - (t_8c5ebf ? 0.0 : 1.0);
+            J[13] = -t_7b2a94;
+            J[14] = q->q_44;
+            J[15] = -t_4b4404/p->sun2_J;
+            J[16] = 0.0;
+            J[17] = -t_dd8f92/p->sun2_J;
+            J[18] = -(t_668325 + t_b2e599)/p->sun2_J - (t_678b62 ? 0.0 : 1.0);
+            J[19] = q->q_45;
+            J[20] = -(p->p1_S*t_145bd3 + p->p1_R*t_8da645);
+            J[21] = -(p->p1_S*t_413964);
+            J[22] = -(p->p1_S*t_bb3aa3 + p->p1_R*t_c2d4a5);
+            J[23] = -(p->p1_S*t_1d4001 + p->p1_R*t_7b2a94);
+            J[24] = q->q_46;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[5];
+        piv = 0;
+        piv = fabs(J[5]) > fabs(J[piv * 5 + 0]) ? 1 : piv;
+        piv = fabs(J[10]) > fabs(J[piv * 5 + 0]) ? 2 : piv;
+        piv = fabs(J[15]) > fabs(J[piv * 5 + 0]) ? 3 : piv;
+        piv = fabs(J[20]) > fabs(J[piv * 5 + 0]) ? 4 : piv;
+        tmp = J[0]; J[0] = J[piv * 5 + 0]; J[piv * 5 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[5] * qd[0];
+        J[6] -= l * J[1];
+        J[7] -= l * J[2];
+        J[8] -= l * J[3];
+        J[9] -= l * J[4];
+        r[1] -= l * r[0];
+        l = J[10] * qd[0];
+        J[11] -= l * J[1];
+        J[12] -= l * J[2];
+        J[13] -= l * J[3];
+        J[14] -= l * J[4];
+        r[2] -= l * r[0];
+        l = J[15] * qd[0];
+        J[16] -= l * J[1];
+        J[17] -= l * J[2];
+        J[18] -= l * J[3];
+        J[19] -= l * J[4];
+        r[3] -= l * r[0];
+        l = J[20] * qd[0];
+        J[21] -= l * J[1];
+        J[22] -= l * J[2];
+        J[23] -= l * J[3];
+        J[24] -= l * J[4];
+        r[4] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[11]) > fabs(J[piv * 5 + 1]) ? 2 : piv;
+        piv = fabs(J[16]) > fabs(J[piv * 5 + 1]) ? 3 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 5 + 1]) ? 4 : piv;
+        tmp = J[6]; J[6] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[7]; J[7] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[8]; J[8] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[9]; J[9] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[6] != 0 ? J[6] : 1e-300);
+        l = J[11] * qd[1];
+        J[12] -= l * J[7];
+        J[13] -= l * J[8];
+        J[14] -= l * J[9];
+        r[2] -= l * r[1];
+        l = J[16] * qd[1];
+        J[17] -= l * J[7];
+        J[18] -= l * J[8];
+        J[19] -= l * J[9];
+        r[3] -= l * r[1];
+        l = J[21] * qd[1];
+        J[22] -= l * J[7];
+        J[23] -= l * J[8];
+        J[24] -= l * J[9];
+        r[4] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[17]) > fabs(J[piv * 5 + 2]) ? 3 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 5 + 2]) ? 4 : piv;
+        tmp = J[12]; J[12] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[13]; J[13] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[14]; J[14] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[12] != 0 ? J[12] : 1e-300);
+        l = J[17] * qd[2];
+        J[18] -= l * J[13];
+        J[19] -= l * J[14];
+        r[3] -= l * r[2];
+        l = J[22] * qd[2];
+        J[23] -= l * J[13];
+        J[24] -= l * J[14];
+        r[4] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[23]) > fabs(J[piv * 5 + 3]) ? 4 : piv;
+        tmp = J[18]; J[18] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[19]; J[19] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[18] != 0 ? J[18] : 1e-300);
+        l = J[23] * qd[3];
+        J[24] -= l * J[19];
+        r[4] -= l * r[3];
+        piv = 4;
+        qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        dz[4] = (r[4]) * qd[4];
+        dz[3] = (r[3] - J[19] * dz[4]) * qd[3];
+        dz[2] = (r[2] - J[13] * dz[3] - J[14] * dz[4]) * qd[2];
+        dz[1] = (r[1] - J[7] * dz[2] - J[8] * dz[3] - J[9] * dz[4]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4]) * qd[0];
+        }
             w->c1r_s -= dz[0];
             w->c123_s -= dz[1];
             w->c34_s -= dz[2];
@@ -879,46 +934,38 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t3585 = w->der_out_a_w/p->fd_r;
-    w->der_fd_b_w = t3585;  /* models/lib/driveline.spool:29 */
+    const double t_5dac79 = w->der_out_a_w/p->fd_r;
+    w->der_fd_b_w = t_5dac79;  /* models/lib/driveline.spool:29 */
     w->der_veh_v = w->der_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t3028 = p->p2_R*w->der_out_a_w;
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-    const double t6414 = (t661 ? w->c24_s : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36)))));
-    const double t3284 = p->out_J*w->der_out_a_w;
-    const double t434 = ((double)(d->c1r_locked > 0.5));
-    const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-    const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-    const double t6429 = (t434 ? w->c1r_s : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37)))));
-    const double t586 = ((double)(d->c34_locked > 0.5));
-    const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-    const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-    const double t6437 = (t586 ? w->c34_s : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38)))));
-    const double t6438 = t6429 - t6437;
-    const double t6442 = p->p1_S*(-t6438)/p->p1_R - t6438;
-    w->der_ring1_a_w = (t3028 + p->p2_S*(-(t6414 + p->p2_S*(-(t3284 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28/p->fd_r) - t6442)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;  /* models/lib/driveline.spool:41 */
-    const double t6758 = t3284 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28/p->fd_r);
-    const double t6771 = t6429 + (p->ring1_J*w->der_ring1_a_w - t6437);
-    w->p2_ring_tau = -(t6758 - (p->p1_S*(-t6771)/p->p1_R - t6771))/q->q_39;  /* models/at4.spool:83 */
-    const double t3288 = p->ring1_J*w->der_ring1_a_w;
-    const double t6470 = -t6437;
-    w->p1_ring_tau = -(t6429 + (t3288 + (t6470 - (w->p2_ring_tau + p->p2_S*w->p2_ring_tau/p->p2_R))));  /* models/at4.spool:80 */
-    const double t510 = ((double)(d->c123_locked > 0.5));
-    const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-    const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-    const double t6464 = (t510 ? w->c123_s : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41)))));
-    w->sun1_a_tau = -(p->p1_S*w->p1_ring_tau/p->p1_R - t6464);  /* models/at4.spool:79 */
-    const double t6466 = -(t6437 + t6464);
-    w->turbine_b_tau = t6466;  /* models/at4.spool:78 */
+    const double t_26bce7 = p->p2_R*w->der_out_a_w;
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_092b75 = (t_678b62 ? w->c24_s : d->c24_dir*((d->rel_12 ? w->c24_F : 0.0)*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu)*q->q_36)))));
+    const double t_c7d4b4 = p->out_J*w->der_out_a_w;
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    const double t_9094d8 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*((d->rel_14 ? w->c1r_F : 0.0)*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu)*q->q_37)))));
+    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+    const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*((d->rel_16 ? w->c34_F : 0.0)*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38)))));
+    const double t_0befda = t_9094d8 - t_97f35e;
+    const double t_dc4e63 = p->p1_S*(-t_0befda)/p->p1_R - t_0befda;
+    w->der_ring1_a_w = (t_26bce7 + p->p2_S*(-(t_092b75 + p->p2_S*(-(t_c7d4b4 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28/p->fd_r) - t_dc4e63)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;  /* models/lib/driveline.spool:41 */
+    const double t_d207f3 = t_c7d4b4 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28/p->fd_r);
+    const double t_2358f2 = t_9094d8 + (p->ring1_J*w->der_ring1_a_w - t_97f35e);
+    w->p2_ring_tau = -(t_d207f3 - (p->p1_S*(-t_2358f2)/p->p1_R - t_2358f2))/q->q_39;  /* models/at4.spool:83 */
+    const double t_059bde = p->ring1_J*w->der_ring1_a_w;
+    const double t_a83c01 = -t_97f35e;
+    w->p1_ring_tau = -(t_9094d8 + (t_059bde + (t_a83c01 - (w->p2_ring_tau + p->p2_S*w->p2_ring_tau/p->p2_R))));  /* models/at4.spool:80 */
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    const double t_3e0eeb = (t_e4b1b8 ? w->c123_s : d->c123_dir*((d->rel_18 ? w->c123_F : 0.0)*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu)*q->q_41)))));
+    w->sun1_a_tau = -(p->p1_S*w->p1_ring_tau/p->p1_R - t_3e0eeb);  /* models/at4.spool:79 */
+    const double t_eb5b50 = -(t_97f35e + t_3e0eeb);
+    w->turbine_b_tau = t_eb5b50;  /* models/at4.spool:78 */
     w->der_sun1_w = w->sun1_a_tau/p->sun1_J;  /* models/lib/driveline.spool:21 */
     w->der_turbine_w = (w->turbine_b_tau - w->tc_turbine_tau)/p->turbine_J;  /* models/lib/driveline.spool:21 */
     w->der_ring1_w = w->der_ring1_a_w;  /* models/lib/driveline.spool:19 */
-    w->c24_a_tau = t6414;  /* models/lib/clutch_wet.spool:49 */
-    w->c34_a_tau = t6437;  /* models/lib/clutch_wet.spool:49 */
-    w->c123_a_tau = t6464;  /* models/lib/clutch_wet.spool:49 */
-    w->c1r_a_tau = t6429;  /* models/lib/clutch_wet.spool:49 */
+    w->c24_a_tau = t_092b75;  /* models/lib/clutch_wet.spool:49 */
+    w->c34_a_tau = t_97f35e;  /* models/lib/clutch_wet.spool:49 */
+    w->c123_a_tau = t_3e0eeb;  /* models/lib/clutch_wet.spool:49 */
+    w->c1r_a_tau = t_9094d8;  /* models/lib/clutch_wet.spool:49 */
     w->a123_w_drum = x->turbine_w;  /* models/at4.spool:95 */
     w->a34_w_drum = x->turbine_w;  /* models/at4.spool:96 */
     w->eng_throttle = fmin(fmax(d->drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:139 */
@@ -927,126 +974,130 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     w->eng_T_f = x->eng_w*p->eng_c_f1 + p->eng_c_f0;  /* models/lib/powertrain.spool:36 */
     w->der_W_eng = x->eng_w*(w->eng_T_e - w->eng_T_f);  /* models/at4.spool:116 */
     w->der_W_cl = w->c1r_w_rel*w->c1r_a_tau + w->c123_w_rel*w->c123_a_tau + w->c34_w_rel*w->c34_a_tau + w->c24_w_rel*w->c24_a_tau;  /* models/at4.spool:117 */
-    const double t233 = 1.0 - w->tc_lam;
-    const double t2785 = w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c));
-    w->eng_flange_tau = -(t233*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p)) + t2785);  /* models/lib/powertrain.spool:74 */
+    const double t_3c8796 = 1.0 - w->tc_lam;
+    const double t_5b9013 = w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c));
+    w->eng_flange_tau = -(t_3c8796*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p)) + t_5b9013);  /* models/lib/powertrain.spool:74 */
     w->der_W_tc = w->eng_flange_w*(-w->eng_flange_tau) - w->tc_turbine_w*(-w->tc_turbine_tau);  /* models/at4.spool:118 */
     w->der_W_rd = w->veh_v*w->veh_F_R;  /* models/at4.spool:119 */
-    const double t134 = w->eng_T_e - w->eng_T_f;
-    w->der_eng_w = (t134 + w->eng_flange_tau)/p->eng_J;  /* models/lib/powertrain.spool:38 */
-    w->c1r_cap = t3074*q->q_44;  /* models/lib/clutch_wet.spool:46 */
-    w->c123_cap = t3088*q->q_45;  /* models/lib/clutch_wet.spool:46 */
-    w->c34_cap = t3102*q->q_46;  /* models/lib/clutch_wet.spool:46 */
-    w->c24_cap = t3116*q->q_47;  /* models/lib/clutch_wet.spool:46 */
-    w->line_pump_Q_t = q->q_48;  /* models/lib/hydraulics.spool:94 */
+    const double t_ed9359 = w->eng_T_e - w->eng_T_f;
+    w->der_eng_w = (t_ed9359 + w->eng_flange_tau)/p->eng_J;  /* models/lib/powertrain.spool:38 */
+    const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+    w->c1r_cap = t_617f1a*q->q_48;  /* models/lib/clutch_wet.spool:46 */
+    const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+    w->c123_cap = t_77b9f5*q->q_49;  /* models/lib/clutch_wet.spool:46 */
+    const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+    w->c34_cap = t_d12b4e*q->q_50;  /* models/lib/clutch_wet.spool:46 */
+    const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+    w->c24_cap = t_c409d5*q->q_51;  /* models/lib/clutch_wet.spool:46 */
+    w->line_pump_Q_t = q->q_52;  /* models/lib/hydraulics.spool:94 */
     w->line_pump_out_p = x->line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->line_pump_dP = w->line_pump_out_p;  /* models/lib/hydraulics.spool:95 */
-    w->line_pump_Q_lk = w->line_pump_dP*q->line_pump_K1 + q->q_49;  /* models/lib/hydraulics.spool:96 */
+    w->line_pump_Q_lk = w->line_pump_dP*q->line_pump_K1 + q->q_53;  /* models/lib/hydraulics.spool:96 */
     w->line_pump_out_q = -(w->line_pump_Q_t - w->line_pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
     w->line_relief_a_q = (d->rel_20 ? p->line_relief_G*(w->line_pump_out_p - q->line_relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
     w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:57 */
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2821 = w->line_pump_out_p - w->a1r_p;
-    w->a1r_supply_q = (d->rel_21 ? t2821*(p->a1r_prv_Cd*(3.14159265358979*x->a1r_prv_L*q->q_50*(q->a1r_prv_d - x->a1r_prv_L*q->q_50*q->q_51))*q->q_52)/sqrt(sqrt(t2821*t2821 + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_6849a3 = w->line_pump_out_p - w->a1r_p;
+    w->a1r_supply_q = (d->rel_21 ? t_6849a3*(p->a1r_prv_Cd*(3.14159265358979*x->a1r_prv_L*q->q_54*(q->a1r_prv_d - x->a1r_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t_6849a3*t_6849a3 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->a123_P_c = p->a123_head_A*(w->a123_w_drum*(w->a123_w_drum*p->a123_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:57 */
     w->a123_p = w->a123_head_piston_p - w->a123_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2850 = w->line_pump_out_p - w->a123_p;
-    w->a123_supply_q = (d->rel_22 ? t2850*(p->a123_prv_Cd*(3.14159265358979*x->a123_prv_L*q->q_54*(q->a123_prv_d - x->a123_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t2850*t2850 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_a60720 = w->line_pump_out_p - w->a123_p;
+    w->a123_supply_q = (d->rel_22 ? t_a60720*(p->a123_prv_Cd*(3.14159265358979*x->a123_prv_L*q->q_58*(q->a123_prv_d - x->a123_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t_a60720*t_a60720 + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->a34_P_c = p->a34_head_A*(w->a34_w_drum*(w->a34_w_drum*p->a34_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:57 */
     w->a34_p = w->a34_head_piston_p - w->a34_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2879 = w->line_pump_out_p - w->a34_p;
-    w->a34_supply_q = (d->rel_23 ? t2879*(p->a34_prv_Cd*(3.14159265358979*x->a34_prv_L*q->q_58*(q->a34_prv_d - x->a34_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t2879*t2879 + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_a6dcb0 = w->line_pump_out_p - w->a34_p;
+    w->a34_supply_q = (d->rel_23 ? t_a6dcb0*(p->a34_prv_Cd*(3.14159265358979*x->a34_prv_L*q->q_62*(q->a34_prv_d - x->a34_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t_a6dcb0*t_a6dcb0 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:57 */
     w->a24_p = w->a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2908 = w->line_pump_out_p - w->a24_p;
-    w->a24_supply_q = (d->rel_24 ? t2908*(p->a24_prv_Cd*(3.14159265358979*x->a24_prv_L*q->q_62*(q->a24_prv_d - x->a24_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t2908*t2908 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_39bcd8 = w->line_pump_out_p - w->a24_p;
+    w->a24_supply_q = (d->rel_24 ? t_39bcd8*(p->a24_prv_Cd*(3.14159265358979*x->a24_prv_L*q->q_66*(q->a24_prv_d - x->a24_prv_L*q->q_66*q->q_67))*q->q_68)/sqrt(sqrt(t_39bcd8*t_39bcd8 + q->q_69)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->line_out_q = -(w->a24_supply_q + (w->a34_supply_q + (w->a1r_supply_q + w->a123_supply_q)));  /* models/at4.spool:92 */
     w->line_pipe_a_q = -(w->line_pump_out_q + w->line_relief_a_q - w->line_out_q);  /* models/lib/clutch_actuator.spool:95 */
-    const double t798 = x->line_pipe_p + p->line_pipe_pa;
-    const double t6870 = p->line_pipe_R*pow(p->line_pipe_pa/t798, q->q_66);
-    w->der_line_pipe_p = w->line_pipe_a_q*(p->line_pipe_beta0*(1.0 + t6870)/(1.0 + p->line_pipe_beta0*t6870/(p->line_pipe_gamma*t798))/p->line_pipe_V);  /* models/lib/hydraulics.spool:50 */
+    const double t_9713a2 = x->line_pipe_p + p->line_pipe_pa;
+    const double t_3b493a = p->line_pipe_R*pow(p->line_pipe_pa/t_9713a2, q->q_70);
+    w->der_line_pipe_p = w->line_pipe_a_q*(p->line_pipe_beta0*(1.0 + t_3b493a)/(1.0 + p->line_pipe_beta0*t_3b493a/(p->line_pipe_gamma*t_9713a2))/p->line_pipe_V);  /* models/lib/hydraulics.spool:50 */
     w->a1r_prv_u = d->a1r_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->a1r_prv_F = p->a1r_prv_Kf*(p->a1r_prv_imin + w->a1r_prv_u*q->q_67);  /* models/lib/hydraulics.spool:157 */
+    w->a1r_prv_F = p->a1r_prv_Kf*(p->a1r_prv_imin + w->a1r_prv_u*q->q_71);  /* models/lib/hydraulics.spool:157 */
     w->der_a1r_prv_L = x->a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t897 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    w->a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t897 : 0.0)*((x->a1r_prv_L - p->a1r_prv_L_max)*q->q_68) : (d->rel_27 ? (d->rel_28 ? 1.0 - t897 : 0.0)*((x->a1r_prv_L + p->a1r_prv_L_max)*q->q_68) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    w->a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t_e8f8c6 : 0.0)*((x->a1r_prv_L - p->a1r_prv_L_max)*q->q_72) : (d->rel_27 ? (d->rel_28 ? 1.0 - t_e8f8c6 : 0.0)*((x->a1r_prv_L + p->a1r_prv_L_max)*q->q_72) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_a1r_prv_v = (w->a1r_prv_F_stop + (w->a1r_prv_F - p->a1r_prv_K*(x->a1r_prv_L + p->a1r_prv_L0) - x->a1r_prv_v*p->a1r_prv_D - w->a1r_p*p->a1r_prv_A))/p->a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t6804 = x->a1r_prv_L*q->q_50*q->q_51;
-    w->a1r_tank_q = -(d->rel_29 ? w->a1r_p*(q->q_52*(p->a1r_prv_Cd*(-3.14159265358979*x->a1r_prv_L*q->q_50*(q->a1r_prv_d + t6804))))/sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_b67957 = x->a1r_prv_L*q->q_54*q->q_55;
+    w->a1r_tank_q = -(d->rel_29 ? w->a1r_p*(q->q_56*(p->a1r_prv_Cd*(-3.14159265358979*x->a1r_prv_L*q->q_54*(q->a1r_prv_d + t_b67957))))/sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a1r_prv_work_q = -w->a1r_tank_q - w->a1r_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a1r_piston_x = x->a1r_piston_v;  /* models/lib/clutch.spool:58 */
     w->a1r_piston_Pf = (d->rel_30 ? x->a1r_piston_P + p->a1r_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1022 = w->a1r_piston_Pf*p->a1r_piston_k_m;
-    const double t1032 = x->a1r_piston_v/p->a1r_piston_v_s;
-    w->a1r_piston_F_drag = (t1022 + p->a1r_piston_c_m + (w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t1022 - p->a1r_piston_c_m)*exp(-(t1032*t1032)))*tanh(x->a1r_piston_v/p->a1r_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0)*(x->a1r_piston_x*q->q_70) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1003 = x->a1r_piston_P + p->a1r_piston_P_c;
-    w->der_a1r_piston_v = (w->a1r_piston_F_seat + (p->a1r_piston_A*t1003 - p->a1r_piston_K*(x->a1r_piston_x + p->a1r_piston_x0) - x->a1r_piston_v*p->a1r_piston_D - w->a1r_piston_F_drag - w->c1r_F))/p->a1r_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1073 = x->a1r_piston_P + p->a1r_piston_pa;
-    const double t6910 = p->a1r_piston_R*pow(p->a1r_piston_pa/t1073, q->q_71);
-    w->der_a1r_piston_P = (-w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A)*(p->a1r_piston_beta0*(1.0 + t6910)/(1.0 + p->a1r_piston_beta0*t6910/(p->a1r_piston_gamma*t1073))/p->a1r_piston_V);  /* models/lib/clutch.spool:70 */
+    const double t_390a5a = w->a1r_piston_Pf*p->a1r_piston_k_m;
+    const double t_e18bd2 = x->a1r_piston_v/p->a1r_piston_v_s;
+    w->a1r_piston_F_drag = (t_390a5a + p->a1r_piston_c_m + (w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t_390a5a - p->a1r_piston_c_m)*exp(-(t_e18bd2*t_e18bd2)))*tanh(x->a1r_piston_v/p->a1r_piston_v_eps);  /* models/lib/clutch.spool:65 */
+    w->a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0)*(x->a1r_piston_x*q->q_74) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_de6b70 = x->a1r_piston_P + p->a1r_piston_P_c;
+    w->der_a1r_piston_v = (w->a1r_piston_F_seat + (p->a1r_piston_A*t_de6b70 - p->a1r_piston_K*(x->a1r_piston_x + p->a1r_piston_x0) - x->a1r_piston_v*p->a1r_piston_D - w->a1r_piston_F_drag - w->c1r_F))/p->a1r_piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_c2dd11 = x->a1r_piston_P + p->a1r_piston_pa;
+    const double t_d0a961 = p->a1r_piston_R*pow(p->a1r_piston_pa/t_c2dd11, q->q_75);
+    w->der_a1r_piston_P = (-w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A)*(p->a1r_piston_beta0*(1.0 + t_d0a961)/(1.0 + p->a1r_piston_beta0*t_d0a961/(p->a1r_piston_gamma*t_c2dd11))/p->a1r_piston_V);  /* models/lib/clutch.spool:70 */
     w->a123_prv_u = d->a123_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->a123_prv_F = p->a123_prv_Kf*(p->a123_prv_imin + w->a123_prv_u*q->q_73);  /* models/lib/hydraulics.spool:157 */
+    w->a123_prv_F = p->a123_prv_Kf*(p->a123_prv_imin + w->a123_prv_u*q->q_77);  /* models/lib/hydraulics.spool:157 */
     w->der_a123_prv_L = x->a123_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1270 = x->a123_prv_v/p->a123_prv_v_stop;
-    w->a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t1270 : 0.0)*((x->a123_prv_L - p->a123_prv_L_max)*q->q_74) : (d->rel_35 ? (d->rel_36 ? 1.0 - t1270 : 0.0)*((x->a123_prv_L + p->a123_prv_L_max)*q->q_74) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
+    w->a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t_454850 : 0.0)*((x->a123_prv_L - p->a123_prv_L_max)*q->q_78) : (d->rel_35 ? (d->rel_36 ? 1.0 - t_454850 : 0.0)*((x->a123_prv_L + p->a123_prv_L_max)*q->q_78) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_a123_prv_v = (w->a123_prv_F_stop + (w->a123_prv_F - p->a123_prv_K*(x->a123_prv_L + p->a123_prv_L0) - x->a123_prv_v*p->a123_prv_D - w->a123_p*p->a123_prv_A))/p->a123_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t6821 = x->a123_prv_L*q->q_54*q->q_55;
-    w->a123_tank_q = -(d->rel_37 ? w->a123_p*(q->q_56*(p->a123_prv_Cd*(-3.14159265358979*x->a123_prv_L*q->q_54*(q->a123_prv_d + t6821))))/sqrt(sqrt(w->a123_p*w->a123_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_83ef13 = x->a123_prv_L*q->q_58*q->q_59;
+    w->a123_tank_q = -(d->rel_37 ? w->a123_p*(q->q_60*(p->a123_prv_Cd*(-3.14159265358979*x->a123_prv_L*q->q_58*(q->a123_prv_d + t_83ef13))))/sqrt(sqrt(w->a123_p*w->a123_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a123_prv_work_q = -w->a123_tank_q - w->a123_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a123_piston_x = x->a123_piston_v;  /* models/lib/clutch.spool:58 */
     w->a123_piston_Pf = (d->rel_38 ? x->a123_piston_P + p->a123_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1378 = w->a123_piston_Pf*p->a123_piston_k_m;
-    const double t1388 = x->a123_piston_v/p->a123_piston_v_s;
-    w->a123_piston_F_drag = (t1378 + p->a123_piston_c_m + (w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t1378 - p->a123_piston_c_m)*exp(-(t1388*t1388)))*tanh(x->a123_piston_v/p->a123_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0)*(x->a123_piston_x*q->q_76) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1359 = x->a123_piston_P + p->a123_piston_P_c;
-    w->der_a123_piston_v = (w->a123_piston_F_seat + (p->a123_piston_A*t1359 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - x->a123_piston_v*p->a123_piston_D - w->a123_piston_F_drag - w->c123_F))/p->a123_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1429 = x->a123_piston_P + p->a123_piston_pa;
-    const double t6952 = p->a123_piston_R*pow(p->a123_piston_pa/t1429, q->q_77);
-    w->der_a123_piston_P = (-w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A)*(p->a123_piston_beta0*(1.0 + t6952)/(1.0 + p->a123_piston_beta0*t6952/(p->a123_piston_gamma*t1429))/p->a123_piston_V);  /* models/lib/clutch.spool:70 */
+    const double t_174f7b = w->a123_piston_Pf*p->a123_piston_k_m;
+    const double t_9d830d = x->a123_piston_v/p->a123_piston_v_s;
+    w->a123_piston_F_drag = (t_174f7b + p->a123_piston_c_m + (w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t_174f7b - p->a123_piston_c_m)*exp(-(t_9d830d*t_9d830d)))*tanh(x->a123_piston_v/p->a123_piston_v_eps);  /* models/lib/clutch.spool:65 */
+    w->a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0)*(x->a123_piston_x*q->q_80) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_657391 = x->a123_piston_P + p->a123_piston_P_c;
+    w->der_a123_piston_v = (w->a123_piston_F_seat + (p->a123_piston_A*t_657391 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - x->a123_piston_v*p->a123_piston_D - w->a123_piston_F_drag - w->c123_F))/p->a123_piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_2c3b49 = x->a123_piston_P + p->a123_piston_pa;
+    const double t_63d785 = p->a123_piston_R*pow(p->a123_piston_pa/t_2c3b49, q->q_81);
+    w->der_a123_piston_P = (-w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A)*(p->a123_piston_beta0*(1.0 + t_63d785)/(1.0 + p->a123_piston_beta0*t_63d785/(p->a123_piston_gamma*t_2c3b49))/p->a123_piston_V);  /* models/lib/clutch.spool:70 */
     w->a34_prv_u = d->a34_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->a34_prv_F = p->a34_prv_Kf*(p->a34_prv_imin + w->a34_prv_u*q->q_79);  /* models/lib/hydraulics.spool:157 */
+    w->a34_prv_F = p->a34_prv_Kf*(p->a34_prv_imin + w->a34_prv_u*q->q_83);  /* models/lib/hydraulics.spool:157 */
     w->der_a34_prv_L = x->a34_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1616 = x->a34_prv_v/p->a34_prv_v_stop;
-    w->a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t1616 : 0.0)*((x->a34_prv_L - p->a34_prv_L_max)*q->q_80) : (d->rel_43 ? (d->rel_44 ? 1.0 - t1616 : 0.0)*((x->a34_prv_L + p->a34_prv_L_max)*q->q_80) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
+    w->a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t_4004cc : 0.0)*((x->a34_prv_L - p->a34_prv_L_max)*q->q_84) : (d->rel_43 ? (d->rel_44 ? 1.0 - t_4004cc : 0.0)*((x->a34_prv_L + p->a34_prv_L_max)*q->q_84) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_a34_prv_v = (w->a34_prv_F_stop + (w->a34_prv_F - p->a34_prv_K*(x->a34_prv_L + p->a34_prv_L0) - x->a34_prv_v*p->a34_prv_D - w->a34_p*p->a34_prv_A))/p->a34_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t6838 = x->a34_prv_L*q->q_58*q->q_59;
-    w->a34_tank_q = -(d->rel_45 ? w->a34_p*(q->q_60*(p->a34_prv_Cd*(-3.14159265358979*x->a34_prv_L*q->q_58*(q->a34_prv_d + t6838))))/sqrt(sqrt(w->a34_p*w->a34_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_64de81 = x->a34_prv_L*q->q_62*q->q_63;
+    w->a34_tank_q = -(d->rel_45 ? w->a34_p*(q->q_64*(p->a34_prv_Cd*(-3.14159265358979*x->a34_prv_L*q->q_62*(q->a34_prv_d + t_64de81))))/sqrt(sqrt(w->a34_p*w->a34_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a34_prv_work_q = -w->a34_tank_q - w->a34_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a34_piston_x = x->a34_piston_v;  /* models/lib/clutch.spool:58 */
     w->a34_piston_Pf = (d->rel_46 ? x->a34_piston_P + p->a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1724 = w->a34_piston_Pf*p->a34_piston_k_m;
-    const double t1734 = x->a34_piston_v/p->a34_piston_v_s;
-    w->a34_piston_F_drag = (t1724 + p->a34_piston_c_m + (w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t1724 - p->a34_piston_c_m)*exp(-(t1734*t1734)))*tanh(x->a34_piston_v/p->a34_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0)*(x->a34_piston_x*q->q_82) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1705 = x->a34_piston_P + p->a34_piston_P_c;
-    w->der_a34_piston_v = (w->a34_piston_F_seat + (p->a34_piston_A*t1705 - p->a34_piston_K*(x->a34_piston_x + p->a34_piston_x0) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F))/p->a34_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1775 = x->a34_piston_P + p->a34_piston_pa;
-    const double t6994 = p->a34_piston_R*pow(p->a34_piston_pa/t1775, q->q_83);
-    w->der_a34_piston_P = (-w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A)*(p->a34_piston_beta0*(1.0 + t6994)/(1.0 + p->a34_piston_beta0*t6994/(p->a34_piston_gamma*t1775))/p->a34_piston_V);  /* models/lib/clutch.spool:70 */
+    const double t_d32e82 = w->a34_piston_Pf*p->a34_piston_k_m;
+    const double t_515770 = x->a34_piston_v/p->a34_piston_v_s;
+    w->a34_piston_F_drag = (t_d32e82 + p->a34_piston_c_m + (w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t_d32e82 - p->a34_piston_c_m)*exp(-(t_515770*t_515770)))*tanh(x->a34_piston_v/p->a34_piston_v_eps);  /* models/lib/clutch.spool:65 */
+    w->a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0)*(x->a34_piston_x*q->q_86) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
+    w->der_a34_piston_v = (w->a34_piston_F_seat + (p->a34_piston_A*t_d21364 - p->a34_piston_K*(x->a34_piston_x + p->a34_piston_x0) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F))/p->a34_piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_7a73bb = x->a34_piston_P + p->a34_piston_pa;
+    const double t_070a6c = p->a34_piston_R*pow(p->a34_piston_pa/t_7a73bb, q->q_87);
+    w->der_a34_piston_P = (-w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A)*(p->a34_piston_beta0*(1.0 + t_070a6c)/(1.0 + p->a34_piston_beta0*t_070a6c/(p->a34_piston_gamma*t_7a73bb))/p->a34_piston_V);  /* models/lib/clutch.spool:70 */
     w->a24_prv_u = d->a24_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->a24_prv_F = p->a24_prv_Kf*(p->a24_prv_imin + w->a24_prv_u*q->q_85);  /* models/lib/hydraulics.spool:157 */
+    w->a24_prv_F = p->a24_prv_Kf*(p->a24_prv_imin + w->a24_prv_u*q->q_89);  /* models/lib/hydraulics.spool:157 */
     w->der_a24_prv_L = x->a24_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1961 = x->a24_prv_v/p->a24_prv_v_stop;
-    w->a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t1961 : 0.0)*((x->a24_prv_L - p->a24_prv_L_max)*q->q_86) : (d->rel_51 ? (d->rel_52 ? 1.0 - t1961 : 0.0)*((x->a24_prv_L + p->a24_prv_L_max)*q->q_86) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
+    w->a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t_8f2ff3 : 0.0)*((x->a24_prv_L - p->a24_prv_L_max)*q->q_90) : (d->rel_51 ? (d->rel_52 ? 1.0 - t_8f2ff3 : 0.0)*((x->a24_prv_L + p->a24_prv_L_max)*q->q_90) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_a24_prv_v = (w->a24_prv_F_stop + (w->a24_prv_F - p->a24_prv_K*(x->a24_prv_L + p->a24_prv_L0) - x->a24_prv_v*p->a24_prv_D - w->a24_p*p->a24_prv_A))/p->a24_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t6855 = x->a24_prv_L*q->q_62*q->q_63;
-    w->a24_tank_q = -(d->rel_53 ? w->a24_p*(q->q_64*(p->a24_prv_Cd*(-3.14159265358979*x->a24_prv_L*q->q_62*(q->a24_prv_d + t6855))))/sqrt(sqrt(w->a24_p*w->a24_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_8ed018 = x->a24_prv_L*q->q_66*q->q_67;
+    w->a24_tank_q = -(d->rel_53 ? w->a24_p*(q->q_68*(p->a24_prv_Cd*(-3.14159265358979*x->a24_prv_L*q->q_66*(q->a24_prv_d + t_8ed018))))/sqrt(sqrt(w->a24_p*w->a24_p + q->q_69)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a24_prv_work_q = -w->a24_tank_q - w->a24_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a24_piston_x = x->a24_piston_v;  /* models/lib/clutch.spool:58 */
     w->a24_piston_Pf = (d->rel_54 ? x->a24_piston_P + p->a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t2069 = w->a24_piston_Pf*p->a24_piston_k_m;
-    const double t2079 = x->a24_piston_v/p->a24_piston_v_s;
-    w->a24_piston_F_drag = (t2069 + p->a24_piston_c_m + (w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t2069 - p->a24_piston_c_m)*exp(-(t2079*t2079)))*tanh(x->a24_piston_v/p->a24_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0)*(x->a24_piston_x*q->q_88) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t2050 = x->a24_piston_P + p->a24_piston_P_c;
-    w->der_a24_piston_v = (w->a24_piston_F_seat + (p->a24_piston_A*t2050 - p->a24_piston_K*(x->a24_piston_x + p->a24_piston_x0) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F))/p->a24_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t2120 = x->a24_piston_P + p->a24_piston_pa;
-    const double t7036 = p->a24_piston_R*pow(p->a24_piston_pa/t2120, q->q_89);
-    w->der_a24_piston_P = (-w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A)*(p->a24_piston_beta0*(1.0 + t7036)/(1.0 + p->a24_piston_beta0*t7036/(p->a24_piston_gamma*t2120))/p->a24_piston_V);  /* models/lib/clutch.spool:70 */
+    const double t_bac41f = w->a24_piston_Pf*p->a24_piston_k_m;
+    const double t_9e8132 = x->a24_piston_v/p->a24_piston_v_s;
+    w->a24_piston_F_drag = (t_bac41f + p->a24_piston_c_m + (w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t_bac41f - p->a24_piston_c_m)*exp(-(t_9e8132*t_9e8132)))*tanh(x->a24_piston_v/p->a24_piston_v_eps);  /* models/lib/clutch.spool:65 */
+    w->a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0)*(x->a24_piston_x*q->q_92) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
+    w->der_a24_piston_v = (w->a24_piston_F_seat + (p->a24_piston_A*t_dde85c - p->a24_piston_K*(x->a24_piston_x + p->a24_piston_x0) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F))/p->a24_piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_fe4a45 = x->a24_piston_P + p->a24_piston_pa;
+    const double t_afee45 = p->a24_piston_R*pow(p->a24_piston_pa/t_fe4a45, q->q_93);
+    w->der_a24_piston_P = (-w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A)*(p->a24_piston_beta0*(1.0 + t_afee45)/(1.0 + p->a24_piston_beta0*t_afee45/(p->a24_piston_gamma*t_fe4a45))/p->a24_piston_V);  /* models/lib/clutch.spool:70 */
 }
 
 static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
@@ -1064,23 +1115,22 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->der_housing_flange_w = 0.0;  /* models/lib/driveline.spool:49 */
     w->sun2_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->sun1_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
-    const double t3328 = p->p2_S*w->p2_ring_tau/p->p2_R;
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-    const double t6414 = (t661 ? w->c24_s : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36)))));
-    w->sun2_a_tau = -(t3328 + t6414);  /* models/at4.spool:81 */
-    const double t6756 = -(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28;
-    w->fd_b_tau = t6756;  /* models/lib/powertrain.spool:111 */
+    const double t_ffbfca = p->p2_S*w->p2_ring_tau/p->p2_R;
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+    const double t_092b75 = (t_678b62 ? w->c24_s : d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu)*q->q_36)))));
+    w->sun2_a_tau = -(t_ffbfca + t_092b75);  /* models/at4.spool:81 */
+    const double t_1bf738 = -(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28;
+    w->fd_b_tau = t_1bf738;  /* models/lib/powertrain.spool:111 */
     w->out_b_tau = w->fd_b_tau/p->fd_r;  /* models/lib/driveline.spool:30 */
-    const double t3333 = w->p2_ring_tau + t3328;
-    w->p2_carrier_tau = -t3333;  /* models/lib/driveline.spool:43 */
-    w->p2_sun_tau = t3328;  /* models/lib/driveline.spool:42 */
-    const double t3317 = p->p1_S*w->p1_ring_tau/p->p1_R;
-    w->p1_carrier_tau = -(w->p1_ring_tau + t3317);  /* models/lib/driveline.spool:43 */
-    w->p1_sun_tau = t3317;  /* models/lib/driveline.spool:42 */
-    const double t3284 = p->out_J*w->der_out_a_w;
-    w->out_a_tau = t3284 - w->out_b_tau;  /* models/lib/driveline.spool:21 */
+    const double t_6e1112 = w->p2_ring_tau + t_ffbfca;
+    w->p2_carrier_tau = -t_6e1112;  /* models/lib/driveline.spool:43 */
+    w->p2_sun_tau = t_ffbfca;  /* models/lib/driveline.spool:42 */
+    const double t_236d32 = p->p1_S*w->p1_ring_tau/p->p1_R;
+    w->p1_carrier_tau = -(w->p1_ring_tau + t_236d32);  /* models/lib/driveline.spool:43 */
+    w->p1_sun_tau = t_236d32;  /* models/lib/driveline.spool:42 */
+    const double t_c7d4b4 = p->out_J*w->der_out_a_w;
+    w->out_a_tau = t_c7d4b4 - w->out_b_tau;  /* models/lib/driveline.spool:21 */
     w->der_sun2_w = w->sun2_a_tau/p->sun2_J;  /* models/lib/driveline.spool:21 */
     w->der_c24_w_rel = w->der_sun2_w;  /* models/lib/clutch_wet.spool:47 */
     w->der_c34_w_rel = w->der_turbine_w - w->der_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
@@ -1109,7 +1159,7 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->a1r_w_drum = 0.0;  /* models/at4.spool:94 */
     w->a24_w_drum = 0.0;  /* models/at4.spool:97 */
     w->sch_gear = d->sch_g;  /* models/lib/shift.spool:46 */
-    w->ctl_gear_cmd = (q->q_43 ? p->gear_fixed : w->sch_gear);  /* models/at4.spool:99 */
+    w->ctl_gear_cmd = (q->q_47 ? p->gear_fixed : w->sch_gear);  /* models/at4.spool:99 */
     w->ctl_w_in = x->turbine_w;  /* models/at4.spool:101 */
     w->ctl_w_out = w->out_w;  /* models/at4.spool:102 */
     w->sun1_b_w = x->sun1_w;  /* models/lib/driveline.spool:20 */
@@ -1117,26 +1167,26 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->sun2_b_w = w->sun2_w;  /* models/lib/driveline.spool:20 */
     w->line_p = x->line_pipe_p;  /* models/lib/clutch_actuator.spool:96 */
     w->line_pump_inlet_p = 0.0;  /* models/lib/hydraulics.spool:22 */
-    const double t782 = w->line_pump_Q_t - w->line_pump_Q_lk;
-    w->line_pump_inlet_q = t782;  /* models/lib/hydraulics.spool:98 */
+    const double t_81c81a = w->line_pump_Q_t - w->line_pump_Q_lk;
+    w->line_pump_inlet_q = t_81c81a;  /* models/lib/hydraulics.spool:98 */
     w->a1r_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
     w->a24_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1048 = t1046/p->a1r_piston_dx_ref;
-    const double t1052 = (d->rel_5 ? p->a1r_piston_k_pack*t1046*(1.0 + (t1048*t1048)) : 0.0);
-    w->a1r_piston_T = t1052*q->q_72;  /* models/lib/clutch.spool:71 */
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1404 = t1402/p->a123_piston_dx_ref;
-    const double t1408 = (d->rel_0 ? p->a123_piston_k_pack*t1402*(1.0 + (t1404*t1404)) : 0.0);
-    w->a123_piston_T = t1408*q->q_78;  /* models/lib/clutch.spool:71 */
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1750 = t1748/p->a34_piston_dx_ref;
-    const double t1754 = (d->rel_7 ? p->a34_piston_k_pack*t1748*(1.0 + (t1750*t1750)) : 0.0);
-    w->a34_piston_T = t1754*q->q_84;  /* models/lib/clutch.spool:71 */
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2095 = t2093/p->a24_piston_dx_ref;
-    const double t2099 = (d->rel_3 ? p->a24_piston_k_pack*t2093*(1.0 + (t2095*t2095)) : 0.0);
-    w->a24_piston_T = t2099*q->q_90;  /* models/lib/clutch.spool:71 */
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    const double t_3aaba7 = (d->rel_5 ? p->a1r_piston_k_pack*t_f857d9*(1.0 + (t_9bf71c*t_9bf71c)) : 0.0);
+    w->a1r_piston_T = t_3aaba7*q->q_76;  /* models/lib/clutch.spool:71 */
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    const double t_4a1329 = (d->rel_0 ? p->a123_piston_k_pack*t_7127f6*(1.0 + (t_ecc36b*t_ecc36b)) : 0.0);
+    w->a123_piston_T = t_4a1329*q->q_82;  /* models/lib/clutch.spool:71 */
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    const double t_7633df = (d->rel_7 ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);
+    w->a34_piston_T = t_7633df*q->q_88;  /* models/lib/clutch.spool:71 */
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    const double t_6aeb6e = (d->rel_3 ? p->a24_piston_k_pack*t_0f5474*(1.0 + (t_dbd57b*t_dbd57b)) : 0.0);
+    w->a24_piston_T = t_6aeb6e*q->q_94;  /* models/lib/clutch.spool:71 */
     w->a1r_p_ref = d->ctl_r1;  /* models/lib/shift.spool:226 */
     w->a123_p_ref = d->ctl_r2;  /* models/lib/shift.spool:227 */
     w->a34_p_ref = d->ctl_r3;  /* models/lib/shift.spool:228 */
@@ -1154,464 +1204,464 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
     int changed = 0;
     double c;
     (void)t; (void)x; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t1401 = ((double)(x->a123_piston_x > p->a123_piston_x_fill));
-    c = t1401;
+    const double t_4500fc = ((double)(x->a123_piston_x > p->a123_piston_x_fill));
+    c = t_4500fc;
     if (d->rel_0 != c) {
         d->rel_0 = c;
         changed = 1;
         if (flip)
             flip[31] = 1;
     }
-    const double t3156 = ((double)(1.0 + x->a123_piston_v/p->a123_piston_v_pack > 0.0));
-    c = t3156;
+    const double t_d60d18 = ((double)(1.0 + x->a123_piston_v/p->a123_piston_v_pack > 0.0));
+    c = t_d60d18;
     if (d->rel_1 != c) {
         d->rel_1 = c;
         changed = 1;
         if (flip)
             flip[32] = 1;
     }
-    const double t3069 = ((double)(w->veh_v < 0.0));
-    c = t3069;
+    const double t_d363d5 = ((double)(w->veh_v < 0.0));
+    c = t_d363d5;
     if (d->rel_2 != c) {
         d->rel_2 = c;
         changed = 1;
         if (flip)
             flip[33] = 1;
     }
-    const double t2092 = ((double)(x->a24_piston_x > p->a24_piston_x_fill));
-    c = t2092;
+    const double t_4a277e = ((double)(x->a24_piston_x > p->a24_piston_x_fill));
+    c = t_4a277e;
     if (d->rel_3 != c) {
         d->rel_3 = c;
         changed = 1;
         if (flip)
             flip[34] = 1;
     }
-    const double t3190 = ((double)(1.0 + x->a24_piston_v/p->a24_piston_v_pack > 0.0));
-    c = t3190;
+    const double t_b07873 = ((double)(1.0 + x->a24_piston_v/p->a24_piston_v_pack > 0.0));
+    c = t_b07873;
     if (d->rel_4 != c) {
         d->rel_4 = c;
         changed = 1;
         if (flip)
             flip[35] = 1;
     }
-    const double t1045 = ((double)(x->a1r_piston_x > p->a1r_piston_x_fill));
-    c = t1045;
+    const double t_532513 = ((double)(x->a1r_piston_x > p->a1r_piston_x_fill));
+    c = t_532513;
     if (d->rel_5 != c) {
         d->rel_5 = c;
         changed = 1;
         if (flip)
             flip[36] = 1;
     }
-    const double t3139 = ((double)(1.0 + x->a1r_piston_v/p->a1r_piston_v_pack > 0.0));
-    c = t3139;
+    const double t_f99d91 = ((double)(1.0 + x->a1r_piston_v/p->a1r_piston_v_pack > 0.0));
+    c = t_f99d91;
     if (d->rel_6 != c) {
         d->rel_6 = c;
         changed = 1;
         if (flip)
             flip[37] = 1;
     }
-    const double t1747 = ((double)(x->a34_piston_x > p->a34_piston_x_fill));
-    c = t1747;
+    const double t_00b24a = ((double)(x->a34_piston_x > p->a34_piston_x_fill));
+    c = t_00b24a;
     if (d->rel_7 != c) {
         d->rel_7 = c;
         changed = 1;
         if (flip)
             flip[38] = 1;
     }
-    const double t3173 = ((double)(1.0 + x->a34_piston_v/p->a34_piston_v_pack > 0.0));
-    c = t3173;
+    const double t_8963da = ((double)(1.0 + x->a34_piston_v/p->a34_piston_v_pack > 0.0));
+    c = t_8963da;
     if (d->rel_8 != c) {
         d->rel_8 = c;
         changed = 1;
         if (flip)
             flip[39] = 1;
     }
-    const double t3065 = ((double)(w->eng_flange_w > p->tc_w_min));
-    c = t3065;
+    const double t_0a0a63 = ((double)(w->eng_flange_w > p->tc_w_min));
+    c = t_0a0a63;
     if (d->rel_9 != c) {
         d->rel_9 = c;
         changed = 1;
         if (flip)
             flip[40] = 1;
     }
-    const double t6398 = ((double)(w->tc_sr <= q->q_33));
-    c = t6398;
+    const double t_f6bbb2 = ((double)(w->tc_sr <= q->q_33));
+    c = t_f6bbb2;
     if (d->rel_10 != c) {
         d->rel_10 = c;
         changed = 1;
         if (flip)
             flip[41] = 1;
     }
-    const double t6400 = ((double)(w->tc_sr >= q->q_34));
-    c = t6400;
+    const double t_814a88 = ((double)(w->tc_sr >= q->q_34));
+    c = t_814a88;
     if (d->rel_11 != c) {
         d->rel_11 = c;
         changed = 1;
         if (flip)
             flip[42] = 1;
     }
-    const double t3115 = ((double)(w->c24_F > 0.0));
-    c = t3115;
+    const double t_0ea2a3 = ((double)(w->c24_F > 0.0));
+    c = t_0ea2a3;
     if (d->rel_12 != c) {
         d->rel_12 = c;
         changed = 1;
         if (flip)
             flip[43] = 1;
     }
-    const double t707 = ((double)(w->c24_w_rel < 0.0));
-    c = t707;
+    const double t_6d0c37 = ((double)(w->c24_w_rel < 0.0));
+    c = t_6d0c37;
     if (d->rel_13 != c) {
         d->rel_13 = c;
         changed = 1;
         if (flip)
             flip[44] = 1;
     }
-    const double t3073 = ((double)(w->c1r_F > 0.0));
-    c = t3073;
+    const double t_67a72c = ((double)(w->c1r_F > 0.0));
+    c = t_67a72c;
     if (d->rel_14 != c) {
         d->rel_14 = c;
         changed = 1;
         if (flip)
             flip[45] = 1;
     }
-    const double t481 = ((double)(w->c1r_w_rel < 0.0));
-    c = t481;
+    const double t_0d6284 = ((double)(w->c1r_w_rel < 0.0));
+    c = t_0d6284;
     if (d->rel_15 != c) {
         d->rel_15 = c;
         changed = 1;
         if (flip)
             flip[46] = 1;
     }
-    const double t3101 = ((double)(w->c34_F > 0.0));
-    c = t3101;
+    const double t_446cfc = ((double)(w->c34_F > 0.0));
+    c = t_446cfc;
     if (d->rel_16 != c) {
         d->rel_16 = c;
         changed = 1;
         if (flip)
             flip[47] = 1;
     }
-    const double t632 = ((double)(w->c34_w_rel < 0.0));
-    c = t632;
+    const double t_ed0bd2 = ((double)(w->c34_w_rel < 0.0));
+    c = t_ed0bd2;
     if (d->rel_17 != c) {
         d->rel_17 = c;
         changed = 1;
         if (flip)
             flip[48] = 1;
     }
-    const double t3087 = ((double)(w->c123_F > 0.0));
-    c = t3087;
+    const double t_9e6246 = ((double)(w->c123_F > 0.0));
+    c = t_9e6246;
     if (d->rel_18 != c) {
         d->rel_18 = c;
         changed = 1;
         if (flip)
             flip[49] = 1;
     }
-    const double t556 = ((double)(w->c123_w_rel < 0.0));
-    c = t556;
+    const double t_70c2a8 = ((double)(w->c123_w_rel < 0.0));
+    c = t_70c2a8;
     if (d->rel_19 != c) {
         d->rel_19 = c;
         changed = 1;
         if (flip)
             flip[50] = 1;
     }
-    const double t4311 = ((double)(w->line_pump_out_p > q->line_relief_p_crack));
-    c = t4311;
+    const double t_c577cd = ((double)(w->line_pump_out_p > q->line_relief_p_crack));
+    c = t_c577cd;
     if (d->rel_20 != c) {
         d->rel_20 = c;
         changed = 1;
         if (flip)
             flip[51] = 1;
     }
-    const double t911 = ((double)(x->a1r_prv_L > 0.0));
-    c = t911;
+    const double t_1b6b74 = ((double)(x->a1r_prv_L > 0.0));
+    c = t_1b6b74;
     if (d->rel_21 != c) {
         d->rel_21 = c;
         changed = 1;
         if (flip)
             flip[52] = 1;
     }
-    const double t1284 = ((double)(x->a123_prv_L > 0.0));
-    c = t1284;
+    const double t_647c06 = ((double)(x->a123_prv_L > 0.0));
+    c = t_647c06;
     if (d->rel_22 != c) {
         d->rel_22 = c;
         changed = 1;
         if (flip)
             flip[53] = 1;
     }
-    const double t1630 = ((double)(x->a34_prv_L > 0.0));
-    c = t1630;
+    const double t_dc11e8 = ((double)(x->a34_prv_L > 0.0));
+    c = t_dc11e8;
     if (d->rel_23 != c) {
         d->rel_23 = c;
         changed = 1;
         if (flip)
             flip[54] = 1;
     }
-    const double t1975 = ((double)(x->a24_prv_L > 0.0));
-    c = t1975;
+    const double t_0340f2 = ((double)(x->a24_prv_L > 0.0));
+    c = t_0340f2;
     if (d->rel_24 != c) {
         d->rel_24 = c;
         changed = 1;
         if (flip)
             flip[55] = 1;
     }
-    const double t891 = ((double)(x->a1r_prv_L > p->a1r_prv_L_max));
-    c = t891;
+    const double t_8eb221 = ((double)(x->a1r_prv_L > p->a1r_prv_L_max));
+    c = t_8eb221;
     if (d->rel_25 != c) {
         d->rel_25 = c;
         changed = 1;
         if (flip)
             flip[56] = 1;
     }
-    const double t897 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    const double t3129 = ((double)(1.0 + t897 > 0.0));
-    c = t3129;
+    const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    const double t_fcde35 = ((double)(1.0 + t_e8f8c6 > 0.0));
+    c = t_fcde35;
     if (d->rel_26 != c) {
         d->rel_26 = c;
         changed = 1;
         if (flip)
             flip[57] = 1;
     }
-    const double t6887 = ((double)(x->a1r_prv_L < q->q_69));
-    c = t6887;
+    const double t_976e03 = ((double)(x->a1r_prv_L < q->q_73));
+    c = t_976e03;
     if (d->rel_27 != c) {
         d->rel_27 = c;
         changed = 1;
         if (flip)
             flip[58] = 1;
     }
-    const double t3132 = ((double)(1.0 - t897 > 0.0));
-    c = t3132;
+    const double t_584aa9 = ((double)(1.0 - t_e8f8c6 > 0.0));
+    c = t_584aa9;
     if (d->rel_28 != c) {
         d->rel_28 = c;
         changed = 1;
         if (flip)
             flip[59] = 1;
     }
-    const double t941 = ((double)(x->a1r_prv_L < 0.0));
-    c = t941;
+    const double t_4a4ed6 = ((double)(x->a1r_prv_L < 0.0));
+    c = t_4a4ed6;
     if (d->rel_29 != c) {
         d->rel_29 = c;
         changed = 1;
         if (flip)
             flip[60] = 1;
     }
-    const double t1003 = x->a1r_piston_P + p->a1r_piston_P_c;
-    const double t3137 = ((double)(t1003 > 0.0));
-    c = t3137;
+    const double t_de6b70 = x->a1r_piston_P + p->a1r_piston_P_c;
+    const double t_06005b = ((double)(t_de6b70 > 0.0));
+    c = t_06005b;
     if (d->rel_30 != c) {
         d->rel_30 = c;
         changed = 1;
         if (flip)
             flip[61] = 1;
     }
-    const double t1058 = ((double)(x->a1r_piston_x < 0.0));
-    c = t1058;
+    const double t_792e05 = ((double)(x->a1r_piston_x < 0.0));
+    c = t_792e05;
     if (d->rel_31 != c) {
         d->rel_31 = c;
         changed = 1;
         if (flip)
             flip[62] = 1;
     }
-    const double t3142 = ((double)(1.0 - x->a1r_piston_v/p->a1r_piston_v_seat > 0.0));
-    c = t3142;
+    const double t_75de33 = ((double)(1.0 - x->a1r_piston_v/p->a1r_piston_v_seat > 0.0));
+    c = t_75de33;
     if (d->rel_32 != c) {
         d->rel_32 = c;
         changed = 1;
         if (flip)
             flip[63] = 1;
     }
-    const double t1264 = ((double)(x->a123_prv_L > p->a123_prv_L_max));
-    c = t1264;
+    const double t_c8a3b8 = ((double)(x->a123_prv_L > p->a123_prv_L_max));
+    c = t_c8a3b8;
     if (d->rel_33 != c) {
         d->rel_33 = c;
         changed = 1;
         if (flip)
             flip[64] = 1;
     }
-    const double t1270 = x->a123_prv_v/p->a123_prv_v_stop;
-    const double t3146 = ((double)(1.0 + t1270 > 0.0));
-    c = t3146;
+    const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
+    const double t_381f1d = ((double)(1.0 + t_454850 > 0.0));
+    c = t_381f1d;
     if (d->rel_34 != c) {
         d->rel_34 = c;
         changed = 1;
         if (flip)
             flip[65] = 1;
     }
-    const double t6929 = ((double)(x->a123_prv_L < q->q_75));
-    c = t6929;
+    const double t_f7959e = ((double)(x->a123_prv_L < q->q_79));
+    c = t_f7959e;
     if (d->rel_35 != c) {
         d->rel_35 = c;
         changed = 1;
         if (flip)
             flip[66] = 1;
     }
-    const double t3149 = ((double)(1.0 - t1270 > 0.0));
-    c = t3149;
+    const double t_bd1eaa = ((double)(1.0 - t_454850 > 0.0));
+    c = t_bd1eaa;
     if (d->rel_36 != c) {
         d->rel_36 = c;
         changed = 1;
         if (flip)
             flip[67] = 1;
     }
-    const double t1313 = ((double)(x->a123_prv_L < 0.0));
-    c = t1313;
+    const double t_3d527c = ((double)(x->a123_prv_L < 0.0));
+    c = t_3d527c;
     if (d->rel_37 != c) {
         d->rel_37 = c;
         changed = 1;
         if (flip)
             flip[68] = 1;
     }
-    const double t1359 = x->a123_piston_P + p->a123_piston_P_c;
-    const double t3154 = ((double)(t1359 > 0.0));
-    c = t3154;
+    const double t_657391 = x->a123_piston_P + p->a123_piston_P_c;
+    const double t_b42d6b = ((double)(t_657391 > 0.0));
+    c = t_b42d6b;
     if (d->rel_38 != c) {
         d->rel_38 = c;
         changed = 1;
         if (flip)
             flip[69] = 1;
     }
-    const double t1414 = ((double)(x->a123_piston_x < 0.0));
-    c = t1414;
+    const double t_5bc47d = ((double)(x->a123_piston_x < 0.0));
+    c = t_5bc47d;
     if (d->rel_39 != c) {
         d->rel_39 = c;
         changed = 1;
         if (flip)
             flip[70] = 1;
     }
-    const double t3159 = ((double)(1.0 - x->a123_piston_v/p->a123_piston_v_seat > 0.0));
-    c = t3159;
+    const double t_cf421a = ((double)(1.0 - x->a123_piston_v/p->a123_piston_v_seat > 0.0));
+    c = t_cf421a;
     if (d->rel_40 != c) {
         d->rel_40 = c;
         changed = 1;
         if (flip)
             flip[71] = 1;
     }
-    const double t1610 = ((double)(x->a34_prv_L > p->a34_prv_L_max));
-    c = t1610;
+    const double t_6ea4ba = ((double)(x->a34_prv_L > p->a34_prv_L_max));
+    c = t_6ea4ba;
     if (d->rel_41 != c) {
         d->rel_41 = c;
         changed = 1;
         if (flip)
             flip[72] = 1;
     }
-    const double t1616 = x->a34_prv_v/p->a34_prv_v_stop;
-    const double t3163 = ((double)(1.0 + t1616 > 0.0));
-    c = t3163;
+    const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
+    const double t_4ffed4 = ((double)(1.0 + t_4004cc > 0.0));
+    c = t_4ffed4;
     if (d->rel_42 != c) {
         d->rel_42 = c;
         changed = 1;
         if (flip)
             flip[73] = 1;
     }
-    const double t6971 = ((double)(x->a34_prv_L < q->q_81));
-    c = t6971;
+    const double t_73775c = ((double)(x->a34_prv_L < q->q_85));
+    c = t_73775c;
     if (d->rel_43 != c) {
         d->rel_43 = c;
         changed = 1;
         if (flip)
             flip[74] = 1;
     }
-    const double t3166 = ((double)(1.0 - t1616 > 0.0));
-    c = t3166;
+    const double t_b95f00 = ((double)(1.0 - t_4004cc > 0.0));
+    c = t_b95f00;
     if (d->rel_44 != c) {
         d->rel_44 = c;
         changed = 1;
         if (flip)
             flip[75] = 1;
     }
-    const double t1659 = ((double)(x->a34_prv_L < 0.0));
-    c = t1659;
+    const double t_89b69a = ((double)(x->a34_prv_L < 0.0));
+    c = t_89b69a;
     if (d->rel_45 != c) {
         d->rel_45 = c;
         changed = 1;
         if (flip)
             flip[76] = 1;
     }
-    const double t1705 = x->a34_piston_P + p->a34_piston_P_c;
-    const double t3171 = ((double)(t1705 > 0.0));
-    c = t3171;
+    const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
+    const double t_42d579 = ((double)(t_d21364 > 0.0));
+    c = t_42d579;
     if (d->rel_46 != c) {
         d->rel_46 = c;
         changed = 1;
         if (flip)
             flip[77] = 1;
     }
-    const double t1760 = ((double)(x->a34_piston_x < 0.0));
-    c = t1760;
+    const double t_961ed4 = ((double)(x->a34_piston_x < 0.0));
+    c = t_961ed4;
     if (d->rel_47 != c) {
         d->rel_47 = c;
         changed = 1;
         if (flip)
             flip[78] = 1;
     }
-    const double t3176 = ((double)(1.0 - x->a34_piston_v/p->a34_piston_v_seat > 0.0));
-    c = t3176;
+    const double t_92d3a1 = ((double)(1.0 - x->a34_piston_v/p->a34_piston_v_seat > 0.0));
+    c = t_92d3a1;
     if (d->rel_48 != c) {
         d->rel_48 = c;
         changed = 1;
         if (flip)
             flip[79] = 1;
     }
-    const double t1955 = ((double)(x->a24_prv_L > p->a24_prv_L_max));
-    c = t1955;
+    const double t_c49bcd = ((double)(x->a24_prv_L > p->a24_prv_L_max));
+    c = t_c49bcd;
     if (d->rel_49 != c) {
         d->rel_49 = c;
         changed = 1;
         if (flip)
             flip[80] = 1;
     }
-    const double t1961 = x->a24_prv_v/p->a24_prv_v_stop;
-    const double t3180 = ((double)(1.0 + t1961 > 0.0));
-    c = t3180;
+    const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
+    const double t_d41dd8 = ((double)(1.0 + t_8f2ff3 > 0.0));
+    c = t_d41dd8;
     if (d->rel_50 != c) {
         d->rel_50 = c;
         changed = 1;
         if (flip)
             flip[81] = 1;
     }
-    const double t7013 = ((double)(x->a24_prv_L < q->q_87));
-    c = t7013;
+    const double t_76d84e = ((double)(x->a24_prv_L < q->q_91));
+    c = t_76d84e;
     if (d->rel_51 != c) {
         d->rel_51 = c;
         changed = 1;
         if (flip)
             flip[82] = 1;
     }
-    const double t3183 = ((double)(1.0 - t1961 > 0.0));
-    c = t3183;
+    const double t_c81c1b = ((double)(1.0 - t_8f2ff3 > 0.0));
+    c = t_c81c1b;
     if (d->rel_52 != c) {
         d->rel_52 = c;
         changed = 1;
         if (flip)
             flip[83] = 1;
     }
-    const double t2004 = ((double)(x->a24_prv_L < 0.0));
-    c = t2004;
+    const double t_2a2ce4 = ((double)(x->a24_prv_L < 0.0));
+    c = t_2a2ce4;
     if (d->rel_53 != c) {
         d->rel_53 = c;
         changed = 1;
         if (flip)
             flip[84] = 1;
     }
-    const double t2050 = x->a24_piston_P + p->a24_piston_P_c;
-    const double t3188 = ((double)(t2050 > 0.0));
-    c = t3188;
+    const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
+    const double t_7a5c4b = ((double)(t_dde85c > 0.0));
+    c = t_7a5c4b;
     if (d->rel_54 != c) {
         d->rel_54 = c;
         changed = 1;
         if (flip)
             flip[85] = 1;
     }
-    const double t2105 = ((double)(x->a24_piston_x < 0.0));
-    c = t2105;
+    const double t_e52b66 = ((double)(x->a24_piston_x < 0.0));
+    c = t_e52b66;
     if (d->rel_55 != c) {
         d->rel_55 = c;
         changed = 1;
         if (flip)
             flip[86] = 1;
     }
-    const double t3193 = ((double)(1.0 - x->a24_piston_v/p->a24_piston_v_seat > 0.0));
-    c = t3193;
+    const double t_2e1563 = ((double)(1.0 - x->a24_piston_v/p->a24_piston_v_seat > 0.0));
+    c = t_2e1563;
     if (d->rel_56 != c) {
         d->rel_56 = c;
         changed = 1;
@@ -1625,27 +1675,27 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[88] = 1;
     }
-    const double t3233 = ((double)(x->eng_w > p->tc_w_min));
-    c = t3233;
+    const double t_53e42e = ((double)(x->eng_w > p->tc_w_min));
+    c = t_53e42e;
     if (d->rel_58 != c) {
         d->rel_58 = c;
         changed = 1;
         if (flip)
             flip[89] = 1;
     }
-    const double t3235 = x->turbine_w/(t3233 ? x->eng_w : p->tc_w_min);
-    c = ((double)(t3235 >= q->q_34));
+    const double t_57530f = x->turbine_w/(t_53e42e ? x->eng_w : p->tc_w_min);
+    c = ((double)(t_57530f >= q->q_34));
     if (d->rel_59 != c) {
         d->rel_59 = c;
         changed = 1;
         if (flip)
             flip[90] = 1;
     }
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1750 = t1748/p->a34_piston_dx_ref;
-    const double t1754 = (t1747 ? p->a34_piston_k_pack*t1748*(1.0 + (t1750*t1750)) : 0.0);
-    const double t3175 = t1754*(t3173 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
-    c = ((double)(t3175 > 0.0));
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    const double t_7633df = (t_00b24a ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);
+    const double t_74817e = t_7633df*(t_8963da ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
+    c = ((double)(t_74817e > 0.0));
     if (d->rel_60 != c) {
         d->rel_60 = c;
         changed = 1;
@@ -1659,11 +1709,11 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[92] = 1;
     }
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1404 = t1402/p->a123_piston_dx_ref;
-    const double t1408 = (t1401 ? p->a123_piston_k_pack*t1402*(1.0 + (t1404*t1404)) : 0.0);
-    const double t3158 = t1408*(t3156 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
-    c = ((double)(t3158 > 0.0));
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    const double t_4a1329 = (t_4500fc ? p->a123_piston_k_pack*t_7127f6*(1.0 + (t_ecc36b*t_ecc36b)) : 0.0);
+    const double t_eaf1f6 = t_4a1329*(t_d60d18 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
+    c = ((double)(t_eaf1f6 > 0.0));
     if (d->rel_62 != c) {
         d->rel_62 = c;
         changed = 1;
@@ -1677,11 +1727,11 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[94] = 1;
     }
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1048 = t1046/p->a1r_piston_dx_ref;
-    const double t1052 = (t1045 ? p->a1r_piston_k_pack*t1046*(1.0 + (t1048*t1048)) : 0.0);
-    const double t3141 = t1052*(t3139 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
-    c = ((double)(t3141 > 0.0));
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    const double t_3aaba7 = (t_532513 ? p->a1r_piston_k_pack*t_f857d9*(1.0 + (t_9bf71c*t_9bf71c)) : 0.0);
+    const double t_d3fc18 = t_3aaba7*(t_f99d91 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
+    c = ((double)(t_d3fc18 > 0.0));
     if (d->rel_64 != c) {
         d->rel_64 = c;
         changed = 1;
@@ -1695,11 +1745,11 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[96] = 1;
     }
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2095 = t2093/p->a24_piston_dx_ref;
-    const double t2099 = (t2092 ? p->a24_piston_k_pack*t2093*(1.0 + (t2095*t2095)) : 0.0);
-    const double t3192 = t2099*(t3190 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
-    c = ((double)(t3192 > 0.0));
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    const double t_6aeb6e = (t_4a277e ? p->a24_piston_k_pack*t_0f5474*(1.0 + (t_dbd57b*t_dbd57b)) : 0.0);
+    const double t_b9ebe3 = t_6aeb6e*(t_b07873 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
+    c = ((double)(t_b9ebe3 > 0.0));
     if (d->rel_66 != c) {
         d->rel_66 = c;
         changed = 1;
@@ -1713,8 +1763,8 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[98] = 1;
     }
-    const double t7087 = (x->sun1_w*p->p1_S + x->ring1_w*p->p1_R)/q->q_27;
-    c = ((double)(t7087/p->fd_r/q->q_28 < 0.0));
+    const double t_f25a9b = (x->sun1_w*p->p1_S + x->ring1_w*p->p1_R)/q->q_27;
+    c = ((double)(t_f25a9b/p->fd_r/q->q_28 < 0.0));
     if (d->rel_68 != c) {
         d->rel_68 = c;
         changed = 1;
@@ -1728,157 +1778,157 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[100] = 1;
     }
-    c = ((double)(1.0 + x->a123_piston_v*q->q_92 > 0.0));
+    c = ((double)(1.0 + x->a123_piston_v*q->q_96 > 0.0));
     if (d->rel_70 != c) {
         d->rel_70 = c;
         changed = 1;
         if (flip)
             flip[101] = 1;
     }
-    c = ((double)(1.0 + x->a24_piston_v*q->q_96 > 0.0));
+    c = ((double)(1.0 + x->a24_piston_v*q->q_100 > 0.0));
     if (d->rel_71 != c) {
         d->rel_71 = c;
         changed = 1;
         if (flip)
             flip[102] = 1;
     }
-    c = ((double)(1.0 + x->a1r_piston_v*q->q_101 > 0.0));
+    c = ((double)(1.0 + x->a1r_piston_v*q->q_105 > 0.0));
     if (d->rel_72 != c) {
         d->rel_72 = c;
         changed = 1;
         if (flip)
             flip[103] = 1;
     }
-    c = ((double)(1.0 + x->a34_piston_v*q->q_103 > 0.0));
+    c = ((double)(1.0 + x->a34_piston_v*q->q_107 > 0.0));
     if (d->rel_73 != c) {
         d->rel_73 = c;
         changed = 1;
         if (flip)
             flip[104] = 1;
     }
-    c = ((double)(1.0 + x->a1r_prv_v*q->q_120 > 0.0));
+    c = ((double)(1.0 + x->a1r_prv_v*q->q_129 > 0.0));
     if (d->rel_74 != c) {
         d->rel_74 = c;
         changed = 1;
         if (flip)
             flip[105] = 1;
     }
-    const double t7667 = x->a1r_prv_v*q->q_120;
-    c = ((double)(1.0 - t7667 > 0.0));
+    const double t_fb1e9f = x->a1r_prv_v*q->q_129;
+    c = ((double)(1.0 - t_fb1e9f > 0.0));
     if (d->rel_75 != c) {
         d->rel_75 = c;
         changed = 1;
         if (flip)
             flip[106] = 1;
     }
-    c = ((double)(1.0 - x->a1r_piston_v*q->q_124 > 0.0));
+    c = ((double)(1.0 - x->a1r_piston_v*q->q_133 > 0.0));
     if (d->rel_76 != c) {
         d->rel_76 = c;
         changed = 1;
         if (flip)
             flip[107] = 1;
     }
-    c = ((double)(1.0 + x->a123_prv_v*q->q_127 > 0.0));
+    c = ((double)(1.0 + x->a123_prv_v*q->q_136 > 0.0));
     if (d->rel_77 != c) {
         d->rel_77 = c;
         changed = 1;
         if (flip)
             flip[108] = 1;
     }
-    const double t7706 = x->a123_prv_v*q->q_127;
-    c = ((double)(1.0 - t7706 > 0.0));
+    const double t_b4922c = x->a123_prv_v*q->q_136;
+    c = ((double)(1.0 - t_b4922c > 0.0));
     if (d->rel_78 != c) {
         d->rel_78 = c;
         changed = 1;
         if (flip)
             flip[109] = 1;
     }
-    c = ((double)(1.0 - x->a123_piston_v*q->q_131 > 0.0));
+    c = ((double)(1.0 - x->a123_piston_v*q->q_140 > 0.0));
     if (d->rel_79 != c) {
         d->rel_79 = c;
         changed = 1;
         if (flip)
             flip[110] = 1;
     }
-    c = ((double)(1.0 + x->a34_prv_v*q->q_134 > 0.0));
+    c = ((double)(1.0 + x->a34_prv_v*q->q_143 > 0.0));
     if (d->rel_80 != c) {
         d->rel_80 = c;
         changed = 1;
         if (flip)
             flip[111] = 1;
     }
-    const double t7745 = x->a34_prv_v*q->q_134;
-    c = ((double)(1.0 - t7745 > 0.0));
+    const double t_848ce2 = x->a34_prv_v*q->q_143;
+    c = ((double)(1.0 - t_848ce2 > 0.0));
     if (d->rel_81 != c) {
         d->rel_81 = c;
         changed = 1;
         if (flip)
             flip[112] = 1;
     }
-    c = ((double)(1.0 - x->a34_piston_v*q->q_138 > 0.0));
+    c = ((double)(1.0 - x->a34_piston_v*q->q_147 > 0.0));
     if (d->rel_82 != c) {
         d->rel_82 = c;
         changed = 1;
         if (flip)
             flip[113] = 1;
     }
-    c = ((double)(1.0 + x->a24_prv_v*q->q_141 > 0.0));
+    c = ((double)(1.0 + x->a24_prv_v*q->q_150 > 0.0));
     if (d->rel_83 != c) {
         d->rel_83 = c;
         changed = 1;
         if (flip)
             flip[114] = 1;
     }
-    const double t7784 = x->a24_prv_v*q->q_141;
-    c = ((double)(1.0 - t7784 > 0.0));
+    const double t_e409f0 = x->a24_prv_v*q->q_150;
+    c = ((double)(1.0 - t_e409f0 > 0.0));
     if (d->rel_84 != c) {
         d->rel_84 = c;
         changed = 1;
         if (flip)
             flip[115] = 1;
     }
-    c = ((double)(1.0 - x->a24_piston_v*q->q_145 > 0.0));
+    c = ((double)(1.0 - x->a24_piston_v*q->q_154 > 0.0));
     if (d->rel_85 != c) {
         d->rel_85 = c;
         changed = 1;
         if (flip)
             flip[116] = 1;
     }
-    const double t1749 = p->a34_piston_k_pack*t1748;
-    const double t7340 = t1748*q->q_102;
-    const double t7347 = 1.0 + x->a34_piston_v*q->q_103;
-    const double t7348 = ((double)(t7347 > 0.0));
-    c = ((double)((t1747 ? t1749*(1.0 + (t7340*t7340)) : 0.0)*(t7348 ? t7347 : 0.0) > 0.0));
+    const double t_f21531 = p->a34_piston_k_pack*t_2bb1a0;
+    const double t_18da06 = t_2bb1a0*q->q_106;
+    const double t_adf954 = 1.0 + x->a34_piston_v*q->q_107;
+    const double t_2c4706 = ((double)(t_adf954 > 0.0));
+    c = ((double)((t_00b24a ? t_f21531*(1.0 + (t_18da06*t_18da06)) : 0.0)*(t_2c4706 ? t_adf954 : 0.0) > 0.0));
     if (d->rel_86 != c) {
         d->rel_86 = c;
         changed = 1;
         if (flip)
             flip[117] = 1;
     }
-    const double t1403 = p->a123_piston_k_pack*t1402;
-    const double t7288 = t1402*q->q_91;
-    const double t7295 = 1.0 + x->a123_piston_v*q->q_92;
-    const double t7296 = ((double)(t7295 > 0.0));
-    c = ((double)((t1401 ? t1403*(1.0 + (t7288*t7288)) : 0.0)*(t7296 ? t7295 : 0.0) > 0.0));
+    const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
+    const double t_145e37 = t_7127f6*q->q_95;
+    const double t_55e0d7 = 1.0 + x->a123_piston_v*q->q_96;
+    const double t_258e3c = ((double)(t_55e0d7 > 0.0));
+    c = ((double)((t_4500fc ? t_eefa7d*(1.0 + (t_145e37*t_145e37)) : 0.0)*(t_258e3c ? t_55e0d7 : 0.0) > 0.0));
     if (d->rel_87 != c) {
         d->rel_87 = c;
         changed = 1;
         if (flip)
             flip[118] = 1;
     }
-    const double t1047 = p->a1r_piston_k_pack*t1046;
-    const double t7328 = t1046*q->q_100;
-    const double t7335 = 1.0 + x->a1r_piston_v*q->q_101;
-    const double t7336 = ((double)(t7335 > 0.0));
-    c = ((double)((t1045 ? t1047*(1.0 + (t7328*t7328)) : 0.0)*(t7336 ? t7335 : 0.0) > 0.0));
+    const double t_d28da7 = p->a1r_piston_k_pack*t_f857d9;
+    const double t_2ae8f5 = t_f857d9*q->q_104;
+    const double t_7b9b5b = 1.0 + x->a1r_piston_v*q->q_105;
+    const double t_9a71c6 = ((double)(t_7b9b5b > 0.0));
+    c = ((double)((t_532513 ? t_d28da7*(1.0 + (t_2ae8f5*t_2ae8f5)) : 0.0)*(t_9a71c6 ? t_7b9b5b : 0.0) > 0.0));
     if (d->rel_88 != c) {
         d->rel_88 = c;
         changed = 1;
         if (flip)
             flip[119] = 1;
     }
-    const double t3202 = x->sun1_w*p->p1_S + x->ring1_w*p->p1_R;
-    c = ((double)(q->q_98*(q->q_97*(t3202*q->q_93)) < 0.0));
+    const double t_5c5608 = x->sun1_w*p->p1_S + x->ring1_w*p->p1_R;
+    c = ((double)(q->q_102*(q->q_101*(t_5c5608*q->q_97)) < 0.0));
     if (d->rel_89 != c) {
         d->rel_89 = c;
         changed = 1;
@@ -2145,20 +2195,20 @@ void AT4_init(double t0, const AT4_inputs *u, const AT4_params *p, const AT4_der
     AT4_solve(t0, x, d, wk, u, p, q, w);
     d->when_pre_0 = (((d->c1r_locked + w->c1r_w_rel*d->c1r_dir <= 0.0) && (t >= d->c1r_t_released + p->c1r_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_1 = (((w->c1r_cap > p->c1r_cap_min) && (d->c1r_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t434 = ((double)(d->c1r_locked > 0.5));
-    d->when_pre_2 = (((t434 && (t >= p->c1r_t_check + d->c1r_t_locked)) && (fabs(w->c1r_a_tau) > w->c1r_cap + (1.0 - d->c1r_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    d->when_pre_2 = (((t_4a7a45 && (t >= p->c1r_t_check + d->c1r_t_locked)) && (fabs(w->c1r_a_tau) > w->c1r_cap + (1.0 - d->c1r_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_3 = (((d->c123_locked + w->c123_w_rel*d->c123_dir <= 0.0) && (t >= d->c123_t_released + p->c123_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_4 = (((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t510 = ((double)(d->c123_locked > 0.5));
-    d->when_pre_5 = (((t510 && (t >= p->c123_t_check + d->c123_t_locked)) && (fabs(w->c123_a_tau) > w->c123_cap + (1.0 - d->c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    d->when_pre_5 = (((t_e4b1b8 && (t >= p->c123_t_check + d->c123_t_locked)) && (fabs(w->c123_a_tau) > w->c123_cap + (1.0 - d->c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_6 = (((d->c34_locked + w->c34_w_rel*d->c34_dir <= 0.0) && (t >= d->c34_t_released + p->c34_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_7 = (((w->c34_cap > p->c34_cap_min) && (d->c34_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t586 = ((double)(d->c34_locked > 0.5));
-    d->when_pre_8 = (((t586 && (t >= p->c34_t_check + d->c34_t_locked)) && (fabs(w->c34_a_tau) > w->c34_cap + (1.0 - d->c34_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+    d->when_pre_8 = (((t_8c5ebf && (t >= p->c34_t_check + d->c34_t_locked)) && (fabs(w->c34_a_tau) > w->c34_cap + (1.0 - d->c34_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_9 = (((d->c24_locked + w->c24_w_rel*d->c24_dir <= 0.0) && (t >= d->c24_t_released + p->c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_10 = (((w->c24_cap > p->c24_cap_min) && (d->c24_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    d->when_pre_11 = (((t661 && (t >= p->c24_t_check + d->c24_t_locked)) && (fabs(w->c24_a_tau) > w->c24_cap + (1.0 - d->c24_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    d->when_pre_11 = (((t_678b62 && (t >= p->c24_t_check + d->c24_t_locked)) && (fabs(w->c24_a_tau) > w->c24_cap + (1.0 - d->c24_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     }
 }
 
@@ -2248,8 +2298,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t3775 = 1.0/p->fd_r;
-        part[0] = t3775;
+        const double t_22be13 = 1.0/p->fd_r;
+        part[0] = t_22be13;
         for (col = 0; col < 29; col++)
             sw[145 + col] = 0
                 + part[0] * sw[116 + col];
@@ -2263,16 +2313,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3157 = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
-        const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-        const double t1403 = p->a123_piston_k_pack*t1402;
-        const double t4614 = 1.0/p->a123_piston_dx_ref;
-        const double t1404 = t1402/p->a123_piston_dx_ref;
-        const double t1406 = 1.0 + (t1404*t1404);
-        part[0] = t3157*(d->rel_0 ? t1403*(t4614*(2.0*t1404)) + p->a123_piston_k_pack*t1406 : 0.0);
-        const double t1408 = (d->rel_0 ? t1403*t1406 : 0.0);
-        const double t4622 = 1.0/p->a123_piston_v_pack;
-        part[1] = t1408*(d->rel_1 ? t4622 : 0.0);
+        const double t_e005d2 = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
+        const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+        const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
+        const double t_34f2ee = 1.0/p->a123_piston_dx_ref;
+        const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+        const double t_3e7387 = 1.0 + (t_ecc36b*t_ecc36b);
+        part[0] = t_e005d2*(d->rel_0 ? t_eefa7d*(t_34f2ee*(2.0*t_ecc36b)) + p->a123_piston_k_pack*t_3e7387 : 0.0);
+        const double t_4a1329 = (d->rel_0 ? t_eefa7d*t_3e7387 : 0.0);
+        const double t_e5e88b = 1.0/p->a123_piston_v_pack;
+        part[1] = t_4a1329*(d->rel_1 ? t_e5e88b : 0.0);
         for (col = 0; col < 29; col++)
             sw[348 + col] = 0
                 + part[0] * sx[348 + col]
@@ -2296,18 +2346,18 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t4627 = 1.0/p->veh_v_eps;
-        const double t380 = tanh(w->veh_v/p->veh_v_eps);
-        part[0] = t4627*(1.0 - (t380*t380))*q->q_29;
+        const double t_afe5ea = 1.0/p->veh_v_eps;
+        const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+        part[0] = t_afe5ea*(1.0 - (t_9a2626*t_9a2626))*q->q_29;
         for (col = 0; col < 29; col++)
             sw[464 + col] = 0
                 + part[0] * sw[174 + col];
     }
     {
         double part[2];
-        const double t3070 = (d->rel_2 ? -w->veh_v : w->veh_v);
-        const double t6389 = w->veh_v*q->q_30;
-        part[0] = (t3070*q->q_30 + (d->rel_2 ? -1.0 : 1.0)*t6389)/2.0;
+        const double t_6c8827 = (d->rel_2 ? -w->veh_v : w->veh_v);
+        const double t_4ab35c = w->veh_v*q->q_30;
+        part[0] = (t_6c8827*q->q_30 + (d->rel_2 ? -1.0 : 1.0)*t_4ab35c)/2.0;
         for (col = 0; col < 29; col++)
             sw[493 + col] = 0
                 + part[0] * sw[174 + col];
@@ -2326,12 +2376,12 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t398 = w->veh_brake*p->veh_F_brake_max;
-        const double t4627 = 1.0/p->veh_v_eps;
-        const double t380 = tanh(w->veh_v/p->veh_v_eps);
-        const double t4630 = t4627*(1.0 - (t380*t380));
-        part[0] = t398*t4630;
-        part[1] = t380*p->veh_F_brake_max;
+        const double t_71c184 = w->veh_brake*p->veh_F_brake_max;
+        const double t_afe5ea = 1.0/p->veh_v_eps;
+        const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+        const double t_308aff = t_afe5ea*(1.0 - (t_9a2626*t_9a2626));
+        part[0] = t_71c184*t_308aff;
+        part[1] = t_9a2626*p->veh_F_brake_max;
         for (col = 0; col < 29; col++)
             sw[580 + col] = 0
                 + part[0] * sw[174 + col]
@@ -2352,16 +2402,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3191 = (d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
-        const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-        const double t2094 = p->a24_piston_k_pack*t2093;
-        const double t4642 = 1.0/p->a24_piston_dx_ref;
-        const double t2095 = t2093/p->a24_piston_dx_ref;
-        const double t2097 = 1.0 + (t2095*t2095);
-        part[0] = t3191*(d->rel_3 ? t2094*(t4642*(2.0*t2095)) + p->a24_piston_k_pack*t2097 : 0.0);
-        const double t2099 = (d->rel_3 ? t2094*t2097 : 0.0);
-        const double t4650 = 1.0/p->a24_piston_v_pack;
-        part[1] = t2099*(d->rel_4 ? t4650 : 0.0);
+        const double t_e8f0a1 = (d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
+        const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+        const double t_023156 = p->a24_piston_k_pack*t_0f5474;
+        const double t_3d0bf7 = 1.0/p->a24_piston_dx_ref;
+        const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+        const double t_b331d8 = 1.0 + (t_dbd57b*t_dbd57b);
+        part[0] = t_e8f0a1*(d->rel_3 ? t_023156*(t_3d0bf7*(2.0*t_dbd57b)) + p->a24_piston_k_pack*t_b331d8 : 0.0);
+        const double t_6aeb6e = (d->rel_3 ? t_023156*t_b331d8 : 0.0);
+        const double t_e952e1 = 1.0/p->a24_piston_v_pack;
+        part[1] = t_6aeb6e*(d->rel_4 ? t_e952e1 : 0.0);
         for (col = 0; col < 29; col++)
             sw[638 + col] = 0
                 + part[0] * sx[638 + col]
@@ -2385,16 +2435,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3140 = (d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
-        const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-        const double t1047 = p->a1r_piston_k_pack*t1046;
-        const double t4659 = 1.0/p->a1r_piston_dx_ref;
-        const double t1048 = t1046/p->a1r_piston_dx_ref;
-        const double t1050 = 1.0 + (t1048*t1048);
-        part[0] = t3140*(d->rel_5 ? t1047*(t4659*(2.0*t1048)) + p->a1r_piston_k_pack*t1050 : 0.0);
-        const double t1052 = (d->rel_5 ? t1047*t1050 : 0.0);
-        const double t4667 = 1.0/p->a1r_piston_v_pack;
-        part[1] = t1052*(d->rel_6 ? t4667 : 0.0);
+        const double t_27fe48 = (d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
+        const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+        const double t_d28da7 = p->a1r_piston_k_pack*t_f857d9;
+        const double t_4173b0 = 1.0/p->a1r_piston_dx_ref;
+        const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+        const double t_4a77f0 = 1.0 + (t_9bf71c*t_9bf71c);
+        part[0] = t_27fe48*(d->rel_5 ? t_d28da7*(t_4173b0*(2.0*t_9bf71c)) + p->a1r_piston_k_pack*t_4a77f0 : 0.0);
+        const double t_3aaba7 = (d->rel_5 ? t_d28da7*t_4a77f0 : 0.0);
+        const double t_745860 = 1.0/p->a1r_piston_v_pack;
+        part[1] = t_3aaba7*(d->rel_6 ? t_745860 : 0.0);
         for (col = 0; col < 29; col++)
             sw[812 + col] = 0
                 + part[0] * sx[203 + col]
@@ -2409,16 +2459,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3174 = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
-        const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-        const double t1749 = p->a34_piston_k_pack*t1748;
-        const double t4673 = 1.0/p->a34_piston_dx_ref;
-        const double t1750 = t1748/p->a34_piston_dx_ref;
-        const double t1752 = 1.0 + (t1750*t1750);
-        part[0] = t3174*(d->rel_7 ? t1749*(t4673*(2.0*t1750)) + p->a34_piston_k_pack*t1752 : 0.0);
-        const double t1754 = (d->rel_7 ? t1749*t1752 : 0.0);
-        const double t4681 = 1.0/p->a34_piston_v_pack;
-        part[1] = t1754*(d->rel_8 ? t4681 : 0.0);
+        const double t_c3845b = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
+        const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+        const double t_f21531 = p->a34_piston_k_pack*t_2bb1a0;
+        const double t_e8929c = 1.0/p->a34_piston_dx_ref;
+        const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+        const double t_e5d9fd = 1.0 + (t_6135c0*t_6135c0);
+        part[0] = t_c3845b*(d->rel_7 ? t_f21531*(t_e8929c*(2.0*t_6135c0)) + p->a34_piston_k_pack*t_e5d9fd : 0.0);
+        const double t_7633df = (d->rel_7 ? t_f21531*t_e5d9fd : 0.0);
+        const double t_393f13 = 1.0/p->a34_piston_v_pack;
+        part[1] = t_7633df*(d->rel_8 ? t_393f13 : 0.0);
         for (col = 0; col < 29; col++)
             sw[870 + col] = 0
                 + part[0] * sx[493 + col]
@@ -2449,9 +2499,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t3066 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
-        part[0] = 1.0/t3066;
-        part[1] = -(w->tc_turbine_w*(d->rel_9 ? 1.0 : 0.0)/(t3066*t3066));
+        const double t_78c263 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
+        part[0] = 1.0/t_78c263;
+        part[1] = -(w->tc_turbine_w*(d->rel_9 ? 1.0 : 0.0)/(t_78c263*t_78c263));
         for (col = 0; col < 29; col++)
             sw[986 + col] = 0
                 + part[0] * sw[957 + col]
@@ -2459,30 +2509,30 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t223 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-        const double t229 = 3.0 - t223/p->tc_sr_blend;
-        const double t6402 = t223/q->q_35;
-        const double t4692 = 1.0/p->tc_sr_blend;
-        const double t6403 = (t6402*t6402);
-        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t229*(1.0/q->q_35*(2.0*t6402)) + (-t4692*t6403)));
+        const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+        const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
+        const double t_2d611c = t_a3de1b/q->q_35;
+        const double t_f55091 = 1.0/p->tc_sr_blend;
+        const double t_b1b212 = (t_2d611c*t_2d611c);
+        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t_a138e3*(1.0/q->q_35*(2.0*t_2d611c)) + (-t_f55091*t_b1b212)));
         for (col = 0; col < 29; col++)
             sw[1015 + col] = 0
                 + part[0] * sw[986 + col];
     }
     {
         double part[9];
-        const double t2784 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c);
-        const double t2794 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t);
-        part[0] = -(t2784 - t2794);
-        const double t233 = 1.0 - w->tc_lam;
-        const double t2787 = w->eng_flange_w*p->tc_a_t;
-        const double t2777 = w->eng_flange_w*p->tc_a_c;
-        part[1] = -(t233*(w->tc_turbine_w*p->tc_b_t + (t2787 + t2787)) + w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t2777 + t2777)));
-        const double t2789 = w->eng_flange_w*p->tc_b_t;
-        const double t2792 = w->tc_turbine_w*p->tc_c_t;
-        const double t2779 = w->eng_flange_w*p->tc_b_c;
-        const double t2782 = w->tc_turbine_w*p->tc_c_c;
-        part[2] = -(t233*(t2789 + (t2792 + t2792)) + w->tc_lam*(t2779 + (t2782 + t2782)));
+        const double t_941187 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c);
+        const double t_fe53b2 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t);
+        part[0] = -(t_941187 - t_fe53b2);
+        const double t_3c8796 = 1.0 - w->tc_lam;
+        const double t_2973d0 = w->eng_flange_w*p->tc_a_t;
+        const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
+        part[1] = -(t_3c8796*(w->tc_turbine_w*p->tc_b_t + (t_2973d0 + t_2973d0)) + w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t_cf0bd8 + t_cf0bd8)));
+        const double t_7e40d0 = w->eng_flange_w*p->tc_b_t;
+        const double t_a2ad68 = w->tc_turbine_w*p->tc_c_t;
+        const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
+        const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
+        part[2] = -(t_3c8796*(t_7e40d0 + (t_a2ad68 + t_a2ad68)) + w->tc_lam*(t_ddfbc3 + (t_09a0b7 + t_09a0b7)));
         for (col = 0; col < 29; col++)
             sw[1044 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -2493,411 +2543,367 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         double r[145], J[25], dz[145];
         for (col = 0; col < 29; col++)
             r[0 * 29 + col] = 0;
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t6510 = d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37)))));
-        const double t6540 = (t434 ? 0.0 : t6510);
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t6517 = d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38)))));
-        const double t6518 = (t586 ? 0.0 : t6517);
-        const double t6541 = t6540 - t6518;
-        const double t6545 = p->p1_S*(-t6541)/p->p1_R - t6541;
-        const double t6548 = p->p2_S*(t6545/q->q_39)/p->p2_R;
-        const double t661 = ((double)(d->c24_locked > 0.5));
-        const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t6531 = t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-        const double t6411 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
+        const double t_678b62 = ((double)(d->c24_locked > 0.5));
+        const double t_c31e9e = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu)*q->q_36));
         {
-            const double pr = p->p2_S*(-(t6548 + (t661 ? 0.0 : d->c24_dir*(t6531 + (d->rel_12 ? 1.0 : 0.0)*t6411)))/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(t_678b62 ? 0.0 : d->c24_dir*((d->rel_12 ? 1.0 : 0.0)*t_c31e9e))/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[638 + col];
         }
+        const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+        const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
         {
-            const double pr = p->p2_S*(-(t6548 + (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36)))))))/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(t_678b62 ? 0.0 : d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(-(t_0e1762*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36))))))/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t6532 = d->c24_dir*t6531;
-        const double t6533 = (t661 ? 0.0 : t6532);
         {
-            const double pr = p->p2_S*(-(t6533 + p->p2_S*(-(-(-1.0/q->q_28/p->fd_r) - t6545)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(p->p2_S*(-1.0/q->q_28/p->fd_r/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t6509 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t6426 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t8090 = (t434 ? 0.0 : d->c1r_dir*(t6509 + (d->rel_14 ? 1.0 : 0.0)*t6426)) - t6518;
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_c3be84 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu)*q->q_37));
+        const double t_80656f = (t_4a7a45 ? 0.0 : d->c1r_dir*((d->rel_14 ? 1.0 : 0.0)*t_c3be84));
         {
-            const double pr = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t8090)/p->p1_R - t8090)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_80656f)/p->p1_R - t_80656f)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t8111 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37)))))) - t6518;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_6a0087 = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(t_a766ec*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
         {
-            const double pr = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t8111)/p->p1_R - t8111)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40 - (t434 ? -1.0/p->c1r_T_lock : 0.0);
+            const double pr = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_6a0087)/p->p1_R - t_6a0087)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40 - (t_4a7a45 ? -1.0/p->c1r_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t6516 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t6434 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t8130 = t6540 - (t586 ? 0.0 : d->c34_dir*(t6516 + (d->rel_16 ? 1.0 : 0.0)*t6434));
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
         {
-            const double pr = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t8130)/p->p1_R - t8130)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(p->p2_S*((t_a4f579 + p->p1_S*t_a4f579/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8151 = t6540 - (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_b61a7f = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
         {
-            const double pr = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t8151)/p->p1_R - t8151)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(p->p2_S*((t_b61a7f + p->p1_S*t_b61a7f/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6511 = (t434 ? 1.0 : t6510);
-        const double t6519 = t6511 - t6518;
-        const double t6538 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t6519)/p->p1_R - t6519)/q->q_39)/p->p2_R + t6533)/p->sun2_J)/q->q_40;
-        const double t6539 = t6538 - (t434 ? 0.0 : 1.0);
-        J[0] = t6539;
-        const double t6553 = p->p2_S*(-(t6533 + t6548)/p->sun2_J)/q->q_40;
-        J[1] = t6553;
-        const double t6554 = (t586 ? 1.0 : t6517);
-        const double t6555 = t6540 - t6554;
-        const double t6567 = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t6555)/p->p1_R - t6555)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        J[2] = t6567;
-        const double t6568 = (t661 ? 1.0 : t6532);
-        const double t6573 = p->p2_S*(-(t6548 + t6568)/p->sun2_J)/q->q_40;
-        J[3] = t6573;
-        const double t6585 = (p->p2_R + p->p2_S*(-(t6533 + p->p2_S*(-(q->q_42 - t6545)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-        J[4] = t6585;
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        const double t_8da645 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_be97be)/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_6960c2 = t_8da645 - (t_4a7a45 ? 0.0 : 1.0);
+        J[0] = t_6960c2;
+        J[1] = 0.0;
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        const double t_c2d4a5 = p->p2_S*(-(p->p2_S*((t_68697b + p->p1_S*t_68697b/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        J[2] = t_c2d4a5;
+        const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+        const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
+        J[3] = t_7b2a94;
+        J[4] = q->q_42;
         for (col = 0; col < 29; col++)
             r[1 * 29 + col] = 0;
-        const double t510 = ((double)(d->c123_locked > 0.5));
-        const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t6591 = d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41)))));
-        const double t6592 = (t510 ? 0.0 : t6591);
-        const double t8129 = (t586 ? 0.0 : d->c34_dir*(t6516 + (d->rel_16 ? 1.0 : 0.0)*t6434));
-        const double t8143 = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t8130)/p->p1_R - t8130)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t8165 = p->ring1_J*t8143;
-        const double t8167 = t6540 + (t8165 - t8129);
-        const double t8173 = (p->p1_S*(-t8167)/p->p1_R - t8167)/q->q_39;
+        const double t_ad9dea = -t_a4f579;
+        const double t_833f54 = p->p2_S*(-(p->p2_S*((t_a4f579 + p->p1_S*t_a4f579/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_539313 = p->ring1_J*t_833f54;
+        const double t_a5834a = t_539313 - t_a4f579;
+        const double t_0fc699 = (p->p1_S*(-t_a5834a)/p->p1_R - t_a5834a)/q->q_39;
         {
-            const double pr = -(t6592 + t8129)/p->turbine_J - (-(p->p1_S*(-(t6540 + (t8165 + (-t8129 - (t8173 + p->p2_S*t8173/p->p2_R)))))/p->p1_R - t6592)/p->sun1_J);
+            const double pr = t_ad9dea/p->turbine_J - (-(p->p1_S*(-(t_539313 + (t_ad9dea - (t_0fc699 + p->p2_S*t_0fc699/p->p2_R))))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8150 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
-        const double t8164 = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t8151)/p->p1_R - t8151)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t8191 = p->ring1_J*t8164;
-        const double t8193 = t6540 + (t8191 - t8150);
-        const double t8199 = (p->p1_S*(-t8193)/p->p1_R - t8193)/q->q_39;
+        const double t_95b6fb = -t_b61a7f;
+        const double t_b655c9 = p->p2_S*(-(p->p2_S*((t_b61a7f + p->p1_S*t_b61a7f/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_7c0a99 = p->ring1_J*t_b655c9;
+        const double t_f4fca4 = t_7c0a99 - t_b61a7f;
+        const double t_b166de = (p->p1_S*(-t_f4fca4)/p->p1_R - t_f4fca4)/q->q_39;
         {
-            const double pr = -(t6592 + t8150)/p->turbine_J - (-(p->p1_S*(-(t6540 + (t8191 + (-t8150 - (t8199 + p->p2_S*t8199/p->p2_R)))))/p->p1_R - t6592)/p->sun1_J);
+            const double pr = t_95b6fb/p->turbine_J - (-(p->p1_S*(-(t_7c0a99 + (t_95b6fb - (t_b166de + p->p2_S*t_b166de/p->p2_R))))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6590 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t6461 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-        const double t8220 = (t510 ? 0.0 : d->c123_dir*(t6590 + (d->rel_18 ? 1.0 : 0.0)*t6461));
-        const double t6622 = p->ring1_J*t6553;
-        const double t6597 = -t6518;
-        const double t6624 = t6540 + (t6622 - t6518);
-        const double t6629 = (p->p1_S*(-t6624)/p->p1_R - t6624)/q->q_39;
-        const double t6631 = p->p2_S*t6629/p->p2_R;
-        const double t6638 = p->p1_S*(-(t6540 + (t6622 + (t6597 - (t6629 + t6631)))))/p->p1_R;
+        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+        const double t_f7ff07 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu)*q->q_41));
+        const double t_b830ce = (t_e4b1b8 ? 0.0 : d->c123_dir*((d->rel_18 ? 1.0 : 0.0)*t_f7ff07));
         {
-            const double pr = -(t6518 + t8220)/p->turbine_J - (-(t6638 - t8220)/p->sun1_J);
+            const double pr = -t_b830ce/p->turbine_J - t_b830ce/p->sun1_J;
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t8235 = (t510 ? 0.0 : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu)*q->q_41))))));
+        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t_62ae80 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu)*q->q_41))))));
         {
-            const double pr = -(t6518 + t8235)/p->turbine_J - (-(t6638 - t8235)/p->sun1_J) - (t510 ? -1.0/p->c123_T_lock : 0.0);
+            const double pr = -t_62ae80/p->turbine_J - t_62ae80/p->sun1_J - (t_e4b1b8 ? -1.0/p->c123_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t6594 = -(t6518 + t6592);
         {
-            const double pr = (t6594 - 1.0)/p->turbine_J - (-(t6638 - t6592)/p->sun1_J);
+            const double pr = -1.0/p->turbine_J;
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[1044 + col];
         }
-        const double t6595 = t6594/p->turbine_J;
-        const double t8089 = (t434 ? 0.0 : d->c1r_dir*(t6509 + (d->rel_14 ? 1.0 : 0.0)*t6426));
-        const double t8103 = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t8090)/p->p1_R - t8090)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t8250 = p->ring1_J*t8103;
-        const double t8252 = t8089 + (t8250 - t6518);
-        const double t8258 = (p->p1_S*(-t8252)/p->p1_R - t8252)/q->q_39;
+        const double t_d7bfdf = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_80656f)/p->p1_R - t_80656f)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_75d7d4 = p->ring1_J*t_d7bfdf;
+        const double t_92459b = t_80656f + t_75d7d4;
+        const double t_405ca7 = (p->p1_S*(-t_92459b)/p->p1_R - t_92459b)/q->q_39;
         {
-            const double pr = t6595 - (-(p->p1_S*(-(t8089 + (t8250 + (t6597 - (t8258 + p->p2_S*t8258/p->p2_R)))))/p->p1_R - t6592)/p->sun1_J);
+            const double pr = -(-(p->p1_S*(-(t_80656f + (t_75d7d4 - (t_405ca7 + p->p2_S*t_405ca7/p->p2_R))))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t8110 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
-        const double t8124 = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t8111)/p->p1_R - t8111)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t8272 = p->ring1_J*t8124;
-        const double t8274 = t8110 + (t8272 - t6518);
-        const double t8280 = (p->p1_S*(-t8274)/p->p1_R - t8274)/q->q_39;
+        const double t_c61eea = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_6a0087)/p->p1_R - t_6a0087)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_62923b = p->ring1_J*t_c61eea;
+        const double t_477826 = t_6a0087 + t_62923b;
+        const double t_520515 = (p->p1_S*(-t_477826)/p->p1_R - t_477826)/q->q_39;
         {
-            const double pr = t6595 - (-(p->p1_S*(-(t8110 + (t8272 + (t6597 - (t8280 + p->p2_S*t8280/p->p2_R)))))/p->p1_R - t6592)/p->sun1_J);
+            const double pr = -(-(p->p1_S*(-(t_6a0087 + (t_62923b - (t_520515 + p->p2_S*t_520515/p->p2_R))))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t8060 = p->p2_S*(-(t6548 + (t661 ? 0.0 : d->c24_dir*(t6531 + (d->rel_12 ? 1.0 : 0.0)*t6411)))/p->sun2_J)/q->q_40;
-        const double t8294 = p->ring1_J*t8060;
-        const double t8296 = t6540 + (t8294 - t6518);
-        const double t8302 = (p->p1_S*(-t8296)/p->p1_R - t8296)/q->q_39;
+        const double t_7830c2 = p->p2_S*(-(t_678b62 ? 0.0 : d->c24_dir*((d->rel_12 ? 1.0 : 0.0)*t_c31e9e))/p->sun2_J)/q->q_40;
+        const double t_7840c7 = p->ring1_J*t_7830c2;
+        const double t_a5d606 = (p->p1_S*(-t_7840c7)/p->p1_R - t_7840c7)/q->q_39;
         {
-            const double pr = t6595 - (-(p->p1_S*(-(t6540 + (t8294 + (t6597 - (t8302 + p->p2_S*t8302/p->p2_R)))))/p->p1_R - t6592)/p->sun1_J);
+            const double pr = -(-(p->p1_S*(-(t_7840c7 - (t_a5d606 + p->p2_S*t_a5d606/p->p2_R)))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t8072 = p->p2_S*(-(t6548 + (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36)))))))/p->sun2_J)/q->q_40;
-        const double t8316 = p->ring1_J*t8072;
-        const double t8318 = t6540 + (t8316 - t6518);
-        const double t8324 = (p->p1_S*(-t8318)/p->p1_R - t8318)/q->q_39;
+        const double t_23d2cb = p->p2_S*(-(t_678b62 ? 0.0 : d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(-(t_0e1762*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36))))))/p->sun2_J)/q->q_40;
+        const double t_829ca2 = p->ring1_J*t_23d2cb;
+        const double t_2624ce = (p->p1_S*(-t_829ca2)/p->p1_R - t_829ca2)/q->q_39;
         {
-            const double pr = t6595 - (-(p->p1_S*(-(t6540 + (t8316 + (t6597 - (t8324 + p->p2_S*t8324/p->p2_R)))))/p->p1_R - t6592)/p->sun1_J);
+            const double pr = -(-(p->p1_S*(-(t_829ca2 - (t_2624ce + p->p2_S*t_2624ce/p->p2_R)))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t8075 = -(-1.0/q->q_28/p->fd_r);
-        const double t8085 = p->p2_S*(-(t6533 + p->p2_S*(-(t8075 - t6545)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t8338 = p->ring1_J*t8085;
-        const double t8340 = t6540 + (t8338 - t6518);
-        const double t8347 = -(t8075 - (p->p1_S*(-t8340)/p->p1_R - t8340))/q->q_39;
+        const double t_930509 = -1.0/q->q_28/p->fd_r;
+        const double t_76f1db = p->p2_S*(-(p->p2_S*(t_930509/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_993994 = p->ring1_J*t_76f1db;
+        const double t_303f04 = -(-t_930509 - (p->p1_S*(-t_993994)/p->p1_R - t_993994))/q->q_39;
         {
-            const double pr = t6595 - (-(p->p1_S*(-(t6540 + (t8338 + (t6597 - (t8347 + p->p2_S*t8347/p->p2_R)))))/p->p1_R - t6592)/p->sun1_J);
+            const double pr = -(-(p->p1_S*(-(t_993994 - (t_303f04 + p->p2_S*t_303f04/p->p2_R)))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t6596 = p->ring1_J*t6538;
-        const double t6599 = t6511 + (t6596 - t6518);
-        const double t6604 = (p->p1_S*(-t6599)/p->p1_R - t6599)/q->q_39;
-        const double t6606 = p->p2_S*t6604/p->p2_R;
-        const double t6616 = -(p->p1_S*(-(t6511 + (t6596 + (t6597 - (t6604 + t6606)))))/p->p1_R - t6592)/p->sun1_J;
-        const double t6617 = t6595 - t6616;
-        J[5] = t6617;
-        const double t6618 = (t510 ? 1.0 : t6591);
-        const double t6621 = -(t6518 + t6618)/p->turbine_J;
-        const double t6641 = -(t6638 - t6618)/p->sun1_J;
-        const double t6643 = t6621 - t6641 - (t510 ? 0.0 : 1.0);
-        J[6] = t6643;
-        const double t6646 = -(t6554 + t6592)/p->turbine_J;
-        const double t6647 = p->ring1_J*t6567;
-        const double t6650 = t6540 + (t6647 - t6554);
-        const double t6655 = (p->p1_S*(-t6650)/p->p1_R - t6650)/q->q_39;
-        const double t6657 = p->p2_S*t6655/p->p2_R;
-        const double t6667 = -(p->p1_S*(-(t6540 + (t6647 + (-t6554 - (t6655 + t6657)))))/p->p1_R - t6592)/p->sun1_J;
-        const double t6668 = t6646 - t6667;
-        J[7] = t6668;
-        const double t6669 = p->ring1_J*t6573;
-        const double t6671 = t6540 + (t6669 - t6518);
-        const double t6676 = (p->p1_S*(-t6671)/p->p1_R - t6671)/q->q_39;
-        const double t6678 = p->p2_S*t6676/p->p2_R;
-        const double t6688 = -(p->p1_S*(-(t6540 + (t6669 + (t6597 - (t6676 + t6678)))))/p->p1_R - t6592)/p->sun1_J;
-        const double t6689 = t6595 - t6688;
-        J[8] = t6689;
-        const double t6690 = p->ring1_J*t6585;
-        const double t6692 = t6540 + (t6690 - t6518);
-        const double t6699 = -(q->q_42 - (p->p1_S*(-t6692)/p->p1_R - t6692))/q->q_39;
-        const double t6701 = p->p2_S*t6699/p->p2_R;
-        const double t6711 = -(p->p1_S*(-(t6540 + (t6690 + (t6597 - (t6699 + t6701)))))/p->p1_R - t6592)/p->sun1_J;
-        const double t6712 = t6595 - t6711;
-        J[9] = t6712;
+        const double t_3e6e87 = p->ring1_J*t_8da645;
+        const double t_97ed7a = t_be97be + t_3e6e87;
+        const double t_4fd6ea = (p->p1_S*(-t_97ed7a)/p->p1_R - t_97ed7a)/q->q_39;
+        const double t_4b4404 = p->p2_S*t_4fd6ea/p->p2_R;
+        const double t_145bd3 = -(p->p1_S*(-(t_be97be + (t_3e6e87 - (t_4fd6ea + t_4b4404))))/p->p1_R)/p->sun1_J;
+        const double t_05ae05 = -t_145bd3;
+        J[5] = t_05ae05;
+        const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+        const double t_f7a2ee = -t_0c7a03/p->turbine_J;
+        const double t_413964 = t_0c7a03/p->sun1_J;
+        const double t_02c160 = t_f7a2ee - t_413964 - (t_e4b1b8 ? 0.0 : 1.0);
+        J[6] = t_02c160;
+        const double t_6a6955 = -t_68697b;
+        const double t_77ecf4 = t_6a6955/p->turbine_J;
+        const double t_c83a57 = p->ring1_J*t_c2d4a5;
+        const double t_0d5e91 = t_c83a57 - t_68697b;
+        const double t_89fd0f = (p->p1_S*(-t_0d5e91)/p->p1_R - t_0d5e91)/q->q_39;
+        const double t_dd8f92 = p->p2_S*t_89fd0f/p->p2_R;
+        const double t_bb3aa3 = -(p->p1_S*(-(t_c83a57 + (t_6a6955 - (t_89fd0f + t_dd8f92))))/p->p1_R)/p->sun1_J;
+        const double t_8500ce = t_77ecf4 - t_bb3aa3;
+        J[7] = t_8500ce;
+        const double t_e793ae = p->ring1_J*t_7b2a94;
+        const double t_0715fc = (p->p1_S*(-t_e793ae)/p->p1_R - t_e793ae)/q->q_39;
+        const double t_b2e599 = p->p2_S*t_0715fc/p->p2_R;
+        const double t_1d4001 = -(p->p1_S*(-(t_e793ae - (t_0715fc + t_b2e599)))/p->p1_R)/p->sun1_J;
+        const double t_7aa75c = -t_1d4001;
+        J[8] = t_7aa75c;
+        J[9] = q->q_43;
         for (col = 0; col < 29; col++)
             r[2 * 29 + col] = 0;
-        const double t8189 = -(t6592 + t8129)/p->turbine_J;
+        const double t_0bb324 = t_ad9dea/p->turbine_J;
         {
-            const double pr = t8189 - t8143;
+            const double pr = t_0bb324 - t_833f54;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8215 = -(t6592 + t8150)/p->turbine_J;
+        const double t_66444f = t_95b6fb/p->turbine_J;
         {
-            const double pr = t8215 - t8164 - (t586 ? -1.0/p->c34_T_lock : 0.0);
+            const double pr = t_66444f - t_b655c9 - (t_8c5ebf ? -1.0/p->c34_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t8227 = -(t6518 + t8220)/p->turbine_J;
+        const double t_ed14f9 = -t_b830ce/p->turbine_J;
         {
-            const double pr = t8227 - t6553;
+            const double pr = t_ed14f9;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t8241 = -(t6518 + t8235)/p->turbine_J;
+        const double t_3326ef = -t_62ae80/p->turbine_J;
         {
-            const double pr = t8241 - t6553;
+            const double pr = t_3326ef;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t8248 = (t6594 - 1.0)/p->turbine_J;
+        const double t_527953 = -1.0/p->turbine_J;
         {
-            const double pr = t8248 - t6553;
+            const double pr = t_527953;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[1044 + col];
         }
         {
-            const double pr = t6595 - t8060;
+            const double pr = -t_7830c2;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[638 + col];
         }
         {
-            const double pr = t6595 - t8072;
+            const double pr = -t_23d2cb;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[725 + col];
         }
         {
-            const double pr = t6595 - t8085;
+            const double pr = -t_76f1db;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[609 + col];
         }
         {
-            const double pr = t6595 - t8103;
+            const double pr = -t_d7bfdf;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[812 + col];
         }
         {
-            const double pr = t6595 - t8124;
+            const double pr = -t_c61eea;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t6713 = t6595 - t6538;
-        J[10] = t6713;
-        const double t6714 = t6621 - t6553;
-        J[11] = t6714;
-        const double t6716 = t6646 - t6567 - (t586 ? 0.0 : 1.0);
-        J[12] = t6716;
-        const double t6717 = t6595 - t6573;
-        J[13] = t6717;
-        const double t6718 = t6595 - t6585;
-        J[14] = t6718;
+        const double t_56332c = -t_8da645;
+        J[10] = t_56332c;
+        J[11] = t_f7a2ee;
+        const double t_f5bd2c = t_77ecf4 - t_c2d4a5 - (t_8c5ebf ? 0.0 : 1.0);
+        J[12] = t_f5bd2c;
+        const double t_e89861 = -t_7b2a94;
+        J[13] = t_e89861;
+        J[14] = q->q_44;
         for (col = 0; col < 29; col++)
             r[3 * 29 + col] = 0;
-        const double t8054 = (t661 ? 0.0 : d->c24_dir*(t6531 + (d->rel_12 ? 1.0 : 0.0)*t6411));
-        const double t8304 = p->p2_S*t8302/p->p2_R;
+        const double t_456653 = (t_678b62 ? 0.0 : d->c24_dir*((d->rel_12 ? 1.0 : 0.0)*t_c31e9e));
+        const double t_005084 = p->p2_S*t_a5d606/p->p2_R;
         {
-            const double pr = -(t8054 + t8304)/p->sun2_J;
+            const double pr = -(t_456653 + t_005084)/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t8067 = (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36))))));
-        const double t8326 = p->p2_S*t8324/p->p2_R;
+        const double t_3ba497 = (t_678b62 ? 0.0 : d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(-(t_0e1762*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36))))));
+        const double t_498b13 = p->p2_S*t_2624ce/p->p2_R;
         {
-            const double pr = -(t8067 + t8326)/p->sun2_J - (t661 ? -1.0/p->c24_T_lock : 0.0);
+            const double pr = -(t_3ba497 + t_498b13)/p->sun2_J - (t_678b62 ? -1.0/p->c24_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t8349 = p->p2_S*t8347/p->p2_R;
+        const double t_3abb4b = p->p2_S*t_303f04/p->p2_R;
         {
-            const double pr = -(t6533 + t8349)/p->sun2_J;
+            const double pr = -t_3abb4b/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t8260 = p->p2_S*t8258/p->p2_R;
+        const double t_f9f392 = p->p2_S*t_405ca7/p->p2_R;
         {
-            const double pr = -(t6533 + t8260)/p->sun2_J;
+            const double pr = -t_f9f392/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t8282 = p->p2_S*t8280/p->p2_R;
+        const double t_e391e1 = p->p2_S*t_520515/p->p2_R;
         {
-            const double pr = -(t6533 + t8282)/p->sun2_J;
+            const double pr = -t_e391e1/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t8175 = p->p2_S*t8173/p->p2_R;
+        const double t_24ffcc = p->p2_S*t_0fc699/p->p2_R;
         {
-            const double pr = -(t6533 + t8175)/p->sun2_J;
+            const double pr = -t_24ffcc/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8201 = p->p2_S*t8199/p->p2_R;
+        const double t_246413 = p->p2_S*t_b166de/p->p2_R;
         {
-            const double pr = -(t6533 + t8201)/p->sun2_J;
+            const double pr = -t_246413/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6721 = -(t6533 + t6606)/p->sun2_J;
-        J[15] = t6721;
-        const double t6724 = -(t6533 + t6631)/p->sun2_J;
-        J[16] = t6724;
-        const double t6727 = -(t6533 + t6657)/p->sun2_J;
-        J[17] = t6727;
-        const double t6731 = -(t6568 + t6678)/p->sun2_J - (t661 ? 0.0 : 1.0);
-        J[18] = t6731;
-        const double t6734 = -(t6533 + t6701)/p->sun2_J;
-        J[19] = t6734;
+        const double t_f12496 = -t_4b4404/p->sun2_J;
+        J[15] = t_f12496;
+        J[16] = 0.0;
+        const double t_d3a686 = -t_dd8f92/p->sun2_J;
+        J[17] = t_d3a686;
+        const double t_5a3c9d = -(t_668325 + t_b2e599)/p->sun2_J - (t_678b62 ? 0.0 : 1.0);
+        J[18] = t_5a3c9d;
+        J[19] = q->q_45;
         for (col = 0; col < 29; col++)
             r[4 * 29 + col] = 0;
-        const double t8314 = -(p->p1_S*(-(t6540 + (t8294 + (t6597 - (t8302 + t8304)))))/p->p1_R - t6592)/p->sun1_J;
+        const double t_95bf37 = -(p->p1_S*(-(t_7840c7 - (t_a5d606 + t_005084)))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t8314 + p->p1_R*t8060);
+            const double pr = -(p->p1_S*t_95bf37 + p->p1_R*t_7830c2);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t8336 = -(p->p1_S*(-(t6540 + (t8316 + (t6597 - (t8324 + t8326)))))/p->p1_R - t6592)/p->sun1_J;
+        const double t_4b652c = -(p->p1_S*(-(t_829ca2 - (t_2624ce + t_498b13)))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t8336 + p->p1_R*t8072);
+            const double pr = -(p->p1_S*t_4b652c + p->p1_R*t_23d2cb);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t8359 = -(p->p1_S*(-(t6540 + (t8338 + (t6597 - (t8347 + t8349)))))/p->p1_R - t6592)/p->sun1_J;
+        const double t_9c87e1 = -(p->p1_S*(-(t_993994 - (t_303f04 + t_3abb4b)))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t8359 + p->p1_R*t8085);
+            const double pr = -(p->p1_S*t_9c87e1 + p->p1_R*t_76f1db);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t8270 = -(p->p1_S*(-(t8089 + (t8250 + (t6597 - (t8258 + t8260)))))/p->p1_R - t6592)/p->sun1_J;
+        const double t_2e5a93 = -(p->p1_S*(-(t_80656f + (t_75d7d4 - (t_405ca7 + t_f9f392))))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t8270 + p->p1_R*t8103);
+            const double pr = -(p->p1_S*t_2e5a93 + p->p1_R*t_d7bfdf);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t8292 = -(p->p1_S*(-(t8110 + (t8272 + (t6597 - (t8280 + t8282)))))/p->p1_R - t6592)/p->sun1_J;
+        const double t_d28a4c = -(p->p1_S*(-(t_6a0087 + (t_62923b - (t_520515 + t_e391e1))))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t8292 + p->p1_R*t8124);
+            const double pr = -(p->p1_S*t_d28a4c + p->p1_R*t_c61eea);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t8186 = -(p->p1_S*(-(t6540 + (t8165 + (-t8129 - (t8173 + t8175)))))/p->p1_R - t6592)/p->sun1_J;
+        const double t_48af86 = -(p->p1_S*(-(t_539313 + (t_ad9dea - (t_0fc699 + t_24ffcc))))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t8186 + p->p1_R*t8143);
+            const double pr = -(p->p1_S*t_48af86 + p->p1_R*t_833f54);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8212 = -(p->p1_S*(-(t6540 + (t8191 + (-t8150 - (t8199 + t8201)))))/p->p1_R - t6592)/p->sun1_J;
+        const double t_d6d215 = -(p->p1_S*(-(t_7c0a99 + (t_95b6fb - (t_b166de + t_246413))))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t8212 + p->p1_R*t8164);
+            const double pr = -(p->p1_S*t_d6d215 + p->p1_R*t_b655c9);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6740 = p->p1_R*t6553;
-        const double t8224 = -(t6638 - t8220)/p->sun1_J;
+        const double t_ab2641 = t_b830ce/p->sun1_J;
         {
-            const double pr = -(t6740 + p->p1_S*t8224);
+            const double pr = -(p->p1_S*t_ab2641);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t8238 = -(t6638 - t8235)/p->sun1_J;
+        const double t_27316a = t_62ae80/p->sun1_J;
         {
-            const double pr = -(t6740 + p->p1_S*t8238);
+            const double pr = -(p->p1_S*t_27316a);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t6738 = -(p->p1_S*t6616 + p->p1_R*t6538);
-        J[20] = t6738;
-        const double t6742 = -(p->p1_S*t6641 + t6740);
-        J[21] = t6742;
-        const double t6746 = -(p->p1_S*t6667 + p->p1_R*t6567);
-        J[22] = t6746;
-        const double t6750 = -(p->p1_S*t6688 + p->p1_R*t6573);
-        J[23] = t6750;
-        const double t6754 = q->q_27 - (p->p1_S*t6711 + p->p1_R*t6585);
-        J[24] = t6754;
+        const double t_f0bcfb = -(p->p1_S*t_145bd3 + p->p1_R*t_8da645);
+        J[20] = t_f0bcfb;
+        const double t_8765e6 = -(p->p1_S*t_413964);
+        J[21] = t_8765e6;
+        const double t_521285 = -(p->p1_S*t_bb3aa3 + p->p1_R*t_c2d4a5);
+        J[22] = t_521285;
+        const double t_a9dba6 = -(p->p1_S*t_1d4001 + p->p1_R*t_7b2a94);
+        J[23] = t_a9dba6;
+        J[24] = q->q_46;
             for (c = 0; c < 5; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 5; i++)
@@ -2938,84 +2944,66 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t3775 = 1.0/p->fd_r;
-        part[0] = t3775;
+        const double t_22be13 = 1.0/p->fd_r;
+        part[0] = t_22be13;
         for (col = 0; col < 29; col++)
             sw[1247 + col] = 0
                 + part[0] * sw[1218 + col];
     }
     {
         double part[2];
-        const double t8033 = 1.0/q->q_28;
-        part[0] = t8033;
+        const double t_0e6043 = 1.0/q->q_28;
+        part[0] = t_0e6043;
         for (col = 0; col < 29; col++)
             sw[1276 + col] = 0
                 + part[0] * sw[1247 + col];
     }
     {
         double part[44];
-        const double t661 = ((double)(d->c24_locked > 0.5));
-        const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t6531 = t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-        const double t6532 = d->c24_dir*t6531;
-        const double t6533 = (t661 ? 0.0 : t6532);
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t6509 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t6510 = d->c1r_dir*t6509;
-        const double t6540 = (t434 ? 0.0 : t6510);
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t6516 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t6517 = d->c34_dir*t6516;
-        const double t6518 = (t586 ? 0.0 : t6517);
-        const double t6541 = t6540 - t6518;
-        const double t6545 = p->p1_S*(-t6541)/p->p1_R - t6541;
-        part[0] = (p->p2_R + p->p2_S*(-(t6533 + p->p2_S*(-(p->out_J - t6545)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-        const double t6548 = p->p2_S*(t6545/q->q_39)/p->p2_R;
-        const double t6568 = (t661 ? 1.0 : t6532);
-        const double t6573 = p->p2_S*(-(t6548 + t6568)/p->sun2_J)/q->q_40;
-        part[1] = t6573;
-        const double t6411 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
-        const double t8054 = (t661 ? 0.0 : d->c24_dir*(t6531 + (d->rel_12 ? 1.0 : 0.0)*t6411));
-        const double t8060 = p->p2_S*(-(t6548 + t8054)/p->sun2_J)/q->q_40;
-        part[2] = t8060;
-        const double t8067 = (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36))))));
-        const double t8072 = p->p2_S*(-(t6548 + t8067)/p->sun2_J)/q->q_40;
-        part[3] = t8072;
-        const double t8075 = -(-1.0/q->q_28/p->fd_r);
-        const double t8085 = p->p2_S*(-(t6533 + p->p2_S*(-(t8075 - t6545)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[4] = t8085;
-        part[5] = p->p2_S*(-(t6533 + p->p2_S*(-(-(-p->veh_M/q->q_28/p->fd_r) - t6545)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t6511 = (t434 ? 1.0 : t6510);
-        const double t6519 = t6511 - t6518;
-        const double t6538 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t6519)/p->p1_R - t6519)/q->q_39)/p->p2_R + t6533)/p->sun2_J)/q->q_40;
-        part[6] = t6538;
-        const double t6426 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t8089 = (t434 ? 0.0 : d->c1r_dir*(t6509 + (d->rel_14 ? 1.0 : 0.0)*t6426));
-        const double t8090 = t8089 - t6518;
-        const double t8103 = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t8090)/p->p1_R - t8090)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[7] = t8103;
-        const double t8110 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
-        const double t8111 = t8110 - t6518;
-        const double t8124 = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t8111)/p->p1_R - t8111)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[8] = t8124;
-        const double t6554 = (t586 ? 1.0 : t6517);
-        const double t6555 = t6540 - t6554;
-        const double t6567 = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t6555)/p->p1_R - t6555)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[9] = t6567;
-        const double t6434 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t8129 = (t586 ? 0.0 : d->c34_dir*(t6516 + (d->rel_16 ? 1.0 : 0.0)*t6434));
-        const double t8130 = t6540 - t8129;
-        const double t8143 = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t8130)/p->p1_R - t8130)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[10] = t8143;
-        const double t8150 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
-        const double t8151 = t6540 - t8150;
-        const double t8164 = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t8151)/p->p1_R - t8151)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[11] = t8164;
+        part[0] = (p->p2_R + p->p2_S*(-(p->p2_S*(-p->out_J/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
+        const double t_678b62 = ((double)(d->c24_locked > 0.5));
+        const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+        const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
+        part[1] = t_7b2a94;
+        const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+        const double t_c31e9e = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t_0e1762*q->q_36));
+        const double t_456653 = (t_678b62 ? 0.0 : d->c24_dir*((d->rel_12 ? 1.0 : 0.0)*t_c31e9e));
+        const double t_7830c2 = p->p2_S*(-t_456653/p->sun2_J)/q->q_40;
+        part[2] = t_7830c2;
+        const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+        const double t_3ba497 = (t_678b62 ? 0.0 : d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(-(t_0e1762*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36))))));
+        const double t_23d2cb = p->p2_S*(-t_3ba497/p->sun2_J)/q->q_40;
+        part[3] = t_23d2cb;
+        const double t_930509 = -1.0/q->q_28/p->fd_r;
+        const double t_76f1db = p->p2_S*(-(p->p2_S*(t_930509/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[4] = t_76f1db;
+        part[5] = p->p2_S*(-(p->p2_S*(-p->veh_M/q->q_28/p->fd_r/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        const double t_8da645 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_be97be)/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[6] = t_8da645;
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_c3be84 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t_a766ec*q->q_37));
+        const double t_80656f = (t_4a7a45 ? 0.0 : d->c1r_dir*((d->rel_14 ? 1.0 : 0.0)*t_c3be84));
+        const double t_d7bfdf = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_80656f)/p->p1_R - t_80656f)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[7] = t_d7bfdf;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_6a0087 = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(t_a766ec*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
+        const double t_c61eea = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_6a0087)/p->p1_R - t_6a0087)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[8] = t_c61eea;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        const double t_c2d4a5 = p->p2_S*(-(p->p2_S*((t_68697b + p->p1_S*t_68697b/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[9] = t_c2d4a5;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        const double t_833f54 = p->p2_S*(-(p->p2_S*((t_a4f579 + p->p1_S*t_a4f579/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[10] = t_833f54;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_b61a7f = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
+        const double t_b655c9 = p->p2_S*(-(p->p2_S*((t_b61a7f + p->p1_S*t_b61a7f/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[11] = t_b655c9;
         for (col = 0; col < 29; col++)
             sw[1305 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3033,55 +3021,41 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[32];
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t6509 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t6510 = d->c1r_dir*t6509;
-        const double t6540 = (t434 ? 0.0 : t6510);
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t6516 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t6517 = d->c34_dir*t6516;
-        const double t6518 = (t586 ? 0.0 : t6517);
-        const double t6541 = t6540 - t6518;
-        const double t6545 = p->p1_S*(-t6541)/p->p1_R - t6541;
-        const double t8430 = -(p->out_J - t6545)/q->q_39;
-        part[0] = t8430;
-        const double t8075 = -(-1.0/q->q_28/p->fd_r);
-        const double t8078 = -(t8075 - t6545)/q->q_39;
-        part[1] = t8078;
-        const double t8444 = -(-(-p->veh_M/q->q_28/p->fd_r) - t6545)/q->q_39;
-        part[2] = t8444;
-        const double t6511 = (t434 ? 1.0 : t6510);
-        const double t6519 = t6511 - t6518;
-        const double t6524 = (p->p1_S*(-t6519)/p->p1_R - t6519)/q->q_39;
-        part[3] = t6524;
-        const double t6426 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t8089 = (t434 ? 0.0 : d->c1r_dir*(t6509 + (d->rel_14 ? 1.0 : 0.0)*t6426));
-        const double t8090 = t8089 - t6518;
-        const double t8096 = (p->p1_S*(-t8090)/p->p1_R - t8090)/q->q_39;
-        part[4] = t8096;
-        const double t8110 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
-        const double t8111 = t8110 - t6518;
-        const double t8117 = (p->p1_S*(-t8111)/p->p1_R - t8111)/q->q_39;
-        part[5] = t8117;
-        const double t8455 = t6540 + (p->ring1_J - t6518);
-        part[6] = (p->p1_S*(-t8455)/p->p1_R - t8455)/q->q_39;
-        const double t6554 = (t586 ? 1.0 : t6517);
-        const double t6555 = t6540 - t6554;
-        const double t6560 = (p->p1_S*(-t6555)/p->p1_R - t6555)/q->q_39;
-        part[7] = t6560;
-        const double t6434 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t8129 = (t586 ? 0.0 : d->c34_dir*(t6516 + (d->rel_16 ? 1.0 : 0.0)*t6434));
-        const double t8130 = t6540 - t8129;
-        const double t8136 = (p->p1_S*(-t8130)/p->p1_R - t8130)/q->q_39;
-        part[8] = t8136;
-        const double t8150 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
-        const double t8151 = t6540 - t8150;
-        const double t8157 = (p->p1_S*(-t8151)/p->p1_R - t8151)/q->q_39;
-        part[9] = t8157;
+        const double t_ef7944 = -p->out_J/q->q_39;
+        part[0] = t_ef7944;
+        const double t_930509 = -1.0/q->q_28/p->fd_r;
+        const double t_49ced9 = t_930509/q->q_39;
+        part[1] = t_49ced9;
+        const double t_5c354f = -p->veh_M/q->q_28/p->fd_r/q->q_39;
+        part[2] = t_5c354f;
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        const double t_1a0266 = (p->p1_S*(-t_be97be)/p->p1_R - t_be97be)/q->q_39;
+        part[3] = t_1a0266;
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_c3be84 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t_a766ec*q->q_37));
+        const double t_80656f = (t_4a7a45 ? 0.0 : d->c1r_dir*((d->rel_14 ? 1.0 : 0.0)*t_c3be84));
+        const double t_2d6104 = (p->p1_S*(-t_80656f)/p->p1_R - t_80656f)/q->q_39;
+        part[4] = t_2d6104;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_6a0087 = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(t_a766ec*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
+        const double t_48b50e = (p->p1_S*(-t_6a0087)/p->p1_R - t_6a0087)/q->q_39;
+        part[5] = t_48b50e;
+        const double t_4688dc = p->p1_S*(-p->ring1_J)/p->p1_R - p->ring1_J;
+        part[6] = t_4688dc/q->q_39;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        const double t_4ef4d8 = (t_68697b + p->p1_S*t_68697b/p->p1_R)/q->q_39;
+        part[7] = t_4ef4d8;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        const double t_156032 = (t_a4f579 + p->p1_S*t_a4f579/p->p1_R)/q->q_39;
+        part[8] = t_156032;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_b61a7f = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
+        const double t_43272e = (t_b61a7f + p->p1_S*t_b61a7f/p->p1_R)/q->q_39;
+        part[9] = t_43272e;
         for (col = 0; col < 29; col++)
             sw[1334 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3097,50 +3071,32 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[25];
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t6509 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t6510 = d->c1r_dir*t6509;
-        const double t6511 = (t434 ? 1.0 : t6510);
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t6516 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t6517 = d->c34_dir*t6516;
-        const double t6518 = (t586 ? 0.0 : t6517);
-        const double t6519 = t6511 - t6518;
-        const double t6520 = -t6519;
-        part[0] = t6520;
-        const double t6426 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t8089 = (t434 ? 0.0 : d->c1r_dir*(t6509 + (d->rel_14 ? 1.0 : 0.0)*t6426));
-        const double t8090 = t8089 - t6518;
-        const double t8091 = -t8090;
-        part[1] = t8091;
-        const double t8110 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
-        const double t8111 = t8110 - t6518;
-        const double t8112 = -t8111;
-        part[2] = t8112;
-        const double t6540 = (t434 ? 0.0 : t6510);
-        const double t8455 = t6540 + (p->ring1_J - t6518);
-        const double t8456 = -t8455;
-        part[3] = t8456;
-        const double t6554 = (t586 ? 1.0 : t6517);
-        const double t6555 = t6540 - t6554;
-        const double t6556 = -t6555;
-        part[4] = t6556;
-        const double t6434 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t8129 = (t586 ? 0.0 : d->c34_dir*(t6516 + (d->rel_16 ? 1.0 : 0.0)*t6434));
-        const double t8130 = t6540 - t8129;
-        const double t8131 = -t8130;
-        part[5] = t8131;
-        const double t8150 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
-        const double t8151 = t6540 - t8150;
-        const double t8152 = -t8151;
-        part[6] = t8152;
-        const double t6597 = -t6518;
-        const double t3407 = 1.0 + p->p2_S/p->p2_R;
-        part[7] = -(t6540 + (t6597 - t3407));
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        const double t_a5a118 = -t_be97be;
+        part[0] = t_a5a118;
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_c3be84 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t_a766ec*q->q_37));
+        const double t_80656f = (t_4a7a45 ? 0.0 : d->c1r_dir*((d->rel_14 ? 1.0 : 0.0)*t_c3be84));
+        const double t_422060 = -t_80656f;
+        part[1] = t_422060;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_6a0087 = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(t_a766ec*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
+        const double t_63ff40 = -t_6a0087;
+        part[2] = t_63ff40;
+        part[3] = -p->ring1_J;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        part[4] = t_68697b;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        part[5] = t_a4f579;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_b61a7f = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
+        part[6] = t_b61a7f;
+        const double t_13d376 = 1.0 + p->p2_S/p->p2_R;
+        part[7] = t_13d376;
         for (col = 0; col < 29; col++)
             sw[1392 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3154,20 +3110,17 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[13];
-        const double t510 = ((double)(d->c123_locked > 0.5));
-        const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t6590 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t6591 = d->c123_dir*t6590;
-        const double t6592 = (t510 ? 0.0 : t6591);
-        part[0] = -(p->p1_S/p->p1_R - t6592);
-        const double t6618 = (t510 ? 1.0 : t6591);
-        part[1] = t6618;
-        const double t6461 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-        const double t8220 = (t510 ? 0.0 : d->c123_dir*(t6590 + (d->rel_18 ? 1.0 : 0.0)*t6461));
-        part[2] = t8220;
-        const double t8235 = (t510 ? 0.0 : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu)*q->q_41))))));
-        part[3] = t8235;
+        part[0] = -(p->p1_S/p->p1_R);
+        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+        const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+        part[1] = t_0c7a03;
+        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t_f7ff07 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t_b1693f*q->q_41));
+        const double t_b830ce = (t_e4b1b8 ? 0.0 : d->c123_dir*((d->rel_18 ? 1.0 : 0.0)*t_f7ff07));
+        part[2] = t_b830ce;
+        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t_62ae80 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu)*q->q_41))))));
+        part[3] = t_62ae80;
         for (col = 0; col < 29; col++)
             sw[1421 + col] = 0
                 + part[0] * sw[1392 + col]
@@ -3177,38 +3130,32 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[20];
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t6516 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t6517 = d->c34_dir*t6516;
-        const double t6554 = (t586 ? 1.0 : t6517);
-        const double t510 = ((double)(d->c123_locked > 0.5));
-        const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t6590 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t6591 = d->c123_dir*t6590;
-        const double t6592 = (t510 ? 0.0 : t6591);
-        const double t6645 = -(t6554 + t6592);
-        part[0] = t6645;
-        const double t6434 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t8129 = (t586 ? 0.0 : d->c34_dir*(t6516 + (d->rel_16 ? 1.0 : 0.0)*t6434));
-        const double t8188 = -(t6592 + t8129);
-        part[1] = t8188;
-        const double t8150 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
-        const double t8214 = -(t6592 + t8150);
-        part[2] = t8214;
-        const double t6518 = (t586 ? 0.0 : t6517);
-        const double t6618 = (t510 ? 1.0 : t6591);
-        const double t6620 = -(t6518 + t6618);
-        part[3] = t6620;
-        const double t6461 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-        const double t8220 = (t510 ? 0.0 : d->c123_dir*(t6590 + (d->rel_18 ? 1.0 : 0.0)*t6461));
-        const double t8226 = -(t6518 + t8220);
-        part[4] = t8226;
-        const double t8235 = (t510 ? 0.0 : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu)*q->q_41))))));
-        const double t8240 = -(t6518 + t8235);
-        part[5] = t8240;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        const double t_6a6955 = -t_68697b;
+        part[0] = t_6a6955;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        const double t_ad9dea = -t_a4f579;
+        part[1] = t_ad9dea;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_b61a7f = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
+        const double t_95b6fb = -t_b61a7f;
+        part[2] = t_95b6fb;
+        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+        const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+        const double t_60b1b6 = -t_0c7a03;
+        part[3] = t_60b1b6;
+        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t_f7ff07 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t_b1693f*q->q_41));
+        const double t_b830ce = (t_e4b1b8 ? 0.0 : d->c123_dir*((d->rel_18 ? 1.0 : 0.0)*t_f7ff07));
+        const double t_601ba3 = -t_b830ce;
+        part[4] = t_601ba3;
+        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t_62ae80 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu)*q->q_41))))));
+        const double t_e84d4c = -t_62ae80;
+        part[5] = t_e84d4c;
         for (col = 0; col < 29; col++)
             sw[1450 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3227,9 +3174,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t5166 = 1.0/p->turbine_J;
-        part[0] = t5166;
-        part[1] = -1.0/p->turbine_J;
+        const double t_5bc56a = 1.0/p->turbine_J;
+        part[0] = t_5bc56a;
+        const double t_527953 = -1.0/p->turbine_J;
+        part[1] = t_527953;
         for (col = 0; col < 29; col++)
             sw[1740 + col] = 0
                 + part[0] * sw[1450 + col]
@@ -3244,18 +3192,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t661 = ((double)(d->c24_locked > 0.5));
-        const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t6531 = t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-        const double t6532 = d->c24_dir*t6531;
-        const double t6568 = (t661 ? 1.0 : t6532);
-        part[0] = t6568;
-        const double t6411 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
-        const double t8054 = (t661 ? 0.0 : d->c24_dir*(t6531 + (d->rel_12 ? 1.0 : 0.0)*t6411));
-        part[1] = t8054;
-        const double t8067 = (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36))))));
-        part[2] = t8067;
+        const double t_678b62 = ((double)(d->c24_locked > 0.5));
+        const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+        part[0] = t_668325;
+        const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+        const double t_c31e9e = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t_0e1762*q->q_36));
+        const double t_456653 = (t_678b62 ? 0.0 : d->c24_dir*((d->rel_12 ? 1.0 : 0.0)*t_c31e9e));
+        part[1] = t_456653;
+        const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+        const double t_3ba497 = (t_678b62 ? 0.0 : d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(-(t_0e1762*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36))))));
+        part[2] = t_3ba497;
         for (col = 0; col < 29; col++)
             sw[2059 + col] = 0
                 + part[0] * sw[1189 + col]
@@ -3264,18 +3210,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t6516 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t6517 = d->c34_dir*t6516;
-        const double t6554 = (t586 ? 1.0 : t6517);
-        part[0] = t6554;
-        const double t6434 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t8129 = (t586 ? 0.0 : d->c34_dir*(t6516 + (d->rel_16 ? 1.0 : 0.0)*t6434));
-        part[1] = t8129;
-        const double t8150 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
-        part[2] = t8150;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        part[0] = t_68697b;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        part[1] = t_a4f579;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_b61a7f = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
+        part[2] = t_b61a7f;
         for (col = 0; col < 29; col++)
             sw[2088 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3284,18 +3228,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t510 = ((double)(d->c123_locked > 0.5));
-        const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t6590 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t6591 = d->c123_dir*t6590;
-        const double t6618 = (t510 ? 1.0 : t6591);
-        part[0] = t6618;
-        const double t6461 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-        const double t8220 = (t510 ? 0.0 : d->c123_dir*(t6590 + (d->rel_18 ? 1.0 : 0.0)*t6461));
-        part[1] = t8220;
-        const double t8235 = (t510 ? 0.0 : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu)*q->q_41))))));
-        part[2] = t8235;
+        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+        const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+        part[0] = t_0c7a03;
+        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t_f7ff07 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t_b1693f*q->q_41));
+        const double t_b830ce = (t_e4b1b8 ? 0.0 : d->c123_dir*((d->rel_18 ? 1.0 : 0.0)*t_f7ff07));
+        part[1] = t_b830ce;
+        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t_62ae80 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu)*q->q_41))))));
+        part[2] = t_62ae80;
         for (col = 0; col < 29; col++)
             sw[2117 + col] = 0
                 + part[0] * sw[1131 + col]
@@ -3304,18 +3246,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t6509 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t6510 = d->c1r_dir*t6509;
-        const double t6511 = (t434 ? 1.0 : t6510);
-        part[0] = t6511;
-        const double t6426 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t8089 = (t434 ? 0.0 : d->c1r_dir*(t6509 + (d->rel_14 ? 1.0 : 0.0)*t6426));
-        part[1] = t8089;
-        const double t8110 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
-        part[2] = t8110;
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        part[0] = t_be97be;
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_c3be84 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t_a766ec*q->q_37));
+        const double t_80656f = (t_4a7a45 ? 0.0 : d->c1r_dir*((d->rel_14 ? 1.0 : 0.0)*t_c3be84));
+        part[1] = t_80656f;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_6a0087 = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(t_a766ec*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
+        part[2] = t_6a0087;
         for (col = 0; col < 29; col++)
             sw[2146 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3351,8 +3291,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t181 = w->eng_T_max - p->eng_T_idle;
-        part[0] = t181;
+        const double t_2b8926 = w->eng_T_max - p->eng_T_idle;
+        part[0] = t_2b8926;
         part[1] = w->eng_throttle;
         for (col = 0; col < 29; col++)
             sw[2900 + col] = 0
@@ -3368,8 +3308,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t134 = w->eng_T_e - w->eng_T_f;
-        part[0] = t134;
+        const double t_ed9359 = w->eng_T_e - w->eng_T_f;
+        part[0] = t_ed9359;
         part[1] = x->eng_w;
         part[2] = -x->eng_w;
         for (col = 0; col < 29; col++)
@@ -3401,20 +3341,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2777 = w->eng_flange_w*p->tc_a_c;
-        const double t2779 = w->eng_flange_w*p->tc_b_c;
-        const double t2782 = w->tc_turbine_w*p->tc_c_c;
-        const double t2784 = w->eng_flange_w*t2777 + w->tc_turbine_w*t2779 + w->tc_turbine_w*t2782;
-        const double t2775 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p);
-        part[0] = -(t2784 - t2775);
-        const double t4713 = w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t2777 + t2777));
-        const double t233 = 1.0 - w->tc_lam;
-        const double t2768 = w->eng_flange_w*p->tc_a_p;
-        part[1] = -(t4713 + t233*(w->tc_turbine_w*p->tc_b_p + (t2768 + t2768)));
-        const double t4721 = w->tc_lam*(t2779 + (t2782 + t2782));
-        const double t2770 = w->eng_flange_w*p->tc_b_p;
-        const double t2773 = w->tc_turbine_w*p->tc_c_p;
-        part[2] = -(t4721 + t233*(t2770 + (t2773 + t2773)));
+        const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
+        const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
+        const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
+        const double t_941187 = w->eng_flange_w*t_cf0bd8 + w->tc_turbine_w*t_ddfbc3 + w->tc_turbine_w*t_09a0b7;
+        const double t_d70739 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p);
+        part[0] = -(t_941187 - t_d70739);
+        const double t_d6ef0b = w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t_cf0bd8 + t_cf0bd8));
+        const double t_3c8796 = 1.0 - w->tc_lam;
+        const double t_8b7bce = w->eng_flange_w*p->tc_a_p;
+        part[1] = -(t_d6ef0b + t_3c8796*(w->tc_turbine_w*p->tc_b_p + (t_8b7bce + t_8b7bce)));
+        const double t_487cee = w->tc_lam*(t_ddfbc3 + (t_09a0b7 + t_09a0b7));
+        const double t_0e0d4a = w->eng_flange_w*p->tc_b_p;
+        const double t_72431e = w->tc_turbine_w*p->tc_c_p;
+        part[2] = -(t_487cee + t_3c8796*(t_0e0d4a + (t_72431e + t_72431e)));
         for (col = 0; col < 29; col++)
             sw[3016 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -3445,10 +3385,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t5187 = 1.0/p->eng_J;
-        part[0] = t5187;
+        const double t_4251f9 = 1.0/p->eng_J;
+        part[0] = t_4251f9;
         part[1] = -1.0/p->eng_J;
-        part[2] = t5187;
+        part[2] = t_4251f9;
         for (col = 0; col < 29; col++)
             sw[3103 + col] = 0
                 + part[0] * sw[2900 + col]
@@ -3457,32 +3397,32 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t4762 = (d->rel_14 ? 1.0 : 0.0);
-        part[0] = t4762*q->q_44;
+        const double t_a5e48d = (d->rel_14 ? 1.0 : 0.0);
+        part[0] = t_a5e48d*q->q_48;
         for (col = 0; col < 29; col++)
             sw[3219 + col] = 0
                 + part[0] * sw[812 + col];
     }
     {
         double part[2];
-        const double t4851 = (d->rel_18 ? 1.0 : 0.0);
-        part[0] = t4851*q->q_45;
+        const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
+        part[0] = t_ab134c*q->q_49;
         for (col = 0; col < 29; col++)
             sw[3248 + col] = 0
                 + part[0] * sw[348 + col];
     }
     {
         double part[2];
-        const double t4808 = (d->rel_16 ? 1.0 : 0.0);
-        part[0] = t4808*q->q_46;
+        const double t_108a9d = (d->rel_16 ? 1.0 : 0.0);
+        part[0] = t_108a9d*q->q_50;
         for (col = 0; col < 29; col++)
             sw[3277 + col] = 0
                 + part[0] * sw[870 + col];
     }
     {
         double part[2];
-        const double t4724 = (d->rel_12 ? 1.0 : 0.0);
-        part[0] = t4724*q->q_47;
+        const double t_91ae6d = (d->rel_12 ? 1.0 : 0.0);
+        part[0] = t_91ae6d*q->q_51;
         for (col = 0; col < 29; col++)
             sw[3306 + col] = 0
                 + part[0] * sw[638 + col];
@@ -3546,20 +3486,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2821 = w->line_pump_out_p - w->a1r_p;
-        const double t6801 = 3.14159265358979*x->a1r_prv_L*q->q_50;
-        const double t6804 = x->a1r_prv_L*q->q_50*q->q_51;
-        const double t6805 = q->a1r_prv_d - t6804;
-        const double t6814 = sqrt(sqrt(t2821*t2821 + q->q_53));
-        part[0] = (d->rel_21 ? t2821*(q->q_52*(p->a1r_prv_Cd*(t6801*(-(q->q_50*q->q_51)) + t6805*(3.14159265358979*q->q_50))))/t6814 : 0.0);
-        const double t6809 = p->a1r_prv_Cd*(t6801*t6805)*q->q_52;
-        const double t6810 = t2821*t6809;
-        const double t6813 = sqrt(t2821*t2821 + q->q_53);
-        part[1] = (d->rel_21 ? t6809/t6814 - t6810*((t2821 + t2821)/(2.0*t6813)/(2.0*t6814))/(t6814*t6814) : 0.0);
-        const double t8483 = 2.0*t6813;
-        const double t8484 = 2.0*t6814;
-        const double t8485 = (t6814*t6814);
-        part[2] = (d->rel_21 ? -t6809/t6814 - t6810*((-t2821 - t2821)/t8483/t8484)/t8485 : 0.0);
+        const double t_6849a3 = w->line_pump_out_p - w->a1r_p;
+        const double t_ddec72 = 3.14159265358979*x->a1r_prv_L*q->q_54;
+        const double t_b67957 = x->a1r_prv_L*q->q_54*q->q_55;
+        const double t_8281c4 = q->a1r_prv_d - t_b67957;
+        const double t_529f57 = sqrt(sqrt(t_6849a3*t_6849a3 + q->q_57));
+        part[0] = (d->rel_21 ? t_6849a3*(q->q_56*(p->a1r_prv_Cd*(t_ddec72*(-(q->q_54*q->q_55)) + t_8281c4*(3.14159265358979*q->q_54))))/t_529f57 : 0.0);
+        const double t_eccc1f = p->a1r_prv_Cd*(t_ddec72*t_8281c4)*q->q_56;
+        const double t_e70e53 = t_6849a3*t_eccc1f;
+        const double t_1cd3e1 = sqrt(t_6849a3*t_6849a3 + q->q_57);
+        part[1] = (d->rel_21 ? t_eccc1f/t_529f57 - t_e70e53*((t_6849a3 + t_6849a3)/(2.0*t_1cd3e1)/(2.0*t_529f57))/(t_529f57*t_529f57) : 0.0);
+        const double t_3da168 = 2.0*t_1cd3e1;
+        const double t_4818a3 = 2.0*t_529f57;
+        const double t_a1ed9d = (t_529f57*t_529f57);
+        part[2] = (d->rel_21 ? -t_eccc1f/t_529f57 - t_e70e53*((-t_6849a3 - t_6849a3)/t_3da168/t_4818a3)/t_a1ed9d : 0.0);
         for (col = 0; col < 29; col++)
             sw[3683 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3568,8 +3508,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t2867 = w->a123_w_drum*p->a123_head_rho;
-        part[0] = p->a123_head_A*(t2867 + t2867)/12.566370614359172;
+        const double t_d868cd = w->a123_w_drum*p->a123_head_rho;
+        part[0] = p->a123_head_A*(t_d868cd + t_d868cd)/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3712 + col] = 0
                 + part[0] * sw[2639 + col];
@@ -3592,20 +3532,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2850 = w->line_pump_out_p - w->a123_p;
-        const double t6818 = 3.14159265358979*x->a123_prv_L*q->q_54;
-        const double t6821 = x->a123_prv_L*q->q_54*q->q_55;
-        const double t6822 = q->a123_prv_d - t6821;
-        const double t6831 = sqrt(sqrt(t2850*t2850 + q->q_57));
-        part[0] = (d->rel_22 ? t2850*(q->q_56*(p->a123_prv_Cd*(t6818*(-(q->q_54*q->q_55)) + t6822*(3.14159265358979*q->q_54))))/t6831 : 0.0);
-        const double t6826 = p->a123_prv_Cd*(t6818*t6822)*q->q_56;
-        const double t6827 = t2850*t6826;
-        const double t6830 = sqrt(t2850*t2850 + q->q_57);
-        part[1] = (d->rel_22 ? t6826/t6831 - t6827*((t2850 + t2850)/(2.0*t6830)/(2.0*t6831))/(t6831*t6831) : 0.0);
-        const double t8512 = 2.0*t6830;
-        const double t8513 = 2.0*t6831;
-        const double t8514 = (t6831*t6831);
-        part[2] = (d->rel_22 ? -t6826/t6831 - t6827*((-t2850 - t2850)/t8512/t8513)/t8514 : 0.0);
+        const double t_a60720 = w->line_pump_out_p - w->a123_p;
+        const double t_494007 = 3.14159265358979*x->a123_prv_L*q->q_58;
+        const double t_83ef13 = x->a123_prv_L*q->q_58*q->q_59;
+        const double t_1c4848 = q->a123_prv_d - t_83ef13;
+        const double t_8d7661 = sqrt(sqrt(t_a60720*t_a60720 + q->q_61));
+        part[0] = (d->rel_22 ? t_a60720*(q->q_60*(p->a123_prv_Cd*(t_494007*(-(q->q_58*q->q_59)) + t_1c4848*(3.14159265358979*q->q_58))))/t_8d7661 : 0.0);
+        const double t_17c747 = p->a123_prv_Cd*(t_494007*t_1c4848)*q->q_60;
+        const double t_eab59e = t_a60720*t_17c747;
+        const double t_52ed88 = sqrt(t_a60720*t_a60720 + q->q_61);
+        part[1] = (d->rel_22 ? t_17c747/t_8d7661 - t_eab59e*((t_a60720 + t_a60720)/(2.0*t_52ed88)/(2.0*t_8d7661))/(t_8d7661*t_8d7661) : 0.0);
+        const double t_c9e7aa = 2.0*t_52ed88;
+        const double t_5549d9 = 2.0*t_8d7661;
+        const double t_95c2e3 = (t_8d7661*t_8d7661);
+        part[2] = (d->rel_22 ? -t_17c747/t_8d7661 - t_eab59e*((-t_a60720 - t_a60720)/t_c9e7aa/t_5549d9)/t_95c2e3 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3799 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3614,8 +3554,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t2896 = w->a34_w_drum*p->a34_head_rho;
-        part[0] = p->a34_head_A*(t2896 + t2896)/12.566370614359172;
+        const double t_57e526 = w->a34_w_drum*p->a34_head_rho;
+        part[0] = p->a34_head_A*(t_57e526 + t_57e526)/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3828 + col] = 0
                 + part[0] * sw[2668 + col];
@@ -3638,20 +3578,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2879 = w->line_pump_out_p - w->a34_p;
-        const double t6835 = 3.14159265358979*x->a34_prv_L*q->q_58;
-        const double t6838 = x->a34_prv_L*q->q_58*q->q_59;
-        const double t6839 = q->a34_prv_d - t6838;
-        const double t6848 = sqrt(sqrt(t2879*t2879 + q->q_61));
-        part[0] = (d->rel_23 ? t2879*(q->q_60*(p->a34_prv_Cd*(t6835*(-(q->q_58*q->q_59)) + t6839*(3.14159265358979*q->q_58))))/t6848 : 0.0);
-        const double t6843 = p->a34_prv_Cd*(t6835*t6839)*q->q_60;
-        const double t6844 = t2879*t6843;
-        const double t6847 = sqrt(t2879*t2879 + q->q_61);
-        part[1] = (d->rel_23 ? t6843/t6848 - t6844*((t2879 + t2879)/(2.0*t6847)/(2.0*t6848))/(t6848*t6848) : 0.0);
-        const double t8541 = 2.0*t6847;
-        const double t8542 = 2.0*t6848;
-        const double t8543 = (t6848*t6848);
-        part[2] = (d->rel_23 ? -t6843/t6848 - t6844*((-t2879 - t2879)/t8541/t8542)/t8543 : 0.0);
+        const double t_a6dcb0 = w->line_pump_out_p - w->a34_p;
+        const double t_f9b7ed = 3.14159265358979*x->a34_prv_L*q->q_62;
+        const double t_64de81 = x->a34_prv_L*q->q_62*q->q_63;
+        const double t_feff61 = q->a34_prv_d - t_64de81;
+        const double t_e2b649 = sqrt(sqrt(t_a6dcb0*t_a6dcb0 + q->q_65));
+        part[0] = (d->rel_23 ? t_a6dcb0*(q->q_64*(p->a34_prv_Cd*(t_f9b7ed*(-(q->q_62*q->q_63)) + t_feff61*(3.14159265358979*q->q_62))))/t_e2b649 : 0.0);
+        const double t_9a2a02 = p->a34_prv_Cd*(t_f9b7ed*t_feff61)*q->q_64;
+        const double t_1d184e = t_a6dcb0*t_9a2a02;
+        const double t_b577cc = sqrt(t_a6dcb0*t_a6dcb0 + q->q_65);
+        part[1] = (d->rel_23 ? t_9a2a02/t_e2b649 - t_1d184e*((t_a6dcb0 + t_a6dcb0)/(2.0*t_b577cc)/(2.0*t_e2b649))/(t_e2b649*t_e2b649) : 0.0);
+        const double t_501532 = 2.0*t_b577cc;
+        const double t_3f2b92 = 2.0*t_e2b649;
+        const double t_84b1f8 = (t_e2b649*t_e2b649);
+        part[2] = (d->rel_23 ? -t_9a2a02/t_e2b649 - t_1d184e*((-t_a6dcb0 - t_a6dcb0)/t_501532/t_3f2b92)/t_84b1f8 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3915 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3674,20 +3614,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2908 = w->line_pump_out_p - w->a24_p;
-        const double t6852 = 3.14159265358979*x->a24_prv_L*q->q_62;
-        const double t6855 = x->a24_prv_L*q->q_62*q->q_63;
-        const double t6856 = q->a24_prv_d - t6855;
-        const double t6865 = sqrt(sqrt(t2908*t2908 + q->q_65));
-        part[0] = (d->rel_24 ? t2908*(q->q_64*(p->a24_prv_Cd*(t6852*(-(q->q_62*q->q_63)) + t6856*(3.14159265358979*q->q_62))))/t6865 : 0.0);
-        const double t6860 = p->a24_prv_Cd*(t6852*t6856)*q->q_64;
-        const double t6861 = t2908*t6860;
-        const double t6864 = sqrt(t2908*t2908 + q->q_65);
-        part[1] = (d->rel_24 ? t6860/t6865 - t6861*((t2908 + t2908)/(2.0*t6864)/(2.0*t6865))/(t6865*t6865) : 0.0);
-        const double t8570 = 2.0*t6864;
-        const double t8571 = 2.0*t6865;
-        const double t8572 = (t6865*t6865);
-        part[2] = (d->rel_24 ? -t6860/t6865 - t6861*((-t2908 - t2908)/t8570/t8571)/t8572 : 0.0);
+        const double t_39bcd8 = w->line_pump_out_p - w->a24_p;
+        const double t_ba54fd = 3.14159265358979*x->a24_prv_L*q->q_66;
+        const double t_8ed018 = x->a24_prv_L*q->q_66*q->q_67;
+        const double t_2abca0 = q->a24_prv_d - t_8ed018;
+        const double t_dedad5 = sqrt(sqrt(t_39bcd8*t_39bcd8 + q->q_69));
+        part[0] = (d->rel_24 ? t_39bcd8*(q->q_68*(p->a24_prv_Cd*(t_ba54fd*(-(q->q_66*q->q_67)) + t_2abca0*(3.14159265358979*q->q_66))))/t_dedad5 : 0.0);
+        const double t_1f08ae = p->a24_prv_Cd*(t_ba54fd*t_2abca0)*q->q_68;
+        const double t_c3ad8b = t_39bcd8*t_1f08ae;
+        const double t_c74ada = sqrt(t_39bcd8*t_39bcd8 + q->q_69);
+        part[1] = (d->rel_24 ? t_1f08ae/t_dedad5 - t_c3ad8b*((t_39bcd8 + t_39bcd8)/(2.0*t_c74ada)/(2.0*t_dedad5))/(t_dedad5*t_dedad5) : 0.0);
+        const double t_323716 = 2.0*t_c74ada;
+        const double t_04caaf = 2.0*t_dedad5;
+        const double t_d31199 = (t_dedad5*t_dedad5);
+        part[2] = (d->rel_24 ? -t_1f08ae/t_dedad5 - t_c3ad8b*((-t_39bcd8 - t_39bcd8)/t_323716/t_04caaf)/t_d31199 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4031 + col] = 0
                 + part[0] * sx[580 + col]
@@ -3720,17 +3660,17 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t798 = x->line_pipe_p + p->line_pipe_pa;
-        const double t6870 = p->line_pipe_R*pow(p->line_pipe_pa/t798, q->q_66);
-        const double t6877 = p->line_pipe_beta0*(1.0 + t6870)/(1.0 + p->line_pipe_beta0*t6870/(p->line_pipe_gamma*t798))/p->line_pipe_V;
-        part[0] = t6877;
-        const double t6869 = pow(p->line_pipe_pa/t798, q->q_66);
-        const double t8595 = p->line_pipe_beta0*(p->line_pipe_R*(-(1.0/t798*(q->q_66*t6869))));
-        const double t6873 = p->line_pipe_beta0*t6870;
-        const double t806 = p->line_pipe_gamma*t798;
-        const double t6875 = 1.0 + t6873/t806;
-        const double t6872 = p->line_pipe_beta0*(1.0 + t6870);
-        part[1] = w->line_pipe_a_q*((t8595/t6875 - t6872*(t8595/t806 - p->line_pipe_gamma*t6873/(t806*t806))/(t6875*t6875))/p->line_pipe_V);
+        const double t_9713a2 = x->line_pipe_p + p->line_pipe_pa;
+        const double t_3b493a = p->line_pipe_R*pow(p->line_pipe_pa/t_9713a2, q->q_70);
+        const double t_b9a9a6 = p->line_pipe_beta0*(1.0 + t_3b493a)/(1.0 + p->line_pipe_beta0*t_3b493a/(p->line_pipe_gamma*t_9713a2))/p->line_pipe_V;
+        part[0] = t_b9a9a6;
+        const double t_3f5200 = pow(p->line_pipe_pa/t_9713a2, q->q_70);
+        const double t_64f564 = p->line_pipe_beta0*(p->line_pipe_R*(-(1.0/t_9713a2*(q->q_70*t_3f5200))));
+        const double t_02ce1f = p->line_pipe_beta0*t_3b493a;
+        const double t_5f9496 = p->line_pipe_gamma*t_9713a2;
+        const double t_16631c = 1.0 + t_02ce1f/t_5f9496;
+        const double t_2472da = p->line_pipe_beta0*(1.0 + t_3b493a);
+        part[1] = w->line_pipe_a_q*((t_64f564/t_16631c - t_2472da*(t_64f564/t_5f9496 - p->line_pipe_gamma*t_02ce1f/(t_5f9496*t_5f9496))/(t_16631c*t_16631c))/p->line_pipe_V);
         for (col = 0; col < 29; col++)
             sw[4118 + col] = 0
                 + part[0] * sw[4089 + col]
@@ -3744,7 +3684,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        part[0] = p->a1r_prv_Kf*q->q_67;
+        part[0] = p->a1r_prv_Kf*q->q_71;
         for (col = 0; col < 29; col++)
             sw[4176 + col] = 0
                 + part[0] * sw[4147 + col];
@@ -3758,14 +3698,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t897 = x->a1r_prv_v/p->a1r_prv_v_stop;
-        const double t3130 = (d->rel_26 ? 1.0 + t897 : 0.0);
-        const double t3133 = (d->rel_28 ? 1.0 - t897 : 0.0);
-        part[0] = (d->rel_25 ? t3130*q->q_68 : (d->rel_27 ? t3133*q->q_68 : 0.0));
-        const double t5372 = 1.0/p->a1r_prv_v_stop;
-        const double t6884 = (x->a1r_prv_L - p->a1r_prv_L_max)*q->q_68;
-        const double t6888 = (x->a1r_prv_L + p->a1r_prv_L_max)*q->q_68;
-        part[1] = (d->rel_25 ? (d->rel_26 ? t5372 : 0.0)*t6884 : (d->rel_27 ? (d->rel_28 ? -t5372 : 0.0)*t6888 : 0.0));
+        const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
+        const double t_ddf944 = (d->rel_26 ? 1.0 + t_e8f8c6 : 0.0);
+        const double t_3e5259 = (d->rel_28 ? 1.0 - t_e8f8c6 : 0.0);
+        part[0] = (d->rel_25 ? t_ddf944*q->q_72 : (d->rel_27 ? t_3e5259*q->q_72 : 0.0));
+        const double t_495767 = 1.0/p->a1r_prv_v_stop;
+        const double t_16bc29 = (x->a1r_prv_L - p->a1r_prv_L_max)*q->q_72;
+        const double t_8395f6 = (x->a1r_prv_L + p->a1r_prv_L_max)*q->q_72;
+        part[1] = (d->rel_25 ? (d->rel_26 ? t_495767 : 0.0)*t_16bc29 : (d->rel_27 ? (d->rel_28 ? -t_495767 : 0.0)*t_8395f6 : 0.0));
         for (col = 0; col < 29; col++)
             sw[4234 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3773,9 +3713,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t5381 = 1.0/p->a1r_prv_M;
-        part[0] = t5381;
-        part[1] = t5381;
+        const double t_5f14eb = 1.0/p->a1r_prv_M;
+        part[0] = t_5f14eb;
+        part[1] = t_5f14eb;
         part[2] = -p->a1r_prv_K/p->a1r_prv_M;
         part[3] = -p->a1r_prv_D/p->a1r_prv_M;
         part[4] = -p->a1r_prv_A/p->a1r_prv_M;
@@ -3789,16 +3729,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t6892 = -3.14159265358979*x->a1r_prv_L*q->q_50;
-        const double t8474 = q->q_50*q->q_51;
-        const double t6804 = x->a1r_prv_L*q->q_50*q->q_51;
-        const double t6893 = q->a1r_prv_d + t6804;
-        const double t6900 = sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_53));
-        part[0] = -(d->rel_29 ? w->a1r_p*(q->q_52*(p->a1r_prv_Cd*(t6892*t8474 + t6893*(-3.14159265358979*q->q_50))))/t6900 : 0.0);
-        const double t6896 = q->q_52*(p->a1r_prv_Cd*(t6892*t6893));
-        const double t6897 = w->a1r_p*t6896;
-        const double t6899 = sqrt(w->a1r_p*w->a1r_p + q->q_53);
-        part[1] = -(d->rel_29 ? t6896/t6900 - t6897*((w->a1r_p + w->a1r_p)/(2.0*t6899)/(2.0*t6900))/(t6900*t6900) : 0.0);
+        const double t_4ef379 = -3.14159265358979*x->a1r_prv_L*q->q_54;
+        const double t_854d8a = q->q_54*q->q_55;
+        const double t_b67957 = x->a1r_prv_L*q->q_54*q->q_55;
+        const double t_d6170d = q->a1r_prv_d + t_b67957;
+        const double t_672192 = sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_57));
+        part[0] = -(d->rel_29 ? w->a1r_p*(q->q_56*(p->a1r_prv_Cd*(t_4ef379*t_854d8a + t_d6170d*(-3.14159265358979*q->q_54))))/t_672192 : 0.0);
+        const double t_2e9469 = q->q_56*(p->a1r_prv_Cd*(t_4ef379*t_d6170d));
+        const double t_037aaa = w->a1r_p*t_2e9469;
+        const double t_03d0a0 = sqrt(w->a1r_p*w->a1r_p + q->q_57);
+        part[1] = -(d->rel_29 ? t_2e9469/t_672192 - t_037aaa*((w->a1r_p + w->a1r_p)/(2.0*t_03d0a0)/(2.0*t_672192))/(t_672192*t_672192) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4292 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3829,16 +3769,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t1040 = tanh(x->a1r_piston_v/p->a1r_piston_v_eps);
-        const double t1032 = x->a1r_piston_v/p->a1r_piston_v_s;
-        const double t1035 = exp(-(t1032*t1032));
-        part[0] = t1040*(p->a1r_piston_k_m + t1035*(p->a1r_piston_k_s - p->a1r_piston_k_m));
-        const double t1022 = w->a1r_piston_Pf*p->a1r_piston_k_m;
-        const double t1030 = w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t1022 - p->a1r_piston_c_m;
-        const double t1037 = t1022 + p->a1r_piston_c_m + t1030*t1035;
-        const double t5420 = 1.0/p->a1r_piston_v_eps;
-        const double t5423 = 1.0/p->a1r_piston_v_s;
-        part[1] = t1037*((1.0 - (t1040*t1040))*t5420) + t1040*(t1030*(t1035*(-(t5423*(2.0*t1032)))));
+        const double t_5543b1 = tanh(x->a1r_piston_v/p->a1r_piston_v_eps);
+        const double t_e18bd2 = x->a1r_piston_v/p->a1r_piston_v_s;
+        const double t_8743e6 = exp(-(t_e18bd2*t_e18bd2));
+        part[0] = t_5543b1*(p->a1r_piston_k_m + t_8743e6*(p->a1r_piston_k_s - p->a1r_piston_k_m));
+        const double t_390a5a = w->a1r_piston_Pf*p->a1r_piston_k_m;
+        const double t_151365 = w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t_390a5a - p->a1r_piston_c_m;
+        const double t_7e4c32 = t_390a5a + p->a1r_piston_c_m + t_151365*t_8743e6;
+        const double t_c2d4b9 = 1.0/p->a1r_piston_v_eps;
+        const double t_08411a = 1.0/p->a1r_piston_v_s;
+        part[1] = t_7e4c32*((1.0 - (t_5543b1*t_5543b1))*t_c2d4b9) + t_5543b1*(t_151365*(t_8743e6*(-(t_08411a*(2.0*t_e18bd2)))));
         for (col = 0; col < 29; col++)
             sw[4408 + col] = 0
                 + part[0] * sw[4379 + col]
@@ -3846,11 +3786,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3143 = (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0);
-        part[0] = (d->rel_31 ? t3143*q->q_70 : 0.0);
-        const double t5434 = 1.0/p->a1r_piston_v_seat;
-        const double t6905 = x->a1r_piston_x*q->q_70;
-        part[1] = (d->rel_31 ? (d->rel_32 ? -t5434 : 0.0)*t6905 : 0.0);
+        const double t_d659fd = (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0);
+        part[0] = (d->rel_31 ? t_d659fd*q->q_74 : 0.0);
+        const double t_e158bc = 1.0/p->a1r_piston_v_seat;
+        const double t_a94826 = x->a1r_piston_x*q->q_74;
+        part[1] = (d->rel_31 ? (d->rel_32 ? -t_e158bc : 0.0)*t_a94826 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4437 + col] = 0
                 + part[0] * sx[203 + col]
@@ -3858,14 +3798,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[12];
-        const double t5440 = 1.0/p->a1r_piston_M;
-        part[0] = t5440;
+        const double t_30b350 = 1.0/p->a1r_piston_M;
+        part[0] = t_30b350;
         part[1] = p->a1r_piston_A/p->a1r_piston_M;
         part[2] = -p->a1r_piston_K/p->a1r_piston_M;
         part[3] = -p->a1r_piston_D/p->a1r_piston_M;
         part[4] = -1.0/p->a1r_piston_M;
-        const double t5446 = -1.0/p->a1r_piston_M;
-        part[5] = t5446;
+        const double t_cad429 = -1.0/p->a1r_piston_M;
+        part[5] = t_cad429;
         for (col = 0; col < 29; col++)
             sw[4466 + col] = 0
                 + part[0] * sw[4437 + col]
@@ -3877,19 +3817,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t1073 = x->a1r_piston_P + p->a1r_piston_pa;
-        const double t6910 = p->a1r_piston_R*pow(p->a1r_piston_pa/t1073, q->q_71);
-        const double t6917 = p->a1r_piston_beta0*(1.0 + t6910)/(1.0 + p->a1r_piston_beta0*t6910/(p->a1r_piston_gamma*t1073))/p->a1r_piston_V;
-        part[0] = -t6917;
-        part[1] = -p->a1r_piston_A*t6917;
-        const double t2845 = -w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A;
-        const double t6909 = pow(p->a1r_piston_pa/t1073, q->q_71);
-        const double t8647 = p->a1r_piston_beta0*(p->a1r_piston_R*(-(1.0/t1073*(q->q_71*t6909))));
-        const double t6913 = p->a1r_piston_beta0*t6910;
-        const double t1081 = p->a1r_piston_gamma*t1073;
-        const double t6915 = 1.0 + t6913/t1081;
-        const double t6912 = p->a1r_piston_beta0*(1.0 + t6910);
-        part[2] = t2845*((t8647/t6915 - t6912*(t8647/t1081 - p->a1r_piston_gamma*t6913/(t1081*t1081))/(t6915*t6915))/p->a1r_piston_V);
+        const double t_c2dd11 = x->a1r_piston_P + p->a1r_piston_pa;
+        const double t_d0a961 = p->a1r_piston_R*pow(p->a1r_piston_pa/t_c2dd11, q->q_75);
+        const double t_8cfecf = p->a1r_piston_beta0*(1.0 + t_d0a961)/(1.0 + p->a1r_piston_beta0*t_d0a961/(p->a1r_piston_gamma*t_c2dd11))/p->a1r_piston_V;
+        part[0] = -t_8cfecf;
+        part[1] = -p->a1r_piston_A*t_8cfecf;
+        const double t_19dc13 = -w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A;
+        const double t_f7c420 = pow(p->a1r_piston_pa/t_c2dd11, q->q_75);
+        const double t_bfa532 = p->a1r_piston_beta0*(p->a1r_piston_R*(-(1.0/t_c2dd11*(q->q_75*t_f7c420))));
+        const double t_da3541 = p->a1r_piston_beta0*t_d0a961;
+        const double t_087ca1 = p->a1r_piston_gamma*t_c2dd11;
+        const double t_850f41 = 1.0 + t_da3541/t_087ca1;
+        const double t_cd55d0 = p->a1r_piston_beta0*(1.0 + t_d0a961);
+        part[2] = t_19dc13*((t_bfa532/t_850f41 - t_cd55d0*(t_bfa532/t_087ca1 - p->a1r_piston_gamma*t_da3541/(t_087ca1*t_087ca1))/(t_850f41*t_850f41))/p->a1r_piston_V);
         for (col = 0; col < 29; col++)
             sw[4495 + col] = 0
                 + part[0] * sw[4321 + col]
@@ -3904,7 +3844,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        part[0] = p->a123_prv_Kf*q->q_73;
+        part[0] = p->a123_prv_Kf*q->q_77;
         for (col = 0; col < 29; col++)
             sw[4582 + col] = 0
                 + part[0] * sw[4553 + col];
@@ -3918,14 +3858,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t1270 = x->a123_prv_v/p->a123_prv_v_stop;
-        const double t3147 = (d->rel_34 ? 1.0 + t1270 : 0.0);
-        const double t3150 = (d->rel_36 ? 1.0 - t1270 : 0.0);
-        part[0] = (d->rel_33 ? t3147*q->q_74 : (d->rel_35 ? t3150*q->q_74 : 0.0));
-        const double t5480 = 1.0/p->a123_prv_v_stop;
-        const double t6926 = (x->a123_prv_L - p->a123_prv_L_max)*q->q_74;
-        const double t6930 = (x->a123_prv_L + p->a123_prv_L_max)*q->q_74;
-        part[1] = (d->rel_33 ? (d->rel_34 ? t5480 : 0.0)*t6926 : (d->rel_35 ? (d->rel_36 ? -t5480 : 0.0)*t6930 : 0.0));
+        const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
+        const double t_508939 = (d->rel_34 ? 1.0 + t_454850 : 0.0);
+        const double t_0535e6 = (d->rel_36 ? 1.0 - t_454850 : 0.0);
+        part[0] = (d->rel_33 ? t_508939*q->q_78 : (d->rel_35 ? t_0535e6*q->q_78 : 0.0));
+        const double t_d1f5d5 = 1.0/p->a123_prv_v_stop;
+        const double t_af8433 = (x->a123_prv_L - p->a123_prv_L_max)*q->q_78;
+        const double t_e16560 = (x->a123_prv_L + p->a123_prv_L_max)*q->q_78;
+        part[1] = (d->rel_33 ? (d->rel_34 ? t_d1f5d5 : 0.0)*t_af8433 : (d->rel_35 ? (d->rel_36 ? -t_d1f5d5 : 0.0)*t_e16560 : 0.0));
         for (col = 0; col < 29; col++)
             sw[4640 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3933,9 +3873,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t5489 = 1.0/p->a123_prv_M;
-        part[0] = t5489;
-        part[1] = t5489;
+        const double t_e7084e = 1.0/p->a123_prv_M;
+        part[0] = t_e7084e;
+        part[1] = t_e7084e;
         part[2] = -p->a123_prv_K/p->a123_prv_M;
         part[3] = -p->a123_prv_D/p->a123_prv_M;
         part[4] = -p->a123_prv_A/p->a123_prv_M;
@@ -3949,16 +3889,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t6934 = -3.14159265358979*x->a123_prv_L*q->q_54;
-        const double t8503 = q->q_54*q->q_55;
-        const double t6821 = x->a123_prv_L*q->q_54*q->q_55;
-        const double t6935 = q->a123_prv_d + t6821;
-        const double t6942 = sqrt(sqrt(w->a123_p*w->a123_p + q->q_57));
-        part[0] = -(d->rel_37 ? w->a123_p*(q->q_56*(p->a123_prv_Cd*(t6934*t8503 + t6935*(-3.14159265358979*q->q_54))))/t6942 : 0.0);
-        const double t6938 = q->q_56*(p->a123_prv_Cd*(t6934*t6935));
-        const double t6939 = w->a123_p*t6938;
-        const double t6941 = sqrt(w->a123_p*w->a123_p + q->q_57);
-        part[1] = -(d->rel_37 ? t6938/t6942 - t6939*((w->a123_p + w->a123_p)/(2.0*t6941)/(2.0*t6942))/(t6942*t6942) : 0.0);
+        const double t_9fce06 = -3.14159265358979*x->a123_prv_L*q->q_58;
+        const double t_289797 = q->q_58*q->q_59;
+        const double t_83ef13 = x->a123_prv_L*q->q_58*q->q_59;
+        const double t_2f3899 = q->a123_prv_d + t_83ef13;
+        const double t_55dad4 = sqrt(sqrt(w->a123_p*w->a123_p + q->q_61));
+        part[0] = -(d->rel_37 ? w->a123_p*(q->q_60*(p->a123_prv_Cd*(t_9fce06*t_289797 + t_2f3899*(-3.14159265358979*q->q_58))))/t_55dad4 : 0.0);
+        const double t_a88d1a = q->q_60*(p->a123_prv_Cd*(t_9fce06*t_2f3899));
+        const double t_8d6688 = w->a123_p*t_a88d1a;
+        const double t_2d0f2d = sqrt(w->a123_p*w->a123_p + q->q_61);
+        part[1] = -(d->rel_37 ? t_a88d1a/t_55dad4 - t_8d6688*((w->a123_p + w->a123_p)/(2.0*t_2d0f2d)/(2.0*t_55dad4))/(t_55dad4*t_55dad4) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4698 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3989,16 +3929,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t1396 = tanh(x->a123_piston_v/p->a123_piston_v_eps);
-        const double t1388 = x->a123_piston_v/p->a123_piston_v_s;
-        const double t1391 = exp(-(t1388*t1388));
-        part[0] = t1396*(p->a123_piston_k_m + t1391*(p->a123_piston_k_s - p->a123_piston_k_m));
-        const double t1378 = w->a123_piston_Pf*p->a123_piston_k_m;
-        const double t1386 = w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t1378 - p->a123_piston_c_m;
-        const double t1393 = t1378 + p->a123_piston_c_m + t1386*t1391;
-        const double t5528 = 1.0/p->a123_piston_v_eps;
-        const double t5531 = 1.0/p->a123_piston_v_s;
-        part[1] = t1393*((1.0 - (t1396*t1396))*t5528) + t1396*(t1386*(t1391*(-(t5531*(2.0*t1388)))));
+        const double t_ce2891 = tanh(x->a123_piston_v/p->a123_piston_v_eps);
+        const double t_9d830d = x->a123_piston_v/p->a123_piston_v_s;
+        const double t_8415cc = exp(-(t_9d830d*t_9d830d));
+        part[0] = t_ce2891*(p->a123_piston_k_m + t_8415cc*(p->a123_piston_k_s - p->a123_piston_k_m));
+        const double t_174f7b = w->a123_piston_Pf*p->a123_piston_k_m;
+        const double t_e3711b = w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t_174f7b - p->a123_piston_c_m;
+        const double t_26e04d = t_174f7b + p->a123_piston_c_m + t_e3711b*t_8415cc;
+        const double t_488335 = 1.0/p->a123_piston_v_eps;
+        const double t_1b274b = 1.0/p->a123_piston_v_s;
+        part[1] = t_26e04d*((1.0 - (t_ce2891*t_ce2891))*t_488335) + t_ce2891*(t_e3711b*(t_8415cc*(-(t_1b274b*(2.0*t_9d830d)))));
         for (col = 0; col < 29; col++)
             sw[4814 + col] = 0
                 + part[0] * sw[4785 + col]
@@ -4006,11 +3946,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3160 = (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0);
-        part[0] = (d->rel_39 ? t3160*q->q_76 : 0.0);
-        const double t5542 = 1.0/p->a123_piston_v_seat;
-        const double t6947 = x->a123_piston_x*q->q_76;
-        part[1] = (d->rel_39 ? (d->rel_40 ? -t5542 : 0.0)*t6947 : 0.0);
+        const double t_b23572 = (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0);
+        part[0] = (d->rel_39 ? t_b23572*q->q_80 : 0.0);
+        const double t_b8c6c2 = 1.0/p->a123_piston_v_seat;
+        const double t_acbfa8 = x->a123_piston_x*q->q_80;
+        part[1] = (d->rel_39 ? (d->rel_40 ? -t_b8c6c2 : 0.0)*t_acbfa8 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4843 + col] = 0
                 + part[0] * sx[348 + col]
@@ -4018,14 +3958,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[12];
-        const double t5548 = 1.0/p->a123_piston_M;
-        part[0] = t5548;
+        const double t_d96e2b = 1.0/p->a123_piston_M;
+        part[0] = t_d96e2b;
         part[1] = p->a123_piston_A/p->a123_piston_M;
         part[2] = -p->a123_piston_K/p->a123_piston_M;
         part[3] = -p->a123_piston_D/p->a123_piston_M;
         part[4] = -1.0/p->a123_piston_M;
-        const double t5554 = -1.0/p->a123_piston_M;
-        part[5] = t5554;
+        const double t_c2f7b6 = -1.0/p->a123_piston_M;
+        part[5] = t_c2f7b6;
         for (col = 0; col < 29; col++)
             sw[4872 + col] = 0
                 + part[0] * sw[4843 + col]
@@ -4037,19 +3977,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t1429 = x->a123_piston_P + p->a123_piston_pa;
-        const double t6952 = p->a123_piston_R*pow(p->a123_piston_pa/t1429, q->q_77);
-        const double t6959 = p->a123_piston_beta0*(1.0 + t6952)/(1.0 + p->a123_piston_beta0*t6952/(p->a123_piston_gamma*t1429))/p->a123_piston_V;
-        part[0] = -t6959;
-        part[1] = -p->a123_piston_A*t6959;
-        const double t2874 = -w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A;
-        const double t6951 = pow(p->a123_piston_pa/t1429, q->q_77);
-        const double t8699 = p->a123_piston_beta0*(p->a123_piston_R*(-(1.0/t1429*(q->q_77*t6951))));
-        const double t6955 = p->a123_piston_beta0*t6952;
-        const double t1437 = p->a123_piston_gamma*t1429;
-        const double t6957 = 1.0 + t6955/t1437;
-        const double t6954 = p->a123_piston_beta0*(1.0 + t6952);
-        part[2] = t2874*((t8699/t6957 - t6954*(t8699/t1437 - p->a123_piston_gamma*t6955/(t1437*t1437))/(t6957*t6957))/p->a123_piston_V);
+        const double t_2c3b49 = x->a123_piston_P + p->a123_piston_pa;
+        const double t_63d785 = p->a123_piston_R*pow(p->a123_piston_pa/t_2c3b49, q->q_81);
+        const double t_a6039a = p->a123_piston_beta0*(1.0 + t_63d785)/(1.0 + p->a123_piston_beta0*t_63d785/(p->a123_piston_gamma*t_2c3b49))/p->a123_piston_V;
+        part[0] = -t_a6039a;
+        part[1] = -p->a123_piston_A*t_a6039a;
+        const double t_19a4da = -w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A;
+        const double t_f61e27 = pow(p->a123_piston_pa/t_2c3b49, q->q_81);
+        const double t_508b8f = p->a123_piston_beta0*(p->a123_piston_R*(-(1.0/t_2c3b49*(q->q_81*t_f61e27))));
+        const double t_94cd2c = p->a123_piston_beta0*t_63d785;
+        const double t_0dc195 = p->a123_piston_gamma*t_2c3b49;
+        const double t_7a6697 = 1.0 + t_94cd2c/t_0dc195;
+        const double t_4793c3 = p->a123_piston_beta0*(1.0 + t_63d785);
+        part[2] = t_19a4da*((t_508b8f/t_7a6697 - t_4793c3*(t_508b8f/t_0dc195 - p->a123_piston_gamma*t_94cd2c/(t_0dc195*t_0dc195))/(t_7a6697*t_7a6697))/p->a123_piston_V);
         for (col = 0; col < 29; col++)
             sw[4901 + col] = 0
                 + part[0] * sw[4727 + col]
@@ -4064,7 +4004,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        part[0] = p->a34_prv_Kf*q->q_79;
+        part[0] = p->a34_prv_Kf*q->q_83;
         for (col = 0; col < 29; col++)
             sw[4988 + col] = 0
                 + part[0] * sw[4959 + col];
@@ -4078,14 +4018,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t1616 = x->a34_prv_v/p->a34_prv_v_stop;
-        const double t3164 = (d->rel_42 ? 1.0 + t1616 : 0.0);
-        const double t3167 = (d->rel_44 ? 1.0 - t1616 : 0.0);
-        part[0] = (d->rel_41 ? t3164*q->q_80 : (d->rel_43 ? t3167*q->q_80 : 0.0));
-        const double t5588 = 1.0/p->a34_prv_v_stop;
-        const double t6968 = (x->a34_prv_L - p->a34_prv_L_max)*q->q_80;
-        const double t6972 = (x->a34_prv_L + p->a34_prv_L_max)*q->q_80;
-        part[1] = (d->rel_41 ? (d->rel_42 ? t5588 : 0.0)*t6968 : (d->rel_43 ? (d->rel_44 ? -t5588 : 0.0)*t6972 : 0.0));
+        const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
+        const double t_8cf9ad = (d->rel_42 ? 1.0 + t_4004cc : 0.0);
+        const double t_db82b6 = (d->rel_44 ? 1.0 - t_4004cc : 0.0);
+        part[0] = (d->rel_41 ? t_8cf9ad*q->q_84 : (d->rel_43 ? t_db82b6*q->q_84 : 0.0));
+        const double t_0f989a = 1.0/p->a34_prv_v_stop;
+        const double t_63bd74 = (x->a34_prv_L - p->a34_prv_L_max)*q->q_84;
+        const double t_6639aa = (x->a34_prv_L + p->a34_prv_L_max)*q->q_84;
+        part[1] = (d->rel_41 ? (d->rel_42 ? t_0f989a : 0.0)*t_63bd74 : (d->rel_43 ? (d->rel_44 ? -t_0f989a : 0.0)*t_6639aa : 0.0));
         for (col = 0; col < 29; col++)
             sw[5046 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4093,9 +4033,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t5597 = 1.0/p->a34_prv_M;
-        part[0] = t5597;
-        part[1] = t5597;
+        const double t_62702c = 1.0/p->a34_prv_M;
+        part[0] = t_62702c;
+        part[1] = t_62702c;
         part[2] = -p->a34_prv_K/p->a34_prv_M;
         part[3] = -p->a34_prv_D/p->a34_prv_M;
         part[4] = -p->a34_prv_A/p->a34_prv_M;
@@ -4109,16 +4049,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t6976 = -3.14159265358979*x->a34_prv_L*q->q_58;
-        const double t8532 = q->q_58*q->q_59;
-        const double t6838 = x->a34_prv_L*q->q_58*q->q_59;
-        const double t6977 = q->a34_prv_d + t6838;
-        const double t6984 = sqrt(sqrt(w->a34_p*w->a34_p + q->q_61));
-        part[0] = -(d->rel_45 ? w->a34_p*(q->q_60*(p->a34_prv_Cd*(t6976*t8532 + t6977*(-3.14159265358979*q->q_58))))/t6984 : 0.0);
-        const double t6980 = q->q_60*(p->a34_prv_Cd*(t6976*t6977));
-        const double t6981 = w->a34_p*t6980;
-        const double t6983 = sqrt(w->a34_p*w->a34_p + q->q_61);
-        part[1] = -(d->rel_45 ? t6980/t6984 - t6981*((w->a34_p + w->a34_p)/(2.0*t6983)/(2.0*t6984))/(t6984*t6984) : 0.0);
+        const double t_97787a = -3.14159265358979*x->a34_prv_L*q->q_62;
+        const double t_a95cf1 = q->q_62*q->q_63;
+        const double t_64de81 = x->a34_prv_L*q->q_62*q->q_63;
+        const double t_33d95c = q->a34_prv_d + t_64de81;
+        const double t_9414a1 = sqrt(sqrt(w->a34_p*w->a34_p + q->q_65));
+        part[0] = -(d->rel_45 ? w->a34_p*(q->q_64*(p->a34_prv_Cd*(t_97787a*t_a95cf1 + t_33d95c*(-3.14159265358979*q->q_62))))/t_9414a1 : 0.0);
+        const double t_95bdb3 = q->q_64*(p->a34_prv_Cd*(t_97787a*t_33d95c));
+        const double t_92e36c = w->a34_p*t_95bdb3;
+        const double t_1983fa = sqrt(w->a34_p*w->a34_p + q->q_65);
+        part[1] = -(d->rel_45 ? t_95bdb3/t_9414a1 - t_92e36c*((w->a34_p + w->a34_p)/(2.0*t_1983fa)/(2.0*t_9414a1))/(t_9414a1*t_9414a1) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5104 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4149,16 +4089,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t1742 = tanh(x->a34_piston_v/p->a34_piston_v_eps);
-        const double t1734 = x->a34_piston_v/p->a34_piston_v_s;
-        const double t1737 = exp(-(t1734*t1734));
-        part[0] = t1742*(p->a34_piston_k_m + t1737*(p->a34_piston_k_s - p->a34_piston_k_m));
-        const double t1724 = w->a34_piston_Pf*p->a34_piston_k_m;
-        const double t1732 = w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t1724 - p->a34_piston_c_m;
-        const double t1739 = t1724 + p->a34_piston_c_m + t1732*t1737;
-        const double t5636 = 1.0/p->a34_piston_v_eps;
-        const double t5639 = 1.0/p->a34_piston_v_s;
-        part[1] = t1739*((1.0 - (t1742*t1742))*t5636) + t1742*(t1732*(t1737*(-(t5639*(2.0*t1734)))));
+        const double t_0f3abe = tanh(x->a34_piston_v/p->a34_piston_v_eps);
+        const double t_515770 = x->a34_piston_v/p->a34_piston_v_s;
+        const double t_746992 = exp(-(t_515770*t_515770));
+        part[0] = t_0f3abe*(p->a34_piston_k_m + t_746992*(p->a34_piston_k_s - p->a34_piston_k_m));
+        const double t_d32e82 = w->a34_piston_Pf*p->a34_piston_k_m;
+        const double t_078e91 = w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t_d32e82 - p->a34_piston_c_m;
+        const double t_ce8f25 = t_d32e82 + p->a34_piston_c_m + t_078e91*t_746992;
+        const double t_386bc3 = 1.0/p->a34_piston_v_eps;
+        const double t_e5349d = 1.0/p->a34_piston_v_s;
+        part[1] = t_ce8f25*((1.0 - (t_0f3abe*t_0f3abe))*t_386bc3) + t_0f3abe*(t_078e91*(t_746992*(-(t_e5349d*(2.0*t_515770)))));
         for (col = 0; col < 29; col++)
             sw[5220 + col] = 0
                 + part[0] * sw[5191 + col]
@@ -4166,11 +4106,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3177 = (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0);
-        part[0] = (d->rel_47 ? t3177*q->q_82 : 0.0);
-        const double t5650 = 1.0/p->a34_piston_v_seat;
-        const double t6989 = x->a34_piston_x*q->q_82;
-        part[1] = (d->rel_47 ? (d->rel_48 ? -t5650 : 0.0)*t6989 : 0.0);
+        const double t_a4f0ad = (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0);
+        part[0] = (d->rel_47 ? t_a4f0ad*q->q_86 : 0.0);
+        const double t_cfc2b5 = 1.0/p->a34_piston_v_seat;
+        const double t_bf5fd2 = x->a34_piston_x*q->q_86;
+        part[1] = (d->rel_47 ? (d->rel_48 ? -t_cfc2b5 : 0.0)*t_bf5fd2 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5249 + col] = 0
                 + part[0] * sx[493 + col]
@@ -4178,14 +4118,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[12];
-        const double t5656 = 1.0/p->a34_piston_M;
-        part[0] = t5656;
+        const double t_96acd9 = 1.0/p->a34_piston_M;
+        part[0] = t_96acd9;
         part[1] = p->a34_piston_A/p->a34_piston_M;
         part[2] = -p->a34_piston_K/p->a34_piston_M;
         part[3] = -p->a34_piston_D/p->a34_piston_M;
         part[4] = -1.0/p->a34_piston_M;
-        const double t5662 = -1.0/p->a34_piston_M;
-        part[5] = t5662;
+        const double t_9b24d8 = -1.0/p->a34_piston_M;
+        part[5] = t_9b24d8;
         for (col = 0; col < 29; col++)
             sw[5278 + col] = 0
                 + part[0] * sw[5249 + col]
@@ -4197,19 +4137,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t1775 = x->a34_piston_P + p->a34_piston_pa;
-        const double t6994 = p->a34_piston_R*pow(p->a34_piston_pa/t1775, q->q_83);
-        const double t7001 = p->a34_piston_beta0*(1.0 + t6994)/(1.0 + p->a34_piston_beta0*t6994/(p->a34_piston_gamma*t1775))/p->a34_piston_V;
-        part[0] = -t7001;
-        part[1] = -p->a34_piston_A*t7001;
-        const double t2903 = -w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A;
-        const double t6993 = pow(p->a34_piston_pa/t1775, q->q_83);
-        const double t8751 = p->a34_piston_beta0*(p->a34_piston_R*(-(1.0/t1775*(q->q_83*t6993))));
-        const double t6997 = p->a34_piston_beta0*t6994;
-        const double t1783 = p->a34_piston_gamma*t1775;
-        const double t6999 = 1.0 + t6997/t1783;
-        const double t6996 = p->a34_piston_beta0*(1.0 + t6994);
-        part[2] = t2903*((t8751/t6999 - t6996*(t8751/t1783 - p->a34_piston_gamma*t6997/(t1783*t1783))/(t6999*t6999))/p->a34_piston_V);
+        const double t_7a73bb = x->a34_piston_P + p->a34_piston_pa;
+        const double t_070a6c = p->a34_piston_R*pow(p->a34_piston_pa/t_7a73bb, q->q_87);
+        const double t_36b4b7 = p->a34_piston_beta0*(1.0 + t_070a6c)/(1.0 + p->a34_piston_beta0*t_070a6c/(p->a34_piston_gamma*t_7a73bb))/p->a34_piston_V;
+        part[0] = -t_36b4b7;
+        part[1] = -p->a34_piston_A*t_36b4b7;
+        const double t_63879d = -w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A;
+        const double t_bf0aa7 = pow(p->a34_piston_pa/t_7a73bb, q->q_87);
+        const double t_604636 = p->a34_piston_beta0*(p->a34_piston_R*(-(1.0/t_7a73bb*(q->q_87*t_bf0aa7))));
+        const double t_e67220 = p->a34_piston_beta0*t_070a6c;
+        const double t_19292d = p->a34_piston_gamma*t_7a73bb;
+        const double t_aa546c = 1.0 + t_e67220/t_19292d;
+        const double t_2a909c = p->a34_piston_beta0*(1.0 + t_070a6c);
+        part[2] = t_63879d*((t_604636/t_aa546c - t_2a909c*(t_604636/t_19292d - p->a34_piston_gamma*t_e67220/(t_19292d*t_19292d))/(t_aa546c*t_aa546c))/p->a34_piston_V);
         for (col = 0; col < 29; col++)
             sw[5307 + col] = 0
                 + part[0] * sw[5133 + col]
@@ -4224,7 +4164,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        part[0] = p->a24_prv_Kf*q->q_85;
+        part[0] = p->a24_prv_Kf*q->q_89;
         for (col = 0; col < 29; col++)
             sw[5394 + col] = 0
                 + part[0] * sw[5365 + col];
@@ -4238,14 +4178,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t1961 = x->a24_prv_v/p->a24_prv_v_stop;
-        const double t3181 = (d->rel_50 ? 1.0 + t1961 : 0.0);
-        const double t3184 = (d->rel_52 ? 1.0 - t1961 : 0.0);
-        part[0] = (d->rel_49 ? t3181*q->q_86 : (d->rel_51 ? t3184*q->q_86 : 0.0));
-        const double t5696 = 1.0/p->a24_prv_v_stop;
-        const double t7010 = (x->a24_prv_L - p->a24_prv_L_max)*q->q_86;
-        const double t7014 = (x->a24_prv_L + p->a24_prv_L_max)*q->q_86;
-        part[1] = (d->rel_49 ? (d->rel_50 ? t5696 : 0.0)*t7010 : (d->rel_51 ? (d->rel_52 ? -t5696 : 0.0)*t7014 : 0.0));
+        const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
+        const double t_5a8155 = (d->rel_50 ? 1.0 + t_8f2ff3 : 0.0);
+        const double t_728406 = (d->rel_52 ? 1.0 - t_8f2ff3 : 0.0);
+        part[0] = (d->rel_49 ? t_5a8155*q->q_90 : (d->rel_51 ? t_728406*q->q_90 : 0.0));
+        const double t_002222 = 1.0/p->a24_prv_v_stop;
+        const double t_7e19cf = (x->a24_prv_L - p->a24_prv_L_max)*q->q_90;
+        const double t_e0dc23 = (x->a24_prv_L + p->a24_prv_L_max)*q->q_90;
+        part[1] = (d->rel_49 ? (d->rel_50 ? t_002222 : 0.0)*t_7e19cf : (d->rel_51 ? (d->rel_52 ? -t_002222 : 0.0)*t_e0dc23 : 0.0));
         for (col = 0; col < 29; col++)
             sw[5452 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4253,9 +4193,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t5705 = 1.0/p->a24_prv_M;
-        part[0] = t5705;
-        part[1] = t5705;
+        const double t_836b98 = 1.0/p->a24_prv_M;
+        part[0] = t_836b98;
+        part[1] = t_836b98;
         part[2] = -p->a24_prv_K/p->a24_prv_M;
         part[3] = -p->a24_prv_D/p->a24_prv_M;
         part[4] = -p->a24_prv_A/p->a24_prv_M;
@@ -4269,16 +4209,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t7018 = -3.14159265358979*x->a24_prv_L*q->q_62;
-        const double t8561 = q->q_62*q->q_63;
-        const double t6855 = x->a24_prv_L*q->q_62*q->q_63;
-        const double t7019 = q->a24_prv_d + t6855;
-        const double t7026 = sqrt(sqrt(w->a24_p*w->a24_p + q->q_65));
-        part[0] = -(d->rel_53 ? w->a24_p*(q->q_64*(p->a24_prv_Cd*(t7018*t8561 + t7019*(-3.14159265358979*q->q_62))))/t7026 : 0.0);
-        const double t7022 = q->q_64*(p->a24_prv_Cd*(t7018*t7019));
-        const double t7023 = w->a24_p*t7022;
-        const double t7025 = sqrt(w->a24_p*w->a24_p + q->q_65);
-        part[1] = -(d->rel_53 ? t7022/t7026 - t7023*((w->a24_p + w->a24_p)/(2.0*t7025)/(2.0*t7026))/(t7026*t7026) : 0.0);
+        const double t_ba5531 = -3.14159265358979*x->a24_prv_L*q->q_66;
+        const double t_d381b8 = q->q_66*q->q_67;
+        const double t_8ed018 = x->a24_prv_L*q->q_66*q->q_67;
+        const double t_6465fd = q->a24_prv_d + t_8ed018;
+        const double t_36f63f = sqrt(sqrt(w->a24_p*w->a24_p + q->q_69));
+        part[0] = -(d->rel_53 ? w->a24_p*(q->q_68*(p->a24_prv_Cd*(t_ba5531*t_d381b8 + t_6465fd*(-3.14159265358979*q->q_66))))/t_36f63f : 0.0);
+        const double t_d95b53 = q->q_68*(p->a24_prv_Cd*(t_ba5531*t_6465fd));
+        const double t_a7d0c3 = w->a24_p*t_d95b53;
+        const double t_975888 = sqrt(w->a24_p*w->a24_p + q->q_69);
+        part[1] = -(d->rel_53 ? t_d95b53/t_36f63f - t_a7d0c3*((w->a24_p + w->a24_p)/(2.0*t_975888)/(2.0*t_36f63f))/(t_36f63f*t_36f63f) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5510 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4309,16 +4249,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t2087 = tanh(x->a24_piston_v/p->a24_piston_v_eps);
-        const double t2079 = x->a24_piston_v/p->a24_piston_v_s;
-        const double t2082 = exp(-(t2079*t2079));
-        part[0] = t2087*(p->a24_piston_k_m + t2082*(p->a24_piston_k_s - p->a24_piston_k_m));
-        const double t2069 = w->a24_piston_Pf*p->a24_piston_k_m;
-        const double t2077 = w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t2069 - p->a24_piston_c_m;
-        const double t2084 = t2069 + p->a24_piston_c_m + t2077*t2082;
-        const double t5744 = 1.0/p->a24_piston_v_eps;
-        const double t5747 = 1.0/p->a24_piston_v_s;
-        part[1] = t2084*((1.0 - (t2087*t2087))*t5744) + t2087*(t2077*(t2082*(-(t5747*(2.0*t2079)))));
+        const double t_4295a6 = tanh(x->a24_piston_v/p->a24_piston_v_eps);
+        const double t_9e8132 = x->a24_piston_v/p->a24_piston_v_s;
+        const double t_9705c5 = exp(-(t_9e8132*t_9e8132));
+        part[0] = t_4295a6*(p->a24_piston_k_m + t_9705c5*(p->a24_piston_k_s - p->a24_piston_k_m));
+        const double t_bac41f = w->a24_piston_Pf*p->a24_piston_k_m;
+        const double t_579302 = w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t_bac41f - p->a24_piston_c_m;
+        const double t_91609f = t_bac41f + p->a24_piston_c_m + t_579302*t_9705c5;
+        const double t_6eedad = 1.0/p->a24_piston_v_eps;
+        const double t_125225 = 1.0/p->a24_piston_v_s;
+        part[1] = t_91609f*((1.0 - (t_4295a6*t_4295a6))*t_6eedad) + t_4295a6*(t_579302*(t_9705c5*(-(t_125225*(2.0*t_9e8132)))));
         for (col = 0; col < 29; col++)
             sw[5626 + col] = 0
                 + part[0] * sw[5597 + col]
@@ -4326,11 +4266,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3194 = (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0);
-        part[0] = (d->rel_55 ? t3194*q->q_88 : 0.0);
-        const double t5758 = 1.0/p->a24_piston_v_seat;
-        const double t7031 = x->a24_piston_x*q->q_88;
-        part[1] = (d->rel_55 ? (d->rel_56 ? -t5758 : 0.0)*t7031 : 0.0);
+        const double t_dc35f2 = (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0);
+        part[0] = (d->rel_55 ? t_dc35f2*q->q_92 : 0.0);
+        const double t_8a1088 = 1.0/p->a24_piston_v_seat;
+        const double t_a65020 = x->a24_piston_x*q->q_92;
+        part[1] = (d->rel_55 ? (d->rel_56 ? -t_8a1088 : 0.0)*t_a65020 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5655 + col] = 0
                 + part[0] * sx[638 + col]
@@ -4338,14 +4278,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[12];
-        const double t5764 = 1.0/p->a24_piston_M;
-        part[0] = t5764;
+        const double t_730032 = 1.0/p->a24_piston_M;
+        part[0] = t_730032;
         part[1] = p->a24_piston_A/p->a24_piston_M;
         part[2] = -p->a24_piston_K/p->a24_piston_M;
         part[3] = -p->a24_piston_D/p->a24_piston_M;
         part[4] = -1.0/p->a24_piston_M;
-        const double t5770 = -1.0/p->a24_piston_M;
-        part[5] = t5770;
+        const double t_e7c8ff = -1.0/p->a24_piston_M;
+        part[5] = t_e7c8ff;
         for (col = 0; col < 29; col++)
             sw[5684 + col] = 0
                 + part[0] * sw[5655 + col]
@@ -4357,19 +4297,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t2120 = x->a24_piston_P + p->a24_piston_pa;
-        const double t7036 = p->a24_piston_R*pow(p->a24_piston_pa/t2120, q->q_89);
-        const double t7043 = p->a24_piston_beta0*(1.0 + t7036)/(1.0 + p->a24_piston_beta0*t7036/(p->a24_piston_gamma*t2120))/p->a24_piston_V;
-        part[0] = -t7043;
-        part[1] = -p->a24_piston_A*t7043;
-        const double t2932 = -w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A;
-        const double t7035 = pow(p->a24_piston_pa/t2120, q->q_89);
-        const double t8803 = p->a24_piston_beta0*(p->a24_piston_R*(-(1.0/t2120*(q->q_89*t7035))));
-        const double t7039 = p->a24_piston_beta0*t7036;
-        const double t2128 = p->a24_piston_gamma*t2120;
-        const double t7041 = 1.0 + t7039/t2128;
-        const double t7038 = p->a24_piston_beta0*(1.0 + t7036);
-        part[2] = t2932*((t8803/t7041 - t7038*(t8803/t2128 - p->a24_piston_gamma*t7039/(t2128*t2128))/(t7041*t7041))/p->a24_piston_V);
+        const double t_fe4a45 = x->a24_piston_P + p->a24_piston_pa;
+        const double t_afee45 = p->a24_piston_R*pow(p->a24_piston_pa/t_fe4a45, q->q_93);
+        const double t_3d25be = p->a24_piston_beta0*(1.0 + t_afee45)/(1.0 + p->a24_piston_beta0*t_afee45/(p->a24_piston_gamma*t_fe4a45))/p->a24_piston_V;
+        part[0] = -t_3d25be;
+        part[1] = -p->a24_piston_A*t_3d25be;
+        const double t_e26e8c = -w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A;
+        const double t_8a6e56 = pow(p->a24_piston_pa/t_fe4a45, q->q_93);
+        const double t_14d21c = p->a24_piston_beta0*(p->a24_piston_R*(-(1.0/t_fe4a45*(q->q_93*t_8a6e56))));
+        const double t_1f93f0 = p->a24_piston_beta0*t_afee45;
+        const double t_84a5e2 = p->a24_piston_gamma*t_fe4a45;
+        const double t_8e0838 = 1.0 + t_1f93f0/t_84a5e2;
+        const double t_bb1483 = p->a24_piston_beta0*(1.0 + t_afee45);
+        part[2] = t_e26e8c*((t_14d21c/t_8e0838 - t_bb1483*(t_14d21c/t_84a5e2 - p->a24_piston_gamma*t_1f93f0/(t_84a5e2*t_84a5e2))/(t_8e0838*t_8e0838))/p->a24_piston_V);
         for (col = 0; col < 29; col++)
             sw[5713 + col] = 0
                 + part[0] * sw[5539 + col]
@@ -4441,23 +4381,23 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
 {
     AT4_vars wv, *w = &wv;
     AT4_solve_core(t, x, d, wk, u, p, q, w);
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    g[0] = t1402;
-    const double t1411 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
-    g[1] = t1411;
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    g[0] = t_7127f6;
+    const double t_c9f9ca = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
+    g[1] = t_c9f9ca;
     g[2] = w->veh_v;
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    g[3] = t2093;
-    const double t2102 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
-    g[4] = t2102;
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    g[5] = t1046;
-    const double t1055 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
-    g[6] = t1055;
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    g[7] = t1748;
-    const double t1757 = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
-    g[8] = t1757;
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    g[3] = t_0f5474;
+    const double t_6ae30a = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
+    g[4] = t_6ae30a;
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    g[5] = t_f857d9;
+    const double t_2b6ad1 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
+    g[6] = t_2b6ad1;
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    g[7] = t_2bb1a0;
+    const double t_37ebfd = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
+    g[8] = t_37ebfd;
     g[9] = w->eng_flange_w - p->tc_w_min;
     g[10] = w->tc_sr - q->q_33;
     g[11] = w->tc_sr - q->q_34;
@@ -4469,108 +4409,108 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
     g[17] = w->c34_w_rel;
     g[18] = w->c123_F;
     g[19] = w->c123_w_rel;
-    const double t4312 = w->line_pump_out_p - q->line_relief_p_crack;
-    g[20] = t4312;
+    const double t_188723 = w->line_pump_out_p - q->line_relief_p_crack;
+    g[20] = t_188723;
     g[21] = x->a1r_prv_L;
     g[22] = x->a123_prv_L;
     g[23] = x->a34_prv_L;
     g[24] = x->a24_prv_L;
-    const double t894 = x->a1r_prv_L - p->a1r_prv_L_max;
-    g[25] = t894;
-    const double t897 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    const double t898 = 1.0 + t897;
-    g[26] = t898;
-    g[27] = x->a1r_prv_L - q->q_69;
-    const double t905 = 1.0 - t897;
-    g[28] = t905;
+    const double t_e14143 = x->a1r_prv_L - p->a1r_prv_L_max;
+    g[25] = t_e14143;
+    const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    const double t_4deaa2 = 1.0 + t_e8f8c6;
+    g[26] = t_4deaa2;
+    g[27] = x->a1r_prv_L - q->q_73;
+    const double t_59feff = 1.0 - t_e8f8c6;
+    g[28] = t_59feff;
     g[29] = x->a1r_prv_L;
-    const double t1003 = x->a1r_piston_P + p->a1r_piston_P_c;
-    g[30] = t1003;
+    const double t_de6b70 = x->a1r_piston_P + p->a1r_piston_P_c;
+    g[30] = t_de6b70;
     g[31] = x->a1r_piston_x;
-    const double t1064 = 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat;
-    g[32] = t1064;
-    const double t1267 = x->a123_prv_L - p->a123_prv_L_max;
-    g[33] = t1267;
-    const double t1270 = x->a123_prv_v/p->a123_prv_v_stop;
-    const double t1271 = 1.0 + t1270;
-    g[34] = t1271;
-    g[35] = x->a123_prv_L - q->q_75;
-    const double t1278 = 1.0 - t1270;
-    g[36] = t1278;
+    const double t_3e67c3 = 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat;
+    g[32] = t_3e67c3;
+    const double t_c23ebe = x->a123_prv_L - p->a123_prv_L_max;
+    g[33] = t_c23ebe;
+    const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
+    const double t_eeeefa = 1.0 + t_454850;
+    g[34] = t_eeeefa;
+    g[35] = x->a123_prv_L - q->q_79;
+    const double t_59f03b = 1.0 - t_454850;
+    g[36] = t_59f03b;
     g[37] = x->a123_prv_L;
-    const double t1359 = x->a123_piston_P + p->a123_piston_P_c;
-    g[38] = t1359;
+    const double t_657391 = x->a123_piston_P + p->a123_piston_P_c;
+    g[38] = t_657391;
     g[39] = x->a123_piston_x;
-    const double t1420 = 1.0 - x->a123_piston_v/p->a123_piston_v_seat;
-    g[40] = t1420;
-    const double t1613 = x->a34_prv_L - p->a34_prv_L_max;
-    g[41] = t1613;
-    const double t1616 = x->a34_prv_v/p->a34_prv_v_stop;
-    const double t1617 = 1.0 + t1616;
-    g[42] = t1617;
-    g[43] = x->a34_prv_L - q->q_81;
-    const double t1624 = 1.0 - t1616;
-    g[44] = t1624;
+    const double t_3a69a0 = 1.0 - x->a123_piston_v/p->a123_piston_v_seat;
+    g[40] = t_3a69a0;
+    const double t_130894 = x->a34_prv_L - p->a34_prv_L_max;
+    g[41] = t_130894;
+    const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
+    const double t_b24453 = 1.0 + t_4004cc;
+    g[42] = t_b24453;
+    g[43] = x->a34_prv_L - q->q_85;
+    const double t_7bffc2 = 1.0 - t_4004cc;
+    g[44] = t_7bffc2;
     g[45] = x->a34_prv_L;
-    const double t1705 = x->a34_piston_P + p->a34_piston_P_c;
-    g[46] = t1705;
+    const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
+    g[46] = t_d21364;
     g[47] = x->a34_piston_x;
-    const double t1766 = 1.0 - x->a34_piston_v/p->a34_piston_v_seat;
-    g[48] = t1766;
-    const double t1958 = x->a24_prv_L - p->a24_prv_L_max;
-    g[49] = t1958;
-    const double t1961 = x->a24_prv_v/p->a24_prv_v_stop;
-    const double t1962 = 1.0 + t1961;
-    g[50] = t1962;
-    g[51] = x->a24_prv_L - q->q_87;
-    const double t1969 = 1.0 - t1961;
-    g[52] = t1969;
+    const double t_874532 = 1.0 - x->a34_piston_v/p->a34_piston_v_seat;
+    g[48] = t_874532;
+    const double t_9cbb6b = x->a24_prv_L - p->a24_prv_L_max;
+    g[49] = t_9cbb6b;
+    const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
+    const double t_fbc110 = 1.0 + t_8f2ff3;
+    g[50] = t_fbc110;
+    g[51] = x->a24_prv_L - q->q_91;
+    const double t_b0e37d = 1.0 - t_8f2ff3;
+    g[52] = t_b0e37d;
     g[53] = x->a24_prv_L;
-    const double t2050 = x->a24_piston_P + p->a24_piston_P_c;
-    g[54] = t2050;
+    const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
+    g[54] = t_dde85c;
     g[55] = x->a24_piston_x;
-    const double t2111 = 1.0 - x->a24_piston_v/p->a24_piston_v_seat;
-    g[56] = t2111;
-    const double t460 = d->c1r_locked + w->c1r_w_rel*d->c1r_dir;
-    g[57] = t460;
-    const double t465 = d->c1r_t_released + p->c1r_t_check;
-    g[58] = t - t465;
+    const double t_9d4894 = 1.0 - x->a24_piston_v/p->a24_piston_v_seat;
+    g[56] = t_9d4894;
+    const double t_823dfc = d->c1r_locked + w->c1r_w_rel*d->c1r_dir;
+    g[57] = t_823dfc;
+    const double t_b1a992 = d->c1r_t_released + p->c1r_t_check;
+    g[58] = t - t_b1a992;
     g[59] = w->c1r_cap - p->c1r_cap_min;
-    const double t483 = p->c1r_t_check + d->c1r_t_locked;
-    g[60] = t - t483;
-    const double t2944 = fabs(w->c1r_a_tau);
-    const double t488 = w->c1r_cap + (1.0 - d->c1r_locked);
-    g[61] = t2944 - t488;
-    const double t536 = d->c123_locked + w->c123_w_rel*d->c123_dir;
-    g[62] = t536;
-    const double t540 = d->c123_t_released + p->c123_t_check;
-    g[63] = t - t540;
+    const double t_4f3bba = p->c1r_t_check + d->c1r_t_locked;
+    g[60] = t - t_4f3bba;
+    const double t_1e4791 = fabs(w->c1r_a_tau);
+    const double t_d0e7b9 = w->c1r_cap + (1.0 - d->c1r_locked);
+    g[61] = t_1e4791 - t_d0e7b9;
+    const double t_35fc5b = d->c123_locked + w->c123_w_rel*d->c123_dir;
+    g[62] = t_35fc5b;
+    const double t_023cab = d->c123_t_released + p->c123_t_check;
+    g[63] = t - t_023cab;
     g[64] = w->c123_cap - p->c123_cap_min;
-    const double t558 = p->c123_t_check + d->c123_t_locked;
-    g[65] = t - t558;
-    const double t2949 = fabs(w->c123_a_tau);
-    const double t563 = w->c123_cap + (1.0 - d->c123_locked);
-    g[66] = t2949 - t563;
-    const double t612 = d->c34_locked + w->c34_w_rel*d->c34_dir;
-    g[67] = t612;
-    const double t616 = d->c34_t_released + p->c34_t_check;
-    g[68] = t - t616;
+    const double t_115dd0 = p->c123_t_check + d->c123_t_locked;
+    g[65] = t - t_115dd0;
+    const double t_a21f37 = fabs(w->c123_a_tau);
+    const double t_3fefdb = w->c123_cap + (1.0 - d->c123_locked);
+    g[66] = t_a21f37 - t_3fefdb;
+    const double t_f08db4 = d->c34_locked + w->c34_w_rel*d->c34_dir;
+    g[67] = t_f08db4;
+    const double t_778596 = d->c34_t_released + p->c34_t_check;
+    g[68] = t - t_778596;
     g[69] = w->c34_cap - p->c34_cap_min;
-    const double t634 = p->c34_t_check + d->c34_t_locked;
-    g[70] = t - t634;
-    const double t2954 = fabs(w->c34_a_tau);
-    const double t639 = w->c34_cap + (1.0 - d->c34_locked);
-    g[71] = t2954 - t639;
-    const double t687 = d->c24_locked + w->c24_w_rel*d->c24_dir;
-    g[72] = t687;
-    const double t691 = d->c24_t_released + p->c24_t_check;
-    g[73] = t - t691;
+    const double t_886720 = p->c34_t_check + d->c34_t_locked;
+    g[70] = t - t_886720;
+    const double t_1e62e0 = fabs(w->c34_a_tau);
+    const double t_9839af = w->c34_cap + (1.0 - d->c34_locked);
+    g[71] = t_1e62e0 - t_9839af;
+    const double t_3d1c62 = d->c24_locked + w->c24_w_rel*d->c24_dir;
+    g[72] = t_3d1c62;
+    const double t_d25c23 = d->c24_t_released + p->c24_t_check;
+    g[73] = t - t_d25c23;
     g[74] = w->c24_cap - p->c24_cap_min;
-    const double t709 = p->c24_t_check + d->c24_t_locked;
-    g[75] = t - t709;
-    const double t2959 = fabs(w->c24_a_tau);
-    const double t714 = w->c24_cap + (1.0 - d->c24_locked);
-    g[76] = t2959 - t714;
+    const double t_2032ff = p->c24_t_check + d->c24_t_locked;
+    g[75] = t - t_2032ff;
+    const double t_51ea8b = fabs(w->c24_a_tau);
+    const double t_9d5884 = w->c24_cap + (1.0 - d->c24_locked);
+    g[76] = t_51ea8b - t_9d5884;
 }
 
 static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
@@ -4579,288 +4519,317 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->sun1_a_w = x->sun1_w;  /* models/lib/driveline.spool:19 */
     w->ring1_a_w = x->ring1_w;  /* models/lib/driveline.spool:19 */
-    const double t6383 = (w->sun1_a_w*p->p1_S + w->ring1_a_w*p->p1_R)/q->q_27;
-    w->out_a_w = t6383;  /* models/lib/driveline.spool:41 */
+    const double t_507259 = (w->sun1_a_w*p->p1_S + w->ring1_a_w*p->p1_R)/q->q_27;
+    w->out_a_w = t_507259;  /* models/lib/driveline.spool:41 */
     w->out_w = w->out_a_w;  /* models/lib/driveline.spool:19 */
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
-    const double t3205 = w->out_b_w/p->fd_r;
-    w->fd_b_w = t3205;  /* models/lib/driveline.spool:29 */
-    const double t6385 = w->fd_b_w/q->q_28;
-    w->veh_v = t6385;  /* models/lib/powertrain.spool:110 */
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1403 = p->a123_piston_k_pack*t1402;
-    const double t1404 = t1402/p->a123_piston_dx_ref;
-    const double t1406 = 1.0 + (t1404*t1404);
-    const double t1408 = (d->rel_0 ? t1403*t1406 : 0.0);
-    const double t1411 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
-    const double t3157 = (d->rel_1 ? t1411 : 0.0);
-    const double t3158 = t1408*t3157;
-    w->c123_F = t3158;  /* models/lib/clutch.spool:68 */
+    const double t_5c4318 = w->out_b_w/p->fd_r;
+    w->fd_b_w = t_5c4318;  /* models/lib/driveline.spool:29 */
+    const double t_76dbb7 = w->fd_b_w/q->q_28;
+    w->veh_v = t_76dbb7;  /* models/lib/powertrain.spool:110 */
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
+    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    const double t_3e7387 = 1.0 + (t_ecc36b*t_ecc36b);
+    const double t_4a1329 = (d->rel_0 ? t_eefa7d*t_3e7387 : 0.0);
+    const double t_c9f9ca = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
+    const double t_e005d2 = (d->rel_1 ? t_c9f9ca : 0.0);
+    const double t_eaf1f6 = t_4a1329*t_e005d2;
+    w->c123_F = t_eaf1f6;  /* models/lib/clutch.spool:68 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
-    const double t2811 = w->turbine_b_w - w->sun1_a_w;
-    w->c123_w_rel = t2811;  /* models/lib/clutch_wet.spool:47 */
-    const double t380 = tanh(w->veh_v/p->veh_v_eps);
-    const double t6387 = t380*q->q_29;
-    w->veh_RR = t6387;  /* models/lib/powertrain.spool:105 */
-    const double t3070 = (d->rel_2 ? -w->veh_v : w->veh_v);
-    const double t6389 = w->veh_v*q->q_30;
-    const double t6391 = t3070*t6389/2.0;
-    w->veh_WR = t6391;  /* models/lib/powertrain.spool:106 */
+    const double t_69f794 = w->turbine_b_w - w->sun1_a_w;
+    w->c123_w_rel = t_69f794;  /* models/lib/clutch_wet.spool:47 */
+    const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+    const double t_f1aca3 = t_9a2626*q->q_29;
+    w->veh_RR = t_f1aca3;  /* models/lib/powertrain.spool:105 */
+    const double t_6c8827 = (d->rel_2 ? -w->veh_v : w->veh_v);
+    const double t_4ab35c = w->veh_v*q->q_30;
+    const double t_2ce243 = t_6c8827*t_4ab35c/2.0;
+    w->veh_WR = t_2ce243;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
-    const double t2614 = fmin(fmax(-d->drv_u, 0.0), 1.0);
-    w->veh_brake = t2614;  /* models/lib/powertrain.spool:140 */
-    const double t398 = w->veh_brake*p->veh_F_brake_max;
-    const double t399 = t380*t398;
-    w->veh_F_b = t399;  /* models/lib/powertrain.spool:108 */
-    const double t402 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
-    w->veh_F_R = t402;  /* models/lib/powertrain.spool:109 */
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2094 = p->a24_piston_k_pack*t2093;
-    const double t2095 = t2093/p->a24_piston_dx_ref;
-    const double t2097 = 1.0 + (t2095*t2095);
-    const double t2099 = (d->rel_3 ? t2094*t2097 : 0.0);
-    const double t2102 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
-    const double t3191 = (d->rel_4 ? t2102 : 0.0);
-    const double t3192 = t2099*t3191;
-    w->c24_F = t3192;  /* models/lib/clutch.spool:68 */
-    const double t6396 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;
-    w->sun2_a_w = t6396;  /* models/lib/driveline.spool:41 */
+    const double t_57d5f2 = fmin(fmax(-d->drv_u, 0.0), 1.0);
+    w->veh_brake = t_57d5f2;  /* models/lib/powertrain.spool:140 */
+    const double t_71c184 = w->veh_brake*p->veh_F_brake_max;
+    const double t_1c30af = t_9a2626*t_71c184;
+    w->veh_F_b = t_1c30af;  /* models/lib/powertrain.spool:108 */
+    const double t_1e33c6 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
+    w->veh_F_R = t_1e33c6;  /* models/lib/powertrain.spool:109 */
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t_023156 = p->a24_piston_k_pack*t_0f5474;
+    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    const double t_b331d8 = 1.0 + (t_dbd57b*t_dbd57b);
+    const double t_6aeb6e = (d->rel_3 ? t_023156*t_b331d8 : 0.0);
+    const double t_6ae30a = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
+    const double t_e8f0a1 = (d->rel_4 ? t_6ae30a : 0.0);
+    const double t_b9ebe3 = t_6aeb6e*t_e8f0a1;
+    w->c24_F = t_b9ebe3;  /* models/lib/clutch.spool:68 */
+    const double t_436b74 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;
+    w->sun2_a_w = t_436b74;  /* models/lib/driveline.spool:41 */
     w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1047 = p->a1r_piston_k_pack*t1046;
-    const double t1048 = t1046/p->a1r_piston_dx_ref;
-    const double t1050 = 1.0 + (t1048*t1048);
-    const double t1052 = (d->rel_5 ? t1047*t1050 : 0.0);
-    const double t1055 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
-    const double t3140 = (d->rel_6 ? t1055 : 0.0);
-    const double t3141 = t1052*t3140;
-    w->c1r_F = t3141;  /* models/lib/clutch.spool:68 */
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t_d28da7 = p->a1r_piston_k_pack*t_f857d9;
+    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    const double t_4a77f0 = 1.0 + (t_9bf71c*t_9bf71c);
+    const double t_3aaba7 = (d->rel_5 ? t_d28da7*t_4a77f0 : 0.0);
+    const double t_2b6ad1 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
+    const double t_27fe48 = (d->rel_6 ? t_2b6ad1 : 0.0);
+    const double t_d3fc18 = t_3aaba7*t_27fe48;
+    w->c1r_F = t_d3fc18;  /* models/lib/clutch.spool:68 */
     w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1749 = p->a34_piston_k_pack*t1748;
-    const double t1750 = t1748/p->a34_piston_dx_ref;
-    const double t1752 = 1.0 + (t1750*t1750);
-    const double t1754 = (d->rel_7 ? t1749*t1752 : 0.0);
-    const double t1757 = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
-    const double t3174 = (d->rel_8 ? t1757 : 0.0);
-    const double t3175 = t1754*t3174;
-    w->c34_F = t3175;  /* models/lib/clutch.spool:68 */
-    const double t2812 = w->turbine_b_w - w->ring1_a_w;
-    w->c34_w_rel = t2812;  /* models/lib/clutch_wet.spool:47 */
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t_f21531 = p->a34_piston_k_pack*t_2bb1a0;
+    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    const double t_e5d9fd = 1.0 + (t_6135c0*t_6135c0);
+    const double t_7633df = (d->rel_7 ? t_f21531*t_e5d9fd : 0.0);
+    const double t_37ebfd = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
+    const double t_c3845b = (d->rel_8 ? t_37ebfd : 0.0);
+    const double t_74817e = t_7633df*t_c3845b;
+    w->c34_F = t_74817e;  /* models/lib/clutch.spool:68 */
+    const double t_e2d722 = w->turbine_b_w - w->ring1_a_w;
+    w->c34_w_rel = t_e2d722;  /* models/lib/clutch_wet.spool:47 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
-    const double t3066 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
-    const double t3067 = w->tc_turbine_w/t3066;
-    w->tc_sr = t3067;  /* models/lib/powertrain.spool:72 */
-    const double t223 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-    const double t229 = 3.0 - t223/p->tc_sr_blend;
-    const double t6402 = t223/q->q_35;
-    const double t6403 = (t6402*t6402);
-    const double t6406 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t229*t6403));
-    w->tc_lam = t6406;  /* models/lib/powertrain.spool:73 */
-    const double t2777 = w->eng_flange_w*p->tc_a_c;
-    const double t2779 = w->eng_flange_w*p->tc_b_c;
-    const double t2782 = w->tc_turbine_w*p->tc_c_c;
-    const double t2784 = w->eng_flange_w*t2777 + w->tc_turbine_w*t2779 + w->tc_turbine_w*t2782;
-    const double t2785 = w->tc_lam*t2784;
-    const double t233 = 1.0 - w->tc_lam;
-    const double t2787 = w->eng_flange_w*p->tc_a_t;
-    const double t2789 = w->eng_flange_w*p->tc_b_t;
-    const double t2792 = w->tc_turbine_w*p->tc_c_t;
-    const double t2794 = w->eng_flange_w*t2787 + w->tc_turbine_w*t2789 + w->tc_turbine_w*t2792;
-    const double t3249 = -(t2785 + t233*t2794);
-    w->tc_turbine_tau = t3249;  /* models/lib/powertrain.spool:75 */
-    {   /* Newton block: c1r.s c123.s c34.s c24.s der(out.a.w) */
+    const double t_78c263 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
+    const double t_0e9e79 = w->tc_turbine_w/t_78c263;
+    w->tc_sr = t_0e9e79;  /* models/lib/powertrain.spool:72 */
+    const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+    const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
+    const double t_2d611c = t_a3de1b/q->q_35;
+    const double t_b1b212 = (t_2d611c*t_2d611c);
+    const double t_241b50 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t_a138e3*t_b1b212));
+    w->tc_lam = t_241b50;  /* models/lib/powertrain.spool:73 */
+    const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
+    const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
+    const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
+    const double t_941187 = w->eng_flange_w*t_cf0bd8 + w->tc_turbine_w*t_ddfbc3 + w->tc_turbine_w*t_09a0b7;
+    const double t_5b9013 = w->tc_lam*t_941187;
+    const double t_3c8796 = 1.0 - w->tc_lam;
+    const double t_2973d0 = w->eng_flange_w*p->tc_a_t;
+    const double t_7e40d0 = w->eng_flange_w*p->tc_b_t;
+    const double t_a2ad68 = w->tc_turbine_w*p->tc_c_t;
+    const double t_fe53b2 = w->eng_flange_w*t_2973d0 + w->tc_turbine_w*t_7e40d0 + w->tc_turbine_w*t_a2ad68;
+    const double t_74f37f = -(t_5b9013 + t_3c8796*t_fe53b2);
+    w->tc_turbine_tau = t_74f37f;  /* models/lib/powertrain.spool:75 */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: c1r.s c123.s c34.s c24.s der(out.a.w) */
         double r[5], J[25], dz[5];
-        int it, i, c, m;
-        w->c1r_s = wk->nw_c1r_s;  /* warm start: the last solution */
-        w->c123_s = wk->nw_c123_s;  /* warm start: the last solution */
-        w->c34_s = wk->nw_c34_s;  /* warm start: the last solution */
-        w->c24_s = wk->nw_c24_s;  /* warm start: the last solution */
-        w->der_out_a_w = wk->nw_der_out_a_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t3028 = p->p2_R*w->der_out_a_w;
-            const double t661 = ((double)(d->c24_locked > 0.5));
-            const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-            const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-            const double t6411 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
-            const double t6414 = (t661 ? w->c24_s : d->c24_dir*(t3116*t6411));
-            const double t3284 = p->out_J*w->der_out_a_w;
-            const double t3585 = w->der_out_a_w/p->fd_r;
-            const double t6421 = t3284 - (-(w->veh_F_R + p->veh_M*(t3585/q->q_28))/q->q_28/p->fd_r);
-            const double t434 = ((double)(d->c1r_locked > 0.5));
-            const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-            const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-            const double t6426 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-            const double t6429 = (t434 ? w->c1r_s : d->c1r_dir*(t3074*t6426));
-            const double t586 = ((double)(d->c34_locked > 0.5));
-            const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-            const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-            const double t6434 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-            const double t6437 = (t586 ? w->c34_s : d->c34_dir*(t3102*t6434));
-            const double t6438 = t6429 - t6437;
-            const double t6442 = p->p1_S*(-t6438)/p->p1_R - t6438;
-            const double t6455 = (t3028 + p->p2_S*(-(t6414 + p->p2_S*(-(t6421 - t6442)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            const double t6456 = t6455 - (t434 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
-            r[0] = t6456;  /* models/lib/clutch_wet.spool:48 */
-            const double t510 = ((double)(d->c123_locked > 0.5));
-            const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-            const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-            const double t6461 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-            const double t6464 = (t510 ? w->c123_s : d->c123_dir*(t3088*t6461));
-            const double t6466 = -(t6437 + t6464);
-            const double t6468 = (t6466 - w->tc_turbine_tau)/p->turbine_J;
-            const double t6469 = p->ring1_J*t6455;
-            const double t6470 = -t6437;
-            const double t6472 = t6429 + (t6469 - t6437);
-            const double t6479 = -(t6421 - (p->p1_S*(-t6472)/p->p1_R - t6472))/q->q_39;
-            const double t6481 = p->p2_S*t6479/p->p2_R;
-            const double t6491 = -(p->p1_S*(-(t6429 + (t6469 + (t6470 - (t6479 + t6481)))))/p->p1_R - t6464)/p->sun1_J;
-            const double t6493 = t6468 - t6491 - (t510 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
-            r[1] = t6493;  /* models/lib/clutch_wet.spool:48 */
-            const double t6495 = t6468 - t6455 - (t586 ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
-            r[2] = t6495;  /* models/lib/clutch_wet.spool:48 */
-            const double t6499 = -(t6414 + t6481)/p->sun2_J - (t661 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
-            r[3] = t6499;  /* models/lib/clutch_wet.spool:48 */
-            const double t6504 = w->der_out_a_w*q->q_27 - (p->p1_R*t6455 + p->p1_S*t6491);
-            r[4] = t6504;  /* models/lib/driveline.spool:41 */
-            const double t6509 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-            const double t6510 = d->c1r_dir*t6509;
-            const double t6511 = (t434 ? 1.0 : t6510);
-            const double t6516 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-            const double t6517 = d->c34_dir*t6516;
-            const double t6518 = (t586 ? 0.0 : t6517);
-            const double t6519 = t6511 - t6518;
-            const double t6520 = -t6519;
-            const double t6524 = (p->p1_S*t6520/p->p1_R - t6519)/q->q_39;
-            const double t6531 = t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-            const double t6532 = d->c24_dir*t6531;
-            const double t6533 = (t661 ? 0.0 : t6532);
-            const double t6538 = p->p2_S*(-(p->p2_S*t6524/p->p2_R + t6533)/p->sun2_J)/q->q_40;
-            const double t6539 = t6538 - (t434 ? 0.0 : 1.0);
-            J[0] = t6539;
-            const double t6540 = (t434 ? 0.0 : t6510);
-            const double t6541 = t6540 - t6518;
-            const double t6545 = p->p1_S*(-t6541)/p->p1_R - t6541;
-            const double t6548 = p->p2_S*(t6545/q->q_39)/p->p2_R;
-            const double t6553 = p->p2_S*(-(t6533 + t6548)/p->sun2_J)/q->q_40;
-            J[1] = t6553;
-            const double t6554 = (t586 ? 1.0 : t6517);
-            const double t6555 = t6540 - t6554;
-            const double t6556 = -t6555;
-            const double t6560 = (p->p1_S*t6556/p->p1_R - t6555)/q->q_39;
-            const double t6567 = p->p2_S*(-(t6533 + p->p2_S*t6560/p->p2_R)/p->sun2_J)/q->q_40;
-            J[2] = t6567;
-            const double t6568 = (t661 ? 1.0 : t6532);
-            const double t6573 = p->p2_S*(-(t6548 + t6568)/p->sun2_J)/q->q_40;
-            J[3] = t6573;
-            const double t6585 = (p->p2_R + p->p2_S*(-(t6533 + p->p2_S*(-(q->q_42 - t6545)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            J[4] = t6585;
-            const double t6590 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-            const double t6591 = d->c123_dir*t6590;
-            const double t6592 = (t510 ? 0.0 : t6591);
-            const double t6594 = -(t6518 + t6592);
-            const double t6595 = t6594/p->turbine_J;
-            const double t6596 = p->ring1_J*t6538;
-            const double t6597 = -t6518;
-            const double t6599 = t6511 + (t6596 - t6518);
-            const double t6604 = (p->p1_S*(-t6599)/p->p1_R - t6599)/q->q_39;
-            const double t6606 = p->p2_S*t6604/p->p2_R;
-            const double t6616 = -(p->p1_S*(-(t6511 + (t6596 + (t6597 - (t6604 + t6606)))))/p->p1_R - t6592)/p->sun1_J;
-            const double t6617 = t6595 - t6616;
-            J[5] = t6617;
-            const double t6618 = (t510 ? 1.0 : t6591);
-            const double t6620 = -(t6518 + t6618);
-            const double t6621 = t6620/p->turbine_J;
-            const double t6622 = p->ring1_J*t6553;
-            const double t6624 = t6540 + (t6622 - t6518);
-            const double t6629 = (p->p1_S*(-t6624)/p->p1_R - t6624)/q->q_39;
-            const double t6631 = p->p2_S*t6629/p->p2_R;
-            const double t6638 = p->p1_S*(-(t6540 + (t6622 + (t6597 - (t6629 + t6631)))))/p->p1_R;
-            const double t6641 = -(t6638 - t6618)/p->sun1_J;
-            const double t6643 = t6621 - t6641 - (t510 ? 0.0 : 1.0);
-            J[6] = t6643;
-            const double t6645 = -(t6554 + t6592);
-            const double t6646 = t6645/p->turbine_J;
-            const double t6647 = p->ring1_J*t6567;
-            const double t6650 = t6540 + (t6647 - t6554);
-            const double t6655 = (p->p1_S*(-t6650)/p->p1_R - t6650)/q->q_39;
-            const double t6657 = p->p2_S*t6655/p->p2_R;
-            const double t6667 = -(p->p1_S*(-(t6540 + (t6647 + (-t6554 - (t6655 + t6657)))))/p->p1_R - t6592)/p->sun1_J;
-            const double t6668 = t6646 - t6667;
-            J[7] = t6668;
-            const double t6669 = p->ring1_J*t6573;
-            const double t6671 = t6540 + (t6669 - t6518);
-            const double t6676 = (p->p1_S*(-t6671)/p->p1_R - t6671)/q->q_39;
-            const double t6678 = p->p2_S*t6676/p->p2_R;
-            const double t6688 = -(p->p1_S*(-(t6540 + (t6669 + (t6597 - (t6676 + t6678)))))/p->p1_R - t6592)/p->sun1_J;
-            const double t6689 = t6595 - t6688;
-            J[8] = t6689;
-            const double t6690 = p->ring1_J*t6585;
-            const double t6692 = t6540 + (t6690 - t6518);
-            const double t6699 = -(q->q_42 - (p->p1_S*(-t6692)/p->p1_R - t6692))/q->q_39;
-            const double t6701 = p->p2_S*t6699/p->p2_R;
-            const double t6711 = -(p->p1_S*(-(t6540 + (t6690 + (t6597 - (t6699 + t6701)))))/p->p1_R - t6592)/p->sun1_J;
-            const double t6712 = t6595 - t6711;
-            J[9] = t6712;
-            const double t6713 = t6595 - t6538;
-            J[10] = t6713;
-            const double t6714 = t6621 - t6553;
-            J[11] = t6714;
-            const double t6716 = t6646 - t6567 - (t586 ? 0.0 : 1.0);
-            J[12] = t6716;
-            const double t6717 = t6595 - t6573;
-            J[13] = t6717;
-            const double t6718 = t6595 - t6585;
-            J[14] = t6718;
-            const double t6721 = -(t6533 + t6606)/p->sun2_J;
-            J[15] = t6721;
-            const double t6724 = -(t6533 + t6631)/p->sun2_J;
-            J[16] = t6724;
-            const double t6727 = -(t6533 + t6657)/p->sun2_J;
-            J[17] = t6727;
-            const double t6731 = -(t6568 + t6678)/p->sun2_J - (t661 ? 0.0 : 1.0);
-            J[18] = t6731;
-            const double t6734 = -(t6533 + t6701)/p->sun2_J;
-            J[19] = t6734;
-            const double t6738 = -(p->p1_S*t6616 + p->p1_R*t6538);
-            J[20] = t6738;
-            const double t6740 = p->p1_R*t6553;
-            const double t6742 = -(p->p1_S*t6641 + t6740);
-            J[21] = t6742;
-            const double t6746 = -(p->p1_S*t6667 + p->p1_R*t6567);
-            J[22] = t6746;
-            const double t6750 = -(p->p1_S*t6688 + p->p1_R*t6573);
-            J[23] = t6750;
-            const double t6754 = q->q_27 - (p->p1_S*t6711 + p->p1_R*t6585);
-            J[24] = t6754;
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 5 + i];
-                }
+        int it;
+        w->c1r_s = 0.0;
+        w->c123_s = 0.0;
+        w->c34_s = 0.0;
+        w->c24_s = 0.0;
+        w->der_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_26bce7 = p->p2_R*w->der_out_a_w;
+            const double t_678b62 = ((double)(d->c24_locked > 0.5));
+            const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+            const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+            const double t_c31e9e = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t_0e1762*q->q_36));
+            const double t_092b75 = (t_678b62 ? w->c24_s : d->c24_dir*(t_c409d5*t_c31e9e));
+            const double t_c7d4b4 = p->out_J*w->der_out_a_w;
+            const double t_5dac79 = w->der_out_a_w/p->fd_r;
+            const double t_30e575 = t_c7d4b4 - (-(w->veh_F_R + p->veh_M*(t_5dac79/q->q_28))/q->q_28/p->fd_r);
+            const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+            const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+            const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+            const double t_c3be84 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t_a766ec*q->q_37));
+            const double t_9094d8 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(t_617f1a*t_c3be84));
+            const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+            const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+            const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+            const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+            const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*t_fa409c));
+            const double t_0befda = t_9094d8 - t_97f35e;
+            const double t_dc4e63 = p->p1_S*(-t_0befda)/p->p1_R - t_0befda;
+            const double t_92d1af = (t_26bce7 + p->p2_S*(-(t_092b75 + p->p2_S*(-(t_30e575 - t_dc4e63)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
+            const double t_3a169c = t_92d1af - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
+            r[0] = t_3a169c;  /* models/lib/clutch_wet.spool:48 */
+            const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+            const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+            const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+            const double t_f7ff07 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t_b1693f*q->q_41));
+            const double t_3e0eeb = (t_e4b1b8 ? w->c123_s : d->c123_dir*(t_77b9f5*t_f7ff07));
+            const double t_eb5b50 = -(t_97f35e + t_3e0eeb);
+            const double t_2c74d6 = (t_eb5b50 - w->tc_turbine_tau)/p->turbine_J;
+            const double t_116675 = p->ring1_J*t_92d1af;
+            const double t_a83c01 = -t_97f35e;
+            const double t_4a1994 = t_9094d8 + (t_116675 - t_97f35e);
+            const double t_3dc9a3 = -(t_30e575 - (p->p1_S*(-t_4a1994)/p->p1_R - t_4a1994))/q->q_39;
+            const double t_4625e8 = p->p2_S*t_3dc9a3/p->p2_R;
+            const double t_4ac3ec = -(p->p1_S*(-(t_9094d8 + (t_116675 + (t_a83c01 - (t_3dc9a3 + t_4625e8)))))/p->p1_R - t_3e0eeb)/p->sun1_J;
+            const double t_bfb38b = t_2c74d6 - t_4ac3ec - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
+            r[1] = t_bfb38b;  /* models/lib/clutch_wet.spool:48 */
+            const double t_df484e = t_2c74d6 - t_92d1af - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
+            r[2] = t_df484e;  /* models/lib/clutch_wet.spool:48 */
+            const double t_53dc54 = -(t_092b75 + t_4625e8)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
+            r[3] = t_53dc54;  /* models/lib/clutch_wet.spool:48 */
+            const double t_b82270 = w->der_out_a_w*q->q_27 - (p->p1_R*t_92d1af + p->p1_S*t_4ac3ec);
+            r[4] = t_b82270;  /* models/lib/driveline.spool:41 */
+            const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+            const double t_a5a118 = -t_be97be;
+            const double t_1a0266 = (p->p1_S*t_a5a118/p->p1_R - t_be97be)/q->q_39;
+            const double t_8da645 = p->p2_S*(-(p->p2_S*t_1a0266/p->p2_R)/p->sun2_J)/q->q_40;
+            const double t_6960c2 = t_8da645 - (t_4a7a45 ? 0.0 : 1.0);
+            J[0] = t_6960c2;
+            J[1] = 0.0;
+            const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+            const double t_4ef4d8 = (t_68697b + p->p1_S*t_68697b/p->p1_R)/q->q_39;
+            const double t_c2d4a5 = p->p2_S*(-(p->p2_S*t_4ef4d8/p->p2_R)/p->sun2_J)/q->q_40;
+            J[2] = t_c2d4a5;
+            const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+            const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
+            J[3] = t_7b2a94;
+            J[4] = q->q_42;
+            const double t_3e6e87 = p->ring1_J*t_8da645;
+            const double t_97ed7a = t_be97be + t_3e6e87;
+            const double t_4fd6ea = (p->p1_S*(-t_97ed7a)/p->p1_R - t_97ed7a)/q->q_39;
+            const double t_4b4404 = p->p2_S*t_4fd6ea/p->p2_R;
+            const double t_145bd3 = -(p->p1_S*(-(t_be97be + (t_3e6e87 - (t_4fd6ea + t_4b4404))))/p->p1_R)/p->sun1_J;
+            const double t_05ae05 = -t_145bd3;
+            J[5] = t_05ae05;
+            const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+            const double t_60b1b6 = -t_0c7a03;
+            const double t_f7a2ee = t_60b1b6/p->turbine_J;
+            const double t_413964 = t_0c7a03/p->sun1_J;
+            const double t_02c160 = t_f7a2ee - t_413964 - (t_e4b1b8 ? 0.0 : 1.0);
+            J[6] = t_02c160;
+            const double t_6a6955 = -t_68697b;
+            const double t_77ecf4 = t_6a6955/p->turbine_J;
+            const double t_c83a57 = p->ring1_J*t_c2d4a5;
+            const double t_0d5e91 = t_c83a57 - t_68697b;
+            const double t_89fd0f = (p->p1_S*(-t_0d5e91)/p->p1_R - t_0d5e91)/q->q_39;
+            const double t_dd8f92 = p->p2_S*t_89fd0f/p->p2_R;
+            const double t_bb3aa3 = -(p->p1_S*(-(t_c83a57 + (t_6a6955 - (t_89fd0f + t_dd8f92))))/p->p1_R)/p->sun1_J;
+            const double t_8500ce = t_77ecf4 - t_bb3aa3;
+            J[7] = t_8500ce;
+            const double t_e793ae = p->ring1_J*t_7b2a94;
+            const double t_0715fc = (p->p1_S*(-t_e793ae)/p->p1_R - t_e793ae)/q->q_39;
+            const double t_b2e599 = p->p2_S*t_0715fc/p->p2_R;
+            const double t_1d4001 = -(p->p1_S*(-(t_e793ae - (t_0715fc + t_b2e599)))/p->p1_R)/p->sun1_J;
+            const double t_7aa75c = -t_1d4001;
+            J[8] = t_7aa75c;
+            J[9] = q->q_43;
+            const double t_56332c = -t_8da645;
+            J[10] = t_56332c;
+            J[11] = t_f7a2ee;
+            const double t_f5bd2c = t_77ecf4 - t_c2d4a5 - (t_8c5ebf ? 0.0 : 1.0);
+            J[12] = t_f5bd2c;
+            const double t_e89861 = -t_7b2a94;
+            J[13] = t_e89861;
+            J[14] = q->q_44;
+            const double t_f12496 = -t_4b4404/p->sun2_J;
+            J[15] = t_f12496;
+            J[16] = 0.0;
+            const double t_d3a686 = -t_dd8f92/p->sun2_J;
+            J[17] = t_d3a686;
+            const double t_5a3c9d = -(t_668325 + t_b2e599)/p->sun2_J - (t_678b62 ? 0.0 : 1.0);
+            J[18] = t_5a3c9d;
+            J[19] = q->q_45;
+            const double t_f0bcfb = -(p->p1_S*t_145bd3 + p->p1_R*t_8da645);
+            J[20] = t_f0bcfb;
+            const double t_8765e6 = -(p->p1_S*t_413964);
+            J[21] = t_8765e6;
+            const double t_521285 = -(p->p1_S*t_bb3aa3 + p->p1_R*t_c2d4a5);
+            J[22] = t_521285;
+            const double t_a9dba6 = -(p->p1_S*t_1d4001 + p->p1_R*t_7b2a94);
+            J[23] = t_a9dba6;
+            J[24] = q->q_46;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[5];
+        piv = 0;
+        piv = fabs(J[5]) > fabs(J[piv * 5 + 0]) ? 1 : piv;
+        piv = fabs(J[10]) > fabs(J[piv * 5 + 0]) ? 2 : piv;
+        piv = fabs(J[15]) > fabs(J[piv * 5 + 0]) ? 3 : piv;
+        piv = fabs(J[20]) > fabs(J[piv * 5 + 0]) ? 4 : piv;
+        tmp = J[0]; J[0] = J[piv * 5 + 0]; J[piv * 5 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[5] * qd[0];
+        J[6] -= l * J[1];
+        J[7] -= l * J[2];
+        J[8] -= l * J[3];
+        J[9] -= l * J[4];
+        r[1] -= l * r[0];
+        l = J[10] * qd[0];
+        J[11] -= l * J[1];
+        J[12] -= l * J[2];
+        J[13] -= l * J[3];
+        J[14] -= l * J[4];
+        r[2] -= l * r[0];
+        l = J[15] * qd[0];
+        J[16] -= l * J[1];
+        J[17] -= l * J[2];
+        J[18] -= l * J[3];
+        J[19] -= l * J[4];
+        r[3] -= l * r[0];
+        l = J[20] * qd[0];
+        J[21] -= l * J[1];
+        J[22] -= l * J[2];
+        J[23] -= l * J[3];
+        J[24] -= l * J[4];
+        r[4] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[11]) > fabs(J[piv * 5 + 1]) ? 2 : piv;
+        piv = fabs(J[16]) > fabs(J[piv * 5 + 1]) ? 3 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 5 + 1]) ? 4 : piv;
+        tmp = J[6]; J[6] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[7]; J[7] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[8]; J[8] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[9]; J[9] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[6] != 0 ? J[6] : 1e-300);
+        l = J[11] * qd[1];
+        J[12] -= l * J[7];
+        J[13] -= l * J[8];
+        J[14] -= l * J[9];
+        r[2] -= l * r[1];
+        l = J[16] * qd[1];
+        J[17] -= l * J[7];
+        J[18] -= l * J[8];
+        J[19] -= l * J[9];
+        r[3] -= l * r[1];
+        l = J[21] * qd[1];
+        J[22] -= l * J[7];
+        J[23] -= l * J[8];
+        J[24] -= l * J[9];
+        r[4] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[17]) > fabs(J[piv * 5 + 2]) ? 3 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 5 + 2]) ? 4 : piv;
+        tmp = J[12]; J[12] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[13]; J[13] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[14]; J[14] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[12] != 0 ? J[12] : 1e-300);
+        l = J[17] * qd[2];
+        J[18] -= l * J[13];
+        J[19] -= l * J[14];
+        r[3] -= l * r[2];
+        l = J[22] * qd[2];
+        J[23] -= l * J[13];
+        J[24] -= l * J[14];
+        r[4] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[23]) > fabs(J[piv * 5 + 3]) ? 4 : piv;
+        tmp = J[18]; J[18] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[19]; J[19] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[18] != 0 ? J[18] : 1e-300);
+        l = J[23] * qd[3];
+        J[24] -= l * J[19];
+        r[4] -= l * r[3];
+        piv = 4;
+        qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        dz[4] = (r[4]) * qd[4];
+        dz[3] = (r[3] - J[19] * dz[4]) * qd[3];
+        dz[2] = (r[2] - J[13] * dz[3] - J[14] * dz[4]) * qd[2];
+        dz[1] = (r[1] - J[7] * dz[2] - J[8] * dz[3] - J[9] * dz[4]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4]) * qd[0];
+        }
             w->c1r_s -= dz[0];
             w->c123_s -= dz[1];
             w->c34_s -= dz[2];
@@ -4878,65 +4847,65 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-    const double t6411 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
-    const double t6414 = (t661 ? w->c24_s : d->c24_dir*(t3116*t6411));
-    w->c24_a_tau = t6414;  /* models/lib/clutch_wet.spool:49 */
-    const double t586 = ((double)(d->c34_locked > 0.5));
-    const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-    const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-    const double t6434 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-    const double t6437 = (t586 ? w->c34_s : d->c34_dir*(t3102*t6434));
-    w->c34_a_tau = t6437;  /* models/lib/clutch_wet.spool:49 */
-    const double t510 = ((double)(d->c123_locked > 0.5));
-    const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-    const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-    const double t6461 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-    const double t6464 = (t510 ? w->c123_s : d->c123_dir*(t3088*t6461));
-    w->c123_a_tau = t6464;  /* models/lib/clutch_wet.spool:49 */
-    const double t434 = ((double)(d->c1r_locked > 0.5));
-    const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-    const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-    const double t6426 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-    const double t6429 = (t434 ? w->c1r_s : d->c1r_dir*(t3074*t6426));
-    w->c1r_a_tau = t6429;  /* models/lib/clutch_wet.spool:49 */
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+    const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+    const double t_c31e9e = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t_0e1762*q->q_36));
+    const double t_092b75 = (t_678b62 ? w->c24_s : d->c24_dir*(t_c409d5*t_c31e9e));
+    w->c24_a_tau = t_092b75;  /* models/lib/clutch_wet.spool:49 */
+    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+    const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+    const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+    const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+    const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*t_fa409c));
+    w->c34_a_tau = t_97f35e;  /* models/lib/clutch_wet.spool:49 */
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+    const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+    const double t_f7ff07 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t_b1693f*q->q_41));
+    const double t_3e0eeb = (t_e4b1b8 ? w->c123_s : d->c123_dir*(t_77b9f5*t_f7ff07));
+    w->c123_a_tau = t_3e0eeb;  /* models/lib/clutch_wet.spool:49 */
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+    const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+    const double t_c3be84 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t_a766ec*q->q_37));
+    const double t_9094d8 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(t_617f1a*t_c3be84));
+    w->c1r_a_tau = t_9094d8;  /* models/lib/clutch_wet.spool:49 */
     w->drv_v_ref = u->v_ref;  /* models/at4.spool:86 */
     w->drv_v = w->veh_v;  /* models/at4.spool:87 */
     w->sch_v = w->veh_v;  /* models/at4.spool:90 */
     w->a123_w_drum = x->turbine_w;  /* models/at4.spool:95 */
     w->a34_w_drum = x->turbine_w;  /* models/at4.spool:96 */
     w->sch_gear = d->sch_g;  /* models/lib/shift.spool:46 */
-    const double t6788 = (q->q_43 ? p->gear_fixed : w->sch_gear);
-    w->ctl_gear_cmd = t6788;  /* models/at4.spool:99 */
+    const double t_39758a = (q->q_47 ? p->gear_fixed : w->sch_gear);
+    w->ctl_gear_cmd = t_39758a;  /* models/at4.spool:99 */
     w->ctl_w_in = x->turbine_w;  /* models/at4.spool:101 */
     w->ctl_w_out = w->out_w;  /* models/at4.spool:102 */
-    const double t2611 = fmin(fmax(d->drv_u, 0.0), 1.0);
-    w->eng_throttle = t2611;  /* models/lib/powertrain.spool:139 */
-    const double t6790 = t3074*q->q_44;
-    w->c1r_cap = t6790;  /* models/lib/clutch_wet.spool:46 */
-    const double t6792 = t3088*q->q_45;
-    w->c123_cap = t6792;  /* models/lib/clutch_wet.spool:46 */
-    const double t6794 = t3102*q->q_46;
-    w->c34_cap = t6794;  /* models/lib/clutch_wet.spool:46 */
-    const double t6796 = t3116*q->q_47;
-    w->c24_cap = t6796;  /* models/lib/clutch_wet.spool:46 */
+    const double t_1d170c = fmin(fmax(d->drv_u, 0.0), 1.0);
+    w->eng_throttle = t_1d170c;  /* models/lib/powertrain.spool:139 */
+    const double t_8c6b38 = t_617f1a*q->q_48;
+    w->c1r_cap = t_8c6b38;  /* models/lib/clutch_wet.spool:46 */
+    const double t_5c5a08 = t_77b9f5*q->q_49;
+    w->c123_cap = t_5c5a08;  /* models/lib/clutch_wet.spool:46 */
+    const double t_4d7461 = t_d12b4e*q->q_50;
+    w->c34_cap = t_4d7461;  /* models/lib/clutch_wet.spool:46 */
+    const double t_240128 = t_c409d5*q->q_51;
+    w->c24_cap = t_240128;  /* models/lib/clutch_wet.spool:46 */
     w->line_pump_out_p = x->line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:57 */
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2867 = w->a123_w_drum*p->a123_head_rho;
-    const double t2870 = p->a123_head_A*(w->a123_w_drum*t2867)/12.566370614359172;
-    w->a123_P_c = t2870;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_d868cd = w->a123_w_drum*p->a123_head_rho;
+    const double t_0d2a47 = p->a123_head_A*(w->a123_w_drum*t_d868cd)/12.566370614359172;
+    w->a123_P_c = t_0d2a47;  /* models/lib/clutch_actuator.spool:28 */
     w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:57 */
-    const double t4332 = w->a123_head_piston_p - w->a123_P_c;
-    w->a123_p = t4332;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2896 = w->a34_w_drum*p->a34_head_rho;
-    const double t2899 = p->a34_head_A*(w->a34_w_drum*t2896)/12.566370614359172;
-    w->a34_P_c = t2899;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_d7d272 = w->a123_head_piston_p - w->a123_P_c;
+    w->a123_p = t_d7d272;  /* models/lib/clutch_actuator.spool:29 */
+    const double t_57e526 = w->a34_w_drum*p->a34_head_rho;
+    const double t_5ed267 = p->a34_head_A*(w->a34_w_drum*t_57e526)/12.566370614359172;
+    w->a34_P_c = t_5ed267;  /* models/lib/clutch_actuator.spool:28 */
     w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:57 */
-    const double t4348 = w->a34_head_piston_p - w->a34_P_c;
-    w->a34_p = t4348;  /* models/lib/clutch_actuator.spool:29 */
+    const double t_8384ef = w->a34_head_piston_p - w->a34_P_c;
+    w->a34_p = t_8384ef;  /* models/lib/clutch_actuator.spool:29 */
     w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:57 */
     w->a24_p = w->a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     w->a1r_p_ref = d->ctl_r1;  /* models/lib/shift.spool:226 */
@@ -4955,61 +4924,61 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     AT4_solve_event(t, x, d, wk, u, p, q, w);
     if (AT4_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
-    const double t460 = d->c1r_locked + w->c1r_w_rel*d->c1r_dir;
-    const double t465 = d->c1r_t_released + p->c1r_t_check;
-    const double t467 = ((double)((t460 <= 0.0) && (t >= t465)));
-    const double c0 = t467;  /* models/lib/clutch_wet.spool:62 */
-    const double t480 = ((double)((w->c1r_cap > p->c1r_cap_min) && (d->c1r_locked < 0.5)));
-    const double c1 = t480;  /* models/lib/clutch_wet.spool:71 */
-    const double t434 = ((double)(d->c1r_locked > 0.5));
-    const double t483 = p->c1r_t_check + d->c1r_t_locked;
-    const double t2944 = fabs(w->c1r_a_tau);
-    const double t488 = w->c1r_cap + (1.0 - d->c1r_locked);
-    const double t2946 = ((double)((t434 && (t >= t483)) && (t2944 > t488)));
-    const double c2 = t2946;  /* models/lib/clutch_wet.spool:77 */
-    const double t536 = d->c123_locked + w->c123_w_rel*d->c123_dir;
-    const double t540 = d->c123_t_released + p->c123_t_check;
-    const double t542 = ((double)((t536 <= 0.0) && (t >= t540)));
-    const double c3 = t542;  /* models/lib/clutch_wet.spool:62 */
-    const double t555 = ((double)((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)));
-    const double c4 = t555;  /* models/lib/clutch_wet.spool:71 */
-    const double t510 = ((double)(d->c123_locked > 0.5));
-    const double t558 = p->c123_t_check + d->c123_t_locked;
-    const double t2949 = fabs(w->c123_a_tau);
-    const double t563 = w->c123_cap + (1.0 - d->c123_locked);
-    const double t2951 = ((double)((t510 && (t >= t558)) && (t2949 > t563)));
-    const double c5 = t2951;  /* models/lib/clutch_wet.spool:77 */
-    const double t612 = d->c34_locked + w->c34_w_rel*d->c34_dir;
-    const double t616 = d->c34_t_released + p->c34_t_check;
-    const double t618 = ((double)((t612 <= 0.0) && (t >= t616)));
-    const double c6 = t618;  /* models/lib/clutch_wet.spool:62 */
-    const double t631 = ((double)((w->c34_cap > p->c34_cap_min) && (d->c34_locked < 0.5)));
-    const double c7 = t631;  /* models/lib/clutch_wet.spool:71 */
-    const double t586 = ((double)(d->c34_locked > 0.5));
-    const double t634 = p->c34_t_check + d->c34_t_locked;
-    const double t2954 = fabs(w->c34_a_tau);
-    const double t639 = w->c34_cap + (1.0 - d->c34_locked);
-    const double t2956 = ((double)((t586 && (t >= t634)) && (t2954 > t639)));
-    const double c8 = t2956;  /* models/lib/clutch_wet.spool:77 */
-    const double t687 = d->c24_locked + w->c24_w_rel*d->c24_dir;
-    const double t691 = d->c24_t_released + p->c24_t_check;
-    const double t693 = ((double)((t687 <= 0.0) && (t >= t691)));
-    const double c9 = t693;  /* models/lib/clutch_wet.spool:62 */
-    const double t706 = ((double)((w->c24_cap > p->c24_cap_min) && (d->c24_locked < 0.5)));
-    const double c10 = t706;  /* models/lib/clutch_wet.spool:71 */
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    const double t709 = p->c24_t_check + d->c24_t_locked;
-    const double t2959 = fabs(w->c24_a_tau);
-    const double t714 = w->c24_cap + (1.0 - d->c24_locked);
-    const double t2961 = ((double)((t661 && (t >= t709)) && (t2959 > t714)));
-    const double c11 = t2961;  /* models/lib/clutch_wet.spool:77 */
+    const double t_823dfc = d->c1r_locked + w->c1r_w_rel*d->c1r_dir;
+    const double t_b1a992 = d->c1r_t_released + p->c1r_t_check;
+    const double t_f04cd7 = ((double)((t_823dfc <= 0.0) && (t >= t_b1a992)));
+    const double c0 = t_f04cd7;  /* models/lib/clutch_wet.spool:62 */
+    const double t_1912f9 = ((double)((w->c1r_cap > p->c1r_cap_min) && (d->c1r_locked < 0.5)));
+    const double c1 = t_1912f9;  /* models/lib/clutch_wet.spool:71 */
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    const double t_4f3bba = p->c1r_t_check + d->c1r_t_locked;
+    const double t_1e4791 = fabs(w->c1r_a_tau);
+    const double t_d0e7b9 = w->c1r_cap + (1.0 - d->c1r_locked);
+    const double t_d001f8 = ((double)((t_4a7a45 && (t >= t_4f3bba)) && (t_1e4791 > t_d0e7b9)));
+    const double c2 = t_d001f8;  /* models/lib/clutch_wet.spool:77 */
+    const double t_35fc5b = d->c123_locked + w->c123_w_rel*d->c123_dir;
+    const double t_023cab = d->c123_t_released + p->c123_t_check;
+    const double t_41714e = ((double)((t_35fc5b <= 0.0) && (t >= t_023cab)));
+    const double c3 = t_41714e;  /* models/lib/clutch_wet.spool:62 */
+    const double t_adea2b = ((double)((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)));
+    const double c4 = t_adea2b;  /* models/lib/clutch_wet.spool:71 */
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    const double t_115dd0 = p->c123_t_check + d->c123_t_locked;
+    const double t_a21f37 = fabs(w->c123_a_tau);
+    const double t_3fefdb = w->c123_cap + (1.0 - d->c123_locked);
+    const double t_6d2af5 = ((double)((t_e4b1b8 && (t >= t_115dd0)) && (t_a21f37 > t_3fefdb)));
+    const double c5 = t_6d2af5;  /* models/lib/clutch_wet.spool:77 */
+    const double t_f08db4 = d->c34_locked + w->c34_w_rel*d->c34_dir;
+    const double t_778596 = d->c34_t_released + p->c34_t_check;
+    const double t_6f4280 = ((double)((t_f08db4 <= 0.0) && (t >= t_778596)));
+    const double c6 = t_6f4280;  /* models/lib/clutch_wet.spool:62 */
+    const double t_e55d38 = ((double)((w->c34_cap > p->c34_cap_min) && (d->c34_locked < 0.5)));
+    const double c7 = t_e55d38;  /* models/lib/clutch_wet.spool:71 */
+    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+    const double t_886720 = p->c34_t_check + d->c34_t_locked;
+    const double t_1e62e0 = fabs(w->c34_a_tau);
+    const double t_9839af = w->c34_cap + (1.0 - d->c34_locked);
+    const double t_08548c = ((double)((t_8c5ebf && (t >= t_886720)) && (t_1e62e0 > t_9839af)));
+    const double c8 = t_08548c;  /* models/lib/clutch_wet.spool:77 */
+    const double t_3d1c62 = d->c24_locked + w->c24_w_rel*d->c24_dir;
+    const double t_d25c23 = d->c24_t_released + p->c24_t_check;
+    const double t_c8aa05 = ((double)((t_3d1c62 <= 0.0) && (t >= t_d25c23)));
+    const double c9 = t_c8aa05;  /* models/lib/clutch_wet.spool:62 */
+    const double t_6ac1e8 = ((double)((w->c24_cap > p->c24_cap_min) && (d->c24_locked < 0.5)));
+    const double c10 = t_6ac1e8;  /* models/lib/clutch_wet.spool:71 */
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_2032ff = p->c24_t_check + d->c24_t_locked;
+    const double t_51ea8b = fabs(w->c24_a_tau);
+    const double t_9d5884 = w->c24_cap + (1.0 - d->c24_locked);
+    const double t_cc1ec2 = ((double)((t_678b62 && (t >= t_2032ff)) && (t_51ea8b > t_9d5884)));
+    const double c11 = t_cc1ec2;  /* models/lib/clutch_wet.spool:77 */
     {
     if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t469 = ((double)(w->c1r_cap > p->c1r_cap_min));
-        double v0 = (t469 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t469 ? d->c1r_dir : -d->c1r_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t469 ? t : d->c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t469 ? 1.0 + pre->c1r_n_lock : pre->c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_b807d8 = ((double)(w->c1r_cap > p->c1r_cap_min));
+        double v0 = (t_b807d8 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_b807d8 ? d->c1r_dir : -d->c1r_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_b807d8 ? t : d->c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_b807d8 ? 1.0 + pre->c1r_n_lock : pre->c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c1r_locked != v0) {
             d->c1r_locked = v0;
             changed |= 3;
@@ -5039,9 +5008,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c1 != 0 && d->when_pre_1 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t481 = ((double)(w->c1r_w_rel < 0.0));
-        const double t482 = (t481 ? -1.0 : 1.0);
-        double v0 = t482;  /* models/lib/clutch_wet.spool:72 */
+        const double t_0d6284 = ((double)(w->c1r_w_rel < 0.0));
+        const double t_24fd05 = (t_0d6284 ? -1.0 : 1.0);
+        double v0 = t_24fd05;  /* models/lib/clutch_wet.spool:72 */
         if (d->c1r_dir != v0) {
             d->c1r_dir = v0;
             changed |= 3;
@@ -5086,11 +5055,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c3 != 0 && d->when_pre_3 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t544 = ((double)(w->c123_cap > p->c123_cap_min));
-        double v0 = (t544 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t544 ? d->c123_dir : -d->c123_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t544 ? t : d->c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t544 ? 1.0 + pre->c123_n_lock : pre->c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_1d035e = ((double)(w->c123_cap > p->c123_cap_min));
+        double v0 = (t_1d035e ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_1d035e ? d->c123_dir : -d->c123_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_1d035e ? t : d->c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_1d035e ? 1.0 + pre->c123_n_lock : pre->c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c123_locked != v0) {
             d->c123_locked = v0;
             changed |= 3;
@@ -5120,9 +5089,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c4 != 0 && d->when_pre_4 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t556 = ((double)(w->c123_w_rel < 0.0));
-        const double t557 = (t556 ? -1.0 : 1.0);
-        double v0 = t557;  /* models/lib/clutch_wet.spool:72 */
+        const double t_70c2a8 = ((double)(w->c123_w_rel < 0.0));
+        const double t_9d4ef5 = (t_70c2a8 ? -1.0 : 1.0);
+        double v0 = t_9d4ef5;  /* models/lib/clutch_wet.spool:72 */
         if (d->c123_dir != v0) {
             d->c123_dir = v0;
             changed |= 3;
@@ -5167,11 +5136,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c6 != 0 && d->when_pre_6 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t620 = ((double)(w->c34_cap > p->c34_cap_min));
-        double v0 = (t620 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t620 ? d->c34_dir : -d->c34_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t620 ? t : d->c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t620 ? 1.0 + pre->c34_n_lock : pre->c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_fb69d0 = ((double)(w->c34_cap > p->c34_cap_min));
+        double v0 = (t_fb69d0 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_fb69d0 ? d->c34_dir : -d->c34_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_fb69d0 ? t : d->c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_fb69d0 ? 1.0 + pre->c34_n_lock : pre->c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c34_locked != v0) {
             d->c34_locked = v0;
             changed |= 3;
@@ -5201,9 +5170,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c7 != 0 && d->when_pre_7 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t632 = ((double)(w->c34_w_rel < 0.0));
-        const double t633 = (t632 ? -1.0 : 1.0);
-        double v0 = t633;  /* models/lib/clutch_wet.spool:72 */
+        const double t_ed0bd2 = ((double)(w->c34_w_rel < 0.0));
+        const double t_005aad = (t_ed0bd2 ? -1.0 : 1.0);
+        double v0 = t_005aad;  /* models/lib/clutch_wet.spool:72 */
         if (d->c34_dir != v0) {
             d->c34_dir = v0;
             changed |= 3;
@@ -5248,11 +5217,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c9 != 0 && d->when_pre_9 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t695 = ((double)(w->c24_cap > p->c24_cap_min));
-        double v0 = (t695 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t695 ? d->c24_dir : -d->c24_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t695 ? t : d->c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t695 ? 1.0 + pre->c24_n_lock : pre->c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_9b6dbb = ((double)(w->c24_cap > p->c24_cap_min));
+        double v0 = (t_9b6dbb ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_9b6dbb ? d->c24_dir : -d->c24_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_9b6dbb ? t : d->c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_9b6dbb ? 1.0 + pre->c24_n_lock : pre->c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c24_locked != v0) {
             d->c24_locked = v0;
             changed |= 3;
@@ -5282,9 +5251,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c10 != 0 && d->when_pre_10 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t707 = ((double)(w->c24_w_rel < 0.0));
-        const double t708 = (t707 ? -1.0 : 1.0);
-        double v0 = t708;  /* models/lib/clutch_wet.spool:72 */
+        const double t_6d0c37 = ((double)(w->c24_w_rel < 0.0));
+        const double t_8bf133 = (t_6d0c37 ? -1.0 : 1.0);
+        double v0 = t_8bf133;  /* models/lib/clutch_wet.spool:72 */
         if (d->c24_dir != v0) {
             d->c24_dir = v0;
             changed |= 3;
@@ -5330,15 +5299,15 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_12 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
         double v0 = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2966 = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);
-        double v1 = (t2966 - w->a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1119 = t - p->a1r_pid_t_start;
-        double v2 = ((t1119 < p->a1r_pid_t_eng) ? p->a1r_pid_Kp_fill : ((t1119 < p->a1r_pid_t_high) ? p->a1r_pid_Kp_eng : ((t1119 < p->a1r_pid_t_rel) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1121 = ((double)(t1119 < p->a1r_pid_t_eng));
-        const double t1124 = ((double)(t1119 < p->a1r_pid_t_high));
-        const double t1127 = ((double)(t1119 < p->a1r_pid_t_rel));
-        double v3 = (t1121 ? p->a1r_pid_Ki_fill : (t1124 ? p->a1r_pid_Ki_eng : (t1127 ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1121 ? p->a1r_pid_Kd_fill : (t1124 ? p->a1r_pid_Kd_eng : (t1127 ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+        const double t_39f59f = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);
+        double v1 = (t_39f59f - w->a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
+        const double t_bd725c = t - p->a1r_pid_t_start;
+        double v2 = ((t_bd725c < p->a1r_pid_t_eng) ? p->a1r_pid_Kp_fill : ((t_bd725c < p->a1r_pid_t_high) ? p->a1r_pid_Kp_eng : ((t_bd725c < p->a1r_pid_t_rel) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
+        const double t_5d44e1 = ((double)(t_bd725c < p->a1r_pid_t_eng));
+        const double t_587068 = ((double)(t_bd725c < p->a1r_pid_t_high));
+        const double t_6a619a = ((double)(t_bd725c < p->a1r_pid_t_rel));
+        double v3 = (t_5d44e1 ? p->a1r_pid_Ki_fill : (t_587068 ? p->a1r_pid_Ki_eng : (t_6a619a ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
+        double v4 = (t_5d44e1 ? p->a1r_pid_Kd_fill : (t_587068 ? p->a1r_pid_Kd_eng : (t_6a619a ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
         if (d->a1r_pid_ref_ok != v0) {
             d->a1r_pid_ref_ok = v0;
             changed |= 1;
@@ -5394,11 +5363,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_14 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->a1r_pid_e) < p->a1r_pid_e_max) ? fmin(fmax(d->a1r_pid_u_pid, p->a1r_pid_u_lo), p->a1r_pid_u_hi) : pre->a1r_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1186 = ((double)(fabs(d->a1r_pid_e) < p->a1r_pid_e_max));
-        const double t1156 = d->a1r_pid_e*(d->a1r_pid_ki*p->a1r_pid_Ts);
-        double v1 = ((!(fabs(pre->a1r_pid_integ) <= p->a1r_pid_integ_max)) ? 0.0 : ((!t1186) ? pre->a1r_pid_integ : ((((d->a1r_pid_u_pid > p->a1r_pid_u_hi) && (d->a1r_pid_e > 0.0)) || ((d->a1r_pid_u_pid < p->a1r_pid_u_lo) && (d->a1r_pid_e < 0.0))) ? pre->a1r_pid_integ : fmin(fmax(pre->a1r_pid_integ + t1156, -p->a1r_pid_integ_max), p->a1r_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1162 = d->a1r_pid_e - pre->a1r_pid_e_f;
-        double v2 = ((!(fabs(pre->a1r_pid_e_f) <= p->a1r_pid_e_max)) ? 0.0 : (t1186 ? pre->a1r_pid_e_f + t1162*(p->a1r_pid_Ts*p->a1r_pid_N_d) : pre->a1r_pid_e_f));  /* models/lib/clutch.spool:184 */
+        const double t_af5b52 = ((double)(fabs(d->a1r_pid_e) < p->a1r_pid_e_max));
+        const double t_41091c = d->a1r_pid_e*(d->a1r_pid_ki*p->a1r_pid_Ts);
+        double v1 = ((!(fabs(pre->a1r_pid_integ) <= p->a1r_pid_integ_max)) ? 0.0 : ((!t_af5b52) ? pre->a1r_pid_integ : ((((d->a1r_pid_u_pid > p->a1r_pid_u_hi) && (d->a1r_pid_e > 0.0)) || ((d->a1r_pid_u_pid < p->a1r_pid_u_lo) && (d->a1r_pid_e < 0.0))) ? pre->a1r_pid_integ : fmin(fmax(pre->a1r_pid_integ + t_41091c, -p->a1r_pid_integ_max), p->a1r_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_c1ec80 = d->a1r_pid_e - pre->a1r_pid_e_f;
+        double v2 = ((!(fabs(pre->a1r_pid_e_f) <= p->a1r_pid_e_max)) ? 0.0 : (t_af5b52 ? pre->a1r_pid_e_f + t_c1ec80*(p->a1r_pid_Ts*p->a1r_pid_N_d) : pre->a1r_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->a1r_pid_u_cmd != v0) {
             d->a1r_pid_u_cmd = v0;
             changed |= 1;
@@ -5423,15 +5392,15 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_15 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
         double v0 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2971 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);
-        double v1 = (t2971 - w->a123_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1464 = t - p->a123_pid_t_start;
-        double v2 = ((t1464 < p->a123_pid_t_eng) ? p->a123_pid_Kp_fill : ((t1464 < p->a123_pid_t_high) ? p->a123_pid_Kp_eng : ((t1464 < p->a123_pid_t_rel) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1466 = ((double)(t1464 < p->a123_pid_t_eng));
-        const double t1469 = ((double)(t1464 < p->a123_pid_t_high));
-        const double t1472 = ((double)(t1464 < p->a123_pid_t_rel));
-        double v3 = (t1466 ? p->a123_pid_Ki_fill : (t1469 ? p->a123_pid_Ki_eng : (t1472 ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1466 ? p->a123_pid_Kd_fill : (t1469 ? p->a123_pid_Kd_eng : (t1472 ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+        const double t_709792 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);
+        double v1 = (t_709792 - w->a123_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
+        const double t_55d485 = t - p->a123_pid_t_start;
+        double v2 = ((t_55d485 < p->a123_pid_t_eng) ? p->a123_pid_Kp_fill : ((t_55d485 < p->a123_pid_t_high) ? p->a123_pid_Kp_eng : ((t_55d485 < p->a123_pid_t_rel) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
+        const double t_40a508 = ((double)(t_55d485 < p->a123_pid_t_eng));
+        const double t_6bab6c = ((double)(t_55d485 < p->a123_pid_t_high));
+        const double t_584d6e = ((double)(t_55d485 < p->a123_pid_t_rel));
+        double v3 = (t_40a508 ? p->a123_pid_Ki_fill : (t_6bab6c ? p->a123_pid_Ki_eng : (t_584d6e ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
+        double v4 = (t_40a508 ? p->a123_pid_Kd_fill : (t_6bab6c ? p->a123_pid_Kd_eng : (t_584d6e ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
         if (d->a123_pid_ref_ok != v0) {
             d->a123_pid_ref_ok = v0;
             changed |= 1;
@@ -5487,11 +5456,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->a123_pid_e) < p->a123_pid_e_max) ? fmin(fmax(d->a123_pid_u_pid, p->a123_pid_u_lo), p->a123_pid_u_hi) : pre->a123_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1531 = ((double)(fabs(d->a123_pid_e) < p->a123_pid_e_max));
-        const double t1501 = d->a123_pid_e*(d->a123_pid_ki*p->a123_pid_Ts);
-        double v1 = ((!(fabs(pre->a123_pid_integ) <= p->a123_pid_integ_max)) ? 0.0 : ((!t1531) ? pre->a123_pid_integ : ((((d->a123_pid_u_pid > p->a123_pid_u_hi) && (d->a123_pid_e > 0.0)) || ((d->a123_pid_u_pid < p->a123_pid_u_lo) && (d->a123_pid_e < 0.0))) ? pre->a123_pid_integ : fmin(fmax(pre->a123_pid_integ + t1501, -p->a123_pid_integ_max), p->a123_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1507 = d->a123_pid_e - pre->a123_pid_e_f;
-        double v2 = ((!(fabs(pre->a123_pid_e_f) <= p->a123_pid_e_max)) ? 0.0 : (t1531 ? pre->a123_pid_e_f + t1507*(p->a123_pid_Ts*p->a123_pid_N_d) : pre->a123_pid_e_f));  /* models/lib/clutch.spool:184 */
+        const double t_53c3b6 = ((double)(fabs(d->a123_pid_e) < p->a123_pid_e_max));
+        const double t_e4e328 = d->a123_pid_e*(d->a123_pid_ki*p->a123_pid_Ts);
+        double v1 = ((!(fabs(pre->a123_pid_integ) <= p->a123_pid_integ_max)) ? 0.0 : ((!t_53c3b6) ? pre->a123_pid_integ : ((((d->a123_pid_u_pid > p->a123_pid_u_hi) && (d->a123_pid_e > 0.0)) || ((d->a123_pid_u_pid < p->a123_pid_u_lo) && (d->a123_pid_e < 0.0))) ? pre->a123_pid_integ : fmin(fmax(pre->a123_pid_integ + t_e4e328, -p->a123_pid_integ_max), p->a123_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_7d8975 = d->a123_pid_e - pre->a123_pid_e_f;
+        double v2 = ((!(fabs(pre->a123_pid_e_f) <= p->a123_pid_e_max)) ? 0.0 : (t_53c3b6 ? pre->a123_pid_e_f + t_7d8975*(p->a123_pid_Ts*p->a123_pid_N_d) : pre->a123_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->a123_pid_u_cmd != v0) {
             d->a123_pid_u_cmd = v0;
             changed |= 1;
@@ -5516,15 +5485,15 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_18 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
         double v0 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2976 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);
-        double v1 = (t2976 - w->a34_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1810 = t - p->a34_pid_t_start;
-        double v2 = ((t1810 < p->a34_pid_t_eng) ? p->a34_pid_Kp_fill : ((t1810 < p->a34_pid_t_high) ? p->a34_pid_Kp_eng : ((t1810 < p->a34_pid_t_rel) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1812 = ((double)(t1810 < p->a34_pid_t_eng));
-        const double t1815 = ((double)(t1810 < p->a34_pid_t_high));
-        const double t1818 = ((double)(t1810 < p->a34_pid_t_rel));
-        double v3 = (t1812 ? p->a34_pid_Ki_fill : (t1815 ? p->a34_pid_Ki_eng : (t1818 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1812 ? p->a34_pid_Kd_fill : (t1815 ? p->a34_pid_Kd_eng : (t1818 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+        const double t_1a41c2 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);
+        double v1 = (t_1a41c2 - w->a34_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
+        const double t_a39325 = t - p->a34_pid_t_start;
+        double v2 = ((t_a39325 < p->a34_pid_t_eng) ? p->a34_pid_Kp_fill : ((t_a39325 < p->a34_pid_t_high) ? p->a34_pid_Kp_eng : ((t_a39325 < p->a34_pid_t_rel) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
+        const double t_d7d77d = ((double)(t_a39325 < p->a34_pid_t_eng));
+        const double t_3fdf69 = ((double)(t_a39325 < p->a34_pid_t_high));
+        const double t_ebe101 = ((double)(t_a39325 < p->a34_pid_t_rel));
+        double v3 = (t_d7d77d ? p->a34_pid_Ki_fill : (t_3fdf69 ? p->a34_pid_Ki_eng : (t_ebe101 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
+        double v4 = (t_d7d77d ? p->a34_pid_Kd_fill : (t_3fdf69 ? p->a34_pid_Kd_eng : (t_ebe101 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
         if (d->a34_pid_ref_ok != v0) {
             d->a34_pid_ref_ok = v0;
             changed |= 1;
@@ -5580,11 +5549,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_20 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->a34_pid_e) < p->a34_pid_e_max) ? fmin(fmax(d->a34_pid_u_pid, p->a34_pid_u_lo), p->a34_pid_u_hi) : pre->a34_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1877 = ((double)(fabs(d->a34_pid_e) < p->a34_pid_e_max));
-        const double t1847 = d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts);
-        double v1 = ((!(fabs(pre->a34_pid_integ) <= p->a34_pid_integ_max)) ? 0.0 : ((!t1877) ? pre->a34_pid_integ : ((((d->a34_pid_u_pid > p->a34_pid_u_hi) && (d->a34_pid_e > 0.0)) || ((d->a34_pid_u_pid < p->a34_pid_u_lo) && (d->a34_pid_e < 0.0))) ? pre->a34_pid_integ : fmin(fmax(pre->a34_pid_integ + t1847, -p->a34_pid_integ_max), p->a34_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1853 = d->a34_pid_e - pre->a34_pid_e_f;
-        double v2 = ((!(fabs(pre->a34_pid_e_f) <= p->a34_pid_e_max)) ? 0.0 : (t1877 ? pre->a34_pid_e_f + t1853*(p->a34_pid_Ts*p->a34_pid_N_d) : pre->a34_pid_e_f));  /* models/lib/clutch.spool:184 */
+        const double t_e319a7 = ((double)(fabs(d->a34_pid_e) < p->a34_pid_e_max));
+        const double t_7e441b = d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts);
+        double v1 = ((!(fabs(pre->a34_pid_integ) <= p->a34_pid_integ_max)) ? 0.0 : ((!t_e319a7) ? pre->a34_pid_integ : ((((d->a34_pid_u_pid > p->a34_pid_u_hi) && (d->a34_pid_e > 0.0)) || ((d->a34_pid_u_pid < p->a34_pid_u_lo) && (d->a34_pid_e < 0.0))) ? pre->a34_pid_integ : fmin(fmax(pre->a34_pid_integ + t_7e441b, -p->a34_pid_integ_max), p->a34_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_edfc9e = d->a34_pid_e - pre->a34_pid_e_f;
+        double v2 = ((!(fabs(pre->a34_pid_e_f) <= p->a34_pid_e_max)) ? 0.0 : (t_e319a7 ? pre->a34_pid_e_f + t_edfc9e*(p->a34_pid_Ts*p->a34_pid_N_d) : pre->a34_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->a34_pid_u_cmd != v0) {
             d->a34_pid_u_cmd = v0;
             changed |= 1;
@@ -5609,15 +5578,15 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_21 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
         double v0 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2981 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);
-        double v1 = (t2981 - w->a24_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t2155 = t - p->a24_pid_t_start;
-        double v2 = ((t2155 < p->a24_pid_t_eng) ? p->a24_pid_Kp_fill : ((t2155 < p->a24_pid_t_high) ? p->a24_pid_Kp_eng : ((t2155 < p->a24_pid_t_rel) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t2157 = ((double)(t2155 < p->a24_pid_t_eng));
-        const double t2160 = ((double)(t2155 < p->a24_pid_t_high));
-        const double t2163 = ((double)(t2155 < p->a24_pid_t_rel));
-        double v3 = (t2157 ? p->a24_pid_Ki_fill : (t2160 ? p->a24_pid_Ki_eng : (t2163 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t2157 ? p->a24_pid_Kd_fill : (t2160 ? p->a24_pid_Kd_eng : (t2163 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+        const double t_696c49 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);
+        double v1 = (t_696c49 - w->a24_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
+        const double t_6ebf60 = t - p->a24_pid_t_start;
+        double v2 = ((t_6ebf60 < p->a24_pid_t_eng) ? p->a24_pid_Kp_fill : ((t_6ebf60 < p->a24_pid_t_high) ? p->a24_pid_Kp_eng : ((t_6ebf60 < p->a24_pid_t_rel) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
+        const double t_2b6cce = ((double)(t_6ebf60 < p->a24_pid_t_eng));
+        const double t_d7b46b = ((double)(t_6ebf60 < p->a24_pid_t_high));
+        const double t_4970a0 = ((double)(t_6ebf60 < p->a24_pid_t_rel));
+        double v3 = (t_2b6cce ? p->a24_pid_Ki_fill : (t_d7b46b ? p->a24_pid_Ki_eng : (t_4970a0 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
+        double v4 = (t_2b6cce ? p->a24_pid_Kd_fill : (t_d7b46b ? p->a24_pid_Kd_eng : (t_4970a0 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
         if (d->a24_pid_ref_ok != v0) {
             d->a24_pid_ref_ok = v0;
             changed |= 1;
@@ -5673,11 +5642,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->a24_pid_e) < p->a24_pid_e_max) ? fmin(fmax(d->a24_pid_u_pid, p->a24_pid_u_lo), p->a24_pid_u_hi) : pre->a24_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t2222 = ((double)(fabs(d->a24_pid_e) < p->a24_pid_e_max));
-        const double t2192 = d->a24_pid_e*(d->a24_pid_ki*p->a24_pid_Ts);
-        double v1 = ((!(fabs(pre->a24_pid_integ) <= p->a24_pid_integ_max)) ? 0.0 : ((!t2222) ? pre->a24_pid_integ : ((((d->a24_pid_u_pid > p->a24_pid_u_hi) && (d->a24_pid_e > 0.0)) || ((d->a24_pid_u_pid < p->a24_pid_u_lo) && (d->a24_pid_e < 0.0))) ? pre->a24_pid_integ : fmin(fmax(pre->a24_pid_integ + t2192, -p->a24_pid_integ_max), p->a24_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t2198 = d->a24_pid_e - pre->a24_pid_e_f;
-        double v2 = ((!(fabs(pre->a24_pid_e_f) <= p->a24_pid_e_max)) ? 0.0 : (t2222 ? pre->a24_pid_e_f + t2198*(p->a24_pid_Ts*p->a24_pid_N_d) : pre->a24_pid_e_f));  /* models/lib/clutch.spool:184 */
+        const double t_9f651b = ((double)(fabs(d->a24_pid_e) < p->a24_pid_e_max));
+        const double t_2bb92d = d->a24_pid_e*(d->a24_pid_ki*p->a24_pid_Ts);
+        double v1 = ((!(fabs(pre->a24_pid_integ) <= p->a24_pid_integ_max)) ? 0.0 : ((!t_9f651b) ? pre->a24_pid_integ : ((((d->a24_pid_u_pid > p->a24_pid_u_hi) && (d->a24_pid_e > 0.0)) || ((d->a24_pid_u_pid < p->a24_pid_u_lo) && (d->a24_pid_e < 0.0))) ? pre->a24_pid_integ : fmin(fmax(pre->a24_pid_integ + t_2bb92d, -p->a24_pid_integ_max), p->a24_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_c5c4e5 = d->a24_pid_e - pre->a24_pid_e_f;
+        double v2 = ((!(fabs(pre->a24_pid_e_f) <= p->a24_pid_e_max)) ? 0.0 : (t_9f651b ? pre->a24_pid_e_f + t_c5c4e5*(p->a24_pid_Ts*p->a24_pid_N_d) : pre->a24_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->a24_pid_u_cmd != v0) {
             d->a24_pid_u_cmd = v0;
             changed |= 1;
@@ -5701,10 +5670,10 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_24 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:175 */
-        const double t2280 = t - d->ctl_t_ph;
-        const double t2298 = 1.0 + p->ctl_R1/p->ctl_S1;
-        const double t2301 = p->ctl_S2 + p->ctl_R2;
-        double v0 = ((d->ctl_ph < 0.5) ? ((fabs(w->ctl_gear_cmd - d->ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->ctl_ph < 1.5) ? ((t2280 >= p->ctl_t_fill) ? 2.0 : 1.0) : ((d->ctl_ph < 2.5) ? ((t2280 >= p->ctl_t_torque) ? 3.0 : 2.0) : ((d->ctl_ph < 3.5) ? (((fabs(w->ctl_w_in - w->ctl_w_out*((d->ctl_g_to < 1.5) ? t2298 : ((d->ctl_g_to < 2.5) ? t2298 - p->ctl_R1*p->ctl_R2/(p->ctl_S1*t2301) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t2301)))) < fmax(p->ctl_sync_tol*fabs(w->ctl_w_in), p->ctl_w_sync_min)) || (t2280 >= p->ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t2280 >= p->ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:176 */
+        const double t_4ff675 = t - d->ctl_t_ph;
+        const double t_c8feea = 1.0 + p->ctl_R1/p->ctl_S1;
+        const double t_622230 = p->ctl_S2 + p->ctl_R2;
+        double v0 = ((d->ctl_ph < 0.5) ? ((fabs(w->ctl_gear_cmd - d->ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->ctl_ph < 1.5) ? ((t_4ff675 >= p->ctl_t_fill) ? 2.0 : 1.0) : ((d->ctl_ph < 2.5) ? ((t_4ff675 >= p->ctl_t_torque) ? 3.0 : 2.0) : ((d->ctl_ph < 3.5) ? (((fabs(w->ctl_w_in - w->ctl_w_out*((d->ctl_g_to < 1.5) ? t_c8feea : ((d->ctl_g_to < 2.5) ? t_c8feea - p->ctl_R1*p->ctl_R2/(p->ctl_S1*t_622230) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t_622230)))) < fmax(p->ctl_sync_tol*fabs(w->ctl_w_in), p->ctl_w_sync_min)) || (t_4ff675 >= p->ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t_4ff675 >= p->ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:176 */
         if (d->ctl_nxt != v0) {
             d->ctl_nxt = v0;
             changed |= 1;
@@ -5717,32 +5686,32 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_25 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:184 */
         double v0 = ((fabs(d->ctl_nxt - d->ctl_ph) > 0.5) ? t : d->ctl_t_ph);  /* models/lib/shift.spool:185 */
-        const double t2272 = ((double)(d->ctl_ph < 0.5));
-        double v1 = ((t2272 && (d->ctl_nxt > 0.5)) ? ((w->ctl_gear_cmd > d->ctl_g_cur) ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0) : d->ctl_g_to);  /* models/lib/shift.spool:186 */
-        const double t2336 = ((double)(t2272 && (d->ctl_nxt > 0.5)));
-        const double t2337 = ((double)(w->ctl_gear_cmd > d->ctl_g_cur));
-        double v2 = (t2336 ? (t2337 ? 1.0 : 0.0) : d->ctl_s_up);  /* models/lib/shift.spool:187 */
-        double v3 = (t2336 ? q->ctl_p_full : d->ctl_p_off0);  /* models/lib/shift.spool:188 */
-        const double t2340 = (t2337 ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0);
-        double v4 = (t2336 ? ((t2340 < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0)) + 2.0*((t2340 < 3.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0)) + 3.0*((t2340 > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0)) + 4.0*(((t2340 > 1.5) && (t2340 < 2.5)) ? 1.0 : ((t2340 > 3.5) ? 1.0 : 0.0))*(1.0 - (((d->ctl_g_cur > 1.5) && (d->ctl_g_cur < 2.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0))) : d->ctl_k_on);  /* models/lib/shift.spool:189 */
-        const double t2360 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2348 = ((t2340 < 1.5) ? 1.0 : 0.0);
-        const double t2362 = ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0);
-        const double t2350 = ((t2340 < 3.5) ? 1.0 : 0.0);
-        const double t2364 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2352 = ((t2340 > 2.5) ? 1.0 : 0.0);
-        const double t2370 = (((d->ctl_g_cur > 1.5) && (d->ctl_g_cur < 2.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2358 = (((t2340 > 1.5) && (t2340 < 2.5)) ? 1.0 : ((t2340 > 3.5) ? 1.0 : 0.0));
-        double v5 = (t2336 ? t2360*(1.0 - t2348) + 2.0*t2362*(1.0 - t2350) + 3.0*t2364*(1.0 - t2352) + 4.0*t2370*(1.0 - t2358) : d->ctl_k_off);  /* models/lib/shift.spool:190 */
-        const double t2278 = ((double)(d->ctl_ph < 1.5));
-        double v6 = ((t2278 && ((d->ctl_nxt > 1.5) && (d->ctl_nxt < 2.5))) ? -w->tc_turbine_tau : d->ctl_T0);  /* models/lib/shift.spool:191 */
-        const double t2285 = ((double)(d->ctl_ph < 2.5));
-        const double t2298 = 1.0 + p->ctl_R1/p->ctl_S1;
-        const double t2301 = p->ctl_S2 + p->ctl_R2;
-        const double t2310 = w->ctl_w_out*((d->ctl_g_to < 1.5) ? t2298 : ((d->ctl_g_to < 2.5) ? t2298 - p->ctl_R1*p->ctl_R2/(p->ctl_S1*t2301) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t2301)));
-        double v7 = ((t2285 && ((d->ctl_nxt > 2.5) && (d->ctl_nxt < 3.5))) ? t2310 - w->ctl_w_in : d->ctl_dw);  /* models/lib/shift.spool:192 */
-        const double t2290 = ((double)(d->ctl_ph < 3.5));
-        double v8 = ((t2290 && (d->ctl_nxt > 3.5)) ? d->ctl_p_on : d->ctl_p_on3);  /* models/lib/shift.spool:193 */
+        const double t_93dd48 = ((double)(d->ctl_ph < 0.5));
+        double v1 = ((t_93dd48 && (d->ctl_nxt > 0.5)) ? ((w->ctl_gear_cmd > d->ctl_g_cur) ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0) : d->ctl_g_to);  /* models/lib/shift.spool:186 */
+        const double t_150ada = ((double)(t_93dd48 && (d->ctl_nxt > 0.5)));
+        const double t_caa10d = ((double)(w->ctl_gear_cmd > d->ctl_g_cur));
+        double v2 = (t_150ada ? (t_caa10d ? 1.0 : 0.0) : d->ctl_s_up);  /* models/lib/shift.spool:187 */
+        double v3 = (t_150ada ? q->ctl_p_full : d->ctl_p_off0);  /* models/lib/shift.spool:188 */
+        const double t_ee628b = (t_caa10d ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0);
+        double v4 = (t_150ada ? ((t_ee628b < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0)) + 2.0*((t_ee628b < 3.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0)) + 3.0*((t_ee628b > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0)) + 4.0*(((t_ee628b > 1.5) && (t_ee628b < 2.5)) ? 1.0 : ((t_ee628b > 3.5) ? 1.0 : 0.0))*(1.0 - (((d->ctl_g_cur > 1.5) && (d->ctl_g_cur < 2.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0))) : d->ctl_k_on);  /* models/lib/shift.spool:189 */
+        const double t_878805 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t_0a0f83 = ((t_ee628b < 1.5) ? 1.0 : 0.0);
+        const double t_c81a8b = ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0);
+        const double t_e397a7 = ((t_ee628b < 3.5) ? 1.0 : 0.0);
+        const double t_65bc77 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t_4af7ae = ((t_ee628b > 2.5) ? 1.0 : 0.0);
+        const double t_179c6e = (((d->ctl_g_cur > 1.5) && (d->ctl_g_cur < 2.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t_d42c1e = (((t_ee628b > 1.5) && (t_ee628b < 2.5)) ? 1.0 : ((t_ee628b > 3.5) ? 1.0 : 0.0));
+        double v5 = (t_150ada ? t_878805*(1.0 - t_0a0f83) + 2.0*t_c81a8b*(1.0 - t_e397a7) + 3.0*t_65bc77*(1.0 - t_4af7ae) + 4.0*t_179c6e*(1.0 - t_d42c1e) : d->ctl_k_off);  /* models/lib/shift.spool:190 */
+        const double t_aab9c6 = ((double)(d->ctl_ph < 1.5));
+        double v6 = ((t_aab9c6 && ((d->ctl_nxt > 1.5) && (d->ctl_nxt < 2.5))) ? -w->tc_turbine_tau : d->ctl_T0);  /* models/lib/shift.spool:191 */
+        const double t_ac06b8 = ((double)(d->ctl_ph < 2.5));
+        const double t_c8feea = 1.0 + p->ctl_R1/p->ctl_S1;
+        const double t_622230 = p->ctl_S2 + p->ctl_R2;
+        const double t_9bc456 = w->ctl_w_out*((d->ctl_g_to < 1.5) ? t_c8feea : ((d->ctl_g_to < 2.5) ? t_c8feea - p->ctl_R1*p->ctl_R2/(p->ctl_S1*t_622230) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t_622230)));
+        double v7 = ((t_ac06b8 && ((d->ctl_nxt > 2.5) && (d->ctl_nxt < 3.5))) ? t_9bc456 - w->ctl_w_in : d->ctl_dw);  /* models/lib/shift.spool:192 */
+        const double t_3a89db = ((double)(d->ctl_ph < 3.5));
+        double v8 = ((t_3a89db && (d->ctl_nxt > 3.5)) ? d->ctl_p_on : d->ctl_p_on3);  /* models/lib/shift.spool:193 */
         double v9 = (((d->ctl_nxt < 0.5) && (d->ctl_ph > 3.5)) ? d->ctl_g_to : d->ctl_g_cur);  /* models/lib/shift.spool:194 */
         double v10 = d->ctl_nxt;  /* models/lib/shift.spool:195 */
         if (d->ctl_t_ph != v0) {
@@ -5816,43 +5785,43 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_26 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:197 */
-        const double t2272 = ((double)(d->ctl_ph < 0.5));
-        const double t2278 = ((double)(d->ctl_ph < 1.5));
-        const double t2285 = ((double)(d->ctl_ph < 2.5));
-        const double t2280 = t - d->ctl_t_ph;
-        const double t2428 = ((double)(d->ctl_k_on < 1.5));
-        const double t2296 = ((double)(d->ctl_g_to < 1.5));
-        const double t2430 = ((double)(d->ctl_k_on < 2.5));
-        const double t2305 = ((double)(d->ctl_g_to < 3.5));
-        const double t2432 = ((double)(d->ctl_k_on < 3.5));
-        const double t2299 = ((double)(d->ctl_g_to < 2.5));
-        const double t2297 = p->ctl_R1/p->ctl_S1;
-        const double t2444 = p->ctl_S1 + p->ctl_R1;
-        const double t2301 = p->ctl_S2 + p->ctl_R2;
-        const double t2302 = p->ctl_S1*t2301;
-        const double t2456 = (((t2428 ? (t2296 ? 1.0 : 0.0) : (t2430 ? (t2305 ? 1.0 : 0.0) : (t2432 ? ((d->ctl_g_to > 2.5) ? 1.0 : 0.0) : ((t2299 && (d->ctl_g_to > 1.5)) ? 1.0 : ((d->ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t2428 ? t2297 : (t2430 ? (t2299 ? 1.0 : p->ctl_S1/t2444) : (t2432 ? (t2305 ? p->ctl_R1/t2444 : 1.0) : (t2299 ? p->ctl_R1*p->ctl_S2/t2302 : p->ctl_S2/t2301)))));
-        const double t2471 = p->ctl_A*(p->ctl_mu*(t2428 ? p->ctl_nr1 : (t2430 ? p->ctl_nr2 : (t2432 ? p->ctl_nr3 : p->ctl_nr4))));
-        const double t2290 = ((double)(d->ctl_ph < 3.5));
-        double v0 = (t2272 ? p->ctl_p_release : (t2278 ? p->ctl_p_fill : (t2285 ? fmax(p->ctl_p_fill, p->ctl_p_touch + fabs(d->ctl_T0*(fmin(t2280/p->ctl_t_torque, 1.0)*t2456))/t2471) : (t2290 ? fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t2456*(fabs(d->ctl_T0) + p->ctl_J_in*fabs(d->ctl_dw)/p->ctl_t_inertia))/t2471 + q->ctl_p_full*(fmax(t2280 - p->ctl_t_inertia, 0.0)/(p->ctl_t_inertia_max - p->ctl_t_inertia))) : d->ctl_p_on3 + fmin(t2280/p->ctl_t_apply, 1.0)*(q->ctl_p_full - d->ctl_p_on3)))));  /* models/lib/shift.spool:199 */
-        const double t2513 = ((double)(d->ctl_k_off < 1.5));
-        const double t2360 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2514 = ((double)(d->ctl_k_off < 2.5));
-        const double t2361 = ((double)(d->ctl_g_cur < 3.5));
-        const double t2362 = (t2361 ? 1.0 : 0.0);
-        const double t2515 = ((double)(d->ctl_k_off < 3.5));
-        const double t2364 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2366 = ((double)(d->ctl_g_cur < 2.5));
-        const double t2370 = (((d->ctl_g_cur > 1.5) && t2366) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2445 = p->ctl_S1/t2444;
-        const double t2447 = p->ctl_R1/t2444;
-        const double t2450 = p->ctl_R1*p->ctl_S2/t2302;
-        const double t2451 = p->ctl_S2/t2301;
-        const double t2526 = (((t2513 ? t2360 : (t2514 ? t2362 : (t2515 ? t2364 : t2370))) < 0.5) ? 0.0 : (t2513 ? t2297 : (t2514 ? (t2366 ? 1.0 : t2445) : (t2515 ? (t2361 ? t2447 : 1.0) : (t2366 ? t2450 : t2451)))));
-        const double t2505 = ((double)(d->ctl_s_up > 0.5));
-        const double t2533 = p->ctl_A*(p->ctl_mu*(t2513 ? p->ctl_nr1 : (t2514 ? p->ctl_nr2 : (t2515 ? p->ctl_nr3 : p->ctl_nr4))));
-        const double t2427 = fmin(t2280/p->ctl_t_torque, 1.0);
-        const double t2475 = fabs(d->ctl_T0);
-        double v1 = (t2272 ? p->ctl_p_release : (t2278 ? d->ctl_p_off0 + fmin(t2280/(p->ctl_t_fill/2.0), 1.0)*(fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t2526*(t2505 ? p->ctl_c_hold*fabs(-w->tc_turbine_tau) : p->ctl_c_flare*fmax(-w->tc_turbine_tau, 0.0)))/t2533) - d->ctl_p_off0) : (t2285 ? p->ctl_p_touch + fabs(t2526*(1.0 - t2427)*(t2505 ? t2475 : p->ctl_c_flare*fmax(d->ctl_T0, 0.0)))/t2533 : p->ctl_p_release)));  /* models/lib/shift.spool:207 */
+        const double t_93dd48 = ((double)(d->ctl_ph < 0.5));
+        const double t_aab9c6 = ((double)(d->ctl_ph < 1.5));
+        const double t_ac06b8 = ((double)(d->ctl_ph < 2.5));
+        const double t_4ff675 = t - d->ctl_t_ph;
+        const double t_f24395 = ((double)(d->ctl_k_on < 1.5));
+        const double t_67c335 = ((double)(d->ctl_g_to < 1.5));
+        const double t_37e07f = ((double)(d->ctl_k_on < 2.5));
+        const double t_087780 = ((double)(d->ctl_g_to < 3.5));
+        const double t_b80c60 = ((double)(d->ctl_k_on < 3.5));
+        const double t_e9b15f = ((double)(d->ctl_g_to < 2.5));
+        const double t_c79878 = p->ctl_R1/p->ctl_S1;
+        const double t_44c03f = p->ctl_S1 + p->ctl_R1;
+        const double t_622230 = p->ctl_S2 + p->ctl_R2;
+        const double t_9e599d = p->ctl_S1*t_622230;
+        const double t_136c47 = (((t_f24395 ? (t_67c335 ? 1.0 : 0.0) : (t_37e07f ? (t_087780 ? 1.0 : 0.0) : (t_b80c60 ? ((d->ctl_g_to > 2.5) ? 1.0 : 0.0) : ((t_e9b15f && (d->ctl_g_to > 1.5)) ? 1.0 : ((d->ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t_f24395 ? t_c79878 : (t_37e07f ? (t_e9b15f ? 1.0 : p->ctl_S1/t_44c03f) : (t_b80c60 ? (t_087780 ? p->ctl_R1/t_44c03f : 1.0) : (t_e9b15f ? p->ctl_R1*p->ctl_S2/t_9e599d : p->ctl_S2/t_622230)))));
+        const double t_cf2bd5 = p->ctl_A*(p->ctl_mu*(t_f24395 ? p->ctl_nr1 : (t_37e07f ? p->ctl_nr2 : (t_b80c60 ? p->ctl_nr3 : p->ctl_nr4))));
+        const double t_3a89db = ((double)(d->ctl_ph < 3.5));
+        double v0 = (t_93dd48 ? p->ctl_p_release : (t_aab9c6 ? p->ctl_p_fill : (t_ac06b8 ? fmax(p->ctl_p_fill, p->ctl_p_touch + fabs(d->ctl_T0*(fmin(t_4ff675/p->ctl_t_torque, 1.0)*t_136c47))/t_cf2bd5) : (t_3a89db ? fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t_136c47*(fabs(d->ctl_T0) + p->ctl_J_in*fabs(d->ctl_dw)/p->ctl_t_inertia))/t_cf2bd5 + q->ctl_p_full*(fmax(t_4ff675 - p->ctl_t_inertia, 0.0)/(p->ctl_t_inertia_max - p->ctl_t_inertia))) : d->ctl_p_on3 + fmin(t_4ff675/p->ctl_t_apply, 1.0)*(q->ctl_p_full - d->ctl_p_on3)))));  /* models/lib/shift.spool:199 */
+        const double t_8fe6ed = ((double)(d->ctl_k_off < 1.5));
+        const double t_878805 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t_66a5f7 = ((double)(d->ctl_k_off < 2.5));
+        const double t_44fe7b = ((double)(d->ctl_g_cur < 3.5));
+        const double t_c81a8b = (t_44fe7b ? 1.0 : 0.0);
+        const double t_b089e8 = ((double)(d->ctl_k_off < 3.5));
+        const double t_65bc77 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t_544c18 = ((double)(d->ctl_g_cur < 2.5));
+        const double t_179c6e = (((d->ctl_g_cur > 1.5) && t_544c18) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t_8a2426 = p->ctl_S1/t_44c03f;
+        const double t_89963c = p->ctl_R1/t_44c03f;
+        const double t_02af2a = p->ctl_R1*p->ctl_S2/t_9e599d;
+        const double t_6663ee = p->ctl_S2/t_622230;
+        const double t_4d34a0 = (((t_8fe6ed ? t_878805 : (t_66a5f7 ? t_c81a8b : (t_b089e8 ? t_65bc77 : t_179c6e))) < 0.5) ? 0.0 : (t_8fe6ed ? t_c79878 : (t_66a5f7 ? (t_544c18 ? 1.0 : t_8a2426) : (t_b089e8 ? (t_44fe7b ? t_89963c : 1.0) : (t_544c18 ? t_02af2a : t_6663ee)))));
+        const double t_858e04 = ((double)(d->ctl_s_up > 0.5));
+        const double t_f8cab5 = p->ctl_A*(p->ctl_mu*(t_8fe6ed ? p->ctl_nr1 : (t_66a5f7 ? p->ctl_nr2 : (t_b089e8 ? p->ctl_nr3 : p->ctl_nr4))));
+        const double t_2c8d89 = fmin(t_4ff675/p->ctl_t_torque, 1.0);
+        const double t_d3efd6 = fabs(d->ctl_T0);
+        double v1 = (t_93dd48 ? p->ctl_p_release : (t_aab9c6 ? d->ctl_p_off0 + fmin(t_4ff675/(p->ctl_t_fill/2.0), 1.0)*(fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t_4d34a0*(t_858e04 ? p->ctl_c_hold*fabs(-w->tc_turbine_tau) : p->ctl_c_flare*fmax(-w->tc_turbine_tau, 0.0)))/t_f8cab5) - d->ctl_p_off0) : (t_ac06b8 ? p->ctl_p_touch + fabs(t_4d34a0*(1.0 - t_2c8d89)*(t_858e04 ? t_d3efd6 : p->ctl_c_flare*fmax(d->ctl_T0, 0.0)))/t_f8cab5 : p->ctl_p_release)));  /* models/lib/shift.spool:207 */
         if (d->ctl_p_on != v0) {
             d->ctl_p_on = v0;
             changed |= 1;
@@ -5870,24 +5839,24 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_27 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:215 */
-        const double t2428 = ((double)(d->ctl_k_on < 1.5));
-        const double t2555 = ((double)(d->ctl_ph > 0.5));
-        const double t2513 = ((double)(d->ctl_k_off < 1.5));
-        const double t2360 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        double v0 = (((t2428 && (d->ctl_k_on > 0.5)) && t2555) ? d->ctl_p_on : ((t2555 && (t2513 && (d->ctl_k_off > 0.5))) ? d->ctl_p_off : p->ctl_p_release + t2360*(q->ctl_p_full - p->ctl_p_release)));  /* models/lib/shift.spool:217 */
-        const double t2430 = ((double)(d->ctl_k_on < 2.5));
-        const double t2514 = ((double)(d->ctl_k_off < 2.5));
-        const double t2361 = ((double)(d->ctl_g_cur < 3.5));
-        const double t2362 = (t2361 ? 1.0 : 0.0);
-        const double t2560 = q->ctl_p_full - p->ctl_p_release;
-        double v1 = ((t2555 && (t2430 && (d->ctl_k_on > 1.5))) ? d->ctl_p_on : ((t2555 && (t2514 && (d->ctl_k_off > 1.5))) ? d->ctl_p_off : p->ctl_p_release + t2362*t2560));  /* models/lib/shift.spool:219 */
-        const double t2432 = ((double)(d->ctl_k_on < 3.5));
-        const double t2515 = ((double)(d->ctl_k_off < 3.5));
-        const double t2364 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        double v2 = ((t2555 && (t2432 && (d->ctl_k_on > 2.5))) ? d->ctl_p_on : ((t2555 && (t2515 && (d->ctl_k_off > 2.5))) ? d->ctl_p_off : p->ctl_p_release + t2364*t2560));  /* models/lib/shift.spool:221 */
-        const double t2366 = ((double)(d->ctl_g_cur < 2.5));
-        const double t2370 = (((d->ctl_g_cur > 1.5) && t2366) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        double v3 = ((t2555 && (d->ctl_k_on > 3.5)) ? d->ctl_p_on : ((t2555 && (d->ctl_k_off > 3.5)) ? d->ctl_p_off : p->ctl_p_release + t2370*t2560));  /* models/lib/shift.spool:223 */
+        const double t_f24395 = ((double)(d->ctl_k_on < 1.5));
+        const double t_c9610a = ((double)(d->ctl_ph > 0.5));
+        const double t_8fe6ed = ((double)(d->ctl_k_off < 1.5));
+        const double t_878805 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        double v0 = (((t_f24395 && (d->ctl_k_on > 0.5)) && t_c9610a) ? d->ctl_p_on : ((t_c9610a && (t_8fe6ed && (d->ctl_k_off > 0.5))) ? d->ctl_p_off : p->ctl_p_release + t_878805*(q->ctl_p_full - p->ctl_p_release)));  /* models/lib/shift.spool:217 */
+        const double t_37e07f = ((double)(d->ctl_k_on < 2.5));
+        const double t_66a5f7 = ((double)(d->ctl_k_off < 2.5));
+        const double t_44fe7b = ((double)(d->ctl_g_cur < 3.5));
+        const double t_c81a8b = (t_44fe7b ? 1.0 : 0.0);
+        const double t_4c2c30 = q->ctl_p_full - p->ctl_p_release;
+        double v1 = ((t_c9610a && (t_37e07f && (d->ctl_k_on > 1.5))) ? d->ctl_p_on : ((t_c9610a && (t_66a5f7 && (d->ctl_k_off > 1.5))) ? d->ctl_p_off : p->ctl_p_release + t_c81a8b*t_4c2c30));  /* models/lib/shift.spool:219 */
+        const double t_b80c60 = ((double)(d->ctl_k_on < 3.5));
+        const double t_b089e8 = ((double)(d->ctl_k_off < 3.5));
+        const double t_65bc77 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        double v2 = ((t_c9610a && (t_b80c60 && (d->ctl_k_on > 2.5))) ? d->ctl_p_on : ((t_c9610a && (t_b089e8 && (d->ctl_k_off > 2.5))) ? d->ctl_p_off : p->ctl_p_release + t_65bc77*t_4c2c30));  /* models/lib/shift.spool:221 */
+        const double t_544c18 = ((double)(d->ctl_g_cur < 2.5));
+        const double t_179c6e = (((d->ctl_g_cur > 1.5) && t_544c18) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        double v3 = ((t_c9610a && (d->ctl_k_on > 3.5)) ? d->ctl_p_on : ((t_c9610a && (d->ctl_k_off > 3.5)) ? d->ctl_p_off : p->ctl_p_release + t_179c6e*t_4c2c30));  /* models/lib/shift.spool:223 */
         if (d->ctl_r1 != v0) {
             d->ctl_r1 = v0;
             changed |= 1;
@@ -5918,9 +5887,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_28 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/powertrain.spool:135 */
         double v0 = p->drv_Kp*(w->drv_v_ref - w->drv_v) + p->drv_Ki*d->drv_integ;  /* models/lib/powertrain.spool:136 */
-        const double t2598 = w->drv_v_ref - w->drv_v;
-        const double t2603 = p->drv_Kp*t2598 + p->drv_Ki*d->drv_integ;
-        double v1 = ((fabs(t2603) < 1.0) ? d->drv_integ + 0.01*t2598 : d->drv_integ);  /* models/lib/powertrain.spool:137 */
+        const double t_344420 = w->drv_v_ref - w->drv_v;
+        const double t_defb47 = p->drv_Kp*t_344420 + p->drv_Ki*d->drv_integ;
+        double v1 = ((fabs(t_defb47) < 1.0) ? d->drv_integ + 0.01*t_344420 : d->drv_integ);  /* models/lib/powertrain.spool:137 */
         if (d->drv_u != v0) {
             d->drv_u = v0;
             changed |= 3;
@@ -5938,8 +5907,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_29 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/shift.spool:36 */
-        const double t2628 = ((double)(d->sch_g < 2.5));
-        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < p->sch_n_gears) && (w->sch_v > ((d->sch_g < 1.5) ? AT4_lin1(AT4_t1_x, AT4_t1_z, 3, w->eng_throttle) : (t2628 ? AT4_lin1(AT4_t2_x, AT4_t2_z, 3, w->eng_throttle) : AT4_lin1(AT4_t3_x, AT4_t3_z, 3, w->eng_throttle))))) ? 1.0 + d->sch_g : (((d->sch_g > 1.0) && (w->sch_v < (t2628 ? AT4_lin1(AT4_t4_x, AT4_t4_z, 3, w->eng_throttle) : ((d->sch_g < 3.5) ? AT4_lin1(AT4_t5_x, AT4_t5_z, 3, w->eng_throttle) : AT4_lin1(AT4_t6_x, AT4_t6_z, 3, w->eng_throttle))))) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift.spool:37 */
+        const double t_aecc25 = ((double)(d->sch_g < 2.5));
+        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < p->sch_n_gears) && (w->sch_v > ((d->sch_g < 1.5) ? AT4_lin1(AT4_t1_x, AT4_t1_z, 3, w->eng_throttle) : (t_aecc25 ? AT4_lin1(AT4_t2_x, AT4_t2_z, 3, w->eng_throttle) : AT4_lin1(AT4_t3_x, AT4_t3_z, 3, w->eng_throttle))))) ? 1.0 + d->sch_g : (((d->sch_g > 1.0) && (w->sch_v < (t_aecc25 ? AT4_lin1(AT4_t4_x, AT4_t4_z, 3, w->eng_throttle) : ((d->sch_g < 3.5) ? AT4_lin1(AT4_t5_x, AT4_t5_z, 3, w->eng_throttle) : AT4_lin1(AT4_t6_x, AT4_t6_z, 3, w->eng_throttle))))) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift.spool:37 */
         if (d->sch_cmd != v0) {
             d->sch_cmd = v0;
             changed |= 1;
@@ -6061,69 +6030,158 @@ void AT4_outputs_eval(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     y->E_kin = w->E_kin;
 }
 
-static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
-    const AT4_params *p, const AT4_derived *q, AT4_vars *w)
+int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
+    const AT4_params *p, const AT4_derived *q)
 {
-    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    AT4_vars wv, *w = &wv;
+    double sw[367];  /* the nonzero sensitivities d var / d x_implicit */
+    double dx[24];  /* implicit increments: applied after every block is solved at x(t) */
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)sw;
     const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
     const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
-    const double t_339825 = t_7127f6*q->q_91;
-    const double t_c23570 = 1.0 + x->a123_piston_v*q->q_92;
-    const double t_9b4b33 = (d->rel_0 ? t_eefa7d*(1.0 + (t_339825*t_339825)) : 0.0)*(d->rel_70 ? t_c23570 : 0.0);
-    w->c123_F = t_9b4b33;  /* models/lib/clutch.spool:68 */
+    const double t_145e37 = t_7127f6*q->q_95;
+    const double t_6aeb96 = 1.0 + (t_145e37*t_145e37);
+    const double t_812176 = (d->rel_0 ? t_eefa7d*t_6aeb96 : 0.0);
+    const double t_55e0d7 = 1.0 + x->a123_piston_v*q->q_96;
+    const double t_aa5a98 = (d->rel_70 ? t_55e0d7 : 0.0);
+    const double t_a0a6b0 = t_812176*t_aa5a98;
+    w->c123_F = t_a0a6b0;  /* models/lib/clutch.spool:68 */
+    const double ds_3_0 = t_aa5a98*(d->rel_0 ? t_eefa7d*(q->q_95*(2.0*t_145e37)) + p->a123_piston_k_pack*t_6aeb96 : 0.0);  /* d c123.F / d a123.piston.x */
+    const double ds_3_1 = t_812176*(d->rel_70 ? q->q_96 : 0.0);  /* d c123.F / d a123.piston.v */
+    sw[0] = ds_3_0;
+    sw[1] = ds_3_1;
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
+    const double ds_4_0 = 1.0;  /* d turbine.b.w / d turbine.w */
+    sw[2] = ds_4_0;
     w->sun1_a_w = x->sun1_w;  /* models/lib/driveline.spool:19 */
+    const double ds_5_0 = 1.0;  /* d sun1.a.w / d sun1.w */
+    sw[3] = ds_5_0;
     const double t_69f794 = w->turbine_b_w - w->sun1_a_w;
     w->c123_w_rel = t_69f794;  /* models/lib/clutch_wet.spool:47 */
+    const double ds_6_0 = 1.0;  /* d c123.w_rel / d turbine.b.w */
+    const double ds_6_1 = -1.0;  /* d c123.w_rel / d sun1.a.w */
+    sw[4] = ds_6_0*sw[2];
+    sw[5] = ds_6_1*sw[3];
     w->ring1_a_w = x->ring1_w;  /* models/lib/driveline.spool:19 */
+    const double ds_7_0 = 1.0;  /* d ring1.a.w / d ring1.w */
+    sw[6] = ds_7_0;
     const double t_176875 = w->sun1_a_w*p->p1_S + w->ring1_a_w*p->p1_R;
-    w->out_a_w = t_176875*q->q_93;  /* models/lib/driveline.spool:41 */
+    w->out_a_w = t_176875*q->q_97;  /* models/lib/driveline.spool:41 */
+    const double ds_8_0 = p->p1_S*q->q_97;  /* d out.a.w / d sun1.a.w */
+    const double ds_8_1 = p->p1_R*q->q_97;  /* d out.a.w / d ring1.a.w */
+    sw[7] = ds_8_0*sw[3];
+    sw[8] = ds_8_1*sw[6];
     const double t_651b0c = w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R;
-    w->sun2_a_w = t_651b0c*q->q_94;  /* models/lib/driveline.spool:41 */
+    w->sun2_a_w = t_651b0c*q->q_98;  /* models/lib/driveline.spool:41 */
+    const double ds_9_0 = q->q_32*q->q_98;  /* d sun2.a.w / d ring1.a.w */
+    const double ds_9_1 = -p->p2_R*q->q_98;  /* d sun2.a.w / d out.a.w */
+    sw[9] = ds_9_1*sw[7];
+    sw[10] = ds_9_0*sw[6] + ds_9_1*sw[8];
     w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
+    const double ds_11_0 = 1.0;  /* d c24.w_rel / d sun2.a.w */
+    sw[11] = ds_11_0*sw[9];
+    sw[12] = ds_11_0*sw[10];
     const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
     const double t_023156 = p->a24_piston_k_pack*t_0f5474;
-    const double t_71cc76 = t_0f5474*q->q_95;
-    const double t_672a97 = 1.0 + x->a24_piston_v*q->q_96;
-    w->c24_F = (d->rel_3 ? t_023156*(1.0 + (t_71cc76*t_71cc76)) : 0.0)*(d->rel_71 ? t_672a97 : 0.0);  /* models/lib/clutch.spool:68 */
-    w->fd_b_w = w->out_a_w*q->q_97;  /* models/lib/driveline.spool:29 */
-    w->veh_v = w->fd_b_w*q->q_98;  /* models/lib/powertrain.spool:110 */
-    w->veh_RR = q->q_29*tanh(w->veh_v*q->q_99);  /* models/lib/powertrain.spool:105 */
+    const double t_91a12c = t_0f5474*q->q_99;
+    const double t_f8e7eb = 1.0 + (t_91a12c*t_91a12c);
+    const double t_d31a5d = (d->rel_3 ? t_023156*t_f8e7eb : 0.0);
+    const double t_5ccf47 = 1.0 + x->a24_piston_v*q->q_100;
+    const double t_485647 = (d->rel_71 ? t_5ccf47 : 0.0);
+    w->c24_F = t_d31a5d*t_485647;  /* models/lib/clutch.spool:68 */
+    const double ds_12_0 = t_485647*(d->rel_3 ? t_023156*(q->q_99*(2.0*t_91a12c)) + p->a24_piston_k_pack*t_f8e7eb : 0.0);  /* d c24.F / d a24.piston.x */
+    const double ds_12_1 = t_d31a5d*(d->rel_71 ? q->q_100 : 0.0);  /* d c24.F / d a24.piston.v */
+    sw[13] = ds_12_0;
+    sw[14] = ds_12_1;
+    w->fd_b_w = w->out_a_w*q->q_101;  /* models/lib/driveline.spool:29 */
+    const double ds_14_0 = q->q_101;  /* d fd.b.w / d out.a.w */
+    sw[15] = ds_14_0*sw[7];
+    sw[16] = ds_14_0*sw[8];
+    w->veh_v = w->fd_b_w*q->q_102;  /* models/lib/powertrain.spool:110 */
+    const double ds_15_0 = q->q_102;  /* d veh.v / d fd.b.w */
+    sw[17] = ds_15_0*sw[15];
+    sw[18] = ds_15_0*sw[16];
+    const double t_d49c85 = tanh(w->veh_v*q->q_103);
+    w->veh_RR = q->q_29*t_d49c85;  /* models/lib/powertrain.spool:105 */
+    const double t_c8df81 = q->q_103*(1.0 - (t_d49c85*t_d49c85));
+    const double ds_16_0 = q->q_29*t_c8df81;  /* d veh.RR / d veh.v */
+    sw[19] = ds_16_0*sw[17];
+    sw[20] = ds_16_0*sw[18];
     const double t_6c8827 = (d->rel_2 ? -w->veh_v : w->veh_v);
     const double t_4ab35c = w->veh_v*q->q_30;
     const double t_ee9275 = t_6c8827*t_4ab35c;
     w->veh_WR = 0.5*t_ee9275;  /* models/lib/powertrain.spool:106 */
+    const double t_f0cee7 = t_6c8827*q->q_30 + (d->rel_2 ? -1.0 : 1.0)*t_4ab35c;
+    const double ds_17_0 = 0.5*t_f0cee7;  /* d veh.WR / d veh.v */
+    sw[21] = ds_17_0*sw[17];
+    sw[22] = ds_17_0*sw[18];
     w->veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
     const double t_57d5f2 = fmin(fmax(-d->drv_u, 0.0), 1.0);
     w->veh_brake = t_57d5f2;  /* models/lib/powertrain.spool:140 */
     const double t_71c184 = w->veh_brake*p->veh_F_brake_max;
-    const double t_d85b64 = tanh(w->veh_v*q->q_99);
-    w->veh_F_b = t_71c184*t_d85b64;  /* models/lib/powertrain.spool:108 */
+    w->veh_F_b = t_71c184*t_d49c85;  /* models/lib/powertrain.spool:108 */
+    const double ds_20_0 = t_71c184*t_c8df81;  /* d veh.F_b / d veh.v */
+    sw[23] = ds_20_0*sw[17];
+    sw[24] = ds_20_0*sw[18];
     const double t_1e33c6 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
     w->veh_F_R = t_1e33c6;  /* models/lib/powertrain.spool:109 */
+    const double ds_21_0 = 1.0;  /* d veh.F_R / d veh.F_b */
+    const double ds_21_1 = 1.0;  /* d veh.F_R / d veh.RR */
+    const double ds_21_2 = 1.0;  /* d veh.F_R / d veh.WR */
+    sw[25] = ds_21_0*sw[23] + ds_21_1*sw[19] + ds_21_2*sw[21];
+    sw[26] = ds_21_0*sw[24] + ds_21_1*sw[20] + ds_21_2*sw[22];
     const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
     const double t_d28da7 = p->a1r_piston_k_pack*t_f857d9;
-    const double t_129b06 = t_f857d9*q->q_100;
-    const double t_b8aad1 = 1.0 + x->a1r_piston_v*q->q_101;
-    const double t_9d33e0 = (d->rel_5 ? t_d28da7*(1.0 + (t_129b06*t_129b06)) : 0.0)*(d->rel_72 ? t_b8aad1 : 0.0);
-    w->c1r_F = t_9d33e0;  /* models/lib/clutch.spool:68 */
+    const double t_2ae8f5 = t_f857d9*q->q_104;
+    const double t_0e4263 = 1.0 + (t_2ae8f5*t_2ae8f5);
+    const double t_3d5b52 = (d->rel_5 ? t_d28da7*t_0e4263 : 0.0);
+    const double t_7b9b5b = 1.0 + x->a1r_piston_v*q->q_105;
+    const double t_11047b = (d->rel_72 ? t_7b9b5b : 0.0);
+    const double t_41e0a0 = t_3d5b52*t_11047b;
+    w->c1r_F = t_41e0a0;  /* models/lib/clutch.spool:68 */
+    const double ds_24_0 = t_11047b*(d->rel_5 ? t_d28da7*(q->q_104*(2.0*t_2ae8f5)) + p->a1r_piston_k_pack*t_0e4263 : 0.0);  /* d c1r.F / d a1r.piston.x */
+    const double ds_24_1 = t_3d5b52*(d->rel_72 ? q->q_105 : 0.0);  /* d c1r.F / d a1r.piston.v */
+    sw[27] = ds_24_0;
+    sw[28] = ds_24_1;
     w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    const double ds_25_0 = 1.0;  /* d c1r.w_rel / d ring1.a.w */
+    sw[29] = ds_25_0*sw[6];
     const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
     const double t_f21531 = p->a34_piston_k_pack*t_2bb1a0;
-    const double t_1bdaa7 = t_2bb1a0*q->q_102;
-    const double t_90a563 = 1.0 + x->a34_piston_v*q->q_103;
-    const double t_bfc6c2 = (d->rel_7 ? t_f21531*(1.0 + (t_1bdaa7*t_1bdaa7)) : 0.0)*(d->rel_73 ? t_90a563 : 0.0);
-    w->c34_F = t_bfc6c2;  /* models/lib/clutch.spool:68 */
+    const double t_18da06 = t_2bb1a0*q->q_106;
+    const double t_497d8d = 1.0 + (t_18da06*t_18da06);
+    const double t_17f0e1 = (d->rel_7 ? t_f21531*t_497d8d : 0.0);
+    const double t_adf954 = 1.0 + x->a34_piston_v*q->q_107;
+    const double t_23c8ac = (d->rel_73 ? t_adf954 : 0.0);
+    const double t_e770fe = t_17f0e1*t_23c8ac;
+    w->c34_F = t_e770fe;  /* models/lib/clutch.spool:68 */
+    const double ds_26_0 = t_23c8ac*(d->rel_7 ? t_f21531*(q->q_106*(2.0*t_18da06)) + p->a34_piston_k_pack*t_497d8d : 0.0);  /* d c34.F / d a34.piston.x */
+    const double ds_26_1 = t_17f0e1*(d->rel_73 ? q->q_107 : 0.0);  /* d c34.F / d a34.piston.v */
+    sw[30] = ds_26_0;
+    sw[31] = ds_26_1;
     const double t_e2d722 = w->turbine_b_w - w->ring1_a_w;
     w->c34_w_rel = t_e2d722;  /* models/lib/clutch_wet.spool:47 */
+    const double ds_27_0 = 1.0;  /* d c34.w_rel / d turbine.b.w */
+    const double ds_27_1 = -1.0;  /* d c34.w_rel / d ring1.a.w */
+    sw[32] = ds_27_0*sw[2];
+    sw[33] = ds_27_1*sw[6];
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
+    const double ds_29_0 = 1.0;  /* d tc.turbine.w / d turbine.w */
+    sw[34] = ds_29_0;
     const double t_78c263 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
     const double t_0e9e79 = w->tc_turbine_w/t_78c263;
     w->tc_sr = t_0e9e79;  /* models/lib/powertrain.spool:72 */
+    const double t_83d46a = 1.0/t_78c263;
+    const double ds_30_0 = t_83d46a;  /* d tc.sr / d tc.turbine.w */
+    sw[35] = ds_30_0*sw[34];
     const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-    const double t_1dc3bc = t_a3de1b*q->q_104;
-    w->tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (t_1dc3bc*t_1dc3bc)*(3.0 - t_a3de1b*q->q_105)));  /* models/lib/powertrain.spool:73 */
+    const double t_de145f = t_a3de1b*q->q_108;
+    const double t_968c37 = (t_de145f*t_de145f);
+    const double t_1b8544 = 3.0 - t_a3de1b*q->q_109;
+    w->tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t_968c37*t_1b8544));  /* models/lib/powertrain.spool:73 */
+    const double ds_31_0 = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t_968c37*(-q->q_109) + t_1b8544*(q->q_108*(2.0*t_de145f))));  /* d tc.lam / d tc.sr */
+    sw[36] = ds_31_0*sw[35];
     const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
     const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
     const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
@@ -6136,202 +6194,938 @@ static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work
     const double t_fe53b2 = w->eng_flange_w*t_2973d0 + w->tc_turbine_w*t_7e40d0 + w->tc_turbine_w*t_a2ad68;
     const double t_74f37f = -(t_5b9013 + t_3c8796*t_fe53b2);
     w->tc_turbine_tau = t_74f37f;  /* models/lib/powertrain.spool:75 */
-    {   /* Newton block: c1r.s c34.s c24.s der(sun1.a.w) der(out.w) */
-        double r[5], J[25], dz[5];
-        int it, i, c, m;
-        w->c1r_s = wk->nw_c1r_s;  /* warm start: the last solution */
-        w->c34_s = wk->nw_c34_s;  /* warm start: the last solution */
-        w->c24_s = wk->nw_c24_s;  /* warm start: the last solution */
-        w->der_sun1_a_w = wk->nw_der_sun1_a_w;  /* warm start: the last solution */
-        w->der_out_w = wk->nw_der_out_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-            const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-            const double t_e9ba0c = -(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel);
-            const double t_5e9d32 = exp(t_e9ba0c*q->q_107);
-            const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-            const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-            const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-            const double t_2c5269 = -(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel);
-            const double t_474010 = exp(t_2c5269*q->q_110);
-            const double t_e9fa39 = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_474010)))));
-            const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-            const double t_bad736 = -(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel);
-            const double t_518ce2 = exp(t_bad736*q->q_111);
-            const double t_046295 = d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - q->q_41*t_518ce2))));
-            const double t_67263f = (t_e4b1b8 ? 0.0 : 1.0);
-            const double t_e7352b = -(t_e4b1b8 ? 1.0 : 0.0)*q->q_109 - t_67263f;
-            const double t_da0864 = (t_e4b1b8 ? -(q->q_109*(-(t_e9fa39 + (t_e4b1b8 ? 0.0 : t_046295)) - w->tc_turbine_tau) - w->der_sun1_a_w - (t_e4b1b8 ? -w->c123_w_rel*q->q_112 : 0.0))/t_e7352b : t_046295);
-            const double t_bc49f6 = p->sun1_J*w->der_sun1_a_w - t_da0864;
-            const double t_cc4efb = q->q_108*(p->p1_R*(-t_bc49f6));
-            const double t_320c9b = p->out_J*w->der_out_w - q->q_97*(q->q_98*(-(w->veh_F_R + p->veh_M*(q->q_98*(w->der_out_w*q->q_97))))) - (t_cc4efb - t_bc49f6);
-            const double t_967dbb = q->q_113*(p->p2_S*(-t_320c9b));
-            const double t_1ea189 = q->q_106*(-((t_4a7a45 ? w->c1r_s : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_5e9d32))))) + (t_cc4efb - t_e9fa39 - (t_967dbb - t_320c9b))));
-            r[0] = t_1ea189 - (t_4a7a45 ? -w->c1r_w_rel*q->q_114 : w->c1r_s);  /* models/lib/clutch_wet.spool:48 */
-            r[1] = q->q_109*(-(t_e9fa39 + t_da0864) - w->tc_turbine_tau) - t_1ea189 - (t_8c5ebf ? -w->c34_w_rel*q->q_115 : w->c34_s);  /* models/lib/clutch_wet.spool:48 */
-            const double t_678b62 = ((double)(d->c24_locked > 0.5));
-            const double t_fbb924 = (t_678b62 ? -w->c24_w_rel*q->q_116 : w->c24_s);
-            const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-            const double t_691ee6 = -(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel);
-            const double t_df017a = exp(t_691ee6*q->q_117);
-            r[2] = -(t_967dbb + p->sun2_J*t_fbb924) - (t_678b62 ? w->c24_s : d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - q->q_36*t_df017a)))));  /* models/lib/clutch_wet.spool:49 */
-            r[3] = w->der_out_w*q->q_27 - (p->p1_S*w->der_sun1_a_w + p->p1_R*t_1ea189);  /* models/lib/driveline.spool:41 */
-            r[4] = q->q_32*t_1ea189 - (w->der_out_w*p->p2_R + p->p2_S*t_fbb924);  /* models/lib/driveline.spool:41 */
-            const double t_4d7ce2 = -(d->rel_15 ? -0.0 : 0.0);
-            const double t_4e3993 = d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_5e9d32*(t_4d7ce2*q->q_107)))))));
-            const double t_30f20e = -(d->rel_17 ? -0.0 : 0.0);
-            const double t_a3bcfe = d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_474010*(t_30f20e*q->q_110)))))));
-            const double t_1e8c93 = (t_8c5ebf ? 0.0 : t_a3bcfe);
-            const double t_a06554 = -(d->rel_19 ? -0.0 : 0.0);
-            const double t_7a3b35 = d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_a06554*q->q_111)))))));
-            const double t_0b12e7 = (t_e4b1b8 ? 0.0 : t_7a3b35);
-            const double t_261696 = q->q_109*(-(t_1e8c93 + t_0b12e7));
-            const double t_f93483 = (t_e4b1b8 ? -t_261696/t_e7352b : t_7a3b35);
-            const double t_a04cb8 = q->q_108*(p->p1_R*t_f93483);
-            const double t_d51522 = t_a04cb8 - t_1e8c93;
-            const double t_1b1f3d = t_f93483 + t_a04cb8;
-            const double t_3f8db3 = q->q_113*(p->p2_S*t_1b1f3d);
-            const double t_697138 = t_d51522 - (t_1b1f3d + t_3f8db3);
-            const double t_797683 = q->q_106*(-((t_4a7a45 ? 1.0 : t_4e3993) + t_697138));
-            const double t_68c952 = (t_4a7a45 ? 0.0 : 1.0);
-            J[0] = t_797683 - t_68c952;
-            const double t_c2ebe5 = (t_4a7a45 ? 0.0 : t_4e3993);
-            const double t_4c3906 = (t_8c5ebf ? 1.0 : t_a3bcfe);
-            const double t_3830b0 = (t_e4b1b8 ? -(q->q_109*(-(t_0b12e7 + t_4c3906)))/t_e7352b : t_7a3b35);
-            const double t_89e298 = q->q_108*(p->p1_R*t_3830b0);
-            const double t_e922e5 = t_3830b0 + t_89e298;
-            const double t_3f2aac = q->q_113*(p->p2_S*t_e922e5);
-            const double t_ed4a71 = q->q_106*(-(t_c2ebe5 + (t_89e298 - t_4c3906 - (t_e922e5 + t_3f2aac))));
-            J[1] = t_ed4a71;
-            const double t_daeb41 = q->q_106*(-(t_697138 + t_c2ebe5));
-            J[2] = t_daeb41;
-            const double t_c63088 = (t_e4b1b8 ? -(t_261696 - 1.0)/t_e7352b : t_7a3b35);
-            const double t_57a09c = p->sun1_J - t_c63088;
-            const double t_d65ec9 = q->q_108*(p->p1_R*(-t_57a09c));
-            const double t_457ab8 = t_d65ec9 - t_57a09c;
-            const double t_15f7eb = q->q_113*(p->p2_S*t_457ab8);
-            const double t_f34bf8 = q->q_106*(-(t_c2ebe5 + (t_d65ec9 - t_1e8c93 - (t_457ab8 + t_15f7eb))));
-            J[3] = t_f34bf8;
-            const double t_a58b47 = q->q_42 - t_1b1f3d;
-            const double t_13093f = q->q_113*(p->p2_S*(-t_a58b47));
-            const double t_60bba2 = q->q_106*(-(t_c2ebe5 + (t_d51522 - (t_13093f - t_a58b47))));
-            J[4] = t_60bba2;
-            const double t_b8898b = q->q_109*(-(t_1e8c93 + t_f93483));
-            J[5] = t_b8898b - t_797683;
-            const double t_2421d7 = (t_8c5ebf ? 0.0 : 1.0);
-            J[6] = q->q_109*(-(t_4c3906 + t_3830b0)) - t_ed4a71 - t_2421d7;
-            J[7] = t_b8898b - t_daeb41;
-            J[8] = q->q_109*(-(t_1e8c93 + t_c63088)) - t_f34bf8;
-            J[9] = t_b8898b - t_60bba2;
-            const double t_3f3974 = -(d->rel_13 ? -0.0 : 0.0);
-            const double t_bdf4e4 = d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t_df017a*(t_3f3974*q->q_117)))))));
-            const double t_91d56e = (t_678b62 ? 0.0 : t_bdf4e4);
-            J[10] = -t_3f8db3 - t_91d56e;
-            J[11] = -t_3f2aac - t_91d56e;
-            const double t_66c1f9 = (t_678b62 ? 0.0 : 1.0);
-            J[12] = -(p->sun2_J*t_66c1f9 + t_3f8db3) - (t_678b62 ? 1.0 : t_bdf4e4);
-            J[13] = -t_15f7eb - t_91d56e;
-            J[14] = -t_13093f - t_91d56e;
-            J[15] = -(p->p1_R*t_797683);
-            J[16] = -(p->p1_R*t_ed4a71);
-            J[17] = -(p->p1_R*t_daeb41);
-            J[18] = -(p->p1_S + p->p1_R*t_f34bf8);
-            J[19] = q->q_27 - p->p1_R*t_60bba2;
-            J[20] = q->q_32*t_797683;
-            J[21] = q->q_32*t_ed4a71;
-            J[22] = q->q_32*t_daeb41 - p->p2_S*t_66c1f9;
-            J[23] = q->q_32*t_f34bf8;
-            J[24] = q->q_32*t_60bba2 - p->p2_R;
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 5 + i];
-                }
-            w->c1r_s -= dz[0];
-            w->c34_s -= dz[1];
-            w->c24_s -= dz[2];
-            w->der_sun1_a_w -= dz[3];
-            w->der_out_w -= dz[4];
+    const double t_78466e = -(t_941187 - t_fe53b2);
+    const double ds_32_0 = t_78466e;  /* d tc.turbine.tau / d tc.lam */
+    const double t_487cee = w->tc_lam*(t_ddfbc3 + (t_09a0b7 + t_09a0b7));
+    const double t_c0f729 = -(t_3c8796*(t_7e40d0 + (t_a2ad68 + t_a2ad68)) + t_487cee);
+    const double ds_32_1 = t_c0f729;  /* d tc.turbine.tau / d tc.turbine.w */
+    sw[37] = ds_32_0*sw[36] + ds_32_1*sw[34];
+    {   /* linear block (residuals affine in its unknowns), solved once from 0 with its sensitivities: c1r.s c34.s c24.s der(sun1.a.w) der(out.w) */
+        double r[60], J[25], dz[60];
+        w->c1r_s = 0.0;
+        w->c34_s = 0.0;
+        w->c24_s = 0.0;
+        w->der_sun1_a_w = 0.0;
+        w->der_out_w = 0.0;
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_e9ba0c = -(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel);
+        const double t_7c7a6c = exp(t_e9ba0c*q->q_111);
+        const double t_505364 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_7c7a6c));
+        const double t_121553 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(t_617f1a*t_505364));
+        const double t_2974e8 = p->sun1_J*w->der_sun1_a_w;
+        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_2c5269 = -(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel);
+        const double t_703cfc = exp(t_2c5269*q->q_114);
+        const double t_ab9a17 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_703cfc));
+        const double t_694213 = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*t_ab9a17));
+        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t_bad736 = -(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel);
+        const double t_cad16a = exp(t_bad736*q->q_115);
+        const double t_8e11a8 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - q->q_41*t_cad16a));
+        const double t_dd93e8 = d->c123_dir*(t_77b9f5*t_8e11a8);
+        const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+        const double t_60b1b6 = -t_0c7a03;
+        const double t_67263f = (t_e4b1b8 ? 0.0 : 1.0);
+        const double t_5397ff = t_60b1b6*q->q_113 - t_67263f;
+        const double t_70c405 = -(q->q_113*(-(t_694213 + (t_e4b1b8 ? 0.0 : t_dd93e8)) - w->tc_turbine_tau) - w->der_sun1_a_w - (t_e4b1b8 ? -w->c123_w_rel*q->q_116 : 0.0))/t_5397ff;
+        const double t_ed43c8 = (t_e4b1b8 ? t_70c405 : t_dd93e8);
+        const double t_4b21a6 = t_2974e8 - t_ed43c8;
+        const double t_f74a37 = q->q_112*(p->p1_R*(-t_4b21a6));
+        const double t_d35064 = p->out_J*w->der_out_w;
+        const double t_b2a520 = w->der_out_w*q->q_101;
+        const double t_0731e1 = t_d35064 - q->q_101*(q->q_102*(-(w->veh_F_R + p->veh_M*(q->q_102*t_b2a520)))) - (t_f74a37 - t_4b21a6);
+        const double t_246ee0 = q->q_117*(p->p2_S*(-t_0731e1));
+        const double t_e90ead = q->q_110*(-(t_121553 + (t_f74a37 - t_694213 - (t_246ee0 - t_0731e1))));
+        r[0] = t_e90ead - (t_4a7a45 ? -w->c1r_w_rel*q->q_118 : w->c1r_s);  /* models/lib/clutch_wet.spool:48 */
+        r[12] = q->q_113*(-(t_694213 + t_ed43c8) - w->tc_turbine_tau) - t_e90ead - (t_8c5ebf ? -w->c34_w_rel*q->q_119 : w->c34_s);  /* models/lib/clutch_wet.spool:48 */
+        const double t_678b62 = ((double)(d->c24_locked > 0.5));
+        const double t_e3a494 = (t_678b62 ? -w->c24_w_rel*q->q_120 : w->c24_s);
+        const double t_901629 = p->sun2_J*t_e3a494;
+        const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+        const double t_691ee6 = -(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel);
+        const double t_973a09 = exp(t_691ee6*q->q_121);
+        const double t_8dbda2 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - q->q_36*t_973a09));
+        r[24] = -(t_246ee0 + t_901629) - (t_678b62 ? w->c24_s : d->c24_dir*(t_c409d5*t_8dbda2));  /* models/lib/clutch_wet.spool:49 */
+        r[36] = w->der_out_w*q->q_27 - (p->p1_S*w->der_sun1_a_w + p->p1_R*t_e90ead);  /* models/lib/driveline.spool:41 */
+        r[48] = q->q_32*t_e90ead - (w->der_out_w*p->p2_R + p->p2_S*t_e3a494);  /* models/lib/driveline.spool:41 */
+        const double t_a5e48d = (d->rel_14 ? 1.0 : 0.0);
+        const double t_fd639e = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_a5e48d*t_505364));
+        const double t_ae97bf = -t_fd639e;
+        const double t_54c961 = q->q_110*t_ae97bf;
+        const double ds_34_0 = t_54c961;  /* d r0 / d c1r.F */
+        const double t_24fd05 = (d->rel_15 ? -1.0 : 1.0);
+        const double t_53ec19 = -t_24fd05;
+        const double t_0a7d48 = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_7c7a6c*(t_53ec19*q->q_111))))))));
+        const double t_5af913 = -t_0a7d48;
+        const double t_e84e85 = q->q_110*t_5af913;
+        const double ds_34_1 = t_e84e85 - (t_4a7a45 ? -q->q_118 : 0.0);  /* d r0 / d c1r.w_rel */
+        const double t_108a9d = (d->rel_16 ? 1.0 : 0.0);
+        const double t_32340d = (t_8c5ebf ? 0.0 : d->c34_dir*(t_108a9d*t_ab9a17));
+        const double t_9b21a2 = -t_32340d;
+        const double t_bd2040 = -(q->q_113*t_9b21a2)/t_5397ff;
+        const double t_420254 = (t_e4b1b8 ? t_bd2040 : 0.0);
+        const double t_f1b50d = q->q_112*(p->p1_R*t_420254);
+        const double t_0567ae = t_420254 + t_f1b50d;
+        const double t_ddf9ad = q->q_117*(p->p2_S*t_0567ae);
+        const double t_741ffc = q->q_110*(-(t_f1b50d - t_32340d - (t_0567ae + t_ddf9ad)));
+        const double ds_34_2 = t_741ffc;  /* d r0 / d c34.F */
+        const double t_005aad = (d->rel_17 ? -1.0 : 1.0);
+        const double t_a33e20 = -t_005aad;
+        const double t_48f7df = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_703cfc*(t_a33e20*q->q_114))))))));
+        const double t_cd9aa7 = -t_48f7df;
+        const double t_6d6456 = -(q->q_113*t_cd9aa7)/t_5397ff;
+        const double t_b9be4b = (t_e4b1b8 ? t_6d6456 : 0.0);
+        const double t_2ceee3 = q->q_112*(p->p1_R*t_b9be4b);
+        const double t_4e56de = t_b9be4b + t_2ceee3;
+        const double t_7ceaf9 = q->q_117*(p->p2_S*t_4e56de);
+        const double t_2deb82 = q->q_110*(-(t_2ceee3 - t_48f7df - (t_4e56de + t_7ceaf9)));
+        const double ds_34_3 = t_2deb82;  /* d r0 / d c34.w_rel */
+        const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
+        const double t_9db197 = d->c123_dir*(t_ab134c*t_8e11a8);
+        const double t_5f20b3 = (t_e4b1b8 ? 0.0 : t_9db197);
+        const double t_6773b2 = -t_5f20b3;
+        const double t_dd40d5 = -(q->q_113*t_6773b2)/t_5397ff;
+        const double t_51fd5d = (t_e4b1b8 ? t_dd40d5 : t_9db197);
+        const double t_2a94e0 = q->q_112*(p->p1_R*t_51fd5d);
+        const double t_7fca06 = t_51fd5d + t_2a94e0;
+        const double t_45e6c8 = q->q_117*(p->p2_S*t_7fca06);
+        const double t_85dd32 = q->q_110*(-(t_2a94e0 - (t_7fca06 + t_45e6c8)));
+        const double ds_34_4 = t_85dd32;  /* d r0 / d c123.F */
+        const double t_9d4ef5 = (d->rel_19 ? -1.0 : 1.0);
+        const double t_75614a = -t_9d4ef5;
+        const double t_9183fa = d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_cad16a*(t_75614a*q->q_115)))))));
+        const double t_2b9d76 = (t_e4b1b8 ? 0.0 : t_9183fa);
+        const double t_d267a6 = -t_2b9d76;
+        const double t_3405f3 = -(q->q_113*t_d267a6 - (t_e4b1b8 ? -q->q_116 : 0.0))/t_5397ff;
+        const double t_494ea3 = (t_e4b1b8 ? t_3405f3 : t_9183fa);
+        const double t_60b247 = q->q_112*(p->p1_R*t_494ea3);
+        const double t_d58d8a = t_494ea3 + t_60b247;
+        const double t_1b6a01 = q->q_117*(p->p2_S*t_d58d8a);
+        const double t_db18e4 = q->q_110*(-(t_60b247 - (t_d58d8a + t_1b6a01)));
+        const double ds_34_5 = t_db18e4;  /* d r0 / d c123.w_rel */
+        const double t_3b9375 = q->q_113/t_5397ff;
+        const double t_f2293d = (t_e4b1b8 ? t_3b9375 : 0.0);
+        const double t_66be96 = q->q_112*(p->p1_R*t_f2293d);
+        const double t_636014 = t_f2293d + t_66be96;
+        const double t_989e23 = q->q_117*(p->p2_S*t_636014);
+        const double t_ae17d6 = q->q_110*(-(t_66be96 - (t_636014 + t_989e23)));
+        const double ds_34_6 = t_ae17d6;  /* d r0 / d tc.turbine.tau */
+        const double t_56ca43 = q->q_101*(-q->q_102);
+        const double t_0bec30 = q->q_117*(p->p2_S*t_56ca43);
+        const double t_91553f = q->q_110*(t_56ca43 + t_0bec30);
+        const double ds_34_7 = t_91553f;  /* d r0 / d veh.F_R */
+        const double ds_34_8 = q->q_113*(-(t_32340d + t_420254)) - t_741ffc;  /* d r1 / d c34.F */
+        const double ds_34_9 = q->q_113*(-(t_48f7df + t_b9be4b)) - t_2deb82 - (t_8c5ebf ? -q->q_119 : 0.0);  /* d r1 / d c34.w_rel */
+        const double ds_34_10 = q->q_113*(-t_51fd5d) - t_85dd32;  /* d r1 / d c123.F */
+        const double ds_34_11 = q->q_113*(-t_494ea3) - t_db18e4;  /* d r1 / d c123.w_rel */
+        const double ds_34_12 = q->q_113*(-t_f2293d - 1.0) - t_ae17d6;  /* d r1 / d tc.turbine.tau */
+        const double ds_34_13 = -t_54c961;  /* d r1 / d c1r.F */
+        const double ds_34_14 = -t_e84e85;  /* d r1 / d c1r.w_rel */
+        const double ds_34_15 = -t_91553f;  /* d r1 / d veh.F_R */
+        const double ds_34_16 = -t_0bec30;  /* d r2 / d veh.F_R */
+        const double ds_34_17 = -t_ddf9ad;  /* d r2 / d c34.F */
+        const double ds_34_18 = -t_7ceaf9;  /* d r2 / d c34.w_rel */
+        const double ds_34_19 = -t_45e6c8;  /* d r2 / d c123.F */
+        const double ds_34_20 = -t_1b6a01;  /* d r2 / d c123.w_rel */
+        const double ds_34_21 = -t_989e23;  /* d r2 / d tc.turbine.tau */
+        const double t_ed43f3 = (t_678b62 ? -q->q_120 : 0.0);
+        const double t_f4eac2 = -(p->sun2_J*t_ed43f3);
+        const double t_8bf133 = (d->rel_13 ? -1.0 : 1.0);
+        const double t_606fe8 = -t_8bf133;
+        const double ds_34_22 = t_f4eac2 - (t_678b62 ? 0.0 : d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t_973a09*(t_606fe8*q->q_121))))))));  /* d r2 / d c24.w_rel */
+        const double t_91ae6d = (d->rel_12 ? 1.0 : 0.0);
+        const double ds_34_23 = -(t_678b62 ? 0.0 : d->c24_dir*(t_91ae6d*t_8dbda2));  /* d r2 / d c24.F */
+        const double ds_34_24 = -(p->p1_R*t_54c961);  /* d r3 / d c1r.F */
+        const double ds_34_25 = -(p->p1_R*t_e84e85);  /* d r3 / d c1r.w_rel */
+        const double ds_34_26 = -(p->p1_R*t_741ffc);  /* d r3 / d c34.F */
+        const double ds_34_27 = -(p->p1_R*t_2deb82);  /* d r3 / d c34.w_rel */
+        const double ds_34_28 = -(p->p1_R*t_85dd32);  /* d r3 / d c123.F */
+        const double ds_34_29 = -(p->p1_R*t_db18e4);  /* d r3 / d c123.w_rel */
+        const double ds_34_30 = -(p->p1_R*t_ae17d6);  /* d r3 / d tc.turbine.tau */
+        const double ds_34_31 = -(p->p1_R*t_91553f);  /* d r3 / d veh.F_R */
+        const double ds_34_32 = q->q_32*t_54c961;  /* d r4 / d c1r.F */
+        const double ds_34_33 = q->q_32*t_e84e85;  /* d r4 / d c1r.w_rel */
+        const double ds_34_34 = q->q_32*t_741ffc;  /* d r4 / d c34.F */
+        const double ds_34_35 = q->q_32*t_2deb82;  /* d r4 / d c34.w_rel */
+        const double ds_34_36 = q->q_32*t_85dd32;  /* d r4 / d c123.F */
+        const double ds_34_37 = q->q_32*t_db18e4;  /* d r4 / d c123.w_rel */
+        const double ds_34_38 = q->q_32*t_ae17d6;  /* d r4 / d tc.turbine.tau */
+        const double ds_34_39 = q->q_32*t_91553f;  /* d r4 / d veh.F_R */
+        const double ds_34_40 = -(p->p2_S*t_ed43f3);  /* d r4 / d c24.w_rel */
+        r[1] = -ds_34_3*sw[32] - ds_34_5*sw[4] - ds_34_6*sw[37];
+        r[2] = -ds_34_5*sw[5] - ds_34_7*sw[25];
+        r[3] = -ds_34_1*sw[29] - ds_34_3*sw[33] - ds_34_7*sw[26];
+        r[4] = -ds_34_0*sw[27];
+        r[5] = -ds_34_0*sw[28];
+        r[6] = -ds_34_4*sw[0];
+        r[7] = -ds_34_4*sw[1];
+        r[8] = -ds_34_2*sw[30];
+        r[9] = -ds_34_2*sw[31];
+        r[10] = 0.0;
+        r[11] = 0.0;
+        r[13] = -ds_34_9*sw[32] - ds_34_11*sw[4] - ds_34_12*sw[37];
+        r[14] = -ds_34_11*sw[5] - ds_34_15*sw[25];
+        r[15] = -ds_34_9*sw[33] - ds_34_14*sw[29] - ds_34_15*sw[26];
+        r[16] = -ds_34_13*sw[27];
+        r[17] = -ds_34_13*sw[28];
+        r[18] = -ds_34_10*sw[0];
+        r[19] = -ds_34_10*sw[1];
+        r[20] = -ds_34_8*sw[30];
+        r[21] = -ds_34_8*sw[31];
+        r[22] = 0.0;
+        r[23] = 0.0;
+        r[25] = -ds_34_18*sw[32] - ds_34_20*sw[4] - ds_34_21*sw[37];
+        r[26] = -ds_34_16*sw[25] - ds_34_20*sw[5] - ds_34_22*sw[11];
+        r[27] = -ds_34_16*sw[26] - ds_34_18*sw[33] - ds_34_22*sw[12];
+        r[28] = 0.0;
+        r[29] = 0.0;
+        r[30] = -ds_34_19*sw[0];
+        r[31] = -ds_34_19*sw[1];
+        r[32] = -ds_34_17*sw[30];
+        r[33] = -ds_34_17*sw[31];
+        r[34] = -ds_34_23*sw[13];
+        r[35] = -ds_34_23*sw[14];
+        r[37] = -ds_34_27*sw[32] - ds_34_29*sw[4] - ds_34_30*sw[37];
+        r[38] = -ds_34_29*sw[5] - ds_34_31*sw[25];
+        r[39] = -ds_34_25*sw[29] - ds_34_27*sw[33] - ds_34_31*sw[26];
+        r[40] = -ds_34_24*sw[27];
+        r[41] = -ds_34_24*sw[28];
+        r[42] = -ds_34_28*sw[0];
+        r[43] = -ds_34_28*sw[1];
+        r[44] = -ds_34_26*sw[30];
+        r[45] = -ds_34_26*sw[31];
+        r[46] = 0.0;
+        r[47] = 0.0;
+        r[49] = -ds_34_35*sw[32] - ds_34_37*sw[4] - ds_34_38*sw[37];
+        r[50] = -ds_34_37*sw[5] - ds_34_39*sw[25] - ds_34_40*sw[11];
+        r[51] = -ds_34_33*sw[29] - ds_34_35*sw[33] - ds_34_39*sw[26] - ds_34_40*sw[12];
+        r[52] = -ds_34_32*sw[27];
+        r[53] = -ds_34_32*sw[28];
+        r[54] = -ds_34_36*sw[0];
+        r[55] = -ds_34_36*sw[1];
+        r[56] = -ds_34_34*sw[30];
+        r[57] = -ds_34_34*sw[31];
+        r[58] = 0.0;
+        r[59] = 0.0;
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        const double t_a5a118 = -t_be97be;
+        const double t_904808 = t_a5a118*q->q_110;
+        const double t_68c952 = (t_4a7a45 ? 0.0 : 1.0);
+        J[0] = t_904808 - t_68c952;
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        const double t_6a6955 = -t_68697b;
+        const double t_8e8729 = -(t_6a6955*q->q_113)/t_5397ff;
+        const double t_6ae60b = (t_e4b1b8 ? t_8e8729 : 0.0);
+        const double t_b93539 = q->q_112*(p->p1_R*t_6ae60b);
+        const double t_9d5796 = t_6ae60b + t_b93539;
+        const double t_bb332d = q->q_117*(p->p2_S*t_9d5796);
+        const double t_d90ce7 = q->q_110*(-(t_b93539 - t_68697b - (t_9d5796 + t_bb332d)));
+        J[1] = t_d90ce7;
+        J[2] = 0.0;
+        const double t_a591bf = 1.0/t_5397ff;
+        const double t_c59796 = (t_e4b1b8 ? t_a591bf : 0.0);
+        const double t_394ff5 = p->sun1_J - t_c59796;
+        const double t_aceefd = q->q_112*(p->p1_R*(-t_394ff5));
+        const double t_3e22f5 = t_aceefd - t_394ff5;
+        const double t_b311ad = q->q_117*(p->p2_S*t_3e22f5);
+        const double t_036204 = q->q_110*(-(t_aceefd - (t_3e22f5 + t_b311ad)));
+        J[3] = t_036204;
+        J[4] = q->q_122;
+        J[5] = -t_904808;
+        const double t_2421d7 = (t_8c5ebf ? 0.0 : 1.0);
+        J[6] = q->q_113*(-(t_68697b + t_6ae60b)) - t_d90ce7 - t_2421d7;
+        J[7] = 0.0;
+        J[8] = q->q_113*(-t_c59796) - t_036204;
+        J[9] = q->q_123;
+        J[10] = -0.0;
+        J[11] = -t_bb332d;
+        const double t_66c1f9 = (t_678b62 ? 0.0 : 1.0);
+        const double t_b976a1 = -(p->sun2_J*t_66c1f9);
+        const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+        J[12] = t_b976a1 - t_668325;
+        J[13] = -t_b311ad;
+        J[14] = q->q_124;
+        J[15] = -(p->p1_R*t_904808);
+        J[16] = -(p->p1_R*t_d90ce7);
+        J[17] = 0.0;
+        J[18] = -(p->p1_S + p->p1_R*t_036204);
+        J[19] = q->q_125;
+        J[20] = q->q_32*t_904808;
+        J[21] = q->q_32*t_d90ce7;
+        J[22] = -(p->p2_S*t_66c1f9);
+        J[23] = q->q_32*t_036204;
+        J[24] = q->q_126;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[5];
+        piv = 0;
+        piv = fabs(J[5]) > fabs(J[piv * 5 + 0]) ? 1 : piv;
+        piv = fabs(J[10]) > fabs(J[piv * 5 + 0]) ? 2 : piv;
+        piv = fabs(J[15]) > fabs(J[piv * 5 + 0]) ? 3 : piv;
+        piv = fabs(J[20]) > fabs(J[piv * 5 + 0]) ? 4 : piv;
+        tmp = J[0]; J[0] = J[piv * 5 + 0]; J[piv * 5 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[0]; r[0] = r[piv * 12 + 0]; r[piv * 12 + 0] = tmp;
+        tmp = r[1]; r[1] = r[piv * 12 + 1]; r[piv * 12 + 1] = tmp;
+        tmp = r[2]; r[2] = r[piv * 12 + 2]; r[piv * 12 + 2] = tmp;
+        tmp = r[3]; r[3] = r[piv * 12 + 3]; r[piv * 12 + 3] = tmp;
+        tmp = r[4]; r[4] = r[piv * 12 + 4]; r[piv * 12 + 4] = tmp;
+        tmp = r[5]; r[5] = r[piv * 12 + 5]; r[piv * 12 + 5] = tmp;
+        tmp = r[6]; r[6] = r[piv * 12 + 6]; r[piv * 12 + 6] = tmp;
+        tmp = r[7]; r[7] = r[piv * 12 + 7]; r[piv * 12 + 7] = tmp;
+        tmp = r[8]; r[8] = r[piv * 12 + 8]; r[piv * 12 + 8] = tmp;
+        tmp = r[9]; r[9] = r[piv * 12 + 9]; r[piv * 12 + 9] = tmp;
+        tmp = r[10]; r[10] = r[piv * 12 + 10]; r[piv * 12 + 10] = tmp;
+        tmp = r[11]; r[11] = r[piv * 12 + 11]; r[piv * 12 + 11] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[5] * qd[0];
+        J[6] -= l * J[1];
+        J[7] -= l * J[2];
+        J[8] -= l * J[3];
+        J[9] -= l * J[4];
+        r[12] -= l * r[0];
+        r[13] -= l * r[1];
+        r[14] -= l * r[2];
+        r[15] -= l * r[3];
+        r[16] -= l * r[4];
+        r[17] -= l * r[5];
+        r[18] -= l * r[6];
+        r[19] -= l * r[7];
+        r[20] -= l * r[8];
+        r[21] -= l * r[9];
+        r[22] -= l * r[10];
+        r[23] -= l * r[11];
+        l = J[10] * qd[0];
+        J[11] -= l * J[1];
+        J[12] -= l * J[2];
+        J[13] -= l * J[3];
+        J[14] -= l * J[4];
+        r[24] -= l * r[0];
+        r[25] -= l * r[1];
+        r[26] -= l * r[2];
+        r[27] -= l * r[3];
+        r[28] -= l * r[4];
+        r[29] -= l * r[5];
+        r[30] -= l * r[6];
+        r[31] -= l * r[7];
+        r[32] -= l * r[8];
+        r[33] -= l * r[9];
+        r[34] -= l * r[10];
+        r[35] -= l * r[11];
+        l = J[15] * qd[0];
+        J[16] -= l * J[1];
+        J[17] -= l * J[2];
+        J[18] -= l * J[3];
+        J[19] -= l * J[4];
+        r[36] -= l * r[0];
+        r[37] -= l * r[1];
+        r[38] -= l * r[2];
+        r[39] -= l * r[3];
+        r[40] -= l * r[4];
+        r[41] -= l * r[5];
+        r[42] -= l * r[6];
+        r[43] -= l * r[7];
+        r[44] -= l * r[8];
+        r[45] -= l * r[9];
+        r[46] -= l * r[10];
+        r[47] -= l * r[11];
+        l = J[20] * qd[0];
+        J[21] -= l * J[1];
+        J[22] -= l * J[2];
+        J[23] -= l * J[3];
+        J[24] -= l * J[4];
+        r[48] -= l * r[0];
+        r[49] -= l * r[1];
+        r[50] -= l * r[2];
+        r[51] -= l * r[3];
+        r[52] -= l * r[4];
+        r[53] -= l * r[5];
+        r[54] -= l * r[6];
+        r[55] -= l * r[7];
+        r[56] -= l * r[8];
+        r[57] -= l * r[9];
+        r[58] -= l * r[10];
+        r[59] -= l * r[11];
+        piv = 1;
+        piv = fabs(J[11]) > fabs(J[piv * 5 + 1]) ? 2 : piv;
+        piv = fabs(J[16]) > fabs(J[piv * 5 + 1]) ? 3 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 5 + 1]) ? 4 : piv;
+        tmp = J[6]; J[6] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[7]; J[7] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[8]; J[8] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[9]; J[9] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[12]; r[12] = r[piv * 12 + 0]; r[piv * 12 + 0] = tmp;
+        tmp = r[13]; r[13] = r[piv * 12 + 1]; r[piv * 12 + 1] = tmp;
+        tmp = r[14]; r[14] = r[piv * 12 + 2]; r[piv * 12 + 2] = tmp;
+        tmp = r[15]; r[15] = r[piv * 12 + 3]; r[piv * 12 + 3] = tmp;
+        tmp = r[16]; r[16] = r[piv * 12 + 4]; r[piv * 12 + 4] = tmp;
+        tmp = r[17]; r[17] = r[piv * 12 + 5]; r[piv * 12 + 5] = tmp;
+        tmp = r[18]; r[18] = r[piv * 12 + 6]; r[piv * 12 + 6] = tmp;
+        tmp = r[19]; r[19] = r[piv * 12 + 7]; r[piv * 12 + 7] = tmp;
+        tmp = r[20]; r[20] = r[piv * 12 + 8]; r[piv * 12 + 8] = tmp;
+        tmp = r[21]; r[21] = r[piv * 12 + 9]; r[piv * 12 + 9] = tmp;
+        tmp = r[22]; r[22] = r[piv * 12 + 10]; r[piv * 12 + 10] = tmp;
+        tmp = r[23]; r[23] = r[piv * 12 + 11]; r[piv * 12 + 11] = tmp;
+        qd[1] = 1.0 / (J[6] != 0 ? J[6] : 1e-300);
+        l = J[11] * qd[1];
+        J[12] -= l * J[7];
+        J[13] -= l * J[8];
+        J[14] -= l * J[9];
+        r[24] -= l * r[12];
+        r[25] -= l * r[13];
+        r[26] -= l * r[14];
+        r[27] -= l * r[15];
+        r[28] -= l * r[16];
+        r[29] -= l * r[17];
+        r[30] -= l * r[18];
+        r[31] -= l * r[19];
+        r[32] -= l * r[20];
+        r[33] -= l * r[21];
+        r[34] -= l * r[22];
+        r[35] -= l * r[23];
+        l = J[16] * qd[1];
+        J[17] -= l * J[7];
+        J[18] -= l * J[8];
+        J[19] -= l * J[9];
+        r[36] -= l * r[12];
+        r[37] -= l * r[13];
+        r[38] -= l * r[14];
+        r[39] -= l * r[15];
+        r[40] -= l * r[16];
+        r[41] -= l * r[17];
+        r[42] -= l * r[18];
+        r[43] -= l * r[19];
+        r[44] -= l * r[20];
+        r[45] -= l * r[21];
+        r[46] -= l * r[22];
+        r[47] -= l * r[23];
+        l = J[21] * qd[1];
+        J[22] -= l * J[7];
+        J[23] -= l * J[8];
+        J[24] -= l * J[9];
+        r[48] -= l * r[12];
+        r[49] -= l * r[13];
+        r[50] -= l * r[14];
+        r[51] -= l * r[15];
+        r[52] -= l * r[16];
+        r[53] -= l * r[17];
+        r[54] -= l * r[18];
+        r[55] -= l * r[19];
+        r[56] -= l * r[20];
+        r[57] -= l * r[21];
+        r[58] -= l * r[22];
+        r[59] -= l * r[23];
+        piv = 2;
+        piv = fabs(J[17]) > fabs(J[piv * 5 + 2]) ? 3 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 5 + 2]) ? 4 : piv;
+        tmp = J[12]; J[12] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[13]; J[13] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[14]; J[14] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[24]; r[24] = r[piv * 12 + 0]; r[piv * 12 + 0] = tmp;
+        tmp = r[25]; r[25] = r[piv * 12 + 1]; r[piv * 12 + 1] = tmp;
+        tmp = r[26]; r[26] = r[piv * 12 + 2]; r[piv * 12 + 2] = tmp;
+        tmp = r[27]; r[27] = r[piv * 12 + 3]; r[piv * 12 + 3] = tmp;
+        tmp = r[28]; r[28] = r[piv * 12 + 4]; r[piv * 12 + 4] = tmp;
+        tmp = r[29]; r[29] = r[piv * 12 + 5]; r[piv * 12 + 5] = tmp;
+        tmp = r[30]; r[30] = r[piv * 12 + 6]; r[piv * 12 + 6] = tmp;
+        tmp = r[31]; r[31] = r[piv * 12 + 7]; r[piv * 12 + 7] = tmp;
+        tmp = r[32]; r[32] = r[piv * 12 + 8]; r[piv * 12 + 8] = tmp;
+        tmp = r[33]; r[33] = r[piv * 12 + 9]; r[piv * 12 + 9] = tmp;
+        tmp = r[34]; r[34] = r[piv * 12 + 10]; r[piv * 12 + 10] = tmp;
+        tmp = r[35]; r[35] = r[piv * 12 + 11]; r[piv * 12 + 11] = tmp;
+        qd[2] = 1.0 / (J[12] != 0 ? J[12] : 1e-300);
+        l = J[17] * qd[2];
+        J[18] -= l * J[13];
+        J[19] -= l * J[14];
+        r[36] -= l * r[24];
+        r[37] -= l * r[25];
+        r[38] -= l * r[26];
+        r[39] -= l * r[27];
+        r[40] -= l * r[28];
+        r[41] -= l * r[29];
+        r[42] -= l * r[30];
+        r[43] -= l * r[31];
+        r[44] -= l * r[32];
+        r[45] -= l * r[33];
+        r[46] -= l * r[34];
+        r[47] -= l * r[35];
+        l = J[22] * qd[2];
+        J[23] -= l * J[13];
+        J[24] -= l * J[14];
+        r[48] -= l * r[24];
+        r[49] -= l * r[25];
+        r[50] -= l * r[26];
+        r[51] -= l * r[27];
+        r[52] -= l * r[28];
+        r[53] -= l * r[29];
+        r[54] -= l * r[30];
+        r[55] -= l * r[31];
+        r[56] -= l * r[32];
+        r[57] -= l * r[33];
+        r[58] -= l * r[34];
+        r[59] -= l * r[35];
+        piv = 3;
+        piv = fabs(J[23]) > fabs(J[piv * 5 + 3]) ? 4 : piv;
+        tmp = J[18]; J[18] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[19]; J[19] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[36]; r[36] = r[piv * 12 + 0]; r[piv * 12 + 0] = tmp;
+        tmp = r[37]; r[37] = r[piv * 12 + 1]; r[piv * 12 + 1] = tmp;
+        tmp = r[38]; r[38] = r[piv * 12 + 2]; r[piv * 12 + 2] = tmp;
+        tmp = r[39]; r[39] = r[piv * 12 + 3]; r[piv * 12 + 3] = tmp;
+        tmp = r[40]; r[40] = r[piv * 12 + 4]; r[piv * 12 + 4] = tmp;
+        tmp = r[41]; r[41] = r[piv * 12 + 5]; r[piv * 12 + 5] = tmp;
+        tmp = r[42]; r[42] = r[piv * 12 + 6]; r[piv * 12 + 6] = tmp;
+        tmp = r[43]; r[43] = r[piv * 12 + 7]; r[piv * 12 + 7] = tmp;
+        tmp = r[44]; r[44] = r[piv * 12 + 8]; r[piv * 12 + 8] = tmp;
+        tmp = r[45]; r[45] = r[piv * 12 + 9]; r[piv * 12 + 9] = tmp;
+        tmp = r[46]; r[46] = r[piv * 12 + 10]; r[piv * 12 + 10] = tmp;
+        tmp = r[47]; r[47] = r[piv * 12 + 11]; r[piv * 12 + 11] = tmp;
+        qd[3] = 1.0 / (J[18] != 0 ? J[18] : 1e-300);
+        l = J[23] * qd[3];
+        J[24] -= l * J[19];
+        r[48] -= l * r[36];
+        r[49] -= l * r[37];
+        r[50] -= l * r[38];
+        r[51] -= l * r[39];
+        r[52] -= l * r[40];
+        r[53] -= l * r[41];
+        r[54] -= l * r[42];
+        r[55] -= l * r[43];
+        r[56] -= l * r[44];
+        r[57] -= l * r[45];
+        r[58] -= l * r[46];
+        r[59] -= l * r[47];
+        piv = 4;
+        qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        dz[48] = (r[48]) * qd[4];
+        dz[49] = (r[49]) * qd[4];
+        dz[50] = (r[50]) * qd[4];
+        dz[51] = (r[51]) * qd[4];
+        dz[52] = (r[52]) * qd[4];
+        dz[53] = (r[53]) * qd[4];
+        dz[54] = (r[54]) * qd[4];
+        dz[55] = (r[55]) * qd[4];
+        dz[56] = (r[56]) * qd[4];
+        dz[57] = (r[57]) * qd[4];
+        dz[58] = (r[58]) * qd[4];
+        dz[59] = (r[59]) * qd[4];
+        dz[36] = (r[36] - J[19] * dz[48]) * qd[3];
+        dz[37] = (r[37] - J[19] * dz[49]) * qd[3];
+        dz[38] = (r[38] - J[19] * dz[50]) * qd[3];
+        dz[39] = (r[39] - J[19] * dz[51]) * qd[3];
+        dz[40] = (r[40] - J[19] * dz[52]) * qd[3];
+        dz[41] = (r[41] - J[19] * dz[53]) * qd[3];
+        dz[42] = (r[42] - J[19] * dz[54]) * qd[3];
+        dz[43] = (r[43] - J[19] * dz[55]) * qd[3];
+        dz[44] = (r[44] - J[19] * dz[56]) * qd[3];
+        dz[45] = (r[45] - J[19] * dz[57]) * qd[3];
+        dz[46] = (r[46] - J[19] * dz[58]) * qd[3];
+        dz[47] = (r[47] - J[19] * dz[59]) * qd[3];
+        dz[24] = (r[24] - J[13] * dz[36] - J[14] * dz[48]) * qd[2];
+        dz[25] = (r[25] - J[13] * dz[37] - J[14] * dz[49]) * qd[2];
+        dz[26] = (r[26] - J[13] * dz[38] - J[14] * dz[50]) * qd[2];
+        dz[27] = (r[27] - J[13] * dz[39] - J[14] * dz[51]) * qd[2];
+        dz[28] = (r[28] - J[13] * dz[40] - J[14] * dz[52]) * qd[2];
+        dz[29] = (r[29] - J[13] * dz[41] - J[14] * dz[53]) * qd[2];
+        dz[30] = (r[30] - J[13] * dz[42] - J[14] * dz[54]) * qd[2];
+        dz[31] = (r[31] - J[13] * dz[43] - J[14] * dz[55]) * qd[2];
+        dz[32] = (r[32] - J[13] * dz[44] - J[14] * dz[56]) * qd[2];
+        dz[33] = (r[33] - J[13] * dz[45] - J[14] * dz[57]) * qd[2];
+        dz[34] = (r[34] - J[13] * dz[46] - J[14] * dz[58]) * qd[2];
+        dz[35] = (r[35] - J[13] * dz[47] - J[14] * dz[59]) * qd[2];
+        dz[12] = (r[12] - J[7] * dz[24] - J[8] * dz[36] - J[9] * dz[48]) * qd[1];
+        dz[13] = (r[13] - J[7] * dz[25] - J[8] * dz[37] - J[9] * dz[49]) * qd[1];
+        dz[14] = (r[14] - J[7] * dz[26] - J[8] * dz[38] - J[9] * dz[50]) * qd[1];
+        dz[15] = (r[15] - J[7] * dz[27] - J[8] * dz[39] - J[9] * dz[51]) * qd[1];
+        dz[16] = (r[16] - J[7] * dz[28] - J[8] * dz[40] - J[9] * dz[52]) * qd[1];
+        dz[17] = (r[17] - J[7] * dz[29] - J[8] * dz[41] - J[9] * dz[53]) * qd[1];
+        dz[18] = (r[18] - J[7] * dz[30] - J[8] * dz[42] - J[9] * dz[54]) * qd[1];
+        dz[19] = (r[19] - J[7] * dz[31] - J[8] * dz[43] - J[9] * dz[55]) * qd[1];
+        dz[20] = (r[20] - J[7] * dz[32] - J[8] * dz[44] - J[9] * dz[56]) * qd[1];
+        dz[21] = (r[21] - J[7] * dz[33] - J[8] * dz[45] - J[9] * dz[57]) * qd[1];
+        dz[22] = (r[22] - J[7] * dz[34] - J[8] * dz[46] - J[9] * dz[58]) * qd[1];
+        dz[23] = (r[23] - J[7] * dz[35] - J[8] * dz[47] - J[9] * dz[59]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[12] - J[2] * dz[24] - J[3] * dz[36] - J[4] * dz[48]) * qd[0];
+        dz[1] = (r[1] - J[1] * dz[13] - J[2] * dz[25] - J[3] * dz[37] - J[4] * dz[49]) * qd[0];
+        dz[2] = (r[2] - J[1] * dz[14] - J[2] * dz[26] - J[3] * dz[38] - J[4] * dz[50]) * qd[0];
+        dz[3] = (r[3] - J[1] * dz[15] - J[2] * dz[27] - J[3] * dz[39] - J[4] * dz[51]) * qd[0];
+        dz[4] = (r[4] - J[1] * dz[16] - J[2] * dz[28] - J[3] * dz[40] - J[4] * dz[52]) * qd[0];
+        dz[5] = (r[5] - J[1] * dz[17] - J[2] * dz[29] - J[3] * dz[41] - J[4] * dz[53]) * qd[0];
+        dz[6] = (r[6] - J[1] * dz[18] - J[2] * dz[30] - J[3] * dz[42] - J[4] * dz[54]) * qd[0];
+        dz[7] = (r[7] - J[1] * dz[19] - J[2] * dz[31] - J[3] * dz[43] - J[4] * dz[55]) * qd[0];
+        dz[8] = (r[8] - J[1] * dz[20] - J[2] * dz[32] - J[3] * dz[44] - J[4] * dz[56]) * qd[0];
+        dz[9] = (r[9] - J[1] * dz[21] - J[2] * dz[33] - J[3] * dz[45] - J[4] * dz[57]) * qd[0];
+        dz[10] = (r[10] - J[1] * dz[22] - J[2] * dz[34] - J[3] * dz[46] - J[4] * dz[58]) * qd[0];
+        dz[11] = (r[11] - J[1] * dz[23] - J[2] * dz[35] - J[3] * dz[47] - J[4] * dz[59]) * qd[0];
         }
-        if (w->c1r_s - w->c1r_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        w->c1r_s = -dz[0];
+        w->c34_s = -dz[12];
+        w->c24_s = -dz[24];
+        w->der_sun1_a_w = -dz[36];
+        w->der_out_w = -dz[48];
+        sw[38] = dz[1];  /* d c1r.s / d turbine.w */
+        sw[39] = dz[2];  /* d c1r.s / d sun1.w */
+        sw[40] = dz[3];  /* d c1r.s / d ring1.w */
+        sw[41] = dz[4];  /* d c1r.s / d a1r.piston.x */
+        sw[42] = dz[5];  /* d c1r.s / d a1r.piston.v */
+        sw[43] = dz[6];  /* d c1r.s / d a123.piston.x */
+        sw[44] = dz[7];  /* d c1r.s / d a123.piston.v */
+        sw[45] = dz[8];  /* d c1r.s / d a34.piston.x */
+        sw[46] = dz[9];  /* d c1r.s / d a34.piston.v */
+        sw[47] = dz[10];  /* d c1r.s / d a24.piston.x */
+        sw[48] = dz[11];  /* d c1r.s / d a24.piston.v */
+        sw[49] = dz[13];  /* d c34.s / d turbine.w */
+        sw[50] = dz[14];  /* d c34.s / d sun1.w */
+        sw[51] = dz[15];  /* d c34.s / d ring1.w */
+        sw[52] = dz[16];  /* d c34.s / d a1r.piston.x */
+        sw[53] = dz[17];  /* d c34.s / d a1r.piston.v */
+        sw[54] = dz[18];  /* d c34.s / d a123.piston.x */
+        sw[55] = dz[19];  /* d c34.s / d a123.piston.v */
+        sw[56] = dz[20];  /* d c34.s / d a34.piston.x */
+        sw[57] = dz[21];  /* d c34.s / d a34.piston.v */
+        sw[58] = dz[22];  /* d c34.s / d a24.piston.x */
+        sw[59] = dz[23];  /* d c34.s / d a24.piston.v */
+        sw[60] = dz[25];  /* d c24.s / d turbine.w */
+        sw[61] = dz[26];  /* d c24.s / d sun1.w */
+        sw[62] = dz[27];  /* d c24.s / d ring1.w */
+        sw[63] = dz[28];  /* d c24.s / d a1r.piston.x */
+        sw[64] = dz[29];  /* d c24.s / d a1r.piston.v */
+        sw[65] = dz[30];  /* d c24.s / d a123.piston.x */
+        sw[66] = dz[31];  /* d c24.s / d a123.piston.v */
+        sw[67] = dz[32];  /* d c24.s / d a34.piston.x */
+        sw[68] = dz[33];  /* d c24.s / d a34.piston.v */
+        sw[69] = dz[34];  /* d c24.s / d a24.piston.x */
+        sw[70] = dz[35];  /* d c24.s / d a24.piston.v */
+        sw[71] = dz[37];  /* d der(sun1.a.w) / d turbine.w */
+        sw[72] = dz[38];  /* d der(sun1.a.w) / d sun1.w */
+        sw[73] = dz[39];  /* d der(sun1.a.w) / d ring1.w */
+        sw[74] = dz[40];  /* d der(sun1.a.w) / d a1r.piston.x */
+        sw[75] = dz[41];  /* d der(sun1.a.w) / d a1r.piston.v */
+        sw[76] = dz[42];  /* d der(sun1.a.w) / d a123.piston.x */
+        sw[77] = dz[43];  /* d der(sun1.a.w) / d a123.piston.v */
+        sw[78] = dz[44];  /* d der(sun1.a.w) / d a34.piston.x */
+        sw[79] = dz[45];  /* d der(sun1.a.w) / d a34.piston.v */
+        sw[80] = dz[46];  /* d der(sun1.a.w) / d a24.piston.x */
+        sw[81] = dz[47];  /* d der(sun1.a.w) / d a24.piston.v */
+        sw[82] = dz[49];  /* d der(out.w) / d turbine.w */
+        sw[83] = dz[50];  /* d der(out.w) / d sun1.w */
+        sw[84] = dz[51];  /* d der(out.w) / d ring1.w */
+        sw[85] = dz[52];  /* d der(out.w) / d a1r.piston.x */
+        sw[86] = dz[53];  /* d der(out.w) / d a1r.piston.v */
+        sw[87] = dz[54];  /* d der(out.w) / d a123.piston.x */
+        sw[88] = dz[55];  /* d der(out.w) / d a123.piston.v */
+        sw[89] = dz[56];  /* d der(out.w) / d a34.piston.x */
+        sw[90] = dz[57];  /* d der(out.w) / d a34.piston.v */
+        sw[91] = dz[58];  /* d der(out.w) / d a24.piston.x */
+        sw[92] = dz[59];  /* d der(out.w) / d a24.piston.v */
+        if (w->c1r_s - w->c1r_s == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_c1r_s = w->c1r_s;
-        if (w->c34_s - w->c34_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        if (w->c34_s - w->c34_s == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_c34_s = w->c34_s;
-        if (w->c24_s - w->c24_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        if (w->c24_s - w->c24_s == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_c24_s = w->c24_s;
-        if (w->der_sun1_a_w - w->der_sun1_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        if (w->der_sun1_a_w - w->der_sun1_a_w == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_der_sun1_a_w = w->der_sun1_a_w;
-        if (w->der_out_w - w->der_out_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        if (w->der_out_w - w->der_out_w == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_der_out_w = w->der_out_w;
     }
     const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
     const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
     const double t_2c5269 = -(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel);
-    const double t_474010 = exp(t_2c5269*q->q_110);
-    const double t_e9fa39 = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_474010)))));
+    const double t_703cfc = exp(t_2c5269*q->q_114);
+    const double t_ab9a17 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_703cfc));
+    const double t_694213 = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*t_ab9a17));
     const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
     const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
     const double t_bad736 = -(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel);
-    const double t_518ce2 = exp(t_bad736*q->q_111);
-    const double t_046295 = d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - q->q_41*t_518ce2))));
+    const double t_cad16a = exp(t_bad736*q->q_115);
+    const double t_8e11a8 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - q->q_41*t_cad16a));
+    const double t_dd93e8 = d->c123_dir*(t_77b9f5*t_8e11a8);
+    const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+    const double t_60b1b6 = -t_0c7a03;
     const double t_67263f = (t_e4b1b8 ? 0.0 : 1.0);
-    const double t_e7352b = -(t_e4b1b8 ? 1.0 : 0.0)*q->q_109 - t_67263f;
-    const double t_732c6f = -(q->q_109*(-(t_e9fa39 + (t_e4b1b8 ? 0.0 : t_046295)) - w->tc_turbine_tau) - w->der_sun1_a_w - (t_e4b1b8 ? -w->c123_w_rel*q->q_112 : 0.0))/t_e7352b;
-    w->c123_s = t_732c6f;  /* models/lib/clutch_wet.spool:48 */
-    const double t_44c293 = w->der_out_w*q->q_97;
-    w->der_fd_b_w = t_44c293;  /* models/lib/driveline.spool:29 */
-    w->der_veh_v = w->der_fd_b_w*q->q_98;  /* models/lib/powertrain.spool:110 */
+    const double t_5397ff = t_60b1b6*q->q_113 - t_67263f;
+    const double t_70c405 = -(q->q_113*(-(t_694213 + (t_e4b1b8 ? 0.0 : t_dd93e8)) - w->tc_turbine_tau) - w->der_sun1_a_w - (t_e4b1b8 ? -w->c123_w_rel*q->q_116 : 0.0))/t_5397ff;
+    w->c123_s = t_70c405;  /* models/lib/clutch_wet.spool:48 */
+    const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+    const double t_6a6955 = -t_68697b;
+    const double t_8e8729 = -(t_6a6955*q->q_113)/t_5397ff;
+    const double ds_35_0 = t_8e8729;  /* d c123.s / d c34.s */
+    const double t_108a9d = (d->rel_16 ? 1.0 : 0.0);
+    const double t_32340d = (t_8c5ebf ? 0.0 : d->c34_dir*(t_108a9d*t_ab9a17));
+    const double t_9b21a2 = -t_32340d;
+    const double t_bd2040 = -(q->q_113*t_9b21a2)/t_5397ff;
+    const double ds_35_1 = t_bd2040;  /* d c123.s / d c34.F */
+    const double t_005aad = (d->rel_17 ? -1.0 : 1.0);
+    const double t_a33e20 = -t_005aad;
+    const double t_48f7df = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_703cfc*(t_a33e20*q->q_114))))))));
+    const double t_cd9aa7 = -t_48f7df;
+    const double t_6d6456 = -(q->q_113*t_cd9aa7)/t_5397ff;
+    const double ds_35_2 = t_6d6456;  /* d c123.s / d c34.w_rel */
+    const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
+    const double t_9db197 = d->c123_dir*(t_ab134c*t_8e11a8);
+    const double t_5f20b3 = (t_e4b1b8 ? 0.0 : t_9db197);
+    const double t_6773b2 = -t_5f20b3;
+    const double t_dd40d5 = -(q->q_113*t_6773b2)/t_5397ff;
+    const double ds_35_3 = t_dd40d5;  /* d c123.s / d c123.F */
+    const double t_9d4ef5 = (d->rel_19 ? -1.0 : 1.0);
+    const double t_75614a = -t_9d4ef5;
+    const double t_9183fa = d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_cad16a*(t_75614a*q->q_115)))))));
+    const double t_2b9d76 = (t_e4b1b8 ? 0.0 : t_9183fa);
+    const double t_d267a6 = -t_2b9d76;
+    const double t_3405f3 = -(q->q_113*t_d267a6 - (t_e4b1b8 ? -q->q_116 : 0.0))/t_5397ff;
+    const double ds_35_4 = t_3405f3;  /* d c123.s / d c123.w_rel */
+    const double t_3b9375 = q->q_113/t_5397ff;
+    const double ds_35_5 = t_3b9375;  /* d c123.s / d tc.turbine.tau */
+    const double t_a591bf = 1.0/t_5397ff;
+    const double ds_35_6 = t_a591bf;  /* d c123.s / d der(sun1.a.w) */
+    sw[93] = ds_35_0*sw[49] + ds_35_2*sw[32] + ds_35_4*sw[4] + ds_35_5*sw[37] + ds_35_6*sw[71];
+    sw[94] = ds_35_0*sw[50] + ds_35_4*sw[5] + ds_35_6*sw[72];
+    sw[95] = ds_35_0*sw[51] + ds_35_2*sw[33] + ds_35_6*sw[73];
+    sw[96] = ds_35_0*sw[52] + ds_35_6*sw[74];
+    sw[97] = ds_35_0*sw[53] + ds_35_6*sw[75];
+    sw[98] = ds_35_0*sw[54] + ds_35_3*sw[0] + ds_35_6*sw[76];
+    sw[99] = ds_35_0*sw[55] + ds_35_3*sw[1] + ds_35_6*sw[77];
+    sw[100] = ds_35_0*sw[56] + ds_35_1*sw[30] + ds_35_6*sw[78];
+    sw[101] = ds_35_0*sw[57] + ds_35_1*sw[31] + ds_35_6*sw[79];
+    sw[102] = ds_35_0*sw[58] + ds_35_6*sw[80];
+    sw[103] = ds_35_0*sw[59] + ds_35_6*sw[81];
+    const double t_b2a520 = w->der_out_w*q->q_101;
+    w->der_fd_b_w = t_b2a520;  /* models/lib/driveline.spool:29 */
+    const double ds_36_0 = q->q_101;  /* d der(fd.b.w) / d der(out.w) */
+    sw[104] = ds_36_0*sw[82];
+    sw[105] = ds_36_0*sw[83];
+    sw[106] = ds_36_0*sw[84];
+    sw[107] = ds_36_0*sw[85];
+    sw[108] = ds_36_0*sw[86];
+    sw[109] = ds_36_0*sw[87];
+    sw[110] = ds_36_0*sw[88];
+    sw[111] = ds_36_0*sw[89];
+    sw[112] = ds_36_0*sw[90];
+    sw[113] = ds_36_0*sw[91];
+    sw[114] = ds_36_0*sw[92];
+    w->der_veh_v = w->der_fd_b_w*q->q_102;  /* models/lib/powertrain.spool:110 */
+    const double ds_37_0 = q->q_102;  /* d der(veh.v) / d der(fd.b.w) */
+    sw[115] = ds_37_0*sw[104];
+    sw[116] = ds_37_0*sw[105];
+    sw[117] = ds_37_0*sw[106];
+    sw[118] = ds_37_0*sw[107];
+    sw[119] = ds_37_0*sw[108];
+    sw[120] = ds_37_0*sw[109];
+    sw[121] = ds_37_0*sw[110];
+    sw[122] = ds_37_0*sw[111];
+    sw[123] = ds_37_0*sw[112];
+    sw[124] = ds_37_0*sw[113];
+    sw[125] = ds_37_0*sw[114];
     const double t_d35064 = p->out_J*w->der_out_w;
     const double t_840b49 = -(w->veh_F_R + p->veh_M*w->der_veh_v);
     const double t_2974e8 = p->sun1_J*w->der_sun1_a_w;
-    const double t_2804e8 = t_2974e8 - (t_e4b1b8 ? w->c123_s : t_046295);
-    w->p2_ring_tau = -(t_d35064 - q->q_97*(t_840b49*q->q_98) - (q->q_108*(p->p1_R*(-t_2804e8)) - t_2804e8));  /* models/at4.spool:83 */
+    const double t_274dba = (t_e4b1b8 ? w->c123_s : t_dd93e8);
+    const double t_ba5c31 = t_2974e8 - t_274dba;
+    const double t_c11e23 = q->q_112*(p->p1_R*(-t_ba5c31));
+    w->p2_ring_tau = -(t_d35064 - q->q_101*(t_840b49*q->q_102) - (t_c11e23 - t_ba5c31));  /* models/at4.spool:83 */
+    const double ds_38_0 = -p->out_J;  /* d p2.ring.tau / d der(out.w) */
+    const double t_56ca43 = q->q_101*(-q->q_102);
+    const double ds_38_1 = t_56ca43;  /* d p2.ring.tau / d veh.F_R */
+    const double ds_38_2 = q->q_101*(-p->veh_M*q->q_102);  /* d p2.ring.tau / d der(veh.v) */
+    const double t_9d264e = p->p1_R*(-p->sun1_J)*q->q_112;
+    const double ds_38_3 = t_9d264e - p->sun1_J;  /* d p2.ring.tau / d der(sun1.a.w) */
+    const double t_5f640b = q->q_112*(p->p1_R*t_0c7a03);
+    const double ds_38_4 = t_0c7a03 + t_5f640b;  /* d p2.ring.tau / d c123.s */
+    const double t_31bc6d = q->q_112*(p->p1_R*t_5f20b3);
+    const double ds_38_5 = t_5f20b3 + t_31bc6d;  /* d p2.ring.tau / d c123.F */
+    const double t_7d04b1 = q->q_112*(p->p1_R*t_2b9d76);
+    const double ds_38_6 = t_2b9d76 + t_7d04b1;  /* d p2.ring.tau / d c123.w_rel */
+    sw[126] = ds_38_0*sw[82] + ds_38_2*sw[115] + ds_38_3*sw[71] + ds_38_4*sw[93] + ds_38_6*sw[4];
+    sw[127] = ds_38_0*sw[83] + ds_38_1*sw[25] + ds_38_2*sw[116] + ds_38_3*sw[72] + ds_38_4*sw[94] + ds_38_6*sw[5];
+    sw[128] = ds_38_0*sw[84] + ds_38_1*sw[26] + ds_38_2*sw[117] + ds_38_3*sw[73] + ds_38_4*sw[95];
+    sw[129] = ds_38_0*sw[85] + ds_38_2*sw[118] + ds_38_3*sw[74] + ds_38_4*sw[96];
+    sw[130] = ds_38_0*sw[86] + ds_38_2*sw[119] + ds_38_3*sw[75] + ds_38_4*sw[97];
+    sw[131] = ds_38_0*sw[87] + ds_38_2*sw[120] + ds_38_3*sw[76] + ds_38_4*sw[98] + ds_38_5*sw[0];
+    sw[132] = ds_38_0*sw[88] + ds_38_2*sw[121] + ds_38_3*sw[77] + ds_38_4*sw[99] + ds_38_5*sw[1];
+    sw[133] = ds_38_0*sw[89] + ds_38_2*sw[122] + ds_38_3*sw[78] + ds_38_4*sw[100];
+    sw[134] = ds_38_0*sw[90] + ds_38_2*sw[123] + ds_38_3*sw[79] + ds_38_4*sw[101];
+    sw[135] = ds_38_0*sw[91] + ds_38_2*sw[124] + ds_38_3*sw[80] + ds_38_4*sw[102];
+    sw[136] = ds_38_0*sw[92] + ds_38_2*sw[125] + ds_38_3*sw[81] + ds_38_4*sw[103];
     const double t_678b62 = ((double)(d->c24_locked > 0.5));
-    const double t_fbb924 = (t_678b62 ? -w->c24_w_rel*q->q_116 : w->c24_s);
-    const double t_8bdaf3 = p->sun2_J*t_fbb924;
+    const double t_e3a494 = (t_678b62 ? -w->c24_w_rel*q->q_120 : w->c24_s);
+    const double t_901629 = p->sun2_J*t_e3a494;
     const double t_3b35ff = p->p2_S*w->p2_ring_tau;
-    w->c24_a_tau = -(t_8bdaf3 + t_3b35ff*q->q_113);  /* models/at4.spool:81 */
+    const double t_04bf9d = t_3b35ff*q->q_117;
+    w->c24_a_tau = -(t_901629 + t_04bf9d);  /* models/at4.spool:81 */
+    const double t_ed43f3 = (t_678b62 ? -q->q_120 : 0.0);
+    const double t_f4eac2 = -(p->sun2_J*t_ed43f3);
+    const double ds_39_0 = t_f4eac2;  /* d c24.a.tau / d c24.w_rel */
+    const double t_66c1f9 = (t_678b62 ? 0.0 : 1.0);
+    const double t_b976a1 = -(p->sun2_J*t_66c1f9);
+    const double ds_39_1 = t_b976a1;  /* d c24.a.tau / d c24.s */
+    const double t_8eb4df = p->p2_S*q->q_117;
+    const double ds_39_2 = -t_8eb4df;  /* d c24.a.tau / d p2.ring.tau */
+    sw[137] = ds_39_1*sw[60] + ds_39_2*sw[126];
+    sw[138] = ds_39_0*sw[11] + ds_39_1*sw[61] + ds_39_2*sw[127];
+    sw[139] = ds_39_0*sw[12] + ds_39_1*sw[62] + ds_39_2*sw[128];
+    sw[140] = ds_39_1*sw[63] + ds_39_2*sw[129];
+    sw[141] = ds_39_1*sw[64] + ds_39_2*sw[130];
+    sw[142] = ds_39_1*sw[65] + ds_39_2*sw[131];
+    sw[143] = ds_39_1*sw[66] + ds_39_2*sw[132];
+    sw[144] = ds_39_1*sw[67] + ds_39_2*sw[133];
+    sw[145] = ds_39_1*sw[68] + ds_39_2*sw[134];
+    sw[146] = ds_39_1*sw[69] + ds_39_2*sw[135];
+    sw[147] = ds_39_1*sw[70] + ds_39_2*sw[136];
     const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
     const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
     const double t_e9ba0c = -(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel);
-    const double t_5e9d32 = exp(t_e9ba0c*q->q_107);
-    const double t_91efdc = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_5e9d32)))));
-    const double t_156c89 = q->q_108*(p->p1_R*(-t_2804e8));
-    const double t_972a43 = t_3b35ff*q->q_113;
-    w->ring1_a_tau = -(t_91efdc + (t_156c89 - t_e9fa39 - (w->p2_ring_tau + t_972a43)));  /* models/at4.spool:80 */
-    const double t_db58a3 = (t_e4b1b8 ? w->c123_s : t_046295);
-    w->turbine_b_tau = -(t_e9fa39 + t_db58a3);  /* models/at4.spool:78 */
-    w->der_ring1_w = w->ring1_a_tau*q->q_106;  /* models/lib/driveline.spool:21 */
+    const double t_7c7a6c = exp(t_e9ba0c*q->q_111);
+    const double t_505364 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_7c7a6c));
+    const double t_121553 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(t_617f1a*t_505364));
+    w->ring1_a_tau = -(t_121553 + (t_c11e23 - t_694213 - (w->p2_ring_tau + t_04bf9d)));  /* models/at4.spool:80 */
+    const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+    const double t_a5a118 = -t_be97be;
+    const double ds_40_0 = t_a5a118;  /* d ring1.a.tau / d c1r.s */
+    const double t_a5e48d = (d->rel_14 ? 1.0 : 0.0);
+    const double t_fd639e = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_a5e48d*t_505364));
+    const double t_ae97bf = -t_fd639e;
+    const double ds_40_1 = t_ae97bf;  /* d ring1.a.tau / d c1r.F */
+    const double t_24fd05 = (d->rel_15 ? -1.0 : 1.0);
+    const double t_53ec19 = -t_24fd05;
+    const double t_0a7d48 = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_7c7a6c*(t_53ec19*q->q_111))))))));
+    const double t_5af913 = -t_0a7d48;
+    const double ds_40_2 = t_5af913;  /* d ring1.a.tau / d c1r.w_rel */
+    const double ds_40_3 = -t_9d264e;  /* d ring1.a.tau / d der(sun1.a.w) */
+    const double ds_40_4 = -t_5f640b;  /* d ring1.a.tau / d c123.s */
+    const double ds_40_5 = -t_31bc6d;  /* d ring1.a.tau / d c123.F */
+    const double ds_40_6 = -t_7d04b1;  /* d ring1.a.tau / d c123.w_rel */
+    const double ds_40_7 = t_68697b;  /* d ring1.a.tau / d c34.s */
+    const double ds_40_8 = t_32340d;  /* d ring1.a.tau / d c34.F */
+    const double ds_40_9 = t_48f7df;  /* d ring1.a.tau / d c34.w_rel */
+    const double ds_40_10 = 1.0 + t_8eb4df;  /* d ring1.a.tau / d p2.ring.tau */
+    sw[148] = ds_40_0*sw[38] + ds_40_3*sw[71] + ds_40_4*sw[93] + ds_40_6*sw[4] + ds_40_7*sw[49] + ds_40_9*sw[32] + ds_40_10*sw[126];
+    sw[149] = ds_40_0*sw[39] + ds_40_3*sw[72] + ds_40_4*sw[94] + ds_40_6*sw[5] + ds_40_7*sw[50] + ds_40_10*sw[127];
+    sw[150] = ds_40_0*sw[40] + ds_40_2*sw[29] + ds_40_3*sw[73] + ds_40_4*sw[95] + ds_40_7*sw[51] + ds_40_9*sw[33] + ds_40_10*sw[128];
+    sw[151] = ds_40_0*sw[41] + ds_40_1*sw[27] + ds_40_3*sw[74] + ds_40_4*sw[96] + ds_40_7*sw[52] + ds_40_10*sw[129];
+    sw[152] = ds_40_0*sw[42] + ds_40_1*sw[28] + ds_40_3*sw[75] + ds_40_4*sw[97] + ds_40_7*sw[53] + ds_40_10*sw[130];
+    sw[153] = ds_40_0*sw[43] + ds_40_3*sw[76] + ds_40_4*sw[98] + ds_40_5*sw[0] + ds_40_7*sw[54] + ds_40_10*sw[131];
+    sw[154] = ds_40_0*sw[44] + ds_40_3*sw[77] + ds_40_4*sw[99] + ds_40_5*sw[1] + ds_40_7*sw[55] + ds_40_10*sw[132];
+    sw[155] = ds_40_0*sw[45] + ds_40_3*sw[78] + ds_40_4*sw[100] + ds_40_7*sw[56] + ds_40_8*sw[30] + ds_40_10*sw[133];
+    sw[156] = ds_40_0*sw[46] + ds_40_3*sw[79] + ds_40_4*sw[101] + ds_40_7*sw[57] + ds_40_8*sw[31] + ds_40_10*sw[134];
+    sw[157] = ds_40_0*sw[47] + ds_40_3*sw[80] + ds_40_4*sw[102] + ds_40_7*sw[58] + ds_40_10*sw[135];
+    sw[158] = ds_40_0*sw[48] + ds_40_3*sw[81] + ds_40_4*sw[103] + ds_40_7*sw[59] + ds_40_10*sw[136];
+    w->turbine_b_tau = -(t_694213 + t_274dba);  /* models/at4.spool:78 */
+    const double ds_42_0 = t_6a6955;  /* d turbine.b.tau / d c34.s */
+    const double ds_42_1 = t_9b21a2;  /* d turbine.b.tau / d c34.F */
+    const double ds_42_2 = t_cd9aa7;  /* d turbine.b.tau / d c34.w_rel */
+    const double ds_42_3 = t_60b1b6;  /* d turbine.b.tau / d c123.s */
+    const double ds_42_4 = t_6773b2;  /* d turbine.b.tau / d c123.F */
+    const double ds_42_5 = t_d267a6;  /* d turbine.b.tau / d c123.w_rel */
+    sw[159] = ds_42_0*sw[49] + ds_42_2*sw[32] + ds_42_3*sw[93] + ds_42_5*sw[4];
+    sw[160] = ds_42_0*sw[50] + ds_42_3*sw[94] + ds_42_5*sw[5];
+    sw[161] = ds_42_0*sw[51] + ds_42_2*sw[33] + ds_42_3*sw[95];
+    sw[162] = ds_42_0*sw[52] + ds_42_3*sw[96];
+    sw[163] = ds_42_0*sw[53] + ds_42_3*sw[97];
+    sw[164] = ds_42_0*sw[54] + ds_42_3*sw[98] + ds_42_4*sw[0];
+    sw[165] = ds_42_0*sw[55] + ds_42_3*sw[99] + ds_42_4*sw[1];
+    sw[166] = ds_42_0*sw[56] + ds_42_1*sw[30] + ds_42_3*sw[100];
+    sw[167] = ds_42_0*sw[57] + ds_42_1*sw[31] + ds_42_3*sw[101];
+    sw[168] = ds_42_0*sw[58] + ds_42_3*sw[102];
+    sw[169] = ds_42_0*sw[59] + ds_42_3*sw[103];
+    w->der_ring1_w = w->ring1_a_tau*q->q_110;  /* models/lib/driveline.spool:21 */
+    const double ds_50_0 = q->q_110;  /* d der(ring1.w) / d ring1.a.tau */
+    sw[170] = ds_50_0*sw[148];
+    sw[171] = ds_50_0*sw[149];
+    sw[172] = ds_50_0*sw[150];
+    sw[173] = ds_50_0*sw[151];
+    sw[174] = ds_50_0*sw[152];
+    sw[175] = ds_50_0*sw[153];
+    sw[176] = ds_50_0*sw[154];
+    sw[177] = ds_50_0*sw[155];
+    sw[178] = ds_50_0*sw[156];
+    sw[179] = ds_50_0*sw[157];
+    sw[180] = ds_50_0*sw[158];
     const double t_11247b = w->turbine_b_tau - w->tc_turbine_tau;
-    w->der_turbine_w = t_11247b*q->q_109;  /* models/lib/driveline.spool:21 */
+    w->der_turbine_w = t_11247b*q->q_113;  /* models/lib/driveline.spool:21 */
+    const double ds_51_0 = q->q_113;  /* d der(turbine.w) / d turbine.b.tau */
+    const double ds_51_1 = -q->q_113;  /* d der(turbine.w) / d tc.turbine.tau */
+    sw[181] = ds_51_0*sw[159] + ds_51_1*sw[37];
+    sw[182] = ds_51_0*sw[160];
+    sw[183] = ds_51_0*sw[161];
+    sw[184] = ds_51_0*sw[162];
+    sw[185] = ds_51_0*sw[163];
+    sw[186] = ds_51_0*sw[164];
+    sw[187] = ds_51_0*sw[165];
+    sw[188] = ds_51_0*sw[166];
+    sw[189] = ds_51_0*sw[167];
+    sw[190] = ds_51_0*sw[168];
+    sw[191] = ds_51_0*sw[169];
     w->der_sun1_w = w->der_sun1_a_w;  /* models/lib/driveline.spool:19 */
-    w->c34_a_tau = t_e9fa39;  /* models/lib/clutch_wet.spool:49 */
-    w->c123_a_tau = t_db58a3;  /* models/lib/clutch_wet.spool:49 */
-    w->c1r_a_tau = t_91efdc;  /* models/lib/clutch_wet.spool:49 */
+    const double ds_58_0 = 1.0;  /* d der(sun1.w) / d der(sun1.a.w) */
+    sw[192] = ds_58_0*sw[71];
+    sw[193] = ds_58_0*sw[72];
+    sw[194] = ds_58_0*sw[73];
+    sw[195] = ds_58_0*sw[74];
+    sw[196] = ds_58_0*sw[75];
+    sw[197] = ds_58_0*sw[76];
+    sw[198] = ds_58_0*sw[77];
+    sw[199] = ds_58_0*sw[78];
+    sw[200] = ds_58_0*sw[79];
+    sw[201] = ds_58_0*sw[80];
+    sw[202] = ds_58_0*sw[81];
+    w->c34_a_tau = t_694213;  /* models/lib/clutch_wet.spool:49 */
+    const double ds_60_0 = t_68697b;  /* d c34.a.tau / d c34.s */
+    const double ds_60_1 = t_32340d;  /* d c34.a.tau / d c34.F */
+    const double ds_60_2 = t_48f7df;  /* d c34.a.tau / d c34.w_rel */
+    sw[203] = ds_60_0*sw[49] + ds_60_2*sw[32];
+    sw[204] = ds_60_0*sw[50];
+    sw[205] = ds_60_0*sw[51] + ds_60_2*sw[33];
+    sw[206] = ds_60_0*sw[52];
+    sw[207] = ds_60_0*sw[53];
+    sw[208] = ds_60_0*sw[54];
+    sw[209] = ds_60_0*sw[55];
+    sw[210] = ds_60_0*sw[56] + ds_60_1*sw[30];
+    sw[211] = ds_60_0*sw[57] + ds_60_1*sw[31];
+    sw[212] = ds_60_0*sw[58];
+    sw[213] = ds_60_0*sw[59];
+    w->c123_a_tau = t_274dba;  /* models/lib/clutch_wet.spool:49 */
+    const double ds_61_0 = t_0c7a03;  /* d c123.a.tau / d c123.s */
+    const double ds_61_1 = t_5f20b3;  /* d c123.a.tau / d c123.F */
+    const double ds_61_2 = t_2b9d76;  /* d c123.a.tau / d c123.w_rel */
+    sw[214] = ds_61_0*sw[93] + ds_61_2*sw[4];
+    sw[215] = ds_61_0*sw[94] + ds_61_2*sw[5];
+    sw[216] = ds_61_0*sw[95];
+    sw[217] = ds_61_0*sw[96];
+    sw[218] = ds_61_0*sw[97];
+    sw[219] = ds_61_0*sw[98] + ds_61_1*sw[0];
+    sw[220] = ds_61_0*sw[99] + ds_61_1*sw[1];
+    sw[221] = ds_61_0*sw[100];
+    sw[222] = ds_61_0*sw[101];
+    sw[223] = ds_61_0*sw[102];
+    sw[224] = ds_61_0*sw[103];
+    w->c1r_a_tau = t_121553;  /* models/lib/clutch_wet.spool:49 */
+    const double ds_62_0 = t_be97be;  /* d c1r.a.tau / d c1r.s */
+    const double ds_62_1 = t_fd639e;  /* d c1r.a.tau / d c1r.F */
+    const double ds_62_2 = t_0a7d48;  /* d c1r.a.tau / d c1r.w_rel */
+    sw[225] = ds_62_0*sw[38];
+    sw[226] = ds_62_0*sw[39];
+    sw[227] = ds_62_0*sw[40] + ds_62_2*sw[29];
+    sw[228] = ds_62_0*sw[41] + ds_62_1*sw[27];
+    sw[229] = ds_62_0*sw[42] + ds_62_1*sw[28];
+    sw[230] = ds_62_0*sw[43];
+    sw[231] = ds_62_0*sw[44];
+    sw[232] = ds_62_0*sw[45];
+    sw[233] = ds_62_0*sw[46];
+    sw[234] = ds_62_0*sw[47];
+    sw[235] = ds_62_0*sw[48];
     w->a123_w_drum = x->turbine_w;  /* models/at4.spool:95 */
+    const double ds_77_0 = 1.0;  /* d a123.w_drum / d turbine.w */
+    sw[236] = ds_77_0;
     w->a34_w_drum = x->turbine_w;  /* models/at4.spool:96 */
+    const double ds_78_0 = 1.0;  /* d a34.w_drum / d turbine.w */
+    sw[237] = ds_78_0;
     const double t_1d170c = fmin(fmax(d->drv_u, 0.0), 1.0);
     w->eng_throttle = t_1d170c;  /* models/lib/powertrain.spool:139 */
     const double t_6d9476 = AT4_lin1(AT4_t0_x, AT4_t0_z, 8, x->eng_w);
@@ -6346,6 +7140,25 @@ static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work
     w->der_W_eng = t_9f49dd;  /* models/at4.spool:116 */
     const double t_dc4b0c = w->c1r_w_rel*w->c1r_a_tau + w->c123_w_rel*w->c123_a_tau + w->c34_w_rel*w->c34_a_tau + w->c24_w_rel*w->c24_a_tau;
     w->der_W_cl = t_dc4b0c;  /* models/at4.spool:117 */
+    const double ds_88_0 = w->c1r_a_tau;  /* d der(W_cl) / d c1r.w_rel */
+    const double ds_88_1 = w->c1r_w_rel;  /* d der(W_cl) / d c1r.a.tau */
+    const double ds_88_2 = w->c123_a_tau;  /* d der(W_cl) / d c123.w_rel */
+    const double ds_88_3 = w->c123_w_rel;  /* d der(W_cl) / d c123.a.tau */
+    const double ds_88_4 = w->c34_a_tau;  /* d der(W_cl) / d c34.w_rel */
+    const double ds_88_5 = w->c34_w_rel;  /* d der(W_cl) / d c34.a.tau */
+    const double ds_88_6 = w->c24_a_tau;  /* d der(W_cl) / d c24.w_rel */
+    const double ds_88_7 = w->c24_w_rel;  /* d der(W_cl) / d c24.a.tau */
+    sw[238] = ds_88_1*sw[225] + ds_88_2*sw[4] + ds_88_3*sw[214] + ds_88_4*sw[32] + ds_88_5*sw[203] + ds_88_7*sw[137];
+    sw[239] = ds_88_1*sw[226] + ds_88_2*sw[5] + ds_88_3*sw[215] + ds_88_5*sw[204] + ds_88_6*sw[11] + ds_88_7*sw[138];
+    sw[240] = ds_88_0*sw[29] + ds_88_1*sw[227] + ds_88_3*sw[216] + ds_88_4*sw[33] + ds_88_5*sw[205] + ds_88_6*sw[12] + ds_88_7*sw[139];
+    sw[241] = ds_88_1*sw[228] + ds_88_3*sw[217] + ds_88_5*sw[206] + ds_88_7*sw[140];
+    sw[242] = ds_88_1*sw[229] + ds_88_3*sw[218] + ds_88_5*sw[207] + ds_88_7*sw[141];
+    sw[243] = ds_88_1*sw[230] + ds_88_3*sw[219] + ds_88_5*sw[208] + ds_88_7*sw[142];
+    sw[244] = ds_88_1*sw[231] + ds_88_3*sw[220] + ds_88_5*sw[209] + ds_88_7*sw[143];
+    sw[245] = ds_88_1*sw[232] + ds_88_3*sw[221] + ds_88_5*sw[210] + ds_88_7*sw[144];
+    sw[246] = ds_88_1*sw[233] + ds_88_3*sw[222] + ds_88_5*sw[211] + ds_88_7*sw[145];
+    sw[247] = ds_88_1*sw[234] + ds_88_3*sw[223] + ds_88_5*sw[212] + ds_88_7*sw[146];
+    sw[248] = ds_88_1*sw[235] + ds_88_3*sw[224] + ds_88_5*sw[213] + ds_88_7*sw[147];
     const double t_8b7bce = w->eng_flange_w*p->tc_a_p;
     const double t_0e0d4a = w->eng_flange_w*p->tc_b_p;
     const double t_72431e = w->tc_turbine_w*p->tc_c_p;
@@ -6357,12 +7170,12 @@ static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work
     const double t_808cd1 = w->veh_v*w->veh_F_R;
     w->der_W_rd = t_808cd1;  /* models/at4.spool:119 */
     const double t_73663f = t_ed9359 + w->eng_flange_tau;
-    w->der_eng_w = t_73663f*q->q_118;  /* models/lib/powertrain.spool:38 */
-    w->line_pump_Q_t = q->q_48;  /* models/lib/hydraulics.spool:94 */
+    w->der_eng_w = t_73663f*q->q_127;  /* models/lib/powertrain.spool:38 */
+    w->line_pump_Q_t = q->q_52;  /* models/lib/hydraulics.spool:94 */
     w->line_pump_out_p = x->line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->line_pump_dP = w->line_pump_out_p;  /* models/lib/hydraulics.spool:95 */
-    const double t_b87627 = w->line_pump_dP*q->line_pump_K1 + q->q_49;
-    w->line_pump_Q_lk = t_b87627;  /* models/lib/hydraulics.spool:96 */
+    const double t_5d0f2e = w->line_pump_dP*q->line_pump_K1 + q->q_53;
+    w->line_pump_Q_lk = t_5d0f2e;  /* models/lib/hydraulics.spool:96 */
     const double t_81c81a = w->line_pump_Q_t - w->line_pump_Q_lk;
     const double t_b7b32b = -t_81c81a;
     w->line_pump_out_q = t_b7b32b;  /* models/lib/hydraulics.spool:97 */
@@ -6370,2178 +7183,583 @@ static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work
     const double t_f4ca8c = (d->rel_20 ? p->line_relief_G*t_188723 : 0.0);
     w->line_relief_a_q = t_f4ca8c;  /* models/lib/hydraulics.spool:111 */
     w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:57 */
+    const double ds_109_0 = 1.0;  /* d a1r.head.piston.p / d a1r.piston.P */
+    sw[249] = ds_109_0;
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
+    const double ds_110_0 = 1.0;  /* d a1r.p / d a1r.head.piston.p */
+    sw[250] = ds_110_0*sw[249];
     const double t_6849a3 = w->line_pump_out_p - w->a1r_p;
-    const double t_ae7ad8 = 3.14159265358979*x->a1r_prv_L*q->q_50;
-    const double t_f908ef = x->a1r_prv_L*q->q_50*q->q_51;
-    const double t_6d3dba = q->a1r_prv_d - t_f908ef;
-    const double t_346aa6 = p->a1r_prv_Cd*(t_ae7ad8*t_6d3dba)*q->q_52;
-    const double t_a71560 = t_6849a3*t_346aa6;
-    const double t_b83103 = sqrt(t_6849a3*t_6849a3 + q->q_53);
-    const double t_1044c7 = sqrt(t_b83103);
-    const double t_48e94b = (d->rel_21 ? t_a71560/t_1044c7 : 0.0);
-    w->a1r_supply_q = t_48e94b;  /* models/lib/hydraulics.spool:166 */
+    const double t_ddec72 = 3.14159265358979*x->a1r_prv_L*q->q_54;
+    const double t_b67957 = x->a1r_prv_L*q->q_54*q->q_55;
+    const double t_8281c4 = q->a1r_prv_d - t_b67957;
+    const double t_eccc1f = p->a1r_prv_Cd*(t_ddec72*t_8281c4)*q->q_56;
+    const double t_e70e53 = t_6849a3*t_eccc1f;
+    const double t_1cd3e1 = sqrt(t_6849a3*t_6849a3 + q->q_57);
+    const double t_529f57 = sqrt(t_1cd3e1);
+    const double t_25c276 = (d->rel_21 ? t_e70e53/t_529f57 : 0.0);
+    w->a1r_supply_q = t_25c276;  /* models/lib/hydraulics.spool:166 */
+    const double t_854d8a = q->q_54*q->q_55;
+    const double t_5fbc37 = (d->rel_21 ? t_6849a3*(q->q_56*(p->a1r_prv_Cd*(t_ddec72*(-t_854d8a) + t_8281c4*(3.14159265358979*q->q_54))))/t_529f57 : 0.0);
+    const double ds_111_0 = t_5fbc37;  /* d a1r.supply.q / d a1r.prv.L */
+    const double t_3da168 = 2.0*t_1cd3e1;
+    const double t_4818a3 = 2.0*t_529f57;
+    const double t_a1ed9d = (t_529f57*t_529f57);
+    const double t_4b4650 = (d->rel_21 ? -t_eccc1f/t_529f57 - t_e70e53*((-t_6849a3 - t_6849a3)/t_3da168/t_4818a3)/t_a1ed9d : 0.0);
+    const double ds_111_1 = t_4b4650;  /* d a1r.supply.q / d a1r.p */
+    sw[251] = ds_111_0;
+    sw[252] = ds_111_1*sw[250];
     const double t_d868cd = w->a123_w_drum*p->a123_head_rho;
     const double t_41551e = p->a123_head_A*(w->a123_w_drum*t_d868cd);
     w->a123_P_c = 0.07957747154594767*t_41551e;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_f449ea = p->a123_head_A*(t_d868cd + t_d868cd);
+    const double ds_112_0 = 0.07957747154594767*t_f449ea;  /* d a123.P_c / d a123.w_drum */
+    sw[253] = ds_112_0*sw[236];
     w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:57 */
+    const double ds_113_0 = 1.0;  /* d a123.head.piston.p / d a123.piston.P */
+    sw[254] = ds_113_0;
     const double t_d7d272 = w->a123_head_piston_p - w->a123_P_c;
     w->a123_p = t_d7d272;  /* models/lib/clutch_actuator.spool:29 */
+    const double ds_114_0 = 1.0;  /* d a123.p / d a123.head.piston.p */
+    const double ds_114_1 = -1.0;  /* d a123.p / d a123.P_c */
+    sw[255] = ds_114_1*sw[253];
+    sw[256] = ds_114_0*sw[254];
     const double t_a60720 = w->line_pump_out_p - w->a123_p;
-    const double t_e8d4fd = 3.14159265358979*x->a123_prv_L*q->q_54;
-    const double t_346112 = x->a123_prv_L*q->q_54*q->q_55;
-    const double t_801bf0 = q->a123_prv_d - t_346112;
-    const double t_8cd3d6 = p->a123_prv_Cd*(t_e8d4fd*t_801bf0)*q->q_56;
-    const double t_630fd4 = t_a60720*t_8cd3d6;
-    const double t_4bcf67 = sqrt(t_a60720*t_a60720 + q->q_57);
-    const double t_90a3ed = sqrt(t_4bcf67);
-    const double t_270c46 = (d->rel_22 ? t_630fd4/t_90a3ed : 0.0);
-    w->a123_supply_q = t_270c46;  /* models/lib/hydraulics.spool:166 */
+    const double t_494007 = 3.14159265358979*x->a123_prv_L*q->q_58;
+    const double t_83ef13 = x->a123_prv_L*q->q_58*q->q_59;
+    const double t_1c4848 = q->a123_prv_d - t_83ef13;
+    const double t_17c747 = p->a123_prv_Cd*(t_494007*t_1c4848)*q->q_60;
+    const double t_eab59e = t_a60720*t_17c747;
+    const double t_52ed88 = sqrt(t_a60720*t_a60720 + q->q_61);
+    const double t_8d7661 = sqrt(t_52ed88);
+    const double t_52f409 = (d->rel_22 ? t_eab59e/t_8d7661 : 0.0);
+    w->a123_supply_q = t_52f409;  /* models/lib/hydraulics.spool:166 */
+    const double t_289797 = q->q_58*q->q_59;
+    const double t_3fc0ea = (d->rel_22 ? t_a60720*(q->q_60*(p->a123_prv_Cd*(t_494007*(-t_289797) + t_1c4848*(3.14159265358979*q->q_58))))/t_8d7661 : 0.0);
+    const double ds_115_0 = t_3fc0ea;  /* d a123.supply.q / d a123.prv.L */
+    const double t_c9e7aa = 2.0*t_52ed88;
+    const double t_5549d9 = 2.0*t_8d7661;
+    const double t_95c2e3 = (t_8d7661*t_8d7661);
+    const double t_7c2aab = (d->rel_22 ? -t_17c747/t_8d7661 - t_eab59e*((-t_a60720 - t_a60720)/t_c9e7aa/t_5549d9)/t_95c2e3 : 0.0);
+    const double ds_115_1 = t_7c2aab;  /* d a123.supply.q / d a123.p */
+    sw[257] = ds_115_1*sw[255];
+    sw[258] = ds_115_0;
+    sw[259] = ds_115_1*sw[256];
     const double t_57e526 = w->a34_w_drum*p->a34_head_rho;
     const double t_6a1a54 = p->a34_head_A*(w->a34_w_drum*t_57e526);
     w->a34_P_c = 0.07957747154594767*t_6a1a54;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_3b2ab5 = p->a34_head_A*(t_57e526 + t_57e526);
+    const double ds_116_0 = 0.07957747154594767*t_3b2ab5;  /* d a34.P_c / d a34.w_drum */
+    sw[260] = ds_116_0*sw[237];
     w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:57 */
+    const double ds_117_0 = 1.0;  /* d a34.head.piston.p / d a34.piston.P */
+    sw[261] = ds_117_0;
     const double t_8384ef = w->a34_head_piston_p - w->a34_P_c;
     w->a34_p = t_8384ef;  /* models/lib/clutch_actuator.spool:29 */
+    const double ds_118_0 = 1.0;  /* d a34.p / d a34.head.piston.p */
+    const double ds_118_1 = -1.0;  /* d a34.p / d a34.P_c */
+    sw[262] = ds_118_1*sw[260];
+    sw[263] = ds_118_0*sw[261];
     const double t_a6dcb0 = w->line_pump_out_p - w->a34_p;
-    const double t_39e3f7 = 3.14159265358979*x->a34_prv_L*q->q_58;
-    const double t_d19dc0 = x->a34_prv_L*q->q_58*q->q_59;
-    const double t_8269ac = q->a34_prv_d - t_d19dc0;
-    const double t_289c18 = p->a34_prv_Cd*(t_39e3f7*t_8269ac)*q->q_60;
-    const double t_d50ccb = t_a6dcb0*t_289c18;
-    const double t_74cbce = sqrt(t_a6dcb0*t_a6dcb0 + q->q_61);
-    const double t_9f5084 = sqrt(t_74cbce);
-    const double t_e68be0 = (d->rel_23 ? t_d50ccb/t_9f5084 : 0.0);
-    w->a34_supply_q = t_e68be0;  /* models/lib/hydraulics.spool:166 */
+    const double t_f9b7ed = 3.14159265358979*x->a34_prv_L*q->q_62;
+    const double t_64de81 = x->a34_prv_L*q->q_62*q->q_63;
+    const double t_feff61 = q->a34_prv_d - t_64de81;
+    const double t_9a2a02 = p->a34_prv_Cd*(t_f9b7ed*t_feff61)*q->q_64;
+    const double t_1d184e = t_a6dcb0*t_9a2a02;
+    const double t_b577cc = sqrt(t_a6dcb0*t_a6dcb0 + q->q_65);
+    const double t_e2b649 = sqrt(t_b577cc);
+    const double t_471493 = (d->rel_23 ? t_1d184e/t_e2b649 : 0.0);
+    w->a34_supply_q = t_471493;  /* models/lib/hydraulics.spool:166 */
+    const double t_a95cf1 = q->q_62*q->q_63;
+    const double t_a8fb87 = (d->rel_23 ? t_a6dcb0*(q->q_64*(p->a34_prv_Cd*(t_f9b7ed*(-t_a95cf1) + t_feff61*(3.14159265358979*q->q_62))))/t_e2b649 : 0.0);
+    const double ds_119_0 = t_a8fb87;  /* d a34.supply.q / d a34.prv.L */
+    const double t_501532 = 2.0*t_b577cc;
+    const double t_3f2b92 = 2.0*t_e2b649;
+    const double t_84b1f8 = (t_e2b649*t_e2b649);
+    const double t_211e92 = (d->rel_23 ? -t_9a2a02/t_e2b649 - t_1d184e*((-t_a6dcb0 - t_a6dcb0)/t_501532/t_3f2b92)/t_84b1f8 : 0.0);
+    const double ds_119_1 = t_211e92;  /* d a34.supply.q / d a34.p */
+    sw[264] = ds_119_1*sw[262];
+    sw[265] = ds_119_0;
+    sw[266] = ds_119_1*sw[263];
     w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:57 */
+    const double ds_121_0 = 1.0;  /* d a24.head.piston.p / d a24.piston.P */
+    sw[267] = ds_121_0;
     w->a24_p = w->a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
+    const double ds_122_0 = 1.0;  /* d a24.p / d a24.head.piston.p */
+    sw[268] = ds_122_0*sw[267];
     const double t_39bcd8 = w->line_pump_out_p - w->a24_p;
-    const double t_b7967b = 3.14159265358979*x->a24_prv_L*q->q_62;
-    const double t_ac5b24 = x->a24_prv_L*q->q_62*q->q_63;
-    const double t_0c777b = q->a24_prv_d - t_ac5b24;
-    const double t_047026 = p->a24_prv_Cd*(t_b7967b*t_0c777b)*q->q_64;
-    const double t_b7c923 = t_39bcd8*t_047026;
-    const double t_975ae6 = sqrt(t_39bcd8*t_39bcd8 + q->q_65);
-    const double t_787782 = sqrt(t_975ae6);
-    const double t_83a1b2 = (d->rel_24 ? t_b7c923/t_787782 : 0.0);
-    w->a24_supply_q = t_83a1b2;  /* models/lib/hydraulics.spool:166 */
+    const double t_ba54fd = 3.14159265358979*x->a24_prv_L*q->q_66;
+    const double t_8ed018 = x->a24_prv_L*q->q_66*q->q_67;
+    const double t_2abca0 = q->a24_prv_d - t_8ed018;
+    const double t_1f08ae = p->a24_prv_Cd*(t_ba54fd*t_2abca0)*q->q_68;
+    const double t_c3ad8b = t_39bcd8*t_1f08ae;
+    const double t_c74ada = sqrt(t_39bcd8*t_39bcd8 + q->q_69);
+    const double t_dedad5 = sqrt(t_c74ada);
+    const double t_ceb0ef = (d->rel_24 ? t_c3ad8b/t_dedad5 : 0.0);
+    w->a24_supply_q = t_ceb0ef;  /* models/lib/hydraulics.spool:166 */
+    const double t_d381b8 = q->q_66*q->q_67;
+    const double t_56dd0f = (d->rel_24 ? t_39bcd8*(q->q_68*(p->a24_prv_Cd*(t_ba54fd*(-t_d381b8) + t_2abca0*(3.14159265358979*q->q_66))))/t_dedad5 : 0.0);
+    const double ds_123_0 = t_56dd0f;  /* d a24.supply.q / d a24.prv.L */
+    const double t_323716 = 2.0*t_c74ada;
+    const double t_04caaf = 2.0*t_dedad5;
+    const double t_d31199 = (t_dedad5*t_dedad5);
+    const double t_b2f1af = (d->rel_24 ? -t_1f08ae/t_dedad5 - t_c3ad8b*((-t_39bcd8 - t_39bcd8)/t_323716/t_04caaf)/t_d31199 : 0.0);
+    const double ds_123_1 = t_b2f1af;  /* d a24.supply.q / d a24.p */
+    sw[269] = ds_123_0;
+    sw[270] = ds_123_1*sw[268];
     const double t_adaf20 = -(w->a24_supply_q + (w->a34_supply_q + (w->a1r_supply_q + w->a123_supply_q)));
     w->line_out_q = t_adaf20;  /* models/at4.spool:92 */
     const double t_01f040 = -(w->line_pump_out_q + w->line_relief_a_q - w->line_out_q);
     w->line_pipe_a_q = t_01f040;  /* models/lib/clutch_actuator.spool:95 */
     const double t_9713a2 = x->line_pipe_p + p->line_pipe_pa;
-    const double t_3558c4 = pow(p->line_pipe_pa/t_9713a2, q->q_66);
-    const double t_d67af5 = p->line_pipe_R*t_3558c4;
-    const double t_11647d = p->line_pipe_beta0*(1.0 + t_d67af5);
-    const double t_2713bc = p->line_pipe_beta0*t_d67af5;
+    const double t_3f5200 = pow(p->line_pipe_pa/t_9713a2, q->q_70);
+    const double t_3b493a = p->line_pipe_R*t_3f5200;
+    const double t_2472da = p->line_pipe_beta0*(1.0 + t_3b493a);
+    const double t_02ce1f = p->line_pipe_beta0*t_3b493a;
     const double t_5f9496 = p->line_pipe_gamma*t_9713a2;
-    const double t_2b6af6 = 1.0 + t_2713bc/t_5f9496;
-    const double t_85e1ca = t_11647d/t_2b6af6;
-    w->der_line_pipe_p = w->line_pipe_a_q*(t_85e1ca*q->q_119);  /* models/lib/hydraulics.spool:50 */
+    const double t_16631c = 1.0 + t_02ce1f/t_5f9496;
+    const double t_e00929 = t_2472da/t_16631c;
+    w->der_line_pipe_p = w->line_pipe_a_q*(t_e00929*q->q_128);  /* models/lib/hydraulics.spool:50 */
     w->a1r_prv_u = d->a1r_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    const double t_c1d939 = p->a1r_prv_Kf*(p->a1r_prv_imin + w->a1r_prv_u*q->q_67);
-    w->a1r_prv_F = t_c1d939;  /* models/lib/hydraulics.spool:157 */
+    const double t_4b991d = p->a1r_prv_Kf*(p->a1r_prv_imin + w->a1r_prv_u*q->q_71);
+    w->a1r_prv_F = t_4b991d;  /* models/lib/hydraulics.spool:157 */
     w->der_a1r_prv_L = x->a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
+    const double ds_129_0 = 1.0;  /* d der(a1r.prv.L) / d a1r.prv.v */
+    sw[271] = ds_129_0;
     const double t_e14143 = x->a1r_prv_L - p->a1r_prv_L_max;
-    const double t_08959e = t_e14143*q->q_68;
-    const double t_d20e07 = x->a1r_prv_v*q->q_120;
-    const double t_09a70f = 1.0 + t_d20e07;
-    const double t_210bf1 = (x->a1r_prv_L + p->a1r_prv_L_max)*q->q_68;
-    const double t_31d406 = 1.0 - t_d20e07;
-    w->a1r_prv_F_stop = (d->rel_25 ? t_08959e*(d->rel_74 ? t_09a70f : 0.0) : (d->rel_27 ? t_210bf1*(d->rel_75 ? t_31d406 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_16bc29 = t_e14143*q->q_72;
+    const double t_fb1e9f = x->a1r_prv_v*q->q_129;
+    const double t_193475 = 1.0 + t_fb1e9f;
+    const double t_941f59 = (d->rel_74 ? t_193475 : 0.0);
+    const double t_8395f6 = (x->a1r_prv_L + p->a1r_prv_L_max)*q->q_72;
+    const double t_245ca0 = 1.0 - t_fb1e9f;
+    const double t_d19799 = (d->rel_75 ? t_245ca0 : 0.0);
+    w->a1r_prv_F_stop = (d->rel_25 ? t_16bc29*t_941f59 : (d->rel_27 ? t_8395f6*t_d19799 : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double ds_130_0 = (d->rel_25 ? q->q_72*t_941f59 : (d->rel_27 ? q->q_72*t_d19799 : 0.0));  /* d a1r.prv.F_stop / d a1r.prv.L */
+    const double ds_130_1 = (d->rel_25 ? t_16bc29*(d->rel_74 ? q->q_129 : 0.0) : (d->rel_27 ? t_8395f6*(d->rel_75 ? -q->q_129 : 0.0) : 0.0));  /* d a1r.prv.F_stop / d a1r.prv.v */
+    sw[272] = ds_130_0;
+    sw[273] = ds_130_1;
     const double t_9e5499 = w->a1r_prv_F_stop + (w->a1r_prv_F - p->a1r_prv_K*(x->a1r_prv_L + p->a1r_prv_L0) - x->a1r_prv_v*p->a1r_prv_D - w->a1r_p*p->a1r_prv_A);
-    w->der_a1r_prv_v = t_9e5499*q->q_121;  /* models/lib/hydraulics.spool:159 */
-    const double t_4fbe77 = -3.14159265358979*x->a1r_prv_L*q->q_50;
-    const double t_fe566b = q->a1r_prv_d + t_f908ef;
-    const double t_658c80 = q->q_52*(p->a1r_prv_Cd*(t_4fbe77*t_fe566b));
-    const double t_f8bc94 = w->a1r_p*t_658c80;
-    const double t_b41b4a = sqrt(w->a1r_p*w->a1r_p + q->q_53);
-    const double t_823548 = sqrt(t_b41b4a);
-    const double t_8a57b7 = -(d->rel_29 ? t_f8bc94/t_823548 : 0.0);
-    w->a1r_tank_q = t_8a57b7;  /* models/lib/hydraulics.spool:168 */
+    w->der_a1r_prv_v = t_9e5499*q->q_130;  /* models/lib/hydraulics.spool:159 */
+    const double ds_131_0 = q->q_130;  /* d der(a1r.prv.v) / d a1r.prv.F_stop */
+    const double ds_131_1 = -p->a1r_prv_K*q->q_130;  /* d der(a1r.prv.v) / d a1r.prv.L */
+    const double ds_131_2 = -p->a1r_prv_D*q->q_130;  /* d der(a1r.prv.v) / d a1r.prv.v */
+    const double ds_131_3 = -p->a1r_prv_A*q->q_130;  /* d der(a1r.prv.v) / d a1r.p */
+    sw[274] = ds_131_0*sw[272] + ds_131_1;
+    sw[275] = ds_131_0*sw[273] + ds_131_2;
+    sw[276] = ds_131_3*sw[250];
+    const double t_4ef379 = -3.14159265358979*x->a1r_prv_L*q->q_54;
+    const double t_d6170d = q->a1r_prv_d + t_b67957;
+    const double t_2e9469 = q->q_56*(p->a1r_prv_Cd*(t_4ef379*t_d6170d));
+    const double t_037aaa = w->a1r_p*t_2e9469;
+    const double t_03d0a0 = sqrt(w->a1r_p*w->a1r_p + q->q_57);
+    const double t_672192 = sqrt(t_03d0a0);
+    const double t_db3682 = -(d->rel_29 ? t_037aaa/t_672192 : 0.0);
+    w->a1r_tank_q = t_db3682;  /* models/lib/hydraulics.spool:168 */
+    const double t_ace74b = -(d->rel_29 ? w->a1r_p*(q->q_56*(p->a1r_prv_Cd*(t_4ef379*t_854d8a + t_d6170d*(-3.14159265358979*q->q_54))))/t_672192 : 0.0);
+    const double ds_132_0 = t_ace74b;  /* d a1r.tank.q / d a1r.prv.L */
+    const double t_1dbf4b = -(d->rel_29 ? t_2e9469/t_672192 - t_037aaa*((w->a1r_p + w->a1r_p)/(2.0*t_03d0a0)/(2.0*t_672192))/(t_672192*t_672192) : 0.0);
+    const double ds_132_1 = t_1dbf4b;  /* d a1r.tank.q / d a1r.p */
+    sw[277] = ds_132_0;
+    sw[278] = ds_132_1*sw[250];
     const double t_f52bfd = -w->a1r_tank_q - w->a1r_supply_q;
     w->a1r_prv_work_q = t_f52bfd;  /* models/lib/hydraulics.spool:171 */
+    const double ds_133_0 = -1.0;  /* d a1r.prv.work.q / d a1r.tank.q */
+    const double ds_133_1 = -1.0;  /* d a1r.prv.work.q / d a1r.supply.q */
+    sw[279] = ds_133_0*sw[277] + ds_133_1*sw[251];
+    sw[280] = ds_133_0*sw[278] + ds_133_1*sw[252];
     w->der_a1r_piston_x = x->a1r_piston_v;  /* models/lib/clutch.spool:58 */
+    const double ds_134_0 = 1.0;  /* d der(a1r.piston.x) / d a1r.piston.v */
+    sw[281] = ds_134_0;
     const double t_de6b70 = x->a1r_piston_P + p->a1r_piston_P_c;
     const double t_a74c89 = (d->rel_30 ? t_de6b70 : 0.0);
     w->a1r_piston_Pf = t_a74c89;  /* models/lib/clutch.spool:64 */
+    const double t_ff3925 = (d->rel_30 ? 1.0 : 0.0);
+    const double ds_135_0 = t_ff3925;  /* d a1r.piston.Pf / d a1r.piston.P */
+    sw[282] = ds_135_0;
     const double t_390a5a = w->a1r_piston_Pf*p->a1r_piston_k_m;
     const double t_dcc295 = t_390a5a + p->a1r_piston_c_m;
     const double t_151365 = w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t_390a5a - p->a1r_piston_c_m;
-    const double t_5d4a51 = x->a1r_piston_v*q->q_122;
-    w->a1r_piston_F_drag = (t_dcc295 + t_151365*exp(-(t_5d4a51*t_5d4a51)))*tanh(x->a1r_piston_v*q->q_123);  /* models/lib/clutch.spool:65 */
-    const double t_b6ce7b = x->a1r_piston_x*q->q_70;
-    const double t_5535e8 = 1.0 - x->a1r_piston_v*q->q_124;
-    w->a1r_piston_F_seat = (d->rel_31 ? t_b6ce7b*(d->rel_76 ? t_5535e8 : 0.0) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_0eb2e4 = x->a1r_piston_v*q->q_131;
+    const double t_1842ec = exp(-(t_0eb2e4*t_0eb2e4));
+    const double t_ab99e8 = t_dcc295 + t_151365*t_1842ec;
+    const double t_f4b100 = tanh(x->a1r_piston_v*q->q_132);
+    w->a1r_piston_F_drag = t_ab99e8*t_f4b100;  /* models/lib/clutch.spool:65 */
+    const double t_e5e92a = p->a1r_piston_k_s - p->a1r_piston_k_m;
+    const double ds_136_0 = t_f4b100*(p->a1r_piston_k_m + t_e5e92a*t_1842ec);  /* d a1r.piston.F_drag / d a1r.piston.Pf */
+    const double ds_136_1 = t_ab99e8*(q->q_132*(1.0 - (t_f4b100*t_f4b100))) + t_f4b100*(t_151365*(t_1842ec*(-(q->q_131*(2.0*t_0eb2e4)))));  /* d a1r.piston.F_drag / d a1r.piston.v */
+    sw[283] = ds_136_1;
+    sw[284] = ds_136_0*sw[282];
+    const double t_a94826 = x->a1r_piston_x*q->q_74;
+    const double t_fe744f = 1.0 - x->a1r_piston_v*q->q_133;
+    const double t_aa1a19 = (d->rel_76 ? t_fe744f : 0.0);
+    w->a1r_piston_F_seat = (d->rel_31 ? t_a94826*t_aa1a19 : 0.0);  /* models/lib/clutch.spool:69 */
+    const double ds_137_0 = (d->rel_31 ? q->q_74*t_aa1a19 : 0.0);  /* d a1r.piston.F_seat / d a1r.piston.x */
+    const double ds_137_1 = (d->rel_31 ? t_a94826*(d->rel_76 ? -q->q_133 : 0.0) : 0.0);  /* d a1r.piston.F_seat / d a1r.piston.v */
+    sw[285] = ds_137_0;
+    sw[286] = ds_137_1;
     const double t_5b4247 = w->a1r_piston_F_seat + (p->a1r_piston_A*t_de6b70 - p->a1r_piston_K*(x->a1r_piston_x + p->a1r_piston_x0) - x->a1r_piston_v*p->a1r_piston_D - w->a1r_piston_F_drag - w->c1r_F);
-    w->der_a1r_piston_v = t_5b4247*q->q_125;  /* models/lib/clutch.spool:59 */
+    w->der_a1r_piston_v = t_5b4247*q->q_134;  /* models/lib/clutch.spool:59 */
+    const double ds_138_0 = q->q_134;  /* d der(a1r.piston.v) / d a1r.piston.F_seat */
+    const double ds_138_1 = p->a1r_piston_A*q->q_134;  /* d der(a1r.piston.v) / d a1r.piston.P */
+    const double ds_138_2 = -p->a1r_piston_K*q->q_134;  /* d der(a1r.piston.v) / d a1r.piston.x */
+    const double ds_138_3 = -p->a1r_piston_D*q->q_134;  /* d der(a1r.piston.v) / d a1r.piston.v */
+    const double ds_138_4 = -q->q_134;  /* d der(a1r.piston.v) / d a1r.piston.F_drag */
+    const double ds_138_5 = -q->q_134;  /* d der(a1r.piston.v) / d c1r.F */
+    sw[287] = ds_138_0*sw[285] + ds_138_2 + ds_138_5*sw[27];
+    sw[288] = ds_138_0*sw[286] + ds_138_3 + ds_138_4*sw[283] + ds_138_5*sw[28];
+    sw[289] = ds_138_1 + ds_138_4*sw[284];
     const double t_19dc13 = -w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A;
     const double t_c2dd11 = x->a1r_piston_P + p->a1r_piston_pa;
-    const double t_3fcd52 = pow(p->a1r_piston_pa/t_c2dd11, q->q_71);
-    const double t_1b12db = p->a1r_piston_R*t_3fcd52;
-    const double t_0c2894 = p->a1r_piston_beta0*(1.0 + t_1b12db);
-    const double t_48f653 = p->a1r_piston_beta0*t_1b12db;
+    const double t_f7c420 = pow(p->a1r_piston_pa/t_c2dd11, q->q_75);
+    const double t_d0a961 = p->a1r_piston_R*t_f7c420;
+    const double t_cd55d0 = p->a1r_piston_beta0*(1.0 + t_d0a961);
+    const double t_da3541 = p->a1r_piston_beta0*t_d0a961;
     const double t_087ca1 = p->a1r_piston_gamma*t_c2dd11;
-    const double t_04efc7 = 1.0 + t_48f653/t_087ca1;
-    const double t_c5f83d = t_0c2894/t_04efc7;
-    w->der_a1r_piston_P = t_19dc13*(t_c5f83d*q->q_126);  /* models/lib/clutch.spool:70 */
+    const double t_850f41 = 1.0 + t_da3541/t_087ca1;
+    const double t_fbe21f = t_cd55d0/t_850f41;
+    const double t_ddb4aa = t_fbe21f*q->q_135;
+    w->der_a1r_piston_P = t_19dc13*t_ddb4aa;  /* models/lib/clutch.spool:70 */
+    const double ds_139_0 = -t_ddb4aa;  /* d der(a1r.piston.P) / d a1r.prv.work.q */
+    const double ds_139_1 = -p->a1r_piston_A*t_ddb4aa;  /* d der(a1r.piston.P) / d a1r.piston.v */
+    const double t_bfa532 = p->a1r_piston_beta0*(p->a1r_piston_R*(-(1.0/t_c2dd11*(q->q_75*t_f7c420))));
+    const double t_6efc82 = t_bfa532/t_850f41 - t_cd55d0*(t_bfa532/t_087ca1 - p->a1r_piston_gamma*t_da3541/(t_087ca1*t_087ca1))/(t_850f41*t_850f41);
+    const double ds_139_2 = t_19dc13*(q->q_135*t_6efc82);  /* d der(a1r.piston.P) / d a1r.piston.P */
+    sw[290] = ds_139_0*sw[279];
+    sw[291] = ds_139_1;
+    sw[292] = ds_139_0*sw[280] + ds_139_2;
     w->a123_prv_u = d->a123_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    const double t_3bd0ce = p->a123_prv_Kf*(p->a123_prv_imin + w->a123_prv_u*q->q_73);
-    w->a123_prv_F = t_3bd0ce;  /* models/lib/hydraulics.spool:157 */
+    const double t_5711f4 = p->a123_prv_Kf*(p->a123_prv_imin + w->a123_prv_u*q->q_77);
+    w->a123_prv_F = t_5711f4;  /* models/lib/hydraulics.spool:157 */
     w->der_a123_prv_L = x->a123_prv_v;  /* models/lib/hydraulics.spool:158 */
+    const double ds_143_0 = 1.0;  /* d der(a123.prv.L) / d a123.prv.v */
+    sw[293] = ds_143_0;
     const double t_c23ebe = x->a123_prv_L - p->a123_prv_L_max;
-    const double t_d9e75d = t_c23ebe*q->q_74;
-    const double t_a7bb6e = x->a123_prv_v*q->q_127;
-    const double t_266cf7 = 1.0 + t_a7bb6e;
-    const double t_29f2da = (x->a123_prv_L + p->a123_prv_L_max)*q->q_74;
-    const double t_9acd5e = 1.0 - t_a7bb6e;
-    w->a123_prv_F_stop = (d->rel_33 ? t_d9e75d*(d->rel_77 ? t_266cf7 : 0.0) : (d->rel_35 ? t_29f2da*(d->rel_78 ? t_9acd5e : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_af8433 = t_c23ebe*q->q_78;
+    const double t_b4922c = x->a123_prv_v*q->q_136;
+    const double t_adce9e = 1.0 + t_b4922c;
+    const double t_cb73fc = (d->rel_77 ? t_adce9e : 0.0);
+    const double t_e16560 = (x->a123_prv_L + p->a123_prv_L_max)*q->q_78;
+    const double t_a2821f = 1.0 - t_b4922c;
+    const double t_aa1877 = (d->rel_78 ? t_a2821f : 0.0);
+    w->a123_prv_F_stop = (d->rel_33 ? t_af8433*t_cb73fc : (d->rel_35 ? t_e16560*t_aa1877 : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double ds_144_0 = (d->rel_33 ? q->q_78*t_cb73fc : (d->rel_35 ? q->q_78*t_aa1877 : 0.0));  /* d a123.prv.F_stop / d a123.prv.L */
+    const double ds_144_1 = (d->rel_33 ? t_af8433*(d->rel_77 ? q->q_136 : 0.0) : (d->rel_35 ? t_e16560*(d->rel_78 ? -q->q_136 : 0.0) : 0.0));  /* d a123.prv.F_stop / d a123.prv.v */
+    sw[294] = ds_144_0;
+    sw[295] = ds_144_1;
     const double t_05f0b5 = w->a123_prv_F_stop + (w->a123_prv_F - p->a123_prv_K*(x->a123_prv_L + p->a123_prv_L0) - x->a123_prv_v*p->a123_prv_D - w->a123_p*p->a123_prv_A);
-    w->der_a123_prv_v = t_05f0b5*q->q_128;  /* models/lib/hydraulics.spool:159 */
-    const double t_79c148 = -3.14159265358979*x->a123_prv_L*q->q_54;
-    const double t_119b85 = q->a123_prv_d + t_346112;
-    const double t_773989 = q->q_56*(p->a123_prv_Cd*(t_79c148*t_119b85));
-    const double t_c3bfbe = w->a123_p*t_773989;
-    const double t_243ea7 = sqrt(w->a123_p*w->a123_p + q->q_57);
-    const double t_5968ac = sqrt(t_243ea7);
-    const double t_fd7ce8 = -(d->rel_37 ? t_c3bfbe/t_5968ac : 0.0);
-    w->a123_tank_q = t_fd7ce8;  /* models/lib/hydraulics.spool:168 */
+    w->der_a123_prv_v = t_05f0b5*q->q_137;  /* models/lib/hydraulics.spool:159 */
+    const double ds_145_0 = q->q_137;  /* d der(a123.prv.v) / d a123.prv.F_stop */
+    const double ds_145_1 = -p->a123_prv_K*q->q_137;  /* d der(a123.prv.v) / d a123.prv.L */
+    const double ds_145_2 = -p->a123_prv_D*q->q_137;  /* d der(a123.prv.v) / d a123.prv.v */
+    const double ds_145_3 = -p->a123_prv_A*q->q_137;  /* d der(a123.prv.v) / d a123.p */
+    sw[296] = ds_145_3*sw[255];
+    sw[297] = ds_145_0*sw[294] + ds_145_1;
+    sw[298] = ds_145_0*sw[295] + ds_145_2;
+    sw[299] = ds_145_3*sw[256];
+    const double t_9fce06 = -3.14159265358979*x->a123_prv_L*q->q_58;
+    const double t_2f3899 = q->a123_prv_d + t_83ef13;
+    const double t_a88d1a = q->q_60*(p->a123_prv_Cd*(t_9fce06*t_2f3899));
+    const double t_8d6688 = w->a123_p*t_a88d1a;
+    const double t_2d0f2d = sqrt(w->a123_p*w->a123_p + q->q_61);
+    const double t_55dad4 = sqrt(t_2d0f2d);
+    const double t_a64a0d = -(d->rel_37 ? t_8d6688/t_55dad4 : 0.0);
+    w->a123_tank_q = t_a64a0d;  /* models/lib/hydraulics.spool:168 */
+    const double t_3f1f7d = -(d->rel_37 ? w->a123_p*(q->q_60*(p->a123_prv_Cd*(t_9fce06*t_289797 + t_2f3899*(-3.14159265358979*q->q_58))))/t_55dad4 : 0.0);
+    const double ds_146_0 = t_3f1f7d;  /* d a123.tank.q / d a123.prv.L */
+    const double t_5d8a8d = -(d->rel_37 ? t_a88d1a/t_55dad4 - t_8d6688*((w->a123_p + w->a123_p)/(2.0*t_2d0f2d)/(2.0*t_55dad4))/(t_55dad4*t_55dad4) : 0.0);
+    const double ds_146_1 = t_5d8a8d;  /* d a123.tank.q / d a123.p */
+    sw[300] = ds_146_1*sw[255];
+    sw[301] = ds_146_0;
+    sw[302] = ds_146_1*sw[256];
     const double t_bdccaa = -w->a123_tank_q - w->a123_supply_q;
     w->a123_prv_work_q = t_bdccaa;  /* models/lib/hydraulics.spool:171 */
+    const double ds_147_0 = -1.0;  /* d a123.prv.work.q / d a123.tank.q */
+    const double ds_147_1 = -1.0;  /* d a123.prv.work.q / d a123.supply.q */
+    sw[303] = ds_147_0*sw[300] + ds_147_1*sw[257];
+    sw[304] = ds_147_0*sw[301] + ds_147_1*sw[258];
+    sw[305] = ds_147_0*sw[302] + ds_147_1*sw[259];
     w->der_a123_piston_x = x->a123_piston_v;  /* models/lib/clutch.spool:58 */
+    const double ds_148_0 = 1.0;  /* d der(a123.piston.x) / d a123.piston.v */
+    sw[306] = ds_148_0;
     const double t_657391 = x->a123_piston_P + p->a123_piston_P_c;
     const double t_0a8bdf = (d->rel_38 ? t_657391 : 0.0);
     w->a123_piston_Pf = t_0a8bdf;  /* models/lib/clutch.spool:64 */
+    const double t_264eff = (d->rel_38 ? 1.0 : 0.0);
+    const double ds_149_0 = t_264eff;  /* d a123.piston.Pf / d a123.piston.P */
+    sw[307] = ds_149_0;
     const double t_174f7b = w->a123_piston_Pf*p->a123_piston_k_m;
     const double t_687a5a = t_174f7b + p->a123_piston_c_m;
     const double t_e3711b = w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t_174f7b - p->a123_piston_c_m;
-    const double t_951974 = x->a123_piston_v*q->q_129;
-    w->a123_piston_F_drag = (t_687a5a + t_e3711b*exp(-(t_951974*t_951974)))*tanh(x->a123_piston_v*q->q_130);  /* models/lib/clutch.spool:65 */
-    const double t_8cd8c9 = x->a123_piston_x*q->q_76;
-    const double t_49bec1 = 1.0 - x->a123_piston_v*q->q_131;
-    w->a123_piston_F_seat = (d->rel_39 ? t_8cd8c9*(d->rel_79 ? t_49bec1 : 0.0) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_eae4a1 = x->a123_piston_v*q->q_138;
+    const double t_213c60 = exp(-(t_eae4a1*t_eae4a1));
+    const double t_3dff8a = t_687a5a + t_e3711b*t_213c60;
+    const double t_2a7da6 = tanh(x->a123_piston_v*q->q_139);
+    w->a123_piston_F_drag = t_3dff8a*t_2a7da6;  /* models/lib/clutch.spool:65 */
+    const double t_0b6e5d = p->a123_piston_k_s - p->a123_piston_k_m;
+    const double ds_150_0 = t_2a7da6*(p->a123_piston_k_m + t_0b6e5d*t_213c60);  /* d a123.piston.F_drag / d a123.piston.Pf */
+    const double ds_150_1 = t_3dff8a*(q->q_139*(1.0 - (t_2a7da6*t_2a7da6))) + t_2a7da6*(t_e3711b*(t_213c60*(-(q->q_138*(2.0*t_eae4a1)))));  /* d a123.piston.F_drag / d a123.piston.v */
+    sw[308] = ds_150_1;
+    sw[309] = ds_150_0*sw[307];
+    const double t_acbfa8 = x->a123_piston_x*q->q_80;
+    const double t_c27aa7 = 1.0 - x->a123_piston_v*q->q_140;
+    const double t_fcbad4 = (d->rel_79 ? t_c27aa7 : 0.0);
+    w->a123_piston_F_seat = (d->rel_39 ? t_acbfa8*t_fcbad4 : 0.0);  /* models/lib/clutch.spool:69 */
+    const double ds_151_0 = (d->rel_39 ? q->q_80*t_fcbad4 : 0.0);  /* d a123.piston.F_seat / d a123.piston.x */
+    const double ds_151_1 = (d->rel_39 ? t_acbfa8*(d->rel_79 ? -q->q_140 : 0.0) : 0.0);  /* d a123.piston.F_seat / d a123.piston.v */
+    sw[310] = ds_151_0;
+    sw[311] = ds_151_1;
     const double t_92f37a = w->a123_piston_F_seat + (p->a123_piston_A*t_657391 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - x->a123_piston_v*p->a123_piston_D - w->a123_piston_F_drag - w->c123_F);
-    w->der_a123_piston_v = t_92f37a*q->q_132;  /* models/lib/clutch.spool:59 */
+    w->der_a123_piston_v = t_92f37a*q->q_141;  /* models/lib/clutch.spool:59 */
+    const double ds_152_0 = q->q_141;  /* d der(a123.piston.v) / d a123.piston.F_seat */
+    const double ds_152_1 = p->a123_piston_A*q->q_141;  /* d der(a123.piston.v) / d a123.piston.P */
+    const double ds_152_2 = -p->a123_piston_K*q->q_141;  /* d der(a123.piston.v) / d a123.piston.x */
+    const double ds_152_3 = -p->a123_piston_D*q->q_141;  /* d der(a123.piston.v) / d a123.piston.v */
+    const double ds_152_4 = -q->q_141;  /* d der(a123.piston.v) / d a123.piston.F_drag */
+    const double ds_152_5 = -q->q_141;  /* d der(a123.piston.v) / d c123.F */
+    sw[312] = ds_152_0*sw[310] + ds_152_2 + ds_152_5*sw[0];
+    sw[313] = ds_152_0*sw[311] + ds_152_3 + ds_152_4*sw[308] + ds_152_5*sw[1];
+    sw[314] = ds_152_1 + ds_152_4*sw[309];
     const double t_19a4da = -w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A;
     const double t_2c3b49 = x->a123_piston_P + p->a123_piston_pa;
-    const double t_ebd064 = pow(p->a123_piston_pa/t_2c3b49, q->q_77);
-    const double t_d6254f = p->a123_piston_R*t_ebd064;
-    const double t_a3a39e = p->a123_piston_beta0*(1.0 + t_d6254f);
-    const double t_6d72c4 = p->a123_piston_beta0*t_d6254f;
+    const double t_f61e27 = pow(p->a123_piston_pa/t_2c3b49, q->q_81);
+    const double t_63d785 = p->a123_piston_R*t_f61e27;
+    const double t_4793c3 = p->a123_piston_beta0*(1.0 + t_63d785);
+    const double t_94cd2c = p->a123_piston_beta0*t_63d785;
     const double t_0dc195 = p->a123_piston_gamma*t_2c3b49;
-    const double t_6fcec1 = 1.0 + t_6d72c4/t_0dc195;
-    const double t_f32f98 = t_a3a39e/t_6fcec1;
-    w->der_a123_piston_P = t_19a4da*(t_f32f98*q->q_133);  /* models/lib/clutch.spool:70 */
+    const double t_7a6697 = 1.0 + t_94cd2c/t_0dc195;
+    const double t_c86999 = t_4793c3/t_7a6697;
+    const double t_f3f627 = t_c86999*q->q_142;
+    w->der_a123_piston_P = t_19a4da*t_f3f627;  /* models/lib/clutch.spool:70 */
+    const double ds_153_0 = -t_f3f627;  /* d der(a123.piston.P) / d a123.prv.work.q */
+    const double ds_153_1 = -p->a123_piston_A*t_f3f627;  /* d der(a123.piston.P) / d a123.piston.v */
+    const double t_508b8f = p->a123_piston_beta0*(p->a123_piston_R*(-(1.0/t_2c3b49*(q->q_81*t_f61e27))));
+    const double t_965fa6 = t_508b8f/t_7a6697 - t_4793c3*(t_508b8f/t_0dc195 - p->a123_piston_gamma*t_94cd2c/(t_0dc195*t_0dc195))/(t_7a6697*t_7a6697);
+    const double ds_153_2 = t_19a4da*(q->q_142*t_965fa6);  /* d der(a123.piston.P) / d a123.piston.P */
+    sw[315] = ds_153_0*sw[303];
+    sw[316] = ds_153_0*sw[304];
+    sw[317] = ds_153_1;
+    sw[318] = ds_153_0*sw[305] + ds_153_2;
     w->a34_prv_u = d->a34_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    const double t_5f1d76 = p->a34_prv_Kf*(p->a34_prv_imin + w->a34_prv_u*q->q_79);
-    w->a34_prv_F = t_5f1d76;  /* models/lib/hydraulics.spool:157 */
+    const double t_cf4c94 = p->a34_prv_Kf*(p->a34_prv_imin + w->a34_prv_u*q->q_83);
+    w->a34_prv_F = t_cf4c94;  /* models/lib/hydraulics.spool:157 */
     w->der_a34_prv_L = x->a34_prv_v;  /* models/lib/hydraulics.spool:158 */
+    const double ds_157_0 = 1.0;  /* d der(a34.prv.L) / d a34.prv.v */
+    sw[319] = ds_157_0;
     const double t_130894 = x->a34_prv_L - p->a34_prv_L_max;
-    const double t_54b83e = t_130894*q->q_80;
-    const double t_1b1886 = x->a34_prv_v*q->q_134;
-    const double t_e8f4a4 = 1.0 + t_1b1886;
-    const double t_7468c8 = (x->a34_prv_L + p->a34_prv_L_max)*q->q_80;
-    const double t_09fb81 = 1.0 - t_1b1886;
-    w->a34_prv_F_stop = (d->rel_41 ? t_54b83e*(d->rel_80 ? t_e8f4a4 : 0.0) : (d->rel_43 ? t_7468c8*(d->rel_81 ? t_09fb81 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_63bd74 = t_130894*q->q_84;
+    const double t_848ce2 = x->a34_prv_v*q->q_143;
+    const double t_d3604b = 1.0 + t_848ce2;
+    const double t_613285 = (d->rel_80 ? t_d3604b : 0.0);
+    const double t_6639aa = (x->a34_prv_L + p->a34_prv_L_max)*q->q_84;
+    const double t_6b9fbe = 1.0 - t_848ce2;
+    const double t_9a6e53 = (d->rel_81 ? t_6b9fbe : 0.0);
+    w->a34_prv_F_stop = (d->rel_41 ? t_63bd74*t_613285 : (d->rel_43 ? t_6639aa*t_9a6e53 : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double ds_158_0 = (d->rel_41 ? q->q_84*t_613285 : (d->rel_43 ? q->q_84*t_9a6e53 : 0.0));  /* d a34.prv.F_stop / d a34.prv.L */
+    const double ds_158_1 = (d->rel_41 ? t_63bd74*(d->rel_80 ? q->q_143 : 0.0) : (d->rel_43 ? t_6639aa*(d->rel_81 ? -q->q_143 : 0.0) : 0.0));  /* d a34.prv.F_stop / d a34.prv.v */
+    sw[320] = ds_158_0;
+    sw[321] = ds_158_1;
     const double t_687a5c = w->a34_prv_F_stop + (w->a34_prv_F - p->a34_prv_K*(x->a34_prv_L + p->a34_prv_L0) - x->a34_prv_v*p->a34_prv_D - w->a34_p*p->a34_prv_A);
-    w->der_a34_prv_v = t_687a5c*q->q_135;  /* models/lib/hydraulics.spool:159 */
-    const double t_e6cc44 = -3.14159265358979*x->a34_prv_L*q->q_58;
-    const double t_540cf9 = q->a34_prv_d + t_d19dc0;
-    const double t_22a12a = q->q_60*(p->a34_prv_Cd*(t_e6cc44*t_540cf9));
-    const double t_0e967e = w->a34_p*t_22a12a;
-    const double t_f5169a = sqrt(w->a34_p*w->a34_p + q->q_61);
-    const double t_f857df = sqrt(t_f5169a);
-    const double t_a8b870 = -(d->rel_45 ? t_0e967e/t_f857df : 0.0);
-    w->a34_tank_q = t_a8b870;  /* models/lib/hydraulics.spool:168 */
+    w->der_a34_prv_v = t_687a5c*q->q_144;  /* models/lib/hydraulics.spool:159 */
+    const double ds_159_0 = q->q_144;  /* d der(a34.prv.v) / d a34.prv.F_stop */
+    const double ds_159_1 = -p->a34_prv_K*q->q_144;  /* d der(a34.prv.v) / d a34.prv.L */
+    const double ds_159_2 = -p->a34_prv_D*q->q_144;  /* d der(a34.prv.v) / d a34.prv.v */
+    const double ds_159_3 = -p->a34_prv_A*q->q_144;  /* d der(a34.prv.v) / d a34.p */
+    sw[322] = ds_159_3*sw[262];
+    sw[323] = ds_159_0*sw[320] + ds_159_1;
+    sw[324] = ds_159_0*sw[321] + ds_159_2;
+    sw[325] = ds_159_3*sw[263];
+    const double t_97787a = -3.14159265358979*x->a34_prv_L*q->q_62;
+    const double t_33d95c = q->a34_prv_d + t_64de81;
+    const double t_95bdb3 = q->q_64*(p->a34_prv_Cd*(t_97787a*t_33d95c));
+    const double t_92e36c = w->a34_p*t_95bdb3;
+    const double t_1983fa = sqrt(w->a34_p*w->a34_p + q->q_65);
+    const double t_9414a1 = sqrt(t_1983fa);
+    const double t_f5c982 = -(d->rel_45 ? t_92e36c/t_9414a1 : 0.0);
+    w->a34_tank_q = t_f5c982;  /* models/lib/hydraulics.spool:168 */
+    const double t_3c4b5f = -(d->rel_45 ? w->a34_p*(q->q_64*(p->a34_prv_Cd*(t_97787a*t_a95cf1 + t_33d95c*(-3.14159265358979*q->q_62))))/t_9414a1 : 0.0);
+    const double ds_160_0 = t_3c4b5f;  /* d a34.tank.q / d a34.prv.L */
+    const double t_307600 = -(d->rel_45 ? t_95bdb3/t_9414a1 - t_92e36c*((w->a34_p + w->a34_p)/(2.0*t_1983fa)/(2.0*t_9414a1))/(t_9414a1*t_9414a1) : 0.0);
+    const double ds_160_1 = t_307600;  /* d a34.tank.q / d a34.p */
+    sw[326] = ds_160_1*sw[262];
+    sw[327] = ds_160_0;
+    sw[328] = ds_160_1*sw[263];
     const double t_b407e7 = -w->a34_tank_q - w->a34_supply_q;
     w->a34_prv_work_q = t_b407e7;  /* models/lib/hydraulics.spool:171 */
+    const double ds_161_0 = -1.0;  /* d a34.prv.work.q / d a34.tank.q */
+    const double ds_161_1 = -1.0;  /* d a34.prv.work.q / d a34.supply.q */
+    sw[329] = ds_161_0*sw[326] + ds_161_1*sw[264];
+    sw[330] = ds_161_0*sw[327] + ds_161_1*sw[265];
+    sw[331] = ds_161_0*sw[328] + ds_161_1*sw[266];
     w->der_a34_piston_x = x->a34_piston_v;  /* models/lib/clutch.spool:58 */
+    const double ds_162_0 = 1.0;  /* d der(a34.piston.x) / d a34.piston.v */
+    sw[332] = ds_162_0;
     const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
     const double t_5d50df = (d->rel_46 ? t_d21364 : 0.0);
     w->a34_piston_Pf = t_5d50df;  /* models/lib/clutch.spool:64 */
+    const double t_5d99f9 = (d->rel_46 ? 1.0 : 0.0);
+    const double ds_163_0 = t_5d99f9;  /* d a34.piston.Pf / d a34.piston.P */
+    sw[333] = ds_163_0;
     const double t_d32e82 = w->a34_piston_Pf*p->a34_piston_k_m;
     const double t_4ea57a = t_d32e82 + p->a34_piston_c_m;
     const double t_078e91 = w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t_d32e82 - p->a34_piston_c_m;
-    const double t_8c3850 = x->a34_piston_v*q->q_136;
-    w->a34_piston_F_drag = (t_4ea57a + t_078e91*exp(-(t_8c3850*t_8c3850)))*tanh(x->a34_piston_v*q->q_137);  /* models/lib/clutch.spool:65 */
-    const double t_617839 = x->a34_piston_x*q->q_82;
-    const double t_228579 = 1.0 - x->a34_piston_v*q->q_138;
-    w->a34_piston_F_seat = (d->rel_47 ? t_617839*(d->rel_82 ? t_228579 : 0.0) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_e593e0 = x->a34_piston_v*q->q_145;
+    const double t_3d4233 = exp(-(t_e593e0*t_e593e0));
+    const double t_68b4d8 = t_4ea57a + t_078e91*t_3d4233;
+    const double t_1a8a25 = tanh(x->a34_piston_v*q->q_146);
+    w->a34_piston_F_drag = t_68b4d8*t_1a8a25;  /* models/lib/clutch.spool:65 */
+    const double t_1105d5 = p->a34_piston_k_s - p->a34_piston_k_m;
+    const double ds_164_0 = t_1a8a25*(p->a34_piston_k_m + t_1105d5*t_3d4233);  /* d a34.piston.F_drag / d a34.piston.Pf */
+    const double ds_164_1 = t_68b4d8*(q->q_146*(1.0 - (t_1a8a25*t_1a8a25))) + t_1a8a25*(t_078e91*(t_3d4233*(-(q->q_145*(2.0*t_e593e0)))));  /* d a34.piston.F_drag / d a34.piston.v */
+    sw[334] = ds_164_1;
+    sw[335] = ds_164_0*sw[333];
+    const double t_bf5fd2 = x->a34_piston_x*q->q_86;
+    const double t_ca6d7c = 1.0 - x->a34_piston_v*q->q_147;
+    const double t_026514 = (d->rel_82 ? t_ca6d7c : 0.0);
+    w->a34_piston_F_seat = (d->rel_47 ? t_bf5fd2*t_026514 : 0.0);  /* models/lib/clutch.spool:69 */
+    const double ds_165_0 = (d->rel_47 ? q->q_86*t_026514 : 0.0);  /* d a34.piston.F_seat / d a34.piston.x */
+    const double ds_165_1 = (d->rel_47 ? t_bf5fd2*(d->rel_82 ? -q->q_147 : 0.0) : 0.0);  /* d a34.piston.F_seat / d a34.piston.v */
+    sw[336] = ds_165_0;
+    sw[337] = ds_165_1;
     const double t_3cbf1e = w->a34_piston_F_seat + (p->a34_piston_A*t_d21364 - p->a34_piston_K*(x->a34_piston_x + p->a34_piston_x0) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F);
-    w->der_a34_piston_v = t_3cbf1e*q->q_139;  /* models/lib/clutch.spool:59 */
+    w->der_a34_piston_v = t_3cbf1e*q->q_148;  /* models/lib/clutch.spool:59 */
+    const double ds_166_0 = q->q_148;  /* d der(a34.piston.v) / d a34.piston.F_seat */
+    const double ds_166_1 = p->a34_piston_A*q->q_148;  /* d der(a34.piston.v) / d a34.piston.P */
+    const double ds_166_2 = -p->a34_piston_K*q->q_148;  /* d der(a34.piston.v) / d a34.piston.x */
+    const double ds_166_3 = -p->a34_piston_D*q->q_148;  /* d der(a34.piston.v) / d a34.piston.v */
+    const double ds_166_4 = -q->q_148;  /* d der(a34.piston.v) / d a34.piston.F_drag */
+    const double ds_166_5 = -q->q_148;  /* d der(a34.piston.v) / d c34.F */
+    sw[338] = ds_166_0*sw[336] + ds_166_2 + ds_166_5*sw[30];
+    sw[339] = ds_166_0*sw[337] + ds_166_3 + ds_166_4*sw[334] + ds_166_5*sw[31];
+    sw[340] = ds_166_1 + ds_166_4*sw[335];
     const double t_63879d = -w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A;
     const double t_7a73bb = x->a34_piston_P + p->a34_piston_pa;
-    const double t_a523e1 = pow(p->a34_piston_pa/t_7a73bb, q->q_83);
-    const double t_2cb98d = p->a34_piston_R*t_a523e1;
-    const double t_7eef7b = p->a34_piston_beta0*(1.0 + t_2cb98d);
-    const double t_884d1e = p->a34_piston_beta0*t_2cb98d;
+    const double t_bf0aa7 = pow(p->a34_piston_pa/t_7a73bb, q->q_87);
+    const double t_070a6c = p->a34_piston_R*t_bf0aa7;
+    const double t_2a909c = p->a34_piston_beta0*(1.0 + t_070a6c);
+    const double t_e67220 = p->a34_piston_beta0*t_070a6c;
     const double t_19292d = p->a34_piston_gamma*t_7a73bb;
-    const double t_76715c = 1.0 + t_884d1e/t_19292d;
-    const double t_2fd067 = t_7eef7b/t_76715c;
-    w->der_a34_piston_P = t_63879d*(t_2fd067*q->q_140);  /* models/lib/clutch.spool:70 */
+    const double t_aa546c = 1.0 + t_e67220/t_19292d;
+    const double t_c13b08 = t_2a909c/t_aa546c;
+    const double t_b4398b = t_c13b08*q->q_149;
+    w->der_a34_piston_P = t_63879d*t_b4398b;  /* models/lib/clutch.spool:70 */
+    const double ds_167_0 = -t_b4398b;  /* d der(a34.piston.P) / d a34.prv.work.q */
+    const double ds_167_1 = -p->a34_piston_A*t_b4398b;  /* d der(a34.piston.P) / d a34.piston.v */
+    const double t_604636 = p->a34_piston_beta0*(p->a34_piston_R*(-(1.0/t_7a73bb*(q->q_87*t_bf0aa7))));
+    const double t_d94725 = t_604636/t_aa546c - t_2a909c*(t_604636/t_19292d - p->a34_piston_gamma*t_e67220/(t_19292d*t_19292d))/(t_aa546c*t_aa546c);
+    const double ds_167_2 = t_63879d*(q->q_149*t_d94725);  /* d der(a34.piston.P) / d a34.piston.P */
+    sw[341] = ds_167_0*sw[329];
+    sw[342] = ds_167_0*sw[330];
+    sw[343] = ds_167_1;
+    sw[344] = ds_167_0*sw[331] + ds_167_2;
     w->a24_prv_u = d->a24_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    const double t_f5d07f = p->a24_prv_Kf*(p->a24_prv_imin + w->a24_prv_u*q->q_85);
-    w->a24_prv_F = t_f5d07f;  /* models/lib/hydraulics.spool:157 */
+    const double t_d232e3 = p->a24_prv_Kf*(p->a24_prv_imin + w->a24_prv_u*q->q_89);
+    w->a24_prv_F = t_d232e3;  /* models/lib/hydraulics.spool:157 */
     w->der_a24_prv_L = x->a24_prv_v;  /* models/lib/hydraulics.spool:158 */
+    const double ds_171_0 = 1.0;  /* d der(a24.prv.L) / d a24.prv.v */
+    sw[345] = ds_171_0;
     const double t_9cbb6b = x->a24_prv_L - p->a24_prv_L_max;
-    const double t_ceee00 = t_9cbb6b*q->q_86;
-    const double t_a45f9e = x->a24_prv_v*q->q_141;
-    const double t_b3cbc5 = 1.0 + t_a45f9e;
-    const double t_7b22a4 = (x->a24_prv_L + p->a24_prv_L_max)*q->q_86;
-    const double t_ee65e4 = 1.0 - t_a45f9e;
-    w->a24_prv_F_stop = (d->rel_49 ? t_ceee00*(d->rel_83 ? t_b3cbc5 : 0.0) : (d->rel_51 ? t_7b22a4*(d->rel_84 ? t_ee65e4 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_7e19cf = t_9cbb6b*q->q_90;
+    const double t_e409f0 = x->a24_prv_v*q->q_150;
+    const double t_3e72d1 = 1.0 + t_e409f0;
+    const double t_a901ee = (d->rel_83 ? t_3e72d1 : 0.0);
+    const double t_e0dc23 = (x->a24_prv_L + p->a24_prv_L_max)*q->q_90;
+    const double t_c41c3c = 1.0 - t_e409f0;
+    const double t_ccf292 = (d->rel_84 ? t_c41c3c : 0.0);
+    w->a24_prv_F_stop = (d->rel_49 ? t_7e19cf*t_a901ee : (d->rel_51 ? t_e0dc23*t_ccf292 : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double ds_172_0 = (d->rel_49 ? q->q_90*t_a901ee : (d->rel_51 ? q->q_90*t_ccf292 : 0.0));  /* d a24.prv.F_stop / d a24.prv.L */
+    const double ds_172_1 = (d->rel_49 ? t_7e19cf*(d->rel_83 ? q->q_150 : 0.0) : (d->rel_51 ? t_e0dc23*(d->rel_84 ? -q->q_150 : 0.0) : 0.0));  /* d a24.prv.F_stop / d a24.prv.v */
+    sw[346] = ds_172_0;
+    sw[347] = ds_172_1;
     const double t_1b9aa6 = w->a24_prv_F_stop + (w->a24_prv_F - p->a24_prv_K*(x->a24_prv_L + p->a24_prv_L0) - x->a24_prv_v*p->a24_prv_D - w->a24_p*p->a24_prv_A);
-    w->der_a24_prv_v = t_1b9aa6*q->q_142;  /* models/lib/hydraulics.spool:159 */
-    const double t_e4bc47 = -3.14159265358979*x->a24_prv_L*q->q_62;
-    const double t_886fd6 = q->a24_prv_d + t_ac5b24;
-    const double t_a642d3 = q->q_64*(p->a24_prv_Cd*(t_e4bc47*t_886fd6));
-    const double t_7973f4 = w->a24_p*t_a642d3;
-    const double t_8986e5 = sqrt(w->a24_p*w->a24_p + q->q_65);
-    const double t_6b08ff = sqrt(t_8986e5);
-    const double t_1b80cc = -(d->rel_53 ? t_7973f4/t_6b08ff : 0.0);
-    w->a24_tank_q = t_1b80cc;  /* models/lib/hydraulics.spool:168 */
+    w->der_a24_prv_v = t_1b9aa6*q->q_151;  /* models/lib/hydraulics.spool:159 */
+    const double ds_173_0 = q->q_151;  /* d der(a24.prv.v) / d a24.prv.F_stop */
+    const double ds_173_1 = -p->a24_prv_K*q->q_151;  /* d der(a24.prv.v) / d a24.prv.L */
+    const double ds_173_2 = -p->a24_prv_D*q->q_151;  /* d der(a24.prv.v) / d a24.prv.v */
+    const double ds_173_3 = -p->a24_prv_A*q->q_151;  /* d der(a24.prv.v) / d a24.p */
+    sw[348] = ds_173_0*sw[346] + ds_173_1;
+    sw[349] = ds_173_0*sw[347] + ds_173_2;
+    sw[350] = ds_173_3*sw[268];
+    const double t_ba5531 = -3.14159265358979*x->a24_prv_L*q->q_66;
+    const double t_6465fd = q->a24_prv_d + t_8ed018;
+    const double t_d95b53 = q->q_68*(p->a24_prv_Cd*(t_ba5531*t_6465fd));
+    const double t_a7d0c3 = w->a24_p*t_d95b53;
+    const double t_975888 = sqrt(w->a24_p*w->a24_p + q->q_69);
+    const double t_36f63f = sqrt(t_975888);
+    const double t_4126f8 = -(d->rel_53 ? t_a7d0c3/t_36f63f : 0.0);
+    w->a24_tank_q = t_4126f8;  /* models/lib/hydraulics.spool:168 */
+    const double t_6426ed = -(d->rel_53 ? w->a24_p*(q->q_68*(p->a24_prv_Cd*(t_ba5531*t_d381b8 + t_6465fd*(-3.14159265358979*q->q_66))))/t_36f63f : 0.0);
+    const double ds_174_0 = t_6426ed;  /* d a24.tank.q / d a24.prv.L */
+    const double t_e519fa = -(d->rel_53 ? t_d95b53/t_36f63f - t_a7d0c3*((w->a24_p + w->a24_p)/(2.0*t_975888)/(2.0*t_36f63f))/(t_36f63f*t_36f63f) : 0.0);
+    const double ds_174_1 = t_e519fa;  /* d a24.tank.q / d a24.p */
+    sw[351] = ds_174_0;
+    sw[352] = ds_174_1*sw[268];
     const double t_f04146 = -w->a24_tank_q - w->a24_supply_q;
     w->a24_prv_work_q = t_f04146;  /* models/lib/hydraulics.spool:171 */
+    const double ds_175_0 = -1.0;  /* d a24.prv.work.q / d a24.tank.q */
+    const double ds_175_1 = -1.0;  /* d a24.prv.work.q / d a24.supply.q */
+    sw[353] = ds_175_0*sw[351] + ds_175_1*sw[269];
+    sw[354] = ds_175_0*sw[352] + ds_175_1*sw[270];
     w->der_a24_piston_x = x->a24_piston_v;  /* models/lib/clutch.spool:58 */
+    const double ds_176_0 = 1.0;  /* d der(a24.piston.x) / d a24.piston.v */
+    sw[355] = ds_176_0;
     const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
     const double t_5167e6 = (d->rel_54 ? t_dde85c : 0.0);
     w->a24_piston_Pf = t_5167e6;  /* models/lib/clutch.spool:64 */
+    const double t_671122 = (d->rel_54 ? 1.0 : 0.0);
+    const double ds_177_0 = t_671122;  /* d a24.piston.Pf / d a24.piston.P */
+    sw[356] = ds_177_0;
     const double t_bac41f = w->a24_piston_Pf*p->a24_piston_k_m;
     const double t_0d4226 = t_bac41f + p->a24_piston_c_m;
     const double t_579302 = w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t_bac41f - p->a24_piston_c_m;
-    const double t_0bba1f = x->a24_piston_v*q->q_143;
-    w->a24_piston_F_drag = (t_0d4226 + t_579302*exp(-(t_0bba1f*t_0bba1f)))*tanh(x->a24_piston_v*q->q_144);  /* models/lib/clutch.spool:65 */
-    const double t_bbdbcb = x->a24_piston_x*q->q_88;
-    const double t_34cae1 = 1.0 - x->a24_piston_v*q->q_145;
-    w->a24_piston_F_seat = (d->rel_55 ? t_bbdbcb*(d->rel_85 ? t_34cae1 : 0.0) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_f23125 = x->a24_piston_v*q->q_152;
+    const double t_f97b29 = exp(-(t_f23125*t_f23125));
+    const double t_61e43b = t_0d4226 + t_579302*t_f97b29;
+    const double t_8695e1 = tanh(x->a24_piston_v*q->q_153);
+    w->a24_piston_F_drag = t_61e43b*t_8695e1;  /* models/lib/clutch.spool:65 */
+    const double t_9e9f5a = p->a24_piston_k_s - p->a24_piston_k_m;
+    const double ds_178_0 = t_8695e1*(p->a24_piston_k_m + t_9e9f5a*t_f97b29);  /* d a24.piston.F_drag / d a24.piston.Pf */
+    const double ds_178_1 = t_61e43b*(q->q_153*(1.0 - (t_8695e1*t_8695e1))) + t_8695e1*(t_579302*(t_f97b29*(-(q->q_152*(2.0*t_f23125)))));  /* d a24.piston.F_drag / d a24.piston.v */
+    sw[357] = ds_178_1;
+    sw[358] = ds_178_0*sw[356];
+    const double t_a65020 = x->a24_piston_x*q->q_92;
+    const double t_a6ddb1 = 1.0 - x->a24_piston_v*q->q_154;
+    const double t_1d8800 = (d->rel_85 ? t_a6ddb1 : 0.0);
+    w->a24_piston_F_seat = (d->rel_55 ? t_a65020*t_1d8800 : 0.0);  /* models/lib/clutch.spool:69 */
+    const double ds_179_0 = (d->rel_55 ? q->q_92*t_1d8800 : 0.0);  /* d a24.piston.F_seat / d a24.piston.x */
+    const double ds_179_1 = (d->rel_55 ? t_a65020*(d->rel_85 ? -q->q_154 : 0.0) : 0.0);  /* d a24.piston.F_seat / d a24.piston.v */
+    sw[359] = ds_179_0;
+    sw[360] = ds_179_1;
     const double t_71780c = w->a24_piston_F_seat + (p->a24_piston_A*t_dde85c - p->a24_piston_K*(x->a24_piston_x + p->a24_piston_x0) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F);
-    w->der_a24_piston_v = t_71780c*q->q_146;  /* models/lib/clutch.spool:59 */
+    w->der_a24_piston_v = t_71780c*q->q_155;  /* models/lib/clutch.spool:59 */
+    const double ds_180_0 = q->q_155;  /* d der(a24.piston.v) / d a24.piston.F_seat */
+    const double ds_180_1 = p->a24_piston_A*q->q_155;  /* d der(a24.piston.v) / d a24.piston.P */
+    const double ds_180_2 = -p->a24_piston_K*q->q_155;  /* d der(a24.piston.v) / d a24.piston.x */
+    const double ds_180_3 = -p->a24_piston_D*q->q_155;  /* d der(a24.piston.v) / d a24.piston.v */
+    const double ds_180_4 = -q->q_155;  /* d der(a24.piston.v) / d a24.piston.F_drag */
+    const double ds_180_5 = -q->q_155;  /* d der(a24.piston.v) / d c24.F */
+    sw[361] = ds_180_0*sw[359] + ds_180_2 + ds_180_5*sw[13];
+    sw[362] = ds_180_0*sw[360] + ds_180_3 + ds_180_4*sw[357] + ds_180_5*sw[14];
+    sw[363] = ds_180_1 + ds_180_4*sw[358];
     const double t_e26e8c = -w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A;
     const double t_fe4a45 = x->a24_piston_P + p->a24_piston_pa;
-    const double t_3c851e = pow(p->a24_piston_pa/t_fe4a45, q->q_89);
-    const double t_92e0f3 = p->a24_piston_R*t_3c851e;
-    const double t_bb9d08 = p->a24_piston_beta0*(1.0 + t_92e0f3);
-    const double t_2b272e = p->a24_piston_beta0*t_92e0f3;
+    const double t_8a6e56 = pow(p->a24_piston_pa/t_fe4a45, q->q_93);
+    const double t_afee45 = p->a24_piston_R*t_8a6e56;
+    const double t_bb1483 = p->a24_piston_beta0*(1.0 + t_afee45);
+    const double t_1f93f0 = p->a24_piston_beta0*t_afee45;
     const double t_84a5e2 = p->a24_piston_gamma*t_fe4a45;
-    const double t_1c9d51 = 1.0 + t_2b272e/t_84a5e2;
-    const double t_fc92a0 = t_bb9d08/t_1c9d51;
-    w->der_a24_piston_P = t_e26e8c*(t_fc92a0*q->q_147);  /* models/lib/clutch.spool:70 */
-}
-
-int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
-    const AT4_params *p, const AT4_derived *q)
-{
-    AT4_vars wv, *w = &wv;
-    double dx[24];  /* implicit increments: applied after every block is solved at x(t) */
-    AT4_rt_solve(t, x, d, wk, u, p, q, w);
+    const double t_8e0838 = 1.0 + t_1f93f0/t_84a5e2;
+    const double t_2788a4 = t_bb1483/t_8e0838;
+    const double t_fcb611 = t_2788a4*q->q_156;
+    w->der_a24_piston_P = t_e26e8c*t_fcb611;  /* models/lib/clutch.spool:70 */
+    const double ds_181_0 = -t_fcb611;  /* d der(a24.piston.P) / d a24.prv.work.q */
+    const double ds_181_1 = -p->a24_piston_A*t_fcb611;  /* d der(a24.piston.P) / d a24.piston.v */
+    const double t_14d21c = p->a24_piston_beta0*(p->a24_piston_R*(-(1.0/t_fe4a45*(q->q_93*t_8a6e56))));
+    const double t_5a275a = t_14d21c/t_8e0838 - t_bb1483*(t_14d21c/t_84a5e2 - p->a24_piston_gamma*t_1f93f0/(t_84a5e2*t_84a5e2))/(t_8e0838*t_8e0838);
+    const double ds_181_2 = t_e26e8c*(q->q_156*t_5a275a);  /* d der(a24.piston.P) / d a24.piston.P */
+    sw[364] = ds_181_0*sw[353];
+    sw[365] = ds_181_1;
+    sw[366] = ds_181_0*sw[354] + ds_181_2;
     {   /* linearly implicit Euler, block 0: turbine.w sun1.w ring1.w a1r.prv.L a1r.prv.v a1r.piston.x a1r.piston.v a1r.piston.P a123.prv.L a123.prv.v a123.piston.x a123.piston.v a123.piston.P a34.prv.L a34.prv.v a34.piston.x a34.piston.v a34.piston.P a24.prv.L a24.prv.v a24.piston.x a24.piston.v a24.piston.P W_cl */
-    double sx[576], sw[2616];
-    int col, i, c, m;
-    for (i = 0; i < 576; i++)
-        sx[i] = i / 24 == i % 24;
-    {
-        double part[6];
-        const double t_c23570 = 1.0 + x->a123_piston_v*q->q_92;
-        const double t_1679a3 = (d->rel_70 ? t_c23570 : 0.0);
-        const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
-        const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
-        const double t_339825 = t_7127f6*q->q_91;
-        const double t_854e3c = 1.0 + (t_339825*t_339825);
-        part[0] = t_1679a3*(d->rel_0 ? t_eefa7d*(q->q_91*(2.0*t_339825)) + p->a123_piston_k_pack*t_854e3c : 0.0);
-        const double t_e8a67e = (d->rel_0 ? t_eefa7d*t_854e3c : 0.0);
-        part[1] = t_e8a67e*(d->rel_70 ? q->q_92 : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[0 + col] = 0
-                + part[0] * sx[240 + col]
-                + part[1] * sx[264 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[24 + col] = 0
-                + part[0] * sx[0 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[48 + col] = 0
-                + part[0] * sx[24 + col];
-    }
-    {
-        double part[2];
-        part[0] = 1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[72 + col] = 0
-                + part[0] * sw[24 + col]
-                + part[1] * sw[48 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[96 + col] = 0
-                + part[0] * sx[48 + col];
-    }
-    {
-        double part[5];
-        part[0] = p->p1_S*q->q_93;
-        part[1] = p->p1_R*q->q_93;
-        for (col = 0; col < 24; col++)
-            sw[120 + col] = 0
-                + part[0] * sw[48 + col]
-                + part[1] * sw[96 + col];
-    }
-    {
-        double part[5];
-        part[0] = q->q_32*q->q_94;
-        part[1] = -p->p2_R*q->q_94;
-        for (col = 0; col < 24; col++)
-            sw[144 + col] = 0
-                + part[0] * sw[96 + col]
-                + part[1] * sw[120 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[168 + col] = 0
-                + part[0] * sw[144 + col];
-    }
-    {
-        double part[6];
-        const double t_672a97 = 1.0 + x->a24_piston_v*q->q_96;
-        const double t_802601 = (d->rel_71 ? t_672a97 : 0.0);
-        const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
-        const double t_023156 = p->a24_piston_k_pack*t_0f5474;
-        const double t_71cc76 = t_0f5474*q->q_95;
-        const double t_7c0dd5 = 1.0 + (t_71cc76*t_71cc76);
-        part[0] = t_802601*(d->rel_3 ? t_023156*(q->q_95*(2.0*t_71cc76)) + p->a24_piston_k_pack*t_7c0dd5 : 0.0);
-        const double t_cd1eb6 = (d->rel_3 ? t_023156*t_7c0dd5 : 0.0);
-        part[1] = t_cd1eb6*(d->rel_71 ? q->q_96 : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[192 + col] = 0
-                + part[0] * sx[480 + col]
-                + part[1] * sx[504 + col];
-    }
-    {
-        double part[2];
-        part[0] = q->q_97;
-        for (col = 0; col < 24; col++)
-            sw[216 + col] = 0
-                + part[0] * sw[120 + col];
-    }
-    {
-        double part[2];
-        part[0] = q->q_98;
-        for (col = 0; col < 24; col++)
-            sw[240 + col] = 0
-                + part[0] * sw[216 + col];
-    }
-    {
-        double part[3];
-        const double t_d85b64 = tanh(w->veh_v*q->q_99);
-        part[0] = q->q_29*(q->q_99*(1.0 - (t_d85b64*t_d85b64)));
-        for (col = 0; col < 24; col++)
-            sw[264 + col] = 0
-                + part[0] * sw[240 + col];
-    }
-    {
-        double part[2];
-        const double t_6c8827 = (d->rel_2 ? -w->veh_v : w->veh_v);
-        const double t_4ab35c = w->veh_v*q->q_30;
-        const double t_f0cee7 = t_6c8827*q->q_30 + (d->rel_2 ? -1.0 : 1.0)*t_4ab35c;
-        part[0] = 0.5*t_f0cee7;
-        for (col = 0; col < 24; col++)
-            sw[288 + col] = 0
-                + part[0] * sw[240 + col];
-    }
-    {
-        double part[4];
-        const double t_71c184 = w->veh_brake*p->veh_F_brake_max;
-        const double t_d85b64 = tanh(w->veh_v*q->q_99);
-        const double t_642090 = q->q_99*(1.0 - (t_d85b64*t_d85b64));
-        part[0] = t_71c184*t_642090;
-        for (col = 0; col < 24; col++)
-            sw[312 + col] = 0
-                + part[0] * sw[240 + col];
-    }
-    {
-        double part[4];
-        part[0] = 1.0;
-        part[1] = 1.0;
-        part[2] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[336 + col] = 0
-                + part[0] * sw[312 + col]
-                + part[1] * sw[264 + col]
-                + part[2] * sw[288 + col];
-    }
-    {
-        double part[6];
-        const double t_b8aad1 = 1.0 + x->a1r_piston_v*q->q_101;
-        const double t_5e1dfa = (d->rel_72 ? t_b8aad1 : 0.0);
-        const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
-        const double t_d28da7 = p->a1r_piston_k_pack*t_f857d9;
-        const double t_129b06 = t_f857d9*q->q_100;
-        const double t_1ffa04 = 1.0 + (t_129b06*t_129b06);
-        part[0] = t_5e1dfa*(d->rel_5 ? t_d28da7*(q->q_100*(2.0*t_129b06)) + p->a1r_piston_k_pack*t_1ffa04 : 0.0);
-        const double t_739a7b = (d->rel_5 ? t_d28da7*t_1ffa04 : 0.0);
-        part[1] = t_739a7b*(d->rel_72 ? q->q_101 : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[360 + col] = 0
-                + part[0] * sx[120 + col]
-                + part[1] * sx[144 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[384 + col] = 0
-                + part[0] * sw[96 + col];
-    }
-    {
-        double part[6];
-        const double t_90a563 = 1.0 + x->a34_piston_v*q->q_103;
-        const double t_2aba69 = (d->rel_73 ? t_90a563 : 0.0);
-        const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
-        const double t_f21531 = p->a34_piston_k_pack*t_2bb1a0;
-        const double t_1bdaa7 = t_2bb1a0*q->q_102;
-        const double t_4255b5 = 1.0 + (t_1bdaa7*t_1bdaa7);
-        part[0] = t_2aba69*(d->rel_7 ? t_f21531*(q->q_102*(2.0*t_1bdaa7)) + p->a34_piston_k_pack*t_4255b5 : 0.0);
-        const double t_48692f = (d->rel_7 ? t_f21531*t_4255b5 : 0.0);
-        part[1] = t_48692f*(d->rel_73 ? q->q_103 : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[408 + col] = 0
-                + part[0] * sx[360 + col]
-                + part[1] * sx[384 + col];
-    }
-    {
-        double part[2];
-        part[0] = 1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[432 + col] = 0
-                + part[0] * sw[24 + col]
-                + part[1] * sw[96 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[456 + col] = 0
-                + part[0] * sx[0 + col];
-    }
-    {
-        double part[3];
-        const double t_78c263 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
-        const double t_83d46a = 1.0/t_78c263;
-        part[0] = t_83d46a;
-        for (col = 0; col < 24; col++)
-            sw[480 + col] = 0
-                + part[0] * sw[456 + col];
-    }
-    {
-        double part[7];
-        const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-        const double t_1dc3bc = t_a3de1b*q->q_104;
-        const double t_2954ce = (t_1dc3bc*t_1dc3bc);
-        const double t_bb6a01 = 3.0 - t_a3de1b*q->q_105;
-        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t_2954ce*(-q->q_105) + t_bb6a01*(q->q_104*(2.0*t_1dc3bc))));
-        for (col = 0; col < 24; col++)
-            sw[504 + col] = 0
-                + part[0] * sw[480 + col];
-    }
-    {
-        double part[9];
-        const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
-        const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
-        const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
-        const double t_941187 = w->eng_flange_w*t_cf0bd8 + w->tc_turbine_w*t_ddfbc3 + w->tc_turbine_w*t_09a0b7;
-        const double t_2973d0 = w->eng_flange_w*p->tc_a_t;
-        const double t_7e40d0 = w->eng_flange_w*p->tc_b_t;
-        const double t_a2ad68 = w->tc_turbine_w*p->tc_c_t;
-        const double t_fe53b2 = w->eng_flange_w*t_2973d0 + w->tc_turbine_w*t_7e40d0 + w->tc_turbine_w*t_a2ad68;
-        const double t_78466e = -(t_941187 - t_fe53b2);
-        part[0] = t_78466e;
-        const double t_3c8796 = 1.0 - w->tc_lam;
-        const double t_487cee = w->tc_lam*(t_ddfbc3 + (t_09a0b7 + t_09a0b7));
-        const double t_c0f729 = -(t_3c8796*(t_7e40d0 + (t_a2ad68 + t_a2ad68)) + t_487cee);
-        part[1] = t_c0f729;
-        for (col = 0; col < 24; col++)
-            sw[528 + col] = 0
-                + part[0] * sw[504 + col]
-                + part[1] * sw[456 + col];
-    }
-    {
-        double r[120], J[25], dz[120];
-        for (col = 0; col < 24; col++)
-            r[0 * 24 + col] = 0;
-        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_2c5269 = -(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel);
-        const double t_474010 = exp(t_2c5269*q->q_110);
-        const double t_30f20e = -(d->rel_17 ? -0.0 : 0.0);
-        const double t_a3bcfe = d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_474010*(t_30f20e*q->q_110)))))));
-        const double t_1e8c93 = (t_8c5ebf ? 0.0 : t_a3bcfe);
-        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t_bad736 = -(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel);
-        const double t_518ce2 = exp(t_bad736*q->q_111);
-        const double t_a06554 = -(d->rel_19 ? -0.0 : 0.0);
-        const double t_7a3b35 = d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_a06554*q->q_111)))))));
-        const double t_0b12e7 = (t_e4b1b8 ? 0.0 : t_7a3b35);
-        const double t_261696 = q->q_109*(-(t_1e8c93 + t_0b12e7));
-        const double t_67263f = (t_e4b1b8 ? 0.0 : 1.0);
-        const double t_e7352b = -(t_e4b1b8 ? 1.0 : 0.0)*q->q_109 - t_67263f;
-        const double t_f93483 = (t_e4b1b8 ? -t_261696/t_e7352b : t_7a3b35);
-        const double t_a04cb8 = q->q_108*(p->p1_R*t_f93483);
-        const double t_d51522 = t_a04cb8 - t_1e8c93;
-        const double t_1b1f3d = t_f93483 + t_a04cb8;
-        const double t_3f8db3 = q->q_113*(p->p2_S*t_1b1f3d);
-        const double t_697138 = t_d51522 - (t_1b1f3d + t_3f8db3);
-        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t_e9ba0c = -(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel);
-        const double t_5e9d32 = exp(t_e9ba0c*q->q_107);
-        const double t_4d7ce2 = -(d->rel_15 ? -0.0 : 0.0);
-        const double t_c045a8 = t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_5e9d32*(t_4d7ce2*q->q_107))))));
-        const double t_a5e48d = (d->rel_14 ? 1.0 : 0.0);
-        const double t_baea74 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_5e9d32));
-        {
-            const double pr = q->q_106*(-(t_697138 + (t_4a7a45 ? 0.0 : d->c1r_dir*(t_c045a8 + t_a5e48d*t_baea74))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[360 + col];
-        }
-        const double t_24fd05 = (d->rel_15 ? -1.0 : 1.0);
-        const double t_53ec19 = -t_24fd05;
-        {
-            const double pr = q->q_106*(-(t_697138 + (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_5e9d32*(t_53ec19*q->q_107)))))))))) - (t_4a7a45 ? -q->q_114 : 0.0);
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[384 + col];
-        }
-        const double t_4e3993 = d->c1r_dir*t_c045a8;
-        const double t_c2ebe5 = (t_4a7a45 ? 0.0 : t_4e3993);
-        const double t_b90310 = t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_474010*(t_30f20e*q->q_110))))));
-        const double t_108a9d = (d->rel_16 ? 1.0 : 0.0);
-        const double t_76a625 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_474010));
-        const double t_568a1a = (t_8c5ebf ? 0.0 : d->c34_dir*(t_b90310 + t_108a9d*t_76a625));
-        const double t_6f2b5c = (t_e4b1b8 ? -(q->q_109*(-(t_0b12e7 + t_568a1a)))/t_e7352b : t_7a3b35);
-        const double t_b773bc = q->q_108*(p->p1_R*t_6f2b5c);
-        const double t_7aba9a = t_6f2b5c + t_b773bc;
-        {
-            const double pr = q->q_106*(-(t_c2ebe5 + (t_b773bc - t_568a1a - (t_7aba9a + q->q_113*(p->p2_S*t_7aba9a)))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[408 + col];
-        }
-        const double t_005aad = (d->rel_17 ? -1.0 : 1.0);
-        const double t_a33e20 = -t_005aad;
-        const double t_27e2fa = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_474010*(t_a33e20*q->q_110))))))));
-        const double t_0b974d = (t_e4b1b8 ? -(q->q_109*(-(t_0b12e7 + t_27e2fa)))/t_e7352b : t_7a3b35);
-        const double t_169467 = q->q_108*(p->p1_R*t_0b974d);
-        const double t_fe1d54 = t_0b974d + t_169467;
-        {
-            const double pr = q->q_106*(-(t_c2ebe5 + (t_169467 - t_27e2fa - (t_fe1d54 + q->q_113*(p->p2_S*t_fe1d54)))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[432 + col];
-        }
-        const double t_19ae9b = t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_a06554*q->q_111))))));
-        const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
-        const double t_4e94be = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - q->q_41*t_518ce2));
-        const double t_1572f3 = d->c123_dir*(t_19ae9b + t_ab134c*t_4e94be);
-        const double t_0daf36 = (t_e4b1b8 ? -(q->q_109*(-(t_1e8c93 + (t_e4b1b8 ? 0.0 : t_1572f3))))/t_e7352b : t_1572f3);
-        const double t_26078c = q->q_108*(p->p1_R*t_0daf36);
-        const double t_1b6992 = t_0daf36 + t_26078c;
-        {
-            const double pr = q->q_106*(-(t_c2ebe5 + (t_26078c - t_1e8c93 - (t_1b6992 + q->q_113*(p->p2_S*t_1b6992)))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[0 + col];
-        }
-        const double t_9d4ef5 = (d->rel_19 ? -1.0 : 1.0);
-        const double t_75614a = -t_9d4ef5;
-        const double t_8ed230 = d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_75614a*q->q_111)))))));
-        const double t_80389d = (t_e4b1b8 ? -(q->q_109*(-(t_1e8c93 + (t_e4b1b8 ? 0.0 : t_8ed230))) - (t_e4b1b8 ? -q->q_112 : 0.0))/t_e7352b : t_8ed230);
-        const double t_8c44fd = q->q_108*(p->p1_R*t_80389d);
-        const double t_a071f3 = t_80389d + t_8c44fd;
-        {
-            const double pr = q->q_106*(-(t_c2ebe5 + (t_8c44fd - t_1e8c93 - (t_a071f3 + q->q_113*(p->p2_S*t_a071f3)))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[72 + col];
-        }
-        const double t_e20966 = -(t_1e8c93 + t_0b12e7);
-        const double t_817aa7 = (t_e4b1b8 ? -(q->q_109*(t_e20966 - 1.0))/t_e7352b : t_7a3b35);
-        const double t_3b6dc2 = q->q_108*(p->p1_R*t_817aa7);
-        const double t_dca9f4 = t_817aa7 + t_3b6dc2;
-        {
-            const double pr = q->q_106*(-(t_c2ebe5 + (t_3b6dc2 - t_1e8c93 - (t_dca9f4 + q->q_113*(p->p2_S*t_dca9f4)))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[528 + col];
-        }
-        const double t_8bce36 = -(q->q_97*(-q->q_98)) - t_1b1f3d;
-        {
-            const double pr = q->q_106*(-(t_c2ebe5 + (t_d51522 - (q->q_113*(p->p2_S*(-t_8bce36)) - t_8bce36))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[336 + col];
-        }
-        const double t_797683 = q->q_106*(-((t_4a7a45 ? 1.0 : t_4e3993) + t_697138));
-        const double t_68c952 = (t_4a7a45 ? 0.0 : 1.0);
-        const double t_e7c6c0 = t_797683 - t_68c952;
-        J[0] = t_e7c6c0;
-        const double t_4c3906 = (t_8c5ebf ? 1.0 : t_a3bcfe);
-        const double t_3830b0 = (t_e4b1b8 ? -(q->q_109*(-(t_0b12e7 + t_4c3906)))/t_e7352b : t_7a3b35);
-        const double t_89e298 = q->q_108*(p->p1_R*t_3830b0);
-        const double t_e922e5 = t_3830b0 + t_89e298;
-        const double t_3f2aac = q->q_113*(p->p2_S*t_e922e5);
-        const double t_ed4a71 = q->q_106*(-(t_c2ebe5 + (t_89e298 - t_4c3906 - (t_e922e5 + t_3f2aac))));
-        J[1] = t_ed4a71;
-        const double t_daeb41 = q->q_106*(-(t_697138 + t_c2ebe5));
-        J[2] = t_daeb41;
-        const double t_c63088 = (t_e4b1b8 ? -(t_261696 - 1.0)/t_e7352b : t_7a3b35);
-        const double t_57a09c = p->sun1_J - t_c63088;
-        const double t_d65ec9 = q->q_108*(p->p1_R*(-t_57a09c));
-        const double t_457ab8 = t_d65ec9 - t_57a09c;
-        const double t_15f7eb = q->q_113*(p->p2_S*t_457ab8);
-        const double t_f34bf8 = q->q_106*(-(t_c2ebe5 + (t_d65ec9 - t_1e8c93 - (t_457ab8 + t_15f7eb))));
-        J[3] = t_f34bf8;
-        const double t_a58b47 = q->q_42 - t_1b1f3d;
-        const double t_13093f = q->q_113*(p->p2_S*(-t_a58b47));
-        const double t_60bba2 = q->q_106*(-(t_c2ebe5 + (t_d51522 - (t_13093f - t_a58b47))));
-        J[4] = t_60bba2;
-        for (col = 0; col < 24; col++)
-            r[1 * 24 + col] = 0;
-        const double t_4a200d = q->q_106*(-(t_c2ebe5 + (t_b773bc - t_568a1a - (t_7aba9a + q->q_113*(p->p2_S*t_7aba9a)))));
-        {
-            const double pr = q->q_109*(-(t_568a1a + t_6f2b5c)) - t_4a200d;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[408 + col];
-        }
-        const double t_3d9ac9 = q->q_106*(-(t_c2ebe5 + (t_169467 - t_27e2fa - (t_fe1d54 + q->q_113*(p->p2_S*t_fe1d54)))));
-        {
-            const double pr = q->q_109*(-(t_27e2fa + t_0b974d)) - t_3d9ac9 - (t_8c5ebf ? -q->q_115 : 0.0);
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[432 + col];
-        }
-        const double t_1339df = q->q_106*(-(t_c2ebe5 + (t_26078c - t_1e8c93 - (t_1b6992 + q->q_113*(p->p2_S*t_1b6992)))));
-        {
-            const double pr = q->q_109*(-(t_1e8c93 + t_0daf36)) - t_1339df;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[0 + col];
-        }
-        const double t_db770e = q->q_106*(-(t_c2ebe5 + (t_8c44fd - t_1e8c93 - (t_a071f3 + q->q_113*(p->p2_S*t_a071f3)))));
-        {
-            const double pr = q->q_109*(-(t_1e8c93 + t_80389d)) - t_db770e;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[72 + col];
-        }
-        const double t_23c86b = q->q_106*(-(t_c2ebe5 + (t_3b6dc2 - t_1e8c93 - (t_dca9f4 + q->q_113*(p->p2_S*t_dca9f4)))));
-        {
-            const double pr = q->q_109*(-(t_1e8c93 + t_817aa7) - 1.0) - t_23c86b;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[528 + col];
-        }
-        const double t_b8898b = q->q_109*(-(t_1e8c93 + t_f93483));
-        const double t_3f9a8a = q->q_106*(-(t_697138 + (t_4a7a45 ? 0.0 : d->c1r_dir*(t_c045a8 + t_a5e48d*t_baea74))));
-        {
-            const double pr = t_b8898b - t_3f9a8a;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[360 + col];
-        }
-        const double t_3d7e80 = q->q_106*(-(t_697138 + (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_5e9d32*(t_53ec19*q->q_107))))))))));
-        {
-            const double pr = t_b8898b - t_3d7e80;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[384 + col];
-        }
-        const double t_bd5e57 = q->q_106*(-(t_c2ebe5 + (t_d51522 - (q->q_113*(p->p2_S*(-t_8bce36)) - t_8bce36))));
-        {
-            const double pr = t_b8898b - t_bd5e57;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[336 + col];
-        }
-        const double t_bd3138 = t_b8898b - t_797683;
-        J[5] = t_bd3138;
-        const double t_2421d7 = (t_8c5ebf ? 0.0 : 1.0);
-        const double t_255ee8 = q->q_109*(-(t_4c3906 + t_3830b0)) - t_ed4a71 - t_2421d7;
-        J[6] = t_255ee8;
-        const double t_390043 = t_b8898b - t_daeb41;
-        J[7] = t_390043;
-        const double t_875531 = q->q_109*(-(t_1e8c93 + t_c63088)) - t_f34bf8;
-        J[8] = t_875531;
-        const double t_eb4701 = t_b8898b - t_60bba2;
-        J[9] = t_eb4701;
-        for (col = 0; col < 24; col++)
-            r[2 * 24 + col] = 0;
-        const double t_132f44 = q->q_113*(p->p2_S*(-t_8bce36));
-        const double t_678b62 = ((double)(d->c24_locked > 0.5));
-        const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t_691ee6 = -(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel);
-        const double t_df017a = exp(t_691ee6*q->q_117);
-        const double t_3f3974 = -(d->rel_13 ? -0.0 : 0.0);
-        const double t_bdf4e4 = d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t_df017a*(t_3f3974*q->q_117)))))));
-        const double t_91d56e = (t_678b62 ? 0.0 : t_bdf4e4);
-        {
-            const double pr = -t_132f44 - t_91d56e;
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[336 + col];
-        }
-        const double t_fb5f2f = q->q_113*(p->p2_S*t_7aba9a);
-        {
-            const double pr = -t_fb5f2f - t_91d56e;
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[408 + col];
-        }
-        const double t_01f3b3 = q->q_113*(p->p2_S*t_fe1d54);
-        {
-            const double pr = -t_01f3b3 - t_91d56e;
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[432 + col];
-        }
-        const double t_c9dd57 = q->q_113*(p->p2_S*t_1b6992);
-        {
-            const double pr = -t_c9dd57 - t_91d56e;
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[0 + col];
-        }
-        const double t_505342 = q->q_113*(p->p2_S*t_a071f3);
-        {
-            const double pr = -t_505342 - t_91d56e;
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[72 + col];
-        }
-        const double t_f152f4 = q->q_113*(p->p2_S*t_dca9f4);
-        {
-            const double pr = -t_f152f4 - t_91d56e;
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[528 + col];
-        }
-        const double t_8bf133 = (d->rel_13 ? -1.0 : 1.0);
-        const double t_606fe8 = -t_8bf133;
-        {
-            const double pr = -(t_3f8db3 + p->sun2_J*(t_678b62 ? -q->q_116 : 0.0)) - (t_678b62 ? 0.0 : d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t_df017a*(t_606fe8*q->q_117))))))));
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[168 + col];
-        }
-        const double t_41d040 = -t_3f8db3;
-        const double t_cec83f = t_c409d5*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t_df017a*(t_3f3974*q->q_117))))));
-        const double t_91ae6d = (d->rel_12 ? 1.0 : 0.0);
-        const double t_9ec847 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - q->q_36*t_df017a));
-        {
-            const double pr = t_41d040 - (t_678b62 ? 0.0 : d->c24_dir*(t_cec83f + t_91ae6d*t_9ec847));
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[192 + col];
-        }
-        const double t_eeb808 = t_41d040 - t_91d56e;
-        J[10] = t_eeb808;
-        const double t_113439 = -t_3f2aac - t_91d56e;
-        J[11] = t_113439;
-        const double t_66c1f9 = (t_678b62 ? 0.0 : 1.0);
-        const double t_7adb40 = -(p->sun2_J*t_66c1f9 + t_3f8db3) - (t_678b62 ? 1.0 : t_bdf4e4);
-        J[12] = t_7adb40;
-        const double t_a6b491 = -t_15f7eb - t_91d56e;
-        J[13] = t_a6b491;
-        const double t_bdb5dc = -t_13093f - t_91d56e;
-        J[14] = t_bdb5dc;
-        for (col = 0; col < 24; col++)
-            r[3 * 24 + col] = 0;
-        {
-            const double pr = -(p->p1_R*t_3f9a8a);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[360 + col];
-        }
-        {
-            const double pr = -(p->p1_R*t_3d7e80);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[384 + col];
-        }
-        {
-            const double pr = -(p->p1_R*t_4a200d);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[408 + col];
-        }
-        {
-            const double pr = -(p->p1_R*t_3d9ac9);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[432 + col];
-        }
-        {
-            const double pr = -(p->p1_R*t_1339df);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[0 + col];
-        }
-        {
-            const double pr = -(p->p1_R*t_db770e);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[72 + col];
-        }
-        {
-            const double pr = -(p->p1_R*t_23c86b);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[528 + col];
-        }
-        {
-            const double pr = -(p->p1_R*t_bd5e57);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[336 + col];
-        }
-        const double t_d0ed01 = -(p->p1_R*t_797683);
-        J[15] = t_d0ed01;
-        const double t_80e867 = -(p->p1_R*t_ed4a71);
-        J[16] = t_80e867;
-        const double t_4d3446 = -(p->p1_R*t_daeb41);
-        J[17] = t_4d3446;
-        const double t_506a6e = -(p->p1_S + p->p1_R*t_f34bf8);
-        J[18] = t_506a6e;
-        const double t_2bd0ac = q->q_27 - p->p1_R*t_60bba2;
-        J[19] = t_2bd0ac;
-        for (col = 0; col < 24; col++)
-            r[4 * 24 + col] = 0;
-        {
-            const double pr = q->q_32*t_3f9a8a;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[360 + col];
-        }
-        {
-            const double pr = q->q_32*t_3d7e80;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[384 + col];
-        }
-        {
-            const double pr = q->q_32*t_4a200d;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[408 + col];
-        }
-        {
-            const double pr = q->q_32*t_3d9ac9;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[432 + col];
-        }
-        {
-            const double pr = q->q_32*t_1339df;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[0 + col];
-        }
-        {
-            const double pr = q->q_32*t_db770e;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[72 + col];
-        }
-        {
-            const double pr = q->q_32*t_23c86b;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[528 + col];
-        }
-        {
-            const double pr = q->q_32*t_bd5e57;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[336 + col];
-        }
-        const double t_964152 = q->q_32*t_daeb41;
-        const double t_09ab38 = (t_678b62 ? -q->q_116 : 0.0);
-        {
-            const double pr = t_964152 - p->p2_S*t_09ab38;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[168 + col];
-        }
-        const double t_2f90ad = q->q_32*t_797683;
-        J[20] = t_2f90ad;
-        const double t_ae5cb6 = q->q_32*t_ed4a71;
-        J[21] = t_ae5cb6;
-        const double t_d28a99 = t_964152 - p->p2_S*t_66c1f9;
-        J[22] = t_d28a99;
-        const double t_a4a49a = q->q_32*t_f34bf8;
-        J[23] = t_a4a49a;
-        const double t_636854 = q->q_32*t_60bba2 - p->p2_R;
-        J[24] = t_636854;
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 24; m++) {
-                    double tmp = r[c * 24 + m]; r[c * 24 + m] = r[piv * 24 + m]; r[piv * 24 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 24; m++)
-                        r[i * 24 + m] -= l * r[c * 24 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 24; c++) {
-                    double acc = r[i * 24 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 24 + c];
-                    dz[i * 24 + c] = acc / J[i * 5 + i];
-                }
-        for (col = 0; col < 24; col++)
-            sw[552 + col] = dz[0 * 24 + col];
-        for (col = 0; col < 24; col++)
-            sw[576 + col] = dz[1 * 24 + col];
-        for (col = 0; col < 24; col++)
-            sw[600 + col] = dz[2 * 24 + col];
-        for (col = 0; col < 24; col++)
-            sw[624 + col] = dz[3 * 24 + col];
-        for (col = 0; col < 24; col++)
-            sw[648 + col] = dz[4 * 24 + col];
-    }
-    {
-        double part[23];
-        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t_bad736 = -(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel);
-        const double t_518ce2 = exp(t_bad736*q->q_111);
-        const double t_a06554 = -(d->rel_19 ? -0.0 : 0.0);
-        const double t_19ae9b = t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_a06554*q->q_111))))));
-        const double t_7a3b35 = d->c123_dir*t_19ae9b;
-        const double t_0b12e7 = (t_e4b1b8 ? 0.0 : t_7a3b35);
-        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_2c5269 = -(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel);
-        const double t_474010 = exp(t_2c5269*q->q_110);
-        const double t_30f20e = -(d->rel_17 ? -0.0 : 0.0);
-        const double t_b90310 = t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_474010*(t_30f20e*q->q_110))))));
-        const double t_a3bcfe = d->c34_dir*t_b90310;
-        const double t_4c3906 = (t_8c5ebf ? 1.0 : t_a3bcfe);
-        const double t_67263f = (t_e4b1b8 ? 0.0 : 1.0);
-        const double t_e7352b = -(t_e4b1b8 ? 1.0 : 0.0)*q->q_109 - t_67263f;
-        const double t_3a8d19 = -(q->q_109*(-(t_0b12e7 + t_4c3906)))/t_e7352b;
-        part[0] = t_3a8d19;
-        const double t_108a9d = (d->rel_16 ? 1.0 : 0.0);
-        const double t_76a625 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_474010));
-        const double t_568a1a = (t_8c5ebf ? 0.0 : d->c34_dir*(t_b90310 + t_108a9d*t_76a625));
-        const double t_cc16c4 = -(q->q_109*(-(t_0b12e7 + t_568a1a)))/t_e7352b;
-        part[1] = t_cc16c4;
-        const double t_005aad = (d->rel_17 ? -1.0 : 1.0);
-        const double t_a33e20 = -t_005aad;
-        const double t_27e2fa = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_474010*(t_a33e20*q->q_110))))))));
-        const double t_e1bd11 = -(q->q_109*(-(t_0b12e7 + t_27e2fa)))/t_e7352b;
-        part[2] = t_e1bd11;
-        const double t_1e8c93 = (t_8c5ebf ? 0.0 : t_a3bcfe);
-        const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
-        const double t_4e94be = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - q->q_41*t_518ce2));
-        const double t_1572f3 = d->c123_dir*(t_19ae9b + t_ab134c*t_4e94be);
-        const double t_457e08 = -(q->q_109*(-(t_1e8c93 + (t_e4b1b8 ? 0.0 : t_1572f3))))/t_e7352b;
-        part[3] = t_457e08;
-        const double t_9d4ef5 = (d->rel_19 ? -1.0 : 1.0);
-        const double t_75614a = -t_9d4ef5;
-        const double t_8ed230 = d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_75614a*q->q_111)))))));
-        const double t_39dc30 = -(q->q_109*(-(t_1e8c93 + (t_e4b1b8 ? 0.0 : t_8ed230))) - (t_e4b1b8 ? -q->q_112 : 0.0))/t_e7352b;
-        part[4] = t_39dc30;
-        const double t_e20966 = -(t_1e8c93 + t_0b12e7);
-        const double t_7a1726 = -(q->q_109*(t_e20966 - 1.0))/t_e7352b;
-        part[5] = t_7a1726;
-        const double t_261696 = q->q_109*t_e20966;
-        const double t_38da4d = -(t_261696 - 1.0)/t_e7352b;
-        part[6] = t_38da4d;
-        for (col = 0; col < 24; col++)
-            sw[672 + col] = 0
-                + part[0] * sw[576 + col]
-                + part[1] * sw[408 + col]
-                + part[2] * sw[432 + col]
-                + part[3] * sw[0 + col]
-                + part[4] * sw[72 + col]
-                + part[5] * sw[528 + col]
-                + part[6] * sw[624 + col];
-    }
-    {
-        double part[2];
-        part[0] = q->q_97;
-        for (col = 0; col < 24; col++)
-            sw[696 + col] = 0
-                + part[0] * sw[648 + col];
-    }
-    {
-        double part[2];
-        part[0] = q->q_98;
-        for (col = 0; col < 24; col++)
-            sw[720 + col] = 0
-                + part[0] * sw[696 + col];
-    }
-    {
-        double part[21];
-        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t_bad736 = -(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel);
-        const double t_518ce2 = exp(t_bad736*q->q_111);
-        const double t_a06554 = -(d->rel_19 ? -0.0 : 0.0);
-        const double t_19ae9b = t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_a06554*q->q_111))))));
-        const double t_7a3b35 = d->c123_dir*t_19ae9b;
-        const double t_0b12e7 = (t_e4b1b8 ? 0.0 : t_7a3b35);
-        part[0] = -(p->out_J - (t_0b12e7 + q->q_108*(p->p1_R*t_0b12e7)));
-        const double t_a182e3 = -(q->q_97*(-q->q_98));
-        const double t_c60ddb = t_0b12e7 + q->q_108*(p->p1_R*t_0b12e7);
-        part[1] = -(t_a182e3 - t_c60ddb);
-        part[2] = -(-(q->q_97*(-p->veh_M*q->q_98)) - t_c60ddb);
-        const double t_e2df9d = p->sun1_J - t_0b12e7;
-        part[3] = q->q_108*(p->p1_R*(-t_e2df9d)) - t_e2df9d;
-        const double t_0adb6e = (t_e4b1b8 ? 1.0 : t_7a3b35);
-        part[4] = t_0adb6e + q->q_108*(p->p1_R*t_0adb6e);
-        const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
-        const double t_4e94be = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - q->q_41*t_518ce2));
-        const double t_1572f3 = d->c123_dir*(t_19ae9b + t_ab134c*t_4e94be);
-        const double t_ecfc5f = (t_e4b1b8 ? 0.0 : t_1572f3);
-        part[5] = t_ecfc5f + q->q_108*(p->p1_R*t_ecfc5f);
-        const double t_9d4ef5 = (d->rel_19 ? -1.0 : 1.0);
-        const double t_75614a = -t_9d4ef5;
-        const double t_8ed230 = d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_75614a*q->q_111)))))));
-        const double t_99b070 = (t_e4b1b8 ? 0.0 : t_8ed230);
-        part[6] = t_99b070 + q->q_108*(p->p1_R*t_99b070);
-        for (col = 0; col < 24; col++)
-            sw[744 + col] = 0
-                + part[0] * sw[648 + col]
-                + part[1] * sw[336 + col]
-                + part[2] * sw[720 + col]
-                + part[3] * sw[624 + col]
-                + part[4] * sw[672 + col]
-                + part[5] * sw[0 + col]
-                + part[6] * sw[72 + col];
-    }
-    {
-        double part[8];
-        const double t_678b62 = ((double)(d->c24_locked > 0.5));
-        const double t_09ab38 = (t_678b62 ? -q->q_116 : 0.0);
-        const double t_b339c2 = p->sun2_J*t_09ab38;
-        part[0] = -t_b339c2;
-        const double t_66c1f9 = (t_678b62 ? 0.0 : 1.0);
-        const double t_6603c4 = p->sun2_J*t_66c1f9;
-        part[1] = -t_6603c4;
-        part[2] = -(p->p2_S*q->q_113);
-        for (col = 0; col < 24; col++)
-            sw[768 + col] = 0
-                + part[0] * sw[168 + col]
-                + part[1] * sw[600 + col]
-                + part[2] * sw[744 + col];
-    }
-    {
-        double part[37];
-        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t_e9ba0c = -(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel);
-        const double t_5e9d32 = exp(t_e9ba0c*q->q_107);
-        const double t_4d7ce2 = -(d->rel_15 ? -0.0 : 0.0);
-        const double t_c045a8 = t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_5e9d32*(t_4d7ce2*q->q_107))))));
-        const double t_4e3993 = d->c1r_dir*t_c045a8;
-        const double t_a13640 = (t_4a7a45 ? 1.0 : t_4e3993);
-        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t_bad736 = -(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel);
-        const double t_518ce2 = exp(t_bad736*q->q_111);
-        const double t_a06554 = -(d->rel_19 ? -0.0 : 0.0);
-        const double t_19ae9b = t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_a06554*q->q_111))))));
-        const double t_7a3b35 = d->c123_dir*t_19ae9b;
-        const double t_0b12e7 = (t_e4b1b8 ? 0.0 : t_7a3b35);
-        const double t_fe735e = q->q_108*(p->p1_R*t_0b12e7);
-        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_2c5269 = -(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel);
-        const double t_474010 = exp(t_2c5269*q->q_110);
-        const double t_30f20e = -(d->rel_17 ? -0.0 : 0.0);
-        const double t_b90310 = t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_474010*(t_30f20e*q->q_110))))));
-        const double t_a3bcfe = d->c34_dir*t_b90310;
-        const double t_1e8c93 = (t_8c5ebf ? 0.0 : t_a3bcfe);
-        part[0] = -(t_a13640 + (t_fe735e - t_1e8c93));
-        const double t_a5e48d = (d->rel_14 ? 1.0 : 0.0);
-        const double t_baea74 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_5e9d32));
-        const double t_4f624b = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_c045a8 + t_a5e48d*t_baea74));
-        const double t_24f28d = t_fe735e - t_1e8c93;
-        part[1] = -(t_4f624b + t_24f28d);
-        const double t_24fd05 = (d->rel_15 ? -1.0 : 1.0);
-        const double t_53ec19 = -t_24fd05;
-        const double t_6fa3de = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_5e9d32*(t_53ec19*q->q_107))))))));
-        part[2] = -(t_6fa3de + t_24f28d);
-        const double t_c2ebe5 = (t_4a7a45 ? 0.0 : t_4e3993);
-        const double t_e2df9d = p->sun1_J - t_0b12e7;
-        const double t_1aa3c7 = q->q_108*(p->p1_R*(-t_e2df9d));
-        part[3] = -(t_c2ebe5 + (t_1aa3c7 - t_1e8c93));
-        const double t_0adb6e = (t_e4b1b8 ? 1.0 : t_7a3b35);
-        const double t_b5474a = q->q_108*(p->p1_R*t_0adb6e);
-        part[4] = -(t_c2ebe5 + (t_b5474a - t_1e8c93));
-        const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
-        const double t_4e94be = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - q->q_41*t_518ce2));
-        const double t_1572f3 = d->c123_dir*(t_19ae9b + t_ab134c*t_4e94be);
-        const double t_ecfc5f = (t_e4b1b8 ? 0.0 : t_1572f3);
-        const double t_acf66e = q->q_108*(p->p1_R*t_ecfc5f);
-        part[5] = -(t_c2ebe5 + (t_acf66e - t_1e8c93));
-        const double t_9d4ef5 = (d->rel_19 ? -1.0 : 1.0);
-        const double t_75614a = -t_9d4ef5;
-        const double t_8ed230 = d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_75614a*q->q_111)))))));
-        const double t_99b070 = (t_e4b1b8 ? 0.0 : t_8ed230);
-        const double t_722023 = q->q_108*(p->p1_R*t_99b070);
-        part[6] = -(t_c2ebe5 + (t_722023 - t_1e8c93));
-        const double t_4c3906 = (t_8c5ebf ? 1.0 : t_a3bcfe);
-        part[7] = -(t_c2ebe5 + (t_fe735e - t_4c3906));
-        const double t_108a9d = (d->rel_16 ? 1.0 : 0.0);
-        const double t_76a625 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_474010));
-        const double t_568a1a = (t_8c5ebf ? 0.0 : d->c34_dir*(t_b90310 + t_108a9d*t_76a625));
-        part[8] = -(t_c2ebe5 + (t_fe735e - t_568a1a));
-        const double t_005aad = (d->rel_17 ? -1.0 : 1.0);
-        const double t_a33e20 = -t_005aad;
-        const double t_27e2fa = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_474010*(t_a33e20*q->q_110))))))));
-        part[9] = -(t_c2ebe5 + (t_fe735e - t_27e2fa));
-        const double t_e6cc49 = p->p2_S*q->q_113;
-        part[10] = -(t_c2ebe5 + (t_24f28d - (1.0 + t_e6cc49)));
-        for (col = 0; col < 24; col++)
-            sw[792 + col] = 0
-                + part[0] * sw[552 + col]
-                + part[1] * sw[360 + col]
-                + part[2] * sw[384 + col]
-                + part[3] * sw[624 + col]
-                + part[4] * sw[672 + col]
-                + part[5] * sw[0 + col]
-                + part[6] * sw[72 + col]
-                + part[7] * sw[576 + col]
-                + part[8] * sw[408 + col]
-                + part[9] * sw[432 + col]
-                + part[10] * sw[744 + col];
-    }
-    {
-        double part[20];
-        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t_bad736 = -(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel);
-        const double t_518ce2 = exp(t_bad736*q->q_111);
-        const double t_a06554 = -(d->rel_19 ? -0.0 : 0.0);
-        const double t_19ae9b = t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_a06554*q->q_111))))));
-        const double t_7a3b35 = d->c123_dir*t_19ae9b;
-        const double t_0b12e7 = (t_e4b1b8 ? 0.0 : t_7a3b35);
-        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_2c5269 = -(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel);
-        const double t_474010 = exp(t_2c5269*q->q_110);
-        const double t_30f20e = -(d->rel_17 ? -0.0 : 0.0);
-        const double t_b90310 = t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_474010*(t_30f20e*q->q_110))))));
-        const double t_a3bcfe = d->c34_dir*t_b90310;
-        const double t_4c3906 = (t_8c5ebf ? 1.0 : t_a3bcfe);
-        const double t_0313cf = -(t_0b12e7 + t_4c3906);
-        part[0] = t_0313cf;
-        const double t_108a9d = (d->rel_16 ? 1.0 : 0.0);
-        const double t_76a625 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_474010));
-        const double t_568a1a = (t_8c5ebf ? 0.0 : d->c34_dir*(t_b90310 + t_108a9d*t_76a625));
-        const double t_b7e171 = -(t_0b12e7 + t_568a1a);
-        part[1] = t_b7e171;
-        const double t_005aad = (d->rel_17 ? -1.0 : 1.0);
-        const double t_a33e20 = -t_005aad;
-        const double t_27e2fa = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_474010*(t_a33e20*q->q_110))))))));
-        const double t_7e1174 = -(t_0b12e7 + t_27e2fa);
-        part[2] = t_7e1174;
-        const double t_1e8c93 = (t_8c5ebf ? 0.0 : t_a3bcfe);
-        const double t_0adb6e = (t_e4b1b8 ? 1.0 : t_7a3b35);
-        part[3] = -(t_1e8c93 + t_0adb6e);
-        const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
-        const double t_4e94be = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - q->q_41*t_518ce2));
-        const double t_1572f3 = d->c123_dir*(t_19ae9b + t_ab134c*t_4e94be);
-        const double t_ecfc5f = (t_e4b1b8 ? 0.0 : t_1572f3);
-        const double t_ba4468 = -(t_1e8c93 + t_ecfc5f);
-        part[4] = t_ba4468;
-        const double t_9d4ef5 = (d->rel_19 ? -1.0 : 1.0);
-        const double t_75614a = -t_9d4ef5;
-        const double t_8ed230 = d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_75614a*q->q_111)))))));
-        const double t_99b070 = (t_e4b1b8 ? 0.0 : t_8ed230);
-        const double t_74591a = -(t_1e8c93 + t_99b070);
-        part[5] = t_74591a;
-        for (col = 0; col < 24; col++)
-            sw[816 + col] = 0
-                + part[0] * sw[576 + col]
-                + part[1] * sw[408 + col]
-                + part[2] * sw[432 + col]
-                + part[3] * sw[672 + col]
-                + part[4] * sw[0 + col]
-                + part[5] * sw[72 + col];
-    }
-    {
-        double part[2];
-        part[0] = q->q_106;
-        for (col = 0; col < 24; col++)
-            sw[840 + col] = 0
-                + part[0] * sw[792 + col];
-    }
-    {
-        double part[3];
-        part[0] = q->q_109;
-        part[1] = -q->q_109;
-        for (col = 0; col < 24; col++)
-            sw[864 + col] = 0
-                + part[0] * sw[816 + col]
-                + part[1] * sw[528 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[888 + col] = 0
-                + part[0] * sw[624 + col];
-    }
-    {
-        double part[10];
-        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_2c5269 = -(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel);
-        const double t_474010 = exp(t_2c5269*q->q_110);
-        const double t_30f20e = -(d->rel_17 ? -0.0 : 0.0);
-        const double t_b90310 = t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_474010*(t_30f20e*q->q_110))))));
-        const double t_a3bcfe = d->c34_dir*t_b90310;
-        const double t_4c3906 = (t_8c5ebf ? 1.0 : t_a3bcfe);
-        part[0] = t_4c3906;
-        const double t_108a9d = (d->rel_16 ? 1.0 : 0.0);
-        const double t_76a625 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - q->q_38*t_474010));
-        const double t_568a1a = (t_8c5ebf ? 0.0 : d->c34_dir*(t_b90310 + t_108a9d*t_76a625));
-        part[1] = t_568a1a;
-        const double t_005aad = (d->rel_17 ? -1.0 : 1.0);
-        const double t_a33e20 = -t_005aad;
-        const double t_27e2fa = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_474010*(t_a33e20*q->q_110))))))));
-        part[2] = t_27e2fa;
-        for (col = 0; col < 24; col++)
-            sw[912 + col] = 0
-                + part[0] * sw[576 + col]
-                + part[1] * sw[408 + col]
-                + part[2] * sw[432 + col];
-    }
-    {
-        double part[10];
-        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t_bad736 = -(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel);
-        const double t_518ce2 = exp(t_bad736*q->q_111);
-        const double t_a06554 = -(d->rel_19 ? -0.0 : 0.0);
-        const double t_19ae9b = t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_a06554*q->q_111))))));
-        const double t_7a3b35 = d->c123_dir*t_19ae9b;
-        const double t_0adb6e = (t_e4b1b8 ? 1.0 : t_7a3b35);
-        part[0] = t_0adb6e;
-        const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
-        const double t_4e94be = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - q->q_41*t_518ce2));
-        const double t_1572f3 = d->c123_dir*(t_19ae9b + t_ab134c*t_4e94be);
-        const double t_ecfc5f = (t_e4b1b8 ? 0.0 : t_1572f3);
-        part[1] = t_ecfc5f;
-        const double t_9d4ef5 = (d->rel_19 ? -1.0 : 1.0);
-        const double t_75614a = -t_9d4ef5;
-        const double t_8ed230 = d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_518ce2*(t_75614a*q->q_111)))))));
-        const double t_99b070 = (t_e4b1b8 ? 0.0 : t_8ed230);
-        part[2] = t_99b070;
-        for (col = 0; col < 24; col++)
-            sw[936 + col] = 0
-                + part[0] * sw[672 + col]
-                + part[1] * sw[0 + col]
-                + part[2] * sw[72 + col];
-    }
-    {
-        double part[10];
-        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t_e9ba0c = -(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel);
-        const double t_5e9d32 = exp(t_e9ba0c*q->q_107);
-        const double t_4d7ce2 = -(d->rel_15 ? -0.0 : 0.0);
-        const double t_c045a8 = t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_5e9d32*(t_4d7ce2*q->q_107))))));
-        const double t_4e3993 = d->c1r_dir*t_c045a8;
-        const double t_a13640 = (t_4a7a45 ? 1.0 : t_4e3993);
-        part[0] = t_a13640;
-        const double t_a5e48d = (d->rel_14 ? 1.0 : 0.0);
-        const double t_baea74 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - q->q_37*t_5e9d32));
-        const double t_4f624b = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_c045a8 + t_a5e48d*t_baea74));
-        part[1] = t_4f624b;
-        const double t_24fd05 = (d->rel_15 ? -1.0 : 1.0);
-        const double t_53ec19 = -t_24fd05;
-        const double t_6fa3de = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_5e9d32*(t_53ec19*q->q_107))))))));
-        part[2] = t_6fa3de;
-        for (col = 0; col < 24; col++)
-            sw[960 + col] = 0
-                + part[0] * sw[552 + col]
-                + part[1] * sw[360 + col]
-                + part[2] * sw[384 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[984 + col] = 0
-                + part[0] * sx[0 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1008 + col] = 0
-                + part[0] * sx[0 + col];
-    }
-    {
-        double part[8];
-        part[0] = w->c1r_a_tau;
-        part[1] = w->c1r_w_rel;
-        part[2] = w->c123_a_tau;
-        part[3] = w->c123_w_rel;
-        part[4] = w->c34_a_tau;
-        part[5] = w->c34_w_rel;
-        part[6] = w->c24_a_tau;
-        part[7] = w->c24_w_rel;
-        for (col = 0; col < 24; col++)
-            sw[1032 + col] = 0
-                + part[0] * sw[384 + col]
-                + part[1] * sw[960 + col]
-                + part[2] * sw[72 + col]
-                + part[3] * sw[936 + col]
-                + part[4] * sw[432 + col]
-                + part[5] * sw[912 + col]
-                + part[6] * sw[168 + col]
-                + part[7] * sw[768 + col];
-    }
-    {
-        double part[9];
-        const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
-        const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
-        const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
-        const double t_941187 = w->eng_flange_w*t_cf0bd8 + w->tc_turbine_w*t_ddfbc3 + w->tc_turbine_w*t_09a0b7;
-        const double t_8b7bce = w->eng_flange_w*p->tc_a_p;
-        const double t_0e0d4a = w->eng_flange_w*p->tc_b_p;
-        const double t_72431e = w->tc_turbine_w*p->tc_c_p;
-        const double t_d70739 = w->eng_flange_w*t_8b7bce + w->tc_turbine_w*t_0e0d4a + w->tc_turbine_w*t_72431e;
-        const double t_7d928c = -(t_941187 - t_d70739);
-        part[0] = t_7d928c;
-        const double t_487cee = w->tc_lam*(t_ddfbc3 + (t_09a0b7 + t_09a0b7));
-        const double t_3c8796 = 1.0 - w->tc_lam;
-        const double t_486d9b = -(t_487cee + t_3c8796*(t_0e0d4a + (t_72431e + t_72431e)));
-        part[1] = t_486d9b;
-        for (col = 0; col < 24; col++)
-            sw[1056 + col] = 0
-                + part[0] * sw[504 + col]
-                + part[1] * sw[456 + col];
-    }
-    {
-        double part[4];
-        part[0] = -w->eng_flange_w;
-        part[1] = w->tc_turbine_tau;
-        part[2] = w->tc_turbine_w;
-        for (col = 0; col < 24; col++)
-            sw[1080 + col] = 0
-                + part[0] * sw[1056 + col]
-                + part[1] * sw[456 + col]
-                + part[2] * sw[528 + col];
-    }
-    {
-        double part[2];
-        part[0] = w->veh_F_R;
-        part[1] = w->veh_v;
-        for (col = 0; col < 24; col++)
-            sw[1104 + col] = 0
-                + part[0] * sw[240 + col]
-                + part[1] * sw[336 + col];
-    }
-    {
-        double part[4];
-        part[0] = q->q_118;
-        for (col = 0; col < 24; col++)
-            sw[1128 + col] = 0
-                + part[0] * sw[1056 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1152 + col] = 0
-                + part[0] * sx[168 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1176 + col] = 0
-                + part[0] * sw[1152 + col];
-    }
-    {
-        double part[9];
-        const double t_6849a3 = w->line_pump_out_p - w->a1r_p;
-        const double t_ae7ad8 = 3.14159265358979*x->a1r_prv_L*q->q_50;
-        const double t_ed1932 = q->q_50*q->q_51;
-        const double t_f908ef = x->a1r_prv_L*q->q_50*q->q_51;
-        const double t_6d3dba = q->a1r_prv_d - t_f908ef;
-        const double t_b83103 = sqrt(t_6849a3*t_6849a3 + q->q_53);
-        const double t_1044c7 = sqrt(t_b83103);
-        const double t_2ac66d = (d->rel_21 ? t_6849a3*(q->q_52*(p->a1r_prv_Cd*(t_ae7ad8*(-t_ed1932) + t_6d3dba*(3.14159265358979*q->q_50))))/t_1044c7 : 0.0);
-        part[0] = t_2ac66d;
-        const double t_346aa6 = p->a1r_prv_Cd*(t_ae7ad8*t_6d3dba)*q->q_52;
-        const double t_a71560 = t_6849a3*t_346aa6;
-        const double t_d37d14 = 2.0*t_b83103;
-        const double t_7601af = 2.0*t_1044c7;
-        const double t_e8e3a9 = (t_1044c7*t_1044c7);
-        const double t_e3c653 = (d->rel_21 ? -t_346aa6/t_1044c7 - t_a71560*((-t_6849a3 - t_6849a3)/t_d37d14/t_7601af)/t_e8e3a9 : 0.0);
-        part[1] = t_e3c653;
-        for (col = 0; col < 24; col++)
-            sw[1200 + col] = 0
-                + part[0] * sx[72 + col]
-                + part[1] * sw[1176 + col];
-    }
-    {
-        double part[3];
-        const double t_d868cd = w->a123_w_drum*p->a123_head_rho;
-        const double t_f449ea = p->a123_head_A*(t_d868cd + t_d868cd);
-        part[0] = 0.07957747154594767*t_f449ea;
-        for (col = 0; col < 24; col++)
-            sw[1224 + col] = 0
-                + part[0] * sw[984 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1248 + col] = 0
-                + part[0] * sx[288 + col];
-    }
-    {
-        double part[2];
-        part[0] = 1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[1272 + col] = 0
-                + part[0] * sw[1248 + col]
-                + part[1] * sw[1224 + col];
-    }
-    {
-        double part[9];
-        const double t_a60720 = w->line_pump_out_p - w->a123_p;
-        const double t_e8d4fd = 3.14159265358979*x->a123_prv_L*q->q_54;
-        const double t_854d8a = q->q_54*q->q_55;
-        const double t_346112 = x->a123_prv_L*q->q_54*q->q_55;
-        const double t_801bf0 = q->a123_prv_d - t_346112;
-        const double t_4bcf67 = sqrt(t_a60720*t_a60720 + q->q_57);
-        const double t_90a3ed = sqrt(t_4bcf67);
-        const double t_d646e3 = (d->rel_22 ? t_a60720*(q->q_56*(p->a123_prv_Cd*(t_e8d4fd*(-t_854d8a) + t_801bf0*(3.14159265358979*q->q_54))))/t_90a3ed : 0.0);
-        part[0] = t_d646e3;
-        const double t_8cd3d6 = p->a123_prv_Cd*(t_e8d4fd*t_801bf0)*q->q_56;
-        const double t_630fd4 = t_a60720*t_8cd3d6;
-        const double t_e44262 = 2.0*t_4bcf67;
-        const double t_3333ba = 2.0*t_90a3ed;
-        const double t_7e5698 = (t_90a3ed*t_90a3ed);
-        const double t_e47b58 = (d->rel_22 ? -t_8cd3d6/t_90a3ed - t_630fd4*((-t_a60720 - t_a60720)/t_e44262/t_3333ba)/t_7e5698 : 0.0);
-        part[1] = t_e47b58;
-        for (col = 0; col < 24; col++)
-            sw[1296 + col] = 0
-                + part[0] * sx[192 + col]
-                + part[1] * sw[1272 + col];
-    }
-    {
-        double part[3];
-        const double t_57e526 = w->a34_w_drum*p->a34_head_rho;
-        const double t_3b2ab5 = p->a34_head_A*(t_57e526 + t_57e526);
-        part[0] = 0.07957747154594767*t_3b2ab5;
-        for (col = 0; col < 24; col++)
-            sw[1320 + col] = 0
-                + part[0] * sw[1008 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1344 + col] = 0
-                + part[0] * sx[408 + col];
-    }
-    {
-        double part[2];
-        part[0] = 1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[1368 + col] = 0
-                + part[0] * sw[1344 + col]
-                + part[1] * sw[1320 + col];
-    }
-    {
-        double part[9];
-        const double t_a6dcb0 = w->line_pump_out_p - w->a34_p;
-        const double t_39e3f7 = 3.14159265358979*x->a34_prv_L*q->q_58;
-        const double t_289797 = q->q_58*q->q_59;
-        const double t_d19dc0 = x->a34_prv_L*q->q_58*q->q_59;
-        const double t_8269ac = q->a34_prv_d - t_d19dc0;
-        const double t_74cbce = sqrt(t_a6dcb0*t_a6dcb0 + q->q_61);
-        const double t_9f5084 = sqrt(t_74cbce);
-        const double t_05d109 = (d->rel_23 ? t_a6dcb0*(q->q_60*(p->a34_prv_Cd*(t_39e3f7*(-t_289797) + t_8269ac*(3.14159265358979*q->q_58))))/t_9f5084 : 0.0);
-        part[0] = t_05d109;
-        const double t_289c18 = p->a34_prv_Cd*(t_39e3f7*t_8269ac)*q->q_60;
-        const double t_d50ccb = t_a6dcb0*t_289c18;
-        const double t_82b1cb = 2.0*t_74cbce;
-        const double t_400197 = 2.0*t_9f5084;
-        const double t_ef0f01 = (t_9f5084*t_9f5084);
-        const double t_fe7d12 = (d->rel_23 ? -t_289c18/t_9f5084 - t_d50ccb*((-t_a6dcb0 - t_a6dcb0)/t_82b1cb/t_400197)/t_ef0f01 : 0.0);
-        part[1] = t_fe7d12;
-        for (col = 0; col < 24; col++)
-            sw[1392 + col] = 0
-                + part[0] * sx[312 + col]
-                + part[1] * sw[1368 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1416 + col] = 0
-                + part[0] * sx[528 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1440 + col] = 0
-                + part[0] * sw[1416 + col];
-    }
-    {
-        double part[9];
-        const double t_39bcd8 = w->line_pump_out_p - w->a24_p;
-        const double t_b7967b = 3.14159265358979*x->a24_prv_L*q->q_62;
-        const double t_a95cf1 = q->q_62*q->q_63;
-        const double t_ac5b24 = x->a24_prv_L*q->q_62*q->q_63;
-        const double t_0c777b = q->a24_prv_d - t_ac5b24;
-        const double t_975ae6 = sqrt(t_39bcd8*t_39bcd8 + q->q_65);
-        const double t_787782 = sqrt(t_975ae6);
-        const double t_a0fb71 = (d->rel_24 ? t_39bcd8*(q->q_64*(p->a24_prv_Cd*(t_b7967b*(-t_a95cf1) + t_0c777b*(3.14159265358979*q->q_62))))/t_787782 : 0.0);
-        part[0] = t_a0fb71;
-        const double t_047026 = p->a24_prv_Cd*(t_b7967b*t_0c777b)*q->q_64;
-        const double t_b7c923 = t_39bcd8*t_047026;
-        const double t_e0db79 = 2.0*t_975ae6;
-        const double t_7a82b2 = 2.0*t_787782;
-        const double t_b7d1e0 = (t_787782*t_787782);
-        const double t_34d478 = (d->rel_24 ? -t_047026/t_787782 - t_b7c923*((-t_39bcd8 - t_39bcd8)/t_e0db79/t_7a82b2)/t_b7d1e0 : 0.0);
-        part[1] = t_34d478;
-        for (col = 0; col < 24; col++)
-            sw[1464 + col] = 0
-                + part[0] * sx[432 + col]
-                + part[1] * sw[1440 + col];
-    }
-    {
-        double part[4];
-        part[0] = -1.0;
-        part[1] = -1.0;
-        part[2] = -1.0;
-        part[3] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[1488 + col] = 0
-                + part[0] * sw[1464 + col]
-                + part[1] * sw[1392 + col]
-                + part[2] * sw[1200 + col]
-                + part[3] * sw[1296 + col];
-    }
-    {
-        double part[3];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1512 + col] = 0
-                + part[0] * sw[1488 + col];
-    }
-    {
-        double part[8];
-        const double t_9713a2 = x->line_pipe_p + p->line_pipe_pa;
-        const double t_3558c4 = pow(p->line_pipe_pa/t_9713a2, q->q_66);
-        const double t_d67af5 = p->line_pipe_R*t_3558c4;
-        const double t_11647d = p->line_pipe_beta0*(1.0 + t_d67af5);
-        const double t_2713bc = p->line_pipe_beta0*t_d67af5;
-        const double t_5f9496 = p->line_pipe_gamma*t_9713a2;
-        const double t_2b6af6 = 1.0 + t_2713bc/t_5f9496;
-        const double t_85e1ca = t_11647d/t_2b6af6;
-        const double t_c258e9 = t_85e1ca*q->q_119;
-        part[0] = t_c258e9;
-        for (col = 0; col < 24; col++)
-            sw[1536 + col] = 0
-                + part[0] * sw[1512 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1560 + col] = 0
-                + part[0] * sx[96 + col];
-    }
-    {
-        double part[6];
-        const double t_d20e07 = x->a1r_prv_v*q->q_120;
-        const double t_09a70f = 1.0 + t_d20e07;
-        const double t_dc9fe9 = (d->rel_74 ? t_09a70f : 0.0);
-        const double t_31d406 = 1.0 - t_d20e07;
-        const double t_6ada68 = (d->rel_75 ? t_31d406 : 0.0);
-        part[0] = (d->rel_25 ? q->q_68*t_dc9fe9 : (d->rel_27 ? q->q_68*t_6ada68 : 0.0));
-        const double t_e14143 = x->a1r_prv_L - p->a1r_prv_L_max;
-        const double t_08959e = t_e14143*q->q_68;
-        const double t_210bf1 = (x->a1r_prv_L + p->a1r_prv_L_max)*q->q_68;
-        part[1] = (d->rel_25 ? t_08959e*(d->rel_74 ? q->q_120 : 0.0) : (d->rel_27 ? t_210bf1*(d->rel_75 ? -q->q_120 : 0.0) : 0.0));
-        for (col = 0; col < 24; col++)
-            sw[1584 + col] = 0
-                + part[0] * sx[72 + col]
-                + part[1] * sx[96 + col];
-    }
-    {
-        double part[10];
-        part[0] = q->q_121;
-        part[1] = -p->a1r_prv_K*q->q_121;
-        part[2] = -p->a1r_prv_D*q->q_121;
-        part[3] = -p->a1r_prv_A*q->q_121;
-        for (col = 0; col < 24; col++)
-            sw[1608 + col] = 0
-                + part[0] * sw[1584 + col]
-                + part[1] * sx[72 + col]
-                + part[2] * sx[96 + col]
-                + part[3] * sw[1176 + col];
-    }
-    {
-        double part[8];
-        const double t_4fbe77 = -3.14159265358979*x->a1r_prv_L*q->q_50;
-        const double t_ed1932 = q->q_50*q->q_51;
-        const double t_f908ef = x->a1r_prv_L*q->q_50*q->q_51;
-        const double t_fe566b = q->a1r_prv_d + t_f908ef;
-        const double t_b41b4a = sqrt(w->a1r_p*w->a1r_p + q->q_53);
-        const double t_823548 = sqrt(t_b41b4a);
-        const double t_f99e24 = -(d->rel_29 ? w->a1r_p*(q->q_52*(p->a1r_prv_Cd*(t_4fbe77*t_ed1932 + t_fe566b*(-3.14159265358979*q->q_50))))/t_823548 : 0.0);
-        part[0] = t_f99e24;
-        const double t_658c80 = q->q_52*(p->a1r_prv_Cd*(t_4fbe77*t_fe566b));
-        const double t_f8bc94 = w->a1r_p*t_658c80;
-        const double t_f66d07 = -(d->rel_29 ? t_658c80/t_823548 - t_f8bc94*((w->a1r_p + w->a1r_p)/(2.0*t_b41b4a)/(2.0*t_823548))/(t_823548*t_823548) : 0.0);
-        part[1] = t_f66d07;
-        for (col = 0; col < 24; col++)
-            sw[1632 + col] = 0
-                + part[0] * sx[72 + col]
-                + part[1] * sw[1176 + col];
-    }
-    {
-        double part[2];
-        part[0] = -1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[1656 + col] = 0
-                + part[0] * sw[1632 + col]
-                + part[1] * sw[1200 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1680 + col] = 0
-                + part[0] * sx[144 + col];
-    }
-    {
-        double part[2];
-        const double t_ff3925 = (d->rel_30 ? 1.0 : 0.0);
-        part[0] = t_ff3925;
-        for (col = 0; col < 24; col++)
-            sw[1704 + col] = 0
-                + part[0] * sx[168 + col];
-    }
-    {
-        double part[8];
-        const double t_8837d4 = tanh(x->a1r_piston_v*q->q_123);
-        const double t_e5e92a = p->a1r_piston_k_s - p->a1r_piston_k_m;
-        const double t_5d4a51 = x->a1r_piston_v*q->q_122;
-        const double t_160a4f = exp(-(t_5d4a51*t_5d4a51));
-        part[0] = t_8837d4*(p->a1r_piston_k_m + t_e5e92a*t_160a4f);
-        const double t_390a5a = w->a1r_piston_Pf*p->a1r_piston_k_m;
-        const double t_dcc295 = t_390a5a + p->a1r_piston_c_m;
-        const double t_151365 = w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t_390a5a - p->a1r_piston_c_m;
-        const double t_c68089 = t_dcc295 + t_151365*t_160a4f;
-        part[1] = t_c68089*(q->q_123*(1.0 - (t_8837d4*t_8837d4))) + t_8837d4*(t_151365*(t_160a4f*(-(q->q_122*(2.0*t_5d4a51)))));
-        for (col = 0; col < 24; col++)
-            sw[1728 + col] = 0
-                + part[0] * sw[1704 + col]
-                + part[1] * sx[144 + col];
-    }
-    {
-        double part[4];
-        const double t_5535e8 = 1.0 - x->a1r_piston_v*q->q_124;
-        const double t_63fd03 = (d->rel_76 ? t_5535e8 : 0.0);
-        part[0] = (d->rel_31 ? q->q_70*t_63fd03 : 0.0);
-        const double t_b6ce7b = x->a1r_piston_x*q->q_70;
-        part[1] = (d->rel_31 ? t_b6ce7b*(d->rel_76 ? -q->q_124 : 0.0) : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[1752 + col] = 0
-                + part[0] * sx[120 + col]
-                + part[1] * sx[144 + col];
-    }
-    {
-        double part[12];
-        part[0] = q->q_125;
-        part[1] = p->a1r_piston_A*q->q_125;
-        part[2] = -p->a1r_piston_K*q->q_125;
-        part[3] = -p->a1r_piston_D*q->q_125;
-        part[4] = -q->q_125;
-        part[5] = -q->q_125;
-        for (col = 0; col < 24; col++)
-            sw[1776 + col] = 0
-                + part[0] * sw[1752 + col]
-                + part[1] * sx[168 + col]
-                + part[2] * sx[120 + col]
-                + part[3] * sx[144 + col]
-                + part[4] * sw[1728 + col]
-                + part[5] * sw[360 + col];
-    }
-    {
-        double part[10];
-        const double t_c2dd11 = x->a1r_piston_P + p->a1r_piston_pa;
-        const double t_3fcd52 = pow(p->a1r_piston_pa/t_c2dd11, q->q_71);
-        const double t_1b12db = p->a1r_piston_R*t_3fcd52;
-        const double t_0c2894 = p->a1r_piston_beta0*(1.0 + t_1b12db);
-        const double t_48f653 = p->a1r_piston_beta0*t_1b12db;
-        const double t_087ca1 = p->a1r_piston_gamma*t_c2dd11;
-        const double t_04efc7 = 1.0 + t_48f653/t_087ca1;
-        const double t_c5f83d = t_0c2894/t_04efc7;
-        const double t_846839 = t_c5f83d*q->q_126;
-        part[0] = -t_846839;
-        part[1] = -p->a1r_piston_A*t_846839;
-        const double t_19dc13 = -w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A;
-        const double t_b20eda = p->a1r_piston_beta0*(p->a1r_piston_R*(-(1.0/t_c2dd11*(q->q_71*t_3fcd52))));
-        const double t_7b0c25 = t_b20eda/t_04efc7 - t_0c2894*(t_b20eda/t_087ca1 - p->a1r_piston_gamma*t_48f653/(t_087ca1*t_087ca1))/(t_04efc7*t_04efc7);
-        part[2] = t_19dc13*(q->q_126*t_7b0c25);
-        for (col = 0; col < 24; col++)
-            sw[1800 + col] = 0
-                + part[0] * sw[1656 + col]
-                + part[1] * sx[144 + col]
-                + part[2] * sx[168 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1824 + col] = 0
-                + part[0] * sx[216 + col];
-    }
-    {
-        double part[6];
-        const double t_a7bb6e = x->a123_prv_v*q->q_127;
-        const double t_266cf7 = 1.0 + t_a7bb6e;
-        const double t_be197a = (d->rel_77 ? t_266cf7 : 0.0);
-        const double t_9acd5e = 1.0 - t_a7bb6e;
-        const double t_62fd48 = (d->rel_78 ? t_9acd5e : 0.0);
-        part[0] = (d->rel_33 ? q->q_74*t_be197a : (d->rel_35 ? q->q_74*t_62fd48 : 0.0));
-        const double t_c23ebe = x->a123_prv_L - p->a123_prv_L_max;
-        const double t_d9e75d = t_c23ebe*q->q_74;
-        const double t_29f2da = (x->a123_prv_L + p->a123_prv_L_max)*q->q_74;
-        part[1] = (d->rel_33 ? t_d9e75d*(d->rel_77 ? q->q_127 : 0.0) : (d->rel_35 ? t_29f2da*(d->rel_78 ? -q->q_127 : 0.0) : 0.0));
-        for (col = 0; col < 24; col++)
-            sw[1848 + col] = 0
-                + part[0] * sx[192 + col]
-                + part[1] * sx[216 + col];
-    }
-    {
-        double part[10];
-        part[0] = q->q_128;
-        part[1] = -p->a123_prv_K*q->q_128;
-        part[2] = -p->a123_prv_D*q->q_128;
-        part[3] = -p->a123_prv_A*q->q_128;
-        for (col = 0; col < 24; col++)
-            sw[1872 + col] = 0
-                + part[0] * sw[1848 + col]
-                + part[1] * sx[192 + col]
-                + part[2] * sx[216 + col]
-                + part[3] * sw[1272 + col];
-    }
-    {
-        double part[8];
-        const double t_79c148 = -3.14159265358979*x->a123_prv_L*q->q_54;
-        const double t_854d8a = q->q_54*q->q_55;
-        const double t_346112 = x->a123_prv_L*q->q_54*q->q_55;
-        const double t_119b85 = q->a123_prv_d + t_346112;
-        const double t_243ea7 = sqrt(w->a123_p*w->a123_p + q->q_57);
-        const double t_5968ac = sqrt(t_243ea7);
-        const double t_8806d0 = -(d->rel_37 ? w->a123_p*(q->q_56*(p->a123_prv_Cd*(t_79c148*t_854d8a + t_119b85*(-3.14159265358979*q->q_54))))/t_5968ac : 0.0);
-        part[0] = t_8806d0;
-        const double t_773989 = q->q_56*(p->a123_prv_Cd*(t_79c148*t_119b85));
-        const double t_c3bfbe = w->a123_p*t_773989;
-        const double t_b57652 = -(d->rel_37 ? t_773989/t_5968ac - t_c3bfbe*((w->a123_p + w->a123_p)/(2.0*t_243ea7)/(2.0*t_5968ac))/(t_5968ac*t_5968ac) : 0.0);
-        part[1] = t_b57652;
-        for (col = 0; col < 24; col++)
-            sw[1896 + col] = 0
-                + part[0] * sx[192 + col]
-                + part[1] * sw[1272 + col];
-    }
-    {
-        double part[2];
-        part[0] = -1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[1920 + col] = 0
-                + part[0] * sw[1896 + col]
-                + part[1] * sw[1296 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1944 + col] = 0
-                + part[0] * sx[264 + col];
-    }
-    {
-        double part[2];
-        const double t_264eff = (d->rel_38 ? 1.0 : 0.0);
-        part[0] = t_264eff;
-        for (col = 0; col < 24; col++)
-            sw[1968 + col] = 0
-                + part[0] * sx[288 + col];
-    }
-    {
-        double part[8];
-        const double t_d4568f = tanh(x->a123_piston_v*q->q_130);
-        const double t_0b6e5d = p->a123_piston_k_s - p->a123_piston_k_m;
-        const double t_951974 = x->a123_piston_v*q->q_129;
-        const double t_d95358 = exp(-(t_951974*t_951974));
-        part[0] = t_d4568f*(p->a123_piston_k_m + t_0b6e5d*t_d95358);
-        const double t_174f7b = w->a123_piston_Pf*p->a123_piston_k_m;
-        const double t_687a5a = t_174f7b + p->a123_piston_c_m;
-        const double t_e3711b = w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t_174f7b - p->a123_piston_c_m;
-        const double t_f94269 = t_687a5a + t_e3711b*t_d95358;
-        part[1] = t_f94269*(q->q_130*(1.0 - (t_d4568f*t_d4568f))) + t_d4568f*(t_e3711b*(t_d95358*(-(q->q_129*(2.0*t_951974)))));
-        for (col = 0; col < 24; col++)
-            sw[1992 + col] = 0
-                + part[0] * sw[1968 + col]
-                + part[1] * sx[264 + col];
-    }
-    {
-        double part[4];
-        const double t_49bec1 = 1.0 - x->a123_piston_v*q->q_131;
-        const double t_abc160 = (d->rel_79 ? t_49bec1 : 0.0);
-        part[0] = (d->rel_39 ? q->q_76*t_abc160 : 0.0);
-        const double t_8cd8c9 = x->a123_piston_x*q->q_76;
-        part[1] = (d->rel_39 ? t_8cd8c9*(d->rel_79 ? -q->q_131 : 0.0) : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[2016 + col] = 0
-                + part[0] * sx[240 + col]
-                + part[1] * sx[264 + col];
-    }
-    {
-        double part[12];
-        part[0] = q->q_132;
-        part[1] = p->a123_piston_A*q->q_132;
-        part[2] = -p->a123_piston_K*q->q_132;
-        part[3] = -p->a123_piston_D*q->q_132;
-        part[4] = -q->q_132;
-        part[5] = -q->q_132;
-        for (col = 0; col < 24; col++)
-            sw[2040 + col] = 0
-                + part[0] * sw[2016 + col]
-                + part[1] * sx[288 + col]
-                + part[2] * sx[240 + col]
-                + part[3] * sx[264 + col]
-                + part[4] * sw[1992 + col]
-                + part[5] * sw[0 + col];
-    }
-    {
-        double part[10];
-        const double t_2c3b49 = x->a123_piston_P + p->a123_piston_pa;
-        const double t_ebd064 = pow(p->a123_piston_pa/t_2c3b49, q->q_77);
-        const double t_d6254f = p->a123_piston_R*t_ebd064;
-        const double t_a3a39e = p->a123_piston_beta0*(1.0 + t_d6254f);
-        const double t_6d72c4 = p->a123_piston_beta0*t_d6254f;
-        const double t_0dc195 = p->a123_piston_gamma*t_2c3b49;
-        const double t_6fcec1 = 1.0 + t_6d72c4/t_0dc195;
-        const double t_f32f98 = t_a3a39e/t_6fcec1;
-        const double t_878bb7 = t_f32f98*q->q_133;
-        part[0] = -t_878bb7;
-        part[1] = -p->a123_piston_A*t_878bb7;
-        const double t_19a4da = -w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A;
-        const double t_f75e21 = p->a123_piston_beta0*(p->a123_piston_R*(-(1.0/t_2c3b49*(q->q_77*t_ebd064))));
-        const double t_78e0a5 = t_f75e21/t_6fcec1 - t_a3a39e*(t_f75e21/t_0dc195 - p->a123_piston_gamma*t_6d72c4/(t_0dc195*t_0dc195))/(t_6fcec1*t_6fcec1);
-        part[2] = t_19a4da*(q->q_133*t_78e0a5);
-        for (col = 0; col < 24; col++)
-            sw[2064 + col] = 0
-                + part[0] * sw[1920 + col]
-                + part[1] * sx[264 + col]
-                + part[2] * sx[288 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[2088 + col] = 0
-                + part[0] * sx[336 + col];
-    }
-    {
-        double part[6];
-        const double t_1b1886 = x->a34_prv_v*q->q_134;
-        const double t_e8f4a4 = 1.0 + t_1b1886;
-        const double t_a2cc6a = (d->rel_80 ? t_e8f4a4 : 0.0);
-        const double t_09fb81 = 1.0 - t_1b1886;
-        const double t_3aa230 = (d->rel_81 ? t_09fb81 : 0.0);
-        part[0] = (d->rel_41 ? q->q_80*t_a2cc6a : (d->rel_43 ? q->q_80*t_3aa230 : 0.0));
-        const double t_130894 = x->a34_prv_L - p->a34_prv_L_max;
-        const double t_54b83e = t_130894*q->q_80;
-        const double t_7468c8 = (x->a34_prv_L + p->a34_prv_L_max)*q->q_80;
-        part[1] = (d->rel_41 ? t_54b83e*(d->rel_80 ? q->q_134 : 0.0) : (d->rel_43 ? t_7468c8*(d->rel_81 ? -q->q_134 : 0.0) : 0.0));
-        for (col = 0; col < 24; col++)
-            sw[2112 + col] = 0
-                + part[0] * sx[312 + col]
-                + part[1] * sx[336 + col];
-    }
-    {
-        double part[10];
-        part[0] = q->q_135;
-        part[1] = -p->a34_prv_K*q->q_135;
-        part[2] = -p->a34_prv_D*q->q_135;
-        part[3] = -p->a34_prv_A*q->q_135;
-        for (col = 0; col < 24; col++)
-            sw[2136 + col] = 0
-                + part[0] * sw[2112 + col]
-                + part[1] * sx[312 + col]
-                + part[2] * sx[336 + col]
-                + part[3] * sw[1368 + col];
-    }
-    {
-        double part[8];
-        const double t_e6cc44 = -3.14159265358979*x->a34_prv_L*q->q_58;
-        const double t_289797 = q->q_58*q->q_59;
-        const double t_d19dc0 = x->a34_prv_L*q->q_58*q->q_59;
-        const double t_540cf9 = q->a34_prv_d + t_d19dc0;
-        const double t_f5169a = sqrt(w->a34_p*w->a34_p + q->q_61);
-        const double t_f857df = sqrt(t_f5169a);
-        const double t_235ffe = -(d->rel_45 ? w->a34_p*(q->q_60*(p->a34_prv_Cd*(t_e6cc44*t_289797 + t_540cf9*(-3.14159265358979*q->q_58))))/t_f857df : 0.0);
-        part[0] = t_235ffe;
-        const double t_22a12a = q->q_60*(p->a34_prv_Cd*(t_e6cc44*t_540cf9));
-        const double t_0e967e = w->a34_p*t_22a12a;
-        const double t_0d3998 = -(d->rel_45 ? t_22a12a/t_f857df - t_0e967e*((w->a34_p + w->a34_p)/(2.0*t_f5169a)/(2.0*t_f857df))/(t_f857df*t_f857df) : 0.0);
-        part[1] = t_0d3998;
-        for (col = 0; col < 24; col++)
-            sw[2160 + col] = 0
-                + part[0] * sx[312 + col]
-                + part[1] * sw[1368 + col];
-    }
-    {
-        double part[2];
-        part[0] = -1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[2184 + col] = 0
-                + part[0] * sw[2160 + col]
-                + part[1] * sw[1392 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[2208 + col] = 0
-                + part[0] * sx[384 + col];
-    }
-    {
-        double part[2];
-        const double t_5d99f9 = (d->rel_46 ? 1.0 : 0.0);
-        part[0] = t_5d99f9;
-        for (col = 0; col < 24; col++)
-            sw[2232 + col] = 0
-                + part[0] * sx[408 + col];
-    }
-    {
-        double part[8];
-        const double t_ce04c8 = tanh(x->a34_piston_v*q->q_137);
-        const double t_1105d5 = p->a34_piston_k_s - p->a34_piston_k_m;
-        const double t_8c3850 = x->a34_piston_v*q->q_136;
-        const double t_cf55e4 = exp(-(t_8c3850*t_8c3850));
-        part[0] = t_ce04c8*(p->a34_piston_k_m + t_1105d5*t_cf55e4);
-        const double t_d32e82 = w->a34_piston_Pf*p->a34_piston_k_m;
-        const double t_4ea57a = t_d32e82 + p->a34_piston_c_m;
-        const double t_078e91 = w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t_d32e82 - p->a34_piston_c_m;
-        const double t_c5edca = t_4ea57a + t_078e91*t_cf55e4;
-        part[1] = t_c5edca*(q->q_137*(1.0 - (t_ce04c8*t_ce04c8))) + t_ce04c8*(t_078e91*(t_cf55e4*(-(q->q_136*(2.0*t_8c3850)))));
-        for (col = 0; col < 24; col++)
-            sw[2256 + col] = 0
-                + part[0] * sw[2232 + col]
-                + part[1] * sx[384 + col];
-    }
-    {
-        double part[4];
-        const double t_228579 = 1.0 - x->a34_piston_v*q->q_138;
-        const double t_dd3520 = (d->rel_82 ? t_228579 : 0.0);
-        part[0] = (d->rel_47 ? q->q_82*t_dd3520 : 0.0);
-        const double t_617839 = x->a34_piston_x*q->q_82;
-        part[1] = (d->rel_47 ? t_617839*(d->rel_82 ? -q->q_138 : 0.0) : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[2280 + col] = 0
-                + part[0] * sx[360 + col]
-                + part[1] * sx[384 + col];
-    }
-    {
-        double part[12];
-        part[0] = q->q_139;
-        part[1] = p->a34_piston_A*q->q_139;
-        part[2] = -p->a34_piston_K*q->q_139;
-        part[3] = -p->a34_piston_D*q->q_139;
-        part[4] = -q->q_139;
-        part[5] = -q->q_139;
-        for (col = 0; col < 24; col++)
-            sw[2304 + col] = 0
-                + part[0] * sw[2280 + col]
-                + part[1] * sx[408 + col]
-                + part[2] * sx[360 + col]
-                + part[3] * sx[384 + col]
-                + part[4] * sw[2256 + col]
-                + part[5] * sw[408 + col];
-    }
-    {
-        double part[10];
-        const double t_7a73bb = x->a34_piston_P + p->a34_piston_pa;
-        const double t_a523e1 = pow(p->a34_piston_pa/t_7a73bb, q->q_83);
-        const double t_2cb98d = p->a34_piston_R*t_a523e1;
-        const double t_7eef7b = p->a34_piston_beta0*(1.0 + t_2cb98d);
-        const double t_884d1e = p->a34_piston_beta0*t_2cb98d;
-        const double t_19292d = p->a34_piston_gamma*t_7a73bb;
-        const double t_76715c = 1.0 + t_884d1e/t_19292d;
-        const double t_2fd067 = t_7eef7b/t_76715c;
-        const double t_9a6f73 = t_2fd067*q->q_140;
-        part[0] = -t_9a6f73;
-        part[1] = -p->a34_piston_A*t_9a6f73;
-        const double t_63879d = -w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A;
-        const double t_24e84a = p->a34_piston_beta0*(p->a34_piston_R*(-(1.0/t_7a73bb*(q->q_83*t_a523e1))));
-        const double t_adc436 = t_24e84a/t_76715c - t_7eef7b*(t_24e84a/t_19292d - p->a34_piston_gamma*t_884d1e/(t_19292d*t_19292d))/(t_76715c*t_76715c);
-        part[2] = t_63879d*(q->q_140*t_adc436);
-        for (col = 0; col < 24; col++)
-            sw[2328 + col] = 0
-                + part[0] * sw[2184 + col]
-                + part[1] * sx[384 + col]
-                + part[2] * sx[408 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[2352 + col] = 0
-                + part[0] * sx[456 + col];
-    }
-    {
-        double part[6];
-        const double t_a45f9e = x->a24_prv_v*q->q_141;
-        const double t_b3cbc5 = 1.0 + t_a45f9e;
-        const double t_084187 = (d->rel_83 ? t_b3cbc5 : 0.0);
-        const double t_ee65e4 = 1.0 - t_a45f9e;
-        const double t_c98c1d = (d->rel_84 ? t_ee65e4 : 0.0);
-        part[0] = (d->rel_49 ? q->q_86*t_084187 : (d->rel_51 ? q->q_86*t_c98c1d : 0.0));
-        const double t_9cbb6b = x->a24_prv_L - p->a24_prv_L_max;
-        const double t_ceee00 = t_9cbb6b*q->q_86;
-        const double t_7b22a4 = (x->a24_prv_L + p->a24_prv_L_max)*q->q_86;
-        part[1] = (d->rel_49 ? t_ceee00*(d->rel_83 ? q->q_141 : 0.0) : (d->rel_51 ? t_7b22a4*(d->rel_84 ? -q->q_141 : 0.0) : 0.0));
-        for (col = 0; col < 24; col++)
-            sw[2376 + col] = 0
-                + part[0] * sx[432 + col]
-                + part[1] * sx[456 + col];
-    }
-    {
-        double part[10];
-        part[0] = q->q_142;
-        part[1] = -p->a24_prv_K*q->q_142;
-        part[2] = -p->a24_prv_D*q->q_142;
-        part[3] = -p->a24_prv_A*q->q_142;
-        for (col = 0; col < 24; col++)
-            sw[2400 + col] = 0
-                + part[0] * sw[2376 + col]
-                + part[1] * sx[432 + col]
-                + part[2] * sx[456 + col]
-                + part[3] * sw[1440 + col];
-    }
-    {
-        double part[8];
-        const double t_e4bc47 = -3.14159265358979*x->a24_prv_L*q->q_62;
-        const double t_a95cf1 = q->q_62*q->q_63;
-        const double t_ac5b24 = x->a24_prv_L*q->q_62*q->q_63;
-        const double t_886fd6 = q->a24_prv_d + t_ac5b24;
-        const double t_8986e5 = sqrt(w->a24_p*w->a24_p + q->q_65);
-        const double t_6b08ff = sqrt(t_8986e5);
-        const double t_43e6e0 = -(d->rel_53 ? w->a24_p*(q->q_64*(p->a24_prv_Cd*(t_e4bc47*t_a95cf1 + t_886fd6*(-3.14159265358979*q->q_62))))/t_6b08ff : 0.0);
-        part[0] = t_43e6e0;
-        const double t_a642d3 = q->q_64*(p->a24_prv_Cd*(t_e4bc47*t_886fd6));
-        const double t_7973f4 = w->a24_p*t_a642d3;
-        const double t_df46ce = -(d->rel_53 ? t_a642d3/t_6b08ff - t_7973f4*((w->a24_p + w->a24_p)/(2.0*t_8986e5)/(2.0*t_6b08ff))/(t_6b08ff*t_6b08ff) : 0.0);
-        part[1] = t_df46ce;
-        for (col = 0; col < 24; col++)
-            sw[2424 + col] = 0
-                + part[0] * sx[432 + col]
-                + part[1] * sw[1440 + col];
-    }
-    {
-        double part[2];
-        part[0] = -1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[2448 + col] = 0
-                + part[0] * sw[2424 + col]
-                + part[1] * sw[1464 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[2472 + col] = 0
-                + part[0] * sx[504 + col];
-    }
-    {
-        double part[2];
-        const double t_671122 = (d->rel_54 ? 1.0 : 0.0);
-        part[0] = t_671122;
-        for (col = 0; col < 24; col++)
-            sw[2496 + col] = 0
-                + part[0] * sx[528 + col];
-    }
-    {
-        double part[8];
-        const double t_719ba2 = tanh(x->a24_piston_v*q->q_144);
-        const double t_9e9f5a = p->a24_piston_k_s - p->a24_piston_k_m;
-        const double t_0bba1f = x->a24_piston_v*q->q_143;
-        const double t_7bc835 = exp(-(t_0bba1f*t_0bba1f));
-        part[0] = t_719ba2*(p->a24_piston_k_m + t_9e9f5a*t_7bc835);
-        const double t_bac41f = w->a24_piston_Pf*p->a24_piston_k_m;
-        const double t_0d4226 = t_bac41f + p->a24_piston_c_m;
-        const double t_579302 = w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t_bac41f - p->a24_piston_c_m;
-        const double t_cf7770 = t_0d4226 + t_579302*t_7bc835;
-        part[1] = t_cf7770*(q->q_144*(1.0 - (t_719ba2*t_719ba2))) + t_719ba2*(t_579302*(t_7bc835*(-(q->q_143*(2.0*t_0bba1f)))));
-        for (col = 0; col < 24; col++)
-            sw[2520 + col] = 0
-                + part[0] * sw[2496 + col]
-                + part[1] * sx[504 + col];
-    }
-    {
-        double part[4];
-        const double t_34cae1 = 1.0 - x->a24_piston_v*q->q_145;
-        const double t_c045a3 = (d->rel_85 ? t_34cae1 : 0.0);
-        part[0] = (d->rel_55 ? q->q_88*t_c045a3 : 0.0);
-        const double t_bbdbcb = x->a24_piston_x*q->q_88;
-        part[1] = (d->rel_55 ? t_bbdbcb*(d->rel_85 ? -q->q_145 : 0.0) : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[2544 + col] = 0
-                + part[0] * sx[480 + col]
-                + part[1] * sx[504 + col];
-    }
-    {
-        double part[12];
-        part[0] = q->q_146;
-        part[1] = p->a24_piston_A*q->q_146;
-        part[2] = -p->a24_piston_K*q->q_146;
-        part[3] = -p->a24_piston_D*q->q_146;
-        part[4] = -q->q_146;
-        part[5] = -q->q_146;
-        for (col = 0; col < 24; col++)
-            sw[2568 + col] = 0
-                + part[0] * sw[2544 + col]
-                + part[1] * sx[528 + col]
-                + part[2] * sx[480 + col]
-                + part[3] * sx[504 + col]
-                + part[4] * sw[2520 + col]
-                + part[5] * sw[192 + col];
-    }
-    {
-        double part[10];
-        const double t_fe4a45 = x->a24_piston_P + p->a24_piston_pa;
-        const double t_3c851e = pow(p->a24_piston_pa/t_fe4a45, q->q_89);
-        const double t_92e0f3 = p->a24_piston_R*t_3c851e;
-        const double t_bb9d08 = p->a24_piston_beta0*(1.0 + t_92e0f3);
-        const double t_2b272e = p->a24_piston_beta0*t_92e0f3;
-        const double t_84a5e2 = p->a24_piston_gamma*t_fe4a45;
-        const double t_1c9d51 = 1.0 + t_2b272e/t_84a5e2;
-        const double t_fc92a0 = t_bb9d08/t_1c9d51;
-        const double t_e39748 = t_fc92a0*q->q_147;
-        part[0] = -t_e39748;
-        part[1] = -p->a24_piston_A*t_e39748;
-        const double t_e26e8c = -w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A;
-        const double t_445303 = p->a24_piston_beta0*(p->a24_piston_R*(-(1.0/t_fe4a45*(q->q_89*t_3c851e))));
-        const double t_541d56 = t_445303/t_1c9d51 - t_bb9d08*(t_445303/t_84a5e2 - p->a24_piston_gamma*t_2b272e/(t_84a5e2*t_84a5e2))/(t_1c9d51*t_1c9d51);
-        part[2] = t_e26e8c*(q->q_147*t_541d56);
-        for (col = 0; col < 24; col++)
-            sw[2592 + col] = 0
-                + part[0] * sw[2448 + col]
-                + part[1] * sx[504 + col]
-                + part[2] * sx[528 + col];
-    }
-    {
     double r[24];
     double a_1_1;  /* d der(turbine.w) / d turbine.w */
     double a_1_2;  /* d der(turbine.w) / d sun1.w */
@@ -8641,225 +7859,127 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     double a_26_18;  /* d der(W_cl) / d a34.piston.v */
     double a_26_22;  /* d der(W_cl) / d a24.piston.x */
     double a_26_23;  /* d der(W_cl) / d a24.piston.v */
-    col = 0;
-    a_1_1 = 1.0 - AT4_STEP * sw[864 + col];
-    col = 1;
-    a_1_2 = 0.0 - AT4_STEP * sw[864 + col];
-    col = 2;
-    a_1_3 = 0.0 - AT4_STEP * sw[864 + col];
-    col = 5;
-    a_1_7 = 0.0 - AT4_STEP * sw[864 + col];
-    col = 6;
-    a_1_8 = 0.0 - AT4_STEP * sw[864 + col];
-    col = 10;
-    a_1_12 = 0.0 - AT4_STEP * sw[864 + col];
-    col = 11;
-    a_1_13 = 0.0 - AT4_STEP * sw[864 + col];
-    col = 15;
-    a_1_17 = 0.0 - AT4_STEP * sw[864 + col];
-    col = 16;
-    a_1_18 = 0.0 - AT4_STEP * sw[864 + col];
-    col = 20;
-    a_1_22 = 0.0 - AT4_STEP * sw[864 + col];
-    col = 21;
-    a_1_23 = 0.0 - AT4_STEP * sw[864 + col];
+    a_1_1 = 1.0 - AT4_STEP * sw[181];
+    a_1_2 = 0.0 - AT4_STEP * sw[182];
+    a_1_3 = 0.0 - AT4_STEP * sw[183];
+    a_1_7 = 0.0 - AT4_STEP * sw[184];
+    a_1_8 = 0.0 - AT4_STEP * sw[185];
+    a_1_12 = 0.0 - AT4_STEP * sw[186];
+    a_1_13 = 0.0 - AT4_STEP * sw[187];
+    a_1_17 = 0.0 - AT4_STEP * sw[188];
+    a_1_18 = 0.0 - AT4_STEP * sw[189];
+    a_1_22 = 0.0 - AT4_STEP * sw[190];
+    a_1_23 = 0.0 - AT4_STEP * sw[191];
     r[0] = AT4_STEP * w->der_turbine_w;  /* models/lib/driveline.spool:21 */
-    col = 0;
-    a_2_1 = 0.0 - AT4_STEP * sw[888 + col];
-    col = 1;
-    a_2_2 = 1.0 - AT4_STEP * sw[888 + col];
-    col = 2;
-    a_2_3 = 0.0 - AT4_STEP * sw[888 + col];
-    col = 5;
-    a_2_7 = 0.0 - AT4_STEP * sw[888 + col];
-    col = 6;
-    a_2_8 = 0.0 - AT4_STEP * sw[888 + col];
-    col = 10;
-    a_2_12 = 0.0 - AT4_STEP * sw[888 + col];
-    col = 11;
-    a_2_13 = 0.0 - AT4_STEP * sw[888 + col];
-    col = 15;
-    a_2_17 = 0.0 - AT4_STEP * sw[888 + col];
-    col = 16;
-    a_2_18 = 0.0 - AT4_STEP * sw[888 + col];
-    col = 20;
-    a_2_22 = 0.0 - AT4_STEP * sw[888 + col];
-    col = 21;
-    a_2_23 = 0.0 - AT4_STEP * sw[888 + col];
+    a_2_1 = 0.0 - AT4_STEP * sw[192];
+    a_2_2 = 1.0 - AT4_STEP * sw[193];
+    a_2_3 = 0.0 - AT4_STEP * sw[194];
+    a_2_7 = 0.0 - AT4_STEP * sw[195];
+    a_2_8 = 0.0 - AT4_STEP * sw[196];
+    a_2_12 = 0.0 - AT4_STEP * sw[197];
+    a_2_13 = 0.0 - AT4_STEP * sw[198];
+    a_2_17 = 0.0 - AT4_STEP * sw[199];
+    a_2_18 = 0.0 - AT4_STEP * sw[200];
+    a_2_22 = 0.0 - AT4_STEP * sw[201];
+    a_2_23 = 0.0 - AT4_STEP * sw[202];
     r[1] = AT4_STEP * w->der_sun1_w;  /* models/lib/driveline.spool:19 */
-    col = 0;
-    a_3_1 = 0.0 - AT4_STEP * sw[840 + col];
-    col = 1;
-    a_3_2 = 0.0 - AT4_STEP * sw[840 + col];
-    col = 2;
-    a_3_3 = 1.0 - AT4_STEP * sw[840 + col];
-    col = 5;
-    a_3_7 = 0.0 - AT4_STEP * sw[840 + col];
-    col = 6;
-    a_3_8 = 0.0 - AT4_STEP * sw[840 + col];
-    col = 10;
-    a_3_12 = 0.0 - AT4_STEP * sw[840 + col];
-    col = 11;
-    a_3_13 = 0.0 - AT4_STEP * sw[840 + col];
-    col = 15;
-    a_3_17 = 0.0 - AT4_STEP * sw[840 + col];
-    col = 16;
-    a_3_18 = 0.0 - AT4_STEP * sw[840 + col];
-    col = 20;
-    a_3_22 = 0.0 - AT4_STEP * sw[840 + col];
-    col = 21;
-    a_3_23 = 0.0 - AT4_STEP * sw[840 + col];
+    a_3_1 = 0.0 - AT4_STEP * sw[170];
+    a_3_2 = 0.0 - AT4_STEP * sw[171];
+    a_3_3 = 1.0 - AT4_STEP * sw[172];
+    a_3_7 = 0.0 - AT4_STEP * sw[173];
+    a_3_8 = 0.0 - AT4_STEP * sw[174];
+    a_3_12 = 0.0 - AT4_STEP * sw[175];
+    a_3_13 = 0.0 - AT4_STEP * sw[176];
+    a_3_17 = 0.0 - AT4_STEP * sw[177];
+    a_3_18 = 0.0 - AT4_STEP * sw[178];
+    a_3_22 = 0.0 - AT4_STEP * sw[179];
+    a_3_23 = 0.0 - AT4_STEP * sw[180];
     r[2] = AT4_STEP * w->der_ring1_w;  /* models/lib/driveline.spool:21 */
-    col = 4;
-    a_5_6 = 0.0 - AT4_STEP * sw[1560 + col];
+    a_5_6 = 0.0 - AT4_STEP * sw[271];
     r[3] = AT4_STEP * w->der_a1r_prv_L;  /* models/lib/hydraulics.spool:158 */
-    col = 3;
-    a_6_5 = 0.0 - AT4_STEP * sw[1608 + col];
-    col = 4;
-    a_6_6 = 1.0 - AT4_STEP * sw[1608 + col];
-    col = 7;
-    a_6_9 = 0.0 - AT4_STEP * sw[1608 + col];
+    a_6_5 = 0.0 - AT4_STEP * sw[274];
+    a_6_6 = 1.0 - AT4_STEP * sw[275];
+    a_6_9 = 0.0 - AT4_STEP * sw[276];
     r[4] = AT4_STEP * w->der_a1r_prv_v;  /* models/lib/hydraulics.spool:159 */
-    col = 6;
-    a_7_8 = 0.0 - AT4_STEP * sw[1680 + col];
+    a_7_8 = 0.0 - AT4_STEP * sw[281];
     r[5] = AT4_STEP * w->der_a1r_piston_x;  /* models/lib/clutch.spool:58 */
-    col = 5;
-    a_8_7 = 0.0 - AT4_STEP * sw[1776 + col];
-    col = 6;
-    a_8_8 = 1.0 - AT4_STEP * sw[1776 + col];
-    col = 7;
-    a_8_9 = 0.0 - AT4_STEP * sw[1776 + col];
+    a_8_7 = 0.0 - AT4_STEP * sw[287];
+    a_8_8 = 1.0 - AT4_STEP * sw[288];
+    a_8_9 = 0.0 - AT4_STEP * sw[289];
     r[6] = AT4_STEP * w->der_a1r_piston_v;  /* models/lib/clutch.spool:59 */
-    col = 3;
-    a_9_5 = 0.0 - AT4_STEP * sw[1800 + col];
-    col = 4;
-    a_9_6 = 0.0 - AT4_STEP * sw[1800 + col];
-    col = 6;
-    a_9_8 = 0.0 - AT4_STEP * sw[1800 + col];
-    col = 7;
-    a_9_9 = 1.0 - AT4_STEP * sw[1800 + col];
+    a_9_5 = 0.0 - AT4_STEP * sw[290];
+    a_9_6 = 0.0;
+    a_9_8 = 0.0 - AT4_STEP * sw[291];
+    a_9_9 = 1.0 - AT4_STEP * sw[292];
     r[7] = AT4_STEP * w->der_a1r_piston_P;  /* models/lib/clutch.spool:70 */
-    col = 9;
-    a_10_11 = 0.0 - AT4_STEP * sw[1824 + col];
+    a_10_11 = 0.0 - AT4_STEP * sw[293];
     r[8] = AT4_STEP * w->der_a123_prv_L;  /* models/lib/hydraulics.spool:158 */
-    col = 0;
-    a_11_1 = 0.0 - AT4_STEP * sw[1872 + col];
-    col = 8;
-    a_11_10 = 0.0 - AT4_STEP * sw[1872 + col];
-    col = 9;
-    a_11_11 = 1.0 - AT4_STEP * sw[1872 + col];
-    col = 12;
-    a_11_14 = 0.0 - AT4_STEP * sw[1872 + col];
+    a_11_1 = 0.0 - AT4_STEP * sw[296];
+    a_11_10 = 0.0 - AT4_STEP * sw[297];
+    a_11_11 = 1.0 - AT4_STEP * sw[298];
+    a_11_14 = 0.0 - AT4_STEP * sw[299];
     r[9] = AT4_STEP * w->der_a123_prv_v;  /* models/lib/hydraulics.spool:159 */
-    col = 11;
-    a_12_13 = 0.0 - AT4_STEP * sw[1944 + col];
+    a_12_13 = 0.0 - AT4_STEP * sw[306];
     r[10] = AT4_STEP * w->der_a123_piston_x;  /* models/lib/clutch.spool:58 */
-    col = 0;
-    a_13_1 = 0.0 - AT4_STEP * sw[2040 + col];
-    col = 10;
-    a_13_12 = 0.0 - AT4_STEP * sw[2040 + col];
-    col = 11;
-    a_13_13 = 1.0 - AT4_STEP * sw[2040 + col];
-    col = 12;
-    a_13_14 = 0.0 - AT4_STEP * sw[2040 + col];
+    a_13_1 = 0.0;
+    a_13_12 = 0.0 - AT4_STEP * sw[312];
+    a_13_13 = 1.0 - AT4_STEP * sw[313];
+    a_13_14 = 0.0 - AT4_STEP * sw[314];
     r[11] = AT4_STEP * w->der_a123_piston_v;  /* models/lib/clutch.spool:59 */
-    col = 0;
-    a_14_1 = 0.0 - AT4_STEP * sw[2064 + col];
-    col = 8;
-    a_14_10 = 0.0 - AT4_STEP * sw[2064 + col];
-    col = 9;
-    a_14_11 = 0.0 - AT4_STEP * sw[2064 + col];
-    col = 11;
-    a_14_13 = 0.0 - AT4_STEP * sw[2064 + col];
-    col = 12;
-    a_14_14 = 1.0 - AT4_STEP * sw[2064 + col];
+    a_14_1 = 0.0 - AT4_STEP * sw[315];
+    a_14_10 = 0.0 - AT4_STEP * sw[316];
+    a_14_11 = 0.0;
+    a_14_13 = 0.0 - AT4_STEP * sw[317];
+    a_14_14 = 1.0 - AT4_STEP * sw[318];
     r[12] = AT4_STEP * w->der_a123_piston_P;  /* models/lib/clutch.spool:70 */
-    col = 14;
-    a_15_16 = 0.0 - AT4_STEP * sw[2088 + col];
+    a_15_16 = 0.0 - AT4_STEP * sw[319];
     r[13] = AT4_STEP * w->der_a34_prv_L;  /* models/lib/hydraulics.spool:158 */
-    col = 0;
-    a_16_1 = 0.0 - AT4_STEP * sw[2136 + col];
-    col = 13;
-    a_16_15 = 0.0 - AT4_STEP * sw[2136 + col];
-    col = 14;
-    a_16_16 = 1.0 - AT4_STEP * sw[2136 + col];
-    col = 17;
-    a_16_19 = 0.0 - AT4_STEP * sw[2136 + col];
+    a_16_1 = 0.0 - AT4_STEP * sw[322];
+    a_16_15 = 0.0 - AT4_STEP * sw[323];
+    a_16_16 = 1.0 - AT4_STEP * sw[324];
+    a_16_19 = 0.0 - AT4_STEP * sw[325];
     r[14] = AT4_STEP * w->der_a34_prv_v;  /* models/lib/hydraulics.spool:159 */
-    col = 16;
-    a_17_18 = 0.0 - AT4_STEP * sw[2208 + col];
+    a_17_18 = 0.0 - AT4_STEP * sw[332];
     r[15] = AT4_STEP * w->der_a34_piston_x;  /* models/lib/clutch.spool:58 */
-    col = 0;
-    a_18_1 = 0.0 - AT4_STEP * sw[2304 + col];
-    col = 15;
-    a_18_17 = 0.0 - AT4_STEP * sw[2304 + col];
-    col = 16;
-    a_18_18 = 1.0 - AT4_STEP * sw[2304 + col];
-    col = 17;
-    a_18_19 = 0.0 - AT4_STEP * sw[2304 + col];
+    a_18_1 = 0.0;
+    a_18_17 = 0.0 - AT4_STEP * sw[338];
+    a_18_18 = 1.0 - AT4_STEP * sw[339];
+    a_18_19 = 0.0 - AT4_STEP * sw[340];
     r[16] = AT4_STEP * w->der_a34_piston_v;  /* models/lib/clutch.spool:59 */
-    col = 0;
-    a_19_1 = 0.0 - AT4_STEP * sw[2328 + col];
-    col = 13;
-    a_19_15 = 0.0 - AT4_STEP * sw[2328 + col];
-    col = 14;
-    a_19_16 = 0.0 - AT4_STEP * sw[2328 + col];
-    col = 16;
-    a_19_18 = 0.0 - AT4_STEP * sw[2328 + col];
-    col = 17;
-    a_19_19 = 1.0 - AT4_STEP * sw[2328 + col];
+    a_19_1 = 0.0 - AT4_STEP * sw[341];
+    a_19_15 = 0.0 - AT4_STEP * sw[342];
+    a_19_16 = 0.0;
+    a_19_18 = 0.0 - AT4_STEP * sw[343];
+    a_19_19 = 1.0 - AT4_STEP * sw[344];
     r[17] = AT4_STEP * w->der_a34_piston_P;  /* models/lib/clutch.spool:70 */
-    col = 19;
-    a_20_21 = 0.0 - AT4_STEP * sw[2352 + col];
+    a_20_21 = 0.0 - AT4_STEP * sw[345];
     r[18] = AT4_STEP * w->der_a24_prv_L;  /* models/lib/hydraulics.spool:158 */
-    col = 18;
-    a_21_20 = 0.0 - AT4_STEP * sw[2400 + col];
-    col = 19;
-    a_21_21 = 1.0 - AT4_STEP * sw[2400 + col];
-    col = 22;
-    a_21_24 = 0.0 - AT4_STEP * sw[2400 + col];
+    a_21_20 = 0.0 - AT4_STEP * sw[348];
+    a_21_21 = 1.0 - AT4_STEP * sw[349];
+    a_21_24 = 0.0 - AT4_STEP * sw[350];
     r[19] = AT4_STEP * w->der_a24_prv_v;  /* models/lib/hydraulics.spool:159 */
-    col = 21;
-    a_22_23 = 0.0 - AT4_STEP * sw[2472 + col];
+    a_22_23 = 0.0 - AT4_STEP * sw[355];
     r[20] = AT4_STEP * w->der_a24_piston_x;  /* models/lib/clutch.spool:58 */
-    col = 20;
-    a_23_22 = 0.0 - AT4_STEP * sw[2568 + col];
-    col = 21;
-    a_23_23 = 1.0 - AT4_STEP * sw[2568 + col];
-    col = 22;
-    a_23_24 = 0.0 - AT4_STEP * sw[2568 + col];
+    a_23_22 = 0.0 - AT4_STEP * sw[361];
+    a_23_23 = 1.0 - AT4_STEP * sw[362];
+    a_23_24 = 0.0 - AT4_STEP * sw[363];
     r[21] = AT4_STEP * w->der_a24_piston_v;  /* models/lib/clutch.spool:59 */
-    col = 18;
-    a_24_20 = 0.0 - AT4_STEP * sw[2592 + col];
-    col = 19;
-    a_24_21 = 0.0 - AT4_STEP * sw[2592 + col];
-    col = 21;
-    a_24_23 = 0.0 - AT4_STEP * sw[2592 + col];
-    col = 22;
-    a_24_24 = 1.0 - AT4_STEP * sw[2592 + col];
+    a_24_20 = 0.0 - AT4_STEP * sw[364];
+    a_24_21 = 0.0;
+    a_24_23 = 0.0 - AT4_STEP * sw[365];
+    a_24_24 = 1.0 - AT4_STEP * sw[366];
     r[22] = AT4_STEP * w->der_a24_piston_P;  /* models/lib/clutch.spool:70 */
-    col = 0;
-    a_26_1 = 0.0 - AT4_STEP * sw[1032 + col];
-    col = 1;
-    a_26_2 = 0.0 - AT4_STEP * sw[1032 + col];
-    col = 2;
-    a_26_3 = 0.0 - AT4_STEP * sw[1032 + col];
-    col = 5;
-    a_26_7 = 0.0 - AT4_STEP * sw[1032 + col];
-    col = 6;
-    a_26_8 = 0.0 - AT4_STEP * sw[1032 + col];
-    col = 10;
-    a_26_12 = 0.0 - AT4_STEP * sw[1032 + col];
-    col = 11;
-    a_26_13 = 0.0 - AT4_STEP * sw[1032 + col];
-    col = 15;
-    a_26_17 = 0.0 - AT4_STEP * sw[1032 + col];
-    col = 16;
-    a_26_18 = 0.0 - AT4_STEP * sw[1032 + col];
-    col = 20;
-    a_26_22 = 0.0 - AT4_STEP * sw[1032 + col];
-    col = 21;
-    a_26_23 = 0.0 - AT4_STEP * sw[1032 + col];
+    a_26_1 = 0.0 - AT4_STEP * sw[238];
+    a_26_2 = 0.0 - AT4_STEP * sw[239];
+    a_26_3 = 0.0 - AT4_STEP * sw[240];
+    a_26_7 = 0.0 - AT4_STEP * sw[241];
+    a_26_8 = 0.0 - AT4_STEP * sw[242];
+    a_26_12 = 0.0 - AT4_STEP * sw[243];
+    a_26_13 = 0.0 - AT4_STEP * sw[244];
+    a_26_17 = 0.0 - AT4_STEP * sw[245];
+    a_26_18 = 0.0 - AT4_STEP * sw[246];
+    a_26_22 = 0.0 - AT4_STEP * sw[247];
+    a_26_23 = 0.0 - AT4_STEP * sw[248];
     r[23] = AT4_STEP * w->der_W_cl;  /* models/at4.spool:117 */
     a_6_6 -= a_6_5 * a_5_6;
     a_9_6 -= a_9_5 * a_5_6;
@@ -9068,8 +8188,6 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     dx[21] = r[21];
     dx[22] = r[22];
     dx[23] = r[23];
-    }
-    (void)col;
     }
     x->turbine_w += dx[0];
     x->sun1_w += dx[1];

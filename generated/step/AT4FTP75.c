@@ -755,11 +755,11 @@ void AT4FTP75_params_derive(const AT4FTP75_params *p, AT4FTP75_derived *q)
     q->pt_c34_mu_s = p->pt_mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->pt_c24_mu_s = p->pt_mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->pt_line_pump_d_mg = 2.0*p->pt_line_pump_r_a1;  /* models/lib/hydraulics.spool:81 */
-    const double t760 = p->pt_line_pump_r_a2 - p->pt_line_pump_e_g;
-    q->pt_line_pump_D = 3.141592653589793*p->pt_line_pump_b_g*((p->pt_line_pump_r_a1*p->pt_line_pump_r_a1) - (t760*t760));  /* models/lib/hydraulics.spool:84 */
+    const double t_e6b082 = p->pt_line_pump_r_a2 - p->pt_line_pump_e_g;
+    q->pt_line_pump_D = 3.141592653589793*p->pt_line_pump_b_g*((p->pt_line_pump_r_a1*p->pt_line_pump_r_a1) - (t_e6b082*t_e6b082));  /* models/lib/hydraulics.spool:84 */
     q->pt_line_pump_K2 = 0.02*q->pt_line_pump_D;  /* models/lib/hydraulics.spool:82 */
-    const double t778 = p->pt_line_pump_e_c/p->pt_line_pump_c_r;
-    q->pt_line_pump_K1 = 31.41592653589793*q->pt_line_pump_d_mg*(p->pt_line_pump_c_r*p->pt_line_pump_c_r*p->pt_line_pump_c_r)/(p->pt_line_pump_mu*(p->pt_line_pump_d_d - p->pt_line_pump_d_s))*(1.0 + 1.5*(t778*t778*t778));  /* models/lib/hydraulics.spool:88 */
+    const double t_e0f351 = p->pt_line_pump_e_c/p->pt_line_pump_c_r;
+    q->pt_line_pump_K1 = 31.41592653589793*q->pt_line_pump_d_mg*(p->pt_line_pump_c_r*p->pt_line_pump_c_r*p->pt_line_pump_c_r)/(p->pt_line_pump_mu*(p->pt_line_pump_d_d - p->pt_line_pump_d_s))*(1.0 + 1.5*(t_e0f351*t_e0f351*t_e0f351));  /* models/lib/hydraulics.spool:88 */
     q->pt_line_pipe_p0 = p->pt_line_p_line;  /* models/lib/hydraulics.spool:46 */
     q->pt_line_relief_p_crack = p->pt_line_p_line;  /* models/lib/hydraulics.spool:106 */
     q->pt_a1r_prv_d = sqrt(4.0*p->pt_a1r_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
@@ -791,122 +791,141 @@ void AT4FTP75_params_derive(const AT4FTP75_params *p, AT4FTP75_derived *q)
     q->q_36 = p->pt_c24_mu_1 - p->pt_c24_mu_0;
     q->q_37 = p->pt_c1r_mu_1 - p->pt_c1r_mu_0;
     q->q_38 = p->pt_c34_mu_1 - p->pt_c34_mu_0;
-    const double t3433 = 1.0 + p->pt_p2_S/p->pt_p2_R;
-    q->q_39 = 1.0 - (t3433 + p->pt_p1_S*t3433/p->pt_p1_R);
-    const double t355 = p->pt_p2_S + p->pt_p2_R;
-    const double t3444 = 1.0 - (t3433 + p->pt_p1_S*t3433/p->pt_p1_R);
-    q->q_40 = t355 - p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J)/t3444)/p->pt_p2_R)/p->pt_sun2_J);
+    const double t_d18d01 = 1.0 + p->pt_p2_S/p->pt_p2_R;
+    q->q_39 = 1.0 - (t_d18d01 + p->pt_p1_S*t_d18d01/p->pt_p1_R);
+    const double t_0d0d54 = p->pt_p2_S + p->pt_p2_R;
+    const double t_ecf278 = 1.0 - (t_d18d01 + p->pt_p1_S*t_d18d01/p->pt_p1_R);
+    q->q_40 = t_0d0d54 - p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J)/t_ecf278)/p->pt_p2_R)/p->pt_sun2_J);
     q->q_41 = p->pt_c123_mu_1 - p->pt_c123_mu_0;
-    const double t3058 = 1.0/p->pt_veh_r_r;
-    q->q_42 = p->pt_out_J - (-(p->pt_veh_M*(1.0/p->pt_fd_r/t3058))/t3058/p->pt_fd_r);
-    q->q_43 = ((double)(p->pt_gear_fixed > 0.5));
-    q->q_44 = q->pt_c1r_mu_s*p->pt_c1r_n*p->pt_c1r_R_mean;
-    q->q_45 = q->pt_c123_mu_s*p->pt_c123_n*p->pt_c123_R_mean;
-    q->q_46 = q->pt_c34_mu_s*p->pt_c34_n*p->pt_c34_R_mean;
-    q->q_47 = q->pt_c24_mu_s*p->pt_c24_n*p->pt_c24_R_mean;
-    q->q_48 = q->pt_line_pump_D/6.283185307179586*p->pt_line_pump_N_p;
-    q->q_49 = p->pt_line_pump_N_p*(q->pt_line_pump_K2/6.283185307179586);
-    q->q_50 = sin(p->pt_a1r_prv_theta);
-    q->q_51 = cos(p->pt_a1r_prv_theta);
-    q->q_52 = sqrt(2.0/p->pt_a1r_prv_rho);
-    q->q_53 = p->pt_a1r_prv_dp_lam*p->pt_a1r_prv_dp_lam;
-    q->q_54 = sin(p->pt_a123_prv_theta);
-    q->q_55 = cos(p->pt_a123_prv_theta);
-    q->q_56 = sqrt(2.0/p->pt_a123_prv_rho);
-    q->q_57 = p->pt_a123_prv_dp_lam*p->pt_a123_prv_dp_lam;
-    q->q_58 = sin(p->pt_a34_prv_theta);
-    q->q_59 = cos(p->pt_a34_prv_theta);
-    q->q_60 = sqrt(2.0/p->pt_a34_prv_rho);
-    q->q_61 = p->pt_a34_prv_dp_lam*p->pt_a34_prv_dp_lam;
-    q->q_62 = sin(p->pt_a24_prv_theta);
-    q->q_63 = cos(p->pt_a24_prv_theta);
-    q->q_64 = sqrt(2.0/p->pt_a24_prv_rho);
-    q->q_65 = p->pt_a24_prv_dp_lam*p->pt_a24_prv_dp_lam;
-    q->q_66 = 1.0/p->pt_line_pipe_gamma;
-    q->q_67 = (p->pt_a1r_prv_imax - p->pt_a1r_prv_imin)/p->pt_a1r_prv_umax;
-    q->q_68 = -p->pt_a1r_prv_k_stop;
-    q->q_69 = -p->pt_a1r_prv_L_max;
-    q->q_70 = -p->pt_a1r_piston_k_seat;
-    q->q_71 = 1.0/p->pt_a1r_piston_gamma;
-    q->q_72 = q->pt_a1r_piston_R_mean*(p->pt_a1r_piston_mu*q->pt_a1r_piston_n);
-    q->q_73 = (p->pt_a123_prv_imax - p->pt_a123_prv_imin)/p->pt_a123_prv_umax;
-    q->q_74 = -p->pt_a123_prv_k_stop;
-    q->q_75 = -p->pt_a123_prv_L_max;
-    q->q_76 = -p->pt_a123_piston_k_seat;
-    q->q_77 = 1.0/p->pt_a123_piston_gamma;
-    q->q_78 = q->pt_a123_piston_R_mean*(p->pt_a123_piston_mu*q->pt_a123_piston_n);
-    q->q_79 = (p->pt_a34_prv_imax - p->pt_a34_prv_imin)/p->pt_a34_prv_umax;
-    q->q_80 = -p->pt_a34_prv_k_stop;
-    q->q_81 = -p->pt_a34_prv_L_max;
-    q->q_82 = -p->pt_a34_piston_k_seat;
-    q->q_83 = 1.0/p->pt_a34_piston_gamma;
-    q->q_84 = q->pt_a34_piston_R_mean*(p->pt_a34_piston_mu*q->pt_a34_piston_n);
-    q->q_85 = (p->pt_a24_prv_imax - p->pt_a24_prv_imin)/p->pt_a24_prv_umax;
-    q->q_86 = -p->pt_a24_prv_k_stop;
-    q->q_87 = -p->pt_a24_prv_L_max;
-    q->q_88 = -p->pt_a24_piston_k_seat;
-    q->q_89 = 1.0/p->pt_a24_piston_gamma;
-    q->q_90 = q->pt_a24_piston_R_mean*(p->pt_a24_piston_mu*q->pt_a24_piston_n);
-    q->q_91 = 1.0/p->pt_a123_piston_dx_ref;
-    q->q_92 = 1.0/p->pt_a123_piston_v_pack;
-    const double t336 = p->pt_p1_S + p->pt_p1_R;
-    q->q_93 = 1.0/t336;
-    q->q_94 = 1.0/p->pt_p2_S;
-    q->q_95 = 1.0/p->pt_a24_piston_dx_ref;
-    q->q_96 = 1.0/p->pt_a24_piston_v_pack;
-    const double t3801 = 1.0/p->pt_fd_r;
-    q->q_97 = t3801;
-    q->q_98 = 1.0/t3058;
-    q->q_99 = 1.0/p->pt_veh_v_eps;
-    q->q_100 = 1.0/p->pt_a1r_piston_dx_ref;
-    q->q_101 = 1.0/p->pt_a1r_piston_v_pack;
-    q->q_102 = 1.0/p->pt_a34_piston_dx_ref;
-    q->q_103 = 1.0/p->pt_a34_piston_v_pack;
-    const double t243 = 2.0*p->pt_tc_sr_blend;
-    q->q_104 = 1.0/t243;
-    q->q_105 = 1.0/p->pt_tc_sr_blend;
-    q->q_106 = 1.0/p->pt_ring1_J;
-    q->q_107 = 1.0/p->pt_c1r_w_mu;
-    q->q_108 = 1.0/p->pt_p1_S;
-    q->q_109 = 1.0/p->pt_turbine_J;
-    q->q_110 = 1.0/p->pt_c34_w_mu;
-    q->q_111 = 1.0/p->pt_c123_w_mu;
-    q->q_112 = 1.0/p->pt_c123_T_lock;
-    q->q_113 = 1.0/p->pt_p2_R;
-    q->q_114 = 1.0/p->pt_c1r_T_lock;
-    q->q_115 = 1.0/p->pt_c34_T_lock;
-    q->q_116 = 1.0/p->pt_c24_T_lock;
-    q->q_117 = 1.0/p->pt_c24_w_mu;
-    q->q_118 = 1.0/p->pt_eng_J;
-    q->q_119 = 1.0/p->pt_line_pipe_V;
-    q->q_120 = 1.0/p->pt_a1r_prv_v_stop;
-    q->q_121 = 1.0/p->pt_a1r_prv_M;
-    q->q_122 = 1.0/p->pt_a1r_piston_v_s;
-    q->q_123 = 1.0/p->pt_a1r_piston_v_eps;
-    q->q_124 = 1.0/p->pt_a1r_piston_v_seat;
-    q->q_125 = 1.0/p->pt_a1r_piston_M;
-    q->q_126 = 1.0/p->pt_a1r_piston_V;
-    q->q_127 = 1.0/p->pt_a123_prv_v_stop;
-    q->q_128 = 1.0/p->pt_a123_prv_M;
-    q->q_129 = 1.0/p->pt_a123_piston_v_s;
-    q->q_130 = 1.0/p->pt_a123_piston_v_eps;
-    q->q_131 = 1.0/p->pt_a123_piston_v_seat;
-    q->q_132 = 1.0/p->pt_a123_piston_M;
-    q->q_133 = 1.0/p->pt_a123_piston_V;
-    q->q_134 = 1.0/p->pt_a34_prv_v_stop;
-    q->q_135 = 1.0/p->pt_a34_prv_M;
-    q->q_136 = 1.0/p->pt_a34_piston_v_s;
-    q->q_137 = 1.0/p->pt_a34_piston_v_eps;
-    q->q_138 = 1.0/p->pt_a34_piston_v_seat;
-    q->q_139 = 1.0/p->pt_a34_piston_M;
-    q->q_140 = 1.0/p->pt_a34_piston_V;
-    q->q_141 = 1.0/p->pt_a24_prv_v_stop;
-    q->q_142 = 1.0/p->pt_a24_prv_M;
-    q->q_143 = 1.0/p->pt_a24_piston_v_s;
-    q->q_144 = 1.0/p->pt_a24_piston_v_eps;
-    q->q_145 = 1.0/p->pt_a24_piston_v_seat;
-    q->q_146 = 1.0/p->pt_a24_piston_M;
-    q->q_147 = 1.0/p->pt_a24_piston_V;
+    const double t_145968 = 1.0/p->pt_veh_r_r;
+    const double t_ea23f1 = t_0d0d54 - p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J)/t_ecf278)/p->pt_p2_R)/p->pt_sun2_J);
+    q->q_42 = (p->pt_p2_R + p->pt_p2_S*(-(p->pt_p2_S*(-(p->pt_out_J - (-(p->pt_veh_M*(1.0/p->pt_fd_r/t_145968))/t_145968/p->pt_fd_r))/t_ecf278)/p->pt_p2_R)/p->pt_sun2_J))/t_ea23f1;
+    const double t_7abc2a = p->pt_out_J - (-(p->pt_veh_M*(1.0/p->pt_fd_r/t_145968))/t_145968/p->pt_fd_r);
+    const double t_f8e2dd = (p->pt_p2_R + p->pt_p2_S*(-(p->pt_p2_S*(-t_7abc2a/t_ecf278)/p->pt_p2_R)/p->pt_sun2_J))/t_ea23f1;
+    const double t_a79ed5 = p->pt_ring1_J*t_f8e2dd;
+    const double t_430855 = -(t_7abc2a - (p->pt_p1_S*(-t_a79ed5)/p->pt_p1_R - t_a79ed5))/t_ecf278;
+    q->q_43 = -(-(p->pt_p1_S*(-(t_a79ed5 - (t_430855 + p->pt_p2_S*t_430855/p->pt_p2_R)))/p->pt_p1_R)/p->pt_sun1_J);
+    q->q_44 = -t_f8e2dd;
+    const double t_7c768a = p->pt_p2_S*t_430855/p->pt_p2_R;
+    q->q_45 = -t_7c768a/p->pt_sun2_J;
+    const double t_968b38 = p->pt_p1_S + p->pt_p1_R;
+    const double t_b4027b = -(p->pt_p1_S*(-(t_a79ed5 - (t_430855 + t_7c768a)))/p->pt_p1_R)/p->pt_sun1_J;
+    q->q_46 = t_968b38 - (p->pt_p1_R*t_f8e2dd + p->pt_p1_S*t_b4027b);
+    q->q_47 = ((double)(p->pt_gear_fixed > 0.5));
+    q->q_48 = q->pt_c1r_mu_s*p->pt_c1r_n*p->pt_c1r_R_mean;
+    q->q_49 = q->pt_c123_mu_s*p->pt_c123_n*p->pt_c123_R_mean;
+    q->q_50 = q->pt_c34_mu_s*p->pt_c34_n*p->pt_c34_R_mean;
+    q->q_51 = q->pt_c24_mu_s*p->pt_c24_n*p->pt_c24_R_mean;
+    q->q_52 = q->pt_line_pump_D/6.283185307179586*p->pt_line_pump_N_p;
+    q->q_53 = p->pt_line_pump_N_p*(q->pt_line_pump_K2/6.283185307179586);
+    q->q_54 = sin(p->pt_a1r_prv_theta);
+    q->q_55 = cos(p->pt_a1r_prv_theta);
+    q->q_56 = sqrt(2.0/p->pt_a1r_prv_rho);
+    q->q_57 = p->pt_a1r_prv_dp_lam*p->pt_a1r_prv_dp_lam;
+    q->q_58 = sin(p->pt_a123_prv_theta);
+    q->q_59 = cos(p->pt_a123_prv_theta);
+    q->q_60 = sqrt(2.0/p->pt_a123_prv_rho);
+    q->q_61 = p->pt_a123_prv_dp_lam*p->pt_a123_prv_dp_lam;
+    q->q_62 = sin(p->pt_a34_prv_theta);
+    q->q_63 = cos(p->pt_a34_prv_theta);
+    q->q_64 = sqrt(2.0/p->pt_a34_prv_rho);
+    q->q_65 = p->pt_a34_prv_dp_lam*p->pt_a34_prv_dp_lam;
+    q->q_66 = sin(p->pt_a24_prv_theta);
+    q->q_67 = cos(p->pt_a24_prv_theta);
+    q->q_68 = sqrt(2.0/p->pt_a24_prv_rho);
+    q->q_69 = p->pt_a24_prv_dp_lam*p->pt_a24_prv_dp_lam;
+    q->q_70 = 1.0/p->pt_line_pipe_gamma;
+    q->q_71 = (p->pt_a1r_prv_imax - p->pt_a1r_prv_imin)/p->pt_a1r_prv_umax;
+    q->q_72 = -p->pt_a1r_prv_k_stop;
+    q->q_73 = -p->pt_a1r_prv_L_max;
+    q->q_74 = -p->pt_a1r_piston_k_seat;
+    q->q_75 = 1.0/p->pt_a1r_piston_gamma;
+    q->q_76 = q->pt_a1r_piston_R_mean*(p->pt_a1r_piston_mu*q->pt_a1r_piston_n);
+    q->q_77 = (p->pt_a123_prv_imax - p->pt_a123_prv_imin)/p->pt_a123_prv_umax;
+    q->q_78 = -p->pt_a123_prv_k_stop;
+    q->q_79 = -p->pt_a123_prv_L_max;
+    q->q_80 = -p->pt_a123_piston_k_seat;
+    q->q_81 = 1.0/p->pt_a123_piston_gamma;
+    q->q_82 = q->pt_a123_piston_R_mean*(p->pt_a123_piston_mu*q->pt_a123_piston_n);
+    q->q_83 = (p->pt_a34_prv_imax - p->pt_a34_prv_imin)/p->pt_a34_prv_umax;
+    q->q_84 = -p->pt_a34_prv_k_stop;
+    q->q_85 = -p->pt_a34_prv_L_max;
+    q->q_86 = -p->pt_a34_piston_k_seat;
+    q->q_87 = 1.0/p->pt_a34_piston_gamma;
+    q->q_88 = q->pt_a34_piston_R_mean*(p->pt_a34_piston_mu*q->pt_a34_piston_n);
+    q->q_89 = (p->pt_a24_prv_imax - p->pt_a24_prv_imin)/p->pt_a24_prv_umax;
+    q->q_90 = -p->pt_a24_prv_k_stop;
+    q->q_91 = -p->pt_a24_prv_L_max;
+    q->q_92 = -p->pt_a24_piston_k_seat;
+    q->q_93 = 1.0/p->pt_a24_piston_gamma;
+    q->q_94 = q->pt_a24_piston_R_mean*(p->pt_a24_piston_mu*q->pt_a24_piston_n);
+    q->q_95 = 1.0/p->pt_a123_piston_dx_ref;
+    q->q_96 = 1.0/p->pt_a123_piston_v_pack;
+    q->q_97 = 1.0/t_968b38;
+    q->q_98 = 1.0/p->pt_p2_S;
+    q->q_99 = 1.0/p->pt_a24_piston_dx_ref;
+    q->q_100 = 1.0/p->pt_a24_piston_v_pack;
+    const double t_65e9e1 = 1.0/p->pt_fd_r;
+    q->q_101 = t_65e9e1;
+    q->q_102 = 1.0/t_145968;
+    q->q_103 = 1.0/p->pt_veh_v_eps;
+    q->q_104 = 1.0/p->pt_a1r_piston_dx_ref;
+    q->q_105 = 1.0/p->pt_a1r_piston_v_pack;
+    q->q_106 = 1.0/p->pt_a34_piston_dx_ref;
+    q->q_107 = 1.0/p->pt_a34_piston_v_pack;
+    const double t_6cabe1 = 2.0*p->pt_tc_sr_blend;
+    q->q_108 = 1.0/t_6cabe1;
+    q->q_109 = 1.0/p->pt_tc_sr_blend;
+    q->q_110 = 1.0/p->pt_ring1_J;
+    q->q_111 = 1.0/p->pt_c1r_w_mu;
+    q->q_112 = 1.0/p->pt_p1_S;
+    q->q_113 = 1.0/p->pt_turbine_J;
+    q->q_114 = 1.0/p->pt_c34_w_mu;
+    q->q_115 = 1.0/p->pt_c123_w_mu;
+    q->q_116 = 1.0/p->pt_c123_T_lock;
+    q->q_117 = 1.0/p->pt_p2_R;
+    q->q_118 = 1.0/p->pt_c1r_T_lock;
+    q->q_119 = 1.0/p->pt_c34_T_lock;
+    q->q_120 = 1.0/p->pt_c24_T_lock;
+    q->q_121 = 1.0/p->pt_c24_w_mu;
+    const double t_9fd849 = -t_7abc2a;
+    q->q_122 = (p->pt_p2_S*t_9fd849/p->pt_p2_R - t_7abc2a)/p->pt_ring1_J;
+    const double t_b4d105 = (p->pt_p2_S*t_9fd849/p->pt_p2_R - t_7abc2a)/p->pt_ring1_J;
+    q->q_123 = -t_b4d105;
+    const double t_204cd2 = p->pt_p2_S*t_9fd849/p->pt_p2_R;
+    q->q_124 = -t_204cd2;
+    q->q_125 = t_968b38 - p->pt_p1_R*t_b4d105;
+    q->q_126 = t_0d0d54*t_b4d105 - p->pt_p2_R;
+    q->q_127 = 1.0/p->pt_eng_J;
+    q->q_128 = 1.0/p->pt_line_pipe_V;
+    q->q_129 = 1.0/p->pt_a1r_prv_v_stop;
+    q->q_130 = 1.0/p->pt_a1r_prv_M;
+    q->q_131 = 1.0/p->pt_a1r_piston_v_s;
+    q->q_132 = 1.0/p->pt_a1r_piston_v_eps;
+    q->q_133 = 1.0/p->pt_a1r_piston_v_seat;
+    q->q_134 = 1.0/p->pt_a1r_piston_M;
+    q->q_135 = 1.0/p->pt_a1r_piston_V;
+    q->q_136 = 1.0/p->pt_a123_prv_v_stop;
+    q->q_137 = 1.0/p->pt_a123_prv_M;
+    q->q_138 = 1.0/p->pt_a123_piston_v_s;
+    q->q_139 = 1.0/p->pt_a123_piston_v_eps;
+    q->q_140 = 1.0/p->pt_a123_piston_v_seat;
+    q->q_141 = 1.0/p->pt_a123_piston_M;
+    q->q_142 = 1.0/p->pt_a123_piston_V;
+    q->q_143 = 1.0/p->pt_a34_prv_v_stop;
+    q->q_144 = 1.0/p->pt_a34_prv_M;
+    q->q_145 = 1.0/p->pt_a34_piston_v_s;
+    q->q_146 = 1.0/p->pt_a34_piston_v_eps;
+    q->q_147 = 1.0/p->pt_a34_piston_v_seat;
+    q->q_148 = 1.0/p->pt_a34_piston_M;
+    q->q_149 = 1.0/p->pt_a34_piston_V;
+    q->q_150 = 1.0/p->pt_a24_prv_v_stop;
+    q->q_151 = 1.0/p->pt_a24_prv_M;
+    q->q_152 = 1.0/p->pt_a24_piston_v_s;
+    q->q_153 = 1.0/p->pt_a24_piston_v_eps;
+    q->q_154 = 1.0/p->pt_a24_piston_v_seat;
+    q->q_155 = 1.0/p->pt_a24_piston_M;
+    q->q_156 = 1.0/p->pt_a24_piston_V;
 }
 
 void AT4FTP75_inputs_default(double t, const AT4FTP75_params *p, const AT4FTP75_derived *q, AT4FTP75_inputs *u)
@@ -925,180 +944,216 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     w->pt_out_b_w = w->pt_out_w;  /* models/lib/driveline.spool:20 */
     w->pt_fd_b_w = w->pt_out_b_w/p->pt_fd_r;  /* models/lib/driveline.spool:29 */
     w->pt_veh_v = w->pt_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t1420 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t1422 = t1420/p->pt_a123_piston_dx_ref;
-    w->pt_c123_F = (d->rel_0 ? p->pt_a123_piston_k_pack*t1420*(1.0 + (t1422*t1422)) : 0.0)*(d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
+    w->pt_c123_F = (d->rel_0 ? p->pt_a123_piston_k_pack*t_0e4916*(1.0 + (t_dd9903*t_dd9903)) : 0.0)*(d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
     w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
     w->pt_c123_w_rel = w->pt_turbine_b_w - w->pt_sun1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->pt_veh_RR = tanh(w->pt_veh_v/p->pt_veh_v_eps)*q->q_29;  /* models/lib/powertrain.spool:105 */
     w->pt_veh_WR = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v)*(w->pt_veh_v*q->q_30)/2.0;  /* models/lib/powertrain.spool:106 */
     w->pt_veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
     w->pt_veh_brake = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:140 */
-    const double t399 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-    w->pt_veh_F_b = t399*(w->pt_veh_brake*p->pt_veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
+    const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+    w->pt_veh_F_b = t_4901d7*(w->pt_veh_brake*p->pt_veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
     w->pt_veh_F_R = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_RR + w->pt_veh_WR));  /* models/lib/powertrain.spool:109 */
-    const double t2111 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t2113 = t2111/p->pt_a24_piston_dx_ref;
-    w->pt_c24_F = (d->rel_3 ? p->pt_a24_piston_k_pack*t2111*(1.0 + (t2113*t2113)) : 0.0)*(d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+    w->pt_c24_F = (d->rel_3 ? p->pt_a24_piston_k_pack*t_7283e3*(1.0 + (t_f3b357*t_f3b357)) : 0.0)*(d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
     w->pt_sun2_a_w = (w->pt_ring1_a_w*q->q_32 - w->pt_out_a_w*p->pt_p2_R)/p->pt_p2_S;  /* models/lib/driveline.spool:41 */
     w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1064 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t1066 = t1064/p->pt_a1r_piston_dx_ref;
-    w->pt_c1r_F = (d->rel_5 ? p->pt_a1r_piston_k_pack*t1064*(1.0 + (t1066*t1066)) : 0.0)*(d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
+    w->pt_c1r_F = (d->rel_5 ? p->pt_a1r_piston_k_pack*t_6e8f1f*(1.0 + (t_c678ed*t_c678ed)) : 0.0)*(d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
     w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1766 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t1768 = t1766/p->pt_a34_piston_dx_ref;
-    w->pt_c34_F = (d->rel_7 ? p->pt_a34_piston_k_pack*t1766*(1.0 + (t1768*t1768)) : 0.0)*(d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
+    w->pt_c34_F = (d->rel_7 ? p->pt_a34_piston_k_pack*t_d074f7*(1.0 + (t_655116*t_655116)) : 0.0)*(d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
     w->pt_c34_w_rel = w->pt_turbine_b_w - w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->pt_eng_flange_w = x->pt_eng_w;  /* models/lib/powertrain.spool:37 */
     w->pt_tc_turbine_w = x->pt_turbine_w;  /* models/lib/driveline.spool:19 */
     w->pt_tc_sr = w->pt_tc_turbine_w/(d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);  /* models/lib/powertrain.spool:72 */
-    const double t242 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-    const double t6428 = t242/q->q_35;
-    w->pt_tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t242/p->pt_tc_sr_blend)*(t6428*t6428)));  /* models/lib/powertrain.spool:73 */
+    const double t_410d09 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
+    const double t_dfd6df = t_410d09/q->q_35;
+    w->pt_tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t_410d09/p->pt_tc_sr_blend)*(t_dfd6df*t_dfd6df)));  /* models/lib/powertrain.spool:73 */
     w->pt_tc_turbine_tau = -(w->pt_tc_lam*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c)) + (1.0 - w->pt_tc_lam)*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_t) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_t) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_t)));  /* models/lib/powertrain.spool:75 */
-    {   /* Newton block: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
         double r[5], J[25], dz[5];
-        int it, i, c, m;
-        w->pt_c1r_s = wk->nw_pt_c1r_s;  /* warm start: the last solution */
-        w->pt_c123_s = wk->nw_pt_c123_s;  /* warm start: the last solution */
-        w->pt_c34_s = wk->nw_pt_c34_s;  /* warm start: the last solution */
-        w->pt_c24_s = wk->nw_pt_c24_s;  /* warm start: the last solution */
-        w->der_pt_out_a_w = wk->nw_der_pt_out_a_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t679 = ((double)(d->pt_c24_locked > 0.5));
-            const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-            const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-            const double t6440 = (t679 ? w->pt_c24_s : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36)))));
-            const double t6447 = p->pt_out_J*w->der_pt_out_a_w - (-(w->pt_veh_F_R + p->pt_veh_M*(w->der_pt_out_a_w/p->pt_fd_r/q->q_28))/q->q_28/p->pt_fd_r);
-            const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-            const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-            const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-            const double t6455 = (t453 ? w->pt_c1r_s : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37)))));
-            const double t604 = ((double)(d->pt_c34_locked > 0.5));
-            const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-            const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-            const double t6463 = (t604 ? w->pt_c34_s : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38)))));
-            const double t6464 = t6455 - t6463;
-            const double t6481 = (p->pt_p2_R*w->der_pt_out_a_w + p->pt_p2_S*(-(t6440 + p->pt_p2_S*(-(t6447 - (p->pt_p1_S*(-t6464)/p->pt_p1_R - t6464))/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            r[0] = t6481 - (t453 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);  /* models/lib/clutch_wet.spool:48 */
-            const double t528 = ((double)(d->pt_c123_locked > 0.5));
-            const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-            const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-            const double t6490 = (t528 ? w->pt_c123_s : d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41)))));
-            const double t6494 = (-(t6463 + t6490) - w->pt_tc_turbine_tau)/p->pt_turbine_J;
-            const double t6495 = p->pt_ring1_J*t6481;
-            const double t6498 = t6455 + (t6495 - t6463);
-            const double t6505 = -(t6447 - (p->pt_p1_S*(-t6498)/p->pt_p1_R - t6498))/q->q_39;
-            const double t6507 = p->pt_p2_S*t6505/p->pt_p2_R;
-            const double t6517 = -(p->pt_p1_S*(-(t6455 + (t6495 + (-t6463 - (t6505 + t6507)))))/p->pt_p1_R - t6490)/p->pt_sun1_J;
-            r[1] = t6494 - t6517 - (t528 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);  /* models/lib/clutch_wet.spool:48 */
-            r[2] = t6494 - t6481 - (t604 ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);  /* models/lib/clutch_wet.spool:48 */
-            r[3] = -(t6440 + t6507)/p->pt_sun2_J - (t679 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);  /* models/lib/clutch_wet.spool:48 */
-            r[4] = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_R*t6481 + p->pt_p1_S*t6517);  /* models/lib/driveline.spool:41 */
-            const double t6536 = d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37)))));
-            const double t6537 = (t453 ? 1.0 : t6536);
-            const double t6543 = d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38)))));
-            const double t6544 = (t604 ? 0.0 : t6543);
-            const double t6545 = t6537 - t6544;
-            const double t6558 = d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36)))));
-            const double t6559 = (t679 ? 0.0 : t6558);
-            const double t6564 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t6545)/p->pt_p1_R - t6545)/q->q_39)/p->pt_p2_R + t6559)/p->pt_sun2_J)/q->q_40;
-            J[0] = t6564 - (t453 ? 0.0 : 1.0);
-            const double t6566 = (t453 ? 0.0 : t6536);
-            const double t6567 = t6566 - t6544;
-            const double t6571 = p->pt_p1_S*(-t6567)/p->pt_p1_R - t6567;
-            const double t6574 = p->pt_p2_S*(t6571/q->q_39)/p->pt_p2_R;
-            const double t6579 = p->pt_p2_S*(-(t6559 + t6574)/p->pt_sun2_J)/q->q_40;
-            J[1] = t6579;
-            const double t6580 = (t604 ? 1.0 : t6543);
-            const double t6581 = t6566 - t6580;
-            const double t6593 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t6581)/p->pt_p1_R - t6581)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-            J[2] = t6593;
-            const double t6594 = (t679 ? 1.0 : t6558);
-            const double t6599 = p->pt_p2_S*(-(t6574 + t6594)/p->pt_sun2_J)/q->q_40;
-            J[3] = t6599;
-            const double t6611 = (p->pt_p2_R + p->pt_p2_S*(-(t6559 + p->pt_p2_S*(-(q->q_42 - t6571)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            J[4] = t6611;
-            const double t6617 = d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41)))));
-            const double t6618 = (t528 ? 0.0 : t6617);
-            const double t6621 = -(t6544 + t6618)/p->pt_turbine_J;
-            const double t6622 = p->pt_ring1_J*t6564;
-            const double t6623 = -t6544;
-            const double t6625 = t6537 + (t6622 - t6544);
-            const double t6630 = (p->pt_p1_S*(-t6625)/p->pt_p1_R - t6625)/q->q_39;
-            const double t6632 = p->pt_p2_S*t6630/p->pt_p2_R;
-            const double t6642 = -(p->pt_p1_S*(-(t6537 + (t6622 + (t6623 - (t6630 + t6632)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
-            J[5] = t6621 - t6642;
-            const double t6644 = (t528 ? 1.0 : t6617);
-            const double t6647 = -(t6544 + t6644)/p->pt_turbine_J;
-            const double t6648 = p->pt_ring1_J*t6579;
-            const double t6650 = t6566 + (t6648 - t6544);
-            const double t6655 = (p->pt_p1_S*(-t6650)/p->pt_p1_R - t6650)/q->q_39;
-            const double t6657 = p->pt_p2_S*t6655/p->pt_p2_R;
-            const double t6667 = -(p->pt_p1_S*(-(t6566 + (t6648 + (t6623 - (t6655 + t6657)))))/p->pt_p1_R - t6644)/p->pt_sun1_J;
-            J[6] = t6647 - t6667 - (t528 ? 0.0 : 1.0);
-            const double t6672 = -(t6580 + t6618)/p->pt_turbine_J;
-            const double t6673 = p->pt_ring1_J*t6593;
-            const double t6676 = t6566 + (t6673 - t6580);
-            const double t6681 = (p->pt_p1_S*(-t6676)/p->pt_p1_R - t6676)/q->q_39;
-            const double t6683 = p->pt_p2_S*t6681/p->pt_p2_R;
-            const double t6693 = -(p->pt_p1_S*(-(t6566 + (t6673 + (-t6580 - (t6681 + t6683)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
-            J[7] = t6672 - t6693;
-            const double t6695 = p->pt_ring1_J*t6599;
-            const double t6697 = t6566 + (t6695 - t6544);
-            const double t6702 = (p->pt_p1_S*(-t6697)/p->pt_p1_R - t6697)/q->q_39;
-            const double t6704 = p->pt_p2_S*t6702/p->pt_p2_R;
-            const double t6714 = -(p->pt_p1_S*(-(t6566 + (t6695 + (t6623 - (t6702 + t6704)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
-            J[8] = t6621 - t6714;
-            const double t6716 = p->pt_ring1_J*t6611;
-            const double t6718 = t6566 + (t6716 - t6544);
-            const double t6725 = -(q->q_42 - (p->pt_p1_S*(-t6718)/p->pt_p1_R - t6718))/q->q_39;
-            const double t6727 = p->pt_p2_S*t6725/p->pt_p2_R;
-            const double t6737 = -(p->pt_p1_S*(-(t6566 + (t6716 + (t6623 - (t6725 + t6727)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
-            J[9] = t6621 - t6737;
-            J[10] = t6621 - t6564;
-            J[11] = t6647 - t6579;
-            J[12] = t6672 - t6593 - (t604 ? 0.0 : 1.0);
-            J[13] = t6621 - t6599;
-            J[14] = t6621 - t6611;
-            J[15] = -(t6559 + t6632)/p->pt_sun2_J;
-            J[16] = -(t6559 + t6657)/p->pt_sun2_J;
-            J[17] = -(t6559 + t6683)/p->pt_sun2_J;
-            J[18] = -(t6594 + t6704)/p->pt_sun2_J - (t679 ? 0.0 : 1.0);
-            J[19] = -(t6559 + t6727)/p->pt_sun2_J;
-            J[20] = -(p->pt_p1_S*t6642 + p->pt_p1_R*t6564);
-            J[21] = -(p->pt_p1_S*t6667 + p->pt_p1_R*t6579);
-            J[22] = -(p->pt_p1_S*t6693 + p->pt_p1_R*t6593);
-            J[23] = -(p->pt_p1_S*t6714 + p->pt_p1_R*t6599);
-            J[24] = q->q_27 - (p->pt_p1_S*t6737 + p->pt_p1_R*t6611);
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 5 + i];
-                }
+        int it;
+        w->pt_c1r_s = 0.0;
+        w->pt_c123_s = 0.0;
+        w->pt_c34_s = 0.0;
+        w->pt_c24_s = 0.0;
+        w->der_pt_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+            const double t_79f542 = (t_639b38 ? w->pt_c24_s : d->pt_c24_dir*((d->rel_12 ? w->pt_c24_F : 0.0)*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu)*q->q_36)))));
+            const double t_f5793e = p->pt_out_J*w->der_pt_out_a_w - (-(w->pt_veh_F_R + p->pt_veh_M*(w->der_pt_out_a_w/p->pt_fd_r/q->q_28))/q->q_28/p->pt_fd_r);
+            const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+            const double t_4f99f4 = (t_6512d9 ? w->pt_c1r_s : d->pt_c1r_dir*((d->rel_14 ? w->pt_c1r_F : 0.0)*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu)*q->q_37)))));
+            const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+            const double t_a728ad = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*((d->rel_16 ? w->pt_c34_F : 0.0)*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu)*q->q_38)))));
+            const double t_012aa9 = t_4f99f4 - t_a728ad;
+            const double t_56edc9 = (p->pt_p2_R*w->der_pt_out_a_w + p->pt_p2_S*(-(t_79f542 + p->pt_p2_S*(-(t_f5793e - (p->pt_p1_S*(-t_012aa9)/p->pt_p1_R - t_012aa9))/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
+            r[0] = t_56edc9 - (t_6512d9 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);  /* models/lib/clutch_wet.spool:48 */
+            const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+            const double t_46db1b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*((d->rel_18 ? w->pt_c123_F : 0.0)*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41)))));
+            const double t_af0cd3 = (-(t_a728ad + t_46db1b) - w->pt_tc_turbine_tau)/p->pt_turbine_J;
+            const double t_5aae1d = p->pt_ring1_J*t_56edc9;
+            const double t_705146 = t_4f99f4 + (t_5aae1d - t_a728ad);
+            const double t_f9dc75 = -(t_f5793e - (p->pt_p1_S*(-t_705146)/p->pt_p1_R - t_705146))/q->q_39;
+            const double t_ad4853 = p->pt_p2_S*t_f9dc75/p->pt_p2_R;
+            const double t_89644a = -(p->pt_p1_S*(-(t_4f99f4 + (t_5aae1d + (-t_a728ad - (t_f9dc75 + t_ad4853)))))/p->pt_p1_R - t_46db1b)/p->pt_sun1_J;
+            r[1] = t_af0cd3 - t_89644a - (t_924339 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);  /* models/lib/clutch_wet.spool:48 */
+            r[2] = t_af0cd3 - t_56edc9 - (t_3ce48b ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);  /* models/lib/clutch_wet.spool:48 */
+            r[3] = -(t_79f542 + t_ad4853)/p->pt_sun2_J - (t_639b38 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);  /* models/lib/clutch_wet.spool:48 */
+            r[4] = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_R*t_56edc9 + p->pt_p1_S*t_89644a);  /* models/lib/driveline.spool:41 */
+            const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+            const double t_f89e89 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            J[0] = t_f89e89 - (t_6512d9 ? 0.0 : 1.0);
+            J[1] = 0.0;
+            const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+            const double t_2fee51 = p->pt_p2_S*(-(p->pt_p2_S*((t_c50277 + p->pt_p1_S*t_c50277/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            J[2] = t_2fee51;
+            const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
+            const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
+            J[3] = t_0e6fa0;
+            J[4] = q->q_42;
+            const double t_73266d = p->pt_ring1_J*t_f89e89;
+            const double t_4dcad9 = t_1e7a4a + t_73266d;
+            const double t_b8f077 = (p->pt_p1_S*(-t_4dcad9)/p->pt_p1_R - t_4dcad9)/q->q_39;
+            const double t_f95c6f = p->pt_p2_S*t_b8f077/p->pt_p2_R;
+            const double t_fba742 = -(p->pt_p1_S*(-(t_1e7a4a + (t_73266d - (t_b8f077 + t_f95c6f))))/p->pt_p1_R)/p->pt_sun1_J;
+            J[5] = -t_fba742;
+            const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+            const double t_cdba5b = -t_cd5e52/p->pt_turbine_J;
+            const double t_64e4ef = t_cd5e52/p->pt_sun1_J;
+            J[6] = t_cdba5b - t_64e4ef - (t_924339 ? 0.0 : 1.0);
+            const double t_c5f6c3 = -t_c50277;
+            const double t_a6ab03 = t_c5f6c3/p->pt_turbine_J;
+            const double t_63c1dc = p->pt_ring1_J*t_2fee51;
+            const double t_506fc5 = t_63c1dc - t_c50277;
+            const double t_965b7c = (p->pt_p1_S*(-t_506fc5)/p->pt_p1_R - t_506fc5)/q->q_39;
+            const double t_df36ba = p->pt_p2_S*t_965b7c/p->pt_p2_R;
+            const double t_731a56 = -(p->pt_p1_S*(-(t_63c1dc + (t_c5f6c3 - (t_965b7c + t_df36ba))))/p->pt_p1_R)/p->pt_sun1_J;
+            J[7] = t_a6ab03 - t_731a56;
+            const double t_3278f5 = p->pt_ring1_J*t_0e6fa0;
+            const double t_7d09b2 = (p->pt_p1_S*(-t_3278f5)/p->pt_p1_R - t_3278f5)/q->q_39;
+            const double t_d06320 = p->pt_p2_S*t_7d09b2/p->pt_p2_R;
+            const double t_a268bb = -(p->pt_p1_S*(-(t_3278f5 - (t_7d09b2 + t_d06320)))/p->pt_p1_R)/p->pt_sun1_J;
+            J[8] = -t_a268bb;
+            J[9] = q->q_43;
+            J[10] = -t_f89e89;
+            J[11] = t_cdba5b;
+            J[12] = t_a6ab03 - t_2fee51 - (t_3ce48b ? 0.0 : 1.0);
+            J[13] = -t_0e6fa0;
+            J[14] = q->q_44;
+            J[15] = -t_f95c6f/p->pt_sun2_J;
+            J[16] = 0.0;
+            J[17] = -t_df36ba/p->pt_sun2_J;
+            J[18] = -(t_5a1892 + t_d06320)/p->pt_sun2_J - (t_639b38 ? 0.0 : 1.0);
+            J[19] = q->q_45;
+            J[20] = -(p->pt_p1_S*t_fba742 + p->pt_p1_R*t_f89e89);
+            J[21] = -(p->pt_p1_S*t_64e4ef);
+            J[22] = -(p->pt_p1_S*t_731a56 + p->pt_p1_R*t_2fee51);
+            J[23] = -(p->pt_p1_S*t_a268bb + p->pt_p1_R*t_0e6fa0);
+            J[24] = q->q_46;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[5];
+        piv = 0;
+        piv = fabs(J[5]) > fabs(J[piv * 5 + 0]) ? 1 : piv;
+        piv = fabs(J[10]) > fabs(J[piv * 5 + 0]) ? 2 : piv;
+        piv = fabs(J[15]) > fabs(J[piv * 5 + 0]) ? 3 : piv;
+        piv = fabs(J[20]) > fabs(J[piv * 5 + 0]) ? 4 : piv;
+        tmp = J[0]; J[0] = J[piv * 5 + 0]; J[piv * 5 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[5] * qd[0];
+        J[6] -= l * J[1];
+        J[7] -= l * J[2];
+        J[8] -= l * J[3];
+        J[9] -= l * J[4];
+        r[1] -= l * r[0];
+        l = J[10] * qd[0];
+        J[11] -= l * J[1];
+        J[12] -= l * J[2];
+        J[13] -= l * J[3];
+        J[14] -= l * J[4];
+        r[2] -= l * r[0];
+        l = J[15] * qd[0];
+        J[16] -= l * J[1];
+        J[17] -= l * J[2];
+        J[18] -= l * J[3];
+        J[19] -= l * J[4];
+        r[3] -= l * r[0];
+        l = J[20] * qd[0];
+        J[21] -= l * J[1];
+        J[22] -= l * J[2];
+        J[23] -= l * J[3];
+        J[24] -= l * J[4];
+        r[4] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[11]) > fabs(J[piv * 5 + 1]) ? 2 : piv;
+        piv = fabs(J[16]) > fabs(J[piv * 5 + 1]) ? 3 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 5 + 1]) ? 4 : piv;
+        tmp = J[6]; J[6] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[7]; J[7] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[8]; J[8] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[9]; J[9] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[6] != 0 ? J[6] : 1e-300);
+        l = J[11] * qd[1];
+        J[12] -= l * J[7];
+        J[13] -= l * J[8];
+        J[14] -= l * J[9];
+        r[2] -= l * r[1];
+        l = J[16] * qd[1];
+        J[17] -= l * J[7];
+        J[18] -= l * J[8];
+        J[19] -= l * J[9];
+        r[3] -= l * r[1];
+        l = J[21] * qd[1];
+        J[22] -= l * J[7];
+        J[23] -= l * J[8];
+        J[24] -= l * J[9];
+        r[4] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[17]) > fabs(J[piv * 5 + 2]) ? 3 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 5 + 2]) ? 4 : piv;
+        tmp = J[12]; J[12] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[13]; J[13] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[14]; J[14] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[12] != 0 ? J[12] : 1e-300);
+        l = J[17] * qd[2];
+        J[18] -= l * J[13];
+        J[19] -= l * J[14];
+        r[3] -= l * r[2];
+        l = J[22] * qd[2];
+        J[23] -= l * J[13];
+        J[24] -= l * J[14];
+        r[4] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[23]) > fabs(J[piv * 5 + 3]) ? 4 : piv;
+        tmp = J[18]; J[18] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[19]; J[19] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[18] != 0 ? J[18] : 1e-300);
+        l = J[23] * qd[3];
+        J[24] -= l * J[19];
+        r[4] -= l * r[3];
+        piv = 4;
+        qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        dz[4] = (r[4]) * qd[4];
+        dz[3] = (r[3] - J[19] * dz[4]) * qd[3];
+        dz[2] = (r[2] - J[13] * dz[3] - J[14] * dz[4]) * qd[2];
+        dz[1] = (r[1] - J[7] * dz[2] - J[8] * dz[3] - J[9] * dz[4]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4]) * qd[0];
+        }
             w->pt_c1r_s -= dz[0];
             w->pt_c123_s -= dz[1];
             w->pt_c34_s -= dz[2];
@@ -1116,46 +1171,38 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
         if (w->der_pt_out_a_w - w->der_pt_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_pt_out_a_w = w->der_pt_out_a_w;
     }
-    const double t3611 = w->der_pt_out_a_w/p->pt_fd_r;
-    w->der_pt_fd_b_w = t3611;  /* models/lib/driveline.spool:29 */
+    const double t_c9d377 = w->der_pt_out_a_w/p->pt_fd_r;
+    w->der_pt_fd_b_w = t_c9d377;  /* models/lib/driveline.spool:29 */
     w->der_pt_veh_v = w->der_pt_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t3054 = p->pt_p2_R*w->der_pt_out_a_w;
-    const double t679 = ((double)(d->pt_c24_locked > 0.5));
-    const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-    const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-    const double t6440 = (t679 ? w->pt_c24_s : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36)))));
-    const double t3310 = p->pt_out_J*w->der_pt_out_a_w;
-    const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-    const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-    const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-    const double t6455 = (t453 ? w->pt_c1r_s : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37)))));
-    const double t604 = ((double)(d->pt_c34_locked > 0.5));
-    const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-    const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-    const double t6463 = (t604 ? w->pt_c34_s : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38)))));
-    const double t6464 = t6455 - t6463;
-    const double t6468 = p->pt_p1_S*(-t6464)/p->pt_p1_R - t6464;
-    w->der_pt_ring1_a_w = (t3054 + p->pt_p2_S*(-(t6440 + p->pt_p2_S*(-(t3310 - (-(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28/p->pt_fd_r) - t6468)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;  /* models/lib/driveline.spool:41 */
-    const double t6784 = t3310 - (-(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28/p->pt_fd_r);
-    const double t6797 = t6455 + (p->pt_ring1_J*w->der_pt_ring1_a_w - t6463);
-    w->pt_p2_ring_tau = -(t6784 - (p->pt_p1_S*(-t6797)/p->pt_p1_R - t6797))/q->q_39;  /* models/at4.spool:83 */
-    const double t3314 = p->pt_ring1_J*w->der_pt_ring1_a_w;
-    const double t6496 = -t6463;
-    w->pt_p1_ring_tau = -(t6455 + (t3314 + (t6496 - (w->pt_p2_ring_tau + p->pt_p2_S*w->pt_p2_ring_tau/p->pt_p2_R))));  /* models/at4.spool:80 */
-    const double t528 = ((double)(d->pt_c123_locked > 0.5));
-    const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-    const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-    const double t6490 = (t528 ? w->pt_c123_s : d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41)))));
-    w->pt_sun1_a_tau = -(p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R - t6490);  /* models/at4.spool:79 */
-    const double t6492 = -(t6463 + t6490);
-    w->pt_turbine_b_tau = t6492;  /* models/at4.spool:78 */
+    const double t_63adfc = p->pt_p2_R*w->der_pt_out_a_w;
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    const double t_79f542 = (t_639b38 ? w->pt_c24_s : d->pt_c24_dir*((d->rel_12 ? w->pt_c24_F : 0.0)*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu)*q->q_36)))));
+    const double t_1c7c1f = p->pt_out_J*w->der_pt_out_a_w;
+    const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+    const double t_4f99f4 = (t_6512d9 ? w->pt_c1r_s : d->pt_c1r_dir*((d->rel_14 ? w->pt_c1r_F : 0.0)*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu)*q->q_37)))));
+    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+    const double t_a728ad = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*((d->rel_16 ? w->pt_c34_F : 0.0)*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu)*q->q_38)))));
+    const double t_012aa9 = t_4f99f4 - t_a728ad;
+    const double t_cbd0f1 = p->pt_p1_S*(-t_012aa9)/p->pt_p1_R - t_012aa9;
+    w->der_pt_ring1_a_w = (t_63adfc + p->pt_p2_S*(-(t_79f542 + p->pt_p2_S*(-(t_1c7c1f - (-(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28/p->pt_fd_r) - t_cbd0f1)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;  /* models/lib/driveline.spool:41 */
+    const double t_6855eb = t_1c7c1f - (-(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28/p->pt_fd_r);
+    const double t_8dec44 = t_4f99f4 + (p->pt_ring1_J*w->der_pt_ring1_a_w - t_a728ad);
+    w->pt_p2_ring_tau = -(t_6855eb - (p->pt_p1_S*(-t_8dec44)/p->pt_p1_R - t_8dec44))/q->q_39;  /* models/at4.spool:83 */
+    const double t_5d48b9 = p->pt_ring1_J*w->der_pt_ring1_a_w;
+    const double t_39c4c6 = -t_a728ad;
+    w->pt_p1_ring_tau = -(t_4f99f4 + (t_5d48b9 + (t_39c4c6 - (w->pt_p2_ring_tau + p->pt_p2_S*w->pt_p2_ring_tau/p->pt_p2_R))));  /* models/at4.spool:80 */
+    const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+    const double t_46db1b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*((d->rel_18 ? w->pt_c123_F : 0.0)*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41)))));
+    w->pt_sun1_a_tau = -(p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R - t_46db1b);  /* models/at4.spool:79 */
+    const double t_0f331b = -(t_a728ad + t_46db1b);
+    w->pt_turbine_b_tau = t_0f331b;  /* models/at4.spool:78 */
     w->der_pt_sun1_w = w->pt_sun1_a_tau/p->pt_sun1_J;  /* models/lib/driveline.spool:21 */
     w->der_pt_turbine_w = (w->pt_turbine_b_tau - w->pt_tc_turbine_tau)/p->pt_turbine_J;  /* models/lib/driveline.spool:21 */
     w->der_pt_ring1_w = w->der_pt_ring1_a_w;  /* models/lib/driveline.spool:19 */
-    w->pt_c24_a_tau = t6440;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c34_a_tau = t6463;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c123_a_tau = t6490;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c1r_a_tau = t6455;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c24_a_tau = t_79f542;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c34_a_tau = t_a728ad;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c123_a_tau = t_46db1b;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c1r_a_tau = t_4f99f4;  /* models/lib/clutch_wet.spool:49 */
     w->pt_a123_w_drum = x->pt_turbine_w;  /* models/at4.spool:95 */
     w->pt_a34_w_drum = x->pt_turbine_w;  /* models/at4.spool:96 */
     w->pt_eng_throttle = fmin(fmax(d->pt_drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:139 */
@@ -1164,126 +1211,130 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     w->pt_eng_T_f = x->pt_eng_w*p->pt_eng_c_f1 + p->pt_eng_c_f0;  /* models/lib/powertrain.spool:36 */
     w->der_pt_W_eng = x->pt_eng_w*(w->pt_eng_T_e - w->pt_eng_T_f);  /* models/at4.spool:116 */
     w->der_pt_W_cl = w->pt_c1r_w_rel*w->pt_c1r_a_tau + w->pt_c123_w_rel*w->pt_c123_a_tau + w->pt_c34_w_rel*w->pt_c34_a_tau + w->pt_c24_w_rel*w->pt_c24_a_tau;  /* models/at4.spool:117 */
-    const double t252 = 1.0 - w->pt_tc_lam;
-    const double t2803 = w->pt_tc_lam*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c));
-    w->pt_eng_flange_tau = -(t252*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_p) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_p) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_p)) + t2803);  /* models/lib/powertrain.spool:74 */
+    const double t_373b2e = 1.0 - w->pt_tc_lam;
+    const double t_e8968b = w->pt_tc_lam*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c));
+    w->pt_eng_flange_tau = -(t_373b2e*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_p) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_p) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_p)) + t_e8968b);  /* models/lib/powertrain.spool:74 */
     w->der_pt_W_tc = w->pt_eng_flange_w*(-w->pt_eng_flange_tau) - w->pt_tc_turbine_w*(-w->pt_tc_turbine_tau);  /* models/at4.spool:118 */
     w->der_pt_W_rd = w->pt_veh_v*w->pt_veh_F_R;  /* models/at4.spool:119 */
-    const double t153 = w->pt_eng_T_e - w->pt_eng_T_f;
-    w->der_pt_eng_w = (t153 + w->pt_eng_flange_tau)/p->pt_eng_J;  /* models/lib/powertrain.spool:38 */
-    w->pt_c1r_cap = t3100*q->q_44;  /* models/lib/clutch_wet.spool:46 */
-    w->pt_c123_cap = t3114*q->q_45;  /* models/lib/clutch_wet.spool:46 */
-    w->pt_c34_cap = t3128*q->q_46;  /* models/lib/clutch_wet.spool:46 */
-    w->pt_c24_cap = t3142*q->q_47;  /* models/lib/clutch_wet.spool:46 */
-    w->pt_line_pump_Q_t = q->q_48;  /* models/lib/hydraulics.spool:94 */
+    const double t_021bdc = w->pt_eng_T_e - w->pt_eng_T_f;
+    w->der_pt_eng_w = (t_021bdc + w->pt_eng_flange_tau)/p->pt_eng_J;  /* models/lib/powertrain.spool:38 */
+    const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+    w->pt_c1r_cap = t_2021c2*q->q_48;  /* models/lib/clutch_wet.spool:46 */
+    const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+    w->pt_c123_cap = t_e21b5c*q->q_49;  /* models/lib/clutch_wet.spool:46 */
+    const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+    w->pt_c34_cap = t_07bc59*q->q_50;  /* models/lib/clutch_wet.spool:46 */
+    const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+    w->pt_c24_cap = t_5b2f84*q->q_51;  /* models/lib/clutch_wet.spool:46 */
+    w->pt_line_pump_Q_t = q->q_52;  /* models/lib/hydraulics.spool:94 */
     w->pt_line_pump_out_p = x->pt_line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->pt_line_pump_dP = w->pt_line_pump_out_p;  /* models/lib/hydraulics.spool:95 */
-    w->pt_line_pump_Q_lk = w->pt_line_pump_dP*q->pt_line_pump_K1 + q->q_49;  /* models/lib/hydraulics.spool:96 */
+    w->pt_line_pump_Q_lk = w->pt_line_pump_dP*q->pt_line_pump_K1 + q->q_53;  /* models/lib/hydraulics.spool:96 */
     w->pt_line_pump_out_q = -(w->pt_line_pump_Q_t - w->pt_line_pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
     w->pt_line_relief_a_q = (d->rel_20 ? p->pt_line_relief_G*(w->pt_line_pump_out_p - q->pt_line_relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
     w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:57 */
     w->pt_a1r_p = w->pt_a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2839 = w->pt_line_pump_out_p - w->pt_a1r_p;
-    w->pt_a1r_supply_q = (d->rel_21 ? t2839*(p->pt_a1r_prv_Cd*(3.14159265358979*x->pt_a1r_prv_L*q->q_50*(q->pt_a1r_prv_d - x->pt_a1r_prv_L*q->q_50*q->q_51))*q->q_52)/sqrt(sqrt(t2839*t2839 + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_13edf5 = w->pt_line_pump_out_p - w->pt_a1r_p;
+    w->pt_a1r_supply_q = (d->rel_21 ? t_13edf5*(p->pt_a1r_prv_Cd*(3.14159265358979*x->pt_a1r_prv_L*q->q_54*(q->pt_a1r_prv_d - x->pt_a1r_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t_13edf5*t_13edf5 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_a123_P_c = p->pt_a123_head_A*(w->pt_a123_w_drum*(w->pt_a123_w_drum*p->pt_a123_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:57 */
     w->pt_a123_p = w->pt_a123_head_piston_p - w->pt_a123_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2868 = w->pt_line_pump_out_p - w->pt_a123_p;
-    w->pt_a123_supply_q = (d->rel_22 ? t2868*(p->pt_a123_prv_Cd*(3.14159265358979*x->pt_a123_prv_L*q->q_54*(q->pt_a123_prv_d - x->pt_a123_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t2868*t2868 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_c29fce = w->pt_line_pump_out_p - w->pt_a123_p;
+    w->pt_a123_supply_q = (d->rel_22 ? t_c29fce*(p->pt_a123_prv_Cd*(3.14159265358979*x->pt_a123_prv_L*q->q_58*(q->pt_a123_prv_d - x->pt_a123_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t_c29fce*t_c29fce + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_a34_P_c = p->pt_a34_head_A*(w->pt_a34_w_drum*(w->pt_a34_w_drum*p->pt_a34_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:57 */
     w->pt_a34_p = w->pt_a34_head_piston_p - w->pt_a34_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2897 = w->pt_line_pump_out_p - w->pt_a34_p;
-    w->pt_a34_supply_q = (d->rel_23 ? t2897*(p->pt_a34_prv_Cd*(3.14159265358979*x->pt_a34_prv_L*q->q_58*(q->pt_a34_prv_d - x->pt_a34_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t2897*t2897 + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_5a4cf4 = w->pt_line_pump_out_p - w->pt_a34_p;
+    w->pt_a34_supply_q = (d->rel_23 ? t_5a4cf4*(p->pt_a34_prv_Cd*(3.14159265358979*x->pt_a34_prv_L*q->q_62*(q->pt_a34_prv_d - x->pt_a34_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t_5a4cf4*t_5a4cf4 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:57 */
     w->pt_a24_p = w->pt_a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2926 = w->pt_line_pump_out_p - w->pt_a24_p;
-    w->pt_a24_supply_q = (d->rel_24 ? t2926*(p->pt_a24_prv_Cd*(3.14159265358979*x->pt_a24_prv_L*q->q_62*(q->pt_a24_prv_d - x->pt_a24_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t2926*t2926 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_d74171 = w->pt_line_pump_out_p - w->pt_a24_p;
+    w->pt_a24_supply_q = (d->rel_24 ? t_d74171*(p->pt_a24_prv_Cd*(3.14159265358979*x->pt_a24_prv_L*q->q_66*(q->pt_a24_prv_d - x->pt_a24_prv_L*q->q_66*q->q_67))*q->q_68)/sqrt(sqrt(t_d74171*t_d74171 + q->q_69)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_line_out_q = -(w->pt_a24_supply_q + (w->pt_a34_supply_q + (w->pt_a1r_supply_q + w->pt_a123_supply_q)));  /* models/at4.spool:92 */
     w->pt_line_pipe_a_q = -(w->pt_line_pump_out_q + w->pt_line_relief_a_q - w->pt_line_out_q);  /* models/lib/clutch_actuator.spool:95 */
-    const double t816 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
-    const double t6896 = p->pt_line_pipe_R*pow(p->pt_line_pipe_pa/t816, q->q_66);
-    w->der_pt_line_pipe_p = w->pt_line_pipe_a_q*(p->pt_line_pipe_beta0*(1.0 + t6896)/(1.0 + p->pt_line_pipe_beta0*t6896/(p->pt_line_pipe_gamma*t816))/p->pt_line_pipe_V);  /* models/lib/hydraulics.spool:50 */
+    const double t_935fc5 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
+    const double t_11ac56 = p->pt_line_pipe_R*pow(p->pt_line_pipe_pa/t_935fc5, q->q_70);
+    w->der_pt_line_pipe_p = w->pt_line_pipe_a_q*(p->pt_line_pipe_beta0*(1.0 + t_11ac56)/(1.0 + p->pt_line_pipe_beta0*t_11ac56/(p->pt_line_pipe_gamma*t_935fc5))/p->pt_line_pipe_V);  /* models/lib/hydraulics.spool:50 */
     w->pt_a1r_prv_u = d->pt_a1r_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->pt_a1r_prv_F = p->pt_a1r_prv_Kf*(p->pt_a1r_prv_imin + w->pt_a1r_prv_u*q->q_67);  /* models/lib/hydraulics.spool:157 */
+    w->pt_a1r_prv_F = p->pt_a1r_prv_Kf*(p->pt_a1r_prv_imin + w->pt_a1r_prv_u*q->q_71);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a1r_prv_L = x->pt_a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t915 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-    w->pt_a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t915 : 0.0)*((x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_68) : (d->rel_27 ? (d->rel_28 ? 1.0 - t915 : 0.0)*((x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_68) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+    w->pt_a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t_b6de64 : 0.0)*((x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_72) : (d->rel_27 ? (d->rel_28 ? 1.0 - t_b6de64 : 0.0)*((x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_72) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_pt_a1r_prv_v = (w->pt_a1r_prv_F_stop + (w->pt_a1r_prv_F - p->pt_a1r_prv_K*(x->pt_a1r_prv_L + p->pt_a1r_prv_L0) - x->pt_a1r_prv_v*p->pt_a1r_prv_D - w->pt_a1r_p*p->pt_a1r_prv_A))/p->pt_a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t6830 = x->pt_a1r_prv_L*q->q_50*q->q_51;
-    w->pt_a1r_tank_q = -(d->rel_29 ? w->pt_a1r_p*(q->q_52*(p->pt_a1r_prv_Cd*(-3.14159265358979*x->pt_a1r_prv_L*q->q_50*(q->pt_a1r_prv_d + t6830))))/sqrt(sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_5d7899 = x->pt_a1r_prv_L*q->q_54*q->q_55;
+    w->pt_a1r_tank_q = -(d->rel_29 ? w->pt_a1r_p*(q->q_56*(p->pt_a1r_prv_Cd*(-3.14159265358979*x->pt_a1r_prv_L*q->q_54*(q->pt_a1r_prv_d + t_5d7899))))/sqrt(sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a1r_prv_work_q = -w->pt_a1r_tank_q - w->pt_a1r_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_pt_a1r_piston_x = x->pt_a1r_piston_v;  /* models/lib/clutch.spool:58 */
     w->pt_a1r_piston_Pf = (d->rel_30 ? x->pt_a1r_piston_P + p->pt_a1r_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1040 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
-    const double t1050 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
-    w->pt_a1r_piston_F_drag = (t1040 + p->pt_a1r_piston_c_m + (w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t1040 - p->pt_a1r_piston_c_m)*exp(-(t1050*t1050)))*tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->pt_a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0)*(x->pt_a1r_piston_x*q->q_70) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1021 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
-    w->der_pt_a1r_piston_v = (w->pt_a1r_piston_F_seat + (p->pt_a1r_piston_A*t1021 - p->pt_a1r_piston_K*(x->pt_a1r_piston_x + p->pt_a1r_piston_x0) - x->pt_a1r_piston_v*p->pt_a1r_piston_D - w->pt_a1r_piston_F_drag - w->pt_c1r_F))/p->pt_a1r_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1091 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
-    const double t6936 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t1091, q->q_71);
-    w->der_pt_a1r_piston_P = (-w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A)*(p->pt_a1r_piston_beta0*(1.0 + t6936)/(1.0 + p->pt_a1r_piston_beta0*t6936/(p->pt_a1r_piston_gamma*t1091))/p->pt_a1r_piston_V);  /* models/lib/clutch.spool:70 */
+    const double t_7c7342 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
+    const double t_ccd4c1 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
+    w->pt_a1r_piston_F_drag = (t_7c7342 + p->pt_a1r_piston_c_m + (w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t_7c7342 - p->pt_a1r_piston_c_m)*exp(-(t_ccd4c1*t_ccd4c1)))*tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);  /* models/lib/clutch.spool:65 */
+    w->pt_a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0)*(x->pt_a1r_piston_x*q->q_74) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_7f5a45 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
+    w->der_pt_a1r_piston_v = (w->pt_a1r_piston_F_seat + (p->pt_a1r_piston_A*t_7f5a45 - p->pt_a1r_piston_K*(x->pt_a1r_piston_x + p->pt_a1r_piston_x0) - x->pt_a1r_piston_v*p->pt_a1r_piston_D - w->pt_a1r_piston_F_drag - w->pt_c1r_F))/p->pt_a1r_piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_1168b3 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
+    const double t_c745c5 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t_1168b3, q->q_75);
+    w->der_pt_a1r_piston_P = (-w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A)*(p->pt_a1r_piston_beta0*(1.0 + t_c745c5)/(1.0 + p->pt_a1r_piston_beta0*t_c745c5/(p->pt_a1r_piston_gamma*t_1168b3))/p->pt_a1r_piston_V);  /* models/lib/clutch.spool:70 */
     w->pt_a123_prv_u = d->pt_a123_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->pt_a123_prv_F = p->pt_a123_prv_Kf*(p->pt_a123_prv_imin + w->pt_a123_prv_u*q->q_73);  /* models/lib/hydraulics.spool:157 */
+    w->pt_a123_prv_F = p->pt_a123_prv_Kf*(p->pt_a123_prv_imin + w->pt_a123_prv_u*q->q_77);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a123_prv_L = x->pt_a123_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1288 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-    w->pt_a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t1288 : 0.0)*((x->pt_a123_prv_L - p->pt_a123_prv_L_max)*q->q_74) : (d->rel_35 ? (d->rel_36 ? 1.0 - t1288 : 0.0)*((x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_74) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+    w->pt_a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t_73d738 : 0.0)*((x->pt_a123_prv_L - p->pt_a123_prv_L_max)*q->q_78) : (d->rel_35 ? (d->rel_36 ? 1.0 - t_73d738 : 0.0)*((x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_78) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_pt_a123_prv_v = (w->pt_a123_prv_F_stop + (w->pt_a123_prv_F - p->pt_a123_prv_K*(x->pt_a123_prv_L + p->pt_a123_prv_L0) - x->pt_a123_prv_v*p->pt_a123_prv_D - w->pt_a123_p*p->pt_a123_prv_A))/p->pt_a123_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t6847 = x->pt_a123_prv_L*q->q_54*q->q_55;
-    w->pt_a123_tank_q = -(d->rel_37 ? w->pt_a123_p*(q->q_56*(p->pt_a123_prv_Cd*(-3.14159265358979*x->pt_a123_prv_L*q->q_54*(q->pt_a123_prv_d + t6847))))/sqrt(sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_63b085 = x->pt_a123_prv_L*q->q_58*q->q_59;
+    w->pt_a123_tank_q = -(d->rel_37 ? w->pt_a123_p*(q->q_60*(p->pt_a123_prv_Cd*(-3.14159265358979*x->pt_a123_prv_L*q->q_58*(q->pt_a123_prv_d + t_63b085))))/sqrt(sqrt(w->pt_a123_p*w->pt_a123_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a123_prv_work_q = -w->pt_a123_tank_q - w->pt_a123_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_pt_a123_piston_x = x->pt_a123_piston_v;  /* models/lib/clutch.spool:58 */
     w->pt_a123_piston_Pf = (d->rel_38 ? x->pt_a123_piston_P + p->pt_a123_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1396 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
-    const double t1406 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
-    w->pt_a123_piston_F_drag = (t1396 + p->pt_a123_piston_c_m + (w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t1396 - p->pt_a123_piston_c_m)*exp(-(t1406*t1406)))*tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->pt_a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0)*(x->pt_a123_piston_x*q->q_76) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1377 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
-    w->der_pt_a123_piston_v = (w->pt_a123_piston_F_seat + (p->pt_a123_piston_A*t1377 - p->pt_a123_piston_K*(x->pt_a123_piston_x + p->pt_a123_piston_x0) - x->pt_a123_piston_v*p->pt_a123_piston_D - w->pt_a123_piston_F_drag - w->pt_c123_F))/p->pt_a123_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1447 = x->pt_a123_piston_P + p->pt_a123_piston_pa;
-    const double t6978 = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t1447, q->q_77);
-    w->der_pt_a123_piston_P = (-w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A)*(p->pt_a123_piston_beta0*(1.0 + t6978)/(1.0 + p->pt_a123_piston_beta0*t6978/(p->pt_a123_piston_gamma*t1447))/p->pt_a123_piston_V);  /* models/lib/clutch.spool:70 */
+    const double t_11c785 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
+    const double t_415900 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
+    w->pt_a123_piston_F_drag = (t_11c785 + p->pt_a123_piston_c_m + (w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t_11c785 - p->pt_a123_piston_c_m)*exp(-(t_415900*t_415900)))*tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);  /* models/lib/clutch.spool:65 */
+    w->pt_a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0)*(x->pt_a123_piston_x*q->q_80) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_0bc3bc = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
+    w->der_pt_a123_piston_v = (w->pt_a123_piston_F_seat + (p->pt_a123_piston_A*t_0bc3bc - p->pt_a123_piston_K*(x->pt_a123_piston_x + p->pt_a123_piston_x0) - x->pt_a123_piston_v*p->pt_a123_piston_D - w->pt_a123_piston_F_drag - w->pt_c123_F))/p->pt_a123_piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_d846cc = x->pt_a123_piston_P + p->pt_a123_piston_pa;
+    const double t_c5271e = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t_d846cc, q->q_81);
+    w->der_pt_a123_piston_P = (-w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A)*(p->pt_a123_piston_beta0*(1.0 + t_c5271e)/(1.0 + p->pt_a123_piston_beta0*t_c5271e/(p->pt_a123_piston_gamma*t_d846cc))/p->pt_a123_piston_V);  /* models/lib/clutch.spool:70 */
     w->pt_a34_prv_u = d->pt_a34_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->pt_a34_prv_F = p->pt_a34_prv_Kf*(p->pt_a34_prv_imin + w->pt_a34_prv_u*q->q_79);  /* models/lib/hydraulics.spool:157 */
+    w->pt_a34_prv_F = p->pt_a34_prv_Kf*(p->pt_a34_prv_imin + w->pt_a34_prv_u*q->q_83);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a34_prv_L = x->pt_a34_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1634 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-    w->pt_a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t1634 : 0.0)*((x->pt_a34_prv_L - p->pt_a34_prv_L_max)*q->q_80) : (d->rel_43 ? (d->rel_44 ? 1.0 - t1634 : 0.0)*((x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_80) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+    w->pt_a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t_c1328e : 0.0)*((x->pt_a34_prv_L - p->pt_a34_prv_L_max)*q->q_84) : (d->rel_43 ? (d->rel_44 ? 1.0 - t_c1328e : 0.0)*((x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_84) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_pt_a34_prv_v = (w->pt_a34_prv_F_stop + (w->pt_a34_prv_F - p->pt_a34_prv_K*(x->pt_a34_prv_L + p->pt_a34_prv_L0) - x->pt_a34_prv_v*p->pt_a34_prv_D - w->pt_a34_p*p->pt_a34_prv_A))/p->pt_a34_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t6864 = x->pt_a34_prv_L*q->q_58*q->q_59;
-    w->pt_a34_tank_q = -(d->rel_45 ? w->pt_a34_p*(q->q_60*(p->pt_a34_prv_Cd*(-3.14159265358979*x->pt_a34_prv_L*q->q_58*(q->pt_a34_prv_d + t6864))))/sqrt(sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_0ad03d = x->pt_a34_prv_L*q->q_62*q->q_63;
+    w->pt_a34_tank_q = -(d->rel_45 ? w->pt_a34_p*(q->q_64*(p->pt_a34_prv_Cd*(-3.14159265358979*x->pt_a34_prv_L*q->q_62*(q->pt_a34_prv_d + t_0ad03d))))/sqrt(sqrt(w->pt_a34_p*w->pt_a34_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a34_prv_work_q = -w->pt_a34_tank_q - w->pt_a34_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_pt_a34_piston_x = x->pt_a34_piston_v;  /* models/lib/clutch.spool:58 */
     w->pt_a34_piston_Pf = (d->rel_46 ? x->pt_a34_piston_P + p->pt_a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1742 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
-    const double t1752 = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
-    w->pt_a34_piston_F_drag = (t1742 + p->pt_a34_piston_c_m + (w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t1742 - p->pt_a34_piston_c_m)*exp(-(t1752*t1752)))*tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->pt_a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0)*(x->pt_a34_piston_x*q->q_82) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1723 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
-    w->der_pt_a34_piston_v = (w->pt_a34_piston_F_seat + (p->pt_a34_piston_A*t1723 - p->pt_a34_piston_K*(x->pt_a34_piston_x + p->pt_a34_piston_x0) - x->pt_a34_piston_v*p->pt_a34_piston_D - w->pt_a34_piston_F_drag - w->pt_c34_F))/p->pt_a34_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1793 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
-    const double t7020 = p->pt_a34_piston_R*pow(p->pt_a34_piston_pa/t1793, q->q_83);
-    w->der_pt_a34_piston_P = (-w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A)*(p->pt_a34_piston_beta0*(1.0 + t7020)/(1.0 + p->pt_a34_piston_beta0*t7020/(p->pt_a34_piston_gamma*t1793))/p->pt_a34_piston_V);  /* models/lib/clutch.spool:70 */
+    const double t_a0ff4a = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
+    const double t_06fdfb = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
+    w->pt_a34_piston_F_drag = (t_a0ff4a + p->pt_a34_piston_c_m + (w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t_a0ff4a - p->pt_a34_piston_c_m)*exp(-(t_06fdfb*t_06fdfb)))*tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);  /* models/lib/clutch.spool:65 */
+    w->pt_a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0)*(x->pt_a34_piston_x*q->q_86) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_3d7c21 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
+    w->der_pt_a34_piston_v = (w->pt_a34_piston_F_seat + (p->pt_a34_piston_A*t_3d7c21 - p->pt_a34_piston_K*(x->pt_a34_piston_x + p->pt_a34_piston_x0) - x->pt_a34_piston_v*p->pt_a34_piston_D - w->pt_a34_piston_F_drag - w->pt_c34_F))/p->pt_a34_piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_d05052 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
+    const double t_522e31 = p->pt_a34_piston_R*pow(p->pt_a34_piston_pa/t_d05052, q->q_87);
+    w->der_pt_a34_piston_P = (-w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A)*(p->pt_a34_piston_beta0*(1.0 + t_522e31)/(1.0 + p->pt_a34_piston_beta0*t_522e31/(p->pt_a34_piston_gamma*t_d05052))/p->pt_a34_piston_V);  /* models/lib/clutch.spool:70 */
     w->pt_a24_prv_u = d->pt_a24_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->pt_a24_prv_F = p->pt_a24_prv_Kf*(p->pt_a24_prv_imin + w->pt_a24_prv_u*q->q_85);  /* models/lib/hydraulics.spool:157 */
+    w->pt_a24_prv_F = p->pt_a24_prv_Kf*(p->pt_a24_prv_imin + w->pt_a24_prv_u*q->q_89);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a24_prv_L = x->pt_a24_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1979 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-    w->pt_a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t1979 : 0.0)*((x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_86) : (d->rel_51 ? (d->rel_52 ? 1.0 - t1979 : 0.0)*((x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_86) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+    w->pt_a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t_8286df : 0.0)*((x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_90) : (d->rel_51 ? (d->rel_52 ? 1.0 - t_8286df : 0.0)*((x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_90) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_pt_a24_prv_v = (w->pt_a24_prv_F_stop + (w->pt_a24_prv_F - p->pt_a24_prv_K*(x->pt_a24_prv_L + p->pt_a24_prv_L0) - x->pt_a24_prv_v*p->pt_a24_prv_D - w->pt_a24_p*p->pt_a24_prv_A))/p->pt_a24_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t6881 = x->pt_a24_prv_L*q->q_62*q->q_63;
-    w->pt_a24_tank_q = -(d->rel_53 ? w->pt_a24_p*(q->q_64*(p->pt_a24_prv_Cd*(-3.14159265358979*x->pt_a24_prv_L*q->q_62*(q->pt_a24_prv_d + t6881))))/sqrt(sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_d27daf = x->pt_a24_prv_L*q->q_66*q->q_67;
+    w->pt_a24_tank_q = -(d->rel_53 ? w->pt_a24_p*(q->q_68*(p->pt_a24_prv_Cd*(-3.14159265358979*x->pt_a24_prv_L*q->q_66*(q->pt_a24_prv_d + t_d27daf))))/sqrt(sqrt(w->pt_a24_p*w->pt_a24_p + q->q_69)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a24_prv_work_q = -w->pt_a24_tank_q - w->pt_a24_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_pt_a24_piston_x = x->pt_a24_piston_v;  /* models/lib/clutch.spool:58 */
     w->pt_a24_piston_Pf = (d->rel_54 ? x->pt_a24_piston_P + p->pt_a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t2087 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
-    const double t2097 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
-    w->pt_a24_piston_F_drag = (t2087 + p->pt_a24_piston_c_m + (w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t2087 - p->pt_a24_piston_c_m)*exp(-(t2097*t2097)))*tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->pt_a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0)*(x->pt_a24_piston_x*q->q_88) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t2068 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
-    w->der_pt_a24_piston_v = (w->pt_a24_piston_F_seat + (p->pt_a24_piston_A*t2068 - p->pt_a24_piston_K*(x->pt_a24_piston_x + p->pt_a24_piston_x0) - x->pt_a24_piston_v*p->pt_a24_piston_D - w->pt_a24_piston_F_drag - w->pt_c24_F))/p->pt_a24_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t2138 = x->pt_a24_piston_P + p->pt_a24_piston_pa;
-    const double t7062 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t2138, q->q_89);
-    w->der_pt_a24_piston_P = (-w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A)*(p->pt_a24_piston_beta0*(1.0 + t7062)/(1.0 + p->pt_a24_piston_beta0*t7062/(p->pt_a24_piston_gamma*t2138))/p->pt_a24_piston_V);  /* models/lib/clutch.spool:70 */
+    const double t_2d6711 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
+    const double t_97b3b4 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
+    w->pt_a24_piston_F_drag = (t_2d6711 + p->pt_a24_piston_c_m + (w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t_2d6711 - p->pt_a24_piston_c_m)*exp(-(t_97b3b4*t_97b3b4)))*tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);  /* models/lib/clutch.spool:65 */
+    w->pt_a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0)*(x->pt_a24_piston_x*q->q_92) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_6d3bfb = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
+    w->der_pt_a24_piston_v = (w->pt_a24_piston_F_seat + (p->pt_a24_piston_A*t_6d3bfb - p->pt_a24_piston_K*(x->pt_a24_piston_x + p->pt_a24_piston_x0) - x->pt_a24_piston_v*p->pt_a24_piston_D - w->pt_a24_piston_F_drag - w->pt_c24_F))/p->pt_a24_piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_3bb07a = x->pt_a24_piston_P + p->pt_a24_piston_pa;
+    const double t_3262e7 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t_3bb07a, q->q_93);
+    w->der_pt_a24_piston_P = (-w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A)*(p->pt_a24_piston_beta0*(1.0 + t_3262e7)/(1.0 + p->pt_a24_piston_beta0*t_3262e7/(p->pt_a24_piston_gamma*t_3bb07a))/p->pt_a24_piston_V);  /* models/lib/clutch.spool:70 */
 }
 
 static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
@@ -1301,23 +1352,22 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->der_pt_housing_flange_w = 0.0;  /* models/lib/driveline.spool:49 */
     w->pt_sun2_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->pt_sun1_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
-    const double t3354 = p->pt_p2_S*w->pt_p2_ring_tau/p->pt_p2_R;
-    const double t679 = ((double)(d->pt_c24_locked > 0.5));
-    const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-    const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-    const double t6440 = (t679 ? w->pt_c24_s : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36)))));
-    w->pt_sun2_a_tau = -(t3354 + t6440);  /* models/at4.spool:81 */
-    const double t6782 = -(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28;
-    w->pt_fd_b_tau = t6782;  /* models/lib/powertrain.spool:111 */
+    const double t_2c0449 = p->pt_p2_S*w->pt_p2_ring_tau/p->pt_p2_R;
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+    const double t_79f542 = (t_639b38 ? w->pt_c24_s : d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu)*q->q_36)))));
+    w->pt_sun2_a_tau = -(t_2c0449 + t_79f542);  /* models/at4.spool:81 */
+    const double t_d1ef18 = -(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28;
+    w->pt_fd_b_tau = t_d1ef18;  /* models/lib/powertrain.spool:111 */
     w->pt_out_b_tau = w->pt_fd_b_tau/p->pt_fd_r;  /* models/lib/driveline.spool:30 */
-    const double t3359 = w->pt_p2_ring_tau + t3354;
-    w->pt_p2_carrier_tau = -t3359;  /* models/lib/driveline.spool:43 */
-    w->pt_p2_sun_tau = t3354;  /* models/lib/driveline.spool:42 */
-    const double t3343 = p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R;
-    w->pt_p1_carrier_tau = -(w->pt_p1_ring_tau + t3343);  /* models/lib/driveline.spool:43 */
-    w->pt_p1_sun_tau = t3343;  /* models/lib/driveline.spool:42 */
-    const double t3310 = p->pt_out_J*w->der_pt_out_a_w;
-    w->pt_out_a_tau = t3310 - w->pt_out_b_tau;  /* models/lib/driveline.spool:21 */
+    const double t_ab1102 = w->pt_p2_ring_tau + t_2c0449;
+    w->pt_p2_carrier_tau = -t_ab1102;  /* models/lib/driveline.spool:43 */
+    w->pt_p2_sun_tau = t_2c0449;  /* models/lib/driveline.spool:42 */
+    const double t_ca649d = p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R;
+    w->pt_p1_carrier_tau = -(w->pt_p1_ring_tau + t_ca649d);  /* models/lib/driveline.spool:43 */
+    w->pt_p1_sun_tau = t_ca649d;  /* models/lib/driveline.spool:42 */
+    const double t_1c7c1f = p->pt_out_J*w->der_pt_out_a_w;
+    w->pt_out_a_tau = t_1c7c1f - w->pt_out_b_tau;  /* models/lib/driveline.spool:21 */
     w->der_pt_sun2_w = w->pt_sun2_a_tau/p->pt_sun2_J;  /* models/lib/driveline.spool:21 */
     w->der_pt_c24_w_rel = w->der_pt_sun2_w;  /* models/lib/clutch_wet.spool:47 */
     w->der_pt_c34_w_rel = w->der_pt_turbine_w - w->der_pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
@@ -1345,7 +1395,7 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->pt_a1r_w_drum = 0.0;  /* models/at4.spool:94 */
     w->pt_a24_w_drum = 0.0;  /* models/at4.spool:97 */
     w->pt_sch_gear = d->pt_sch_g;  /* models/lib/shift.spool:46 */
-    w->pt_ctl_gear_cmd = (q->q_43 ? p->pt_gear_fixed : w->pt_sch_gear);  /* models/at4.spool:99 */
+    w->pt_ctl_gear_cmd = (q->q_47 ? p->pt_gear_fixed : w->pt_sch_gear);  /* models/at4.spool:99 */
     w->pt_ctl_w_in = x->pt_turbine_w;  /* models/at4.spool:101 */
     w->pt_ctl_w_out = w->pt_out_w;  /* models/at4.spool:102 */
     w->pt_sun1_b_w = x->pt_sun1_w;  /* models/lib/driveline.spool:20 */
@@ -1353,26 +1403,26 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->pt_sun2_b_w = w->pt_sun2_w;  /* models/lib/driveline.spool:20 */
     w->pt_line_p = x->pt_line_pipe_p;  /* models/lib/clutch_actuator.spool:96 */
     w->pt_line_pump_inlet_p = 0.0;  /* models/lib/hydraulics.spool:22 */
-    const double t800 = w->pt_line_pump_Q_t - w->pt_line_pump_Q_lk;
-    w->pt_line_pump_inlet_q = t800;  /* models/lib/hydraulics.spool:98 */
+    const double t_d8d206 = w->pt_line_pump_Q_t - w->pt_line_pump_Q_lk;
+    w->pt_line_pump_inlet_q = t_d8d206;  /* models/lib/hydraulics.spool:98 */
     w->pt_a1r_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a24_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
-    const double t1064 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t1066 = t1064/p->pt_a1r_piston_dx_ref;
-    const double t1070 = (d->rel_5 ? p->pt_a1r_piston_k_pack*t1064*(1.0 + (t1066*t1066)) : 0.0);
-    w->pt_a1r_piston_T = t1070*q->q_72;  /* models/lib/clutch.spool:71 */
-    const double t1420 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t1422 = t1420/p->pt_a123_piston_dx_ref;
-    const double t1426 = (d->rel_0 ? p->pt_a123_piston_k_pack*t1420*(1.0 + (t1422*t1422)) : 0.0);
-    w->pt_a123_piston_T = t1426*q->q_78;  /* models/lib/clutch.spool:71 */
-    const double t1766 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t1768 = t1766/p->pt_a34_piston_dx_ref;
-    const double t1772 = (d->rel_7 ? p->pt_a34_piston_k_pack*t1766*(1.0 + (t1768*t1768)) : 0.0);
-    w->pt_a34_piston_T = t1772*q->q_84;  /* models/lib/clutch.spool:71 */
-    const double t2111 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t2113 = t2111/p->pt_a24_piston_dx_ref;
-    const double t2117 = (d->rel_3 ? p->pt_a24_piston_k_pack*t2111*(1.0 + (t2113*t2113)) : 0.0);
-    w->pt_a24_piston_T = t2117*q->q_90;  /* models/lib/clutch.spool:71 */
+    const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
+    const double t_e2e2e3 = (d->rel_5 ? p->pt_a1r_piston_k_pack*t_6e8f1f*(1.0 + (t_c678ed*t_c678ed)) : 0.0);
+    w->pt_a1r_piston_T = t_e2e2e3*q->q_76;  /* models/lib/clutch.spool:71 */
+    const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
+    const double t_acee0a = (d->rel_0 ? p->pt_a123_piston_k_pack*t_0e4916*(1.0 + (t_dd9903*t_dd9903)) : 0.0);
+    w->pt_a123_piston_T = t_acee0a*q->q_82;  /* models/lib/clutch.spool:71 */
+    const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
+    const double t_31288d = (d->rel_7 ? p->pt_a34_piston_k_pack*t_d074f7*(1.0 + (t_655116*t_655116)) : 0.0);
+    w->pt_a34_piston_T = t_31288d*q->q_88;  /* models/lib/clutch.spool:71 */
+    const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+    const double t_8d5707 = (d->rel_3 ? p->pt_a24_piston_k_pack*t_7283e3*(1.0 + (t_f3b357*t_f3b357)) : 0.0);
+    w->pt_a24_piston_T = t_8d5707*q->q_94;  /* models/lib/clutch.spool:71 */
     w->pt_a1r_p_ref = d->pt_ctl_r1;  /* models/lib/shift.spool:226 */
     w->pt_a123_p_ref = d->pt_ctl_r2;  /* models/lib/shift.spool:227 */
     w->pt_a34_p_ref = d->pt_ctl_r3;  /* models/lib/shift.spool:228 */
@@ -1390,464 +1440,464 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
     int changed = 0;
     double c;
     (void)t; (void)x; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t1419 = ((double)(x->pt_a123_piston_x > p->pt_a123_piston_x_fill));
-    c = t1419;
+    const double t_3d4848 = ((double)(x->pt_a123_piston_x > p->pt_a123_piston_x_fill));
+    c = t_3d4848;
     if (d->rel_0 != c) {
         d->rel_0 = c;
         changed = 1;
         if (flip)
             flip[31] = 1;
     }
-    const double t3182 = ((double)(1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack > 0.0));
-    c = t3182;
+    const double t_1d439b = ((double)(1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack > 0.0));
+    c = t_1d439b;
     if (d->rel_1 != c) {
         d->rel_1 = c;
         changed = 1;
         if (flip)
             flip[32] = 1;
     }
-    const double t3095 = ((double)(w->pt_veh_v < 0.0));
-    c = t3095;
+    const double t_ae65e9 = ((double)(w->pt_veh_v < 0.0));
+    c = t_ae65e9;
     if (d->rel_2 != c) {
         d->rel_2 = c;
         changed = 1;
         if (flip)
             flip[33] = 1;
     }
-    const double t2110 = ((double)(x->pt_a24_piston_x > p->pt_a24_piston_x_fill));
-    c = t2110;
+    const double t_b4407d = ((double)(x->pt_a24_piston_x > p->pt_a24_piston_x_fill));
+    c = t_b4407d;
     if (d->rel_3 != c) {
         d->rel_3 = c;
         changed = 1;
         if (flip)
             flip[34] = 1;
     }
-    const double t3216 = ((double)(1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack > 0.0));
-    c = t3216;
+    const double t_dfb5d5 = ((double)(1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack > 0.0));
+    c = t_dfb5d5;
     if (d->rel_4 != c) {
         d->rel_4 = c;
         changed = 1;
         if (flip)
             flip[35] = 1;
     }
-    const double t1063 = ((double)(x->pt_a1r_piston_x > p->pt_a1r_piston_x_fill));
-    c = t1063;
+    const double t_cbc921 = ((double)(x->pt_a1r_piston_x > p->pt_a1r_piston_x_fill));
+    c = t_cbc921;
     if (d->rel_5 != c) {
         d->rel_5 = c;
         changed = 1;
         if (flip)
             flip[36] = 1;
     }
-    const double t3165 = ((double)(1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack > 0.0));
-    c = t3165;
+    const double t_0d2864 = ((double)(1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack > 0.0));
+    c = t_0d2864;
     if (d->rel_6 != c) {
         d->rel_6 = c;
         changed = 1;
         if (flip)
             flip[37] = 1;
     }
-    const double t1765 = ((double)(x->pt_a34_piston_x > p->pt_a34_piston_x_fill));
-    c = t1765;
+    const double t_66c681 = ((double)(x->pt_a34_piston_x > p->pt_a34_piston_x_fill));
+    c = t_66c681;
     if (d->rel_7 != c) {
         d->rel_7 = c;
         changed = 1;
         if (flip)
             flip[38] = 1;
     }
-    const double t3199 = ((double)(1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack > 0.0));
-    c = t3199;
+    const double t_0b2db5 = ((double)(1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack > 0.0));
+    c = t_0b2db5;
     if (d->rel_8 != c) {
         d->rel_8 = c;
         changed = 1;
         if (flip)
             flip[39] = 1;
     }
-    const double t3091 = ((double)(w->pt_eng_flange_w > p->pt_tc_w_min));
-    c = t3091;
+    const double t_407a79 = ((double)(w->pt_eng_flange_w > p->pt_tc_w_min));
+    c = t_407a79;
     if (d->rel_9 != c) {
         d->rel_9 = c;
         changed = 1;
         if (flip)
             flip[40] = 1;
     }
-    const double t6424 = ((double)(w->pt_tc_sr <= q->q_33));
-    c = t6424;
+    const double t_856bf3 = ((double)(w->pt_tc_sr <= q->q_33));
+    c = t_856bf3;
     if (d->rel_10 != c) {
         d->rel_10 = c;
         changed = 1;
         if (flip)
             flip[41] = 1;
     }
-    const double t6426 = ((double)(w->pt_tc_sr >= q->q_34));
-    c = t6426;
+    const double t_94ce45 = ((double)(w->pt_tc_sr >= q->q_34));
+    c = t_94ce45;
     if (d->rel_11 != c) {
         d->rel_11 = c;
         changed = 1;
         if (flip)
             flip[42] = 1;
     }
-    const double t3141 = ((double)(w->pt_c24_F > 0.0));
-    c = t3141;
+    const double t_3c2eb3 = ((double)(w->pt_c24_F > 0.0));
+    c = t_3c2eb3;
     if (d->rel_12 != c) {
         d->rel_12 = c;
         changed = 1;
         if (flip)
             flip[43] = 1;
     }
-    const double t725 = ((double)(w->pt_c24_w_rel < 0.0));
-    c = t725;
+    const double t_09daf8 = ((double)(w->pt_c24_w_rel < 0.0));
+    c = t_09daf8;
     if (d->rel_13 != c) {
         d->rel_13 = c;
         changed = 1;
         if (flip)
             flip[44] = 1;
     }
-    const double t3099 = ((double)(w->pt_c1r_F > 0.0));
-    c = t3099;
+    const double t_bfa671 = ((double)(w->pt_c1r_F > 0.0));
+    c = t_bfa671;
     if (d->rel_14 != c) {
         d->rel_14 = c;
         changed = 1;
         if (flip)
             flip[45] = 1;
     }
-    const double t499 = ((double)(w->pt_c1r_w_rel < 0.0));
-    c = t499;
+    const double t_bdea65 = ((double)(w->pt_c1r_w_rel < 0.0));
+    c = t_bdea65;
     if (d->rel_15 != c) {
         d->rel_15 = c;
         changed = 1;
         if (flip)
             flip[46] = 1;
     }
-    const double t3127 = ((double)(w->pt_c34_F > 0.0));
-    c = t3127;
+    const double t_b25abf = ((double)(w->pt_c34_F > 0.0));
+    c = t_b25abf;
     if (d->rel_16 != c) {
         d->rel_16 = c;
         changed = 1;
         if (flip)
             flip[47] = 1;
     }
-    const double t650 = ((double)(w->pt_c34_w_rel < 0.0));
-    c = t650;
+    const double t_13fa09 = ((double)(w->pt_c34_w_rel < 0.0));
+    c = t_13fa09;
     if (d->rel_17 != c) {
         d->rel_17 = c;
         changed = 1;
         if (flip)
             flip[48] = 1;
     }
-    const double t3113 = ((double)(w->pt_c123_F > 0.0));
-    c = t3113;
+    const double t_9a7424 = ((double)(w->pt_c123_F > 0.0));
+    c = t_9a7424;
     if (d->rel_18 != c) {
         d->rel_18 = c;
         changed = 1;
         if (flip)
             flip[49] = 1;
     }
-    const double t574 = ((double)(w->pt_c123_w_rel < 0.0));
-    c = t574;
+    const double t_6f656d = ((double)(w->pt_c123_w_rel < 0.0));
+    c = t_6f656d;
     if (d->rel_19 != c) {
         d->rel_19 = c;
         changed = 1;
         if (flip)
             flip[50] = 1;
     }
-    const double t4337 = ((double)(w->pt_line_pump_out_p > q->pt_line_relief_p_crack));
-    c = t4337;
+    const double t_c787fb = ((double)(w->pt_line_pump_out_p > q->pt_line_relief_p_crack));
+    c = t_c787fb;
     if (d->rel_20 != c) {
         d->rel_20 = c;
         changed = 1;
         if (flip)
             flip[51] = 1;
     }
-    const double t929 = ((double)(x->pt_a1r_prv_L > 0.0));
-    c = t929;
+    const double t_5067a9 = ((double)(x->pt_a1r_prv_L > 0.0));
+    c = t_5067a9;
     if (d->rel_21 != c) {
         d->rel_21 = c;
         changed = 1;
         if (flip)
             flip[52] = 1;
     }
-    const double t1302 = ((double)(x->pt_a123_prv_L > 0.0));
-    c = t1302;
+    const double t_ae8feb = ((double)(x->pt_a123_prv_L > 0.0));
+    c = t_ae8feb;
     if (d->rel_22 != c) {
         d->rel_22 = c;
         changed = 1;
         if (flip)
             flip[53] = 1;
     }
-    const double t1648 = ((double)(x->pt_a34_prv_L > 0.0));
-    c = t1648;
+    const double t_aff23d = ((double)(x->pt_a34_prv_L > 0.0));
+    c = t_aff23d;
     if (d->rel_23 != c) {
         d->rel_23 = c;
         changed = 1;
         if (flip)
             flip[54] = 1;
     }
-    const double t1993 = ((double)(x->pt_a24_prv_L > 0.0));
-    c = t1993;
+    const double t_0e5dc7 = ((double)(x->pt_a24_prv_L > 0.0));
+    c = t_0e5dc7;
     if (d->rel_24 != c) {
         d->rel_24 = c;
         changed = 1;
         if (flip)
             flip[55] = 1;
     }
-    const double t909 = ((double)(x->pt_a1r_prv_L > p->pt_a1r_prv_L_max));
-    c = t909;
+    const double t_afd95d = ((double)(x->pt_a1r_prv_L > p->pt_a1r_prv_L_max));
+    c = t_afd95d;
     if (d->rel_25 != c) {
         d->rel_25 = c;
         changed = 1;
         if (flip)
             flip[56] = 1;
     }
-    const double t915 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-    const double t3155 = ((double)(1.0 + t915 > 0.0));
-    c = t3155;
+    const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+    const double t_d3fc20 = ((double)(1.0 + t_b6de64 > 0.0));
+    c = t_d3fc20;
     if (d->rel_26 != c) {
         d->rel_26 = c;
         changed = 1;
         if (flip)
             flip[57] = 1;
     }
-    const double t6913 = ((double)(x->pt_a1r_prv_L < q->q_69));
-    c = t6913;
+    const double t_913ee2 = ((double)(x->pt_a1r_prv_L < q->q_73));
+    c = t_913ee2;
     if (d->rel_27 != c) {
         d->rel_27 = c;
         changed = 1;
         if (flip)
             flip[58] = 1;
     }
-    const double t3158 = ((double)(1.0 - t915 > 0.0));
-    c = t3158;
+    const double t_b3f424 = ((double)(1.0 - t_b6de64 > 0.0));
+    c = t_b3f424;
     if (d->rel_28 != c) {
         d->rel_28 = c;
         changed = 1;
         if (flip)
             flip[59] = 1;
     }
-    const double t959 = ((double)(x->pt_a1r_prv_L < 0.0));
-    c = t959;
+    const double t_119c9f = ((double)(x->pt_a1r_prv_L < 0.0));
+    c = t_119c9f;
     if (d->rel_29 != c) {
         d->rel_29 = c;
         changed = 1;
         if (flip)
             flip[60] = 1;
     }
-    const double t1021 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
-    const double t3163 = ((double)(t1021 > 0.0));
-    c = t3163;
+    const double t_7f5a45 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
+    const double t_02d632 = ((double)(t_7f5a45 > 0.0));
+    c = t_02d632;
     if (d->rel_30 != c) {
         d->rel_30 = c;
         changed = 1;
         if (flip)
             flip[61] = 1;
     }
-    const double t1076 = ((double)(x->pt_a1r_piston_x < 0.0));
-    c = t1076;
+    const double t_7dea85 = ((double)(x->pt_a1r_piston_x < 0.0));
+    c = t_7dea85;
     if (d->rel_31 != c) {
         d->rel_31 = c;
         changed = 1;
         if (flip)
             flip[62] = 1;
     }
-    const double t3168 = ((double)(1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat > 0.0));
-    c = t3168;
+    const double t_aa84f0 = ((double)(1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat > 0.0));
+    c = t_aa84f0;
     if (d->rel_32 != c) {
         d->rel_32 = c;
         changed = 1;
         if (flip)
             flip[63] = 1;
     }
-    const double t1282 = ((double)(x->pt_a123_prv_L > p->pt_a123_prv_L_max));
-    c = t1282;
+    const double t_729286 = ((double)(x->pt_a123_prv_L > p->pt_a123_prv_L_max));
+    c = t_729286;
     if (d->rel_33 != c) {
         d->rel_33 = c;
         changed = 1;
         if (flip)
             flip[64] = 1;
     }
-    const double t1288 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-    const double t3172 = ((double)(1.0 + t1288 > 0.0));
-    c = t3172;
+    const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+    const double t_db243e = ((double)(1.0 + t_73d738 > 0.0));
+    c = t_db243e;
     if (d->rel_34 != c) {
         d->rel_34 = c;
         changed = 1;
         if (flip)
             flip[65] = 1;
     }
-    const double t6955 = ((double)(x->pt_a123_prv_L < q->q_75));
-    c = t6955;
+    const double t_96d4cb = ((double)(x->pt_a123_prv_L < q->q_79));
+    c = t_96d4cb;
     if (d->rel_35 != c) {
         d->rel_35 = c;
         changed = 1;
         if (flip)
             flip[66] = 1;
     }
-    const double t3175 = ((double)(1.0 - t1288 > 0.0));
-    c = t3175;
+    const double t_cfb9f4 = ((double)(1.0 - t_73d738 > 0.0));
+    c = t_cfb9f4;
     if (d->rel_36 != c) {
         d->rel_36 = c;
         changed = 1;
         if (flip)
             flip[67] = 1;
     }
-    const double t1331 = ((double)(x->pt_a123_prv_L < 0.0));
-    c = t1331;
+    const double t_634c59 = ((double)(x->pt_a123_prv_L < 0.0));
+    c = t_634c59;
     if (d->rel_37 != c) {
         d->rel_37 = c;
         changed = 1;
         if (flip)
             flip[68] = 1;
     }
-    const double t1377 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
-    const double t3180 = ((double)(t1377 > 0.0));
-    c = t3180;
+    const double t_0bc3bc = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
+    const double t_48bc1e = ((double)(t_0bc3bc > 0.0));
+    c = t_48bc1e;
     if (d->rel_38 != c) {
         d->rel_38 = c;
         changed = 1;
         if (flip)
             flip[69] = 1;
     }
-    const double t1432 = ((double)(x->pt_a123_piston_x < 0.0));
-    c = t1432;
+    const double t_d14901 = ((double)(x->pt_a123_piston_x < 0.0));
+    c = t_d14901;
     if (d->rel_39 != c) {
         d->rel_39 = c;
         changed = 1;
         if (flip)
             flip[70] = 1;
     }
-    const double t3185 = ((double)(1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat > 0.0));
-    c = t3185;
+    const double t_cc43fb = ((double)(1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat > 0.0));
+    c = t_cc43fb;
     if (d->rel_40 != c) {
         d->rel_40 = c;
         changed = 1;
         if (flip)
             flip[71] = 1;
     }
-    const double t1628 = ((double)(x->pt_a34_prv_L > p->pt_a34_prv_L_max));
-    c = t1628;
+    const double t_ec23d6 = ((double)(x->pt_a34_prv_L > p->pt_a34_prv_L_max));
+    c = t_ec23d6;
     if (d->rel_41 != c) {
         d->rel_41 = c;
         changed = 1;
         if (flip)
             flip[72] = 1;
     }
-    const double t1634 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-    const double t3189 = ((double)(1.0 + t1634 > 0.0));
-    c = t3189;
+    const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+    const double t_9c0ab2 = ((double)(1.0 + t_c1328e > 0.0));
+    c = t_9c0ab2;
     if (d->rel_42 != c) {
         d->rel_42 = c;
         changed = 1;
         if (flip)
             flip[73] = 1;
     }
-    const double t6997 = ((double)(x->pt_a34_prv_L < q->q_81));
-    c = t6997;
+    const double t_a756f9 = ((double)(x->pt_a34_prv_L < q->q_85));
+    c = t_a756f9;
     if (d->rel_43 != c) {
         d->rel_43 = c;
         changed = 1;
         if (flip)
             flip[74] = 1;
     }
-    const double t3192 = ((double)(1.0 - t1634 > 0.0));
-    c = t3192;
+    const double t_8ce07e = ((double)(1.0 - t_c1328e > 0.0));
+    c = t_8ce07e;
     if (d->rel_44 != c) {
         d->rel_44 = c;
         changed = 1;
         if (flip)
             flip[75] = 1;
     }
-    const double t1677 = ((double)(x->pt_a34_prv_L < 0.0));
-    c = t1677;
+    const double t_2c0417 = ((double)(x->pt_a34_prv_L < 0.0));
+    c = t_2c0417;
     if (d->rel_45 != c) {
         d->rel_45 = c;
         changed = 1;
         if (flip)
             flip[76] = 1;
     }
-    const double t1723 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
-    const double t3197 = ((double)(t1723 > 0.0));
-    c = t3197;
+    const double t_3d7c21 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
+    const double t_7423cd = ((double)(t_3d7c21 > 0.0));
+    c = t_7423cd;
     if (d->rel_46 != c) {
         d->rel_46 = c;
         changed = 1;
         if (flip)
             flip[77] = 1;
     }
-    const double t1778 = ((double)(x->pt_a34_piston_x < 0.0));
-    c = t1778;
+    const double t_d74e35 = ((double)(x->pt_a34_piston_x < 0.0));
+    c = t_d74e35;
     if (d->rel_47 != c) {
         d->rel_47 = c;
         changed = 1;
         if (flip)
             flip[78] = 1;
     }
-    const double t3202 = ((double)(1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat > 0.0));
-    c = t3202;
+    const double t_09932a = ((double)(1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat > 0.0));
+    c = t_09932a;
     if (d->rel_48 != c) {
         d->rel_48 = c;
         changed = 1;
         if (flip)
             flip[79] = 1;
     }
-    const double t1973 = ((double)(x->pt_a24_prv_L > p->pt_a24_prv_L_max));
-    c = t1973;
+    const double t_bed6e6 = ((double)(x->pt_a24_prv_L > p->pt_a24_prv_L_max));
+    c = t_bed6e6;
     if (d->rel_49 != c) {
         d->rel_49 = c;
         changed = 1;
         if (flip)
             flip[80] = 1;
     }
-    const double t1979 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-    const double t3206 = ((double)(1.0 + t1979 > 0.0));
-    c = t3206;
+    const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+    const double t_9bfbe4 = ((double)(1.0 + t_8286df > 0.0));
+    c = t_9bfbe4;
     if (d->rel_50 != c) {
         d->rel_50 = c;
         changed = 1;
         if (flip)
             flip[81] = 1;
     }
-    const double t7039 = ((double)(x->pt_a24_prv_L < q->q_87));
-    c = t7039;
+    const double t_e468e3 = ((double)(x->pt_a24_prv_L < q->q_91));
+    c = t_e468e3;
     if (d->rel_51 != c) {
         d->rel_51 = c;
         changed = 1;
         if (flip)
             flip[82] = 1;
     }
-    const double t3209 = ((double)(1.0 - t1979 > 0.0));
-    c = t3209;
+    const double t_e4ef49 = ((double)(1.0 - t_8286df > 0.0));
+    c = t_e4ef49;
     if (d->rel_52 != c) {
         d->rel_52 = c;
         changed = 1;
         if (flip)
             flip[83] = 1;
     }
-    const double t2022 = ((double)(x->pt_a24_prv_L < 0.0));
-    c = t2022;
+    const double t_289b29 = ((double)(x->pt_a24_prv_L < 0.0));
+    c = t_289b29;
     if (d->rel_53 != c) {
         d->rel_53 = c;
         changed = 1;
         if (flip)
             flip[84] = 1;
     }
-    const double t2068 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
-    const double t3214 = ((double)(t2068 > 0.0));
-    c = t3214;
+    const double t_6d3bfb = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
+    const double t_be7a37 = ((double)(t_6d3bfb > 0.0));
+    c = t_be7a37;
     if (d->rel_54 != c) {
         d->rel_54 = c;
         changed = 1;
         if (flip)
             flip[85] = 1;
     }
-    const double t2123 = ((double)(x->pt_a24_piston_x < 0.0));
-    c = t2123;
+    const double t_bf1f9d = ((double)(x->pt_a24_piston_x < 0.0));
+    c = t_bf1f9d;
     if (d->rel_55 != c) {
         d->rel_55 = c;
         changed = 1;
         if (flip)
             flip[86] = 1;
     }
-    const double t3219 = ((double)(1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat > 0.0));
-    c = t3219;
+    const double t_c9e21b = ((double)(1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat > 0.0));
+    c = t_c9e21b;
     if (d->rel_56 != c) {
         d->rel_56 = c;
         changed = 1;
@@ -1861,27 +1911,27 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[88] = 1;
     }
-    const double t3259 = ((double)(x->pt_eng_w > p->pt_tc_w_min));
-    c = t3259;
+    const double t_312e9f = ((double)(x->pt_eng_w > p->pt_tc_w_min));
+    c = t_312e9f;
     if (d->rel_58 != c) {
         d->rel_58 = c;
         changed = 1;
         if (flip)
             flip[89] = 1;
     }
-    const double t3261 = x->pt_turbine_w/(t3259 ? x->pt_eng_w : p->pt_tc_w_min);
-    c = ((double)(t3261 >= q->q_34));
+    const double t_f5a94c = x->pt_turbine_w/(t_312e9f ? x->pt_eng_w : p->pt_tc_w_min);
+    c = ((double)(t_f5a94c >= q->q_34));
     if (d->rel_59 != c) {
         d->rel_59 = c;
         changed = 1;
         if (flip)
             flip[90] = 1;
     }
-    const double t1766 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t1768 = t1766/p->pt_a34_piston_dx_ref;
-    const double t1772 = (t1765 ? p->pt_a34_piston_k_pack*t1766*(1.0 + (t1768*t1768)) : 0.0);
-    const double t3201 = t1772*(t3199 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
-    c = ((double)(t3201 > 0.0));
+    const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
+    const double t_31288d = (t_66c681 ? p->pt_a34_piston_k_pack*t_d074f7*(1.0 + (t_655116*t_655116)) : 0.0);
+    const double t_f766a2 = t_31288d*(t_0b2db5 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
+    c = ((double)(t_f766a2 > 0.0));
     if (d->rel_60 != c) {
         d->rel_60 = c;
         changed = 1;
@@ -1895,11 +1945,11 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[92] = 1;
     }
-    const double t1420 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t1422 = t1420/p->pt_a123_piston_dx_ref;
-    const double t1426 = (t1419 ? p->pt_a123_piston_k_pack*t1420*(1.0 + (t1422*t1422)) : 0.0);
-    const double t3184 = t1426*(t3182 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
-    c = ((double)(t3184 > 0.0));
+    const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
+    const double t_acee0a = (t_3d4848 ? p->pt_a123_piston_k_pack*t_0e4916*(1.0 + (t_dd9903*t_dd9903)) : 0.0);
+    const double t_61dc79 = t_acee0a*(t_1d439b ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
+    c = ((double)(t_61dc79 > 0.0));
     if (d->rel_62 != c) {
         d->rel_62 = c;
         changed = 1;
@@ -1913,11 +1963,11 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[94] = 1;
     }
-    const double t1064 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t1066 = t1064/p->pt_a1r_piston_dx_ref;
-    const double t1070 = (t1063 ? p->pt_a1r_piston_k_pack*t1064*(1.0 + (t1066*t1066)) : 0.0);
-    const double t3167 = t1070*(t3165 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
-    c = ((double)(t3167 > 0.0));
+    const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
+    const double t_e2e2e3 = (t_cbc921 ? p->pt_a1r_piston_k_pack*t_6e8f1f*(1.0 + (t_c678ed*t_c678ed)) : 0.0);
+    const double t_2ad66a = t_e2e2e3*(t_0d2864 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
+    c = ((double)(t_2ad66a > 0.0));
     if (d->rel_64 != c) {
         d->rel_64 = c;
         changed = 1;
@@ -1931,11 +1981,11 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[96] = 1;
     }
-    const double t2111 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t2113 = t2111/p->pt_a24_piston_dx_ref;
-    const double t2117 = (t2110 ? p->pt_a24_piston_k_pack*t2111*(1.0 + (t2113*t2113)) : 0.0);
-    const double t3218 = t2117*(t3216 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
-    c = ((double)(t3218 > 0.0));
+    const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+    const double t_8d5707 = (t_b4407d ? p->pt_a24_piston_k_pack*t_7283e3*(1.0 + (t_f3b357*t_f3b357)) : 0.0);
+    const double t_ae13e0 = t_8d5707*(t_dfb5d5 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
+    c = ((double)(t_ae13e0 > 0.0));
     if (d->rel_66 != c) {
         d->rel_66 = c;
         changed = 1;
@@ -1949,8 +1999,8 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[98] = 1;
     }
-    const double t7113 = (x->pt_sun1_w*p->pt_p1_S + x->pt_ring1_w*p->pt_p1_R)/q->q_27;
-    c = ((double)(t7113/p->pt_fd_r/q->q_28 < 0.0));
+    const double t_9560c8 = (x->pt_sun1_w*p->pt_p1_S + x->pt_ring1_w*p->pt_p1_R)/q->q_27;
+    c = ((double)(t_9560c8/p->pt_fd_r/q->q_28 < 0.0));
     if (d->rel_68 != c) {
         d->rel_68 = c;
         changed = 1;
@@ -1964,157 +2014,157 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[100] = 1;
     }
-    c = ((double)(1.0 + x->pt_a123_piston_v*q->q_92 > 0.0));
+    c = ((double)(1.0 + x->pt_a123_piston_v*q->q_96 > 0.0));
     if (d->rel_70 != c) {
         d->rel_70 = c;
         changed = 1;
         if (flip)
             flip[101] = 1;
     }
-    c = ((double)(1.0 + x->pt_a24_piston_v*q->q_96 > 0.0));
+    c = ((double)(1.0 + x->pt_a24_piston_v*q->q_100 > 0.0));
     if (d->rel_71 != c) {
         d->rel_71 = c;
         changed = 1;
         if (flip)
             flip[102] = 1;
     }
-    c = ((double)(1.0 + x->pt_a1r_piston_v*q->q_101 > 0.0));
+    c = ((double)(1.0 + x->pt_a1r_piston_v*q->q_105 > 0.0));
     if (d->rel_72 != c) {
         d->rel_72 = c;
         changed = 1;
         if (flip)
             flip[103] = 1;
     }
-    c = ((double)(1.0 + x->pt_a34_piston_v*q->q_103 > 0.0));
+    c = ((double)(1.0 + x->pt_a34_piston_v*q->q_107 > 0.0));
     if (d->rel_73 != c) {
         d->rel_73 = c;
         changed = 1;
         if (flip)
             flip[104] = 1;
     }
-    c = ((double)(1.0 + x->pt_a1r_prv_v*q->q_120 > 0.0));
+    c = ((double)(1.0 + x->pt_a1r_prv_v*q->q_129 > 0.0));
     if (d->rel_74 != c) {
         d->rel_74 = c;
         changed = 1;
         if (flip)
             flip[105] = 1;
     }
-    const double t7693 = x->pt_a1r_prv_v*q->q_120;
-    c = ((double)(1.0 - t7693 > 0.0));
+    const double t_0e5cdc = x->pt_a1r_prv_v*q->q_129;
+    c = ((double)(1.0 - t_0e5cdc > 0.0));
     if (d->rel_75 != c) {
         d->rel_75 = c;
         changed = 1;
         if (flip)
             flip[106] = 1;
     }
-    c = ((double)(1.0 - x->pt_a1r_piston_v*q->q_124 > 0.0));
+    c = ((double)(1.0 - x->pt_a1r_piston_v*q->q_133 > 0.0));
     if (d->rel_76 != c) {
         d->rel_76 = c;
         changed = 1;
         if (flip)
             flip[107] = 1;
     }
-    c = ((double)(1.0 + x->pt_a123_prv_v*q->q_127 > 0.0));
+    c = ((double)(1.0 + x->pt_a123_prv_v*q->q_136 > 0.0));
     if (d->rel_77 != c) {
         d->rel_77 = c;
         changed = 1;
         if (flip)
             flip[108] = 1;
     }
-    const double t7732 = x->pt_a123_prv_v*q->q_127;
-    c = ((double)(1.0 - t7732 > 0.0));
+    const double t_5f929e = x->pt_a123_prv_v*q->q_136;
+    c = ((double)(1.0 - t_5f929e > 0.0));
     if (d->rel_78 != c) {
         d->rel_78 = c;
         changed = 1;
         if (flip)
             flip[109] = 1;
     }
-    c = ((double)(1.0 - x->pt_a123_piston_v*q->q_131 > 0.0));
+    c = ((double)(1.0 - x->pt_a123_piston_v*q->q_140 > 0.0));
     if (d->rel_79 != c) {
         d->rel_79 = c;
         changed = 1;
         if (flip)
             flip[110] = 1;
     }
-    c = ((double)(1.0 + x->pt_a34_prv_v*q->q_134 > 0.0));
+    c = ((double)(1.0 + x->pt_a34_prv_v*q->q_143 > 0.0));
     if (d->rel_80 != c) {
         d->rel_80 = c;
         changed = 1;
         if (flip)
             flip[111] = 1;
     }
-    const double t7771 = x->pt_a34_prv_v*q->q_134;
-    c = ((double)(1.0 - t7771 > 0.0));
+    const double t_59ccd2 = x->pt_a34_prv_v*q->q_143;
+    c = ((double)(1.0 - t_59ccd2 > 0.0));
     if (d->rel_81 != c) {
         d->rel_81 = c;
         changed = 1;
         if (flip)
             flip[112] = 1;
     }
-    c = ((double)(1.0 - x->pt_a34_piston_v*q->q_138 > 0.0));
+    c = ((double)(1.0 - x->pt_a34_piston_v*q->q_147 > 0.0));
     if (d->rel_82 != c) {
         d->rel_82 = c;
         changed = 1;
         if (flip)
             flip[113] = 1;
     }
-    c = ((double)(1.0 + x->pt_a24_prv_v*q->q_141 > 0.0));
+    c = ((double)(1.0 + x->pt_a24_prv_v*q->q_150 > 0.0));
     if (d->rel_83 != c) {
         d->rel_83 = c;
         changed = 1;
         if (flip)
             flip[114] = 1;
     }
-    const double t7810 = x->pt_a24_prv_v*q->q_141;
-    c = ((double)(1.0 - t7810 > 0.0));
+    const double t_09b1de = x->pt_a24_prv_v*q->q_150;
+    c = ((double)(1.0 - t_09b1de > 0.0));
     if (d->rel_84 != c) {
         d->rel_84 = c;
         changed = 1;
         if (flip)
             flip[115] = 1;
     }
-    c = ((double)(1.0 - x->pt_a24_piston_v*q->q_145 > 0.0));
+    c = ((double)(1.0 - x->pt_a24_piston_v*q->q_154 > 0.0));
     if (d->rel_85 != c) {
         d->rel_85 = c;
         changed = 1;
         if (flip)
             flip[116] = 1;
     }
-    const double t1767 = p->pt_a34_piston_k_pack*t1766;
-    const double t7366 = t1766*q->q_102;
-    const double t7373 = 1.0 + x->pt_a34_piston_v*q->q_103;
-    const double t7374 = ((double)(t7373 > 0.0));
-    c = ((double)((t1765 ? t1767*(1.0 + (t7366*t7366)) : 0.0)*(t7374 ? t7373 : 0.0) > 0.0));
+    const double t_7964b4 = p->pt_a34_piston_k_pack*t_d074f7;
+    const double t_5607f0 = t_d074f7*q->q_106;
+    const double t_afd599 = 1.0 + x->pt_a34_piston_v*q->q_107;
+    const double t_2d1720 = ((double)(t_afd599 > 0.0));
+    c = ((double)((t_66c681 ? t_7964b4*(1.0 + (t_5607f0*t_5607f0)) : 0.0)*(t_2d1720 ? t_afd599 : 0.0) > 0.0));
     if (d->rel_86 != c) {
         d->rel_86 = c;
         changed = 1;
         if (flip)
             flip[117] = 1;
     }
-    const double t1421 = p->pt_a123_piston_k_pack*t1420;
-    const double t7314 = t1420*q->q_91;
-    const double t7321 = 1.0 + x->pt_a123_piston_v*q->q_92;
-    const double t7322 = ((double)(t7321 > 0.0));
-    c = ((double)((t1419 ? t1421*(1.0 + (t7314*t7314)) : 0.0)*(t7322 ? t7321 : 0.0) > 0.0));
+    const double t_c4e069 = p->pt_a123_piston_k_pack*t_0e4916;
+    const double t_50412a = t_0e4916*q->q_95;
+    const double t_66ee80 = 1.0 + x->pt_a123_piston_v*q->q_96;
+    const double t_52fba7 = ((double)(t_66ee80 > 0.0));
+    c = ((double)((t_3d4848 ? t_c4e069*(1.0 + (t_50412a*t_50412a)) : 0.0)*(t_52fba7 ? t_66ee80 : 0.0) > 0.0));
     if (d->rel_87 != c) {
         d->rel_87 = c;
         changed = 1;
         if (flip)
             flip[118] = 1;
     }
-    const double t1065 = p->pt_a1r_piston_k_pack*t1064;
-    const double t7354 = t1064*q->q_100;
-    const double t7361 = 1.0 + x->pt_a1r_piston_v*q->q_101;
-    const double t7362 = ((double)(t7361 > 0.0));
-    c = ((double)((t1063 ? t1065*(1.0 + (t7354*t7354)) : 0.0)*(t7362 ? t7361 : 0.0) > 0.0));
+    const double t_b3ede0 = p->pt_a1r_piston_k_pack*t_6e8f1f;
+    const double t_7a85fe = t_6e8f1f*q->q_104;
+    const double t_e809fc = 1.0 + x->pt_a1r_piston_v*q->q_105;
+    const double t_197883 = ((double)(t_e809fc > 0.0));
+    c = ((double)((t_cbc921 ? t_b3ede0*(1.0 + (t_7a85fe*t_7a85fe)) : 0.0)*(t_197883 ? t_e809fc : 0.0) > 0.0));
     if (d->rel_88 != c) {
         d->rel_88 = c;
         changed = 1;
         if (flip)
             flip[119] = 1;
     }
-    const double t3228 = x->pt_sun1_w*p->pt_p1_S + x->pt_ring1_w*p->pt_p1_R;
-    c = ((double)(q->q_98*(q->q_97*(t3228*q->q_93)) < 0.0));
+    const double t_b610ac = x->pt_sun1_w*p->pt_p1_S + x->pt_ring1_w*p->pt_p1_R;
+    c = ((double)(q->q_102*(q->q_101*(t_b610ac*q->q_97)) < 0.0));
     if (d->rel_89 != c) {
         d->rel_89 = c;
         changed = 1;
@@ -2381,20 +2431,20 @@ void AT4FTP75_init(double t0, const AT4FTP75_inputs *u, const AT4FTP75_params *p
     AT4FTP75_solve(t0, x, d, wk, u, p, q, w);
     d->when_pre_0 = (((d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir <= 0.0) && (t >= d->pt_c1r_t_released + p->pt_c1r_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_1 = (((w->pt_c1r_cap > p->pt_c1r_cap_min) && (d->pt_c1r_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-    d->when_pre_2 = (((t453 && (t >= p->pt_c1r_t_check + d->pt_c1r_t_locked)) && (fabs(w->pt_c1r_a_tau) > w->pt_c1r_cap + (1.0 - d->pt_c1r_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+    d->when_pre_2 = (((t_6512d9 && (t >= p->pt_c1r_t_check + d->pt_c1r_t_locked)) && (fabs(w->pt_c1r_a_tau) > w->pt_c1r_cap + (1.0 - d->pt_c1r_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_3 = (((d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir <= 0.0) && (t >= d->pt_c123_t_released + p->pt_c123_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_4 = (((w->pt_c123_cap > p->pt_c123_cap_min) && (d->pt_c123_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t528 = ((double)(d->pt_c123_locked > 0.5));
-    d->when_pre_5 = (((t528 && (t >= p->pt_c123_t_check + d->pt_c123_t_locked)) && (fabs(w->pt_c123_a_tau) > w->pt_c123_cap + (1.0 - d->pt_c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+    d->when_pre_5 = (((t_924339 && (t >= p->pt_c123_t_check + d->pt_c123_t_locked)) && (fabs(w->pt_c123_a_tau) > w->pt_c123_cap + (1.0 - d->pt_c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_6 = (((d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir <= 0.0) && (t >= d->pt_c34_t_released + p->pt_c34_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_7 = (((w->pt_c34_cap > p->pt_c34_cap_min) && (d->pt_c34_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t604 = ((double)(d->pt_c34_locked > 0.5));
-    d->when_pre_8 = (((t604 && (t >= p->pt_c34_t_check + d->pt_c34_t_locked)) && (fabs(w->pt_c34_a_tau) > w->pt_c34_cap + (1.0 - d->pt_c34_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+    d->when_pre_8 = (((t_3ce48b && (t >= p->pt_c34_t_check + d->pt_c34_t_locked)) && (fabs(w->pt_c34_a_tau) > w->pt_c34_cap + (1.0 - d->pt_c34_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_9 = (((d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir <= 0.0) && (t >= d->pt_c24_t_released + p->pt_c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_10 = (((w->pt_c24_cap > p->pt_c24_cap_min) && (d->pt_c24_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t679 = ((double)(d->pt_c24_locked > 0.5));
-    d->when_pre_11 = (((t679 && (t >= p->pt_c24_t_check + d->pt_c24_t_locked)) && (fabs(w->pt_c24_a_tau) > w->pt_c24_cap + (1.0 - d->pt_c24_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    d->when_pre_11 = (((t_639b38 && (t >= p->pt_c24_t_check + d->pt_c24_t_locked)) && (fabs(w->pt_c24_a_tau) > w->pt_c24_cap + (1.0 - d->pt_c24_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     }
 }
 
@@ -2484,8 +2534,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        const double t3801 = 1.0/p->pt_fd_r;
-        part[0] = t3801;
+        const double t_65e9e1 = 1.0/p->pt_fd_r;
+        part[0] = t_65e9e1;
         for (col = 0; col < 29; col++)
             sw[174 + col] = 0
                 + part[0] * sw[145 + col];
@@ -2499,16 +2549,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t3183 = (d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
-        const double t1420 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-        const double t1421 = p->pt_a123_piston_k_pack*t1420;
-        const double t4640 = 1.0/p->pt_a123_piston_dx_ref;
-        const double t1422 = t1420/p->pt_a123_piston_dx_ref;
-        const double t1424 = 1.0 + (t1422*t1422);
-        part[0] = t3183*(d->rel_0 ? t1421*(t4640*(2.0*t1422)) + p->pt_a123_piston_k_pack*t1424 : 0.0);
-        const double t1426 = (d->rel_0 ? t1421*t1424 : 0.0);
-        const double t4648 = 1.0/p->pt_a123_piston_v_pack;
-        part[1] = t1426*(d->rel_1 ? t4648 : 0.0);
+        const double t_8af8a6 = (d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
+        const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+        const double t_c4e069 = p->pt_a123_piston_k_pack*t_0e4916;
+        const double t_ce4d07 = 1.0/p->pt_a123_piston_dx_ref;
+        const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
+        const double t_c47fdf = 1.0 + (t_dd9903*t_dd9903);
+        part[0] = t_8af8a6*(d->rel_0 ? t_c4e069*(t_ce4d07*(2.0*t_dd9903)) + p->pt_a123_piston_k_pack*t_c47fdf : 0.0);
+        const double t_acee0a = (d->rel_0 ? t_c4e069*t_c47fdf : 0.0);
+        const double t_6f7951 = 1.0/p->pt_a123_piston_v_pack;
+        part[1] = t_acee0a*(d->rel_1 ? t_6f7951 : 0.0);
         for (col = 0; col < 29; col++)
             sw[348 + col] = 0
                 + part[0] * sx[348 + col]
@@ -2532,18 +2582,18 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t4653 = 1.0/p->pt_veh_v_eps;
-        const double t399 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-        part[0] = t4653*(1.0 - (t399*t399))*q->q_29;
+        const double t_e68ef5 = 1.0/p->pt_veh_v_eps;
+        const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+        part[0] = t_e68ef5*(1.0 - (t_4901d7*t_4901d7))*q->q_29;
         for (col = 0; col < 29; col++)
             sw[464 + col] = 0
                 + part[0] * sw[203 + col];
     }
     {
         double part[2];
-        const double t3096 = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
-        const double t6415 = w->pt_veh_v*q->q_30;
-        part[0] = (t3096*q->q_30 + (d->rel_2 ? -1.0 : 1.0)*t6415)/2.0;
+        const double t_fad9df = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
+        const double t_36859c = w->pt_veh_v*q->q_30;
+        part[0] = (t_fad9df*q->q_30 + (d->rel_2 ? -1.0 : 1.0)*t_36859c)/2.0;
         for (col = 0; col < 29; col++)
             sw[493 + col] = 0
                 + part[0] * sw[203 + col];
@@ -2562,12 +2612,12 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t417 = w->pt_veh_brake*p->pt_veh_F_brake_max;
-        const double t4653 = 1.0/p->pt_veh_v_eps;
-        const double t399 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-        const double t4656 = t4653*(1.0 - (t399*t399));
-        part[0] = t417*t4656;
-        part[1] = t399*p->pt_veh_F_brake_max;
+        const double t_7e6403 = w->pt_veh_brake*p->pt_veh_F_brake_max;
+        const double t_e68ef5 = 1.0/p->pt_veh_v_eps;
+        const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+        const double t_03882b = t_e68ef5*(1.0 - (t_4901d7*t_4901d7));
+        part[0] = t_7e6403*t_03882b;
+        part[1] = t_4901d7*p->pt_veh_F_brake_max;
         for (col = 0; col < 29; col++)
             sw[580 + col] = 0
                 + part[0] * sw[203 + col]
@@ -2588,16 +2638,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t3217 = (d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
-        const double t2111 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-        const double t2112 = p->pt_a24_piston_k_pack*t2111;
-        const double t4668 = 1.0/p->pt_a24_piston_dx_ref;
-        const double t2113 = t2111/p->pt_a24_piston_dx_ref;
-        const double t2115 = 1.0 + (t2113*t2113);
-        part[0] = t3217*(d->rel_3 ? t2112*(t4668*(2.0*t2113)) + p->pt_a24_piston_k_pack*t2115 : 0.0);
-        const double t2117 = (d->rel_3 ? t2112*t2115 : 0.0);
-        const double t4676 = 1.0/p->pt_a24_piston_v_pack;
-        part[1] = t2117*(d->rel_4 ? t4676 : 0.0);
+        const double t_ba18f5 = (d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
+        const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+        const double t_6c8bb3 = p->pt_a24_piston_k_pack*t_7283e3;
+        const double t_325097 = 1.0/p->pt_a24_piston_dx_ref;
+        const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+        const double t_071292 = 1.0 + (t_f3b357*t_f3b357);
+        part[0] = t_ba18f5*(d->rel_3 ? t_6c8bb3*(t_325097*(2.0*t_f3b357)) + p->pt_a24_piston_k_pack*t_071292 : 0.0);
+        const double t_8d5707 = (d->rel_3 ? t_6c8bb3*t_071292 : 0.0);
+        const double t_6ebd42 = 1.0/p->pt_a24_piston_v_pack;
+        part[1] = t_8d5707*(d->rel_4 ? t_6ebd42 : 0.0);
         for (col = 0; col < 29; col++)
             sw[638 + col] = 0
                 + part[0] * sx[638 + col]
@@ -2621,16 +2671,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t3166 = (d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
-        const double t1064 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-        const double t1065 = p->pt_a1r_piston_k_pack*t1064;
-        const double t4685 = 1.0/p->pt_a1r_piston_dx_ref;
-        const double t1066 = t1064/p->pt_a1r_piston_dx_ref;
-        const double t1068 = 1.0 + (t1066*t1066);
-        part[0] = t3166*(d->rel_5 ? t1065*(t4685*(2.0*t1066)) + p->pt_a1r_piston_k_pack*t1068 : 0.0);
-        const double t1070 = (d->rel_5 ? t1065*t1068 : 0.0);
-        const double t4693 = 1.0/p->pt_a1r_piston_v_pack;
-        part[1] = t1070*(d->rel_6 ? t4693 : 0.0);
+        const double t_85341a = (d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
+        const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+        const double t_b3ede0 = p->pt_a1r_piston_k_pack*t_6e8f1f;
+        const double t_6f1caa = 1.0/p->pt_a1r_piston_dx_ref;
+        const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
+        const double t_214536 = 1.0 + (t_c678ed*t_c678ed);
+        part[0] = t_85341a*(d->rel_5 ? t_b3ede0*(t_6f1caa*(2.0*t_c678ed)) + p->pt_a1r_piston_k_pack*t_214536 : 0.0);
+        const double t_e2e2e3 = (d->rel_5 ? t_b3ede0*t_214536 : 0.0);
+        const double t_cea03a = 1.0/p->pt_a1r_piston_v_pack;
+        part[1] = t_e2e2e3*(d->rel_6 ? t_cea03a : 0.0);
         for (col = 0; col < 29; col++)
             sw[812 + col] = 0
                 + part[0] * sx[203 + col]
@@ -2645,16 +2695,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t3200 = (d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
-        const double t1766 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-        const double t1767 = p->pt_a34_piston_k_pack*t1766;
-        const double t4699 = 1.0/p->pt_a34_piston_dx_ref;
-        const double t1768 = t1766/p->pt_a34_piston_dx_ref;
-        const double t1770 = 1.0 + (t1768*t1768);
-        part[0] = t3200*(d->rel_7 ? t1767*(t4699*(2.0*t1768)) + p->pt_a34_piston_k_pack*t1770 : 0.0);
-        const double t1772 = (d->rel_7 ? t1767*t1770 : 0.0);
-        const double t4707 = 1.0/p->pt_a34_piston_v_pack;
-        part[1] = t1772*(d->rel_8 ? t4707 : 0.0);
+        const double t_3924fe = (d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
+        const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+        const double t_7964b4 = p->pt_a34_piston_k_pack*t_d074f7;
+        const double t_49bc54 = 1.0/p->pt_a34_piston_dx_ref;
+        const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
+        const double t_de2ff4 = 1.0 + (t_655116*t_655116);
+        part[0] = t_3924fe*(d->rel_7 ? t_7964b4*(t_49bc54*(2.0*t_655116)) + p->pt_a34_piston_k_pack*t_de2ff4 : 0.0);
+        const double t_31288d = (d->rel_7 ? t_7964b4*t_de2ff4 : 0.0);
+        const double t_ae7c56 = 1.0/p->pt_a34_piston_v_pack;
+        part[1] = t_31288d*(d->rel_8 ? t_ae7c56 : 0.0);
         for (col = 0; col < 29; col++)
             sw[870 + col] = 0
                 + part[0] * sx[493 + col]
@@ -2685,9 +2735,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t3092 = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
-        part[0] = 1.0/t3092;
-        part[1] = -(w->pt_tc_turbine_w*(d->rel_9 ? 1.0 : 0.0)/(t3092*t3092));
+        const double t_a8575f = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
+        part[0] = 1.0/t_a8575f;
+        part[1] = -(w->pt_tc_turbine_w*(d->rel_9 ? 1.0 : 0.0)/(t_a8575f*t_a8575f));
         for (col = 0; col < 29; col++)
             sw[986 + col] = 0
                 + part[0] * sw[957 + col]
@@ -2695,30 +2745,30 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t242 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-        const double t248 = 3.0 - t242/p->pt_tc_sr_blend;
-        const double t6428 = t242/q->q_35;
-        const double t4718 = 1.0/p->pt_tc_sr_blend;
-        const double t6429 = (t6428*t6428);
-        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t248*(1.0/q->q_35*(2.0*t6428)) + (-t4718*t6429)));
+        const double t_410d09 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
+        const double t_c80b76 = 3.0 - t_410d09/p->pt_tc_sr_blend;
+        const double t_dfd6df = t_410d09/q->q_35;
+        const double t_af959a = 1.0/p->pt_tc_sr_blend;
+        const double t_a3e8b0 = (t_dfd6df*t_dfd6df);
+        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t_c80b76*(1.0/q->q_35*(2.0*t_dfd6df)) + (-t_af959a*t_a3e8b0)));
         for (col = 0; col < 29; col++)
             sw[1015 + col] = 0
                 + part[0] * sw[986 + col];
     }
     {
         double part[9];
-        const double t2802 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c);
-        const double t2812 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_t) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_t) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_t);
-        part[0] = -(t2802 - t2812);
-        const double t252 = 1.0 - w->pt_tc_lam;
-        const double t2805 = w->pt_eng_flange_w*p->pt_tc_a_t;
-        const double t2795 = w->pt_eng_flange_w*p->pt_tc_a_c;
-        part[1] = -(t252*(w->pt_tc_turbine_w*p->pt_tc_b_t + (t2805 + t2805)) + w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t2795 + t2795)));
-        const double t2807 = w->pt_eng_flange_w*p->pt_tc_b_t;
-        const double t2810 = w->pt_tc_turbine_w*p->pt_tc_c_t;
-        const double t2797 = w->pt_eng_flange_w*p->pt_tc_b_c;
-        const double t2800 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-        part[2] = -(t252*(t2807 + (t2810 + t2810)) + w->pt_tc_lam*(t2797 + (t2800 + t2800)));
+        const double t_f73908 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c);
+        const double t_11486a = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_t) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_t) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_t);
+        part[0] = -(t_f73908 - t_11486a);
+        const double t_373b2e = 1.0 - w->pt_tc_lam;
+        const double t_94dca0 = w->pt_eng_flange_w*p->pt_tc_a_t;
+        const double t_b298db = w->pt_eng_flange_w*p->pt_tc_a_c;
+        part[1] = -(t_373b2e*(w->pt_tc_turbine_w*p->pt_tc_b_t + (t_94dca0 + t_94dca0)) + w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t_b298db + t_b298db)));
+        const double t_5ad8ca = w->pt_eng_flange_w*p->pt_tc_b_t;
+        const double t_4fafaf = w->pt_tc_turbine_w*p->pt_tc_c_t;
+        const double t_314715 = w->pt_eng_flange_w*p->pt_tc_b_c;
+        const double t_462c67 = w->pt_tc_turbine_w*p->pt_tc_c_c;
+        part[2] = -(t_373b2e*(t_5ad8ca + (t_4fafaf + t_4fafaf)) + w->pt_tc_lam*(t_314715 + (t_462c67 + t_462c67)));
         for (col = 0; col < 29; col++)
             sw[1044 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -2729,411 +2779,367 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         double r[145], J[25], dz[145];
         for (col = 0; col < 29; col++)
             r[0 * 29 + col] = 0;
-        const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t6536 = d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37)))));
-        const double t6566 = (t453 ? 0.0 : t6536);
-        const double t604 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t6543 = d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38)))));
-        const double t6544 = (t604 ? 0.0 : t6543);
-        const double t6567 = t6566 - t6544;
-        const double t6571 = p->pt_p1_S*(-t6567)/p->pt_p1_R - t6567;
-        const double t6574 = p->pt_p2_S*(t6571/q->q_39)/p->pt_p2_R;
-        const double t679 = ((double)(d->pt_c24_locked > 0.5));
-        const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-        const double t6557 = t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
-        const double t6437 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36));
+        const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+        const double t_bbf19e = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu)*q->q_36));
         {
-            const double pr = p->pt_p2_S*(-(t6574 + (t679 ? 0.0 : d->pt_c24_dir*(t6557 + (d->rel_12 ? 1.0 : 0.0)*t6437)))/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(t_639b38 ? 0.0 : d->pt_c24_dir*((d->rel_12 ? 1.0 : 0.0)*t_bbf19e))/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[638 + col];
         }
+        const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+        const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
         {
-            const double pr = p->pt_p2_S*(-(t6574 + (t679 ? 0.0 : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36)))))))/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(t_639b38 ? 0.0 : d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36))))))/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t6558 = d->pt_c24_dir*t6557;
-        const double t6559 = (t679 ? 0.0 : t6558);
         {
-            const double pr = p->pt_p2_S*(-(t6559 + p->pt_p2_S*(-(-(-1.0/q->q_28/p->pt_fd_r) - t6571)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(p->pt_p2_S*(-1.0/q->q_28/p->pt_fd_r/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t6535 = t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t6452 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-        const double t8116 = (t453 ? 0.0 : d->pt_c1r_dir*(t6535 + (d->rel_14 ? 1.0 : 0.0)*t6452)) - t6544;
+        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t_e14a01 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu)*q->q_37));
+        const double t_cb109d = (t_6512d9 ? 0.0 : d->pt_c1r_dir*((d->rel_14 ? 1.0 : 0.0)*t_e14a01));
         {
-            const double pr = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t8116)/p->pt_p1_R - t8116)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_cb109d)/p->pt_p1_R - t_cb109d)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t8137 = (t453 ? 0.0 : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37)))))) - t6544;
+        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t_d355db = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
         {
-            const double pr = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t8137)/p->pt_p1_R - t8137)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40 - (t453 ? -1.0/p->pt_c1r_T_lock : 0.0);
+            const double pr = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_d355db)/p->pt_p1_R - t_d355db)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40 - (t_6512d9 ? -1.0/p->pt_c1r_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t6542 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t6460 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-        const double t8156 = t6566 - (t604 ? 0.0 : d->pt_c34_dir*(t6542 + (d->rel_16 ? 1.0 : 0.0)*t6460));
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_4da594 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu)*q->q_38));
+        const double t_07f26c = (t_3ce48b ? 0.0 : d->pt_c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_4da594));
         {
-            const double pr = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t8156)/p->pt_p1_R - t8156)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(p->pt_p2_S*((t_07f26c + p->pt_p1_S*t_07f26c/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8177 = t6566 - (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t_34b33a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
         {
-            const double pr = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t8177)/p->pt_p1_R - t8177)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(p->pt_p2_S*((t_34b33a + p->pt_p1_S*t_34b33a/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6537 = (t453 ? 1.0 : t6536);
-        const double t6545 = t6537 - t6544;
-        const double t6564 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t6545)/p->pt_p1_R - t6545)/q->q_39)/p->pt_p2_R + t6559)/p->pt_sun2_J)/q->q_40;
-        const double t6565 = t6564 - (t453 ? 0.0 : 1.0);
-        J[0] = t6565;
-        const double t6579 = p->pt_p2_S*(-(t6559 + t6574)/p->pt_sun2_J)/q->q_40;
-        J[1] = t6579;
-        const double t6580 = (t604 ? 1.0 : t6543);
-        const double t6581 = t6566 - t6580;
-        const double t6593 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t6581)/p->pt_p1_R - t6581)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        J[2] = t6593;
-        const double t6594 = (t679 ? 1.0 : t6558);
-        const double t6599 = p->pt_p2_S*(-(t6574 + t6594)/p->pt_sun2_J)/q->q_40;
-        J[3] = t6599;
-        const double t6611 = (p->pt_p2_R + p->pt_p2_S*(-(t6559 + p->pt_p2_S*(-(q->q_42 - t6571)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-        J[4] = t6611;
+        const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+        const double t_f89e89 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_1fb6a6 = t_f89e89 - (t_6512d9 ? 0.0 : 1.0);
+        J[0] = t_1fb6a6;
+        J[1] = 0.0;
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        const double t_2fee51 = p->pt_p2_S*(-(p->pt_p2_S*((t_c50277 + p->pt_p1_S*t_c50277/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        J[2] = t_2fee51;
+        const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
+        const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
+        J[3] = t_0e6fa0;
+        J[4] = q->q_42;
         for (col = 0; col < 29; col++)
             r[1 * 29 + col] = 0;
-        const double t528 = ((double)(d->pt_c123_locked > 0.5));
-        const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t6617 = d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41)))));
-        const double t6618 = (t528 ? 0.0 : t6617);
-        const double t8155 = (t604 ? 0.0 : d->pt_c34_dir*(t6542 + (d->rel_16 ? 1.0 : 0.0)*t6460));
-        const double t8169 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t8156)/p->pt_p1_R - t8156)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t8191 = p->pt_ring1_J*t8169;
-        const double t8193 = t6566 + (t8191 - t8155);
-        const double t8199 = (p->pt_p1_S*(-t8193)/p->pt_p1_R - t8193)/q->q_39;
+        const double t_171a38 = -t_07f26c;
+        const double t_0864b1 = p->pt_p2_S*(-(p->pt_p2_S*((t_07f26c + p->pt_p1_S*t_07f26c/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_b029e1 = p->pt_ring1_J*t_0864b1;
+        const double t_ef5fa7 = t_b029e1 - t_07f26c;
+        const double t_f68e09 = (p->pt_p1_S*(-t_ef5fa7)/p->pt_p1_R - t_ef5fa7)/q->q_39;
         {
-            const double pr = -(t6618 + t8155)/p->pt_turbine_J - (-(p->pt_p1_S*(-(t6566 + (t8191 + (-t8155 - (t8199 + p->pt_p2_S*t8199/p->pt_p2_R)))))/p->pt_p1_R - t6618)/p->pt_sun1_J);
+            const double pr = t_171a38/p->pt_turbine_J - (-(p->pt_p1_S*(-(t_b029e1 + (t_171a38 - (t_f68e09 + p->pt_p2_S*t_f68e09/p->pt_p2_R))))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8176 = (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
-        const double t8190 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t8177)/p->pt_p1_R - t8177)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t8217 = p->pt_ring1_J*t8190;
-        const double t8219 = t6566 + (t8217 - t8176);
-        const double t8225 = (p->pt_p1_S*(-t8219)/p->pt_p1_R - t8219)/q->q_39;
+        const double t_d1217f = -t_34b33a;
+        const double t_876f43 = p->pt_p2_S*(-(p->pt_p2_S*((t_34b33a + p->pt_p1_S*t_34b33a/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_eeaa54 = p->pt_ring1_J*t_876f43;
+        const double t_2344ba = t_eeaa54 - t_34b33a;
+        const double t_116e71 = (p->pt_p1_S*(-t_2344ba)/p->pt_p1_R - t_2344ba)/q->q_39;
         {
-            const double pr = -(t6618 + t8176)/p->pt_turbine_J - (-(p->pt_p1_S*(-(t6566 + (t8217 + (-t8176 - (t8225 + p->pt_p2_S*t8225/p->pt_p2_R)))))/p->pt_p1_R - t6618)/p->pt_sun1_J);
+            const double pr = t_d1217f/p->pt_turbine_J - (-(p->pt_p1_S*(-(t_eeaa54 + (t_d1217f - (t_116e71 + p->pt_p2_S*t_116e71/p->pt_p2_R))))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6616 = t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-        const double t6487 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41));
-        const double t8246 = (t528 ? 0.0 : d->pt_c123_dir*(t6616 + (d->rel_18 ? 1.0 : 0.0)*t6487));
-        const double t6648 = p->pt_ring1_J*t6579;
-        const double t6623 = -t6544;
-        const double t6650 = t6566 + (t6648 - t6544);
-        const double t6655 = (p->pt_p1_S*(-t6650)/p->pt_p1_R - t6650)/q->q_39;
-        const double t6657 = p->pt_p2_S*t6655/p->pt_p2_R;
-        const double t6664 = p->pt_p1_S*(-(t6566 + (t6648 + (t6623 - (t6655 + t6657)))))/p->pt_p1_R;
+        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+        const double t_1d4199 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41));
+        const double t_029e2b = (t_924339 ? 0.0 : d->pt_c123_dir*((d->rel_18 ? 1.0 : 0.0)*t_1d4199));
         {
-            const double pr = -(t6544 + t8246)/p->pt_turbine_J - (-(t6664 - t8246)/p->pt_sun1_J);
+            const double pr = -t_029e2b/p->pt_turbine_J - t_029e2b/p->pt_sun1_J;
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t8261 = (t528 ? 0.0 : d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41))))));
+        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+        const double t_a77c76 = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41))))));
         {
-            const double pr = -(t6544 + t8261)/p->pt_turbine_J - (-(t6664 - t8261)/p->pt_sun1_J) - (t528 ? -1.0/p->pt_c123_T_lock : 0.0);
+            const double pr = -t_a77c76/p->pt_turbine_J - t_a77c76/p->pt_sun1_J - (t_924339 ? -1.0/p->pt_c123_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t6620 = -(t6544 + t6618);
         {
-            const double pr = (t6620 - 1.0)/p->pt_turbine_J - (-(t6664 - t6618)/p->pt_sun1_J);
+            const double pr = -1.0/p->pt_turbine_J;
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[1044 + col];
         }
-        const double t6621 = t6620/p->pt_turbine_J;
-        const double t8115 = (t453 ? 0.0 : d->pt_c1r_dir*(t6535 + (d->rel_14 ? 1.0 : 0.0)*t6452));
-        const double t8129 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t8116)/p->pt_p1_R - t8116)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t8276 = p->pt_ring1_J*t8129;
-        const double t8278 = t8115 + (t8276 - t6544);
-        const double t8284 = (p->pt_p1_S*(-t8278)/p->pt_p1_R - t8278)/q->q_39;
+        const double t_b0bec0 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_cb109d)/p->pt_p1_R - t_cb109d)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_1c2554 = p->pt_ring1_J*t_b0bec0;
+        const double t_cee181 = t_cb109d + t_1c2554;
+        const double t_7100a9 = (p->pt_p1_S*(-t_cee181)/p->pt_p1_R - t_cee181)/q->q_39;
         {
-            const double pr = t6621 - (-(p->pt_p1_S*(-(t8115 + (t8276 + (t6623 - (t8284 + p->pt_p2_S*t8284/p->pt_p2_R)))))/p->pt_p1_R - t6618)/p->pt_sun1_J);
+            const double pr = -(-(p->pt_p1_S*(-(t_cb109d + (t_1c2554 - (t_7100a9 + p->pt_p2_S*t_7100a9/p->pt_p2_R))))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t8136 = (t453 ? 0.0 : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
-        const double t8150 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t8137)/p->pt_p1_R - t8137)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t8298 = p->pt_ring1_J*t8150;
-        const double t8300 = t8136 + (t8298 - t6544);
-        const double t8306 = (p->pt_p1_S*(-t8300)/p->pt_p1_R - t8300)/q->q_39;
+        const double t_df059b = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_d355db)/p->pt_p1_R - t_d355db)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_3dacef = p->pt_ring1_J*t_df059b;
+        const double t_9b8b2c = t_d355db + t_3dacef;
+        const double t_0d9101 = (p->pt_p1_S*(-t_9b8b2c)/p->pt_p1_R - t_9b8b2c)/q->q_39;
         {
-            const double pr = t6621 - (-(p->pt_p1_S*(-(t8136 + (t8298 + (t6623 - (t8306 + p->pt_p2_S*t8306/p->pt_p2_R)))))/p->pt_p1_R - t6618)/p->pt_sun1_J);
+            const double pr = -(-(p->pt_p1_S*(-(t_d355db + (t_3dacef - (t_0d9101 + p->pt_p2_S*t_0d9101/p->pt_p2_R))))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t8086 = p->pt_p2_S*(-(t6574 + (t679 ? 0.0 : d->pt_c24_dir*(t6557 + (d->rel_12 ? 1.0 : 0.0)*t6437)))/p->pt_sun2_J)/q->q_40;
-        const double t8320 = p->pt_ring1_J*t8086;
-        const double t8322 = t6566 + (t8320 - t6544);
-        const double t8328 = (p->pt_p1_S*(-t8322)/p->pt_p1_R - t8322)/q->q_39;
+        const double t_6932de = p->pt_p2_S*(-(t_639b38 ? 0.0 : d->pt_c24_dir*((d->rel_12 ? 1.0 : 0.0)*t_bbf19e))/p->pt_sun2_J)/q->q_40;
+        const double t_b6101d = p->pt_ring1_J*t_6932de;
+        const double t_a7b6cc = (p->pt_p1_S*(-t_b6101d)/p->pt_p1_R - t_b6101d)/q->q_39;
         {
-            const double pr = t6621 - (-(p->pt_p1_S*(-(t6566 + (t8320 + (t6623 - (t8328 + p->pt_p2_S*t8328/p->pt_p2_R)))))/p->pt_p1_R - t6618)/p->pt_sun1_J);
+            const double pr = -(-(p->pt_p1_S*(-(t_b6101d - (t_a7b6cc + p->pt_p2_S*t_a7b6cc/p->pt_p2_R)))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t8098 = p->pt_p2_S*(-(t6574 + (t679 ? 0.0 : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36)))))))/p->pt_sun2_J)/q->q_40;
-        const double t8342 = p->pt_ring1_J*t8098;
-        const double t8344 = t6566 + (t8342 - t6544);
-        const double t8350 = (p->pt_p1_S*(-t8344)/p->pt_p1_R - t8344)/q->q_39;
+        const double t_be2dd8 = p->pt_p2_S*(-(t_639b38 ? 0.0 : d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36))))))/p->pt_sun2_J)/q->q_40;
+        const double t_934b5a = p->pt_ring1_J*t_be2dd8;
+        const double t_7ccbbc = (p->pt_p1_S*(-t_934b5a)/p->pt_p1_R - t_934b5a)/q->q_39;
         {
-            const double pr = t6621 - (-(p->pt_p1_S*(-(t6566 + (t8342 + (t6623 - (t8350 + p->pt_p2_S*t8350/p->pt_p2_R)))))/p->pt_p1_R - t6618)/p->pt_sun1_J);
+            const double pr = -(-(p->pt_p1_S*(-(t_934b5a - (t_7ccbbc + p->pt_p2_S*t_7ccbbc/p->pt_p2_R)))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t8101 = -(-1.0/q->q_28/p->pt_fd_r);
-        const double t8111 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*(-(t8101 - t6571)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t8364 = p->pt_ring1_J*t8111;
-        const double t8366 = t6566 + (t8364 - t6544);
-        const double t8373 = -(t8101 - (p->pt_p1_S*(-t8366)/p->pt_p1_R - t8366))/q->q_39;
+        const double t_e3a737 = -1.0/q->q_28/p->pt_fd_r;
+        const double t_dc6db5 = p->pt_p2_S*(-(p->pt_p2_S*(t_e3a737/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_73caff = p->pt_ring1_J*t_dc6db5;
+        const double t_08a689 = -(-t_e3a737 - (p->pt_p1_S*(-t_73caff)/p->pt_p1_R - t_73caff))/q->q_39;
         {
-            const double pr = t6621 - (-(p->pt_p1_S*(-(t6566 + (t8364 + (t6623 - (t8373 + p->pt_p2_S*t8373/p->pt_p2_R)))))/p->pt_p1_R - t6618)/p->pt_sun1_J);
+            const double pr = -(-(p->pt_p1_S*(-(t_73caff - (t_08a689 + p->pt_p2_S*t_08a689/p->pt_p2_R)))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t6622 = p->pt_ring1_J*t6564;
-        const double t6625 = t6537 + (t6622 - t6544);
-        const double t6630 = (p->pt_p1_S*(-t6625)/p->pt_p1_R - t6625)/q->q_39;
-        const double t6632 = p->pt_p2_S*t6630/p->pt_p2_R;
-        const double t6642 = -(p->pt_p1_S*(-(t6537 + (t6622 + (t6623 - (t6630 + t6632)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
-        const double t6643 = t6621 - t6642;
-        J[5] = t6643;
-        const double t6644 = (t528 ? 1.0 : t6617);
-        const double t6647 = -(t6544 + t6644)/p->pt_turbine_J;
-        const double t6667 = -(t6664 - t6644)/p->pt_sun1_J;
-        const double t6669 = t6647 - t6667 - (t528 ? 0.0 : 1.0);
-        J[6] = t6669;
-        const double t6672 = -(t6580 + t6618)/p->pt_turbine_J;
-        const double t6673 = p->pt_ring1_J*t6593;
-        const double t6676 = t6566 + (t6673 - t6580);
-        const double t6681 = (p->pt_p1_S*(-t6676)/p->pt_p1_R - t6676)/q->q_39;
-        const double t6683 = p->pt_p2_S*t6681/p->pt_p2_R;
-        const double t6693 = -(p->pt_p1_S*(-(t6566 + (t6673 + (-t6580 - (t6681 + t6683)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
-        const double t6694 = t6672 - t6693;
-        J[7] = t6694;
-        const double t6695 = p->pt_ring1_J*t6599;
-        const double t6697 = t6566 + (t6695 - t6544);
-        const double t6702 = (p->pt_p1_S*(-t6697)/p->pt_p1_R - t6697)/q->q_39;
-        const double t6704 = p->pt_p2_S*t6702/p->pt_p2_R;
-        const double t6714 = -(p->pt_p1_S*(-(t6566 + (t6695 + (t6623 - (t6702 + t6704)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
-        const double t6715 = t6621 - t6714;
-        J[8] = t6715;
-        const double t6716 = p->pt_ring1_J*t6611;
-        const double t6718 = t6566 + (t6716 - t6544);
-        const double t6725 = -(q->q_42 - (p->pt_p1_S*(-t6718)/p->pt_p1_R - t6718))/q->q_39;
-        const double t6727 = p->pt_p2_S*t6725/p->pt_p2_R;
-        const double t6737 = -(p->pt_p1_S*(-(t6566 + (t6716 + (t6623 - (t6725 + t6727)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
-        const double t6738 = t6621 - t6737;
-        J[9] = t6738;
+        const double t_73266d = p->pt_ring1_J*t_f89e89;
+        const double t_4dcad9 = t_1e7a4a + t_73266d;
+        const double t_b8f077 = (p->pt_p1_S*(-t_4dcad9)/p->pt_p1_R - t_4dcad9)/q->q_39;
+        const double t_f95c6f = p->pt_p2_S*t_b8f077/p->pt_p2_R;
+        const double t_fba742 = -(p->pt_p1_S*(-(t_1e7a4a + (t_73266d - (t_b8f077 + t_f95c6f))))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_349f26 = -t_fba742;
+        J[5] = t_349f26;
+        const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+        const double t_cdba5b = -t_cd5e52/p->pt_turbine_J;
+        const double t_64e4ef = t_cd5e52/p->pt_sun1_J;
+        const double t_f36dc4 = t_cdba5b - t_64e4ef - (t_924339 ? 0.0 : 1.0);
+        J[6] = t_f36dc4;
+        const double t_c5f6c3 = -t_c50277;
+        const double t_a6ab03 = t_c5f6c3/p->pt_turbine_J;
+        const double t_63c1dc = p->pt_ring1_J*t_2fee51;
+        const double t_506fc5 = t_63c1dc - t_c50277;
+        const double t_965b7c = (p->pt_p1_S*(-t_506fc5)/p->pt_p1_R - t_506fc5)/q->q_39;
+        const double t_df36ba = p->pt_p2_S*t_965b7c/p->pt_p2_R;
+        const double t_731a56 = -(p->pt_p1_S*(-(t_63c1dc + (t_c5f6c3 - (t_965b7c + t_df36ba))))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_a9eac2 = t_a6ab03 - t_731a56;
+        J[7] = t_a9eac2;
+        const double t_3278f5 = p->pt_ring1_J*t_0e6fa0;
+        const double t_7d09b2 = (p->pt_p1_S*(-t_3278f5)/p->pt_p1_R - t_3278f5)/q->q_39;
+        const double t_d06320 = p->pt_p2_S*t_7d09b2/p->pt_p2_R;
+        const double t_a268bb = -(p->pt_p1_S*(-(t_3278f5 - (t_7d09b2 + t_d06320)))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_71ed73 = -t_a268bb;
+        J[8] = t_71ed73;
+        J[9] = q->q_43;
         for (col = 0; col < 29; col++)
             r[2 * 29 + col] = 0;
-        const double t8215 = -(t6618 + t8155)/p->pt_turbine_J;
+        const double t_4dea62 = t_171a38/p->pt_turbine_J;
         {
-            const double pr = t8215 - t8169;
+            const double pr = t_4dea62 - t_0864b1;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8241 = -(t6618 + t8176)/p->pt_turbine_J;
+        const double t_974ee0 = t_d1217f/p->pt_turbine_J;
         {
-            const double pr = t8241 - t8190 - (t604 ? -1.0/p->pt_c34_T_lock : 0.0);
+            const double pr = t_974ee0 - t_876f43 - (t_3ce48b ? -1.0/p->pt_c34_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t8253 = -(t6544 + t8246)/p->pt_turbine_J;
+        const double t_dd8ea9 = -t_029e2b/p->pt_turbine_J;
         {
-            const double pr = t8253 - t6579;
+            const double pr = t_dd8ea9;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t8267 = -(t6544 + t8261)/p->pt_turbine_J;
+        const double t_8672da = -t_a77c76/p->pt_turbine_J;
         {
-            const double pr = t8267 - t6579;
+            const double pr = t_8672da;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t8274 = (t6620 - 1.0)/p->pt_turbine_J;
+        const double t_867681 = -1.0/p->pt_turbine_J;
         {
-            const double pr = t8274 - t6579;
+            const double pr = t_867681;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[1044 + col];
         }
         {
-            const double pr = t6621 - t8086;
+            const double pr = -t_6932de;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[638 + col];
         }
         {
-            const double pr = t6621 - t8098;
+            const double pr = -t_be2dd8;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[725 + col];
         }
         {
-            const double pr = t6621 - t8111;
+            const double pr = -t_dc6db5;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[609 + col];
         }
         {
-            const double pr = t6621 - t8129;
+            const double pr = -t_b0bec0;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[812 + col];
         }
         {
-            const double pr = t6621 - t8150;
+            const double pr = -t_df059b;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t6739 = t6621 - t6564;
-        J[10] = t6739;
-        const double t6740 = t6647 - t6579;
-        J[11] = t6740;
-        const double t6742 = t6672 - t6593 - (t604 ? 0.0 : 1.0);
-        J[12] = t6742;
-        const double t6743 = t6621 - t6599;
-        J[13] = t6743;
-        const double t6744 = t6621 - t6611;
-        J[14] = t6744;
+        const double t_8ea1fc = -t_f89e89;
+        J[10] = t_8ea1fc;
+        J[11] = t_cdba5b;
+        const double t_92c1b3 = t_a6ab03 - t_2fee51 - (t_3ce48b ? 0.0 : 1.0);
+        J[12] = t_92c1b3;
+        const double t_45acb8 = -t_0e6fa0;
+        J[13] = t_45acb8;
+        J[14] = q->q_44;
         for (col = 0; col < 29; col++)
             r[3 * 29 + col] = 0;
-        const double t8080 = (t679 ? 0.0 : d->pt_c24_dir*(t6557 + (d->rel_12 ? 1.0 : 0.0)*t6437));
-        const double t8330 = p->pt_p2_S*t8328/p->pt_p2_R;
+        const double t_6d3d32 = (t_639b38 ? 0.0 : d->pt_c24_dir*((d->rel_12 ? 1.0 : 0.0)*t_bbf19e));
+        const double t_669d2f = p->pt_p2_S*t_a7b6cc/p->pt_p2_R;
         {
-            const double pr = -(t8080 + t8330)/p->pt_sun2_J;
+            const double pr = -(t_6d3d32 + t_669d2f)/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t8093 = (t679 ? 0.0 : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36))))));
-        const double t8352 = p->pt_p2_S*t8350/p->pt_p2_R;
+        const double t_f84adc = (t_639b38 ? 0.0 : d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36))))));
+        const double t_c01b40 = p->pt_p2_S*t_7ccbbc/p->pt_p2_R;
         {
-            const double pr = -(t8093 + t8352)/p->pt_sun2_J - (t679 ? -1.0/p->pt_c24_T_lock : 0.0);
+            const double pr = -(t_f84adc + t_c01b40)/p->pt_sun2_J - (t_639b38 ? -1.0/p->pt_c24_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t8375 = p->pt_p2_S*t8373/p->pt_p2_R;
+        const double t_b4ec2e = p->pt_p2_S*t_08a689/p->pt_p2_R;
         {
-            const double pr = -(t6559 + t8375)/p->pt_sun2_J;
+            const double pr = -t_b4ec2e/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t8286 = p->pt_p2_S*t8284/p->pt_p2_R;
+        const double t_588dfd = p->pt_p2_S*t_7100a9/p->pt_p2_R;
         {
-            const double pr = -(t6559 + t8286)/p->pt_sun2_J;
+            const double pr = -t_588dfd/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t8308 = p->pt_p2_S*t8306/p->pt_p2_R;
+        const double t_a8f3eb = p->pt_p2_S*t_0d9101/p->pt_p2_R;
         {
-            const double pr = -(t6559 + t8308)/p->pt_sun2_J;
+            const double pr = -t_a8f3eb/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t8201 = p->pt_p2_S*t8199/p->pt_p2_R;
+        const double t_8230bd = p->pt_p2_S*t_f68e09/p->pt_p2_R;
         {
-            const double pr = -(t6559 + t8201)/p->pt_sun2_J;
+            const double pr = -t_8230bd/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8227 = p->pt_p2_S*t8225/p->pt_p2_R;
+        const double t_04b48d = p->pt_p2_S*t_116e71/p->pt_p2_R;
         {
-            const double pr = -(t6559 + t8227)/p->pt_sun2_J;
+            const double pr = -t_04b48d/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6747 = -(t6559 + t6632)/p->pt_sun2_J;
-        J[15] = t6747;
-        const double t6750 = -(t6559 + t6657)/p->pt_sun2_J;
-        J[16] = t6750;
-        const double t6753 = -(t6559 + t6683)/p->pt_sun2_J;
-        J[17] = t6753;
-        const double t6757 = -(t6594 + t6704)/p->pt_sun2_J - (t679 ? 0.0 : 1.0);
-        J[18] = t6757;
-        const double t6760 = -(t6559 + t6727)/p->pt_sun2_J;
-        J[19] = t6760;
+        const double t_400ab3 = -t_f95c6f/p->pt_sun2_J;
+        J[15] = t_400ab3;
+        J[16] = 0.0;
+        const double t_837443 = -t_df36ba/p->pt_sun2_J;
+        J[17] = t_837443;
+        const double t_608bbc = -(t_5a1892 + t_d06320)/p->pt_sun2_J - (t_639b38 ? 0.0 : 1.0);
+        J[18] = t_608bbc;
+        J[19] = q->q_45;
         for (col = 0; col < 29; col++)
             r[4 * 29 + col] = 0;
-        const double t8340 = -(p->pt_p1_S*(-(t6566 + (t8320 + (t6623 - (t8328 + t8330)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
+        const double t_a8971e = -(p->pt_p1_S*(-(t_b6101d - (t_a7b6cc + t_669d2f)))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t8340 + p->pt_p1_R*t8086);
+            const double pr = -(p->pt_p1_S*t_a8971e + p->pt_p1_R*t_6932de);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t8362 = -(p->pt_p1_S*(-(t6566 + (t8342 + (t6623 - (t8350 + t8352)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
+        const double t_33c6b9 = -(p->pt_p1_S*(-(t_934b5a - (t_7ccbbc + t_c01b40)))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t8362 + p->pt_p1_R*t8098);
+            const double pr = -(p->pt_p1_S*t_33c6b9 + p->pt_p1_R*t_be2dd8);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t8385 = -(p->pt_p1_S*(-(t6566 + (t8364 + (t6623 - (t8373 + t8375)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
+        const double t_b1dc5e = -(p->pt_p1_S*(-(t_73caff - (t_08a689 + t_b4ec2e)))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t8385 + p->pt_p1_R*t8111);
+            const double pr = -(p->pt_p1_S*t_b1dc5e + p->pt_p1_R*t_dc6db5);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t8296 = -(p->pt_p1_S*(-(t8115 + (t8276 + (t6623 - (t8284 + t8286)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
+        const double t_8a397f = -(p->pt_p1_S*(-(t_cb109d + (t_1c2554 - (t_7100a9 + t_588dfd))))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t8296 + p->pt_p1_R*t8129);
+            const double pr = -(p->pt_p1_S*t_8a397f + p->pt_p1_R*t_b0bec0);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t8318 = -(p->pt_p1_S*(-(t8136 + (t8298 + (t6623 - (t8306 + t8308)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
+        const double t_07fbc6 = -(p->pt_p1_S*(-(t_d355db + (t_3dacef - (t_0d9101 + t_a8f3eb))))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t8318 + p->pt_p1_R*t8150);
+            const double pr = -(p->pt_p1_S*t_07fbc6 + p->pt_p1_R*t_df059b);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t8212 = -(p->pt_p1_S*(-(t6566 + (t8191 + (-t8155 - (t8199 + t8201)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
+        const double t_369433 = -(p->pt_p1_S*(-(t_b029e1 + (t_171a38 - (t_f68e09 + t_8230bd))))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t8212 + p->pt_p1_R*t8169);
+            const double pr = -(p->pt_p1_S*t_369433 + p->pt_p1_R*t_0864b1);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8238 = -(p->pt_p1_S*(-(t6566 + (t8217 + (-t8176 - (t8225 + t8227)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
+        const double t_3bf812 = -(p->pt_p1_S*(-(t_eeaa54 + (t_d1217f - (t_116e71 + t_04b48d))))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t8238 + p->pt_p1_R*t8190);
+            const double pr = -(p->pt_p1_S*t_3bf812 + p->pt_p1_R*t_876f43);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6766 = p->pt_p1_R*t6579;
-        const double t8250 = -(t6664 - t8246)/p->pt_sun1_J;
+        const double t_a9b7a5 = t_029e2b/p->pt_sun1_J;
         {
-            const double pr = -(t6766 + p->pt_p1_S*t8250);
+            const double pr = -(p->pt_p1_S*t_a9b7a5);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t8264 = -(t6664 - t8261)/p->pt_sun1_J;
+        const double t_7b742a = t_a77c76/p->pt_sun1_J;
         {
-            const double pr = -(t6766 + p->pt_p1_S*t8264);
+            const double pr = -(p->pt_p1_S*t_7b742a);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t6764 = -(p->pt_p1_S*t6642 + p->pt_p1_R*t6564);
-        J[20] = t6764;
-        const double t6768 = -(p->pt_p1_S*t6667 + t6766);
-        J[21] = t6768;
-        const double t6772 = -(p->pt_p1_S*t6693 + p->pt_p1_R*t6593);
-        J[22] = t6772;
-        const double t6776 = -(p->pt_p1_S*t6714 + p->pt_p1_R*t6599);
-        J[23] = t6776;
-        const double t6780 = q->q_27 - (p->pt_p1_S*t6737 + p->pt_p1_R*t6611);
-        J[24] = t6780;
+        const double t_65ae2f = -(p->pt_p1_S*t_fba742 + p->pt_p1_R*t_f89e89);
+        J[20] = t_65ae2f;
+        const double t_d1b6ee = -(p->pt_p1_S*t_64e4ef);
+        J[21] = t_d1b6ee;
+        const double t_52907b = -(p->pt_p1_S*t_731a56 + p->pt_p1_R*t_2fee51);
+        J[22] = t_52907b;
+        const double t_e43da2 = -(p->pt_p1_S*t_a268bb + p->pt_p1_R*t_0e6fa0);
+        J[23] = t_e43da2;
+        J[24] = q->q_46;
             for (c = 0; c < 5; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 5; i++)
@@ -3174,84 +3180,66 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        const double t3801 = 1.0/p->pt_fd_r;
-        part[0] = t3801;
+        const double t_65e9e1 = 1.0/p->pt_fd_r;
+        part[0] = t_65e9e1;
         for (col = 0; col < 29; col++)
             sw[1247 + col] = 0
                 + part[0] * sw[1218 + col];
     }
     {
         double part[2];
-        const double t8059 = 1.0/q->q_28;
-        part[0] = t8059;
+        const double t_0e6043 = 1.0/q->q_28;
+        part[0] = t_0e6043;
         for (col = 0; col < 29; col++)
             sw[1276 + col] = 0
                 + part[0] * sw[1247 + col];
     }
     {
         double part[44];
-        const double t679 = ((double)(d->pt_c24_locked > 0.5));
-        const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-        const double t6557 = t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
-        const double t6558 = d->pt_c24_dir*t6557;
-        const double t6559 = (t679 ? 0.0 : t6558);
-        const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t6535 = t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t6536 = d->pt_c1r_dir*t6535;
-        const double t6566 = (t453 ? 0.0 : t6536);
-        const double t604 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t6542 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t6543 = d->pt_c34_dir*t6542;
-        const double t6544 = (t604 ? 0.0 : t6543);
-        const double t6567 = t6566 - t6544;
-        const double t6571 = p->pt_p1_S*(-t6567)/p->pt_p1_R - t6567;
-        part[0] = (p->pt_p2_R + p->pt_p2_S*(-(t6559 + p->pt_p2_S*(-(p->pt_out_J - t6571)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-        const double t6574 = p->pt_p2_S*(t6571/q->q_39)/p->pt_p2_R;
-        const double t6594 = (t679 ? 1.0 : t6558);
-        const double t6599 = p->pt_p2_S*(-(t6574 + t6594)/p->pt_sun2_J)/q->q_40;
-        part[1] = t6599;
-        const double t6437 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36));
-        const double t8080 = (t679 ? 0.0 : d->pt_c24_dir*(t6557 + (d->rel_12 ? 1.0 : 0.0)*t6437));
-        const double t8086 = p->pt_p2_S*(-(t6574 + t8080)/p->pt_sun2_J)/q->q_40;
-        part[2] = t8086;
-        const double t8093 = (t679 ? 0.0 : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36))))));
-        const double t8098 = p->pt_p2_S*(-(t6574 + t8093)/p->pt_sun2_J)/q->q_40;
-        part[3] = t8098;
-        const double t8101 = -(-1.0/q->q_28/p->pt_fd_r);
-        const double t8111 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*(-(t8101 - t6571)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[4] = t8111;
-        part[5] = p->pt_p2_S*(-(t6559 + p->pt_p2_S*(-(-(-p->pt_veh_M/q->q_28/p->pt_fd_r) - t6571)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t6537 = (t453 ? 1.0 : t6536);
-        const double t6545 = t6537 - t6544;
-        const double t6564 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t6545)/p->pt_p1_R - t6545)/q->q_39)/p->pt_p2_R + t6559)/p->pt_sun2_J)/q->q_40;
-        part[6] = t6564;
-        const double t6452 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-        const double t8115 = (t453 ? 0.0 : d->pt_c1r_dir*(t6535 + (d->rel_14 ? 1.0 : 0.0)*t6452));
-        const double t8116 = t8115 - t6544;
-        const double t8129 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t8116)/p->pt_p1_R - t8116)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[7] = t8129;
-        const double t8136 = (t453 ? 0.0 : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
-        const double t8137 = t8136 - t6544;
-        const double t8150 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t8137)/p->pt_p1_R - t8137)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[8] = t8150;
-        const double t6580 = (t604 ? 1.0 : t6543);
-        const double t6581 = t6566 - t6580;
-        const double t6593 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t6581)/p->pt_p1_R - t6581)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[9] = t6593;
-        const double t6460 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-        const double t8155 = (t604 ? 0.0 : d->pt_c34_dir*(t6542 + (d->rel_16 ? 1.0 : 0.0)*t6460));
-        const double t8156 = t6566 - t8155;
-        const double t8169 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t8156)/p->pt_p1_R - t8156)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[10] = t8169;
-        const double t8176 = (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
-        const double t8177 = t6566 - t8176;
-        const double t8190 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t8177)/p->pt_p1_R - t8177)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[11] = t8190;
+        part[0] = (p->pt_p2_R + p->pt_p2_S*(-(p->pt_p2_S*(-p->pt_out_J/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
+        const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+        const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
+        const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
+        part[1] = t_0e6fa0;
+        const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+        const double t_bbf19e = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t_857bb3*q->q_36));
+        const double t_6d3d32 = (t_639b38 ? 0.0 : d->pt_c24_dir*((d->rel_12 ? 1.0 : 0.0)*t_bbf19e));
+        const double t_6932de = p->pt_p2_S*(-t_6d3d32/p->pt_sun2_J)/q->q_40;
+        part[2] = t_6932de;
+        const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+        const double t_f84adc = (t_639b38 ? 0.0 : d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36))))));
+        const double t_be2dd8 = p->pt_p2_S*(-t_f84adc/p->pt_sun2_J)/q->q_40;
+        part[3] = t_be2dd8;
+        const double t_e3a737 = -1.0/q->q_28/p->pt_fd_r;
+        const double t_dc6db5 = p->pt_p2_S*(-(p->pt_p2_S*(t_e3a737/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[4] = t_dc6db5;
+        part[5] = p->pt_p2_S*(-(p->pt_p2_S*(-p->pt_veh_M/q->q_28/p->pt_fd_r/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+        const double t_f89e89 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[6] = t_f89e89;
+        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t_e14a01 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t_336a3b*q->q_37));
+        const double t_cb109d = (t_6512d9 ? 0.0 : d->pt_c1r_dir*((d->rel_14 ? 1.0 : 0.0)*t_e14a01));
+        const double t_b0bec0 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_cb109d)/p->pt_p1_R - t_cb109d)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[7] = t_b0bec0;
+        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t_d355db = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
+        const double t_df059b = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_d355db)/p->pt_p1_R - t_d355db)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[8] = t_df059b;
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        const double t_2fee51 = p->pt_p2_S*(-(p->pt_p2_S*((t_c50277 + p->pt_p1_S*t_c50277/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[9] = t_2fee51;
+        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t_4da594 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t_cf164e*q->q_38));
+        const double t_07f26c = (t_3ce48b ? 0.0 : d->pt_c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_4da594));
+        const double t_0864b1 = p->pt_p2_S*(-(p->pt_p2_S*((t_07f26c + p->pt_p1_S*t_07f26c/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[10] = t_0864b1;
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_34b33a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
+        const double t_876f43 = p->pt_p2_S*(-(p->pt_p2_S*((t_34b33a + p->pt_p1_S*t_34b33a/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[11] = t_876f43;
         for (col = 0; col < 29; col++)
             sw[1305 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3269,55 +3257,41 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[32];
-        const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t6535 = t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t6536 = d->pt_c1r_dir*t6535;
-        const double t6566 = (t453 ? 0.0 : t6536);
-        const double t604 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t6542 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t6543 = d->pt_c34_dir*t6542;
-        const double t6544 = (t604 ? 0.0 : t6543);
-        const double t6567 = t6566 - t6544;
-        const double t6571 = p->pt_p1_S*(-t6567)/p->pt_p1_R - t6567;
-        const double t8456 = -(p->pt_out_J - t6571)/q->q_39;
-        part[0] = t8456;
-        const double t8101 = -(-1.0/q->q_28/p->pt_fd_r);
-        const double t8104 = -(t8101 - t6571)/q->q_39;
-        part[1] = t8104;
-        const double t8470 = -(-(-p->pt_veh_M/q->q_28/p->pt_fd_r) - t6571)/q->q_39;
-        part[2] = t8470;
-        const double t6537 = (t453 ? 1.0 : t6536);
-        const double t6545 = t6537 - t6544;
-        const double t6550 = (p->pt_p1_S*(-t6545)/p->pt_p1_R - t6545)/q->q_39;
-        part[3] = t6550;
-        const double t6452 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-        const double t8115 = (t453 ? 0.0 : d->pt_c1r_dir*(t6535 + (d->rel_14 ? 1.0 : 0.0)*t6452));
-        const double t8116 = t8115 - t6544;
-        const double t8122 = (p->pt_p1_S*(-t8116)/p->pt_p1_R - t8116)/q->q_39;
-        part[4] = t8122;
-        const double t8136 = (t453 ? 0.0 : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
-        const double t8137 = t8136 - t6544;
-        const double t8143 = (p->pt_p1_S*(-t8137)/p->pt_p1_R - t8137)/q->q_39;
-        part[5] = t8143;
-        const double t8481 = t6566 + (p->pt_ring1_J - t6544);
-        part[6] = (p->pt_p1_S*(-t8481)/p->pt_p1_R - t8481)/q->q_39;
-        const double t6580 = (t604 ? 1.0 : t6543);
-        const double t6581 = t6566 - t6580;
-        const double t6586 = (p->pt_p1_S*(-t6581)/p->pt_p1_R - t6581)/q->q_39;
-        part[7] = t6586;
-        const double t6460 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-        const double t8155 = (t604 ? 0.0 : d->pt_c34_dir*(t6542 + (d->rel_16 ? 1.0 : 0.0)*t6460));
-        const double t8156 = t6566 - t8155;
-        const double t8162 = (p->pt_p1_S*(-t8156)/p->pt_p1_R - t8156)/q->q_39;
-        part[8] = t8162;
-        const double t8176 = (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
-        const double t8177 = t6566 - t8176;
-        const double t8183 = (p->pt_p1_S*(-t8177)/p->pt_p1_R - t8177)/q->q_39;
-        part[9] = t8183;
+        const double t_8e18c5 = -p->pt_out_J/q->q_39;
+        part[0] = t_8e18c5;
+        const double t_e3a737 = -1.0/q->q_28/p->pt_fd_r;
+        const double t_abab11 = t_e3a737/q->q_39;
+        part[1] = t_abab11;
+        const double t_8b5d31 = -p->pt_veh_M/q->q_28/p->pt_fd_r/q->q_39;
+        part[2] = t_8b5d31;
+        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+        const double t_abfbd1 = (p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39;
+        part[3] = t_abfbd1;
+        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t_e14a01 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t_336a3b*q->q_37));
+        const double t_cb109d = (t_6512d9 ? 0.0 : d->pt_c1r_dir*((d->rel_14 ? 1.0 : 0.0)*t_e14a01));
+        const double t_77f38c = (p->pt_p1_S*(-t_cb109d)/p->pt_p1_R - t_cb109d)/q->q_39;
+        part[4] = t_77f38c;
+        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t_d355db = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
+        const double t_23945a = (p->pt_p1_S*(-t_d355db)/p->pt_p1_R - t_d355db)/q->q_39;
+        part[5] = t_23945a;
+        const double t_a7b15e = p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J;
+        part[6] = t_a7b15e/q->q_39;
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        const double t_1d64e0 = (t_c50277 + p->pt_p1_S*t_c50277/p->pt_p1_R)/q->q_39;
+        part[7] = t_1d64e0;
+        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t_4da594 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t_cf164e*q->q_38));
+        const double t_07f26c = (t_3ce48b ? 0.0 : d->pt_c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_4da594));
+        const double t_d03d8b = (t_07f26c + p->pt_p1_S*t_07f26c/p->pt_p1_R)/q->q_39;
+        part[8] = t_d03d8b;
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_34b33a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
+        const double t_e12026 = (t_34b33a + p->pt_p1_S*t_34b33a/p->pt_p1_R)/q->q_39;
+        part[9] = t_e12026;
         for (col = 0; col < 29; col++)
             sw[1334 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3333,50 +3307,32 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[25];
-        const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t6535 = t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t6536 = d->pt_c1r_dir*t6535;
-        const double t6537 = (t453 ? 1.0 : t6536);
-        const double t604 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t6542 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t6543 = d->pt_c34_dir*t6542;
-        const double t6544 = (t604 ? 0.0 : t6543);
-        const double t6545 = t6537 - t6544;
-        const double t6546 = -t6545;
-        part[0] = t6546;
-        const double t6452 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-        const double t8115 = (t453 ? 0.0 : d->pt_c1r_dir*(t6535 + (d->rel_14 ? 1.0 : 0.0)*t6452));
-        const double t8116 = t8115 - t6544;
-        const double t8117 = -t8116;
-        part[1] = t8117;
-        const double t8136 = (t453 ? 0.0 : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
-        const double t8137 = t8136 - t6544;
-        const double t8138 = -t8137;
-        part[2] = t8138;
-        const double t6566 = (t453 ? 0.0 : t6536);
-        const double t8481 = t6566 + (p->pt_ring1_J - t6544);
-        const double t8482 = -t8481;
-        part[3] = t8482;
-        const double t6580 = (t604 ? 1.0 : t6543);
-        const double t6581 = t6566 - t6580;
-        const double t6582 = -t6581;
-        part[4] = t6582;
-        const double t6460 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-        const double t8155 = (t604 ? 0.0 : d->pt_c34_dir*(t6542 + (d->rel_16 ? 1.0 : 0.0)*t6460));
-        const double t8156 = t6566 - t8155;
-        const double t8157 = -t8156;
-        part[5] = t8157;
-        const double t8176 = (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
-        const double t8177 = t6566 - t8176;
-        const double t8178 = -t8177;
-        part[6] = t8178;
-        const double t6623 = -t6544;
-        const double t3433 = 1.0 + p->pt_p2_S/p->pt_p2_R;
-        part[7] = -(t6566 + (t6623 - t3433));
+        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+        const double t_16f405 = -t_1e7a4a;
+        part[0] = t_16f405;
+        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t_e14a01 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t_336a3b*q->q_37));
+        const double t_cb109d = (t_6512d9 ? 0.0 : d->pt_c1r_dir*((d->rel_14 ? 1.0 : 0.0)*t_e14a01));
+        const double t_9f4aaf = -t_cb109d;
+        part[1] = t_9f4aaf;
+        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t_d355db = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
+        const double t_1d6185 = -t_d355db;
+        part[2] = t_1d6185;
+        part[3] = -p->pt_ring1_J;
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        part[4] = t_c50277;
+        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t_4da594 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t_cf164e*q->q_38));
+        const double t_07f26c = (t_3ce48b ? 0.0 : d->pt_c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_4da594));
+        part[5] = t_07f26c;
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_34b33a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
+        part[6] = t_34b33a;
+        const double t_d18d01 = 1.0 + p->pt_p2_S/p->pt_p2_R;
+        part[7] = t_d18d01;
         for (col = 0; col < 29; col++)
             sw[1392 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3390,20 +3346,17 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[13];
-        const double t528 = ((double)(d->pt_c123_locked > 0.5));
-        const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t6616 = t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-        const double t6617 = d->pt_c123_dir*t6616;
-        const double t6618 = (t528 ? 0.0 : t6617);
-        part[0] = -(p->pt_p1_S/p->pt_p1_R - t6618);
-        const double t6644 = (t528 ? 1.0 : t6617);
-        part[1] = t6644;
-        const double t6487 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41));
-        const double t8246 = (t528 ? 0.0 : d->pt_c123_dir*(t6616 + (d->rel_18 ? 1.0 : 0.0)*t6487));
-        part[2] = t8246;
-        const double t8261 = (t528 ? 0.0 : d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41))))));
-        part[3] = t8261;
+        part[0] = -(p->pt_p1_S/p->pt_p1_R);
+        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+        const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+        part[1] = t_cd5e52;
+        const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+        const double t_1d4199 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t_5986ee*q->q_41));
+        const double t_029e2b = (t_924339 ? 0.0 : d->pt_c123_dir*((d->rel_18 ? 1.0 : 0.0)*t_1d4199));
+        part[2] = t_029e2b;
+        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t_a77c76 = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41))))));
+        part[3] = t_a77c76;
         for (col = 0; col < 29; col++)
             sw[1421 + col] = 0
                 + part[0] * sw[1392 + col]
@@ -3413,38 +3366,32 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[20];
-        const double t604 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t6542 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t6543 = d->pt_c34_dir*t6542;
-        const double t6580 = (t604 ? 1.0 : t6543);
-        const double t528 = ((double)(d->pt_c123_locked > 0.5));
-        const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t6616 = t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-        const double t6617 = d->pt_c123_dir*t6616;
-        const double t6618 = (t528 ? 0.0 : t6617);
-        const double t6671 = -(t6580 + t6618);
-        part[0] = t6671;
-        const double t6460 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-        const double t8155 = (t604 ? 0.0 : d->pt_c34_dir*(t6542 + (d->rel_16 ? 1.0 : 0.0)*t6460));
-        const double t8214 = -(t6618 + t8155);
-        part[1] = t8214;
-        const double t8176 = (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
-        const double t8240 = -(t6618 + t8176);
-        part[2] = t8240;
-        const double t6544 = (t604 ? 0.0 : t6543);
-        const double t6644 = (t528 ? 1.0 : t6617);
-        const double t6646 = -(t6544 + t6644);
-        part[3] = t6646;
-        const double t6487 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41));
-        const double t8246 = (t528 ? 0.0 : d->pt_c123_dir*(t6616 + (d->rel_18 ? 1.0 : 0.0)*t6487));
-        const double t8252 = -(t6544 + t8246);
-        part[4] = t8252;
-        const double t8261 = (t528 ? 0.0 : d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41))))));
-        const double t8266 = -(t6544 + t8261);
-        part[5] = t8266;
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        const double t_c5f6c3 = -t_c50277;
+        part[0] = t_c5f6c3;
+        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t_4da594 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t_cf164e*q->q_38));
+        const double t_07f26c = (t_3ce48b ? 0.0 : d->pt_c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_4da594));
+        const double t_171a38 = -t_07f26c;
+        part[1] = t_171a38;
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_34b33a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
+        const double t_d1217f = -t_34b33a;
+        part[2] = t_d1217f;
+        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+        const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+        const double t_a7ca7e = -t_cd5e52;
+        part[3] = t_a7ca7e;
+        const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+        const double t_1d4199 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t_5986ee*q->q_41));
+        const double t_029e2b = (t_924339 ? 0.0 : d->pt_c123_dir*((d->rel_18 ? 1.0 : 0.0)*t_1d4199));
+        const double t_a73a28 = -t_029e2b;
+        part[4] = t_a73a28;
+        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t_a77c76 = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41))))));
+        const double t_519db3 = -t_a77c76;
+        part[5] = t_519db3;
         for (col = 0; col < 29; col++)
             sw[1450 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3463,9 +3410,10 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t5192 = 1.0/p->pt_turbine_J;
-        part[0] = t5192;
-        part[1] = -1.0/p->pt_turbine_J;
+        const double t_e348bc = 1.0/p->pt_turbine_J;
+        part[0] = t_e348bc;
+        const double t_867681 = -1.0/p->pt_turbine_J;
+        part[1] = t_867681;
         for (col = 0; col < 29; col++)
             sw[1740 + col] = 0
                 + part[0] * sw[1450 + col]
@@ -3480,18 +3428,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t679 = ((double)(d->pt_c24_locked > 0.5));
-        const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-        const double t6557 = t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
-        const double t6558 = d->pt_c24_dir*t6557;
-        const double t6594 = (t679 ? 1.0 : t6558);
-        part[0] = t6594;
-        const double t6437 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36));
-        const double t8080 = (t679 ? 0.0 : d->pt_c24_dir*(t6557 + (d->rel_12 ? 1.0 : 0.0)*t6437));
-        part[1] = t8080;
-        const double t8093 = (t679 ? 0.0 : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36))))));
-        part[2] = t8093;
+        const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+        const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
+        part[0] = t_5a1892;
+        const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+        const double t_bbf19e = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t_857bb3*q->q_36));
+        const double t_6d3d32 = (t_639b38 ? 0.0 : d->pt_c24_dir*((d->rel_12 ? 1.0 : 0.0)*t_bbf19e));
+        part[1] = t_6d3d32;
+        const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+        const double t_f84adc = (t_639b38 ? 0.0 : d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36))))));
+        part[2] = t_f84adc;
         for (col = 0; col < 29; col++)
             sw[2059 + col] = 0
                 + part[0] * sw[1189 + col]
@@ -3500,18 +3446,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t604 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t6542 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t6543 = d->pt_c34_dir*t6542;
-        const double t6580 = (t604 ? 1.0 : t6543);
-        part[0] = t6580;
-        const double t6460 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-        const double t8155 = (t604 ? 0.0 : d->pt_c34_dir*(t6542 + (d->rel_16 ? 1.0 : 0.0)*t6460));
-        part[1] = t8155;
-        const double t8176 = (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
-        part[2] = t8176;
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        part[0] = t_c50277;
+        const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t_4da594 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t_cf164e*q->q_38));
+        const double t_07f26c = (t_3ce48b ? 0.0 : d->pt_c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_4da594));
+        part[1] = t_07f26c;
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_34b33a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
+        part[2] = t_34b33a;
         for (col = 0; col < 29; col++)
             sw[2088 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3520,18 +3464,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t528 = ((double)(d->pt_c123_locked > 0.5));
-        const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t6616 = t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-        const double t6617 = d->pt_c123_dir*t6616;
-        const double t6644 = (t528 ? 1.0 : t6617);
-        part[0] = t6644;
-        const double t6487 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41));
-        const double t8246 = (t528 ? 0.0 : d->pt_c123_dir*(t6616 + (d->rel_18 ? 1.0 : 0.0)*t6487));
-        part[1] = t8246;
-        const double t8261 = (t528 ? 0.0 : d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41))))));
-        part[2] = t8261;
+        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+        const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+        part[0] = t_cd5e52;
+        const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+        const double t_1d4199 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t_5986ee*q->q_41));
+        const double t_029e2b = (t_924339 ? 0.0 : d->pt_c123_dir*((d->rel_18 ? 1.0 : 0.0)*t_1d4199));
+        part[1] = t_029e2b;
+        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t_a77c76 = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41))))));
+        part[2] = t_a77c76;
         for (col = 0; col < 29; col++)
             sw[2117 + col] = 0
                 + part[0] * sw[1131 + col]
@@ -3540,18 +3482,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t6535 = t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t6536 = d->pt_c1r_dir*t6535;
-        const double t6537 = (t453 ? 1.0 : t6536);
-        part[0] = t6537;
-        const double t6452 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-        const double t8115 = (t453 ? 0.0 : d->pt_c1r_dir*(t6535 + (d->rel_14 ? 1.0 : 0.0)*t6452));
-        part[1] = t8115;
-        const double t8136 = (t453 ? 0.0 : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
-        part[2] = t8136;
+        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+        part[0] = t_1e7a4a;
+        const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t_e14a01 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t_336a3b*q->q_37));
+        const double t_cb109d = (t_6512d9 ? 0.0 : d->pt_c1r_dir*((d->rel_14 ? 1.0 : 0.0)*t_e14a01));
+        part[1] = t_cb109d;
+        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t_d355db = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
+        part[2] = t_d355db;
         for (col = 0; col < 29; col++)
             sw[2146 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3587,8 +3527,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t200 = w->pt_eng_T_max - p->pt_eng_T_idle;
-        part[0] = t200;
+        const double t_215cc9 = w->pt_eng_T_max - p->pt_eng_T_idle;
+        part[0] = t_215cc9;
         part[1] = w->pt_eng_throttle;
         for (col = 0; col < 29; col++)
             sw[2871 + col] = 0
@@ -3604,8 +3544,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t153 = w->pt_eng_T_e - w->pt_eng_T_f;
-        part[0] = t153;
+        const double t_021bdc = w->pt_eng_T_e - w->pt_eng_T_f;
+        part[0] = t_021bdc;
         part[1] = x->pt_eng_w;
         part[2] = -x->pt_eng_w;
         for (col = 0; col < 29; col++)
@@ -3637,20 +3577,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t2795 = w->pt_eng_flange_w*p->pt_tc_a_c;
-        const double t2797 = w->pt_eng_flange_w*p->pt_tc_b_c;
-        const double t2800 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-        const double t2802 = w->pt_eng_flange_w*t2795 + w->pt_tc_turbine_w*t2797 + w->pt_tc_turbine_w*t2800;
-        const double t2793 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_p) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_p) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_p);
-        part[0] = -(t2802 - t2793);
-        const double t4739 = w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t2795 + t2795));
-        const double t252 = 1.0 - w->pt_tc_lam;
-        const double t2786 = w->pt_eng_flange_w*p->pt_tc_a_p;
-        part[1] = -(t4739 + t252*(w->pt_tc_turbine_w*p->pt_tc_b_p + (t2786 + t2786)));
-        const double t4747 = w->pt_tc_lam*(t2797 + (t2800 + t2800));
-        const double t2788 = w->pt_eng_flange_w*p->pt_tc_b_p;
-        const double t2791 = w->pt_tc_turbine_w*p->pt_tc_c_p;
-        part[2] = -(t4747 + t252*(t2788 + (t2791 + t2791)));
+        const double t_b298db = w->pt_eng_flange_w*p->pt_tc_a_c;
+        const double t_314715 = w->pt_eng_flange_w*p->pt_tc_b_c;
+        const double t_462c67 = w->pt_tc_turbine_w*p->pt_tc_c_c;
+        const double t_f73908 = w->pt_eng_flange_w*t_b298db + w->pt_tc_turbine_w*t_314715 + w->pt_tc_turbine_w*t_462c67;
+        const double t_3077bb = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_p) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_p) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_p);
+        part[0] = -(t_f73908 - t_3077bb);
+        const double t_779b3a = w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t_b298db + t_b298db));
+        const double t_373b2e = 1.0 - w->pt_tc_lam;
+        const double t_a0bdda = w->pt_eng_flange_w*p->pt_tc_a_p;
+        part[1] = -(t_779b3a + t_373b2e*(w->pt_tc_turbine_w*p->pt_tc_b_p + (t_a0bdda + t_a0bdda)));
+        const double t_fb46ae = w->pt_tc_lam*(t_314715 + (t_462c67 + t_462c67));
+        const double t_8fd5e8 = w->pt_eng_flange_w*p->pt_tc_b_p;
+        const double t_478f1d = w->pt_tc_turbine_w*p->pt_tc_c_p;
+        part[2] = -(t_fb46ae + t_373b2e*(t_8fd5e8 + (t_478f1d + t_478f1d)));
         for (col = 0; col < 29; col++)
             sw[2987 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -3681,10 +3621,10 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t5213 = 1.0/p->pt_eng_J;
-        part[0] = t5213;
+        const double t_2168ff = 1.0/p->pt_eng_J;
+        part[0] = t_2168ff;
         part[1] = -1.0/p->pt_eng_J;
-        part[2] = t5213;
+        part[2] = t_2168ff;
         for (col = 0; col < 29; col++)
             sw[3074 + col] = 0
                 + part[0] * sw[2871 + col]
@@ -3693,32 +3633,32 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        const double t4788 = (d->rel_14 ? 1.0 : 0.0);
-        part[0] = t4788*q->q_44;
+        const double t_b3a704 = (d->rel_14 ? 1.0 : 0.0);
+        part[0] = t_b3a704*q->q_48;
         for (col = 0; col < 29; col++)
             sw[3190 + col] = 0
                 + part[0] * sw[812 + col];
     }
     {
         double part[2];
-        const double t4877 = (d->rel_18 ? 1.0 : 0.0);
-        part[0] = t4877*q->q_45;
+        const double t_591df3 = (d->rel_18 ? 1.0 : 0.0);
+        part[0] = t_591df3*q->q_49;
         for (col = 0; col < 29; col++)
             sw[3219 + col] = 0
                 + part[0] * sw[348 + col];
     }
     {
         double part[2];
-        const double t4834 = (d->rel_16 ? 1.0 : 0.0);
-        part[0] = t4834*q->q_46;
+        const double t_d00ac9 = (d->rel_16 ? 1.0 : 0.0);
+        part[0] = t_d00ac9*q->q_50;
         for (col = 0; col < 29; col++)
             sw[3248 + col] = 0
                 + part[0] * sw[870 + col];
     }
     {
         double part[2];
-        const double t4750 = (d->rel_12 ? 1.0 : 0.0);
-        part[0] = t4750*q->q_47;
+        const double t_c3ea54 = (d->rel_12 ? 1.0 : 0.0);
+        part[0] = t_c3ea54*q->q_51;
         for (col = 0; col < 29; col++)
             sw[3277 + col] = 0
                 + part[0] * sw[638 + col];
@@ -3782,20 +3722,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t2839 = w->pt_line_pump_out_p - w->pt_a1r_p;
-        const double t6827 = 3.14159265358979*x->pt_a1r_prv_L*q->q_50;
-        const double t6830 = x->pt_a1r_prv_L*q->q_50*q->q_51;
-        const double t6831 = q->pt_a1r_prv_d - t6830;
-        const double t6840 = sqrt(sqrt(t2839*t2839 + q->q_53));
-        part[0] = (d->rel_21 ? t2839*(q->q_52*(p->pt_a1r_prv_Cd*(t6827*(-(q->q_50*q->q_51)) + t6831*(3.14159265358979*q->q_50))))/t6840 : 0.0);
-        const double t6835 = p->pt_a1r_prv_Cd*(t6827*t6831)*q->q_52;
-        const double t6836 = t2839*t6835;
-        const double t6839 = sqrt(t2839*t2839 + q->q_53);
-        part[1] = (d->rel_21 ? t6835/t6840 - t6836*((t2839 + t2839)/(2.0*t6839)/(2.0*t6840))/(t6840*t6840) : 0.0);
-        const double t8509 = 2.0*t6839;
-        const double t8510 = 2.0*t6840;
-        const double t8511 = (t6840*t6840);
-        part[2] = (d->rel_21 ? -t6835/t6840 - t6836*((-t2839 - t2839)/t8509/t8510)/t8511 : 0.0);
+        const double t_13edf5 = w->pt_line_pump_out_p - w->pt_a1r_p;
+        const double t_28cae4 = 3.14159265358979*x->pt_a1r_prv_L*q->q_54;
+        const double t_5d7899 = x->pt_a1r_prv_L*q->q_54*q->q_55;
+        const double t_de8321 = q->pt_a1r_prv_d - t_5d7899;
+        const double t_ac1baa = sqrt(sqrt(t_13edf5*t_13edf5 + q->q_57));
+        part[0] = (d->rel_21 ? t_13edf5*(q->q_56*(p->pt_a1r_prv_Cd*(t_28cae4*(-(q->q_54*q->q_55)) + t_de8321*(3.14159265358979*q->q_54))))/t_ac1baa : 0.0);
+        const double t_325aa0 = p->pt_a1r_prv_Cd*(t_28cae4*t_de8321)*q->q_56;
+        const double t_06d004 = t_13edf5*t_325aa0;
+        const double t_d4f373 = sqrt(t_13edf5*t_13edf5 + q->q_57);
+        part[1] = (d->rel_21 ? t_325aa0/t_ac1baa - t_06d004*((t_13edf5 + t_13edf5)/(2.0*t_d4f373)/(2.0*t_ac1baa))/(t_ac1baa*t_ac1baa) : 0.0);
+        const double t_675d8d = 2.0*t_d4f373;
+        const double t_457be6 = 2.0*t_ac1baa;
+        const double t_c20dd4 = (t_ac1baa*t_ac1baa);
+        part[2] = (d->rel_21 ? -t_325aa0/t_ac1baa - t_06d004*((-t_13edf5 - t_13edf5)/t_675d8d/t_457be6)/t_c20dd4 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3654 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3804,8 +3744,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t2885 = w->pt_a123_w_drum*p->pt_a123_head_rho;
-        part[0] = p->pt_a123_head_A*(t2885 + t2885)/12.566370614359172;
+        const double t_b3bf30 = w->pt_a123_w_drum*p->pt_a123_head_rho;
+        part[0] = p->pt_a123_head_A*(t_b3bf30 + t_b3bf30)/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3683 + col] = 0
                 + part[0] * sw[2610 + col];
@@ -3828,20 +3768,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t2868 = w->pt_line_pump_out_p - w->pt_a123_p;
-        const double t6844 = 3.14159265358979*x->pt_a123_prv_L*q->q_54;
-        const double t6847 = x->pt_a123_prv_L*q->q_54*q->q_55;
-        const double t6848 = q->pt_a123_prv_d - t6847;
-        const double t6857 = sqrt(sqrt(t2868*t2868 + q->q_57));
-        part[0] = (d->rel_22 ? t2868*(q->q_56*(p->pt_a123_prv_Cd*(t6844*(-(q->q_54*q->q_55)) + t6848*(3.14159265358979*q->q_54))))/t6857 : 0.0);
-        const double t6852 = p->pt_a123_prv_Cd*(t6844*t6848)*q->q_56;
-        const double t6853 = t2868*t6852;
-        const double t6856 = sqrt(t2868*t2868 + q->q_57);
-        part[1] = (d->rel_22 ? t6852/t6857 - t6853*((t2868 + t2868)/(2.0*t6856)/(2.0*t6857))/(t6857*t6857) : 0.0);
-        const double t8538 = 2.0*t6856;
-        const double t8539 = 2.0*t6857;
-        const double t8540 = (t6857*t6857);
-        part[2] = (d->rel_22 ? -t6852/t6857 - t6853*((-t2868 - t2868)/t8538/t8539)/t8540 : 0.0);
+        const double t_c29fce = w->pt_line_pump_out_p - w->pt_a123_p;
+        const double t_1c080b = 3.14159265358979*x->pt_a123_prv_L*q->q_58;
+        const double t_63b085 = x->pt_a123_prv_L*q->q_58*q->q_59;
+        const double t_b26477 = q->pt_a123_prv_d - t_63b085;
+        const double t_071c65 = sqrt(sqrt(t_c29fce*t_c29fce + q->q_61));
+        part[0] = (d->rel_22 ? t_c29fce*(q->q_60*(p->pt_a123_prv_Cd*(t_1c080b*(-(q->q_58*q->q_59)) + t_b26477*(3.14159265358979*q->q_58))))/t_071c65 : 0.0);
+        const double t_7812c9 = p->pt_a123_prv_Cd*(t_1c080b*t_b26477)*q->q_60;
+        const double t_a34c13 = t_c29fce*t_7812c9;
+        const double t_75c0c3 = sqrt(t_c29fce*t_c29fce + q->q_61);
+        part[1] = (d->rel_22 ? t_7812c9/t_071c65 - t_a34c13*((t_c29fce + t_c29fce)/(2.0*t_75c0c3)/(2.0*t_071c65))/(t_071c65*t_071c65) : 0.0);
+        const double t_d3df5e = 2.0*t_75c0c3;
+        const double t_795f07 = 2.0*t_071c65;
+        const double t_c79f89 = (t_071c65*t_071c65);
+        part[2] = (d->rel_22 ? -t_7812c9/t_071c65 - t_a34c13*((-t_c29fce - t_c29fce)/t_d3df5e/t_795f07)/t_c79f89 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3770 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3850,8 +3790,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t2914 = w->pt_a34_w_drum*p->pt_a34_head_rho;
-        part[0] = p->pt_a34_head_A*(t2914 + t2914)/12.566370614359172;
+        const double t_4b8f40 = w->pt_a34_w_drum*p->pt_a34_head_rho;
+        part[0] = p->pt_a34_head_A*(t_4b8f40 + t_4b8f40)/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3799 + col] = 0
                 + part[0] * sw[2639 + col];
@@ -3874,20 +3814,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t2897 = w->pt_line_pump_out_p - w->pt_a34_p;
-        const double t6861 = 3.14159265358979*x->pt_a34_prv_L*q->q_58;
-        const double t6864 = x->pt_a34_prv_L*q->q_58*q->q_59;
-        const double t6865 = q->pt_a34_prv_d - t6864;
-        const double t6874 = sqrt(sqrt(t2897*t2897 + q->q_61));
-        part[0] = (d->rel_23 ? t2897*(q->q_60*(p->pt_a34_prv_Cd*(t6861*(-(q->q_58*q->q_59)) + t6865*(3.14159265358979*q->q_58))))/t6874 : 0.0);
-        const double t6869 = p->pt_a34_prv_Cd*(t6861*t6865)*q->q_60;
-        const double t6870 = t2897*t6869;
-        const double t6873 = sqrt(t2897*t2897 + q->q_61);
-        part[1] = (d->rel_23 ? t6869/t6874 - t6870*((t2897 + t2897)/(2.0*t6873)/(2.0*t6874))/(t6874*t6874) : 0.0);
-        const double t8567 = 2.0*t6873;
-        const double t8568 = 2.0*t6874;
-        const double t8569 = (t6874*t6874);
-        part[2] = (d->rel_23 ? -t6869/t6874 - t6870*((-t2897 - t2897)/t8567/t8568)/t8569 : 0.0);
+        const double t_5a4cf4 = w->pt_line_pump_out_p - w->pt_a34_p;
+        const double t_794768 = 3.14159265358979*x->pt_a34_prv_L*q->q_62;
+        const double t_0ad03d = x->pt_a34_prv_L*q->q_62*q->q_63;
+        const double t_593151 = q->pt_a34_prv_d - t_0ad03d;
+        const double t_4495e7 = sqrt(sqrt(t_5a4cf4*t_5a4cf4 + q->q_65));
+        part[0] = (d->rel_23 ? t_5a4cf4*(q->q_64*(p->pt_a34_prv_Cd*(t_794768*(-(q->q_62*q->q_63)) + t_593151*(3.14159265358979*q->q_62))))/t_4495e7 : 0.0);
+        const double t_6205d4 = p->pt_a34_prv_Cd*(t_794768*t_593151)*q->q_64;
+        const double t_154369 = t_5a4cf4*t_6205d4;
+        const double t_9b0be8 = sqrt(t_5a4cf4*t_5a4cf4 + q->q_65);
+        part[1] = (d->rel_23 ? t_6205d4/t_4495e7 - t_154369*((t_5a4cf4 + t_5a4cf4)/(2.0*t_9b0be8)/(2.0*t_4495e7))/(t_4495e7*t_4495e7) : 0.0);
+        const double t_a8698c = 2.0*t_9b0be8;
+        const double t_b71bdf = 2.0*t_4495e7;
+        const double t_bcca09 = (t_4495e7*t_4495e7);
+        part[2] = (d->rel_23 ? -t_6205d4/t_4495e7 - t_154369*((-t_5a4cf4 - t_5a4cf4)/t_a8698c/t_b71bdf)/t_bcca09 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3886 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3910,20 +3850,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t2926 = w->pt_line_pump_out_p - w->pt_a24_p;
-        const double t6878 = 3.14159265358979*x->pt_a24_prv_L*q->q_62;
-        const double t6881 = x->pt_a24_prv_L*q->q_62*q->q_63;
-        const double t6882 = q->pt_a24_prv_d - t6881;
-        const double t6891 = sqrt(sqrt(t2926*t2926 + q->q_65));
-        part[0] = (d->rel_24 ? t2926*(q->q_64*(p->pt_a24_prv_Cd*(t6878*(-(q->q_62*q->q_63)) + t6882*(3.14159265358979*q->q_62))))/t6891 : 0.0);
-        const double t6886 = p->pt_a24_prv_Cd*(t6878*t6882)*q->q_64;
-        const double t6887 = t2926*t6886;
-        const double t6890 = sqrt(t2926*t2926 + q->q_65);
-        part[1] = (d->rel_24 ? t6886/t6891 - t6887*((t2926 + t2926)/(2.0*t6890)/(2.0*t6891))/(t6891*t6891) : 0.0);
-        const double t8596 = 2.0*t6890;
-        const double t8597 = 2.0*t6891;
-        const double t8598 = (t6891*t6891);
-        part[2] = (d->rel_24 ? -t6886/t6891 - t6887*((-t2926 - t2926)/t8596/t8597)/t8598 : 0.0);
+        const double t_d74171 = w->pt_line_pump_out_p - w->pt_a24_p;
+        const double t_93e433 = 3.14159265358979*x->pt_a24_prv_L*q->q_66;
+        const double t_d27daf = x->pt_a24_prv_L*q->q_66*q->q_67;
+        const double t_577ffe = q->pt_a24_prv_d - t_d27daf;
+        const double t_26558f = sqrt(sqrt(t_d74171*t_d74171 + q->q_69));
+        part[0] = (d->rel_24 ? t_d74171*(q->q_68*(p->pt_a24_prv_Cd*(t_93e433*(-(q->q_66*q->q_67)) + t_577ffe*(3.14159265358979*q->q_66))))/t_26558f : 0.0);
+        const double t_4cbbcd = p->pt_a24_prv_Cd*(t_93e433*t_577ffe)*q->q_68;
+        const double t_72efd0 = t_d74171*t_4cbbcd;
+        const double t_1d4256 = sqrt(t_d74171*t_d74171 + q->q_69);
+        part[1] = (d->rel_24 ? t_4cbbcd/t_26558f - t_72efd0*((t_d74171 + t_d74171)/(2.0*t_1d4256)/(2.0*t_26558f))/(t_26558f*t_26558f) : 0.0);
+        const double t_869eb4 = 2.0*t_1d4256;
+        const double t_dcc517 = 2.0*t_26558f;
+        const double t_cc1311 = (t_26558f*t_26558f);
+        part[2] = (d->rel_24 ? -t_4cbbcd/t_26558f - t_72efd0*((-t_d74171 - t_d74171)/t_869eb4/t_dcc517)/t_cc1311 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4002 + col] = 0
                 + part[0] * sx[580 + col]
@@ -3956,17 +3896,17 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t816 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
-        const double t6896 = p->pt_line_pipe_R*pow(p->pt_line_pipe_pa/t816, q->q_66);
-        const double t6903 = p->pt_line_pipe_beta0*(1.0 + t6896)/(1.0 + p->pt_line_pipe_beta0*t6896/(p->pt_line_pipe_gamma*t816))/p->pt_line_pipe_V;
-        part[0] = t6903;
-        const double t6895 = pow(p->pt_line_pipe_pa/t816, q->q_66);
-        const double t8621 = p->pt_line_pipe_beta0*(p->pt_line_pipe_R*(-(1.0/t816*(q->q_66*t6895))));
-        const double t6899 = p->pt_line_pipe_beta0*t6896;
-        const double t824 = p->pt_line_pipe_gamma*t816;
-        const double t6901 = 1.0 + t6899/t824;
-        const double t6898 = p->pt_line_pipe_beta0*(1.0 + t6896);
-        part[1] = w->pt_line_pipe_a_q*((t8621/t6901 - t6898*(t8621/t824 - p->pt_line_pipe_gamma*t6899/(t824*t824))/(t6901*t6901))/p->pt_line_pipe_V);
+        const double t_935fc5 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
+        const double t_11ac56 = p->pt_line_pipe_R*pow(p->pt_line_pipe_pa/t_935fc5, q->q_70);
+        const double t_5eb59c = p->pt_line_pipe_beta0*(1.0 + t_11ac56)/(1.0 + p->pt_line_pipe_beta0*t_11ac56/(p->pt_line_pipe_gamma*t_935fc5))/p->pt_line_pipe_V;
+        part[0] = t_5eb59c;
+        const double t_0654bf = pow(p->pt_line_pipe_pa/t_935fc5, q->q_70);
+        const double t_ca60cf = p->pt_line_pipe_beta0*(p->pt_line_pipe_R*(-(1.0/t_935fc5*(q->q_70*t_0654bf))));
+        const double t_11e36b = p->pt_line_pipe_beta0*t_11ac56;
+        const double t_c58a92 = p->pt_line_pipe_gamma*t_935fc5;
+        const double t_972550 = 1.0 + t_11e36b/t_c58a92;
+        const double t_31aec1 = p->pt_line_pipe_beta0*(1.0 + t_11ac56);
+        part[1] = w->pt_line_pipe_a_q*((t_ca60cf/t_972550 - t_31aec1*(t_ca60cf/t_c58a92 - p->pt_line_pipe_gamma*t_11e36b/(t_c58a92*t_c58a92))/(t_972550*t_972550))/p->pt_line_pipe_V);
         for (col = 0; col < 29; col++)
             sw[4089 + col] = 0
                 + part[0] * sw[4060 + col]
@@ -3980,7 +3920,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        part[0] = p->pt_a1r_prv_Kf*q->q_67;
+        part[0] = p->pt_a1r_prv_Kf*q->q_71;
         for (col = 0; col < 29; col++)
             sw[4147 + col] = 0
                 + part[0] * sw[4118 + col];
@@ -3994,14 +3934,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t915 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-        const double t3156 = (d->rel_26 ? 1.0 + t915 : 0.0);
-        const double t3159 = (d->rel_28 ? 1.0 - t915 : 0.0);
-        part[0] = (d->rel_25 ? t3156*q->q_68 : (d->rel_27 ? t3159*q->q_68 : 0.0));
-        const double t5398 = 1.0/p->pt_a1r_prv_v_stop;
-        const double t6910 = (x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_68;
-        const double t6914 = (x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_68;
-        part[1] = (d->rel_25 ? (d->rel_26 ? t5398 : 0.0)*t6910 : (d->rel_27 ? (d->rel_28 ? -t5398 : 0.0)*t6914 : 0.0));
+        const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+        const double t_6b7b10 = (d->rel_26 ? 1.0 + t_b6de64 : 0.0);
+        const double t_a9e89a = (d->rel_28 ? 1.0 - t_b6de64 : 0.0);
+        part[0] = (d->rel_25 ? t_6b7b10*q->q_72 : (d->rel_27 ? t_a9e89a*q->q_72 : 0.0));
+        const double t_1550ae = 1.0/p->pt_a1r_prv_v_stop;
+        const double t_c92ce9 = (x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_72;
+        const double t_4e13e7 = (x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_72;
+        part[1] = (d->rel_25 ? (d->rel_26 ? t_1550ae : 0.0)*t_c92ce9 : (d->rel_27 ? (d->rel_28 ? -t_1550ae : 0.0)*t_4e13e7 : 0.0));
         for (col = 0; col < 29; col++)
             sw[4205 + col] = 0
                 + part[0] * sx[145 + col]
@@ -4009,9 +3949,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t5407 = 1.0/p->pt_a1r_prv_M;
-        part[0] = t5407;
-        part[1] = t5407;
+        const double t_973e61 = 1.0/p->pt_a1r_prv_M;
+        part[0] = t_973e61;
+        part[1] = t_973e61;
         part[2] = -p->pt_a1r_prv_K/p->pt_a1r_prv_M;
         part[3] = -p->pt_a1r_prv_D/p->pt_a1r_prv_M;
         part[4] = -p->pt_a1r_prv_A/p->pt_a1r_prv_M;
@@ -4025,16 +3965,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t6918 = -3.14159265358979*x->pt_a1r_prv_L*q->q_50;
-        const double t8500 = q->q_50*q->q_51;
-        const double t6830 = x->pt_a1r_prv_L*q->q_50*q->q_51;
-        const double t6919 = q->pt_a1r_prv_d + t6830;
-        const double t6926 = sqrt(sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53));
-        part[0] = -(d->rel_29 ? w->pt_a1r_p*(q->q_52*(p->pt_a1r_prv_Cd*(t6918*t8500 + t6919*(-3.14159265358979*q->q_50))))/t6926 : 0.0);
-        const double t6922 = q->q_52*(p->pt_a1r_prv_Cd*(t6918*t6919));
-        const double t6923 = w->pt_a1r_p*t6922;
-        const double t6925 = sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53);
-        part[1] = -(d->rel_29 ? t6922/t6926 - t6923*((w->pt_a1r_p + w->pt_a1r_p)/(2.0*t6925)/(2.0*t6926))/(t6926*t6926) : 0.0);
+        const double t_7ff774 = -3.14159265358979*x->pt_a1r_prv_L*q->q_54;
+        const double t_854d8a = q->q_54*q->q_55;
+        const double t_5d7899 = x->pt_a1r_prv_L*q->q_54*q->q_55;
+        const double t_40a194 = q->pt_a1r_prv_d + t_5d7899;
+        const double t_dd93b5 = sqrt(sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_57));
+        part[0] = -(d->rel_29 ? w->pt_a1r_p*(q->q_56*(p->pt_a1r_prv_Cd*(t_7ff774*t_854d8a + t_40a194*(-3.14159265358979*q->q_54))))/t_dd93b5 : 0.0);
+        const double t_cc2a33 = q->q_56*(p->pt_a1r_prv_Cd*(t_7ff774*t_40a194));
+        const double t_620a47 = w->pt_a1r_p*t_cc2a33;
+        const double t_dd547d = sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_57);
+        part[1] = -(d->rel_29 ? t_cc2a33/t_dd93b5 - t_620a47*((w->pt_a1r_p + w->pt_a1r_p)/(2.0*t_dd547d)/(2.0*t_dd93b5))/(t_dd93b5*t_dd93b5) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4263 + col] = 0
                 + part[0] * sx[145 + col]
@@ -4065,16 +4005,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t1058 = tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);
-        const double t1050 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
-        const double t1053 = exp(-(t1050*t1050));
-        part[0] = t1058*(p->pt_a1r_piston_k_m + t1053*(p->pt_a1r_piston_k_s - p->pt_a1r_piston_k_m));
-        const double t1040 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
-        const double t1048 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t1040 - p->pt_a1r_piston_c_m;
-        const double t1055 = t1040 + p->pt_a1r_piston_c_m + t1048*t1053;
-        const double t5446 = 1.0/p->pt_a1r_piston_v_eps;
-        const double t5449 = 1.0/p->pt_a1r_piston_v_s;
-        part[1] = t1055*((1.0 - (t1058*t1058))*t5446) + t1058*(t1048*(t1053*(-(t5449*(2.0*t1050)))));
+        const double t_942af6 = tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);
+        const double t_ccd4c1 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
+        const double t_5b5707 = exp(-(t_ccd4c1*t_ccd4c1));
+        part[0] = t_942af6*(p->pt_a1r_piston_k_m + t_5b5707*(p->pt_a1r_piston_k_s - p->pt_a1r_piston_k_m));
+        const double t_7c7342 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
+        const double t_c0b4ee = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t_7c7342 - p->pt_a1r_piston_c_m;
+        const double t_020de1 = t_7c7342 + p->pt_a1r_piston_c_m + t_c0b4ee*t_5b5707;
+        const double t_968db5 = 1.0/p->pt_a1r_piston_v_eps;
+        const double t_64814d = 1.0/p->pt_a1r_piston_v_s;
+        part[1] = t_020de1*((1.0 - (t_942af6*t_942af6))*t_968db5) + t_942af6*(t_c0b4ee*(t_5b5707*(-(t_64814d*(2.0*t_ccd4c1)))));
         for (col = 0; col < 29; col++)
             sw[4379 + col] = 0
                 + part[0] * sw[4350 + col]
@@ -4082,11 +4022,11 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t3169 = (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0);
-        part[0] = (d->rel_31 ? t3169*q->q_70 : 0.0);
-        const double t5460 = 1.0/p->pt_a1r_piston_v_seat;
-        const double t6931 = x->pt_a1r_piston_x*q->q_70;
-        part[1] = (d->rel_31 ? (d->rel_32 ? -t5460 : 0.0)*t6931 : 0.0);
+        const double t_533d58 = (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0);
+        part[0] = (d->rel_31 ? t_533d58*q->q_74 : 0.0);
+        const double t_e8ad51 = 1.0/p->pt_a1r_piston_v_seat;
+        const double t_054fb6 = x->pt_a1r_piston_x*q->q_74;
+        part[1] = (d->rel_31 ? (d->rel_32 ? -t_e8ad51 : 0.0)*t_054fb6 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4408 + col] = 0
                 + part[0] * sx[203 + col]
@@ -4094,14 +4034,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[12];
-        const double t5466 = 1.0/p->pt_a1r_piston_M;
-        part[0] = t5466;
+        const double t_90cb9a = 1.0/p->pt_a1r_piston_M;
+        part[0] = t_90cb9a;
         part[1] = p->pt_a1r_piston_A/p->pt_a1r_piston_M;
         part[2] = -p->pt_a1r_piston_K/p->pt_a1r_piston_M;
         part[3] = -p->pt_a1r_piston_D/p->pt_a1r_piston_M;
         part[4] = -1.0/p->pt_a1r_piston_M;
-        const double t5472 = -1.0/p->pt_a1r_piston_M;
-        part[5] = t5472;
+        const double t_e43353 = -1.0/p->pt_a1r_piston_M;
+        part[5] = t_e43353;
         for (col = 0; col < 29; col++)
             sw[4437 + col] = 0
                 + part[0] * sw[4408 + col]
@@ -4113,19 +4053,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t1091 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
-        const double t6936 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t1091, q->q_71);
-        const double t6943 = p->pt_a1r_piston_beta0*(1.0 + t6936)/(1.0 + p->pt_a1r_piston_beta0*t6936/(p->pt_a1r_piston_gamma*t1091))/p->pt_a1r_piston_V;
-        part[0] = -t6943;
-        part[1] = -p->pt_a1r_piston_A*t6943;
-        const double t2863 = -w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A;
-        const double t6935 = pow(p->pt_a1r_piston_pa/t1091, q->q_71);
-        const double t8673 = p->pt_a1r_piston_beta0*(p->pt_a1r_piston_R*(-(1.0/t1091*(q->q_71*t6935))));
-        const double t6939 = p->pt_a1r_piston_beta0*t6936;
-        const double t1099 = p->pt_a1r_piston_gamma*t1091;
-        const double t6941 = 1.0 + t6939/t1099;
-        const double t6938 = p->pt_a1r_piston_beta0*(1.0 + t6936);
-        part[2] = t2863*((t8673/t6941 - t6938*(t8673/t1099 - p->pt_a1r_piston_gamma*t6939/(t1099*t1099))/(t6941*t6941))/p->pt_a1r_piston_V);
+        const double t_1168b3 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
+        const double t_c745c5 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t_1168b3, q->q_75);
+        const double t_03a232 = p->pt_a1r_piston_beta0*(1.0 + t_c745c5)/(1.0 + p->pt_a1r_piston_beta0*t_c745c5/(p->pt_a1r_piston_gamma*t_1168b3))/p->pt_a1r_piston_V;
+        part[0] = -t_03a232;
+        part[1] = -p->pt_a1r_piston_A*t_03a232;
+        const double t_dc144b = -w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A;
+        const double t_e11dd6 = pow(p->pt_a1r_piston_pa/t_1168b3, q->q_75);
+        const double t_361f43 = p->pt_a1r_piston_beta0*(p->pt_a1r_piston_R*(-(1.0/t_1168b3*(q->q_75*t_e11dd6))));
+        const double t_17b36e = p->pt_a1r_piston_beta0*t_c745c5;
+        const double t_c450d6 = p->pt_a1r_piston_gamma*t_1168b3;
+        const double t_b718e5 = 1.0 + t_17b36e/t_c450d6;
+        const double t_b88267 = p->pt_a1r_piston_beta0*(1.0 + t_c745c5);
+        part[2] = t_dc144b*((t_361f43/t_b718e5 - t_b88267*(t_361f43/t_c450d6 - p->pt_a1r_piston_gamma*t_17b36e/(t_c450d6*t_c450d6))/(t_b718e5*t_b718e5))/p->pt_a1r_piston_V);
         for (col = 0; col < 29; col++)
             sw[4466 + col] = 0
                 + part[0] * sw[4292 + col]
@@ -4140,7 +4080,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        part[0] = p->pt_a123_prv_Kf*q->q_73;
+        part[0] = p->pt_a123_prv_Kf*q->q_77;
         for (col = 0; col < 29; col++)
             sw[4553 + col] = 0
                 + part[0] * sw[4524 + col];
@@ -4154,14 +4094,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t1288 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-        const double t3173 = (d->rel_34 ? 1.0 + t1288 : 0.0);
-        const double t3176 = (d->rel_36 ? 1.0 - t1288 : 0.0);
-        part[0] = (d->rel_33 ? t3173*q->q_74 : (d->rel_35 ? t3176*q->q_74 : 0.0));
-        const double t5506 = 1.0/p->pt_a123_prv_v_stop;
-        const double t6952 = (x->pt_a123_prv_L - p->pt_a123_prv_L_max)*q->q_74;
-        const double t6956 = (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_74;
-        part[1] = (d->rel_33 ? (d->rel_34 ? t5506 : 0.0)*t6952 : (d->rel_35 ? (d->rel_36 ? -t5506 : 0.0)*t6956 : 0.0));
+        const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+        const double t_9f9da0 = (d->rel_34 ? 1.0 + t_73d738 : 0.0);
+        const double t_deab42 = (d->rel_36 ? 1.0 - t_73d738 : 0.0);
+        part[0] = (d->rel_33 ? t_9f9da0*q->q_78 : (d->rel_35 ? t_deab42*q->q_78 : 0.0));
+        const double t_d915f3 = 1.0/p->pt_a123_prv_v_stop;
+        const double t_4499d0 = (x->pt_a123_prv_L - p->pt_a123_prv_L_max)*q->q_78;
+        const double t_819b0c = (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_78;
+        part[1] = (d->rel_33 ? (d->rel_34 ? t_d915f3 : 0.0)*t_4499d0 : (d->rel_35 ? (d->rel_36 ? -t_d915f3 : 0.0)*t_819b0c : 0.0));
         for (col = 0; col < 29; col++)
             sw[4611 + col] = 0
                 + part[0] * sx[290 + col]
@@ -4169,9 +4109,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t5515 = 1.0/p->pt_a123_prv_M;
-        part[0] = t5515;
-        part[1] = t5515;
+        const double t_62c3aa = 1.0/p->pt_a123_prv_M;
+        part[0] = t_62c3aa;
+        part[1] = t_62c3aa;
         part[2] = -p->pt_a123_prv_K/p->pt_a123_prv_M;
         part[3] = -p->pt_a123_prv_D/p->pt_a123_prv_M;
         part[4] = -p->pt_a123_prv_A/p->pt_a123_prv_M;
@@ -4185,16 +4125,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t6960 = -3.14159265358979*x->pt_a123_prv_L*q->q_54;
-        const double t8529 = q->q_54*q->q_55;
-        const double t6847 = x->pt_a123_prv_L*q->q_54*q->q_55;
-        const double t6961 = q->pt_a123_prv_d + t6847;
-        const double t6968 = sqrt(sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57));
-        part[0] = -(d->rel_37 ? w->pt_a123_p*(q->q_56*(p->pt_a123_prv_Cd*(t6960*t8529 + t6961*(-3.14159265358979*q->q_54))))/t6968 : 0.0);
-        const double t6964 = q->q_56*(p->pt_a123_prv_Cd*(t6960*t6961));
-        const double t6965 = w->pt_a123_p*t6964;
-        const double t6967 = sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57);
-        part[1] = -(d->rel_37 ? t6964/t6968 - t6965*((w->pt_a123_p + w->pt_a123_p)/(2.0*t6967)/(2.0*t6968))/(t6968*t6968) : 0.0);
+        const double t_9fa93e = -3.14159265358979*x->pt_a123_prv_L*q->q_58;
+        const double t_289797 = q->q_58*q->q_59;
+        const double t_63b085 = x->pt_a123_prv_L*q->q_58*q->q_59;
+        const double t_d8fb4a = q->pt_a123_prv_d + t_63b085;
+        const double t_8b8c6c = sqrt(sqrt(w->pt_a123_p*w->pt_a123_p + q->q_61));
+        part[0] = -(d->rel_37 ? w->pt_a123_p*(q->q_60*(p->pt_a123_prv_Cd*(t_9fa93e*t_289797 + t_d8fb4a*(-3.14159265358979*q->q_58))))/t_8b8c6c : 0.0);
+        const double t_c37e79 = q->q_60*(p->pt_a123_prv_Cd*(t_9fa93e*t_d8fb4a));
+        const double t_1ea2eb = w->pt_a123_p*t_c37e79;
+        const double t_2627ba = sqrt(w->pt_a123_p*w->pt_a123_p + q->q_61);
+        part[1] = -(d->rel_37 ? t_c37e79/t_8b8c6c - t_1ea2eb*((w->pt_a123_p + w->pt_a123_p)/(2.0*t_2627ba)/(2.0*t_8b8c6c))/(t_8b8c6c*t_8b8c6c) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4669 + col] = 0
                 + part[0] * sx[290 + col]
@@ -4225,16 +4165,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t1414 = tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);
-        const double t1406 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
-        const double t1409 = exp(-(t1406*t1406));
-        part[0] = t1414*(p->pt_a123_piston_k_m + t1409*(p->pt_a123_piston_k_s - p->pt_a123_piston_k_m));
-        const double t1396 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
-        const double t1404 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t1396 - p->pt_a123_piston_c_m;
-        const double t1411 = t1396 + p->pt_a123_piston_c_m + t1404*t1409;
-        const double t5554 = 1.0/p->pt_a123_piston_v_eps;
-        const double t5557 = 1.0/p->pt_a123_piston_v_s;
-        part[1] = t1411*((1.0 - (t1414*t1414))*t5554) + t1414*(t1404*(t1409*(-(t5557*(2.0*t1406)))));
+        const double t_646b6c = tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);
+        const double t_415900 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
+        const double t_dedc61 = exp(-(t_415900*t_415900));
+        part[0] = t_646b6c*(p->pt_a123_piston_k_m + t_dedc61*(p->pt_a123_piston_k_s - p->pt_a123_piston_k_m));
+        const double t_11c785 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
+        const double t_9de004 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t_11c785 - p->pt_a123_piston_c_m;
+        const double t_7b44ac = t_11c785 + p->pt_a123_piston_c_m + t_9de004*t_dedc61;
+        const double t_ad61fe = 1.0/p->pt_a123_piston_v_eps;
+        const double t_a84ac4 = 1.0/p->pt_a123_piston_v_s;
+        part[1] = t_7b44ac*((1.0 - (t_646b6c*t_646b6c))*t_ad61fe) + t_646b6c*(t_9de004*(t_dedc61*(-(t_a84ac4*(2.0*t_415900)))));
         for (col = 0; col < 29; col++)
             sw[4785 + col] = 0
                 + part[0] * sw[4756 + col]
@@ -4242,11 +4182,11 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t3186 = (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0);
-        part[0] = (d->rel_39 ? t3186*q->q_76 : 0.0);
-        const double t5568 = 1.0/p->pt_a123_piston_v_seat;
-        const double t6973 = x->pt_a123_piston_x*q->q_76;
-        part[1] = (d->rel_39 ? (d->rel_40 ? -t5568 : 0.0)*t6973 : 0.0);
+        const double t_a3ffdf = (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0);
+        part[0] = (d->rel_39 ? t_a3ffdf*q->q_80 : 0.0);
+        const double t_b570bd = 1.0/p->pt_a123_piston_v_seat;
+        const double t_7941a0 = x->pt_a123_piston_x*q->q_80;
+        part[1] = (d->rel_39 ? (d->rel_40 ? -t_b570bd : 0.0)*t_7941a0 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4814 + col] = 0
                 + part[0] * sx[348 + col]
@@ -4254,14 +4194,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[12];
-        const double t5574 = 1.0/p->pt_a123_piston_M;
-        part[0] = t5574;
+        const double t_aa4ba9 = 1.0/p->pt_a123_piston_M;
+        part[0] = t_aa4ba9;
         part[1] = p->pt_a123_piston_A/p->pt_a123_piston_M;
         part[2] = -p->pt_a123_piston_K/p->pt_a123_piston_M;
         part[3] = -p->pt_a123_piston_D/p->pt_a123_piston_M;
         part[4] = -1.0/p->pt_a123_piston_M;
-        const double t5580 = -1.0/p->pt_a123_piston_M;
-        part[5] = t5580;
+        const double t_da74b4 = -1.0/p->pt_a123_piston_M;
+        part[5] = t_da74b4;
         for (col = 0; col < 29; col++)
             sw[4843 + col] = 0
                 + part[0] * sw[4814 + col]
@@ -4273,19 +4213,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t1447 = x->pt_a123_piston_P + p->pt_a123_piston_pa;
-        const double t6978 = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t1447, q->q_77);
-        const double t6985 = p->pt_a123_piston_beta0*(1.0 + t6978)/(1.0 + p->pt_a123_piston_beta0*t6978/(p->pt_a123_piston_gamma*t1447))/p->pt_a123_piston_V;
-        part[0] = -t6985;
-        part[1] = -p->pt_a123_piston_A*t6985;
-        const double t2892 = -w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A;
-        const double t6977 = pow(p->pt_a123_piston_pa/t1447, q->q_77);
-        const double t8725 = p->pt_a123_piston_beta0*(p->pt_a123_piston_R*(-(1.0/t1447*(q->q_77*t6977))));
-        const double t6981 = p->pt_a123_piston_beta0*t6978;
-        const double t1455 = p->pt_a123_piston_gamma*t1447;
-        const double t6983 = 1.0 + t6981/t1455;
-        const double t6980 = p->pt_a123_piston_beta0*(1.0 + t6978);
-        part[2] = t2892*((t8725/t6983 - t6980*(t8725/t1455 - p->pt_a123_piston_gamma*t6981/(t1455*t1455))/(t6983*t6983))/p->pt_a123_piston_V);
+        const double t_d846cc = x->pt_a123_piston_P + p->pt_a123_piston_pa;
+        const double t_c5271e = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t_d846cc, q->q_81);
+        const double t_98aae9 = p->pt_a123_piston_beta0*(1.0 + t_c5271e)/(1.0 + p->pt_a123_piston_beta0*t_c5271e/(p->pt_a123_piston_gamma*t_d846cc))/p->pt_a123_piston_V;
+        part[0] = -t_98aae9;
+        part[1] = -p->pt_a123_piston_A*t_98aae9;
+        const double t_9264c4 = -w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A;
+        const double t_3515fc = pow(p->pt_a123_piston_pa/t_d846cc, q->q_81);
+        const double t_90ba4d = p->pt_a123_piston_beta0*(p->pt_a123_piston_R*(-(1.0/t_d846cc*(q->q_81*t_3515fc))));
+        const double t_739363 = p->pt_a123_piston_beta0*t_c5271e;
+        const double t_99565e = p->pt_a123_piston_gamma*t_d846cc;
+        const double t_d2a2fa = 1.0 + t_739363/t_99565e;
+        const double t_68f09c = p->pt_a123_piston_beta0*(1.0 + t_c5271e);
+        part[2] = t_9264c4*((t_90ba4d/t_d2a2fa - t_68f09c*(t_90ba4d/t_99565e - p->pt_a123_piston_gamma*t_739363/(t_99565e*t_99565e))/(t_d2a2fa*t_d2a2fa))/p->pt_a123_piston_V);
         for (col = 0; col < 29; col++)
             sw[4872 + col] = 0
                 + part[0] * sw[4698 + col]
@@ -4300,7 +4240,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        part[0] = p->pt_a34_prv_Kf*q->q_79;
+        part[0] = p->pt_a34_prv_Kf*q->q_83;
         for (col = 0; col < 29; col++)
             sw[4959 + col] = 0
                 + part[0] * sw[4930 + col];
@@ -4314,14 +4254,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t1634 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-        const double t3190 = (d->rel_42 ? 1.0 + t1634 : 0.0);
-        const double t3193 = (d->rel_44 ? 1.0 - t1634 : 0.0);
-        part[0] = (d->rel_41 ? t3190*q->q_80 : (d->rel_43 ? t3193*q->q_80 : 0.0));
-        const double t5614 = 1.0/p->pt_a34_prv_v_stop;
-        const double t6994 = (x->pt_a34_prv_L - p->pt_a34_prv_L_max)*q->q_80;
-        const double t6998 = (x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_80;
-        part[1] = (d->rel_41 ? (d->rel_42 ? t5614 : 0.0)*t6994 : (d->rel_43 ? (d->rel_44 ? -t5614 : 0.0)*t6998 : 0.0));
+        const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+        const double t_de5104 = (d->rel_42 ? 1.0 + t_c1328e : 0.0);
+        const double t_0fac3c = (d->rel_44 ? 1.0 - t_c1328e : 0.0);
+        part[0] = (d->rel_41 ? t_de5104*q->q_84 : (d->rel_43 ? t_0fac3c*q->q_84 : 0.0));
+        const double t_6b7d8c = 1.0/p->pt_a34_prv_v_stop;
+        const double t_9e4f39 = (x->pt_a34_prv_L - p->pt_a34_prv_L_max)*q->q_84;
+        const double t_fd3d45 = (x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_84;
+        part[1] = (d->rel_41 ? (d->rel_42 ? t_6b7d8c : 0.0)*t_9e4f39 : (d->rel_43 ? (d->rel_44 ? -t_6b7d8c : 0.0)*t_fd3d45 : 0.0));
         for (col = 0; col < 29; col++)
             sw[5017 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4329,9 +4269,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t5623 = 1.0/p->pt_a34_prv_M;
-        part[0] = t5623;
-        part[1] = t5623;
+        const double t_41c6b7 = 1.0/p->pt_a34_prv_M;
+        part[0] = t_41c6b7;
+        part[1] = t_41c6b7;
         part[2] = -p->pt_a34_prv_K/p->pt_a34_prv_M;
         part[3] = -p->pt_a34_prv_D/p->pt_a34_prv_M;
         part[4] = -p->pt_a34_prv_A/p->pt_a34_prv_M;
@@ -4345,16 +4285,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t7002 = -3.14159265358979*x->pt_a34_prv_L*q->q_58;
-        const double t8558 = q->q_58*q->q_59;
-        const double t6864 = x->pt_a34_prv_L*q->q_58*q->q_59;
-        const double t7003 = q->pt_a34_prv_d + t6864;
-        const double t7010 = sqrt(sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61));
-        part[0] = -(d->rel_45 ? w->pt_a34_p*(q->q_60*(p->pt_a34_prv_Cd*(t7002*t8558 + t7003*(-3.14159265358979*q->q_58))))/t7010 : 0.0);
-        const double t7006 = q->q_60*(p->pt_a34_prv_Cd*(t7002*t7003));
-        const double t7007 = w->pt_a34_p*t7006;
-        const double t7009 = sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61);
-        part[1] = -(d->rel_45 ? t7006/t7010 - t7007*((w->pt_a34_p + w->pt_a34_p)/(2.0*t7009)/(2.0*t7010))/(t7010*t7010) : 0.0);
+        const double t_020089 = -3.14159265358979*x->pt_a34_prv_L*q->q_62;
+        const double t_a95cf1 = q->q_62*q->q_63;
+        const double t_0ad03d = x->pt_a34_prv_L*q->q_62*q->q_63;
+        const double t_a22094 = q->pt_a34_prv_d + t_0ad03d;
+        const double t_75fec1 = sqrt(sqrt(w->pt_a34_p*w->pt_a34_p + q->q_65));
+        part[0] = -(d->rel_45 ? w->pt_a34_p*(q->q_64*(p->pt_a34_prv_Cd*(t_020089*t_a95cf1 + t_a22094*(-3.14159265358979*q->q_62))))/t_75fec1 : 0.0);
+        const double t_30dc68 = q->q_64*(p->pt_a34_prv_Cd*(t_020089*t_a22094));
+        const double t_b83080 = w->pt_a34_p*t_30dc68;
+        const double t_c752d2 = sqrt(w->pt_a34_p*w->pt_a34_p + q->q_65);
+        part[1] = -(d->rel_45 ? t_30dc68/t_75fec1 - t_b83080*((w->pt_a34_p + w->pt_a34_p)/(2.0*t_c752d2)/(2.0*t_75fec1))/(t_75fec1*t_75fec1) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5075 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4385,16 +4325,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t1760 = tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);
-        const double t1752 = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
-        const double t1755 = exp(-(t1752*t1752));
-        part[0] = t1760*(p->pt_a34_piston_k_m + t1755*(p->pt_a34_piston_k_s - p->pt_a34_piston_k_m));
-        const double t1742 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
-        const double t1750 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t1742 - p->pt_a34_piston_c_m;
-        const double t1757 = t1742 + p->pt_a34_piston_c_m + t1750*t1755;
-        const double t5662 = 1.0/p->pt_a34_piston_v_eps;
-        const double t5665 = 1.0/p->pt_a34_piston_v_s;
-        part[1] = t1757*((1.0 - (t1760*t1760))*t5662) + t1760*(t1750*(t1755*(-(t5665*(2.0*t1752)))));
+        const double t_151b4e = tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);
+        const double t_06fdfb = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
+        const double t_077cae = exp(-(t_06fdfb*t_06fdfb));
+        part[0] = t_151b4e*(p->pt_a34_piston_k_m + t_077cae*(p->pt_a34_piston_k_s - p->pt_a34_piston_k_m));
+        const double t_a0ff4a = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
+        const double t_9a6127 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t_a0ff4a - p->pt_a34_piston_c_m;
+        const double t_d32270 = t_a0ff4a + p->pt_a34_piston_c_m + t_9a6127*t_077cae;
+        const double t_4cbb68 = 1.0/p->pt_a34_piston_v_eps;
+        const double t_d5c849 = 1.0/p->pt_a34_piston_v_s;
+        part[1] = t_d32270*((1.0 - (t_151b4e*t_151b4e))*t_4cbb68) + t_151b4e*(t_9a6127*(t_077cae*(-(t_d5c849*(2.0*t_06fdfb)))));
         for (col = 0; col < 29; col++)
             sw[5191 + col] = 0
                 + part[0] * sw[5162 + col]
@@ -4402,11 +4342,11 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t3203 = (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0);
-        part[0] = (d->rel_47 ? t3203*q->q_82 : 0.0);
-        const double t5676 = 1.0/p->pt_a34_piston_v_seat;
-        const double t7015 = x->pt_a34_piston_x*q->q_82;
-        part[1] = (d->rel_47 ? (d->rel_48 ? -t5676 : 0.0)*t7015 : 0.0);
+        const double t_680413 = (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0);
+        part[0] = (d->rel_47 ? t_680413*q->q_86 : 0.0);
+        const double t_918899 = 1.0/p->pt_a34_piston_v_seat;
+        const double t_dc22f7 = x->pt_a34_piston_x*q->q_86;
+        part[1] = (d->rel_47 ? (d->rel_48 ? -t_918899 : 0.0)*t_dc22f7 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5220 + col] = 0
                 + part[0] * sx[493 + col]
@@ -4414,14 +4354,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[12];
-        const double t5682 = 1.0/p->pt_a34_piston_M;
-        part[0] = t5682;
+        const double t_1817b8 = 1.0/p->pt_a34_piston_M;
+        part[0] = t_1817b8;
         part[1] = p->pt_a34_piston_A/p->pt_a34_piston_M;
         part[2] = -p->pt_a34_piston_K/p->pt_a34_piston_M;
         part[3] = -p->pt_a34_piston_D/p->pt_a34_piston_M;
         part[4] = -1.0/p->pt_a34_piston_M;
-        const double t5688 = -1.0/p->pt_a34_piston_M;
-        part[5] = t5688;
+        const double t_882a35 = -1.0/p->pt_a34_piston_M;
+        part[5] = t_882a35;
         for (col = 0; col < 29; col++)
             sw[5249 + col] = 0
                 + part[0] * sw[5220 + col]
@@ -4433,19 +4373,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t1793 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
-        const double t7020 = p->pt_a34_piston_R*pow(p->pt_a34_piston_pa/t1793, q->q_83);
-        const double t7027 = p->pt_a34_piston_beta0*(1.0 + t7020)/(1.0 + p->pt_a34_piston_beta0*t7020/(p->pt_a34_piston_gamma*t1793))/p->pt_a34_piston_V;
-        part[0] = -t7027;
-        part[1] = -p->pt_a34_piston_A*t7027;
-        const double t2921 = -w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A;
-        const double t7019 = pow(p->pt_a34_piston_pa/t1793, q->q_83);
-        const double t8777 = p->pt_a34_piston_beta0*(p->pt_a34_piston_R*(-(1.0/t1793*(q->q_83*t7019))));
-        const double t7023 = p->pt_a34_piston_beta0*t7020;
-        const double t1801 = p->pt_a34_piston_gamma*t1793;
-        const double t7025 = 1.0 + t7023/t1801;
-        const double t7022 = p->pt_a34_piston_beta0*(1.0 + t7020);
-        part[2] = t2921*((t8777/t7025 - t7022*(t8777/t1801 - p->pt_a34_piston_gamma*t7023/(t1801*t1801))/(t7025*t7025))/p->pt_a34_piston_V);
+        const double t_d05052 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
+        const double t_522e31 = p->pt_a34_piston_R*pow(p->pt_a34_piston_pa/t_d05052, q->q_87);
+        const double t_ee1898 = p->pt_a34_piston_beta0*(1.0 + t_522e31)/(1.0 + p->pt_a34_piston_beta0*t_522e31/(p->pt_a34_piston_gamma*t_d05052))/p->pt_a34_piston_V;
+        part[0] = -t_ee1898;
+        part[1] = -p->pt_a34_piston_A*t_ee1898;
+        const double t_18bdfc = -w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A;
+        const double t_df21ed = pow(p->pt_a34_piston_pa/t_d05052, q->q_87);
+        const double t_e78261 = p->pt_a34_piston_beta0*(p->pt_a34_piston_R*(-(1.0/t_d05052*(q->q_87*t_df21ed))));
+        const double t_31e48f = p->pt_a34_piston_beta0*t_522e31;
+        const double t_7b7dd0 = p->pt_a34_piston_gamma*t_d05052;
+        const double t_6ac5fd = 1.0 + t_31e48f/t_7b7dd0;
+        const double t_fbb44f = p->pt_a34_piston_beta0*(1.0 + t_522e31);
+        part[2] = t_18bdfc*((t_e78261/t_6ac5fd - t_fbb44f*(t_e78261/t_7b7dd0 - p->pt_a34_piston_gamma*t_31e48f/(t_7b7dd0*t_7b7dd0))/(t_6ac5fd*t_6ac5fd))/p->pt_a34_piston_V);
         for (col = 0; col < 29; col++)
             sw[5278 + col] = 0
                 + part[0] * sw[5104 + col]
@@ -4460,7 +4400,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        part[0] = p->pt_a24_prv_Kf*q->q_85;
+        part[0] = p->pt_a24_prv_Kf*q->q_89;
         for (col = 0; col < 29; col++)
             sw[5365 + col] = 0
                 + part[0] * sw[5336 + col];
@@ -4474,14 +4414,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t1979 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-        const double t3207 = (d->rel_50 ? 1.0 + t1979 : 0.0);
-        const double t3210 = (d->rel_52 ? 1.0 - t1979 : 0.0);
-        part[0] = (d->rel_49 ? t3207*q->q_86 : (d->rel_51 ? t3210*q->q_86 : 0.0));
-        const double t5722 = 1.0/p->pt_a24_prv_v_stop;
-        const double t7036 = (x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_86;
-        const double t7040 = (x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_86;
-        part[1] = (d->rel_49 ? (d->rel_50 ? t5722 : 0.0)*t7036 : (d->rel_51 ? (d->rel_52 ? -t5722 : 0.0)*t7040 : 0.0));
+        const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+        const double t_8dc3d3 = (d->rel_50 ? 1.0 + t_8286df : 0.0);
+        const double t_767633 = (d->rel_52 ? 1.0 - t_8286df : 0.0);
+        part[0] = (d->rel_49 ? t_8dc3d3*q->q_90 : (d->rel_51 ? t_767633*q->q_90 : 0.0));
+        const double t_86b920 = 1.0/p->pt_a24_prv_v_stop;
+        const double t_2a5526 = (x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_90;
+        const double t_7f36d9 = (x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_90;
+        part[1] = (d->rel_49 ? (d->rel_50 ? t_86b920 : 0.0)*t_2a5526 : (d->rel_51 ? (d->rel_52 ? -t_86b920 : 0.0)*t_7f36d9 : 0.0));
         for (col = 0; col < 29; col++)
             sw[5423 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4489,9 +4429,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t5731 = 1.0/p->pt_a24_prv_M;
-        part[0] = t5731;
-        part[1] = t5731;
+        const double t_951e54 = 1.0/p->pt_a24_prv_M;
+        part[0] = t_951e54;
+        part[1] = t_951e54;
         part[2] = -p->pt_a24_prv_K/p->pt_a24_prv_M;
         part[3] = -p->pt_a24_prv_D/p->pt_a24_prv_M;
         part[4] = -p->pt_a24_prv_A/p->pt_a24_prv_M;
@@ -4505,16 +4445,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t7044 = -3.14159265358979*x->pt_a24_prv_L*q->q_62;
-        const double t8587 = q->q_62*q->q_63;
-        const double t6881 = x->pt_a24_prv_L*q->q_62*q->q_63;
-        const double t7045 = q->pt_a24_prv_d + t6881;
-        const double t7052 = sqrt(sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65));
-        part[0] = -(d->rel_53 ? w->pt_a24_p*(q->q_64*(p->pt_a24_prv_Cd*(t7044*t8587 + t7045*(-3.14159265358979*q->q_62))))/t7052 : 0.0);
-        const double t7048 = q->q_64*(p->pt_a24_prv_Cd*(t7044*t7045));
-        const double t7049 = w->pt_a24_p*t7048;
-        const double t7051 = sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65);
-        part[1] = -(d->rel_53 ? t7048/t7052 - t7049*((w->pt_a24_p + w->pt_a24_p)/(2.0*t7051)/(2.0*t7052))/(t7052*t7052) : 0.0);
+        const double t_2b37ae = -3.14159265358979*x->pt_a24_prv_L*q->q_66;
+        const double t_d381b8 = q->q_66*q->q_67;
+        const double t_d27daf = x->pt_a24_prv_L*q->q_66*q->q_67;
+        const double t_0a20ef = q->pt_a24_prv_d + t_d27daf;
+        const double t_efc094 = sqrt(sqrt(w->pt_a24_p*w->pt_a24_p + q->q_69));
+        part[0] = -(d->rel_53 ? w->pt_a24_p*(q->q_68*(p->pt_a24_prv_Cd*(t_2b37ae*t_d381b8 + t_0a20ef*(-3.14159265358979*q->q_66))))/t_efc094 : 0.0);
+        const double t_113b93 = q->q_68*(p->pt_a24_prv_Cd*(t_2b37ae*t_0a20ef));
+        const double t_f19d32 = w->pt_a24_p*t_113b93;
+        const double t_6c84d7 = sqrt(w->pt_a24_p*w->pt_a24_p + q->q_69);
+        part[1] = -(d->rel_53 ? t_113b93/t_efc094 - t_f19d32*((w->pt_a24_p + w->pt_a24_p)/(2.0*t_6c84d7)/(2.0*t_efc094))/(t_efc094*t_efc094) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5481 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4545,16 +4485,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t2105 = tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);
-        const double t2097 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
-        const double t2100 = exp(-(t2097*t2097));
-        part[0] = t2105*(p->pt_a24_piston_k_m + t2100*(p->pt_a24_piston_k_s - p->pt_a24_piston_k_m));
-        const double t2087 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
-        const double t2095 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t2087 - p->pt_a24_piston_c_m;
-        const double t2102 = t2087 + p->pt_a24_piston_c_m + t2095*t2100;
-        const double t5770 = 1.0/p->pt_a24_piston_v_eps;
-        const double t5773 = 1.0/p->pt_a24_piston_v_s;
-        part[1] = t2102*((1.0 - (t2105*t2105))*t5770) + t2105*(t2095*(t2100*(-(t5773*(2.0*t2097)))));
+        const double t_c8739a = tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);
+        const double t_97b3b4 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
+        const double t_76ed11 = exp(-(t_97b3b4*t_97b3b4));
+        part[0] = t_c8739a*(p->pt_a24_piston_k_m + t_76ed11*(p->pt_a24_piston_k_s - p->pt_a24_piston_k_m));
+        const double t_2d6711 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
+        const double t_9f0e2b = w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t_2d6711 - p->pt_a24_piston_c_m;
+        const double t_ddbdb5 = t_2d6711 + p->pt_a24_piston_c_m + t_9f0e2b*t_76ed11;
+        const double t_7f0684 = 1.0/p->pt_a24_piston_v_eps;
+        const double t_90f753 = 1.0/p->pt_a24_piston_v_s;
+        part[1] = t_ddbdb5*((1.0 - (t_c8739a*t_c8739a))*t_7f0684) + t_c8739a*(t_9f0e2b*(t_76ed11*(-(t_90f753*(2.0*t_97b3b4)))));
         for (col = 0; col < 29; col++)
             sw[5597 + col] = 0
                 + part[0] * sw[5568 + col]
@@ -4562,11 +4502,11 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t3220 = (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0);
-        part[0] = (d->rel_55 ? t3220*q->q_88 : 0.0);
-        const double t5784 = 1.0/p->pt_a24_piston_v_seat;
-        const double t7057 = x->pt_a24_piston_x*q->q_88;
-        part[1] = (d->rel_55 ? (d->rel_56 ? -t5784 : 0.0)*t7057 : 0.0);
+        const double t_720975 = (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0);
+        part[0] = (d->rel_55 ? t_720975*q->q_92 : 0.0);
+        const double t_2cf64e = 1.0/p->pt_a24_piston_v_seat;
+        const double t_95e7cf = x->pt_a24_piston_x*q->q_92;
+        part[1] = (d->rel_55 ? (d->rel_56 ? -t_2cf64e : 0.0)*t_95e7cf : 0.0);
         for (col = 0; col < 29; col++)
             sw[5626 + col] = 0
                 + part[0] * sx[638 + col]
@@ -4574,14 +4514,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[12];
-        const double t5790 = 1.0/p->pt_a24_piston_M;
-        part[0] = t5790;
+        const double t_009cae = 1.0/p->pt_a24_piston_M;
+        part[0] = t_009cae;
         part[1] = p->pt_a24_piston_A/p->pt_a24_piston_M;
         part[2] = -p->pt_a24_piston_K/p->pt_a24_piston_M;
         part[3] = -p->pt_a24_piston_D/p->pt_a24_piston_M;
         part[4] = -1.0/p->pt_a24_piston_M;
-        const double t5796 = -1.0/p->pt_a24_piston_M;
-        part[5] = t5796;
+        const double t_006aef = -1.0/p->pt_a24_piston_M;
+        part[5] = t_006aef;
         for (col = 0; col < 29; col++)
             sw[5655 + col] = 0
                 + part[0] * sw[5626 + col]
@@ -4593,19 +4533,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t2138 = x->pt_a24_piston_P + p->pt_a24_piston_pa;
-        const double t7062 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t2138, q->q_89);
-        const double t7069 = p->pt_a24_piston_beta0*(1.0 + t7062)/(1.0 + p->pt_a24_piston_beta0*t7062/(p->pt_a24_piston_gamma*t2138))/p->pt_a24_piston_V;
-        part[0] = -t7069;
-        part[1] = -p->pt_a24_piston_A*t7069;
-        const double t2950 = -w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A;
-        const double t7061 = pow(p->pt_a24_piston_pa/t2138, q->q_89);
-        const double t8829 = p->pt_a24_piston_beta0*(p->pt_a24_piston_R*(-(1.0/t2138*(q->q_89*t7061))));
-        const double t7065 = p->pt_a24_piston_beta0*t7062;
-        const double t2146 = p->pt_a24_piston_gamma*t2138;
-        const double t7067 = 1.0 + t7065/t2146;
-        const double t7064 = p->pt_a24_piston_beta0*(1.0 + t7062);
-        part[2] = t2950*((t8829/t7067 - t7064*(t8829/t2146 - p->pt_a24_piston_gamma*t7065/(t2146*t2146))/(t7067*t7067))/p->pt_a24_piston_V);
+        const double t_3bb07a = x->pt_a24_piston_P + p->pt_a24_piston_pa;
+        const double t_3262e7 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t_3bb07a, q->q_93);
+        const double t_e5bc84 = p->pt_a24_piston_beta0*(1.0 + t_3262e7)/(1.0 + p->pt_a24_piston_beta0*t_3262e7/(p->pt_a24_piston_gamma*t_3bb07a))/p->pt_a24_piston_V;
+        part[0] = -t_e5bc84;
+        part[1] = -p->pt_a24_piston_A*t_e5bc84;
+        const double t_840388 = -w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A;
+        const double t_2dc277 = pow(p->pt_a24_piston_pa/t_3bb07a, q->q_93);
+        const double t_bff21c = p->pt_a24_piston_beta0*(p->pt_a24_piston_R*(-(1.0/t_3bb07a*(q->q_93*t_2dc277))));
+        const double t_93c63e = p->pt_a24_piston_beta0*t_3262e7;
+        const double t_947e27 = p->pt_a24_piston_gamma*t_3bb07a;
+        const double t_9618d5 = 1.0 + t_93c63e/t_947e27;
+        const double t_efe912 = p->pt_a24_piston_beta0*(1.0 + t_3262e7);
+        part[2] = t_840388*((t_bff21c/t_9618d5 - t_efe912*(t_bff21c/t_947e27 - p->pt_a24_piston_gamma*t_93c63e/(t_947e27*t_947e27))/(t_9618d5*t_9618d5))/p->pt_a24_piston_V);
         for (col = 0; col < 29; col++)
             sw[5684 + col] = 0
                 + part[0] * sw[5510 + col]
@@ -4677,23 +4617,23 @@ void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *
 {
     AT4FTP75_vars wv, *w = &wv;
     AT4FTP75_solve_core(t, x, d, wk, u, p, q, w);
-    const double t1420 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    g[0] = t1420;
-    const double t1429 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
-    g[1] = t1429;
+    const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    g[0] = t_0e4916;
+    const double t_e944c5 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
+    g[1] = t_e944c5;
     g[2] = w->pt_veh_v;
-    const double t2111 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    g[3] = t2111;
-    const double t2120 = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
-    g[4] = t2120;
-    const double t1064 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    g[5] = t1064;
-    const double t1073 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
-    g[6] = t1073;
-    const double t1766 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    g[7] = t1766;
-    const double t1775 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
-    g[8] = t1775;
+    const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    g[3] = t_7283e3;
+    const double t_5e10c0 = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
+    g[4] = t_5e10c0;
+    const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    g[5] = t_6e8f1f;
+    const double t_91af8f = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
+    g[6] = t_91af8f;
+    const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    g[7] = t_d074f7;
+    const double t_525bf3 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
+    g[8] = t_525bf3;
     g[9] = w->pt_eng_flange_w - p->pt_tc_w_min;
     g[10] = w->pt_tc_sr - q->q_33;
     g[11] = w->pt_tc_sr - q->q_34;
@@ -4705,400 +4645,429 @@ void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *
     g[17] = w->pt_c34_w_rel;
     g[18] = w->pt_c123_F;
     g[19] = w->pt_c123_w_rel;
-    const double t4338 = w->pt_line_pump_out_p - q->pt_line_relief_p_crack;
-    g[20] = t4338;
+    const double t_da04ed = w->pt_line_pump_out_p - q->pt_line_relief_p_crack;
+    g[20] = t_da04ed;
     g[21] = x->pt_a1r_prv_L;
     g[22] = x->pt_a123_prv_L;
     g[23] = x->pt_a34_prv_L;
     g[24] = x->pt_a24_prv_L;
-    const double t912 = x->pt_a1r_prv_L - p->pt_a1r_prv_L_max;
-    g[25] = t912;
-    const double t915 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-    const double t916 = 1.0 + t915;
-    g[26] = t916;
-    g[27] = x->pt_a1r_prv_L - q->q_69;
-    const double t923 = 1.0 - t915;
-    g[28] = t923;
+    const double t_aa250f = x->pt_a1r_prv_L - p->pt_a1r_prv_L_max;
+    g[25] = t_aa250f;
+    const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+    const double t_d118af = 1.0 + t_b6de64;
+    g[26] = t_d118af;
+    g[27] = x->pt_a1r_prv_L - q->q_73;
+    const double t_f1ee42 = 1.0 - t_b6de64;
+    g[28] = t_f1ee42;
     g[29] = x->pt_a1r_prv_L;
-    const double t1021 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
-    g[30] = t1021;
+    const double t_7f5a45 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
+    g[30] = t_7f5a45;
     g[31] = x->pt_a1r_piston_x;
-    const double t1082 = 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat;
-    g[32] = t1082;
-    const double t1285 = x->pt_a123_prv_L - p->pt_a123_prv_L_max;
-    g[33] = t1285;
-    const double t1288 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-    const double t1289 = 1.0 + t1288;
-    g[34] = t1289;
-    g[35] = x->pt_a123_prv_L - q->q_75;
-    const double t1296 = 1.0 - t1288;
-    g[36] = t1296;
+    const double t_bf5ba0 = 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat;
+    g[32] = t_bf5ba0;
+    const double t_29f598 = x->pt_a123_prv_L - p->pt_a123_prv_L_max;
+    g[33] = t_29f598;
+    const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+    const double t_2434c2 = 1.0 + t_73d738;
+    g[34] = t_2434c2;
+    g[35] = x->pt_a123_prv_L - q->q_79;
+    const double t_2e803f = 1.0 - t_73d738;
+    g[36] = t_2e803f;
     g[37] = x->pt_a123_prv_L;
-    const double t1377 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
-    g[38] = t1377;
+    const double t_0bc3bc = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
+    g[38] = t_0bc3bc;
     g[39] = x->pt_a123_piston_x;
-    const double t1438 = 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat;
-    g[40] = t1438;
-    const double t1631 = x->pt_a34_prv_L - p->pt_a34_prv_L_max;
-    g[41] = t1631;
-    const double t1634 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-    const double t1635 = 1.0 + t1634;
-    g[42] = t1635;
-    g[43] = x->pt_a34_prv_L - q->q_81;
-    const double t1642 = 1.0 - t1634;
-    g[44] = t1642;
+    const double t_1000cc = 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat;
+    g[40] = t_1000cc;
+    const double t_f512a4 = x->pt_a34_prv_L - p->pt_a34_prv_L_max;
+    g[41] = t_f512a4;
+    const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+    const double t_dfb324 = 1.0 + t_c1328e;
+    g[42] = t_dfb324;
+    g[43] = x->pt_a34_prv_L - q->q_85;
+    const double t_7a592d = 1.0 - t_c1328e;
+    g[44] = t_7a592d;
     g[45] = x->pt_a34_prv_L;
-    const double t1723 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
-    g[46] = t1723;
+    const double t_3d7c21 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
+    g[46] = t_3d7c21;
     g[47] = x->pt_a34_piston_x;
-    const double t1784 = 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat;
-    g[48] = t1784;
-    const double t1976 = x->pt_a24_prv_L - p->pt_a24_prv_L_max;
-    g[49] = t1976;
-    const double t1979 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-    const double t1980 = 1.0 + t1979;
-    g[50] = t1980;
-    g[51] = x->pt_a24_prv_L - q->q_87;
-    const double t1987 = 1.0 - t1979;
-    g[52] = t1987;
+    const double t_965f90 = 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat;
+    g[48] = t_965f90;
+    const double t_893bc4 = x->pt_a24_prv_L - p->pt_a24_prv_L_max;
+    g[49] = t_893bc4;
+    const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+    const double t_144cc1 = 1.0 + t_8286df;
+    g[50] = t_144cc1;
+    g[51] = x->pt_a24_prv_L - q->q_91;
+    const double t_142b24 = 1.0 - t_8286df;
+    g[52] = t_142b24;
     g[53] = x->pt_a24_prv_L;
-    const double t2068 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
-    g[54] = t2068;
+    const double t_6d3bfb = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
+    g[54] = t_6d3bfb;
     g[55] = x->pt_a24_piston_x;
-    const double t2129 = 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat;
-    g[56] = t2129;
-    const double t479 = d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir;
-    g[57] = t479;
-    const double t483 = d->pt_c1r_t_released + p->pt_c1r_t_check;
-    g[58] = t - t483;
+    const double t_342c1d = 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat;
+    g[56] = t_342c1d;
+    const double t_017fa5 = d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir;
+    g[57] = t_017fa5;
+    const double t_f3d4d9 = d->pt_c1r_t_released + p->pt_c1r_t_check;
+    g[58] = t - t_f3d4d9;
     g[59] = w->pt_c1r_cap - p->pt_c1r_cap_min;
-    const double t501 = p->pt_c1r_t_check + d->pt_c1r_t_locked;
-    g[60] = t - t501;
-    const double t2962 = fabs(w->pt_c1r_a_tau);
-    const double t506 = w->pt_c1r_cap + (1.0 - d->pt_c1r_locked);
-    g[61] = t2962 - t506;
-    const double t554 = d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir;
-    g[62] = t554;
-    const double t558 = d->pt_c123_t_released + p->pt_c123_t_check;
-    g[63] = t - t558;
+    const double t_c6c35d = p->pt_c1r_t_check + d->pt_c1r_t_locked;
+    g[60] = t - t_c6c35d;
+    const double t_b09e2a = fabs(w->pt_c1r_a_tau);
+    const double t_33db35 = w->pt_c1r_cap + (1.0 - d->pt_c1r_locked);
+    g[61] = t_b09e2a - t_33db35;
+    const double t_349ff4 = d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir;
+    g[62] = t_349ff4;
+    const double t_bd1848 = d->pt_c123_t_released + p->pt_c123_t_check;
+    g[63] = t - t_bd1848;
     g[64] = w->pt_c123_cap - p->pt_c123_cap_min;
-    const double t576 = p->pt_c123_t_check + d->pt_c123_t_locked;
-    g[65] = t - t576;
-    const double t2967 = fabs(w->pt_c123_a_tau);
-    const double t581 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
-    g[66] = t2967 - t581;
-    const double t630 = d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir;
-    g[67] = t630;
-    const double t634 = d->pt_c34_t_released + p->pt_c34_t_check;
-    g[68] = t - t634;
+    const double t_c8ef9e = p->pt_c123_t_check + d->pt_c123_t_locked;
+    g[65] = t - t_c8ef9e;
+    const double t_ca6499 = fabs(w->pt_c123_a_tau);
+    const double t_071df6 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
+    g[66] = t_ca6499 - t_071df6;
+    const double t_83a7de = d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir;
+    g[67] = t_83a7de;
+    const double t_1b5e5b = d->pt_c34_t_released + p->pt_c34_t_check;
+    g[68] = t - t_1b5e5b;
     g[69] = w->pt_c34_cap - p->pt_c34_cap_min;
-    const double t652 = p->pt_c34_t_check + d->pt_c34_t_locked;
-    g[70] = t - t652;
-    const double t2972 = fabs(w->pt_c34_a_tau);
-    const double t657 = w->pt_c34_cap + (1.0 - d->pt_c34_locked);
-    g[71] = t2972 - t657;
-    const double t705 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
-    g[72] = t705;
-    const double t709 = d->pt_c24_t_released + p->pt_c24_t_check;
-    g[73] = t - t709;
+    const double t_e73aba = p->pt_c34_t_check + d->pt_c34_t_locked;
+    g[70] = t - t_e73aba;
+    const double t_02965c = fabs(w->pt_c34_a_tau);
+    const double t_c6408c = w->pt_c34_cap + (1.0 - d->pt_c34_locked);
+    g[71] = t_02965c - t_c6408c;
+    const double t_979bd7 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
+    g[72] = t_979bd7;
+    const double t_7482ae = d->pt_c24_t_released + p->pt_c24_t_check;
+    g[73] = t - t_7482ae;
     g[74] = w->pt_c24_cap - p->pt_c24_cap_min;
-    const double t727 = p->pt_c24_t_check + d->pt_c24_t_locked;
-    g[75] = t - t727;
-    const double t2977 = fabs(w->pt_c24_a_tau);
-    const double t732 = w->pt_c24_cap + (1.0 - d->pt_c24_locked);
-    g[76] = t2977 - t732;
+    const double t_09d71d = p->pt_c24_t_check + d->pt_c24_t_locked;
+    g[75] = t - t_09d71d;
+    const double t_1eb98e = fabs(w->pt_c24_a_tau);
+    const double t_690be0 = w->pt_c24_cap + (1.0 - d->pt_c24_locked);
+    g[76] = t_1eb98e - t_690be0;
 }
 
 static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
     const AT4FTP75_params *p, const AT4FTP75_derived *q, AT4FTP75_vars *w)
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t37 = AT4FTP75_lin1(AT4FTP75_t0_x, AT4FTP75_t0_z, 1878, t);
-    w->pt_v_ref = t37;  /* models/at4_ftp75.spool:8 */
+    const double t_abc0a8 = AT4FTP75_lin1(AT4FTP75_t0_x, AT4FTP75_t0_z, 1878, t);
+    w->pt_v_ref = t_abc0a8;  /* models/at4_ftp75.spool:8 */
     w->pt_sun1_a_w = x->pt_sun1_w;  /* models/lib/driveline.spool:19 */
     w->pt_ring1_a_w = x->pt_ring1_w;  /* models/lib/driveline.spool:19 */
-    const double t6409 = (w->pt_sun1_a_w*p->pt_p1_S + w->pt_ring1_a_w*p->pt_p1_R)/q->q_27;
-    w->pt_out_a_w = t6409;  /* models/lib/driveline.spool:41 */
+    const double t_b63cfd = (w->pt_sun1_a_w*p->pt_p1_S + w->pt_ring1_a_w*p->pt_p1_R)/q->q_27;
+    w->pt_out_a_w = t_b63cfd;  /* models/lib/driveline.spool:41 */
     w->pt_out_w = w->pt_out_a_w;  /* models/lib/driveline.spool:19 */
     w->pt_out_b_w = w->pt_out_w;  /* models/lib/driveline.spool:20 */
-    const double t3231 = w->pt_out_b_w/p->pt_fd_r;
-    w->pt_fd_b_w = t3231;  /* models/lib/driveline.spool:29 */
-    const double t6411 = w->pt_fd_b_w/q->q_28;
-    w->pt_veh_v = t6411;  /* models/lib/powertrain.spool:110 */
-    const double t1420 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t1421 = p->pt_a123_piston_k_pack*t1420;
-    const double t1422 = t1420/p->pt_a123_piston_dx_ref;
-    const double t1424 = 1.0 + (t1422*t1422);
-    const double t1426 = (d->rel_0 ? t1421*t1424 : 0.0);
-    const double t1429 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
-    const double t3183 = (d->rel_1 ? t1429 : 0.0);
-    const double t3184 = t1426*t3183;
-    w->pt_c123_F = t3184;  /* models/lib/clutch.spool:68 */
+    const double t_800209 = w->pt_out_b_w/p->pt_fd_r;
+    w->pt_fd_b_w = t_800209;  /* models/lib/driveline.spool:29 */
+    const double t_8e6e3b = w->pt_fd_b_w/q->q_28;
+    w->pt_veh_v = t_8e6e3b;  /* models/lib/powertrain.spool:110 */
+    const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t_c4e069 = p->pt_a123_piston_k_pack*t_0e4916;
+    const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
+    const double t_c47fdf = 1.0 + (t_dd9903*t_dd9903);
+    const double t_acee0a = (d->rel_0 ? t_c4e069*t_c47fdf : 0.0);
+    const double t_e944c5 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
+    const double t_8af8a6 = (d->rel_1 ? t_e944c5 : 0.0);
+    const double t_61dc79 = t_acee0a*t_8af8a6;
+    w->pt_c123_F = t_61dc79;  /* models/lib/clutch.spool:68 */
     w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
-    const double t2829 = w->pt_turbine_b_w - w->pt_sun1_a_w;
-    w->pt_c123_w_rel = t2829;  /* models/lib/clutch_wet.spool:47 */
-    const double t399 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-    const double t6413 = t399*q->q_29;
-    w->pt_veh_RR = t6413;  /* models/lib/powertrain.spool:105 */
-    const double t3096 = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
-    const double t6415 = w->pt_veh_v*q->q_30;
-    const double t6417 = t3096*t6415/2.0;
-    w->pt_veh_WR = t6417;  /* models/lib/powertrain.spool:106 */
+    const double t_9cdfd4 = w->pt_turbine_b_w - w->pt_sun1_a_w;
+    w->pt_c123_w_rel = t_9cdfd4;  /* models/lib/clutch_wet.spool:47 */
+    const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+    const double t_535fb9 = t_4901d7*q->q_29;
+    w->pt_veh_RR = t_535fb9;  /* models/lib/powertrain.spool:105 */
+    const double t_fad9df = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
+    const double t_36859c = w->pt_veh_v*q->q_30;
+    const double t_9e890e = t_fad9df*t_36859c/2.0;
+    w->pt_veh_WR = t_9e890e;  /* models/lib/powertrain.spool:106 */
     w->pt_veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
-    const double t2632 = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);
-    w->pt_veh_brake = t2632;  /* models/lib/powertrain.spool:140 */
-    const double t417 = w->pt_veh_brake*p->pt_veh_F_brake_max;
-    const double t418 = t399*t417;
-    w->pt_veh_F_b = t418;  /* models/lib/powertrain.spool:108 */
-    const double t421 = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_RR + w->pt_veh_WR));
-    w->pt_veh_F_R = t421;  /* models/lib/powertrain.spool:109 */
-    const double t2111 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t2112 = p->pt_a24_piston_k_pack*t2111;
-    const double t2113 = t2111/p->pt_a24_piston_dx_ref;
-    const double t2115 = 1.0 + (t2113*t2113);
-    const double t2117 = (d->rel_3 ? t2112*t2115 : 0.0);
-    const double t2120 = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
-    const double t3217 = (d->rel_4 ? t2120 : 0.0);
-    const double t3218 = t2117*t3217;
-    w->pt_c24_F = t3218;  /* models/lib/clutch.spool:68 */
-    const double t6422 = (w->pt_ring1_a_w*q->q_32 - w->pt_out_a_w*p->pt_p2_R)/p->pt_p2_S;
-    w->pt_sun2_a_w = t6422;  /* models/lib/driveline.spool:41 */
+    const double t_9f5364 = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);
+    w->pt_veh_brake = t_9f5364;  /* models/lib/powertrain.spool:140 */
+    const double t_7e6403 = w->pt_veh_brake*p->pt_veh_F_brake_max;
+    const double t_f564d0 = t_4901d7*t_7e6403;
+    w->pt_veh_F_b = t_f564d0;  /* models/lib/powertrain.spool:108 */
+    const double t_08e199 = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_RR + w->pt_veh_WR));
+    w->pt_veh_F_R = t_08e199;  /* models/lib/powertrain.spool:109 */
+    const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t_6c8bb3 = p->pt_a24_piston_k_pack*t_7283e3;
+    const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
+    const double t_071292 = 1.0 + (t_f3b357*t_f3b357);
+    const double t_8d5707 = (d->rel_3 ? t_6c8bb3*t_071292 : 0.0);
+    const double t_5e10c0 = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
+    const double t_ba18f5 = (d->rel_4 ? t_5e10c0 : 0.0);
+    const double t_ae13e0 = t_8d5707*t_ba18f5;
+    w->pt_c24_F = t_ae13e0;  /* models/lib/clutch.spool:68 */
+    const double t_bfa768 = (w->pt_ring1_a_w*q->q_32 - w->pt_out_a_w*p->pt_p2_R)/p->pt_p2_S;
+    w->pt_sun2_a_w = t_bfa768;  /* models/lib/driveline.spool:41 */
     w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1064 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t1065 = p->pt_a1r_piston_k_pack*t1064;
-    const double t1066 = t1064/p->pt_a1r_piston_dx_ref;
-    const double t1068 = 1.0 + (t1066*t1066);
-    const double t1070 = (d->rel_5 ? t1065*t1068 : 0.0);
-    const double t1073 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
-    const double t3166 = (d->rel_6 ? t1073 : 0.0);
-    const double t3167 = t1070*t3166;
-    w->pt_c1r_F = t3167;  /* models/lib/clutch.spool:68 */
+    const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t_b3ede0 = p->pt_a1r_piston_k_pack*t_6e8f1f;
+    const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
+    const double t_214536 = 1.0 + (t_c678ed*t_c678ed);
+    const double t_e2e2e3 = (d->rel_5 ? t_b3ede0*t_214536 : 0.0);
+    const double t_91af8f = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
+    const double t_85341a = (d->rel_6 ? t_91af8f : 0.0);
+    const double t_2ad66a = t_e2e2e3*t_85341a;
+    w->pt_c1r_F = t_2ad66a;  /* models/lib/clutch.spool:68 */
     w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1766 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t1767 = p->pt_a34_piston_k_pack*t1766;
-    const double t1768 = t1766/p->pt_a34_piston_dx_ref;
-    const double t1770 = 1.0 + (t1768*t1768);
-    const double t1772 = (d->rel_7 ? t1767*t1770 : 0.0);
-    const double t1775 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
-    const double t3200 = (d->rel_8 ? t1775 : 0.0);
-    const double t3201 = t1772*t3200;
-    w->pt_c34_F = t3201;  /* models/lib/clutch.spool:68 */
-    const double t2830 = w->pt_turbine_b_w - w->pt_ring1_a_w;
-    w->pt_c34_w_rel = t2830;  /* models/lib/clutch_wet.spool:47 */
+    const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t_7964b4 = p->pt_a34_piston_k_pack*t_d074f7;
+    const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
+    const double t_de2ff4 = 1.0 + (t_655116*t_655116);
+    const double t_31288d = (d->rel_7 ? t_7964b4*t_de2ff4 : 0.0);
+    const double t_525bf3 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
+    const double t_3924fe = (d->rel_8 ? t_525bf3 : 0.0);
+    const double t_f766a2 = t_31288d*t_3924fe;
+    w->pt_c34_F = t_f766a2;  /* models/lib/clutch.spool:68 */
+    const double t_c68ff4 = w->pt_turbine_b_w - w->pt_ring1_a_w;
+    w->pt_c34_w_rel = t_c68ff4;  /* models/lib/clutch_wet.spool:47 */
     w->pt_eng_flange_w = x->pt_eng_w;  /* models/lib/powertrain.spool:37 */
     w->pt_tc_turbine_w = x->pt_turbine_w;  /* models/lib/driveline.spool:19 */
-    const double t3092 = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
-    const double t3093 = w->pt_tc_turbine_w/t3092;
-    w->pt_tc_sr = t3093;  /* models/lib/powertrain.spool:72 */
-    const double t242 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-    const double t248 = 3.0 - t242/p->pt_tc_sr_blend;
-    const double t6428 = t242/q->q_35;
-    const double t6429 = (t6428*t6428);
-    const double t6432 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t248*t6429));
-    w->pt_tc_lam = t6432;  /* models/lib/powertrain.spool:73 */
-    const double t2795 = w->pt_eng_flange_w*p->pt_tc_a_c;
-    const double t2797 = w->pt_eng_flange_w*p->pt_tc_b_c;
-    const double t2800 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-    const double t2802 = w->pt_eng_flange_w*t2795 + w->pt_tc_turbine_w*t2797 + w->pt_tc_turbine_w*t2800;
-    const double t2803 = w->pt_tc_lam*t2802;
-    const double t252 = 1.0 - w->pt_tc_lam;
-    const double t2805 = w->pt_eng_flange_w*p->pt_tc_a_t;
-    const double t2807 = w->pt_eng_flange_w*p->pt_tc_b_t;
-    const double t2810 = w->pt_tc_turbine_w*p->pt_tc_c_t;
-    const double t2812 = w->pt_eng_flange_w*t2805 + w->pt_tc_turbine_w*t2807 + w->pt_tc_turbine_w*t2810;
-    const double t3275 = -(t2803 + t252*t2812);
-    w->pt_tc_turbine_tau = t3275;  /* models/lib/powertrain.spool:75 */
-    {   /* Newton block: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
+    const double t_a8575f = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
+    const double t_9aed1e = w->pt_tc_turbine_w/t_a8575f;
+    w->pt_tc_sr = t_9aed1e;  /* models/lib/powertrain.spool:72 */
+    const double t_410d09 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
+    const double t_c80b76 = 3.0 - t_410d09/p->pt_tc_sr_blend;
+    const double t_dfd6df = t_410d09/q->q_35;
+    const double t_a3e8b0 = (t_dfd6df*t_dfd6df);
+    const double t_0bd6c4 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t_c80b76*t_a3e8b0));
+    w->pt_tc_lam = t_0bd6c4;  /* models/lib/powertrain.spool:73 */
+    const double t_b298db = w->pt_eng_flange_w*p->pt_tc_a_c;
+    const double t_314715 = w->pt_eng_flange_w*p->pt_tc_b_c;
+    const double t_462c67 = w->pt_tc_turbine_w*p->pt_tc_c_c;
+    const double t_f73908 = w->pt_eng_flange_w*t_b298db + w->pt_tc_turbine_w*t_314715 + w->pt_tc_turbine_w*t_462c67;
+    const double t_e8968b = w->pt_tc_lam*t_f73908;
+    const double t_373b2e = 1.0 - w->pt_tc_lam;
+    const double t_94dca0 = w->pt_eng_flange_w*p->pt_tc_a_t;
+    const double t_5ad8ca = w->pt_eng_flange_w*p->pt_tc_b_t;
+    const double t_4fafaf = w->pt_tc_turbine_w*p->pt_tc_c_t;
+    const double t_11486a = w->pt_eng_flange_w*t_94dca0 + w->pt_tc_turbine_w*t_5ad8ca + w->pt_tc_turbine_w*t_4fafaf;
+    const double t_64f972 = -(t_e8968b + t_373b2e*t_11486a);
+    w->pt_tc_turbine_tau = t_64f972;  /* models/lib/powertrain.spool:75 */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
         double r[5], J[25], dz[5];
-        int it, i, c, m;
-        w->pt_c1r_s = wk->nw_pt_c1r_s;  /* warm start: the last solution */
-        w->pt_c123_s = wk->nw_pt_c123_s;  /* warm start: the last solution */
-        w->pt_c34_s = wk->nw_pt_c34_s;  /* warm start: the last solution */
-        w->pt_c24_s = wk->nw_pt_c24_s;  /* warm start: the last solution */
-        w->der_pt_out_a_w = wk->nw_der_pt_out_a_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t3054 = p->pt_p2_R*w->der_pt_out_a_w;
-            const double t679 = ((double)(d->pt_c24_locked > 0.5));
-            const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-            const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-            const double t6437 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36));
-            const double t6440 = (t679 ? w->pt_c24_s : d->pt_c24_dir*(t3142*t6437));
-            const double t3310 = p->pt_out_J*w->der_pt_out_a_w;
-            const double t3611 = w->der_pt_out_a_w/p->pt_fd_r;
-            const double t6447 = t3310 - (-(w->pt_veh_F_R + p->pt_veh_M*(t3611/q->q_28))/q->q_28/p->pt_fd_r);
-            const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-            const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-            const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-            const double t6452 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-            const double t6455 = (t453 ? w->pt_c1r_s : d->pt_c1r_dir*(t3100*t6452));
-            const double t604 = ((double)(d->pt_c34_locked > 0.5));
-            const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-            const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-            const double t6460 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-            const double t6463 = (t604 ? w->pt_c34_s : d->pt_c34_dir*(t3128*t6460));
-            const double t6464 = t6455 - t6463;
-            const double t6468 = p->pt_p1_S*(-t6464)/p->pt_p1_R - t6464;
-            const double t6481 = (t3054 + p->pt_p2_S*(-(t6440 + p->pt_p2_S*(-(t6447 - t6468)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            const double t6482 = t6481 - (t453 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);
-            r[0] = t6482;  /* models/lib/clutch_wet.spool:48 */
-            const double t528 = ((double)(d->pt_c123_locked > 0.5));
-            const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-            const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-            const double t6487 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41));
-            const double t6490 = (t528 ? w->pt_c123_s : d->pt_c123_dir*(t3114*t6487));
-            const double t6492 = -(t6463 + t6490);
-            const double t6494 = (t6492 - w->pt_tc_turbine_tau)/p->pt_turbine_J;
-            const double t6495 = p->pt_ring1_J*t6481;
-            const double t6496 = -t6463;
-            const double t6498 = t6455 + (t6495 - t6463);
-            const double t6505 = -(t6447 - (p->pt_p1_S*(-t6498)/p->pt_p1_R - t6498))/q->q_39;
-            const double t6507 = p->pt_p2_S*t6505/p->pt_p2_R;
-            const double t6517 = -(p->pt_p1_S*(-(t6455 + (t6495 + (t6496 - (t6505 + t6507)))))/p->pt_p1_R - t6490)/p->pt_sun1_J;
-            const double t6519 = t6494 - t6517 - (t528 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);
-            r[1] = t6519;  /* models/lib/clutch_wet.spool:48 */
-            const double t6521 = t6494 - t6481 - (t604 ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);
-            r[2] = t6521;  /* models/lib/clutch_wet.spool:48 */
-            const double t6525 = -(t6440 + t6507)/p->pt_sun2_J - (t679 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);
-            r[3] = t6525;  /* models/lib/clutch_wet.spool:48 */
-            const double t6530 = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_R*t6481 + p->pt_p1_S*t6517);
-            r[4] = t6530;  /* models/lib/driveline.spool:41 */
-            const double t6535 = t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-            const double t6536 = d->pt_c1r_dir*t6535;
-            const double t6537 = (t453 ? 1.0 : t6536);
-            const double t6542 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-            const double t6543 = d->pt_c34_dir*t6542;
-            const double t6544 = (t604 ? 0.0 : t6543);
-            const double t6545 = t6537 - t6544;
-            const double t6546 = -t6545;
-            const double t6550 = (p->pt_p1_S*t6546/p->pt_p1_R - t6545)/q->q_39;
-            const double t6557 = t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
-            const double t6558 = d->pt_c24_dir*t6557;
-            const double t6559 = (t679 ? 0.0 : t6558);
-            const double t6564 = p->pt_p2_S*(-(p->pt_p2_S*t6550/p->pt_p2_R + t6559)/p->pt_sun2_J)/q->q_40;
-            const double t6565 = t6564 - (t453 ? 0.0 : 1.0);
-            J[0] = t6565;
-            const double t6566 = (t453 ? 0.0 : t6536);
-            const double t6567 = t6566 - t6544;
-            const double t6571 = p->pt_p1_S*(-t6567)/p->pt_p1_R - t6567;
-            const double t6574 = p->pt_p2_S*(t6571/q->q_39)/p->pt_p2_R;
-            const double t6579 = p->pt_p2_S*(-(t6559 + t6574)/p->pt_sun2_J)/q->q_40;
-            J[1] = t6579;
-            const double t6580 = (t604 ? 1.0 : t6543);
-            const double t6581 = t6566 - t6580;
-            const double t6582 = -t6581;
-            const double t6586 = (p->pt_p1_S*t6582/p->pt_p1_R - t6581)/q->q_39;
-            const double t6593 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*t6586/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-            J[2] = t6593;
-            const double t6594 = (t679 ? 1.0 : t6558);
-            const double t6599 = p->pt_p2_S*(-(t6574 + t6594)/p->pt_sun2_J)/q->q_40;
-            J[3] = t6599;
-            const double t6611 = (p->pt_p2_R + p->pt_p2_S*(-(t6559 + p->pt_p2_S*(-(q->q_42 - t6571)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            J[4] = t6611;
-            const double t6616 = t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-            const double t6617 = d->pt_c123_dir*t6616;
-            const double t6618 = (t528 ? 0.0 : t6617);
-            const double t6620 = -(t6544 + t6618);
-            const double t6621 = t6620/p->pt_turbine_J;
-            const double t6622 = p->pt_ring1_J*t6564;
-            const double t6623 = -t6544;
-            const double t6625 = t6537 + (t6622 - t6544);
-            const double t6630 = (p->pt_p1_S*(-t6625)/p->pt_p1_R - t6625)/q->q_39;
-            const double t6632 = p->pt_p2_S*t6630/p->pt_p2_R;
-            const double t6642 = -(p->pt_p1_S*(-(t6537 + (t6622 + (t6623 - (t6630 + t6632)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
-            const double t6643 = t6621 - t6642;
-            J[5] = t6643;
-            const double t6644 = (t528 ? 1.0 : t6617);
-            const double t6646 = -(t6544 + t6644);
-            const double t6647 = t6646/p->pt_turbine_J;
-            const double t6648 = p->pt_ring1_J*t6579;
-            const double t6650 = t6566 + (t6648 - t6544);
-            const double t6655 = (p->pt_p1_S*(-t6650)/p->pt_p1_R - t6650)/q->q_39;
-            const double t6657 = p->pt_p2_S*t6655/p->pt_p2_R;
-            const double t6664 = p->pt_p1_S*(-(t6566 + (t6648 + (t6623 - (t6655 + t6657)))))/p->pt_p1_R;
-            const double t6667 = -(t6664 - t6644)/p->pt_sun1_J;
-            const double t6669 = t6647 - t6667 - (t528 ? 0.0 : 1.0);
-            J[6] = t6669;
-            const double t6671 = -(t6580 + t6618);
-            const double t6672 = t6671/p->pt_turbine_J;
-            const double t6673 = p->pt_ring1_J*t6593;
-            const double t6676 = t6566 + (t6673 - t6580);
-            const double t6681 = (p->pt_p1_S*(-t6676)/p->pt_p1_R - t6676)/q->q_39;
-            const double t6683 = p->pt_p2_S*t6681/p->pt_p2_R;
-            const double t6693 = -(p->pt_p1_S*(-(t6566 + (t6673 + (-t6580 - (t6681 + t6683)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
-            const double t6694 = t6672 - t6693;
-            J[7] = t6694;
-            const double t6695 = p->pt_ring1_J*t6599;
-            const double t6697 = t6566 + (t6695 - t6544);
-            const double t6702 = (p->pt_p1_S*(-t6697)/p->pt_p1_R - t6697)/q->q_39;
-            const double t6704 = p->pt_p2_S*t6702/p->pt_p2_R;
-            const double t6714 = -(p->pt_p1_S*(-(t6566 + (t6695 + (t6623 - (t6702 + t6704)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
-            const double t6715 = t6621 - t6714;
-            J[8] = t6715;
-            const double t6716 = p->pt_ring1_J*t6611;
-            const double t6718 = t6566 + (t6716 - t6544);
-            const double t6725 = -(q->q_42 - (p->pt_p1_S*(-t6718)/p->pt_p1_R - t6718))/q->q_39;
-            const double t6727 = p->pt_p2_S*t6725/p->pt_p2_R;
-            const double t6737 = -(p->pt_p1_S*(-(t6566 + (t6716 + (t6623 - (t6725 + t6727)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
-            const double t6738 = t6621 - t6737;
-            J[9] = t6738;
-            const double t6739 = t6621 - t6564;
-            J[10] = t6739;
-            const double t6740 = t6647 - t6579;
-            J[11] = t6740;
-            const double t6742 = t6672 - t6593 - (t604 ? 0.0 : 1.0);
-            J[12] = t6742;
-            const double t6743 = t6621 - t6599;
-            J[13] = t6743;
-            const double t6744 = t6621 - t6611;
-            J[14] = t6744;
-            const double t6747 = -(t6559 + t6632)/p->pt_sun2_J;
-            J[15] = t6747;
-            const double t6750 = -(t6559 + t6657)/p->pt_sun2_J;
-            J[16] = t6750;
-            const double t6753 = -(t6559 + t6683)/p->pt_sun2_J;
-            J[17] = t6753;
-            const double t6757 = -(t6594 + t6704)/p->pt_sun2_J - (t679 ? 0.0 : 1.0);
-            J[18] = t6757;
-            const double t6760 = -(t6559 + t6727)/p->pt_sun2_J;
-            J[19] = t6760;
-            const double t6764 = -(p->pt_p1_S*t6642 + p->pt_p1_R*t6564);
-            J[20] = t6764;
-            const double t6766 = p->pt_p1_R*t6579;
-            const double t6768 = -(p->pt_p1_S*t6667 + t6766);
-            J[21] = t6768;
-            const double t6772 = -(p->pt_p1_S*t6693 + p->pt_p1_R*t6593);
-            J[22] = t6772;
-            const double t6776 = -(p->pt_p1_S*t6714 + p->pt_p1_R*t6599);
-            J[23] = t6776;
-            const double t6780 = q->q_27 - (p->pt_p1_S*t6737 + p->pt_p1_R*t6611);
-            J[24] = t6780;
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 5 + i];
-                }
+        int it;
+        w->pt_c1r_s = 0.0;
+        w->pt_c123_s = 0.0;
+        w->pt_c34_s = 0.0;
+        w->pt_c24_s = 0.0;
+        w->der_pt_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_63adfc = p->pt_p2_R*w->der_pt_out_a_w;
+            const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+            const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+            const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+            const double t_bbf19e = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t_857bb3*q->q_36));
+            const double t_79f542 = (t_639b38 ? w->pt_c24_s : d->pt_c24_dir*(t_5b2f84*t_bbf19e));
+            const double t_1c7c1f = p->pt_out_J*w->der_pt_out_a_w;
+            const double t_c9d377 = w->der_pt_out_a_w/p->pt_fd_r;
+            const double t_f5793e = t_1c7c1f - (-(w->pt_veh_F_R + p->pt_veh_M*(t_c9d377/q->q_28))/q->q_28/p->pt_fd_r);
+            const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+            const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+            const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+            const double t_e14a01 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t_336a3b*q->q_37));
+            const double t_4f99f4 = (t_6512d9 ? w->pt_c1r_s : d->pt_c1r_dir*(t_2021c2*t_e14a01));
+            const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+            const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+            const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+            const double t_4da594 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t_cf164e*q->q_38));
+            const double t_a728ad = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(t_07bc59*t_4da594));
+            const double t_012aa9 = t_4f99f4 - t_a728ad;
+            const double t_cbd0f1 = p->pt_p1_S*(-t_012aa9)/p->pt_p1_R - t_012aa9;
+            const double t_56edc9 = (t_63adfc + p->pt_p2_S*(-(t_79f542 + p->pt_p2_S*(-(t_f5793e - t_cbd0f1)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
+            const double t_92e257 = t_56edc9 - (t_6512d9 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);
+            r[0] = t_92e257;  /* models/lib/clutch_wet.spool:48 */
+            const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+            const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+            const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+            const double t_1d4199 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t_5986ee*q->q_41));
+            const double t_46db1b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*(t_e21b5c*t_1d4199));
+            const double t_0f331b = -(t_a728ad + t_46db1b);
+            const double t_af0cd3 = (t_0f331b - w->pt_tc_turbine_tau)/p->pt_turbine_J;
+            const double t_5aae1d = p->pt_ring1_J*t_56edc9;
+            const double t_39c4c6 = -t_a728ad;
+            const double t_705146 = t_4f99f4 + (t_5aae1d - t_a728ad);
+            const double t_f9dc75 = -(t_f5793e - (p->pt_p1_S*(-t_705146)/p->pt_p1_R - t_705146))/q->q_39;
+            const double t_ad4853 = p->pt_p2_S*t_f9dc75/p->pt_p2_R;
+            const double t_89644a = -(p->pt_p1_S*(-(t_4f99f4 + (t_5aae1d + (t_39c4c6 - (t_f9dc75 + t_ad4853)))))/p->pt_p1_R - t_46db1b)/p->pt_sun1_J;
+            const double t_bd04d2 = t_af0cd3 - t_89644a - (t_924339 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);
+            r[1] = t_bd04d2;  /* models/lib/clutch_wet.spool:48 */
+            const double t_eae190 = t_af0cd3 - t_56edc9 - (t_3ce48b ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);
+            r[2] = t_eae190;  /* models/lib/clutch_wet.spool:48 */
+            const double t_a899cf = -(t_79f542 + t_ad4853)/p->pt_sun2_J - (t_639b38 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);
+            r[3] = t_a899cf;  /* models/lib/clutch_wet.spool:48 */
+            const double t_8aaa37 = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_R*t_56edc9 + p->pt_p1_S*t_89644a);
+            r[4] = t_8aaa37;  /* models/lib/driveline.spool:41 */
+            const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+            const double t_16f405 = -t_1e7a4a;
+            const double t_abfbd1 = (p->pt_p1_S*t_16f405/p->pt_p1_R - t_1e7a4a)/q->q_39;
+            const double t_f89e89 = p->pt_p2_S*(-(p->pt_p2_S*t_abfbd1/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double t_1fb6a6 = t_f89e89 - (t_6512d9 ? 0.0 : 1.0);
+            J[0] = t_1fb6a6;
+            J[1] = 0.0;
+            const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+            const double t_1d64e0 = (t_c50277 + p->pt_p1_S*t_c50277/p->pt_p1_R)/q->q_39;
+            const double t_2fee51 = p->pt_p2_S*(-(p->pt_p2_S*t_1d64e0/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            J[2] = t_2fee51;
+            const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
+            const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
+            J[3] = t_0e6fa0;
+            J[4] = q->q_42;
+            const double t_73266d = p->pt_ring1_J*t_f89e89;
+            const double t_4dcad9 = t_1e7a4a + t_73266d;
+            const double t_b8f077 = (p->pt_p1_S*(-t_4dcad9)/p->pt_p1_R - t_4dcad9)/q->q_39;
+            const double t_f95c6f = p->pt_p2_S*t_b8f077/p->pt_p2_R;
+            const double t_fba742 = -(p->pt_p1_S*(-(t_1e7a4a + (t_73266d - (t_b8f077 + t_f95c6f))))/p->pt_p1_R)/p->pt_sun1_J;
+            const double t_349f26 = -t_fba742;
+            J[5] = t_349f26;
+            const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+            const double t_a7ca7e = -t_cd5e52;
+            const double t_cdba5b = t_a7ca7e/p->pt_turbine_J;
+            const double t_64e4ef = t_cd5e52/p->pt_sun1_J;
+            const double t_f36dc4 = t_cdba5b - t_64e4ef - (t_924339 ? 0.0 : 1.0);
+            J[6] = t_f36dc4;
+            const double t_c5f6c3 = -t_c50277;
+            const double t_a6ab03 = t_c5f6c3/p->pt_turbine_J;
+            const double t_63c1dc = p->pt_ring1_J*t_2fee51;
+            const double t_506fc5 = t_63c1dc - t_c50277;
+            const double t_965b7c = (p->pt_p1_S*(-t_506fc5)/p->pt_p1_R - t_506fc5)/q->q_39;
+            const double t_df36ba = p->pt_p2_S*t_965b7c/p->pt_p2_R;
+            const double t_731a56 = -(p->pt_p1_S*(-(t_63c1dc + (t_c5f6c3 - (t_965b7c + t_df36ba))))/p->pt_p1_R)/p->pt_sun1_J;
+            const double t_a9eac2 = t_a6ab03 - t_731a56;
+            J[7] = t_a9eac2;
+            const double t_3278f5 = p->pt_ring1_J*t_0e6fa0;
+            const double t_7d09b2 = (p->pt_p1_S*(-t_3278f5)/p->pt_p1_R - t_3278f5)/q->q_39;
+            const double t_d06320 = p->pt_p2_S*t_7d09b2/p->pt_p2_R;
+            const double t_a268bb = -(p->pt_p1_S*(-(t_3278f5 - (t_7d09b2 + t_d06320)))/p->pt_p1_R)/p->pt_sun1_J;
+            const double t_71ed73 = -t_a268bb;
+            J[8] = t_71ed73;
+            J[9] = q->q_43;
+            const double t_8ea1fc = -t_f89e89;
+            J[10] = t_8ea1fc;
+            J[11] = t_cdba5b;
+            const double t_92c1b3 = t_a6ab03 - t_2fee51 - (t_3ce48b ? 0.0 : 1.0);
+            J[12] = t_92c1b3;
+            const double t_45acb8 = -t_0e6fa0;
+            J[13] = t_45acb8;
+            J[14] = q->q_44;
+            const double t_400ab3 = -t_f95c6f/p->pt_sun2_J;
+            J[15] = t_400ab3;
+            J[16] = 0.0;
+            const double t_837443 = -t_df36ba/p->pt_sun2_J;
+            J[17] = t_837443;
+            const double t_608bbc = -(t_5a1892 + t_d06320)/p->pt_sun2_J - (t_639b38 ? 0.0 : 1.0);
+            J[18] = t_608bbc;
+            J[19] = q->q_45;
+            const double t_65ae2f = -(p->pt_p1_S*t_fba742 + p->pt_p1_R*t_f89e89);
+            J[20] = t_65ae2f;
+            const double t_d1b6ee = -(p->pt_p1_S*t_64e4ef);
+            J[21] = t_d1b6ee;
+            const double t_52907b = -(p->pt_p1_S*t_731a56 + p->pt_p1_R*t_2fee51);
+            J[22] = t_52907b;
+            const double t_e43da2 = -(p->pt_p1_S*t_a268bb + p->pt_p1_R*t_0e6fa0);
+            J[23] = t_e43da2;
+            J[24] = q->q_46;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[5];
+        piv = 0;
+        piv = fabs(J[5]) > fabs(J[piv * 5 + 0]) ? 1 : piv;
+        piv = fabs(J[10]) > fabs(J[piv * 5 + 0]) ? 2 : piv;
+        piv = fabs(J[15]) > fabs(J[piv * 5 + 0]) ? 3 : piv;
+        piv = fabs(J[20]) > fabs(J[piv * 5 + 0]) ? 4 : piv;
+        tmp = J[0]; J[0] = J[piv * 5 + 0]; J[piv * 5 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[5] * qd[0];
+        J[6] -= l * J[1];
+        J[7] -= l * J[2];
+        J[8] -= l * J[3];
+        J[9] -= l * J[4];
+        r[1] -= l * r[0];
+        l = J[10] * qd[0];
+        J[11] -= l * J[1];
+        J[12] -= l * J[2];
+        J[13] -= l * J[3];
+        J[14] -= l * J[4];
+        r[2] -= l * r[0];
+        l = J[15] * qd[0];
+        J[16] -= l * J[1];
+        J[17] -= l * J[2];
+        J[18] -= l * J[3];
+        J[19] -= l * J[4];
+        r[3] -= l * r[0];
+        l = J[20] * qd[0];
+        J[21] -= l * J[1];
+        J[22] -= l * J[2];
+        J[23] -= l * J[3];
+        J[24] -= l * J[4];
+        r[4] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[11]) > fabs(J[piv * 5 + 1]) ? 2 : piv;
+        piv = fabs(J[16]) > fabs(J[piv * 5 + 1]) ? 3 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 5 + 1]) ? 4 : piv;
+        tmp = J[6]; J[6] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[7]; J[7] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[8]; J[8] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[9]; J[9] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[6] != 0 ? J[6] : 1e-300);
+        l = J[11] * qd[1];
+        J[12] -= l * J[7];
+        J[13] -= l * J[8];
+        J[14] -= l * J[9];
+        r[2] -= l * r[1];
+        l = J[16] * qd[1];
+        J[17] -= l * J[7];
+        J[18] -= l * J[8];
+        J[19] -= l * J[9];
+        r[3] -= l * r[1];
+        l = J[21] * qd[1];
+        J[22] -= l * J[7];
+        J[23] -= l * J[8];
+        J[24] -= l * J[9];
+        r[4] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[17]) > fabs(J[piv * 5 + 2]) ? 3 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 5 + 2]) ? 4 : piv;
+        tmp = J[12]; J[12] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[13]; J[13] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[14]; J[14] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[12] != 0 ? J[12] : 1e-300);
+        l = J[17] * qd[2];
+        J[18] -= l * J[13];
+        J[19] -= l * J[14];
+        r[3] -= l * r[2];
+        l = J[22] * qd[2];
+        J[23] -= l * J[13];
+        J[24] -= l * J[14];
+        r[4] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[23]) > fabs(J[piv * 5 + 3]) ? 4 : piv;
+        tmp = J[18]; J[18] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[19]; J[19] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[18] != 0 ? J[18] : 1e-300);
+        l = J[23] * qd[3];
+        J[24] -= l * J[19];
+        r[4] -= l * r[3];
+        piv = 4;
+        qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        dz[4] = (r[4]) * qd[4];
+        dz[3] = (r[3] - J[19] * dz[4]) * qd[3];
+        dz[2] = (r[2] - J[13] * dz[3] - J[14] * dz[4]) * qd[2];
+        dz[1] = (r[1] - J[7] * dz[2] - J[8] * dz[3] - J[9] * dz[4]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4]) * qd[0];
+        }
             w->pt_c1r_s -= dz[0];
             w->pt_c123_s -= dz[1];
             w->pt_c34_s -= dz[2];
@@ -5116,64 +5085,64 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
         if (w->der_pt_out_a_w - w->der_pt_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_pt_out_a_w = w->der_pt_out_a_w;
     }
-    const double t679 = ((double)(d->pt_c24_locked > 0.5));
-    const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-    const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-    const double t6437 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36));
-    const double t6440 = (t679 ? w->pt_c24_s : d->pt_c24_dir*(t3142*t6437));
-    w->pt_c24_a_tau = t6440;  /* models/lib/clutch_wet.spool:49 */
-    const double t604 = ((double)(d->pt_c34_locked > 0.5));
-    const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-    const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-    const double t6460 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-    const double t6463 = (t604 ? w->pt_c34_s : d->pt_c34_dir*(t3128*t6460));
-    w->pt_c34_a_tau = t6463;  /* models/lib/clutch_wet.spool:49 */
-    const double t528 = ((double)(d->pt_c123_locked > 0.5));
-    const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-    const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-    const double t6487 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41));
-    const double t6490 = (t528 ? w->pt_c123_s : d->pt_c123_dir*(t3114*t6487));
-    w->pt_c123_a_tau = t6490;  /* models/lib/clutch_wet.spool:49 */
-    const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-    const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-    const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-    const double t6452 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-    const double t6455 = (t453 ? w->pt_c1r_s : d->pt_c1r_dir*(t3100*t6452));
-    w->pt_c1r_a_tau = t6455;  /* models/lib/clutch_wet.spool:49 */
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+    const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+    const double t_bbf19e = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t_857bb3*q->q_36));
+    const double t_79f542 = (t_639b38 ? w->pt_c24_s : d->pt_c24_dir*(t_5b2f84*t_bbf19e));
+    w->pt_c24_a_tau = t_79f542;  /* models/lib/clutch_wet.spool:49 */
+    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+    const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+    const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+    const double t_4da594 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t_cf164e*q->q_38));
+    const double t_a728ad = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(t_07bc59*t_4da594));
+    w->pt_c34_a_tau = t_a728ad;  /* models/lib/clutch_wet.spool:49 */
+    const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+    const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+    const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+    const double t_1d4199 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t_5986ee*q->q_41));
+    const double t_46db1b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*(t_e21b5c*t_1d4199));
+    w->pt_c123_a_tau = t_46db1b;  /* models/lib/clutch_wet.spool:49 */
+    const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+    const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+    const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+    const double t_e14a01 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t_336a3b*q->q_37));
+    const double t_4f99f4 = (t_6512d9 ? w->pt_c1r_s : d->pt_c1r_dir*(t_2021c2*t_e14a01));
+    w->pt_c1r_a_tau = t_4f99f4;  /* models/lib/clutch_wet.spool:49 */
     w->pt_drv_v = w->pt_veh_v;  /* models/at4.spool:87 */
     w->pt_sch_v = w->pt_veh_v;  /* models/at4.spool:90 */
     w->pt_a123_w_drum = x->pt_turbine_w;  /* models/at4.spool:95 */
     w->pt_a34_w_drum = x->pt_turbine_w;  /* models/at4.spool:96 */
     w->pt_sch_gear = d->pt_sch_g;  /* models/lib/shift.spool:46 */
-    const double t6814 = (q->q_43 ? p->pt_gear_fixed : w->pt_sch_gear);
-    w->pt_ctl_gear_cmd = t6814;  /* models/at4.spool:99 */
+    const double t_4bbf4a = (q->q_47 ? p->pt_gear_fixed : w->pt_sch_gear);
+    w->pt_ctl_gear_cmd = t_4bbf4a;  /* models/at4.spool:99 */
     w->pt_ctl_w_in = x->pt_turbine_w;  /* models/at4.spool:101 */
     w->pt_ctl_w_out = w->pt_out_w;  /* models/at4.spool:102 */
-    const double t2629 = fmin(fmax(d->pt_drv_u, 0.0), 1.0);
-    w->pt_eng_throttle = t2629;  /* models/lib/powertrain.spool:139 */
-    const double t6816 = t3100*q->q_44;
-    w->pt_c1r_cap = t6816;  /* models/lib/clutch_wet.spool:46 */
-    const double t6818 = t3114*q->q_45;
-    w->pt_c123_cap = t6818;  /* models/lib/clutch_wet.spool:46 */
-    const double t6820 = t3128*q->q_46;
-    w->pt_c34_cap = t6820;  /* models/lib/clutch_wet.spool:46 */
-    const double t6822 = t3142*q->q_47;
-    w->pt_c24_cap = t6822;  /* models/lib/clutch_wet.spool:46 */
+    const double t_6419a5 = fmin(fmax(d->pt_drv_u, 0.0), 1.0);
+    w->pt_eng_throttle = t_6419a5;  /* models/lib/powertrain.spool:139 */
+    const double t_2fc9c9 = t_2021c2*q->q_48;
+    w->pt_c1r_cap = t_2fc9c9;  /* models/lib/clutch_wet.spool:46 */
+    const double t_918d22 = t_e21b5c*q->q_49;
+    w->pt_c123_cap = t_918d22;  /* models/lib/clutch_wet.spool:46 */
+    const double t_c08216 = t_07bc59*q->q_50;
+    w->pt_c34_cap = t_c08216;  /* models/lib/clutch_wet.spool:46 */
+    const double t_f330d3 = t_5b2f84*q->q_51;
+    w->pt_c24_cap = t_f330d3;  /* models/lib/clutch_wet.spool:46 */
     w->pt_line_pump_out_p = x->pt_line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:57 */
     w->pt_a1r_p = w->pt_a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2885 = w->pt_a123_w_drum*p->pt_a123_head_rho;
-    const double t2888 = p->pt_a123_head_A*(w->pt_a123_w_drum*t2885)/12.566370614359172;
-    w->pt_a123_P_c = t2888;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_b3bf30 = w->pt_a123_w_drum*p->pt_a123_head_rho;
+    const double t_5fdc92 = p->pt_a123_head_A*(w->pt_a123_w_drum*t_b3bf30)/12.566370614359172;
+    w->pt_a123_P_c = t_5fdc92;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:57 */
-    const double t4358 = w->pt_a123_head_piston_p - w->pt_a123_P_c;
-    w->pt_a123_p = t4358;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2914 = w->pt_a34_w_drum*p->pt_a34_head_rho;
-    const double t2917 = p->pt_a34_head_A*(w->pt_a34_w_drum*t2914)/12.566370614359172;
-    w->pt_a34_P_c = t2917;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_1c5a59 = w->pt_a123_head_piston_p - w->pt_a123_P_c;
+    w->pt_a123_p = t_1c5a59;  /* models/lib/clutch_actuator.spool:29 */
+    const double t_4b8f40 = w->pt_a34_w_drum*p->pt_a34_head_rho;
+    const double t_80225b = p->pt_a34_head_A*(w->pt_a34_w_drum*t_4b8f40)/12.566370614359172;
+    w->pt_a34_P_c = t_80225b;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:57 */
-    const double t4374 = w->pt_a34_head_piston_p - w->pt_a34_P_c;
-    w->pt_a34_p = t4374;  /* models/lib/clutch_actuator.spool:29 */
+    const double t_ebab22 = w->pt_a34_head_piston_p - w->pt_a34_P_c;
+    w->pt_a34_p = t_ebab22;  /* models/lib/clutch_actuator.spool:29 */
     w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:57 */
     w->pt_a24_p = w->pt_a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     w->pt_a1r_p_ref = d->pt_ctl_r1;  /* models/lib/shift.spool:226 */
@@ -5192,61 +5161,61 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     AT4FTP75_solve_event(t, x, d, wk, u, p, q, w);
     if (AT4FTP75_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
-    const double t479 = d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir;
-    const double t483 = d->pt_c1r_t_released + p->pt_c1r_t_check;
-    const double t485 = ((double)((t479 <= 0.0) && (t >= t483)));
-    const double c0 = t485;  /* models/lib/clutch_wet.spool:62 */
-    const double t498 = ((double)((w->pt_c1r_cap > p->pt_c1r_cap_min) && (d->pt_c1r_locked < 0.5)));
-    const double c1 = t498;  /* models/lib/clutch_wet.spool:71 */
-    const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-    const double t501 = p->pt_c1r_t_check + d->pt_c1r_t_locked;
-    const double t2962 = fabs(w->pt_c1r_a_tau);
-    const double t506 = w->pt_c1r_cap + (1.0 - d->pt_c1r_locked);
-    const double t2964 = ((double)((t453 && (t >= t501)) && (t2962 > t506)));
-    const double c2 = t2964;  /* models/lib/clutch_wet.spool:77 */
-    const double t554 = d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir;
-    const double t558 = d->pt_c123_t_released + p->pt_c123_t_check;
-    const double t560 = ((double)((t554 <= 0.0) && (t >= t558)));
-    const double c3 = t560;  /* models/lib/clutch_wet.spool:62 */
-    const double t573 = ((double)((w->pt_c123_cap > p->pt_c123_cap_min) && (d->pt_c123_locked < 0.5)));
-    const double c4 = t573;  /* models/lib/clutch_wet.spool:71 */
-    const double t528 = ((double)(d->pt_c123_locked > 0.5));
-    const double t576 = p->pt_c123_t_check + d->pt_c123_t_locked;
-    const double t2967 = fabs(w->pt_c123_a_tau);
-    const double t581 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
-    const double t2969 = ((double)((t528 && (t >= t576)) && (t2967 > t581)));
-    const double c5 = t2969;  /* models/lib/clutch_wet.spool:77 */
-    const double t630 = d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir;
-    const double t634 = d->pt_c34_t_released + p->pt_c34_t_check;
-    const double t636 = ((double)((t630 <= 0.0) && (t >= t634)));
-    const double c6 = t636;  /* models/lib/clutch_wet.spool:62 */
-    const double t649 = ((double)((w->pt_c34_cap > p->pt_c34_cap_min) && (d->pt_c34_locked < 0.5)));
-    const double c7 = t649;  /* models/lib/clutch_wet.spool:71 */
-    const double t604 = ((double)(d->pt_c34_locked > 0.5));
-    const double t652 = p->pt_c34_t_check + d->pt_c34_t_locked;
-    const double t2972 = fabs(w->pt_c34_a_tau);
-    const double t657 = w->pt_c34_cap + (1.0 - d->pt_c34_locked);
-    const double t2974 = ((double)((t604 && (t >= t652)) && (t2972 > t657)));
-    const double c8 = t2974;  /* models/lib/clutch_wet.spool:77 */
-    const double t705 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
-    const double t709 = d->pt_c24_t_released + p->pt_c24_t_check;
-    const double t711 = ((double)((t705 <= 0.0) && (t >= t709)));
-    const double c9 = t711;  /* models/lib/clutch_wet.spool:62 */
-    const double t724 = ((double)((w->pt_c24_cap > p->pt_c24_cap_min) && (d->pt_c24_locked < 0.5)));
-    const double c10 = t724;  /* models/lib/clutch_wet.spool:71 */
-    const double t679 = ((double)(d->pt_c24_locked > 0.5));
-    const double t727 = p->pt_c24_t_check + d->pt_c24_t_locked;
-    const double t2977 = fabs(w->pt_c24_a_tau);
-    const double t732 = w->pt_c24_cap + (1.0 - d->pt_c24_locked);
-    const double t2979 = ((double)((t679 && (t >= t727)) && (t2977 > t732)));
-    const double c11 = t2979;  /* models/lib/clutch_wet.spool:77 */
+    const double t_017fa5 = d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir;
+    const double t_f3d4d9 = d->pt_c1r_t_released + p->pt_c1r_t_check;
+    const double t_13888b = ((double)((t_017fa5 <= 0.0) && (t >= t_f3d4d9)));
+    const double c0 = t_13888b;  /* models/lib/clutch_wet.spool:62 */
+    const double t_bbb474 = ((double)((w->pt_c1r_cap > p->pt_c1r_cap_min) && (d->pt_c1r_locked < 0.5)));
+    const double c1 = t_bbb474;  /* models/lib/clutch_wet.spool:71 */
+    const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+    const double t_c6c35d = p->pt_c1r_t_check + d->pt_c1r_t_locked;
+    const double t_b09e2a = fabs(w->pt_c1r_a_tau);
+    const double t_33db35 = w->pt_c1r_cap + (1.0 - d->pt_c1r_locked);
+    const double t_56d9c2 = ((double)((t_6512d9 && (t >= t_c6c35d)) && (t_b09e2a > t_33db35)));
+    const double c2 = t_56d9c2;  /* models/lib/clutch_wet.spool:77 */
+    const double t_349ff4 = d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir;
+    const double t_bd1848 = d->pt_c123_t_released + p->pt_c123_t_check;
+    const double t_077bbd = ((double)((t_349ff4 <= 0.0) && (t >= t_bd1848)));
+    const double c3 = t_077bbd;  /* models/lib/clutch_wet.spool:62 */
+    const double t_b8e3ea = ((double)((w->pt_c123_cap > p->pt_c123_cap_min) && (d->pt_c123_locked < 0.5)));
+    const double c4 = t_b8e3ea;  /* models/lib/clutch_wet.spool:71 */
+    const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+    const double t_c8ef9e = p->pt_c123_t_check + d->pt_c123_t_locked;
+    const double t_ca6499 = fabs(w->pt_c123_a_tau);
+    const double t_071df6 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
+    const double t_1a4d9b = ((double)((t_924339 && (t >= t_c8ef9e)) && (t_ca6499 > t_071df6)));
+    const double c5 = t_1a4d9b;  /* models/lib/clutch_wet.spool:77 */
+    const double t_83a7de = d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir;
+    const double t_1b5e5b = d->pt_c34_t_released + p->pt_c34_t_check;
+    const double t_587f90 = ((double)((t_83a7de <= 0.0) && (t >= t_1b5e5b)));
+    const double c6 = t_587f90;  /* models/lib/clutch_wet.spool:62 */
+    const double t_82a044 = ((double)((w->pt_c34_cap > p->pt_c34_cap_min) && (d->pt_c34_locked < 0.5)));
+    const double c7 = t_82a044;  /* models/lib/clutch_wet.spool:71 */
+    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+    const double t_e73aba = p->pt_c34_t_check + d->pt_c34_t_locked;
+    const double t_02965c = fabs(w->pt_c34_a_tau);
+    const double t_c6408c = w->pt_c34_cap + (1.0 - d->pt_c34_locked);
+    const double t_bbbeca = ((double)((t_3ce48b && (t >= t_e73aba)) && (t_02965c > t_c6408c)));
+    const double c8 = t_bbbeca;  /* models/lib/clutch_wet.spool:77 */
+    const double t_979bd7 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
+    const double t_7482ae = d->pt_c24_t_released + p->pt_c24_t_check;
+    const double t_05f9c8 = ((double)((t_979bd7 <= 0.0) && (t >= t_7482ae)));
+    const double c9 = t_05f9c8;  /* models/lib/clutch_wet.spool:62 */
+    const double t_2b5547 = ((double)((w->pt_c24_cap > p->pt_c24_cap_min) && (d->pt_c24_locked < 0.5)));
+    const double c10 = t_2b5547;  /* models/lib/clutch_wet.spool:71 */
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    const double t_09d71d = p->pt_c24_t_check + d->pt_c24_t_locked;
+    const double t_1eb98e = fabs(w->pt_c24_a_tau);
+    const double t_690be0 = w->pt_c24_cap + (1.0 - d->pt_c24_locked);
+    const double t_58edaf = ((double)((t_639b38 && (t >= t_09d71d)) && (t_1eb98e > t_690be0)));
+    const double c11 = t_58edaf;  /* models/lib/clutch_wet.spool:77 */
     {
     if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t487 = ((double)(w->pt_c1r_cap > p->pt_c1r_cap_min));
-        double v0 = (t487 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t487 ? d->pt_c1r_dir : -d->pt_c1r_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t487 ? t : d->pt_c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t487 ? 1.0 + pre->pt_c1r_n_lock : pre->pt_c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_6c68bb = ((double)(w->pt_c1r_cap > p->pt_c1r_cap_min));
+        double v0 = (t_6c68bb ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_6c68bb ? d->pt_c1r_dir : -d->pt_c1r_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_6c68bb ? t : d->pt_c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_6c68bb ? 1.0 + pre->pt_c1r_n_lock : pre->pt_c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->pt_c1r_locked != v0) {
             d->pt_c1r_locked = v0;
             changed |= 3;
@@ -5276,9 +5245,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c1 != 0 && d->when_pre_1 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t499 = ((double)(w->pt_c1r_w_rel < 0.0));
-        const double t500 = (t499 ? -1.0 : 1.0);
-        double v0 = t500;  /* models/lib/clutch_wet.spool:72 */
+        const double t_bdea65 = ((double)(w->pt_c1r_w_rel < 0.0));
+        const double t_689440 = (t_bdea65 ? -1.0 : 1.0);
+        double v0 = t_689440;  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c1r_dir != v0) {
             d->pt_c1r_dir = v0;
             changed |= 3;
@@ -5323,11 +5292,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c3 != 0 && d->when_pre_3 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t562 = ((double)(w->pt_c123_cap > p->pt_c123_cap_min));
-        double v0 = (t562 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t562 ? d->pt_c123_dir : -d->pt_c123_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t562 ? t : d->pt_c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t562 ? 1.0 + pre->pt_c123_n_lock : pre->pt_c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_fde9ac = ((double)(w->pt_c123_cap > p->pt_c123_cap_min));
+        double v0 = (t_fde9ac ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_fde9ac ? d->pt_c123_dir : -d->pt_c123_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_fde9ac ? t : d->pt_c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_fde9ac ? 1.0 + pre->pt_c123_n_lock : pre->pt_c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->pt_c123_locked != v0) {
             d->pt_c123_locked = v0;
             changed |= 3;
@@ -5357,9 +5326,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c4 != 0 && d->when_pre_4 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t574 = ((double)(w->pt_c123_w_rel < 0.0));
-        const double t575 = (t574 ? -1.0 : 1.0);
-        double v0 = t575;  /* models/lib/clutch_wet.spool:72 */
+        const double t_6f656d = ((double)(w->pt_c123_w_rel < 0.0));
+        const double t_6a9c4c = (t_6f656d ? -1.0 : 1.0);
+        double v0 = t_6a9c4c;  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c123_dir != v0) {
             d->pt_c123_dir = v0;
             changed |= 3;
@@ -5404,11 +5373,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c6 != 0 && d->when_pre_6 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t638 = ((double)(w->pt_c34_cap > p->pt_c34_cap_min));
-        double v0 = (t638 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t638 ? d->pt_c34_dir : -d->pt_c34_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t638 ? t : d->pt_c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t638 ? 1.0 + pre->pt_c34_n_lock : pre->pt_c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_2d13ee = ((double)(w->pt_c34_cap > p->pt_c34_cap_min));
+        double v0 = (t_2d13ee ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_2d13ee ? d->pt_c34_dir : -d->pt_c34_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_2d13ee ? t : d->pt_c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_2d13ee ? 1.0 + pre->pt_c34_n_lock : pre->pt_c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->pt_c34_locked != v0) {
             d->pt_c34_locked = v0;
             changed |= 3;
@@ -5438,9 +5407,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c7 != 0 && d->when_pre_7 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t650 = ((double)(w->pt_c34_w_rel < 0.0));
-        const double t651 = (t650 ? -1.0 : 1.0);
-        double v0 = t651;  /* models/lib/clutch_wet.spool:72 */
+        const double t_13fa09 = ((double)(w->pt_c34_w_rel < 0.0));
+        const double t_c3b242 = (t_13fa09 ? -1.0 : 1.0);
+        double v0 = t_c3b242;  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c34_dir != v0) {
             d->pt_c34_dir = v0;
             changed |= 3;
@@ -5485,11 +5454,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c9 != 0 && d->when_pre_9 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t713 = ((double)(w->pt_c24_cap > p->pt_c24_cap_min));
-        double v0 = (t713 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t713 ? d->pt_c24_dir : -d->pt_c24_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t713 ? t : d->pt_c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t713 ? 1.0 + pre->pt_c24_n_lock : pre->pt_c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_df0e80 = ((double)(w->pt_c24_cap > p->pt_c24_cap_min));
+        double v0 = (t_df0e80 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_df0e80 ? d->pt_c24_dir : -d->pt_c24_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_df0e80 ? t : d->pt_c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_df0e80 ? 1.0 + pre->pt_c24_n_lock : pre->pt_c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->pt_c24_locked != v0) {
             d->pt_c24_locked = v0;
             changed |= 3;
@@ -5519,9 +5488,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c10 != 0 && d->when_pre_10 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t725 = ((double)(w->pt_c24_w_rel < 0.0));
-        const double t726 = (t725 ? -1.0 : 1.0);
-        double v0 = t726;  /* models/lib/clutch_wet.spool:72 */
+        const double t_09daf8 = ((double)(w->pt_c24_w_rel < 0.0));
+        const double t_02d9f8 = (t_09daf8 ? -1.0 : 1.0);
+        double v0 = t_02d9f8;  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c24_dir != v0) {
             d->pt_c24_dir = v0;
             changed |= 3;
@@ -5567,15 +5536,15 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_12 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
         double v0 = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2984 = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);
-        double v1 = (t2984 - w->pt_a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1137 = t - p->pt_a1r_pid_t_start;
-        double v2 = ((t1137 < p->pt_a1r_pid_t_eng) ? p->pt_a1r_pid_Kp_fill : ((t1137 < p->pt_a1r_pid_t_high) ? p->pt_a1r_pid_Kp_eng : ((t1137 < p->pt_a1r_pid_t_rel) ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1139 = ((double)(t1137 < p->pt_a1r_pid_t_eng));
-        const double t1142 = ((double)(t1137 < p->pt_a1r_pid_t_high));
-        const double t1145 = ((double)(t1137 < p->pt_a1r_pid_t_rel));
-        double v3 = (t1139 ? p->pt_a1r_pid_Ki_fill : (t1142 ? p->pt_a1r_pid_Ki_eng : (t1145 ? p->pt_a1r_pid_Ki_high : p->pt_a1r_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1139 ? p->pt_a1r_pid_Kd_fill : (t1142 ? p->pt_a1r_pid_Kd_eng : (t1145 ? p->pt_a1r_pid_Kd_high : p->pt_a1r_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+        const double t_86cd0a = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);
+        double v1 = (t_86cd0a - w->pt_a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
+        const double t_ac0a98 = t - p->pt_a1r_pid_t_start;
+        double v2 = ((t_ac0a98 < p->pt_a1r_pid_t_eng) ? p->pt_a1r_pid_Kp_fill : ((t_ac0a98 < p->pt_a1r_pid_t_high) ? p->pt_a1r_pid_Kp_eng : ((t_ac0a98 < p->pt_a1r_pid_t_rel) ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
+        const double t_789ce9 = ((double)(t_ac0a98 < p->pt_a1r_pid_t_eng));
+        const double t_09d309 = ((double)(t_ac0a98 < p->pt_a1r_pid_t_high));
+        const double t_5155cc = ((double)(t_ac0a98 < p->pt_a1r_pid_t_rel));
+        double v3 = (t_789ce9 ? p->pt_a1r_pid_Ki_fill : (t_09d309 ? p->pt_a1r_pid_Ki_eng : (t_5155cc ? p->pt_a1r_pid_Ki_high : p->pt_a1r_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
+        double v4 = (t_789ce9 ? p->pt_a1r_pid_Kd_fill : (t_09d309 ? p->pt_a1r_pid_Kd_eng : (t_5155cc ? p->pt_a1r_pid_Kd_high : p->pt_a1r_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
         if (d->pt_a1r_pid_ref_ok != v0) {
             d->pt_a1r_pid_ref_ok = v0;
             changed |= 1;
@@ -5631,11 +5600,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_14 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max) ? fmin(fmax(d->pt_a1r_pid_u_pid, p->pt_a1r_pid_u_lo), p->pt_a1r_pid_u_hi) : pre->pt_a1r_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1204 = ((double)(fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max));
-        const double t1174 = d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a1r_pid_integ) <= p->pt_a1r_pid_integ_max)) ? 0.0 : ((!t1204) ? pre->pt_a1r_pid_integ : ((((d->pt_a1r_pid_u_pid > p->pt_a1r_pid_u_hi) && (d->pt_a1r_pid_e > 0.0)) || ((d->pt_a1r_pid_u_pid < p->pt_a1r_pid_u_lo) && (d->pt_a1r_pid_e < 0.0))) ? pre->pt_a1r_pid_integ : fmin(fmax(pre->pt_a1r_pid_integ + t1174, -p->pt_a1r_pid_integ_max), p->pt_a1r_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1180 = d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a1r_pid_e_f) <= p->pt_a1r_pid_e_max)) ? 0.0 : (t1204 ? pre->pt_a1r_pid_e_f + t1180*(p->pt_a1r_pid_Ts*p->pt_a1r_pid_N_d) : pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:184 */
+        const double t_ee9189 = ((double)(fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max));
+        const double t_4408d0 = d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts);
+        double v1 = ((!(fabs(pre->pt_a1r_pid_integ) <= p->pt_a1r_pid_integ_max)) ? 0.0 : ((!t_ee9189) ? pre->pt_a1r_pid_integ : ((((d->pt_a1r_pid_u_pid > p->pt_a1r_pid_u_hi) && (d->pt_a1r_pid_e > 0.0)) || ((d->pt_a1r_pid_u_pid < p->pt_a1r_pid_u_lo) && (d->pt_a1r_pid_e < 0.0))) ? pre->pt_a1r_pid_integ : fmin(fmax(pre->pt_a1r_pid_integ + t_4408d0, -p->pt_a1r_pid_integ_max), p->pt_a1r_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_0179f8 = d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f;
+        double v2 = ((!(fabs(pre->pt_a1r_pid_e_f) <= p->pt_a1r_pid_e_max)) ? 0.0 : (t_ee9189 ? pre->pt_a1r_pid_e_f + t_0179f8*(p->pt_a1r_pid_Ts*p->pt_a1r_pid_N_d) : pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->pt_a1r_pid_u_cmd != v0) {
             d->pt_a1r_pid_u_cmd = v0;
             changed |= 1;
@@ -5660,15 +5629,15 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_15 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
         double v0 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2989 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);
-        double v1 = (t2989 - w->pt_a123_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1482 = t - p->pt_a123_pid_t_start;
-        double v2 = ((t1482 < p->pt_a123_pid_t_eng) ? p->pt_a123_pid_Kp_fill : ((t1482 < p->pt_a123_pid_t_high) ? p->pt_a123_pid_Kp_eng : ((t1482 < p->pt_a123_pid_t_rel) ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1484 = ((double)(t1482 < p->pt_a123_pid_t_eng));
-        const double t1487 = ((double)(t1482 < p->pt_a123_pid_t_high));
-        const double t1490 = ((double)(t1482 < p->pt_a123_pid_t_rel));
-        double v3 = (t1484 ? p->pt_a123_pid_Ki_fill : (t1487 ? p->pt_a123_pid_Ki_eng : (t1490 ? p->pt_a123_pid_Ki_high : p->pt_a123_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1484 ? p->pt_a123_pid_Kd_fill : (t1487 ? p->pt_a123_pid_Kd_eng : (t1490 ? p->pt_a123_pid_Kd_high : p->pt_a123_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+        const double t_35d5c2 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);
+        double v1 = (t_35d5c2 - w->pt_a123_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
+        const double t_a135e2 = t - p->pt_a123_pid_t_start;
+        double v2 = ((t_a135e2 < p->pt_a123_pid_t_eng) ? p->pt_a123_pid_Kp_fill : ((t_a135e2 < p->pt_a123_pid_t_high) ? p->pt_a123_pid_Kp_eng : ((t_a135e2 < p->pt_a123_pid_t_rel) ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
+        const double t_834d18 = ((double)(t_a135e2 < p->pt_a123_pid_t_eng));
+        const double t_0a0f12 = ((double)(t_a135e2 < p->pt_a123_pid_t_high));
+        const double t_625ed7 = ((double)(t_a135e2 < p->pt_a123_pid_t_rel));
+        double v3 = (t_834d18 ? p->pt_a123_pid_Ki_fill : (t_0a0f12 ? p->pt_a123_pid_Ki_eng : (t_625ed7 ? p->pt_a123_pid_Ki_high : p->pt_a123_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
+        double v4 = (t_834d18 ? p->pt_a123_pid_Kd_fill : (t_0a0f12 ? p->pt_a123_pid_Kd_eng : (t_625ed7 ? p->pt_a123_pid_Kd_high : p->pt_a123_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
         if (d->pt_a123_pid_ref_ok != v0) {
             d->pt_a123_pid_ref_ok = v0;
             changed |= 1;
@@ -5724,11 +5693,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max) ? fmin(fmax(d->pt_a123_pid_u_pid, p->pt_a123_pid_u_lo), p->pt_a123_pid_u_hi) : pre->pt_a123_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1549 = ((double)(fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max));
-        const double t1519 = d->pt_a123_pid_e*(d->pt_a123_pid_ki*p->pt_a123_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a123_pid_integ) <= p->pt_a123_pid_integ_max)) ? 0.0 : ((!t1549) ? pre->pt_a123_pid_integ : ((((d->pt_a123_pid_u_pid > p->pt_a123_pid_u_hi) && (d->pt_a123_pid_e > 0.0)) || ((d->pt_a123_pid_u_pid < p->pt_a123_pid_u_lo) && (d->pt_a123_pid_e < 0.0))) ? pre->pt_a123_pid_integ : fmin(fmax(pre->pt_a123_pid_integ + t1519, -p->pt_a123_pid_integ_max), p->pt_a123_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1525 = d->pt_a123_pid_e - pre->pt_a123_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a123_pid_e_f) <= p->pt_a123_pid_e_max)) ? 0.0 : (t1549 ? pre->pt_a123_pid_e_f + t1525*(p->pt_a123_pid_Ts*p->pt_a123_pid_N_d) : pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:184 */
+        const double t_0e7264 = ((double)(fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max));
+        const double t_8c4124 = d->pt_a123_pid_e*(d->pt_a123_pid_ki*p->pt_a123_pid_Ts);
+        double v1 = ((!(fabs(pre->pt_a123_pid_integ) <= p->pt_a123_pid_integ_max)) ? 0.0 : ((!t_0e7264) ? pre->pt_a123_pid_integ : ((((d->pt_a123_pid_u_pid > p->pt_a123_pid_u_hi) && (d->pt_a123_pid_e > 0.0)) || ((d->pt_a123_pid_u_pid < p->pt_a123_pid_u_lo) && (d->pt_a123_pid_e < 0.0))) ? pre->pt_a123_pid_integ : fmin(fmax(pre->pt_a123_pid_integ + t_8c4124, -p->pt_a123_pid_integ_max), p->pt_a123_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_c881ef = d->pt_a123_pid_e - pre->pt_a123_pid_e_f;
+        double v2 = ((!(fabs(pre->pt_a123_pid_e_f) <= p->pt_a123_pid_e_max)) ? 0.0 : (t_0e7264 ? pre->pt_a123_pid_e_f + t_c881ef*(p->pt_a123_pid_Ts*p->pt_a123_pid_N_d) : pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->pt_a123_pid_u_cmd != v0) {
             d->pt_a123_pid_u_cmd = v0;
             changed |= 1;
@@ -5753,15 +5722,15 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_18 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
         double v0 = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2994 = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);
-        double v1 = (t2994 - w->pt_a34_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1828 = t - p->pt_a34_pid_t_start;
-        double v2 = ((t1828 < p->pt_a34_pid_t_eng) ? p->pt_a34_pid_Kp_fill : ((t1828 < p->pt_a34_pid_t_high) ? p->pt_a34_pid_Kp_eng : ((t1828 < p->pt_a34_pid_t_rel) ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1830 = ((double)(t1828 < p->pt_a34_pid_t_eng));
-        const double t1833 = ((double)(t1828 < p->pt_a34_pid_t_high));
-        const double t1836 = ((double)(t1828 < p->pt_a34_pid_t_rel));
-        double v3 = (t1830 ? p->pt_a34_pid_Ki_fill : (t1833 ? p->pt_a34_pid_Ki_eng : (t1836 ? p->pt_a34_pid_Ki_high : p->pt_a34_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1830 ? p->pt_a34_pid_Kd_fill : (t1833 ? p->pt_a34_pid_Kd_eng : (t1836 ? p->pt_a34_pid_Kd_high : p->pt_a34_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+        const double t_0828ab = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);
+        double v1 = (t_0828ab - w->pt_a34_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
+        const double t_dd271d = t - p->pt_a34_pid_t_start;
+        double v2 = ((t_dd271d < p->pt_a34_pid_t_eng) ? p->pt_a34_pid_Kp_fill : ((t_dd271d < p->pt_a34_pid_t_high) ? p->pt_a34_pid_Kp_eng : ((t_dd271d < p->pt_a34_pid_t_rel) ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
+        const double t_a77707 = ((double)(t_dd271d < p->pt_a34_pid_t_eng));
+        const double t_5de0d5 = ((double)(t_dd271d < p->pt_a34_pid_t_high));
+        const double t_f846ac = ((double)(t_dd271d < p->pt_a34_pid_t_rel));
+        double v3 = (t_a77707 ? p->pt_a34_pid_Ki_fill : (t_5de0d5 ? p->pt_a34_pid_Ki_eng : (t_f846ac ? p->pt_a34_pid_Ki_high : p->pt_a34_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
+        double v4 = (t_a77707 ? p->pt_a34_pid_Kd_fill : (t_5de0d5 ? p->pt_a34_pid_Kd_eng : (t_f846ac ? p->pt_a34_pid_Kd_high : p->pt_a34_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
         if (d->pt_a34_pid_ref_ok != v0) {
             d->pt_a34_pid_ref_ok = v0;
             changed |= 1;
@@ -5817,11 +5786,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_20 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max) ? fmin(fmax(d->pt_a34_pid_u_pid, p->pt_a34_pid_u_lo), p->pt_a34_pid_u_hi) : pre->pt_a34_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1895 = ((double)(fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max));
-        const double t1865 = d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a34_pid_integ) <= p->pt_a34_pid_integ_max)) ? 0.0 : ((!t1895) ? pre->pt_a34_pid_integ : ((((d->pt_a34_pid_u_pid > p->pt_a34_pid_u_hi) && (d->pt_a34_pid_e > 0.0)) || ((d->pt_a34_pid_u_pid < p->pt_a34_pid_u_lo) && (d->pt_a34_pid_e < 0.0))) ? pre->pt_a34_pid_integ : fmin(fmax(pre->pt_a34_pid_integ + t1865, -p->pt_a34_pid_integ_max), p->pt_a34_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1871 = d->pt_a34_pid_e - pre->pt_a34_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a34_pid_e_f) <= p->pt_a34_pid_e_max)) ? 0.0 : (t1895 ? pre->pt_a34_pid_e_f + t1871*(p->pt_a34_pid_Ts*p->pt_a34_pid_N_d) : pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:184 */
+        const double t_043efd = ((double)(fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max));
+        const double t_047291 = d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts);
+        double v1 = ((!(fabs(pre->pt_a34_pid_integ) <= p->pt_a34_pid_integ_max)) ? 0.0 : ((!t_043efd) ? pre->pt_a34_pid_integ : ((((d->pt_a34_pid_u_pid > p->pt_a34_pid_u_hi) && (d->pt_a34_pid_e > 0.0)) || ((d->pt_a34_pid_u_pid < p->pt_a34_pid_u_lo) && (d->pt_a34_pid_e < 0.0))) ? pre->pt_a34_pid_integ : fmin(fmax(pre->pt_a34_pid_integ + t_047291, -p->pt_a34_pid_integ_max), p->pt_a34_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_bdd850 = d->pt_a34_pid_e - pre->pt_a34_pid_e_f;
+        double v2 = ((!(fabs(pre->pt_a34_pid_e_f) <= p->pt_a34_pid_e_max)) ? 0.0 : (t_043efd ? pre->pt_a34_pid_e_f + t_bdd850*(p->pt_a34_pid_Ts*p->pt_a34_pid_N_d) : pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->pt_a34_pid_u_cmd != v0) {
             d->pt_a34_pid_u_cmd = v0;
             changed |= 1;
@@ -5846,15 +5815,15 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_21 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
         double v0 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2999 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);
-        double v1 = (t2999 - w->pt_a24_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t2173 = t - p->pt_a24_pid_t_start;
-        double v2 = ((t2173 < p->pt_a24_pid_t_eng) ? p->pt_a24_pid_Kp_fill : ((t2173 < p->pt_a24_pid_t_high) ? p->pt_a24_pid_Kp_eng : ((t2173 < p->pt_a24_pid_t_rel) ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t2175 = ((double)(t2173 < p->pt_a24_pid_t_eng));
-        const double t2178 = ((double)(t2173 < p->pt_a24_pid_t_high));
-        const double t2181 = ((double)(t2173 < p->pt_a24_pid_t_rel));
-        double v3 = (t2175 ? p->pt_a24_pid_Ki_fill : (t2178 ? p->pt_a24_pid_Ki_eng : (t2181 ? p->pt_a24_pid_Ki_high : p->pt_a24_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t2175 ? p->pt_a24_pid_Kd_fill : (t2178 ? p->pt_a24_pid_Kd_eng : (t2181 ? p->pt_a24_pid_Kd_high : p->pt_a24_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+        const double t_6a4195 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);
+        double v1 = (t_6a4195 - w->pt_a24_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
+        const double t_600a1e = t - p->pt_a24_pid_t_start;
+        double v2 = ((t_600a1e < p->pt_a24_pid_t_eng) ? p->pt_a24_pid_Kp_fill : ((t_600a1e < p->pt_a24_pid_t_high) ? p->pt_a24_pid_Kp_eng : ((t_600a1e < p->pt_a24_pid_t_rel) ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
+        const double t_adf22a = ((double)(t_600a1e < p->pt_a24_pid_t_eng));
+        const double t_a34ce5 = ((double)(t_600a1e < p->pt_a24_pid_t_high));
+        const double t_24e2ed = ((double)(t_600a1e < p->pt_a24_pid_t_rel));
+        double v3 = (t_adf22a ? p->pt_a24_pid_Ki_fill : (t_a34ce5 ? p->pt_a24_pid_Ki_eng : (t_24e2ed ? p->pt_a24_pid_Ki_high : p->pt_a24_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
+        double v4 = (t_adf22a ? p->pt_a24_pid_Kd_fill : (t_a34ce5 ? p->pt_a24_pid_Kd_eng : (t_24e2ed ? p->pt_a24_pid_Kd_high : p->pt_a24_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
         if (d->pt_a24_pid_ref_ok != v0) {
             d->pt_a24_pid_ref_ok = v0;
             changed |= 1;
@@ -5910,11 +5879,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max) ? fmin(fmax(d->pt_a24_pid_u_pid, p->pt_a24_pid_u_lo), p->pt_a24_pid_u_hi) : pre->pt_a24_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t2240 = ((double)(fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max));
-        const double t2210 = d->pt_a24_pid_e*(d->pt_a24_pid_ki*p->pt_a24_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a24_pid_integ) <= p->pt_a24_pid_integ_max)) ? 0.0 : ((!t2240) ? pre->pt_a24_pid_integ : ((((d->pt_a24_pid_u_pid > p->pt_a24_pid_u_hi) && (d->pt_a24_pid_e > 0.0)) || ((d->pt_a24_pid_u_pid < p->pt_a24_pid_u_lo) && (d->pt_a24_pid_e < 0.0))) ? pre->pt_a24_pid_integ : fmin(fmax(pre->pt_a24_pid_integ + t2210, -p->pt_a24_pid_integ_max), p->pt_a24_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t2216 = d->pt_a24_pid_e - pre->pt_a24_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a24_pid_e_f) <= p->pt_a24_pid_e_max)) ? 0.0 : (t2240 ? pre->pt_a24_pid_e_f + t2216*(p->pt_a24_pid_Ts*p->pt_a24_pid_N_d) : pre->pt_a24_pid_e_f));  /* models/lib/clutch.spool:184 */
+        const double t_86c92c = ((double)(fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max));
+        const double t_ae5f0d = d->pt_a24_pid_e*(d->pt_a24_pid_ki*p->pt_a24_pid_Ts);
+        double v1 = ((!(fabs(pre->pt_a24_pid_integ) <= p->pt_a24_pid_integ_max)) ? 0.0 : ((!t_86c92c) ? pre->pt_a24_pid_integ : ((((d->pt_a24_pid_u_pid > p->pt_a24_pid_u_hi) && (d->pt_a24_pid_e > 0.0)) || ((d->pt_a24_pid_u_pid < p->pt_a24_pid_u_lo) && (d->pt_a24_pid_e < 0.0))) ? pre->pt_a24_pid_integ : fmin(fmax(pre->pt_a24_pid_integ + t_ae5f0d, -p->pt_a24_pid_integ_max), p->pt_a24_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_49dbe3 = d->pt_a24_pid_e - pre->pt_a24_pid_e_f;
+        double v2 = ((!(fabs(pre->pt_a24_pid_e_f) <= p->pt_a24_pid_e_max)) ? 0.0 : (t_86c92c ? pre->pt_a24_pid_e_f + t_49dbe3*(p->pt_a24_pid_Ts*p->pt_a24_pid_N_d) : pre->pt_a24_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->pt_a24_pid_u_cmd != v0) {
             d->pt_a24_pid_u_cmd = v0;
             changed |= 1;
@@ -5938,10 +5907,10 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_24 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:175 */
-        const double t2298 = t - d->pt_ctl_t_ph;
-        const double t2316 = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
-        const double t2319 = p->pt_ctl_S2 + p->pt_ctl_R2;
-        double v0 = ((d->pt_ctl_ph < 0.5) ? ((fabs(w->pt_ctl_gear_cmd - d->pt_ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->pt_ctl_ph < 1.5) ? ((t2298 >= p->pt_ctl_t_fill) ? 2.0 : 1.0) : ((d->pt_ctl_ph < 2.5) ? ((t2298 >= p->pt_ctl_t_torque) ? 3.0 : 2.0) : ((d->pt_ctl_ph < 3.5) ? (((fabs(w->pt_ctl_w_in - w->pt_ctl_w_out*((d->pt_ctl_g_to < 1.5) ? t2316 : ((d->pt_ctl_g_to < 2.5) ? t2316 - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t2319) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t2319)))) < fmax(p->pt_ctl_sync_tol*fabs(w->pt_ctl_w_in), p->pt_ctl_w_sync_min)) || (t2298 >= p->pt_ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t2298 >= p->pt_ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:176 */
+        const double t_9adf03 = t - d->pt_ctl_t_ph;
+        const double t_33813a = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
+        const double t_a15f7a = p->pt_ctl_S2 + p->pt_ctl_R2;
+        double v0 = ((d->pt_ctl_ph < 0.5) ? ((fabs(w->pt_ctl_gear_cmd - d->pt_ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->pt_ctl_ph < 1.5) ? ((t_9adf03 >= p->pt_ctl_t_fill) ? 2.0 : 1.0) : ((d->pt_ctl_ph < 2.5) ? ((t_9adf03 >= p->pt_ctl_t_torque) ? 3.0 : 2.0) : ((d->pt_ctl_ph < 3.5) ? (((fabs(w->pt_ctl_w_in - w->pt_ctl_w_out*((d->pt_ctl_g_to < 1.5) ? t_33813a : ((d->pt_ctl_g_to < 2.5) ? t_33813a - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t_a15f7a) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t_a15f7a)))) < fmax(p->pt_ctl_sync_tol*fabs(w->pt_ctl_w_in), p->pt_ctl_w_sync_min)) || (t_9adf03 >= p->pt_ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t_9adf03 >= p->pt_ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:176 */
         if (d->pt_ctl_nxt != v0) {
             d->pt_ctl_nxt = v0;
             changed |= 1;
@@ -5954,32 +5923,32 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_25 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:184 */
         double v0 = ((fabs(d->pt_ctl_nxt - d->pt_ctl_ph) > 0.5) ? t : d->pt_ctl_t_ph);  /* models/lib/shift.spool:185 */
-        const double t2290 = ((double)(d->pt_ctl_ph < 0.5));
-        double v1 = ((t2290 && (d->pt_ctl_nxt > 0.5)) ? ((w->pt_ctl_gear_cmd > d->pt_ctl_g_cur) ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0) : d->pt_ctl_g_to);  /* models/lib/shift.spool:186 */
-        const double t2354 = ((double)(t2290 && (d->pt_ctl_nxt > 0.5)));
-        const double t2355 = ((double)(w->pt_ctl_gear_cmd > d->pt_ctl_g_cur));
-        double v2 = (t2354 ? (t2355 ? 1.0 : 0.0) : d->pt_ctl_s_up);  /* models/lib/shift.spool:187 */
-        double v3 = (t2354 ? q->pt_ctl_p_full : d->pt_ctl_p_off0);  /* models/lib/shift.spool:188 */
-        const double t2358 = (t2355 ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0);
-        double v4 = (t2354 ? ((t2358 < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0)) + 2.0*((t2358 < 3.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0)) + 3.0*((t2358 > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0)) + 4.0*(((t2358 > 1.5) && (t2358 < 2.5)) ? 1.0 : ((t2358 > 3.5) ? 1.0 : 0.0))*(1.0 - (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0))) : d->pt_ctl_k_on);  /* models/lib/shift.spool:189 */
-        const double t2378 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2366 = ((t2358 < 1.5) ? 1.0 : 0.0);
-        const double t2380 = ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0);
-        const double t2368 = ((t2358 < 3.5) ? 1.0 : 0.0);
-        const double t2382 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2370 = ((t2358 > 2.5) ? 1.0 : 0.0);
-        const double t2388 = (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2376 = (((t2358 > 1.5) && (t2358 < 2.5)) ? 1.0 : ((t2358 > 3.5) ? 1.0 : 0.0));
-        double v5 = (t2354 ? t2378*(1.0 - t2366) + 2.0*t2380*(1.0 - t2368) + 3.0*t2382*(1.0 - t2370) + 4.0*t2388*(1.0 - t2376) : d->pt_ctl_k_off);  /* models/lib/shift.spool:190 */
-        const double t2296 = ((double)(d->pt_ctl_ph < 1.5));
-        double v6 = ((t2296 && ((d->pt_ctl_nxt > 1.5) && (d->pt_ctl_nxt < 2.5))) ? -w->pt_tc_turbine_tau : d->pt_ctl_T0);  /* models/lib/shift.spool:191 */
-        const double t2303 = ((double)(d->pt_ctl_ph < 2.5));
-        const double t2316 = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
-        const double t2319 = p->pt_ctl_S2 + p->pt_ctl_R2;
-        const double t2328 = w->pt_ctl_w_out*((d->pt_ctl_g_to < 1.5) ? t2316 : ((d->pt_ctl_g_to < 2.5) ? t2316 - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t2319) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t2319)));
-        double v7 = ((t2303 && ((d->pt_ctl_nxt > 2.5) && (d->pt_ctl_nxt < 3.5))) ? t2328 - w->pt_ctl_w_in : d->pt_ctl_dw);  /* models/lib/shift.spool:192 */
-        const double t2308 = ((double)(d->pt_ctl_ph < 3.5));
-        double v8 = ((t2308 && (d->pt_ctl_nxt > 3.5)) ? d->pt_ctl_p_on : d->pt_ctl_p_on3);  /* models/lib/shift.spool:193 */
+        const double t_826158 = ((double)(d->pt_ctl_ph < 0.5));
+        double v1 = ((t_826158 && (d->pt_ctl_nxt > 0.5)) ? ((w->pt_ctl_gear_cmd > d->pt_ctl_g_cur) ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0) : d->pt_ctl_g_to);  /* models/lib/shift.spool:186 */
+        const double t_33f922 = ((double)(t_826158 && (d->pt_ctl_nxt > 0.5)));
+        const double t_f656af = ((double)(w->pt_ctl_gear_cmd > d->pt_ctl_g_cur));
+        double v2 = (t_33f922 ? (t_f656af ? 1.0 : 0.0) : d->pt_ctl_s_up);  /* models/lib/shift.spool:187 */
+        double v3 = (t_33f922 ? q->pt_ctl_p_full : d->pt_ctl_p_off0);  /* models/lib/shift.spool:188 */
+        const double t_28ee86 = (t_f656af ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0);
+        double v4 = (t_33f922 ? ((t_28ee86 < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0)) + 2.0*((t_28ee86 < 3.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0)) + 3.0*((t_28ee86 > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0)) + 4.0*(((t_28ee86 > 1.5) && (t_28ee86 < 2.5)) ? 1.0 : ((t_28ee86 > 3.5) ? 1.0 : 0.0))*(1.0 - (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0))) : d->pt_ctl_k_on);  /* models/lib/shift.spool:189 */
+        const double t_48f590 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t_29077c = ((t_28ee86 < 1.5) ? 1.0 : 0.0);
+        const double t_114a06 = ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0);
+        const double t_402b03 = ((t_28ee86 < 3.5) ? 1.0 : 0.0);
+        const double t_8b9604 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t_1d08c9 = ((t_28ee86 > 2.5) ? 1.0 : 0.0);
+        const double t_bc5c59 = (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t_93ad3a = (((t_28ee86 > 1.5) && (t_28ee86 < 2.5)) ? 1.0 : ((t_28ee86 > 3.5) ? 1.0 : 0.0));
+        double v5 = (t_33f922 ? t_48f590*(1.0 - t_29077c) + 2.0*t_114a06*(1.0 - t_402b03) + 3.0*t_8b9604*(1.0 - t_1d08c9) + 4.0*t_bc5c59*(1.0 - t_93ad3a) : d->pt_ctl_k_off);  /* models/lib/shift.spool:190 */
+        const double t_807656 = ((double)(d->pt_ctl_ph < 1.5));
+        double v6 = ((t_807656 && ((d->pt_ctl_nxt > 1.5) && (d->pt_ctl_nxt < 2.5))) ? -w->pt_tc_turbine_tau : d->pt_ctl_T0);  /* models/lib/shift.spool:191 */
+        const double t_928aa8 = ((double)(d->pt_ctl_ph < 2.5));
+        const double t_33813a = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
+        const double t_a15f7a = p->pt_ctl_S2 + p->pt_ctl_R2;
+        const double t_c08f74 = w->pt_ctl_w_out*((d->pt_ctl_g_to < 1.5) ? t_33813a : ((d->pt_ctl_g_to < 2.5) ? t_33813a - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t_a15f7a) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t_a15f7a)));
+        double v7 = ((t_928aa8 && ((d->pt_ctl_nxt > 2.5) && (d->pt_ctl_nxt < 3.5))) ? t_c08f74 - w->pt_ctl_w_in : d->pt_ctl_dw);  /* models/lib/shift.spool:192 */
+        const double t_84486b = ((double)(d->pt_ctl_ph < 3.5));
+        double v8 = ((t_84486b && (d->pt_ctl_nxt > 3.5)) ? d->pt_ctl_p_on : d->pt_ctl_p_on3);  /* models/lib/shift.spool:193 */
         double v9 = (((d->pt_ctl_nxt < 0.5) && (d->pt_ctl_ph > 3.5)) ? d->pt_ctl_g_to : d->pt_ctl_g_cur);  /* models/lib/shift.spool:194 */
         double v10 = d->pt_ctl_nxt;  /* models/lib/shift.spool:195 */
         if (d->pt_ctl_t_ph != v0) {
@@ -6053,43 +6022,43 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_26 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:197 */
-        const double t2290 = ((double)(d->pt_ctl_ph < 0.5));
-        const double t2296 = ((double)(d->pt_ctl_ph < 1.5));
-        const double t2303 = ((double)(d->pt_ctl_ph < 2.5));
-        const double t2298 = t - d->pt_ctl_t_ph;
-        const double t2446 = ((double)(d->pt_ctl_k_on < 1.5));
-        const double t2314 = ((double)(d->pt_ctl_g_to < 1.5));
-        const double t2448 = ((double)(d->pt_ctl_k_on < 2.5));
-        const double t2323 = ((double)(d->pt_ctl_g_to < 3.5));
-        const double t2450 = ((double)(d->pt_ctl_k_on < 3.5));
-        const double t2317 = ((double)(d->pt_ctl_g_to < 2.5));
-        const double t2315 = p->pt_ctl_R1/p->pt_ctl_S1;
-        const double t2462 = p->pt_ctl_S1 + p->pt_ctl_R1;
-        const double t2319 = p->pt_ctl_S2 + p->pt_ctl_R2;
-        const double t2320 = p->pt_ctl_S1*t2319;
-        const double t2474 = (((t2446 ? (t2314 ? 1.0 : 0.0) : (t2448 ? (t2323 ? 1.0 : 0.0) : (t2450 ? ((d->pt_ctl_g_to > 2.5) ? 1.0 : 0.0) : ((t2317 && (d->pt_ctl_g_to > 1.5)) ? 1.0 : ((d->pt_ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t2446 ? t2315 : (t2448 ? (t2317 ? 1.0 : p->pt_ctl_S1/t2462) : (t2450 ? (t2323 ? p->pt_ctl_R1/t2462 : 1.0) : (t2317 ? p->pt_ctl_R1*p->pt_ctl_S2/t2320 : p->pt_ctl_S2/t2319)))));
-        const double t2489 = p->pt_ctl_A*(p->pt_ctl_mu*(t2446 ? p->pt_ctl_nr1 : (t2448 ? p->pt_ctl_nr2 : (t2450 ? p->pt_ctl_nr3 : p->pt_ctl_nr4))));
-        const double t2308 = ((double)(d->pt_ctl_ph < 3.5));
-        double v0 = (t2290 ? p->pt_ctl_p_release : (t2296 ? p->pt_ctl_p_fill : (t2303 ? fmax(p->pt_ctl_p_fill, p->pt_ctl_p_touch + fabs(d->pt_ctl_T0*(fmin(t2298/p->pt_ctl_t_torque, 1.0)*t2474))/t2489) : (t2308 ? fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t2474*(fabs(d->pt_ctl_T0) + p->pt_ctl_J_in*fabs(d->pt_ctl_dw)/p->pt_ctl_t_inertia))/t2489 + q->pt_ctl_p_full*(fmax(t2298 - p->pt_ctl_t_inertia, 0.0)/(p->pt_ctl_t_inertia_max - p->pt_ctl_t_inertia))) : d->pt_ctl_p_on3 + fmin(t2298/p->pt_ctl_t_apply, 1.0)*(q->pt_ctl_p_full - d->pt_ctl_p_on3)))));  /* models/lib/shift.spool:199 */
-        const double t2531 = ((double)(d->pt_ctl_k_off < 1.5));
-        const double t2378 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2532 = ((double)(d->pt_ctl_k_off < 2.5));
-        const double t2379 = ((double)(d->pt_ctl_g_cur < 3.5));
-        const double t2380 = (t2379 ? 1.0 : 0.0);
-        const double t2533 = ((double)(d->pt_ctl_k_off < 3.5));
-        const double t2382 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2384 = ((double)(d->pt_ctl_g_cur < 2.5));
-        const double t2388 = (((d->pt_ctl_g_cur > 1.5) && t2384) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2463 = p->pt_ctl_S1/t2462;
-        const double t2465 = p->pt_ctl_R1/t2462;
-        const double t2468 = p->pt_ctl_R1*p->pt_ctl_S2/t2320;
-        const double t2469 = p->pt_ctl_S2/t2319;
-        const double t2544 = (((t2531 ? t2378 : (t2532 ? t2380 : (t2533 ? t2382 : t2388))) < 0.5) ? 0.0 : (t2531 ? t2315 : (t2532 ? (t2384 ? 1.0 : t2463) : (t2533 ? (t2379 ? t2465 : 1.0) : (t2384 ? t2468 : t2469)))));
-        const double t2523 = ((double)(d->pt_ctl_s_up > 0.5));
-        const double t2551 = p->pt_ctl_A*(p->pt_ctl_mu*(t2531 ? p->pt_ctl_nr1 : (t2532 ? p->pt_ctl_nr2 : (t2533 ? p->pt_ctl_nr3 : p->pt_ctl_nr4))));
-        const double t2445 = fmin(t2298/p->pt_ctl_t_torque, 1.0);
-        const double t2493 = fabs(d->pt_ctl_T0);
-        double v1 = (t2290 ? p->pt_ctl_p_release : (t2296 ? d->pt_ctl_p_off0 + fmin(t2298/(p->pt_ctl_t_fill/2.0), 1.0)*(fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t2544*(t2523 ? p->pt_ctl_c_hold*fabs(-w->pt_tc_turbine_tau) : p->pt_ctl_c_flare*fmax(-w->pt_tc_turbine_tau, 0.0)))/t2551) - d->pt_ctl_p_off0) : (t2303 ? p->pt_ctl_p_touch + fabs(t2544*(1.0 - t2445)*(t2523 ? t2493 : p->pt_ctl_c_flare*fmax(d->pt_ctl_T0, 0.0)))/t2551 : p->pt_ctl_p_release)));  /* models/lib/shift.spool:207 */
+        const double t_826158 = ((double)(d->pt_ctl_ph < 0.5));
+        const double t_807656 = ((double)(d->pt_ctl_ph < 1.5));
+        const double t_928aa8 = ((double)(d->pt_ctl_ph < 2.5));
+        const double t_9adf03 = t - d->pt_ctl_t_ph;
+        const double t_b0a142 = ((double)(d->pt_ctl_k_on < 1.5));
+        const double t_46b645 = ((double)(d->pt_ctl_g_to < 1.5));
+        const double t_91d12c = ((double)(d->pt_ctl_k_on < 2.5));
+        const double t_0c6d90 = ((double)(d->pt_ctl_g_to < 3.5));
+        const double t_a9fa1f = ((double)(d->pt_ctl_k_on < 3.5));
+        const double t_aeb20f = ((double)(d->pt_ctl_g_to < 2.5));
+        const double t_ce55a6 = p->pt_ctl_R1/p->pt_ctl_S1;
+        const double t_0b3b15 = p->pt_ctl_S1 + p->pt_ctl_R1;
+        const double t_a15f7a = p->pt_ctl_S2 + p->pt_ctl_R2;
+        const double t_0d7267 = p->pt_ctl_S1*t_a15f7a;
+        const double t_35479a = (((t_b0a142 ? (t_46b645 ? 1.0 : 0.0) : (t_91d12c ? (t_0c6d90 ? 1.0 : 0.0) : (t_a9fa1f ? ((d->pt_ctl_g_to > 2.5) ? 1.0 : 0.0) : ((t_aeb20f && (d->pt_ctl_g_to > 1.5)) ? 1.0 : ((d->pt_ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t_b0a142 ? t_ce55a6 : (t_91d12c ? (t_aeb20f ? 1.0 : p->pt_ctl_S1/t_0b3b15) : (t_a9fa1f ? (t_0c6d90 ? p->pt_ctl_R1/t_0b3b15 : 1.0) : (t_aeb20f ? p->pt_ctl_R1*p->pt_ctl_S2/t_0d7267 : p->pt_ctl_S2/t_a15f7a)))));
+        const double t_4ca9c1 = p->pt_ctl_A*(p->pt_ctl_mu*(t_b0a142 ? p->pt_ctl_nr1 : (t_91d12c ? p->pt_ctl_nr2 : (t_a9fa1f ? p->pt_ctl_nr3 : p->pt_ctl_nr4))));
+        const double t_84486b = ((double)(d->pt_ctl_ph < 3.5));
+        double v0 = (t_826158 ? p->pt_ctl_p_release : (t_807656 ? p->pt_ctl_p_fill : (t_928aa8 ? fmax(p->pt_ctl_p_fill, p->pt_ctl_p_touch + fabs(d->pt_ctl_T0*(fmin(t_9adf03/p->pt_ctl_t_torque, 1.0)*t_35479a))/t_4ca9c1) : (t_84486b ? fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t_35479a*(fabs(d->pt_ctl_T0) + p->pt_ctl_J_in*fabs(d->pt_ctl_dw)/p->pt_ctl_t_inertia))/t_4ca9c1 + q->pt_ctl_p_full*(fmax(t_9adf03 - p->pt_ctl_t_inertia, 0.0)/(p->pt_ctl_t_inertia_max - p->pt_ctl_t_inertia))) : d->pt_ctl_p_on3 + fmin(t_9adf03/p->pt_ctl_t_apply, 1.0)*(q->pt_ctl_p_full - d->pt_ctl_p_on3)))));  /* models/lib/shift.spool:199 */
+        const double t_d0ea49 = ((double)(d->pt_ctl_k_off < 1.5));
+        const double t_48f590 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t_a1e3cb = ((double)(d->pt_ctl_k_off < 2.5));
+        const double t_200d84 = ((double)(d->pt_ctl_g_cur < 3.5));
+        const double t_114a06 = (t_200d84 ? 1.0 : 0.0);
+        const double t_4114dc = ((double)(d->pt_ctl_k_off < 3.5));
+        const double t_8b9604 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t_aafac3 = ((double)(d->pt_ctl_g_cur < 2.5));
+        const double t_bc5c59 = (((d->pt_ctl_g_cur > 1.5) && t_aafac3) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t_df7f6d = p->pt_ctl_S1/t_0b3b15;
+        const double t_b1f801 = p->pt_ctl_R1/t_0b3b15;
+        const double t_72b2f2 = p->pt_ctl_R1*p->pt_ctl_S2/t_0d7267;
+        const double t_af31b8 = p->pt_ctl_S2/t_a15f7a;
+        const double t_8124ca = (((t_d0ea49 ? t_48f590 : (t_a1e3cb ? t_114a06 : (t_4114dc ? t_8b9604 : t_bc5c59))) < 0.5) ? 0.0 : (t_d0ea49 ? t_ce55a6 : (t_a1e3cb ? (t_aafac3 ? 1.0 : t_df7f6d) : (t_4114dc ? (t_200d84 ? t_b1f801 : 1.0) : (t_aafac3 ? t_72b2f2 : t_af31b8)))));
+        const double t_0e2e63 = ((double)(d->pt_ctl_s_up > 0.5));
+        const double t_f33e65 = p->pt_ctl_A*(p->pt_ctl_mu*(t_d0ea49 ? p->pt_ctl_nr1 : (t_a1e3cb ? p->pt_ctl_nr2 : (t_4114dc ? p->pt_ctl_nr3 : p->pt_ctl_nr4))));
+        const double t_d714c1 = fmin(t_9adf03/p->pt_ctl_t_torque, 1.0);
+        const double t_7e2398 = fabs(d->pt_ctl_T0);
+        double v1 = (t_826158 ? p->pt_ctl_p_release : (t_807656 ? d->pt_ctl_p_off0 + fmin(t_9adf03/(p->pt_ctl_t_fill/2.0), 1.0)*(fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t_8124ca*(t_0e2e63 ? p->pt_ctl_c_hold*fabs(-w->pt_tc_turbine_tau) : p->pt_ctl_c_flare*fmax(-w->pt_tc_turbine_tau, 0.0)))/t_f33e65) - d->pt_ctl_p_off0) : (t_928aa8 ? p->pt_ctl_p_touch + fabs(t_8124ca*(1.0 - t_d714c1)*(t_0e2e63 ? t_7e2398 : p->pt_ctl_c_flare*fmax(d->pt_ctl_T0, 0.0)))/t_f33e65 : p->pt_ctl_p_release)));  /* models/lib/shift.spool:207 */
         if (d->pt_ctl_p_on != v0) {
             d->pt_ctl_p_on = v0;
             changed |= 1;
@@ -6107,24 +6076,24 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_27 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:215 */
-        const double t2446 = ((double)(d->pt_ctl_k_on < 1.5));
-        const double t2573 = ((double)(d->pt_ctl_ph > 0.5));
-        const double t2531 = ((double)(d->pt_ctl_k_off < 1.5));
-        const double t2378 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        double v0 = (((t2446 && (d->pt_ctl_k_on > 0.5)) && t2573) ? d->pt_ctl_p_on : ((t2573 && (t2531 && (d->pt_ctl_k_off > 0.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2378*(q->pt_ctl_p_full - p->pt_ctl_p_release)));  /* models/lib/shift.spool:217 */
-        const double t2448 = ((double)(d->pt_ctl_k_on < 2.5));
-        const double t2532 = ((double)(d->pt_ctl_k_off < 2.5));
-        const double t2379 = ((double)(d->pt_ctl_g_cur < 3.5));
-        const double t2380 = (t2379 ? 1.0 : 0.0);
-        const double t2578 = q->pt_ctl_p_full - p->pt_ctl_p_release;
-        double v1 = ((t2573 && (t2448 && (d->pt_ctl_k_on > 1.5))) ? d->pt_ctl_p_on : ((t2573 && (t2532 && (d->pt_ctl_k_off > 1.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2380*t2578));  /* models/lib/shift.spool:219 */
-        const double t2450 = ((double)(d->pt_ctl_k_on < 3.5));
-        const double t2533 = ((double)(d->pt_ctl_k_off < 3.5));
-        const double t2382 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        double v2 = ((t2573 && (t2450 && (d->pt_ctl_k_on > 2.5))) ? d->pt_ctl_p_on : ((t2573 && (t2533 && (d->pt_ctl_k_off > 2.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2382*t2578));  /* models/lib/shift.spool:221 */
-        const double t2384 = ((double)(d->pt_ctl_g_cur < 2.5));
-        const double t2388 = (((d->pt_ctl_g_cur > 1.5) && t2384) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        double v3 = ((t2573 && (d->pt_ctl_k_on > 3.5)) ? d->pt_ctl_p_on : ((t2573 && (d->pt_ctl_k_off > 3.5)) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2388*t2578));  /* models/lib/shift.spool:223 */
+        const double t_b0a142 = ((double)(d->pt_ctl_k_on < 1.5));
+        const double t_4a79ba = ((double)(d->pt_ctl_ph > 0.5));
+        const double t_d0ea49 = ((double)(d->pt_ctl_k_off < 1.5));
+        const double t_48f590 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        double v0 = (((t_b0a142 && (d->pt_ctl_k_on > 0.5)) && t_4a79ba) ? d->pt_ctl_p_on : ((t_4a79ba && (t_d0ea49 && (d->pt_ctl_k_off > 0.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t_48f590*(q->pt_ctl_p_full - p->pt_ctl_p_release)));  /* models/lib/shift.spool:217 */
+        const double t_91d12c = ((double)(d->pt_ctl_k_on < 2.5));
+        const double t_a1e3cb = ((double)(d->pt_ctl_k_off < 2.5));
+        const double t_200d84 = ((double)(d->pt_ctl_g_cur < 3.5));
+        const double t_114a06 = (t_200d84 ? 1.0 : 0.0);
+        const double t_0c83ca = q->pt_ctl_p_full - p->pt_ctl_p_release;
+        double v1 = ((t_4a79ba && (t_91d12c && (d->pt_ctl_k_on > 1.5))) ? d->pt_ctl_p_on : ((t_4a79ba && (t_a1e3cb && (d->pt_ctl_k_off > 1.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t_114a06*t_0c83ca));  /* models/lib/shift.spool:219 */
+        const double t_a9fa1f = ((double)(d->pt_ctl_k_on < 3.5));
+        const double t_4114dc = ((double)(d->pt_ctl_k_off < 3.5));
+        const double t_8b9604 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        double v2 = ((t_4a79ba && (t_a9fa1f && (d->pt_ctl_k_on > 2.5))) ? d->pt_ctl_p_on : ((t_4a79ba && (t_4114dc && (d->pt_ctl_k_off > 2.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t_8b9604*t_0c83ca));  /* models/lib/shift.spool:221 */
+        const double t_aafac3 = ((double)(d->pt_ctl_g_cur < 2.5));
+        const double t_bc5c59 = (((d->pt_ctl_g_cur > 1.5) && t_aafac3) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        double v3 = ((t_4a79ba && (d->pt_ctl_k_on > 3.5)) ? d->pt_ctl_p_on : ((t_4a79ba && (d->pt_ctl_k_off > 3.5)) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t_bc5c59*t_0c83ca));  /* models/lib/shift.spool:223 */
         if (d->pt_ctl_r1 != v0) {
             d->pt_ctl_r1 = v0;
             changed |= 1;
@@ -6155,9 +6124,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_28 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/powertrain.spool:135 */
         double v0 = p->pt_drv_Ki*d->pt_drv_integ + p->pt_drv_Kp*(w->pt_v_ref - w->pt_drv_v);  /* models/lib/powertrain.spool:136 */
-        const double t3018 = w->pt_v_ref - w->pt_drv_v;
-        const double t3020 = p->pt_drv_Ki*d->pt_drv_integ + p->pt_drv_Kp*t3018;
-        double v1 = ((fabs(t3020) < 1.0) ? d->pt_drv_integ + 0.01*t3018 : d->pt_drv_integ);  /* models/lib/powertrain.spool:137 */
+        const double t_4b6ca7 = w->pt_v_ref - w->pt_drv_v;
+        const double t_8432e2 = p->pt_drv_Ki*d->pt_drv_integ + p->pt_drv_Kp*t_4b6ca7;
+        double v1 = ((fabs(t_8432e2) < 1.0) ? d->pt_drv_integ + 0.01*t_4b6ca7 : d->pt_drv_integ);  /* models/lib/powertrain.spool:137 */
         if (d->pt_drv_u != v0) {
             d->pt_drv_u = v0;
             changed |= 3;
@@ -6175,8 +6144,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_29 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/shift.spool:36 */
-        const double t2646 = ((double)(d->pt_sch_g < 2.5));
-        double v0 = ((t - d->pt_sch_t_last < p->pt_sch_t_hold) ? d->pt_sch_g : (((d->pt_sch_g < p->pt_sch_n_gears) && (w->pt_sch_v > ((d->pt_sch_g < 1.5) ? AT4FTP75_lin1(AT4FTP75_t2_x, AT4FTP75_t2_z, 3, w->pt_eng_throttle) : (t2646 ? AT4FTP75_lin1(AT4FTP75_t3_x, AT4FTP75_t3_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t4_x, AT4FTP75_t4_z, 3, w->pt_eng_throttle))))) ? 1.0 + d->pt_sch_g : (((d->pt_sch_g > 1.0) && (w->pt_sch_v < (t2646 ? AT4FTP75_lin1(AT4FTP75_t5_x, AT4FTP75_t5_z, 3, w->pt_eng_throttle) : ((d->pt_sch_g < 3.5) ? AT4FTP75_lin1(AT4FTP75_t6_x, AT4FTP75_t6_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t7_x, AT4FTP75_t7_z, 3, w->pt_eng_throttle))))) ? d->pt_sch_g - 1.0 : d->pt_sch_g)));  /* models/lib/shift.spool:37 */
+        const double t_46dc8d = ((double)(d->pt_sch_g < 2.5));
+        double v0 = ((t - d->pt_sch_t_last < p->pt_sch_t_hold) ? d->pt_sch_g : (((d->pt_sch_g < p->pt_sch_n_gears) && (w->pt_sch_v > ((d->pt_sch_g < 1.5) ? AT4FTP75_lin1(AT4FTP75_t2_x, AT4FTP75_t2_z, 3, w->pt_eng_throttle) : (t_46dc8d ? AT4FTP75_lin1(AT4FTP75_t3_x, AT4FTP75_t3_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t4_x, AT4FTP75_t4_z, 3, w->pt_eng_throttle))))) ? 1.0 + d->pt_sch_g : (((d->pt_sch_g > 1.0) && (w->pt_sch_v < (t_46dc8d ? AT4FTP75_lin1(AT4FTP75_t5_x, AT4FTP75_t5_z, 3, w->pt_eng_throttle) : ((d->pt_sch_g < 3.5) ? AT4FTP75_lin1(AT4FTP75_t6_x, AT4FTP75_t6_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t7_x, AT4FTP75_t7_z, 3, w->pt_eng_throttle))))) ? d->pt_sch_g - 1.0 : d->pt_sch_g)));  /* models/lib/shift.spool:37 */
         if (d->pt_sch_cmd != v0) {
             d->pt_sch_cmd = v0;
             changed |= 1;
@@ -6283,69 +6252,158 @@ void AT4FTP75_outputs_eval(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     y->shift_phase = w->pt_ctl_phase;
 }
 
-static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
-    const AT4FTP75_params *p, const AT4FTP75_derived *q, AT4FTP75_vars *w)
+int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
+    const AT4FTP75_params *p, const AT4FTP75_derived *q)
 {
-    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    AT4FTP75_vars wv, *w = &wv;
+    double sw[367];  /* the nonzero sensitivities d var / d x_implicit */
+    double dx[24];  /* implicit increments: applied after every block is solved at x(t) */
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)sw;
     const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
     const double t_c4e069 = p->pt_a123_piston_k_pack*t_0e4916;
-    const double t_b4545c = t_0e4916*q->q_91;
-    const double t_0da495 = 1.0 + x->pt_a123_piston_v*q->q_92;
-    const double t_6dc63b = (d->rel_0 ? t_c4e069*(1.0 + (t_b4545c*t_b4545c)) : 0.0)*(d->rel_70 ? t_0da495 : 0.0);
-    w->pt_c123_F = t_6dc63b;  /* models/lib/clutch.spool:68 */
+    const double t_50412a = t_0e4916*q->q_95;
+    const double t_8242a4 = 1.0 + (t_50412a*t_50412a);
+    const double t_e9088f = (d->rel_0 ? t_c4e069*t_8242a4 : 0.0);
+    const double t_66ee80 = 1.0 + x->pt_a123_piston_v*q->q_96;
+    const double t_15216f = (d->rel_70 ? t_66ee80 : 0.0);
+    const double t_b41038 = t_e9088f*t_15216f;
+    w->pt_c123_F = t_b41038;  /* models/lib/clutch.spool:68 */
+    const double ds_3_0 = t_15216f*(d->rel_0 ? t_c4e069*(q->q_95*(2.0*t_50412a)) + p->pt_a123_piston_k_pack*t_8242a4 : 0.0);  /* d pt.c123.F / d pt.a123.piston.x */
+    const double ds_3_1 = t_e9088f*(d->rel_70 ? q->q_96 : 0.0);  /* d pt.c123.F / d pt.a123.piston.v */
+    sw[0] = ds_3_0;
+    sw[1] = ds_3_1;
     w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
+    const double ds_4_0 = 1.0;  /* d pt.turbine.b.w / d pt.turbine.w */
+    sw[2] = ds_4_0;
     w->pt_sun1_a_w = x->pt_sun1_w;  /* models/lib/driveline.spool:19 */
+    const double ds_5_0 = 1.0;  /* d pt.sun1.a.w / d pt.sun1.w */
+    sw[3] = ds_5_0;
     const double t_9cdfd4 = w->pt_turbine_b_w - w->pt_sun1_a_w;
     w->pt_c123_w_rel = t_9cdfd4;  /* models/lib/clutch_wet.spool:47 */
+    const double ds_6_0 = 1.0;  /* d pt.c123.w_rel / d pt.turbine.b.w */
+    const double ds_6_1 = -1.0;  /* d pt.c123.w_rel / d pt.sun1.a.w */
+    sw[4] = ds_6_0*sw[2];
+    sw[5] = ds_6_1*sw[3];
     w->pt_ring1_a_w = x->pt_ring1_w;  /* models/lib/driveline.spool:19 */
+    const double ds_7_0 = 1.0;  /* d pt.ring1.a.w / d pt.ring1.w */
+    sw[6] = ds_7_0;
     const double t_fa2cff = w->pt_sun1_a_w*p->pt_p1_S + w->pt_ring1_a_w*p->pt_p1_R;
-    w->pt_out_a_w = t_fa2cff*q->q_93;  /* models/lib/driveline.spool:41 */
+    w->pt_out_a_w = t_fa2cff*q->q_97;  /* models/lib/driveline.spool:41 */
+    const double ds_8_0 = p->pt_p1_S*q->q_97;  /* d pt.out.a.w / d pt.sun1.a.w */
+    const double ds_8_1 = p->pt_p1_R*q->q_97;  /* d pt.out.a.w / d pt.ring1.a.w */
+    sw[7] = ds_8_0*sw[3];
+    sw[8] = ds_8_1*sw[6];
     const double t_4f7e27 = w->pt_ring1_a_w*q->q_32 - w->pt_out_a_w*p->pt_p2_R;
-    w->pt_sun2_a_w = t_4f7e27*q->q_94;  /* models/lib/driveline.spool:41 */
+    w->pt_sun2_a_w = t_4f7e27*q->q_98;  /* models/lib/driveline.spool:41 */
+    const double ds_9_0 = q->q_32*q->q_98;  /* d pt.sun2.a.w / d pt.ring1.a.w */
+    const double ds_9_1 = -p->pt_p2_R*q->q_98;  /* d pt.sun2.a.w / d pt.out.a.w */
+    sw[9] = ds_9_1*sw[7];
+    sw[10] = ds_9_0*sw[6] + ds_9_1*sw[8];
     w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
+    const double ds_11_0 = 1.0;  /* d pt.c24.w_rel / d pt.sun2.a.w */
+    sw[11] = ds_11_0*sw[9];
+    sw[12] = ds_11_0*sw[10];
     const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
     const double t_6c8bb3 = p->pt_a24_piston_k_pack*t_7283e3;
-    const double t_b5f35e = t_7283e3*q->q_95;
-    const double t_537096 = 1.0 + x->pt_a24_piston_v*q->q_96;
-    w->pt_c24_F = (d->rel_3 ? t_6c8bb3*(1.0 + (t_b5f35e*t_b5f35e)) : 0.0)*(d->rel_71 ? t_537096 : 0.0);  /* models/lib/clutch.spool:68 */
-    w->pt_fd_b_w = w->pt_out_a_w*q->q_97;  /* models/lib/driveline.spool:29 */
-    w->pt_veh_v = w->pt_fd_b_w*q->q_98;  /* models/lib/powertrain.spool:110 */
-    w->pt_veh_RR = q->q_29*tanh(w->pt_veh_v*q->q_99);  /* models/lib/powertrain.spool:105 */
+    const double t_df2c84 = t_7283e3*q->q_99;
+    const double t_46a547 = 1.0 + (t_df2c84*t_df2c84);
+    const double t_804257 = (d->rel_3 ? t_6c8bb3*t_46a547 : 0.0);
+    const double t_fcac68 = 1.0 + x->pt_a24_piston_v*q->q_100;
+    const double t_6288ca = (d->rel_71 ? t_fcac68 : 0.0);
+    w->pt_c24_F = t_804257*t_6288ca;  /* models/lib/clutch.spool:68 */
+    const double ds_12_0 = t_6288ca*(d->rel_3 ? t_6c8bb3*(q->q_99*(2.0*t_df2c84)) + p->pt_a24_piston_k_pack*t_46a547 : 0.0);  /* d pt.c24.F / d pt.a24.piston.x */
+    const double ds_12_1 = t_804257*(d->rel_71 ? q->q_100 : 0.0);  /* d pt.c24.F / d pt.a24.piston.v */
+    sw[13] = ds_12_0;
+    sw[14] = ds_12_1;
+    w->pt_fd_b_w = w->pt_out_a_w*q->q_101;  /* models/lib/driveline.spool:29 */
+    const double ds_14_0 = q->q_101;  /* d pt.fd.b.w / d pt.out.a.w */
+    sw[15] = ds_14_0*sw[7];
+    sw[16] = ds_14_0*sw[8];
+    w->pt_veh_v = w->pt_fd_b_w*q->q_102;  /* models/lib/powertrain.spool:110 */
+    const double ds_15_0 = q->q_102;  /* d pt.veh.v / d pt.fd.b.w */
+    sw[17] = ds_15_0*sw[15];
+    sw[18] = ds_15_0*sw[16];
+    const double t_397860 = tanh(w->pt_veh_v*q->q_103);
+    w->pt_veh_RR = q->q_29*t_397860;  /* models/lib/powertrain.spool:105 */
+    const double t_d3a931 = q->q_103*(1.0 - (t_397860*t_397860));
+    const double ds_16_0 = q->q_29*t_d3a931;  /* d pt.veh.RR / d pt.veh.v */
+    sw[19] = ds_16_0*sw[17];
+    sw[20] = ds_16_0*sw[18];
     const double t_fad9df = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
     const double t_36859c = w->pt_veh_v*q->q_30;
     const double t_cffbba = t_fad9df*t_36859c;
     w->pt_veh_WR = 0.5*t_cffbba;  /* models/lib/powertrain.spool:106 */
+    const double t_56705b = t_fad9df*q->q_30 + (d->rel_2 ? -1.0 : 1.0)*t_36859c;
+    const double ds_17_0 = 0.5*t_56705b;  /* d pt.veh.WR / d pt.veh.v */
+    sw[21] = ds_17_0*sw[17];
+    sw[22] = ds_17_0*sw[18];
     w->pt_veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
     const double t_9f5364 = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);
     w->pt_veh_brake = t_9f5364;  /* models/lib/powertrain.spool:140 */
     const double t_7e6403 = w->pt_veh_brake*p->pt_veh_F_brake_max;
-    const double t_4d3947 = tanh(w->pt_veh_v*q->q_99);
-    w->pt_veh_F_b = t_7e6403*t_4d3947;  /* models/lib/powertrain.spool:108 */
+    w->pt_veh_F_b = t_7e6403*t_397860;  /* models/lib/powertrain.spool:108 */
+    const double ds_20_0 = t_7e6403*t_d3a931;  /* d pt.veh.F_b / d pt.veh.v */
+    sw[23] = ds_20_0*sw[17];
+    sw[24] = ds_20_0*sw[18];
     const double t_08e199 = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_RR + w->pt_veh_WR));
     w->pt_veh_F_R = t_08e199;  /* models/lib/powertrain.spool:109 */
+    const double ds_21_0 = 1.0;  /* d pt.veh.F_R / d pt.veh.F_b */
+    const double ds_21_1 = 1.0;  /* d pt.veh.F_R / d pt.veh.RR */
+    const double ds_21_2 = 1.0;  /* d pt.veh.F_R / d pt.veh.WR */
+    sw[25] = ds_21_0*sw[23] + ds_21_1*sw[19] + ds_21_2*sw[21];
+    sw[26] = ds_21_0*sw[24] + ds_21_1*sw[20] + ds_21_2*sw[22];
     const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
     const double t_b3ede0 = p->pt_a1r_piston_k_pack*t_6e8f1f;
-    const double t_6e7935 = t_6e8f1f*q->q_100;
-    const double t_7e07f8 = 1.0 + x->pt_a1r_piston_v*q->q_101;
-    const double t_43c0eb = (d->rel_5 ? t_b3ede0*(1.0 + (t_6e7935*t_6e7935)) : 0.0)*(d->rel_72 ? t_7e07f8 : 0.0);
-    w->pt_c1r_F = t_43c0eb;  /* models/lib/clutch.spool:68 */
+    const double t_7a85fe = t_6e8f1f*q->q_104;
+    const double t_3d3abc = 1.0 + (t_7a85fe*t_7a85fe);
+    const double t_d18e1f = (d->rel_5 ? t_b3ede0*t_3d3abc : 0.0);
+    const double t_e809fc = 1.0 + x->pt_a1r_piston_v*q->q_105;
+    const double t_e50309 = (d->rel_72 ? t_e809fc : 0.0);
+    const double t_ba39e7 = t_d18e1f*t_e50309;
+    w->pt_c1r_F = t_ba39e7;  /* models/lib/clutch.spool:68 */
+    const double ds_24_0 = t_e50309*(d->rel_5 ? t_b3ede0*(q->q_104*(2.0*t_7a85fe)) + p->pt_a1r_piston_k_pack*t_3d3abc : 0.0);  /* d pt.c1r.F / d pt.a1r.piston.x */
+    const double ds_24_1 = t_d18e1f*(d->rel_72 ? q->q_105 : 0.0);  /* d pt.c1r.F / d pt.a1r.piston.v */
+    sw[27] = ds_24_0;
+    sw[28] = ds_24_1;
     w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    const double ds_25_0 = 1.0;  /* d pt.c1r.w_rel / d pt.ring1.a.w */
+    sw[29] = ds_25_0*sw[6];
     const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
     const double t_7964b4 = p->pt_a34_piston_k_pack*t_d074f7;
-    const double t_05afdd = t_d074f7*q->q_102;
-    const double t_900865 = 1.0 + x->pt_a34_piston_v*q->q_103;
-    const double t_3cca2a = (d->rel_7 ? t_7964b4*(1.0 + (t_05afdd*t_05afdd)) : 0.0)*(d->rel_73 ? t_900865 : 0.0);
-    w->pt_c34_F = t_3cca2a;  /* models/lib/clutch.spool:68 */
+    const double t_5607f0 = t_d074f7*q->q_106;
+    const double t_35acd7 = 1.0 + (t_5607f0*t_5607f0);
+    const double t_8175a3 = (d->rel_7 ? t_7964b4*t_35acd7 : 0.0);
+    const double t_afd599 = 1.0 + x->pt_a34_piston_v*q->q_107;
+    const double t_4e6aa2 = (d->rel_73 ? t_afd599 : 0.0);
+    const double t_0dc894 = t_8175a3*t_4e6aa2;
+    w->pt_c34_F = t_0dc894;  /* models/lib/clutch.spool:68 */
+    const double ds_26_0 = t_4e6aa2*(d->rel_7 ? t_7964b4*(q->q_106*(2.0*t_5607f0)) + p->pt_a34_piston_k_pack*t_35acd7 : 0.0);  /* d pt.c34.F / d pt.a34.piston.x */
+    const double ds_26_1 = t_8175a3*(d->rel_73 ? q->q_107 : 0.0);  /* d pt.c34.F / d pt.a34.piston.v */
+    sw[30] = ds_26_0;
+    sw[31] = ds_26_1;
     const double t_c68ff4 = w->pt_turbine_b_w - w->pt_ring1_a_w;
     w->pt_c34_w_rel = t_c68ff4;  /* models/lib/clutch_wet.spool:47 */
+    const double ds_27_0 = 1.0;  /* d pt.c34.w_rel / d pt.turbine.b.w */
+    const double ds_27_1 = -1.0;  /* d pt.c34.w_rel / d pt.ring1.a.w */
+    sw[32] = ds_27_0*sw[2];
+    sw[33] = ds_27_1*sw[6];
     w->pt_eng_flange_w = x->pt_eng_w;  /* models/lib/powertrain.spool:37 */
     w->pt_tc_turbine_w = x->pt_turbine_w;  /* models/lib/driveline.spool:19 */
+    const double ds_29_0 = 1.0;  /* d pt.tc.turbine.w / d pt.turbine.w */
+    sw[34] = ds_29_0;
     const double t_a8575f = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
     const double t_9aed1e = w->pt_tc_turbine_w/t_a8575f;
     w->pt_tc_sr = t_9aed1e;  /* models/lib/powertrain.spool:72 */
+    const double t_3f7422 = 1.0/t_a8575f;
+    const double ds_30_0 = t_3f7422;  /* d pt.tc.sr / d pt.tc.turbine.w */
+    sw[35] = ds_30_0*sw[34];
     const double t_410d09 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-    const double t_fc66a7 = t_410d09*q->q_104;
-    w->pt_tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (t_fc66a7*t_fc66a7)*(3.0 - t_410d09*q->q_105)));  /* models/lib/powertrain.spool:73 */
+    const double t_efe4e4 = t_410d09*q->q_108;
+    const double t_132f28 = (t_efe4e4*t_efe4e4);
+    const double t_3ad956 = 3.0 - t_410d09*q->q_109;
+    w->pt_tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t_132f28*t_3ad956));  /* models/lib/powertrain.spool:73 */
+    const double ds_31_0 = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t_132f28*(-q->q_109) + t_3ad956*(q->q_108*(2.0*t_efe4e4))));  /* d pt.tc.lam / d pt.tc.sr */
+    sw[36] = ds_31_0*sw[35];
     const double t_b298db = w->pt_eng_flange_w*p->pt_tc_a_c;
     const double t_314715 = w->pt_eng_flange_w*p->pt_tc_b_c;
     const double t_462c67 = w->pt_tc_turbine_w*p->pt_tc_c_c;
@@ -6358,202 +6416,938 @@ static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discre
     const double t_11486a = w->pt_eng_flange_w*t_94dca0 + w->pt_tc_turbine_w*t_5ad8ca + w->pt_tc_turbine_w*t_4fafaf;
     const double t_64f972 = -(t_e8968b + t_373b2e*t_11486a);
     w->pt_tc_turbine_tau = t_64f972;  /* models/lib/powertrain.spool:75 */
-    {   /* Newton block: pt.c1r.s pt.c34.s pt.c24.s der(pt.sun1.a.w) der(pt.out.w) */
-        double r[5], J[25], dz[5];
-        int it, i, c, m;
-        w->pt_c1r_s = wk->nw_pt_c1r_s;  /* warm start: the last solution */
-        w->pt_c34_s = wk->nw_pt_c34_s;  /* warm start: the last solution */
-        w->pt_c24_s = wk->nw_pt_c24_s;  /* warm start: the last solution */
-        w->der_pt_sun1_a_w = wk->nw_der_pt_sun1_a_w;  /* warm start: the last solution */
-        w->der_pt_out_w = wk->nw_der_pt_out_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
-            const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-            const double t_9ab22d = -(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel);
-            const double t_664e04 = exp(t_9ab22d*q->q_107);
-            const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-            const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-            const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-            const double t_f8e485 = -(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel);
-            const double t_e5adb6 = exp(t_f8e485*q->q_110);
-            const double t_a9128f = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - q->q_38*t_e5adb6)))));
-            const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-            const double t_89d213 = -(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel);
-            const double t_82bd6b = exp(t_89d213*q->q_111);
-            const double t_5f17f2 = d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - q->q_41*t_82bd6b))));
-            const double t_363a16 = (t_924339 ? 0.0 : 1.0);
-            const double t_d26b03 = -(t_924339 ? 1.0 : 0.0)*q->q_109 - t_363a16;
-            const double t_f40095 = (t_924339 ? -(q->q_109*(-(t_a9128f + (t_924339 ? 0.0 : t_5f17f2)) - w->pt_tc_turbine_tau) - w->der_pt_sun1_a_w - (t_924339 ? -w->pt_c123_w_rel*q->q_112 : 0.0))/t_d26b03 : t_5f17f2);
-            const double t_f3a2e3 = p->pt_sun1_J*w->der_pt_sun1_a_w - t_f40095;
-            const double t_1fb803 = q->q_108*(p->pt_p1_R*(-t_f3a2e3));
-            const double t_43cb7d = p->pt_out_J*w->der_pt_out_w - q->q_97*(q->q_98*(-(w->pt_veh_F_R + p->pt_veh_M*(q->q_98*(w->der_pt_out_w*q->q_97))))) - (t_1fb803 - t_f3a2e3);
-            const double t_758d2b = q->q_113*(p->pt_p2_S*(-t_43cb7d));
-            const double t_2f66b2 = q->q_106*(-((t_6512d9 ? w->pt_c1r_s : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_664e04))))) + (t_1fb803 - t_a9128f - (t_758d2b - t_43cb7d))));
-            r[0] = t_2f66b2 - (t_6512d9 ? -w->pt_c1r_w_rel*q->q_114 : w->pt_c1r_s);  /* models/lib/clutch_wet.spool:48 */
-            r[1] = q->q_109*(-(t_a9128f + t_f40095) - w->pt_tc_turbine_tau) - t_2f66b2 - (t_3ce48b ? -w->pt_c34_w_rel*q->q_115 : w->pt_c34_s);  /* models/lib/clutch_wet.spool:48 */
-            const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
-            const double t_4b51a4 = (t_639b38 ? -w->pt_c24_w_rel*q->q_116 : w->pt_c24_s);
-            const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
-            const double t_e1d273 = -(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel);
-            const double t_d72348 = exp(t_e1d273*q->q_117);
-            r[2] = -(t_758d2b + p->pt_sun2_J*t_4b51a4) - (t_639b38 ? w->pt_c24_s : d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*t_d72348)))));  /* models/lib/clutch_wet.spool:49 */
-            r[3] = w->der_pt_out_w*q->q_27 - (p->pt_p1_S*w->der_pt_sun1_a_w + p->pt_p1_R*t_2f66b2);  /* models/lib/driveline.spool:41 */
-            r[4] = q->q_32*t_2f66b2 - (w->der_pt_out_w*p->pt_p2_R + p->pt_p2_S*t_4b51a4);  /* models/lib/driveline.spool:41 */
-            const double t_f0495d = -(d->rel_15 ? -0.0 : 0.0);
-            const double t_e55661 = d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_664e04*(t_f0495d*q->q_107)))))));
-            const double t_b4a565 = -(d->rel_17 ? -0.0 : 0.0);
-            const double t_837ea3 = d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_e5adb6*(t_b4a565*q->q_110)))))));
-            const double t_61bbd0 = (t_3ce48b ? 0.0 : t_837ea3);
-            const double t_54c719 = -(d->rel_19 ? -0.0 : 0.0);
-            const double t_9e6ff5 = d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_54c719*q->q_111)))))));
-            const double t_fa843d = (t_924339 ? 0.0 : t_9e6ff5);
-            const double t_478e36 = q->q_109*(-(t_61bbd0 + t_fa843d));
-            const double t_aec9a4 = (t_924339 ? -t_478e36/t_d26b03 : t_9e6ff5);
-            const double t_ed7d49 = q->q_108*(p->pt_p1_R*t_aec9a4);
-            const double t_dfb24b = t_ed7d49 - t_61bbd0;
-            const double t_65106b = t_aec9a4 + t_ed7d49;
-            const double t_893d46 = q->q_113*(p->pt_p2_S*t_65106b);
-            const double t_1c0e36 = t_dfb24b - (t_65106b + t_893d46);
-            const double t_790abc = q->q_106*(-((t_6512d9 ? 1.0 : t_e55661) + t_1c0e36));
-            const double t_b15aae = (t_6512d9 ? 0.0 : 1.0);
-            J[0] = t_790abc - t_b15aae;
-            const double t_8fe729 = (t_6512d9 ? 0.0 : t_e55661);
-            const double t_964d91 = (t_3ce48b ? 1.0 : t_837ea3);
-            const double t_820cdd = (t_924339 ? -(q->q_109*(-(t_fa843d + t_964d91)))/t_d26b03 : t_9e6ff5);
-            const double t_36e7cb = q->q_108*(p->pt_p1_R*t_820cdd);
-            const double t_756edf = t_820cdd + t_36e7cb;
-            const double t_9e1dbd = q->q_113*(p->pt_p2_S*t_756edf);
-            const double t_e8a762 = q->q_106*(-(t_8fe729 + (t_36e7cb - t_964d91 - (t_756edf + t_9e1dbd))));
-            J[1] = t_e8a762;
-            const double t_c64b68 = q->q_106*(-(t_1c0e36 + t_8fe729));
-            J[2] = t_c64b68;
-            const double t_efdccf = (t_924339 ? -(t_478e36 - 1.0)/t_d26b03 : t_9e6ff5);
-            const double t_8c9836 = p->pt_sun1_J - t_efdccf;
-            const double t_5d6972 = q->q_108*(p->pt_p1_R*(-t_8c9836));
-            const double t_325959 = t_5d6972 - t_8c9836;
-            const double t_fb4688 = q->q_113*(p->pt_p2_S*t_325959);
-            const double t_ff3ef2 = q->q_106*(-(t_8fe729 + (t_5d6972 - t_61bbd0 - (t_325959 + t_fb4688))));
-            J[3] = t_ff3ef2;
-            const double t_d3e85f = q->q_42 - t_65106b;
-            const double t_28c89c = q->q_113*(p->pt_p2_S*(-t_d3e85f));
-            const double t_2fcb09 = q->q_106*(-(t_8fe729 + (t_dfb24b - (t_28c89c - t_d3e85f))));
-            J[4] = t_2fcb09;
-            const double t_a44786 = q->q_109*(-(t_61bbd0 + t_aec9a4));
-            J[5] = t_a44786 - t_790abc;
-            const double t_661e93 = (t_3ce48b ? 0.0 : 1.0);
-            J[6] = q->q_109*(-(t_964d91 + t_820cdd)) - t_e8a762 - t_661e93;
-            J[7] = t_a44786 - t_c64b68;
-            J[8] = q->q_109*(-(t_61bbd0 + t_efdccf)) - t_ff3ef2;
-            J[9] = t_a44786 - t_2fcb09;
-            const double t_6069a7 = -(d->rel_13 ? -0.0 : 0.0);
-            const double t_30a695 = d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t_d72348*(t_6069a7*q->q_117)))))));
-            const double t_cb2531 = (t_639b38 ? 0.0 : t_30a695);
-            J[10] = -t_893d46 - t_cb2531;
-            J[11] = -t_9e1dbd - t_cb2531;
-            const double t_8e6956 = (t_639b38 ? 0.0 : 1.0);
-            J[12] = -(p->pt_sun2_J*t_8e6956 + t_893d46) - (t_639b38 ? 1.0 : t_30a695);
-            J[13] = -t_fb4688 - t_cb2531;
-            J[14] = -t_28c89c - t_cb2531;
-            J[15] = -(p->pt_p1_R*t_790abc);
-            J[16] = -(p->pt_p1_R*t_e8a762);
-            J[17] = -(p->pt_p1_R*t_c64b68);
-            J[18] = -(p->pt_p1_S + p->pt_p1_R*t_ff3ef2);
-            J[19] = q->q_27 - p->pt_p1_R*t_2fcb09;
-            J[20] = q->q_32*t_790abc;
-            J[21] = q->q_32*t_e8a762;
-            J[22] = q->q_32*t_c64b68 - p->pt_p2_S*t_8e6956;
-            J[23] = q->q_32*t_ff3ef2;
-            J[24] = q->q_32*t_2fcb09 - p->pt_p2_R;
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 5 + i];
-                }
-            w->pt_c1r_s -= dz[0];
-            w->pt_c34_s -= dz[1];
-            w->pt_c24_s -= dz[2];
-            w->der_pt_sun1_a_w -= dz[3];
-            w->der_pt_out_w -= dz[4];
+    const double t_fc36b1 = -(t_f73908 - t_11486a);
+    const double ds_32_0 = t_fc36b1;  /* d pt.tc.turbine.tau / d pt.tc.lam */
+    const double t_fb46ae = w->pt_tc_lam*(t_314715 + (t_462c67 + t_462c67));
+    const double t_7a1909 = -(t_373b2e*(t_5ad8ca + (t_4fafaf + t_4fafaf)) + t_fb46ae);
+    const double ds_32_1 = t_7a1909;  /* d pt.tc.turbine.tau / d pt.tc.turbine.w */
+    sw[37] = ds_32_0*sw[36] + ds_32_1*sw[34];
+    {   /* linear block (residuals affine in its unknowns), solved once from 0 with its sensitivities: pt.c1r.s pt.c34.s pt.c24.s der(pt.sun1.a.w) der(pt.out.w) */
+        double r[60], J[25], dz[60];
+        w->pt_c1r_s = 0.0;
+        w->pt_c34_s = 0.0;
+        w->pt_c24_s = 0.0;
+        w->der_pt_sun1_a_w = 0.0;
+        w->der_pt_out_w = 0.0;
+        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t_9ab22d = -(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel);
+        const double t_31a14a = exp(t_9ab22d*q->q_111);
+        const double t_694d07 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_31a14a));
+        const double t_6dfa61 = (t_6512d9 ? w->pt_c1r_s : d->pt_c1r_dir*(t_2021c2*t_694d07));
+        const double t_053dd4 = p->pt_sun1_J*w->der_pt_sun1_a_w;
+        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
+        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_f8e485 = -(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel);
+        const double t_13353c = exp(t_f8e485*q->q_114);
+        const double t_f86500 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - q->q_38*t_13353c));
+        const double t_48155d = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(t_07bc59*t_f86500));
+        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t_89d213 = -(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel);
+        const double t_c7d1a1 = exp(t_89d213*q->q_115);
+        const double t_53e58a = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - q->q_41*t_c7d1a1));
+        const double t_a9e757 = d->pt_c123_dir*(t_e21b5c*t_53e58a);
+        const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+        const double t_a7ca7e = -t_cd5e52;
+        const double t_363a16 = (t_924339 ? 0.0 : 1.0);
+        const double t_5bf321 = t_a7ca7e*q->q_113 - t_363a16;
+        const double t_da73f0 = -(q->q_113*(-(t_48155d + (t_924339 ? 0.0 : t_a9e757)) - w->pt_tc_turbine_tau) - w->der_pt_sun1_a_w - (t_924339 ? -w->pt_c123_w_rel*q->q_116 : 0.0))/t_5bf321;
+        const double t_04fb2b = (t_924339 ? t_da73f0 : t_a9e757);
+        const double t_69309b = t_053dd4 - t_04fb2b;
+        const double t_7cfbb2 = q->q_112*(p->pt_p1_R*(-t_69309b));
+        const double t_817e07 = p->pt_out_J*w->der_pt_out_w;
+        const double t_4ebdc0 = w->der_pt_out_w*q->q_101;
+        const double t_1feece = t_817e07 - q->q_101*(q->q_102*(-(w->pt_veh_F_R + p->pt_veh_M*(q->q_102*t_4ebdc0)))) - (t_7cfbb2 - t_69309b);
+        const double t_bededc = q->q_117*(p->pt_p2_S*(-t_1feece));
+        const double t_9f849f = q->q_110*(-(t_6dfa61 + (t_7cfbb2 - t_48155d - (t_bededc - t_1feece))));
+        r[0] = t_9f849f - (t_6512d9 ? -w->pt_c1r_w_rel*q->q_118 : w->pt_c1r_s);  /* models/lib/clutch_wet.spool:48 */
+        r[12] = q->q_113*(-(t_48155d + t_04fb2b) - w->pt_tc_turbine_tau) - t_9f849f - (t_3ce48b ? -w->pt_c34_w_rel*q->q_119 : w->pt_c34_s);  /* models/lib/clutch_wet.spool:48 */
+        const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+        const double t_daffbb = (t_639b38 ? -w->pt_c24_w_rel*q->q_120 : w->pt_c24_s);
+        const double t_bef327 = p->pt_sun2_J*t_daffbb;
+        const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+        const double t_e1d273 = -(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel);
+        const double t_8ecb52 = exp(t_e1d273*q->q_121);
+        const double t_c19e90 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*t_8ecb52));
+        r[24] = -(t_bededc + t_bef327) - (t_639b38 ? w->pt_c24_s : d->pt_c24_dir*(t_5b2f84*t_c19e90));  /* models/lib/clutch_wet.spool:49 */
+        r[36] = w->der_pt_out_w*q->q_27 - (p->pt_p1_S*w->der_pt_sun1_a_w + p->pt_p1_R*t_9f849f);  /* models/lib/driveline.spool:41 */
+        r[48] = q->q_32*t_9f849f - (w->der_pt_out_w*p->pt_p2_R + p->pt_p2_S*t_daffbb);  /* models/lib/driveline.spool:41 */
+        const double t_b3a704 = (d->rel_14 ? 1.0 : 0.0);
+        const double t_e7af0e = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_b3a704*t_694d07));
+        const double t_5233c2 = -t_e7af0e;
+        const double t_247a00 = q->q_110*t_5233c2;
+        const double ds_34_0 = t_247a00;  /* d r0 / d pt.c1r.F */
+        const double t_689440 = (d->rel_15 ? -1.0 : 1.0);
+        const double t_4d602d = -t_689440;
+        const double t_8c3e91 = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_31a14a*(t_4d602d*q->q_111))))))));
+        const double t_06965b = -t_8c3e91;
+        const double t_ed21f5 = q->q_110*t_06965b;
+        const double ds_34_1 = t_ed21f5 - (t_6512d9 ? -q->q_118 : 0.0);  /* d r0 / d pt.c1r.w_rel */
+        const double t_d00ac9 = (d->rel_16 ? 1.0 : 0.0);
+        const double t_c2522d = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_d00ac9*t_f86500));
+        const double t_b34474 = -t_c2522d;
+        const double t_d2a1d0 = -(q->q_113*t_b34474)/t_5bf321;
+        const double t_aef32a = (t_924339 ? t_d2a1d0 : 0.0);
+        const double t_9388b1 = q->q_112*(p->pt_p1_R*t_aef32a);
+        const double t_4992f1 = t_aef32a + t_9388b1;
+        const double t_f90dfb = q->q_117*(p->pt_p2_S*t_4992f1);
+        const double t_8b5a9a = q->q_110*(-(t_9388b1 - t_c2522d - (t_4992f1 + t_f90dfb)));
+        const double ds_34_2 = t_8b5a9a;  /* d r0 / d pt.c34.F */
+        const double t_c3b242 = (d->rel_17 ? -1.0 : 1.0);
+        const double t_52ddad = -t_c3b242;
+        const double t_5a7df7 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_13353c*(t_52ddad*q->q_114))))))));
+        const double t_caba2a = -t_5a7df7;
+        const double t_b1c144 = -(q->q_113*t_caba2a)/t_5bf321;
+        const double t_9199d9 = (t_924339 ? t_b1c144 : 0.0);
+        const double t_a1cdf9 = q->q_112*(p->pt_p1_R*t_9199d9);
+        const double t_86ff7f = t_9199d9 + t_a1cdf9;
+        const double t_ba2948 = q->q_117*(p->pt_p2_S*t_86ff7f);
+        const double t_49b5e6 = q->q_110*(-(t_a1cdf9 - t_5a7df7 - (t_86ff7f + t_ba2948)));
+        const double ds_34_3 = t_49b5e6;  /* d r0 / d pt.c34.w_rel */
+        const double t_591df3 = (d->rel_18 ? 1.0 : 0.0);
+        const double t_d77bf6 = d->pt_c123_dir*(t_591df3*t_53e58a);
+        const double t_c7674d = (t_924339 ? 0.0 : t_d77bf6);
+        const double t_95e0f5 = -t_c7674d;
+        const double t_7cb36d = -(q->q_113*t_95e0f5)/t_5bf321;
+        const double t_883f24 = (t_924339 ? t_7cb36d : t_d77bf6);
+        const double t_9e3e8e = q->q_112*(p->pt_p1_R*t_883f24);
+        const double t_f7bfd2 = t_883f24 + t_9e3e8e;
+        const double t_bf450c = q->q_117*(p->pt_p2_S*t_f7bfd2);
+        const double t_7eebb2 = q->q_110*(-(t_9e3e8e - (t_f7bfd2 + t_bf450c)));
+        const double ds_34_4 = t_7eebb2;  /* d r0 / d pt.c123.F */
+        const double t_6a9c4c = (d->rel_19 ? -1.0 : 1.0);
+        const double t_8f75a6 = -t_6a9c4c;
+        const double t_c10723 = d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_c7d1a1*(t_8f75a6*q->q_115)))))));
+        const double t_44d174 = (t_924339 ? 0.0 : t_c10723);
+        const double t_b7a9aa = -t_44d174;
+        const double t_a4431e = -(q->q_113*t_b7a9aa - (t_924339 ? -q->q_116 : 0.0))/t_5bf321;
+        const double t_8058f0 = (t_924339 ? t_a4431e : t_c10723);
+        const double t_748a6d = q->q_112*(p->pt_p1_R*t_8058f0);
+        const double t_39a7e9 = t_8058f0 + t_748a6d;
+        const double t_2f9b33 = q->q_117*(p->pt_p2_S*t_39a7e9);
+        const double t_ef5480 = q->q_110*(-(t_748a6d - (t_39a7e9 + t_2f9b33)));
+        const double ds_34_5 = t_ef5480;  /* d r0 / d pt.c123.w_rel */
+        const double t_bf2dde = q->q_113/t_5bf321;
+        const double t_d8465d = (t_924339 ? t_bf2dde : 0.0);
+        const double t_9759eb = q->q_112*(p->pt_p1_R*t_d8465d);
+        const double t_5b651d = t_d8465d + t_9759eb;
+        const double t_1061ce = q->q_117*(p->pt_p2_S*t_5b651d);
+        const double t_4c8f63 = q->q_110*(-(t_9759eb - (t_5b651d + t_1061ce)));
+        const double ds_34_6 = t_4c8f63;  /* d r0 / d pt.tc.turbine.tau */
+        const double t_56ca43 = q->q_101*(-q->q_102);
+        const double t_3f3e4a = q->q_117*(p->pt_p2_S*t_56ca43);
+        const double t_ae2408 = q->q_110*(t_56ca43 + t_3f3e4a);
+        const double ds_34_7 = t_ae2408;  /* d r0 / d pt.veh.F_R */
+        const double ds_34_8 = q->q_113*(-(t_c2522d + t_aef32a)) - t_8b5a9a;  /* d r1 / d pt.c34.F */
+        const double ds_34_9 = q->q_113*(-(t_5a7df7 + t_9199d9)) - t_49b5e6 - (t_3ce48b ? -q->q_119 : 0.0);  /* d r1 / d pt.c34.w_rel */
+        const double ds_34_10 = q->q_113*(-t_883f24) - t_7eebb2;  /* d r1 / d pt.c123.F */
+        const double ds_34_11 = q->q_113*(-t_8058f0) - t_ef5480;  /* d r1 / d pt.c123.w_rel */
+        const double ds_34_12 = q->q_113*(-t_d8465d - 1.0) - t_4c8f63;  /* d r1 / d pt.tc.turbine.tau */
+        const double ds_34_13 = -t_247a00;  /* d r1 / d pt.c1r.F */
+        const double ds_34_14 = -t_ed21f5;  /* d r1 / d pt.c1r.w_rel */
+        const double ds_34_15 = -t_ae2408;  /* d r1 / d pt.veh.F_R */
+        const double ds_34_16 = -t_3f3e4a;  /* d r2 / d pt.veh.F_R */
+        const double ds_34_17 = -t_f90dfb;  /* d r2 / d pt.c34.F */
+        const double ds_34_18 = -t_ba2948;  /* d r2 / d pt.c34.w_rel */
+        const double ds_34_19 = -t_bf450c;  /* d r2 / d pt.c123.F */
+        const double ds_34_20 = -t_2f9b33;  /* d r2 / d pt.c123.w_rel */
+        const double ds_34_21 = -t_1061ce;  /* d r2 / d pt.tc.turbine.tau */
+        const double t_9a9bc4 = (t_639b38 ? -q->q_120 : 0.0);
+        const double t_fe920f = -(p->pt_sun2_J*t_9a9bc4);
+        const double t_02d9f8 = (d->rel_13 ? -1.0 : 1.0);
+        const double t_089d39 = -t_02d9f8;
+        const double ds_34_22 = t_fe920f - (t_639b38 ? 0.0 : d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t_8ecb52*(t_089d39*q->q_121))))))));  /* d r2 / d pt.c24.w_rel */
+        const double t_c3ea54 = (d->rel_12 ? 1.0 : 0.0);
+        const double ds_34_23 = -(t_639b38 ? 0.0 : d->pt_c24_dir*(t_c3ea54*t_c19e90));  /* d r2 / d pt.c24.F */
+        const double ds_34_24 = -(p->pt_p1_R*t_247a00);  /* d r3 / d pt.c1r.F */
+        const double ds_34_25 = -(p->pt_p1_R*t_ed21f5);  /* d r3 / d pt.c1r.w_rel */
+        const double ds_34_26 = -(p->pt_p1_R*t_8b5a9a);  /* d r3 / d pt.c34.F */
+        const double ds_34_27 = -(p->pt_p1_R*t_49b5e6);  /* d r3 / d pt.c34.w_rel */
+        const double ds_34_28 = -(p->pt_p1_R*t_7eebb2);  /* d r3 / d pt.c123.F */
+        const double ds_34_29 = -(p->pt_p1_R*t_ef5480);  /* d r3 / d pt.c123.w_rel */
+        const double ds_34_30 = -(p->pt_p1_R*t_4c8f63);  /* d r3 / d pt.tc.turbine.tau */
+        const double ds_34_31 = -(p->pt_p1_R*t_ae2408);  /* d r3 / d pt.veh.F_R */
+        const double ds_34_32 = q->q_32*t_247a00;  /* d r4 / d pt.c1r.F */
+        const double ds_34_33 = q->q_32*t_ed21f5;  /* d r4 / d pt.c1r.w_rel */
+        const double ds_34_34 = q->q_32*t_8b5a9a;  /* d r4 / d pt.c34.F */
+        const double ds_34_35 = q->q_32*t_49b5e6;  /* d r4 / d pt.c34.w_rel */
+        const double ds_34_36 = q->q_32*t_7eebb2;  /* d r4 / d pt.c123.F */
+        const double ds_34_37 = q->q_32*t_ef5480;  /* d r4 / d pt.c123.w_rel */
+        const double ds_34_38 = q->q_32*t_4c8f63;  /* d r4 / d pt.tc.turbine.tau */
+        const double ds_34_39 = q->q_32*t_ae2408;  /* d r4 / d pt.veh.F_R */
+        const double ds_34_40 = -(p->pt_p2_S*t_9a9bc4);  /* d r4 / d pt.c24.w_rel */
+        r[1] = -ds_34_3*sw[32] - ds_34_5*sw[4] - ds_34_6*sw[37];
+        r[2] = -ds_34_5*sw[5] - ds_34_7*sw[25];
+        r[3] = -ds_34_1*sw[29] - ds_34_3*sw[33] - ds_34_7*sw[26];
+        r[4] = -ds_34_0*sw[27];
+        r[5] = -ds_34_0*sw[28];
+        r[6] = -ds_34_4*sw[0];
+        r[7] = -ds_34_4*sw[1];
+        r[8] = -ds_34_2*sw[30];
+        r[9] = -ds_34_2*sw[31];
+        r[10] = 0.0;
+        r[11] = 0.0;
+        r[13] = -ds_34_9*sw[32] - ds_34_11*sw[4] - ds_34_12*sw[37];
+        r[14] = -ds_34_11*sw[5] - ds_34_15*sw[25];
+        r[15] = -ds_34_9*sw[33] - ds_34_14*sw[29] - ds_34_15*sw[26];
+        r[16] = -ds_34_13*sw[27];
+        r[17] = -ds_34_13*sw[28];
+        r[18] = -ds_34_10*sw[0];
+        r[19] = -ds_34_10*sw[1];
+        r[20] = -ds_34_8*sw[30];
+        r[21] = -ds_34_8*sw[31];
+        r[22] = 0.0;
+        r[23] = 0.0;
+        r[25] = -ds_34_18*sw[32] - ds_34_20*sw[4] - ds_34_21*sw[37];
+        r[26] = -ds_34_16*sw[25] - ds_34_20*sw[5] - ds_34_22*sw[11];
+        r[27] = -ds_34_16*sw[26] - ds_34_18*sw[33] - ds_34_22*sw[12];
+        r[28] = 0.0;
+        r[29] = 0.0;
+        r[30] = -ds_34_19*sw[0];
+        r[31] = -ds_34_19*sw[1];
+        r[32] = -ds_34_17*sw[30];
+        r[33] = -ds_34_17*sw[31];
+        r[34] = -ds_34_23*sw[13];
+        r[35] = -ds_34_23*sw[14];
+        r[37] = -ds_34_27*sw[32] - ds_34_29*sw[4] - ds_34_30*sw[37];
+        r[38] = -ds_34_29*sw[5] - ds_34_31*sw[25];
+        r[39] = -ds_34_25*sw[29] - ds_34_27*sw[33] - ds_34_31*sw[26];
+        r[40] = -ds_34_24*sw[27];
+        r[41] = -ds_34_24*sw[28];
+        r[42] = -ds_34_28*sw[0];
+        r[43] = -ds_34_28*sw[1];
+        r[44] = -ds_34_26*sw[30];
+        r[45] = -ds_34_26*sw[31];
+        r[46] = 0.0;
+        r[47] = 0.0;
+        r[49] = -ds_34_35*sw[32] - ds_34_37*sw[4] - ds_34_38*sw[37];
+        r[50] = -ds_34_37*sw[5] - ds_34_39*sw[25] - ds_34_40*sw[11];
+        r[51] = -ds_34_33*sw[29] - ds_34_35*sw[33] - ds_34_39*sw[26] - ds_34_40*sw[12];
+        r[52] = -ds_34_32*sw[27];
+        r[53] = -ds_34_32*sw[28];
+        r[54] = -ds_34_36*sw[0];
+        r[55] = -ds_34_36*sw[1];
+        r[56] = -ds_34_34*sw[30];
+        r[57] = -ds_34_34*sw[31];
+        r[58] = 0.0;
+        r[59] = 0.0;
+        const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+        const double t_16f405 = -t_1e7a4a;
+        const double t_1c1cda = t_16f405*q->q_110;
+        const double t_b15aae = (t_6512d9 ? 0.0 : 1.0);
+        J[0] = t_1c1cda - t_b15aae;
+        const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+        const double t_c5f6c3 = -t_c50277;
+        const double t_4a0560 = -(t_c5f6c3*q->q_113)/t_5bf321;
+        const double t_1ceb43 = (t_924339 ? t_4a0560 : 0.0);
+        const double t_ec1475 = q->q_112*(p->pt_p1_R*t_1ceb43);
+        const double t_ce0b29 = t_1ceb43 + t_ec1475;
+        const double t_9d8c37 = q->q_117*(p->pt_p2_S*t_ce0b29);
+        const double t_37fb09 = q->q_110*(-(t_ec1475 - t_c50277 - (t_ce0b29 + t_9d8c37)));
+        J[1] = t_37fb09;
+        J[2] = 0.0;
+        const double t_856ae0 = 1.0/t_5bf321;
+        const double t_d628b9 = (t_924339 ? t_856ae0 : 0.0);
+        const double t_c7b9c8 = p->pt_sun1_J - t_d628b9;
+        const double t_b8aa58 = q->q_112*(p->pt_p1_R*(-t_c7b9c8));
+        const double t_c0ec05 = t_b8aa58 - t_c7b9c8;
+        const double t_388438 = q->q_117*(p->pt_p2_S*t_c0ec05);
+        const double t_8324b0 = q->q_110*(-(t_b8aa58 - (t_c0ec05 + t_388438)));
+        J[3] = t_8324b0;
+        J[4] = q->q_122;
+        J[5] = -t_1c1cda;
+        const double t_661e93 = (t_3ce48b ? 0.0 : 1.0);
+        J[6] = q->q_113*(-(t_c50277 + t_1ceb43)) - t_37fb09 - t_661e93;
+        J[7] = 0.0;
+        J[8] = q->q_113*(-t_d628b9) - t_8324b0;
+        J[9] = q->q_123;
+        J[10] = -0.0;
+        J[11] = -t_9d8c37;
+        const double t_8e6956 = (t_639b38 ? 0.0 : 1.0);
+        const double t_a8f8ea = -(p->pt_sun2_J*t_8e6956);
+        const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
+        J[12] = t_a8f8ea - t_5a1892;
+        J[13] = -t_388438;
+        J[14] = q->q_124;
+        J[15] = -(p->pt_p1_R*t_1c1cda);
+        J[16] = -(p->pt_p1_R*t_37fb09);
+        J[17] = 0.0;
+        J[18] = -(p->pt_p1_S + p->pt_p1_R*t_8324b0);
+        J[19] = q->q_125;
+        J[20] = q->q_32*t_1c1cda;
+        J[21] = q->q_32*t_37fb09;
+        J[22] = -(p->pt_p2_S*t_8e6956);
+        J[23] = q->q_32*t_8324b0;
+        J[24] = q->q_126;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[5];
+        piv = 0;
+        piv = fabs(J[5]) > fabs(J[piv * 5 + 0]) ? 1 : piv;
+        piv = fabs(J[10]) > fabs(J[piv * 5 + 0]) ? 2 : piv;
+        piv = fabs(J[15]) > fabs(J[piv * 5 + 0]) ? 3 : piv;
+        piv = fabs(J[20]) > fabs(J[piv * 5 + 0]) ? 4 : piv;
+        tmp = J[0]; J[0] = J[piv * 5 + 0]; J[piv * 5 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[0]; r[0] = r[piv * 12 + 0]; r[piv * 12 + 0] = tmp;
+        tmp = r[1]; r[1] = r[piv * 12 + 1]; r[piv * 12 + 1] = tmp;
+        tmp = r[2]; r[2] = r[piv * 12 + 2]; r[piv * 12 + 2] = tmp;
+        tmp = r[3]; r[3] = r[piv * 12 + 3]; r[piv * 12 + 3] = tmp;
+        tmp = r[4]; r[4] = r[piv * 12 + 4]; r[piv * 12 + 4] = tmp;
+        tmp = r[5]; r[5] = r[piv * 12 + 5]; r[piv * 12 + 5] = tmp;
+        tmp = r[6]; r[6] = r[piv * 12 + 6]; r[piv * 12 + 6] = tmp;
+        tmp = r[7]; r[7] = r[piv * 12 + 7]; r[piv * 12 + 7] = tmp;
+        tmp = r[8]; r[8] = r[piv * 12 + 8]; r[piv * 12 + 8] = tmp;
+        tmp = r[9]; r[9] = r[piv * 12 + 9]; r[piv * 12 + 9] = tmp;
+        tmp = r[10]; r[10] = r[piv * 12 + 10]; r[piv * 12 + 10] = tmp;
+        tmp = r[11]; r[11] = r[piv * 12 + 11]; r[piv * 12 + 11] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[5] * qd[0];
+        J[6] -= l * J[1];
+        J[7] -= l * J[2];
+        J[8] -= l * J[3];
+        J[9] -= l * J[4];
+        r[12] -= l * r[0];
+        r[13] -= l * r[1];
+        r[14] -= l * r[2];
+        r[15] -= l * r[3];
+        r[16] -= l * r[4];
+        r[17] -= l * r[5];
+        r[18] -= l * r[6];
+        r[19] -= l * r[7];
+        r[20] -= l * r[8];
+        r[21] -= l * r[9];
+        r[22] -= l * r[10];
+        r[23] -= l * r[11];
+        l = J[10] * qd[0];
+        J[11] -= l * J[1];
+        J[12] -= l * J[2];
+        J[13] -= l * J[3];
+        J[14] -= l * J[4];
+        r[24] -= l * r[0];
+        r[25] -= l * r[1];
+        r[26] -= l * r[2];
+        r[27] -= l * r[3];
+        r[28] -= l * r[4];
+        r[29] -= l * r[5];
+        r[30] -= l * r[6];
+        r[31] -= l * r[7];
+        r[32] -= l * r[8];
+        r[33] -= l * r[9];
+        r[34] -= l * r[10];
+        r[35] -= l * r[11];
+        l = J[15] * qd[0];
+        J[16] -= l * J[1];
+        J[17] -= l * J[2];
+        J[18] -= l * J[3];
+        J[19] -= l * J[4];
+        r[36] -= l * r[0];
+        r[37] -= l * r[1];
+        r[38] -= l * r[2];
+        r[39] -= l * r[3];
+        r[40] -= l * r[4];
+        r[41] -= l * r[5];
+        r[42] -= l * r[6];
+        r[43] -= l * r[7];
+        r[44] -= l * r[8];
+        r[45] -= l * r[9];
+        r[46] -= l * r[10];
+        r[47] -= l * r[11];
+        l = J[20] * qd[0];
+        J[21] -= l * J[1];
+        J[22] -= l * J[2];
+        J[23] -= l * J[3];
+        J[24] -= l * J[4];
+        r[48] -= l * r[0];
+        r[49] -= l * r[1];
+        r[50] -= l * r[2];
+        r[51] -= l * r[3];
+        r[52] -= l * r[4];
+        r[53] -= l * r[5];
+        r[54] -= l * r[6];
+        r[55] -= l * r[7];
+        r[56] -= l * r[8];
+        r[57] -= l * r[9];
+        r[58] -= l * r[10];
+        r[59] -= l * r[11];
+        piv = 1;
+        piv = fabs(J[11]) > fabs(J[piv * 5 + 1]) ? 2 : piv;
+        piv = fabs(J[16]) > fabs(J[piv * 5 + 1]) ? 3 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 5 + 1]) ? 4 : piv;
+        tmp = J[6]; J[6] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[7]; J[7] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[8]; J[8] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[9]; J[9] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[12]; r[12] = r[piv * 12 + 0]; r[piv * 12 + 0] = tmp;
+        tmp = r[13]; r[13] = r[piv * 12 + 1]; r[piv * 12 + 1] = tmp;
+        tmp = r[14]; r[14] = r[piv * 12 + 2]; r[piv * 12 + 2] = tmp;
+        tmp = r[15]; r[15] = r[piv * 12 + 3]; r[piv * 12 + 3] = tmp;
+        tmp = r[16]; r[16] = r[piv * 12 + 4]; r[piv * 12 + 4] = tmp;
+        tmp = r[17]; r[17] = r[piv * 12 + 5]; r[piv * 12 + 5] = tmp;
+        tmp = r[18]; r[18] = r[piv * 12 + 6]; r[piv * 12 + 6] = tmp;
+        tmp = r[19]; r[19] = r[piv * 12 + 7]; r[piv * 12 + 7] = tmp;
+        tmp = r[20]; r[20] = r[piv * 12 + 8]; r[piv * 12 + 8] = tmp;
+        tmp = r[21]; r[21] = r[piv * 12 + 9]; r[piv * 12 + 9] = tmp;
+        tmp = r[22]; r[22] = r[piv * 12 + 10]; r[piv * 12 + 10] = tmp;
+        tmp = r[23]; r[23] = r[piv * 12 + 11]; r[piv * 12 + 11] = tmp;
+        qd[1] = 1.0 / (J[6] != 0 ? J[6] : 1e-300);
+        l = J[11] * qd[1];
+        J[12] -= l * J[7];
+        J[13] -= l * J[8];
+        J[14] -= l * J[9];
+        r[24] -= l * r[12];
+        r[25] -= l * r[13];
+        r[26] -= l * r[14];
+        r[27] -= l * r[15];
+        r[28] -= l * r[16];
+        r[29] -= l * r[17];
+        r[30] -= l * r[18];
+        r[31] -= l * r[19];
+        r[32] -= l * r[20];
+        r[33] -= l * r[21];
+        r[34] -= l * r[22];
+        r[35] -= l * r[23];
+        l = J[16] * qd[1];
+        J[17] -= l * J[7];
+        J[18] -= l * J[8];
+        J[19] -= l * J[9];
+        r[36] -= l * r[12];
+        r[37] -= l * r[13];
+        r[38] -= l * r[14];
+        r[39] -= l * r[15];
+        r[40] -= l * r[16];
+        r[41] -= l * r[17];
+        r[42] -= l * r[18];
+        r[43] -= l * r[19];
+        r[44] -= l * r[20];
+        r[45] -= l * r[21];
+        r[46] -= l * r[22];
+        r[47] -= l * r[23];
+        l = J[21] * qd[1];
+        J[22] -= l * J[7];
+        J[23] -= l * J[8];
+        J[24] -= l * J[9];
+        r[48] -= l * r[12];
+        r[49] -= l * r[13];
+        r[50] -= l * r[14];
+        r[51] -= l * r[15];
+        r[52] -= l * r[16];
+        r[53] -= l * r[17];
+        r[54] -= l * r[18];
+        r[55] -= l * r[19];
+        r[56] -= l * r[20];
+        r[57] -= l * r[21];
+        r[58] -= l * r[22];
+        r[59] -= l * r[23];
+        piv = 2;
+        piv = fabs(J[17]) > fabs(J[piv * 5 + 2]) ? 3 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 5 + 2]) ? 4 : piv;
+        tmp = J[12]; J[12] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[13]; J[13] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[14]; J[14] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[24]; r[24] = r[piv * 12 + 0]; r[piv * 12 + 0] = tmp;
+        tmp = r[25]; r[25] = r[piv * 12 + 1]; r[piv * 12 + 1] = tmp;
+        tmp = r[26]; r[26] = r[piv * 12 + 2]; r[piv * 12 + 2] = tmp;
+        tmp = r[27]; r[27] = r[piv * 12 + 3]; r[piv * 12 + 3] = tmp;
+        tmp = r[28]; r[28] = r[piv * 12 + 4]; r[piv * 12 + 4] = tmp;
+        tmp = r[29]; r[29] = r[piv * 12 + 5]; r[piv * 12 + 5] = tmp;
+        tmp = r[30]; r[30] = r[piv * 12 + 6]; r[piv * 12 + 6] = tmp;
+        tmp = r[31]; r[31] = r[piv * 12 + 7]; r[piv * 12 + 7] = tmp;
+        tmp = r[32]; r[32] = r[piv * 12 + 8]; r[piv * 12 + 8] = tmp;
+        tmp = r[33]; r[33] = r[piv * 12 + 9]; r[piv * 12 + 9] = tmp;
+        tmp = r[34]; r[34] = r[piv * 12 + 10]; r[piv * 12 + 10] = tmp;
+        tmp = r[35]; r[35] = r[piv * 12 + 11]; r[piv * 12 + 11] = tmp;
+        qd[2] = 1.0 / (J[12] != 0 ? J[12] : 1e-300);
+        l = J[17] * qd[2];
+        J[18] -= l * J[13];
+        J[19] -= l * J[14];
+        r[36] -= l * r[24];
+        r[37] -= l * r[25];
+        r[38] -= l * r[26];
+        r[39] -= l * r[27];
+        r[40] -= l * r[28];
+        r[41] -= l * r[29];
+        r[42] -= l * r[30];
+        r[43] -= l * r[31];
+        r[44] -= l * r[32];
+        r[45] -= l * r[33];
+        r[46] -= l * r[34];
+        r[47] -= l * r[35];
+        l = J[22] * qd[2];
+        J[23] -= l * J[13];
+        J[24] -= l * J[14];
+        r[48] -= l * r[24];
+        r[49] -= l * r[25];
+        r[50] -= l * r[26];
+        r[51] -= l * r[27];
+        r[52] -= l * r[28];
+        r[53] -= l * r[29];
+        r[54] -= l * r[30];
+        r[55] -= l * r[31];
+        r[56] -= l * r[32];
+        r[57] -= l * r[33];
+        r[58] -= l * r[34];
+        r[59] -= l * r[35];
+        piv = 3;
+        piv = fabs(J[23]) > fabs(J[piv * 5 + 3]) ? 4 : piv;
+        tmp = J[18]; J[18] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[19]; J[19] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[36]; r[36] = r[piv * 12 + 0]; r[piv * 12 + 0] = tmp;
+        tmp = r[37]; r[37] = r[piv * 12 + 1]; r[piv * 12 + 1] = tmp;
+        tmp = r[38]; r[38] = r[piv * 12 + 2]; r[piv * 12 + 2] = tmp;
+        tmp = r[39]; r[39] = r[piv * 12 + 3]; r[piv * 12 + 3] = tmp;
+        tmp = r[40]; r[40] = r[piv * 12 + 4]; r[piv * 12 + 4] = tmp;
+        tmp = r[41]; r[41] = r[piv * 12 + 5]; r[piv * 12 + 5] = tmp;
+        tmp = r[42]; r[42] = r[piv * 12 + 6]; r[piv * 12 + 6] = tmp;
+        tmp = r[43]; r[43] = r[piv * 12 + 7]; r[piv * 12 + 7] = tmp;
+        tmp = r[44]; r[44] = r[piv * 12 + 8]; r[piv * 12 + 8] = tmp;
+        tmp = r[45]; r[45] = r[piv * 12 + 9]; r[piv * 12 + 9] = tmp;
+        tmp = r[46]; r[46] = r[piv * 12 + 10]; r[piv * 12 + 10] = tmp;
+        tmp = r[47]; r[47] = r[piv * 12 + 11]; r[piv * 12 + 11] = tmp;
+        qd[3] = 1.0 / (J[18] != 0 ? J[18] : 1e-300);
+        l = J[23] * qd[3];
+        J[24] -= l * J[19];
+        r[48] -= l * r[36];
+        r[49] -= l * r[37];
+        r[50] -= l * r[38];
+        r[51] -= l * r[39];
+        r[52] -= l * r[40];
+        r[53] -= l * r[41];
+        r[54] -= l * r[42];
+        r[55] -= l * r[43];
+        r[56] -= l * r[44];
+        r[57] -= l * r[45];
+        r[58] -= l * r[46];
+        r[59] -= l * r[47];
+        piv = 4;
+        qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        dz[48] = (r[48]) * qd[4];
+        dz[49] = (r[49]) * qd[4];
+        dz[50] = (r[50]) * qd[4];
+        dz[51] = (r[51]) * qd[4];
+        dz[52] = (r[52]) * qd[4];
+        dz[53] = (r[53]) * qd[4];
+        dz[54] = (r[54]) * qd[4];
+        dz[55] = (r[55]) * qd[4];
+        dz[56] = (r[56]) * qd[4];
+        dz[57] = (r[57]) * qd[4];
+        dz[58] = (r[58]) * qd[4];
+        dz[59] = (r[59]) * qd[4];
+        dz[36] = (r[36] - J[19] * dz[48]) * qd[3];
+        dz[37] = (r[37] - J[19] * dz[49]) * qd[3];
+        dz[38] = (r[38] - J[19] * dz[50]) * qd[3];
+        dz[39] = (r[39] - J[19] * dz[51]) * qd[3];
+        dz[40] = (r[40] - J[19] * dz[52]) * qd[3];
+        dz[41] = (r[41] - J[19] * dz[53]) * qd[3];
+        dz[42] = (r[42] - J[19] * dz[54]) * qd[3];
+        dz[43] = (r[43] - J[19] * dz[55]) * qd[3];
+        dz[44] = (r[44] - J[19] * dz[56]) * qd[3];
+        dz[45] = (r[45] - J[19] * dz[57]) * qd[3];
+        dz[46] = (r[46] - J[19] * dz[58]) * qd[3];
+        dz[47] = (r[47] - J[19] * dz[59]) * qd[3];
+        dz[24] = (r[24] - J[13] * dz[36] - J[14] * dz[48]) * qd[2];
+        dz[25] = (r[25] - J[13] * dz[37] - J[14] * dz[49]) * qd[2];
+        dz[26] = (r[26] - J[13] * dz[38] - J[14] * dz[50]) * qd[2];
+        dz[27] = (r[27] - J[13] * dz[39] - J[14] * dz[51]) * qd[2];
+        dz[28] = (r[28] - J[13] * dz[40] - J[14] * dz[52]) * qd[2];
+        dz[29] = (r[29] - J[13] * dz[41] - J[14] * dz[53]) * qd[2];
+        dz[30] = (r[30] - J[13] * dz[42] - J[14] * dz[54]) * qd[2];
+        dz[31] = (r[31] - J[13] * dz[43] - J[14] * dz[55]) * qd[2];
+        dz[32] = (r[32] - J[13] * dz[44] - J[14] * dz[56]) * qd[2];
+        dz[33] = (r[33] - J[13] * dz[45] - J[14] * dz[57]) * qd[2];
+        dz[34] = (r[34] - J[13] * dz[46] - J[14] * dz[58]) * qd[2];
+        dz[35] = (r[35] - J[13] * dz[47] - J[14] * dz[59]) * qd[2];
+        dz[12] = (r[12] - J[7] * dz[24] - J[8] * dz[36] - J[9] * dz[48]) * qd[1];
+        dz[13] = (r[13] - J[7] * dz[25] - J[8] * dz[37] - J[9] * dz[49]) * qd[1];
+        dz[14] = (r[14] - J[7] * dz[26] - J[8] * dz[38] - J[9] * dz[50]) * qd[1];
+        dz[15] = (r[15] - J[7] * dz[27] - J[8] * dz[39] - J[9] * dz[51]) * qd[1];
+        dz[16] = (r[16] - J[7] * dz[28] - J[8] * dz[40] - J[9] * dz[52]) * qd[1];
+        dz[17] = (r[17] - J[7] * dz[29] - J[8] * dz[41] - J[9] * dz[53]) * qd[1];
+        dz[18] = (r[18] - J[7] * dz[30] - J[8] * dz[42] - J[9] * dz[54]) * qd[1];
+        dz[19] = (r[19] - J[7] * dz[31] - J[8] * dz[43] - J[9] * dz[55]) * qd[1];
+        dz[20] = (r[20] - J[7] * dz[32] - J[8] * dz[44] - J[9] * dz[56]) * qd[1];
+        dz[21] = (r[21] - J[7] * dz[33] - J[8] * dz[45] - J[9] * dz[57]) * qd[1];
+        dz[22] = (r[22] - J[7] * dz[34] - J[8] * dz[46] - J[9] * dz[58]) * qd[1];
+        dz[23] = (r[23] - J[7] * dz[35] - J[8] * dz[47] - J[9] * dz[59]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[12] - J[2] * dz[24] - J[3] * dz[36] - J[4] * dz[48]) * qd[0];
+        dz[1] = (r[1] - J[1] * dz[13] - J[2] * dz[25] - J[3] * dz[37] - J[4] * dz[49]) * qd[0];
+        dz[2] = (r[2] - J[1] * dz[14] - J[2] * dz[26] - J[3] * dz[38] - J[4] * dz[50]) * qd[0];
+        dz[3] = (r[3] - J[1] * dz[15] - J[2] * dz[27] - J[3] * dz[39] - J[4] * dz[51]) * qd[0];
+        dz[4] = (r[4] - J[1] * dz[16] - J[2] * dz[28] - J[3] * dz[40] - J[4] * dz[52]) * qd[0];
+        dz[5] = (r[5] - J[1] * dz[17] - J[2] * dz[29] - J[3] * dz[41] - J[4] * dz[53]) * qd[0];
+        dz[6] = (r[6] - J[1] * dz[18] - J[2] * dz[30] - J[3] * dz[42] - J[4] * dz[54]) * qd[0];
+        dz[7] = (r[7] - J[1] * dz[19] - J[2] * dz[31] - J[3] * dz[43] - J[4] * dz[55]) * qd[0];
+        dz[8] = (r[8] - J[1] * dz[20] - J[2] * dz[32] - J[3] * dz[44] - J[4] * dz[56]) * qd[0];
+        dz[9] = (r[9] - J[1] * dz[21] - J[2] * dz[33] - J[3] * dz[45] - J[4] * dz[57]) * qd[0];
+        dz[10] = (r[10] - J[1] * dz[22] - J[2] * dz[34] - J[3] * dz[46] - J[4] * dz[58]) * qd[0];
+        dz[11] = (r[11] - J[1] * dz[23] - J[2] * dz[35] - J[3] * dz[47] - J[4] * dz[59]) * qd[0];
         }
-        if (w->pt_c1r_s - w->pt_c1r_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        w->pt_c1r_s = -dz[0];
+        w->pt_c34_s = -dz[12];
+        w->pt_c24_s = -dz[24];
+        w->der_pt_sun1_a_w = -dz[36];
+        w->der_pt_out_w = -dz[48];
+        sw[38] = dz[1];  /* d pt.c1r.s / d pt.turbine.w */
+        sw[39] = dz[2];  /* d pt.c1r.s / d pt.sun1.w */
+        sw[40] = dz[3];  /* d pt.c1r.s / d pt.ring1.w */
+        sw[41] = dz[4];  /* d pt.c1r.s / d pt.a1r.piston.x */
+        sw[42] = dz[5];  /* d pt.c1r.s / d pt.a1r.piston.v */
+        sw[43] = dz[6];  /* d pt.c1r.s / d pt.a123.piston.x */
+        sw[44] = dz[7];  /* d pt.c1r.s / d pt.a123.piston.v */
+        sw[45] = dz[8];  /* d pt.c1r.s / d pt.a34.piston.x */
+        sw[46] = dz[9];  /* d pt.c1r.s / d pt.a34.piston.v */
+        sw[47] = dz[10];  /* d pt.c1r.s / d pt.a24.piston.x */
+        sw[48] = dz[11];  /* d pt.c1r.s / d pt.a24.piston.v */
+        sw[49] = dz[13];  /* d pt.c34.s / d pt.turbine.w */
+        sw[50] = dz[14];  /* d pt.c34.s / d pt.sun1.w */
+        sw[51] = dz[15];  /* d pt.c34.s / d pt.ring1.w */
+        sw[52] = dz[16];  /* d pt.c34.s / d pt.a1r.piston.x */
+        sw[53] = dz[17];  /* d pt.c34.s / d pt.a1r.piston.v */
+        sw[54] = dz[18];  /* d pt.c34.s / d pt.a123.piston.x */
+        sw[55] = dz[19];  /* d pt.c34.s / d pt.a123.piston.v */
+        sw[56] = dz[20];  /* d pt.c34.s / d pt.a34.piston.x */
+        sw[57] = dz[21];  /* d pt.c34.s / d pt.a34.piston.v */
+        sw[58] = dz[22];  /* d pt.c34.s / d pt.a24.piston.x */
+        sw[59] = dz[23];  /* d pt.c34.s / d pt.a24.piston.v */
+        sw[60] = dz[25];  /* d pt.c24.s / d pt.turbine.w */
+        sw[61] = dz[26];  /* d pt.c24.s / d pt.sun1.w */
+        sw[62] = dz[27];  /* d pt.c24.s / d pt.ring1.w */
+        sw[63] = dz[28];  /* d pt.c24.s / d pt.a1r.piston.x */
+        sw[64] = dz[29];  /* d pt.c24.s / d pt.a1r.piston.v */
+        sw[65] = dz[30];  /* d pt.c24.s / d pt.a123.piston.x */
+        sw[66] = dz[31];  /* d pt.c24.s / d pt.a123.piston.v */
+        sw[67] = dz[32];  /* d pt.c24.s / d pt.a34.piston.x */
+        sw[68] = dz[33];  /* d pt.c24.s / d pt.a34.piston.v */
+        sw[69] = dz[34];  /* d pt.c24.s / d pt.a24.piston.x */
+        sw[70] = dz[35];  /* d pt.c24.s / d pt.a24.piston.v */
+        sw[71] = dz[37];  /* d der(pt.sun1.a.w) / d pt.turbine.w */
+        sw[72] = dz[38];  /* d der(pt.sun1.a.w) / d pt.sun1.w */
+        sw[73] = dz[39];  /* d der(pt.sun1.a.w) / d pt.ring1.w */
+        sw[74] = dz[40];  /* d der(pt.sun1.a.w) / d pt.a1r.piston.x */
+        sw[75] = dz[41];  /* d der(pt.sun1.a.w) / d pt.a1r.piston.v */
+        sw[76] = dz[42];  /* d der(pt.sun1.a.w) / d pt.a123.piston.x */
+        sw[77] = dz[43];  /* d der(pt.sun1.a.w) / d pt.a123.piston.v */
+        sw[78] = dz[44];  /* d der(pt.sun1.a.w) / d pt.a34.piston.x */
+        sw[79] = dz[45];  /* d der(pt.sun1.a.w) / d pt.a34.piston.v */
+        sw[80] = dz[46];  /* d der(pt.sun1.a.w) / d pt.a24.piston.x */
+        sw[81] = dz[47];  /* d der(pt.sun1.a.w) / d pt.a24.piston.v */
+        sw[82] = dz[49];  /* d der(pt.out.w) / d pt.turbine.w */
+        sw[83] = dz[50];  /* d der(pt.out.w) / d pt.sun1.w */
+        sw[84] = dz[51];  /* d der(pt.out.w) / d pt.ring1.w */
+        sw[85] = dz[52];  /* d der(pt.out.w) / d pt.a1r.piston.x */
+        sw[86] = dz[53];  /* d der(pt.out.w) / d pt.a1r.piston.v */
+        sw[87] = dz[54];  /* d der(pt.out.w) / d pt.a123.piston.x */
+        sw[88] = dz[55];  /* d der(pt.out.w) / d pt.a123.piston.v */
+        sw[89] = dz[56];  /* d der(pt.out.w) / d pt.a34.piston.x */
+        sw[90] = dz[57];  /* d der(pt.out.w) / d pt.a34.piston.v */
+        sw[91] = dz[58];  /* d der(pt.out.w) / d pt.a24.piston.x */
+        sw[92] = dz[59];  /* d der(pt.out.w) / d pt.a24.piston.v */
+        if (w->pt_c1r_s - w->pt_c1r_s == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_pt_c1r_s = w->pt_c1r_s;
-        if (w->pt_c34_s - w->pt_c34_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        if (w->pt_c34_s - w->pt_c34_s == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_pt_c34_s = w->pt_c34_s;
-        if (w->pt_c24_s - w->pt_c24_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        if (w->pt_c24_s - w->pt_c24_s == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_pt_c24_s = w->pt_c24_s;
-        if (w->der_pt_sun1_a_w - w->der_pt_sun1_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        if (w->der_pt_sun1_a_w - w->der_pt_sun1_a_w == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_der_pt_sun1_a_w = w->der_pt_sun1_a_w;
-        if (w->der_pt_out_w - w->der_pt_out_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        if (w->der_pt_out_w - w->der_pt_out_w == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_der_pt_out_w = w->der_pt_out_w;
     }
     const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
     const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
     const double t_f8e485 = -(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel);
-    const double t_e5adb6 = exp(t_f8e485*q->q_110);
-    const double t_a9128f = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - q->q_38*t_e5adb6)))));
+    const double t_13353c = exp(t_f8e485*q->q_114);
+    const double t_f86500 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - q->q_38*t_13353c));
+    const double t_48155d = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(t_07bc59*t_f86500));
     const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
     const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
     const double t_89d213 = -(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel);
-    const double t_82bd6b = exp(t_89d213*q->q_111);
-    const double t_5f17f2 = d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - q->q_41*t_82bd6b))));
+    const double t_c7d1a1 = exp(t_89d213*q->q_115);
+    const double t_53e58a = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - q->q_41*t_c7d1a1));
+    const double t_a9e757 = d->pt_c123_dir*(t_e21b5c*t_53e58a);
+    const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
+    const double t_a7ca7e = -t_cd5e52;
     const double t_363a16 = (t_924339 ? 0.0 : 1.0);
-    const double t_d26b03 = -(t_924339 ? 1.0 : 0.0)*q->q_109 - t_363a16;
-    const double t_1b1e46 = -(q->q_109*(-(t_a9128f + (t_924339 ? 0.0 : t_5f17f2)) - w->pt_tc_turbine_tau) - w->der_pt_sun1_a_w - (t_924339 ? -w->pt_c123_w_rel*q->q_112 : 0.0))/t_d26b03;
-    w->pt_c123_s = t_1b1e46;  /* models/lib/clutch_wet.spool:48 */
-    const double t_7b5f33 = w->der_pt_out_w*q->q_97;
-    w->der_pt_fd_b_w = t_7b5f33;  /* models/lib/driveline.spool:29 */
-    w->der_pt_veh_v = w->der_pt_fd_b_w*q->q_98;  /* models/lib/powertrain.spool:110 */
+    const double t_5bf321 = t_a7ca7e*q->q_113 - t_363a16;
+    const double t_da73f0 = -(q->q_113*(-(t_48155d + (t_924339 ? 0.0 : t_a9e757)) - w->pt_tc_turbine_tau) - w->der_pt_sun1_a_w - (t_924339 ? -w->pt_c123_w_rel*q->q_116 : 0.0))/t_5bf321;
+    w->pt_c123_s = t_da73f0;  /* models/lib/clutch_wet.spool:48 */
+    const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
+    const double t_c5f6c3 = -t_c50277;
+    const double t_4a0560 = -(t_c5f6c3*q->q_113)/t_5bf321;
+    const double ds_35_0 = t_4a0560;  /* d pt.c123.s / d pt.c34.s */
+    const double t_d00ac9 = (d->rel_16 ? 1.0 : 0.0);
+    const double t_c2522d = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_d00ac9*t_f86500));
+    const double t_b34474 = -t_c2522d;
+    const double t_d2a1d0 = -(q->q_113*t_b34474)/t_5bf321;
+    const double ds_35_1 = t_d2a1d0;  /* d pt.c123.s / d pt.c34.F */
+    const double t_c3b242 = (d->rel_17 ? -1.0 : 1.0);
+    const double t_52ddad = -t_c3b242;
+    const double t_5a7df7 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_13353c*(t_52ddad*q->q_114))))))));
+    const double t_caba2a = -t_5a7df7;
+    const double t_b1c144 = -(q->q_113*t_caba2a)/t_5bf321;
+    const double ds_35_2 = t_b1c144;  /* d pt.c123.s / d pt.c34.w_rel */
+    const double t_591df3 = (d->rel_18 ? 1.0 : 0.0);
+    const double t_d77bf6 = d->pt_c123_dir*(t_591df3*t_53e58a);
+    const double t_c7674d = (t_924339 ? 0.0 : t_d77bf6);
+    const double t_95e0f5 = -t_c7674d;
+    const double t_7cb36d = -(q->q_113*t_95e0f5)/t_5bf321;
+    const double ds_35_3 = t_7cb36d;  /* d pt.c123.s / d pt.c123.F */
+    const double t_6a9c4c = (d->rel_19 ? -1.0 : 1.0);
+    const double t_8f75a6 = -t_6a9c4c;
+    const double t_c10723 = d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_c7d1a1*(t_8f75a6*q->q_115)))))));
+    const double t_44d174 = (t_924339 ? 0.0 : t_c10723);
+    const double t_b7a9aa = -t_44d174;
+    const double t_a4431e = -(q->q_113*t_b7a9aa - (t_924339 ? -q->q_116 : 0.0))/t_5bf321;
+    const double ds_35_4 = t_a4431e;  /* d pt.c123.s / d pt.c123.w_rel */
+    const double t_bf2dde = q->q_113/t_5bf321;
+    const double ds_35_5 = t_bf2dde;  /* d pt.c123.s / d pt.tc.turbine.tau */
+    const double t_856ae0 = 1.0/t_5bf321;
+    const double ds_35_6 = t_856ae0;  /* d pt.c123.s / d der(pt.sun1.a.w) */
+    sw[93] = ds_35_0*sw[49] + ds_35_2*sw[32] + ds_35_4*sw[4] + ds_35_5*sw[37] + ds_35_6*sw[71];
+    sw[94] = ds_35_0*sw[50] + ds_35_4*sw[5] + ds_35_6*sw[72];
+    sw[95] = ds_35_0*sw[51] + ds_35_2*sw[33] + ds_35_6*sw[73];
+    sw[96] = ds_35_0*sw[52] + ds_35_6*sw[74];
+    sw[97] = ds_35_0*sw[53] + ds_35_6*sw[75];
+    sw[98] = ds_35_0*sw[54] + ds_35_3*sw[0] + ds_35_6*sw[76];
+    sw[99] = ds_35_0*sw[55] + ds_35_3*sw[1] + ds_35_6*sw[77];
+    sw[100] = ds_35_0*sw[56] + ds_35_1*sw[30] + ds_35_6*sw[78];
+    sw[101] = ds_35_0*sw[57] + ds_35_1*sw[31] + ds_35_6*sw[79];
+    sw[102] = ds_35_0*sw[58] + ds_35_6*sw[80];
+    sw[103] = ds_35_0*sw[59] + ds_35_6*sw[81];
+    const double t_4ebdc0 = w->der_pt_out_w*q->q_101;
+    w->der_pt_fd_b_w = t_4ebdc0;  /* models/lib/driveline.spool:29 */
+    const double ds_36_0 = q->q_101;  /* d der(pt.fd.b.w) / d der(pt.out.w) */
+    sw[104] = ds_36_0*sw[82];
+    sw[105] = ds_36_0*sw[83];
+    sw[106] = ds_36_0*sw[84];
+    sw[107] = ds_36_0*sw[85];
+    sw[108] = ds_36_0*sw[86];
+    sw[109] = ds_36_0*sw[87];
+    sw[110] = ds_36_0*sw[88];
+    sw[111] = ds_36_0*sw[89];
+    sw[112] = ds_36_0*sw[90];
+    sw[113] = ds_36_0*sw[91];
+    sw[114] = ds_36_0*sw[92];
+    w->der_pt_veh_v = w->der_pt_fd_b_w*q->q_102;  /* models/lib/powertrain.spool:110 */
+    const double ds_37_0 = q->q_102;  /* d der(pt.veh.v) / d der(pt.fd.b.w) */
+    sw[115] = ds_37_0*sw[104];
+    sw[116] = ds_37_0*sw[105];
+    sw[117] = ds_37_0*sw[106];
+    sw[118] = ds_37_0*sw[107];
+    sw[119] = ds_37_0*sw[108];
+    sw[120] = ds_37_0*sw[109];
+    sw[121] = ds_37_0*sw[110];
+    sw[122] = ds_37_0*sw[111];
+    sw[123] = ds_37_0*sw[112];
+    sw[124] = ds_37_0*sw[113];
+    sw[125] = ds_37_0*sw[114];
     const double t_817e07 = p->pt_out_J*w->der_pt_out_w;
     const double t_f261dd = -(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v);
     const double t_053dd4 = p->pt_sun1_J*w->der_pt_sun1_a_w;
-    const double t_582d64 = t_053dd4 - (t_924339 ? w->pt_c123_s : t_5f17f2);
-    w->pt_p2_ring_tau = -(t_817e07 - q->q_97*(t_f261dd*q->q_98) - (q->q_108*(p->pt_p1_R*(-t_582d64)) - t_582d64));  /* models/at4.spool:83 */
+    const double t_ab836b = (t_924339 ? w->pt_c123_s : t_a9e757);
+    const double t_cf1c76 = t_053dd4 - t_ab836b;
+    const double t_a67874 = q->q_112*(p->pt_p1_R*(-t_cf1c76));
+    w->pt_p2_ring_tau = -(t_817e07 - q->q_101*(t_f261dd*q->q_102) - (t_a67874 - t_cf1c76));  /* models/at4.spool:83 */
+    const double ds_38_0 = -p->pt_out_J;  /* d pt.p2.ring.tau / d der(pt.out.w) */
+    const double t_56ca43 = q->q_101*(-q->q_102);
+    const double ds_38_1 = t_56ca43;  /* d pt.p2.ring.tau / d pt.veh.F_R */
+    const double ds_38_2 = q->q_101*(-p->pt_veh_M*q->q_102);  /* d pt.p2.ring.tau / d der(pt.veh.v) */
+    const double t_0f3bd6 = p->pt_p1_R*(-p->pt_sun1_J)*q->q_112;
+    const double ds_38_3 = t_0f3bd6 - p->pt_sun1_J;  /* d pt.p2.ring.tau / d der(pt.sun1.a.w) */
+    const double t_d037de = q->q_112*(p->pt_p1_R*t_cd5e52);
+    const double ds_38_4 = t_cd5e52 + t_d037de;  /* d pt.p2.ring.tau / d pt.c123.s */
+    const double t_6c1029 = q->q_112*(p->pt_p1_R*t_c7674d);
+    const double ds_38_5 = t_c7674d + t_6c1029;  /* d pt.p2.ring.tau / d pt.c123.F */
+    const double t_3e874f = q->q_112*(p->pt_p1_R*t_44d174);
+    const double ds_38_6 = t_44d174 + t_3e874f;  /* d pt.p2.ring.tau / d pt.c123.w_rel */
+    sw[126] = ds_38_0*sw[82] + ds_38_2*sw[115] + ds_38_3*sw[71] + ds_38_4*sw[93] + ds_38_6*sw[4];
+    sw[127] = ds_38_0*sw[83] + ds_38_1*sw[25] + ds_38_2*sw[116] + ds_38_3*sw[72] + ds_38_4*sw[94] + ds_38_6*sw[5];
+    sw[128] = ds_38_0*sw[84] + ds_38_1*sw[26] + ds_38_2*sw[117] + ds_38_3*sw[73] + ds_38_4*sw[95];
+    sw[129] = ds_38_0*sw[85] + ds_38_2*sw[118] + ds_38_3*sw[74] + ds_38_4*sw[96];
+    sw[130] = ds_38_0*sw[86] + ds_38_2*sw[119] + ds_38_3*sw[75] + ds_38_4*sw[97];
+    sw[131] = ds_38_0*sw[87] + ds_38_2*sw[120] + ds_38_3*sw[76] + ds_38_4*sw[98] + ds_38_5*sw[0];
+    sw[132] = ds_38_0*sw[88] + ds_38_2*sw[121] + ds_38_3*sw[77] + ds_38_4*sw[99] + ds_38_5*sw[1];
+    sw[133] = ds_38_0*sw[89] + ds_38_2*sw[122] + ds_38_3*sw[78] + ds_38_4*sw[100];
+    sw[134] = ds_38_0*sw[90] + ds_38_2*sw[123] + ds_38_3*sw[79] + ds_38_4*sw[101];
+    sw[135] = ds_38_0*sw[91] + ds_38_2*sw[124] + ds_38_3*sw[80] + ds_38_4*sw[102];
+    sw[136] = ds_38_0*sw[92] + ds_38_2*sw[125] + ds_38_3*sw[81] + ds_38_4*sw[103];
     const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
-    const double t_4b51a4 = (t_639b38 ? -w->pt_c24_w_rel*q->q_116 : w->pt_c24_s);
-    const double t_1e102a = p->pt_sun2_J*t_4b51a4;
+    const double t_daffbb = (t_639b38 ? -w->pt_c24_w_rel*q->q_120 : w->pt_c24_s);
+    const double t_bef327 = p->pt_sun2_J*t_daffbb;
     const double t_25d42f = p->pt_p2_S*w->pt_p2_ring_tau;
-    w->pt_c24_a_tau = -(t_1e102a + t_25d42f*q->q_113);  /* models/at4.spool:81 */
+    const double t_7666d5 = t_25d42f*q->q_117;
+    w->pt_c24_a_tau = -(t_bef327 + t_7666d5);  /* models/at4.spool:81 */
+    const double t_9a9bc4 = (t_639b38 ? -q->q_120 : 0.0);
+    const double t_fe920f = -(p->pt_sun2_J*t_9a9bc4);
+    const double ds_39_0 = t_fe920f;  /* d pt.c24.a.tau / d pt.c24.w_rel */
+    const double t_8e6956 = (t_639b38 ? 0.0 : 1.0);
+    const double t_a8f8ea = -(p->pt_sun2_J*t_8e6956);
+    const double ds_39_1 = t_a8f8ea;  /* d pt.c24.a.tau / d pt.c24.s */
+    const double t_045ee7 = p->pt_p2_S*q->q_117;
+    const double ds_39_2 = -t_045ee7;  /* d pt.c24.a.tau / d pt.p2.ring.tau */
+    sw[137] = ds_39_1*sw[60] + ds_39_2*sw[126];
+    sw[138] = ds_39_0*sw[11] + ds_39_1*sw[61] + ds_39_2*sw[127];
+    sw[139] = ds_39_0*sw[12] + ds_39_1*sw[62] + ds_39_2*sw[128];
+    sw[140] = ds_39_1*sw[63] + ds_39_2*sw[129];
+    sw[141] = ds_39_1*sw[64] + ds_39_2*sw[130];
+    sw[142] = ds_39_1*sw[65] + ds_39_2*sw[131];
+    sw[143] = ds_39_1*sw[66] + ds_39_2*sw[132];
+    sw[144] = ds_39_1*sw[67] + ds_39_2*sw[133];
+    sw[145] = ds_39_1*sw[68] + ds_39_2*sw[134];
+    sw[146] = ds_39_1*sw[69] + ds_39_2*sw[135];
+    sw[147] = ds_39_1*sw[70] + ds_39_2*sw[136];
     const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
     const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
     const double t_9ab22d = -(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel);
-    const double t_664e04 = exp(t_9ab22d*q->q_107);
-    const double t_b923f7 = (t_6512d9 ? w->pt_c1r_s : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_664e04)))));
-    const double t_1175cf = q->q_108*(p->pt_p1_R*(-t_582d64));
-    const double t_080a8b = t_25d42f*q->q_113;
-    w->pt_ring1_a_tau = -(t_b923f7 + (t_1175cf - t_a9128f - (w->pt_p2_ring_tau + t_080a8b)));  /* models/at4.spool:80 */
-    const double t_f15ac0 = (t_924339 ? w->pt_c123_s : t_5f17f2);
-    w->pt_turbine_b_tau = -(t_a9128f + t_f15ac0);  /* models/at4.spool:78 */
-    w->der_pt_ring1_w = w->pt_ring1_a_tau*q->q_106;  /* models/lib/driveline.spool:21 */
+    const double t_31a14a = exp(t_9ab22d*q->q_111);
+    const double t_694d07 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_31a14a));
+    const double t_6dfa61 = (t_6512d9 ? w->pt_c1r_s : d->pt_c1r_dir*(t_2021c2*t_694d07));
+    w->pt_ring1_a_tau = -(t_6dfa61 + (t_a67874 - t_48155d - (w->pt_p2_ring_tau + t_7666d5)));  /* models/at4.spool:80 */
+    const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
+    const double t_16f405 = -t_1e7a4a;
+    const double ds_40_0 = t_16f405;  /* d pt.ring1.a.tau / d pt.c1r.s */
+    const double t_b3a704 = (d->rel_14 ? 1.0 : 0.0);
+    const double t_e7af0e = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_b3a704*t_694d07));
+    const double t_5233c2 = -t_e7af0e;
+    const double ds_40_1 = t_5233c2;  /* d pt.ring1.a.tau / d pt.c1r.F */
+    const double t_689440 = (d->rel_15 ? -1.0 : 1.0);
+    const double t_4d602d = -t_689440;
+    const double t_8c3e91 = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_31a14a*(t_4d602d*q->q_111))))))));
+    const double t_06965b = -t_8c3e91;
+    const double ds_40_2 = t_06965b;  /* d pt.ring1.a.tau / d pt.c1r.w_rel */
+    const double ds_40_3 = -t_0f3bd6;  /* d pt.ring1.a.tau / d der(pt.sun1.a.w) */
+    const double ds_40_4 = -t_d037de;  /* d pt.ring1.a.tau / d pt.c123.s */
+    const double ds_40_5 = -t_6c1029;  /* d pt.ring1.a.tau / d pt.c123.F */
+    const double ds_40_6 = -t_3e874f;  /* d pt.ring1.a.tau / d pt.c123.w_rel */
+    const double ds_40_7 = t_c50277;  /* d pt.ring1.a.tau / d pt.c34.s */
+    const double ds_40_8 = t_c2522d;  /* d pt.ring1.a.tau / d pt.c34.F */
+    const double ds_40_9 = t_5a7df7;  /* d pt.ring1.a.tau / d pt.c34.w_rel */
+    const double ds_40_10 = 1.0 + t_045ee7;  /* d pt.ring1.a.tau / d pt.p2.ring.tau */
+    sw[148] = ds_40_0*sw[38] + ds_40_3*sw[71] + ds_40_4*sw[93] + ds_40_6*sw[4] + ds_40_7*sw[49] + ds_40_9*sw[32] + ds_40_10*sw[126];
+    sw[149] = ds_40_0*sw[39] + ds_40_3*sw[72] + ds_40_4*sw[94] + ds_40_6*sw[5] + ds_40_7*sw[50] + ds_40_10*sw[127];
+    sw[150] = ds_40_0*sw[40] + ds_40_2*sw[29] + ds_40_3*sw[73] + ds_40_4*sw[95] + ds_40_7*sw[51] + ds_40_9*sw[33] + ds_40_10*sw[128];
+    sw[151] = ds_40_0*sw[41] + ds_40_1*sw[27] + ds_40_3*sw[74] + ds_40_4*sw[96] + ds_40_7*sw[52] + ds_40_10*sw[129];
+    sw[152] = ds_40_0*sw[42] + ds_40_1*sw[28] + ds_40_3*sw[75] + ds_40_4*sw[97] + ds_40_7*sw[53] + ds_40_10*sw[130];
+    sw[153] = ds_40_0*sw[43] + ds_40_3*sw[76] + ds_40_4*sw[98] + ds_40_5*sw[0] + ds_40_7*sw[54] + ds_40_10*sw[131];
+    sw[154] = ds_40_0*sw[44] + ds_40_3*sw[77] + ds_40_4*sw[99] + ds_40_5*sw[1] + ds_40_7*sw[55] + ds_40_10*sw[132];
+    sw[155] = ds_40_0*sw[45] + ds_40_3*sw[78] + ds_40_4*sw[100] + ds_40_7*sw[56] + ds_40_8*sw[30] + ds_40_10*sw[133];
+    sw[156] = ds_40_0*sw[46] + ds_40_3*sw[79] + ds_40_4*sw[101] + ds_40_7*sw[57] + ds_40_8*sw[31] + ds_40_10*sw[134];
+    sw[157] = ds_40_0*sw[47] + ds_40_3*sw[80] + ds_40_4*sw[102] + ds_40_7*sw[58] + ds_40_10*sw[135];
+    sw[158] = ds_40_0*sw[48] + ds_40_3*sw[81] + ds_40_4*sw[103] + ds_40_7*sw[59] + ds_40_10*sw[136];
+    w->pt_turbine_b_tau = -(t_48155d + t_ab836b);  /* models/at4.spool:78 */
+    const double ds_42_0 = t_c5f6c3;  /* d pt.turbine.b.tau / d pt.c34.s */
+    const double ds_42_1 = t_b34474;  /* d pt.turbine.b.tau / d pt.c34.F */
+    const double ds_42_2 = t_caba2a;  /* d pt.turbine.b.tau / d pt.c34.w_rel */
+    const double ds_42_3 = t_a7ca7e;  /* d pt.turbine.b.tau / d pt.c123.s */
+    const double ds_42_4 = t_95e0f5;  /* d pt.turbine.b.tau / d pt.c123.F */
+    const double ds_42_5 = t_b7a9aa;  /* d pt.turbine.b.tau / d pt.c123.w_rel */
+    sw[159] = ds_42_0*sw[49] + ds_42_2*sw[32] + ds_42_3*sw[93] + ds_42_5*sw[4];
+    sw[160] = ds_42_0*sw[50] + ds_42_3*sw[94] + ds_42_5*sw[5];
+    sw[161] = ds_42_0*sw[51] + ds_42_2*sw[33] + ds_42_3*sw[95];
+    sw[162] = ds_42_0*sw[52] + ds_42_3*sw[96];
+    sw[163] = ds_42_0*sw[53] + ds_42_3*sw[97];
+    sw[164] = ds_42_0*sw[54] + ds_42_3*sw[98] + ds_42_4*sw[0];
+    sw[165] = ds_42_0*sw[55] + ds_42_3*sw[99] + ds_42_4*sw[1];
+    sw[166] = ds_42_0*sw[56] + ds_42_1*sw[30] + ds_42_3*sw[100];
+    sw[167] = ds_42_0*sw[57] + ds_42_1*sw[31] + ds_42_3*sw[101];
+    sw[168] = ds_42_0*sw[58] + ds_42_3*sw[102];
+    sw[169] = ds_42_0*sw[59] + ds_42_3*sw[103];
+    w->der_pt_ring1_w = w->pt_ring1_a_tau*q->q_110;  /* models/lib/driveline.spool:21 */
+    const double ds_50_0 = q->q_110;  /* d der(pt.ring1.w) / d pt.ring1.a.tau */
+    sw[170] = ds_50_0*sw[148];
+    sw[171] = ds_50_0*sw[149];
+    sw[172] = ds_50_0*sw[150];
+    sw[173] = ds_50_0*sw[151];
+    sw[174] = ds_50_0*sw[152];
+    sw[175] = ds_50_0*sw[153];
+    sw[176] = ds_50_0*sw[154];
+    sw[177] = ds_50_0*sw[155];
+    sw[178] = ds_50_0*sw[156];
+    sw[179] = ds_50_0*sw[157];
+    sw[180] = ds_50_0*sw[158];
     const double t_adee47 = w->pt_turbine_b_tau - w->pt_tc_turbine_tau;
-    w->der_pt_turbine_w = t_adee47*q->q_109;  /* models/lib/driveline.spool:21 */
+    w->der_pt_turbine_w = t_adee47*q->q_113;  /* models/lib/driveline.spool:21 */
+    const double ds_51_0 = q->q_113;  /* d der(pt.turbine.w) / d pt.turbine.b.tau */
+    const double ds_51_1 = -q->q_113;  /* d der(pt.turbine.w) / d pt.tc.turbine.tau */
+    sw[181] = ds_51_0*sw[159] + ds_51_1*sw[37];
+    sw[182] = ds_51_0*sw[160];
+    sw[183] = ds_51_0*sw[161];
+    sw[184] = ds_51_0*sw[162];
+    sw[185] = ds_51_0*sw[163];
+    sw[186] = ds_51_0*sw[164];
+    sw[187] = ds_51_0*sw[165];
+    sw[188] = ds_51_0*sw[166];
+    sw[189] = ds_51_0*sw[167];
+    sw[190] = ds_51_0*sw[168];
+    sw[191] = ds_51_0*sw[169];
     w->der_pt_sun1_w = w->der_pt_sun1_a_w;  /* models/lib/driveline.spool:19 */
-    w->pt_c34_a_tau = t_a9128f;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c123_a_tau = t_f15ac0;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c1r_a_tau = t_b923f7;  /* models/lib/clutch_wet.spool:49 */
+    const double ds_58_0 = 1.0;  /* d der(pt.sun1.w) / d der(pt.sun1.a.w) */
+    sw[192] = ds_58_0*sw[71];
+    sw[193] = ds_58_0*sw[72];
+    sw[194] = ds_58_0*sw[73];
+    sw[195] = ds_58_0*sw[74];
+    sw[196] = ds_58_0*sw[75];
+    sw[197] = ds_58_0*sw[76];
+    sw[198] = ds_58_0*sw[77];
+    sw[199] = ds_58_0*sw[78];
+    sw[200] = ds_58_0*sw[79];
+    sw[201] = ds_58_0*sw[80];
+    sw[202] = ds_58_0*sw[81];
+    w->pt_c34_a_tau = t_48155d;  /* models/lib/clutch_wet.spool:49 */
+    const double ds_60_0 = t_c50277;  /* d pt.c34.a.tau / d pt.c34.s */
+    const double ds_60_1 = t_c2522d;  /* d pt.c34.a.tau / d pt.c34.F */
+    const double ds_60_2 = t_5a7df7;  /* d pt.c34.a.tau / d pt.c34.w_rel */
+    sw[203] = ds_60_0*sw[49] + ds_60_2*sw[32];
+    sw[204] = ds_60_0*sw[50];
+    sw[205] = ds_60_0*sw[51] + ds_60_2*sw[33];
+    sw[206] = ds_60_0*sw[52];
+    sw[207] = ds_60_0*sw[53];
+    sw[208] = ds_60_0*sw[54];
+    sw[209] = ds_60_0*sw[55];
+    sw[210] = ds_60_0*sw[56] + ds_60_1*sw[30];
+    sw[211] = ds_60_0*sw[57] + ds_60_1*sw[31];
+    sw[212] = ds_60_0*sw[58];
+    sw[213] = ds_60_0*sw[59];
+    w->pt_c123_a_tau = t_ab836b;  /* models/lib/clutch_wet.spool:49 */
+    const double ds_61_0 = t_cd5e52;  /* d pt.c123.a.tau / d pt.c123.s */
+    const double ds_61_1 = t_c7674d;  /* d pt.c123.a.tau / d pt.c123.F */
+    const double ds_61_2 = t_44d174;  /* d pt.c123.a.tau / d pt.c123.w_rel */
+    sw[214] = ds_61_0*sw[93] + ds_61_2*sw[4];
+    sw[215] = ds_61_0*sw[94] + ds_61_2*sw[5];
+    sw[216] = ds_61_0*sw[95];
+    sw[217] = ds_61_0*sw[96];
+    sw[218] = ds_61_0*sw[97];
+    sw[219] = ds_61_0*sw[98] + ds_61_1*sw[0];
+    sw[220] = ds_61_0*sw[99] + ds_61_1*sw[1];
+    sw[221] = ds_61_0*sw[100];
+    sw[222] = ds_61_0*sw[101];
+    sw[223] = ds_61_0*sw[102];
+    sw[224] = ds_61_0*sw[103];
+    w->pt_c1r_a_tau = t_6dfa61;  /* models/lib/clutch_wet.spool:49 */
+    const double ds_62_0 = t_1e7a4a;  /* d pt.c1r.a.tau / d pt.c1r.s */
+    const double ds_62_1 = t_e7af0e;  /* d pt.c1r.a.tau / d pt.c1r.F */
+    const double ds_62_2 = t_8c3e91;  /* d pt.c1r.a.tau / d pt.c1r.w_rel */
+    sw[225] = ds_62_0*sw[38];
+    sw[226] = ds_62_0*sw[39];
+    sw[227] = ds_62_0*sw[40] + ds_62_2*sw[29];
+    sw[228] = ds_62_0*sw[41] + ds_62_1*sw[27];
+    sw[229] = ds_62_0*sw[42] + ds_62_1*sw[28];
+    sw[230] = ds_62_0*sw[43];
+    sw[231] = ds_62_0*sw[44];
+    sw[232] = ds_62_0*sw[45];
+    sw[233] = ds_62_0*sw[46];
+    sw[234] = ds_62_0*sw[47];
+    sw[235] = ds_62_0*sw[48];
     w->pt_a123_w_drum = x->pt_turbine_w;  /* models/at4.spool:95 */
+    const double ds_76_0 = 1.0;  /* d pt.a123.w_drum / d pt.turbine.w */
+    sw[236] = ds_76_0;
     w->pt_a34_w_drum = x->pt_turbine_w;  /* models/at4.spool:96 */
+    const double ds_77_0 = 1.0;  /* d pt.a34.w_drum / d pt.turbine.w */
+    sw[237] = ds_77_0;
     const double t_6419a5 = fmin(fmax(d->pt_drv_u, 0.0), 1.0);
     w->pt_eng_throttle = t_6419a5;  /* models/lib/powertrain.spool:139 */
     const double t_2fd982 = AT4FTP75_lin1(AT4FTP75_t1_x, AT4FTP75_t1_z, 8, x->pt_eng_w);
@@ -6568,6 +7362,25 @@ static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discre
     w->der_pt_W_eng = t_3718b9;  /* models/at4.spool:116 */
     const double t_dbc319 = w->pt_c1r_w_rel*w->pt_c1r_a_tau + w->pt_c123_w_rel*w->pt_c123_a_tau + w->pt_c34_w_rel*w->pt_c34_a_tau + w->pt_c24_w_rel*w->pt_c24_a_tau;
     w->der_pt_W_cl = t_dbc319;  /* models/at4.spool:117 */
+    const double ds_87_0 = w->pt_c1r_a_tau;  /* d der(pt.W_cl) / d pt.c1r.w_rel */
+    const double ds_87_1 = w->pt_c1r_w_rel;  /* d der(pt.W_cl) / d pt.c1r.a.tau */
+    const double ds_87_2 = w->pt_c123_a_tau;  /* d der(pt.W_cl) / d pt.c123.w_rel */
+    const double ds_87_3 = w->pt_c123_w_rel;  /* d der(pt.W_cl) / d pt.c123.a.tau */
+    const double ds_87_4 = w->pt_c34_a_tau;  /* d der(pt.W_cl) / d pt.c34.w_rel */
+    const double ds_87_5 = w->pt_c34_w_rel;  /* d der(pt.W_cl) / d pt.c34.a.tau */
+    const double ds_87_6 = w->pt_c24_a_tau;  /* d der(pt.W_cl) / d pt.c24.w_rel */
+    const double ds_87_7 = w->pt_c24_w_rel;  /* d der(pt.W_cl) / d pt.c24.a.tau */
+    sw[238] = ds_87_1*sw[225] + ds_87_2*sw[4] + ds_87_3*sw[214] + ds_87_4*sw[32] + ds_87_5*sw[203] + ds_87_7*sw[137];
+    sw[239] = ds_87_1*sw[226] + ds_87_2*sw[5] + ds_87_3*sw[215] + ds_87_5*sw[204] + ds_87_6*sw[11] + ds_87_7*sw[138];
+    sw[240] = ds_87_0*sw[29] + ds_87_1*sw[227] + ds_87_3*sw[216] + ds_87_4*sw[33] + ds_87_5*sw[205] + ds_87_6*sw[12] + ds_87_7*sw[139];
+    sw[241] = ds_87_1*sw[228] + ds_87_3*sw[217] + ds_87_5*sw[206] + ds_87_7*sw[140];
+    sw[242] = ds_87_1*sw[229] + ds_87_3*sw[218] + ds_87_5*sw[207] + ds_87_7*sw[141];
+    sw[243] = ds_87_1*sw[230] + ds_87_3*sw[219] + ds_87_5*sw[208] + ds_87_7*sw[142];
+    sw[244] = ds_87_1*sw[231] + ds_87_3*sw[220] + ds_87_5*sw[209] + ds_87_7*sw[143];
+    sw[245] = ds_87_1*sw[232] + ds_87_3*sw[221] + ds_87_5*sw[210] + ds_87_7*sw[144];
+    sw[246] = ds_87_1*sw[233] + ds_87_3*sw[222] + ds_87_5*sw[211] + ds_87_7*sw[145];
+    sw[247] = ds_87_1*sw[234] + ds_87_3*sw[223] + ds_87_5*sw[212] + ds_87_7*sw[146];
+    sw[248] = ds_87_1*sw[235] + ds_87_3*sw[224] + ds_87_5*sw[213] + ds_87_7*sw[147];
     const double t_a0bdda = w->pt_eng_flange_w*p->pt_tc_a_p;
     const double t_8fd5e8 = w->pt_eng_flange_w*p->pt_tc_b_p;
     const double t_478f1d = w->pt_tc_turbine_w*p->pt_tc_c_p;
@@ -6579,12 +7392,12 @@ static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discre
     const double t_70f338 = w->pt_veh_v*w->pt_veh_F_R;
     w->der_pt_W_rd = t_70f338;  /* models/at4.spool:119 */
     const double t_0bc25c = t_021bdc + w->pt_eng_flange_tau;
-    w->der_pt_eng_w = t_0bc25c*q->q_118;  /* models/lib/powertrain.spool:38 */
-    w->pt_line_pump_Q_t = q->q_48;  /* models/lib/hydraulics.spool:94 */
+    w->der_pt_eng_w = t_0bc25c*q->q_127;  /* models/lib/powertrain.spool:38 */
+    w->pt_line_pump_Q_t = q->q_52;  /* models/lib/hydraulics.spool:94 */
     w->pt_line_pump_out_p = x->pt_line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->pt_line_pump_dP = w->pt_line_pump_out_p;  /* models/lib/hydraulics.spool:95 */
-    const double t_1d517e = w->pt_line_pump_dP*q->pt_line_pump_K1 + q->q_49;
-    w->pt_line_pump_Q_lk = t_1d517e;  /* models/lib/hydraulics.spool:96 */
+    const double t_908f57 = w->pt_line_pump_dP*q->pt_line_pump_K1 + q->q_53;
+    w->pt_line_pump_Q_lk = t_908f57;  /* models/lib/hydraulics.spool:96 */
     const double t_d8d206 = w->pt_line_pump_Q_t - w->pt_line_pump_Q_lk;
     const double t_e6b62c = -t_d8d206;
     w->pt_line_pump_out_q = t_e6b62c;  /* models/lib/hydraulics.spool:97 */
@@ -6592,2178 +7405,583 @@ static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discre
     const double t_51ac31 = (d->rel_20 ? p->pt_line_relief_G*t_da04ed : 0.0);
     w->pt_line_relief_a_q = t_51ac31;  /* models/lib/hydraulics.spool:111 */
     w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:57 */
+    const double ds_108_0 = 1.0;  /* d pt.a1r.head.piston.p / d pt.a1r.piston.P */
+    sw[249] = ds_108_0;
     w->pt_a1r_p = w->pt_a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
+    const double ds_109_0 = 1.0;  /* d pt.a1r.p / d pt.a1r.head.piston.p */
+    sw[250] = ds_109_0*sw[249];
     const double t_13edf5 = w->pt_line_pump_out_p - w->pt_a1r_p;
-    const double t_f1c4a6 = 3.14159265358979*x->pt_a1r_prv_L*q->q_50;
-    const double t_6ee864 = x->pt_a1r_prv_L*q->q_50*q->q_51;
-    const double t_d417c7 = q->pt_a1r_prv_d - t_6ee864;
-    const double t_b86000 = p->pt_a1r_prv_Cd*(t_f1c4a6*t_d417c7)*q->q_52;
-    const double t_aab632 = t_13edf5*t_b86000;
-    const double t_a0d387 = sqrt(t_13edf5*t_13edf5 + q->q_53);
-    const double t_310b3c = sqrt(t_a0d387);
-    const double t_112b1d = (d->rel_21 ? t_aab632/t_310b3c : 0.0);
-    w->pt_a1r_supply_q = t_112b1d;  /* models/lib/hydraulics.spool:166 */
+    const double t_28cae4 = 3.14159265358979*x->pt_a1r_prv_L*q->q_54;
+    const double t_5d7899 = x->pt_a1r_prv_L*q->q_54*q->q_55;
+    const double t_de8321 = q->pt_a1r_prv_d - t_5d7899;
+    const double t_325aa0 = p->pt_a1r_prv_Cd*(t_28cae4*t_de8321)*q->q_56;
+    const double t_06d004 = t_13edf5*t_325aa0;
+    const double t_d4f373 = sqrt(t_13edf5*t_13edf5 + q->q_57);
+    const double t_ac1baa = sqrt(t_d4f373);
+    const double t_8e2cc3 = (d->rel_21 ? t_06d004/t_ac1baa : 0.0);
+    w->pt_a1r_supply_q = t_8e2cc3;  /* models/lib/hydraulics.spool:166 */
+    const double t_854d8a = q->q_54*q->q_55;
+    const double t_2b22eb = (d->rel_21 ? t_13edf5*(q->q_56*(p->pt_a1r_prv_Cd*(t_28cae4*(-t_854d8a) + t_de8321*(3.14159265358979*q->q_54))))/t_ac1baa : 0.0);
+    const double ds_110_0 = t_2b22eb;  /* d pt.a1r.supply.q / d pt.a1r.prv.L */
+    const double t_675d8d = 2.0*t_d4f373;
+    const double t_457be6 = 2.0*t_ac1baa;
+    const double t_c20dd4 = (t_ac1baa*t_ac1baa);
+    const double t_372adb = (d->rel_21 ? -t_325aa0/t_ac1baa - t_06d004*((-t_13edf5 - t_13edf5)/t_675d8d/t_457be6)/t_c20dd4 : 0.0);
+    const double ds_110_1 = t_372adb;  /* d pt.a1r.supply.q / d pt.a1r.p */
+    sw[251] = ds_110_0;
+    sw[252] = ds_110_1*sw[250];
     const double t_b3bf30 = w->pt_a123_w_drum*p->pt_a123_head_rho;
     const double t_03aad4 = p->pt_a123_head_A*(w->pt_a123_w_drum*t_b3bf30);
     w->pt_a123_P_c = 0.07957747154594767*t_03aad4;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_aebf98 = p->pt_a123_head_A*(t_b3bf30 + t_b3bf30);
+    const double ds_111_0 = 0.07957747154594767*t_aebf98;  /* d pt.a123.P_c / d pt.a123.w_drum */
+    sw[253] = ds_111_0*sw[236];
     w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:57 */
+    const double ds_112_0 = 1.0;  /* d pt.a123.head.piston.p / d pt.a123.piston.P */
+    sw[254] = ds_112_0;
     const double t_1c5a59 = w->pt_a123_head_piston_p - w->pt_a123_P_c;
     w->pt_a123_p = t_1c5a59;  /* models/lib/clutch_actuator.spool:29 */
+    const double ds_113_0 = 1.0;  /* d pt.a123.p / d pt.a123.head.piston.p */
+    const double ds_113_1 = -1.0;  /* d pt.a123.p / d pt.a123.P_c */
+    sw[255] = ds_113_1*sw[253];
+    sw[256] = ds_113_0*sw[254];
     const double t_c29fce = w->pt_line_pump_out_p - w->pt_a123_p;
-    const double t_03aae1 = 3.14159265358979*x->pt_a123_prv_L*q->q_54;
-    const double t_acdc9c = x->pt_a123_prv_L*q->q_54*q->q_55;
-    const double t_ddf4c5 = q->pt_a123_prv_d - t_acdc9c;
-    const double t_cca8ee = p->pt_a123_prv_Cd*(t_03aae1*t_ddf4c5)*q->q_56;
-    const double t_dc2e7c = t_c29fce*t_cca8ee;
-    const double t_e23c1c = sqrt(t_c29fce*t_c29fce + q->q_57);
-    const double t_f1ab7c = sqrt(t_e23c1c);
-    const double t_5ee21e = (d->rel_22 ? t_dc2e7c/t_f1ab7c : 0.0);
-    w->pt_a123_supply_q = t_5ee21e;  /* models/lib/hydraulics.spool:166 */
+    const double t_1c080b = 3.14159265358979*x->pt_a123_prv_L*q->q_58;
+    const double t_63b085 = x->pt_a123_prv_L*q->q_58*q->q_59;
+    const double t_b26477 = q->pt_a123_prv_d - t_63b085;
+    const double t_7812c9 = p->pt_a123_prv_Cd*(t_1c080b*t_b26477)*q->q_60;
+    const double t_a34c13 = t_c29fce*t_7812c9;
+    const double t_75c0c3 = sqrt(t_c29fce*t_c29fce + q->q_61);
+    const double t_071c65 = sqrt(t_75c0c3);
+    const double t_ec195a = (d->rel_22 ? t_a34c13/t_071c65 : 0.0);
+    w->pt_a123_supply_q = t_ec195a;  /* models/lib/hydraulics.spool:166 */
+    const double t_289797 = q->q_58*q->q_59;
+    const double t_1f8312 = (d->rel_22 ? t_c29fce*(q->q_60*(p->pt_a123_prv_Cd*(t_1c080b*(-t_289797) + t_b26477*(3.14159265358979*q->q_58))))/t_071c65 : 0.0);
+    const double ds_114_0 = t_1f8312;  /* d pt.a123.supply.q / d pt.a123.prv.L */
+    const double t_d3df5e = 2.0*t_75c0c3;
+    const double t_795f07 = 2.0*t_071c65;
+    const double t_c79f89 = (t_071c65*t_071c65);
+    const double t_577fae = (d->rel_22 ? -t_7812c9/t_071c65 - t_a34c13*((-t_c29fce - t_c29fce)/t_d3df5e/t_795f07)/t_c79f89 : 0.0);
+    const double ds_114_1 = t_577fae;  /* d pt.a123.supply.q / d pt.a123.p */
+    sw[257] = ds_114_1*sw[255];
+    sw[258] = ds_114_0;
+    sw[259] = ds_114_1*sw[256];
     const double t_4b8f40 = w->pt_a34_w_drum*p->pt_a34_head_rho;
     const double t_9cf10d = p->pt_a34_head_A*(w->pt_a34_w_drum*t_4b8f40);
     w->pt_a34_P_c = 0.07957747154594767*t_9cf10d;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_5b24e6 = p->pt_a34_head_A*(t_4b8f40 + t_4b8f40);
+    const double ds_115_0 = 0.07957747154594767*t_5b24e6;  /* d pt.a34.P_c / d pt.a34.w_drum */
+    sw[260] = ds_115_0*sw[237];
     w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:57 */
+    const double ds_116_0 = 1.0;  /* d pt.a34.head.piston.p / d pt.a34.piston.P */
+    sw[261] = ds_116_0;
     const double t_ebab22 = w->pt_a34_head_piston_p - w->pt_a34_P_c;
     w->pt_a34_p = t_ebab22;  /* models/lib/clutch_actuator.spool:29 */
+    const double ds_117_0 = 1.0;  /* d pt.a34.p / d pt.a34.head.piston.p */
+    const double ds_117_1 = -1.0;  /* d pt.a34.p / d pt.a34.P_c */
+    sw[262] = ds_117_1*sw[260];
+    sw[263] = ds_117_0*sw[261];
     const double t_5a4cf4 = w->pt_line_pump_out_p - w->pt_a34_p;
-    const double t_cf4052 = 3.14159265358979*x->pt_a34_prv_L*q->q_58;
-    const double t_765eb6 = x->pt_a34_prv_L*q->q_58*q->q_59;
-    const double t_6a9196 = q->pt_a34_prv_d - t_765eb6;
-    const double t_bebe2b = p->pt_a34_prv_Cd*(t_cf4052*t_6a9196)*q->q_60;
-    const double t_fc0f17 = t_5a4cf4*t_bebe2b;
-    const double t_863427 = sqrt(t_5a4cf4*t_5a4cf4 + q->q_61);
-    const double t_28734d = sqrt(t_863427);
-    const double t_db3dd0 = (d->rel_23 ? t_fc0f17/t_28734d : 0.0);
-    w->pt_a34_supply_q = t_db3dd0;  /* models/lib/hydraulics.spool:166 */
+    const double t_794768 = 3.14159265358979*x->pt_a34_prv_L*q->q_62;
+    const double t_0ad03d = x->pt_a34_prv_L*q->q_62*q->q_63;
+    const double t_593151 = q->pt_a34_prv_d - t_0ad03d;
+    const double t_6205d4 = p->pt_a34_prv_Cd*(t_794768*t_593151)*q->q_64;
+    const double t_154369 = t_5a4cf4*t_6205d4;
+    const double t_9b0be8 = sqrt(t_5a4cf4*t_5a4cf4 + q->q_65);
+    const double t_4495e7 = sqrt(t_9b0be8);
+    const double t_ade236 = (d->rel_23 ? t_154369/t_4495e7 : 0.0);
+    w->pt_a34_supply_q = t_ade236;  /* models/lib/hydraulics.spool:166 */
+    const double t_a95cf1 = q->q_62*q->q_63;
+    const double t_5b6311 = (d->rel_23 ? t_5a4cf4*(q->q_64*(p->pt_a34_prv_Cd*(t_794768*(-t_a95cf1) + t_593151*(3.14159265358979*q->q_62))))/t_4495e7 : 0.0);
+    const double ds_118_0 = t_5b6311;  /* d pt.a34.supply.q / d pt.a34.prv.L */
+    const double t_a8698c = 2.0*t_9b0be8;
+    const double t_b71bdf = 2.0*t_4495e7;
+    const double t_bcca09 = (t_4495e7*t_4495e7);
+    const double t_68be37 = (d->rel_23 ? -t_6205d4/t_4495e7 - t_154369*((-t_5a4cf4 - t_5a4cf4)/t_a8698c/t_b71bdf)/t_bcca09 : 0.0);
+    const double ds_118_1 = t_68be37;  /* d pt.a34.supply.q / d pt.a34.p */
+    sw[264] = ds_118_1*sw[262];
+    sw[265] = ds_118_0;
+    sw[266] = ds_118_1*sw[263];
     w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:57 */
+    const double ds_120_0 = 1.0;  /* d pt.a24.head.piston.p / d pt.a24.piston.P */
+    sw[267] = ds_120_0;
     w->pt_a24_p = w->pt_a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
+    const double ds_121_0 = 1.0;  /* d pt.a24.p / d pt.a24.head.piston.p */
+    sw[268] = ds_121_0*sw[267];
     const double t_d74171 = w->pt_line_pump_out_p - w->pt_a24_p;
-    const double t_6840b5 = 3.14159265358979*x->pt_a24_prv_L*q->q_62;
-    const double t_cfd619 = x->pt_a24_prv_L*q->q_62*q->q_63;
-    const double t_06a14b = q->pt_a24_prv_d - t_cfd619;
-    const double t_04ee69 = p->pt_a24_prv_Cd*(t_6840b5*t_06a14b)*q->q_64;
-    const double t_a6f79d = t_d74171*t_04ee69;
-    const double t_43e91f = sqrt(t_d74171*t_d74171 + q->q_65);
-    const double t_0ee6be = sqrt(t_43e91f);
-    const double t_7aec0f = (d->rel_24 ? t_a6f79d/t_0ee6be : 0.0);
-    w->pt_a24_supply_q = t_7aec0f;  /* models/lib/hydraulics.spool:166 */
+    const double t_93e433 = 3.14159265358979*x->pt_a24_prv_L*q->q_66;
+    const double t_d27daf = x->pt_a24_prv_L*q->q_66*q->q_67;
+    const double t_577ffe = q->pt_a24_prv_d - t_d27daf;
+    const double t_4cbbcd = p->pt_a24_prv_Cd*(t_93e433*t_577ffe)*q->q_68;
+    const double t_72efd0 = t_d74171*t_4cbbcd;
+    const double t_1d4256 = sqrt(t_d74171*t_d74171 + q->q_69);
+    const double t_26558f = sqrt(t_1d4256);
+    const double t_570a0b = (d->rel_24 ? t_72efd0/t_26558f : 0.0);
+    w->pt_a24_supply_q = t_570a0b;  /* models/lib/hydraulics.spool:166 */
+    const double t_d381b8 = q->q_66*q->q_67;
+    const double t_ba9877 = (d->rel_24 ? t_d74171*(q->q_68*(p->pt_a24_prv_Cd*(t_93e433*(-t_d381b8) + t_577ffe*(3.14159265358979*q->q_66))))/t_26558f : 0.0);
+    const double ds_122_0 = t_ba9877;  /* d pt.a24.supply.q / d pt.a24.prv.L */
+    const double t_869eb4 = 2.0*t_1d4256;
+    const double t_dcc517 = 2.0*t_26558f;
+    const double t_cc1311 = (t_26558f*t_26558f);
+    const double t_1a61dd = (d->rel_24 ? -t_4cbbcd/t_26558f - t_72efd0*((-t_d74171 - t_d74171)/t_869eb4/t_dcc517)/t_cc1311 : 0.0);
+    const double ds_122_1 = t_1a61dd;  /* d pt.a24.supply.q / d pt.a24.p */
+    sw[269] = ds_122_0;
+    sw[270] = ds_122_1*sw[268];
     const double t_3d8fe2 = -(w->pt_a24_supply_q + (w->pt_a34_supply_q + (w->pt_a1r_supply_q + w->pt_a123_supply_q)));
     w->pt_line_out_q = t_3d8fe2;  /* models/at4.spool:92 */
     const double t_dea81a = -(w->pt_line_pump_out_q + w->pt_line_relief_a_q - w->pt_line_out_q);
     w->pt_line_pipe_a_q = t_dea81a;  /* models/lib/clutch_actuator.spool:95 */
     const double t_935fc5 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
-    const double t_a5e11b = pow(p->pt_line_pipe_pa/t_935fc5, q->q_66);
-    const double t_62cbc9 = p->pt_line_pipe_R*t_a5e11b;
-    const double t_d29be5 = p->pt_line_pipe_beta0*(1.0 + t_62cbc9);
-    const double t_1c3148 = p->pt_line_pipe_beta0*t_62cbc9;
+    const double t_0654bf = pow(p->pt_line_pipe_pa/t_935fc5, q->q_70);
+    const double t_11ac56 = p->pt_line_pipe_R*t_0654bf;
+    const double t_31aec1 = p->pt_line_pipe_beta0*(1.0 + t_11ac56);
+    const double t_11e36b = p->pt_line_pipe_beta0*t_11ac56;
     const double t_c58a92 = p->pt_line_pipe_gamma*t_935fc5;
-    const double t_b84ef2 = 1.0 + t_1c3148/t_c58a92;
-    const double t_565a26 = t_d29be5/t_b84ef2;
-    w->der_pt_line_pipe_p = w->pt_line_pipe_a_q*(t_565a26*q->q_119);  /* models/lib/hydraulics.spool:50 */
+    const double t_972550 = 1.0 + t_11e36b/t_c58a92;
+    const double t_d28bc6 = t_31aec1/t_972550;
+    w->der_pt_line_pipe_p = w->pt_line_pipe_a_q*(t_d28bc6*q->q_128);  /* models/lib/hydraulics.spool:50 */
     w->pt_a1r_prv_u = d->pt_a1r_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    const double t_20260e = p->pt_a1r_prv_Kf*(p->pt_a1r_prv_imin + w->pt_a1r_prv_u*q->q_67);
-    w->pt_a1r_prv_F = t_20260e;  /* models/lib/hydraulics.spool:157 */
+    const double t_8a61aa = p->pt_a1r_prv_Kf*(p->pt_a1r_prv_imin + w->pt_a1r_prv_u*q->q_71);
+    w->pt_a1r_prv_F = t_8a61aa;  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a1r_prv_L = x->pt_a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
+    const double ds_128_0 = 1.0;  /* d der(pt.a1r.prv.L) / d pt.a1r.prv.v */
+    sw[271] = ds_128_0;
     const double t_aa250f = x->pt_a1r_prv_L - p->pt_a1r_prv_L_max;
-    const double t_fe205e = t_aa250f*q->q_68;
-    const double t_0f4064 = x->pt_a1r_prv_v*q->q_120;
-    const double t_fa7e4a = 1.0 + t_0f4064;
-    const double t_b826e4 = (x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_68;
-    const double t_3be627 = 1.0 - t_0f4064;
-    w->pt_a1r_prv_F_stop = (d->rel_25 ? t_fe205e*(d->rel_74 ? t_fa7e4a : 0.0) : (d->rel_27 ? t_b826e4*(d->rel_75 ? t_3be627 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_c92ce9 = t_aa250f*q->q_72;
+    const double t_0e5cdc = x->pt_a1r_prv_v*q->q_129;
+    const double t_40dd36 = 1.0 + t_0e5cdc;
+    const double t_009d80 = (d->rel_74 ? t_40dd36 : 0.0);
+    const double t_4e13e7 = (x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_72;
+    const double t_132a63 = 1.0 - t_0e5cdc;
+    const double t_3d99fc = (d->rel_75 ? t_132a63 : 0.0);
+    w->pt_a1r_prv_F_stop = (d->rel_25 ? t_c92ce9*t_009d80 : (d->rel_27 ? t_4e13e7*t_3d99fc : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double ds_129_0 = (d->rel_25 ? q->q_72*t_009d80 : (d->rel_27 ? q->q_72*t_3d99fc : 0.0));  /* d pt.a1r.prv.F_stop / d pt.a1r.prv.L */
+    const double ds_129_1 = (d->rel_25 ? t_c92ce9*(d->rel_74 ? q->q_129 : 0.0) : (d->rel_27 ? t_4e13e7*(d->rel_75 ? -q->q_129 : 0.0) : 0.0));  /* d pt.a1r.prv.F_stop / d pt.a1r.prv.v */
+    sw[272] = ds_129_0;
+    sw[273] = ds_129_1;
     const double t_62dee1 = w->pt_a1r_prv_F_stop + (w->pt_a1r_prv_F - p->pt_a1r_prv_K*(x->pt_a1r_prv_L + p->pt_a1r_prv_L0) - x->pt_a1r_prv_v*p->pt_a1r_prv_D - w->pt_a1r_p*p->pt_a1r_prv_A);
-    w->der_pt_a1r_prv_v = t_62dee1*q->q_121;  /* models/lib/hydraulics.spool:159 */
-    const double t_492396 = -3.14159265358979*x->pt_a1r_prv_L*q->q_50;
-    const double t_8eaffa = q->pt_a1r_prv_d + t_6ee864;
-    const double t_b66af6 = q->q_52*(p->pt_a1r_prv_Cd*(t_492396*t_8eaffa));
-    const double t_ed6f3c = w->pt_a1r_p*t_b66af6;
-    const double t_785c0a = sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53);
-    const double t_ea3e04 = sqrt(t_785c0a);
-    const double t_f1d2f2 = -(d->rel_29 ? t_ed6f3c/t_ea3e04 : 0.0);
-    w->pt_a1r_tank_q = t_f1d2f2;  /* models/lib/hydraulics.spool:168 */
+    w->der_pt_a1r_prv_v = t_62dee1*q->q_130;  /* models/lib/hydraulics.spool:159 */
+    const double ds_130_0 = q->q_130;  /* d der(pt.a1r.prv.v) / d pt.a1r.prv.F_stop */
+    const double ds_130_1 = -p->pt_a1r_prv_K*q->q_130;  /* d der(pt.a1r.prv.v) / d pt.a1r.prv.L */
+    const double ds_130_2 = -p->pt_a1r_prv_D*q->q_130;  /* d der(pt.a1r.prv.v) / d pt.a1r.prv.v */
+    const double ds_130_3 = -p->pt_a1r_prv_A*q->q_130;  /* d der(pt.a1r.prv.v) / d pt.a1r.p */
+    sw[274] = ds_130_0*sw[272] + ds_130_1;
+    sw[275] = ds_130_0*sw[273] + ds_130_2;
+    sw[276] = ds_130_3*sw[250];
+    const double t_7ff774 = -3.14159265358979*x->pt_a1r_prv_L*q->q_54;
+    const double t_40a194 = q->pt_a1r_prv_d + t_5d7899;
+    const double t_cc2a33 = q->q_56*(p->pt_a1r_prv_Cd*(t_7ff774*t_40a194));
+    const double t_620a47 = w->pt_a1r_p*t_cc2a33;
+    const double t_dd547d = sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_57);
+    const double t_dd93b5 = sqrt(t_dd547d);
+    const double t_3a4623 = -(d->rel_29 ? t_620a47/t_dd93b5 : 0.0);
+    w->pt_a1r_tank_q = t_3a4623;  /* models/lib/hydraulics.spool:168 */
+    const double t_72ad09 = -(d->rel_29 ? w->pt_a1r_p*(q->q_56*(p->pt_a1r_prv_Cd*(t_7ff774*t_854d8a + t_40a194*(-3.14159265358979*q->q_54))))/t_dd93b5 : 0.0);
+    const double ds_131_0 = t_72ad09;  /* d pt.a1r.tank.q / d pt.a1r.prv.L */
+    const double t_d4be9c = -(d->rel_29 ? t_cc2a33/t_dd93b5 - t_620a47*((w->pt_a1r_p + w->pt_a1r_p)/(2.0*t_dd547d)/(2.0*t_dd93b5))/(t_dd93b5*t_dd93b5) : 0.0);
+    const double ds_131_1 = t_d4be9c;  /* d pt.a1r.tank.q / d pt.a1r.p */
+    sw[277] = ds_131_0;
+    sw[278] = ds_131_1*sw[250];
     const double t_95f0c7 = -w->pt_a1r_tank_q - w->pt_a1r_supply_q;
     w->pt_a1r_prv_work_q = t_95f0c7;  /* models/lib/hydraulics.spool:171 */
+    const double ds_132_0 = -1.0;  /* d pt.a1r.prv.work.q / d pt.a1r.tank.q */
+    const double ds_132_1 = -1.0;  /* d pt.a1r.prv.work.q / d pt.a1r.supply.q */
+    sw[279] = ds_132_0*sw[277] + ds_132_1*sw[251];
+    sw[280] = ds_132_0*sw[278] + ds_132_1*sw[252];
     w->der_pt_a1r_piston_x = x->pt_a1r_piston_v;  /* models/lib/clutch.spool:58 */
+    const double ds_133_0 = 1.0;  /* d der(pt.a1r.piston.x) / d pt.a1r.piston.v */
+    sw[281] = ds_133_0;
     const double t_7f5a45 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
     const double t_a86a9c = (d->rel_30 ? t_7f5a45 : 0.0);
     w->pt_a1r_piston_Pf = t_a86a9c;  /* models/lib/clutch.spool:64 */
+    const double t_b3031d = (d->rel_30 ? 1.0 : 0.0);
+    const double ds_134_0 = t_b3031d;  /* d pt.a1r.piston.Pf / d pt.a1r.piston.P */
+    sw[282] = ds_134_0;
     const double t_7c7342 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
     const double t_eaa565 = t_7c7342 + p->pt_a1r_piston_c_m;
     const double t_c0b4ee = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t_7c7342 - p->pt_a1r_piston_c_m;
-    const double t_6f0089 = x->pt_a1r_piston_v*q->q_122;
-    w->pt_a1r_piston_F_drag = (t_eaa565 + t_c0b4ee*exp(-(t_6f0089*t_6f0089)))*tanh(x->pt_a1r_piston_v*q->q_123);  /* models/lib/clutch.spool:65 */
-    const double t_325e6b = x->pt_a1r_piston_x*q->q_70;
-    const double t_0b49c7 = 1.0 - x->pt_a1r_piston_v*q->q_124;
-    w->pt_a1r_piston_F_seat = (d->rel_31 ? t_325e6b*(d->rel_76 ? t_0b49c7 : 0.0) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_6bd81c = x->pt_a1r_piston_v*q->q_131;
+    const double t_cacd81 = exp(-(t_6bd81c*t_6bd81c));
+    const double t_051c77 = t_eaa565 + t_c0b4ee*t_cacd81;
+    const double t_c238c0 = tanh(x->pt_a1r_piston_v*q->q_132);
+    w->pt_a1r_piston_F_drag = t_051c77*t_c238c0;  /* models/lib/clutch.spool:65 */
+    const double t_118405 = p->pt_a1r_piston_k_s - p->pt_a1r_piston_k_m;
+    const double ds_135_0 = t_c238c0*(p->pt_a1r_piston_k_m + t_118405*t_cacd81);  /* d pt.a1r.piston.F_drag / d pt.a1r.piston.Pf */
+    const double ds_135_1 = t_051c77*(q->q_132*(1.0 - (t_c238c0*t_c238c0))) + t_c238c0*(t_c0b4ee*(t_cacd81*(-(q->q_131*(2.0*t_6bd81c)))));  /* d pt.a1r.piston.F_drag / d pt.a1r.piston.v */
+    sw[283] = ds_135_1;
+    sw[284] = ds_135_0*sw[282];
+    const double t_054fb6 = x->pt_a1r_piston_x*q->q_74;
+    const double t_3df0bc = 1.0 - x->pt_a1r_piston_v*q->q_133;
+    const double t_7bfd06 = (d->rel_76 ? t_3df0bc : 0.0);
+    w->pt_a1r_piston_F_seat = (d->rel_31 ? t_054fb6*t_7bfd06 : 0.0);  /* models/lib/clutch.spool:69 */
+    const double ds_136_0 = (d->rel_31 ? q->q_74*t_7bfd06 : 0.0);  /* d pt.a1r.piston.F_seat / d pt.a1r.piston.x */
+    const double ds_136_1 = (d->rel_31 ? t_054fb6*(d->rel_76 ? -q->q_133 : 0.0) : 0.0);  /* d pt.a1r.piston.F_seat / d pt.a1r.piston.v */
+    sw[285] = ds_136_0;
+    sw[286] = ds_136_1;
     const double t_a31496 = w->pt_a1r_piston_F_seat + (p->pt_a1r_piston_A*t_7f5a45 - p->pt_a1r_piston_K*(x->pt_a1r_piston_x + p->pt_a1r_piston_x0) - x->pt_a1r_piston_v*p->pt_a1r_piston_D - w->pt_a1r_piston_F_drag - w->pt_c1r_F);
-    w->der_pt_a1r_piston_v = t_a31496*q->q_125;  /* models/lib/clutch.spool:59 */
+    w->der_pt_a1r_piston_v = t_a31496*q->q_134;  /* models/lib/clutch.spool:59 */
+    const double ds_137_0 = q->q_134;  /* d der(pt.a1r.piston.v) / d pt.a1r.piston.F_seat */
+    const double ds_137_1 = p->pt_a1r_piston_A*q->q_134;  /* d der(pt.a1r.piston.v) / d pt.a1r.piston.P */
+    const double ds_137_2 = -p->pt_a1r_piston_K*q->q_134;  /* d der(pt.a1r.piston.v) / d pt.a1r.piston.x */
+    const double ds_137_3 = -p->pt_a1r_piston_D*q->q_134;  /* d der(pt.a1r.piston.v) / d pt.a1r.piston.v */
+    const double ds_137_4 = -q->q_134;  /* d der(pt.a1r.piston.v) / d pt.a1r.piston.F_drag */
+    const double ds_137_5 = -q->q_134;  /* d der(pt.a1r.piston.v) / d pt.c1r.F */
+    sw[287] = ds_137_0*sw[285] + ds_137_2 + ds_137_5*sw[27];
+    sw[288] = ds_137_0*sw[286] + ds_137_3 + ds_137_4*sw[283] + ds_137_5*sw[28];
+    sw[289] = ds_137_1 + ds_137_4*sw[284];
     const double t_dc144b = -w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A;
     const double t_1168b3 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
-    const double t_fd492c = pow(p->pt_a1r_piston_pa/t_1168b3, q->q_71);
-    const double t_90f4dd = p->pt_a1r_piston_R*t_fd492c;
-    const double t_f133bb = p->pt_a1r_piston_beta0*(1.0 + t_90f4dd);
-    const double t_9f117e = p->pt_a1r_piston_beta0*t_90f4dd;
+    const double t_e11dd6 = pow(p->pt_a1r_piston_pa/t_1168b3, q->q_75);
+    const double t_c745c5 = p->pt_a1r_piston_R*t_e11dd6;
+    const double t_b88267 = p->pt_a1r_piston_beta0*(1.0 + t_c745c5);
+    const double t_17b36e = p->pt_a1r_piston_beta0*t_c745c5;
     const double t_c450d6 = p->pt_a1r_piston_gamma*t_1168b3;
-    const double t_de0a0e = 1.0 + t_9f117e/t_c450d6;
-    const double t_cf0a47 = t_f133bb/t_de0a0e;
-    w->der_pt_a1r_piston_P = t_dc144b*(t_cf0a47*q->q_126);  /* models/lib/clutch.spool:70 */
+    const double t_b718e5 = 1.0 + t_17b36e/t_c450d6;
+    const double t_95309d = t_b88267/t_b718e5;
+    const double t_b80107 = t_95309d*q->q_135;
+    w->der_pt_a1r_piston_P = t_dc144b*t_b80107;  /* models/lib/clutch.spool:70 */
+    const double ds_138_0 = -t_b80107;  /* d der(pt.a1r.piston.P) / d pt.a1r.prv.work.q */
+    const double ds_138_1 = -p->pt_a1r_piston_A*t_b80107;  /* d der(pt.a1r.piston.P) / d pt.a1r.piston.v */
+    const double t_361f43 = p->pt_a1r_piston_beta0*(p->pt_a1r_piston_R*(-(1.0/t_1168b3*(q->q_75*t_e11dd6))));
+    const double t_54ce74 = t_361f43/t_b718e5 - t_b88267*(t_361f43/t_c450d6 - p->pt_a1r_piston_gamma*t_17b36e/(t_c450d6*t_c450d6))/(t_b718e5*t_b718e5);
+    const double ds_138_2 = t_dc144b*(q->q_135*t_54ce74);  /* d der(pt.a1r.piston.P) / d pt.a1r.piston.P */
+    sw[290] = ds_138_0*sw[279];
+    sw[291] = ds_138_1;
+    sw[292] = ds_138_0*sw[280] + ds_138_2;
     w->pt_a123_prv_u = d->pt_a123_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    const double t_b8cfe9 = p->pt_a123_prv_Kf*(p->pt_a123_prv_imin + w->pt_a123_prv_u*q->q_73);
-    w->pt_a123_prv_F = t_b8cfe9;  /* models/lib/hydraulics.spool:157 */
+    const double t_d71f7c = p->pt_a123_prv_Kf*(p->pt_a123_prv_imin + w->pt_a123_prv_u*q->q_77);
+    w->pt_a123_prv_F = t_d71f7c;  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a123_prv_L = x->pt_a123_prv_v;  /* models/lib/hydraulics.spool:158 */
+    const double ds_142_0 = 1.0;  /* d der(pt.a123.prv.L) / d pt.a123.prv.v */
+    sw[293] = ds_142_0;
     const double t_29f598 = x->pt_a123_prv_L - p->pt_a123_prv_L_max;
-    const double t_51670a = t_29f598*q->q_74;
-    const double t_25fe80 = x->pt_a123_prv_v*q->q_127;
-    const double t_2ae446 = 1.0 + t_25fe80;
-    const double t_c44656 = (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_74;
-    const double t_5d1b27 = 1.0 - t_25fe80;
-    w->pt_a123_prv_F_stop = (d->rel_33 ? t_51670a*(d->rel_77 ? t_2ae446 : 0.0) : (d->rel_35 ? t_c44656*(d->rel_78 ? t_5d1b27 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_4499d0 = t_29f598*q->q_78;
+    const double t_5f929e = x->pt_a123_prv_v*q->q_136;
+    const double t_0a98ac = 1.0 + t_5f929e;
+    const double t_25fcf6 = (d->rel_77 ? t_0a98ac : 0.0);
+    const double t_819b0c = (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_78;
+    const double t_39dd09 = 1.0 - t_5f929e;
+    const double t_8d2b85 = (d->rel_78 ? t_39dd09 : 0.0);
+    w->pt_a123_prv_F_stop = (d->rel_33 ? t_4499d0*t_25fcf6 : (d->rel_35 ? t_819b0c*t_8d2b85 : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double ds_143_0 = (d->rel_33 ? q->q_78*t_25fcf6 : (d->rel_35 ? q->q_78*t_8d2b85 : 0.0));  /* d pt.a123.prv.F_stop / d pt.a123.prv.L */
+    const double ds_143_1 = (d->rel_33 ? t_4499d0*(d->rel_77 ? q->q_136 : 0.0) : (d->rel_35 ? t_819b0c*(d->rel_78 ? -q->q_136 : 0.0) : 0.0));  /* d pt.a123.prv.F_stop / d pt.a123.prv.v */
+    sw[294] = ds_143_0;
+    sw[295] = ds_143_1;
     const double t_f73644 = w->pt_a123_prv_F_stop + (w->pt_a123_prv_F - p->pt_a123_prv_K*(x->pt_a123_prv_L + p->pt_a123_prv_L0) - x->pt_a123_prv_v*p->pt_a123_prv_D - w->pt_a123_p*p->pt_a123_prv_A);
-    w->der_pt_a123_prv_v = t_f73644*q->q_128;  /* models/lib/hydraulics.spool:159 */
-    const double t_3bb9c0 = -3.14159265358979*x->pt_a123_prv_L*q->q_54;
-    const double t_d61040 = q->pt_a123_prv_d + t_acdc9c;
-    const double t_8305c4 = q->q_56*(p->pt_a123_prv_Cd*(t_3bb9c0*t_d61040));
-    const double t_20673d = w->pt_a123_p*t_8305c4;
-    const double t_1a747a = sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57);
-    const double t_b14e7d = sqrt(t_1a747a);
-    const double t_920601 = -(d->rel_37 ? t_20673d/t_b14e7d : 0.0);
-    w->pt_a123_tank_q = t_920601;  /* models/lib/hydraulics.spool:168 */
+    w->der_pt_a123_prv_v = t_f73644*q->q_137;  /* models/lib/hydraulics.spool:159 */
+    const double ds_144_0 = q->q_137;  /* d der(pt.a123.prv.v) / d pt.a123.prv.F_stop */
+    const double ds_144_1 = -p->pt_a123_prv_K*q->q_137;  /* d der(pt.a123.prv.v) / d pt.a123.prv.L */
+    const double ds_144_2 = -p->pt_a123_prv_D*q->q_137;  /* d der(pt.a123.prv.v) / d pt.a123.prv.v */
+    const double ds_144_3 = -p->pt_a123_prv_A*q->q_137;  /* d der(pt.a123.prv.v) / d pt.a123.p */
+    sw[296] = ds_144_3*sw[255];
+    sw[297] = ds_144_0*sw[294] + ds_144_1;
+    sw[298] = ds_144_0*sw[295] + ds_144_2;
+    sw[299] = ds_144_3*sw[256];
+    const double t_9fa93e = -3.14159265358979*x->pt_a123_prv_L*q->q_58;
+    const double t_d8fb4a = q->pt_a123_prv_d + t_63b085;
+    const double t_c37e79 = q->q_60*(p->pt_a123_prv_Cd*(t_9fa93e*t_d8fb4a));
+    const double t_1ea2eb = w->pt_a123_p*t_c37e79;
+    const double t_2627ba = sqrt(w->pt_a123_p*w->pt_a123_p + q->q_61);
+    const double t_8b8c6c = sqrt(t_2627ba);
+    const double t_5fcc42 = -(d->rel_37 ? t_1ea2eb/t_8b8c6c : 0.0);
+    w->pt_a123_tank_q = t_5fcc42;  /* models/lib/hydraulics.spool:168 */
+    const double t_7fefb0 = -(d->rel_37 ? w->pt_a123_p*(q->q_60*(p->pt_a123_prv_Cd*(t_9fa93e*t_289797 + t_d8fb4a*(-3.14159265358979*q->q_58))))/t_8b8c6c : 0.0);
+    const double ds_145_0 = t_7fefb0;  /* d pt.a123.tank.q / d pt.a123.prv.L */
+    const double t_6eab4e = -(d->rel_37 ? t_c37e79/t_8b8c6c - t_1ea2eb*((w->pt_a123_p + w->pt_a123_p)/(2.0*t_2627ba)/(2.0*t_8b8c6c))/(t_8b8c6c*t_8b8c6c) : 0.0);
+    const double ds_145_1 = t_6eab4e;  /* d pt.a123.tank.q / d pt.a123.p */
+    sw[300] = ds_145_1*sw[255];
+    sw[301] = ds_145_0;
+    sw[302] = ds_145_1*sw[256];
     const double t_0d5338 = -w->pt_a123_tank_q - w->pt_a123_supply_q;
     w->pt_a123_prv_work_q = t_0d5338;  /* models/lib/hydraulics.spool:171 */
+    const double ds_146_0 = -1.0;  /* d pt.a123.prv.work.q / d pt.a123.tank.q */
+    const double ds_146_1 = -1.0;  /* d pt.a123.prv.work.q / d pt.a123.supply.q */
+    sw[303] = ds_146_0*sw[300] + ds_146_1*sw[257];
+    sw[304] = ds_146_0*sw[301] + ds_146_1*sw[258];
+    sw[305] = ds_146_0*sw[302] + ds_146_1*sw[259];
     w->der_pt_a123_piston_x = x->pt_a123_piston_v;  /* models/lib/clutch.spool:58 */
+    const double ds_147_0 = 1.0;  /* d der(pt.a123.piston.x) / d pt.a123.piston.v */
+    sw[306] = ds_147_0;
     const double t_0bc3bc = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
     const double t_3f2903 = (d->rel_38 ? t_0bc3bc : 0.0);
     w->pt_a123_piston_Pf = t_3f2903;  /* models/lib/clutch.spool:64 */
+    const double t_e82a96 = (d->rel_38 ? 1.0 : 0.0);
+    const double ds_148_0 = t_e82a96;  /* d pt.a123.piston.Pf / d pt.a123.piston.P */
+    sw[307] = ds_148_0;
     const double t_11c785 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
     const double t_78560c = t_11c785 + p->pt_a123_piston_c_m;
     const double t_9de004 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t_11c785 - p->pt_a123_piston_c_m;
-    const double t_54b46a = x->pt_a123_piston_v*q->q_129;
-    w->pt_a123_piston_F_drag = (t_78560c + t_9de004*exp(-(t_54b46a*t_54b46a)))*tanh(x->pt_a123_piston_v*q->q_130);  /* models/lib/clutch.spool:65 */
-    const double t_c01b31 = x->pt_a123_piston_x*q->q_76;
-    const double t_351968 = 1.0 - x->pt_a123_piston_v*q->q_131;
-    w->pt_a123_piston_F_seat = (d->rel_39 ? t_c01b31*(d->rel_79 ? t_351968 : 0.0) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_8cb4ab = x->pt_a123_piston_v*q->q_138;
+    const double t_f60288 = exp(-(t_8cb4ab*t_8cb4ab));
+    const double t_aab389 = t_78560c + t_9de004*t_f60288;
+    const double t_6a9b31 = tanh(x->pt_a123_piston_v*q->q_139);
+    w->pt_a123_piston_F_drag = t_aab389*t_6a9b31;  /* models/lib/clutch.spool:65 */
+    const double t_f7bdd2 = p->pt_a123_piston_k_s - p->pt_a123_piston_k_m;
+    const double ds_149_0 = t_6a9b31*(p->pt_a123_piston_k_m + t_f7bdd2*t_f60288);  /* d pt.a123.piston.F_drag / d pt.a123.piston.Pf */
+    const double ds_149_1 = t_aab389*(q->q_139*(1.0 - (t_6a9b31*t_6a9b31))) + t_6a9b31*(t_9de004*(t_f60288*(-(q->q_138*(2.0*t_8cb4ab)))));  /* d pt.a123.piston.F_drag / d pt.a123.piston.v */
+    sw[308] = ds_149_1;
+    sw[309] = ds_149_0*sw[307];
+    const double t_7941a0 = x->pt_a123_piston_x*q->q_80;
+    const double t_6c15b5 = 1.0 - x->pt_a123_piston_v*q->q_140;
+    const double t_d9b11b = (d->rel_79 ? t_6c15b5 : 0.0);
+    w->pt_a123_piston_F_seat = (d->rel_39 ? t_7941a0*t_d9b11b : 0.0);  /* models/lib/clutch.spool:69 */
+    const double ds_150_0 = (d->rel_39 ? q->q_80*t_d9b11b : 0.0);  /* d pt.a123.piston.F_seat / d pt.a123.piston.x */
+    const double ds_150_1 = (d->rel_39 ? t_7941a0*(d->rel_79 ? -q->q_140 : 0.0) : 0.0);  /* d pt.a123.piston.F_seat / d pt.a123.piston.v */
+    sw[310] = ds_150_0;
+    sw[311] = ds_150_1;
     const double t_7485ad = w->pt_a123_piston_F_seat + (p->pt_a123_piston_A*t_0bc3bc - p->pt_a123_piston_K*(x->pt_a123_piston_x + p->pt_a123_piston_x0) - x->pt_a123_piston_v*p->pt_a123_piston_D - w->pt_a123_piston_F_drag - w->pt_c123_F);
-    w->der_pt_a123_piston_v = t_7485ad*q->q_132;  /* models/lib/clutch.spool:59 */
+    w->der_pt_a123_piston_v = t_7485ad*q->q_141;  /* models/lib/clutch.spool:59 */
+    const double ds_151_0 = q->q_141;  /* d der(pt.a123.piston.v) / d pt.a123.piston.F_seat */
+    const double ds_151_1 = p->pt_a123_piston_A*q->q_141;  /* d der(pt.a123.piston.v) / d pt.a123.piston.P */
+    const double ds_151_2 = -p->pt_a123_piston_K*q->q_141;  /* d der(pt.a123.piston.v) / d pt.a123.piston.x */
+    const double ds_151_3 = -p->pt_a123_piston_D*q->q_141;  /* d der(pt.a123.piston.v) / d pt.a123.piston.v */
+    const double ds_151_4 = -q->q_141;  /* d der(pt.a123.piston.v) / d pt.a123.piston.F_drag */
+    const double ds_151_5 = -q->q_141;  /* d der(pt.a123.piston.v) / d pt.c123.F */
+    sw[312] = ds_151_0*sw[310] + ds_151_2 + ds_151_5*sw[0];
+    sw[313] = ds_151_0*sw[311] + ds_151_3 + ds_151_4*sw[308] + ds_151_5*sw[1];
+    sw[314] = ds_151_1 + ds_151_4*sw[309];
     const double t_9264c4 = -w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A;
     const double t_d846cc = x->pt_a123_piston_P + p->pt_a123_piston_pa;
-    const double t_17a69f = pow(p->pt_a123_piston_pa/t_d846cc, q->q_77);
-    const double t_4f8fb2 = p->pt_a123_piston_R*t_17a69f;
-    const double t_2680a4 = p->pt_a123_piston_beta0*(1.0 + t_4f8fb2);
-    const double t_61ab99 = p->pt_a123_piston_beta0*t_4f8fb2;
+    const double t_3515fc = pow(p->pt_a123_piston_pa/t_d846cc, q->q_81);
+    const double t_c5271e = p->pt_a123_piston_R*t_3515fc;
+    const double t_68f09c = p->pt_a123_piston_beta0*(1.0 + t_c5271e);
+    const double t_739363 = p->pt_a123_piston_beta0*t_c5271e;
     const double t_99565e = p->pt_a123_piston_gamma*t_d846cc;
-    const double t_c9e13d = 1.0 + t_61ab99/t_99565e;
-    const double t_74bd77 = t_2680a4/t_c9e13d;
-    w->der_pt_a123_piston_P = t_9264c4*(t_74bd77*q->q_133);  /* models/lib/clutch.spool:70 */
+    const double t_d2a2fa = 1.0 + t_739363/t_99565e;
+    const double t_a3e09a = t_68f09c/t_d2a2fa;
+    const double t_169615 = t_a3e09a*q->q_142;
+    w->der_pt_a123_piston_P = t_9264c4*t_169615;  /* models/lib/clutch.spool:70 */
+    const double ds_152_0 = -t_169615;  /* d der(pt.a123.piston.P) / d pt.a123.prv.work.q */
+    const double ds_152_1 = -p->pt_a123_piston_A*t_169615;  /* d der(pt.a123.piston.P) / d pt.a123.piston.v */
+    const double t_90ba4d = p->pt_a123_piston_beta0*(p->pt_a123_piston_R*(-(1.0/t_d846cc*(q->q_81*t_3515fc))));
+    const double t_f2c7f0 = t_90ba4d/t_d2a2fa - t_68f09c*(t_90ba4d/t_99565e - p->pt_a123_piston_gamma*t_739363/(t_99565e*t_99565e))/(t_d2a2fa*t_d2a2fa);
+    const double ds_152_2 = t_9264c4*(q->q_142*t_f2c7f0);  /* d der(pt.a123.piston.P) / d pt.a123.piston.P */
+    sw[315] = ds_152_0*sw[303];
+    sw[316] = ds_152_0*sw[304];
+    sw[317] = ds_152_1;
+    sw[318] = ds_152_0*sw[305] + ds_152_2;
     w->pt_a34_prv_u = d->pt_a34_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    const double t_ded040 = p->pt_a34_prv_Kf*(p->pt_a34_prv_imin + w->pt_a34_prv_u*q->q_79);
-    w->pt_a34_prv_F = t_ded040;  /* models/lib/hydraulics.spool:157 */
+    const double t_eb598f = p->pt_a34_prv_Kf*(p->pt_a34_prv_imin + w->pt_a34_prv_u*q->q_83);
+    w->pt_a34_prv_F = t_eb598f;  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a34_prv_L = x->pt_a34_prv_v;  /* models/lib/hydraulics.spool:158 */
+    const double ds_156_0 = 1.0;  /* d der(pt.a34.prv.L) / d pt.a34.prv.v */
+    sw[319] = ds_156_0;
     const double t_f512a4 = x->pt_a34_prv_L - p->pt_a34_prv_L_max;
-    const double t_274187 = t_f512a4*q->q_80;
-    const double t_a5bf16 = x->pt_a34_prv_v*q->q_134;
-    const double t_8528f4 = 1.0 + t_a5bf16;
-    const double t_c62b83 = (x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_80;
-    const double t_60af5d = 1.0 - t_a5bf16;
-    w->pt_a34_prv_F_stop = (d->rel_41 ? t_274187*(d->rel_80 ? t_8528f4 : 0.0) : (d->rel_43 ? t_c62b83*(d->rel_81 ? t_60af5d : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_9e4f39 = t_f512a4*q->q_84;
+    const double t_59ccd2 = x->pt_a34_prv_v*q->q_143;
+    const double t_547864 = 1.0 + t_59ccd2;
+    const double t_f5637f = (d->rel_80 ? t_547864 : 0.0);
+    const double t_fd3d45 = (x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_84;
+    const double t_8dee1d = 1.0 - t_59ccd2;
+    const double t_137d57 = (d->rel_81 ? t_8dee1d : 0.0);
+    w->pt_a34_prv_F_stop = (d->rel_41 ? t_9e4f39*t_f5637f : (d->rel_43 ? t_fd3d45*t_137d57 : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double ds_157_0 = (d->rel_41 ? q->q_84*t_f5637f : (d->rel_43 ? q->q_84*t_137d57 : 0.0));  /* d pt.a34.prv.F_stop / d pt.a34.prv.L */
+    const double ds_157_1 = (d->rel_41 ? t_9e4f39*(d->rel_80 ? q->q_143 : 0.0) : (d->rel_43 ? t_fd3d45*(d->rel_81 ? -q->q_143 : 0.0) : 0.0));  /* d pt.a34.prv.F_stop / d pt.a34.prv.v */
+    sw[320] = ds_157_0;
+    sw[321] = ds_157_1;
     const double t_08b112 = w->pt_a34_prv_F_stop + (w->pt_a34_prv_F - p->pt_a34_prv_K*(x->pt_a34_prv_L + p->pt_a34_prv_L0) - x->pt_a34_prv_v*p->pt_a34_prv_D - w->pt_a34_p*p->pt_a34_prv_A);
-    w->der_pt_a34_prv_v = t_08b112*q->q_135;  /* models/lib/hydraulics.spool:159 */
-    const double t_b2a29b = -3.14159265358979*x->pt_a34_prv_L*q->q_58;
-    const double t_35f0c3 = q->pt_a34_prv_d + t_765eb6;
-    const double t_e22793 = q->q_60*(p->pt_a34_prv_Cd*(t_b2a29b*t_35f0c3));
-    const double t_df623c = w->pt_a34_p*t_e22793;
-    const double t_8d89e7 = sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61);
-    const double t_c6b1ac = sqrt(t_8d89e7);
-    const double t_19bc35 = -(d->rel_45 ? t_df623c/t_c6b1ac : 0.0);
-    w->pt_a34_tank_q = t_19bc35;  /* models/lib/hydraulics.spool:168 */
+    w->der_pt_a34_prv_v = t_08b112*q->q_144;  /* models/lib/hydraulics.spool:159 */
+    const double ds_158_0 = q->q_144;  /* d der(pt.a34.prv.v) / d pt.a34.prv.F_stop */
+    const double ds_158_1 = -p->pt_a34_prv_K*q->q_144;  /* d der(pt.a34.prv.v) / d pt.a34.prv.L */
+    const double ds_158_2 = -p->pt_a34_prv_D*q->q_144;  /* d der(pt.a34.prv.v) / d pt.a34.prv.v */
+    const double ds_158_3 = -p->pt_a34_prv_A*q->q_144;  /* d der(pt.a34.prv.v) / d pt.a34.p */
+    sw[322] = ds_158_3*sw[262];
+    sw[323] = ds_158_0*sw[320] + ds_158_1;
+    sw[324] = ds_158_0*sw[321] + ds_158_2;
+    sw[325] = ds_158_3*sw[263];
+    const double t_020089 = -3.14159265358979*x->pt_a34_prv_L*q->q_62;
+    const double t_a22094 = q->pt_a34_prv_d + t_0ad03d;
+    const double t_30dc68 = q->q_64*(p->pt_a34_prv_Cd*(t_020089*t_a22094));
+    const double t_b83080 = w->pt_a34_p*t_30dc68;
+    const double t_c752d2 = sqrt(w->pt_a34_p*w->pt_a34_p + q->q_65);
+    const double t_75fec1 = sqrt(t_c752d2);
+    const double t_739ab1 = -(d->rel_45 ? t_b83080/t_75fec1 : 0.0);
+    w->pt_a34_tank_q = t_739ab1;  /* models/lib/hydraulics.spool:168 */
+    const double t_94d135 = -(d->rel_45 ? w->pt_a34_p*(q->q_64*(p->pt_a34_prv_Cd*(t_020089*t_a95cf1 + t_a22094*(-3.14159265358979*q->q_62))))/t_75fec1 : 0.0);
+    const double ds_159_0 = t_94d135;  /* d pt.a34.tank.q / d pt.a34.prv.L */
+    const double t_e7ff8d = -(d->rel_45 ? t_30dc68/t_75fec1 - t_b83080*((w->pt_a34_p + w->pt_a34_p)/(2.0*t_c752d2)/(2.0*t_75fec1))/(t_75fec1*t_75fec1) : 0.0);
+    const double ds_159_1 = t_e7ff8d;  /* d pt.a34.tank.q / d pt.a34.p */
+    sw[326] = ds_159_1*sw[262];
+    sw[327] = ds_159_0;
+    sw[328] = ds_159_1*sw[263];
     const double t_80e3d4 = -w->pt_a34_tank_q - w->pt_a34_supply_q;
     w->pt_a34_prv_work_q = t_80e3d4;  /* models/lib/hydraulics.spool:171 */
+    const double ds_160_0 = -1.0;  /* d pt.a34.prv.work.q / d pt.a34.tank.q */
+    const double ds_160_1 = -1.0;  /* d pt.a34.prv.work.q / d pt.a34.supply.q */
+    sw[329] = ds_160_0*sw[326] + ds_160_1*sw[264];
+    sw[330] = ds_160_0*sw[327] + ds_160_1*sw[265];
+    sw[331] = ds_160_0*sw[328] + ds_160_1*sw[266];
     w->der_pt_a34_piston_x = x->pt_a34_piston_v;  /* models/lib/clutch.spool:58 */
+    const double ds_161_0 = 1.0;  /* d der(pt.a34.piston.x) / d pt.a34.piston.v */
+    sw[332] = ds_161_0;
     const double t_3d7c21 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
     const double t_2b11d5 = (d->rel_46 ? t_3d7c21 : 0.0);
     w->pt_a34_piston_Pf = t_2b11d5;  /* models/lib/clutch.spool:64 */
+    const double t_062f83 = (d->rel_46 ? 1.0 : 0.0);
+    const double ds_162_0 = t_062f83;  /* d pt.a34.piston.Pf / d pt.a34.piston.P */
+    sw[333] = ds_162_0;
     const double t_a0ff4a = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
     const double t_31c3b9 = t_a0ff4a + p->pt_a34_piston_c_m;
     const double t_9a6127 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t_a0ff4a - p->pt_a34_piston_c_m;
-    const double t_3237bf = x->pt_a34_piston_v*q->q_136;
-    w->pt_a34_piston_F_drag = (t_31c3b9 + t_9a6127*exp(-(t_3237bf*t_3237bf)))*tanh(x->pt_a34_piston_v*q->q_137);  /* models/lib/clutch.spool:65 */
-    const double t_6c6018 = x->pt_a34_piston_x*q->q_82;
-    const double t_e7b0c6 = 1.0 - x->pt_a34_piston_v*q->q_138;
-    w->pt_a34_piston_F_seat = (d->rel_47 ? t_6c6018*(d->rel_82 ? t_e7b0c6 : 0.0) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_f0b833 = x->pt_a34_piston_v*q->q_145;
+    const double t_3be25d = exp(-(t_f0b833*t_f0b833));
+    const double t_0f58c3 = t_31c3b9 + t_9a6127*t_3be25d;
+    const double t_6dbd64 = tanh(x->pt_a34_piston_v*q->q_146);
+    w->pt_a34_piston_F_drag = t_0f58c3*t_6dbd64;  /* models/lib/clutch.spool:65 */
+    const double t_ee2af3 = p->pt_a34_piston_k_s - p->pt_a34_piston_k_m;
+    const double ds_163_0 = t_6dbd64*(p->pt_a34_piston_k_m + t_ee2af3*t_3be25d);  /* d pt.a34.piston.F_drag / d pt.a34.piston.Pf */
+    const double ds_163_1 = t_0f58c3*(q->q_146*(1.0 - (t_6dbd64*t_6dbd64))) + t_6dbd64*(t_9a6127*(t_3be25d*(-(q->q_145*(2.0*t_f0b833)))));  /* d pt.a34.piston.F_drag / d pt.a34.piston.v */
+    sw[334] = ds_163_1;
+    sw[335] = ds_163_0*sw[333];
+    const double t_dc22f7 = x->pt_a34_piston_x*q->q_86;
+    const double t_b908cf = 1.0 - x->pt_a34_piston_v*q->q_147;
+    const double t_285c08 = (d->rel_82 ? t_b908cf : 0.0);
+    w->pt_a34_piston_F_seat = (d->rel_47 ? t_dc22f7*t_285c08 : 0.0);  /* models/lib/clutch.spool:69 */
+    const double ds_164_0 = (d->rel_47 ? q->q_86*t_285c08 : 0.0);  /* d pt.a34.piston.F_seat / d pt.a34.piston.x */
+    const double ds_164_1 = (d->rel_47 ? t_dc22f7*(d->rel_82 ? -q->q_147 : 0.0) : 0.0);  /* d pt.a34.piston.F_seat / d pt.a34.piston.v */
+    sw[336] = ds_164_0;
+    sw[337] = ds_164_1;
     const double t_861047 = w->pt_a34_piston_F_seat + (p->pt_a34_piston_A*t_3d7c21 - p->pt_a34_piston_K*(x->pt_a34_piston_x + p->pt_a34_piston_x0) - x->pt_a34_piston_v*p->pt_a34_piston_D - w->pt_a34_piston_F_drag - w->pt_c34_F);
-    w->der_pt_a34_piston_v = t_861047*q->q_139;  /* models/lib/clutch.spool:59 */
+    w->der_pt_a34_piston_v = t_861047*q->q_148;  /* models/lib/clutch.spool:59 */
+    const double ds_165_0 = q->q_148;  /* d der(pt.a34.piston.v) / d pt.a34.piston.F_seat */
+    const double ds_165_1 = p->pt_a34_piston_A*q->q_148;  /* d der(pt.a34.piston.v) / d pt.a34.piston.P */
+    const double ds_165_2 = -p->pt_a34_piston_K*q->q_148;  /* d der(pt.a34.piston.v) / d pt.a34.piston.x */
+    const double ds_165_3 = -p->pt_a34_piston_D*q->q_148;  /* d der(pt.a34.piston.v) / d pt.a34.piston.v */
+    const double ds_165_4 = -q->q_148;  /* d der(pt.a34.piston.v) / d pt.a34.piston.F_drag */
+    const double ds_165_5 = -q->q_148;  /* d der(pt.a34.piston.v) / d pt.c34.F */
+    sw[338] = ds_165_0*sw[336] + ds_165_2 + ds_165_5*sw[30];
+    sw[339] = ds_165_0*sw[337] + ds_165_3 + ds_165_4*sw[334] + ds_165_5*sw[31];
+    sw[340] = ds_165_1 + ds_165_4*sw[335];
     const double t_18bdfc = -w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A;
     const double t_d05052 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
-    const double t_94d203 = pow(p->pt_a34_piston_pa/t_d05052, q->q_83);
-    const double t_1c938a = p->pt_a34_piston_R*t_94d203;
-    const double t_194da6 = p->pt_a34_piston_beta0*(1.0 + t_1c938a);
-    const double t_8f3868 = p->pt_a34_piston_beta0*t_1c938a;
+    const double t_df21ed = pow(p->pt_a34_piston_pa/t_d05052, q->q_87);
+    const double t_522e31 = p->pt_a34_piston_R*t_df21ed;
+    const double t_fbb44f = p->pt_a34_piston_beta0*(1.0 + t_522e31);
+    const double t_31e48f = p->pt_a34_piston_beta0*t_522e31;
     const double t_7b7dd0 = p->pt_a34_piston_gamma*t_d05052;
-    const double t_099cf7 = 1.0 + t_8f3868/t_7b7dd0;
-    const double t_2a98b0 = t_194da6/t_099cf7;
-    w->der_pt_a34_piston_P = t_18bdfc*(t_2a98b0*q->q_140);  /* models/lib/clutch.spool:70 */
+    const double t_6ac5fd = 1.0 + t_31e48f/t_7b7dd0;
+    const double t_5ee6a3 = t_fbb44f/t_6ac5fd;
+    const double t_c2a3c7 = t_5ee6a3*q->q_149;
+    w->der_pt_a34_piston_P = t_18bdfc*t_c2a3c7;  /* models/lib/clutch.spool:70 */
+    const double ds_166_0 = -t_c2a3c7;  /* d der(pt.a34.piston.P) / d pt.a34.prv.work.q */
+    const double ds_166_1 = -p->pt_a34_piston_A*t_c2a3c7;  /* d der(pt.a34.piston.P) / d pt.a34.piston.v */
+    const double t_e78261 = p->pt_a34_piston_beta0*(p->pt_a34_piston_R*(-(1.0/t_d05052*(q->q_87*t_df21ed))));
+    const double t_c428b9 = t_e78261/t_6ac5fd - t_fbb44f*(t_e78261/t_7b7dd0 - p->pt_a34_piston_gamma*t_31e48f/(t_7b7dd0*t_7b7dd0))/(t_6ac5fd*t_6ac5fd);
+    const double ds_166_2 = t_18bdfc*(q->q_149*t_c428b9);  /* d der(pt.a34.piston.P) / d pt.a34.piston.P */
+    sw[341] = ds_166_0*sw[329];
+    sw[342] = ds_166_0*sw[330];
+    sw[343] = ds_166_1;
+    sw[344] = ds_166_0*sw[331] + ds_166_2;
     w->pt_a24_prv_u = d->pt_a24_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    const double t_c71344 = p->pt_a24_prv_Kf*(p->pt_a24_prv_imin + w->pt_a24_prv_u*q->q_85);
-    w->pt_a24_prv_F = t_c71344;  /* models/lib/hydraulics.spool:157 */
+    const double t_c6f2b4 = p->pt_a24_prv_Kf*(p->pt_a24_prv_imin + w->pt_a24_prv_u*q->q_89);
+    w->pt_a24_prv_F = t_c6f2b4;  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a24_prv_L = x->pt_a24_prv_v;  /* models/lib/hydraulics.spool:158 */
+    const double ds_170_0 = 1.0;  /* d der(pt.a24.prv.L) / d pt.a24.prv.v */
+    sw[345] = ds_170_0;
     const double t_893bc4 = x->pt_a24_prv_L - p->pt_a24_prv_L_max;
-    const double t_501fc9 = t_893bc4*q->q_86;
-    const double t_fea9c8 = x->pt_a24_prv_v*q->q_141;
-    const double t_95e8eb = 1.0 + t_fea9c8;
-    const double t_5b3bc2 = (x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_86;
-    const double t_fa3d16 = 1.0 - t_fea9c8;
-    w->pt_a24_prv_F_stop = (d->rel_49 ? t_501fc9*(d->rel_83 ? t_95e8eb : 0.0) : (d->rel_51 ? t_5b3bc2*(d->rel_84 ? t_fa3d16 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_2a5526 = t_893bc4*q->q_90;
+    const double t_09b1de = x->pt_a24_prv_v*q->q_150;
+    const double t_a2b989 = 1.0 + t_09b1de;
+    const double t_2db925 = (d->rel_83 ? t_a2b989 : 0.0);
+    const double t_7f36d9 = (x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_90;
+    const double t_f08af0 = 1.0 - t_09b1de;
+    const double t_e5af65 = (d->rel_84 ? t_f08af0 : 0.0);
+    w->pt_a24_prv_F_stop = (d->rel_49 ? t_2a5526*t_2db925 : (d->rel_51 ? t_7f36d9*t_e5af65 : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double ds_171_0 = (d->rel_49 ? q->q_90*t_2db925 : (d->rel_51 ? q->q_90*t_e5af65 : 0.0));  /* d pt.a24.prv.F_stop / d pt.a24.prv.L */
+    const double ds_171_1 = (d->rel_49 ? t_2a5526*(d->rel_83 ? q->q_150 : 0.0) : (d->rel_51 ? t_7f36d9*(d->rel_84 ? -q->q_150 : 0.0) : 0.0));  /* d pt.a24.prv.F_stop / d pt.a24.prv.v */
+    sw[346] = ds_171_0;
+    sw[347] = ds_171_1;
     const double t_4fd229 = w->pt_a24_prv_F_stop + (w->pt_a24_prv_F - p->pt_a24_prv_K*(x->pt_a24_prv_L + p->pt_a24_prv_L0) - x->pt_a24_prv_v*p->pt_a24_prv_D - w->pt_a24_p*p->pt_a24_prv_A);
-    w->der_pt_a24_prv_v = t_4fd229*q->q_142;  /* models/lib/hydraulics.spool:159 */
-    const double t_0a04d4 = -3.14159265358979*x->pt_a24_prv_L*q->q_62;
-    const double t_b11226 = q->pt_a24_prv_d + t_cfd619;
-    const double t_2d669d = q->q_64*(p->pt_a24_prv_Cd*(t_0a04d4*t_b11226));
-    const double t_5a049a = w->pt_a24_p*t_2d669d;
-    const double t_00737d = sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65);
-    const double t_39c5fe = sqrt(t_00737d);
-    const double t_04611e = -(d->rel_53 ? t_5a049a/t_39c5fe : 0.0);
-    w->pt_a24_tank_q = t_04611e;  /* models/lib/hydraulics.spool:168 */
+    w->der_pt_a24_prv_v = t_4fd229*q->q_151;  /* models/lib/hydraulics.spool:159 */
+    const double ds_172_0 = q->q_151;  /* d der(pt.a24.prv.v) / d pt.a24.prv.F_stop */
+    const double ds_172_1 = -p->pt_a24_prv_K*q->q_151;  /* d der(pt.a24.prv.v) / d pt.a24.prv.L */
+    const double ds_172_2 = -p->pt_a24_prv_D*q->q_151;  /* d der(pt.a24.prv.v) / d pt.a24.prv.v */
+    const double ds_172_3 = -p->pt_a24_prv_A*q->q_151;  /* d der(pt.a24.prv.v) / d pt.a24.p */
+    sw[348] = ds_172_0*sw[346] + ds_172_1;
+    sw[349] = ds_172_0*sw[347] + ds_172_2;
+    sw[350] = ds_172_3*sw[268];
+    const double t_2b37ae = -3.14159265358979*x->pt_a24_prv_L*q->q_66;
+    const double t_0a20ef = q->pt_a24_prv_d + t_d27daf;
+    const double t_113b93 = q->q_68*(p->pt_a24_prv_Cd*(t_2b37ae*t_0a20ef));
+    const double t_f19d32 = w->pt_a24_p*t_113b93;
+    const double t_6c84d7 = sqrt(w->pt_a24_p*w->pt_a24_p + q->q_69);
+    const double t_efc094 = sqrt(t_6c84d7);
+    const double t_fb5052 = -(d->rel_53 ? t_f19d32/t_efc094 : 0.0);
+    w->pt_a24_tank_q = t_fb5052;  /* models/lib/hydraulics.spool:168 */
+    const double t_d14978 = -(d->rel_53 ? w->pt_a24_p*(q->q_68*(p->pt_a24_prv_Cd*(t_2b37ae*t_d381b8 + t_0a20ef*(-3.14159265358979*q->q_66))))/t_efc094 : 0.0);
+    const double ds_173_0 = t_d14978;  /* d pt.a24.tank.q / d pt.a24.prv.L */
+    const double t_c26a6b = -(d->rel_53 ? t_113b93/t_efc094 - t_f19d32*((w->pt_a24_p + w->pt_a24_p)/(2.0*t_6c84d7)/(2.0*t_efc094))/(t_efc094*t_efc094) : 0.0);
+    const double ds_173_1 = t_c26a6b;  /* d pt.a24.tank.q / d pt.a24.p */
+    sw[351] = ds_173_0;
+    sw[352] = ds_173_1*sw[268];
     const double t_758c35 = -w->pt_a24_tank_q - w->pt_a24_supply_q;
     w->pt_a24_prv_work_q = t_758c35;  /* models/lib/hydraulics.spool:171 */
+    const double ds_174_0 = -1.0;  /* d pt.a24.prv.work.q / d pt.a24.tank.q */
+    const double ds_174_1 = -1.0;  /* d pt.a24.prv.work.q / d pt.a24.supply.q */
+    sw[353] = ds_174_0*sw[351] + ds_174_1*sw[269];
+    sw[354] = ds_174_0*sw[352] + ds_174_1*sw[270];
     w->der_pt_a24_piston_x = x->pt_a24_piston_v;  /* models/lib/clutch.spool:58 */
+    const double ds_175_0 = 1.0;  /* d der(pt.a24.piston.x) / d pt.a24.piston.v */
+    sw[355] = ds_175_0;
     const double t_6d3bfb = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
     const double t_382021 = (d->rel_54 ? t_6d3bfb : 0.0);
     w->pt_a24_piston_Pf = t_382021;  /* models/lib/clutch.spool:64 */
+    const double t_a80f71 = (d->rel_54 ? 1.0 : 0.0);
+    const double ds_176_0 = t_a80f71;  /* d pt.a24.piston.Pf / d pt.a24.piston.P */
+    sw[356] = ds_176_0;
     const double t_2d6711 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
     const double t_bd4c4d = t_2d6711 + p->pt_a24_piston_c_m;
     const double t_9f0e2b = w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t_2d6711 - p->pt_a24_piston_c_m;
-    const double t_6673c7 = x->pt_a24_piston_v*q->q_143;
-    w->pt_a24_piston_F_drag = (t_bd4c4d + t_9f0e2b*exp(-(t_6673c7*t_6673c7)))*tanh(x->pt_a24_piston_v*q->q_144);  /* models/lib/clutch.spool:65 */
-    const double t_ca82f0 = x->pt_a24_piston_x*q->q_88;
-    const double t_6f54dc = 1.0 - x->pt_a24_piston_v*q->q_145;
-    w->pt_a24_piston_F_seat = (d->rel_55 ? t_ca82f0*(d->rel_85 ? t_6f54dc : 0.0) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_f1cf8d = x->pt_a24_piston_v*q->q_152;
+    const double t_d04da8 = exp(-(t_f1cf8d*t_f1cf8d));
+    const double t_0b9242 = t_bd4c4d + t_9f0e2b*t_d04da8;
+    const double t_ab9ba8 = tanh(x->pt_a24_piston_v*q->q_153);
+    w->pt_a24_piston_F_drag = t_0b9242*t_ab9ba8;  /* models/lib/clutch.spool:65 */
+    const double t_a1b184 = p->pt_a24_piston_k_s - p->pt_a24_piston_k_m;
+    const double ds_177_0 = t_ab9ba8*(p->pt_a24_piston_k_m + t_a1b184*t_d04da8);  /* d pt.a24.piston.F_drag / d pt.a24.piston.Pf */
+    const double ds_177_1 = t_0b9242*(q->q_153*(1.0 - (t_ab9ba8*t_ab9ba8))) + t_ab9ba8*(t_9f0e2b*(t_d04da8*(-(q->q_152*(2.0*t_f1cf8d)))));  /* d pt.a24.piston.F_drag / d pt.a24.piston.v */
+    sw[357] = ds_177_1;
+    sw[358] = ds_177_0*sw[356];
+    const double t_95e7cf = x->pt_a24_piston_x*q->q_92;
+    const double t_12fbd3 = 1.0 - x->pt_a24_piston_v*q->q_154;
+    const double t_86eebc = (d->rel_85 ? t_12fbd3 : 0.0);
+    w->pt_a24_piston_F_seat = (d->rel_55 ? t_95e7cf*t_86eebc : 0.0);  /* models/lib/clutch.spool:69 */
+    const double ds_178_0 = (d->rel_55 ? q->q_92*t_86eebc : 0.0);  /* d pt.a24.piston.F_seat / d pt.a24.piston.x */
+    const double ds_178_1 = (d->rel_55 ? t_95e7cf*(d->rel_85 ? -q->q_154 : 0.0) : 0.0);  /* d pt.a24.piston.F_seat / d pt.a24.piston.v */
+    sw[359] = ds_178_0;
+    sw[360] = ds_178_1;
     const double t_09427e = w->pt_a24_piston_F_seat + (p->pt_a24_piston_A*t_6d3bfb - p->pt_a24_piston_K*(x->pt_a24_piston_x + p->pt_a24_piston_x0) - x->pt_a24_piston_v*p->pt_a24_piston_D - w->pt_a24_piston_F_drag - w->pt_c24_F);
-    w->der_pt_a24_piston_v = t_09427e*q->q_146;  /* models/lib/clutch.spool:59 */
+    w->der_pt_a24_piston_v = t_09427e*q->q_155;  /* models/lib/clutch.spool:59 */
+    const double ds_179_0 = q->q_155;  /* d der(pt.a24.piston.v) / d pt.a24.piston.F_seat */
+    const double ds_179_1 = p->pt_a24_piston_A*q->q_155;  /* d der(pt.a24.piston.v) / d pt.a24.piston.P */
+    const double ds_179_2 = -p->pt_a24_piston_K*q->q_155;  /* d der(pt.a24.piston.v) / d pt.a24.piston.x */
+    const double ds_179_3 = -p->pt_a24_piston_D*q->q_155;  /* d der(pt.a24.piston.v) / d pt.a24.piston.v */
+    const double ds_179_4 = -q->q_155;  /* d der(pt.a24.piston.v) / d pt.a24.piston.F_drag */
+    const double ds_179_5 = -q->q_155;  /* d der(pt.a24.piston.v) / d pt.c24.F */
+    sw[361] = ds_179_0*sw[359] + ds_179_2 + ds_179_5*sw[13];
+    sw[362] = ds_179_0*sw[360] + ds_179_3 + ds_179_4*sw[357] + ds_179_5*sw[14];
+    sw[363] = ds_179_1 + ds_179_4*sw[358];
     const double t_840388 = -w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A;
     const double t_3bb07a = x->pt_a24_piston_P + p->pt_a24_piston_pa;
-    const double t_151d73 = pow(p->pt_a24_piston_pa/t_3bb07a, q->q_89);
-    const double t_3d9e93 = p->pt_a24_piston_R*t_151d73;
-    const double t_034f48 = p->pt_a24_piston_beta0*(1.0 + t_3d9e93);
-    const double t_f41b83 = p->pt_a24_piston_beta0*t_3d9e93;
+    const double t_2dc277 = pow(p->pt_a24_piston_pa/t_3bb07a, q->q_93);
+    const double t_3262e7 = p->pt_a24_piston_R*t_2dc277;
+    const double t_efe912 = p->pt_a24_piston_beta0*(1.0 + t_3262e7);
+    const double t_93c63e = p->pt_a24_piston_beta0*t_3262e7;
     const double t_947e27 = p->pt_a24_piston_gamma*t_3bb07a;
-    const double t_82ec50 = 1.0 + t_f41b83/t_947e27;
-    const double t_20136b = t_034f48/t_82ec50;
-    w->der_pt_a24_piston_P = t_840388*(t_20136b*q->q_147);  /* models/lib/clutch.spool:70 */
-}
-
-int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
-    const AT4FTP75_params *p, const AT4FTP75_derived *q)
-{
-    AT4FTP75_vars wv, *w = &wv;
-    double dx[24];  /* implicit increments: applied after every block is solved at x(t) */
-    AT4FTP75_rt_solve(t, x, d, wk, u, p, q, w);
+    const double t_9618d5 = 1.0 + t_93c63e/t_947e27;
+    const double t_a01ade = t_efe912/t_9618d5;
+    const double t_2c20f8 = t_a01ade*q->q_156;
+    w->der_pt_a24_piston_P = t_840388*t_2c20f8;  /* models/lib/clutch.spool:70 */
+    const double ds_180_0 = -t_2c20f8;  /* d der(pt.a24.piston.P) / d pt.a24.prv.work.q */
+    const double ds_180_1 = -p->pt_a24_piston_A*t_2c20f8;  /* d der(pt.a24.piston.P) / d pt.a24.piston.v */
+    const double t_bff21c = p->pt_a24_piston_beta0*(p->pt_a24_piston_R*(-(1.0/t_3bb07a*(q->q_93*t_2dc277))));
+    const double t_9798be = t_bff21c/t_9618d5 - t_efe912*(t_bff21c/t_947e27 - p->pt_a24_piston_gamma*t_93c63e/(t_947e27*t_947e27))/(t_9618d5*t_9618d5);
+    const double ds_180_2 = t_840388*(q->q_156*t_9798be);  /* d der(pt.a24.piston.P) / d pt.a24.piston.P */
+    sw[364] = ds_180_0*sw[353];
+    sw[365] = ds_180_1;
+    sw[366] = ds_180_0*sw[354] + ds_180_2;
     {   /* linearly implicit Euler, block 0: pt.turbine.w pt.sun1.w pt.ring1.w pt.a1r.prv.L pt.a1r.prv.v pt.a1r.piston.x pt.a1r.piston.v pt.a1r.piston.P pt.a123.prv.L pt.a123.prv.v pt.a123.piston.x pt.a123.piston.v pt.a123.piston.P pt.a34.prv.L pt.a34.prv.v pt.a34.piston.x pt.a34.piston.v pt.a34.piston.P pt.a24.prv.L pt.a24.prv.v pt.a24.piston.x pt.a24.piston.v pt.a24.piston.P pt.W_cl */
-    double sx[576], sw[2616];
-    int col, i, c, m;
-    for (i = 0; i < 576; i++)
-        sx[i] = i / 24 == i % 24;
-    {
-        double part[6];
-        const double t_0da495 = 1.0 + x->pt_a123_piston_v*q->q_92;
-        const double t_110f69 = (d->rel_70 ? t_0da495 : 0.0);
-        const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-        const double t_c4e069 = p->pt_a123_piston_k_pack*t_0e4916;
-        const double t_b4545c = t_0e4916*q->q_91;
-        const double t_b1e628 = 1.0 + (t_b4545c*t_b4545c);
-        part[0] = t_110f69*(d->rel_0 ? t_c4e069*(q->q_91*(2.0*t_b4545c)) + p->pt_a123_piston_k_pack*t_b1e628 : 0.0);
-        const double t_601424 = (d->rel_0 ? t_c4e069*t_b1e628 : 0.0);
-        part[1] = t_601424*(d->rel_70 ? q->q_92 : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[0 + col] = 0
-                + part[0] * sx[240 + col]
-                + part[1] * sx[264 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[24 + col] = 0
-                + part[0] * sx[0 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[48 + col] = 0
-                + part[0] * sx[24 + col];
-    }
-    {
-        double part[2];
-        part[0] = 1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[72 + col] = 0
-                + part[0] * sw[24 + col]
-                + part[1] * sw[48 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[96 + col] = 0
-                + part[0] * sx[48 + col];
-    }
-    {
-        double part[5];
-        part[0] = p->pt_p1_S*q->q_93;
-        part[1] = p->pt_p1_R*q->q_93;
-        for (col = 0; col < 24; col++)
-            sw[120 + col] = 0
-                + part[0] * sw[48 + col]
-                + part[1] * sw[96 + col];
-    }
-    {
-        double part[5];
-        part[0] = q->q_32*q->q_94;
-        part[1] = -p->pt_p2_R*q->q_94;
-        for (col = 0; col < 24; col++)
-            sw[144 + col] = 0
-                + part[0] * sw[96 + col]
-                + part[1] * sw[120 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[168 + col] = 0
-                + part[0] * sw[144 + col];
-    }
-    {
-        double part[6];
-        const double t_537096 = 1.0 + x->pt_a24_piston_v*q->q_96;
-        const double t_ba6fa9 = (d->rel_71 ? t_537096 : 0.0);
-        const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-        const double t_6c8bb3 = p->pt_a24_piston_k_pack*t_7283e3;
-        const double t_b5f35e = t_7283e3*q->q_95;
-        const double t_2f1e26 = 1.0 + (t_b5f35e*t_b5f35e);
-        part[0] = t_ba6fa9*(d->rel_3 ? t_6c8bb3*(q->q_95*(2.0*t_b5f35e)) + p->pt_a24_piston_k_pack*t_2f1e26 : 0.0);
-        const double t_09dbac = (d->rel_3 ? t_6c8bb3*t_2f1e26 : 0.0);
-        part[1] = t_09dbac*(d->rel_71 ? q->q_96 : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[192 + col] = 0
-                + part[0] * sx[480 + col]
-                + part[1] * sx[504 + col];
-    }
-    {
-        double part[2];
-        part[0] = q->q_97;
-        for (col = 0; col < 24; col++)
-            sw[216 + col] = 0
-                + part[0] * sw[120 + col];
-    }
-    {
-        double part[2];
-        part[0] = q->q_98;
-        for (col = 0; col < 24; col++)
-            sw[240 + col] = 0
-                + part[0] * sw[216 + col];
-    }
-    {
-        double part[3];
-        const double t_4d3947 = tanh(w->pt_veh_v*q->q_99);
-        part[0] = q->q_29*(q->q_99*(1.0 - (t_4d3947*t_4d3947)));
-        for (col = 0; col < 24; col++)
-            sw[264 + col] = 0
-                + part[0] * sw[240 + col];
-    }
-    {
-        double part[2];
-        const double t_fad9df = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
-        const double t_36859c = w->pt_veh_v*q->q_30;
-        const double t_56705b = t_fad9df*q->q_30 + (d->rel_2 ? -1.0 : 1.0)*t_36859c;
-        part[0] = 0.5*t_56705b;
-        for (col = 0; col < 24; col++)
-            sw[288 + col] = 0
-                + part[0] * sw[240 + col];
-    }
-    {
-        double part[4];
-        const double t_7e6403 = w->pt_veh_brake*p->pt_veh_F_brake_max;
-        const double t_4d3947 = tanh(w->pt_veh_v*q->q_99);
-        const double t_e1d63f = q->q_99*(1.0 - (t_4d3947*t_4d3947));
-        part[0] = t_7e6403*t_e1d63f;
-        for (col = 0; col < 24; col++)
-            sw[312 + col] = 0
-                + part[0] * sw[240 + col];
-    }
-    {
-        double part[4];
-        part[0] = 1.0;
-        part[1] = 1.0;
-        part[2] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[336 + col] = 0
-                + part[0] * sw[312 + col]
-                + part[1] * sw[264 + col]
-                + part[2] * sw[288 + col];
-    }
-    {
-        double part[6];
-        const double t_7e07f8 = 1.0 + x->pt_a1r_piston_v*q->q_101;
-        const double t_a01e63 = (d->rel_72 ? t_7e07f8 : 0.0);
-        const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-        const double t_b3ede0 = p->pt_a1r_piston_k_pack*t_6e8f1f;
-        const double t_6e7935 = t_6e8f1f*q->q_100;
-        const double t_a5b36c = 1.0 + (t_6e7935*t_6e7935);
-        part[0] = t_a01e63*(d->rel_5 ? t_b3ede0*(q->q_100*(2.0*t_6e7935)) + p->pt_a1r_piston_k_pack*t_a5b36c : 0.0);
-        const double t_f8147e = (d->rel_5 ? t_b3ede0*t_a5b36c : 0.0);
-        part[1] = t_f8147e*(d->rel_72 ? q->q_101 : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[360 + col] = 0
-                + part[0] * sx[120 + col]
-                + part[1] * sx[144 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[384 + col] = 0
-                + part[0] * sw[96 + col];
-    }
-    {
-        double part[6];
-        const double t_900865 = 1.0 + x->pt_a34_piston_v*q->q_103;
-        const double t_f3676a = (d->rel_73 ? t_900865 : 0.0);
-        const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-        const double t_7964b4 = p->pt_a34_piston_k_pack*t_d074f7;
-        const double t_05afdd = t_d074f7*q->q_102;
-        const double t_c2f7b7 = 1.0 + (t_05afdd*t_05afdd);
-        part[0] = t_f3676a*(d->rel_7 ? t_7964b4*(q->q_102*(2.0*t_05afdd)) + p->pt_a34_piston_k_pack*t_c2f7b7 : 0.0);
-        const double t_01c5c3 = (d->rel_7 ? t_7964b4*t_c2f7b7 : 0.0);
-        part[1] = t_01c5c3*(d->rel_73 ? q->q_103 : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[408 + col] = 0
-                + part[0] * sx[360 + col]
-                + part[1] * sx[384 + col];
-    }
-    {
-        double part[2];
-        part[0] = 1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[432 + col] = 0
-                + part[0] * sw[24 + col]
-                + part[1] * sw[96 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[456 + col] = 0
-                + part[0] * sx[0 + col];
-    }
-    {
-        double part[3];
-        const double t_a8575f = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
-        const double t_3f7422 = 1.0/t_a8575f;
-        part[0] = t_3f7422;
-        for (col = 0; col < 24; col++)
-            sw[480 + col] = 0
-                + part[0] * sw[456 + col];
-    }
-    {
-        double part[7];
-        const double t_410d09 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-        const double t_fc66a7 = t_410d09*q->q_104;
-        const double t_92565c = (t_fc66a7*t_fc66a7);
-        const double t_28fa62 = 3.0 - t_410d09*q->q_105;
-        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t_92565c*(-q->q_105) + t_28fa62*(q->q_104*(2.0*t_fc66a7))));
-        for (col = 0; col < 24; col++)
-            sw[504 + col] = 0
-                + part[0] * sw[480 + col];
-    }
-    {
-        double part[9];
-        const double t_b298db = w->pt_eng_flange_w*p->pt_tc_a_c;
-        const double t_314715 = w->pt_eng_flange_w*p->pt_tc_b_c;
-        const double t_462c67 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-        const double t_f73908 = w->pt_eng_flange_w*t_b298db + w->pt_tc_turbine_w*t_314715 + w->pt_tc_turbine_w*t_462c67;
-        const double t_94dca0 = w->pt_eng_flange_w*p->pt_tc_a_t;
-        const double t_5ad8ca = w->pt_eng_flange_w*p->pt_tc_b_t;
-        const double t_4fafaf = w->pt_tc_turbine_w*p->pt_tc_c_t;
-        const double t_11486a = w->pt_eng_flange_w*t_94dca0 + w->pt_tc_turbine_w*t_5ad8ca + w->pt_tc_turbine_w*t_4fafaf;
-        const double t_fc36b1 = -(t_f73908 - t_11486a);
-        part[0] = t_fc36b1;
-        const double t_373b2e = 1.0 - w->pt_tc_lam;
-        const double t_fb46ae = w->pt_tc_lam*(t_314715 + (t_462c67 + t_462c67));
-        const double t_7a1909 = -(t_373b2e*(t_5ad8ca + (t_4fafaf + t_4fafaf)) + t_fb46ae);
-        part[1] = t_7a1909;
-        for (col = 0; col < 24; col++)
-            sw[528 + col] = 0
-                + part[0] * sw[504 + col]
-                + part[1] * sw[456 + col];
-    }
-    {
-        double r[120], J[25], dz[120];
-        for (col = 0; col < 24; col++)
-            r[0 * 24 + col] = 0;
-        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t_f8e485 = -(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel);
-        const double t_e5adb6 = exp(t_f8e485*q->q_110);
-        const double t_b4a565 = -(d->rel_17 ? -0.0 : 0.0);
-        const double t_837ea3 = d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_e5adb6*(t_b4a565*q->q_110)))))));
-        const double t_61bbd0 = (t_3ce48b ? 0.0 : t_837ea3);
-        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t_89d213 = -(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel);
-        const double t_82bd6b = exp(t_89d213*q->q_111);
-        const double t_54c719 = -(d->rel_19 ? -0.0 : 0.0);
-        const double t_9e6ff5 = d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_54c719*q->q_111)))))));
-        const double t_fa843d = (t_924339 ? 0.0 : t_9e6ff5);
-        const double t_478e36 = q->q_109*(-(t_61bbd0 + t_fa843d));
-        const double t_363a16 = (t_924339 ? 0.0 : 1.0);
-        const double t_d26b03 = -(t_924339 ? 1.0 : 0.0)*q->q_109 - t_363a16;
-        const double t_aec9a4 = (t_924339 ? -t_478e36/t_d26b03 : t_9e6ff5);
-        const double t_ed7d49 = q->q_108*(p->pt_p1_R*t_aec9a4);
-        const double t_dfb24b = t_ed7d49 - t_61bbd0;
-        const double t_65106b = t_aec9a4 + t_ed7d49;
-        const double t_893d46 = q->q_113*(p->pt_p2_S*t_65106b);
-        const double t_1c0e36 = t_dfb24b - (t_65106b + t_893d46);
-        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t_9ab22d = -(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel);
-        const double t_664e04 = exp(t_9ab22d*q->q_107);
-        const double t_f0495d = -(d->rel_15 ? -0.0 : 0.0);
-        const double t_5465ee = t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_664e04*(t_f0495d*q->q_107))))));
-        const double t_b3a704 = (d->rel_14 ? 1.0 : 0.0);
-        const double t_7d45a9 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_664e04));
-        {
-            const double pr = q->q_106*(-(t_1c0e36 + (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_5465ee + t_b3a704*t_7d45a9))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[360 + col];
-        }
-        const double t_689440 = (d->rel_15 ? -1.0 : 1.0);
-        const double t_4d602d = -t_689440;
-        {
-            const double pr = q->q_106*(-(t_1c0e36 + (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_664e04*(t_4d602d*q->q_107)))))))))) - (t_6512d9 ? -q->q_114 : 0.0);
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[384 + col];
-        }
-        const double t_e55661 = d->pt_c1r_dir*t_5465ee;
-        const double t_8fe729 = (t_6512d9 ? 0.0 : t_e55661);
-        const double t_bf7373 = t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_e5adb6*(t_b4a565*q->q_110))))));
-        const double t_d00ac9 = (d->rel_16 ? 1.0 : 0.0);
-        const double t_f083f5 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - q->q_38*t_e5adb6));
-        const double t_d682ef = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_bf7373 + t_d00ac9*t_f083f5));
-        const double t_fce61d = (t_924339 ? -(q->q_109*(-(t_fa843d + t_d682ef)))/t_d26b03 : t_9e6ff5);
-        const double t_1fe07d = q->q_108*(p->pt_p1_R*t_fce61d);
-        const double t_7858c6 = t_fce61d + t_1fe07d;
-        {
-            const double pr = q->q_106*(-(t_8fe729 + (t_1fe07d - t_d682ef - (t_7858c6 + q->q_113*(p->pt_p2_S*t_7858c6)))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[408 + col];
-        }
-        const double t_c3b242 = (d->rel_17 ? -1.0 : 1.0);
-        const double t_52ddad = -t_c3b242;
-        const double t_f6be3d = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_e5adb6*(t_52ddad*q->q_110))))))));
-        const double t_686a46 = (t_924339 ? -(q->q_109*(-(t_fa843d + t_f6be3d)))/t_d26b03 : t_9e6ff5);
-        const double t_106bfc = q->q_108*(p->pt_p1_R*t_686a46);
-        const double t_940871 = t_686a46 + t_106bfc;
-        {
-            const double pr = q->q_106*(-(t_8fe729 + (t_106bfc - t_f6be3d - (t_940871 + q->q_113*(p->pt_p2_S*t_940871)))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[432 + col];
-        }
-        const double t_65d859 = t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_54c719*q->q_111))))));
-        const double t_591df3 = (d->rel_18 ? 1.0 : 0.0);
-        const double t_9eb710 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - q->q_41*t_82bd6b));
-        const double t_ab37c0 = d->pt_c123_dir*(t_65d859 + t_591df3*t_9eb710);
-        const double t_3b6695 = (t_924339 ? -(q->q_109*(-(t_61bbd0 + (t_924339 ? 0.0 : t_ab37c0))))/t_d26b03 : t_ab37c0);
-        const double t_24a021 = q->q_108*(p->pt_p1_R*t_3b6695);
-        const double t_86cc66 = t_3b6695 + t_24a021;
-        {
-            const double pr = q->q_106*(-(t_8fe729 + (t_24a021 - t_61bbd0 - (t_86cc66 + q->q_113*(p->pt_p2_S*t_86cc66)))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[0 + col];
-        }
-        const double t_6a9c4c = (d->rel_19 ? -1.0 : 1.0);
-        const double t_8f75a6 = -t_6a9c4c;
-        const double t_2dadcd = d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_8f75a6*q->q_111)))))));
-        const double t_77e79f = (t_924339 ? -(q->q_109*(-(t_61bbd0 + (t_924339 ? 0.0 : t_2dadcd))) - (t_924339 ? -q->q_112 : 0.0))/t_d26b03 : t_2dadcd);
-        const double t_5df370 = q->q_108*(p->pt_p1_R*t_77e79f);
-        const double t_48883d = t_77e79f + t_5df370;
-        {
-            const double pr = q->q_106*(-(t_8fe729 + (t_5df370 - t_61bbd0 - (t_48883d + q->q_113*(p->pt_p2_S*t_48883d)))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[72 + col];
-        }
-        const double t_110476 = -(t_61bbd0 + t_fa843d);
-        const double t_c2053a = (t_924339 ? -(q->q_109*(t_110476 - 1.0))/t_d26b03 : t_9e6ff5);
-        const double t_944409 = q->q_108*(p->pt_p1_R*t_c2053a);
-        const double t_a2a73b = t_c2053a + t_944409;
-        {
-            const double pr = q->q_106*(-(t_8fe729 + (t_944409 - t_61bbd0 - (t_a2a73b + q->q_113*(p->pt_p2_S*t_a2a73b)))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[528 + col];
-        }
-        const double t_ab6bc6 = -(q->q_97*(-q->q_98)) - t_65106b;
-        {
-            const double pr = q->q_106*(-(t_8fe729 + (t_dfb24b - (q->q_113*(p->pt_p2_S*(-t_ab6bc6)) - t_ab6bc6))));
-            for (col = 0; col < 24; col++)
-                r[0 * 24 + col] -= pr * sw[336 + col];
-        }
-        const double t_790abc = q->q_106*(-((t_6512d9 ? 1.0 : t_e55661) + t_1c0e36));
-        const double t_b15aae = (t_6512d9 ? 0.0 : 1.0);
-        const double t_6a15f8 = t_790abc - t_b15aae;
-        J[0] = t_6a15f8;
-        const double t_964d91 = (t_3ce48b ? 1.0 : t_837ea3);
-        const double t_820cdd = (t_924339 ? -(q->q_109*(-(t_fa843d + t_964d91)))/t_d26b03 : t_9e6ff5);
-        const double t_36e7cb = q->q_108*(p->pt_p1_R*t_820cdd);
-        const double t_756edf = t_820cdd + t_36e7cb;
-        const double t_9e1dbd = q->q_113*(p->pt_p2_S*t_756edf);
-        const double t_e8a762 = q->q_106*(-(t_8fe729 + (t_36e7cb - t_964d91 - (t_756edf + t_9e1dbd))));
-        J[1] = t_e8a762;
-        const double t_c64b68 = q->q_106*(-(t_1c0e36 + t_8fe729));
-        J[2] = t_c64b68;
-        const double t_efdccf = (t_924339 ? -(t_478e36 - 1.0)/t_d26b03 : t_9e6ff5);
-        const double t_8c9836 = p->pt_sun1_J - t_efdccf;
-        const double t_5d6972 = q->q_108*(p->pt_p1_R*(-t_8c9836));
-        const double t_325959 = t_5d6972 - t_8c9836;
-        const double t_fb4688 = q->q_113*(p->pt_p2_S*t_325959);
-        const double t_ff3ef2 = q->q_106*(-(t_8fe729 + (t_5d6972 - t_61bbd0 - (t_325959 + t_fb4688))));
-        J[3] = t_ff3ef2;
-        const double t_d3e85f = q->q_42 - t_65106b;
-        const double t_28c89c = q->q_113*(p->pt_p2_S*(-t_d3e85f));
-        const double t_2fcb09 = q->q_106*(-(t_8fe729 + (t_dfb24b - (t_28c89c - t_d3e85f))));
-        J[4] = t_2fcb09;
-        for (col = 0; col < 24; col++)
-            r[1 * 24 + col] = 0;
-        const double t_fe4ca2 = q->q_106*(-(t_8fe729 + (t_1fe07d - t_d682ef - (t_7858c6 + q->q_113*(p->pt_p2_S*t_7858c6)))));
-        {
-            const double pr = q->q_109*(-(t_d682ef + t_fce61d)) - t_fe4ca2;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[408 + col];
-        }
-        const double t_2ca5ec = q->q_106*(-(t_8fe729 + (t_106bfc - t_f6be3d - (t_940871 + q->q_113*(p->pt_p2_S*t_940871)))));
-        {
-            const double pr = q->q_109*(-(t_f6be3d + t_686a46)) - t_2ca5ec - (t_3ce48b ? -q->q_115 : 0.0);
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[432 + col];
-        }
-        const double t_5b766b = q->q_106*(-(t_8fe729 + (t_24a021 - t_61bbd0 - (t_86cc66 + q->q_113*(p->pt_p2_S*t_86cc66)))));
-        {
-            const double pr = q->q_109*(-(t_61bbd0 + t_3b6695)) - t_5b766b;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[0 + col];
-        }
-        const double t_540594 = q->q_106*(-(t_8fe729 + (t_5df370 - t_61bbd0 - (t_48883d + q->q_113*(p->pt_p2_S*t_48883d)))));
-        {
-            const double pr = q->q_109*(-(t_61bbd0 + t_77e79f)) - t_540594;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[72 + col];
-        }
-        const double t_6023e9 = q->q_106*(-(t_8fe729 + (t_944409 - t_61bbd0 - (t_a2a73b + q->q_113*(p->pt_p2_S*t_a2a73b)))));
-        {
-            const double pr = q->q_109*(-(t_61bbd0 + t_c2053a) - 1.0) - t_6023e9;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[528 + col];
-        }
-        const double t_a44786 = q->q_109*(-(t_61bbd0 + t_aec9a4));
-        const double t_172846 = q->q_106*(-(t_1c0e36 + (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_5465ee + t_b3a704*t_7d45a9))));
-        {
-            const double pr = t_a44786 - t_172846;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[360 + col];
-        }
-        const double t_2ad618 = q->q_106*(-(t_1c0e36 + (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_664e04*(t_4d602d*q->q_107))))))))));
-        {
-            const double pr = t_a44786 - t_2ad618;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[384 + col];
-        }
-        const double t_5158dd = q->q_106*(-(t_8fe729 + (t_dfb24b - (q->q_113*(p->pt_p2_S*(-t_ab6bc6)) - t_ab6bc6))));
-        {
-            const double pr = t_a44786 - t_5158dd;
-            for (col = 0; col < 24; col++)
-                r[1 * 24 + col] -= pr * sw[336 + col];
-        }
-        const double t_a49ed9 = t_a44786 - t_790abc;
-        J[5] = t_a49ed9;
-        const double t_661e93 = (t_3ce48b ? 0.0 : 1.0);
-        const double t_7e4028 = q->q_109*(-(t_964d91 + t_820cdd)) - t_e8a762 - t_661e93;
-        J[6] = t_7e4028;
-        const double t_27b26f = t_a44786 - t_c64b68;
-        J[7] = t_27b26f;
-        const double t_4fa920 = q->q_109*(-(t_61bbd0 + t_efdccf)) - t_ff3ef2;
-        J[8] = t_4fa920;
-        const double t_0175e2 = t_a44786 - t_2fcb09;
-        J[9] = t_0175e2;
-        for (col = 0; col < 24; col++)
-            r[2 * 24 + col] = 0;
-        const double t_9fb2bb = q->q_113*(p->pt_p2_S*(-t_ab6bc6));
-        const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
-        const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t_e1d273 = -(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel);
-        const double t_d72348 = exp(t_e1d273*q->q_117);
-        const double t_6069a7 = -(d->rel_13 ? -0.0 : 0.0);
-        const double t_30a695 = d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t_d72348*(t_6069a7*q->q_117)))))));
-        const double t_cb2531 = (t_639b38 ? 0.0 : t_30a695);
-        {
-            const double pr = -t_9fb2bb - t_cb2531;
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[336 + col];
-        }
-        const double t_35d8b7 = q->q_113*(p->pt_p2_S*t_7858c6);
-        {
-            const double pr = -t_35d8b7 - t_cb2531;
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[408 + col];
-        }
-        const double t_ca0518 = q->q_113*(p->pt_p2_S*t_940871);
-        {
-            const double pr = -t_ca0518 - t_cb2531;
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[432 + col];
-        }
-        const double t_889046 = q->q_113*(p->pt_p2_S*t_86cc66);
-        {
-            const double pr = -t_889046 - t_cb2531;
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[0 + col];
-        }
-        const double t_c8586e = q->q_113*(p->pt_p2_S*t_48883d);
-        {
-            const double pr = -t_c8586e - t_cb2531;
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[72 + col];
-        }
-        const double t_576958 = q->q_113*(p->pt_p2_S*t_a2a73b);
-        {
-            const double pr = -t_576958 - t_cb2531;
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[528 + col];
-        }
-        const double t_02d9f8 = (d->rel_13 ? -1.0 : 1.0);
-        const double t_089d39 = -t_02d9f8;
-        {
-            const double pr = -(t_893d46 + p->pt_sun2_J*(t_639b38 ? -q->q_116 : 0.0)) - (t_639b38 ? 0.0 : d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t_d72348*(t_089d39*q->q_117))))))));
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[168 + col];
-        }
-        const double t_692997 = -t_893d46;
-        const double t_b8a4ab = t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t_d72348*(t_6069a7*q->q_117))))));
-        const double t_c3ea54 = (d->rel_12 ? 1.0 : 0.0);
-        const double t_34ee93 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*t_d72348));
-        {
-            const double pr = t_692997 - (t_639b38 ? 0.0 : d->pt_c24_dir*(t_b8a4ab + t_c3ea54*t_34ee93));
-            for (col = 0; col < 24; col++)
-                r[2 * 24 + col] -= pr * sw[192 + col];
-        }
-        const double t_2e3c8e = t_692997 - t_cb2531;
-        J[10] = t_2e3c8e;
-        const double t_c2ab98 = -t_9e1dbd - t_cb2531;
-        J[11] = t_c2ab98;
-        const double t_8e6956 = (t_639b38 ? 0.0 : 1.0);
-        const double t_3bcd97 = -(p->pt_sun2_J*t_8e6956 + t_893d46) - (t_639b38 ? 1.0 : t_30a695);
-        J[12] = t_3bcd97;
-        const double t_9c83b3 = -t_fb4688 - t_cb2531;
-        J[13] = t_9c83b3;
-        const double t_d23f2a = -t_28c89c - t_cb2531;
-        J[14] = t_d23f2a;
-        for (col = 0; col < 24; col++)
-            r[3 * 24 + col] = 0;
-        {
-            const double pr = -(p->pt_p1_R*t_172846);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[360 + col];
-        }
-        {
-            const double pr = -(p->pt_p1_R*t_2ad618);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[384 + col];
-        }
-        {
-            const double pr = -(p->pt_p1_R*t_fe4ca2);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[408 + col];
-        }
-        {
-            const double pr = -(p->pt_p1_R*t_2ca5ec);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[432 + col];
-        }
-        {
-            const double pr = -(p->pt_p1_R*t_5b766b);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[0 + col];
-        }
-        {
-            const double pr = -(p->pt_p1_R*t_540594);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[72 + col];
-        }
-        {
-            const double pr = -(p->pt_p1_R*t_6023e9);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[528 + col];
-        }
-        {
-            const double pr = -(p->pt_p1_R*t_5158dd);
-            for (col = 0; col < 24; col++)
-                r[3 * 24 + col] -= pr * sw[336 + col];
-        }
-        const double t_38a12b = -(p->pt_p1_R*t_790abc);
-        J[15] = t_38a12b;
-        const double t_17cd91 = -(p->pt_p1_R*t_e8a762);
-        J[16] = t_17cd91;
-        const double t_bd4494 = -(p->pt_p1_R*t_c64b68);
-        J[17] = t_bd4494;
-        const double t_9afe7c = -(p->pt_p1_S + p->pt_p1_R*t_ff3ef2);
-        J[18] = t_9afe7c;
-        const double t_a52615 = q->q_27 - p->pt_p1_R*t_2fcb09;
-        J[19] = t_a52615;
-        for (col = 0; col < 24; col++)
-            r[4 * 24 + col] = 0;
-        {
-            const double pr = q->q_32*t_172846;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[360 + col];
-        }
-        {
-            const double pr = q->q_32*t_2ad618;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[384 + col];
-        }
-        {
-            const double pr = q->q_32*t_fe4ca2;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[408 + col];
-        }
-        {
-            const double pr = q->q_32*t_2ca5ec;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[432 + col];
-        }
-        {
-            const double pr = q->q_32*t_5b766b;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[0 + col];
-        }
-        {
-            const double pr = q->q_32*t_540594;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[72 + col];
-        }
-        {
-            const double pr = q->q_32*t_6023e9;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[528 + col];
-        }
-        {
-            const double pr = q->q_32*t_5158dd;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[336 + col];
-        }
-        const double t_fa81bb = q->q_32*t_c64b68;
-        const double t_432dd7 = (t_639b38 ? -q->q_116 : 0.0);
-        {
-            const double pr = t_fa81bb - p->pt_p2_S*t_432dd7;
-            for (col = 0; col < 24; col++)
-                r[4 * 24 + col] -= pr * sw[168 + col];
-        }
-        const double t_533cfd = q->q_32*t_790abc;
-        J[20] = t_533cfd;
-        const double t_7c194d = q->q_32*t_e8a762;
-        J[21] = t_7c194d;
-        const double t_f2c870 = t_fa81bb - p->pt_p2_S*t_8e6956;
-        J[22] = t_f2c870;
-        const double t_a4b615 = q->q_32*t_ff3ef2;
-        J[23] = t_a4b615;
-        const double t_88b6f3 = q->q_32*t_2fcb09 - p->pt_p2_R;
-        J[24] = t_88b6f3;
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 24; m++) {
-                    double tmp = r[c * 24 + m]; r[c * 24 + m] = r[piv * 24 + m]; r[piv * 24 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 24; m++)
-                        r[i * 24 + m] -= l * r[c * 24 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 24; c++) {
-                    double acc = r[i * 24 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 24 + c];
-                    dz[i * 24 + c] = acc / J[i * 5 + i];
-                }
-        for (col = 0; col < 24; col++)
-            sw[552 + col] = dz[0 * 24 + col];
-        for (col = 0; col < 24; col++)
-            sw[576 + col] = dz[1 * 24 + col];
-        for (col = 0; col < 24; col++)
-            sw[600 + col] = dz[2 * 24 + col];
-        for (col = 0; col < 24; col++)
-            sw[624 + col] = dz[3 * 24 + col];
-        for (col = 0; col < 24; col++)
-            sw[648 + col] = dz[4 * 24 + col];
-    }
-    {
-        double part[23];
-        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t_89d213 = -(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel);
-        const double t_82bd6b = exp(t_89d213*q->q_111);
-        const double t_54c719 = -(d->rel_19 ? -0.0 : 0.0);
-        const double t_65d859 = t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_54c719*q->q_111))))));
-        const double t_9e6ff5 = d->pt_c123_dir*t_65d859;
-        const double t_fa843d = (t_924339 ? 0.0 : t_9e6ff5);
-        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t_f8e485 = -(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel);
-        const double t_e5adb6 = exp(t_f8e485*q->q_110);
-        const double t_b4a565 = -(d->rel_17 ? -0.0 : 0.0);
-        const double t_bf7373 = t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_e5adb6*(t_b4a565*q->q_110))))));
-        const double t_837ea3 = d->pt_c34_dir*t_bf7373;
-        const double t_964d91 = (t_3ce48b ? 1.0 : t_837ea3);
-        const double t_363a16 = (t_924339 ? 0.0 : 1.0);
-        const double t_d26b03 = -(t_924339 ? 1.0 : 0.0)*q->q_109 - t_363a16;
-        const double t_81486e = -(q->q_109*(-(t_fa843d + t_964d91)))/t_d26b03;
-        part[0] = t_81486e;
-        const double t_d00ac9 = (d->rel_16 ? 1.0 : 0.0);
-        const double t_f083f5 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - q->q_38*t_e5adb6));
-        const double t_d682ef = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_bf7373 + t_d00ac9*t_f083f5));
-        const double t_cd78fa = -(q->q_109*(-(t_fa843d + t_d682ef)))/t_d26b03;
-        part[1] = t_cd78fa;
-        const double t_c3b242 = (d->rel_17 ? -1.0 : 1.0);
-        const double t_52ddad = -t_c3b242;
-        const double t_f6be3d = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_e5adb6*(t_52ddad*q->q_110))))))));
-        const double t_fda4b0 = -(q->q_109*(-(t_fa843d + t_f6be3d)))/t_d26b03;
-        part[2] = t_fda4b0;
-        const double t_61bbd0 = (t_3ce48b ? 0.0 : t_837ea3);
-        const double t_591df3 = (d->rel_18 ? 1.0 : 0.0);
-        const double t_9eb710 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - q->q_41*t_82bd6b));
-        const double t_ab37c0 = d->pt_c123_dir*(t_65d859 + t_591df3*t_9eb710);
-        const double t_44225e = -(q->q_109*(-(t_61bbd0 + (t_924339 ? 0.0 : t_ab37c0))))/t_d26b03;
-        part[3] = t_44225e;
-        const double t_6a9c4c = (d->rel_19 ? -1.0 : 1.0);
-        const double t_8f75a6 = -t_6a9c4c;
-        const double t_2dadcd = d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_8f75a6*q->q_111)))))));
-        const double t_7cc190 = -(q->q_109*(-(t_61bbd0 + (t_924339 ? 0.0 : t_2dadcd))) - (t_924339 ? -q->q_112 : 0.0))/t_d26b03;
-        part[4] = t_7cc190;
-        const double t_110476 = -(t_61bbd0 + t_fa843d);
-        const double t_309566 = -(q->q_109*(t_110476 - 1.0))/t_d26b03;
-        part[5] = t_309566;
-        const double t_478e36 = q->q_109*t_110476;
-        const double t_14a74e = -(t_478e36 - 1.0)/t_d26b03;
-        part[6] = t_14a74e;
-        for (col = 0; col < 24; col++)
-            sw[672 + col] = 0
-                + part[0] * sw[576 + col]
-                + part[1] * sw[408 + col]
-                + part[2] * sw[432 + col]
-                + part[3] * sw[0 + col]
-                + part[4] * sw[72 + col]
-                + part[5] * sw[528 + col]
-                + part[6] * sw[624 + col];
-    }
-    {
-        double part[2];
-        part[0] = q->q_97;
-        for (col = 0; col < 24; col++)
-            sw[696 + col] = 0
-                + part[0] * sw[648 + col];
-    }
-    {
-        double part[2];
-        part[0] = q->q_98;
-        for (col = 0; col < 24; col++)
-            sw[720 + col] = 0
-                + part[0] * sw[696 + col];
-    }
-    {
-        double part[21];
-        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t_89d213 = -(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel);
-        const double t_82bd6b = exp(t_89d213*q->q_111);
-        const double t_54c719 = -(d->rel_19 ? -0.0 : 0.0);
-        const double t_65d859 = t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_54c719*q->q_111))))));
-        const double t_9e6ff5 = d->pt_c123_dir*t_65d859;
-        const double t_fa843d = (t_924339 ? 0.0 : t_9e6ff5);
-        part[0] = -(p->pt_out_J - (t_fa843d + q->q_108*(p->pt_p1_R*t_fa843d)));
-        const double t_a182e3 = -(q->q_97*(-q->q_98));
-        const double t_6ce1c5 = t_fa843d + q->q_108*(p->pt_p1_R*t_fa843d);
-        part[1] = -(t_a182e3 - t_6ce1c5);
-        part[2] = -(-(q->q_97*(-p->pt_veh_M*q->q_98)) - t_6ce1c5);
-        const double t_98abf0 = p->pt_sun1_J - t_fa843d;
-        part[3] = q->q_108*(p->pt_p1_R*(-t_98abf0)) - t_98abf0;
-        const double t_11b694 = (t_924339 ? 1.0 : t_9e6ff5);
-        part[4] = t_11b694 + q->q_108*(p->pt_p1_R*t_11b694);
-        const double t_591df3 = (d->rel_18 ? 1.0 : 0.0);
-        const double t_9eb710 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - q->q_41*t_82bd6b));
-        const double t_ab37c0 = d->pt_c123_dir*(t_65d859 + t_591df3*t_9eb710);
-        const double t_8ae9f0 = (t_924339 ? 0.0 : t_ab37c0);
-        part[5] = t_8ae9f0 + q->q_108*(p->pt_p1_R*t_8ae9f0);
-        const double t_6a9c4c = (d->rel_19 ? -1.0 : 1.0);
-        const double t_8f75a6 = -t_6a9c4c;
-        const double t_2dadcd = d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_8f75a6*q->q_111)))))));
-        const double t_fdd35c = (t_924339 ? 0.0 : t_2dadcd);
-        part[6] = t_fdd35c + q->q_108*(p->pt_p1_R*t_fdd35c);
-        for (col = 0; col < 24; col++)
-            sw[744 + col] = 0
-                + part[0] * sw[648 + col]
-                + part[1] * sw[336 + col]
-                + part[2] * sw[720 + col]
-                + part[3] * sw[624 + col]
-                + part[4] * sw[672 + col]
-                + part[5] * sw[0 + col]
-                + part[6] * sw[72 + col];
-    }
-    {
-        double part[8];
-        const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
-        const double t_432dd7 = (t_639b38 ? -q->q_116 : 0.0);
-        const double t_21da96 = p->pt_sun2_J*t_432dd7;
-        part[0] = -t_21da96;
-        const double t_8e6956 = (t_639b38 ? 0.0 : 1.0);
-        const double t_9a696b = p->pt_sun2_J*t_8e6956;
-        part[1] = -t_9a696b;
-        part[2] = -(p->pt_p2_S*q->q_113);
-        for (col = 0; col < 24; col++)
-            sw[768 + col] = 0
-                + part[0] * sw[168 + col]
-                + part[1] * sw[600 + col]
-                + part[2] * sw[744 + col];
-    }
-    {
-        double part[37];
-        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t_9ab22d = -(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel);
-        const double t_664e04 = exp(t_9ab22d*q->q_107);
-        const double t_f0495d = -(d->rel_15 ? -0.0 : 0.0);
-        const double t_5465ee = t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_664e04*(t_f0495d*q->q_107))))));
-        const double t_e55661 = d->pt_c1r_dir*t_5465ee;
-        const double t_7b1324 = (t_6512d9 ? 1.0 : t_e55661);
-        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t_89d213 = -(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel);
-        const double t_82bd6b = exp(t_89d213*q->q_111);
-        const double t_54c719 = -(d->rel_19 ? -0.0 : 0.0);
-        const double t_65d859 = t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_54c719*q->q_111))))));
-        const double t_9e6ff5 = d->pt_c123_dir*t_65d859;
-        const double t_fa843d = (t_924339 ? 0.0 : t_9e6ff5);
-        const double t_7e7586 = q->q_108*(p->pt_p1_R*t_fa843d);
-        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t_f8e485 = -(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel);
-        const double t_e5adb6 = exp(t_f8e485*q->q_110);
-        const double t_b4a565 = -(d->rel_17 ? -0.0 : 0.0);
-        const double t_bf7373 = t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_e5adb6*(t_b4a565*q->q_110))))));
-        const double t_837ea3 = d->pt_c34_dir*t_bf7373;
-        const double t_61bbd0 = (t_3ce48b ? 0.0 : t_837ea3);
-        part[0] = -(t_7b1324 + (t_7e7586 - t_61bbd0));
-        const double t_b3a704 = (d->rel_14 ? 1.0 : 0.0);
-        const double t_7d45a9 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_664e04));
-        const double t_769315 = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_5465ee + t_b3a704*t_7d45a9));
-        const double t_9f71e5 = t_7e7586 - t_61bbd0;
-        part[1] = -(t_769315 + t_9f71e5);
-        const double t_689440 = (d->rel_15 ? -1.0 : 1.0);
-        const double t_4d602d = -t_689440;
-        const double t_22a083 = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_664e04*(t_4d602d*q->q_107))))))));
-        part[2] = -(t_22a083 + t_9f71e5);
-        const double t_8fe729 = (t_6512d9 ? 0.0 : t_e55661);
-        const double t_98abf0 = p->pt_sun1_J - t_fa843d;
-        const double t_ebbd30 = q->q_108*(p->pt_p1_R*(-t_98abf0));
-        part[3] = -(t_8fe729 + (t_ebbd30 - t_61bbd0));
-        const double t_11b694 = (t_924339 ? 1.0 : t_9e6ff5);
-        const double t_b28522 = q->q_108*(p->pt_p1_R*t_11b694);
-        part[4] = -(t_8fe729 + (t_b28522 - t_61bbd0));
-        const double t_591df3 = (d->rel_18 ? 1.0 : 0.0);
-        const double t_9eb710 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - q->q_41*t_82bd6b));
-        const double t_ab37c0 = d->pt_c123_dir*(t_65d859 + t_591df3*t_9eb710);
-        const double t_8ae9f0 = (t_924339 ? 0.0 : t_ab37c0);
-        const double t_5806d8 = q->q_108*(p->pt_p1_R*t_8ae9f0);
-        part[5] = -(t_8fe729 + (t_5806d8 - t_61bbd0));
-        const double t_6a9c4c = (d->rel_19 ? -1.0 : 1.0);
-        const double t_8f75a6 = -t_6a9c4c;
-        const double t_2dadcd = d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_8f75a6*q->q_111)))))));
-        const double t_fdd35c = (t_924339 ? 0.0 : t_2dadcd);
-        const double t_414fce = q->q_108*(p->pt_p1_R*t_fdd35c);
-        part[6] = -(t_8fe729 + (t_414fce - t_61bbd0));
-        const double t_964d91 = (t_3ce48b ? 1.0 : t_837ea3);
-        part[7] = -(t_8fe729 + (t_7e7586 - t_964d91));
-        const double t_d00ac9 = (d->rel_16 ? 1.0 : 0.0);
-        const double t_f083f5 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - q->q_38*t_e5adb6));
-        const double t_d682ef = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_bf7373 + t_d00ac9*t_f083f5));
-        part[8] = -(t_8fe729 + (t_7e7586 - t_d682ef));
-        const double t_c3b242 = (d->rel_17 ? -1.0 : 1.0);
-        const double t_52ddad = -t_c3b242;
-        const double t_f6be3d = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_e5adb6*(t_52ddad*q->q_110))))))));
-        part[9] = -(t_8fe729 + (t_7e7586 - t_f6be3d));
-        const double t_bfefc1 = p->pt_p2_S*q->q_113;
-        part[10] = -(t_8fe729 + (t_9f71e5 - (1.0 + t_bfefc1)));
-        for (col = 0; col < 24; col++)
-            sw[792 + col] = 0
-                + part[0] * sw[552 + col]
-                + part[1] * sw[360 + col]
-                + part[2] * sw[384 + col]
-                + part[3] * sw[624 + col]
-                + part[4] * sw[672 + col]
-                + part[5] * sw[0 + col]
-                + part[6] * sw[72 + col]
-                + part[7] * sw[576 + col]
-                + part[8] * sw[408 + col]
-                + part[9] * sw[432 + col]
-                + part[10] * sw[744 + col];
-    }
-    {
-        double part[20];
-        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t_89d213 = -(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel);
-        const double t_82bd6b = exp(t_89d213*q->q_111);
-        const double t_54c719 = -(d->rel_19 ? -0.0 : 0.0);
-        const double t_65d859 = t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_54c719*q->q_111))))));
-        const double t_9e6ff5 = d->pt_c123_dir*t_65d859;
-        const double t_fa843d = (t_924339 ? 0.0 : t_9e6ff5);
-        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t_f8e485 = -(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel);
-        const double t_e5adb6 = exp(t_f8e485*q->q_110);
-        const double t_b4a565 = -(d->rel_17 ? -0.0 : 0.0);
-        const double t_bf7373 = t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_e5adb6*(t_b4a565*q->q_110))))));
-        const double t_837ea3 = d->pt_c34_dir*t_bf7373;
-        const double t_964d91 = (t_3ce48b ? 1.0 : t_837ea3);
-        const double t_b33e61 = -(t_fa843d + t_964d91);
-        part[0] = t_b33e61;
-        const double t_d00ac9 = (d->rel_16 ? 1.0 : 0.0);
-        const double t_f083f5 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - q->q_38*t_e5adb6));
-        const double t_d682ef = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_bf7373 + t_d00ac9*t_f083f5));
-        const double t_0211c1 = -(t_fa843d + t_d682ef);
-        part[1] = t_0211c1;
-        const double t_c3b242 = (d->rel_17 ? -1.0 : 1.0);
-        const double t_52ddad = -t_c3b242;
-        const double t_f6be3d = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_e5adb6*(t_52ddad*q->q_110))))))));
-        const double t_8f0f2d = -(t_fa843d + t_f6be3d);
-        part[2] = t_8f0f2d;
-        const double t_61bbd0 = (t_3ce48b ? 0.0 : t_837ea3);
-        const double t_11b694 = (t_924339 ? 1.0 : t_9e6ff5);
-        part[3] = -(t_61bbd0 + t_11b694);
-        const double t_591df3 = (d->rel_18 ? 1.0 : 0.0);
-        const double t_9eb710 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - q->q_41*t_82bd6b));
-        const double t_ab37c0 = d->pt_c123_dir*(t_65d859 + t_591df3*t_9eb710);
-        const double t_8ae9f0 = (t_924339 ? 0.0 : t_ab37c0);
-        const double t_9a0099 = -(t_61bbd0 + t_8ae9f0);
-        part[4] = t_9a0099;
-        const double t_6a9c4c = (d->rel_19 ? -1.0 : 1.0);
-        const double t_8f75a6 = -t_6a9c4c;
-        const double t_2dadcd = d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_8f75a6*q->q_111)))))));
-        const double t_fdd35c = (t_924339 ? 0.0 : t_2dadcd);
-        const double t_e72171 = -(t_61bbd0 + t_fdd35c);
-        part[5] = t_e72171;
-        for (col = 0; col < 24; col++)
-            sw[816 + col] = 0
-                + part[0] * sw[576 + col]
-                + part[1] * sw[408 + col]
-                + part[2] * sw[432 + col]
-                + part[3] * sw[672 + col]
-                + part[4] * sw[0 + col]
-                + part[5] * sw[72 + col];
-    }
-    {
-        double part[2];
-        part[0] = q->q_106;
-        for (col = 0; col < 24; col++)
-            sw[840 + col] = 0
-                + part[0] * sw[792 + col];
-    }
-    {
-        double part[3];
-        part[0] = q->q_109;
-        part[1] = -q->q_109;
-        for (col = 0; col < 24; col++)
-            sw[864 + col] = 0
-                + part[0] * sw[816 + col]
-                + part[1] * sw[528 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[888 + col] = 0
-                + part[0] * sw[624 + col];
-    }
-    {
-        double part[10];
-        const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t_f8e485 = -(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel);
-        const double t_e5adb6 = exp(t_f8e485*q->q_110);
-        const double t_b4a565 = -(d->rel_17 ? -0.0 : 0.0);
-        const double t_bf7373 = t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_e5adb6*(t_b4a565*q->q_110))))));
-        const double t_837ea3 = d->pt_c34_dir*t_bf7373;
-        const double t_964d91 = (t_3ce48b ? 1.0 : t_837ea3);
-        part[0] = t_964d91;
-        const double t_d00ac9 = (d->rel_16 ? 1.0 : 0.0);
-        const double t_f083f5 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - q->q_38*t_e5adb6));
-        const double t_d682ef = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_bf7373 + t_d00ac9*t_f083f5));
-        part[1] = t_d682ef;
-        const double t_c3b242 = (d->rel_17 ? -1.0 : 1.0);
-        const double t_52ddad = -t_c3b242;
-        const double t_f6be3d = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_e5adb6*(t_52ddad*q->q_110))))))));
-        part[2] = t_f6be3d;
-        for (col = 0; col < 24; col++)
-            sw[912 + col] = 0
-                + part[0] * sw[576 + col]
-                + part[1] * sw[408 + col]
-                + part[2] * sw[432 + col];
-    }
-    {
-        double part[10];
-        const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-        const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t_89d213 = -(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel);
-        const double t_82bd6b = exp(t_89d213*q->q_111);
-        const double t_54c719 = -(d->rel_19 ? -0.0 : 0.0);
-        const double t_65d859 = t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_54c719*q->q_111))))));
-        const double t_9e6ff5 = d->pt_c123_dir*t_65d859;
-        const double t_11b694 = (t_924339 ? 1.0 : t_9e6ff5);
-        part[0] = t_11b694;
-        const double t_591df3 = (d->rel_18 ? 1.0 : 0.0);
-        const double t_9eb710 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - q->q_41*t_82bd6b));
-        const double t_ab37c0 = d->pt_c123_dir*(t_65d859 + t_591df3*t_9eb710);
-        const double t_8ae9f0 = (t_924339 ? 0.0 : t_ab37c0);
-        part[1] = t_8ae9f0;
-        const double t_6a9c4c = (d->rel_19 ? -1.0 : 1.0);
-        const double t_8f75a6 = -t_6a9c4c;
-        const double t_2dadcd = d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_82bd6b*(t_8f75a6*q->q_111)))))));
-        const double t_fdd35c = (t_924339 ? 0.0 : t_2dadcd);
-        part[2] = t_fdd35c;
-        for (col = 0; col < 24; col++)
-            sw[936 + col] = 0
-                + part[0] * sw[672 + col]
-                + part[1] * sw[0 + col]
-                + part[2] * sw[72 + col];
-    }
-    {
-        double part[10];
-        const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t_9ab22d = -(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel);
-        const double t_664e04 = exp(t_9ab22d*q->q_107);
-        const double t_f0495d = -(d->rel_15 ? -0.0 : 0.0);
-        const double t_5465ee = t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_664e04*(t_f0495d*q->q_107))))));
-        const double t_e55661 = d->pt_c1r_dir*t_5465ee;
-        const double t_7b1324 = (t_6512d9 ? 1.0 : t_e55661);
-        part[0] = t_7b1324;
-        const double t_b3a704 = (d->rel_14 ? 1.0 : 0.0);
-        const double t_7d45a9 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_664e04));
-        const double t_769315 = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_5465ee + t_b3a704*t_7d45a9));
-        part[1] = t_769315;
-        const double t_689440 = (d->rel_15 ? -1.0 : 1.0);
-        const double t_4d602d = -t_689440;
-        const double t_22a083 = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_664e04*(t_4d602d*q->q_107))))))));
-        part[2] = t_22a083;
-        for (col = 0; col < 24; col++)
-            sw[960 + col] = 0
-                + part[0] * sw[552 + col]
-                + part[1] * sw[360 + col]
-                + part[2] * sw[384 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[984 + col] = 0
-                + part[0] * sx[0 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1008 + col] = 0
-                + part[0] * sx[0 + col];
-    }
-    {
-        double part[8];
-        part[0] = w->pt_c1r_a_tau;
-        part[1] = w->pt_c1r_w_rel;
-        part[2] = w->pt_c123_a_tau;
-        part[3] = w->pt_c123_w_rel;
-        part[4] = w->pt_c34_a_tau;
-        part[5] = w->pt_c34_w_rel;
-        part[6] = w->pt_c24_a_tau;
-        part[7] = w->pt_c24_w_rel;
-        for (col = 0; col < 24; col++)
-            sw[1032 + col] = 0
-                + part[0] * sw[384 + col]
-                + part[1] * sw[960 + col]
-                + part[2] * sw[72 + col]
-                + part[3] * sw[936 + col]
-                + part[4] * sw[432 + col]
-                + part[5] * sw[912 + col]
-                + part[6] * sw[168 + col]
-                + part[7] * sw[768 + col];
-    }
-    {
-        double part[9];
-        const double t_b298db = w->pt_eng_flange_w*p->pt_tc_a_c;
-        const double t_314715 = w->pt_eng_flange_w*p->pt_tc_b_c;
-        const double t_462c67 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-        const double t_f73908 = w->pt_eng_flange_w*t_b298db + w->pt_tc_turbine_w*t_314715 + w->pt_tc_turbine_w*t_462c67;
-        const double t_a0bdda = w->pt_eng_flange_w*p->pt_tc_a_p;
-        const double t_8fd5e8 = w->pt_eng_flange_w*p->pt_tc_b_p;
-        const double t_478f1d = w->pt_tc_turbine_w*p->pt_tc_c_p;
-        const double t_3077bb = w->pt_eng_flange_w*t_a0bdda + w->pt_tc_turbine_w*t_8fd5e8 + w->pt_tc_turbine_w*t_478f1d;
-        const double t_1b0d96 = -(t_f73908 - t_3077bb);
-        part[0] = t_1b0d96;
-        const double t_fb46ae = w->pt_tc_lam*(t_314715 + (t_462c67 + t_462c67));
-        const double t_373b2e = 1.0 - w->pt_tc_lam;
-        const double t_394fb8 = -(t_fb46ae + t_373b2e*(t_8fd5e8 + (t_478f1d + t_478f1d)));
-        part[1] = t_394fb8;
-        for (col = 0; col < 24; col++)
-            sw[1056 + col] = 0
-                + part[0] * sw[504 + col]
-                + part[1] * sw[456 + col];
-    }
-    {
-        double part[4];
-        part[0] = -w->pt_eng_flange_w;
-        part[1] = w->pt_tc_turbine_tau;
-        part[2] = w->pt_tc_turbine_w;
-        for (col = 0; col < 24; col++)
-            sw[1080 + col] = 0
-                + part[0] * sw[1056 + col]
-                + part[1] * sw[456 + col]
-                + part[2] * sw[528 + col];
-    }
-    {
-        double part[2];
-        part[0] = w->pt_veh_F_R;
-        part[1] = w->pt_veh_v;
-        for (col = 0; col < 24; col++)
-            sw[1104 + col] = 0
-                + part[0] * sw[240 + col]
-                + part[1] * sw[336 + col];
-    }
-    {
-        double part[4];
-        part[0] = q->q_118;
-        for (col = 0; col < 24; col++)
-            sw[1128 + col] = 0
-                + part[0] * sw[1056 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1152 + col] = 0
-                + part[0] * sx[168 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1176 + col] = 0
-                + part[0] * sw[1152 + col];
-    }
-    {
-        double part[9];
-        const double t_13edf5 = w->pt_line_pump_out_p - w->pt_a1r_p;
-        const double t_f1c4a6 = 3.14159265358979*x->pt_a1r_prv_L*q->q_50;
-        const double t_ed1932 = q->q_50*q->q_51;
-        const double t_6ee864 = x->pt_a1r_prv_L*q->q_50*q->q_51;
-        const double t_d417c7 = q->pt_a1r_prv_d - t_6ee864;
-        const double t_a0d387 = sqrt(t_13edf5*t_13edf5 + q->q_53);
-        const double t_310b3c = sqrt(t_a0d387);
-        const double t_5b2d00 = (d->rel_21 ? t_13edf5*(q->q_52*(p->pt_a1r_prv_Cd*(t_f1c4a6*(-t_ed1932) + t_d417c7*(3.14159265358979*q->q_50))))/t_310b3c : 0.0);
-        part[0] = t_5b2d00;
-        const double t_b86000 = p->pt_a1r_prv_Cd*(t_f1c4a6*t_d417c7)*q->q_52;
-        const double t_aab632 = t_13edf5*t_b86000;
-        const double t_08c867 = 2.0*t_a0d387;
-        const double t_290e0a = 2.0*t_310b3c;
-        const double t_f2bea8 = (t_310b3c*t_310b3c);
-        const double t_ddc1c7 = (d->rel_21 ? -t_b86000/t_310b3c - t_aab632*((-t_13edf5 - t_13edf5)/t_08c867/t_290e0a)/t_f2bea8 : 0.0);
-        part[1] = t_ddc1c7;
-        for (col = 0; col < 24; col++)
-            sw[1200 + col] = 0
-                + part[0] * sx[72 + col]
-                + part[1] * sw[1176 + col];
-    }
-    {
-        double part[3];
-        const double t_b3bf30 = w->pt_a123_w_drum*p->pt_a123_head_rho;
-        const double t_aebf98 = p->pt_a123_head_A*(t_b3bf30 + t_b3bf30);
-        part[0] = 0.07957747154594767*t_aebf98;
-        for (col = 0; col < 24; col++)
-            sw[1224 + col] = 0
-                + part[0] * sw[984 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1248 + col] = 0
-                + part[0] * sx[288 + col];
-    }
-    {
-        double part[2];
-        part[0] = 1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[1272 + col] = 0
-                + part[0] * sw[1248 + col]
-                + part[1] * sw[1224 + col];
-    }
-    {
-        double part[9];
-        const double t_c29fce = w->pt_line_pump_out_p - w->pt_a123_p;
-        const double t_03aae1 = 3.14159265358979*x->pt_a123_prv_L*q->q_54;
-        const double t_854d8a = q->q_54*q->q_55;
-        const double t_acdc9c = x->pt_a123_prv_L*q->q_54*q->q_55;
-        const double t_ddf4c5 = q->pt_a123_prv_d - t_acdc9c;
-        const double t_e23c1c = sqrt(t_c29fce*t_c29fce + q->q_57);
-        const double t_f1ab7c = sqrt(t_e23c1c);
-        const double t_678451 = (d->rel_22 ? t_c29fce*(q->q_56*(p->pt_a123_prv_Cd*(t_03aae1*(-t_854d8a) + t_ddf4c5*(3.14159265358979*q->q_54))))/t_f1ab7c : 0.0);
-        part[0] = t_678451;
-        const double t_cca8ee = p->pt_a123_prv_Cd*(t_03aae1*t_ddf4c5)*q->q_56;
-        const double t_dc2e7c = t_c29fce*t_cca8ee;
-        const double t_c85003 = 2.0*t_e23c1c;
-        const double t_0cf71c = 2.0*t_f1ab7c;
-        const double t_22ff1a = (t_f1ab7c*t_f1ab7c);
-        const double t_7d00ce = (d->rel_22 ? -t_cca8ee/t_f1ab7c - t_dc2e7c*((-t_c29fce - t_c29fce)/t_c85003/t_0cf71c)/t_22ff1a : 0.0);
-        part[1] = t_7d00ce;
-        for (col = 0; col < 24; col++)
-            sw[1296 + col] = 0
-                + part[0] * sx[192 + col]
-                + part[1] * sw[1272 + col];
-    }
-    {
-        double part[3];
-        const double t_4b8f40 = w->pt_a34_w_drum*p->pt_a34_head_rho;
-        const double t_5b24e6 = p->pt_a34_head_A*(t_4b8f40 + t_4b8f40);
-        part[0] = 0.07957747154594767*t_5b24e6;
-        for (col = 0; col < 24; col++)
-            sw[1320 + col] = 0
-                + part[0] * sw[1008 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1344 + col] = 0
-                + part[0] * sx[408 + col];
-    }
-    {
-        double part[2];
-        part[0] = 1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[1368 + col] = 0
-                + part[0] * sw[1344 + col]
-                + part[1] * sw[1320 + col];
-    }
-    {
-        double part[9];
-        const double t_5a4cf4 = w->pt_line_pump_out_p - w->pt_a34_p;
-        const double t_cf4052 = 3.14159265358979*x->pt_a34_prv_L*q->q_58;
-        const double t_289797 = q->q_58*q->q_59;
-        const double t_765eb6 = x->pt_a34_prv_L*q->q_58*q->q_59;
-        const double t_6a9196 = q->pt_a34_prv_d - t_765eb6;
-        const double t_863427 = sqrt(t_5a4cf4*t_5a4cf4 + q->q_61);
-        const double t_28734d = sqrt(t_863427);
-        const double t_713a7b = (d->rel_23 ? t_5a4cf4*(q->q_60*(p->pt_a34_prv_Cd*(t_cf4052*(-t_289797) + t_6a9196*(3.14159265358979*q->q_58))))/t_28734d : 0.0);
-        part[0] = t_713a7b;
-        const double t_bebe2b = p->pt_a34_prv_Cd*(t_cf4052*t_6a9196)*q->q_60;
-        const double t_fc0f17 = t_5a4cf4*t_bebe2b;
-        const double t_b1612e = 2.0*t_863427;
-        const double t_0dc78a = 2.0*t_28734d;
-        const double t_d48418 = (t_28734d*t_28734d);
-        const double t_0baab7 = (d->rel_23 ? -t_bebe2b/t_28734d - t_fc0f17*((-t_5a4cf4 - t_5a4cf4)/t_b1612e/t_0dc78a)/t_d48418 : 0.0);
-        part[1] = t_0baab7;
-        for (col = 0; col < 24; col++)
-            sw[1392 + col] = 0
-                + part[0] * sx[312 + col]
-                + part[1] * sw[1368 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1416 + col] = 0
-                + part[0] * sx[528 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1440 + col] = 0
-                + part[0] * sw[1416 + col];
-    }
-    {
-        double part[9];
-        const double t_d74171 = w->pt_line_pump_out_p - w->pt_a24_p;
-        const double t_6840b5 = 3.14159265358979*x->pt_a24_prv_L*q->q_62;
-        const double t_a95cf1 = q->q_62*q->q_63;
-        const double t_cfd619 = x->pt_a24_prv_L*q->q_62*q->q_63;
-        const double t_06a14b = q->pt_a24_prv_d - t_cfd619;
-        const double t_43e91f = sqrt(t_d74171*t_d74171 + q->q_65);
-        const double t_0ee6be = sqrt(t_43e91f);
-        const double t_87bf42 = (d->rel_24 ? t_d74171*(q->q_64*(p->pt_a24_prv_Cd*(t_6840b5*(-t_a95cf1) + t_06a14b*(3.14159265358979*q->q_62))))/t_0ee6be : 0.0);
-        part[0] = t_87bf42;
-        const double t_04ee69 = p->pt_a24_prv_Cd*(t_6840b5*t_06a14b)*q->q_64;
-        const double t_a6f79d = t_d74171*t_04ee69;
-        const double t_f82c01 = 2.0*t_43e91f;
-        const double t_899acb = 2.0*t_0ee6be;
-        const double t_afd78d = (t_0ee6be*t_0ee6be);
-        const double t_7b1139 = (d->rel_24 ? -t_04ee69/t_0ee6be - t_a6f79d*((-t_d74171 - t_d74171)/t_f82c01/t_899acb)/t_afd78d : 0.0);
-        part[1] = t_7b1139;
-        for (col = 0; col < 24; col++)
-            sw[1464 + col] = 0
-                + part[0] * sx[432 + col]
-                + part[1] * sw[1440 + col];
-    }
-    {
-        double part[4];
-        part[0] = -1.0;
-        part[1] = -1.0;
-        part[2] = -1.0;
-        part[3] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[1488 + col] = 0
-                + part[0] * sw[1464 + col]
-                + part[1] * sw[1392 + col]
-                + part[2] * sw[1200 + col]
-                + part[3] * sw[1296 + col];
-    }
-    {
-        double part[3];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1512 + col] = 0
-                + part[0] * sw[1488 + col];
-    }
-    {
-        double part[8];
-        const double t_935fc5 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
-        const double t_a5e11b = pow(p->pt_line_pipe_pa/t_935fc5, q->q_66);
-        const double t_62cbc9 = p->pt_line_pipe_R*t_a5e11b;
-        const double t_d29be5 = p->pt_line_pipe_beta0*(1.0 + t_62cbc9);
-        const double t_1c3148 = p->pt_line_pipe_beta0*t_62cbc9;
-        const double t_c58a92 = p->pt_line_pipe_gamma*t_935fc5;
-        const double t_b84ef2 = 1.0 + t_1c3148/t_c58a92;
-        const double t_565a26 = t_d29be5/t_b84ef2;
-        const double t_c26eaf = t_565a26*q->q_119;
-        part[0] = t_c26eaf;
-        for (col = 0; col < 24; col++)
-            sw[1536 + col] = 0
-                + part[0] * sw[1512 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1560 + col] = 0
-                + part[0] * sx[96 + col];
-    }
-    {
-        double part[6];
-        const double t_0f4064 = x->pt_a1r_prv_v*q->q_120;
-        const double t_fa7e4a = 1.0 + t_0f4064;
-        const double t_3babcf = (d->rel_74 ? t_fa7e4a : 0.0);
-        const double t_3be627 = 1.0 - t_0f4064;
-        const double t_3f468c = (d->rel_75 ? t_3be627 : 0.0);
-        part[0] = (d->rel_25 ? q->q_68*t_3babcf : (d->rel_27 ? q->q_68*t_3f468c : 0.0));
-        const double t_aa250f = x->pt_a1r_prv_L - p->pt_a1r_prv_L_max;
-        const double t_fe205e = t_aa250f*q->q_68;
-        const double t_b826e4 = (x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_68;
-        part[1] = (d->rel_25 ? t_fe205e*(d->rel_74 ? q->q_120 : 0.0) : (d->rel_27 ? t_b826e4*(d->rel_75 ? -q->q_120 : 0.0) : 0.0));
-        for (col = 0; col < 24; col++)
-            sw[1584 + col] = 0
-                + part[0] * sx[72 + col]
-                + part[1] * sx[96 + col];
-    }
-    {
-        double part[10];
-        part[0] = q->q_121;
-        part[1] = -p->pt_a1r_prv_K*q->q_121;
-        part[2] = -p->pt_a1r_prv_D*q->q_121;
-        part[3] = -p->pt_a1r_prv_A*q->q_121;
-        for (col = 0; col < 24; col++)
-            sw[1608 + col] = 0
-                + part[0] * sw[1584 + col]
-                + part[1] * sx[72 + col]
-                + part[2] * sx[96 + col]
-                + part[3] * sw[1176 + col];
-    }
-    {
-        double part[8];
-        const double t_492396 = -3.14159265358979*x->pt_a1r_prv_L*q->q_50;
-        const double t_ed1932 = q->q_50*q->q_51;
-        const double t_6ee864 = x->pt_a1r_prv_L*q->q_50*q->q_51;
-        const double t_8eaffa = q->pt_a1r_prv_d + t_6ee864;
-        const double t_785c0a = sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53);
-        const double t_ea3e04 = sqrt(t_785c0a);
-        const double t_50d19a = -(d->rel_29 ? w->pt_a1r_p*(q->q_52*(p->pt_a1r_prv_Cd*(t_492396*t_ed1932 + t_8eaffa*(-3.14159265358979*q->q_50))))/t_ea3e04 : 0.0);
-        part[0] = t_50d19a;
-        const double t_b66af6 = q->q_52*(p->pt_a1r_prv_Cd*(t_492396*t_8eaffa));
-        const double t_ed6f3c = w->pt_a1r_p*t_b66af6;
-        const double t_c5bc1f = -(d->rel_29 ? t_b66af6/t_ea3e04 - t_ed6f3c*((w->pt_a1r_p + w->pt_a1r_p)/(2.0*t_785c0a)/(2.0*t_ea3e04))/(t_ea3e04*t_ea3e04) : 0.0);
-        part[1] = t_c5bc1f;
-        for (col = 0; col < 24; col++)
-            sw[1632 + col] = 0
-                + part[0] * sx[72 + col]
-                + part[1] * sw[1176 + col];
-    }
-    {
-        double part[2];
-        part[0] = -1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[1656 + col] = 0
-                + part[0] * sw[1632 + col]
-                + part[1] * sw[1200 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1680 + col] = 0
-                + part[0] * sx[144 + col];
-    }
-    {
-        double part[2];
-        const double t_b3031d = (d->rel_30 ? 1.0 : 0.0);
-        part[0] = t_b3031d;
-        for (col = 0; col < 24; col++)
-            sw[1704 + col] = 0
-                + part[0] * sx[168 + col];
-    }
-    {
-        double part[8];
-        const double t_e1b02b = tanh(x->pt_a1r_piston_v*q->q_123);
-        const double t_118405 = p->pt_a1r_piston_k_s - p->pt_a1r_piston_k_m;
-        const double t_6f0089 = x->pt_a1r_piston_v*q->q_122;
-        const double t_5823cc = exp(-(t_6f0089*t_6f0089));
-        part[0] = t_e1b02b*(p->pt_a1r_piston_k_m + t_118405*t_5823cc);
-        const double t_7c7342 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
-        const double t_eaa565 = t_7c7342 + p->pt_a1r_piston_c_m;
-        const double t_c0b4ee = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t_7c7342 - p->pt_a1r_piston_c_m;
-        const double t_b9adef = t_eaa565 + t_c0b4ee*t_5823cc;
-        part[1] = t_b9adef*(q->q_123*(1.0 - (t_e1b02b*t_e1b02b))) + t_e1b02b*(t_c0b4ee*(t_5823cc*(-(q->q_122*(2.0*t_6f0089)))));
-        for (col = 0; col < 24; col++)
-            sw[1728 + col] = 0
-                + part[0] * sw[1704 + col]
-                + part[1] * sx[144 + col];
-    }
-    {
-        double part[4];
-        const double t_0b49c7 = 1.0 - x->pt_a1r_piston_v*q->q_124;
-        const double t_4964a1 = (d->rel_76 ? t_0b49c7 : 0.0);
-        part[0] = (d->rel_31 ? q->q_70*t_4964a1 : 0.0);
-        const double t_325e6b = x->pt_a1r_piston_x*q->q_70;
-        part[1] = (d->rel_31 ? t_325e6b*(d->rel_76 ? -q->q_124 : 0.0) : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[1752 + col] = 0
-                + part[0] * sx[120 + col]
-                + part[1] * sx[144 + col];
-    }
-    {
-        double part[12];
-        part[0] = q->q_125;
-        part[1] = p->pt_a1r_piston_A*q->q_125;
-        part[2] = -p->pt_a1r_piston_K*q->q_125;
-        part[3] = -p->pt_a1r_piston_D*q->q_125;
-        part[4] = -q->q_125;
-        part[5] = -q->q_125;
-        for (col = 0; col < 24; col++)
-            sw[1776 + col] = 0
-                + part[0] * sw[1752 + col]
-                + part[1] * sx[168 + col]
-                + part[2] * sx[120 + col]
-                + part[3] * sx[144 + col]
-                + part[4] * sw[1728 + col]
-                + part[5] * sw[360 + col];
-    }
-    {
-        double part[10];
-        const double t_1168b3 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
-        const double t_fd492c = pow(p->pt_a1r_piston_pa/t_1168b3, q->q_71);
-        const double t_90f4dd = p->pt_a1r_piston_R*t_fd492c;
-        const double t_f133bb = p->pt_a1r_piston_beta0*(1.0 + t_90f4dd);
-        const double t_9f117e = p->pt_a1r_piston_beta0*t_90f4dd;
-        const double t_c450d6 = p->pt_a1r_piston_gamma*t_1168b3;
-        const double t_de0a0e = 1.0 + t_9f117e/t_c450d6;
-        const double t_cf0a47 = t_f133bb/t_de0a0e;
-        const double t_0565a3 = t_cf0a47*q->q_126;
-        part[0] = -t_0565a3;
-        part[1] = -p->pt_a1r_piston_A*t_0565a3;
-        const double t_dc144b = -w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A;
-        const double t_3329d3 = p->pt_a1r_piston_beta0*(p->pt_a1r_piston_R*(-(1.0/t_1168b3*(q->q_71*t_fd492c))));
-        const double t_634d15 = t_3329d3/t_de0a0e - t_f133bb*(t_3329d3/t_c450d6 - p->pt_a1r_piston_gamma*t_9f117e/(t_c450d6*t_c450d6))/(t_de0a0e*t_de0a0e);
-        part[2] = t_dc144b*(q->q_126*t_634d15);
-        for (col = 0; col < 24; col++)
-            sw[1800 + col] = 0
-                + part[0] * sw[1656 + col]
-                + part[1] * sx[144 + col]
-                + part[2] * sx[168 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1824 + col] = 0
-                + part[0] * sx[216 + col];
-    }
-    {
-        double part[6];
-        const double t_25fe80 = x->pt_a123_prv_v*q->q_127;
-        const double t_2ae446 = 1.0 + t_25fe80;
-        const double t_af4623 = (d->rel_77 ? t_2ae446 : 0.0);
-        const double t_5d1b27 = 1.0 - t_25fe80;
-        const double t_7c29a6 = (d->rel_78 ? t_5d1b27 : 0.0);
-        part[0] = (d->rel_33 ? q->q_74*t_af4623 : (d->rel_35 ? q->q_74*t_7c29a6 : 0.0));
-        const double t_29f598 = x->pt_a123_prv_L - p->pt_a123_prv_L_max;
-        const double t_51670a = t_29f598*q->q_74;
-        const double t_c44656 = (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_74;
-        part[1] = (d->rel_33 ? t_51670a*(d->rel_77 ? q->q_127 : 0.0) : (d->rel_35 ? t_c44656*(d->rel_78 ? -q->q_127 : 0.0) : 0.0));
-        for (col = 0; col < 24; col++)
-            sw[1848 + col] = 0
-                + part[0] * sx[192 + col]
-                + part[1] * sx[216 + col];
-    }
-    {
-        double part[10];
-        part[0] = q->q_128;
-        part[1] = -p->pt_a123_prv_K*q->q_128;
-        part[2] = -p->pt_a123_prv_D*q->q_128;
-        part[3] = -p->pt_a123_prv_A*q->q_128;
-        for (col = 0; col < 24; col++)
-            sw[1872 + col] = 0
-                + part[0] * sw[1848 + col]
-                + part[1] * sx[192 + col]
-                + part[2] * sx[216 + col]
-                + part[3] * sw[1272 + col];
-    }
-    {
-        double part[8];
-        const double t_3bb9c0 = -3.14159265358979*x->pt_a123_prv_L*q->q_54;
-        const double t_854d8a = q->q_54*q->q_55;
-        const double t_acdc9c = x->pt_a123_prv_L*q->q_54*q->q_55;
-        const double t_d61040 = q->pt_a123_prv_d + t_acdc9c;
-        const double t_1a747a = sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57);
-        const double t_b14e7d = sqrt(t_1a747a);
-        const double t_dff09d = -(d->rel_37 ? w->pt_a123_p*(q->q_56*(p->pt_a123_prv_Cd*(t_3bb9c0*t_854d8a + t_d61040*(-3.14159265358979*q->q_54))))/t_b14e7d : 0.0);
-        part[0] = t_dff09d;
-        const double t_8305c4 = q->q_56*(p->pt_a123_prv_Cd*(t_3bb9c0*t_d61040));
-        const double t_20673d = w->pt_a123_p*t_8305c4;
-        const double t_fbea0c = -(d->rel_37 ? t_8305c4/t_b14e7d - t_20673d*((w->pt_a123_p + w->pt_a123_p)/(2.0*t_1a747a)/(2.0*t_b14e7d))/(t_b14e7d*t_b14e7d) : 0.0);
-        part[1] = t_fbea0c;
-        for (col = 0; col < 24; col++)
-            sw[1896 + col] = 0
-                + part[0] * sx[192 + col]
-                + part[1] * sw[1272 + col];
-    }
-    {
-        double part[2];
-        part[0] = -1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[1920 + col] = 0
-                + part[0] * sw[1896 + col]
-                + part[1] * sw[1296 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[1944 + col] = 0
-                + part[0] * sx[264 + col];
-    }
-    {
-        double part[2];
-        const double t_e82a96 = (d->rel_38 ? 1.0 : 0.0);
-        part[0] = t_e82a96;
-        for (col = 0; col < 24; col++)
-            sw[1968 + col] = 0
-                + part[0] * sx[288 + col];
-    }
-    {
-        double part[8];
-        const double t_c92cbd = tanh(x->pt_a123_piston_v*q->q_130);
-        const double t_f7bdd2 = p->pt_a123_piston_k_s - p->pt_a123_piston_k_m;
-        const double t_54b46a = x->pt_a123_piston_v*q->q_129;
-        const double t_f6eec4 = exp(-(t_54b46a*t_54b46a));
-        part[0] = t_c92cbd*(p->pt_a123_piston_k_m + t_f7bdd2*t_f6eec4);
-        const double t_11c785 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
-        const double t_78560c = t_11c785 + p->pt_a123_piston_c_m;
-        const double t_9de004 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t_11c785 - p->pt_a123_piston_c_m;
-        const double t_02455b = t_78560c + t_9de004*t_f6eec4;
-        part[1] = t_02455b*(q->q_130*(1.0 - (t_c92cbd*t_c92cbd))) + t_c92cbd*(t_9de004*(t_f6eec4*(-(q->q_129*(2.0*t_54b46a)))));
-        for (col = 0; col < 24; col++)
-            sw[1992 + col] = 0
-                + part[0] * sw[1968 + col]
-                + part[1] * sx[264 + col];
-    }
-    {
-        double part[4];
-        const double t_351968 = 1.0 - x->pt_a123_piston_v*q->q_131;
-        const double t_1cd2ba = (d->rel_79 ? t_351968 : 0.0);
-        part[0] = (d->rel_39 ? q->q_76*t_1cd2ba : 0.0);
-        const double t_c01b31 = x->pt_a123_piston_x*q->q_76;
-        part[1] = (d->rel_39 ? t_c01b31*(d->rel_79 ? -q->q_131 : 0.0) : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[2016 + col] = 0
-                + part[0] * sx[240 + col]
-                + part[1] * sx[264 + col];
-    }
-    {
-        double part[12];
-        part[0] = q->q_132;
-        part[1] = p->pt_a123_piston_A*q->q_132;
-        part[2] = -p->pt_a123_piston_K*q->q_132;
-        part[3] = -p->pt_a123_piston_D*q->q_132;
-        part[4] = -q->q_132;
-        part[5] = -q->q_132;
-        for (col = 0; col < 24; col++)
-            sw[2040 + col] = 0
-                + part[0] * sw[2016 + col]
-                + part[1] * sx[288 + col]
-                + part[2] * sx[240 + col]
-                + part[3] * sx[264 + col]
-                + part[4] * sw[1992 + col]
-                + part[5] * sw[0 + col];
-    }
-    {
-        double part[10];
-        const double t_d846cc = x->pt_a123_piston_P + p->pt_a123_piston_pa;
-        const double t_17a69f = pow(p->pt_a123_piston_pa/t_d846cc, q->q_77);
-        const double t_4f8fb2 = p->pt_a123_piston_R*t_17a69f;
-        const double t_2680a4 = p->pt_a123_piston_beta0*(1.0 + t_4f8fb2);
-        const double t_61ab99 = p->pt_a123_piston_beta0*t_4f8fb2;
-        const double t_99565e = p->pt_a123_piston_gamma*t_d846cc;
-        const double t_c9e13d = 1.0 + t_61ab99/t_99565e;
-        const double t_74bd77 = t_2680a4/t_c9e13d;
-        const double t_811ca1 = t_74bd77*q->q_133;
-        part[0] = -t_811ca1;
-        part[1] = -p->pt_a123_piston_A*t_811ca1;
-        const double t_9264c4 = -w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A;
-        const double t_7afa65 = p->pt_a123_piston_beta0*(p->pt_a123_piston_R*(-(1.0/t_d846cc*(q->q_77*t_17a69f))));
-        const double t_e8a0fd = t_7afa65/t_c9e13d - t_2680a4*(t_7afa65/t_99565e - p->pt_a123_piston_gamma*t_61ab99/(t_99565e*t_99565e))/(t_c9e13d*t_c9e13d);
-        part[2] = t_9264c4*(q->q_133*t_e8a0fd);
-        for (col = 0; col < 24; col++)
-            sw[2064 + col] = 0
-                + part[0] * sw[1920 + col]
-                + part[1] * sx[264 + col]
-                + part[2] * sx[288 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[2088 + col] = 0
-                + part[0] * sx[336 + col];
-    }
-    {
-        double part[6];
-        const double t_a5bf16 = x->pt_a34_prv_v*q->q_134;
-        const double t_8528f4 = 1.0 + t_a5bf16;
-        const double t_e110c8 = (d->rel_80 ? t_8528f4 : 0.0);
-        const double t_60af5d = 1.0 - t_a5bf16;
-        const double t_2de87b = (d->rel_81 ? t_60af5d : 0.0);
-        part[0] = (d->rel_41 ? q->q_80*t_e110c8 : (d->rel_43 ? q->q_80*t_2de87b : 0.0));
-        const double t_f512a4 = x->pt_a34_prv_L - p->pt_a34_prv_L_max;
-        const double t_274187 = t_f512a4*q->q_80;
-        const double t_c62b83 = (x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_80;
-        part[1] = (d->rel_41 ? t_274187*(d->rel_80 ? q->q_134 : 0.0) : (d->rel_43 ? t_c62b83*(d->rel_81 ? -q->q_134 : 0.0) : 0.0));
-        for (col = 0; col < 24; col++)
-            sw[2112 + col] = 0
-                + part[0] * sx[312 + col]
-                + part[1] * sx[336 + col];
-    }
-    {
-        double part[10];
-        part[0] = q->q_135;
-        part[1] = -p->pt_a34_prv_K*q->q_135;
-        part[2] = -p->pt_a34_prv_D*q->q_135;
-        part[3] = -p->pt_a34_prv_A*q->q_135;
-        for (col = 0; col < 24; col++)
-            sw[2136 + col] = 0
-                + part[0] * sw[2112 + col]
-                + part[1] * sx[312 + col]
-                + part[2] * sx[336 + col]
-                + part[3] * sw[1368 + col];
-    }
-    {
-        double part[8];
-        const double t_b2a29b = -3.14159265358979*x->pt_a34_prv_L*q->q_58;
-        const double t_289797 = q->q_58*q->q_59;
-        const double t_765eb6 = x->pt_a34_prv_L*q->q_58*q->q_59;
-        const double t_35f0c3 = q->pt_a34_prv_d + t_765eb6;
-        const double t_8d89e7 = sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61);
-        const double t_c6b1ac = sqrt(t_8d89e7);
-        const double t_90c97f = -(d->rel_45 ? w->pt_a34_p*(q->q_60*(p->pt_a34_prv_Cd*(t_b2a29b*t_289797 + t_35f0c3*(-3.14159265358979*q->q_58))))/t_c6b1ac : 0.0);
-        part[0] = t_90c97f;
-        const double t_e22793 = q->q_60*(p->pt_a34_prv_Cd*(t_b2a29b*t_35f0c3));
-        const double t_df623c = w->pt_a34_p*t_e22793;
-        const double t_ef9621 = -(d->rel_45 ? t_e22793/t_c6b1ac - t_df623c*((w->pt_a34_p + w->pt_a34_p)/(2.0*t_8d89e7)/(2.0*t_c6b1ac))/(t_c6b1ac*t_c6b1ac) : 0.0);
-        part[1] = t_ef9621;
-        for (col = 0; col < 24; col++)
-            sw[2160 + col] = 0
-                + part[0] * sx[312 + col]
-                + part[1] * sw[1368 + col];
-    }
-    {
-        double part[2];
-        part[0] = -1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[2184 + col] = 0
-                + part[0] * sw[2160 + col]
-                + part[1] * sw[1392 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[2208 + col] = 0
-                + part[0] * sx[384 + col];
-    }
-    {
-        double part[2];
-        const double t_062f83 = (d->rel_46 ? 1.0 : 0.0);
-        part[0] = t_062f83;
-        for (col = 0; col < 24; col++)
-            sw[2232 + col] = 0
-                + part[0] * sx[408 + col];
-    }
-    {
-        double part[8];
-        const double t_efce8d = tanh(x->pt_a34_piston_v*q->q_137);
-        const double t_ee2af3 = p->pt_a34_piston_k_s - p->pt_a34_piston_k_m;
-        const double t_3237bf = x->pt_a34_piston_v*q->q_136;
-        const double t_9e6cdd = exp(-(t_3237bf*t_3237bf));
-        part[0] = t_efce8d*(p->pt_a34_piston_k_m + t_ee2af3*t_9e6cdd);
-        const double t_a0ff4a = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
-        const double t_31c3b9 = t_a0ff4a + p->pt_a34_piston_c_m;
-        const double t_9a6127 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t_a0ff4a - p->pt_a34_piston_c_m;
-        const double t_601e29 = t_31c3b9 + t_9a6127*t_9e6cdd;
-        part[1] = t_601e29*(q->q_137*(1.0 - (t_efce8d*t_efce8d))) + t_efce8d*(t_9a6127*(t_9e6cdd*(-(q->q_136*(2.0*t_3237bf)))));
-        for (col = 0; col < 24; col++)
-            sw[2256 + col] = 0
-                + part[0] * sw[2232 + col]
-                + part[1] * sx[384 + col];
-    }
-    {
-        double part[4];
-        const double t_e7b0c6 = 1.0 - x->pt_a34_piston_v*q->q_138;
-        const double t_ebdbce = (d->rel_82 ? t_e7b0c6 : 0.0);
-        part[0] = (d->rel_47 ? q->q_82*t_ebdbce : 0.0);
-        const double t_6c6018 = x->pt_a34_piston_x*q->q_82;
-        part[1] = (d->rel_47 ? t_6c6018*(d->rel_82 ? -q->q_138 : 0.0) : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[2280 + col] = 0
-                + part[0] * sx[360 + col]
-                + part[1] * sx[384 + col];
-    }
-    {
-        double part[12];
-        part[0] = q->q_139;
-        part[1] = p->pt_a34_piston_A*q->q_139;
-        part[2] = -p->pt_a34_piston_K*q->q_139;
-        part[3] = -p->pt_a34_piston_D*q->q_139;
-        part[4] = -q->q_139;
-        part[5] = -q->q_139;
-        for (col = 0; col < 24; col++)
-            sw[2304 + col] = 0
-                + part[0] * sw[2280 + col]
-                + part[1] * sx[408 + col]
-                + part[2] * sx[360 + col]
-                + part[3] * sx[384 + col]
-                + part[4] * sw[2256 + col]
-                + part[5] * sw[408 + col];
-    }
-    {
-        double part[10];
-        const double t_d05052 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
-        const double t_94d203 = pow(p->pt_a34_piston_pa/t_d05052, q->q_83);
-        const double t_1c938a = p->pt_a34_piston_R*t_94d203;
-        const double t_194da6 = p->pt_a34_piston_beta0*(1.0 + t_1c938a);
-        const double t_8f3868 = p->pt_a34_piston_beta0*t_1c938a;
-        const double t_7b7dd0 = p->pt_a34_piston_gamma*t_d05052;
-        const double t_099cf7 = 1.0 + t_8f3868/t_7b7dd0;
-        const double t_2a98b0 = t_194da6/t_099cf7;
-        const double t_e41408 = t_2a98b0*q->q_140;
-        part[0] = -t_e41408;
-        part[1] = -p->pt_a34_piston_A*t_e41408;
-        const double t_18bdfc = -w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A;
-        const double t_02354c = p->pt_a34_piston_beta0*(p->pt_a34_piston_R*(-(1.0/t_d05052*(q->q_83*t_94d203))));
-        const double t_60901e = t_02354c/t_099cf7 - t_194da6*(t_02354c/t_7b7dd0 - p->pt_a34_piston_gamma*t_8f3868/(t_7b7dd0*t_7b7dd0))/(t_099cf7*t_099cf7);
-        part[2] = t_18bdfc*(q->q_140*t_60901e);
-        for (col = 0; col < 24; col++)
-            sw[2328 + col] = 0
-                + part[0] * sw[2184 + col]
-                + part[1] * sx[384 + col]
-                + part[2] * sx[408 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[2352 + col] = 0
-                + part[0] * sx[456 + col];
-    }
-    {
-        double part[6];
-        const double t_fea9c8 = x->pt_a24_prv_v*q->q_141;
-        const double t_95e8eb = 1.0 + t_fea9c8;
-        const double t_0d20be = (d->rel_83 ? t_95e8eb : 0.0);
-        const double t_fa3d16 = 1.0 - t_fea9c8;
-        const double t_ab65b1 = (d->rel_84 ? t_fa3d16 : 0.0);
-        part[0] = (d->rel_49 ? q->q_86*t_0d20be : (d->rel_51 ? q->q_86*t_ab65b1 : 0.0));
-        const double t_893bc4 = x->pt_a24_prv_L - p->pt_a24_prv_L_max;
-        const double t_501fc9 = t_893bc4*q->q_86;
-        const double t_5b3bc2 = (x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_86;
-        part[1] = (d->rel_49 ? t_501fc9*(d->rel_83 ? q->q_141 : 0.0) : (d->rel_51 ? t_5b3bc2*(d->rel_84 ? -q->q_141 : 0.0) : 0.0));
-        for (col = 0; col < 24; col++)
-            sw[2376 + col] = 0
-                + part[0] * sx[432 + col]
-                + part[1] * sx[456 + col];
-    }
-    {
-        double part[10];
-        part[0] = q->q_142;
-        part[1] = -p->pt_a24_prv_K*q->q_142;
-        part[2] = -p->pt_a24_prv_D*q->q_142;
-        part[3] = -p->pt_a24_prv_A*q->q_142;
-        for (col = 0; col < 24; col++)
-            sw[2400 + col] = 0
-                + part[0] * sw[2376 + col]
-                + part[1] * sx[432 + col]
-                + part[2] * sx[456 + col]
-                + part[3] * sw[1440 + col];
-    }
-    {
-        double part[8];
-        const double t_0a04d4 = -3.14159265358979*x->pt_a24_prv_L*q->q_62;
-        const double t_a95cf1 = q->q_62*q->q_63;
-        const double t_cfd619 = x->pt_a24_prv_L*q->q_62*q->q_63;
-        const double t_b11226 = q->pt_a24_prv_d + t_cfd619;
-        const double t_00737d = sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65);
-        const double t_39c5fe = sqrt(t_00737d);
-        const double t_933db1 = -(d->rel_53 ? w->pt_a24_p*(q->q_64*(p->pt_a24_prv_Cd*(t_0a04d4*t_a95cf1 + t_b11226*(-3.14159265358979*q->q_62))))/t_39c5fe : 0.0);
-        part[0] = t_933db1;
-        const double t_2d669d = q->q_64*(p->pt_a24_prv_Cd*(t_0a04d4*t_b11226));
-        const double t_5a049a = w->pt_a24_p*t_2d669d;
-        const double t_1127cb = -(d->rel_53 ? t_2d669d/t_39c5fe - t_5a049a*((w->pt_a24_p + w->pt_a24_p)/(2.0*t_00737d)/(2.0*t_39c5fe))/(t_39c5fe*t_39c5fe) : 0.0);
-        part[1] = t_1127cb;
-        for (col = 0; col < 24; col++)
-            sw[2424 + col] = 0
-                + part[0] * sx[432 + col]
-                + part[1] * sw[1440 + col];
-    }
-    {
-        double part[2];
-        part[0] = -1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 24; col++)
-            sw[2448 + col] = 0
-                + part[0] * sw[2424 + col]
-                + part[1] * sw[1464 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 24; col++)
-            sw[2472 + col] = 0
-                + part[0] * sx[504 + col];
-    }
-    {
-        double part[2];
-        const double t_a80f71 = (d->rel_54 ? 1.0 : 0.0);
-        part[0] = t_a80f71;
-        for (col = 0; col < 24; col++)
-            sw[2496 + col] = 0
-                + part[0] * sx[528 + col];
-    }
-    {
-        double part[8];
-        const double t_3c3730 = tanh(x->pt_a24_piston_v*q->q_144);
-        const double t_a1b184 = p->pt_a24_piston_k_s - p->pt_a24_piston_k_m;
-        const double t_6673c7 = x->pt_a24_piston_v*q->q_143;
-        const double t_b20578 = exp(-(t_6673c7*t_6673c7));
-        part[0] = t_3c3730*(p->pt_a24_piston_k_m + t_a1b184*t_b20578);
-        const double t_2d6711 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
-        const double t_bd4c4d = t_2d6711 + p->pt_a24_piston_c_m;
-        const double t_9f0e2b = w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t_2d6711 - p->pt_a24_piston_c_m;
-        const double t_b336b2 = t_bd4c4d + t_9f0e2b*t_b20578;
-        part[1] = t_b336b2*(q->q_144*(1.0 - (t_3c3730*t_3c3730))) + t_3c3730*(t_9f0e2b*(t_b20578*(-(q->q_143*(2.0*t_6673c7)))));
-        for (col = 0; col < 24; col++)
-            sw[2520 + col] = 0
-                + part[0] * sw[2496 + col]
-                + part[1] * sx[504 + col];
-    }
-    {
-        double part[4];
-        const double t_6f54dc = 1.0 - x->pt_a24_piston_v*q->q_145;
-        const double t_38f14a = (d->rel_85 ? t_6f54dc : 0.0);
-        part[0] = (d->rel_55 ? q->q_88*t_38f14a : 0.0);
-        const double t_ca82f0 = x->pt_a24_piston_x*q->q_88;
-        part[1] = (d->rel_55 ? t_ca82f0*(d->rel_85 ? -q->q_145 : 0.0) : 0.0);
-        for (col = 0; col < 24; col++)
-            sw[2544 + col] = 0
-                + part[0] * sx[480 + col]
-                + part[1] * sx[504 + col];
-    }
-    {
-        double part[12];
-        part[0] = q->q_146;
-        part[1] = p->pt_a24_piston_A*q->q_146;
-        part[2] = -p->pt_a24_piston_K*q->q_146;
-        part[3] = -p->pt_a24_piston_D*q->q_146;
-        part[4] = -q->q_146;
-        part[5] = -q->q_146;
-        for (col = 0; col < 24; col++)
-            sw[2568 + col] = 0
-                + part[0] * sw[2544 + col]
-                + part[1] * sx[528 + col]
-                + part[2] * sx[480 + col]
-                + part[3] * sx[504 + col]
-                + part[4] * sw[2520 + col]
-                + part[5] * sw[192 + col];
-    }
-    {
-        double part[10];
-        const double t_3bb07a = x->pt_a24_piston_P + p->pt_a24_piston_pa;
-        const double t_151d73 = pow(p->pt_a24_piston_pa/t_3bb07a, q->q_89);
-        const double t_3d9e93 = p->pt_a24_piston_R*t_151d73;
-        const double t_034f48 = p->pt_a24_piston_beta0*(1.0 + t_3d9e93);
-        const double t_f41b83 = p->pt_a24_piston_beta0*t_3d9e93;
-        const double t_947e27 = p->pt_a24_piston_gamma*t_3bb07a;
-        const double t_82ec50 = 1.0 + t_f41b83/t_947e27;
-        const double t_20136b = t_034f48/t_82ec50;
-        const double t_e7b9cf = t_20136b*q->q_147;
-        part[0] = -t_e7b9cf;
-        part[1] = -p->pt_a24_piston_A*t_e7b9cf;
-        const double t_840388 = -w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A;
-        const double t_85c8dc = p->pt_a24_piston_beta0*(p->pt_a24_piston_R*(-(1.0/t_3bb07a*(q->q_89*t_151d73))));
-        const double t_a5c3db = t_85c8dc/t_82ec50 - t_034f48*(t_85c8dc/t_947e27 - p->pt_a24_piston_gamma*t_f41b83/(t_947e27*t_947e27))/(t_82ec50*t_82ec50);
-        part[2] = t_840388*(q->q_147*t_a5c3db);
-        for (col = 0; col < 24; col++)
-            sw[2592 + col] = 0
-                + part[0] * sw[2448 + col]
-                + part[1] * sx[504 + col]
-                + part[2] * sx[528 + col];
-    }
-    {
     double r[24];
     double a_1_1;  /* d der(pt.turbine.w) / d pt.turbine.w */
     double a_1_2;  /* d der(pt.turbine.w) / d pt.sun1.w */
@@ -8863,225 +8081,127 @@ int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FT
     double a_26_18;  /* d der(pt.W_cl) / d pt.a34.piston.v */
     double a_26_22;  /* d der(pt.W_cl) / d pt.a24.piston.x */
     double a_26_23;  /* d der(pt.W_cl) / d pt.a24.piston.v */
-    col = 0;
-    a_1_1 = 1.0 - AT4FTP75_STEP * sw[864 + col];
-    col = 1;
-    a_1_2 = 0.0 - AT4FTP75_STEP * sw[864 + col];
-    col = 2;
-    a_1_3 = 0.0 - AT4FTP75_STEP * sw[864 + col];
-    col = 5;
-    a_1_7 = 0.0 - AT4FTP75_STEP * sw[864 + col];
-    col = 6;
-    a_1_8 = 0.0 - AT4FTP75_STEP * sw[864 + col];
-    col = 10;
-    a_1_12 = 0.0 - AT4FTP75_STEP * sw[864 + col];
-    col = 11;
-    a_1_13 = 0.0 - AT4FTP75_STEP * sw[864 + col];
-    col = 15;
-    a_1_17 = 0.0 - AT4FTP75_STEP * sw[864 + col];
-    col = 16;
-    a_1_18 = 0.0 - AT4FTP75_STEP * sw[864 + col];
-    col = 20;
-    a_1_22 = 0.0 - AT4FTP75_STEP * sw[864 + col];
-    col = 21;
-    a_1_23 = 0.0 - AT4FTP75_STEP * sw[864 + col];
+    a_1_1 = 1.0 - AT4FTP75_STEP * sw[181];
+    a_1_2 = 0.0 - AT4FTP75_STEP * sw[182];
+    a_1_3 = 0.0 - AT4FTP75_STEP * sw[183];
+    a_1_7 = 0.0 - AT4FTP75_STEP * sw[184];
+    a_1_8 = 0.0 - AT4FTP75_STEP * sw[185];
+    a_1_12 = 0.0 - AT4FTP75_STEP * sw[186];
+    a_1_13 = 0.0 - AT4FTP75_STEP * sw[187];
+    a_1_17 = 0.0 - AT4FTP75_STEP * sw[188];
+    a_1_18 = 0.0 - AT4FTP75_STEP * sw[189];
+    a_1_22 = 0.0 - AT4FTP75_STEP * sw[190];
+    a_1_23 = 0.0 - AT4FTP75_STEP * sw[191];
     r[0] = AT4FTP75_STEP * w->der_pt_turbine_w;  /* models/lib/driveline.spool:21 */
-    col = 0;
-    a_2_1 = 0.0 - AT4FTP75_STEP * sw[888 + col];
-    col = 1;
-    a_2_2 = 1.0 - AT4FTP75_STEP * sw[888 + col];
-    col = 2;
-    a_2_3 = 0.0 - AT4FTP75_STEP * sw[888 + col];
-    col = 5;
-    a_2_7 = 0.0 - AT4FTP75_STEP * sw[888 + col];
-    col = 6;
-    a_2_8 = 0.0 - AT4FTP75_STEP * sw[888 + col];
-    col = 10;
-    a_2_12 = 0.0 - AT4FTP75_STEP * sw[888 + col];
-    col = 11;
-    a_2_13 = 0.0 - AT4FTP75_STEP * sw[888 + col];
-    col = 15;
-    a_2_17 = 0.0 - AT4FTP75_STEP * sw[888 + col];
-    col = 16;
-    a_2_18 = 0.0 - AT4FTP75_STEP * sw[888 + col];
-    col = 20;
-    a_2_22 = 0.0 - AT4FTP75_STEP * sw[888 + col];
-    col = 21;
-    a_2_23 = 0.0 - AT4FTP75_STEP * sw[888 + col];
+    a_2_1 = 0.0 - AT4FTP75_STEP * sw[192];
+    a_2_2 = 1.0 - AT4FTP75_STEP * sw[193];
+    a_2_3 = 0.0 - AT4FTP75_STEP * sw[194];
+    a_2_7 = 0.0 - AT4FTP75_STEP * sw[195];
+    a_2_8 = 0.0 - AT4FTP75_STEP * sw[196];
+    a_2_12 = 0.0 - AT4FTP75_STEP * sw[197];
+    a_2_13 = 0.0 - AT4FTP75_STEP * sw[198];
+    a_2_17 = 0.0 - AT4FTP75_STEP * sw[199];
+    a_2_18 = 0.0 - AT4FTP75_STEP * sw[200];
+    a_2_22 = 0.0 - AT4FTP75_STEP * sw[201];
+    a_2_23 = 0.0 - AT4FTP75_STEP * sw[202];
     r[1] = AT4FTP75_STEP * w->der_pt_sun1_w;  /* models/lib/driveline.spool:19 */
-    col = 0;
-    a_3_1 = 0.0 - AT4FTP75_STEP * sw[840 + col];
-    col = 1;
-    a_3_2 = 0.0 - AT4FTP75_STEP * sw[840 + col];
-    col = 2;
-    a_3_3 = 1.0 - AT4FTP75_STEP * sw[840 + col];
-    col = 5;
-    a_3_7 = 0.0 - AT4FTP75_STEP * sw[840 + col];
-    col = 6;
-    a_3_8 = 0.0 - AT4FTP75_STEP * sw[840 + col];
-    col = 10;
-    a_3_12 = 0.0 - AT4FTP75_STEP * sw[840 + col];
-    col = 11;
-    a_3_13 = 0.0 - AT4FTP75_STEP * sw[840 + col];
-    col = 15;
-    a_3_17 = 0.0 - AT4FTP75_STEP * sw[840 + col];
-    col = 16;
-    a_3_18 = 0.0 - AT4FTP75_STEP * sw[840 + col];
-    col = 20;
-    a_3_22 = 0.0 - AT4FTP75_STEP * sw[840 + col];
-    col = 21;
-    a_3_23 = 0.0 - AT4FTP75_STEP * sw[840 + col];
+    a_3_1 = 0.0 - AT4FTP75_STEP * sw[170];
+    a_3_2 = 0.0 - AT4FTP75_STEP * sw[171];
+    a_3_3 = 1.0 - AT4FTP75_STEP * sw[172];
+    a_3_7 = 0.0 - AT4FTP75_STEP * sw[173];
+    a_3_8 = 0.0 - AT4FTP75_STEP * sw[174];
+    a_3_12 = 0.0 - AT4FTP75_STEP * sw[175];
+    a_3_13 = 0.0 - AT4FTP75_STEP * sw[176];
+    a_3_17 = 0.0 - AT4FTP75_STEP * sw[177];
+    a_3_18 = 0.0 - AT4FTP75_STEP * sw[178];
+    a_3_22 = 0.0 - AT4FTP75_STEP * sw[179];
+    a_3_23 = 0.0 - AT4FTP75_STEP * sw[180];
     r[2] = AT4FTP75_STEP * w->der_pt_ring1_w;  /* models/lib/driveline.spool:21 */
-    col = 4;
-    a_5_6 = 0.0 - AT4FTP75_STEP * sw[1560 + col];
+    a_5_6 = 0.0 - AT4FTP75_STEP * sw[271];
     r[3] = AT4FTP75_STEP * w->der_pt_a1r_prv_L;  /* models/lib/hydraulics.spool:158 */
-    col = 3;
-    a_6_5 = 0.0 - AT4FTP75_STEP * sw[1608 + col];
-    col = 4;
-    a_6_6 = 1.0 - AT4FTP75_STEP * sw[1608 + col];
-    col = 7;
-    a_6_9 = 0.0 - AT4FTP75_STEP * sw[1608 + col];
+    a_6_5 = 0.0 - AT4FTP75_STEP * sw[274];
+    a_6_6 = 1.0 - AT4FTP75_STEP * sw[275];
+    a_6_9 = 0.0 - AT4FTP75_STEP * sw[276];
     r[4] = AT4FTP75_STEP * w->der_pt_a1r_prv_v;  /* models/lib/hydraulics.spool:159 */
-    col = 6;
-    a_7_8 = 0.0 - AT4FTP75_STEP * sw[1680 + col];
+    a_7_8 = 0.0 - AT4FTP75_STEP * sw[281];
     r[5] = AT4FTP75_STEP * w->der_pt_a1r_piston_x;  /* models/lib/clutch.spool:58 */
-    col = 5;
-    a_8_7 = 0.0 - AT4FTP75_STEP * sw[1776 + col];
-    col = 6;
-    a_8_8 = 1.0 - AT4FTP75_STEP * sw[1776 + col];
-    col = 7;
-    a_8_9 = 0.0 - AT4FTP75_STEP * sw[1776 + col];
+    a_8_7 = 0.0 - AT4FTP75_STEP * sw[287];
+    a_8_8 = 1.0 - AT4FTP75_STEP * sw[288];
+    a_8_9 = 0.0 - AT4FTP75_STEP * sw[289];
     r[6] = AT4FTP75_STEP * w->der_pt_a1r_piston_v;  /* models/lib/clutch.spool:59 */
-    col = 3;
-    a_9_5 = 0.0 - AT4FTP75_STEP * sw[1800 + col];
-    col = 4;
-    a_9_6 = 0.0 - AT4FTP75_STEP * sw[1800 + col];
-    col = 6;
-    a_9_8 = 0.0 - AT4FTP75_STEP * sw[1800 + col];
-    col = 7;
-    a_9_9 = 1.0 - AT4FTP75_STEP * sw[1800 + col];
+    a_9_5 = 0.0 - AT4FTP75_STEP * sw[290];
+    a_9_6 = 0.0;
+    a_9_8 = 0.0 - AT4FTP75_STEP * sw[291];
+    a_9_9 = 1.0 - AT4FTP75_STEP * sw[292];
     r[7] = AT4FTP75_STEP * w->der_pt_a1r_piston_P;  /* models/lib/clutch.spool:70 */
-    col = 9;
-    a_10_11 = 0.0 - AT4FTP75_STEP * sw[1824 + col];
+    a_10_11 = 0.0 - AT4FTP75_STEP * sw[293];
     r[8] = AT4FTP75_STEP * w->der_pt_a123_prv_L;  /* models/lib/hydraulics.spool:158 */
-    col = 0;
-    a_11_1 = 0.0 - AT4FTP75_STEP * sw[1872 + col];
-    col = 8;
-    a_11_10 = 0.0 - AT4FTP75_STEP * sw[1872 + col];
-    col = 9;
-    a_11_11 = 1.0 - AT4FTP75_STEP * sw[1872 + col];
-    col = 12;
-    a_11_14 = 0.0 - AT4FTP75_STEP * sw[1872 + col];
+    a_11_1 = 0.0 - AT4FTP75_STEP * sw[296];
+    a_11_10 = 0.0 - AT4FTP75_STEP * sw[297];
+    a_11_11 = 1.0 - AT4FTP75_STEP * sw[298];
+    a_11_14 = 0.0 - AT4FTP75_STEP * sw[299];
     r[9] = AT4FTP75_STEP * w->der_pt_a123_prv_v;  /* models/lib/hydraulics.spool:159 */
-    col = 11;
-    a_12_13 = 0.0 - AT4FTP75_STEP * sw[1944 + col];
+    a_12_13 = 0.0 - AT4FTP75_STEP * sw[306];
     r[10] = AT4FTP75_STEP * w->der_pt_a123_piston_x;  /* models/lib/clutch.spool:58 */
-    col = 0;
-    a_13_1 = 0.0 - AT4FTP75_STEP * sw[2040 + col];
-    col = 10;
-    a_13_12 = 0.0 - AT4FTP75_STEP * sw[2040 + col];
-    col = 11;
-    a_13_13 = 1.0 - AT4FTP75_STEP * sw[2040 + col];
-    col = 12;
-    a_13_14 = 0.0 - AT4FTP75_STEP * sw[2040 + col];
+    a_13_1 = 0.0;
+    a_13_12 = 0.0 - AT4FTP75_STEP * sw[312];
+    a_13_13 = 1.0 - AT4FTP75_STEP * sw[313];
+    a_13_14 = 0.0 - AT4FTP75_STEP * sw[314];
     r[11] = AT4FTP75_STEP * w->der_pt_a123_piston_v;  /* models/lib/clutch.spool:59 */
-    col = 0;
-    a_14_1 = 0.0 - AT4FTP75_STEP * sw[2064 + col];
-    col = 8;
-    a_14_10 = 0.0 - AT4FTP75_STEP * sw[2064 + col];
-    col = 9;
-    a_14_11 = 0.0 - AT4FTP75_STEP * sw[2064 + col];
-    col = 11;
-    a_14_13 = 0.0 - AT4FTP75_STEP * sw[2064 + col];
-    col = 12;
-    a_14_14 = 1.0 - AT4FTP75_STEP * sw[2064 + col];
+    a_14_1 = 0.0 - AT4FTP75_STEP * sw[315];
+    a_14_10 = 0.0 - AT4FTP75_STEP * sw[316];
+    a_14_11 = 0.0;
+    a_14_13 = 0.0 - AT4FTP75_STEP * sw[317];
+    a_14_14 = 1.0 - AT4FTP75_STEP * sw[318];
     r[12] = AT4FTP75_STEP * w->der_pt_a123_piston_P;  /* models/lib/clutch.spool:70 */
-    col = 14;
-    a_15_16 = 0.0 - AT4FTP75_STEP * sw[2088 + col];
+    a_15_16 = 0.0 - AT4FTP75_STEP * sw[319];
     r[13] = AT4FTP75_STEP * w->der_pt_a34_prv_L;  /* models/lib/hydraulics.spool:158 */
-    col = 0;
-    a_16_1 = 0.0 - AT4FTP75_STEP * sw[2136 + col];
-    col = 13;
-    a_16_15 = 0.0 - AT4FTP75_STEP * sw[2136 + col];
-    col = 14;
-    a_16_16 = 1.0 - AT4FTP75_STEP * sw[2136 + col];
-    col = 17;
-    a_16_19 = 0.0 - AT4FTP75_STEP * sw[2136 + col];
+    a_16_1 = 0.0 - AT4FTP75_STEP * sw[322];
+    a_16_15 = 0.0 - AT4FTP75_STEP * sw[323];
+    a_16_16 = 1.0 - AT4FTP75_STEP * sw[324];
+    a_16_19 = 0.0 - AT4FTP75_STEP * sw[325];
     r[14] = AT4FTP75_STEP * w->der_pt_a34_prv_v;  /* models/lib/hydraulics.spool:159 */
-    col = 16;
-    a_17_18 = 0.0 - AT4FTP75_STEP * sw[2208 + col];
+    a_17_18 = 0.0 - AT4FTP75_STEP * sw[332];
     r[15] = AT4FTP75_STEP * w->der_pt_a34_piston_x;  /* models/lib/clutch.spool:58 */
-    col = 0;
-    a_18_1 = 0.0 - AT4FTP75_STEP * sw[2304 + col];
-    col = 15;
-    a_18_17 = 0.0 - AT4FTP75_STEP * sw[2304 + col];
-    col = 16;
-    a_18_18 = 1.0 - AT4FTP75_STEP * sw[2304 + col];
-    col = 17;
-    a_18_19 = 0.0 - AT4FTP75_STEP * sw[2304 + col];
+    a_18_1 = 0.0;
+    a_18_17 = 0.0 - AT4FTP75_STEP * sw[338];
+    a_18_18 = 1.0 - AT4FTP75_STEP * sw[339];
+    a_18_19 = 0.0 - AT4FTP75_STEP * sw[340];
     r[16] = AT4FTP75_STEP * w->der_pt_a34_piston_v;  /* models/lib/clutch.spool:59 */
-    col = 0;
-    a_19_1 = 0.0 - AT4FTP75_STEP * sw[2328 + col];
-    col = 13;
-    a_19_15 = 0.0 - AT4FTP75_STEP * sw[2328 + col];
-    col = 14;
-    a_19_16 = 0.0 - AT4FTP75_STEP * sw[2328 + col];
-    col = 16;
-    a_19_18 = 0.0 - AT4FTP75_STEP * sw[2328 + col];
-    col = 17;
-    a_19_19 = 1.0 - AT4FTP75_STEP * sw[2328 + col];
+    a_19_1 = 0.0 - AT4FTP75_STEP * sw[341];
+    a_19_15 = 0.0 - AT4FTP75_STEP * sw[342];
+    a_19_16 = 0.0;
+    a_19_18 = 0.0 - AT4FTP75_STEP * sw[343];
+    a_19_19 = 1.0 - AT4FTP75_STEP * sw[344];
     r[17] = AT4FTP75_STEP * w->der_pt_a34_piston_P;  /* models/lib/clutch.spool:70 */
-    col = 19;
-    a_20_21 = 0.0 - AT4FTP75_STEP * sw[2352 + col];
+    a_20_21 = 0.0 - AT4FTP75_STEP * sw[345];
     r[18] = AT4FTP75_STEP * w->der_pt_a24_prv_L;  /* models/lib/hydraulics.spool:158 */
-    col = 18;
-    a_21_20 = 0.0 - AT4FTP75_STEP * sw[2400 + col];
-    col = 19;
-    a_21_21 = 1.0 - AT4FTP75_STEP * sw[2400 + col];
-    col = 22;
-    a_21_24 = 0.0 - AT4FTP75_STEP * sw[2400 + col];
+    a_21_20 = 0.0 - AT4FTP75_STEP * sw[348];
+    a_21_21 = 1.0 - AT4FTP75_STEP * sw[349];
+    a_21_24 = 0.0 - AT4FTP75_STEP * sw[350];
     r[19] = AT4FTP75_STEP * w->der_pt_a24_prv_v;  /* models/lib/hydraulics.spool:159 */
-    col = 21;
-    a_22_23 = 0.0 - AT4FTP75_STEP * sw[2472 + col];
+    a_22_23 = 0.0 - AT4FTP75_STEP * sw[355];
     r[20] = AT4FTP75_STEP * w->der_pt_a24_piston_x;  /* models/lib/clutch.spool:58 */
-    col = 20;
-    a_23_22 = 0.0 - AT4FTP75_STEP * sw[2568 + col];
-    col = 21;
-    a_23_23 = 1.0 - AT4FTP75_STEP * sw[2568 + col];
-    col = 22;
-    a_23_24 = 0.0 - AT4FTP75_STEP * sw[2568 + col];
+    a_23_22 = 0.0 - AT4FTP75_STEP * sw[361];
+    a_23_23 = 1.0 - AT4FTP75_STEP * sw[362];
+    a_23_24 = 0.0 - AT4FTP75_STEP * sw[363];
     r[21] = AT4FTP75_STEP * w->der_pt_a24_piston_v;  /* models/lib/clutch.spool:59 */
-    col = 18;
-    a_24_20 = 0.0 - AT4FTP75_STEP * sw[2592 + col];
-    col = 19;
-    a_24_21 = 0.0 - AT4FTP75_STEP * sw[2592 + col];
-    col = 21;
-    a_24_23 = 0.0 - AT4FTP75_STEP * sw[2592 + col];
-    col = 22;
-    a_24_24 = 1.0 - AT4FTP75_STEP * sw[2592 + col];
+    a_24_20 = 0.0 - AT4FTP75_STEP * sw[364];
+    a_24_21 = 0.0;
+    a_24_23 = 0.0 - AT4FTP75_STEP * sw[365];
+    a_24_24 = 1.0 - AT4FTP75_STEP * sw[366];
     r[22] = AT4FTP75_STEP * w->der_pt_a24_piston_P;  /* models/lib/clutch.spool:70 */
-    col = 0;
-    a_26_1 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
-    col = 1;
-    a_26_2 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
-    col = 2;
-    a_26_3 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
-    col = 5;
-    a_26_7 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
-    col = 6;
-    a_26_8 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
-    col = 10;
-    a_26_12 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
-    col = 11;
-    a_26_13 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
-    col = 15;
-    a_26_17 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
-    col = 16;
-    a_26_18 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
-    col = 20;
-    a_26_22 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
-    col = 21;
-    a_26_23 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
+    a_26_1 = 0.0 - AT4FTP75_STEP * sw[238];
+    a_26_2 = 0.0 - AT4FTP75_STEP * sw[239];
+    a_26_3 = 0.0 - AT4FTP75_STEP * sw[240];
+    a_26_7 = 0.0 - AT4FTP75_STEP * sw[241];
+    a_26_8 = 0.0 - AT4FTP75_STEP * sw[242];
+    a_26_12 = 0.0 - AT4FTP75_STEP * sw[243];
+    a_26_13 = 0.0 - AT4FTP75_STEP * sw[244];
+    a_26_17 = 0.0 - AT4FTP75_STEP * sw[245];
+    a_26_18 = 0.0 - AT4FTP75_STEP * sw[246];
+    a_26_22 = 0.0 - AT4FTP75_STEP * sw[247];
+    a_26_23 = 0.0 - AT4FTP75_STEP * sw[248];
     r[23] = AT4FTP75_STEP * w->der_pt_W_cl;  /* models/at4.spool:117 */
     a_6_6 -= a_6_5 * a_5_6;
     a_9_6 -= a_9_5 * a_5_6;
@@ -9290,8 +8410,6 @@ int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FT
     dx[21] = r[21];
     dx[22] = r[22];
     dx[23] = r[23];
-    }
-    (void)col;
     }
     x->pt_turbine_w += dx[0];
     x->pt_sun1_w += dx[1];

@@ -225,8 +225,8 @@ void AT6_params_derive(const AT6_params *p, AT6_derived *q)
     q->ac_p0 = p->p_line*(((q->gear0 > 1.5) && (q->gear0 < 2.5)) ? 1.0 : ((q->gear0 > 5.5) ? 1.0 : 0.0));  /* models/lib/clutch_wet.spool:93 */
     q->ad_p0 = p->p_line*((q->gear0 < 1.5) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:93 */
     q->q_15 = q->rav_pd_R*((q->rav_ps_S + q->rav_ps_R)/q->rav_ps_R) - (q->rav_pd_R - q->rav_pd_S);
-    const double t359 = q->rav_ps_S + q->rav_ps_R;
-    q->q_16 = t359;
+    const double t_bb134b = q->rav_ps_S + q->rav_ps_R;
+    q->q_16 = t_bb134b;
     q->q_17 = 1.0/p->veh_r_r;
     q->q_18 = p->tc_sr_switch - p->tc_sr_blend;
     q->q_19 = p->tc_sr_switch + p->tc_sr_blend;
@@ -238,61 +238,91 @@ void AT6_params_derive(const AT6_params *p, AT6_derived *q)
     q->q_25 = p->cb_mu_1 - p->cb_mu_0;
     q->q_26 = p->ca_mu_1 - p->ca_mu_0;
     q->q_27 = p->ce_mu_1 - p->ce_mu_0;
-    const double t337 = p->p1_S + p->p1_R;
-    q->q_28 = t337*((p->p1_S*(-p->turbine_J)/p->p1_R - p->turbine_J)/p->car1_J) - p->p1_R;
+    const double t_e04442 = p->p1_S + p->p1_R;
+    q->q_28 = t_e04442*((p->p1_S*(-p->turbine_J)/p->p1_R - p->turbine_J)/p->car1_J) - p->p1_R;
     q->q_29 = p->bc_mu_1 - p->bc_mu_0;
     q->q_30 = p->bd_mu_1 - p->bd_mu_0;
     q->q_31 = -q->rav_pd_S;
-    const double t382 = q->rav_pd_R - q->rav_pd_S;
-    q->q_32 = t382;
-    const double t1207 = 1.0/p->veh_r_r;
-    q->q_33 = p->out_J - (-(p->veh_M*(1.0/p->fd_r/t1207))/t1207/p->fd_r);
-    const double t4 = ((double)(p->gear_fixed > 0.5));
-    q->q_34 = t4;
-    q->q_35 = q->ca_mu_s*p->ca_n*p->ca_R_mean;
-    q->q_36 = q->cb_mu_s*p->cb_n*p->cb_R_mean;
-    q->q_37 = q->ce_mu_s*p->ce_n*p->ce_R_mean;
-    q->q_38 = q->bc_mu_s*p->bc_n*p->bc_R_mean;
-    q->q_39 = q->bd_mu_s*p->bd_n*p->bd_R_mean;
-    const double t235 = 2.0*p->tc_sr_blend;
-    q->q_40 = 1.0/t235;
-    q->q_41 = 1.0/p->tc_sr_blend;
-    q->q_42 = 1.0/t337;
-    const double t1352 = q->rav_pd_R*(t359/q->rav_ps_R) - t382;
-    q->q_43 = 1.0/t1352;
-    q->q_44 = 1.0/q->rav_ps_R;
-    const double t1958 = 1.0/p->fd_r;
-    q->q_45 = t1958;
-    q->q_46 = 1.0/t1207;
-    q->q_47 = 1.0/p->veh_v_eps;
-    q->q_48 = 1.0/(t337 - p->p1_R*(-(p->p1_R*(p->car1_J/(1.0 + p->p1_R/p->p1_S))/p->p1_S)/p->turbine_J));
-    q->q_49 = 1.0/p->turbine_J;
-    q->q_50 = 1.0/p->ce_w_mu;
-    q->q_51 = 1.0/p->p1_S;
-    const double t3183 = 1.0 + p->p1_R/p->p1_S;
-    q->q_52 = 1.0/t3183;
-    q->q_53 = 1.0/p->ca_w_mu;
-    q->q_54 = 1.0/p->cb_w_mu;
-    q->q_55 = 1.0/(q->rav_pd_R*(-(q->rav_ps_S*(-(q->rav_ps_S*(-(-(q->rav_pd_R*(-p->suns_J))/q->rav_pd_S))/q->rav_ps_R)/p->sunl_J))/(q->rav_ps_R + q->rav_ps_S*(-(q->rav_ps_S*(-p->out_J)/q->rav_ps_R)/p->sunl_J))) - q->rav_pd_S);
-    const double t3296 = q->rav_ps_R + q->rav_ps_S*(-(q->rav_ps_S*(-p->out_J)/q->rav_ps_R)/p->sunl_J);
-    q->q_56 = 1.0/t3296;
-    q->q_57 = 1.0/p->bd_T_lock;
-    q->q_58 = 1.0/p->sunl_J;
-    q->q_59 = 1.0/p->bc_w_mu;
-    q->q_60 = 1.0/q->rav_pd_S;
-    q->q_61 = 1.0/p->ca_T_lock;
-    q->q_62 = 1.0/p->cb_T_lock;
-    q->q_63 = 1.0/p->ce_T_lock;
-    q->q_64 = 1.0/p->bc_T_lock;
-    q->q_65 = 1.0/p->bd_w_mu;
-    const double t2549 = 1.0/t1207;
-    q->q_66 = -(p->veh_M*t2549)/t1207/p->fd_r;
-    q->q_67 = 1.0/p->eng_J;
-    q->q_68 = 1.0/p->aa_T_p;
-    q->q_69 = 1.0/p->ab_T_p;
-    q->q_70 = 1.0/p->ae_T_p;
-    q->q_71 = 1.0/p->ac_T_p;
-    q->q_72 = 1.0/p->ad_T_p;
+    const double t_21a34c = q->rav_pd_R - q->rav_pd_S;
+    q->q_32 = t_21a34c;
+    q->q_33 = -(-(-(q->rav_pd_S*(-(q->rav_ps_R*(-p->sunl_J)/q->rav_ps_S)))/q->rav_pd_R)/p->suns_J);
+    const double t_e3a368 = 1.0/p->veh_r_r;
+    q->q_34 = -(-(-(q->rav_pd_S*(-(p->out_J - (-(p->veh_M*(1.0/p->fd_r/t_e3a368))/t_e3a368/p->fd_r))))/q->rav_pd_R)/p->suns_J);
+    const double t_3cff93 = q->rav_ps_R*(-p->sunl_J)/q->rav_ps_S;
+    const double t_102712 = -(q->rav_pd_S*(-t_3cff93))/q->rav_pd_R;
+    q->q_35 = -(-(-(t_3cff93 - p->sunl_J) - (t_102712 - t_3cff93))/p->car2_J);
+    const double t_60ab37 = p->out_J - (-(p->veh_M*(1.0/p->fd_r/t_e3a368))/t_e3a368/p->fd_r);
+    const double t_53f2d8 = -(q->rav_pd_S*(-t_60ab37))/q->rav_pd_R;
+    q->q_36 = -((t_53f2d8 - t_60ab37)/p->car2_J);
+    const double t_f9f5b1 = -(-(t_3cff93 - p->sunl_J) - (t_102712 - t_3cff93))/p->car2_J;
+    q->q_37 = t_f9f5b1;
+    const double t_869dbf = (t_53f2d8 - t_60ab37)/p->car2_J;
+    q->q_38 = t_869dbf;
+    q->q_39 = t_bb134b*t_f9f5b1 - q->rav_ps_S;
+    q->q_40 = t_bb134b*t_869dbf - q->rav_ps_R;
+    const double t_fdcd67 = -t_102712/p->suns_J;
+    q->q_41 = -q->rav_pd_S*t_fdcd67 - t_21a34c*t_f9f5b1;
+    const double t_6c0ee1 = -t_53f2d8/p->suns_J;
+    q->q_42 = q->rav_pd_R + (-q->rav_pd_S*t_6c0ee1) - t_21a34c*t_869dbf;
+    const double t_5945e7 = ((double)(p->gear_fixed > 0.5));
+    q->q_43 = t_5945e7;
+    q->q_44 = q->ca_mu_s*p->ca_n*p->ca_R_mean;
+    q->q_45 = q->cb_mu_s*p->cb_n*p->cb_R_mean;
+    q->q_46 = q->ce_mu_s*p->ce_n*p->ce_R_mean;
+    q->q_47 = q->bc_mu_s*p->bc_n*p->bc_R_mean;
+    q->q_48 = q->bd_mu_s*p->bd_n*p->bd_R_mean;
+    const double t_66c66a = 2.0*p->tc_sr_blend;
+    q->q_49 = 1.0/t_66c66a;
+    q->q_50 = 1.0/p->tc_sr_blend;
+    q->q_51 = 1.0/t_e04442;
+    const double t_81ea3c = q->rav_pd_R*(t_bb134b/q->rav_ps_R) - t_21a34c;
+    q->q_52 = 1.0/t_81ea3c;
+    q->q_53 = 1.0/q->rav_ps_R;
+    const double t_22be13 = 1.0/p->fd_r;
+    q->q_54 = t_22be13;
+    q->q_55 = 1.0/t_e3a368;
+    q->q_56 = 1.0/p->veh_v_eps;
+    q->q_57 = 1.0/(t_e04442 - p->p1_R*(-(p->p1_R*(p->car1_J/(1.0 + p->p1_R/p->p1_S))/p->p1_S)/p->turbine_J));
+    q->q_58 = 1.0/p->turbine_J;
+    q->q_59 = 1.0/p->ce_w_mu;
+    q->q_60 = 1.0/p->p1_S;
+    const double t_2a54eb = 1.0 + p->p1_R/p->p1_S;
+    q->q_61 = 1.0/t_2a54eb;
+    q->q_62 = 1.0/p->ca_w_mu;
+    q->q_63 = 1.0/p->cb_w_mu;
+    q->q_64 = 1.0/(q->rav_pd_R*(-(q->rav_ps_S*(-(q->rav_ps_S*(-(-(q->rav_pd_R*(-p->suns_J))/q->rav_pd_S))/q->rav_ps_R)/p->sunl_J))/(q->rav_ps_R + q->rav_ps_S*(-(q->rav_ps_S*(-p->out_J)/q->rav_ps_R)/p->sunl_J))) - q->rav_pd_S);
+    const double t_6c01b8 = q->rav_ps_R + q->rav_ps_S*(-(q->rav_ps_S*(-p->out_J)/q->rav_ps_R)/p->sunl_J);
+    q->q_65 = 1.0/t_6c01b8;
+    q->q_66 = 1.0/p->bd_T_lock;
+    q->q_67 = 1.0/p->sunl_J;
+    q->q_68 = 1.0/p->bc_w_mu;
+    q->q_69 = 1.0/q->rav_pd_S;
+    q->q_70 = 1.0/p->ca_T_lock;
+    q->q_71 = 1.0/p->cb_T_lock;
+    q->q_72 = 1.0/p->ce_T_lock;
+    q->q_73 = 1.0/p->bc_T_lock;
+    q->q_74 = 1.0/p->bd_w_mu;
+    const double t_34fcbf = 1.0/t_e3a368;
+    const double t_8d0370 = q->rav_pd_R*(-(q->rav_ps_S*(-(q->rav_ps_S*(-(-(q->rav_pd_R*(-p->suns_J))/q->rav_pd_S))/q->rav_ps_R)/p->sunl_J))/t_6c01b8) - q->rav_pd_S;
+    q->q_75 = -(-(q->rav_pd_R*(-(q->rav_ps_S*(-(q->rav_ps_S*(-(p->veh_M*t_34fcbf)/t_e3a368/p->fd_r)/q->rav_ps_R)/p->sunl_J))/t_6c01b8))/t_8d0370);
+    const double t_6a29bf = -(p->veh_M*t_34fcbf)/t_e3a368/p->fd_r;
+    const double t_c72c69 = -(q->rav_pd_R*(-(q->rav_ps_S*(-(q->rav_ps_S*t_6a29bf/q->rav_ps_R)/p->sunl_J))/t_6c01b8))/t_8d0370;
+    const double t_ca4ffc = -(q->rav_pd_R*(-(p->suns_J*t_c72c69)))/q->rav_pd_S;
+    q->q_76 = -(-(q->rav_ps_S*(-(t_ca4ffc + (p->out_J*(-(q->rav_ps_S*(-(q->rav_ps_S*(-(t_ca4ffc - t_6a29bf))/q->rav_ps_R)/p->sunl_J))/t_6c01b8) - t_6a29bf)))/q->rav_ps_R)/p->sunl_J);
+    const double t_03f207 = -(q->rav_ps_S*(-(t_ca4ffc + (p->out_J*(-(q->rav_ps_S*(-(q->rav_ps_S*(-(t_ca4ffc - t_6a29bf))/q->rav_ps_R)/p->sunl_J))/t_6c01b8) - t_6a29bf)))/q->rav_ps_R)/p->sunl_J;
+    q->q_77 = t_03f207;
+    const double t_a03019 = t_ca4ffc + (p->out_J*(-(q->rav_ps_S*(-(q->rav_ps_S*(-(t_ca4ffc - t_6a29bf))/q->rav_ps_R)/p->sunl_J))/t_6c01b8) - t_6a29bf);
+    const double t_eb2867 = q->rav_ps_S*(-t_a03019)/q->rav_ps_R;
+    const double t_3d4a1f = p->suns_J*t_c72c69;
+    q->q_78 = -(-(t_eb2867 - t_a03019) - (t_ca4ffc - t_3d4a1f));
+    const double t_663b73 = -(q->rav_ps_S*(-(q->rav_ps_S*(-(t_ca4ffc - t_6a29bf))/q->rav_ps_R)/p->sunl_J))/t_6c01b8;
+    q->q_79 = t_663b73 - p->fd_r;
+    q->q_80 = 1.0/p->eng_J;
+    q->q_81 = 1.0/p->aa_T_p;
+    q->q_82 = 1.0/p->ab_T_p;
+    q->q_83 = 1.0/p->ae_T_p;
+    q->q_84 = 1.0/p->ac_T_p;
+    q->q_85 = 1.0/p->ad_T_p;
 }
 
 void AT6_inputs_default(double t, const AT6_params *p, const AT6_derived *q, AT6_inputs *u)
@@ -308,8 +338,8 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
     w->sunl_a_w = x->sunl_w;  /* models/lib/driveline.spool:19 */
     w->suns_a_w = x->suns_w;  /* models/lib/driveline.spool:19 */
     w->car2_a_w = -(q->rav_pd_R*(-(w->sunl_a_w*q->rav_ps_S)/q->rav_ps_R) - w->suns_a_w*q->rav_pd_S)/q->q_15;  /* models/lib/ravigneaux.spool:23 */
-    const double t1106 = w->sunl_a_w*q->rav_ps_S;
-    w->out_a_w = (w->car2_a_w*q->q_16 - t1106)/q->rav_ps_R;  /* models/lib/driveline.spool:41 */
+    const double t_dbe4e5 = w->sunl_a_w*q->rav_ps_S;
+    w->out_a_w = (w->car2_a_w*q->q_16 - t_dbe4e5)/q->rav_ps_R;  /* models/lib/driveline.spool:41 */
     w->out_w = w->out_a_w;  /* models/lib/driveline.spool:19 */
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
     w->fd_b_w = w->out_b_w/p->fd_r;  /* models/lib/driveline.spool:29 */
@@ -320,13 +350,13 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
     w->tc_sr = w->tc_turbine_w/(d->rel_0 ? w->eng_flange_w : p->tc_w_min);  /* models/lib/powertrain.spool:72 */
-    const double t234 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-    const double t4329 = t234/q->q_20;
-    w->tc_lam = (d->rel_1 ? 0.0 : (d->rel_2 ? 1.0 : (3.0 - t234/p->tc_sr_blend)*(t4329*t4329)));  /* models/lib/powertrain.spool:73 */
+    const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+    const double t_de3246 = t_a3de1b/q->q_20;
+    w->tc_lam = (d->rel_1 ? 0.0 : (d->rel_2 ? 1.0 : (3.0 - t_a3de1b/p->tc_sr_blend)*(t_de3246*t_de3246)));  /* models/lib/powertrain.spool:73 */
     w->eng_flange_tau = -((1.0 - w->tc_lam)*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p)) + w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c)));  /* models/lib/powertrain.spool:74 */
-    const double t1089 = w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c));
-    const double t244 = 1.0 - w->tc_lam;
-    w->tc_turbine_tau = -(t1089 + t244*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t)));  /* models/lib/powertrain.spool:75 */
+    const double t_5b9013 = w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c));
+    const double t_3c8796 = 1.0 - w->tc_lam;
+    w->tc_turbine_tau = -(t_5b9013 + t_3c8796*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t)));  /* models/lib/powertrain.spool:75 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
     w->car1_a_w = w->turbine_b_w*p->p1_R/q->q_21;  /* models/lib/driveline.spool:41 */
     w->ca_F = (d->rel_3 ? x->aa_p*p->aa_A - p->aa_F_spring : 0.0);  /* models/lib/clutch_wet.spool:98 */
@@ -343,189 +373,330 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
     w->veh_WR = (d->rel_8 ? -w->veh_v : w->veh_v)*(w->veh_v*q->q_23)/2.0;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_24;  /* models/lib/powertrain.spool:107 */
     w->veh_brake = fmin(fmax(-d->drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:140 */
-    const double t422 = tanh(w->veh_v/p->veh_v_eps);
-    w->veh_F_b = t422*(w->veh_brake*p->veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
+    const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+    w->veh_F_b = t_9a2626*(w->veh_brake*p->veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
     w->veh_F_R = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));  /* models/lib/powertrain.spool:109 */
-    {   /* Newton block: ca.s cb.s ce.s bc.s bd.s der(sunl.a.w) der(out.a.w) */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: ca.s cb.s ce.s bc.s bd.s der(sunl.a.w) der(out.a.w) */
         double r[7], J[49], dz[7];
-        int it, i, c, m;
-        w->ca_s = wk->nw_ca_s;  /* warm start: the last solution */
-        w->cb_s = wk->nw_cb_s;  /* warm start: the last solution */
-        w->ce_s = wk->nw_ce_s;  /* warm start: the last solution */
-        w->bc_s = wk->nw_bc_s;  /* warm start: the last solution */
-        w->bd_s = wk->nw_bd_s;  /* warm start: the last solution */
-        w->der_sunl_a_w = wk->nw_der_sunl_a_w;  /* warm start: the last solution */
-        w->der_out_a_w = wk->nw_der_out_a_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t566 = ((double)(d->cb_locked > 0.5));
-            const double t1275 = (d->rel_9 ? w->cb_F : 0.0);
-            const double t1280 = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-            const double t4350 = (t566 ? w->cb_s : d->cb_dir*(t1275*(p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t1280*q->q_25)))));
-            const double t480 = ((double)(d->ca_locked > 0.5));
-            const double t1261 = (d->rel_11 ? w->ca_F : 0.0);
-            const double t1266 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-            const double t4358 = (t480 ? w->ca_s : d->ca_dir*(t1261*(p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t1266*q->q_26)))));
-            const double t644 = ((double)(d->ce_locked > 0.5));
-            const double t1289 = (d->rel_13 ? w->ce_F : 0.0);
-            const double t1294 = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-            const double t4366 = (t644 ? w->ce_s : d->ce_dir*(t1289*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t1294*q->q_27)))));
-            const double t4367 = w->tc_turbine_tau + t4366;
-            const double t4379 = -(q->q_21*(-(t4350 + (t4358 - (p->p1_S*(-t4367)/p->p1_R - t4367)))/p->car1_J))/q->q_28;
-            const double t4382 = t4366 + (w->tc_turbine_tau + p->turbine_J*t4379);
-            const double t4390 = -(t4350 + (t4358 - (p->p1_S*(-t4382)/p->p1_R - t4382)))/p->car1_J;
-            const double t726 = ((double)(d->bc_locked > 0.5));
-            const double t1303 = (d->rel_15 ? w->bc_F : 0.0);
-            const double t1308 = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
-            const double t4400 = (t726 ? w->bc_s : d->bc_dir*(t1303*(p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t1308*q->q_29))))) + (p->sunl_J*w->der_sunl_a_w - t4350);
-            const double t4403 = q->rav_ps_R*(-t4400)/q->rav_ps_S;
-            const double t4411 = t4403 + (p->out_J*w->der_out_a_w - (-(w->veh_F_R + p->veh_M*(w->der_out_a_w/p->fd_r/q->q_17))/q->q_17/p->fd_r));
-            const double t4415 = -(q->rav_pd_S*(-t4411))/q->rav_pd_R;
-            const double t4418 = -(t4415 - t4358)/p->suns_J;
-            r[0] = t4390 - t4418 - (t480 ? -w->ca_w_rel/p->ca_T_lock : w->ca_s);  /* models/lib/clutch_wet.spool:48 */
-            r[1] = t4390 - w->der_sunl_a_w - (t566 ? -w->cb_w_rel/p->cb_T_lock : w->cb_s);  /* models/lib/clutch_wet.spool:48 */
-            const double t804 = ((double)(d->bd_locked > 0.5));
-            const double t1317 = (d->rel_17 ? w->bd_F : 0.0);
-            const double t1322 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
-            const double t4438 = -((t804 ? w->bd_s : d->bd_dir*(t1317*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - t1322*q->q_30))))) + (-(t4403 - t4400) - (t4415 - t4411) - t4366))/p->car2_J;
-            r[2] = t4379 - t4438 - (t644 ? -w->ce_w_rel/p->ce_T_lock : w->ce_s);  /* models/lib/clutch_wet.spool:48 */
-            r[3] = w->der_sunl_a_w - (t726 ? -w->bc_w_rel/p->bc_T_lock : w->bc_s);  /* models/lib/clutch_wet.spool:48 */
-            r[4] = t4438 - (t804 ? -w->bd_w_rel/p->bd_T_lock : w->bd_s);  /* models/lib/clutch_wet.spool:48 */
-            r[5] = q->q_16*t4438 - (q->rav_ps_S*w->der_sunl_a_w + q->rav_ps_R*w->der_out_a_w);  /* models/lib/driveline.spool:41 */
-            r[6] = q->rav_pd_R*w->der_out_a_w + t4418*q->q_31 - t4438*q->q_32;  /* models/lib/ravigneaux.spool:23 */
-            const double t4455 = d->cb_dir*(t1275*(p->cb_R_mean*(p->cb_n*(-(t1280*(-(d->rel_10 ? -0.0 : 0.0)/p->cb_w_mu)*q->q_25)))));
-            const double t4456 = (t566 ? 0.0 : t4455);
-            const double t4462 = d->ca_dir*(t1261*(p->ca_R_mean*(p->ca_n*(-(t1266*(-(d->rel_12 ? -0.0 : 0.0)/p->ca_w_mu)*q->q_26)))));
-            const double t4463 = (t480 ? 1.0 : t4462);
-            const double t4469 = d->ce_dir*(t1289*(p->ce_R_mean*(p->ce_n*(-(t1294*(-(d->rel_14 ? -0.0 : 0.0)/p->ce_w_mu)*q->q_27)))));
-            const double t4470 = (t644 ? 0.0 : t4469);
-            const double t4474 = p->p1_S*(-t4470)/p->p1_R - t4470;
-            const double t4481 = -(q->q_21*(-(t4456 + (t4463 - t4474))/p->car1_J))/q->q_28;
-            const double t4483 = t4470 + p->turbine_J*t4481;
-            const double t4491 = -(t4456 + (t4463 - (p->p1_S*(-t4483)/p->p1_R - t4483)))/p->car1_J;
-            const double t4497 = d->bc_dir*(t1303*(p->bc_R_mean*(p->bc_n*(-(t1308*(-(d->rel_16 ? -0.0 : 0.0)/p->bc_w_mu)*q->q_29)))));
-            const double t4498 = (t726 ? 0.0 : t4497);
-            const double t4499 = t4498 - t4456;
-            const double t4502 = q->rav_ps_R*(-t4499)/q->rav_ps_S;
-            const double t4506 = -(q->rav_pd_S*(-t4502))/q->rav_pd_R;
-            const double t4509 = -(t4506 - t4463)/p->suns_J;
-            J[0] = t4491 - t4509 - (t480 ? 0.0 : 1.0);
-            const double t4512 = (t566 ? 1.0 : t4455);
-            const double t4513 = (t480 ? 0.0 : t4462);
-            const double t4514 = t4513 - t4474;
-            const double t4520 = -(q->q_21*(-(t4512 + t4514)/p->car1_J))/q->q_28;
-            const double t4522 = t4470 + p->turbine_J*t4520;
-            const double t4530 = -(t4512 + (t4513 - (p->p1_S*(-t4522)/p->p1_R - t4522)))/p->car1_J;
-            const double t4531 = t4498 - t4512;
-            const double t4534 = q->rav_ps_R*(-t4531)/q->rav_ps_S;
-            const double t4538 = -(q->rav_pd_S*(-t4534))/q->rav_pd_R;
-            const double t4541 = -(t4538 - t4513)/p->suns_J;
-            J[1] = t4530 - t4541;
-            const double t4543 = (t644 ? 1.0 : t4469);
-            const double t4554 = -(q->q_21*(-(t4456 + (t4513 - (p->p1_S*(-t4543)/p->p1_R - t4543)))/p->car1_J))/q->q_28;
-            const double t4556 = t4543 + p->turbine_J*t4554;
-            const double t4564 = -(t4456 + (t4513 - (p->p1_S*(-t4556)/p->p1_R - t4556)))/p->car1_J;
-            const double t4567 = -(t4506 - t4513)/p->suns_J;
-            J[2] = t4564 - t4567;
-            const double t4574 = -(q->q_21*(-(t4456 + t4514)/p->car1_J))/q->q_28;
-            const double t4576 = t4470 + p->turbine_J*t4574;
-            const double t4584 = -(t4456 + (t4513 - (p->p1_S*(-t4576)/p->p1_R - t4576)))/p->car1_J;
-            const double t4586 = (t726 ? 1.0 : t4497) - t4456;
-            const double t4589 = q->rav_ps_R*(-t4586)/q->rav_ps_S;
-            const double t4593 = -(q->rav_pd_S*(-t4589))/q->rav_pd_R;
-            const double t4596 = -(t4593 - t4513)/p->suns_J;
-            J[3] = t4584 - t4596;
-            J[4] = t4584 - t4567;
-            const double t4600 = t4498 + (p->sunl_J - t4456);
-            const double t4603 = q->rav_ps_R*(-t4600)/q->rav_ps_S;
-            const double t4607 = -(q->rav_pd_S*(-t4603))/q->rav_pd_R;
-            const double t4610 = -(t4607 - t4513)/p->suns_J;
-            J[5] = t4584 - t4610;
-            const double t4613 = t4502 + q->q_33;
-            const double t4617 = -(q->rav_pd_S*(-t4613))/q->rav_pd_R;
-            const double t4620 = -(t4617 - t4513)/p->suns_J;
-            J[6] = t4584 - t4620;
-            J[7] = t4491;
-            J[8] = t4530 - (t566 ? 0.0 : 1.0);
-            J[9] = t4564;
-            J[10] = t4584;
-            J[11] = t4584;
-            J[12] = t4584 - 1.0;
-            J[13] = t4584;
-            const double t4625 = -(t4502 - t4499);
-            const double t4627 = t4625 - (t4506 - t4502);
-            const double t4628 = t4627 - t4470;
-            const double t4634 = d->bd_dir*(t1317*(p->bd_R_mean*(p->bd_n*(-(t1322*(-(d->rel_18 ? -0.0 : 0.0)/p->bd_w_mu)*q->q_30)))));
-            const double t4635 = (t804 ? 0.0 : t4634);
-            const double t4638 = -(t4628 + t4635)/p->car2_J;
-            J[14] = t4481 - t4638;
-            const double t4647 = -(t4635 + (-(t4534 - t4531) - (t4538 - t4534) - t4470))/p->car2_J;
-            J[15] = t4520 - t4647;
-            const double t4652 = -(t4635 + (t4627 - t4543))/p->car2_J;
-            J[16] = t4554 - t4652 - (t644 ? 0.0 : 1.0);
-            const double t4662 = -(t4635 + (-(t4589 - t4586) - (t4593 - t4589) - t4470))/p->car2_J;
-            J[17] = t4574 - t4662;
-            const double t4667 = -(t4628 + (t804 ? 1.0 : t4634))/p->car2_J;
-            J[18] = t4574 - t4667;
-            const double t4676 = -(t4635 + (-(t4603 - t4600) - (t4607 - t4603) - t4470))/p->car2_J;
-            J[19] = t4574 - t4676;
-            const double t4683 = -(t4635 + (t4625 - (t4617 - t4613) - t4470))/p->car2_J;
-            J[20] = t4574 - t4683;
+        int it;
+        w->ca_s = 0.0;
+        w->cb_s = 0.0;
+        w->ce_s = 0.0;
+        w->bc_s = 0.0;
+        w->bd_s = 0.0;
+        w->der_sunl_a_w = 0.0;
+        w->der_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_253878 = ((double)(d->cb_locked > 0.5));
+            const double t_d5cbec = (t_253878 ? w->cb_s : d->cb_dir*((d->rel_9 ? w->cb_F : 0.0)*(p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu)*q->q_25)))));
+            const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+            const double t_043995 = (t_c1e0fe ? w->ca_s : d->ca_dir*((d->rel_11 ? w->ca_F : 0.0)*(p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu)*q->q_26)))));
+            const double t_e528ae = ((double)(d->ce_locked > 0.5));
+            const double t_a53c34 = (t_e528ae ? w->ce_s : d->ce_dir*((d->rel_13 ? w->ce_F : 0.0)*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu)*q->q_27)))));
+            const double t_4bbd14 = w->tc_turbine_tau + t_a53c34;
+            const double t_8c0083 = -(q->q_21*(-(t_d5cbec + (t_043995 - (p->p1_S*(-t_4bbd14)/p->p1_R - t_4bbd14)))/p->car1_J))/q->q_28;
+            const double t_e2c63e = t_a53c34 + (w->tc_turbine_tau + p->turbine_J*t_8c0083);
+            const double t_f20794 = -(t_d5cbec + (t_043995 - (p->p1_S*(-t_e2c63e)/p->p1_R - t_e2c63e)))/p->car1_J;
+            const double t_125253 = ((double)(d->bc_locked > 0.5));
+            const double t_f28ceb = (t_125253 ? w->bc_s : d->bc_dir*((d->rel_15 ? w->bc_F : 0.0)*(p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu)*q->q_29))))) + (p->sunl_J*w->der_sunl_a_w - t_d5cbec);
+            const double t_63d707 = q->rav_ps_R*(-t_f28ceb)/q->rav_ps_S;
+            const double t_236e6d = t_63d707 + (p->out_J*w->der_out_a_w - (-(w->veh_F_R + p->veh_M*(w->der_out_a_w/p->fd_r/q->q_17))/q->q_17/p->fd_r));
+            const double t_11c81b = -(q->rav_pd_S*(-t_236e6d))/q->rav_pd_R;
+            const double t_e834cd = -(t_11c81b - t_043995)/p->suns_J;
+            r[0] = t_f20794 - t_e834cd - (t_c1e0fe ? -w->ca_w_rel/p->ca_T_lock : w->ca_s);  /* models/lib/clutch_wet.spool:48 */
+            r[1] = t_f20794 - w->der_sunl_a_w - (t_253878 ? -w->cb_w_rel/p->cb_T_lock : w->cb_s);  /* models/lib/clutch_wet.spool:48 */
+            const double t_c524cd = ((double)(d->bd_locked > 0.5));
+            const double t_bfc1cd = -((t_c524cd ? w->bd_s : d->bd_dir*((d->rel_17 ? w->bd_F : 0.0)*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu)*q->q_30))))) + (-(t_63d707 - t_f28ceb) - (t_11c81b - t_236e6d) - t_a53c34))/p->car2_J;
+            r[2] = t_8c0083 - t_bfc1cd - (t_e528ae ? -w->ce_w_rel/p->ce_T_lock : w->ce_s);  /* models/lib/clutch_wet.spool:48 */
+            r[3] = w->der_sunl_a_w - (t_125253 ? -w->bc_w_rel/p->bc_T_lock : w->bc_s);  /* models/lib/clutch_wet.spool:48 */
+            r[4] = t_bfc1cd - (t_c524cd ? -w->bd_w_rel/p->bd_T_lock : w->bd_s);  /* models/lib/clutch_wet.spool:48 */
+            r[5] = q->q_16*t_bfc1cd - (q->rav_ps_S*w->der_sunl_a_w + q->rav_ps_R*w->der_out_a_w);  /* models/lib/driveline.spool:41 */
+            r[6] = q->rav_pd_R*w->der_out_a_w + t_e834cd*q->q_31 - t_bfc1cd*q->q_32;  /* models/lib/ravigneaux.spool:23 */
+            const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
+            const double t_944fcc = -(-t_64f2ea/p->car1_J*q->q_21)/q->q_28;
+            const double t_56e09b = p->turbine_J*t_944fcc;
+            const double t_10f172 = -(t_64f2ea - (p->p1_S*(-t_56e09b)/p->p1_R - t_56e09b))/p->car1_J;
+            const double t_31b074 = t_64f2ea/p->suns_J;
+            J[0] = t_10f172 - t_31b074 - (t_c1e0fe ? 0.0 : 1.0);
+            const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
+            const double t_c60172 = -(-t_f7c2a0/p->car1_J*q->q_21)/q->q_28;
+            const double t_89781e = p->turbine_J*t_c60172;
+            const double t_c15eea = -(t_f7c2a0 - (p->p1_S*(-t_89781e)/p->p1_R - t_89781e))/p->car1_J;
+            const double t_596fea = q->rav_ps_R*t_f7c2a0/q->rav_ps_S;
+            const double t_c4c542 = -(q->rav_pd_S*(-t_596fea))/q->rav_pd_R;
+            const double t_f4eba1 = -t_c4c542/p->suns_J;
+            J[1] = t_c15eea - t_f4eba1;
+            const double t_267281 = (t_e528ae ? 1.0 : 0.0);
+            const double t_dcc8fd = -((p->p1_S*(-t_267281)/p->p1_R - t_267281)/p->car1_J*q->q_21)/q->q_28;
+            const double t_551788 = t_267281 + p->turbine_J*t_dcc8fd;
+            const double t_93954e = (p->p1_S*(-t_551788)/p->p1_R - t_551788)/p->car1_J;
+            J[2] = t_93954e;
+            const double t_34f961 = (t_125253 ? 1.0 : 0.0);
+            const double t_64e6ab = q->rav_ps_R*(-t_34f961)/q->rav_ps_S;
+            const double t_98e4d7 = -(q->rav_pd_S*(-t_64e6ab))/q->rav_pd_R;
+            const double t_35bfdb = -t_98e4d7/p->suns_J;
+            J[3] = -t_35bfdb;
+            J[4] = 0.0;
+            J[5] = q->q_33;
+            J[6] = q->q_34;
+            J[7] = t_10f172;
+            J[8] = t_c15eea - (t_253878 ? 0.0 : 1.0);
+            J[9] = t_93954e;
+            J[10] = 0.0;
+            J[11] = 0.0;
+            J[12] = -1.0;
+            J[13] = 0.0;
+            J[14] = t_944fcc;
+            const double t_60619c = -(-(t_f7c2a0 + t_596fea) - (t_c4c542 - t_596fea))/p->car2_J;
+            J[15] = t_c60172 - t_60619c;
+            const double t_e19cb0 = t_267281/p->car2_J;
+            J[16] = t_dcc8fd - t_e19cb0 - (t_e528ae ? 0.0 : 1.0);
+            const double t_be5d18 = -(-(t_64e6ab - t_34f961) - (t_98e4d7 - t_64e6ab))/p->car2_J;
+            J[17] = -t_be5d18;
+            const double t_4901ff = -(t_c524cd ? 1.0 : 0.0)/p->car2_J;
+            J[18] = -t_4901ff;
+            J[19] = q->q_35;
+            J[20] = q->q_36;
             J[21] = 0.0;
             J[22] = 0.0;
             J[23] = 0.0;
-            J[24] = -(t726 ? 0.0 : 1.0);
+            J[24] = -(t_125253 ? 0.0 : 1.0);
             J[25] = 0.0;
             J[26] = 1.0;
             J[27] = 0.0;
-            J[28] = t4638;
-            J[29] = t4647;
-            J[30] = t4652;
-            J[31] = t4662;
-            J[32] = t4667 - (t804 ? 0.0 : 1.0);
-            J[33] = t4676;
-            J[34] = t4683;
-            J[35] = q->q_16*t4638;
-            J[36] = q->q_16*t4647;
-            J[37] = q->q_16*t4652;
-            J[38] = q->q_16*t4662;
-            J[39] = q->q_16*t4667;
-            J[40] = q->q_16*t4676 - q->rav_ps_S;
-            J[41] = q->q_16*t4683 - q->rav_ps_R;
-            J[42] = q->q_31*t4509 - q->q_32*t4638;
-            J[43] = q->q_31*t4541 - q->q_32*t4647;
-            const double t4701 = q->q_31*t4567;
-            J[44] = t4701 - q->q_32*t4652;
-            J[45] = q->q_31*t4596 - q->q_32*t4662;
-            J[46] = t4701 - q->q_32*t4667;
-            J[47] = q->q_31*t4610 - q->q_32*t4676;
-            J[48] = q->rav_pd_R + q->q_31*t4620 - q->q_32*t4683;
-            for (c = 0; c < 7; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 7; i++)
-                    piv = fabs(J[i * 7 + c]) > fabs(J[piv * 7 + c]) ? i : piv;
-                for (m = 0; m < 7; m++) {
-                    double tmp = J[c * 7 + m]; J[c * 7 + m] = J[piv * 7 + m]; J[piv * 7 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 7 + c] == 0)
-                    J[c * 7 + c] = 1e-300;
-                for (i = c + 1; i < 7; i++) {
-                    double l = J[i * 7 + c] / J[c * 7 + c];
-                    for (m = c; m < 7; m++)
-                        J[i * 7 + m] -= l * J[c * 7 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 7 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 7; m++)
-                        acc -= J[i * 7 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 7 + i];
-                }
+            J[28] = 0.0;
+            J[29] = t_60619c;
+            J[30] = t_e19cb0;
+            J[31] = t_be5d18;
+            J[32] = t_4901ff - (t_c524cd ? 0.0 : 1.0);
+            J[33] = q->q_37;
+            J[34] = q->q_38;
+            J[35] = 0.0;
+            J[36] = t_60619c*q->q_16;
+            J[37] = t_e19cb0*q->q_16;
+            J[38] = t_be5d18*q->q_16;
+            J[39] = t_4901ff*q->q_16;
+            J[40] = q->q_39;
+            J[41] = q->q_40;
+            J[42] = t_31b074*q->q_31;
+            J[43] = t_f4eba1*q->q_31 - t_60619c*q->q_32;
+            J[44] = -(t_e19cb0*q->q_32);
+            J[45] = t_35bfdb*q->q_31 - t_be5d18*q->q_32;
+            J[46] = -(t_4901ff*q->q_32);
+            J[47] = q->q_41;
+            J[48] = q->q_42;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[7];
+        piv = 0;
+        piv = fabs(J[7]) > fabs(J[piv * 7 + 0]) ? 1 : piv;
+        piv = fabs(J[14]) > fabs(J[piv * 7 + 0]) ? 2 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 7 + 0]) ? 3 : piv;
+        piv = fabs(J[28]) > fabs(J[piv * 7 + 0]) ? 4 : piv;
+        piv = fabs(J[35]) > fabs(J[piv * 7 + 0]) ? 5 : piv;
+        piv = fabs(J[42]) > fabs(J[piv * 7 + 0]) ? 6 : piv;
+        tmp = J[0]; J[0] = J[piv * 7 + 0]; J[piv * 7 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 7 + 1]; J[piv * 7 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 7 + 2]; J[piv * 7 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 7 + 3]; J[piv * 7 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[5]; J[5] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[6]; J[6] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[7] * qd[0];
+        J[8] -= l * J[1];
+        J[9] -= l * J[2];
+        J[10] -= l * J[3];
+        J[11] -= l * J[4];
+        J[12] -= l * J[5];
+        J[13] -= l * J[6];
+        r[1] -= l * r[0];
+        l = J[14] * qd[0];
+        J[15] -= l * J[1];
+        J[16] -= l * J[2];
+        J[17] -= l * J[3];
+        J[18] -= l * J[4];
+        J[19] -= l * J[5];
+        J[20] -= l * J[6];
+        r[2] -= l * r[0];
+        l = J[21] * qd[0];
+        J[22] -= l * J[1];
+        J[23] -= l * J[2];
+        J[24] -= l * J[3];
+        J[25] -= l * J[4];
+        J[26] -= l * J[5];
+        J[27] -= l * J[6];
+        r[3] -= l * r[0];
+        l = J[28] * qd[0];
+        J[29] -= l * J[1];
+        J[30] -= l * J[2];
+        J[31] -= l * J[3];
+        J[32] -= l * J[4];
+        J[33] -= l * J[5];
+        J[34] -= l * J[6];
+        r[4] -= l * r[0];
+        l = J[35] * qd[0];
+        J[36] -= l * J[1];
+        J[37] -= l * J[2];
+        J[38] -= l * J[3];
+        J[39] -= l * J[4];
+        J[40] -= l * J[5];
+        J[41] -= l * J[6];
+        r[5] -= l * r[0];
+        l = J[42] * qd[0];
+        J[43] -= l * J[1];
+        J[44] -= l * J[2];
+        J[45] -= l * J[3];
+        J[46] -= l * J[4];
+        J[47] -= l * J[5];
+        J[48] -= l * J[6];
+        r[6] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[15]) > fabs(J[piv * 7 + 1]) ? 2 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 7 + 1]) ? 3 : piv;
+        piv = fabs(J[29]) > fabs(J[piv * 7 + 1]) ? 4 : piv;
+        piv = fabs(J[36]) > fabs(J[piv * 7 + 1]) ? 5 : piv;
+        piv = fabs(J[43]) > fabs(J[piv * 7 + 1]) ? 6 : piv;
+        tmp = J[8]; J[8] = J[piv * 7 + 1]; J[piv * 7 + 1] = tmp;
+        tmp = J[9]; J[9] = J[piv * 7 + 2]; J[piv * 7 + 2] = tmp;
+        tmp = J[10]; J[10] = J[piv * 7 + 3]; J[piv * 7 + 3] = tmp;
+        tmp = J[11]; J[11] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[12]; J[12] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[13]; J[13] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[8] != 0 ? J[8] : 1e-300);
+        l = J[15] * qd[1];
+        J[16] -= l * J[9];
+        J[17] -= l * J[10];
+        J[18] -= l * J[11];
+        J[19] -= l * J[12];
+        J[20] -= l * J[13];
+        r[2] -= l * r[1];
+        l = J[22] * qd[1];
+        J[23] -= l * J[9];
+        J[24] -= l * J[10];
+        J[25] -= l * J[11];
+        J[26] -= l * J[12];
+        J[27] -= l * J[13];
+        r[3] -= l * r[1];
+        l = J[29] * qd[1];
+        J[30] -= l * J[9];
+        J[31] -= l * J[10];
+        J[32] -= l * J[11];
+        J[33] -= l * J[12];
+        J[34] -= l * J[13];
+        r[4] -= l * r[1];
+        l = J[36] * qd[1];
+        J[37] -= l * J[9];
+        J[38] -= l * J[10];
+        J[39] -= l * J[11];
+        J[40] -= l * J[12];
+        J[41] -= l * J[13];
+        r[5] -= l * r[1];
+        l = J[43] * qd[1];
+        J[44] -= l * J[9];
+        J[45] -= l * J[10];
+        J[46] -= l * J[11];
+        J[47] -= l * J[12];
+        J[48] -= l * J[13];
+        r[6] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[23]) > fabs(J[piv * 7 + 2]) ? 3 : piv;
+        piv = fabs(J[30]) > fabs(J[piv * 7 + 2]) ? 4 : piv;
+        piv = fabs(J[37]) > fabs(J[piv * 7 + 2]) ? 5 : piv;
+        piv = fabs(J[44]) > fabs(J[piv * 7 + 2]) ? 6 : piv;
+        tmp = J[16]; J[16] = J[piv * 7 + 2]; J[piv * 7 + 2] = tmp;
+        tmp = J[17]; J[17] = J[piv * 7 + 3]; J[piv * 7 + 3] = tmp;
+        tmp = J[18]; J[18] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[19]; J[19] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[20]; J[20] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[16] != 0 ? J[16] : 1e-300);
+        l = J[23] * qd[2];
+        J[24] -= l * J[17];
+        J[25] -= l * J[18];
+        J[26] -= l * J[19];
+        J[27] -= l * J[20];
+        r[3] -= l * r[2];
+        l = J[30] * qd[2];
+        J[31] -= l * J[17];
+        J[32] -= l * J[18];
+        J[33] -= l * J[19];
+        J[34] -= l * J[20];
+        r[4] -= l * r[2];
+        l = J[37] * qd[2];
+        J[38] -= l * J[17];
+        J[39] -= l * J[18];
+        J[40] -= l * J[19];
+        J[41] -= l * J[20];
+        r[5] -= l * r[2];
+        l = J[44] * qd[2];
+        J[45] -= l * J[17];
+        J[46] -= l * J[18];
+        J[47] -= l * J[19];
+        J[48] -= l * J[20];
+        r[6] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[31]) > fabs(J[piv * 7 + 3]) ? 4 : piv;
+        piv = fabs(J[38]) > fabs(J[piv * 7 + 3]) ? 5 : piv;
+        piv = fabs(J[45]) > fabs(J[piv * 7 + 3]) ? 6 : piv;
+        tmp = J[24]; J[24] = J[piv * 7 + 3]; J[piv * 7 + 3] = tmp;
+        tmp = J[25]; J[25] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[26]; J[26] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[27]; J[27] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        l = J[31] * qd[3];
+        J[32] -= l * J[25];
+        J[33] -= l * J[26];
+        J[34] -= l * J[27];
+        r[4] -= l * r[3];
+        l = J[38] * qd[3];
+        J[39] -= l * J[25];
+        J[40] -= l * J[26];
+        J[41] -= l * J[27];
+        r[5] -= l * r[3];
+        l = J[45] * qd[3];
+        J[46] -= l * J[25];
+        J[47] -= l * J[26];
+        J[48] -= l * J[27];
+        r[6] -= l * r[3];
+        piv = 4;
+        piv = fabs(J[39]) > fabs(J[piv * 7 + 4]) ? 5 : piv;
+        piv = fabs(J[46]) > fabs(J[piv * 7 + 4]) ? 6 : piv;
+        tmp = J[32]; J[32] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[33]; J[33] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[34]; J[34] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[4]; r[4] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[4] = 1.0 / (J[32] != 0 ? J[32] : 1e-300);
+        l = J[39] * qd[4];
+        J[40] -= l * J[33];
+        J[41] -= l * J[34];
+        r[5] -= l * r[4];
+        l = J[46] * qd[4];
+        J[47] -= l * J[33];
+        J[48] -= l * J[34];
+        r[6] -= l * r[4];
+        piv = 5;
+        piv = fabs(J[47]) > fabs(J[piv * 7 + 5]) ? 6 : piv;
+        tmp = J[40]; J[40] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[41]; J[41] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[5]; r[5] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[5] = 1.0 / (J[40] != 0 ? J[40] : 1e-300);
+        l = J[47] * qd[5];
+        J[48] -= l * J[41];
+        r[6] -= l * r[5];
+        piv = 6;
+        qd[6] = 1.0 / (J[48] != 0 ? J[48] : 1e-300);
+        dz[6] = (r[6]) * qd[6];
+        dz[5] = (r[5] - J[41] * dz[6]) * qd[5];
+        dz[4] = (r[4] - J[33] * dz[5] - J[34] * dz[6]) * qd[4];
+        dz[3] = (r[3] - J[25] * dz[4] - J[26] * dz[5] - J[27] * dz[6]) * qd[3];
+        dz[2] = (r[2] - J[17] * dz[3] - J[18] * dz[4] - J[19] * dz[5] - J[20] * dz[6]) * qd[2];
+        dz[1] = (r[1] - J[9] * dz[2] - J[10] * dz[3] - J[11] * dz[4] - J[12] * dz[5] - J[13] * dz[6]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4] - J[5] * dz[5] - J[6] * dz[6]) * qd[0];
+        }
             w->ca_s -= dz[0];
             w->cb_s -= dz[1];
             w->ce_s -= dz[2];
@@ -549,47 +720,37 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t566 = ((double)(d->cb_locked > 0.5));
-    const double t1275 = (d->rel_9 ? w->cb_F : 0.0);
-    const double t1280 = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-    const double t4350 = (t566 ? w->cb_s : d->cb_dir*(t1275*(p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t1280*q->q_25)))));
-    const double t480 = ((double)(d->ca_locked > 0.5));
-    const double t1261 = (d->rel_11 ? w->ca_F : 0.0);
-    const double t1266 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-    const double t4358 = (t480 ? w->ca_s : d->ca_dir*(t1261*(p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t1266*q->q_26)))));
-    const double t644 = ((double)(d->ce_locked > 0.5));
-    const double t1289 = (d->rel_13 ? w->ce_F : 0.0);
-    const double t1294 = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-    const double t4366 = (t644 ? w->ce_s : d->ce_dir*(t1289*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t1294*q->q_27)))));
-    const double t4367 = w->tc_turbine_tau + t4366;
-    const double t4379 = -(q->q_21*(-(t4350 + (t4358 - (p->p1_S*(-t4367)/p->p1_R - t4367)))/p->car1_J))/q->q_28;
-    w->der_turbine_b_w = t4379;  /* models/lib/driveline.spool:41 */
-    const double t1748 = w->der_out_a_w/p->fd_r;
-    w->der_fd_b_w = t1748;  /* models/lib/driveline.spool:29 */
+    const double t_253878 = ((double)(d->cb_locked > 0.5));
+    const double t_d5cbec = (t_253878 ? w->cb_s : d->cb_dir*((d->rel_9 ? w->cb_F : 0.0)*(p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu)*q->q_25)))));
+    const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+    const double t_043995 = (t_c1e0fe ? w->ca_s : d->ca_dir*((d->rel_11 ? w->ca_F : 0.0)*(p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu)*q->q_26)))));
+    const double t_e528ae = ((double)(d->ce_locked > 0.5));
+    const double t_a53c34 = (t_e528ae ? w->ce_s : d->ce_dir*((d->rel_13 ? w->ce_F : 0.0)*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu)*q->q_27)))));
+    const double t_4bbd14 = w->tc_turbine_tau + t_a53c34;
+    const double t_8c0083 = -(q->q_21*(-(t_d5cbec + (t_043995 - (p->p1_S*(-t_4bbd14)/p->p1_R - t_4bbd14)))/p->car1_J))/q->q_28;
+    w->der_turbine_b_w = t_8c0083;  /* models/lib/driveline.spool:41 */
+    const double t_5dac79 = w->der_out_a_w/p->fd_r;
+    w->der_fd_b_w = t_5dac79;  /* models/lib/driveline.spool:29 */
     w->der_veh_v = w->der_fd_b_w/q->q_17;  /* models/lib/powertrain.spool:110 */
-    const double t726 = ((double)(d->bc_locked > 0.5));
-    const double t1303 = (d->rel_15 ? w->bc_F : 0.0);
-    const double t1308 = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
-    const double t4400 = (t726 ? w->bc_s : d->bc_dir*(t1303*(p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t1308*q->q_29))))) + (p->sunl_J*w->der_sunl_a_w - t4350);
-    const double t4403 = q->rav_ps_R*(-t4400)/q->rav_ps_S;
-    const double t1474 = p->out_J*w->der_out_a_w;
-    w->rav_pd_ring_tau = -(t4403 + (t1474 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_17/p->fd_r)));  /* models/lib/ravigneaux.spool:48 */
-    w->suns_a_tau = -(-(q->rav_pd_S*w->rav_pd_ring_tau)/q->rav_pd_R - t4358);  /* models/at6.spool:83 */
+    const double t_125253 = ((double)(d->bc_locked > 0.5));
+    const double t_f28ceb = (t_125253 ? w->bc_s : d->bc_dir*((d->rel_15 ? w->bc_F : 0.0)*(p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu)*q->q_29))))) + (p->sunl_J*w->der_sunl_a_w - t_d5cbec);
+    const double t_63d707 = q->rav_ps_R*(-t_f28ceb)/q->rav_ps_S;
+    const double t_c7d4b4 = p->out_J*w->der_out_a_w;
+    w->rav_pd_ring_tau = -(t_63d707 + (t_c7d4b4 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_17/p->fd_r)));  /* models/lib/ravigneaux.spool:48 */
+    w->suns_a_tau = -(-(q->rav_pd_S*w->rav_pd_ring_tau)/q->rav_pd_R - t_043995);  /* models/at6.spool:83 */
     w->der_suns_w = w->suns_a_tau/p->suns_J;  /* models/lib/driveline.spool:21 */
     w->der_turbine_w = w->der_turbine_b_w;  /* models/lib/driveline.spool:20 */
     w->der_sunl_w = w->der_sunl_a_w;  /* models/lib/driveline.spool:19 */
-    const double t804 = ((double)(d->bd_locked > 0.5));
-    const double t1317 = (d->rel_17 ? w->bd_F : 0.0);
-    const double t1322 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
-    const double t4430 = (t804 ? w->bd_s : d->bd_dir*(t1317*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - t1322*q->q_30)))));
-    w->bd_a_tau = t4430;  /* models/lib/clutch_wet.spool:49 */
-    const double t4398 = (t726 ? w->bc_s : d->bc_dir*(t1303*(p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t1308*q->q_29)))));
-    w->bc_a_tau = t4398;  /* models/lib/clutch_wet.spool:49 */
-    w->ce_a_tau = t4366;  /* models/lib/clutch_wet.spool:49 */
-    w->cb_a_tau = t4350;  /* models/lib/clutch_wet.spool:49 */
-    w->ca_a_tau = t4358;  /* models/lib/clutch_wet.spool:49 */
+    const double t_c524cd = ((double)(d->bd_locked > 0.5));
+    const double t_704fd1 = (t_c524cd ? w->bd_s : d->bd_dir*((d->rel_17 ? w->bd_F : 0.0)*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu)*q->q_30)))));
+    w->bd_a_tau = t_704fd1;  /* models/lib/clutch_wet.spool:49 */
+    const double t_9014ad = (t_125253 ? w->bc_s : d->bc_dir*((d->rel_15 ? w->bc_F : 0.0)*(p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu)*q->q_29)))));
+    w->bc_a_tau = t_9014ad;  /* models/lib/clutch_wet.spool:49 */
+    w->ce_a_tau = t_a53c34;  /* models/lib/clutch_wet.spool:49 */
+    w->cb_a_tau = t_d5cbec;  /* models/lib/clutch_wet.spool:49 */
+    w->ca_a_tau = t_043995;  /* models/lib/clutch_wet.spool:49 */
     w->sch_gear = d->sch_g;  /* models/lib/shift6.spool:46 */
-    w->g = (q->q_34 ? p->gear_fixed : w->sch_gear);  /* models/at6.spool:97 */
+    w->g = (q->q_43 ? p->gear_fixed : w->sch_gear);  /* models/at6.spool:97 */
     w->aa_p_ref = p->p_line*(d->rel_19 ? 1.0 : 0.0);  /* models/at6.spool:98 */
     w->ab_p_ref = p->p_line*((d->rel_20 && d->rel_21) ? 1.0 : ((d->rel_22 && d->rel_23) ? 1.0 : 0.0));  /* models/at6.spool:99 */
     w->ae_p_ref = p->p_line*(d->rel_24 ? 1.0 : 0.0);  /* models/at6.spool:100 */
@@ -597,11 +758,16 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
     w->ad_p_ref = p->p_line*(d->rel_28 ? 1.0 : 0.0);  /* models/at6.spool:102 */
     w->eng_T_f = x->eng_w*p->eng_c_f1 + p->eng_c_f0;  /* models/lib/powertrain.spool:36 */
     w->der_eng_w = (w->eng_T_e - w->eng_T_f + w->eng_flange_tau)/p->eng_J;  /* models/lib/powertrain.spool:38 */
-    w->ca_cap = t1261*q->q_35;  /* models/lib/clutch_wet.spool:46 */
-    w->cb_cap = t1275*q->q_36;  /* models/lib/clutch_wet.spool:46 */
-    w->ce_cap = t1289*q->q_37;  /* models/lib/clutch_wet.spool:46 */
-    w->bc_cap = t1303*q->q_38;  /* models/lib/clutch_wet.spool:46 */
-    w->bd_cap = t1317*q->q_39;  /* models/lib/clutch_wet.spool:46 */
+    const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
+    w->ca_cap = t_8d9d1c*q->q_44;  /* models/lib/clutch_wet.spool:46 */
+    const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
+    w->cb_cap = t_a6a4e6*q->q_45;  /* models/lib/clutch_wet.spool:46 */
+    const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
+    w->ce_cap = t_934ee0*q->q_46;  /* models/lib/clutch_wet.spool:46 */
+    const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
+    w->bc_cap = t_be725a*q->q_47;  /* models/lib/clutch_wet.spool:46 */
+    const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
+    w->bd_cap = t_d70a16*q->q_48;  /* models/lib/clutch_wet.spool:46 */
     w->der_aa_p = (w->aa_p_ref - x->aa_p)/p->aa_T_p;  /* models/lib/clutch_wet.spool:97 */
     w->der_ab_p = (w->ab_p_ref - x->ab_p)/p->ab_T_p;  /* models/lib/clutch_wet.spool:97 */
     w->der_ae_p = (w->ae_p_ref - x->ae_p)/p->ae_T_p;  /* models/lib/clutch_wet.spool:97 */
@@ -629,8 +795,8 @@ static void AT6_solve(double t, const AT6_state *x, const AT6_discrete *d, AT6_w
     w->lk_E = d->ce_locked;  /* models/at6.spool:121 */
     w->lk_C = d->bc_locked;  /* models/at6.spool:122 */
     w->lk_D = d->bd_locked;  /* models/at6.spool:123 */
-    const double t46 = x->eng_w*p->eng_c_f1 + p->eng_c_f0;
-    w->P_engine = x->eng_w*(w->eng_T_e - t46);  /* models/at6.spool:130 */
+    const double t_24ea29 = x->eng_w*p->eng_c_f1 + p->eng_c_f0;
+    w->P_engine = x->eng_w*(w->eng_T_e - t_24ea29);  /* models/at6.spool:130 */
     w->P_converter = x->eng_w*(-w->eng_flange_tau) - x->turbine_w*(-w->tc_turbine_tau);  /* models/at6.spool:131 */
     w->p1_sun_w = 0.0;  /* models/lib/driveline.spool:49 */
     w->car1_w = w->car1_a_w;  /* models/lib/driveline.spool:19 */
@@ -640,56 +806,51 @@ static void AT6_solve(double t, const AT6_state *x, const AT6_discrete *d, AT6_w
     w->car1_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->car2_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->suns_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
-    const double t726 = ((double)(d->bc_locked > 0.5));
-    const double t1303 = (d->rel_15 ? w->bc_F : 0.0);
-    const double t1308 = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
-    const double t4398 = (t726 ? w->bc_s : d->bc_dir*(t1303*(p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t1308*q->q_29)))));
-    const double t566 = ((double)(d->cb_locked > 0.5));
-    const double t1275 = (d->rel_9 ? w->cb_F : 0.0);
-    const double t1280 = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-    const double t4350 = (t566 ? w->cb_s : d->cb_dir*(t1275*(p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t1280*q->q_25)))));
-    const double t4400 = t4398 + (p->sunl_J*w->der_sunl_a_w - t4350);
-    const double t4403 = q->rav_ps_R*(-t4400)/q->rav_ps_S;
-    const double t4432 = -(t4403 - t4400);
-    const double t1530 = -(q->rav_pd_S*w->rav_pd_ring_tau)/q->rav_pd_R;
-    w->rav_carrier_tau = t4432 - (w->rav_pd_ring_tau + t1530);  /* models/lib/ravigneaux.spool:47 */
-    const double t804 = ((double)(d->bd_locked > 0.5));
-    const double t1317 = (d->rel_17 ? w->bd_F : 0.0);
-    const double t1322 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
-    const double t4430 = (t804 ? w->bd_s : d->bd_dir*(t1317*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - t1322*q->q_30)))));
-    const double t644 = ((double)(d->ce_locked > 0.5));
-    const double t1289 = (d->rel_13 ? w->ce_F : 0.0);
-    const double t1294 = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-    const double t4366 = (t644 ? w->ce_s : d->ce_dir*(t1289*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t1294*q->q_27)))));
-    w->car2_a_tau = -(t4430 + (w->rav_carrier_tau - t4366));  /* models/at6.spool:85 */
-    const double t4401 = -t4400;
-    w->rav_sun_l_tau = t4401;  /* models/at6.spool:84 */
-    const double t480 = ((double)(d->ca_locked > 0.5));
-    const double t1261 = (d->rel_11 ? w->ca_F : 0.0);
-    const double t1266 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-    const double t4358 = (t480 ? w->ca_s : d->ca_dir*(t1261*(p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t1266*q->q_26)))));
-    const double t4728 = w->tc_turbine_tau + p->turbine_J*w->der_turbine_b_w + t4366;
-    w->car1_a_tau = -(t4350 + (t4358 - (p->p1_S*(-t4728)/p->p1_R - t4728)));  /* models/at6.spool:82 */
-    const double t4729 = -t4728;
-    w->p1_ring_tau = t4729;  /* models/at6.spool:80 */
-    const double t4717 = -(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_17;
-    w->fd_b_tau = t4717;  /* models/lib/powertrain.spool:111 */
+    const double t_125253 = ((double)(d->bc_locked > 0.5));
+    const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
+    const double t_9014ad = (t_125253 ? w->bc_s : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu)*q->q_29)))));
+    const double t_253878 = ((double)(d->cb_locked > 0.5));
+    const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
+    const double t_d5cbec = (t_253878 ? w->cb_s : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu)*q->q_25)))));
+    const double t_f28ceb = t_9014ad + (p->sunl_J*w->der_sunl_a_w - t_d5cbec);
+    const double t_63d707 = q->rav_ps_R*(-t_f28ceb)/q->rav_ps_S;
+    const double t_db3712 = -(t_63d707 - t_f28ceb);
+    const double t_85240d = -(q->rav_pd_S*w->rav_pd_ring_tau)/q->rav_pd_R;
+    w->rav_carrier_tau = t_db3712 - (w->rav_pd_ring_tau + t_85240d);  /* models/lib/ravigneaux.spool:47 */
+    const double t_c524cd = ((double)(d->bd_locked > 0.5));
+    const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
+    const double t_704fd1 = (t_c524cd ? w->bd_s : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu)*q->q_30)))));
+    const double t_e528ae = ((double)(d->ce_locked > 0.5));
+    const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
+    const double t_a53c34 = (t_e528ae ? w->ce_s : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu)*q->q_27)))));
+    w->car2_a_tau = -(t_704fd1 + (w->rav_carrier_tau - t_a53c34));  /* models/at6.spool:85 */
+    const double t_628a7a = -t_f28ceb;
+    w->rav_sun_l_tau = t_628a7a;  /* models/at6.spool:84 */
+    const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+    const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
+    const double t_043995 = (t_c1e0fe ? w->ca_s : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu)*q->q_26)))));
+    const double t_890bb6 = w->tc_turbine_tau + p->turbine_J*w->der_turbine_b_w + t_a53c34;
+    w->car1_a_tau = -(t_d5cbec + (t_043995 - (p->p1_S*(-t_890bb6)/p->p1_R - t_890bb6)));  /* models/at6.spool:82 */
+    const double t_ce136b = -t_890bb6;
+    w->p1_ring_tau = t_ce136b;  /* models/at6.spool:80 */
+    const double t_828240 = -(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_17;
+    w->fd_b_tau = t_828240;  /* models/lib/powertrain.spool:111 */
     w->out_b_tau = w->fd_b_tau/p->fd_r;  /* models/lib/driveline.spool:30 */
-    const double t1535 = w->rav_pd_ring_tau + t1530;
-    w->rav_pd_carrier_tau = -t1535;  /* models/lib/ravigneaux.spool:25 */
-    w->rav_sun_s_tau = t1530;  /* models/lib/ravigneaux.spool:24 */
+    const double t_77b28f = w->rav_pd_ring_tau + t_85240d;
+    w->rav_pd_carrier_tau = -t_77b28f;  /* models/lib/ravigneaux.spool:25 */
+    w->rav_sun_s_tau = t_85240d;  /* models/lib/ravigneaux.spool:24 */
     w->rav_ps_carrier_tau = -(w->rav_sun_l_tau + q->rav_ps_R*w->rav_sun_l_tau/q->rav_ps_S);  /* models/lib/driveline.spool:43 */
-    const double t1521 = q->rav_ps_R*w->rav_sun_l_tau/q->rav_ps_S;
-    w->rav_ps_ring_tau = t1521;  /* models/lib/driveline.spool:42 */
+    const double t_199d68 = q->rav_ps_R*w->rav_sun_l_tau/q->rav_ps_S;
+    w->rav_ps_ring_tau = t_199d68;  /* models/lib/driveline.spool:42 */
     w->p1_carrier_tau = -(w->p1_ring_tau + p->p1_S*w->p1_ring_tau/p->p1_R);  /* models/lib/driveline.spool:43 */
-    const double t1512 = p->p1_S*w->p1_ring_tau/p->p1_R;
-    w->p1_sun_tau = t1512;  /* models/lib/driveline.spool:42 */
-    const double t1474 = p->out_J*w->der_out_a_w;
-    w->out_a_tau = t1474 - w->out_b_tau;  /* models/lib/driveline.spool:21 */
+    const double t_236d32 = p->p1_S*w->p1_ring_tau/p->p1_R;
+    w->p1_sun_tau = t_236d32;  /* models/lib/driveline.spool:42 */
+    const double t_c7d4b4 = p->out_J*w->der_out_a_w;
+    w->out_a_tau = t_c7d4b4 - w->out_b_tau;  /* models/lib/driveline.spool:21 */
     w->der_car2_w = w->car2_a_tau/p->car2_J;  /* models/lib/driveline.spool:21 */
     w->der_car1_w = w->car1_a_tau/p->car1_J;  /* models/lib/driveline.spool:21 */
-    const double t1483 = w->tc_turbine_tau + p->turbine_J*w->der_turbine_b_w;
-    w->turbine_b_tau = t1483;  /* models/lib/driveline.spool:21 */
+    const double t_95d013 = w->tc_turbine_tau + p->turbine_J*w->der_turbine_b_w;
+    w->turbine_b_tau = t_95d013;  /* models/lib/driveline.spool:21 */
     w->der_bd_w_rel = w->der_car2_w;  /* models/lib/clutch_wet.spool:47 */
     w->der_bc_w_rel = w->der_sunl_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->der_ce_w_rel = w->der_turbine_b_w - w->der_car2_w;  /* models/lib/clutch_wet.spool:47 */
@@ -720,232 +881,232 @@ static int AT6_held_update(double t, const AT6_state *x, AT6_discrete *d, AT6_wo
     int changed = 0;
     double c;
     (void)t; (void)x; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t1252 = ((double)(w->eng_flange_w > p->tc_w_min));
-    c = t1252;
+    const double t_0a0a63 = ((double)(w->eng_flange_w > p->tc_w_min));
+    c = t_0a0a63;
     if (d->rel_0 != c) {
         d->rel_0 = c;
         changed = 1;
         if (flip)
             flip[18] = 1;
     }
-    const double t4325 = ((double)(w->tc_sr <= q->q_18));
-    c = t4325;
+    const double t_ecd942 = ((double)(w->tc_sr <= q->q_18));
+    c = t_ecd942;
     if (d->rel_1 != c) {
         d->rel_1 = c;
         changed = 1;
         if (flip)
             flip[19] = 1;
     }
-    const double t4327 = ((double)(w->tc_sr >= q->q_19));
-    c = t4327;
+    const double t_4b1a46 = ((double)(w->tc_sr >= q->q_19));
+    c = t_4b1a46;
     if (d->rel_2 != c) {
         d->rel_2 = c;
         changed = 1;
         if (flip)
             flip[20] = 1;
     }
-    const double t1330 = ((double)(x->aa_p*p->aa_A - p->aa_F_spring > 0.0));
-    c = t1330;
+    const double t_606c27 = ((double)(x->aa_p*p->aa_A - p->aa_F_spring > 0.0));
+    c = t_606c27;
     if (d->rel_3 != c) {
         d->rel_3 = c;
         changed = 1;
         if (flip)
             flip[21] = 1;
     }
-    const double t1332 = ((double)(x->ab_p*p->ab_A - p->ab_F_spring > 0.0));
-    c = t1332;
+    const double t_b6c150 = ((double)(x->ab_p*p->ab_A - p->ab_F_spring > 0.0));
+    c = t_b6c150;
     if (d->rel_4 != c) {
         d->rel_4 = c;
         changed = 1;
         if (flip)
             flip[22] = 1;
     }
-    const double t1334 = ((double)(x->ae_p*p->ae_A - p->ae_F_spring > 0.0));
-    c = t1334;
+    const double t_300239 = ((double)(x->ae_p*p->ae_A - p->ae_F_spring > 0.0));
+    c = t_300239;
     if (d->rel_5 != c) {
         d->rel_5 = c;
         changed = 1;
         if (flip)
             flip[23] = 1;
     }
-    const double t1336 = ((double)(x->ac_p*p->ac_A - p->ac_F_spring > 0.0));
-    c = t1336;
+    const double t_898273 = ((double)(x->ac_p*p->ac_A - p->ac_F_spring > 0.0));
+    c = t_898273;
     if (d->rel_6 != c) {
         d->rel_6 = c;
         changed = 1;
         if (flip)
             flip[24] = 1;
     }
-    const double t1338 = ((double)(x->ad_p*p->ad_A - p->ad_F_spring > 0.0));
-    c = t1338;
+    const double t_6362c5 = ((double)(x->ad_p*p->ad_A - p->ad_F_spring > 0.0));
+    c = t_6362c5;
     if (d->rel_7 != c) {
         d->rel_7 = c;
         changed = 1;
         if (flip)
             flip[25] = 1;
     }
-    const double t1256 = ((double)(w->veh_v < 0.0));
-    c = t1256;
+    const double t_d363d5 = ((double)(w->veh_v < 0.0));
+    c = t_d363d5;
     if (d->rel_8 != c) {
         d->rel_8 = c;
         changed = 1;
         if (flip)
             flip[26] = 1;
     }
-    const double t1274 = ((double)(w->cb_F > 0.0));
-    c = t1274;
+    const double t_f24147 = ((double)(w->cb_F > 0.0));
+    c = t_f24147;
     if (d->rel_9 != c) {
         d->rel_9 = c;
         changed = 1;
         if (flip)
             flip[27] = 1;
     }
-    const double t612 = ((double)(w->cb_w_rel < 0.0));
-    c = t612;
+    const double t_6f32f8 = ((double)(w->cb_w_rel < 0.0));
+    c = t_6f32f8;
     if (d->rel_10 != c) {
         d->rel_10 = c;
         changed = 1;
         if (flip)
             flip[28] = 1;
     }
-    const double t1260 = ((double)(w->ca_F > 0.0));
-    c = t1260;
+    const double t_63e44b = ((double)(w->ca_F > 0.0));
+    c = t_63e44b;
     if (d->rel_11 != c) {
         d->rel_11 = c;
         changed = 1;
         if (flip)
             flip[29] = 1;
     }
-    const double t527 = ((double)(w->ca_w_rel < 0.0));
-    c = t527;
+    const double t_fe953a = ((double)(w->ca_w_rel < 0.0));
+    c = t_fe953a;
     if (d->rel_12 != c) {
         d->rel_12 = c;
         changed = 1;
         if (flip)
             flip[30] = 1;
     }
-    const double t1288 = ((double)(w->ce_F > 0.0));
-    c = t1288;
+    const double t_8e4d2e = ((double)(w->ce_F > 0.0));
+    c = t_8e4d2e;
     if (d->rel_13 != c) {
         d->rel_13 = c;
         changed = 1;
         if (flip)
             flip[31] = 1;
     }
-    const double t690 = ((double)(w->ce_w_rel < 0.0));
-    c = t690;
+    const double t_462531 = ((double)(w->ce_w_rel < 0.0));
+    c = t_462531;
     if (d->rel_14 != c) {
         d->rel_14 = c;
         changed = 1;
         if (flip)
             flip[32] = 1;
     }
-    const double t1302 = ((double)(w->bc_F > 0.0));
-    c = t1302;
+    const double t_0808c9 = ((double)(w->bc_F > 0.0));
+    c = t_0808c9;
     if (d->rel_15 != c) {
         d->rel_15 = c;
         changed = 1;
         if (flip)
             flip[33] = 1;
     }
-    const double t772 = ((double)(w->bc_w_rel < 0.0));
-    c = t772;
+    const double t_7a436c = ((double)(w->bc_w_rel < 0.0));
+    c = t_7a436c;
     if (d->rel_16 != c) {
         d->rel_16 = c;
         changed = 1;
         if (flip)
             flip[34] = 1;
     }
-    const double t1316 = ((double)(w->bd_F > 0.0));
-    c = t1316;
+    const double t_49fbd0 = ((double)(w->bd_F > 0.0));
+    c = t_49fbd0;
     if (d->rel_17 != c) {
         d->rel_17 = c;
         changed = 1;
         if (flip)
             flip[35] = 1;
     }
-    const double t850 = ((double)(w->bd_w_rel < 0.0));
-    c = t850;
+    const double t_ca739f = ((double)(w->bd_w_rel < 0.0));
+    c = t_ca739f;
     if (d->rel_18 != c) {
         d->rel_18 = c;
         changed = 1;
         if (flip)
             flip[36] = 1;
     }
-    const double t127 = ((double)(w->g < 4.5));
-    c = t127;
+    const double t_c0b09e = ((double)(w->g < 4.5));
+    c = t_c0b09e;
     if (d->rel_19 != c) {
         d->rel_19 = c;
         changed = 1;
         if (flip)
             flip[37] = 1;
     }
-    const double t132 = ((double)(w->g > 2.5));
-    c = t132;
+    const double t_b05e37 = ((double)(w->g > 2.5));
+    c = t_b05e37;
     if (d->rel_20 != c) {
         d->rel_20 = c;
         changed = 1;
         if (flip)
             flip[38] = 1;
     }
-    const double t134 = ((double)(w->g < 3.5));
-    c = t134;
+    const double t_cec4da = ((double)(w->g < 3.5));
+    c = t_cec4da;
     if (d->rel_21 != c) {
         d->rel_21 = c;
         changed = 1;
         if (flip)
             flip[39] = 1;
     }
-    const double t136 = ((double)(w->g > 4.5));
-    c = t136;
+    const double t_41dae8 = ((double)(w->g > 4.5));
+    c = t_41dae8;
     if (d->rel_22 != c) {
         d->rel_22 = c;
         changed = 1;
         if (flip)
             flip[40] = 1;
     }
-    const double t138 = ((double)(w->g < 5.5));
-    c = t138;
+    const double t_b89b11 = ((double)(w->g < 5.5));
+    c = t_b89b11;
     if (d->rel_23 != c) {
         d->rel_23 = c;
         changed = 1;
         if (flip)
             flip[41] = 1;
     }
-    const double t144 = ((double)(w->g > 3.5));
-    c = t144;
+    const double t_d9f028 = ((double)(w->g > 3.5));
+    c = t_d9f028;
     if (d->rel_24 != c) {
         d->rel_24 = c;
         changed = 1;
         if (flip)
             flip[42] = 1;
     }
-    const double t149 = ((double)(w->g > 1.5));
-    c = t149;
+    const double t_b94d2d = ((double)(w->g > 1.5));
+    c = t_b94d2d;
     if (d->rel_25 != c) {
         d->rel_25 = c;
         changed = 1;
         if (flip)
             flip[43] = 1;
     }
-    const double t150 = ((double)(w->g < 2.5));
-    c = t150;
+    const double t_86fabd = ((double)(w->g < 2.5));
+    c = t_86fabd;
     if (d->rel_26 != c) {
         d->rel_26 = c;
         changed = 1;
         if (flip)
             flip[44] = 1;
     }
-    const double t152 = ((double)(w->g > 5.5));
-    c = t152;
+    const double t_370df7 = ((double)(w->g > 5.5));
+    c = t_370df7;
     if (d->rel_27 != c) {
         d->rel_27 = c;
         changed = 1;
         if (flip)
             flip[45] = 1;
     }
-    const double t157 = ((double)(w->g < 1.5));
-    c = t157;
+    const double t_08a407 = ((double)(w->g < 1.5));
+    c = t_08a407;
     if (d->rel_28 != c) {
         d->rel_28 = c;
         changed = 1;
@@ -959,24 +1120,24 @@ static int AT6_held_update(double t, const AT6_state *x, AT6_discrete *d, AT6_wo
         if (flip)
             flip[47] = 1;
     }
-    const double t1377 = ((double)(x->eng_w > p->tc_w_min));
-    c = t1377;
+    const double t_53e42e = ((double)(x->eng_w > p->tc_w_min));
+    c = t_53e42e;
     if (d->rel_30 != c) {
         d->rel_30 = c;
         changed = 1;
         if (flip)
             flip[48] = 1;
     }
-    const double t1379 = x->turbine_w/(t1377 ? x->eng_w : p->tc_w_min);
-    c = ((double)(t1379 >= q->q_19));
+    const double t_57530f = x->turbine_w/(t_53e42e ? x->eng_w : p->tc_w_min);
+    c = ((double)(t_57530f >= q->q_19));
     if (d->rel_31 != c) {
         d->rel_31 = c;
         changed = 1;
         if (flip)
             flip[49] = 1;
     }
-    const double t1333 = (t1332 ? x->ab_p*p->ab_A - p->ab_F_spring : 0.0);
-    c = ((double)(t1333 > 0.0));
+    const double t_c3c4ff = (t_b6c150 ? x->ab_p*p->ab_A - p->ab_F_spring : 0.0);
+    c = ((double)(t_c3c4ff > 0.0));
     if (d->rel_32 != c) {
         d->rel_32 = c;
         changed = 1;
@@ -990,24 +1151,24 @@ static int AT6_held_update(double t, const AT6_state *x, AT6_discrete *d, AT6_wo
         if (flip)
             flip[51] = 1;
     }
-    const double t1331 = (t1330 ? x->aa_p*p->aa_A - p->aa_F_spring : 0.0);
-    c = ((double)(t1331 > 0.0));
+    const double t_3d05c9 = (t_606c27 ? x->aa_p*p->aa_A - p->aa_F_spring : 0.0);
+    c = ((double)(t_3d05c9 > 0.0));
     if (d->rel_34 != c) {
         d->rel_34 = c;
         changed = 1;
         if (flip)
             flip[52] = 1;
     }
-    const double t4761 = x->turbine_w*p->p1_R/q->q_21;
-    c = ((double)(t4761 - x->suns_w < 0.0));
+    const double t_462590 = x->turbine_w*p->p1_R/q->q_21;
+    c = ((double)(t_462590 - x->suns_w < 0.0));
     if (d->rel_35 != c) {
         d->rel_35 = c;
         changed = 1;
         if (flip)
             flip[53] = 1;
     }
-    const double t1335 = (t1334 ? x->ae_p*p->ae_A - p->ae_F_spring : 0.0);
-    c = ((double)(t1335 > 0.0));
+    const double t_234805 = (t_300239 ? x->ae_p*p->ae_A - p->ae_F_spring : 0.0);
+    c = ((double)(t_234805 > 0.0));
     if (d->rel_36 != c) {
         d->rel_36 = c;
         changed = 1;
@@ -1021,17 +1182,17 @@ static int AT6_held_update(double t, const AT6_state *x, AT6_discrete *d, AT6_wo
         if (flip)
             flip[55] = 1;
     }
-    const double t1355 = x->sunl_w*q->rav_ps_S;
-    const double t4790 = -(q->rav_pd_R*(-t1355/q->rav_ps_R) - x->suns_w*q->rav_pd_S)/q->q_15;
-    c = ((double)((q->q_16*t4790 - t1355)/q->rav_ps_R/p->fd_r/q->q_17 < 0.0));
+    const double t_688115 = x->sunl_w*q->rav_ps_S;
+    const double t_a1414e = -(q->rav_pd_R*(-t_688115/q->rav_ps_R) - x->suns_w*q->rav_pd_S)/q->q_15;
+    c = ((double)((q->q_16*t_a1414e - t_688115)/q->rav_ps_R/p->fd_r/q->q_17 < 0.0));
     if (d->rel_38 != c) {
         d->rel_38 = c;
         changed = 1;
         if (flip)
             flip[56] = 1;
     }
-    const double t1337 = (t1336 ? x->ac_p*p->ac_A - p->ac_F_spring : 0.0);
-    c = ((double)(t1337 > 0.0));
+    const double t_a07001 = (t_898273 ? x->ac_p*p->ac_A - p->ac_F_spring : 0.0);
+    c = ((double)(t_a07001 > 0.0));
     if (d->rel_39 != c) {
         d->rel_39 = c;
         changed = 1;
@@ -1045,33 +1206,33 @@ static int AT6_held_update(double t, const AT6_state *x, AT6_discrete *d, AT6_wo
         if (flip)
             flip[58] = 1;
     }
-    const double t1356 = -t1355;
-    const double t1359 = x->suns_w*q->rav_pd_S;
-    c = ((double)(x->turbine_w - q->q_43*(-(q->rav_pd_R*(t1356*q->q_44) - t1359)) < 0.0));
+    const double t_9284ed = -t_688115;
+    const double t_dd6262 = x->suns_w*q->rav_pd_S;
+    c = ((double)(x->turbine_w - q->q_52*(-(q->rav_pd_R*(t_9284ed*q->q_53) - t_dd6262)) < 0.0));
     if (d->rel_41 != c) {
         d->rel_41 = c;
         changed = 1;
         if (flip)
             flip[59] = 1;
     }
-    const double t1433 = x->turbine_w*p->p1_R;
-    c = ((double)(t1433*q->q_42 - x->sunl_w < 0.0));
+    const double t_4b96ca = x->turbine_w*p->p1_R;
+    c = ((double)(t_4b96ca*q->q_51 - x->sunl_w < 0.0));
     if (d->rel_42 != c) {
         d->rel_42 = c;
         changed = 1;
         if (flip)
             flip[60] = 1;
     }
-    const double t5625 = t1433*q->q_42;
-    c = ((double)(t5625 - x->suns_w < 0.0));
+    const double t_b95bc5 = t_4b96ca*q->q_51;
+    c = ((double)(t_b95bc5 - x->suns_w < 0.0));
     if (d->rel_43 != c) {
         d->rel_43 = c;
         changed = 1;
         if (flip)
             flip[61] = 1;
     }
-    const double t5610 = q->q_43*(-(q->rav_pd_R*(t1356*q->q_44) - t1359));
-    c = ((double)(q->q_46*(q->q_45*(q->q_44*(q->q_16*t5610 - t1355))) < 0.0));
+    const double t_3cd581 = q->q_52*(-(q->rav_pd_R*(t_9284ed*q->q_53) - t_dd6262));
+    c = ((double)(q->q_55*(q->q_54*(q->q_53*(q->q_16*t_3cd581 - t_688115))) < 0.0));
     if (d->rel_44 != c) {
         d->rel_44 = c;
         changed = 1;
@@ -1090,36 +1251,36 @@ void AT6_init(double t0, const AT6_inputs *u, const AT6_params *p, const AT6_der
     x->turbine_w = 0.0;  /* models/lib/driveline.spool:18 */
     x->suns_w = 0.0;  /* models/lib/driveline.spool:18 */
     x->sunl_w = 0.0;  /* models/lib/driveline.spool:18 */
-    const double t464 = ((q->gear0 < 4.5) ? 1.0 : 0.0);
-    d->ca_locked = t464;  /* models/lib/clutch_wet.spool:37 */
+    const double t_bfad7f = ((q->gear0 < 4.5) ? 1.0 : 0.0);
+    d->ca_locked = t_bfad7f;  /* models/lib/clutch_wet.spool:37 */
     d->ca_dir = p->ca_dir0;  /* models/lib/clutch_wet.spool:38 */
     d->ca_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
     d->ca_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
     d->ca_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
     d->ca_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
-    const double t551 = (((q->gear0 > 2.5) && (q->gear0 < 3.5)) ? 1.0 : (((q->gear0 > 4.5) && (q->gear0 < 5.5)) ? 1.0 : 0.0));
-    d->cb_locked = t551;  /* models/lib/clutch_wet.spool:37 */
+    const double t_edd2ed = (((q->gear0 > 2.5) && (q->gear0 < 3.5)) ? 1.0 : (((q->gear0 > 4.5) && (q->gear0 < 5.5)) ? 1.0 : 0.0));
+    d->cb_locked = t_edd2ed;  /* models/lib/clutch_wet.spool:37 */
     d->cb_dir = p->cb_dir0;  /* models/lib/clutch_wet.spool:38 */
     d->cb_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
     d->cb_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
     d->cb_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
     d->cb_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
-    const double t629 = ((q->gear0 > 3.5) ? 1.0 : 0.0);
-    d->ce_locked = t629;  /* models/lib/clutch_wet.spool:37 */
+    const double t_381cf4 = ((q->gear0 > 3.5) ? 1.0 : 0.0);
+    d->ce_locked = t_381cf4;  /* models/lib/clutch_wet.spool:37 */
     d->ce_dir = p->ce_dir0;  /* models/lib/clutch_wet.spool:38 */
     d->ce_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
     d->ce_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
     d->ce_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
     d->ce_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
-    const double t711 = (((q->gear0 > 1.5) && (q->gear0 < 2.5)) ? 1.0 : ((q->gear0 > 5.5) ? 1.0 : 0.0));
-    d->bc_locked = t711;  /* models/lib/clutch_wet.spool:37 */
+    const double t_af5538 = (((q->gear0 > 1.5) && (q->gear0 < 2.5)) ? 1.0 : ((q->gear0 > 5.5) ? 1.0 : 0.0));
+    d->bc_locked = t_af5538;  /* models/lib/clutch_wet.spool:37 */
     d->bc_dir = p->bc_dir0;  /* models/lib/clutch_wet.spool:38 */
     d->bc_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
     d->bc_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
     d->bc_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
     d->bc_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
-    const double t789 = ((q->gear0 < 1.5) ? 1.0 : 0.0);
-    d->bd_locked = t789;  /* models/lib/clutch_wet.spool:37 */
+    const double t_680039 = ((q->gear0 < 1.5) ? 1.0 : 0.0);
+    d->bd_locked = t_680039;  /* models/lib/clutch_wet.spool:37 */
     d->bd_dir = p->bd_dir0;  /* models/lib/clutch_wet.spool:38 */
     d->bd_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
     d->bd_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
@@ -1211,24 +1372,24 @@ void AT6_init(double t0, const AT6_inputs *u, const AT6_params *p, const AT6_der
     AT6_solve(t0, x, d, wk, u, p, q, w);
     d->when_pre_0 = (((d->ca_locked + w->ca_w_rel*d->ca_dir <= 0.0) && (t >= d->ca_t_released + p->ca_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_1 = (((w->ca_cap > p->ca_cap_min) && (d->ca_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t480 = ((double)(d->ca_locked > 0.5));
-    d->when_pre_2 = (((t480 && (t >= p->ca_t_check + d->ca_t_locked)) && (fabs(w->ca_a_tau) > w->ca_cap + (1.0 - d->ca_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+    d->when_pre_2 = (((t_c1e0fe && (t >= p->ca_t_check + d->ca_t_locked)) && (fabs(w->ca_a_tau) > w->ca_cap + (1.0 - d->ca_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_3 = (((d->cb_locked + w->cb_w_rel*d->cb_dir <= 0.0) && (t >= d->cb_t_released + p->cb_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_4 = (((w->cb_cap > p->cb_cap_min) && (d->cb_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t566 = ((double)(d->cb_locked > 0.5));
-    d->when_pre_5 = (((t566 && (t >= p->cb_t_check + d->cb_t_locked)) && (fabs(w->cb_a_tau) > w->cb_cap + (1.0 - d->cb_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_253878 = ((double)(d->cb_locked > 0.5));
+    d->when_pre_5 = (((t_253878 && (t >= p->cb_t_check + d->cb_t_locked)) && (fabs(w->cb_a_tau) > w->cb_cap + (1.0 - d->cb_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_6 = (((d->ce_locked + w->ce_w_rel*d->ce_dir <= 0.0) && (t >= d->ce_t_released + p->ce_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_7 = (((w->ce_cap > p->ce_cap_min) && (d->ce_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t644 = ((double)(d->ce_locked > 0.5));
-    d->when_pre_8 = (((t644 && (t >= p->ce_t_check + d->ce_t_locked)) && (fabs(w->ce_a_tau) > w->ce_cap + (1.0 - d->ce_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_e528ae = ((double)(d->ce_locked > 0.5));
+    d->when_pre_8 = (((t_e528ae && (t >= p->ce_t_check + d->ce_t_locked)) && (fabs(w->ce_a_tau) > w->ce_cap + (1.0 - d->ce_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_9 = (((d->bc_locked + w->bc_w_rel*d->bc_dir <= 0.0) && (t >= d->bc_t_released + p->bc_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_10 = (((w->bc_cap > p->bc_cap_min) && (d->bc_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t726 = ((double)(d->bc_locked > 0.5));
-    d->when_pre_11 = (((t726 && (t >= p->bc_t_check + d->bc_t_locked)) && (fabs(w->bc_a_tau) > w->bc_cap + (1.0 - d->bc_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_125253 = ((double)(d->bc_locked > 0.5));
+    d->when_pre_11 = (((t_125253 && (t >= p->bc_t_check + d->bc_t_locked)) && (fabs(w->bc_a_tau) > w->bc_cap + (1.0 - d->bc_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_12 = (((d->bd_locked + w->bd_w_rel*d->bd_dir <= 0.0) && (t >= d->bd_t_released + p->bd_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_13 = (((w->bd_cap > p->bd_cap_min) && (d->bd_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t804 = ((double)(d->bd_locked > 0.5));
-    d->when_pre_14 = (((t804 && (t >= p->bd_t_check + d->bd_t_locked)) && (fabs(w->bd_a_tau) > w->bd_cap + (1.0 - d->bd_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_c524cd = ((double)(d->bd_locked > 0.5));
+    d->when_pre_14 = (((t_c524cd && (t >= p->bd_t_check + d->bd_t_locked)) && (fabs(w->bd_a_tau) > w->bd_cap + (1.0 - d->bd_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     }
 }
 
@@ -1285,8 +1446,8 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     {
         double part[5];
         part[0] = q->q_16/q->rav_ps_R;
-        const double t2543 = -q->rav_ps_S/q->rav_ps_R;
-        part[1] = t2543;
+        const double t_9d00ea = -q->rav_ps_S/q->rav_ps_R;
+        part[1] = t_9d00ea;
         for (col = 0; col < 9; col++)
             sw[27 + col] = 0
                 + part[0] * sw[18 + col]
@@ -1308,8 +1469,8 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[2];
-        const double t1958 = 1.0/p->fd_r;
-        part[0] = t1958;
+        const double t_22be13 = 1.0/p->fd_r;
+        part[0] = t_22be13;
         for (col = 0; col < 9; col++)
             sw[54 + col] = 0
                 + part[0] * sw[45 + col];
@@ -1336,8 +1497,8 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[3];
-        const double t193 = w->eng_T_max - p->eng_T_idle;
-        part[0] = t193;
+        const double t_2b8926 = w->eng_T_max - p->eng_T_idle;
+        part[0] = t_2b8926;
         part[1] = w->eng_throttle;
         for (col = 0; col < 9; col++)
             sw[225 + col] = 0
@@ -1360,9 +1521,9 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[3];
-        const double t1253 = (d->rel_0 ? w->eng_flange_w : p->tc_w_min);
-        part[0] = 1.0/t1253;
-        part[1] = -(w->tc_turbine_w*(d->rel_0 ? 1.0 : 0.0)/(t1253*t1253));
+        const double t_78c263 = (d->rel_0 ? w->eng_flange_w : p->tc_w_min);
+        part[0] = 1.0/t_78c263;
+        part[1] = -(w->tc_turbine_w*(d->rel_0 ? 1.0 : 0.0)/(t_78c263*t_78c263));
         for (col = 0; col < 9; col++)
             sw[261 + col] = 0
                 + part[0] * sw[252 + col]
@@ -1370,30 +1531,30 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[6];
-        const double t234 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-        const double t240 = 3.0 - t234/p->tc_sr_blend;
-        const double t4329 = t234/q->q_20;
-        const double t2558 = 1.0/p->tc_sr_blend;
-        const double t4330 = (t4329*t4329);
-        part[0] = (d->rel_1 ? 0.0 : (d->rel_2 ? 0.0 : t240*(1.0/q->q_20*(2.0*t4329)) + (-t2558*t4330)));
+        const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+        const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
+        const double t_de3246 = t_a3de1b/q->q_20;
+        const double t_f55091 = 1.0/p->tc_sr_blend;
+        const double t_7382a8 = (t_de3246*t_de3246);
+        part[0] = (d->rel_1 ? 0.0 : (d->rel_2 ? 0.0 : t_a138e3*(1.0/q->q_20*(2.0*t_de3246)) + (-t_f55091*t_7382a8)));
         for (col = 0; col < 9; col++)
             sw[270 + col] = 0
                 + part[0] * sw[261 + col];
     }
     {
         double part[9];
-        const double t1088 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c);
-        const double t1079 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p);
-        part[0] = -(t1088 - t1079);
-        const double t1081 = w->eng_flange_w*p->tc_a_c;
-        const double t244 = 1.0 - w->tc_lam;
-        const double t1072 = w->eng_flange_w*p->tc_a_p;
-        part[1] = -(w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t1081 + t1081)) + t244*(w->tc_turbine_w*p->tc_b_p + (t1072 + t1072)));
-        const double t1083 = w->eng_flange_w*p->tc_b_c;
-        const double t1086 = w->tc_turbine_w*p->tc_c_c;
-        const double t1074 = w->eng_flange_w*p->tc_b_p;
-        const double t1077 = w->tc_turbine_w*p->tc_c_p;
-        part[2] = -(w->tc_lam*(t1083 + (t1086 + t1086)) + t244*(t1074 + (t1077 + t1077)));
+        const double t_941187 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c);
+        const double t_d70739 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p);
+        part[0] = -(t_941187 - t_d70739);
+        const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
+        const double t_3c8796 = 1.0 - w->tc_lam;
+        const double t_8b7bce = w->eng_flange_w*p->tc_a_p;
+        part[1] = -(w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t_cf0bd8 + t_cf0bd8)) + t_3c8796*(w->tc_turbine_w*p->tc_b_p + (t_8b7bce + t_8b7bce)));
+        const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
+        const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
+        const double t_0e0d4a = w->eng_flange_w*p->tc_b_p;
+        const double t_72431e = w->tc_turbine_w*p->tc_c_p;
+        part[2] = -(w->tc_lam*(t_ddfbc3 + (t_09a0b7 + t_09a0b7)) + t_3c8796*(t_0e0d4a + (t_72431e + t_72431e)));
         for (col = 0; col < 9; col++)
             sw[279 + col] = 0
                 + part[0] * sw[270 + col]
@@ -1402,20 +1563,20 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[9];
-        const double t1081 = w->eng_flange_w*p->tc_a_c;
-        const double t1083 = w->eng_flange_w*p->tc_b_c;
-        const double t1086 = w->tc_turbine_w*p->tc_c_c;
-        const double t1088 = w->eng_flange_w*t1081 + w->tc_turbine_w*t1083 + w->tc_turbine_w*t1086;
-        const double t1098 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t);
-        part[0] = -(t1088 - t1098);
-        const double t2575 = w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t1081 + t1081));
-        const double t244 = 1.0 - w->tc_lam;
-        const double t1091 = w->eng_flange_w*p->tc_a_t;
-        part[1] = -(t2575 + t244*(w->tc_turbine_w*p->tc_b_t + (t1091 + t1091)));
-        const double t2584 = w->tc_lam*(t1083 + (t1086 + t1086));
-        const double t1093 = w->eng_flange_w*p->tc_b_t;
-        const double t1096 = w->tc_turbine_w*p->tc_c_t;
-        part[2] = -(t2584 + t244*(t1093 + (t1096 + t1096)));
+        const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
+        const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
+        const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
+        const double t_941187 = w->eng_flange_w*t_cf0bd8 + w->tc_turbine_w*t_ddfbc3 + w->tc_turbine_w*t_09a0b7;
+        const double t_fe53b2 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t);
+        part[0] = -(t_941187 - t_fe53b2);
+        const double t_d6ef0b = w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t_cf0bd8 + t_cf0bd8));
+        const double t_3c8796 = 1.0 - w->tc_lam;
+        const double t_2973d0 = w->eng_flange_w*p->tc_a_t;
+        part[1] = -(t_d6ef0b + t_3c8796*(w->tc_turbine_w*p->tc_b_t + (t_2973d0 + t_2973d0)));
+        const double t_487cee = w->tc_lam*(t_ddfbc3 + (t_09a0b7 + t_09a0b7));
+        const double t_7e40d0 = w->eng_flange_w*p->tc_b_t;
+        const double t_a2ad68 = w->tc_turbine_w*p->tc_c_t;
+        part[2] = -(t_487cee + t_3c8796*(t_7e40d0 + (t_a2ad68 + t_a2ad68)));
         for (col = 0; col < 9; col++)
             sw[288 + col] = 0
                 + part[0] * sw[270 + col]
@@ -1514,18 +1675,18 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[3];
-        const double t2612 = 1.0/p->veh_v_eps;
-        const double t422 = tanh(w->veh_v/p->veh_v_eps);
-        part[0] = t2612*(1.0 - (t422*t422))*q->q_22;
+        const double t_afe5ea = 1.0/p->veh_v_eps;
+        const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+        part[0] = t_afe5ea*(1.0 - (t_9a2626*t_9a2626))*q->q_22;
         for (col = 0; col < 9; col++)
             sw[477 + col] = 0
                 + part[0] * sw[63 + col];
     }
     {
         double part[2];
-        const double t1257 = (d->rel_8 ? -w->veh_v : w->veh_v);
-        const double t4339 = w->veh_v*q->q_23;
-        part[0] = (t1257*q->q_23 + (d->rel_8 ? -1.0 : 1.0)*t4339)/2.0;
+        const double t_6c8827 = (d->rel_8 ? -w->veh_v : w->veh_v);
+        const double t_e5043d = w->veh_v*q->q_23;
+        part[0] = (t_6c8827*q->q_23 + (d->rel_8 ? -1.0 : 1.0)*t_e5043d)/2.0;
         for (col = 0; col < 9; col++)
             sw[486 + col] = 0
                 + part[0] * sw[63 + col];
@@ -1544,12 +1705,12 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[4];
-        const double t440 = w->veh_brake*p->veh_F_brake_max;
-        const double t2612 = 1.0/p->veh_v_eps;
-        const double t422 = tanh(w->veh_v/p->veh_v_eps);
-        const double t2615 = t2612*(1.0 - (t422*t422));
-        part[0] = t440*t2615;
-        part[1] = t422*p->veh_F_brake_max;
+        const double t_71c184 = w->veh_brake*p->veh_F_brake_max;
+        const double t_afe5ea = 1.0/p->veh_v_eps;
+        const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+        const double t_308aff = t_afe5ea*(1.0 - (t_9a2626*t_9a2626));
+        part[0] = t_71c184*t_308aff;
+        part[1] = t_9a2626*p->veh_F_brake_max;
         for (col = 0; col < 9; col++)
             sw[513 + col] = 0
                 + part[0] * sw[63 + col]
@@ -1572,536 +1733,480 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         double r[63], J[49], dz[63];
         for (col = 0; col < 9; col++)
             r[0 * 9 + col] = 0;
-        const double t566 = ((double)(d->cb_locked > 0.5));
-        const double t1275 = (d->rel_9 ? w->cb_F : 0.0);
-        const double t1280 = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-        const double t4454 = t1275*(p->cb_R_mean*(p->cb_n*(-(t1280*(-(d->rel_10 ? -0.0 : 0.0)/p->cb_w_mu)*q->q_25))));
-        const double t4347 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t1280*q->q_25));
-        const double t5783 = (t566 ? 0.0 : d->cb_dir*(t4454 + (d->rel_9 ? 1.0 : 0.0)*t4347));
-        const double t480 = ((double)(d->ca_locked > 0.5));
-        const double t1261 = (d->rel_11 ? w->ca_F : 0.0);
-        const double t1266 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-        const double t4462 = d->ca_dir*(t1261*(p->ca_R_mean*(p->ca_n*(-(t1266*(-(d->rel_12 ? -0.0 : 0.0)/p->ca_w_mu)*q->q_26)))));
-        const double t4513 = (t480 ? 0.0 : t4462);
-        const double t644 = ((double)(d->ce_locked > 0.5));
-        const double t1289 = (d->rel_13 ? w->ce_F : 0.0);
-        const double t1294 = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-        const double t4469 = d->ce_dir*(t1289*(p->ce_R_mean*(p->ce_n*(-(t1294*(-(d->rel_14 ? -0.0 : 0.0)/p->ce_w_mu)*q->q_27)))));
-        const double t4470 = (t644 ? 0.0 : t4469);
-        const double t4474 = p->p1_S*(-t4470)/p->p1_R - t4470;
-        const double t4514 = t4513 - t4474;
-        const double t5804 = t4470 + p->turbine_J*(-(q->q_21*(-(t4514 + t5783)/p->car1_J))/q->q_28);
-        const double t726 = ((double)(d->bc_locked > 0.5));
-        const double t1303 = (d->rel_15 ? w->bc_F : 0.0);
-        const double t1308 = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
-        const double t4497 = d->bc_dir*(t1303*(p->bc_R_mean*(p->bc_n*(-(t1308*(-(d->rel_16 ? -0.0 : 0.0)/p->bc_w_mu)*q->q_29)))));
-        const double t4498 = (t726 ? 0.0 : t4497);
+        const double t_253878 = ((double)(d->cb_locked > 0.5));
+        const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu)*q->q_25));
+        const double t_982f02 = (t_253878 ? 0.0 : d->cb_dir*((d->rel_9 ? 1.0 : 0.0)*t_e14e86));
+        const double t_af0864 = p->turbine_J*(-(q->q_21*(-t_982f02/p->car1_J))/q->q_28);
         {
-            const double pr = -(t5783 + (t4513 - (p->p1_S*(-t5804)/p->p1_R - t5804)))/p->car1_J - (-(-(q->rav_pd_S*(-(q->rav_ps_R*(-(t4498 - t5783))/q->rav_ps_S)))/q->rav_pd_R - t4513)/p->suns_J);
+            const double pr = -(t_982f02 - (p->p1_S*(-t_af0864)/p->p1_R - t_af0864))/p->car1_J - (-(-(q->rav_pd_S*(-(q->rav_ps_R*t_982f02/q->rav_ps_S)))/q->rav_pd_R)/p->suns_J);
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[378 + col];
         }
-        const double t5820 = (t566 ? 0.0 : d->cb_dir*(t1275*(p->cb_R_mean*(p->cb_n*(-(t1280*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu)*q->q_25))))));
-        const double t5840 = t4470 + p->turbine_J*(-(q->q_21*(-(t4514 + t5820)/p->car1_J))/q->q_28);
+        const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
+        const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
+        const double t_33dc83 = (t_253878 ? 0.0 : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(t_52834e*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu)*q->q_25))))));
+        const double t_fb4162 = p->turbine_J*(-(q->q_21*(-t_33dc83/p->car1_J))/q->q_28);
         {
-            const double pr = -(t5820 + (t4513 - (p->p1_S*(-t5840)/p->p1_R - t5840)))/p->car1_J - (-(-(q->rav_pd_S*(-(q->rav_ps_R*(-(t4498 - t5820))/q->rav_ps_S)))/q->rav_pd_R - t4513)/p->suns_J);
+            const double pr = -(t_33dc83 - (p->p1_S*(-t_fb4162)/p->p1_R - t_fb4162))/p->car1_J - (-(-(q->rav_pd_S*(-(q->rav_ps_R*t_33dc83/q->rav_ps_S)))/q->rav_pd_R)/p->suns_J);
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[387 + col];
         }
-        const double t4455 = d->cb_dir*t4454;
-        const double t4456 = (t566 ? 0.0 : t4455);
-        const double t4461 = t1261*(p->ca_R_mean*(p->ca_n*(-(t1266*(-(d->rel_12 ? -0.0 : 0.0)/p->ca_w_mu)*q->q_26))));
-        const double t4355 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t1266*q->q_26));
-        const double t5853 = (t480 ? 0.0 : d->ca_dir*(t4461 + (d->rel_11 ? 1.0 : 0.0)*t4355));
-        const double t5866 = t4470 + p->turbine_J*(-(q->q_21*(-(t4456 + (t5853 - t4474))/p->car1_J))/q->q_28);
-        const double t4499 = t4498 - t4456;
-        const double t4502 = q->rav_ps_R*(-t4499)/q->rav_ps_S;
-        const double t4506 = -(q->rav_pd_S*(-t4502))/q->rav_pd_R;
+        const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+        const double t_181314 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu)*q->q_26));
+        const double t_c709e1 = (t_c1e0fe ? 0.0 : d->ca_dir*((d->rel_11 ? 1.0 : 0.0)*t_181314));
+        const double t_a97465 = p->turbine_J*(-(q->q_21*(-t_c709e1/p->car1_J))/q->q_28);
         {
-            const double pr = -(t4456 + (t5853 - (p->p1_S*(-t5866)/p->p1_R - t5866)))/p->car1_J - (-(t4506 - t5853)/p->suns_J);
+            const double pr = -(t_c709e1 - (p->p1_S*(-t_a97465)/p->p1_R - t_a97465))/p->car1_J - t_c709e1/p->suns_J;
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[351 + col];
         }
-        const double t5882 = (t480 ? 0.0 : d->ca_dir*(t1261*(p->ca_R_mean*(p->ca_n*(-(t1266*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu)*q->q_26))))));
-        const double t5894 = t4470 + p->turbine_J*(-(q->q_21*(-(t4456 + (t5882 - t4474))/p->car1_J))/q->q_28);
+        const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
+        const double t_9026c6 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
+        const double t_759a8b = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(t_9026c6*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu)*q->q_26))))));
+        const double t_71948e = p->turbine_J*(-(q->q_21*(-t_759a8b/p->car1_J))/q->q_28);
         {
-            const double pr = -(t4456 + (t5882 - (p->p1_S*(-t5894)/p->p1_R - t5894)))/p->car1_J - (-(t4506 - t5882)/p->suns_J) - (t480 ? -1.0/p->ca_T_lock : 0.0);
+            const double pr = -(t_759a8b - (p->p1_S*(-t_71948e)/p->p1_R - t_71948e))/p->car1_J - t_759a8b/p->suns_J - (t_c1e0fe ? -1.0/p->ca_T_lock : 0.0);
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[360 + col];
         }
-        const double t4468 = t1289*(p->ce_R_mean*(p->ce_n*(-(t1294*(-(d->rel_14 ? -0.0 : 0.0)/p->ce_w_mu)*q->q_27))));
-        const double t4363 = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t1294*q->q_27));
-        const double t5908 = (t644 ? 0.0 : d->ce_dir*(t4468 + (d->rel_13 ? 1.0 : 0.0)*t4363));
-        const double t5921 = t5908 + p->turbine_J*(-(q->q_21*(-(t4456 + (t4513 - (p->p1_S*(-t5908)/p->p1_R - t5908)))/p->car1_J))/q->q_28);
-        const double t4567 = -(t4506 - t4513)/p->suns_J;
+        const double t_e528ae = ((double)(d->ce_locked > 0.5));
+        const double t_01ef6c = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu)*q->q_27));
+        const double t_382d85 = (t_e528ae ? 0.0 : d->ce_dir*((d->rel_13 ? 1.0 : 0.0)*t_01ef6c));
+        const double t_6bd96e = t_382d85 + p->turbine_J*(-(q->q_21*((p->p1_S*(-t_382d85)/p->p1_R - t_382d85)/p->car1_J))/q->q_28);
         {
-            const double pr = -(t4456 + (t4513 - (p->p1_S*(-t5921)/p->p1_R - t5921)))/p->car1_J - t4567;
+            const double pr = (p->p1_S*(-t_6bd96e)/p->p1_R - t_6bd96e)/p->car1_J;
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[405 + col];
         }
-        const double t5937 = (t644 ? 0.0 : d->ce_dir*(t1289*(p->ce_R_mean*(p->ce_n*(-(t1294*(-(d->rel_14 ? -1.0 : 1.0)/p->ce_w_mu)*q->q_27))))));
-        const double t5950 = t5937 + p->turbine_J*(-(q->q_21*(-(t4456 + (t4513 - (p->p1_S*(-t5937)/p->p1_R - t5937)))/p->car1_J))/q->q_28);
+        const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
+        const double t_bf59be = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
+        const double t_bf6c03 = (t_e528ae ? 0.0 : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(-(t_bf59be*(-(d->rel_14 ? -1.0 : 1.0)/p->ce_w_mu)*q->q_27))))));
+        const double t_457d4e = t_bf6c03 + p->turbine_J*(-(q->q_21*((p->p1_S*(-t_bf6c03)/p->p1_R - t_bf6c03)/p->car1_J))/q->q_28);
         {
-            const double pr = -(t4456 + (t4513 - (p->p1_S*(-t5950)/p->p1_R - t5950)))/p->car1_J - t4567;
+            const double pr = (p->p1_S*(-t_457d4e)/p->p1_R - t_457d4e)/p->car1_J;
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[414 + col];
         }
-        const double t5960 = 1.0 + t4470;
-        const double t5974 = t4470 + (1.0 + p->turbine_J*(-(q->q_21*(-(t4456 + (t4513 - (p->p1_S*(-t5960)/p->p1_R - t5960)))/p->car1_J))/q->q_28));
+        const double t_cc36d4 = 1.0 + p->turbine_J*(-((-p->p1_S/p->p1_R - 1.0)/p->car1_J*q->q_21)/q->q_28);
         {
-            const double pr = -(t4456 + (t4513 - (p->p1_S*(-t5974)/p->p1_R - t5974)))/p->car1_J - t4567;
+            const double pr = (p->p1_S*(-t_cc36d4)/p->p1_R - t_cc36d4)/p->car1_J;
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[288 + col];
         }
-        const double t4574 = -(q->q_21*(-(t4456 + t4514)/p->car1_J))/q->q_28;
-        const double t4576 = t4470 + p->turbine_J*t4574;
-        const double t4584 = -(t4456 + (t4513 - (p->p1_S*(-t4576)/p->p1_R - t4576)))/p->car1_J;
-        const double t4496 = t1303*(p->bc_R_mean*(p->bc_n*(-(t1308*(-(d->rel_16 ? -0.0 : 0.0)/p->bc_w_mu)*q->q_29))));
-        const double t4395 = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t1308*q->q_29));
+        const double t_125253 = ((double)(d->bc_locked > 0.5));
+        const double t_9d300a = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu)*q->q_29));
         {
-            const double pr = t4584 - (-(-(q->rav_pd_S*(-(q->rav_ps_R*(-((t726 ? 0.0 : d->bc_dir*(t4496 + (d->rel_15 ? 1.0 : 0.0)*t4395)) - t4456))/q->rav_ps_S)))/q->rav_pd_R - t4513)/p->suns_J);
+            const double pr = -(-(-(q->rav_pd_S*(-(q->rav_ps_R*(-(t_125253 ? 0.0 : d->bc_dir*((d->rel_15 ? 1.0 : 0.0)*t_9d300a)))/q->rav_ps_S)))/q->rav_pd_R)/p->suns_J);
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[432 + col];
         }
+        const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
+        const double t_c3c93c = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
         {
-            const double pr = t4584 - (-(-(q->rav_pd_S*(-(q->rav_ps_R*(-((t726 ? 0.0 : d->bc_dir*(t1303*(p->bc_R_mean*(p->bc_n*(-(t1308*(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu)*q->q_29)))))) - t4456))/q->rav_ps_S)))/q->rav_pd_R - t4513)/p->suns_J);
+            const double pr = -(-(-(q->rav_pd_S*(-(q->rav_ps_R*(-(t_125253 ? 0.0 : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(-(t_c3c93c*(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu)*q->q_29)))))))/q->rav_ps_S)))/q->rav_pd_R)/p->suns_J);
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[441 + col];
         }
         {
-            const double pr = t4584 - (-(-(q->rav_pd_S*(-(t4502 - (-1.0/q->q_17/p->fd_r))))/q->rav_pd_R - t4513)/p->suns_J);
+            const double pr = -(-(-(q->rav_pd_S*(-1.0/q->q_17/p->fd_r))/q->rav_pd_R)/p->suns_J);
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[522 + col];
         }
-        const double t4463 = (t480 ? 1.0 : t4462);
-        const double t4481 = -(q->q_21*(-(t4456 + (t4463 - t4474))/p->car1_J))/q->q_28;
-        const double t4483 = t4470 + p->turbine_J*t4481;
-        const double t4491 = -(t4456 + (t4463 - (p->p1_S*(-t4483)/p->p1_R - t4483)))/p->car1_J;
-        const double t4509 = -(t4506 - t4463)/p->suns_J;
-        const double t4511 = t4491 - t4509 - (t480 ? 0.0 : 1.0);
-        J[0] = t4511;
-        const double t4512 = (t566 ? 1.0 : t4455);
-        const double t4520 = -(q->q_21*(-(t4512 + t4514)/p->car1_J))/q->q_28;
-        const double t4522 = t4470 + p->turbine_J*t4520;
-        const double t4530 = -(t4512 + (t4513 - (p->p1_S*(-t4522)/p->p1_R - t4522)))/p->car1_J;
-        const double t4531 = t4498 - t4512;
-        const double t4534 = q->rav_ps_R*(-t4531)/q->rav_ps_S;
-        const double t4538 = -(q->rav_pd_S*(-t4534))/q->rav_pd_R;
-        const double t4541 = -(t4538 - t4513)/p->suns_J;
-        const double t4542 = t4530 - t4541;
-        J[1] = t4542;
-        const double t4543 = (t644 ? 1.0 : t4469);
-        const double t4554 = -(q->q_21*(-(t4456 + (t4513 - (p->p1_S*(-t4543)/p->p1_R - t4543)))/p->car1_J))/q->q_28;
-        const double t4556 = t4543 + p->turbine_J*t4554;
-        const double t4564 = -(t4456 + (t4513 - (p->p1_S*(-t4556)/p->p1_R - t4556)))/p->car1_J;
-        const double t4568 = t4564 - t4567;
-        J[2] = t4568;
-        const double t4586 = (t726 ? 1.0 : t4497) - t4456;
-        const double t4589 = q->rav_ps_R*(-t4586)/q->rav_ps_S;
-        const double t4593 = -(q->rav_pd_S*(-t4589))/q->rav_pd_R;
-        const double t4596 = -(t4593 - t4513)/p->suns_J;
-        const double t4597 = t4584 - t4596;
-        J[3] = t4597;
-        const double t4598 = t4584 - t4567;
-        J[4] = t4598;
-        const double t4600 = t4498 + (p->sunl_J - t4456);
-        const double t4603 = q->rav_ps_R*(-t4600)/q->rav_ps_S;
-        const double t4607 = -(q->rav_pd_S*(-t4603))/q->rav_pd_R;
-        const double t4610 = -(t4607 - t4513)/p->suns_J;
-        const double t4611 = t4584 - t4610;
-        J[5] = t4611;
-        const double t4613 = t4502 + q->q_33;
-        const double t4617 = -(q->rav_pd_S*(-t4613))/q->rav_pd_R;
-        const double t4620 = -(t4617 - t4513)/p->suns_J;
-        const double t4621 = t4584 - t4620;
-        J[6] = t4621;
+        const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
+        const double t_944fcc = -(-t_64f2ea/p->car1_J*q->q_21)/q->q_28;
+        const double t_56e09b = p->turbine_J*t_944fcc;
+        const double t_10f172 = -(t_64f2ea - (p->p1_S*(-t_56e09b)/p->p1_R - t_56e09b))/p->car1_J;
+        const double t_31b074 = t_64f2ea/p->suns_J;
+        const double t_c10936 = t_10f172 - t_31b074 - (t_c1e0fe ? 0.0 : 1.0);
+        J[0] = t_c10936;
+        const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
+        const double t_c60172 = -(-t_f7c2a0/p->car1_J*q->q_21)/q->q_28;
+        const double t_89781e = p->turbine_J*t_c60172;
+        const double t_c15eea = -(t_f7c2a0 - (p->p1_S*(-t_89781e)/p->p1_R - t_89781e))/p->car1_J;
+        const double t_596fea = q->rav_ps_R*t_f7c2a0/q->rav_ps_S;
+        const double t_c4c542 = -(q->rav_pd_S*(-t_596fea))/q->rav_pd_R;
+        const double t_f4eba1 = -t_c4c542/p->suns_J;
+        const double t_d99487 = t_c15eea - t_f4eba1;
+        J[1] = t_d99487;
+        const double t_267281 = (t_e528ae ? 1.0 : 0.0);
+        const double t_dcc8fd = -((p->p1_S*(-t_267281)/p->p1_R - t_267281)/p->car1_J*q->q_21)/q->q_28;
+        const double t_551788 = t_267281 + p->turbine_J*t_dcc8fd;
+        const double t_93954e = (p->p1_S*(-t_551788)/p->p1_R - t_551788)/p->car1_J;
+        J[2] = t_93954e;
+        const double t_34f961 = (t_125253 ? 1.0 : 0.0);
+        const double t_64e6ab = q->rav_ps_R*(-t_34f961)/q->rav_ps_S;
+        const double t_98e4d7 = -(q->rav_pd_S*(-t_64e6ab))/q->rav_pd_R;
+        const double t_35bfdb = -t_98e4d7/p->suns_J;
+        const double t_d2c948 = -t_35bfdb;
+        J[3] = t_d2c948;
+        J[4] = 0.0;
+        J[5] = q->q_33;
+        J[6] = q->q_34;
         for (col = 0; col < 9; col++)
             r[1 * 9 + col] = 0;
-        const double t5812 = -(t5783 + (t4513 - (p->p1_S*(-t5804)/p->p1_R - t5804)))/p->car1_J;
+        const double t_9bc930 = -(t_982f02 - (p->p1_S*(-t_af0864)/p->p1_R - t_af0864))/p->car1_J;
         {
-            const double pr = t5812;
+            const double pr = t_9bc930;
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[378 + col];
         }
-        const double t5848 = -(t5820 + (t4513 - (p->p1_S*(-t5840)/p->p1_R - t5840)))/p->car1_J;
+        const double t_b0eb6f = -(t_33dc83 - (p->p1_S*(-t_fb4162)/p->p1_R - t_fb4162))/p->car1_J;
         {
-            const double pr = t5848 - (t566 ? -1.0/p->cb_T_lock : 0.0);
+            const double pr = t_b0eb6f - (t_253878 ? -1.0/p->cb_T_lock : 0.0);
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[387 + col];
         }
-        const double t5874 = -(t4456 + (t5853 - (p->p1_S*(-t5866)/p->p1_R - t5866)))/p->car1_J;
+        const double t_f7f84a = -(t_c709e1 - (p->p1_S*(-t_a97465)/p->p1_R - t_a97465))/p->car1_J;
         {
-            const double pr = t5874;
+            const double pr = t_f7f84a;
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[351 + col];
         }
-        const double t5902 = -(t4456 + (t5882 - (p->p1_S*(-t5894)/p->p1_R - t5894)))/p->car1_J;
+        const double t_04f3af = -(t_759a8b - (p->p1_S*(-t_71948e)/p->p1_R - t_71948e))/p->car1_J;
         {
-            const double pr = t5902;
+            const double pr = t_04f3af;
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[360 + col];
         }
-        const double t5929 = -(t4456 + (t4513 - (p->p1_S*(-t5921)/p->p1_R - t5921)))/p->car1_J;
+        const double t_e39946 = (p->p1_S*(-t_6bd96e)/p->p1_R - t_6bd96e)/p->car1_J;
         {
-            const double pr = t5929;
+            const double pr = t_e39946;
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[405 + col];
         }
-        const double t5958 = -(t4456 + (t4513 - (p->p1_S*(-t5950)/p->p1_R - t5950)))/p->car1_J;
+        const double t_5eb195 = (p->p1_S*(-t_457d4e)/p->p1_R - t_457d4e)/p->car1_J;
         {
-            const double pr = t5958;
+            const double pr = t_5eb195;
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[414 + col];
         }
-        const double t5982 = -(t4456 + (t4513 - (p->p1_S*(-t5974)/p->p1_R - t5974)))/p->car1_J;
+        const double t_9b89e0 = (p->p1_S*(-t_cc36d4)/p->p1_R - t_cc36d4)/p->car1_J;
         {
-            const double pr = t5982;
+            const double pr = t_9b89e0;
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[288 + col];
         }
-        J[7] = t4491;
-        const double t4622 = t4530 - (t566 ? 0.0 : 1.0);
-        J[8] = t4622;
-        J[9] = t4564;
-        J[10] = t4584;
-        J[11] = t4584;
-        const double t4623 = t4584 - 1.0;
-        J[12] = t4623;
-        J[13] = t4584;
+        J[7] = t_10f172;
+        const double t_47c014 = t_c15eea - (t_253878 ? 0.0 : 1.0);
+        J[8] = t_47c014;
+        J[9] = t_93954e;
+        J[10] = 0.0;
+        J[11] = 0.0;
+        J[12] = -1.0;
+        J[13] = 0.0;
         for (col = 0; col < 9; col++)
             r[2 * 9 + col] = 0;
-        const double t5802 = -(q->q_21*(-(t4514 + t5783)/p->car1_J))/q->q_28;
-        const double t804 = ((double)(d->bd_locked > 0.5));
-        const double t1317 = (d->rel_17 ? w->bd_F : 0.0);
-        const double t1322 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
-        const double t4634 = d->bd_dir*(t1317*(p->bd_R_mean*(p->bd_n*(-(t1322*(-(d->rel_18 ? -0.0 : 0.0)/p->bd_w_mu)*q->q_30)))));
-        const double t4635 = (t804 ? 0.0 : t4634);
-        const double t5785 = t4498 - t5783;
-        const double t5788 = q->rav_ps_R*(-t5785)/q->rav_ps_S;
-        const double t5792 = -(q->rav_pd_S*(-t5788))/q->rav_pd_R;
+        const double t_1ff392 = -(q->q_21*(-t_982f02/p->car1_J))/q->q_28;
+        const double t_8f0f1b = q->rav_ps_R*t_982f02/q->rav_ps_S;
+        const double t_43e103 = -(q->rav_pd_S*(-t_8f0f1b))/q->rav_pd_R;
         {
-            const double pr = t5802 - (-(t4635 + (-(t5788 - t5785) - (t5792 - t5788) - t4470))/p->car2_J);
+            const double pr = t_1ff392 - (-(-(t_982f02 + t_8f0f1b) - (t_43e103 - t_8f0f1b))/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[378 + col];
         }
-        const double t5838 = -(q->q_21*(-(t4514 + t5820)/p->car1_J))/q->q_28;
-        const double t5822 = t4498 - t5820;
-        const double t5825 = q->rav_ps_R*(-t5822)/q->rav_ps_S;
-        const double t5829 = -(q->rav_pd_S*(-t5825))/q->rav_pd_R;
+        const double t_c11ef9 = -(q->q_21*(-t_33dc83/p->car1_J))/q->q_28;
+        const double t_d45c9b = q->rav_ps_R*t_33dc83/q->rav_ps_S;
+        const double t_543d0e = -(q->rav_pd_S*(-t_d45c9b))/q->rav_pd_R;
         {
-            const double pr = t5838 - (-(t4635 + (-(t5825 - t5822) - (t5829 - t5825) - t4470))/p->car2_J);
+            const double pr = t_c11ef9 - (-(-(t_33dc83 + t_d45c9b) - (t_543d0e - t_d45c9b))/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[387 + col];
         }
-        const double t5864 = -(q->q_21*(-(t4456 + (t5853 - t4474))/p->car1_J))/q->q_28;
-        const double t4625 = -(t4502 - t4499);
-        const double t4627 = t4625 - (t4506 - t4502);
-        const double t4628 = t4627 - t4470;
-        const double t4638 = -(t4628 + t4635)/p->car2_J;
+        const double t_6ed97d = -(q->q_21*(-t_c709e1/p->car1_J))/q->q_28;
         {
-            const double pr = t5864 - t4638;
+            const double pr = t_6ed97d;
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[351 + col];
         }
-        const double t5892 = -(q->q_21*(-(t4456 + (t5882 - t4474))/p->car1_J))/q->q_28;
+        const double t_7fec22 = -(q->q_21*(-t_759a8b/p->car1_J))/q->q_28;
         {
-            const double pr = t5892 - t4638;
+            const double pr = t_7fec22;
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[360 + col];
         }
-        const double t5971 = -(q->q_21*(-(t4456 + (t4513 - (p->p1_S*(-t5960)/p->p1_R - t5960)))/p->car1_J))/q->q_28;
+        const double t_750327 = -((-p->p1_S/p->p1_R - 1.0)/p->car1_J*q->q_21)/q->q_28;
         {
-            const double pr = t5971 - t4638;
+            const double pr = t_750327;
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[288 + col];
         }
-        const double t5919 = -(q->q_21*(-(t4456 + (t4513 - (p->p1_S*(-t5908)/p->p1_R - t5908)))/p->car1_J))/q->q_28;
+        const double t_db0ca5 = -(q->q_21*((p->p1_S*(-t_382d85)/p->p1_R - t_382d85)/p->car1_J))/q->q_28;
         {
-            const double pr = t5919 - (-(t4635 + (t4627 - t5908))/p->car2_J);
+            const double pr = t_db0ca5 - t_382d85/p->car2_J;
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[405 + col];
         }
-        const double t5948 = -(q->q_21*(-(t4456 + (t4513 - (p->p1_S*(-t5937)/p->p1_R - t5937)))/p->car1_J))/q->q_28;
+        const double t_e28651 = -(q->q_21*((p->p1_S*(-t_bf6c03)/p->p1_R - t_bf6c03)/p->car1_J))/q->q_28;
         {
-            const double pr = t5948 - (-(t4635 + (t4627 - t5937))/p->car2_J) - (t644 ? -1.0/p->ce_T_lock : 0.0);
+            const double pr = t_e28651 - t_bf6c03/p->car2_J - (t_e528ae ? -1.0/p->ce_T_lock : 0.0);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[414 + col];
         }
-        const double t4633 = t1317*(p->bd_R_mean*(p->bd_n*(-(t1322*(-(d->rel_18 ? -0.0 : 0.0)/p->bd_w_mu)*q->q_30))));
-        const double t4427 = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - t1322*q->q_30));
+        const double t_c524cd = ((double)(d->bd_locked > 0.5));
+        const double t_3497dc = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu)*q->q_30));
         {
-            const double pr = t4574 - (-(t4628 + (t804 ? 0.0 : d->bd_dir*(t4633 + (d->rel_17 ? 1.0 : 0.0)*t4427)))/p->car2_J);
+            const double pr = -(-(t_c524cd ? 0.0 : d->bd_dir*((d->rel_17 ? 1.0 : 0.0)*t_3497dc))/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[450 + col];
         }
+        const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
+        const double t_b03f11 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
         {
-            const double pr = t4574 - (-(t4628 + (t804 ? 0.0 : d->bd_dir*(t1317*(p->bd_R_mean*(p->bd_n*(-(t1322*(-(d->rel_18 ? -1.0 : 1.0)/p->bd_w_mu)*q->q_30)))))))/p->car2_J);
+            const double pr = -(-(t_c524cd ? 0.0 : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(-(t_b03f11*(-(d->rel_18 ? -1.0 : 1.0)/p->bd_w_mu)*q->q_30))))))/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[459 + col];
         }
-        const double t5988 = (t726 ? 0.0 : d->bc_dir*(t4496 + (d->rel_15 ? 1.0 : 0.0)*t4395)) - t4456;
-        const double t5991 = q->rav_ps_R*(-t5988)/q->rav_ps_S;
-        const double t5995 = -(q->rav_pd_S*(-t5991))/q->rav_pd_R;
+        const double t_dfd640 = (t_125253 ? 0.0 : d->bc_dir*((d->rel_15 ? 1.0 : 0.0)*t_9d300a));
+        const double t_490001 = q->rav_ps_R*(-t_dfd640)/q->rav_ps_S;
+        const double t_a883ac = -(q->rav_pd_S*(-t_490001))/q->rav_pd_R;
         {
-            const double pr = t4574 - (-(t4635 + (-(t5991 - t5988) - (t5995 - t5991) - t4470))/p->car2_J);
+            const double pr = -(-(-(t_490001 - t_dfd640) - (t_a883ac - t_490001))/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[432 + col];
         }
-        const double t6007 = (t726 ? 0.0 : d->bc_dir*(t1303*(p->bc_R_mean*(p->bc_n*(-(t1308*(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu)*q->q_29)))))) - t4456;
-        const double t6010 = q->rav_ps_R*(-t6007)/q->rav_ps_S;
-        const double t6014 = -(q->rav_pd_S*(-t6010))/q->rav_pd_R;
+        const double t_500381 = (t_125253 ? 0.0 : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(-(t_c3c93c*(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu)*q->q_29))))));
+        const double t_70516d = q->rav_ps_R*(-t_500381)/q->rav_ps_S;
+        const double t_79cd0b = -(q->rav_pd_S*(-t_70516d))/q->rav_pd_R;
         {
-            const double pr = t4574 - (-(t4635 + (-(t6010 - t6007) - (t6014 - t6010) - t4470))/p->car2_J);
+            const double pr = -(-(-(t_70516d - t_500381) - (t_79cd0b - t_70516d))/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[441 + col];
         }
-        const double t6022 = t4502 - (-1.0/q->q_17/p->fd_r);
-        const double t6026 = -(q->rav_pd_S*(-t6022))/q->rav_pd_R;
+        const double t_e9b72f = -1.0/q->q_17/p->fd_r;
+        const double t_3a4562 = -(q->rav_pd_S*t_e9b72f)/q->rav_pd_R;
         {
-            const double pr = t4574 - (-(t4635 + (t4625 - (t6026 - t6022) - t4470))/p->car2_J);
+            const double pr = -((t_e9b72f + t_3a4562)/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[522 + col];
         }
-        const double t4639 = t4481 - t4638;
-        J[14] = t4639;
-        const double t4647 = -(t4635 + (-(t4534 - t4531) - (t4538 - t4534) - t4470))/p->car2_J;
-        const double t4648 = t4520 - t4647;
-        J[15] = t4648;
-        const double t4652 = -(t4635 + (t4627 - t4543))/p->car2_J;
-        const double t4654 = t4554 - t4652 - (t644 ? 0.0 : 1.0);
-        J[16] = t4654;
-        const double t4662 = -(t4635 + (-(t4589 - t4586) - (t4593 - t4589) - t4470))/p->car2_J;
-        const double t4663 = t4574 - t4662;
-        J[17] = t4663;
-        const double t4667 = -(t4628 + (t804 ? 1.0 : t4634))/p->car2_J;
-        const double t4668 = t4574 - t4667;
-        J[18] = t4668;
-        const double t4676 = -(t4635 + (-(t4603 - t4600) - (t4607 - t4603) - t4470))/p->car2_J;
-        const double t4677 = t4574 - t4676;
-        J[19] = t4677;
-        const double t4683 = -(t4635 + (t4625 - (t4617 - t4613) - t4470))/p->car2_J;
-        const double t4684 = t4574 - t4683;
-        J[20] = t4684;
+        J[14] = t_944fcc;
+        const double t_60619c = -(-(t_f7c2a0 + t_596fea) - (t_c4c542 - t_596fea))/p->car2_J;
+        const double t_4be8c1 = t_c60172 - t_60619c;
+        J[15] = t_4be8c1;
+        const double t_e19cb0 = t_267281/p->car2_J;
+        const double t_98c2a1 = t_dcc8fd - t_e19cb0 - (t_e528ae ? 0.0 : 1.0);
+        J[16] = t_98c2a1;
+        const double t_be5d18 = -(-(t_64e6ab - t_34f961) - (t_98e4d7 - t_64e6ab))/p->car2_J;
+        const double t_b9cde8 = -t_be5d18;
+        J[17] = t_b9cde8;
+        const double t_4901ff = -(t_c524cd ? 1.0 : 0.0)/p->car2_J;
+        const double t_9cf029 = -t_4901ff;
+        J[18] = t_9cf029;
+        J[19] = q->q_35;
+        J[20] = q->q_36;
         for (col = 0; col < 9; col++)
             r[3 * 9 + col] = 0;
         {
-            const double pr = -(t726 ? -1.0/p->bc_T_lock : 0.0);
+            const double pr = -(t_125253 ? -1.0/p->bc_T_lock : 0.0);
             for (col = 0; col < 9; col++)
                 r[3 * 9 + col] -= pr * sw[441 + col];
         }
         J[21] = 0.0;
         J[22] = 0.0;
         J[23] = 0.0;
-        const double t1573 = -(t726 ? 0.0 : 1.0);
-        J[24] = t1573;
+        const double t_c99626 = -(t_125253 ? 0.0 : 1.0);
+        J[24] = t_c99626;
         J[25] = 0.0;
         J[26] = 1.0;
         J[27] = 0.0;
         for (col = 0; col < 9; col++)
             r[4 * 9 + col] = 0;
-        const double t6070 = -(t4628 + (t804 ? 0.0 : d->bd_dir*(t4633 + (d->rel_17 ? 1.0 : 0.0)*t4427)))/p->car2_J;
+        const double t_f7aedf = -(t_c524cd ? 0.0 : d->bd_dir*((d->rel_17 ? 1.0 : 0.0)*t_3497dc))/p->car2_J;
         {
-            const double pr = t6070;
+            const double pr = t_f7aedf;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[450 + col];
         }
-        const double t6081 = -(t4628 + (t804 ? 0.0 : d->bd_dir*(t1317*(p->bd_R_mean*(p->bd_n*(-(t1322*(-(d->rel_18 ? -1.0 : 1.0)/p->bd_w_mu)*q->q_30)))))))/p->car2_J;
+        const double t_e7c6d3 = -(t_c524cd ? 0.0 : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(-(t_b03f11*(-(d->rel_18 ? -1.0 : 1.0)/p->bd_w_mu)*q->q_30))))))/p->car2_J;
         {
-            const double pr = t6081 - (t804 ? -1.0/p->bd_T_lock : 0.0);
+            const double pr = t_e7c6d3 - (t_c524cd ? -1.0/p->bd_T_lock : 0.0);
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[459 + col];
         }
-        const double t6090 = -(t4635 + (-(t5991 - t5988) - (t5995 - t5991) - t4470))/p->car2_J;
+        const double t_9ed21d = -(-(t_490001 - t_dfd640) - (t_a883ac - t_490001))/p->car2_J;
         {
-            const double pr = t6090;
+            const double pr = t_9ed21d;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[432 + col];
         }
-        const double t6099 = -(t4635 + (-(t6010 - t6007) - (t6014 - t6010) - t4470))/p->car2_J;
+        const double t_9690ec = -(-(t_70516d - t_500381) - (t_79cd0b - t_70516d))/p->car2_J;
         {
-            const double pr = t6099;
+            const double pr = t_9690ec;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[441 + col];
         }
-        const double t6039 = -(t4635 + (-(t5788 - t5785) - (t5792 - t5788) - t4470))/p->car2_J;
+        const double t_c3e88e = -(-(t_982f02 + t_8f0f1b) - (t_43e103 - t_8f0f1b))/p->car2_J;
         {
-            const double pr = t6039;
+            const double pr = t_c3e88e;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[378 + col];
         }
-        const double t6048 = -(t4635 + (-(t5825 - t5822) - (t5829 - t5825) - t4470))/p->car2_J;
+        const double t_ba6d1d = -(-(t_33dc83 + t_d45c9b) - (t_543d0e - t_d45c9b))/p->car2_J;
         {
-            const double pr = t6048;
+            const double pr = t_ba6d1d;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[387 + col];
         }
-        const double t6106 = -(t4635 + (t4625 - (t6026 - t6022) - t4470))/p->car2_J;
+        const double t_6a29ba = (t_e9b72f + t_3a4562)/p->car2_J;
         {
-            const double pr = t6106;
+            const double pr = t_6a29ba;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[522 + col];
         }
-        const double t6056 = -(t4635 + (t4627 - t5908))/p->car2_J;
+        const double t_d7d341 = t_382d85/p->car2_J;
         {
-            const double pr = t6056;
+            const double pr = t_d7d341;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[405 + col];
         }
-        const double t6061 = -(t4635 + (t4627 - t5937))/p->car2_J;
+        const double t_d5ec71 = t_bf6c03/p->car2_J;
         {
-            const double pr = t6061;
+            const double pr = t_d5ec71;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[414 + col];
         }
-        J[28] = t4638;
-        J[29] = t4647;
-        J[30] = t4652;
-        J[31] = t4662;
-        const double t4685 = t4667 - (t804 ? 0.0 : 1.0);
-        J[32] = t4685;
-        J[33] = t4676;
-        J[34] = t4683;
+        J[28] = 0.0;
+        J[29] = t_60619c;
+        J[30] = t_e19cb0;
+        J[31] = t_be5d18;
+        const double t_c0af93 = t_4901ff - (t_c524cd ? 0.0 : 1.0);
+        J[32] = t_c0af93;
+        J[33] = q->q_37;
+        J[34] = q->q_38;
         for (col = 0; col < 9; col++)
             r[5 * 9 + col] = 0;
         {
-            const double pr = q->q_16*t6070;
+            const double pr = q->q_16*t_f7aedf;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[450 + col];
         }
         {
-            const double pr = q->q_16*t6081;
+            const double pr = q->q_16*t_e7c6d3;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[459 + col];
         }
         {
-            const double pr = q->q_16*t6090;
+            const double pr = q->q_16*t_9ed21d;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[432 + col];
         }
         {
-            const double pr = q->q_16*t6099;
+            const double pr = q->q_16*t_9690ec;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[441 + col];
         }
         {
-            const double pr = q->q_16*t6039;
+            const double pr = q->q_16*t_c3e88e;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[378 + col];
         }
         {
-            const double pr = q->q_16*t6048;
+            const double pr = q->q_16*t_ba6d1d;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[387 + col];
         }
         {
-            const double pr = q->q_16*t6106;
+            const double pr = q->q_16*t_6a29ba;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[522 + col];
         }
         {
-            const double pr = q->q_16*t6056;
+            const double pr = q->q_16*t_d7d341;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[405 + col];
         }
         {
-            const double pr = q->q_16*t6061;
+            const double pr = q->q_16*t_d5ec71;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[414 + col];
         }
-        const double t4686 = q->q_16*t4638;
-        J[35] = t4686;
-        const double t4687 = q->q_16*t4647;
-        J[36] = t4687;
-        const double t4688 = q->q_16*t4652;
-        J[37] = t4688;
-        const double t4689 = q->q_16*t4662;
-        J[38] = t4689;
-        const double t4690 = q->q_16*t4667;
-        J[39] = t4690;
-        const double t4692 = q->q_16*t4676 - q->rav_ps_S;
-        J[40] = t4692;
-        const double t4694 = q->q_16*t4683 - q->rav_ps_R;
-        J[41] = t4694;
+        J[35] = 0.0;
+        const double t_9033b0 = t_60619c*q->q_16;
+        J[36] = t_9033b0;
+        const double t_de8532 = t_e19cb0*q->q_16;
+        J[37] = t_de8532;
+        const double t_f6094e = t_be5d18*q->q_16;
+        J[38] = t_f6094e;
+        const double t_d4135f = t_4901ff*q->q_16;
+        J[39] = t_d4135f;
+        J[40] = q->q_39;
+        J[41] = q->q_40;
         for (col = 0; col < 9; col++)
             r[6 * 9 + col] = 0;
-        const double t5998 = -(t5995 - t4513)/p->suns_J;
+        const double t_da6c81 = -t_a883ac/p->suns_J;
         {
-            const double pr = q->q_31*t5998 - q->q_32*t6090;
+            const double pr = q->q_31*t_da6c81 - q->q_32*t_9ed21d;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[432 + col];
         }
-        const double t6017 = -(t6014 - t4513)/p->suns_J;
+        const double t_b0727f = -t_79cd0b/p->suns_J;
         {
-            const double pr = q->q_31*t6017 - q->q_32*t6099;
+            const double pr = q->q_31*t_b0727f - q->q_32*t_9690ec;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[441 + col];
         }
-        const double t5795 = -(t5792 - t4513)/p->suns_J;
+        const double t_2034e4 = -t_43e103/p->suns_J;
         {
-            const double pr = q->q_31*t5795 - q->q_32*t6039;
+            const double pr = q->q_31*t_2034e4 - q->q_32*t_c3e88e;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[378 + col];
         }
-        const double t5832 = -(t5829 - t4513)/p->suns_J;
+        const double t_2278f8 = -t_543d0e/p->suns_J;
         {
-            const double pr = q->q_31*t5832 - q->q_32*t6048;
+            const double pr = q->q_31*t_2278f8 - q->q_32*t_ba6d1d;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[387 + col];
         }
-        const double t6029 = -(t6026 - t4513)/p->suns_J;
+        const double t_2bc877 = -t_3a4562/p->suns_J;
         {
-            const double pr = q->q_31*t6029 - q->q_32*t6106;
+            const double pr = q->q_31*t_2bc877 - q->q_32*t_6a29ba;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[522 + col];
         }
-        const double t5857 = -(t4506 - t5853)/p->suns_J;
-        const double t4696 = q->q_32*t4638;
+        const double t_b927f0 = t_c709e1/p->suns_J;
         {
-            const double pr = q->q_31*t5857 - t4696;
+            const double pr = q->q_31*t_b927f0;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[351 + col];
         }
-        const double t5885 = -(t4506 - t5882)/p->suns_J;
+        const double t_f71406 = t_759a8b/p->suns_J;
         {
-            const double pr = q->q_31*t5885 - t4696;
+            const double pr = q->q_31*t_f71406;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[360 + col];
         }
-        const double t4701 = q->q_31*t4567;
         {
-            const double pr = t4701 - q->q_32*t6070;
+            const double pr = -(q->q_32*t_f7aedf);
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[450 + col];
         }
         {
-            const double pr = t4701 - q->q_32*t6081;
+            const double pr = -(q->q_32*t_e7c6d3);
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[459 + col];
         }
         {
-            const double pr = t4701 - q->q_32*t6056;
+            const double pr = -(q->q_32*t_d7d341);
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[405 + col];
         }
         {
-            const double pr = t4701 - q->q_32*t6061;
+            const double pr = -(q->q_32*t_d5ec71);
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[414 + col];
         }
-        const double t4697 = q->q_31*t4509 - t4696;
-        J[42] = t4697;
-        const double t4700 = q->q_31*t4541 - q->q_32*t4647;
-        J[43] = t4700;
-        const double t4703 = t4701 - q->q_32*t4652;
-        J[44] = t4703;
-        const double t4706 = q->q_31*t4596 - q->q_32*t4662;
-        J[45] = t4706;
-        const double t4708 = t4701 - q->q_32*t4667;
-        J[46] = t4708;
-        const double t4711 = q->q_31*t4610 - q->q_32*t4676;
-        J[47] = t4711;
-        const double t4715 = q->rav_pd_R + q->q_31*t4620 - q->q_32*t4683;
-        J[48] = t4715;
+        const double t_933d81 = t_31b074*q->q_31;
+        J[42] = t_933d81;
+        const double t_abdda2 = t_f4eba1*q->q_31 - t_60619c*q->q_32;
+        J[43] = t_abdda2;
+        const double t_6114cb = -(t_e19cb0*q->q_32);
+        J[44] = t_6114cb;
+        const double t_2fb9b9 = t_35bfdb*q->q_31 - t_be5d18*q->q_32;
+        J[45] = t_2fb9b9;
+        const double t_d86ff0 = -(t_4901ff*q->q_32);
+        J[46] = t_d86ff0;
+        J[47] = q->q_41;
+        J[48] = q->q_42;
             for (c = 0; c < 7; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 7; i++)
@@ -2146,59 +2251,47 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[36];
-        const double t566 = ((double)(d->cb_locked > 0.5));
-        const double t1275 = (d->rel_9 ? w->cb_F : 0.0);
-        const double t1280 = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-        const double t4454 = t1275*(p->cb_R_mean*(p->cb_n*(-(t1280*(-(d->rel_10 ? -0.0 : 0.0)/p->cb_w_mu)*q->q_25))));
-        const double t4455 = d->cb_dir*t4454;
-        const double t4512 = (t566 ? 1.0 : t4455);
-        const double t480 = ((double)(d->ca_locked > 0.5));
-        const double t1261 = (d->rel_11 ? w->ca_F : 0.0);
-        const double t1266 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-        const double t4461 = t1261*(p->ca_R_mean*(p->ca_n*(-(t1266*(-(d->rel_12 ? -0.0 : 0.0)/p->ca_w_mu)*q->q_26))));
-        const double t4462 = d->ca_dir*t4461;
-        const double t4513 = (t480 ? 0.0 : t4462);
-        const double t644 = ((double)(d->ce_locked > 0.5));
-        const double t1289 = (d->rel_13 ? w->ce_F : 0.0);
-        const double t1294 = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-        const double t4468 = t1289*(p->ce_R_mean*(p->ce_n*(-(t1294*(-(d->rel_14 ? -0.0 : 0.0)/p->ce_w_mu)*q->q_27))));
-        const double t4469 = d->ce_dir*t4468;
-        const double t4470 = (t644 ? 0.0 : t4469);
-        const double t4474 = p->p1_S*(-t4470)/p->p1_R - t4470;
-        const double t4514 = t4513 - t4474;
-        const double t4520 = -(q->q_21*(-(t4512 + t4514)/p->car1_J))/q->q_28;
-        part[0] = t4520;
-        const double t4347 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t1280*q->q_25));
-        const double t5783 = (t566 ? 0.0 : d->cb_dir*(t4454 + (d->rel_9 ? 1.0 : 0.0)*t4347));
-        const double t5802 = -(q->q_21*(-(t4514 + t5783)/p->car1_J))/q->q_28;
-        part[1] = t5802;
-        const double t5820 = (t566 ? 0.0 : d->cb_dir*(t1275*(p->cb_R_mean*(p->cb_n*(-(t1280*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu)*q->q_25))))));
-        const double t5838 = -(q->q_21*(-(t4514 + t5820)/p->car1_J))/q->q_28;
-        part[2] = t5838;
-        const double t4456 = (t566 ? 0.0 : t4455);
-        const double t4463 = (t480 ? 1.0 : t4462);
-        const double t4481 = -(q->q_21*(-(t4456 + (t4463 - t4474))/p->car1_J))/q->q_28;
-        part[3] = t4481;
-        const double t4355 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t1266*q->q_26));
-        const double t5853 = (t480 ? 0.0 : d->ca_dir*(t4461 + (d->rel_11 ? 1.0 : 0.0)*t4355));
-        const double t5864 = -(q->q_21*(-(t4456 + (t5853 - t4474))/p->car1_J))/q->q_28;
-        part[4] = t5864;
-        const double t5882 = (t480 ? 0.0 : d->ca_dir*(t1261*(p->ca_R_mean*(p->ca_n*(-(t1266*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu)*q->q_26))))));
-        const double t5892 = -(q->q_21*(-(t4456 + (t5882 - t4474))/p->car1_J))/q->q_28;
-        part[5] = t5892;
-        const double t5960 = 1.0 + t4470;
-        const double t5971 = -(q->q_21*(-(t4456 + (t4513 - (p->p1_S*(-t5960)/p->p1_R - t5960)))/p->car1_J))/q->q_28;
-        part[6] = t5971;
-        const double t4543 = (t644 ? 1.0 : t4469);
-        const double t4554 = -(q->q_21*(-(t4456 + (t4513 - (p->p1_S*(-t4543)/p->p1_R - t4543)))/p->car1_J))/q->q_28;
-        part[7] = t4554;
-        const double t4363 = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t1294*q->q_27));
-        const double t5908 = (t644 ? 0.0 : d->ce_dir*(t4468 + (d->rel_13 ? 1.0 : 0.0)*t4363));
-        const double t5919 = -(q->q_21*(-(t4456 + (t4513 - (p->p1_S*(-t5908)/p->p1_R - t5908)))/p->car1_J))/q->q_28;
-        part[8] = t5919;
-        const double t5937 = (t644 ? 0.0 : d->ce_dir*(t1289*(p->ce_R_mean*(p->ce_n*(-(t1294*(-(d->rel_14 ? -1.0 : 1.0)/p->ce_w_mu)*q->q_27))))));
-        const double t5948 = -(q->q_21*(-(t4456 + (t4513 - (p->p1_S*(-t5937)/p->p1_R - t5937)))/p->car1_J))/q->q_28;
-        part[9] = t5948;
+        const double t_253878 = ((double)(d->cb_locked > 0.5));
+        const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
+        const double t_c60172 = -(-t_f7c2a0/p->car1_J*q->q_21)/q->q_28;
+        part[0] = t_c60172;
+        const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
+        const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t_52834e*q->q_25));
+        const double t_982f02 = (t_253878 ? 0.0 : d->cb_dir*((d->rel_9 ? 1.0 : 0.0)*t_e14e86));
+        const double t_1ff392 = -(q->q_21*(-t_982f02/p->car1_J))/q->q_28;
+        part[1] = t_1ff392;
+        const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
+        const double t_33dc83 = (t_253878 ? 0.0 : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(t_52834e*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu)*q->q_25))))));
+        const double t_c11ef9 = -(q->q_21*(-t_33dc83/p->car1_J))/q->q_28;
+        part[2] = t_c11ef9;
+        const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+        const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
+        const double t_944fcc = -(-t_64f2ea/p->car1_J*q->q_21)/q->q_28;
+        part[3] = t_944fcc;
+        const double t_9026c6 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
+        const double t_181314 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t_9026c6*q->q_26));
+        const double t_c709e1 = (t_c1e0fe ? 0.0 : d->ca_dir*((d->rel_11 ? 1.0 : 0.0)*t_181314));
+        const double t_6ed97d = -(q->q_21*(-t_c709e1/p->car1_J))/q->q_28;
+        part[4] = t_6ed97d;
+        const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
+        const double t_759a8b = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(t_9026c6*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu)*q->q_26))))));
+        const double t_7fec22 = -(q->q_21*(-t_759a8b/p->car1_J))/q->q_28;
+        part[5] = t_7fec22;
+        const double t_750327 = -((-p->p1_S/p->p1_R - 1.0)/p->car1_J*q->q_21)/q->q_28;
+        part[6] = t_750327;
+        const double t_e528ae = ((double)(d->ce_locked > 0.5));
+        const double t_267281 = (t_e528ae ? 1.0 : 0.0);
+        const double t_dcc8fd = -((p->p1_S*(-t_267281)/p->p1_R - t_267281)/p->car1_J*q->q_21)/q->q_28;
+        part[7] = t_dcc8fd;
+        const double t_bf59be = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
+        const double t_01ef6c = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t_bf59be*q->q_27));
+        const double t_382d85 = (t_e528ae ? 0.0 : d->ce_dir*((d->rel_13 ? 1.0 : 0.0)*t_01ef6c));
+        const double t_db0ca5 = -(q->q_21*((p->p1_S*(-t_382d85)/p->p1_R - t_382d85)/p->car1_J))/q->q_28;
+        part[8] = t_db0ca5;
+        const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
+        const double t_bf6c03 = (t_e528ae ? 0.0 : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(-(t_bf59be*(-(d->rel_14 ? -1.0 : 1.0)/p->ce_w_mu)*q->q_27))))));
+        const double t_e28651 = -(q->q_21*((p->p1_S*(-t_bf6c03)/p->p1_R - t_bf6c03)/p->car1_J))/q->q_28;
+        part[9] = t_e28651;
         for (col = 0; col < 9; col++)
             sw[603 + col] = 0
                 + part[0] * sw[549 + col]
@@ -2214,74 +2307,61 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[2];
-        const double t1958 = 1.0/p->fd_r;
-        part[0] = t1958;
+        const double t_22be13 = 1.0/p->fd_r;
+        part[0] = t_22be13;
         for (col = 0; col < 9; col++)
             sw[612 + col] = 0
                 + part[0] * sw[594 + col];
     }
     {
         double part[2];
-        const double t5763 = 1.0/q->q_17;
-        part[0] = t5763;
+        const double t_115123 = 1.0/q->q_17;
+        part[0] = t_115123;
         for (col = 0; col < 9; col++)
             sw[621 + col] = 0
                 + part[0] * sw[612 + col];
     }
     {
         double part[31];
-        const double t726 = ((double)(d->bc_locked > 0.5));
-        const double t1303 = (d->rel_15 ? w->bc_F : 0.0);
-        const double t1308 = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
-        const double t4496 = t1303*(p->bc_R_mean*(p->bc_n*(-(t1308*(-(d->rel_16 ? -0.0 : 0.0)/p->bc_w_mu)*q->q_29))));
-        const double t4497 = d->bc_dir*t4496;
-        const double t566 = ((double)(d->cb_locked > 0.5));
-        const double t1275 = (d->rel_9 ? w->cb_F : 0.0);
-        const double t1280 = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-        const double t4454 = t1275*(p->cb_R_mean*(p->cb_n*(-(t1280*(-(d->rel_10 ? -0.0 : 0.0)/p->cb_w_mu)*q->q_25))));
-        const double t4455 = d->cb_dir*t4454;
-        const double t4456 = (t566 ? 0.0 : t4455);
-        const double t4586 = (t726 ? 1.0 : t4497) - t4456;
-        const double t4589 = q->rav_ps_R*(-t4586)/q->rav_ps_S;
-        const double t4590 = -t4589;
-        part[0] = t4590;
-        const double t4395 = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t1308*q->q_29));
-        const double t5988 = (t726 ? 0.0 : d->bc_dir*(t4496 + (d->rel_15 ? 1.0 : 0.0)*t4395)) - t4456;
-        const double t5991 = q->rav_ps_R*(-t5988)/q->rav_ps_S;
-        const double t5992 = -t5991;
-        part[1] = t5992;
-        const double t6007 = (t726 ? 0.0 : d->bc_dir*(t1303*(p->bc_R_mean*(p->bc_n*(-(t1308*(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu)*q->q_29)))))) - t4456;
-        const double t6010 = q->rav_ps_R*(-t6007)/q->rav_ps_S;
-        const double t6011 = -t6010;
-        part[2] = t6011;
-        const double t4498 = (t726 ? 0.0 : t4497);
-        const double t4600 = t4498 + (p->sunl_J - t4456);
-        const double t4603 = q->rav_ps_R*(-t4600)/q->rav_ps_S;
-        const double t4604 = -t4603;
-        part[3] = t4604;
-        const double t4512 = (t566 ? 1.0 : t4455);
-        const double t4531 = t4498 - t4512;
-        const double t4534 = q->rav_ps_R*(-t4531)/q->rav_ps_S;
-        const double t4535 = -t4534;
-        part[4] = t4535;
-        const double t4347 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t1280*q->q_25));
-        const double t5783 = (t566 ? 0.0 : d->cb_dir*(t4454 + (d->rel_9 ? 1.0 : 0.0)*t4347));
-        const double t5785 = t4498 - t5783;
-        const double t5788 = q->rav_ps_R*(-t5785)/q->rav_ps_S;
-        const double t5789 = -t5788;
-        part[5] = t5789;
-        const double t5820 = (t566 ? 0.0 : d->cb_dir*(t1275*(p->cb_R_mean*(p->cb_n*(-(t1280*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu)*q->q_25))))));
-        const double t5822 = t4498 - t5820;
-        const double t5825 = q->rav_ps_R*(-t5822)/q->rav_ps_S;
-        const double t5826 = -t5825;
-        part[6] = t5826;
-        const double t4499 = t4498 - t4456;
-        const double t4502 = q->rav_ps_R*(-t4499)/q->rav_ps_S;
-        part[7] = -(p->out_J + t4502);
-        const double t6022 = t4502 - (-1.0/q->q_17/p->fd_r);
-        const double t6023 = -t6022;
-        part[8] = t6023;
-        part[9] = -(t4502 - (-p->veh_M/q->q_17/p->fd_r));
+        const double t_125253 = ((double)(d->bc_locked > 0.5));
+        const double t_34f961 = (t_125253 ? 1.0 : 0.0);
+        const double t_64e6ab = q->rav_ps_R*(-t_34f961)/q->rav_ps_S;
+        const double t_85ae0d = -t_64e6ab;
+        part[0] = t_85ae0d;
+        const double t_c3c93c = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
+        const double t_9d300a = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t_c3c93c*q->q_29));
+        const double t_dfd640 = (t_125253 ? 0.0 : d->bc_dir*((d->rel_15 ? 1.0 : 0.0)*t_9d300a));
+        const double t_490001 = q->rav_ps_R*(-t_dfd640)/q->rav_ps_S;
+        const double t_bab3c1 = -t_490001;
+        part[1] = t_bab3c1;
+        const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
+        const double t_500381 = (t_125253 ? 0.0 : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(-(t_c3c93c*(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu)*q->q_29))))));
+        const double t_70516d = q->rav_ps_R*(-t_500381)/q->rav_ps_S;
+        const double t_dc0d01 = -t_70516d;
+        part[2] = t_dc0d01;
+        const double t_3cff93 = q->rav_ps_R*(-p->sunl_J)/q->rav_ps_S;
+        const double t_aa949b = -t_3cff93;
+        part[3] = t_aa949b;
+        const double t_253878 = ((double)(d->cb_locked > 0.5));
+        const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
+        const double t_596fea = q->rav_ps_R*t_f7c2a0/q->rav_ps_S;
+        const double t_a197cc = -t_596fea;
+        part[4] = t_a197cc;
+        const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
+        const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t_52834e*q->q_25));
+        const double t_982f02 = (t_253878 ? 0.0 : d->cb_dir*((d->rel_9 ? 1.0 : 0.0)*t_e14e86));
+        const double t_8f0f1b = q->rav_ps_R*t_982f02/q->rav_ps_S;
+        const double t_e47e75 = -t_8f0f1b;
+        part[5] = t_e47e75;
+        const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
+        const double t_33dc83 = (t_253878 ? 0.0 : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(t_52834e*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu)*q->q_25))))));
+        const double t_d45c9b = q->rav_ps_R*t_33dc83/q->rav_ps_S;
+        const double t_64e6c0 = -t_d45c9b;
+        part[6] = t_64e6c0;
+        part[7] = -p->out_J;
+        const double t_e9b72f = -1.0/q->q_17/p->fd_r;
+        part[8] = t_e9b72f;
+        part[9] = -p->veh_M/q->q_17/p->fd_r;
         for (col = 0; col < 9; col++)
             sw[630 + col] = 0
                 + part[0] * sw[567 + col]
@@ -2297,20 +2377,17 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[13];
-        const double t480 = ((double)(d->ca_locked > 0.5));
-        const double t1261 = (d->rel_11 ? w->ca_F : 0.0);
-        const double t1266 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-        const double t4461 = t1261*(p->ca_R_mean*(p->ca_n*(-(t1266*(-(d->rel_12 ? -0.0 : 0.0)/p->ca_w_mu)*q->q_26))));
-        const double t4462 = d->ca_dir*t4461;
-        const double t4513 = (t480 ? 0.0 : t4462);
-        part[0] = -(-q->rav_pd_S/q->rav_pd_R - t4513);
-        const double t4463 = (t480 ? 1.0 : t4462);
-        part[1] = t4463;
-        const double t4355 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t1266*q->q_26));
-        const double t5853 = (t480 ? 0.0 : d->ca_dir*(t4461 + (d->rel_11 ? 1.0 : 0.0)*t4355));
-        part[2] = t5853;
-        const double t5882 = (t480 ? 0.0 : d->ca_dir*(t1261*(p->ca_R_mean*(p->ca_n*(-(t1266*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu)*q->q_26))))));
-        part[3] = t5882;
+        part[0] = -(-q->rav_pd_S/q->rav_pd_R);
+        const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+        const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
+        part[1] = t_64f2ea;
+        const double t_9026c6 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
+        const double t_181314 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t_9026c6*q->q_26));
+        const double t_c709e1 = (t_c1e0fe ? 0.0 : d->ca_dir*((d->rel_11 ? 1.0 : 0.0)*t_181314));
+        part[2] = t_c709e1;
+        const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
+        const double t_759a8b = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(t_9026c6*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu)*q->q_26))))));
+        part[3] = t_759a8b;
         for (col = 0; col < 9; col++)
             sw[666 + col] = 0
                 + part[0] * sw[630 + col]
@@ -2341,18 +2418,16 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[10];
-        const double t804 = ((double)(d->bd_locked > 0.5));
-        const double t1317 = (d->rel_17 ? w->bd_F : 0.0);
-        const double t1322 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
-        const double t4633 = t1317*(p->bd_R_mean*(p->bd_n*(-(t1322*(-(d->rel_18 ? -0.0 : 0.0)/p->bd_w_mu)*q->q_30))));
-        const double t4634 = d->bd_dir*t4633;
-        const double t4664 = (t804 ? 1.0 : t4634);
-        part[0] = t4664;
-        const double t4427 = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - t1322*q->q_30));
-        const double t6067 = (t804 ? 0.0 : d->bd_dir*(t4633 + (d->rel_17 ? 1.0 : 0.0)*t4427));
-        part[1] = t6067;
-        const double t6078 = (t804 ? 0.0 : d->bd_dir*(t1317*(p->bd_R_mean*(p->bd_n*(-(t1322*(-(d->rel_18 ? -1.0 : 1.0)/p->bd_w_mu)*q->q_30))))));
-        part[2] = t6078;
+        const double t_c524cd = ((double)(d->bd_locked > 0.5));
+        const double t_8cb7a5 = (t_c524cd ? 1.0 : 0.0);
+        part[0] = t_8cb7a5;
+        const double t_b03f11 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
+        const double t_3497dc = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - t_b03f11*q->q_30));
+        const double t_c4e61a = (t_c524cd ? 0.0 : d->bd_dir*((d->rel_17 ? 1.0 : 0.0)*t_3497dc));
+        part[1] = t_c4e61a;
+        const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
+        const double t_4fb63b = (t_c524cd ? 0.0 : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(-(t_b03f11*(-(d->rel_18 ? -1.0 : 1.0)/p->bd_w_mu)*q->q_30))))));
+        part[2] = t_4fb63b;
         for (col = 0; col < 9; col++)
             sw[918 + col] = 0
                 + part[0] * sw[576 + col]
@@ -2361,18 +2436,16 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[10];
-        const double t726 = ((double)(d->bc_locked > 0.5));
-        const double t1303 = (d->rel_15 ? w->bc_F : 0.0);
-        const double t1308 = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
-        const double t4496 = t1303*(p->bc_R_mean*(p->bc_n*(-(t1308*(-(d->rel_16 ? -0.0 : 0.0)/p->bc_w_mu)*q->q_29))));
-        const double t4497 = d->bc_dir*t4496;
-        const double t4585 = (t726 ? 1.0 : t4497);
-        part[0] = t4585;
-        const double t4395 = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t1308*q->q_29));
-        const double t5987 = (t726 ? 0.0 : d->bc_dir*(t4496 + (d->rel_15 ? 1.0 : 0.0)*t4395));
-        part[1] = t5987;
-        const double t6006 = (t726 ? 0.0 : d->bc_dir*(t1303*(p->bc_R_mean*(p->bc_n*(-(t1308*(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu)*q->q_29))))));
-        part[2] = t6006;
+        const double t_125253 = ((double)(d->bc_locked > 0.5));
+        const double t_34f961 = (t_125253 ? 1.0 : 0.0);
+        part[0] = t_34f961;
+        const double t_c3c93c = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
+        const double t_9d300a = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t_c3c93c*q->q_29));
+        const double t_dfd640 = (t_125253 ? 0.0 : d->bc_dir*((d->rel_15 ? 1.0 : 0.0)*t_9d300a));
+        part[1] = t_dfd640;
+        const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
+        const double t_500381 = (t_125253 ? 0.0 : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(-(t_c3c93c*(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu)*q->q_29))))));
+        part[2] = t_500381;
         for (col = 0; col < 9; col++)
             sw[927 + col] = 0
                 + part[0] * sw[567 + col]
@@ -2381,18 +2454,16 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[10];
-        const double t644 = ((double)(d->ce_locked > 0.5));
-        const double t1289 = (d->rel_13 ? w->ce_F : 0.0);
-        const double t1294 = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-        const double t4468 = t1289*(p->ce_R_mean*(p->ce_n*(-(t1294*(-(d->rel_14 ? -0.0 : 0.0)/p->ce_w_mu)*q->q_27))));
-        const double t4469 = d->ce_dir*t4468;
-        const double t4543 = (t644 ? 1.0 : t4469);
-        part[0] = t4543;
-        const double t4363 = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t1294*q->q_27));
-        const double t5908 = (t644 ? 0.0 : d->ce_dir*(t4468 + (d->rel_13 ? 1.0 : 0.0)*t4363));
-        part[1] = t5908;
-        const double t5937 = (t644 ? 0.0 : d->ce_dir*(t1289*(p->ce_R_mean*(p->ce_n*(-(t1294*(-(d->rel_14 ? -1.0 : 1.0)/p->ce_w_mu)*q->q_27))))));
-        part[2] = t5937;
+        const double t_e528ae = ((double)(d->ce_locked > 0.5));
+        const double t_267281 = (t_e528ae ? 1.0 : 0.0);
+        part[0] = t_267281;
+        const double t_bf59be = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
+        const double t_01ef6c = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t_bf59be*q->q_27));
+        const double t_382d85 = (t_e528ae ? 0.0 : d->ce_dir*((d->rel_13 ? 1.0 : 0.0)*t_01ef6c));
+        part[1] = t_382d85;
+        const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
+        const double t_bf6c03 = (t_e528ae ? 0.0 : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(-(t_bf59be*(-(d->rel_14 ? -1.0 : 1.0)/p->ce_w_mu)*q->q_27))))));
+        part[2] = t_bf6c03;
         for (col = 0; col < 9; col++)
             sw[936 + col] = 0
                 + part[0] * sw[558 + col]
@@ -2401,18 +2472,16 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[10];
-        const double t566 = ((double)(d->cb_locked > 0.5));
-        const double t1275 = (d->rel_9 ? w->cb_F : 0.0);
-        const double t1280 = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-        const double t4454 = t1275*(p->cb_R_mean*(p->cb_n*(-(t1280*(-(d->rel_10 ? -0.0 : 0.0)/p->cb_w_mu)*q->q_25))));
-        const double t4455 = d->cb_dir*t4454;
-        const double t4512 = (t566 ? 1.0 : t4455);
-        part[0] = t4512;
-        const double t4347 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t1280*q->q_25));
-        const double t5783 = (t566 ? 0.0 : d->cb_dir*(t4454 + (d->rel_9 ? 1.0 : 0.0)*t4347));
-        part[1] = t5783;
-        const double t5820 = (t566 ? 0.0 : d->cb_dir*(t1275*(p->cb_R_mean*(p->cb_n*(-(t1280*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu)*q->q_25))))));
-        part[2] = t5820;
+        const double t_253878 = ((double)(d->cb_locked > 0.5));
+        const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
+        part[0] = t_f7c2a0;
+        const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
+        const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t_52834e*q->q_25));
+        const double t_982f02 = (t_253878 ? 0.0 : d->cb_dir*((d->rel_9 ? 1.0 : 0.0)*t_e14e86));
+        part[1] = t_982f02;
+        const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
+        const double t_33dc83 = (t_253878 ? 0.0 : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(t_52834e*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu)*q->q_25))))));
+        part[2] = t_33dc83;
         for (col = 0; col < 9; col++)
             sw[945 + col] = 0
                 + part[0] * sw[549 + col]
@@ -2421,18 +2490,16 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[10];
-        const double t480 = ((double)(d->ca_locked > 0.5));
-        const double t1261 = (d->rel_11 ? w->ca_F : 0.0);
-        const double t1266 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-        const double t4461 = t1261*(p->ca_R_mean*(p->ca_n*(-(t1266*(-(d->rel_12 ? -0.0 : 0.0)/p->ca_w_mu)*q->q_26))));
-        const double t4462 = d->ca_dir*t4461;
-        const double t4463 = (t480 ? 1.0 : t4462);
-        part[0] = t4463;
-        const double t4355 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t1266*q->q_26));
-        const double t5853 = (t480 ? 0.0 : d->ca_dir*(t4461 + (d->rel_11 ? 1.0 : 0.0)*t4355));
-        part[1] = t5853;
-        const double t5882 = (t480 ? 0.0 : d->ca_dir*(t1261*(p->ca_R_mean*(p->ca_n*(-(t1266*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu)*q->q_26))))));
-        part[2] = t5882;
+        const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+        const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
+        part[0] = t_64f2ea;
+        const double t_9026c6 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
+        const double t_181314 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t_9026c6*q->q_26));
+        const double t_c709e1 = (t_c1e0fe ? 0.0 : d->ca_dir*((d->rel_11 ? 1.0 : 0.0)*t_181314));
+        part[1] = t_c709e1;
+        const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
+        const double t_759a8b = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(t_9026c6*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu)*q->q_26))))));
+        part[2] = t_759a8b;
         for (col = 0; col < 9; col++)
             sw[954 + col] = 0
                 + part[0] * sw[540 + col]
@@ -2447,7 +2514,7 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[3];
-        part[0] = (q->q_34 ? 0.0 : 1.0);
+        part[0] = (q->q_43 ? 0.0 : 1.0);
         for (col = 0; col < 9; col++)
             sw[1035 + col] = 0
                 + part[0] * sw[1026 + col];
@@ -2491,10 +2558,10 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[4];
-        const double t3037 = 1.0/p->eng_J;
-        part[0] = t3037;
+        const double t_4251f9 = 1.0/p->eng_J;
+        part[0] = t_4251f9;
         part[1] = -1.0/p->eng_J;
-        part[2] = t3037;
+        part[2] = t_4251f9;
         for (col = 0; col < 9; col++)
             sw[1098 + col] = 0
                 + part[0] * sw[225 + col]
@@ -2503,48 +2570,48 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[2];
-        const double t2699 = (d->rel_11 ? 1.0 : 0.0);
-        part[0] = t2699*q->q_35;
+        const double t_7ce178 = (d->rel_11 ? 1.0 : 0.0);
+        part[0] = t_7ce178*q->q_44;
         for (col = 0; col < 9; col++)
             sw[1143 + col] = 0
                 + part[0] * sw[351 + col];
     }
     {
         double part[2];
-        const double t2626 = (d->rel_9 ? 1.0 : 0.0);
-        part[0] = t2626*q->q_36;
+        const double t_81d4b2 = (d->rel_9 ? 1.0 : 0.0);
+        part[0] = t_81d4b2*q->q_45;
         for (col = 0; col < 9; col++)
             sw[1152 + col] = 0
                 + part[0] * sw[378 + col];
     }
     {
         double part[2];
-        const double t2759 = (d->rel_13 ? 1.0 : 0.0);
-        part[0] = t2759*q->q_37;
+        const double t_eac669 = (d->rel_13 ? 1.0 : 0.0);
+        part[0] = t_eac669*q->q_46;
         for (col = 0; col < 9; col++)
             sw[1161 + col] = 0
                 + part[0] * sw[405 + col];
     }
     {
         double part[2];
-        const double t2842 = (d->rel_15 ? 1.0 : 0.0);
-        part[0] = t2842*q->q_38;
+        const double t_f77108 = (d->rel_15 ? 1.0 : 0.0);
+        part[0] = t_f77108*q->q_47;
         for (col = 0; col < 9; col++)
             sw[1170 + col] = 0
                 + part[0] * sw[432 + col];
     }
     {
         double part[2];
-        const double t2930 = (d->rel_17 ? 1.0 : 0.0);
-        part[0] = t2930*q->q_39;
+        const double t_82945d = (d->rel_17 ? 1.0 : 0.0);
+        part[0] = t_82945d*q->q_48;
         for (col = 0; col < 9; col++)
             sw[1179 + col] = 0
                 + part[0] * sw[450 + col];
     }
     {
         double part[3];
-        const double t3045 = 1.0/p->aa_T_p;
-        part[0] = t3045;
+        const double t_f67649 = 1.0/p->aa_T_p;
+        part[0] = t_f67649;
         part[1] = -1.0/p->aa_T_p;
         for (col = 0; col < 9; col++)
             sw[1188 + col] = 0
@@ -2553,8 +2620,8 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[3];
-        const double t3048 = 1.0/p->ab_T_p;
-        part[0] = t3048;
+        const double t_e4d26d = 1.0/p->ab_T_p;
+        part[0] = t_e4d26d;
         part[1] = -1.0/p->ab_T_p;
         for (col = 0; col < 9; col++)
             sw[1197 + col] = 0
@@ -2563,8 +2630,8 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[3];
-        const double t3051 = 1.0/p->ae_T_p;
-        part[0] = t3051;
+        const double t_48e0a6 = 1.0/p->ae_T_p;
+        part[0] = t_48e0a6;
         part[1] = -1.0/p->ae_T_p;
         for (col = 0; col < 9; col++)
             sw[1206 + col] = 0
@@ -2573,8 +2640,8 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[3];
-        const double t3054 = 1.0/p->ac_T_p;
-        part[0] = t3054;
+        const double t_021744 = 1.0/p->ac_T_p;
+        part[0] = t_021744;
         part[1] = -1.0/p->ac_T_p;
         for (col = 0; col < 9; col++)
             sw[1215 + col] = 0
@@ -2583,8 +2650,8 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[3];
-        const double t3057 = 1.0/p->ad_T_p;
-        part[0] = t3057;
+        const double t_d7793c = 1.0/p->ad_T_p;
+        part[0] = t_d7793c;
         part[1] = -1.0/p->ad_T_p;
         for (col = 0; col < 9; col++)
             sw[1224 + col] = 0
@@ -2619,16 +2686,16 @@ void AT6_roots(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk
     g[0] = w->eng_flange_w - p->tc_w_min;
     g[1] = w->tc_sr - q->q_18;
     g[2] = w->tc_sr - q->q_19;
-    const double t876 = x->aa_p*p->aa_A - p->aa_F_spring;
-    g[3] = t876;
-    const double t887 = x->ab_p*p->ab_A - p->ab_F_spring;
-    g[4] = t887;
-    const double t898 = x->ae_p*p->ae_A - p->ae_F_spring;
-    g[5] = t898;
-    const double t909 = x->ac_p*p->ac_A - p->ac_F_spring;
-    g[6] = t909;
-    const double t920 = x->ad_p*p->ad_A - p->ad_F_spring;
-    g[7] = t920;
+    const double t_c297c6 = x->aa_p*p->aa_A - p->aa_F_spring;
+    g[3] = t_c297c6;
+    const double t_67d359 = x->ab_p*p->ab_A - p->ab_F_spring;
+    g[4] = t_67d359;
+    const double t_872e63 = x->ae_p*p->ae_A - p->ae_F_spring;
+    g[5] = t_872e63;
+    const double t_b48cb6 = x->ac_p*p->ac_A - p->ac_F_spring;
+    g[6] = t_b48cb6;
+    const double t_281e8c = x->ad_p*p->ad_A - p->ad_F_spring;
+    g[7] = t_281e8c;
     g[8] = w->veh_v;
     g[9] = w->cb_F;
     g[10] = w->cb_w_rel;
@@ -2643,68 +2710,68 @@ void AT6_roots(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk
     g[19] = w->g - 4.5;
     g[20] = w->g - 2.5;
     g[21] = w->g - 3.5;
-    const double t3062 = w->g - 4.5;
-    g[22] = t3062;
+    const double t_089c62 = w->g - 4.5;
+    g[22] = t_089c62;
     g[23] = w->g - 5.5;
-    const double t3064 = w->g - 3.5;
-    g[24] = t3064;
+    const double t_c218e6 = w->g - 3.5;
+    g[24] = t_c218e6;
     g[25] = w->g - 1.5;
-    const double t3063 = w->g - 2.5;
-    g[26] = t3063;
-    const double t3065 = w->g - 5.5;
-    g[27] = t3065;
-    const double t3066 = w->g - 1.5;
-    g[28] = t3066;
-    const double t506 = d->ca_locked + w->ca_w_rel*d->ca_dir;
-    g[29] = t506;
-    const double t511 = d->ca_t_released + p->ca_t_check;
-    g[30] = t - t511;
+    const double t_8f39e9 = w->g - 2.5;
+    g[26] = t_8f39e9;
+    const double t_348e25 = w->g - 5.5;
+    g[27] = t_348e25;
+    const double t_589a0b = w->g - 1.5;
+    g[28] = t_589a0b;
+    const double t_f748ae = d->ca_locked + w->ca_w_rel*d->ca_dir;
+    g[29] = t_f748ae;
+    const double t_98d8a7 = d->ca_t_released + p->ca_t_check;
+    g[30] = t - t_98d8a7;
     g[31] = w->ca_cap - p->ca_cap_min;
-    const double t529 = p->ca_t_check + d->ca_t_locked;
-    g[32] = t - t529;
-    const double t1141 = fabs(w->ca_a_tau);
-    const double t534 = w->ca_cap + (1.0 - d->ca_locked);
-    g[33] = t1141 - t534;
-    const double t592 = d->cb_locked + w->cb_w_rel*d->cb_dir;
-    g[34] = t592;
-    const double t596 = d->cb_t_released + p->cb_t_check;
-    g[35] = t - t596;
+    const double t_b5fa11 = p->ca_t_check + d->ca_t_locked;
+    g[32] = t - t_b5fa11;
+    const double t_683b37 = fabs(w->ca_a_tau);
+    const double t_01c90c = w->ca_cap + (1.0 - d->ca_locked);
+    g[33] = t_683b37 - t_01c90c;
+    const double t_e59ac4 = d->cb_locked + w->cb_w_rel*d->cb_dir;
+    g[34] = t_e59ac4;
+    const double t_8bddc8 = d->cb_t_released + p->cb_t_check;
+    g[35] = t - t_8bddc8;
     g[36] = w->cb_cap - p->cb_cap_min;
-    const double t614 = p->cb_t_check + d->cb_t_locked;
-    g[37] = t - t614;
-    const double t1146 = fabs(w->cb_a_tau);
-    const double t619 = w->cb_cap + (1.0 - d->cb_locked);
-    g[38] = t1146 - t619;
-    const double t670 = d->ce_locked + w->ce_w_rel*d->ce_dir;
-    g[39] = t670;
-    const double t674 = d->ce_t_released + p->ce_t_check;
-    g[40] = t - t674;
+    const double t_6c8d5c = p->cb_t_check + d->cb_t_locked;
+    g[37] = t - t_6c8d5c;
+    const double t_089d86 = fabs(w->cb_a_tau);
+    const double t_97791a = w->cb_cap + (1.0 - d->cb_locked);
+    g[38] = t_089d86 - t_97791a;
+    const double t_c447c9 = d->ce_locked + w->ce_w_rel*d->ce_dir;
+    g[39] = t_c447c9;
+    const double t_deaf3e = d->ce_t_released + p->ce_t_check;
+    g[40] = t - t_deaf3e;
     g[41] = w->ce_cap - p->ce_cap_min;
-    const double t692 = p->ce_t_check + d->ce_t_locked;
-    g[42] = t - t692;
-    const double t1151 = fabs(w->ce_a_tau);
-    const double t697 = w->ce_cap + (1.0 - d->ce_locked);
-    g[43] = t1151 - t697;
-    const double t752 = d->bc_locked + w->bc_w_rel*d->bc_dir;
-    g[44] = t752;
-    const double t756 = d->bc_t_released + p->bc_t_check;
-    g[45] = t - t756;
+    const double t_180acb = p->ce_t_check + d->ce_t_locked;
+    g[42] = t - t_180acb;
+    const double t_cde828 = fabs(w->ce_a_tau);
+    const double t_faa38f = w->ce_cap + (1.0 - d->ce_locked);
+    g[43] = t_cde828 - t_faa38f;
+    const double t_4b9c01 = d->bc_locked + w->bc_w_rel*d->bc_dir;
+    g[44] = t_4b9c01;
+    const double t_f5af58 = d->bc_t_released + p->bc_t_check;
+    g[45] = t - t_f5af58;
     g[46] = w->bc_cap - p->bc_cap_min;
-    const double t774 = p->bc_t_check + d->bc_t_locked;
-    g[47] = t - t774;
-    const double t1156 = fabs(w->bc_a_tau);
-    const double t779 = w->bc_cap + (1.0 - d->bc_locked);
-    g[48] = t1156 - t779;
-    const double t830 = d->bd_locked + w->bd_w_rel*d->bd_dir;
-    g[49] = t830;
-    const double t834 = d->bd_t_released + p->bd_t_check;
-    g[50] = t - t834;
+    const double t_837149 = p->bc_t_check + d->bc_t_locked;
+    g[47] = t - t_837149;
+    const double t_c635e1 = fabs(w->bc_a_tau);
+    const double t_048d7e = w->bc_cap + (1.0 - d->bc_locked);
+    g[48] = t_c635e1 - t_048d7e;
+    const double t_361442 = d->bd_locked + w->bd_w_rel*d->bd_dir;
+    g[49] = t_361442;
+    const double t_7f1fd4 = d->bd_t_released + p->bd_t_check;
+    g[50] = t - t_7f1fd4;
     g[51] = w->bd_cap - p->bd_cap_min;
-    const double t852 = p->bd_t_check + d->bd_t_locked;
-    g[52] = t - t852;
-    const double t1161 = fabs(w->bd_a_tau);
-    const double t857 = w->bd_cap + (1.0 - d->bd_locked);
-    g[53] = t1161 - t857;
+    const double t_04c3a8 = p->bd_t_check + d->bd_t_locked;
+    g[52] = t - t_04c3a8;
+    const double t_b08667 = fabs(w->bd_a_tau);
+    const double t_e30387 = w->bd_cap + (1.0 - d->bd_locked);
+    g[53] = t_b08667 - t_e30387;
 }
 
 static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
@@ -2713,324 +2780,454 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->sunl_a_w = x->sunl_w;  /* models/lib/driveline.spool:19 */
     w->suns_a_w = x->suns_w;  /* models/lib/driveline.spool:19 */
-    const double t1106 = w->sunl_a_w*q->rav_ps_S;
-    const double t4317 = -(q->rav_pd_R*(-t1106/q->rav_ps_R) - w->suns_a_w*q->rav_pd_S)/q->q_15;
-    w->car2_a_w = t4317;  /* models/lib/ravigneaux.spool:23 */
-    const double t4321 = (w->car2_a_w*q->q_16 - t1106)/q->rav_ps_R;
-    w->out_a_w = t4321;  /* models/lib/driveline.spool:41 */
+    const double t_dbe4e5 = w->sunl_a_w*q->rav_ps_S;
+    const double t_87fdaf = -(q->rav_pd_R*(-t_dbe4e5/q->rav_ps_R) - w->suns_a_w*q->rav_pd_S)/q->q_15;
+    w->car2_a_w = t_87fdaf;  /* models/lib/ravigneaux.spool:23 */
+    const double t_9388e2 = (w->car2_a_w*q->q_16 - t_dbe4e5)/q->rav_ps_R;
+    w->out_a_w = t_9388e2;  /* models/lib/driveline.spool:41 */
     w->out_w = w->out_a_w;  /* models/lib/driveline.spool:19 */
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
-    const double t1367 = w->out_b_w/p->fd_r;
-    w->fd_b_w = t1367;  /* models/lib/driveline.spool:29 */
-    const double t4323 = w->fd_b_w/q->q_17;
-    w->veh_v = t4323;  /* models/lib/powertrain.spool:110 */
-    const double t936 = fmin(fmax(d->drv_u, 0.0), 1.0);
-    w->eng_throttle = t936;  /* models/lib/powertrain.spool:139 */
+    const double t_5c4318 = w->out_b_w/p->fd_r;
+    w->fd_b_w = t_5c4318;  /* models/lib/driveline.spool:29 */
+    const double t_c49a37 = w->fd_b_w/q->q_17;
+    w->veh_v = t_c49a37;  /* models/lib/powertrain.spool:110 */
+    const double t_1d170c = fmin(fmax(d->drv_u, 0.0), 1.0);
+    w->eng_throttle = t_1d170c;  /* models/lib/powertrain.spool:139 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
-    const double t1253 = (d->rel_0 ? w->eng_flange_w : p->tc_w_min);
-    const double t1254 = w->tc_turbine_w/t1253;
-    w->tc_sr = t1254;  /* models/lib/powertrain.spool:72 */
-    const double t234 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-    const double t240 = 3.0 - t234/p->tc_sr_blend;
-    const double t4329 = t234/q->q_20;
-    const double t4330 = (t4329*t4329);
-    const double t4333 = (d->rel_1 ? 0.0 : (d->rel_2 ? 1.0 : t240*t4330));
-    w->tc_lam = t4333;  /* models/lib/powertrain.spool:73 */
-    const double t1081 = w->eng_flange_w*p->tc_a_c;
-    const double t1083 = w->eng_flange_w*p->tc_b_c;
-    const double t1086 = w->tc_turbine_w*p->tc_c_c;
-    const double t1088 = w->eng_flange_w*t1081 + w->tc_turbine_w*t1083 + w->tc_turbine_w*t1086;
-    const double t1089 = w->tc_lam*t1088;
-    const double t244 = 1.0 - w->tc_lam;
-    const double t1091 = w->eng_flange_w*p->tc_a_t;
-    const double t1093 = w->eng_flange_w*p->tc_b_t;
-    const double t1096 = w->tc_turbine_w*p->tc_c_t;
-    const double t1098 = w->eng_flange_w*t1091 + w->tc_turbine_w*t1093 + w->tc_turbine_w*t1096;
-    const double t1415 = -(t1089 + t244*t1098);
-    w->tc_turbine_tau = t1415;  /* models/lib/powertrain.spool:75 */
+    const double t_78c263 = (d->rel_0 ? w->eng_flange_w : p->tc_w_min);
+    const double t_0e9e79 = w->tc_turbine_w/t_78c263;
+    w->tc_sr = t_0e9e79;  /* models/lib/powertrain.spool:72 */
+    const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+    const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
+    const double t_de3246 = t_a3de1b/q->q_20;
+    const double t_7382a8 = (t_de3246*t_de3246);
+    const double t_c60b35 = (d->rel_1 ? 0.0 : (d->rel_2 ? 1.0 : t_a138e3*t_7382a8));
+    w->tc_lam = t_c60b35;  /* models/lib/powertrain.spool:73 */
+    const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
+    const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
+    const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
+    const double t_941187 = w->eng_flange_w*t_cf0bd8 + w->tc_turbine_w*t_ddfbc3 + w->tc_turbine_w*t_09a0b7;
+    const double t_5b9013 = w->tc_lam*t_941187;
+    const double t_3c8796 = 1.0 - w->tc_lam;
+    const double t_2973d0 = w->eng_flange_w*p->tc_a_t;
+    const double t_7e40d0 = w->eng_flange_w*p->tc_b_t;
+    const double t_a2ad68 = w->tc_turbine_w*p->tc_c_t;
+    const double t_fe53b2 = w->eng_flange_w*t_2973d0 + w->tc_turbine_w*t_7e40d0 + w->tc_turbine_w*t_a2ad68;
+    const double t_74f37f = -(t_5b9013 + t_3c8796*t_fe53b2);
+    w->tc_turbine_tau = t_74f37f;  /* models/lib/powertrain.spool:75 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
-    const double t4335 = w->turbine_b_w*p->p1_R/q->q_21;
-    w->car1_a_w = t4335;  /* models/lib/driveline.spool:41 */
-    const double t876 = x->aa_p*p->aa_A - p->aa_F_spring;
-    const double t1331 = (d->rel_3 ? t876 : 0.0);
-    w->ca_F = t1331;  /* models/lib/clutch_wet.spool:98 */
-    const double t1124 = w->car1_a_w - w->suns_a_w;
-    w->ca_w_rel = t1124;  /* models/lib/clutch_wet.spool:47 */
-    const double t887 = x->ab_p*p->ab_A - p->ab_F_spring;
-    const double t1333 = (d->rel_4 ? t887 : 0.0);
-    w->cb_F = t1333;  /* models/lib/clutch_wet.spool:98 */
-    const double t1125 = w->car1_a_w - w->sunl_a_w;
-    w->cb_w_rel = t1125;  /* models/lib/clutch_wet.spool:47 */
-    const double t898 = x->ae_p*p->ae_A - p->ae_F_spring;
-    const double t1335 = (d->rel_5 ? t898 : 0.0);
-    w->ce_F = t1335;  /* models/lib/clutch_wet.spool:98 */
-    const double t1126 = w->turbine_b_w - w->car2_a_w;
-    w->ce_w_rel = t1126;  /* models/lib/clutch_wet.spool:47 */
-    const double t909 = x->ac_p*p->ac_A - p->ac_F_spring;
-    const double t1337 = (d->rel_6 ? t909 : 0.0);
-    w->bc_F = t1337;  /* models/lib/clutch_wet.spool:98 */
+    const double t_1b2adc = w->turbine_b_w*p->p1_R/q->q_21;
+    w->car1_a_w = t_1b2adc;  /* models/lib/driveline.spool:41 */
+    const double t_c297c6 = x->aa_p*p->aa_A - p->aa_F_spring;
+    const double t_3d05c9 = (d->rel_3 ? t_c297c6 : 0.0);
+    w->ca_F = t_3d05c9;  /* models/lib/clutch_wet.spool:98 */
+    const double t_df632b = w->car1_a_w - w->suns_a_w;
+    w->ca_w_rel = t_df632b;  /* models/lib/clutch_wet.spool:47 */
+    const double t_67d359 = x->ab_p*p->ab_A - p->ab_F_spring;
+    const double t_c3c4ff = (d->rel_4 ? t_67d359 : 0.0);
+    w->cb_F = t_c3c4ff;  /* models/lib/clutch_wet.spool:98 */
+    const double t_c9d946 = w->car1_a_w - w->sunl_a_w;
+    w->cb_w_rel = t_c9d946;  /* models/lib/clutch_wet.spool:47 */
+    const double t_872e63 = x->ae_p*p->ae_A - p->ae_F_spring;
+    const double t_234805 = (d->rel_5 ? t_872e63 : 0.0);
+    w->ce_F = t_234805;  /* models/lib/clutch_wet.spool:98 */
+    const double t_963c01 = w->turbine_b_w - w->car2_a_w;
+    w->ce_w_rel = t_963c01;  /* models/lib/clutch_wet.spool:47 */
+    const double t_b48cb6 = x->ac_p*p->ac_A - p->ac_F_spring;
+    const double t_a07001 = (d->rel_6 ? t_b48cb6 : 0.0);
+    w->bc_F = t_a07001;  /* models/lib/clutch_wet.spool:98 */
     w->bc_w_rel = w->sunl_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t920 = x->ad_p*p->ad_A - p->ad_F_spring;
-    const double t1339 = (d->rel_7 ? t920 : 0.0);
-    w->bd_F = t1339;  /* models/lib/clutch_wet.spool:98 */
+    const double t_281e8c = x->ad_p*p->ad_A - p->ad_F_spring;
+    const double t_cfa780 = (d->rel_7 ? t_281e8c : 0.0);
+    w->bd_F = t_cfa780;  /* models/lib/clutch_wet.spool:98 */
     w->bd_w_rel = w->car2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t422 = tanh(w->veh_v/p->veh_v_eps);
-    const double t4337 = t422*q->q_22;
-    w->veh_RR = t4337;  /* models/lib/powertrain.spool:105 */
-    const double t1257 = (d->rel_8 ? -w->veh_v : w->veh_v);
-    const double t4339 = w->veh_v*q->q_23;
-    const double t4341 = t1257*t4339/2.0;
-    w->veh_WR = t4341;  /* models/lib/powertrain.spool:106 */
+    const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+    const double t_f89695 = t_9a2626*q->q_22;
+    w->veh_RR = t_f89695;  /* models/lib/powertrain.spool:105 */
+    const double t_6c8827 = (d->rel_8 ? -w->veh_v : w->veh_v);
+    const double t_e5043d = w->veh_v*q->q_23;
+    const double t_f789e2 = t_6c8827*t_e5043d/2.0;
+    w->veh_WR = t_f789e2;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_24;  /* models/lib/powertrain.spool:107 */
-    const double t939 = fmin(fmax(-d->drv_u, 0.0), 1.0);
-    w->veh_brake = t939;  /* models/lib/powertrain.spool:140 */
-    const double t440 = w->veh_brake*p->veh_F_brake_max;
-    const double t441 = t422*t440;
-    w->veh_F_b = t441;  /* models/lib/powertrain.spool:108 */
-    const double t444 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
-    w->veh_F_R = t444;  /* models/lib/powertrain.spool:109 */
-    {   /* Newton block: ca.s cb.s ce.s bc.s bd.s der(sunl.a.w) der(out.a.w) */
+    const double t_57d5f2 = fmin(fmax(-d->drv_u, 0.0), 1.0);
+    w->veh_brake = t_57d5f2;  /* models/lib/powertrain.spool:140 */
+    const double t_71c184 = w->veh_brake*p->veh_F_brake_max;
+    const double t_1c30af = t_9a2626*t_71c184;
+    w->veh_F_b = t_1c30af;  /* models/lib/powertrain.spool:108 */
+    const double t_1e33c6 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
+    w->veh_F_R = t_1e33c6;  /* models/lib/powertrain.spool:109 */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: ca.s cb.s ce.s bc.s bd.s der(sunl.a.w) der(out.a.w) */
         double r[7], J[49], dz[7];
-        int it, i, c, m;
-        w->ca_s = wk->nw_ca_s;  /* warm start: the last solution */
-        w->cb_s = wk->nw_cb_s;  /* warm start: the last solution */
-        w->ce_s = wk->nw_ce_s;  /* warm start: the last solution */
-        w->bc_s = wk->nw_bc_s;  /* warm start: the last solution */
-        w->bd_s = wk->nw_bd_s;  /* warm start: the last solution */
-        w->der_sunl_a_w = wk->nw_der_sunl_a_w;  /* warm start: the last solution */
-        w->der_out_a_w = wk->nw_der_out_a_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t566 = ((double)(d->cb_locked > 0.5));
-            const double t1275 = (d->rel_9 ? w->cb_F : 0.0);
-            const double t1280 = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-            const double t4347 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t1280*q->q_25));
-            const double t4350 = (t566 ? w->cb_s : d->cb_dir*(t1275*t4347));
-            const double t480 = ((double)(d->ca_locked > 0.5));
-            const double t1261 = (d->rel_11 ? w->ca_F : 0.0);
-            const double t1266 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-            const double t4355 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t1266*q->q_26));
-            const double t4358 = (t480 ? w->ca_s : d->ca_dir*(t1261*t4355));
-            const double t644 = ((double)(d->ce_locked > 0.5));
-            const double t1289 = (d->rel_13 ? w->ce_F : 0.0);
-            const double t1294 = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-            const double t4363 = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t1294*q->q_27));
-            const double t4366 = (t644 ? w->ce_s : d->ce_dir*(t1289*t4363));
-            const double t4367 = w->tc_turbine_tau + t4366;
-            const double t4379 = -(q->q_21*(-(t4350 + (t4358 - (p->p1_S*(-t4367)/p->p1_R - t4367)))/p->car1_J))/q->q_28;
-            const double t4382 = t4366 + (w->tc_turbine_tau + p->turbine_J*t4379);
-            const double t4390 = -(t4350 + (t4358 - (p->p1_S*(-t4382)/p->p1_R - t4382)))/p->car1_J;
-            const double t726 = ((double)(d->bc_locked > 0.5));
-            const double t1303 = (d->rel_15 ? w->bc_F : 0.0);
-            const double t1308 = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
-            const double t4395 = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t1308*q->q_29));
-            const double t4398 = (t726 ? w->bc_s : d->bc_dir*(t1303*t4395));
-            const double t4400 = t4398 + (p->sunl_J*w->der_sunl_a_w - t4350);
-            const double t4401 = -t4400;
-            const double t4403 = q->rav_ps_R*t4401/q->rav_ps_S;
-            const double t1474 = p->out_J*w->der_out_a_w;
-            const double t1748 = w->der_out_a_w/p->fd_r;
-            const double t4411 = t4403 + (t1474 - (-(w->veh_F_R + p->veh_M*(t1748/q->q_17))/q->q_17/p->fd_r));
-            const double t4415 = -(q->rav_pd_S*(-t4411))/q->rav_pd_R;
-            const double t4418 = -(t4415 - t4358)/p->suns_J;
-            const double t4420 = t4390 - t4418 - (t480 ? -w->ca_w_rel/p->ca_T_lock : w->ca_s);
-            r[0] = t4420;  /* models/lib/clutch_wet.spool:48 */
-            const double t4422 = t4390 - w->der_sunl_a_w - (t566 ? -w->cb_w_rel/p->cb_T_lock : w->cb_s);
-            r[1] = t4422;  /* models/lib/clutch_wet.spool:48 */
-            const double t804 = ((double)(d->bd_locked > 0.5));
-            const double t1317 = (d->rel_17 ? w->bd_F : 0.0);
-            const double t1322 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
-            const double t4427 = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - t1322*q->q_30));
-            const double t4430 = (t804 ? w->bd_s : d->bd_dir*(t1317*t4427));
-            const double t4432 = -(t4403 - t4400);
-            const double t4438 = -(t4430 + (t4432 - (t4415 - t4411) - t4366))/p->car2_J;
-            const double t4440 = t4379 - t4438 - (t644 ? -w->ce_w_rel/p->ce_T_lock : w->ce_s);
-            r[2] = t4440;  /* models/lib/clutch_wet.spool:48 */
-            const double t1570 = w->der_sunl_a_w - (t726 ? -w->bc_w_rel/p->bc_T_lock : w->bc_s);
-            r[3] = t1570;  /* models/lib/clutch_wet.spool:48 */
-            const double t4441 = t4438 - (t804 ? -w->bd_w_rel/p->bd_T_lock : w->bd_s);
-            r[4] = t4441;  /* models/lib/clutch_wet.spool:48 */
-            const double t4443 = q->q_16*t4438 - (q->rav_ps_S*w->der_sunl_a_w + q->rav_ps_R*w->der_out_a_w);
-            r[5] = t4443;  /* models/lib/driveline.spool:41 */
-            const double t4449 = q->rav_pd_R*w->der_out_a_w + t4418*q->q_31 - t4438*q->q_32;
-            r[6] = t4449;  /* models/lib/ravigneaux.spool:23 */
-            const double t4454 = t1275*(p->cb_R_mean*(p->cb_n*(-(t1280*(-(d->rel_10 ? -0.0 : 0.0)/p->cb_w_mu)*q->q_25))));
-            const double t4455 = d->cb_dir*t4454;
-            const double t4456 = (t566 ? 0.0 : t4455);
-            const double t4461 = t1261*(p->ca_R_mean*(p->ca_n*(-(t1266*(-(d->rel_12 ? -0.0 : 0.0)/p->ca_w_mu)*q->q_26))));
-            const double t4462 = d->ca_dir*t4461;
-            const double t4463 = (t480 ? 1.0 : t4462);
-            const double t4468 = t1289*(p->ce_R_mean*(p->ce_n*(-(t1294*(-(d->rel_14 ? -0.0 : 0.0)/p->ce_w_mu)*q->q_27))));
-            const double t4469 = d->ce_dir*t4468;
-            const double t4470 = (t644 ? 0.0 : t4469);
-            const double t4474 = p->p1_S*(-t4470)/p->p1_R - t4470;
-            const double t4481 = -(q->q_21*(-(t4456 + (t4463 - t4474))/p->car1_J))/q->q_28;
-            const double t4483 = t4470 + p->turbine_J*t4481;
-            const double t4491 = -(t4456 + (t4463 - (p->p1_S*(-t4483)/p->p1_R - t4483)))/p->car1_J;
-            const double t4496 = t1303*(p->bc_R_mean*(p->bc_n*(-(t1308*(-(d->rel_16 ? -0.0 : 0.0)/p->bc_w_mu)*q->q_29))));
-            const double t4497 = d->bc_dir*t4496;
-            const double t4498 = (t726 ? 0.0 : t4497);
-            const double t4499 = t4498 - t4456;
-            const double t4502 = q->rav_ps_R*(-t4499)/q->rav_ps_S;
-            const double t4506 = -(q->rav_pd_S*(-t4502))/q->rav_pd_R;
-            const double t4509 = -(t4506 - t4463)/p->suns_J;
-            const double t4511 = t4491 - t4509 - (t480 ? 0.0 : 1.0);
-            J[0] = t4511;
-            const double t4512 = (t566 ? 1.0 : t4455);
-            const double t4513 = (t480 ? 0.0 : t4462);
-            const double t4514 = t4513 - t4474;
-            const double t4520 = -(q->q_21*(-(t4512 + t4514)/p->car1_J))/q->q_28;
-            const double t4522 = t4470 + p->turbine_J*t4520;
-            const double t4530 = -(t4512 + (t4513 - (p->p1_S*(-t4522)/p->p1_R - t4522)))/p->car1_J;
-            const double t4531 = t4498 - t4512;
-            const double t4534 = q->rav_ps_R*(-t4531)/q->rav_ps_S;
-            const double t4535 = -t4534;
-            const double t4538 = -(q->rav_pd_S*t4535)/q->rav_pd_R;
-            const double t4541 = -(t4538 - t4513)/p->suns_J;
-            const double t4542 = t4530 - t4541;
-            J[1] = t4542;
-            const double t4543 = (t644 ? 1.0 : t4469);
-            const double t4554 = -(q->q_21*(-(t4456 + (t4513 - (p->p1_S*(-t4543)/p->p1_R - t4543)))/p->car1_J))/q->q_28;
-            const double t4556 = t4543 + p->turbine_J*t4554;
-            const double t4564 = -(t4456 + (t4513 - (p->p1_S*(-t4556)/p->p1_R - t4556)))/p->car1_J;
-            const double t4567 = -(t4506 - t4513)/p->suns_J;
-            const double t4568 = t4564 - t4567;
-            J[2] = t4568;
-            const double t4574 = -(q->q_21*(-(t4456 + t4514)/p->car1_J))/q->q_28;
-            const double t4576 = t4470 + p->turbine_J*t4574;
-            const double t4584 = -(t4456 + (t4513 - (p->p1_S*(-t4576)/p->p1_R - t4576)))/p->car1_J;
-            const double t4585 = (t726 ? 1.0 : t4497);
-            const double t4586 = t4585 - t4456;
-            const double t4589 = q->rav_ps_R*(-t4586)/q->rav_ps_S;
-            const double t4590 = -t4589;
-            const double t4593 = -(q->rav_pd_S*t4590)/q->rav_pd_R;
-            const double t4596 = -(t4593 - t4513)/p->suns_J;
-            const double t4597 = t4584 - t4596;
-            J[3] = t4597;
-            const double t4598 = t4584 - t4567;
-            J[4] = t4598;
-            const double t4600 = t4498 + (p->sunl_J - t4456);
-            const double t4603 = q->rav_ps_R*(-t4600)/q->rav_ps_S;
-            const double t4604 = -t4603;
-            const double t4607 = -(q->rav_pd_S*t4604)/q->rav_pd_R;
-            const double t4610 = -(t4607 - t4513)/p->suns_J;
-            const double t4611 = t4584 - t4610;
-            J[5] = t4611;
-            const double t4613 = t4502 + q->q_33;
-            const double t4617 = -(q->rav_pd_S*(-t4613))/q->rav_pd_R;
-            const double t4620 = -(t4617 - t4513)/p->suns_J;
-            const double t4621 = t4584 - t4620;
-            J[6] = t4621;
-            J[7] = t4491;
-            const double t4622 = t4530 - (t566 ? 0.0 : 1.0);
-            J[8] = t4622;
-            J[9] = t4564;
-            J[10] = t4584;
-            J[11] = t4584;
-            const double t4623 = t4584 - 1.0;
-            J[12] = t4623;
-            J[13] = t4584;
-            const double t4625 = -(t4502 - t4499);
-            const double t4627 = t4625 - (t4506 - t4502);
-            const double t4628 = t4627 - t4470;
-            const double t4633 = t1317*(p->bd_R_mean*(p->bd_n*(-(t1322*(-(d->rel_18 ? -0.0 : 0.0)/p->bd_w_mu)*q->q_30))));
-            const double t4634 = d->bd_dir*t4633;
-            const double t4635 = (t804 ? 0.0 : t4634);
-            const double t4638 = -(t4628 + t4635)/p->car2_J;
-            const double t4639 = t4481 - t4638;
-            J[14] = t4639;
-            const double t4647 = -(t4635 + (-(t4534 - t4531) - (t4538 - t4534) - t4470))/p->car2_J;
-            const double t4648 = t4520 - t4647;
-            J[15] = t4648;
-            const double t4652 = -(t4635 + (t4627 - t4543))/p->car2_J;
-            const double t4654 = t4554 - t4652 - (t644 ? 0.0 : 1.0);
-            J[16] = t4654;
-            const double t4662 = -(t4635 + (-(t4589 - t4586) - (t4593 - t4589) - t4470))/p->car2_J;
-            const double t4663 = t4574 - t4662;
-            J[17] = t4663;
-            const double t4664 = (t804 ? 1.0 : t4634);
-            const double t4667 = -(t4628 + t4664)/p->car2_J;
-            const double t4668 = t4574 - t4667;
-            J[18] = t4668;
-            const double t4676 = -(t4635 + (-(t4603 - t4600) - (t4607 - t4603) - t4470))/p->car2_J;
-            const double t4677 = t4574 - t4676;
-            J[19] = t4677;
-            const double t4683 = -(t4635 + (t4625 - (t4617 - t4613) - t4470))/p->car2_J;
-            const double t4684 = t4574 - t4683;
-            J[20] = t4684;
+        int it;
+        w->ca_s = 0.0;
+        w->cb_s = 0.0;
+        w->ce_s = 0.0;
+        w->bc_s = 0.0;
+        w->bd_s = 0.0;
+        w->der_sunl_a_w = 0.0;
+        w->der_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_253878 = ((double)(d->cb_locked > 0.5));
+            const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
+            const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
+            const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t_52834e*q->q_25));
+            const double t_d5cbec = (t_253878 ? w->cb_s : d->cb_dir*(t_a6a4e6*t_e14e86));
+            const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+            const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
+            const double t_9026c6 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
+            const double t_181314 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t_9026c6*q->q_26));
+            const double t_043995 = (t_c1e0fe ? w->ca_s : d->ca_dir*(t_8d9d1c*t_181314));
+            const double t_e528ae = ((double)(d->ce_locked > 0.5));
+            const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
+            const double t_bf59be = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
+            const double t_01ef6c = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t_bf59be*q->q_27));
+            const double t_a53c34 = (t_e528ae ? w->ce_s : d->ce_dir*(t_934ee0*t_01ef6c));
+            const double t_4bbd14 = w->tc_turbine_tau + t_a53c34;
+            const double t_8c0083 = -(q->q_21*(-(t_d5cbec + (t_043995 - (p->p1_S*(-t_4bbd14)/p->p1_R - t_4bbd14)))/p->car1_J))/q->q_28;
+            const double t_e2c63e = t_a53c34 + (w->tc_turbine_tau + p->turbine_J*t_8c0083);
+            const double t_f20794 = -(t_d5cbec + (t_043995 - (p->p1_S*(-t_e2c63e)/p->p1_R - t_e2c63e)))/p->car1_J;
+            const double t_125253 = ((double)(d->bc_locked > 0.5));
+            const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
+            const double t_c3c93c = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
+            const double t_9d300a = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t_c3c93c*q->q_29));
+            const double t_9014ad = (t_125253 ? w->bc_s : d->bc_dir*(t_be725a*t_9d300a));
+            const double t_f28ceb = t_9014ad + (p->sunl_J*w->der_sunl_a_w - t_d5cbec);
+            const double t_628a7a = -t_f28ceb;
+            const double t_63d707 = q->rav_ps_R*t_628a7a/q->rav_ps_S;
+            const double t_c7d4b4 = p->out_J*w->der_out_a_w;
+            const double t_5dac79 = w->der_out_a_w/p->fd_r;
+            const double t_236e6d = t_63d707 + (t_c7d4b4 - (-(w->veh_F_R + p->veh_M*(t_5dac79/q->q_17))/q->q_17/p->fd_r));
+            const double t_11c81b = -(q->rav_pd_S*(-t_236e6d))/q->rav_pd_R;
+            const double t_e834cd = -(t_11c81b - t_043995)/p->suns_J;
+            const double t_50555f = t_f20794 - t_e834cd - (t_c1e0fe ? -w->ca_w_rel/p->ca_T_lock : w->ca_s);
+            r[0] = t_50555f;  /* models/lib/clutch_wet.spool:48 */
+            const double t_855896 = t_f20794 - w->der_sunl_a_w - (t_253878 ? -w->cb_w_rel/p->cb_T_lock : w->cb_s);
+            r[1] = t_855896;  /* models/lib/clutch_wet.spool:48 */
+            const double t_c524cd = ((double)(d->bd_locked > 0.5));
+            const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
+            const double t_b03f11 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
+            const double t_3497dc = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - t_b03f11*q->q_30));
+            const double t_704fd1 = (t_c524cd ? w->bd_s : d->bd_dir*(t_d70a16*t_3497dc));
+            const double t_db3712 = -(t_63d707 - t_f28ceb);
+            const double t_bfc1cd = -(t_704fd1 + (t_db3712 - (t_11c81b - t_236e6d) - t_a53c34))/p->car2_J;
+            const double t_b04b7b = t_8c0083 - t_bfc1cd - (t_e528ae ? -w->ce_w_rel/p->ce_T_lock : w->ce_s);
+            r[2] = t_b04b7b;  /* models/lib/clutch_wet.spool:48 */
+            const double t_043c4a = w->der_sunl_a_w - (t_125253 ? -w->bc_w_rel/p->bc_T_lock : w->bc_s);
+            r[3] = t_043c4a;  /* models/lib/clutch_wet.spool:48 */
+            const double t_a6956f = t_bfc1cd - (t_c524cd ? -w->bd_w_rel/p->bd_T_lock : w->bd_s);
+            r[4] = t_a6956f;  /* models/lib/clutch_wet.spool:48 */
+            const double t_0bbd60 = q->q_16*t_bfc1cd - (q->rav_ps_S*w->der_sunl_a_w + q->rav_ps_R*w->der_out_a_w);
+            r[5] = t_0bbd60;  /* models/lib/driveline.spool:41 */
+            const double t_6e24a8 = q->rav_pd_R*w->der_out_a_w + t_e834cd*q->q_31 - t_bfc1cd*q->q_32;
+            r[6] = t_6e24a8;  /* models/lib/ravigneaux.spool:23 */
+            const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
+            const double t_944fcc = -(-t_64f2ea/p->car1_J*q->q_21)/q->q_28;
+            const double t_56e09b = p->turbine_J*t_944fcc;
+            const double t_10f172 = -(t_64f2ea - (p->p1_S*(-t_56e09b)/p->p1_R - t_56e09b))/p->car1_J;
+            const double t_31b074 = t_64f2ea/p->suns_J;
+            const double t_c10936 = t_10f172 - t_31b074 - (t_c1e0fe ? 0.0 : 1.0);
+            J[0] = t_c10936;
+            const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
+            const double t_c60172 = -(-t_f7c2a0/p->car1_J*q->q_21)/q->q_28;
+            const double t_89781e = p->turbine_J*t_c60172;
+            const double t_c15eea = -(t_f7c2a0 - (p->p1_S*(-t_89781e)/p->p1_R - t_89781e))/p->car1_J;
+            const double t_596fea = q->rav_ps_R*t_f7c2a0/q->rav_ps_S;
+            const double t_a197cc = -t_596fea;
+            const double t_c4c542 = -(q->rav_pd_S*t_a197cc)/q->rav_pd_R;
+            const double t_f4eba1 = -t_c4c542/p->suns_J;
+            const double t_d99487 = t_c15eea - t_f4eba1;
+            J[1] = t_d99487;
+            const double t_267281 = (t_e528ae ? 1.0 : 0.0);
+            const double t_dcc8fd = -((p->p1_S*(-t_267281)/p->p1_R - t_267281)/p->car1_J*q->q_21)/q->q_28;
+            const double t_551788 = t_267281 + p->turbine_J*t_dcc8fd;
+            const double t_93954e = (p->p1_S*(-t_551788)/p->p1_R - t_551788)/p->car1_J;
+            J[2] = t_93954e;
+            const double t_34f961 = (t_125253 ? 1.0 : 0.0);
+            const double t_64e6ab = q->rav_ps_R*(-t_34f961)/q->rav_ps_S;
+            const double t_85ae0d = -t_64e6ab;
+            const double t_98e4d7 = -(q->rav_pd_S*t_85ae0d)/q->rav_pd_R;
+            const double t_35bfdb = -t_98e4d7/p->suns_J;
+            const double t_d2c948 = -t_35bfdb;
+            J[3] = t_d2c948;
+            J[4] = 0.0;
+            J[5] = q->q_33;
+            J[6] = q->q_34;
+            J[7] = t_10f172;
+            const double t_47c014 = t_c15eea - (t_253878 ? 0.0 : 1.0);
+            J[8] = t_47c014;
+            J[9] = t_93954e;
+            J[10] = 0.0;
+            J[11] = 0.0;
+            J[12] = -1.0;
+            J[13] = 0.0;
+            J[14] = t_944fcc;
+            const double t_60619c = -(-(t_f7c2a0 + t_596fea) - (t_c4c542 - t_596fea))/p->car2_J;
+            const double t_4be8c1 = t_c60172 - t_60619c;
+            J[15] = t_4be8c1;
+            const double t_e19cb0 = t_267281/p->car2_J;
+            const double t_98c2a1 = t_dcc8fd - t_e19cb0 - (t_e528ae ? 0.0 : 1.0);
+            J[16] = t_98c2a1;
+            const double t_be5d18 = -(-(t_64e6ab - t_34f961) - (t_98e4d7 - t_64e6ab))/p->car2_J;
+            const double t_b9cde8 = -t_be5d18;
+            J[17] = t_b9cde8;
+            const double t_8cb7a5 = (t_c524cd ? 1.0 : 0.0);
+            const double t_4901ff = -t_8cb7a5/p->car2_J;
+            const double t_9cf029 = -t_4901ff;
+            J[18] = t_9cf029;
+            J[19] = q->q_35;
+            J[20] = q->q_36;
             J[21] = 0.0;
             J[22] = 0.0;
             J[23] = 0.0;
-            const double t1573 = -(t726 ? 0.0 : 1.0);
-            J[24] = t1573;
+            const double t_c99626 = -(t_125253 ? 0.0 : 1.0);
+            J[24] = t_c99626;
             J[25] = 0.0;
             J[26] = 1.0;
             J[27] = 0.0;
-            J[28] = t4638;
-            J[29] = t4647;
-            J[30] = t4652;
-            J[31] = t4662;
-            const double t4685 = t4667 - (t804 ? 0.0 : 1.0);
-            J[32] = t4685;
-            J[33] = t4676;
-            J[34] = t4683;
-            const double t4686 = q->q_16*t4638;
-            J[35] = t4686;
-            const double t4687 = q->q_16*t4647;
-            J[36] = t4687;
-            const double t4688 = q->q_16*t4652;
-            J[37] = t4688;
-            const double t4689 = q->q_16*t4662;
-            J[38] = t4689;
-            const double t4690 = q->q_16*t4667;
-            J[39] = t4690;
-            const double t4692 = q->q_16*t4676 - q->rav_ps_S;
-            J[40] = t4692;
-            const double t4694 = q->q_16*t4683 - q->rav_ps_R;
-            J[41] = t4694;
-            const double t4696 = q->q_32*t4638;
-            const double t4697 = q->q_31*t4509 - t4696;
-            J[42] = t4697;
-            const double t4700 = q->q_31*t4541 - q->q_32*t4647;
-            J[43] = t4700;
-            const double t4701 = q->q_31*t4567;
-            const double t4703 = t4701 - q->q_32*t4652;
-            J[44] = t4703;
-            const double t4706 = q->q_31*t4596 - q->q_32*t4662;
-            J[45] = t4706;
-            const double t4708 = t4701 - q->q_32*t4667;
-            J[46] = t4708;
-            const double t4711 = q->q_31*t4610 - q->q_32*t4676;
-            J[47] = t4711;
-            const double t4715 = q->rav_pd_R + q->q_31*t4620 - q->q_32*t4683;
-            J[48] = t4715;
-            for (c = 0; c < 7; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 7; i++)
-                    piv = fabs(J[i * 7 + c]) > fabs(J[piv * 7 + c]) ? i : piv;
-                for (m = 0; m < 7; m++) {
-                    double tmp = J[c * 7 + m]; J[c * 7 + m] = J[piv * 7 + m]; J[piv * 7 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 7 + c] == 0)
-                    J[c * 7 + c] = 1e-300;
-                for (i = c + 1; i < 7; i++) {
-                    double l = J[i * 7 + c] / J[c * 7 + c];
-                    for (m = c; m < 7; m++)
-                        J[i * 7 + m] -= l * J[c * 7 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 7 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 7; m++)
-                        acc -= J[i * 7 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 7 + i];
-                }
+            J[28] = 0.0;
+            J[29] = t_60619c;
+            J[30] = t_e19cb0;
+            J[31] = t_be5d18;
+            const double t_c0af93 = t_4901ff - (t_c524cd ? 0.0 : 1.0);
+            J[32] = t_c0af93;
+            J[33] = q->q_37;
+            J[34] = q->q_38;
+            J[35] = 0.0;
+            const double t_9033b0 = t_60619c*q->q_16;
+            J[36] = t_9033b0;
+            const double t_de8532 = t_e19cb0*q->q_16;
+            J[37] = t_de8532;
+            const double t_f6094e = t_be5d18*q->q_16;
+            J[38] = t_f6094e;
+            const double t_d4135f = t_4901ff*q->q_16;
+            J[39] = t_d4135f;
+            J[40] = q->q_39;
+            J[41] = q->q_40;
+            const double t_933d81 = t_31b074*q->q_31;
+            J[42] = t_933d81;
+            const double t_abdda2 = t_f4eba1*q->q_31 - t_60619c*q->q_32;
+            J[43] = t_abdda2;
+            const double t_6114cb = -(t_e19cb0*q->q_32);
+            J[44] = t_6114cb;
+            const double t_2fb9b9 = t_35bfdb*q->q_31 - t_be5d18*q->q_32;
+            J[45] = t_2fb9b9;
+            const double t_d86ff0 = -(t_4901ff*q->q_32);
+            J[46] = t_d86ff0;
+            J[47] = q->q_41;
+            J[48] = q->q_42;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[7];
+        piv = 0;
+        piv = fabs(J[7]) > fabs(J[piv * 7 + 0]) ? 1 : piv;
+        piv = fabs(J[14]) > fabs(J[piv * 7 + 0]) ? 2 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 7 + 0]) ? 3 : piv;
+        piv = fabs(J[28]) > fabs(J[piv * 7 + 0]) ? 4 : piv;
+        piv = fabs(J[35]) > fabs(J[piv * 7 + 0]) ? 5 : piv;
+        piv = fabs(J[42]) > fabs(J[piv * 7 + 0]) ? 6 : piv;
+        tmp = J[0]; J[0] = J[piv * 7 + 0]; J[piv * 7 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 7 + 1]; J[piv * 7 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 7 + 2]; J[piv * 7 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 7 + 3]; J[piv * 7 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[5]; J[5] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[6]; J[6] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[7] * qd[0];
+        J[8] -= l * J[1];
+        J[9] -= l * J[2];
+        J[10] -= l * J[3];
+        J[11] -= l * J[4];
+        J[12] -= l * J[5];
+        J[13] -= l * J[6];
+        r[1] -= l * r[0];
+        l = J[14] * qd[0];
+        J[15] -= l * J[1];
+        J[16] -= l * J[2];
+        J[17] -= l * J[3];
+        J[18] -= l * J[4];
+        J[19] -= l * J[5];
+        J[20] -= l * J[6];
+        r[2] -= l * r[0];
+        l = J[21] * qd[0];
+        J[22] -= l * J[1];
+        J[23] -= l * J[2];
+        J[24] -= l * J[3];
+        J[25] -= l * J[4];
+        J[26] -= l * J[5];
+        J[27] -= l * J[6];
+        r[3] -= l * r[0];
+        l = J[28] * qd[0];
+        J[29] -= l * J[1];
+        J[30] -= l * J[2];
+        J[31] -= l * J[3];
+        J[32] -= l * J[4];
+        J[33] -= l * J[5];
+        J[34] -= l * J[6];
+        r[4] -= l * r[0];
+        l = J[35] * qd[0];
+        J[36] -= l * J[1];
+        J[37] -= l * J[2];
+        J[38] -= l * J[3];
+        J[39] -= l * J[4];
+        J[40] -= l * J[5];
+        J[41] -= l * J[6];
+        r[5] -= l * r[0];
+        l = J[42] * qd[0];
+        J[43] -= l * J[1];
+        J[44] -= l * J[2];
+        J[45] -= l * J[3];
+        J[46] -= l * J[4];
+        J[47] -= l * J[5];
+        J[48] -= l * J[6];
+        r[6] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[15]) > fabs(J[piv * 7 + 1]) ? 2 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 7 + 1]) ? 3 : piv;
+        piv = fabs(J[29]) > fabs(J[piv * 7 + 1]) ? 4 : piv;
+        piv = fabs(J[36]) > fabs(J[piv * 7 + 1]) ? 5 : piv;
+        piv = fabs(J[43]) > fabs(J[piv * 7 + 1]) ? 6 : piv;
+        tmp = J[8]; J[8] = J[piv * 7 + 1]; J[piv * 7 + 1] = tmp;
+        tmp = J[9]; J[9] = J[piv * 7 + 2]; J[piv * 7 + 2] = tmp;
+        tmp = J[10]; J[10] = J[piv * 7 + 3]; J[piv * 7 + 3] = tmp;
+        tmp = J[11]; J[11] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[12]; J[12] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[13]; J[13] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[8] != 0 ? J[8] : 1e-300);
+        l = J[15] * qd[1];
+        J[16] -= l * J[9];
+        J[17] -= l * J[10];
+        J[18] -= l * J[11];
+        J[19] -= l * J[12];
+        J[20] -= l * J[13];
+        r[2] -= l * r[1];
+        l = J[22] * qd[1];
+        J[23] -= l * J[9];
+        J[24] -= l * J[10];
+        J[25] -= l * J[11];
+        J[26] -= l * J[12];
+        J[27] -= l * J[13];
+        r[3] -= l * r[1];
+        l = J[29] * qd[1];
+        J[30] -= l * J[9];
+        J[31] -= l * J[10];
+        J[32] -= l * J[11];
+        J[33] -= l * J[12];
+        J[34] -= l * J[13];
+        r[4] -= l * r[1];
+        l = J[36] * qd[1];
+        J[37] -= l * J[9];
+        J[38] -= l * J[10];
+        J[39] -= l * J[11];
+        J[40] -= l * J[12];
+        J[41] -= l * J[13];
+        r[5] -= l * r[1];
+        l = J[43] * qd[1];
+        J[44] -= l * J[9];
+        J[45] -= l * J[10];
+        J[46] -= l * J[11];
+        J[47] -= l * J[12];
+        J[48] -= l * J[13];
+        r[6] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[23]) > fabs(J[piv * 7 + 2]) ? 3 : piv;
+        piv = fabs(J[30]) > fabs(J[piv * 7 + 2]) ? 4 : piv;
+        piv = fabs(J[37]) > fabs(J[piv * 7 + 2]) ? 5 : piv;
+        piv = fabs(J[44]) > fabs(J[piv * 7 + 2]) ? 6 : piv;
+        tmp = J[16]; J[16] = J[piv * 7 + 2]; J[piv * 7 + 2] = tmp;
+        tmp = J[17]; J[17] = J[piv * 7 + 3]; J[piv * 7 + 3] = tmp;
+        tmp = J[18]; J[18] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[19]; J[19] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[20]; J[20] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[16] != 0 ? J[16] : 1e-300);
+        l = J[23] * qd[2];
+        J[24] -= l * J[17];
+        J[25] -= l * J[18];
+        J[26] -= l * J[19];
+        J[27] -= l * J[20];
+        r[3] -= l * r[2];
+        l = J[30] * qd[2];
+        J[31] -= l * J[17];
+        J[32] -= l * J[18];
+        J[33] -= l * J[19];
+        J[34] -= l * J[20];
+        r[4] -= l * r[2];
+        l = J[37] * qd[2];
+        J[38] -= l * J[17];
+        J[39] -= l * J[18];
+        J[40] -= l * J[19];
+        J[41] -= l * J[20];
+        r[5] -= l * r[2];
+        l = J[44] * qd[2];
+        J[45] -= l * J[17];
+        J[46] -= l * J[18];
+        J[47] -= l * J[19];
+        J[48] -= l * J[20];
+        r[6] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[31]) > fabs(J[piv * 7 + 3]) ? 4 : piv;
+        piv = fabs(J[38]) > fabs(J[piv * 7 + 3]) ? 5 : piv;
+        piv = fabs(J[45]) > fabs(J[piv * 7 + 3]) ? 6 : piv;
+        tmp = J[24]; J[24] = J[piv * 7 + 3]; J[piv * 7 + 3] = tmp;
+        tmp = J[25]; J[25] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[26]; J[26] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[27]; J[27] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        l = J[31] * qd[3];
+        J[32] -= l * J[25];
+        J[33] -= l * J[26];
+        J[34] -= l * J[27];
+        r[4] -= l * r[3];
+        l = J[38] * qd[3];
+        J[39] -= l * J[25];
+        J[40] -= l * J[26];
+        J[41] -= l * J[27];
+        r[5] -= l * r[3];
+        l = J[45] * qd[3];
+        J[46] -= l * J[25];
+        J[47] -= l * J[26];
+        J[48] -= l * J[27];
+        r[6] -= l * r[3];
+        piv = 4;
+        piv = fabs(J[39]) > fabs(J[piv * 7 + 4]) ? 5 : piv;
+        piv = fabs(J[46]) > fabs(J[piv * 7 + 4]) ? 6 : piv;
+        tmp = J[32]; J[32] = J[piv * 7 + 4]; J[piv * 7 + 4] = tmp;
+        tmp = J[33]; J[33] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[34]; J[34] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[4]; r[4] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[4] = 1.0 / (J[32] != 0 ? J[32] : 1e-300);
+        l = J[39] * qd[4];
+        J[40] -= l * J[33];
+        J[41] -= l * J[34];
+        r[5] -= l * r[4];
+        l = J[46] * qd[4];
+        J[47] -= l * J[33];
+        J[48] -= l * J[34];
+        r[6] -= l * r[4];
+        piv = 5;
+        piv = fabs(J[47]) > fabs(J[piv * 7 + 5]) ? 6 : piv;
+        tmp = J[40]; J[40] = J[piv * 7 + 5]; J[piv * 7 + 5] = tmp;
+        tmp = J[41]; J[41] = J[piv * 7 + 6]; J[piv * 7 + 6] = tmp;
+        tmp = r[5]; r[5] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[5] = 1.0 / (J[40] != 0 ? J[40] : 1e-300);
+        l = J[47] * qd[5];
+        J[48] -= l * J[41];
+        r[6] -= l * r[5];
+        piv = 6;
+        qd[6] = 1.0 / (J[48] != 0 ? J[48] : 1e-300);
+        dz[6] = (r[6]) * qd[6];
+        dz[5] = (r[5] - J[41] * dz[6]) * qd[5];
+        dz[4] = (r[4] - J[33] * dz[5] - J[34] * dz[6]) * qd[4];
+        dz[3] = (r[3] - J[25] * dz[4] - J[26] * dz[5] - J[27] * dz[6]) * qd[3];
+        dz[2] = (r[2] - J[17] * dz[3] - J[18] * dz[4] - J[19] * dz[5] - J[20] * dz[6]) * qd[2];
+        dz[1] = (r[1] - J[9] * dz[2] - J[10] * dz[3] - J[11] * dz[4] - J[12] * dz[5] - J[13] * dz[6]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4] - J[5] * dz[5] - J[6] * dz[6]) * qd[0];
+        }
             w->ca_s -= dz[0];
             w->cb_s -= dz[1];
             w->ce_s -= dz[2];
@@ -3054,52 +3251,52 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t804 = ((double)(d->bd_locked > 0.5));
-    const double t1317 = (d->rel_17 ? w->bd_F : 0.0);
-    const double t1322 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
-    const double t4427 = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - t1322*q->q_30));
-    const double t4430 = (t804 ? w->bd_s : d->bd_dir*(t1317*t4427));
-    w->bd_a_tau = t4430;  /* models/lib/clutch_wet.spool:49 */
-    const double t726 = ((double)(d->bc_locked > 0.5));
-    const double t1303 = (d->rel_15 ? w->bc_F : 0.0);
-    const double t1308 = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
-    const double t4395 = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t1308*q->q_29));
-    const double t4398 = (t726 ? w->bc_s : d->bc_dir*(t1303*t4395));
-    w->bc_a_tau = t4398;  /* models/lib/clutch_wet.spool:49 */
-    const double t644 = ((double)(d->ce_locked > 0.5));
-    const double t1289 = (d->rel_13 ? w->ce_F : 0.0);
-    const double t1294 = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-    const double t4363 = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t1294*q->q_27));
-    const double t4366 = (t644 ? w->ce_s : d->ce_dir*(t1289*t4363));
-    w->ce_a_tau = t4366;  /* models/lib/clutch_wet.spool:49 */
-    const double t566 = ((double)(d->cb_locked > 0.5));
-    const double t1275 = (d->rel_9 ? w->cb_F : 0.0);
-    const double t1280 = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-    const double t4347 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t1280*q->q_25));
-    const double t4350 = (t566 ? w->cb_s : d->cb_dir*(t1275*t4347));
-    w->cb_a_tau = t4350;  /* models/lib/clutch_wet.spool:49 */
-    const double t480 = ((double)(d->ca_locked > 0.5));
-    const double t1261 = (d->rel_11 ? w->ca_F : 0.0);
-    const double t1266 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-    const double t4355 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t1266*q->q_26));
-    const double t4358 = (t480 ? w->ca_s : d->ca_dir*(t1261*t4355));
-    w->ca_a_tau = t4358;  /* models/lib/clutch_wet.spool:49 */
+    const double t_c524cd = ((double)(d->bd_locked > 0.5));
+    const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
+    const double t_b03f11 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
+    const double t_3497dc = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - t_b03f11*q->q_30));
+    const double t_704fd1 = (t_c524cd ? w->bd_s : d->bd_dir*(t_d70a16*t_3497dc));
+    w->bd_a_tau = t_704fd1;  /* models/lib/clutch_wet.spool:49 */
+    const double t_125253 = ((double)(d->bc_locked > 0.5));
+    const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
+    const double t_c3c93c = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
+    const double t_9d300a = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t_c3c93c*q->q_29));
+    const double t_9014ad = (t_125253 ? w->bc_s : d->bc_dir*(t_be725a*t_9d300a));
+    w->bc_a_tau = t_9014ad;  /* models/lib/clutch_wet.spool:49 */
+    const double t_e528ae = ((double)(d->ce_locked > 0.5));
+    const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
+    const double t_bf59be = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
+    const double t_01ef6c = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t_bf59be*q->q_27));
+    const double t_a53c34 = (t_e528ae ? w->ce_s : d->ce_dir*(t_934ee0*t_01ef6c));
+    w->ce_a_tau = t_a53c34;  /* models/lib/clutch_wet.spool:49 */
+    const double t_253878 = ((double)(d->cb_locked > 0.5));
+    const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
+    const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
+    const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t_52834e*q->q_25));
+    const double t_d5cbec = (t_253878 ? w->cb_s : d->cb_dir*(t_a6a4e6*t_e14e86));
+    w->cb_a_tau = t_d5cbec;  /* models/lib/clutch_wet.spool:49 */
+    const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+    const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
+    const double t_9026c6 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
+    const double t_181314 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t_9026c6*q->q_26));
+    const double t_043995 = (t_c1e0fe ? w->ca_s : d->ca_dir*(t_8d9d1c*t_181314));
+    w->ca_a_tau = t_043995;  /* models/lib/clutch_wet.spool:49 */
     w->drv_v_ref = u->v_ref;  /* models/at6.spool:90 */
     w->drv_v = w->veh_v;  /* models/at6.spool:91 */
     w->sch_v = w->veh_v;  /* models/at6.spool:94 */
     w->sch_gear = d->sch_g;  /* models/lib/shift6.spool:46 */
-    const double t4737 = (q->q_34 ? p->gear_fixed : w->sch_gear);
-    w->g = t4737;  /* models/at6.spool:97 */
-    const double t4739 = t1261*q->q_35;
-    w->ca_cap = t4739;  /* models/lib/clutch_wet.spool:46 */
-    const double t4741 = t1275*q->q_36;
-    w->cb_cap = t4741;  /* models/lib/clutch_wet.spool:46 */
-    const double t4743 = t1289*q->q_37;
-    w->ce_cap = t4743;  /* models/lib/clutch_wet.spool:46 */
-    const double t4745 = t1303*q->q_38;
-    w->bc_cap = t4745;  /* models/lib/clutch_wet.spool:46 */
-    const double t4747 = t1317*q->q_39;
-    w->bd_cap = t4747;  /* models/lib/clutch_wet.spool:46 */
+    const double t_2677c0 = (q->q_43 ? p->gear_fixed : w->sch_gear);
+    w->g = t_2677c0;  /* models/at6.spool:97 */
+    const double t_bf0a0a = t_8d9d1c*q->q_44;
+    w->ca_cap = t_bf0a0a;  /* models/lib/clutch_wet.spool:46 */
+    const double t_c3be77 = t_a6a4e6*q->q_45;
+    w->cb_cap = t_c3be77;  /* models/lib/clutch_wet.spool:46 */
+    const double t_ab5f03 = t_934ee0*q->q_46;
+    w->ce_cap = t_ab5f03;  /* models/lib/clutch_wet.spool:46 */
+    const double t_6b758b = t_be725a*q->q_47;
+    w->bc_cap = t_6b758b;  /* models/lib/clutch_wet.spool:46 */
+    const double t_371bc3 = t_d70a16*q->q_48;
+    w->bd_cap = t_371bc3;  /* models/lib/clutch_wet.spool:46 */
 }
 
 static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
@@ -3112,73 +3309,73 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     AT6_solve_event(t, x, d, wk, u, p, q, w);
     if (AT6_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
-    const double t506 = d->ca_locked + w->ca_w_rel*d->ca_dir;
-    const double t511 = d->ca_t_released + p->ca_t_check;
-    const double t513 = ((double)((t506 <= 0.0) && (t >= t511)));
-    const double c0 = t513;  /* models/lib/clutch_wet.spool:62 */
-    const double t526 = ((double)((w->ca_cap > p->ca_cap_min) && (d->ca_locked < 0.5)));
-    const double c1 = t526;  /* models/lib/clutch_wet.spool:71 */
-    const double t480 = ((double)(d->ca_locked > 0.5));
-    const double t529 = p->ca_t_check + d->ca_t_locked;
-    const double t1141 = fabs(w->ca_a_tau);
-    const double t534 = w->ca_cap + (1.0 - d->ca_locked);
-    const double t1143 = ((double)((t480 && (t >= t529)) && (t1141 > t534)));
-    const double c2 = t1143;  /* models/lib/clutch_wet.spool:77 */
-    const double t592 = d->cb_locked + w->cb_w_rel*d->cb_dir;
-    const double t596 = d->cb_t_released + p->cb_t_check;
-    const double t598 = ((double)((t592 <= 0.0) && (t >= t596)));
-    const double c3 = t598;  /* models/lib/clutch_wet.spool:62 */
-    const double t611 = ((double)((w->cb_cap > p->cb_cap_min) && (d->cb_locked < 0.5)));
-    const double c4 = t611;  /* models/lib/clutch_wet.spool:71 */
-    const double t566 = ((double)(d->cb_locked > 0.5));
-    const double t614 = p->cb_t_check + d->cb_t_locked;
-    const double t1146 = fabs(w->cb_a_tau);
-    const double t619 = w->cb_cap + (1.0 - d->cb_locked);
-    const double t1148 = ((double)((t566 && (t >= t614)) && (t1146 > t619)));
-    const double c5 = t1148;  /* models/lib/clutch_wet.spool:77 */
-    const double t670 = d->ce_locked + w->ce_w_rel*d->ce_dir;
-    const double t674 = d->ce_t_released + p->ce_t_check;
-    const double t676 = ((double)((t670 <= 0.0) && (t >= t674)));
-    const double c6 = t676;  /* models/lib/clutch_wet.spool:62 */
-    const double t689 = ((double)((w->ce_cap > p->ce_cap_min) && (d->ce_locked < 0.5)));
-    const double c7 = t689;  /* models/lib/clutch_wet.spool:71 */
-    const double t644 = ((double)(d->ce_locked > 0.5));
-    const double t692 = p->ce_t_check + d->ce_t_locked;
-    const double t1151 = fabs(w->ce_a_tau);
-    const double t697 = w->ce_cap + (1.0 - d->ce_locked);
-    const double t1153 = ((double)((t644 && (t >= t692)) && (t1151 > t697)));
-    const double c8 = t1153;  /* models/lib/clutch_wet.spool:77 */
-    const double t752 = d->bc_locked + w->bc_w_rel*d->bc_dir;
-    const double t756 = d->bc_t_released + p->bc_t_check;
-    const double t758 = ((double)((t752 <= 0.0) && (t >= t756)));
-    const double c9 = t758;  /* models/lib/clutch_wet.spool:62 */
-    const double t771 = ((double)((w->bc_cap > p->bc_cap_min) && (d->bc_locked < 0.5)));
-    const double c10 = t771;  /* models/lib/clutch_wet.spool:71 */
-    const double t726 = ((double)(d->bc_locked > 0.5));
-    const double t774 = p->bc_t_check + d->bc_t_locked;
-    const double t1156 = fabs(w->bc_a_tau);
-    const double t779 = w->bc_cap + (1.0 - d->bc_locked);
-    const double t1158 = ((double)((t726 && (t >= t774)) && (t1156 > t779)));
-    const double c11 = t1158;  /* models/lib/clutch_wet.spool:77 */
-    const double t830 = d->bd_locked + w->bd_w_rel*d->bd_dir;
-    const double t834 = d->bd_t_released + p->bd_t_check;
-    const double t836 = ((double)((t830 <= 0.0) && (t >= t834)));
-    const double c12 = t836;  /* models/lib/clutch_wet.spool:62 */
-    const double t849 = ((double)((w->bd_cap > p->bd_cap_min) && (d->bd_locked < 0.5)));
-    const double c13 = t849;  /* models/lib/clutch_wet.spool:71 */
-    const double t804 = ((double)(d->bd_locked > 0.5));
-    const double t852 = p->bd_t_check + d->bd_t_locked;
-    const double t1161 = fabs(w->bd_a_tau);
-    const double t857 = w->bd_cap + (1.0 - d->bd_locked);
-    const double t1163 = ((double)((t804 && (t >= t852)) && (t1161 > t857)));
-    const double c14 = t1163;  /* models/lib/clutch_wet.spool:77 */
+    const double t_f748ae = d->ca_locked + w->ca_w_rel*d->ca_dir;
+    const double t_98d8a7 = d->ca_t_released + p->ca_t_check;
+    const double t_8b34ef = ((double)((t_f748ae <= 0.0) && (t >= t_98d8a7)));
+    const double c0 = t_8b34ef;  /* models/lib/clutch_wet.spool:62 */
+    const double t_0f7516 = ((double)((w->ca_cap > p->ca_cap_min) && (d->ca_locked < 0.5)));
+    const double c1 = t_0f7516;  /* models/lib/clutch_wet.spool:71 */
+    const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+    const double t_b5fa11 = p->ca_t_check + d->ca_t_locked;
+    const double t_683b37 = fabs(w->ca_a_tau);
+    const double t_01c90c = w->ca_cap + (1.0 - d->ca_locked);
+    const double t_e964a7 = ((double)((t_c1e0fe && (t >= t_b5fa11)) && (t_683b37 > t_01c90c)));
+    const double c2 = t_e964a7;  /* models/lib/clutch_wet.spool:77 */
+    const double t_e59ac4 = d->cb_locked + w->cb_w_rel*d->cb_dir;
+    const double t_8bddc8 = d->cb_t_released + p->cb_t_check;
+    const double t_f0eb65 = ((double)((t_e59ac4 <= 0.0) && (t >= t_8bddc8)));
+    const double c3 = t_f0eb65;  /* models/lib/clutch_wet.spool:62 */
+    const double t_fe5b7f = ((double)((w->cb_cap > p->cb_cap_min) && (d->cb_locked < 0.5)));
+    const double c4 = t_fe5b7f;  /* models/lib/clutch_wet.spool:71 */
+    const double t_253878 = ((double)(d->cb_locked > 0.5));
+    const double t_6c8d5c = p->cb_t_check + d->cb_t_locked;
+    const double t_089d86 = fabs(w->cb_a_tau);
+    const double t_97791a = w->cb_cap + (1.0 - d->cb_locked);
+    const double t_67121e = ((double)((t_253878 && (t >= t_6c8d5c)) && (t_089d86 > t_97791a)));
+    const double c5 = t_67121e;  /* models/lib/clutch_wet.spool:77 */
+    const double t_c447c9 = d->ce_locked + w->ce_w_rel*d->ce_dir;
+    const double t_deaf3e = d->ce_t_released + p->ce_t_check;
+    const double t_bb302e = ((double)((t_c447c9 <= 0.0) && (t >= t_deaf3e)));
+    const double c6 = t_bb302e;  /* models/lib/clutch_wet.spool:62 */
+    const double t_f355da = ((double)((w->ce_cap > p->ce_cap_min) && (d->ce_locked < 0.5)));
+    const double c7 = t_f355da;  /* models/lib/clutch_wet.spool:71 */
+    const double t_e528ae = ((double)(d->ce_locked > 0.5));
+    const double t_180acb = p->ce_t_check + d->ce_t_locked;
+    const double t_cde828 = fabs(w->ce_a_tau);
+    const double t_faa38f = w->ce_cap + (1.0 - d->ce_locked);
+    const double t_dddfb1 = ((double)((t_e528ae && (t >= t_180acb)) && (t_cde828 > t_faa38f)));
+    const double c8 = t_dddfb1;  /* models/lib/clutch_wet.spool:77 */
+    const double t_4b9c01 = d->bc_locked + w->bc_w_rel*d->bc_dir;
+    const double t_f5af58 = d->bc_t_released + p->bc_t_check;
+    const double t_f5735d = ((double)((t_4b9c01 <= 0.0) && (t >= t_f5af58)));
+    const double c9 = t_f5735d;  /* models/lib/clutch_wet.spool:62 */
+    const double t_72b2a0 = ((double)((w->bc_cap > p->bc_cap_min) && (d->bc_locked < 0.5)));
+    const double c10 = t_72b2a0;  /* models/lib/clutch_wet.spool:71 */
+    const double t_125253 = ((double)(d->bc_locked > 0.5));
+    const double t_837149 = p->bc_t_check + d->bc_t_locked;
+    const double t_c635e1 = fabs(w->bc_a_tau);
+    const double t_048d7e = w->bc_cap + (1.0 - d->bc_locked);
+    const double t_394d85 = ((double)((t_125253 && (t >= t_837149)) && (t_c635e1 > t_048d7e)));
+    const double c11 = t_394d85;  /* models/lib/clutch_wet.spool:77 */
+    const double t_361442 = d->bd_locked + w->bd_w_rel*d->bd_dir;
+    const double t_7f1fd4 = d->bd_t_released + p->bd_t_check;
+    const double t_d3faaf = ((double)((t_361442 <= 0.0) && (t >= t_7f1fd4)));
+    const double c12 = t_d3faaf;  /* models/lib/clutch_wet.spool:62 */
+    const double t_85ad58 = ((double)((w->bd_cap > p->bd_cap_min) && (d->bd_locked < 0.5)));
+    const double c13 = t_85ad58;  /* models/lib/clutch_wet.spool:71 */
+    const double t_c524cd = ((double)(d->bd_locked > 0.5));
+    const double t_04c3a8 = p->bd_t_check + d->bd_t_locked;
+    const double t_b08667 = fabs(w->bd_a_tau);
+    const double t_e30387 = w->bd_cap + (1.0 - d->bd_locked);
+    const double t_6661a2 = ((double)((t_c524cd && (t >= t_04c3a8)) && (t_b08667 > t_e30387)));
+    const double c14 = t_6661a2;  /* models/lib/clutch_wet.spool:77 */
     {
     if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t515 = ((double)(w->ca_cap > p->ca_cap_min));
-        double v0 = (t515 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t515 ? d->ca_dir : -d->ca_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t515 ? t : d->ca_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t515 ? 1.0 + pre->ca_n_lock : pre->ca_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_a5d0bc = ((double)(w->ca_cap > p->ca_cap_min));
+        double v0 = (t_a5d0bc ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_a5d0bc ? d->ca_dir : -d->ca_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_a5d0bc ? t : d->ca_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_a5d0bc ? 1.0 + pre->ca_n_lock : pre->ca_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->ca_locked != v0) {
             d->ca_locked = v0;
             changed |= 3;
@@ -3208,9 +3405,9 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     }
     {
     if (c1 != 0 && d->when_pre_1 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t527 = ((double)(w->ca_w_rel < 0.0));
-        const double t528 = (t527 ? -1.0 : 1.0);
-        double v0 = t528;  /* models/lib/clutch_wet.spool:72 */
+        const double t_fe953a = ((double)(w->ca_w_rel < 0.0));
+        const double t_763cdd = (t_fe953a ? -1.0 : 1.0);
+        double v0 = t_763cdd;  /* models/lib/clutch_wet.spool:72 */
         if (d->ca_dir != v0) {
             d->ca_dir = v0;
             changed |= 3;
@@ -3255,11 +3452,11 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     }
     {
     if (c3 != 0 && d->when_pre_3 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t600 = ((double)(w->cb_cap > p->cb_cap_min));
-        double v0 = (t600 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t600 ? d->cb_dir : -d->cb_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t600 ? t : d->cb_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t600 ? 1.0 + pre->cb_n_lock : pre->cb_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_777a86 = ((double)(w->cb_cap > p->cb_cap_min));
+        double v0 = (t_777a86 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_777a86 ? d->cb_dir : -d->cb_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_777a86 ? t : d->cb_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_777a86 ? 1.0 + pre->cb_n_lock : pre->cb_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->cb_locked != v0) {
             d->cb_locked = v0;
             changed |= 3;
@@ -3289,9 +3486,9 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     }
     {
     if (c4 != 0 && d->when_pre_4 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t612 = ((double)(w->cb_w_rel < 0.0));
-        const double t613 = (t612 ? -1.0 : 1.0);
-        double v0 = t613;  /* models/lib/clutch_wet.spool:72 */
+        const double t_6f32f8 = ((double)(w->cb_w_rel < 0.0));
+        const double t_e57a7a = (t_6f32f8 ? -1.0 : 1.0);
+        double v0 = t_e57a7a;  /* models/lib/clutch_wet.spool:72 */
         if (d->cb_dir != v0) {
             d->cb_dir = v0;
             changed |= 3;
@@ -3336,11 +3533,11 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     }
     {
     if (c6 != 0 && d->when_pre_6 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t678 = ((double)(w->ce_cap > p->ce_cap_min));
-        double v0 = (t678 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t678 ? d->ce_dir : -d->ce_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t678 ? t : d->ce_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t678 ? 1.0 + pre->ce_n_lock : pre->ce_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_ebbac5 = ((double)(w->ce_cap > p->ce_cap_min));
+        double v0 = (t_ebbac5 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_ebbac5 ? d->ce_dir : -d->ce_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_ebbac5 ? t : d->ce_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_ebbac5 ? 1.0 + pre->ce_n_lock : pre->ce_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->ce_locked != v0) {
             d->ce_locked = v0;
             changed |= 3;
@@ -3370,9 +3567,9 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     }
     {
     if (c7 != 0 && d->when_pre_7 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t690 = ((double)(w->ce_w_rel < 0.0));
-        const double t691 = (t690 ? -1.0 : 1.0);
-        double v0 = t691;  /* models/lib/clutch_wet.spool:72 */
+        const double t_462531 = ((double)(w->ce_w_rel < 0.0));
+        const double t_2aa148 = (t_462531 ? -1.0 : 1.0);
+        double v0 = t_2aa148;  /* models/lib/clutch_wet.spool:72 */
         if (d->ce_dir != v0) {
             d->ce_dir = v0;
             changed |= 3;
@@ -3417,11 +3614,11 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     }
     {
     if (c9 != 0 && d->when_pre_9 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t760 = ((double)(w->bc_cap > p->bc_cap_min));
-        double v0 = (t760 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t760 ? d->bc_dir : -d->bc_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t760 ? t : d->bc_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t760 ? 1.0 + pre->bc_n_lock : pre->bc_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_47adce = ((double)(w->bc_cap > p->bc_cap_min));
+        double v0 = (t_47adce ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_47adce ? d->bc_dir : -d->bc_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_47adce ? t : d->bc_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_47adce ? 1.0 + pre->bc_n_lock : pre->bc_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->bc_locked != v0) {
             d->bc_locked = v0;
             changed |= 3;
@@ -3451,9 +3648,9 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     }
     {
     if (c10 != 0 && d->when_pre_10 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t772 = ((double)(w->bc_w_rel < 0.0));
-        const double t773 = (t772 ? -1.0 : 1.0);
-        double v0 = t773;  /* models/lib/clutch_wet.spool:72 */
+        const double t_7a436c = ((double)(w->bc_w_rel < 0.0));
+        const double t_4d7a1b = (t_7a436c ? -1.0 : 1.0);
+        double v0 = t_4d7a1b;  /* models/lib/clutch_wet.spool:72 */
         if (d->bc_dir != v0) {
             d->bc_dir = v0;
             changed |= 3;
@@ -3498,11 +3695,11 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     }
     {
     if (c12 != 0 && d->when_pre_12 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t838 = ((double)(w->bd_cap > p->bd_cap_min));
-        double v0 = (t838 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t838 ? d->bd_dir : -d->bd_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t838 ? t : d->bd_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t838 ? 1.0 + pre->bd_n_lock : pre->bd_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_d3cd9b = ((double)(w->bd_cap > p->bd_cap_min));
+        double v0 = (t_d3cd9b ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_d3cd9b ? d->bd_dir : -d->bd_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_d3cd9b ? t : d->bd_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_d3cd9b ? 1.0 + pre->bd_n_lock : pre->bd_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->bd_locked != v0) {
             d->bd_locked = v0;
             changed |= 3;
@@ -3532,9 +3729,9 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     }
     {
     if (c13 != 0 && d->when_pre_13 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t850 = ((double)(w->bd_w_rel < 0.0));
-        const double t851 = (t850 ? -1.0 : 1.0);
-        double v0 = t851;  /* models/lib/clutch_wet.spool:72 */
+        const double t_ca739f = ((double)(w->bd_w_rel < 0.0));
+        const double t_31f3d7 = (t_ca739f ? -1.0 : 1.0);
+        double v0 = t_31f3d7;  /* models/lib/clutch_wet.spool:72 */
         if (d->bd_dir != v0) {
             d->bd_dir = v0;
             changed |= 3;
@@ -3580,9 +3777,9 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     {
     if (t >= d->next_sample_15 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/powertrain.spool:135 */
         double v0 = p->drv_Kp*(w->drv_v_ref - w->drv_v) + p->drv_Ki*d->drv_integ;  /* models/lib/powertrain.spool:136 */
-        const double t923 = w->drv_v_ref - w->drv_v;
-        const double t928 = p->drv_Kp*t923 + p->drv_Ki*d->drv_integ;
-        double v1 = ((fabs(t928) < 1.0) ? d->drv_integ + 0.01*t923 : d->drv_integ);  /* models/lib/powertrain.spool:137 */
+        const double t_344420 = w->drv_v_ref - w->drv_v;
+        const double t_defb47 = p->drv_Kp*t_344420 + p->drv_Ki*d->drv_integ;
+        double v1 = ((fabs(t_defb47) < 1.0) ? d->drv_integ + 0.01*t_344420 : d->drv_integ);  /* models/lib/powertrain.spool:137 */
         if (d->drv_u != v0) {
             d->drv_u = v0;
             changed |= 3;
@@ -3600,10 +3797,10 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     }
     {
     if (t >= d->next_sample_16 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/shift6.spool:36 */
-        const double t954 = ((double)(d->sch_g < 2.5));
-        const double t959 = ((double)(d->sch_g < 3.5));
-        const double t964 = ((double)(d->sch_g < 4.5));
-        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < 6.0) && (w->sch_v > ((d->sch_g < 1.5) ? AT6_lin1(AT6_t1_x, AT6_t1_z, 3, w->eng_throttle) : (t954 ? AT6_lin1(AT6_t2_x, AT6_t2_z, 3, w->eng_throttle) : (t959 ? AT6_lin1(AT6_t3_x, AT6_t3_z, 3, w->eng_throttle) : (t964 ? AT6_lin1(AT6_t4_x, AT6_t4_z, 3, w->eng_throttle) : AT6_lin1(AT6_t5_x, AT6_t5_z, 3, w->eng_throttle))))))) ? 1.0 + d->sch_g : (((d->sch_g > 1.0) && (w->sch_v < (t954 ? AT6_lin1(AT6_t6_x, AT6_t6_z, 3, w->eng_throttle) : (t959 ? AT6_lin1(AT6_t7_x, AT6_t7_z, 3, w->eng_throttle) : (t964 ? AT6_lin1(AT6_t8_x, AT6_t8_z, 3, w->eng_throttle) : ((d->sch_g < 5.5) ? AT6_lin1(AT6_t9_x, AT6_t9_z, 3, w->eng_throttle) : AT6_lin1(AT6_t10_x, AT6_t10_z, 3, w->eng_throttle))))))) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift6.spool:37 */
+        const double t_aecc25 = ((double)(d->sch_g < 2.5));
+        const double t_fde312 = ((double)(d->sch_g < 3.5));
+        const double t_0659a6 = ((double)(d->sch_g < 4.5));
+        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < 6.0) && (w->sch_v > ((d->sch_g < 1.5) ? AT6_lin1(AT6_t1_x, AT6_t1_z, 3, w->eng_throttle) : (t_aecc25 ? AT6_lin1(AT6_t2_x, AT6_t2_z, 3, w->eng_throttle) : (t_fde312 ? AT6_lin1(AT6_t3_x, AT6_t3_z, 3, w->eng_throttle) : (t_0659a6 ? AT6_lin1(AT6_t4_x, AT6_t4_z, 3, w->eng_throttle) : AT6_lin1(AT6_t5_x, AT6_t5_z, 3, w->eng_throttle))))))) ? 1.0 + d->sch_g : (((d->sch_g > 1.0) && (w->sch_v < (t_aecc25 ? AT6_lin1(AT6_t6_x, AT6_t6_z, 3, w->eng_throttle) : (t_fde312 ? AT6_lin1(AT6_t7_x, AT6_t7_z, 3, w->eng_throttle) : (t_0659a6 ? AT6_lin1(AT6_t8_x, AT6_t8_z, 3, w->eng_throttle) : ((d->sch_g < 5.5) ? AT6_lin1(AT6_t9_x, AT6_t9_z, 3, w->eng_throttle) : AT6_lin1(AT6_t10_x, AT6_t10_z, 3, w->eng_throttle))))))) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift6.spool:37 */
         if (d->sch_cmd != v0) {
             d->sch_cmd = v0;
             changed |= 1;
@@ -3699,10 +3896,13 @@ void AT6_outputs_eval(double t, const AT6_state *x, const AT6_discrete *d, AT6_w
     y->E_kinetic = w->E_kinetic;
 }
 
-static void AT6_rt_solve(double t, AT6_state *x, const AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
-    const AT6_params *p, const AT6_derived *q, AT6_vars *w)
+int AT6_step(double t, AT6_state *x, const AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
+    const AT6_params *p, const AT6_derived *q)
 {
-    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    AT6_vars wv, *w = &wv;
+    double sw[85];  /* the nonzero sensitivities d var / d x_implicit */
+    double dx[3];  /* implicit increments: applied after every block is solved at x(t) */
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)sw;
     const double t_1d170c = fmin(fmax(d->drv_u, 0.0), 1.0);
     w->eng_throttle = t_1d170c;  /* models/lib/powertrain.spool:139 */
     const double t_6d9476 = AT6_lin1(AT6_t0_x, AT6_t0_z, 8, x->eng_w);
@@ -3712,12 +3912,21 @@ static void AT6_rt_solve(double t, AT6_state *x, const AT6_discrete *d, AT6_work
     w->eng_T_e = t_52c422;  /* models/lib/powertrain.spool:35 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
+    const double ds_18_0 = 1.0;  /* d tc.turbine.w / d turbine.w */
+    sw[0] = ds_18_0;
     const double t_78c263 = (d->rel_0 ? w->eng_flange_w : p->tc_w_min);
     const double t_0e9e79 = w->tc_turbine_w/t_78c263;
     w->tc_sr = t_0e9e79;  /* models/lib/powertrain.spool:72 */
+    const double t_83d46a = 1.0/t_78c263;
+    const double ds_19_0 = t_83d46a;  /* d tc.sr / d tc.turbine.w */
+    sw[1] = ds_19_0*sw[0];
     const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-    const double t_09a3b3 = t_a3de1b*q->q_40;
-    w->tc_lam = (d->rel_1 ? 0.0 : (d->rel_2 ? 1.0 : (t_09a3b3*t_09a3b3)*(3.0 - t_a3de1b*q->q_41)));  /* models/lib/powertrain.spool:73 */
+    const double t_16c3b6 = t_a3de1b*q->q_49;
+    const double t_2af6e6 = (t_16c3b6*t_16c3b6);
+    const double t_b2b09f = 3.0 - t_a3de1b*q->q_50;
+    w->tc_lam = (d->rel_1 ? 0.0 : (d->rel_2 ? 1.0 : t_2af6e6*t_b2b09f));  /* models/lib/powertrain.spool:73 */
+    const double ds_20_0 = (d->rel_1 ? 0.0 : (d->rel_2 ? 0.0 : t_2af6e6*(-q->q_50) + t_b2b09f*(q->q_49*(2.0*t_16c3b6))));  /* d tc.lam / d tc.sr */
+    sw[2] = ds_20_0*sw[1];
     const double t_3c8796 = 1.0 - w->tc_lam;
     const double t_8b7bce = w->eng_flange_w*p->tc_a_p;
     const double t_0e0d4a = w->eng_flange_w*p->tc_b_p;
@@ -3736,28 +3945,62 @@ static void AT6_rt_solve(double t, AT6_state *x, const AT6_discrete *d, AT6_work
     const double t_fe53b2 = w->eng_flange_w*t_2973d0 + w->tc_turbine_w*t_7e40d0 + w->tc_turbine_w*t_a2ad68;
     const double t_74f37f = -(t_5b9013 + t_3c8796*t_fe53b2);
     w->tc_turbine_tau = t_74f37f;  /* models/lib/powertrain.spool:75 */
+    const double t_78466e = -(t_941187 - t_fe53b2);
+    const double ds_22_0 = t_78466e;  /* d tc.turbine.tau / d tc.lam */
+    const double t_487cee = w->tc_lam*(t_ddfbc3 + (t_09a0b7 + t_09a0b7));
+    const double t_a3cc29 = -(t_487cee + t_3c8796*(t_7e40d0 + (t_a2ad68 + t_a2ad68)));
+    const double ds_22_1 = t_a3cc29;  /* d tc.turbine.tau / d tc.turbine.w */
+    sw[3] = ds_22_0*sw[2] + ds_22_1*sw[0];
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
+    const double ds_24_0 = 1.0;  /* d turbine.b.w / d turbine.w */
+    sw[4] = ds_24_0;
     const double t_f3e909 = w->turbine_b_w*p->p1_R;
-    w->car1_a_w = t_f3e909*q->q_42;  /* models/lib/driveline.spool:41 */
+    w->car1_a_w = t_f3e909*q->q_51;  /* models/lib/driveline.spool:41 */
+    const double ds_26_0 = p->p1_R*q->q_51;  /* d car1.a.w / d turbine.b.w */
+    sw[5] = ds_26_0*sw[4];
     w->suns_a_w = x->suns_w;  /* models/lib/driveline.spool:19 */
+    const double ds_27_0 = 1.0;  /* d suns.a.w / d suns.w */
+    sw[6] = ds_27_0;
     w->sunl_a_w = x->sunl_w;  /* models/lib/driveline.spool:19 */
+    const double ds_28_0 = 1.0;  /* d sunl.a.w / d sunl.w */
+    sw[7] = ds_28_0;
     const double t_dbe4e5 = w->sunl_a_w*q->rav_ps_S;
     const double t_b9678a = -t_dbe4e5;
     const double t_8b5107 = w->suns_a_w*q->rav_pd_S;
-    w->car2_a_w = q->q_43*(-(q->rav_pd_R*(t_b9678a*q->q_44) - t_8b5107));  /* models/lib/ravigneaux.spool:23 */
+    w->car2_a_w = q->q_52*(-(q->rav_pd_R*(t_b9678a*q->q_53) - t_8b5107));  /* models/lib/ravigneaux.spool:23 */
+    const double t_83a139 = -q->rav_ps_S*q->q_53;
+    const double ds_29_0 = q->q_52*(-(q->rav_pd_R*t_83a139));  /* d car2.a.w / d sunl.a.w */
+    const double ds_29_1 = q->rav_pd_S*q->q_52;  /* d car2.a.w / d suns.a.w */
+    sw[8] = ds_29_1*sw[6];
+    sw[9] = ds_29_0*sw[7];
     const double t_89aec5 = w->car2_a_w*q->q_16 - t_dbe4e5;
-    w->out_a_w = t_89aec5*q->q_44;  /* models/lib/driveline.spool:41 */
+    w->out_a_w = t_89aec5*q->q_53;  /* models/lib/driveline.spool:41 */
+    const double ds_30_0 = q->q_16*q->q_53;  /* d out.a.w / d car2.a.w */
+    const double ds_30_1 = t_83a139;  /* d out.a.w / d sunl.a.w */
+    sw[10] = ds_30_0*sw[8];
+    sw[11] = ds_30_0*sw[9] + ds_30_1*sw[7];
     const double t_c297c6 = x->aa_p*p->aa_A - p->aa_F_spring;
     const double t_3d05c9 = (d->rel_3 ? t_c297c6 : 0.0);
     w->ca_F = t_3d05c9;  /* models/lib/clutch_wet.spool:98 */
     const double t_df632b = w->car1_a_w - w->suns_a_w;
     w->ca_w_rel = t_df632b;  /* models/lib/clutch_wet.spool:47 */
+    const double ds_32_0 = 1.0;  /* d ca.w_rel / d car1.a.w */
+    const double ds_32_1 = -1.0;  /* d ca.w_rel / d suns.a.w */
+    sw[12] = ds_32_0*sw[5];
+    sw[13] = ds_32_1*sw[6];
     const double t_67d359 = x->ab_p*p->ab_A - p->ab_F_spring;
     const double t_c3c4ff = (d->rel_4 ? t_67d359 : 0.0);
     w->cb_F = t_c3c4ff;  /* models/lib/clutch_wet.spool:98 */
     const double t_c9d946 = w->car1_a_w - w->sunl_a_w;
     w->cb_w_rel = t_c9d946;  /* models/lib/clutch_wet.spool:47 */
+    const double ds_36_0 = 1.0;  /* d cb.w_rel / d car1.a.w */
+    const double ds_36_1 = -1.0;  /* d cb.w_rel / d sunl.a.w */
+    sw[14] = ds_36_0*sw[5];
+    sw[15] = ds_36_1*sw[7];
     w->bd_w_rel = w->car2_a_w;  /* models/lib/clutch_wet.spool:47 */
+    const double ds_37_0 = 1.0;  /* d bd.w_rel / d car2.a.w */
+    sw[16] = ds_37_0*sw[8];
+    sw[17] = ds_37_0*sw[9];
     const double t_281e8c = x->ad_p*p->ad_A - p->ad_F_spring;
     const double t_cfa780 = (d->rel_7 ? t_281e8c : 0.0);
     w->bd_F = t_cfa780;  /* models/lib/clutch_wet.spool:98 */
@@ -3766,280 +4009,757 @@ static void AT6_rt_solve(double t, AT6_state *x, const AT6_discrete *d, AT6_work
     w->ce_F = t_234805;  /* models/lib/clutch_wet.spool:98 */
     const double t_963c01 = w->turbine_b_w - w->car2_a_w;
     w->ce_w_rel = t_963c01;  /* models/lib/clutch_wet.spool:47 */
-    w->fd_b_w = w->out_a_w*q->q_45;  /* models/lib/driveline.spool:29 */
-    w->veh_v = w->fd_b_w*q->q_46;  /* models/lib/powertrain.spool:110 */
-    w->veh_RR = q->q_22*tanh(w->veh_v*q->q_47);  /* models/lib/powertrain.spool:105 */
+    const double ds_42_0 = 1.0;  /* d ce.w_rel / d turbine.b.w */
+    const double ds_42_1 = -1.0;  /* d ce.w_rel / d car2.a.w */
+    sw[18] = ds_42_0*sw[4];
+    sw[19] = ds_42_1*sw[8];
+    sw[20] = ds_42_1*sw[9];
+    w->fd_b_w = w->out_a_w*q->q_54;  /* models/lib/driveline.spool:29 */
+    const double ds_43_0 = q->q_54;  /* d fd.b.w / d out.a.w */
+    sw[21] = ds_43_0*sw[10];
+    sw[22] = ds_43_0*sw[11];
+    w->veh_v = w->fd_b_w*q->q_55;  /* models/lib/powertrain.spool:110 */
+    const double ds_44_0 = q->q_55;  /* d veh.v / d fd.b.w */
+    sw[23] = ds_44_0*sw[21];
+    sw[24] = ds_44_0*sw[22];
+    const double t_446bea = tanh(w->veh_v*q->q_56);
+    w->veh_RR = q->q_22*t_446bea;  /* models/lib/powertrain.spool:105 */
+    const double t_c05280 = q->q_56*(1.0 - (t_446bea*t_446bea));
+    const double ds_45_0 = q->q_22*t_c05280;  /* d veh.RR / d veh.v */
+    sw[25] = ds_45_0*sw[23];
+    sw[26] = ds_45_0*sw[24];
     const double t_6c8827 = (d->rel_8 ? -w->veh_v : w->veh_v);
     const double t_e5043d = w->veh_v*q->q_23;
     const double t_094ef4 = t_6c8827*t_e5043d;
     w->veh_WR = 0.5*t_094ef4;  /* models/lib/powertrain.spool:106 */
+    const double t_160343 = t_6c8827*q->q_23 + (d->rel_8 ? -1.0 : 1.0)*t_e5043d;
+    const double ds_46_0 = 0.5*t_160343;  /* d veh.WR / d veh.v */
+    sw[27] = ds_46_0*sw[23];
+    sw[28] = ds_46_0*sw[24];
     w->veh_GR = q->q_24;  /* models/lib/powertrain.spool:107 */
     const double t_57d5f2 = fmin(fmax(-d->drv_u, 0.0), 1.0);
     w->veh_brake = t_57d5f2;  /* models/lib/powertrain.spool:140 */
     const double t_71c184 = w->veh_brake*p->veh_F_brake_max;
-    const double t_30c21a = tanh(w->veh_v*q->q_47);
-    w->veh_F_b = t_71c184*t_30c21a;  /* models/lib/powertrain.spool:108 */
+    w->veh_F_b = t_71c184*t_446bea;  /* models/lib/powertrain.spool:108 */
+    const double ds_49_0 = t_71c184*t_c05280;  /* d veh.F_b / d veh.v */
+    sw[29] = ds_49_0*sw[23];
+    sw[30] = ds_49_0*sw[24];
     const double t_1e33c6 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
     w->veh_F_R = t_1e33c6;  /* models/lib/powertrain.spool:109 */
+    const double ds_50_0 = 1.0;  /* d veh.F_R / d veh.F_b */
+    const double ds_50_1 = 1.0;  /* d veh.F_R / d veh.RR */
+    const double ds_50_2 = 1.0;  /* d veh.F_R / d veh.WR */
+    sw[31] = ds_50_0*sw[29] + ds_50_1*sw[25] + ds_50_2*sw[27];
+    sw[32] = ds_50_0*sw[30] + ds_50_1*sw[26] + ds_50_2*sw[28];
     const double t_b48cb6 = x->ac_p*p->ac_A - p->ac_F_spring;
     const double t_a07001 = (d->rel_6 ? t_b48cb6 : 0.0);
     w->bc_F = t_a07001;  /* models/lib/clutch_wet.spool:98 */
     w->bc_w_rel = w->sunl_a_w;  /* models/lib/clutch_wet.spool:47 */
-    {   /* Newton block: ca.s cb.s ce.s bc.s bd.s der(fd.b.w) */
-        double r[6], J[36], dz[6];
-        int it, i, c, m;
-        w->ca_s = wk->nw_ca_s;  /* warm start: the last solution */
-        w->cb_s = wk->nw_cb_s;  /* warm start: the last solution */
-        w->ce_s = wk->nw_ce_s;  /* warm start: the last solution */
-        w->bc_s = wk->nw_bc_s;  /* warm start: the last solution */
-        w->bd_s = wk->nw_bd_s;  /* warm start: the last solution */
-        w->der_fd_b_w = wk->nw_der_fd_b_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t_e528ae = ((double)(d->ce_locked > 0.5));
-            const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
-            const double t_6634b6 = -(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel);
-            const double t_6efa32 = exp(t_6634b6*q->q_50);
-            const double t_946659 = (t_e528ae ? w->ce_s : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*t_6efa32)))));
-            const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-            const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
-            const double t_5fc948 = -(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel);
-            const double t_00523f = exp(t_5fc948*q->q_53);
-            const double t_28761e = (t_c1e0fe ? w->ca_s : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - q->q_26*t_00523f)))));
-            const double t_253878 = ((double)(d->cb_locked > 0.5));
-            const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-            const double t_e07fc3 = -(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel);
-            const double t_690e0d = exp(t_e07fc3*q->q_54);
-            const double t_bb7a07 = (t_253878 ? w->cb_s : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - q->q_25*t_690e0d)))));
-            const double t_ea0c2c = q->q_48*(p->p1_R*(q->q_49*(-(t_946659 + q->q_51*(p->p1_R*(q->q_52*(t_28761e + t_bb7a07)))) - w->tc_turbine_tau)));
-            const double t_c524cd = ((double)(d->bd_locked > 0.5));
-            const double t_4f22cf = (t_c524cd ? -w->bd_w_rel*q->q_57 : w->bd_s);
-            const double t_076629 = q->q_16*t_4f22cf;
-            const double t_125253 = ((double)(d->bc_locked > 0.5));
-            const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
-            const double t_50341c = -(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel);
-            const double t_761f10 = exp(t_50341c*q->q_59);
-            const double t_f77608 = (t_125253 ? w->bc_s : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - q->q_29*t_761f10)))));
-            const double t_e6c9ac = q->q_45*(q->q_46*(-(w->veh_F_R + p->veh_M*(w->der_fd_b_w*q->q_46))));
-            const double t_30af25 = q->q_55*(-(q->rav_pd_R*(q->q_56*(t_076629 - q->rav_ps_S*(q->q_58*(-(t_f77608 + (q->q_44*(q->rav_ps_S*(-(q->q_60*(-(q->rav_pd_R*t_28761e)) - t_e6c9ac))) - t_bb7a07)))))) - q->q_32*t_4f22cf));
-            r[0] = t_ea0c2c - t_30af25 - (t_c1e0fe ? -w->ca_w_rel*q->q_61 : w->ca_s);  /* models/lib/clutch_wet.spool:48 */
-            const double t_008af5 = p->suns_J*t_30af25 - t_28761e;
-            const double t_1bf69d = q->q_60*(-(q->rav_pd_R*(-t_008af5)));
-            const double t_98a887 = q->q_56*(t_076629 - q->rav_ps_S*(q->q_58*(-(t_f77608 + (q->q_44*(q->rav_ps_S*(-(t_1bf69d - t_e6c9ac))) - t_bb7a07)))));
-            const double t_4b28ad = t_1bf69d + (p->out_J*t_98a887 - t_e6c9ac);
-            const double t_0d460f = q->q_44*(q->rav_ps_S*(-t_4b28ad));
-            const double t_2405ad = q->q_58*(-(t_f77608 + (t_0d460f - t_bb7a07)));
-            r[1] = t_ea0c2c - t_2405ad - (t_253878 ? -w->cb_w_rel*q->q_62 : w->cb_s);  /* models/lib/clutch_wet.spool:48 */
-            r[2] = q->q_49*(-(t_946659 + q->q_51*(p->p1_R*(q->q_52*(t_bb7a07 + (t_28761e + p->car1_J*t_ea0c2c))))) - w->tc_turbine_tau) - t_4f22cf - (t_e528ae ? -w->ce_w_rel*q->q_63 : w->ce_s);  /* models/lib/clutch_wet.spool:48 */
-            r[3] = t_2405ad - (t_125253 ? -w->bc_w_rel*q->q_64 : w->bc_s);  /* models/lib/clutch_wet.spool:48 */
-            const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
-            const double t_b8e365 = -(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel);
-            const double t_b4e6ef = exp(t_b8e365*q->q_65);
-            r[4] = -(p->car2_J*t_4f22cf + (-(t_0d460f - t_4b28ad) - (t_1bf69d - t_008af5) - t_946659)) - (t_c524cd ? w->bd_s : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - q->q_30*t_b4e6ef)))));  /* models/lib/clutch_wet.spool:49 */
-            r[5] = t_98a887 - p->fd_r*w->der_fd_b_w;  /* models/lib/driveline.spool:29 */
-            const double t_acb1bb = -(d->rel_14 ? -0.0 : 0.0);
-            const double t_0c101e = d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_6efa32*(t_acb1bb*q->q_50)))))));
-            const double t_8b354e = (t_e528ae ? 0.0 : t_0c101e);
-            const double t_b44773 = -(d->rel_12 ? -0.0 : 0.0);
-            const double t_09e03a = d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t_00523f*(t_b44773*q->q_53)))))));
-            const double t_e54754 = (t_c1e0fe ? 1.0 : t_09e03a);
-            const double t_6209e9 = -(d->rel_10 ? -0.0 : 0.0);
-            const double t_be735a = d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t_690e0d*(t_6209e9*q->q_54)))))));
-            const double t_0136b3 = (t_253878 ? 0.0 : t_be735a);
-            const double t_e33e7c = q->q_48*(p->p1_R*(q->q_49*(-(t_8b354e + q->q_51*(p->p1_R*(q->q_52*(t_e54754 + t_0136b3)))))));
-            const double t_c86fd1 = -(d->rel_16 ? -0.0 : 0.0);
-            const double t_a3c77d = d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(-(q->q_29*(t_761f10*(t_c86fd1*q->q_59)))))));
-            const double t_e049fd = (t_125253 ? 0.0 : t_a3c77d);
-            const double t_531d36 = q->q_55*(-(q->rav_pd_R*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(q->q_60*(-(q->rav_pd_R*t_e54754))))) - t_0136b3)))))))));
-            const double t_18a2ce = (t_c1e0fe ? 0.0 : 1.0);
-            J[0] = t_e33e7c - t_531d36 - t_18a2ce;
-            const double t_9cdecd = (t_c1e0fe ? 0.0 : t_09e03a);
-            const double t_5a9692 = (t_253878 ? 1.0 : t_be735a);
-            const double t_6dcc6f = q->q_48*(p->p1_R*(q->q_49*(-(t_8b354e + q->q_51*(p->p1_R*(q->q_52*(t_9cdecd + t_5a9692)))))));
-            const double t_0940dd = q->q_60*(-(q->rav_pd_R*t_9cdecd));
-            const double t_7d2056 = q->q_44*(q->rav_ps_S*(-t_0940dd));
-            const double t_c3605e = q->q_55*(-(q->rav_pd_R*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (t_7d2056 - t_5a9692)))))))));
-            J[1] = t_6dcc6f - t_c3605e;
-            const double t_dd75bf = (t_e528ae ? 1.0 : t_0c101e);
-            const double t_c71daa = q->q_51*(p->p1_R*(q->q_52*(t_0136b3 + t_9cdecd)));
-            const double t_de5cd7 = q->q_48*(p->p1_R*(q->q_49*(-(t_dd75bf + t_c71daa))));
-            const double t_3306bb = t_7d2056 - t_0136b3;
-            const double t_0bd624 = q->rav_ps_S*(q->q_58*(-(t_e049fd + t_3306bb)));
-            const double t_fd5d5e = q->q_55*(-(q->rav_pd_R*(q->q_56*(-t_0bd624))));
-            J[2] = t_de5cd7 - t_fd5d5e;
-            const double t_95083c = q->q_48*(p->p1_R*(q->q_49*(-(t_8b354e + t_c71daa))));
-            const double t_c164f0 = (t_125253 ? 1.0 : t_a3c77d);
-            const double t_8cde35 = q->q_55*(-(q->rav_pd_R*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_3306bb + t_c164f0))))))));
-            J[3] = t_95083c - t_8cde35;
-            const double t_8e1e79 = (t_c524cd ? 0.0 : 1.0);
-            const double t_2edc88 = t_8e1e79*q->q_16;
-            const double t_a74d9f = q->q_55*(-(q->rav_pd_R*(q->q_56*(t_2edc88 - t_0bd624)) - t_8e1e79*q->q_32));
-            J[4] = t_95083c - t_a74d9f;
-            const double t_933535 = q->q_55*(-(q->rav_pd_R*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(t_0940dd - q->q_66))) - t_0136b3)))))))));
-            J[5] = t_95083c - t_933535;
-            const double t_ab398d = p->suns_J*t_531d36 - t_e54754;
-            const double t_9adf43 = q->q_60*(-(q->rav_pd_R*(-t_ab398d)));
-            const double t_fe2297 = q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-t_9adf43)) - t_0136b3))))));
-            const double t_e0c504 = t_9adf43 + p->out_J*t_fe2297;
-            const double t_a64a8f = q->q_44*(q->rav_ps_S*(-t_e0c504));
-            const double t_b3e531 = q->q_58*(-(t_e049fd + (t_a64a8f - t_0136b3)));
-            J[6] = t_e33e7c - t_b3e531;
-            const double t_3ccf12 = p->suns_J*t_c3605e - t_9cdecd;
-            const double t_079420 = q->q_60*(-(q->rav_pd_R*(-t_3ccf12)));
-            const double t_5f3aa0 = q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-t_079420)) - t_5a9692))))));
-            const double t_bf9615 = t_079420 + p->out_J*t_5f3aa0;
-            const double t_06e149 = q->q_44*(q->rav_ps_S*(-t_bf9615));
-            const double t_f4fb81 = q->q_58*(-(t_e049fd + (t_06e149 - t_5a9692)));
-            const double t_4a7d9c = (t_253878 ? 0.0 : 1.0);
-            J[7] = t_6dcc6f - t_f4fb81 - t_4a7d9c;
-            const double t_7c0fd4 = p->suns_J*t_fd5d5e - t_9cdecd;
-            const double t_b54761 = q->q_60*(-(q->rav_pd_R*(-t_7c0fd4)));
-            const double t_4acbaa = q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-t_b54761)) - t_0136b3))))));
-            const double t_1fcc5a = t_b54761 + p->out_J*t_4acbaa;
-            const double t_b865f9 = q->q_44*(q->rav_ps_S*(-t_1fcc5a));
-            const double t_9d5da0 = q->q_58*(-(t_e049fd + (t_b865f9 - t_0136b3)));
-            J[8] = t_de5cd7 - t_9d5da0;
-            const double t_d99565 = p->suns_J*t_8cde35 - t_9cdecd;
-            const double t_76f956 = q->q_60*(-(q->rav_pd_R*(-t_d99565)));
-            const double t_68d6ef = q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_c164f0 + (q->q_44*(q->rav_ps_S*(-t_76f956)) - t_0136b3))))));
-            const double t_b74ab3 = t_76f956 + p->out_J*t_68d6ef;
-            const double t_06d33c = q->q_44*(q->rav_ps_S*(-t_b74ab3));
-            const double t_ce2fc9 = q->q_58*(-(t_c164f0 + (t_06d33c - t_0136b3)));
-            J[9] = t_95083c - t_ce2fc9;
-            const double t_aa33e1 = p->suns_J*t_a74d9f - t_9cdecd;
-            const double t_9dcddb = q->q_60*(-(q->rav_pd_R*(-t_aa33e1)));
-            const double t_60e7ea = q->q_56*(t_2edc88 - q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-t_9dcddb)) - t_0136b3)))));
-            const double t_94e230 = t_9dcddb + p->out_J*t_60e7ea;
-            const double t_cadaaa = q->q_44*(q->rav_ps_S*(-t_94e230));
-            const double t_8dc096 = q->q_58*(-(t_e049fd + (t_cadaaa - t_0136b3)));
-            J[10] = t_95083c - t_8dc096;
-            const double t_f745a8 = p->suns_J*t_933535 - t_9cdecd;
-            const double t_9e7b4a = q->q_60*(-(q->rav_pd_R*(-t_f745a8)));
-            const double t_aa7c31 = q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(t_9e7b4a - q->q_66))) - t_0136b3))))));
-            const double t_90ec63 = t_9e7b4a + (p->out_J*t_aa7c31 - q->q_66);
-            const double t_884b5c = q->q_44*(q->rav_ps_S*(-t_90ec63));
-            const double t_8c4649 = q->q_58*(-(t_e049fd + (t_884b5c - t_0136b3)));
-            J[11] = t_95083c - t_8c4649;
-            J[12] = q->q_49*(-(t_8b354e + q->q_51*(p->p1_R*(q->q_52*(t_0136b3 + (t_e54754 + p->car1_J*t_e33e7c))))));
-            J[13] = q->q_49*(-(t_8b354e + q->q_51*(p->p1_R*(q->q_52*(t_5a9692 + (t_9cdecd + p->car1_J*t_6dcc6f))))));
-            const double t_e688a5 = (t_e528ae ? 0.0 : 1.0);
-            J[14] = q->q_49*(-(t_dd75bf + q->q_51*(p->p1_R*(q->q_52*(t_0136b3 + (t_9cdecd + p->car1_J*t_de5cd7)))))) - t_e688a5;
-            const double t_7b55d2 = q->q_49*(-(t_8b354e + q->q_51*(p->p1_R*(q->q_52*(t_0136b3 + (t_9cdecd + p->car1_J*t_95083c))))));
-            J[15] = t_7b55d2;
-            J[16] = t_7b55d2 - t_8e1e79;
-            J[17] = t_7b55d2;
-            J[18] = t_b3e531;
-            J[19] = t_f4fb81;
-            J[20] = t_9d5da0;
-            const double t_268605 = (t_125253 ? 0.0 : 1.0);
-            J[21] = t_ce2fc9 - t_268605;
-            J[22] = t_8dc096;
-            J[23] = t_8c4649;
-            const double t_5089df = -(d->rel_18 ? -0.0 : 0.0);
-            const double t_e8c3e6 = d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(-(q->q_30*(t_b4e6ef*(t_5089df*q->q_65)))))));
-            const double t_137eed = (t_c524cd ? 0.0 : t_e8c3e6);
-            J[24] = -(-(t_a64a8f - t_e0c504) - (t_9adf43 - t_ab398d) - t_8b354e) - t_137eed;
-            J[25] = -(-(t_06e149 - t_bf9615) - (t_079420 - t_3ccf12) - t_8b354e) - t_137eed;
-            J[26] = -(-(t_b865f9 - t_1fcc5a) - (t_b54761 - t_7c0fd4) - t_dd75bf) - t_137eed;
-            J[27] = -(-(t_06d33c - t_b74ab3) - (t_76f956 - t_d99565) - t_8b354e) - t_137eed;
-            J[28] = -(p->car2_J*t_8e1e79 + (-(t_cadaaa - t_94e230) - (t_9dcddb - t_aa33e1) - t_8b354e)) - (t_c524cd ? 1.0 : t_e8c3e6);
-            J[29] = -(-(t_884b5c - t_90ec63) - (t_9e7b4a - t_f745a8) - t_8b354e) - t_137eed;
-            J[30] = t_fe2297;
-            J[31] = t_5f3aa0;
-            J[32] = t_4acbaa;
-            J[33] = t_68d6ef;
-            J[34] = t_60e7ea;
-            J[35] = t_aa7c31 - p->fd_r;
-            for (c = 0; c < 6; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 6; i++)
-                    piv = fabs(J[i * 6 + c]) > fabs(J[piv * 6 + c]) ? i : piv;
-                for (m = 0; m < 6; m++) {
-                    double tmp = J[c * 6 + m]; J[c * 6 + m] = J[piv * 6 + m]; J[piv * 6 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 6 + c] == 0)
-                    J[c * 6 + c] = 1e-300;
-                for (i = c + 1; i < 6; i++) {
-                    double l = J[i * 6 + c] / J[c * 6 + c];
-                    for (m = c; m < 6; m++)
-                        J[i * 6 + m] -= l * J[c * 6 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 6 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 6; m++)
-                        acc -= J[i * 6 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 6 + i];
-                }
-            w->ca_s -= dz[0];
-            w->cb_s -= dz[1];
-            w->ce_s -= dz[2];
-            w->bc_s -= dz[3];
-            w->bd_s -= dz[4];
-            w->der_fd_b_w -= dz[5];
+    const double ds_52_0 = 1.0;  /* d bc.w_rel / d sunl.a.w */
+    sw[33] = ds_52_0*sw[7];
+    {   /* linear block (residuals affine in its unknowns), solved once from 0 with its sensitivities: ca.s cb.s ce.s bc.s bd.s der(fd.b.w) */
+        double r[24], J[36], dz[24];
+        w->ca_s = 0.0;
+        w->cb_s = 0.0;
+        w->ce_s = 0.0;
+        w->bc_s = 0.0;
+        w->bd_s = 0.0;
+        w->der_fd_b_w = 0.0;
+        const double t_e528ae = ((double)(d->ce_locked > 0.5));
+        const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
+        const double t_6634b6 = -(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel);
+        const double t_cda7b3 = exp(t_6634b6*q->q_59);
+        const double t_330f23 = (t_e528ae ? w->ce_s : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*t_cda7b3)))));
+        const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+        const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
+        const double t_5fc948 = -(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel);
+        const double t_63be1b = exp(t_5fc948*q->q_62);
+        const double t_d0a8eb = (t_c1e0fe ? w->ca_s : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - q->q_26*t_63be1b)))));
+        const double t_253878 = ((double)(d->cb_locked > 0.5));
+        const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
+        const double t_e07fc3 = -(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel);
+        const double t_5cd17b = exp(t_e07fc3*q->q_63);
+        const double t_0a5532 = (t_253878 ? w->cb_s : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - q->q_25*t_5cd17b)))));
+        const double t_f2c60e = q->q_57*(p->p1_R*(q->q_58*(-(t_330f23 + q->q_60*(p->p1_R*(q->q_61*(t_d0a8eb + t_0a5532)))) - w->tc_turbine_tau)));
+        const double t_c524cd = ((double)(d->bd_locked > 0.5));
+        const double t_0bb712 = (t_c524cd ? -w->bd_w_rel*q->q_66 : w->bd_s);
+        const double t_711148 = q->q_16*t_0bb712;
+        const double t_125253 = ((double)(d->bc_locked > 0.5));
+        const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
+        const double t_50341c = -(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel);
+        const double t_172049 = exp(t_50341c*q->q_68);
+        const double t_49e209 = (t_125253 ? w->bc_s : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - q->q_29*t_172049)))));
+        const double t_beffe2 = q->q_69*(-(q->rav_pd_R*t_d0a8eb));
+        const double t_3c606e = w->der_fd_b_w*q->q_55;
+        const double t_17a168 = q->q_54*(q->q_55*(-(w->veh_F_R + p->veh_M*t_3c606e)));
+        const double t_752469 = q->q_32*t_0bb712;
+        const double t_24d3e9 = q->q_64*(-(q->rav_pd_R*(q->q_65*(t_711148 - q->rav_ps_S*(q->q_67*(-(t_49e209 + (q->q_53*(q->rav_ps_S*(-(t_beffe2 - t_17a168))) - t_0a5532)))))) - t_752469));
+        r[0] = t_f2c60e - t_24d3e9 - (t_c1e0fe ? -w->ca_w_rel*q->q_70 : w->ca_s);  /* models/lib/clutch_wet.spool:48 */
+        const double t_3c2092 = p->suns_J*t_24d3e9 - t_d0a8eb;
+        const double t_6c8da5 = q->q_69*(-(q->rav_pd_R*(-t_3c2092)));
+        const double t_ea9a45 = q->q_65*(t_711148 - q->rav_ps_S*(q->q_67*(-(t_49e209 + (q->q_53*(q->rav_ps_S*(-(t_6c8da5 - t_17a168))) - t_0a5532)))));
+        const double t_d96e2d = t_6c8da5 + (p->out_J*t_ea9a45 - t_17a168);
+        const double t_ddf93a = q->q_53*(q->rav_ps_S*(-t_d96e2d));
+        const double t_13838a = q->q_67*(-(t_49e209 + (t_ddf93a - t_0a5532)));
+        r[4] = t_f2c60e - t_13838a - (t_253878 ? -w->cb_w_rel*q->q_71 : w->cb_s);  /* models/lib/clutch_wet.spool:48 */
+        r[8] = q->q_58*(-(t_330f23 + q->q_60*(p->p1_R*(q->q_61*(t_0a5532 + (t_d0a8eb + p->car1_J*t_f2c60e))))) - w->tc_turbine_tau) - t_0bb712 - (t_e528ae ? -w->ce_w_rel*q->q_72 : w->ce_s);  /* models/lib/clutch_wet.spool:48 */
+        r[12] = t_13838a - (t_125253 ? -w->bc_w_rel*q->q_73 : w->bc_s);  /* models/lib/clutch_wet.spool:48 */
+        const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
+        const double t_b8e365 = -(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel);
+        const double t_8d8b25 = exp(t_b8e365*q->q_74);
+        r[16] = -(p->car2_J*t_0bb712 + (-(t_ddf93a - t_d96e2d) - (t_6c8da5 - t_3c2092) - t_330f23)) - (t_c524cd ? w->bd_s : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - q->q_30*t_8d8b25)))));  /* models/lib/clutch_wet.spool:49 */
+        r[20] = t_ea9a45 - p->fd_r*w->der_fd_b_w;  /* models/lib/driveline.spool:29 */
+        const double t_2aa148 = (d->rel_14 ? -1.0 : 1.0);
+        const double t_8691f3 = -t_2aa148;
+        const double t_e62983 = (t_e528ae ? 0.0 : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_cda7b3*(t_8691f3*q->q_59))))))));
+        const double t_d58b47 = -t_e62983;
+        const double t_f255c6 = q->q_57*(p->p1_R*(q->q_58*t_d58b47));
+        const double ds_54_0 = t_f255c6;  /* d r0 / d ce.w_rel */
+        const double t_763cdd = (d->rel_12 ? -1.0 : 1.0);
+        const double t_e15b39 = -t_763cdd;
+        const double t_a1420e = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t_63be1b*(t_e15b39*q->q_62))))))));
+        const double t_45f366 = q->q_57*(p->p1_R*(q->q_58*(-(q->q_60*(p->p1_R*(q->q_61*t_a1420e))))));
+        const double t_89d102 = -(q->q_69*(-(q->rav_pd_R*t_a1420e)));
+        const double t_dd90ca = q->q_65*(-(q->rav_ps_S*(q->q_67*(-(q->q_53*(q->rav_ps_S*t_89d102))))));
+        const double t_7e26b2 = q->q_64*(-(q->rav_pd_R*t_dd90ca));
+        const double ds_54_1 = t_45f366 - t_7e26b2 - (t_c1e0fe ? -q->q_70 : 0.0);  /* d r0 / d ca.w_rel */
+        const double t_e57a7a = (d->rel_10 ? -1.0 : 1.0);
+        const double t_3aa818 = -t_e57a7a;
+        const double t_81c2b5 = (t_253878 ? 0.0 : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t_5cd17b*(t_3aa818*q->q_63))))))));
+        const double t_078eee = q->q_57*(p->p1_R*(q->q_58*(-(q->q_60*(p->p1_R*(q->q_61*t_81c2b5))))));
+        const double t_ddcc5b = q->q_65*(-(q->rav_ps_S*(q->q_67*t_81c2b5)));
+        const double t_6ac6e4 = q->q_64*(-(q->rav_pd_R*t_ddcc5b));
+        const double ds_54_2 = t_078eee - t_6ac6e4;  /* d r0 / d cb.w_rel */
+        const double t_834d1e = q->q_57*(p->p1_R*(-q->q_58));
+        const double ds_54_3 = t_834d1e;  /* d r0 / d tc.turbine.tau */
+        const double t_3cb5d3 = (t_c524cd ? -q->q_66 : 0.0);
+        const double t_d3a717 = q->q_16*t_3cb5d3;
+        const double t_03397f = q->q_65*t_d3a717;
+        const double t_3763f6 = q->q_64*(-(q->rav_pd_R*t_03397f - q->q_32*t_3cb5d3));
+        const double ds_54_4 = -t_3763f6;  /* d r0 / d bd.w_rel */
+        const double t_4d7a1b = (d->rel_16 ? -1.0 : 1.0);
+        const double t_fb9626 = -t_4d7a1b;
+        const double t_ea4410 = (t_125253 ? 0.0 : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(-(q->q_29*(t_172049*(t_fb9626*q->q_68))))))));
+        const double t_e9c7e4 = -t_ea4410;
+        const double t_f9a16c = q->q_65*(-(q->rav_ps_S*(q->q_67*t_e9c7e4)));
+        const double t_6fc103 = q->q_64*(-(q->rav_pd_R*t_f9a16c));
+        const double ds_54_5 = -t_6fc103;  /* d r0 / d bc.w_rel */
+        const double t_2743ce = q->q_54*(-q->q_55);
+        const double t_15db69 = q->q_65*(-(q->rav_ps_S*(q->q_67*(-(q->q_53*(q->rav_ps_S*t_2743ce))))));
+        const double t_cac7cb = q->q_64*(-(q->rav_pd_R*t_15db69));
+        const double ds_54_6 = -t_cac7cb;  /* d r0 / d veh.F_R */
+        const double ds_54_7 = t_f255c6;  /* d r1 / d ce.w_rel */
+        const double t_621fea = p->suns_J*t_7e26b2 - t_a1420e;
+        const double t_19c783 = q->q_69*(-(q->rav_pd_R*(-t_621fea)));
+        const double t_8919ae = q->q_65*(-(q->rav_ps_S*(q->q_67*(-(q->q_53*(q->rav_ps_S*(-t_19c783)))))));
+        const double t_ec22ac = t_19c783 + p->out_J*t_8919ae;
+        const double t_3784a8 = q->q_53*(q->rav_ps_S*(-t_ec22ac));
+        const double t_b728f8 = q->q_67*(-t_3784a8);
+        const double ds_54_8 = t_45f366 - t_b728f8;  /* d r1 / d ca.w_rel */
+        const double t_00ca1c = p->suns_J*t_6ac6e4;
+        const double t_d5aab2 = q->q_69*(-(q->rav_pd_R*(-t_00ca1c)));
+        const double t_b14f19 = q->q_65*(-(q->rav_ps_S*(q->q_67*(-(q->q_53*(q->rav_ps_S*(-t_d5aab2)) - t_81c2b5)))));
+        const double t_fd93c4 = t_d5aab2 + p->out_J*t_b14f19;
+        const double t_50587c = q->q_53*(q->rav_ps_S*(-t_fd93c4));
+        const double t_3a9707 = q->q_67*(-(t_50587c - t_81c2b5));
+        const double ds_54_9 = t_078eee - t_3a9707 - (t_253878 ? -q->q_71 : 0.0);  /* d r1 / d cb.w_rel */
+        const double ds_54_10 = t_834d1e;  /* d r1 / d tc.turbine.tau */
+        const double t_ddec5b = p->suns_J*t_6fc103;
+        const double t_bbfe8d = q->q_69*(-(q->rav_pd_R*(-t_ddec5b)));
+        const double t_7384bd = q->q_65*(-(q->rav_ps_S*(q->q_67*(-(t_ea4410 + q->q_53*(q->rav_ps_S*(-t_bbfe8d)))))));
+        const double t_1f8ca2 = t_bbfe8d + p->out_J*t_7384bd;
+        const double t_f410ef = q->q_53*(q->rav_ps_S*(-t_1f8ca2));
+        const double t_1f0151 = q->q_67*(-(t_ea4410 + t_f410ef));
+        const double ds_54_11 = -t_1f0151;  /* d r1 / d bc.w_rel */
+        const double t_d45db6 = p->suns_J*t_3763f6;
+        const double t_d53dce = q->q_69*(-(q->rav_pd_R*(-t_d45db6)));
+        const double t_3e90d3 = q->q_65*(t_d3a717 - q->rav_ps_S*(q->q_67*(-(q->q_53*(q->rav_ps_S*(-t_d53dce))))));
+        const double t_da6e7e = t_d53dce + p->out_J*t_3e90d3;
+        const double t_4eefbb = q->q_53*(q->rav_ps_S*(-t_da6e7e));
+        const double t_f9a615 = q->q_67*(-t_4eefbb);
+        const double ds_54_12 = -t_f9a615;  /* d r1 / d bd.w_rel */
+        const double t_07c049 = p->suns_J*t_cac7cb;
+        const double t_b9cf54 = q->q_69*(-(q->rav_pd_R*(-t_07c049)));
+        const double t_4ebb2d = q->q_65*(-(q->rav_ps_S*(q->q_67*(-(q->q_53*(q->rav_ps_S*(-(t_b9cf54 - t_2743ce))))))));
+        const double t_527b55 = t_b9cf54 + (p->out_J*t_4ebb2d - t_2743ce);
+        const double t_bc3b7c = q->q_53*(q->rav_ps_S*(-t_527b55));
+        const double t_073068 = q->q_67*(-t_bc3b7c);
+        const double ds_54_13 = -t_073068;  /* d r1 / d veh.F_R */
+        const double ds_54_14 = q->q_58*(-(t_e62983 + q->q_60*(p->p1_R*(q->q_61*(p->car1_J*t_f255c6))))) - (t_e528ae ? -q->q_72 : 0.0);  /* d r2 / d ce.w_rel */
+        const double ds_54_15 = q->q_58*(-(q->q_60*(p->p1_R*(q->q_61*(t_81c2b5 + p->car1_J*t_078eee)))));  /* d r2 / d cb.w_rel */
+        const double ds_54_16 = q->q_58*(-(q->q_60*(p->p1_R*(q->q_61*(t_a1420e + p->car1_J*t_45f366)))));  /* d r2 / d ca.w_rel */
+        const double ds_54_17 = q->q_58*(-(q->q_60*(p->p1_R*(q->q_61*(p->car1_J*t_834d1e)))) - 1.0);  /* d r2 / d tc.turbine.tau */
+        const double ds_54_18 = -t_3cb5d3;  /* d r2 / d bd.w_rel */
+        const double ds_54_19 = t_1f0151 - (t_125253 ? -q->q_73 : 0.0);  /* d r3 / d bc.w_rel */
+        const double ds_54_20 = t_f9a615;  /* d r3 / d bd.w_rel */
+        const double ds_54_21 = t_b728f8;  /* d r3 / d ca.w_rel */
+        const double ds_54_22 = t_073068;  /* d r3 / d veh.F_R */
+        const double ds_54_23 = t_3a9707;  /* d r3 / d cb.w_rel */
+        const double t_31f3d7 = (d->rel_18 ? -1.0 : 1.0);
+        const double t_72c6e5 = -t_31f3d7;
+        const double ds_54_24 = -(-(t_4eefbb - t_da6e7e) - (t_d53dce - t_d45db6) + p->car2_J*t_3cb5d3) - (t_c524cd ? 0.0 : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(-(q->q_30*(t_8d8b25*(t_72c6e5*q->q_74))))))));  /* d r4 / d bd.w_rel */
+        const double ds_54_25 = -(-(t_f410ef - t_1f8ca2) - (t_bbfe8d - t_ddec5b));  /* d r4 / d bc.w_rel */
+        const double ds_54_26 = -(-(t_3784a8 - t_ec22ac) - (t_19c783 - t_621fea));  /* d r4 / d ca.w_rel */
+        const double ds_54_27 = -(-(t_bc3b7c - t_527b55) - (t_b9cf54 - t_07c049));  /* d r4 / d veh.F_R */
+        const double ds_54_28 = -(-(t_50587c - t_fd93c4) - (t_d5aab2 - t_00ca1c));  /* d r4 / d cb.w_rel */
+        const double ds_54_29 = t_e62983;  /* d r4 / d ce.w_rel */
+        const double ds_54_30 = t_3e90d3;  /* d r5 / d bd.w_rel */
+        const double ds_54_31 = t_7384bd;  /* d r5 / d bc.w_rel */
+        const double ds_54_32 = t_8919ae;  /* d r5 / d ca.w_rel */
+        const double ds_54_33 = t_4ebb2d;  /* d r5 / d veh.F_R */
+        const double ds_54_34 = t_b14f19;  /* d r5 / d cb.w_rel */
+        r[1] = -ds_54_0*sw[18] - ds_54_1*sw[12] - ds_54_2*sw[14] - ds_54_3*sw[3];
+        r[2] = -ds_54_0*sw[19] - ds_54_1*sw[13] - ds_54_4*sw[16] - ds_54_6*sw[31];
+        r[3] = -ds_54_0*sw[20] - ds_54_2*sw[15] - ds_54_4*sw[17] - ds_54_5*sw[33] - ds_54_6*sw[32];
+        r[5] = -ds_54_7*sw[18] - ds_54_8*sw[12] - ds_54_9*sw[14] - ds_54_10*sw[3];
+        r[6] = -ds_54_7*sw[19] - ds_54_8*sw[13] - ds_54_12*sw[16] - ds_54_13*sw[31];
+        r[7] = -ds_54_7*sw[20] - ds_54_9*sw[15] - ds_54_11*sw[33] - ds_54_12*sw[17] - ds_54_13*sw[32];
+        r[9] = -ds_54_14*sw[18] - ds_54_15*sw[14] - ds_54_16*sw[12] - ds_54_17*sw[3];
+        r[10] = -ds_54_14*sw[19] - ds_54_16*sw[13] - ds_54_18*sw[16];
+        r[11] = -ds_54_14*sw[20] - ds_54_15*sw[15] - ds_54_18*sw[17];
+        r[13] = -ds_54_21*sw[12] - ds_54_23*sw[14];
+        r[14] = -ds_54_20*sw[16] - ds_54_21*sw[13] - ds_54_22*sw[31];
+        r[15] = -ds_54_19*sw[33] - ds_54_20*sw[17] - ds_54_22*sw[32] - ds_54_23*sw[15];
+        r[17] = -ds_54_26*sw[12] - ds_54_28*sw[14] - ds_54_29*sw[18];
+        r[18] = -ds_54_24*sw[16] - ds_54_26*sw[13] - ds_54_27*sw[31] - ds_54_29*sw[19];
+        r[19] = -ds_54_24*sw[17] - ds_54_25*sw[33] - ds_54_27*sw[32] - ds_54_28*sw[15] - ds_54_29*sw[20];
+        r[21] = -ds_54_32*sw[12] - ds_54_34*sw[14];
+        r[22] = -ds_54_30*sw[16] - ds_54_32*sw[13] - ds_54_33*sw[31];
+        r[23] = -ds_54_30*sw[17] - ds_54_31*sw[33] - ds_54_33*sw[32] - ds_54_34*sw[15];
+        const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
+        const double t_2ca88a = q->q_57*(p->p1_R*(q->q_58*(-(q->q_60*(p->p1_R*(t_64f2ea*q->q_61))))));
+        const double t_271c6b = -(-(q->rav_pd_R*t_64f2ea)*q->q_69);
+        const double t_a5da11 = q->q_65*(-(q->rav_ps_S*(q->q_67*(-(q->q_53*(q->rav_ps_S*t_271c6b))))));
+        const double t_4e745d = q->q_64*(-(q->rav_pd_R*t_a5da11));
+        const double t_18a2ce = (t_c1e0fe ? 0.0 : 1.0);
+        J[0] = t_2ca88a - t_4e745d - t_18a2ce;
+        const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
+        const double t_ed3a7e = q->q_57*(p->p1_R*(q->q_58*(-(q->q_60*(p->p1_R*(t_f7c2a0*q->q_61))))));
+        const double t_3c4dfc = q->q_65*(-(q->rav_ps_S*(t_f7c2a0*q->q_67)));
+        const double t_b3142e = q->q_64*(-(q->rav_pd_R*t_3c4dfc));
+        J[1] = t_ed3a7e - t_b3142e;
+        const double t_267281 = (t_e528ae ? 1.0 : 0.0);
+        const double t_ef8c5d = -t_267281;
+        const double t_c54dca = q->q_57*(p->p1_R*(t_ef8c5d*q->q_58));
+        J[2] = t_c54dca;
+        const double t_34f961 = (t_125253 ? 1.0 : 0.0);
+        const double t_ff36b1 = -t_34f961;
+        const double t_1d1550 = q->q_65*(-(q->rav_ps_S*(t_ff36b1*q->q_67)));
+        const double t_384832 = q->q_64*(-(q->rav_pd_R*t_1d1550));
+        J[3] = -t_384832;
+        const double t_8e1e79 = (t_c524cd ? 0.0 : 1.0);
+        const double t_2edc88 = t_8e1e79*q->q_16;
+        const double t_ac07d6 = q->q_65*t_2edc88;
+        const double t_3758b5 = q->q_64*(-(q->rav_pd_R*t_ac07d6 - t_8e1e79*q->q_32));
+        J[4] = -t_3758b5;
+        J[5] = q->q_75;
+        const double t_5316f2 = p->suns_J*t_4e745d - t_64f2ea;
+        const double t_b041a8 = q->q_69*(-(q->rav_pd_R*(-t_5316f2)));
+        const double t_b69762 = q->q_65*(-(q->rav_ps_S*(q->q_67*(-(q->q_53*(q->rav_ps_S*(-t_b041a8)))))));
+        const double t_624e3e = t_b041a8 + p->out_J*t_b69762;
+        const double t_625c2d = q->q_53*(q->rav_ps_S*(-t_624e3e));
+        const double t_005aef = q->q_67*(-t_625c2d);
+        J[6] = t_2ca88a - t_005aef;
+        const double t_7f03b1 = p->suns_J*t_b3142e;
+        const double t_14601d = q->q_69*(-(q->rav_pd_R*(-t_7f03b1)));
+        const double t_dde2a3 = q->q_65*(-(q->rav_ps_S*(q->q_67*(-(q->q_53*(q->rav_ps_S*(-t_14601d)) - t_f7c2a0)))));
+        const double t_5103c2 = t_14601d + p->out_J*t_dde2a3;
+        const double t_f3b23d = q->q_53*(q->rav_ps_S*(-t_5103c2));
+        const double t_6cf58f = q->q_67*(-(t_f3b23d - t_f7c2a0));
+        const double t_4a7d9c = (t_253878 ? 0.0 : 1.0);
+        J[7] = t_ed3a7e - t_6cf58f - t_4a7d9c;
+        J[8] = t_c54dca;
+        const double t_d13027 = p->suns_J*t_384832;
+        const double t_67d30a = q->q_69*(-(q->rav_pd_R*(-t_d13027)));
+        const double t_af047f = q->q_65*(-(q->rav_ps_S*(q->q_67*(-(t_34f961 + q->q_53*(q->rav_ps_S*(-t_67d30a)))))));
+        const double t_5e604b = t_67d30a + p->out_J*t_af047f;
+        const double t_199c41 = q->q_53*(q->rav_ps_S*(-t_5e604b));
+        const double t_bdc6e4 = q->q_67*(-(t_34f961 + t_199c41));
+        J[9] = -t_bdc6e4;
+        const double t_b76072 = p->suns_J*t_3758b5;
+        const double t_0a2438 = q->q_69*(-(q->rav_pd_R*(-t_b76072)));
+        const double t_2a40a6 = q->q_65*(t_2edc88 - q->rav_ps_S*(q->q_67*(-(q->q_53*(q->rav_ps_S*(-t_0a2438))))));
+        const double t_1acbcb = t_0a2438 + p->out_J*t_2a40a6;
+        const double t_2e0c0b = q->q_53*(q->rav_ps_S*(-t_1acbcb));
+        const double t_932583 = q->q_67*(-t_2e0c0b);
+        J[10] = -t_932583;
+        J[11] = q->q_76;
+        J[12] = q->q_58*(-(q->q_60*(p->p1_R*(q->q_61*(t_64f2ea + p->car1_J*t_2ca88a)))));
+        J[13] = q->q_58*(-(q->q_60*(p->p1_R*(q->q_61*(t_f7c2a0 + p->car1_J*t_ed3a7e)))));
+        const double t_e688a5 = (t_e528ae ? 0.0 : 1.0);
+        J[14] = q->q_58*(-(t_267281 + q->q_60*(p->p1_R*(q->q_61*(p->car1_J*t_c54dca))))) - t_e688a5;
+        J[15] = 0.0;
+        J[16] = -t_8e1e79;
+        J[17] = 0.0;
+        J[18] = t_005aef;
+        J[19] = t_6cf58f;
+        J[20] = 0.0;
+        const double t_268605 = (t_125253 ? 0.0 : 1.0);
+        J[21] = t_bdc6e4 - t_268605;
+        J[22] = t_932583;
+        J[23] = q->q_77;
+        J[24] = -(-(t_625c2d - t_624e3e) - (t_b041a8 - t_5316f2));
+        J[25] = -(-(t_f3b23d - t_5103c2) - (t_14601d - t_7f03b1));
+        J[26] = t_267281;
+        J[27] = -(-(t_199c41 - t_5e604b) - (t_67d30a - t_d13027));
+        const double t_8cb7a5 = (t_c524cd ? 1.0 : 0.0);
+        J[28] = -(p->car2_J*t_8e1e79 + (-(t_2e0c0b - t_1acbcb) - (t_0a2438 - t_b76072))) - t_8cb7a5;
+        J[29] = q->q_78;
+        J[30] = t_b69762;
+        J[31] = t_dde2a3;
+        J[32] = 0.0;
+        J[33] = t_af047f;
+        J[34] = t_2a40a6;
+        J[35] = q->q_79;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[6];
+        piv = 0;
+        piv = fabs(J[6]) > fabs(J[piv * 6 + 0]) ? 1 : piv;
+        piv = fabs(J[12]) > fabs(J[piv * 6 + 0]) ? 2 : piv;
+        piv = fabs(J[18]) > fabs(J[piv * 6 + 0]) ? 3 : piv;
+        piv = fabs(J[24]) > fabs(J[piv * 6 + 0]) ? 4 : piv;
+        piv = fabs(J[30]) > fabs(J[piv * 6 + 0]) ? 5 : piv;
+        tmp = J[0]; J[0] = J[piv * 6 + 0]; J[piv * 6 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 6 + 1]; J[piv * 6 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 6 + 2]; J[piv * 6 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 6 + 3]; J[piv * 6 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 6 + 4]; J[piv * 6 + 4] = tmp;
+        tmp = J[5]; J[5] = J[piv * 6 + 5]; J[piv * 6 + 5] = tmp;
+        tmp = r[0]; r[0] = r[piv * 4 + 0]; r[piv * 4 + 0] = tmp;
+        tmp = r[1]; r[1] = r[piv * 4 + 1]; r[piv * 4 + 1] = tmp;
+        tmp = r[2]; r[2] = r[piv * 4 + 2]; r[piv * 4 + 2] = tmp;
+        tmp = r[3]; r[3] = r[piv * 4 + 3]; r[piv * 4 + 3] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[6] * qd[0];
+        J[7] -= l * J[1];
+        J[8] -= l * J[2];
+        J[9] -= l * J[3];
+        J[10] -= l * J[4];
+        J[11] -= l * J[5];
+        r[4] -= l * r[0];
+        r[5] -= l * r[1];
+        r[6] -= l * r[2];
+        r[7] -= l * r[3];
+        l = J[12] * qd[0];
+        J[13] -= l * J[1];
+        J[14] -= l * J[2];
+        J[15] -= l * J[3];
+        J[16] -= l * J[4];
+        J[17] -= l * J[5];
+        r[8] -= l * r[0];
+        r[9] -= l * r[1];
+        r[10] -= l * r[2];
+        r[11] -= l * r[3];
+        l = J[18] * qd[0];
+        J[19] -= l * J[1];
+        J[20] -= l * J[2];
+        J[21] -= l * J[3];
+        J[22] -= l * J[4];
+        J[23] -= l * J[5];
+        r[12] -= l * r[0];
+        r[13] -= l * r[1];
+        r[14] -= l * r[2];
+        r[15] -= l * r[3];
+        l = J[24] * qd[0];
+        J[25] -= l * J[1];
+        J[26] -= l * J[2];
+        J[27] -= l * J[3];
+        J[28] -= l * J[4];
+        J[29] -= l * J[5];
+        r[16] -= l * r[0];
+        r[17] -= l * r[1];
+        r[18] -= l * r[2];
+        r[19] -= l * r[3];
+        l = J[30] * qd[0];
+        J[31] -= l * J[1];
+        J[32] -= l * J[2];
+        J[33] -= l * J[3];
+        J[34] -= l * J[4];
+        J[35] -= l * J[5];
+        r[20] -= l * r[0];
+        r[21] -= l * r[1];
+        r[22] -= l * r[2];
+        r[23] -= l * r[3];
+        piv = 1;
+        piv = fabs(J[13]) > fabs(J[piv * 6 + 1]) ? 2 : piv;
+        piv = fabs(J[19]) > fabs(J[piv * 6 + 1]) ? 3 : piv;
+        piv = fabs(J[25]) > fabs(J[piv * 6 + 1]) ? 4 : piv;
+        piv = fabs(J[31]) > fabs(J[piv * 6 + 1]) ? 5 : piv;
+        tmp = J[7]; J[7] = J[piv * 6 + 1]; J[piv * 6 + 1] = tmp;
+        tmp = J[8]; J[8] = J[piv * 6 + 2]; J[piv * 6 + 2] = tmp;
+        tmp = J[9]; J[9] = J[piv * 6 + 3]; J[piv * 6 + 3] = tmp;
+        tmp = J[10]; J[10] = J[piv * 6 + 4]; J[piv * 6 + 4] = tmp;
+        tmp = J[11]; J[11] = J[piv * 6 + 5]; J[piv * 6 + 5] = tmp;
+        tmp = r[4]; r[4] = r[piv * 4 + 0]; r[piv * 4 + 0] = tmp;
+        tmp = r[5]; r[5] = r[piv * 4 + 1]; r[piv * 4 + 1] = tmp;
+        tmp = r[6]; r[6] = r[piv * 4 + 2]; r[piv * 4 + 2] = tmp;
+        tmp = r[7]; r[7] = r[piv * 4 + 3]; r[piv * 4 + 3] = tmp;
+        qd[1] = 1.0 / (J[7] != 0 ? J[7] : 1e-300);
+        l = J[13] * qd[1];
+        J[14] -= l * J[8];
+        J[15] -= l * J[9];
+        J[16] -= l * J[10];
+        J[17] -= l * J[11];
+        r[8] -= l * r[4];
+        r[9] -= l * r[5];
+        r[10] -= l * r[6];
+        r[11] -= l * r[7];
+        l = J[19] * qd[1];
+        J[20] -= l * J[8];
+        J[21] -= l * J[9];
+        J[22] -= l * J[10];
+        J[23] -= l * J[11];
+        r[12] -= l * r[4];
+        r[13] -= l * r[5];
+        r[14] -= l * r[6];
+        r[15] -= l * r[7];
+        l = J[25] * qd[1];
+        J[26] -= l * J[8];
+        J[27] -= l * J[9];
+        J[28] -= l * J[10];
+        J[29] -= l * J[11];
+        r[16] -= l * r[4];
+        r[17] -= l * r[5];
+        r[18] -= l * r[6];
+        r[19] -= l * r[7];
+        l = J[31] * qd[1];
+        J[32] -= l * J[8];
+        J[33] -= l * J[9];
+        J[34] -= l * J[10];
+        J[35] -= l * J[11];
+        r[20] -= l * r[4];
+        r[21] -= l * r[5];
+        r[22] -= l * r[6];
+        r[23] -= l * r[7];
+        piv = 2;
+        piv = fabs(J[20]) > fabs(J[piv * 6 + 2]) ? 3 : piv;
+        piv = fabs(J[26]) > fabs(J[piv * 6 + 2]) ? 4 : piv;
+        piv = fabs(J[32]) > fabs(J[piv * 6 + 2]) ? 5 : piv;
+        tmp = J[14]; J[14] = J[piv * 6 + 2]; J[piv * 6 + 2] = tmp;
+        tmp = J[15]; J[15] = J[piv * 6 + 3]; J[piv * 6 + 3] = tmp;
+        tmp = J[16]; J[16] = J[piv * 6 + 4]; J[piv * 6 + 4] = tmp;
+        tmp = J[17]; J[17] = J[piv * 6 + 5]; J[piv * 6 + 5] = tmp;
+        tmp = r[8]; r[8] = r[piv * 4 + 0]; r[piv * 4 + 0] = tmp;
+        tmp = r[9]; r[9] = r[piv * 4 + 1]; r[piv * 4 + 1] = tmp;
+        tmp = r[10]; r[10] = r[piv * 4 + 2]; r[piv * 4 + 2] = tmp;
+        tmp = r[11]; r[11] = r[piv * 4 + 3]; r[piv * 4 + 3] = tmp;
+        qd[2] = 1.0 / (J[14] != 0 ? J[14] : 1e-300);
+        l = J[20] * qd[2];
+        J[21] -= l * J[15];
+        J[22] -= l * J[16];
+        J[23] -= l * J[17];
+        r[12] -= l * r[8];
+        r[13] -= l * r[9];
+        r[14] -= l * r[10];
+        r[15] -= l * r[11];
+        l = J[26] * qd[2];
+        J[27] -= l * J[15];
+        J[28] -= l * J[16];
+        J[29] -= l * J[17];
+        r[16] -= l * r[8];
+        r[17] -= l * r[9];
+        r[18] -= l * r[10];
+        r[19] -= l * r[11];
+        l = J[32] * qd[2];
+        J[33] -= l * J[15];
+        J[34] -= l * J[16];
+        J[35] -= l * J[17];
+        r[20] -= l * r[8];
+        r[21] -= l * r[9];
+        r[22] -= l * r[10];
+        r[23] -= l * r[11];
+        piv = 3;
+        piv = fabs(J[27]) > fabs(J[piv * 6 + 3]) ? 4 : piv;
+        piv = fabs(J[33]) > fabs(J[piv * 6 + 3]) ? 5 : piv;
+        tmp = J[21]; J[21] = J[piv * 6 + 3]; J[piv * 6 + 3] = tmp;
+        tmp = J[22]; J[22] = J[piv * 6 + 4]; J[piv * 6 + 4] = tmp;
+        tmp = J[23]; J[23] = J[piv * 6 + 5]; J[piv * 6 + 5] = tmp;
+        tmp = r[12]; r[12] = r[piv * 4 + 0]; r[piv * 4 + 0] = tmp;
+        tmp = r[13]; r[13] = r[piv * 4 + 1]; r[piv * 4 + 1] = tmp;
+        tmp = r[14]; r[14] = r[piv * 4 + 2]; r[piv * 4 + 2] = tmp;
+        tmp = r[15]; r[15] = r[piv * 4 + 3]; r[piv * 4 + 3] = tmp;
+        qd[3] = 1.0 / (J[21] != 0 ? J[21] : 1e-300);
+        l = J[27] * qd[3];
+        J[28] -= l * J[22];
+        J[29] -= l * J[23];
+        r[16] -= l * r[12];
+        r[17] -= l * r[13];
+        r[18] -= l * r[14];
+        r[19] -= l * r[15];
+        l = J[33] * qd[3];
+        J[34] -= l * J[22];
+        J[35] -= l * J[23];
+        r[20] -= l * r[12];
+        r[21] -= l * r[13];
+        r[22] -= l * r[14];
+        r[23] -= l * r[15];
+        piv = 4;
+        piv = fabs(J[34]) > fabs(J[piv * 6 + 4]) ? 5 : piv;
+        tmp = J[28]; J[28] = J[piv * 6 + 4]; J[piv * 6 + 4] = tmp;
+        tmp = J[29]; J[29] = J[piv * 6 + 5]; J[piv * 6 + 5] = tmp;
+        tmp = r[16]; r[16] = r[piv * 4 + 0]; r[piv * 4 + 0] = tmp;
+        tmp = r[17]; r[17] = r[piv * 4 + 1]; r[piv * 4 + 1] = tmp;
+        tmp = r[18]; r[18] = r[piv * 4 + 2]; r[piv * 4 + 2] = tmp;
+        tmp = r[19]; r[19] = r[piv * 4 + 3]; r[piv * 4 + 3] = tmp;
+        qd[4] = 1.0 / (J[28] != 0 ? J[28] : 1e-300);
+        l = J[34] * qd[4];
+        J[35] -= l * J[29];
+        r[20] -= l * r[16];
+        r[21] -= l * r[17];
+        r[22] -= l * r[18];
+        r[23] -= l * r[19];
+        piv = 5;
+        qd[5] = 1.0 / (J[35] != 0 ? J[35] : 1e-300);
+        dz[20] = (r[20]) * qd[5];
+        dz[21] = (r[21]) * qd[5];
+        dz[22] = (r[22]) * qd[5];
+        dz[23] = (r[23]) * qd[5];
+        dz[16] = (r[16] - J[29] * dz[20]) * qd[4];
+        dz[17] = (r[17] - J[29] * dz[21]) * qd[4];
+        dz[18] = (r[18] - J[29] * dz[22]) * qd[4];
+        dz[19] = (r[19] - J[29] * dz[23]) * qd[4];
+        dz[12] = (r[12] - J[22] * dz[16] - J[23] * dz[20]) * qd[3];
+        dz[13] = (r[13] - J[22] * dz[17] - J[23] * dz[21]) * qd[3];
+        dz[14] = (r[14] - J[22] * dz[18] - J[23] * dz[22]) * qd[3];
+        dz[15] = (r[15] - J[22] * dz[19] - J[23] * dz[23]) * qd[3];
+        dz[8] = (r[8] - J[15] * dz[12] - J[16] * dz[16] - J[17] * dz[20]) * qd[2];
+        dz[9] = (r[9] - J[15] * dz[13] - J[16] * dz[17] - J[17] * dz[21]) * qd[2];
+        dz[10] = (r[10] - J[15] * dz[14] - J[16] * dz[18] - J[17] * dz[22]) * qd[2];
+        dz[11] = (r[11] - J[15] * dz[15] - J[16] * dz[19] - J[17] * dz[23]) * qd[2];
+        dz[4] = (r[4] - J[8] * dz[8] - J[9] * dz[12] - J[10] * dz[16] - J[11] * dz[20]) * qd[1];
+        dz[5] = (r[5] - J[8] * dz[9] - J[9] * dz[13] - J[10] * dz[17] - J[11] * dz[21]) * qd[1];
+        dz[6] = (r[6] - J[8] * dz[10] - J[9] * dz[14] - J[10] * dz[18] - J[11] * dz[22]) * qd[1];
+        dz[7] = (r[7] - J[8] * dz[11] - J[9] * dz[15] - J[10] * dz[19] - J[11] * dz[23]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[4] - J[2] * dz[8] - J[3] * dz[12] - J[4] * dz[16] - J[5] * dz[20]) * qd[0];
+        dz[1] = (r[1] - J[1] * dz[5] - J[2] * dz[9] - J[3] * dz[13] - J[4] * dz[17] - J[5] * dz[21]) * qd[0];
+        dz[2] = (r[2] - J[1] * dz[6] - J[2] * dz[10] - J[3] * dz[14] - J[4] * dz[18] - J[5] * dz[22]) * qd[0];
+        dz[3] = (r[3] - J[1] * dz[7] - J[2] * dz[11] - J[3] * dz[15] - J[4] * dz[19] - J[5] * dz[23]) * qd[0];
         }
-        if (w->ca_s - w->ca_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        w->ca_s = -dz[0];
+        w->cb_s = -dz[4];
+        w->ce_s = -dz[8];
+        w->bc_s = -dz[12];
+        w->bd_s = -dz[16];
+        w->der_fd_b_w = -dz[20];
+        sw[34] = dz[1];  /* d ca.s / d turbine.w */
+        sw[35] = dz[2];  /* d ca.s / d suns.w */
+        sw[36] = dz[3];  /* d ca.s / d sunl.w */
+        sw[37] = dz[5];  /* d cb.s / d turbine.w */
+        sw[38] = dz[6];  /* d cb.s / d suns.w */
+        sw[39] = dz[7];  /* d cb.s / d sunl.w */
+        sw[40] = dz[9];  /* d ce.s / d turbine.w */
+        sw[41] = dz[10];  /* d ce.s / d suns.w */
+        sw[42] = dz[11];  /* d ce.s / d sunl.w */
+        sw[43] = dz[13];  /* d bc.s / d turbine.w */
+        sw[44] = dz[14];  /* d bc.s / d suns.w */
+        sw[45] = dz[15];  /* d bc.s / d sunl.w */
+        sw[46] = dz[17];  /* d bd.s / d turbine.w */
+        sw[47] = dz[18];  /* d bd.s / d suns.w */
+        sw[48] = dz[19];  /* d bd.s / d sunl.w */
+        sw[49] = dz[21];  /* d der(fd.b.w) / d turbine.w */
+        sw[50] = dz[22];  /* d der(fd.b.w) / d suns.w */
+        sw[51] = dz[23];  /* d der(fd.b.w) / d sunl.w */
+        if (w->ca_s - w->ca_s == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_ca_s = w->ca_s;
-        if (w->cb_s - w->cb_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        if (w->cb_s - w->cb_s == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_cb_s = w->cb_s;
-        if (w->ce_s - w->ce_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        if (w->ce_s - w->ce_s == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_ce_s = w->ce_s;
-        if (w->bc_s - w->bc_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        if (w->bc_s - w->bc_s == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_bc_s = w->bc_s;
-        if (w->bd_s - w->bd_s == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        if (w->bd_s - w->bd_s == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_bd_s = w->bd_s;
-        if (w->der_fd_b_w - w->der_fd_b_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
+        if (w->der_fd_b_w - w->der_fd_b_w == 0)  /* the other functions' warm start: finite solutions only */
             wk->nw_der_fd_b_w = w->der_fd_b_w;
     }
     const double t_e528ae = ((double)(d->ce_locked > 0.5));
     const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
     const double t_6634b6 = -(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel);
-    const double t_6efa32 = exp(t_6634b6*q->q_50);
-    const double t_946659 = (t_e528ae ? w->ce_s : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*t_6efa32)))));
+    const double t_cda7b3 = exp(t_6634b6*q->q_59);
+    const double t_330f23 = (t_e528ae ? w->ce_s : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*t_cda7b3)))));
     const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
     const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
     const double t_5fc948 = -(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel);
-    const double t_00523f = exp(t_5fc948*q->q_53);
-    const double t_28761e = (t_c1e0fe ? w->ca_s : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - q->q_26*t_00523f)))));
+    const double t_63be1b = exp(t_5fc948*q->q_62);
+    const double t_d0a8eb = (t_c1e0fe ? w->ca_s : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - q->q_26*t_63be1b)))));
     const double t_253878 = ((double)(d->cb_locked > 0.5));
     const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
     const double t_e07fc3 = -(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel);
-    const double t_690e0d = exp(t_e07fc3*q->q_54);
-    const double t_bb7a07 = (t_253878 ? w->cb_s : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - q->q_25*t_690e0d)))));
-    const double t_ea0c2c = q->q_48*(p->p1_R*(q->q_49*(-(t_946659 + q->q_51*(p->p1_R*(q->q_52*(t_28761e + t_bb7a07)))) - w->tc_turbine_tau)));
-    w->der_car1_w = t_ea0c2c;  /* models/lib/driveline.spool:41 */
-    const double t_df5222 = w->der_fd_b_w*q->q_46;
-    w->der_veh_v = t_df5222;  /* models/lib/powertrain.spool:110 */
+    const double t_5cd17b = exp(t_e07fc3*q->q_63);
+    const double t_0a5532 = (t_253878 ? w->cb_s : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - q->q_25*t_5cd17b)))));
+    const double t_f2c60e = q->q_57*(p->p1_R*(q->q_58*(-(t_330f23 + q->q_60*(p->p1_R*(q->q_61*(t_d0a8eb + t_0a5532)))) - w->tc_turbine_tau)));
+    w->der_car1_w = t_f2c60e;  /* models/lib/driveline.spool:41 */
+    const double t_267281 = (t_e528ae ? 1.0 : 0.0);
+    const double t_ef8c5d = -t_267281;
+    const double t_c54dca = q->q_57*(p->p1_R*(t_ef8c5d*q->q_58));
+    const double ds_55_0 = t_c54dca;  /* d der(car1.w) / d ce.s */
+    const double t_2aa148 = (d->rel_14 ? -1.0 : 1.0);
+    const double t_8691f3 = -t_2aa148;
+    const double t_e62983 = (t_e528ae ? 0.0 : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_cda7b3*(t_8691f3*q->q_59))))))));
+    const double t_d58b47 = -t_e62983;
+    const double t_f255c6 = q->q_57*(p->p1_R*(q->q_58*t_d58b47));
+    const double ds_55_1 = t_f255c6;  /* d der(car1.w) / d ce.w_rel */
+    const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
+    const double t_2ca88a = q->q_57*(p->p1_R*(q->q_58*(-(q->q_60*(p->p1_R*(t_64f2ea*q->q_61))))));
+    const double ds_55_2 = t_2ca88a;  /* d der(car1.w) / d ca.s */
+    const double t_763cdd = (d->rel_12 ? -1.0 : 1.0);
+    const double t_e15b39 = -t_763cdd;
+    const double t_a1420e = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t_63be1b*(t_e15b39*q->q_62))))))));
+    const double t_45f366 = q->q_57*(p->p1_R*(q->q_58*(-(q->q_60*(p->p1_R*(q->q_61*t_a1420e))))));
+    const double ds_55_3 = t_45f366;  /* d der(car1.w) / d ca.w_rel */
+    const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
+    const double t_ed3a7e = q->q_57*(p->p1_R*(q->q_58*(-(q->q_60*(p->p1_R*(t_f7c2a0*q->q_61))))));
+    const double ds_55_4 = t_ed3a7e;  /* d der(car1.w) / d cb.s */
+    const double t_e57a7a = (d->rel_10 ? -1.0 : 1.0);
+    const double t_3aa818 = -t_e57a7a;
+    const double t_81c2b5 = (t_253878 ? 0.0 : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t_5cd17b*(t_3aa818*q->q_63))))))));
+    const double t_078eee = q->q_57*(p->p1_R*(q->q_58*(-(q->q_60*(p->p1_R*(q->q_61*t_81c2b5))))));
+    const double ds_55_5 = t_078eee;  /* d der(car1.w) / d cb.w_rel */
+    const double t_834d1e = q->q_57*(p->p1_R*(-q->q_58));
+    const double ds_55_6 = t_834d1e;  /* d der(car1.w) / d tc.turbine.tau */
+    sw[52] = ds_55_0*sw[40] + ds_55_1*sw[18] + ds_55_2*sw[34] + ds_55_3*sw[12] + ds_55_4*sw[37] + ds_55_5*sw[14] + ds_55_6*sw[3];
+    sw[53] = ds_55_0*sw[41] + ds_55_1*sw[19] + ds_55_2*sw[35] + ds_55_3*sw[13] + ds_55_4*sw[38];
+    sw[54] = ds_55_0*sw[42] + ds_55_1*sw[20] + ds_55_2*sw[36] + ds_55_4*sw[39] + ds_55_5*sw[15];
+    const double t_3c606e = w->der_fd_b_w*q->q_55;
+    w->der_veh_v = t_3c606e;  /* models/lib/powertrain.spool:110 */
+    const double ds_56_0 = q->q_55;  /* d der(veh.v) / d der(fd.b.w) */
+    sw[55] = ds_56_0*sw[49];
+    sw[56] = ds_56_0*sw[50];
+    sw[57] = ds_56_0*sw[51];
     const double t_c524cd = ((double)(d->bd_locked > 0.5));
-    const double t_4f22cf = (t_c524cd ? -w->bd_w_rel*q->q_57 : w->bd_s);
-    const double t_076629 = q->q_16*t_4f22cf;
+    const double t_0bb712 = (t_c524cd ? -w->bd_w_rel*q->q_66 : w->bd_s);
+    const double t_711148 = q->q_16*t_0bb712;
     const double t_125253 = ((double)(d->bc_locked > 0.5));
     const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
     const double t_50341c = -(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel);
-    const double t_761f10 = exp(t_50341c*q->q_59);
-    const double t_f77608 = (t_125253 ? w->bc_s : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - q->q_29*t_761f10)))));
-    const double t_b3dbbd = q->q_60*(-(q->rav_pd_R*t_28761e));
+    const double t_172049 = exp(t_50341c*q->q_68);
+    const double t_49e209 = (t_125253 ? w->bc_s : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - q->q_29*t_172049)))));
+    const double t_beffe2 = q->q_69*(-(q->rav_pd_R*t_d0a8eb));
     const double t_840b49 = -(w->veh_F_R + p->veh_M*w->der_veh_v);
-    const double t_4fb350 = q->q_32*t_4f22cf;
-    w->der_suns_a_w = q->q_55*(-(q->rav_pd_R*(q->q_56*(t_076629 - q->rav_ps_S*(q->q_58*(-(t_f77608 + (q->q_44*(q->rav_ps_S*(-(t_b3dbbd - q->q_45*(t_840b49*q->q_46)))) - t_bb7a07)))))) - t_4fb350));  /* models/lib/ravigneaux.spool:23 */
-    const double t_b1f5b8 = q->q_45*(t_840b49*q->q_46);
-    w->der_out_w = q->q_56*(t_076629 - q->rav_ps_S*(q->q_58*(-(t_f77608 + (q->q_44*(q->rav_ps_S*(-(q->q_60*(-(q->rav_pd_R*(-(p->suns_J*w->der_suns_a_w - t_28761e)))) - t_b1f5b8))) - t_bb7a07)))));  /* models/lib/driveline.spool:41 */
-    const double t_86db30 = q->q_60*(-(q->rav_pd_R*(-(p->suns_J*w->der_suns_a_w - t_28761e))));
-    w->rav_ps_ring_tau = -(t_86db30 + (p->out_J*w->der_out_w - t_b1f5b8));  /* models/lib/ravigneaux.spool:48 */
-    w->sunl_a_tau = -(t_f77608 + (q->rav_ps_S*w->rav_ps_ring_tau*q->q_44 - t_bb7a07));  /* models/at6.spool:84 */
-    w->p1_carrier_tau = -(t_bb7a07 + (p->car1_J*w->der_car1_w + t_28761e));  /* models/at6.spool:82 */
-    w->turbine_b_tau = -(t_946659 + q->q_51*(p->p1_R*(-w->p1_carrier_tau*q->q_52)));  /* models/at6.spool:80 */
-    w->der_sunl_w = w->sunl_a_tau*q->q_58;  /* models/lib/driveline.spool:21 */
-    w->der_turbine_w = (w->turbine_b_tau - w->tc_turbine_tau)*q->q_49;  /* models/lib/driveline.spool:21 */
+    const double t_7eb9a3 = q->q_54*(t_840b49*q->q_55);
+    const double t_752469 = q->q_32*t_0bb712;
+    w->der_suns_a_w = q->q_64*(-(q->rav_pd_R*(q->q_65*(t_711148 - q->rav_ps_S*(q->q_67*(-(t_49e209 + (q->q_53*(q->rav_ps_S*(-(t_beffe2 - t_7eb9a3))) - t_0a5532)))))) - t_752469));  /* models/lib/ravigneaux.spool:23 */
+    const double t_3cb5d3 = (t_c524cd ? -q->q_66 : 0.0);
+    const double t_d3a717 = q->q_16*t_3cb5d3;
+    const double t_03397f = q->q_65*t_d3a717;
+    const double t_3763f6 = q->q_64*(-(q->rav_pd_R*t_03397f - q->q_32*t_3cb5d3));
+    const double ds_57_0 = t_3763f6;  /* d der(suns.a.w) / d bd.w_rel */
+    const double t_8e1e79 = (t_c524cd ? 0.0 : 1.0);
+    const double t_2edc88 = t_8e1e79*q->q_16;
+    const double t_ac07d6 = q->q_65*t_2edc88;
+    const double t_3758b5 = q->q_64*(-(q->rav_pd_R*t_ac07d6 - t_8e1e79*q->q_32));
+    const double ds_57_1 = t_3758b5;  /* d der(suns.a.w) / d bd.s */
+    const double t_34f961 = (t_125253 ? 1.0 : 0.0);
+    const double t_ff36b1 = -t_34f961;
+    const double t_1d1550 = q->q_65*(-(q->rav_ps_S*(t_ff36b1*q->q_67)));
+    const double t_384832 = q->q_64*(-(q->rav_pd_R*t_1d1550));
+    const double ds_57_2 = t_384832;  /* d der(suns.a.w) / d bc.s */
+    const double t_4d7a1b = (d->rel_16 ? -1.0 : 1.0);
+    const double t_fb9626 = -t_4d7a1b;
+    const double t_ea4410 = (t_125253 ? 0.0 : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(-(q->q_29*(t_172049*(t_fb9626*q->q_68))))))));
+    const double t_e9c7e4 = -t_ea4410;
+    const double t_f9a16c = q->q_65*(-(q->rav_ps_S*(q->q_67*t_e9c7e4)));
+    const double t_6fc103 = q->q_64*(-(q->rav_pd_R*t_f9a16c));
+    const double ds_57_3 = t_6fc103;  /* d der(suns.a.w) / d bc.w_rel */
+    const double t_271c6b = -(-(q->rav_pd_R*t_64f2ea)*q->q_69);
+    const double t_a5da11 = q->q_65*(-(q->rav_ps_S*(q->q_67*(-(q->q_53*(q->rav_ps_S*t_271c6b))))));
+    const double t_4e745d = q->q_64*(-(q->rav_pd_R*t_a5da11));
+    const double ds_57_4 = t_4e745d;  /* d der(suns.a.w) / d ca.s */
+    const double t_89d102 = -(q->q_69*(-(q->rav_pd_R*t_a1420e)));
+    const double t_dd90ca = q->q_65*(-(q->rav_ps_S*(q->q_67*(-(q->q_53*(q->rav_ps_S*t_89d102))))));
+    const double t_7e26b2 = q->q_64*(-(q->rav_pd_R*t_dd90ca));
+    const double ds_57_5 = t_7e26b2;  /* d der(suns.a.w) / d ca.w_rel */
+    const double t_2743ce = q->q_54*(-q->q_55);
+    const double t_15db69 = q->q_65*(-(q->rav_ps_S*(q->q_67*(-(q->q_53*(q->rav_ps_S*t_2743ce))))));
+    const double t_cac7cb = q->q_64*(-(q->rav_pd_R*t_15db69));
+    const double ds_57_6 = t_cac7cb;  /* d der(suns.a.w) / d veh.F_R */
+    const double t_9d94ba = q->q_54*(-p->veh_M*q->q_55);
+    const double t_6462a2 = q->q_65*(-(q->rav_ps_S*(q->q_67*(-(q->q_53*(q->rav_ps_S*t_9d94ba))))));
+    const double ds_57_7 = q->q_64*(-(q->rav_pd_R*t_6462a2));  /* d der(suns.a.w) / d der(veh.v) */
+    const double t_3c4dfc = q->q_65*(-(q->rav_ps_S*(t_f7c2a0*q->q_67)));
+    const double t_b3142e = q->q_64*(-(q->rav_pd_R*t_3c4dfc));
+    const double ds_57_8 = t_b3142e;  /* d der(suns.a.w) / d cb.s */
+    const double t_ddcc5b = q->q_65*(-(q->rav_ps_S*(q->q_67*t_81c2b5)));
+    const double t_6ac6e4 = q->q_64*(-(q->rav_pd_R*t_ddcc5b));
+    const double ds_57_9 = t_6ac6e4;  /* d der(suns.a.w) / d cb.w_rel */
+    sw[58] = ds_57_1*sw[46] + ds_57_2*sw[43] + ds_57_4*sw[34] + ds_57_5*sw[12] + ds_57_7*sw[55] + ds_57_8*sw[37] + ds_57_9*sw[14];
+    sw[59] = ds_57_0*sw[16] + ds_57_1*sw[47] + ds_57_2*sw[44] + ds_57_4*sw[35] + ds_57_5*sw[13] + ds_57_6*sw[31] + ds_57_7*sw[56] + ds_57_8*sw[38];
+    sw[60] = ds_57_0*sw[17] + ds_57_1*sw[48] + ds_57_2*sw[45] + ds_57_3*sw[33] + ds_57_4*sw[36] + ds_57_6*sw[32] + ds_57_7*sw[57] + ds_57_8*sw[39] + ds_57_9*sw[15];
+    const double t_df012a = q->q_69*(-(q->rav_pd_R*(-(p->suns_J*w->der_suns_a_w - t_d0a8eb))));
+    w->der_out_w = q->q_65*(t_711148 - q->rav_ps_S*(q->q_67*(-(t_49e209 + (q->q_53*(q->rav_ps_S*(-(t_df012a - t_7eb9a3))) - t_0a5532)))));  /* models/lib/driveline.spool:41 */
+    const double ds_58_0 = t_03397f;  /* d der(out.w) / d bd.w_rel */
+    const double ds_58_1 = t_ac07d6;  /* d der(out.w) / d bd.s */
+    const double ds_58_2 = t_1d1550;  /* d der(out.w) / d bc.s */
+    const double ds_58_3 = t_f9a16c;  /* d der(out.w) / d bc.w_rel */
+    const double t_3db11e = -(q->rav_pd_R*(-p->suns_J));
+    const double t_4adef6 = -(t_3db11e*q->q_69);
+    const double ds_58_4 = q->q_65*(-(q->rav_ps_S*(q->q_67*(-(q->q_53*(q->rav_ps_S*t_4adef6))))));  /* d der(out.w) / d der(suns.a.w) */
+    const double ds_58_5 = t_a5da11;  /* d der(out.w) / d ca.s */
+    const double ds_58_6 = t_dd90ca;  /* d der(out.w) / d ca.w_rel */
+    const double ds_58_7 = t_15db69;  /* d der(out.w) / d veh.F_R */
+    const double ds_58_8 = t_6462a2;  /* d der(out.w) / d der(veh.v) */
+    const double ds_58_9 = t_3c4dfc;  /* d der(out.w) / d cb.s */
+    const double ds_58_10 = t_ddcc5b;  /* d der(out.w) / d cb.w_rel */
+    sw[61] = ds_58_1*sw[46] + ds_58_2*sw[43] + ds_58_4*sw[58] + ds_58_5*sw[34] + ds_58_6*sw[12] + ds_58_8*sw[55] + ds_58_9*sw[37] + ds_58_10*sw[14];
+    sw[62] = ds_58_0*sw[16] + ds_58_1*sw[47] + ds_58_2*sw[44] + ds_58_4*sw[59] + ds_58_5*sw[35] + ds_58_6*sw[13] + ds_58_7*sw[31] + ds_58_8*sw[56] + ds_58_9*sw[38];
+    sw[63] = ds_58_0*sw[17] + ds_58_1*sw[48] + ds_58_2*sw[45] + ds_58_3*sw[33] + ds_58_4*sw[60] + ds_58_5*sw[36] + ds_58_7*sw[32] + ds_58_8*sw[57] + ds_58_9*sw[39] + ds_58_10*sw[15];
+    w->rav_ps_ring_tau = -(t_df012a + (p->out_J*w->der_out_w - t_7eb9a3));  /* models/lib/ravigneaux.spool:48 */
+    const double ds_59_0 = t_4adef6;  /* d rav.ps.ring.tau / d der(suns.a.w) */
+    const double ds_59_1 = t_271c6b;  /* d rav.ps.ring.tau / d ca.s */
+    const double ds_59_2 = t_89d102;  /* d rav.ps.ring.tau / d ca.w_rel */
+    const double ds_59_3 = -p->out_J;  /* d rav.ps.ring.tau / d der(out.w) */
+    const double ds_59_4 = t_2743ce;  /* d rav.ps.ring.tau / d veh.F_R */
+    const double ds_59_5 = t_9d94ba;  /* d rav.ps.ring.tau / d der(veh.v) */
+    sw[64] = ds_59_0*sw[58] + ds_59_1*sw[34] + ds_59_2*sw[12] + ds_59_3*sw[61] + ds_59_5*sw[55];
+    sw[65] = ds_59_0*sw[59] + ds_59_1*sw[35] + ds_59_2*sw[13] + ds_59_3*sw[62] + ds_59_4*sw[31] + ds_59_5*sw[56];
+    sw[66] = ds_59_0*sw[60] + ds_59_1*sw[36] + ds_59_3*sw[63] + ds_59_4*sw[32] + ds_59_5*sw[57];
+    w->sunl_a_tau = -(t_49e209 + (q->rav_ps_S*w->rav_ps_ring_tau*q->q_53 - t_0a5532));  /* models/at6.spool:84 */
+    const double ds_62_0 = t_ff36b1;  /* d sunl.a.tau / d bc.s */
+    const double ds_62_1 = t_e9c7e4;  /* d sunl.a.tau / d bc.w_rel */
+    const double ds_62_2 = -(q->rav_ps_S*q->q_53);  /* d sunl.a.tau / d rav.ps.ring.tau */
+    const double ds_62_3 = t_f7c2a0;  /* d sunl.a.tau / d cb.s */
+    const double ds_62_4 = t_81c2b5;  /* d sunl.a.tau / d cb.w_rel */
+    sw[67] = ds_62_0*sw[43] + ds_62_2*sw[64] + ds_62_3*sw[37] + ds_62_4*sw[14];
+    sw[68] = ds_62_0*sw[44] + ds_62_2*sw[65] + ds_62_3*sw[38];
+    sw[69] = ds_62_0*sw[45] + ds_62_1*sw[33] + ds_62_2*sw[66] + ds_62_3*sw[39] + ds_62_4*sw[15];
+    w->p1_carrier_tau = -(t_0a5532 + (p->car1_J*w->der_car1_w + t_d0a8eb));  /* models/at6.spool:82 */
+    const double t_a1d4ea = -t_f7c2a0;
+    const double ds_64_0 = t_a1d4ea;  /* d p1.carrier.tau / d cb.s */
+    const double ds_64_1 = -t_81c2b5;  /* d p1.carrier.tau / d cb.w_rel */
+    const double ds_64_2 = -p->car1_J;  /* d p1.carrier.tau / d der(car1.w) */
+    const double t_782491 = -t_64f2ea;
+    const double ds_64_3 = t_782491;  /* d p1.carrier.tau / d ca.s */
+    const double ds_64_4 = -t_a1420e;  /* d p1.carrier.tau / d ca.w_rel */
+    sw[70] = ds_64_0*sw[37] + ds_64_1*sw[14] + ds_64_2*sw[52] + ds_64_3*sw[34] + ds_64_4*sw[12];
+    sw[71] = ds_64_0*sw[38] + ds_64_2*sw[53] + ds_64_3*sw[35] + ds_64_4*sw[13];
+    sw[72] = ds_64_0*sw[39] + ds_64_1*sw[15] + ds_64_2*sw[54] + ds_64_3*sw[36];
+    w->turbine_b_tau = -(t_330f23 + q->q_60*(p->p1_R*(-w->p1_carrier_tau*q->q_61)));  /* models/at6.spool:80 */
+    const double ds_65_0 = t_ef8c5d;  /* d turbine.b.tau / d ce.s */
+    const double ds_65_1 = t_d58b47;  /* d turbine.b.tau / d ce.w_rel */
+    const double ds_65_2 = -(q->q_60*(p->p1_R*(-q->q_61)));  /* d turbine.b.tau / d p1.carrier.tau */
+    sw[73] = ds_65_0*sw[40] + ds_65_1*sw[18] + ds_65_2*sw[70];
+    sw[74] = ds_65_0*sw[41] + ds_65_1*sw[19] + ds_65_2*sw[71];
+    sw[75] = ds_65_0*sw[42] + ds_65_1*sw[20] + ds_65_2*sw[72];
+    w->der_sunl_w = w->sunl_a_tau*q->q_67;  /* models/lib/driveline.spool:21 */
+    const double ds_75_0 = q->q_67;  /* d der(sunl.w) / d sunl.a.tau */
+    sw[76] = ds_75_0*sw[67];
+    sw[77] = ds_75_0*sw[68];
+    sw[78] = ds_75_0*sw[69];
+    w->der_turbine_w = (w->turbine_b_tau - w->tc_turbine_tau)*q->q_58;  /* models/lib/driveline.spool:21 */
+    const double ds_76_0 = q->q_58;  /* d der(turbine.w) / d turbine.b.tau */
+    const double ds_76_1 = -q->q_58;  /* d der(turbine.w) / d tc.turbine.tau */
+    sw[79] = ds_76_0*sw[73] + ds_76_1*sw[3];
+    sw[80] = ds_76_0*sw[74];
+    sw[81] = ds_76_0*sw[75];
     w->der_suns_w = w->der_suns_a_w;  /* models/lib/driveline.spool:19 */
+    const double ds_83_0 = 1.0;  /* d der(suns.w) / d der(suns.a.w) */
+    sw[82] = ds_83_0*sw[58];
+    sw[83] = ds_83_0*sw[59];
+    sw[84] = ds_83_0*sw[60];
     w->sch_gear = d->sch_g;  /* models/lib/shift6.spool:46 */
-    const double t_6db3c9 = (q->q_34 ? p->gear_fixed : w->sch_gear);
-    w->g = t_6db3c9;  /* models/at6.spool:97 */
+    const double t_2677c0 = (q->q_43 ? p->gear_fixed : w->sch_gear);
+    w->g = t_2677c0;  /* models/at6.spool:97 */
     const double t_cb508c = p->p_line*(d->rel_19 ? 1.0 : 0.0);
     w->aa_p_ref = t_cb508c;  /* models/at6.spool:98 */
     const double t_60de86 = p->p_line*((d->rel_20 && d->rel_21) ? 1.0 : ((d->rel_22 && d->rel_23) ? 1.0 : 0.0));
@@ -4053,1075 +4773,18 @@ static void AT6_rt_solve(double t, AT6_state *x, const AT6_discrete *d, AT6_work
     const double t_24ea29 = x->eng_w*p->eng_c_f1 + p->eng_c_f0;
     w->eng_T_f = t_24ea29;  /* models/lib/powertrain.spool:36 */
     const double t_73663f = w->eng_T_e - w->eng_T_f + w->eng_flange_tau;
-    w->der_eng_w = t_73663f*q->q_67;  /* models/lib/powertrain.spool:38 */
+    w->der_eng_w = t_73663f*q->q_80;  /* models/lib/powertrain.spool:38 */
     const double t_3b3ce4 = w->aa_p_ref - x->aa_p;
-    w->der_aa_p = t_3b3ce4*q->q_68;  /* models/lib/clutch_wet.spool:97 */
+    w->der_aa_p = t_3b3ce4*q->q_81;  /* models/lib/clutch_wet.spool:97 */
     const double t_211ffe = w->ab_p_ref - x->ab_p;
-    w->der_ab_p = t_211ffe*q->q_69;  /* models/lib/clutch_wet.spool:97 */
+    w->der_ab_p = t_211ffe*q->q_82;  /* models/lib/clutch_wet.spool:97 */
     const double t_77315a = w->ae_p_ref - x->ae_p;
-    w->der_ae_p = t_77315a*q->q_70;  /* models/lib/clutch_wet.spool:97 */
+    w->der_ae_p = t_77315a*q->q_83;  /* models/lib/clutch_wet.spool:97 */
     const double t_75f183 = w->ac_p_ref - x->ac_p;
-    w->der_ac_p = t_75f183*q->q_71;  /* models/lib/clutch_wet.spool:97 */
+    w->der_ac_p = t_75f183*q->q_84;  /* models/lib/clutch_wet.spool:97 */
     const double t_9a6c11 = w->ad_p_ref - x->ad_p;
-    w->der_ad_p = t_9a6c11*q->q_72;  /* models/lib/clutch_wet.spool:97 */
-}
-
-int AT6_step(double t, AT6_state *x, const AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
-    const AT6_params *p, const AT6_derived *q)
-{
-    AT6_vars wv, *w = &wv;
-    double dx[3];  /* implicit increments: applied after every block is solved at x(t) */
-    AT6_rt_solve(t, x, d, wk, u, p, q, w);
+    w->der_ad_p = t_9a6c11*q->q_85;  /* models/lib/clutch_wet.spool:97 */
     {   /* linearly implicit Euler, block 0: turbine.w suns.w sunl.w */
-    double sx[9], sw[120];
-    int col, i, c, m;
-    for (i = 0; i < 9; i++)
-        sx[i] = i / 3 == i % 3;
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 3; col++)
-            sw[0 + col] = 0
-                + part[0] * sx[0 + col];
-    }
-    {
-        double part[3];
-        const double t_78c263 = (d->rel_0 ? w->eng_flange_w : p->tc_w_min);
-        const double t_83d46a = 1.0/t_78c263;
-        part[0] = t_83d46a;
-        for (col = 0; col < 3; col++)
-            sw[3 + col] = 0
-                + part[0] * sw[0 + col];
-    }
-    {
-        double part[7];
-        const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-        const double t_09a3b3 = t_a3de1b*q->q_40;
-        const double t_66c7c2 = (t_09a3b3*t_09a3b3);
-        const double t_474aac = 3.0 - t_a3de1b*q->q_41;
-        part[0] = (d->rel_1 ? 0.0 : (d->rel_2 ? 0.0 : t_66c7c2*(-q->q_41) + t_474aac*(q->q_40*(2.0*t_09a3b3))));
-        for (col = 0; col < 3; col++)
-            sw[6 + col] = 0
-                + part[0] * sw[3 + col];
-    }
-    {
-        double part[9];
-        const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
-        const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
-        const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
-        const double t_941187 = w->eng_flange_w*t_cf0bd8 + w->tc_turbine_w*t_ddfbc3 + w->tc_turbine_w*t_09a0b7;
-        const double t_8b7bce = w->eng_flange_w*p->tc_a_p;
-        const double t_0e0d4a = w->eng_flange_w*p->tc_b_p;
-        const double t_72431e = w->tc_turbine_w*p->tc_c_p;
-        const double t_d70739 = w->eng_flange_w*t_8b7bce + w->tc_turbine_w*t_0e0d4a + w->tc_turbine_w*t_72431e;
-        const double t_7d928c = -(t_941187 - t_d70739);
-        part[0] = t_7d928c;
-        const double t_487cee = w->tc_lam*(t_ddfbc3 + (t_09a0b7 + t_09a0b7));
-        const double t_3c8796 = 1.0 - w->tc_lam;
-        const double t_486d9b = -(t_487cee + t_3c8796*(t_0e0d4a + (t_72431e + t_72431e)));
-        part[1] = t_486d9b;
-        for (col = 0; col < 3; col++)
-            sw[9 + col] = 0
-                + part[0] * sw[6 + col]
-                + part[1] * sw[0 + col];
-    }
-    {
-        double part[9];
-        const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
-        const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
-        const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
-        const double t_941187 = w->eng_flange_w*t_cf0bd8 + w->tc_turbine_w*t_ddfbc3 + w->tc_turbine_w*t_09a0b7;
-        const double t_2973d0 = w->eng_flange_w*p->tc_a_t;
-        const double t_7e40d0 = w->eng_flange_w*p->tc_b_t;
-        const double t_a2ad68 = w->tc_turbine_w*p->tc_c_t;
-        const double t_fe53b2 = w->eng_flange_w*t_2973d0 + w->tc_turbine_w*t_7e40d0 + w->tc_turbine_w*t_a2ad68;
-        const double t_78466e = -(t_941187 - t_fe53b2);
-        part[0] = t_78466e;
-        const double t_487cee = w->tc_lam*(t_ddfbc3 + (t_09a0b7 + t_09a0b7));
-        const double t_3c8796 = 1.0 - w->tc_lam;
-        const double t_a3cc29 = -(t_487cee + t_3c8796*(t_7e40d0 + (t_a2ad68 + t_a2ad68)));
-        part[1] = t_a3cc29;
-        for (col = 0; col < 3; col++)
-            sw[12 + col] = 0
-                + part[0] * sw[6 + col]
-                + part[1] * sw[0 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 3; col++)
-            sw[15 + col] = 0
-                + part[0] * sx[0 + col];
-    }
-    {
-        double part[3];
-        part[0] = p->p1_R*q->q_42;
-        for (col = 0; col < 3; col++)
-            sw[18 + col] = 0
-                + part[0] * sw[15 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 3; col++)
-            sw[21 + col] = 0
-                + part[0] * sx[3 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 3; col++)
-            sw[24 + col] = 0
-                + part[0] * sx[6 + col];
-    }
-    {
-        double part[7];
-        part[0] = q->q_43*(-(q->rav_pd_R*(-q->rav_ps_S*q->q_44)));
-        part[1] = q->rav_pd_S*q->q_43;
-        for (col = 0; col < 3; col++)
-            sw[27 + col] = 0
-                + part[0] * sw[24 + col]
-                + part[1] * sw[21 + col];
-    }
-    {
-        double part[5];
-        part[0] = q->q_16*q->q_44;
-        const double t_d6fcf3 = -q->rav_ps_S*q->q_44;
-        part[1] = t_d6fcf3;
-        for (col = 0; col < 3; col++)
-            sw[30 + col] = 0
-                + part[0] * sw[27 + col]
-                + part[1] * sw[24 + col];
-    }
-    {
-        double part[2];
-        part[0] = 1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 3; col++)
-            sw[33 + col] = 0
-                + part[0] * sw[18 + col]
-                + part[1] * sw[21 + col];
-    }
-    {
-        double part[2];
-        part[0] = 1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 3; col++)
-            sw[36 + col] = 0
-                + part[0] * sw[18 + col]
-                + part[1] * sw[24 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 3; col++)
-            sw[39 + col] = 0
-                + part[0] * sw[27 + col];
-    }
-    {
-        double part[2];
-        part[0] = 1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 3; col++)
-            sw[42 + col] = 0
-                + part[0] * sw[15 + col]
-                + part[1] * sw[27 + col];
-    }
-    {
-        double part[2];
-        part[0] = q->q_45;
-        for (col = 0; col < 3; col++)
-            sw[45 + col] = 0
-                + part[0] * sw[30 + col];
-    }
-    {
-        double part[2];
-        part[0] = q->q_46;
-        for (col = 0; col < 3; col++)
-            sw[48 + col] = 0
-                + part[0] * sw[45 + col];
-    }
-    {
-        double part[3];
-        const double t_30c21a = tanh(w->veh_v*q->q_47);
-        part[0] = q->q_22*(q->q_47*(1.0 - (t_30c21a*t_30c21a)));
-        for (col = 0; col < 3; col++)
-            sw[51 + col] = 0
-                + part[0] * sw[48 + col];
-    }
-    {
-        double part[2];
-        const double t_6c8827 = (d->rel_8 ? -w->veh_v : w->veh_v);
-        const double t_e5043d = w->veh_v*q->q_23;
-        const double t_160343 = t_6c8827*q->q_23 + (d->rel_8 ? -1.0 : 1.0)*t_e5043d;
-        part[0] = 0.5*t_160343;
-        for (col = 0; col < 3; col++)
-            sw[54 + col] = 0
-                + part[0] * sw[48 + col];
-    }
-    {
-        double part[4];
-        const double t_71c184 = w->veh_brake*p->veh_F_brake_max;
-        const double t_30c21a = tanh(w->veh_v*q->q_47);
-        const double t_b07e48 = q->q_47*(1.0 - (t_30c21a*t_30c21a));
-        part[0] = t_71c184*t_b07e48;
-        for (col = 0; col < 3; col++)
-            sw[57 + col] = 0
-                + part[0] * sw[48 + col];
-    }
-    {
-        double part[4];
-        part[0] = 1.0;
-        part[1] = 1.0;
-        part[2] = 1.0;
-        for (col = 0; col < 3; col++)
-            sw[60 + col] = 0
-                + part[0] * sw[57 + col]
-                + part[1] * sw[51 + col]
-                + part[2] * sw[54 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 3; col++)
-            sw[63 + col] = 0
-                + part[0] * sw[24 + col];
-    }
-    {
-        double r[18], J[36], dz[18];
-        for (col = 0; col < 3; col++)
-            r[0 * 3 + col] = 0;
-        const double t_253878 = ((double)(d->cb_locked > 0.5));
-        const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-        const double t_e07fc3 = -(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel);
-        const double t_690e0d = exp(t_e07fc3*q->q_54);
-        const double t_6209e9 = -(d->rel_10 ? -0.0 : 0.0);
-        const double t_be735a = d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t_690e0d*(t_6209e9*q->q_54)))))));
-        const double t_0136b3 = (t_253878 ? 0.0 : t_be735a);
-        const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-        const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
-        const double t_5fc948 = -(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel);
-        const double t_00523f = exp(t_5fc948*q->q_53);
-        const double t_b44773 = -(d->rel_12 ? -0.0 : 0.0);
-        const double t_09e03a = d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t_00523f*(t_b44773*q->q_53)))))));
-        const double t_9cdecd = (t_c1e0fe ? 0.0 : t_09e03a);
-        const double t_c71daa = q->q_51*(p->p1_R*(q->q_52*(t_0136b3 + t_9cdecd)));
-        const double t_e528ae = ((double)(d->ce_locked > 0.5));
-        const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
-        const double t_6634b6 = -(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel);
-        const double t_6efa32 = exp(t_6634b6*q->q_50);
-        const double t_2aa148 = (d->rel_14 ? -1.0 : 1.0);
-        const double t_8691f3 = -t_2aa148;
-        const double t_125253 = ((double)(d->bc_locked > 0.5));
-        const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
-        const double t_50341c = -(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel);
-        const double t_761f10 = exp(t_50341c*q->q_59);
-        const double t_c86fd1 = -(d->rel_16 ? -0.0 : 0.0);
-        const double t_a3c77d = d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(-(q->q_29*(t_761f10*(t_c86fd1*q->q_59)))))));
-        const double t_e049fd = (t_125253 ? 0.0 : t_a3c77d);
-        const double t_0940dd = q->q_60*(-(q->rav_pd_R*t_9cdecd));
-        const double t_7d2056 = q->q_44*(q->rav_ps_S*(-t_0940dd));
-        const double t_3306bb = t_7d2056 - t_0136b3;
-        const double t_0bd624 = q->rav_ps_S*(q->q_58*(-(t_e049fd + t_3306bb)));
-        const double t_fd5d5e = q->q_55*(-(q->rav_pd_R*(q->q_56*(-t_0bd624))));
-        {
-            const double pr = q->q_48*(p->p1_R*(q->q_49*(-(t_c71daa + (t_e528ae ? 0.0 : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_6efa32*(t_8691f3*q->q_50)))))))))))) - t_fd5d5e;
-            for (col = 0; col < 3; col++)
-                r[0 * 3 + col] -= pr * sw[42 + col];
-        }
-        const double t_acb1bb = -(d->rel_14 ? -0.0 : 0.0);
-        const double t_0c101e = d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_6efa32*(t_acb1bb*q->q_50)))))));
-        const double t_8b354e = (t_e528ae ? 0.0 : t_0c101e);
-        const double t_763cdd = (d->rel_12 ? -1.0 : 1.0);
-        const double t_e15b39 = -t_763cdd;
-        const double t_6a25f4 = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t_00523f*(t_e15b39*q->q_53))))))));
-        {
-            const double pr = q->q_48*(p->p1_R*(q->q_49*(-(t_8b354e + q->q_51*(p->p1_R*(q->q_52*(t_0136b3 + t_6a25f4))))))) - q->q_55*(-(q->rav_pd_R*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(q->q_60*(-(q->rav_pd_R*t_6a25f4))))) - t_0136b3))))))))) - (t_c1e0fe ? -q->q_61 : 0.0);
-            for (col = 0; col < 3; col++)
-                r[0 * 3 + col] -= pr * sw[33 + col];
-        }
-        const double t_e57a7a = (d->rel_10 ? -1.0 : 1.0);
-        const double t_3aa818 = -t_e57a7a;
-        const double t_ec8a95 = (t_253878 ? 0.0 : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t_690e0d*(t_3aa818*q->q_54))))))));
-        {
-            const double pr = q->q_48*(p->p1_R*(q->q_49*(-(t_8b354e + q->q_51*(p->p1_R*(q->q_52*(t_9cdecd + t_ec8a95))))))) - q->q_55*(-(q->rav_pd_R*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (t_7d2056 - t_ec8a95)))))))));
-            for (col = 0; col < 3; col++)
-                r[0 * 3 + col] -= pr * sw[36 + col];
-        }
-        const double t_f25ec9 = -(t_8b354e + t_c71daa);
-        {
-            const double pr = q->q_48*(p->p1_R*(q->q_49*(t_f25ec9 - 1.0))) - t_fd5d5e;
-            for (col = 0; col < 3; col++)
-                r[0 * 3 + col] -= pr * sw[12 + col];
-        }
-        const double t_95083c = q->q_48*(p->p1_R*(q->q_49*t_f25ec9));
-        const double t_c524cd = ((double)(d->bd_locked > 0.5));
-        const double t_50e12c = (t_c524cd ? -q->q_57 : 0.0);
-        {
-            const double pr = t_95083c - q->q_55*(-(q->rav_pd_R*(q->q_56*(q->q_16*t_50e12c - t_0bd624)) - q->q_32*t_50e12c));
-            for (col = 0; col < 3; col++)
-                r[0 * 3 + col] -= pr * sw[39 + col];
-        }
-        const double t_4d7a1b = (d->rel_16 ? -1.0 : 1.0);
-        const double t_fb9626 = -t_4d7a1b;
-        {
-            const double pr = t_95083c - q->q_55*(-(q->rav_pd_R*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_3306bb + (t_125253 ? 0.0 : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(-(q->q_29*(t_761f10*(t_fb9626*q->q_59))))))))))))))));
-            for (col = 0; col < 3; col++)
-                r[0 * 3 + col] -= pr * sw[63 + col];
-        }
-        {
-            const double pr = t_95083c - q->q_55*(-(q->rav_pd_R*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(t_0940dd - q->q_45*(-q->q_46)))) - t_0136b3)))))))));
-            for (col = 0; col < 3; col++)
-                r[0 * 3 + col] -= pr * sw[60 + col];
-        }
-        const double t_e54754 = (t_c1e0fe ? 1.0 : t_09e03a);
-        const double t_e33e7c = q->q_48*(p->p1_R*(q->q_49*(-(t_8b354e + q->q_51*(p->p1_R*(q->q_52*(t_e54754 + t_0136b3)))))));
-        const double t_531d36 = q->q_55*(-(q->rav_pd_R*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(q->q_60*(-(q->rav_pd_R*t_e54754))))) - t_0136b3)))))))));
-        const double t_18a2ce = (t_c1e0fe ? 0.0 : 1.0);
-        const double t_148a36 = t_e33e7c - t_531d36 - t_18a2ce;
-        J[0] = t_148a36;
-        const double t_5a9692 = (t_253878 ? 1.0 : t_be735a);
-        const double t_6dcc6f = q->q_48*(p->p1_R*(q->q_49*(-(t_8b354e + q->q_51*(p->p1_R*(q->q_52*(t_9cdecd + t_5a9692)))))));
-        const double t_c3605e = q->q_55*(-(q->rav_pd_R*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (t_7d2056 - t_5a9692)))))))));
-        const double t_f7e8aa = t_6dcc6f - t_c3605e;
-        J[1] = t_f7e8aa;
-        const double t_dd75bf = (t_e528ae ? 1.0 : t_0c101e);
-        const double t_de5cd7 = q->q_48*(p->p1_R*(q->q_49*(-(t_dd75bf + t_c71daa))));
-        const double t_b9e8ce = t_de5cd7 - t_fd5d5e;
-        J[2] = t_b9e8ce;
-        const double t_c164f0 = (t_125253 ? 1.0 : t_a3c77d);
-        const double t_8cde35 = q->q_55*(-(q->rav_pd_R*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_3306bb + t_c164f0))))))));
-        const double t_90821a = t_95083c - t_8cde35;
-        J[3] = t_90821a;
-        const double t_8e1e79 = (t_c524cd ? 0.0 : 1.0);
-        const double t_2edc88 = t_8e1e79*q->q_16;
-        const double t_a74d9f = q->q_55*(-(q->rav_pd_R*(q->q_56*(t_2edc88 - t_0bd624)) - t_8e1e79*q->q_32));
-        const double t_da7116 = t_95083c - t_a74d9f;
-        J[4] = t_da7116;
-        const double t_933535 = q->q_55*(-(q->rav_pd_R*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(t_0940dd - q->q_66))) - t_0136b3)))))))));
-        const double t_0766af = t_95083c - t_933535;
-        J[5] = t_0766af;
-        for (col = 0; col < 3; col++)
-            r[1 * 3 + col] = 0;
-        const double t_3f3761 = q->q_48*(p->p1_R*(q->q_49*(-(t_c71daa + (t_e528ae ? 0.0 : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_6efa32*(t_8691f3*q->q_50))))))))))));
-        const double t_7c0fd4 = p->suns_J*t_fd5d5e - t_9cdecd;
-        const double t_b54761 = q->q_60*(-(q->rav_pd_R*(-t_7c0fd4)));
-        const double t_4acbaa = q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-t_b54761)) - t_0136b3))))));
-        const double t_1fcc5a = t_b54761 + p->out_J*t_4acbaa;
-        const double t_b865f9 = q->q_44*(q->rav_ps_S*(-t_1fcc5a));
-        const double t_9d5da0 = q->q_58*(-(t_e049fd + (t_b865f9 - t_0136b3)));
-        {
-            const double pr = t_3f3761 - t_9d5da0;
-            for (col = 0; col < 3; col++)
-                r[1 * 3 + col] -= pr * sw[42 + col];
-        }
-        const double t_18e167 = q->q_48*(p->p1_R*(q->q_49*(-(t_8b354e + q->q_51*(p->p1_R*(q->q_52*(t_0136b3 + t_6a25f4)))))));
-        const double t_f68e49 = q->q_55*(-(q->rav_pd_R*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(q->q_60*(-(q->rav_pd_R*t_6a25f4))))) - t_0136b3)))))))));
-        const double t_bf1c28 = q->q_60*(-(q->rav_pd_R*(-(p->suns_J*t_f68e49 - t_6a25f4))));
-        {
-            const double pr = t_18e167 - q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(t_bf1c28 + p->out_J*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-t_bf1c28)) - t_0136b3)))))))))) - t_0136b3)));
-            for (col = 0; col < 3; col++)
-                r[1 * 3 + col] -= pr * sw[33 + col];
-        }
-        const double t_a29ed5 = q->q_48*(p->p1_R*(q->q_49*(-(t_8b354e + q->q_51*(p->p1_R*(q->q_52*(t_9cdecd + t_ec8a95)))))));
-        const double t_882dfa = q->q_55*(-(q->rav_pd_R*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (t_7d2056 - t_ec8a95)))))))));
-        const double t_85b4de = q->q_60*(-(q->rav_pd_R*(-(p->suns_J*t_882dfa - t_9cdecd))));
-        {
-            const double pr = t_a29ed5 - q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(t_85b4de + p->out_J*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-t_85b4de)) - t_ec8a95)))))))))) - t_ec8a95))) - (t_253878 ? -q->q_62 : 0.0);
-            for (col = 0; col < 3; col++)
-                r[1 * 3 + col] -= pr * sw[36 + col];
-        }
-        const double t_a439ec = q->q_48*(p->p1_R*(q->q_49*(t_f25ec9 - 1.0)));
-        {
-            const double pr = t_a439ec - t_9d5da0;
-            for (col = 0; col < 3; col++)
-                r[1 * 3 + col] -= pr * sw[12 + col];
-        }
-        const double t_db152d = (t_125253 ? 0.0 : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(-(q->q_29*(t_761f10*(t_fb9626*q->q_59))))))));
-        const double t_404705 = q->q_55*(-(q->rav_pd_R*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_3306bb + t_db152d))))))));
-        const double t_4fcdfd = q->q_60*(-(q->rav_pd_R*(-(p->suns_J*t_404705 - t_9cdecd))));
-        {
-            const double pr = t_95083c - q->q_58*(-(t_db152d + (q->q_44*(q->rav_ps_S*(-(t_4fcdfd + p->out_J*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_db152d + (q->q_44*(q->rav_ps_S*(-t_4fcdfd)) - t_0136b3)))))))))) - t_0136b3)));
-            for (col = 0; col < 3; col++)
-                r[1 * 3 + col] -= pr * sw[63 + col];
-        }
-        const double t_67931d = q->q_16*t_50e12c;
-        const double t_e00fdb = q->q_55*(-(q->rav_pd_R*(q->q_56*(t_67931d - t_0bd624)) - q->q_32*t_50e12c));
-        const double t_4888a1 = q->q_60*(-(q->rav_pd_R*(-(p->suns_J*t_e00fdb - t_9cdecd))));
-        {
-            const double pr = t_95083c - q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(t_4888a1 + p->out_J*(q->q_56*(t_67931d - q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-t_4888a1)) - t_0136b3))))))))) - t_0136b3)));
-            for (col = 0; col < 3; col++)
-                r[1 * 3 + col] -= pr * sw[39 + col];
-        }
-        const double t_07b0d5 = q->q_45*(-q->q_46);
-        const double t_d8abea = q->q_55*(-(q->rav_pd_R*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(t_0940dd - t_07b0d5))) - t_0136b3)))))))));
-        const double t_de912b = q->q_60*(-(q->rav_pd_R*(-(p->suns_J*t_d8abea - t_9cdecd))));
-        {
-            const double pr = t_95083c - q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(t_de912b + (p->out_J*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(t_de912b - t_07b0d5))) - t_0136b3))))))) - t_07b0d5)))) - t_0136b3)));
-            for (col = 0; col < 3; col++)
-                r[1 * 3 + col] -= pr * sw[60 + col];
-        }
-        const double t_ab398d = p->suns_J*t_531d36 - t_e54754;
-        const double t_9adf43 = q->q_60*(-(q->rav_pd_R*(-t_ab398d)));
-        const double t_fe2297 = q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-t_9adf43)) - t_0136b3))))));
-        const double t_e0c504 = t_9adf43 + p->out_J*t_fe2297;
-        const double t_a64a8f = q->q_44*(q->rav_ps_S*(-t_e0c504));
-        const double t_b3e531 = q->q_58*(-(t_e049fd + (t_a64a8f - t_0136b3)));
-        const double t_b93bcd = t_e33e7c - t_b3e531;
-        J[6] = t_b93bcd;
-        const double t_3ccf12 = p->suns_J*t_c3605e - t_9cdecd;
-        const double t_079420 = q->q_60*(-(q->rav_pd_R*(-t_3ccf12)));
-        const double t_5f3aa0 = q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-t_079420)) - t_5a9692))))));
-        const double t_bf9615 = t_079420 + p->out_J*t_5f3aa0;
-        const double t_06e149 = q->q_44*(q->rav_ps_S*(-t_bf9615));
-        const double t_f4fb81 = q->q_58*(-(t_e049fd + (t_06e149 - t_5a9692)));
-        const double t_4a7d9c = (t_253878 ? 0.0 : 1.0);
-        const double t_04b562 = t_6dcc6f - t_f4fb81 - t_4a7d9c;
-        J[7] = t_04b562;
-        const double t_2869f3 = t_de5cd7 - t_9d5da0;
-        J[8] = t_2869f3;
-        const double t_d99565 = p->suns_J*t_8cde35 - t_9cdecd;
-        const double t_76f956 = q->q_60*(-(q->rav_pd_R*(-t_d99565)));
-        const double t_68d6ef = q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_c164f0 + (q->q_44*(q->rav_ps_S*(-t_76f956)) - t_0136b3))))));
-        const double t_b74ab3 = t_76f956 + p->out_J*t_68d6ef;
-        const double t_06d33c = q->q_44*(q->rav_ps_S*(-t_b74ab3));
-        const double t_ce2fc9 = q->q_58*(-(t_c164f0 + (t_06d33c - t_0136b3)));
-        const double t_4bf19d = t_95083c - t_ce2fc9;
-        J[9] = t_4bf19d;
-        const double t_aa33e1 = p->suns_J*t_a74d9f - t_9cdecd;
-        const double t_9dcddb = q->q_60*(-(q->rav_pd_R*(-t_aa33e1)));
-        const double t_60e7ea = q->q_56*(t_2edc88 - q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-t_9dcddb)) - t_0136b3)))));
-        const double t_94e230 = t_9dcddb + p->out_J*t_60e7ea;
-        const double t_cadaaa = q->q_44*(q->rav_ps_S*(-t_94e230));
-        const double t_8dc096 = q->q_58*(-(t_e049fd + (t_cadaaa - t_0136b3)));
-        const double t_c48bc7 = t_95083c - t_8dc096;
-        J[10] = t_c48bc7;
-        const double t_f745a8 = p->suns_J*t_933535 - t_9cdecd;
-        const double t_9e7b4a = q->q_60*(-(q->rav_pd_R*(-t_f745a8)));
-        const double t_aa7c31 = q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(t_9e7b4a - q->q_66))) - t_0136b3))))));
-        const double t_90ec63 = t_9e7b4a + (p->out_J*t_aa7c31 - q->q_66);
-        const double t_884b5c = q->q_44*(q->rav_ps_S*(-t_90ec63));
-        const double t_8c4649 = q->q_58*(-(t_e049fd + (t_884b5c - t_0136b3)));
-        const double t_9991ab = t_95083c - t_8c4649;
-        J[11] = t_9991ab;
-        for (col = 0; col < 3; col++)
-            r[2 * 3 + col] = 0;
-        const double t_8ac050 = (t_e528ae ? 0.0 : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_6efa32*(t_8691f3*q->q_50))))))));
-        {
-            const double pr = q->q_49*(-(t_8ac050 + q->q_51*(p->p1_R*(q->q_52*(t_0136b3 + (t_9cdecd + p->car1_J*t_3f3761)))))) - (t_e528ae ? -q->q_63 : 0.0);
-            for (col = 0; col < 3; col++)
-                r[2 * 3 + col] -= pr * sw[42 + col];
-        }
-        {
-            const double pr = q->q_49*(-(t_8b354e + q->q_51*(p->p1_R*(q->q_52*(t_ec8a95 + (t_9cdecd + p->car1_J*t_a29ed5))))));
-            for (col = 0; col < 3; col++)
-                r[2 * 3 + col] -= pr * sw[36 + col];
-        }
-        {
-            const double pr = q->q_49*(-(t_8b354e + q->q_51*(p->p1_R*(q->q_52*(t_0136b3 + (t_6a25f4 + p->car1_J*t_18e167))))));
-            for (col = 0; col < 3; col++)
-                r[2 * 3 + col] -= pr * sw[33 + col];
-        }
-        {
-            const double pr = q->q_49*(-(t_8b354e + q->q_51*(p->p1_R*(q->q_52*(t_0136b3 + (t_9cdecd + p->car1_J*t_a439ec))))) - 1.0);
-            for (col = 0; col < 3; col++)
-                r[2 * 3 + col] -= pr * sw[12 + col];
-        }
-        const double t_7b55d2 = q->q_49*(-(t_8b354e + q->q_51*(p->p1_R*(q->q_52*(t_0136b3 + (t_9cdecd + p->car1_J*t_95083c))))));
-        {
-            const double pr = t_7b55d2 - t_50e12c;
-            for (col = 0; col < 3; col++)
-                r[2 * 3 + col] -= pr * sw[39 + col];
-        }
-        const double t_028840 = q->q_49*(-(t_8b354e + q->q_51*(p->p1_R*(q->q_52*(t_0136b3 + (t_e54754 + p->car1_J*t_e33e7c))))));
-        J[12] = t_028840;
-        const double t_57f5f4 = q->q_49*(-(t_8b354e + q->q_51*(p->p1_R*(q->q_52*(t_5a9692 + (t_9cdecd + p->car1_J*t_6dcc6f))))));
-        J[13] = t_57f5f4;
-        const double t_e688a5 = (t_e528ae ? 0.0 : 1.0);
-        const double t_af69fc = q->q_49*(-(t_dd75bf + q->q_51*(p->p1_R*(q->q_52*(t_0136b3 + (t_9cdecd + p->car1_J*t_de5cd7)))))) - t_e688a5;
-        J[14] = t_af69fc;
-        J[15] = t_7b55d2;
-        const double t_e5c783 = t_7b55d2 - t_8e1e79;
-        J[16] = t_e5c783;
-        J[17] = t_7b55d2;
-        for (col = 0; col < 3; col++)
-            r[3 * 3 + col] = 0;
-        const double t_3fdeb8 = q->q_58*(-(t_db152d + (q->q_44*(q->rav_ps_S*(-(t_4fcdfd + p->out_J*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_db152d + (q->q_44*(q->rav_ps_S*(-t_4fcdfd)) - t_0136b3)))))))))) - t_0136b3)));
-        {
-            const double pr = t_3fdeb8 - (t_125253 ? -q->q_64 : 0.0);
-            for (col = 0; col < 3; col++)
-                r[3 * 3 + col] -= pr * sw[63 + col];
-        }
-        const double t_b561d6 = q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(t_4888a1 + p->out_J*(q->q_56*(t_67931d - q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-t_4888a1)) - t_0136b3))))))))) - t_0136b3)));
-        {
-            const double pr = t_b561d6;
-            for (col = 0; col < 3; col++)
-                r[3 * 3 + col] -= pr * sw[39 + col];
-        }
-        const double t_3dcba7 = q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(t_bf1c28 + p->out_J*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-t_bf1c28)) - t_0136b3)))))))))) - t_0136b3)));
-        {
-            const double pr = t_3dcba7;
-            for (col = 0; col < 3; col++)
-                r[3 * 3 + col] -= pr * sw[33 + col];
-        }
-        const double t_8624a9 = q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(t_de912b + (p->out_J*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(t_de912b - t_07b0d5))) - t_0136b3))))))) - t_07b0d5)))) - t_0136b3)));
-        {
-            const double pr = t_8624a9;
-            for (col = 0; col < 3; col++)
-                r[3 * 3 + col] -= pr * sw[60 + col];
-        }
-        const double t_a53ded = q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(t_85b4de + p->out_J*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-t_85b4de)) - t_ec8a95)))))))))) - t_ec8a95)));
-        {
-            const double pr = t_a53ded;
-            for (col = 0; col < 3; col++)
-                r[3 * 3 + col] -= pr * sw[36 + col];
-        }
-        J[18] = t_b3e531;
-        J[19] = t_f4fb81;
-        J[20] = t_9d5da0;
-        const double t_268605 = (t_125253 ? 0.0 : 1.0);
-        const double t_aae1e7 = t_ce2fc9 - t_268605;
-        J[21] = t_aae1e7;
-        J[22] = t_8dc096;
-        J[23] = t_8c4649;
-        for (col = 0; col < 3; col++)
-            r[4 * 3 + col] = 0;
-        const double t_5db448 = t_4888a1 + p->out_J*(q->q_56*(t_67931d - q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-t_4888a1)) - t_0136b3))))));
-        const double t_0727a9 = q->q_44*(q->rav_ps_S*(-t_5db448));
-        const double t_638a03 = p->suns_J*t_e00fdb - t_9cdecd;
-        const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
-        const double t_b8e365 = -(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel);
-        const double t_b4e6ef = exp(t_b8e365*q->q_65);
-        const double t_31f3d7 = (d->rel_18 ? -1.0 : 1.0);
-        const double t_72c6e5 = -t_31f3d7;
-        {
-            const double pr = -(-(t_0727a9 - t_5db448) - (t_4888a1 - t_638a03) - t_8b354e + p->car2_J*t_50e12c) - (t_c524cd ? 0.0 : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(-(q->q_30*(t_b4e6ef*(t_72c6e5*q->q_65))))))));
-            for (col = 0; col < 3; col++)
-                r[4 * 3 + col] -= pr * sw[39 + col];
-        }
-        const double t_f8a68e = t_4fcdfd + p->out_J*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_db152d + (q->q_44*(q->rav_ps_S*(-t_4fcdfd)) - t_0136b3)))))));
-        const double t_fd06ec = q->q_44*(q->rav_ps_S*(-t_f8a68e));
-        const double t_f3fc56 = p->suns_J*t_404705 - t_9cdecd;
-        const double t_5089df = -(d->rel_18 ? -0.0 : 0.0);
-        const double t_e8c3e6 = d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(-(q->q_30*(t_b4e6ef*(t_5089df*q->q_65)))))));
-        const double t_137eed = (t_c524cd ? 0.0 : t_e8c3e6);
-        {
-            const double pr = -(-(t_fd06ec - t_f8a68e) - (t_4fcdfd - t_f3fc56) - t_8b354e) - t_137eed;
-            for (col = 0; col < 3; col++)
-                r[4 * 3 + col] -= pr * sw[63 + col];
-        }
-        const double t_045944 = t_bf1c28 + p->out_J*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-t_bf1c28)) - t_0136b3)))))));
-        const double t_84e2e1 = q->q_44*(q->rav_ps_S*(-t_045944));
-        const double t_81d5bb = p->suns_J*t_f68e49 - t_6a25f4;
-        {
-            const double pr = -(-(t_84e2e1 - t_045944) - (t_bf1c28 - t_81d5bb) - t_8b354e) - t_137eed;
-            for (col = 0; col < 3; col++)
-                r[4 * 3 + col] -= pr * sw[33 + col];
-        }
-        const double t_0ac809 = t_de912b + (p->out_J*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(t_de912b - t_07b0d5))) - t_0136b3))))))) - t_07b0d5);
-        const double t_62c483 = q->q_44*(q->rav_ps_S*(-t_0ac809));
-        const double t_a5ad7d = p->suns_J*t_d8abea - t_9cdecd;
-        {
-            const double pr = -(-(t_62c483 - t_0ac809) - (t_de912b - t_a5ad7d) - t_8b354e) - t_137eed;
-            for (col = 0; col < 3; col++)
-                r[4 * 3 + col] -= pr * sw[60 + col];
-        }
-        const double t_74400e = t_85b4de + p->out_J*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-t_85b4de)) - t_ec8a95)))))));
-        const double t_4e1dc8 = q->q_44*(q->rav_ps_S*(-t_74400e));
-        const double t_19e3e3 = p->suns_J*t_882dfa - t_9cdecd;
-        {
-            const double pr = -(-(t_4e1dc8 - t_74400e) - (t_85b4de - t_19e3e3) - t_8b354e) - t_137eed;
-            for (col = 0; col < 3; col++)
-                r[4 * 3 + col] -= pr * sw[36 + col];
-        }
-        const double t_814a5c = -(t_b865f9 - t_1fcc5a) - (t_b54761 - t_7c0fd4);
-        {
-            const double pr = -(t_814a5c - t_8ac050) - t_137eed;
-            for (col = 0; col < 3; col++)
-                r[4 * 3 + col] -= pr * sw[42 + col];
-        }
-        const double t_aee080 = -(-(t_a64a8f - t_e0c504) - (t_9adf43 - t_ab398d) - t_8b354e) - t_137eed;
-        J[24] = t_aee080;
-        const double t_8b173d = -(-(t_06e149 - t_bf9615) - (t_079420 - t_3ccf12) - t_8b354e) - t_137eed;
-        J[25] = t_8b173d;
-        const double t_8b251e = -(t_814a5c - t_dd75bf) - t_137eed;
-        J[26] = t_8b251e;
-        const double t_44fb73 = -(-(t_06d33c - t_b74ab3) - (t_76f956 - t_d99565) - t_8b354e) - t_137eed;
-        J[27] = t_44fb73;
-        const double t_17302a = -(p->car2_J*t_8e1e79 + (-(t_cadaaa - t_94e230) - (t_9dcddb - t_aa33e1) - t_8b354e)) - (t_c524cd ? 1.0 : t_e8c3e6);
-        J[28] = t_17302a;
-        const double t_051623 = -(-(t_884b5c - t_90ec63) - (t_9e7b4a - t_f745a8) - t_8b354e) - t_137eed;
-        J[29] = t_051623;
-        for (col = 0; col < 3; col++)
-            r[5 * 3 + col] = 0;
-        const double t_10318f = q->q_56*(t_67931d - q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-t_4888a1)) - t_0136b3)))));
-        {
-            const double pr = t_10318f;
-            for (col = 0; col < 3; col++)
-                r[5 * 3 + col] -= pr * sw[39 + col];
-        }
-        const double t_3d54b4 = q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_db152d + (q->q_44*(q->rav_ps_S*(-t_4fcdfd)) - t_0136b3))))));
-        {
-            const double pr = t_3d54b4;
-            for (col = 0; col < 3; col++)
-                r[5 * 3 + col] -= pr * sw[63 + col];
-        }
-        const double t_cd93fc = q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-t_bf1c28)) - t_0136b3))))));
-        {
-            const double pr = t_cd93fc;
-            for (col = 0; col < 3; col++)
-                r[5 * 3 + col] -= pr * sw[33 + col];
-        }
-        const double t_58ed84 = q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(t_de912b - t_07b0d5))) - t_0136b3))))));
-        {
-            const double pr = t_58ed84;
-            for (col = 0; col < 3; col++)
-                r[5 * 3 + col] -= pr * sw[60 + col];
-        }
-        const double t_3a666a = q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-t_85b4de)) - t_ec8a95))))));
-        {
-            const double pr = t_3a666a;
-            for (col = 0; col < 3; col++)
-                r[5 * 3 + col] -= pr * sw[36 + col];
-        }
-        J[30] = t_fe2297;
-        J[31] = t_5f3aa0;
-        J[32] = t_4acbaa;
-        J[33] = t_68d6ef;
-        J[34] = t_60e7ea;
-        const double t_9dd61d = t_aa7c31 - p->fd_r;
-        J[35] = t_9dd61d;
-            for (c = 0; c < 6; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 6; i++)
-                    piv = fabs(J[i * 6 + c]) > fabs(J[piv * 6 + c]) ? i : piv;
-                for (m = 0; m < 6; m++) {
-                    double tmp = J[c * 6 + m]; J[c * 6 + m] = J[piv * 6 + m]; J[piv * 6 + m] = tmp;
-                }
-                for (m = 0; m < 3; m++) {
-                    double tmp = r[c * 3 + m]; r[c * 3 + m] = r[piv * 3 + m]; r[piv * 3 + m] = tmp;
-                }
-                if (J[c * 6 + c] == 0)
-                    J[c * 6 + c] = 1e-300;
-                for (i = c + 1; i < 6; i++) {
-                    double l = J[i * 6 + c] / J[c * 6 + c];
-                    for (m = c; m < 6; m++)
-                        J[i * 6 + m] -= l * J[c * 6 + m];
-                    for (m = 0; m < 3; m++)
-                        r[i * 3 + m] -= l * r[c * 3 + m];
-                }
-            }
-            for (i = 6 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 3; c++) {
-                    double acc = r[i * 3 + c];
-                    for (m = i + 1; m < 6; m++)
-                        acc -= J[i * 6 + m] * dz[m * 3 + c];
-                    dz[i * 3 + c] = acc / J[i * 6 + i];
-                }
-        for (col = 0; col < 3; col++)
-            sw[66 + col] = dz[0 * 3 + col];
-        for (col = 0; col < 3; col++)
-            sw[69 + col] = dz[1 * 3 + col];
-        for (col = 0; col < 3; col++)
-            sw[72 + col] = dz[2 * 3 + col];
-        for (col = 0; col < 3; col++)
-            sw[75 + col] = dz[3 * 3 + col];
-        for (col = 0; col < 3; col++)
-            sw[78 + col] = dz[4 * 3 + col];
-        for (col = 0; col < 3; col++)
-            sw[81 + col] = dz[5 * 3 + col];
-    }
-    {
-        double part[36];
-        const double t_e528ae = ((double)(d->ce_locked > 0.5));
-        const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
-        const double t_6634b6 = -(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel);
-        const double t_6efa32 = exp(t_6634b6*q->q_50);
-        const double t_acb1bb = -(d->rel_14 ? -0.0 : 0.0);
-        const double t_0c101e = d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_6efa32*(t_acb1bb*q->q_50)))))));
-        const double t_dd75bf = (t_e528ae ? 1.0 : t_0c101e);
-        const double t_253878 = ((double)(d->cb_locked > 0.5));
-        const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-        const double t_e07fc3 = -(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel);
-        const double t_690e0d = exp(t_e07fc3*q->q_54);
-        const double t_6209e9 = -(d->rel_10 ? -0.0 : 0.0);
-        const double t_be735a = d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t_690e0d*(t_6209e9*q->q_54)))))));
-        const double t_0136b3 = (t_253878 ? 0.0 : t_be735a);
-        const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-        const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
-        const double t_5fc948 = -(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel);
-        const double t_00523f = exp(t_5fc948*q->q_53);
-        const double t_b44773 = -(d->rel_12 ? -0.0 : 0.0);
-        const double t_09e03a = d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t_00523f*(t_b44773*q->q_53)))))));
-        const double t_9cdecd = (t_c1e0fe ? 0.0 : t_09e03a);
-        const double t_c71daa = q->q_51*(p->p1_R*(q->q_52*(t_0136b3 + t_9cdecd)));
-        const double t_de5cd7 = q->q_48*(p->p1_R*(q->q_49*(-(t_dd75bf + t_c71daa))));
-        part[0] = t_de5cd7;
-        const double t_2aa148 = (d->rel_14 ? -1.0 : 1.0);
-        const double t_8691f3 = -t_2aa148;
-        const double t_8ac050 = (t_e528ae ? 0.0 : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_6efa32*(t_8691f3*q->q_50))))))));
-        const double t_3f3761 = q->q_48*(p->p1_R*(q->q_49*(-(t_c71daa + t_8ac050))));
-        part[1] = t_3f3761;
-        const double t_8b354e = (t_e528ae ? 0.0 : t_0c101e);
-        const double t_e54754 = (t_c1e0fe ? 1.0 : t_09e03a);
-        const double t_e33e7c = q->q_48*(p->p1_R*(q->q_49*(-(t_8b354e + q->q_51*(p->p1_R*(q->q_52*(t_e54754 + t_0136b3)))))));
-        part[2] = t_e33e7c;
-        const double t_763cdd = (d->rel_12 ? -1.0 : 1.0);
-        const double t_e15b39 = -t_763cdd;
-        const double t_6a25f4 = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t_00523f*(t_e15b39*q->q_53))))))));
-        const double t_18e167 = q->q_48*(p->p1_R*(q->q_49*(-(t_8b354e + q->q_51*(p->p1_R*(q->q_52*(t_0136b3 + t_6a25f4)))))));
-        part[3] = t_18e167;
-        const double t_5a9692 = (t_253878 ? 1.0 : t_be735a);
-        const double t_6dcc6f = q->q_48*(p->p1_R*(q->q_49*(-(t_8b354e + q->q_51*(p->p1_R*(q->q_52*(t_9cdecd + t_5a9692)))))));
-        part[4] = t_6dcc6f;
-        const double t_e57a7a = (d->rel_10 ? -1.0 : 1.0);
-        const double t_3aa818 = -t_e57a7a;
-        const double t_ec8a95 = (t_253878 ? 0.0 : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t_690e0d*(t_3aa818*q->q_54))))))));
-        const double t_a29ed5 = q->q_48*(p->p1_R*(q->q_49*(-(t_8b354e + q->q_51*(p->p1_R*(q->q_52*(t_9cdecd + t_ec8a95)))))));
-        part[5] = t_a29ed5;
-        const double t_f25ec9 = -(t_8b354e + t_c71daa);
-        const double t_a439ec = q->q_48*(p->p1_R*(q->q_49*(t_f25ec9 - 1.0)));
-        part[6] = t_a439ec;
-        for (col = 0; col < 3; col++)
-            sw[84 + col] = 0
-                + part[0] * sw[72 + col]
-                + part[1] * sw[42 + col]
-                + part[2] * sw[66 + col]
-                + part[3] * sw[33 + col]
-                + part[4] * sw[69 + col]
-                + part[5] * sw[36 + col]
-                + part[6] * sw[12 + col];
-    }
-    {
-        double part[2];
-        part[0] = q->q_46;
-        for (col = 0; col < 3; col++)
-            sw[87 + col] = 0
-                + part[0] * sw[81 + col];
-    }
-    {
-        double part[48];
-        const double t_c524cd = ((double)(d->bd_locked > 0.5));
-        const double t_50e12c = (t_c524cd ? -q->q_57 : 0.0);
-        const double t_67931d = q->q_16*t_50e12c;
-        const double t_125253 = ((double)(d->bc_locked > 0.5));
-        const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
-        const double t_50341c = -(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel);
-        const double t_761f10 = exp(t_50341c*q->q_59);
-        const double t_c86fd1 = -(d->rel_16 ? -0.0 : 0.0);
-        const double t_a3c77d = d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(-(q->q_29*(t_761f10*(t_c86fd1*q->q_59)))))));
-        const double t_e049fd = (t_125253 ? 0.0 : t_a3c77d);
-        const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-        const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
-        const double t_5fc948 = -(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel);
-        const double t_00523f = exp(t_5fc948*q->q_53);
-        const double t_b44773 = -(d->rel_12 ? -0.0 : 0.0);
-        const double t_09e03a = d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t_00523f*(t_b44773*q->q_53)))))));
-        const double t_9cdecd = (t_c1e0fe ? 0.0 : t_09e03a);
-        const double t_0940dd = q->q_60*(-(q->rav_pd_R*t_9cdecd));
-        const double t_7d2056 = q->q_44*(q->rav_ps_S*(-t_0940dd));
-        const double t_253878 = ((double)(d->cb_locked > 0.5));
-        const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-        const double t_e07fc3 = -(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel);
-        const double t_690e0d = exp(t_e07fc3*q->q_54);
-        const double t_6209e9 = -(d->rel_10 ? -0.0 : 0.0);
-        const double t_be735a = d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t_690e0d*(t_6209e9*q->q_54)))))));
-        const double t_0136b3 = (t_253878 ? 0.0 : t_be735a);
-        const double t_3306bb = t_7d2056 - t_0136b3;
-        const double t_0bd624 = q->rav_ps_S*(q->q_58*(-(t_e049fd + t_3306bb)));
-        const double t_e00fdb = q->q_55*(-(q->rav_pd_R*(q->q_56*(t_67931d - t_0bd624)) - q->q_32*t_50e12c));
-        part[0] = t_e00fdb;
-        const double t_8e1e79 = (t_c524cd ? 0.0 : 1.0);
-        const double t_2edc88 = t_8e1e79*q->q_16;
-        const double t_a74d9f = q->q_55*(-(q->rav_pd_R*(q->q_56*(t_2edc88 - t_0bd624)) - t_8e1e79*q->q_32));
-        part[1] = t_a74d9f;
-        const double t_c164f0 = (t_125253 ? 1.0 : t_a3c77d);
-        const double t_8cde35 = q->q_55*(-(q->rav_pd_R*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_3306bb + t_c164f0))))))));
-        part[2] = t_8cde35;
-        const double t_4d7a1b = (d->rel_16 ? -1.0 : 1.0);
-        const double t_fb9626 = -t_4d7a1b;
-        const double t_db152d = (t_125253 ? 0.0 : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(-(q->q_29*(t_761f10*(t_fb9626*q->q_59))))))));
-        const double t_404705 = q->q_55*(-(q->rav_pd_R*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_3306bb + t_db152d))))))));
-        part[3] = t_404705;
-        const double t_e54754 = (t_c1e0fe ? 1.0 : t_09e03a);
-        const double t_531d36 = q->q_55*(-(q->rav_pd_R*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(q->q_60*(-(q->rav_pd_R*t_e54754))))) - t_0136b3)))))))));
-        part[4] = t_531d36;
-        const double t_763cdd = (d->rel_12 ? -1.0 : 1.0);
-        const double t_e15b39 = -t_763cdd;
-        const double t_6a25f4 = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t_00523f*(t_e15b39*q->q_53))))))));
-        const double t_f68e49 = q->q_55*(-(q->rav_pd_R*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(q->q_60*(-(q->rav_pd_R*t_6a25f4))))) - t_0136b3)))))))));
-        part[5] = t_f68e49;
-        const double t_07b0d5 = q->q_45*(-q->q_46);
-        const double t_d8abea = q->q_55*(-(q->rav_pd_R*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(t_0940dd - t_07b0d5))) - t_0136b3)))))))));
-        part[6] = t_d8abea;
-        part[7] = q->q_55*(-(q->rav_pd_R*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(t_0940dd - q->q_45*(-p->veh_M*q->q_46)))) - t_0136b3)))))))));
-        const double t_5a9692 = (t_253878 ? 1.0 : t_be735a);
-        const double t_c3605e = q->q_55*(-(q->rav_pd_R*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (t_7d2056 - t_5a9692)))))))));
-        part[8] = t_c3605e;
-        const double t_e57a7a = (d->rel_10 ? -1.0 : 1.0);
-        const double t_3aa818 = -t_e57a7a;
-        const double t_ec8a95 = (t_253878 ? 0.0 : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t_690e0d*(t_3aa818*q->q_54))))))));
-        const double t_882dfa = q->q_55*(-(q->rav_pd_R*(q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (t_7d2056 - t_ec8a95)))))))));
-        part[9] = t_882dfa;
-        for (col = 0; col < 3; col++)
-            sw[90 + col] = 0
-                + part[0] * sw[39 + col]
-                + part[1] * sw[78 + col]
-                + part[2] * sw[75 + col]
-                + part[3] * sw[63 + col]
-                + part[4] * sw[66 + col]
-                + part[5] * sw[33 + col]
-                + part[6] * sw[60 + col]
-                + part[7] * sw[87 + col]
-                + part[8] * sw[69 + col]
-                + part[9] * sw[36 + col];
-    }
-    {
-        double part[48];
-        const double t_c524cd = ((double)(d->bd_locked > 0.5));
-        const double t_50e12c = (t_c524cd ? -q->q_57 : 0.0);
-        const double t_67931d = q->q_16*t_50e12c;
-        const double t_125253 = ((double)(d->bc_locked > 0.5));
-        const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
-        const double t_50341c = -(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel);
-        const double t_761f10 = exp(t_50341c*q->q_59);
-        const double t_c86fd1 = -(d->rel_16 ? -0.0 : 0.0);
-        const double t_a3c77d = d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(-(q->q_29*(t_761f10*(t_c86fd1*q->q_59)))))));
-        const double t_e049fd = (t_125253 ? 0.0 : t_a3c77d);
-        const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-        const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
-        const double t_5fc948 = -(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel);
-        const double t_00523f = exp(t_5fc948*q->q_53);
-        const double t_b44773 = -(d->rel_12 ? -0.0 : 0.0);
-        const double t_09e03a = d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t_00523f*(t_b44773*q->q_53)))))));
-        const double t_9cdecd = (t_c1e0fe ? 0.0 : t_09e03a);
-        const double t_0940dd = q->q_60*(-(q->rav_pd_R*t_9cdecd));
-        const double t_7d2056 = q->q_44*(q->rav_ps_S*(-t_0940dd));
-        const double t_253878 = ((double)(d->cb_locked > 0.5));
-        const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-        const double t_e07fc3 = -(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel);
-        const double t_690e0d = exp(t_e07fc3*q->q_54);
-        const double t_6209e9 = -(d->rel_10 ? -0.0 : 0.0);
-        const double t_be735a = d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t_690e0d*(t_6209e9*q->q_54)))))));
-        const double t_0136b3 = (t_253878 ? 0.0 : t_be735a);
-        const double t_3306bb = t_7d2056 - t_0136b3;
-        const double t_0bd624 = q->rav_ps_S*(q->q_58*(-(t_e049fd + t_3306bb)));
-        const double t_d79f47 = q->q_56*(t_67931d - t_0bd624);
-        part[0] = t_d79f47;
-        const double t_8e1e79 = (t_c524cd ? 0.0 : 1.0);
-        const double t_2edc88 = t_8e1e79*q->q_16;
-        const double t_b46eec = q->q_56*(t_2edc88 - t_0bd624);
-        part[1] = t_b46eec;
-        const double t_c164f0 = (t_125253 ? 1.0 : t_a3c77d);
-        const double t_64987d = q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_3306bb + t_c164f0)))));
-        part[2] = t_64987d;
-        const double t_4d7a1b = (d->rel_16 ? -1.0 : 1.0);
-        const double t_fb9626 = -t_4d7a1b;
-        const double t_db152d = (t_125253 ? 0.0 : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(-(q->q_29*(t_761f10*(t_fb9626*q->q_59))))))));
-        const double t_f2cd44 = q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_3306bb + t_db152d)))));
-        part[3] = t_f2cd44;
-        part[4] = q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(q->q_60*(-(q->rav_pd_R*(-(p->suns_J - t_9cdecd))))))) - t_0136b3))))));
-        const double t_e54754 = (t_c1e0fe ? 1.0 : t_09e03a);
-        const double t_9fe65e = q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(q->q_60*(-(q->rav_pd_R*t_e54754))))) - t_0136b3))))));
-        part[5] = t_9fe65e;
-        const double t_763cdd = (d->rel_12 ? -1.0 : 1.0);
-        const double t_e15b39 = -t_763cdd;
-        const double t_6a25f4 = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t_00523f*(t_e15b39*q->q_53))))))));
-        const double t_f748f4 = q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(q->q_60*(-(q->rav_pd_R*t_6a25f4))))) - t_0136b3))))));
-        part[6] = t_f748f4;
-        const double t_07b0d5 = q->q_45*(-q->q_46);
-        const double t_1f12b9 = q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(t_0940dd - t_07b0d5))) - t_0136b3))))));
-        part[7] = t_1f12b9;
-        const double t_224a1a = q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (q->q_44*(q->rav_ps_S*(-(t_0940dd - q->q_45*(-p->veh_M*q->q_46)))) - t_0136b3))))));
-        part[8] = t_224a1a;
-        const double t_5a9692 = (t_253878 ? 1.0 : t_be735a);
-        const double t_5455e5 = q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (t_7d2056 - t_5a9692))))));
-        part[9] = t_5455e5;
-        const double t_e57a7a = (d->rel_10 ? -1.0 : 1.0);
-        const double t_3aa818 = -t_e57a7a;
-        const double t_ec8a95 = (t_253878 ? 0.0 : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t_690e0d*(t_3aa818*q->q_54))))))));
-        const double t_c85e0a = q->q_56*(-(q->rav_ps_S*(q->q_58*(-(t_e049fd + (t_7d2056 - t_ec8a95))))));
-        part[10] = t_c85e0a;
-        for (col = 0; col < 3; col++)
-            sw[93 + col] = 0
-                + part[0] * sw[39 + col]
-                + part[1] * sw[78 + col]
-                + part[2] * sw[75 + col]
-                + part[3] * sw[63 + col]
-                + part[4] * sw[90 + col]
-                + part[5] * sw[66 + col]
-                + part[6] * sw[33 + col]
-                + part[7] * sw[60 + col]
-                + part[8] * sw[87 + col]
-                + part[9] * sw[69 + col]
-                + part[10] * sw[36 + col];
-    }
-    {
-        double part[21];
-        const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-        const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
-        const double t_5fc948 = -(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel);
-        const double t_00523f = exp(t_5fc948*q->q_53);
-        const double t_b44773 = -(d->rel_12 ? -0.0 : 0.0);
-        const double t_09e03a = d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t_00523f*(t_b44773*q->q_53)))))));
-        const double t_9cdecd = (t_c1e0fe ? 0.0 : t_09e03a);
-        const double t_125977 = -(q->q_60*(-(q->rav_pd_R*(-(p->suns_J - t_9cdecd)))));
-        part[0] = t_125977;
-        const double t_e54754 = (t_c1e0fe ? 1.0 : t_09e03a);
-        const double t_44f240 = -(q->q_60*(-(q->rav_pd_R*t_e54754)));
-        part[1] = t_44f240;
-        const double t_763cdd = (d->rel_12 ? -1.0 : 1.0);
-        const double t_e15b39 = -t_763cdd;
-        const double t_6a25f4 = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t_00523f*(t_e15b39*q->q_53))))))));
-        const double t_e74c3e = -(q->q_60*(-(q->rav_pd_R*t_6a25f4)));
-        part[2] = t_e74c3e;
-        const double t_0940dd = q->q_60*(-(q->rav_pd_R*t_9cdecd));
-        part[3] = -(p->out_J + t_0940dd);
-        const double t_07b0d5 = q->q_45*(-q->q_46);
-        const double t_94f3ad = -(t_0940dd - t_07b0d5);
-        part[4] = t_94f3ad;
-        const double t_799843 = -(t_0940dd - q->q_45*(-p->veh_M*q->q_46));
-        part[5] = t_799843;
-        for (col = 0; col < 3; col++)
-            sw[96 + col] = 0
-                + part[0] * sw[90 + col]
-                + part[1] * sw[66 + col]
-                + part[2] * sw[33 + col]
-                + part[3] * sw[93 + col]
-                + part[4] * sw[60 + col]
-                + part[5] * sw[87 + col];
-    }
-    {
-        double part[23];
-        const double t_125253 = ((double)(d->bc_locked > 0.5));
-        const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
-        const double t_50341c = -(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel);
-        const double t_761f10 = exp(t_50341c*q->q_59);
-        const double t_c86fd1 = -(d->rel_16 ? -0.0 : 0.0);
-        const double t_a3c77d = d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(-(q->q_29*(t_761f10*(t_c86fd1*q->q_59)))))));
-        const double t_c164f0 = (t_125253 ? 1.0 : t_a3c77d);
-        const double t_253878 = ((double)(d->cb_locked > 0.5));
-        const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-        const double t_e07fc3 = -(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel);
-        const double t_690e0d = exp(t_e07fc3*q->q_54);
-        const double t_6209e9 = -(d->rel_10 ? -0.0 : 0.0);
-        const double t_be735a = d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t_690e0d*(t_6209e9*q->q_54)))))));
-        const double t_0136b3 = (t_253878 ? 0.0 : t_be735a);
-        part[0] = -(t_c164f0 - t_0136b3);
-        const double t_4d7a1b = (d->rel_16 ? -1.0 : 1.0);
-        const double t_fb9626 = -t_4d7a1b;
-        const double t_db152d = (t_125253 ? 0.0 : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(-(q->q_29*(t_761f10*(t_fb9626*q->q_59))))))));
-        part[1] = -(t_db152d - t_0136b3);
-        const double t_e049fd = (t_125253 ? 0.0 : t_a3c77d);
-        part[2] = -(t_e049fd + (q->rav_ps_S*q->q_44 - t_0136b3));
-        const double t_5a9692 = (t_253878 ? 1.0 : t_be735a);
-        part[3] = -(t_e049fd - t_5a9692);
-        const double t_e57a7a = (d->rel_10 ? -1.0 : 1.0);
-        const double t_3aa818 = -t_e57a7a;
-        const double t_ec8a95 = (t_253878 ? 0.0 : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t_690e0d*(t_3aa818*q->q_54))))))));
-        part[4] = -(t_e049fd - t_ec8a95);
-        for (col = 0; col < 3; col++)
-            sw[99 + col] = 0
-                + part[0] * sw[75 + col]
-                + part[1] * sw[63 + col]
-                + part[2] * sw[96 + col]
-                + part[3] * sw[69 + col]
-                + part[4] * sw[36 + col];
-    }
-    {
-        double part[22];
-        const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-        const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
-        const double t_5fc948 = -(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel);
-        const double t_00523f = exp(t_5fc948*q->q_53);
-        const double t_b44773 = -(d->rel_12 ? -0.0 : 0.0);
-        const double t_09e03a = d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t_00523f*(t_b44773*q->q_53)))))));
-        const double t_9cdecd = (t_c1e0fe ? 0.0 : t_09e03a);
-        const double t_253878 = ((double)(d->cb_locked > 0.5));
-        const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-        const double t_e07fc3 = -(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel);
-        const double t_690e0d = exp(t_e07fc3*q->q_54);
-        const double t_6209e9 = -(d->rel_10 ? -0.0 : 0.0);
-        const double t_be735a = d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t_690e0d*(t_6209e9*q->q_54)))))));
-        const double t_5a9692 = (t_253878 ? 1.0 : t_be735a);
-        const double t_dcfaf2 = t_9cdecd + t_5a9692;
-        part[0] = -t_dcfaf2;
-        const double t_e57a7a = (d->rel_10 ? -1.0 : 1.0);
-        const double t_3aa818 = -t_e57a7a;
-        const double t_ec8a95 = (t_253878 ? 0.0 : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t_690e0d*(t_3aa818*q->q_54))))))));
-        const double t_aa2086 = t_9cdecd + t_ec8a95;
-        part[1] = -t_aa2086;
-        const double t_0136b3 = (t_253878 ? 0.0 : t_be735a);
-        part[2] = -(t_0136b3 + (p->car1_J + t_9cdecd));
-        const double t_e54754 = (t_c1e0fe ? 1.0 : t_09e03a);
-        const double t_b0433d = t_e54754 + t_0136b3;
-        part[3] = -t_b0433d;
-        const double t_763cdd = (d->rel_12 ? -1.0 : 1.0);
-        const double t_e15b39 = -t_763cdd;
-        const double t_6a25f4 = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t_00523f*(t_e15b39*q->q_53))))))));
-        const double t_a23bf4 = t_0136b3 + t_6a25f4;
-        part[4] = -t_a23bf4;
-        for (col = 0; col < 3; col++)
-            sw[102 + col] = 0
-                + part[0] * sw[69 + col]
-                + part[1] * sw[36 + col]
-                + part[2] * sw[84 + col]
-                + part[3] * sw[66 + col]
-                + part[4] * sw[33 + col];
-    }
-    {
-        double part[14];
-        const double t_e528ae = ((double)(d->ce_locked > 0.5));
-        const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
-        const double t_6634b6 = -(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel);
-        const double t_6efa32 = exp(t_6634b6*q->q_50);
-        const double t_acb1bb = -(d->rel_14 ? -0.0 : 0.0);
-        const double t_0c101e = d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_6efa32*(t_acb1bb*q->q_50)))))));
-        const double t_dd75bf = (t_e528ae ? 1.0 : t_0c101e);
-        part[0] = -t_dd75bf;
-        const double t_2aa148 = (d->rel_14 ? -1.0 : 1.0);
-        const double t_8691f3 = -t_2aa148;
-        const double t_8ac050 = (t_e528ae ? 0.0 : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_6efa32*(t_8691f3*q->q_50))))))));
-        part[1] = -t_8ac050;
-        const double t_8b354e = (t_e528ae ? 0.0 : t_0c101e);
-        part[2] = -(t_8b354e + q->q_51*(p->p1_R*(-q->q_52)));
-        for (col = 0; col < 3; col++)
-            sw[105 + col] = 0
-                + part[0] * sw[72 + col]
-                + part[1] * sw[42 + col]
-                + part[2] * sw[102 + col];
-    }
-    {
-        double part[2];
-        part[0] = q->q_58;
-        for (col = 0; col < 3; col++)
-            sw[108 + col] = 0
-                + part[0] * sw[99 + col];
-    }
-    {
-        double part[3];
-        part[0] = q->q_49;
-        part[1] = -q->q_49;
-        for (col = 0; col < 3; col++)
-            sw[111 + col] = 0
-                + part[0] * sw[105 + col]
-                + part[1] * sw[12 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 3; col++)
-            sw[114 + col] = 0
-                + part[0] * sw[90 + col];
-    }
-    {
-        double part[4];
-        part[0] = q->q_67;
-        for (col = 0; col < 3; col++)
-            sw[117 + col] = 0
-                + part[0] * sw[9 + col];
-    }
-    {
     double r[3];
     double a_1_1;  /* d der(turbine.w) / d turbine.w */
     double a_1_2;  /* d der(turbine.w) / d suns.w */
@@ -5132,26 +4795,17 @@ int AT6_step(double t, AT6_state *x, const AT6_discrete *d, AT6_work *wk, const 
     double a_3_1;  /* d der(sunl.w) / d turbine.w */
     double a_3_2;  /* d der(sunl.w) / d suns.w */
     double a_3_3;  /* d der(sunl.w) / d sunl.w */
-    col = 0;
-    a_1_1 = 1.0 - AT6_STEP * sw[111 + col];
-    col = 1;
-    a_1_2 = 0.0 - AT6_STEP * sw[111 + col];
-    col = 2;
-    a_1_3 = 0.0 - AT6_STEP * sw[111 + col];
+    a_1_1 = 1.0 - AT6_STEP * sw[79];
+    a_1_2 = 0.0 - AT6_STEP * sw[80];
+    a_1_3 = 0.0 - AT6_STEP * sw[81];
     r[0] = AT6_STEP * w->der_turbine_w;  /* models/lib/driveline.spool:21 */
-    col = 0;
-    a_2_1 = 0.0 - AT6_STEP * sw[114 + col];
-    col = 1;
-    a_2_2 = 1.0 - AT6_STEP * sw[114 + col];
-    col = 2;
-    a_2_3 = 0.0 - AT6_STEP * sw[114 + col];
+    a_2_1 = 0.0 - AT6_STEP * sw[82];
+    a_2_2 = 1.0 - AT6_STEP * sw[83];
+    a_2_3 = 0.0 - AT6_STEP * sw[84];
     r[1] = AT6_STEP * w->der_suns_w;  /* models/lib/driveline.spool:19 */
-    col = 0;
-    a_3_1 = 0.0 - AT6_STEP * sw[108 + col];
-    col = 1;
-    a_3_2 = 0.0 - AT6_STEP * sw[108 + col];
-    col = 2;
-    a_3_3 = 1.0 - AT6_STEP * sw[108 + col];
+    a_3_1 = 0.0 - AT6_STEP * sw[76];
+    a_3_2 = 0.0 - AT6_STEP * sw[77];
+    a_3_3 = 1.0 - AT6_STEP * sw[78];
     r[2] = AT6_STEP * w->der_sunl_w;  /* models/lib/driveline.spool:21 */
     const double qa_1 = 1.0 / (a_1_1 != 0 ? a_1_1 : 1e-300);
     a_2_1 *= qa_1;
@@ -5176,8 +4830,6 @@ int AT6_step(double t, AT6_state *x, const AT6_discrete *d, AT6_work *wk, const 
     dx[0] = r[0];
     dx[1] = r[1];
     dx[2] = r[2];
-    }
-    (void)col;
     }
     x->turbine_w += dx[0];
     x->suns_w += dx[1];

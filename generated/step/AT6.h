@@ -9,7 +9,7 @@
 #define AT6_NU 1  /* inputs */
 #define AT6_NY 22  /* outputs */
 #define AT6_NP 106  /* tunable parameters (AT6_params) */
-#define AT6_NQ 73  /* values derived from them (AT6_derived) */
+#define AT6_NQ 86  /* values derived from them (AT6_derived) */
 #define AT6_ND 98  /* discrete memory: 35 variables, 15 when conditions, 3 sample clocks, 45 held relations */
 #define AT6_NK 8  /* solver work area (AT6_work): Newton warm starts */
 #define AT6_NZ 54  /* zero-crossing functions */
@@ -177,46 +177,59 @@ typedef struct AT6_derived {
     double q_30;  /* [1] hoisted: bd.mu_1 - bd.mu_0 */
     double q_31;  /* [1] hoisted: -rav.pd.S */
     double q_32;  /* [1] hoisted: rav.pd.R - rav.pd.S */
-    double q_33;  /* [kg*m2] hoisted: out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r) */
-    double q_34;  /* [unit not inferred: a variable in it has none] hoisted: gear_fixed > 0.5 */
-    double q_35;  /* [m] hoisted: ca.mu_s*ca.n*ca.R_mean */
-    double q_36;  /* [m] hoisted: cb.mu_s*cb.n*cb.R_mean */
-    double q_37;  /* [m] hoisted: ce.mu_s*ce.n*ce.R_mean */
-    double q_38;  /* [m] hoisted: bc.mu_s*bc.n*bc.R_mean */
-    double q_39;  /* [m] hoisted: bd.mu_s*bd.n*bd.R_mean */
-    double q_40;  /* [1] hoisted: 1/(2*tc.sr_blend) */
-    double q_41;  /* [1] hoisted: 1/tc.sr_blend */
-    double q_42;  /* [1] hoisted: 1/(p1.S + p1.R) */
-    double q_43;  /* [1] hoisted: 1/(rav.pd.R*((rav.ps.S + rav.ps.R)/rav.ps.R) - (rav.pd.R - rav.pd.S)) */
-    double q_44;  /* [1] hoisted: 1/rav.ps.R */
-    double q_45;  /* [1] hoisted: 1/fd.r */
-    double q_46;  /* [m] hoisted: 1/(1/veh.r_r) */
-    double q_47;  /* [s/m] hoisted: 1/veh.v_eps */
-    double q_48;  /* [1] hoisted: 1/(p1.S + p1.R - p1.R*(-(p1.R*(car1.J/(1 + p1.R/p1.S))/p1.S)/turbine.J)) */
-    double q_49;  /* [1/(kg*m^2)] hoisted: 1/turbine.J */
-    double q_50;  /* [s] hoisted: 1/ce.w_mu */
-    double q_51;  /* [1] hoisted: 1/p1.S */
-    double q_52;  /* [1] hoisted: 1/(1 + p1.R/p1.S) */
-    double q_53;  /* [s] hoisted: 1/ca.w_mu */
-    double q_54;  /* [s] hoisted: 1/cb.w_mu */
-    double q_55;  /* [1] hoisted: 1/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S) */
-    double q_56;  /* [1] hoisted: 1/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J)) */
-    double q_57;  /* [1/s] hoisted: 1/bd.T_lock */
-    double q_58;  /* [1/(kg*m^2)] hoisted: 1/sunl.J */
-    double q_59;  /* [s] hoisted: 1/bc.w_mu */
-    double q_60;  /* [1] hoisted: 1/rav.pd.S */
-    double q_61;  /* [1/s] hoisted: 1/ca.T_lock */
-    double q_62;  /* [1/s] hoisted: 1/cb.T_lock */
-    double q_63;  /* [1/s] hoisted: 1/ce.T_lock */
-    double q_64;  /* [1/s] hoisted: 1/bc.T_lock */
-    double q_65;  /* [s] hoisted: 1/bd.w_mu */
-    double q_66;  /* [kg*m2] hoisted: -(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r */
-    double q_67;  /* [1/(kg*m^2)] hoisted: 1/eng.J */
-    double q_68;  /* [1/s] hoisted: 1/aa.T_p */
-    double q_69;  /* [1/s] hoisted: 1/ab.T_p */
-    double q_70;  /* [1/s] hoisted: 1/ae.T_p */
-    double q_71;  /* [1/s] hoisted: 1/ac.T_p */
-    double q_72;  /* [1/s] hoisted: 1/ad.T_p */
+    double q_33;  /* [1] hoisted: -(-(-(rav.pd.S*(-(rav.ps.R*(-sunl.J)/rav.ps.S)))/rav.pd.R)/suns.J) */
+    double q_34;  /* [1] hoisted: -(-(-(rav.pd.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.pd.R)/suns.J) */
+    double q_35;  /* [1] hoisted: -(-(-(rav.ps.R*(-sunl.J)/rav.ps.S - sunl.J) - (-(rav.pd.S*(-(rav.ps.R*(-sunl.J)/rav.ps.S)))/rav.pd.R - rav.ps.R*(-sunl.J)/rav.ps.S))/car2.J) */
+    double q_36;  /* [1] hoisted: -((-(rav.pd.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.pd.R - (out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/car2.J) */
+    double q_37;  /* [1] hoisted: -(-(rav.ps.R*(-sunl.J)/rav.ps.S - sunl.J) - (-(rav.pd.S*(-(rav.ps.R*(-sunl.J)/rav.ps.S)))/rav.pd.R - rav.ps.R*(-sunl.J)/rav.ps.S))/car2.J */
+    double q_38;  /* [1] hoisted: (-(rav.pd.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.pd.R - (out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/car2.J */
+    double q_39;  /* [1] hoisted: (rav.ps.S + rav.ps.R)*(-(-(rav.ps.R*(-sunl.J)/rav.ps.S - sunl.J) - (-(rav.pd.S*(-(rav.ps.R*(-sunl.J)/rav.ps.S)))/rav.pd.R - rav.ps.R*(-sunl.J)/rav.ps.S))/car2.J) - rav.ps.S */
+    double q_40;  /* [1] hoisted: (rav.ps.S + rav.ps.R)*((-(rav.pd.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.pd.R - (out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/car2.J) - rav.ps.R */
+    double q_41;  /* [1] hoisted: -rav.pd.S*(-(-(rav.pd.S*(-(rav.ps.R*(-sunl.J)/rav.ps.S)))/rav.pd.R)/suns.J) - (rav.pd.R - rav.pd.S)*(-(-(rav.ps.R*(-sunl.J)/rav.ps.S - sunl.J) - (-(rav.pd.S*(-(rav.ps.R*(-sunl.J)/rav.ps.S)))/rav.pd.R - rav.ps.R*(-sunl.J)/rav.ps.S))/car2.J) */
+    double q_42;  /* [1] hoisted: rav.pd.R + (-rav.pd.S*(-(-(rav.pd.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.pd.R)/suns.J)) - (rav.pd.R - rav.pd.S)*((-(rav.pd.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.pd.R - (out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/car2.J) */
+    double q_43;  /* [unit not inferred: a variable in it has none] hoisted: gear_fixed > 0.5 */
+    double q_44;  /* [m] hoisted: ca.mu_s*ca.n*ca.R_mean */
+    double q_45;  /* [m] hoisted: cb.mu_s*cb.n*cb.R_mean */
+    double q_46;  /* [m] hoisted: ce.mu_s*ce.n*ce.R_mean */
+    double q_47;  /* [m] hoisted: bc.mu_s*bc.n*bc.R_mean */
+    double q_48;  /* [m] hoisted: bd.mu_s*bd.n*bd.R_mean */
+    double q_49;  /* [1] hoisted: 1/(2*tc.sr_blend) */
+    double q_50;  /* [1] hoisted: 1/tc.sr_blend */
+    double q_51;  /* [1] hoisted: 1/(p1.S + p1.R) */
+    double q_52;  /* [1] hoisted: 1/(rav.pd.R*((rav.ps.S + rav.ps.R)/rav.ps.R) - (rav.pd.R - rav.pd.S)) */
+    double q_53;  /* [1] hoisted: 1/rav.ps.R */
+    double q_54;  /* [1] hoisted: 1/fd.r */
+    double q_55;  /* [m] hoisted: 1/(1/veh.r_r) */
+    double q_56;  /* [s/m] hoisted: 1/veh.v_eps */
+    double q_57;  /* [1] hoisted: 1/(p1.S + p1.R - p1.R*(-(p1.R*(car1.J/(1 + p1.R/p1.S))/p1.S)/turbine.J)) */
+    double q_58;  /* [1/(kg*m^2)] hoisted: 1/turbine.J */
+    double q_59;  /* [s] hoisted: 1/ce.w_mu */
+    double q_60;  /* [1] hoisted: 1/p1.S */
+    double q_61;  /* [1] hoisted: 1/(1 + p1.R/p1.S) */
+    double q_62;  /* [s] hoisted: 1/ca.w_mu */
+    double q_63;  /* [s] hoisted: 1/cb.w_mu */
+    double q_64;  /* [1] hoisted: 1/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S) */
+    double q_65;  /* [1] hoisted: 1/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J)) */
+    double q_66;  /* [1/s] hoisted: 1/bd.T_lock */
+    double q_67;  /* [1/(kg*m^2)] hoisted: 1/sunl.J */
+    double q_68;  /* [s] hoisted: 1/bc.w_mu */
+    double q_69;  /* [1] hoisted: 1/rav.pd.S */
+    double q_70;  /* [1/s] hoisted: 1/ca.T_lock */
+    double q_71;  /* [1/s] hoisted: 1/cb.T_lock */
+    double q_72;  /* [1/s] hoisted: 1/ce.T_lock */
+    double q_73;  /* [1/s] hoisted: 1/bc.T_lock */
+    double q_74;  /* [s] hoisted: 1/bd.w_mu */
+    double q_75;  /* [1] hoisted: -(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)) */
+    double q_76;  /* [1] hoisted: -(-(rav.ps.S*(-(-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S + (out.J*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.ps.R)/sunl.J) */
+    double q_77;  /* [1] hoisted: -(rav.ps.S*(-(-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S + (out.J*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.ps.R)/sunl.J */
+    double q_78;  /* [kg*m2] hoisted: -(-(rav.ps.S*(-(-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S + (out.J*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r))))/rav.ps.R - (-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S + (out.J*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))) - (-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S - suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))) */
+    double q_79;  /* [1] hoisted: -(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-(suns.J*(-(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))))/(rav.pd.R*(-(rav.ps.S*(-(rav.ps.S*(-(-(rav.pd.R*(-suns.J))/rav.pd.S))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J))) - rav.pd.S)))))/rav.pd.S - (-(veh.M*(1/(1/veh.r_r)))/(1/veh.r_r)/fd.r)))/rav.ps.R)/sunl.J))/(rav.ps.R + rav.ps.S*(-(rav.ps.S*(-out.J)/rav.ps.R)/sunl.J)) - fd.r */
+    double q_80;  /* [1/(kg*m^2)] hoisted: 1/eng.J */
+    double q_81;  /* [1/s] hoisted: 1/aa.T_p */
+    double q_82;  /* [1/s] hoisted: 1/ab.T_p */
+    double q_83;  /* [1/s] hoisted: 1/ae.T_p */
+    double q_84;  /* [1/s] hoisted: 1/ac.T_p */
+    double q_85;  /* [1/s] hoisted: 1/ad.T_p */
 } AT6_derived;
 
 /* Continuous states. */

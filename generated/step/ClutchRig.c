@@ -145,11 +145,11 @@ void ClutchRig_params_derive(const ClutchRig_params *p, ClutchRig_derived *q)
 {
     (void)p; (void)q;
     q->pump_d_mg = 2.0*p->pump_r_a1;  /* models/lib/hydraulics.spool:81 */
-    const double t61 = p->pump_r_a2 - p->pump_e_g;
-    q->pump_D = 3.141592653589793*p->pump_b_g*((p->pump_r_a1*p->pump_r_a1) - (t61*t61));  /* models/lib/hydraulics.spool:84 */
+    const double t_efdb3b = p->pump_r_a2 - p->pump_e_g;
+    q->pump_D = 3.141592653589793*p->pump_b_g*((p->pump_r_a1*p->pump_r_a1) - (t_efdb3b*t_efdb3b));  /* models/lib/hydraulics.spool:84 */
     q->pump_K2 = 0.02*q->pump_D;  /* models/lib/hydraulics.spool:82 */
-    const double t82 = p->pump_e_c/p->pump_c_r;
-    q->pump_K1 = 31.41592653589793*q->pump_d_mg*(p->pump_c_r*p->pump_c_r*p->pump_c_r)/(p->pump_mu*(p->pump_d_d - p->pump_d_s))*(1.0 + 1.5*(t82*t82*t82));  /* models/lib/hydraulics.spool:88 */
+    const double t_e5a7f9 = p->pump_e_c/p->pump_c_r;
+    q->pump_K1 = 31.41592653589793*q->pump_d_mg*(p->pump_c_r*p->pump_c_r*p->pump_c_r)/(p->pump_mu*(p->pump_d_d - p->pump_d_s))*(1.0 + 1.5*(t_e5a7f9*t_e5a7f9*t_e5a7f9));  /* models/lib/hydraulics.spool:88 */
     q->pipe_p0 = p->p_line;  /* models/lib/hydraulics.spool:46 */
     q->relief_p_crack = p->p_line;  /* models/lib/hydraulics.spool:106 */
     q->prv_d = sqrt(4.0*p->prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
@@ -166,13 +166,13 @@ void ClutchRig_params_derive(const ClutchRig_params *p, ClutchRig_derived *q)
     q->q_17 = -p->piston_k_seat;
     q->q_18 = 1.0/p->piston_gamma;
     q->q_19 = p->piston_R_mean*(p->piston_mu*p->piston_n);
-    const double t229 = sin(p->prv_theta);
-    const double t232 = cos(p->prv_theta);
-    q->q_20 = -(t229*t232);
-    q->q_21 = 3.14159265358979*t229;
+    const double t_43fab0 = sin(p->prv_theta);
+    const double t_a63f17 = cos(p->prv_theta);
+    q->q_20 = -(t_43fab0*t_a63f17);
+    q->q_21 = 3.14159265358979*t_43fab0;
     q->q_22 = 1.0/p->prv_v_stop;
-    const double t733 = 1.0/p->prv_v_stop;
-    q->q_23 = -t733;
+    const double t_4d5955 = 1.0/p->prv_v_stop;
+    q->q_23 = -t_4d5955;
     q->q_24 = -p->prv_A/p->prv_M;
     q->q_25 = -p->piston_K;
     q->q_26 = 1.0/p->piston_dx_ref;
@@ -181,14 +181,14 @@ void ClutchRig_params_derive(const ClutchRig_params *p, ClutchRig_derived *q)
     q->q_29 = 1.0/p->piston_v_eps;
     q->q_30 = 1.0/p->piston_v_pack;
     q->q_31 = -(1.0/p->piston_v_seat);
-    const double t697 = t229*t232;
-    q->q_32 = t697;
-    q->q_33 = -3.14159265358979*t229;
+    const double t_b7a41f = t_43fab0*t_a63f17;
+    q->q_32 = t_b7a41f;
+    q->q_33 = -3.14159265358979*t_43fab0;
     q->q_34 = -p->piston_A;
     q->q_35 = 1.0/p->pipe_V;
     q->q_36 = 1.0/p->prv_M;
-    const double t786 = 1.0/p->piston_v_seat;
-    q->q_37 = t786;
+    const double t_931767 = 1.0/p->piston_v_seat;
+    q->q_37 = t_931767;
     q->q_38 = 1.0/p->piston_M;
     q->q_39 = 1.0/p->piston_V;
 }
@@ -210,35 +210,35 @@ static void ClutchRig_solve_core(double t, const ClutchRig_state *x, const Clutc
     w->pump_out_q = -(w->pump_Q_t - w->pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
     w->relief_a_q = (d->rel_0 ? p->relief_G*(w->pump_out_p - q->relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
     w->prv_work_p = x->piston_P;  /* models/lib/clutch.spool:57 */
-    const double t530 = w->pump_out_p - w->prv_work_p;
-    w->prv_supply_q = (d->rel_1 ? t530*(p->prv_Cd*(3.14159265358979*x->prv_L*q->q_9*(q->prv_d - x->prv_L*q->q_9*q->q_10))*q->q_11)/sqrt(sqrt(t530*t530 + q->q_12)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_0a0746 = w->pump_out_p - w->prv_work_p;
+    w->prv_supply_q = (d->rel_1 ? t_0a0746*(p->prv_Cd*(3.14159265358979*x->prv_L*q->q_9*(q->prv_d - x->prv_L*q->q_9*q->q_10))*q->q_11)/sqrt(sqrt(t_0a0746*t_0a0746 + q->q_12)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pipe_a_q = -(w->prv_supply_q + (w->pump_out_q + w->relief_a_q));  /* models/clutch_rig.spool:26 */
-    const double t120 = x->pipe_p + p->pipe_pa;
-    const double t888 = p->pipe_R*pow(p->pipe_pa/t120, q->q_13);
-    w->der_pipe_p = w->pipe_a_q*(p->pipe_beta0*(1.0 + t888)/(1.0 + p->pipe_beta0*t888/(p->pipe_gamma*t120))/p->pipe_V);  /* models/lib/hydraulics.spool:50 */
+    const double t_fa111b = x->pipe_p + p->pipe_pa;
+    const double t_a8d029 = p->pipe_R*pow(p->pipe_pa/t_fa111b, q->q_13);
+    w->der_pipe_p = w->pipe_a_q*(p->pipe_beta0*(1.0 + t_a8d029)/(1.0 + p->pipe_beta0*t_a8d029/(p->pipe_gamma*t_fa111b))/p->pipe_V);  /* models/lib/hydraulics.spool:50 */
     w->prv_u = d->pid_u_cmd;  /* models/lib/clutch.spool:187 */
     w->prv_F = p->prv_Kf*(p->prv_imin + w->prv_u*q->q_14);  /* models/lib/hydraulics.spool:157 */
     w->der_prv_L = x->prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t208 = x->prv_v/p->prv_v_stop;
-    w->prv_F_stop = (d->rel_2 ? (d->rel_3 ? 1.0 + t208 : 0.0)*((x->prv_L - p->prv_L_max)*q->q_15) : (d->rel_4 ? (d->rel_5 ? 1.0 - t208 : 0.0)*((x->prv_L + p->prv_L_max)*q->q_15) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t_c1dff4 = x->prv_v/p->prv_v_stop;
+    w->prv_F_stop = (d->rel_2 ? (d->rel_3 ? 1.0 + t_c1dff4 : 0.0)*((x->prv_L - p->prv_L_max)*q->q_15) : (d->rel_4 ? (d->rel_5 ? 1.0 - t_c1dff4 : 0.0)*((x->prv_L + p->prv_L_max)*q->q_15) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_prv_v = (w->prv_F - p->prv_K*(x->prv_L + p->prv_L0) - x->prv_v*p->prv_D - p->prv_A*w->prv_work_p + w->prv_F_stop)/p->prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t873 = x->prv_L*q->q_9*q->q_10;
-    w->prv_tank_q = -(d->rel_6 ? w->prv_work_p*(q->q_11*(p->prv_Cd*(-3.14159265358979*x->prv_L*q->q_9*(q->prv_d + t873))))/sqrt(sqrt(w->prv_work_p*w->prv_work_p + q->q_12)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_909034 = x->prv_L*q->q_9*q->q_10;
+    w->prv_tank_q = -(d->rel_6 ? w->prv_work_p*(q->q_11*(p->prv_Cd*(-3.14159265358979*x->prv_L*q->q_9*(q->prv_d + t_909034))))/sqrt(sqrt(w->prv_work_p*w->prv_work_p + q->q_12)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->prv_work_q = -w->prv_tank_q - w->prv_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_piston_x = x->piston_v;  /* models/lib/clutch.spool:58 */
     w->piston_Pf = (d->rel_7 ? x->piston_P + p->piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t319 = w->piston_Pf*p->piston_k_m;
-    const double t329 = x->piston_v/p->piston_v_s;
-    w->piston_F_drag = (t319 + p->piston_c_m + (w->piston_Pf*p->piston_k_s + p->piston_c_s - t319 - p->piston_c_m)*exp(-(t329*t329)))*tanh(x->piston_v/p->piston_v_eps);  /* models/lib/clutch.spool:65 */
-    const double t343 = x->piston_x - p->piston_x_fill;
-    const double t345 = t343/p->piston_dx_ref;
-    w->piston_F_eng = (d->rel_8 ? p->piston_k_pack*t343*(1.0 + (t345*t345)) : 0.0)*(d->rel_9 ? 1.0 + x->piston_v/p->piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t_900ff2 = w->piston_Pf*p->piston_k_m;
+    const double t_7bc93d = x->piston_v/p->piston_v_s;
+    w->piston_F_drag = (t_900ff2 + p->piston_c_m + (w->piston_Pf*p->piston_k_s + p->piston_c_s - t_900ff2 - p->piston_c_m)*exp(-(t_7bc93d*t_7bc93d)))*tanh(x->piston_v/p->piston_v_eps);  /* models/lib/clutch.spool:65 */
+    const double t_f86549 = x->piston_x - p->piston_x_fill;
+    const double t_85b4a4 = t_f86549/p->piston_dx_ref;
+    w->piston_F_eng = (d->rel_8 ? p->piston_k_pack*t_f86549*(1.0 + (t_85b4a4*t_85b4a4)) : 0.0)*(d->rel_9 ? 1.0 + x->piston_v/p->piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
     w->piston_F_seat = (d->rel_10 ? (d->rel_11 ? 1.0 - x->piston_v/p->piston_v_seat : 0.0)*(x->piston_x*q->q_17) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t300 = x->piston_P + p->piston_P_c;
-    w->der_piston_v = (p->piston_A*t300 - p->piston_K*(x->piston_x + p->piston_x0) - x->piston_v*p->piston_D - w->piston_F_drag - w->piston_F_eng + w->piston_F_seat)/p->piston_M;  /* models/lib/clutch.spool:59 */
-    const double t370 = x->piston_P + p->piston_pa;
-    const double t928 = p->piston_R*pow(p->piston_pa/t370, q->q_18);
-    w->der_piston_P = (-w->prv_work_q - x->piston_v*p->piston_A)*(p->piston_beta0*(1.0 + t928)/(1.0 + p->piston_beta0*t928/(p->piston_gamma*t370))/p->piston_V);  /* models/lib/clutch.spool:70 */
+    const double t_13001b = x->piston_P + p->piston_P_c;
+    w->der_piston_v = (p->piston_A*t_13001b - p->piston_K*(x->piston_x + p->piston_x0) - x->piston_v*p->piston_D - w->piston_F_drag - w->piston_F_eng + w->piston_F_seat)/p->piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_8d21b5 = x->piston_P + p->piston_pa;
+    const double t_89a0e5 = p->piston_R*pow(p->piston_pa/t_8d21b5, q->q_18);
+    w->der_piston_P = (-w->prv_work_q - x->piston_v*p->piston_A)*(p->piston_beta0*(1.0 + t_89a0e5)/(1.0 + p->piston_beta0*t_89a0e5/(p->piston_gamma*t_8d21b5))/p->piston_V);  /* models/lib/clutch.spool:70 */
 }
 
 static void ClutchRig_solve(double t, const ClutchRig_state *x, const ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
@@ -255,12 +255,12 @@ static void ClutchRig_solve(double t, const ClutchRig_state *x, const ClutchRig_
     w->pid_ref = u->ref;  /* models/clutch_rig.spool:30 */
     w->pid_p = x->piston_P;  /* models/clutch_rig.spool:31 */
     w->pump_inlet_p = 0.0;  /* models/lib/hydraulics.spool:22 */
-    const double t104 = w->pump_Q_t - w->pump_Q_lk;
-    w->pump_inlet_q = t104;  /* models/lib/hydraulics.spool:98 */
-    const double t343 = x->piston_x - p->piston_x_fill;
-    const double t345 = t343/p->piston_dx_ref;
-    const double t349 = (d->rel_8 ? p->piston_k_pack*t343*(1.0 + (t345*t345)) : 0.0);
-    w->piston_T = t349*q->q_19;  /* models/lib/clutch.spool:71 */
+    const double t_9124b7 = w->pump_Q_t - w->pump_Q_lk;
+    w->pump_inlet_q = t_9124b7;  /* models/lib/hydraulics.spool:98 */
+    const double t_f86549 = x->piston_x - p->piston_x_fill;
+    const double t_85b4a4 = t_f86549/p->piston_dx_ref;
+    const double t_15fa2f = (d->rel_8 ? p->piston_k_pack*t_f86549*(1.0 + (t_85b4a4*t_85b4a4)) : 0.0);
+    w->piston_T = t_15fa2f*q->q_19;  /* models/lib/clutch.spool:71 */
     w->tank_a_q = -(w->prv_tank_q + (w->pump_inlet_q - w->relief_a_q));  /* models/clutch_rig.spool:25 */
 }
 
@@ -270,98 +270,98 @@ static int ClutchRig_held_update(double t, const ClutchRig_state *x, ClutchRig_d
     int changed = 0;
     double c;
     (void)t; (void)x; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t572 = ((double)(w->pump_out_p > q->relief_p_crack));
-    c = t572;
+    const double t_89942a = ((double)(w->pump_out_p > q->relief_p_crack));
+    c = t_89942a;
     if (d->rel_0 != c) {
         d->rel_0 = c;
         changed = 1;
         if (flip)
             flip[3] = 1;
     }
-    const double t222 = ((double)(x->prv_L > 0.0));
-    c = t222;
+    const double t_0358d2 = ((double)(x->prv_L > 0.0));
+    c = t_0358d2;
     if (d->rel_1 != c) {
         d->rel_1 = c;
         changed = 1;
         if (flip)
             flip[4] = 1;
     }
-    const double t202 = ((double)(x->prv_L > p->prv_L_max));
-    c = t202;
+    const double t_bcfa8c = ((double)(x->prv_L > p->prv_L_max));
+    c = t_bcfa8c;
     if (d->rel_2 != c) {
         d->rel_2 = c;
         changed = 1;
         if (flip)
             flip[5] = 1;
     }
-    const double t208 = x->prv_v/p->prv_v_stop;
-    const double t551 = ((double)(1.0 + t208 > 0.0));
-    c = t551;
+    const double t_c1dff4 = x->prv_v/p->prv_v_stop;
+    const double t_9ed453 = ((double)(1.0 + t_c1dff4 > 0.0));
+    c = t_9ed453;
     if (d->rel_3 != c) {
         d->rel_3 = c;
         changed = 1;
         if (flip)
             flip[6] = 1;
     }
-    const double t905 = ((double)(x->prv_L < q->q_16));
-    c = t905;
+    const double t_e34e26 = ((double)(x->prv_L < q->q_16));
+    c = t_e34e26;
     if (d->rel_4 != c) {
         d->rel_4 = c;
         changed = 1;
         if (flip)
             flip[7] = 1;
     }
-    const double t554 = ((double)(1.0 - t208 > 0.0));
-    c = t554;
+    const double t_f6bfc4 = ((double)(1.0 - t_c1dff4 > 0.0));
+    c = t_f6bfc4;
     if (d->rel_5 != c) {
         d->rel_5 = c;
         changed = 1;
         if (flip)
             flip[8] = 1;
     }
-    const double t252 = ((double)(x->prv_L < 0.0));
-    c = t252;
+    const double t_3ead3c = ((double)(x->prv_L < 0.0));
+    c = t_3ead3c;
     if (d->rel_6 != c) {
         d->rel_6 = c;
         changed = 1;
         if (flip)
             flip[9] = 1;
     }
-    const double t300 = x->piston_P + p->piston_P_c;
-    const double t559 = ((double)(t300 > 0.0));
-    c = t559;
+    const double t_13001b = x->piston_P + p->piston_P_c;
+    const double t_52eab0 = ((double)(t_13001b > 0.0));
+    c = t_52eab0;
     if (d->rel_7 != c) {
         d->rel_7 = c;
         changed = 1;
         if (flip)
             flip[10] = 1;
     }
-    const double t342 = ((double)(x->piston_x > p->piston_x_fill));
-    c = t342;
+    const double t_63842b = ((double)(x->piston_x > p->piston_x_fill));
+    c = t_63842b;
     if (d->rel_8 != c) {
         d->rel_8 = c;
         changed = 1;
         if (flip)
             flip[11] = 1;
     }
-    const double t561 = ((double)(1.0 + x->piston_v/p->piston_v_pack > 0.0));
-    c = t561;
+    const double t_fa1d38 = ((double)(1.0 + x->piston_v/p->piston_v_pack > 0.0));
+    c = t_fa1d38;
     if (d->rel_9 != c) {
         d->rel_9 = c;
         changed = 1;
         if (flip)
             flip[12] = 1;
     }
-    const double t355 = ((double)(x->piston_x < 0.0));
-    c = t355;
+    const double t_b77654 = ((double)(x->piston_x < 0.0));
+    c = t_b77654;
     if (d->rel_10 != c) {
         d->rel_10 = c;
         changed = 1;
         if (flip)
             flip[13] = 1;
     }
-    const double t564 = ((double)(1.0 - x->piston_v/p->piston_v_seat > 0.0));
-    c = t564;
+    const double t_80cfc5 = ((double)(1.0 - x->piston_v/p->piston_v_seat > 0.0));
+    c = t_80cfc5;
     if (d->rel_11 != c) {
         d->rel_11 = c;
         changed = 1;
@@ -382,8 +382,8 @@ static int ClutchRig_held_update(double t, const ClutchRig_state *x, ClutchRig_d
         if (flip)
             flip[16] = 1;
     }
-    const double t1124 = x->prv_v*q->q_22;
-    c = ((double)(1.0 - t1124 > 0.0));
+    const double t_7e44c0 = x->prv_v*q->q_22;
+    c = ((double)(1.0 - t_7e44c0 > 0.0));
     if (d->rel_14 != c) {
         d->rel_14 = c;
         changed = 1;
@@ -476,61 +476,61 @@ int ClutchRig_jac(double t, const ClutchRig_state *x, const ClutchRig_discrete *
     const ClutchRig_params *p, const ClutchRig_derived *q, double *jac)
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;
-    const double t120 = x->pipe_p + p->pipe_pa;
-    const double t887 = pow(p->pipe_pa/t120, q->q_13);
-    const double t888 = p->pipe_R*t887;
-    const double t890 = p->pipe_beta0*(1.0 + t888);
-    const double t891 = p->pipe_beta0*t888;
-    const double t128 = p->pipe_gamma*t120;
-    const double t893 = 1.0 + t891/t128;
-    const double t895 = t890/t893/p->pipe_V;
-    const double t870 = 3.14159265358979*x->prv_L*q->q_9;
-    const double t873 = x->prv_L*q->q_9*q->q_10;
-    const double t874 = q->prv_d - t873;
-    const double t878 = p->prv_Cd*(t870*t874)*q->q_11;
-    const double t580 = x->pipe_p - x->piston_P;
-    const double t940 = sqrt(t580*t580 + q->q_12);
-    const double t941 = sqrt(t940);
-    const double t943 = t580*t878;
-    const double t944 = 2.0*t940;
-    const double t946 = 2.0*t941;
-    const double t949 = (t941*t941);
-    const double t952 = (d->rel_1 ? t878/t941 - t943*((t580 + t580)/t944/t946)/t949 : 0.0);
-    const double t957 = (d->rel_1 ? t943/t941 : 0.0);
-    const double t967 = p->pipe_beta0*(p->pipe_R*(-(1.0/t120*(q->q_13*t887))));
-    jac[0] = t895*(-(q->pump_K1 + (d->rel_12 ? p->relief_G : 0.0) + t952)) + (-(t957 + ((d->rel_12 ? p->relief_G*(x->pipe_p - q->relief_p_crack) : 0.0) - (q->q_7 - (x->pipe_p*q->pump_K1 + q->q_8))))*((t967/t893 - t890*(t967/t128 - p->pipe_gamma*t891/(t128*t128))/(t893*t893))/p->pipe_V));  /* d der(pipe.p) / d pipe.p */
+    const double t_fa111b = x->pipe_p + p->pipe_pa;
+    const double t_93bbd1 = pow(p->pipe_pa/t_fa111b, q->q_13);
+    const double t_a8d029 = p->pipe_R*t_93bbd1;
+    const double t_a0d845 = p->pipe_beta0*(1.0 + t_a8d029);
+    const double t_a75562 = p->pipe_beta0*t_a8d029;
+    const double t_60b1c3 = p->pipe_gamma*t_fa111b;
+    const double t_87ba8b = 1.0 + t_a75562/t_60b1c3;
+    const double t_9c5132 = t_a0d845/t_87ba8b/p->pipe_V;
+    const double t_cb22ca = 3.14159265358979*x->prv_L*q->q_9;
+    const double t_909034 = x->prv_L*q->q_9*q->q_10;
+    const double t_b59ae6 = q->prv_d - t_909034;
+    const double t_1449fa = p->prv_Cd*(t_cb22ca*t_b59ae6)*q->q_11;
+    const double t_c00b29 = x->pipe_p - x->piston_P;
+    const double t_3f7356 = sqrt(t_c00b29*t_c00b29 + q->q_12);
+    const double t_89eff5 = sqrt(t_3f7356);
+    const double t_9f50e2 = t_c00b29*t_1449fa;
+    const double t_433b16 = 2.0*t_3f7356;
+    const double t_47cfd5 = 2.0*t_89eff5;
+    const double t_d8a357 = (t_89eff5*t_89eff5);
+    const double t_620c2d = (d->rel_1 ? t_1449fa/t_89eff5 - t_9f50e2*((t_c00b29 + t_c00b29)/t_433b16/t_47cfd5)/t_d8a357 : 0.0);
+    const double t_e6e23f = (d->rel_1 ? t_9f50e2/t_89eff5 : 0.0);
+    const double t_7e2983 = p->pipe_beta0*(p->pipe_R*(-(1.0/t_fa111b*(q->q_13*t_93bbd1))));
+    jac[0] = t_9c5132*(-(q->pump_K1 + (d->rel_12 ? p->relief_G : 0.0) + t_620c2d)) + (-(t_e6e23f + ((d->rel_12 ? p->relief_G*(x->pipe_p - q->relief_p_crack) : 0.0) - (q->q_7 - (x->pipe_p*q->pump_K1 + q->q_8))))*((t_7e2983/t_87ba8b - t_a0d845*(t_7e2983/t_60b1c3 - p->pipe_gamma*t_a75562/(t_60b1c3*t_60b1c3))/(t_87ba8b*t_87ba8b))/p->pipe_V));  /* d der(pipe.p) / d pipe.p */
     jac[1] = 0.0;  /* d der(prv.L) / d pipe.p */
     jac[2] = 0.0;  /* d der(prv.v) / d pipe.p */
     jac[3] = 0.0;  /* d der(piston.x) / d pipe.p */
     jac[4] = 0.0;  /* d der(piston.v) / d pipe.p */
-    const double t370 = x->piston_P + p->piston_pa;
-    const double t927 = pow(p->piston_pa/t370, q->q_18);
-    const double t928 = p->piston_R*t927;
-    const double t930 = p->piston_beta0*(1.0 + t928);
-    const double t931 = p->piston_beta0*t928;
-    const double t378 = p->piston_gamma*t370;
-    const double t933 = 1.0 + t931/t378;
-    const double t935 = t930/t933/p->piston_V;
-    jac[5] = t935*t952;  /* d der(piston.P) / d pipe.p */
-    const double t989 = (d->rel_1 ? t580*(q->q_11*(p->prv_Cd*(t870*q->q_20 + t874*q->q_21)))/t941 : 0.0);
-    jac[6] = t895*(-t989);  /* d der(pipe.p) / d prv.L */
+    const double t_8d21b5 = x->piston_P + p->piston_pa;
+    const double t_3c20ba = pow(p->piston_pa/t_8d21b5, q->q_18);
+    const double t_89a0e5 = p->piston_R*t_3c20ba;
+    const double t_69420f = p->piston_beta0*(1.0 + t_89a0e5);
+    const double t_c71592 = p->piston_beta0*t_89a0e5;
+    const double t_adaa2a = p->piston_gamma*t_8d21b5;
+    const double t_02aa2f = 1.0 + t_c71592/t_adaa2a;
+    const double t_839fc7 = t_69420f/t_02aa2f/p->piston_V;
+    jac[5] = t_839fc7*t_620c2d;  /* d der(piston.P) / d pipe.p */
+    const double t_b52900 = (d->rel_1 ? t_c00b29*(q->q_11*(p->prv_Cd*(t_cb22ca*q->q_20 + t_b59ae6*q->q_21)))/t_89eff5 : 0.0);
+    jac[6] = t_9c5132*(-t_b52900);  /* d der(pipe.p) / d prv.L */
     jac[7] = 0.0;  /* d der(prv.L) / d prv.L */
-    const double t208 = x->prv_v/p->prv_v_stop;
-    const double t552 = (d->rel_3 ? 1.0 + t208 : 0.0);
-    const double t555 = (d->rel_5 ? 1.0 - t208 : 0.0);
-    jac[8] = ((d->rel_2 ? t552*q->q_15 : (d->rel_4 ? t555*q->q_15 : 0.0)) - p->prv_K)/p->prv_M;  /* d der(prv.v) / d prv.L */
+    const double t_c1dff4 = x->prv_v/p->prv_v_stop;
+    const double t_f32c5a = (d->rel_3 ? 1.0 + t_c1dff4 : 0.0);
+    const double t_994545 = (d->rel_5 ? 1.0 - t_c1dff4 : 0.0);
+    jac[8] = ((d->rel_2 ? t_f32c5a*q->q_15 : (d->rel_4 ? t_994545*q->q_15 : 0.0)) - p->prv_K)/p->prv_M;  /* d der(prv.v) / d prv.L */
     jac[9] = 0.0;  /* d der(piston.x) / d prv.L */
     jac[10] = 0.0;  /* d der(piston.v) / d prv.L */
-    const double t910 = -3.14159265358979*x->prv_L*q->q_9;
-    const double t911 = q->prv_d + t873;
-    const double t1063 = sqrt(x->piston_P*x->piston_P + q->q_12);
-    const double t1064 = sqrt(t1063);
-    jac[11] = t935*(-((d->rel_6 ? x->piston_P*(q->q_11*(p->prv_Cd*(t910*q->q_32 + t911*q->q_33)))/t1064 : 0.0) - t989));  /* d der(piston.P) / d prv.L */
+    const double t_df32e1 = -3.14159265358979*x->prv_L*q->q_9;
+    const double t_bda823 = q->prv_d + t_909034;
+    const double t_c55a9c = sqrt(x->piston_P*x->piston_P + q->q_12);
+    const double t_b8480c = sqrt(t_c55a9c);
+    jac[11] = t_839fc7*(-((d->rel_6 ? x->piston_P*(q->q_11*(p->prv_Cd*(t_df32e1*q->q_32 + t_bda823*q->q_33)))/t_b8480c : 0.0) - t_b52900));  /* d der(piston.P) / d prv.L */
     jac[12] = 0.0;  /* d der(pipe.p) / d prv.v */
     jac[13] = 1.0;  /* d der(prv.L) / d prv.v */
-    const double t902 = (x->prv_L - p->prv_L_max)*q->q_15;
-    const double t906 = (x->prv_L + p->prv_L_max)*q->q_15;
-    jac[14] = ((d->rel_2 ? t902*(d->rel_3 ? q->q_22 : 0.0) : (d->rel_4 ? t906*(d->rel_5 ? q->q_23 : 0.0) : 0.0)) - p->prv_D)/p->prv_M;  /* d der(prv.v) / d prv.v */
+    const double t_5138f8 = (x->prv_L - p->prv_L_max)*q->q_15;
+    const double t_fcb5f9 = (x->prv_L + p->prv_L_max)*q->q_15;
+    jac[14] = ((d->rel_2 ? t_5138f8*(d->rel_3 ? q->q_22 : 0.0) : (d->rel_4 ? t_fcb5f9*(d->rel_5 ? q->q_23 : 0.0) : 0.0)) - p->prv_D)/p->prv_M;  /* d der(prv.v) / d prv.v */
     jac[15] = 0.0;  /* d der(piston.x) / d prv.v */
     jac[16] = 0.0;  /* d der(piston.v) / d prv.v */
     jac[17] = 0.0;  /* d der(piston.P) / d prv.v */
@@ -538,42 +538,42 @@ int ClutchRig_jac(double t, const ClutchRig_state *x, const ClutchRig_discrete *
     jac[19] = 0.0;  /* d der(prv.L) / d piston.x */
     jac[20] = 0.0;  /* d der(prv.v) / d piston.x */
     jac[21] = 0.0;  /* d der(piston.x) / d piston.x */
-    const double t562 = (d->rel_9 ? 1.0 + x->piston_v/p->piston_v_pack : 0.0);
-    const double t343 = x->piston_x - p->piston_x_fill;
-    const double t345 = t343/p->piston_dx_ref;
-    const double t347 = 1.0 + (t345*t345);
-    const double t344 = p->piston_k_pack*t343;
-    const double t565 = (d->rel_11 ? 1.0 - x->piston_v/p->piston_v_seat : 0.0);
-    jac[22] = (q->q_25 - t562*(d->rel_8 ? p->piston_k_pack*t347 + t344*(2.0*t345*q->q_26) : 0.0) + (d->rel_10 ? t565*q->q_17 : 0.0))/p->piston_M;  /* d der(piston.v) / d piston.x */
+    const double t_842603 = (d->rel_9 ? 1.0 + x->piston_v/p->piston_v_pack : 0.0);
+    const double t_f86549 = x->piston_x - p->piston_x_fill;
+    const double t_85b4a4 = t_f86549/p->piston_dx_ref;
+    const double t_e77845 = 1.0 + (t_85b4a4*t_85b4a4);
+    const double t_2f2c29 = p->piston_k_pack*t_f86549;
+    const double t_7ced43 = (d->rel_11 ? 1.0 - x->piston_v/p->piston_v_seat : 0.0);
+    jac[22] = (q->q_25 - t_842603*(d->rel_8 ? p->piston_k_pack*t_e77845 + t_2f2c29*(2.0*t_85b4a4*q->q_26) : 0.0) + (d->rel_10 ? t_7ced43*q->q_17 : 0.0))/p->piston_M;  /* d der(piston.v) / d piston.x */
     jac[23] = 0.0;  /* d der(piston.P) / d piston.x */
     jac[24] = 0.0;  /* d der(pipe.p) / d piston.v */
     jac[25] = 0.0;  /* d der(prv.L) / d piston.v */
     jac[26] = 0.0;  /* d der(prv.v) / d piston.v */
     jac[27] = 1.0;  /* d der(piston.x) / d piston.v */
-    const double t337 = tanh(x->piston_v/p->piston_v_eps);
-    const double t300 = x->piston_P + p->piston_P_c;
-    const double t560 = (d->rel_7 ? t300 : 0.0);
-    const double t627 = p->piston_k_m*t560;
-    const double t632 = p->piston_c_s + p->piston_k_s*t560 - t627 - p->piston_c_m;
-    const double t329 = x->piston_v/p->piston_v_s;
-    const double t332 = exp(-(t329*t329));
-    const double t349 = (d->rel_8 ? t344*t347 : 0.0);
-    const double t923 = x->piston_x*q->q_17;
-    jac[28] = (q->q_27 - (t337*(t632*(t332*(-(2.0*t329*q->q_28)))) + (p->piston_c_m + t627 + t332*t632)*((1.0 - (t337*t337))*q->q_29)) - t349*(d->rel_9 ? q->q_30 : 0.0) + (d->rel_10 ? t923*(d->rel_11 ? q->q_31 : 0.0) : 0.0))/p->piston_M;  /* d der(piston.v) / d piston.v */
-    jac[29] = t935*q->q_34;  /* d der(piston.P) / d piston.v */
-    const double t999 = (d->rel_1 ? -t878/t941 - t943*((-t580 - t580)/t944/t946)/t949 : 0.0);
-    jac[30] = t895*(-t999);  /* d der(pipe.p) / d piston.P */
+    const double t_662833 = tanh(x->piston_v/p->piston_v_eps);
+    const double t_13001b = x->piston_P + p->piston_P_c;
+    const double t_0918f9 = (d->rel_7 ? t_13001b : 0.0);
+    const double t_15d4d6 = p->piston_k_m*t_0918f9;
+    const double t_8805bb = p->piston_c_s + p->piston_k_s*t_0918f9 - t_15d4d6 - p->piston_c_m;
+    const double t_7bc93d = x->piston_v/p->piston_v_s;
+    const double t_2ed61f = exp(-(t_7bc93d*t_7bc93d));
+    const double t_15fa2f = (d->rel_8 ? t_2f2c29*t_e77845 : 0.0);
+    const double t_e31b03 = x->piston_x*q->q_17;
+    jac[28] = (q->q_27 - (t_662833*(t_8805bb*(t_2ed61f*(-(2.0*t_7bc93d*q->q_28)))) + (p->piston_c_m + t_15d4d6 + t_2ed61f*t_8805bb)*((1.0 - (t_662833*t_662833))*q->q_29)) - t_15fa2f*(d->rel_9 ? q->q_30 : 0.0) + (d->rel_10 ? t_e31b03*(d->rel_11 ? q->q_31 : 0.0) : 0.0))/p->piston_M;  /* d der(piston.v) / d piston.v */
+    jac[29] = t_839fc7*q->q_34;  /* d der(piston.P) / d piston.v */
+    const double t_fac866 = (d->rel_1 ? -t_1449fa/t_89eff5 - t_9f50e2*((-t_c00b29 - t_c00b29)/t_433b16/t_47cfd5)/t_d8a357 : 0.0);
+    jac[30] = t_9c5132*(-t_fac866);  /* d der(pipe.p) / d piston.P */
     jac[31] = 0.0;  /* d der(prv.L) / d piston.P */
     jac[32] = q->q_24;  /* d der(prv.v) / d piston.P */
     jac[33] = 0.0;  /* d der(piston.x) / d piston.P */
-    const double t793 = (d->rel_7 ? 1.0 : 0.0);
-    const double t794 = p->piston_k_m*t793;
-    jac[34] = (p->piston_A - t337*(t794 + t332*(p->piston_k_s*t793 - t794)))/p->piston_M;  /* d der(piston.v) / d piston.P */
-    const double t914 = q->q_11*(p->prv_Cd*(t910*t911));
-    const double t1073 = x->piston_P*t914;
-    const double t384 = x->piston_v*p->piston_A;
-    const double t1095 = p->piston_beta0*(p->piston_R*(-(1.0/t370*(q->q_18*t927))));
-    jac[35] = t935*(-((d->rel_6 ? t914/t1064 - t1073*((x->piston_P + x->piston_P)/(2.0*t1063)/(2.0*t1064))/(t1064*t1064) : 0.0) - t999)) + (-((d->rel_6 ? t1073/t1064 : 0.0) - t957) - t384)*((t1095/t933 - t930*(t1095/t378 - p->piston_gamma*t931/(t378*t378))/(t933*t933))/p->piston_V);  /* d der(piston.P) / d piston.P */
+    const double t_55fc9a = (d->rel_7 ? 1.0 : 0.0);
+    const double t_13fd49 = p->piston_k_m*t_55fc9a;
+    jac[34] = (p->piston_A - t_662833*(t_13fd49 + t_2ed61f*(p->piston_k_s*t_55fc9a - t_13fd49)))/p->piston_M;  /* d der(piston.v) / d piston.P */
+    const double t_e1d8cb = q->q_11*(p->prv_Cd*(t_df32e1*t_bda823));
+    const double t_b5ab33 = x->piston_P*t_e1d8cb;
+    const double t_c3c895 = x->piston_v*p->piston_A;
+    const double t_07c723 = p->piston_beta0*(p->piston_R*(-(1.0/t_8d21b5*(q->q_18*t_3c20ba))));
+    jac[35] = t_839fc7*(-((d->rel_6 ? t_e1d8cb/t_b8480c - t_b5ab33*((x->piston_P + x->piston_P)/(2.0*t_c55a9c)/(2.0*t_b8480c))/(t_b8480c*t_b8480c) : 0.0) - t_fac866)) + (-((d->rel_6 ? t_b5ab33/t_b8480c : 0.0) - t_e6e23f) - t_c3c895)*((t_07c723/t_02aa2f - t_69420f*(t_07c723/t_adaa2a - p->piston_gamma*t_c71592/(t_adaa2a*t_adaa2a))/(t_02aa2f*t_02aa2f))/p->piston_V);  /* d der(piston.P) / d piston.P */
     return 1;
 }
 
@@ -582,27 +582,27 @@ void ClutchRig_roots(double t, const ClutchRig_state *x, const ClutchRig_discret
 {
     ClutchRig_vars wv, *w = &wv;
     ClutchRig_solve_core(t, x, d, wk, u, p, q, w);
-    const double t573 = w->pump_out_p - q->relief_p_crack;
-    g[0] = t573;
+    const double t_06540c = w->pump_out_p - q->relief_p_crack;
+    g[0] = t_06540c;
     g[1] = x->prv_L;
-    const double t205 = x->prv_L - p->prv_L_max;
-    g[2] = t205;
-    const double t208 = x->prv_v/p->prv_v_stop;
-    const double t209 = 1.0 + t208;
-    g[3] = t209;
+    const double t_ff3446 = x->prv_L - p->prv_L_max;
+    g[2] = t_ff3446;
+    const double t_c1dff4 = x->prv_v/p->prv_v_stop;
+    const double t_31aad7 = 1.0 + t_c1dff4;
+    g[3] = t_31aad7;
     g[4] = x->prv_L - q->q_16;
-    const double t216 = 1.0 - t208;
-    g[5] = t216;
+    const double t_60abce = 1.0 - t_c1dff4;
+    g[5] = t_60abce;
     g[6] = x->prv_L;
-    const double t300 = x->piston_P + p->piston_P_c;
-    g[7] = t300;
-    const double t343 = x->piston_x - p->piston_x_fill;
-    g[8] = t343;
-    const double t352 = 1.0 + x->piston_v/p->piston_v_pack;
-    g[9] = t352;
+    const double t_13001b = x->piston_P + p->piston_P_c;
+    g[7] = t_13001b;
+    const double t_f86549 = x->piston_x - p->piston_x_fill;
+    g[8] = t_f86549;
+    const double t_fe0b69 = 1.0 + x->piston_v/p->piston_v_pack;
+    g[9] = t_fe0b69;
     g[10] = x->piston_x;
-    const double t361 = 1.0 - x->piston_v/p->piston_v_seat;
-    g[11] = t361;
+    const double t_070576 = 1.0 - x->piston_v/p->piston_v_seat;
+    g[11] = t_070576;
 }
 
 static void ClutchRig_solve_event(double t, const ClutchRig_state *x, const ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
@@ -627,15 +627,15 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
     {
     if (t >= d->next_sample_0 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
         double v0 = ((fabs(w->pid_ref) < p->pid_ref_max) ? w->pid_ref : pre->pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t407 = ((fabs(w->pid_ref) < p->pid_ref_max) ? w->pid_ref : pre->pid_ref_ok);
-        double v1 = (t407 - w->pid_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t413 = t - p->pid_t_start;
-        double v2 = ((t413 < p->pid_t_eng) ? p->pid_Kp_fill : ((t413 < p->pid_t_high) ? p->pid_Kp_eng : ((t413 < p->pid_t_rel) ? p->pid_Kp_high : p->pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t415 = ((double)(t413 < p->pid_t_eng));
-        const double t418 = ((double)(t413 < p->pid_t_high));
-        const double t421 = ((double)(t413 < p->pid_t_rel));
-        double v3 = (t415 ? p->pid_Ki_fill : (t418 ? p->pid_Ki_eng : (t421 ? p->pid_Ki_high : p->pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t415 ? p->pid_Kd_fill : (t418 ? p->pid_Kd_eng : (t421 ? p->pid_Kd_high : p->pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+        const double t_1cc0b6 = ((fabs(w->pid_ref) < p->pid_ref_max) ? w->pid_ref : pre->pid_ref_ok);
+        double v1 = (t_1cc0b6 - w->pid_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
+        const double t_31e268 = t - p->pid_t_start;
+        double v2 = ((t_31e268 < p->pid_t_eng) ? p->pid_Kp_fill : ((t_31e268 < p->pid_t_high) ? p->pid_Kp_eng : ((t_31e268 < p->pid_t_rel) ? p->pid_Kp_high : p->pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
+        const double t_223df6 = ((double)(t_31e268 < p->pid_t_eng));
+        const double t_fbbb81 = ((double)(t_31e268 < p->pid_t_high));
+        const double t_58f445 = ((double)(t_31e268 < p->pid_t_rel));
+        double v3 = (t_223df6 ? p->pid_Ki_fill : (t_fbbb81 ? p->pid_Ki_eng : (t_58f445 ? p->pid_Ki_high : p->pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
+        double v4 = (t_223df6 ? p->pid_Kd_fill : (t_fbbb81 ? p->pid_Kd_eng : (t_58f445 ? p->pid_Kd_high : p->pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
         if (d->pid_ref_ok != v0) {
             d->pid_ref_ok = v0;
             changed |= 1;
@@ -691,11 +691,11 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
     {
     if (t >= d->next_sample_2 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->pid_e) < p->pid_e_max) ? fmin(fmax(d->pid_u_pid, p->pid_u_lo), p->pid_u_hi) : pre->pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t480 = ((double)(fabs(d->pid_e) < p->pid_e_max));
-        const double t450 = d->pid_e*(d->pid_ki*p->pid_Ts);
-        double v1 = ((!(fabs(pre->pid_integ) <= p->pid_integ_max)) ? 0.0 : ((!t480) ? pre->pid_integ : ((((d->pid_u_pid > p->pid_u_hi) && (d->pid_e > 0.0)) || ((d->pid_u_pid < p->pid_u_lo) && (d->pid_e < 0.0))) ? pre->pid_integ : fmin(fmax(pre->pid_integ + t450, -p->pid_integ_max), p->pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t456 = d->pid_e - pre->pid_e_f;
-        double v2 = ((!(fabs(pre->pid_e_f) <= p->pid_e_max)) ? 0.0 : (t480 ? pre->pid_e_f + t456*(p->pid_Ts*p->pid_N_d) : pre->pid_e_f));  /* models/lib/clutch.spool:184 */
+        const double t_54ff17 = ((double)(fabs(d->pid_e) < p->pid_e_max));
+        const double t_491b0d = d->pid_e*(d->pid_ki*p->pid_Ts);
+        double v1 = ((!(fabs(pre->pid_integ) <= p->pid_integ_max)) ? 0.0 : ((!t_54ff17) ? pre->pid_integ : ((((d->pid_u_pid > p->pid_u_hi) && (d->pid_e > 0.0)) || ((d->pid_u_pid < p->pid_u_lo) && (d->pid_e < 0.0))) ? pre->pid_integ : fmin(fmax(pre->pid_integ + t_491b0d, -p->pid_integ_max), p->pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_1d578c = d->pid_e - pre->pid_e_f;
+        double v2 = ((!(fabs(pre->pid_e_f) <= p->pid_e_max)) ? 0.0 : (t_54ff17 ? pre->pid_e_f + t_1d578c*(p->pid_Ts*p->pid_N_d) : pre->pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->pid_u_cmd != v0) {
             d->pid_u_cmd = v0;
             changed |= 1;

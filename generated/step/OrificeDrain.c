@@ -54,9 +54,9 @@ static void OrificeDrain_solve_core(double t, const OrificeDrain_state *x, const
     w->src_out_p = x->vol_p;  /* models/lib/hydraulics.spool:49 */
     w->orf_a_q = w->src_out_p*q->q_1/sqrt(sqrt(w->src_out_p*w->src_out_p + q->q_2));  /* models/lib/hydraulics.spool:62 */
     w->vol_a_q = -(w->src_out_q + w->orf_a_q);  /* examples/orifice_drain.spool:12 */
-    const double t22 = x->vol_p + p->vol_pa;
-    const double t143 = p->vol_R*pow(p->vol_pa/t22, q->q_3);
-    w->der_vol_p = w->vol_a_q*(p->vol_beta0*(1.0 + t143)/(1.0 + p->vol_beta0*t143/(p->vol_gamma*t22))/p->vol_V);  /* models/lib/hydraulics.spool:50 */
+    const double t_4c93a7 = x->vol_p + p->vol_pa;
+    const double t_86e109 = p->vol_R*pow(p->vol_pa/t_4c93a7, q->q_3);
+    w->der_vol_p = w->vol_a_q*(p->vol_beta0*(1.0 + t_86e109)/(1.0 + p->vol_beta0*t_86e109/(p->vol_gamma*t_4c93a7))/p->vol_V);  /* models/lib/hydraulics.spool:50 */
 }
 
 static void OrificeDrain_solve(double t, const OrificeDrain_state *x, const OrificeDrain_discrete *d, OrificeDrain_work *wk, const OrificeDrain_inputs *u,
@@ -88,19 +88,19 @@ int OrificeDrain_jac(double t, const OrificeDrain_state *x, const OrificeDrain_d
     const OrificeDrain_params *p, const OrificeDrain_derived *q, double *jac)
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;
-    const double t22 = x->vol_p + p->vol_pa;
-    const double t142 = pow(p->vol_pa/t22, q->q_3);
-    const double t143 = p->vol_R*t142;
-    const double t145 = p->vol_beta0*(1.0 + t143);
-    const double t146 = p->vol_beta0*t143;
-    const double t30 = p->vol_gamma*t22;
-    const double t148 = 1.0 + t146/t30;
-    const double t150 = t145/t148/p->vol_V;
-    const double t153 = sqrt(x->vol_p*x->vol_p + q->q_2);
-    const double t154 = sqrt(t153);
-    const double t156 = x->vol_p*q->q_1;
-    const double t174 = p->vol_beta0*(p->vol_R*(-(1.0/t22*(q->q_3*t142))));
-    jac[0] = t150*(-(q->q_1/t154 - t156*((x->vol_p + x->vol_p)/(2.0*t153)/(2.0*t154))/(t154*t154))) + (-(t156/t154 - p->src_Q)*((t174/t148 - t145*(t174/t30 - p->vol_gamma*t146/(t30*t30))/(t148*t148))/p->vol_V));  /* d der(vol.p) / d vol.p */
+    const double t_4c93a7 = x->vol_p + p->vol_pa;
+    const double t_c77d10 = pow(p->vol_pa/t_4c93a7, q->q_3);
+    const double t_86e109 = p->vol_R*t_c77d10;
+    const double t_50cef5 = p->vol_beta0*(1.0 + t_86e109);
+    const double t_05e1fe = p->vol_beta0*t_86e109;
+    const double t_68a96a = p->vol_gamma*t_4c93a7;
+    const double t_9d84e7 = 1.0 + t_05e1fe/t_68a96a;
+    const double t_672a3e = t_50cef5/t_9d84e7/p->vol_V;
+    const double t_253b53 = sqrt(x->vol_p*x->vol_p + q->q_2);
+    const double t_da9617 = sqrt(t_253b53);
+    const double t_7327f7 = x->vol_p*q->q_1;
+    const double t_1dc01b = p->vol_beta0*(p->vol_R*(-(1.0/t_4c93a7*(q->q_3*t_c77d10))));
+    jac[0] = t_672a3e*(-(q->q_1/t_da9617 - t_7327f7*((x->vol_p + x->vol_p)/(2.0*t_253b53)/(2.0*t_da9617))/(t_da9617*t_da9617))) + (-(t_7327f7/t_da9617 - p->src_Q)*((t_1dc01b/t_9d84e7 - t_50cef5*(t_1dc01b/t_68a96a - p->vol_gamma*t_05e1fe/(t_68a96a*t_68a96a))/(t_9d84e7*t_9d84e7))/p->vol_V));  /* d der(vol.p) / d vol.p */
     return 1;
 }
 

@@ -82,15 +82,15 @@ int Robertson_jac(double t, const Robertson_state *x, const Robertson_discrete *
     jac[0] = -0.04;  /* d der(y1) / d y1 */
     jac[1] = 0.04;  /* d der(y2) / d y1 */
     jac[2] = 0.0;  /* d der(y3) / d y1 */
-    const double t33 = 10000.0*x->y3;
-    jac[3] = t33;  /* d der(y1) / d y2 */
-    const double t22 = 30000000.0*x->y2;
-    const double t34 = t22 + t22;
-    jac[4] = -t33 - t34;  /* d der(y2) / d y2 */
-    jac[5] = t34;  /* d der(y3) / d y2 */
-    const double t16 = 10000.0*x->y2;
-    jac[6] = t16;  /* d der(y1) / d y3 */
-    jac[7] = -t16;  /* d der(y2) / d y3 */
+    const double t_c9745d = 10000.0*x->y3;
+    jac[3] = t_c9745d;  /* d der(y1) / d y2 */
+    const double t_03186c = 30000000.0*x->y2;
+    const double t_733299 = t_03186c + t_03186c;
+    jac[4] = -t_c9745d - t_733299;  /* d der(y2) / d y2 */
+    jac[5] = t_733299;  /* d der(y3) / d y2 */
+    const double t_ab56d8 = 10000.0*x->y2;
+    jac[6] = t_ab56d8;  /* d der(y1) / d y3 */
+    jac[7] = -t_ab56d8;  /* d der(y2) / d y3 */
     jac[8] = 0.0;  /* d der(y3) / d y3 */
     return 1;
 }
@@ -111,10 +111,10 @@ static int Robertson_event_once(double t, Robertson_state *x, Robertson_discrete
     int changed = 0;
     Robertson_vars wv, *w = &wv;
     (void)w; (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)pre; (void)flip;
-    const double t28 = ((double)(x->y1 < 0.0001));
-    const double c0 = t28;  /* examples/robertson.spool:13 */
-    const double t30 = ((double)(x->y3 > 0.01));
-    const double c1 = t30;  /* examples/robertson.spool:14 */
+    const double t_43a29d = ((double)(x->y1 < 0.0001));
+    const double c0 = t_43a29d;  /* examples/robertson.spool:13 */
+    const double t_086168 = ((double)(x->y3 > 0.01));
+    const double c1 = t_086168;  /* examples/robertson.spool:14 */
     {
     if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* examples/robertson.spool:13 */
     }

@@ -42,8 +42,8 @@ void SeriesOrifices_params_derive(const SeriesOrifices_params *p, SeriesOrifices
     q->q_1 = p->o1_dp_lam*p->o1_dp_lam;
     q->q_2 = p->o2_A*p->o2_Cd*sqrt(2.0/p->o2_rho);
     q->q_3 = p->o2_dp_lam*p->o2_dp_lam;
-    const double t25 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
-    q->q_4 = -t25;
+    const double t_bca1e0 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
+    q->q_4 = -t_bca1e0;
     q->q_5 = 1.0/p->vol_gamma;
     q->q_6 = 1.0/p->vol_V;
 }
@@ -64,16 +64,16 @@ static void SeriesOrifices_solve_core(double t, const SeriesOrifices_state *x, c
         int it, i, c, m;
         w->o1_b_p = wk->nw_o1_b_p;  /* warm start: the last solution */
         for (it = 0; it < 12; it++) {
-            const double t92 = w->supply_out_p - w->o1_b_p;
-            const double t195 = t92*q->q_0;
-            const double t198 = sqrt(t92*t92 + q->q_1);
-            const double t199 = sqrt(t198);
-            const double t99 = w->o1_b_p - w->o2_b_p;
-            const double t202 = t99*q->q_2;
-            const double t205 = sqrt(t99*t99 + q->q_3);
-            const double t206 = sqrt(t205);
-            r[0] = t195/t199 - t202/t206;  /* models/lib/hydraulics.spool:62 */
-            J[0] = q->q_4/t199 - t195*((-t92 - t92)/(2.0*t198)/(2.0*t199))/(t199*t199) - (q->q_2/t206 - t202*((t99 + t99)/(2.0*t205)/(2.0*t206))/(t206*t206));
+            const double t_a5dc2b = w->supply_out_p - w->o1_b_p;
+            const double t_9451cf = t_a5dc2b*q->q_0;
+            const double t_bd0f7b = sqrt(t_a5dc2b*t_a5dc2b + q->q_1);
+            const double t_b2b955 = sqrt(t_bd0f7b);
+            const double t_7423cf = w->o1_b_p - w->o2_b_p;
+            const double t_46a155 = t_7423cf*q->q_2;
+            const double t_b11ebd = sqrt(t_7423cf*t_7423cf + q->q_3);
+            const double t_0883b0 = sqrt(t_b11ebd);
+            r[0] = t_9451cf/t_b2b955 - t_46a155/t_0883b0;  /* models/lib/hydraulics.spool:62 */
+            J[0] = q->q_4/t_b2b955 - t_9451cf*((-t_a5dc2b - t_a5dc2b)/(2.0*t_bd0f7b)/(2.0*t_b2b955))/(t_b2b955*t_b2b955) - (q->q_2/t_0883b0 - t_46a155*((t_7423cf + t_7423cf)/(2.0*t_b11ebd)/(2.0*t_0883b0))/(t_0883b0*t_0883b0));
             for (c = 0; c < 1; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 1; i++)
@@ -106,15 +106,15 @@ static void SeriesOrifices_solve_core(double t, const SeriesOrifices_state *x, c
         if (w->o1_b_p - w->o1_b_p == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_o1_b_p = w->o1_b_p;
     }
-    const double t92 = w->supply_out_p - w->o1_b_p;
-    const double t195 = t92*q->q_0;
-    const double t198 = sqrt(t92*t92 + q->q_1);
-    const double t199 = sqrt(t198);
-    const double t200 = t195/t199;
-    w->supply_out_q = -t200;  /* models/lib/hydraulics.spool:62 */
-    const double t71 = x->vol_p + p->vol_pa;
-    const double t232 = p->vol_R*pow(p->vol_pa/t71, q->q_5);
-    w->der_vol_p = -w->supply_out_q*(p->vol_beta0*(1.0 + t232)/(1.0 + p->vol_beta0*t232/(p->vol_gamma*t71))/p->vol_V);  /* models/lib/hydraulics.spool:50 */
+    const double t_a5dc2b = w->supply_out_p - w->o1_b_p;
+    const double t_9451cf = t_a5dc2b*q->q_0;
+    const double t_bd0f7b = sqrt(t_a5dc2b*t_a5dc2b + q->q_1);
+    const double t_b2b955 = sqrt(t_bd0f7b);
+    const double t_ea3d01 = t_9451cf/t_b2b955;
+    w->supply_out_q = -t_ea3d01;  /* models/lib/hydraulics.spool:62 */
+    const double t_4c93a7 = x->vol_p + p->vol_pa;
+    const double t_4cbe8e = p->vol_R*pow(p->vol_pa/t_4c93a7, q->q_5);
+    w->der_vol_p = -w->supply_out_q*(p->vol_beta0*(1.0 + t_4cbe8e)/(1.0 + p->vol_beta0*t_4cbe8e/(p->vol_gamma*t_4c93a7))/p->vol_V);  /* models/lib/hydraulics.spool:50 */
 }
 
 static void SeriesOrifices_solve(double t, const SeriesOrifices_state *x, const SeriesOrifices_discrete *d, SeriesOrifices_work *wk, const SeriesOrifices_inputs *u,
@@ -176,32 +176,32 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, const SeriesOrif
         double r[1], J[1], dz[1];
         for (col = 0; col < 1; col++)
             r[0 * 1 + col] = 0;
-        const double t92 = w->supply_out_p - w->o1_b_p;
-        const double t198 = sqrt(t92*t92 + q->q_1);
-        const double t199 = sqrt(t198);
-        const double t195 = t92*q->q_0;
-        const double t211 = 2.0*t198;
-        const double t213 = 2.0*t199;
-        const double t216 = (t199*t199);
+        const double t_a5dc2b = w->supply_out_p - w->o1_b_p;
+        const double t_bd0f7b = sqrt(t_a5dc2b*t_a5dc2b + q->q_1);
+        const double t_b2b955 = sqrt(t_bd0f7b);
+        const double t_9451cf = t_a5dc2b*q->q_0;
+        const double t_00fda6 = 2.0*t_bd0f7b;
+        const double t_01b732 = 2.0*t_b2b955;
+        const double t_5f6c90 = (t_b2b955*t_b2b955);
         {
-            const double pr = q->q_0/t199 - t195*((t92 + t92)/t211/t213)/t216;
+            const double pr = q->q_0/t_b2b955 - t_9451cf*((t_a5dc2b + t_a5dc2b)/t_00fda6/t_01b732)/t_5f6c90;
             for (col = 0; col < 1; col++)
                 r[0 * 1 + col] -= pr * sw[1 + col];
         }
-        const double t99 = w->o1_b_p - w->o2_b_p;
-        const double t205 = sqrt(t99*t99 + q->q_3);
-        const double t206 = sqrt(t205);
-        const double t202 = t99*q->q_2;
-        const double t220 = 2.0*t205;
-        const double t222 = 2.0*t206;
-        const double t225 = (t206*t206);
+        const double t_7423cf = w->o1_b_p - w->o2_b_p;
+        const double t_b11ebd = sqrt(t_7423cf*t_7423cf + q->q_3);
+        const double t_0883b0 = sqrt(t_b11ebd);
+        const double t_46a155 = t_7423cf*q->q_2;
+        const double t_a275bb = 2.0*t_b11ebd;
+        const double t_517167 = 2.0*t_0883b0;
+        const double t_29e639 = (t_0883b0*t_0883b0);
         {
-            const double pr = -(-q->q_2/t206 - t202*((-t99 - t99)/t220/t222)/t225);
+            const double pr = -(-q->q_2/t_0883b0 - t_46a155*((-t_7423cf - t_7423cf)/t_a275bb/t_517167)/t_29e639);
             for (col = 0; col < 1; col++)
                 r[0 * 1 + col] -= pr * sw[2 + col];
         }
-        const double t228 = q->q_4/t199 - t195*((-t92 - t92)/t211/t213)/t216 - (q->q_2/t206 - t202*((t99 + t99)/t220/t222)/t225);
-        J[0] = t228;
+        const double t_b2032d = q->q_4/t_b2b955 - t_9451cf*((-t_a5dc2b - t_a5dc2b)/t_00fda6/t_01b732)/t_5f6c90 - (q->q_2/t_0883b0 - t_46a155*((t_7423cf + t_7423cf)/t_a275bb/t_517167)/t_29e639);
+        J[0] = t_b2032d;
             for (c = 0; c < 1; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 1; i++)
@@ -234,17 +234,17 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, const SeriesOrif
     }
     {
         double part[4];
-        const double t92 = w->supply_out_p - w->o1_b_p;
-        const double t198 = sqrt(t92*t92 + q->q_1);
-        const double t199 = sqrt(t198);
-        const double t195 = t92*q->q_0;
-        const double t211 = 2.0*t198;
-        const double t213 = 2.0*t199;
-        const double t216 = (t199*t199);
-        const double t257 = q->q_0/t199 - t195*((t92 + t92)/t211/t213)/t216;
-        part[0] = -t257;
-        const double t217 = t195*((-t92 - t92)/t211/t213)/t216;
-        part[1] = -(-q->q_0/t199 - t217);
+        const double t_a5dc2b = w->supply_out_p - w->o1_b_p;
+        const double t_bd0f7b = sqrt(t_a5dc2b*t_a5dc2b + q->q_1);
+        const double t_b2b955 = sqrt(t_bd0f7b);
+        const double t_9451cf = t_a5dc2b*q->q_0;
+        const double t_00fda6 = 2.0*t_bd0f7b;
+        const double t_01b732 = 2.0*t_b2b955;
+        const double t_5f6c90 = (t_b2b955*t_b2b955);
+        const double t_10a802 = q->q_0/t_b2b955 - t_9451cf*((t_a5dc2b + t_a5dc2b)/t_00fda6/t_01b732)/t_5f6c90;
+        part[0] = -t_10a802;
+        const double t_48f94a = t_9451cf*((-t_a5dc2b - t_a5dc2b)/t_00fda6/t_01b732)/t_5f6c90;
+        part[1] = -(-q->q_0/t_b2b955 - t_48f94a);
         for (col = 0; col < 1; col++)
             sw[4 + col] = 0
                 + part[0] * sw[1 + col]
@@ -252,17 +252,17 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, const SeriesOrif
     }
     {
         double part[8];
-        const double t71 = x->vol_p + p->vol_pa;
-        const double t232 = p->vol_R*pow(p->vol_pa/t71, q->q_5);
-        const double t239 = p->vol_beta0*(1.0 + t232)/(1.0 + p->vol_beta0*t232/(p->vol_gamma*t71))/p->vol_V;
-        part[0] = -t239;
-        const double t231 = pow(p->vol_pa/t71, q->q_5);
-        const double t277 = p->vol_beta0*(p->vol_R*(-(1.0/t71*(q->q_5*t231))));
-        const double t235 = p->vol_beta0*t232;
-        const double t79 = p->vol_gamma*t71;
-        const double t237 = 1.0 + t235/t79;
-        const double t234 = p->vol_beta0*(1.0 + t232);
-        part[1] = -w->supply_out_q*((t277/t237 - t234*(t277/t79 - p->vol_gamma*t235/(t79*t79))/(t237*t237))/p->vol_V);
+        const double t_4c93a7 = x->vol_p + p->vol_pa;
+        const double t_4cbe8e = p->vol_R*pow(p->vol_pa/t_4c93a7, q->q_5);
+        const double t_966d1e = p->vol_beta0*(1.0 + t_4cbe8e)/(1.0 + p->vol_beta0*t_4cbe8e/(p->vol_gamma*t_4c93a7))/p->vol_V;
+        part[0] = -t_966d1e;
+        const double t_510c1b = pow(p->vol_pa/t_4c93a7, q->q_5);
+        const double t_0f0249 = p->vol_beta0*(p->vol_R*(-(1.0/t_4c93a7*(q->q_5*t_510c1b))));
+        const double t_9005eb = p->vol_beta0*t_4cbe8e;
+        const double t_68a96a = p->vol_gamma*t_4c93a7;
+        const double t_60855a = 1.0 + t_9005eb/t_68a96a;
+        const double t_519efd = p->vol_beta0*(1.0 + t_4cbe8e);
+        part[1] = -w->supply_out_q*((t_0f0249/t_60855a - t_519efd*(t_0f0249/t_68a96a - p->vol_gamma*t_9005eb/(t_68a96a*t_68a96a))/(t_60855a*t_60855a))/p->vol_V);
         for (col = 0; col < 1; col++)
             sw[5 + col] = 0
                 + part[0] * sw[4 + col]
@@ -331,12 +331,17 @@ void SeriesOrifices_outputs_eval(double t, const SeriesOrifices_state *x, const 
     y->q = -w->supply_out_q;
 }
 
-static void SeriesOrifices_rt_solve(double t, SeriesOrifices_state *x, const SeriesOrifices_discrete *d, SeriesOrifices_work *wk, const SeriesOrifices_inputs *u,
-    const SeriesOrifices_params *p, const SeriesOrifices_derived *q, SeriesOrifices_vars *w)
+int SeriesOrifices_step(double t, SeriesOrifices_state *x, const SeriesOrifices_discrete *d, SeriesOrifices_work *wk, const SeriesOrifices_inputs *u,
+    const SeriesOrifices_params *p, const SeriesOrifices_derived *q)
 {
-    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
+    SeriesOrifices_vars wv, *w = &wv;
+    double sw[4];  /* the nonzero sensitivities d var / d x_implicit */
+    double dx[1];  /* implicit increments: applied after every block is solved at x(t) */
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)sw;
     w->supply_out_p = p->supply_p;  /* models/lib/hydraulics.spool:36 */
     w->o2_b_p = x->vol_p;  /* models/lib/hydraulics.spool:49 */
+    const double ds_2_0 = 1.0;  /* d o2.b.p / d vol.p */
+    sw[0] = ds_2_0;
     {   /* Newton block: o1.b.p */
         double r[1], J[1], dz[1];
         int it, i, c, m;
@@ -394,46 +399,9 @@ static void SeriesOrifices_rt_solve(double t, SeriesOrifices_state *x, const Ser
         if (w->o1_b_p - w->o1_b_p == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_o1_b_p = w->o1_b_p;
     }
-    const double t_a5dc2b = w->supply_out_p - w->o1_b_p;
-    const double t_9451cf = t_a5dc2b*q->q_0;
-    const double t_bd0f7b = sqrt(t_a5dc2b*t_a5dc2b + q->q_1);
-    const double t_b2b955 = sqrt(t_bd0f7b);
-    const double t_ea3d01 = t_9451cf/t_b2b955;
-    const double t_59710a = -t_ea3d01;
-    w->supply_out_q = t_59710a;  /* models/lib/hydraulics.spool:62 */
-    const double t_4c93a7 = x->vol_p + p->vol_pa;
-    const double t_510c1b = pow(p->vol_pa/t_4c93a7, q->q_5);
-    const double t_4cbe8e = p->vol_R*t_510c1b;
-    const double t_519efd = p->vol_beta0*(1.0 + t_4cbe8e);
-    const double t_9005eb = p->vol_beta0*t_4cbe8e;
-    const double t_68a96a = p->vol_gamma*t_4c93a7;
-    const double t_60855a = 1.0 + t_9005eb/t_68a96a;
-    const double t_a296f3 = t_519efd/t_60855a;
-    w->der_vol_p = -w->supply_out_q*(t_a296f3*q->q_6);  /* models/lib/hydraulics.spool:50 */
-}
-
-int SeriesOrifices_step(double t, SeriesOrifices_state *x, const SeriesOrifices_discrete *d, SeriesOrifices_work *wk, const SeriesOrifices_inputs *u,
-    const SeriesOrifices_params *p, const SeriesOrifices_derived *q)
-{
-    SeriesOrifices_vars wv, *w = &wv;
-    double dx[1];  /* implicit increments: applied after every block is solved at x(t) */
-    SeriesOrifices_rt_solve(t, x, d, wk, u, p, q, w);
-    {   /* linearly implicit Euler, block 0: vol.p */
-    double sx[1], sw[4];
-    int col, i, c, m;
-    for (i = 0; i < 1; i++)
-        sx[i] = i / 1 == i % 1;
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 1; col++)
-            sw[0 + col] = 0
-                + part[0] * sx[0 + col];
-    }
-    {
+    {   /* sensitivities of the Newton block: o1.b.p */
         double r[1], J[1], dz[1];
-        for (col = 0; col < 1; col++)
-            r[0 * 1 + col] = 0;
+        int i, c, m;
         const double t_7423cf = w->o1_b_p - w->o2_b_p;
         const double t_b11ebd = sqrt(t_7423cf*t_7423cf + q->q_3);
         const double t_0883b0 = sqrt(t_b11ebd);
@@ -442,11 +410,8 @@ int SeriesOrifices_step(double t, SeriesOrifices_state *x, const SeriesOrifices_
         const double t_517167 = 2.0*t_0883b0;
         const double t_29e639 = (t_0883b0*t_0883b0);
         const double t_6f6b3b = -(-q->q_2/t_0883b0 - t_46a155*((-t_7423cf - t_7423cf)/t_a275bb/t_517167)/t_29e639);
-        {
-            const double pr = t_6f6b3b;
-            for (col = 0; col < 1; col++)
-                r[0 * 1 + col] -= pr * sw[0 + col];
-        }
+        const double ds_3_0 = t_6f6b3b;  /* d r0 / d o2.b.p */
+        r[0] = -ds_3_0*sw[0];
         const double t_a5dc2b = w->supply_out_p - w->o1_b_p;
         const double t_bd0f7b = sqrt(t_a5dc2b*t_a5dc2b + q->q_1);
         const double t_b2b955 = sqrt(t_bd0f7b);
@@ -484,56 +449,45 @@ int SeriesOrifices_step(double t, SeriesOrifices_state *x, const SeriesOrifices_
                         acc -= J[i * 1 + m] * dz[m * 1 + c];
                     dz[i * 1 + c] = acc / J[i * 1 + i];
                 }
-        for (col = 0; col < 1; col++)
-            sw[1 + col] = dz[0 * 1 + col];
+        sw[1] = dz[0];  /* d o1.b.p / d vol.p */
     }
-    {
-        double part[4];
-        const double t_a5dc2b = w->supply_out_p - w->o1_b_p;
-        const double t_bd0f7b = sqrt(t_a5dc2b*t_a5dc2b + q->q_1);
-        const double t_b2b955 = sqrt(t_bd0f7b);
-        const double t_9451cf = t_a5dc2b*q->q_0;
-        const double t_00fda6 = 2.0*t_bd0f7b;
-        const double t_01b732 = 2.0*t_b2b955;
-        const double t_5f6c90 = (t_b2b955*t_b2b955);
-        const double t_48f94a = t_9451cf*((-t_a5dc2b - t_a5dc2b)/t_00fda6/t_01b732)/t_5f6c90;
-        const double t_bb60df = -(-q->q_0/t_b2b955 - t_48f94a);
-        part[0] = t_bb60df;
-        for (col = 0; col < 1; col++)
-            sw[2 + col] = 0
-                + part[0] * sw[1 + col];
-    }
-    {
-        double part[8];
-        const double t_4c93a7 = x->vol_p + p->vol_pa;
-        const double t_510c1b = pow(p->vol_pa/t_4c93a7, q->q_5);
-        const double t_4cbe8e = p->vol_R*t_510c1b;
-        const double t_519efd = p->vol_beta0*(1.0 + t_4cbe8e);
-        const double t_9005eb = p->vol_beta0*t_4cbe8e;
-        const double t_68a96a = p->vol_gamma*t_4c93a7;
-        const double t_60855a = 1.0 + t_9005eb/t_68a96a;
-        const double t_a296f3 = t_519efd/t_60855a;
-        const double t_4321f3 = t_a296f3*q->q_6;
-        part[0] = -t_4321f3;
-        const double t_0f0249 = p->vol_beta0*(p->vol_R*(-(1.0/t_4c93a7*(q->q_5*t_510c1b))));
-        const double t_958c68 = t_0f0249/t_60855a - t_519efd*(t_0f0249/t_68a96a - p->vol_gamma*t_9005eb/(t_68a96a*t_68a96a))/(t_60855a*t_60855a);
-        part[1] = -w->supply_out_q*(q->q_6*t_958c68);
-        for (col = 0; col < 1; col++)
-            sw[3 + col] = 0
-                + part[0] * sw[2 + col]
-                + part[1] * sx[0 + col];
-    }
-    {
+    const double t_a5dc2b = w->supply_out_p - w->o1_b_p;
+    const double t_9451cf = t_a5dc2b*q->q_0;
+    const double t_bd0f7b = sqrt(t_a5dc2b*t_a5dc2b + q->q_1);
+    const double t_b2b955 = sqrt(t_bd0f7b);
+    const double t_ea3d01 = t_9451cf/t_b2b955;
+    const double t_59710a = -t_ea3d01;
+    w->supply_out_q = t_59710a;  /* models/lib/hydraulics.spool:62 */
+    const double t_00fda6 = 2.0*t_bd0f7b;
+    const double t_01b732 = 2.0*t_b2b955;
+    const double t_5f6c90 = (t_b2b955*t_b2b955);
+    const double t_48f94a = t_9451cf*((-t_a5dc2b - t_a5dc2b)/t_00fda6/t_01b732)/t_5f6c90;
+    const double t_bb60df = -(-q->q_0/t_b2b955 - t_48f94a);
+    const double ds_4_0 = t_bb60df;  /* d supply.out.q / d o1.b.p */
+    sw[2] = ds_4_0*sw[1];
+    const double t_4c93a7 = x->vol_p + p->vol_pa;
+    const double t_510c1b = pow(p->vol_pa/t_4c93a7, q->q_5);
+    const double t_4cbe8e = p->vol_R*t_510c1b;
+    const double t_519efd = p->vol_beta0*(1.0 + t_4cbe8e);
+    const double t_9005eb = p->vol_beta0*t_4cbe8e;
+    const double t_68a96a = p->vol_gamma*t_4c93a7;
+    const double t_60855a = 1.0 + t_9005eb/t_68a96a;
+    const double t_a296f3 = t_519efd/t_60855a;
+    const double t_4321f3 = t_a296f3*q->q_6;
+    w->der_vol_p = -w->supply_out_q*t_4321f3;  /* models/lib/hydraulics.spool:50 */
+    const double ds_5_0 = -t_4321f3;  /* d der(vol.p) / d supply.out.q */
+    const double t_0f0249 = p->vol_beta0*(p->vol_R*(-(1.0/t_4c93a7*(q->q_5*t_510c1b))));
+    const double t_958c68 = t_0f0249/t_60855a - t_519efd*(t_0f0249/t_68a96a - p->vol_gamma*t_9005eb/(t_68a96a*t_68a96a))/(t_60855a*t_60855a);
+    const double ds_5_1 = -w->supply_out_q*(q->q_6*t_958c68);  /* d der(vol.p) / d vol.p */
+    sw[3] = ds_5_0*sw[2] + ds_5_1;
+    {   /* linearly implicit Euler, block 0: vol.p */
     double r[1];
     double a_0_0;  /* d der(vol.p) / d vol.p */
-    col = 0;
-    a_0_0 = 1.0 - SeriesOrifices_STEP * sw[3 + col];
+    a_0_0 = 1.0 - SeriesOrifices_STEP * sw[3];
     r[0] = SeriesOrifices_STEP * w->der_vol_p;  /* models/lib/hydraulics.spool:50 */
     const double qa_0 = 1.0 / (a_0_0 != 0 ? a_0_0 : 1e-300);
     r[0] *= qa_0;
     dx[0] = r[0];
-    }
-    (void)col;
     }
     x->vol_p += dx[0];
     {   /* status: the states, inputs and discrete variables all finite (one sum, one test) */
