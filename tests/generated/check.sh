@@ -69,10 +69,9 @@ for model in models/*.spool examples/*.spool; do
     mkdir -p "$out/rt"
     # --no-verify: the verification only prints, costs two thirds of the time
     # (at4: 49 s against 16 s) and has its own tests (stiff.*_verify, cli); the
-    # reference run stays. What it changes in the output: the numbers of some
-    # CSE temporaries outside NAME_step (t6655 for t6428 in AT4's solve), since
-    # it interns expressions before the emitter runs; generated/step/ is
-    # therefore `compile --step 1ms --no-verify`'s output
+    # reference run stays. It changes nothing in the output (every temporary
+    # is named by what it computes; tests/rtplan verify_same), so
+    # generated/step/ is `compile --step 1ms`'s output either way
     if ! "$spool" compile "$model" -o "$out/rt" --step 1ms --no-verify 2>"$out.rt.err"; then
         echo "FAIL $model: spool compile --step 1ms failed"; cat "$out.rt.err"; fail=$((fail + 1)); continue
     fi

@@ -13,3 +13,5 @@ foreach(pair "rig:models/clutch_rig.spool:1" "four_rigs:models/four_rigs.spool:4
 endforeach()
 add_test(NAME rtplan.stable_names COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/stable.sh $<TARGET_FILE:spool> ${PROJECT_SOURCE_DIR})
 set_tests_properties(rtplan.stable_names PROPERTIES TIMEOUT ${SPOOL_T60} LABELS rtplan)
+add_test(NAME rtplan.verify_same COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/verify_same.sh $<TARGET_FILE:spool> ${PROJECT_SOURCE_DIR})
+set_tests_properties(rtplan.verify_same PROPERTIES TIMEOUT ${SPOOL_T60} LABELS rtplan)
