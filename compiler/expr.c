@@ -1448,6 +1448,7 @@ static int c_prec(const Printer *pr, const Expr *e)
 }
 
 static void cprint(Printer *pr, const Expr *e, int boolean);
+static int c_swapped(Printer *pr, const Expr *e);
 static void cse_print_name(const CseSet *s, FILE *f, const Expr *e);
 
 /* Does the C text of e begin with - or !? Only + - * / print an operand
@@ -1632,32 +1633,38 @@ static void cprint(Printer *pr, const Expr *e, int boolean)
         c_operand(pr, e->a[0], P_ATOM, 1, 1);
         c_cast_close(pr, boolean);
         break;
-    case EX_ADD: case EX_SUB: case EX_MUL: case EX_DIV:
-        c_operand(pr, e->a[0], prec, 0, 0);
+    case EX_ADD: case EX_SUB: case EX_MUL: case EX_DIV: {
+        int sw = c_swapped(pr, e);
+        c_operand(pr, e->a[sw], prec, 0, 0);
         fputs(binary_op_text(e->kind), f);
-        c_operand(pr, e->a[1], prec + 1, 1, 0);
+        c_operand(pr, e->a[1 - sw], prec + 1, 1, 0);
         break;
+    }
     case EX_POW:
         c_pow(pr, e);
         break;
-    case EX_LT: case EX_LE: case EX_GT: case EX_GE: case EX_EQ: case EX_NE:
+    case EX_LT: case EX_LE: case EX_GT: case EX_GE: case EX_EQ: case EX_NE: {
+        int sw = c_swapped(pr, e);
         c_cast_open(pr, boolean);
         fputc('(', f);
-        c_operand(pr, e->a[0], P_ADD, 0, 0);
+        c_operand(pr, e->a[sw], P_ADD, 0, 0);
         fputs(binary_op_text(e->kind), f);
-        c_operand(pr, e->a[1], P_ADD, 0, 0);
+        c_operand(pr, e->a[1 - sw], P_ADD, 0, 0);
         fputc(')', f);
         c_cast_close(pr, boolean);
         break;
-    case EX_AND: case EX_OR:
+    }
+    case EX_AND: case EX_OR: {
+        int sw = c_swapped(pr, e);
         c_cast_open(pr, boolean);
         fputc('(', f);
-        c_operand(pr, e->a[0], P_ATOM, 0, 1);
+        c_operand(pr, e->a[sw], P_ATOM, 0, 1);
         fputs(binary_op_text(e->kind), f);
-        c_operand(pr, e->a[1], P_ATOM, 0, 1);
+        c_operand(pr, e->a[1 - sw], P_ATOM, 0, 1);
         fputc(')', f);
         c_cast_close(pr, boolean);
         break;
+    }
     case EX_IF:
         fputc('(', f);
         c_operand(pr, e->a[0], P_ATOM, 0, 1);
@@ -1796,10 +1803,17 @@ static unsigned cse_content_hash(CseSet *s, Printer *pr, const Expr *e)
         h = fnv(h, text, len);
         free(text);
     }
-    for (i = 0; i < e->nargs; i++) {
-        unsigned c = cse_content_hash(s, pr, e->a[i]);
-        h = fnv(h, &c, sizeof c);
-    }
+    if (e->nargs == 2 && is_commutative(e->kind)) {
+        /* the operands in the order the C is printed in (c_swapped) */
+        unsigned c0 = cse_content_hash(s, pr, e->a[0]), c1 = cse_content_hash(s, pr, e->a[1]);
+        unsigned lo = c0 < c1 ? c0 : c1, hi = c0 < c1 ? c1 : c0;
+        h = fnv(h, &lo, sizeof lo);
+        h = fnv(h, &hi, sizeof hi);
+    } else
+        for (i = 0; i < e->nargs; i++) {
+            unsigned c = cse_content_hash(s, pr, e->a[i]);
+            h = fnv(h, &c, sizeof c);
+        }
     m = memo_put(&s->hashes, node_key(e));
     m->i = (int)h;
     m->j = 1;
@@ -1839,15 +1853,30 @@ static void cse_print_name(const CseSet *s, FILE *f, const Expr *e)
         fprintf(f, "t%d", e->id);
 }
 
+/* 1 when the two operands of commutative e are printed swapped: with
+   stable names (cse_set_stable), in the order of their content hashes, not
+   of their node ids (the canonical order of expr_binary), so the text does
+   not depend on which node the compiler happened to build first (the
+   verification's schedules before the emitter); numbers stay first. a+b
+   and b+a, a*b and b*a are the same double, so only the text changes. */
+static int c_swapped(Printer *pr, const Expr *e)
+{
+    if (!pr->cse || !pr->cse->stable || e->nargs != 2 || !is_commutative(e->kind) || e->a[0]->kind == EX_NUM ||
+        e->a[1]->kind == EX_NUM)
+        return 0;
+    return cse_content_hash(pr->cse, pr, e->a[1]) < cse_content_hash(pr->cse, pr, e->a[0]);
+}
+
 static void cse_emit_rec(CseSet *s, Printer *pr, Memo *seen, const Expr *e, const char *indent)
 {
     MemoSlot *m;
     int i;
     if (cse_trivial(e) || cse_emitted(s, e) || !memo_add(seen, node_key(e)) || held_slot(s, e) >= 0)
         return;
-    /* operands first: a temporary is declared after those it uses */
+    /* operands first: a temporary is declared after those it uses; in the
+       order they are printed in */
     for (i = 0; i < e->nargs; i++)
-        cse_emit_rec(s, pr, seen, e->a[i], indent);
+        cse_emit_rec(s, pr, seen, e->a[c_swapped(pr, e) && i < 2 ? 1 - i : i], indent);
     m = memo_find(&s->uses, node_key(e));
     if (m && m->i >= 2) {
         cse_name(s, pr, e);

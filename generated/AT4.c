@@ -543,43 +543,43 @@ void AT4_params_derive(const AT4_params *p, AT4_derived *q)
     q->ctl_p_full = p->p_line;  /* models/lib/shift.spool:132 */
     q->q_27 = p->p1_S + p->p1_R;
     q->q_28 = 1.0/p->veh_r_r;
-    q->q_29 = p->veh_M*p->veh_K_r*p->veh_g*cos(p->veh_theta);
+    q->q_29 = cos(p->veh_theta)*(p->veh_g*(p->veh_M*p->veh_K_r));
     q->q_30 = p->veh_rho_a*p->veh_C_f*p->veh_A_f;
     q->q_31 = p->veh_M*p->veh_g*sin(p->veh_theta);
-    q->q_32 = p->p2_S + p->p2_R;
+    q->q_32 = p->p2_R + p->p2_S;
     q->q_33 = p->tc_sr_switch - p->tc_sr_blend;
-    q->q_34 = p->tc_sr_switch + p->tc_sr_blend;
+    q->q_34 = p->tc_sr_blend + p->tc_sr_switch;
     q->q_35 = 2.0*p->tc_sr_blend;
     q->q_36 = p->c24_mu_1 - p->c24_mu_0;
     q->q_37 = p->c1r_mu_1 - p->c1r_mu_0;
     q->q_38 = p->c34_mu_1 - p->c34_mu_0;
-    const double t_13d376 = 1.0 + p->p2_S/p->p2_R;
-    q->q_39 = 1.0 - (t_13d376 + p->p1_S*t_13d376/p->p1_R);
-    const double t_edc697 = p->p2_S + p->p2_R;
-    const double t_fd033c = 1.0 - (t_13d376 + p->p1_S*t_13d376/p->p1_R);
-    q->q_40 = t_edc697 - p->p2_S*(-(p->p2_S*((p->p1_S*(-p->ring1_J)/p->p1_R - p->ring1_J)/t_fd033c)/p->p2_R)/p->sun2_J);
+    const double t_0ba136 = 1.0 + p->p2_S/p->p2_R;
+    q->q_39 = 1.0 - (t_0ba136*p->p1_S/p->p1_R + t_0ba136);
+    const double t_1617df = p->p2_R + p->p2_S;
+    const double t_26fcb4 = 1.0 - (t_0ba136*p->p1_S/p->p1_R + t_0ba136);
+    q->q_40 = t_1617df - -(p->p2_S*((-p->ring1_J*p->p1_S/p->p1_R - p->ring1_J)/t_26fcb4)/p->p2_R)/p->sun2_J*p->p2_S;
     q->q_41 = p->c123_mu_1 - p->c123_mu_0;
     const double t_e3a368 = 1.0/p->veh_r_r;
-    const double t_81b4b5 = t_edc697 - p->p2_S*(-(p->p2_S*((p->p1_S*(-p->ring1_J)/p->p1_R - p->ring1_J)/t_fd033c)/p->p2_R)/p->sun2_J);
-    q->q_42 = (p->p2_R + p->p2_S*(-(p->p2_S*(-(p->out_J - (-(p->veh_M*(1.0/p->fd_r/t_e3a368))/t_e3a368/p->fd_r))/t_fd033c)/p->p2_R)/p->sun2_J))/t_81b4b5;
-    const double t_60ab37 = p->out_J - (-(p->veh_M*(1.0/p->fd_r/t_e3a368))/t_e3a368/p->fd_r);
-    const double t_c54d4c = (p->p2_R + p->p2_S*(-(p->p2_S*(-t_60ab37/t_fd033c)/p->p2_R)/p->sun2_J))/t_81b4b5;
-    const double t_f2bfc2 = p->ring1_J*t_c54d4c;
-    const double t_cf983b = -(t_60ab37 - (p->p1_S*(-t_f2bfc2)/p->p1_R - t_f2bfc2))/t_fd033c;
-    q->q_43 = -(-(p->p1_S*(-(t_f2bfc2 - (t_cf983b + p->p2_S*t_cf983b/p->p2_R)))/p->p1_R)/p->sun1_J);
-    q->q_44 = -t_c54d4c;
-    const double t_3a3ea0 = p->p2_S*t_cf983b/p->p2_R;
-    q->q_45 = -t_3a3ea0/p->sun2_J;
+    const double t_d077b9 = t_1617df - -(p->p2_S*((-p->ring1_J*p->p1_S/p->p1_R - p->ring1_J)/t_26fcb4)/p->p2_R)/p->sun2_J*p->p2_S;
+    q->q_42 = (-(p->p2_S*(-(p->out_J - (-(1.0/p->fd_r/t_e3a368*p->veh_M)/t_e3a368/p->fd_r))/t_26fcb4)/p->p2_R)/p->sun2_J*p->p2_S + p->p2_R)/t_d077b9;
+    const double t_cae187 = p->out_J - (-(1.0/p->fd_r/t_e3a368*p->veh_M)/t_e3a368/p->fd_r);
+    const double t_fa155b = (-(p->p2_S*(-t_cae187/t_26fcb4)/p->p2_R)/p->sun2_J*p->p2_S + p->p2_R)/t_d077b9;
+    const double t_7296e2 = p->ring1_J*t_fa155b;
+    const double t_367240 = -(t_cae187 - (-t_7296e2*p->p1_S/p->p1_R - t_7296e2))/t_26fcb4;
+    q->q_43 = -(-(-(t_7296e2 - (t_367240*p->p2_S/p->p2_R + t_367240))*p->p1_S/p->p1_R)/p->sun1_J);
+    q->q_44 = -t_fa155b;
+    const double t_e85474 = t_367240*p->p2_S/p->p2_R;
+    q->q_45 = -t_e85474/p->sun2_J;
     const double t_e04442 = p->p1_S + p->p1_R;
-    const double t_eb6e82 = -(p->p1_S*(-(t_f2bfc2 - (t_cf983b + t_3a3ea0)))/p->p1_R)/p->sun1_J;
-    q->q_46 = t_e04442 - (p->p1_R*t_c54d4c + p->p1_S*t_eb6e82);
+    const double t_80b507 = -(-(t_7296e2 - (t_e85474 + t_367240))*p->p1_S/p->p1_R)/p->sun1_J;
+    q->q_46 = t_e04442 - (p->p1_R*t_fa155b + t_80b507*p->p1_S);
     q->q_47 = ((double)(p->gear_fixed > 0.5));
-    q->q_48 = q->c1r_mu_s*p->c1r_n*p->c1r_R_mean;
-    q->q_49 = q->c123_mu_s*p->c123_n*p->c123_R_mean;
-    q->q_50 = q->c34_mu_s*p->c34_n*p->c34_R_mean;
+    q->q_48 = p->c1r_n*q->c1r_mu_s*p->c1r_R_mean;
+    q->q_49 = p->c123_n*q->c123_mu_s*p->c123_R_mean;
+    q->q_50 = p->c34_R_mean*(p->c34_n*q->c34_mu_s);
     q->q_51 = q->c24_mu_s*p->c24_n*p->c24_R_mean;
-    q->q_52 = q->line_pump_D/6.283185307179586*p->line_pump_N_p;
-    q->q_53 = p->line_pump_N_p*(q->line_pump_K2/6.283185307179586);
+    q->q_52 = p->line_pump_N_p*(q->line_pump_D/6.283185307179586);
+    q->q_53 = q->line_pump_K2/6.283185307179586*p->line_pump_N_p;
     q->q_54 = sin(p->a1r_prv_theta);
     q->q_55 = cos(p->a1r_prv_theta);
     q->q_56 = sqrt(2.0/p->a1r_prv_rho);
@@ -614,13 +614,13 @@ void AT4_params_derive(const AT4_params *p, AT4_derived *q)
     q->q_85 = -p->a34_prv_L_max;
     q->q_86 = -p->a34_piston_k_seat;
     q->q_87 = 1.0/p->a34_piston_gamma;
-    q->q_88 = q->a34_piston_R_mean*(p->a34_piston_mu*q->a34_piston_n);
+    q->q_88 = q->a34_piston_n*p->a34_piston_mu*q->a34_piston_R_mean;
     q->q_89 = (p->a24_prv_imax - p->a24_prv_imin)/p->a24_prv_umax;
     q->q_90 = -p->a24_prv_k_stop;
     q->q_91 = -p->a24_prv_L_max;
     q->q_92 = -p->a24_piston_k_seat;
     q->q_93 = 1.0/p->a24_piston_gamma;
-    q->q_94 = q->a24_piston_R_mean*(p->a24_piston_mu*q->a24_piston_n);
+    q->q_94 = q->a24_piston_R_mean*(q->a24_piston_n*p->a24_piston_mu);
 }
 
 void AT4_inputs_default(double t, const AT4_params *p, const AT4_derived *q, AT4_inputs *u)
@@ -635,35 +635,35 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->sun1_a_w = x->sun1_w;  /* models/lib/driveline.spool:19 */
     w->ring1_a_w = x->ring1_w;  /* models/lib/driveline.spool:19 */
-    w->out_a_w = (w->sun1_a_w*p->p1_S + w->ring1_a_w*p->p1_R)/q->q_27;  /* models/lib/driveline.spool:41 */
+    w->out_a_w = (w->ring1_a_w*p->p1_R + p->p1_S*w->sun1_a_w)/q->q_27;  /* models/lib/driveline.spool:41 */
     w->out_w = w->out_a_w;  /* models/lib/driveline.spool:19 */
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
     w->fd_b_w = w->out_b_w/p->fd_r;  /* models/lib/driveline.spool:29 */
     w->veh_v = w->fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
     const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
     const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
-    w->c123_F = (d->rel_0 ? p->a123_piston_k_pack*t_7127f6*(1.0 + (t_ecc36b*t_ecc36b)) : 0.0)*(d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    w->c123_F = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0)*(d->rel_0 ? (1.0 + (t_ecc36b*t_ecc36b))*(p->a123_piston_k_pack*t_7127f6) : 0.0);  /* models/lib/clutch.spool:68 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
     w->c123_w_rel = w->turbine_b_w - w->sun1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    w->veh_RR = tanh(w->veh_v/p->veh_v_eps)*q->q_29;  /* models/lib/powertrain.spool:105 */
-    w->veh_WR = (d->rel_2 ? -w->veh_v : w->veh_v)*(w->veh_v*q->q_30)/2.0;  /* models/lib/powertrain.spool:106 */
+    w->veh_RR = q->q_29*tanh(w->veh_v/p->veh_v_eps);  /* models/lib/powertrain.spool:105 */
+    w->veh_WR = q->q_30*w->veh_v*(d->rel_2 ? -w->veh_v : w->veh_v)/2.0;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
     w->veh_brake = fmin(fmax(-d->drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:140 */
     const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
-    w->veh_F_b = t_9a2626*(w->veh_brake*p->veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
+    w->veh_F_b = p->veh_F_brake_max*w->veh_brake*t_9a2626;  /* models/lib/powertrain.spool:108 */
     w->veh_F_R = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));  /* models/lib/powertrain.spool:109 */
     const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
     const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
-    w->c24_F = (d->rel_3 ? p->a24_piston_k_pack*t_0f5474*(1.0 + (t_dbd57b*t_dbd57b)) : 0.0)*(d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    w->c24_F = (d->rel_3 ? (1.0 + (t_dbd57b*t_dbd57b))*(p->a24_piston_k_pack*t_0f5474) : 0.0)*(d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
     w->sun2_a_w = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;  /* models/lib/driveline.spool:41 */
     w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
     const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
     const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
-    w->c1r_F = (d->rel_5 ? p->a1r_piston_k_pack*t_f857d9*(1.0 + (t_9bf71c*t_9bf71c)) : 0.0)*(d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    w->c1r_F = (d->rel_5 ? (1.0 + (t_9bf71c*t_9bf71c))*(t_f857d9*p->a1r_piston_k_pack) : 0.0)*(d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
     w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
     const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
-    w->c34_F = (d->rel_7 ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0)*(d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    w->c34_F = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0)*(d->rel_7 ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);  /* models/lib/clutch.spool:68 */
     w->c34_w_rel = w->turbine_b_w - w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
@@ -671,7 +671,7 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
     const double t_2d611c = t_a3de1b/q->q_35;
     w->tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t_a3de1b/p->tc_sr_blend)*(t_2d611c*t_2d611c)));  /* models/lib/powertrain.spool:73 */
-    w->tc_turbine_tau = -(w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c)) + (1.0 - w->tc_lam)*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t)));  /* models/lib/powertrain.spool:75 */
+    w->tc_turbine_tau = -((w->tc_turbine_w*(p->tc_c_c*w->tc_turbine_w) + (p->tc_b_c*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_c)))*w->tc_lam + (1.0 - w->tc_lam)*(p->tc_b_t*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(p->tc_c_t*w->tc_turbine_w)));  /* models/lib/powertrain.spool:75 */
     {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: c1r.s c123.s c34.s c24.s der(out.a.w) */
         double r[5], J[25], dz[5];
         int it;
@@ -681,77 +681,77 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
         w->c24_s = 0.0;
         w->der_out_a_w = 0.0;
         for (it = 0; it < 2; it++) {
-            const double t_678b62 = ((double)(d->c24_locked > 0.5));
-            const double t_092b75 = (t_678b62 ? w->c24_s : d->c24_dir*((d->rel_12 ? w->c24_F : 0.0)*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu)*q->q_36)))));
-            const double t_30e575 = p->out_J*w->der_out_a_w - (-(w->veh_F_R + p->veh_M*(w->der_out_a_w/p->fd_r/q->q_28))/q->q_28/p->fd_r);
+            const double t_422237 = p->out_J*w->der_out_a_w - (-(p->veh_M*(w->der_out_a_w/p->fd_r/q->q_28) + w->veh_F_R)/q->q_28/p->fd_r);
             const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-            const double t_9094d8 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*((d->rel_14 ? w->c1r_F : 0.0)*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu)*q->q_37)))));
+            const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu))*p->c1r_R_mean*(d->rel_14 ? w->c1r_F : 0.0)));
             const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
             const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*((d->rel_16 ? w->c34_F : 0.0)*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38)))));
-            const double t_0befda = t_9094d8 - t_97f35e;
-            const double t_92d1af = (p->p2_R*w->der_out_a_w + p->p2_S*(-(t_092b75 + p->p2_S*(-(t_30e575 - (p->p1_S*(-t_0befda)/p->p1_R - t_0befda))/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            r[0] = t_92d1af - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);  /* models/lib/clutch_wet.spool:48 */
+            const double t_1b5340 = t_a21e39 - t_97f35e;
+            const double t_678b62 = ((double)(d->c24_locked > 0.5));
+            const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*(d->rel_12 ? w->c24_F : 0.0)));
+            const double t_a87434 = (-(-(t_422237 - (p->p1_S*(-t_1b5340)/p->p1_R - t_1b5340))/q->q_39*p->p2_S/p->p2_R + t_16dfe5)/p->sun2_J*p->p2_S + w->der_out_a_w*p->p2_R)/q->q_40;
+            r[0] = t_a87434 - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);  /* models/lib/clutch_wet.spool:48 */
             const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-            const double t_3e0eeb = (t_e4b1b8 ? w->c123_s : d->c123_dir*((d->rel_18 ? w->c123_F : 0.0)*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu)*q->q_41)))));
-            const double t_2c74d6 = (-(t_97f35e + t_3e0eeb) - w->tc_turbine_tau)/p->turbine_J;
-            const double t_116675 = p->ring1_J*t_92d1af;
-            const double t_4a1994 = t_9094d8 + (t_116675 - t_97f35e);
-            const double t_3dc9a3 = -(t_30e575 - (p->p1_S*(-t_4a1994)/p->p1_R - t_4a1994))/q->q_39;
-            const double t_4625e8 = p->p2_S*t_3dc9a3/p->p2_R;
-            const double t_4ac3ec = -(p->p1_S*(-(t_9094d8 + (t_116675 + (-t_97f35e - (t_3dc9a3 + t_4625e8)))))/p->p1_R - t_3e0eeb)/p->sun1_J;
-            r[1] = t_2c74d6 - t_4ac3ec - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);  /* models/lib/clutch_wet.spool:48 */
-            r[2] = t_2c74d6 - t_92d1af - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);  /* models/lib/clutch_wet.spool:48 */
-            r[3] = -(t_092b75 + t_4625e8)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);  /* models/lib/clutch_wet.spool:48 */
-            r[4] = w->der_out_a_w*q->q_27 - (p->p1_R*t_92d1af + p->p1_S*t_4ac3ec);  /* models/lib/driveline.spool:41 */
+            const double t_203708 = (t_e4b1b8 ? w->c123_s : (d->rel_18 ? w->c123_F : 0.0)*((p->c123_mu_1 - q->q_41*exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu))*p->c123_n*p->c123_R_mean)*d->c123_dir);
+            const double t_a063c3 = (-(t_203708 + t_97f35e) - w->tc_turbine_tau)/p->turbine_J;
+            const double t_61b3f2 = p->ring1_J*t_a87434;
+            const double t_5d6ee2 = t_a21e39 + (t_61b3f2 - t_97f35e);
+            const double t_4ac3f0 = -(t_422237 - (p->p1_S*(-t_5d6ee2)/p->p1_R - t_5d6ee2))/q->q_39;
+            const double t_565c41 = p->p2_S*t_4ac3f0/p->p2_R;
+            const double t_4f3d32 = -(p->p1_S*(-(t_a21e39 + (-t_97f35e - (t_565c41 + t_4ac3f0) + t_61b3f2)))/p->p1_R - t_203708)/p->sun1_J;
+            r[1] = t_a063c3 - t_4f3d32 - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);  /* models/lib/clutch_wet.spool:48 */
+            r[2] = t_a063c3 - t_a87434 - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);  /* models/lib/clutch_wet.spool:48 */
+            r[3] = -(t_565c41 + t_16dfe5)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);  /* models/lib/clutch_wet.spool:48 */
+            r[4] = w->der_out_a_w*q->q_27 - (p->p1_R*t_a87434 + p->p1_S*t_4f3d32);  /* models/lib/driveline.spool:41 */
             const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
-            const double t_8da645 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_be97be)/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-            J[0] = t_8da645 - (t_4a7a45 ? 0.0 : 1.0);
+            const double t_9f691a = p->p2_S*(-(p->p2_S*((-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            J[0] = t_9f691a - (t_4a7a45 ? 0.0 : 1.0);
             J[1] = 0.0;
             const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
-            const double t_c2d4a5 = p->p2_S*(-(p->p2_S*((t_68697b + p->p1_S*t_68697b/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-            J[2] = t_c2d4a5;
+            const double t_c7161c = -((t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+            J[2] = t_c7161c;
             const double t_668325 = (t_678b62 ? 1.0 : 0.0);
             const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
             J[3] = t_7b2a94;
             J[4] = q->q_42;
-            const double t_3e6e87 = p->ring1_J*t_8da645;
-            const double t_97ed7a = t_be97be + t_3e6e87;
-            const double t_4fd6ea = (p->p1_S*(-t_97ed7a)/p->p1_R - t_97ed7a)/q->q_39;
-            const double t_4b4404 = p->p2_S*t_4fd6ea/p->p2_R;
-            const double t_145bd3 = -(p->p1_S*(-(t_be97be + (t_3e6e87 - (t_4fd6ea + t_4b4404))))/p->p1_R)/p->sun1_J;
-            J[5] = -t_145bd3;
+            const double t_586b7d = t_9f691a*p->ring1_J;
+            const double t_b89b14 = t_be97be + t_586b7d;
+            const double t_a8b7a9 = (-t_b89b14*p->p1_S/p->p1_R - t_b89b14)/q->q_39;
+            const double t_3424f4 = t_a8b7a9*p->p2_S/p->p2_R;
+            const double t_aa34a4 = -(p->p1_S*(-(t_be97be + (t_586b7d - (t_a8b7a9 + t_3424f4))))/p->p1_R)/p->sun1_J;
+            J[5] = -t_aa34a4;
             const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
             const double t_f7a2ee = -t_0c7a03/p->turbine_J;
             const double t_413964 = t_0c7a03/p->sun1_J;
             J[6] = t_f7a2ee - t_413964 - (t_e4b1b8 ? 0.0 : 1.0);
             const double t_6a6955 = -t_68697b;
             const double t_77ecf4 = t_6a6955/p->turbine_J;
-            const double t_c83a57 = p->ring1_J*t_c2d4a5;
-            const double t_0d5e91 = t_c83a57 - t_68697b;
-            const double t_89fd0f = (p->p1_S*(-t_0d5e91)/p->p1_R - t_0d5e91)/q->q_39;
-            const double t_dd8f92 = p->p2_S*t_89fd0f/p->p2_R;
-            const double t_bb3aa3 = -(p->p1_S*(-(t_c83a57 + (t_6a6955 - (t_89fd0f + t_dd8f92))))/p->p1_R)/p->sun1_J;
-            J[7] = t_77ecf4 - t_bb3aa3;
-            const double t_e793ae = p->ring1_J*t_7b2a94;
-            const double t_0715fc = (p->p1_S*(-t_e793ae)/p->p1_R - t_e793ae)/q->q_39;
-            const double t_b2e599 = p->p2_S*t_0715fc/p->p2_R;
-            const double t_1d4001 = -(p->p1_S*(-(t_e793ae - (t_0715fc + t_b2e599)))/p->p1_R)/p->sun1_J;
-            J[8] = -t_1d4001;
+            const double t_6b2d90 = t_c7161c*p->ring1_J;
+            const double t_54726f = t_6b2d90 - t_68697b;
+            const double t_b1d939 = (p->p1_S*(-t_54726f)/p->p1_R - t_54726f)/q->q_39;
+            const double t_297a4a = t_b1d939*p->p2_S/p->p2_R;
+            const double t_7c4659 = -(p->p1_S*(-(t_6a6955 - (t_b1d939 + t_297a4a) + t_6b2d90))/p->p1_R)/p->sun1_J;
+            J[7] = t_77ecf4 - t_7c4659;
+            const double t_c9c7ae = t_7b2a94*p->ring1_J;
+            const double t_466976 = (-t_c9c7ae*p->p1_S/p->p1_R - t_c9c7ae)/q->q_39;
+            const double t_21ce6b = t_466976*p->p2_S/p->p2_R;
+            const double t_b7a51e = -(p->p1_S*(-(t_c9c7ae - (t_21ce6b + t_466976)))/p->p1_R)/p->sun1_J;
+            J[8] = -t_b7a51e;
             J[9] = q->q_43;
-            J[10] = -t_8da645;
+            J[10] = -t_9f691a;
             J[11] = t_f7a2ee;
-            J[12] = t_77ecf4 - t_c2d4a5 - (t_8c5ebf ? 0.0 : 1.0);
+            J[12] = t_77ecf4 - t_c7161c - (t_8c5ebf ? 0.0 : 1.0);
             J[13] = -t_7b2a94;
             J[14] = q->q_44;
-            J[15] = -t_4b4404/p->sun2_J;
+            J[15] = -t_3424f4/p->sun2_J;
             J[16] = 0.0;
-            J[17] = -t_dd8f92/p->sun2_J;
-            J[18] = -(t_668325 + t_b2e599)/p->sun2_J - (t_678b62 ? 0.0 : 1.0);
+            J[17] = -t_297a4a/p->sun2_J;
+            J[18] = -(t_668325 + t_21ce6b)/p->sun2_J - (t_678b62 ? 0.0 : 1.0);
             J[19] = q->q_45;
-            J[20] = -(p->p1_S*t_145bd3 + p->p1_R*t_8da645);
+            J[20] = -(t_9f691a*p->p1_R + t_aa34a4*p->p1_S);
             J[21] = -(p->p1_S*t_413964);
-            J[22] = -(p->p1_S*t_bb3aa3 + p->p1_R*t_c2d4a5);
-            J[23] = -(p->p1_S*t_1d4001 + p->p1_R*t_7b2a94);
+            J[22] = -(t_c7161c*p->p1_R + t_7c4659*p->p1_S);
+            J[23] = -(t_7b2a94*p->p1_R + t_b7a51e*p->p1_S);
             J[24] = q->q_46;
         {   /* Gaussian elimination, partial pivoting, straight-line */
         int piv;
@@ -870,155 +870,155 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     const double t_5dac79 = w->der_out_a_w/p->fd_r;
     w->der_fd_b_w = t_5dac79;  /* models/lib/driveline.spool:29 */
     w->der_veh_v = w->der_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t_26bce7 = p->p2_R*w->der_out_a_w;
-    const double t_678b62 = ((double)(d->c24_locked > 0.5));
-    const double t_092b75 = (t_678b62 ? w->c24_s : d->c24_dir*((d->rel_12 ? w->c24_F : 0.0)*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu)*q->q_36)))));
     const double t_c7d4b4 = p->out_J*w->der_out_a_w;
     const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-    const double t_9094d8 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*((d->rel_14 ? w->c1r_F : 0.0)*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu)*q->q_37)))));
+    const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu))*p->c1r_R_mean*(d->rel_14 ? w->c1r_F : 0.0)));
     const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
     const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*((d->rel_16 ? w->c34_F : 0.0)*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38)))));
-    const double t_0befda = t_9094d8 - t_97f35e;
-    const double t_dc4e63 = p->p1_S*(-t_0befda)/p->p1_R - t_0befda;
-    w->der_ring1_a_w = (t_26bce7 + p->p2_S*(-(t_092b75 + p->p2_S*(-(t_c7d4b4 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28/p->fd_r) - t_dc4e63)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;  /* models/lib/driveline.spool:41 */
-    const double t_d207f3 = t_c7d4b4 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28/p->fd_r);
-    const double t_2358f2 = t_9094d8 + (p->ring1_J*w->der_ring1_a_w - t_97f35e);
-    w->p2_ring_tau = -(t_d207f3 - (p->p1_S*(-t_2358f2)/p->p1_R - t_2358f2))/q->q_39;  /* models/at4.spool:83 */
-    const double t_059bde = p->ring1_J*w->der_ring1_a_w;
+    const double t_1b5340 = t_a21e39 - t_97f35e;
+    const double t_a70f83 = p->p1_S*(-t_1b5340)/p->p1_R - t_1b5340;
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*(d->rel_12 ? w->c24_F : 0.0)));
+    const double t_84d657 = w->der_out_a_w*p->p2_R;
+    w->der_ring1_a_w = (-(p->p2_S*(-(t_c7d4b4 - (-(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_28/p->fd_r) - t_a70f83)/q->q_39)/p->p2_R + t_16dfe5)/p->sun2_J*p->p2_S + t_84d657)/q->q_40;  /* models/lib/driveline.spool:41 */
+    const double t_47d33d = t_c7d4b4 - (-(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_28/p->fd_r);
+    const double t_a9748e = w->der_ring1_a_w*p->ring1_J - t_97f35e + t_a21e39;
+    w->p2_ring_tau = -(t_47d33d - (-t_a9748e*p->p1_S/p->p1_R - t_a9748e))/q->q_39;  /* models/at4.spool:83 */
+    const double t_a72ce2 = w->der_ring1_a_w*p->ring1_J;
     const double t_a83c01 = -t_97f35e;
-    w->p1_ring_tau = -(t_9094d8 + (t_059bde + (t_a83c01 - (w->p2_ring_tau + p->p2_S*w->p2_ring_tau/p->p2_R))));  /* models/at4.spool:80 */
+    w->p1_ring_tau = -(t_a72ce2 + (t_a83c01 - (w->p2_ring_tau*p->p2_S/p->p2_R + w->p2_ring_tau)) + t_a21e39);  /* models/at4.spool:80 */
     const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-    const double t_3e0eeb = (t_e4b1b8 ? w->c123_s : d->c123_dir*((d->rel_18 ? w->c123_F : 0.0)*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu)*q->q_41)))));
-    w->sun1_a_tau = -(p->p1_S*w->p1_ring_tau/p->p1_R - t_3e0eeb);  /* models/at4.spool:79 */
-    const double t_eb5b50 = -(t_97f35e + t_3e0eeb);
-    w->turbine_b_tau = t_eb5b50;  /* models/at4.spool:78 */
+    const double t_203708 = (t_e4b1b8 ? w->c123_s : (d->rel_18 ? w->c123_F : 0.0)*((p->c123_mu_1 - q->q_41*exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu))*p->c123_n*p->c123_R_mean)*d->c123_dir);
+    w->sun1_a_tau = -(p->p1_S*w->p1_ring_tau/p->p1_R - t_203708);  /* models/at4.spool:79 */
+    const double t_7fb115 = -(t_203708 + t_97f35e);
+    w->turbine_b_tau = t_7fb115;  /* models/at4.spool:78 */
     w->der_sun1_w = w->sun1_a_tau/p->sun1_J;  /* models/lib/driveline.spool:21 */
     w->der_turbine_w = (w->turbine_b_tau - w->tc_turbine_tau)/p->turbine_J;  /* models/lib/driveline.spool:21 */
     w->der_ring1_w = w->der_ring1_a_w;  /* models/lib/driveline.spool:19 */
-    w->c24_a_tau = t_092b75;  /* models/lib/clutch_wet.spool:49 */
+    w->c24_a_tau = t_16dfe5;  /* models/lib/clutch_wet.spool:49 */
     w->c34_a_tau = t_97f35e;  /* models/lib/clutch_wet.spool:49 */
-    w->c123_a_tau = t_3e0eeb;  /* models/lib/clutch_wet.spool:49 */
-    w->c1r_a_tau = t_9094d8;  /* models/lib/clutch_wet.spool:49 */
+    w->c123_a_tau = t_203708;  /* models/lib/clutch_wet.spool:49 */
+    w->c1r_a_tau = t_a21e39;  /* models/lib/clutch_wet.spool:49 */
     w->a123_w_drum = x->turbine_w;  /* models/at4.spool:95 */
     w->a34_w_drum = x->turbine_w;  /* models/at4.spool:96 */
     w->eng_throttle = fmin(fmax(d->drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:139 */
     w->eng_T_max = AT4_lin1(AT4_t0_x, AT4_t0_z, 8, x->eng_w);  /* models/lib/powertrain.spool:33 */
-    w->eng_T_e = p->eng_T_idle + w->eng_throttle*(w->eng_T_max - p->eng_T_idle);  /* models/lib/powertrain.spool:35 */
-    w->eng_T_f = x->eng_w*p->eng_c_f1 + p->eng_c_f0;  /* models/lib/powertrain.spool:36 */
-    w->der_W_eng = x->eng_w*(w->eng_T_e - w->eng_T_f);  /* models/at4.spool:116 */
-    w->der_W_cl = w->c1r_w_rel*w->c1r_a_tau + w->c123_w_rel*w->c123_a_tau + w->c34_w_rel*w->c34_a_tau + w->c24_w_rel*w->c24_a_tau;  /* models/at4.spool:117 */
+    w->eng_T_e = p->eng_T_idle + (w->eng_T_max - p->eng_T_idle)*w->eng_throttle;  /* models/lib/powertrain.spool:35 */
+    w->eng_T_f = p->eng_c_f0 + x->eng_w*p->eng_c_f1;  /* models/lib/powertrain.spool:36 */
+    w->der_W_eng = (w->eng_T_e - w->eng_T_f)*x->eng_w;  /* models/at4.spool:116 */
+    w->der_W_cl = w->c24_w_rel*w->c24_a_tau + (w->c34_a_tau*w->c34_w_rel + (w->c123_w_rel*w->c123_a_tau + w->c1r_a_tau*w->c1r_w_rel));  /* models/at4.spool:117 */
+    const double t_32cec2 = (w->tc_turbine_w*(p->tc_c_c*w->tc_turbine_w) + (p->tc_b_c*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_c)))*w->tc_lam;
     const double t_3c8796 = 1.0 - w->tc_lam;
-    const double t_5b9013 = w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c));
-    w->eng_flange_tau = -(t_3c8796*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p)) + t_5b9013);  /* models/lib/powertrain.spool:74 */
-    w->der_W_tc = w->eng_flange_w*(-w->eng_flange_tau) - w->tc_turbine_w*(-w->tc_turbine_tau);  /* models/at4.spool:118 */
+    w->eng_flange_tau = -(t_32cec2 + (w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + p->tc_b_p*w->eng_flange_w*w->tc_turbine_w + w->tc_turbine_w*(p->tc_c_p*w->tc_turbine_w))*t_3c8796);  /* models/lib/powertrain.spool:74 */
+    w->der_W_tc = w->eng_flange_w*(-w->eng_flange_tau) - -w->tc_turbine_tau*w->tc_turbine_w;  /* models/at4.spool:118 */
     w->der_W_rd = w->veh_v*w->veh_F_R;  /* models/at4.spool:119 */
     const double t_ed9359 = w->eng_T_e - w->eng_T_f;
     w->der_eng_w = (t_ed9359 + w->eng_flange_tau)/p->eng_J;  /* models/lib/powertrain.spool:38 */
     const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-    w->c1r_cap = t_617f1a*q->q_48;  /* models/lib/clutch_wet.spool:46 */
+    w->c1r_cap = q->q_48*t_617f1a;  /* models/lib/clutch_wet.spool:46 */
     const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-    w->c123_cap = t_77b9f5*q->q_49;  /* models/lib/clutch_wet.spool:46 */
+    w->c123_cap = q->q_49*t_77b9f5;  /* models/lib/clutch_wet.spool:46 */
     const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
     w->c34_cap = t_d12b4e*q->q_50;  /* models/lib/clutch_wet.spool:46 */
     const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-    w->c24_cap = t_c409d5*q->q_51;  /* models/lib/clutch_wet.spool:46 */
+    w->c24_cap = q->q_51*t_c409d5;  /* models/lib/clutch_wet.spool:46 */
     w->line_pump_Q_t = q->q_52;  /* models/lib/hydraulics.spool:94 */
     w->line_pump_out_p = x->line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->line_pump_dP = w->line_pump_out_p;  /* models/lib/hydraulics.spool:95 */
-    w->line_pump_Q_lk = w->line_pump_dP*q->line_pump_K1 + q->q_53;  /* models/lib/hydraulics.spool:96 */
+    w->line_pump_Q_lk = q->q_53 + w->line_pump_dP*q->line_pump_K1;  /* models/lib/hydraulics.spool:96 */
     w->line_pump_out_q = -(w->line_pump_Q_t - w->line_pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
-    w->line_relief_a_q = (d->rel_20 ? p->line_relief_G*(w->line_pump_out_p - q->line_relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
+    w->line_relief_a_q = (d->rel_20 ? (w->line_pump_out_p - q->line_relief_p_crack)*p->line_relief_G : 0.0);  /* models/lib/hydraulics.spool:111 */
     w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:57 */
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t_6849a3 = w->line_pump_out_p - w->a1r_p;
-    w->a1r_supply_q = (d->rel_21 ? t_6849a3*(p->a1r_prv_Cd*(3.14159265358979*x->a1r_prv_L*q->q_54*(q->a1r_prv_d - x->a1r_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t_6849a3*t_6849a3 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->a123_P_c = p->a123_head_A*(w->a123_w_drum*(w->a123_w_drum*p->a123_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
+    w->a1r_supply_q = (d->rel_21 ? t_6849a3*(q->q_56*(p->a1r_prv_Cd*(q->q_54*(3.14159265358979*x->a1r_prv_L)*(q->a1r_prv_d - q->q_55*(q->q_54*x->a1r_prv_L)))))/sqrt(sqrt(t_6849a3*t_6849a3 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->a123_P_c = p->a123_head_A*(w->a123_w_drum*(p->a123_head_rho*w->a123_w_drum))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:57 */
     w->a123_p = w->a123_head_piston_p - w->a123_P_c;  /* models/lib/clutch_actuator.spool:29 */
     const double t_a60720 = w->line_pump_out_p - w->a123_p;
-    w->a123_supply_q = (d->rel_22 ? t_a60720*(p->a123_prv_Cd*(3.14159265358979*x->a123_prv_L*q->q_58*(q->a123_prv_d - x->a123_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t_a60720*t_a60720 + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->a34_P_c = p->a34_head_A*(w->a34_w_drum*(w->a34_w_drum*p->a34_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
+    w->a123_supply_q = (d->rel_22 ? q->q_60*(p->a123_prv_Cd*(q->q_58*(3.14159265358979*x->a123_prv_L)*(q->a123_prv_d - q->q_59*(q->q_58*x->a123_prv_L))))*t_a60720/sqrt(sqrt(q->q_61 + t_a60720*t_a60720)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->a34_P_c = w->a34_w_drum*p->a34_head_rho*w->a34_w_drum*p->a34_head_A/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:57 */
     w->a34_p = w->a34_head_piston_p - w->a34_P_c;  /* models/lib/clutch_actuator.spool:29 */
     const double t_a6dcb0 = w->line_pump_out_p - w->a34_p;
-    w->a34_supply_q = (d->rel_23 ? t_a6dcb0*(p->a34_prv_Cd*(3.14159265358979*x->a34_prv_L*q->q_62*(q->a34_prv_d - x->a34_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t_a6dcb0*t_a6dcb0 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->a34_supply_q = (d->rel_23 ? q->q_62*(3.14159265358979*x->a34_prv_L)*(q->a34_prv_d - q->q_63*(q->q_62*x->a34_prv_L))*p->a34_prv_Cd*q->q_64*t_a6dcb0/sqrt(sqrt(q->q_65 + t_a6dcb0*t_a6dcb0)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:57 */
     w->a24_p = w->a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t_39bcd8 = w->line_pump_out_p - w->a24_p;
-    w->a24_supply_q = (d->rel_24 ? t_39bcd8*(p->a24_prv_Cd*(3.14159265358979*x->a24_prv_L*q->q_66*(q->a24_prv_d - x->a24_prv_L*q->q_66*q->q_67))*q->q_68)/sqrt(sqrt(t_39bcd8*t_39bcd8 + q->q_69)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->line_out_q = -(w->a24_supply_q + (w->a34_supply_q + (w->a1r_supply_q + w->a123_supply_q)));  /* models/at4.spool:92 */
+    w->a24_supply_q = (d->rel_24 ? t_39bcd8*(q->q_68*(p->a24_prv_Cd*(q->q_66*(3.14159265358979*x->a24_prv_L)*(q->a24_prv_d - q->q_67*(x->a24_prv_L*q->q_66)))))/sqrt(sqrt(q->q_69 + t_39bcd8*t_39bcd8)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->line_out_q = -(w->a1r_supply_q + w->a123_supply_q + w->a34_supply_q + w->a24_supply_q);  /* models/at4.spool:92 */
     w->line_pipe_a_q = -(w->line_pump_out_q + w->line_relief_a_q - w->line_out_q);  /* models/lib/clutch_actuator.spool:95 */
-    const double t_9713a2 = x->line_pipe_p + p->line_pipe_pa;
-    const double t_3b493a = p->line_pipe_R*pow(p->line_pipe_pa/t_9713a2, q->q_70);
-    w->der_line_pipe_p = w->line_pipe_a_q*(p->line_pipe_beta0*(1.0 + t_3b493a)/(1.0 + p->line_pipe_beta0*t_3b493a/(p->line_pipe_gamma*t_9713a2))/p->line_pipe_V);  /* models/lib/hydraulics.spool:50 */
+    const double t_9252ae = p->line_pipe_pa + x->line_pipe_p;
+    const double t_257057 = p->line_pipe_R*pow(p->line_pipe_pa/t_9252ae, q->q_70);
+    w->der_line_pipe_p = w->line_pipe_a_q*((1.0 + t_257057)*p->line_pipe_beta0/(1.0 + p->line_pipe_beta0*t_257057/(t_9252ae*p->line_pipe_gamma))/p->line_pipe_V);  /* models/lib/hydraulics.spool:50 */
     w->a1r_prv_u = d->a1r_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->a1r_prv_F = p->a1r_prv_Kf*(p->a1r_prv_imin + w->a1r_prv_u*q->q_71);  /* models/lib/hydraulics.spool:157 */
+    w->a1r_prv_F = p->a1r_prv_Kf*(p->a1r_prv_imin + q->q_71*w->a1r_prv_u);  /* models/lib/hydraulics.spool:157 */
     w->der_a1r_prv_L = x->a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    w->a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t_e8f8c6 : 0.0)*((x->a1r_prv_L - p->a1r_prv_L_max)*q->q_72) : (d->rel_27 ? (d->rel_28 ? 1.0 - t_e8f8c6 : 0.0)*((x->a1r_prv_L + p->a1r_prv_L_max)*q->q_72) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_a1r_prv_v = (w->a1r_prv_F_stop + (w->a1r_prv_F - p->a1r_prv_K*(x->a1r_prv_L + p->a1r_prv_L0) - x->a1r_prv_v*p->a1r_prv_D - w->a1r_p*p->a1r_prv_A))/p->a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t_b67957 = x->a1r_prv_L*q->q_54*q->q_55;
-    w->a1r_tank_q = -(d->rel_29 ? w->a1r_p*(q->q_56*(p->a1r_prv_Cd*(-3.14159265358979*x->a1r_prv_L*q->q_54*(q->a1r_prv_d + t_b67957))))/sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    w->a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t_e8f8c6 : 0.0)*((x->a1r_prv_L - p->a1r_prv_L_max)*q->q_72) : (d->rel_27 ? (d->rel_28 ? 1.0 - t_e8f8c6 : 0.0)*((p->a1r_prv_L_max + x->a1r_prv_L)*q->q_72) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_a1r_prv_v = (w->a1r_prv_F - p->a1r_prv_K*(p->a1r_prv_L0 + x->a1r_prv_L) - p->a1r_prv_D*x->a1r_prv_v - p->a1r_prv_A*w->a1r_p + w->a1r_prv_F_stop)/p->a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_beb727 = q->q_55*(q->q_54*x->a1r_prv_L);
+    w->a1r_tank_q = -(d->rel_29 ? w->a1r_p*(p->a1r_prv_Cd*(q->q_54*(-3.14159265358979*x->a1r_prv_L)*(t_beb727 + q->a1r_prv_d))*q->q_56)/sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a1r_prv_work_q = -w->a1r_tank_q - w->a1r_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a1r_piston_x = x->a1r_piston_v;  /* models/lib/clutch.spool:58 */
-    w->a1r_piston_Pf = (d->rel_30 ? x->a1r_piston_P + p->a1r_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t_390a5a = w->a1r_piston_Pf*p->a1r_piston_k_m;
+    w->a1r_piston_Pf = (d->rel_30 ? p->a1r_piston_P_c + x->a1r_piston_P : 0.0);  /* models/lib/clutch.spool:64 */
     const double t_e18bd2 = x->a1r_piston_v/p->a1r_piston_v_s;
-    w->a1r_piston_F_drag = (t_390a5a + p->a1r_piston_c_m + (w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t_390a5a - p->a1r_piston_c_m)*exp(-(t_e18bd2*t_e18bd2)))*tanh(x->a1r_piston_v/p->a1r_piston_v_eps);  /* models/lib/clutch.spool:65 */
+    const double t_390a5a = w->a1r_piston_Pf*p->a1r_piston_k_m;
+    w->a1r_piston_F_drag = tanh(x->a1r_piston_v/p->a1r_piston_v_eps)*(exp(-(t_e18bd2*t_e18bd2))*(p->a1r_piston_c_s + w->a1r_piston_Pf*p->a1r_piston_k_s - t_390a5a - p->a1r_piston_c_m) + (p->a1r_piston_c_m + t_390a5a));  /* models/lib/clutch.spool:65 */
     w->a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0)*(x->a1r_piston_x*q->q_74) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t_de6b70 = x->a1r_piston_P + p->a1r_piston_P_c;
-    w->der_a1r_piston_v = (w->a1r_piston_F_seat + (p->a1r_piston_A*t_de6b70 - p->a1r_piston_K*(x->a1r_piston_x + p->a1r_piston_x0) - x->a1r_piston_v*p->a1r_piston_D - w->a1r_piston_F_drag - w->c1r_F))/p->a1r_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t_c2dd11 = x->a1r_piston_P + p->a1r_piston_pa;
-    const double t_d0a961 = p->a1r_piston_R*pow(p->a1r_piston_pa/t_c2dd11, q->q_75);
-    w->der_a1r_piston_P = (-w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A)*(p->a1r_piston_beta0*(1.0 + t_d0a961)/(1.0 + p->a1r_piston_beta0*t_d0a961/(p->a1r_piston_gamma*t_c2dd11))/p->a1r_piston_V);  /* models/lib/clutch.spool:70 */
+    const double t_575c74 = p->a1r_piston_P_c + x->a1r_piston_P;
+    w->der_a1r_piston_v = (t_575c74*p->a1r_piston_A - (x->a1r_piston_x + p->a1r_piston_x0)*p->a1r_piston_K - p->a1r_piston_D*x->a1r_piston_v - w->a1r_piston_F_drag - w->c1r_F + w->a1r_piston_F_seat)/p->a1r_piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_ff2455 = p->a1r_piston_pa + x->a1r_piston_P;
+    const double t_461ea6 = p->a1r_piston_R*pow(p->a1r_piston_pa/t_ff2455, q->q_75);
+    w->der_a1r_piston_P = p->a1r_piston_beta0*(1.0 + t_461ea6)/(1.0 + p->a1r_piston_beta0*t_461ea6/(p->a1r_piston_gamma*t_ff2455))/p->a1r_piston_V*(-w->a1r_prv_work_q - p->a1r_piston_A*x->a1r_piston_v);  /* models/lib/clutch.spool:70 */
     w->a123_prv_u = d->a123_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->a123_prv_F = p->a123_prv_Kf*(p->a123_prv_imin + w->a123_prv_u*q->q_77);  /* models/lib/hydraulics.spool:157 */
+    w->a123_prv_F = p->a123_prv_Kf*(w->a123_prv_u*q->q_77 + p->a123_prv_imin);  /* models/lib/hydraulics.spool:157 */
     w->der_a123_prv_L = x->a123_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
-    w->a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t_454850 : 0.0)*((x->a123_prv_L - p->a123_prv_L_max)*q->q_78) : (d->rel_35 ? (d->rel_36 ? 1.0 - t_454850 : 0.0)*((x->a123_prv_L + p->a123_prv_L_max)*q->q_78) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_a123_prv_v = (w->a123_prv_F_stop + (w->a123_prv_F - p->a123_prv_K*(x->a123_prv_L + p->a123_prv_L0) - x->a123_prv_v*p->a123_prv_D - w->a123_p*p->a123_prv_A))/p->a123_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t_83ef13 = x->a123_prv_L*q->q_58*q->q_59;
-    w->a123_tank_q = -(d->rel_37 ? w->a123_p*(q->q_60*(p->a123_prv_Cd*(-3.14159265358979*x->a123_prv_L*q->q_58*(q->a123_prv_d + t_83ef13))))/sqrt(sqrt(w->a123_p*w->a123_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    w->a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t_454850 : 0.0)*((x->a123_prv_L - p->a123_prv_L_max)*q->q_78) : (d->rel_35 ? (x->a123_prv_L + p->a123_prv_L_max)*q->q_78*(d->rel_36 ? 1.0 - t_454850 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_a123_prv_v = (w->a123_prv_F - (p->a123_prv_L0 + x->a123_prv_L)*p->a123_prv_K - p->a123_prv_D*x->a123_prv_v - p->a123_prv_A*w->a123_p + w->a123_prv_F_stop)/p->a123_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_b5f798 = q->q_59*(q->q_58*x->a123_prv_L);
+    w->a123_tank_q = -(d->rel_37 ? q->q_60*((t_b5f798 + q->a123_prv_d)*(q->q_58*(-3.14159265358979*x->a123_prv_L))*p->a123_prv_Cd)*w->a123_p/sqrt(sqrt(q->q_61 + w->a123_p*w->a123_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a123_prv_work_q = -w->a123_tank_q - w->a123_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a123_piston_x = x->a123_piston_v;  /* models/lib/clutch.spool:58 */
-    w->a123_piston_Pf = (d->rel_38 ? x->a123_piston_P + p->a123_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
+    w->a123_piston_Pf = (d->rel_38 ? p->a123_piston_P_c + x->a123_piston_P : 0.0);  /* models/lib/clutch.spool:64 */
     const double t_174f7b = w->a123_piston_Pf*p->a123_piston_k_m;
     const double t_9d830d = x->a123_piston_v/p->a123_piston_v_s;
-    w->a123_piston_F_drag = (t_174f7b + p->a123_piston_c_m + (w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t_174f7b - p->a123_piston_c_m)*exp(-(t_9d830d*t_9d830d)))*tanh(x->a123_piston_v/p->a123_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0)*(x->a123_piston_x*q->q_80) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t_657391 = x->a123_piston_P + p->a123_piston_P_c;
-    w->der_a123_piston_v = (w->a123_piston_F_seat + (p->a123_piston_A*t_657391 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - x->a123_piston_v*p->a123_piston_D - w->a123_piston_F_drag - w->c123_F))/p->a123_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t_2c3b49 = x->a123_piston_P + p->a123_piston_pa;
-    const double t_63d785 = p->a123_piston_R*pow(p->a123_piston_pa/t_2c3b49, q->q_81);
-    w->der_a123_piston_P = (-w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A)*(p->a123_piston_beta0*(1.0 + t_63d785)/(1.0 + p->a123_piston_beta0*t_63d785/(p->a123_piston_gamma*t_2c3b49))/p->a123_piston_V);  /* models/lib/clutch.spool:70 */
+    w->a123_piston_F_drag = tanh(x->a123_piston_v/p->a123_piston_v_eps)*(t_174f7b + p->a123_piston_c_m + (w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t_174f7b - p->a123_piston_c_m)*exp(-(t_9d830d*t_9d830d)));  /* models/lib/clutch.spool:65 */
+    w->a123_piston_F_seat = (d->rel_39 ? q->q_80*x->a123_piston_x*(d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_40be71 = p->a123_piston_P_c + x->a123_piston_P;
+    w->der_a123_piston_v = (p->a123_piston_A*t_40be71 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - p->a123_piston_D*x->a123_piston_v - w->a123_piston_F_drag - w->c123_F + w->a123_piston_F_seat)/p->a123_piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_e363b1 = p->a123_piston_pa + x->a123_piston_P;
+    const double t_3c9cab = p->a123_piston_R*pow(p->a123_piston_pa/t_e363b1, q->q_81);
+    w->der_a123_piston_P = (-w->a123_prv_work_q - p->a123_piston_A*x->a123_piston_v)*(p->a123_piston_beta0*(1.0 + t_3c9cab)/(1.0 + p->a123_piston_beta0*t_3c9cab/(t_e363b1*p->a123_piston_gamma))/p->a123_piston_V);  /* models/lib/clutch.spool:70 */
     w->a34_prv_u = d->a34_pid_u_cmd;  /* models/lib/clutch.spool:187 */
     w->a34_prv_F = p->a34_prv_Kf*(p->a34_prv_imin + w->a34_prv_u*q->q_83);  /* models/lib/hydraulics.spool:157 */
     w->der_a34_prv_L = x->a34_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
-    w->a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t_4004cc : 0.0)*((x->a34_prv_L - p->a34_prv_L_max)*q->q_84) : (d->rel_43 ? (d->rel_44 ? 1.0 - t_4004cc : 0.0)*((x->a34_prv_L + p->a34_prv_L_max)*q->q_84) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_a34_prv_v = (w->a34_prv_F_stop + (w->a34_prv_F - p->a34_prv_K*(x->a34_prv_L + p->a34_prv_L0) - x->a34_prv_v*p->a34_prv_D - w->a34_p*p->a34_prv_A))/p->a34_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t_64de81 = x->a34_prv_L*q->q_62*q->q_63;
-    w->a34_tank_q = -(d->rel_45 ? w->a34_p*(q->q_64*(p->a34_prv_Cd*(-3.14159265358979*x->a34_prv_L*q->q_62*(q->a34_prv_d + t_64de81))))/sqrt(sqrt(w->a34_p*w->a34_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    w->a34_prv_F_stop = (d->rel_41 ? (x->a34_prv_L - p->a34_prv_L_max)*q->q_84*(d->rel_42 ? 1.0 + t_4004cc : 0.0) : (d->rel_43 ? (d->rel_44 ? 1.0 - t_4004cc : 0.0)*(q->q_84*(x->a34_prv_L + p->a34_prv_L_max)) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_a34_prv_v = (w->a34_prv_F - (p->a34_prv_L0 + x->a34_prv_L)*p->a34_prv_K - p->a34_prv_D*x->a34_prv_v - p->a34_prv_A*w->a34_p + w->a34_prv_F_stop)/p->a34_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_8cf75c = q->q_63*(q->q_62*x->a34_prv_L);
+    w->a34_tank_q = -(d->rel_45 ? (q->a34_prv_d + t_8cf75c)*(q->q_62*(-3.14159265358979*x->a34_prv_L))*p->a34_prv_Cd*q->q_64*w->a34_p/sqrt(sqrt(q->q_65 + w->a34_p*w->a34_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a34_prv_work_q = -w->a34_tank_q - w->a34_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a34_piston_x = x->a34_piston_v;  /* models/lib/clutch.spool:58 */
     w->a34_piston_Pf = (d->rel_46 ? x->a34_piston_P + p->a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
     const double t_d32e82 = w->a34_piston_Pf*p->a34_piston_k_m;
     const double t_515770 = x->a34_piston_v/p->a34_piston_v_s;
-    w->a34_piston_F_drag = (t_d32e82 + p->a34_piston_c_m + (w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t_d32e82 - p->a34_piston_c_m)*exp(-(t_515770*t_515770)))*tanh(x->a34_piston_v/p->a34_piston_v_eps);  /* models/lib/clutch.spool:65 */
+    w->a34_piston_F_drag = ((p->a34_piston_c_s + w->a34_piston_Pf*p->a34_piston_k_s - t_d32e82 - p->a34_piston_c_m)*exp(-(t_515770*t_515770)) + (p->a34_piston_c_m + t_d32e82))*tanh(x->a34_piston_v/p->a34_piston_v_eps);  /* models/lib/clutch.spool:65 */
     w->a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0)*(x->a34_piston_x*q->q_86) : 0.0);  /* models/lib/clutch.spool:69 */
     const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
-    w->der_a34_piston_v = (w->a34_piston_F_seat + (p->a34_piston_A*t_d21364 - p->a34_piston_K*(x->a34_piston_x + p->a34_piston_x0) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F))/p->a34_piston_M;  /* models/lib/clutch.spool:59 */
+    w->der_a34_piston_v = (w->a34_piston_F_seat + (p->a34_piston_A*t_d21364 - p->a34_piston_K*(p->a34_piston_x0 + x->a34_piston_x) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F))/p->a34_piston_M;  /* models/lib/clutch.spool:59 */
     const double t_7a73bb = x->a34_piston_P + p->a34_piston_pa;
     const double t_070a6c = p->a34_piston_R*pow(p->a34_piston_pa/t_7a73bb, q->q_87);
-    w->der_a34_piston_P = (-w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A)*(p->a34_piston_beta0*(1.0 + t_070a6c)/(1.0 + p->a34_piston_beta0*t_070a6c/(p->a34_piston_gamma*t_7a73bb))/p->a34_piston_V);  /* models/lib/clutch.spool:70 */
+    w->der_a34_piston_P = (1.0 + t_070a6c)*p->a34_piston_beta0/(1.0 + t_070a6c*p->a34_piston_beta0/(p->a34_piston_gamma*t_7a73bb))/p->a34_piston_V*(-w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A);  /* models/lib/clutch.spool:70 */
     w->a24_prv_u = d->a24_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->a24_prv_F = p->a24_prv_Kf*(p->a24_prv_imin + w->a24_prv_u*q->q_89);  /* models/lib/hydraulics.spool:157 */
+    w->a24_prv_F = (p->a24_prv_imin + q->q_89*w->a24_prv_u)*p->a24_prv_Kf;  /* models/lib/hydraulics.spool:157 */
     w->der_a24_prv_L = x->a24_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
-    w->a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t_8f2ff3 : 0.0)*((x->a24_prv_L - p->a24_prv_L_max)*q->q_90) : (d->rel_51 ? (d->rel_52 ? 1.0 - t_8f2ff3 : 0.0)*((x->a24_prv_L + p->a24_prv_L_max)*q->q_90) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_a24_prv_v = (w->a24_prv_F_stop + (w->a24_prv_F - p->a24_prv_K*(x->a24_prv_L + p->a24_prv_L0) - x->a24_prv_v*p->a24_prv_D - w->a24_p*p->a24_prv_A))/p->a24_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t_8ed018 = x->a24_prv_L*q->q_66*q->q_67;
-    w->a24_tank_q = -(d->rel_53 ? w->a24_p*(q->q_68*(p->a24_prv_Cd*(-3.14159265358979*x->a24_prv_L*q->q_66*(q->a24_prv_d + t_8ed018))))/sqrt(sqrt(w->a24_p*w->a24_p + q->q_69)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    w->a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t_8f2ff3 : 0.0)*((x->a24_prv_L - p->a24_prv_L_max)*q->q_90) : (d->rel_51 ? (x->a24_prv_L + p->a24_prv_L_max)*q->q_90*(d->rel_52 ? 1.0 - t_8f2ff3 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_a24_prv_v = (w->a24_prv_F - p->a24_prv_K*(x->a24_prv_L + p->a24_prv_L0) - x->a24_prv_v*p->a24_prv_D - p->a24_prv_A*w->a24_p + w->a24_prv_F_stop)/p->a24_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_81f094 = q->q_67*(x->a24_prv_L*q->q_66);
+    w->a24_tank_q = -(d->rel_53 ? q->q_68*(p->a24_prv_Cd*((t_81f094 + q->a24_prv_d)*(-3.14159265358979*x->a24_prv_L*q->q_66)))*w->a24_p/sqrt(sqrt(q->q_69 + w->a24_p*w->a24_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a24_prv_work_q = -w->a24_tank_q - w->a24_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a24_piston_x = x->a24_piston_v;  /* models/lib/clutch.spool:58 */
     w->a24_piston_Pf = (d->rel_54 ? x->a24_piston_P + p->a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
@@ -1027,10 +1027,10 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     w->a24_piston_F_drag = (t_bac41f + p->a24_piston_c_m + (w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t_bac41f - p->a24_piston_c_m)*exp(-(t_9e8132*t_9e8132)))*tanh(x->a24_piston_v/p->a24_piston_v_eps);  /* models/lib/clutch.spool:65 */
     w->a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0)*(x->a24_piston_x*q->q_92) : 0.0);  /* models/lib/clutch.spool:69 */
     const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
-    w->der_a24_piston_v = (w->a24_piston_F_seat + (p->a24_piston_A*t_dde85c - p->a24_piston_K*(x->a24_piston_x + p->a24_piston_x0) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F))/p->a24_piston_M;  /* models/lib/clutch.spool:59 */
+    w->der_a24_piston_v = (t_dde85c*p->a24_piston_A - p->a24_piston_K*(p->a24_piston_x0 + x->a24_piston_x) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F + w->a24_piston_F_seat)/p->a24_piston_M;  /* models/lib/clutch.spool:59 */
     const double t_fe4a45 = x->a24_piston_P + p->a24_piston_pa;
-    const double t_afee45 = p->a24_piston_R*pow(p->a24_piston_pa/t_fe4a45, q->q_93);
-    w->der_a24_piston_P = (-w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A)*(p->a24_piston_beta0*(1.0 + t_afee45)/(1.0 + p->a24_piston_beta0*t_afee45/(p->a24_piston_gamma*t_fe4a45))/p->a24_piston_V);  /* models/lib/clutch.spool:70 */
+    const double t_0f52fd = pow(p->a24_piston_pa/t_fe4a45, q->q_93)*p->a24_piston_R;
+    w->der_a24_piston_P = (-w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A)*((1.0 + t_0f52fd)*p->a24_piston_beta0/(1.0 + t_0f52fd*p->a24_piston_beta0/(p->a24_piston_gamma*t_fe4a45))/p->a24_piston_V);  /* models/lib/clutch.spool:70 */
 }
 
 static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
@@ -1048,19 +1048,19 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->der_housing_flange_w = 0.0;  /* models/lib/driveline.spool:49 */
     w->sun2_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->sun1_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
-    const double t_ffbfca = p->p2_S*w->p2_ring_tau/p->p2_R;
+    const double t_f081e0 = w->p2_ring_tau*p->p2_S/p->p2_R;
     const double t_678b62 = ((double)(d->c24_locked > 0.5));
     const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t_092b75 = (t_678b62 ? w->c24_s : d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu)*q->q_36)))));
-    w->sun2_a_tau = -(t_ffbfca + t_092b75);  /* models/at4.spool:81 */
-    const double t_1bf738 = -(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28;
-    w->fd_b_tau = t_1bf738;  /* models/lib/powertrain.spool:111 */
+    const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*t_c409d5));
+    w->sun2_a_tau = -(t_f081e0 + t_16dfe5);  /* models/at4.spool:81 */
+    const double t_faff73 = -(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_28;
+    w->fd_b_tau = t_faff73;  /* models/lib/powertrain.spool:111 */
     w->out_b_tau = w->fd_b_tau/p->fd_r;  /* models/lib/driveline.spool:30 */
-    const double t_6e1112 = w->p2_ring_tau + t_ffbfca;
-    w->p2_carrier_tau = -t_6e1112;  /* models/lib/driveline.spool:43 */
-    w->p2_sun_tau = t_ffbfca;  /* models/lib/driveline.spool:42 */
+    const double t_aa49f4 = t_f081e0 + w->p2_ring_tau;
+    w->p2_carrier_tau = -t_aa49f4;  /* models/lib/driveline.spool:43 */
+    w->p2_sun_tau = t_f081e0;  /* models/lib/driveline.spool:42 */
     const double t_236d32 = p->p1_S*w->p1_ring_tau/p->p1_R;
-    w->p1_carrier_tau = -(w->p1_ring_tau + t_236d32);  /* models/lib/driveline.spool:43 */
+    w->p1_carrier_tau = -(t_236d32 + w->p1_ring_tau);  /* models/lib/driveline.spool:43 */
     w->p1_sun_tau = t_236d32;  /* models/lib/driveline.spool:42 */
     const double t_c7d4b4 = p->out_J*w->der_out_a_w;
     w->out_a_tau = t_c7d4b4 - w->out_b_tau;  /* models/lib/driveline.spool:21 */
@@ -1074,8 +1074,8 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->der_sun2_a_w = w->der_sun2_w;  /* models/lib/driveline.spool:19 */
     w->der_sun1_a_w = w->der_sun1_w;  /* models/lib/driveline.spool:19 */
     w->der_out_w = w->der_out_a_w;  /* models/lib/driveline.spool:19 */
-    w->ring1_a_tau = p->ring1_J*w->der_ring1_w;  /* models/lib/driveline.spool:21 */
-    w->T_in = w->c123_a_tau + w->c34_a_tau;  /* models/at4.spool:130 */
+    w->ring1_a_tau = w->der_ring1_w*p->ring1_J;  /* models/lib/driveline.spool:21 */
+    w->T_in = w->c34_a_tau + w->c123_a_tau;  /* models/at4.spool:130 */
     w->lk_C1R = d->c1r_locked;  /* models/at4.spool:135 */
     w->lk_C123 = d->c123_locked;  /* models/at4.spool:136 */
     w->lk_C34 = d->c34_locked;  /* models/at4.spool:137 */
@@ -1085,7 +1085,7 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->W_converter = x->W_tc;  /* models/at4.spool:149 */
     w->W_road = x->W_rd;  /* models/at4.spool:150 */
     w->sun2_w = w->sun2_a_w;  /* models/lib/driveline.spool:19 */
-    w->E_kin = (p->eng_J*(x->eng_w*x->eng_w) + p->turbine_J*(x->turbine_w*x->turbine_w) + p->sun1_J*(x->sun1_w*x->sun1_w) + p->ring1_J*(x->ring1_w*x->ring1_w) + p->sun2_J*(w->sun2_w*w->sun2_w) + p->out_J*(w->out_w*w->out_w) + p->veh_M*(w->veh_v*w->veh_v))/2.0;  /* models/at4.spool:151 */
+    w->E_kin = (p->sun2_J*(w->sun2_w*w->sun2_w) + (p->ring1_J*(x->ring1_w*x->ring1_w) + ((x->sun1_w*x->sun1_w)*p->sun1_J + (p->turbine_J*(x->turbine_w*x->turbine_w) + p->eng_J*(x->eng_w*x->eng_w)))) + p->out_J*(w->out_w*w->out_w) + p->veh_M*(w->veh_v*w->veh_v))/2.0;  /* models/at4.spool:151 */
     w->drv_v_ref = u->v_ref;  /* models/at4.spool:86 */
     w->drv_v = w->veh_v;  /* models/at4.spool:87 */
     w->sch_v = w->veh_v;  /* models/at4.spool:90 */
@@ -1106,20 +1106,20 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->a24_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
     const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
     const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
-    const double t_3aaba7 = (d->rel_5 ? p->a1r_piston_k_pack*t_f857d9*(1.0 + (t_9bf71c*t_9bf71c)) : 0.0);
-    w->a1r_piston_T = t_3aaba7*q->q_76;  /* models/lib/clutch.spool:71 */
+    const double t_e0afff = (d->rel_5 ? (1.0 + (t_9bf71c*t_9bf71c))*(t_f857d9*p->a1r_piston_k_pack) : 0.0);
+    w->a1r_piston_T = t_e0afff*q->q_76;  /* models/lib/clutch.spool:71 */
     const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
     const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
-    const double t_4a1329 = (d->rel_0 ? p->a123_piston_k_pack*t_7127f6*(1.0 + (t_ecc36b*t_ecc36b)) : 0.0);
-    w->a123_piston_T = t_4a1329*q->q_82;  /* models/lib/clutch.spool:71 */
+    const double t_f9e8a0 = (d->rel_0 ? (1.0 + (t_ecc36b*t_ecc36b))*(p->a123_piston_k_pack*t_7127f6) : 0.0);
+    w->a123_piston_T = q->q_82*t_f9e8a0;  /* models/lib/clutch.spool:71 */
     const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
     const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
-    const double t_7633df = (d->rel_7 ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);
-    w->a34_piston_T = t_7633df*q->q_88;  /* models/lib/clutch.spool:71 */
+    const double t_422534 = (d->rel_7 ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);
+    w->a34_piston_T = q->q_88*t_422534;  /* models/lib/clutch.spool:71 */
     const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
     const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
-    const double t_6aeb6e = (d->rel_3 ? p->a24_piston_k_pack*t_0f5474*(1.0 + (t_dbd57b*t_dbd57b)) : 0.0);
-    w->a24_piston_T = t_6aeb6e*q->q_94;  /* models/lib/clutch.spool:71 */
+    const double t_ecbb88 = (d->rel_3 ? (1.0 + (t_dbd57b*t_dbd57b))*(p->a24_piston_k_pack*t_0f5474) : 0.0);
+    w->a24_piston_T = t_ecbb88*q->q_94;  /* models/lib/clutch.spool:71 */
     w->a1r_p_ref = d->ctl_r1;  /* models/lib/shift.spool:226 */
     w->a123_p_ref = d->ctl_r2;  /* models/lib/shift.spool:227 */
     w->a34_p_ref = d->ctl_r3;  /* models/lib/shift.spool:228 */
@@ -1127,7 +1127,7 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->ctl_gear = d->ctl_g_cur;  /* models/lib/shift.spool:230 */
     w->ctl_phase = d->ctl_ph;  /* models/lib/shift.spool:231 */
     w->housing_flange_tau = -(-w->c1r_a_tau - w->c24_a_tau);  /* models/at4.spool:82 */
-    w->line_tank_q = -(w->a24_tank_q + (w->a34_tank_q + (w->a1r_tank_q + w->a123_tank_q)));  /* models/at4.spool:93 */
+    w->line_tank_q = -(w->a123_tank_q + w->a1r_tank_q + w->a34_tank_q + w->a24_tank_q);  /* models/at4.spool:93 */
     w->line_sump_a_q = -(w->line_pump_inlet_q - w->line_relief_a_q - w->line_tank_q);  /* models/lib/clutch_actuator.spool:94 */
 }
 
@@ -1145,8 +1145,8 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[31] = 1;
     }
-    const double t_d60d18 = ((double)(1.0 + x->a123_piston_v/p->a123_piston_v_pack > 0.0));
-    c = t_d60d18;
+    const double t_7084af = ((double)(1.0 + x->a123_piston_v/p->a123_piston_v_pack > 0.0));
+    c = t_7084af;
     if (d->rel_1 != c) {
         d->rel_1 = c;
         changed = 1;
@@ -1169,8 +1169,8 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[34] = 1;
     }
-    const double t_b07873 = ((double)(1.0 + x->a24_piston_v/p->a24_piston_v_pack > 0.0));
-    c = t_b07873;
+    const double t_ba9907 = ((double)(1.0 + x->a24_piston_v/p->a24_piston_v_pack > 0.0));
+    c = t_ba9907;
     if (d->rel_4 != c) {
         d->rel_4 = c;
         changed = 1;
@@ -1185,8 +1185,8 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[36] = 1;
     }
-    const double t_f99d91 = ((double)(1.0 + x->a1r_piston_v/p->a1r_piston_v_pack > 0.0));
-    c = t_f99d91;
+    const double t_91db37 = ((double)(1.0 + x->a1r_piston_v/p->a1r_piston_v_pack > 0.0));
+    c = t_91db37;
     if (d->rel_6 != c) {
         d->rel_6 = c;
         changed = 1;
@@ -1201,8 +1201,8 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[38] = 1;
     }
-    const double t_8963da = ((double)(1.0 + x->a34_piston_v/p->a34_piston_v_pack > 0.0));
-    c = t_8963da;
+    const double t_1e8c84 = ((double)(1.0 + x->a34_piston_v/p->a34_piston_v_pack > 0.0));
+    c = t_1e8c84;
     if (d->rel_8 != c) {
         d->rel_8 = c;
         changed = 1;
@@ -1346,8 +1346,8 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
             flip[56] = 1;
     }
     const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    const double t_fcde35 = ((double)(1.0 + t_e8f8c6 > 0.0));
-    c = t_fcde35;
+    const double t_c9687f = ((double)(1.0 + t_e8f8c6 > 0.0));
+    c = t_c9687f;
     if (d->rel_26 != c) {
         d->rel_26 = c;
         changed = 1;
@@ -1378,9 +1378,9 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[60] = 1;
     }
-    const double t_de6b70 = x->a1r_piston_P + p->a1r_piston_P_c;
-    const double t_06005b = ((double)(t_de6b70 > 0.0));
-    c = t_06005b;
+    const double t_575c74 = p->a1r_piston_P_c + x->a1r_piston_P;
+    const double t_2748d9 = ((double)(t_575c74 > 0.0));
+    c = t_2748d9;
     if (d->rel_30 != c) {
         d->rel_30 = c;
         changed = 1;
@@ -1412,8 +1412,8 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
             flip[64] = 1;
     }
     const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
-    const double t_381f1d = ((double)(1.0 + t_454850 > 0.0));
-    c = t_381f1d;
+    const double t_81330c = ((double)(1.0 + t_454850 > 0.0));
+    c = t_81330c;
     if (d->rel_34 != c) {
         d->rel_34 = c;
         changed = 1;
@@ -1444,9 +1444,9 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[68] = 1;
     }
-    const double t_657391 = x->a123_piston_P + p->a123_piston_P_c;
-    const double t_b42d6b = ((double)(t_657391 > 0.0));
-    c = t_b42d6b;
+    const double t_40be71 = p->a123_piston_P_c + x->a123_piston_P;
+    const double t_8c391a = ((double)(t_40be71 > 0.0));
+    c = t_8c391a;
     if (d->rel_38 != c) {
         d->rel_38 = c;
         changed = 1;
@@ -1478,8 +1478,8 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
             flip[72] = 1;
     }
     const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
-    const double t_4ffed4 = ((double)(1.0 + t_4004cc > 0.0));
-    c = t_4ffed4;
+    const double t_46c035 = ((double)(1.0 + t_4004cc > 0.0));
+    c = t_46c035;
     if (d->rel_42 != c) {
         d->rel_42 = c;
         changed = 1;
@@ -1544,8 +1544,8 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
             flip[80] = 1;
     }
     const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
-    const double t_d41dd8 = ((double)(1.0 + t_8f2ff3 > 0.0));
-    c = t_d41dd8;
+    const double t_9d6fca = ((double)(1.0 + t_8f2ff3 > 0.0));
+    c = t_9d6fca;
     if (d->rel_50 != c) {
         d->rel_50 = c;
         changed = 1;
@@ -1626,9 +1626,9 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
     }
     const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
     const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
-    const double t_7633df = (t_00b24a ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);
-    const double t_74817e = t_7633df*(t_8963da ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
-    c = ((double)(t_74817e > 0.0));
+    const double t_422534 = (t_00b24a ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);
+    const double t_0dc57f = (t_1e8c84 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0)*t_422534;
+    c = ((double)(t_0dc57f > 0.0));
     if (d->rel_60 != c) {
         d->rel_60 = c;
         changed = 1;
@@ -1644,9 +1644,9 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
     }
     const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
     const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
-    const double t_4a1329 = (t_4500fc ? p->a123_piston_k_pack*t_7127f6*(1.0 + (t_ecc36b*t_ecc36b)) : 0.0);
-    const double t_eaf1f6 = t_4a1329*(t_d60d18 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
-    c = ((double)(t_eaf1f6 > 0.0));
+    const double t_f9e8a0 = (t_4500fc ? (1.0 + (t_ecc36b*t_ecc36b))*(p->a123_piston_k_pack*t_7127f6) : 0.0);
+    const double t_1e001a = (t_7084af ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0)*t_f9e8a0;
+    c = ((double)(t_1e001a > 0.0));
     if (d->rel_62 != c) {
         d->rel_62 = c;
         changed = 1;
@@ -1662,9 +1662,9 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
     }
     const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
     const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
-    const double t_3aaba7 = (t_532513 ? p->a1r_piston_k_pack*t_f857d9*(1.0 + (t_9bf71c*t_9bf71c)) : 0.0);
-    const double t_d3fc18 = t_3aaba7*(t_f99d91 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
-    c = ((double)(t_d3fc18 > 0.0));
+    const double t_e0afff = (t_532513 ? (1.0 + (t_9bf71c*t_9bf71c))*(t_f857d9*p->a1r_piston_k_pack) : 0.0);
+    const double t_9cc642 = t_e0afff*(t_91db37 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
+    c = ((double)(t_9cc642 > 0.0));
     if (d->rel_64 != c) {
         d->rel_64 = c;
         changed = 1;
@@ -1680,24 +1680,24 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
     }
     const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
     const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
-    const double t_6aeb6e = (t_4a277e ? p->a24_piston_k_pack*t_0f5474*(1.0 + (t_dbd57b*t_dbd57b)) : 0.0);
-    const double t_b9ebe3 = t_6aeb6e*(t_b07873 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
-    c = ((double)(t_b9ebe3 > 0.0));
+    const double t_ecbb88 = (t_4a277e ? (1.0 + (t_dbd57b*t_dbd57b))*(p->a24_piston_k_pack*t_0f5474) : 0.0);
+    const double t_6992f4 = t_ecbb88*(t_ba9907 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
+    c = ((double)(t_6992f4 > 0.0));
     if (d->rel_66 != c) {
         d->rel_66 = c;
         changed = 1;
         if (flip)
             flip[97] = 1;
     }
-    c = ((double)((x->ring1_w*q->q_32 - p->p2_R*((x->sun1_w*p->p1_S + x->ring1_w*p->p1_R)/q->q_27))/p->p2_S < 0.0));
+    c = ((double)((x->ring1_w*q->q_32 - (x->ring1_w*p->p1_R + p->p1_S*x->sun1_w)/q->q_27*p->p2_R)/p->p2_S < 0.0));
     if (d->rel_67 != c) {
         d->rel_67 = c;
         changed = 1;
         if (flip)
             flip[98] = 1;
     }
-    const double t_f25a9b = (x->sun1_w*p->p1_S + x->ring1_w*p->p1_R)/q->q_27;
-    c = ((double)(t_f25a9b/p->fd_r/q->q_28 < 0.0));
+    const double t_fea0cd = (x->ring1_w*p->p1_R + p->p1_S*x->sun1_w)/q->q_27;
+    c = ((double)(t_fea0cd/p->fd_r/q->q_28 < 0.0));
     if (d->rel_68 != c) {
         d->rel_68 = c;
         changed = 1;
@@ -1947,22 +1947,22 @@ void AT4_init(double t0, const AT4_inputs *u, const AT4_params *p, const AT4_der
     {
     AT4_vars wv, *w = &wv;
     AT4_solve(t0, x, d, wk, u, p, q, w);
-    d->when_pre_0 = (((d->c1r_locked + w->c1r_w_rel*d->c1r_dir <= 0.0) && (t >= d->c1r_t_released + p->c1r_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_1 = (((w->c1r_cap > p->c1r_cap_min) && (d->c1r_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_0 = (((t >= d->c1r_t_released + p->c1r_t_check) && (d->c1r_dir*w->c1r_w_rel + d->c1r_locked <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    d->when_pre_1 = (((d->c1r_locked < 0.5) && (w->c1r_cap > p->c1r_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
     const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-    d->when_pre_2 = (((t_4a7a45 && (t >= p->c1r_t_check + d->c1r_t_locked)) && (fabs(w->c1r_a_tau) > w->c1r_cap + (1.0 - d->c1r_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_3 = (((d->c123_locked + w->c123_w_rel*d->c123_dir <= 0.0) && (t >= d->c123_t_released + p->c123_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    d->when_pre_2 = (((fabs(w->c1r_a_tau) > w->c1r_cap + (1.0 - d->c1r_locked)) && (t_4a7a45 && (t >= d->c1r_t_locked + p->c1r_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_3 = (((t >= d->c123_t_released + p->c123_t_check) && (d->c123_locked + w->c123_w_rel*d->c123_dir <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_4 = (((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
     const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-    d->when_pre_5 = (((t_e4b1b8 && (t >= p->c123_t_check + d->c123_t_locked)) && (fabs(w->c123_a_tau) > w->c123_cap + (1.0 - d->c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_5 = (((fabs(w->c123_a_tau) > 1.0 - d->c123_locked + w->c123_cap) && (t_e4b1b8 && (t >= d->c123_t_locked + p->c123_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_6 = (((d->c34_locked + w->c34_w_rel*d->c34_dir <= 0.0) && (t >= d->c34_t_released + p->c34_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_7 = (((w->c34_cap > p->c34_cap_min) && (d->c34_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_7 = (((d->c34_locked < 0.5) && (w->c34_cap > p->c34_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
     const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-    d->when_pre_8 = (((t_8c5ebf && (t >= p->c34_t_check + d->c34_t_locked)) && (fabs(w->c34_a_tau) > w->c34_cap + (1.0 - d->c34_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_9 = (((d->c24_locked + w->c24_w_rel*d->c24_dir <= 0.0) && (t >= d->c24_t_released + p->c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_10 = (((w->c24_cap > p->c24_cap_min) && (d->c24_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_8 = ((((t >= d->c34_t_locked + p->c34_t_check) && t_8c5ebf) && (fabs(w->c34_a_tau) > 1.0 - d->c34_locked + w->c34_cap)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_9 = (((d->c24_dir*w->c24_w_rel + d->c24_locked <= 0.0) && (t >= d->c24_t_released + p->c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    d->when_pre_10 = (((d->c24_locked < 0.5) && (w->c24_cap > p->c24_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
     const double t_678b62 = ((double)(d->c24_locked > 0.5));
-    d->when_pre_11 = (((t_678b62 && (t >= p->c24_t_check + d->c24_t_locked)) && (fabs(w->c24_a_tau) > w->c24_cap + (1.0 - d->c24_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_11 = (((fabs(w->c24_a_tau) > w->c24_cap + (1.0 - d->c24_locked)) && (t_678b62 && (t >= d->c24_t_locked + p->c24_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     }
 }
 
@@ -2067,14 +2067,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t_e005d2 = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
+        const double t_261328 = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
         const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
-        const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
         const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
-        const double t_3e7387 = 1.0 + (t_ecc36b*t_ecc36b);
-        part[0] = t_e005d2*(d->rel_0 ? t_eefa7d*(1.0/p->a123_piston_dx_ref*(2.0*t_ecc36b)) + p->a123_piston_k_pack*t_3e7387 : 0.0);
-        const double t_4a1329 = (d->rel_0 ? t_eefa7d*t_3e7387 : 0.0);
-        part[1] = t_4a1329*(d->rel_1 ? 1.0/p->a123_piston_v_pack : 0.0);
+        const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
+        const double t_07f26b = 1.0 + (t_ecc36b*t_ecc36b);
+        part[0] = t_261328*(d->rel_0 ? 1.0/p->a123_piston_dx_ref*(2.0*t_ecc36b)*t_eefa7d + t_07f26b*p->a123_piston_k_pack : 0.0);
+        const double t_f9e8a0 = (d->rel_0 ? t_07f26b*t_eefa7d : 0.0);
+        part[1] = (d->rel_1 ? 1.0/p->a123_piston_v_pack : 0.0)*t_f9e8a0;
         for (col = 0; col < 29; col++)
             sw[348 + col] = 0
                 + part[0] * sx[348 + col]
@@ -2106,9 +2106,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
+        const double t_7375fc = q->q_30*w->veh_v;
         const double t_6c8827 = (d->rel_2 ? -w->veh_v : w->veh_v);
-        const double t_4ab35c = w->veh_v*q->q_30;
-        part[0] = (t_6c8827*q->q_30 + t_4ab35c*(d->rel_2 ? -1.0 : 1.0))/2.0;
+        part[0] = (t_7375fc*(d->rel_2 ? -1.0 : 1.0) + q->q_30*t_6c8827)/2.0;
         for (col = 0; col < 29; col++)
             sw[493 + col] = 0
                 + part[0] * sw[174 + col];
@@ -2127,11 +2127,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t_71c184 = w->veh_brake*p->veh_F_brake_max;
         const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
         const double t_308aff = 1.0/p->veh_v_eps*(1.0 - (t_9a2626*t_9a2626));
-        part[0] = t_71c184*t_308aff;
-        part[1] = t_9a2626*p->veh_F_brake_max;
+        const double t_88cd78 = p->veh_F_brake_max*w->veh_brake;
+        part[0] = t_308aff*t_88cd78;
+        part[1] = p->veh_F_brake_max*t_9a2626;
         for (col = 0; col < 29; col++)
             sw[580 + col] = 0
                 + part[0] * sw[174 + col]
@@ -2152,14 +2152,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t_e8f0a1 = (d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
+        const double t_929977 = (d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
         const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
-        const double t_023156 = p->a24_piston_k_pack*t_0f5474;
         const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
-        const double t_b331d8 = 1.0 + (t_dbd57b*t_dbd57b);
-        part[0] = t_e8f0a1*(d->rel_3 ? t_023156*(1.0/p->a24_piston_dx_ref*(2.0*t_dbd57b)) + p->a24_piston_k_pack*t_b331d8 : 0.0);
-        const double t_6aeb6e = (d->rel_3 ? t_023156*t_b331d8 : 0.0);
-        part[1] = t_6aeb6e*(d->rel_4 ? 1.0/p->a24_piston_v_pack : 0.0);
+        const double t_24eea4 = 1.0 + (t_dbd57b*t_dbd57b);
+        const double t_023156 = p->a24_piston_k_pack*t_0f5474;
+        part[0] = t_929977*(d->rel_3 ? p->a24_piston_k_pack*t_24eea4 + 2.0*t_dbd57b*(1.0/p->a24_piston_dx_ref)*t_023156 : 0.0);
+        const double t_ecbb88 = (d->rel_3 ? t_24eea4*t_023156 : 0.0);
+        part[1] = t_ecbb88*(d->rel_4 ? 1.0/p->a24_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[638 + col] = 0
                 + part[0] * sx[638 + col]
@@ -2183,14 +2183,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t_27fe48 = (d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
+        const double t_56bb6e = (d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
         const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
-        const double t_d28da7 = p->a1r_piston_k_pack*t_f857d9;
         const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+        const double t_130aaf = t_f857d9*p->a1r_piston_k_pack;
         const double t_4a77f0 = 1.0 + (t_9bf71c*t_9bf71c);
-        part[0] = t_27fe48*(d->rel_5 ? t_d28da7*(1.0/p->a1r_piston_dx_ref*(2.0*t_9bf71c)) + p->a1r_piston_k_pack*t_4a77f0 : 0.0);
-        const double t_3aaba7 = (d->rel_5 ? t_d28da7*t_4a77f0 : 0.0);
-        part[1] = t_3aaba7*(d->rel_6 ? 1.0/p->a1r_piston_v_pack : 0.0);
+        part[0] = t_56bb6e*(d->rel_5 ? 1.0/p->a1r_piston_dx_ref*(2.0*t_9bf71c)*t_130aaf + t_4a77f0*p->a1r_piston_k_pack : 0.0);
+        const double t_e0afff = (d->rel_5 ? t_4a77f0*t_130aaf : 0.0);
+        part[1] = t_e0afff*(d->rel_6 ? 1.0/p->a1r_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[812 + col] = 0
                 + part[0] * sx[203 + col]
@@ -2205,14 +2205,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t_c3845b = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
         const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
         const double t_f21531 = p->a34_piston_k_pack*t_2bb1a0;
         const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
-        const double t_e5d9fd = 1.0 + (t_6135c0*t_6135c0);
-        part[0] = t_c3845b*(d->rel_7 ? t_f21531*(1.0/p->a34_piston_dx_ref*(2.0*t_6135c0)) + p->a34_piston_k_pack*t_e5d9fd : 0.0);
-        const double t_7633df = (d->rel_7 ? t_f21531*t_e5d9fd : 0.0);
-        part[1] = t_7633df*(d->rel_8 ? 1.0/p->a34_piston_v_pack : 0.0);
+        const double t_3bcb6d = 1.0 + (t_6135c0*t_6135c0);
+        const double t_4f67e4 = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
+        part[0] = (d->rel_7 ? t_f21531*(1.0/p->a34_piston_dx_ref*(2.0*t_6135c0)) + p->a34_piston_k_pack*t_3bcb6d : 0.0)*t_4f67e4;
+        const double t_422534 = (d->rel_7 ? t_f21531*t_3bcb6d : 0.0);
+        part[1] = t_422534*(d->rel_8 ? 1.0/p->a34_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[870 + col] = 0
                 + part[0] * sx[493 + col]
@@ -2245,7 +2245,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         double part[3];
         const double t_78c263 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
         part[0] = 1.0/t_78c263;
-        part[1] = -(w->tc_turbine_w*(d->rel_9 ? 1.0 : 0.0)/(t_78c263*t_78c263));
+        part[1] = -((d->rel_9 ? 1.0 : 0.0)*w->tc_turbine_w/(t_78c263*t_78c263));
         for (col = 0; col < 29; col++)
             sw[986 + col] = 0
                 + part[0] * sw[957 + col]
@@ -2257,25 +2257,25 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
         const double t_2d611c = t_a3de1b/q->q_35;
         const double t_b1b212 = (t_2d611c*t_2d611c);
-        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t_a138e3*(1.0/q->q_35*(2.0*t_2d611c)) + t_b1b212*(-(1.0/p->tc_sr_blend))));
+        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t_a138e3*(2.0*t_2d611c*(1.0/q->q_35)) + t_b1b212*(-(1.0/p->tc_sr_blend))));
         for (col = 0; col < 29; col++)
             sw[1015 + col] = 0
                 + part[0] * sw[986 + col];
     }
     {
         double part[9];
-        const double t_941187 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c);
-        const double t_fe53b2 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t);
-        part[0] = -(t_941187 - t_fe53b2);
+        const double t_69be45 = w->tc_turbine_w*(p->tc_c_c*w->tc_turbine_w) + (p->tc_b_c*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_c));
+        const double t_b73681 = p->tc_b_t*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(p->tc_c_t*w->tc_turbine_w);
+        part[0] = -(t_69be45 - t_b73681);
+        const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
         const double t_3c8796 = 1.0 - w->tc_lam;
         const double t_2973d0 = w->eng_flange_w*p->tc_a_t;
-        const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
-        part[1] = -(t_3c8796*(w->tc_turbine_w*p->tc_b_t + (t_2973d0 + t_2973d0)) + w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t_cf0bd8 + t_cf0bd8)));
-        const double t_7e40d0 = w->eng_flange_w*p->tc_b_t;
-        const double t_a2ad68 = w->tc_turbine_w*p->tc_c_t;
-        const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
-        const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
-        part[2] = -(t_3c8796*(t_7e40d0 + (t_a2ad68 + t_a2ad68)) + w->tc_lam*(t_ddfbc3 + (t_09a0b7 + t_09a0b7)));
+        part[1] = -((t_cf0bd8 + t_cf0bd8 + w->tc_turbine_w*p->tc_b_c)*w->tc_lam + t_3c8796*(t_2973d0 + t_2973d0 + w->tc_turbine_w*p->tc_b_t));
+        const double t_940308 = p->tc_b_t*w->eng_flange_w;
+        const double t_722b80 = p->tc_c_t*w->tc_turbine_w;
+        const double t_54e57f = p->tc_b_c*w->eng_flange_w;
+        const double t_0ca497 = p->tc_c_c*w->tc_turbine_w;
+        part[2] = -((t_940308 + (t_722b80 + t_722b80))*t_3c8796 + w->tc_lam*(t_54e57f + (t_0ca497 + t_0ca497)));
         for (col = 0; col < 29; col++)
             sw[1044 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -2287,103 +2287,103 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         for (col = 0; col < 29; col++)
             r[0 * 29 + col] = 0;
         const double t_678b62 = ((double)(d->c24_locked > 0.5));
-        const double t_c31e9e = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu)*q->q_36));
+        const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean;
         {
-            const double pr = p->p2_S*(-(t_678b62 ? 0.0 : d->c24_dir*(t_c31e9e*(d->rel_12 ? 1.0 : 0.0)))/p->sun2_J)/q->q_40;
+            const double pr = -(t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)))/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
         const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+        const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
         {
-            const double pr = p->p2_S*(-(t_678b62 ? 0.0 : d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t_0e1762*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))))/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5))/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[725 + col];
         }
         {
-            const double pr = p->p2_S*(-(p->p2_S*(-1.0/q->q_28/p->fd_r/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = -(-1.0/q->q_28/p->fd_r/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[609 + col];
         }
         const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-        const double t_c3be84 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu)*q->q_37));
-        const double t_6a220b = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_c3be84*(d->rel_14 ? 1.0 : 0.0)));
+        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu))*p->c1r_R_mean;
+        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
         {
-            const double pr = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_6a220b)/p->p1_R - t_6a220b)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = -((-t_e86295*p->p1_S/p->p1_R - t_e86295)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[812 + col];
         }
         const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
         const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t_0629df = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_a766ec*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
+        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
         {
-            const double pr = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_0629df)/p->p1_R - t_0629df)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40 - (t_4a7a45 ? -1.0/p->c1r_T_lock : 0.0);
+            const double pr = -((-t_297868*p->p1_S/p->p1_R - t_297868)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40 - (t_4a7a45 ? -1.0/p->c1r_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[841 + col];
         }
         const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
         const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38));
-        const double t_e5e909 = (t_8c5ebf ? 0.0 : d->c34_dir*(t_fa409c*(d->rel_16 ? 1.0 : 0.0)));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
         {
-            const double pr = p->p2_S*(-(p->p2_S*((t_e5e909 + p->p1_S*t_e5e909/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = -((t_a4f579 + t_a4f579*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
         const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t_a2efca = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
         {
-            const double pr = p->p2_S*(-(p->p2_S*((t_a2efca + p->p1_S*t_a2efca/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = -(p->p2_S*((p->p1_S*t_5727ef/p->p1_R + t_5727ef)/q->q_39)/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[899 + col];
         }
         const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
-        const double t_8da645 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_be97be)/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t_6960c2 = t_8da645 - (t_4a7a45 ? 0.0 : 1.0);
-        J[0] = t_6960c2;
+        const double t_9f691a = p->p2_S*(-(p->p2_S*((-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_d00090 = t_9f691a - (t_4a7a45 ? 0.0 : 1.0);
+        J[0] = t_d00090;
         J[1] = 0.0;
         const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
-        const double t_c2d4a5 = p->p2_S*(-(p->p2_S*((t_68697b + p->p1_S*t_68697b/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        J[2] = t_c2d4a5;
+        const double t_c7161c = -((t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        J[2] = t_c7161c;
         const double t_668325 = (t_678b62 ? 1.0 : 0.0);
         const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
         J[3] = t_7b2a94;
         J[4] = q->q_42;
         for (col = 0; col < 29; col++)
             r[1 * 29 + col] = 0;
-        const double t_1e8d3a = -t_e5e909;
-        const double t_b88d1d = p->p2_S*(-(p->p2_S*((t_e5e909 + p->p1_S*t_e5e909/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t_7c8fa5 = p->ring1_J*t_b88d1d;
-        const double t_01f7b1 = t_7c8fa5 - t_e5e909;
-        const double t_b4d3ec = (p->p1_S*(-t_01f7b1)/p->p1_R - t_01f7b1)/q->q_39;
+        const double t_ad9dea = -t_a4f579;
+        const double t_c43aea = -((t_a4f579 + t_a4f579*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_ad976d = p->ring1_J*t_c43aea;
+        const double t_a162a8 = t_ad976d - t_a4f579;
+        const double t_167aa5 = (-t_a162a8*p->p1_S/p->p1_R - t_a162a8)/q->q_39;
         {
-            const double pr = t_1e8d3a/p->turbine_J - (-(p->p1_S*(-(t_7c8fa5 + (t_1e8d3a - (t_b4d3ec + p->p2_S*t_b4d3ec/p->p2_R))))/p->p1_R)/p->sun1_J);
+            const double pr = t_ad9dea/p->turbine_J - (-(-(t_ad976d + (t_ad9dea - (t_167aa5 + t_167aa5*p->p2_S/p->p2_R)))*p->p1_S/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_e6d07c = -t_a2efca;
-        const double t_2faf69 = p->p2_S*(-(p->p2_S*((t_a2efca + p->p1_S*t_a2efca/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t_e8797d = p->ring1_J*t_2faf69;
-        const double t_d27e99 = t_e8797d - t_a2efca;
-        const double t_8207de = (p->p1_S*(-t_d27e99)/p->p1_R - t_d27e99)/q->q_39;
+        const double t_424bc3 = -t_5727ef;
+        const double t_89f60e = -(p->p2_S*((p->p1_S*t_5727ef/p->p1_R + t_5727ef)/q->q_39)/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_ec7939 = t_89f60e*p->ring1_J;
+        const double t_0f736d = t_ec7939 - t_5727ef;
+        const double t_6c23b9 = (p->p1_S*(-t_0f736d)/p->p1_R - t_0f736d)/q->q_39;
         {
-            const double pr = t_e6d07c/p->turbine_J - (-(p->p1_S*(-(t_e8797d + (t_e6d07c - (t_8207de + p->p2_S*t_8207de/p->p2_R))))/p->p1_R)/p->sun1_J);
+            const double pr = t_424bc3/p->turbine_J - (-(-(t_ec7939 + (t_424bc3 - (t_6c23b9 + t_6c23b9*p->p2_S/p->p2_R)))*p->p1_S/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[899 + col];
         }
         const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-        const double t_f7ff07 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu)*q->q_41));
-        const double t_035e27 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_f7ff07*(d->rel_18 ? 1.0 : 0.0)));
+        const double t_dd3d37 = (p->c123_mu_1 - q->q_41*exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu))*p->c123_n*p->c123_R_mean;
+        const double t_d18456 = (t_e4b1b8 ? 0.0 : t_dd3d37*(d->rel_18 ? 1.0 : 0.0)*d->c123_dir);
         {
-            const double pr = -t_035e27/p->turbine_J - t_035e27/p->sun1_J;
+            const double pr = -t_d18456/p->turbine_J - t_d18456/p->sun1_J;
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
         const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t_7c9809 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
+        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t_8bbc07 = (t_e4b1b8 ? 0.0 : p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))*p->c123_R_mean*t_77b9f5*d->c123_dir);
         {
-            const double pr = -t_7c9809/p->turbine_J - t_7c9809/p->sun1_J - (t_e4b1b8 ? -1.0/p->c123_T_lock : 0.0);
+            const double pr = -t_8bbc07/p->turbine_J - t_8bbc07/p->sun1_J - (t_e4b1b8 ? -1.0/p->c123_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[406 + col];
         }
@@ -2392,56 +2392,56 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[1044 + col];
         }
-        const double t_a0ff86 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_6a220b)/p->p1_R - t_6a220b)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t_93f12c = p->ring1_J*t_a0ff86;
-        const double t_2fdffa = t_6a220b + t_93f12c;
-        const double t_eb8db4 = (p->p1_S*(-t_2fdffa)/p->p1_R - t_2fdffa)/q->q_39;
+        const double t_6c2bde = -((-t_e86295*p->p1_S/p->p1_R - t_e86295)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_b872d9 = t_6c2bde*p->ring1_J;
+        const double t_8db03d = t_b872d9 + t_e86295;
+        const double t_460541 = (p->p1_S*(-t_8db03d)/p->p1_R - t_8db03d)/q->q_39;
         {
-            const double pr = -(-(p->p1_S*(-(t_6a220b + (t_93f12c - (t_eb8db4 + p->p2_S*t_eb8db4/p->p2_R))))/p->p1_R)/p->sun1_J);
+            const double pr = -(-(-(t_e86295 + (t_b872d9 - (t_460541 + t_460541*p->p2_S/p->p2_R)))*p->p1_S/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t_ab0f05 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_0629df)/p->p1_R - t_0629df)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t_3c26eb = p->ring1_J*t_ab0f05;
-        const double t_80b631 = t_0629df + t_3c26eb;
-        const double t_936fec = (p->p1_S*(-t_80b631)/p->p1_R - t_80b631)/q->q_39;
+        const double t_a8bcd9 = -((-t_297868*p->p1_S/p->p1_R - t_297868)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_f40c2f = p->ring1_J*t_a8bcd9;
+        const double t_a0a444 = t_f40c2f + t_297868;
+        const double t_ac8f1d = (p->p1_S*(-t_a0a444)/p->p1_R - t_a0a444)/q->q_39;
         {
-            const double pr = -(-(p->p1_S*(-(t_0629df + (t_3c26eb - (t_936fec + p->p2_S*t_936fec/p->p2_R))))/p->p1_R)/p->sun1_J);
+            const double pr = -(-(p->p1_S*(-(t_297868 + (t_f40c2f - (t_ac8f1d + t_ac8f1d*p->p2_S/p->p2_R))))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t_c4efa0 = p->p2_S*(-(t_678b62 ? 0.0 : d->c24_dir*(t_c31e9e*(d->rel_12 ? 1.0 : 0.0)))/p->sun2_J)/q->q_40;
-        const double t_df18ff = p->ring1_J*t_c4efa0;
-        const double t_e5a391 = (p->p1_S*(-t_df18ff)/p->p1_R - t_df18ff)/q->q_39;
+        const double t_483a7d = -(t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)))/p->sun2_J*p->p2_S/q->q_40;
+        const double t_becae3 = t_483a7d*p->ring1_J;
+        const double t_ea8306 = (-t_becae3*p->p1_S/p->p1_R - t_becae3)/q->q_39;
         {
-            const double pr = -(-(p->p1_S*(-(t_df18ff - (t_e5a391 + p->p2_S*t_e5a391/p->p2_R)))/p->p1_R)/p->sun1_J);
+            const double pr = -(-(p->p1_S*(-(t_becae3 - (t_ea8306 + t_ea8306*p->p2_S/p->p2_R)))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t_c1ce59 = p->p2_S*(-(t_678b62 ? 0.0 : d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t_0e1762*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))))/p->sun2_J)/q->q_40;
-        const double t_63a8a5 = p->ring1_J*t_c1ce59;
-        const double t_e5e8a2 = (p->p1_S*(-t_63a8a5)/p->p1_R - t_63a8a5)/q->q_39;
+        const double t_69fe08 = p->p2_S*(-(t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5))/p->sun2_J)/q->q_40;
+        const double t_742482 = t_69fe08*p->ring1_J;
+        const double t_ae14a3 = (p->p1_S*(-t_742482)/p->p1_R - t_742482)/q->q_39;
         {
-            const double pr = -(-(p->p1_S*(-(t_63a8a5 - (t_e5e8a2 + p->p2_S*t_e5e8a2/p->p2_R)))/p->p1_R)/p->sun1_J);
+            const double pr = -(-(-(t_742482 - (t_ae14a3 + t_ae14a3*p->p2_S/p->p2_R))*p->p1_S/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[725 + col];
         }
         const double t_930509 = -1.0/q->q_28/p->fd_r;
-        const double t_76f1db = p->p2_S*(-(p->p2_S*(t_930509/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t_993994 = p->ring1_J*t_76f1db;
-        const double t_303f04 = -(-t_930509 - (p->p1_S*(-t_993994)/p->p1_R - t_993994))/q->q_39;
+        const double t_2507d9 = -(t_930509/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_6b2b53 = p->ring1_J*t_2507d9;
+        const double t_294df7 = -(-t_930509 - (-t_6b2b53*p->p1_S/p->p1_R - t_6b2b53))/q->q_39;
         {
-            const double pr = -(-(p->p1_S*(-(t_993994 - (t_303f04 + p->p2_S*t_303f04/p->p2_R)))/p->p1_R)/p->sun1_J);
+            const double pr = -(-(p->p1_S*(-(t_6b2b53 - (t_294df7 + t_294df7*p->p2_S/p->p2_R)))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t_3e6e87 = p->ring1_J*t_8da645;
-        const double t_97ed7a = t_be97be + t_3e6e87;
-        const double t_4fd6ea = (p->p1_S*(-t_97ed7a)/p->p1_R - t_97ed7a)/q->q_39;
-        const double t_4b4404 = p->p2_S*t_4fd6ea/p->p2_R;
-        const double t_145bd3 = -(p->p1_S*(-(t_be97be + (t_3e6e87 - (t_4fd6ea + t_4b4404))))/p->p1_R)/p->sun1_J;
-        const double t_05ae05 = -t_145bd3;
-        J[5] = t_05ae05;
+        const double t_586b7d = t_9f691a*p->ring1_J;
+        const double t_b89b14 = t_be97be + t_586b7d;
+        const double t_a8b7a9 = (-t_b89b14*p->p1_S/p->p1_R - t_b89b14)/q->q_39;
+        const double t_3424f4 = t_a8b7a9*p->p2_S/p->p2_R;
+        const double t_aa34a4 = -(p->p1_S*(-(t_be97be + (t_586b7d - (t_a8b7a9 + t_3424f4))))/p->p1_R)/p->sun1_J;
+        const double t_44a6f5 = -t_aa34a4;
+        J[5] = t_44a6f5;
         const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
         const double t_f7a2ee = -t_0c7a03/p->turbine_J;
         const double t_413964 = t_0c7a03/p->sun1_J;
@@ -2449,43 +2449,43 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         J[6] = t_02c160;
         const double t_6a6955 = -t_68697b;
         const double t_77ecf4 = t_6a6955/p->turbine_J;
-        const double t_c83a57 = p->ring1_J*t_c2d4a5;
-        const double t_0d5e91 = t_c83a57 - t_68697b;
-        const double t_89fd0f = (p->p1_S*(-t_0d5e91)/p->p1_R - t_0d5e91)/q->q_39;
-        const double t_dd8f92 = p->p2_S*t_89fd0f/p->p2_R;
-        const double t_bb3aa3 = -(p->p1_S*(-(t_c83a57 + (t_6a6955 - (t_89fd0f + t_dd8f92))))/p->p1_R)/p->sun1_J;
-        const double t_8500ce = t_77ecf4 - t_bb3aa3;
-        J[7] = t_8500ce;
-        const double t_e793ae = p->ring1_J*t_7b2a94;
-        const double t_0715fc = (p->p1_S*(-t_e793ae)/p->p1_R - t_e793ae)/q->q_39;
-        const double t_b2e599 = p->p2_S*t_0715fc/p->p2_R;
-        const double t_1d4001 = -(p->p1_S*(-(t_e793ae - (t_0715fc + t_b2e599)))/p->p1_R)/p->sun1_J;
-        const double t_7aa75c = -t_1d4001;
-        J[8] = t_7aa75c;
+        const double t_6b2d90 = t_c7161c*p->ring1_J;
+        const double t_54726f = t_6b2d90 - t_68697b;
+        const double t_b1d939 = (p->p1_S*(-t_54726f)/p->p1_R - t_54726f)/q->q_39;
+        const double t_297a4a = t_b1d939*p->p2_S/p->p2_R;
+        const double t_7c4659 = -(p->p1_S*(-(t_6a6955 - (t_b1d939 + t_297a4a) + t_6b2d90))/p->p1_R)/p->sun1_J;
+        const double t_14db52 = t_77ecf4 - t_7c4659;
+        J[7] = t_14db52;
+        const double t_c9c7ae = t_7b2a94*p->ring1_J;
+        const double t_466976 = (-t_c9c7ae*p->p1_S/p->p1_R - t_c9c7ae)/q->q_39;
+        const double t_21ce6b = t_466976*p->p2_S/p->p2_R;
+        const double t_b7a51e = -(p->p1_S*(-(t_c9c7ae - (t_21ce6b + t_466976)))/p->p1_R)/p->sun1_J;
+        const double t_9ec084 = -t_b7a51e;
+        J[8] = t_9ec084;
         J[9] = q->q_43;
         for (col = 0; col < 29; col++)
             r[2 * 29 + col] = 0;
-        const double t_35b5a1 = t_1e8d3a/p->turbine_J;
+        const double t_0bb324 = t_ad9dea/p->turbine_J;
         {
-            const double pr = t_35b5a1 - t_b88d1d;
+            const double pr = t_0bb324 - t_c43aea;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_dc7e5e = t_e6d07c/p->turbine_J;
+        const double t_a9ea5c = t_424bc3/p->turbine_J;
         {
-            const double pr = t_dc7e5e - t_2faf69 - (t_8c5ebf ? -1.0/p->c34_T_lock : 0.0);
+            const double pr = t_a9ea5c - t_89f60e - (t_8c5ebf ? -1.0/p->c34_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t_9a6ea9 = -t_035e27/p->turbine_J;
+        const double t_4d49e3 = -t_d18456/p->turbine_J;
         {
-            const double pr = t_9a6ea9;
+            const double pr = t_4d49e3;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t_46cdb4 = -t_7c9809/p->turbine_J;
+        const double t_48584f = -t_8bbc07/p->turbine_J;
         {
-            const double pr = t_46cdb4;
+            const double pr = t_48584f;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[406 + col];
         }
@@ -2496,156 +2496,156 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
                 r[2 * 29 + col] -= pr * sw[1044 + col];
         }
         {
-            const double pr = -t_c4efa0;
+            const double pr = -t_483a7d;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[638 + col];
         }
         {
-            const double pr = -t_c1ce59;
+            const double pr = -t_69fe08;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[725 + col];
         }
         {
-            const double pr = -t_76f1db;
+            const double pr = -t_2507d9;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[609 + col];
         }
         {
-            const double pr = -t_a0ff86;
+            const double pr = -t_6c2bde;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[812 + col];
         }
         {
-            const double pr = -t_ab0f05;
+            const double pr = -t_a8bcd9;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t_56332c = -t_8da645;
-        J[10] = t_56332c;
+        const double t_9636d2 = -t_9f691a;
+        J[10] = t_9636d2;
         J[11] = t_f7a2ee;
-        const double t_f5bd2c = t_77ecf4 - t_c2d4a5 - (t_8c5ebf ? 0.0 : 1.0);
-        J[12] = t_f5bd2c;
+        const double t_ea87b7 = t_77ecf4 - t_c7161c - (t_8c5ebf ? 0.0 : 1.0);
+        J[12] = t_ea87b7;
         const double t_e89861 = -t_7b2a94;
         J[13] = t_e89861;
         J[14] = q->q_44;
         for (col = 0; col < 29; col++)
             r[3 * 29 + col] = 0;
-        const double t_10b3d0 = (t_678b62 ? 0.0 : d->c24_dir*(t_c31e9e*(d->rel_12 ? 1.0 : 0.0)));
-        const double t_068a1f = p->p2_S*t_e5a391/p->p2_R;
+        const double t_a66b03 = (t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)));
+        const double t_30f431 = t_ea8306*p->p2_S/p->p2_R;
         {
-            const double pr = -(t_10b3d0 + t_068a1f)/p->sun2_J;
+            const double pr = -(t_a66b03 + t_30f431)/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t_94d63c = (t_678b62 ? 0.0 : d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t_0e1762*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))));
-        const double t_f491e6 = p->p2_S*t_e5e8a2/p->p2_R;
+        const double t_c0fad8 = t_ae14a3*p->p2_S/p->p2_R;
+        const double t_3b3e35 = (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5));
         {
-            const double pr = -(t_94d63c + t_f491e6)/p->sun2_J - (t_678b62 ? -1.0/p->c24_T_lock : 0.0);
+            const double pr = -(t_c0fad8 + t_3b3e35)/p->sun2_J - (t_678b62 ? -1.0/p->c24_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t_3abb4b = p->p2_S*t_303f04/p->p2_R;
+        const double t_9be80f = t_294df7*p->p2_S/p->p2_R;
         {
-            const double pr = -t_3abb4b/p->sun2_J;
+            const double pr = -t_9be80f/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t_23605d = p->p2_S*t_eb8db4/p->p2_R;
+        const double t_c1dcfa = t_460541*p->p2_S/p->p2_R;
         {
-            const double pr = -t_23605d/p->sun2_J;
+            const double pr = -t_c1dcfa/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t_83cadd = p->p2_S*t_936fec/p->p2_R;
+        const double t_6861e7 = t_ac8f1d*p->p2_S/p->p2_R;
         {
-            const double pr = -t_83cadd/p->sun2_J;
+            const double pr = -t_6861e7/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t_6db7b5 = p->p2_S*t_b4d3ec/p->p2_R;
+        const double t_8bdd87 = t_167aa5*p->p2_S/p->p2_R;
         {
-            const double pr = -t_6db7b5/p->sun2_J;
+            const double pr = -t_8bdd87/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_87a2e0 = p->p2_S*t_8207de/p->p2_R;
+        const double t_704c2e = t_6c23b9*p->p2_S/p->p2_R;
         {
-            const double pr = -t_87a2e0/p->sun2_J;
+            const double pr = -t_704c2e/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t_f12496 = -t_4b4404/p->sun2_J;
-        J[15] = t_f12496;
+        const double t_ee7280 = -t_3424f4/p->sun2_J;
+        J[15] = t_ee7280;
         J[16] = 0.0;
-        const double t_d3a686 = -t_dd8f92/p->sun2_J;
-        J[17] = t_d3a686;
-        const double t_5a3c9d = -(t_668325 + t_b2e599)/p->sun2_J - (t_678b62 ? 0.0 : 1.0);
-        J[18] = t_5a3c9d;
+        const double t_30179f = -t_297a4a/p->sun2_J;
+        J[17] = t_30179f;
+        const double t_ce0549 = -(t_668325 + t_21ce6b)/p->sun2_J - (t_678b62 ? 0.0 : 1.0);
+        J[18] = t_ce0549;
         J[19] = q->q_45;
         for (col = 0; col < 29; col++)
             r[4 * 29 + col] = 0;
-        const double t_1bcac2 = -(p->p1_S*(-(t_df18ff - (t_e5a391 + t_068a1f)))/p->p1_R)/p->sun1_J;
+        const double t_1e8bff = -(p->p1_S*(-(t_becae3 - (t_ea8306 + t_30f431)))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t_1bcac2 + p->p1_R*t_c4efa0);
+            const double pr = -(p->p1_S*t_1e8bff + t_483a7d*p->p1_R);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t_bee6e4 = -(p->p1_S*(-(t_63a8a5 - (t_e5e8a2 + t_f491e6)))/p->p1_R)/p->sun1_J;
+        const double t_bcb7c0 = -(-(t_742482 - (t_ae14a3 + t_c0fad8))*p->p1_S/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t_bee6e4 + p->p1_R*t_c1ce59);
+            const double pr = -(t_69fe08*p->p1_R + t_bcb7c0*p->p1_S);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t_9c87e1 = -(p->p1_S*(-(t_993994 - (t_303f04 + t_3abb4b)))/p->p1_R)/p->sun1_J;
+        const double t_7dc555 = -(p->p1_S*(-(t_6b2b53 - (t_294df7 + t_9be80f)))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t_9c87e1 + p->p1_R*t_76f1db);
+            const double pr = -(p->p1_R*t_2507d9 + p->p1_S*t_7dc555);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t_662b8d = -(p->p1_S*(-(t_6a220b + (t_93f12c - (t_eb8db4 + t_23605d))))/p->p1_R)/p->sun1_J;
+        const double t_317821 = -(-(t_e86295 + (t_b872d9 - (t_460541 + t_c1dcfa)))*p->p1_S/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t_662b8d + p->p1_R*t_a0ff86);
+            const double pr = -(t_317821*p->p1_S + t_6c2bde*p->p1_R);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t_82007a = -(p->p1_S*(-(t_0629df + (t_3c26eb - (t_936fec + t_83cadd))))/p->p1_R)/p->sun1_J;
+        const double t_45647d = -(p->p1_S*(-(t_297868 + (t_f40c2f - (t_ac8f1d + t_6861e7))))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t_82007a + p->p1_R*t_ab0f05);
+            const double pr = -(t_45647d*p->p1_S + p->p1_R*t_a8bcd9);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t_cdde34 = -(p->p1_S*(-(t_7c8fa5 + (t_1e8d3a - (t_b4d3ec + t_6db7b5))))/p->p1_R)/p->sun1_J;
+        const double t_20df6b = -(-(t_ad976d + (t_ad9dea - (t_167aa5 + t_8bdd87)))*p->p1_S/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t_cdde34 + p->p1_R*t_b88d1d);
+            const double pr = -(t_20df6b*p->p1_S + p->p1_R*t_c43aea);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_fc81db = -(p->p1_S*(-(t_e8797d + (t_e6d07c - (t_8207de + t_87a2e0))))/p->p1_R)/p->sun1_J;
+        const double t_d2b172 = -(-(t_ec7939 + (t_424bc3 - (t_6c23b9 + t_704c2e)))*p->p1_S/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t_fc81db + p->p1_R*t_2faf69);
+            const double pr = -(t_d2b172*p->p1_S + t_89f60e*p->p1_R);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t_4a6fbe = t_035e27/p->sun1_J;
+        const double t_fb92cf = t_d18456/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t_4a6fbe);
+            const double pr = -(t_fb92cf*p->p1_S);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t_c3d5c1 = t_7c9809/p->sun1_J;
+        const double t_6c41ff = t_8bbc07/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t_c3d5c1);
+            const double pr = -(p->p1_S*t_6c41ff);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t_f0bcfb = -(p->p1_S*t_145bd3 + p->p1_R*t_8da645);
-        J[20] = t_f0bcfb;
+        const double t_e70e8b = -(t_9f691a*p->p1_R + t_aa34a4*p->p1_S);
+        J[20] = t_e70e8b;
         const double t_8765e6 = -(p->p1_S*t_413964);
         J[21] = t_8765e6;
-        const double t_521285 = -(p->p1_S*t_bb3aa3 + p->p1_R*t_c2d4a5);
-        J[22] = t_521285;
-        const double t_a9dba6 = -(p->p1_S*t_1d4001 + p->p1_R*t_7b2a94);
-        J[23] = t_a9dba6;
+        const double t_5d7c35 = -(t_c7161c*p->p1_R + t_7c4659*p->p1_S);
+        J[22] = t_5d7c35;
+        const double t_418825 = -(t_7b2a94*p->p1_R + t_b7a51e*p->p1_S);
+        J[23] = t_418825;
         J[24] = q->q_46;
             for (c = 0; c < 5; c++) {          /* eliminate column c */
                 int piv = c;
@@ -2703,50 +2703,50 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[44];
-        part[0] = (p->p2_R + p->p2_S*(-(p->p2_S*(-p->out_J/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
+        part[0] = (p->p2_S*(-(-p->out_J/q->q_39*p->p2_S/p->p2_R)/p->sun2_J) + p->p2_R)/q->q_40;
         const double t_678b62 = ((double)(d->c24_locked > 0.5));
         const double t_668325 = (t_678b62 ? 1.0 : 0.0);
         const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
         part[1] = t_7b2a94;
         const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t_c31e9e = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t_0e1762*q->q_36));
-        const double t_10b3d0 = (t_678b62 ? 0.0 : d->c24_dir*(t_c31e9e*(d->rel_12 ? 1.0 : 0.0)));
-        const double t_c4efa0 = p->p2_S*(-t_10b3d0/p->sun2_J)/q->q_40;
-        part[2] = t_c4efa0;
+        const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*t_0e1762)*p->c24_R_mean;
+        const double t_a66b03 = (t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)));
+        const double t_483a7d = -t_a66b03/p->sun2_J*p->p2_S/q->q_40;
+        part[2] = t_483a7d;
         const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t_94d63c = (t_678b62 ? 0.0 : d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t_0e1762*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))));
-        const double t_c1ce59 = p->p2_S*(-t_94d63c/p->sun2_J)/q->q_40;
-        part[3] = t_c1ce59;
+        const double t_3b3e35 = (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5));
+        const double t_69fe08 = p->p2_S*(-t_3b3e35/p->sun2_J)/q->q_40;
+        part[3] = t_69fe08;
         const double t_930509 = -1.0/q->q_28/p->fd_r;
-        const double t_76f1db = p->p2_S*(-(p->p2_S*(t_930509/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[4] = t_76f1db;
-        part[5] = p->p2_S*(-(p->p2_S*(-p->veh_M/q->q_28/p->fd_r/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_2507d9 = -(t_930509/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[4] = t_2507d9;
+        part[5] = p->p2_S*(-(-p->veh_M/q->q_28/p->fd_r/q->q_39*p->p2_S/p->p2_R)/p->sun2_J)/q->q_40;
         const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
         const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
-        const double t_8da645 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_be97be)/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[6] = t_8da645;
+        const double t_9f691a = p->p2_S*(-(p->p2_S*((-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[6] = t_9f691a;
         const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t_c3be84 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t_a766ec*q->q_37));
-        const double t_6a220b = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_c3be84*(d->rel_14 ? 1.0 : 0.0)));
-        const double t_a0ff86 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_6a220b)/p->p1_R - t_6a220b)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[7] = t_a0ff86;
+        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
+        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
+        const double t_6c2bde = -((-t_e86295*p->p1_S/p->p1_R - t_e86295)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[7] = t_6c2bde;
         const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t_0629df = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_a766ec*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
-        const double t_ab0f05 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t_0629df)/p->p1_R - t_0629df)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[8] = t_ab0f05;
+        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
+        const double t_a8bcd9 = -((-t_297868*p->p1_S/p->p1_R - t_297868)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[8] = t_a8bcd9;
         const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
         const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
-        const double t_c2d4a5 = p->p2_S*(-(p->p2_S*((t_68697b + p->p1_S*t_68697b/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[9] = t_c2d4a5;
+        const double t_c7161c = -((t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[9] = t_c7161c;
         const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
         const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
-        const double t_e5e909 = (t_8c5ebf ? 0.0 : d->c34_dir*(t_fa409c*(d->rel_16 ? 1.0 : 0.0)));
-        const double t_b88d1d = p->p2_S*(-(p->p2_S*((t_e5e909 + p->p1_S*t_e5e909/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[10] = t_b88d1d;
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        const double t_c43aea = -((t_a4f579 + t_a4f579*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[10] = t_c43aea;
         const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_a2efca = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        const double t_2faf69 = p->p2_S*(-(p->p2_S*((t_a2efca + p->p1_S*t_a2efca/p->p1_R)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[11] = t_2faf69;
+        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
+        const double t_89f60e = -(p->p2_S*((p->p1_S*t_5727ef/p->p1_R + t_5727ef)/q->q_39)/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[11] = t_89f60e;
         for (col = 0; col < 29; col++)
             sw[1305 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -2773,32 +2773,32 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         part[2] = t_5c354f;
         const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
         const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
-        const double t_1a0266 = (p->p1_S*(-t_be97be)/p->p1_R - t_be97be)/q->q_39;
-        part[3] = t_1a0266;
+        const double t_2d5cd7 = (-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39;
+        part[3] = t_2d5cd7;
         const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t_c3be84 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t_a766ec*q->q_37));
-        const double t_6a220b = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_c3be84*(d->rel_14 ? 1.0 : 0.0)));
-        const double t_4c7a87 = (p->p1_S*(-t_6a220b)/p->p1_R - t_6a220b)/q->q_39;
-        part[4] = t_4c7a87;
+        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
+        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
+        const double t_437e1f = (-t_e86295*p->p1_S/p->p1_R - t_e86295)/q->q_39;
+        part[4] = t_437e1f;
         const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t_0629df = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_a766ec*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
-        const double t_332bc3 = (p->p1_S*(-t_0629df)/p->p1_R - t_0629df)/q->q_39;
-        part[5] = t_332bc3;
-        const double t_4688dc = p->p1_S*(-p->ring1_J)/p->p1_R - p->ring1_J;
-        part[6] = t_4688dc/q->q_39;
+        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
+        const double t_ab1904 = (-t_297868*p->p1_S/p->p1_R - t_297868)/q->q_39;
+        part[5] = t_ab1904;
+        const double t_ec0963 = -p->ring1_J*p->p1_S/p->p1_R - p->ring1_J;
+        part[6] = t_ec0963/q->q_39;
         const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
         const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
-        const double t_4ef4d8 = (t_68697b + p->p1_S*t_68697b/p->p1_R)/q->q_39;
-        part[7] = t_4ef4d8;
+        const double t_0bbe96 = (t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39;
+        part[7] = t_0bbe96;
         const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
         const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
-        const double t_e5e909 = (t_8c5ebf ? 0.0 : d->c34_dir*(t_fa409c*(d->rel_16 ? 1.0 : 0.0)));
-        const double t_8ae911 = (t_e5e909 + p->p1_S*t_e5e909/p->p1_R)/q->q_39;
-        part[8] = t_8ae911;
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        const double t_c1d4dd = (t_a4f579 + t_a4f579*p->p1_S/p->p1_R)/q->q_39;
+        part[8] = t_c1d4dd;
         const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_a2efca = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        const double t_85f824 = (t_a2efca + p->p1_S*t_a2efca/p->p1_R)/q->q_39;
-        part[9] = t_85f824;
+        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
+        const double t_439b80 = (p->p1_S*t_5727ef/p->p1_R + t_5727ef)/q->q_39;
+        part[9] = t_439b80;
         for (col = 0; col < 29; col++)
             sw[1334 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -2819,27 +2819,27 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_a5a118 = -t_be97be;
         part[0] = t_a5a118;
         const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t_c3be84 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t_a766ec*q->q_37));
-        const double t_6a220b = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_c3be84*(d->rel_14 ? 1.0 : 0.0)));
-        const double t_b8bbd1 = -t_6a220b;
-        part[1] = t_b8bbd1;
+        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
+        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
+        const double t_38125b = -t_e86295;
+        part[1] = t_38125b;
         const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t_0629df = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_a766ec*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
-        const double t_b851cd = -t_0629df;
-        part[2] = t_b851cd;
+        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
+        const double t_531889 = -t_297868;
+        part[2] = t_531889;
         part[3] = -p->ring1_J;
         const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
         const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
         part[4] = t_68697b;
         const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
         const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
-        const double t_e5e909 = (t_8c5ebf ? 0.0 : d->c34_dir*(t_fa409c*(d->rel_16 ? 1.0 : 0.0)));
-        part[5] = t_e5e909;
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        part[5] = t_a4f579;
         const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_a2efca = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        part[6] = t_a2efca;
-        const double t_13d376 = 1.0 + p->p2_S/p->p2_R;
-        part[7] = t_13d376;
+        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
+        part[6] = t_5727ef;
+        const double t_0ba136 = 1.0 + p->p2_S/p->p2_R;
+        part[7] = t_0ba136;
         for (col = 0; col < 29; col++)
             sw[1392 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -2858,12 +2858,12 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
         part[1] = t_0c7a03;
         const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t_f7ff07 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t_b1693f*q->q_41));
-        const double t_035e27 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_f7ff07*(d->rel_18 ? 1.0 : 0.0)));
-        part[2] = t_035e27;
+        const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
+        const double t_d18456 = (t_e4b1b8 ? 0.0 : t_dd3d37*(d->rel_18 ? 1.0 : 0.0)*d->c123_dir);
+        part[2] = t_d18456;
         const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t_7c9809 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
-        part[3] = t_7c9809;
+        const double t_8bbc07 = (t_e4b1b8 ? 0.0 : p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))*p->c123_R_mean*t_77b9f5*d->c123_dir);
+        part[3] = t_8bbc07;
         for (col = 0; col < 29; col++)
             sw[1421 + col] = 0
                 + part[0] * sw[1392 + col]
@@ -2879,26 +2879,26 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         part[0] = t_6a6955;
         const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
         const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
-        const double t_e5e909 = (t_8c5ebf ? 0.0 : d->c34_dir*(t_fa409c*(d->rel_16 ? 1.0 : 0.0)));
-        const double t_1e8d3a = -t_e5e909;
-        part[1] = t_1e8d3a;
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        const double t_ad9dea = -t_a4f579;
+        part[1] = t_ad9dea;
         const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_a2efca = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        const double t_e6d07c = -t_a2efca;
-        part[2] = t_e6d07c;
+        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
+        const double t_424bc3 = -t_5727ef;
+        part[2] = t_424bc3;
         const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
         const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
         const double t_60b1b6 = -t_0c7a03;
         part[3] = t_60b1b6;
         const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t_f7ff07 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t_b1693f*q->q_41));
-        const double t_035e27 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_f7ff07*(d->rel_18 ? 1.0 : 0.0)));
-        const double t_1b9970 = -t_035e27;
-        part[4] = t_1b9970;
+        const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
+        const double t_d18456 = (t_e4b1b8 ? 0.0 : t_dd3d37*(d->rel_18 ? 1.0 : 0.0)*d->c123_dir);
+        const double t_3d0119 = -t_d18456;
+        part[4] = t_3d0119;
         const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t_7c9809 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
-        const double t_a36e83 = -t_7c9809;
-        part[5] = t_a36e83;
+        const double t_8bbc07 = (t_e4b1b8 ? 0.0 : p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))*p->c123_R_mean*t_77b9f5*d->c123_dir);
+        const double t_c63e31 = -t_8bbc07;
+        part[5] = t_c63e31;
         for (col = 0; col < 29; col++)
             sw[1450 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -2938,12 +2938,12 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_668325 = (t_678b62 ? 1.0 : 0.0);
         part[0] = t_668325;
         const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t_c31e9e = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t_0e1762*q->q_36));
-        const double t_10b3d0 = (t_678b62 ? 0.0 : d->c24_dir*(t_c31e9e*(d->rel_12 ? 1.0 : 0.0)));
-        part[1] = t_10b3d0;
+        const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*t_0e1762)*p->c24_R_mean;
+        const double t_a66b03 = (t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)));
+        part[1] = t_a66b03;
         const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t_94d63c = (t_678b62 ? 0.0 : d->c24_dir*(t_c409d5*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t_0e1762*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))));
-        part[2] = t_94d63c;
+        const double t_3b3e35 = (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5));
+        part[2] = t_3b3e35;
         for (col = 0; col < 29; col++)
             sw[2059 + col] = 0
                 + part[0] * sw[1189 + col]
@@ -2957,11 +2957,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         part[0] = t_68697b;
         const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
         const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
-        const double t_e5e909 = (t_8c5ebf ? 0.0 : d->c34_dir*(t_fa409c*(d->rel_16 ? 1.0 : 0.0)));
-        part[1] = t_e5e909;
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        part[1] = t_a4f579;
         const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
-        const double t_a2efca = (t_8c5ebf ? 0.0 : d->c34_dir*(t_d12b4e*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        part[2] = t_a2efca;
+        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
+        part[2] = t_5727ef;
         for (col = 0; col < 29; col++)
             sw[2088 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -2974,12 +2974,12 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
         part[0] = t_0c7a03;
         const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t_f7ff07 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t_b1693f*q->q_41));
-        const double t_035e27 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_f7ff07*(d->rel_18 ? 1.0 : 0.0)));
-        part[1] = t_035e27;
+        const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
+        const double t_d18456 = (t_e4b1b8 ? 0.0 : t_dd3d37*(d->rel_18 ? 1.0 : 0.0)*d->c123_dir);
+        part[1] = t_d18456;
         const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t_7c9809 = (t_e4b1b8 ? 0.0 : d->c123_dir*(t_77b9f5*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
-        part[2] = t_7c9809;
+        const double t_8bbc07 = (t_e4b1b8 ? 0.0 : p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))*p->c123_R_mean*t_77b9f5*d->c123_dir);
+        part[2] = t_8bbc07;
         for (col = 0; col < 29; col++)
             sw[2117 + col] = 0
                 + part[0] * sw[1131 + col]
@@ -2992,12 +2992,12 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
         part[0] = t_be97be;
         const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t_c3be84 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t_a766ec*q->q_37));
-        const double t_6a220b = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_c3be84*(d->rel_14 ? 1.0 : 0.0)));
-        part[1] = t_6a220b;
+        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
+        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
+        part[1] = t_e86295;
         const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t_0629df = (t_4a7a45 ? 0.0 : d->c1r_dir*(t_617f1a*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t_a766ec*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
-        part[2] = t_0629df;
+        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
+        part[2] = t_297868;
         for (col = 0; col < 29; col++)
             sw[2146 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3083,20 +3083,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
+        const double t_0ca497 = p->tc_c_c*w->tc_turbine_w;
+        const double t_54e57f = p->tc_b_c*w->eng_flange_w;
         const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
-        const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
-        const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
-        const double t_941187 = w->eng_flange_w*t_cf0bd8 + w->tc_turbine_w*t_ddfbc3 + w->tc_turbine_w*t_09a0b7;
-        const double t_d70739 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p);
-        part[0] = -(t_941187 - t_d70739);
-        const double t_d6ef0b = w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t_cf0bd8 + t_cf0bd8));
-        const double t_3c8796 = 1.0 - w->tc_lam;
+        const double t_69be45 = w->tc_turbine_w*t_0ca497 + (t_54e57f*w->tc_turbine_w + w->eng_flange_w*t_cf0bd8);
+        const double t_baf61c = w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + p->tc_b_p*w->eng_flange_w*w->tc_turbine_w + w->tc_turbine_w*(p->tc_c_p*w->tc_turbine_w);
+        part[0] = -(t_69be45 - t_baf61c);
+        const double t_61e017 = (t_cf0bd8 + t_cf0bd8 + w->tc_turbine_w*p->tc_b_c)*w->tc_lam;
         const double t_8b7bce = w->eng_flange_w*p->tc_a_p;
-        part[1] = -(t_d6ef0b + t_3c8796*(w->tc_turbine_w*p->tc_b_p + (t_8b7bce + t_8b7bce)));
-        const double t_487cee = w->tc_lam*(t_ddfbc3 + (t_09a0b7 + t_09a0b7));
-        const double t_0e0d4a = w->eng_flange_w*p->tc_b_p;
-        const double t_72431e = w->tc_turbine_w*p->tc_c_p;
-        part[2] = -(t_487cee + t_3c8796*(t_0e0d4a + (t_72431e + t_72431e)));
+        const double t_3c8796 = 1.0 - w->tc_lam;
+        part[1] = -(t_61e017 + (w->tc_turbine_w*p->tc_b_p + (t_8b7bce + t_8b7bce))*t_3c8796);
+        const double t_604166 = p->tc_b_p*w->eng_flange_w;
+        const double t_299df2 = p->tc_c_p*w->tc_turbine_w;
+        const double t_9aa4d0 = w->tc_lam*(t_54e57f + (t_0ca497 + t_0ca497));
+        part[2] = -((t_604166 + (t_299df2 + t_299df2))*t_3c8796 + t_9aa4d0);
         for (col = 0; col < 29; col++)
             sw[3016 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -3156,7 +3156,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[2];
         const double t_108a9d = (d->rel_16 ? 1.0 : 0.0);
-        part[0] = q->q_50*t_108a9d;
+        part[0] = t_108a9d*q->q_50;
         for (col = 0; col < 29; col++)
             sw[3277 + col] = 0
                 + part[0] * sw[870 + col];
@@ -3229,19 +3229,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[9];
         const double t_6849a3 = w->line_pump_out_p - w->a1r_p;
-        const double t_ddec72 = 3.14159265358979*x->a1r_prv_L*q->q_54;
-        const double t_b67957 = x->a1r_prv_L*q->q_54*q->q_55;
-        const double t_8281c4 = q->a1r_prv_d - t_b67957;
+        const double t_1c9cca = q->q_54*(3.14159265358979*x->a1r_prv_L);
+        const double t_beb727 = q->q_55*(q->q_54*x->a1r_prv_L);
+        const double t_49c0a7 = q->a1r_prv_d - t_beb727;
         const double t_529f57 = sqrt(sqrt(t_6849a3*t_6849a3 + q->q_57));
-        part[0] = (d->rel_21 ? t_6849a3*(q->q_56*(p->a1r_prv_Cd*(t_ddec72*(-(q->q_54*q->q_55)) + t_8281c4*(3.14159265358979*q->q_54))))/t_529f57 : 0.0);
-        const double t_eccc1f = p->a1r_prv_Cd*(t_ddec72*t_8281c4)*q->q_56;
-        const double t_e70e53 = t_6849a3*t_eccc1f;
+        part[0] = (d->rel_21 ? t_6849a3*(q->q_56*(p->a1r_prv_Cd*(t_1c9cca*(-(q->q_55*q->q_54)) + 3.14159265358979*q->q_54*t_49c0a7)))/t_529f57 : 0.0);
+        const double t_fb7568 = q->q_56*(p->a1r_prv_Cd*(t_1c9cca*t_49c0a7));
+        const double t_00d58f = t_6849a3*t_fb7568;
         const double t_1cd3e1 = sqrt(t_6849a3*t_6849a3 + q->q_57);
-        part[1] = (d->rel_21 ? t_eccc1f/t_529f57 - t_e70e53*((t_6849a3 + t_6849a3)/(2.0*t_1cd3e1)/(2.0*t_529f57))/(t_529f57*t_529f57) : 0.0);
-        const double t_3da168 = 2.0*t_1cd3e1;
+        part[1] = (d->rel_21 ? t_fb7568/t_529f57 - t_00d58f*((t_6849a3 + t_6849a3)/(2.0*t_1cd3e1)/(2.0*t_529f57))/(t_529f57*t_529f57) : 0.0);
+        const double t_48173c = 2.0*t_1cd3e1;
         const double t_4818a3 = 2.0*t_529f57;
         const double t_a1ed9d = (t_529f57*t_529f57);
-        part[2] = (d->rel_21 ? -t_eccc1f/t_529f57 - t_e70e53*((-t_6849a3 - t_6849a3)/t_3da168/t_4818a3)/t_a1ed9d : 0.0);
+        part[2] = (d->rel_21 ? -t_fb7568/t_529f57 - t_00d58f*((-t_6849a3 - t_6849a3)/t_48173c/t_4818a3)/t_a1ed9d : 0.0);
         for (col = 0; col < 29; col++)
             sw[3683 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3250,8 +3250,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t_d868cd = w->a123_w_drum*p->a123_head_rho;
-        part[0] = p->a123_head_A*(t_d868cd + t_d868cd)/12.566370614359172;
+        const double t_57b3ad = p->a123_head_rho*w->a123_w_drum;
+        part[0] = p->a123_head_A*(t_57b3ad + t_57b3ad)/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3712 + col] = 0
                 + part[0] * sw[2639 + col];
@@ -3274,20 +3274,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
+        const double t_b5f798 = q->q_59*(q->q_58*x->a123_prv_L);
+        const double t_7ba3c9 = q->a123_prv_d - t_b5f798;
+        const double t_08364f = q->q_58*(3.14159265358979*x->a123_prv_L);
         const double t_a60720 = w->line_pump_out_p - w->a123_p;
-        const double t_494007 = 3.14159265358979*x->a123_prv_L*q->q_58;
-        const double t_83ef13 = x->a123_prv_L*q->q_58*q->q_59;
-        const double t_1c4848 = q->a123_prv_d - t_83ef13;
-        const double t_8d7661 = sqrt(sqrt(t_a60720*t_a60720 + q->q_61));
-        part[0] = (d->rel_22 ? t_a60720*(q->q_60*(p->a123_prv_Cd*(t_494007*(-(q->q_58*q->q_59)) + t_1c4848*(3.14159265358979*q->q_58))))/t_8d7661 : 0.0);
-        const double t_17c747 = p->a123_prv_Cd*(t_494007*t_1c4848)*q->q_60;
-        const double t_eab59e = t_a60720*t_17c747;
-        const double t_52ed88 = sqrt(t_a60720*t_a60720 + q->q_61);
-        part[1] = (d->rel_22 ? t_17c747/t_8d7661 - t_eab59e*((t_a60720 + t_a60720)/(2.0*t_52ed88)/(2.0*t_8d7661))/(t_8d7661*t_8d7661) : 0.0);
-        const double t_c9e7aa = 2.0*t_52ed88;
-        const double t_5549d9 = 2.0*t_8d7661;
-        const double t_95c2e3 = (t_8d7661*t_8d7661);
-        part[2] = (d->rel_22 ? -t_17c747/t_8d7661 - t_eab59e*((-t_a60720 - t_a60720)/t_c9e7aa/t_5549d9)/t_95c2e3 : 0.0);
+        const double t_58d4fd = sqrt(sqrt(q->q_61 + t_a60720*t_a60720));
+        part[0] = (d->rel_22 ? q->q_60*(p->a123_prv_Cd*(3.14159265358979*q->q_58*t_7ba3c9 + t_08364f*(-(q->q_59*q->q_58))))*t_a60720/t_58d4fd : 0.0);
+        const double t_bf865f = q->q_60*(p->a123_prv_Cd*(t_08364f*t_7ba3c9));
+        const double t_550152 = t_bf865f*t_a60720;
+        const double t_cc772f = sqrt(q->q_61 + t_a60720*t_a60720);
+        part[1] = (d->rel_22 ? t_bf865f/t_58d4fd - t_550152*((t_a60720 + t_a60720)/(2.0*t_cc772f)/(2.0*t_58d4fd))/(t_58d4fd*t_58d4fd) : 0.0);
+        const double t_89d422 = 2.0*t_cc772f;
+        const double t_2ac648 = 2.0*t_58d4fd;
+        const double t_c47196 = (t_58d4fd*t_58d4fd);
+        part[2] = (d->rel_22 ? -t_bf865f/t_58d4fd - t_550152*((-t_a60720 - t_a60720)/t_89d422/t_2ac648)/t_c47196 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3799 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3321,19 +3321,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[9];
         const double t_a6dcb0 = w->line_pump_out_p - w->a34_p;
-        const double t_f9b7ed = 3.14159265358979*x->a34_prv_L*q->q_62;
-        const double t_64de81 = x->a34_prv_L*q->q_62*q->q_63;
-        const double t_feff61 = q->a34_prv_d - t_64de81;
-        const double t_e2b649 = sqrt(sqrt(t_a6dcb0*t_a6dcb0 + q->q_65));
-        part[0] = (d->rel_23 ? t_a6dcb0*(q->q_64*(p->a34_prv_Cd*(t_f9b7ed*(-(q->q_62*q->q_63)) + t_feff61*(3.14159265358979*q->q_62))))/t_e2b649 : 0.0);
-        const double t_9a2a02 = p->a34_prv_Cd*(t_f9b7ed*t_feff61)*q->q_64;
-        const double t_1d184e = t_a6dcb0*t_9a2a02;
-        const double t_b577cc = sqrt(t_a6dcb0*t_a6dcb0 + q->q_65);
-        part[1] = (d->rel_23 ? t_9a2a02/t_e2b649 - t_1d184e*((t_a6dcb0 + t_a6dcb0)/(2.0*t_b577cc)/(2.0*t_e2b649))/(t_e2b649*t_e2b649) : 0.0);
-        const double t_501532 = 2.0*t_b577cc;
-        const double t_3f2b92 = 2.0*t_e2b649;
-        const double t_84b1f8 = (t_e2b649*t_e2b649);
-        part[2] = (d->rel_23 ? -t_9a2a02/t_e2b649 - t_1d184e*((-t_a6dcb0 - t_a6dcb0)/t_501532/t_3f2b92)/t_84b1f8 : 0.0);
+        const double t_8cf75c = q->q_63*(q->q_62*x->a34_prv_L);
+        const double t_8cfedf = q->a34_prv_d - t_8cf75c;
+        const double t_b40612 = q->q_62*(3.14159265358979*x->a34_prv_L);
+        const double t_f46bd9 = sqrt(sqrt(q->q_65 + t_a6dcb0*t_a6dcb0));
+        part[0] = (d->rel_23 ? t_a6dcb0*(q->q_64*((3.14159265358979*q->q_62*t_8cfedf + t_b40612*(-(q->q_62*q->q_63)))*p->a34_prv_Cd))/t_f46bd9 : 0.0);
+        const double t_042d76 = t_b40612*t_8cfedf*p->a34_prv_Cd*q->q_64;
+        const double t_2f044d = t_042d76*t_a6dcb0;
+        const double t_7f0b14 = sqrt(q->q_65 + t_a6dcb0*t_a6dcb0);
+        part[1] = (d->rel_23 ? t_042d76/t_f46bd9 - t_2f044d*((t_a6dcb0 + t_a6dcb0)/(2.0*t_7f0b14)/(2.0*t_f46bd9))/(t_f46bd9*t_f46bd9) : 0.0);
+        const double t_7d6186 = 2.0*t_7f0b14;
+        const double t_cc347c = 2.0*t_f46bd9;
+        const double t_6e759a = (t_f46bd9*t_f46bd9);
+        part[2] = (d->rel_23 ? -t_042d76/t_f46bd9 - (-t_a6dcb0 - t_a6dcb0)/t_7d6186/t_cc347c*t_2f044d/t_6e759a : 0.0);
         for (col = 0; col < 29; col++)
             sw[3915 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3357,19 +3357,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[9];
         const double t_39bcd8 = w->line_pump_out_p - w->a24_p;
-        const double t_ba54fd = 3.14159265358979*x->a24_prv_L*q->q_66;
-        const double t_8ed018 = x->a24_prv_L*q->q_66*q->q_67;
-        const double t_2abca0 = q->a24_prv_d - t_8ed018;
-        const double t_dedad5 = sqrt(sqrt(t_39bcd8*t_39bcd8 + q->q_69));
-        part[0] = (d->rel_24 ? t_39bcd8*(q->q_68*(p->a24_prv_Cd*(t_ba54fd*(-(q->q_66*q->q_67)) + t_2abca0*(3.14159265358979*q->q_66))))/t_dedad5 : 0.0);
-        const double t_1f08ae = p->a24_prv_Cd*(t_ba54fd*t_2abca0)*q->q_68;
-        const double t_c3ad8b = t_39bcd8*t_1f08ae;
-        const double t_c74ada = sqrt(t_39bcd8*t_39bcd8 + q->q_69);
-        part[1] = (d->rel_24 ? t_1f08ae/t_dedad5 - t_c3ad8b*((t_39bcd8 + t_39bcd8)/(2.0*t_c74ada)/(2.0*t_dedad5))/(t_dedad5*t_dedad5) : 0.0);
-        const double t_323716 = 2.0*t_c74ada;
-        const double t_04caaf = 2.0*t_dedad5;
-        const double t_d31199 = (t_dedad5*t_dedad5);
-        part[2] = (d->rel_24 ? -t_1f08ae/t_dedad5 - t_c3ad8b*((-t_39bcd8 - t_39bcd8)/t_323716/t_04caaf)/t_d31199 : 0.0);
+        const double t_a6cbc8 = q->q_66*(3.14159265358979*x->a24_prv_L);
+        const double t_81f094 = q->q_67*(x->a24_prv_L*q->q_66);
+        const double t_e9754d = q->a24_prv_d - t_81f094;
+        const double t_df8ec6 = sqrt(sqrt(q->q_69 + t_39bcd8*t_39bcd8));
+        part[0] = (d->rel_24 ? t_39bcd8*(p->a24_prv_Cd*(t_a6cbc8*(-(q->q_66*q->q_67)) + 3.14159265358979*q->q_66*t_e9754d)*q->q_68)/t_df8ec6 : 0.0);
+        const double t_832156 = q->q_68*(p->a24_prv_Cd*(t_a6cbc8*t_e9754d));
+        const double t_82b692 = sqrt(q->q_69 + t_39bcd8*t_39bcd8);
+        const double t_dc9dbf = t_39bcd8*t_832156;
+        part[1] = (d->rel_24 ? t_832156/t_df8ec6 - (t_39bcd8 + t_39bcd8)/(2.0*t_82b692)/(2.0*t_df8ec6)*t_dc9dbf/(t_df8ec6*t_df8ec6) : 0.0);
+        const double t_0cd691 = 2.0*t_82b692;
+        const double t_2a51f4 = 2.0*t_df8ec6;
+        const double t_df7aaa = (t_df8ec6*t_df8ec6);
+        part[2] = (d->rel_24 ? -t_832156/t_df8ec6 - (-t_39bcd8 - t_39bcd8)/t_0cd691/t_2a51f4*t_dc9dbf/t_df7aaa : 0.0);
         for (col = 0; col < 29; col++)
             sw[4031 + col] = 0
                 + part[0] * sx[580 + col]
@@ -3402,17 +3402,17 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t_9713a2 = x->line_pipe_p + p->line_pipe_pa;
-        const double t_3b493a = p->line_pipe_R*pow(p->line_pipe_pa/t_9713a2, q->q_70);
-        const double t_b9a9a6 = p->line_pipe_beta0*(1.0 + t_3b493a)/(1.0 + p->line_pipe_beta0*t_3b493a/(p->line_pipe_gamma*t_9713a2))/p->line_pipe_V;
-        part[0] = t_b9a9a6;
-        const double t_3f5200 = pow(p->line_pipe_pa/t_9713a2, q->q_70);
-        const double t_266e9c = p->line_pipe_beta0*(p->line_pipe_R*(-(q->q_70*t_3f5200*(1.0/t_9713a2))));
-        const double t_02ce1f = p->line_pipe_beta0*t_3b493a;
-        const double t_5f9496 = p->line_pipe_gamma*t_9713a2;
-        const double t_16631c = 1.0 + t_02ce1f/t_5f9496;
-        const double t_2472da = p->line_pipe_beta0*(1.0 + t_3b493a);
-        part[1] = w->line_pipe_a_q*((t_266e9c/t_16631c - t_2472da*(t_266e9c/t_5f9496 - p->line_pipe_gamma*t_02ce1f/(t_5f9496*t_5f9496))/(t_16631c*t_16631c))/p->line_pipe_V);
+        const double t_9252ae = p->line_pipe_pa + x->line_pipe_p;
+        const double t_257057 = p->line_pipe_R*pow(p->line_pipe_pa/t_9252ae, q->q_70);
+        const double t_7756ba = (1.0 + t_257057)*p->line_pipe_beta0/(1.0 + p->line_pipe_beta0*t_257057/(t_9252ae*p->line_pipe_gamma))/p->line_pipe_V;
+        part[0] = t_7756ba;
+        const double t_4aab7e = pow(p->line_pipe_pa/t_9252ae, q->q_70);
+        const double t_a2caae = p->line_pipe_R*(-(1.0/t_9252ae*(q->q_70*t_4aab7e)))*p->line_pipe_beta0;
+        const double t_e25bee = p->line_pipe_beta0*t_257057;
+        const double t_ba8a19 = t_9252ae*p->line_pipe_gamma;
+        const double t_e69748 = 1.0 + t_e25bee/t_ba8a19;
+        const double t_475fd6 = (1.0 + t_257057)*p->line_pipe_beta0;
+        part[1] = w->line_pipe_a_q*((t_a2caae/t_e69748 - (t_a2caae/t_ba8a19 - t_e25bee*p->line_pipe_gamma/(t_ba8a19*t_ba8a19))*t_475fd6/(t_e69748*t_e69748))/p->line_pipe_V);
         for (col = 0; col < 29; col++)
             sw[4118 + col] = 0
                 + part[0] * sw[4089 + col]
@@ -3441,13 +3441,13 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[6];
         const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
-        const double t_ddf944 = (d->rel_26 ? 1.0 + t_e8f8c6 : 0.0);
+        const double t_2177d1 = (d->rel_26 ? 1.0 + t_e8f8c6 : 0.0);
         const double t_3e5259 = (d->rel_28 ? 1.0 - t_e8f8c6 : 0.0);
-        part[0] = (d->rel_25 ? t_ddf944*q->q_72 : (d->rel_27 ? t_3e5259*q->q_72 : 0.0));
-        const double t_16bc29 = (x->a1r_prv_L - p->a1r_prv_L_max)*q->q_72;
+        part[0] = (d->rel_25 ? t_2177d1*q->q_72 : (d->rel_27 ? t_3e5259*q->q_72 : 0.0));
         const double t_495767 = 1.0/p->a1r_prv_v_stop;
-        const double t_8395f6 = (x->a1r_prv_L + p->a1r_prv_L_max)*q->q_72;
-        part[1] = (d->rel_25 ? t_16bc29*(d->rel_26 ? t_495767 : 0.0) : (d->rel_27 ? t_8395f6*(d->rel_28 ? -t_495767 : 0.0) : 0.0));
+        const double t_16bc29 = (x->a1r_prv_L - p->a1r_prv_L_max)*q->q_72;
+        const double t_5d437a = (p->a1r_prv_L_max + x->a1r_prv_L)*q->q_72;
+        part[1] = (d->rel_25 ? (d->rel_26 ? t_495767 : 0.0)*t_16bc29 : (d->rel_27 ? (d->rel_28 ? -t_495767 : 0.0)*t_5d437a : 0.0));
         for (col = 0; col < 29; col++)
             sw[4234 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3471,16 +3471,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t_4ef379 = -3.14159265358979*x->a1r_prv_L*q->q_54;
-        const double t_854d8a = q->q_54*q->q_55;
-        const double t_b67957 = x->a1r_prv_L*q->q_54*q->q_55;
-        const double t_d6170d = q->a1r_prv_d + t_b67957;
+        const double t_beb727 = q->q_55*(q->q_54*x->a1r_prv_L);
+        const double t_e0b88e = t_beb727 + q->a1r_prv_d;
+        const double t_86db6d = q->q_54*(-3.14159265358979*x->a1r_prv_L);
+        const double t_7a26d2 = q->q_55*q->q_54;
         const double t_672192 = sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_57));
-        part[0] = -(d->rel_29 ? w->a1r_p*(q->q_56*(p->a1r_prv_Cd*(t_4ef379*t_854d8a + t_d6170d*(-3.14159265358979*q->q_54))))/t_672192 : 0.0);
-        const double t_2e9469 = q->q_56*(p->a1r_prv_Cd*(t_4ef379*t_d6170d));
-        const double t_037aaa = w->a1r_p*t_2e9469;
+        part[0] = -(d->rel_29 ? w->a1r_p*(q->q_56*(p->a1r_prv_Cd*(-3.14159265358979*q->q_54*t_e0b88e + t_86db6d*t_7a26d2)))/t_672192 : 0.0);
+        const double t_bdad61 = p->a1r_prv_Cd*(t_86db6d*t_e0b88e)*q->q_56;
+        const double t_bbae7c = w->a1r_p*t_bdad61;
         const double t_03d0a0 = sqrt(w->a1r_p*w->a1r_p + q->q_57);
-        part[1] = -(d->rel_29 ? t_2e9469/t_672192 - t_037aaa*((w->a1r_p + w->a1r_p)/(2.0*t_03d0a0)/(2.0*t_672192))/(t_672192*t_672192) : 0.0);
+        part[1] = -(d->rel_29 ? t_bdad61/t_672192 - t_bbae7c*((w->a1r_p + w->a1r_p)/(2.0*t_03d0a0)/(2.0*t_672192))/(t_672192*t_672192) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4292 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3514,11 +3514,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_5543b1 = tanh(x->a1r_piston_v/p->a1r_piston_v_eps);
         const double t_e18bd2 = x->a1r_piston_v/p->a1r_piston_v_s;
         const double t_8743e6 = exp(-(t_e18bd2*t_e18bd2));
-        part[0] = t_5543b1*(p->a1r_piston_k_m + t_8743e6*(p->a1r_piston_k_s - p->a1r_piston_k_m));
+        part[0] = t_5543b1*(t_8743e6*(p->a1r_piston_k_s - p->a1r_piston_k_m) + p->a1r_piston_k_m);
         const double t_390a5a = w->a1r_piston_Pf*p->a1r_piston_k_m;
-        const double t_151365 = w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t_390a5a - p->a1r_piston_c_m;
-        const double t_7e4c32 = t_390a5a + p->a1r_piston_c_m + t_151365*t_8743e6;
-        part[1] = t_7e4c32*((1.0 - (t_5543b1*t_5543b1))*(1.0/p->a1r_piston_v_eps)) + t_5543b1*(t_151365*(t_8743e6*(-(1.0/p->a1r_piston_v_s*(2.0*t_e18bd2)))));
+        const double t_b6ce1d = p->a1r_piston_c_s + w->a1r_piston_Pf*p->a1r_piston_k_s - t_390a5a - p->a1r_piston_c_m;
+        const double t_b8ab27 = t_8743e6*t_b6ce1d + (p->a1r_piston_c_m + t_390a5a);
+        part[1] = t_5543b1*(t_8743e6*(-(2.0*t_e18bd2*(1.0/p->a1r_piston_v_s)))*t_b6ce1d) + t_b8ab27*(1.0/p->a1r_piston_v_eps*(1.0 - (t_5543b1*t_5543b1)));
         for (col = 0; col < 29; col++)
             sw[4408 + col] = 0
                 + part[0] * sw[4379 + col]
@@ -3555,19 +3555,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t_c2dd11 = x->a1r_piston_P + p->a1r_piston_pa;
-        const double t_d0a961 = p->a1r_piston_R*pow(p->a1r_piston_pa/t_c2dd11, q->q_75);
-        const double t_8cfecf = p->a1r_piston_beta0*(1.0 + t_d0a961)/(1.0 + p->a1r_piston_beta0*t_d0a961/(p->a1r_piston_gamma*t_c2dd11))/p->a1r_piston_V;
-        part[0] = -t_8cfecf;
-        part[1] = t_8cfecf*(-p->a1r_piston_A);
-        const double t_19dc13 = -w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A;
-        const double t_f7c420 = pow(p->a1r_piston_pa/t_c2dd11, q->q_75);
-        const double t_5471d2 = p->a1r_piston_beta0*(p->a1r_piston_R*(-(q->q_75*t_f7c420*(1.0/t_c2dd11))));
-        const double t_da3541 = p->a1r_piston_beta0*t_d0a961;
-        const double t_087ca1 = p->a1r_piston_gamma*t_c2dd11;
-        const double t_850f41 = 1.0 + t_da3541/t_087ca1;
-        const double t_cd55d0 = p->a1r_piston_beta0*(1.0 + t_d0a961);
-        part[2] = t_19dc13*((t_5471d2/t_850f41 - t_cd55d0*(t_5471d2/t_087ca1 - p->a1r_piston_gamma*t_da3541/(t_087ca1*t_087ca1))/(t_850f41*t_850f41))/p->a1r_piston_V);
+        const double t_ff2455 = p->a1r_piston_pa + x->a1r_piston_P;
+        const double t_461ea6 = p->a1r_piston_R*pow(p->a1r_piston_pa/t_ff2455, q->q_75);
+        const double t_2f582d = p->a1r_piston_beta0*(1.0 + t_461ea6)/(1.0 + p->a1r_piston_beta0*t_461ea6/(p->a1r_piston_gamma*t_ff2455))/p->a1r_piston_V;
+        part[0] = -t_2f582d;
+        part[1] = t_2f582d*(-p->a1r_piston_A);
+        const double t_27faed = pow(p->a1r_piston_pa/t_ff2455, q->q_75);
+        const double t_7cad2f = p->a1r_piston_beta0*(-(1.0/t_ff2455*(q->q_75*t_27faed))*p->a1r_piston_R);
+        const double t_41f686 = p->a1r_piston_beta0*t_461ea6;
+        const double t_a9b183 = p->a1r_piston_gamma*t_ff2455;
+        const double t_33646f = 1.0 + t_41f686/t_a9b183;
+        const double t_7487e8 = p->a1r_piston_beta0*(1.0 + t_461ea6);
+        const double t_3626b8 = -w->a1r_prv_work_q - p->a1r_piston_A*x->a1r_piston_v;
+        part[2] = (t_7cad2f/t_33646f - (t_7cad2f/t_a9b183 - p->a1r_piston_gamma*t_41f686/(t_a9b183*t_a9b183))*t_7487e8/(t_33646f*t_33646f))/p->a1r_piston_V*t_3626b8;
         for (col = 0; col < 29; col++)
             sw[4495 + col] = 0
                 + part[0] * sw[4321 + col]
@@ -3597,13 +3597,13 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[6];
         const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
-        const double t_508939 = (d->rel_34 ? 1.0 + t_454850 : 0.0);
+        const double t_1eaa13 = (d->rel_34 ? 1.0 + t_454850 : 0.0);
         const double t_0535e6 = (d->rel_36 ? 1.0 - t_454850 : 0.0);
-        part[0] = (d->rel_33 ? t_508939*q->q_78 : (d->rel_35 ? t_0535e6*q->q_78 : 0.0));
-        const double t_af8433 = (x->a123_prv_L - p->a123_prv_L_max)*q->q_78;
+        part[0] = (d->rel_33 ? t_1eaa13*q->q_78 : (d->rel_35 ? t_0535e6*q->q_78 : 0.0));
         const double t_d1f5d5 = 1.0/p->a123_prv_v_stop;
+        const double t_af8433 = (x->a123_prv_L - p->a123_prv_L_max)*q->q_78;
         const double t_e16560 = (x->a123_prv_L + p->a123_prv_L_max)*q->q_78;
-        part[1] = (d->rel_33 ? t_af8433*(d->rel_34 ? t_d1f5d5 : 0.0) : (d->rel_35 ? t_e16560*(d->rel_36 ? -t_d1f5d5 : 0.0) : 0.0));
+        part[1] = (d->rel_33 ? (d->rel_34 ? t_d1f5d5 : 0.0)*t_af8433 : (d->rel_35 ? t_e16560*(d->rel_36 ? -t_d1f5d5 : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[4640 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3627,16 +3627,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t_9fce06 = -3.14159265358979*x->a123_prv_L*q->q_58;
-        const double t_289797 = q->q_58*q->q_59;
-        const double t_83ef13 = x->a123_prv_L*q->q_58*q->q_59;
-        const double t_2f3899 = q->a123_prv_d + t_83ef13;
-        const double t_55dad4 = sqrt(sqrt(w->a123_p*w->a123_p + q->q_61));
-        part[0] = -(d->rel_37 ? w->a123_p*(q->q_60*(p->a123_prv_Cd*(t_9fce06*t_289797 + t_2f3899*(-3.14159265358979*q->q_58))))/t_55dad4 : 0.0);
-        const double t_a88d1a = q->q_60*(p->a123_prv_Cd*(t_9fce06*t_2f3899));
-        const double t_8d6688 = w->a123_p*t_a88d1a;
-        const double t_2d0f2d = sqrt(w->a123_p*w->a123_p + q->q_61);
-        part[1] = -(d->rel_37 ? t_a88d1a/t_55dad4 - t_8d6688*((w->a123_p + w->a123_p)/(2.0*t_2d0f2d)/(2.0*t_55dad4))/(t_55dad4*t_55dad4) : 0.0);
+        const double t_8667ea = q->q_58*(-3.14159265358979*x->a123_prv_L);
+        const double t_15ffbf = q->q_59*q->q_58;
+        const double t_b5f798 = q->q_59*(q->q_58*x->a123_prv_L);
+        const double t_7bd370 = t_b5f798 + q->a123_prv_d;
+        const double t_3e7cc4 = sqrt(sqrt(q->q_61 + w->a123_p*w->a123_p));
+        part[0] = -(d->rel_37 ? q->q_60*((t_8667ea*t_15ffbf + t_7bd370*(-3.14159265358979*q->q_58))*p->a123_prv_Cd)*w->a123_p/t_3e7cc4 : 0.0);
+        const double t_0cd90b = q->q_60*(t_7bd370*t_8667ea*p->a123_prv_Cd);
+        const double t_6f8a40 = t_0cd90b*w->a123_p;
+        const double t_d1ee7b = sqrt(q->q_61 + w->a123_p*w->a123_p);
+        part[1] = -(d->rel_37 ? t_0cd90b/t_3e7cc4 - t_6f8a40*((w->a123_p + w->a123_p)/(2.0*t_d1ee7b)/(2.0*t_3e7cc4))/(t_3e7cc4*t_3e7cc4) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4698 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3670,11 +3670,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_ce2891 = tanh(x->a123_piston_v/p->a123_piston_v_eps);
         const double t_9d830d = x->a123_piston_v/p->a123_piston_v_s;
         const double t_8415cc = exp(-(t_9d830d*t_9d830d));
-        part[0] = t_ce2891*(p->a123_piston_k_m + t_8415cc*(p->a123_piston_k_s - p->a123_piston_k_m));
+        part[0] = t_ce2891*((p->a123_piston_k_s - p->a123_piston_k_m)*t_8415cc + p->a123_piston_k_m);
         const double t_174f7b = w->a123_piston_Pf*p->a123_piston_k_m;
         const double t_e3711b = w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t_174f7b - p->a123_piston_c_m;
         const double t_26e04d = t_174f7b + p->a123_piston_c_m + t_e3711b*t_8415cc;
-        part[1] = t_26e04d*((1.0 - (t_ce2891*t_ce2891))*(1.0/p->a123_piston_v_eps)) + t_ce2891*(t_e3711b*(t_8415cc*(-(1.0/p->a123_piston_v_s*(2.0*t_9d830d)))));
+        part[1] = -(1.0/p->a123_piston_v_s*(2.0*t_9d830d))*t_8415cc*t_e3711b*t_ce2891 + (1.0 - (t_ce2891*t_ce2891))*(1.0/p->a123_piston_v_eps)*t_26e04d;
         for (col = 0; col < 29; col++)
             sw[4814 + col] = 0
                 + part[0] * sw[4785 + col]
@@ -3683,9 +3683,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[4];
         const double t_b23572 = (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0);
-        part[0] = (d->rel_39 ? t_b23572*q->q_80 : 0.0);
-        const double t_acbfa8 = x->a123_piston_x*q->q_80;
-        part[1] = (d->rel_39 ? t_acbfa8*(d->rel_40 ? -(1.0/p->a123_piston_v_seat) : 0.0) : 0.0);
+        part[0] = (d->rel_39 ? q->q_80*t_b23572 : 0.0);
+        const double t_9adbdc = q->q_80*x->a123_piston_x;
+        part[1] = (d->rel_39 ? (d->rel_40 ? -(1.0/p->a123_piston_v_seat) : 0.0)*t_9adbdc : 0.0);
         for (col = 0; col < 29; col++)
             sw[4843 + col] = 0
                 + part[0] * sx[348 + col]
@@ -3711,19 +3711,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t_2c3b49 = x->a123_piston_P + p->a123_piston_pa;
-        const double t_63d785 = p->a123_piston_R*pow(p->a123_piston_pa/t_2c3b49, q->q_81);
-        const double t_a6039a = p->a123_piston_beta0*(1.0 + t_63d785)/(1.0 + p->a123_piston_beta0*t_63d785/(p->a123_piston_gamma*t_2c3b49))/p->a123_piston_V;
-        part[0] = -t_a6039a;
-        part[1] = t_a6039a*(-p->a123_piston_A);
-        const double t_19a4da = -w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A;
-        const double t_f61e27 = pow(p->a123_piston_pa/t_2c3b49, q->q_81);
-        const double t_6f9b9e = p->a123_piston_beta0*(p->a123_piston_R*(-(q->q_81*t_f61e27*(1.0/t_2c3b49))));
-        const double t_94cd2c = p->a123_piston_beta0*t_63d785;
-        const double t_0dc195 = p->a123_piston_gamma*t_2c3b49;
-        const double t_7a6697 = 1.0 + t_94cd2c/t_0dc195;
-        const double t_4793c3 = p->a123_piston_beta0*(1.0 + t_63d785);
-        part[2] = t_19a4da*((t_6f9b9e/t_7a6697 - t_4793c3*(t_6f9b9e/t_0dc195 - p->a123_piston_gamma*t_94cd2c/(t_0dc195*t_0dc195))/(t_7a6697*t_7a6697))/p->a123_piston_V);
+        const double t_e363b1 = p->a123_piston_pa + x->a123_piston_P;
+        const double t_3c9cab = p->a123_piston_R*pow(p->a123_piston_pa/t_e363b1, q->q_81);
+        const double t_cf6554 = p->a123_piston_beta0*(1.0 + t_3c9cab)/(1.0 + p->a123_piston_beta0*t_3c9cab/(t_e363b1*p->a123_piston_gamma))/p->a123_piston_V;
+        part[0] = -t_cf6554;
+        part[1] = -p->a123_piston_A*t_cf6554;
+        const double t_c18757 = -w->a123_prv_work_q - p->a123_piston_A*x->a123_piston_v;
+        const double t_2ec2d0 = pow(p->a123_piston_pa/t_e363b1, q->q_81);
+        const double t_8f69f1 = p->a123_piston_beta0*(p->a123_piston_R*(-(1.0/t_e363b1*(q->q_81*t_2ec2d0))));
+        const double t_1c3450 = p->a123_piston_beta0*t_3c9cab;
+        const double t_4aced0 = t_e363b1*p->a123_piston_gamma;
+        const double t_a13e9d = 1.0 + t_1c3450/t_4aced0;
+        const double t_a668ec = p->a123_piston_beta0*(1.0 + t_3c9cab);
+        part[2] = t_c18757*((t_8f69f1/t_a13e9d - (t_8f69f1/t_4aced0 - p->a123_piston_gamma*t_1c3450/(t_4aced0*t_4aced0))*t_a668ec/(t_a13e9d*t_a13e9d))/p->a123_piston_V);
         for (col = 0; col < 29; col++)
             sw[4901 + col] = 0
                 + part[0] * sw[4727 + col]
@@ -3753,13 +3753,13 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[6];
         const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
-        const double t_8cf9ad = (d->rel_42 ? 1.0 + t_4004cc : 0.0);
+        const double t_e3faf7 = (d->rel_42 ? 1.0 + t_4004cc : 0.0);
         const double t_db82b6 = (d->rel_44 ? 1.0 - t_4004cc : 0.0);
-        part[0] = (d->rel_41 ? t_8cf9ad*q->q_84 : (d->rel_43 ? t_db82b6*q->q_84 : 0.0));
-        const double t_63bd74 = (x->a34_prv_L - p->a34_prv_L_max)*q->q_84;
+        part[0] = (d->rel_41 ? q->q_84*t_e3faf7 : (d->rel_43 ? q->q_84*t_db82b6 : 0.0));
         const double t_0f989a = 1.0/p->a34_prv_v_stop;
-        const double t_6639aa = (x->a34_prv_L + p->a34_prv_L_max)*q->q_84;
-        part[1] = (d->rel_41 ? t_63bd74*(d->rel_42 ? t_0f989a : 0.0) : (d->rel_43 ? t_6639aa*(d->rel_44 ? -t_0f989a : 0.0) : 0.0));
+        const double t_63bd74 = (x->a34_prv_L - p->a34_prv_L_max)*q->q_84;
+        const double t_396e4e = q->q_84*(x->a34_prv_L + p->a34_prv_L_max);
+        part[1] = (d->rel_41 ? (d->rel_42 ? t_0f989a : 0.0)*t_63bd74 : (d->rel_43 ? (d->rel_44 ? -t_0f989a : 0.0)*t_396e4e : 0.0));
         for (col = 0; col < 29; col++)
             sw[5046 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3783,16 +3783,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t_97787a = -3.14159265358979*x->a34_prv_L*q->q_62;
         const double t_a95cf1 = q->q_62*q->q_63;
-        const double t_64de81 = x->a34_prv_L*q->q_62*q->q_63;
-        const double t_33d95c = q->a34_prv_d + t_64de81;
-        const double t_9414a1 = sqrt(sqrt(w->a34_p*w->a34_p + q->q_65));
-        part[0] = -(d->rel_45 ? w->a34_p*(q->q_64*(p->a34_prv_Cd*(t_97787a*t_a95cf1 + t_33d95c*(-3.14159265358979*q->q_62))))/t_9414a1 : 0.0);
-        const double t_95bdb3 = q->q_64*(p->a34_prv_Cd*(t_97787a*t_33d95c));
-        const double t_92e36c = w->a34_p*t_95bdb3;
-        const double t_1983fa = sqrt(w->a34_p*w->a34_p + q->q_65);
-        part[1] = -(d->rel_45 ? t_95bdb3/t_9414a1 - t_92e36c*((w->a34_p + w->a34_p)/(2.0*t_1983fa)/(2.0*t_9414a1))/(t_9414a1*t_9414a1) : 0.0);
+        const double t_8faf92 = q->q_62*(-3.14159265358979*x->a34_prv_L);
+        const double t_8cf75c = q->q_63*(q->q_62*x->a34_prv_L);
+        const double t_f79e86 = q->a34_prv_d + t_8cf75c;
+        const double t_709487 = sqrt(sqrt(q->q_65 + w->a34_p*w->a34_p));
+        part[0] = -(d->rel_45 ? q->q_64*((t_a95cf1*t_8faf92 + t_f79e86*(-3.14159265358979*q->q_62))*p->a34_prv_Cd)*w->a34_p/t_709487 : 0.0);
+        const double t_abfc04 = t_f79e86*t_8faf92*p->a34_prv_Cd*q->q_64;
+        const double t_869fb0 = t_abfc04*w->a34_p;
+        const double t_6d008a = sqrt(q->q_65 + w->a34_p*w->a34_p);
+        part[1] = -(d->rel_45 ? t_abfc04/t_709487 - t_869fb0*((w->a34_p + w->a34_p)/(2.0*t_6d008a)/(2.0*t_709487))/(t_709487*t_709487) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5104 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3826,11 +3826,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_0f3abe = tanh(x->a34_piston_v/p->a34_piston_v_eps);
         const double t_515770 = x->a34_piston_v/p->a34_piston_v_s;
         const double t_746992 = exp(-(t_515770*t_515770));
-        part[0] = t_0f3abe*(p->a34_piston_k_m + t_746992*(p->a34_piston_k_s - p->a34_piston_k_m));
+        part[0] = t_0f3abe*((p->a34_piston_k_s - p->a34_piston_k_m)*t_746992 + p->a34_piston_k_m);
         const double t_d32e82 = w->a34_piston_Pf*p->a34_piston_k_m;
-        const double t_078e91 = w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t_d32e82 - p->a34_piston_c_m;
-        const double t_ce8f25 = t_d32e82 + p->a34_piston_c_m + t_078e91*t_746992;
-        part[1] = t_ce8f25*((1.0 - (t_0f3abe*t_0f3abe))*(1.0/p->a34_piston_v_eps)) + t_0f3abe*(t_078e91*(t_746992*(-(1.0/p->a34_piston_v_s*(2.0*t_515770)))));
+        const double t_225952 = p->a34_piston_c_s + w->a34_piston_Pf*p->a34_piston_k_s - t_d32e82 - p->a34_piston_c_m;
+        const double t_711ff2 = t_225952*t_746992 + (p->a34_piston_c_m + t_d32e82);
+        part[1] = t_225952*(-(2.0*t_515770*(1.0/p->a34_piston_v_s))*t_746992)*t_0f3abe + 1.0/p->a34_piston_v_eps*(1.0 - (t_0f3abe*t_0f3abe))*t_711ff2;
         for (col = 0; col < 29; col++)
             sw[5220 + col] = 0
                 + part[0] * sw[5191 + col]
@@ -3841,7 +3841,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_a4f0ad = (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0);
         part[0] = (d->rel_47 ? t_a4f0ad*q->q_86 : 0.0);
         const double t_bf5fd2 = x->a34_piston_x*q->q_86;
-        part[1] = (d->rel_47 ? t_bf5fd2*(d->rel_48 ? -(1.0/p->a34_piston_v_seat) : 0.0) : 0.0);
+        part[1] = (d->rel_47 ? (d->rel_48 ? -(1.0/p->a34_piston_v_seat) : 0.0)*t_bf5fd2 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5249 + col] = 0
                 + part[0] * sx[493 + col]
@@ -3869,17 +3869,17 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         double part[10];
         const double t_7a73bb = x->a34_piston_P + p->a34_piston_pa;
         const double t_070a6c = p->a34_piston_R*pow(p->a34_piston_pa/t_7a73bb, q->q_87);
-        const double t_36b4b7 = p->a34_piston_beta0*(1.0 + t_070a6c)/(1.0 + p->a34_piston_beta0*t_070a6c/(p->a34_piston_gamma*t_7a73bb))/p->a34_piston_V;
-        part[0] = -t_36b4b7;
-        part[1] = t_36b4b7*(-p->a34_piston_A);
-        const double t_63879d = -w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A;
+        const double t_afd9b6 = (1.0 + t_070a6c)*p->a34_piston_beta0/(1.0 + t_070a6c*p->a34_piston_beta0/(p->a34_piston_gamma*t_7a73bb))/p->a34_piston_V;
+        part[0] = -t_afd9b6;
+        part[1] = t_afd9b6*(-p->a34_piston_A);
         const double t_bf0aa7 = pow(p->a34_piston_pa/t_7a73bb, q->q_87);
-        const double t_3e9304 = p->a34_piston_beta0*(p->a34_piston_R*(-(q->q_87*t_bf0aa7*(1.0/t_7a73bb))));
-        const double t_e67220 = p->a34_piston_beta0*t_070a6c;
+        const double t_b73552 = p->a34_piston_R*(-(1.0/t_7a73bb*(q->q_87*t_bf0aa7)))*p->a34_piston_beta0;
+        const double t_99b7b0 = t_070a6c*p->a34_piston_beta0;
         const double t_19292d = p->a34_piston_gamma*t_7a73bb;
-        const double t_aa546c = 1.0 + t_e67220/t_19292d;
-        const double t_2a909c = p->a34_piston_beta0*(1.0 + t_070a6c);
-        part[2] = t_63879d*((t_3e9304/t_aa546c - t_2a909c*(t_3e9304/t_19292d - p->a34_piston_gamma*t_e67220/(t_19292d*t_19292d))/(t_aa546c*t_aa546c))/p->a34_piston_V);
+        const double t_a27ce8 = 1.0 + t_99b7b0/t_19292d;
+        const double t_ac67e3 = (1.0 + t_070a6c)*p->a34_piston_beta0;
+        const double t_63879d = -w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A;
+        part[2] = (t_b73552/t_a27ce8 - t_ac67e3*(t_b73552/t_19292d - p->a34_piston_gamma*t_99b7b0/(t_19292d*t_19292d))/(t_a27ce8*t_a27ce8))/p->a34_piston_V*t_63879d;
         for (col = 0; col < 29; col++)
             sw[5307 + col] = 0
                 + part[0] * sw[5133 + col]
@@ -3894,7 +3894,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        part[0] = p->a24_prv_Kf*q->q_89;
+        part[0] = q->q_89*p->a24_prv_Kf;
         for (col = 0; col < 29; col++)
             sw[5394 + col] = 0
                 + part[0] * sw[5365 + col];
@@ -3909,13 +3909,13 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[6];
         const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
-        const double t_5a8155 = (d->rel_50 ? 1.0 + t_8f2ff3 : 0.0);
+        const double t_ef818f = (d->rel_50 ? 1.0 + t_8f2ff3 : 0.0);
         const double t_728406 = (d->rel_52 ? 1.0 - t_8f2ff3 : 0.0);
-        part[0] = (d->rel_49 ? t_5a8155*q->q_90 : (d->rel_51 ? t_728406*q->q_90 : 0.0));
+        part[0] = (d->rel_49 ? t_ef818f*q->q_90 : (d->rel_51 ? t_728406*q->q_90 : 0.0));
         const double t_7e19cf = (x->a24_prv_L - p->a24_prv_L_max)*q->q_90;
         const double t_002222 = 1.0/p->a24_prv_v_stop;
         const double t_e0dc23 = (x->a24_prv_L + p->a24_prv_L_max)*q->q_90;
-        part[1] = (d->rel_49 ? t_7e19cf*(d->rel_50 ? t_002222 : 0.0) : (d->rel_51 ? t_e0dc23*(d->rel_52 ? -t_002222 : 0.0) : 0.0));
+        part[1] = (d->rel_49 ? t_7e19cf*(d->rel_50 ? t_002222 : 0.0) : (d->rel_51 ? (d->rel_52 ? -t_002222 : 0.0)*t_e0dc23 : 0.0));
         for (col = 0; col < 29; col++)
             sw[5452 + col] = 0
                 + part[0] * sx[580 + col]
@@ -3939,16 +3939,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t_ba5531 = -3.14159265358979*x->a24_prv_L*q->q_66;
+        const double t_81f094 = q->q_67*(x->a24_prv_L*q->q_66);
+        const double t_ff334c = t_81f094 + q->a24_prv_d;
         const double t_d381b8 = q->q_66*q->q_67;
-        const double t_8ed018 = x->a24_prv_L*q->q_66*q->q_67;
-        const double t_6465fd = q->a24_prv_d + t_8ed018;
-        const double t_36f63f = sqrt(sqrt(w->a24_p*w->a24_p + q->q_69));
-        part[0] = -(d->rel_53 ? w->a24_p*(q->q_68*(p->a24_prv_Cd*(t_ba5531*t_d381b8 + t_6465fd*(-3.14159265358979*q->q_66))))/t_36f63f : 0.0);
-        const double t_d95b53 = q->q_68*(p->a24_prv_Cd*(t_ba5531*t_6465fd));
-        const double t_a7d0c3 = w->a24_p*t_d95b53;
-        const double t_975888 = sqrt(w->a24_p*w->a24_p + q->q_69);
-        part[1] = -(d->rel_53 ? t_d95b53/t_36f63f - t_a7d0c3*((w->a24_p + w->a24_p)/(2.0*t_975888)/(2.0*t_36f63f))/(t_36f63f*t_36f63f) : 0.0);
+        const double t_32ea26 = -3.14159265358979*x->a24_prv_L*q->q_66;
+        const double t_741cfa = sqrt(sqrt(q->q_69 + w->a24_p*w->a24_p));
+        part[0] = -(d->rel_53 ? q->q_68*((t_ff334c*(-3.14159265358979*q->q_66) + t_d381b8*t_32ea26)*p->a24_prv_Cd)*w->a24_p/t_741cfa : 0.0);
+        const double t_6fcfbb = q->q_68*(p->a24_prv_Cd*(t_ff334c*t_32ea26));
+        const double t_64e7fb = t_6fcfbb*w->a24_p;
+        const double t_f852ee = sqrt(q->q_69 + w->a24_p*w->a24_p);
+        part[1] = -(d->rel_53 ? t_6fcfbb/t_741cfa - t_64e7fb*((w->a24_p + w->a24_p)/(2.0*t_f852ee)/(2.0*t_741cfa))/(t_741cfa*t_741cfa) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5510 + col] = 0
                 + part[0] * sx[580 + col]
@@ -3979,14 +3979,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t_4295a6 = tanh(x->a24_piston_v/p->a24_piston_v_eps);
         const double t_9e8132 = x->a24_piston_v/p->a24_piston_v_s;
         const double t_9705c5 = exp(-(t_9e8132*t_9e8132));
-        part[0] = t_4295a6*(p->a24_piston_k_m + t_9705c5*(p->a24_piston_k_s - p->a24_piston_k_m));
+        const double t_4295a6 = tanh(x->a24_piston_v/p->a24_piston_v_eps);
+        part[0] = (p->a24_piston_k_m + (p->a24_piston_k_s - p->a24_piston_k_m)*t_9705c5)*t_4295a6;
         const double t_bac41f = w->a24_piston_Pf*p->a24_piston_k_m;
         const double t_579302 = w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t_bac41f - p->a24_piston_c_m;
         const double t_91609f = t_bac41f + p->a24_piston_c_m + t_579302*t_9705c5;
-        part[1] = t_91609f*((1.0 - (t_4295a6*t_4295a6))*(1.0/p->a24_piston_v_eps)) + t_4295a6*(t_579302*(t_9705c5*(-(1.0/p->a24_piston_v_s*(2.0*t_9e8132)))));
+        part[1] = t_91609f*((1.0 - (t_4295a6*t_4295a6))*(1.0/p->a24_piston_v_eps)) + t_579302*(t_9705c5*(-(1.0/p->a24_piston_v_s*(2.0*t_9e8132))))*t_4295a6;
         for (col = 0; col < 29; col++)
             sw[5626 + col] = 0
                 + part[0] * sw[5597 + col]
@@ -3997,7 +3997,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         const double t_dc35f2 = (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0);
         part[0] = (d->rel_55 ? t_dc35f2*q->q_92 : 0.0);
         const double t_a65020 = x->a24_piston_x*q->q_92;
-        part[1] = (d->rel_55 ? t_a65020*(d->rel_56 ? -(1.0/p->a24_piston_v_seat) : 0.0) : 0.0);
+        part[1] = (d->rel_55 ? (d->rel_56 ? -(1.0/p->a24_piston_v_seat) : 0.0)*t_a65020 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5655 + col] = 0
                 + part[0] * sx[638 + col]
@@ -4024,18 +4024,18 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[10];
         const double t_fe4a45 = x->a24_piston_P + p->a24_piston_pa;
-        const double t_afee45 = p->a24_piston_R*pow(p->a24_piston_pa/t_fe4a45, q->q_93);
-        const double t_3d25be = p->a24_piston_beta0*(1.0 + t_afee45)/(1.0 + p->a24_piston_beta0*t_afee45/(p->a24_piston_gamma*t_fe4a45))/p->a24_piston_V;
-        part[0] = -t_3d25be;
-        part[1] = t_3d25be*(-p->a24_piston_A);
+        const double t_0f52fd = pow(p->a24_piston_pa/t_fe4a45, q->q_93)*p->a24_piston_R;
+        const double t_d2b79e = (1.0 + t_0f52fd)*p->a24_piston_beta0/(1.0 + t_0f52fd*p->a24_piston_beta0/(p->a24_piston_gamma*t_fe4a45))/p->a24_piston_V;
+        part[0] = -t_d2b79e;
+        part[1] = -p->a24_piston_A*t_d2b79e;
         const double t_e26e8c = -w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A;
         const double t_8a6e56 = pow(p->a24_piston_pa/t_fe4a45, q->q_93);
-        const double t_f474f2 = p->a24_piston_beta0*(p->a24_piston_R*(-(q->q_93*t_8a6e56*(1.0/t_fe4a45))));
-        const double t_1f93f0 = p->a24_piston_beta0*t_afee45;
+        const double t_84a783 = -(t_8a6e56*q->q_93*(1.0/t_fe4a45))*p->a24_piston_R*p->a24_piston_beta0;
+        const double t_8b195e = t_0f52fd*p->a24_piston_beta0;
         const double t_84a5e2 = p->a24_piston_gamma*t_fe4a45;
-        const double t_8e0838 = 1.0 + t_1f93f0/t_84a5e2;
-        const double t_bb1483 = p->a24_piston_beta0*(1.0 + t_afee45);
-        part[2] = t_e26e8c*((t_f474f2/t_8e0838 - t_bb1483*(t_f474f2/t_84a5e2 - p->a24_piston_gamma*t_1f93f0/(t_84a5e2*t_84a5e2))/(t_8e0838*t_8e0838))/p->a24_piston_V);
+        const double t_94532c = 1.0 + t_8b195e/t_84a5e2;
+        const double t_150572 = (1.0 + t_0f52fd)*p->a24_piston_beta0;
+        part[2] = t_e26e8c*((t_84a783/t_94532c - t_150572*(t_84a783/t_84a5e2 - p->a24_piston_gamma*t_8b195e/(t_84a5e2*t_84a5e2))/(t_94532c*t_94532c))/p->a24_piston_V);
         for (col = 0; col < 29; col++)
             sw[5713 + col] = 0
                 + part[0] * sw[5539 + col]
@@ -4109,21 +4109,21 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
     AT4_solve_core(t, x, d, wk, u, p, q, w);
     const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
     g[0] = t_7127f6;
-    const double t_c9f9ca = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
-    g[1] = t_c9f9ca;
+    const double t_12cf12 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
+    g[1] = t_12cf12;
     g[2] = w->veh_v;
     const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
     g[3] = t_0f5474;
-    const double t_6ae30a = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
-    g[4] = t_6ae30a;
+    const double t_2f6cd2 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
+    g[4] = t_2f6cd2;
     const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
     g[5] = t_f857d9;
-    const double t_2b6ad1 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
-    g[6] = t_2b6ad1;
+    const double t_6936d9 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
+    g[6] = t_6936d9;
     const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
     g[7] = t_2bb1a0;
-    const double t_37ebfd = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
-    g[8] = t_37ebfd;
+    const double t_0210ed = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
+    g[8] = t_0210ed;
     g[9] = w->eng_flange_w - p->tc_w_min;
     g[10] = w->tc_sr - q->q_33;
     g[11] = w->tc_sr - q->q_34;
@@ -4144,36 +4144,36 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
     const double t_e14143 = x->a1r_prv_L - p->a1r_prv_L_max;
     g[25] = t_e14143;
     const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    const double t_4deaa2 = 1.0 + t_e8f8c6;
-    g[26] = t_4deaa2;
+    const double t_572fc2 = 1.0 + t_e8f8c6;
+    g[26] = t_572fc2;
     g[27] = x->a1r_prv_L - q->q_73;
     const double t_59feff = 1.0 - t_e8f8c6;
     g[28] = t_59feff;
     g[29] = x->a1r_prv_L;
-    const double t_de6b70 = x->a1r_piston_P + p->a1r_piston_P_c;
-    g[30] = t_de6b70;
+    const double t_575c74 = p->a1r_piston_P_c + x->a1r_piston_P;
+    g[30] = t_575c74;
     g[31] = x->a1r_piston_x;
     const double t_3e67c3 = 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat;
     g[32] = t_3e67c3;
     const double t_c23ebe = x->a123_prv_L - p->a123_prv_L_max;
     g[33] = t_c23ebe;
     const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
-    const double t_eeeefa = 1.0 + t_454850;
-    g[34] = t_eeeefa;
+    const double t_b02c0a = 1.0 + t_454850;
+    g[34] = t_b02c0a;
     g[35] = x->a123_prv_L - q->q_79;
     const double t_59f03b = 1.0 - t_454850;
     g[36] = t_59f03b;
     g[37] = x->a123_prv_L;
-    const double t_657391 = x->a123_piston_P + p->a123_piston_P_c;
-    g[38] = t_657391;
+    const double t_40be71 = p->a123_piston_P_c + x->a123_piston_P;
+    g[38] = t_40be71;
     g[39] = x->a123_piston_x;
     const double t_3a69a0 = 1.0 - x->a123_piston_v/p->a123_piston_v_seat;
     g[40] = t_3a69a0;
     const double t_130894 = x->a34_prv_L - p->a34_prv_L_max;
     g[41] = t_130894;
     const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
-    const double t_b24453 = 1.0 + t_4004cc;
-    g[42] = t_b24453;
+    const double t_649e27 = 1.0 + t_4004cc;
+    g[42] = t_649e27;
     g[43] = x->a34_prv_L - q->q_85;
     const double t_7bffc2 = 1.0 - t_4004cc;
     g[44] = t_7bffc2;
@@ -4186,8 +4186,8 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
     const double t_9cbb6b = x->a24_prv_L - p->a24_prv_L_max;
     g[49] = t_9cbb6b;
     const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
-    const double t_fbc110 = 1.0 + t_8f2ff3;
-    g[50] = t_fbc110;
+    const double t_ba96c4 = 1.0 + t_8f2ff3;
+    g[50] = t_ba96c4;
     g[51] = x->a24_prv_L - q->q_91;
     const double t_b0e37d = 1.0 - t_8f2ff3;
     g[52] = t_b0e37d;
@@ -4197,13 +4197,13 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
     g[55] = x->a24_piston_x;
     const double t_9d4894 = 1.0 - x->a24_piston_v/p->a24_piston_v_seat;
     g[56] = t_9d4894;
-    const double t_823dfc = d->c1r_locked + w->c1r_w_rel*d->c1r_dir;
-    g[57] = t_823dfc;
+    const double t_6a5fcd = d->c1r_dir*w->c1r_w_rel + d->c1r_locked;
+    g[57] = t_6a5fcd;
     const double t_b1a992 = d->c1r_t_released + p->c1r_t_check;
     g[58] = t - t_b1a992;
     g[59] = w->c1r_cap - p->c1r_cap_min;
-    const double t_4f3bba = p->c1r_t_check + d->c1r_t_locked;
-    g[60] = t - t_4f3bba;
+    const double t_488432 = d->c1r_t_locked + p->c1r_t_check;
+    g[60] = t - t_488432;
     const double t_1e4791 = fabs(w->c1r_a_tau);
     const double t_d0e7b9 = w->c1r_cap + (1.0 - d->c1r_locked);
     g[61] = t_1e4791 - t_d0e7b9;
@@ -4212,28 +4212,28 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
     const double t_023cab = d->c123_t_released + p->c123_t_check;
     g[63] = t - t_023cab;
     g[64] = w->c123_cap - p->c123_cap_min;
-    const double t_115dd0 = p->c123_t_check + d->c123_t_locked;
-    g[65] = t - t_115dd0;
+    const double t_dfeddc = d->c123_t_locked + p->c123_t_check;
+    g[65] = t - t_dfeddc;
     const double t_a21f37 = fabs(w->c123_a_tau);
-    const double t_3fefdb = w->c123_cap + (1.0 - d->c123_locked);
-    g[66] = t_a21f37 - t_3fefdb;
+    const double t_949a67 = 1.0 - d->c123_locked + w->c123_cap;
+    g[66] = t_a21f37 - t_949a67;
     const double t_f08db4 = d->c34_locked + w->c34_w_rel*d->c34_dir;
     g[67] = t_f08db4;
     const double t_778596 = d->c34_t_released + p->c34_t_check;
     g[68] = t - t_778596;
     g[69] = w->c34_cap - p->c34_cap_min;
-    const double t_886720 = p->c34_t_check + d->c34_t_locked;
-    g[70] = t - t_886720;
+    const double t_b147e0 = d->c34_t_locked + p->c34_t_check;
+    g[70] = t - t_b147e0;
     const double t_1e62e0 = fabs(w->c34_a_tau);
-    const double t_9839af = w->c34_cap + (1.0 - d->c34_locked);
-    g[71] = t_1e62e0 - t_9839af;
-    const double t_3d1c62 = d->c24_locked + w->c24_w_rel*d->c24_dir;
-    g[72] = t_3d1c62;
+    const double t_7cb0b3 = 1.0 - d->c34_locked + w->c34_cap;
+    g[71] = t_1e62e0 - t_7cb0b3;
+    const double t_2fc277 = d->c24_dir*w->c24_w_rel + d->c24_locked;
+    g[72] = t_2fc277;
     const double t_d25c23 = d->c24_t_released + p->c24_t_check;
     g[73] = t - t_d25c23;
     g[74] = w->c24_cap - p->c24_cap_min;
-    const double t_2032ff = p->c24_t_check + d->c24_t_locked;
-    g[75] = t - t_2032ff;
+    const double t_dc02a7 = d->c24_t_locked + p->c24_t_check;
+    g[75] = t - t_dc02a7;
     const double t_51ea8b = fabs(w->c24_a_tau);
     const double t_9d5884 = w->c24_cap + (1.0 - d->c24_locked);
     g[76] = t_51ea8b - t_9d5884;
@@ -4245,72 +4245,72 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->sun1_a_w = x->sun1_w;  /* models/lib/driveline.spool:19 */
     w->ring1_a_w = x->ring1_w;  /* models/lib/driveline.spool:19 */
-    const double t_507259 = (w->sun1_a_w*p->p1_S + w->ring1_a_w*p->p1_R)/q->q_27;
-    w->out_a_w = t_507259;  /* models/lib/driveline.spool:41 */
+    const double t_5eac31 = (w->ring1_a_w*p->p1_R + p->p1_S*w->sun1_a_w)/q->q_27;
+    w->out_a_w = t_5eac31;  /* models/lib/driveline.spool:41 */
     w->out_w = w->out_a_w;  /* models/lib/driveline.spool:19 */
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
     const double t_5c4318 = w->out_b_w/p->fd_r;
     w->fd_b_w = t_5c4318;  /* models/lib/driveline.spool:29 */
     const double t_76dbb7 = w->fd_b_w/q->q_28;
     w->veh_v = t_76dbb7;  /* models/lib/powertrain.spool:110 */
+    const double t_12cf12 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
+    const double t_261328 = (d->rel_1 ? t_12cf12 : 0.0);
     const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
     const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
-    const double t_3e7387 = 1.0 + (t_ecc36b*t_ecc36b);
-    const double t_4a1329 = (d->rel_0 ? t_eefa7d*t_3e7387 : 0.0);
-    const double t_c9f9ca = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
-    const double t_e005d2 = (d->rel_1 ? t_c9f9ca : 0.0);
-    const double t_eaf1f6 = t_4a1329*t_e005d2;
-    w->c123_F = t_eaf1f6;  /* models/lib/clutch.spool:68 */
+    const double t_07f26b = 1.0 + (t_ecc36b*t_ecc36b);
+    const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
+    const double t_f9e8a0 = (d->rel_0 ? t_07f26b*t_eefa7d : 0.0);
+    const double t_1e001a = t_261328*t_f9e8a0;
+    w->c123_F = t_1e001a;  /* models/lib/clutch.spool:68 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
     const double t_69f794 = w->turbine_b_w - w->sun1_a_w;
     w->c123_w_rel = t_69f794;  /* models/lib/clutch_wet.spool:47 */
     const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
-    const double t_f1aca3 = t_9a2626*q->q_29;
-    w->veh_RR = t_f1aca3;  /* models/lib/powertrain.spool:105 */
+    const double t_12908b = q->q_29*t_9a2626;
+    w->veh_RR = t_12908b;  /* models/lib/powertrain.spool:105 */
+    const double t_7375fc = q->q_30*w->veh_v;
     const double t_6c8827 = (d->rel_2 ? -w->veh_v : w->veh_v);
-    const double t_4ab35c = w->veh_v*q->q_30;
-    const double t_2ce243 = t_6c8827*t_4ab35c/2.0;
-    w->veh_WR = t_2ce243;  /* models/lib/powertrain.spool:106 */
+    const double t_3c21c7 = t_7375fc*t_6c8827/2.0;
+    w->veh_WR = t_3c21c7;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
     const double t_57d5f2 = fmin(fmax(-d->drv_u, 0.0), 1.0);
     w->veh_brake = t_57d5f2;  /* models/lib/powertrain.spool:140 */
-    const double t_71c184 = w->veh_brake*p->veh_F_brake_max;
-    const double t_1c30af = t_9a2626*t_71c184;
-    w->veh_F_b = t_1c30af;  /* models/lib/powertrain.spool:108 */
+    const double t_88cd78 = p->veh_F_brake_max*w->veh_brake;
+    const double t_0aa882 = t_88cd78*t_9a2626;
+    w->veh_F_b = t_0aa882;  /* models/lib/powertrain.spool:108 */
     const double t_1e33c6 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
     w->veh_F_R = t_1e33c6;  /* models/lib/powertrain.spool:109 */
     const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t_023156 = p->a24_piston_k_pack*t_0f5474;
     const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
-    const double t_b331d8 = 1.0 + (t_dbd57b*t_dbd57b);
-    const double t_6aeb6e = (d->rel_3 ? t_023156*t_b331d8 : 0.0);
-    const double t_6ae30a = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
-    const double t_e8f0a1 = (d->rel_4 ? t_6ae30a : 0.0);
-    const double t_b9ebe3 = t_6aeb6e*t_e8f0a1;
-    w->c24_F = t_b9ebe3;  /* models/lib/clutch.spool:68 */
+    const double t_24eea4 = 1.0 + (t_dbd57b*t_dbd57b);
+    const double t_023156 = p->a24_piston_k_pack*t_0f5474;
+    const double t_ecbb88 = (d->rel_3 ? t_24eea4*t_023156 : 0.0);
+    const double t_2f6cd2 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
+    const double t_929977 = (d->rel_4 ? t_2f6cd2 : 0.0);
+    const double t_6992f4 = t_ecbb88*t_929977;
+    w->c24_F = t_6992f4;  /* models/lib/clutch.spool:68 */
     const double t_436b74 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;
     w->sun2_a_w = t_436b74;  /* models/lib/driveline.spool:41 */
     w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
     const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t_d28da7 = p->a1r_piston_k_pack*t_f857d9;
     const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
     const double t_4a77f0 = 1.0 + (t_9bf71c*t_9bf71c);
-    const double t_3aaba7 = (d->rel_5 ? t_d28da7*t_4a77f0 : 0.0);
-    const double t_2b6ad1 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
-    const double t_27fe48 = (d->rel_6 ? t_2b6ad1 : 0.0);
-    const double t_d3fc18 = t_3aaba7*t_27fe48;
-    w->c1r_F = t_d3fc18;  /* models/lib/clutch.spool:68 */
+    const double t_130aaf = t_f857d9*p->a1r_piston_k_pack;
+    const double t_e0afff = (d->rel_5 ? t_4a77f0*t_130aaf : 0.0);
+    const double t_6936d9 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
+    const double t_56bb6e = (d->rel_6 ? t_6936d9 : 0.0);
+    const double t_9cc642 = t_e0afff*t_56bb6e;
+    w->c1r_F = t_9cc642;  /* models/lib/clutch.spool:68 */
     w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
+    const double t_0210ed = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
+    const double t_4f67e4 = (d->rel_8 ? t_0210ed : 0.0);
     const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
     const double t_f21531 = p->a34_piston_k_pack*t_2bb1a0;
     const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
-    const double t_e5d9fd = 1.0 + (t_6135c0*t_6135c0);
-    const double t_7633df = (d->rel_7 ? t_f21531*t_e5d9fd : 0.0);
-    const double t_37ebfd = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
-    const double t_c3845b = (d->rel_8 ? t_37ebfd : 0.0);
-    const double t_74817e = t_7633df*t_c3845b;
-    w->c34_F = t_74817e;  /* models/lib/clutch.spool:68 */
+    const double t_3bcb6d = 1.0 + (t_6135c0*t_6135c0);
+    const double t_422534 = (d->rel_7 ? t_f21531*t_3bcb6d : 0.0);
+    const double t_0dc57f = t_4f67e4*t_422534;
+    w->c34_F = t_0dc57f;  /* models/lib/clutch.spool:68 */
     const double t_e2d722 = w->turbine_b_w - w->ring1_a_w;
     w->c34_w_rel = t_e2d722;  /* models/lib/clutch_wet.spool:47 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
@@ -4324,18 +4324,18 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     const double t_b1b212 = (t_2d611c*t_2d611c);
     const double t_241b50 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t_a138e3*t_b1b212));
     w->tc_lam = t_241b50;  /* models/lib/powertrain.spool:73 */
+    const double t_0ca497 = p->tc_c_c*w->tc_turbine_w;
+    const double t_54e57f = p->tc_b_c*w->eng_flange_w;
     const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
-    const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
-    const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
-    const double t_941187 = w->eng_flange_w*t_cf0bd8 + w->tc_turbine_w*t_ddfbc3 + w->tc_turbine_w*t_09a0b7;
-    const double t_5b9013 = w->tc_lam*t_941187;
+    const double t_69be45 = w->tc_turbine_w*t_0ca497 + (t_54e57f*w->tc_turbine_w + w->eng_flange_w*t_cf0bd8);
+    const double t_32cec2 = t_69be45*w->tc_lam;
     const double t_3c8796 = 1.0 - w->tc_lam;
+    const double t_940308 = p->tc_b_t*w->eng_flange_w;
     const double t_2973d0 = w->eng_flange_w*p->tc_a_t;
-    const double t_7e40d0 = w->eng_flange_w*p->tc_b_t;
-    const double t_a2ad68 = w->tc_turbine_w*p->tc_c_t;
-    const double t_fe53b2 = w->eng_flange_w*t_2973d0 + w->tc_turbine_w*t_7e40d0 + w->tc_turbine_w*t_a2ad68;
-    const double t_74f37f = -(t_5b9013 + t_3c8796*t_fe53b2);
-    w->tc_turbine_tau = t_74f37f;  /* models/lib/powertrain.spool:75 */
+    const double t_722b80 = p->tc_c_t*w->tc_turbine_w;
+    const double t_b73681 = t_940308*w->tc_turbine_w + w->eng_flange_w*t_2973d0 + w->tc_turbine_w*t_722b80;
+    const double t_84af08 = -(t_32cec2 + t_3c8796*t_b73681);
+    w->tc_turbine_tau = t_84af08;  /* models/lib/powertrain.spool:75 */
     {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: c1r.s c123.s c34.s c24.s der(out.a.w) */
         double r[5], J[25], dz[5];
         int it;
@@ -4345,73 +4345,73 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
         w->c24_s = 0.0;
         w->der_out_a_w = 0.0;
         for (it = 0; it < 2; it++) {
-            const double t_26bce7 = p->p2_R*w->der_out_a_w;
-            const double t_678b62 = ((double)(d->c24_locked > 0.5));
-            const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
-            const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-            const double t_c31e9e = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t_0e1762*q->q_36));
-            const double t_092b75 = (t_678b62 ? w->c24_s : d->c24_dir*(t_c409d5*t_c31e9e));
             const double t_c7d4b4 = p->out_J*w->der_out_a_w;
             const double t_5dac79 = w->der_out_a_w/p->fd_r;
-            const double t_30e575 = t_c7d4b4 - (-(w->veh_F_R + p->veh_M*(t_5dac79/q->q_28))/q->q_28/p->fd_r);
+            const double t_422237 = t_c7d4b4 - (-(p->veh_M*(t_5dac79/q->q_28) + w->veh_F_R)/q->q_28/p->fd_r);
             const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-            const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
             const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-            const double t_c3be84 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t_a766ec*q->q_37));
-            const double t_9094d8 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(t_617f1a*t_c3be84));
+            const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
+            const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+            const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(t_7d6d65*t_617f1a));
             const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
             const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
             const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
             const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
             const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*t_fa409c));
-            const double t_0befda = t_9094d8 - t_97f35e;
-            const double t_dc4e63 = p->p1_S*(-t_0befda)/p->p1_R - t_0befda;
-            const double t_92d1af = (t_26bce7 + p->p2_S*(-(t_092b75 + p->p2_S*(-(t_30e575 - t_dc4e63)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            const double t_3a169c = t_92d1af - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
-            r[0] = t_3a169c;  /* models/lib/clutch_wet.spool:48 */
+            const double t_1b5340 = t_a21e39 - t_97f35e;
+            const double t_a70f83 = p->p1_S*(-t_1b5340)/p->p1_R - t_1b5340;
+            const double t_678b62 = ((double)(d->c24_locked > 0.5));
+            const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+            const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*t_0e1762)*p->c24_R_mean;
+            const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+            const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(t_3c62ff*t_c409d5));
+            const double t_84d657 = w->der_out_a_w*p->p2_R;
+            const double t_a87434 = (-(-(t_422237 - t_a70f83)/q->q_39*p->p2_S/p->p2_R + t_16dfe5)/p->sun2_J*p->p2_S + t_84d657)/q->q_40;
+            const double t_813203 = t_a87434 - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
+            r[0] = t_813203;  /* models/lib/clutch_wet.spool:48 */
             const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
             const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
             const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-            const double t_f7ff07 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t_b1693f*q->q_41));
-            const double t_3e0eeb = (t_e4b1b8 ? w->c123_s : d->c123_dir*(t_77b9f5*t_f7ff07));
-            const double t_eb5b50 = -(t_97f35e + t_3e0eeb);
-            const double t_2c74d6 = (t_eb5b50 - w->tc_turbine_tau)/p->turbine_J;
-            const double t_116675 = p->ring1_J*t_92d1af;
+            const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
+            const double t_203708 = (t_e4b1b8 ? w->c123_s : t_77b9f5*t_dd3d37*d->c123_dir);
+            const double t_7fb115 = -(t_203708 + t_97f35e);
+            const double t_a063c3 = (t_7fb115 - w->tc_turbine_tau)/p->turbine_J;
             const double t_a83c01 = -t_97f35e;
-            const double t_4a1994 = t_9094d8 + (t_116675 - t_97f35e);
-            const double t_3dc9a3 = -(t_30e575 - (p->p1_S*(-t_4a1994)/p->p1_R - t_4a1994))/q->q_39;
-            const double t_4625e8 = p->p2_S*t_3dc9a3/p->p2_R;
-            const double t_4ac3ec = -(p->p1_S*(-(t_9094d8 + (t_116675 + (t_a83c01 - (t_3dc9a3 + t_4625e8)))))/p->p1_R - t_3e0eeb)/p->sun1_J;
-            const double t_bfb38b = t_2c74d6 - t_4ac3ec - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
-            r[1] = t_bfb38b;  /* models/lib/clutch_wet.spool:48 */
-            const double t_df484e = t_2c74d6 - t_92d1af - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
-            r[2] = t_df484e;  /* models/lib/clutch_wet.spool:48 */
-            const double t_53dc54 = -(t_092b75 + t_4625e8)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
-            r[3] = t_53dc54;  /* models/lib/clutch_wet.spool:48 */
-            const double t_b82270 = w->der_out_a_w*q->q_27 - (p->p1_R*t_92d1af + p->p1_S*t_4ac3ec);
-            r[4] = t_b82270;  /* models/lib/driveline.spool:41 */
+            const double t_61b3f2 = p->ring1_J*t_a87434;
+            const double t_5d6ee2 = t_a21e39 + (t_61b3f2 - t_97f35e);
+            const double t_4ac3f0 = -(t_422237 - (p->p1_S*(-t_5d6ee2)/p->p1_R - t_5d6ee2))/q->q_39;
+            const double t_565c41 = p->p2_S*t_4ac3f0/p->p2_R;
+            const double t_4f3d32 = -(p->p1_S*(-(t_a21e39 + (t_a83c01 - (t_565c41 + t_4ac3f0) + t_61b3f2)))/p->p1_R - t_203708)/p->sun1_J;
+            const double t_72a1ff = t_a063c3 - t_4f3d32 - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
+            r[1] = t_72a1ff;  /* models/lib/clutch_wet.spool:48 */
+            const double t_b6f4d1 = t_a063c3 - t_a87434 - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
+            r[2] = t_b6f4d1;  /* models/lib/clutch_wet.spool:48 */
+            const double t_4dbe7e = -(t_565c41 + t_16dfe5)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
+            r[3] = t_4dbe7e;  /* models/lib/clutch_wet.spool:48 */
+            const double t_e0da43 = w->der_out_a_w*q->q_27 - (p->p1_R*t_a87434 + p->p1_S*t_4f3d32);
+            r[4] = t_e0da43;  /* models/lib/driveline.spool:41 */
             const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
             const double t_a5a118 = -t_be97be;
-            const double t_1a0266 = (p->p1_S*t_a5a118/p->p1_R - t_be97be)/q->q_39;
-            const double t_8da645 = p->p2_S*(-(p->p2_S*t_1a0266/p->p2_R)/p->sun2_J)/q->q_40;
-            const double t_6960c2 = t_8da645 - (t_4a7a45 ? 0.0 : 1.0);
-            J[0] = t_6960c2;
+            const double t_2d5cd7 = (t_a5a118*p->p1_S/p->p1_R - t_be97be)/q->q_39;
+            const double t_9f691a = p->p2_S*(-(p->p2_S*t_2d5cd7/p->p2_R)/p->sun2_J)/q->q_40;
+            const double t_d00090 = t_9f691a - (t_4a7a45 ? 0.0 : 1.0);
+            J[0] = t_d00090;
             J[1] = 0.0;
             const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
-            const double t_4ef4d8 = (t_68697b + p->p1_S*t_68697b/p->p1_R)/q->q_39;
-            const double t_c2d4a5 = p->p2_S*(-(p->p2_S*t_4ef4d8/p->p2_R)/p->sun2_J)/q->q_40;
-            J[2] = t_c2d4a5;
+            const double t_0bbe96 = (t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39;
+            const double t_c7161c = -(t_0bbe96*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+            J[2] = t_c7161c;
             const double t_668325 = (t_678b62 ? 1.0 : 0.0);
             const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
             J[3] = t_7b2a94;
             J[4] = q->q_42;
-            const double t_3e6e87 = p->ring1_J*t_8da645;
-            const double t_97ed7a = t_be97be + t_3e6e87;
-            const double t_4fd6ea = (p->p1_S*(-t_97ed7a)/p->p1_R - t_97ed7a)/q->q_39;
-            const double t_4b4404 = p->p2_S*t_4fd6ea/p->p2_R;
-            const double t_145bd3 = -(p->p1_S*(-(t_be97be + (t_3e6e87 - (t_4fd6ea + t_4b4404))))/p->p1_R)/p->sun1_J;
-            const double t_05ae05 = -t_145bd3;
-            J[5] = t_05ae05;
+            const double t_586b7d = t_9f691a*p->ring1_J;
+            const double t_b89b14 = t_be97be + t_586b7d;
+            const double t_a8b7a9 = (-t_b89b14*p->p1_S/p->p1_R - t_b89b14)/q->q_39;
+            const double t_3424f4 = t_a8b7a9*p->p2_S/p->p2_R;
+            const double t_aa34a4 = -(p->p1_S*(-(t_be97be + (t_586b7d - (t_a8b7a9 + t_3424f4))))/p->p1_R)/p->sun1_J;
+            const double t_44a6f5 = -t_aa34a4;
+            J[5] = t_44a6f5;
             const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
             const double t_60b1b6 = -t_0c7a03;
             const double t_f7a2ee = t_60b1b6/p->turbine_J;
@@ -4420,44 +4420,44 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
             J[6] = t_02c160;
             const double t_6a6955 = -t_68697b;
             const double t_77ecf4 = t_6a6955/p->turbine_J;
-            const double t_c83a57 = p->ring1_J*t_c2d4a5;
-            const double t_0d5e91 = t_c83a57 - t_68697b;
-            const double t_89fd0f = (p->p1_S*(-t_0d5e91)/p->p1_R - t_0d5e91)/q->q_39;
-            const double t_dd8f92 = p->p2_S*t_89fd0f/p->p2_R;
-            const double t_bb3aa3 = -(p->p1_S*(-(t_c83a57 + (t_6a6955 - (t_89fd0f + t_dd8f92))))/p->p1_R)/p->sun1_J;
-            const double t_8500ce = t_77ecf4 - t_bb3aa3;
-            J[7] = t_8500ce;
-            const double t_e793ae = p->ring1_J*t_7b2a94;
-            const double t_0715fc = (p->p1_S*(-t_e793ae)/p->p1_R - t_e793ae)/q->q_39;
-            const double t_b2e599 = p->p2_S*t_0715fc/p->p2_R;
-            const double t_1d4001 = -(p->p1_S*(-(t_e793ae - (t_0715fc + t_b2e599)))/p->p1_R)/p->sun1_J;
-            const double t_7aa75c = -t_1d4001;
-            J[8] = t_7aa75c;
+            const double t_6b2d90 = t_c7161c*p->ring1_J;
+            const double t_54726f = t_6b2d90 - t_68697b;
+            const double t_b1d939 = (p->p1_S*(-t_54726f)/p->p1_R - t_54726f)/q->q_39;
+            const double t_297a4a = t_b1d939*p->p2_S/p->p2_R;
+            const double t_7c4659 = -(p->p1_S*(-(t_6a6955 - (t_b1d939 + t_297a4a) + t_6b2d90))/p->p1_R)/p->sun1_J;
+            const double t_14db52 = t_77ecf4 - t_7c4659;
+            J[7] = t_14db52;
+            const double t_c9c7ae = t_7b2a94*p->ring1_J;
+            const double t_466976 = (-t_c9c7ae*p->p1_S/p->p1_R - t_c9c7ae)/q->q_39;
+            const double t_21ce6b = t_466976*p->p2_S/p->p2_R;
+            const double t_b7a51e = -(p->p1_S*(-(t_c9c7ae - (t_21ce6b + t_466976)))/p->p1_R)/p->sun1_J;
+            const double t_9ec084 = -t_b7a51e;
+            J[8] = t_9ec084;
             J[9] = q->q_43;
-            const double t_56332c = -t_8da645;
-            J[10] = t_56332c;
+            const double t_9636d2 = -t_9f691a;
+            J[10] = t_9636d2;
             J[11] = t_f7a2ee;
-            const double t_f5bd2c = t_77ecf4 - t_c2d4a5 - (t_8c5ebf ? 0.0 : 1.0);
-            J[12] = t_f5bd2c;
+            const double t_ea87b7 = t_77ecf4 - t_c7161c - (t_8c5ebf ? 0.0 : 1.0);
+            J[12] = t_ea87b7;
             const double t_e89861 = -t_7b2a94;
             J[13] = t_e89861;
             J[14] = q->q_44;
-            const double t_f12496 = -t_4b4404/p->sun2_J;
-            J[15] = t_f12496;
+            const double t_ee7280 = -t_3424f4/p->sun2_J;
+            J[15] = t_ee7280;
             J[16] = 0.0;
-            const double t_d3a686 = -t_dd8f92/p->sun2_J;
-            J[17] = t_d3a686;
-            const double t_5a3c9d = -(t_668325 + t_b2e599)/p->sun2_J - (t_678b62 ? 0.0 : 1.0);
-            J[18] = t_5a3c9d;
+            const double t_30179f = -t_297a4a/p->sun2_J;
+            J[17] = t_30179f;
+            const double t_ce0549 = -(t_668325 + t_21ce6b)/p->sun2_J - (t_678b62 ? 0.0 : 1.0);
+            J[18] = t_ce0549;
             J[19] = q->q_45;
-            const double t_f0bcfb = -(p->p1_S*t_145bd3 + p->p1_R*t_8da645);
-            J[20] = t_f0bcfb;
+            const double t_e70e8b = -(t_9f691a*p->p1_R + t_aa34a4*p->p1_S);
+            J[20] = t_e70e8b;
             const double t_8765e6 = -(p->p1_S*t_413964);
             J[21] = t_8765e6;
-            const double t_521285 = -(p->p1_S*t_bb3aa3 + p->p1_R*t_c2d4a5);
-            J[22] = t_521285;
-            const double t_a9dba6 = -(p->p1_S*t_1d4001 + p->p1_R*t_7b2a94);
-            J[23] = t_a9dba6;
+            const double t_5d7c35 = -(t_c7161c*p->p1_R + t_7c4659*p->p1_S);
+            J[22] = t_5d7c35;
+            const double t_418825 = -(t_7b2a94*p->p1_R + t_b7a51e*p->p1_S);
+            J[23] = t_418825;
             J[24] = q->q_46;
         {   /* Gaussian elimination, partial pivoting, straight-line */
         int piv;
@@ -4574,11 +4574,11 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
     const double t_678b62 = ((double)(d->c24_locked > 0.5));
-    const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
     const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-    const double t_c31e9e = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t_0e1762*q->q_36));
-    const double t_092b75 = (t_678b62 ? w->c24_s : d->c24_dir*(t_c409d5*t_c31e9e));
-    w->c24_a_tau = t_092b75;  /* models/lib/clutch_wet.spool:49 */
+    const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*t_0e1762)*p->c24_R_mean;
+    const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+    const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(t_3c62ff*t_c409d5));
+    w->c24_a_tau = t_16dfe5;  /* models/lib/clutch_wet.spool:49 */
     const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
     const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
     const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
@@ -4588,15 +4588,15 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
     const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
     const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-    const double t_f7ff07 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t_b1693f*q->q_41));
-    const double t_3e0eeb = (t_e4b1b8 ? w->c123_s : d->c123_dir*(t_77b9f5*t_f7ff07));
-    w->c123_a_tau = t_3e0eeb;  /* models/lib/clutch_wet.spool:49 */
+    const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
+    const double t_203708 = (t_e4b1b8 ? w->c123_s : t_77b9f5*t_dd3d37*d->c123_dir);
+    w->c123_a_tau = t_203708;  /* models/lib/clutch_wet.spool:49 */
     const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-    const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
     const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-    const double t_c3be84 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t_a766ec*q->q_37));
-    const double t_9094d8 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(t_617f1a*t_c3be84));
-    w->c1r_a_tau = t_9094d8;  /* models/lib/clutch_wet.spool:49 */
+    const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
+    const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+    const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(t_7d6d65*t_617f1a));
+    w->c1r_a_tau = t_a21e39;  /* models/lib/clutch_wet.spool:49 */
     w->drv_v_ref = u->v_ref;  /* models/at4.spool:86 */
     w->drv_v = w->veh_v;  /* models/at4.spool:87 */
     w->sch_v = w->veh_v;  /* models/at4.spool:90 */
@@ -4609,26 +4609,26 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     w->ctl_w_out = w->out_w;  /* models/at4.spool:102 */
     const double t_1d170c = fmin(fmax(d->drv_u, 0.0), 1.0);
     w->eng_throttle = t_1d170c;  /* models/lib/powertrain.spool:139 */
-    const double t_8c6b38 = t_617f1a*q->q_48;
-    w->c1r_cap = t_8c6b38;  /* models/lib/clutch_wet.spool:46 */
-    const double t_5c5a08 = t_77b9f5*q->q_49;
-    w->c123_cap = t_5c5a08;  /* models/lib/clutch_wet.spool:46 */
+    const double t_b3be5c = q->q_48*t_617f1a;
+    w->c1r_cap = t_b3be5c;  /* models/lib/clutch_wet.spool:46 */
+    const double t_e604e8 = q->q_49*t_77b9f5;
+    w->c123_cap = t_e604e8;  /* models/lib/clutch_wet.spool:46 */
     const double t_4d7461 = t_d12b4e*q->q_50;
     w->c34_cap = t_4d7461;  /* models/lib/clutch_wet.spool:46 */
-    const double t_240128 = t_c409d5*q->q_51;
-    w->c24_cap = t_240128;  /* models/lib/clutch_wet.spool:46 */
+    const double t_36d588 = q->q_51*t_c409d5;
+    w->c24_cap = t_36d588;  /* models/lib/clutch_wet.spool:46 */
     w->line_pump_out_p = x->line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:57 */
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t_d868cd = w->a123_w_drum*p->a123_head_rho;
-    const double t_0d2a47 = p->a123_head_A*(w->a123_w_drum*t_d868cd)/12.566370614359172;
-    w->a123_P_c = t_0d2a47;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_57b3ad = p->a123_head_rho*w->a123_w_drum;
+    const double t_f035be = p->a123_head_A*(w->a123_w_drum*t_57b3ad)/12.566370614359172;
+    w->a123_P_c = t_f035be;  /* models/lib/clutch_actuator.spool:28 */
     w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:57 */
     const double t_d7d272 = w->a123_head_piston_p - w->a123_P_c;
     w->a123_p = t_d7d272;  /* models/lib/clutch_actuator.spool:29 */
     const double t_57e526 = w->a34_w_drum*p->a34_head_rho;
-    const double t_5ed267 = p->a34_head_A*(w->a34_w_drum*t_57e526)/12.566370614359172;
-    w->a34_P_c = t_5ed267;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_d1e37c = t_57e526*w->a34_w_drum*p->a34_head_A/12.566370614359172;
+    w->a34_P_c = t_d1e37c;  /* models/lib/clutch_actuator.spool:28 */
     w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:57 */
     const double t_8384ef = w->a34_head_piston_p - w->a34_P_c;
     w->a34_p = t_8384ef;  /* models/lib/clutch_actuator.spool:29 */
@@ -4650,54 +4650,54 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     AT4_solve_event(t, x, d, wk, u, p, q, w);
     if (AT4_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
-    const double t_823dfc = d->c1r_locked + w->c1r_w_rel*d->c1r_dir;
     const double t_b1a992 = d->c1r_t_released + p->c1r_t_check;
-    const double t_f04cd7 = ((double)((t_823dfc <= 0.0) && (t >= t_b1a992)));
-    const double c0 = t_f04cd7;  /* models/lib/clutch_wet.spool:62 */
-    const double t_1912f9 = ((double)((w->c1r_cap > p->c1r_cap_min) && (d->c1r_locked < 0.5)));
-    const double c1 = t_1912f9;  /* models/lib/clutch_wet.spool:71 */
-    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
-    const double t_4f3bba = p->c1r_t_check + d->c1r_t_locked;
+    const double t_6a5fcd = d->c1r_dir*w->c1r_w_rel + d->c1r_locked;
+    const double t_a0f183 = ((double)((t >= t_b1a992) && (t_6a5fcd <= 0.0)));
+    const double c0 = t_a0f183;  /* models/lib/clutch_wet.spool:62 */
+    const double t_3e5899 = ((double)((d->c1r_locked < 0.5) && (w->c1r_cap > p->c1r_cap_min)));
+    const double c1 = t_3e5899;  /* models/lib/clutch_wet.spool:71 */
     const double t_1e4791 = fabs(w->c1r_a_tau);
     const double t_d0e7b9 = w->c1r_cap + (1.0 - d->c1r_locked);
-    const double t_d001f8 = ((double)((t_4a7a45 && (t >= t_4f3bba)) && (t_1e4791 > t_d0e7b9)));
-    const double c2 = t_d001f8;  /* models/lib/clutch_wet.spool:77 */
-    const double t_35fc5b = d->c123_locked + w->c123_w_rel*d->c123_dir;
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    const double t_488432 = d->c1r_t_locked + p->c1r_t_check;
+    const double t_5de83e = ((double)((t_1e4791 > t_d0e7b9) && (t_4a7a45 && (t >= t_488432))));
+    const double c2 = t_5de83e;  /* models/lib/clutch_wet.spool:77 */
     const double t_023cab = d->c123_t_released + p->c123_t_check;
-    const double t_41714e = ((double)((t_35fc5b <= 0.0) && (t >= t_023cab)));
-    const double c3 = t_41714e;  /* models/lib/clutch_wet.spool:62 */
+    const double t_35fc5b = d->c123_locked + w->c123_w_rel*d->c123_dir;
+    const double t_a26632 = ((double)((t >= t_023cab) && (t_35fc5b <= 0.0)));
+    const double c3 = t_a26632;  /* models/lib/clutch_wet.spool:62 */
     const double t_adea2b = ((double)((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)));
     const double c4 = t_adea2b;  /* models/lib/clutch_wet.spool:71 */
-    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
-    const double t_115dd0 = p->c123_t_check + d->c123_t_locked;
     const double t_a21f37 = fabs(w->c123_a_tau);
-    const double t_3fefdb = w->c123_cap + (1.0 - d->c123_locked);
-    const double t_6d2af5 = ((double)((t_e4b1b8 && (t >= t_115dd0)) && (t_a21f37 > t_3fefdb)));
-    const double c5 = t_6d2af5;  /* models/lib/clutch_wet.spool:77 */
+    const double t_949a67 = 1.0 - d->c123_locked + w->c123_cap;
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    const double t_dfeddc = d->c123_t_locked + p->c123_t_check;
+    const double t_7d3b88 = ((double)((t_a21f37 > t_949a67) && (t_e4b1b8 && (t >= t_dfeddc))));
+    const double c5 = t_7d3b88;  /* models/lib/clutch_wet.spool:77 */
     const double t_f08db4 = d->c34_locked + w->c34_w_rel*d->c34_dir;
     const double t_778596 = d->c34_t_released + p->c34_t_check;
     const double t_6f4280 = ((double)((t_f08db4 <= 0.0) && (t >= t_778596)));
     const double c6 = t_6f4280;  /* models/lib/clutch_wet.spool:62 */
-    const double t_e55d38 = ((double)((w->c34_cap > p->c34_cap_min) && (d->c34_locked < 0.5)));
-    const double c7 = t_e55d38;  /* models/lib/clutch_wet.spool:71 */
+    const double t_bd66b8 = ((double)((d->c34_locked < 0.5) && (w->c34_cap > p->c34_cap_min)));
+    const double c7 = t_bd66b8;  /* models/lib/clutch_wet.spool:71 */
+    const double t_b147e0 = d->c34_t_locked + p->c34_t_check;
     const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
-    const double t_886720 = p->c34_t_check + d->c34_t_locked;
     const double t_1e62e0 = fabs(w->c34_a_tau);
-    const double t_9839af = w->c34_cap + (1.0 - d->c34_locked);
-    const double t_08548c = ((double)((t_8c5ebf && (t >= t_886720)) && (t_1e62e0 > t_9839af)));
-    const double c8 = t_08548c;  /* models/lib/clutch_wet.spool:77 */
-    const double t_3d1c62 = d->c24_locked + w->c24_w_rel*d->c24_dir;
+    const double t_7cb0b3 = 1.0 - d->c34_locked + w->c34_cap;
+    const double t_f3956a = ((double)(((t >= t_b147e0) && t_8c5ebf) && (t_1e62e0 > t_7cb0b3)));
+    const double c8 = t_f3956a;  /* models/lib/clutch_wet.spool:77 */
+    const double t_2fc277 = d->c24_dir*w->c24_w_rel + d->c24_locked;
     const double t_d25c23 = d->c24_t_released + p->c24_t_check;
-    const double t_c8aa05 = ((double)((t_3d1c62 <= 0.0) && (t >= t_d25c23)));
-    const double c9 = t_c8aa05;  /* models/lib/clutch_wet.spool:62 */
-    const double t_6ac1e8 = ((double)((w->c24_cap > p->c24_cap_min) && (d->c24_locked < 0.5)));
-    const double c10 = t_6ac1e8;  /* models/lib/clutch_wet.spool:71 */
-    const double t_678b62 = ((double)(d->c24_locked > 0.5));
-    const double t_2032ff = p->c24_t_check + d->c24_t_locked;
+    const double t_5261c1 = ((double)((t_2fc277 <= 0.0) && (t >= t_d25c23)));
+    const double c9 = t_5261c1;  /* models/lib/clutch_wet.spool:62 */
+    const double t_4158fc = ((double)((d->c24_locked < 0.5) && (w->c24_cap > p->c24_cap_min)));
+    const double c10 = t_4158fc;  /* models/lib/clutch_wet.spool:71 */
     const double t_51ea8b = fabs(w->c24_a_tau);
     const double t_9d5884 = w->c24_cap + (1.0 - d->c24_locked);
-    const double t_cc1ec2 = ((double)((t_678b62 && (t >= t_2032ff)) && (t_51ea8b > t_9d5884)));
-    const double c11 = t_cc1ec2;  /* models/lib/clutch_wet.spool:77 */
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_dc02a7 = d->c24_t_locked + p->c24_t_check;
+    const double t_47c657 = ((double)((t_51ea8b > t_9d5884) && (t_678b62 && (t >= t_dc02a7))));
+    const double c11 = t_47c657;  /* models/lib/clutch_wet.spool:77 */
     {
     if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
         const double t_b807d8 = ((double)(w->c1r_cap > p->c1r_cap_min));
@@ -5069,8 +5069,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_13 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->a1r_pid_ref_ok + 6894.757293168361*(d->a1r_pid_e*d->a1r_pid_kp + pre->a1r_pid_integ + d->a1r_pid_e*(d->a1r_pid_ki*p->a1r_pid_Ts) + d->a1r_pid_kd*p->a1r_pid_N_d*(d->a1r_pid_e - pre->a1r_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->a1r_pid_K*p->a1r_pid_L0 + d->a1r_pid_p_cmd*p->a1r_pid_A)/p->a1r_pid_Kf - p->a1r_pid_imin)*p->a1r_pid_umax/(p->a1r_pid_imax - p->a1r_pid_imin);  /* models/lib/clutch.spool:172 */
+        double v0 = d->a1r_pid_ref_ok + 6894.757293168361*(p->a1r_pid_Ts*d->a1r_pid_ki*d->a1r_pid_e + (d->a1r_pid_e*d->a1r_pid_kp + pre->a1r_pid_integ) + p->a1r_pid_N_d*d->a1r_pid_kd*(d->a1r_pid_e - pre->a1r_pid_e_f));  /* models/lib/clutch.spool:171 */
+        double v1 = ((d->a1r_pid_p_cmd*p->a1r_pid_A + p->a1r_pid_L0*p->a1r_pid_K)/p->a1r_pid_Kf - p->a1r_pid_imin)*p->a1r_pid_umax/(p->a1r_pid_imax - p->a1r_pid_imin);  /* models/lib/clutch.spool:172 */
         if (d->a1r_pid_p_cmd != v0) {
             d->a1r_pid_p_cmd = v0;
             changed |= 1;
@@ -5090,10 +5090,10 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     if (t >= d->next_sample_14 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->a1r_pid_e) < p->a1r_pid_e_max) ? fmin(fmax(d->a1r_pid_u_pid, p->a1r_pid_u_lo), p->a1r_pid_u_hi) : pre->a1r_pid_u_cmd);  /* models/lib/clutch.spool:176 */
         const double t_af5b52 = ((double)(fabs(d->a1r_pid_e) < p->a1r_pid_e_max));
-        const double t_41091c = d->a1r_pid_e*(d->a1r_pid_ki*p->a1r_pid_Ts);
-        double v1 = ((!(fabs(pre->a1r_pid_integ) <= p->a1r_pid_integ_max)) ? 0.0 : ((!t_af5b52) ? pre->a1r_pid_integ : ((((d->a1r_pid_u_pid > p->a1r_pid_u_hi) && (d->a1r_pid_e > 0.0)) || ((d->a1r_pid_u_pid < p->a1r_pid_u_lo) && (d->a1r_pid_e < 0.0))) ? pre->a1r_pid_integ : fmin(fmax(pre->a1r_pid_integ + t_41091c, -p->a1r_pid_integ_max), p->a1r_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_db5c4f = p->a1r_pid_Ts*d->a1r_pid_ki*d->a1r_pid_e;
+        double v1 = ((!(fabs(pre->a1r_pid_integ) <= p->a1r_pid_integ_max)) ? 0.0 : ((!t_af5b52) ? pre->a1r_pid_integ : ((((d->a1r_pid_e < 0.0) && (d->a1r_pid_u_pid < p->a1r_pid_u_lo)) || ((d->a1r_pid_e > 0.0) && (d->a1r_pid_u_pid > p->a1r_pid_u_hi))) ? pre->a1r_pid_integ : fmin(fmax(t_db5c4f + pre->a1r_pid_integ, -p->a1r_pid_integ_max), p->a1r_pid_integ_max))));  /* models/lib/clutch.spool:180 */
         const double t_c1ec80 = d->a1r_pid_e - pre->a1r_pid_e_f;
-        double v2 = ((!(fabs(pre->a1r_pid_e_f) <= p->a1r_pid_e_max)) ? 0.0 : (t_af5b52 ? pre->a1r_pid_e_f + t_c1ec80*(p->a1r_pid_Ts*p->a1r_pid_N_d) : pre->a1r_pid_e_f));  /* models/lib/clutch.spool:184 */
+        double v2 = ((!(fabs(pre->a1r_pid_e_f) <= p->a1r_pid_e_max)) ? 0.0 : (t_af5b52 ? p->a1r_pid_Ts*p->a1r_pid_N_d*t_c1ec80 + pre->a1r_pid_e_f : pre->a1r_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->a1r_pid_u_cmd != v0) {
             d->a1r_pid_u_cmd = v0;
             changed |= 1;
@@ -5162,8 +5162,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_16 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->a123_pid_ref_ok + 6894.757293168361*(d->a123_pid_e*d->a123_pid_kp + pre->a123_pid_integ + d->a123_pid_e*(d->a123_pid_ki*p->a123_pid_Ts) + d->a123_pid_kd*p->a123_pid_N_d*(d->a123_pid_e - pre->a123_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->a123_pid_K*p->a123_pid_L0 + d->a123_pid_p_cmd*p->a123_pid_A)/p->a123_pid_Kf - p->a123_pid_imin)*p->a123_pid_umax/(p->a123_pid_imax - p->a123_pid_imin);  /* models/lib/clutch.spool:172 */
+        double v0 = d->a123_pid_ref_ok + 6894.757293168361*((d->a123_pid_e - pre->a123_pid_e_f)*(d->a123_pid_kd*p->a123_pid_N_d) + (p->a123_pid_Ts*d->a123_pid_ki*d->a123_pid_e + (d->a123_pid_kp*d->a123_pid_e + pre->a123_pid_integ)));  /* models/lib/clutch.spool:171 */
+        double v1 = ((d->a123_pid_p_cmd*p->a123_pid_A + p->a123_pid_K*p->a123_pid_L0)/p->a123_pid_Kf - p->a123_pid_imin)*p->a123_pid_umax/(p->a123_pid_imax - p->a123_pid_imin);  /* models/lib/clutch.spool:172 */
         if (d->a123_pid_p_cmd != v0) {
             d->a123_pid_p_cmd = v0;
             changed |= 1;
@@ -5183,8 +5183,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->a123_pid_e) < p->a123_pid_e_max) ? fmin(fmax(d->a123_pid_u_pid, p->a123_pid_u_lo), p->a123_pid_u_hi) : pre->a123_pid_u_cmd);  /* models/lib/clutch.spool:176 */
         const double t_53c3b6 = ((double)(fabs(d->a123_pid_e) < p->a123_pid_e_max));
-        const double t_e4e328 = d->a123_pid_e*(d->a123_pid_ki*p->a123_pid_Ts);
-        double v1 = ((!(fabs(pre->a123_pid_integ) <= p->a123_pid_integ_max)) ? 0.0 : ((!t_53c3b6) ? pre->a123_pid_integ : ((((d->a123_pid_u_pid > p->a123_pid_u_hi) && (d->a123_pid_e > 0.0)) || ((d->a123_pid_u_pid < p->a123_pid_u_lo) && (d->a123_pid_e < 0.0))) ? pre->a123_pid_integ : fmin(fmax(pre->a123_pid_integ + t_e4e328, -p->a123_pid_integ_max), p->a123_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_44546d = p->a123_pid_Ts*d->a123_pid_ki*d->a123_pid_e;
+        double v1 = ((!(fabs(pre->a123_pid_integ) <= p->a123_pid_integ_max)) ? 0.0 : ((!t_53c3b6) ? pre->a123_pid_integ : ((((d->a123_pid_e < 0.0) && (d->a123_pid_u_pid < p->a123_pid_u_lo)) || ((d->a123_pid_u_pid > p->a123_pid_u_hi) && (d->a123_pid_e > 0.0))) ? pre->a123_pid_integ : fmin(fmax(t_44546d + pre->a123_pid_integ, -p->a123_pid_integ_max), p->a123_pid_integ_max))));  /* models/lib/clutch.spool:180 */
         const double t_7d8975 = d->a123_pid_e - pre->a123_pid_e_f;
         double v2 = ((!(fabs(pre->a123_pid_e_f) <= p->a123_pid_e_max)) ? 0.0 : (t_53c3b6 ? pre->a123_pid_e_f + t_7d8975*(p->a123_pid_Ts*p->a123_pid_N_d) : pre->a123_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->a123_pid_u_cmd != v0) {
@@ -5255,8 +5255,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_19 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->a34_pid_ref_ok + 6894.757293168361*(d->a34_pid_e*d->a34_pid_kp + pre->a34_pid_integ + d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts) + d->a34_pid_kd*p->a34_pid_N_d*(d->a34_pid_e - pre->a34_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->a34_pid_K*p->a34_pid_L0 + d->a34_pid_p_cmd*p->a34_pid_A)/p->a34_pid_Kf - p->a34_pid_imin)*p->a34_pid_umax/(p->a34_pid_imax - p->a34_pid_imin);  /* models/lib/clutch.spool:172 */
+        double v0 = d->a34_pid_ref_ok + 6894.757293168361*((d->a34_pid_e - pre->a34_pid_e_f)*(d->a34_pid_kd*p->a34_pid_N_d) + (d->a34_pid_e*d->a34_pid_kp + pre->a34_pid_integ + d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts)));  /* models/lib/clutch.spool:171 */
+        double v1 = ((p->a34_pid_A*d->a34_pid_p_cmd + p->a34_pid_L0*p->a34_pid_K)/p->a34_pid_Kf - p->a34_pid_imin)*p->a34_pid_umax/(p->a34_pid_imax - p->a34_pid_imin);  /* models/lib/clutch.spool:172 */
         if (d->a34_pid_p_cmd != v0) {
             d->a34_pid_p_cmd = v0;
             changed |= 1;
@@ -5277,9 +5277,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
         double v0 = ((fabs(d->a34_pid_e) < p->a34_pid_e_max) ? fmin(fmax(d->a34_pid_u_pid, p->a34_pid_u_lo), p->a34_pid_u_hi) : pre->a34_pid_u_cmd);  /* models/lib/clutch.spool:176 */
         const double t_e319a7 = ((double)(fabs(d->a34_pid_e) < p->a34_pid_e_max));
         const double t_7e441b = d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts);
-        double v1 = ((!(fabs(pre->a34_pid_integ) <= p->a34_pid_integ_max)) ? 0.0 : ((!t_e319a7) ? pre->a34_pid_integ : ((((d->a34_pid_u_pid > p->a34_pid_u_hi) && (d->a34_pid_e > 0.0)) || ((d->a34_pid_u_pid < p->a34_pid_u_lo) && (d->a34_pid_e < 0.0))) ? pre->a34_pid_integ : fmin(fmax(pre->a34_pid_integ + t_7e441b, -p->a34_pid_integ_max), p->a34_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        double v1 = ((!(fabs(pre->a34_pid_integ) <= p->a34_pid_integ_max)) ? 0.0 : ((!t_e319a7) ? pre->a34_pid_integ : ((((d->a34_pid_e < 0.0) && (d->a34_pid_u_pid < p->a34_pid_u_lo)) || ((d->a34_pid_e > 0.0) && (d->a34_pid_u_pid > p->a34_pid_u_hi))) ? pre->a34_pid_integ : fmin(fmax(pre->a34_pid_integ + t_7e441b, -p->a34_pid_integ_max), p->a34_pid_integ_max))));  /* models/lib/clutch.spool:180 */
         const double t_edfc9e = d->a34_pid_e - pre->a34_pid_e_f;
-        double v2 = ((!(fabs(pre->a34_pid_e_f) <= p->a34_pid_e_max)) ? 0.0 : (t_e319a7 ? pre->a34_pid_e_f + t_edfc9e*(p->a34_pid_Ts*p->a34_pid_N_d) : pre->a34_pid_e_f));  /* models/lib/clutch.spool:184 */
+        double v2 = ((!(fabs(pre->a34_pid_e_f) <= p->a34_pid_e_max)) ? 0.0 : (t_e319a7 ? pre->a34_pid_e_f + t_edfc9e*(p->a34_pid_N_d*p->a34_pid_Ts) : pre->a34_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->a34_pid_u_cmd != v0) {
             d->a34_pid_u_cmd = v0;
             changed |= 1;
@@ -5348,8 +5348,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_22 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->a24_pid_ref_ok + 6894.757293168361*(d->a24_pid_e*d->a24_pid_kp + pre->a24_pid_integ + d->a24_pid_e*(d->a24_pid_ki*p->a24_pid_Ts) + d->a24_pid_kd*p->a24_pid_N_d*(d->a24_pid_e - pre->a24_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->a24_pid_K*p->a24_pid_L0 + d->a24_pid_p_cmd*p->a24_pid_A)/p->a24_pid_Kf - p->a24_pid_imin)*p->a24_pid_umax/(p->a24_pid_imax - p->a24_pid_imin);  /* models/lib/clutch.spool:172 */
+        double v0 = d->a24_pid_ref_ok + 6894.757293168361*(p->a24_pid_N_d*d->a24_pid_kd*(d->a24_pid_e - pre->a24_pid_e_f) + (pre->a24_pid_integ + d->a24_pid_e*d->a24_pid_kp + d->a24_pid_e*(p->a24_pid_Ts*d->a24_pid_ki)));  /* models/lib/clutch.spool:171 */
+        double v1 = ((p->a24_pid_K*p->a24_pid_L0 + p->a24_pid_A*d->a24_pid_p_cmd)/p->a24_pid_Kf - p->a24_pid_imin)*p->a24_pid_umax/(p->a24_pid_imax - p->a24_pid_imin);  /* models/lib/clutch.spool:172 */
         if (d->a24_pid_p_cmd != v0) {
             d->a24_pid_p_cmd = v0;
             changed |= 1;
@@ -5369,10 +5369,10 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->a24_pid_e) < p->a24_pid_e_max) ? fmin(fmax(d->a24_pid_u_pid, p->a24_pid_u_lo), p->a24_pid_u_hi) : pre->a24_pid_u_cmd);  /* models/lib/clutch.spool:176 */
         const double t_9f651b = ((double)(fabs(d->a24_pid_e) < p->a24_pid_e_max));
-        const double t_2bb92d = d->a24_pid_e*(d->a24_pid_ki*p->a24_pid_Ts);
-        double v1 = ((!(fabs(pre->a24_pid_integ) <= p->a24_pid_integ_max)) ? 0.0 : ((!t_9f651b) ? pre->a24_pid_integ : ((((d->a24_pid_u_pid > p->a24_pid_u_hi) && (d->a24_pid_e > 0.0)) || ((d->a24_pid_u_pid < p->a24_pid_u_lo) && (d->a24_pid_e < 0.0))) ? pre->a24_pid_integ : fmin(fmax(pre->a24_pid_integ + t_2bb92d, -p->a24_pid_integ_max), p->a24_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_b72119 = d->a24_pid_e*(p->a24_pid_Ts*d->a24_pid_ki);
+        double v1 = ((!(fabs(pre->a24_pid_integ) <= p->a24_pid_integ_max)) ? 0.0 : ((!t_9f651b) ? pre->a24_pid_integ : ((((d->a24_pid_e > 0.0) && (d->a24_pid_u_pid > p->a24_pid_u_hi)) || ((d->a24_pid_u_pid < p->a24_pid_u_lo) && (d->a24_pid_e < 0.0))) ? pre->a24_pid_integ : fmin(fmax(pre->a24_pid_integ + t_b72119, -p->a24_pid_integ_max), p->a24_pid_integ_max))));  /* models/lib/clutch.spool:180 */
         const double t_c5c4e5 = d->a24_pid_e - pre->a24_pid_e_f;
-        double v2 = ((!(fabs(pre->a24_pid_e_f) <= p->a24_pid_e_max)) ? 0.0 : (t_9f651b ? pre->a24_pid_e_f + t_c5c4e5*(p->a24_pid_Ts*p->a24_pid_N_d) : pre->a24_pid_e_f));  /* models/lib/clutch.spool:184 */
+        double v2 = ((!(fabs(pre->a24_pid_e_f) <= p->a24_pid_e_max)) ? 0.0 : (t_9f651b ? pre->a24_pid_e_f + p->a24_pid_Ts*p->a24_pid_N_d*t_c5c4e5 : pre->a24_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->a24_pid_u_cmd != v0) {
             d->a24_pid_u_cmd = v0;
             changed |= 1;
@@ -5397,9 +5397,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_24 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:175 */
         const double t_4ff675 = t - d->ctl_t_ph;
-        const double t_c8feea = 1.0 + p->ctl_R1/p->ctl_S1;
-        const double t_622230 = p->ctl_S2 + p->ctl_R2;
-        double v0 = ((d->ctl_ph < 0.5) ? ((fabs(w->ctl_gear_cmd - d->ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->ctl_ph < 1.5) ? ((t_4ff675 >= p->ctl_t_fill) ? 2.0 : 1.0) : ((d->ctl_ph < 2.5) ? ((t_4ff675 >= p->ctl_t_torque) ? 3.0 : 2.0) : ((d->ctl_ph < 3.5) ? (((fabs(w->ctl_w_in - w->ctl_w_out*((d->ctl_g_to < 1.5) ? t_c8feea : ((d->ctl_g_to < 2.5) ? t_c8feea - p->ctl_R1*p->ctl_R2/(p->ctl_S1*t_622230) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t_622230)))) < fmax(p->ctl_sync_tol*fabs(w->ctl_w_in), p->ctl_w_sync_min)) || (t_4ff675 >= p->ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t_4ff675 >= p->ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:176 */
+        const double t_10f702 = 1.0 + p->ctl_R1/p->ctl_S1;
+        const double t_c02ae8 = p->ctl_R2 + p->ctl_S2;
+        double v0 = ((d->ctl_ph < 0.5) ? ((fabs(w->ctl_gear_cmd - d->ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->ctl_ph < 1.5) ? ((t_4ff675 >= p->ctl_t_fill) ? 2.0 : 1.0) : ((d->ctl_ph < 2.5) ? ((t_4ff675 >= p->ctl_t_torque) ? 3.0 : 2.0) : ((d->ctl_ph < 3.5) ? (((t_4ff675 >= p->ctl_t_inertia_max) || (fabs(w->ctl_w_in - w->ctl_w_out*((d->ctl_g_to < 1.5) ? t_10f702 : ((d->ctl_g_to < 2.5) ? t_10f702 - p->ctl_R1*p->ctl_R2/(t_c02ae8*p->ctl_S1) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t_c02ae8)))) < fmax(p->ctl_sync_tol*fabs(w->ctl_w_in), p->ctl_w_sync_min))) ? 4.0 : 3.0) : ((t_4ff675 >= p->ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:176 */
         if (d->ctl_nxt != v0) {
             d->ctl_nxt = v0;
             changed |= 1;
@@ -5413,29 +5413,29 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     if (t >= d->next_sample_25 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:184 */
         double v0 = ((fabs(d->ctl_nxt - d->ctl_ph) > 0.5) ? t : d->ctl_t_ph);  /* models/lib/shift.spool:185 */
         const double t_93dd48 = ((double)(d->ctl_ph < 0.5));
-        double v1 = ((t_93dd48 && (d->ctl_nxt > 0.5)) ? ((w->ctl_gear_cmd > d->ctl_g_cur) ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0) : d->ctl_g_to);  /* models/lib/shift.spool:186 */
-        const double t_150ada = ((double)(t_93dd48 && (d->ctl_nxt > 0.5)));
+        double v1 = (((d->ctl_nxt > 0.5) && t_93dd48) ? ((w->ctl_gear_cmd > d->ctl_g_cur) ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0) : d->ctl_g_to);  /* models/lib/shift.spool:186 */
+        const double t_ebc67a = ((double)((d->ctl_nxt > 0.5) && t_93dd48));
         const double t_caa10d = ((double)(w->ctl_gear_cmd > d->ctl_g_cur));
-        double v2 = (t_150ada ? (t_caa10d ? 1.0 : 0.0) : d->ctl_s_up);  /* models/lib/shift.spool:187 */
-        double v3 = (t_150ada ? q->ctl_p_full : d->ctl_p_off0);  /* models/lib/shift.spool:188 */
-        const double t_ee628b = (t_caa10d ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0);
-        double v4 = (t_150ada ? ((t_ee628b < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0)) + 2.0*((t_ee628b < 3.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0)) + 3.0*((t_ee628b > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0)) + 4.0*(((t_ee628b > 1.5) && (t_ee628b < 2.5)) ? 1.0 : ((t_ee628b > 3.5) ? 1.0 : 0.0))*(1.0 - (((d->ctl_g_cur > 1.5) && (d->ctl_g_cur < 2.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0))) : d->ctl_k_on);  /* models/lib/shift.spool:189 */
-        const double t_878805 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t_0a0f83 = ((t_ee628b < 1.5) ? 1.0 : 0.0);
-        const double t_c81a8b = ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0);
-        const double t_e397a7 = ((t_ee628b < 3.5) ? 1.0 : 0.0);
+        double v2 = (t_ebc67a ? (t_caa10d ? 1.0 : 0.0) : d->ctl_s_up);  /* models/lib/shift.spool:187 */
+        double v3 = (t_ebc67a ? q->ctl_p_full : d->ctl_p_off0);  /* models/lib/shift.spool:188 */
+        const double t_034eec = (t_caa10d ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0);
+        double v4 = (t_ebc67a ? ((t_034eec < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0)) + (1.0 - ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0))*(2.0*((t_034eec < 3.5) ? 1.0 : 0.0)) + 3.0*((t_034eec > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0)) + (1.0 - (((d->ctl_g_cur < 2.5) && (d->ctl_g_cur > 1.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0)))*(4.0*(((t_034eec < 2.5) && (t_034eec > 1.5)) ? 1.0 : ((t_034eec > 3.5) ? 1.0 : 0.0))) : d->ctl_k_on);  /* models/lib/shift.spool:189 */
+        const double t_63d0b0 = ((t_034eec > 2.5) ? 1.0 : 0.0);
         const double t_65bc77 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t_4af7ae = ((t_ee628b > 2.5) ? 1.0 : 0.0);
-        const double t_179c6e = (((d->ctl_g_cur > 1.5) && (d->ctl_g_cur < 2.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t_d42c1e = (((t_ee628b > 1.5) && (t_ee628b < 2.5)) ? 1.0 : ((t_ee628b > 3.5) ? 1.0 : 0.0));
-        double v5 = (t_150ada ? t_878805*(1.0 - t_0a0f83) + 2.0*t_c81a8b*(1.0 - t_e397a7) + 3.0*t_65bc77*(1.0 - t_4af7ae) + 4.0*t_179c6e*(1.0 - t_d42c1e) : d->ctl_k_off);  /* models/lib/shift.spool:190 */
+        const double t_c429bc = ((t_034eec < 1.5) ? 1.0 : 0.0);
+        const double t_878805 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t_c81a8b = ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0);
+        const double t_2efb15 = ((t_034eec < 3.5) ? 1.0 : 0.0);
+        const double t_2146c5 = (((d->ctl_g_cur < 2.5) && (d->ctl_g_cur > 1.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t_a65cb1 = (((t_034eec < 2.5) && (t_034eec > 1.5)) ? 1.0 : ((t_034eec > 3.5) ? 1.0 : 0.0));
+        double v5 = (t_ebc67a ? (1.0 - t_63d0b0)*(3.0*t_65bc77) + ((1.0 - t_c429bc)*t_878805 + 2.0*t_c81a8b*(1.0 - t_2efb15)) + 4.0*t_2146c5*(1.0 - t_a65cb1) : d->ctl_k_off);  /* models/lib/shift.spool:190 */
         const double t_aab9c6 = ((double)(d->ctl_ph < 1.5));
         double v6 = ((t_aab9c6 && ((d->ctl_nxt > 1.5) && (d->ctl_nxt < 2.5))) ? -w->tc_turbine_tau : d->ctl_T0);  /* models/lib/shift.spool:191 */
         const double t_ac06b8 = ((double)(d->ctl_ph < 2.5));
-        const double t_c8feea = 1.0 + p->ctl_R1/p->ctl_S1;
-        const double t_622230 = p->ctl_S2 + p->ctl_R2;
-        const double t_9bc456 = w->ctl_w_out*((d->ctl_g_to < 1.5) ? t_c8feea : ((d->ctl_g_to < 2.5) ? t_c8feea - p->ctl_R1*p->ctl_R2/(p->ctl_S1*t_622230) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t_622230)));
-        double v7 = ((t_ac06b8 && ((d->ctl_nxt > 2.5) && (d->ctl_nxt < 3.5))) ? t_9bc456 - w->ctl_w_in : d->ctl_dw);  /* models/lib/shift.spool:192 */
+        const double t_10f702 = 1.0 + p->ctl_R1/p->ctl_S1;
+        const double t_c02ae8 = p->ctl_R2 + p->ctl_S2;
+        const double t_4af4c4 = w->ctl_w_out*((d->ctl_g_to < 1.5) ? t_10f702 : ((d->ctl_g_to < 2.5) ? t_10f702 - p->ctl_R1*p->ctl_R2/(t_c02ae8*p->ctl_S1) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t_c02ae8)));
+        double v7 = ((((d->ctl_nxt < 3.5) && (d->ctl_nxt > 2.5)) && t_ac06b8) ? t_4af4c4 - w->ctl_w_in : d->ctl_dw);  /* models/lib/shift.spool:192 */
         const double t_3a89db = ((double)(d->ctl_ph < 3.5));
         double v8 = ((t_3a89db && (d->ctl_nxt > 3.5)) ? d->ctl_p_on : d->ctl_p_on3);  /* models/lib/shift.spool:193 */
         double v9 = (((d->ctl_nxt < 0.5) && (d->ctl_ph > 3.5)) ? d->ctl_g_to : d->ctl_g_cur);  /* models/lib/shift.spool:194 */
@@ -5514,7 +5514,6 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
         const double t_93dd48 = ((double)(d->ctl_ph < 0.5));
         const double t_aab9c6 = ((double)(d->ctl_ph < 1.5));
         const double t_ac06b8 = ((double)(d->ctl_ph < 2.5));
-        const double t_4ff675 = t - d->ctl_t_ph;
         const double t_f24395 = ((double)(d->ctl_k_on < 1.5));
         const double t_67c335 = ((double)(d->ctl_g_to < 1.5));
         const double t_37e07f = ((double)(d->ctl_k_on < 2.5));
@@ -5522,13 +5521,15 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
         const double t_b80c60 = ((double)(d->ctl_k_on < 3.5));
         const double t_e9b15f = ((double)(d->ctl_g_to < 2.5));
         const double t_c79878 = p->ctl_R1/p->ctl_S1;
-        const double t_44c03f = p->ctl_S1 + p->ctl_R1;
-        const double t_622230 = p->ctl_S2 + p->ctl_R2;
-        const double t_9e599d = p->ctl_S1*t_622230;
-        const double t_136c47 = (((t_f24395 ? (t_67c335 ? 1.0 : 0.0) : (t_37e07f ? (t_087780 ? 1.0 : 0.0) : (t_b80c60 ? ((d->ctl_g_to > 2.5) ? 1.0 : 0.0) : ((t_e9b15f && (d->ctl_g_to > 1.5)) ? 1.0 : ((d->ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t_f24395 ? t_c79878 : (t_37e07f ? (t_e9b15f ? 1.0 : p->ctl_S1/t_44c03f) : (t_b80c60 ? (t_087780 ? p->ctl_R1/t_44c03f : 1.0) : (t_e9b15f ? p->ctl_R1*p->ctl_S2/t_9e599d : p->ctl_S2/t_622230)))));
-        const double t_cf2bd5 = p->ctl_A*(p->ctl_mu*(t_f24395 ? p->ctl_nr1 : (t_37e07f ? p->ctl_nr2 : (t_b80c60 ? p->ctl_nr3 : p->ctl_nr4))));
+        const double t_bded1f = p->ctl_R1 + p->ctl_S1;
+        const double t_c02ae8 = p->ctl_R2 + p->ctl_S2;
+        const double t_13dc83 = t_c02ae8*p->ctl_S1;
+        const double t_1ee2ae = (((t_f24395 ? (t_67c335 ? 1.0 : 0.0) : (t_37e07f ? (t_087780 ? 1.0 : 0.0) : (t_b80c60 ? ((d->ctl_g_to > 2.5) ? 1.0 : 0.0) : (((d->ctl_g_to > 1.5) && t_e9b15f) ? 1.0 : ((d->ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t_f24395 ? t_c79878 : (t_37e07f ? (t_e9b15f ? 1.0 : p->ctl_S1/t_bded1f) : (t_b80c60 ? (t_087780 ? p->ctl_R1/t_bded1f : 1.0) : (t_e9b15f ? p->ctl_R1*p->ctl_S2/t_13dc83 : p->ctl_S2/t_c02ae8)))));
+        const double t_4ff675 = t - d->ctl_t_ph;
+        const double t_758e05 = p->ctl_mu*(t_f24395 ? p->ctl_nr1 : (t_37e07f ? p->ctl_nr2 : (t_b80c60 ? p->ctl_nr3 : p->ctl_nr4)))*p->ctl_A;
         const double t_3a89db = ((double)(d->ctl_ph < 3.5));
-        double v0 = (t_93dd48 ? p->ctl_p_release : (t_aab9c6 ? p->ctl_p_fill : (t_ac06b8 ? fmax(p->ctl_p_fill, p->ctl_p_touch + fabs(d->ctl_T0*(fmin(t_4ff675/p->ctl_t_torque, 1.0)*t_136c47))/t_cf2bd5) : (t_3a89db ? fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t_136c47*(fabs(d->ctl_T0) + p->ctl_J_in*fabs(d->ctl_dw)/p->ctl_t_inertia))/t_cf2bd5 + q->ctl_p_full*(fmax(t_4ff675 - p->ctl_t_inertia, 0.0)/(p->ctl_t_inertia_max - p->ctl_t_inertia))) : d->ctl_p_on3 + fmin(t_4ff675/p->ctl_t_apply, 1.0)*(q->ctl_p_full - d->ctl_p_on3)))));  /* models/lib/shift.spool:199 */
+        double v0 = (t_93dd48 ? p->ctl_p_release : (t_aab9c6 ? p->ctl_p_fill : (t_ac06b8 ? fmax(p->ctl_p_fill, fabs(t_1ee2ae*fmin(t_4ff675/p->ctl_t_torque, 1.0)*d->ctl_T0)/t_758e05 + p->ctl_p_touch) : (t_3a89db ? fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t_1ee2ae*(p->ctl_J_in*fabs(d->ctl_dw)/p->ctl_t_inertia + fabs(d->ctl_T0)))/t_758e05 + fmax(t_4ff675 - p->ctl_t_inertia, 0.0)/(p->ctl_t_inertia_max - p->ctl_t_inertia)*q->ctl_p_full) : fmin(t_4ff675/p->ctl_t_apply, 1.0)*(q->ctl_p_full - d->ctl_p_on3) + d->ctl_p_on3))));  /* models/lib/shift.spool:199 */
+        const double t_858e04 = ((double)(d->ctl_s_up > 0.5));
         const double t_8fe6ed = ((double)(d->ctl_k_off < 1.5));
         const double t_878805 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
         const double t_66a5f7 = ((double)(d->ctl_k_off < 2.5));
@@ -5537,17 +5538,16 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
         const double t_b089e8 = ((double)(d->ctl_k_off < 3.5));
         const double t_65bc77 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
         const double t_544c18 = ((double)(d->ctl_g_cur < 2.5));
-        const double t_179c6e = (((d->ctl_g_cur > 1.5) && t_544c18) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t_8a2426 = p->ctl_S1/t_44c03f;
-        const double t_89963c = p->ctl_R1/t_44c03f;
-        const double t_02af2a = p->ctl_R1*p->ctl_S2/t_9e599d;
-        const double t_6663ee = p->ctl_S2/t_622230;
-        const double t_4d34a0 = (((t_8fe6ed ? t_878805 : (t_66a5f7 ? t_c81a8b : (t_b089e8 ? t_65bc77 : t_179c6e))) < 0.5) ? 0.0 : (t_8fe6ed ? t_c79878 : (t_66a5f7 ? (t_544c18 ? 1.0 : t_8a2426) : (t_b089e8 ? (t_44fe7b ? t_89963c : 1.0) : (t_544c18 ? t_02af2a : t_6663ee)))));
-        const double t_858e04 = ((double)(d->ctl_s_up > 0.5));
-        const double t_f8cab5 = p->ctl_A*(p->ctl_mu*(t_8fe6ed ? p->ctl_nr1 : (t_66a5f7 ? p->ctl_nr2 : (t_b089e8 ? p->ctl_nr3 : p->ctl_nr4))));
+        const double t_2146c5 = ((t_544c18 && (d->ctl_g_cur > 1.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t_c9c0b9 = p->ctl_S1/t_bded1f;
+        const double t_c5b5f3 = p->ctl_R1/t_bded1f;
+        const double t_989842 = p->ctl_R1*p->ctl_S2/t_13dc83;
+        const double t_1bfb68 = p->ctl_S2/t_c02ae8;
+        const double t_14e629 = (((t_8fe6ed ? t_878805 : (t_66a5f7 ? t_c81a8b : (t_b089e8 ? t_65bc77 : t_2146c5))) < 0.5) ? 0.0 : (t_8fe6ed ? t_c79878 : (t_66a5f7 ? (t_544c18 ? 1.0 : t_c9c0b9) : (t_b089e8 ? (t_44fe7b ? t_c5b5f3 : 1.0) : (t_544c18 ? t_989842 : t_1bfb68)))));
+        const double t_26e68e = p->ctl_A*((t_8fe6ed ? p->ctl_nr1 : (t_66a5f7 ? p->ctl_nr2 : (t_b089e8 ? p->ctl_nr3 : p->ctl_nr4)))*p->ctl_mu);
         const double t_2c8d89 = fmin(t_4ff675/p->ctl_t_torque, 1.0);
         const double t_d3efd6 = fabs(d->ctl_T0);
-        double v1 = (t_93dd48 ? p->ctl_p_release : (t_aab9c6 ? d->ctl_p_off0 + fmin(t_4ff675/(p->ctl_t_fill/2.0), 1.0)*(fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t_4d34a0*(t_858e04 ? p->ctl_c_hold*fabs(-w->tc_turbine_tau) : p->ctl_c_flare*fmax(-w->tc_turbine_tau, 0.0)))/t_f8cab5) - d->ctl_p_off0) : (t_ac06b8 ? p->ctl_p_touch + fabs(t_4d34a0*(1.0 - t_2c8d89)*(t_858e04 ? t_d3efd6 : p->ctl_c_flare*fmax(d->ctl_T0, 0.0)))/t_f8cab5 : p->ctl_p_release)));  /* models/lib/shift.spool:207 */
+        double v1 = (t_93dd48 ? p->ctl_p_release : (t_aab9c6 ? (fmin(q->ctl_p_full, fabs((t_858e04 ? fabs(-w->tc_turbine_tau)*p->ctl_c_hold : fmax(-w->tc_turbine_tau, 0.0)*p->ctl_c_flare)*t_14e629)/t_26e68e + p->ctl_p_touch) - d->ctl_p_off0)*fmin(t_4ff675/(p->ctl_t_fill/2.0), 1.0) + d->ctl_p_off0 : (t_ac06b8 ? p->ctl_p_touch + fabs(t_14e629*(1.0 - t_2c8d89)*(t_858e04 ? t_d3efd6 : fmax(d->ctl_T0, 0.0)*p->ctl_c_flare))/t_26e68e : p->ctl_p_release)));  /* models/lib/shift.spool:207 */
         if (d->ctl_p_on != v0) {
             d->ctl_p_on = v0;
             changed |= 1;
@@ -5569,20 +5569,20 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
         const double t_c9610a = ((double)(d->ctl_ph > 0.5));
         const double t_8fe6ed = ((double)(d->ctl_k_off < 1.5));
         const double t_878805 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        double v0 = (((t_f24395 && (d->ctl_k_on > 0.5)) && t_c9610a) ? d->ctl_p_on : ((t_c9610a && (t_8fe6ed && (d->ctl_k_off > 0.5))) ? d->ctl_p_off : p->ctl_p_release + t_878805*(q->ctl_p_full - p->ctl_p_release)));  /* models/lib/shift.spool:217 */
+        double v0 = ((((d->ctl_k_on > 0.5) && t_f24395) && t_c9610a) ? d->ctl_p_on : ((((d->ctl_k_off > 0.5) && t_8fe6ed) && t_c9610a) ? d->ctl_p_off : p->ctl_p_release + (q->ctl_p_full - p->ctl_p_release)*t_878805));  /* models/lib/shift.spool:217 */
         const double t_37e07f = ((double)(d->ctl_k_on < 2.5));
         const double t_66a5f7 = ((double)(d->ctl_k_off < 2.5));
+        const double t_4c2c30 = q->ctl_p_full - p->ctl_p_release;
         const double t_44fe7b = ((double)(d->ctl_g_cur < 3.5));
         const double t_c81a8b = (t_44fe7b ? 1.0 : 0.0);
-        const double t_4c2c30 = q->ctl_p_full - p->ctl_p_release;
-        double v1 = ((t_c9610a && (t_37e07f && (d->ctl_k_on > 1.5))) ? d->ctl_p_on : ((t_c9610a && (t_66a5f7 && (d->ctl_k_off > 1.5))) ? d->ctl_p_off : p->ctl_p_release + t_c81a8b*t_4c2c30));  /* models/lib/shift.spool:219 */
+        double v1 = (((t_37e07f && (d->ctl_k_on > 1.5)) && t_c9610a) ? d->ctl_p_on : ((((d->ctl_k_off > 1.5) && t_66a5f7) && t_c9610a) ? d->ctl_p_off : p->ctl_p_release + t_4c2c30*t_c81a8b));  /* models/lib/shift.spool:219 */
         const double t_b80c60 = ((double)(d->ctl_k_on < 3.5));
         const double t_b089e8 = ((double)(d->ctl_k_off < 3.5));
         const double t_65bc77 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        double v2 = ((t_c9610a && (t_b80c60 && (d->ctl_k_on > 2.5))) ? d->ctl_p_on : ((t_c9610a && (t_b089e8 && (d->ctl_k_off > 2.5))) ? d->ctl_p_off : p->ctl_p_release + t_65bc77*t_4c2c30));  /* models/lib/shift.spool:221 */
+        double v2 = ((t_c9610a && (t_b80c60 && (d->ctl_k_on > 2.5))) ? d->ctl_p_on : (((t_b089e8 && (d->ctl_k_off > 2.5)) && t_c9610a) ? d->ctl_p_off : p->ctl_p_release + t_4c2c30*t_65bc77));  /* models/lib/shift.spool:221 */
         const double t_544c18 = ((double)(d->ctl_g_cur < 2.5));
-        const double t_179c6e = (((d->ctl_g_cur > 1.5) && t_544c18) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        double v3 = ((t_c9610a && (d->ctl_k_on > 3.5)) ? d->ctl_p_on : ((t_c9610a && (d->ctl_k_off > 3.5)) ? d->ctl_p_off : p->ctl_p_release + t_179c6e*t_4c2c30));  /* models/lib/shift.spool:223 */
+        const double t_2146c5 = ((t_544c18 && (d->ctl_g_cur > 1.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        double v3 = (((d->ctl_k_on > 3.5) && t_c9610a) ? d->ctl_p_on : ((t_c9610a && (d->ctl_k_off > 3.5)) ? d->ctl_p_off : p->ctl_p_release + t_4c2c30*t_2146c5));  /* models/lib/shift.spool:223 */
         if (d->ctl_r1 != v0) {
             d->ctl_r1 = v0;
             changed |= 1;
@@ -5615,7 +5615,7 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
         double v0 = p->drv_Kp*(w->drv_v_ref - w->drv_v) + p->drv_Ki*d->drv_integ;  /* models/lib/powertrain.spool:136 */
         const double t_344420 = w->drv_v_ref - w->drv_v;
         const double t_defb47 = p->drv_Kp*t_344420 + p->drv_Ki*d->drv_integ;
-        double v1 = ((fabs(t_defb47) < 1.0) ? d->drv_integ + 0.01*t_344420 : d->drv_integ);  /* models/lib/powertrain.spool:137 */
+        double v1 = ((fabs(t_defb47) < 1.0) ? 0.01*t_344420 + d->drv_integ : d->drv_integ);  /* models/lib/powertrain.spool:137 */
         if (d->drv_u != v0) {
             d->drv_u = v0;
             changed |= 3;
@@ -5634,7 +5634,7 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_29 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/shift.spool:36 */
         const double t_aecc25 = ((double)(d->sch_g < 2.5));
-        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < p->sch_n_gears) && (w->sch_v > ((d->sch_g < 1.5) ? AT4_lin1(AT4_t1_x, AT4_t1_z, 3, w->eng_throttle) : (t_aecc25 ? AT4_lin1(AT4_t2_x, AT4_t2_z, 3, w->eng_throttle) : AT4_lin1(AT4_t3_x, AT4_t3_z, 3, w->eng_throttle))))) ? 1.0 + d->sch_g : (((d->sch_g > 1.0) && (w->sch_v < (t_aecc25 ? AT4_lin1(AT4_t4_x, AT4_t4_z, 3, w->eng_throttle) : ((d->sch_g < 3.5) ? AT4_lin1(AT4_t5_x, AT4_t5_z, 3, w->eng_throttle) : AT4_lin1(AT4_t6_x, AT4_t6_z, 3, w->eng_throttle))))) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift.spool:37 */
+        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < p->sch_n_gears) && (w->sch_v > ((d->sch_g < 1.5) ? AT4_lin1(AT4_t1_x, AT4_t1_z, 3, w->eng_throttle) : (t_aecc25 ? AT4_lin1(AT4_t2_x, AT4_t2_z, 3, w->eng_throttle) : AT4_lin1(AT4_t3_x, AT4_t3_z, 3, w->eng_throttle))))) ? 1.0 + d->sch_g : (((w->sch_v < (t_aecc25 ? AT4_lin1(AT4_t4_x, AT4_t4_z, 3, w->eng_throttle) : ((d->sch_g < 3.5) ? AT4_lin1(AT4_t5_x, AT4_t5_z, 3, w->eng_throttle) : AT4_lin1(AT4_t6_x, AT4_t6_z, 3, w->eng_throttle)))) && (d->sch_g > 1.0)) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift.spool:37 */
         if (d->sch_cmd != v0) {
             d->sch_cmd = v0;
             changed |= 1;
@@ -5646,7 +5646,7 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_30 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/shift.spool:42 */
-        double v0 = ((d->sch_g != d->sch_cmd) ? t : d->sch_t_last);  /* models/lib/shift.spool:43 */
+        double v0 = ((d->sch_cmd != d->sch_g) ? t : d->sch_t_last);  /* models/lib/shift.spool:43 */
         double v1 = d->sch_cmd;  /* models/lib/shift.spool:44 */
         if (d->sch_t_last != v0) {
             d->sch_t_last = v0;

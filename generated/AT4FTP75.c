@@ -759,7 +759,7 @@ void AT4FTP75_params_derive(const AT4FTP75_params *p, AT4FTP75_derived *q)
     q->pt_line_pump_D = 3.141592653589793*p->pt_line_pump_b_g*((p->pt_line_pump_r_a1*p->pt_line_pump_r_a1) - (t_e6b082*t_e6b082));  /* models/lib/hydraulics.spool:84 */
     q->pt_line_pump_K2 = 0.02*q->pt_line_pump_D;  /* models/lib/hydraulics.spool:82 */
     const double t_e0f351 = p->pt_line_pump_e_c/p->pt_line_pump_c_r;
-    q->pt_line_pump_K1 = 31.41592653589793*q->pt_line_pump_d_mg*(p->pt_line_pump_c_r*p->pt_line_pump_c_r*p->pt_line_pump_c_r)/(p->pt_line_pump_mu*(p->pt_line_pump_d_d - p->pt_line_pump_d_s))*(1.0 + 1.5*(t_e0f351*t_e0f351*t_e0f351));  /* models/lib/hydraulics.spool:88 */
+    q->pt_line_pump_K1 = (1.0 + 1.5*(t_e0f351*t_e0f351*t_e0f351))*((p->pt_line_pump_c_r*p->pt_line_pump_c_r*p->pt_line_pump_c_r)*(31.41592653589793*q->pt_line_pump_d_mg)/((p->pt_line_pump_d_d - p->pt_line_pump_d_s)*p->pt_line_pump_mu));  /* models/lib/hydraulics.spool:88 */
     q->pt_line_pipe_p0 = p->pt_line_p_line;  /* models/lib/hydraulics.spool:46 */
     q->pt_line_relief_p_crack = p->pt_line_p_line;  /* models/lib/hydraulics.spool:106 */
     q->pt_a1r_prv_d = sqrt(4.0*p->pt_a1r_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
@@ -779,44 +779,44 @@ void AT4FTP75_params_derive(const AT4FTP75_params *p, AT4FTP75_derived *q)
     q->pt_a24_piston_R_mean = p->pt_a24_R_mean;  /* models/lib/clutch.spool:46 */
     q->pt_a24_piston_P0 = p->pt_a24_P0;  /* models/lib/clutch.spool:47 */
     q->pt_ctl_p_full = p->pt_p_line;  /* models/lib/shift.spool:132 */
-    q->q_27 = p->pt_p1_S + p->pt_p1_R;
+    q->q_27 = p->pt_p1_R + p->pt_p1_S;
     q->q_28 = 1.0/p->pt_veh_r_r;
-    q->q_29 = p->pt_veh_M*p->pt_veh_K_r*p->pt_veh_g*cos(p->pt_veh_theta);
-    q->q_30 = p->pt_veh_rho_a*p->pt_veh_C_f*p->pt_veh_A_f;
-    q->q_31 = p->pt_veh_M*p->pt_veh_g*sin(p->pt_veh_theta);
+    q->q_29 = cos(p->pt_veh_theta)*(p->pt_veh_M*p->pt_veh_K_r*p->pt_veh_g);
+    q->q_30 = p->pt_veh_A_f*(p->pt_veh_rho_a*p->pt_veh_C_f);
+    q->q_31 = sin(p->pt_veh_theta)*(p->pt_veh_M*p->pt_veh_g);
     q->q_32 = p->pt_p2_S + p->pt_p2_R;
     q->q_33 = p->pt_tc_sr_switch - p->pt_tc_sr_blend;
-    q->q_34 = p->pt_tc_sr_switch + p->pt_tc_sr_blend;
+    q->q_34 = p->pt_tc_sr_blend + p->pt_tc_sr_switch;
     q->q_35 = 2.0*p->pt_tc_sr_blend;
     q->q_36 = p->pt_c24_mu_1 - p->pt_c24_mu_0;
     q->q_37 = p->pt_c1r_mu_1 - p->pt_c1r_mu_0;
     q->q_38 = p->pt_c34_mu_1 - p->pt_c34_mu_0;
-    const double t_d18d01 = 1.0 + p->pt_p2_S/p->pt_p2_R;
-    q->q_39 = 1.0 - (t_d18d01 + p->pt_p1_S*t_d18d01/p->pt_p1_R);
+    const double t_fa1799 = 1.0 + p->pt_p2_S/p->pt_p2_R;
+    q->q_39 = 1.0 - (p->pt_p1_S*t_fa1799/p->pt_p1_R + t_fa1799);
     const double t_0d0d54 = p->pt_p2_S + p->pt_p2_R;
-    const double t_ecf278 = 1.0 - (t_d18d01 + p->pt_p1_S*t_d18d01/p->pt_p1_R);
-    q->q_40 = t_0d0d54 - p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J)/t_ecf278)/p->pt_p2_R)/p->pt_sun2_J);
+    const double t_05014e = 1.0 - (p->pt_p1_S*t_fa1799/p->pt_p1_R + t_fa1799);
+    q->q_40 = t_0d0d54 - p->pt_p2_S*(-((p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J)/t_05014e*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J);
     q->q_41 = p->pt_c123_mu_1 - p->pt_c123_mu_0;
     const double t_145968 = 1.0/p->pt_veh_r_r;
-    const double t_ea23f1 = t_0d0d54 - p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J)/t_ecf278)/p->pt_p2_R)/p->pt_sun2_J);
-    q->q_42 = (p->pt_p2_R + p->pt_p2_S*(-(p->pt_p2_S*(-(p->pt_out_J - (-(p->pt_veh_M*(1.0/p->pt_fd_r/t_145968))/t_145968/p->pt_fd_r))/t_ecf278)/p->pt_p2_R)/p->pt_sun2_J))/t_ea23f1;
-    const double t_7abc2a = p->pt_out_J - (-(p->pt_veh_M*(1.0/p->pt_fd_r/t_145968))/t_145968/p->pt_fd_r);
-    const double t_f8e2dd = (p->pt_p2_R + p->pt_p2_S*(-(p->pt_p2_S*(-t_7abc2a/t_ecf278)/p->pt_p2_R)/p->pt_sun2_J))/t_ea23f1;
-    const double t_a79ed5 = p->pt_ring1_J*t_f8e2dd;
-    const double t_430855 = -(t_7abc2a - (p->pt_p1_S*(-t_a79ed5)/p->pt_p1_R - t_a79ed5))/t_ecf278;
-    q->q_43 = -(-(p->pt_p1_S*(-(t_a79ed5 - (t_430855 + p->pt_p2_S*t_430855/p->pt_p2_R)))/p->pt_p1_R)/p->pt_sun1_J);
-    q->q_44 = -t_f8e2dd;
-    const double t_7c768a = p->pt_p2_S*t_430855/p->pt_p2_R;
-    q->q_45 = -t_7c768a/p->pt_sun2_J;
-    const double t_968b38 = p->pt_p1_S + p->pt_p1_R;
-    const double t_b4027b = -(p->pt_p1_S*(-(t_a79ed5 - (t_430855 + t_7c768a)))/p->pt_p1_R)/p->pt_sun1_J;
-    q->q_46 = t_968b38 - (p->pt_p1_R*t_f8e2dd + p->pt_p1_S*t_b4027b);
+    const double t_bd9c2d = t_0d0d54 - p->pt_p2_S*(-((p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J)/t_05014e*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J);
+    q->q_42 = (-(p->pt_p2_S*(-(p->pt_out_J - (-(1.0/p->pt_fd_r/t_145968*p->pt_veh_M)/t_145968/p->pt_fd_r))/t_05014e)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S + p->pt_p2_R)/t_bd9c2d;
+    const double t_3d6fa5 = p->pt_out_J - (-(1.0/p->pt_fd_r/t_145968*p->pt_veh_M)/t_145968/p->pt_fd_r);
+    const double t_ae0dad = (-(p->pt_p2_S*(-t_3d6fa5/t_05014e)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S + p->pt_p2_R)/t_bd9c2d;
+    const double t_a470de = p->pt_ring1_J*t_ae0dad;
+    const double t_4286d4 = -(t_3d6fa5 - (p->pt_p1_S*(-t_a470de)/p->pt_p1_R - t_a470de))/t_05014e;
+    q->q_43 = -(-(p->pt_p1_S*(-(t_a470de - (p->pt_p2_S*t_4286d4/p->pt_p2_R + t_4286d4)))/p->pt_p1_R)/p->pt_sun1_J);
+    q->q_44 = -t_ae0dad;
+    const double t_56e16b = p->pt_p2_S*t_4286d4/p->pt_p2_R;
+    q->q_45 = -t_56e16b/p->pt_sun2_J;
+    const double t_8a3900 = p->pt_p1_R + p->pt_p1_S;
+    const double t_cf1da0 = -(p->pt_p1_S*(-(t_a470de - (t_56e16b + t_4286d4)))/p->pt_p1_R)/p->pt_sun1_J;
+    q->q_46 = t_8a3900 - (p->pt_p1_S*t_cf1da0 + p->pt_p1_R*t_ae0dad);
     q->q_47 = ((double)(p->pt_gear_fixed > 0.5));
-    q->q_48 = q->pt_c1r_mu_s*p->pt_c1r_n*p->pt_c1r_R_mean;
-    q->q_49 = q->pt_c123_mu_s*p->pt_c123_n*p->pt_c123_R_mean;
+    q->q_48 = p->pt_c1r_R_mean*(p->pt_c1r_n*q->pt_c1r_mu_s);
+    q->q_49 = p->pt_c123_n*q->pt_c123_mu_s*p->pt_c123_R_mean;
     q->q_50 = q->pt_c34_mu_s*p->pt_c34_n*p->pt_c34_R_mean;
     q->q_51 = q->pt_c24_mu_s*p->pt_c24_n*p->pt_c24_R_mean;
-    q->q_52 = q->pt_line_pump_D/6.283185307179586*p->pt_line_pump_N_p;
+    q->q_52 = p->pt_line_pump_N_p*(q->pt_line_pump_D/6.283185307179586);
     q->q_53 = p->pt_line_pump_N_p*(q->pt_line_pump_K2/6.283185307179586);
     q->q_54 = sin(p->pt_a1r_prv_theta);
     q->q_55 = cos(p->pt_a1r_prv_theta);
@@ -840,7 +840,7 @@ void AT4FTP75_params_derive(const AT4FTP75_params *p, AT4FTP75_derived *q)
     q->q_73 = -p->pt_a1r_prv_L_max;
     q->q_74 = -p->pt_a1r_piston_k_seat;
     q->q_75 = 1.0/p->pt_a1r_piston_gamma;
-    q->q_76 = q->pt_a1r_piston_R_mean*(p->pt_a1r_piston_mu*q->pt_a1r_piston_n);
+    q->q_76 = q->pt_a1r_piston_R_mean*(q->pt_a1r_piston_n*p->pt_a1r_piston_mu);
     q->q_77 = (p->pt_a123_prv_imax - p->pt_a123_prv_imin)/p->pt_a123_prv_umax;
     q->q_78 = -p->pt_a123_prv_k_stop;
     q->q_79 = -p->pt_a123_prv_L_max;
@@ -852,7 +852,7 @@ void AT4FTP75_params_derive(const AT4FTP75_params *p, AT4FTP75_derived *q)
     q->q_85 = -p->pt_a34_prv_L_max;
     q->q_86 = -p->pt_a34_piston_k_seat;
     q->q_87 = 1.0/p->pt_a34_piston_gamma;
-    q->q_88 = q->pt_a34_piston_R_mean*(p->pt_a34_piston_mu*q->pt_a34_piston_n);
+    q->q_88 = p->pt_a34_piston_mu*q->pt_a34_piston_n*q->pt_a34_piston_R_mean;
     q->q_89 = (p->pt_a24_prv_imax - p->pt_a24_prv_imin)/p->pt_a24_prv_umax;
     q->q_90 = -p->pt_a24_prv_k_stop;
     q->q_91 = -p->pt_a24_prv_L_max;
@@ -872,43 +872,43 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->pt_sun1_a_w = x->pt_sun1_w;  /* models/lib/driveline.spool:19 */
     w->pt_ring1_a_w = x->pt_ring1_w;  /* models/lib/driveline.spool:19 */
-    w->pt_out_a_w = (w->pt_sun1_a_w*p->pt_p1_S + w->pt_ring1_a_w*p->pt_p1_R)/q->q_27;  /* models/lib/driveline.spool:41 */
+    w->pt_out_a_w = (p->pt_p1_R*w->pt_ring1_a_w + p->pt_p1_S*w->pt_sun1_a_w)/q->q_27;  /* models/lib/driveline.spool:41 */
     w->pt_out_w = w->pt_out_a_w;  /* models/lib/driveline.spool:19 */
     w->pt_out_b_w = w->pt_out_w;  /* models/lib/driveline.spool:20 */
     w->pt_fd_b_w = w->pt_out_b_w/p->pt_fd_r;  /* models/lib/driveline.spool:29 */
     w->pt_veh_v = w->pt_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
     const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
     const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
-    w->pt_c123_F = (d->rel_0 ? p->pt_a123_piston_k_pack*t_0e4916*(1.0 + (t_dd9903*t_dd9903)) : 0.0)*(d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    w->pt_c123_F = (d->rel_0 ? (1.0 + (t_dd9903*t_dd9903))*(p->pt_a123_piston_k_pack*t_0e4916) : 0.0)*(d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
     w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
     w->pt_c123_w_rel = w->pt_turbine_b_w - w->pt_sun1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->pt_veh_RR = tanh(w->pt_veh_v/p->pt_veh_v_eps)*q->q_29;  /* models/lib/powertrain.spool:105 */
-    w->pt_veh_WR = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v)*(w->pt_veh_v*q->q_30)/2.0;  /* models/lib/powertrain.spool:106 */
+    w->pt_veh_WR = w->pt_veh_v*q->q_30*(d->rel_2 ? -w->pt_veh_v : w->pt_veh_v)/2.0;  /* models/lib/powertrain.spool:106 */
     w->pt_veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
     w->pt_veh_brake = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:140 */
     const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-    w->pt_veh_F_b = t_4901d7*(w->pt_veh_brake*p->pt_veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
-    w->pt_veh_F_R = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_RR + w->pt_veh_WR));  /* models/lib/powertrain.spool:109 */
+    w->pt_veh_F_b = t_4901d7*(p->pt_veh_F_brake_max*w->pt_veh_brake);  /* models/lib/powertrain.spool:108 */
+    w->pt_veh_F_R = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_WR + w->pt_veh_RR));  /* models/lib/powertrain.spool:109 */
     const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
     const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
-    w->pt_c24_F = (d->rel_3 ? p->pt_a24_piston_k_pack*t_7283e3*(1.0 + (t_f3b357*t_f3b357)) : 0.0)*(d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
-    w->pt_sun2_a_w = (w->pt_ring1_a_w*q->q_32 - w->pt_out_a_w*p->pt_p2_R)/p->pt_p2_S;  /* models/lib/driveline.spool:41 */
+    w->pt_c24_F = (d->rel_3 ? (1.0 + (t_f3b357*t_f3b357))*(p->pt_a24_piston_k_pack*t_7283e3) : 0.0)*(d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    w->pt_sun2_a_w = (q->q_32*w->pt_ring1_a_w - p->pt_p2_R*w->pt_out_a_w)/p->pt_p2_S;  /* models/lib/driveline.spool:41 */
     w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
     const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
     const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
-    w->pt_c1r_F = (d->rel_5 ? p->pt_a1r_piston_k_pack*t_6e8f1f*(1.0 + (t_c678ed*t_c678ed)) : 0.0)*(d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    w->pt_c1r_F = (d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0)*(d->rel_5 ? (1.0 + (t_c678ed*t_c678ed))*(t_6e8f1f*p->pt_a1r_piston_k_pack) : 0.0);  /* models/lib/clutch.spool:68 */
     w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
     const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
-    w->pt_c34_F = (d->rel_7 ? p->pt_a34_piston_k_pack*t_d074f7*(1.0 + (t_655116*t_655116)) : 0.0)*(d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    w->pt_c34_F = (d->rel_7 ? (1.0 + (t_655116*t_655116))*(t_d074f7*p->pt_a34_piston_k_pack) : 0.0)*(d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
     w->pt_c34_w_rel = w->pt_turbine_b_w - w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->pt_eng_flange_w = x->pt_eng_w;  /* models/lib/powertrain.spool:37 */
     w->pt_tc_turbine_w = x->pt_turbine_w;  /* models/lib/driveline.spool:19 */
     w->pt_tc_sr = w->pt_tc_turbine_w/(d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);  /* models/lib/powertrain.spool:72 */
-    const double t_410d09 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-    const double t_dfd6df = t_410d09/q->q_35;
-    w->pt_tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t_410d09/p->pt_tc_sr_blend)*(t_dfd6df*t_dfd6df)));  /* models/lib/powertrain.spool:73 */
-    w->pt_tc_turbine_tau = -(w->pt_tc_lam*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c)) + (1.0 - w->pt_tc_lam)*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_t) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_t) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_t)));  /* models/lib/powertrain.spool:75 */
+    const double t_a739d9 = w->pt_tc_sr - p->pt_tc_sr_switch + p->pt_tc_sr_blend;
+    const double t_55648a = t_a739d9/q->q_35;
+    w->pt_tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t_a739d9/p->pt_tc_sr_blend)*(t_55648a*t_55648a)));  /* models/lib/powertrain.spool:73 */
+    w->pt_tc_turbine_tau = -((p->pt_tc_c_t*w->pt_tc_turbine_w*w->pt_tc_turbine_w + (p->pt_tc_b_t*w->pt_eng_flange_w*w->pt_tc_turbine_w + p->pt_tc_a_t*w->pt_eng_flange_w*w->pt_eng_flange_w))*(1.0 - w->pt_tc_lam) + (p->pt_tc_b_c*w->pt_eng_flange_w*w->pt_tc_turbine_w + p->pt_tc_a_c*w->pt_eng_flange_w*w->pt_eng_flange_w + w->pt_tc_turbine_w*(p->pt_tc_c_c*w->pt_tc_turbine_w))*w->pt_tc_lam);  /* models/lib/powertrain.spool:75 */
     {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
         double r[5], J[25], dz[5];
         int it;
@@ -918,77 +918,77 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
         w->pt_c24_s = 0.0;
         w->der_pt_out_a_w = 0.0;
         for (it = 0; it < 2; it++) {
-            const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
-            const double t_79f542 = (t_639b38 ? w->pt_c24_s : d->pt_c24_dir*((d->rel_12 ? w->pt_c24_F : 0.0)*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu)*q->q_36)))));
-            const double t_f5793e = p->pt_out_J*w->der_pt_out_a_w - (-(w->pt_veh_F_R + p->pt_veh_M*(w->der_pt_out_a_w/p->pt_fd_r/q->q_28))/q->q_28/p->pt_fd_r);
+            const double t_2b76fb = w->der_pt_out_a_w*p->pt_out_J - (-(w->der_pt_out_a_w/p->pt_fd_r/q->q_28*p->pt_veh_M + w->pt_veh_F_R)/q->q_28/p->pt_fd_r);
             const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
-            const double t_4f99f4 = (t_6512d9 ? w->pt_c1r_s : d->pt_c1r_dir*((d->rel_14 ? w->pt_c1r_F : 0.0)*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu)*q->q_37)))));
+            const double t_c03099 = (t_6512d9 ? w->pt_c1r_s : (d->rel_14 ? w->pt_c1r_F : 0.0)*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu))))*d->pt_c1r_dir);
             const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-            const double t_a728ad = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*((d->rel_16 ? w->pt_c34_F : 0.0)*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu)*q->q_38)))));
-            const double t_012aa9 = t_4f99f4 - t_a728ad;
-            const double t_56edc9 = (p->pt_p2_R*w->der_pt_out_a_w + p->pt_p2_S*(-(t_79f542 + p->pt_p2_S*(-(t_f5793e - (p->pt_p1_S*(-t_012aa9)/p->pt_p1_R - t_012aa9))/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            r[0] = t_56edc9 - (t_6512d9 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);  /* models/lib/clutch_wet.spool:48 */
+            const double t_5cf11c = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n)*(d->rel_16 ? w->pt_c34_F : 0.0)));
+            const double t_a0ac76 = t_c03099 - t_5cf11c;
+            const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+            const double t_c434f6 = (t_639b38 ? w->pt_c24_s : p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu))*p->pt_c24_R_mean*(d->rel_12 ? w->pt_c24_F : 0.0)*d->pt_c24_dir);
+            const double t_2d4c94 = (p->pt_p2_S*(-(p->pt_p2_S*(-(t_2b76fb - (p->pt_p1_S*(-t_a0ac76)/p->pt_p1_R - t_a0ac76))/q->q_39)/p->pt_p2_R + t_c434f6)/p->pt_sun2_J) + w->der_pt_out_a_w*p->pt_p2_R)/q->q_40;
+            r[0] = t_2d4c94 - (t_6512d9 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);  /* models/lib/clutch_wet.spool:48 */
             const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-            const double t_46db1b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*((d->rel_18 ? w->pt_c123_F : 0.0)*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41)))));
-            const double t_af0cd3 = (-(t_a728ad + t_46db1b) - w->pt_tc_turbine_tau)/p->pt_turbine_J;
-            const double t_5aae1d = p->pt_ring1_J*t_56edc9;
-            const double t_705146 = t_4f99f4 + (t_5aae1d - t_a728ad);
-            const double t_f9dc75 = -(t_f5793e - (p->pt_p1_S*(-t_705146)/p->pt_p1_R - t_705146))/q->q_39;
-            const double t_ad4853 = p->pt_p2_S*t_f9dc75/p->pt_p2_R;
-            const double t_89644a = -(p->pt_p1_S*(-(t_4f99f4 + (t_5aae1d + (-t_a728ad - (t_f9dc75 + t_ad4853)))))/p->pt_p1_R - t_46db1b)/p->pt_sun1_J;
-            r[1] = t_af0cd3 - t_89644a - (t_924339 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);  /* models/lib/clutch_wet.spool:48 */
-            r[2] = t_af0cd3 - t_56edc9 - (t_3ce48b ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);  /* models/lib/clutch_wet.spool:48 */
-            r[3] = -(t_79f542 + t_ad4853)/p->pt_sun2_J - (t_639b38 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);  /* models/lib/clutch_wet.spool:48 */
-            r[4] = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_R*t_56edc9 + p->pt_p1_S*t_89644a);  /* models/lib/driveline.spool:41 */
+            const double t_2ecf9b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*((p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean*(d->rel_18 ? w->pt_c123_F : 0.0)));
+            const double t_8308cf = (-(t_2ecf9b + t_5cf11c) - w->pt_tc_turbine_tau)/p->pt_turbine_J;
+            const double t_2bcc3d = t_2d4c94*p->pt_ring1_J;
+            const double t_fe29e5 = t_c03099 + (t_2bcc3d - t_5cf11c);
+            const double t_de3975 = -(t_2b76fb - (p->pt_p1_S*(-t_fe29e5)/p->pt_p1_R - t_fe29e5))/q->q_39;
+            const double t_7e08e4 = t_de3975*p->pt_p2_S/p->pt_p2_R;
+            const double t_fd8020 = -(p->pt_p1_S*(-(t_c03099 + (t_2bcc3d + (-t_5cf11c - (t_de3975 + t_7e08e4)))))/p->pt_p1_R - t_2ecf9b)/p->pt_sun1_J;
+            r[1] = t_8308cf - t_fd8020 - (t_924339 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);  /* models/lib/clutch_wet.spool:48 */
+            r[2] = t_8308cf - t_2d4c94 - (t_3ce48b ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);  /* models/lib/clutch_wet.spool:48 */
+            r[3] = -(t_7e08e4 + t_c434f6)/p->pt_sun2_J - (t_639b38 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);  /* models/lib/clutch_wet.spool:48 */
+            r[4] = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_S*t_fd8020 + p->pt_p1_R*t_2d4c94);  /* models/lib/driveline.spool:41 */
             const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
-            const double t_f89e89 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-            J[0] = t_f89e89 - (t_6512d9 ? 0.0 : 1.0);
+            const double t_8c8ebd = -((p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+            J[0] = t_8c8ebd - (t_6512d9 ? 0.0 : 1.0);
             J[1] = 0.0;
             const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
-            const double t_2fee51 = p->pt_p2_S*(-(p->pt_p2_S*((t_c50277 + p->pt_p1_S*t_c50277/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-            J[2] = t_2fee51;
+            const double t_472165 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_c50277/p->pt_p1_R + t_c50277)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            J[2] = t_472165;
             const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
             const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
             J[3] = t_0e6fa0;
             J[4] = q->q_42;
-            const double t_73266d = p->pt_ring1_J*t_f89e89;
-            const double t_4dcad9 = t_1e7a4a + t_73266d;
-            const double t_b8f077 = (p->pt_p1_S*(-t_4dcad9)/p->pt_p1_R - t_4dcad9)/q->q_39;
-            const double t_f95c6f = p->pt_p2_S*t_b8f077/p->pt_p2_R;
-            const double t_fba742 = -(p->pt_p1_S*(-(t_1e7a4a + (t_73266d - (t_b8f077 + t_f95c6f))))/p->pt_p1_R)/p->pt_sun1_J;
-            J[5] = -t_fba742;
+            const double t_2ebe96 = t_8c8ebd*p->pt_ring1_J;
+            const double t_fd9395 = t_1e7a4a + t_2ebe96;
+            const double t_8ba5ed = (p->pt_p1_S*(-t_fd9395)/p->pt_p1_R - t_fd9395)/q->q_39;
+            const double t_3fa220 = t_8ba5ed*p->pt_p2_S/p->pt_p2_R;
+            const double t_4e6c9b = -(p->pt_p1_S*(-(t_1e7a4a + (t_2ebe96 - (t_8ba5ed + t_3fa220))))/p->pt_p1_R)/p->pt_sun1_J;
+            J[5] = -t_4e6c9b;
             const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
             const double t_cdba5b = -t_cd5e52/p->pt_turbine_J;
             const double t_64e4ef = t_cd5e52/p->pt_sun1_J;
             J[6] = t_cdba5b - t_64e4ef - (t_924339 ? 0.0 : 1.0);
             const double t_c5f6c3 = -t_c50277;
             const double t_a6ab03 = t_c5f6c3/p->pt_turbine_J;
-            const double t_63c1dc = p->pt_ring1_J*t_2fee51;
-            const double t_506fc5 = t_63c1dc - t_c50277;
-            const double t_965b7c = (p->pt_p1_S*(-t_506fc5)/p->pt_p1_R - t_506fc5)/q->q_39;
-            const double t_df36ba = p->pt_p2_S*t_965b7c/p->pt_p2_R;
-            const double t_731a56 = -(p->pt_p1_S*(-(t_63c1dc + (t_c5f6c3 - (t_965b7c + t_df36ba))))/p->pt_p1_R)/p->pt_sun1_J;
-            J[7] = t_a6ab03 - t_731a56;
+            const double t_84d24a = p->pt_ring1_J*t_472165;
+            const double t_a30e74 = t_84d24a - t_c50277;
+            const double t_d35d7a = (-t_a30e74*p->pt_p1_S/p->pt_p1_R - t_a30e74)/q->q_39;
+            const double t_4dd33e = t_d35d7a*p->pt_p2_S/p->pt_p2_R;
+            const double t_e5c17b = -(p->pt_p1_S*(-(t_c5f6c3 - (t_d35d7a + t_4dd33e) + t_84d24a))/p->pt_p1_R)/p->pt_sun1_J;
+            J[7] = t_a6ab03 - t_e5c17b;
             const double t_3278f5 = p->pt_ring1_J*t_0e6fa0;
             const double t_7d09b2 = (p->pt_p1_S*(-t_3278f5)/p->pt_p1_R - t_3278f5)/q->q_39;
             const double t_d06320 = p->pt_p2_S*t_7d09b2/p->pt_p2_R;
-            const double t_a268bb = -(p->pt_p1_S*(-(t_3278f5 - (t_7d09b2 + t_d06320)))/p->pt_p1_R)/p->pt_sun1_J;
-            J[8] = -t_a268bb;
+            const double t_12372f = -(p->pt_p1_S*(-(t_3278f5 - (t_d06320 + t_7d09b2)))/p->pt_p1_R)/p->pt_sun1_J;
+            J[8] = -t_12372f;
             J[9] = q->q_43;
-            J[10] = -t_f89e89;
+            J[10] = -t_8c8ebd;
             J[11] = t_cdba5b;
-            J[12] = t_a6ab03 - t_2fee51 - (t_3ce48b ? 0.0 : 1.0);
+            J[12] = t_a6ab03 - t_472165 - (t_3ce48b ? 0.0 : 1.0);
             J[13] = -t_0e6fa0;
             J[14] = q->q_44;
-            J[15] = -t_f95c6f/p->pt_sun2_J;
+            J[15] = -t_3fa220/p->pt_sun2_J;
             J[16] = 0.0;
-            J[17] = -t_df36ba/p->pt_sun2_J;
-            J[18] = -(t_5a1892 + t_d06320)/p->pt_sun2_J - (t_639b38 ? 0.0 : 1.0);
+            J[17] = -t_4dd33e/p->pt_sun2_J;
+            J[18] = -(t_d06320 + t_5a1892)/p->pt_sun2_J - (t_639b38 ? 0.0 : 1.0);
             J[19] = q->q_45;
-            J[20] = -(p->pt_p1_S*t_fba742 + p->pt_p1_R*t_f89e89);
+            J[20] = -(t_8c8ebd*p->pt_p1_R + t_4e6c9b*p->pt_p1_S);
             J[21] = -(p->pt_p1_S*t_64e4ef);
-            J[22] = -(p->pt_p1_S*t_731a56 + p->pt_p1_R*t_2fee51);
-            J[23] = -(p->pt_p1_S*t_a268bb + p->pt_p1_R*t_0e6fa0);
+            J[22] = -(p->pt_p1_R*t_472165 + p->pt_p1_S*t_e5c17b);
+            J[23] = -(t_12372f*p->pt_p1_S + p->pt_p1_R*t_0e6fa0);
             J[24] = q->q_46;
         {   /* Gaussian elimination, partial pivoting, straight-line */
         int piv;
@@ -1107,167 +1107,167 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     const double t_c9d377 = w->der_pt_out_a_w/p->pt_fd_r;
     w->der_pt_fd_b_w = t_c9d377;  /* models/lib/driveline.spool:29 */
     w->der_pt_veh_v = w->der_pt_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t_63adfc = p->pt_p2_R*w->der_pt_out_a_w;
-    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
-    const double t_79f542 = (t_639b38 ? w->pt_c24_s : d->pt_c24_dir*((d->rel_12 ? w->pt_c24_F : 0.0)*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu)*q->q_36)))));
-    const double t_1c7c1f = p->pt_out_J*w->der_pt_out_a_w;
+    const double t_89bfa7 = w->der_pt_out_a_w*p->pt_out_J;
     const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
-    const double t_4f99f4 = (t_6512d9 ? w->pt_c1r_s : d->pt_c1r_dir*((d->rel_14 ? w->pt_c1r_F : 0.0)*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu)*q->q_37)))));
+    const double t_c03099 = (t_6512d9 ? w->pt_c1r_s : (d->rel_14 ? w->pt_c1r_F : 0.0)*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu))))*d->pt_c1r_dir);
     const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-    const double t_a728ad = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*((d->rel_16 ? w->pt_c34_F : 0.0)*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu)*q->q_38)))));
-    const double t_012aa9 = t_4f99f4 - t_a728ad;
-    const double t_cbd0f1 = p->pt_p1_S*(-t_012aa9)/p->pt_p1_R - t_012aa9;
-    w->der_pt_ring1_a_w = (t_63adfc + p->pt_p2_S*(-(t_79f542 + p->pt_p2_S*(-(t_1c7c1f - (-(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28/p->pt_fd_r) - t_cbd0f1)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;  /* models/lib/driveline.spool:41 */
-    const double t_6855eb = t_1c7c1f - (-(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28/p->pt_fd_r);
-    const double t_8dec44 = t_4f99f4 + (p->pt_ring1_J*w->der_pt_ring1_a_w - t_a728ad);
-    w->pt_p2_ring_tau = -(t_6855eb - (p->pt_p1_S*(-t_8dec44)/p->pt_p1_R - t_8dec44))/q->q_39;  /* models/at4.spool:83 */
+    const double t_5cf11c = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n)*(d->rel_16 ? w->pt_c34_F : 0.0)));
+    const double t_a0ac76 = t_c03099 - t_5cf11c;
+    const double t_461d9a = p->pt_p1_S*(-t_a0ac76)/p->pt_p1_R - t_a0ac76;
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    const double t_c434f6 = (t_639b38 ? w->pt_c24_s : p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu))*p->pt_c24_R_mean*(d->rel_12 ? w->pt_c24_F : 0.0)*d->pt_c24_dir);
+    const double t_a8eb14 = w->der_pt_out_a_w*p->pt_p2_R;
+    w->der_pt_ring1_a_w = (-(p->pt_p2_S*(-(t_89bfa7 - (-(p->pt_veh_M*w->der_pt_veh_v + w->pt_veh_F_R)/q->q_28/p->pt_fd_r) - t_461d9a)/q->q_39)/p->pt_p2_R + t_c434f6)/p->pt_sun2_J*p->pt_p2_S + t_a8eb14)/q->q_40;  /* models/lib/driveline.spool:41 */
+    const double t_2426ac = t_89bfa7 - (-(p->pt_veh_M*w->der_pt_veh_v + w->pt_veh_F_R)/q->q_28/p->pt_fd_r);
+    const double t_980adb = t_c03099 + (p->pt_ring1_J*w->der_pt_ring1_a_w - t_5cf11c);
+    w->pt_p2_ring_tau = -(t_2426ac - (-t_980adb*p->pt_p1_S/p->pt_p1_R - t_980adb))/q->q_39;  /* models/at4.spool:83 */
+    const double t_355ad4 = -t_5cf11c;
     const double t_5d48b9 = p->pt_ring1_J*w->der_pt_ring1_a_w;
-    const double t_39c4c6 = -t_a728ad;
-    w->pt_p1_ring_tau = -(t_4f99f4 + (t_5d48b9 + (t_39c4c6 - (w->pt_p2_ring_tau + p->pt_p2_S*w->pt_p2_ring_tau/p->pt_p2_R))));  /* models/at4.spool:80 */
+    w->pt_p1_ring_tau = -(t_c03099 + (t_355ad4 - (w->pt_p2_ring_tau*p->pt_p2_S/p->pt_p2_R + w->pt_p2_ring_tau) + t_5d48b9));  /* models/at4.spool:80 */
     const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-    const double t_46db1b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*((d->rel_18 ? w->pt_c123_F : 0.0)*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41)))));
-    w->pt_sun1_a_tau = -(p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R - t_46db1b);  /* models/at4.spool:79 */
-    const double t_0f331b = -(t_a728ad + t_46db1b);
-    w->pt_turbine_b_tau = t_0f331b;  /* models/at4.spool:78 */
+    const double t_2ecf9b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*((p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean*(d->rel_18 ? w->pt_c123_F : 0.0)));
+    w->pt_sun1_a_tau = -(p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R - t_2ecf9b);  /* models/at4.spool:79 */
+    const double t_1e571d = -(t_2ecf9b + t_5cf11c);
+    w->pt_turbine_b_tau = t_1e571d;  /* models/at4.spool:78 */
     w->der_pt_sun1_w = w->pt_sun1_a_tau/p->pt_sun1_J;  /* models/lib/driveline.spool:21 */
     w->der_pt_turbine_w = (w->pt_turbine_b_tau - w->pt_tc_turbine_tau)/p->pt_turbine_J;  /* models/lib/driveline.spool:21 */
     w->der_pt_ring1_w = w->der_pt_ring1_a_w;  /* models/lib/driveline.spool:19 */
-    w->pt_c24_a_tau = t_79f542;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c34_a_tau = t_a728ad;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c123_a_tau = t_46db1b;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c1r_a_tau = t_4f99f4;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c24_a_tau = t_c434f6;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c34_a_tau = t_5cf11c;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c123_a_tau = t_2ecf9b;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c1r_a_tau = t_c03099;  /* models/lib/clutch_wet.spool:49 */
     w->pt_a123_w_drum = x->pt_turbine_w;  /* models/at4.spool:95 */
     w->pt_a34_w_drum = x->pt_turbine_w;  /* models/at4.spool:96 */
     w->pt_eng_throttle = fmin(fmax(d->pt_drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:139 */
     w->pt_eng_T_max = AT4FTP75_lin1(AT4FTP75_t1_x, AT4FTP75_t1_z, 8, x->pt_eng_w);  /* models/lib/powertrain.spool:33 */
-    w->pt_eng_T_e = p->pt_eng_T_idle + w->pt_eng_throttle*(w->pt_eng_T_max - p->pt_eng_T_idle);  /* models/lib/powertrain.spool:35 */
-    w->pt_eng_T_f = x->pt_eng_w*p->pt_eng_c_f1 + p->pt_eng_c_f0;  /* models/lib/powertrain.spool:36 */
+    w->pt_eng_T_e = p->pt_eng_T_idle + (w->pt_eng_T_max - p->pt_eng_T_idle)*w->pt_eng_throttle;  /* models/lib/powertrain.spool:35 */
+    w->pt_eng_T_f = p->pt_eng_c_f0 + x->pt_eng_w*p->pt_eng_c_f1;  /* models/lib/powertrain.spool:36 */
     w->der_pt_W_eng = x->pt_eng_w*(w->pt_eng_T_e - w->pt_eng_T_f);  /* models/at4.spool:116 */
-    w->der_pt_W_cl = w->pt_c1r_w_rel*w->pt_c1r_a_tau + w->pt_c123_w_rel*w->pt_c123_a_tau + w->pt_c34_w_rel*w->pt_c34_a_tau + w->pt_c24_w_rel*w->pt_c24_a_tau;  /* models/at4.spool:117 */
+    w->der_pt_W_cl = w->pt_c34_w_rel*w->pt_c34_a_tau + (w->pt_c123_a_tau*w->pt_c123_w_rel + w->pt_c1r_w_rel*w->pt_c1r_a_tau) + w->pt_c24_w_rel*w->pt_c24_a_tau;  /* models/at4.spool:117 */
     const double t_373b2e = 1.0 - w->pt_tc_lam;
-    const double t_e8968b = w->pt_tc_lam*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c));
-    w->pt_eng_flange_tau = -(t_373b2e*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_p) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_p) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_p)) + t_e8968b);  /* models/lib/powertrain.spool:74 */
+    const double t_2ef4bf = (p->pt_tc_b_c*w->pt_eng_flange_w*w->pt_tc_turbine_w + p->pt_tc_a_c*w->pt_eng_flange_w*w->pt_eng_flange_w + w->pt_tc_turbine_w*(p->pt_tc_c_c*w->pt_tc_turbine_w))*w->pt_tc_lam;
+    w->pt_eng_flange_tau = -(t_373b2e*(w->pt_tc_turbine_w*(p->pt_tc_c_p*w->pt_tc_turbine_w) + (w->pt_eng_flange_w*p->pt_tc_a_p*w->pt_eng_flange_w + p->pt_tc_b_p*w->pt_eng_flange_w*w->pt_tc_turbine_w)) + t_2ef4bf);  /* models/lib/powertrain.spool:74 */
     w->der_pt_W_tc = w->pt_eng_flange_w*(-w->pt_eng_flange_tau) - w->pt_tc_turbine_w*(-w->pt_tc_turbine_tau);  /* models/at4.spool:118 */
     w->der_pt_W_rd = w->pt_veh_v*w->pt_veh_F_R;  /* models/at4.spool:119 */
     const double t_021bdc = w->pt_eng_T_e - w->pt_eng_T_f;
-    w->der_pt_eng_w = (t_021bdc + w->pt_eng_flange_tau)/p->pt_eng_J;  /* models/lib/powertrain.spool:38 */
+    w->der_pt_eng_w = (w->pt_eng_flange_tau + t_021bdc)/p->pt_eng_J;  /* models/lib/powertrain.spool:38 */
     const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
     w->pt_c1r_cap = t_2021c2*q->q_48;  /* models/lib/clutch_wet.spool:46 */
     const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-    w->pt_c123_cap = t_e21b5c*q->q_49;  /* models/lib/clutch_wet.spool:46 */
+    w->pt_c123_cap = q->q_49*t_e21b5c;  /* models/lib/clutch_wet.spool:46 */
     const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-    w->pt_c34_cap = t_07bc59*q->q_50;  /* models/lib/clutch_wet.spool:46 */
+    w->pt_c34_cap = q->q_50*t_07bc59;  /* models/lib/clutch_wet.spool:46 */
     const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
-    w->pt_c24_cap = t_5b2f84*q->q_51;  /* models/lib/clutch_wet.spool:46 */
+    w->pt_c24_cap = q->q_51*t_5b2f84;  /* models/lib/clutch_wet.spool:46 */
     w->pt_line_pump_Q_t = q->q_52;  /* models/lib/hydraulics.spool:94 */
     w->pt_line_pump_out_p = x->pt_line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->pt_line_pump_dP = w->pt_line_pump_out_p;  /* models/lib/hydraulics.spool:95 */
-    w->pt_line_pump_Q_lk = w->pt_line_pump_dP*q->pt_line_pump_K1 + q->q_53;  /* models/lib/hydraulics.spool:96 */
+    w->pt_line_pump_Q_lk = q->q_53 + w->pt_line_pump_dP*q->pt_line_pump_K1;  /* models/lib/hydraulics.spool:96 */
     w->pt_line_pump_out_q = -(w->pt_line_pump_Q_t - w->pt_line_pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
     w->pt_line_relief_a_q = (d->rel_20 ? p->pt_line_relief_G*(w->pt_line_pump_out_p - q->pt_line_relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
     w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:57 */
     w->pt_a1r_p = w->pt_a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t_13edf5 = w->pt_line_pump_out_p - w->pt_a1r_p;
-    w->pt_a1r_supply_q = (d->rel_21 ? t_13edf5*(p->pt_a1r_prv_Cd*(3.14159265358979*x->pt_a1r_prv_L*q->q_54*(q->pt_a1r_prv_d - x->pt_a1r_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t_13edf5*t_13edf5 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->pt_a1r_supply_q = (d->rel_21 ? q->q_56*(p->pt_a1r_prv_Cd*((q->pt_a1r_prv_d - q->q_55*(q->q_54*x->pt_a1r_prv_L))*(q->q_54*(3.14159265358979*x->pt_a1r_prv_L))))*t_13edf5/sqrt(sqrt(q->q_57 + t_13edf5*t_13edf5)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_a123_P_c = p->pt_a123_head_A*(w->pt_a123_w_drum*(w->pt_a123_w_drum*p->pt_a123_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:57 */
     w->pt_a123_p = w->pt_a123_head_piston_p - w->pt_a123_P_c;  /* models/lib/clutch_actuator.spool:29 */
     const double t_c29fce = w->pt_line_pump_out_p - w->pt_a123_p;
-    w->pt_a123_supply_q = (d->rel_22 ? t_c29fce*(p->pt_a123_prv_Cd*(3.14159265358979*x->pt_a123_prv_L*q->q_58*(q->pt_a123_prv_d - x->pt_a123_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t_c29fce*t_c29fce + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->pt_a34_P_c = p->pt_a34_head_A*(w->pt_a34_w_drum*(w->pt_a34_w_drum*p->pt_a34_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
+    w->pt_a123_supply_q = (d->rel_22 ? (q->pt_a123_prv_d - q->q_59*(q->q_58*x->pt_a123_prv_L))*(q->q_58*(3.14159265358979*x->pt_a123_prv_L))*p->pt_a123_prv_Cd*q->q_60*t_c29fce/sqrt(sqrt(q->q_61 + t_c29fce*t_c29fce)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->pt_a34_P_c = w->pt_a34_w_drum*(w->pt_a34_w_drum*p->pt_a34_head_rho)*p->pt_a34_head_A/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:57 */
     w->pt_a34_p = w->pt_a34_head_piston_p - w->pt_a34_P_c;  /* models/lib/clutch_actuator.spool:29 */
     const double t_5a4cf4 = w->pt_line_pump_out_p - w->pt_a34_p;
-    w->pt_a34_supply_q = (d->rel_23 ? t_5a4cf4*(p->pt_a34_prv_Cd*(3.14159265358979*x->pt_a34_prv_L*q->q_62*(q->pt_a34_prv_d - x->pt_a34_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t_5a4cf4*t_5a4cf4 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->pt_a34_supply_q = (d->rel_23 ? q->q_64*(q->q_62*(3.14159265358979*x->pt_a34_prv_L)*(q->pt_a34_prv_d - q->q_63*(q->q_62*x->pt_a34_prv_L))*p->pt_a34_prv_Cd)*t_5a4cf4/sqrt(sqrt(q->q_65 + t_5a4cf4*t_5a4cf4)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:57 */
     w->pt_a24_p = w->pt_a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t_d74171 = w->pt_line_pump_out_p - w->pt_a24_p;
-    w->pt_a24_supply_q = (d->rel_24 ? t_d74171*(p->pt_a24_prv_Cd*(3.14159265358979*x->pt_a24_prv_L*q->q_66*(q->pt_a24_prv_d - x->pt_a24_prv_L*q->q_66*q->q_67))*q->q_68)/sqrt(sqrt(t_d74171*t_d74171 + q->q_69)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->pt_line_out_q = -(w->pt_a24_supply_q + (w->pt_a34_supply_q + (w->pt_a1r_supply_q + w->pt_a123_supply_q)));  /* models/at4.spool:92 */
-    w->pt_line_pipe_a_q = -(w->pt_line_pump_out_q + w->pt_line_relief_a_q - w->pt_line_out_q);  /* models/lib/clutch_actuator.spool:95 */
-    const double t_935fc5 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
-    const double t_11ac56 = p->pt_line_pipe_R*pow(p->pt_line_pipe_pa/t_935fc5, q->q_70);
-    w->der_pt_line_pipe_p = w->pt_line_pipe_a_q*(p->pt_line_pipe_beta0*(1.0 + t_11ac56)/(1.0 + p->pt_line_pipe_beta0*t_11ac56/(p->pt_line_pipe_gamma*t_935fc5))/p->pt_line_pipe_V);  /* models/lib/hydraulics.spool:50 */
+    w->pt_a24_supply_q = (d->rel_24 ? q->q_68*(p->pt_a24_prv_Cd*(q->q_66*(3.14159265358979*x->pt_a24_prv_L)*(q->pt_a24_prv_d - q->q_67*(q->q_66*x->pt_a24_prv_L))))*t_d74171/sqrt(sqrt(q->q_69 + t_d74171*t_d74171)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->pt_line_out_q = -(w->pt_a24_supply_q + (w->pt_a123_supply_q + w->pt_a1r_supply_q + w->pt_a34_supply_q));  /* models/at4.spool:92 */
+    w->pt_line_pipe_a_q = -(w->pt_line_relief_a_q + w->pt_line_pump_out_q - w->pt_line_out_q);  /* models/lib/clutch_actuator.spool:95 */
+    const double t_474cb1 = p->pt_line_pipe_pa + x->pt_line_pipe_p;
+    const double t_e71544 = pow(p->pt_line_pipe_pa/t_474cb1, q->q_70)*p->pt_line_pipe_R;
+    w->der_pt_line_pipe_p = w->pt_line_pipe_a_q*((1.0 + t_e71544)*p->pt_line_pipe_beta0/(1.0 + t_e71544*p->pt_line_pipe_beta0/(t_474cb1*p->pt_line_pipe_gamma))/p->pt_line_pipe_V);  /* models/lib/hydraulics.spool:50 */
     w->pt_a1r_prv_u = d->pt_a1r_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->pt_a1r_prv_F = p->pt_a1r_prv_Kf*(p->pt_a1r_prv_imin + w->pt_a1r_prv_u*q->q_71);  /* models/lib/hydraulics.spool:157 */
+    w->pt_a1r_prv_F = p->pt_a1r_prv_Kf*(q->q_71*w->pt_a1r_prv_u + p->pt_a1r_prv_imin);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a1r_prv_L = x->pt_a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-    w->pt_a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t_b6de64 : 0.0)*((x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_72) : (d->rel_27 ? (d->rel_28 ? 1.0 - t_b6de64 : 0.0)*((x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_72) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_pt_a1r_prv_v = (w->pt_a1r_prv_F_stop + (w->pt_a1r_prv_F - p->pt_a1r_prv_K*(x->pt_a1r_prv_L + p->pt_a1r_prv_L0) - x->pt_a1r_prv_v*p->pt_a1r_prv_D - w->pt_a1r_p*p->pt_a1r_prv_A))/p->pt_a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t_5d7899 = x->pt_a1r_prv_L*q->q_54*q->q_55;
-    w->pt_a1r_tank_q = -(d->rel_29 ? w->pt_a1r_p*(q->q_56*(p->pt_a1r_prv_Cd*(-3.14159265358979*x->pt_a1r_prv_L*q->q_54*(q->pt_a1r_prv_d + t_5d7899))))/sqrt(sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    w->pt_a1r_prv_F_stop = (d->rel_25 ? (x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_72*(d->rel_26 ? 1.0 + t_b6de64 : 0.0) : (d->rel_27 ? (d->rel_28 ? 1.0 - t_b6de64 : 0.0)*((x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_72) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_pt_a1r_prv_v = (w->pt_a1r_prv_F_stop + (w->pt_a1r_prv_F - p->pt_a1r_prv_K*(p->pt_a1r_prv_L0 + x->pt_a1r_prv_L) - p->pt_a1r_prv_D*x->pt_a1r_prv_v - w->pt_a1r_p*p->pt_a1r_prv_A))/p->pt_a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_13164c = q->q_55*(q->q_54*x->pt_a1r_prv_L);
+    w->pt_a1r_tank_q = -(d->rel_29 ? w->pt_a1r_p*(p->pt_a1r_prv_Cd*((q->pt_a1r_prv_d + t_13164c)*(q->q_54*(-3.14159265358979*x->pt_a1r_prv_L)))*q->q_56)/sqrt(sqrt(q->q_57 + w->pt_a1r_p*w->pt_a1r_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a1r_prv_work_q = -w->pt_a1r_tank_q - w->pt_a1r_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_pt_a1r_piston_x = x->pt_a1r_piston_v;  /* models/lib/clutch.spool:58 */
-    w->pt_a1r_piston_Pf = (d->rel_30 ? x->pt_a1r_piston_P + p->pt_a1r_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t_7c7342 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
+    w->pt_a1r_piston_Pf = (d->rel_30 ? p->pt_a1r_piston_P_c + x->pt_a1r_piston_P : 0.0);  /* models/lib/clutch.spool:64 */
+    const double t_4380ae = p->pt_a1r_piston_k_m*w->pt_a1r_piston_Pf;
     const double t_ccd4c1 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
-    w->pt_a1r_piston_F_drag = (t_7c7342 + p->pt_a1r_piston_c_m + (w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t_7c7342 - p->pt_a1r_piston_c_m)*exp(-(t_ccd4c1*t_ccd4c1)))*tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);  /* models/lib/clutch.spool:65 */
+    w->pt_a1r_piston_F_drag = tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps)*((p->pt_a1r_piston_c_s + w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s - t_4380ae - p->pt_a1r_piston_c_m)*exp(-(t_ccd4c1*t_ccd4c1)) + (t_4380ae + p->pt_a1r_piston_c_m));  /* models/lib/clutch.spool:65 */
     w->pt_a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0)*(x->pt_a1r_piston_x*q->q_74) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t_7f5a45 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
-    w->der_pt_a1r_piston_v = (w->pt_a1r_piston_F_seat + (p->pt_a1r_piston_A*t_7f5a45 - p->pt_a1r_piston_K*(x->pt_a1r_piston_x + p->pt_a1r_piston_x0) - x->pt_a1r_piston_v*p->pt_a1r_piston_D - w->pt_a1r_piston_F_drag - w->pt_c1r_F))/p->pt_a1r_piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_383d69 = p->pt_a1r_piston_P_c + x->pt_a1r_piston_P;
+    w->der_pt_a1r_piston_v = (p->pt_a1r_piston_A*t_383d69 - p->pt_a1r_piston_K*(x->pt_a1r_piston_x + p->pt_a1r_piston_x0) - p->pt_a1r_piston_D*x->pt_a1r_piston_v - w->pt_a1r_piston_F_drag - w->pt_c1r_F + w->pt_a1r_piston_F_seat)/p->pt_a1r_piston_M;  /* models/lib/clutch.spool:59 */
     const double t_1168b3 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
     const double t_c745c5 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t_1168b3, q->q_75);
-    w->der_pt_a1r_piston_P = (-w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A)*(p->pt_a1r_piston_beta0*(1.0 + t_c745c5)/(1.0 + p->pt_a1r_piston_beta0*t_c745c5/(p->pt_a1r_piston_gamma*t_1168b3))/p->pt_a1r_piston_V);  /* models/lib/clutch.spool:70 */
+    w->der_pt_a1r_piston_P = (-w->pt_a1r_prv_work_q - p->pt_a1r_piston_A*x->pt_a1r_piston_v)*((1.0 + t_c745c5)*p->pt_a1r_piston_beta0/(1.0 + t_c745c5*p->pt_a1r_piston_beta0/(t_1168b3*p->pt_a1r_piston_gamma))/p->pt_a1r_piston_V);  /* models/lib/clutch.spool:70 */
     w->pt_a123_prv_u = d->pt_a123_pid_u_cmd;  /* models/lib/clutch.spool:187 */
     w->pt_a123_prv_F = p->pt_a123_prv_Kf*(p->pt_a123_prv_imin + w->pt_a123_prv_u*q->q_77);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a123_prv_L = x->pt_a123_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-    w->pt_a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t_73d738 : 0.0)*((x->pt_a123_prv_L - p->pt_a123_prv_L_max)*q->q_78) : (d->rel_35 ? (d->rel_36 ? 1.0 - t_73d738 : 0.0)*((x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_78) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_pt_a123_prv_v = (w->pt_a123_prv_F_stop + (w->pt_a123_prv_F - p->pt_a123_prv_K*(x->pt_a123_prv_L + p->pt_a123_prv_L0) - x->pt_a123_prv_v*p->pt_a123_prv_D - w->pt_a123_p*p->pt_a123_prv_A))/p->pt_a123_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t_63b085 = x->pt_a123_prv_L*q->q_58*q->q_59;
-    w->pt_a123_tank_q = -(d->rel_37 ? w->pt_a123_p*(q->q_60*(p->pt_a123_prv_Cd*(-3.14159265358979*x->pt_a123_prv_L*q->q_58*(q->pt_a123_prv_d + t_63b085))))/sqrt(sqrt(w->pt_a123_p*w->pt_a123_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    w->pt_a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t_73d738 : 0.0)*(q->q_78*(x->pt_a123_prv_L - p->pt_a123_prv_L_max)) : (d->rel_35 ? (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_78*(d->rel_36 ? 1.0 - t_73d738 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_pt_a123_prv_v = (w->pt_a123_prv_F_stop + (w->pt_a123_prv_F - (x->pt_a123_prv_L + p->pt_a123_prv_L0)*p->pt_a123_prv_K - x->pt_a123_prv_v*p->pt_a123_prv_D - p->pt_a123_prv_A*w->pt_a123_p))/p->pt_a123_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_cb4e3a = q->q_59*(q->q_58*x->pt_a123_prv_L);
+    w->pt_a123_tank_q = -(d->rel_37 ? q->q_60*(p->pt_a123_prv_Cd*(q->q_58*(-3.14159265358979*x->pt_a123_prv_L)*(t_cb4e3a + q->pt_a123_prv_d)))*w->pt_a123_p/sqrt(sqrt(q->q_61 + w->pt_a123_p*w->pt_a123_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a123_prv_work_q = -w->pt_a123_tank_q - w->pt_a123_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_pt_a123_piston_x = x->pt_a123_piston_v;  /* models/lib/clutch.spool:58 */
-    w->pt_a123_piston_Pf = (d->rel_38 ? x->pt_a123_piston_P + p->pt_a123_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t_11c785 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
+    w->pt_a123_piston_Pf = (d->rel_38 ? p->pt_a123_piston_P_c + x->pt_a123_piston_P : 0.0);  /* models/lib/clutch.spool:64 */
+    const double t_491af9 = p->pt_a123_piston_k_m*w->pt_a123_piston_Pf;
     const double t_415900 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
-    w->pt_a123_piston_F_drag = (t_11c785 + p->pt_a123_piston_c_m + (w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t_11c785 - p->pt_a123_piston_c_m)*exp(-(t_415900*t_415900)))*tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->pt_a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0)*(x->pt_a123_piston_x*q->q_80) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t_0bc3bc = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
-    w->der_pt_a123_piston_v = (w->pt_a123_piston_F_seat + (p->pt_a123_piston_A*t_0bc3bc - p->pt_a123_piston_K*(x->pt_a123_piston_x + p->pt_a123_piston_x0) - x->pt_a123_piston_v*p->pt_a123_piston_D - w->pt_a123_piston_F_drag - w->pt_c123_F))/p->pt_a123_piston_M;  /* models/lib/clutch.spool:59 */
+    w->pt_a123_piston_F_drag = ((p->pt_a123_piston_c_s + p->pt_a123_piston_k_s*w->pt_a123_piston_Pf - t_491af9 - p->pt_a123_piston_c_m)*exp(-(t_415900*t_415900)) + (t_491af9 + p->pt_a123_piston_c_m))*tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);  /* models/lib/clutch.spool:65 */
+    w->pt_a123_piston_F_seat = (d->rel_39 ? x->pt_a123_piston_x*q->q_80*(d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_a267b4 = p->pt_a123_piston_P_c + x->pt_a123_piston_P;
+    w->der_pt_a123_piston_v = (p->pt_a123_piston_A*t_a267b4 - p->pt_a123_piston_K*(x->pt_a123_piston_x + p->pt_a123_piston_x0) - x->pt_a123_piston_v*p->pt_a123_piston_D - w->pt_a123_piston_F_drag - w->pt_c123_F + w->pt_a123_piston_F_seat)/p->pt_a123_piston_M;  /* models/lib/clutch.spool:59 */
     const double t_d846cc = x->pt_a123_piston_P + p->pt_a123_piston_pa;
     const double t_c5271e = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t_d846cc, q->q_81);
-    w->der_pt_a123_piston_P = (-w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A)*(p->pt_a123_piston_beta0*(1.0 + t_c5271e)/(1.0 + p->pt_a123_piston_beta0*t_c5271e/(p->pt_a123_piston_gamma*t_d846cc))/p->pt_a123_piston_V);  /* models/lib/clutch.spool:70 */
+    w->der_pt_a123_piston_P = (1.0 + t_c5271e)*p->pt_a123_piston_beta0/(1.0 + p->pt_a123_piston_beta0*t_c5271e/(t_d846cc*p->pt_a123_piston_gamma))/p->pt_a123_piston_V*(-w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A);  /* models/lib/clutch.spool:70 */
     w->pt_a34_prv_u = d->pt_a34_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->pt_a34_prv_F = p->pt_a34_prv_Kf*(p->pt_a34_prv_imin + w->pt_a34_prv_u*q->q_83);  /* models/lib/hydraulics.spool:157 */
+    w->pt_a34_prv_F = (p->pt_a34_prv_imin + q->q_83*w->pt_a34_prv_u)*p->pt_a34_prv_Kf;  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a34_prv_L = x->pt_a34_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-    w->pt_a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t_c1328e : 0.0)*((x->pt_a34_prv_L - p->pt_a34_prv_L_max)*q->q_84) : (d->rel_43 ? (d->rel_44 ? 1.0 - t_c1328e : 0.0)*((x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_84) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_pt_a34_prv_v = (w->pt_a34_prv_F_stop + (w->pt_a34_prv_F - p->pt_a34_prv_K*(x->pt_a34_prv_L + p->pt_a34_prv_L0) - x->pt_a34_prv_v*p->pt_a34_prv_D - w->pt_a34_p*p->pt_a34_prv_A))/p->pt_a34_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t_0ad03d = x->pt_a34_prv_L*q->q_62*q->q_63;
-    w->pt_a34_tank_q = -(d->rel_45 ? w->pt_a34_p*(q->q_64*(p->pt_a34_prv_Cd*(-3.14159265358979*x->pt_a34_prv_L*q->q_62*(q->pt_a34_prv_d + t_0ad03d))))/sqrt(sqrt(w->pt_a34_p*w->pt_a34_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    w->pt_a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t_c1328e : 0.0)*(q->q_84*(x->pt_a34_prv_L - p->pt_a34_prv_L_max)) : (d->rel_43 ? (d->rel_44 ? 1.0 - t_c1328e : 0.0)*((p->pt_a34_prv_L_max + x->pt_a34_prv_L)*q->q_84) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_pt_a34_prv_v = (w->pt_a34_prv_F - p->pt_a34_prv_K*(p->pt_a34_prv_L0 + x->pt_a34_prv_L) - p->pt_a34_prv_D*x->pt_a34_prv_v - w->pt_a34_p*p->pt_a34_prv_A + w->pt_a34_prv_F_stop)/p->pt_a34_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_d14e6e = q->q_63*(q->q_62*x->pt_a34_prv_L);
+    w->pt_a34_tank_q = -(d->rel_45 ? w->pt_a34_p*((t_d14e6e + q->pt_a34_prv_d)*(q->q_62*(-3.14159265358979*x->pt_a34_prv_L))*p->pt_a34_prv_Cd*q->q_64)/sqrt(sqrt(q->q_65 + w->pt_a34_p*w->pt_a34_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a34_prv_work_q = -w->pt_a34_tank_q - w->pt_a34_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_pt_a34_piston_x = x->pt_a34_piston_v;  /* models/lib/clutch.spool:58 */
     w->pt_a34_piston_Pf = (d->rel_46 ? x->pt_a34_piston_P + p->pt_a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
     const double t_a0ff4a = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
     const double t_06fdfb = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
-    w->pt_a34_piston_F_drag = (t_a0ff4a + p->pt_a34_piston_c_m + (w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t_a0ff4a - p->pt_a34_piston_c_m)*exp(-(t_06fdfb*t_06fdfb)))*tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->pt_a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0)*(x->pt_a34_piston_x*q->q_86) : 0.0);  /* models/lib/clutch.spool:69 */
+    w->pt_a34_piston_F_drag = ((w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t_a0ff4a - p->pt_a34_piston_c_m)*exp(-(t_06fdfb*t_06fdfb)) + (t_a0ff4a + p->pt_a34_piston_c_m))*tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);  /* models/lib/clutch.spool:65 */
+    w->pt_a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0)*(q->q_86*x->pt_a34_piston_x) : 0.0);  /* models/lib/clutch.spool:69 */
     const double t_3d7c21 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
-    w->der_pt_a34_piston_v = (w->pt_a34_piston_F_seat + (p->pt_a34_piston_A*t_3d7c21 - p->pt_a34_piston_K*(x->pt_a34_piston_x + p->pt_a34_piston_x0) - x->pt_a34_piston_v*p->pt_a34_piston_D - w->pt_a34_piston_F_drag - w->pt_c34_F))/p->pt_a34_piston_M;  /* models/lib/clutch.spool:59 */
+    w->der_pt_a34_piston_v = (t_3d7c21*p->pt_a34_piston_A - (x->pt_a34_piston_x + p->pt_a34_piston_x0)*p->pt_a34_piston_K - p->pt_a34_piston_D*x->pt_a34_piston_v - w->pt_a34_piston_F_drag - w->pt_c34_F + w->pt_a34_piston_F_seat)/p->pt_a34_piston_M;  /* models/lib/clutch.spool:59 */
     const double t_d05052 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
-    const double t_522e31 = p->pt_a34_piston_R*pow(p->pt_a34_piston_pa/t_d05052, q->q_87);
-    w->der_pt_a34_piston_P = (-w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A)*(p->pt_a34_piston_beta0*(1.0 + t_522e31)/(1.0 + p->pt_a34_piston_beta0*t_522e31/(p->pt_a34_piston_gamma*t_d05052))/p->pt_a34_piston_V);  /* models/lib/clutch.spool:70 */
+    const double t_4a0621 = pow(p->pt_a34_piston_pa/t_d05052, q->q_87)*p->pt_a34_piston_R;
+    w->der_pt_a34_piston_P = (-w->pt_a34_prv_work_q - p->pt_a34_piston_A*x->pt_a34_piston_v)*(p->pt_a34_piston_beta0*(1.0 + t_4a0621)/(1.0 + t_4a0621*p->pt_a34_piston_beta0/(t_d05052*p->pt_a34_piston_gamma))/p->pt_a34_piston_V);  /* models/lib/clutch.spool:70 */
     w->pt_a24_prv_u = d->pt_a24_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->pt_a24_prv_F = p->pt_a24_prv_Kf*(p->pt_a24_prv_imin + w->pt_a24_prv_u*q->q_89);  /* models/lib/hydraulics.spool:157 */
+    w->pt_a24_prv_F = p->pt_a24_prv_Kf*(p->pt_a24_prv_imin + q->q_89*w->pt_a24_prv_u);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a24_prv_L = x->pt_a24_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-    w->pt_a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t_8286df : 0.0)*((x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_90) : (d->rel_51 ? (d->rel_52 ? 1.0 - t_8286df : 0.0)*((x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_90) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_pt_a24_prv_v = (w->pt_a24_prv_F_stop + (w->pt_a24_prv_F - p->pt_a24_prv_K*(x->pt_a24_prv_L + p->pt_a24_prv_L0) - x->pt_a24_prv_v*p->pt_a24_prv_D - w->pt_a24_p*p->pt_a24_prv_A))/p->pt_a24_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t_d27daf = x->pt_a24_prv_L*q->q_66*q->q_67;
-    w->pt_a24_tank_q = -(d->rel_53 ? w->pt_a24_p*(q->q_68*(p->pt_a24_prv_Cd*(-3.14159265358979*x->pt_a24_prv_L*q->q_66*(q->pt_a24_prv_d + t_d27daf))))/sqrt(sqrt(w->pt_a24_p*w->pt_a24_p + q->q_69)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    w->pt_a24_prv_F_stop = (d->rel_49 ? (x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_90*(d->rel_50 ? 1.0 + t_8286df : 0.0) : (d->rel_51 ? (d->rel_52 ? 1.0 - t_8286df : 0.0)*((x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_90) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_pt_a24_prv_v = (w->pt_a24_prv_F_stop + (w->pt_a24_prv_F - p->pt_a24_prv_K*(x->pt_a24_prv_L + p->pt_a24_prv_L0) - p->pt_a24_prv_D*x->pt_a24_prv_v - p->pt_a24_prv_A*w->pt_a24_p))/p->pt_a24_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_4b4626 = q->q_67*(q->q_66*x->pt_a24_prv_L);
+    w->pt_a24_tank_q = -(d->rel_53 ? w->pt_a24_p*(q->q_68*(p->pt_a24_prv_Cd*((t_4b4626 + q->pt_a24_prv_d)*(q->q_66*(-3.14159265358979*x->pt_a24_prv_L)))))/sqrt(sqrt(q->q_69 + w->pt_a24_p*w->pt_a24_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a24_prv_work_q = -w->pt_a24_tank_q - w->pt_a24_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_pt_a24_piston_x = x->pt_a24_piston_v;  /* models/lib/clutch.spool:58 */
-    w->pt_a24_piston_Pf = (d->rel_54 ? x->pt_a24_piston_P + p->pt_a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
+    w->pt_a24_piston_Pf = (d->rel_54 ? p->pt_a24_piston_P_c + x->pt_a24_piston_P : 0.0);  /* models/lib/clutch.spool:64 */
     const double t_2d6711 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
     const double t_97b3b4 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
-    w->pt_a24_piston_F_drag = (t_2d6711 + p->pt_a24_piston_c_m + (w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t_2d6711 - p->pt_a24_piston_c_m)*exp(-(t_97b3b4*t_97b3b4)))*tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);  /* models/lib/clutch.spool:65 */
+    w->pt_a24_piston_F_drag = tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps)*((p->pt_a24_piston_c_s + w->pt_a24_piston_Pf*p->pt_a24_piston_k_s - t_2d6711 - p->pt_a24_piston_c_m)*exp(-(t_97b3b4*t_97b3b4)) + (p->pt_a24_piston_c_m + t_2d6711));  /* models/lib/clutch.spool:65 */
     w->pt_a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0)*(x->pt_a24_piston_x*q->q_92) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t_6d3bfb = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
-    w->der_pt_a24_piston_v = (w->pt_a24_piston_F_seat + (p->pt_a24_piston_A*t_6d3bfb - p->pt_a24_piston_K*(x->pt_a24_piston_x + p->pt_a24_piston_x0) - x->pt_a24_piston_v*p->pt_a24_piston_D - w->pt_a24_piston_F_drag - w->pt_c24_F))/p->pt_a24_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t_3bb07a = x->pt_a24_piston_P + p->pt_a24_piston_pa;
-    const double t_3262e7 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t_3bb07a, q->q_93);
-    w->der_pt_a24_piston_P = (-w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A)*(p->pt_a24_piston_beta0*(1.0 + t_3262e7)/(1.0 + p->pt_a24_piston_beta0*t_3262e7/(p->pt_a24_piston_gamma*t_3bb07a))/p->pt_a24_piston_V);  /* models/lib/clutch.spool:70 */
+    const double t_9a53bb = p->pt_a24_piston_P_c + x->pt_a24_piston_P;
+    w->der_pt_a24_piston_v = (p->pt_a24_piston_A*t_9a53bb - p->pt_a24_piston_K*(x->pt_a24_piston_x + p->pt_a24_piston_x0) - x->pt_a24_piston_v*p->pt_a24_piston_D - w->pt_a24_piston_F_drag - w->pt_c24_F + w->pt_a24_piston_F_seat)/p->pt_a24_piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_37e19e = p->pt_a24_piston_pa + x->pt_a24_piston_P;
+    const double t_959fe3 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t_37e19e, q->q_93);
+    w->der_pt_a24_piston_P = p->pt_a24_piston_beta0*(1.0 + t_959fe3)/(1.0 + t_959fe3*p->pt_a24_piston_beta0/(t_37e19e*p->pt_a24_piston_gamma))/p->pt_a24_piston_V*(-w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A);  /* models/lib/clutch.spool:70 */
 }
 
 static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
@@ -1285,22 +1285,22 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->der_pt_housing_flange_w = 0.0;  /* models/lib/driveline.spool:49 */
     w->pt_sun2_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->pt_sun1_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
-    const double t_2c0449 = p->pt_p2_S*w->pt_p2_ring_tau/p->pt_p2_R;
+    const double t_1cbcdb = w->pt_p2_ring_tau*p->pt_p2_S/p->pt_p2_R;
     const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
     const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
-    const double t_79f542 = (t_639b38 ? w->pt_c24_s : d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu)*q->q_36)))));
-    w->pt_sun2_a_tau = -(t_2c0449 + t_79f542);  /* models/at4.spool:81 */
-    const double t_d1ef18 = -(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28;
-    w->pt_fd_b_tau = t_d1ef18;  /* models/lib/powertrain.spool:111 */
+    const double t_c434f6 = (t_639b38 ? w->pt_c24_s : p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu))*p->pt_c24_R_mean*t_5b2f84*d->pt_c24_dir);
+    w->pt_sun2_a_tau = -(t_1cbcdb + t_c434f6);  /* models/at4.spool:81 */
+    const double t_7854b9 = -(p->pt_veh_M*w->der_pt_veh_v + w->pt_veh_F_R)/q->q_28;
+    w->pt_fd_b_tau = t_7854b9;  /* models/lib/powertrain.spool:111 */
     w->pt_out_b_tau = w->pt_fd_b_tau/p->pt_fd_r;  /* models/lib/driveline.spool:30 */
-    const double t_ab1102 = w->pt_p2_ring_tau + t_2c0449;
-    w->pt_p2_carrier_tau = -t_ab1102;  /* models/lib/driveline.spool:43 */
-    w->pt_p2_sun_tau = t_2c0449;  /* models/lib/driveline.spool:42 */
+    const double t_550459 = t_1cbcdb + w->pt_p2_ring_tau;
+    w->pt_p2_carrier_tau = -t_550459;  /* models/lib/driveline.spool:43 */
+    w->pt_p2_sun_tau = t_1cbcdb;  /* models/lib/driveline.spool:42 */
     const double t_ca649d = p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R;
-    w->pt_p1_carrier_tau = -(w->pt_p1_ring_tau + t_ca649d);  /* models/lib/driveline.spool:43 */
+    w->pt_p1_carrier_tau = -(t_ca649d + w->pt_p1_ring_tau);  /* models/lib/driveline.spool:43 */
     w->pt_p1_sun_tau = t_ca649d;  /* models/lib/driveline.spool:42 */
-    const double t_1c7c1f = p->pt_out_J*w->der_pt_out_a_w;
-    w->pt_out_a_tau = t_1c7c1f - w->pt_out_b_tau;  /* models/lib/driveline.spool:21 */
+    const double t_89bfa7 = w->der_pt_out_a_w*p->pt_out_J;
+    w->pt_out_a_tau = t_89bfa7 - w->pt_out_b_tau;  /* models/lib/driveline.spool:21 */
     w->der_pt_sun2_w = w->pt_sun2_a_tau/p->pt_sun2_J;  /* models/lib/driveline.spool:21 */
     w->der_pt_c24_w_rel = w->der_pt_sun2_w;  /* models/lib/clutch_wet.spool:47 */
     w->der_pt_c34_w_rel = w->der_pt_turbine_w - w->der_pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
@@ -1312,7 +1312,7 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->der_pt_sun1_a_w = w->der_pt_sun1_w;  /* models/lib/driveline.spool:19 */
     w->der_pt_out_w = w->der_pt_out_a_w;  /* models/lib/driveline.spool:19 */
     w->pt_ring1_a_tau = p->pt_ring1_J*w->der_pt_ring1_w;  /* models/lib/driveline.spool:21 */
-    w->pt_T_in = w->pt_c123_a_tau + w->pt_c34_a_tau;  /* models/at4.spool:130 */
+    w->pt_T_in = w->pt_c34_a_tau + w->pt_c123_a_tau;  /* models/at4.spool:130 */
     w->pt_lk_C1R = d->pt_c1r_locked;  /* models/at4.spool:135 */
     w->pt_lk_C123 = d->pt_c123_locked;  /* models/at4.spool:136 */
     w->pt_lk_C34 = d->pt_c34_locked;  /* models/at4.spool:137 */
@@ -1322,7 +1322,7 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->pt_W_converter = x->pt_W_tc;  /* models/at4.spool:149 */
     w->pt_W_road = x->pt_W_rd;  /* models/at4.spool:150 */
     w->pt_sun2_w = w->pt_sun2_a_w;  /* models/lib/driveline.spool:19 */
-    w->pt_E_kin = (p->pt_eng_J*(x->pt_eng_w*x->pt_eng_w) + p->pt_turbine_J*(x->pt_turbine_w*x->pt_turbine_w) + p->pt_sun1_J*(x->pt_sun1_w*x->pt_sun1_w) + p->pt_ring1_J*(x->pt_ring1_w*x->pt_ring1_w) + p->pt_sun2_J*(w->pt_sun2_w*w->pt_sun2_w) + p->pt_out_J*(w->pt_out_w*w->pt_out_w) + p->pt_veh_M*(w->pt_veh_v*w->pt_veh_v))/2.0;  /* models/at4.spool:151 */
+    w->pt_E_kin = (p->pt_ring1_J*(x->pt_ring1_w*x->pt_ring1_w) + (p->pt_turbine_J*(x->pt_turbine_w*x->pt_turbine_w) + p->pt_eng_J*(x->pt_eng_w*x->pt_eng_w) + p->pt_sun1_J*(x->pt_sun1_w*x->pt_sun1_w)) + p->pt_sun2_J*(w->pt_sun2_w*w->pt_sun2_w) + p->pt_out_J*(w->pt_out_w*w->pt_out_w) + p->pt_veh_M*(w->pt_veh_v*w->pt_veh_v))/2.0;  /* models/at4.spool:151 */
     w->pt_drv_v = w->pt_veh_v;  /* models/at4.spool:87 */
     w->pt_sch_v = w->pt_veh_v;  /* models/at4.spool:90 */
     w->pt_a1r_w_drum = 0.0;  /* models/at4.spool:94 */
@@ -1342,20 +1342,20 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->pt_a24_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
     const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
     const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
-    const double t_e2e2e3 = (d->rel_5 ? p->pt_a1r_piston_k_pack*t_6e8f1f*(1.0 + (t_c678ed*t_c678ed)) : 0.0);
-    w->pt_a1r_piston_T = t_e2e2e3*q->q_76;  /* models/lib/clutch.spool:71 */
+    const double t_675eb8 = (d->rel_5 ? (1.0 + (t_c678ed*t_c678ed))*(t_6e8f1f*p->pt_a1r_piston_k_pack) : 0.0);
+    w->pt_a1r_piston_T = q->q_76*t_675eb8;  /* models/lib/clutch.spool:71 */
     const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
     const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
-    const double t_acee0a = (d->rel_0 ? p->pt_a123_piston_k_pack*t_0e4916*(1.0 + (t_dd9903*t_dd9903)) : 0.0);
-    w->pt_a123_piston_T = t_acee0a*q->q_82;  /* models/lib/clutch.spool:71 */
+    const double t_625c26 = (d->rel_0 ? (1.0 + (t_dd9903*t_dd9903))*(p->pt_a123_piston_k_pack*t_0e4916) : 0.0);
+    w->pt_a123_piston_T = q->q_82*t_625c26;  /* models/lib/clutch.spool:71 */
     const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
     const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
-    const double t_31288d = (d->rel_7 ? p->pt_a34_piston_k_pack*t_d074f7*(1.0 + (t_655116*t_655116)) : 0.0);
-    w->pt_a34_piston_T = t_31288d*q->q_88;  /* models/lib/clutch.spool:71 */
+    const double t_4dfffa = (d->rel_7 ? (1.0 + (t_655116*t_655116))*(t_d074f7*p->pt_a34_piston_k_pack) : 0.0);
+    w->pt_a34_piston_T = q->q_88*t_4dfffa;  /* models/lib/clutch.spool:71 */
     const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
     const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
-    const double t_8d5707 = (d->rel_3 ? p->pt_a24_piston_k_pack*t_7283e3*(1.0 + (t_f3b357*t_f3b357)) : 0.0);
-    w->pt_a24_piston_T = t_8d5707*q->q_94;  /* models/lib/clutch.spool:71 */
+    const double t_1cff85 = (d->rel_3 ? (1.0 + (t_f3b357*t_f3b357))*(p->pt_a24_piston_k_pack*t_7283e3) : 0.0);
+    w->pt_a24_piston_T = t_1cff85*q->q_94;  /* models/lib/clutch.spool:71 */
     w->pt_a1r_p_ref = d->pt_ctl_r1;  /* models/lib/shift.spool:226 */
     w->pt_a123_p_ref = d->pt_ctl_r2;  /* models/lib/shift.spool:227 */
     w->pt_a34_p_ref = d->pt_ctl_r3;  /* models/lib/shift.spool:228 */
@@ -1363,7 +1363,7 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->pt_ctl_gear = d->pt_ctl_g_cur;  /* models/lib/shift.spool:230 */
     w->pt_ctl_phase = d->pt_ctl_ph;  /* models/lib/shift.spool:231 */
     w->pt_housing_flange_tau = -(-w->pt_c1r_a_tau - w->pt_c24_a_tau);  /* models/at4.spool:82 */
-    w->pt_line_tank_q = -(w->pt_a24_tank_q + (w->pt_a34_tank_q + (w->pt_a1r_tank_q + w->pt_a123_tank_q)));  /* models/at4.spool:93 */
+    w->pt_line_tank_q = -(w->pt_a123_tank_q + w->pt_a1r_tank_q + w->pt_a34_tank_q + w->pt_a24_tank_q);  /* models/at4.spool:93 */
     w->pt_line_sump_a_q = -(w->pt_line_pump_inlet_q - w->pt_line_relief_a_q - w->pt_line_tank_q);  /* models/lib/clutch_actuator.spool:94 */
 }
 
@@ -1381,8 +1381,8 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[31] = 1;
     }
-    const double t_1d439b = ((double)(1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack > 0.0));
-    c = t_1d439b;
+    const double t_29ffe3 = ((double)(1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack > 0.0));
+    c = t_29ffe3;
     if (d->rel_1 != c) {
         d->rel_1 = c;
         changed = 1;
@@ -1405,8 +1405,8 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[34] = 1;
     }
-    const double t_dfb5d5 = ((double)(1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack > 0.0));
-    c = t_dfb5d5;
+    const double t_3d19e6 = ((double)(1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack > 0.0));
+    c = t_3d19e6;
     if (d->rel_4 != c) {
         d->rel_4 = c;
         changed = 1;
@@ -1421,8 +1421,8 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[36] = 1;
     }
-    const double t_0d2864 = ((double)(1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack > 0.0));
-    c = t_0d2864;
+    const double t_b308df = ((double)(1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack > 0.0));
+    c = t_b308df;
     if (d->rel_6 != c) {
         d->rel_6 = c;
         changed = 1;
@@ -1437,8 +1437,8 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[38] = 1;
     }
-    const double t_0b2db5 = ((double)(1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack > 0.0));
-    c = t_0b2db5;
+    const double t_83c376 = ((double)(1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack > 0.0));
+    c = t_83c376;
     if (d->rel_8 != c) {
         d->rel_8 = c;
         changed = 1;
@@ -1582,8 +1582,8 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
             flip[56] = 1;
     }
     const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-    const double t_d3fc20 = ((double)(1.0 + t_b6de64 > 0.0));
-    c = t_d3fc20;
+    const double t_711e11 = ((double)(1.0 + t_b6de64 > 0.0));
+    c = t_711e11;
     if (d->rel_26 != c) {
         d->rel_26 = c;
         changed = 1;
@@ -1614,9 +1614,9 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[60] = 1;
     }
-    const double t_7f5a45 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
-    const double t_02d632 = ((double)(t_7f5a45 > 0.0));
-    c = t_02d632;
+    const double t_383d69 = p->pt_a1r_piston_P_c + x->pt_a1r_piston_P;
+    const double t_729cb9 = ((double)(t_383d69 > 0.0));
+    c = t_729cb9;
     if (d->rel_30 != c) {
         d->rel_30 = c;
         changed = 1;
@@ -1648,8 +1648,8 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
             flip[64] = 1;
     }
     const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-    const double t_db243e = ((double)(1.0 + t_73d738 > 0.0));
-    c = t_db243e;
+    const double t_9bf9aa = ((double)(1.0 + t_73d738 > 0.0));
+    c = t_9bf9aa;
     if (d->rel_34 != c) {
         d->rel_34 = c;
         changed = 1;
@@ -1680,9 +1680,9 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[68] = 1;
     }
-    const double t_0bc3bc = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
-    const double t_48bc1e = ((double)(t_0bc3bc > 0.0));
-    c = t_48bc1e;
+    const double t_a267b4 = p->pt_a123_piston_P_c + x->pt_a123_piston_P;
+    const double t_be538e = ((double)(t_a267b4 > 0.0));
+    c = t_be538e;
     if (d->rel_38 != c) {
         d->rel_38 = c;
         changed = 1;
@@ -1714,8 +1714,8 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
             flip[72] = 1;
     }
     const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-    const double t_9c0ab2 = ((double)(1.0 + t_c1328e > 0.0));
-    c = t_9c0ab2;
+    const double t_8a3cda = ((double)(1.0 + t_c1328e > 0.0));
+    c = t_8a3cda;
     if (d->rel_42 != c) {
         d->rel_42 = c;
         changed = 1;
@@ -1780,8 +1780,8 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
             flip[80] = 1;
     }
     const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-    const double t_9bfbe4 = ((double)(1.0 + t_8286df > 0.0));
-    c = t_9bfbe4;
+    const double t_ec1ef7 = ((double)(1.0 + t_8286df > 0.0));
+    c = t_ec1ef7;
     if (d->rel_50 != c) {
         d->rel_50 = c;
         changed = 1;
@@ -1812,9 +1812,9 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[84] = 1;
     }
-    const double t_6d3bfb = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
-    const double t_be7a37 = ((double)(t_6d3bfb > 0.0));
-    c = t_be7a37;
+    const double t_9a53bb = p->pt_a24_piston_P_c + x->pt_a24_piston_P;
+    const double t_8ba6e4 = ((double)(t_9a53bb > 0.0));
+    c = t_8ba6e4;
     if (d->rel_54 != c) {
         d->rel_54 = c;
         changed = 1;
@@ -1862,9 +1862,9 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
     }
     const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
     const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
-    const double t_31288d = (t_66c681 ? p->pt_a34_piston_k_pack*t_d074f7*(1.0 + (t_655116*t_655116)) : 0.0);
-    const double t_f766a2 = t_31288d*(t_0b2db5 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
-    c = ((double)(t_f766a2 > 0.0));
+    const double t_4dfffa = (t_66c681 ? (1.0 + (t_655116*t_655116))*(t_d074f7*p->pt_a34_piston_k_pack) : 0.0);
+    const double t_ec98c6 = t_4dfffa*(t_83c376 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
+    c = ((double)(t_ec98c6 > 0.0));
     if (d->rel_60 != c) {
         d->rel_60 = c;
         changed = 1;
@@ -1880,9 +1880,9 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
     }
     const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
     const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
-    const double t_acee0a = (t_3d4848 ? p->pt_a123_piston_k_pack*t_0e4916*(1.0 + (t_dd9903*t_dd9903)) : 0.0);
-    const double t_61dc79 = t_acee0a*(t_1d439b ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
-    c = ((double)(t_61dc79 > 0.0));
+    const double t_625c26 = (t_3d4848 ? (1.0 + (t_dd9903*t_dd9903))*(p->pt_a123_piston_k_pack*t_0e4916) : 0.0);
+    const double t_accfe8 = t_625c26*(t_29ffe3 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
+    c = ((double)(t_accfe8 > 0.0));
     if (d->rel_62 != c) {
         d->rel_62 = c;
         changed = 1;
@@ -1898,9 +1898,9 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
     }
     const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
     const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
-    const double t_e2e2e3 = (t_cbc921 ? p->pt_a1r_piston_k_pack*t_6e8f1f*(1.0 + (t_c678ed*t_c678ed)) : 0.0);
-    const double t_2ad66a = t_e2e2e3*(t_0d2864 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
-    c = ((double)(t_2ad66a > 0.0));
+    const double t_675eb8 = (t_cbc921 ? (1.0 + (t_c678ed*t_c678ed))*(t_6e8f1f*p->pt_a1r_piston_k_pack) : 0.0);
+    const double t_6fc8a8 = (t_b308df ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0)*t_675eb8;
+    c = ((double)(t_6fc8a8 > 0.0));
     if (d->rel_64 != c) {
         d->rel_64 = c;
         changed = 1;
@@ -1916,24 +1916,24 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
     }
     const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
     const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
-    const double t_8d5707 = (t_b4407d ? p->pt_a24_piston_k_pack*t_7283e3*(1.0 + (t_f3b357*t_f3b357)) : 0.0);
-    const double t_ae13e0 = t_8d5707*(t_dfb5d5 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
-    c = ((double)(t_ae13e0 > 0.0));
+    const double t_1cff85 = (t_b4407d ? (1.0 + (t_f3b357*t_f3b357))*(p->pt_a24_piston_k_pack*t_7283e3) : 0.0);
+    const double t_f26410 = t_1cff85*(t_3d19e6 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
+    c = ((double)(t_f26410 > 0.0));
     if (d->rel_66 != c) {
         d->rel_66 = c;
         changed = 1;
         if (flip)
             flip[97] = 1;
     }
-    c = ((double)((x->pt_ring1_w*q->q_32 - p->pt_p2_R*((x->pt_sun1_w*p->pt_p1_S + x->pt_ring1_w*p->pt_p1_R)/q->q_27))/p->pt_p2_S < 0.0));
+    c = ((double)((q->q_32*x->pt_ring1_w - p->pt_p2_R*((p->pt_p1_S*x->pt_sun1_w + p->pt_p1_R*x->pt_ring1_w)/q->q_27))/p->pt_p2_S < 0.0));
     if (d->rel_67 != c) {
         d->rel_67 = c;
         changed = 1;
         if (flip)
             flip[98] = 1;
     }
-    const double t_9560c8 = (x->pt_sun1_w*p->pt_p1_S + x->pt_ring1_w*p->pt_p1_R)/q->q_27;
-    c = ((double)(t_9560c8/p->pt_fd_r/q->q_28 < 0.0));
+    const double t_c3040d = (p->pt_p1_S*x->pt_sun1_w + p->pt_p1_R*x->pt_ring1_w)/q->q_27;
+    c = ((double)(t_c3040d/p->pt_fd_r/q->q_28 < 0.0));
     if (d->rel_68 != c) {
         d->rel_68 = c;
         changed = 1;
@@ -2183,22 +2183,22 @@ void AT4FTP75_init(double t0, const AT4FTP75_inputs *u, const AT4FTP75_params *p
     {
     AT4FTP75_vars wv, *w = &wv;
     AT4FTP75_solve(t0, x, d, wk, u, p, q, w);
-    d->when_pre_0 = (((d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir <= 0.0) && (t >= d->pt_c1r_t_released + p->pt_c1r_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    d->when_pre_0 = (((w->pt_c1r_w_rel*d->pt_c1r_dir + d->pt_c1r_locked <= 0.0) && (t >= p->pt_c1r_t_check + d->pt_c1r_t_released)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_1 = (((w->pt_c1r_cap > p->pt_c1r_cap_min) && (d->pt_c1r_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
     const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
-    d->when_pre_2 = (((t_6512d9 && (t >= p->pt_c1r_t_check + d->pt_c1r_t_locked)) && (fabs(w->pt_c1r_a_tau) > w->pt_c1r_cap + (1.0 - d->pt_c1r_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_3 = (((d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir <= 0.0) && (t >= d->pt_c123_t_released + p->pt_c123_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    d->when_pre_2 = ((((t >= p->pt_c1r_t_check + d->pt_c1r_t_locked) && t_6512d9) && (fabs(w->pt_c1r_a_tau) > 1.0 - d->pt_c1r_locked + w->pt_c1r_cap)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_3 = (((d->pt_c123_locked + d->pt_c123_dir*w->pt_c123_w_rel <= 0.0) && (t >= d->pt_c123_t_released + p->pt_c123_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_4 = (((w->pt_c123_cap > p->pt_c123_cap_min) && (d->pt_c123_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
     const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-    d->when_pre_5 = (((t_924339 && (t >= p->pt_c123_t_check + d->pt_c123_t_locked)) && (fabs(w->pt_c123_a_tau) > w->pt_c123_cap + (1.0 - d->pt_c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_6 = (((d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir <= 0.0) && (t >= d->pt_c34_t_released + p->pt_c34_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_7 = (((w->pt_c34_cap > p->pt_c34_cap_min) && (d->pt_c34_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_5 = (((t_924339 && (t >= d->pt_c123_t_locked + p->pt_c123_t_check)) && (fabs(w->pt_c123_a_tau) > w->pt_c123_cap + (1.0 - d->pt_c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_6 = (((t >= d->pt_c34_t_released + p->pt_c34_t_check) && (w->pt_c34_w_rel*d->pt_c34_dir + d->pt_c34_locked <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    d->when_pre_7 = (((d->pt_c34_locked < 0.5) && (w->pt_c34_cap > p->pt_c34_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
     const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-    d->when_pre_8 = (((t_3ce48b && (t >= p->pt_c34_t_check + d->pt_c34_t_locked)) && (fabs(w->pt_c34_a_tau) > w->pt_c34_cap + (1.0 - d->pt_c34_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_8 = ((((t >= p->pt_c34_t_check + d->pt_c34_t_locked) && t_3ce48b) && (fabs(w->pt_c34_a_tau) > 1.0 - d->pt_c34_locked + w->pt_c34_cap)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_9 = (((d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir <= 0.0) && (t >= d->pt_c24_t_released + p->pt_c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_10 = (((w->pt_c24_cap > p->pt_c24_cap_min) && (d->pt_c24_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_10 = (((d->pt_c24_locked < 0.5) && (w->pt_c24_cap > p->pt_c24_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
     const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
-    d->when_pre_11 = (((t_639b38 && (t >= p->pt_c24_t_check + d->pt_c24_t_locked)) && (fabs(w->pt_c24_a_tau) > w->pt_c24_cap + (1.0 - d->pt_c24_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_11 = (((fabs(w->pt_c24_a_tau) > 1.0 - d->pt_c24_locked + w->pt_c24_cap) && (t_639b38 && (t >= d->pt_c24_t_locked + p->pt_c24_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     }
 }
 
@@ -2303,14 +2303,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t_8af8a6 = (d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
         const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-        const double t_c4e069 = p->pt_a123_piston_k_pack*t_0e4916;
         const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
-        const double t_c47fdf = 1.0 + (t_dd9903*t_dd9903);
-        part[0] = t_8af8a6*(d->rel_0 ? t_c4e069*(1.0/p->pt_a123_piston_dx_ref*(2.0*t_dd9903)) + p->pt_a123_piston_k_pack*t_c47fdf : 0.0);
-        const double t_acee0a = (d->rel_0 ? t_c4e069*t_c47fdf : 0.0);
-        part[1] = t_acee0a*(d->rel_1 ? 1.0/p->pt_a123_piston_v_pack : 0.0);
+        const double t_7549eb = 1.0 + (t_dd9903*t_dd9903);
+        const double t_c4e069 = p->pt_a123_piston_k_pack*t_0e4916;
+        const double t_6e0233 = (d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
+        part[0] = (d->rel_0 ? t_7549eb*p->pt_a123_piston_k_pack + 2.0*t_dd9903*(1.0/p->pt_a123_piston_dx_ref)*t_c4e069 : 0.0)*t_6e0233;
+        const double t_625c26 = (d->rel_0 ? t_7549eb*t_c4e069 : 0.0);
+        part[1] = t_625c26*(d->rel_1 ? 1.0/p->pt_a123_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[348 + col] = 0
                 + part[0] * sx[348 + col]
@@ -2335,16 +2335,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[3];
         const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-        part[0] = q->q_29*(1.0/p->pt_veh_v_eps*(1.0 - (t_4901d7*t_4901d7)));
+        part[0] = 1.0/p->pt_veh_v_eps*(1.0 - (t_4901d7*t_4901d7))*q->q_29;
         for (col = 0; col < 29; col++)
             sw[464 + col] = 0
                 + part[0] * sw[203 + col];
     }
     {
         double part[2];
-        const double t_fad9df = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
         const double t_36859c = w->pt_veh_v*q->q_30;
-        part[0] = (t_fad9df*q->q_30 + t_36859c*(d->rel_2 ? -1.0 : 1.0))/2.0;
+        const double t_fad9df = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
+        part[0] = ((d->rel_2 ? -1.0 : 1.0)*t_36859c + q->q_30*t_fad9df)/2.0;
         for (col = 0; col < 29; col++)
             sw[493 + col] = 0
                 + part[0] * sw[203 + col];
@@ -2363,11 +2363,11 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t_7e6403 = w->pt_veh_brake*p->pt_veh_F_brake_max;
         const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
         const double t_03882b = 1.0/p->pt_veh_v_eps*(1.0 - (t_4901d7*t_4901d7));
-        part[0] = t_7e6403*t_03882b;
-        part[1] = t_4901d7*p->pt_veh_F_brake_max;
+        const double t_09ef97 = p->pt_veh_F_brake_max*w->pt_veh_brake;
+        part[0] = t_03882b*t_09ef97;
+        part[1] = p->pt_veh_F_brake_max*t_4901d7;
         for (col = 0; col < 29; col++)
             sw[580 + col] = 0
                 + part[0] * sw[203 + col]
@@ -2388,14 +2388,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t_ba18f5 = (d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
         const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-        const double t_6c8bb3 = p->pt_a24_piston_k_pack*t_7283e3;
         const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
-        const double t_071292 = 1.0 + (t_f3b357*t_f3b357);
-        part[0] = t_ba18f5*(d->rel_3 ? t_6c8bb3*(1.0/p->pt_a24_piston_dx_ref*(2.0*t_f3b357)) + p->pt_a24_piston_k_pack*t_071292 : 0.0);
-        const double t_8d5707 = (d->rel_3 ? t_6c8bb3*t_071292 : 0.0);
-        part[1] = t_8d5707*(d->rel_4 ? 1.0/p->pt_a24_piston_v_pack : 0.0);
+        const double t_6c8bb3 = p->pt_a24_piston_k_pack*t_7283e3;
+        const double t_735322 = 1.0 + (t_f3b357*t_f3b357);
+        const double t_f66ba0 = (d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
+        part[0] = (d->rel_3 ? 2.0*t_f3b357*(1.0/p->pt_a24_piston_dx_ref)*t_6c8bb3 + p->pt_a24_piston_k_pack*t_735322 : 0.0)*t_f66ba0;
+        const double t_1cff85 = (d->rel_3 ? t_735322*t_6c8bb3 : 0.0);
+        part[1] = t_1cff85*(d->rel_4 ? 1.0/p->pt_a24_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[638 + col] = 0
                 + part[0] * sx[638 + col]
@@ -2419,14 +2419,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t_85341a = (d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
+        const double t_34fc6f = (d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
         const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-        const double t_b3ede0 = p->pt_a1r_piston_k_pack*t_6e8f1f;
         const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
-        const double t_214536 = 1.0 + (t_c678ed*t_c678ed);
-        part[0] = t_85341a*(d->rel_5 ? t_b3ede0*(1.0/p->pt_a1r_piston_dx_ref*(2.0*t_c678ed)) + p->pt_a1r_piston_k_pack*t_214536 : 0.0);
-        const double t_e2e2e3 = (d->rel_5 ? t_b3ede0*t_214536 : 0.0);
-        part[1] = t_e2e2e3*(d->rel_6 ? 1.0/p->pt_a1r_piston_v_pack : 0.0);
+        const double t_c00a86 = 1.0 + (t_c678ed*t_c678ed);
+        const double t_1328d4 = t_6e8f1f*p->pt_a1r_piston_k_pack;
+        part[0] = t_34fc6f*(d->rel_5 ? t_c00a86*p->pt_a1r_piston_k_pack + t_1328d4*(2.0*t_c678ed*(1.0/p->pt_a1r_piston_dx_ref)) : 0.0);
+        const double t_675eb8 = (d->rel_5 ? t_c00a86*t_1328d4 : 0.0);
+        part[1] = (d->rel_6 ? 1.0/p->pt_a1r_piston_v_pack : 0.0)*t_675eb8;
         for (col = 0; col < 29; col++)
             sw[812 + col] = 0
                 + part[0] * sx[203 + col]
@@ -2441,14 +2441,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t_3924fe = (d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
+        const double t_ead0d4 = (d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
         const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-        const double t_7964b4 = p->pt_a34_piston_k_pack*t_d074f7;
+        const double t_160238 = t_d074f7*p->pt_a34_piston_k_pack;
         const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
-        const double t_de2ff4 = 1.0 + (t_655116*t_655116);
-        part[0] = t_3924fe*(d->rel_7 ? t_7964b4*(1.0/p->pt_a34_piston_dx_ref*(2.0*t_655116)) + p->pt_a34_piston_k_pack*t_de2ff4 : 0.0);
-        const double t_31288d = (d->rel_7 ? t_7964b4*t_de2ff4 : 0.0);
-        part[1] = t_31288d*(d->rel_8 ? 1.0/p->pt_a34_piston_v_pack : 0.0);
+        const double t_a3b7e0 = 1.0 + (t_655116*t_655116);
+        part[0] = t_ead0d4*(d->rel_7 ? t_160238*(1.0/p->pt_a34_piston_dx_ref*(2.0*t_655116)) + t_a3b7e0*p->pt_a34_piston_k_pack : 0.0);
+        const double t_4dfffa = (d->rel_7 ? t_a3b7e0*t_160238 : 0.0);
+        part[1] = (d->rel_8 ? 1.0/p->pt_a34_piston_v_pack : 0.0)*t_4dfffa;
         for (col = 0; col < 29; col++)
             sw[870 + col] = 0
                 + part[0] * sx[493 + col]
@@ -2481,7 +2481,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         double part[3];
         const double t_a8575f = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
         part[0] = 1.0/t_a8575f;
-        part[1] = -(w->pt_tc_turbine_w*(d->rel_9 ? 1.0 : 0.0)/(t_a8575f*t_a8575f));
+        part[1] = -((d->rel_9 ? 1.0 : 0.0)*w->pt_tc_turbine_w/(t_a8575f*t_a8575f));
         for (col = 0; col < 29; col++)
             sw[986 + col] = 0
                 + part[0] * sw[957 + col]
@@ -2489,29 +2489,29 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t_410d09 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-        const double t_c80b76 = 3.0 - t_410d09/p->pt_tc_sr_blend;
-        const double t_dfd6df = t_410d09/q->q_35;
-        const double t_a3e8b0 = (t_dfd6df*t_dfd6df);
-        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t_c80b76*(1.0/q->q_35*(2.0*t_dfd6df)) + t_a3e8b0*(-(1.0/p->pt_tc_sr_blend))));
+        const double t_a739d9 = w->pt_tc_sr - p->pt_tc_sr_switch + p->pt_tc_sr_blend;
+        const double t_55648a = t_a739d9/q->q_35;
+        const double t_8cfbe8 = 3.0 - t_a739d9/p->pt_tc_sr_blend;
+        const double t_b77e5a = (t_55648a*t_55648a);
+        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : 2.0*t_55648a*(1.0/q->q_35)*t_8cfbe8 + -(1.0/p->pt_tc_sr_blend)*t_b77e5a));
         for (col = 0; col < 29; col++)
             sw[1015 + col] = 0
                 + part[0] * sw[986 + col];
     }
     {
         double part[9];
-        const double t_f73908 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c);
-        const double t_11486a = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_t) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_t) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_t);
-        part[0] = -(t_f73908 - t_11486a);
+        const double t_379fed = p->pt_tc_b_c*w->pt_eng_flange_w*w->pt_tc_turbine_w + p->pt_tc_a_c*w->pt_eng_flange_w*w->pt_eng_flange_w + w->pt_tc_turbine_w*(p->pt_tc_c_c*w->pt_tc_turbine_w);
+        const double t_2049ba = p->pt_tc_c_t*w->pt_tc_turbine_w*w->pt_tc_turbine_w + (p->pt_tc_b_t*w->pt_eng_flange_w*w->pt_tc_turbine_w + p->pt_tc_a_t*w->pt_eng_flange_w*w->pt_eng_flange_w);
+        part[0] = -(t_379fed - t_2049ba);
         const double t_373b2e = 1.0 - w->pt_tc_lam;
-        const double t_94dca0 = w->pt_eng_flange_w*p->pt_tc_a_t;
-        const double t_b298db = w->pt_eng_flange_w*p->pt_tc_a_c;
-        part[1] = -(t_373b2e*(w->pt_tc_turbine_w*p->pt_tc_b_t + (t_94dca0 + t_94dca0)) + w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t_b298db + t_b298db)));
-        const double t_5ad8ca = w->pt_eng_flange_w*p->pt_tc_b_t;
-        const double t_4fafaf = w->pt_tc_turbine_w*p->pt_tc_c_t;
-        const double t_314715 = w->pt_eng_flange_w*p->pt_tc_b_c;
-        const double t_462c67 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-        part[2] = -(t_373b2e*(t_5ad8ca + (t_4fafaf + t_4fafaf)) + w->pt_tc_lam*(t_314715 + (t_462c67 + t_462c67)));
+        const double t_0d54b8 = p->pt_tc_a_t*w->pt_eng_flange_w;
+        const double t_700e2b = p->pt_tc_a_c*w->pt_eng_flange_w;
+        part[1] = -(t_373b2e*(w->pt_tc_turbine_w*p->pt_tc_b_t + (t_0d54b8 + t_0d54b8)) + w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t_700e2b + t_700e2b)));
+        const double t_ca40d1 = p->pt_tc_b_c*w->pt_eng_flange_w;
+        const double t_920c8f = p->pt_tc_c_c*w->pt_tc_turbine_w;
+        const double t_77b8a6 = p->pt_tc_b_t*w->pt_eng_flange_w;
+        const double t_37ba27 = p->pt_tc_c_t*w->pt_tc_turbine_w;
+        part[2] = -(w->pt_tc_lam*(t_ca40d1 + (t_920c8f + t_920c8f)) + t_373b2e*(t_77b8a6 + (t_37ba27 + t_37ba27)));
         for (col = 0; col < 29; col++)
             sw[1044 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -2523,103 +2523,103 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         for (col = 0; col < 29; col++)
             r[0 * 29 + col] = 0;
         const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
-        const double t_bbf19e = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu)*q->q_36));
+        const double t_a549a1 = p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu))*p->pt_c24_R_mean;
         {
-            const double pr = p->pt_p2_S*(-(t_639b38 ? 0.0 : d->pt_c24_dir*(t_bbf19e*(d->rel_12 ? 1.0 : 0.0)))/p->pt_sun2_J)/q->q_40;
+            const double pr = -(t_639b38 ? 0.0 : t_a549a1*(d->rel_12 ? 1.0 : 0.0)*d->pt_c24_dir)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[638 + col];
         }
         const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
         const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
         {
-            const double pr = p->pt_p2_S*(-(t_639b38 ? 0.0 : d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu))))))))/p->pt_sun2_J)/q->q_40;
+            const double pr = -(t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[725 + col];
         }
         {
-            const double pr = p->pt_p2_S*(-(p->pt_p2_S*(-1.0/q->q_28/p->pt_fd_r/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = -(p->pt_p2_S*(-1.0/q->q_28/p->pt_fd_r/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[609 + col];
         }
         const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t_e14a01 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu)*q->q_37));
-        const double t_e128ec = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_e14a01*(d->rel_14 ? 1.0 : 0.0)));
+        const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu)));
+        const double t_2c9b25 = (t_6512d9 ? 0.0 : t_2eb680*(d->rel_14 ? 1.0 : 0.0)*d->pt_c1r_dir);
         {
-            const double pr = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_e128ec)/p->pt_p1_R - t_e128ec)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = -(p->pt_p2_S*((p->pt_p1_S*(-t_2c9b25)/p->pt_p1_R - t_2c9b25)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[812 + col];
         }
         const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
         const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t_ad2946 = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
+        const double t_14b7fb = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)))*p->pt_c1r_n))*d->pt_c1r_dir);
         {
-            const double pr = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_ad2946)/p->pt_p1_R - t_ad2946)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40 - (t_6512d9 ? -1.0/p->pt_c1r_T_lock : 0.0);
+            const double pr = p->pt_p2_S*(-((p->pt_p1_S*(-t_14b7fb)/p->pt_p1_R - t_14b7fb)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J)/q->q_40 - (t_6512d9 ? -1.0/p->pt_c1r_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[841 + col];
         }
         const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-        const double t_4da594 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu)*q->q_38));
-        const double t_d4baf5 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_4da594*(d->rel_16 ? 1.0 : 0.0)));
+        const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu))*p->pt_c34_n);
+        const double t_9645c6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_e97ce0*(d->rel_16 ? 1.0 : 0.0)));
         {
-            const double pr = p->pt_p2_S*(-(p->pt_p2_S*((t_d4baf5 + p->pt_p1_S*t_d4baf5/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_9645c6/p->pt_p1_R + t_9645c6)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
         const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t_0f06a4 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
+        const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t_6eb54a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38)*p->pt_c34_n)*t_07bc59));
         {
-            const double pr = p->pt_p2_S*(-(p->pt_p2_S*((t_0f06a4 + p->pt_p1_S*t_0f06a4/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = -(p->pt_p2_S*((p->pt_p1_S*t_6eb54a/p->pt_p1_R + t_6eb54a)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[899 + col];
         }
         const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
-        const double t_f89e89 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t_1fb6a6 = t_f89e89 - (t_6512d9 ? 0.0 : 1.0);
-        J[0] = t_1fb6a6;
+        const double t_8c8ebd = -((p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        const double t_b076cd = t_8c8ebd - (t_6512d9 ? 0.0 : 1.0);
+        J[0] = t_b076cd;
         J[1] = 0.0;
         const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
-        const double t_2fee51 = p->pt_p2_S*(-(p->pt_p2_S*((t_c50277 + p->pt_p1_S*t_c50277/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        J[2] = t_2fee51;
+        const double t_472165 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_c50277/p->pt_p1_R + t_c50277)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        J[2] = t_472165;
         const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
         const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
         J[3] = t_0e6fa0;
         J[4] = q->q_42;
         for (col = 0; col < 29; col++)
             r[1 * 29 + col] = 0;
-        const double t_7fc3a1 = -t_d4baf5;
-        const double t_f236d0 = p->pt_p2_S*(-(p->pt_p2_S*((t_d4baf5 + p->pt_p1_S*t_d4baf5/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t_61eca1 = p->pt_ring1_J*t_f236d0;
-        const double t_377fe2 = t_61eca1 - t_d4baf5;
-        const double t_7820cb = (p->pt_p1_S*(-t_377fe2)/p->pt_p1_R - t_377fe2)/q->q_39;
+        const double t_9cc14e = -t_9645c6;
+        const double t_40b863 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_9645c6/p->pt_p1_R + t_9645c6)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_abdf15 = p->pt_ring1_J*t_40b863;
+        const double t_69c2ef = t_abdf15 - t_9645c6;
+        const double t_5041bf = (-t_69c2ef*p->pt_p1_S/p->pt_p1_R - t_69c2ef)/q->q_39;
         {
-            const double pr = t_7fc3a1/p->pt_turbine_J - (-(p->pt_p1_S*(-(t_61eca1 + (t_7fc3a1 - (t_7820cb + p->pt_p2_S*t_7820cb/p->pt_p2_R))))/p->pt_p1_R)/p->pt_sun1_J);
+            const double pr = t_9cc14e/p->pt_turbine_J - (-(p->pt_p1_S*(-(t_abdf15 + (t_9cc14e - (t_5041bf*p->pt_p2_S/p->pt_p2_R + t_5041bf))))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_e6973c = -t_0f06a4;
-        const double t_c28b5b = p->pt_p2_S*(-(p->pt_p2_S*((t_0f06a4 + p->pt_p1_S*t_0f06a4/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t_22fd7c = p->pt_ring1_J*t_c28b5b;
-        const double t_8bf3d4 = t_22fd7c - t_0f06a4;
-        const double t_c8d8c5 = (p->pt_p1_S*(-t_8bf3d4)/p->pt_p1_R - t_8bf3d4)/q->q_39;
+        const double t_aa344c = -t_6eb54a;
+        const double t_355877 = -(p->pt_p2_S*((p->pt_p1_S*t_6eb54a/p->pt_p1_R + t_6eb54a)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        const double t_4c6819 = p->pt_ring1_J*t_355877;
+        const double t_4edf16 = t_4c6819 - t_6eb54a;
+        const double t_728bce = (p->pt_p1_S*(-t_4edf16)/p->pt_p1_R - t_4edf16)/q->q_39;
         {
-            const double pr = t_e6973c/p->pt_turbine_J - (-(p->pt_p1_S*(-(t_22fd7c + (t_e6973c - (t_c8d8c5 + p->pt_p2_S*t_c8d8c5/p->pt_p2_R))))/p->pt_p1_R)/p->pt_sun1_J);
+            const double pr = t_aa344c/p->pt_turbine_J - (-(-(t_aa344c - (t_728bce + t_728bce*p->pt_p2_S/p->pt_p2_R) + t_4c6819)*p->pt_p1_S/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[899 + col];
         }
         const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-        const double t_1d4199 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41));
-        const double t_cd4b38 = (t_924339 ? 0.0 : d->pt_c123_dir*(t_1d4199*(d->rel_18 ? 1.0 : 0.0)));
+        const double t_c81619 = (p->pt_c123_mu_1 - exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
+        const double t_245652 = (t_924339 ? 0.0 : d->pt_c123_dir*((d->rel_18 ? 1.0 : 0.0)*t_c81619));
         {
-            const double pr = -t_cd4b38/p->pt_turbine_J - t_cd4b38/p->pt_sun1_J;
+            const double pr = -t_245652/p->pt_turbine_J - t_245652/p->pt_sun1_J;
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[348 + col];
         }
         const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
         const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t_d1c40e = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu))))))));
+        const double t_e3254b = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(-(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean)));
         {
-            const double pr = -t_d1c40e/p->pt_turbine_J - t_d1c40e/p->pt_sun1_J - (t_924339 ? -1.0/p->pt_c123_T_lock : 0.0);
+            const double pr = -t_e3254b/p->pt_turbine_J - t_e3254b/p->pt_sun1_J - (t_924339 ? -1.0/p->pt_c123_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[406 + col];
         }
@@ -2628,56 +2628,56 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[1044 + col];
         }
-        const double t_53575f = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_e128ec)/p->pt_p1_R - t_e128ec)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t_cd17be = p->pt_ring1_J*t_53575f;
-        const double t_bc0b1f = t_e128ec + t_cd17be;
-        const double t_f7fba9 = (p->pt_p1_S*(-t_bc0b1f)/p->pt_p1_R - t_bc0b1f)/q->q_39;
+        const double t_ead9cc = -(p->pt_p2_S*((p->pt_p1_S*(-t_2c9b25)/p->pt_p1_R - t_2c9b25)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        const double t_aa9408 = p->pt_ring1_J*t_ead9cc;
+        const double t_2e100b = t_2c9b25 + t_aa9408;
+        const double t_9eaa01 = (-t_2e100b*p->pt_p1_S/p->pt_p1_R - t_2e100b)/q->q_39;
         {
-            const double pr = -(-(p->pt_p1_S*(-(t_e128ec + (t_cd17be - (t_f7fba9 + p->pt_p2_S*t_f7fba9/p->pt_p2_R))))/p->pt_p1_R)/p->pt_sun1_J);
+            const double pr = -(-(p->pt_p1_S*(-(t_aa9408 - (p->pt_p2_S*t_9eaa01/p->pt_p2_R + t_9eaa01) + t_2c9b25))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t_289cf3 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_ad2946)/p->pt_p1_R - t_ad2946)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t_5d6fc7 = p->pt_ring1_J*t_289cf3;
-        const double t_7cddd1 = t_ad2946 + t_5d6fc7;
-        const double t_fddafe = (p->pt_p1_S*(-t_7cddd1)/p->pt_p1_R - t_7cddd1)/q->q_39;
+        const double t_c23748 = p->pt_p2_S*(-((p->pt_p1_S*(-t_14b7fb)/p->pt_p1_R - t_14b7fb)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_de51e5 = p->pt_ring1_J*t_c23748;
+        const double t_44b3cf = t_14b7fb + t_de51e5;
+        const double t_885cc7 = (p->pt_p1_S*(-t_44b3cf)/p->pt_p1_R - t_44b3cf)/q->q_39;
         {
-            const double pr = -(-(p->pt_p1_S*(-(t_ad2946 + (t_5d6fc7 - (t_fddafe + p->pt_p2_S*t_fddafe/p->pt_p2_R))))/p->pt_p1_R)/p->pt_sun1_J);
+            const double pr = -(-(-(t_de51e5 - (t_885cc7 + t_885cc7*p->pt_p2_S/p->pt_p2_R) + t_14b7fb)*p->pt_p1_S/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t_749a10 = p->pt_p2_S*(-(t_639b38 ? 0.0 : d->pt_c24_dir*(t_bbf19e*(d->rel_12 ? 1.0 : 0.0)))/p->pt_sun2_J)/q->q_40;
-        const double t_38b3f8 = p->pt_ring1_J*t_749a10;
-        const double t_24ab68 = (p->pt_p1_S*(-t_38b3f8)/p->pt_p1_R - t_38b3f8)/q->q_39;
+        const double t_94838b = -(t_639b38 ? 0.0 : t_a549a1*(d->rel_12 ? 1.0 : 0.0)*d->pt_c24_dir)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        const double t_6b7ca5 = t_94838b*p->pt_ring1_J;
+        const double t_b9f16e = (p->pt_p1_S*(-t_6b7ca5)/p->pt_p1_R - t_6b7ca5)/q->q_39;
         {
-            const double pr = -(-(p->pt_p1_S*(-(t_38b3f8 - (t_24ab68 + p->pt_p2_S*t_24ab68/p->pt_p2_R)))/p->pt_p1_R)/p->pt_sun1_J);
+            const double pr = -(-(p->pt_p1_S*(-(t_6b7ca5 - (p->pt_p2_S*t_b9f16e/p->pt_p2_R + t_b9f16e)))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t_d69f27 = p->pt_p2_S*(-(t_639b38 ? 0.0 : d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu))))))))/p->pt_sun2_J)/q->q_40;
-        const double t_c7ad2c = p->pt_ring1_J*t_d69f27;
-        const double t_c2821f = (p->pt_p1_S*(-t_c7ad2c)/p->pt_p1_R - t_c7ad2c)/q->q_39;
+        const double t_c6140d = -(t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        const double t_f1118c = p->pt_ring1_J*t_c6140d;
+        const double t_8264ee = (p->pt_p1_S*(-t_f1118c)/p->pt_p1_R - t_f1118c)/q->q_39;
         {
-            const double pr = -(-(p->pt_p1_S*(-(t_c7ad2c - (t_c2821f + p->pt_p2_S*t_c2821f/p->pt_p2_R)))/p->pt_p1_R)/p->pt_sun1_J);
+            const double pr = -(-(p->pt_p1_S*(-(t_f1118c - (t_8264ee + t_8264ee*p->pt_p2_S/p->pt_p2_R)))/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[725 + col];
         }
         const double t_e3a737 = -1.0/q->q_28/p->pt_fd_r;
-        const double t_dc6db5 = p->pt_p2_S*(-(p->pt_p2_S*(t_e3a737/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t_73caff = p->pt_ring1_J*t_dc6db5;
-        const double t_08a689 = -(-t_e3a737 - (p->pt_p1_S*(-t_73caff)/p->pt_p1_R - t_73caff))/q->q_39;
+        const double t_7c3ed6 = -(p->pt_p2_S*(t_e3a737/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        const double t_458cf4 = p->pt_ring1_J*t_7c3ed6;
+        const double t_18fc2d = -(-t_e3a737 - (p->pt_p1_S*(-t_458cf4)/p->pt_p1_R - t_458cf4))/q->q_39;
         {
-            const double pr = -(-(p->pt_p1_S*(-(t_73caff - (t_08a689 + p->pt_p2_S*t_08a689/p->pt_p2_R)))/p->pt_p1_R)/p->pt_sun1_J);
+            const double pr = -(-(-(t_458cf4 - (t_18fc2d + t_18fc2d*p->pt_p2_S/p->pt_p2_R))*p->pt_p1_S/p->pt_p1_R)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t_73266d = p->pt_ring1_J*t_f89e89;
-        const double t_4dcad9 = t_1e7a4a + t_73266d;
-        const double t_b8f077 = (p->pt_p1_S*(-t_4dcad9)/p->pt_p1_R - t_4dcad9)/q->q_39;
-        const double t_f95c6f = p->pt_p2_S*t_b8f077/p->pt_p2_R;
-        const double t_fba742 = -(p->pt_p1_S*(-(t_1e7a4a + (t_73266d - (t_b8f077 + t_f95c6f))))/p->pt_p1_R)/p->pt_sun1_J;
-        const double t_349f26 = -t_fba742;
-        J[5] = t_349f26;
+        const double t_2ebe96 = t_8c8ebd*p->pt_ring1_J;
+        const double t_fd9395 = t_1e7a4a + t_2ebe96;
+        const double t_8ba5ed = (p->pt_p1_S*(-t_fd9395)/p->pt_p1_R - t_fd9395)/q->q_39;
+        const double t_3fa220 = t_8ba5ed*p->pt_p2_S/p->pt_p2_R;
+        const double t_4e6c9b = -(p->pt_p1_S*(-(t_1e7a4a + (t_2ebe96 - (t_8ba5ed + t_3fa220))))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_fddd80 = -t_4e6c9b;
+        J[5] = t_fddd80;
         const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
         const double t_cdba5b = -t_cd5e52/p->pt_turbine_J;
         const double t_64e4ef = t_cd5e52/p->pt_sun1_J;
@@ -2685,43 +2685,43 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         J[6] = t_f36dc4;
         const double t_c5f6c3 = -t_c50277;
         const double t_a6ab03 = t_c5f6c3/p->pt_turbine_J;
-        const double t_63c1dc = p->pt_ring1_J*t_2fee51;
-        const double t_506fc5 = t_63c1dc - t_c50277;
-        const double t_965b7c = (p->pt_p1_S*(-t_506fc5)/p->pt_p1_R - t_506fc5)/q->q_39;
-        const double t_df36ba = p->pt_p2_S*t_965b7c/p->pt_p2_R;
-        const double t_731a56 = -(p->pt_p1_S*(-(t_63c1dc + (t_c5f6c3 - (t_965b7c + t_df36ba))))/p->pt_p1_R)/p->pt_sun1_J;
-        const double t_a9eac2 = t_a6ab03 - t_731a56;
-        J[7] = t_a9eac2;
+        const double t_84d24a = p->pt_ring1_J*t_472165;
+        const double t_a30e74 = t_84d24a - t_c50277;
+        const double t_d35d7a = (-t_a30e74*p->pt_p1_S/p->pt_p1_R - t_a30e74)/q->q_39;
+        const double t_4dd33e = t_d35d7a*p->pt_p2_S/p->pt_p2_R;
+        const double t_e5c17b = -(p->pt_p1_S*(-(t_c5f6c3 - (t_d35d7a + t_4dd33e) + t_84d24a))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_8ef7a3 = t_a6ab03 - t_e5c17b;
+        J[7] = t_8ef7a3;
         const double t_3278f5 = p->pt_ring1_J*t_0e6fa0;
         const double t_7d09b2 = (p->pt_p1_S*(-t_3278f5)/p->pt_p1_R - t_3278f5)/q->q_39;
         const double t_d06320 = p->pt_p2_S*t_7d09b2/p->pt_p2_R;
-        const double t_a268bb = -(p->pt_p1_S*(-(t_3278f5 - (t_7d09b2 + t_d06320)))/p->pt_p1_R)/p->pt_sun1_J;
-        const double t_71ed73 = -t_a268bb;
-        J[8] = t_71ed73;
+        const double t_12372f = -(p->pt_p1_S*(-(t_3278f5 - (t_d06320 + t_7d09b2)))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_986bde = -t_12372f;
+        J[8] = t_986bde;
         J[9] = q->q_43;
         for (col = 0; col < 29; col++)
             r[2 * 29 + col] = 0;
-        const double t_7bcdae = t_7fc3a1/p->pt_turbine_J;
+        const double t_7a069a = t_9cc14e/p->pt_turbine_J;
         {
-            const double pr = t_7bcdae - t_f236d0;
+            const double pr = t_7a069a - t_40b863;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_af410b = t_e6973c/p->pt_turbine_J;
+        const double t_e3997a = t_aa344c/p->pt_turbine_J;
         {
-            const double pr = t_af410b - t_c28b5b - (t_3ce48b ? -1.0/p->pt_c34_T_lock : 0.0);
+            const double pr = t_e3997a - t_355877 - (t_3ce48b ? -1.0/p->pt_c34_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t_34e2c1 = -t_cd4b38/p->pt_turbine_J;
+        const double t_a315a6 = -t_245652/p->pt_turbine_J;
         {
-            const double pr = t_34e2c1;
+            const double pr = t_a315a6;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t_5be09a = -t_d1c40e/p->pt_turbine_J;
+        const double t_b35867 = -t_e3254b/p->pt_turbine_J;
         {
-            const double pr = t_5be09a;
+            const double pr = t_b35867;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[406 + col];
         }
@@ -2732,156 +2732,156 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
                 r[2 * 29 + col] -= pr * sw[1044 + col];
         }
         {
-            const double pr = -t_749a10;
+            const double pr = -t_94838b;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[638 + col];
         }
         {
-            const double pr = -t_d69f27;
+            const double pr = -t_c6140d;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[725 + col];
         }
         {
-            const double pr = -t_dc6db5;
+            const double pr = -t_7c3ed6;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[609 + col];
         }
         {
-            const double pr = -t_53575f;
+            const double pr = -t_ead9cc;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[812 + col];
         }
         {
-            const double pr = -t_289cf3;
+            const double pr = -t_c23748;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t_8ea1fc = -t_f89e89;
-        J[10] = t_8ea1fc;
+        const double t_92e37b = -t_8c8ebd;
+        J[10] = t_92e37b;
         J[11] = t_cdba5b;
-        const double t_92c1b3 = t_a6ab03 - t_2fee51 - (t_3ce48b ? 0.0 : 1.0);
-        J[12] = t_92c1b3;
+        const double t_b784b9 = t_a6ab03 - t_472165 - (t_3ce48b ? 0.0 : 1.0);
+        J[12] = t_b784b9;
         const double t_45acb8 = -t_0e6fa0;
         J[13] = t_45acb8;
         J[14] = q->q_44;
         for (col = 0; col < 29; col++)
             r[3 * 29 + col] = 0;
-        const double t_f60ab0 = (t_639b38 ? 0.0 : d->pt_c24_dir*(t_bbf19e*(d->rel_12 ? 1.0 : 0.0)));
-        const double t_3ecbf8 = p->pt_p2_S*t_24ab68/p->pt_p2_R;
+        const double t_c12b9e = p->pt_p2_S*t_b9f16e/p->pt_p2_R;
+        const double t_8f2880 = (t_639b38 ? 0.0 : t_a549a1*(d->rel_12 ? 1.0 : 0.0)*d->pt_c24_dir);
         {
-            const double pr = -(t_f60ab0 + t_3ecbf8)/p->pt_sun2_J;
+            const double pr = -(t_c12b9e + t_8f2880)/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t_2260d7 = (t_639b38 ? 0.0 : d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu))))))));
-        const double t_250043 = p->pt_p2_S*t_c2821f/p->pt_p2_R;
+        const double t_5c7190 = (t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir);
+        const double t_9125db = t_8264ee*p->pt_p2_S/p->pt_p2_R;
         {
-            const double pr = -(t_2260d7 + t_250043)/p->pt_sun2_J - (t_639b38 ? -1.0/p->pt_c24_T_lock : 0.0);
+            const double pr = -(t_5c7190 + t_9125db)/p->pt_sun2_J - (t_639b38 ? -1.0/p->pt_c24_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t_b4ec2e = p->pt_p2_S*t_08a689/p->pt_p2_R;
+        const double t_214d77 = t_18fc2d*p->pt_p2_S/p->pt_p2_R;
         {
-            const double pr = -t_b4ec2e/p->pt_sun2_J;
+            const double pr = -t_214d77/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t_c49078 = p->pt_p2_S*t_f7fba9/p->pt_p2_R;
+        const double t_959d4a = p->pt_p2_S*t_9eaa01/p->pt_p2_R;
         {
-            const double pr = -t_c49078/p->pt_sun2_J;
+            const double pr = -t_959d4a/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t_641f83 = p->pt_p2_S*t_fddafe/p->pt_p2_R;
+        const double t_92f9b0 = t_885cc7*p->pt_p2_S/p->pt_p2_R;
         {
-            const double pr = -t_641f83/p->pt_sun2_J;
+            const double pr = -t_92f9b0/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t_afa0ba = p->pt_p2_S*t_7820cb/p->pt_p2_R;
+        const double t_1af2c6 = t_5041bf*p->pt_p2_S/p->pt_p2_R;
         {
-            const double pr = -t_afa0ba/p->pt_sun2_J;
+            const double pr = -t_1af2c6/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_bf430a = p->pt_p2_S*t_c8d8c5/p->pt_p2_R;
+        const double t_77765c = t_728bce*p->pt_p2_S/p->pt_p2_R;
         {
-            const double pr = -t_bf430a/p->pt_sun2_J;
+            const double pr = -t_77765c/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t_400ab3 = -t_f95c6f/p->pt_sun2_J;
-        J[15] = t_400ab3;
+        const double t_7422cc = -t_3fa220/p->pt_sun2_J;
+        J[15] = t_7422cc;
         J[16] = 0.0;
-        const double t_837443 = -t_df36ba/p->pt_sun2_J;
-        J[17] = t_837443;
-        const double t_608bbc = -(t_5a1892 + t_d06320)/p->pt_sun2_J - (t_639b38 ? 0.0 : 1.0);
-        J[18] = t_608bbc;
+        const double t_9f8a59 = -t_4dd33e/p->pt_sun2_J;
+        J[17] = t_9f8a59;
+        const double t_ec975f = -(t_d06320 + t_5a1892)/p->pt_sun2_J - (t_639b38 ? 0.0 : 1.0);
+        J[18] = t_ec975f;
         J[19] = q->q_45;
         for (col = 0; col < 29; col++)
             r[4 * 29 + col] = 0;
-        const double t_3582c7 = -(p->pt_p1_S*(-(t_38b3f8 - (t_24ab68 + t_3ecbf8)))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_c55c79 = -(p->pt_p1_S*(-(t_6b7ca5 - (t_c12b9e + t_b9f16e)))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t_3582c7 + p->pt_p1_R*t_749a10);
+            const double pr = -(p->pt_p1_S*t_c55c79 + t_94838b*p->pt_p1_R);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t_d9bb53 = -(p->pt_p1_S*(-(t_c7ad2c - (t_c2821f + t_250043)))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_1c3867 = -(p->pt_p1_S*(-(t_f1118c - (t_8264ee + t_9125db)))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t_d9bb53 + p->pt_p1_R*t_d69f27);
+            const double pr = -(p->pt_p1_R*t_c6140d + p->pt_p1_S*t_1c3867);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t_b1dc5e = -(p->pt_p1_S*(-(t_73caff - (t_08a689 + t_b4ec2e)))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_80c449 = -(-(t_458cf4 - (t_18fc2d + t_214d77))*p->pt_p1_S/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t_b1dc5e + p->pt_p1_R*t_dc6db5);
+            const double pr = -(t_80c449*p->pt_p1_S + p->pt_p1_R*t_7c3ed6);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t_bbd19e = -(p->pt_p1_S*(-(t_e128ec + (t_cd17be - (t_f7fba9 + t_c49078))))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_94062e = -(p->pt_p1_S*(-(t_aa9408 - (t_959d4a + t_9eaa01) + t_2c9b25))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t_bbd19e + p->pt_p1_R*t_53575f);
+            const double pr = -(p->pt_p1_R*t_ead9cc + p->pt_p1_S*t_94062e);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t_f38ba2 = -(p->pt_p1_S*(-(t_ad2946 + (t_5d6fc7 - (t_fddafe + t_641f83))))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_84b2bb = -(-(t_de51e5 - (t_885cc7 + t_92f9b0) + t_14b7fb)*p->pt_p1_S/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t_f38ba2 + p->pt_p1_R*t_289cf3);
+            const double pr = -(p->pt_p1_S*t_84b2bb + p->pt_p1_R*t_c23748);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t_6111ee = -(p->pt_p1_S*(-(t_61eca1 + (t_7fc3a1 - (t_7820cb + t_afa0ba))))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_c85f3f = -(p->pt_p1_S*(-(t_abdf15 + (t_9cc14e - (t_1af2c6 + t_5041bf))))/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t_6111ee + p->pt_p1_R*t_f236d0);
+            const double pr = -(p->pt_p1_R*t_40b863 + p->pt_p1_S*t_c85f3f);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t_c62473 = -(p->pt_p1_S*(-(t_22fd7c + (t_e6973c - (t_c8d8c5 + t_bf430a))))/p->pt_p1_R)/p->pt_sun1_J;
+        const double t_41acce = -(-(t_aa344c - (t_728bce + t_77765c) + t_4c6819)*p->pt_p1_S/p->pt_p1_R)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t_c62473 + p->pt_p1_R*t_c28b5b);
+            const double pr = -(p->pt_p1_R*t_355877 + p->pt_p1_S*t_41acce);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t_33a4e4 = t_cd4b38/p->pt_sun1_J;
+        const double t_dca458 = t_245652/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t_33a4e4);
+            const double pr = -(p->pt_p1_S*t_dca458);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t_615461 = t_d1c40e/p->pt_sun1_J;
+        const double t_906584 = t_e3254b/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t_615461);
+            const double pr = -(t_906584*p->pt_p1_S);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t_65ae2f = -(p->pt_p1_S*t_fba742 + p->pt_p1_R*t_f89e89);
-        J[20] = t_65ae2f;
+        const double t_7e4b93 = -(t_8c8ebd*p->pt_p1_R + t_4e6c9b*p->pt_p1_S);
+        J[20] = t_7e4b93;
         const double t_d1b6ee = -(p->pt_p1_S*t_64e4ef);
         J[21] = t_d1b6ee;
-        const double t_52907b = -(p->pt_p1_S*t_731a56 + p->pt_p1_R*t_2fee51);
-        J[22] = t_52907b;
-        const double t_e43da2 = -(p->pt_p1_S*t_a268bb + p->pt_p1_R*t_0e6fa0);
-        J[23] = t_e43da2;
+        const double t_13bd6e = -(p->pt_p1_R*t_472165 + p->pt_p1_S*t_e5c17b);
+        J[22] = t_13bd6e;
+        const double t_b598a6 = -(t_12372f*p->pt_p1_S + p->pt_p1_R*t_0e6fa0);
+        J[23] = t_b598a6;
         J[24] = q->q_46;
             for (c = 0; c < 5; c++) {          /* eliminate column c */
                 int piv = c;
@@ -2939,50 +2939,50 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[44];
-        part[0] = (p->pt_p2_R + p->pt_p2_S*(-(p->pt_p2_S*(-p->pt_out_J/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
+        part[0] = (p->pt_p2_S*(-(p->pt_p2_S*(-p->pt_out_J/q->q_39)/p->pt_p2_R)/p->pt_sun2_J) + p->pt_p2_R)/q->q_40;
         const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
         const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
         const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
         part[1] = t_0e6fa0;
         const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-        const double t_bbf19e = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t_857bb3*q->q_36));
-        const double t_f60ab0 = (t_639b38 ? 0.0 : d->pt_c24_dir*(t_bbf19e*(d->rel_12 ? 1.0 : 0.0)));
-        const double t_749a10 = p->pt_p2_S*(-t_f60ab0/p->pt_sun2_J)/q->q_40;
-        part[2] = t_749a10;
+        const double t_a549a1 = p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*t_857bb3)*p->pt_c24_R_mean;
+        const double t_8f2880 = (t_639b38 ? 0.0 : t_a549a1*(d->rel_12 ? 1.0 : 0.0)*d->pt_c24_dir);
+        const double t_94838b = -t_8f2880/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        part[2] = t_94838b;
         const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t_2260d7 = (t_639b38 ? 0.0 : d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu))))))));
-        const double t_d69f27 = p->pt_p2_S*(-t_2260d7/p->pt_sun2_J)/q->q_40;
-        part[3] = t_d69f27;
+        const double t_5c7190 = (t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir);
+        const double t_c6140d = -t_5c7190/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        part[3] = t_c6140d;
         const double t_e3a737 = -1.0/q->q_28/p->pt_fd_r;
-        const double t_dc6db5 = p->pt_p2_S*(-(p->pt_p2_S*(t_e3a737/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[4] = t_dc6db5;
-        part[5] = p->pt_p2_S*(-(p->pt_p2_S*(-p->pt_veh_M/q->q_28/p->pt_fd_r/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t_7c3ed6 = -(p->pt_p2_S*(t_e3a737/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        part[4] = t_7c3ed6;
+        part[5] = -(p->pt_p2_S*(-p->pt_veh_M/q->q_28/p->pt_fd_r/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
         const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
         const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
-        const double t_f89e89 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[6] = t_f89e89;
+        const double t_8c8ebd = -((p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        part[6] = t_8c8ebd;
         const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t_e14a01 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t_336a3b*q->q_37));
-        const double t_e128ec = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_e14a01*(d->rel_14 ? 1.0 : 0.0)));
-        const double t_53575f = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_e128ec)/p->pt_p1_R - t_e128ec)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[7] = t_53575f;
+        const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_336a3b));
+        const double t_2c9b25 = (t_6512d9 ? 0.0 : t_2eb680*(d->rel_14 ? 1.0 : 0.0)*d->pt_c1r_dir);
+        const double t_ead9cc = -(p->pt_p2_S*((p->pt_p1_S*(-t_2c9b25)/p->pt_p1_R - t_2c9b25)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        part[7] = t_ead9cc;
         const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t_ad2946 = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
-        const double t_289cf3 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t_ad2946)/p->pt_p1_R - t_ad2946)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[8] = t_289cf3;
+        const double t_14b7fb = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)))*p->pt_c1r_n))*d->pt_c1r_dir);
+        const double t_c23748 = p->pt_p2_S*(-((p->pt_p1_S*(-t_14b7fb)/p->pt_p1_R - t_14b7fb)/q->q_39*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[8] = t_c23748;
         const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
         const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
-        const double t_2fee51 = p->pt_p2_S*(-(p->pt_p2_S*((t_c50277 + p->pt_p1_S*t_c50277/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[9] = t_2fee51;
+        const double t_472165 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_c50277/p->pt_p1_R + t_c50277)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[9] = t_472165;
         const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t_4da594 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t_cf164e*q->q_38));
-        const double t_d4baf5 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_4da594*(d->rel_16 ? 1.0 : 0.0)));
-        const double t_f236d0 = p->pt_p2_S*(-(p->pt_p2_S*((t_d4baf5 + p->pt_p1_S*t_d4baf5/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[10] = t_f236d0;
+        const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
+        const double t_9645c6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_e97ce0*(d->rel_16 ? 1.0 : 0.0)));
+        const double t_40b863 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*t_9645c6/p->pt_p1_R + t_9645c6)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[10] = t_40b863;
         const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t_0f06a4 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
-        const double t_c28b5b = p->pt_p2_S*(-(p->pt_p2_S*((t_0f06a4 + p->pt_p1_S*t_0f06a4/p->pt_p1_R)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[11] = t_c28b5b;
+        const double t_6eb54a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38)*p->pt_c34_n)*t_07bc59));
+        const double t_355877 = -(p->pt_p2_S*((p->pt_p1_S*t_6eb54a/p->pt_p1_R + t_6eb54a)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+        part[11] = t_355877;
         for (col = 0; col < 29; col++)
             sw[1305 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3012,29 +3012,29 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_abfbd1 = (p->pt_p1_S*(-t_1e7a4a)/p->pt_p1_R - t_1e7a4a)/q->q_39;
         part[3] = t_abfbd1;
         const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t_e14a01 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t_336a3b*q->q_37));
-        const double t_e128ec = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_e14a01*(d->rel_14 ? 1.0 : 0.0)));
-        const double t_644f74 = (p->pt_p1_S*(-t_e128ec)/p->pt_p1_R - t_e128ec)/q->q_39;
-        part[4] = t_644f74;
+        const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_336a3b));
+        const double t_2c9b25 = (t_6512d9 ? 0.0 : t_2eb680*(d->rel_14 ? 1.0 : 0.0)*d->pt_c1r_dir);
+        const double t_6ee0cf = (p->pt_p1_S*(-t_2c9b25)/p->pt_p1_R - t_2c9b25)/q->q_39;
+        part[4] = t_6ee0cf;
         const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t_ad2946 = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
-        const double t_5b7408 = (p->pt_p1_S*(-t_ad2946)/p->pt_p1_R - t_ad2946)/q->q_39;
-        part[5] = t_5b7408;
+        const double t_14b7fb = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)))*p->pt_c1r_n))*d->pt_c1r_dir);
+        const double t_3e9c8d = (p->pt_p1_S*(-t_14b7fb)/p->pt_p1_R - t_14b7fb)/q->q_39;
+        part[5] = t_3e9c8d;
         const double t_a7b15e = p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J;
         part[6] = t_a7b15e/q->q_39;
         const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
         const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
-        const double t_1d64e0 = (t_c50277 + p->pt_p1_S*t_c50277/p->pt_p1_R)/q->q_39;
-        part[7] = t_1d64e0;
+        const double t_0b0ae9 = (p->pt_p1_S*t_c50277/p->pt_p1_R + t_c50277)/q->q_39;
+        part[7] = t_0b0ae9;
         const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t_4da594 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t_cf164e*q->q_38));
-        const double t_d4baf5 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_4da594*(d->rel_16 ? 1.0 : 0.0)));
-        const double t_72d27f = (t_d4baf5 + p->pt_p1_S*t_d4baf5/p->pt_p1_R)/q->q_39;
-        part[8] = t_72d27f;
+        const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
+        const double t_9645c6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_e97ce0*(d->rel_16 ? 1.0 : 0.0)));
+        const double t_94112e = (p->pt_p1_S*t_9645c6/p->pt_p1_R + t_9645c6)/q->q_39;
+        part[8] = t_94112e;
         const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t_0f06a4 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
-        const double t_413642 = (t_0f06a4 + p->pt_p1_S*t_0f06a4/p->pt_p1_R)/q->q_39;
-        part[9] = t_413642;
+        const double t_6eb54a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38)*p->pt_c34_n)*t_07bc59));
+        const double t_3f8fe3 = (p->pt_p1_S*t_6eb54a/p->pt_p1_R + t_6eb54a)/q->q_39;
+        part[9] = t_3f8fe3;
         for (col = 0; col < 29; col++)
             sw[1334 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3055,27 +3055,27 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_16f405 = -t_1e7a4a;
         part[0] = t_16f405;
         const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t_e14a01 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t_336a3b*q->q_37));
-        const double t_e128ec = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_e14a01*(d->rel_14 ? 1.0 : 0.0)));
-        const double t_669ed3 = -t_e128ec;
-        part[1] = t_669ed3;
+        const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_336a3b));
+        const double t_2c9b25 = (t_6512d9 ? 0.0 : t_2eb680*(d->rel_14 ? 1.0 : 0.0)*d->pt_c1r_dir);
+        const double t_7c1812 = -t_2c9b25;
+        part[1] = t_7c1812;
         const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t_ad2946 = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
-        const double t_6f2156 = -t_ad2946;
-        part[2] = t_6f2156;
+        const double t_14b7fb = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)))*p->pt_c1r_n))*d->pt_c1r_dir);
+        const double t_b106e4 = -t_14b7fb;
+        part[2] = t_b106e4;
         part[3] = -p->pt_ring1_J;
         const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
         const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
         part[4] = t_c50277;
         const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t_4da594 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t_cf164e*q->q_38));
-        const double t_d4baf5 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_4da594*(d->rel_16 ? 1.0 : 0.0)));
-        part[5] = t_d4baf5;
+        const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
+        const double t_9645c6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_e97ce0*(d->rel_16 ? 1.0 : 0.0)));
+        part[5] = t_9645c6;
         const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t_0f06a4 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
-        part[6] = t_0f06a4;
-        const double t_d18d01 = 1.0 + p->pt_p2_S/p->pt_p2_R;
-        part[7] = t_d18d01;
+        const double t_6eb54a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38)*p->pt_c34_n)*t_07bc59));
+        part[6] = t_6eb54a;
+        const double t_fa1799 = 1.0 + p->pt_p2_S/p->pt_p2_R;
+        part[7] = t_fa1799;
         for (col = 0; col < 29; col++)
             sw[1392 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3094,12 +3094,12 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
         part[1] = t_cd5e52;
         const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t_1d4199 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t_5986ee*q->q_41));
-        const double t_cd4b38 = (t_924339 ? 0.0 : d->pt_c123_dir*(t_1d4199*(d->rel_18 ? 1.0 : 0.0)));
-        part[2] = t_cd4b38;
+        const double t_c81619 = (p->pt_c123_mu_1 - t_5986ee*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
+        const double t_245652 = (t_924339 ? 0.0 : d->pt_c123_dir*((d->rel_18 ? 1.0 : 0.0)*t_c81619));
+        part[2] = t_245652;
         const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t_d1c40e = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu))))))));
-        part[3] = t_d1c40e;
+        const double t_e3254b = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(-(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean)));
+        part[3] = t_e3254b;
         for (col = 0; col < 29; col++)
             sw[1421 + col] = 0
                 + part[0] * sw[1392 + col]
@@ -3114,27 +3114,27 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_c5f6c3 = -t_c50277;
         part[0] = t_c5f6c3;
         const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t_4da594 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t_cf164e*q->q_38));
-        const double t_d4baf5 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_4da594*(d->rel_16 ? 1.0 : 0.0)));
-        const double t_7fc3a1 = -t_d4baf5;
-        part[1] = t_7fc3a1;
+        const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
+        const double t_9645c6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_e97ce0*(d->rel_16 ? 1.0 : 0.0)));
+        const double t_9cc14e = -t_9645c6;
+        part[1] = t_9cc14e;
         const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t_0f06a4 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
-        const double t_e6973c = -t_0f06a4;
-        part[2] = t_e6973c;
+        const double t_6eb54a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38)*p->pt_c34_n)*t_07bc59));
+        const double t_aa344c = -t_6eb54a;
+        part[2] = t_aa344c;
         const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
         const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
         const double t_a7ca7e = -t_cd5e52;
         part[3] = t_a7ca7e;
         const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t_1d4199 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t_5986ee*q->q_41));
-        const double t_cd4b38 = (t_924339 ? 0.0 : d->pt_c123_dir*(t_1d4199*(d->rel_18 ? 1.0 : 0.0)));
-        const double t_b0aca9 = -t_cd4b38;
-        part[4] = t_b0aca9;
+        const double t_c81619 = (p->pt_c123_mu_1 - t_5986ee*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
+        const double t_245652 = (t_924339 ? 0.0 : d->pt_c123_dir*((d->rel_18 ? 1.0 : 0.0)*t_c81619));
+        const double t_d9c6e5 = -t_245652;
+        part[4] = t_d9c6e5;
         const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t_d1c40e = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu))))))));
-        const double t_a932bc = -t_d1c40e;
-        part[5] = t_a932bc;
+        const double t_e3254b = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(-(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean)));
+        const double t_679cd1 = -t_e3254b;
+        part[5] = t_679cd1;
         for (col = 0; col < 29; col++)
             sw[1450 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3174,12 +3174,12 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
         part[0] = t_5a1892;
         const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-        const double t_bbf19e = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t_857bb3*q->q_36));
-        const double t_f60ab0 = (t_639b38 ? 0.0 : d->pt_c24_dir*(t_bbf19e*(d->rel_12 ? 1.0 : 0.0)));
-        part[1] = t_f60ab0;
+        const double t_a549a1 = p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*t_857bb3)*p->pt_c24_R_mean;
+        const double t_8f2880 = (t_639b38 ? 0.0 : t_a549a1*(d->rel_12 ? 1.0 : 0.0)*d->pt_c24_dir);
+        part[1] = t_8f2880;
         const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t_2260d7 = (t_639b38 ? 0.0 : d->pt_c24_dir*(t_5b2f84*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu))))))));
-        part[2] = t_2260d7;
+        const double t_5c7190 = (t_639b38 ? 0.0 : t_5b2f84*(-(q->q_36*(t_857bb3*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))*p->pt_c24_n*p->pt_c24_R_mean)*d->pt_c24_dir);
+        part[2] = t_5c7190;
         for (col = 0; col < 29; col++)
             sw[2059 + col] = 0
                 + part[0] * sw[1189 + col]
@@ -3192,12 +3192,12 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
         part[0] = t_c50277;
         const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t_4da594 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t_cf164e*q->q_38));
-        const double t_d4baf5 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_4da594*(d->rel_16 ? 1.0 : 0.0)));
-        part[1] = t_d4baf5;
+        const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
+        const double t_9645c6 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_e97ce0*(d->rel_16 ? 1.0 : 0.0)));
+        part[1] = t_9645c6;
         const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t_0f06a4 = (t_3ce48b ? 0.0 : d->pt_c34_dir*(t_07bc59*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
-        part[2] = t_0f06a4;
+        const double t_6eb54a = (t_3ce48b ? 0.0 : d->pt_c34_dir*(p->pt_c34_R_mean*(-(t_cf164e*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38)*p->pt_c34_n)*t_07bc59));
+        part[2] = t_6eb54a;
         for (col = 0; col < 29; col++)
             sw[2088 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3210,12 +3210,12 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
         part[0] = t_cd5e52;
         const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t_1d4199 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t_5986ee*q->q_41));
-        const double t_cd4b38 = (t_924339 ? 0.0 : d->pt_c123_dir*(t_1d4199*(d->rel_18 ? 1.0 : 0.0)));
-        part[1] = t_cd4b38;
+        const double t_c81619 = (p->pt_c123_mu_1 - t_5986ee*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
+        const double t_245652 = (t_924339 ? 0.0 : d->pt_c123_dir*((d->rel_18 ? 1.0 : 0.0)*t_c81619));
+        part[1] = t_245652;
         const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t_d1c40e = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu))))))));
-        part[2] = t_d1c40e;
+        const double t_e3254b = (t_924339 ? 0.0 : d->pt_c123_dir*(t_e21b5c*(-(t_5986ee*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean)));
+        part[2] = t_e3254b;
         for (col = 0; col < 29; col++)
             sw[2117 + col] = 0
                 + part[0] * sw[1131 + col]
@@ -3228,12 +3228,12 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
         part[0] = t_1e7a4a;
         const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t_e14a01 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t_336a3b*q->q_37));
-        const double t_e128ec = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_e14a01*(d->rel_14 ? 1.0 : 0.0)));
-        part[1] = t_e128ec;
+        const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_336a3b));
+        const double t_2c9b25 = (t_6512d9 ? 0.0 : t_2eb680*(d->rel_14 ? 1.0 : 0.0)*d->pt_c1r_dir);
+        part[1] = t_2c9b25;
         const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t_ad2946 = (t_6512d9 ? 0.0 : d->pt_c1r_dir*(t_2021c2*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
-        part[2] = t_ad2946;
+        const double t_14b7fb = (t_6512d9 ? 0.0 : t_2021c2*(p->pt_c1r_R_mean*(-(q->q_37*(t_336a3b*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)))*p->pt_c1r_n))*d->pt_c1r_dir);
+        part[2] = t_14b7fb;
         for (col = 0; col < 29; col++)
             sw[2146 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3319,20 +3319,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t_b298db = w->pt_eng_flange_w*p->pt_tc_a_c;
-        const double t_314715 = w->pt_eng_flange_w*p->pt_tc_b_c;
-        const double t_462c67 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-        const double t_f73908 = w->pt_eng_flange_w*t_b298db + w->pt_tc_turbine_w*t_314715 + w->pt_tc_turbine_w*t_462c67;
-        const double t_3077bb = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_p) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_p) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_p);
-        part[0] = -(t_f73908 - t_3077bb);
-        const double t_779b3a = w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t_b298db + t_b298db));
+        const double t_ca40d1 = p->pt_tc_b_c*w->pt_eng_flange_w;
+        const double t_700e2b = p->pt_tc_a_c*w->pt_eng_flange_w;
+        const double t_920c8f = p->pt_tc_c_c*w->pt_tc_turbine_w;
+        const double t_379fed = t_ca40d1*w->pt_tc_turbine_w + t_700e2b*w->pt_eng_flange_w + w->pt_tc_turbine_w*t_920c8f;
+        const double t_ae3ae2 = w->pt_tc_turbine_w*(p->pt_tc_c_p*w->pt_tc_turbine_w) + (w->pt_eng_flange_w*p->pt_tc_a_p*w->pt_eng_flange_w + p->pt_tc_b_p*w->pt_eng_flange_w*w->pt_tc_turbine_w);
+        part[0] = -(t_379fed - t_ae3ae2);
         const double t_373b2e = 1.0 - w->pt_tc_lam;
         const double t_a0bdda = w->pt_eng_flange_w*p->pt_tc_a_p;
-        part[1] = -(t_779b3a + t_373b2e*(w->pt_tc_turbine_w*p->pt_tc_b_p + (t_a0bdda + t_a0bdda)));
-        const double t_fb46ae = w->pt_tc_lam*(t_314715 + (t_462c67 + t_462c67));
-        const double t_8fd5e8 = w->pt_eng_flange_w*p->pt_tc_b_p;
-        const double t_478f1d = w->pt_tc_turbine_w*p->pt_tc_c_p;
-        part[2] = -(t_fb46ae + t_373b2e*(t_8fd5e8 + (t_478f1d + t_478f1d)));
+        const double t_d5b49d = w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t_700e2b + t_700e2b));
+        part[1] = -(t_373b2e*(t_a0bdda + t_a0bdda + w->pt_tc_turbine_w*p->pt_tc_b_p) + t_d5b49d);
+        const double t_c900ea = w->pt_tc_lam*(t_ca40d1 + (t_920c8f + t_920c8f));
+        const double t_c302d1 = p->pt_tc_c_p*w->pt_tc_turbine_w;
+        const double t_64ea20 = p->pt_tc_b_p*w->pt_eng_flange_w;
+        part[2] = -(t_c900ea + (t_c302d1 + t_c302d1 + t_64ea20)*t_373b2e);
         for (col = 0; col < 29; col++)
             sw[2987 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -3384,7 +3384,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[2];
         const double t_591df3 = (d->rel_18 ? 1.0 : 0.0);
-        part[0] = q->q_49*t_591df3;
+        part[0] = t_591df3*q->q_49;
         for (col = 0; col < 29; col++)
             sw[3219 + col] = 0
                 + part[0] * sw[348 + col];
@@ -3465,19 +3465,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[9];
         const double t_13edf5 = w->pt_line_pump_out_p - w->pt_a1r_p;
-        const double t_28cae4 = 3.14159265358979*x->pt_a1r_prv_L*q->q_54;
-        const double t_5d7899 = x->pt_a1r_prv_L*q->q_54*q->q_55;
-        const double t_de8321 = q->pt_a1r_prv_d - t_5d7899;
-        const double t_ac1baa = sqrt(sqrt(t_13edf5*t_13edf5 + q->q_57));
-        part[0] = (d->rel_21 ? t_13edf5*(q->q_56*(p->pt_a1r_prv_Cd*(t_28cae4*(-(q->q_54*q->q_55)) + t_de8321*(3.14159265358979*q->q_54))))/t_ac1baa : 0.0);
-        const double t_325aa0 = p->pt_a1r_prv_Cd*(t_28cae4*t_de8321)*q->q_56;
-        const double t_06d004 = t_13edf5*t_325aa0;
-        const double t_d4f373 = sqrt(t_13edf5*t_13edf5 + q->q_57);
-        part[1] = (d->rel_21 ? t_325aa0/t_ac1baa - t_06d004*((t_13edf5 + t_13edf5)/(2.0*t_d4f373)/(2.0*t_ac1baa))/(t_ac1baa*t_ac1baa) : 0.0);
-        const double t_675d8d = 2.0*t_d4f373;
-        const double t_457be6 = 2.0*t_ac1baa;
-        const double t_c20dd4 = (t_ac1baa*t_ac1baa);
-        part[2] = (d->rel_21 ? -t_325aa0/t_ac1baa - t_06d004*((-t_13edf5 - t_13edf5)/t_675d8d/t_457be6)/t_c20dd4 : 0.0);
+        const double t_74d6ce = q->q_54*(3.14159265358979*x->pt_a1r_prv_L);
+        const double t_13164c = q->q_55*(q->q_54*x->pt_a1r_prv_L);
+        const double t_726f82 = q->pt_a1r_prv_d - t_13164c;
+        const double t_2e8c67 = sqrt(sqrt(q->q_57 + t_13edf5*t_13edf5));
+        part[0] = (d->rel_21 ? t_13edf5*(p->pt_a1r_prv_Cd*(t_74d6ce*(-(q->q_55*q->q_54)) + 3.14159265358979*q->q_54*t_726f82)*q->q_56)/t_2e8c67 : 0.0);
+        const double t_91afdf = q->q_56*(p->pt_a1r_prv_Cd*(t_726f82*t_74d6ce));
+        const double t_5c4438 = t_91afdf*t_13edf5;
+        const double t_2d5ba4 = sqrt(q->q_57 + t_13edf5*t_13edf5);
+        part[1] = (d->rel_21 ? t_91afdf/t_2e8c67 - t_5c4438*((t_13edf5 + t_13edf5)/(2.0*t_2d5ba4)/(2.0*t_2e8c67))/(t_2e8c67*t_2e8c67) : 0.0);
+        const double t_6a4254 = 2.0*t_2d5ba4;
+        const double t_b3934a = 2.0*t_2e8c67;
+        const double t_eb0458 = (t_2e8c67*t_2e8c67);
+        part[2] = (d->rel_21 ? -t_91afdf/t_2e8c67 - t_5c4438*((-t_13edf5 - t_13edf5)/t_6a4254/t_b3934a)/t_eb0458 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3654 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3487,7 +3487,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[3];
         const double t_b3bf30 = w->pt_a123_w_drum*p->pt_a123_head_rho;
-        part[0] = p->pt_a123_head_A*(t_b3bf30 + t_b3bf30)/12.566370614359172;
+        part[0] = (t_b3bf30 + t_b3bf30)*p->pt_a123_head_A/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3683 + col] = 0
                 + part[0] * sw[2610 + col];
@@ -3510,20 +3510,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
+        const double t_cb4e3a = q->q_59*(q->q_58*x->pt_a123_prv_L);
+        const double t_45f903 = q->pt_a123_prv_d - t_cb4e3a;
+        const double t_d2431d = q->q_58*(3.14159265358979*x->pt_a123_prv_L);
         const double t_c29fce = w->pt_line_pump_out_p - w->pt_a123_p;
-        const double t_1c080b = 3.14159265358979*x->pt_a123_prv_L*q->q_58;
-        const double t_63b085 = x->pt_a123_prv_L*q->q_58*q->q_59;
-        const double t_b26477 = q->pt_a123_prv_d - t_63b085;
-        const double t_071c65 = sqrt(sqrt(t_c29fce*t_c29fce + q->q_61));
-        part[0] = (d->rel_22 ? t_c29fce*(q->q_60*(p->pt_a123_prv_Cd*(t_1c080b*(-(q->q_58*q->q_59)) + t_b26477*(3.14159265358979*q->q_58))))/t_071c65 : 0.0);
-        const double t_7812c9 = p->pt_a123_prv_Cd*(t_1c080b*t_b26477)*q->q_60;
-        const double t_a34c13 = t_c29fce*t_7812c9;
-        const double t_75c0c3 = sqrt(t_c29fce*t_c29fce + q->q_61);
-        part[1] = (d->rel_22 ? t_7812c9/t_071c65 - t_a34c13*((t_c29fce + t_c29fce)/(2.0*t_75c0c3)/(2.0*t_071c65))/(t_071c65*t_071c65) : 0.0);
-        const double t_d3df5e = 2.0*t_75c0c3;
-        const double t_795f07 = 2.0*t_071c65;
-        const double t_c79f89 = (t_071c65*t_071c65);
-        part[2] = (d->rel_22 ? -t_7812c9/t_071c65 - t_a34c13*((-t_c29fce - t_c29fce)/t_d3df5e/t_795f07)/t_c79f89 : 0.0);
+        const double t_b10ba2 = sqrt(sqrt(q->q_61 + t_c29fce*t_c29fce));
+        part[0] = (d->rel_22 ? q->q_60*(p->pt_a123_prv_Cd*(3.14159265358979*q->q_58*t_45f903 + t_d2431d*(-(q->q_59*q->q_58))))*t_c29fce/t_b10ba2 : 0.0);
+        const double t_59db7b = t_45f903*t_d2431d*p->pt_a123_prv_Cd*q->q_60;
+        const double t_6737ed = t_59db7b*t_c29fce;
+        const double t_0baf7d = sqrt(q->q_61 + t_c29fce*t_c29fce);
+        part[1] = (d->rel_22 ? t_59db7b/t_b10ba2 - t_6737ed*((t_c29fce + t_c29fce)/(2.0*t_0baf7d)/(2.0*t_b10ba2))/(t_b10ba2*t_b10ba2) : 0.0);
+        const double t_245aa1 = 2.0*t_0baf7d;
+        const double t_30765a = 2.0*t_b10ba2;
+        const double t_707330 = (t_b10ba2*t_b10ba2);
+        part[2] = (d->rel_22 ? -t_59db7b/t_b10ba2 - t_6737ed*((-t_c29fce - t_c29fce)/t_245aa1/t_30765a)/t_707330 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3770 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3533,7 +3533,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[3];
         const double t_4b8f40 = w->pt_a34_w_drum*p->pt_a34_head_rho;
-        part[0] = p->pt_a34_head_A*(t_4b8f40 + t_4b8f40)/12.566370614359172;
+        part[0] = (t_4b8f40 + t_4b8f40)*p->pt_a34_head_A/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3799 + col] = 0
                 + part[0] * sw[2639 + col];
@@ -3557,19 +3557,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[9];
         const double t_5a4cf4 = w->pt_line_pump_out_p - w->pt_a34_p;
-        const double t_794768 = 3.14159265358979*x->pt_a34_prv_L*q->q_62;
-        const double t_0ad03d = x->pt_a34_prv_L*q->q_62*q->q_63;
-        const double t_593151 = q->pt_a34_prv_d - t_0ad03d;
-        const double t_4495e7 = sqrt(sqrt(t_5a4cf4*t_5a4cf4 + q->q_65));
-        part[0] = (d->rel_23 ? t_5a4cf4*(q->q_64*(p->pt_a34_prv_Cd*(t_794768*(-(q->q_62*q->q_63)) + t_593151*(3.14159265358979*q->q_62))))/t_4495e7 : 0.0);
-        const double t_6205d4 = p->pt_a34_prv_Cd*(t_794768*t_593151)*q->q_64;
-        const double t_154369 = t_5a4cf4*t_6205d4;
-        const double t_9b0be8 = sqrt(t_5a4cf4*t_5a4cf4 + q->q_65);
-        part[1] = (d->rel_23 ? t_6205d4/t_4495e7 - t_154369*((t_5a4cf4 + t_5a4cf4)/(2.0*t_9b0be8)/(2.0*t_4495e7))/(t_4495e7*t_4495e7) : 0.0);
-        const double t_a8698c = 2.0*t_9b0be8;
-        const double t_b71bdf = 2.0*t_4495e7;
-        const double t_bcca09 = (t_4495e7*t_4495e7);
-        part[2] = (d->rel_23 ? -t_6205d4/t_4495e7 - t_154369*((-t_5a4cf4 - t_5a4cf4)/t_a8698c/t_b71bdf)/t_bcca09 : 0.0);
+        const double t_d14e6e = q->q_63*(q->q_62*x->pt_a34_prv_L);
+        const double t_131b4f = q->pt_a34_prv_d - t_d14e6e;
+        const double t_7c0943 = q->q_62*(3.14159265358979*x->pt_a34_prv_L);
+        const double t_a7b323 = sqrt(sqrt(q->q_65 + t_5a4cf4*t_5a4cf4));
+        part[0] = (d->rel_23 ? t_5a4cf4*(q->q_64*((3.14159265358979*q->q_62*t_131b4f + -(q->q_62*q->q_63)*t_7c0943)*p->pt_a34_prv_Cd))/t_a7b323 : 0.0);
+        const double t_de6138 = q->q_64*(t_7c0943*t_131b4f*p->pt_a34_prv_Cd);
+        const double t_863c79 = sqrt(q->q_65 + t_5a4cf4*t_5a4cf4);
+        const double t_47a820 = t_de6138*t_5a4cf4;
+        part[1] = (d->rel_23 ? t_de6138/t_a7b323 - (t_5a4cf4 + t_5a4cf4)/(2.0*t_863c79)/(2.0*t_a7b323)*t_47a820/(t_a7b323*t_a7b323) : 0.0);
+        const double t_ec2d00 = 2.0*t_863c79;
+        const double t_da033c = 2.0*t_a7b323;
+        const double t_dfa942 = (t_a7b323*t_a7b323);
+        part[2] = (d->rel_23 ? -t_de6138/t_a7b323 - (-t_5a4cf4 - t_5a4cf4)/t_ec2d00/t_da033c*t_47a820/t_dfa942 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3886 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3592,20 +3592,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
+        const double t_4b4626 = q->q_67*(q->q_66*x->pt_a24_prv_L);
+        const double t_9993a4 = q->pt_a24_prv_d - t_4b4626;
+        const double t_c74b34 = q->q_66*(3.14159265358979*x->pt_a24_prv_L);
         const double t_d74171 = w->pt_line_pump_out_p - w->pt_a24_p;
-        const double t_93e433 = 3.14159265358979*x->pt_a24_prv_L*q->q_66;
-        const double t_d27daf = x->pt_a24_prv_L*q->q_66*q->q_67;
-        const double t_577ffe = q->pt_a24_prv_d - t_d27daf;
-        const double t_26558f = sqrt(sqrt(t_d74171*t_d74171 + q->q_69));
-        part[0] = (d->rel_24 ? t_d74171*(q->q_68*(p->pt_a24_prv_Cd*(t_93e433*(-(q->q_66*q->q_67)) + t_577ffe*(3.14159265358979*q->q_66))))/t_26558f : 0.0);
-        const double t_4cbbcd = p->pt_a24_prv_Cd*(t_93e433*t_577ffe)*q->q_68;
-        const double t_72efd0 = t_d74171*t_4cbbcd;
-        const double t_1d4256 = sqrt(t_d74171*t_d74171 + q->q_69);
-        part[1] = (d->rel_24 ? t_4cbbcd/t_26558f - t_72efd0*((t_d74171 + t_d74171)/(2.0*t_1d4256)/(2.0*t_26558f))/(t_26558f*t_26558f) : 0.0);
-        const double t_869eb4 = 2.0*t_1d4256;
-        const double t_dcc517 = 2.0*t_26558f;
-        const double t_cc1311 = (t_26558f*t_26558f);
-        part[2] = (d->rel_24 ? -t_4cbbcd/t_26558f - t_72efd0*((-t_d74171 - t_d74171)/t_869eb4/t_dcc517)/t_cc1311 : 0.0);
+        const double t_0bef76 = sqrt(sqrt(q->q_69 + t_d74171*t_d74171));
+        part[0] = (d->rel_24 ? q->q_68*((3.14159265358979*q->q_66*t_9993a4 + t_c74b34*(-(q->q_66*q->q_67)))*p->pt_a24_prv_Cd)*t_d74171/t_0bef76 : 0.0);
+        const double t_69f96f = q->q_68*(p->pt_a24_prv_Cd*(t_c74b34*t_9993a4));
+        const double t_030e9e = t_69f96f*t_d74171;
+        const double t_0c35de = sqrt(q->q_69 + t_d74171*t_d74171);
+        part[1] = (d->rel_24 ? t_69f96f/t_0bef76 - t_030e9e*((t_d74171 + t_d74171)/(2.0*t_0c35de)/(2.0*t_0bef76))/(t_0bef76*t_0bef76) : 0.0);
+        const double t_ff563d = 2.0*t_0c35de;
+        const double t_f1e4d4 = 2.0*t_0bef76;
+        const double t_e910da = (t_0bef76*t_0bef76);
+        part[2] = (d->rel_24 ? -t_69f96f/t_0bef76 - t_030e9e*((-t_d74171 - t_d74171)/t_ff563d/t_f1e4d4)/t_e910da : 0.0);
         for (col = 0; col < 29; col++)
             sw[4002 + col] = 0
                 + part[0] * sx[580 + col]
@@ -3638,17 +3638,17 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t_935fc5 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
-        const double t_11ac56 = p->pt_line_pipe_R*pow(p->pt_line_pipe_pa/t_935fc5, q->q_70);
-        const double t_5eb59c = p->pt_line_pipe_beta0*(1.0 + t_11ac56)/(1.0 + p->pt_line_pipe_beta0*t_11ac56/(p->pt_line_pipe_gamma*t_935fc5))/p->pt_line_pipe_V;
-        part[0] = t_5eb59c;
-        const double t_0654bf = pow(p->pt_line_pipe_pa/t_935fc5, q->q_70);
-        const double t_131602 = p->pt_line_pipe_beta0*(p->pt_line_pipe_R*(-(q->q_70*t_0654bf*(1.0/t_935fc5))));
-        const double t_11e36b = p->pt_line_pipe_beta0*t_11ac56;
-        const double t_c58a92 = p->pt_line_pipe_gamma*t_935fc5;
-        const double t_972550 = 1.0 + t_11e36b/t_c58a92;
-        const double t_31aec1 = p->pt_line_pipe_beta0*(1.0 + t_11ac56);
-        part[1] = w->pt_line_pipe_a_q*((t_131602/t_972550 - t_31aec1*(t_131602/t_c58a92 - p->pt_line_pipe_gamma*t_11e36b/(t_c58a92*t_c58a92))/(t_972550*t_972550))/p->pt_line_pipe_V);
+        const double t_474cb1 = p->pt_line_pipe_pa + x->pt_line_pipe_p;
+        const double t_e71544 = pow(p->pt_line_pipe_pa/t_474cb1, q->q_70)*p->pt_line_pipe_R;
+        const double t_784e4f = (1.0 + t_e71544)*p->pt_line_pipe_beta0/(1.0 + t_e71544*p->pt_line_pipe_beta0/(t_474cb1*p->pt_line_pipe_gamma))/p->pt_line_pipe_V;
+        part[0] = t_784e4f;
+        const double t_372fb1 = pow(p->pt_line_pipe_pa/t_474cb1, q->q_70);
+        const double t_a08a23 = -(t_372fb1*q->q_70*(1.0/t_474cb1))*p->pt_line_pipe_R*p->pt_line_pipe_beta0;
+        const double t_216fbb = t_e71544*p->pt_line_pipe_beta0;
+        const double t_98b5f9 = t_474cb1*p->pt_line_pipe_gamma;
+        const double t_9e78ec = 1.0 + t_216fbb/t_98b5f9;
+        const double t_622aa3 = (1.0 + t_e71544)*p->pt_line_pipe_beta0;
+        part[1] = w->pt_line_pipe_a_q*((t_a08a23/t_9e78ec - (t_a08a23/t_98b5f9 - t_216fbb*p->pt_line_pipe_gamma/(t_98b5f9*t_98b5f9))*t_622aa3/(t_9e78ec*t_9e78ec))/p->pt_line_pipe_V);
         for (col = 0; col < 29; col++)
             sw[4089 + col] = 0
                 + part[0] * sw[4060 + col]
@@ -3677,13 +3677,13 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[6];
         const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-        const double t_6b7b10 = (d->rel_26 ? 1.0 + t_b6de64 : 0.0);
+        const double t_93cb23 = (d->rel_26 ? 1.0 + t_b6de64 : 0.0);
         const double t_a9e89a = (d->rel_28 ? 1.0 - t_b6de64 : 0.0);
-        part[0] = (d->rel_25 ? t_6b7b10*q->q_72 : (d->rel_27 ? t_a9e89a*q->q_72 : 0.0));
-        const double t_c92ce9 = (x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_72;
+        part[0] = (d->rel_25 ? q->q_72*t_93cb23 : (d->rel_27 ? t_a9e89a*q->q_72 : 0.0));
         const double t_1550ae = 1.0/p->pt_a1r_prv_v_stop;
+        const double t_c92ce9 = (x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_72;
         const double t_4e13e7 = (x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_72;
-        part[1] = (d->rel_25 ? t_c92ce9*(d->rel_26 ? t_1550ae : 0.0) : (d->rel_27 ? t_4e13e7*(d->rel_28 ? -t_1550ae : 0.0) : 0.0));
+        part[1] = (d->rel_25 ? (d->rel_26 ? t_1550ae : 0.0)*t_c92ce9 : (d->rel_27 ? t_4e13e7*(d->rel_28 ? -t_1550ae : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[4205 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3707,16 +3707,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t_7ff774 = -3.14159265358979*x->pt_a1r_prv_L*q->q_54;
-        const double t_854d8a = q->q_54*q->q_55;
-        const double t_5d7899 = x->pt_a1r_prv_L*q->q_54*q->q_55;
-        const double t_40a194 = q->pt_a1r_prv_d + t_5d7899;
-        const double t_dd93b5 = sqrt(sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_57));
-        part[0] = -(d->rel_29 ? w->pt_a1r_p*(q->q_56*(p->pt_a1r_prv_Cd*(t_7ff774*t_854d8a + t_40a194*(-3.14159265358979*q->q_54))))/t_dd93b5 : 0.0);
-        const double t_cc2a33 = q->q_56*(p->pt_a1r_prv_Cd*(t_7ff774*t_40a194));
-        const double t_620a47 = w->pt_a1r_p*t_cc2a33;
-        const double t_dd547d = sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_57);
-        part[1] = -(d->rel_29 ? t_cc2a33/t_dd93b5 - t_620a47*((w->pt_a1r_p + w->pt_a1r_p)/(2.0*t_dd547d)/(2.0*t_dd93b5))/(t_dd93b5*t_dd93b5) : 0.0);
+        const double t_7a26d2 = q->q_55*q->q_54;
+        const double t_21d780 = q->q_54*(-3.14159265358979*x->pt_a1r_prv_L);
+        const double t_13164c = q->q_55*(q->q_54*x->pt_a1r_prv_L);
+        const double t_dfa017 = q->pt_a1r_prv_d + t_13164c;
+        const double t_6c59c7 = sqrt(sqrt(q->q_57 + w->pt_a1r_p*w->pt_a1r_p));
+        part[0] = -(d->rel_29 ? w->pt_a1r_p*(q->q_56*(p->pt_a1r_prv_Cd*(t_7a26d2*t_21d780 + -3.14159265358979*q->q_54*t_dfa017)))/t_6c59c7 : 0.0);
+        const double t_e67ce9 = p->pt_a1r_prv_Cd*(t_dfa017*t_21d780)*q->q_56;
+        const double t_5657c0 = sqrt(q->q_57 + w->pt_a1r_p*w->pt_a1r_p);
+        const double t_9424ec = w->pt_a1r_p*t_e67ce9;
+        part[1] = -(d->rel_29 ? t_e67ce9/t_6c59c7 - (w->pt_a1r_p + w->pt_a1r_p)/(2.0*t_5657c0)/(2.0*t_6c59c7)*t_9424ec/(t_6c59c7*t_6c59c7) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4263 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3747,14 +3747,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t_942af6 = tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);
         const double t_ccd4c1 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
         const double t_5b5707 = exp(-(t_ccd4c1*t_ccd4c1));
-        part[0] = t_942af6*(p->pt_a1r_piston_k_m + t_5b5707*(p->pt_a1r_piston_k_s - p->pt_a1r_piston_k_m));
-        const double t_7c7342 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
-        const double t_c0b4ee = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t_7c7342 - p->pt_a1r_piston_c_m;
-        const double t_020de1 = t_7c7342 + p->pt_a1r_piston_c_m + t_c0b4ee*t_5b5707;
-        part[1] = t_020de1*((1.0 - (t_942af6*t_942af6))*(1.0/p->pt_a1r_piston_v_eps)) + t_942af6*(t_c0b4ee*(t_5b5707*(-(1.0/p->pt_a1r_piston_v_s*(2.0*t_ccd4c1)))));
+        const double t_942af6 = tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);
+        part[0] = (p->pt_a1r_piston_k_m + (p->pt_a1r_piston_k_s - p->pt_a1r_piston_k_m)*t_5b5707)*t_942af6;
+        const double t_4380ae = p->pt_a1r_piston_k_m*w->pt_a1r_piston_Pf;
+        const double t_a7bd27 = p->pt_a1r_piston_c_s + w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s - t_4380ae - p->pt_a1r_piston_c_m;
+        const double t_502ad0 = t_a7bd27*t_5b5707 + (t_4380ae + p->pt_a1r_piston_c_m);
+        part[1] = t_a7bd27*(-(1.0/p->pt_a1r_piston_v_s*(2.0*t_ccd4c1))*t_5b5707)*t_942af6 + t_502ad0*((1.0 - (t_942af6*t_942af6))*(1.0/p->pt_a1r_piston_v_eps));
         for (col = 0; col < 29; col++)
             sw[4379 + col] = 0
                 + part[0] * sw[4350 + col]
@@ -3763,9 +3763,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[4];
         const double t_533d58 = (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0);
-        part[0] = (d->rel_31 ? t_533d58*q->q_74 : 0.0);
+        part[0] = (d->rel_31 ? q->q_74*t_533d58 : 0.0);
         const double t_054fb6 = x->pt_a1r_piston_x*q->q_74;
-        part[1] = (d->rel_31 ? t_054fb6*(d->rel_32 ? -(1.0/p->pt_a1r_piston_v_seat) : 0.0) : 0.0);
+        part[1] = (d->rel_31 ? (d->rel_32 ? -(1.0/p->pt_a1r_piston_v_seat) : 0.0)*t_054fb6 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4408 + col] = 0
                 + part[0] * sx[203 + col]
@@ -3793,17 +3793,17 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         double part[10];
         const double t_1168b3 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
         const double t_c745c5 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t_1168b3, q->q_75);
-        const double t_03a232 = p->pt_a1r_piston_beta0*(1.0 + t_c745c5)/(1.0 + p->pt_a1r_piston_beta0*t_c745c5/(p->pt_a1r_piston_gamma*t_1168b3))/p->pt_a1r_piston_V;
-        part[0] = -t_03a232;
-        part[1] = t_03a232*(-p->pt_a1r_piston_A);
-        const double t_dc144b = -w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A;
+        const double t_66ed74 = (1.0 + t_c745c5)*p->pt_a1r_piston_beta0/(1.0 + t_c745c5*p->pt_a1r_piston_beta0/(t_1168b3*p->pt_a1r_piston_gamma))/p->pt_a1r_piston_V;
+        part[0] = -t_66ed74;
+        part[1] = t_66ed74*(-p->pt_a1r_piston_A);
         const double t_e11dd6 = pow(p->pt_a1r_piston_pa/t_1168b3, q->q_75);
-        const double t_eac635 = p->pt_a1r_piston_beta0*(p->pt_a1r_piston_R*(-(q->q_75*t_e11dd6*(1.0/t_1168b3))));
-        const double t_17b36e = p->pt_a1r_piston_beta0*t_c745c5;
-        const double t_c450d6 = p->pt_a1r_piston_gamma*t_1168b3;
-        const double t_b718e5 = 1.0 + t_17b36e/t_c450d6;
-        const double t_b88267 = p->pt_a1r_piston_beta0*(1.0 + t_c745c5);
-        part[2] = t_dc144b*((t_eac635/t_b718e5 - t_b88267*(t_eac635/t_c450d6 - p->pt_a1r_piston_gamma*t_17b36e/(t_c450d6*t_c450d6))/(t_b718e5*t_b718e5))/p->pt_a1r_piston_V);
+        const double t_3b34f0 = p->pt_a1r_piston_beta0*(-(t_e11dd6*q->q_75*(1.0/t_1168b3))*p->pt_a1r_piston_R);
+        const double t_4982ca = t_c745c5*p->pt_a1r_piston_beta0;
+        const double t_8120ce = t_1168b3*p->pt_a1r_piston_gamma;
+        const double t_e5a4f4 = 1.0 + t_4982ca/t_8120ce;
+        const double t_ed21c1 = (1.0 + t_c745c5)*p->pt_a1r_piston_beta0;
+        const double t_732c84 = -w->pt_a1r_prv_work_q - p->pt_a1r_piston_A*x->pt_a1r_piston_v;
+        part[2] = (t_3b34f0/t_e5a4f4 - t_ed21c1*(t_3b34f0/t_8120ce - p->pt_a1r_piston_gamma*t_4982ca/(t_8120ce*t_8120ce))/(t_e5a4f4*t_e5a4f4))/p->pt_a1r_piston_V*t_732c84;
         for (col = 0; col < 29; col++)
             sw[4466 + col] = 0
                 + part[0] * sw[4292 + col]
@@ -3833,13 +3833,13 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[6];
         const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-        const double t_9f9da0 = (d->rel_34 ? 1.0 + t_73d738 : 0.0);
+        const double t_2cf3fa = (d->rel_34 ? 1.0 + t_73d738 : 0.0);
         const double t_deab42 = (d->rel_36 ? 1.0 - t_73d738 : 0.0);
-        part[0] = (d->rel_33 ? t_9f9da0*q->q_78 : (d->rel_35 ? t_deab42*q->q_78 : 0.0));
-        const double t_4499d0 = (x->pt_a123_prv_L - p->pt_a123_prv_L_max)*q->q_78;
+        part[0] = (d->rel_33 ? t_2cf3fa*q->q_78 : (d->rel_35 ? q->q_78*t_deab42 : 0.0));
         const double t_d915f3 = 1.0/p->pt_a123_prv_v_stop;
+        const double t_e52e14 = q->q_78*(x->pt_a123_prv_L - p->pt_a123_prv_L_max);
         const double t_819b0c = (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_78;
-        part[1] = (d->rel_33 ? t_4499d0*(d->rel_34 ? t_d915f3 : 0.0) : (d->rel_35 ? t_819b0c*(d->rel_36 ? -t_d915f3 : 0.0) : 0.0));
+        part[1] = (d->rel_33 ? (d->rel_34 ? t_d915f3 : 0.0)*t_e52e14 : (d->rel_35 ? (d->rel_36 ? -t_d915f3 : 0.0)*t_819b0c : 0.0));
         for (col = 0; col < 29; col++)
             sw[4611 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3863,16 +3863,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t_9fa93e = -3.14159265358979*x->pt_a123_prv_L*q->q_58;
-        const double t_289797 = q->q_58*q->q_59;
-        const double t_63b085 = x->pt_a123_prv_L*q->q_58*q->q_59;
-        const double t_d8fb4a = q->pt_a123_prv_d + t_63b085;
-        const double t_8b8c6c = sqrt(sqrt(w->pt_a123_p*w->pt_a123_p + q->q_61));
-        part[0] = -(d->rel_37 ? w->pt_a123_p*(q->q_60*(p->pt_a123_prv_Cd*(t_9fa93e*t_289797 + t_d8fb4a*(-3.14159265358979*q->q_58))))/t_8b8c6c : 0.0);
-        const double t_c37e79 = q->q_60*(p->pt_a123_prv_Cd*(t_9fa93e*t_d8fb4a));
-        const double t_1ea2eb = w->pt_a123_p*t_c37e79;
-        const double t_2627ba = sqrt(w->pt_a123_p*w->pt_a123_p + q->q_61);
-        part[1] = -(d->rel_37 ? t_c37e79/t_8b8c6c - t_1ea2eb*((w->pt_a123_p + w->pt_a123_p)/(2.0*t_2627ba)/(2.0*t_8b8c6c))/(t_8b8c6c*t_8b8c6c) : 0.0);
+        const double t_a959a7 = q->q_58*(-3.14159265358979*x->pt_a123_prv_L);
+        const double t_15ffbf = q->q_59*q->q_58;
+        const double t_cb4e3a = q->q_59*(q->q_58*x->pt_a123_prv_L);
+        const double t_c6b7f6 = t_cb4e3a + q->pt_a123_prv_d;
+        const double t_0fbd96 = sqrt(sqrt(q->q_61 + w->pt_a123_p*w->pt_a123_p));
+        part[0] = -(d->rel_37 ? p->pt_a123_prv_Cd*(t_a959a7*t_15ffbf + -3.14159265358979*q->q_58*t_c6b7f6)*q->q_60*w->pt_a123_p/t_0fbd96 : 0.0);
+        const double t_dfedd3 = q->q_60*(p->pt_a123_prv_Cd*(t_a959a7*t_c6b7f6));
+        const double t_2e535a = sqrt(q->q_61 + w->pt_a123_p*w->pt_a123_p);
+        const double t_2143b2 = t_dfedd3*w->pt_a123_p;
+        part[1] = -(d->rel_37 ? t_dfedd3/t_0fbd96 - (w->pt_a123_p + w->pt_a123_p)/(2.0*t_2e535a)/(2.0*t_0fbd96)*t_2143b2/(t_0fbd96*t_0fbd96) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4669 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3906,11 +3906,11 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_646b6c = tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);
         const double t_415900 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
         const double t_dedc61 = exp(-(t_415900*t_415900));
-        part[0] = t_646b6c*(p->pt_a123_piston_k_m + t_dedc61*(p->pt_a123_piston_k_s - p->pt_a123_piston_k_m));
-        const double t_11c785 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
-        const double t_9de004 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t_11c785 - p->pt_a123_piston_c_m;
-        const double t_7b44ac = t_11c785 + p->pt_a123_piston_c_m + t_9de004*t_dedc61;
-        part[1] = t_7b44ac*((1.0 - (t_646b6c*t_646b6c))*(1.0/p->pt_a123_piston_v_eps)) + t_646b6c*(t_9de004*(t_dedc61*(-(1.0/p->pt_a123_piston_v_s*(2.0*t_415900)))));
+        part[0] = t_646b6c*(p->pt_a123_piston_k_m + (p->pt_a123_piston_k_s - p->pt_a123_piston_k_m)*t_dedc61);
+        const double t_491af9 = p->pt_a123_piston_k_m*w->pt_a123_piston_Pf;
+        const double t_c8f5f3 = p->pt_a123_piston_c_s + p->pt_a123_piston_k_s*w->pt_a123_piston_Pf - t_491af9 - p->pt_a123_piston_c_m;
+        const double t_392d89 = t_c8f5f3*t_dedc61 + (t_491af9 + p->pt_a123_piston_c_m);
+        part[1] = t_c8f5f3*(t_dedc61*(-(2.0*t_415900*(1.0/p->pt_a123_piston_v_s))))*t_646b6c + t_392d89*((1.0 - (t_646b6c*t_646b6c))*(1.0/p->pt_a123_piston_v_eps));
         for (col = 0; col < 29; col++)
             sw[4785 + col] = 0
                 + part[0] * sw[4756 + col]
@@ -3919,7 +3919,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[4];
         const double t_a3ffdf = (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0);
-        part[0] = (d->rel_39 ? t_a3ffdf*q->q_80 : 0.0);
+        part[0] = (d->rel_39 ? q->q_80*t_a3ffdf : 0.0);
         const double t_7941a0 = x->pt_a123_piston_x*q->q_80;
         part[1] = (d->rel_39 ? t_7941a0*(d->rel_40 ? -(1.0/p->pt_a123_piston_v_seat) : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
@@ -3949,17 +3949,17 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         double part[10];
         const double t_d846cc = x->pt_a123_piston_P + p->pt_a123_piston_pa;
         const double t_c5271e = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t_d846cc, q->q_81);
-        const double t_98aae9 = p->pt_a123_piston_beta0*(1.0 + t_c5271e)/(1.0 + p->pt_a123_piston_beta0*t_c5271e/(p->pt_a123_piston_gamma*t_d846cc))/p->pt_a123_piston_V;
-        part[0] = -t_98aae9;
-        part[1] = t_98aae9*(-p->pt_a123_piston_A);
-        const double t_9264c4 = -w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A;
+        const double t_a67b75 = (1.0 + t_c5271e)*p->pt_a123_piston_beta0/(1.0 + p->pt_a123_piston_beta0*t_c5271e/(t_d846cc*p->pt_a123_piston_gamma))/p->pt_a123_piston_V;
+        part[0] = -t_a67b75;
+        part[1] = t_a67b75*(-p->pt_a123_piston_A);
         const double t_3515fc = pow(p->pt_a123_piston_pa/t_d846cc, q->q_81);
-        const double t_2b4e5e = p->pt_a123_piston_beta0*(p->pt_a123_piston_R*(-(q->q_81*t_3515fc*(1.0/t_d846cc))));
+        const double t_90ba4d = p->pt_a123_piston_beta0*(p->pt_a123_piston_R*(-(1.0/t_d846cc*(q->q_81*t_3515fc))));
         const double t_739363 = p->pt_a123_piston_beta0*t_c5271e;
-        const double t_99565e = p->pt_a123_piston_gamma*t_d846cc;
-        const double t_d2a2fa = 1.0 + t_739363/t_99565e;
-        const double t_68f09c = p->pt_a123_piston_beta0*(1.0 + t_c5271e);
-        part[2] = t_9264c4*((t_2b4e5e/t_d2a2fa - t_68f09c*(t_2b4e5e/t_99565e - p->pt_a123_piston_gamma*t_739363/(t_99565e*t_99565e))/(t_d2a2fa*t_d2a2fa))/p->pt_a123_piston_V);
+        const double t_9043a6 = t_d846cc*p->pt_a123_piston_gamma;
+        const double t_b3c97b = 1.0 + t_739363/t_9043a6;
+        const double t_5bb5f0 = (1.0 + t_c5271e)*p->pt_a123_piston_beta0;
+        const double t_9264c4 = -w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A;
+        part[2] = (t_90ba4d/t_b3c97b - t_5bb5f0*(t_90ba4d/t_9043a6 - t_739363*p->pt_a123_piston_gamma/(t_9043a6*t_9043a6))/(t_b3c97b*t_b3c97b))/p->pt_a123_piston_V*t_9264c4;
         for (col = 0; col < 29; col++)
             sw[4872 + col] = 0
                 + part[0] * sw[4698 + col]
@@ -3974,7 +3974,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        part[0] = p->pt_a34_prv_Kf*q->q_83;
+        part[0] = q->q_83*p->pt_a34_prv_Kf;
         for (col = 0; col < 29; col++)
             sw[4959 + col] = 0
                 + part[0] * sw[4930 + col];
@@ -3989,13 +3989,13 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[6];
         const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-        const double t_de5104 = (d->rel_42 ? 1.0 + t_c1328e : 0.0);
+        const double t_6b357f = (d->rel_42 ? 1.0 + t_c1328e : 0.0);
         const double t_0fac3c = (d->rel_44 ? 1.0 - t_c1328e : 0.0);
-        part[0] = (d->rel_41 ? t_de5104*q->q_84 : (d->rel_43 ? t_0fac3c*q->q_84 : 0.0));
-        const double t_9e4f39 = (x->pt_a34_prv_L - p->pt_a34_prv_L_max)*q->q_84;
+        part[0] = (d->rel_41 ? t_6b357f*q->q_84 : (d->rel_43 ? q->q_84*t_0fac3c : 0.0));
         const double t_6b7d8c = 1.0/p->pt_a34_prv_v_stop;
-        const double t_fd3d45 = (x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_84;
-        part[1] = (d->rel_41 ? t_9e4f39*(d->rel_42 ? t_6b7d8c : 0.0) : (d->rel_43 ? t_fd3d45*(d->rel_44 ? -t_6b7d8c : 0.0) : 0.0));
+        const double t_dfcc5d = q->q_84*(x->pt_a34_prv_L - p->pt_a34_prv_L_max);
+        const double t_689f1f = (p->pt_a34_prv_L_max + x->pt_a34_prv_L)*q->q_84;
+        part[1] = (d->rel_41 ? (d->rel_42 ? t_6b7d8c : 0.0)*t_dfcc5d : (d->rel_43 ? (d->rel_44 ? -t_6b7d8c : 0.0)*t_689f1f : 0.0));
         for (col = 0; col < 29; col++)
             sw[5017 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4019,16 +4019,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t_020089 = -3.14159265358979*x->pt_a34_prv_L*q->q_62;
         const double t_a95cf1 = q->q_62*q->q_63;
-        const double t_0ad03d = x->pt_a34_prv_L*q->q_62*q->q_63;
-        const double t_a22094 = q->pt_a34_prv_d + t_0ad03d;
-        const double t_75fec1 = sqrt(sqrt(w->pt_a34_p*w->pt_a34_p + q->q_65));
-        part[0] = -(d->rel_45 ? w->pt_a34_p*(q->q_64*(p->pt_a34_prv_Cd*(t_020089*t_a95cf1 + t_a22094*(-3.14159265358979*q->q_62))))/t_75fec1 : 0.0);
-        const double t_30dc68 = q->q_64*(p->pt_a34_prv_Cd*(t_020089*t_a22094));
-        const double t_b83080 = w->pt_a34_p*t_30dc68;
-        const double t_c752d2 = sqrt(w->pt_a34_p*w->pt_a34_p + q->q_65);
-        part[1] = -(d->rel_45 ? t_30dc68/t_75fec1 - t_b83080*((w->pt_a34_p + w->pt_a34_p)/(2.0*t_c752d2)/(2.0*t_75fec1))/(t_75fec1*t_75fec1) : 0.0);
+        const double t_b3a71d = q->q_62*(-3.14159265358979*x->pt_a34_prv_L);
+        const double t_d14e6e = q->q_63*(q->q_62*x->pt_a34_prv_L);
+        const double t_489486 = t_d14e6e + q->pt_a34_prv_d;
+        const double t_0e4e38 = sqrt(sqrt(q->q_65 + w->pt_a34_p*w->pt_a34_p));
+        part[0] = -(d->rel_45 ? w->pt_a34_p*(q->q_64*((t_a95cf1*t_b3a71d + t_489486*(-3.14159265358979*q->q_62))*p->pt_a34_prv_Cd))/t_0e4e38 : 0.0);
+        const double t_85d079 = t_489486*t_b3a71d*p->pt_a34_prv_Cd*q->q_64;
+        const double t_d5d977 = w->pt_a34_p*t_85d079;
+        const double t_118830 = sqrt(q->q_65 + w->pt_a34_p*w->pt_a34_p);
+        part[1] = -(d->rel_45 ? t_85d079/t_0e4e38 - t_d5d977*((w->pt_a34_p + w->pt_a34_p)/(2.0*t_118830)/(2.0*t_0e4e38))/(t_0e4e38*t_0e4e38) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5075 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4059,14 +4059,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t_151b4e = tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);
         const double t_06fdfb = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
         const double t_077cae = exp(-(t_06fdfb*t_06fdfb));
-        part[0] = t_151b4e*(p->pt_a34_piston_k_m + t_077cae*(p->pt_a34_piston_k_s - p->pt_a34_piston_k_m));
+        const double t_151b4e = tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);
+        part[0] = (p->pt_a34_piston_k_m + (p->pt_a34_piston_k_s - p->pt_a34_piston_k_m)*t_077cae)*t_151b4e;
         const double t_a0ff4a = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
         const double t_9a6127 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t_a0ff4a - p->pt_a34_piston_c_m;
-        const double t_d32270 = t_a0ff4a + p->pt_a34_piston_c_m + t_9a6127*t_077cae;
-        part[1] = t_d32270*((1.0 - (t_151b4e*t_151b4e))*(1.0/p->pt_a34_piston_v_eps)) + t_151b4e*(t_9a6127*(t_077cae*(-(1.0/p->pt_a34_piston_v_s*(2.0*t_06fdfb)))));
+        const double t_9e0d00 = t_9a6127*t_077cae + (t_a0ff4a + p->pt_a34_piston_c_m);
+        part[1] = t_151b4e*(t_9a6127*(-(2.0*t_06fdfb*(1.0/p->pt_a34_piston_v_s))*t_077cae)) + 1.0/p->pt_a34_piston_v_eps*(1.0 - (t_151b4e*t_151b4e))*t_9e0d00;
         for (col = 0; col < 29; col++)
             sw[5191 + col] = 0
                 + part[0] * sw[5162 + col]
@@ -4075,9 +4075,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[4];
         const double t_680413 = (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0);
-        part[0] = (d->rel_47 ? t_680413*q->q_86 : 0.0);
-        const double t_dc22f7 = x->pt_a34_piston_x*q->q_86;
-        part[1] = (d->rel_47 ? t_dc22f7*(d->rel_48 ? -(1.0/p->pt_a34_piston_v_seat) : 0.0) : 0.0);
+        part[0] = (d->rel_47 ? q->q_86*t_680413 : 0.0);
+        const double t_89db8f = q->q_86*x->pt_a34_piston_x;
+        part[1] = (d->rel_47 ? (d->rel_48 ? -(1.0/p->pt_a34_piston_v_seat) : 0.0)*t_89db8f : 0.0);
         for (col = 0; col < 29; col++)
             sw[5220 + col] = 0
                 + part[0] * sx[493 + col]
@@ -4104,18 +4104,18 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[10];
         const double t_d05052 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
-        const double t_522e31 = p->pt_a34_piston_R*pow(p->pt_a34_piston_pa/t_d05052, q->q_87);
-        const double t_ee1898 = p->pt_a34_piston_beta0*(1.0 + t_522e31)/(1.0 + p->pt_a34_piston_beta0*t_522e31/(p->pt_a34_piston_gamma*t_d05052))/p->pt_a34_piston_V;
-        part[0] = -t_ee1898;
-        part[1] = t_ee1898*(-p->pt_a34_piston_A);
-        const double t_18bdfc = -w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A;
+        const double t_4a0621 = pow(p->pt_a34_piston_pa/t_d05052, q->q_87)*p->pt_a34_piston_R;
+        const double t_fd5262 = p->pt_a34_piston_beta0*(1.0 + t_4a0621)/(1.0 + t_4a0621*p->pt_a34_piston_beta0/(t_d05052*p->pt_a34_piston_gamma))/p->pt_a34_piston_V;
+        part[0] = -t_fd5262;
+        part[1] = t_fd5262*(-p->pt_a34_piston_A);
+        const double t_81a4a3 = -w->pt_a34_prv_work_q - p->pt_a34_piston_A*x->pt_a34_piston_v;
         const double t_df21ed = pow(p->pt_a34_piston_pa/t_d05052, q->q_87);
-        const double t_fdc9d3 = p->pt_a34_piston_beta0*(p->pt_a34_piston_R*(-(q->q_87*t_df21ed*(1.0/t_d05052))));
-        const double t_31e48f = p->pt_a34_piston_beta0*t_522e31;
-        const double t_7b7dd0 = p->pt_a34_piston_gamma*t_d05052;
-        const double t_6ac5fd = 1.0 + t_31e48f/t_7b7dd0;
-        const double t_fbb44f = p->pt_a34_piston_beta0*(1.0 + t_522e31);
-        part[2] = t_18bdfc*((t_fdc9d3/t_6ac5fd - t_fbb44f*(t_fdc9d3/t_7b7dd0 - p->pt_a34_piston_gamma*t_31e48f/(t_7b7dd0*t_7b7dd0))/(t_6ac5fd*t_6ac5fd))/p->pt_a34_piston_V);
+        const double t_139d5b = -(q->q_87*t_df21ed*(1.0/t_d05052))*p->pt_a34_piston_R*p->pt_a34_piston_beta0;
+        const double t_ea48db = t_4a0621*p->pt_a34_piston_beta0;
+        const double t_78b520 = t_d05052*p->pt_a34_piston_gamma;
+        const double t_43daf8 = 1.0 + t_ea48db/t_78b520;
+        const double t_749e48 = p->pt_a34_piston_beta0*(1.0 + t_4a0621);
+        part[2] = t_81a4a3*((t_139d5b/t_43daf8 - (t_139d5b/t_78b520 - t_ea48db*p->pt_a34_piston_gamma/(t_78b520*t_78b520))*t_749e48/(t_43daf8*t_43daf8))/p->pt_a34_piston_V);
         for (col = 0; col < 29; col++)
             sw[5278 + col] = 0
                 + part[0] * sw[5104 + col]
@@ -4145,13 +4145,13 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[6];
         const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-        const double t_8dc3d3 = (d->rel_50 ? 1.0 + t_8286df : 0.0);
+        const double t_9311d9 = (d->rel_50 ? 1.0 + t_8286df : 0.0);
         const double t_767633 = (d->rel_52 ? 1.0 - t_8286df : 0.0);
-        part[0] = (d->rel_49 ? t_8dc3d3*q->q_90 : (d->rel_51 ? t_767633*q->q_90 : 0.0));
-        const double t_2a5526 = (x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_90;
+        part[0] = (d->rel_49 ? t_9311d9*q->q_90 : (d->rel_51 ? t_767633*q->q_90 : 0.0));
         const double t_86b920 = 1.0/p->pt_a24_prv_v_stop;
+        const double t_2a5526 = (x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_90;
         const double t_7f36d9 = (x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_90;
-        part[1] = (d->rel_49 ? t_2a5526*(d->rel_50 ? t_86b920 : 0.0) : (d->rel_51 ? t_7f36d9*(d->rel_52 ? -t_86b920 : 0.0) : 0.0));
+        part[1] = (d->rel_49 ? (d->rel_50 ? t_86b920 : 0.0)*t_2a5526 : (d->rel_51 ? (d->rel_52 ? -t_86b920 : 0.0)*t_7f36d9 : 0.0));
         for (col = 0; col < 29; col++)
             sw[5423 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4175,16 +4175,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t_2b37ae = -3.14159265358979*x->pt_a24_prv_L*q->q_66;
+        const double t_4b4626 = q->q_67*(q->q_66*x->pt_a24_prv_L);
+        const double t_107abd = t_4b4626 + q->pt_a24_prv_d;
         const double t_d381b8 = q->q_66*q->q_67;
-        const double t_d27daf = x->pt_a24_prv_L*q->q_66*q->q_67;
-        const double t_0a20ef = q->pt_a24_prv_d + t_d27daf;
-        const double t_efc094 = sqrt(sqrt(w->pt_a24_p*w->pt_a24_p + q->q_69));
-        part[0] = -(d->rel_53 ? w->pt_a24_p*(q->q_68*(p->pt_a24_prv_Cd*(t_2b37ae*t_d381b8 + t_0a20ef*(-3.14159265358979*q->q_66))))/t_efc094 : 0.0);
-        const double t_113b93 = q->q_68*(p->pt_a24_prv_Cd*(t_2b37ae*t_0a20ef));
-        const double t_f19d32 = w->pt_a24_p*t_113b93;
-        const double t_6c84d7 = sqrt(w->pt_a24_p*w->pt_a24_p + q->q_69);
-        part[1] = -(d->rel_53 ? t_113b93/t_efc094 - t_f19d32*((w->pt_a24_p + w->pt_a24_p)/(2.0*t_6c84d7)/(2.0*t_efc094))/(t_efc094*t_efc094) : 0.0);
+        const double t_ec616e = q->q_66*(-3.14159265358979*x->pt_a24_prv_L);
+        const double t_3c074f = sqrt(sqrt(q->q_69 + w->pt_a24_p*w->pt_a24_p));
+        part[0] = -(d->rel_53 ? q->q_68*(p->pt_a24_prv_Cd*(t_107abd*(-3.14159265358979*q->q_66) + t_d381b8*t_ec616e))*w->pt_a24_p/t_3c074f : 0.0);
+        const double t_7dd104 = q->q_68*(p->pt_a24_prv_Cd*(t_107abd*t_ec616e));
+        const double t_94c935 = w->pt_a24_p*t_7dd104;
+        const double t_3eecb3 = sqrt(q->q_69 + w->pt_a24_p*w->pt_a24_p);
+        part[1] = -(d->rel_53 ? t_7dd104/t_3c074f - t_94c935*((w->pt_a24_p + w->pt_a24_p)/(2.0*t_3eecb3)/(2.0*t_3c074f))/(t_3c074f*t_3c074f) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5481 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4218,11 +4218,11 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_c8739a = tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);
         const double t_97b3b4 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
         const double t_76ed11 = exp(-(t_97b3b4*t_97b3b4));
-        part[0] = t_c8739a*(p->pt_a24_piston_k_m + t_76ed11*(p->pt_a24_piston_k_s - p->pt_a24_piston_k_m));
+        part[0] = t_c8739a*((p->pt_a24_piston_k_s - p->pt_a24_piston_k_m)*t_76ed11 + p->pt_a24_piston_k_m);
         const double t_2d6711 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
-        const double t_9f0e2b = w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t_2d6711 - p->pt_a24_piston_c_m;
-        const double t_ddbdb5 = t_2d6711 + p->pt_a24_piston_c_m + t_9f0e2b*t_76ed11;
-        part[1] = t_ddbdb5*((1.0 - (t_c8739a*t_c8739a))*(1.0/p->pt_a24_piston_v_eps)) + t_c8739a*(t_9f0e2b*(t_76ed11*(-(1.0/p->pt_a24_piston_v_s*(2.0*t_97b3b4)))));
+        const double t_792170 = p->pt_a24_piston_c_s + w->pt_a24_piston_Pf*p->pt_a24_piston_k_s - t_2d6711 - p->pt_a24_piston_c_m;
+        const double t_e86cba = t_792170*t_76ed11 + (p->pt_a24_piston_c_m + t_2d6711);
+        part[1] = t_c8739a*(-(2.0*t_97b3b4*(1.0/p->pt_a24_piston_v_s))*t_76ed11*t_792170) + t_e86cba*((1.0 - (t_c8739a*t_c8739a))*(1.0/p->pt_a24_piston_v_eps));
         for (col = 0; col < 29; col++)
             sw[5597 + col] = 0
                 + part[0] * sw[5568 + col]
@@ -4233,7 +4233,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         const double t_720975 = (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0);
         part[0] = (d->rel_55 ? t_720975*q->q_92 : 0.0);
         const double t_95e7cf = x->pt_a24_piston_x*q->q_92;
-        part[1] = (d->rel_55 ? t_95e7cf*(d->rel_56 ? -(1.0/p->pt_a24_piston_v_seat) : 0.0) : 0.0);
+        part[1] = (d->rel_55 ? (d->rel_56 ? -(1.0/p->pt_a24_piston_v_seat) : 0.0)*t_95e7cf : 0.0);
         for (col = 0; col < 29; col++)
             sw[5626 + col] = 0
                 + part[0] * sx[638 + col]
@@ -4259,19 +4259,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t_3bb07a = x->pt_a24_piston_P + p->pt_a24_piston_pa;
-        const double t_3262e7 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t_3bb07a, q->q_93);
-        const double t_e5bc84 = p->pt_a24_piston_beta0*(1.0 + t_3262e7)/(1.0 + p->pt_a24_piston_beta0*t_3262e7/(p->pt_a24_piston_gamma*t_3bb07a))/p->pt_a24_piston_V;
-        part[0] = -t_e5bc84;
-        part[1] = t_e5bc84*(-p->pt_a24_piston_A);
+        const double t_37e19e = p->pt_a24_piston_pa + x->pt_a24_piston_P;
+        const double t_959fe3 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t_37e19e, q->q_93);
+        const double t_795025 = p->pt_a24_piston_beta0*(1.0 + t_959fe3)/(1.0 + t_959fe3*p->pt_a24_piston_beta0/(t_37e19e*p->pt_a24_piston_gamma))/p->pt_a24_piston_V;
+        part[0] = -t_795025;
+        part[1] = t_795025*(-p->pt_a24_piston_A);
+        const double t_e6707b = pow(p->pt_a24_piston_pa/t_37e19e, q->q_93);
+        const double t_454493 = p->pt_a24_piston_beta0*(p->pt_a24_piston_R*(-(1.0/t_37e19e*(t_e6707b*q->q_93))));
+        const double t_29832b = t_959fe3*p->pt_a24_piston_beta0;
+        const double t_bc6fe2 = t_37e19e*p->pt_a24_piston_gamma;
+        const double t_b94665 = 1.0 + t_29832b/t_bc6fe2;
+        const double t_eec9d4 = p->pt_a24_piston_beta0*(1.0 + t_959fe3);
         const double t_840388 = -w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A;
-        const double t_2dc277 = pow(p->pt_a24_piston_pa/t_3bb07a, q->q_93);
-        const double t_edefce = p->pt_a24_piston_beta0*(p->pt_a24_piston_R*(-(q->q_93*t_2dc277*(1.0/t_3bb07a))));
-        const double t_93c63e = p->pt_a24_piston_beta0*t_3262e7;
-        const double t_947e27 = p->pt_a24_piston_gamma*t_3bb07a;
-        const double t_9618d5 = 1.0 + t_93c63e/t_947e27;
-        const double t_efe912 = p->pt_a24_piston_beta0*(1.0 + t_3262e7);
-        part[2] = t_840388*((t_edefce/t_9618d5 - t_efe912*(t_edefce/t_947e27 - p->pt_a24_piston_gamma*t_93c63e/(t_947e27*t_947e27))/(t_9618d5*t_9618d5))/p->pt_a24_piston_V);
+        part[2] = (t_454493/t_b94665 - t_eec9d4*(t_454493/t_bc6fe2 - p->pt_a24_piston_gamma*t_29832b/(t_bc6fe2*t_bc6fe2))/(t_b94665*t_b94665))/p->pt_a24_piston_V*t_840388;
         for (col = 0; col < 29; col++)
             sw[5684 + col] = 0
                 + part[0] * sw[5510 + col]
@@ -4345,21 +4345,21 @@ void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *
     AT4FTP75_solve_core(t, x, d, wk, u, p, q, w);
     const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
     g[0] = t_0e4916;
-    const double t_e944c5 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
-    g[1] = t_e944c5;
+    const double t_c680d5 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
+    g[1] = t_c680d5;
     g[2] = w->pt_veh_v;
     const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
     g[3] = t_7283e3;
-    const double t_5e10c0 = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
-    g[4] = t_5e10c0;
+    const double t_222cfc = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
+    g[4] = t_222cfc;
     const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
     g[5] = t_6e8f1f;
-    const double t_91af8f = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
-    g[6] = t_91af8f;
+    const double t_f841e3 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
+    g[6] = t_f841e3;
     const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
     g[7] = t_d074f7;
-    const double t_525bf3 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
-    g[8] = t_525bf3;
+    const double t_44b367 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
+    g[8] = t_44b367;
     g[9] = w->pt_eng_flange_w - p->pt_tc_w_min;
     g[10] = w->pt_tc_sr - q->q_33;
     g[11] = w->pt_tc_sr - q->q_34;
@@ -4380,36 +4380,36 @@ void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *
     const double t_aa250f = x->pt_a1r_prv_L - p->pt_a1r_prv_L_max;
     g[25] = t_aa250f;
     const double t_b6de64 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-    const double t_d118af = 1.0 + t_b6de64;
-    g[26] = t_d118af;
+    const double t_0dd9f3 = 1.0 + t_b6de64;
+    g[26] = t_0dd9f3;
     g[27] = x->pt_a1r_prv_L - q->q_73;
     const double t_f1ee42 = 1.0 - t_b6de64;
     g[28] = t_f1ee42;
     g[29] = x->pt_a1r_prv_L;
-    const double t_7f5a45 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
-    g[30] = t_7f5a45;
+    const double t_383d69 = p->pt_a1r_piston_P_c + x->pt_a1r_piston_P;
+    g[30] = t_383d69;
     g[31] = x->pt_a1r_piston_x;
     const double t_bf5ba0 = 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat;
     g[32] = t_bf5ba0;
     const double t_29f598 = x->pt_a123_prv_L - p->pt_a123_prv_L_max;
     g[33] = t_29f598;
     const double t_73d738 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-    const double t_2434c2 = 1.0 + t_73d738;
-    g[34] = t_2434c2;
+    const double t_cfda72 = 1.0 + t_73d738;
+    g[34] = t_cfda72;
     g[35] = x->pt_a123_prv_L - q->q_79;
     const double t_2e803f = 1.0 - t_73d738;
     g[36] = t_2e803f;
     g[37] = x->pt_a123_prv_L;
-    const double t_0bc3bc = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
-    g[38] = t_0bc3bc;
+    const double t_a267b4 = p->pt_a123_piston_P_c + x->pt_a123_piston_P;
+    g[38] = t_a267b4;
     g[39] = x->pt_a123_piston_x;
     const double t_1000cc = 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat;
     g[40] = t_1000cc;
     const double t_f512a4 = x->pt_a34_prv_L - p->pt_a34_prv_L_max;
     g[41] = t_f512a4;
     const double t_c1328e = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-    const double t_dfb324 = 1.0 + t_c1328e;
-    g[42] = t_dfb324;
+    const double t_a156f0 = 1.0 + t_c1328e;
+    g[42] = t_a156f0;
     g[43] = x->pt_a34_prv_L - q->q_85;
     const double t_7a592d = 1.0 - t_c1328e;
     g[44] = t_7a592d;
@@ -4422,57 +4422,57 @@ void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *
     const double t_893bc4 = x->pt_a24_prv_L - p->pt_a24_prv_L_max;
     g[49] = t_893bc4;
     const double t_8286df = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-    const double t_144cc1 = 1.0 + t_8286df;
-    g[50] = t_144cc1;
+    const double t_1f9ed1 = 1.0 + t_8286df;
+    g[50] = t_1f9ed1;
     g[51] = x->pt_a24_prv_L - q->q_91;
     const double t_142b24 = 1.0 - t_8286df;
     g[52] = t_142b24;
     g[53] = x->pt_a24_prv_L;
-    const double t_6d3bfb = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
-    g[54] = t_6d3bfb;
+    const double t_9a53bb = p->pt_a24_piston_P_c + x->pt_a24_piston_P;
+    g[54] = t_9a53bb;
     g[55] = x->pt_a24_piston_x;
     const double t_342c1d = 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat;
     g[56] = t_342c1d;
-    const double t_017fa5 = d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir;
-    g[57] = t_017fa5;
-    const double t_f3d4d9 = d->pt_c1r_t_released + p->pt_c1r_t_check;
-    g[58] = t - t_f3d4d9;
+    const double t_5b6a41 = w->pt_c1r_w_rel*d->pt_c1r_dir + d->pt_c1r_locked;
+    g[57] = t_5b6a41;
+    const double t_1a7689 = p->pt_c1r_t_check + d->pt_c1r_t_released;
+    g[58] = t - t_1a7689;
     g[59] = w->pt_c1r_cap - p->pt_c1r_cap_min;
     const double t_c6c35d = p->pt_c1r_t_check + d->pt_c1r_t_locked;
     g[60] = t - t_c6c35d;
     const double t_b09e2a = fabs(w->pt_c1r_a_tau);
-    const double t_33db35 = w->pt_c1r_cap + (1.0 - d->pt_c1r_locked);
-    g[61] = t_b09e2a - t_33db35;
-    const double t_349ff4 = d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir;
-    g[62] = t_349ff4;
+    const double t_573059 = 1.0 - d->pt_c1r_locked + w->pt_c1r_cap;
+    g[61] = t_b09e2a - t_573059;
+    const double t_71d564 = d->pt_c123_locked + d->pt_c123_dir*w->pt_c123_w_rel;
+    g[62] = t_71d564;
     const double t_bd1848 = d->pt_c123_t_released + p->pt_c123_t_check;
     g[63] = t - t_bd1848;
     g[64] = w->pt_c123_cap - p->pt_c123_cap_min;
-    const double t_c8ef9e = p->pt_c123_t_check + d->pt_c123_t_locked;
-    g[65] = t - t_c8ef9e;
+    const double t_85e5ea = d->pt_c123_t_locked + p->pt_c123_t_check;
+    g[65] = t - t_85e5ea;
     const double t_ca6499 = fabs(w->pt_c123_a_tau);
     const double t_071df6 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
     g[66] = t_ca6499 - t_071df6;
-    const double t_83a7de = d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir;
-    g[67] = t_83a7de;
+    const double t_691996 = w->pt_c34_w_rel*d->pt_c34_dir + d->pt_c34_locked;
+    g[67] = t_691996;
     const double t_1b5e5b = d->pt_c34_t_released + p->pt_c34_t_check;
     g[68] = t - t_1b5e5b;
     g[69] = w->pt_c34_cap - p->pt_c34_cap_min;
     const double t_e73aba = p->pt_c34_t_check + d->pt_c34_t_locked;
     g[70] = t - t_e73aba;
     const double t_02965c = fabs(w->pt_c34_a_tau);
-    const double t_c6408c = w->pt_c34_cap + (1.0 - d->pt_c34_locked);
-    g[71] = t_02965c - t_c6408c;
+    const double t_aa5868 = 1.0 - d->pt_c34_locked + w->pt_c34_cap;
+    g[71] = t_02965c - t_aa5868;
     const double t_979bd7 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
     g[72] = t_979bd7;
     const double t_7482ae = d->pt_c24_t_released + p->pt_c24_t_check;
     g[73] = t - t_7482ae;
     g[74] = w->pt_c24_cap - p->pt_c24_cap_min;
-    const double t_09d71d = p->pt_c24_t_check + d->pt_c24_t_locked;
-    g[75] = t - t_09d71d;
+    const double t_21375d = d->pt_c24_t_locked + p->pt_c24_t_check;
+    g[75] = t - t_21375d;
     const double t_1eb98e = fabs(w->pt_c24_a_tau);
-    const double t_690be0 = w->pt_c24_cap + (1.0 - d->pt_c24_locked);
-    g[76] = t_1eb98e - t_690be0;
+    const double t_a0c174 = 1.0 - d->pt_c24_locked + w->pt_c24_cap;
+    g[76] = t_1eb98e - t_a0c174;
 }
 
 static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
@@ -4483,8 +4483,8 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     w->pt_v_ref = t_abc0a8;  /* models/at4_ftp75.spool:8 */
     w->pt_sun1_a_w = x->pt_sun1_w;  /* models/lib/driveline.spool:19 */
     w->pt_ring1_a_w = x->pt_ring1_w;  /* models/lib/driveline.spool:19 */
-    const double t_b63cfd = (w->pt_sun1_a_w*p->pt_p1_S + w->pt_ring1_a_w*p->pt_p1_R)/q->q_27;
-    w->pt_out_a_w = t_b63cfd;  /* models/lib/driveline.spool:41 */
+    const double t_2440df = (p->pt_p1_R*w->pt_ring1_a_w + p->pt_p1_S*w->pt_sun1_a_w)/q->q_27;
+    w->pt_out_a_w = t_2440df;  /* models/lib/driveline.spool:41 */
     w->pt_out_w = w->pt_out_a_w;  /* models/lib/driveline.spool:19 */
     w->pt_out_b_w = w->pt_out_w;  /* models/lib/driveline.spool:20 */
     const double t_800209 = w->pt_out_b_w/p->pt_fd_r;
@@ -4492,63 +4492,63 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     const double t_8e6e3b = w->pt_fd_b_w/q->q_28;
     w->pt_veh_v = t_8e6e3b;  /* models/lib/powertrain.spool:110 */
     const double t_0e4916 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t_c4e069 = p->pt_a123_piston_k_pack*t_0e4916;
     const double t_dd9903 = t_0e4916/p->pt_a123_piston_dx_ref;
-    const double t_c47fdf = 1.0 + (t_dd9903*t_dd9903);
-    const double t_acee0a = (d->rel_0 ? t_c4e069*t_c47fdf : 0.0);
-    const double t_e944c5 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
-    const double t_8af8a6 = (d->rel_1 ? t_e944c5 : 0.0);
-    const double t_61dc79 = t_acee0a*t_8af8a6;
-    w->pt_c123_F = t_61dc79;  /* models/lib/clutch.spool:68 */
+    const double t_7549eb = 1.0 + (t_dd9903*t_dd9903);
+    const double t_c4e069 = p->pt_a123_piston_k_pack*t_0e4916;
+    const double t_625c26 = (d->rel_0 ? t_7549eb*t_c4e069 : 0.0);
+    const double t_c680d5 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
+    const double t_6e0233 = (d->rel_1 ? t_c680d5 : 0.0);
+    const double t_accfe8 = t_625c26*t_6e0233;
+    w->pt_c123_F = t_accfe8;  /* models/lib/clutch.spool:68 */
     w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
     const double t_9cdfd4 = w->pt_turbine_b_w - w->pt_sun1_a_w;
     w->pt_c123_w_rel = t_9cdfd4;  /* models/lib/clutch_wet.spool:47 */
     const double t_4901d7 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
     const double t_535fb9 = t_4901d7*q->q_29;
     w->pt_veh_RR = t_535fb9;  /* models/lib/powertrain.spool:105 */
-    const double t_fad9df = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
     const double t_36859c = w->pt_veh_v*q->q_30;
-    const double t_9e890e = t_fad9df*t_36859c/2.0;
-    w->pt_veh_WR = t_9e890e;  /* models/lib/powertrain.spool:106 */
+    const double t_fad9df = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
+    const double t_8022e1 = t_36859c*t_fad9df/2.0;
+    w->pt_veh_WR = t_8022e1;  /* models/lib/powertrain.spool:106 */
     w->pt_veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
     const double t_9f5364 = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);
     w->pt_veh_brake = t_9f5364;  /* models/lib/powertrain.spool:140 */
-    const double t_7e6403 = w->pt_veh_brake*p->pt_veh_F_brake_max;
-    const double t_f564d0 = t_4901d7*t_7e6403;
-    w->pt_veh_F_b = t_f564d0;  /* models/lib/powertrain.spool:108 */
-    const double t_08e199 = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_RR + w->pt_veh_WR));
-    w->pt_veh_F_R = t_08e199;  /* models/lib/powertrain.spool:109 */
+    const double t_09ef97 = p->pt_veh_F_brake_max*w->pt_veh_brake;
+    const double t_991a4a = t_4901d7*t_09ef97;
+    w->pt_veh_F_b = t_991a4a;  /* models/lib/powertrain.spool:108 */
+    const double t_719bf2 = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_WR + w->pt_veh_RR));
+    w->pt_veh_F_R = t_719bf2;  /* models/lib/powertrain.spool:109 */
     const double t_7283e3 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t_6c8bb3 = p->pt_a24_piston_k_pack*t_7283e3;
     const double t_f3b357 = t_7283e3/p->pt_a24_piston_dx_ref;
-    const double t_071292 = 1.0 + (t_f3b357*t_f3b357);
-    const double t_8d5707 = (d->rel_3 ? t_6c8bb3*t_071292 : 0.0);
-    const double t_5e10c0 = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
-    const double t_ba18f5 = (d->rel_4 ? t_5e10c0 : 0.0);
-    const double t_ae13e0 = t_8d5707*t_ba18f5;
-    w->pt_c24_F = t_ae13e0;  /* models/lib/clutch.spool:68 */
-    const double t_bfa768 = (w->pt_ring1_a_w*q->q_32 - w->pt_out_a_w*p->pt_p2_R)/p->pt_p2_S;
-    w->pt_sun2_a_w = t_bfa768;  /* models/lib/driveline.spool:41 */
+    const double t_735322 = 1.0 + (t_f3b357*t_f3b357);
+    const double t_6c8bb3 = p->pt_a24_piston_k_pack*t_7283e3;
+    const double t_1cff85 = (d->rel_3 ? t_735322*t_6c8bb3 : 0.0);
+    const double t_222cfc = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
+    const double t_f66ba0 = (d->rel_4 ? t_222cfc : 0.0);
+    const double t_f26410 = t_1cff85*t_f66ba0;
+    w->pt_c24_F = t_f26410;  /* models/lib/clutch.spool:68 */
+    const double t_70e8e7 = (q->q_32*w->pt_ring1_a_w - p->pt_p2_R*w->pt_out_a_w)/p->pt_p2_S;
+    w->pt_sun2_a_w = t_70e8e7;  /* models/lib/driveline.spool:41 */
     w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
+    const double t_f841e3 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
+    const double t_34fc6f = (d->rel_6 ? t_f841e3 : 0.0);
     const double t_6e8f1f = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t_b3ede0 = p->pt_a1r_piston_k_pack*t_6e8f1f;
     const double t_c678ed = t_6e8f1f/p->pt_a1r_piston_dx_ref;
-    const double t_214536 = 1.0 + (t_c678ed*t_c678ed);
-    const double t_e2e2e3 = (d->rel_5 ? t_b3ede0*t_214536 : 0.0);
-    const double t_91af8f = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
-    const double t_85341a = (d->rel_6 ? t_91af8f : 0.0);
-    const double t_2ad66a = t_e2e2e3*t_85341a;
-    w->pt_c1r_F = t_2ad66a;  /* models/lib/clutch.spool:68 */
+    const double t_c00a86 = 1.0 + (t_c678ed*t_c678ed);
+    const double t_1328d4 = t_6e8f1f*p->pt_a1r_piston_k_pack;
+    const double t_675eb8 = (d->rel_5 ? t_c00a86*t_1328d4 : 0.0);
+    const double t_6fc8a8 = t_34fc6f*t_675eb8;
+    w->pt_c1r_F = t_6fc8a8;  /* models/lib/clutch.spool:68 */
     w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t_7964b4 = p->pt_a34_piston_k_pack*t_d074f7;
     const double t_655116 = t_d074f7/p->pt_a34_piston_dx_ref;
-    const double t_de2ff4 = 1.0 + (t_655116*t_655116);
-    const double t_31288d = (d->rel_7 ? t_7964b4*t_de2ff4 : 0.0);
-    const double t_525bf3 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
-    const double t_3924fe = (d->rel_8 ? t_525bf3 : 0.0);
-    const double t_f766a2 = t_31288d*t_3924fe;
-    w->pt_c34_F = t_f766a2;  /* models/lib/clutch.spool:68 */
+    const double t_a3b7e0 = 1.0 + (t_655116*t_655116);
+    const double t_160238 = t_d074f7*p->pt_a34_piston_k_pack;
+    const double t_4dfffa = (d->rel_7 ? t_a3b7e0*t_160238 : 0.0);
+    const double t_44b367 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
+    const double t_ead0d4 = (d->rel_8 ? t_44b367 : 0.0);
+    const double t_ec98c6 = t_4dfffa*t_ead0d4;
+    w->pt_c34_F = t_ec98c6;  /* models/lib/clutch.spool:68 */
     const double t_c68ff4 = w->pt_turbine_b_w - w->pt_ring1_a_w;
     w->pt_c34_w_rel = t_c68ff4;  /* models/lib/clutch_wet.spool:47 */
     w->pt_eng_flange_w = x->pt_eng_w;  /* models/lib/powertrain.spool:37 */
@@ -4556,24 +4556,24 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     const double t_a8575f = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
     const double t_9aed1e = w->pt_tc_turbine_w/t_a8575f;
     w->pt_tc_sr = t_9aed1e;  /* models/lib/powertrain.spool:72 */
-    const double t_410d09 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-    const double t_c80b76 = 3.0 - t_410d09/p->pt_tc_sr_blend;
-    const double t_dfd6df = t_410d09/q->q_35;
-    const double t_a3e8b0 = (t_dfd6df*t_dfd6df);
-    const double t_0bd6c4 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t_c80b76*t_a3e8b0));
-    w->pt_tc_lam = t_0bd6c4;  /* models/lib/powertrain.spool:73 */
-    const double t_b298db = w->pt_eng_flange_w*p->pt_tc_a_c;
-    const double t_314715 = w->pt_eng_flange_w*p->pt_tc_b_c;
-    const double t_462c67 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-    const double t_f73908 = w->pt_eng_flange_w*t_b298db + w->pt_tc_turbine_w*t_314715 + w->pt_tc_turbine_w*t_462c67;
-    const double t_e8968b = w->pt_tc_lam*t_f73908;
+    const double t_a739d9 = w->pt_tc_sr - p->pt_tc_sr_switch + p->pt_tc_sr_blend;
+    const double t_8cfbe8 = 3.0 - t_a739d9/p->pt_tc_sr_blend;
+    const double t_55648a = t_a739d9/q->q_35;
+    const double t_b77e5a = (t_55648a*t_55648a);
+    const double t_fb3ce3 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t_8cfbe8*t_b77e5a));
+    w->pt_tc_lam = t_fb3ce3;  /* models/lib/powertrain.spool:73 */
+    const double t_37ba27 = p->pt_tc_c_t*w->pt_tc_turbine_w;
+    const double t_77b8a6 = p->pt_tc_b_t*w->pt_eng_flange_w;
+    const double t_0d54b8 = p->pt_tc_a_t*w->pt_eng_flange_w;
+    const double t_2049ba = t_37ba27*w->pt_tc_turbine_w + (t_77b8a6*w->pt_tc_turbine_w + t_0d54b8*w->pt_eng_flange_w);
     const double t_373b2e = 1.0 - w->pt_tc_lam;
-    const double t_94dca0 = w->pt_eng_flange_w*p->pt_tc_a_t;
-    const double t_5ad8ca = w->pt_eng_flange_w*p->pt_tc_b_t;
-    const double t_4fafaf = w->pt_tc_turbine_w*p->pt_tc_c_t;
-    const double t_11486a = w->pt_eng_flange_w*t_94dca0 + w->pt_tc_turbine_w*t_5ad8ca + w->pt_tc_turbine_w*t_4fafaf;
-    const double t_64f972 = -(t_e8968b + t_373b2e*t_11486a);
-    w->pt_tc_turbine_tau = t_64f972;  /* models/lib/powertrain.spool:75 */
+    const double t_ca40d1 = p->pt_tc_b_c*w->pt_eng_flange_w;
+    const double t_700e2b = p->pt_tc_a_c*w->pt_eng_flange_w;
+    const double t_920c8f = p->pt_tc_c_c*w->pt_tc_turbine_w;
+    const double t_379fed = t_ca40d1*w->pt_tc_turbine_w + t_700e2b*w->pt_eng_flange_w + w->pt_tc_turbine_w*t_920c8f;
+    const double t_2ef4bf = t_379fed*w->pt_tc_lam;
+    const double t_d002df = -(t_2049ba*t_373b2e + t_2ef4bf);
+    w->pt_tc_turbine_tau = t_d002df;  /* models/lib/powertrain.spool:75 */
     {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
         double r[5], J[25], dz[5];
         int it;
@@ -4583,73 +4583,73 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
         w->pt_c24_s = 0.0;
         w->der_pt_out_a_w = 0.0;
         for (it = 0; it < 2; it++) {
-            const double t_63adfc = p->pt_p2_R*w->der_pt_out_a_w;
-            const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
-            const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
-            const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-            const double t_bbf19e = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t_857bb3*q->q_36));
-            const double t_79f542 = (t_639b38 ? w->pt_c24_s : d->pt_c24_dir*(t_5b2f84*t_bbf19e));
-            const double t_1c7c1f = p->pt_out_J*w->der_pt_out_a_w;
+            const double t_89bfa7 = w->der_pt_out_a_w*p->pt_out_J;
             const double t_c9d377 = w->der_pt_out_a_w/p->pt_fd_r;
-            const double t_f5793e = t_1c7c1f - (-(w->pt_veh_F_R + p->pt_veh_M*(t_c9d377/q->q_28))/q->q_28/p->pt_fd_r);
+            const double t_2b76fb = t_89bfa7 - (-(t_c9d377/q->q_28*p->pt_veh_M + w->pt_veh_F_R)/q->q_28/p->pt_fd_r);
             const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
             const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
             const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-            const double t_e14a01 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t_336a3b*q->q_37));
-            const double t_4f99f4 = (t_6512d9 ? w->pt_c1r_s : d->pt_c1r_dir*(t_2021c2*t_e14a01));
+            const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_336a3b));
+            const double t_c03099 = (t_6512d9 ? w->pt_c1r_s : t_2021c2*t_2eb680*d->pt_c1r_dir);
             const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-            const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
             const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-            const double t_4da594 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t_cf164e*q->q_38));
-            const double t_a728ad = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(t_07bc59*t_4da594));
-            const double t_012aa9 = t_4f99f4 - t_a728ad;
-            const double t_cbd0f1 = p->pt_p1_S*(-t_012aa9)/p->pt_p1_R - t_012aa9;
-            const double t_56edc9 = (t_63adfc + p->pt_p2_S*(-(t_79f542 + p->pt_p2_S*(-(t_f5793e - t_cbd0f1)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            const double t_92e257 = t_56edc9 - (t_6512d9 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);
-            r[0] = t_92e257;  /* models/lib/clutch_wet.spool:48 */
+            const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
+            const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+            const double t_5cf11c = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(t_e97ce0*t_07bc59));
+            const double t_a0ac76 = t_c03099 - t_5cf11c;
+            const double t_461d9a = p->pt_p1_S*(-t_a0ac76)/p->pt_p1_R - t_a0ac76;
+            const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+            const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+            const double t_a549a1 = p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*t_857bb3)*p->pt_c24_R_mean;
+            const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+            const double t_c434f6 = (t_639b38 ? w->pt_c24_s : t_a549a1*t_5b2f84*d->pt_c24_dir);
+            const double t_a8eb14 = w->der_pt_out_a_w*p->pt_p2_R;
+            const double t_2d4c94 = (p->pt_p2_S*(-(p->pt_p2_S*(-(t_2b76fb - t_461d9a)/q->q_39)/p->pt_p2_R + t_c434f6)/p->pt_sun2_J) + t_a8eb14)/q->q_40;
+            const double t_09ba63 = t_2d4c94 - (t_6512d9 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);
+            r[0] = t_09ba63;  /* models/lib/clutch_wet.spool:48 */
             const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-            const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
             const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-            const double t_1d4199 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t_5986ee*q->q_41));
-            const double t_46db1b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*(t_e21b5c*t_1d4199));
-            const double t_0f331b = -(t_a728ad + t_46db1b);
-            const double t_af0cd3 = (t_0f331b - w->pt_tc_turbine_tau)/p->pt_turbine_J;
-            const double t_5aae1d = p->pt_ring1_J*t_56edc9;
-            const double t_39c4c6 = -t_a728ad;
-            const double t_705146 = t_4f99f4 + (t_5aae1d - t_a728ad);
-            const double t_f9dc75 = -(t_f5793e - (p->pt_p1_S*(-t_705146)/p->pt_p1_R - t_705146))/q->q_39;
-            const double t_ad4853 = p->pt_p2_S*t_f9dc75/p->pt_p2_R;
-            const double t_89644a = -(p->pt_p1_S*(-(t_4f99f4 + (t_5aae1d + (t_39c4c6 - (t_f9dc75 + t_ad4853)))))/p->pt_p1_R - t_46db1b)/p->pt_sun1_J;
-            const double t_bd04d2 = t_af0cd3 - t_89644a - (t_924339 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);
-            r[1] = t_bd04d2;  /* models/lib/clutch_wet.spool:48 */
-            const double t_eae190 = t_af0cd3 - t_56edc9 - (t_3ce48b ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);
-            r[2] = t_eae190;  /* models/lib/clutch_wet.spool:48 */
-            const double t_a899cf = -(t_79f542 + t_ad4853)/p->pt_sun2_J - (t_639b38 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);
-            r[3] = t_a899cf;  /* models/lib/clutch_wet.spool:48 */
-            const double t_8aaa37 = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_R*t_56edc9 + p->pt_p1_S*t_89644a);
-            r[4] = t_8aaa37;  /* models/lib/driveline.spool:41 */
+            const double t_c81619 = (p->pt_c123_mu_1 - t_5986ee*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
+            const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+            const double t_2ecf9b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*(t_c81619*t_e21b5c));
+            const double t_1e571d = -(t_2ecf9b + t_5cf11c);
+            const double t_8308cf = (t_1e571d - w->pt_tc_turbine_tau)/p->pt_turbine_J;
+            const double t_2bcc3d = t_2d4c94*p->pt_ring1_J;
+            const double t_355ad4 = -t_5cf11c;
+            const double t_fe29e5 = t_c03099 + (t_2bcc3d - t_5cf11c);
+            const double t_de3975 = -(t_2b76fb - (p->pt_p1_S*(-t_fe29e5)/p->pt_p1_R - t_fe29e5))/q->q_39;
+            const double t_7e08e4 = t_de3975*p->pt_p2_S/p->pt_p2_R;
+            const double t_fd8020 = -(p->pt_p1_S*(-(t_c03099 + (t_2bcc3d + (t_355ad4 - (t_de3975 + t_7e08e4)))))/p->pt_p1_R - t_2ecf9b)/p->pt_sun1_J;
+            const double t_7d10bc = t_8308cf - t_fd8020 - (t_924339 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);
+            r[1] = t_7d10bc;  /* models/lib/clutch_wet.spool:48 */
+            const double t_870504 = t_8308cf - t_2d4c94 - (t_3ce48b ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);
+            r[2] = t_870504;  /* models/lib/clutch_wet.spool:48 */
+            const double t_8eecde = -(t_7e08e4 + t_c434f6)/p->pt_sun2_J - (t_639b38 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);
+            r[3] = t_8eecde;  /* models/lib/clutch_wet.spool:48 */
+            const double t_381400 = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_S*t_fd8020 + p->pt_p1_R*t_2d4c94);
+            r[4] = t_381400;  /* models/lib/driveline.spool:41 */
             const double t_1e7a4a = (t_6512d9 ? 1.0 : 0.0);
             const double t_16f405 = -t_1e7a4a;
             const double t_abfbd1 = (p->pt_p1_S*t_16f405/p->pt_p1_R - t_1e7a4a)/q->q_39;
-            const double t_f89e89 = p->pt_p2_S*(-(p->pt_p2_S*t_abfbd1/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-            const double t_1fb6a6 = t_f89e89 - (t_6512d9 ? 0.0 : 1.0);
-            J[0] = t_1fb6a6;
+            const double t_8c8ebd = -(t_abfbd1*p->pt_p2_S/p->pt_p2_R)/p->pt_sun2_J*p->pt_p2_S/q->q_40;
+            const double t_b076cd = t_8c8ebd - (t_6512d9 ? 0.0 : 1.0);
+            J[0] = t_b076cd;
             J[1] = 0.0;
             const double t_c50277 = (t_3ce48b ? 1.0 : 0.0);
-            const double t_1d64e0 = (t_c50277 + p->pt_p1_S*t_c50277/p->pt_p1_R)/q->q_39;
-            const double t_2fee51 = p->pt_p2_S*(-(p->pt_p2_S*t_1d64e0/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-            J[2] = t_2fee51;
+            const double t_0b0ae9 = (p->pt_p1_S*t_c50277/p->pt_p1_R + t_c50277)/q->q_39;
+            const double t_472165 = p->pt_p2_S*(-(p->pt_p2_S*t_0b0ae9/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            J[2] = t_472165;
             const double t_5a1892 = (t_639b38 ? 1.0 : 0.0);
             const double t_0e6fa0 = p->pt_p2_S*(-t_5a1892/p->pt_sun2_J)/q->q_40;
             J[3] = t_0e6fa0;
             J[4] = q->q_42;
-            const double t_73266d = p->pt_ring1_J*t_f89e89;
-            const double t_4dcad9 = t_1e7a4a + t_73266d;
-            const double t_b8f077 = (p->pt_p1_S*(-t_4dcad9)/p->pt_p1_R - t_4dcad9)/q->q_39;
-            const double t_f95c6f = p->pt_p2_S*t_b8f077/p->pt_p2_R;
-            const double t_fba742 = -(p->pt_p1_S*(-(t_1e7a4a + (t_73266d - (t_b8f077 + t_f95c6f))))/p->pt_p1_R)/p->pt_sun1_J;
-            const double t_349f26 = -t_fba742;
-            J[5] = t_349f26;
+            const double t_2ebe96 = t_8c8ebd*p->pt_ring1_J;
+            const double t_fd9395 = t_1e7a4a + t_2ebe96;
+            const double t_8ba5ed = (p->pt_p1_S*(-t_fd9395)/p->pt_p1_R - t_fd9395)/q->q_39;
+            const double t_3fa220 = t_8ba5ed*p->pt_p2_S/p->pt_p2_R;
+            const double t_4e6c9b = -(p->pt_p1_S*(-(t_1e7a4a + (t_2ebe96 - (t_8ba5ed + t_3fa220))))/p->pt_p1_R)/p->pt_sun1_J;
+            const double t_fddd80 = -t_4e6c9b;
+            J[5] = t_fddd80;
             const double t_cd5e52 = (t_924339 ? 1.0 : 0.0);
             const double t_a7ca7e = -t_cd5e52;
             const double t_cdba5b = t_a7ca7e/p->pt_turbine_J;
@@ -4658,44 +4658,44 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
             J[6] = t_f36dc4;
             const double t_c5f6c3 = -t_c50277;
             const double t_a6ab03 = t_c5f6c3/p->pt_turbine_J;
-            const double t_63c1dc = p->pt_ring1_J*t_2fee51;
-            const double t_506fc5 = t_63c1dc - t_c50277;
-            const double t_965b7c = (p->pt_p1_S*(-t_506fc5)/p->pt_p1_R - t_506fc5)/q->q_39;
-            const double t_df36ba = p->pt_p2_S*t_965b7c/p->pt_p2_R;
-            const double t_731a56 = -(p->pt_p1_S*(-(t_63c1dc + (t_c5f6c3 - (t_965b7c + t_df36ba))))/p->pt_p1_R)/p->pt_sun1_J;
-            const double t_a9eac2 = t_a6ab03 - t_731a56;
-            J[7] = t_a9eac2;
+            const double t_84d24a = p->pt_ring1_J*t_472165;
+            const double t_a30e74 = t_84d24a - t_c50277;
+            const double t_d35d7a = (-t_a30e74*p->pt_p1_S/p->pt_p1_R - t_a30e74)/q->q_39;
+            const double t_4dd33e = t_d35d7a*p->pt_p2_S/p->pt_p2_R;
+            const double t_e5c17b = -(p->pt_p1_S*(-(t_c5f6c3 - (t_d35d7a + t_4dd33e) + t_84d24a))/p->pt_p1_R)/p->pt_sun1_J;
+            const double t_8ef7a3 = t_a6ab03 - t_e5c17b;
+            J[7] = t_8ef7a3;
             const double t_3278f5 = p->pt_ring1_J*t_0e6fa0;
             const double t_7d09b2 = (p->pt_p1_S*(-t_3278f5)/p->pt_p1_R - t_3278f5)/q->q_39;
             const double t_d06320 = p->pt_p2_S*t_7d09b2/p->pt_p2_R;
-            const double t_a268bb = -(p->pt_p1_S*(-(t_3278f5 - (t_7d09b2 + t_d06320)))/p->pt_p1_R)/p->pt_sun1_J;
-            const double t_71ed73 = -t_a268bb;
-            J[8] = t_71ed73;
+            const double t_12372f = -(p->pt_p1_S*(-(t_3278f5 - (t_d06320 + t_7d09b2)))/p->pt_p1_R)/p->pt_sun1_J;
+            const double t_986bde = -t_12372f;
+            J[8] = t_986bde;
             J[9] = q->q_43;
-            const double t_8ea1fc = -t_f89e89;
-            J[10] = t_8ea1fc;
+            const double t_92e37b = -t_8c8ebd;
+            J[10] = t_92e37b;
             J[11] = t_cdba5b;
-            const double t_92c1b3 = t_a6ab03 - t_2fee51 - (t_3ce48b ? 0.0 : 1.0);
-            J[12] = t_92c1b3;
+            const double t_b784b9 = t_a6ab03 - t_472165 - (t_3ce48b ? 0.0 : 1.0);
+            J[12] = t_b784b9;
             const double t_45acb8 = -t_0e6fa0;
             J[13] = t_45acb8;
             J[14] = q->q_44;
-            const double t_400ab3 = -t_f95c6f/p->pt_sun2_J;
-            J[15] = t_400ab3;
+            const double t_7422cc = -t_3fa220/p->pt_sun2_J;
+            J[15] = t_7422cc;
             J[16] = 0.0;
-            const double t_837443 = -t_df36ba/p->pt_sun2_J;
-            J[17] = t_837443;
-            const double t_608bbc = -(t_5a1892 + t_d06320)/p->pt_sun2_J - (t_639b38 ? 0.0 : 1.0);
-            J[18] = t_608bbc;
+            const double t_9f8a59 = -t_4dd33e/p->pt_sun2_J;
+            J[17] = t_9f8a59;
+            const double t_ec975f = -(t_d06320 + t_5a1892)/p->pt_sun2_J - (t_639b38 ? 0.0 : 1.0);
+            J[18] = t_ec975f;
             J[19] = q->q_45;
-            const double t_65ae2f = -(p->pt_p1_S*t_fba742 + p->pt_p1_R*t_f89e89);
-            J[20] = t_65ae2f;
+            const double t_7e4b93 = -(t_8c8ebd*p->pt_p1_R + t_4e6c9b*p->pt_p1_S);
+            J[20] = t_7e4b93;
             const double t_d1b6ee = -(p->pt_p1_S*t_64e4ef);
             J[21] = t_d1b6ee;
-            const double t_52907b = -(p->pt_p1_S*t_731a56 + p->pt_p1_R*t_2fee51);
-            J[22] = t_52907b;
-            const double t_e43da2 = -(p->pt_p1_S*t_a268bb + p->pt_p1_R*t_0e6fa0);
-            J[23] = t_e43da2;
+            const double t_13bd6e = -(p->pt_p1_R*t_472165 + p->pt_p1_S*t_e5c17b);
+            J[22] = t_13bd6e;
+            const double t_b598a6 = -(t_12372f*p->pt_p1_S + p->pt_p1_R*t_0e6fa0);
+            J[23] = t_b598a6;
             J[24] = q->q_46;
         {   /* Gaussian elimination, partial pivoting, straight-line */
         int piv;
@@ -4812,29 +4812,29 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
             wk->nw_der_pt_out_a_w = w->der_pt_out_a_w;
     }
     const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
-    const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
     const double t_857bb3 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-    const double t_bbf19e = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t_857bb3*q->q_36));
-    const double t_79f542 = (t_639b38 ? w->pt_c24_s : d->pt_c24_dir*(t_5b2f84*t_bbf19e));
-    w->pt_c24_a_tau = t_79f542;  /* models/lib/clutch_wet.spool:49 */
+    const double t_a549a1 = p->pt_c24_n*(p->pt_c24_mu_1 - q->q_36*t_857bb3)*p->pt_c24_R_mean;
+    const double t_5b2f84 = (d->rel_12 ? w->pt_c24_F : 0.0);
+    const double t_c434f6 = (t_639b38 ? w->pt_c24_s : t_a549a1*t_5b2f84*d->pt_c24_dir);
+    w->pt_c24_a_tau = t_c434f6;  /* models/lib/clutch_wet.spool:49 */
     const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
-    const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
     const double t_cf164e = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-    const double t_4da594 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t_cf164e*q->q_38));
-    const double t_a728ad = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(t_07bc59*t_4da594));
-    w->pt_c34_a_tau = t_a728ad;  /* models/lib/clutch_wet.spool:49 */
+    const double t_e97ce0 = p->pt_c34_R_mean*((p->pt_c34_mu_1 - q->q_38*t_cf164e)*p->pt_c34_n);
+    const double t_07bc59 = (d->rel_16 ? w->pt_c34_F : 0.0);
+    const double t_5cf11c = (t_3ce48b ? w->pt_c34_s : d->pt_c34_dir*(t_e97ce0*t_07bc59));
+    w->pt_c34_a_tau = t_5cf11c;  /* models/lib/clutch_wet.spool:49 */
     const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-    const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
     const double t_5986ee = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-    const double t_1d4199 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t_5986ee*q->q_41));
-    const double t_46db1b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*(t_e21b5c*t_1d4199));
-    w->pt_c123_a_tau = t_46db1b;  /* models/lib/clutch_wet.spool:49 */
+    const double t_c81619 = (p->pt_c123_mu_1 - t_5986ee*q->q_41)*p->pt_c123_n*p->pt_c123_R_mean;
+    const double t_e21b5c = (d->rel_18 ? w->pt_c123_F : 0.0);
+    const double t_2ecf9b = (t_924339 ? w->pt_c123_s : d->pt_c123_dir*(t_c81619*t_e21b5c));
+    w->pt_c123_a_tau = t_2ecf9b;  /* models/lib/clutch_wet.spool:49 */
     const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
     const double t_2021c2 = (d->rel_14 ? w->pt_c1r_F : 0.0);
     const double t_336a3b = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-    const double t_e14a01 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t_336a3b*q->q_37));
-    const double t_4f99f4 = (t_6512d9 ? w->pt_c1r_s : d->pt_c1r_dir*(t_2021c2*t_e14a01));
-    w->pt_c1r_a_tau = t_4f99f4;  /* models/lib/clutch_wet.spool:49 */
+    const double t_2eb680 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - q->q_37*t_336a3b));
+    const double t_c03099 = (t_6512d9 ? w->pt_c1r_s : t_2021c2*t_2eb680*d->pt_c1r_dir);
+    w->pt_c1r_a_tau = t_c03099;  /* models/lib/clutch_wet.spool:49 */
     w->pt_drv_v = w->pt_veh_v;  /* models/at4.spool:87 */
     w->pt_sch_v = w->pt_veh_v;  /* models/at4.spool:90 */
     w->pt_a123_w_drum = x->pt_turbine_w;  /* models/at4.spool:95 */
@@ -4848,12 +4848,12 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     w->pt_eng_throttle = t_6419a5;  /* models/lib/powertrain.spool:139 */
     const double t_2fc9c9 = t_2021c2*q->q_48;
     w->pt_c1r_cap = t_2fc9c9;  /* models/lib/clutch_wet.spool:46 */
-    const double t_918d22 = t_e21b5c*q->q_49;
-    w->pt_c123_cap = t_918d22;  /* models/lib/clutch_wet.spool:46 */
-    const double t_c08216 = t_07bc59*q->q_50;
-    w->pt_c34_cap = t_c08216;  /* models/lib/clutch_wet.spool:46 */
-    const double t_f330d3 = t_5b2f84*q->q_51;
-    w->pt_c24_cap = t_f330d3;  /* models/lib/clutch_wet.spool:46 */
+    const double t_917086 = q->q_49*t_e21b5c;
+    w->pt_c123_cap = t_917086;  /* models/lib/clutch_wet.spool:46 */
+    const double t_18ccc2 = q->q_50*t_07bc59;
+    w->pt_c34_cap = t_18ccc2;  /* models/lib/clutch_wet.spool:46 */
+    const double t_ae7497 = q->q_51*t_5b2f84;
+    w->pt_c24_cap = t_ae7497;  /* models/lib/clutch_wet.spool:46 */
     w->pt_line_pump_out_p = x->pt_line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:57 */
     w->pt_a1r_p = w->pt_a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
@@ -4864,8 +4864,8 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     const double t_1c5a59 = w->pt_a123_head_piston_p - w->pt_a123_P_c;
     w->pt_a123_p = t_1c5a59;  /* models/lib/clutch_actuator.spool:29 */
     const double t_4b8f40 = w->pt_a34_w_drum*p->pt_a34_head_rho;
-    const double t_80225b = p->pt_a34_head_A*(w->pt_a34_w_drum*t_4b8f40)/12.566370614359172;
-    w->pt_a34_P_c = t_80225b;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_ec4012 = w->pt_a34_w_drum*t_4b8f40*p->pt_a34_head_A/12.566370614359172;
+    w->pt_a34_P_c = t_ec4012;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:57 */
     const double t_ebab22 = w->pt_a34_head_piston_p - w->pt_a34_P_c;
     w->pt_a34_p = t_ebab22;  /* models/lib/clutch_actuator.spool:29 */
@@ -4887,54 +4887,54 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     AT4FTP75_solve_event(t, x, d, wk, u, p, q, w);
     if (AT4FTP75_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
-    const double t_017fa5 = d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir;
-    const double t_f3d4d9 = d->pt_c1r_t_released + p->pt_c1r_t_check;
-    const double t_13888b = ((double)((t_017fa5 <= 0.0) && (t >= t_f3d4d9)));
-    const double c0 = t_13888b;  /* models/lib/clutch_wet.spool:62 */
+    const double t_5b6a41 = w->pt_c1r_w_rel*d->pt_c1r_dir + d->pt_c1r_locked;
+    const double t_1a7689 = p->pt_c1r_t_check + d->pt_c1r_t_released;
+    const double t_e17676 = ((double)((t_5b6a41 <= 0.0) && (t >= t_1a7689)));
+    const double c0 = t_e17676;  /* models/lib/clutch_wet.spool:62 */
     const double t_bbb474 = ((double)((w->pt_c1r_cap > p->pt_c1r_cap_min) && (d->pt_c1r_locked < 0.5)));
     const double c1 = t_bbb474;  /* models/lib/clutch_wet.spool:71 */
-    const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
     const double t_c6c35d = p->pt_c1r_t_check + d->pt_c1r_t_locked;
+    const double t_6512d9 = ((double)(d->pt_c1r_locked > 0.5));
     const double t_b09e2a = fabs(w->pt_c1r_a_tau);
-    const double t_33db35 = w->pt_c1r_cap + (1.0 - d->pt_c1r_locked);
-    const double t_56d9c2 = ((double)((t_6512d9 && (t >= t_c6c35d)) && (t_b09e2a > t_33db35)));
-    const double c2 = t_56d9c2;  /* models/lib/clutch_wet.spool:77 */
-    const double t_349ff4 = d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir;
+    const double t_573059 = 1.0 - d->pt_c1r_locked + w->pt_c1r_cap;
+    const double t_ca8963 = ((double)(((t >= t_c6c35d) && t_6512d9) && (t_b09e2a > t_573059)));
+    const double c2 = t_ca8963;  /* models/lib/clutch_wet.spool:77 */
+    const double t_71d564 = d->pt_c123_locked + d->pt_c123_dir*w->pt_c123_w_rel;
     const double t_bd1848 = d->pt_c123_t_released + p->pt_c123_t_check;
-    const double t_077bbd = ((double)((t_349ff4 <= 0.0) && (t >= t_bd1848)));
-    const double c3 = t_077bbd;  /* models/lib/clutch_wet.spool:62 */
+    const double t_a0b432 = ((double)((t_71d564 <= 0.0) && (t >= t_bd1848)));
+    const double c3 = t_a0b432;  /* models/lib/clutch_wet.spool:62 */
     const double t_b8e3ea = ((double)((w->pt_c123_cap > p->pt_c123_cap_min) && (d->pt_c123_locked < 0.5)));
     const double c4 = t_b8e3ea;  /* models/lib/clutch_wet.spool:71 */
     const double t_924339 = ((double)(d->pt_c123_locked > 0.5));
-    const double t_c8ef9e = p->pt_c123_t_check + d->pt_c123_t_locked;
+    const double t_85e5ea = d->pt_c123_t_locked + p->pt_c123_t_check;
     const double t_ca6499 = fabs(w->pt_c123_a_tau);
     const double t_071df6 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
-    const double t_1a4d9b = ((double)((t_924339 && (t >= t_c8ef9e)) && (t_ca6499 > t_071df6)));
-    const double c5 = t_1a4d9b;  /* models/lib/clutch_wet.spool:77 */
-    const double t_83a7de = d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir;
+    const double t_bbcca2 = ((double)((t_924339 && (t >= t_85e5ea)) && (t_ca6499 > t_071df6)));
+    const double c5 = t_bbcca2;  /* models/lib/clutch_wet.spool:77 */
     const double t_1b5e5b = d->pt_c34_t_released + p->pt_c34_t_check;
-    const double t_587f90 = ((double)((t_83a7de <= 0.0) && (t >= t_1b5e5b)));
-    const double c6 = t_587f90;  /* models/lib/clutch_wet.spool:62 */
-    const double t_82a044 = ((double)((w->pt_c34_cap > p->pt_c34_cap_min) && (d->pt_c34_locked < 0.5)));
-    const double c7 = t_82a044;  /* models/lib/clutch_wet.spool:71 */
-    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
+    const double t_691996 = w->pt_c34_w_rel*d->pt_c34_dir + d->pt_c34_locked;
+    const double t_41512c = ((double)((t >= t_1b5e5b) && (t_691996 <= 0.0)));
+    const double c6 = t_41512c;  /* models/lib/clutch_wet.spool:62 */
+    const double t_60c020 = ((double)((d->pt_c34_locked < 0.5) && (w->pt_c34_cap > p->pt_c34_cap_min)));
+    const double c7 = t_60c020;  /* models/lib/clutch_wet.spool:71 */
     const double t_e73aba = p->pt_c34_t_check + d->pt_c34_t_locked;
+    const double t_3ce48b = ((double)(d->pt_c34_locked > 0.5));
     const double t_02965c = fabs(w->pt_c34_a_tau);
-    const double t_c6408c = w->pt_c34_cap + (1.0 - d->pt_c34_locked);
-    const double t_bbbeca = ((double)((t_3ce48b && (t >= t_e73aba)) && (t_02965c > t_c6408c)));
-    const double c8 = t_bbbeca;  /* models/lib/clutch_wet.spool:77 */
+    const double t_aa5868 = 1.0 - d->pt_c34_locked + w->pt_c34_cap;
+    const double t_a28e49 = ((double)(((t >= t_e73aba) && t_3ce48b) && (t_02965c > t_aa5868)));
+    const double c8 = t_a28e49;  /* models/lib/clutch_wet.spool:77 */
     const double t_979bd7 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
     const double t_7482ae = d->pt_c24_t_released + p->pt_c24_t_check;
     const double t_05f9c8 = ((double)((t_979bd7 <= 0.0) && (t >= t_7482ae)));
     const double c9 = t_05f9c8;  /* models/lib/clutch_wet.spool:62 */
-    const double t_2b5547 = ((double)((w->pt_c24_cap > p->pt_c24_cap_min) && (d->pt_c24_locked < 0.5)));
-    const double c10 = t_2b5547;  /* models/lib/clutch_wet.spool:71 */
-    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
-    const double t_09d71d = p->pt_c24_t_check + d->pt_c24_t_locked;
+    const double t_95e763 = ((double)((d->pt_c24_locked < 0.5) && (w->pt_c24_cap > p->pt_c24_cap_min)));
+    const double c10 = t_95e763;  /* models/lib/clutch_wet.spool:71 */
     const double t_1eb98e = fabs(w->pt_c24_a_tau);
-    const double t_690be0 = w->pt_c24_cap + (1.0 - d->pt_c24_locked);
-    const double t_58edaf = ((double)((t_639b38 && (t >= t_09d71d)) && (t_1eb98e > t_690be0)));
-    const double c11 = t_58edaf;  /* models/lib/clutch_wet.spool:77 */
+    const double t_a0c174 = 1.0 - d->pt_c24_locked + w->pt_c24_cap;
+    const double t_639b38 = ((double)(d->pt_c24_locked > 0.5));
+    const double t_21375d = d->pt_c24_t_locked + p->pt_c24_t_check;
+    const double t_9c7724 = ((double)((t_1eb98e > t_a0c174) && (t_639b38 && (t >= t_21375d))));
+    const double c11 = t_9c7724;  /* models/lib/clutch_wet.spool:77 */
     {
     if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
         const double t_6c68bb = ((double)(w->pt_c1r_cap > p->pt_c1r_cap_min));
@@ -5306,8 +5306,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_13 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->pt_a1r_pid_ref_ok + 6894.757293168361*(d->pt_a1r_pid_e*d->pt_a1r_pid_kp + pre->pt_a1r_pid_integ + d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts) + d->pt_a1r_pid_kd*p->pt_a1r_pid_N_d*(d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->pt_a1r_pid_K*p->pt_a1r_pid_L0 + d->pt_a1r_pid_p_cmd*p->pt_a1r_pid_A)/p->pt_a1r_pid_Kf - p->pt_a1r_pid_imin)*p->pt_a1r_pid_umax/(p->pt_a1r_pid_imax - p->pt_a1r_pid_imin);  /* models/lib/clutch.spool:172 */
+        double v0 = d->pt_a1r_pid_ref_ok + 6894.757293168361*(d->pt_a1r_pid_e*d->pt_a1r_pid_kp + pre->pt_a1r_pid_integ + d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts) + p->pt_a1r_pid_N_d*d->pt_a1r_pid_kd*(d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:171 */
+        double v1 = ((p->pt_a1r_pid_A*d->pt_a1r_pid_p_cmd + p->pt_a1r_pid_K*p->pt_a1r_pid_L0)/p->pt_a1r_pid_Kf - p->pt_a1r_pid_imin)*p->pt_a1r_pid_umax/(p->pt_a1r_pid_imax - p->pt_a1r_pid_imin);  /* models/lib/clutch.spool:172 */
         if (d->pt_a1r_pid_p_cmd != v0) {
             d->pt_a1r_pid_p_cmd = v0;
             changed |= 1;
@@ -5328,9 +5328,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
         double v0 = ((fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max) ? fmin(fmax(d->pt_a1r_pid_u_pid, p->pt_a1r_pid_u_lo), p->pt_a1r_pid_u_hi) : pre->pt_a1r_pid_u_cmd);  /* models/lib/clutch.spool:176 */
         const double t_ee9189 = ((double)(fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max));
         const double t_4408d0 = d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a1r_pid_integ) <= p->pt_a1r_pid_integ_max)) ? 0.0 : ((!t_ee9189) ? pre->pt_a1r_pid_integ : ((((d->pt_a1r_pid_u_pid > p->pt_a1r_pid_u_hi) && (d->pt_a1r_pid_e > 0.0)) || ((d->pt_a1r_pid_u_pid < p->pt_a1r_pid_u_lo) && (d->pt_a1r_pid_e < 0.0))) ? pre->pt_a1r_pid_integ : fmin(fmax(pre->pt_a1r_pid_integ + t_4408d0, -p->pt_a1r_pid_integ_max), p->pt_a1r_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        double v1 = ((!(fabs(pre->pt_a1r_pid_integ) <= p->pt_a1r_pid_integ_max)) ? 0.0 : ((!t_ee9189) ? pre->pt_a1r_pid_integ : ((((d->pt_a1r_pid_e > 0.0) && (d->pt_a1r_pid_u_pid > p->pt_a1r_pid_u_hi)) || ((d->pt_a1r_pid_e < 0.0) && (d->pt_a1r_pid_u_pid < p->pt_a1r_pid_u_lo))) ? pre->pt_a1r_pid_integ : fmin(fmax(t_4408d0 + pre->pt_a1r_pid_integ, -p->pt_a1r_pid_integ_max), p->pt_a1r_pid_integ_max))));  /* models/lib/clutch.spool:180 */
         const double t_0179f8 = d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a1r_pid_e_f) <= p->pt_a1r_pid_e_max)) ? 0.0 : (t_ee9189 ? pre->pt_a1r_pid_e_f + t_0179f8*(p->pt_a1r_pid_Ts*p->pt_a1r_pid_N_d) : pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:184 */
+        double v2 = ((!(fabs(pre->pt_a1r_pid_e_f) <= p->pt_a1r_pid_e_max)) ? 0.0 : (t_ee9189 ? p->pt_a1r_pid_N_d*p->pt_a1r_pid_Ts*t_0179f8 + pre->pt_a1r_pid_e_f : pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->pt_a1r_pid_u_cmd != v0) {
             d->pt_a1r_pid_u_cmd = v0;
             changed |= 1;
@@ -5399,8 +5399,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_16 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->pt_a123_pid_ref_ok + 6894.757293168361*(d->pt_a123_pid_e*d->pt_a123_pid_kp + pre->pt_a123_pid_integ + d->pt_a123_pid_e*(d->pt_a123_pid_ki*p->pt_a123_pid_Ts) + d->pt_a123_pid_kd*p->pt_a123_pid_N_d*(d->pt_a123_pid_e - pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->pt_a123_pid_K*p->pt_a123_pid_L0 + d->pt_a123_pid_p_cmd*p->pt_a123_pid_A)/p->pt_a123_pid_Kf - p->pt_a123_pid_imin)*p->pt_a123_pid_umax/(p->pt_a123_pid_imax - p->pt_a123_pid_imin);  /* models/lib/clutch.spool:172 */
+        double v0 = d->pt_a123_pid_ref_ok + 6894.757293168361*(p->pt_a123_pid_Ts*d->pt_a123_pid_ki*d->pt_a123_pid_e + (d->pt_a123_pid_e*d->pt_a123_pid_kp + pre->pt_a123_pid_integ) + (d->pt_a123_pid_e - pre->pt_a123_pid_e_f)*(p->pt_a123_pid_N_d*d->pt_a123_pid_kd));  /* models/lib/clutch.spool:171 */
+        double v1 = p->pt_a123_pid_umax*((p->pt_a123_pid_L0*p->pt_a123_pid_K + p->pt_a123_pid_A*d->pt_a123_pid_p_cmd)/p->pt_a123_pid_Kf - p->pt_a123_pid_imin)/(p->pt_a123_pid_imax - p->pt_a123_pid_imin);  /* models/lib/clutch.spool:172 */
         if (d->pt_a123_pid_p_cmd != v0) {
             d->pt_a123_pid_p_cmd = v0;
             changed |= 1;
@@ -5420,10 +5420,10 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max) ? fmin(fmax(d->pt_a123_pid_u_pid, p->pt_a123_pid_u_lo), p->pt_a123_pid_u_hi) : pre->pt_a123_pid_u_cmd);  /* models/lib/clutch.spool:176 */
         const double t_0e7264 = ((double)(fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max));
-        const double t_8c4124 = d->pt_a123_pid_e*(d->pt_a123_pid_ki*p->pt_a123_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a123_pid_integ) <= p->pt_a123_pid_integ_max)) ? 0.0 : ((!t_0e7264) ? pre->pt_a123_pid_integ : ((((d->pt_a123_pid_u_pid > p->pt_a123_pid_u_hi) && (d->pt_a123_pid_e > 0.0)) || ((d->pt_a123_pid_u_pid < p->pt_a123_pid_u_lo) && (d->pt_a123_pid_e < 0.0))) ? pre->pt_a123_pid_integ : fmin(fmax(pre->pt_a123_pid_integ + t_8c4124, -p->pt_a123_pid_integ_max), p->pt_a123_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_a8d666 = p->pt_a123_pid_Ts*d->pt_a123_pid_ki*d->pt_a123_pid_e;
+        double v1 = ((!(fabs(pre->pt_a123_pid_integ) <= p->pt_a123_pid_integ_max)) ? 0.0 : ((!t_0e7264) ? pre->pt_a123_pid_integ : ((((d->pt_a123_pid_u_pid < p->pt_a123_pid_u_lo) && (d->pt_a123_pid_e < 0.0)) || ((d->pt_a123_pid_u_pid > p->pt_a123_pid_u_hi) && (d->pt_a123_pid_e > 0.0))) ? pre->pt_a123_pid_integ : fmin(fmax(t_a8d666 + pre->pt_a123_pid_integ, -p->pt_a123_pid_integ_max), p->pt_a123_pid_integ_max))));  /* models/lib/clutch.spool:180 */
         const double t_c881ef = d->pt_a123_pid_e - pre->pt_a123_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a123_pid_e_f) <= p->pt_a123_pid_e_max)) ? 0.0 : (t_0e7264 ? pre->pt_a123_pid_e_f + t_c881ef*(p->pt_a123_pid_Ts*p->pt_a123_pid_N_d) : pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:184 */
+        double v2 = ((!(fabs(pre->pt_a123_pid_e_f) <= p->pt_a123_pid_e_max)) ? 0.0 : (t_0e7264 ? pre->pt_a123_pid_e_f + t_c881ef*(p->pt_a123_pid_N_d*p->pt_a123_pid_Ts) : pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->pt_a123_pid_u_cmd != v0) {
             d->pt_a123_pid_u_cmd = v0;
             changed |= 1;
@@ -5492,8 +5492,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_19 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->pt_a34_pid_ref_ok + 6894.757293168361*(d->pt_a34_pid_e*d->pt_a34_pid_kp + pre->pt_a34_pid_integ + d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts) + d->pt_a34_pid_kd*p->pt_a34_pid_N_d*(d->pt_a34_pid_e - pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->pt_a34_pid_K*p->pt_a34_pid_L0 + d->pt_a34_pid_p_cmd*p->pt_a34_pid_A)/p->pt_a34_pid_Kf - p->pt_a34_pid_imin)*p->pt_a34_pid_umax/(p->pt_a34_pid_imax - p->pt_a34_pid_imin);  /* models/lib/clutch.spool:172 */
+        double v0 = 6894.757293168361*(p->pt_a34_pid_N_d*d->pt_a34_pid_kd*(d->pt_a34_pid_e - pre->pt_a34_pid_e_f) + (d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts) + (pre->pt_a34_pid_integ + d->pt_a34_pid_kp*d->pt_a34_pid_e))) + d->pt_a34_pid_ref_ok;  /* models/lib/clutch.spool:171 */
+        double v1 = ((p->pt_a34_pid_K*p->pt_a34_pid_L0 + p->pt_a34_pid_A*d->pt_a34_pid_p_cmd)/p->pt_a34_pid_Kf - p->pt_a34_pid_imin)*p->pt_a34_pid_umax/(p->pt_a34_pid_imax - p->pt_a34_pid_imin);  /* models/lib/clutch.spool:172 */
         if (d->pt_a34_pid_p_cmd != v0) {
             d->pt_a34_pid_p_cmd = v0;
             changed |= 1;
@@ -5514,9 +5514,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
         double v0 = ((fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max) ? fmin(fmax(d->pt_a34_pid_u_pid, p->pt_a34_pid_u_lo), p->pt_a34_pid_u_hi) : pre->pt_a34_pid_u_cmd);  /* models/lib/clutch.spool:176 */
         const double t_043efd = ((double)(fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max));
         const double t_047291 = d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a34_pid_integ) <= p->pt_a34_pid_integ_max)) ? 0.0 : ((!t_043efd) ? pre->pt_a34_pid_integ : ((((d->pt_a34_pid_u_pid > p->pt_a34_pid_u_hi) && (d->pt_a34_pid_e > 0.0)) || ((d->pt_a34_pid_u_pid < p->pt_a34_pid_u_lo) && (d->pt_a34_pid_e < 0.0))) ? pre->pt_a34_pid_integ : fmin(fmax(pre->pt_a34_pid_integ + t_047291, -p->pt_a34_pid_integ_max), p->pt_a34_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        double v1 = ((!(fabs(pre->pt_a34_pid_integ) <= p->pt_a34_pid_integ_max)) ? 0.0 : ((!t_043efd) ? pre->pt_a34_pid_integ : ((((d->pt_a34_pid_e > 0.0) && (d->pt_a34_pid_u_pid > p->pt_a34_pid_u_hi)) || ((d->pt_a34_pid_e < 0.0) && (d->pt_a34_pid_u_pid < p->pt_a34_pid_u_lo))) ? pre->pt_a34_pid_integ : fmin(fmax(t_047291 + pre->pt_a34_pid_integ, -p->pt_a34_pid_integ_max), p->pt_a34_pid_integ_max))));  /* models/lib/clutch.spool:180 */
         const double t_bdd850 = d->pt_a34_pid_e - pre->pt_a34_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a34_pid_e_f) <= p->pt_a34_pid_e_max)) ? 0.0 : (t_043efd ? pre->pt_a34_pid_e_f + t_bdd850*(p->pt_a34_pid_Ts*p->pt_a34_pid_N_d) : pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:184 */
+        double v2 = ((!(fabs(pre->pt_a34_pid_e_f) <= p->pt_a34_pid_e_max)) ? 0.0 : (t_043efd ? t_bdd850*(p->pt_a34_pid_N_d*p->pt_a34_pid_Ts) + pre->pt_a34_pid_e_f : pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->pt_a34_pid_u_cmd != v0) {
             d->pt_a34_pid_u_cmd = v0;
             changed |= 1;
@@ -5585,8 +5585,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_22 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->pt_a24_pid_ref_ok + 6894.757293168361*(d->pt_a24_pid_e*d->pt_a24_pid_kp + pre->pt_a24_pid_integ + d->pt_a24_pid_e*(d->pt_a24_pid_ki*p->pt_a24_pid_Ts) + d->pt_a24_pid_kd*p->pt_a24_pid_N_d*(d->pt_a24_pid_e - pre->pt_a24_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->pt_a24_pid_K*p->pt_a24_pid_L0 + d->pt_a24_pid_p_cmd*p->pt_a24_pid_A)/p->pt_a24_pid_Kf - p->pt_a24_pid_imin)*p->pt_a24_pid_umax/(p->pt_a24_pid_imax - p->pt_a24_pid_imin);  /* models/lib/clutch.spool:172 */
+        double v0 = d->pt_a24_pid_ref_ok + 6894.757293168361*(p->pt_a24_pid_Ts*d->pt_a24_pid_ki*d->pt_a24_pid_e + (pre->pt_a24_pid_integ + d->pt_a24_pid_kp*d->pt_a24_pid_e) + (d->pt_a24_pid_e - pre->pt_a24_pid_e_f)*(d->pt_a24_pid_kd*p->pt_a24_pid_N_d));  /* models/lib/clutch.spool:171 */
+        double v1 = ((p->pt_a24_pid_A*d->pt_a24_pid_p_cmd + p->pt_a24_pid_K*p->pt_a24_pid_L0)/p->pt_a24_pid_Kf - p->pt_a24_pid_imin)*p->pt_a24_pid_umax/(p->pt_a24_pid_imax - p->pt_a24_pid_imin);  /* models/lib/clutch.spool:172 */
         if (d->pt_a24_pid_p_cmd != v0) {
             d->pt_a24_pid_p_cmd = v0;
             changed |= 1;
@@ -5606,8 +5606,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max) ? fmin(fmax(d->pt_a24_pid_u_pid, p->pt_a24_pid_u_lo), p->pt_a24_pid_u_hi) : pre->pt_a24_pid_u_cmd);  /* models/lib/clutch.spool:176 */
         const double t_86c92c = ((double)(fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max));
-        const double t_ae5f0d = d->pt_a24_pid_e*(d->pt_a24_pid_ki*p->pt_a24_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a24_pid_integ) <= p->pt_a24_pid_integ_max)) ? 0.0 : ((!t_86c92c) ? pre->pt_a24_pid_integ : ((((d->pt_a24_pid_u_pid > p->pt_a24_pid_u_hi) && (d->pt_a24_pid_e > 0.0)) || ((d->pt_a24_pid_u_pid < p->pt_a24_pid_u_lo) && (d->pt_a24_pid_e < 0.0))) ? pre->pt_a24_pid_integ : fmin(fmax(pre->pt_a24_pid_integ + t_ae5f0d, -p->pt_a24_pid_integ_max), p->pt_a24_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_2a943f = p->pt_a24_pid_Ts*d->pt_a24_pid_ki*d->pt_a24_pid_e;
+        double v1 = ((!(fabs(pre->pt_a24_pid_integ) <= p->pt_a24_pid_integ_max)) ? 0.0 : ((!t_86c92c) ? pre->pt_a24_pid_integ : ((((d->pt_a24_pid_e < 0.0) && (d->pt_a24_pid_u_pid < p->pt_a24_pid_u_lo)) || ((d->pt_a24_pid_e > 0.0) && (d->pt_a24_pid_u_pid > p->pt_a24_pid_u_hi))) ? pre->pt_a24_pid_integ : fmin(fmax(t_2a943f + pre->pt_a24_pid_integ, -p->pt_a24_pid_integ_max), p->pt_a24_pid_integ_max))));  /* models/lib/clutch.spool:180 */
         const double t_49dbe3 = d->pt_a24_pid_e - pre->pt_a24_pid_e_f;
         double v2 = ((!(fabs(pre->pt_a24_pid_e_f) <= p->pt_a24_pid_e_max)) ? 0.0 : (t_86c92c ? pre->pt_a24_pid_e_f + t_49dbe3*(p->pt_a24_pid_Ts*p->pt_a24_pid_N_d) : pre->pt_a24_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->pt_a24_pid_u_cmd != v0) {
@@ -5634,9 +5634,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_24 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:175 */
         const double t_9adf03 = t - d->pt_ctl_t_ph;
-        const double t_33813a = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
-        const double t_a15f7a = p->pt_ctl_S2 + p->pt_ctl_R2;
-        double v0 = ((d->pt_ctl_ph < 0.5) ? ((fabs(w->pt_ctl_gear_cmd - d->pt_ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->pt_ctl_ph < 1.5) ? ((t_9adf03 >= p->pt_ctl_t_fill) ? 2.0 : 1.0) : ((d->pt_ctl_ph < 2.5) ? ((t_9adf03 >= p->pt_ctl_t_torque) ? 3.0 : 2.0) : ((d->pt_ctl_ph < 3.5) ? (((fabs(w->pt_ctl_w_in - w->pt_ctl_w_out*((d->pt_ctl_g_to < 1.5) ? t_33813a : ((d->pt_ctl_g_to < 2.5) ? t_33813a - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t_a15f7a) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t_a15f7a)))) < fmax(p->pt_ctl_sync_tol*fabs(w->pt_ctl_w_in), p->pt_ctl_w_sync_min)) || (t_9adf03 >= p->pt_ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t_9adf03 >= p->pt_ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:176 */
+        const double t_577e52 = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
+        const double t_64de5a = p->pt_ctl_R2 + p->pt_ctl_S2;
+        double v0 = ((d->pt_ctl_ph < 0.5) ? ((fabs(w->pt_ctl_gear_cmd - d->pt_ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->pt_ctl_ph < 1.5) ? ((t_9adf03 >= p->pt_ctl_t_fill) ? 2.0 : 1.0) : ((d->pt_ctl_ph < 2.5) ? ((t_9adf03 >= p->pt_ctl_t_torque) ? 3.0 : 2.0) : ((d->pt_ctl_ph < 3.5) ? (((fabs(w->pt_ctl_w_in - ((d->pt_ctl_g_to < 1.5) ? t_577e52 : ((d->pt_ctl_g_to < 2.5) ? t_577e52 - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t_64de5a) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t_64de5a)))*w->pt_ctl_w_out) < fmax(fabs(w->pt_ctl_w_in)*p->pt_ctl_sync_tol, p->pt_ctl_w_sync_min)) || (t_9adf03 >= p->pt_ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t_9adf03 >= p->pt_ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:176 */
         if (d->pt_ctl_nxt != v0) {
             d->pt_ctl_nxt = v0;
             changed |= 1;
@@ -5655,24 +5655,24 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
         const double t_f656af = ((double)(w->pt_ctl_gear_cmd > d->pt_ctl_g_cur));
         double v2 = (t_33f922 ? (t_f656af ? 1.0 : 0.0) : d->pt_ctl_s_up);  /* models/lib/shift.spool:187 */
         double v3 = (t_33f922 ? q->pt_ctl_p_full : d->pt_ctl_p_off0);  /* models/lib/shift.spool:188 */
-        const double t_28ee86 = (t_f656af ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0);
-        double v4 = (t_33f922 ? ((t_28ee86 < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0)) + 2.0*((t_28ee86 < 3.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0)) + 3.0*((t_28ee86 > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0)) + 4.0*(((t_28ee86 > 1.5) && (t_28ee86 < 2.5)) ? 1.0 : ((t_28ee86 > 3.5) ? 1.0 : 0.0))*(1.0 - (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0))) : d->pt_ctl_k_on);  /* models/lib/shift.spool:189 */
-        const double t_48f590 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t_29077c = ((t_28ee86 < 1.5) ? 1.0 : 0.0);
-        const double t_114a06 = ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0);
-        const double t_402b03 = ((t_28ee86 < 3.5) ? 1.0 : 0.0);
+        const double t_615318 = (t_f656af ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0);
+        double v4 = (t_33f922 ? (1.0 - ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0))*(2.0*((t_615318 < 3.5) ? 1.0 : 0.0)) + ((t_615318 < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0)) + (1.0 - ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0))*(3.0*((t_615318 > 2.5) ? 1.0 : 0.0)) + (1.0 - (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0)))*(4.0*(((t_615318 < 2.5) && (t_615318 > 1.5)) ? 1.0 : ((t_615318 > 3.5) ? 1.0 : 0.0))) : d->pt_ctl_k_on);  /* models/lib/shift.spool:189 */
         const double t_8b9604 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t_1d08c9 = ((t_28ee86 > 2.5) ? 1.0 : 0.0);
+        const double t_9ea3a3 = ((t_615318 > 2.5) ? 1.0 : 0.0);
+        const double t_81e184 = ((t_615318 < 1.5) ? 1.0 : 0.0);
+        const double t_48f590 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t_114a06 = ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0);
+        const double t_a9a9bf = ((t_615318 < 3.5) ? 1.0 : 0.0);
         const double t_bc5c59 = (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t_93ad3a = (((t_28ee86 > 1.5) && (t_28ee86 < 2.5)) ? 1.0 : ((t_28ee86 > 3.5) ? 1.0 : 0.0));
-        double v5 = (t_33f922 ? t_48f590*(1.0 - t_29077c) + 2.0*t_114a06*(1.0 - t_402b03) + 3.0*t_8b9604*(1.0 - t_1d08c9) + 4.0*t_bc5c59*(1.0 - t_93ad3a) : d->pt_ctl_k_off);  /* models/lib/shift.spool:190 */
+        const double t_d8f93f = (((t_615318 < 2.5) && (t_615318 > 1.5)) ? 1.0 : ((t_615318 > 3.5) ? 1.0 : 0.0));
+        double v5 = (t_33f922 ? 3.0*t_8b9604*(1.0 - t_9ea3a3) + ((1.0 - t_81e184)*t_48f590 + 2.0*t_114a06*(1.0 - t_a9a9bf)) + 4.0*t_bc5c59*(1.0 - t_d8f93f) : d->pt_ctl_k_off);  /* models/lib/shift.spool:190 */
         const double t_807656 = ((double)(d->pt_ctl_ph < 1.5));
         double v6 = ((t_807656 && ((d->pt_ctl_nxt > 1.5) && (d->pt_ctl_nxt < 2.5))) ? -w->pt_tc_turbine_tau : d->pt_ctl_T0);  /* models/lib/shift.spool:191 */
         const double t_928aa8 = ((double)(d->pt_ctl_ph < 2.5));
-        const double t_33813a = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
-        const double t_a15f7a = p->pt_ctl_S2 + p->pt_ctl_R2;
-        const double t_c08f74 = w->pt_ctl_w_out*((d->pt_ctl_g_to < 1.5) ? t_33813a : ((d->pt_ctl_g_to < 2.5) ? t_33813a - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t_a15f7a) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t_a15f7a)));
-        double v7 = ((t_928aa8 && ((d->pt_ctl_nxt > 2.5) && (d->pt_ctl_nxt < 3.5))) ? t_c08f74 - w->pt_ctl_w_in : d->pt_ctl_dw);  /* models/lib/shift.spool:192 */
+        const double t_577e52 = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
+        const double t_64de5a = p->pt_ctl_R2 + p->pt_ctl_S2;
+        const double t_7417de = ((d->pt_ctl_g_to < 1.5) ? t_577e52 : ((d->pt_ctl_g_to < 2.5) ? t_577e52 - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t_64de5a) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t_64de5a)))*w->pt_ctl_w_out;
+        double v7 = ((((d->pt_ctl_nxt > 2.5) && (d->pt_ctl_nxt < 3.5)) && t_928aa8) ? t_7417de - w->pt_ctl_w_in : d->pt_ctl_dw);  /* models/lib/shift.spool:192 */
         const double t_84486b = ((double)(d->pt_ctl_ph < 3.5));
         double v8 = ((t_84486b && (d->pt_ctl_nxt > 3.5)) ? d->pt_ctl_p_on : d->pt_ctl_p_on3);  /* models/lib/shift.spool:193 */
         double v9 = (((d->pt_ctl_nxt < 0.5) && (d->pt_ctl_ph > 3.5)) ? d->pt_ctl_g_to : d->pt_ctl_g_cur);  /* models/lib/shift.spool:194 */
@@ -5751,7 +5751,6 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
         const double t_826158 = ((double)(d->pt_ctl_ph < 0.5));
         const double t_807656 = ((double)(d->pt_ctl_ph < 1.5));
         const double t_928aa8 = ((double)(d->pt_ctl_ph < 2.5));
-        const double t_9adf03 = t - d->pt_ctl_t_ph;
         const double t_b0a142 = ((double)(d->pt_ctl_k_on < 1.5));
         const double t_46b645 = ((double)(d->pt_ctl_g_to < 1.5));
         const double t_91d12c = ((double)(d->pt_ctl_k_on < 2.5));
@@ -5759,13 +5758,14 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
         const double t_a9fa1f = ((double)(d->pt_ctl_k_on < 3.5));
         const double t_aeb20f = ((double)(d->pt_ctl_g_to < 2.5));
         const double t_ce55a6 = p->pt_ctl_R1/p->pt_ctl_S1;
-        const double t_0b3b15 = p->pt_ctl_S1 + p->pt_ctl_R1;
-        const double t_a15f7a = p->pt_ctl_S2 + p->pt_ctl_R2;
-        const double t_0d7267 = p->pt_ctl_S1*t_a15f7a;
-        const double t_35479a = (((t_b0a142 ? (t_46b645 ? 1.0 : 0.0) : (t_91d12c ? (t_0c6d90 ? 1.0 : 0.0) : (t_a9fa1f ? ((d->pt_ctl_g_to > 2.5) ? 1.0 : 0.0) : ((t_aeb20f && (d->pt_ctl_g_to > 1.5)) ? 1.0 : ((d->pt_ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t_b0a142 ? t_ce55a6 : (t_91d12c ? (t_aeb20f ? 1.0 : p->pt_ctl_S1/t_0b3b15) : (t_a9fa1f ? (t_0c6d90 ? p->pt_ctl_R1/t_0b3b15 : 1.0) : (t_aeb20f ? p->pt_ctl_R1*p->pt_ctl_S2/t_0d7267 : p->pt_ctl_S2/t_a15f7a)))));
-        const double t_4ca9c1 = p->pt_ctl_A*(p->pt_ctl_mu*(t_b0a142 ? p->pt_ctl_nr1 : (t_91d12c ? p->pt_ctl_nr2 : (t_a9fa1f ? p->pt_ctl_nr3 : p->pt_ctl_nr4))));
+        const double t_0acc55 = p->pt_ctl_R1 + p->pt_ctl_S1;
+        const double t_64de5a = p->pt_ctl_R2 + p->pt_ctl_S2;
+        const double t_d7763a = p->pt_ctl_S1*t_64de5a;
+        const double t_4430fc = (((t_b0a142 ? (t_46b645 ? 1.0 : 0.0) : (t_91d12c ? (t_0c6d90 ? 1.0 : 0.0) : (t_a9fa1f ? ((d->pt_ctl_g_to > 2.5) ? 1.0 : 0.0) : (((d->pt_ctl_g_to > 1.5) && t_aeb20f) ? 1.0 : ((d->pt_ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t_b0a142 ? t_ce55a6 : (t_91d12c ? (t_aeb20f ? 1.0 : p->pt_ctl_S1/t_0acc55) : (t_a9fa1f ? (t_0c6d90 ? p->pt_ctl_R1/t_0acc55 : 1.0) : (t_aeb20f ? p->pt_ctl_R1*p->pt_ctl_S2/t_d7763a : p->pt_ctl_S2/t_64de5a)))));
+        const double t_9adf03 = t - d->pt_ctl_t_ph;
+        const double t_1171e1 = p->pt_ctl_mu*(t_b0a142 ? p->pt_ctl_nr1 : (t_91d12c ? p->pt_ctl_nr2 : (t_a9fa1f ? p->pt_ctl_nr3 : p->pt_ctl_nr4)))*p->pt_ctl_A;
         const double t_84486b = ((double)(d->pt_ctl_ph < 3.5));
-        double v0 = (t_826158 ? p->pt_ctl_p_release : (t_807656 ? p->pt_ctl_p_fill : (t_928aa8 ? fmax(p->pt_ctl_p_fill, p->pt_ctl_p_touch + fabs(d->pt_ctl_T0*(fmin(t_9adf03/p->pt_ctl_t_torque, 1.0)*t_35479a))/t_4ca9c1) : (t_84486b ? fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t_35479a*(fabs(d->pt_ctl_T0) + p->pt_ctl_J_in*fabs(d->pt_ctl_dw)/p->pt_ctl_t_inertia))/t_4ca9c1 + q->pt_ctl_p_full*(fmax(t_9adf03 - p->pt_ctl_t_inertia, 0.0)/(p->pt_ctl_t_inertia_max - p->pt_ctl_t_inertia))) : d->pt_ctl_p_on3 + fmin(t_9adf03/p->pt_ctl_t_apply, 1.0)*(q->pt_ctl_p_full - d->pt_ctl_p_on3)))));  /* models/lib/shift.spool:199 */
+        double v0 = (t_826158 ? p->pt_ctl_p_release : (t_807656 ? p->pt_ctl_p_fill : (t_928aa8 ? fmax(p->pt_ctl_p_fill, p->pt_ctl_p_touch + fabs(t_4430fc*fmin(t_9adf03/p->pt_ctl_t_torque, 1.0)*d->pt_ctl_T0)/t_1171e1) : (t_84486b ? fmin(q->pt_ctl_p_full, fmax(t_9adf03 - p->pt_ctl_t_inertia, 0.0)/(p->pt_ctl_t_inertia_max - p->pt_ctl_t_inertia)*q->pt_ctl_p_full + (p->pt_ctl_p_touch + fabs(t_4430fc*(fabs(d->pt_ctl_T0) + p->pt_ctl_J_in*fabs(d->pt_ctl_dw)/p->pt_ctl_t_inertia))/t_1171e1)) : fmin(t_9adf03/p->pt_ctl_t_apply, 1.0)*(q->pt_ctl_p_full - d->pt_ctl_p_on3) + d->pt_ctl_p_on3))));  /* models/lib/shift.spool:199 */
         const double t_d0ea49 = ((double)(d->pt_ctl_k_off < 1.5));
         const double t_48f590 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
         const double t_a1e3cb = ((double)(d->pt_ctl_k_off < 2.5));
@@ -5775,16 +5775,16 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
         const double t_8b9604 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
         const double t_aafac3 = ((double)(d->pt_ctl_g_cur < 2.5));
         const double t_bc5c59 = (((d->pt_ctl_g_cur > 1.5) && t_aafac3) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t_df7f6d = p->pt_ctl_S1/t_0b3b15;
-        const double t_b1f801 = p->pt_ctl_R1/t_0b3b15;
-        const double t_72b2f2 = p->pt_ctl_R1*p->pt_ctl_S2/t_0d7267;
-        const double t_af31b8 = p->pt_ctl_S2/t_a15f7a;
-        const double t_8124ca = (((t_d0ea49 ? t_48f590 : (t_a1e3cb ? t_114a06 : (t_4114dc ? t_8b9604 : t_bc5c59))) < 0.5) ? 0.0 : (t_d0ea49 ? t_ce55a6 : (t_a1e3cb ? (t_aafac3 ? 1.0 : t_df7f6d) : (t_4114dc ? (t_200d84 ? t_b1f801 : 1.0) : (t_aafac3 ? t_72b2f2 : t_af31b8)))));
+        const double t_49ab66 = p->pt_ctl_S1/t_0acc55;
+        const double t_8c1aa2 = p->pt_ctl_R1/t_0acc55;
+        const double t_db2093 = p->pt_ctl_R1*p->pt_ctl_S2/t_d7763a;
+        const double t_e02b85 = p->pt_ctl_S2/t_64de5a;
+        const double t_f0293f = (((t_d0ea49 ? t_48f590 : (t_a1e3cb ? t_114a06 : (t_4114dc ? t_8b9604 : t_bc5c59))) < 0.5) ? 0.0 : (t_d0ea49 ? t_ce55a6 : (t_a1e3cb ? (t_aafac3 ? 1.0 : t_49ab66) : (t_4114dc ? (t_200d84 ? t_8c1aa2 : 1.0) : (t_aafac3 ? t_db2093 : t_e02b85)))));
         const double t_0e2e63 = ((double)(d->pt_ctl_s_up > 0.5));
-        const double t_f33e65 = p->pt_ctl_A*(p->pt_ctl_mu*(t_d0ea49 ? p->pt_ctl_nr1 : (t_a1e3cb ? p->pt_ctl_nr2 : (t_4114dc ? p->pt_ctl_nr3 : p->pt_ctl_nr4))));
-        const double t_d714c1 = fmin(t_9adf03/p->pt_ctl_t_torque, 1.0);
+        const double t_7aa4c0 = (t_d0ea49 ? p->pt_ctl_nr1 : (t_a1e3cb ? p->pt_ctl_nr2 : (t_4114dc ? p->pt_ctl_nr3 : p->pt_ctl_nr4)))*p->pt_ctl_mu*p->pt_ctl_A;
         const double t_7e2398 = fabs(d->pt_ctl_T0);
-        double v1 = (t_826158 ? p->pt_ctl_p_release : (t_807656 ? d->pt_ctl_p_off0 + fmin(t_9adf03/(p->pt_ctl_t_fill/2.0), 1.0)*(fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t_8124ca*(t_0e2e63 ? p->pt_ctl_c_hold*fabs(-w->pt_tc_turbine_tau) : p->pt_ctl_c_flare*fmax(-w->pt_tc_turbine_tau, 0.0)))/t_f33e65) - d->pt_ctl_p_off0) : (t_928aa8 ? p->pt_ctl_p_touch + fabs(t_8124ca*(1.0 - t_d714c1)*(t_0e2e63 ? t_7e2398 : p->pt_ctl_c_flare*fmax(d->pt_ctl_T0, 0.0)))/t_f33e65 : p->pt_ctl_p_release)));  /* models/lib/shift.spool:207 */
+        const double t_d714c1 = fmin(t_9adf03/p->pt_ctl_t_torque, 1.0);
+        double v1 = (t_826158 ? p->pt_ctl_p_release : (t_807656 ? (fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t_f0293f*(t_0e2e63 ? p->pt_ctl_c_hold*fabs(-w->pt_tc_turbine_tau) : fmax(-w->pt_tc_turbine_tau, 0.0)*p->pt_ctl_c_flare))/t_7aa4c0) - d->pt_ctl_p_off0)*fmin(t_9adf03/(p->pt_ctl_t_fill/2.0), 1.0) + d->pt_ctl_p_off0 : (t_928aa8 ? p->pt_ctl_p_touch + fabs((t_0e2e63 ? t_7e2398 : fmax(d->pt_ctl_T0, 0.0)*p->pt_ctl_c_flare)*((1.0 - t_d714c1)*t_f0293f))/t_7aa4c0 : p->pt_ctl_p_release)));  /* models/lib/shift.spool:207 */
         if (d->pt_ctl_p_on != v0) {
             d->pt_ctl_p_on = v0;
             changed |= 1;
@@ -5802,21 +5802,21 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_27 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:215 */
-        const double t_b0a142 = ((double)(d->pt_ctl_k_on < 1.5));
         const double t_4a79ba = ((double)(d->pt_ctl_ph > 0.5));
+        const double t_b0a142 = ((double)(d->pt_ctl_k_on < 1.5));
         const double t_d0ea49 = ((double)(d->pt_ctl_k_off < 1.5));
         const double t_48f590 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        double v0 = (((t_b0a142 && (d->pt_ctl_k_on > 0.5)) && t_4a79ba) ? d->pt_ctl_p_on : ((t_4a79ba && (t_d0ea49 && (d->pt_ctl_k_off > 0.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t_48f590*(q->pt_ctl_p_full - p->pt_ctl_p_release)));  /* models/lib/shift.spool:217 */
+        double v0 = ((t_4a79ba && ((d->pt_ctl_k_on > 0.5) && t_b0a142)) ? d->pt_ctl_p_on : (((t_d0ea49 && (d->pt_ctl_k_off > 0.5)) && t_4a79ba) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t_48f590*(q->pt_ctl_p_full - p->pt_ctl_p_release)));  /* models/lib/shift.spool:217 */
         const double t_91d12c = ((double)(d->pt_ctl_k_on < 2.5));
         const double t_a1e3cb = ((double)(d->pt_ctl_k_off < 2.5));
         const double t_200d84 = ((double)(d->pt_ctl_g_cur < 3.5));
         const double t_114a06 = (t_200d84 ? 1.0 : 0.0);
         const double t_0c83ca = q->pt_ctl_p_full - p->pt_ctl_p_release;
-        double v1 = ((t_4a79ba && (t_91d12c && (d->pt_ctl_k_on > 1.5))) ? d->pt_ctl_p_on : ((t_4a79ba && (t_a1e3cb && (d->pt_ctl_k_off > 1.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t_114a06*t_0c83ca));  /* models/lib/shift.spool:219 */
+        double v1 = ((((d->pt_ctl_k_on > 1.5) && t_91d12c) && t_4a79ba) ? d->pt_ctl_p_on : ((((d->pt_ctl_k_off > 1.5) && t_a1e3cb) && t_4a79ba) ? d->pt_ctl_p_off : t_114a06*t_0c83ca + p->pt_ctl_p_release));  /* models/lib/shift.spool:219 */
         const double t_a9fa1f = ((double)(d->pt_ctl_k_on < 3.5));
         const double t_4114dc = ((double)(d->pt_ctl_k_off < 3.5));
         const double t_8b9604 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        double v2 = ((t_4a79ba && (t_a9fa1f && (d->pt_ctl_k_on > 2.5))) ? d->pt_ctl_p_on : ((t_4a79ba && (t_4114dc && (d->pt_ctl_k_off > 2.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t_8b9604*t_0c83ca));  /* models/lib/shift.spool:221 */
+        double v2 = ((((d->pt_ctl_k_on > 2.5) && t_a9fa1f) && t_4a79ba) ? d->pt_ctl_p_on : (((t_4114dc && (d->pt_ctl_k_off > 2.5)) && t_4a79ba) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t_8b9604*t_0c83ca));  /* models/lib/shift.spool:221 */
         const double t_aafac3 = ((double)(d->pt_ctl_g_cur < 2.5));
         const double t_bc5c59 = (((d->pt_ctl_g_cur > 1.5) && t_aafac3) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
         double v3 = ((t_4a79ba && (d->pt_ctl_k_on > 3.5)) ? d->pt_ctl_p_on : ((t_4a79ba && (d->pt_ctl_k_off > 3.5)) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t_bc5c59*t_0c83ca));  /* models/lib/shift.spool:223 */
@@ -5849,10 +5849,10 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_28 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/powertrain.spool:135 */
-        double v0 = p->pt_drv_Ki*d->pt_drv_integ + p->pt_drv_Kp*(w->pt_v_ref - w->pt_drv_v);  /* models/lib/powertrain.spool:136 */
+        double v0 = (w->pt_v_ref - w->pt_drv_v)*p->pt_drv_Kp + p->pt_drv_Ki*d->pt_drv_integ;  /* models/lib/powertrain.spool:136 */
         const double t_4b6ca7 = w->pt_v_ref - w->pt_drv_v;
-        const double t_8432e2 = p->pt_drv_Ki*d->pt_drv_integ + p->pt_drv_Kp*t_4b6ca7;
-        double v1 = ((fabs(t_8432e2) < 1.0) ? d->pt_drv_integ + 0.01*t_4b6ca7 : d->pt_drv_integ);  /* models/lib/powertrain.spool:137 */
+        const double t_0e1851 = t_4b6ca7*p->pt_drv_Kp + p->pt_drv_Ki*d->pt_drv_integ;
+        double v1 = ((fabs(t_0e1851) < 1.0) ? 0.01*t_4b6ca7 + d->pt_drv_integ : d->pt_drv_integ);  /* models/lib/powertrain.spool:137 */
         if (d->pt_drv_u != v0) {
             d->pt_drv_u = v0;
             changed |= 3;
@@ -5871,7 +5871,7 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     {
     if (t >= d->next_sample_29 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/shift.spool:36 */
         const double t_46dc8d = ((double)(d->pt_sch_g < 2.5));
-        double v0 = ((t - d->pt_sch_t_last < p->pt_sch_t_hold) ? d->pt_sch_g : (((d->pt_sch_g < p->pt_sch_n_gears) && (w->pt_sch_v > ((d->pt_sch_g < 1.5) ? AT4FTP75_lin1(AT4FTP75_t2_x, AT4FTP75_t2_z, 3, w->pt_eng_throttle) : (t_46dc8d ? AT4FTP75_lin1(AT4FTP75_t3_x, AT4FTP75_t3_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t4_x, AT4FTP75_t4_z, 3, w->pt_eng_throttle))))) ? 1.0 + d->pt_sch_g : (((d->pt_sch_g > 1.0) && (w->pt_sch_v < (t_46dc8d ? AT4FTP75_lin1(AT4FTP75_t5_x, AT4FTP75_t5_z, 3, w->pt_eng_throttle) : ((d->pt_sch_g < 3.5) ? AT4FTP75_lin1(AT4FTP75_t6_x, AT4FTP75_t6_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t7_x, AT4FTP75_t7_z, 3, w->pt_eng_throttle))))) ? d->pt_sch_g - 1.0 : d->pt_sch_g)));  /* models/lib/shift.spool:37 */
+        double v0 = ((t - d->pt_sch_t_last < p->pt_sch_t_hold) ? d->pt_sch_g : (((w->pt_sch_v > ((d->pt_sch_g < 1.5) ? AT4FTP75_lin1(AT4FTP75_t2_x, AT4FTP75_t2_z, 3, w->pt_eng_throttle) : (t_46dc8d ? AT4FTP75_lin1(AT4FTP75_t3_x, AT4FTP75_t3_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t4_x, AT4FTP75_t4_z, 3, w->pt_eng_throttle)))) && (d->pt_sch_g < p->pt_sch_n_gears)) ? 1.0 + d->pt_sch_g : (((w->pt_sch_v < (t_46dc8d ? AT4FTP75_lin1(AT4FTP75_t5_x, AT4FTP75_t5_z, 3, w->pt_eng_throttle) : ((d->pt_sch_g < 3.5) ? AT4FTP75_lin1(AT4FTP75_t6_x, AT4FTP75_t6_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t7_x, AT4FTP75_t7_z, 3, w->pt_eng_throttle)))) && (d->pt_sch_g > 1.0)) ? d->pt_sch_g - 1.0 : d->pt_sch_g)));  /* models/lib/shift.spool:37 */
         if (d->pt_sch_cmd != v0) {
             d->pt_sch_cmd = v0;
             changed |= 1;

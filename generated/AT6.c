@@ -219,27 +219,27 @@ void AT6_params_derive(const AT6_params *p, AT6_derived *q)
     q->ce_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->bc_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->bd_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
-    q->aa_p0 = p->p_line*((q->gear0 < 4.5) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:93 */
-    q->ab_p0 = p->p_line*(((q->gear0 > 2.5) && (q->gear0 < 3.5)) ? 1.0 : (((q->gear0 > 4.5) && (q->gear0 < 5.5)) ? 1.0 : 0.0));  /* models/lib/clutch_wet.spool:93 */
-    q->ae_p0 = p->p_line*((q->gear0 > 3.5) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:93 */
-    q->ac_p0 = p->p_line*(((q->gear0 > 1.5) && (q->gear0 < 2.5)) ? 1.0 : ((q->gear0 > 5.5) ? 1.0 : 0.0));  /* models/lib/clutch_wet.spool:93 */
+    q->aa_p0 = ((q->gear0 < 4.5) ? 1.0 : 0.0)*p->p_line;  /* models/lib/clutch_wet.spool:93 */
+    q->ab_p0 = p->p_line*(((q->gear0 > 2.5) && (q->gear0 < 3.5)) ? 1.0 : (((q->gear0 < 5.5) && (q->gear0 > 4.5)) ? 1.0 : 0.0));  /* models/lib/clutch_wet.spool:93 */
+    q->ae_p0 = ((q->gear0 > 3.5) ? 1.0 : 0.0)*p->p_line;  /* models/lib/clutch_wet.spool:93 */
+    q->ac_p0 = p->p_line*(((q->gear0 < 2.5) && (q->gear0 > 1.5)) ? 1.0 : ((q->gear0 > 5.5) ? 1.0 : 0.0));  /* models/lib/clutch_wet.spool:93 */
     q->ad_p0 = p->p_line*((q->gear0 < 1.5) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:93 */
-    q->q_15 = q->rav_pd_R*((q->rav_ps_S + q->rav_ps_R)/q->rav_ps_R) - (q->rav_pd_R - q->rav_pd_S);
-    const double t_bb134b = q->rav_ps_S + q->rav_ps_R;
-    q->q_16 = t_bb134b;
+    q->q_15 = (q->rav_ps_R + q->rav_ps_S)/q->rav_ps_R*q->rav_pd_R - (q->rav_pd_R - q->rav_pd_S);
+    const double t_ce909b = q->rav_ps_R + q->rav_ps_S;
+    q->q_16 = t_ce909b;
     q->q_17 = 1.0/p->veh_r_r;
     q->q_18 = p->tc_sr_switch - p->tc_sr_blend;
-    q->q_19 = p->tc_sr_switch + p->tc_sr_blend;
+    q->q_19 = p->tc_sr_blend + p->tc_sr_switch;
     q->q_20 = 2.0*p->tc_sr_blend;
     q->q_21 = p->p1_S + p->p1_R;
-    q->q_22 = p->veh_M*p->veh_K_r*p->veh_g*cos(p->veh_theta);
+    q->q_22 = cos(p->veh_theta)*(p->veh_g*(p->veh_M*p->veh_K_r));
     q->q_23 = p->veh_rho_a*p->veh_C_f*p->veh_A_f;
     q->q_24 = p->veh_M*p->veh_g*sin(p->veh_theta);
     q->q_25 = p->cb_mu_1 - p->cb_mu_0;
     q->q_26 = p->ca_mu_1 - p->ca_mu_0;
     q->q_27 = p->ce_mu_1 - p->ce_mu_0;
     const double t_e04442 = p->p1_S + p->p1_R;
-    q->q_28 = t_e04442*((p->p1_S*(-p->turbine_J)/p->p1_R - p->turbine_J)/p->car1_J) - p->p1_R;
+    q->q_28 = (-p->turbine_J*p->p1_S/p->p1_R - p->turbine_J)/p->car1_J*t_e04442 - p->p1_R;
     q->q_29 = p->bc_mu_1 - p->bc_mu_0;
     q->q_30 = p->bd_mu_1 - p->bd_mu_0;
     q->q_31 = -q->rav_pd_S;
@@ -247,30 +247,30 @@ void AT6_params_derive(const AT6_params *p, AT6_derived *q)
     q->q_32 = t_21a34c;
     q->q_33 = -(-(-(q->rav_pd_S*(-(q->rav_ps_R*(-p->sunl_J)/q->rav_ps_S)))/q->rav_pd_R)/p->suns_J);
     const double t_e3a368 = 1.0/p->veh_r_r;
-    q->q_34 = -(-(-(q->rav_pd_S*(-(p->out_J - (-(p->veh_M*(1.0/p->fd_r/t_e3a368))/t_e3a368/p->fd_r))))/q->rav_pd_R)/p->suns_J);
+    q->q_34 = -(-(-(-(p->out_J - (-(1.0/p->fd_r/t_e3a368*p->veh_M)/t_e3a368/p->fd_r))*q->rav_pd_S)/q->rav_pd_R)/p->suns_J);
     const double t_3cff93 = q->rav_ps_R*(-p->sunl_J)/q->rav_ps_S;
     const double t_102712 = -(q->rav_pd_S*(-t_3cff93))/q->rav_pd_R;
     q->q_35 = -(-(-(t_3cff93 - p->sunl_J) - (t_102712 - t_3cff93))/p->car2_J);
-    const double t_60ab37 = p->out_J - (-(p->veh_M*(1.0/p->fd_r/t_e3a368))/t_e3a368/p->fd_r);
-    const double t_53f2d8 = -(q->rav_pd_S*(-t_60ab37))/q->rav_pd_R;
-    q->q_36 = -((t_53f2d8 - t_60ab37)/p->car2_J);
+    const double t_cae187 = p->out_J - (-(1.0/p->fd_r/t_e3a368*p->veh_M)/t_e3a368/p->fd_r);
+    const double t_74f4db = -(-t_cae187*q->rav_pd_S)/q->rav_pd_R;
+    q->q_36 = -((t_74f4db - t_cae187)/p->car2_J);
     const double t_f9f5b1 = -(-(t_3cff93 - p->sunl_J) - (t_102712 - t_3cff93))/p->car2_J;
     q->q_37 = t_f9f5b1;
-    const double t_869dbf = (t_53f2d8 - t_60ab37)/p->car2_J;
-    q->q_38 = t_869dbf;
-    q->q_39 = t_bb134b*t_f9f5b1 - q->rav_ps_S;
-    q->q_40 = t_bb134b*t_869dbf - q->rav_ps_R;
+    const double t_069c09 = (t_74f4db - t_cae187)/p->car2_J;
+    q->q_38 = t_069c09;
+    q->q_39 = t_f9f5b1*t_ce909b - q->rav_ps_S;
+    q->q_40 = t_069c09*t_ce909b - q->rav_ps_R;
     const double t_fdcd67 = -t_102712/p->suns_J;
-    q->q_41 = -q->rav_pd_S*t_fdcd67 - t_21a34c*t_f9f5b1;
-    const double t_6c0ee1 = -t_53f2d8/p->suns_J;
-    q->q_42 = q->rav_pd_R + (-q->rav_pd_S*t_6c0ee1) - t_21a34c*t_869dbf;
+    q->q_41 = t_fdcd67*(-q->rav_pd_S) - t_21a34c*t_f9f5b1;
+    const double t_97cd5f = -t_74f4db/p->suns_J;
+    q->q_42 = q->rav_pd_R + (t_97cd5f*(-q->rav_pd_S)) - t_21a34c*t_069c09;
     const double t_5945e7 = ((double)(p->gear_fixed > 0.5));
     q->q_43 = t_5945e7;
     q->q_44 = q->ca_mu_s*p->ca_n*p->ca_R_mean;
-    q->q_45 = q->cb_mu_s*p->cb_n*p->cb_R_mean;
-    q->q_46 = q->ce_mu_s*p->ce_n*p->ce_R_mean;
+    q->q_45 = p->cb_n*q->cb_mu_s*p->cb_R_mean;
+    q->q_46 = p->ce_R_mean*(p->ce_n*q->ce_mu_s);
     q->q_47 = q->bc_mu_s*p->bc_n*p->bc_R_mean;
-    q->q_48 = q->bd_mu_s*p->bd_n*p->bd_R_mean;
+    q->q_48 = p->bd_R_mean*(p->bd_n*q->bd_mu_s);
 }
 
 void AT6_inputs_default(double t, const AT6_params *p, const AT6_derived *q, AT6_inputs *u)
@@ -285,44 +285,44 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->sunl_a_w = x->sunl_w;  /* models/lib/driveline.spool:19 */
     w->suns_a_w = x->suns_w;  /* models/lib/driveline.spool:19 */
-    w->car2_a_w = -(q->rav_pd_R*(-(w->sunl_a_w*q->rav_ps_S)/q->rav_ps_R) - w->suns_a_w*q->rav_pd_S)/q->q_15;  /* models/lib/ravigneaux.spool:23 */
+    w->car2_a_w = -(-(w->sunl_a_w*q->rav_ps_S)/q->rav_ps_R*q->rav_pd_R - q->rav_pd_S*w->suns_a_w)/q->q_15;  /* models/lib/ravigneaux.spool:23 */
     const double t_dbe4e5 = w->sunl_a_w*q->rav_ps_S;
-    w->out_a_w = (w->car2_a_w*q->q_16 - t_dbe4e5)/q->rav_ps_R;  /* models/lib/driveline.spool:41 */
+    w->out_a_w = (q->q_16*w->car2_a_w - t_dbe4e5)/q->rav_ps_R;  /* models/lib/driveline.spool:41 */
     w->out_w = w->out_a_w;  /* models/lib/driveline.spool:19 */
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
     w->fd_b_w = w->out_b_w/p->fd_r;  /* models/lib/driveline.spool:29 */
     w->veh_v = w->fd_b_w/q->q_17;  /* models/lib/powertrain.spool:110 */
     w->eng_throttle = fmin(fmax(d->drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:139 */
     w->eng_T_max = AT6_lin1(AT6_t0_x, AT6_t0_z, 8, x->eng_w);  /* models/lib/powertrain.spool:33 */
-    w->eng_T_e = p->eng_T_idle + w->eng_throttle*(w->eng_T_max - p->eng_T_idle);  /* models/lib/powertrain.spool:35 */
+    w->eng_T_e = p->eng_T_idle + (w->eng_T_max - p->eng_T_idle)*w->eng_throttle;  /* models/lib/powertrain.spool:35 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
     w->tc_sr = w->tc_turbine_w/(d->rel_0 ? w->eng_flange_w : p->tc_w_min);  /* models/lib/powertrain.spool:72 */
     const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
     const double t_de3246 = t_a3de1b/q->q_20;
     w->tc_lam = (d->rel_1 ? 0.0 : (d->rel_2 ? 1.0 : (3.0 - t_a3de1b/p->tc_sr_blend)*(t_de3246*t_de3246)));  /* models/lib/powertrain.spool:73 */
-    w->eng_flange_tau = -((1.0 - w->tc_lam)*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p)) + w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c)));  /* models/lib/powertrain.spool:74 */
-    const double t_5b9013 = w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c));
+    w->eng_flange_tau = -((w->tc_turbine_w*(p->tc_c_c*w->tc_turbine_w) + (p->tc_b_c*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_c)))*w->tc_lam + (w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + p->tc_b_p*w->eng_flange_w*w->tc_turbine_w + w->tc_turbine_w*(p->tc_c_p*w->tc_turbine_w))*(1.0 - w->tc_lam));  /* models/lib/powertrain.spool:74 */
+    const double t_32cec2 = (w->tc_turbine_w*(p->tc_c_c*w->tc_turbine_w) + (p->tc_b_c*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_c)))*w->tc_lam;
     const double t_3c8796 = 1.0 - w->tc_lam;
-    w->tc_turbine_tau = -(t_5b9013 + t_3c8796*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t)));  /* models/lib/powertrain.spool:75 */
+    w->tc_turbine_tau = -(t_32cec2 + t_3c8796*(p->tc_b_t*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(p->tc_c_t*w->tc_turbine_w)));  /* models/lib/powertrain.spool:75 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
-    w->car1_a_w = w->turbine_b_w*p->p1_R/q->q_21;  /* models/lib/driveline.spool:41 */
+    w->car1_a_w = p->p1_R*w->turbine_b_w/q->q_21;  /* models/lib/driveline.spool:41 */
     w->ca_F = (d->rel_3 ? x->aa_p*p->aa_A - p->aa_F_spring : 0.0);  /* models/lib/clutch_wet.spool:98 */
     w->ca_w_rel = w->car1_a_w - w->suns_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->cb_F = (d->rel_4 ? x->ab_p*p->ab_A - p->ab_F_spring : 0.0);  /* models/lib/clutch_wet.spool:98 */
     w->cb_w_rel = w->car1_a_w - w->sunl_a_w;  /* models/lib/clutch_wet.spool:47 */
-    w->ce_F = (d->rel_5 ? x->ae_p*p->ae_A - p->ae_F_spring : 0.0);  /* models/lib/clutch_wet.spool:98 */
+    w->ce_F = (d->rel_5 ? p->ae_A*x->ae_p - p->ae_F_spring : 0.0);  /* models/lib/clutch_wet.spool:98 */
     w->ce_w_rel = w->turbine_b_w - w->car2_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->bc_F = (d->rel_6 ? x->ac_p*p->ac_A - p->ac_F_spring : 0.0);  /* models/lib/clutch_wet.spool:98 */
     w->bc_w_rel = w->sunl_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->bd_F = (d->rel_7 ? x->ad_p*p->ad_A - p->ad_F_spring : 0.0);  /* models/lib/clutch_wet.spool:98 */
     w->bd_w_rel = w->car2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    w->veh_RR = tanh(w->veh_v/p->veh_v_eps)*q->q_22;  /* models/lib/powertrain.spool:105 */
-    w->veh_WR = (d->rel_8 ? -w->veh_v : w->veh_v)*(w->veh_v*q->q_23)/2.0;  /* models/lib/powertrain.spool:106 */
+    w->veh_RR = q->q_22*tanh(w->veh_v/p->veh_v_eps);  /* models/lib/powertrain.spool:105 */
+    w->veh_WR = w->veh_v*q->q_23*(d->rel_8 ? -w->veh_v : w->veh_v)/2.0;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_24;  /* models/lib/powertrain.spool:107 */
     w->veh_brake = fmin(fmax(-d->drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:140 */
     const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
-    w->veh_F_b = t_9a2626*(w->veh_brake*p->veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
+    w->veh_F_b = p->veh_F_brake_max*w->veh_brake*t_9a2626;  /* models/lib/powertrain.spool:108 */
     w->veh_F_R = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));  /* models/lib/powertrain.spool:109 */
     {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: ca.s cb.s ce.s bc.s bd.s der(sunl.a.w) der(out.a.w) */
         double r[7], J[49], dz[7];
@@ -335,61 +335,61 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
         w->der_sunl_a_w = 0.0;
         w->der_out_a_w = 0.0;
         for (it = 0; it < 2; it++) {
-            const double t_253878 = ((double)(d->cb_locked > 0.5));
-            const double t_d5cbec = (t_253878 ? w->cb_s : d->cb_dir*((d->rel_9 ? w->cb_F : 0.0)*(p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu)*q->q_25)))));
             const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-            const double t_043995 = (t_c1e0fe ? w->ca_s : d->ca_dir*((d->rel_11 ? w->ca_F : 0.0)*(p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu)*q->q_26)))));
+            const double t_5c21f6 = (t_c1e0fe ? w->ca_s : (d->rel_11 ? w->ca_F : 0.0)*((p->ca_mu_1 - exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu)*q->q_26)*p->ca_n*p->ca_R_mean)*d->ca_dir);
             const double t_e528ae = ((double)(d->ce_locked > 0.5));
-            const double t_a53c34 = (t_e528ae ? w->ce_s : d->ce_dir*((d->rel_13 ? w->ce_F : 0.0)*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu)*q->q_27)))));
-            const double t_4bbd14 = w->tc_turbine_tau + t_a53c34;
-            const double t_8c0083 = -(q->q_21*(-(t_d5cbec + (t_043995 - (p->p1_S*(-t_4bbd14)/p->p1_R - t_4bbd14)))/p->car1_J))/q->q_28;
-            const double t_e2c63e = t_a53c34 + (w->tc_turbine_tau + p->turbine_J*t_8c0083);
-            const double t_f20794 = -(t_d5cbec + (t_043995 - (p->p1_S*(-t_e2c63e)/p->p1_R - t_e2c63e)))/p->car1_J;
+            const double t_9c4305 = (t_e528ae ? w->ce_s : p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu)))*(d->rel_13 ? w->ce_F : 0.0)*d->ce_dir);
+            const double t_850ba9 = w->tc_turbine_tau + t_9c4305;
+            const double t_253878 = ((double)(d->cb_locked > 0.5));
+            const double t_d9d03f = (t_253878 ? w->cb_s : p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu)*q->q_25))*(d->rel_9 ? w->cb_F : 0.0)*d->cb_dir);
+            const double t_6cb34f = -(-(t_5c21f6 - (p->p1_S*(-t_850ba9)/p->p1_R - t_850ba9) + t_d9d03f)/p->car1_J*q->q_21)/q->q_28;
+            const double t_86d033 = t_6cb34f*p->turbine_J + w->tc_turbine_tau + t_9c4305;
+            const double t_53b137 = -(t_5c21f6 - (p->p1_S*(-t_86d033)/p->p1_R - t_86d033) + t_d9d03f)/p->car1_J;
             const double t_125253 = ((double)(d->bc_locked > 0.5));
-            const double t_f28ceb = (t_125253 ? w->bc_s : d->bc_dir*((d->rel_15 ? w->bc_F : 0.0)*(p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu)*q->q_29))))) + (p->sunl_J*w->der_sunl_a_w - t_d5cbec);
-            const double t_63d707 = q->rav_ps_R*(-t_f28ceb)/q->rav_ps_S;
-            const double t_236e6d = t_63d707 + (p->out_J*w->der_out_a_w - (-(w->veh_F_R + p->veh_M*(w->der_out_a_w/p->fd_r/q->q_17))/q->q_17/p->fd_r));
-            const double t_11c81b = -(q->rav_pd_S*(-t_236e6d))/q->rav_pd_R;
-            const double t_e834cd = -(t_11c81b - t_043995)/p->suns_J;
-            r[0] = t_f20794 - t_e834cd - (t_c1e0fe ? -w->ca_w_rel/p->ca_T_lock : w->ca_s);  /* models/lib/clutch_wet.spool:48 */
-            r[1] = t_f20794 - w->der_sunl_a_w - (t_253878 ? -w->cb_w_rel/p->cb_T_lock : w->cb_s);  /* models/lib/clutch_wet.spool:48 */
+            const double t_6f8f65 = p->sunl_J*w->der_sunl_a_w - t_d9d03f + (t_125253 ? w->bc_s : p->bc_R_mean*((p->bc_mu_1 - q->q_29*exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu))*p->bc_n)*(d->rel_15 ? w->bc_F : 0.0)*d->bc_dir);
+            const double t_2a2277 = q->rav_ps_R*(-t_6f8f65)/q->rav_ps_S;
+            const double t_146b3c = t_2a2277 + (p->out_J*w->der_out_a_w - (-(w->der_out_a_w/p->fd_r/q->q_17*p->veh_M + w->veh_F_R)/q->q_17/p->fd_r));
+            const double t_28188f = -(q->rav_pd_S*(-t_146b3c))/q->rav_pd_R;
+            const double t_80e78e = -(t_28188f - t_5c21f6)/p->suns_J;
+            r[0] = t_53b137 - t_80e78e - (t_c1e0fe ? -w->ca_w_rel/p->ca_T_lock : w->ca_s);  /* models/lib/clutch_wet.spool:48 */
+            r[1] = t_53b137 - w->der_sunl_a_w - (t_253878 ? -w->cb_w_rel/p->cb_T_lock : w->cb_s);  /* models/lib/clutch_wet.spool:48 */
             const double t_c524cd = ((double)(d->bd_locked > 0.5));
-            const double t_bfc1cd = -((t_c524cd ? w->bd_s : d->bd_dir*((d->rel_17 ? w->bd_F : 0.0)*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu)*q->q_30))))) + (-(t_63d707 - t_f28ceb) - (t_11c81b - t_236e6d) - t_a53c34))/p->car2_J;
-            r[2] = t_8c0083 - t_bfc1cd - (t_e528ae ? -w->ce_w_rel/p->ce_T_lock : w->ce_s);  /* models/lib/clutch_wet.spool:48 */
+            const double t_0793e7 = -((t_c524cd ? w->bd_s : d->bd_dir*((d->rel_17 ? w->bd_F : 0.0)*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - q->q_30*exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu)))))) + (-(t_2a2277 - t_6f8f65) - (t_28188f - t_146b3c) - t_9c4305))/p->car2_J;
+            r[2] = t_6cb34f - t_0793e7 - (t_e528ae ? -w->ce_w_rel/p->ce_T_lock : w->ce_s);  /* models/lib/clutch_wet.spool:48 */
             r[3] = w->der_sunl_a_w - (t_125253 ? -w->bc_w_rel/p->bc_T_lock : w->bc_s);  /* models/lib/clutch_wet.spool:48 */
-            r[4] = t_bfc1cd - (t_c524cd ? -w->bd_w_rel/p->bd_T_lock : w->bd_s);  /* models/lib/clutch_wet.spool:48 */
-            r[5] = q->q_16*t_bfc1cd - (q->rav_ps_S*w->der_sunl_a_w + q->rav_ps_R*w->der_out_a_w);  /* models/lib/driveline.spool:41 */
-            r[6] = q->rav_pd_R*w->der_out_a_w + t_e834cd*q->q_31 - t_bfc1cd*q->q_32;  /* models/lib/ravigneaux.spool:23 */
+            r[4] = t_0793e7 - (t_c524cd ? -w->bd_w_rel/p->bd_T_lock : w->bd_s);  /* models/lib/clutch_wet.spool:48 */
+            r[5] = t_0793e7*q->q_16 - (q->rav_ps_R*w->der_out_a_w + q->rav_ps_S*w->der_sunl_a_w);  /* models/lib/driveline.spool:41 */
+            r[6] = t_80e78e*q->q_31 + q->rav_pd_R*w->der_out_a_w - q->q_32*t_0793e7;  /* models/lib/ravigneaux.spool:23 */
             const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
             const double t_944fcc = -(-t_64f2ea/p->car1_J*q->q_21)/q->q_28;
-            const double t_56e09b = p->turbine_J*t_944fcc;
-            const double t_10f172 = -(t_64f2ea - (p->p1_S*(-t_56e09b)/p->p1_R - t_56e09b))/p->car1_J;
+            const double t_b5740b = t_944fcc*p->turbine_J;
+            const double t_adb32a = -(t_64f2ea - (-t_b5740b*p->p1_S/p->p1_R - t_b5740b))/p->car1_J;
             const double t_31b074 = t_64f2ea/p->suns_J;
-            J[0] = t_10f172 - t_31b074 - (t_c1e0fe ? 0.0 : 1.0);
+            J[0] = t_adb32a - t_31b074 - (t_c1e0fe ? 0.0 : 1.0);
             const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
             const double t_c60172 = -(-t_f7c2a0/p->car1_J*q->q_21)/q->q_28;
-            const double t_89781e = p->turbine_J*t_c60172;
-            const double t_c15eea = -(t_f7c2a0 - (p->p1_S*(-t_89781e)/p->p1_R - t_89781e))/p->car1_J;
+            const double t_0652aa = t_c60172*p->turbine_J;
+            const double t_e74c80 = -(t_f7c2a0 - (-t_0652aa*p->p1_S/p->p1_R - t_0652aa))/p->car1_J;
             const double t_596fea = q->rav_ps_R*t_f7c2a0/q->rav_ps_S;
             const double t_c4c542 = -(q->rav_pd_S*(-t_596fea))/q->rav_pd_R;
             const double t_f4eba1 = -t_c4c542/p->suns_J;
-            J[1] = t_c15eea - t_f4eba1;
+            J[1] = t_e74c80 - t_f4eba1;
             const double t_267281 = (t_e528ae ? 1.0 : 0.0);
-            const double t_dcc8fd = -((p->p1_S*(-t_267281)/p->p1_R - t_267281)/p->car1_J*q->q_21)/q->q_28;
-            const double t_551788 = t_267281 + p->turbine_J*t_dcc8fd;
-            const double t_93954e = (p->p1_S*(-t_551788)/p->p1_R - t_551788)/p->car1_J;
-            J[2] = t_93954e;
+            const double t_f72f95 = -((-t_267281*p->p1_S/p->p1_R - t_267281)/p->car1_J*q->q_21)/q->q_28;
+            const double t_858f1c = t_267281 + t_f72f95*p->turbine_J;
+            const double t_d757af = (p->p1_S*(-t_858f1c)/p->p1_R - t_858f1c)/p->car1_J;
+            J[2] = t_d757af;
             const double t_34f961 = (t_125253 ? 1.0 : 0.0);
-            const double t_64e6ab = q->rav_ps_R*(-t_34f961)/q->rav_ps_S;
-            const double t_98e4d7 = -(q->rav_pd_S*(-t_64e6ab))/q->rav_pd_R;
-            const double t_35bfdb = -t_98e4d7/p->suns_J;
-            J[3] = -t_35bfdb;
+            const double t_d636d7 = -t_34f961*q->rav_ps_R/q->rav_ps_S;
+            const double t_3ac574 = -(q->rav_pd_S*(-t_d636d7))/q->rav_pd_R;
+            const double t_f427a3 = -t_3ac574/p->suns_J;
+            J[3] = -t_f427a3;
             J[4] = 0.0;
             J[5] = q->q_33;
             J[6] = q->q_34;
-            J[7] = t_10f172;
-            J[8] = t_c15eea - (t_253878 ? 0.0 : 1.0);
-            J[9] = t_93954e;
+            J[7] = t_adb32a;
+            J[8] = t_e74c80 - (t_253878 ? 0.0 : 1.0);
+            J[9] = t_d757af;
             J[10] = 0.0;
             J[11] = 0.0;
             J[12] = -1.0;
@@ -398,9 +398,9 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
             const double t_60619c = -(-(t_f7c2a0 + t_596fea) - (t_c4c542 - t_596fea))/p->car2_J;
             J[15] = t_c60172 - t_60619c;
             const double t_e19cb0 = t_267281/p->car2_J;
-            J[16] = t_dcc8fd - t_e19cb0 - (t_e528ae ? 0.0 : 1.0);
-            const double t_be5d18 = -(-(t_64e6ab - t_34f961) - (t_98e4d7 - t_64e6ab))/p->car2_J;
-            J[17] = -t_be5d18;
+            J[16] = t_f72f95 - t_e19cb0 - (t_e528ae ? 0.0 : 1.0);
+            const double t_3132e3 = -(-(t_d636d7 - t_34f961) - (t_3ac574 - t_d636d7))/p->car2_J;
+            J[17] = -t_3132e3;
             const double t_4901ff = -(t_c524cd ? 1.0 : 0.0)/p->car2_J;
             J[18] = -t_4901ff;
             J[19] = q->q_35;
@@ -415,22 +415,22 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
             J[28] = 0.0;
             J[29] = t_60619c;
             J[30] = t_e19cb0;
-            J[31] = t_be5d18;
+            J[31] = t_3132e3;
             J[32] = t_4901ff - (t_c524cd ? 0.0 : 1.0);
             J[33] = q->q_37;
             J[34] = q->q_38;
             J[35] = 0.0;
-            J[36] = t_60619c*q->q_16;
+            J[36] = q->q_16*t_60619c;
             J[37] = t_e19cb0*q->q_16;
-            J[38] = t_be5d18*q->q_16;
-            J[39] = t_4901ff*q->q_16;
+            J[38] = t_3132e3*q->q_16;
+            J[39] = q->q_16*t_4901ff;
             J[40] = q->q_39;
             J[41] = q->q_40;
-            J[42] = t_31b074*q->q_31;
-            J[43] = t_f4eba1*q->q_31 - t_60619c*q->q_32;
+            J[42] = q->q_31*t_31b074;
+            J[43] = q->q_31*t_f4eba1 - q->q_32*t_60619c;
             J[44] = -(t_e19cb0*q->q_32);
-            J[45] = t_35bfdb*q->q_31 - t_be5d18*q->q_32;
-            J[46] = -(t_4901ff*q->q_32);
+            J[45] = t_f427a3*q->q_31 - q->q_32*t_3132e3;
+            J[46] = -(q->q_32*t_4901ff);
             J[47] = q->q_41;
             J[48] = q->q_42;
         {   /* Gaussian elimination, partial pivoting, straight-line */
@@ -668,54 +668,54 @@ static void AT6_solve_core(double t, const AT6_state *x, const AT6_discrete *d, 
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t_253878 = ((double)(d->cb_locked > 0.5));
-    const double t_d5cbec = (t_253878 ? w->cb_s : d->cb_dir*((d->rel_9 ? w->cb_F : 0.0)*(p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu)*q->q_25)))));
     const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-    const double t_043995 = (t_c1e0fe ? w->ca_s : d->ca_dir*((d->rel_11 ? w->ca_F : 0.0)*(p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu)*q->q_26)))));
+    const double t_5c21f6 = (t_c1e0fe ? w->ca_s : (d->rel_11 ? w->ca_F : 0.0)*((p->ca_mu_1 - exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu)*q->q_26)*p->ca_n*p->ca_R_mean)*d->ca_dir);
     const double t_e528ae = ((double)(d->ce_locked > 0.5));
-    const double t_a53c34 = (t_e528ae ? w->ce_s : d->ce_dir*((d->rel_13 ? w->ce_F : 0.0)*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu)*q->q_27)))));
-    const double t_4bbd14 = w->tc_turbine_tau + t_a53c34;
-    const double t_8c0083 = -(q->q_21*(-(t_d5cbec + (t_043995 - (p->p1_S*(-t_4bbd14)/p->p1_R - t_4bbd14)))/p->car1_J))/q->q_28;
-    w->der_turbine_b_w = t_8c0083;  /* models/lib/driveline.spool:41 */
+    const double t_9c4305 = (t_e528ae ? w->ce_s : p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu)))*(d->rel_13 ? w->ce_F : 0.0)*d->ce_dir);
+    const double t_850ba9 = w->tc_turbine_tau + t_9c4305;
+    const double t_253878 = ((double)(d->cb_locked > 0.5));
+    const double t_d9d03f = (t_253878 ? w->cb_s : p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu)*q->q_25))*(d->rel_9 ? w->cb_F : 0.0)*d->cb_dir);
+    const double t_6cb34f = -(-(t_5c21f6 - (p->p1_S*(-t_850ba9)/p->p1_R - t_850ba9) + t_d9d03f)/p->car1_J*q->q_21)/q->q_28;
+    w->der_turbine_b_w = t_6cb34f;  /* models/lib/driveline.spool:41 */
     const double t_5dac79 = w->der_out_a_w/p->fd_r;
     w->der_fd_b_w = t_5dac79;  /* models/lib/driveline.spool:29 */
     w->der_veh_v = w->der_fd_b_w/q->q_17;  /* models/lib/powertrain.spool:110 */
     const double t_125253 = ((double)(d->bc_locked > 0.5));
-    const double t_f28ceb = (t_125253 ? w->bc_s : d->bc_dir*((d->rel_15 ? w->bc_F : 0.0)*(p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu)*q->q_29))))) + (p->sunl_J*w->der_sunl_a_w - t_d5cbec);
-    const double t_63d707 = q->rav_ps_R*(-t_f28ceb)/q->rav_ps_S;
+    const double t_6f8f65 = p->sunl_J*w->der_sunl_a_w - t_d9d03f + (t_125253 ? w->bc_s : p->bc_R_mean*((p->bc_mu_1 - q->q_29*exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu))*p->bc_n)*(d->rel_15 ? w->bc_F : 0.0)*d->bc_dir);
+    const double t_2a2277 = q->rav_ps_R*(-t_6f8f65)/q->rav_ps_S;
     const double t_c7d4b4 = p->out_J*w->der_out_a_w;
-    w->rav_pd_ring_tau = -(t_63d707 + (t_c7d4b4 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_17/p->fd_r)));  /* models/lib/ravigneaux.spool:48 */
-    w->suns_a_tau = -(-(q->rav_pd_S*w->rav_pd_ring_tau)/q->rav_pd_R - t_043995);  /* models/at6.spool:83 */
+    w->rav_pd_ring_tau = -(t_2a2277 + (t_c7d4b4 - (-(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_17/p->fd_r)));  /* models/lib/ravigneaux.spool:48 */
+    w->suns_a_tau = -(-(w->rav_pd_ring_tau*q->rav_pd_S)/q->rav_pd_R - t_5c21f6);  /* models/at6.spool:83 */
     w->der_suns_w = w->suns_a_tau/p->suns_J;  /* models/lib/driveline.spool:21 */
     w->der_turbine_w = w->der_turbine_b_w;  /* models/lib/driveline.spool:20 */
     w->der_sunl_w = w->der_sunl_a_w;  /* models/lib/driveline.spool:19 */
     const double t_c524cd = ((double)(d->bd_locked > 0.5));
-    const double t_704fd1 = (t_c524cd ? w->bd_s : d->bd_dir*((d->rel_17 ? w->bd_F : 0.0)*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu)*q->q_30)))));
-    w->bd_a_tau = t_704fd1;  /* models/lib/clutch_wet.spool:49 */
-    const double t_9014ad = (t_125253 ? w->bc_s : d->bc_dir*((d->rel_15 ? w->bc_F : 0.0)*(p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu)*q->q_29)))));
-    w->bc_a_tau = t_9014ad;  /* models/lib/clutch_wet.spool:49 */
-    w->ce_a_tau = t_a53c34;  /* models/lib/clutch_wet.spool:49 */
-    w->cb_a_tau = t_d5cbec;  /* models/lib/clutch_wet.spool:49 */
-    w->ca_a_tau = t_043995;  /* models/lib/clutch_wet.spool:49 */
+    const double t_d8fd61 = (t_c524cd ? w->bd_s : d->bd_dir*((d->rel_17 ? w->bd_F : 0.0)*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - q->q_30*exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu))))));
+    w->bd_a_tau = t_d8fd61;  /* models/lib/clutch_wet.spool:49 */
+    const double t_525535 = (t_125253 ? w->bc_s : p->bc_R_mean*((p->bc_mu_1 - q->q_29*exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu))*p->bc_n)*(d->rel_15 ? w->bc_F : 0.0)*d->bc_dir);
+    w->bc_a_tau = t_525535;  /* models/lib/clutch_wet.spool:49 */
+    w->ce_a_tau = t_9c4305;  /* models/lib/clutch_wet.spool:49 */
+    w->cb_a_tau = t_d9d03f;  /* models/lib/clutch_wet.spool:49 */
+    w->ca_a_tau = t_5c21f6;  /* models/lib/clutch_wet.spool:49 */
     w->sch_gear = d->sch_g;  /* models/lib/shift6.spool:46 */
     w->g = (q->q_43 ? p->gear_fixed : w->sch_gear);  /* models/at6.spool:97 */
     w->aa_p_ref = p->p_line*(d->rel_19 ? 1.0 : 0.0);  /* models/at6.spool:98 */
-    w->ab_p_ref = p->p_line*((d->rel_20 && d->rel_21) ? 1.0 : ((d->rel_22 && d->rel_23) ? 1.0 : 0.0));  /* models/at6.spool:99 */
+    w->ab_p_ref = p->p_line*((d->rel_21 && d->rel_20) ? 1.0 : ((d->rel_22 && d->rel_23) ? 1.0 : 0.0));  /* models/at6.spool:99 */
     w->ae_p_ref = p->p_line*(d->rel_24 ? 1.0 : 0.0);  /* models/at6.spool:100 */
-    w->ac_p_ref = p->p_line*((d->rel_25 && d->rel_26) ? 1.0 : (d->rel_27 ? 1.0 : 0.0));  /* models/at6.spool:101 */
+    w->ac_p_ref = p->p_line*((d->rel_26 && d->rel_25) ? 1.0 : (d->rel_27 ? 1.0 : 0.0));  /* models/at6.spool:101 */
     w->ad_p_ref = p->p_line*(d->rel_28 ? 1.0 : 0.0);  /* models/at6.spool:102 */
-    w->eng_T_f = x->eng_w*p->eng_c_f1 + p->eng_c_f0;  /* models/lib/powertrain.spool:36 */
+    w->eng_T_f = p->eng_c_f0 + x->eng_w*p->eng_c_f1;  /* models/lib/powertrain.spool:36 */
     w->der_eng_w = (w->eng_T_e - w->eng_T_f + w->eng_flange_tau)/p->eng_J;  /* models/lib/powertrain.spool:38 */
     const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
-    w->ca_cap = t_8d9d1c*q->q_44;  /* models/lib/clutch_wet.spool:46 */
+    w->ca_cap = q->q_44*t_8d9d1c;  /* models/lib/clutch_wet.spool:46 */
     const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-    w->cb_cap = t_a6a4e6*q->q_45;  /* models/lib/clutch_wet.spool:46 */
+    w->cb_cap = q->q_45*t_a6a4e6;  /* models/lib/clutch_wet.spool:46 */
     const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
-    w->ce_cap = t_934ee0*q->q_46;  /* models/lib/clutch_wet.spool:46 */
+    w->ce_cap = q->q_46*t_934ee0;  /* models/lib/clutch_wet.spool:46 */
     const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
-    w->bc_cap = t_be725a*q->q_47;  /* models/lib/clutch_wet.spool:46 */
+    w->bc_cap = q->q_47*t_be725a;  /* models/lib/clutch_wet.spool:46 */
     const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
-    w->bd_cap = t_d70a16*q->q_48;  /* models/lib/clutch_wet.spool:46 */
+    w->bd_cap = q->q_48*t_d70a16;  /* models/lib/clutch_wet.spool:46 */
     w->der_aa_p = (w->aa_p_ref - x->aa_p)/p->aa_T_p;  /* models/lib/clutch_wet.spool:97 */
     w->der_ab_p = (w->ab_p_ref - x->ab_p)/p->ab_T_p;  /* models/lib/clutch_wet.spool:97 */
     w->der_ae_p = (w->ae_p_ref - x->ae_p)/p->ae_T_p;  /* models/lib/clutch_wet.spool:97 */
@@ -743,9 +743,9 @@ static void AT6_solve(double t, const AT6_state *x, const AT6_discrete *d, AT6_w
     w->lk_E = d->ce_locked;  /* models/at6.spool:121 */
     w->lk_C = d->bc_locked;  /* models/at6.spool:122 */
     w->lk_D = d->bd_locked;  /* models/at6.spool:123 */
-    const double t_24ea29 = x->eng_w*p->eng_c_f1 + p->eng_c_f0;
-    w->P_engine = x->eng_w*(w->eng_T_e - t_24ea29);  /* models/at6.spool:130 */
-    w->P_converter = x->eng_w*(-w->eng_flange_tau) - x->turbine_w*(-w->tc_turbine_tau);  /* models/at6.spool:131 */
+    const double t_e86041 = p->eng_c_f0 + x->eng_w*p->eng_c_f1;
+    w->P_engine = x->eng_w*(w->eng_T_e - t_e86041);  /* models/at6.spool:130 */
+    w->P_converter = x->eng_w*(-w->eng_flange_tau) - -w->tc_turbine_tau*x->turbine_w;  /* models/at6.spool:131 */
     w->p1_sun_w = 0.0;  /* models/lib/driveline.spool:49 */
     w->car1_w = w->car1_a_w;  /* models/lib/driveline.spool:19 */
     w->car2_w = w->car2_a_w;  /* models/lib/driveline.spool:19 */
@@ -754,51 +754,51 @@ static void AT6_solve(double t, const AT6_state *x, const AT6_discrete *d, AT6_w
     w->car1_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->car2_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->suns_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
-    const double t_125253 = ((double)(d->bc_locked > 0.5));
-    const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
-    const double t_9014ad = (t_125253 ? w->bc_s : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu)*q->q_29)))));
     const double t_253878 = ((double)(d->cb_locked > 0.5));
     const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-    const double t_d5cbec = (t_253878 ? w->cb_s : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu)*q->q_25)))));
-    const double t_f28ceb = t_9014ad + (p->sunl_J*w->der_sunl_a_w - t_d5cbec);
-    const double t_63d707 = q->rav_ps_R*(-t_f28ceb)/q->rav_ps_S;
-    const double t_db3712 = -(t_63d707 - t_f28ceb);
-    const double t_85240d = -(q->rav_pd_S*w->rav_pd_ring_tau)/q->rav_pd_R;
-    w->rav_carrier_tau = t_db3712 - (w->rav_pd_ring_tau + t_85240d);  /* models/lib/ravigneaux.spool:47 */
+    const double t_d9d03f = (t_253878 ? w->cb_s : p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu)*q->q_25))*t_a6a4e6*d->cb_dir);
+    const double t_125253 = ((double)(d->bc_locked > 0.5));
+    const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
+    const double t_525535 = (t_125253 ? w->bc_s : p->bc_R_mean*((p->bc_mu_1 - q->q_29*exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu))*p->bc_n)*t_be725a*d->bc_dir);
+    const double t_6f8f65 = p->sunl_J*w->der_sunl_a_w - t_d9d03f + t_525535;
+    const double t_2a2277 = q->rav_ps_R*(-t_6f8f65)/q->rav_ps_S;
+    const double t_f16732 = -(t_2a2277 - t_6f8f65);
+    const double t_e74777 = -(w->rav_pd_ring_tau*q->rav_pd_S)/q->rav_pd_R;
+    w->rav_carrier_tau = t_f16732 - (w->rav_pd_ring_tau + t_e74777);  /* models/lib/ravigneaux.spool:47 */
     const double t_c524cd = ((double)(d->bd_locked > 0.5));
     const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
-    const double t_704fd1 = (t_c524cd ? w->bd_s : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu)*q->q_30)))));
+    const double t_d8fd61 = (t_c524cd ? w->bd_s : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - q->q_30*exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu))))));
     const double t_e528ae = ((double)(d->ce_locked > 0.5));
     const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
-    const double t_a53c34 = (t_e528ae ? w->ce_s : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu)*q->q_27)))));
-    w->car2_a_tau = -(t_704fd1 + (w->rav_carrier_tau - t_a53c34));  /* models/at6.spool:85 */
-    const double t_628a7a = -t_f28ceb;
-    w->rav_sun_l_tau = t_628a7a;  /* models/at6.spool:84 */
+    const double t_9c4305 = (t_e528ae ? w->ce_s : p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu)))*t_934ee0*d->ce_dir);
+    w->car2_a_tau = -(t_d8fd61 + (w->rav_carrier_tau - t_9c4305));  /* models/at6.spool:85 */
+    const double t_b74282 = -t_6f8f65;
+    w->rav_sun_l_tau = t_b74282;  /* models/at6.spool:84 */
     const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
     const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
-    const double t_043995 = (t_c1e0fe ? w->ca_s : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu)*q->q_26)))));
-    const double t_890bb6 = w->tc_turbine_tau + p->turbine_J*w->der_turbine_b_w + t_a53c34;
-    w->car1_a_tau = -(t_d5cbec + (t_043995 - (p->p1_S*(-t_890bb6)/p->p1_R - t_890bb6)));  /* models/at6.spool:82 */
-    const double t_ce136b = -t_890bb6;
-    w->p1_ring_tau = t_ce136b;  /* models/at6.spool:80 */
-    const double t_828240 = -(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_17;
-    w->fd_b_tau = t_828240;  /* models/lib/powertrain.spool:111 */
+    const double t_5c21f6 = (t_c1e0fe ? w->ca_s : t_8d9d1c*((p->ca_mu_1 - exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu)*q->q_26)*p->ca_n*p->ca_R_mean)*d->ca_dir);
+    const double t_1a86ce = w->der_turbine_b_w*p->turbine_J + w->tc_turbine_tau + t_9c4305;
+    w->car1_a_tau = -(t_5c21f6 - (-t_1a86ce*p->p1_S/p->p1_R - t_1a86ce) + t_d9d03f);  /* models/at6.spool:82 */
+    const double t_4cfeba = -t_1a86ce;
+    w->p1_ring_tau = t_4cfeba;  /* models/at6.spool:80 */
+    const double t_23dcd3 = -(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_17;
+    w->fd_b_tau = t_23dcd3;  /* models/lib/powertrain.spool:111 */
     w->out_b_tau = w->fd_b_tau/p->fd_r;  /* models/lib/driveline.spool:30 */
-    const double t_77b28f = w->rav_pd_ring_tau + t_85240d;
-    w->rav_pd_carrier_tau = -t_77b28f;  /* models/lib/ravigneaux.spool:25 */
-    w->rav_sun_s_tau = t_85240d;  /* models/lib/ravigneaux.spool:24 */
-    w->rav_ps_carrier_tau = -(w->rav_sun_l_tau + q->rav_ps_R*w->rav_sun_l_tau/q->rav_ps_S);  /* models/lib/driveline.spool:43 */
-    const double t_199d68 = q->rav_ps_R*w->rav_sun_l_tau/q->rav_ps_S;
-    w->rav_ps_ring_tau = t_199d68;  /* models/lib/driveline.spool:42 */
-    w->p1_carrier_tau = -(w->p1_ring_tau + p->p1_S*w->p1_ring_tau/p->p1_R);  /* models/lib/driveline.spool:43 */
+    const double t_5f4bce = w->rav_pd_ring_tau + t_e74777;
+    w->rav_pd_carrier_tau = -t_5f4bce;  /* models/lib/ravigneaux.spool:25 */
+    w->rav_sun_s_tau = t_e74777;  /* models/lib/ravigneaux.spool:24 */
+    w->rav_ps_carrier_tau = -(w->rav_sun_l_tau + w->rav_sun_l_tau*q->rav_ps_R/q->rav_ps_S);  /* models/lib/driveline.spool:43 */
+    const double t_b75177 = w->rav_sun_l_tau*q->rav_ps_R/q->rav_ps_S;
+    w->rav_ps_ring_tau = t_b75177;  /* models/lib/driveline.spool:42 */
+    w->p1_carrier_tau = -(p->p1_S*w->p1_ring_tau/p->p1_R + w->p1_ring_tau);  /* models/lib/driveline.spool:43 */
     const double t_236d32 = p->p1_S*w->p1_ring_tau/p->p1_R;
     w->p1_sun_tau = t_236d32;  /* models/lib/driveline.spool:42 */
     const double t_c7d4b4 = p->out_J*w->der_out_a_w;
     w->out_a_tau = t_c7d4b4 - w->out_b_tau;  /* models/lib/driveline.spool:21 */
     w->der_car2_w = w->car2_a_tau/p->car2_J;  /* models/lib/driveline.spool:21 */
     w->der_car1_w = w->car1_a_tau/p->car1_J;  /* models/lib/driveline.spool:21 */
-    const double t_95d013 = w->tc_turbine_tau + p->turbine_J*w->der_turbine_b_w;
-    w->turbine_b_tau = t_95d013;  /* models/lib/driveline.spool:21 */
+    const double t_429e61 = w->der_turbine_b_w*p->turbine_J + w->tc_turbine_tau;
+    w->turbine_b_tau = t_429e61;  /* models/lib/driveline.spool:21 */
     w->der_bd_w_rel = w->der_car2_w;  /* models/lib/clutch_wet.spool:47 */
     w->der_bc_w_rel = w->der_sunl_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->der_ce_w_rel = w->der_turbine_b_w - w->der_car2_w;  /* models/lib/clutch_wet.spool:47 */
@@ -810,9 +810,9 @@ static void AT6_solve(double t, const AT6_state *x, const AT6_discrete *d, AT6_w
     w->der_out_w = w->der_out_a_w;  /* models/lib/driveline.spool:19 */
     w->der_car2_a_w = w->der_car2_w;  /* models/lib/driveline.spool:19 */
     w->sunl_a_tau = p->sunl_J*w->der_sunl_w;  /* models/lib/driveline.spool:21 */
-    w->P_clutches = (w->car1_w - x->suns_w)*w->ca_a_tau + (w->car1_w - x->sunl_w)*w->cb_a_tau + (x->turbine_w - w->car2_w)*w->ce_a_tau + x->sunl_w*w->bc_a_tau + w->car2_w*w->bd_a_tau;  /* models/at6.spool:132 */
+    w->P_clutches = w->bd_a_tau*w->car2_w + (w->bc_a_tau*x->sunl_w + (w->ca_a_tau*(w->car1_w - x->suns_w) + w->cb_a_tau*(w->car1_w - x->sunl_w) + (x->turbine_w - w->car2_w)*w->ce_a_tau));  /* models/at6.spool:132 */
     w->P_road = w->veh_v*w->veh_F_R;  /* models/at6.spool:134 */
-    w->E_kinetic = (p->eng_J*(x->eng_w*x->eng_w) + p->turbine_J*(x->turbine_w*x->turbine_w) + p->car1_J*(w->car1_w*w->car1_w) + p->suns_J*(x->suns_w*x->suns_w) + p->sunl_J*(x->sunl_w*x->sunl_w) + p->car2_J*(w->car2_w*w->car2_w) + p->out_J*(w->out_w*w->out_w) + p->veh_M*(w->veh_v*w->veh_v))/2.0;  /* models/at6.spool:135 */
+    w->E_kinetic = (p->turbine_J*(x->turbine_w*x->turbine_w) + p->eng_J*(x->eng_w*x->eng_w) + (w->car1_w*w->car1_w)*p->car1_J + p->suns_J*(x->suns_w*x->suns_w) + (x->sunl_w*x->sunl_w)*p->sunl_J + p->car2_J*(w->car2_w*w->car2_w) + p->out_J*(w->out_w*w->out_w) + p->veh_M*(w->veh_v*w->veh_v))/2.0;  /* models/at6.spool:135 */
     w->drv_v_ref = u->v_ref;  /* models/at6.spool:90 */
     w->drv_v = w->veh_v;  /* models/at6.spool:91 */
     w->sch_v = w->veh_v;  /* models/at6.spool:94 */
@@ -869,8 +869,8 @@ static int AT6_held_update(double t, const AT6_state *x, AT6_discrete *d, AT6_wo
         if (flip)
             flip[22] = 1;
     }
-    const double t_300239 = ((double)(x->ae_p*p->ae_A - p->ae_F_spring > 0.0));
-    c = t_300239;
+    const double t_ed17cb = ((double)(p->ae_A*x->ae_p - p->ae_F_spring > 0.0));
+    c = t_ed17cb;
     if (d->rel_5 != c) {
         d->rel_5 = c;
         changed = 1;
@@ -1092,7 +1092,7 @@ static int AT6_held_update(double t, const AT6_state *x, AT6_discrete *d, AT6_wo
         if (flip)
             flip[50] = 1;
     }
-    c = ((double)(x->turbine_w*p->p1_R/q->q_21 - x->sunl_w < 0.0));
+    c = ((double)(p->p1_R*x->turbine_w/q->q_21 - x->sunl_w < 0.0));
     if (d->rel_33 != c) {
         d->rel_33 = c;
         changed = 1;
@@ -1107,32 +1107,32 @@ static int AT6_held_update(double t, const AT6_state *x, AT6_discrete *d, AT6_wo
         if (flip)
             flip[52] = 1;
     }
-    const double t_462590 = x->turbine_w*p->p1_R/q->q_21;
-    c = ((double)(t_462590 - x->suns_w < 0.0));
+    const double t_e8f561 = p->p1_R*x->turbine_w/q->q_21;
+    c = ((double)(t_e8f561 - x->suns_w < 0.0));
     if (d->rel_35 != c) {
         d->rel_35 = c;
         changed = 1;
         if (flip)
             flip[53] = 1;
     }
-    const double t_234805 = (t_300239 ? x->ae_p*p->ae_A - p->ae_F_spring : 0.0);
-    c = ((double)(t_234805 > 0.0));
+    const double t_2f5045 = (t_ed17cb ? p->ae_A*x->ae_p - p->ae_F_spring : 0.0);
+    c = ((double)(t_2f5045 > 0.0));
     if (d->rel_36 != c) {
         d->rel_36 = c;
         changed = 1;
         if (flip)
             flip[54] = 1;
     }
-    c = ((double)(x->turbine_w - (-(q->rav_pd_R*(-(x->sunl_w*q->rav_ps_S)/q->rav_ps_R) - x->suns_w*q->rav_pd_S)/q->q_15) < 0.0));
+    c = ((double)(x->turbine_w - (-(q->rav_pd_R*(-(q->rav_ps_S*x->sunl_w)/q->rav_ps_R) - q->rav_pd_S*x->suns_w)/q->q_15) < 0.0));
     if (d->rel_37 != c) {
         d->rel_37 = c;
         changed = 1;
         if (flip)
             flip[55] = 1;
     }
-    const double t_688115 = x->sunl_w*q->rav_ps_S;
-    const double t_a1414e = -(q->rav_pd_R*(-t_688115/q->rav_ps_R) - x->suns_w*q->rav_pd_S)/q->q_15;
-    c = ((double)((q->q_16*t_a1414e - t_688115)/q->rav_ps_R/p->fd_r/q->q_17 < 0.0));
+    const double t_a05765 = q->rav_ps_S*x->sunl_w;
+    const double t_2d9fe4 = -(q->rav_pd_R*(-t_a05765/q->rav_ps_R) - q->rav_pd_S*x->suns_w)/q->q_15;
+    c = ((double)((q->q_16*t_2d9fe4 - t_a05765)/q->rav_ps_R/p->fd_r/q->q_17 < 0.0));
     if (d->rel_38 != c) {
         d->rel_38 = c;
         changed = 1;
@@ -1173,8 +1173,8 @@ void AT6_init(double t0, const AT6_inputs *u, const AT6_params *p, const AT6_der
     d->ca_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
     d->ca_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
     d->ca_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
-    const double t_edd2ed = (((q->gear0 > 2.5) && (q->gear0 < 3.5)) ? 1.0 : (((q->gear0 > 4.5) && (q->gear0 < 5.5)) ? 1.0 : 0.0));
-    d->cb_locked = t_edd2ed;  /* models/lib/clutch_wet.spool:37 */
+    const double t_bc2b01 = (((q->gear0 > 2.5) && (q->gear0 < 3.5)) ? 1.0 : (((q->gear0 < 5.5) && (q->gear0 > 4.5)) ? 1.0 : 0.0));
+    d->cb_locked = t_bc2b01;  /* models/lib/clutch_wet.spool:37 */
     d->cb_dir = p->cb_dir0;  /* models/lib/clutch_wet.spool:38 */
     d->cb_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
     d->cb_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
@@ -1187,8 +1187,8 @@ void AT6_init(double t0, const AT6_inputs *u, const AT6_params *p, const AT6_der
     d->ce_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
     d->ce_n_lock = 0.0;  /* models/lib/clutch_wet.spool:41 */
     d->ce_n_release = 0.0;  /* models/lib/clutch_wet.spool:42 */
-    const double t_af5538 = (((q->gear0 > 1.5) && (q->gear0 < 2.5)) ? 1.0 : ((q->gear0 > 5.5) ? 1.0 : 0.0));
-    d->bc_locked = t_af5538;  /* models/lib/clutch_wet.spool:37 */
+    const double t_312013 = (((q->gear0 < 2.5) && (q->gear0 > 1.5)) ? 1.0 : ((q->gear0 > 5.5) ? 1.0 : 0.0));
+    d->bc_locked = t_312013;  /* models/lib/clutch_wet.spool:37 */
     d->bc_dir = p->bc_dir0;  /* models/lib/clutch_wet.spool:38 */
     d->bc_t_locked = -1.0;  /* models/lib/clutch_wet.spool:39 */
     d->bc_t_released = -1.0;  /* models/lib/clutch_wet.spool:40 */
@@ -1280,26 +1280,26 @@ void AT6_init(double t0, const AT6_inputs *u, const AT6_params *p, const AT6_der
     {
     AT6_vars wv, *w = &wv;
     AT6_solve(t0, x, d, wk, u, p, q, w);
-    d->when_pre_0 = (((d->ca_locked + w->ca_w_rel*d->ca_dir <= 0.0) && (t >= d->ca_t_released + p->ca_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_1 = (((w->ca_cap > p->ca_cap_min) && (d->ca_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_0 = (((d->ca_dir*w->ca_w_rel + d->ca_locked <= 0.0) && (t >= d->ca_t_released + p->ca_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    d->when_pre_1 = (((d->ca_locked < 0.5) && (w->ca_cap > p->ca_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
     const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-    d->when_pre_2 = (((t_c1e0fe && (t >= p->ca_t_check + d->ca_t_locked)) && (fabs(w->ca_a_tau) > w->ca_cap + (1.0 - d->ca_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_3 = (((d->cb_locked + w->cb_w_rel*d->cb_dir <= 0.0) && (t >= d->cb_t_released + p->cb_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_4 = (((w->cb_cap > p->cb_cap_min) && (d->cb_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_2 = (((fabs(w->ca_a_tau) > 1.0 - d->ca_locked + w->ca_cap) && ((t >= d->ca_t_locked + p->ca_t_check) && t_c1e0fe)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_3 = (((t >= d->cb_t_released + p->cb_t_check) && (d->cb_dir*w->cb_w_rel + d->cb_locked <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    d->when_pre_4 = (((d->cb_locked < 0.5) && (w->cb_cap > p->cb_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
     const double t_253878 = ((double)(d->cb_locked > 0.5));
-    d->when_pre_5 = (((t_253878 && (t >= p->cb_t_check + d->cb_t_locked)) && (fabs(w->cb_a_tau) > w->cb_cap + (1.0 - d->cb_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_6 = (((d->ce_locked + w->ce_w_rel*d->ce_dir <= 0.0) && (t >= d->ce_t_released + p->ce_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    d->when_pre_5 = (((t_253878 && (t >= p->cb_t_check + d->cb_t_locked)) && (fabs(w->cb_a_tau) > 1.0 - d->cb_locked + w->cb_cap)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_6 = (((d->ce_dir*w->ce_w_rel + d->ce_locked <= 0.0) && (t >= d->ce_t_released + p->ce_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_7 = (((w->ce_cap > p->ce_cap_min) && (d->ce_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
     const double t_e528ae = ((double)(d->ce_locked > 0.5));
-    d->when_pre_8 = (((t_e528ae && (t >= p->ce_t_check + d->ce_t_locked)) && (fabs(w->ce_a_tau) > w->ce_cap + (1.0 - d->ce_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_9 = (((d->bc_locked + w->bc_w_rel*d->bc_dir <= 0.0) && (t >= d->bc_t_released + p->bc_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_10 = (((w->bc_cap > p->bc_cap_min) && (d->bc_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_8 = (((t_e528ae && (t >= d->ce_t_locked + p->ce_t_check)) && (fabs(w->ce_a_tau) > w->ce_cap + (1.0 - d->ce_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_9 = (((t >= p->bc_t_check + d->bc_t_released) && (d->bc_locked + w->bc_w_rel*d->bc_dir <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    d->when_pre_10 = (((d->bc_locked < 0.5) && (w->bc_cap > p->bc_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
     const double t_125253 = ((double)(d->bc_locked > 0.5));
-    d->when_pre_11 = (((t_125253 && (t >= p->bc_t_check + d->bc_t_locked)) && (fabs(w->bc_a_tau) > w->bc_cap + (1.0 - d->bc_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_12 = (((d->bd_locked + w->bd_w_rel*d->bd_dir <= 0.0) && (t >= d->bd_t_released + p->bd_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_13 = (((w->bd_cap > p->bd_cap_min) && (d->bd_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    d->when_pre_11 = ((((t >= d->bc_t_locked + p->bc_t_check) && t_125253) && (fabs(w->bc_a_tau) > w->bc_cap + (1.0 - d->bc_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_12 = (((d->bd_locked + d->bd_dir*w->bd_w_rel <= 0.0) && (t >= d->bd_t_released + p->bd_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    d->when_pre_13 = (((d->bd_locked < 0.5) && (w->bd_cap > p->bd_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
     const double t_c524cd = ((double)(d->bd_locked > 0.5));
-    d->when_pre_14 = (((t_c524cd && (t >= p->bd_t_check + d->bd_t_locked)) && (fabs(w->bd_a_tau) > w->bd_cap + (1.0 - d->bd_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_14 = (((fabs(w->bd_a_tau) > w->bd_cap + (1.0 - d->bd_locked)) && ((t >= d->bd_t_locked + p->bd_t_check) && t_c524cd)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     }
 }
 
@@ -1346,7 +1346,7 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[7];
-        part[0] = -(q->rav_pd_R*(-q->rav_ps_S/q->rav_ps_R))/q->q_15;
+        part[0] = -(-q->rav_ps_S/q->rav_ps_R*q->rav_pd_R)/q->q_15;
         part[1] = q->rav_pd_S/q->q_15;
         for (col = 0; col < 9; col++)
             sw[18 + col] = 0
@@ -1433,7 +1433,7 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         double part[3];
         const double t_78c263 = (d->rel_0 ? w->eng_flange_w : p->tc_w_min);
         part[0] = 1.0/t_78c263;
-        part[1] = -(w->tc_turbine_w*(d->rel_0 ? 1.0 : 0.0)/(t_78c263*t_78c263));
+        part[1] = -((d->rel_0 ? 1.0 : 0.0)*w->tc_turbine_w/(t_78c263*t_78c263));
         for (col = 0; col < 9; col++)
             sw[261 + col] = 0
                 + part[0] * sw[252 + col]
@@ -1445,25 +1445,25 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
         const double t_de3246 = t_a3de1b/q->q_20;
         const double t_7382a8 = (t_de3246*t_de3246);
-        part[0] = (d->rel_1 ? 0.0 : (d->rel_2 ? 0.0 : t_a138e3*(1.0/q->q_20*(2.0*t_de3246)) + t_7382a8*(-(1.0/p->tc_sr_blend))));
+        part[0] = (d->rel_1 ? 0.0 : (d->rel_2 ? 0.0 : t_a138e3*(1.0/q->q_20*(2.0*t_de3246)) + -(1.0/p->tc_sr_blend)*t_7382a8));
         for (col = 0; col < 9; col++)
             sw[270 + col] = 0
                 + part[0] * sw[261 + col];
     }
     {
         double part[9];
-        const double t_941187 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c);
-        const double t_d70739 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p);
-        part[0] = -(t_941187 - t_d70739);
+        const double t_69be45 = w->tc_turbine_w*(p->tc_c_c*w->tc_turbine_w) + (p->tc_b_c*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_c));
+        const double t_baf61c = w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + p->tc_b_p*w->eng_flange_w*w->tc_turbine_w + w->tc_turbine_w*(p->tc_c_p*w->tc_turbine_w);
+        part[0] = -(t_69be45 - t_baf61c);
         const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
-        const double t_3c8796 = 1.0 - w->tc_lam;
         const double t_8b7bce = w->eng_flange_w*p->tc_a_p;
-        part[1] = -(w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t_cf0bd8 + t_cf0bd8)) + t_3c8796*(w->tc_turbine_w*p->tc_b_p + (t_8b7bce + t_8b7bce)));
-        const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
-        const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
-        const double t_0e0d4a = w->eng_flange_w*p->tc_b_p;
-        const double t_72431e = w->tc_turbine_w*p->tc_c_p;
-        part[2] = -(w->tc_lam*(t_ddfbc3 + (t_09a0b7 + t_09a0b7)) + t_3c8796*(t_0e0d4a + (t_72431e + t_72431e)));
+        const double t_3c8796 = 1.0 - w->tc_lam;
+        part[1] = -((t_cf0bd8 + t_cf0bd8 + w->tc_turbine_w*p->tc_b_c)*w->tc_lam + (w->tc_turbine_w*p->tc_b_p + (t_8b7bce + t_8b7bce))*t_3c8796);
+        const double t_604166 = p->tc_b_p*w->eng_flange_w;
+        const double t_299df2 = p->tc_c_p*w->tc_turbine_w;
+        const double t_54e57f = p->tc_b_c*w->eng_flange_w;
+        const double t_0ca497 = p->tc_c_c*w->tc_turbine_w;
+        part[2] = -((t_604166 + (t_299df2 + t_299df2))*t_3c8796 + w->tc_lam*(t_54e57f + (t_0ca497 + t_0ca497)));
         for (col = 0; col < 9; col++)
             sw[279 + col] = 0
                 + part[0] * sw[270 + col]
@@ -1472,20 +1472,20 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[9];
+        const double t_0ca497 = p->tc_c_c*w->tc_turbine_w;
+        const double t_54e57f = p->tc_b_c*w->eng_flange_w;
         const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
-        const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
-        const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
-        const double t_941187 = w->eng_flange_w*t_cf0bd8 + w->tc_turbine_w*t_ddfbc3 + w->tc_turbine_w*t_09a0b7;
-        const double t_fe53b2 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t);
-        part[0] = -(t_941187 - t_fe53b2);
-        const double t_d6ef0b = w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t_cf0bd8 + t_cf0bd8));
+        const double t_69be45 = w->tc_turbine_w*t_0ca497 + (t_54e57f*w->tc_turbine_w + w->eng_flange_w*t_cf0bd8);
+        const double t_b73681 = p->tc_b_t*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(p->tc_c_t*w->tc_turbine_w);
+        part[0] = -(t_69be45 - t_b73681);
+        const double t_61e017 = (t_cf0bd8 + t_cf0bd8 + w->tc_turbine_w*p->tc_b_c)*w->tc_lam;
         const double t_3c8796 = 1.0 - w->tc_lam;
         const double t_2973d0 = w->eng_flange_w*p->tc_a_t;
-        part[1] = -(t_d6ef0b + t_3c8796*(w->tc_turbine_w*p->tc_b_t + (t_2973d0 + t_2973d0)));
-        const double t_487cee = w->tc_lam*(t_ddfbc3 + (t_09a0b7 + t_09a0b7));
-        const double t_7e40d0 = w->eng_flange_w*p->tc_b_t;
-        const double t_a2ad68 = w->tc_turbine_w*p->tc_c_t;
-        part[2] = -(t_487cee + t_3c8796*(t_7e40d0 + (t_a2ad68 + t_a2ad68)));
+        part[1] = -(t_61e017 + t_3c8796*(t_2973d0 + t_2973d0 + w->tc_turbine_w*p->tc_b_t));
+        const double t_940308 = p->tc_b_t*w->eng_flange_w;
+        const double t_722b80 = p->tc_c_t*w->tc_turbine_w;
+        const double t_9aa4d0 = w->tc_lam*(t_54e57f + (t_0ca497 + t_0ca497));
+        part[2] = -((t_940308 + (t_722b80 + t_722b80))*t_3c8796 + t_9aa4d0);
         for (col = 0; col < 9; col++)
             sw[288 + col] = 0
                 + part[0] * sw[270 + col]
@@ -1592,9 +1592,9 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[2];
-        const double t_6c8827 = (d->rel_8 ? -w->veh_v : w->veh_v);
         const double t_e5043d = w->veh_v*q->q_23;
-        part[0] = (t_6c8827*q->q_23 + t_e5043d*(d->rel_8 ? -1.0 : 1.0))/2.0;
+        const double t_6c8827 = (d->rel_8 ? -w->veh_v : w->veh_v);
+        part[0] = (t_e5043d*(d->rel_8 ? -1.0 : 1.0) + t_6c8827*q->q_23)/2.0;
         for (col = 0; col < 9; col++)
             sw[486 + col] = 0
                 + part[0] * sw[63 + col];
@@ -1613,11 +1613,11 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     }
     {
         double part[4];
-        const double t_71c184 = w->veh_brake*p->veh_F_brake_max;
         const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
         const double t_308aff = 1.0/p->veh_v_eps*(1.0 - (t_9a2626*t_9a2626));
-        part[0] = t_71c184*t_308aff;
-        part[1] = t_9a2626*p->veh_F_brake_max;
+        const double t_88cd78 = p->veh_F_brake_max*w->veh_brake;
+        part[0] = t_308aff*t_88cd78;
+        part[1] = p->veh_F_brake_max*t_9a2626;
         for (col = 0; col < 9; col++)
             sw[513 + col] = 0
                 + part[0] * sw[63 + col]
@@ -1642,75 +1642,75 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
             r[0 * 9 + col] = 0;
         const double t_253878 = ((double)(d->cb_locked > 0.5));
         const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu)*q->q_25));
-        const double t_541c85 = (t_253878 ? 0.0 : d->cb_dir*(t_e14e86*(d->rel_9 ? 1.0 : 0.0)));
-        const double t_89ad91 = p->turbine_J*(-(q->q_21*(-t_541c85/p->car1_J))/q->q_28);
+        const double t_ebe889 = (t_253878 ? 0.0 : t_e14e86*(d->rel_9 ? 1.0 : 0.0)*d->cb_dir);
+        const double t_137b07 = -(q->q_21*(-t_ebe889/p->car1_J))/q->q_28*p->turbine_J;
         {
-            const double pr = -(t_541c85 - (p->p1_S*(-t_89ad91)/p->p1_R - t_89ad91))/p->car1_J - (-(-(q->rav_pd_S*(-(q->rav_ps_R*t_541c85/q->rav_ps_S)))/q->rav_pd_R)/p->suns_J);
+            const double pr = -(t_ebe889 - (p->p1_S*(-t_137b07)/p->p1_R - t_137b07))/p->car1_J - (-(-(q->rav_pd_S*(-(q->rav_ps_R*t_ebe889/q->rav_ps_S)))/q->rav_pd_R)/p->suns_J);
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[378 + col];
         }
-        const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
         const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-        const double t_5af30b = (t_253878 ? 0.0 : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t_52834e*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu))))))));
-        const double t_379189 = p->turbine_J*(-(q->q_21*(-t_5af30b/p->car1_J))/q->q_28);
+        const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
+        const double t_8bd1f1 = (t_253878 ? 0.0 : d->cb_dir*(p->cb_n*(-(t_52834e*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu)*q->q_25))*p->cb_R_mean*t_a6a4e6));
+        const double t_97f2b5 = -(q->q_21*(-t_8bd1f1/p->car1_J))/q->q_28*p->turbine_J;
         {
-            const double pr = -(t_5af30b - (p->p1_S*(-t_379189)/p->p1_R - t_379189))/p->car1_J - (-(-(q->rav_pd_S*(-(q->rav_ps_R*t_5af30b/q->rav_ps_S)))/q->rav_pd_R)/p->suns_J);
+            const double pr = -(t_8bd1f1 - (-t_97f2b5*p->p1_S/p->p1_R - t_97f2b5))/p->car1_J - (-(-(-(q->rav_ps_R*t_8bd1f1/q->rav_ps_S)*q->rav_pd_S)/q->rav_pd_R)/p->suns_J);
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[387 + col];
         }
         const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-        const double t_181314 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu)*q->q_26));
-        const double t_85a2ad = (t_c1e0fe ? 0.0 : d->ca_dir*(t_181314*(d->rel_11 ? 1.0 : 0.0)));
-        const double t_792ddd = p->turbine_J*(-(q->q_21*(-t_85a2ad/p->car1_J))/q->q_28);
+        const double t_83c474 = (p->ca_mu_1 - exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu)*q->q_26)*p->ca_n*p->ca_R_mean;
+        const double t_2f3e03 = (t_c1e0fe ? 0.0 : (d->rel_11 ? 1.0 : 0.0)*t_83c474*d->ca_dir);
+        const double t_176e3c = p->turbine_J*(-(-t_2f3e03/p->car1_J*q->q_21)/q->q_28);
         {
-            const double pr = -(t_85a2ad - (p->p1_S*(-t_792ddd)/p->p1_R - t_792ddd))/p->car1_J - t_85a2ad/p->suns_J;
+            const double pr = -(t_2f3e03 - (p->p1_S*(-t_176e3c)/p->p1_R - t_176e3c))/p->car1_J - t_2f3e03/p->suns_J;
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[351 + col];
         }
         const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
         const double t_9026c6 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-        const double t_c198ef = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t_9026c6*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu))))))));
-        const double t_8ae0f4 = p->turbine_J*(-(q->q_21*(-t_c198ef/p->car1_J))/q->q_28);
+        const double t_882dd2 = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(-(t_9026c6*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu)*q->q_26)*p->ca_n))));
+        const double t_6087a2 = -(q->q_21*(-t_882dd2/p->car1_J))/q->q_28*p->turbine_J;
         {
-            const double pr = -(t_c198ef - (p->p1_S*(-t_8ae0f4)/p->p1_R - t_8ae0f4))/p->car1_J - t_c198ef/p->suns_J - (t_c1e0fe ? -1.0/p->ca_T_lock : 0.0);
+            const double pr = -(t_882dd2 - (-t_6087a2*p->p1_S/p->p1_R - t_6087a2))/p->car1_J - t_882dd2/p->suns_J - (t_c1e0fe ? -1.0/p->ca_T_lock : 0.0);
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[360 + col];
         }
         const double t_e528ae = ((double)(d->ce_locked > 0.5));
-        const double t_01ef6c = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu)*q->q_27));
-        const double t_55b64a = (t_e528ae ? 0.0 : d->ce_dir*(t_01ef6c*(d->rel_13 ? 1.0 : 0.0)));
-        const double t_1be0c8 = t_55b64a + p->turbine_J*(-(q->q_21*((p->p1_S*(-t_55b64a)/p->p1_R - t_55b64a)/p->car1_J))/q->q_28);
+        const double t_6f58c3 = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu)));
+        const double t_aeac59 = (t_e528ae ? 0.0 : d->ce_dir*(t_6f58c3*(d->rel_13 ? 1.0 : 0.0)));
+        const double t_5e66c1 = -((p->p1_S*(-t_aeac59)/p->p1_R - t_aeac59)/p->car1_J*q->q_21)/q->q_28*p->turbine_J + t_aeac59;
         {
-            const double pr = (p->p1_S*(-t_1be0c8)/p->p1_R - t_1be0c8)/p->car1_J;
+            const double pr = (-t_5e66c1*p->p1_S/p->p1_R - t_5e66c1)/p->car1_J;
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[405 + col];
         }
-        const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
         const double t_bf59be = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-        const double t_04d35d = (t_e528ae ? 0.0 : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_bf59be*(-(d->rel_14 ? -1.0 : 1.0)/p->ce_w_mu))))))));
-        const double t_3dff47 = t_04d35d + p->turbine_J*(-(q->q_21*((p->p1_S*(-t_04d35d)/p->p1_R - t_04d35d)/p->car1_J))/q->q_28);
+        const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
+        const double t_432404 = (t_e528ae ? 0.0 : p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_bf59be*(-(d->rel_14 ? -1.0 : 1.0)/p->ce_w_mu)))))*t_934ee0*d->ce_dir);
+        const double t_c46e70 = t_432404 + -((-t_432404*p->p1_S/p->p1_R - t_432404)/p->car1_J*q->q_21)/q->q_28*p->turbine_J;
         {
-            const double pr = (p->p1_S*(-t_3dff47)/p->p1_R - t_3dff47)/p->car1_J;
+            const double pr = (-t_c46e70*p->p1_S/p->p1_R - t_c46e70)/p->car1_J;
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[414 + col];
         }
-        const double t_ea2c15 = 1.0 + p->turbine_J*(-(q->q_21*((-p->p1_S/p->p1_R - 1.0)/p->car1_J))/q->q_28);
+        const double t_98f186 = 1.0 + -(q->q_21*((-p->p1_S/p->p1_R - 1.0)/p->car1_J))/q->q_28*p->turbine_J;
         {
-            const double pr = (p->p1_S*(-t_ea2c15)/p->p1_R - t_ea2c15)/p->car1_J;
+            const double pr = (p->p1_S*(-t_98f186)/p->p1_R - t_98f186)/p->car1_J;
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[288 + col];
         }
         const double t_125253 = ((double)(d->bc_locked > 0.5));
-        const double t_9d300a = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu)*q->q_29));
+        const double t_39f295 = p->bc_R_mean*((p->bc_mu_1 - q->q_29*exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu))*p->bc_n);
         {
-            const double pr = -(-(-(q->rav_pd_S*(-(q->rav_ps_R*(-(t_125253 ? 0.0 : d->bc_dir*(t_9d300a*(d->rel_15 ? 1.0 : 0.0))))/q->rav_ps_S)))/q->rav_pd_R)/p->suns_J);
+            const double pr = -(-(-(q->rav_pd_S*(-(-(t_125253 ? 0.0 : t_39f295*(d->rel_15 ? 1.0 : 0.0)*d->bc_dir)*q->rav_ps_R/q->rav_ps_S)))/q->rav_pd_R)/p->suns_J);
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[432 + col];
         }
         const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
         const double t_c3c93c = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
         {
-            const double pr = -(-(-(q->rav_pd_S*(-(q->rav_ps_R*(-(t_125253 ? 0.0 : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(-(q->q_29*(t_c3c93c*(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu)))))))))/q->rav_ps_S)))/q->rav_pd_R)/p->suns_J);
+            const double pr = -(-(-(q->rav_pd_S*(-(-(t_125253 ? 0.0 : t_be725a*(-(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu*t_c3c93c*q->q_29)*p->bc_n*p->bc_R_mean)*d->bc_dir)*q->rav_ps_R/q->rav_ps_S)))/q->rav_pd_R)/p->suns_J);
             for (col = 0; col < 9; col++)
                 r[0 * 9 + col] -= pr * sw[441 + col];
         }
@@ -1721,113 +1721,113 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         }
         const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
         const double t_944fcc = -(-t_64f2ea/p->car1_J*q->q_21)/q->q_28;
-        const double t_56e09b = p->turbine_J*t_944fcc;
-        const double t_10f172 = -(t_64f2ea - (p->p1_S*(-t_56e09b)/p->p1_R - t_56e09b))/p->car1_J;
+        const double t_b5740b = t_944fcc*p->turbine_J;
+        const double t_adb32a = -(t_64f2ea - (-t_b5740b*p->p1_S/p->p1_R - t_b5740b))/p->car1_J;
         const double t_31b074 = t_64f2ea/p->suns_J;
-        const double t_c10936 = t_10f172 - t_31b074 - (t_c1e0fe ? 0.0 : 1.0);
-        J[0] = t_c10936;
+        const double t_6c7a79 = t_adb32a - t_31b074 - (t_c1e0fe ? 0.0 : 1.0);
+        J[0] = t_6c7a79;
         const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
         const double t_c60172 = -(-t_f7c2a0/p->car1_J*q->q_21)/q->q_28;
-        const double t_89781e = p->turbine_J*t_c60172;
-        const double t_c15eea = -(t_f7c2a0 - (p->p1_S*(-t_89781e)/p->p1_R - t_89781e))/p->car1_J;
+        const double t_0652aa = t_c60172*p->turbine_J;
+        const double t_e74c80 = -(t_f7c2a0 - (-t_0652aa*p->p1_S/p->p1_R - t_0652aa))/p->car1_J;
         const double t_596fea = q->rav_ps_R*t_f7c2a0/q->rav_ps_S;
         const double t_c4c542 = -(q->rav_pd_S*(-t_596fea))/q->rav_pd_R;
         const double t_f4eba1 = -t_c4c542/p->suns_J;
-        const double t_d99487 = t_c15eea - t_f4eba1;
-        J[1] = t_d99487;
+        const double t_dbd5e2 = t_e74c80 - t_f4eba1;
+        J[1] = t_dbd5e2;
         const double t_267281 = (t_e528ae ? 1.0 : 0.0);
-        const double t_dcc8fd = -((p->p1_S*(-t_267281)/p->p1_R - t_267281)/p->car1_J*q->q_21)/q->q_28;
-        const double t_551788 = t_267281 + p->turbine_J*t_dcc8fd;
-        const double t_93954e = (p->p1_S*(-t_551788)/p->p1_R - t_551788)/p->car1_J;
-        J[2] = t_93954e;
+        const double t_f72f95 = -((-t_267281*p->p1_S/p->p1_R - t_267281)/p->car1_J*q->q_21)/q->q_28;
+        const double t_858f1c = t_267281 + t_f72f95*p->turbine_J;
+        const double t_d757af = (p->p1_S*(-t_858f1c)/p->p1_R - t_858f1c)/p->car1_J;
+        J[2] = t_d757af;
         const double t_34f961 = (t_125253 ? 1.0 : 0.0);
-        const double t_64e6ab = q->rav_ps_R*(-t_34f961)/q->rav_ps_S;
-        const double t_98e4d7 = -(q->rav_pd_S*(-t_64e6ab))/q->rav_pd_R;
-        const double t_35bfdb = -t_98e4d7/p->suns_J;
-        const double t_d2c948 = -t_35bfdb;
-        J[3] = t_d2c948;
+        const double t_d636d7 = -t_34f961*q->rav_ps_R/q->rav_ps_S;
+        const double t_3ac574 = -(q->rav_pd_S*(-t_d636d7))/q->rav_pd_R;
+        const double t_f427a3 = -t_3ac574/p->suns_J;
+        const double t_3c6728 = -t_f427a3;
+        J[3] = t_3c6728;
         J[4] = 0.0;
         J[5] = q->q_33;
         J[6] = q->q_34;
         for (col = 0; col < 9; col++)
             r[1 * 9 + col] = 0;
-        const double t_d17d17 = -(t_541c85 - (p->p1_S*(-t_89ad91)/p->p1_R - t_89ad91))/p->car1_J;
+        const double t_414029 = -(t_ebe889 - (p->p1_S*(-t_137b07)/p->p1_R - t_137b07))/p->car1_J;
         {
-            const double pr = t_d17d17;
+            const double pr = t_414029;
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[378 + col];
         }
-        const double t_84513d = -(t_5af30b - (p->p1_S*(-t_379189)/p->p1_R - t_379189))/p->car1_J;
+        const double t_2b19c8 = -(t_8bd1f1 - (-t_97f2b5*p->p1_S/p->p1_R - t_97f2b5))/p->car1_J;
         {
-            const double pr = t_84513d - (t_253878 ? -1.0/p->cb_T_lock : 0.0);
+            const double pr = t_2b19c8 - (t_253878 ? -1.0/p->cb_T_lock : 0.0);
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[387 + col];
         }
-        const double t_21d4e4 = -(t_85a2ad - (p->p1_S*(-t_792ddd)/p->p1_R - t_792ddd))/p->car1_J;
+        const double t_bd5e92 = -(t_2f3e03 - (p->p1_S*(-t_176e3c)/p->p1_R - t_176e3c))/p->car1_J;
         {
-            const double pr = t_21d4e4;
+            const double pr = t_bd5e92;
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[351 + col];
         }
-        const double t_c155ee = -(t_c198ef - (p->p1_S*(-t_8ae0f4)/p->p1_R - t_8ae0f4))/p->car1_J;
+        const double t_9953e2 = -(t_882dd2 - (-t_6087a2*p->p1_S/p->p1_R - t_6087a2))/p->car1_J;
         {
-            const double pr = t_c155ee;
+            const double pr = t_9953e2;
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[360 + col];
         }
-        const double t_feb403 = (p->p1_S*(-t_1be0c8)/p->p1_R - t_1be0c8)/p->car1_J;
+        const double t_544b98 = (-t_5e66c1*p->p1_S/p->p1_R - t_5e66c1)/p->car1_J;
         {
-            const double pr = t_feb403;
+            const double pr = t_544b98;
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[405 + col];
         }
-        const double t_89d75d = (p->p1_S*(-t_3dff47)/p->p1_R - t_3dff47)/p->car1_J;
+        const double t_49f3b9 = (-t_c46e70*p->p1_S/p->p1_R - t_c46e70)/p->car1_J;
         {
-            const double pr = t_89d75d;
+            const double pr = t_49f3b9;
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[414 + col];
         }
-        const double t_500f5f = (p->p1_S*(-t_ea2c15)/p->p1_R - t_ea2c15)/p->car1_J;
+        const double t_285df8 = (p->p1_S*(-t_98f186)/p->p1_R - t_98f186)/p->car1_J;
         {
-            const double pr = t_500f5f;
+            const double pr = t_285df8;
             for (col = 0; col < 9; col++)
                 r[1 * 9 + col] -= pr * sw[288 + col];
         }
-        J[7] = t_10f172;
-        const double t_47c014 = t_c15eea - (t_253878 ? 0.0 : 1.0);
-        J[8] = t_47c014;
-        J[9] = t_93954e;
+        J[7] = t_adb32a;
+        const double t_b966d1 = t_e74c80 - (t_253878 ? 0.0 : 1.0);
+        J[8] = t_b966d1;
+        J[9] = t_d757af;
         J[10] = 0.0;
         J[11] = 0.0;
         J[12] = -1.0;
         J[13] = 0.0;
         for (col = 0; col < 9; col++)
             r[2 * 9 + col] = 0;
-        const double t_9acab5 = -(q->q_21*(-t_541c85/p->car1_J))/q->q_28;
-        const double t_522e86 = q->rav_ps_R*t_541c85/q->rav_ps_S;
-        const double t_343ab7 = -(q->rav_pd_S*(-t_522e86))/q->rav_pd_R;
+        const double t_3eabe7 = -(q->q_21*(-t_ebe889/p->car1_J))/q->q_28;
+        const double t_deabb3 = q->rav_ps_R*t_ebe889/q->rav_ps_S;
+        const double t_dae08f = -(q->rav_pd_S*(-t_deabb3))/q->rav_pd_R;
         {
-            const double pr = t_9acab5 - (-(-(t_541c85 + t_522e86) - (t_343ab7 - t_522e86))/p->car2_J);
+            const double pr = t_3eabe7 - (-(-(t_deabb3 + t_ebe889) - (t_dae08f - t_deabb3))/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[378 + col];
         }
-        const double t_8b8c72 = -(q->q_21*(-t_5af30b/p->car1_J))/q->q_28;
-        const double t_b59dfc = q->rav_ps_R*t_5af30b/q->rav_ps_S;
-        const double t_45e172 = -(q->rav_pd_S*(-t_b59dfc))/q->rav_pd_R;
+        const double t_192a1f = -(q->q_21*(-t_8bd1f1/p->car1_J))/q->q_28;
+        const double t_d0bb39 = q->rav_ps_R*t_8bd1f1/q->rav_ps_S;
+        const double t_d88a12 = -(-t_d0bb39*q->rav_pd_S)/q->rav_pd_R;
         {
-            const double pr = t_8b8c72 - (-(-(t_5af30b + t_b59dfc) - (t_45e172 - t_b59dfc))/p->car2_J);
+            const double pr = t_192a1f - (-(-(t_d0bb39 + t_8bd1f1) - (t_d88a12 - t_d0bb39))/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[387 + col];
         }
-        const double t_56adc1 = -(q->q_21*(-t_85a2ad/p->car1_J))/q->q_28;
+        const double t_678b48 = -(-t_2f3e03/p->car1_J*q->q_21)/q->q_28;
         {
-            const double pr = t_56adc1;
+            const double pr = t_678b48;
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[351 + col];
         }
-        const double t_7c9a0a = -(q->q_21*(-t_c198ef/p->car1_J))/q->q_28;
+        const double t_7ec6b2 = -(q->q_21*(-t_882dd2/p->car1_J))/q->q_28;
         {
-            const double pr = t_7c9a0a;
+            const double pr = t_7ec6b2;
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[360 + col];
         }
@@ -1837,52 +1837,52 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[288 + col];
         }
-        const double t_0ff611 = -(q->q_21*((p->p1_S*(-t_55b64a)/p->p1_R - t_55b64a)/p->car1_J))/q->q_28;
+        const double t_7f75cb = -((p->p1_S*(-t_aeac59)/p->p1_R - t_aeac59)/p->car1_J*q->q_21)/q->q_28;
         {
-            const double pr = t_0ff611 - t_55b64a/p->car2_J;
+            const double pr = t_7f75cb - t_aeac59/p->car2_J;
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[405 + col];
         }
-        const double t_e26afd = -(q->q_21*((p->p1_S*(-t_04d35d)/p->p1_R - t_04d35d)/p->car1_J))/q->q_28;
+        const double t_10dd86 = -((-t_432404*p->p1_S/p->p1_R - t_432404)/p->car1_J*q->q_21)/q->q_28;
         {
-            const double pr = t_e26afd - t_04d35d/p->car2_J - (t_e528ae ? -1.0/p->ce_T_lock : 0.0);
+            const double pr = t_10dd86 - t_432404/p->car2_J - (t_e528ae ? -1.0/p->ce_T_lock : 0.0);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[414 + col];
         }
         const double t_c524cd = ((double)(d->bd_locked > 0.5));
-        const double t_3497dc = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu)*q->q_30));
+        const double t_498850 = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - q->q_30*exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu)));
         {
-            const double pr = -(-(t_c524cd ? 0.0 : d->bd_dir*(t_3497dc*(d->rel_17 ? 1.0 : 0.0)))/p->car2_J);
+            const double pr = -(-(t_c524cd ? 0.0 : d->bd_dir*(t_498850*(d->rel_17 ? 1.0 : 0.0)))/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[450 + col];
         }
         const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
         const double t_b03f11 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
         {
-            const double pr = -(-(t_c524cd ? 0.0 : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(-(q->q_30*(t_b03f11*(-(d->rel_18 ? -1.0 : 1.0)/p->bd_w_mu))))))))/p->car2_J);
+            const double pr = -(-(t_c524cd ? 0.0 : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(-(q->q_30*(-(d->rel_18 ? -1.0 : 1.0)/p->bd_w_mu*t_b03f11)))))))/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[459 + col];
         }
-        const double t_48b282 = (t_125253 ? 0.0 : d->bc_dir*(t_9d300a*(d->rel_15 ? 1.0 : 0.0)));
-        const double t_ed49c8 = q->rav_ps_R*(-t_48b282)/q->rav_ps_S;
-        const double t_bf622b = -(q->rav_pd_S*(-t_ed49c8))/q->rav_pd_R;
+        const double t_a803f4 = (t_125253 ? 0.0 : t_39f295*(d->rel_15 ? 1.0 : 0.0)*d->bc_dir);
+        const double t_600bdb = -t_a803f4*q->rav_ps_R/q->rav_ps_S;
+        const double t_e912b9 = -(q->rav_pd_S*(-t_600bdb))/q->rav_pd_R;
         {
-            const double pr = -(-(-(t_ed49c8 - t_48b282) - (t_bf622b - t_ed49c8))/p->car2_J);
+            const double pr = -(-(-(t_600bdb - t_a803f4) - (t_e912b9 - t_600bdb))/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[432 + col];
         }
-        const double t_7a9d4e = (t_125253 ? 0.0 : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(-(q->q_29*(t_c3c93c*(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu))))))));
-        const double t_c6aad8 = q->rav_ps_R*(-t_7a9d4e)/q->rav_ps_S;
-        const double t_4135ac = -(q->rav_pd_S*(-t_c6aad8))/q->rav_pd_R;
+        const double t_99d7e1 = (t_125253 ? 0.0 : t_be725a*(-(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu*t_c3c93c*q->q_29)*p->bc_n*p->bc_R_mean)*d->bc_dir);
+        const double t_1a9442 = -t_99d7e1*q->rav_ps_R/q->rav_ps_S;
+        const double t_1407c3 = -(q->rav_pd_S*(-t_1a9442))/q->rav_pd_R;
         {
-            const double pr = -(-(-(t_c6aad8 - t_7a9d4e) - (t_4135ac - t_c6aad8))/p->car2_J);
+            const double pr = -(-(-(t_1a9442 - t_99d7e1) - (t_1407c3 - t_1a9442))/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[441 + col];
         }
         const double t_e9b72f = -1.0/q->q_17/p->fd_r;
         const double t_3a4562 = -(q->rav_pd_S*t_e9b72f)/q->rav_pd_R;
         {
-            const double pr = -((t_e9b72f + t_3a4562)/p->car2_J);
+            const double pr = -((t_3a4562 + t_e9b72f)/p->car2_J);
             for (col = 0; col < 9; col++)
                 r[2 * 9 + col] -= pr * sw[522 + col];
         }
@@ -1891,11 +1891,11 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         const double t_4be8c1 = t_c60172 - t_60619c;
         J[15] = t_4be8c1;
         const double t_e19cb0 = t_267281/p->car2_J;
-        const double t_98c2a1 = t_dcc8fd - t_e19cb0 - (t_e528ae ? 0.0 : 1.0);
-        J[16] = t_98c2a1;
-        const double t_be5d18 = -(-(t_64e6ab - t_34f961) - (t_98e4d7 - t_64e6ab))/p->car2_J;
-        const double t_b9cde8 = -t_be5d18;
-        J[17] = t_b9cde8;
+        const double t_f0a865 = t_f72f95 - t_e19cb0 - (t_e528ae ? 0.0 : 1.0);
+        J[16] = t_f0a865;
+        const double t_3132e3 = -(-(t_d636d7 - t_34f961) - (t_3ac574 - t_d636d7))/p->car2_J;
+        const double t_81922f = -t_3132e3;
+        J[17] = t_81922f;
         const double t_4901ff = -(t_c524cd ? 1.0 : 0.0)/p->car2_J;
         const double t_9cf029 = -t_4901ff;
         J[18] = t_9cf029;
@@ -1918,64 +1918,64 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         J[27] = 0.0;
         for (col = 0; col < 9; col++)
             r[4 * 9 + col] = 0;
-        const double t_9cd5f4 = -(t_c524cd ? 0.0 : d->bd_dir*(t_3497dc*(d->rel_17 ? 1.0 : 0.0)))/p->car2_J;
+        const double t_9fca1b = -(t_c524cd ? 0.0 : d->bd_dir*(t_498850*(d->rel_17 ? 1.0 : 0.0)))/p->car2_J;
         {
-            const double pr = t_9cd5f4;
+            const double pr = t_9fca1b;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[450 + col];
         }
-        const double t_180661 = -(t_c524cd ? 0.0 : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(-(q->q_30*(t_b03f11*(-(d->rel_18 ? -1.0 : 1.0)/p->bd_w_mu))))))))/p->car2_J;
+        const double t_6645cf = -(t_c524cd ? 0.0 : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(-(q->q_30*(-(d->rel_18 ? -1.0 : 1.0)/p->bd_w_mu*t_b03f11)))))))/p->car2_J;
         {
-            const double pr = t_180661 - (t_c524cd ? -1.0/p->bd_T_lock : 0.0);
+            const double pr = t_6645cf - (t_c524cd ? -1.0/p->bd_T_lock : 0.0);
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[459 + col];
         }
-        const double t_87a77a = -(-(t_ed49c8 - t_48b282) - (t_bf622b - t_ed49c8))/p->car2_J;
+        const double t_e57d73 = -(-(t_600bdb - t_a803f4) - (t_e912b9 - t_600bdb))/p->car2_J;
         {
-            const double pr = t_87a77a;
+            const double pr = t_e57d73;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[432 + col];
         }
-        const double t_f7de85 = -(-(t_c6aad8 - t_7a9d4e) - (t_4135ac - t_c6aad8))/p->car2_J;
+        const double t_754612 = -(-(t_1a9442 - t_99d7e1) - (t_1407c3 - t_1a9442))/p->car2_J;
         {
-            const double pr = t_f7de85;
+            const double pr = t_754612;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[441 + col];
         }
-        const double t_d1ba6c = -(-(t_541c85 + t_522e86) - (t_343ab7 - t_522e86))/p->car2_J;
+        const double t_750abf = -(-(t_deabb3 + t_ebe889) - (t_dae08f - t_deabb3))/p->car2_J;
         {
-            const double pr = t_d1ba6c;
+            const double pr = t_750abf;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[378 + col];
         }
-        const double t_896b2a = -(-(t_5af30b + t_b59dfc) - (t_45e172 - t_b59dfc))/p->car2_J;
+        const double t_db53ec = -(-(t_d0bb39 + t_8bd1f1) - (t_d88a12 - t_d0bb39))/p->car2_J;
         {
-            const double pr = t_896b2a;
+            const double pr = t_db53ec;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[387 + col];
         }
-        const double t_6a29ba = (t_e9b72f + t_3a4562)/p->car2_J;
+        const double t_09fe2d = (t_3a4562 + t_e9b72f)/p->car2_J;
         {
-            const double pr = t_6a29ba;
+            const double pr = t_09fe2d;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[522 + col];
         }
-        const double t_fd9457 = t_55b64a/p->car2_J;
+        const double t_eb06dc = t_aeac59/p->car2_J;
         {
-            const double pr = t_fd9457;
+            const double pr = t_eb06dc;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[405 + col];
         }
-        const double t_83646e = t_04d35d/p->car2_J;
+        const double t_d174ef = t_432404/p->car2_J;
         {
-            const double pr = t_83646e;
+            const double pr = t_d174ef;
             for (col = 0; col < 9; col++)
                 r[4 * 9 + col] -= pr * sw[414 + col];
         }
         J[28] = 0.0;
         J[29] = t_60619c;
         J[30] = t_e19cb0;
-        J[31] = t_be5d18;
+        J[31] = t_3132e3;
         const double t_c0af93 = t_4901ff - (t_c524cd ? 0.0 : 1.0);
         J[32] = t_c0af93;
         J[33] = q->q_37;
@@ -1983,135 +1983,135 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         for (col = 0; col < 9; col++)
             r[5 * 9 + col] = 0;
         {
-            const double pr = q->q_16*t_9cd5f4;
+            const double pr = t_9fca1b*q->q_16;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[450 + col];
         }
         {
-            const double pr = q->q_16*t_180661;
+            const double pr = q->q_16*t_6645cf;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[459 + col];
         }
         {
-            const double pr = q->q_16*t_87a77a;
+            const double pr = t_e57d73*q->q_16;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[432 + col];
         }
         {
-            const double pr = q->q_16*t_f7de85;
+            const double pr = q->q_16*t_754612;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[441 + col];
         }
         {
-            const double pr = q->q_16*t_d1ba6c;
+            const double pr = t_750abf*q->q_16;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[378 + col];
         }
         {
-            const double pr = q->q_16*t_896b2a;
+            const double pr = q->q_16*t_db53ec;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[387 + col];
         }
         {
-            const double pr = q->q_16*t_6a29ba;
+            const double pr = q->q_16*t_09fe2d;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[522 + col];
         }
         {
-            const double pr = q->q_16*t_fd9457;
+            const double pr = t_eb06dc*q->q_16;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[405 + col];
         }
         {
-            const double pr = q->q_16*t_83646e;
+            const double pr = t_d174ef*q->q_16;
             for (col = 0; col < 9; col++)
                 r[5 * 9 + col] -= pr * sw[414 + col];
         }
         J[35] = 0.0;
-        const double t_9033b0 = t_60619c*q->q_16;
-        J[36] = t_9033b0;
+        const double t_9a5750 = q->q_16*t_60619c;
+        J[36] = t_9a5750;
         const double t_de8532 = t_e19cb0*q->q_16;
         J[37] = t_de8532;
-        const double t_f6094e = t_be5d18*q->q_16;
-        J[38] = t_f6094e;
-        const double t_d4135f = t_4901ff*q->q_16;
-        J[39] = t_d4135f;
+        const double t_6bcf3d = t_3132e3*q->q_16;
+        J[38] = t_6bcf3d;
+        const double t_aa1e5b = q->q_16*t_4901ff;
+        J[39] = t_aa1e5b;
         J[40] = q->q_39;
         J[41] = q->q_40;
         for (col = 0; col < 9; col++)
             r[6 * 9 + col] = 0;
-        const double t_22c178 = -t_bf622b/p->suns_J;
+        const double t_ee7a06 = -t_e912b9/p->suns_J;
         {
-            const double pr = q->q_31*t_22c178 - q->q_32*t_87a77a;
+            const double pr = q->q_31*t_ee7a06 - t_e57d73*q->q_32;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[432 + col];
         }
-        const double t_d46109 = -t_4135ac/p->suns_J;
+        const double t_ccdddb = -t_1407c3/p->suns_J;
         {
-            const double pr = q->q_31*t_d46109 - q->q_32*t_f7de85;
+            const double pr = t_ccdddb*q->q_31 - q->q_32*t_754612;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[441 + col];
         }
-        const double t_f4b0d0 = -t_343ab7/p->suns_J;
+        const double t_4bdada = -t_dae08f/p->suns_J;
         {
-            const double pr = q->q_31*t_f4b0d0 - q->q_32*t_d1ba6c;
+            const double pr = q->q_31*t_4bdada - t_750abf*q->q_32;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[378 + col];
         }
-        const double t_648dc5 = -t_45e172/p->suns_J;
+        const double t_c040cc = -t_d88a12/p->suns_J;
         {
-            const double pr = q->q_31*t_648dc5 - q->q_32*t_896b2a;
+            const double pr = q->q_31*t_c040cc - q->q_32*t_db53ec;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[387 + col];
         }
         const double t_2bc877 = -t_3a4562/p->suns_J;
         {
-            const double pr = q->q_31*t_2bc877 - q->q_32*t_6a29ba;
+            const double pr = q->q_31*t_2bc877 - q->q_32*t_09fe2d;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[522 + col];
         }
-        const double t_4e9d6f = t_85a2ad/p->suns_J;
+        const double t_6e7528 = t_2f3e03/p->suns_J;
         {
-            const double pr = q->q_31*t_4e9d6f;
+            const double pr = q->q_31*t_6e7528;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[351 + col];
         }
-        const double t_b71839 = t_c198ef/p->suns_J;
+        const double t_0400cf = t_882dd2/p->suns_J;
         {
-            const double pr = q->q_31*t_b71839;
+            const double pr = q->q_31*t_0400cf;
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[360 + col];
         }
         {
-            const double pr = -(q->q_32*t_9cd5f4);
+            const double pr = -(q->q_32*t_9fca1b);
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[450 + col];
         }
         {
-            const double pr = -(q->q_32*t_180661);
+            const double pr = -(q->q_32*t_6645cf);
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[459 + col];
         }
         {
-            const double pr = -(q->q_32*t_fd9457);
+            const double pr = -(q->q_32*t_eb06dc);
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[405 + col];
         }
         {
-            const double pr = -(q->q_32*t_83646e);
+            const double pr = -(q->q_32*t_d174ef);
             for (col = 0; col < 9; col++)
                 r[6 * 9 + col] -= pr * sw[414 + col];
         }
-        const double t_933d81 = t_31b074*q->q_31;
-        J[42] = t_933d81;
-        const double t_abdda2 = t_f4eba1*q->q_31 - t_60619c*q->q_32;
-        J[43] = t_abdda2;
+        const double t_0f39ad = q->q_31*t_31b074;
+        J[42] = t_0f39ad;
+        const double t_c19582 = q->q_31*t_f4eba1 - q->q_32*t_60619c;
+        J[43] = t_c19582;
         const double t_6114cb = -(t_e19cb0*q->q_32);
         J[44] = t_6114cb;
-        const double t_2fb9b9 = t_35bfdb*q->q_31 - t_be5d18*q->q_32;
-        J[45] = t_2fb9b9;
-        const double t_d86ff0 = -(t_4901ff*q->q_32);
-        J[46] = t_d86ff0;
+        const double t_2eb18f = t_f427a3*q->q_31 - q->q_32*t_3132e3;
+        J[45] = t_2eb18f;
+        const double t_c2ff6a = -(q->q_32*t_4901ff);
+        J[46] = t_c2ff6a;
         J[47] = q->q_41;
         J[48] = q->q_42;
             for (c = 0; c < 7; c++) {          /* eliminate column c */
@@ -2164,41 +2164,41 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         part[0] = t_c60172;
         const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
         const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t_52834e*q->q_25));
-        const double t_541c85 = (t_253878 ? 0.0 : d->cb_dir*(t_e14e86*(d->rel_9 ? 1.0 : 0.0)));
-        const double t_9acab5 = -(q->q_21*(-t_541c85/p->car1_J))/q->q_28;
-        part[1] = t_9acab5;
+        const double t_ebe889 = (t_253878 ? 0.0 : t_e14e86*(d->rel_9 ? 1.0 : 0.0)*d->cb_dir);
+        const double t_3eabe7 = -(q->q_21*(-t_ebe889/p->car1_J))/q->q_28;
+        part[1] = t_3eabe7;
         const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-        const double t_5af30b = (t_253878 ? 0.0 : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t_52834e*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu))))))));
-        const double t_8b8c72 = -(q->q_21*(-t_5af30b/p->car1_J))/q->q_28;
-        part[2] = t_8b8c72;
+        const double t_8bd1f1 = (t_253878 ? 0.0 : d->cb_dir*(p->cb_n*(-(t_52834e*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu)*q->q_25))*p->cb_R_mean*t_a6a4e6));
+        const double t_192a1f = -(q->q_21*(-t_8bd1f1/p->car1_J))/q->q_28;
+        part[2] = t_192a1f;
         const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
         const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
         const double t_944fcc = -(-t_64f2ea/p->car1_J*q->q_21)/q->q_28;
         part[3] = t_944fcc;
         const double t_9026c6 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-        const double t_181314 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t_9026c6*q->q_26));
-        const double t_85a2ad = (t_c1e0fe ? 0.0 : d->ca_dir*(t_181314*(d->rel_11 ? 1.0 : 0.0)));
-        const double t_56adc1 = -(q->q_21*(-t_85a2ad/p->car1_J))/q->q_28;
-        part[4] = t_56adc1;
+        const double t_83c474 = (p->ca_mu_1 - t_9026c6*q->q_26)*p->ca_n*p->ca_R_mean;
+        const double t_2f3e03 = (t_c1e0fe ? 0.0 : (d->rel_11 ? 1.0 : 0.0)*t_83c474*d->ca_dir);
+        const double t_678b48 = -(-t_2f3e03/p->car1_J*q->q_21)/q->q_28;
+        part[4] = t_678b48;
         const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
-        const double t_c198ef = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t_9026c6*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu))))))));
-        const double t_7c9a0a = -(q->q_21*(-t_c198ef/p->car1_J))/q->q_28;
-        part[5] = t_7c9a0a;
+        const double t_882dd2 = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(-(t_9026c6*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu)*q->q_26)*p->ca_n))));
+        const double t_7ec6b2 = -(q->q_21*(-t_882dd2/p->car1_J))/q->q_28;
+        part[5] = t_7ec6b2;
         const double t_62120d = -(q->q_21*((-p->p1_S/p->p1_R - 1.0)/p->car1_J))/q->q_28;
         part[6] = t_62120d;
         const double t_e528ae = ((double)(d->ce_locked > 0.5));
         const double t_267281 = (t_e528ae ? 1.0 : 0.0);
-        const double t_dcc8fd = -((p->p1_S*(-t_267281)/p->p1_R - t_267281)/p->car1_J*q->q_21)/q->q_28;
-        part[7] = t_dcc8fd;
+        const double t_f72f95 = -((-t_267281*p->p1_S/p->p1_R - t_267281)/p->car1_J*q->q_21)/q->q_28;
+        part[7] = t_f72f95;
         const double t_bf59be = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-        const double t_01ef6c = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t_bf59be*q->q_27));
-        const double t_55b64a = (t_e528ae ? 0.0 : d->ce_dir*(t_01ef6c*(d->rel_13 ? 1.0 : 0.0)));
-        const double t_0ff611 = -(q->q_21*((p->p1_S*(-t_55b64a)/p->p1_R - t_55b64a)/p->car1_J))/q->q_28;
-        part[8] = t_0ff611;
+        const double t_6f58c3 = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*t_bf59be));
+        const double t_aeac59 = (t_e528ae ? 0.0 : d->ce_dir*(t_6f58c3*(d->rel_13 ? 1.0 : 0.0)));
+        const double t_7f75cb = -((p->p1_S*(-t_aeac59)/p->p1_R - t_aeac59)/p->car1_J*q->q_21)/q->q_28;
+        part[8] = t_7f75cb;
         const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
-        const double t_04d35d = (t_e528ae ? 0.0 : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_bf59be*(-(d->rel_14 ? -1.0 : 1.0)/p->ce_w_mu))))))));
-        const double t_e26afd = -(q->q_21*((p->p1_S*(-t_04d35d)/p->p1_R - t_04d35d)/p->car1_J))/q->q_28;
-        part[9] = t_e26afd;
+        const double t_432404 = (t_e528ae ? 0.0 : p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_bf59be*(-(d->rel_14 ? -1.0 : 1.0)/p->ce_w_mu)))))*t_934ee0*d->ce_dir);
+        const double t_10dd86 = -((-t_432404*p->p1_S/p->p1_R - t_432404)/p->car1_J*q->q_21)/q->q_28;
+        part[9] = t_10dd86;
         for (col = 0; col < 9; col++)
             sw[603 + col] = 0
                 + part[0] * sw[549 + col]
@@ -2232,20 +2232,20 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         double part[31];
         const double t_125253 = ((double)(d->bc_locked > 0.5));
         const double t_34f961 = (t_125253 ? 1.0 : 0.0);
-        const double t_64e6ab = q->rav_ps_R*(-t_34f961)/q->rav_ps_S;
-        const double t_85ae0d = -t_64e6ab;
-        part[0] = t_85ae0d;
+        const double t_d636d7 = -t_34f961*q->rav_ps_R/q->rav_ps_S;
+        const double t_f8c49b = -t_d636d7;
+        part[0] = t_f8c49b;
         const double t_c3c93c = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
-        const double t_9d300a = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t_c3c93c*q->q_29));
-        const double t_48b282 = (t_125253 ? 0.0 : d->bc_dir*(t_9d300a*(d->rel_15 ? 1.0 : 0.0)));
-        const double t_ed49c8 = q->rav_ps_R*(-t_48b282)/q->rav_ps_S;
-        const double t_1465f1 = -t_ed49c8;
-        part[1] = t_1465f1;
+        const double t_39f295 = p->bc_R_mean*((p->bc_mu_1 - q->q_29*t_c3c93c)*p->bc_n);
+        const double t_a803f4 = (t_125253 ? 0.0 : t_39f295*(d->rel_15 ? 1.0 : 0.0)*d->bc_dir);
+        const double t_600bdb = -t_a803f4*q->rav_ps_R/q->rav_ps_S;
+        const double t_3d084f = -t_600bdb;
+        part[1] = t_3d084f;
         const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
-        const double t_7a9d4e = (t_125253 ? 0.0 : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(-(q->q_29*(t_c3c93c*(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu))))))));
-        const double t_c6aad8 = q->rav_ps_R*(-t_7a9d4e)/q->rav_ps_S;
-        const double t_c08d1c = -t_c6aad8;
-        part[2] = t_c08d1c;
+        const double t_99d7e1 = (t_125253 ? 0.0 : t_be725a*(-(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu*t_c3c93c*q->q_29)*p->bc_n*p->bc_R_mean)*d->bc_dir);
+        const double t_1a9442 = -t_99d7e1*q->rav_ps_R/q->rav_ps_S;
+        const double t_3dc1da = -t_1a9442;
+        part[2] = t_3dc1da;
         const double t_3cff93 = q->rav_ps_R*(-p->sunl_J)/q->rav_ps_S;
         const double t_aa949b = -t_3cff93;
         part[3] = t_aa949b;
@@ -2256,15 +2256,15 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         part[4] = t_a197cc;
         const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
         const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t_52834e*q->q_25));
-        const double t_541c85 = (t_253878 ? 0.0 : d->cb_dir*(t_e14e86*(d->rel_9 ? 1.0 : 0.0)));
-        const double t_522e86 = q->rav_ps_R*t_541c85/q->rav_ps_S;
-        const double t_a4a7fb = -t_522e86;
-        part[5] = t_a4a7fb;
+        const double t_ebe889 = (t_253878 ? 0.0 : t_e14e86*(d->rel_9 ? 1.0 : 0.0)*d->cb_dir);
+        const double t_deabb3 = q->rav_ps_R*t_ebe889/q->rav_ps_S;
+        const double t_7514dc = -t_deabb3;
+        part[5] = t_7514dc;
         const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-        const double t_5af30b = (t_253878 ? 0.0 : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t_52834e*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu))))))));
-        const double t_b59dfc = q->rav_ps_R*t_5af30b/q->rav_ps_S;
-        const double t_7c99cb = -t_b59dfc;
-        part[6] = t_7c99cb;
+        const double t_8bd1f1 = (t_253878 ? 0.0 : d->cb_dir*(p->cb_n*(-(t_52834e*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu)*q->q_25))*p->cb_R_mean*t_a6a4e6));
+        const double t_d0bb39 = q->rav_ps_R*t_8bd1f1/q->rav_ps_S;
+        const double t_f19a0f = -t_d0bb39;
+        part[6] = t_f19a0f;
         part[7] = -p->out_J;
         const double t_e9b72f = -1.0/q->q_17/p->fd_r;
         part[8] = t_e9b72f;
@@ -2289,12 +2289,12 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
         part[1] = t_64f2ea;
         const double t_9026c6 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-        const double t_181314 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t_9026c6*q->q_26));
-        const double t_85a2ad = (t_c1e0fe ? 0.0 : d->ca_dir*(t_181314*(d->rel_11 ? 1.0 : 0.0)));
-        part[2] = t_85a2ad;
+        const double t_83c474 = (p->ca_mu_1 - t_9026c6*q->q_26)*p->ca_n*p->ca_R_mean;
+        const double t_2f3e03 = (t_c1e0fe ? 0.0 : (d->rel_11 ? 1.0 : 0.0)*t_83c474*d->ca_dir);
+        part[2] = t_2f3e03;
         const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
-        const double t_c198ef = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t_9026c6*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu))))))));
-        part[3] = t_c198ef;
+        const double t_882dd2 = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(-(t_9026c6*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu)*q->q_26)*p->ca_n))));
+        part[3] = t_882dd2;
         for (col = 0; col < 9; col++)
             sw[666 + col] = 0
                 + part[0] * sw[630 + col]
@@ -2329,12 +2329,12 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         const double t_8cb7a5 = (t_c524cd ? 1.0 : 0.0);
         part[0] = t_8cb7a5;
         const double t_b03f11 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
-        const double t_3497dc = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - t_b03f11*q->q_30));
-        const double t_29cbd5 = (t_c524cd ? 0.0 : d->bd_dir*(t_3497dc*(d->rel_17 ? 1.0 : 0.0)));
-        part[1] = t_29cbd5;
+        const double t_498850 = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - q->q_30*t_b03f11));
+        const double t_f3c2af = (t_c524cd ? 0.0 : d->bd_dir*(t_498850*(d->rel_17 ? 1.0 : 0.0)));
+        part[1] = t_f3c2af;
         const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
-        const double t_b7bef2 = (t_c524cd ? 0.0 : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(-(q->q_30*(t_b03f11*(-(d->rel_18 ? -1.0 : 1.0)/p->bd_w_mu))))))));
-        part[2] = t_b7bef2;
+        const double t_d79da0 = (t_c524cd ? 0.0 : d->bd_dir*(t_d70a16*(p->bd_R_mean*(p->bd_n*(-(q->q_30*(-(d->rel_18 ? -1.0 : 1.0)/p->bd_w_mu*t_b03f11)))))));
+        part[2] = t_d79da0;
         for (col = 0; col < 9; col++)
             sw[918 + col] = 0
                 + part[0] * sw[576 + col]
@@ -2347,12 +2347,12 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         const double t_34f961 = (t_125253 ? 1.0 : 0.0);
         part[0] = t_34f961;
         const double t_c3c93c = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
-        const double t_9d300a = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t_c3c93c*q->q_29));
-        const double t_48b282 = (t_125253 ? 0.0 : d->bc_dir*(t_9d300a*(d->rel_15 ? 1.0 : 0.0)));
-        part[1] = t_48b282;
+        const double t_39f295 = p->bc_R_mean*((p->bc_mu_1 - q->q_29*t_c3c93c)*p->bc_n);
+        const double t_a803f4 = (t_125253 ? 0.0 : t_39f295*(d->rel_15 ? 1.0 : 0.0)*d->bc_dir);
+        part[1] = t_a803f4;
         const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
-        const double t_7a9d4e = (t_125253 ? 0.0 : d->bc_dir*(t_be725a*(p->bc_R_mean*(p->bc_n*(-(q->q_29*(t_c3c93c*(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu))))))));
-        part[2] = t_7a9d4e;
+        const double t_99d7e1 = (t_125253 ? 0.0 : t_be725a*(-(-(d->rel_16 ? -1.0 : 1.0)/p->bc_w_mu*t_c3c93c*q->q_29)*p->bc_n*p->bc_R_mean)*d->bc_dir);
+        part[2] = t_99d7e1;
         for (col = 0; col < 9; col++)
             sw[927 + col] = 0
                 + part[0] * sw[567 + col]
@@ -2365,12 +2365,12 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         const double t_267281 = (t_e528ae ? 1.0 : 0.0);
         part[0] = t_267281;
         const double t_bf59be = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-        const double t_01ef6c = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t_bf59be*q->q_27));
-        const double t_55b64a = (t_e528ae ? 0.0 : d->ce_dir*(t_01ef6c*(d->rel_13 ? 1.0 : 0.0)));
-        part[1] = t_55b64a;
+        const double t_6f58c3 = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*t_bf59be));
+        const double t_aeac59 = (t_e528ae ? 0.0 : d->ce_dir*(t_6f58c3*(d->rel_13 ? 1.0 : 0.0)));
+        part[1] = t_aeac59;
         const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
-        const double t_04d35d = (t_e528ae ? 0.0 : d->ce_dir*(t_934ee0*(p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_bf59be*(-(d->rel_14 ? -1.0 : 1.0)/p->ce_w_mu))))))));
-        part[2] = t_04d35d;
+        const double t_432404 = (t_e528ae ? 0.0 : p->ce_R_mean*(p->ce_n*(-(q->q_27*(t_bf59be*(-(d->rel_14 ? -1.0 : 1.0)/p->ce_w_mu)))))*t_934ee0*d->ce_dir);
+        part[2] = t_432404;
         for (col = 0; col < 9; col++)
             sw[936 + col] = 0
                 + part[0] * sw[558 + col]
@@ -2384,11 +2384,11 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         part[0] = t_f7c2a0;
         const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
         const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t_52834e*q->q_25));
-        const double t_541c85 = (t_253878 ? 0.0 : d->cb_dir*(t_e14e86*(d->rel_9 ? 1.0 : 0.0)));
-        part[1] = t_541c85;
+        const double t_ebe889 = (t_253878 ? 0.0 : t_e14e86*(d->rel_9 ? 1.0 : 0.0)*d->cb_dir);
+        part[1] = t_ebe889;
         const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-        const double t_5af30b = (t_253878 ? 0.0 : d->cb_dir*(t_a6a4e6*(p->cb_R_mean*(p->cb_n*(-(q->q_25*(t_52834e*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu))))))));
-        part[2] = t_5af30b;
+        const double t_8bd1f1 = (t_253878 ? 0.0 : d->cb_dir*(p->cb_n*(-(t_52834e*(-(d->rel_10 ? -1.0 : 1.0)/p->cb_w_mu)*q->q_25))*p->cb_R_mean*t_a6a4e6));
+        part[2] = t_8bd1f1;
         for (col = 0; col < 9; col++)
             sw[945 + col] = 0
                 + part[0] * sw[549 + col]
@@ -2401,12 +2401,12 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
         const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
         part[0] = t_64f2ea;
         const double t_9026c6 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-        const double t_181314 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t_9026c6*q->q_26));
-        const double t_85a2ad = (t_c1e0fe ? 0.0 : d->ca_dir*(t_181314*(d->rel_11 ? 1.0 : 0.0)));
-        part[1] = t_85a2ad;
+        const double t_83c474 = (p->ca_mu_1 - t_9026c6*q->q_26)*p->ca_n*p->ca_R_mean;
+        const double t_2f3e03 = (t_c1e0fe ? 0.0 : (d->rel_11 ? 1.0 : 0.0)*t_83c474*d->ca_dir);
+        part[1] = t_2f3e03;
         const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
-        const double t_c198ef = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(p->ca_n*(-(q->q_26*(t_9026c6*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu))))))));
-        part[2] = t_c198ef;
+        const double t_882dd2 = (t_c1e0fe ? 0.0 : d->ca_dir*(t_8d9d1c*(p->ca_R_mean*(-(t_9026c6*(-(d->rel_12 ? -1.0 : 1.0)/p->ca_w_mu)*q->q_26)*p->ca_n))));
+        part[2] = t_882dd2;
         for (col = 0; col < 9; col++)
             sw[954 + col] = 0
                 + part[0] * sw[540 + col]
@@ -2478,7 +2478,7 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     {
         double part[2];
         const double t_7ce178 = (d->rel_11 ? 1.0 : 0.0);
-        part[0] = q->q_44*t_7ce178;
+        part[0] = t_7ce178*q->q_44;
         for (col = 0; col < 9; col++)
             sw[1143 + col] = 0
                 + part[0] * sw[351 + col];
@@ -2592,8 +2592,8 @@ void AT6_roots(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk
     g[3] = t_c297c6;
     const double t_67d359 = x->ab_p*p->ab_A - p->ab_F_spring;
     g[4] = t_67d359;
-    const double t_872e63 = x->ae_p*p->ae_A - p->ae_F_spring;
-    g[5] = t_872e63;
+    const double t_c2f294 = p->ae_A*x->ae_p - p->ae_F_spring;
+    g[5] = t_c2f294;
     const double t_b48cb6 = x->ac_p*p->ac_A - p->ac_F_spring;
     g[6] = t_b48cb6;
     const double t_281e8c = x->ad_p*p->ad_A - p->ad_F_spring;
@@ -2624,53 +2624,53 @@ void AT6_roots(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk
     g[27] = t_348e25;
     const double t_589a0b = w->g - 1.5;
     g[28] = t_589a0b;
-    const double t_f748ae = d->ca_locked + w->ca_w_rel*d->ca_dir;
-    g[29] = t_f748ae;
+    const double t_019e6b = d->ca_dir*w->ca_w_rel + d->ca_locked;
+    g[29] = t_019e6b;
     const double t_98d8a7 = d->ca_t_released + p->ca_t_check;
     g[30] = t - t_98d8a7;
     g[31] = w->ca_cap - p->ca_cap_min;
-    const double t_b5fa11 = p->ca_t_check + d->ca_t_locked;
-    g[32] = t - t_b5fa11;
+    const double t_681045 = d->ca_t_locked + p->ca_t_check;
+    g[32] = t - t_681045;
     const double t_683b37 = fabs(w->ca_a_tau);
-    const double t_01c90c = w->ca_cap + (1.0 - d->ca_locked);
-    g[33] = t_683b37 - t_01c90c;
-    const double t_e59ac4 = d->cb_locked + w->cb_w_rel*d->cb_dir;
-    g[34] = t_e59ac4;
+    const double t_bc9378 = 1.0 - d->ca_locked + w->ca_cap;
+    g[33] = t_683b37 - t_bc9378;
+    const double t_6207a9 = d->cb_dir*w->cb_w_rel + d->cb_locked;
+    g[34] = t_6207a9;
     const double t_8bddc8 = d->cb_t_released + p->cb_t_check;
     g[35] = t - t_8bddc8;
     g[36] = w->cb_cap - p->cb_cap_min;
     const double t_6c8d5c = p->cb_t_check + d->cb_t_locked;
     g[37] = t - t_6c8d5c;
     const double t_089d86 = fabs(w->cb_a_tau);
-    const double t_97791a = w->cb_cap + (1.0 - d->cb_locked);
-    g[38] = t_089d86 - t_97791a;
-    const double t_c447c9 = d->ce_locked + w->ce_w_rel*d->ce_dir;
-    g[39] = t_c447c9;
+    const double t_466be6 = 1.0 - d->cb_locked + w->cb_cap;
+    g[38] = t_089d86 - t_466be6;
+    const double t_404c12 = d->ce_dir*w->ce_w_rel + d->ce_locked;
+    g[39] = t_404c12;
     const double t_deaf3e = d->ce_t_released + p->ce_t_check;
     g[40] = t - t_deaf3e;
     g[41] = w->ce_cap - p->ce_cap_min;
-    const double t_180acb = p->ce_t_check + d->ce_t_locked;
-    g[42] = t - t_180acb;
+    const double t_25228f = d->ce_t_locked + p->ce_t_check;
+    g[42] = t - t_25228f;
     const double t_cde828 = fabs(w->ce_a_tau);
     const double t_faa38f = w->ce_cap + (1.0 - d->ce_locked);
     g[43] = t_cde828 - t_faa38f;
     const double t_4b9c01 = d->bc_locked + w->bc_w_rel*d->bc_dir;
     g[44] = t_4b9c01;
-    const double t_f5af58 = d->bc_t_released + p->bc_t_check;
-    g[45] = t - t_f5af58;
+    const double t_317cc4 = p->bc_t_check + d->bc_t_released;
+    g[45] = t - t_317cc4;
     g[46] = w->bc_cap - p->bc_cap_min;
-    const double t_837149 = p->bc_t_check + d->bc_t_locked;
-    g[47] = t - t_837149;
+    const double t_0d9695 = d->bc_t_locked + p->bc_t_check;
+    g[47] = t - t_0d9695;
     const double t_c635e1 = fabs(w->bc_a_tau);
     const double t_048d7e = w->bc_cap + (1.0 - d->bc_locked);
     g[48] = t_c635e1 - t_048d7e;
-    const double t_361442 = d->bd_locked + w->bd_w_rel*d->bd_dir;
-    g[49] = t_361442;
+    const double t_38ba5a = d->bd_locked + d->bd_dir*w->bd_w_rel;
+    g[49] = t_38ba5a;
     const double t_7f1fd4 = d->bd_t_released + p->bd_t_check;
     g[50] = t - t_7f1fd4;
     g[51] = w->bd_cap - p->bd_cap_min;
-    const double t_9ed21d = p->bd_t_check + d->bd_t_locked;
-    g[52] = t - t_9ed21d;
+    const double t_28fd4d = d->bd_t_locked + p->bd_t_check;
+    g[52] = t - t_28fd4d;
     const double t_b08667 = fabs(w->bd_a_tau);
     const double t_e30387 = w->bd_cap + (1.0 - d->bd_locked);
     g[53] = t_b08667 - t_e30387;
@@ -2683,10 +2683,10 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
     w->sunl_a_w = x->sunl_w;  /* models/lib/driveline.spool:19 */
     w->suns_a_w = x->suns_w;  /* models/lib/driveline.spool:19 */
     const double t_dbe4e5 = w->sunl_a_w*q->rav_ps_S;
-    const double t_87fdaf = -(q->rav_pd_R*(-t_dbe4e5/q->rav_ps_R) - w->suns_a_w*q->rav_pd_S)/q->q_15;
-    w->car2_a_w = t_87fdaf;  /* models/lib/ravigneaux.spool:23 */
-    const double t_9388e2 = (w->car2_a_w*q->q_16 - t_dbe4e5)/q->rav_ps_R;
-    w->out_a_w = t_9388e2;  /* models/lib/driveline.spool:41 */
+    const double t_834c7a = -(-t_dbe4e5/q->rav_ps_R*q->rav_pd_R - q->rav_pd_S*w->suns_a_w)/q->q_15;
+    w->car2_a_w = t_834c7a;  /* models/lib/ravigneaux.spool:23 */
+    const double t_9863d3 = (q->q_16*w->car2_a_w - t_dbe4e5)/q->rav_ps_R;
+    w->out_a_w = t_9863d3;  /* models/lib/driveline.spool:41 */
     w->out_w = w->out_a_w;  /* models/lib/driveline.spool:19 */
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
     const double t_5c4318 = w->out_b_w/p->fd_r;
@@ -2706,21 +2706,21 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
     const double t_7382a8 = (t_de3246*t_de3246);
     const double t_c60b35 = (d->rel_1 ? 0.0 : (d->rel_2 ? 1.0 : t_a138e3*t_7382a8));
     w->tc_lam = t_c60b35;  /* models/lib/powertrain.spool:73 */
+    const double t_0ca497 = p->tc_c_c*w->tc_turbine_w;
+    const double t_54e57f = p->tc_b_c*w->eng_flange_w;
     const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
-    const double t_ddfbc3 = w->eng_flange_w*p->tc_b_c;
-    const double t_09a0b7 = w->tc_turbine_w*p->tc_c_c;
-    const double t_941187 = w->eng_flange_w*t_cf0bd8 + w->tc_turbine_w*t_ddfbc3 + w->tc_turbine_w*t_09a0b7;
-    const double t_5b9013 = w->tc_lam*t_941187;
+    const double t_69be45 = w->tc_turbine_w*t_0ca497 + (t_54e57f*w->tc_turbine_w + w->eng_flange_w*t_cf0bd8);
+    const double t_32cec2 = t_69be45*w->tc_lam;
     const double t_3c8796 = 1.0 - w->tc_lam;
+    const double t_940308 = p->tc_b_t*w->eng_flange_w;
     const double t_2973d0 = w->eng_flange_w*p->tc_a_t;
-    const double t_7e40d0 = w->eng_flange_w*p->tc_b_t;
-    const double t_a2ad68 = w->tc_turbine_w*p->tc_c_t;
-    const double t_fe53b2 = w->eng_flange_w*t_2973d0 + w->tc_turbine_w*t_7e40d0 + w->tc_turbine_w*t_a2ad68;
-    const double t_74f37f = -(t_5b9013 + t_3c8796*t_fe53b2);
-    w->tc_turbine_tau = t_74f37f;  /* models/lib/powertrain.spool:75 */
+    const double t_722b80 = p->tc_c_t*w->tc_turbine_w;
+    const double t_b73681 = t_940308*w->tc_turbine_w + w->eng_flange_w*t_2973d0 + w->tc_turbine_w*t_722b80;
+    const double t_84af08 = -(t_32cec2 + t_3c8796*t_b73681);
+    w->tc_turbine_tau = t_84af08;  /* models/lib/powertrain.spool:75 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
-    const double t_1b2adc = w->turbine_b_w*p->p1_R/q->q_21;
-    w->car1_a_w = t_1b2adc;  /* models/lib/driveline.spool:41 */
+    const double t_685998 = p->p1_R*w->turbine_b_w/q->q_21;
+    w->car1_a_w = t_685998;  /* models/lib/driveline.spool:41 */
     const double t_c297c6 = x->aa_p*p->aa_A - p->aa_F_spring;
     const double t_3d05c9 = (d->rel_3 ? t_c297c6 : 0.0);
     w->ca_F = t_3d05c9;  /* models/lib/clutch_wet.spool:98 */
@@ -2731,9 +2731,9 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
     w->cb_F = t_c3c4ff;  /* models/lib/clutch_wet.spool:98 */
     const double t_c9d946 = w->car1_a_w - w->sunl_a_w;
     w->cb_w_rel = t_c9d946;  /* models/lib/clutch_wet.spool:47 */
-    const double t_872e63 = x->ae_p*p->ae_A - p->ae_F_spring;
-    const double t_234805 = (d->rel_5 ? t_872e63 : 0.0);
-    w->ce_F = t_234805;  /* models/lib/clutch_wet.spool:98 */
+    const double t_c2f294 = p->ae_A*x->ae_p - p->ae_F_spring;
+    const double t_2f5045 = (d->rel_5 ? t_c2f294 : 0.0);
+    w->ce_F = t_2f5045;  /* models/lib/clutch_wet.spool:98 */
     const double t_963c01 = w->turbine_b_w - w->car2_a_w;
     w->ce_w_rel = t_963c01;  /* models/lib/clutch_wet.spool:47 */
     const double t_b48cb6 = x->ac_p*p->ac_A - p->ac_F_spring;
@@ -2745,18 +2745,18 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
     w->bd_F = t_cfa780;  /* models/lib/clutch_wet.spool:98 */
     w->bd_w_rel = w->car2_a_w;  /* models/lib/clutch_wet.spool:47 */
     const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
-    const double t_f89695 = t_9a2626*q->q_22;
-    w->veh_RR = t_f89695;  /* models/lib/powertrain.spool:105 */
-    const double t_6c8827 = (d->rel_8 ? -w->veh_v : w->veh_v);
+    const double t_b2019d = q->q_22*t_9a2626;
+    w->veh_RR = t_b2019d;  /* models/lib/powertrain.spool:105 */
     const double t_e5043d = w->veh_v*q->q_23;
-    const double t_f789e2 = t_6c8827*t_e5043d/2.0;
-    w->veh_WR = t_f789e2;  /* models/lib/powertrain.spool:106 */
+    const double t_6c8827 = (d->rel_8 ? -w->veh_v : w->veh_v);
+    const double t_c0606e = t_e5043d*t_6c8827/2.0;
+    w->veh_WR = t_c0606e;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_24;  /* models/lib/powertrain.spool:107 */
     const double t_57d5f2 = fmin(fmax(-d->drv_u, 0.0), 1.0);
     w->veh_brake = t_57d5f2;  /* models/lib/powertrain.spool:140 */
-    const double t_71c184 = w->veh_brake*p->veh_F_brake_max;
-    const double t_1c30af = t_9a2626*t_71c184;
-    w->veh_F_b = t_1c30af;  /* models/lib/powertrain.spool:108 */
+    const double t_88cd78 = p->veh_F_brake_max*w->veh_brake;
+    const double t_0aa882 = t_88cd78*t_9a2626;
+    w->veh_F_b = t_0aa882;  /* models/lib/powertrain.spool:108 */
     const double t_1e33c6 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
     w->veh_F_R = t_1e33c6;  /* models/lib/powertrain.spool:109 */
     {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: ca.s cb.s ce.s bc.s bd.s der(sunl.a.w) der(out.a.w) */
@@ -2770,95 +2770,95 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
         w->der_sunl_a_w = 0.0;
         w->der_out_a_w = 0.0;
         for (it = 0; it < 2; it++) {
-            const double t_253878 = ((double)(d->cb_locked > 0.5));
-            const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
-            const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
-            const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t_52834e*q->q_25));
-            const double t_d5cbec = (t_253878 ? w->cb_s : d->cb_dir*(t_a6a4e6*t_e14e86));
             const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
             const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
             const double t_9026c6 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-            const double t_181314 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t_9026c6*q->q_26));
-            const double t_043995 = (t_c1e0fe ? w->ca_s : d->ca_dir*(t_8d9d1c*t_181314));
+            const double t_83c474 = (p->ca_mu_1 - t_9026c6*q->q_26)*p->ca_n*p->ca_R_mean;
+            const double t_5c21f6 = (t_c1e0fe ? w->ca_s : t_8d9d1c*t_83c474*d->ca_dir);
             const double t_e528ae = ((double)(d->ce_locked > 0.5));
-            const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
             const double t_bf59be = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-            const double t_01ef6c = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t_bf59be*q->q_27));
-            const double t_a53c34 = (t_e528ae ? w->ce_s : d->ce_dir*(t_934ee0*t_01ef6c));
-            const double t_4bbd14 = w->tc_turbine_tau + t_a53c34;
-            const double t_8c0083 = -(q->q_21*(-(t_d5cbec + (t_043995 - (p->p1_S*(-t_4bbd14)/p->p1_R - t_4bbd14)))/p->car1_J))/q->q_28;
-            const double t_e2c63e = t_a53c34 + (w->tc_turbine_tau + p->turbine_J*t_8c0083);
-            const double t_f20794 = -(t_d5cbec + (t_043995 - (p->p1_S*(-t_e2c63e)/p->p1_R - t_e2c63e)))/p->car1_J;
+            const double t_6f58c3 = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*t_bf59be));
+            const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
+            const double t_9c4305 = (t_e528ae ? w->ce_s : t_6f58c3*t_934ee0*d->ce_dir);
+            const double t_850ba9 = w->tc_turbine_tau + t_9c4305;
+            const double t_253878 = ((double)(d->cb_locked > 0.5));
+            const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
+            const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t_52834e*q->q_25));
+            const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
+            const double t_d9d03f = (t_253878 ? w->cb_s : t_e14e86*t_a6a4e6*d->cb_dir);
+            const double t_6cb34f = -(-(t_5c21f6 - (p->p1_S*(-t_850ba9)/p->p1_R - t_850ba9) + t_d9d03f)/p->car1_J*q->q_21)/q->q_28;
+            const double t_86d033 = t_6cb34f*p->turbine_J + w->tc_turbine_tau + t_9c4305;
+            const double t_53b137 = -(t_5c21f6 - (p->p1_S*(-t_86d033)/p->p1_R - t_86d033) + t_d9d03f)/p->car1_J;
             const double t_125253 = ((double)(d->bc_locked > 0.5));
-            const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
             const double t_c3c93c = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
-            const double t_9d300a = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t_c3c93c*q->q_29));
-            const double t_9014ad = (t_125253 ? w->bc_s : d->bc_dir*(t_be725a*t_9d300a));
-            const double t_f28ceb = t_9014ad + (p->sunl_J*w->der_sunl_a_w - t_d5cbec);
-            const double t_628a7a = -t_f28ceb;
-            const double t_63d707 = q->rav_ps_R*t_628a7a/q->rav_ps_S;
+            const double t_39f295 = p->bc_R_mean*((p->bc_mu_1 - q->q_29*t_c3c93c)*p->bc_n);
+            const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
+            const double t_525535 = (t_125253 ? w->bc_s : t_39f295*t_be725a*d->bc_dir);
+            const double t_6f8f65 = p->sunl_J*w->der_sunl_a_w - t_d9d03f + t_525535;
+            const double t_b74282 = -t_6f8f65;
+            const double t_2a2277 = q->rav_ps_R*t_b74282/q->rav_ps_S;
             const double t_c7d4b4 = p->out_J*w->der_out_a_w;
             const double t_5dac79 = w->der_out_a_w/p->fd_r;
-            const double t_236e6d = t_63d707 + (t_c7d4b4 - (-(w->veh_F_R + p->veh_M*(t_5dac79/q->q_17))/q->q_17/p->fd_r));
-            const double t_11c81b = -(q->rav_pd_S*(-t_236e6d))/q->rav_pd_R;
-            const double t_e834cd = -(t_11c81b - t_043995)/p->suns_J;
-            const double t_50555f = t_f20794 - t_e834cd - (t_c1e0fe ? -w->ca_w_rel/p->ca_T_lock : w->ca_s);
-            r[0] = t_50555f;  /* models/lib/clutch_wet.spool:48 */
-            const double t_855896 = t_f20794 - w->der_sunl_a_w - (t_253878 ? -w->cb_w_rel/p->cb_T_lock : w->cb_s);
-            r[1] = t_855896;  /* models/lib/clutch_wet.spool:48 */
+            const double t_146b3c = t_2a2277 + (t_c7d4b4 - (-(t_5dac79/q->q_17*p->veh_M + w->veh_F_R)/q->q_17/p->fd_r));
+            const double t_28188f = -(q->rav_pd_S*(-t_146b3c))/q->rav_pd_R;
+            const double t_80e78e = -(t_28188f - t_5c21f6)/p->suns_J;
+            const double t_da850c = t_53b137 - t_80e78e - (t_c1e0fe ? -w->ca_w_rel/p->ca_T_lock : w->ca_s);
+            r[0] = t_da850c;  /* models/lib/clutch_wet.spool:48 */
+            const double t_c53880 = t_53b137 - w->der_sunl_a_w - (t_253878 ? -w->cb_w_rel/p->cb_T_lock : w->cb_s);
+            r[1] = t_c53880;  /* models/lib/clutch_wet.spool:48 */
             const double t_c524cd = ((double)(d->bd_locked > 0.5));
             const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
             const double t_b03f11 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
-            const double t_3497dc = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - t_b03f11*q->q_30));
-            const double t_704fd1 = (t_c524cd ? w->bd_s : d->bd_dir*(t_d70a16*t_3497dc));
-            const double t_db3712 = -(t_63d707 - t_f28ceb);
-            const double t_bfc1cd = -(t_704fd1 + (t_db3712 - (t_11c81b - t_236e6d) - t_a53c34))/p->car2_J;
-            const double t_b04b7b = t_8c0083 - t_bfc1cd - (t_e528ae ? -w->ce_w_rel/p->ce_T_lock : w->ce_s);
-            r[2] = t_b04b7b;  /* models/lib/clutch_wet.spool:48 */
+            const double t_498850 = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - q->q_30*t_b03f11));
+            const double t_d8fd61 = (t_c524cd ? w->bd_s : d->bd_dir*(t_d70a16*t_498850));
+            const double t_f16732 = -(t_2a2277 - t_6f8f65);
+            const double t_0793e7 = -(t_d8fd61 + (t_f16732 - (t_28188f - t_146b3c) - t_9c4305))/p->car2_J;
+            const double t_72c317 = t_6cb34f - t_0793e7 - (t_e528ae ? -w->ce_w_rel/p->ce_T_lock : w->ce_s);
+            r[2] = t_72c317;  /* models/lib/clutch_wet.spool:48 */
             const double t_043c4a = w->der_sunl_a_w - (t_125253 ? -w->bc_w_rel/p->bc_T_lock : w->bc_s);
             r[3] = t_043c4a;  /* models/lib/clutch_wet.spool:48 */
-            const double t_a6956f = t_bfc1cd - (t_c524cd ? -w->bd_w_rel/p->bd_T_lock : w->bd_s);
-            r[4] = t_a6956f;  /* models/lib/clutch_wet.spool:48 */
-            const double t_0bbd60 = q->q_16*t_bfc1cd - (q->rav_ps_S*w->der_sunl_a_w + q->rav_ps_R*w->der_out_a_w);
-            r[5] = t_0bbd60;  /* models/lib/driveline.spool:41 */
-            const double t_6e24a8 = q->rav_pd_R*w->der_out_a_w + t_e834cd*q->q_31 - t_bfc1cd*q->q_32;
-            r[6] = t_6e24a8;  /* models/lib/ravigneaux.spool:23 */
+            const double t_e446b4 = t_0793e7 - (t_c524cd ? -w->bd_w_rel/p->bd_T_lock : w->bd_s);
+            r[4] = t_e446b4;  /* models/lib/clutch_wet.spool:48 */
+            const double t_dcdf77 = t_0793e7*q->q_16 - (q->rav_ps_R*w->der_out_a_w + q->rav_ps_S*w->der_sunl_a_w);
+            r[5] = t_dcdf77;  /* models/lib/driveline.spool:41 */
+            const double t_d1a92f = t_80e78e*q->q_31 + q->rav_pd_R*w->der_out_a_w - q->q_32*t_0793e7;
+            r[6] = t_d1a92f;  /* models/lib/ravigneaux.spool:23 */
             const double t_64f2ea = (t_c1e0fe ? 1.0 : 0.0);
             const double t_944fcc = -(-t_64f2ea/p->car1_J*q->q_21)/q->q_28;
-            const double t_56e09b = p->turbine_J*t_944fcc;
-            const double t_10f172 = -(t_64f2ea - (p->p1_S*(-t_56e09b)/p->p1_R - t_56e09b))/p->car1_J;
+            const double t_b5740b = t_944fcc*p->turbine_J;
+            const double t_adb32a = -(t_64f2ea - (-t_b5740b*p->p1_S/p->p1_R - t_b5740b))/p->car1_J;
             const double t_31b074 = t_64f2ea/p->suns_J;
-            const double t_c10936 = t_10f172 - t_31b074 - (t_c1e0fe ? 0.0 : 1.0);
-            J[0] = t_c10936;
+            const double t_6c7a79 = t_adb32a - t_31b074 - (t_c1e0fe ? 0.0 : 1.0);
+            J[0] = t_6c7a79;
             const double t_f7c2a0 = (t_253878 ? 1.0 : 0.0);
             const double t_c60172 = -(-t_f7c2a0/p->car1_J*q->q_21)/q->q_28;
-            const double t_89781e = p->turbine_J*t_c60172;
-            const double t_c15eea = -(t_f7c2a0 - (p->p1_S*(-t_89781e)/p->p1_R - t_89781e))/p->car1_J;
+            const double t_0652aa = t_c60172*p->turbine_J;
+            const double t_e74c80 = -(t_f7c2a0 - (-t_0652aa*p->p1_S/p->p1_R - t_0652aa))/p->car1_J;
             const double t_596fea = q->rav_ps_R*t_f7c2a0/q->rav_ps_S;
             const double t_a197cc = -t_596fea;
             const double t_c4c542 = -(q->rav_pd_S*t_a197cc)/q->rav_pd_R;
             const double t_f4eba1 = -t_c4c542/p->suns_J;
-            const double t_d99487 = t_c15eea - t_f4eba1;
-            J[1] = t_d99487;
+            const double t_dbd5e2 = t_e74c80 - t_f4eba1;
+            J[1] = t_dbd5e2;
             const double t_267281 = (t_e528ae ? 1.0 : 0.0);
-            const double t_dcc8fd = -((p->p1_S*(-t_267281)/p->p1_R - t_267281)/p->car1_J*q->q_21)/q->q_28;
-            const double t_551788 = t_267281 + p->turbine_J*t_dcc8fd;
-            const double t_93954e = (p->p1_S*(-t_551788)/p->p1_R - t_551788)/p->car1_J;
-            J[2] = t_93954e;
+            const double t_f72f95 = -((-t_267281*p->p1_S/p->p1_R - t_267281)/p->car1_J*q->q_21)/q->q_28;
+            const double t_858f1c = t_267281 + t_f72f95*p->turbine_J;
+            const double t_d757af = (p->p1_S*(-t_858f1c)/p->p1_R - t_858f1c)/p->car1_J;
+            J[2] = t_d757af;
             const double t_34f961 = (t_125253 ? 1.0 : 0.0);
-            const double t_64e6ab = q->rav_ps_R*(-t_34f961)/q->rav_ps_S;
-            const double t_85ae0d = -t_64e6ab;
-            const double t_98e4d7 = -(q->rav_pd_S*t_85ae0d)/q->rav_pd_R;
-            const double t_35bfdb = -t_98e4d7/p->suns_J;
-            const double t_d2c948 = -t_35bfdb;
-            J[3] = t_d2c948;
+            const double t_d636d7 = -t_34f961*q->rav_ps_R/q->rav_ps_S;
+            const double t_f8c49b = -t_d636d7;
+            const double t_3ac574 = -(q->rav_pd_S*t_f8c49b)/q->rav_pd_R;
+            const double t_f427a3 = -t_3ac574/p->suns_J;
+            const double t_3c6728 = -t_f427a3;
+            J[3] = t_3c6728;
             J[4] = 0.0;
             J[5] = q->q_33;
             J[6] = q->q_34;
-            J[7] = t_10f172;
-            const double t_47c014 = t_c15eea - (t_253878 ? 0.0 : 1.0);
-            J[8] = t_47c014;
-            J[9] = t_93954e;
+            J[7] = t_adb32a;
+            const double t_b966d1 = t_e74c80 - (t_253878 ? 0.0 : 1.0);
+            J[8] = t_b966d1;
+            J[9] = t_d757af;
             J[10] = 0.0;
             J[11] = 0.0;
             J[12] = -1.0;
@@ -2868,11 +2868,11 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
             const double t_4be8c1 = t_c60172 - t_60619c;
             J[15] = t_4be8c1;
             const double t_e19cb0 = t_267281/p->car2_J;
-            const double t_98c2a1 = t_dcc8fd - t_e19cb0 - (t_e528ae ? 0.0 : 1.0);
-            J[16] = t_98c2a1;
-            const double t_be5d18 = -(-(t_64e6ab - t_34f961) - (t_98e4d7 - t_64e6ab))/p->car2_J;
-            const double t_b9cde8 = -t_be5d18;
-            J[17] = t_b9cde8;
+            const double t_f0a865 = t_f72f95 - t_e19cb0 - (t_e528ae ? 0.0 : 1.0);
+            J[16] = t_f0a865;
+            const double t_3132e3 = -(-(t_d636d7 - t_34f961) - (t_3ac574 - t_d636d7))/p->car2_J;
+            const double t_81922f = -t_3132e3;
+            J[17] = t_81922f;
             const double t_8cb7a5 = (t_c524cd ? 1.0 : 0.0);
             const double t_4901ff = -t_8cb7a5/p->car2_J;
             const double t_9cf029 = -t_4901ff;
@@ -2890,32 +2890,32 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
             J[28] = 0.0;
             J[29] = t_60619c;
             J[30] = t_e19cb0;
-            J[31] = t_be5d18;
+            J[31] = t_3132e3;
             const double t_c0af93 = t_4901ff - (t_c524cd ? 0.0 : 1.0);
             J[32] = t_c0af93;
             J[33] = q->q_37;
             J[34] = q->q_38;
             J[35] = 0.0;
-            const double t_9033b0 = t_60619c*q->q_16;
-            J[36] = t_9033b0;
+            const double t_9a5750 = q->q_16*t_60619c;
+            J[36] = t_9a5750;
             const double t_de8532 = t_e19cb0*q->q_16;
             J[37] = t_de8532;
-            const double t_f6094e = t_be5d18*q->q_16;
-            J[38] = t_f6094e;
-            const double t_d4135f = t_4901ff*q->q_16;
-            J[39] = t_d4135f;
+            const double t_6bcf3d = t_3132e3*q->q_16;
+            J[38] = t_6bcf3d;
+            const double t_aa1e5b = q->q_16*t_4901ff;
+            J[39] = t_aa1e5b;
             J[40] = q->q_39;
             J[41] = q->q_40;
-            const double t_933d81 = t_31b074*q->q_31;
-            J[42] = t_933d81;
-            const double t_abdda2 = t_f4eba1*q->q_31 - t_60619c*q->q_32;
-            J[43] = t_abdda2;
+            const double t_0f39ad = q->q_31*t_31b074;
+            J[42] = t_0f39ad;
+            const double t_c19582 = q->q_31*t_f4eba1 - q->q_32*t_60619c;
+            J[43] = t_c19582;
             const double t_6114cb = -(t_e19cb0*q->q_32);
             J[44] = t_6114cb;
-            const double t_2fb9b9 = t_35bfdb*q->q_31 - t_be5d18*q->q_32;
-            J[45] = t_2fb9b9;
-            const double t_d86ff0 = -(t_4901ff*q->q_32);
-            J[46] = t_d86ff0;
+            const double t_2eb18f = t_f427a3*q->q_31 - q->q_32*t_3132e3;
+            J[45] = t_2eb18f;
+            const double t_c2ff6a = -(q->q_32*t_4901ff);
+            J[46] = t_c2ff6a;
             J[47] = q->q_41;
             J[48] = q->q_42;
         {   /* Gaussian elimination, partial pivoting, straight-line */
@@ -3156,49 +3156,49 @@ static void AT6_solve_event(double t, const AT6_state *x, const AT6_discrete *d,
     const double t_c524cd = ((double)(d->bd_locked > 0.5));
     const double t_d70a16 = (d->rel_17 ? w->bd_F : 0.0);
     const double t_b03f11 = exp(-(d->rel_18 ? -w->bd_w_rel : w->bd_w_rel)/p->bd_w_mu);
-    const double t_3497dc = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - t_b03f11*q->q_30));
-    const double t_704fd1 = (t_c524cd ? w->bd_s : d->bd_dir*(t_d70a16*t_3497dc));
-    w->bd_a_tau = t_704fd1;  /* models/lib/clutch_wet.spool:49 */
+    const double t_498850 = p->bd_R_mean*(p->bd_n*(p->bd_mu_1 - q->q_30*t_b03f11));
+    const double t_d8fd61 = (t_c524cd ? w->bd_s : d->bd_dir*(t_d70a16*t_498850));
+    w->bd_a_tau = t_d8fd61;  /* models/lib/clutch_wet.spool:49 */
     const double t_125253 = ((double)(d->bc_locked > 0.5));
-    const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
     const double t_c3c93c = exp(-(d->rel_16 ? -w->bc_w_rel : w->bc_w_rel)/p->bc_w_mu);
-    const double t_9d300a = p->bc_R_mean*(p->bc_n*(p->bc_mu_1 - t_c3c93c*q->q_29));
-    const double t_9014ad = (t_125253 ? w->bc_s : d->bc_dir*(t_be725a*t_9d300a));
-    w->bc_a_tau = t_9014ad;  /* models/lib/clutch_wet.spool:49 */
+    const double t_39f295 = p->bc_R_mean*((p->bc_mu_1 - q->q_29*t_c3c93c)*p->bc_n);
+    const double t_be725a = (d->rel_15 ? w->bc_F : 0.0);
+    const double t_525535 = (t_125253 ? w->bc_s : t_39f295*t_be725a*d->bc_dir);
+    w->bc_a_tau = t_525535;  /* models/lib/clutch_wet.spool:49 */
     const double t_e528ae = ((double)(d->ce_locked > 0.5));
-    const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
     const double t_bf59be = exp(-(d->rel_14 ? -w->ce_w_rel : w->ce_w_rel)/p->ce_w_mu);
-    const double t_01ef6c = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - t_bf59be*q->q_27));
-    const double t_a53c34 = (t_e528ae ? w->ce_s : d->ce_dir*(t_934ee0*t_01ef6c));
-    w->ce_a_tau = t_a53c34;  /* models/lib/clutch_wet.spool:49 */
+    const double t_6f58c3 = p->ce_R_mean*(p->ce_n*(p->ce_mu_1 - q->q_27*t_bf59be));
+    const double t_934ee0 = (d->rel_13 ? w->ce_F : 0.0);
+    const double t_9c4305 = (t_e528ae ? w->ce_s : t_6f58c3*t_934ee0*d->ce_dir);
+    w->ce_a_tau = t_9c4305;  /* models/lib/clutch_wet.spool:49 */
     const double t_253878 = ((double)(d->cb_locked > 0.5));
-    const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
     const double t_52834e = exp(-(d->rel_10 ? -w->cb_w_rel : w->cb_w_rel)/p->cb_w_mu);
     const double t_e14e86 = p->cb_R_mean*(p->cb_n*(p->cb_mu_1 - t_52834e*q->q_25));
-    const double t_d5cbec = (t_253878 ? w->cb_s : d->cb_dir*(t_a6a4e6*t_e14e86));
-    w->cb_a_tau = t_d5cbec;  /* models/lib/clutch_wet.spool:49 */
+    const double t_a6a4e6 = (d->rel_9 ? w->cb_F : 0.0);
+    const double t_d9d03f = (t_253878 ? w->cb_s : t_e14e86*t_a6a4e6*d->cb_dir);
+    w->cb_a_tau = t_d9d03f;  /* models/lib/clutch_wet.spool:49 */
     const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
     const double t_8d9d1c = (d->rel_11 ? w->ca_F : 0.0);
     const double t_9026c6 = exp(-(d->rel_12 ? -w->ca_w_rel : w->ca_w_rel)/p->ca_w_mu);
-    const double t_181314 = p->ca_R_mean*(p->ca_n*(p->ca_mu_1 - t_9026c6*q->q_26));
-    const double t_043995 = (t_c1e0fe ? w->ca_s : d->ca_dir*(t_8d9d1c*t_181314));
-    w->ca_a_tau = t_043995;  /* models/lib/clutch_wet.spool:49 */
+    const double t_83c474 = (p->ca_mu_1 - t_9026c6*q->q_26)*p->ca_n*p->ca_R_mean;
+    const double t_5c21f6 = (t_c1e0fe ? w->ca_s : t_8d9d1c*t_83c474*d->ca_dir);
+    w->ca_a_tau = t_5c21f6;  /* models/lib/clutch_wet.spool:49 */
     w->drv_v_ref = u->v_ref;  /* models/at6.spool:90 */
     w->drv_v = w->veh_v;  /* models/at6.spool:91 */
     w->sch_v = w->veh_v;  /* models/at6.spool:94 */
     w->sch_gear = d->sch_g;  /* models/lib/shift6.spool:46 */
     const double t_2677c0 = (q->q_43 ? p->gear_fixed : w->sch_gear);
     w->g = t_2677c0;  /* models/at6.spool:97 */
-    const double t_bf0a0a = t_8d9d1c*q->q_44;
-    w->ca_cap = t_bf0a0a;  /* models/lib/clutch_wet.spool:46 */
-    const double t_c3be77 = t_a6a4e6*q->q_45;
-    w->cb_cap = t_c3be77;  /* models/lib/clutch_wet.spool:46 */
-    const double t_ab5f03 = t_934ee0*q->q_46;
-    w->ce_cap = t_ab5f03;  /* models/lib/clutch_wet.spool:46 */
-    const double t_6b758b = t_be725a*q->q_47;
-    w->bc_cap = t_6b758b;  /* models/lib/clutch_wet.spool:46 */
-    const double t_371bc3 = t_d70a16*q->q_48;
-    w->bd_cap = t_371bc3;  /* models/lib/clutch_wet.spool:46 */
+    const double t_098586 = q->q_44*t_8d9d1c;
+    w->ca_cap = t_098586;  /* models/lib/clutch_wet.spool:46 */
+    const double t_0768c3 = q->q_45*t_a6a4e6;
+    w->cb_cap = t_0768c3;  /* models/lib/clutch_wet.spool:46 */
+    const double t_680ea7 = q->q_46*t_934ee0;
+    w->ce_cap = t_680ea7;  /* models/lib/clutch_wet.spool:46 */
+    const double t_117607 = q->q_47*t_be725a;
+    w->bc_cap = t_117607;  /* models/lib/clutch_wet.spool:46 */
+    const double t_028ad3 = q->q_48*t_d70a16;
+    w->bd_cap = t_028ad3;  /* models/lib/clutch_wet.spool:46 */
 }
 
 static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
@@ -3211,66 +3211,66 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     AT6_solve_event(t, x, d, wk, u, p, q, w);
     if (AT6_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
-    const double t_f748ae = d->ca_locked + w->ca_w_rel*d->ca_dir;
+    const double t_019e6b = d->ca_dir*w->ca_w_rel + d->ca_locked;
     const double t_98d8a7 = d->ca_t_released + p->ca_t_check;
-    const double t_8b34ef = ((double)((t_f748ae <= 0.0) && (t >= t_98d8a7)));
-    const double c0 = t_8b34ef;  /* models/lib/clutch_wet.spool:62 */
-    const double t_0f7516 = ((double)((w->ca_cap > p->ca_cap_min) && (d->ca_locked < 0.5)));
-    const double c1 = t_0f7516;  /* models/lib/clutch_wet.spool:71 */
-    const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
-    const double t_b5fa11 = p->ca_t_check + d->ca_t_locked;
+    const double t_950e15 = ((double)((t_019e6b <= 0.0) && (t >= t_98d8a7)));
+    const double c0 = t_950e15;  /* models/lib/clutch_wet.spool:62 */
+    const double t_cd92ba = ((double)((d->ca_locked < 0.5) && (w->ca_cap > p->ca_cap_min)));
+    const double c1 = t_cd92ba;  /* models/lib/clutch_wet.spool:71 */
     const double t_683b37 = fabs(w->ca_a_tau);
-    const double t_01c90c = w->ca_cap + (1.0 - d->ca_locked);
-    const double t_e964a7 = ((double)((t_c1e0fe && (t >= t_b5fa11)) && (t_683b37 > t_01c90c)));
-    const double c2 = t_e964a7;  /* models/lib/clutch_wet.spool:77 */
-    const double t_e59ac4 = d->cb_locked + w->cb_w_rel*d->cb_dir;
+    const double t_bc9378 = 1.0 - d->ca_locked + w->ca_cap;
+    const double t_681045 = d->ca_t_locked + p->ca_t_check;
+    const double t_c1e0fe = ((double)(d->ca_locked > 0.5));
+    const double t_a740f0 = ((double)((t_683b37 > t_bc9378) && ((t >= t_681045) && t_c1e0fe)));
+    const double c2 = t_a740f0;  /* models/lib/clutch_wet.spool:77 */
     const double t_8bddc8 = d->cb_t_released + p->cb_t_check;
-    const double t_f0eb65 = ((double)((t_e59ac4 <= 0.0) && (t >= t_8bddc8)));
-    const double c3 = t_f0eb65;  /* models/lib/clutch_wet.spool:62 */
-    const double t_fe5b7f = ((double)((w->cb_cap > p->cb_cap_min) && (d->cb_locked < 0.5)));
-    const double c4 = t_fe5b7f;  /* models/lib/clutch_wet.spool:71 */
+    const double t_6207a9 = d->cb_dir*w->cb_w_rel + d->cb_locked;
+    const double t_366b0d = ((double)((t >= t_8bddc8) && (t_6207a9 <= 0.0)));
+    const double c3 = t_366b0d;  /* models/lib/clutch_wet.spool:62 */
+    const double t_51adbb = ((double)((d->cb_locked < 0.5) && (w->cb_cap > p->cb_cap_min)));
+    const double c4 = t_51adbb;  /* models/lib/clutch_wet.spool:71 */
     const double t_253878 = ((double)(d->cb_locked > 0.5));
     const double t_6c8d5c = p->cb_t_check + d->cb_t_locked;
     const double t_089d86 = fabs(w->cb_a_tau);
-    const double t_97791a = w->cb_cap + (1.0 - d->cb_locked);
-    const double t_67121e = ((double)((t_253878 && (t >= t_6c8d5c)) && (t_089d86 > t_97791a)));
-    const double c5 = t_67121e;  /* models/lib/clutch_wet.spool:77 */
-    const double t_c447c9 = d->ce_locked + w->ce_w_rel*d->ce_dir;
+    const double t_466be6 = 1.0 - d->cb_locked + w->cb_cap;
+    const double t_0a85fd = ((double)((t_253878 && (t >= t_6c8d5c)) && (t_089d86 > t_466be6)));
+    const double c5 = t_0a85fd;  /* models/lib/clutch_wet.spool:77 */
+    const double t_404c12 = d->ce_dir*w->ce_w_rel + d->ce_locked;
     const double t_deaf3e = d->ce_t_released + p->ce_t_check;
-    const double t_bb302e = ((double)((t_c447c9 <= 0.0) && (t >= t_deaf3e)));
-    const double c6 = t_bb302e;  /* models/lib/clutch_wet.spool:62 */
+    const double t_dffa0b = ((double)((t_404c12 <= 0.0) && (t >= t_deaf3e)));
+    const double c6 = t_dffa0b;  /* models/lib/clutch_wet.spool:62 */
     const double t_f355da = ((double)((w->ce_cap > p->ce_cap_min) && (d->ce_locked < 0.5)));
     const double c7 = t_f355da;  /* models/lib/clutch_wet.spool:71 */
     const double t_e528ae = ((double)(d->ce_locked > 0.5));
-    const double t_180acb = p->ce_t_check + d->ce_t_locked;
+    const double t_25228f = d->ce_t_locked + p->ce_t_check;
     const double t_cde828 = fabs(w->ce_a_tau);
     const double t_faa38f = w->ce_cap + (1.0 - d->ce_locked);
-    const double t_dddfb1 = ((double)((t_e528ae && (t >= t_180acb)) && (t_cde828 > t_faa38f)));
-    const double c8 = t_dddfb1;  /* models/lib/clutch_wet.spool:77 */
+    const double t_eb94b1 = ((double)((t_e528ae && (t >= t_25228f)) && (t_cde828 > t_faa38f)));
+    const double c8 = t_eb94b1;  /* models/lib/clutch_wet.spool:77 */
+    const double t_317cc4 = p->bc_t_check + d->bc_t_released;
     const double t_4b9c01 = d->bc_locked + w->bc_w_rel*d->bc_dir;
-    const double t_f5af58 = d->bc_t_released + p->bc_t_check;
-    const double t_f5735d = ((double)((t_4b9c01 <= 0.0) && (t >= t_f5af58)));
-    const double c9 = t_f5735d;  /* models/lib/clutch_wet.spool:62 */
-    const double t_72b2a0 = ((double)((w->bc_cap > p->bc_cap_min) && (d->bc_locked < 0.5)));
-    const double c10 = t_72b2a0;  /* models/lib/clutch_wet.spool:71 */
+    const double t_70f32e = ((double)((t >= t_317cc4) && (t_4b9c01 <= 0.0)));
+    const double c9 = t_70f32e;  /* models/lib/clutch_wet.spool:62 */
+    const double t_befa94 = ((double)((d->bc_locked < 0.5) && (w->bc_cap > p->bc_cap_min)));
+    const double c10 = t_befa94;  /* models/lib/clutch_wet.spool:71 */
+    const double t_0d9695 = d->bc_t_locked + p->bc_t_check;
     const double t_125253 = ((double)(d->bc_locked > 0.5));
-    const double t_837149 = p->bc_t_check + d->bc_t_locked;
     const double t_c635e1 = fabs(w->bc_a_tau);
     const double t_048d7e = w->bc_cap + (1.0 - d->bc_locked);
-    const double t_394d85 = ((double)((t_125253 && (t >= t_837149)) && (t_c635e1 > t_048d7e)));
-    const double c11 = t_394d85;  /* models/lib/clutch_wet.spool:77 */
-    const double t_361442 = d->bd_locked + w->bd_w_rel*d->bd_dir;
+    const double t_e3a78b = ((double)(((t >= t_0d9695) && t_125253) && (t_c635e1 > t_048d7e)));
+    const double c11 = t_e3a78b;  /* models/lib/clutch_wet.spool:77 */
+    const double t_38ba5a = d->bd_locked + d->bd_dir*w->bd_w_rel;
     const double t_7f1fd4 = d->bd_t_released + p->bd_t_check;
-    const double t_d3faaf = ((double)((t_361442 <= 0.0) && (t >= t_7f1fd4)));
-    const double c12 = t_d3faaf;  /* models/lib/clutch_wet.spool:62 */
-    const double t_85ad58 = ((double)((w->bd_cap > p->bd_cap_min) && (d->bd_locked < 0.5)));
-    const double c13 = t_85ad58;  /* models/lib/clutch_wet.spool:71 */
-    const double t_c524cd = ((double)(d->bd_locked > 0.5));
-    const double t_9ed21d = p->bd_t_check + d->bd_t_locked;
+    const double t_1a2033 = ((double)((t_38ba5a <= 0.0) && (t >= t_7f1fd4)));
+    const double c12 = t_1a2033;  /* models/lib/clutch_wet.spool:62 */
+    const double t_c9316c = ((double)((d->bd_locked < 0.5) && (w->bd_cap > p->bd_cap_min)));
+    const double c13 = t_c9316c;  /* models/lib/clutch_wet.spool:71 */
     const double t_b08667 = fabs(w->bd_a_tau);
     const double t_e30387 = w->bd_cap + (1.0 - d->bd_locked);
-    const double t_6661a2 = ((double)((t_c524cd && (t >= t_9ed21d)) && (t_b08667 > t_e30387)));
-    const double c14 = t_6661a2;  /* models/lib/clutch_wet.spool:77 */
+    const double t_28fd4d = d->bd_t_locked + p->bd_t_check;
+    const double t_c524cd = ((double)(d->bd_locked > 0.5));
+    const double t_d8c5d3 = ((double)((t_b08667 > t_e30387) && ((t >= t_28fd4d) && t_c524cd)));
+    const double c14 = t_d8c5d3;  /* models/lib/clutch_wet.spool:77 */
     {
     if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
         const double t_a5d0bc = ((double)(w->ca_cap > p->ca_cap_min));
@@ -3681,7 +3681,7 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
         double v0 = p->drv_Kp*(w->drv_v_ref - w->drv_v) + p->drv_Ki*d->drv_integ;  /* models/lib/powertrain.spool:136 */
         const double t_344420 = w->drv_v_ref - w->drv_v;
         const double t_defb47 = p->drv_Kp*t_344420 + p->drv_Ki*d->drv_integ;
-        double v1 = ((fabs(t_defb47) < 1.0) ? d->drv_integ + 0.01*t_344420 : d->drv_integ);  /* models/lib/powertrain.spool:137 */
+        double v1 = ((fabs(t_defb47) < 1.0) ? 0.01*t_344420 + d->drv_integ : d->drv_integ);  /* models/lib/powertrain.spool:137 */
         if (d->drv_u != v0) {
             d->drv_u = v0;
             changed |= 3;
@@ -3702,7 +3702,7 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
         const double t_aecc25 = ((double)(d->sch_g < 2.5));
         const double t_fde312 = ((double)(d->sch_g < 3.5));
         const double t_0659a6 = ((double)(d->sch_g < 4.5));
-        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < 6.0) && (w->sch_v > ((d->sch_g < 1.5) ? AT6_lin1(AT6_t1_x, AT6_t1_z, 3, w->eng_throttle) : (t_aecc25 ? AT6_lin1(AT6_t2_x, AT6_t2_z, 3, w->eng_throttle) : (t_fde312 ? AT6_lin1(AT6_t3_x, AT6_t3_z, 3, w->eng_throttle) : (t_0659a6 ? AT6_lin1(AT6_t4_x, AT6_t4_z, 3, w->eng_throttle) : AT6_lin1(AT6_t5_x, AT6_t5_z, 3, w->eng_throttle))))))) ? 1.0 + d->sch_g : (((d->sch_g > 1.0) && (w->sch_v < (t_aecc25 ? AT6_lin1(AT6_t6_x, AT6_t6_z, 3, w->eng_throttle) : (t_fde312 ? AT6_lin1(AT6_t7_x, AT6_t7_z, 3, w->eng_throttle) : (t_0659a6 ? AT6_lin1(AT6_t8_x, AT6_t8_z, 3, w->eng_throttle) : ((d->sch_g < 5.5) ? AT6_lin1(AT6_t9_x, AT6_t9_z, 3, w->eng_throttle) : AT6_lin1(AT6_t10_x, AT6_t10_z, 3, w->eng_throttle))))))) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift6.spool:37 */
+        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < 6.0) && (w->sch_v > ((d->sch_g < 1.5) ? AT6_lin1(AT6_t1_x, AT6_t1_z, 3, w->eng_throttle) : (t_aecc25 ? AT6_lin1(AT6_t2_x, AT6_t2_z, 3, w->eng_throttle) : (t_fde312 ? AT6_lin1(AT6_t3_x, AT6_t3_z, 3, w->eng_throttle) : (t_0659a6 ? AT6_lin1(AT6_t4_x, AT6_t4_z, 3, w->eng_throttle) : AT6_lin1(AT6_t5_x, AT6_t5_z, 3, w->eng_throttle))))))) ? 1.0 + d->sch_g : (((w->sch_v < (t_aecc25 ? AT6_lin1(AT6_t6_x, AT6_t6_z, 3, w->eng_throttle) : (t_fde312 ? AT6_lin1(AT6_t7_x, AT6_t7_z, 3, w->eng_throttle) : (t_0659a6 ? AT6_lin1(AT6_t8_x, AT6_t8_z, 3, w->eng_throttle) : ((d->sch_g < 5.5) ? AT6_lin1(AT6_t9_x, AT6_t9_z, 3, w->eng_throttle) : AT6_lin1(AT6_t10_x, AT6_t10_z, 3, w->eng_throttle)))))) && (d->sch_g > 1.0)) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift6.spool:37 */
         if (d->sch_cmd != v0) {
             d->sch_cmd = v0;
             changed |= 1;
@@ -3714,7 +3714,7 @@ static int AT6_event_once(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk,
     }
     {
     if (t >= d->next_sample_17 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/shift6.spool:42 */
-        double v0 = ((d->sch_g != d->sch_cmd) ? t : d->sch_t_last);  /* models/lib/shift6.spool:43 */
+        double v0 = ((d->sch_cmd != d->sch_g) ? t : d->sch_t_last);  /* models/lib/shift6.spool:43 */
         double v1 = d->sch_cmd;  /* models/lib/shift6.spool:44 */
         if (d->sch_t_last != v0) {
             d->sch_t_last = v0;

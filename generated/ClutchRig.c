@@ -149,12 +149,12 @@ void ClutchRig_params_derive(const ClutchRig_params *p, ClutchRig_derived *q)
     q->pump_D = 3.141592653589793*p->pump_b_g*((p->pump_r_a1*p->pump_r_a1) - (t_efdb3b*t_efdb3b));  /* models/lib/hydraulics.spool:84 */
     q->pump_K2 = 0.02*q->pump_D;  /* models/lib/hydraulics.spool:82 */
     const double t_e5a7f9 = p->pump_e_c/p->pump_c_r;
-    q->pump_K1 = 31.41592653589793*q->pump_d_mg*(p->pump_c_r*p->pump_c_r*p->pump_c_r)/(p->pump_mu*(p->pump_d_d - p->pump_d_s))*(1.0 + 1.5*(t_e5a7f9*t_e5a7f9*t_e5a7f9));  /* models/lib/hydraulics.spool:88 */
+    q->pump_K1 = (p->pump_c_r*p->pump_c_r*p->pump_c_r)*(31.41592653589793*q->pump_d_mg)/(p->pump_mu*(p->pump_d_d - p->pump_d_s))*(1.0 + 1.5*(t_e5a7f9*t_e5a7f9*t_e5a7f9));  /* models/lib/hydraulics.spool:88 */
     q->pipe_p0 = p->p_line;  /* models/lib/hydraulics.spool:46 */
     q->relief_p_crack = p->p_line;  /* models/lib/hydraulics.spool:106 */
     q->prv_d = sqrt(4.0*p->prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
     q->q_7 = q->pump_D/6.283185307179586*p->pump_N_p;
-    q->q_8 = p->pump_N_p*(q->pump_K2/6.283185307179586);
+    q->q_8 = q->pump_K2/6.283185307179586*p->pump_N_p;
     q->q_9 = sin(p->prv_theta);
     q->q_10 = cos(p->prv_theta);
     q->q_11 = sqrt(2.0/p->prv_rho);
@@ -165,7 +165,7 @@ void ClutchRig_params_derive(const ClutchRig_params *p, ClutchRig_derived *q)
     q->q_16 = -p->prv_L_max;
     q->q_17 = -p->piston_k_seat;
     q->q_18 = 1.0/p->piston_gamma;
-    q->q_19 = p->piston_R_mean*(p->piston_mu*p->piston_n);
+    q->q_19 = p->piston_n*p->piston_mu*p->piston_R_mean;
     const double t_43fab0 = sin(p->prv_theta);
     const double t_a63f17 = cos(p->prv_theta);
     q->q_20 = -(t_43fab0*t_a63f17);
@@ -202,37 +202,37 @@ static void ClutchRig_solve_core(double t, const ClutchRig_state *x, const Clutc
     w->pump_dP = w->pump_out_p;  /* models/lib/hydraulics.spool:95 */
     w->pump_Q_lk = w->pump_dP*q->pump_K1 + q->q_8;  /* models/lib/hydraulics.spool:96 */
     w->pump_out_q = -(w->pump_Q_t - w->pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
-    w->relief_a_q = (d->rel_0 ? p->relief_G*(w->pump_out_p - q->relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
+    w->relief_a_q = (d->rel_0 ? (w->pump_out_p - q->relief_p_crack)*p->relief_G : 0.0);  /* models/lib/hydraulics.spool:111 */
     w->prv_work_p = x->piston_P;  /* models/lib/clutch.spool:57 */
     const double t_0a0746 = w->pump_out_p - w->prv_work_p;
-    w->prv_supply_q = (d->rel_1 ? t_0a0746*(p->prv_Cd*(3.14159265358979*x->prv_L*q->q_9*(q->prv_d - x->prv_L*q->q_9*q->q_10))*q->q_11)/sqrt(sqrt(t_0a0746*t_0a0746 + q->q_12)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->prv_supply_q = (d->rel_1 ? t_0a0746*(q->q_11*((q->prv_d - x->prv_L*q->q_9*q->q_10)*(3.14159265358979*x->prv_L*q->q_9)*p->prv_Cd))/sqrt(sqrt(q->q_12 + t_0a0746*t_0a0746)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pipe_a_q = -(w->prv_supply_q + (w->pump_out_q + w->relief_a_q));  /* models/clutch_rig.spool:26 */
     const double t_fa111b = x->pipe_p + p->pipe_pa;
     const double t_a8d029 = p->pipe_R*pow(p->pipe_pa/t_fa111b, q->q_13);
-    w->der_pipe_p = w->pipe_a_q*(p->pipe_beta0*(1.0 + t_a8d029)/(1.0 + p->pipe_beta0*t_a8d029/(p->pipe_gamma*t_fa111b))/p->pipe_V);  /* models/lib/hydraulics.spool:50 */
+    w->der_pipe_p = w->pipe_a_q*((1.0 + t_a8d029)*p->pipe_beta0/(1.0 + t_a8d029*p->pipe_beta0/(p->pipe_gamma*t_fa111b))/p->pipe_V);  /* models/lib/hydraulics.spool:50 */
     w->prv_u = d->pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->prv_F = p->prv_Kf*(p->prv_imin + w->prv_u*q->q_14);  /* models/lib/hydraulics.spool:157 */
+    w->prv_F = p->prv_Kf*(p->prv_imin + q->q_14*w->prv_u);  /* models/lib/hydraulics.spool:157 */
     w->der_prv_L = x->prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t_c1dff4 = x->prv_v/p->prv_v_stop;
-    w->prv_F_stop = (d->rel_2 ? (d->rel_3 ? 1.0 + t_c1dff4 : 0.0)*((x->prv_L - p->prv_L_max)*q->q_15) : (d->rel_4 ? (d->rel_5 ? 1.0 - t_c1dff4 : 0.0)*((x->prv_L + p->prv_L_max)*q->q_15) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_prv_v = (w->prv_F - p->prv_K*(x->prv_L + p->prv_L0) - x->prv_v*p->prv_D - p->prv_A*w->prv_work_p + w->prv_F_stop)/p->prv_M;  /* models/lib/hydraulics.spool:159 */
+    w->prv_F_stop = (d->rel_2 ? (x->prv_L - p->prv_L_max)*q->q_15*(d->rel_3 ? 1.0 + t_c1dff4 : 0.0) : (d->rel_4 ? (x->prv_L + p->prv_L_max)*q->q_15*(d->rel_5 ? 1.0 - t_c1dff4 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_prv_v = (w->prv_F - p->prv_K*(x->prv_L + p->prv_L0) - p->prv_D*x->prv_v - p->prv_A*w->prv_work_p + w->prv_F_stop)/p->prv_M;  /* models/lib/hydraulics.spool:159 */
     const double t_909034 = x->prv_L*q->q_9*q->q_10;
-    w->prv_tank_q = -(d->rel_6 ? w->prv_work_p*(q->q_11*(p->prv_Cd*(-3.14159265358979*x->prv_L*q->q_9*(q->prv_d + t_909034))))/sqrt(sqrt(w->prv_work_p*w->prv_work_p + q->q_12)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    w->prv_tank_q = -(d->rel_6 ? (q->prv_d + t_909034)*(q->q_9*(-3.14159265358979*x->prv_L))*p->prv_Cd*q->q_11*w->prv_work_p/sqrt(sqrt(w->prv_work_p*w->prv_work_p + q->q_12)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->prv_work_q = -w->prv_tank_q - w->prv_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_piston_x = x->piston_v;  /* models/lib/clutch.spool:58 */
     w->piston_Pf = (d->rel_7 ? x->piston_P + p->piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t_900ff2 = w->piston_Pf*p->piston_k_m;
+    const double t_669ab2 = p->piston_k_m*w->piston_Pf;
     const double t_7bc93d = x->piston_v/p->piston_v_s;
-    w->piston_F_drag = (t_900ff2 + p->piston_c_m + (w->piston_Pf*p->piston_k_s + p->piston_c_s - t_900ff2 - p->piston_c_m)*exp(-(t_7bc93d*t_7bc93d)))*tanh(x->piston_v/p->piston_v_eps);  /* models/lib/clutch.spool:65 */
+    w->piston_F_drag = (t_669ab2 + p->piston_c_m + (p->piston_k_s*w->piston_Pf + p->piston_c_s - t_669ab2 - p->piston_c_m)*exp(-(t_7bc93d*t_7bc93d)))*tanh(x->piston_v/p->piston_v_eps);  /* models/lib/clutch.spool:65 */
     const double t_f86549 = x->piston_x - p->piston_x_fill;
     const double t_85b4a4 = t_f86549/p->piston_dx_ref;
-    w->piston_F_eng = (d->rel_8 ? p->piston_k_pack*t_f86549*(1.0 + (t_85b4a4*t_85b4a4)) : 0.0)*(d->rel_9 ? 1.0 + x->piston_v/p->piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
-    w->piston_F_seat = (d->rel_10 ? (d->rel_11 ? 1.0 - x->piston_v/p->piston_v_seat : 0.0)*(x->piston_x*q->q_17) : 0.0);  /* models/lib/clutch.spool:69 */
+    w->piston_F_eng = (d->rel_9 ? 1.0 + x->piston_v/p->piston_v_pack : 0.0)*(d->rel_8 ? p->piston_k_pack*t_f86549*(1.0 + (t_85b4a4*t_85b4a4)) : 0.0);  /* models/lib/clutch.spool:68 */
+    w->piston_F_seat = (d->rel_10 ? x->piston_x*q->q_17*(d->rel_11 ? 1.0 - x->piston_v/p->piston_v_seat : 0.0) : 0.0);  /* models/lib/clutch.spool:69 */
     const double t_13001b = x->piston_P + p->piston_P_c;
-    w->der_piston_v = (p->piston_A*t_13001b - p->piston_K*(x->piston_x + p->piston_x0) - x->piston_v*p->piston_D - w->piston_F_drag - w->piston_F_eng + w->piston_F_seat)/p->piston_M;  /* models/lib/clutch.spool:59 */
+    w->der_piston_v = (t_13001b*p->piston_A - (x->piston_x + p->piston_x0)*p->piston_K - p->piston_D*x->piston_v - w->piston_F_drag - w->piston_F_eng + w->piston_F_seat)/p->piston_M;  /* models/lib/clutch.spool:59 */
     const double t_8d21b5 = x->piston_P + p->piston_pa;
     const double t_89a0e5 = p->piston_R*pow(p->piston_pa/t_8d21b5, q->q_18);
-    w->der_piston_P = (-w->prv_work_q - x->piston_v*p->piston_A)*(p->piston_beta0*(1.0 + t_89a0e5)/(1.0 + p->piston_beta0*t_89a0e5/(p->piston_gamma*t_8d21b5))/p->piston_V);  /* models/lib/clutch.spool:70 */
+    w->der_piston_P = (1.0 + t_89a0e5)*p->piston_beta0/(1.0 + t_89a0e5*p->piston_beta0/(t_8d21b5*p->piston_gamma))/p->piston_V*(-w->prv_work_q - p->piston_A*x->piston_v);  /* models/lib/clutch.spool:70 */
 }
 
 static void ClutchRig_solve(double t, const ClutchRig_state *x, const ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
@@ -253,8 +253,8 @@ static void ClutchRig_solve(double t, const ClutchRig_state *x, const ClutchRig_
     w->pump_inlet_q = t_9124b7;  /* models/lib/hydraulics.spool:98 */
     const double t_f86549 = x->piston_x - p->piston_x_fill;
     const double t_85b4a4 = t_f86549/p->piston_dx_ref;
-    const double t_15fa2f = (d->rel_8 ? p->piston_k_pack*t_f86549*(1.0 + (t_85b4a4*t_85b4a4)) : 0.0);
-    w->piston_T = t_15fa2f*q->q_19;  /* models/lib/clutch.spool:71 */
+    const double t_3fabf5 = (d->rel_8 ? p->piston_k_pack*t_f86549*(1.0 + (t_85b4a4*t_85b4a4)) : 0.0);
+    w->piston_T = t_3fabf5*q->q_19;  /* models/lib/clutch.spool:71 */
     w->tank_a_q = -(w->prv_tank_q + (w->pump_inlet_q - w->relief_a_q));  /* models/clutch_rig.spool:25 */
 }
 
@@ -289,8 +289,8 @@ static int ClutchRig_held_update(double t, const ClutchRig_state *x, ClutchRig_d
             flip[5] = 1;
     }
     const double t_c1dff4 = x->prv_v/p->prv_v_stop;
-    const double t_9ed453 = ((double)(1.0 + t_c1dff4 > 0.0));
-    c = t_9ed453;
+    const double t_bcdaa3 = ((double)(1.0 + t_c1dff4 > 0.0));
+    c = t_bcdaa3;
     if (d->rel_3 != c) {
         d->rel_3 = c;
         changed = 1;
@@ -338,8 +338,8 @@ static int ClutchRig_held_update(double t, const ClutchRig_state *x, ClutchRig_d
         if (flip)
             flip[11] = 1;
     }
-    const double t_fa1d38 = ((double)(1.0 + x->piston_v/p->piston_v_pack > 0.0));
-    c = t_fa1d38;
+    const double t_ff8740 = ((double)(1.0 + x->piston_v/p->piston_v_pack > 0.0));
+    c = t_ff8740;
     if (d->rel_9 != c) {
         d->rel_9 = c;
         changed = 1;
@@ -439,27 +439,27 @@ int ClutchRig_jac(double t, const ClutchRig_state *x, const ClutchRig_discrete *
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;
     const double t_fa111b = x->pipe_p + p->pipe_pa;
     const double t_93bbd1 = pow(p->pipe_pa/t_fa111b, q->q_13);
+    const double t_36e02c = p->pipe_R*(-(q->q_13*t_93bbd1*(1.0/t_fa111b)))*p->pipe_beta0;
     const double t_a8d029 = p->pipe_R*t_93bbd1;
-    const double t_a0d845 = p->pipe_beta0*(1.0 + t_a8d029);
-    const double t_a75562 = p->pipe_beta0*t_a8d029;
+    const double t_d5062e = t_a8d029*p->pipe_beta0;
     const double t_60b1c3 = p->pipe_gamma*t_fa111b;
-    const double t_87ba8b = 1.0 + t_a75562/t_60b1c3;
-    const double t_9c5132 = t_a0d845/t_87ba8b/p->pipe_V;
-    const double t_cb22ca = 3.14159265358979*x->prv_L*q->q_9;
+    const double t_bf3d99 = 1.0 + t_d5062e/t_60b1c3;
+    const double t_c087bf = (1.0 + t_a8d029)*p->pipe_beta0;
     const double t_909034 = x->prv_L*q->q_9*q->q_10;
     const double t_b59ae6 = q->prv_d - t_909034;
-    const double t_1449fa = p->prv_Cd*(t_cb22ca*t_b59ae6)*q->q_11;
+    const double t_c3ded6 = 3.14159265358979*x->prv_L*q->q_9;
+    const double t_214531 = q->q_11*(t_b59ae6*t_c3ded6*p->prv_Cd);
     const double t_c00b29 = x->pipe_p - x->piston_P;
+    const double t_1cef3c = t_214531*t_c00b29;
     const double t_3f7356 = sqrt(t_c00b29*t_c00b29 + q->q_12);
     const double t_89eff5 = sqrt(t_3f7356);
-    const double t_9f50e2 = t_c00b29*t_1449fa;
+    const double t_a42446 = (d->rel_1 ? t_1cef3c/t_89eff5 : 0.0);
     const double t_433b16 = 2.0*t_3f7356;
     const double t_47cfd5 = 2.0*t_89eff5;
     const double t_d8a357 = (t_89eff5*t_89eff5);
-    const double t_620c2d = (d->rel_1 ? t_1449fa/t_89eff5 - t_9f50e2*((t_c00b29 + t_c00b29)/t_433b16/t_47cfd5)/t_d8a357 : 0.0);
-    const double t_e6e23f = (d->rel_1 ? t_9f50e2/t_89eff5 : 0.0);
-    const double t_7e2983 = p->pipe_beta0*(p->pipe_R*(-(1.0/t_fa111b*(q->q_13*t_93bbd1))));
-    jac[0] = t_9c5132*(-(q->pump_K1 + (d->rel_12 ? p->relief_G : 0.0) + t_620c2d)) + (-(t_e6e23f + ((d->rel_12 ? p->relief_G*(x->pipe_p - q->relief_p_crack) : 0.0) - (q->q_7 - (x->pipe_p*q->pump_K1 + q->q_8))))*((t_7e2983/t_87ba8b - t_a0d845*(t_7e2983/t_60b1c3 - p->pipe_gamma*t_a75562/(t_60b1c3*t_60b1c3))/(t_87ba8b*t_87ba8b))/p->pipe_V));  /* d der(pipe.p) / d pipe.p */
+    const double t_ad32cb = (d->rel_1 ? t_214531/t_89eff5 - (t_c00b29 + t_c00b29)/t_433b16/t_47cfd5*t_1cef3c/t_d8a357 : 0.0);
+    const double t_dc92e6 = t_c087bf/t_bf3d99/p->pipe_V;
+    jac[0] = (t_36e02c/t_bf3d99 - (t_36e02c/t_60b1c3 - p->pipe_gamma*t_d5062e/(t_60b1c3*t_60b1c3))*t_c087bf/(t_bf3d99*t_bf3d99))/p->pipe_V*(-((d->rel_12 ? (x->pipe_p - q->relief_p_crack)*p->relief_G : 0.0) - (q->q_7 - (q->pump_K1*x->pipe_p + q->q_8)) + t_a42446)) + -(t_ad32cb + ((d->rel_12 ? p->relief_G : 0.0) + q->pump_K1))*t_dc92e6;  /* d der(pipe.p) / d pipe.p */
     jac[1] = 0.0;  /* d der(prv.L) / d pipe.p */
     jac[2] = 0.0;  /* d der(prv.v) / d pipe.p */
     jac[3] = 0.0;  /* d der(piston.x) / d pipe.p */
@@ -467,31 +467,31 @@ int ClutchRig_jac(double t, const ClutchRig_state *x, const ClutchRig_discrete *
     const double t_8d21b5 = x->piston_P + p->piston_pa;
     const double t_3c20ba = pow(p->piston_pa/t_8d21b5, q->q_18);
     const double t_89a0e5 = p->piston_R*t_3c20ba;
-    const double t_69420f = p->piston_beta0*(1.0 + t_89a0e5);
-    const double t_c71592 = p->piston_beta0*t_89a0e5;
-    const double t_adaa2a = p->piston_gamma*t_8d21b5;
-    const double t_02aa2f = 1.0 + t_c71592/t_adaa2a;
-    const double t_839fc7 = t_69420f/t_02aa2f/p->piston_V;
-    jac[5] = t_839fc7*t_620c2d;  /* d der(piston.P) / d pipe.p */
-    const double t_b52900 = (d->rel_1 ? t_c00b29*(q->q_11*(p->prv_Cd*(t_cb22ca*q->q_20 + t_b59ae6*q->q_21)))/t_89eff5 : 0.0);
-    jac[6] = t_9c5132*(-t_b52900);  /* d der(pipe.p) / d prv.L */
+    const double t_d78c6e = (1.0 + t_89a0e5)*p->piston_beta0;
+    const double t_3d7942 = t_89a0e5*p->piston_beta0;
+    const double t_92679a = t_8d21b5*p->piston_gamma;
+    const double t_c414da = 1.0 + t_3d7942/t_92679a;
+    const double t_8d70dd = t_d78c6e/t_c414da/p->piston_V;
+    jac[5] = t_8d70dd*t_ad32cb;  /* d der(piston.P) / d pipe.p */
+    const double t_3838e5 = (d->rel_1 ? t_c00b29*((t_b59ae6*q->q_21 + q->q_20*t_c3ded6)*p->prv_Cd*q->q_11)/t_89eff5 : 0.0);
+    jac[6] = t_dc92e6*(-t_3838e5);  /* d der(pipe.p) / d prv.L */
     jac[7] = 0.0;  /* d der(prv.L) / d prv.L */
     const double t_c1dff4 = x->prv_v/p->prv_v_stop;
-    const double t_f32c5a = (d->rel_3 ? 1.0 + t_c1dff4 : 0.0);
+    const double t_8552bd = (d->rel_3 ? 1.0 + t_c1dff4 : 0.0);
     const double t_994545 = (d->rel_5 ? 1.0 - t_c1dff4 : 0.0);
-    jac[8] = ((d->rel_2 ? t_f32c5a*q->q_15 : (d->rel_4 ? t_994545*q->q_15 : 0.0)) - p->prv_K)/p->prv_M;  /* d der(prv.v) / d prv.L */
+    jac[8] = ((d->rel_2 ? q->q_15*t_8552bd : (d->rel_4 ? t_994545*q->q_15 : 0.0)) - p->prv_K)/p->prv_M;  /* d der(prv.v) / d prv.L */
     jac[9] = 0.0;  /* d der(piston.x) / d prv.L */
     jac[10] = 0.0;  /* d der(piston.v) / d prv.L */
-    const double t_df32e1 = -3.14159265358979*x->prv_L*q->q_9;
     const double t_bda823 = q->prv_d + t_909034;
+    const double t_8fd501 = q->q_9*(-3.14159265358979*x->prv_L);
     const double t_c55a9c = sqrt(x->piston_P*x->piston_P + q->q_12);
     const double t_b8480c = sqrt(t_c55a9c);
-    jac[11] = t_839fc7*(-((d->rel_6 ? x->piston_P*(q->q_11*(p->prv_Cd*(t_df32e1*q->q_32 + t_bda823*q->q_33)))/t_b8480c : 0.0) - t_b52900));  /* d der(piston.P) / d prv.L */
+    jac[11] = t_8d70dd*(-((d->rel_6 ? x->piston_P*(q->q_11*((t_bda823*q->q_33 + q->q_32*t_8fd501)*p->prv_Cd))/t_b8480c : 0.0) - t_3838e5));  /* d der(piston.P) / d prv.L */
     jac[12] = 0.0;  /* d der(pipe.p) / d prv.v */
     jac[13] = 1.0;  /* d der(prv.L) / d prv.v */
     const double t_5138f8 = (x->prv_L - p->prv_L_max)*q->q_15;
     const double t_fcb5f9 = (x->prv_L + p->prv_L_max)*q->q_15;
-    jac[14] = ((d->rel_2 ? t_5138f8*(d->rel_3 ? q->q_22 : 0.0) : (d->rel_4 ? t_fcb5f9*(d->rel_5 ? q->q_23 : 0.0) : 0.0)) - p->prv_D)/p->prv_M;  /* d der(prv.v) / d prv.v */
+    jac[14] = ((d->rel_2 ? (d->rel_3 ? q->q_22 : 0.0)*t_5138f8 : (d->rel_4 ? t_fcb5f9*(d->rel_5 ? q->q_23 : 0.0) : 0.0)) - p->prv_D)/p->prv_M;  /* d der(prv.v) / d prv.v */
     jac[15] = 0.0;  /* d der(piston.x) / d prv.v */
     jac[16] = 0.0;  /* d der(piston.v) / d prv.v */
     jac[17] = 0.0;  /* d der(piston.P) / d prv.v */
@@ -499,13 +499,13 @@ int ClutchRig_jac(double t, const ClutchRig_state *x, const ClutchRig_discrete *
     jac[19] = 0.0;  /* d der(prv.L) / d piston.x */
     jac[20] = 0.0;  /* d der(prv.v) / d piston.x */
     jac[21] = 0.0;  /* d der(piston.x) / d piston.x */
-    const double t_842603 = (d->rel_9 ? 1.0 + x->piston_v/p->piston_v_pack : 0.0);
+    const double t_7ced43 = (d->rel_11 ? 1.0 - x->piston_v/p->piston_v_seat : 0.0);
+    const double t_662f5d = (d->rel_9 ? 1.0 + x->piston_v/p->piston_v_pack : 0.0);
     const double t_f86549 = x->piston_x - p->piston_x_fill;
     const double t_85b4a4 = t_f86549/p->piston_dx_ref;
-    const double t_e77845 = 1.0 + (t_85b4a4*t_85b4a4);
     const double t_2f2c29 = p->piston_k_pack*t_f86549;
-    const double t_7ced43 = (d->rel_11 ? 1.0 - x->piston_v/p->piston_v_seat : 0.0);
-    jac[22] = (q->q_25 - t_842603*(d->rel_8 ? p->piston_k_pack*t_e77845 + t_2f2c29*(2.0*t_85b4a4*q->q_26) : 0.0) + (d->rel_10 ? t_7ced43*q->q_17 : 0.0))/p->piston_M;  /* d der(piston.v) / d piston.x */
+    const double t_a403ed = 1.0 + (t_85b4a4*t_85b4a4);
+    jac[22] = ((d->rel_10 ? t_7ced43*q->q_17 : 0.0) + (q->q_25 - t_662f5d*(d->rel_8 ? q->q_26*(2.0*t_85b4a4)*t_2f2c29 + t_a403ed*p->piston_k_pack : 0.0)))/p->piston_M;  /* d der(piston.v) / d piston.x */
     jac[23] = 0.0;  /* d der(piston.P) / d piston.x */
     jac[24] = 0.0;  /* d der(pipe.p) / d piston.v */
     jac[25] = 0.0;  /* d der(prv.L) / d piston.v */
@@ -515,26 +515,26 @@ int ClutchRig_jac(double t, const ClutchRig_state *x, const ClutchRig_discrete *
     const double t_13001b = x->piston_P + p->piston_P_c;
     const double t_0918f9 = (d->rel_7 ? t_13001b : 0.0);
     const double t_15d4d6 = p->piston_k_m*t_0918f9;
-    const double t_8805bb = p->piston_c_s + p->piston_k_s*t_0918f9 - t_15d4d6 - p->piston_c_m;
+    const double t_7c9eac = p->piston_k_s*t_0918f9 + p->piston_c_s - t_15d4d6 - p->piston_c_m;
     const double t_7bc93d = x->piston_v/p->piston_v_s;
     const double t_2ed61f = exp(-(t_7bc93d*t_7bc93d));
-    const double t_15fa2f = (d->rel_8 ? t_2f2c29*t_e77845 : 0.0);
+    const double t_3fabf5 = (d->rel_8 ? t_2f2c29*t_a403ed : 0.0);
     const double t_e31b03 = x->piston_x*q->q_17;
-    jac[28] = (q->q_27 - (t_662833*(t_8805bb*(t_2ed61f*(-(2.0*t_7bc93d*q->q_28)))) + (p->piston_c_m + t_15d4d6 + t_2ed61f*t_8805bb)*((1.0 - (t_662833*t_662833))*q->q_29)) - t_15fa2f*(d->rel_9 ? q->q_30 : 0.0) + (d->rel_10 ? t_e31b03*(d->rel_11 ? q->q_31 : 0.0) : 0.0))/p->piston_M;  /* d der(piston.v) / d piston.v */
-    jac[29] = t_839fc7*q->q_34;  /* d der(piston.P) / d piston.v */
-    const double t_fac866 = (d->rel_1 ? -t_1449fa/t_89eff5 - t_9f50e2*((-t_c00b29 - t_c00b29)/t_433b16/t_47cfd5)/t_d8a357 : 0.0);
-    jac[30] = t_9c5132*(-t_fac866);  /* d der(pipe.p) / d piston.P */
+    jac[28] = (q->q_27 - ((1.0 - (t_662833*t_662833))*q->q_29*(t_7c9eac*t_2ed61f + (p->piston_c_m + t_15d4d6)) + t_662833*(t_2ed61f*(-(q->q_28*(2.0*t_7bc93d)))*t_7c9eac)) - (d->rel_9 ? q->q_30 : 0.0)*t_3fabf5 + (d->rel_10 ? (d->rel_11 ? q->q_31 : 0.0)*t_e31b03 : 0.0))/p->piston_M;  /* d der(piston.v) / d piston.v */
+    jac[29] = t_8d70dd*q->q_34;  /* d der(piston.P) / d piston.v */
+    const double t_55afe8 = (d->rel_1 ? -t_214531/t_89eff5 - (-t_c00b29 - t_c00b29)/t_433b16/t_47cfd5*t_1cef3c/t_d8a357 : 0.0);
+    jac[30] = -t_55afe8*t_dc92e6;  /* d der(pipe.p) / d piston.P */
     jac[31] = 0.0;  /* d der(prv.L) / d piston.P */
     jac[32] = q->q_24;  /* d der(prv.v) / d piston.P */
     jac[33] = 0.0;  /* d der(piston.x) / d piston.P */
     const double t_55fc9a = (d->rel_7 ? 1.0 : 0.0);
     const double t_13fd49 = p->piston_k_m*t_55fc9a;
-    jac[34] = (p->piston_A - t_662833*(t_13fd49 + t_2ed61f*(p->piston_k_s*t_55fc9a - t_13fd49)))/p->piston_M;  /* d der(piston.v) / d piston.P */
-    const double t_e1d8cb = q->q_11*(p->prv_Cd*(t_df32e1*t_bda823));
-    const double t_b5ab33 = x->piston_P*t_e1d8cb;
-    const double t_c3c895 = x->piston_v*p->piston_A;
-    const double t_07c723 = p->piston_beta0*(p->piston_R*(-(1.0/t_8d21b5*(q->q_18*t_3c20ba))));
-    jac[35] = t_839fc7*(-((d->rel_6 ? t_e1d8cb/t_b8480c - t_b5ab33*((x->piston_P + x->piston_P)/(2.0*t_c55a9c)/(2.0*t_b8480c))/(t_b8480c*t_b8480c) : 0.0) - t_fac866)) + (-((d->rel_6 ? t_b5ab33/t_b8480c : 0.0) - t_e6e23f) - t_c3c895)*((t_07c723/t_02aa2f - t_69420f*(t_07c723/t_adaa2a - p->piston_gamma*t_c71592/(t_adaa2a*t_adaa2a))/(t_02aa2f*t_02aa2f))/p->piston_V);  /* d der(piston.P) / d piston.P */
+    jac[34] = (p->piston_A - (t_13fd49 + (p->piston_k_s*t_55fc9a - t_13fd49)*t_2ed61f)*t_662833)/p->piston_M;  /* d der(piston.v) / d piston.P */
+    const double t_0898e7 = t_bda823*t_8fd501*p->prv_Cd*q->q_11;
+    const double t_397d10 = x->piston_P*t_0898e7;
+    const double t_eec9ed = p->piston_A*x->piston_v;
+    const double t_b304a5 = p->piston_R*(-(1.0/t_8d21b5*(t_3c20ba*q->q_18)))*p->piston_beta0;
+    jac[35] = (-((d->rel_6 ? t_397d10/t_b8480c : 0.0) - t_a42446) - t_eec9ed)*((t_b304a5/t_c414da - (t_b304a5/t_92679a - t_3d7942*p->piston_gamma/(t_92679a*t_92679a))*t_d78c6e/(t_c414da*t_c414da))/p->piston_V) + t_8d70dd*(-((d->rel_6 ? t_0898e7/t_b8480c - t_397d10*((x->piston_P + x->piston_P)/(2.0*t_c55a9c)/(2.0*t_b8480c))/(t_b8480c*t_b8480c) : 0.0) - t_55afe8));  /* d der(piston.P) / d piston.P */
     return 1;
 }
 
@@ -549,8 +549,8 @@ void ClutchRig_roots(double t, const ClutchRig_state *x, const ClutchRig_discret
     const double t_ff3446 = x->prv_L - p->prv_L_max;
     g[2] = t_ff3446;
     const double t_c1dff4 = x->prv_v/p->prv_v_stop;
-    const double t_31aad7 = 1.0 + t_c1dff4;
-    g[3] = t_31aad7;
+    const double t_cb888b = 1.0 + t_c1dff4;
+    g[3] = t_cb888b;
     g[4] = x->prv_L - q->q_16;
     const double t_60abce = 1.0 - t_c1dff4;
     g[5] = t_60abce;
@@ -559,8 +559,8 @@ void ClutchRig_roots(double t, const ClutchRig_state *x, const ClutchRig_discret
     g[7] = t_13001b;
     const double t_f86549 = x->piston_x - p->piston_x_fill;
     g[8] = t_f86549;
-    const double t_fe0b69 = 1.0 + x->piston_v/p->piston_v_pack;
-    g[9] = t_fe0b69;
+    const double t_e3e101 = 1.0 + x->piston_v/p->piston_v_pack;
+    g[9] = t_e3e101;
     g[10] = x->piston_x;
     const double t_070576 = 1.0 - x->piston_v/p->piston_v_seat;
     g[11] = t_070576;
@@ -632,8 +632,8 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
     }
     {
     if (t >= d->next_sample_1 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->pid_ref_ok + 6894.757293168361*(d->pid_e*d->pid_kp + pre->pid_integ + d->pid_e*(d->pid_ki*p->pid_Ts) + d->pid_kd*p->pid_N_d*(d->pid_e - pre->pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->pid_K*p->pid_L0 + d->pid_p_cmd*p->pid_A)/p->pid_Kf - p->pid_imin)*p->pid_umax/(p->pid_imax - p->pid_imin);  /* models/lib/clutch.spool:172 */
+        double v0 = d->pid_ref_ok + 6894.757293168361*(d->pid_e*(p->pid_Ts*d->pid_ki) + (pre->pid_integ + d->pid_e*d->pid_kp) + p->pid_N_d*d->pid_kd*(d->pid_e - pre->pid_e_f));  /* models/lib/clutch.spool:171 */
+        double v1 = p->pid_umax*((d->pid_p_cmd*p->pid_A + p->pid_L0*p->pid_K)/p->pid_Kf - p->pid_imin)/(p->pid_imax - p->pid_imin);  /* models/lib/clutch.spool:172 */
         if (d->pid_p_cmd != v0) {
             d->pid_p_cmd = v0;
             changed |= 1;
@@ -653,10 +653,10 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
     if (t >= d->next_sample_2 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->pid_e) < p->pid_e_max) ? fmin(fmax(d->pid_u_pid, p->pid_u_lo), p->pid_u_hi) : pre->pid_u_cmd);  /* models/lib/clutch.spool:176 */
         const double t_54ff17 = ((double)(fabs(d->pid_e) < p->pid_e_max));
-        const double t_491b0d = d->pid_e*(d->pid_ki*p->pid_Ts);
-        double v1 = ((!(fabs(pre->pid_integ) <= p->pid_integ_max)) ? 0.0 : ((!t_54ff17) ? pre->pid_integ : ((((d->pid_u_pid > p->pid_u_hi) && (d->pid_e > 0.0)) || ((d->pid_u_pid < p->pid_u_lo) && (d->pid_e < 0.0))) ? pre->pid_integ : fmin(fmax(pre->pid_integ + t_491b0d, -p->pid_integ_max), p->pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_54ff3e = d->pid_e*(p->pid_Ts*d->pid_ki);
+        double v1 = ((!(fabs(pre->pid_integ) <= p->pid_integ_max)) ? 0.0 : ((!t_54ff17) ? pre->pid_integ : ((((d->pid_e > 0.0) && (d->pid_u_pid > p->pid_u_hi)) || ((d->pid_e < 0.0) && (d->pid_u_pid < p->pid_u_lo))) ? pre->pid_integ : fmin(fmax(pre->pid_integ + t_54ff3e, -p->pid_integ_max), p->pid_integ_max))));  /* models/lib/clutch.spool:180 */
         const double t_1d578c = d->pid_e - pre->pid_e_f;
-        double v2 = ((!(fabs(pre->pid_e_f) <= p->pid_e_max)) ? 0.0 : (t_54ff17 ? pre->pid_e_f + t_1d578c*(p->pid_Ts*p->pid_N_d) : pre->pid_e_f));  /* models/lib/clutch.spool:184 */
+        double v2 = ((!(fabs(pre->pid_e_f) <= p->pid_e_max)) ? 0.0 : (t_54ff17 ? pre->pid_e_f + p->pid_N_d*p->pid_Ts*t_1d578c : pre->pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->pid_u_cmd != v0) {
             d->pid_u_cmd = v0;
             changed |= 1;

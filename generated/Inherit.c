@@ -44,7 +44,7 @@ static void Inherit_solve_core(double t, const Inherit_state *x, const Inherit_d
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->plant_y = x->plant_lag_y;  /* examples/inherit.spool:19 */
     w->der_plant_lag_y = (q->q_0 - x->plant_lag_y)/p->plant_lag_T;  /* examples/inherit.spool:7 */
-    w->der_slow_y = (w->plant_y*p->slow_K - x->slow_y)/p->slow_T;  /* examples/inherit.spool:7 */
+    w->der_slow_y = (p->slow_K*w->plant_y - x->slow_y)/p->slow_T;  /* examples/inherit.spool:7 */
 }
 
 static void Inherit_solve(double t, const Inherit_state *x, const Inherit_discrete *d, Inherit_work *wk, const Inherit_inputs *u,

@@ -80,13 +80,13 @@ static void Packs_solve(double t, const Packs_state *x, const Packs_discrete *d,
     w->c_1_torque = x->c_1_p*q->q_0;  /* examples/arrays.spool:19 */
     w->weighted_1 = p->share_1*w->c_1_torque;  /* examples/arrays.spool:30 */
     w->c_2_torque = x->c_2_p*q->q_1;  /* examples/arrays.spool:19 */
-    w->weighted_2 = p->share_2*w->c_2_torque;  /* examples/arrays.spool:30 */
-    w->c_3_torque = x->c_3_p*q->q_2;  /* examples/arrays.spool:19 */
+    w->weighted_2 = w->c_2_torque*p->share_2;  /* examples/arrays.spool:30 */
+    w->c_3_torque = q->q_2*x->c_3_p;  /* examples/arrays.spool:19 */
     w->weighted_3 = p->share_3*w->c_3_torque;  /* examples/arrays.spool:30 */
     w->c_4_torque = x->c_4_p*q->q_3;  /* examples/arrays.spool:19 */
     w->weighted_4 = w->c_4_torque*p->share_4;  /* examples/arrays.spool:30 */
-    w->total = w->weighted_1 + w->weighted_2 + w->weighted_3 + w->weighted_4;  /* examples/arrays.spool:34 */
-    w->src_out_q = -(w->c_4_a_q + (w->c_3_a_q + (w->c_1_a_q + w->c_2_a_q)));  /* examples/arrays.spool:29 */
+    w->total = w->weighted_4 + (w->weighted_3 + (w->weighted_1 + w->weighted_2));  /* examples/arrays.spool:34 */
+    w->src_out_q = -(w->c_4_a_q + (w->c_2_a_q + w->c_1_a_q + w->c_3_a_q));  /* examples/arrays.spool:29 */
 }
 
 void Packs_init(double t0, const Packs_inputs *u, const Packs_params *p, const Packs_derived *q, Packs_state *x,

@@ -34,8 +34,8 @@ static void Robertson_solve_core(double t, const Robertson_state *x, const Rober
     const Robertson_params *p, const Robertson_derived *q, Robertson_vars *w)
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    w->der_y1 = x->y3*(10000.0*x->y2) - 0.04*x->y1;  /* examples/robertson.spool:10 */
-    w->der_y3 = x->y2*(30000000.0*x->y2);  /* examples/robertson.spool:11 */
+    w->der_y1 = 10000.0*x->y2*x->y3 - 0.04*x->y1;  /* examples/robertson.spool:10 */
+    w->der_y3 = 30000000.0*x->y2*x->y2;  /* examples/robertson.spool:11 */
     w->der_y2 = -w->der_y1 - w->der_y3;  /* examples/robertson.spool:12 */
 }
 

@@ -40,14 +40,14 @@ void SteadyStart_params_default(SteadyStart_params *p)
 void SteadyStart_params_derive(const SteadyStart_params *p, SteadyStart_derived *q)
 {
     (void)p; (void)q;
-    q->q_0 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
+    q->q_0 = p->o1_Cd*p->o1_A*sqrt(2.0/p->o1_rho);
     q->q_1 = p->o1_dp_lam*p->o1_dp_lam;
-    q->q_2 = p->o2_A*p->o2_Cd*sqrt(2.0/p->o2_rho);
+    q->q_2 = sqrt(2.0/p->o2_rho)*(p->o2_A*p->o2_Cd);
     q->q_3 = p->o2_dp_lam*p->o2_dp_lam;
     q->q_4 = 1.0/p->vol_gamma;
     q->q_5 = 2.0*p->lag_k;
-    const double t_bca1e0 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
-    q->q_6 = -t_bca1e0;
+    const double t_48b285 = p->o1_Cd*p->o1_A*sqrt(2.0/p->o1_rho);
+    q->q_6 = -t_48b285;
     q->q_7 = -1.0/p->lag_T;
 }
 
@@ -64,11 +64,11 @@ static void SteadyStart_solve_core(double t, const SteadyStart_state *x, const S
     w->o1_b_p = x->vol_p;  /* models/lib/hydraulics.spool:49 */
     const double t_9b025e = w->src_out_p - w->o1_b_p;
     w->src_out_q = -(t_9b025e*q->q_0/sqrt(sqrt(t_9b025e*t_9b025e + q->q_1)));  /* models/lib/hydraulics.spool:62 */
-    w->o2_a_q = w->o1_b_p*q->q_2/sqrt(sqrt(w->o1_b_p*w->o1_b_p + q->q_3));  /* models/lib/hydraulics.spool:62 */
+    w->o2_a_q = q->q_2*w->o1_b_p/sqrt(sqrt(w->o1_b_p*w->o1_b_p + q->q_3));  /* models/lib/hydraulics.spool:62 */
     w->vol_a_q = -(w->o2_a_q + w->src_out_q);  /* examples/steady_start.spool:26 */
     const double t_4c93a7 = x->vol_p + p->vol_pa;
-    const double t_7c6936 = p->vol_R*pow(p->vol_pa/t_4c93a7, q->q_4);
-    w->der_vol_p = w->vol_a_q*(p->vol_beta0*(1.0 + t_7c6936)/(1.0 + p->vol_beta0*t_7c6936/(p->vol_gamma*t_4c93a7))/p->vol_V);  /* models/lib/hydraulics.spool:50 */
+    const double t_7fc946 = pow(p->vol_pa/t_4c93a7, q->q_4)*p->vol_R;
+    w->der_vol_p = (1.0 + t_7fc946)*p->vol_beta0/(1.0 + p->vol_beta0*t_7fc946/(t_4c93a7*p->vol_gamma))/p->vol_V*w->vol_a_q;  /* models/lib/hydraulics.spool:50 */
     w->der_lag_y = (q->q_5 - x->lag_y)/p->lag_T;  /* examples/steady_start.spool:15 */
 }
 
@@ -91,34 +91,34 @@ static void SteadyStart_init_newton(double t, const SteadyStart_inputs *u, const
     double r[2], J[4];
     int i, c, m;
     (void)t; (void)u; (void)p; (void)q; (void)x; (void)d; (void)wk;
+    const double t_4ae7d6 = sqrt(2.0/p->o2_rho)*(p->o2_A*p->o2_Cd);
+    const double t_0f5583 = t_4ae7d6*x->vol_p;
+    const double t_42d6bf = p->o2_dp_lam*p->o2_dp_lam;
+    const double t_bc9473 = sqrt(x->vol_p*x->vol_p + t_42d6bf);
+    const double t_f55dd3 = sqrt(t_bc9473);
+    const double t_e56ceb = p->src_p - x->vol_p;
+    const double t_48b285 = p->o1_Cd*p->o1_A*sqrt(2.0/p->o1_rho);
+    const double t_374cb6 = t_e56ceb*t_48b285;
+    const double t_fc53bf = p->o1_dp_lam*p->o1_dp_lam;
+    const double t_6c1114 = sqrt(t_fc53bf + t_e56ceb*t_e56ceb);
+    const double t_656e47 = sqrt(t_6c1114);
+    const double t_2dd5c3 = -(t_0f5583/t_f55dd3 - t_374cb6/t_656e47);
     const double t_4c93a7 = x->vol_p + p->vol_pa;
     const double t_6f012c = p->vol_pa/t_4c93a7;
     const double t_4001c1 = 1.0/p->vol_gamma;
     const double t_494bb1 = pow(t_6f012c, t_4001c1);
-    const double t_92ad6c = p->vol_R*t_494bb1;
-    const double t_34e069 = p->vol_beta0*(1.0 + t_92ad6c);
-    const double t_de900a = p->vol_beta0*t_92ad6c;
-    const double t_68a96a = p->vol_gamma*t_4c93a7;
-    const double t_ddecf7 = 1.0 + t_de900a/t_68a96a;
-    const double t_7178d0 = t_34e069/t_ddecf7/p->vol_V;
-    const double t_a6280a = p->o2_A*p->o2_Cd*sqrt(2.0/p->o2_rho);
-    const double t_814fd4 = x->vol_p*t_a6280a;
-    const double t_42d6bf = p->o2_dp_lam*p->o2_dp_lam;
-    const double t_6d6831 = sqrt(t_42d6bf + x->vol_p*x->vol_p);
-    const double t_4b9595 = sqrt(t_6d6831);
-    const double t_bca1e0 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
-    const double t_e56ceb = p->src_p - x->vol_p;
-    const double t_e11bcd = t_bca1e0*t_e56ceb;
-    const double t_fc53bf = p->o1_dp_lam*p->o1_dp_lam;
-    const double t_6c1114 = sqrt(t_fc53bf + t_e56ceb*t_e56ceb);
-    const double t_656e47 = sqrt(t_6c1114);
-    const double t_f7dde8 = -(t_814fd4/t_4b9595 - t_e11bcd/t_656e47);
-    r[0] = t_7178d0*t_f7dde8;  /* examples/steady_start.spool:30 */
+    const double t_e86334 = t_494bb1*p->vol_R;
+    const double t_642ec8 = p->vol_beta0*(1.0 + t_e86334);
+    const double t_39f68d = p->vol_beta0*t_e86334;
+    const double t_83820e = t_4c93a7*p->vol_gamma;
+    const double t_05b90b = 1.0 + t_39f68d/t_83820e;
+    const double t_d8155f = t_642ec8/t_05b90b/p->vol_V;
+    r[0] = t_2dd5c3*t_d8155f;  /* examples/steady_start.spool:30 */
     const double t_80e354 = 2.0*p->lag_k;
     r[1] = (t_80e354 - x->lag_y)/p->lag_T;  /* examples/steady_start.spool:31 */
-    const double t_3147eb = -t_bca1e0;
-    const double t_e0d50d = p->vol_beta0*(p->vol_R*(-(1.0/t_4c93a7*(t_4001c1*t_494bb1))));
-    J[0] = t_7178d0*(-(t_a6280a/t_4b9595 - t_814fd4*((x->vol_p + x->vol_p)/(2.0*t_6d6831)/(2.0*t_4b9595))/(t_4b9595*t_4b9595) - (t_3147eb/t_656e47 - t_e11bcd*((-t_e56ceb - t_e56ceb)/(2.0*t_6c1114)/(2.0*t_656e47))/(t_656e47*t_656e47)))) + t_f7dde8*((t_e0d50d/t_ddecf7 - t_34e069*(t_e0d50d/t_68a96a - p->vol_gamma*t_de900a/(t_68a96a*t_68a96a))/(t_ddecf7*t_ddecf7))/p->vol_V);
+    const double t_12e7c7 = p->vol_beta0*(-(t_494bb1*t_4001c1*(1.0/t_4c93a7))*p->vol_R);
+    const double t_6dacac = -t_48b285;
+    J[0] = (t_12e7c7/t_05b90b - (t_12e7c7/t_83820e - t_39f68d*p->vol_gamma/(t_83820e*t_83820e))*t_642ec8/(t_05b90b*t_05b90b))/p->vol_V*t_2dd5c3 + -(t_4ae7d6/t_f55dd3 - (x->vol_p + x->vol_p)/(2.0*t_bc9473)/(2.0*t_f55dd3)*t_0f5583/(t_f55dd3*t_f55dd3) - (t_6dacac/t_656e47 - t_374cb6*((-t_e56ceb - t_e56ceb)/(2.0*t_6c1114)/(2.0*t_656e47))/(t_656e47*t_656e47)))*t_d8155f;
     J[1] = 0.0;
     J[2] = 0.0;
     const double t_2c8899 = -1.0/p->lag_T;
@@ -201,30 +201,30 @@ int SteadyStart_jac(double t, const SteadyStart_state *x, const SteadyStart_disc
     const SteadyStart_params *p, const SteadyStart_derived *q, double *jac)
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;
-    const double t_4c93a7 = x->vol_p + p->vol_pa;
-    const double t_6f012c = p->vol_pa/t_4c93a7;
-    const double t_794bf9 = pow(t_6f012c, q->q_4);
-    const double t_7c6936 = p->vol_R*t_794bf9;
-    const double t_69b798 = p->vol_beta0*(1.0 + t_7c6936);
-    const double t_24177c = p->vol_beta0*t_7c6936;
-    const double t_68a96a = p->vol_gamma*t_4c93a7;
-    const double t_b93c7d = 1.0 + t_24177c/t_68a96a;
-    const double t_15721e = t_69b798/t_b93c7d/p->vol_V;
     const double t_c89c77 = x->vol_p*x->vol_p;
     const double t_a46e6c = sqrt(t_c89c77 + q->q_3);
     const double t_3bef36 = sqrt(t_a46e6c);
-    const double t_37ecd8 = x->vol_p*q->q_2;
     const double t_d2709d = x->vol_p + x->vol_p;
+    const double t_a6ac24 = q->q_2*x->vol_p;
     const double t_e56ceb = p->src_p - x->vol_p;
     const double t_781677 = t_e56ceb*t_e56ceb;
     const double t_bf83d5 = sqrt(t_781677 + q->q_1);
     const double t_9210bf = sqrt(t_bf83d5);
     const double t_486140 = t_e56ceb*q->q_0;
     const double t_b96dbb = -t_e56ceb - t_e56ceb;
+    const double t_4c93a7 = x->vol_p + p->vol_pa;
+    const double t_6f012c = p->vol_pa/t_4c93a7;
+    const double t_794bf9 = pow(t_6f012c, q->q_4);
+    const double t_7fc946 = t_794bf9*p->vol_R;
+    const double t_9ec2e6 = (1.0 + t_7fc946)*p->vol_beta0;
+    const double t_61fec7 = p->vol_beta0*t_7fc946;
+    const double t_83820e = t_4c93a7*p->vol_gamma;
+    const double t_37d3fe = 1.0 + t_61fec7/t_83820e;
+    const double t_10e04c = t_9ec2e6/t_37d3fe/p->vol_V;
     const double t_3977a8 = 1.0/t_4c93a7;
-    const double t_01691d = p->vol_beta0*(p->vol_R*(-(t_3977a8*(q->q_4*t_794bf9))));
-    const double t_e85147 = (t_68a96a*t_68a96a);
-    jac[0] = t_15721e*(-(q->q_2/t_3bef36 - t_37ecd8*(t_d2709d/(2.0*t_a46e6c)/(2.0*t_3bef36))/(t_3bef36*t_3bef36) - (q->q_6/t_9210bf - t_486140*(t_b96dbb/(2.0*t_bf83d5)/(2.0*t_9210bf))/(t_9210bf*t_9210bf)))) + (-(t_37ecd8/t_3bef36 - t_486140/t_9210bf)*((t_01691d/t_b93c7d - t_69b798*(t_01691d/t_68a96a - p->vol_gamma*t_24177c/t_e85147)/(t_b93c7d*t_b93c7d))/p->vol_V));  /* d der(vol.p) / d vol.p */
+    const double t_a9b2bf = p->vol_beta0*(-(t_794bf9*q->q_4*t_3977a8)*p->vol_R);
+    const double t_895f9d = (t_83820e*t_83820e);
+    jac[0] = -(q->q_2/t_3bef36 - t_d2709d/(2.0*t_a46e6c)/(2.0*t_3bef36)*t_a6ac24/(t_3bef36*t_3bef36) - (q->q_6/t_9210bf - t_486140*(t_b96dbb/(2.0*t_bf83d5)/(2.0*t_9210bf))/(t_9210bf*t_9210bf)))*t_10e04c + (-(t_a6ac24/t_3bef36 - t_486140/t_9210bf)*((t_a9b2bf/t_37d3fe - t_9ec2e6*(t_a9b2bf/t_83820e - t_61fec7*p->vol_gamma/t_895f9d)/(t_37d3fe*t_37d3fe))/p->vol_V));  /* d der(vol.p) / d vol.p */
     jac[1] = 0.0;  /* d der(lag.y) / d vol.p */
     jac[2] = 0.0;  /* d der(vol.p) / d lag.y */
     jac[3] = q->q_7;  /* d der(lag.y) / d lag.y */

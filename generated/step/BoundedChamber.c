@@ -29,9 +29,9 @@ void BoundedChamber_params_default(BoundedChamber_params *p)
 void BoundedChamber_params_derive(const BoundedChamber_params *p, BoundedChamber_derived *q)
 {
     (void)p; (void)q;
-    q->q_0 = p->beta/p->V*p->Cd*p->A*sqrt(2.0*p->ps/p->rho);
-    const double t_7ac89e = p->beta/p->V*p->Cd*p->A*sqrt(2.0*p->ps/p->rho);
-    q->q_1 = -t_7ac89e/p->ps;
+    q->q_0 = p->Cd*(p->beta/p->V)*p->A*sqrt(2.0*p->ps/p->rho);
+    const double t_f9ce4a = p->Cd*(p->beta/p->V)*p->A*sqrt(2.0*p->ps/p->rho);
+    q->q_1 = -t_f9ce4a/p->ps;
     q->q_2 = 1.0/p->ps;
 }
 

@@ -46,7 +46,7 @@ static void Inherit_solve_core(double t, const Inherit_state *x, const Inherit_d
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->plant_y = x->plant_lag_y;  /* examples/inherit.spool:19 */
     w->der_plant_lag_y = (q->q_0 - x->plant_lag_y)/p->plant_lag_T;  /* examples/inherit.spool:7 */
-    w->der_slow_y = (w->plant_y*p->slow_K - x->slow_y)/p->slow_T;  /* examples/inherit.spool:7 */
+    w->der_slow_y = (p->slow_K*w->plant_y - x->slow_y)/p->slow_T;  /* examples/inherit.spool:7 */
 }
 
 static void Inherit_solve(double t, const Inherit_state *x, const Inherit_discrete *d, Inherit_work *wk, const Inherit_inputs *u,
@@ -151,7 +151,7 @@ static void Inherit_rt_der(double t, const Inherit_state *x, const Inherit_discr
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;
     const double t_89dd78 = q->q_0 - x->plant_lag_y;
     f[0] = t_89dd78*q->q_4;  /* examples/inherit.spool:7 */
-    f[1] = (x->plant_lag_y*p->slow_K - x->slow_y)*q->q_5;  /* examples/inherit.spool:7 */
+    f[1] = q->q_5*(p->slow_K*x->plant_lag_y - x->slow_y);  /* examples/inherit.spool:7 */
 }
 
 #define Inherit_GAMMA 1.7071067811865475  /* ROS2's gamma, 1 + 1/sqrt(2) */
@@ -164,8 +164,8 @@ int Inherit_step(double t, Inherit_state *x, const Inherit_discrete *d, Inherit_
     const double t_89dd78 = q->q_0 - x->plant_lag_y;
     const double t_429768 = t_89dd78*q->q_4;
     f0[0] = t_429768;  /* examples/inherit.spool:7 */
-    const double t_3ddfb0 = (x->plant_lag_y*p->slow_K - x->slow_y)*q->q_5;
-    f0[1] = t_3ddfb0;  /* examples/inherit.spool:7 */
+    const double t_45b705 = q->q_5*(p->slow_K*x->plant_lag_y - x->slow_y);
+    f0[1] = t_45b705;  /* examples/inherit.spool:7 */
     {
     Inherit_state x1 = *x;
     double f1[2];

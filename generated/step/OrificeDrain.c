@@ -35,7 +35,7 @@ void OrificeDrain_params_derive(const OrificeDrain_params *p, OrificeDrain_deriv
 {
     (void)p; (void)q;
     q->q_0 = -p->src_Q;
-    q->q_1 = p->orf_A*p->orf_Cd*sqrt(2.0/p->orf_rho);
+    q->q_1 = sqrt(2.0/p->orf_rho)*(p->orf_A*p->orf_Cd);
     q->q_2 = p->orf_dp_lam*p->orf_dp_lam;
     q->q_3 = 1.0/p->vol_gamma;
     q->q_4 = 1.0/p->vol_V;
@@ -52,11 +52,11 @@ static void OrificeDrain_solve_core(double t, const OrificeDrain_state *x, const
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->src_out_q = q->q_0;  /* models/lib/hydraulics.spool:29 */
     w->src_out_p = x->vol_p;  /* models/lib/hydraulics.spool:49 */
-    w->orf_a_q = w->src_out_p*q->q_1/sqrt(sqrt(w->src_out_p*w->src_out_p + q->q_2));  /* models/lib/hydraulics.spool:62 */
-    w->vol_a_q = -(w->src_out_q + w->orf_a_q);  /* examples/orifice_drain.spool:12 */
+    w->orf_a_q = q->q_1*w->src_out_p/sqrt(sqrt(w->src_out_p*w->src_out_p + q->q_2));  /* models/lib/hydraulics.spool:62 */
+    w->vol_a_q = -(w->orf_a_q + w->src_out_q);  /* examples/orifice_drain.spool:12 */
     const double t_4c93a7 = x->vol_p + p->vol_pa;
-    const double t_86e109 = p->vol_R*pow(p->vol_pa/t_4c93a7, q->q_3);
-    w->der_vol_p = w->vol_a_q*(p->vol_beta0*(1.0 + t_86e109)/(1.0 + p->vol_beta0*t_86e109/(p->vol_gamma*t_4c93a7))/p->vol_V);  /* models/lib/hydraulics.spool:50 */
+    const double t_89fb0d = pow(p->vol_pa/t_4c93a7, q->q_3)*p->vol_R;
+    w->der_vol_p = p->vol_beta0*(1.0 + t_89fb0d)/(1.0 + p->vol_beta0*t_89fb0d/(t_4c93a7*p->vol_gamma))/p->vol_V*w->vol_a_q;  /* models/lib/hydraulics.spool:50 */
 }
 
 static void OrificeDrain_solve(double t, const OrificeDrain_state *x, const OrificeDrain_discrete *d, OrificeDrain_work *wk, const OrificeDrain_inputs *u,
@@ -90,17 +90,17 @@ int OrificeDrain_jac(double t, const OrificeDrain_state *x, const OrificeDrain_d
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;
     const double t_4c93a7 = x->vol_p + p->vol_pa;
     const double t_c77d10 = pow(p->vol_pa/t_4c93a7, q->q_3);
-    const double t_86e109 = p->vol_R*t_c77d10;
-    const double t_50cef5 = p->vol_beta0*(1.0 + t_86e109);
-    const double t_05e1fe = p->vol_beta0*t_86e109;
-    const double t_68a96a = p->vol_gamma*t_4c93a7;
-    const double t_9d84e7 = 1.0 + t_05e1fe/t_68a96a;
-    const double t_672a3e = t_50cef5/t_9d84e7/p->vol_V;
+    const double t_8afb68 = p->vol_beta0*(p->vol_R*(-(1.0/t_4c93a7*(t_c77d10*q->q_3))));
+    const double t_89fb0d = t_c77d10*p->vol_R;
+    const double t_d7d8e8 = p->vol_beta0*t_89fb0d;
+    const double t_83820e = t_4c93a7*p->vol_gamma;
+    const double t_ed4cc0 = 1.0 + t_d7d8e8/t_83820e;
+    const double t_96fd20 = p->vol_beta0*(1.0 + t_89fb0d);
+    const double t_9fbdaf = q->q_1*x->vol_p;
     const double t_253b53 = sqrt(x->vol_p*x->vol_p + q->q_2);
     const double t_da9617 = sqrt(t_253b53);
-    const double t_7327f7 = x->vol_p*q->q_1;
-    const double t_1dc01b = p->vol_beta0*(p->vol_R*(-(1.0/t_4c93a7*(q->q_3*t_c77d10))));
-    jac[0] = t_672a3e*(-(q->q_1/t_da9617 - t_7327f7*((x->vol_p + x->vol_p)/(2.0*t_253b53)/(2.0*t_da9617))/(t_da9617*t_da9617))) + (-(t_7327f7/t_da9617 - p->src_Q)*((t_1dc01b/t_9d84e7 - t_50cef5*(t_1dc01b/t_68a96a - p->vol_gamma*t_05e1fe/(t_68a96a*t_68a96a))/(t_9d84e7*t_9d84e7))/p->vol_V));  /* d der(vol.p) / d vol.p */
+    const double t_12669c = t_96fd20/t_ed4cc0/p->vol_V;
+    jac[0] = (t_8afb68/t_ed4cc0 - (t_8afb68/t_83820e - t_d7d8e8*p->vol_gamma/(t_83820e*t_83820e))*t_96fd20/(t_ed4cc0*t_ed4cc0))/p->vol_V*(-(t_9fbdaf/t_da9617 - p->src_Q)) + -(q->q_1/t_da9617 - t_9fbdaf*((x->vol_p + x->vol_p)/(2.0*t_253b53)/(2.0*t_da9617))/(t_da9617*t_da9617))*t_12669c;  /* d der(vol.p) / d vol.p */
     return 1;
 }
 
@@ -166,19 +166,19 @@ static void OrificeDrain_rt_der(double t, const OrificeDrain_state *x, const Ori
     const OrificeDrain_params *p, const OrificeDrain_derived *q, double *f)
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;
-    const double t_7327f7 = x->vol_p*q->q_1;
+    const double t_9fbdaf = q->q_1*x->vol_p;
     const double t_253b53 = sqrt(x->vol_p*x->vol_p + q->q_2);
     const double t_da9617 = sqrt(t_253b53);
-    const double t_7b2733 = -(t_7327f7/t_da9617 - p->src_Q);
+    const double t_f469b4 = -(t_9fbdaf/t_da9617 - p->src_Q);
     const double t_4c93a7 = x->vol_p + p->vol_pa;
     const double t_c77d10 = pow(p->vol_pa/t_4c93a7, q->q_3);
-    const double t_86e109 = p->vol_R*t_c77d10;
-    const double t_50cef5 = p->vol_beta0*(1.0 + t_86e109);
-    const double t_05e1fe = p->vol_beta0*t_86e109;
-    const double t_68a96a = p->vol_gamma*t_4c93a7;
-    const double t_9d84e7 = 1.0 + t_05e1fe/t_68a96a;
-    const double t_eb86c7 = t_50cef5/t_9d84e7;
-    f[0] = t_7b2733*(t_eb86c7*q->q_4);  /* models/lib/hydraulics.spool:50 */
+    const double t_89fb0d = t_c77d10*p->vol_R;
+    const double t_96fd20 = p->vol_beta0*(1.0 + t_89fb0d);
+    const double t_d7d8e8 = p->vol_beta0*t_89fb0d;
+    const double t_83820e = t_4c93a7*p->vol_gamma;
+    const double t_ed4cc0 = 1.0 + t_d7d8e8/t_83820e;
+    const double t_a74ed6 = t_96fd20/t_ed4cc0;
+    f[0] = t_f469b4*(t_a74ed6*q->q_4);  /* models/lib/hydraulics.spool:50 */
 }
 
 #define OrificeDrain_GAMMA 1.7071067811865475  /* ROS2's gamma, 1 + 1/sqrt(2) */
@@ -188,20 +188,20 @@ int OrificeDrain_step(double t, OrificeDrain_state *x, const OrificeDrain_discre
 {
     double f0[1];
     (void)d;
-    const double t_7327f7 = x->vol_p*q->q_1;
+    const double t_9fbdaf = q->q_1*x->vol_p;
     const double t_253b53 = sqrt(x->vol_p*x->vol_p + q->q_2);
     const double t_da9617 = sqrt(t_253b53);
-    const double t_7b2733 = -(t_7327f7/t_da9617 - p->src_Q);
+    const double t_f469b4 = -(t_9fbdaf/t_da9617 - p->src_Q);
     const double t_4c93a7 = x->vol_p + p->vol_pa;
     const double t_c77d10 = pow(p->vol_pa/t_4c93a7, q->q_3);
-    const double t_86e109 = p->vol_R*t_c77d10;
-    const double t_50cef5 = p->vol_beta0*(1.0 + t_86e109);
-    const double t_05e1fe = p->vol_beta0*t_86e109;
-    const double t_68a96a = p->vol_gamma*t_4c93a7;
-    const double t_9d84e7 = 1.0 + t_05e1fe/t_68a96a;
-    const double t_eb86c7 = t_50cef5/t_9d84e7;
-    const double t_32f5da = t_7b2733*(t_eb86c7*q->q_4);
-    f0[0] = t_32f5da;  /* models/lib/hydraulics.spool:50 */
+    const double t_89fb0d = t_c77d10*p->vol_R;
+    const double t_96fd20 = p->vol_beta0*(1.0 + t_89fb0d);
+    const double t_d7d8e8 = p->vol_beta0*t_89fb0d;
+    const double t_83820e = t_4c93a7*p->vol_gamma;
+    const double t_ed4cc0 = 1.0 + t_d7d8e8/t_83820e;
+    const double t_a74ed6 = t_96fd20/t_ed4cc0;
+    const double t_264ee3 = t_f469b4*(t_a74ed6*q->q_4);
+    f0[0] = t_264ee3;  /* models/lib/hydraulics.spool:50 */
     {
     OrificeDrain_state x1 = *x;
     double f1[1];

@@ -88,13 +88,13 @@ static void Packs_solve(double t, const Packs_state *x, const Packs_discrete *d,
     w->c_1_torque = x->c_1_p*q->q_0;  /* examples/arrays.spool:19 */
     w->weighted_1 = p->share_1*w->c_1_torque;  /* examples/arrays.spool:30 */
     w->c_2_torque = x->c_2_p*q->q_1;  /* examples/arrays.spool:19 */
-    w->weighted_2 = p->share_2*w->c_2_torque;  /* examples/arrays.spool:30 */
-    w->c_3_torque = x->c_3_p*q->q_2;  /* examples/arrays.spool:19 */
+    w->weighted_2 = w->c_2_torque*p->share_2;  /* examples/arrays.spool:30 */
+    w->c_3_torque = q->q_2*x->c_3_p;  /* examples/arrays.spool:19 */
     w->weighted_3 = p->share_3*w->c_3_torque;  /* examples/arrays.spool:30 */
     w->c_4_torque = x->c_4_p*q->q_3;  /* examples/arrays.spool:19 */
     w->weighted_4 = w->c_4_torque*p->share_4;  /* examples/arrays.spool:30 */
-    w->total = w->weighted_1 + w->weighted_2 + w->weighted_3 + w->weighted_4;  /* examples/arrays.spool:34 */
-    w->src_out_q = -(w->c_4_a_q + (w->c_3_a_q + (w->c_1_a_q + w->c_2_a_q)));  /* examples/arrays.spool:29 */
+    w->total = w->weighted_4 + (w->weighted_3 + (w->weighted_1 + w->weighted_2));  /* examples/arrays.spool:34 */
+    w->src_out_q = -(w->c_4_a_q + (w->c_2_a_q + w->c_1_a_q + w->c_3_a_q));  /* examples/arrays.spool:29 */
 }
 
 void Packs_init(double t0, const Packs_inputs *u, const Packs_params *p, const Packs_derived *q, Packs_state *x,
@@ -205,10 +205,10 @@ static void Packs_rt_der(double t, const Packs_state *x, const Packs_discrete *d
     const Packs_params *p, const Packs_derived *q, double *f)
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;
-    f[0] = q->q_9*((p->src_p - x->c_1_p)*q->q_8);  /* examples/arrays.spool:18 */
-    f[1] = q->q_11*((p->src_p - x->c_2_p)*q->q_10);  /* examples/arrays.spool:18 */
-    f[2] = q->q_13*((p->src_p - x->c_3_p)*q->q_12);  /* examples/arrays.spool:18 */
-    f[3] = q->q_15*((p->src_p - x->c_4_p)*q->q_14);  /* examples/arrays.spool:18 */
+    f[0] = (p->src_p - x->c_1_p)*q->q_8*q->q_9;  /* examples/arrays.spool:18 */
+    f[1] = (p->src_p - x->c_2_p)*q->q_10*q->q_11;  /* examples/arrays.spool:18 */
+    f[2] = q->q_12*(p->src_p - x->c_3_p)*q->q_13;  /* examples/arrays.spool:18 */
+    f[3] = (p->src_p - x->c_4_p)*q->q_14*q->q_15;  /* examples/arrays.spool:18 */
 }
 
 #define Packs_GAMMA 1.7071067811865475  /* ROS2's gamma, 1 + 1/sqrt(2) */
@@ -218,14 +218,14 @@ int Packs_step(double t, Packs_state *x, const Packs_discrete *d, Packs_work *wk
 {
     double f0[4];
     (void)d;
-    const double t_71f058 = q->q_9*((p->src_p - x->c_1_p)*q->q_8);
-    f0[0] = t_71f058;  /* examples/arrays.spool:18 */
-    const double t_4e26d4 = q->q_11*((p->src_p - x->c_2_p)*q->q_10);
-    f0[1] = t_4e26d4;  /* examples/arrays.spool:18 */
-    const double t_989e1d = q->q_13*((p->src_p - x->c_3_p)*q->q_12);
-    f0[2] = t_989e1d;  /* examples/arrays.spool:18 */
-    const double t_6dd07c = q->q_15*((p->src_p - x->c_4_p)*q->q_14);
-    f0[3] = t_6dd07c;  /* examples/arrays.spool:18 */
+    const double t_ec23c0 = (p->src_p - x->c_1_p)*q->q_8*q->q_9;
+    f0[0] = t_ec23c0;  /* examples/arrays.spool:18 */
+    const double t_8f4f2c = (p->src_p - x->c_2_p)*q->q_10*q->q_11;
+    f0[1] = t_8f4f2c;  /* examples/arrays.spool:18 */
+    const double t_bf39c1 = q->q_12*(p->src_p - x->c_3_p)*q->q_13;
+    f0[2] = t_bf39c1;  /* examples/arrays.spool:18 */
+    const double t_b122f0 = (p->src_p - x->c_4_p)*q->q_14*q->q_15;
+    f0[3] = t_b122f0;  /* examples/arrays.spool:18 */
     {
     Packs_state x1 = *x;
     double f1[4];

@@ -34,8 +34,8 @@ static void Robertson_solve_core(double t, const Robertson_state *x, const Rober
     const Robertson_params *p, const Robertson_derived *q, Robertson_vars *w)
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    w->der_y1 = x->y3*(10000.0*x->y2) - 0.04*x->y1;  /* examples/robertson.spool:10 */
-    w->der_y3 = x->y2*(30000000.0*x->y2);  /* examples/robertson.spool:11 */
+    w->der_y1 = 10000.0*x->y2*x->y3 - 0.04*x->y1;  /* examples/robertson.spool:10 */
+    w->der_y3 = 30000000.0*x->y2*x->y2;  /* examples/robertson.spool:11 */
     w->der_y2 = -w->der_y1 - w->der_y3;  /* examples/robertson.spool:12 */
 }
 
@@ -175,12 +175,12 @@ static void Robertson_rt_der(double t, const Robertson_state *x, const Robertson
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;
     const double t_ab56d8 = 10000.0*x->y2;
-    const double t_946a1c = x->y3*t_ab56d8 - 0.04*x->y1;
-    f[0] = t_946a1c;  /* examples/robertson.spool:10 */
+    const double t_c10104 = t_ab56d8*x->y3 - 0.04*x->y1;
+    f[0] = t_c10104;  /* examples/robertson.spool:10 */
     const double t_03186c = 30000000.0*x->y2;
-    const double t_8a1f05 = x->y2*t_03186c;
-    f[1] = -t_946a1c - t_8a1f05;  /* examples/robertson.spool:12 */
-    f[2] = t_8a1f05;  /* examples/robertson.spool:11 */
+    const double t_8e1bc5 = t_03186c*x->y2;
+    f[1] = -t_c10104 - t_8e1bc5;  /* examples/robertson.spool:12 */
+    f[2] = t_8e1bc5;  /* examples/robertson.spool:11 */
 }
 
 #define Robertson_GAMMA 1.7071067811865475  /* ROS2's gamma, 1 + 1/sqrt(2) */
@@ -194,13 +194,13 @@ int Robertson_step(double t, Robertson_state *x, const Robertson_discrete *d, Ro
     double d0[1];  /* the one-stage increment, for a step across a switch */
     (void)d;
     const double t_ab56d8 = 10000.0*x->y2;
-    const double t_946a1c = x->y3*t_ab56d8 - 0.04*x->y1;
-    f0[0] = t_946a1c;  /* examples/robertson.spool:10 */
+    const double t_c10104 = t_ab56d8*x->y3 - 0.04*x->y1;
+    f0[0] = t_c10104;  /* examples/robertson.spool:10 */
     const double t_03186c = 30000000.0*x->y2;
-    const double t_8a1f05 = x->y2*t_03186c;
-    const double t_926d13 = -t_946a1c - t_8a1f05;
-    f0[1] = t_926d13;  /* examples/robertson.spool:12 */
-    f0[2] = t_8a1f05;  /* examples/robertson.spool:11 */
+    const double t_8e1bc5 = t_03186c*x->y2;
+    const double t_3ff758 = -t_c10104 - t_8e1bc5;
+    f0[1] = t_3ff758;  /* examples/robertson.spool:12 */
+    f0[2] = t_8e1bc5;  /* examples/robertson.spool:11 */
     const double t_c9745d = 10000.0*x->y3;
     const double t_733299 = t_03186c + t_03186c;
     const double t_187937 = -t_c9745d - t_733299;

@@ -38,12 +38,12 @@ void SeriesOrifices_params_default(SeriesOrifices_params *p)
 void SeriesOrifices_params_derive(const SeriesOrifices_params *p, SeriesOrifices_derived *q)
 {
     (void)p; (void)q;
-    q->q_0 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
+    q->q_0 = p->o1_Cd*p->o1_A*sqrt(2.0/p->o1_rho);
     q->q_1 = p->o1_dp_lam*p->o1_dp_lam;
-    q->q_2 = p->o2_A*p->o2_Cd*sqrt(2.0/p->o2_rho);
+    q->q_2 = sqrt(2.0/p->o2_rho)*(p->o2_A*p->o2_Cd);
     q->q_3 = p->o2_dp_lam*p->o2_dp_lam;
-    const double t_bca1e0 = p->o1_A*p->o1_Cd*sqrt(2.0/p->o1_rho);
-    q->q_4 = -t_bca1e0;
+    const double t_48b285 = p->o1_Cd*p->o1_A*sqrt(2.0/p->o1_rho);
+    q->q_4 = -t_48b285;
     q->q_5 = 1.0/p->vol_gamma;
     q->q_6 = 1.0/p->vol_V;
 }
@@ -73,7 +73,7 @@ static void SeriesOrifices_solve_core(double t, const SeriesOrifices_state *x, c
             const double t_b11ebd = sqrt(t_7423cf*t_7423cf + q->q_3);
             const double t_0883b0 = sqrt(t_b11ebd);
             r[0] = t_9451cf/t_b2b955 - t_46a155/t_0883b0;  /* models/lib/hydraulics.spool:62 */
-            J[0] = q->q_4/t_b2b955 - t_9451cf*((-t_a5dc2b - t_a5dc2b)/(2.0*t_bd0f7b)/(2.0*t_b2b955))/(t_b2b955*t_b2b955) - (q->q_2/t_0883b0 - t_46a155*((t_7423cf + t_7423cf)/(2.0*t_b11ebd)/(2.0*t_0883b0))/(t_0883b0*t_0883b0));
+            J[0] = q->q_4/t_b2b955 - (-t_a5dc2b - t_a5dc2b)/(2.0*t_bd0f7b)/(2.0*t_b2b955)*t_9451cf/(t_b2b955*t_b2b955) - (q->q_2/t_0883b0 - t_46a155*((t_7423cf + t_7423cf)/(2.0*t_b11ebd)/(2.0*t_0883b0))/(t_0883b0*t_0883b0));
             for (c = 0; c < 1; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 1; i++)
@@ -114,7 +114,7 @@ static void SeriesOrifices_solve_core(double t, const SeriesOrifices_state *x, c
     w->supply_out_q = -t_ea3d01;  /* models/lib/hydraulics.spool:62 */
     const double t_4c93a7 = x->vol_p + p->vol_pa;
     const double t_4cbe8e = p->vol_R*pow(p->vol_pa/t_4c93a7, q->q_5);
-    w->der_vol_p = -w->supply_out_q*(p->vol_beta0*(1.0 + t_4cbe8e)/(1.0 + p->vol_beta0*t_4cbe8e/(p->vol_gamma*t_4c93a7))/p->vol_V);  /* models/lib/hydraulics.spool:50 */
+    w->der_vol_p = p->vol_beta0*(1.0 + t_4cbe8e)/(1.0 + p->vol_beta0*t_4cbe8e/(t_4c93a7*p->vol_gamma))/p->vol_V*(-w->supply_out_q);  /* models/lib/hydraulics.spool:50 */
 }
 
 static void SeriesOrifices_solve(double t, const SeriesOrifices_state *x, const SeriesOrifices_discrete *d, SeriesOrifices_work *wk, const SeriesOrifices_inputs *u,
@@ -193,15 +193,15 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, const SeriesOrif
         const double t_0883b0 = sqrt(t_b11ebd);
         const double t_46a155 = t_7423cf*q->q_2;
         const double t_a275bb = 2.0*t_b11ebd;
-        const double t_517167 = 2.0*t_0883b0;
+        const double t_f2320b = 2.0*t_0883b0;
         const double t_29e639 = (t_0883b0*t_0883b0);
         {
-            const double pr = -(-q->q_2/t_0883b0 - t_46a155*((-t_7423cf - t_7423cf)/t_a275bb/t_517167)/t_29e639);
+            const double pr = -(-q->q_2/t_0883b0 - t_46a155*((-t_7423cf - t_7423cf)/t_a275bb/t_f2320b)/t_29e639);
             for (col = 0; col < 1; col++)
                 r[0 * 1 + col] -= pr * sw[2 + col];
         }
-        const double t_b2032d = q->q_4/t_b2b955 - t_9451cf*((-t_a5dc2b - t_a5dc2b)/t_00fda6/t_01b732)/t_5f6c90 - (q->q_2/t_0883b0 - t_46a155*((t_7423cf + t_7423cf)/t_a275bb/t_517167)/t_29e639);
-        J[0] = t_b2032d;
+        const double t_743721 = q->q_4/t_b2b955 - (-t_a5dc2b - t_a5dc2b)/t_00fda6/t_01b732*t_9451cf/t_5f6c90 - (q->q_2/t_0883b0 - t_46a155*((t_7423cf + t_7423cf)/t_a275bb/t_f2320b)/t_29e639);
+        J[0] = t_743721;
             for (c = 0; c < 1; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 1; i++)
@@ -243,8 +243,8 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, const SeriesOrif
         const double t_5f6c90 = (t_b2b955*t_b2b955);
         const double t_10a802 = q->q_0/t_b2b955 - t_9451cf*((t_a5dc2b + t_a5dc2b)/t_00fda6/t_01b732)/t_5f6c90;
         part[0] = -t_10a802;
-        const double t_48f94a = t_9451cf*((-t_a5dc2b - t_a5dc2b)/t_00fda6/t_01b732)/t_5f6c90;
-        part[1] = -(-q->q_0/t_b2b955 - t_48f94a);
+        const double t_75032e = (-t_a5dc2b - t_a5dc2b)/t_00fda6/t_01b732*t_9451cf/t_5f6c90;
+        part[1] = -(-q->q_0/t_b2b955 - t_75032e);
         for (col = 0; col < 1; col++)
             sw[4 + col] = 0
                 + part[0] * sw[1 + col]
@@ -254,15 +254,15 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, const SeriesOrif
         double part[8];
         const double t_4c93a7 = x->vol_p + p->vol_pa;
         const double t_4cbe8e = p->vol_R*pow(p->vol_pa/t_4c93a7, q->q_5);
-        const double t_966d1e = p->vol_beta0*(1.0 + t_4cbe8e)/(1.0 + p->vol_beta0*t_4cbe8e/(p->vol_gamma*t_4c93a7))/p->vol_V;
-        part[0] = -t_966d1e;
+        const double t_2e6c35 = p->vol_beta0*(1.0 + t_4cbe8e)/(1.0 + p->vol_beta0*t_4cbe8e/(t_4c93a7*p->vol_gamma))/p->vol_V;
+        part[0] = -t_2e6c35;
         const double t_510c1b = pow(p->vol_pa/t_4c93a7, q->q_5);
-        const double t_0f0249 = p->vol_beta0*(p->vol_R*(-(1.0/t_4c93a7*(q->q_5*t_510c1b))));
+        const double t_9bb13e = p->vol_beta0*(p->vol_R*(-(1.0/t_4c93a7*(t_510c1b*q->q_5))));
         const double t_9005eb = p->vol_beta0*t_4cbe8e;
-        const double t_68a96a = p->vol_gamma*t_4c93a7;
-        const double t_60855a = 1.0 + t_9005eb/t_68a96a;
+        const double t_83820e = t_4c93a7*p->vol_gamma;
+        const double t_ca3604 = 1.0 + t_9005eb/t_83820e;
         const double t_519efd = p->vol_beta0*(1.0 + t_4cbe8e);
-        part[1] = -w->supply_out_q*((t_0f0249/t_60855a - t_519efd*(t_0f0249/t_68a96a - p->vol_gamma*t_9005eb/(t_68a96a*t_68a96a))/(t_60855a*t_60855a))/p->vol_V);
+        part[1] = (t_9bb13e/t_ca3604 - t_519efd*(t_9bb13e/t_83820e - t_9005eb*p->vol_gamma/(t_83820e*t_83820e))/(t_ca3604*t_ca3604))/p->vol_V*(-w->supply_out_q);
         for (col = 0; col < 1; col++)
             sw[5 + col] = 0
                 + part[0] * sw[4 + col]
@@ -361,12 +361,12 @@ int SeriesOrifices_step(double t, SeriesOrifices_state *x, const SeriesOrifices_
             const double t_00fda6 = 2.0*t_bd0f7b;
             const double t_01b732 = 2.0*t_b2b955;
             const double t_5f6c90 = (t_b2b955*t_b2b955);
-            const double t_48f94a = t_9451cf*((-t_a5dc2b - t_a5dc2b)/t_00fda6/t_01b732)/t_5f6c90;
+            const double t_75032e = (-t_a5dc2b - t_a5dc2b)/t_00fda6/t_01b732*t_9451cf/t_5f6c90;
             const double t_a275bb = 2.0*t_b11ebd;
-            const double t_517167 = 2.0*t_0883b0;
+            const double t_f2320b = 2.0*t_0883b0;
             const double t_29e639 = (t_0883b0*t_0883b0);
-            const double t_b2032d = q->q_4/t_b2b955 - t_48f94a - (q->q_2/t_0883b0 - t_46a155*((t_7423cf + t_7423cf)/t_a275bb/t_517167)/t_29e639);
-            J[0] = t_b2032d;
+            const double t_743721 = q->q_4/t_b2b955 - t_75032e - (q->q_2/t_0883b0 - t_46a155*((t_7423cf + t_7423cf)/t_a275bb/t_f2320b)/t_29e639);
+            J[0] = t_743721;
             for (c = 0; c < 1; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 1; i++)
@@ -407,21 +407,21 @@ int SeriesOrifices_step(double t, SeriesOrifices_state *x, const SeriesOrifices_
         const double t_0883b0 = sqrt(t_b11ebd);
         const double t_46a155 = t_7423cf*q->q_2;
         const double t_a275bb = 2.0*t_b11ebd;
-        const double t_517167 = 2.0*t_0883b0;
+        const double t_f2320b = 2.0*t_0883b0;
         const double t_29e639 = (t_0883b0*t_0883b0);
-        const double t_6f6b3b = -(-q->q_2/t_0883b0 - t_46a155*((-t_7423cf - t_7423cf)/t_a275bb/t_517167)/t_29e639);
-        const double ds_3_0 = t_6f6b3b;  /* d r0 / d o2.b.p */
+        const double t_e4b85d = -(-q->q_2/t_0883b0 - t_46a155*((-t_7423cf - t_7423cf)/t_a275bb/t_f2320b)/t_29e639);
+        const double ds_3_0 = t_e4b85d;  /* d r0 / d o2.b.p */
         r[0] = -ds_3_0*sw[0];
         const double t_a5dc2b = w->supply_out_p - w->o1_b_p;
         const double t_bd0f7b = sqrt(t_a5dc2b*t_a5dc2b + q->q_1);
         const double t_b2b955 = sqrt(t_bd0f7b);
-        const double t_9451cf = t_a5dc2b*q->q_0;
         const double t_00fda6 = 2.0*t_bd0f7b;
         const double t_01b732 = 2.0*t_b2b955;
+        const double t_9451cf = t_a5dc2b*q->q_0;
         const double t_5f6c90 = (t_b2b955*t_b2b955);
-        const double t_48f94a = t_9451cf*((-t_a5dc2b - t_a5dc2b)/t_00fda6/t_01b732)/t_5f6c90;
-        const double t_b2032d = q->q_4/t_b2b955 - t_48f94a - (q->q_2/t_0883b0 - t_46a155*((t_7423cf + t_7423cf)/t_a275bb/t_517167)/t_29e639);
-        J[0] = t_b2032d;
+        const double t_75032e = (-t_a5dc2b - t_a5dc2b)/t_00fda6/t_01b732*t_9451cf/t_5f6c90;
+        const double t_743721 = q->q_4/t_b2b955 - t_75032e - (q->q_2/t_0883b0 - t_46a155*((t_7423cf + t_7423cf)/t_a275bb/t_f2320b)/t_29e639);
+        J[0] = t_743721;
             for (c = 0; c < 1; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 1; i++)
@@ -461,24 +461,24 @@ int SeriesOrifices_step(double t, SeriesOrifices_state *x, const SeriesOrifices_
     const double t_00fda6 = 2.0*t_bd0f7b;
     const double t_01b732 = 2.0*t_b2b955;
     const double t_5f6c90 = (t_b2b955*t_b2b955);
-    const double t_48f94a = t_9451cf*((-t_a5dc2b - t_a5dc2b)/t_00fda6/t_01b732)/t_5f6c90;
-    const double t_bb60df = -(-q->q_0/t_b2b955 - t_48f94a);
-    const double ds_4_0 = t_bb60df;  /* d supply.out.q / d o1.b.p */
+    const double t_75032e = (-t_a5dc2b - t_a5dc2b)/t_00fda6/t_01b732*t_9451cf/t_5f6c90;
+    const double t_ca6083 = -(-q->q_0/t_b2b955 - t_75032e);
+    const double ds_4_0 = t_ca6083;  /* d supply.out.q / d o1.b.p */
     sw[2] = ds_4_0*sw[1];
     const double t_4c93a7 = x->vol_p + p->vol_pa;
     const double t_510c1b = pow(p->vol_pa/t_4c93a7, q->q_5);
     const double t_4cbe8e = p->vol_R*t_510c1b;
     const double t_519efd = p->vol_beta0*(1.0 + t_4cbe8e);
     const double t_9005eb = p->vol_beta0*t_4cbe8e;
-    const double t_68a96a = p->vol_gamma*t_4c93a7;
-    const double t_60855a = 1.0 + t_9005eb/t_68a96a;
-    const double t_a296f3 = t_519efd/t_60855a;
-    const double t_4321f3 = t_a296f3*q->q_6;
-    w->der_vol_p = -w->supply_out_q*t_4321f3;  /* models/lib/hydraulics.spool:50 */
-    const double ds_5_0 = -t_4321f3;  /* d der(vol.p) / d supply.out.q */
-    const double t_0f0249 = p->vol_beta0*(p->vol_R*(-(1.0/t_4c93a7*(q->q_5*t_510c1b))));
-    const double t_958c68 = t_0f0249/t_60855a - t_519efd*(t_0f0249/t_68a96a - p->vol_gamma*t_9005eb/(t_68a96a*t_68a96a))/(t_60855a*t_60855a);
-    const double ds_5_1 = -w->supply_out_q*(q->q_6*t_958c68);  /* d der(vol.p) / d vol.p */
+    const double t_83820e = t_4c93a7*p->vol_gamma;
+    const double t_ca3604 = 1.0 + t_9005eb/t_83820e;
+    const double t_d69929 = t_519efd/t_ca3604;
+    const double t_2ccbec = t_d69929*q->q_6;
+    w->der_vol_p = -w->supply_out_q*t_2ccbec;  /* models/lib/hydraulics.spool:50 */
+    const double ds_5_0 = -t_2ccbec;  /* d der(vol.p) / d supply.out.q */
+    const double t_9bb13e = p->vol_beta0*(p->vol_R*(-(1.0/t_4c93a7*(t_510c1b*q->q_5))));
+    const double t_5474a6 = t_9bb13e/t_ca3604 - t_519efd*(t_9bb13e/t_83820e - t_9005eb*p->vol_gamma/(t_83820e*t_83820e))/(t_ca3604*t_ca3604);
+    const double ds_5_1 = t_5474a6*q->q_6*(-w->supply_out_q);  /* d der(vol.p) / d vol.p */
     sw[3] = ds_5_0*sw[2] + ds_5_1;
     {   /* linearly implicit Euler, block 0: vol.p */
     double r[1];

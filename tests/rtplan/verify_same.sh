@@ -7,7 +7,10 @@
 # same byte for byte with and without --no-verify. Two models: the rig
 # (within the tolerance: only the main verification run) and a three-state
 # model whose step is above it (1.6 % on y_out), so the verification also
-# builds and runs both alternative schedules.
+# builds and runs both alternative schedules. (Before, with temporaries
+# named t<node id> outside NAME_step, the second model's NAME_jac had t78
+# without the verification and t79 with it; AT4's step also printed one
+# product's operands in the other order, from expr_binary's order by id.)
 # usage: verify_same.sh SPOOL SRC_DIR
 set -u
 spool=$1
@@ -17,14 +20,18 @@ trap 'rm -rf "$tmp"' EXIT INT TERM
 cd "$src" || exit 1
 cat >"$tmp/vn.spool" <<'M'
 // A reduced Newton state, an explicit lag at h/tau = 0.33 driven at 250 rad/s
-// (explicit Euler's phase error puts the step above 1 %), an implicit state.
+// (explicit Euler's phase error puts the step above 1 %), an implicit state;
+// parameter products that are hoisted into q after the verification ran.
 model VerifyNames {
+    parameter k1 = 2;
+    parameter k2 = 0.5;
+    parameter a = 0.2;
     state z = 0 @reduce;
     state y = 0;
     state w = 1 @implicit;
-    der(z) = (1 + 0.5*sin(time/(0.004 s)) - z - 0.2*z^3 - 0.1*w) / 1e-6;
-    der(y) = (z - y) / 3e-3;
-    der(w) = (y - w) / 0.05;
+    der(z) = (1 + 0.5*sin(time/(0.004 s)) - z - a*k1*k2*z^3 - 0.1*w*k2*k1) / 1e-6;
+    der(y) = k1*k2*(z - y) / 3e-3;
+    der(w) = (k2*k1*y*z - w) / 0.05;
     output y_out = y;
     output w_out = w;
 }
@@ -42,7 +49,7 @@ for m in models/clutch_rig.spool "$tmp/vn.spool"; do
     if [ "$n" -lt 3 ]; then
         echo "FAIL: $m: $n files written"; fail=1
     elif diff -r "$o/v" "$o/nv" >"$o.diff"; then
-        echo "ok   $m: the $n files of compile --step 1ms are identical with and without --no-verify"
+        echo "ok   $(basename "$m"): the $n files of compile --step 1ms are identical with and without --no-verify"
     else
         echo "FAIL: $m: compile --step 1ms writes other files when the verification runs"; head -20 "$o.diff"; fail=1
     fi
