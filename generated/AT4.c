@@ -517,11 +517,11 @@ void AT4_params_derive(const AT4_params *p, AT4_derived *q)
     q->c34_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->c24_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->line_pump_d_mg = 2.0*p->line_pump_r_a1;  /* models/lib/hydraulics.spool:81 */
-    const double t742 = p->line_pump_r_a2 - p->line_pump_e_g;
-    q->line_pump_D = 3.141592653589793*p->line_pump_b_g*((p->line_pump_r_a1*p->line_pump_r_a1) - (t742*t742));  /* models/lib/hydraulics.spool:84 */
+    const double t_a60847 = p->line_pump_r_a2 - p->line_pump_e_g;
+    q->line_pump_D = 3.141592653589793*p->line_pump_b_g*((p->line_pump_r_a1*p->line_pump_r_a1) - (t_a60847*t_a60847));  /* models/lib/hydraulics.spool:84 */
     q->line_pump_K2 = 0.02*q->line_pump_D;  /* models/lib/hydraulics.spool:82 */
-    const double t760 = p->line_pump_e_c/p->line_pump_c_r;
-    q->line_pump_K1 = 31.41592653589793*q->line_pump_d_mg*(p->line_pump_c_r*p->line_pump_c_r*p->line_pump_c_r)/(p->line_pump_mu*(p->line_pump_d_d - p->line_pump_d_s))*(1.0 + 1.5*(t760*t760*t760));  /* models/lib/hydraulics.spool:88 */
+    const double t_4c842a = p->line_pump_e_c/p->line_pump_c_r;
+    q->line_pump_K1 = 31.41592653589793*q->line_pump_d_mg*(p->line_pump_c_r*p->line_pump_c_r*p->line_pump_c_r)/(p->line_pump_mu*(p->line_pump_d_d - p->line_pump_d_s))*(1.0 + 1.5*(t_4c842a*t_4c842a*t_4c842a));  /* models/lib/hydraulics.spool:88 */
     q->line_pipe_p0 = p->line_p_line;  /* models/lib/hydraulics.spool:46 */
     q->line_relief_p_crack = p->line_p_line;  /* models/lib/hydraulics.spool:106 */
     q->a1r_prv_d = sqrt(4.0*p->a1r_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
@@ -543,72 +543,84 @@ void AT4_params_derive(const AT4_params *p, AT4_derived *q)
     q->ctl_p_full = p->p_line;  /* models/lib/shift.spool:132 */
     q->q_27 = p->p1_S + p->p1_R;
     q->q_28 = 1.0/p->veh_r_r;
-    q->q_29 = p->veh_M*p->veh_K_r*p->veh_g*cos(p->veh_theta);
+    q->q_29 = cos(p->veh_theta)*(p->veh_g*(p->veh_M*p->veh_K_r));
     q->q_30 = p->veh_rho_a*p->veh_C_f*p->veh_A_f;
     q->q_31 = p->veh_M*p->veh_g*sin(p->veh_theta);
-    q->q_32 = p->p2_S + p->p2_R;
+    q->q_32 = p->p2_R + p->p2_S;
     q->q_33 = p->tc_sr_switch - p->tc_sr_blend;
-    q->q_34 = p->tc_sr_switch + p->tc_sr_blend;
+    q->q_34 = p->tc_sr_blend + p->tc_sr_switch;
     q->q_35 = 2.0*p->tc_sr_blend;
     q->q_36 = p->c24_mu_1 - p->c24_mu_0;
     q->q_37 = p->c1r_mu_1 - p->c1r_mu_0;
     q->q_38 = p->c34_mu_1 - p->c34_mu_0;
-    const double t3407 = 1.0 + p->p2_S/p->p2_R;
-    q->q_39 = 1.0 - (t3407 + p->p1_S*t3407/p->p1_R);
-    const double t336 = p->p2_S + p->p2_R;
-    const double t3418 = 1.0 - (t3407 + p->p1_S*t3407/p->p1_R);
-    q->q_40 = t336 - p->p2_S*(-(p->p2_S*((p->p1_S*(-p->ring1_J)/p->p1_R - p->ring1_J)/t3418)/p->p2_R)/p->sun2_J);
+    const double t_0ba136 = 1.0 + p->p2_S/p->p2_R;
+    q->q_39 = 1.0 - (t_0ba136*p->p1_S/p->p1_R + t_0ba136);
+    const double t_1617df = p->p2_R + p->p2_S;
+    const double t_26fcb4 = 1.0 - (t_0ba136*p->p1_S/p->p1_R + t_0ba136);
+    q->q_40 = t_1617df - -(p->p2_S*((-p->ring1_J*p->p1_S/p->p1_R - p->ring1_J)/t_26fcb4)/p->p2_R)/p->sun2_J*p->p2_S;
     q->q_41 = p->c123_mu_1 - p->c123_mu_0;
-    const double t3032 = 1.0/p->veh_r_r;
-    q->q_42 = p->out_J - (-(p->veh_M*(1.0/p->fd_r/t3032))/t3032/p->fd_r);
-    q->q_43 = ((double)(p->gear_fixed > 0.5));
-    q->q_44 = q->c1r_mu_s*p->c1r_n*p->c1r_R_mean;
-    q->q_45 = q->c123_mu_s*p->c123_n*p->c123_R_mean;
-    q->q_46 = q->c34_mu_s*p->c34_n*p->c34_R_mean;
-    q->q_47 = q->c24_mu_s*p->c24_n*p->c24_R_mean;
-    q->q_48 = q->line_pump_D/6.283185307179586*p->line_pump_N_p;
-    q->q_49 = p->line_pump_N_p*(q->line_pump_K2/6.283185307179586);
-    q->q_50 = sin(p->a1r_prv_theta);
-    q->q_51 = cos(p->a1r_prv_theta);
-    q->q_52 = sqrt(2.0/p->a1r_prv_rho);
-    q->q_53 = p->a1r_prv_dp_lam*p->a1r_prv_dp_lam;
-    q->q_54 = sin(p->a123_prv_theta);
-    q->q_55 = cos(p->a123_prv_theta);
-    q->q_56 = sqrt(2.0/p->a123_prv_rho);
-    q->q_57 = p->a123_prv_dp_lam*p->a123_prv_dp_lam;
-    q->q_58 = sin(p->a34_prv_theta);
-    q->q_59 = cos(p->a34_prv_theta);
-    q->q_60 = sqrt(2.0/p->a34_prv_rho);
-    q->q_61 = p->a34_prv_dp_lam*p->a34_prv_dp_lam;
-    q->q_62 = sin(p->a24_prv_theta);
-    q->q_63 = cos(p->a24_prv_theta);
-    q->q_64 = sqrt(2.0/p->a24_prv_rho);
-    q->q_65 = p->a24_prv_dp_lam*p->a24_prv_dp_lam;
-    q->q_66 = 1.0/p->line_pipe_gamma;
-    q->q_67 = (p->a1r_prv_imax - p->a1r_prv_imin)/p->a1r_prv_umax;
-    q->q_68 = -p->a1r_prv_k_stop;
-    q->q_69 = -p->a1r_prv_L_max;
-    q->q_70 = -p->a1r_piston_k_seat;
-    q->q_71 = 1.0/p->a1r_piston_gamma;
-    q->q_72 = q->a1r_piston_R_mean*(p->a1r_piston_mu*q->a1r_piston_n);
-    q->q_73 = (p->a123_prv_imax - p->a123_prv_imin)/p->a123_prv_umax;
-    q->q_74 = -p->a123_prv_k_stop;
-    q->q_75 = -p->a123_prv_L_max;
-    q->q_76 = -p->a123_piston_k_seat;
-    q->q_77 = 1.0/p->a123_piston_gamma;
-    q->q_78 = q->a123_piston_R_mean*(p->a123_piston_mu*q->a123_piston_n);
-    q->q_79 = (p->a34_prv_imax - p->a34_prv_imin)/p->a34_prv_umax;
-    q->q_80 = -p->a34_prv_k_stop;
-    q->q_81 = -p->a34_prv_L_max;
-    q->q_82 = -p->a34_piston_k_seat;
-    q->q_83 = 1.0/p->a34_piston_gamma;
-    q->q_84 = q->a34_piston_R_mean*(p->a34_piston_mu*q->a34_piston_n);
-    q->q_85 = (p->a24_prv_imax - p->a24_prv_imin)/p->a24_prv_umax;
-    q->q_86 = -p->a24_prv_k_stop;
-    q->q_87 = -p->a24_prv_L_max;
-    q->q_88 = -p->a24_piston_k_seat;
-    q->q_89 = 1.0/p->a24_piston_gamma;
-    q->q_90 = q->a24_piston_R_mean*(p->a24_piston_mu*q->a24_piston_n);
+    const double t_e3a368 = 1.0/p->veh_r_r;
+    const double t_d077b9 = t_1617df - -(p->p2_S*((-p->ring1_J*p->p1_S/p->p1_R - p->ring1_J)/t_26fcb4)/p->p2_R)/p->sun2_J*p->p2_S;
+    q->q_42 = (-(p->p2_S*(-(p->out_J - (-(1.0/p->fd_r/t_e3a368*p->veh_M)/t_e3a368/p->fd_r))/t_26fcb4)/p->p2_R)/p->sun2_J*p->p2_S + p->p2_R)/t_d077b9;
+    const double t_cae187 = p->out_J - (-(1.0/p->fd_r/t_e3a368*p->veh_M)/t_e3a368/p->fd_r);
+    const double t_fa155b = (-(p->p2_S*(-t_cae187/t_26fcb4)/p->p2_R)/p->sun2_J*p->p2_S + p->p2_R)/t_d077b9;
+    const double t_7296e2 = p->ring1_J*t_fa155b;
+    const double t_367240 = -(t_cae187 - (-t_7296e2*p->p1_S/p->p1_R - t_7296e2))/t_26fcb4;
+    q->q_43 = -(-(-(t_7296e2 - (t_367240*p->p2_S/p->p2_R + t_367240))*p->p1_S/p->p1_R)/p->sun1_J);
+    q->q_44 = -t_fa155b;
+    const double t_e85474 = t_367240*p->p2_S/p->p2_R;
+    q->q_45 = -t_e85474/p->sun2_J;
+    const double t_e04442 = p->p1_S + p->p1_R;
+    const double t_80b507 = -(-(t_7296e2 - (t_e85474 + t_367240))*p->p1_S/p->p1_R)/p->sun1_J;
+    q->q_46 = t_e04442 - (p->p1_R*t_fa155b + t_80b507*p->p1_S);
+    q->q_47 = ((double)(p->gear_fixed > 0.5));
+    q->q_48 = p->c1r_n*q->c1r_mu_s*p->c1r_R_mean;
+    q->q_49 = p->c123_n*q->c123_mu_s*p->c123_R_mean;
+    q->q_50 = p->c34_R_mean*(p->c34_n*q->c34_mu_s);
+    q->q_51 = q->c24_mu_s*p->c24_n*p->c24_R_mean;
+    q->q_52 = p->line_pump_N_p*(q->line_pump_D/6.283185307179586);
+    q->q_53 = q->line_pump_K2/6.283185307179586*p->line_pump_N_p;
+    q->q_54 = sin(p->a1r_prv_theta);
+    q->q_55 = cos(p->a1r_prv_theta);
+    q->q_56 = sqrt(2.0/p->a1r_prv_rho);
+    q->q_57 = p->a1r_prv_dp_lam*p->a1r_prv_dp_lam;
+    q->q_58 = sin(p->a123_prv_theta);
+    q->q_59 = cos(p->a123_prv_theta);
+    q->q_60 = sqrt(2.0/p->a123_prv_rho);
+    q->q_61 = p->a123_prv_dp_lam*p->a123_prv_dp_lam;
+    q->q_62 = sin(p->a34_prv_theta);
+    q->q_63 = cos(p->a34_prv_theta);
+    q->q_64 = sqrt(2.0/p->a34_prv_rho);
+    q->q_65 = p->a34_prv_dp_lam*p->a34_prv_dp_lam;
+    q->q_66 = sin(p->a24_prv_theta);
+    q->q_67 = cos(p->a24_prv_theta);
+    q->q_68 = sqrt(2.0/p->a24_prv_rho);
+    q->q_69 = p->a24_prv_dp_lam*p->a24_prv_dp_lam;
+    q->q_70 = 1.0/p->line_pipe_gamma;
+    q->q_71 = (p->a1r_prv_imax - p->a1r_prv_imin)/p->a1r_prv_umax;
+    q->q_72 = -p->a1r_prv_k_stop;
+    q->q_73 = -p->a1r_prv_L_max;
+    q->q_74 = -p->a1r_piston_k_seat;
+    q->q_75 = 1.0/p->a1r_piston_gamma;
+    q->q_76 = q->a1r_piston_R_mean*(p->a1r_piston_mu*q->a1r_piston_n);
+    q->q_77 = (p->a123_prv_imax - p->a123_prv_imin)/p->a123_prv_umax;
+    q->q_78 = -p->a123_prv_k_stop;
+    q->q_79 = -p->a123_prv_L_max;
+    q->q_80 = -p->a123_piston_k_seat;
+    q->q_81 = 1.0/p->a123_piston_gamma;
+    q->q_82 = q->a123_piston_R_mean*(p->a123_piston_mu*q->a123_piston_n);
+    q->q_83 = (p->a34_prv_imax - p->a34_prv_imin)/p->a34_prv_umax;
+    q->q_84 = -p->a34_prv_k_stop;
+    q->q_85 = -p->a34_prv_L_max;
+    q->q_86 = -p->a34_piston_k_seat;
+    q->q_87 = 1.0/p->a34_piston_gamma;
+    q->q_88 = q->a34_piston_n*p->a34_piston_mu*q->a34_piston_R_mean;
+    q->q_89 = (p->a24_prv_imax - p->a24_prv_imin)/p->a24_prv_umax;
+    q->q_90 = -p->a24_prv_k_stop;
+    q->q_91 = -p->a24_prv_L_max;
+    q->q_92 = -p->a24_piston_k_seat;
+    q->q_93 = 1.0/p->a24_piston_gamma;
+    q->q_94 = q->a24_piston_R_mean*(q->a24_piston_n*p->a24_piston_mu);
 }
 
 void AT4_inputs_default(double t, const AT4_params *p, const AT4_derived *q, AT4_inputs *u)
@@ -623,185 +635,221 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->sun1_a_w = x->sun1_w;  /* models/lib/driveline.spool:19 */
     w->ring1_a_w = x->ring1_w;  /* models/lib/driveline.spool:19 */
-    w->out_a_w = (w->sun1_a_w*p->p1_S + w->ring1_a_w*p->p1_R)/q->q_27;  /* models/lib/driveline.spool:41 */
+    w->out_a_w = (w->ring1_a_w*p->p1_R + p->p1_S*w->sun1_a_w)/q->q_27;  /* models/lib/driveline.spool:41 */
     w->out_w = w->out_a_w;  /* models/lib/driveline.spool:19 */
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
     w->fd_b_w = w->out_b_w/p->fd_r;  /* models/lib/driveline.spool:29 */
     w->veh_v = w->fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1404 = t1402/p->a123_piston_dx_ref;
-    w->c123_F = (d->rel_0 ? p->a123_piston_k_pack*t1402*(1.0 + (t1404*t1404)) : 0.0)*(d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    w->c123_F = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0)*(d->rel_0 ? (1.0 + (t_ecc36b*t_ecc36b))*(p->a123_piston_k_pack*t_7127f6) : 0.0);  /* models/lib/clutch.spool:68 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
     w->c123_w_rel = w->turbine_b_w - w->sun1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    w->veh_RR = tanh(w->veh_v/p->veh_v_eps)*q->q_29;  /* models/lib/powertrain.spool:105 */
-    w->veh_WR = (d->rel_2 ? -w->veh_v : w->veh_v)*(w->veh_v*q->q_30)/2.0;  /* models/lib/powertrain.spool:106 */
+    w->veh_RR = q->q_29*tanh(w->veh_v/p->veh_v_eps);  /* models/lib/powertrain.spool:105 */
+    w->veh_WR = q->q_30*w->veh_v*(d->rel_2 ? -w->veh_v : w->veh_v)/2.0;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
     w->veh_brake = fmin(fmax(-d->drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:140 */
-    const double t380 = tanh(w->veh_v/p->veh_v_eps);
-    w->veh_F_b = t380*(w->veh_brake*p->veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
+    const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+    w->veh_F_b = p->veh_F_brake_max*w->veh_brake*t_9a2626;  /* models/lib/powertrain.spool:108 */
     w->veh_F_R = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));  /* models/lib/powertrain.spool:109 */
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2095 = t2093/p->a24_piston_dx_ref;
-    w->c24_F = (d->rel_3 ? p->a24_piston_k_pack*t2093*(1.0 + (t2095*t2095)) : 0.0)*(d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    w->c24_F = (d->rel_3 ? (1.0 + (t_dbd57b*t_dbd57b))*(p->a24_piston_k_pack*t_0f5474) : 0.0)*(d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
     w->sun2_a_w = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;  /* models/lib/driveline.spool:41 */
     w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1048 = t1046/p->a1r_piston_dx_ref;
-    w->c1r_F = (d->rel_5 ? p->a1r_piston_k_pack*t1046*(1.0 + (t1048*t1048)) : 0.0)*(d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    w->c1r_F = (d->rel_5 ? (1.0 + (t_9bf71c*t_9bf71c))*(t_f857d9*p->a1r_piston_k_pack) : 0.0)*(d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
     w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1750 = t1748/p->a34_piston_dx_ref;
-    w->c34_F = (d->rel_7 ? p->a34_piston_k_pack*t1748*(1.0 + (t1750*t1750)) : 0.0)*(d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    w->c34_F = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0)*(d->rel_7 ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);  /* models/lib/clutch.spool:68 */
     w->c34_w_rel = w->turbine_b_w - w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
     w->tc_sr = w->tc_turbine_w/(d->rel_9 ? w->eng_flange_w : p->tc_w_min);  /* models/lib/powertrain.spool:72 */
-    const double t223 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-    const double t4616 = t223/q->q_35;
-    w->tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t223/p->tc_sr_blend)*(t4616*t4616)));  /* models/lib/powertrain.spool:73 */
-    w->tc_turbine_tau = -(w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c)) + (1.0 - w->tc_lam)*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t)));  /* models/lib/powertrain.spool:75 */
-    {   /* Newton block: c1r.s c123.s c34.s c24.s der(out.a.w) */
+    const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+    const double t_2d611c = t_a3de1b/q->q_35;
+    w->tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t_a3de1b/p->tc_sr_blend)*(t_2d611c*t_2d611c)));  /* models/lib/powertrain.spool:73 */
+    w->tc_turbine_tau = -((w->tc_turbine_w*(p->tc_c_c*w->tc_turbine_w) + (p->tc_b_c*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_c)))*w->tc_lam + (1.0 - w->tc_lam)*(p->tc_b_t*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(p->tc_c_t*w->tc_turbine_w)));  /* models/lib/powertrain.spool:75 */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: c1r.s c123.s c34.s c24.s der(out.a.w) */
         double r[5], J[25], dz[5];
-        int it, i, c, m;
-        w->c1r_s = wk->nw_c1r_s;  /* warm start: the last solution */
-        w->c123_s = wk->nw_c123_s;  /* warm start: the last solution */
-        w->c34_s = wk->nw_c34_s;  /* warm start: the last solution */
-        w->c24_s = wk->nw_c24_s;  /* warm start: the last solution */
-        w->der_out_a_w = wk->nw_der_out_a_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t661 = ((double)(d->c24_locked > 0.5));
-            const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-            const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-            const double t4628 = (t661 ? w->c24_s : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36)))));
-            const double t4635 = p->out_J*w->der_out_a_w - (-(w->veh_F_R + p->veh_M*(w->der_out_a_w/p->fd_r/q->q_28))/q->q_28/p->fd_r);
-            const double t434 = ((double)(d->c1r_locked > 0.5));
-            const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-            const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-            const double t4643 = (t434 ? w->c1r_s : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37)))));
-            const double t586 = ((double)(d->c34_locked > 0.5));
-            const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-            const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-            const double t4651 = (t586 ? w->c34_s : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38)))));
-            const double t4652 = t4643 - t4651;
-            const double t4669 = (p->p2_R*w->der_out_a_w + p->p2_S*(-(t4628 + p->p2_S*(-(t4635 - (p->p1_S*(-t4652)/p->p1_R - t4652))/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            r[0] = t4669 - (t434 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);  /* models/lib/clutch_wet.spool:48 */
-            const double t510 = ((double)(d->c123_locked > 0.5));
-            const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-            const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-            const double t4678 = (t510 ? w->c123_s : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41)))));
-            const double t4682 = (-(t4651 + t4678) - w->tc_turbine_tau)/p->turbine_J;
-            const double t4683 = p->ring1_J*t4669;
-            const double t4686 = t4643 + (t4683 - t4651);
-            const double t4693 = -(t4635 - (p->p1_S*(-t4686)/p->p1_R - t4686))/q->q_39;
-            const double t4695 = p->p2_S*t4693/p->p2_R;
-            const double t4705 = -(p->p1_S*(-(t4643 + (t4683 + (-t4651 - (t4693 + t4695)))))/p->p1_R - t4678)/p->sun1_J;
-            r[1] = t4682 - t4705 - (t510 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);  /* models/lib/clutch_wet.spool:48 */
-            r[2] = t4682 - t4669 - (t586 ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);  /* models/lib/clutch_wet.spool:48 */
-            r[3] = -(t4628 + t4695)/p->sun2_J - (t661 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);  /* models/lib/clutch_wet.spool:48 */
-            r[4] = w->der_out_a_w*q->q_27 - (p->p1_R*t4669 + p->p1_S*t4705);  /* models/lib/driveline.spool:41 */
-            const double t4724 = d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37)))));
-            const double t4725 = (t434 ? 1.0 : t4724);
-            const double t4731 = d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38)))));
-            const double t4732 = (t586 ? 0.0 : t4731);
-            const double t4733 = t4725 - t4732;
-            const double t4746 = d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36)))));
-            const double t4747 = (t661 ? 0.0 : t4746);
-            const double t4752 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t4733)/p->p1_R - t4733)/q->q_39)/p->p2_R + t4747)/p->sun2_J)/q->q_40;
-            J[0] = t4752 - (t434 ? 0.0 : 1.0);
-            const double t4754 = (t434 ? 0.0 : t4724);
-            const double t4755 = t4754 - t4732;
-            const double t4759 = p->p1_S*(-t4755)/p->p1_R - t4755;
-            const double t4762 = p->p2_S*(t4759/q->q_39)/p->p2_R;
-            const double t4767 = p->p2_S*(-(t4747 + t4762)/p->sun2_J)/q->q_40;
-            J[1] = t4767;
-            const double t4768 = (t586 ? 1.0 : t4731);
-            const double t4769 = t4754 - t4768;
-            const double t4781 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t4769)/p->p1_R - t4769)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-            J[2] = t4781;
-            const double t4782 = (t661 ? 1.0 : t4746);
-            const double t4787 = p->p2_S*(-(t4762 + t4782)/p->sun2_J)/q->q_40;
-            J[3] = t4787;
-            const double t4799 = (p->p2_R + p->p2_S*(-(t4747 + p->p2_S*(-(q->q_42 - t4759)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            J[4] = t4799;
-            const double t4805 = d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41)))));
-            const double t4806 = (t510 ? 0.0 : t4805);
-            const double t4809 = -(t4732 + t4806)/p->turbine_J;
-            const double t4810 = p->ring1_J*t4752;
-            const double t4811 = -t4732;
-            const double t4813 = t4725 + (t4810 - t4732);
-            const double t4818 = (p->p1_S*(-t4813)/p->p1_R - t4813)/q->q_39;
-            const double t4820 = p->p2_S*t4818/p->p2_R;
-            const double t4830 = -(p->p1_S*(-(t4725 + (t4810 + (t4811 - (t4818 + t4820)))))/p->p1_R - t4806)/p->sun1_J;
-            J[5] = t4809 - t4830;
-            const double t4832 = (t510 ? 1.0 : t4805);
-            const double t4835 = -(t4732 + t4832)/p->turbine_J;
-            const double t4836 = p->ring1_J*t4767;
-            const double t4838 = t4754 + (t4836 - t4732);
-            const double t4843 = (p->p1_S*(-t4838)/p->p1_R - t4838)/q->q_39;
-            const double t4845 = p->p2_S*t4843/p->p2_R;
-            const double t4855 = -(p->p1_S*(-(t4754 + (t4836 + (t4811 - (t4843 + t4845)))))/p->p1_R - t4832)/p->sun1_J;
-            J[6] = t4835 - t4855 - (t510 ? 0.0 : 1.0);
-            const double t4860 = -(t4768 + t4806)/p->turbine_J;
-            const double t4861 = p->ring1_J*t4781;
-            const double t4864 = t4754 + (t4861 - t4768);
-            const double t4869 = (p->p1_S*(-t4864)/p->p1_R - t4864)/q->q_39;
-            const double t4871 = p->p2_S*t4869/p->p2_R;
-            const double t4881 = -(p->p1_S*(-(t4754 + (t4861 + (-t4768 - (t4869 + t4871)))))/p->p1_R - t4806)/p->sun1_J;
-            J[7] = t4860 - t4881;
-            const double t4883 = p->ring1_J*t4787;
-            const double t4885 = t4754 + (t4883 - t4732);
-            const double t4890 = (p->p1_S*(-t4885)/p->p1_R - t4885)/q->q_39;
-            const double t4892 = p->p2_S*t4890/p->p2_R;
-            const double t4902 = -(p->p1_S*(-(t4754 + (t4883 + (t4811 - (t4890 + t4892)))))/p->p1_R - t4806)/p->sun1_J;
-            J[8] = t4809 - t4902;
-            const double t4904 = p->ring1_J*t4799;
-            const double t4906 = t4754 + (t4904 - t4732);
-            const double t4913 = -(q->q_42 - (p->p1_S*(-t4906)/p->p1_R - t4906))/q->q_39;
-            const double t4915 = p->p2_S*t4913/p->p2_R;
-            const double t4925 = -(p->p1_S*(-(t4754 + (t4904 + (t4811 - (t4913 + t4915)))))/p->p1_R - t4806)/p->sun1_J;
-            J[9] = t4809 - t4925;
-            J[10] = t4809 - t4752;
-            J[11] = t4835 - t4767;
-            J[12] = t4860 - t4781 - (t586 ? 0.0 : 1.0);
-            J[13] = t4809 - t4787;
-            J[14] = t4809 - t4799;
-            J[15] = -(t4747 + t4820)/p->sun2_J;
-            J[16] = -(t4747 + t4845)/p->sun2_J;
-            J[17] = -(t4747 + t4871)/p->sun2_J;
-            J[18] = -(t4782 + t4892)/p->sun2_J - (t661 ? 0.0 : 1.0);
-            J[19] = -(t4747 + t4915)/p->sun2_J;
-            J[20] = -(p->p1_S*t4830 + p->p1_R*t4752);
-            J[21] = -(p->p1_S*t4855 + p->p1_R*t4767);
-            J[22] = -(p->p1_S*t4881 + p->p1_R*t4781);
-            J[23] = -(p->p1_S*t4902 + p->p1_R*t4787);
-            J[24] = q->q_27 - (p->p1_S*t4925 + p->p1_R*t4799);
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 5 + i];
-                }
+        int it;
+        w->c1r_s = 0.0;
+        w->c123_s = 0.0;
+        w->c34_s = 0.0;
+        w->c24_s = 0.0;
+        w->der_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_422237 = p->out_J*w->der_out_a_w - (-(p->veh_M*(w->der_out_a_w/p->fd_r/q->q_28) + w->veh_F_R)/q->q_28/p->fd_r);
+            const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+            const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu))*p->c1r_R_mean*(d->rel_14 ? w->c1r_F : 0.0)));
+            const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+            const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*((d->rel_16 ? w->c34_F : 0.0)*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38)))));
+            const double t_1b5340 = t_a21e39 - t_97f35e;
+            const double t_678b62 = ((double)(d->c24_locked > 0.5));
+            const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*(d->rel_12 ? w->c24_F : 0.0)));
+            const double t_a87434 = (-(-(t_422237 - (p->p1_S*(-t_1b5340)/p->p1_R - t_1b5340))/q->q_39*p->p2_S/p->p2_R + t_16dfe5)/p->sun2_J*p->p2_S + w->der_out_a_w*p->p2_R)/q->q_40;
+            r[0] = t_a87434 - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);  /* models/lib/clutch_wet.spool:48 */
+            const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+            const double t_203708 = (t_e4b1b8 ? w->c123_s : (d->rel_18 ? w->c123_F : 0.0)*((p->c123_mu_1 - q->q_41*exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu))*p->c123_n*p->c123_R_mean)*d->c123_dir);
+            const double t_a063c3 = (-(t_203708 + t_97f35e) - w->tc_turbine_tau)/p->turbine_J;
+            const double t_61b3f2 = p->ring1_J*t_a87434;
+            const double t_5d6ee2 = t_a21e39 + (t_61b3f2 - t_97f35e);
+            const double t_4ac3f0 = -(t_422237 - (p->p1_S*(-t_5d6ee2)/p->p1_R - t_5d6ee2))/q->q_39;
+            const double t_565c41 = p->p2_S*t_4ac3f0/p->p2_R;
+            const double t_4f3d32 = -(p->p1_S*(-(t_a21e39 + (-t_97f35e - (t_565c41 + t_4ac3f0) + t_61b3f2)))/p->p1_R - t_203708)/p->sun1_J;
+            r[1] = t_a063c3 - t_4f3d32 - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);  /* models/lib/clutch_wet.spool:48 */
+            r[2] = t_a063c3 - t_a87434 - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);  /* models/lib/clutch_wet.spool:48 */
+            r[3] = -(t_565c41 + t_16dfe5)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);  /* models/lib/clutch_wet.spool:48 */
+            r[4] = w->der_out_a_w*q->q_27 - (p->p1_R*t_a87434 + p->p1_S*t_4f3d32);  /* models/lib/driveline.spool:41 */
+            const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+            const double t_9f691a = p->p2_S*(-(p->p2_S*((-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            J[0] = t_9f691a - (t_4a7a45 ? 0.0 : 1.0);
+            J[1] = 0.0;
+            const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+            const double t_c7161c = -((t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+            J[2] = t_c7161c;
+            const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+            const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
+            J[3] = t_7b2a94;
+            J[4] = q->q_42;
+            const double t_586b7d = t_9f691a*p->ring1_J;
+            const double t_b89b14 = t_be97be + t_586b7d;
+            const double t_a8b7a9 = (-t_b89b14*p->p1_S/p->p1_R - t_b89b14)/q->q_39;
+            const double t_3424f4 = t_a8b7a9*p->p2_S/p->p2_R;
+            const double t_aa34a4 = -(p->p1_S*(-(t_be97be + (t_586b7d - (t_a8b7a9 + t_3424f4))))/p->p1_R)/p->sun1_J;
+            J[5] = -t_aa34a4;
+            const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+            const double t_f7a2ee = -t_0c7a03/p->turbine_J;
+            const double t_413964 = t_0c7a03/p->sun1_J;
+            J[6] = t_f7a2ee - t_413964 - (t_e4b1b8 ? 0.0 : 1.0);
+            const double t_6a6955 = -t_68697b;
+            const double t_77ecf4 = t_6a6955/p->turbine_J;
+            const double t_6b2d90 = t_c7161c*p->ring1_J;
+            const double t_54726f = t_6b2d90 - t_68697b;
+            const double t_b1d939 = (p->p1_S*(-t_54726f)/p->p1_R - t_54726f)/q->q_39;
+            const double t_297a4a = t_b1d939*p->p2_S/p->p2_R;
+            const double t_7c4659 = -(p->p1_S*(-(t_6a6955 - (t_b1d939 + t_297a4a) + t_6b2d90))/p->p1_R)/p->sun1_J;
+            J[7] = t_77ecf4 - t_7c4659;
+            const double t_c9c7ae = t_7b2a94*p->ring1_J;
+            const double t_466976 = (-t_c9c7ae*p->p1_S/p->p1_R - t_c9c7ae)/q->q_39;
+            const double t_21ce6b = t_466976*p->p2_S/p->p2_R;
+            const double t_b7a51e = -(p->p1_S*(-(t_c9c7ae - (t_21ce6b + t_466976)))/p->p1_R)/p->sun1_J;
+            J[8] = -t_b7a51e;
+            J[9] = q->q_43;
+            J[10] = -t_9f691a;
+            J[11] = t_f7a2ee;
+            J[12] = t_77ecf4 - t_c7161c - (t_8c5ebf ? 0.0 : 1.0);
+            J[13] = -t_7b2a94;
+            J[14] = q->q_44;
+            J[15] = -t_3424f4/p->sun2_J;
+            J[16] = 0.0;
+            J[17] = -t_297a4a/p->sun2_J;
+            J[18] = -(t_668325 + t_21ce6b)/p->sun2_J - (t_678b62 ? 0.0 : 1.0);
+            J[19] = q->q_45;
+            J[20] = -(t_9f691a*p->p1_R + t_aa34a4*p->p1_S);
+            J[21] = -(p->p1_S*t_413964);
+            J[22] = -(t_c7161c*p->p1_R + t_7c4659*p->p1_S);
+            J[23] = -(t_7b2a94*p->p1_R + t_b7a51e*p->p1_S);
+            J[24] = q->q_46;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[5];
+        piv = 0;
+        piv = fabs(J[5]) > fabs(J[piv * 5 + 0]) ? 1 : piv;
+        piv = fabs(J[10]) > fabs(J[piv * 5 + 0]) ? 2 : piv;
+        piv = fabs(J[15]) > fabs(J[piv * 5 + 0]) ? 3 : piv;
+        piv = fabs(J[20]) > fabs(J[piv * 5 + 0]) ? 4 : piv;
+        tmp = J[0]; J[0] = J[piv * 5 + 0]; J[piv * 5 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[5] * qd[0];
+        J[6] -= l * J[1];
+        J[7] -= l * J[2];
+        J[8] -= l * J[3];
+        J[9] -= l * J[4];
+        r[1] -= l * r[0];
+        l = J[10] * qd[0];
+        J[11] -= l * J[1];
+        J[12] -= l * J[2];
+        J[13] -= l * J[3];
+        J[14] -= l * J[4];
+        r[2] -= l * r[0];
+        l = J[15] * qd[0];
+        J[16] -= l * J[1];
+        J[17] -= l * J[2];
+        J[18] -= l * J[3];
+        J[19] -= l * J[4];
+        r[3] -= l * r[0];
+        l = J[20] * qd[0];
+        J[21] -= l * J[1];
+        J[22] -= l * J[2];
+        J[23] -= l * J[3];
+        J[24] -= l * J[4];
+        r[4] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[11]) > fabs(J[piv * 5 + 1]) ? 2 : piv;
+        piv = fabs(J[16]) > fabs(J[piv * 5 + 1]) ? 3 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 5 + 1]) ? 4 : piv;
+        tmp = J[6]; J[6] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[7]; J[7] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[8]; J[8] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[9]; J[9] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[6] != 0 ? J[6] : 1e-300);
+        l = J[11] * qd[1];
+        J[12] -= l * J[7];
+        J[13] -= l * J[8];
+        J[14] -= l * J[9];
+        r[2] -= l * r[1];
+        l = J[16] * qd[1];
+        J[17] -= l * J[7];
+        J[18] -= l * J[8];
+        J[19] -= l * J[9];
+        r[3] -= l * r[1];
+        l = J[21] * qd[1];
+        J[22] -= l * J[7];
+        J[23] -= l * J[8];
+        J[24] -= l * J[9];
+        r[4] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[17]) > fabs(J[piv * 5 + 2]) ? 3 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 5 + 2]) ? 4 : piv;
+        tmp = J[12]; J[12] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[13]; J[13] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[14]; J[14] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[12] != 0 ? J[12] : 1e-300);
+        l = J[17] * qd[2];
+        J[18] -= l * J[13];
+        J[19] -= l * J[14];
+        r[3] -= l * r[2];
+        l = J[22] * qd[2];
+        J[23] -= l * J[13];
+        J[24] -= l * J[14];
+        r[4] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[23]) > fabs(J[piv * 5 + 3]) ? 4 : piv;
+        tmp = J[18]; J[18] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[19]; J[19] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[18] != 0 ? J[18] : 1e-300);
+        l = J[23] * qd[3];
+        J[24] -= l * J[19];
+        r[4] -= l * r[3];
+        piv = 4;
+        qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        dz[4] = (r[4]) * qd[4];
+        dz[3] = (r[3] - J[19] * dz[4]) * qd[3];
+        dz[2] = (r[2] - J[13] * dz[3] - J[14] * dz[4]) * qd[2];
+        dz[1] = (r[1] - J[7] * dz[2] - J[8] * dz[3] - J[9] * dz[4]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4]) * qd[0];
+        }
             w->c1r_s -= dz[0];
             w->c123_s -= dz[1];
             w->c34_s -= dz[2];
@@ -819,174 +867,170 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t3585 = w->der_out_a_w/p->fd_r;
-    w->der_fd_b_w = t3585;  /* models/lib/driveline.spool:29 */
+    const double t_5dac79 = w->der_out_a_w/p->fd_r;
+    w->der_fd_b_w = t_5dac79;  /* models/lib/driveline.spool:29 */
     w->der_veh_v = w->der_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t3028 = p->p2_R*w->der_out_a_w;
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-    const double t4628 = (t661 ? w->c24_s : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36)))));
-    const double t3284 = p->out_J*w->der_out_a_w;
-    const double t434 = ((double)(d->c1r_locked > 0.5));
-    const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-    const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-    const double t4643 = (t434 ? w->c1r_s : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37)))));
-    const double t586 = ((double)(d->c34_locked > 0.5));
-    const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-    const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-    const double t4651 = (t586 ? w->c34_s : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38)))));
-    const double t4652 = t4643 - t4651;
-    const double t4656 = p->p1_S*(-t4652)/p->p1_R - t4652;
-    w->der_ring1_a_w = (t3028 + p->p2_S*(-(t4628 + p->p2_S*(-(t3284 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28/p->fd_r) - t4656)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;  /* models/lib/driveline.spool:41 */
-    const double t4972 = t3284 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28/p->fd_r);
-    const double t4985 = t4643 + (p->ring1_J*w->der_ring1_a_w - t4651);
-    w->p2_ring_tau = -(t4972 - (p->p1_S*(-t4985)/p->p1_R - t4985))/q->q_39;  /* models/at4.spool:83 */
-    const double t3288 = p->ring1_J*w->der_ring1_a_w;
-    const double t4684 = -t4651;
-    w->p1_ring_tau = -(t4643 + (t3288 + (t4684 - (w->p2_ring_tau + p->p2_S*w->p2_ring_tau/p->p2_R))));  /* models/at4.spool:80 */
-    const double t510 = ((double)(d->c123_locked > 0.5));
-    const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-    const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-    const double t4678 = (t510 ? w->c123_s : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41)))));
-    w->sun1_a_tau = -(p->p1_S*w->p1_ring_tau/p->p1_R - t4678);  /* models/at4.spool:79 */
-    const double t4680 = -(t4651 + t4678);
-    w->turbine_b_tau = t4680;  /* models/at4.spool:78 */
+    const double t_c7d4b4 = p->out_J*w->der_out_a_w;
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu))*p->c1r_R_mean*(d->rel_14 ? w->c1r_F : 0.0)));
+    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+    const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*((d->rel_16 ? w->c34_F : 0.0)*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38)))));
+    const double t_1b5340 = t_a21e39 - t_97f35e;
+    const double t_a70f83 = p->p1_S*(-t_1b5340)/p->p1_R - t_1b5340;
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*(d->rel_12 ? w->c24_F : 0.0)));
+    const double t_84d657 = w->der_out_a_w*p->p2_R;
+    w->der_ring1_a_w = (-(p->p2_S*(-(t_c7d4b4 - (-(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_28/p->fd_r) - t_a70f83)/q->q_39)/p->p2_R + t_16dfe5)/p->sun2_J*p->p2_S + t_84d657)/q->q_40;  /* models/lib/driveline.spool:41 */
+    const double t_47d33d = t_c7d4b4 - (-(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_28/p->fd_r);
+    const double t_a9748e = w->der_ring1_a_w*p->ring1_J - t_97f35e + t_a21e39;
+    w->p2_ring_tau = -(t_47d33d - (-t_a9748e*p->p1_S/p->p1_R - t_a9748e))/q->q_39;  /* models/at4.spool:83 */
+    const double t_a72ce2 = w->der_ring1_a_w*p->ring1_J;
+    const double t_a83c01 = -t_97f35e;
+    w->p1_ring_tau = -(t_a72ce2 + (t_a83c01 - (w->p2_ring_tau*p->p2_S/p->p2_R + w->p2_ring_tau)) + t_a21e39);  /* models/at4.spool:80 */
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    const double t_203708 = (t_e4b1b8 ? w->c123_s : (d->rel_18 ? w->c123_F : 0.0)*((p->c123_mu_1 - q->q_41*exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu))*p->c123_n*p->c123_R_mean)*d->c123_dir);
+    w->sun1_a_tau = -(p->p1_S*w->p1_ring_tau/p->p1_R - t_203708);  /* models/at4.spool:79 */
+    const double t_7fb115 = -(t_203708 + t_97f35e);
+    w->turbine_b_tau = t_7fb115;  /* models/at4.spool:78 */
     w->der_sun1_w = w->sun1_a_tau/p->sun1_J;  /* models/lib/driveline.spool:21 */
     w->der_turbine_w = (w->turbine_b_tau - w->tc_turbine_tau)/p->turbine_J;  /* models/lib/driveline.spool:21 */
     w->der_ring1_w = w->der_ring1_a_w;  /* models/lib/driveline.spool:19 */
-    w->c24_a_tau = t4628;  /* models/lib/clutch_wet.spool:49 */
-    w->c34_a_tau = t4651;  /* models/lib/clutch_wet.spool:49 */
-    w->c123_a_tau = t4678;  /* models/lib/clutch_wet.spool:49 */
-    w->c1r_a_tau = t4643;  /* models/lib/clutch_wet.spool:49 */
+    w->c24_a_tau = t_16dfe5;  /* models/lib/clutch_wet.spool:49 */
+    w->c34_a_tau = t_97f35e;  /* models/lib/clutch_wet.spool:49 */
+    w->c123_a_tau = t_203708;  /* models/lib/clutch_wet.spool:49 */
+    w->c1r_a_tau = t_a21e39;  /* models/lib/clutch_wet.spool:49 */
     w->a123_w_drum = x->turbine_w;  /* models/at4.spool:95 */
     w->a34_w_drum = x->turbine_w;  /* models/at4.spool:96 */
     w->eng_throttle = fmin(fmax(d->drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:139 */
     w->eng_T_max = AT4_lin1(AT4_t0_x, AT4_t0_z, 8, x->eng_w);  /* models/lib/powertrain.spool:33 */
-    w->eng_T_e = p->eng_T_idle + w->eng_throttle*(w->eng_T_max - p->eng_T_idle);  /* models/lib/powertrain.spool:35 */
-    w->eng_T_f = x->eng_w*p->eng_c_f1 + p->eng_c_f0;  /* models/lib/powertrain.spool:36 */
-    w->der_W_eng = x->eng_w*(w->eng_T_e - w->eng_T_f);  /* models/at4.spool:116 */
-    w->der_W_cl = w->c1r_w_rel*w->c1r_a_tau + w->c123_w_rel*w->c123_a_tau + w->c34_w_rel*w->c34_a_tau + w->c24_w_rel*w->c24_a_tau;  /* models/at4.spool:117 */
-    const double t233 = 1.0 - w->tc_lam;
-    const double t2785 = w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c));
-    w->eng_flange_tau = -(t233*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p)) + t2785);  /* models/lib/powertrain.spool:74 */
-    w->der_W_tc = w->eng_flange_w*(-w->eng_flange_tau) - w->tc_turbine_w*(-w->tc_turbine_tau);  /* models/at4.spool:118 */
+    w->eng_T_e = p->eng_T_idle + (w->eng_T_max - p->eng_T_idle)*w->eng_throttle;  /* models/lib/powertrain.spool:35 */
+    w->eng_T_f = p->eng_c_f0 + x->eng_w*p->eng_c_f1;  /* models/lib/powertrain.spool:36 */
+    w->der_W_eng = (w->eng_T_e - w->eng_T_f)*x->eng_w;  /* models/at4.spool:116 */
+    w->der_W_cl = w->c24_w_rel*w->c24_a_tau + (w->c34_a_tau*w->c34_w_rel + (w->c123_w_rel*w->c123_a_tau + w->c1r_a_tau*w->c1r_w_rel));  /* models/at4.spool:117 */
+    const double t_32cec2 = (w->tc_turbine_w*(p->tc_c_c*w->tc_turbine_w) + (p->tc_b_c*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_c)))*w->tc_lam;
+    const double t_3c8796 = 1.0 - w->tc_lam;
+    w->eng_flange_tau = -(t_32cec2 + (w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + p->tc_b_p*w->eng_flange_w*w->tc_turbine_w + w->tc_turbine_w*(p->tc_c_p*w->tc_turbine_w))*t_3c8796);  /* models/lib/powertrain.spool:74 */
+    w->der_W_tc = w->eng_flange_w*(-w->eng_flange_tau) - -w->tc_turbine_tau*w->tc_turbine_w;  /* models/at4.spool:118 */
     w->der_W_rd = w->veh_v*w->veh_F_R;  /* models/at4.spool:119 */
-    const double t134 = w->eng_T_e - w->eng_T_f;
-    w->der_eng_w = (t134 + w->eng_flange_tau)/p->eng_J;  /* models/lib/powertrain.spool:38 */
-    w->c1r_cap = t3074*q->q_44;  /* models/lib/clutch_wet.spool:46 */
-    w->c123_cap = t3088*q->q_45;  /* models/lib/clutch_wet.spool:46 */
-    w->c34_cap = t3102*q->q_46;  /* models/lib/clutch_wet.spool:46 */
-    w->c24_cap = t3116*q->q_47;  /* models/lib/clutch_wet.spool:46 */
-    w->line_pump_Q_t = q->q_48;  /* models/lib/hydraulics.spool:94 */
+    const double t_ed9359 = w->eng_T_e - w->eng_T_f;
+    w->der_eng_w = (t_ed9359 + w->eng_flange_tau)/p->eng_J;  /* models/lib/powertrain.spool:38 */
+    const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+    w->c1r_cap = q->q_48*t_617f1a;  /* models/lib/clutch_wet.spool:46 */
+    const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+    w->c123_cap = q->q_49*t_77b9f5;  /* models/lib/clutch_wet.spool:46 */
+    const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+    w->c34_cap = t_d12b4e*q->q_50;  /* models/lib/clutch_wet.spool:46 */
+    const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+    w->c24_cap = q->q_51*t_c409d5;  /* models/lib/clutch_wet.spool:46 */
+    w->line_pump_Q_t = q->q_52;  /* models/lib/hydraulics.spool:94 */
     w->line_pump_out_p = x->line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->line_pump_dP = w->line_pump_out_p;  /* models/lib/hydraulics.spool:95 */
-    w->line_pump_Q_lk = w->line_pump_dP*q->line_pump_K1 + q->q_49;  /* models/lib/hydraulics.spool:96 */
+    w->line_pump_Q_lk = q->q_53 + w->line_pump_dP*q->line_pump_K1;  /* models/lib/hydraulics.spool:96 */
     w->line_pump_out_q = -(w->line_pump_Q_t - w->line_pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
-    w->line_relief_a_q = (d->rel_20 ? p->line_relief_G*(w->line_pump_out_p - q->line_relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
+    w->line_relief_a_q = (d->rel_20 ? (w->line_pump_out_p - q->line_relief_p_crack)*p->line_relief_G : 0.0);  /* models/lib/hydraulics.spool:111 */
     w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:57 */
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2821 = w->line_pump_out_p - w->a1r_p;
-    w->a1r_supply_q = (d->rel_21 ? t2821*(p->a1r_prv_Cd*(3.14159265358979*x->a1r_prv_L*q->q_50*(q->a1r_prv_d - x->a1r_prv_L*q->q_50*q->q_51))*q->q_52)/sqrt(sqrt(t2821*t2821 + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->a123_P_c = p->a123_head_A*(w->a123_w_drum*(w->a123_w_drum*p->a123_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_6849a3 = w->line_pump_out_p - w->a1r_p;
+    w->a1r_supply_q = (d->rel_21 ? t_6849a3*(q->q_56*(p->a1r_prv_Cd*(q->q_54*(3.14159265358979*x->a1r_prv_L)*(q->a1r_prv_d - q->q_55*(q->q_54*x->a1r_prv_L)))))/sqrt(sqrt(t_6849a3*t_6849a3 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->a123_P_c = p->a123_head_A*(w->a123_w_drum*(p->a123_head_rho*w->a123_w_drum))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:57 */
     w->a123_p = w->a123_head_piston_p - w->a123_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2850 = w->line_pump_out_p - w->a123_p;
-    w->a123_supply_q = (d->rel_22 ? t2850*(p->a123_prv_Cd*(3.14159265358979*x->a123_prv_L*q->q_54*(q->a123_prv_d - x->a123_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t2850*t2850 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->a34_P_c = p->a34_head_A*(w->a34_w_drum*(w->a34_w_drum*p->a34_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_a60720 = w->line_pump_out_p - w->a123_p;
+    w->a123_supply_q = (d->rel_22 ? q->q_60*(p->a123_prv_Cd*(q->q_58*(3.14159265358979*x->a123_prv_L)*(q->a123_prv_d - q->q_59*(q->q_58*x->a123_prv_L))))*t_a60720/sqrt(sqrt(q->q_61 + t_a60720*t_a60720)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->a34_P_c = w->a34_w_drum*p->a34_head_rho*w->a34_w_drum*p->a34_head_A/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
     w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:57 */
     w->a34_p = w->a34_head_piston_p - w->a34_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2879 = w->line_pump_out_p - w->a34_p;
-    w->a34_supply_q = (d->rel_23 ? t2879*(p->a34_prv_Cd*(3.14159265358979*x->a34_prv_L*q->q_58*(q->a34_prv_d - x->a34_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t2879*t2879 + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t_a6dcb0 = w->line_pump_out_p - w->a34_p;
+    w->a34_supply_q = (d->rel_23 ? q->q_62*(3.14159265358979*x->a34_prv_L)*(q->a34_prv_d - q->q_63*(q->q_62*x->a34_prv_L))*p->a34_prv_Cd*q->q_64*t_a6dcb0/sqrt(sqrt(q->q_65 + t_a6dcb0*t_a6dcb0)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:57 */
     w->a24_p = w->a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2908 = w->line_pump_out_p - w->a24_p;
-    w->a24_supply_q = (d->rel_24 ? t2908*(p->a24_prv_Cd*(3.14159265358979*x->a24_prv_L*q->q_62*(q->a24_prv_d - x->a24_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t2908*t2908 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->line_out_q = -(w->a24_supply_q + (w->a34_supply_q + (w->a1r_supply_q + w->a123_supply_q)));  /* models/at4.spool:92 */
+    const double t_39bcd8 = w->line_pump_out_p - w->a24_p;
+    w->a24_supply_q = (d->rel_24 ? t_39bcd8*(q->q_68*(p->a24_prv_Cd*(q->q_66*(3.14159265358979*x->a24_prv_L)*(q->a24_prv_d - q->q_67*(x->a24_prv_L*q->q_66)))))/sqrt(sqrt(q->q_69 + t_39bcd8*t_39bcd8)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->line_out_q = -(w->a1r_supply_q + w->a123_supply_q + w->a34_supply_q + w->a24_supply_q);  /* models/at4.spool:92 */
     w->line_pipe_a_q = -(w->line_pump_out_q + w->line_relief_a_q - w->line_out_q);  /* models/lib/clutch_actuator.spool:95 */
-    const double t798 = x->line_pipe_p + p->line_pipe_pa;
-    const double t5084 = p->line_pipe_R*pow(p->line_pipe_pa/t798, q->q_66);
-    w->der_line_pipe_p = w->line_pipe_a_q*(p->line_pipe_beta0*(1.0 + t5084)/(1.0 + p->line_pipe_beta0*t5084/(p->line_pipe_gamma*t798))/p->line_pipe_V);  /* models/lib/hydraulics.spool:50 */
+    const double t_9252ae = p->line_pipe_pa + x->line_pipe_p;
+    const double t_257057 = p->line_pipe_R*pow(p->line_pipe_pa/t_9252ae, q->q_70);
+    w->der_line_pipe_p = w->line_pipe_a_q*((1.0 + t_257057)*p->line_pipe_beta0/(1.0 + p->line_pipe_beta0*t_257057/(t_9252ae*p->line_pipe_gamma))/p->line_pipe_V);  /* models/lib/hydraulics.spool:50 */
     w->a1r_prv_u = d->a1r_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->a1r_prv_F = p->a1r_prv_Kf*(p->a1r_prv_imin + w->a1r_prv_u*q->q_67);  /* models/lib/hydraulics.spool:157 */
+    w->a1r_prv_F = p->a1r_prv_Kf*(p->a1r_prv_imin + q->q_71*w->a1r_prv_u);  /* models/lib/hydraulics.spool:157 */
     w->der_a1r_prv_L = x->a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t897 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    w->a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t897 : 0.0)*((x->a1r_prv_L - p->a1r_prv_L_max)*q->q_68) : (d->rel_27 ? (d->rel_28 ? 1.0 - t897 : 0.0)*((x->a1r_prv_L + p->a1r_prv_L_max)*q->q_68) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_a1r_prv_v = (w->a1r_prv_F_stop + (w->a1r_prv_F - p->a1r_prv_K*(x->a1r_prv_L + p->a1r_prv_L0) - x->a1r_prv_v*p->a1r_prv_D - w->a1r_p*p->a1r_prv_A))/p->a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5018 = x->a1r_prv_L*q->q_50*q->q_51;
-    w->a1r_tank_q = -(d->rel_29 ? w->a1r_p*(q->q_52*(p->a1r_prv_Cd*(-3.14159265358979*x->a1r_prv_L*q->q_50*(q->a1r_prv_d + t5018))))/sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    w->a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t_e8f8c6 : 0.0)*((x->a1r_prv_L - p->a1r_prv_L_max)*q->q_72) : (d->rel_27 ? (d->rel_28 ? 1.0 - t_e8f8c6 : 0.0)*((p->a1r_prv_L_max + x->a1r_prv_L)*q->q_72) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_a1r_prv_v = (w->a1r_prv_F - p->a1r_prv_K*(p->a1r_prv_L0 + x->a1r_prv_L) - p->a1r_prv_D*x->a1r_prv_v - p->a1r_prv_A*w->a1r_p + w->a1r_prv_F_stop)/p->a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_beb727 = q->q_55*(q->q_54*x->a1r_prv_L);
+    w->a1r_tank_q = -(d->rel_29 ? w->a1r_p*(p->a1r_prv_Cd*(q->q_54*(-3.14159265358979*x->a1r_prv_L)*(t_beb727 + q->a1r_prv_d))*q->q_56)/sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a1r_prv_work_q = -w->a1r_tank_q - w->a1r_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a1r_piston_x = x->a1r_piston_v;  /* models/lib/clutch.spool:58 */
-    w->a1r_piston_Pf = (d->rel_30 ? x->a1r_piston_P + p->a1r_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1022 = w->a1r_piston_Pf*p->a1r_piston_k_m;
-    const double t1032 = x->a1r_piston_v/p->a1r_piston_v_s;
-    w->a1r_piston_F_drag = (t1022 + p->a1r_piston_c_m + (w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t1022 - p->a1r_piston_c_m)*exp(-(t1032*t1032)))*tanh(x->a1r_piston_v/p->a1r_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0)*(x->a1r_piston_x*q->q_70) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1003 = x->a1r_piston_P + p->a1r_piston_P_c;
-    w->der_a1r_piston_v = (w->a1r_piston_F_seat + (p->a1r_piston_A*t1003 - p->a1r_piston_K*(x->a1r_piston_x + p->a1r_piston_x0) - x->a1r_piston_v*p->a1r_piston_D - w->a1r_piston_F_drag - w->c1r_F))/p->a1r_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1073 = x->a1r_piston_P + p->a1r_piston_pa;
-    const double t5124 = p->a1r_piston_R*pow(p->a1r_piston_pa/t1073, q->q_71);
-    w->der_a1r_piston_P = (-w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A)*(p->a1r_piston_beta0*(1.0 + t5124)/(1.0 + p->a1r_piston_beta0*t5124/(p->a1r_piston_gamma*t1073))/p->a1r_piston_V);  /* models/lib/clutch.spool:70 */
+    w->a1r_piston_Pf = (d->rel_30 ? p->a1r_piston_P_c + x->a1r_piston_P : 0.0);  /* models/lib/clutch.spool:64 */
+    const double t_e18bd2 = x->a1r_piston_v/p->a1r_piston_v_s;
+    const double t_390a5a = w->a1r_piston_Pf*p->a1r_piston_k_m;
+    w->a1r_piston_F_drag = tanh(x->a1r_piston_v/p->a1r_piston_v_eps)*(exp(-(t_e18bd2*t_e18bd2))*(p->a1r_piston_c_s + w->a1r_piston_Pf*p->a1r_piston_k_s - t_390a5a - p->a1r_piston_c_m) + (p->a1r_piston_c_m + t_390a5a));  /* models/lib/clutch.spool:65 */
+    w->a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0)*(x->a1r_piston_x*q->q_74) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_575c74 = p->a1r_piston_P_c + x->a1r_piston_P;
+    w->der_a1r_piston_v = (t_575c74*p->a1r_piston_A - (x->a1r_piston_x + p->a1r_piston_x0)*p->a1r_piston_K - p->a1r_piston_D*x->a1r_piston_v - w->a1r_piston_F_drag - w->c1r_F + w->a1r_piston_F_seat)/p->a1r_piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_ff2455 = p->a1r_piston_pa + x->a1r_piston_P;
+    const double t_461ea6 = p->a1r_piston_R*pow(p->a1r_piston_pa/t_ff2455, q->q_75);
+    w->der_a1r_piston_P = p->a1r_piston_beta0*(1.0 + t_461ea6)/(1.0 + p->a1r_piston_beta0*t_461ea6/(p->a1r_piston_gamma*t_ff2455))/p->a1r_piston_V*(-w->a1r_prv_work_q - p->a1r_piston_A*x->a1r_piston_v);  /* models/lib/clutch.spool:70 */
     w->a123_prv_u = d->a123_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->a123_prv_F = p->a123_prv_Kf*(p->a123_prv_imin + w->a123_prv_u*q->q_73);  /* models/lib/hydraulics.spool:157 */
+    w->a123_prv_F = p->a123_prv_Kf*(w->a123_prv_u*q->q_77 + p->a123_prv_imin);  /* models/lib/hydraulics.spool:157 */
     w->der_a123_prv_L = x->a123_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1270 = x->a123_prv_v/p->a123_prv_v_stop;
-    w->a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t1270 : 0.0)*((x->a123_prv_L - p->a123_prv_L_max)*q->q_74) : (d->rel_35 ? (d->rel_36 ? 1.0 - t1270 : 0.0)*((x->a123_prv_L + p->a123_prv_L_max)*q->q_74) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_a123_prv_v = (w->a123_prv_F_stop + (w->a123_prv_F - p->a123_prv_K*(x->a123_prv_L + p->a123_prv_L0) - x->a123_prv_v*p->a123_prv_D - w->a123_p*p->a123_prv_A))/p->a123_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5035 = x->a123_prv_L*q->q_54*q->q_55;
-    w->a123_tank_q = -(d->rel_37 ? w->a123_p*(q->q_56*(p->a123_prv_Cd*(-3.14159265358979*x->a123_prv_L*q->q_54*(q->a123_prv_d + t5035))))/sqrt(sqrt(w->a123_p*w->a123_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
+    w->a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t_454850 : 0.0)*((x->a123_prv_L - p->a123_prv_L_max)*q->q_78) : (d->rel_35 ? (x->a123_prv_L + p->a123_prv_L_max)*q->q_78*(d->rel_36 ? 1.0 - t_454850 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_a123_prv_v = (w->a123_prv_F - (p->a123_prv_L0 + x->a123_prv_L)*p->a123_prv_K - p->a123_prv_D*x->a123_prv_v - p->a123_prv_A*w->a123_p + w->a123_prv_F_stop)/p->a123_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_b5f798 = q->q_59*(q->q_58*x->a123_prv_L);
+    w->a123_tank_q = -(d->rel_37 ? q->q_60*((t_b5f798 + q->a123_prv_d)*(q->q_58*(-3.14159265358979*x->a123_prv_L))*p->a123_prv_Cd)*w->a123_p/sqrt(sqrt(q->q_61 + w->a123_p*w->a123_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a123_prv_work_q = -w->a123_tank_q - w->a123_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a123_piston_x = x->a123_piston_v;  /* models/lib/clutch.spool:58 */
-    w->a123_piston_Pf = (d->rel_38 ? x->a123_piston_P + p->a123_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1378 = w->a123_piston_Pf*p->a123_piston_k_m;
-    const double t1388 = x->a123_piston_v/p->a123_piston_v_s;
-    w->a123_piston_F_drag = (t1378 + p->a123_piston_c_m + (w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t1378 - p->a123_piston_c_m)*exp(-(t1388*t1388)))*tanh(x->a123_piston_v/p->a123_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0)*(x->a123_piston_x*q->q_76) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1359 = x->a123_piston_P + p->a123_piston_P_c;
-    w->der_a123_piston_v = (w->a123_piston_F_seat + (p->a123_piston_A*t1359 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - x->a123_piston_v*p->a123_piston_D - w->a123_piston_F_drag - w->c123_F))/p->a123_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1429 = x->a123_piston_P + p->a123_piston_pa;
-    const double t5166 = p->a123_piston_R*pow(p->a123_piston_pa/t1429, q->q_77);
-    w->der_a123_piston_P = (-w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A)*(p->a123_piston_beta0*(1.0 + t5166)/(1.0 + p->a123_piston_beta0*t5166/(p->a123_piston_gamma*t1429))/p->a123_piston_V);  /* models/lib/clutch.spool:70 */
+    w->a123_piston_Pf = (d->rel_38 ? p->a123_piston_P_c + x->a123_piston_P : 0.0);  /* models/lib/clutch.spool:64 */
+    const double t_174f7b = w->a123_piston_Pf*p->a123_piston_k_m;
+    const double t_9d830d = x->a123_piston_v/p->a123_piston_v_s;
+    w->a123_piston_F_drag = tanh(x->a123_piston_v/p->a123_piston_v_eps)*(t_174f7b + p->a123_piston_c_m + (w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t_174f7b - p->a123_piston_c_m)*exp(-(t_9d830d*t_9d830d)));  /* models/lib/clutch.spool:65 */
+    w->a123_piston_F_seat = (d->rel_39 ? q->q_80*x->a123_piston_x*(d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_40be71 = p->a123_piston_P_c + x->a123_piston_P;
+    w->der_a123_piston_v = (p->a123_piston_A*t_40be71 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - p->a123_piston_D*x->a123_piston_v - w->a123_piston_F_drag - w->c123_F + w->a123_piston_F_seat)/p->a123_piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_e363b1 = p->a123_piston_pa + x->a123_piston_P;
+    const double t_3c9cab = p->a123_piston_R*pow(p->a123_piston_pa/t_e363b1, q->q_81);
+    w->der_a123_piston_P = (-w->a123_prv_work_q - p->a123_piston_A*x->a123_piston_v)*(p->a123_piston_beta0*(1.0 + t_3c9cab)/(1.0 + p->a123_piston_beta0*t_3c9cab/(t_e363b1*p->a123_piston_gamma))/p->a123_piston_V);  /* models/lib/clutch.spool:70 */
     w->a34_prv_u = d->a34_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->a34_prv_F = p->a34_prv_Kf*(p->a34_prv_imin + w->a34_prv_u*q->q_79);  /* models/lib/hydraulics.spool:157 */
+    w->a34_prv_F = p->a34_prv_Kf*(p->a34_prv_imin + w->a34_prv_u*q->q_83);  /* models/lib/hydraulics.spool:157 */
     w->der_a34_prv_L = x->a34_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1616 = x->a34_prv_v/p->a34_prv_v_stop;
-    w->a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t1616 : 0.0)*((x->a34_prv_L - p->a34_prv_L_max)*q->q_80) : (d->rel_43 ? (d->rel_44 ? 1.0 - t1616 : 0.0)*((x->a34_prv_L + p->a34_prv_L_max)*q->q_80) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_a34_prv_v = (w->a34_prv_F_stop + (w->a34_prv_F - p->a34_prv_K*(x->a34_prv_L + p->a34_prv_L0) - x->a34_prv_v*p->a34_prv_D - w->a34_p*p->a34_prv_A))/p->a34_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5052 = x->a34_prv_L*q->q_58*q->q_59;
-    w->a34_tank_q = -(d->rel_45 ? w->a34_p*(q->q_60*(p->a34_prv_Cd*(-3.14159265358979*x->a34_prv_L*q->q_58*(q->a34_prv_d + t5052))))/sqrt(sqrt(w->a34_p*w->a34_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
+    w->a34_prv_F_stop = (d->rel_41 ? (x->a34_prv_L - p->a34_prv_L_max)*q->q_84*(d->rel_42 ? 1.0 + t_4004cc : 0.0) : (d->rel_43 ? (d->rel_44 ? 1.0 - t_4004cc : 0.0)*(q->q_84*(x->a34_prv_L + p->a34_prv_L_max)) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_a34_prv_v = (w->a34_prv_F - (p->a34_prv_L0 + x->a34_prv_L)*p->a34_prv_K - p->a34_prv_D*x->a34_prv_v - p->a34_prv_A*w->a34_p + w->a34_prv_F_stop)/p->a34_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_8cf75c = q->q_63*(q->q_62*x->a34_prv_L);
+    w->a34_tank_q = -(d->rel_45 ? (q->a34_prv_d + t_8cf75c)*(q->q_62*(-3.14159265358979*x->a34_prv_L))*p->a34_prv_Cd*q->q_64*w->a34_p/sqrt(sqrt(q->q_65 + w->a34_p*w->a34_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a34_prv_work_q = -w->a34_tank_q - w->a34_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a34_piston_x = x->a34_piston_v;  /* models/lib/clutch.spool:58 */
     w->a34_piston_Pf = (d->rel_46 ? x->a34_piston_P + p->a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1724 = w->a34_piston_Pf*p->a34_piston_k_m;
-    const double t1734 = x->a34_piston_v/p->a34_piston_v_s;
-    w->a34_piston_F_drag = (t1724 + p->a34_piston_c_m + (w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t1724 - p->a34_piston_c_m)*exp(-(t1734*t1734)))*tanh(x->a34_piston_v/p->a34_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0)*(x->a34_piston_x*q->q_82) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1705 = x->a34_piston_P + p->a34_piston_P_c;
-    w->der_a34_piston_v = (w->a34_piston_F_seat + (p->a34_piston_A*t1705 - p->a34_piston_K*(x->a34_piston_x + p->a34_piston_x0) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F))/p->a34_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1775 = x->a34_piston_P + p->a34_piston_pa;
-    const double t5208 = p->a34_piston_R*pow(p->a34_piston_pa/t1775, q->q_83);
-    w->der_a34_piston_P = (-w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A)*(p->a34_piston_beta0*(1.0 + t5208)/(1.0 + p->a34_piston_beta0*t5208/(p->a34_piston_gamma*t1775))/p->a34_piston_V);  /* models/lib/clutch.spool:70 */
+    const double t_d32e82 = w->a34_piston_Pf*p->a34_piston_k_m;
+    const double t_515770 = x->a34_piston_v/p->a34_piston_v_s;
+    w->a34_piston_F_drag = ((p->a34_piston_c_s + w->a34_piston_Pf*p->a34_piston_k_s - t_d32e82 - p->a34_piston_c_m)*exp(-(t_515770*t_515770)) + (p->a34_piston_c_m + t_d32e82))*tanh(x->a34_piston_v/p->a34_piston_v_eps);  /* models/lib/clutch.spool:65 */
+    w->a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0)*(x->a34_piston_x*q->q_86) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
+    w->der_a34_piston_v = (w->a34_piston_F_seat + (p->a34_piston_A*t_d21364 - p->a34_piston_K*(p->a34_piston_x0 + x->a34_piston_x) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F))/p->a34_piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_7a73bb = x->a34_piston_P + p->a34_piston_pa;
+    const double t_070a6c = p->a34_piston_R*pow(p->a34_piston_pa/t_7a73bb, q->q_87);
+    w->der_a34_piston_P = (1.0 + t_070a6c)*p->a34_piston_beta0/(1.0 + t_070a6c*p->a34_piston_beta0/(p->a34_piston_gamma*t_7a73bb))/p->a34_piston_V*(-w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A);  /* models/lib/clutch.spool:70 */
     w->a24_prv_u = d->a24_pid_u_cmd;  /* models/lib/clutch.spool:187 */
-    w->a24_prv_F = p->a24_prv_Kf*(p->a24_prv_imin + w->a24_prv_u*q->q_85);  /* models/lib/hydraulics.spool:157 */
+    w->a24_prv_F = (p->a24_prv_imin + q->q_89*w->a24_prv_u)*p->a24_prv_Kf;  /* models/lib/hydraulics.spool:157 */
     w->der_a24_prv_L = x->a24_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1961 = x->a24_prv_v/p->a24_prv_v_stop;
-    w->a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t1961 : 0.0)*((x->a24_prv_L - p->a24_prv_L_max)*q->q_86) : (d->rel_51 ? (d->rel_52 ? 1.0 - t1961 : 0.0)*((x->a24_prv_L + p->a24_prv_L_max)*q->q_86) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    w->der_a24_prv_v = (w->a24_prv_F_stop + (w->a24_prv_F - p->a24_prv_K*(x->a24_prv_L + p->a24_prv_L0) - x->a24_prv_v*p->a24_prv_D - w->a24_p*p->a24_prv_A))/p->a24_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5069 = x->a24_prv_L*q->q_62*q->q_63;
-    w->a24_tank_q = -(d->rel_53 ? w->a24_p*(q->q_64*(p->a24_prv_Cd*(-3.14159265358979*x->a24_prv_L*q->q_62*(q->a24_prv_d + t5069))))/sqrt(sqrt(w->a24_p*w->a24_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
+    w->a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t_8f2ff3 : 0.0)*((x->a24_prv_L - p->a24_prv_L_max)*q->q_90) : (d->rel_51 ? (x->a24_prv_L + p->a24_prv_L_max)*q->q_90*(d->rel_52 ? 1.0 - t_8f2ff3 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    w->der_a24_prv_v = (w->a24_prv_F - p->a24_prv_K*(x->a24_prv_L + p->a24_prv_L0) - x->a24_prv_v*p->a24_prv_D - p->a24_prv_A*w->a24_p + w->a24_prv_F_stop)/p->a24_prv_M;  /* models/lib/hydraulics.spool:159 */
+    const double t_81f094 = q->q_67*(x->a24_prv_L*q->q_66);
+    w->a24_tank_q = -(d->rel_53 ? q->q_68*(p->a24_prv_Cd*((t_81f094 + q->a24_prv_d)*(-3.14159265358979*x->a24_prv_L*q->q_66)))*w->a24_p/sqrt(sqrt(q->q_69 + w->a24_p*w->a24_p)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a24_prv_work_q = -w->a24_tank_q - w->a24_supply_q;  /* models/lib/hydraulics.spool:171 */
     w->der_a24_piston_x = x->a24_piston_v;  /* models/lib/clutch.spool:58 */
     w->a24_piston_Pf = (d->rel_54 ? x->a24_piston_P + p->a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t2069 = w->a24_piston_Pf*p->a24_piston_k_m;
-    const double t2079 = x->a24_piston_v/p->a24_piston_v_s;
-    w->a24_piston_F_drag = (t2069 + p->a24_piston_c_m + (w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t2069 - p->a24_piston_c_m)*exp(-(t2079*t2079)))*tanh(x->a24_piston_v/p->a24_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0)*(x->a24_piston_x*q->q_88) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t2050 = x->a24_piston_P + p->a24_piston_P_c;
-    w->der_a24_piston_v = (w->a24_piston_F_seat + (p->a24_piston_A*t2050 - p->a24_piston_K*(x->a24_piston_x + p->a24_piston_x0) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F))/p->a24_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t2120 = x->a24_piston_P + p->a24_piston_pa;
-    const double t5250 = p->a24_piston_R*pow(p->a24_piston_pa/t2120, q->q_89);
-    w->der_a24_piston_P = (-w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A)*(p->a24_piston_beta0*(1.0 + t5250)/(1.0 + p->a24_piston_beta0*t5250/(p->a24_piston_gamma*t2120))/p->a24_piston_V);  /* models/lib/clutch.spool:70 */
+    const double t_bac41f = w->a24_piston_Pf*p->a24_piston_k_m;
+    const double t_9e8132 = x->a24_piston_v/p->a24_piston_v_s;
+    w->a24_piston_F_drag = (t_bac41f + p->a24_piston_c_m + (w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t_bac41f - p->a24_piston_c_m)*exp(-(t_9e8132*t_9e8132)))*tanh(x->a24_piston_v/p->a24_piston_v_eps);  /* models/lib/clutch.spool:65 */
+    w->a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0)*(x->a24_piston_x*q->q_92) : 0.0);  /* models/lib/clutch.spool:69 */
+    const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
+    w->der_a24_piston_v = (t_dde85c*p->a24_piston_A - p->a24_piston_K*(p->a24_piston_x0 + x->a24_piston_x) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F + w->a24_piston_F_seat)/p->a24_piston_M;  /* models/lib/clutch.spool:59 */
+    const double t_fe4a45 = x->a24_piston_P + p->a24_piston_pa;
+    const double t_0f52fd = pow(p->a24_piston_pa/t_fe4a45, q->q_93)*p->a24_piston_R;
+    w->der_a24_piston_P = (-w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A)*((1.0 + t_0f52fd)*p->a24_piston_beta0/(1.0 + t_0f52fd*p->a24_piston_beta0/(p->a24_piston_gamma*t_fe4a45))/p->a24_piston_V);  /* models/lib/clutch.spool:70 */
 }
 
 static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
@@ -1004,23 +1048,22 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->der_housing_flange_w = 0.0;  /* models/lib/driveline.spool:49 */
     w->sun2_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->sun1_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
-    const double t3328 = p->p2_S*w->p2_ring_tau/p->p2_R;
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-    const double t4628 = (t661 ? w->c24_s : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36)))));
-    w->sun2_a_tau = -(t3328 + t4628);  /* models/at4.spool:81 */
-    const double t4970 = -(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28;
-    w->fd_b_tau = t4970;  /* models/lib/powertrain.spool:111 */
+    const double t_f081e0 = w->p2_ring_tau*p->p2_S/p->p2_R;
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+    const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean*t_c409d5));
+    w->sun2_a_tau = -(t_f081e0 + t_16dfe5);  /* models/at4.spool:81 */
+    const double t_faff73 = -(w->der_veh_v*p->veh_M + w->veh_F_R)/q->q_28;
+    w->fd_b_tau = t_faff73;  /* models/lib/powertrain.spool:111 */
     w->out_b_tau = w->fd_b_tau/p->fd_r;  /* models/lib/driveline.spool:30 */
-    const double t3333 = w->p2_ring_tau + t3328;
-    w->p2_carrier_tau = -t3333;  /* models/lib/driveline.spool:43 */
-    w->p2_sun_tau = t3328;  /* models/lib/driveline.spool:42 */
-    const double t3317 = p->p1_S*w->p1_ring_tau/p->p1_R;
-    w->p1_carrier_tau = -(w->p1_ring_tau + t3317);  /* models/lib/driveline.spool:43 */
-    w->p1_sun_tau = t3317;  /* models/lib/driveline.spool:42 */
-    const double t3284 = p->out_J*w->der_out_a_w;
-    w->out_a_tau = t3284 - w->out_b_tau;  /* models/lib/driveline.spool:21 */
+    const double t_aa49f4 = t_f081e0 + w->p2_ring_tau;
+    w->p2_carrier_tau = -t_aa49f4;  /* models/lib/driveline.spool:43 */
+    w->p2_sun_tau = t_f081e0;  /* models/lib/driveline.spool:42 */
+    const double t_236d32 = p->p1_S*w->p1_ring_tau/p->p1_R;
+    w->p1_carrier_tau = -(t_236d32 + w->p1_ring_tau);  /* models/lib/driveline.spool:43 */
+    w->p1_sun_tau = t_236d32;  /* models/lib/driveline.spool:42 */
+    const double t_c7d4b4 = p->out_J*w->der_out_a_w;
+    w->out_a_tau = t_c7d4b4 - w->out_b_tau;  /* models/lib/driveline.spool:21 */
     w->der_sun2_w = w->sun2_a_tau/p->sun2_J;  /* models/lib/driveline.spool:21 */
     w->der_c24_w_rel = w->der_sun2_w;  /* models/lib/clutch_wet.spool:47 */
     w->der_c34_w_rel = w->der_turbine_w - w->der_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
@@ -1031,8 +1074,8 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->der_sun2_a_w = w->der_sun2_w;  /* models/lib/driveline.spool:19 */
     w->der_sun1_a_w = w->der_sun1_w;  /* models/lib/driveline.spool:19 */
     w->der_out_w = w->der_out_a_w;  /* models/lib/driveline.spool:19 */
-    w->ring1_a_tau = p->ring1_J*w->der_ring1_w;  /* models/lib/driveline.spool:21 */
-    w->T_in = w->c123_a_tau + w->c34_a_tau;  /* models/at4.spool:130 */
+    w->ring1_a_tau = w->der_ring1_w*p->ring1_J;  /* models/lib/driveline.spool:21 */
+    w->T_in = w->c34_a_tau + w->c123_a_tau;  /* models/at4.spool:130 */
     w->lk_C1R = d->c1r_locked;  /* models/at4.spool:135 */
     w->lk_C123 = d->c123_locked;  /* models/at4.spool:136 */
     w->lk_C34 = d->c34_locked;  /* models/at4.spool:137 */
@@ -1042,14 +1085,14 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->W_converter = x->W_tc;  /* models/at4.spool:149 */
     w->W_road = x->W_rd;  /* models/at4.spool:150 */
     w->sun2_w = w->sun2_a_w;  /* models/lib/driveline.spool:19 */
-    w->E_kin = (p->eng_J*(x->eng_w*x->eng_w) + p->turbine_J*(x->turbine_w*x->turbine_w) + p->sun1_J*(x->sun1_w*x->sun1_w) + p->ring1_J*(x->ring1_w*x->ring1_w) + p->sun2_J*(w->sun2_w*w->sun2_w) + p->out_J*(w->out_w*w->out_w) + p->veh_M*(w->veh_v*w->veh_v))/2.0;  /* models/at4.spool:151 */
+    w->E_kin = (p->sun2_J*(w->sun2_w*w->sun2_w) + (p->ring1_J*(x->ring1_w*x->ring1_w) + ((x->sun1_w*x->sun1_w)*p->sun1_J + (p->turbine_J*(x->turbine_w*x->turbine_w) + p->eng_J*(x->eng_w*x->eng_w)))) + p->out_J*(w->out_w*w->out_w) + p->veh_M*(w->veh_v*w->veh_v))/2.0;  /* models/at4.spool:151 */
     w->drv_v_ref = u->v_ref;  /* models/at4.spool:86 */
     w->drv_v = w->veh_v;  /* models/at4.spool:87 */
     w->sch_v = w->veh_v;  /* models/at4.spool:90 */
     w->a1r_w_drum = 0.0;  /* models/at4.spool:94 */
     w->a24_w_drum = 0.0;  /* models/at4.spool:97 */
     w->sch_gear = d->sch_g;  /* models/lib/shift.spool:46 */
-    w->ctl_gear_cmd = (q->q_43 ? p->gear_fixed : w->sch_gear);  /* models/at4.spool:99 */
+    w->ctl_gear_cmd = (q->q_47 ? p->gear_fixed : w->sch_gear);  /* models/at4.spool:99 */
     w->ctl_w_in = x->turbine_w;  /* models/at4.spool:101 */
     w->ctl_w_out = w->out_w;  /* models/at4.spool:102 */
     w->sun1_b_w = x->sun1_w;  /* models/lib/driveline.spool:20 */
@@ -1057,26 +1100,26 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->sun2_b_w = w->sun2_w;  /* models/lib/driveline.spool:20 */
     w->line_p = x->line_pipe_p;  /* models/lib/clutch_actuator.spool:96 */
     w->line_pump_inlet_p = 0.0;  /* models/lib/hydraulics.spool:22 */
-    const double t782 = w->line_pump_Q_t - w->line_pump_Q_lk;
-    w->line_pump_inlet_q = t782;  /* models/lib/hydraulics.spool:98 */
+    const double t_81c81a = w->line_pump_Q_t - w->line_pump_Q_lk;
+    w->line_pump_inlet_q = t_81c81a;  /* models/lib/hydraulics.spool:98 */
     w->a1r_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
     w->a24_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1048 = t1046/p->a1r_piston_dx_ref;
-    const double t1052 = (d->rel_5 ? p->a1r_piston_k_pack*t1046*(1.0 + (t1048*t1048)) : 0.0);
-    w->a1r_piston_T = t1052*q->q_72;  /* models/lib/clutch.spool:71 */
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1404 = t1402/p->a123_piston_dx_ref;
-    const double t1408 = (d->rel_0 ? p->a123_piston_k_pack*t1402*(1.0 + (t1404*t1404)) : 0.0);
-    w->a123_piston_T = t1408*q->q_78;  /* models/lib/clutch.spool:71 */
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1750 = t1748/p->a34_piston_dx_ref;
-    const double t1754 = (d->rel_7 ? p->a34_piston_k_pack*t1748*(1.0 + (t1750*t1750)) : 0.0);
-    w->a34_piston_T = t1754*q->q_84;  /* models/lib/clutch.spool:71 */
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2095 = t2093/p->a24_piston_dx_ref;
-    const double t2099 = (d->rel_3 ? p->a24_piston_k_pack*t2093*(1.0 + (t2095*t2095)) : 0.0);
-    w->a24_piston_T = t2099*q->q_90;  /* models/lib/clutch.spool:71 */
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    const double t_e0afff = (d->rel_5 ? (1.0 + (t_9bf71c*t_9bf71c))*(t_f857d9*p->a1r_piston_k_pack) : 0.0);
+    w->a1r_piston_T = t_e0afff*q->q_76;  /* models/lib/clutch.spool:71 */
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    const double t_f9e8a0 = (d->rel_0 ? (1.0 + (t_ecc36b*t_ecc36b))*(p->a123_piston_k_pack*t_7127f6) : 0.0);
+    w->a123_piston_T = q->q_82*t_f9e8a0;  /* models/lib/clutch.spool:71 */
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    const double t_422534 = (d->rel_7 ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);
+    w->a34_piston_T = q->q_88*t_422534;  /* models/lib/clutch.spool:71 */
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    const double t_ecbb88 = (d->rel_3 ? (1.0 + (t_dbd57b*t_dbd57b))*(p->a24_piston_k_pack*t_0f5474) : 0.0);
+    w->a24_piston_T = t_ecbb88*q->q_94;  /* models/lib/clutch.spool:71 */
     w->a1r_p_ref = d->ctl_r1;  /* models/lib/shift.spool:226 */
     w->a123_p_ref = d->ctl_r2;  /* models/lib/shift.spool:227 */
     w->a34_p_ref = d->ctl_r3;  /* models/lib/shift.spool:228 */
@@ -1084,7 +1127,7 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->ctl_gear = d->ctl_g_cur;  /* models/lib/shift.spool:230 */
     w->ctl_phase = d->ctl_ph;  /* models/lib/shift.spool:231 */
     w->housing_flange_tau = -(-w->c1r_a_tau - w->c24_a_tau);  /* models/at4.spool:82 */
-    w->line_tank_q = -(w->a24_tank_q + (w->a34_tank_q + (w->a1r_tank_q + w->a123_tank_q)));  /* models/at4.spool:93 */
+    w->line_tank_q = -(w->a123_tank_q + w->a1r_tank_q + w->a34_tank_q + w->a24_tank_q);  /* models/at4.spool:93 */
     w->line_sump_a_q = -(w->line_pump_inlet_q - w->line_relief_a_q - w->line_tank_q);  /* models/lib/clutch_actuator.spool:94 */
 }
 
@@ -1094,464 +1137,464 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
     int changed = 0;
     double c;
     (void)t; (void)x; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t1401 = ((double)(x->a123_piston_x > p->a123_piston_x_fill));
-    c = t1401;
+    const double t_4500fc = ((double)(x->a123_piston_x > p->a123_piston_x_fill));
+    c = t_4500fc;
     if (d->rel_0 != c) {
         d->rel_0 = c;
         changed = 1;
         if (flip)
             flip[31] = 1;
     }
-    const double t3156 = ((double)(1.0 + x->a123_piston_v/p->a123_piston_v_pack > 0.0));
-    c = t3156;
+    const double t_7084af = ((double)(1.0 + x->a123_piston_v/p->a123_piston_v_pack > 0.0));
+    c = t_7084af;
     if (d->rel_1 != c) {
         d->rel_1 = c;
         changed = 1;
         if (flip)
             flip[32] = 1;
     }
-    const double t3069 = ((double)(w->veh_v < 0.0));
-    c = t3069;
+    const double t_d363d5 = ((double)(w->veh_v < 0.0));
+    c = t_d363d5;
     if (d->rel_2 != c) {
         d->rel_2 = c;
         changed = 1;
         if (flip)
             flip[33] = 1;
     }
-    const double t2092 = ((double)(x->a24_piston_x > p->a24_piston_x_fill));
-    c = t2092;
+    const double t_4a277e = ((double)(x->a24_piston_x > p->a24_piston_x_fill));
+    c = t_4a277e;
     if (d->rel_3 != c) {
         d->rel_3 = c;
         changed = 1;
         if (flip)
             flip[34] = 1;
     }
-    const double t3190 = ((double)(1.0 + x->a24_piston_v/p->a24_piston_v_pack > 0.0));
-    c = t3190;
+    const double t_ba9907 = ((double)(1.0 + x->a24_piston_v/p->a24_piston_v_pack > 0.0));
+    c = t_ba9907;
     if (d->rel_4 != c) {
         d->rel_4 = c;
         changed = 1;
         if (flip)
             flip[35] = 1;
     }
-    const double t1045 = ((double)(x->a1r_piston_x > p->a1r_piston_x_fill));
-    c = t1045;
+    const double t_532513 = ((double)(x->a1r_piston_x > p->a1r_piston_x_fill));
+    c = t_532513;
     if (d->rel_5 != c) {
         d->rel_5 = c;
         changed = 1;
         if (flip)
             flip[36] = 1;
     }
-    const double t3139 = ((double)(1.0 + x->a1r_piston_v/p->a1r_piston_v_pack > 0.0));
-    c = t3139;
+    const double t_91db37 = ((double)(1.0 + x->a1r_piston_v/p->a1r_piston_v_pack > 0.0));
+    c = t_91db37;
     if (d->rel_6 != c) {
         d->rel_6 = c;
         changed = 1;
         if (flip)
             flip[37] = 1;
     }
-    const double t1747 = ((double)(x->a34_piston_x > p->a34_piston_x_fill));
-    c = t1747;
+    const double t_00b24a = ((double)(x->a34_piston_x > p->a34_piston_x_fill));
+    c = t_00b24a;
     if (d->rel_7 != c) {
         d->rel_7 = c;
         changed = 1;
         if (flip)
             flip[38] = 1;
     }
-    const double t3173 = ((double)(1.0 + x->a34_piston_v/p->a34_piston_v_pack > 0.0));
-    c = t3173;
+    const double t_1e8c84 = ((double)(1.0 + x->a34_piston_v/p->a34_piston_v_pack > 0.0));
+    c = t_1e8c84;
     if (d->rel_8 != c) {
         d->rel_8 = c;
         changed = 1;
         if (flip)
             flip[39] = 1;
     }
-    const double t3065 = ((double)(w->eng_flange_w > p->tc_w_min));
-    c = t3065;
+    const double t_0a0a63 = ((double)(w->eng_flange_w > p->tc_w_min));
+    c = t_0a0a63;
     if (d->rel_9 != c) {
         d->rel_9 = c;
         changed = 1;
         if (flip)
             flip[40] = 1;
     }
-    const double t4612 = ((double)(w->tc_sr <= q->q_33));
-    c = t4612;
+    const double t_f6bbb2 = ((double)(w->tc_sr <= q->q_33));
+    c = t_f6bbb2;
     if (d->rel_10 != c) {
         d->rel_10 = c;
         changed = 1;
         if (flip)
             flip[41] = 1;
     }
-    const double t4614 = ((double)(w->tc_sr >= q->q_34));
-    c = t4614;
+    const double t_814a88 = ((double)(w->tc_sr >= q->q_34));
+    c = t_814a88;
     if (d->rel_11 != c) {
         d->rel_11 = c;
         changed = 1;
         if (flip)
             flip[42] = 1;
     }
-    const double t3115 = ((double)(w->c24_F > 0.0));
-    c = t3115;
+    const double t_0ea2a3 = ((double)(w->c24_F > 0.0));
+    c = t_0ea2a3;
     if (d->rel_12 != c) {
         d->rel_12 = c;
         changed = 1;
         if (flip)
             flip[43] = 1;
     }
-    const double t707 = ((double)(w->c24_w_rel < 0.0));
-    c = t707;
+    const double t_6d0c37 = ((double)(w->c24_w_rel < 0.0));
+    c = t_6d0c37;
     if (d->rel_13 != c) {
         d->rel_13 = c;
         changed = 1;
         if (flip)
             flip[44] = 1;
     }
-    const double t3073 = ((double)(w->c1r_F > 0.0));
-    c = t3073;
+    const double t_67a72c = ((double)(w->c1r_F > 0.0));
+    c = t_67a72c;
     if (d->rel_14 != c) {
         d->rel_14 = c;
         changed = 1;
         if (flip)
             flip[45] = 1;
     }
-    const double t481 = ((double)(w->c1r_w_rel < 0.0));
-    c = t481;
+    const double t_0d6284 = ((double)(w->c1r_w_rel < 0.0));
+    c = t_0d6284;
     if (d->rel_15 != c) {
         d->rel_15 = c;
         changed = 1;
         if (flip)
             flip[46] = 1;
     }
-    const double t3101 = ((double)(w->c34_F > 0.0));
-    c = t3101;
+    const double t_446cfc = ((double)(w->c34_F > 0.0));
+    c = t_446cfc;
     if (d->rel_16 != c) {
         d->rel_16 = c;
         changed = 1;
         if (flip)
             flip[47] = 1;
     }
-    const double t632 = ((double)(w->c34_w_rel < 0.0));
-    c = t632;
+    const double t_ed0bd2 = ((double)(w->c34_w_rel < 0.0));
+    c = t_ed0bd2;
     if (d->rel_17 != c) {
         d->rel_17 = c;
         changed = 1;
         if (flip)
             flip[48] = 1;
     }
-    const double t3087 = ((double)(w->c123_F > 0.0));
-    c = t3087;
+    const double t_9e6246 = ((double)(w->c123_F > 0.0));
+    c = t_9e6246;
     if (d->rel_18 != c) {
         d->rel_18 = c;
         changed = 1;
         if (flip)
             flip[49] = 1;
     }
-    const double t556 = ((double)(w->c123_w_rel < 0.0));
-    c = t556;
+    const double t_70c2a8 = ((double)(w->c123_w_rel < 0.0));
+    c = t_70c2a8;
     if (d->rel_19 != c) {
         d->rel_19 = c;
         changed = 1;
         if (flip)
             flip[50] = 1;
     }
-    const double t4311 = ((double)(w->line_pump_out_p > q->line_relief_p_crack));
-    c = t4311;
+    const double t_c577cd = ((double)(w->line_pump_out_p > q->line_relief_p_crack));
+    c = t_c577cd;
     if (d->rel_20 != c) {
         d->rel_20 = c;
         changed = 1;
         if (flip)
             flip[51] = 1;
     }
-    const double t911 = ((double)(x->a1r_prv_L > 0.0));
-    c = t911;
+    const double t_1b6b74 = ((double)(x->a1r_prv_L > 0.0));
+    c = t_1b6b74;
     if (d->rel_21 != c) {
         d->rel_21 = c;
         changed = 1;
         if (flip)
             flip[52] = 1;
     }
-    const double t1284 = ((double)(x->a123_prv_L > 0.0));
-    c = t1284;
+    const double t_647c06 = ((double)(x->a123_prv_L > 0.0));
+    c = t_647c06;
     if (d->rel_22 != c) {
         d->rel_22 = c;
         changed = 1;
         if (flip)
             flip[53] = 1;
     }
-    const double t1630 = ((double)(x->a34_prv_L > 0.0));
-    c = t1630;
+    const double t_dc11e8 = ((double)(x->a34_prv_L > 0.0));
+    c = t_dc11e8;
     if (d->rel_23 != c) {
         d->rel_23 = c;
         changed = 1;
         if (flip)
             flip[54] = 1;
     }
-    const double t1975 = ((double)(x->a24_prv_L > 0.0));
-    c = t1975;
+    const double t_0340f2 = ((double)(x->a24_prv_L > 0.0));
+    c = t_0340f2;
     if (d->rel_24 != c) {
         d->rel_24 = c;
         changed = 1;
         if (flip)
             flip[55] = 1;
     }
-    const double t891 = ((double)(x->a1r_prv_L > p->a1r_prv_L_max));
-    c = t891;
+    const double t_8eb221 = ((double)(x->a1r_prv_L > p->a1r_prv_L_max));
+    c = t_8eb221;
     if (d->rel_25 != c) {
         d->rel_25 = c;
         changed = 1;
         if (flip)
             flip[56] = 1;
     }
-    const double t897 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    const double t3129 = ((double)(1.0 + t897 > 0.0));
-    c = t3129;
+    const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    const double t_c9687f = ((double)(1.0 + t_e8f8c6 > 0.0));
+    c = t_c9687f;
     if (d->rel_26 != c) {
         d->rel_26 = c;
         changed = 1;
         if (flip)
             flip[57] = 1;
     }
-    const double t5101 = ((double)(x->a1r_prv_L < q->q_69));
-    c = t5101;
+    const double t_976e03 = ((double)(x->a1r_prv_L < q->q_73));
+    c = t_976e03;
     if (d->rel_27 != c) {
         d->rel_27 = c;
         changed = 1;
         if (flip)
             flip[58] = 1;
     }
-    const double t3132 = ((double)(1.0 - t897 > 0.0));
-    c = t3132;
+    const double t_584aa9 = ((double)(1.0 - t_e8f8c6 > 0.0));
+    c = t_584aa9;
     if (d->rel_28 != c) {
         d->rel_28 = c;
         changed = 1;
         if (flip)
             flip[59] = 1;
     }
-    const double t941 = ((double)(x->a1r_prv_L < 0.0));
-    c = t941;
+    const double t_4a4ed6 = ((double)(x->a1r_prv_L < 0.0));
+    c = t_4a4ed6;
     if (d->rel_29 != c) {
         d->rel_29 = c;
         changed = 1;
         if (flip)
             flip[60] = 1;
     }
-    const double t1003 = x->a1r_piston_P + p->a1r_piston_P_c;
-    const double t3137 = ((double)(t1003 > 0.0));
-    c = t3137;
+    const double t_575c74 = p->a1r_piston_P_c + x->a1r_piston_P;
+    const double t_2748d9 = ((double)(t_575c74 > 0.0));
+    c = t_2748d9;
     if (d->rel_30 != c) {
         d->rel_30 = c;
         changed = 1;
         if (flip)
             flip[61] = 1;
     }
-    const double t1058 = ((double)(x->a1r_piston_x < 0.0));
-    c = t1058;
+    const double t_792e05 = ((double)(x->a1r_piston_x < 0.0));
+    c = t_792e05;
     if (d->rel_31 != c) {
         d->rel_31 = c;
         changed = 1;
         if (flip)
             flip[62] = 1;
     }
-    const double t3142 = ((double)(1.0 - x->a1r_piston_v/p->a1r_piston_v_seat > 0.0));
-    c = t3142;
+    const double t_75de33 = ((double)(1.0 - x->a1r_piston_v/p->a1r_piston_v_seat > 0.0));
+    c = t_75de33;
     if (d->rel_32 != c) {
         d->rel_32 = c;
         changed = 1;
         if (flip)
             flip[63] = 1;
     }
-    const double t1264 = ((double)(x->a123_prv_L > p->a123_prv_L_max));
-    c = t1264;
+    const double t_c8a3b8 = ((double)(x->a123_prv_L > p->a123_prv_L_max));
+    c = t_c8a3b8;
     if (d->rel_33 != c) {
         d->rel_33 = c;
         changed = 1;
         if (flip)
             flip[64] = 1;
     }
-    const double t1270 = x->a123_prv_v/p->a123_prv_v_stop;
-    const double t3146 = ((double)(1.0 + t1270 > 0.0));
-    c = t3146;
+    const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
+    const double t_81330c = ((double)(1.0 + t_454850 > 0.0));
+    c = t_81330c;
     if (d->rel_34 != c) {
         d->rel_34 = c;
         changed = 1;
         if (flip)
             flip[65] = 1;
     }
-    const double t5143 = ((double)(x->a123_prv_L < q->q_75));
-    c = t5143;
+    const double t_f7959e = ((double)(x->a123_prv_L < q->q_79));
+    c = t_f7959e;
     if (d->rel_35 != c) {
         d->rel_35 = c;
         changed = 1;
         if (flip)
             flip[66] = 1;
     }
-    const double t3149 = ((double)(1.0 - t1270 > 0.0));
-    c = t3149;
+    const double t_bd1eaa = ((double)(1.0 - t_454850 > 0.0));
+    c = t_bd1eaa;
     if (d->rel_36 != c) {
         d->rel_36 = c;
         changed = 1;
         if (flip)
             flip[67] = 1;
     }
-    const double t1313 = ((double)(x->a123_prv_L < 0.0));
-    c = t1313;
+    const double t_3d527c = ((double)(x->a123_prv_L < 0.0));
+    c = t_3d527c;
     if (d->rel_37 != c) {
         d->rel_37 = c;
         changed = 1;
         if (flip)
             flip[68] = 1;
     }
-    const double t1359 = x->a123_piston_P + p->a123_piston_P_c;
-    const double t3154 = ((double)(t1359 > 0.0));
-    c = t3154;
+    const double t_40be71 = p->a123_piston_P_c + x->a123_piston_P;
+    const double t_8c391a = ((double)(t_40be71 > 0.0));
+    c = t_8c391a;
     if (d->rel_38 != c) {
         d->rel_38 = c;
         changed = 1;
         if (flip)
             flip[69] = 1;
     }
-    const double t1414 = ((double)(x->a123_piston_x < 0.0));
-    c = t1414;
+    const double t_5bc47d = ((double)(x->a123_piston_x < 0.0));
+    c = t_5bc47d;
     if (d->rel_39 != c) {
         d->rel_39 = c;
         changed = 1;
         if (flip)
             flip[70] = 1;
     }
-    const double t3159 = ((double)(1.0 - x->a123_piston_v/p->a123_piston_v_seat > 0.0));
-    c = t3159;
+    const double t_cf421a = ((double)(1.0 - x->a123_piston_v/p->a123_piston_v_seat > 0.0));
+    c = t_cf421a;
     if (d->rel_40 != c) {
         d->rel_40 = c;
         changed = 1;
         if (flip)
             flip[71] = 1;
     }
-    const double t1610 = ((double)(x->a34_prv_L > p->a34_prv_L_max));
-    c = t1610;
+    const double t_6ea4ba = ((double)(x->a34_prv_L > p->a34_prv_L_max));
+    c = t_6ea4ba;
     if (d->rel_41 != c) {
         d->rel_41 = c;
         changed = 1;
         if (flip)
             flip[72] = 1;
     }
-    const double t1616 = x->a34_prv_v/p->a34_prv_v_stop;
-    const double t3163 = ((double)(1.0 + t1616 > 0.0));
-    c = t3163;
+    const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
+    const double t_46c035 = ((double)(1.0 + t_4004cc > 0.0));
+    c = t_46c035;
     if (d->rel_42 != c) {
         d->rel_42 = c;
         changed = 1;
         if (flip)
             flip[73] = 1;
     }
-    const double t5185 = ((double)(x->a34_prv_L < q->q_81));
-    c = t5185;
+    const double t_73775c = ((double)(x->a34_prv_L < q->q_85));
+    c = t_73775c;
     if (d->rel_43 != c) {
         d->rel_43 = c;
         changed = 1;
         if (flip)
             flip[74] = 1;
     }
-    const double t3166 = ((double)(1.0 - t1616 > 0.0));
-    c = t3166;
+    const double t_b95f00 = ((double)(1.0 - t_4004cc > 0.0));
+    c = t_b95f00;
     if (d->rel_44 != c) {
         d->rel_44 = c;
         changed = 1;
         if (flip)
             flip[75] = 1;
     }
-    const double t1659 = ((double)(x->a34_prv_L < 0.0));
-    c = t1659;
+    const double t_89b69a = ((double)(x->a34_prv_L < 0.0));
+    c = t_89b69a;
     if (d->rel_45 != c) {
         d->rel_45 = c;
         changed = 1;
         if (flip)
             flip[76] = 1;
     }
-    const double t1705 = x->a34_piston_P + p->a34_piston_P_c;
-    const double t3171 = ((double)(t1705 > 0.0));
-    c = t3171;
+    const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
+    const double t_42d579 = ((double)(t_d21364 > 0.0));
+    c = t_42d579;
     if (d->rel_46 != c) {
         d->rel_46 = c;
         changed = 1;
         if (flip)
             flip[77] = 1;
     }
-    const double t1760 = ((double)(x->a34_piston_x < 0.0));
-    c = t1760;
+    const double t_961ed4 = ((double)(x->a34_piston_x < 0.0));
+    c = t_961ed4;
     if (d->rel_47 != c) {
         d->rel_47 = c;
         changed = 1;
         if (flip)
             flip[78] = 1;
     }
-    const double t3176 = ((double)(1.0 - x->a34_piston_v/p->a34_piston_v_seat > 0.0));
-    c = t3176;
+    const double t_92d3a1 = ((double)(1.0 - x->a34_piston_v/p->a34_piston_v_seat > 0.0));
+    c = t_92d3a1;
     if (d->rel_48 != c) {
         d->rel_48 = c;
         changed = 1;
         if (flip)
             flip[79] = 1;
     }
-    const double t1955 = ((double)(x->a24_prv_L > p->a24_prv_L_max));
-    c = t1955;
+    const double t_c49bcd = ((double)(x->a24_prv_L > p->a24_prv_L_max));
+    c = t_c49bcd;
     if (d->rel_49 != c) {
         d->rel_49 = c;
         changed = 1;
         if (flip)
             flip[80] = 1;
     }
-    const double t1961 = x->a24_prv_v/p->a24_prv_v_stop;
-    const double t3180 = ((double)(1.0 + t1961 > 0.0));
-    c = t3180;
+    const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
+    const double t_9d6fca = ((double)(1.0 + t_8f2ff3 > 0.0));
+    c = t_9d6fca;
     if (d->rel_50 != c) {
         d->rel_50 = c;
         changed = 1;
         if (flip)
             flip[81] = 1;
     }
-    const double t5227 = ((double)(x->a24_prv_L < q->q_87));
-    c = t5227;
+    const double t_76d84e = ((double)(x->a24_prv_L < q->q_91));
+    c = t_76d84e;
     if (d->rel_51 != c) {
         d->rel_51 = c;
         changed = 1;
         if (flip)
             flip[82] = 1;
     }
-    const double t3183 = ((double)(1.0 - t1961 > 0.0));
-    c = t3183;
+    const double t_c81c1b = ((double)(1.0 - t_8f2ff3 > 0.0));
+    c = t_c81c1b;
     if (d->rel_52 != c) {
         d->rel_52 = c;
         changed = 1;
         if (flip)
             flip[83] = 1;
     }
-    const double t2004 = ((double)(x->a24_prv_L < 0.0));
-    c = t2004;
+    const double t_2a2ce4 = ((double)(x->a24_prv_L < 0.0));
+    c = t_2a2ce4;
     if (d->rel_53 != c) {
         d->rel_53 = c;
         changed = 1;
         if (flip)
             flip[84] = 1;
     }
-    const double t2050 = x->a24_piston_P + p->a24_piston_P_c;
-    const double t3188 = ((double)(t2050 > 0.0));
-    c = t3188;
+    const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
+    const double t_7a5c4b = ((double)(t_dde85c > 0.0));
+    c = t_7a5c4b;
     if (d->rel_54 != c) {
         d->rel_54 = c;
         changed = 1;
         if (flip)
             flip[85] = 1;
     }
-    const double t2105 = ((double)(x->a24_piston_x < 0.0));
-    c = t2105;
+    const double t_e52b66 = ((double)(x->a24_piston_x < 0.0));
+    c = t_e52b66;
     if (d->rel_55 != c) {
         d->rel_55 = c;
         changed = 1;
         if (flip)
             flip[86] = 1;
     }
-    const double t3193 = ((double)(1.0 - x->a24_piston_v/p->a24_piston_v_seat > 0.0));
-    c = t3193;
+    const double t_2e1563 = ((double)(1.0 - x->a24_piston_v/p->a24_piston_v_seat > 0.0));
+    c = t_2e1563;
     if (d->rel_56 != c) {
         d->rel_56 = c;
         changed = 1;
@@ -1565,27 +1608,27 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[88] = 1;
     }
-    const double t3233 = ((double)(x->eng_w > p->tc_w_min));
-    c = t3233;
+    const double t_53e42e = ((double)(x->eng_w > p->tc_w_min));
+    c = t_53e42e;
     if (d->rel_58 != c) {
         d->rel_58 = c;
         changed = 1;
         if (flip)
             flip[89] = 1;
     }
-    const double t3235 = x->turbine_w/(t3233 ? x->eng_w : p->tc_w_min);
-    c = ((double)(t3235 >= q->q_34));
+    const double t_57530f = x->turbine_w/(t_53e42e ? x->eng_w : p->tc_w_min);
+    c = ((double)(t_57530f >= q->q_34));
     if (d->rel_59 != c) {
         d->rel_59 = c;
         changed = 1;
         if (flip)
             flip[90] = 1;
     }
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1750 = t1748/p->a34_piston_dx_ref;
-    const double t1754 = (t1747 ? p->a34_piston_k_pack*t1748*(1.0 + (t1750*t1750)) : 0.0);
-    const double t3175 = t1754*(t3173 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
-    c = ((double)(t3175 > 0.0));
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    const double t_422534 = (t_00b24a ? p->a34_piston_k_pack*t_2bb1a0*(1.0 + (t_6135c0*t_6135c0)) : 0.0);
+    const double t_0dc57f = (t_1e8c84 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0)*t_422534;
+    c = ((double)(t_0dc57f > 0.0));
     if (d->rel_60 != c) {
         d->rel_60 = c;
         changed = 1;
@@ -1599,11 +1642,11 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[92] = 1;
     }
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1404 = t1402/p->a123_piston_dx_ref;
-    const double t1408 = (t1401 ? p->a123_piston_k_pack*t1402*(1.0 + (t1404*t1404)) : 0.0);
-    const double t3158 = t1408*(t3156 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
-    c = ((double)(t3158 > 0.0));
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    const double t_f9e8a0 = (t_4500fc ? (1.0 + (t_ecc36b*t_ecc36b))*(p->a123_piston_k_pack*t_7127f6) : 0.0);
+    const double t_1e001a = (t_7084af ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0)*t_f9e8a0;
+    c = ((double)(t_1e001a > 0.0));
     if (d->rel_62 != c) {
         d->rel_62 = c;
         changed = 1;
@@ -1617,11 +1660,11 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[94] = 1;
     }
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1048 = t1046/p->a1r_piston_dx_ref;
-    const double t1052 = (t1045 ? p->a1r_piston_k_pack*t1046*(1.0 + (t1048*t1048)) : 0.0);
-    const double t3141 = t1052*(t3139 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
-    c = ((double)(t3141 > 0.0));
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    const double t_e0afff = (t_532513 ? (1.0 + (t_9bf71c*t_9bf71c))*(t_f857d9*p->a1r_piston_k_pack) : 0.0);
+    const double t_9cc642 = t_e0afff*(t_91db37 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
+    c = ((double)(t_9cc642 > 0.0));
     if (d->rel_64 != c) {
         d->rel_64 = c;
         changed = 1;
@@ -1635,26 +1678,26 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[96] = 1;
     }
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2095 = t2093/p->a24_piston_dx_ref;
-    const double t2099 = (t2092 ? p->a24_piston_k_pack*t2093*(1.0 + (t2095*t2095)) : 0.0);
-    const double t3192 = t2099*(t3190 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
-    c = ((double)(t3192 > 0.0));
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    const double t_ecbb88 = (t_4a277e ? (1.0 + (t_dbd57b*t_dbd57b))*(p->a24_piston_k_pack*t_0f5474) : 0.0);
+    const double t_6992f4 = t_ecbb88*(t_ba9907 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
+    c = ((double)(t_6992f4 > 0.0));
     if (d->rel_66 != c) {
         d->rel_66 = c;
         changed = 1;
         if (flip)
             flip[97] = 1;
     }
-    c = ((double)((x->ring1_w*q->q_32 - p->p2_R*((x->sun1_w*p->p1_S + x->ring1_w*p->p1_R)/q->q_27))/p->p2_S < 0.0));
+    c = ((double)((x->ring1_w*q->q_32 - (x->ring1_w*p->p1_R + p->p1_S*x->sun1_w)/q->q_27*p->p2_R)/p->p2_S < 0.0));
     if (d->rel_67 != c) {
         d->rel_67 = c;
         changed = 1;
         if (flip)
             flip[98] = 1;
     }
-    const double t5301 = (x->sun1_w*p->p1_S + x->ring1_w*p->p1_R)/q->q_27;
-    c = ((double)(t5301/p->fd_r/q->q_28 < 0.0));
+    const double t_fea0cd = (x->ring1_w*p->p1_R + p->p1_S*x->sun1_w)/q->q_27;
+    c = ((double)(t_fea0cd/p->fd_r/q->q_28 < 0.0));
     if (d->rel_68 != c) {
         d->rel_68 = c;
         changed = 1;
@@ -1904,22 +1947,22 @@ void AT4_init(double t0, const AT4_inputs *u, const AT4_params *p, const AT4_der
     {
     AT4_vars wv, *w = &wv;
     AT4_solve(t0, x, d, wk, u, p, q, w);
-    d->when_pre_0 = (((d->c1r_locked + w->c1r_w_rel*d->c1r_dir <= 0.0) && (t >= d->c1r_t_released + p->c1r_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_1 = (((w->c1r_cap > p->c1r_cap_min) && (d->c1r_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t434 = ((double)(d->c1r_locked > 0.5));
-    d->when_pre_2 = (((t434 && (t >= p->c1r_t_check + d->c1r_t_locked)) && (fabs(w->c1r_a_tau) > w->c1r_cap + (1.0 - d->c1r_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_3 = (((d->c123_locked + w->c123_w_rel*d->c123_dir <= 0.0) && (t >= d->c123_t_released + p->c123_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    d->when_pre_0 = (((t >= d->c1r_t_released + p->c1r_t_check) && (d->c1r_dir*w->c1r_w_rel + d->c1r_locked <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    d->when_pre_1 = (((d->c1r_locked < 0.5) && (w->c1r_cap > p->c1r_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    d->when_pre_2 = (((fabs(w->c1r_a_tau) > w->c1r_cap + (1.0 - d->c1r_locked)) && (t_4a7a45 && (t >= d->c1r_t_locked + p->c1r_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_3 = (((t >= d->c123_t_released + p->c123_t_check) && (d->c123_locked + w->c123_w_rel*d->c123_dir <= 0.0)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_4 = (((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t510 = ((double)(d->c123_locked > 0.5));
-    d->when_pre_5 = (((t510 && (t >= p->c123_t_check + d->c123_t_locked)) && (fabs(w->c123_a_tau) > w->c123_cap + (1.0 - d->c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    d->when_pre_5 = (((fabs(w->c123_a_tau) > 1.0 - d->c123_locked + w->c123_cap) && (t_e4b1b8 && (t >= d->c123_t_locked + p->c123_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_6 = (((d->c34_locked + w->c34_w_rel*d->c34_dir <= 0.0) && (t >= d->c34_t_released + p->c34_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_7 = (((w->c34_cap > p->c34_cap_min) && (d->c34_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t586 = ((double)(d->c34_locked > 0.5));
-    d->when_pre_8 = (((t586 && (t >= p->c34_t_check + d->c34_t_locked)) && (fabs(w->c34_a_tau) > w->c34_cap + (1.0 - d->c34_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
-    d->when_pre_9 = (((d->c24_locked + w->c24_w_rel*d->c24_dir <= 0.0) && (t >= d->c24_t_released + p->c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
-    d->when_pre_10 = (((w->c24_cap > p->c24_cap_min) && (d->c24_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    d->when_pre_11 = (((t661 && (t >= p->c24_t_check + d->c24_t_locked)) && (fabs(w->c24_a_tau) > w->c24_cap + (1.0 - d->c24_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_7 = (((d->c34_locked < 0.5) && (w->c34_cap > p->c34_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+    d->when_pre_8 = ((((t >= d->c34_t_locked + p->c34_t_check) && t_8c5ebf) && (fabs(w->c34_a_tau) > 1.0 - d->c34_locked + w->c34_cap)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    d->when_pre_9 = (((d->c24_dir*w->c24_w_rel + d->c24_locked <= 0.0) && (t >= d->c24_t_released + p->c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
+    d->when_pre_10 = (((d->c24_locked < 0.5) && (w->c24_cap > p->c24_cap_min)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    d->when_pre_11 = (((fabs(w->c24_a_tau) > w->c24_cap + (1.0 - d->c24_locked)) && (t_678b62 && (t >= d->c24_t_locked + p->c24_t_check))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     }
 }
 
@@ -2009,8 +2052,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t3775 = 1.0/p->fd_r;
-        part[0] = t3775;
+        const double t_22be13 = 1.0/p->fd_r;
+        part[0] = t_22be13;
         for (col = 0; col < 29; col++)
             sw[145 + col] = 0
                 + part[0] * sw[116 + col];
@@ -2024,14 +2067,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3157 = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
-        const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-        const double t1403 = p->a123_piston_k_pack*t1402;
-        const double t1404 = t1402/p->a123_piston_dx_ref;
-        const double t1406 = 1.0 + (t1404*t1404);
-        part[0] = t3157*(d->rel_0 ? t1403*(1.0/p->a123_piston_dx_ref*(2.0*t1404)) + p->a123_piston_k_pack*t1406 : 0.0);
-        const double t1408 = (d->rel_0 ? t1403*t1406 : 0.0);
-        part[1] = t1408*(d->rel_1 ? 1.0/p->a123_piston_v_pack : 0.0);
+        const double t_261328 = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
+        const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+        const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+        const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
+        const double t_07f26b = 1.0 + (t_ecc36b*t_ecc36b);
+        part[0] = t_261328*(d->rel_0 ? 1.0/p->a123_piston_dx_ref*(2.0*t_ecc36b)*t_eefa7d + t_07f26b*p->a123_piston_k_pack : 0.0);
+        const double t_f9e8a0 = (d->rel_0 ? t_07f26b*t_eefa7d : 0.0);
+        part[1] = (d->rel_1 ? 1.0/p->a123_piston_v_pack : 0.0)*t_f9e8a0;
         for (col = 0; col < 29; col++)
             sw[348 + col] = 0
                 + part[0] * sx[348 + col]
@@ -2055,17 +2098,17 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t380 = tanh(w->veh_v/p->veh_v_eps);
-        part[0] = q->q_29*(1.0/p->veh_v_eps*(1.0 - (t380*t380)));
+        const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+        part[0] = q->q_29*(1.0/p->veh_v_eps*(1.0 - (t_9a2626*t_9a2626)));
         for (col = 0; col < 29; col++)
             sw[464 + col] = 0
                 + part[0] * sw[174 + col];
     }
     {
         double part[2];
-        const double t3070 = (d->rel_2 ? -w->veh_v : w->veh_v);
-        const double t4603 = w->veh_v*q->q_30;
-        part[0] = (t3070*q->q_30 + t4603*(d->rel_2 ? -1.0 : 1.0))/2.0;
+        const double t_7375fc = q->q_30*w->veh_v;
+        const double t_6c8827 = (d->rel_2 ? -w->veh_v : w->veh_v);
+        part[0] = (t_7375fc*(d->rel_2 ? -1.0 : 1.0) + q->q_30*t_6c8827)/2.0;
         for (col = 0; col < 29; col++)
             sw[493 + col] = 0
                 + part[0] * sw[174 + col];
@@ -2084,11 +2127,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t398 = w->veh_brake*p->veh_F_brake_max;
-        const double t380 = tanh(w->veh_v/p->veh_v_eps);
-        const double t5536 = 1.0/p->veh_v_eps*(1.0 - (t380*t380));
-        part[0] = t398*t5536;
-        part[1] = t380*p->veh_F_brake_max;
+        const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+        const double t_308aff = 1.0/p->veh_v_eps*(1.0 - (t_9a2626*t_9a2626));
+        const double t_88cd78 = p->veh_F_brake_max*w->veh_brake;
+        part[0] = t_308aff*t_88cd78;
+        part[1] = p->veh_F_brake_max*t_9a2626;
         for (col = 0; col < 29; col++)
             sw[580 + col] = 0
                 + part[0] * sw[174 + col]
@@ -2109,14 +2152,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3191 = (d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
-        const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-        const double t2094 = p->a24_piston_k_pack*t2093;
-        const double t2095 = t2093/p->a24_piston_dx_ref;
-        const double t2097 = 1.0 + (t2095*t2095);
-        part[0] = t3191*(d->rel_3 ? t2094*(1.0/p->a24_piston_dx_ref*(2.0*t2095)) + p->a24_piston_k_pack*t2097 : 0.0);
-        const double t2099 = (d->rel_3 ? t2094*t2097 : 0.0);
-        part[1] = t2099*(d->rel_4 ? 1.0/p->a24_piston_v_pack : 0.0);
+        const double t_929977 = (d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
+        const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+        const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+        const double t_24eea4 = 1.0 + (t_dbd57b*t_dbd57b);
+        const double t_023156 = p->a24_piston_k_pack*t_0f5474;
+        part[0] = t_929977*(d->rel_3 ? p->a24_piston_k_pack*t_24eea4 + 2.0*t_dbd57b*(1.0/p->a24_piston_dx_ref)*t_023156 : 0.0);
+        const double t_ecbb88 = (d->rel_3 ? t_24eea4*t_023156 : 0.0);
+        part[1] = t_ecbb88*(d->rel_4 ? 1.0/p->a24_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[638 + col] = 0
                 + part[0] * sx[638 + col]
@@ -2140,14 +2183,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3140 = (d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
-        const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-        const double t1047 = p->a1r_piston_k_pack*t1046;
-        const double t1048 = t1046/p->a1r_piston_dx_ref;
-        const double t1050 = 1.0 + (t1048*t1048);
-        part[0] = t3140*(d->rel_5 ? t1047*(1.0/p->a1r_piston_dx_ref*(2.0*t1048)) + p->a1r_piston_k_pack*t1050 : 0.0);
-        const double t1052 = (d->rel_5 ? t1047*t1050 : 0.0);
-        part[1] = t1052*(d->rel_6 ? 1.0/p->a1r_piston_v_pack : 0.0);
+        const double t_56bb6e = (d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
+        const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+        const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+        const double t_130aaf = t_f857d9*p->a1r_piston_k_pack;
+        const double t_4a77f0 = 1.0 + (t_9bf71c*t_9bf71c);
+        part[0] = t_56bb6e*(d->rel_5 ? 1.0/p->a1r_piston_dx_ref*(2.0*t_9bf71c)*t_130aaf + t_4a77f0*p->a1r_piston_k_pack : 0.0);
+        const double t_e0afff = (d->rel_5 ? t_4a77f0*t_130aaf : 0.0);
+        part[1] = t_e0afff*(d->rel_6 ? 1.0/p->a1r_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[812 + col] = 0
                 + part[0] * sx[203 + col]
@@ -2162,14 +2205,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3174 = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
-        const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-        const double t1749 = p->a34_piston_k_pack*t1748;
-        const double t1750 = t1748/p->a34_piston_dx_ref;
-        const double t1752 = 1.0 + (t1750*t1750);
-        part[0] = t3174*(d->rel_7 ? t1749*(1.0/p->a34_piston_dx_ref*(2.0*t1750)) + p->a34_piston_k_pack*t1752 : 0.0);
-        const double t1754 = (d->rel_7 ? t1749*t1752 : 0.0);
-        part[1] = t1754*(d->rel_8 ? 1.0/p->a34_piston_v_pack : 0.0);
+        const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+        const double t_f21531 = p->a34_piston_k_pack*t_2bb1a0;
+        const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+        const double t_3bcb6d = 1.0 + (t_6135c0*t_6135c0);
+        const double t_4f67e4 = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
+        part[0] = (d->rel_7 ? t_f21531*(1.0/p->a34_piston_dx_ref*(2.0*t_6135c0)) + p->a34_piston_k_pack*t_3bcb6d : 0.0)*t_4f67e4;
+        const double t_422534 = (d->rel_7 ? t_f21531*t_3bcb6d : 0.0);
+        part[1] = t_422534*(d->rel_8 ? 1.0/p->a34_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[870 + col] = 0
                 + part[0] * sx[493 + col]
@@ -2200,9 +2243,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t3066 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
-        part[0] = 1.0/t3066;
-        part[1] = -(w->tc_turbine_w*(d->rel_9 ? 1.0 : 0.0)/(t3066*t3066));
+        const double t_78c263 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
+        part[0] = 1.0/t_78c263;
+        part[1] = -((d->rel_9 ? 1.0 : 0.0)*w->tc_turbine_w/(t_78c263*t_78c263));
         for (col = 0; col < 29; col++)
             sw[986 + col] = 0
                 + part[0] * sw[957 + col]
@@ -2210,29 +2253,29 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t223 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-        const double t229 = 3.0 - t223/p->tc_sr_blend;
-        const double t4616 = t223/q->q_35;
-        const double t4617 = (t4616*t4616);
-        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t229*(1.0/q->q_35*(2.0*t4616)) + t4617*(-(1.0/p->tc_sr_blend))));
+        const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+        const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
+        const double t_2d611c = t_a3de1b/q->q_35;
+        const double t_b1b212 = (t_2d611c*t_2d611c);
+        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t_a138e3*(2.0*t_2d611c*(1.0/q->q_35)) + t_b1b212*(-(1.0/p->tc_sr_blend))));
         for (col = 0; col < 29; col++)
             sw[1015 + col] = 0
                 + part[0] * sw[986 + col];
     }
     {
         double part[9];
-        const double t2784 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c);
-        const double t2794 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t);
-        part[0] = -(t2784 - t2794);
-        const double t233 = 1.0 - w->tc_lam;
-        const double t2787 = w->eng_flange_w*p->tc_a_t;
-        const double t2777 = w->eng_flange_w*p->tc_a_c;
-        part[1] = -(t233*(w->tc_turbine_w*p->tc_b_t + (t2787 + t2787)) + w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t2777 + t2777)));
-        const double t2789 = w->eng_flange_w*p->tc_b_t;
-        const double t2792 = w->tc_turbine_w*p->tc_c_t;
-        const double t2779 = w->eng_flange_w*p->tc_b_c;
-        const double t2782 = w->tc_turbine_w*p->tc_c_c;
-        part[2] = -(t233*(t2789 + (t2792 + t2792)) + w->tc_lam*(t2779 + (t2782 + t2782)));
+        const double t_69be45 = w->tc_turbine_w*(p->tc_c_c*w->tc_turbine_w) + (p->tc_b_c*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_c));
+        const double t_b73681 = p->tc_b_t*w->eng_flange_w*w->tc_turbine_w + w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(p->tc_c_t*w->tc_turbine_w);
+        part[0] = -(t_69be45 - t_b73681);
+        const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
+        const double t_3c8796 = 1.0 - w->tc_lam;
+        const double t_2973d0 = w->eng_flange_w*p->tc_a_t;
+        part[1] = -((t_cf0bd8 + t_cf0bd8 + w->tc_turbine_w*p->tc_b_c)*w->tc_lam + t_3c8796*(t_2973d0 + t_2973d0 + w->tc_turbine_w*p->tc_b_t));
+        const double t_940308 = p->tc_b_t*w->eng_flange_w;
+        const double t_722b80 = p->tc_c_t*w->tc_turbine_w;
+        const double t_54e57f = p->tc_b_c*w->eng_flange_w;
+        const double t_0ca497 = p->tc_c_c*w->tc_turbine_w;
+        part[2] = -((t_940308 + (t_722b80 + t_722b80))*t_3c8796 + w->tc_lam*(t_54e57f + (t_0ca497 + t_0ca497)));
         for (col = 0; col < 29; col++)
             sw[1044 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -2243,411 +2286,367 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         double r[145], J[25], dz[145];
         for (col = 0; col < 29; col++)
             r[0 * 29 + col] = 0;
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t4724 = d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37)))));
-        const double t4754 = (t434 ? 0.0 : t4724);
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t4731 = d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38)))));
-        const double t4732 = (t586 ? 0.0 : t4731);
-        const double t4755 = t4754 - t4732;
-        const double t4759 = p->p1_S*(-t4755)/p->p1_R - t4755;
-        const double t4762 = p->p2_S*(t4759/q->q_39)/p->p2_R;
-        const double t661 = ((double)(d->c24_locked > 0.5));
-        const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t4745 = t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-        const double t4625 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
+        const double t_678b62 = ((double)(d->c24_locked > 0.5));
+        const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu))*p->c24_R_mean;
         {
-            const double pr = p->p2_S*(-(t4762 + (t661 ? 0.0 : d->c24_dir*(t4745 + t4625*(d->rel_12 ? 1.0 : 0.0))))/p->sun2_J)/q->q_40;
+            const double pr = -(t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)))/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[638 + col];
         }
+        const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+        const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
         {
-            const double pr = p->p2_S*(-(t4762 + (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)))))))))/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5))/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t4746 = d->c24_dir*t4745;
-        const double t4747 = (t661 ? 0.0 : t4746);
         {
-            const double pr = p->p2_S*(-(t4747 + p->p2_S*(-(-(-1.0/q->q_28/p->fd_r) - t4759)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = -(-1.0/q->q_28/p->fd_r/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t4723 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t4640 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t5675 = (t434 ? 0.0 : d->c1r_dir*(t4723 + t4640*(d->rel_14 ? 1.0 : 0.0))) - t4732;
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu))*p->c1r_R_mean;
+        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
         {
-            const double pr = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5675)/p->p1_R - t5675)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = -((-t_e86295*p->p1_S/p->p1_R - t_e86295)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t5701 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)))))))) - t4732;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
         {
-            const double pr = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5701)/p->p1_R - t5701)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40 - (t434 ? -1.0/p->c1r_T_lock : 0.0);
+            const double pr = -((-t_297868*p->p1_S/p->p1_R - t_297868)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40 - (t_4a7a45 ? -1.0/p->c1r_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t4730 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t4648 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t5721 = t4754 - (t586 ? 0.0 : d->c34_dir*(t4730 + t4648*(d->rel_16 ? 1.0 : 0.0)));
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu)*q->q_38));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
         {
-            const double pr = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5721)/p->p1_R - t5721)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = -((t_a4f579 + t_a4f579*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5745 = t4754 - (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
         {
-            const double pr = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5745)/p->p1_R - t5745)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = -(p->p2_S*((p->p1_S*t_5727ef/p->p1_R + t_5727ef)/q->q_39)/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t4725 = (t434 ? 1.0 : t4724);
-        const double t4733 = t4725 - t4732;
-        const double t4752 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t4733)/p->p1_R - t4733)/q->q_39)/p->p2_R + t4747)/p->sun2_J)/q->q_40;
-        const double t4753 = t4752 - (t434 ? 0.0 : 1.0);
-        J[0] = t4753;
-        const double t4767 = p->p2_S*(-(t4747 + t4762)/p->sun2_J)/q->q_40;
-        J[1] = t4767;
-        const double t4768 = (t586 ? 1.0 : t4731);
-        const double t4769 = t4754 - t4768;
-        const double t4781 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t4769)/p->p1_R - t4769)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        J[2] = t4781;
-        const double t4782 = (t661 ? 1.0 : t4746);
-        const double t4787 = p->p2_S*(-(t4762 + t4782)/p->sun2_J)/q->q_40;
-        J[3] = t4787;
-        const double t4799 = (p->p2_R + p->p2_S*(-(t4747 + p->p2_S*(-(q->q_42 - t4759)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-        J[4] = t4799;
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        const double t_9f691a = p->p2_S*(-(p->p2_S*((-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_d00090 = t_9f691a - (t_4a7a45 ? 0.0 : 1.0);
+        J[0] = t_d00090;
+        J[1] = 0.0;
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        const double t_c7161c = -((t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        J[2] = t_c7161c;
+        const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+        const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
+        J[3] = t_7b2a94;
+        J[4] = q->q_42;
         for (col = 0; col < 29; col++)
             r[1 * 29 + col] = 0;
-        const double t510 = ((double)(d->c123_locked > 0.5));
-        const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t4805 = d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41)))));
-        const double t4806 = (t510 ? 0.0 : t4805);
-        const double t5720 = (t586 ? 0.0 : d->c34_dir*(t4730 + t4648*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5734 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5721)/p->p1_R - t5721)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t5759 = p->ring1_J*t5734;
-        const double t5761 = t4754 + (t5759 - t5720);
-        const double t5767 = (p->p1_S*(-t5761)/p->p1_R - t5761)/q->q_39;
+        const double t_ad9dea = -t_a4f579;
+        const double t_c43aea = -((t_a4f579 + t_a4f579*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_ad976d = p->ring1_J*t_c43aea;
+        const double t_a162a8 = t_ad976d - t_a4f579;
+        const double t_167aa5 = (-t_a162a8*p->p1_S/p->p1_R - t_a162a8)/q->q_39;
         {
-            const double pr = -(t4806 + t5720)/p->turbine_J - (-(p->p1_S*(-(t4754 + (t5759 + (-t5720 - (t5767 + p->p2_S*t5767/p->p2_R)))))/p->p1_R - t4806)/p->sun1_J);
+            const double pr = t_ad9dea/p->turbine_J - (-(-(t_ad976d + (t_ad9dea - (t_167aa5 + t_167aa5*p->p2_S/p->p2_R)))*p->p1_S/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5744 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        const double t5758 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5745)/p->p1_R - t5745)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t5785 = p->ring1_J*t5758;
-        const double t5787 = t4754 + (t5785 - t5744);
-        const double t5793 = (p->p1_S*(-t5787)/p->p1_R - t5787)/q->q_39;
+        const double t_424bc3 = -t_5727ef;
+        const double t_89f60e = -(p->p2_S*((p->p1_S*t_5727ef/p->p1_R + t_5727ef)/q->q_39)/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_ec7939 = t_89f60e*p->ring1_J;
+        const double t_0f736d = t_ec7939 - t_5727ef;
+        const double t_6c23b9 = (p->p1_S*(-t_0f736d)/p->p1_R - t_0f736d)/q->q_39;
         {
-            const double pr = -(t4806 + t5744)/p->turbine_J - (-(p->p1_S*(-(t4754 + (t5785 + (-t5744 - (t5793 + p->p2_S*t5793/p->p2_R)))))/p->p1_R - t4806)/p->sun1_J);
+            const double pr = t_424bc3/p->turbine_J - (-(-(t_ec7939 + (t_424bc3 - (t_6c23b9 + t_6c23b9*p->p2_S/p->p2_R)))*p->p1_S/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t4804 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t4675 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-        const double t5815 = (t510 ? 0.0 : d->c123_dir*(t4804 + t4675*(d->rel_18 ? 1.0 : 0.0)));
-        const double t4836 = p->ring1_J*t4767;
-        const double t4811 = -t4732;
-        const double t4838 = t4754 + (t4836 - t4732);
-        const double t4843 = (p->p1_S*(-t4838)/p->p1_R - t4838)/q->q_39;
-        const double t4845 = p->p2_S*t4843/p->p2_R;
-        const double t4852 = p->p1_S*(-(t4754 + (t4836 + (t4811 - (t4843 + t4845)))))/p->p1_R;
+        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+        const double t_dd3d37 = (p->c123_mu_1 - q->q_41*exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu))*p->c123_n*p->c123_R_mean;
+        const double t_d18456 = (t_e4b1b8 ? 0.0 : t_dd3d37*(d->rel_18 ? 1.0 : 0.0)*d->c123_dir);
         {
-            const double pr = -(t4732 + t5815)/p->turbine_J - (-(t4852 - t5815)/p->sun1_J);
+            const double pr = -t_d18456/p->turbine_J - t_d18456/p->sun1_J;
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t5835 = (t510 ? 0.0 : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t3093*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
+        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t_8bbc07 = (t_e4b1b8 ? 0.0 : p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))*p->c123_R_mean*t_77b9f5*d->c123_dir);
         {
-            const double pr = -(t4732 + t5835)/p->turbine_J - (-(t4852 - t5835)/p->sun1_J) - (t510 ? -1.0/p->c123_T_lock : 0.0);
+            const double pr = -t_8bbc07/p->turbine_J - t_8bbc07/p->sun1_J - (t_e4b1b8 ? -1.0/p->c123_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t4808 = -(t4732 + t4806);
         {
-            const double pr = (t4808 - 1.0)/p->turbine_J - (-(t4852 - t4806)/p->sun1_J);
+            const double pr = -1.0/p->turbine_J;
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[1044 + col];
         }
-        const double t4809 = t4808/p->turbine_J;
-        const double t5674 = (t434 ? 0.0 : d->c1r_dir*(t4723 + t4640*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5688 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5675)/p->p1_R - t5675)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t5850 = p->ring1_J*t5688;
-        const double t5852 = t5674 + (t5850 - t4732);
-        const double t5858 = (p->p1_S*(-t5852)/p->p1_R - t5852)/q->q_39;
+        const double t_6c2bde = -((-t_e86295*p->p1_S/p->p1_R - t_e86295)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_b872d9 = t_6c2bde*p->ring1_J;
+        const double t_8db03d = t_b872d9 + t_e86295;
+        const double t_460541 = (p->p1_S*(-t_8db03d)/p->p1_R - t_8db03d)/q->q_39;
         {
-            const double pr = t4809 - (-(p->p1_S*(-(t5674 + (t5850 + (t4811 - (t5858 + p->p2_S*t5858/p->p2_R)))))/p->p1_R - t4806)/p->sun1_J);
+            const double pr = -(-(-(t_e86295 + (t_b872d9 - (t_460541 + t_460541*p->p2_S/p->p2_R)))*p->p1_S/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t5700 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
-        const double t5714 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5701)/p->p1_R - t5701)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t5872 = p->ring1_J*t5714;
-        const double t5874 = t5700 + (t5872 - t4732);
-        const double t5880 = (p->p1_S*(-t5874)/p->p1_R - t5874)/q->q_39;
+        const double t_a8bcd9 = -((-t_297868*p->p1_S/p->p1_R - t_297868)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_f40c2f = p->ring1_J*t_a8bcd9;
+        const double t_a0a444 = t_f40c2f + t_297868;
+        const double t_ac8f1d = (p->p1_S*(-t_a0a444)/p->p1_R - t_a0a444)/q->q_39;
         {
-            const double pr = t4809 - (-(p->p1_S*(-(t5700 + (t5872 + (t4811 - (t5880 + p->p2_S*t5880/p->p2_R)))))/p->p1_R - t4806)/p->sun1_J);
+            const double pr = -(-(p->p1_S*(-(t_297868 + (t_f40c2f - (t_ac8f1d + t_ac8f1d*p->p2_S/p->p2_R))))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t5641 = p->p2_S*(-(t4762 + (t661 ? 0.0 : d->c24_dir*(t4745 + t4625*(d->rel_12 ? 1.0 : 0.0))))/p->sun2_J)/q->q_40;
-        const double t5894 = p->ring1_J*t5641;
-        const double t5896 = t4754 + (t5894 - t4732);
-        const double t5902 = (p->p1_S*(-t5896)/p->p1_R - t5896)/q->q_39;
+        const double t_483a7d = -(t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)))/p->sun2_J*p->p2_S/q->q_40;
+        const double t_becae3 = t_483a7d*p->ring1_J;
+        const double t_ea8306 = (-t_becae3*p->p1_S/p->p1_R - t_becae3)/q->q_39;
         {
-            const double pr = t4809 - (-(p->p1_S*(-(t4754 + (t5894 + (t4811 - (t5902 + p->p2_S*t5902/p->p2_R)))))/p->p1_R - t4806)/p->sun1_J);
+            const double pr = -(-(p->p1_S*(-(t_becae3 - (t_ea8306 + t_ea8306*p->p2_S/p->p2_R)))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t5656 = p->p2_S*(-(t4762 + (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)))))))))/p->sun2_J)/q->q_40;
-        const double t5916 = p->ring1_J*t5656;
-        const double t5918 = t4754 + (t5916 - t4732);
-        const double t5924 = (p->p1_S*(-t5918)/p->p1_R - t5918)/q->q_39;
+        const double t_69fe08 = p->p2_S*(-(t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5))/p->sun2_J)/q->q_40;
+        const double t_742482 = t_69fe08*p->ring1_J;
+        const double t_ae14a3 = (p->p1_S*(-t_742482)/p->p1_R - t_742482)/q->q_39;
         {
-            const double pr = t4809 - (-(p->p1_S*(-(t4754 + (t5916 + (t4811 - (t5924 + p->p2_S*t5924/p->p2_R)))))/p->p1_R - t4806)/p->sun1_J);
+            const double pr = -(-(-(t_742482 - (t_ae14a3 + t_ae14a3*p->p2_S/p->p2_R))*p->p1_S/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t5659 = -(-1.0/q->q_28/p->fd_r);
-        const double t5669 = p->p2_S*(-(t4747 + p->p2_S*(-(t5659 - t4759)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t5938 = p->ring1_J*t5669;
-        const double t5940 = t4754 + (t5938 - t4732);
-        const double t5947 = -(t5659 - (p->p1_S*(-t5940)/p->p1_R - t5940))/q->q_39;
+        const double t_930509 = -1.0/q->q_28/p->fd_r;
+        const double t_2507d9 = -(t_930509/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        const double t_6b2b53 = p->ring1_J*t_2507d9;
+        const double t_294df7 = -(-t_930509 - (-t_6b2b53*p->p1_S/p->p1_R - t_6b2b53))/q->q_39;
         {
-            const double pr = t4809 - (-(p->p1_S*(-(t4754 + (t5938 + (t4811 - (t5947 + p->p2_S*t5947/p->p2_R)))))/p->p1_R - t4806)/p->sun1_J);
+            const double pr = -(-(p->p1_S*(-(t_6b2b53 - (t_294df7 + t_294df7*p->p2_S/p->p2_R)))/p->p1_R)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t4810 = p->ring1_J*t4752;
-        const double t4813 = t4725 + (t4810 - t4732);
-        const double t4818 = (p->p1_S*(-t4813)/p->p1_R - t4813)/q->q_39;
-        const double t4820 = p->p2_S*t4818/p->p2_R;
-        const double t4830 = -(p->p1_S*(-(t4725 + (t4810 + (t4811 - (t4818 + t4820)))))/p->p1_R - t4806)/p->sun1_J;
-        const double t4831 = t4809 - t4830;
-        J[5] = t4831;
-        const double t4832 = (t510 ? 1.0 : t4805);
-        const double t4835 = -(t4732 + t4832)/p->turbine_J;
-        const double t4855 = -(t4852 - t4832)/p->sun1_J;
-        const double t4857 = t4835 - t4855 - (t510 ? 0.0 : 1.0);
-        J[6] = t4857;
-        const double t4860 = -(t4768 + t4806)/p->turbine_J;
-        const double t4861 = p->ring1_J*t4781;
-        const double t4864 = t4754 + (t4861 - t4768);
-        const double t4869 = (p->p1_S*(-t4864)/p->p1_R - t4864)/q->q_39;
-        const double t4871 = p->p2_S*t4869/p->p2_R;
-        const double t4881 = -(p->p1_S*(-(t4754 + (t4861 + (-t4768 - (t4869 + t4871)))))/p->p1_R - t4806)/p->sun1_J;
-        const double t4882 = t4860 - t4881;
-        J[7] = t4882;
-        const double t4883 = p->ring1_J*t4787;
-        const double t4885 = t4754 + (t4883 - t4732);
-        const double t4890 = (p->p1_S*(-t4885)/p->p1_R - t4885)/q->q_39;
-        const double t4892 = p->p2_S*t4890/p->p2_R;
-        const double t4902 = -(p->p1_S*(-(t4754 + (t4883 + (t4811 - (t4890 + t4892)))))/p->p1_R - t4806)/p->sun1_J;
-        const double t4903 = t4809 - t4902;
-        J[8] = t4903;
-        const double t4904 = p->ring1_J*t4799;
-        const double t4906 = t4754 + (t4904 - t4732);
-        const double t4913 = -(q->q_42 - (p->p1_S*(-t4906)/p->p1_R - t4906))/q->q_39;
-        const double t4915 = p->p2_S*t4913/p->p2_R;
-        const double t4925 = -(p->p1_S*(-(t4754 + (t4904 + (t4811 - (t4913 + t4915)))))/p->p1_R - t4806)/p->sun1_J;
-        const double t4926 = t4809 - t4925;
-        J[9] = t4926;
+        const double t_586b7d = t_9f691a*p->ring1_J;
+        const double t_b89b14 = t_be97be + t_586b7d;
+        const double t_a8b7a9 = (-t_b89b14*p->p1_S/p->p1_R - t_b89b14)/q->q_39;
+        const double t_3424f4 = t_a8b7a9*p->p2_S/p->p2_R;
+        const double t_aa34a4 = -(p->p1_S*(-(t_be97be + (t_586b7d - (t_a8b7a9 + t_3424f4))))/p->p1_R)/p->sun1_J;
+        const double t_44a6f5 = -t_aa34a4;
+        J[5] = t_44a6f5;
+        const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+        const double t_f7a2ee = -t_0c7a03/p->turbine_J;
+        const double t_413964 = t_0c7a03/p->sun1_J;
+        const double t_02c160 = t_f7a2ee - t_413964 - (t_e4b1b8 ? 0.0 : 1.0);
+        J[6] = t_02c160;
+        const double t_6a6955 = -t_68697b;
+        const double t_77ecf4 = t_6a6955/p->turbine_J;
+        const double t_6b2d90 = t_c7161c*p->ring1_J;
+        const double t_54726f = t_6b2d90 - t_68697b;
+        const double t_b1d939 = (p->p1_S*(-t_54726f)/p->p1_R - t_54726f)/q->q_39;
+        const double t_297a4a = t_b1d939*p->p2_S/p->p2_R;
+        const double t_7c4659 = -(p->p1_S*(-(t_6a6955 - (t_b1d939 + t_297a4a) + t_6b2d90))/p->p1_R)/p->sun1_J;
+        const double t_14db52 = t_77ecf4 - t_7c4659;
+        J[7] = t_14db52;
+        const double t_c9c7ae = t_7b2a94*p->ring1_J;
+        const double t_466976 = (-t_c9c7ae*p->p1_S/p->p1_R - t_c9c7ae)/q->q_39;
+        const double t_21ce6b = t_466976*p->p2_S/p->p2_R;
+        const double t_b7a51e = -(p->p1_S*(-(t_c9c7ae - (t_21ce6b + t_466976)))/p->p1_R)/p->sun1_J;
+        const double t_9ec084 = -t_b7a51e;
+        J[8] = t_9ec084;
+        J[9] = q->q_43;
         for (col = 0; col < 29; col++)
             r[2 * 29 + col] = 0;
-        const double t5783 = -(t4806 + t5720)/p->turbine_J;
+        const double t_0bb324 = t_ad9dea/p->turbine_J;
         {
-            const double pr = t5783 - t5734;
+            const double pr = t_0bb324 - t_c43aea;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5809 = -(t4806 + t5744)/p->turbine_J;
+        const double t_a9ea5c = t_424bc3/p->turbine_J;
         {
-            const double pr = t5809 - t5758 - (t586 ? -1.0/p->c34_T_lock : 0.0);
+            const double pr = t_a9ea5c - t_89f60e - (t_8c5ebf ? -1.0/p->c34_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t5822 = -(t4732 + t5815)/p->turbine_J;
+        const double t_4d49e3 = -t_d18456/p->turbine_J;
         {
-            const double pr = t5822 - t4767;
+            const double pr = t_4d49e3;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t5841 = -(t4732 + t5835)/p->turbine_J;
+        const double t_48584f = -t_8bbc07/p->turbine_J;
         {
-            const double pr = t5841 - t4767;
+            const double pr = t_48584f;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t5848 = (t4808 - 1.0)/p->turbine_J;
+        const double t_527953 = -1.0/p->turbine_J;
         {
-            const double pr = t5848 - t4767;
+            const double pr = t_527953;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[1044 + col];
         }
         {
-            const double pr = t4809 - t5641;
+            const double pr = -t_483a7d;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[638 + col];
         }
         {
-            const double pr = t4809 - t5656;
+            const double pr = -t_69fe08;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[725 + col];
         }
         {
-            const double pr = t4809 - t5669;
+            const double pr = -t_2507d9;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[609 + col];
         }
         {
-            const double pr = t4809 - t5688;
+            const double pr = -t_6c2bde;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[812 + col];
         }
         {
-            const double pr = t4809 - t5714;
+            const double pr = -t_a8bcd9;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t4927 = t4809 - t4752;
-        J[10] = t4927;
-        const double t4928 = t4835 - t4767;
-        J[11] = t4928;
-        const double t4930 = t4860 - t4781 - (t586 ? 0.0 : 1.0);
-        J[12] = t4930;
-        const double t4931 = t4809 - t4787;
-        J[13] = t4931;
-        const double t4932 = t4809 - t4799;
-        J[14] = t4932;
+        const double t_9636d2 = -t_9f691a;
+        J[10] = t_9636d2;
+        J[11] = t_f7a2ee;
+        const double t_ea87b7 = t_77ecf4 - t_c7161c - (t_8c5ebf ? 0.0 : 1.0);
+        J[12] = t_ea87b7;
+        const double t_e89861 = -t_7b2a94;
+        J[13] = t_e89861;
+        J[14] = q->q_44;
         for (col = 0; col < 29; col++)
             r[3 * 29 + col] = 0;
-        const double t5635 = (t661 ? 0.0 : d->c24_dir*(t4745 + t4625*(d->rel_12 ? 1.0 : 0.0)));
-        const double t5904 = p->p2_S*t5902/p->p2_R;
+        const double t_a66b03 = (t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)));
+        const double t_30f431 = t_ea8306*p->p2_S/p->p2_R;
         {
-            const double pr = -(t5635 + t5904)/p->sun2_J;
+            const double pr = -(t_a66b03 + t_30f431)/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t5651 = (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))));
-        const double t5926 = p->p2_S*t5924/p->p2_R;
+        const double t_c0fad8 = t_ae14a3*p->p2_S/p->p2_R;
+        const double t_3b3e35 = (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5));
         {
-            const double pr = -(t5651 + t5926)/p->sun2_J - (t661 ? -1.0/p->c24_T_lock : 0.0);
+            const double pr = -(t_c0fad8 + t_3b3e35)/p->sun2_J - (t_678b62 ? -1.0/p->c24_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t5949 = p->p2_S*t5947/p->p2_R;
+        const double t_9be80f = t_294df7*p->p2_S/p->p2_R;
         {
-            const double pr = -(t4747 + t5949)/p->sun2_J;
+            const double pr = -t_9be80f/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t5860 = p->p2_S*t5858/p->p2_R;
+        const double t_c1dcfa = t_460541*p->p2_S/p->p2_R;
         {
-            const double pr = -(t4747 + t5860)/p->sun2_J;
+            const double pr = -t_c1dcfa/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t5882 = p->p2_S*t5880/p->p2_R;
+        const double t_6861e7 = t_ac8f1d*p->p2_S/p->p2_R;
         {
-            const double pr = -(t4747 + t5882)/p->sun2_J;
+            const double pr = -t_6861e7/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t5769 = p->p2_S*t5767/p->p2_R;
+        const double t_8bdd87 = t_167aa5*p->p2_S/p->p2_R;
         {
-            const double pr = -(t4747 + t5769)/p->sun2_J;
+            const double pr = -t_8bdd87/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5795 = p->p2_S*t5793/p->p2_R;
+        const double t_704c2e = t_6c23b9*p->p2_S/p->p2_R;
         {
-            const double pr = -(t4747 + t5795)/p->sun2_J;
+            const double pr = -t_704c2e/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t4935 = -(t4747 + t4820)/p->sun2_J;
-        J[15] = t4935;
-        const double t4938 = -(t4747 + t4845)/p->sun2_J;
-        J[16] = t4938;
-        const double t4941 = -(t4747 + t4871)/p->sun2_J;
-        J[17] = t4941;
-        const double t4945 = -(t4782 + t4892)/p->sun2_J - (t661 ? 0.0 : 1.0);
-        J[18] = t4945;
-        const double t4948 = -(t4747 + t4915)/p->sun2_J;
-        J[19] = t4948;
+        const double t_ee7280 = -t_3424f4/p->sun2_J;
+        J[15] = t_ee7280;
+        J[16] = 0.0;
+        const double t_30179f = -t_297a4a/p->sun2_J;
+        J[17] = t_30179f;
+        const double t_ce0549 = -(t_668325 + t_21ce6b)/p->sun2_J - (t_678b62 ? 0.0 : 1.0);
+        J[18] = t_ce0549;
+        J[19] = q->q_45;
         for (col = 0; col < 29; col++)
             r[4 * 29 + col] = 0;
-        const double t5914 = -(p->p1_S*(-(t4754 + (t5894 + (t4811 - (t5902 + t5904)))))/p->p1_R - t4806)/p->sun1_J;
+        const double t_1e8bff = -(p->p1_S*(-(t_becae3 - (t_ea8306 + t_30f431)))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t5914 + p->p1_R*t5641);
+            const double pr = -(p->p1_S*t_1e8bff + t_483a7d*p->p1_R);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t5936 = -(p->p1_S*(-(t4754 + (t5916 + (t4811 - (t5924 + t5926)))))/p->p1_R - t4806)/p->sun1_J;
+        const double t_bcb7c0 = -(-(t_742482 - (t_ae14a3 + t_c0fad8))*p->p1_S/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t5936 + p->p1_R*t5656);
+            const double pr = -(t_69fe08*p->p1_R + t_bcb7c0*p->p1_S);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t5959 = -(p->p1_S*(-(t4754 + (t5938 + (t4811 - (t5947 + t5949)))))/p->p1_R - t4806)/p->sun1_J;
+        const double t_7dc555 = -(p->p1_S*(-(t_6b2b53 - (t_294df7 + t_9be80f)))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t5959 + p->p1_R*t5669);
+            const double pr = -(p->p1_R*t_2507d9 + p->p1_S*t_7dc555);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t5870 = -(p->p1_S*(-(t5674 + (t5850 + (t4811 - (t5858 + t5860)))))/p->p1_R - t4806)/p->sun1_J;
+        const double t_317821 = -(-(t_e86295 + (t_b872d9 - (t_460541 + t_c1dcfa)))*p->p1_S/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t5870 + p->p1_R*t5688);
+            const double pr = -(t_317821*p->p1_S + t_6c2bde*p->p1_R);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t5892 = -(p->p1_S*(-(t5700 + (t5872 + (t4811 - (t5880 + t5882)))))/p->p1_R - t4806)/p->sun1_J;
+        const double t_45647d = -(p->p1_S*(-(t_297868 + (t_f40c2f - (t_ac8f1d + t_6861e7))))/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t5892 + p->p1_R*t5714);
+            const double pr = -(t_45647d*p->p1_S + p->p1_R*t_a8bcd9);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t5780 = -(p->p1_S*(-(t4754 + (t5759 + (-t5720 - (t5767 + t5769)))))/p->p1_R - t4806)/p->sun1_J;
+        const double t_20df6b = -(-(t_ad976d + (t_ad9dea - (t_167aa5 + t_8bdd87)))*p->p1_S/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t5780 + p->p1_R*t5734);
+            const double pr = -(t_20df6b*p->p1_S + p->p1_R*t_c43aea);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5806 = -(p->p1_S*(-(t4754 + (t5785 + (-t5744 - (t5793 + t5795)))))/p->p1_R - t4806)/p->sun1_J;
+        const double t_d2b172 = -(-(t_ec7939 + (t_424bc3 - (t_6c23b9 + t_704c2e)))*p->p1_S/p->p1_R)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t5806 + p->p1_R*t5758);
+            const double pr = -(t_d2b172*p->p1_S + t_89f60e*p->p1_R);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t4954 = p->p1_R*t4767;
-        const double t5819 = -(t4852 - t5815)/p->sun1_J;
+        const double t_fb92cf = t_d18456/p->sun1_J;
         {
-            const double pr = -(t4954 + p->p1_S*t5819);
+            const double pr = -(t_fb92cf*p->p1_S);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t5838 = -(t4852 - t5835)/p->sun1_J;
+        const double t_6c41ff = t_8bbc07/p->sun1_J;
         {
-            const double pr = -(t4954 + p->p1_S*t5838);
+            const double pr = -(p->p1_S*t_6c41ff);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t4952 = -(p->p1_S*t4830 + p->p1_R*t4752);
-        J[20] = t4952;
-        const double t4956 = -(p->p1_S*t4855 + t4954);
-        J[21] = t4956;
-        const double t4960 = -(p->p1_S*t4881 + p->p1_R*t4781);
-        J[22] = t4960;
-        const double t4964 = -(p->p1_S*t4902 + p->p1_R*t4787);
-        J[23] = t4964;
-        const double t4968 = q->q_27 - (p->p1_S*t4925 + p->p1_R*t4799);
-        J[24] = t4968;
+        const double t_e70e8b = -(t_9f691a*p->p1_R + t_aa34a4*p->p1_S);
+        J[20] = t_e70e8b;
+        const double t_8765e6 = -(p->p1_S*t_413964);
+        J[21] = t_8765e6;
+        const double t_5d7c35 = -(t_c7161c*p->p1_R + t_7c4659*p->p1_S);
+        J[22] = t_5d7c35;
+        const double t_418825 = -(t_7b2a94*p->p1_R + t_b7a51e*p->p1_S);
+        J[23] = t_418825;
+        J[24] = q->q_46;
             for (c = 0; c < 5; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 5; i++)
@@ -2688,84 +2687,66 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t3775 = 1.0/p->fd_r;
-        part[0] = t3775;
+        const double t_22be13 = 1.0/p->fd_r;
+        part[0] = t_22be13;
         for (col = 0; col < 29; col++)
             sw[1247 + col] = 0
                 + part[0] * sw[1218 + col];
     }
     {
         double part[2];
-        const double t5517 = 1.0/q->q_28;
-        part[0] = t5517;
+        const double t_0e6043 = 1.0/q->q_28;
+        part[0] = t_0e6043;
         for (col = 0; col < 29; col++)
             sw[1276 + col] = 0
                 + part[0] * sw[1247 + col];
     }
     {
         double part[44];
-        const double t661 = ((double)(d->c24_locked > 0.5));
-        const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t4745 = t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-        const double t4746 = d->c24_dir*t4745;
-        const double t4747 = (t661 ? 0.0 : t4746);
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t4723 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t4724 = d->c1r_dir*t4723;
-        const double t4754 = (t434 ? 0.0 : t4724);
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t4730 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t4731 = d->c34_dir*t4730;
-        const double t4732 = (t586 ? 0.0 : t4731);
-        const double t4755 = t4754 - t4732;
-        const double t4759 = p->p1_S*(-t4755)/p->p1_R - t4755;
-        part[0] = (p->p2_R + p->p2_S*(-(t4747 + p->p2_S*(-(p->out_J - t4759)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-        const double t4762 = p->p2_S*(t4759/q->q_39)/p->p2_R;
-        const double t4782 = (t661 ? 1.0 : t4746);
-        const double t4787 = p->p2_S*(-(t4762 + t4782)/p->sun2_J)/q->q_40;
-        part[1] = t4787;
-        const double t4625 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
-        const double t5635 = (t661 ? 0.0 : d->c24_dir*(t4745 + t4625*(d->rel_12 ? 1.0 : 0.0)));
-        const double t5641 = p->p2_S*(-(t4762 + t5635)/p->sun2_J)/q->q_40;
-        part[2] = t5641;
-        const double t5651 = (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))));
-        const double t5656 = p->p2_S*(-(t4762 + t5651)/p->sun2_J)/q->q_40;
-        part[3] = t5656;
-        const double t5659 = -(-1.0/q->q_28/p->fd_r);
-        const double t5669 = p->p2_S*(-(t4747 + p->p2_S*(-(t5659 - t4759)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[4] = t5669;
-        part[5] = p->p2_S*(-(t4747 + p->p2_S*(-(-(-p->veh_M/q->q_28/p->fd_r) - t4759)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t4725 = (t434 ? 1.0 : t4724);
-        const double t4733 = t4725 - t4732;
-        const double t4752 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t4733)/p->p1_R - t4733)/q->q_39)/p->p2_R + t4747)/p->sun2_J)/q->q_40;
-        part[6] = t4752;
-        const double t4640 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t5674 = (t434 ? 0.0 : d->c1r_dir*(t4723 + t4640*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5675 = t5674 - t4732;
-        const double t5688 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5675)/p->p1_R - t5675)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[7] = t5688;
-        const double t5700 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
-        const double t5701 = t5700 - t4732;
-        const double t5714 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5701)/p->p1_R - t5701)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[8] = t5714;
-        const double t4768 = (t586 ? 1.0 : t4731);
-        const double t4769 = t4754 - t4768;
-        const double t4781 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t4769)/p->p1_R - t4769)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[9] = t4781;
-        const double t4648 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t5720 = (t586 ? 0.0 : d->c34_dir*(t4730 + t4648*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5721 = t4754 - t5720;
-        const double t5734 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5721)/p->p1_R - t5721)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[10] = t5734;
-        const double t5744 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        const double t5745 = t4754 - t5744;
-        const double t5758 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5745)/p->p1_R - t5745)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[11] = t5758;
+        part[0] = (p->p2_S*(-(-p->out_J/q->q_39*p->p2_S/p->p2_R)/p->sun2_J) + p->p2_R)/q->q_40;
+        const double t_678b62 = ((double)(d->c24_locked > 0.5));
+        const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+        const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
+        part[1] = t_7b2a94;
+        const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+        const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*t_0e1762)*p->c24_R_mean;
+        const double t_a66b03 = (t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)));
+        const double t_483a7d = -t_a66b03/p->sun2_J*p->p2_S/q->q_40;
+        part[2] = t_483a7d;
+        const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+        const double t_3b3e35 = (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5));
+        const double t_69fe08 = p->p2_S*(-t_3b3e35/p->sun2_J)/q->q_40;
+        part[3] = t_69fe08;
+        const double t_930509 = -1.0/q->q_28/p->fd_r;
+        const double t_2507d9 = -(t_930509/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[4] = t_2507d9;
+        part[5] = p->p2_S*(-(-p->veh_M/q->q_28/p->fd_r/q->q_39*p->p2_S/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        const double t_9f691a = p->p2_S*(-(p->p2_S*((-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[6] = t_9f691a;
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
+        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
+        const double t_6c2bde = -((-t_e86295*p->p1_S/p->p1_R - t_e86295)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[7] = t_6c2bde;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
+        const double t_a8bcd9 = -((-t_297868*p->p1_S/p->p1_R - t_297868)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[8] = t_a8bcd9;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        const double t_c7161c = -((t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[9] = t_c7161c;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        const double t_c43aea = -((t_a4f579 + t_a4f579*p->p1_S/p->p1_R)/q->q_39*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[10] = t_c43aea;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
+        const double t_89f60e = -(p->p2_S*((p->p1_S*t_5727ef/p->p1_R + t_5727ef)/q->q_39)/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+        part[11] = t_89f60e;
         for (col = 0; col < 29; col++)
             sw[1305 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -2783,55 +2764,41 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[32];
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t4723 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t4724 = d->c1r_dir*t4723;
-        const double t4754 = (t434 ? 0.0 : t4724);
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t4730 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t4731 = d->c34_dir*t4730;
-        const double t4732 = (t586 ? 0.0 : t4731);
-        const double t4755 = t4754 - t4732;
-        const double t4759 = p->p1_S*(-t4755)/p->p1_R - t4755;
-        const double t6034 = -(p->out_J - t4759)/q->q_39;
-        part[0] = t6034;
-        const double t5659 = -(-1.0/q->q_28/p->fd_r);
-        const double t5662 = -(t5659 - t4759)/q->q_39;
-        part[1] = t5662;
-        const double t6049 = -(-(-p->veh_M/q->q_28/p->fd_r) - t4759)/q->q_39;
-        part[2] = t6049;
-        const double t4725 = (t434 ? 1.0 : t4724);
-        const double t4733 = t4725 - t4732;
-        const double t4738 = (p->p1_S*(-t4733)/p->p1_R - t4733)/q->q_39;
-        part[3] = t4738;
-        const double t4640 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t5674 = (t434 ? 0.0 : d->c1r_dir*(t4723 + t4640*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5675 = t5674 - t4732;
-        const double t5681 = (p->p1_S*(-t5675)/p->p1_R - t5675)/q->q_39;
-        part[4] = t5681;
-        const double t5700 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
-        const double t5701 = t5700 - t4732;
-        const double t5707 = (p->p1_S*(-t5701)/p->p1_R - t5701)/q->q_39;
-        part[5] = t5707;
-        const double t6060 = t4754 + (p->ring1_J - t4732);
-        part[6] = (p->p1_S*(-t6060)/p->p1_R - t6060)/q->q_39;
-        const double t4768 = (t586 ? 1.0 : t4731);
-        const double t4769 = t4754 - t4768;
-        const double t4774 = (p->p1_S*(-t4769)/p->p1_R - t4769)/q->q_39;
-        part[7] = t4774;
-        const double t4648 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t5720 = (t586 ? 0.0 : d->c34_dir*(t4730 + t4648*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5721 = t4754 - t5720;
-        const double t5727 = (p->p1_S*(-t5721)/p->p1_R - t5721)/q->q_39;
-        part[8] = t5727;
-        const double t5744 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        const double t5745 = t4754 - t5744;
-        const double t5751 = (p->p1_S*(-t5745)/p->p1_R - t5745)/q->q_39;
-        part[9] = t5751;
+        const double t_ef7944 = -p->out_J/q->q_39;
+        part[0] = t_ef7944;
+        const double t_930509 = -1.0/q->q_28/p->fd_r;
+        const double t_49ced9 = t_930509/q->q_39;
+        part[1] = t_49ced9;
+        const double t_5c354f = -p->veh_M/q->q_28/p->fd_r/q->q_39;
+        part[2] = t_5c354f;
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        const double t_2d5cd7 = (-t_be97be*p->p1_S/p->p1_R - t_be97be)/q->q_39;
+        part[3] = t_2d5cd7;
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
+        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
+        const double t_437e1f = (-t_e86295*p->p1_S/p->p1_R - t_e86295)/q->q_39;
+        part[4] = t_437e1f;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
+        const double t_ab1904 = (-t_297868*p->p1_S/p->p1_R - t_297868)/q->q_39;
+        part[5] = t_ab1904;
+        const double t_ec0963 = -p->ring1_J*p->p1_S/p->p1_R - p->ring1_J;
+        part[6] = t_ec0963/q->q_39;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        const double t_0bbe96 = (t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39;
+        part[7] = t_0bbe96;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        const double t_c1d4dd = (t_a4f579 + t_a4f579*p->p1_S/p->p1_R)/q->q_39;
+        part[8] = t_c1d4dd;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
+        const double t_439b80 = (p->p1_S*t_5727ef/p->p1_R + t_5727ef)/q->q_39;
+        part[9] = t_439b80;
         for (col = 0; col < 29; col++)
             sw[1334 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -2847,50 +2814,32 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[25];
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t4723 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t4724 = d->c1r_dir*t4723;
-        const double t4725 = (t434 ? 1.0 : t4724);
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t4730 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t4731 = d->c34_dir*t4730;
-        const double t4732 = (t586 ? 0.0 : t4731);
-        const double t4733 = t4725 - t4732;
-        const double t4734 = -t4733;
-        part[0] = t4734;
-        const double t4640 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t5674 = (t434 ? 0.0 : d->c1r_dir*(t4723 + t4640*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5675 = t5674 - t4732;
-        const double t5676 = -t5675;
-        part[1] = t5676;
-        const double t5700 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
-        const double t5701 = t5700 - t4732;
-        const double t5702 = -t5701;
-        part[2] = t5702;
-        const double t4754 = (t434 ? 0.0 : t4724);
-        const double t6060 = t4754 + (p->ring1_J - t4732);
-        const double t6061 = -t6060;
-        part[3] = t6061;
-        const double t4768 = (t586 ? 1.0 : t4731);
-        const double t4769 = t4754 - t4768;
-        const double t4770 = -t4769;
-        part[4] = t4770;
-        const double t4648 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t5720 = (t586 ? 0.0 : d->c34_dir*(t4730 + t4648*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5721 = t4754 - t5720;
-        const double t5722 = -t5721;
-        part[5] = t5722;
-        const double t5744 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        const double t5745 = t4754 - t5744;
-        const double t5746 = -t5745;
-        part[6] = t5746;
-        const double t4811 = -t4732;
-        const double t3407 = 1.0 + p->p2_S/p->p2_R;
-        part[7] = -(t4754 + (t4811 - t3407));
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        const double t_a5a118 = -t_be97be;
+        part[0] = t_a5a118;
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
+        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
+        const double t_38125b = -t_e86295;
+        part[1] = t_38125b;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
+        const double t_531889 = -t_297868;
+        part[2] = t_531889;
+        part[3] = -p->ring1_J;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        part[4] = t_68697b;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        part[5] = t_a4f579;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
+        part[6] = t_5727ef;
+        const double t_0ba136 = 1.0 + p->p2_S/p->p2_R;
+        part[7] = t_0ba136;
         for (col = 0; col < 29; col++)
             sw[1392 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -2904,20 +2853,17 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[13];
-        const double t510 = ((double)(d->c123_locked > 0.5));
-        const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t4804 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t4805 = d->c123_dir*t4804;
-        const double t4806 = (t510 ? 0.0 : t4805);
-        part[0] = -(p->p1_S/p->p1_R - t4806);
-        const double t4832 = (t510 ? 1.0 : t4805);
-        part[1] = t4832;
-        const double t4675 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-        const double t5815 = (t510 ? 0.0 : d->c123_dir*(t4804 + t4675*(d->rel_18 ? 1.0 : 0.0)));
-        part[2] = t5815;
-        const double t5835 = (t510 ? 0.0 : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t3093*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
-        part[3] = t5835;
+        part[0] = -(p->p1_S/p->p1_R);
+        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+        const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+        part[1] = t_0c7a03;
+        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
+        const double t_d18456 = (t_e4b1b8 ? 0.0 : t_dd3d37*(d->rel_18 ? 1.0 : 0.0)*d->c123_dir);
+        part[2] = t_d18456;
+        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t_8bbc07 = (t_e4b1b8 ? 0.0 : p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))*p->c123_R_mean*t_77b9f5*d->c123_dir);
+        part[3] = t_8bbc07;
         for (col = 0; col < 29; col++)
             sw[1421 + col] = 0
                 + part[0] * sw[1392 + col]
@@ -2927,38 +2873,32 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[20];
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t4730 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t4731 = d->c34_dir*t4730;
-        const double t4768 = (t586 ? 1.0 : t4731);
-        const double t510 = ((double)(d->c123_locked > 0.5));
-        const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t4804 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t4805 = d->c123_dir*t4804;
-        const double t4806 = (t510 ? 0.0 : t4805);
-        const double t4859 = -(t4768 + t4806);
-        part[0] = t4859;
-        const double t4648 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t5720 = (t586 ? 0.0 : d->c34_dir*(t4730 + t4648*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5782 = -(t4806 + t5720);
-        part[1] = t5782;
-        const double t5744 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        const double t5808 = -(t4806 + t5744);
-        part[2] = t5808;
-        const double t4732 = (t586 ? 0.0 : t4731);
-        const double t4832 = (t510 ? 1.0 : t4805);
-        const double t4834 = -(t4732 + t4832);
-        part[3] = t4834;
-        const double t4675 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-        const double t5815 = (t510 ? 0.0 : d->c123_dir*(t4804 + t4675*(d->rel_18 ? 1.0 : 0.0)));
-        const double t5821 = -(t4732 + t5815);
-        part[4] = t5821;
-        const double t5835 = (t510 ? 0.0 : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t3093*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
-        const double t5840 = -(t4732 + t5835);
-        part[5] = t5840;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        const double t_6a6955 = -t_68697b;
+        part[0] = t_6a6955;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        const double t_ad9dea = -t_a4f579;
+        part[1] = t_ad9dea;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
+        const double t_424bc3 = -t_5727ef;
+        part[2] = t_424bc3;
+        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+        const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+        const double t_60b1b6 = -t_0c7a03;
+        part[3] = t_60b1b6;
+        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
+        const double t_d18456 = (t_e4b1b8 ? 0.0 : t_dd3d37*(d->rel_18 ? 1.0 : 0.0)*d->c123_dir);
+        const double t_3d0119 = -t_d18456;
+        part[4] = t_3d0119;
+        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t_8bbc07 = (t_e4b1b8 ? 0.0 : p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))*p->c123_R_mean*t_77b9f5*d->c123_dir);
+        const double t_c63e31 = -t_8bbc07;
+        part[5] = t_c63e31;
         for (col = 0; col < 29; col++)
             sw[1450 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -2978,7 +2918,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[3];
         part[0] = 1.0/p->turbine_J;
-        part[1] = -1.0/p->turbine_J;
+        const double t_527953 = -1.0/p->turbine_J;
+        part[1] = t_527953;
         for (col = 0; col < 29; col++)
             sw[1740 + col] = 0
                 + part[0] * sw[1450 + col]
@@ -2993,18 +2934,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t661 = ((double)(d->c24_locked > 0.5));
-        const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t4745 = t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-        const double t4746 = d->c24_dir*t4745;
-        const double t4782 = (t661 ? 1.0 : t4746);
-        part[0] = t4782;
-        const double t4625 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
-        const double t5635 = (t661 ? 0.0 : d->c24_dir*(t4745 + t4625*(d->rel_12 ? 1.0 : 0.0)));
-        part[1] = t5635;
-        const double t5651 = (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))));
-        part[2] = t5651;
+        const double t_678b62 = ((double)(d->c24_locked > 0.5));
+        const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+        part[0] = t_668325;
+        const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+        const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*t_0e1762)*p->c24_R_mean;
+        const double t_a66b03 = (t_678b62 ? 0.0 : d->c24_dir*(t_3c62ff*(d->rel_12 ? 1.0 : 0.0)));
+        part[1] = t_a66b03;
+        const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+        const double t_3b3e35 = (t_678b62 ? 0.0 : d->c24_dir*(p->c24_n*(-(q->q_36*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu*t_0e1762)))*p->c24_R_mean*t_c409d5));
+        part[2] = t_3b3e35;
         for (col = 0; col < 29; col++)
             sw[2059 + col] = 0
                 + part[0] * sw[1189 + col]
@@ -3013,18 +2952,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t4730 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t4731 = d->c34_dir*t4730;
-        const double t4768 = (t586 ? 1.0 : t4731);
-        part[0] = t4768;
-        const double t4648 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t5720 = (t586 ? 0.0 : d->c34_dir*(t4730 + t4648*(d->rel_16 ? 1.0 : 0.0)));
-        part[1] = t5720;
-        const double t5744 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        part[2] = t5744;
+        const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+        const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+        part[0] = t_68697b;
+        const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+        const double t_a4f579 = (t_8c5ebf ? 0.0 : d->c34_dir*((d->rel_16 ? 1.0 : 0.0)*t_fa409c));
+        part[1] = t_a4f579;
+        const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+        const double t_5727ef = (t_8c5ebf ? 0.0 : p->c34_R_mean*(p->c34_n*(-(q->q_38*(t_8b164f*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)))))*t_d12b4e*d->c34_dir);
+        part[2] = t_5727ef;
         for (col = 0; col < 29; col++)
             sw[2088 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3033,18 +2970,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t510 = ((double)(d->c123_locked > 0.5));
-        const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t4804 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t4805 = d->c123_dir*t4804;
-        const double t4832 = (t510 ? 1.0 : t4805);
-        part[0] = t4832;
-        const double t4675 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-        const double t5815 = (t510 ? 0.0 : d->c123_dir*(t4804 + t4675*(d->rel_18 ? 1.0 : 0.0)));
-        part[1] = t5815;
-        const double t5835 = (t510 ? 0.0 : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t3093*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
-        part[2] = t5835;
+        const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+        const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+        part[0] = t_0c7a03;
+        const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
+        const double t_d18456 = (t_e4b1b8 ? 0.0 : t_dd3d37*(d->rel_18 ? 1.0 : 0.0)*d->c123_dir);
+        part[1] = t_d18456;
+        const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t_8bbc07 = (t_e4b1b8 ? 0.0 : p->c123_n*(-(q->q_41*(t_b1693f*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))*p->c123_R_mean*t_77b9f5*d->c123_dir);
+        part[2] = t_8bbc07;
         for (col = 0; col < 29; col++)
             sw[2117 + col] = 0
                 + part[0] * sw[1131 + col]
@@ -3053,18 +2988,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t4723 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t4724 = d->c1r_dir*t4723;
-        const double t4725 = (t434 ? 1.0 : t4724);
-        part[0] = t4725;
-        const double t4640 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t5674 = (t434 ? 0.0 : d->c1r_dir*(t4723 + t4640*(d->rel_14 ? 1.0 : 0.0)));
-        part[1] = t5674;
-        const double t5700 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
-        part[2] = t5700;
+        const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+        const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+        part[0] = t_be97be;
+        const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
+        const double t_e86295 = (t_4a7a45 ? 0.0 : t_7d6d65*(d->rel_14 ? 1.0 : 0.0)*d->c1r_dir);
+        part[1] = t_e86295;
+        const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t_297868 = (t_4a7a45 ? 0.0 : t_617f1a*(p->c1r_n*(-(q->q_37*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu*t_a766ec)))*p->c1r_R_mean)*d->c1r_dir);
+        part[2] = t_297868;
         for (col = 0; col < 29; col++)
             sw[2146 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3100,8 +3033,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t181 = w->eng_T_max - p->eng_T_idle;
-        part[0] = t181;
+        const double t_2b8926 = w->eng_T_max - p->eng_T_idle;
+        part[0] = t_2b8926;
         part[1] = w->eng_throttle;
         for (col = 0; col < 29; col++)
             sw[2900 + col] = 0
@@ -3117,8 +3050,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t134 = w->eng_T_e - w->eng_T_f;
-        part[0] = t134;
+        const double t_ed9359 = w->eng_T_e - w->eng_T_f;
+        part[0] = t_ed9359;
         part[1] = x->eng_w;
         part[2] = -x->eng_w;
         for (col = 0; col < 29; col++)
@@ -3150,20 +3083,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2777 = w->eng_flange_w*p->tc_a_c;
-        const double t2779 = w->eng_flange_w*p->tc_b_c;
-        const double t2782 = w->tc_turbine_w*p->tc_c_c;
-        const double t2784 = w->eng_flange_w*t2777 + w->tc_turbine_w*t2779 + w->tc_turbine_w*t2782;
-        const double t2775 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p);
-        part[0] = -(t2784 - t2775);
-        const double t5618 = w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t2777 + t2777));
-        const double t233 = 1.0 - w->tc_lam;
-        const double t2768 = w->eng_flange_w*p->tc_a_p;
-        part[1] = -(t5618 + t233*(w->tc_turbine_w*p->tc_b_p + (t2768 + t2768)));
-        const double t5626 = w->tc_lam*(t2779 + (t2782 + t2782));
-        const double t2770 = w->eng_flange_w*p->tc_b_p;
-        const double t2773 = w->tc_turbine_w*p->tc_c_p;
-        part[2] = -(t5626 + t233*(t2770 + (t2773 + t2773)));
+        const double t_0ca497 = p->tc_c_c*w->tc_turbine_w;
+        const double t_54e57f = p->tc_b_c*w->eng_flange_w;
+        const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
+        const double t_69be45 = w->tc_turbine_w*t_0ca497 + (t_54e57f*w->tc_turbine_w + w->eng_flange_w*t_cf0bd8);
+        const double t_baf61c = w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + p->tc_b_p*w->eng_flange_w*w->tc_turbine_w + w->tc_turbine_w*(p->tc_c_p*w->tc_turbine_w);
+        part[0] = -(t_69be45 - t_baf61c);
+        const double t_61e017 = (t_cf0bd8 + t_cf0bd8 + w->tc_turbine_w*p->tc_b_c)*w->tc_lam;
+        const double t_8b7bce = w->eng_flange_w*p->tc_a_p;
+        const double t_3c8796 = 1.0 - w->tc_lam;
+        part[1] = -(t_61e017 + (w->tc_turbine_w*p->tc_b_p + (t_8b7bce + t_8b7bce))*t_3c8796);
+        const double t_604166 = p->tc_b_p*w->eng_flange_w;
+        const double t_299df2 = p->tc_c_p*w->tc_turbine_w;
+        const double t_9aa4d0 = w->tc_lam*(t_54e57f + (t_0ca497 + t_0ca497));
+        part[2] = -((t_604166 + (t_299df2 + t_299df2))*t_3c8796 + t_9aa4d0);
         for (col = 0; col < 29; col++)
             sw[3016 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -3196,8 +3129,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         double part[4];
         part[0] = 1.0/p->eng_J;
         part[1] = -1.0/p->eng_J;
-        const double t6098 = 1.0/p->eng_J;
-        part[2] = t6098;
+        const double t_4251f9 = 1.0/p->eng_J;
+        part[2] = t_4251f9;
         for (col = 0; col < 29; col++)
             sw[3103 + col] = 0
                 + part[0] * sw[2900 + col]
@@ -3206,32 +3139,32 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t5670 = (d->rel_14 ? 1.0 : 0.0);
-        part[0] = q->q_44*t5670;
+        const double t_a5e48d = (d->rel_14 ? 1.0 : 0.0);
+        part[0] = q->q_48*t_a5e48d;
         for (col = 0; col < 29; col++)
             sw[3219 + col] = 0
                 + part[0] * sw[812 + col];
     }
     {
         double part[2];
-        const double t5811 = (d->rel_18 ? 1.0 : 0.0);
-        part[0] = q->q_45*t5811;
+        const double t_ab134c = (d->rel_18 ? 1.0 : 0.0);
+        part[0] = q->q_49*t_ab134c;
         for (col = 0; col < 29; col++)
             sw[3248 + col] = 0
                 + part[0] * sw[348 + col];
     }
     {
         double part[2];
-        const double t5716 = (d->rel_16 ? 1.0 : 0.0);
-        part[0] = q->q_46*t5716;
+        const double t_108a9d = (d->rel_16 ? 1.0 : 0.0);
+        part[0] = t_108a9d*q->q_50;
         for (col = 0; col < 29; col++)
             sw[3277 + col] = 0
                 + part[0] * sw[870 + col];
     }
     {
         double part[2];
-        const double t5631 = (d->rel_12 ? 1.0 : 0.0);
-        part[0] = q->q_47*t5631;
+        const double t_91ae6d = (d->rel_12 ? 1.0 : 0.0);
+        part[0] = q->q_51*t_91ae6d;
         for (col = 0; col < 29; col++)
             sw[3306 + col] = 0
                 + part[0] * sw[638 + col];
@@ -3295,20 +3228,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2821 = w->line_pump_out_p - w->a1r_p;
-        const double t5015 = 3.14159265358979*x->a1r_prv_L*q->q_50;
-        const double t5018 = x->a1r_prv_L*q->q_50*q->q_51;
-        const double t5019 = q->a1r_prv_d - t5018;
-        const double t5028 = sqrt(sqrt(t2821*t2821 + q->q_53));
-        part[0] = (d->rel_21 ? t2821*(q->q_52*(p->a1r_prv_Cd*(t5015*(-(q->q_50*q->q_51)) + t5019*(3.14159265358979*q->q_50))))/t5028 : 0.0);
-        const double t5023 = p->a1r_prv_Cd*(t5015*t5019)*q->q_52;
-        const double t5024 = t2821*t5023;
-        const double t5027 = sqrt(t2821*t2821 + q->q_53);
-        part[1] = (d->rel_21 ? t5023/t5028 - t5024*((t2821 + t2821)/(2.0*t5027)/(2.0*t5028))/(t5028*t5028) : 0.0);
-        const double t6114 = 2.0*t5027;
-        const double t6115 = 2.0*t5028;
-        const double t6116 = (t5028*t5028);
-        part[2] = (d->rel_21 ? -t5023/t5028 - t5024*((-t2821 - t2821)/t6114/t6115)/t6116 : 0.0);
+        const double t_6849a3 = w->line_pump_out_p - w->a1r_p;
+        const double t_1c9cca = q->q_54*(3.14159265358979*x->a1r_prv_L);
+        const double t_beb727 = q->q_55*(q->q_54*x->a1r_prv_L);
+        const double t_49c0a7 = q->a1r_prv_d - t_beb727;
+        const double t_529f57 = sqrt(sqrt(t_6849a3*t_6849a3 + q->q_57));
+        part[0] = (d->rel_21 ? t_6849a3*(q->q_56*(p->a1r_prv_Cd*(t_1c9cca*(-(q->q_55*q->q_54)) + 3.14159265358979*q->q_54*t_49c0a7)))/t_529f57 : 0.0);
+        const double t_fb7568 = q->q_56*(p->a1r_prv_Cd*(t_1c9cca*t_49c0a7));
+        const double t_00d58f = t_6849a3*t_fb7568;
+        const double t_1cd3e1 = sqrt(t_6849a3*t_6849a3 + q->q_57);
+        part[1] = (d->rel_21 ? t_fb7568/t_529f57 - t_00d58f*((t_6849a3 + t_6849a3)/(2.0*t_1cd3e1)/(2.0*t_529f57))/(t_529f57*t_529f57) : 0.0);
+        const double t_48173c = 2.0*t_1cd3e1;
+        const double t_4818a3 = 2.0*t_529f57;
+        const double t_a1ed9d = (t_529f57*t_529f57);
+        part[2] = (d->rel_21 ? -t_fb7568/t_529f57 - t_00d58f*((-t_6849a3 - t_6849a3)/t_48173c/t_4818a3)/t_a1ed9d : 0.0);
         for (col = 0; col < 29; col++)
             sw[3683 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3317,8 +3250,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t2867 = w->a123_w_drum*p->a123_head_rho;
-        part[0] = p->a123_head_A*(t2867 + t2867)/12.566370614359172;
+        const double t_57b3ad = p->a123_head_rho*w->a123_w_drum;
+        part[0] = p->a123_head_A*(t_57b3ad + t_57b3ad)/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3712 + col] = 0
                 + part[0] * sw[2639 + col];
@@ -3341,20 +3274,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2850 = w->line_pump_out_p - w->a123_p;
-        const double t5032 = 3.14159265358979*x->a123_prv_L*q->q_54;
-        const double t5035 = x->a123_prv_L*q->q_54*q->q_55;
-        const double t5036 = q->a123_prv_d - t5035;
-        const double t5045 = sqrt(sqrt(t2850*t2850 + q->q_57));
-        part[0] = (d->rel_22 ? t2850*(q->q_56*(p->a123_prv_Cd*(t5032*(-(q->q_54*q->q_55)) + t5036*(3.14159265358979*q->q_54))))/t5045 : 0.0);
-        const double t5040 = p->a123_prv_Cd*(t5032*t5036)*q->q_56;
-        const double t5041 = t2850*t5040;
-        const double t5044 = sqrt(t2850*t2850 + q->q_57);
-        part[1] = (d->rel_22 ? t5040/t5045 - t5041*((t2850 + t2850)/(2.0*t5044)/(2.0*t5045))/(t5045*t5045) : 0.0);
-        const double t6150 = 2.0*t5044;
-        const double t6151 = 2.0*t5045;
-        const double t6152 = (t5045*t5045);
-        part[2] = (d->rel_22 ? -t5040/t5045 - t5041*((-t2850 - t2850)/t6150/t6151)/t6152 : 0.0);
+        const double t_b5f798 = q->q_59*(q->q_58*x->a123_prv_L);
+        const double t_7ba3c9 = q->a123_prv_d - t_b5f798;
+        const double t_08364f = q->q_58*(3.14159265358979*x->a123_prv_L);
+        const double t_a60720 = w->line_pump_out_p - w->a123_p;
+        const double t_58d4fd = sqrt(sqrt(q->q_61 + t_a60720*t_a60720));
+        part[0] = (d->rel_22 ? q->q_60*(p->a123_prv_Cd*(3.14159265358979*q->q_58*t_7ba3c9 + t_08364f*(-(q->q_59*q->q_58))))*t_a60720/t_58d4fd : 0.0);
+        const double t_bf865f = q->q_60*(p->a123_prv_Cd*(t_08364f*t_7ba3c9));
+        const double t_550152 = t_bf865f*t_a60720;
+        const double t_cc772f = sqrt(q->q_61 + t_a60720*t_a60720);
+        part[1] = (d->rel_22 ? t_bf865f/t_58d4fd - t_550152*((t_a60720 + t_a60720)/(2.0*t_cc772f)/(2.0*t_58d4fd))/(t_58d4fd*t_58d4fd) : 0.0);
+        const double t_89d422 = 2.0*t_cc772f;
+        const double t_2ac648 = 2.0*t_58d4fd;
+        const double t_c47196 = (t_58d4fd*t_58d4fd);
+        part[2] = (d->rel_22 ? -t_bf865f/t_58d4fd - t_550152*((-t_a60720 - t_a60720)/t_89d422/t_2ac648)/t_c47196 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3799 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3363,8 +3296,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t2896 = w->a34_w_drum*p->a34_head_rho;
-        part[0] = p->a34_head_A*(t2896 + t2896)/12.566370614359172;
+        const double t_57e526 = w->a34_w_drum*p->a34_head_rho;
+        part[0] = p->a34_head_A*(t_57e526 + t_57e526)/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3828 + col] = 0
                 + part[0] * sw[2668 + col];
@@ -3387,20 +3320,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2879 = w->line_pump_out_p - w->a34_p;
-        const double t5049 = 3.14159265358979*x->a34_prv_L*q->q_58;
-        const double t5052 = x->a34_prv_L*q->q_58*q->q_59;
-        const double t5053 = q->a34_prv_d - t5052;
-        const double t5062 = sqrt(sqrt(t2879*t2879 + q->q_61));
-        part[0] = (d->rel_23 ? t2879*(q->q_60*(p->a34_prv_Cd*(t5049*(-(q->q_58*q->q_59)) + t5053*(3.14159265358979*q->q_58))))/t5062 : 0.0);
-        const double t5057 = p->a34_prv_Cd*(t5049*t5053)*q->q_60;
-        const double t5058 = t2879*t5057;
-        const double t5061 = sqrt(t2879*t2879 + q->q_61);
-        part[1] = (d->rel_23 ? t5057/t5062 - t5058*((t2879 + t2879)/(2.0*t5061)/(2.0*t5062))/(t5062*t5062) : 0.0);
-        const double t6185 = 2.0*t5061;
-        const double t6186 = 2.0*t5062;
-        const double t6187 = (t5062*t5062);
-        part[2] = (d->rel_23 ? -t5057/t5062 - t5058*((-t2879 - t2879)/t6185/t6186)/t6187 : 0.0);
+        const double t_a6dcb0 = w->line_pump_out_p - w->a34_p;
+        const double t_8cf75c = q->q_63*(q->q_62*x->a34_prv_L);
+        const double t_8cfedf = q->a34_prv_d - t_8cf75c;
+        const double t_b40612 = q->q_62*(3.14159265358979*x->a34_prv_L);
+        const double t_f46bd9 = sqrt(sqrt(q->q_65 + t_a6dcb0*t_a6dcb0));
+        part[0] = (d->rel_23 ? t_a6dcb0*(q->q_64*((3.14159265358979*q->q_62*t_8cfedf + t_b40612*(-(q->q_62*q->q_63)))*p->a34_prv_Cd))/t_f46bd9 : 0.0);
+        const double t_042d76 = t_b40612*t_8cfedf*p->a34_prv_Cd*q->q_64;
+        const double t_2f044d = t_042d76*t_a6dcb0;
+        const double t_7f0b14 = sqrt(q->q_65 + t_a6dcb0*t_a6dcb0);
+        part[1] = (d->rel_23 ? t_042d76/t_f46bd9 - t_2f044d*((t_a6dcb0 + t_a6dcb0)/(2.0*t_7f0b14)/(2.0*t_f46bd9))/(t_f46bd9*t_f46bd9) : 0.0);
+        const double t_7d6186 = 2.0*t_7f0b14;
+        const double t_cc347c = 2.0*t_f46bd9;
+        const double t_6e759a = (t_f46bd9*t_f46bd9);
+        part[2] = (d->rel_23 ? -t_042d76/t_f46bd9 - (-t_a6dcb0 - t_a6dcb0)/t_7d6186/t_cc347c*t_2f044d/t_6e759a : 0.0);
         for (col = 0; col < 29; col++)
             sw[3915 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3423,20 +3356,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2908 = w->line_pump_out_p - w->a24_p;
-        const double t5066 = 3.14159265358979*x->a24_prv_L*q->q_62;
-        const double t5069 = x->a24_prv_L*q->q_62*q->q_63;
-        const double t5070 = q->a24_prv_d - t5069;
-        const double t5079 = sqrt(sqrt(t2908*t2908 + q->q_65));
-        part[0] = (d->rel_24 ? t2908*(q->q_64*(p->a24_prv_Cd*(t5066*(-(q->q_62*q->q_63)) + t5070*(3.14159265358979*q->q_62))))/t5079 : 0.0);
-        const double t5074 = p->a24_prv_Cd*(t5066*t5070)*q->q_64;
-        const double t5075 = t2908*t5074;
-        const double t5078 = sqrt(t2908*t2908 + q->q_65);
-        part[1] = (d->rel_24 ? t5074/t5079 - t5075*((t2908 + t2908)/(2.0*t5078)/(2.0*t5079))/(t5079*t5079) : 0.0);
-        const double t6217 = 2.0*t5078;
-        const double t6218 = 2.0*t5079;
-        const double t6219 = (t5079*t5079);
-        part[2] = (d->rel_24 ? -t5074/t5079 - t5075*((-t2908 - t2908)/t6217/t6218)/t6219 : 0.0);
+        const double t_39bcd8 = w->line_pump_out_p - w->a24_p;
+        const double t_a6cbc8 = q->q_66*(3.14159265358979*x->a24_prv_L);
+        const double t_81f094 = q->q_67*(x->a24_prv_L*q->q_66);
+        const double t_e9754d = q->a24_prv_d - t_81f094;
+        const double t_df8ec6 = sqrt(sqrt(q->q_69 + t_39bcd8*t_39bcd8));
+        part[0] = (d->rel_24 ? t_39bcd8*(p->a24_prv_Cd*(t_a6cbc8*(-(q->q_66*q->q_67)) + 3.14159265358979*q->q_66*t_e9754d)*q->q_68)/t_df8ec6 : 0.0);
+        const double t_832156 = q->q_68*(p->a24_prv_Cd*(t_a6cbc8*t_e9754d));
+        const double t_82b692 = sqrt(q->q_69 + t_39bcd8*t_39bcd8);
+        const double t_dc9dbf = t_39bcd8*t_832156;
+        part[1] = (d->rel_24 ? t_832156/t_df8ec6 - (t_39bcd8 + t_39bcd8)/(2.0*t_82b692)/(2.0*t_df8ec6)*t_dc9dbf/(t_df8ec6*t_df8ec6) : 0.0);
+        const double t_0cd691 = 2.0*t_82b692;
+        const double t_2a51f4 = 2.0*t_df8ec6;
+        const double t_df7aaa = (t_df8ec6*t_df8ec6);
+        part[2] = (d->rel_24 ? -t_832156/t_df8ec6 - (-t_39bcd8 - t_39bcd8)/t_0cd691/t_2a51f4*t_dc9dbf/t_df7aaa : 0.0);
         for (col = 0; col < 29; col++)
             sw[4031 + col] = 0
                 + part[0] * sx[580 + col]
@@ -3469,17 +3402,17 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t798 = x->line_pipe_p + p->line_pipe_pa;
-        const double t5084 = p->line_pipe_R*pow(p->line_pipe_pa/t798, q->q_66);
-        const double t5091 = p->line_pipe_beta0*(1.0 + t5084)/(1.0 + p->line_pipe_beta0*t5084/(p->line_pipe_gamma*t798))/p->line_pipe_V;
-        part[0] = t5091;
-        const double t5083 = pow(p->line_pipe_pa/t798, q->q_66);
-        const double t6251 = p->line_pipe_beta0*(p->line_pipe_R*(-(q->q_66*t5083*(1.0/t798))));
-        const double t5087 = p->line_pipe_beta0*t5084;
-        const double t806 = p->line_pipe_gamma*t798;
-        const double t5089 = 1.0 + t5087/t806;
-        const double t5086 = p->line_pipe_beta0*(1.0 + t5084);
-        part[1] = w->line_pipe_a_q*((t6251/t5089 - t5086*(t6251/t806 - p->line_pipe_gamma*t5087/(t806*t806))/(t5089*t5089))/p->line_pipe_V);
+        const double t_9252ae = p->line_pipe_pa + x->line_pipe_p;
+        const double t_257057 = p->line_pipe_R*pow(p->line_pipe_pa/t_9252ae, q->q_70);
+        const double t_7756ba = (1.0 + t_257057)*p->line_pipe_beta0/(1.0 + p->line_pipe_beta0*t_257057/(t_9252ae*p->line_pipe_gamma))/p->line_pipe_V;
+        part[0] = t_7756ba;
+        const double t_4aab7e = pow(p->line_pipe_pa/t_9252ae, q->q_70);
+        const double t_a2caae = p->line_pipe_R*(-(1.0/t_9252ae*(q->q_70*t_4aab7e)))*p->line_pipe_beta0;
+        const double t_e25bee = p->line_pipe_beta0*t_257057;
+        const double t_ba8a19 = t_9252ae*p->line_pipe_gamma;
+        const double t_e69748 = 1.0 + t_e25bee/t_ba8a19;
+        const double t_475fd6 = (1.0 + t_257057)*p->line_pipe_beta0;
+        part[1] = w->line_pipe_a_q*((t_a2caae/t_e69748 - (t_a2caae/t_ba8a19 - t_e25bee*p->line_pipe_gamma/(t_ba8a19*t_ba8a19))*t_475fd6/(t_e69748*t_e69748))/p->line_pipe_V);
         for (col = 0; col < 29; col++)
             sw[4118 + col] = 0
                 + part[0] * sw[4089 + col]
@@ -3493,7 +3426,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        part[0] = p->a1r_prv_Kf*q->q_67;
+        part[0] = p->a1r_prv_Kf*q->q_71;
         for (col = 0; col < 29; col++)
             sw[4176 + col] = 0
                 + part[0] * sw[4147 + col];
@@ -3507,14 +3440,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t897 = x->a1r_prv_v/p->a1r_prv_v_stop;
-        const double t3130 = (d->rel_26 ? 1.0 + t897 : 0.0);
-        const double t3133 = (d->rel_28 ? 1.0 - t897 : 0.0);
-        part[0] = (d->rel_25 ? t3130*q->q_68 : (d->rel_27 ? t3133*q->q_68 : 0.0));
-        const double t5098 = (x->a1r_prv_L - p->a1r_prv_L_max)*q->q_68;
-        const double t6268 = 1.0/p->a1r_prv_v_stop;
-        const double t5102 = (x->a1r_prv_L + p->a1r_prv_L_max)*q->q_68;
-        part[1] = (d->rel_25 ? t5098*(d->rel_26 ? t6268 : 0.0) : (d->rel_27 ? t5102*(d->rel_28 ? -t6268 : 0.0) : 0.0));
+        const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
+        const double t_2177d1 = (d->rel_26 ? 1.0 + t_e8f8c6 : 0.0);
+        const double t_3e5259 = (d->rel_28 ? 1.0 - t_e8f8c6 : 0.0);
+        part[0] = (d->rel_25 ? t_2177d1*q->q_72 : (d->rel_27 ? t_3e5259*q->q_72 : 0.0));
+        const double t_495767 = 1.0/p->a1r_prv_v_stop;
+        const double t_16bc29 = (x->a1r_prv_L - p->a1r_prv_L_max)*q->q_72;
+        const double t_5d437a = (p->a1r_prv_L_max + x->a1r_prv_L)*q->q_72;
+        part[1] = (d->rel_25 ? (d->rel_26 ? t_495767 : 0.0)*t_16bc29 : (d->rel_27 ? (d->rel_28 ? -t_495767 : 0.0)*t_5d437a : 0.0));
         for (col = 0; col < 29; col++)
             sw[4234 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3523,8 +3456,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[10];
         part[0] = 1.0/p->a1r_prv_M;
-        const double t6277 = 1.0/p->a1r_prv_M;
-        part[1] = t6277;
+        const double t_5f14eb = 1.0/p->a1r_prv_M;
+        part[1] = t_5f14eb;
         part[2] = -p->a1r_prv_K/p->a1r_prv_M;
         part[3] = -p->a1r_prv_D/p->a1r_prv_M;
         part[4] = -p->a1r_prv_A/p->a1r_prv_M;
@@ -3538,16 +3471,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t5106 = -3.14159265358979*x->a1r_prv_L*q->q_50;
-        const double t6105 = q->q_50*q->q_51;
-        const double t5018 = x->a1r_prv_L*q->q_50*q->q_51;
-        const double t5107 = q->a1r_prv_d + t5018;
-        const double t5114 = sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_53));
-        part[0] = -(d->rel_29 ? w->a1r_p*(q->q_52*(p->a1r_prv_Cd*(t5106*t6105 + t5107*(-3.14159265358979*q->q_50))))/t5114 : 0.0);
-        const double t5110 = q->q_52*(p->a1r_prv_Cd*(t5106*t5107));
-        const double t5111 = w->a1r_p*t5110;
-        const double t5113 = sqrt(w->a1r_p*w->a1r_p + q->q_53);
-        part[1] = -(d->rel_29 ? t5110/t5114 - t5111*((w->a1r_p + w->a1r_p)/(2.0*t5113)/(2.0*t5114))/(t5114*t5114) : 0.0);
+        const double t_beb727 = q->q_55*(q->q_54*x->a1r_prv_L);
+        const double t_e0b88e = t_beb727 + q->a1r_prv_d;
+        const double t_86db6d = q->q_54*(-3.14159265358979*x->a1r_prv_L);
+        const double t_7a26d2 = q->q_55*q->q_54;
+        const double t_672192 = sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_57));
+        part[0] = -(d->rel_29 ? w->a1r_p*(q->q_56*(p->a1r_prv_Cd*(-3.14159265358979*q->q_54*t_e0b88e + t_86db6d*t_7a26d2)))/t_672192 : 0.0);
+        const double t_bdad61 = p->a1r_prv_Cd*(t_86db6d*t_e0b88e)*q->q_56;
+        const double t_bbae7c = w->a1r_p*t_bdad61;
+        const double t_03d0a0 = sqrt(w->a1r_p*w->a1r_p + q->q_57);
+        part[1] = -(d->rel_29 ? t_bdad61/t_672192 - t_bbae7c*((w->a1r_p + w->a1r_p)/(2.0*t_03d0a0)/(2.0*t_672192))/(t_672192*t_672192) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4292 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3578,14 +3511,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t1040 = tanh(x->a1r_piston_v/p->a1r_piston_v_eps);
-        const double t1032 = x->a1r_piston_v/p->a1r_piston_v_s;
-        const double t1035 = exp(-(t1032*t1032));
-        part[0] = t1040*(p->a1r_piston_k_m + t1035*(p->a1r_piston_k_s - p->a1r_piston_k_m));
-        const double t1022 = w->a1r_piston_Pf*p->a1r_piston_k_m;
-        const double t1030 = w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t1022 - p->a1r_piston_c_m;
-        const double t1037 = t1022 + p->a1r_piston_c_m + t1030*t1035;
-        part[1] = t1037*((1.0 - (t1040*t1040))*(1.0/p->a1r_piston_v_eps)) + t1040*(t1030*(t1035*(-(1.0/p->a1r_piston_v_s*(2.0*t1032)))));
+        const double t_5543b1 = tanh(x->a1r_piston_v/p->a1r_piston_v_eps);
+        const double t_e18bd2 = x->a1r_piston_v/p->a1r_piston_v_s;
+        const double t_8743e6 = exp(-(t_e18bd2*t_e18bd2));
+        part[0] = t_5543b1*(t_8743e6*(p->a1r_piston_k_s - p->a1r_piston_k_m) + p->a1r_piston_k_m);
+        const double t_390a5a = w->a1r_piston_Pf*p->a1r_piston_k_m;
+        const double t_b6ce1d = p->a1r_piston_c_s + w->a1r_piston_Pf*p->a1r_piston_k_s - t_390a5a - p->a1r_piston_c_m;
+        const double t_b8ab27 = t_8743e6*t_b6ce1d + (p->a1r_piston_c_m + t_390a5a);
+        part[1] = t_5543b1*(t_8743e6*(-(2.0*t_e18bd2*(1.0/p->a1r_piston_v_s)))*t_b6ce1d) + t_b8ab27*(1.0/p->a1r_piston_v_eps*(1.0 - (t_5543b1*t_5543b1)));
         for (col = 0; col < 29; col++)
             sw[4408 + col] = 0
                 + part[0] * sw[4379 + col]
@@ -3593,10 +3526,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3143 = (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0);
-        part[0] = (d->rel_31 ? t3143*q->q_70 : 0.0);
-        const double t5119 = x->a1r_piston_x*q->q_70;
-        part[1] = (d->rel_31 ? t5119*(d->rel_32 ? -(1.0/p->a1r_piston_v_seat) : 0.0) : 0.0);
+        const double t_d659fd = (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0);
+        part[0] = (d->rel_31 ? t_d659fd*q->q_74 : 0.0);
+        const double t_a94826 = x->a1r_piston_x*q->q_74;
+        part[1] = (d->rel_31 ? t_a94826*(d->rel_32 ? -(1.0/p->a1r_piston_v_seat) : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4437 + col] = 0
                 + part[0] * sx[203 + col]
@@ -3609,8 +3542,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         part[2] = -p->a1r_piston_K/p->a1r_piston_M;
         part[3] = -p->a1r_piston_D/p->a1r_piston_M;
         part[4] = -1.0/p->a1r_piston_M;
-        const double t6342 = -1.0/p->a1r_piston_M;
-        part[5] = t6342;
+        const double t_cad429 = -1.0/p->a1r_piston_M;
+        part[5] = t_cad429;
         for (col = 0; col < 29; col++)
             sw[4466 + col] = 0
                 + part[0] * sw[4437 + col]
@@ -3622,19 +3555,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t1073 = x->a1r_piston_P + p->a1r_piston_pa;
-        const double t5124 = p->a1r_piston_R*pow(p->a1r_piston_pa/t1073, q->q_71);
-        const double t5131 = p->a1r_piston_beta0*(1.0 + t5124)/(1.0 + p->a1r_piston_beta0*t5124/(p->a1r_piston_gamma*t1073))/p->a1r_piston_V;
-        part[0] = -t5131;
-        part[1] = t5131*(-p->a1r_piston_A);
-        const double t2845 = -w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A;
-        const double t5123 = pow(p->a1r_piston_pa/t1073, q->q_71);
-        const double t6357 = p->a1r_piston_beta0*(p->a1r_piston_R*(-(q->q_71*t5123*(1.0/t1073))));
-        const double t5127 = p->a1r_piston_beta0*t5124;
-        const double t1081 = p->a1r_piston_gamma*t1073;
-        const double t5129 = 1.0 + t5127/t1081;
-        const double t5126 = p->a1r_piston_beta0*(1.0 + t5124);
-        part[2] = t2845*((t6357/t5129 - t5126*(t6357/t1081 - p->a1r_piston_gamma*t5127/(t1081*t1081))/(t5129*t5129))/p->a1r_piston_V);
+        const double t_ff2455 = p->a1r_piston_pa + x->a1r_piston_P;
+        const double t_461ea6 = p->a1r_piston_R*pow(p->a1r_piston_pa/t_ff2455, q->q_75);
+        const double t_2f582d = p->a1r_piston_beta0*(1.0 + t_461ea6)/(1.0 + p->a1r_piston_beta0*t_461ea6/(p->a1r_piston_gamma*t_ff2455))/p->a1r_piston_V;
+        part[0] = -t_2f582d;
+        part[1] = t_2f582d*(-p->a1r_piston_A);
+        const double t_27faed = pow(p->a1r_piston_pa/t_ff2455, q->q_75);
+        const double t_7cad2f = p->a1r_piston_beta0*(-(1.0/t_ff2455*(q->q_75*t_27faed))*p->a1r_piston_R);
+        const double t_41f686 = p->a1r_piston_beta0*t_461ea6;
+        const double t_a9b183 = p->a1r_piston_gamma*t_ff2455;
+        const double t_33646f = 1.0 + t_41f686/t_a9b183;
+        const double t_7487e8 = p->a1r_piston_beta0*(1.0 + t_461ea6);
+        const double t_3626b8 = -w->a1r_prv_work_q - p->a1r_piston_A*x->a1r_piston_v;
+        part[2] = (t_7cad2f/t_33646f - (t_7cad2f/t_a9b183 - p->a1r_piston_gamma*t_41f686/(t_a9b183*t_a9b183))*t_7487e8/(t_33646f*t_33646f))/p->a1r_piston_V*t_3626b8;
         for (col = 0; col < 29; col++)
             sw[4495 + col] = 0
                 + part[0] * sw[4321 + col]
@@ -3649,7 +3582,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        part[0] = p->a123_prv_Kf*q->q_73;
+        part[0] = p->a123_prv_Kf*q->q_77;
         for (col = 0; col < 29; col++)
             sw[4582 + col] = 0
                 + part[0] * sw[4553 + col];
@@ -3663,14 +3596,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t1270 = x->a123_prv_v/p->a123_prv_v_stop;
-        const double t3147 = (d->rel_34 ? 1.0 + t1270 : 0.0);
-        const double t3150 = (d->rel_36 ? 1.0 - t1270 : 0.0);
-        part[0] = (d->rel_33 ? t3147*q->q_74 : (d->rel_35 ? t3150*q->q_74 : 0.0));
-        const double t5140 = (x->a123_prv_L - p->a123_prv_L_max)*q->q_74;
-        const double t6374 = 1.0/p->a123_prv_v_stop;
-        const double t5144 = (x->a123_prv_L + p->a123_prv_L_max)*q->q_74;
-        part[1] = (d->rel_33 ? t5140*(d->rel_34 ? t6374 : 0.0) : (d->rel_35 ? t5144*(d->rel_36 ? -t6374 : 0.0) : 0.0));
+        const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
+        const double t_1eaa13 = (d->rel_34 ? 1.0 + t_454850 : 0.0);
+        const double t_0535e6 = (d->rel_36 ? 1.0 - t_454850 : 0.0);
+        part[0] = (d->rel_33 ? t_1eaa13*q->q_78 : (d->rel_35 ? t_0535e6*q->q_78 : 0.0));
+        const double t_d1f5d5 = 1.0/p->a123_prv_v_stop;
+        const double t_af8433 = (x->a123_prv_L - p->a123_prv_L_max)*q->q_78;
+        const double t_e16560 = (x->a123_prv_L + p->a123_prv_L_max)*q->q_78;
+        part[1] = (d->rel_33 ? (d->rel_34 ? t_d1f5d5 : 0.0)*t_af8433 : (d->rel_35 ? t_e16560*(d->rel_36 ? -t_d1f5d5 : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[4640 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3679,8 +3612,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[10];
         part[0] = 1.0/p->a123_prv_M;
-        const double t6383 = 1.0/p->a123_prv_M;
-        part[1] = t6383;
+        const double t_e7084e = 1.0/p->a123_prv_M;
+        part[1] = t_e7084e;
         part[2] = -p->a123_prv_K/p->a123_prv_M;
         part[3] = -p->a123_prv_D/p->a123_prv_M;
         part[4] = -p->a123_prv_A/p->a123_prv_M;
@@ -3694,16 +3627,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t5148 = -3.14159265358979*x->a123_prv_L*q->q_54;
-        const double t6141 = q->q_54*q->q_55;
-        const double t5035 = x->a123_prv_L*q->q_54*q->q_55;
-        const double t5149 = q->a123_prv_d + t5035;
-        const double t5156 = sqrt(sqrt(w->a123_p*w->a123_p + q->q_57));
-        part[0] = -(d->rel_37 ? w->a123_p*(q->q_56*(p->a123_prv_Cd*(t5148*t6141 + t5149*(-3.14159265358979*q->q_54))))/t5156 : 0.0);
-        const double t5152 = q->q_56*(p->a123_prv_Cd*(t5148*t5149));
-        const double t5153 = w->a123_p*t5152;
-        const double t5155 = sqrt(w->a123_p*w->a123_p + q->q_57);
-        part[1] = -(d->rel_37 ? t5152/t5156 - t5153*((w->a123_p + w->a123_p)/(2.0*t5155)/(2.0*t5156))/(t5156*t5156) : 0.0);
+        const double t_8667ea = q->q_58*(-3.14159265358979*x->a123_prv_L);
+        const double t_15ffbf = q->q_59*q->q_58;
+        const double t_b5f798 = q->q_59*(q->q_58*x->a123_prv_L);
+        const double t_7bd370 = t_b5f798 + q->a123_prv_d;
+        const double t_3e7cc4 = sqrt(sqrt(q->q_61 + w->a123_p*w->a123_p));
+        part[0] = -(d->rel_37 ? q->q_60*((t_8667ea*t_15ffbf + t_7bd370*(-3.14159265358979*q->q_58))*p->a123_prv_Cd)*w->a123_p/t_3e7cc4 : 0.0);
+        const double t_0cd90b = q->q_60*(t_7bd370*t_8667ea*p->a123_prv_Cd);
+        const double t_6f8a40 = t_0cd90b*w->a123_p;
+        const double t_d1ee7b = sqrt(q->q_61 + w->a123_p*w->a123_p);
+        part[1] = -(d->rel_37 ? t_0cd90b/t_3e7cc4 - t_6f8a40*((w->a123_p + w->a123_p)/(2.0*t_d1ee7b)/(2.0*t_3e7cc4))/(t_3e7cc4*t_3e7cc4) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4698 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3734,14 +3667,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t1396 = tanh(x->a123_piston_v/p->a123_piston_v_eps);
-        const double t1388 = x->a123_piston_v/p->a123_piston_v_s;
-        const double t1391 = exp(-(t1388*t1388));
-        part[0] = t1396*(p->a123_piston_k_m + t1391*(p->a123_piston_k_s - p->a123_piston_k_m));
-        const double t1378 = w->a123_piston_Pf*p->a123_piston_k_m;
-        const double t1386 = w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t1378 - p->a123_piston_c_m;
-        const double t1393 = t1378 + p->a123_piston_c_m + t1386*t1391;
-        part[1] = t1393*((1.0 - (t1396*t1396))*(1.0/p->a123_piston_v_eps)) + t1396*(t1386*(t1391*(-(1.0/p->a123_piston_v_s*(2.0*t1388)))));
+        const double t_ce2891 = tanh(x->a123_piston_v/p->a123_piston_v_eps);
+        const double t_9d830d = x->a123_piston_v/p->a123_piston_v_s;
+        const double t_8415cc = exp(-(t_9d830d*t_9d830d));
+        part[0] = t_ce2891*((p->a123_piston_k_s - p->a123_piston_k_m)*t_8415cc + p->a123_piston_k_m);
+        const double t_174f7b = w->a123_piston_Pf*p->a123_piston_k_m;
+        const double t_e3711b = w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t_174f7b - p->a123_piston_c_m;
+        const double t_26e04d = t_174f7b + p->a123_piston_c_m + t_e3711b*t_8415cc;
+        part[1] = -(1.0/p->a123_piston_v_s*(2.0*t_9d830d))*t_8415cc*t_e3711b*t_ce2891 + (1.0 - (t_ce2891*t_ce2891))*(1.0/p->a123_piston_v_eps)*t_26e04d;
         for (col = 0; col < 29; col++)
             sw[4814 + col] = 0
                 + part[0] * sw[4785 + col]
@@ -3749,10 +3682,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3160 = (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0);
-        part[0] = (d->rel_39 ? t3160*q->q_76 : 0.0);
-        const double t5161 = x->a123_piston_x*q->q_76;
-        part[1] = (d->rel_39 ? t5161*(d->rel_40 ? -(1.0/p->a123_piston_v_seat) : 0.0) : 0.0);
+        const double t_b23572 = (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0);
+        part[0] = (d->rel_39 ? q->q_80*t_b23572 : 0.0);
+        const double t_9adbdc = q->q_80*x->a123_piston_x;
+        part[1] = (d->rel_39 ? (d->rel_40 ? -(1.0/p->a123_piston_v_seat) : 0.0)*t_9adbdc : 0.0);
         for (col = 0; col < 29; col++)
             sw[4843 + col] = 0
                 + part[0] * sx[348 + col]
@@ -3765,8 +3698,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         part[2] = -p->a123_piston_K/p->a123_piston_M;
         part[3] = -p->a123_piston_D/p->a123_piston_M;
         part[4] = -1.0/p->a123_piston_M;
-        const double t6448 = -1.0/p->a123_piston_M;
-        part[5] = t6448;
+        const double t_c2f7b6 = -1.0/p->a123_piston_M;
+        part[5] = t_c2f7b6;
         for (col = 0; col < 29; col++)
             sw[4872 + col] = 0
                 + part[0] * sw[4843 + col]
@@ -3778,19 +3711,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t1429 = x->a123_piston_P + p->a123_piston_pa;
-        const double t5166 = p->a123_piston_R*pow(p->a123_piston_pa/t1429, q->q_77);
-        const double t5173 = p->a123_piston_beta0*(1.0 + t5166)/(1.0 + p->a123_piston_beta0*t5166/(p->a123_piston_gamma*t1429))/p->a123_piston_V;
-        part[0] = -t5173;
-        part[1] = t5173*(-p->a123_piston_A);
-        const double t2874 = -w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A;
-        const double t5165 = pow(p->a123_piston_pa/t1429, q->q_77);
-        const double t6463 = p->a123_piston_beta0*(p->a123_piston_R*(-(q->q_77*t5165*(1.0/t1429))));
-        const double t5169 = p->a123_piston_beta0*t5166;
-        const double t1437 = p->a123_piston_gamma*t1429;
-        const double t5171 = 1.0 + t5169/t1437;
-        const double t5168 = p->a123_piston_beta0*(1.0 + t5166);
-        part[2] = t2874*((t6463/t5171 - t5168*(t6463/t1437 - p->a123_piston_gamma*t5169/(t1437*t1437))/(t5171*t5171))/p->a123_piston_V);
+        const double t_e363b1 = p->a123_piston_pa + x->a123_piston_P;
+        const double t_3c9cab = p->a123_piston_R*pow(p->a123_piston_pa/t_e363b1, q->q_81);
+        const double t_cf6554 = p->a123_piston_beta0*(1.0 + t_3c9cab)/(1.0 + p->a123_piston_beta0*t_3c9cab/(t_e363b1*p->a123_piston_gamma))/p->a123_piston_V;
+        part[0] = -t_cf6554;
+        part[1] = -p->a123_piston_A*t_cf6554;
+        const double t_c18757 = -w->a123_prv_work_q - p->a123_piston_A*x->a123_piston_v;
+        const double t_2ec2d0 = pow(p->a123_piston_pa/t_e363b1, q->q_81);
+        const double t_8f69f1 = p->a123_piston_beta0*(p->a123_piston_R*(-(1.0/t_e363b1*(q->q_81*t_2ec2d0))));
+        const double t_1c3450 = p->a123_piston_beta0*t_3c9cab;
+        const double t_4aced0 = t_e363b1*p->a123_piston_gamma;
+        const double t_a13e9d = 1.0 + t_1c3450/t_4aced0;
+        const double t_a668ec = p->a123_piston_beta0*(1.0 + t_3c9cab);
+        part[2] = t_c18757*((t_8f69f1/t_a13e9d - (t_8f69f1/t_4aced0 - p->a123_piston_gamma*t_1c3450/(t_4aced0*t_4aced0))*t_a668ec/(t_a13e9d*t_a13e9d))/p->a123_piston_V);
         for (col = 0; col < 29; col++)
             sw[4901 + col] = 0
                 + part[0] * sw[4727 + col]
@@ -3805,7 +3738,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        part[0] = p->a34_prv_Kf*q->q_79;
+        part[0] = p->a34_prv_Kf*q->q_83;
         for (col = 0; col < 29; col++)
             sw[4988 + col] = 0
                 + part[0] * sw[4959 + col];
@@ -3819,14 +3752,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t1616 = x->a34_prv_v/p->a34_prv_v_stop;
-        const double t3164 = (d->rel_42 ? 1.0 + t1616 : 0.0);
-        const double t3167 = (d->rel_44 ? 1.0 - t1616 : 0.0);
-        part[0] = (d->rel_41 ? t3164*q->q_80 : (d->rel_43 ? t3167*q->q_80 : 0.0));
-        const double t5182 = (x->a34_prv_L - p->a34_prv_L_max)*q->q_80;
-        const double t6480 = 1.0/p->a34_prv_v_stop;
-        const double t5186 = (x->a34_prv_L + p->a34_prv_L_max)*q->q_80;
-        part[1] = (d->rel_41 ? t5182*(d->rel_42 ? t6480 : 0.0) : (d->rel_43 ? t5186*(d->rel_44 ? -t6480 : 0.0) : 0.0));
+        const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
+        const double t_e3faf7 = (d->rel_42 ? 1.0 + t_4004cc : 0.0);
+        const double t_db82b6 = (d->rel_44 ? 1.0 - t_4004cc : 0.0);
+        part[0] = (d->rel_41 ? q->q_84*t_e3faf7 : (d->rel_43 ? q->q_84*t_db82b6 : 0.0));
+        const double t_0f989a = 1.0/p->a34_prv_v_stop;
+        const double t_63bd74 = (x->a34_prv_L - p->a34_prv_L_max)*q->q_84;
+        const double t_396e4e = q->q_84*(x->a34_prv_L + p->a34_prv_L_max);
+        part[1] = (d->rel_41 ? (d->rel_42 ? t_0f989a : 0.0)*t_63bd74 : (d->rel_43 ? (d->rel_44 ? -t_0f989a : 0.0)*t_396e4e : 0.0));
         for (col = 0; col < 29; col++)
             sw[5046 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3835,8 +3768,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[10];
         part[0] = 1.0/p->a34_prv_M;
-        const double t6489 = 1.0/p->a34_prv_M;
-        part[1] = t6489;
+        const double t_62702c = 1.0/p->a34_prv_M;
+        part[1] = t_62702c;
         part[2] = -p->a34_prv_K/p->a34_prv_M;
         part[3] = -p->a34_prv_D/p->a34_prv_M;
         part[4] = -p->a34_prv_A/p->a34_prv_M;
@@ -3850,16 +3783,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t5190 = -3.14159265358979*x->a34_prv_L*q->q_58;
-        const double t6176 = q->q_58*q->q_59;
-        const double t5052 = x->a34_prv_L*q->q_58*q->q_59;
-        const double t5191 = q->a34_prv_d + t5052;
-        const double t5198 = sqrt(sqrt(w->a34_p*w->a34_p + q->q_61));
-        part[0] = -(d->rel_45 ? w->a34_p*(q->q_60*(p->a34_prv_Cd*(t5190*t6176 + t5191*(-3.14159265358979*q->q_58))))/t5198 : 0.0);
-        const double t5194 = q->q_60*(p->a34_prv_Cd*(t5190*t5191));
-        const double t5195 = w->a34_p*t5194;
-        const double t5197 = sqrt(w->a34_p*w->a34_p + q->q_61);
-        part[1] = -(d->rel_45 ? t5194/t5198 - t5195*((w->a34_p + w->a34_p)/(2.0*t5197)/(2.0*t5198))/(t5198*t5198) : 0.0);
+        const double t_a95cf1 = q->q_62*q->q_63;
+        const double t_8faf92 = q->q_62*(-3.14159265358979*x->a34_prv_L);
+        const double t_8cf75c = q->q_63*(q->q_62*x->a34_prv_L);
+        const double t_f79e86 = q->a34_prv_d + t_8cf75c;
+        const double t_709487 = sqrt(sqrt(q->q_65 + w->a34_p*w->a34_p));
+        part[0] = -(d->rel_45 ? q->q_64*((t_a95cf1*t_8faf92 + t_f79e86*(-3.14159265358979*q->q_62))*p->a34_prv_Cd)*w->a34_p/t_709487 : 0.0);
+        const double t_abfc04 = t_f79e86*t_8faf92*p->a34_prv_Cd*q->q_64;
+        const double t_869fb0 = t_abfc04*w->a34_p;
+        const double t_6d008a = sqrt(q->q_65 + w->a34_p*w->a34_p);
+        part[1] = -(d->rel_45 ? t_abfc04/t_709487 - t_869fb0*((w->a34_p + w->a34_p)/(2.0*t_6d008a)/(2.0*t_709487))/(t_709487*t_709487) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5104 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3890,14 +3823,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t1742 = tanh(x->a34_piston_v/p->a34_piston_v_eps);
-        const double t1734 = x->a34_piston_v/p->a34_piston_v_s;
-        const double t1737 = exp(-(t1734*t1734));
-        part[0] = t1742*(p->a34_piston_k_m + t1737*(p->a34_piston_k_s - p->a34_piston_k_m));
-        const double t1724 = w->a34_piston_Pf*p->a34_piston_k_m;
-        const double t1732 = w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t1724 - p->a34_piston_c_m;
-        const double t1739 = t1724 + p->a34_piston_c_m + t1732*t1737;
-        part[1] = t1739*((1.0 - (t1742*t1742))*(1.0/p->a34_piston_v_eps)) + t1742*(t1732*(t1737*(-(1.0/p->a34_piston_v_s*(2.0*t1734)))));
+        const double t_0f3abe = tanh(x->a34_piston_v/p->a34_piston_v_eps);
+        const double t_515770 = x->a34_piston_v/p->a34_piston_v_s;
+        const double t_746992 = exp(-(t_515770*t_515770));
+        part[0] = t_0f3abe*((p->a34_piston_k_s - p->a34_piston_k_m)*t_746992 + p->a34_piston_k_m);
+        const double t_d32e82 = w->a34_piston_Pf*p->a34_piston_k_m;
+        const double t_225952 = p->a34_piston_c_s + w->a34_piston_Pf*p->a34_piston_k_s - t_d32e82 - p->a34_piston_c_m;
+        const double t_711ff2 = t_225952*t_746992 + (p->a34_piston_c_m + t_d32e82);
+        part[1] = t_225952*(-(2.0*t_515770*(1.0/p->a34_piston_v_s))*t_746992)*t_0f3abe + 1.0/p->a34_piston_v_eps*(1.0 - (t_0f3abe*t_0f3abe))*t_711ff2;
         for (col = 0; col < 29; col++)
             sw[5220 + col] = 0
                 + part[0] * sw[5191 + col]
@@ -3905,10 +3838,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3177 = (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0);
-        part[0] = (d->rel_47 ? t3177*q->q_82 : 0.0);
-        const double t5203 = x->a34_piston_x*q->q_82;
-        part[1] = (d->rel_47 ? t5203*(d->rel_48 ? -(1.0/p->a34_piston_v_seat) : 0.0) : 0.0);
+        const double t_a4f0ad = (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0);
+        part[0] = (d->rel_47 ? t_a4f0ad*q->q_86 : 0.0);
+        const double t_bf5fd2 = x->a34_piston_x*q->q_86;
+        part[1] = (d->rel_47 ? (d->rel_48 ? -(1.0/p->a34_piston_v_seat) : 0.0)*t_bf5fd2 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5249 + col] = 0
                 + part[0] * sx[493 + col]
@@ -3921,8 +3854,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         part[2] = -p->a34_piston_K/p->a34_piston_M;
         part[3] = -p->a34_piston_D/p->a34_piston_M;
         part[4] = -1.0/p->a34_piston_M;
-        const double t6554 = -1.0/p->a34_piston_M;
-        part[5] = t6554;
+        const double t_9b24d8 = -1.0/p->a34_piston_M;
+        part[5] = t_9b24d8;
         for (col = 0; col < 29; col++)
             sw[5278 + col] = 0
                 + part[0] * sw[5249 + col]
@@ -3934,19 +3867,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t1775 = x->a34_piston_P + p->a34_piston_pa;
-        const double t5208 = p->a34_piston_R*pow(p->a34_piston_pa/t1775, q->q_83);
-        const double t5215 = p->a34_piston_beta0*(1.0 + t5208)/(1.0 + p->a34_piston_beta0*t5208/(p->a34_piston_gamma*t1775))/p->a34_piston_V;
-        part[0] = -t5215;
-        part[1] = t5215*(-p->a34_piston_A);
-        const double t2903 = -w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A;
-        const double t5207 = pow(p->a34_piston_pa/t1775, q->q_83);
-        const double t6569 = p->a34_piston_beta0*(p->a34_piston_R*(-(q->q_83*t5207*(1.0/t1775))));
-        const double t5211 = p->a34_piston_beta0*t5208;
-        const double t1783 = p->a34_piston_gamma*t1775;
-        const double t5213 = 1.0 + t5211/t1783;
-        const double t5210 = p->a34_piston_beta0*(1.0 + t5208);
-        part[2] = t2903*((t6569/t5213 - t5210*(t6569/t1783 - p->a34_piston_gamma*t5211/(t1783*t1783))/(t5213*t5213))/p->a34_piston_V);
+        const double t_7a73bb = x->a34_piston_P + p->a34_piston_pa;
+        const double t_070a6c = p->a34_piston_R*pow(p->a34_piston_pa/t_7a73bb, q->q_87);
+        const double t_afd9b6 = (1.0 + t_070a6c)*p->a34_piston_beta0/(1.0 + t_070a6c*p->a34_piston_beta0/(p->a34_piston_gamma*t_7a73bb))/p->a34_piston_V;
+        part[0] = -t_afd9b6;
+        part[1] = t_afd9b6*(-p->a34_piston_A);
+        const double t_bf0aa7 = pow(p->a34_piston_pa/t_7a73bb, q->q_87);
+        const double t_b73552 = p->a34_piston_R*(-(1.0/t_7a73bb*(q->q_87*t_bf0aa7)))*p->a34_piston_beta0;
+        const double t_99b7b0 = t_070a6c*p->a34_piston_beta0;
+        const double t_19292d = p->a34_piston_gamma*t_7a73bb;
+        const double t_a27ce8 = 1.0 + t_99b7b0/t_19292d;
+        const double t_ac67e3 = (1.0 + t_070a6c)*p->a34_piston_beta0;
+        const double t_63879d = -w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A;
+        part[2] = (t_b73552/t_a27ce8 - t_ac67e3*(t_b73552/t_19292d - p->a34_piston_gamma*t_99b7b0/(t_19292d*t_19292d))/(t_a27ce8*t_a27ce8))/p->a34_piston_V*t_63879d;
         for (col = 0; col < 29; col++)
             sw[5307 + col] = 0
                 + part[0] * sw[5133 + col]
@@ -3961,7 +3894,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        part[0] = p->a24_prv_Kf*q->q_85;
+        part[0] = q->q_89*p->a24_prv_Kf;
         for (col = 0; col < 29; col++)
             sw[5394 + col] = 0
                 + part[0] * sw[5365 + col];
@@ -3975,14 +3908,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t1961 = x->a24_prv_v/p->a24_prv_v_stop;
-        const double t3181 = (d->rel_50 ? 1.0 + t1961 : 0.0);
-        const double t3184 = (d->rel_52 ? 1.0 - t1961 : 0.0);
-        part[0] = (d->rel_49 ? t3181*q->q_86 : (d->rel_51 ? t3184*q->q_86 : 0.0));
-        const double t5224 = (x->a24_prv_L - p->a24_prv_L_max)*q->q_86;
-        const double t6586 = 1.0/p->a24_prv_v_stop;
-        const double t5228 = (x->a24_prv_L + p->a24_prv_L_max)*q->q_86;
-        part[1] = (d->rel_49 ? t5224*(d->rel_50 ? t6586 : 0.0) : (d->rel_51 ? t5228*(d->rel_52 ? -t6586 : 0.0) : 0.0));
+        const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
+        const double t_ef818f = (d->rel_50 ? 1.0 + t_8f2ff3 : 0.0);
+        const double t_728406 = (d->rel_52 ? 1.0 - t_8f2ff3 : 0.0);
+        part[0] = (d->rel_49 ? t_ef818f*q->q_90 : (d->rel_51 ? t_728406*q->q_90 : 0.0));
+        const double t_7e19cf = (x->a24_prv_L - p->a24_prv_L_max)*q->q_90;
+        const double t_002222 = 1.0/p->a24_prv_v_stop;
+        const double t_e0dc23 = (x->a24_prv_L + p->a24_prv_L_max)*q->q_90;
+        part[1] = (d->rel_49 ? t_7e19cf*(d->rel_50 ? t_002222 : 0.0) : (d->rel_51 ? (d->rel_52 ? -t_002222 : 0.0)*t_e0dc23 : 0.0));
         for (col = 0; col < 29; col++)
             sw[5452 + col] = 0
                 + part[0] * sx[580 + col]
@@ -3991,8 +3924,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[10];
         part[0] = 1.0/p->a24_prv_M;
-        const double t6595 = 1.0/p->a24_prv_M;
-        part[1] = t6595;
+        const double t_836b98 = 1.0/p->a24_prv_M;
+        part[1] = t_836b98;
         part[2] = -p->a24_prv_K/p->a24_prv_M;
         part[3] = -p->a24_prv_D/p->a24_prv_M;
         part[4] = -p->a24_prv_A/p->a24_prv_M;
@@ -4006,16 +3939,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t5232 = -3.14159265358979*x->a24_prv_L*q->q_62;
-        const double t6208 = q->q_62*q->q_63;
-        const double t5069 = x->a24_prv_L*q->q_62*q->q_63;
-        const double t5233 = q->a24_prv_d + t5069;
-        const double t5240 = sqrt(sqrt(w->a24_p*w->a24_p + q->q_65));
-        part[0] = -(d->rel_53 ? w->a24_p*(q->q_64*(p->a24_prv_Cd*(t5232*t6208 + t5233*(-3.14159265358979*q->q_62))))/t5240 : 0.0);
-        const double t5236 = q->q_64*(p->a24_prv_Cd*(t5232*t5233));
-        const double t5237 = w->a24_p*t5236;
-        const double t5239 = sqrt(w->a24_p*w->a24_p + q->q_65);
-        part[1] = -(d->rel_53 ? t5236/t5240 - t5237*((w->a24_p + w->a24_p)/(2.0*t5239)/(2.0*t5240))/(t5240*t5240) : 0.0);
+        const double t_81f094 = q->q_67*(x->a24_prv_L*q->q_66);
+        const double t_ff334c = t_81f094 + q->a24_prv_d;
+        const double t_d381b8 = q->q_66*q->q_67;
+        const double t_32ea26 = -3.14159265358979*x->a24_prv_L*q->q_66;
+        const double t_741cfa = sqrt(sqrt(q->q_69 + w->a24_p*w->a24_p));
+        part[0] = -(d->rel_53 ? q->q_68*((t_ff334c*(-3.14159265358979*q->q_66) + t_d381b8*t_32ea26)*p->a24_prv_Cd)*w->a24_p/t_741cfa : 0.0);
+        const double t_6fcfbb = q->q_68*(p->a24_prv_Cd*(t_ff334c*t_32ea26));
+        const double t_64e7fb = t_6fcfbb*w->a24_p;
+        const double t_f852ee = sqrt(q->q_69 + w->a24_p*w->a24_p);
+        part[1] = -(d->rel_53 ? t_6fcfbb/t_741cfa - t_64e7fb*((w->a24_p + w->a24_p)/(2.0*t_f852ee)/(2.0*t_741cfa))/(t_741cfa*t_741cfa) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5510 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4046,14 +3979,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t2087 = tanh(x->a24_piston_v/p->a24_piston_v_eps);
-        const double t2079 = x->a24_piston_v/p->a24_piston_v_s;
-        const double t2082 = exp(-(t2079*t2079));
-        part[0] = t2087*(p->a24_piston_k_m + t2082*(p->a24_piston_k_s - p->a24_piston_k_m));
-        const double t2069 = w->a24_piston_Pf*p->a24_piston_k_m;
-        const double t2077 = w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t2069 - p->a24_piston_c_m;
-        const double t2084 = t2069 + p->a24_piston_c_m + t2077*t2082;
-        part[1] = t2084*((1.0 - (t2087*t2087))*(1.0/p->a24_piston_v_eps)) + t2087*(t2077*(t2082*(-(1.0/p->a24_piston_v_s*(2.0*t2079)))));
+        const double t_9e8132 = x->a24_piston_v/p->a24_piston_v_s;
+        const double t_9705c5 = exp(-(t_9e8132*t_9e8132));
+        const double t_4295a6 = tanh(x->a24_piston_v/p->a24_piston_v_eps);
+        part[0] = (p->a24_piston_k_m + (p->a24_piston_k_s - p->a24_piston_k_m)*t_9705c5)*t_4295a6;
+        const double t_bac41f = w->a24_piston_Pf*p->a24_piston_k_m;
+        const double t_579302 = w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t_bac41f - p->a24_piston_c_m;
+        const double t_91609f = t_bac41f + p->a24_piston_c_m + t_579302*t_9705c5;
+        part[1] = t_91609f*((1.0 - (t_4295a6*t_4295a6))*(1.0/p->a24_piston_v_eps)) + t_579302*(t_9705c5*(-(1.0/p->a24_piston_v_s*(2.0*t_9e8132))))*t_4295a6;
         for (col = 0; col < 29; col++)
             sw[5626 + col] = 0
                 + part[0] * sw[5597 + col]
@@ -4061,10 +3994,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3194 = (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0);
-        part[0] = (d->rel_55 ? t3194*q->q_88 : 0.0);
-        const double t5245 = x->a24_piston_x*q->q_88;
-        part[1] = (d->rel_55 ? t5245*(d->rel_56 ? -(1.0/p->a24_piston_v_seat) : 0.0) : 0.0);
+        const double t_dc35f2 = (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0);
+        part[0] = (d->rel_55 ? t_dc35f2*q->q_92 : 0.0);
+        const double t_a65020 = x->a24_piston_x*q->q_92;
+        part[1] = (d->rel_55 ? (d->rel_56 ? -(1.0/p->a24_piston_v_seat) : 0.0)*t_a65020 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5655 + col] = 0
                 + part[0] * sx[638 + col]
@@ -4077,8 +4010,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         part[2] = -p->a24_piston_K/p->a24_piston_M;
         part[3] = -p->a24_piston_D/p->a24_piston_M;
         part[4] = -1.0/p->a24_piston_M;
-        const double t6660 = -1.0/p->a24_piston_M;
-        part[5] = t6660;
+        const double t_e7c8ff = -1.0/p->a24_piston_M;
+        part[5] = t_e7c8ff;
         for (col = 0; col < 29; col++)
             sw[5684 + col] = 0
                 + part[0] * sw[5655 + col]
@@ -4090,19 +4023,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t2120 = x->a24_piston_P + p->a24_piston_pa;
-        const double t5250 = p->a24_piston_R*pow(p->a24_piston_pa/t2120, q->q_89);
-        const double t5257 = p->a24_piston_beta0*(1.0 + t5250)/(1.0 + p->a24_piston_beta0*t5250/(p->a24_piston_gamma*t2120))/p->a24_piston_V;
-        part[0] = -t5257;
-        part[1] = t5257*(-p->a24_piston_A);
-        const double t2932 = -w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A;
-        const double t5249 = pow(p->a24_piston_pa/t2120, q->q_89);
-        const double t6675 = p->a24_piston_beta0*(p->a24_piston_R*(-(q->q_89*t5249*(1.0/t2120))));
-        const double t5253 = p->a24_piston_beta0*t5250;
-        const double t2128 = p->a24_piston_gamma*t2120;
-        const double t5255 = 1.0 + t5253/t2128;
-        const double t5252 = p->a24_piston_beta0*(1.0 + t5250);
-        part[2] = t2932*((t6675/t5255 - t5252*(t6675/t2128 - p->a24_piston_gamma*t5253/(t2128*t2128))/(t5255*t5255))/p->a24_piston_V);
+        const double t_fe4a45 = x->a24_piston_P + p->a24_piston_pa;
+        const double t_0f52fd = pow(p->a24_piston_pa/t_fe4a45, q->q_93)*p->a24_piston_R;
+        const double t_d2b79e = (1.0 + t_0f52fd)*p->a24_piston_beta0/(1.0 + t_0f52fd*p->a24_piston_beta0/(p->a24_piston_gamma*t_fe4a45))/p->a24_piston_V;
+        part[0] = -t_d2b79e;
+        part[1] = -p->a24_piston_A*t_d2b79e;
+        const double t_e26e8c = -w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A;
+        const double t_8a6e56 = pow(p->a24_piston_pa/t_fe4a45, q->q_93);
+        const double t_84a783 = -(t_8a6e56*q->q_93*(1.0/t_fe4a45))*p->a24_piston_R*p->a24_piston_beta0;
+        const double t_8b195e = t_0f52fd*p->a24_piston_beta0;
+        const double t_84a5e2 = p->a24_piston_gamma*t_fe4a45;
+        const double t_94532c = 1.0 + t_8b195e/t_84a5e2;
+        const double t_150572 = (1.0 + t_0f52fd)*p->a24_piston_beta0;
+        part[2] = t_e26e8c*((t_84a783/t_94532c - t_150572*(t_84a783/t_84a5e2 - p->a24_piston_gamma*t_8b195e/(t_84a5e2*t_84a5e2))/(t_94532c*t_94532c))/p->a24_piston_V);
         for (col = 0; col < 29; col++)
             sw[5713 + col] = 0
                 + part[0] * sw[5539 + col]
@@ -4174,23 +4107,23 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
 {
     AT4_vars wv, *w = &wv;
     AT4_solve_core(t, x, d, wk, u, p, q, w);
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    g[0] = t1402;
-    const double t1411 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
-    g[1] = t1411;
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    g[0] = t_7127f6;
+    const double t_12cf12 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
+    g[1] = t_12cf12;
     g[2] = w->veh_v;
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    g[3] = t2093;
-    const double t2102 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
-    g[4] = t2102;
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    g[5] = t1046;
-    const double t1055 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
-    g[6] = t1055;
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    g[7] = t1748;
-    const double t1757 = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
-    g[8] = t1757;
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    g[3] = t_0f5474;
+    const double t_2f6cd2 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
+    g[4] = t_2f6cd2;
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    g[5] = t_f857d9;
+    const double t_6936d9 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
+    g[6] = t_6936d9;
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    g[7] = t_2bb1a0;
+    const double t_0210ed = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
+    g[8] = t_0210ed;
     g[9] = w->eng_flange_w - p->tc_w_min;
     g[10] = w->tc_sr - q->q_33;
     g[11] = w->tc_sr - q->q_34;
@@ -4202,108 +4135,108 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
     g[17] = w->c34_w_rel;
     g[18] = w->c123_F;
     g[19] = w->c123_w_rel;
-    const double t4312 = w->line_pump_out_p - q->line_relief_p_crack;
-    g[20] = t4312;
+    const double t_188723 = w->line_pump_out_p - q->line_relief_p_crack;
+    g[20] = t_188723;
     g[21] = x->a1r_prv_L;
     g[22] = x->a123_prv_L;
     g[23] = x->a34_prv_L;
     g[24] = x->a24_prv_L;
-    const double t894 = x->a1r_prv_L - p->a1r_prv_L_max;
-    g[25] = t894;
-    const double t897 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    const double t898 = 1.0 + t897;
-    g[26] = t898;
-    g[27] = x->a1r_prv_L - q->q_69;
-    const double t905 = 1.0 - t897;
-    g[28] = t905;
+    const double t_e14143 = x->a1r_prv_L - p->a1r_prv_L_max;
+    g[25] = t_e14143;
+    const double t_e8f8c6 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    const double t_572fc2 = 1.0 + t_e8f8c6;
+    g[26] = t_572fc2;
+    g[27] = x->a1r_prv_L - q->q_73;
+    const double t_59feff = 1.0 - t_e8f8c6;
+    g[28] = t_59feff;
     g[29] = x->a1r_prv_L;
-    const double t1003 = x->a1r_piston_P + p->a1r_piston_P_c;
-    g[30] = t1003;
+    const double t_575c74 = p->a1r_piston_P_c + x->a1r_piston_P;
+    g[30] = t_575c74;
     g[31] = x->a1r_piston_x;
-    const double t1064 = 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat;
-    g[32] = t1064;
-    const double t1267 = x->a123_prv_L - p->a123_prv_L_max;
-    g[33] = t1267;
-    const double t1270 = x->a123_prv_v/p->a123_prv_v_stop;
-    const double t1271 = 1.0 + t1270;
-    g[34] = t1271;
-    g[35] = x->a123_prv_L - q->q_75;
-    const double t1278 = 1.0 - t1270;
-    g[36] = t1278;
+    const double t_3e67c3 = 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat;
+    g[32] = t_3e67c3;
+    const double t_c23ebe = x->a123_prv_L - p->a123_prv_L_max;
+    g[33] = t_c23ebe;
+    const double t_454850 = x->a123_prv_v/p->a123_prv_v_stop;
+    const double t_b02c0a = 1.0 + t_454850;
+    g[34] = t_b02c0a;
+    g[35] = x->a123_prv_L - q->q_79;
+    const double t_59f03b = 1.0 - t_454850;
+    g[36] = t_59f03b;
     g[37] = x->a123_prv_L;
-    const double t1359 = x->a123_piston_P + p->a123_piston_P_c;
-    g[38] = t1359;
+    const double t_40be71 = p->a123_piston_P_c + x->a123_piston_P;
+    g[38] = t_40be71;
     g[39] = x->a123_piston_x;
-    const double t1420 = 1.0 - x->a123_piston_v/p->a123_piston_v_seat;
-    g[40] = t1420;
-    const double t1613 = x->a34_prv_L - p->a34_prv_L_max;
-    g[41] = t1613;
-    const double t1616 = x->a34_prv_v/p->a34_prv_v_stop;
-    const double t1617 = 1.0 + t1616;
-    g[42] = t1617;
-    g[43] = x->a34_prv_L - q->q_81;
-    const double t1624 = 1.0 - t1616;
-    g[44] = t1624;
+    const double t_3a69a0 = 1.0 - x->a123_piston_v/p->a123_piston_v_seat;
+    g[40] = t_3a69a0;
+    const double t_130894 = x->a34_prv_L - p->a34_prv_L_max;
+    g[41] = t_130894;
+    const double t_4004cc = x->a34_prv_v/p->a34_prv_v_stop;
+    const double t_649e27 = 1.0 + t_4004cc;
+    g[42] = t_649e27;
+    g[43] = x->a34_prv_L - q->q_85;
+    const double t_7bffc2 = 1.0 - t_4004cc;
+    g[44] = t_7bffc2;
     g[45] = x->a34_prv_L;
-    const double t1705 = x->a34_piston_P + p->a34_piston_P_c;
-    g[46] = t1705;
+    const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
+    g[46] = t_d21364;
     g[47] = x->a34_piston_x;
-    const double t1766 = 1.0 - x->a34_piston_v/p->a34_piston_v_seat;
-    g[48] = t1766;
-    const double t1958 = x->a24_prv_L - p->a24_prv_L_max;
-    g[49] = t1958;
-    const double t1961 = x->a24_prv_v/p->a24_prv_v_stop;
-    const double t1962 = 1.0 + t1961;
-    g[50] = t1962;
-    g[51] = x->a24_prv_L - q->q_87;
-    const double t1969 = 1.0 - t1961;
-    g[52] = t1969;
+    const double t_874532 = 1.0 - x->a34_piston_v/p->a34_piston_v_seat;
+    g[48] = t_874532;
+    const double t_9cbb6b = x->a24_prv_L - p->a24_prv_L_max;
+    g[49] = t_9cbb6b;
+    const double t_8f2ff3 = x->a24_prv_v/p->a24_prv_v_stop;
+    const double t_ba96c4 = 1.0 + t_8f2ff3;
+    g[50] = t_ba96c4;
+    g[51] = x->a24_prv_L - q->q_91;
+    const double t_b0e37d = 1.0 - t_8f2ff3;
+    g[52] = t_b0e37d;
     g[53] = x->a24_prv_L;
-    const double t2050 = x->a24_piston_P + p->a24_piston_P_c;
-    g[54] = t2050;
+    const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
+    g[54] = t_dde85c;
     g[55] = x->a24_piston_x;
-    const double t2111 = 1.0 - x->a24_piston_v/p->a24_piston_v_seat;
-    g[56] = t2111;
-    const double t460 = d->c1r_locked + w->c1r_w_rel*d->c1r_dir;
-    g[57] = t460;
-    const double t465 = d->c1r_t_released + p->c1r_t_check;
-    g[58] = t - t465;
+    const double t_9d4894 = 1.0 - x->a24_piston_v/p->a24_piston_v_seat;
+    g[56] = t_9d4894;
+    const double t_6a5fcd = d->c1r_dir*w->c1r_w_rel + d->c1r_locked;
+    g[57] = t_6a5fcd;
+    const double t_b1a992 = d->c1r_t_released + p->c1r_t_check;
+    g[58] = t - t_b1a992;
     g[59] = w->c1r_cap - p->c1r_cap_min;
-    const double t483 = p->c1r_t_check + d->c1r_t_locked;
-    g[60] = t - t483;
-    const double t2944 = fabs(w->c1r_a_tau);
-    const double t488 = w->c1r_cap + (1.0 - d->c1r_locked);
-    g[61] = t2944 - t488;
-    const double t536 = d->c123_locked + w->c123_w_rel*d->c123_dir;
-    g[62] = t536;
-    const double t540 = d->c123_t_released + p->c123_t_check;
-    g[63] = t - t540;
+    const double t_488432 = d->c1r_t_locked + p->c1r_t_check;
+    g[60] = t - t_488432;
+    const double t_1e4791 = fabs(w->c1r_a_tau);
+    const double t_d0e7b9 = w->c1r_cap + (1.0 - d->c1r_locked);
+    g[61] = t_1e4791 - t_d0e7b9;
+    const double t_35fc5b = d->c123_locked + w->c123_w_rel*d->c123_dir;
+    g[62] = t_35fc5b;
+    const double t_023cab = d->c123_t_released + p->c123_t_check;
+    g[63] = t - t_023cab;
     g[64] = w->c123_cap - p->c123_cap_min;
-    const double t558 = p->c123_t_check + d->c123_t_locked;
-    g[65] = t - t558;
-    const double t2949 = fabs(w->c123_a_tau);
-    const double t563 = w->c123_cap + (1.0 - d->c123_locked);
-    g[66] = t2949 - t563;
-    const double t612 = d->c34_locked + w->c34_w_rel*d->c34_dir;
-    g[67] = t612;
-    const double t616 = d->c34_t_released + p->c34_t_check;
-    g[68] = t - t616;
+    const double t_dfeddc = d->c123_t_locked + p->c123_t_check;
+    g[65] = t - t_dfeddc;
+    const double t_a21f37 = fabs(w->c123_a_tau);
+    const double t_949a67 = 1.0 - d->c123_locked + w->c123_cap;
+    g[66] = t_a21f37 - t_949a67;
+    const double t_f08db4 = d->c34_locked + w->c34_w_rel*d->c34_dir;
+    g[67] = t_f08db4;
+    const double t_778596 = d->c34_t_released + p->c34_t_check;
+    g[68] = t - t_778596;
     g[69] = w->c34_cap - p->c34_cap_min;
-    const double t634 = p->c34_t_check + d->c34_t_locked;
-    g[70] = t - t634;
-    const double t2954 = fabs(w->c34_a_tau);
-    const double t639 = w->c34_cap + (1.0 - d->c34_locked);
-    g[71] = t2954 - t639;
-    const double t687 = d->c24_locked + w->c24_w_rel*d->c24_dir;
-    g[72] = t687;
-    const double t691 = d->c24_t_released + p->c24_t_check;
-    g[73] = t - t691;
+    const double t_b147e0 = d->c34_t_locked + p->c34_t_check;
+    g[70] = t - t_b147e0;
+    const double t_1e62e0 = fabs(w->c34_a_tau);
+    const double t_7cb0b3 = 1.0 - d->c34_locked + w->c34_cap;
+    g[71] = t_1e62e0 - t_7cb0b3;
+    const double t_2fc277 = d->c24_dir*w->c24_w_rel + d->c24_locked;
+    g[72] = t_2fc277;
+    const double t_d25c23 = d->c24_t_released + p->c24_t_check;
+    g[73] = t - t_d25c23;
     g[74] = w->c24_cap - p->c24_cap_min;
-    const double t709 = p->c24_t_check + d->c24_t_locked;
-    g[75] = t - t709;
-    const double t2959 = fabs(w->c24_a_tau);
-    const double t714 = w->c24_cap + (1.0 - d->c24_locked);
-    g[76] = t2959 - t714;
+    const double t_dc02a7 = d->c24_t_locked + p->c24_t_check;
+    g[75] = t - t_dc02a7;
+    const double t_51ea8b = fabs(w->c24_a_tau);
+    const double t_9d5884 = w->c24_cap + (1.0 - d->c24_locked);
+    g[76] = t_51ea8b - t_9d5884;
 }
 
 static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
@@ -4312,288 +4245,317 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->sun1_a_w = x->sun1_w;  /* models/lib/driveline.spool:19 */
     w->ring1_a_w = x->ring1_w;  /* models/lib/driveline.spool:19 */
-    const double t4597 = (w->sun1_a_w*p->p1_S + w->ring1_a_w*p->p1_R)/q->q_27;
-    w->out_a_w = t4597;  /* models/lib/driveline.spool:41 */
+    const double t_5eac31 = (w->ring1_a_w*p->p1_R + p->p1_S*w->sun1_a_w)/q->q_27;
+    w->out_a_w = t_5eac31;  /* models/lib/driveline.spool:41 */
     w->out_w = w->out_a_w;  /* models/lib/driveline.spool:19 */
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
-    const double t3205 = w->out_b_w/p->fd_r;
-    w->fd_b_w = t3205;  /* models/lib/driveline.spool:29 */
-    const double t4599 = w->fd_b_w/q->q_28;
-    w->veh_v = t4599;  /* models/lib/powertrain.spool:110 */
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1403 = p->a123_piston_k_pack*t1402;
-    const double t1404 = t1402/p->a123_piston_dx_ref;
-    const double t1406 = 1.0 + (t1404*t1404);
-    const double t1408 = (d->rel_0 ? t1403*t1406 : 0.0);
-    const double t1411 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
-    const double t3157 = (d->rel_1 ? t1411 : 0.0);
-    const double t3158 = t1408*t3157;
-    w->c123_F = t3158;  /* models/lib/clutch.spool:68 */
+    const double t_5c4318 = w->out_b_w/p->fd_r;
+    w->fd_b_w = t_5c4318;  /* models/lib/driveline.spool:29 */
+    const double t_76dbb7 = w->fd_b_w/q->q_28;
+    w->veh_v = t_76dbb7;  /* models/lib/powertrain.spool:110 */
+    const double t_12cf12 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
+    const double t_261328 = (d->rel_1 ? t_12cf12 : 0.0);
+    const double t_7127f6 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t_ecc36b = t_7127f6/p->a123_piston_dx_ref;
+    const double t_07f26b = 1.0 + (t_ecc36b*t_ecc36b);
+    const double t_eefa7d = p->a123_piston_k_pack*t_7127f6;
+    const double t_f9e8a0 = (d->rel_0 ? t_07f26b*t_eefa7d : 0.0);
+    const double t_1e001a = t_261328*t_f9e8a0;
+    w->c123_F = t_1e001a;  /* models/lib/clutch.spool:68 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
-    const double t2811 = w->turbine_b_w - w->sun1_a_w;
-    w->c123_w_rel = t2811;  /* models/lib/clutch_wet.spool:47 */
-    const double t380 = tanh(w->veh_v/p->veh_v_eps);
-    const double t4601 = t380*q->q_29;
-    w->veh_RR = t4601;  /* models/lib/powertrain.spool:105 */
-    const double t3070 = (d->rel_2 ? -w->veh_v : w->veh_v);
-    const double t4603 = w->veh_v*q->q_30;
-    const double t4605 = t3070*t4603/2.0;
-    w->veh_WR = t4605;  /* models/lib/powertrain.spool:106 */
+    const double t_69f794 = w->turbine_b_w - w->sun1_a_w;
+    w->c123_w_rel = t_69f794;  /* models/lib/clutch_wet.spool:47 */
+    const double t_9a2626 = tanh(w->veh_v/p->veh_v_eps);
+    const double t_12908b = q->q_29*t_9a2626;
+    w->veh_RR = t_12908b;  /* models/lib/powertrain.spool:105 */
+    const double t_7375fc = q->q_30*w->veh_v;
+    const double t_6c8827 = (d->rel_2 ? -w->veh_v : w->veh_v);
+    const double t_3c21c7 = t_7375fc*t_6c8827/2.0;
+    w->veh_WR = t_3c21c7;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
-    const double t2614 = fmin(fmax(-d->drv_u, 0.0), 1.0);
-    w->veh_brake = t2614;  /* models/lib/powertrain.spool:140 */
-    const double t398 = w->veh_brake*p->veh_F_brake_max;
-    const double t399 = t380*t398;
-    w->veh_F_b = t399;  /* models/lib/powertrain.spool:108 */
-    const double t402 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
-    w->veh_F_R = t402;  /* models/lib/powertrain.spool:109 */
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2094 = p->a24_piston_k_pack*t2093;
-    const double t2095 = t2093/p->a24_piston_dx_ref;
-    const double t2097 = 1.0 + (t2095*t2095);
-    const double t2099 = (d->rel_3 ? t2094*t2097 : 0.0);
-    const double t2102 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
-    const double t3191 = (d->rel_4 ? t2102 : 0.0);
-    const double t3192 = t2099*t3191;
-    w->c24_F = t3192;  /* models/lib/clutch.spool:68 */
-    const double t4610 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;
-    w->sun2_a_w = t4610;  /* models/lib/driveline.spool:41 */
+    const double t_57d5f2 = fmin(fmax(-d->drv_u, 0.0), 1.0);
+    w->veh_brake = t_57d5f2;  /* models/lib/powertrain.spool:140 */
+    const double t_88cd78 = p->veh_F_brake_max*w->veh_brake;
+    const double t_0aa882 = t_88cd78*t_9a2626;
+    w->veh_F_b = t_0aa882;  /* models/lib/powertrain.spool:108 */
+    const double t_1e33c6 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
+    w->veh_F_R = t_1e33c6;  /* models/lib/powertrain.spool:109 */
+    const double t_0f5474 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t_dbd57b = t_0f5474/p->a24_piston_dx_ref;
+    const double t_24eea4 = 1.0 + (t_dbd57b*t_dbd57b);
+    const double t_023156 = p->a24_piston_k_pack*t_0f5474;
+    const double t_ecbb88 = (d->rel_3 ? t_24eea4*t_023156 : 0.0);
+    const double t_2f6cd2 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
+    const double t_929977 = (d->rel_4 ? t_2f6cd2 : 0.0);
+    const double t_6992f4 = t_ecbb88*t_929977;
+    w->c24_F = t_6992f4;  /* models/lib/clutch.spool:68 */
+    const double t_436b74 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;
+    w->sun2_a_w = t_436b74;  /* models/lib/driveline.spool:41 */
     w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1047 = p->a1r_piston_k_pack*t1046;
-    const double t1048 = t1046/p->a1r_piston_dx_ref;
-    const double t1050 = 1.0 + (t1048*t1048);
-    const double t1052 = (d->rel_5 ? t1047*t1050 : 0.0);
-    const double t1055 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
-    const double t3140 = (d->rel_6 ? t1055 : 0.0);
-    const double t3141 = t1052*t3140;
-    w->c1r_F = t3141;  /* models/lib/clutch.spool:68 */
+    const double t_f857d9 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t_9bf71c = t_f857d9/p->a1r_piston_dx_ref;
+    const double t_4a77f0 = 1.0 + (t_9bf71c*t_9bf71c);
+    const double t_130aaf = t_f857d9*p->a1r_piston_k_pack;
+    const double t_e0afff = (d->rel_5 ? t_4a77f0*t_130aaf : 0.0);
+    const double t_6936d9 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
+    const double t_56bb6e = (d->rel_6 ? t_6936d9 : 0.0);
+    const double t_9cc642 = t_e0afff*t_56bb6e;
+    w->c1r_F = t_9cc642;  /* models/lib/clutch.spool:68 */
     w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1749 = p->a34_piston_k_pack*t1748;
-    const double t1750 = t1748/p->a34_piston_dx_ref;
-    const double t1752 = 1.0 + (t1750*t1750);
-    const double t1754 = (d->rel_7 ? t1749*t1752 : 0.0);
-    const double t1757 = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
-    const double t3174 = (d->rel_8 ? t1757 : 0.0);
-    const double t3175 = t1754*t3174;
-    w->c34_F = t3175;  /* models/lib/clutch.spool:68 */
-    const double t2812 = w->turbine_b_w - w->ring1_a_w;
-    w->c34_w_rel = t2812;  /* models/lib/clutch_wet.spool:47 */
+    const double t_0210ed = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
+    const double t_4f67e4 = (d->rel_8 ? t_0210ed : 0.0);
+    const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t_f21531 = p->a34_piston_k_pack*t_2bb1a0;
+    const double t_6135c0 = t_2bb1a0/p->a34_piston_dx_ref;
+    const double t_3bcb6d = 1.0 + (t_6135c0*t_6135c0);
+    const double t_422534 = (d->rel_7 ? t_f21531*t_3bcb6d : 0.0);
+    const double t_0dc57f = t_4f67e4*t_422534;
+    w->c34_F = t_0dc57f;  /* models/lib/clutch.spool:68 */
+    const double t_e2d722 = w->turbine_b_w - w->ring1_a_w;
+    w->c34_w_rel = t_e2d722;  /* models/lib/clutch_wet.spool:47 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
-    const double t3066 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
-    const double t3067 = w->tc_turbine_w/t3066;
-    w->tc_sr = t3067;  /* models/lib/powertrain.spool:72 */
-    const double t223 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-    const double t229 = 3.0 - t223/p->tc_sr_blend;
-    const double t4616 = t223/q->q_35;
-    const double t4617 = (t4616*t4616);
-    const double t4620 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t229*t4617));
-    w->tc_lam = t4620;  /* models/lib/powertrain.spool:73 */
-    const double t2777 = w->eng_flange_w*p->tc_a_c;
-    const double t2779 = w->eng_flange_w*p->tc_b_c;
-    const double t2782 = w->tc_turbine_w*p->tc_c_c;
-    const double t2784 = w->eng_flange_w*t2777 + w->tc_turbine_w*t2779 + w->tc_turbine_w*t2782;
-    const double t2785 = w->tc_lam*t2784;
-    const double t233 = 1.0 - w->tc_lam;
-    const double t2787 = w->eng_flange_w*p->tc_a_t;
-    const double t2789 = w->eng_flange_w*p->tc_b_t;
-    const double t2792 = w->tc_turbine_w*p->tc_c_t;
-    const double t2794 = w->eng_flange_w*t2787 + w->tc_turbine_w*t2789 + w->tc_turbine_w*t2792;
-    const double t3249 = -(t2785 + t233*t2794);
-    w->tc_turbine_tau = t3249;  /* models/lib/powertrain.spool:75 */
-    {   /* Newton block: c1r.s c123.s c34.s c24.s der(out.a.w) */
+    const double t_78c263 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
+    const double t_0e9e79 = w->tc_turbine_w/t_78c263;
+    w->tc_sr = t_0e9e79;  /* models/lib/powertrain.spool:72 */
+    const double t_a3de1b = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+    const double t_a138e3 = 3.0 - t_a3de1b/p->tc_sr_blend;
+    const double t_2d611c = t_a3de1b/q->q_35;
+    const double t_b1b212 = (t_2d611c*t_2d611c);
+    const double t_241b50 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t_a138e3*t_b1b212));
+    w->tc_lam = t_241b50;  /* models/lib/powertrain.spool:73 */
+    const double t_0ca497 = p->tc_c_c*w->tc_turbine_w;
+    const double t_54e57f = p->tc_b_c*w->eng_flange_w;
+    const double t_cf0bd8 = w->eng_flange_w*p->tc_a_c;
+    const double t_69be45 = w->tc_turbine_w*t_0ca497 + (t_54e57f*w->tc_turbine_w + w->eng_flange_w*t_cf0bd8);
+    const double t_32cec2 = t_69be45*w->tc_lam;
+    const double t_3c8796 = 1.0 - w->tc_lam;
+    const double t_940308 = p->tc_b_t*w->eng_flange_w;
+    const double t_2973d0 = w->eng_flange_w*p->tc_a_t;
+    const double t_722b80 = p->tc_c_t*w->tc_turbine_w;
+    const double t_b73681 = t_940308*w->tc_turbine_w + w->eng_flange_w*t_2973d0 + w->tc_turbine_w*t_722b80;
+    const double t_84af08 = -(t_32cec2 + t_3c8796*t_b73681);
+    w->tc_turbine_tau = t_84af08;  /* models/lib/powertrain.spool:75 */
+    {   /* linear block (residuals affine in its unknowns): a solve from 0 and one refinement: c1r.s c123.s c34.s c24.s der(out.a.w) */
         double r[5], J[25], dz[5];
-        int it, i, c, m;
-        w->c1r_s = wk->nw_c1r_s;  /* warm start: the last solution */
-        w->c123_s = wk->nw_c123_s;  /* warm start: the last solution */
-        w->c34_s = wk->nw_c34_s;  /* warm start: the last solution */
-        w->c24_s = wk->nw_c24_s;  /* warm start: the last solution */
-        w->der_out_a_w = wk->nw_der_out_a_w;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t3028 = p->p2_R*w->der_out_a_w;
-            const double t661 = ((double)(d->c24_locked > 0.5));
-            const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-            const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-            const double t4625 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
-            const double t4628 = (t661 ? w->c24_s : d->c24_dir*(t3116*t4625));
-            const double t3284 = p->out_J*w->der_out_a_w;
-            const double t3585 = w->der_out_a_w/p->fd_r;
-            const double t4635 = t3284 - (-(w->veh_F_R + p->veh_M*(t3585/q->q_28))/q->q_28/p->fd_r);
-            const double t434 = ((double)(d->c1r_locked > 0.5));
-            const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-            const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-            const double t4640 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-            const double t4643 = (t434 ? w->c1r_s : d->c1r_dir*(t3074*t4640));
-            const double t586 = ((double)(d->c34_locked > 0.5));
-            const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-            const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-            const double t4648 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-            const double t4651 = (t586 ? w->c34_s : d->c34_dir*(t3102*t4648));
-            const double t4652 = t4643 - t4651;
-            const double t4656 = p->p1_S*(-t4652)/p->p1_R - t4652;
-            const double t4669 = (t3028 + p->p2_S*(-(t4628 + p->p2_S*(-(t4635 - t4656)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            const double t4670 = t4669 - (t434 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
-            r[0] = t4670;  /* models/lib/clutch_wet.spool:48 */
-            const double t510 = ((double)(d->c123_locked > 0.5));
-            const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-            const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-            const double t4675 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-            const double t4678 = (t510 ? w->c123_s : d->c123_dir*(t3088*t4675));
-            const double t4680 = -(t4651 + t4678);
-            const double t4682 = (t4680 - w->tc_turbine_tau)/p->turbine_J;
-            const double t4683 = p->ring1_J*t4669;
-            const double t4684 = -t4651;
-            const double t4686 = t4643 + (t4683 - t4651);
-            const double t4693 = -(t4635 - (p->p1_S*(-t4686)/p->p1_R - t4686))/q->q_39;
-            const double t4695 = p->p2_S*t4693/p->p2_R;
-            const double t4705 = -(p->p1_S*(-(t4643 + (t4683 + (t4684 - (t4693 + t4695)))))/p->p1_R - t4678)/p->sun1_J;
-            const double t4707 = t4682 - t4705 - (t510 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
-            r[1] = t4707;  /* models/lib/clutch_wet.spool:48 */
-            const double t4709 = t4682 - t4669 - (t586 ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
-            r[2] = t4709;  /* models/lib/clutch_wet.spool:48 */
-            const double t4713 = -(t4628 + t4695)/p->sun2_J - (t661 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
-            r[3] = t4713;  /* models/lib/clutch_wet.spool:48 */
-            const double t4718 = w->der_out_a_w*q->q_27 - (p->p1_R*t4669 + p->p1_S*t4705);
-            r[4] = t4718;  /* models/lib/driveline.spool:41 */
-            const double t4723 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-            const double t4724 = d->c1r_dir*t4723;
-            const double t4725 = (t434 ? 1.0 : t4724);
-            const double t4730 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-            const double t4731 = d->c34_dir*t4730;
-            const double t4732 = (t586 ? 0.0 : t4731);
-            const double t4733 = t4725 - t4732;
-            const double t4734 = -t4733;
-            const double t4738 = (p->p1_S*t4734/p->p1_R - t4733)/q->q_39;
-            const double t4745 = t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-            const double t4746 = d->c24_dir*t4745;
-            const double t4747 = (t661 ? 0.0 : t4746);
-            const double t4752 = p->p2_S*(-(p->p2_S*t4738/p->p2_R + t4747)/p->sun2_J)/q->q_40;
-            const double t4753 = t4752 - (t434 ? 0.0 : 1.0);
-            J[0] = t4753;
-            const double t4754 = (t434 ? 0.0 : t4724);
-            const double t4755 = t4754 - t4732;
-            const double t4759 = p->p1_S*(-t4755)/p->p1_R - t4755;
-            const double t4762 = p->p2_S*(t4759/q->q_39)/p->p2_R;
-            const double t4767 = p->p2_S*(-(t4747 + t4762)/p->sun2_J)/q->q_40;
-            J[1] = t4767;
-            const double t4768 = (t586 ? 1.0 : t4731);
-            const double t4769 = t4754 - t4768;
-            const double t4770 = -t4769;
-            const double t4774 = (p->p1_S*t4770/p->p1_R - t4769)/q->q_39;
-            const double t4781 = p->p2_S*(-(t4747 + p->p2_S*t4774/p->p2_R)/p->sun2_J)/q->q_40;
-            J[2] = t4781;
-            const double t4782 = (t661 ? 1.0 : t4746);
-            const double t4787 = p->p2_S*(-(t4762 + t4782)/p->sun2_J)/q->q_40;
-            J[3] = t4787;
-            const double t4799 = (p->p2_R + p->p2_S*(-(t4747 + p->p2_S*(-(q->q_42 - t4759)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            J[4] = t4799;
-            const double t4804 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-            const double t4805 = d->c123_dir*t4804;
-            const double t4806 = (t510 ? 0.0 : t4805);
-            const double t4808 = -(t4732 + t4806);
-            const double t4809 = t4808/p->turbine_J;
-            const double t4810 = p->ring1_J*t4752;
-            const double t4811 = -t4732;
-            const double t4813 = t4725 + (t4810 - t4732);
-            const double t4818 = (p->p1_S*(-t4813)/p->p1_R - t4813)/q->q_39;
-            const double t4820 = p->p2_S*t4818/p->p2_R;
-            const double t4830 = -(p->p1_S*(-(t4725 + (t4810 + (t4811 - (t4818 + t4820)))))/p->p1_R - t4806)/p->sun1_J;
-            const double t4831 = t4809 - t4830;
-            J[5] = t4831;
-            const double t4832 = (t510 ? 1.0 : t4805);
-            const double t4834 = -(t4732 + t4832);
-            const double t4835 = t4834/p->turbine_J;
-            const double t4836 = p->ring1_J*t4767;
-            const double t4838 = t4754 + (t4836 - t4732);
-            const double t4843 = (p->p1_S*(-t4838)/p->p1_R - t4838)/q->q_39;
-            const double t4845 = p->p2_S*t4843/p->p2_R;
-            const double t4852 = p->p1_S*(-(t4754 + (t4836 + (t4811 - (t4843 + t4845)))))/p->p1_R;
-            const double t4855 = -(t4852 - t4832)/p->sun1_J;
-            const double t4857 = t4835 - t4855 - (t510 ? 0.0 : 1.0);
-            J[6] = t4857;
-            const double t4859 = -(t4768 + t4806);
-            const double t4860 = t4859/p->turbine_J;
-            const double t4861 = p->ring1_J*t4781;
-            const double t4864 = t4754 + (t4861 - t4768);
-            const double t4869 = (p->p1_S*(-t4864)/p->p1_R - t4864)/q->q_39;
-            const double t4871 = p->p2_S*t4869/p->p2_R;
-            const double t4881 = -(p->p1_S*(-(t4754 + (t4861 + (-t4768 - (t4869 + t4871)))))/p->p1_R - t4806)/p->sun1_J;
-            const double t4882 = t4860 - t4881;
-            J[7] = t4882;
-            const double t4883 = p->ring1_J*t4787;
-            const double t4885 = t4754 + (t4883 - t4732);
-            const double t4890 = (p->p1_S*(-t4885)/p->p1_R - t4885)/q->q_39;
-            const double t4892 = p->p2_S*t4890/p->p2_R;
-            const double t4902 = -(p->p1_S*(-(t4754 + (t4883 + (t4811 - (t4890 + t4892)))))/p->p1_R - t4806)/p->sun1_J;
-            const double t4903 = t4809 - t4902;
-            J[8] = t4903;
-            const double t4904 = p->ring1_J*t4799;
-            const double t4906 = t4754 + (t4904 - t4732);
-            const double t4913 = -(q->q_42 - (p->p1_S*(-t4906)/p->p1_R - t4906))/q->q_39;
-            const double t4915 = p->p2_S*t4913/p->p2_R;
-            const double t4925 = -(p->p1_S*(-(t4754 + (t4904 + (t4811 - (t4913 + t4915)))))/p->p1_R - t4806)/p->sun1_J;
-            const double t4926 = t4809 - t4925;
-            J[9] = t4926;
-            const double t4927 = t4809 - t4752;
-            J[10] = t4927;
-            const double t4928 = t4835 - t4767;
-            J[11] = t4928;
-            const double t4930 = t4860 - t4781 - (t586 ? 0.0 : 1.0);
-            J[12] = t4930;
-            const double t4931 = t4809 - t4787;
-            J[13] = t4931;
-            const double t4932 = t4809 - t4799;
-            J[14] = t4932;
-            const double t4935 = -(t4747 + t4820)/p->sun2_J;
-            J[15] = t4935;
-            const double t4938 = -(t4747 + t4845)/p->sun2_J;
-            J[16] = t4938;
-            const double t4941 = -(t4747 + t4871)/p->sun2_J;
-            J[17] = t4941;
-            const double t4945 = -(t4782 + t4892)/p->sun2_J - (t661 ? 0.0 : 1.0);
-            J[18] = t4945;
-            const double t4948 = -(t4747 + t4915)/p->sun2_J;
-            J[19] = t4948;
-            const double t4952 = -(p->p1_S*t4830 + p->p1_R*t4752);
-            J[20] = t4952;
-            const double t4954 = p->p1_R*t4767;
-            const double t4956 = -(p->p1_S*t4855 + t4954);
-            J[21] = t4956;
-            const double t4960 = -(p->p1_S*t4881 + p->p1_R*t4781);
-            J[22] = t4960;
-            const double t4964 = -(p->p1_S*t4902 + p->p1_R*t4787);
-            J[23] = t4964;
-            const double t4968 = q->q_27 - (p->p1_S*t4925 + p->p1_R*t4799);
-            J[24] = t4968;
-            for (c = 0; c < 5; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 5; i++)
-                    piv = fabs(J[i * 5 + c]) > fabs(J[piv * 5 + c]) ? i : piv;
-                for (m = 0; m < 5; m++) {
-                    double tmp = J[c * 5 + m]; J[c * 5 + m] = J[piv * 5 + m]; J[piv * 5 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 5 + c] == 0)
-                    J[c * 5 + c] = 1e-300;
-                for (i = c + 1; i < 5; i++) {
-                    double l = J[i * 5 + c] / J[c * 5 + c];
-                    for (m = c; m < 5; m++)
-                        J[i * 5 + m] -= l * J[c * 5 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 5 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 5; m++)
-                        acc -= J[i * 5 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 5 + i];
-                }
+        int it;
+        w->c1r_s = 0.0;
+        w->c123_s = 0.0;
+        w->c34_s = 0.0;
+        w->c24_s = 0.0;
+        w->der_out_a_w = 0.0;
+        for (it = 0; it < 2; it++) {
+            const double t_c7d4b4 = p->out_J*w->der_out_a_w;
+            const double t_5dac79 = w->der_out_a_w/p->fd_r;
+            const double t_422237 = t_c7d4b4 - (-(p->veh_M*(t_5dac79/q->q_28) + w->veh_F_R)/q->q_28/p->fd_r);
+            const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+            const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+            const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
+            const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+            const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(t_7d6d65*t_617f1a));
+            const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+            const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+            const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+            const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+            const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*t_fa409c));
+            const double t_1b5340 = t_a21e39 - t_97f35e;
+            const double t_a70f83 = p->p1_S*(-t_1b5340)/p->p1_R - t_1b5340;
+            const double t_678b62 = ((double)(d->c24_locked > 0.5));
+            const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+            const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*t_0e1762)*p->c24_R_mean;
+            const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+            const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(t_3c62ff*t_c409d5));
+            const double t_84d657 = w->der_out_a_w*p->p2_R;
+            const double t_a87434 = (-(-(t_422237 - t_a70f83)/q->q_39*p->p2_S/p->p2_R + t_16dfe5)/p->sun2_J*p->p2_S + t_84d657)/q->q_40;
+            const double t_813203 = t_a87434 - (t_4a7a45 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
+            r[0] = t_813203;  /* models/lib/clutch_wet.spool:48 */
+            const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+            const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+            const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+            const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
+            const double t_203708 = (t_e4b1b8 ? w->c123_s : t_77b9f5*t_dd3d37*d->c123_dir);
+            const double t_7fb115 = -(t_203708 + t_97f35e);
+            const double t_a063c3 = (t_7fb115 - w->tc_turbine_tau)/p->turbine_J;
+            const double t_a83c01 = -t_97f35e;
+            const double t_61b3f2 = p->ring1_J*t_a87434;
+            const double t_5d6ee2 = t_a21e39 + (t_61b3f2 - t_97f35e);
+            const double t_4ac3f0 = -(t_422237 - (p->p1_S*(-t_5d6ee2)/p->p1_R - t_5d6ee2))/q->q_39;
+            const double t_565c41 = p->p2_S*t_4ac3f0/p->p2_R;
+            const double t_4f3d32 = -(p->p1_S*(-(t_a21e39 + (t_a83c01 - (t_565c41 + t_4ac3f0) + t_61b3f2)))/p->p1_R - t_203708)/p->sun1_J;
+            const double t_72a1ff = t_a063c3 - t_4f3d32 - (t_e4b1b8 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
+            r[1] = t_72a1ff;  /* models/lib/clutch_wet.spool:48 */
+            const double t_b6f4d1 = t_a063c3 - t_a87434 - (t_8c5ebf ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
+            r[2] = t_b6f4d1;  /* models/lib/clutch_wet.spool:48 */
+            const double t_4dbe7e = -(t_565c41 + t_16dfe5)/p->sun2_J - (t_678b62 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
+            r[3] = t_4dbe7e;  /* models/lib/clutch_wet.spool:48 */
+            const double t_e0da43 = w->der_out_a_w*q->q_27 - (p->p1_R*t_a87434 + p->p1_S*t_4f3d32);
+            r[4] = t_e0da43;  /* models/lib/driveline.spool:41 */
+            const double t_be97be = (t_4a7a45 ? 1.0 : 0.0);
+            const double t_a5a118 = -t_be97be;
+            const double t_2d5cd7 = (t_a5a118*p->p1_S/p->p1_R - t_be97be)/q->q_39;
+            const double t_9f691a = p->p2_S*(-(p->p2_S*t_2d5cd7/p->p2_R)/p->sun2_J)/q->q_40;
+            const double t_d00090 = t_9f691a - (t_4a7a45 ? 0.0 : 1.0);
+            J[0] = t_d00090;
+            J[1] = 0.0;
+            const double t_68697b = (t_8c5ebf ? 1.0 : 0.0);
+            const double t_0bbe96 = (t_68697b + t_68697b*p->p1_S/p->p1_R)/q->q_39;
+            const double t_c7161c = -(t_0bbe96*p->p2_S/p->p2_R)/p->sun2_J*p->p2_S/q->q_40;
+            J[2] = t_c7161c;
+            const double t_668325 = (t_678b62 ? 1.0 : 0.0);
+            const double t_7b2a94 = p->p2_S*(-t_668325/p->sun2_J)/q->q_40;
+            J[3] = t_7b2a94;
+            J[4] = q->q_42;
+            const double t_586b7d = t_9f691a*p->ring1_J;
+            const double t_b89b14 = t_be97be + t_586b7d;
+            const double t_a8b7a9 = (-t_b89b14*p->p1_S/p->p1_R - t_b89b14)/q->q_39;
+            const double t_3424f4 = t_a8b7a9*p->p2_S/p->p2_R;
+            const double t_aa34a4 = -(p->p1_S*(-(t_be97be + (t_586b7d - (t_a8b7a9 + t_3424f4))))/p->p1_R)/p->sun1_J;
+            const double t_44a6f5 = -t_aa34a4;
+            J[5] = t_44a6f5;
+            const double t_0c7a03 = (t_e4b1b8 ? 1.0 : 0.0);
+            const double t_60b1b6 = -t_0c7a03;
+            const double t_f7a2ee = t_60b1b6/p->turbine_J;
+            const double t_413964 = t_0c7a03/p->sun1_J;
+            const double t_02c160 = t_f7a2ee - t_413964 - (t_e4b1b8 ? 0.0 : 1.0);
+            J[6] = t_02c160;
+            const double t_6a6955 = -t_68697b;
+            const double t_77ecf4 = t_6a6955/p->turbine_J;
+            const double t_6b2d90 = t_c7161c*p->ring1_J;
+            const double t_54726f = t_6b2d90 - t_68697b;
+            const double t_b1d939 = (p->p1_S*(-t_54726f)/p->p1_R - t_54726f)/q->q_39;
+            const double t_297a4a = t_b1d939*p->p2_S/p->p2_R;
+            const double t_7c4659 = -(p->p1_S*(-(t_6a6955 - (t_b1d939 + t_297a4a) + t_6b2d90))/p->p1_R)/p->sun1_J;
+            const double t_14db52 = t_77ecf4 - t_7c4659;
+            J[7] = t_14db52;
+            const double t_c9c7ae = t_7b2a94*p->ring1_J;
+            const double t_466976 = (-t_c9c7ae*p->p1_S/p->p1_R - t_c9c7ae)/q->q_39;
+            const double t_21ce6b = t_466976*p->p2_S/p->p2_R;
+            const double t_b7a51e = -(p->p1_S*(-(t_c9c7ae - (t_21ce6b + t_466976)))/p->p1_R)/p->sun1_J;
+            const double t_9ec084 = -t_b7a51e;
+            J[8] = t_9ec084;
+            J[9] = q->q_43;
+            const double t_9636d2 = -t_9f691a;
+            J[10] = t_9636d2;
+            J[11] = t_f7a2ee;
+            const double t_ea87b7 = t_77ecf4 - t_c7161c - (t_8c5ebf ? 0.0 : 1.0);
+            J[12] = t_ea87b7;
+            const double t_e89861 = -t_7b2a94;
+            J[13] = t_e89861;
+            J[14] = q->q_44;
+            const double t_ee7280 = -t_3424f4/p->sun2_J;
+            J[15] = t_ee7280;
+            J[16] = 0.0;
+            const double t_30179f = -t_297a4a/p->sun2_J;
+            J[17] = t_30179f;
+            const double t_ce0549 = -(t_668325 + t_21ce6b)/p->sun2_J - (t_678b62 ? 0.0 : 1.0);
+            J[18] = t_ce0549;
+            J[19] = q->q_45;
+            const double t_e70e8b = -(t_9f691a*p->p1_R + t_aa34a4*p->p1_S);
+            J[20] = t_e70e8b;
+            const double t_8765e6 = -(p->p1_S*t_413964);
+            J[21] = t_8765e6;
+            const double t_5d7c35 = -(t_c7161c*p->p1_R + t_7c4659*p->p1_S);
+            J[22] = t_5d7c35;
+            const double t_418825 = -(t_7b2a94*p->p1_R + t_b7a51e*p->p1_S);
+            J[23] = t_418825;
+            J[24] = q->q_46;
+        {   /* Gaussian elimination, partial pivoting, straight-line */
+        int piv;
+        double tmp, l, qd[5];
+        piv = 0;
+        piv = fabs(J[5]) > fabs(J[piv * 5 + 0]) ? 1 : piv;
+        piv = fabs(J[10]) > fabs(J[piv * 5 + 0]) ? 2 : piv;
+        piv = fabs(J[15]) > fabs(J[piv * 5 + 0]) ? 3 : piv;
+        piv = fabs(J[20]) > fabs(J[piv * 5 + 0]) ? 4 : piv;
+        tmp = J[0]; J[0] = J[piv * 5 + 0]; J[piv * 5 + 0] = tmp;
+        tmp = J[1]; J[1] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[2]; J[2] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[3]; J[3] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[4]; J[4] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[0]; r[0] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[0] = 1.0 / (J[0] != 0 ? J[0] : 1e-300);
+        l = J[5] * qd[0];
+        J[6] -= l * J[1];
+        J[7] -= l * J[2];
+        J[8] -= l * J[3];
+        J[9] -= l * J[4];
+        r[1] -= l * r[0];
+        l = J[10] * qd[0];
+        J[11] -= l * J[1];
+        J[12] -= l * J[2];
+        J[13] -= l * J[3];
+        J[14] -= l * J[4];
+        r[2] -= l * r[0];
+        l = J[15] * qd[0];
+        J[16] -= l * J[1];
+        J[17] -= l * J[2];
+        J[18] -= l * J[3];
+        J[19] -= l * J[4];
+        r[3] -= l * r[0];
+        l = J[20] * qd[0];
+        J[21] -= l * J[1];
+        J[22] -= l * J[2];
+        J[23] -= l * J[3];
+        J[24] -= l * J[4];
+        r[4] -= l * r[0];
+        piv = 1;
+        piv = fabs(J[11]) > fabs(J[piv * 5 + 1]) ? 2 : piv;
+        piv = fabs(J[16]) > fabs(J[piv * 5 + 1]) ? 3 : piv;
+        piv = fabs(J[21]) > fabs(J[piv * 5 + 1]) ? 4 : piv;
+        tmp = J[6]; J[6] = J[piv * 5 + 1]; J[piv * 5 + 1] = tmp;
+        tmp = J[7]; J[7] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[8]; J[8] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[9]; J[9] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[1]; r[1] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[1] = 1.0 / (J[6] != 0 ? J[6] : 1e-300);
+        l = J[11] * qd[1];
+        J[12] -= l * J[7];
+        J[13] -= l * J[8];
+        J[14] -= l * J[9];
+        r[2] -= l * r[1];
+        l = J[16] * qd[1];
+        J[17] -= l * J[7];
+        J[18] -= l * J[8];
+        J[19] -= l * J[9];
+        r[3] -= l * r[1];
+        l = J[21] * qd[1];
+        J[22] -= l * J[7];
+        J[23] -= l * J[8];
+        J[24] -= l * J[9];
+        r[4] -= l * r[1];
+        piv = 2;
+        piv = fabs(J[17]) > fabs(J[piv * 5 + 2]) ? 3 : piv;
+        piv = fabs(J[22]) > fabs(J[piv * 5 + 2]) ? 4 : piv;
+        tmp = J[12]; J[12] = J[piv * 5 + 2]; J[piv * 5 + 2] = tmp;
+        tmp = J[13]; J[13] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[14]; J[14] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[2]; r[2] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[2] = 1.0 / (J[12] != 0 ? J[12] : 1e-300);
+        l = J[17] * qd[2];
+        J[18] -= l * J[13];
+        J[19] -= l * J[14];
+        r[3] -= l * r[2];
+        l = J[22] * qd[2];
+        J[23] -= l * J[13];
+        J[24] -= l * J[14];
+        r[4] -= l * r[2];
+        piv = 3;
+        piv = fabs(J[23]) > fabs(J[piv * 5 + 3]) ? 4 : piv;
+        tmp = J[18]; J[18] = J[piv * 5 + 3]; J[piv * 5 + 3] = tmp;
+        tmp = J[19]; J[19] = J[piv * 5 + 4]; J[piv * 5 + 4] = tmp;
+        tmp = r[3]; r[3] = r[piv * 1 + 0]; r[piv * 1 + 0] = tmp;
+        qd[3] = 1.0 / (J[18] != 0 ? J[18] : 1e-300);
+        l = J[23] * qd[3];
+        J[24] -= l * J[19];
+        r[4] -= l * r[3];
+        piv = 4;
+        qd[4] = 1.0 / (J[24] != 0 ? J[24] : 1e-300);
+        dz[4] = (r[4]) * qd[4];
+        dz[3] = (r[3] - J[19] * dz[4]) * qd[3];
+        dz[2] = (r[2] - J[13] * dz[3] - J[14] * dz[4]) * qd[2];
+        dz[1] = (r[1] - J[7] * dz[2] - J[8] * dz[3] - J[9] * dz[4]) * qd[1];
+        dz[0] = (r[0] - J[1] * dz[1] - J[2] * dz[2] - J[3] * dz[3] - J[4] * dz[4]) * qd[0];
+        }
             w->c1r_s -= dz[0];
             w->c123_s -= dz[1];
             w->c34_s -= dz[2];
@@ -4611,65 +4573,65 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-    const double t4625 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
-    const double t4628 = (t661 ? w->c24_s : d->c24_dir*(t3116*t4625));
-    w->c24_a_tau = t4628;  /* models/lib/clutch_wet.spool:49 */
-    const double t586 = ((double)(d->c34_locked > 0.5));
-    const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-    const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-    const double t4648 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-    const double t4651 = (t586 ? w->c34_s : d->c34_dir*(t3102*t4648));
-    w->c34_a_tau = t4651;  /* models/lib/clutch_wet.spool:49 */
-    const double t510 = ((double)(d->c123_locked > 0.5));
-    const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-    const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-    const double t4675 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-    const double t4678 = (t510 ? w->c123_s : d->c123_dir*(t3088*t4675));
-    w->c123_a_tau = t4678;  /* models/lib/clutch_wet.spool:49 */
-    const double t434 = ((double)(d->c1r_locked > 0.5));
-    const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-    const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-    const double t4640 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-    const double t4643 = (t434 ? w->c1r_s : d->c1r_dir*(t3074*t4640));
-    w->c1r_a_tau = t4643;  /* models/lib/clutch_wet.spool:49 */
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_0e1762 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+    const double t_3c62ff = p->c24_n*(p->c24_mu_1 - q->q_36*t_0e1762)*p->c24_R_mean;
+    const double t_c409d5 = (d->rel_12 ? w->c24_F : 0.0);
+    const double t_16dfe5 = (t_678b62 ? w->c24_s : d->c24_dir*(t_3c62ff*t_c409d5));
+    w->c24_a_tau = t_16dfe5;  /* models/lib/clutch_wet.spool:49 */
+    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+    const double t_d12b4e = (d->rel_16 ? w->c34_F : 0.0);
+    const double t_8b164f = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+    const double t_fa409c = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t_8b164f*q->q_38));
+    const double t_97f35e = (t_8c5ebf ? w->c34_s : d->c34_dir*(t_d12b4e*t_fa409c));
+    w->c34_a_tau = t_97f35e;  /* models/lib/clutch_wet.spool:49 */
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    const double t_77b9f5 = (d->rel_18 ? w->c123_F : 0.0);
+    const double t_b1693f = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+    const double t_dd3d37 = (p->c123_mu_1 - q->q_41*t_b1693f)*p->c123_n*p->c123_R_mean;
+    const double t_203708 = (t_e4b1b8 ? w->c123_s : t_77b9f5*t_dd3d37*d->c123_dir);
+    w->c123_a_tau = t_203708;  /* models/lib/clutch_wet.spool:49 */
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    const double t_a766ec = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+    const double t_7d6d65 = p->c1r_n*(p->c1r_mu_1 - q->q_37*t_a766ec)*p->c1r_R_mean;
+    const double t_617f1a = (d->rel_14 ? w->c1r_F : 0.0);
+    const double t_a21e39 = (t_4a7a45 ? w->c1r_s : d->c1r_dir*(t_7d6d65*t_617f1a));
+    w->c1r_a_tau = t_a21e39;  /* models/lib/clutch_wet.spool:49 */
     w->drv_v_ref = u->v_ref;  /* models/at4.spool:86 */
     w->drv_v = w->veh_v;  /* models/at4.spool:87 */
     w->sch_v = w->veh_v;  /* models/at4.spool:90 */
     w->a123_w_drum = x->turbine_w;  /* models/at4.spool:95 */
     w->a34_w_drum = x->turbine_w;  /* models/at4.spool:96 */
     w->sch_gear = d->sch_g;  /* models/lib/shift.spool:46 */
-    const double t5002 = (q->q_43 ? p->gear_fixed : w->sch_gear);
-    w->ctl_gear_cmd = t5002;  /* models/at4.spool:99 */
+    const double t_39758a = (q->q_47 ? p->gear_fixed : w->sch_gear);
+    w->ctl_gear_cmd = t_39758a;  /* models/at4.spool:99 */
     w->ctl_w_in = x->turbine_w;  /* models/at4.spool:101 */
     w->ctl_w_out = w->out_w;  /* models/at4.spool:102 */
-    const double t2611 = fmin(fmax(d->drv_u, 0.0), 1.0);
-    w->eng_throttle = t2611;  /* models/lib/powertrain.spool:139 */
-    const double t5004 = t3074*q->q_44;
-    w->c1r_cap = t5004;  /* models/lib/clutch_wet.spool:46 */
-    const double t5006 = t3088*q->q_45;
-    w->c123_cap = t5006;  /* models/lib/clutch_wet.spool:46 */
-    const double t5008 = t3102*q->q_46;
-    w->c34_cap = t5008;  /* models/lib/clutch_wet.spool:46 */
-    const double t5010 = t3116*q->q_47;
-    w->c24_cap = t5010;  /* models/lib/clutch_wet.spool:46 */
+    const double t_1d170c = fmin(fmax(d->drv_u, 0.0), 1.0);
+    w->eng_throttle = t_1d170c;  /* models/lib/powertrain.spool:139 */
+    const double t_b3be5c = q->q_48*t_617f1a;
+    w->c1r_cap = t_b3be5c;  /* models/lib/clutch_wet.spool:46 */
+    const double t_e604e8 = q->q_49*t_77b9f5;
+    w->c123_cap = t_e604e8;  /* models/lib/clutch_wet.spool:46 */
+    const double t_4d7461 = t_d12b4e*q->q_50;
+    w->c34_cap = t_4d7461;  /* models/lib/clutch_wet.spool:46 */
+    const double t_36d588 = q->q_51*t_c409d5;
+    w->c24_cap = t_36d588;  /* models/lib/clutch_wet.spool:46 */
     w->line_pump_out_p = x->line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:57 */
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2867 = w->a123_w_drum*p->a123_head_rho;
-    const double t2870 = p->a123_head_A*(w->a123_w_drum*t2867)/12.566370614359172;
-    w->a123_P_c = t2870;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_57b3ad = p->a123_head_rho*w->a123_w_drum;
+    const double t_f035be = p->a123_head_A*(w->a123_w_drum*t_57b3ad)/12.566370614359172;
+    w->a123_P_c = t_f035be;  /* models/lib/clutch_actuator.spool:28 */
     w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:57 */
-    const double t4332 = w->a123_head_piston_p - w->a123_P_c;
-    w->a123_p = t4332;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2896 = w->a34_w_drum*p->a34_head_rho;
-    const double t2899 = p->a34_head_A*(w->a34_w_drum*t2896)/12.566370614359172;
-    w->a34_P_c = t2899;  /* models/lib/clutch_actuator.spool:28 */
+    const double t_d7d272 = w->a123_head_piston_p - w->a123_P_c;
+    w->a123_p = t_d7d272;  /* models/lib/clutch_actuator.spool:29 */
+    const double t_57e526 = w->a34_w_drum*p->a34_head_rho;
+    const double t_d1e37c = t_57e526*w->a34_w_drum*p->a34_head_A/12.566370614359172;
+    w->a34_P_c = t_d1e37c;  /* models/lib/clutch_actuator.spool:28 */
     w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:57 */
-    const double t4348 = w->a34_head_piston_p - w->a34_P_c;
-    w->a34_p = t4348;  /* models/lib/clutch_actuator.spool:29 */
+    const double t_8384ef = w->a34_head_piston_p - w->a34_P_c;
+    w->a34_p = t_8384ef;  /* models/lib/clutch_actuator.spool:29 */
     w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:57 */
     w->a24_p = w->a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     w->a1r_p_ref = d->ctl_r1;  /* models/lib/shift.spool:226 */
@@ -4688,61 +4650,61 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     AT4_solve_event(t, x, d, wk, u, p, q, w);
     if (AT4_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
-    const double t460 = d->c1r_locked + w->c1r_w_rel*d->c1r_dir;
-    const double t465 = d->c1r_t_released + p->c1r_t_check;
-    const double t467 = ((double)((t460 <= 0.0) && (t >= t465)));
-    const double c0 = t467;  /* models/lib/clutch_wet.spool:62 */
-    const double t480 = ((double)((w->c1r_cap > p->c1r_cap_min) && (d->c1r_locked < 0.5)));
-    const double c1 = t480;  /* models/lib/clutch_wet.spool:71 */
-    const double t434 = ((double)(d->c1r_locked > 0.5));
-    const double t483 = p->c1r_t_check + d->c1r_t_locked;
-    const double t2944 = fabs(w->c1r_a_tau);
-    const double t488 = w->c1r_cap + (1.0 - d->c1r_locked);
-    const double t2946 = ((double)((t434 && (t >= t483)) && (t2944 > t488)));
-    const double c2 = t2946;  /* models/lib/clutch_wet.spool:77 */
-    const double t536 = d->c123_locked + w->c123_w_rel*d->c123_dir;
-    const double t540 = d->c123_t_released + p->c123_t_check;
-    const double t542 = ((double)((t536 <= 0.0) && (t >= t540)));
-    const double c3 = t542;  /* models/lib/clutch_wet.spool:62 */
-    const double t555 = ((double)((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)));
-    const double c4 = t555;  /* models/lib/clutch_wet.spool:71 */
-    const double t510 = ((double)(d->c123_locked > 0.5));
-    const double t558 = p->c123_t_check + d->c123_t_locked;
-    const double t2949 = fabs(w->c123_a_tau);
-    const double t563 = w->c123_cap + (1.0 - d->c123_locked);
-    const double t2951 = ((double)((t510 && (t >= t558)) && (t2949 > t563)));
-    const double c5 = t2951;  /* models/lib/clutch_wet.spool:77 */
-    const double t612 = d->c34_locked + w->c34_w_rel*d->c34_dir;
-    const double t616 = d->c34_t_released + p->c34_t_check;
-    const double t618 = ((double)((t612 <= 0.0) && (t >= t616)));
-    const double c6 = t618;  /* models/lib/clutch_wet.spool:62 */
-    const double t631 = ((double)((w->c34_cap > p->c34_cap_min) && (d->c34_locked < 0.5)));
-    const double c7 = t631;  /* models/lib/clutch_wet.spool:71 */
-    const double t586 = ((double)(d->c34_locked > 0.5));
-    const double t634 = p->c34_t_check + d->c34_t_locked;
-    const double t2954 = fabs(w->c34_a_tau);
-    const double t639 = w->c34_cap + (1.0 - d->c34_locked);
-    const double t2956 = ((double)((t586 && (t >= t634)) && (t2954 > t639)));
-    const double c8 = t2956;  /* models/lib/clutch_wet.spool:77 */
-    const double t687 = d->c24_locked + w->c24_w_rel*d->c24_dir;
-    const double t691 = d->c24_t_released + p->c24_t_check;
-    const double t693 = ((double)((t687 <= 0.0) && (t >= t691)));
-    const double c9 = t693;  /* models/lib/clutch_wet.spool:62 */
-    const double t706 = ((double)((w->c24_cap > p->c24_cap_min) && (d->c24_locked < 0.5)));
-    const double c10 = t706;  /* models/lib/clutch_wet.spool:71 */
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    const double t709 = p->c24_t_check + d->c24_t_locked;
-    const double t2959 = fabs(w->c24_a_tau);
-    const double t714 = w->c24_cap + (1.0 - d->c24_locked);
-    const double t2961 = ((double)((t661 && (t >= t709)) && (t2959 > t714)));
-    const double c11 = t2961;  /* models/lib/clutch_wet.spool:77 */
+    const double t_b1a992 = d->c1r_t_released + p->c1r_t_check;
+    const double t_6a5fcd = d->c1r_dir*w->c1r_w_rel + d->c1r_locked;
+    const double t_a0f183 = ((double)((t >= t_b1a992) && (t_6a5fcd <= 0.0)));
+    const double c0 = t_a0f183;  /* models/lib/clutch_wet.spool:62 */
+    const double t_3e5899 = ((double)((d->c1r_locked < 0.5) && (w->c1r_cap > p->c1r_cap_min)));
+    const double c1 = t_3e5899;  /* models/lib/clutch_wet.spool:71 */
+    const double t_1e4791 = fabs(w->c1r_a_tau);
+    const double t_d0e7b9 = w->c1r_cap + (1.0 - d->c1r_locked);
+    const double t_4a7a45 = ((double)(d->c1r_locked > 0.5));
+    const double t_488432 = d->c1r_t_locked + p->c1r_t_check;
+    const double t_5de83e = ((double)((t_1e4791 > t_d0e7b9) && (t_4a7a45 && (t >= t_488432))));
+    const double c2 = t_5de83e;  /* models/lib/clutch_wet.spool:77 */
+    const double t_023cab = d->c123_t_released + p->c123_t_check;
+    const double t_35fc5b = d->c123_locked + w->c123_w_rel*d->c123_dir;
+    const double t_a26632 = ((double)((t >= t_023cab) && (t_35fc5b <= 0.0)));
+    const double c3 = t_a26632;  /* models/lib/clutch_wet.spool:62 */
+    const double t_adea2b = ((double)((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)));
+    const double c4 = t_adea2b;  /* models/lib/clutch_wet.spool:71 */
+    const double t_a21f37 = fabs(w->c123_a_tau);
+    const double t_949a67 = 1.0 - d->c123_locked + w->c123_cap;
+    const double t_e4b1b8 = ((double)(d->c123_locked > 0.5));
+    const double t_dfeddc = d->c123_t_locked + p->c123_t_check;
+    const double t_7d3b88 = ((double)((t_a21f37 > t_949a67) && (t_e4b1b8 && (t >= t_dfeddc))));
+    const double c5 = t_7d3b88;  /* models/lib/clutch_wet.spool:77 */
+    const double t_f08db4 = d->c34_locked + w->c34_w_rel*d->c34_dir;
+    const double t_778596 = d->c34_t_released + p->c34_t_check;
+    const double t_6f4280 = ((double)((t_f08db4 <= 0.0) && (t >= t_778596)));
+    const double c6 = t_6f4280;  /* models/lib/clutch_wet.spool:62 */
+    const double t_bd66b8 = ((double)((d->c34_locked < 0.5) && (w->c34_cap > p->c34_cap_min)));
+    const double c7 = t_bd66b8;  /* models/lib/clutch_wet.spool:71 */
+    const double t_b147e0 = d->c34_t_locked + p->c34_t_check;
+    const double t_8c5ebf = ((double)(d->c34_locked > 0.5));
+    const double t_1e62e0 = fabs(w->c34_a_tau);
+    const double t_7cb0b3 = 1.0 - d->c34_locked + w->c34_cap;
+    const double t_f3956a = ((double)(((t >= t_b147e0) && t_8c5ebf) && (t_1e62e0 > t_7cb0b3)));
+    const double c8 = t_f3956a;  /* models/lib/clutch_wet.spool:77 */
+    const double t_2fc277 = d->c24_dir*w->c24_w_rel + d->c24_locked;
+    const double t_d25c23 = d->c24_t_released + p->c24_t_check;
+    const double t_5261c1 = ((double)((t_2fc277 <= 0.0) && (t >= t_d25c23)));
+    const double c9 = t_5261c1;  /* models/lib/clutch_wet.spool:62 */
+    const double t_4158fc = ((double)((d->c24_locked < 0.5) && (w->c24_cap > p->c24_cap_min)));
+    const double c10 = t_4158fc;  /* models/lib/clutch_wet.spool:71 */
+    const double t_51ea8b = fabs(w->c24_a_tau);
+    const double t_9d5884 = w->c24_cap + (1.0 - d->c24_locked);
+    const double t_678b62 = ((double)(d->c24_locked > 0.5));
+    const double t_dc02a7 = d->c24_t_locked + p->c24_t_check;
+    const double t_47c657 = ((double)((t_51ea8b > t_9d5884) && (t_678b62 && (t >= t_dc02a7))));
+    const double c11 = t_47c657;  /* models/lib/clutch_wet.spool:77 */
     {
     if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t469 = ((double)(w->c1r_cap > p->c1r_cap_min));
-        double v0 = (t469 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t469 ? d->c1r_dir : -d->c1r_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t469 ? t : d->c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t469 ? 1.0 + pre->c1r_n_lock : pre->c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_b807d8 = ((double)(w->c1r_cap > p->c1r_cap_min));
+        double v0 = (t_b807d8 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_b807d8 ? d->c1r_dir : -d->c1r_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_b807d8 ? t : d->c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_b807d8 ? 1.0 + pre->c1r_n_lock : pre->c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c1r_locked != v0) {
             d->c1r_locked = v0;
             changed |= 3;
@@ -4772,9 +4734,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c1 != 0 && d->when_pre_1 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t481 = ((double)(w->c1r_w_rel < 0.0));
-        const double t482 = (t481 ? -1.0 : 1.0);
-        double v0 = t482;  /* models/lib/clutch_wet.spool:72 */
+        const double t_0d6284 = ((double)(w->c1r_w_rel < 0.0));
+        const double t_24fd05 = (t_0d6284 ? -1.0 : 1.0);
+        double v0 = t_24fd05;  /* models/lib/clutch_wet.spool:72 */
         if (d->c1r_dir != v0) {
             d->c1r_dir = v0;
             changed |= 3;
@@ -4819,11 +4781,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c3 != 0 && d->when_pre_3 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t544 = ((double)(w->c123_cap > p->c123_cap_min));
-        double v0 = (t544 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t544 ? d->c123_dir : -d->c123_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t544 ? t : d->c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t544 ? 1.0 + pre->c123_n_lock : pre->c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_1d035e = ((double)(w->c123_cap > p->c123_cap_min));
+        double v0 = (t_1d035e ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_1d035e ? d->c123_dir : -d->c123_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_1d035e ? t : d->c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_1d035e ? 1.0 + pre->c123_n_lock : pre->c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c123_locked != v0) {
             d->c123_locked = v0;
             changed |= 3;
@@ -4853,9 +4815,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c4 != 0 && d->when_pre_4 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t556 = ((double)(w->c123_w_rel < 0.0));
-        const double t557 = (t556 ? -1.0 : 1.0);
-        double v0 = t557;  /* models/lib/clutch_wet.spool:72 */
+        const double t_70c2a8 = ((double)(w->c123_w_rel < 0.0));
+        const double t_9d4ef5 = (t_70c2a8 ? -1.0 : 1.0);
+        double v0 = t_9d4ef5;  /* models/lib/clutch_wet.spool:72 */
         if (d->c123_dir != v0) {
             d->c123_dir = v0;
             changed |= 3;
@@ -4900,11 +4862,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c6 != 0 && d->when_pre_6 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t620 = ((double)(w->c34_cap > p->c34_cap_min));
-        double v0 = (t620 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t620 ? d->c34_dir : -d->c34_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t620 ? t : d->c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t620 ? 1.0 + pre->c34_n_lock : pre->c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_fb69d0 = ((double)(w->c34_cap > p->c34_cap_min));
+        double v0 = (t_fb69d0 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_fb69d0 ? d->c34_dir : -d->c34_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_fb69d0 ? t : d->c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_fb69d0 ? 1.0 + pre->c34_n_lock : pre->c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c34_locked != v0) {
             d->c34_locked = v0;
             changed |= 3;
@@ -4934,9 +4896,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c7 != 0 && d->when_pre_7 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t632 = ((double)(w->c34_w_rel < 0.0));
-        const double t633 = (t632 ? -1.0 : 1.0);
-        double v0 = t633;  /* models/lib/clutch_wet.spool:72 */
+        const double t_ed0bd2 = ((double)(w->c34_w_rel < 0.0));
+        const double t_005aad = (t_ed0bd2 ? -1.0 : 1.0);
+        double v0 = t_005aad;  /* models/lib/clutch_wet.spool:72 */
         if (d->c34_dir != v0) {
             d->c34_dir = v0;
             changed |= 3;
@@ -4981,11 +4943,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c9 != 0 && d->when_pre_9 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t695 = ((double)(w->c24_cap > p->c24_cap_min));
-        double v0 = (t695 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t695 ? d->c24_dir : -d->c24_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t695 ? t : d->c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t695 ? 1.0 + pre->c24_n_lock : pre->c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t_9b6dbb = ((double)(w->c24_cap > p->c24_cap_min));
+        double v0 = (t_9b6dbb ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t_9b6dbb ? d->c24_dir : -d->c24_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t_9b6dbb ? t : d->c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t_9b6dbb ? 1.0 + pre->c24_n_lock : pre->c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c24_locked != v0) {
             d->c24_locked = v0;
             changed |= 3;
@@ -5015,9 +4977,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c10 != 0 && d->when_pre_10 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t707 = ((double)(w->c24_w_rel < 0.0));
-        const double t708 = (t707 ? -1.0 : 1.0);
-        double v0 = t708;  /* models/lib/clutch_wet.spool:72 */
+        const double t_6d0c37 = ((double)(w->c24_w_rel < 0.0));
+        const double t_8bf133 = (t_6d0c37 ? -1.0 : 1.0);
+        double v0 = t_8bf133;  /* models/lib/clutch_wet.spool:72 */
         if (d->c24_dir != v0) {
             d->c24_dir = v0;
             changed |= 3;
@@ -5063,15 +5025,15 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_12 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
         double v0 = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2966 = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);
-        double v1 = (t2966 - w->a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1119 = t - p->a1r_pid_t_start;
-        double v2 = ((t1119 < p->a1r_pid_t_eng) ? p->a1r_pid_Kp_fill : ((t1119 < p->a1r_pid_t_high) ? p->a1r_pid_Kp_eng : ((t1119 < p->a1r_pid_t_rel) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1121 = ((double)(t1119 < p->a1r_pid_t_eng));
-        const double t1124 = ((double)(t1119 < p->a1r_pid_t_high));
-        const double t1127 = ((double)(t1119 < p->a1r_pid_t_rel));
-        double v3 = (t1121 ? p->a1r_pid_Ki_fill : (t1124 ? p->a1r_pid_Ki_eng : (t1127 ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1121 ? p->a1r_pid_Kd_fill : (t1124 ? p->a1r_pid_Kd_eng : (t1127 ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+        const double t_39f59f = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);
+        double v1 = (t_39f59f - w->a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
+        const double t_bd725c = t - p->a1r_pid_t_start;
+        double v2 = ((t_bd725c < p->a1r_pid_t_eng) ? p->a1r_pid_Kp_fill : ((t_bd725c < p->a1r_pid_t_high) ? p->a1r_pid_Kp_eng : ((t_bd725c < p->a1r_pid_t_rel) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
+        const double t_5d44e1 = ((double)(t_bd725c < p->a1r_pid_t_eng));
+        const double t_587068 = ((double)(t_bd725c < p->a1r_pid_t_high));
+        const double t_6a619a = ((double)(t_bd725c < p->a1r_pid_t_rel));
+        double v3 = (t_5d44e1 ? p->a1r_pid_Ki_fill : (t_587068 ? p->a1r_pid_Ki_eng : (t_6a619a ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
+        double v4 = (t_5d44e1 ? p->a1r_pid_Kd_fill : (t_587068 ? p->a1r_pid_Kd_eng : (t_6a619a ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
         if (d->a1r_pid_ref_ok != v0) {
             d->a1r_pid_ref_ok = v0;
             changed |= 1;
@@ -5107,8 +5069,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_13 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->a1r_pid_ref_ok + 6894.757293168361*(d->a1r_pid_e*d->a1r_pid_kp + pre->a1r_pid_integ + d->a1r_pid_e*(d->a1r_pid_ki*p->a1r_pid_Ts) + d->a1r_pid_kd*p->a1r_pid_N_d*(d->a1r_pid_e - pre->a1r_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->a1r_pid_K*p->a1r_pid_L0 + d->a1r_pid_p_cmd*p->a1r_pid_A)/p->a1r_pid_Kf - p->a1r_pid_imin)*p->a1r_pid_umax/(p->a1r_pid_imax - p->a1r_pid_imin);  /* models/lib/clutch.spool:172 */
+        double v0 = d->a1r_pid_ref_ok + 6894.757293168361*(p->a1r_pid_Ts*d->a1r_pid_ki*d->a1r_pid_e + (d->a1r_pid_e*d->a1r_pid_kp + pre->a1r_pid_integ) + p->a1r_pid_N_d*d->a1r_pid_kd*(d->a1r_pid_e - pre->a1r_pid_e_f));  /* models/lib/clutch.spool:171 */
+        double v1 = ((d->a1r_pid_p_cmd*p->a1r_pid_A + p->a1r_pid_L0*p->a1r_pid_K)/p->a1r_pid_Kf - p->a1r_pid_imin)*p->a1r_pid_umax/(p->a1r_pid_imax - p->a1r_pid_imin);  /* models/lib/clutch.spool:172 */
         if (d->a1r_pid_p_cmd != v0) {
             d->a1r_pid_p_cmd = v0;
             changed |= 1;
@@ -5127,11 +5089,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_14 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->a1r_pid_e) < p->a1r_pid_e_max) ? fmin(fmax(d->a1r_pid_u_pid, p->a1r_pid_u_lo), p->a1r_pid_u_hi) : pre->a1r_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1186 = ((double)(fabs(d->a1r_pid_e) < p->a1r_pid_e_max));
-        const double t1156 = d->a1r_pid_e*(d->a1r_pid_ki*p->a1r_pid_Ts);
-        double v1 = ((!(fabs(pre->a1r_pid_integ) <= p->a1r_pid_integ_max)) ? 0.0 : ((!t1186) ? pre->a1r_pid_integ : ((((d->a1r_pid_u_pid > p->a1r_pid_u_hi) && (d->a1r_pid_e > 0.0)) || ((d->a1r_pid_u_pid < p->a1r_pid_u_lo) && (d->a1r_pid_e < 0.0))) ? pre->a1r_pid_integ : fmin(fmax(pre->a1r_pid_integ + t1156, -p->a1r_pid_integ_max), p->a1r_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1162 = d->a1r_pid_e - pre->a1r_pid_e_f;
-        double v2 = ((!(fabs(pre->a1r_pid_e_f) <= p->a1r_pid_e_max)) ? 0.0 : (t1186 ? pre->a1r_pid_e_f + t1162*(p->a1r_pid_Ts*p->a1r_pid_N_d) : pre->a1r_pid_e_f));  /* models/lib/clutch.spool:184 */
+        const double t_af5b52 = ((double)(fabs(d->a1r_pid_e) < p->a1r_pid_e_max));
+        const double t_db5c4f = p->a1r_pid_Ts*d->a1r_pid_ki*d->a1r_pid_e;
+        double v1 = ((!(fabs(pre->a1r_pid_integ) <= p->a1r_pid_integ_max)) ? 0.0 : ((!t_af5b52) ? pre->a1r_pid_integ : ((((d->a1r_pid_e < 0.0) && (d->a1r_pid_u_pid < p->a1r_pid_u_lo)) || ((d->a1r_pid_e > 0.0) && (d->a1r_pid_u_pid > p->a1r_pid_u_hi))) ? pre->a1r_pid_integ : fmin(fmax(t_db5c4f + pre->a1r_pid_integ, -p->a1r_pid_integ_max), p->a1r_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_c1ec80 = d->a1r_pid_e - pre->a1r_pid_e_f;
+        double v2 = ((!(fabs(pre->a1r_pid_e_f) <= p->a1r_pid_e_max)) ? 0.0 : (t_af5b52 ? p->a1r_pid_Ts*p->a1r_pid_N_d*t_c1ec80 + pre->a1r_pid_e_f : pre->a1r_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->a1r_pid_u_cmd != v0) {
             d->a1r_pid_u_cmd = v0;
             changed |= 1;
@@ -5156,15 +5118,15 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_15 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
         double v0 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2971 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);
-        double v1 = (t2971 - w->a123_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1464 = t - p->a123_pid_t_start;
-        double v2 = ((t1464 < p->a123_pid_t_eng) ? p->a123_pid_Kp_fill : ((t1464 < p->a123_pid_t_high) ? p->a123_pid_Kp_eng : ((t1464 < p->a123_pid_t_rel) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1466 = ((double)(t1464 < p->a123_pid_t_eng));
-        const double t1469 = ((double)(t1464 < p->a123_pid_t_high));
-        const double t1472 = ((double)(t1464 < p->a123_pid_t_rel));
-        double v3 = (t1466 ? p->a123_pid_Ki_fill : (t1469 ? p->a123_pid_Ki_eng : (t1472 ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1466 ? p->a123_pid_Kd_fill : (t1469 ? p->a123_pid_Kd_eng : (t1472 ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+        const double t_709792 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);
+        double v1 = (t_709792 - w->a123_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
+        const double t_55d485 = t - p->a123_pid_t_start;
+        double v2 = ((t_55d485 < p->a123_pid_t_eng) ? p->a123_pid_Kp_fill : ((t_55d485 < p->a123_pid_t_high) ? p->a123_pid_Kp_eng : ((t_55d485 < p->a123_pid_t_rel) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
+        const double t_40a508 = ((double)(t_55d485 < p->a123_pid_t_eng));
+        const double t_6bab6c = ((double)(t_55d485 < p->a123_pid_t_high));
+        const double t_584d6e = ((double)(t_55d485 < p->a123_pid_t_rel));
+        double v3 = (t_40a508 ? p->a123_pid_Ki_fill : (t_6bab6c ? p->a123_pid_Ki_eng : (t_584d6e ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
+        double v4 = (t_40a508 ? p->a123_pid_Kd_fill : (t_6bab6c ? p->a123_pid_Kd_eng : (t_584d6e ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
         if (d->a123_pid_ref_ok != v0) {
             d->a123_pid_ref_ok = v0;
             changed |= 1;
@@ -5200,8 +5162,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_16 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->a123_pid_ref_ok + 6894.757293168361*(d->a123_pid_e*d->a123_pid_kp + pre->a123_pid_integ + d->a123_pid_e*(d->a123_pid_ki*p->a123_pid_Ts) + d->a123_pid_kd*p->a123_pid_N_d*(d->a123_pid_e - pre->a123_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->a123_pid_K*p->a123_pid_L0 + d->a123_pid_p_cmd*p->a123_pid_A)/p->a123_pid_Kf - p->a123_pid_imin)*p->a123_pid_umax/(p->a123_pid_imax - p->a123_pid_imin);  /* models/lib/clutch.spool:172 */
+        double v0 = d->a123_pid_ref_ok + 6894.757293168361*((d->a123_pid_e - pre->a123_pid_e_f)*(d->a123_pid_kd*p->a123_pid_N_d) + (p->a123_pid_Ts*d->a123_pid_ki*d->a123_pid_e + (d->a123_pid_kp*d->a123_pid_e + pre->a123_pid_integ)));  /* models/lib/clutch.spool:171 */
+        double v1 = ((d->a123_pid_p_cmd*p->a123_pid_A + p->a123_pid_K*p->a123_pid_L0)/p->a123_pid_Kf - p->a123_pid_imin)*p->a123_pid_umax/(p->a123_pid_imax - p->a123_pid_imin);  /* models/lib/clutch.spool:172 */
         if (d->a123_pid_p_cmd != v0) {
             d->a123_pid_p_cmd = v0;
             changed |= 1;
@@ -5220,11 +5182,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->a123_pid_e) < p->a123_pid_e_max) ? fmin(fmax(d->a123_pid_u_pid, p->a123_pid_u_lo), p->a123_pid_u_hi) : pre->a123_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1531 = ((double)(fabs(d->a123_pid_e) < p->a123_pid_e_max));
-        const double t1501 = d->a123_pid_e*(d->a123_pid_ki*p->a123_pid_Ts);
-        double v1 = ((!(fabs(pre->a123_pid_integ) <= p->a123_pid_integ_max)) ? 0.0 : ((!t1531) ? pre->a123_pid_integ : ((((d->a123_pid_u_pid > p->a123_pid_u_hi) && (d->a123_pid_e > 0.0)) || ((d->a123_pid_u_pid < p->a123_pid_u_lo) && (d->a123_pid_e < 0.0))) ? pre->a123_pid_integ : fmin(fmax(pre->a123_pid_integ + t1501, -p->a123_pid_integ_max), p->a123_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1507 = d->a123_pid_e - pre->a123_pid_e_f;
-        double v2 = ((!(fabs(pre->a123_pid_e_f) <= p->a123_pid_e_max)) ? 0.0 : (t1531 ? pre->a123_pid_e_f + t1507*(p->a123_pid_Ts*p->a123_pid_N_d) : pre->a123_pid_e_f));  /* models/lib/clutch.spool:184 */
+        const double t_53c3b6 = ((double)(fabs(d->a123_pid_e) < p->a123_pid_e_max));
+        const double t_44546d = p->a123_pid_Ts*d->a123_pid_ki*d->a123_pid_e;
+        double v1 = ((!(fabs(pre->a123_pid_integ) <= p->a123_pid_integ_max)) ? 0.0 : ((!t_53c3b6) ? pre->a123_pid_integ : ((((d->a123_pid_e < 0.0) && (d->a123_pid_u_pid < p->a123_pid_u_lo)) || ((d->a123_pid_u_pid > p->a123_pid_u_hi) && (d->a123_pid_e > 0.0))) ? pre->a123_pid_integ : fmin(fmax(t_44546d + pre->a123_pid_integ, -p->a123_pid_integ_max), p->a123_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_7d8975 = d->a123_pid_e - pre->a123_pid_e_f;
+        double v2 = ((!(fabs(pre->a123_pid_e_f) <= p->a123_pid_e_max)) ? 0.0 : (t_53c3b6 ? pre->a123_pid_e_f + t_7d8975*(p->a123_pid_Ts*p->a123_pid_N_d) : pre->a123_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->a123_pid_u_cmd != v0) {
             d->a123_pid_u_cmd = v0;
             changed |= 1;
@@ -5249,15 +5211,15 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_18 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
         double v0 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2976 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);
-        double v1 = (t2976 - w->a34_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1810 = t - p->a34_pid_t_start;
-        double v2 = ((t1810 < p->a34_pid_t_eng) ? p->a34_pid_Kp_fill : ((t1810 < p->a34_pid_t_high) ? p->a34_pid_Kp_eng : ((t1810 < p->a34_pid_t_rel) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1812 = ((double)(t1810 < p->a34_pid_t_eng));
-        const double t1815 = ((double)(t1810 < p->a34_pid_t_high));
-        const double t1818 = ((double)(t1810 < p->a34_pid_t_rel));
-        double v3 = (t1812 ? p->a34_pid_Ki_fill : (t1815 ? p->a34_pid_Ki_eng : (t1818 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1812 ? p->a34_pid_Kd_fill : (t1815 ? p->a34_pid_Kd_eng : (t1818 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+        const double t_1a41c2 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);
+        double v1 = (t_1a41c2 - w->a34_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
+        const double t_a39325 = t - p->a34_pid_t_start;
+        double v2 = ((t_a39325 < p->a34_pid_t_eng) ? p->a34_pid_Kp_fill : ((t_a39325 < p->a34_pid_t_high) ? p->a34_pid_Kp_eng : ((t_a39325 < p->a34_pid_t_rel) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
+        const double t_d7d77d = ((double)(t_a39325 < p->a34_pid_t_eng));
+        const double t_3fdf69 = ((double)(t_a39325 < p->a34_pid_t_high));
+        const double t_ebe101 = ((double)(t_a39325 < p->a34_pid_t_rel));
+        double v3 = (t_d7d77d ? p->a34_pid_Ki_fill : (t_3fdf69 ? p->a34_pid_Ki_eng : (t_ebe101 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
+        double v4 = (t_d7d77d ? p->a34_pid_Kd_fill : (t_3fdf69 ? p->a34_pid_Kd_eng : (t_ebe101 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
         if (d->a34_pid_ref_ok != v0) {
             d->a34_pid_ref_ok = v0;
             changed |= 1;
@@ -5293,8 +5255,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_19 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->a34_pid_ref_ok + 6894.757293168361*(d->a34_pid_e*d->a34_pid_kp + pre->a34_pid_integ + d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts) + d->a34_pid_kd*p->a34_pid_N_d*(d->a34_pid_e - pre->a34_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->a34_pid_K*p->a34_pid_L0 + d->a34_pid_p_cmd*p->a34_pid_A)/p->a34_pid_Kf - p->a34_pid_imin)*p->a34_pid_umax/(p->a34_pid_imax - p->a34_pid_imin);  /* models/lib/clutch.spool:172 */
+        double v0 = d->a34_pid_ref_ok + 6894.757293168361*((d->a34_pid_e - pre->a34_pid_e_f)*(d->a34_pid_kd*p->a34_pid_N_d) + (d->a34_pid_e*d->a34_pid_kp + pre->a34_pid_integ + d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts)));  /* models/lib/clutch.spool:171 */
+        double v1 = ((p->a34_pid_A*d->a34_pid_p_cmd + p->a34_pid_L0*p->a34_pid_K)/p->a34_pid_Kf - p->a34_pid_imin)*p->a34_pid_umax/(p->a34_pid_imax - p->a34_pid_imin);  /* models/lib/clutch.spool:172 */
         if (d->a34_pid_p_cmd != v0) {
             d->a34_pid_p_cmd = v0;
             changed |= 1;
@@ -5313,11 +5275,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_20 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->a34_pid_e) < p->a34_pid_e_max) ? fmin(fmax(d->a34_pid_u_pid, p->a34_pid_u_lo), p->a34_pid_u_hi) : pre->a34_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1877 = ((double)(fabs(d->a34_pid_e) < p->a34_pid_e_max));
-        const double t1847 = d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts);
-        double v1 = ((!(fabs(pre->a34_pid_integ) <= p->a34_pid_integ_max)) ? 0.0 : ((!t1877) ? pre->a34_pid_integ : ((((d->a34_pid_u_pid > p->a34_pid_u_hi) && (d->a34_pid_e > 0.0)) || ((d->a34_pid_u_pid < p->a34_pid_u_lo) && (d->a34_pid_e < 0.0))) ? pre->a34_pid_integ : fmin(fmax(pre->a34_pid_integ + t1847, -p->a34_pid_integ_max), p->a34_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1853 = d->a34_pid_e - pre->a34_pid_e_f;
-        double v2 = ((!(fabs(pre->a34_pid_e_f) <= p->a34_pid_e_max)) ? 0.0 : (t1877 ? pre->a34_pid_e_f + t1853*(p->a34_pid_Ts*p->a34_pid_N_d) : pre->a34_pid_e_f));  /* models/lib/clutch.spool:184 */
+        const double t_e319a7 = ((double)(fabs(d->a34_pid_e) < p->a34_pid_e_max));
+        const double t_7e441b = d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts);
+        double v1 = ((!(fabs(pre->a34_pid_integ) <= p->a34_pid_integ_max)) ? 0.0 : ((!t_e319a7) ? pre->a34_pid_integ : ((((d->a34_pid_e < 0.0) && (d->a34_pid_u_pid < p->a34_pid_u_lo)) || ((d->a34_pid_e > 0.0) && (d->a34_pid_u_pid > p->a34_pid_u_hi))) ? pre->a34_pid_integ : fmin(fmax(pre->a34_pid_integ + t_7e441b, -p->a34_pid_integ_max), p->a34_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_edfc9e = d->a34_pid_e - pre->a34_pid_e_f;
+        double v2 = ((!(fabs(pre->a34_pid_e_f) <= p->a34_pid_e_max)) ? 0.0 : (t_e319a7 ? pre->a34_pid_e_f + t_edfc9e*(p->a34_pid_N_d*p->a34_pid_Ts) : pre->a34_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->a34_pid_u_cmd != v0) {
             d->a34_pid_u_cmd = v0;
             changed |= 1;
@@ -5342,15 +5304,15 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_21 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
         double v0 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2981 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);
-        double v1 = (t2981 - w->a24_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t2155 = t - p->a24_pid_t_start;
-        double v2 = ((t2155 < p->a24_pid_t_eng) ? p->a24_pid_Kp_fill : ((t2155 < p->a24_pid_t_high) ? p->a24_pid_Kp_eng : ((t2155 < p->a24_pid_t_rel) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t2157 = ((double)(t2155 < p->a24_pid_t_eng));
-        const double t2160 = ((double)(t2155 < p->a24_pid_t_high));
-        const double t2163 = ((double)(t2155 < p->a24_pid_t_rel));
-        double v3 = (t2157 ? p->a24_pid_Ki_fill : (t2160 ? p->a24_pid_Ki_eng : (t2163 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t2157 ? p->a24_pid_Kd_fill : (t2160 ? p->a24_pid_Kd_eng : (t2163 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+        const double t_696c49 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);
+        double v1 = (t_696c49 - w->a24_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
+        const double t_6ebf60 = t - p->a24_pid_t_start;
+        double v2 = ((t_6ebf60 < p->a24_pid_t_eng) ? p->a24_pid_Kp_fill : ((t_6ebf60 < p->a24_pid_t_high) ? p->a24_pid_Kp_eng : ((t_6ebf60 < p->a24_pid_t_rel) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
+        const double t_2b6cce = ((double)(t_6ebf60 < p->a24_pid_t_eng));
+        const double t_d7b46b = ((double)(t_6ebf60 < p->a24_pid_t_high));
+        const double t_4970a0 = ((double)(t_6ebf60 < p->a24_pid_t_rel));
+        double v3 = (t_2b6cce ? p->a24_pid_Ki_fill : (t_d7b46b ? p->a24_pid_Ki_eng : (t_4970a0 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
+        double v4 = (t_2b6cce ? p->a24_pid_Kd_fill : (t_d7b46b ? p->a24_pid_Kd_eng : (t_4970a0 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
         if (d->a24_pid_ref_ok != v0) {
             d->a24_pid_ref_ok = v0;
             changed |= 1;
@@ -5386,8 +5348,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_22 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->a24_pid_ref_ok + 6894.757293168361*(d->a24_pid_e*d->a24_pid_kp + pre->a24_pid_integ + d->a24_pid_e*(d->a24_pid_ki*p->a24_pid_Ts) + d->a24_pid_kd*p->a24_pid_N_d*(d->a24_pid_e - pre->a24_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->a24_pid_K*p->a24_pid_L0 + d->a24_pid_p_cmd*p->a24_pid_A)/p->a24_pid_Kf - p->a24_pid_imin)*p->a24_pid_umax/(p->a24_pid_imax - p->a24_pid_imin);  /* models/lib/clutch.spool:172 */
+        double v0 = d->a24_pid_ref_ok + 6894.757293168361*(p->a24_pid_N_d*d->a24_pid_kd*(d->a24_pid_e - pre->a24_pid_e_f) + (pre->a24_pid_integ + d->a24_pid_e*d->a24_pid_kp + d->a24_pid_e*(p->a24_pid_Ts*d->a24_pid_ki)));  /* models/lib/clutch.spool:171 */
+        double v1 = ((p->a24_pid_K*p->a24_pid_L0 + p->a24_pid_A*d->a24_pid_p_cmd)/p->a24_pid_Kf - p->a24_pid_imin)*p->a24_pid_umax/(p->a24_pid_imax - p->a24_pid_imin);  /* models/lib/clutch.spool:172 */
         if (d->a24_pid_p_cmd != v0) {
             d->a24_pid_p_cmd = v0;
             changed |= 1;
@@ -5406,11 +5368,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
         double v0 = ((fabs(d->a24_pid_e) < p->a24_pid_e_max) ? fmin(fmax(d->a24_pid_u_pid, p->a24_pid_u_lo), p->a24_pid_u_hi) : pre->a24_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t2222 = ((double)(fabs(d->a24_pid_e) < p->a24_pid_e_max));
-        const double t2192 = d->a24_pid_e*(d->a24_pid_ki*p->a24_pid_Ts);
-        double v1 = ((!(fabs(pre->a24_pid_integ) <= p->a24_pid_integ_max)) ? 0.0 : ((!t2222) ? pre->a24_pid_integ : ((((d->a24_pid_u_pid > p->a24_pid_u_hi) && (d->a24_pid_e > 0.0)) || ((d->a24_pid_u_pid < p->a24_pid_u_lo) && (d->a24_pid_e < 0.0))) ? pre->a24_pid_integ : fmin(fmax(pre->a24_pid_integ + t2192, -p->a24_pid_integ_max), p->a24_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t2198 = d->a24_pid_e - pre->a24_pid_e_f;
-        double v2 = ((!(fabs(pre->a24_pid_e_f) <= p->a24_pid_e_max)) ? 0.0 : (t2222 ? pre->a24_pid_e_f + t2198*(p->a24_pid_Ts*p->a24_pid_N_d) : pre->a24_pid_e_f));  /* models/lib/clutch.spool:184 */
+        const double t_9f651b = ((double)(fabs(d->a24_pid_e) < p->a24_pid_e_max));
+        const double t_b72119 = d->a24_pid_e*(p->a24_pid_Ts*d->a24_pid_ki);
+        double v1 = ((!(fabs(pre->a24_pid_integ) <= p->a24_pid_integ_max)) ? 0.0 : ((!t_9f651b) ? pre->a24_pid_integ : ((((d->a24_pid_e > 0.0) && (d->a24_pid_u_pid > p->a24_pid_u_hi)) || ((d->a24_pid_u_pid < p->a24_pid_u_lo) && (d->a24_pid_e < 0.0))) ? pre->a24_pid_integ : fmin(fmax(pre->a24_pid_integ + t_b72119, -p->a24_pid_integ_max), p->a24_pid_integ_max))));  /* models/lib/clutch.spool:180 */
+        const double t_c5c4e5 = d->a24_pid_e - pre->a24_pid_e_f;
+        double v2 = ((!(fabs(pre->a24_pid_e_f) <= p->a24_pid_e_max)) ? 0.0 : (t_9f651b ? pre->a24_pid_e_f + p->a24_pid_Ts*p->a24_pid_N_d*t_c5c4e5 : pre->a24_pid_e_f));  /* models/lib/clutch.spool:184 */
         if (d->a24_pid_u_cmd != v0) {
             d->a24_pid_u_cmd = v0;
             changed |= 1;
@@ -5434,10 +5396,10 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_24 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:175 */
-        const double t2280 = t - d->ctl_t_ph;
-        const double t2298 = 1.0 + p->ctl_R1/p->ctl_S1;
-        const double t2301 = p->ctl_S2 + p->ctl_R2;
-        double v0 = ((d->ctl_ph < 0.5) ? ((fabs(w->ctl_gear_cmd - d->ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->ctl_ph < 1.5) ? ((t2280 >= p->ctl_t_fill) ? 2.0 : 1.0) : ((d->ctl_ph < 2.5) ? ((t2280 >= p->ctl_t_torque) ? 3.0 : 2.0) : ((d->ctl_ph < 3.5) ? (((fabs(w->ctl_w_in - w->ctl_w_out*((d->ctl_g_to < 1.5) ? t2298 : ((d->ctl_g_to < 2.5) ? t2298 - p->ctl_R1*p->ctl_R2/(p->ctl_S1*t2301) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t2301)))) < fmax(p->ctl_sync_tol*fabs(w->ctl_w_in), p->ctl_w_sync_min)) || (t2280 >= p->ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t2280 >= p->ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:176 */
+        const double t_4ff675 = t - d->ctl_t_ph;
+        const double t_10f702 = 1.0 + p->ctl_R1/p->ctl_S1;
+        const double t_c02ae8 = p->ctl_R2 + p->ctl_S2;
+        double v0 = ((d->ctl_ph < 0.5) ? ((fabs(w->ctl_gear_cmd - d->ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->ctl_ph < 1.5) ? ((t_4ff675 >= p->ctl_t_fill) ? 2.0 : 1.0) : ((d->ctl_ph < 2.5) ? ((t_4ff675 >= p->ctl_t_torque) ? 3.0 : 2.0) : ((d->ctl_ph < 3.5) ? (((t_4ff675 >= p->ctl_t_inertia_max) || (fabs(w->ctl_w_in - w->ctl_w_out*((d->ctl_g_to < 1.5) ? t_10f702 : ((d->ctl_g_to < 2.5) ? t_10f702 - p->ctl_R1*p->ctl_R2/(t_c02ae8*p->ctl_S1) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t_c02ae8)))) < fmax(p->ctl_sync_tol*fabs(w->ctl_w_in), p->ctl_w_sync_min))) ? 4.0 : 3.0) : ((t_4ff675 >= p->ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:176 */
         if (d->ctl_nxt != v0) {
             d->ctl_nxt = v0;
             changed |= 1;
@@ -5450,32 +5412,32 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_25 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:184 */
         double v0 = ((fabs(d->ctl_nxt - d->ctl_ph) > 0.5) ? t : d->ctl_t_ph);  /* models/lib/shift.spool:185 */
-        const double t2272 = ((double)(d->ctl_ph < 0.5));
-        double v1 = ((t2272 && (d->ctl_nxt > 0.5)) ? ((w->ctl_gear_cmd > d->ctl_g_cur) ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0) : d->ctl_g_to);  /* models/lib/shift.spool:186 */
-        const double t2336 = ((double)(t2272 && (d->ctl_nxt > 0.5)));
-        const double t2337 = ((double)(w->ctl_gear_cmd > d->ctl_g_cur));
-        double v2 = (t2336 ? (t2337 ? 1.0 : 0.0) : d->ctl_s_up);  /* models/lib/shift.spool:187 */
-        double v3 = (t2336 ? q->ctl_p_full : d->ctl_p_off0);  /* models/lib/shift.spool:188 */
-        const double t2340 = (t2337 ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0);
-        double v4 = (t2336 ? ((t2340 < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0)) + 2.0*((t2340 < 3.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0)) + 3.0*((t2340 > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0)) + 4.0*(((t2340 > 1.5) && (t2340 < 2.5)) ? 1.0 : ((t2340 > 3.5) ? 1.0 : 0.0))*(1.0 - (((d->ctl_g_cur > 1.5) && (d->ctl_g_cur < 2.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0))) : d->ctl_k_on);  /* models/lib/shift.spool:189 */
-        const double t2360 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2348 = ((t2340 < 1.5) ? 1.0 : 0.0);
-        const double t2362 = ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0);
-        const double t2350 = ((t2340 < 3.5) ? 1.0 : 0.0);
-        const double t2364 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2352 = ((t2340 > 2.5) ? 1.0 : 0.0);
-        const double t2370 = (((d->ctl_g_cur > 1.5) && (d->ctl_g_cur < 2.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2358 = (((t2340 > 1.5) && (t2340 < 2.5)) ? 1.0 : ((t2340 > 3.5) ? 1.0 : 0.0));
-        double v5 = (t2336 ? t2360*(1.0 - t2348) + 2.0*t2362*(1.0 - t2350) + 3.0*t2364*(1.0 - t2352) + 4.0*t2370*(1.0 - t2358) : d->ctl_k_off);  /* models/lib/shift.spool:190 */
-        const double t2278 = ((double)(d->ctl_ph < 1.5));
-        double v6 = ((t2278 && ((d->ctl_nxt > 1.5) && (d->ctl_nxt < 2.5))) ? -w->tc_turbine_tau : d->ctl_T0);  /* models/lib/shift.spool:191 */
-        const double t2285 = ((double)(d->ctl_ph < 2.5));
-        const double t2298 = 1.0 + p->ctl_R1/p->ctl_S1;
-        const double t2301 = p->ctl_S2 + p->ctl_R2;
-        const double t2310 = w->ctl_w_out*((d->ctl_g_to < 1.5) ? t2298 : ((d->ctl_g_to < 2.5) ? t2298 - p->ctl_R1*p->ctl_R2/(p->ctl_S1*t2301) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t2301)));
-        double v7 = ((t2285 && ((d->ctl_nxt > 2.5) && (d->ctl_nxt < 3.5))) ? t2310 - w->ctl_w_in : d->ctl_dw);  /* models/lib/shift.spool:192 */
-        const double t2290 = ((double)(d->ctl_ph < 3.5));
-        double v8 = ((t2290 && (d->ctl_nxt > 3.5)) ? d->ctl_p_on : d->ctl_p_on3);  /* models/lib/shift.spool:193 */
+        const double t_93dd48 = ((double)(d->ctl_ph < 0.5));
+        double v1 = (((d->ctl_nxt > 0.5) && t_93dd48) ? ((w->ctl_gear_cmd > d->ctl_g_cur) ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0) : d->ctl_g_to);  /* models/lib/shift.spool:186 */
+        const double t_ebc67a = ((double)((d->ctl_nxt > 0.5) && t_93dd48));
+        const double t_caa10d = ((double)(w->ctl_gear_cmd > d->ctl_g_cur));
+        double v2 = (t_ebc67a ? (t_caa10d ? 1.0 : 0.0) : d->ctl_s_up);  /* models/lib/shift.spool:187 */
+        double v3 = (t_ebc67a ? q->ctl_p_full : d->ctl_p_off0);  /* models/lib/shift.spool:188 */
+        const double t_034eec = (t_caa10d ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0);
+        double v4 = (t_ebc67a ? ((t_034eec < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0)) + (1.0 - ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0))*(2.0*((t_034eec < 3.5) ? 1.0 : 0.0)) + 3.0*((t_034eec > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0)) + (1.0 - (((d->ctl_g_cur < 2.5) && (d->ctl_g_cur > 1.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0)))*(4.0*(((t_034eec < 2.5) && (t_034eec > 1.5)) ? 1.0 : ((t_034eec > 3.5) ? 1.0 : 0.0))) : d->ctl_k_on);  /* models/lib/shift.spool:189 */
+        const double t_63d0b0 = ((t_034eec > 2.5) ? 1.0 : 0.0);
+        const double t_65bc77 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t_c429bc = ((t_034eec < 1.5) ? 1.0 : 0.0);
+        const double t_878805 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t_c81a8b = ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0);
+        const double t_2efb15 = ((t_034eec < 3.5) ? 1.0 : 0.0);
+        const double t_2146c5 = (((d->ctl_g_cur < 2.5) && (d->ctl_g_cur > 1.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t_a65cb1 = (((t_034eec < 2.5) && (t_034eec > 1.5)) ? 1.0 : ((t_034eec > 3.5) ? 1.0 : 0.0));
+        double v5 = (t_ebc67a ? (1.0 - t_63d0b0)*(3.0*t_65bc77) + ((1.0 - t_c429bc)*t_878805 + 2.0*t_c81a8b*(1.0 - t_2efb15)) + 4.0*t_2146c5*(1.0 - t_a65cb1) : d->ctl_k_off);  /* models/lib/shift.spool:190 */
+        const double t_aab9c6 = ((double)(d->ctl_ph < 1.5));
+        double v6 = ((t_aab9c6 && ((d->ctl_nxt > 1.5) && (d->ctl_nxt < 2.5))) ? -w->tc_turbine_tau : d->ctl_T0);  /* models/lib/shift.spool:191 */
+        const double t_ac06b8 = ((double)(d->ctl_ph < 2.5));
+        const double t_10f702 = 1.0 + p->ctl_R1/p->ctl_S1;
+        const double t_c02ae8 = p->ctl_R2 + p->ctl_S2;
+        const double t_4af4c4 = w->ctl_w_out*((d->ctl_g_to < 1.5) ? t_10f702 : ((d->ctl_g_to < 2.5) ? t_10f702 - p->ctl_R1*p->ctl_R2/(t_c02ae8*p->ctl_S1) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t_c02ae8)));
+        double v7 = ((((d->ctl_nxt < 3.5) && (d->ctl_nxt > 2.5)) && t_ac06b8) ? t_4af4c4 - w->ctl_w_in : d->ctl_dw);  /* models/lib/shift.spool:192 */
+        const double t_3a89db = ((double)(d->ctl_ph < 3.5));
+        double v8 = ((t_3a89db && (d->ctl_nxt > 3.5)) ? d->ctl_p_on : d->ctl_p_on3);  /* models/lib/shift.spool:193 */
         double v9 = (((d->ctl_nxt < 0.5) && (d->ctl_ph > 3.5)) ? d->ctl_g_to : d->ctl_g_cur);  /* models/lib/shift.spool:194 */
         double v10 = d->ctl_nxt;  /* models/lib/shift.spool:195 */
         if (d->ctl_t_ph != v0) {
@@ -5549,43 +5511,43 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_26 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:197 */
-        const double t2272 = ((double)(d->ctl_ph < 0.5));
-        const double t2278 = ((double)(d->ctl_ph < 1.5));
-        const double t2285 = ((double)(d->ctl_ph < 2.5));
-        const double t2280 = t - d->ctl_t_ph;
-        const double t2428 = ((double)(d->ctl_k_on < 1.5));
-        const double t2296 = ((double)(d->ctl_g_to < 1.5));
-        const double t2430 = ((double)(d->ctl_k_on < 2.5));
-        const double t2305 = ((double)(d->ctl_g_to < 3.5));
-        const double t2432 = ((double)(d->ctl_k_on < 3.5));
-        const double t2299 = ((double)(d->ctl_g_to < 2.5));
-        const double t2297 = p->ctl_R1/p->ctl_S1;
-        const double t2444 = p->ctl_S1 + p->ctl_R1;
-        const double t2301 = p->ctl_S2 + p->ctl_R2;
-        const double t2302 = p->ctl_S1*t2301;
-        const double t2456 = (((t2428 ? (t2296 ? 1.0 : 0.0) : (t2430 ? (t2305 ? 1.0 : 0.0) : (t2432 ? ((d->ctl_g_to > 2.5) ? 1.0 : 0.0) : ((t2299 && (d->ctl_g_to > 1.5)) ? 1.0 : ((d->ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t2428 ? t2297 : (t2430 ? (t2299 ? 1.0 : p->ctl_S1/t2444) : (t2432 ? (t2305 ? p->ctl_R1/t2444 : 1.0) : (t2299 ? p->ctl_R1*p->ctl_S2/t2302 : p->ctl_S2/t2301)))));
-        const double t2471 = p->ctl_A*(p->ctl_mu*(t2428 ? p->ctl_nr1 : (t2430 ? p->ctl_nr2 : (t2432 ? p->ctl_nr3 : p->ctl_nr4))));
-        const double t2290 = ((double)(d->ctl_ph < 3.5));
-        double v0 = (t2272 ? p->ctl_p_release : (t2278 ? p->ctl_p_fill : (t2285 ? fmax(p->ctl_p_fill, p->ctl_p_touch + fabs(d->ctl_T0*(fmin(t2280/p->ctl_t_torque, 1.0)*t2456))/t2471) : (t2290 ? fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t2456*(fabs(d->ctl_T0) + p->ctl_J_in*fabs(d->ctl_dw)/p->ctl_t_inertia))/t2471 + q->ctl_p_full*(fmax(t2280 - p->ctl_t_inertia, 0.0)/(p->ctl_t_inertia_max - p->ctl_t_inertia))) : d->ctl_p_on3 + fmin(t2280/p->ctl_t_apply, 1.0)*(q->ctl_p_full - d->ctl_p_on3)))));  /* models/lib/shift.spool:199 */
-        const double t2513 = ((double)(d->ctl_k_off < 1.5));
-        const double t2360 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2514 = ((double)(d->ctl_k_off < 2.5));
-        const double t2361 = ((double)(d->ctl_g_cur < 3.5));
-        const double t2362 = (t2361 ? 1.0 : 0.0);
-        const double t2515 = ((double)(d->ctl_k_off < 3.5));
-        const double t2364 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2366 = ((double)(d->ctl_g_cur < 2.5));
-        const double t2370 = (((d->ctl_g_cur > 1.5) && t2366) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2445 = p->ctl_S1/t2444;
-        const double t2447 = p->ctl_R1/t2444;
-        const double t2450 = p->ctl_R1*p->ctl_S2/t2302;
-        const double t2451 = p->ctl_S2/t2301;
-        const double t2526 = (((t2513 ? t2360 : (t2514 ? t2362 : (t2515 ? t2364 : t2370))) < 0.5) ? 0.0 : (t2513 ? t2297 : (t2514 ? (t2366 ? 1.0 : t2445) : (t2515 ? (t2361 ? t2447 : 1.0) : (t2366 ? t2450 : t2451)))));
-        const double t2505 = ((double)(d->ctl_s_up > 0.5));
-        const double t2533 = p->ctl_A*(p->ctl_mu*(t2513 ? p->ctl_nr1 : (t2514 ? p->ctl_nr2 : (t2515 ? p->ctl_nr3 : p->ctl_nr4))));
-        const double t2427 = fmin(t2280/p->ctl_t_torque, 1.0);
-        const double t2475 = fabs(d->ctl_T0);
-        double v1 = (t2272 ? p->ctl_p_release : (t2278 ? d->ctl_p_off0 + fmin(t2280/(p->ctl_t_fill/2.0), 1.0)*(fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t2526*(t2505 ? p->ctl_c_hold*fabs(-w->tc_turbine_tau) : p->ctl_c_flare*fmax(-w->tc_turbine_tau, 0.0)))/t2533) - d->ctl_p_off0) : (t2285 ? p->ctl_p_touch + fabs(t2526*(1.0 - t2427)*(t2505 ? t2475 : p->ctl_c_flare*fmax(d->ctl_T0, 0.0)))/t2533 : p->ctl_p_release)));  /* models/lib/shift.spool:207 */
+        const double t_93dd48 = ((double)(d->ctl_ph < 0.5));
+        const double t_aab9c6 = ((double)(d->ctl_ph < 1.5));
+        const double t_ac06b8 = ((double)(d->ctl_ph < 2.5));
+        const double t_f24395 = ((double)(d->ctl_k_on < 1.5));
+        const double t_67c335 = ((double)(d->ctl_g_to < 1.5));
+        const double t_37e07f = ((double)(d->ctl_k_on < 2.5));
+        const double t_087780 = ((double)(d->ctl_g_to < 3.5));
+        const double t_b80c60 = ((double)(d->ctl_k_on < 3.5));
+        const double t_e9b15f = ((double)(d->ctl_g_to < 2.5));
+        const double t_c79878 = p->ctl_R1/p->ctl_S1;
+        const double t_bded1f = p->ctl_R1 + p->ctl_S1;
+        const double t_c02ae8 = p->ctl_R2 + p->ctl_S2;
+        const double t_13dc83 = t_c02ae8*p->ctl_S1;
+        const double t_1ee2ae = (((t_f24395 ? (t_67c335 ? 1.0 : 0.0) : (t_37e07f ? (t_087780 ? 1.0 : 0.0) : (t_b80c60 ? ((d->ctl_g_to > 2.5) ? 1.0 : 0.0) : (((d->ctl_g_to > 1.5) && t_e9b15f) ? 1.0 : ((d->ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t_f24395 ? t_c79878 : (t_37e07f ? (t_e9b15f ? 1.0 : p->ctl_S1/t_bded1f) : (t_b80c60 ? (t_087780 ? p->ctl_R1/t_bded1f : 1.0) : (t_e9b15f ? p->ctl_R1*p->ctl_S2/t_13dc83 : p->ctl_S2/t_c02ae8)))));
+        const double t_4ff675 = t - d->ctl_t_ph;
+        const double t_758e05 = p->ctl_mu*(t_f24395 ? p->ctl_nr1 : (t_37e07f ? p->ctl_nr2 : (t_b80c60 ? p->ctl_nr3 : p->ctl_nr4)))*p->ctl_A;
+        const double t_3a89db = ((double)(d->ctl_ph < 3.5));
+        double v0 = (t_93dd48 ? p->ctl_p_release : (t_aab9c6 ? p->ctl_p_fill : (t_ac06b8 ? fmax(p->ctl_p_fill, fabs(t_1ee2ae*fmin(t_4ff675/p->ctl_t_torque, 1.0)*d->ctl_T0)/t_758e05 + p->ctl_p_touch) : (t_3a89db ? fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t_1ee2ae*(p->ctl_J_in*fabs(d->ctl_dw)/p->ctl_t_inertia + fabs(d->ctl_T0)))/t_758e05 + fmax(t_4ff675 - p->ctl_t_inertia, 0.0)/(p->ctl_t_inertia_max - p->ctl_t_inertia)*q->ctl_p_full) : fmin(t_4ff675/p->ctl_t_apply, 1.0)*(q->ctl_p_full - d->ctl_p_on3) + d->ctl_p_on3))));  /* models/lib/shift.spool:199 */
+        const double t_858e04 = ((double)(d->ctl_s_up > 0.5));
+        const double t_8fe6ed = ((double)(d->ctl_k_off < 1.5));
+        const double t_878805 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t_66a5f7 = ((double)(d->ctl_k_off < 2.5));
+        const double t_44fe7b = ((double)(d->ctl_g_cur < 3.5));
+        const double t_c81a8b = (t_44fe7b ? 1.0 : 0.0);
+        const double t_b089e8 = ((double)(d->ctl_k_off < 3.5));
+        const double t_65bc77 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t_544c18 = ((double)(d->ctl_g_cur < 2.5));
+        const double t_2146c5 = ((t_544c18 && (d->ctl_g_cur > 1.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t_c9c0b9 = p->ctl_S1/t_bded1f;
+        const double t_c5b5f3 = p->ctl_R1/t_bded1f;
+        const double t_989842 = p->ctl_R1*p->ctl_S2/t_13dc83;
+        const double t_1bfb68 = p->ctl_S2/t_c02ae8;
+        const double t_14e629 = (((t_8fe6ed ? t_878805 : (t_66a5f7 ? t_c81a8b : (t_b089e8 ? t_65bc77 : t_2146c5))) < 0.5) ? 0.0 : (t_8fe6ed ? t_c79878 : (t_66a5f7 ? (t_544c18 ? 1.0 : t_c9c0b9) : (t_b089e8 ? (t_44fe7b ? t_c5b5f3 : 1.0) : (t_544c18 ? t_989842 : t_1bfb68)))));
+        const double t_26e68e = p->ctl_A*((t_8fe6ed ? p->ctl_nr1 : (t_66a5f7 ? p->ctl_nr2 : (t_b089e8 ? p->ctl_nr3 : p->ctl_nr4)))*p->ctl_mu);
+        const double t_2c8d89 = fmin(t_4ff675/p->ctl_t_torque, 1.0);
+        const double t_d3efd6 = fabs(d->ctl_T0);
+        double v1 = (t_93dd48 ? p->ctl_p_release : (t_aab9c6 ? (fmin(q->ctl_p_full, fabs((t_858e04 ? fabs(-w->tc_turbine_tau)*p->ctl_c_hold : fmax(-w->tc_turbine_tau, 0.0)*p->ctl_c_flare)*t_14e629)/t_26e68e + p->ctl_p_touch) - d->ctl_p_off0)*fmin(t_4ff675/(p->ctl_t_fill/2.0), 1.0) + d->ctl_p_off0 : (t_ac06b8 ? p->ctl_p_touch + fabs(t_14e629*(1.0 - t_2c8d89)*(t_858e04 ? t_d3efd6 : fmax(d->ctl_T0, 0.0)*p->ctl_c_flare))/t_26e68e : p->ctl_p_release)));  /* models/lib/shift.spool:207 */
         if (d->ctl_p_on != v0) {
             d->ctl_p_on = v0;
             changed |= 1;
@@ -5603,24 +5565,24 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_27 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:215 */
-        const double t2428 = ((double)(d->ctl_k_on < 1.5));
-        const double t2555 = ((double)(d->ctl_ph > 0.5));
-        const double t2513 = ((double)(d->ctl_k_off < 1.5));
-        const double t2360 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        double v0 = (((t2428 && (d->ctl_k_on > 0.5)) && t2555) ? d->ctl_p_on : ((t2555 && (t2513 && (d->ctl_k_off > 0.5))) ? d->ctl_p_off : p->ctl_p_release + t2360*(q->ctl_p_full - p->ctl_p_release)));  /* models/lib/shift.spool:217 */
-        const double t2430 = ((double)(d->ctl_k_on < 2.5));
-        const double t2514 = ((double)(d->ctl_k_off < 2.5));
-        const double t2361 = ((double)(d->ctl_g_cur < 3.5));
-        const double t2362 = (t2361 ? 1.0 : 0.0);
-        const double t2560 = q->ctl_p_full - p->ctl_p_release;
-        double v1 = ((t2555 && (t2430 && (d->ctl_k_on > 1.5))) ? d->ctl_p_on : ((t2555 && (t2514 && (d->ctl_k_off > 1.5))) ? d->ctl_p_off : p->ctl_p_release + t2362*t2560));  /* models/lib/shift.spool:219 */
-        const double t2432 = ((double)(d->ctl_k_on < 3.5));
-        const double t2515 = ((double)(d->ctl_k_off < 3.5));
-        const double t2364 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        double v2 = ((t2555 && (t2432 && (d->ctl_k_on > 2.5))) ? d->ctl_p_on : ((t2555 && (t2515 && (d->ctl_k_off > 2.5))) ? d->ctl_p_off : p->ctl_p_release + t2364*t2560));  /* models/lib/shift.spool:221 */
-        const double t2366 = ((double)(d->ctl_g_cur < 2.5));
-        const double t2370 = (((d->ctl_g_cur > 1.5) && t2366) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        double v3 = ((t2555 && (d->ctl_k_on > 3.5)) ? d->ctl_p_on : ((t2555 && (d->ctl_k_off > 3.5)) ? d->ctl_p_off : p->ctl_p_release + t2370*t2560));  /* models/lib/shift.spool:223 */
+        const double t_f24395 = ((double)(d->ctl_k_on < 1.5));
+        const double t_c9610a = ((double)(d->ctl_ph > 0.5));
+        const double t_8fe6ed = ((double)(d->ctl_k_off < 1.5));
+        const double t_878805 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        double v0 = ((((d->ctl_k_on > 0.5) && t_f24395) && t_c9610a) ? d->ctl_p_on : ((((d->ctl_k_off > 0.5) && t_8fe6ed) && t_c9610a) ? d->ctl_p_off : p->ctl_p_release + (q->ctl_p_full - p->ctl_p_release)*t_878805));  /* models/lib/shift.spool:217 */
+        const double t_37e07f = ((double)(d->ctl_k_on < 2.5));
+        const double t_66a5f7 = ((double)(d->ctl_k_off < 2.5));
+        const double t_4c2c30 = q->ctl_p_full - p->ctl_p_release;
+        const double t_44fe7b = ((double)(d->ctl_g_cur < 3.5));
+        const double t_c81a8b = (t_44fe7b ? 1.0 : 0.0);
+        double v1 = (((t_37e07f && (d->ctl_k_on > 1.5)) && t_c9610a) ? d->ctl_p_on : ((((d->ctl_k_off > 1.5) && t_66a5f7) && t_c9610a) ? d->ctl_p_off : p->ctl_p_release + t_4c2c30*t_c81a8b));  /* models/lib/shift.spool:219 */
+        const double t_b80c60 = ((double)(d->ctl_k_on < 3.5));
+        const double t_b089e8 = ((double)(d->ctl_k_off < 3.5));
+        const double t_65bc77 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        double v2 = ((t_c9610a && (t_b80c60 && (d->ctl_k_on > 2.5))) ? d->ctl_p_on : (((t_b089e8 && (d->ctl_k_off > 2.5)) && t_c9610a) ? d->ctl_p_off : p->ctl_p_release + t_4c2c30*t_65bc77));  /* models/lib/shift.spool:221 */
+        const double t_544c18 = ((double)(d->ctl_g_cur < 2.5));
+        const double t_2146c5 = ((t_544c18 && (d->ctl_g_cur > 1.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        double v3 = (((d->ctl_k_on > 3.5) && t_c9610a) ? d->ctl_p_on : ((t_c9610a && (d->ctl_k_off > 3.5)) ? d->ctl_p_off : p->ctl_p_release + t_4c2c30*t_2146c5));  /* models/lib/shift.spool:223 */
         if (d->ctl_r1 != v0) {
             d->ctl_r1 = v0;
             changed |= 1;
@@ -5651,9 +5613,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     {
     if (t >= d->next_sample_28 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/powertrain.spool:135 */
         double v0 = p->drv_Kp*(w->drv_v_ref - w->drv_v) + p->drv_Ki*d->drv_integ;  /* models/lib/powertrain.spool:136 */
-        const double t2598 = w->drv_v_ref - w->drv_v;
-        const double t2603 = p->drv_Kp*t2598 + p->drv_Ki*d->drv_integ;
-        double v1 = ((fabs(t2603) < 1.0) ? d->drv_integ + 0.01*t2598 : d->drv_integ);  /* models/lib/powertrain.spool:137 */
+        const double t_344420 = w->drv_v_ref - w->drv_v;
+        const double t_defb47 = p->drv_Kp*t_344420 + p->drv_Ki*d->drv_integ;
+        double v1 = ((fabs(t_defb47) < 1.0) ? 0.01*t_344420 + d->drv_integ : d->drv_integ);  /* models/lib/powertrain.spool:137 */
         if (d->drv_u != v0) {
             d->drv_u = v0;
             changed |= 3;
@@ -5671,8 +5633,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_29 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/shift.spool:36 */
-        const double t2628 = ((double)(d->sch_g < 2.5));
-        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < p->sch_n_gears) && (w->sch_v > ((d->sch_g < 1.5) ? AT4_lin1(AT4_t1_x, AT4_t1_z, 3, w->eng_throttle) : (t2628 ? AT4_lin1(AT4_t2_x, AT4_t2_z, 3, w->eng_throttle) : AT4_lin1(AT4_t3_x, AT4_t3_z, 3, w->eng_throttle))))) ? 1.0 + d->sch_g : (((d->sch_g > 1.0) && (w->sch_v < (t2628 ? AT4_lin1(AT4_t4_x, AT4_t4_z, 3, w->eng_throttle) : ((d->sch_g < 3.5) ? AT4_lin1(AT4_t5_x, AT4_t5_z, 3, w->eng_throttle) : AT4_lin1(AT4_t6_x, AT4_t6_z, 3, w->eng_throttle))))) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift.spool:37 */
+        const double t_aecc25 = ((double)(d->sch_g < 2.5));
+        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < p->sch_n_gears) && (w->sch_v > ((d->sch_g < 1.5) ? AT4_lin1(AT4_t1_x, AT4_t1_z, 3, w->eng_throttle) : (t_aecc25 ? AT4_lin1(AT4_t2_x, AT4_t2_z, 3, w->eng_throttle) : AT4_lin1(AT4_t3_x, AT4_t3_z, 3, w->eng_throttle))))) ? 1.0 + d->sch_g : (((w->sch_v < (t_aecc25 ? AT4_lin1(AT4_t4_x, AT4_t4_z, 3, w->eng_throttle) : ((d->sch_g < 3.5) ? AT4_lin1(AT4_t5_x, AT4_t5_z, 3, w->eng_throttle) : AT4_lin1(AT4_t6_x, AT4_t6_z, 3, w->eng_throttle)))) && (d->sch_g > 1.0)) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift.spool:37 */
         if (d->sch_cmd != v0) {
             d->sch_cmd = v0;
             changed |= 1;
@@ -5684,7 +5646,7 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_30 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/shift.spool:42 */
-        double v0 = ((d->sch_g != d->sch_cmd) ? t : d->sch_t_last);  /* models/lib/shift.spool:43 */
+        double v0 = ((d->sch_cmd != d->sch_g) ? t : d->sch_t_last);  /* models/lib/shift.spool:43 */
         double v1 = d->sch_cmd;  /* models/lib/shift.spool:44 */
         if (d->sch_t_last != v0) {
             d->sch_t_last = v0;
