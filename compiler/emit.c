@@ -354,7 +354,7 @@ static void emit_header(Emit *em, FILE *f)
                "**   %s_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0\n", M, M, M, M, M);
     if (em->rt)
         fprintf(f, "**   per step, t = t0 + n*%s_STEP, with the inputs at t:\n"
-                   "**     status = %s_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state, input or discrete variable is not finite\n"
+                   "**     status = %s_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite\n"
                    "**     (inputs at t + %s_STEP) %s_event(t + %s_STEP, &x, &d, &wk, &u, &p, &q);\n"
                    "**     %s_outputs_eval(t + %s_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);\n", M, M, M, M, M, M, M);
     else
@@ -420,7 +420,8 @@ static void emit_header(Emit *em, FILE *f)
         fprintf(f, "void %s_jac_pattern(long *colptr, long *rowval);\n", M);
         fprintf(f, "int %s_jac_csc(double t, %s, double *val);\n", M, model_args(em, 0, 0));
     }
-    fprintf(f, "/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */\n");
+    fprintf(f, "/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and\n"
+               "   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */\n");
     fprintf(f, "int %s_event(double t, %s);\n", M, model_args(em, 1, 1));
     fprintf(f, "/* After %s_event returned -1: flip[k] = 1 for each condition (whens, then held relations)\n"
                "   that still changes over four more iterations. */\n", M);
@@ -435,7 +436,7 @@ static void emit_header(Emit *em, FILE *f)
                 M, em->s->ninit - 1, em->s->ninit, 2 * em->s->ninit - 1, M, M, M, M, M, M, M);
     if (em->rt)
         fprintf(f, "/* One fixed step of %s_STEP s: the real-time scheme (spool report shows the partition).\n"
-                   "   Returns 0, or 1 when a state after the step or an output at t is NaN or infinite (one\n"
+                   "   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one\n"
                    "   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */\n"
                    "int %s_step(double t, %s);\n",
                 M, M, model_args(em, 1, 0));
@@ -1268,30 +1269,44 @@ static void emit_lu_solve(Emit *em, FILE *f, const RtBlock *b, const char *a, co
    a compile-time trip count. */
 static void emit_step_symbolic(Emit *em, FILE *f);
 
-/* The status NAME_step returns (issue 10 item 3): 1 when a state after the
-   step, an input it read or a discrete variable (the controller's memory)
-   is NaN or infinite, else 0. One sum over them, added as a balanced tree
-   (its latency is log2 of the count, not the count), tested once: s - s is
-   0 for a finite s and NaN otherwise. A fixed cost of n - 1 additions and
-   one comparison; a sum beyond DBL_MAX of finite terms also reports 1. */
-static void emit_step_status(Emit *em, FILE *f)
+/* The sum of the fields of the given roles (x->, u->, d->), added as a
+   balanced tree (its latency is log2 of the count, not the count), for a
+   finiteness test that is one comparison: s - s is 0 for a finite s and NaN
+   otherwise, and a sum beyond DBL_MAX of finite terms is infinite too.
+   NULL when no variable has one of the roles; *nterm gets the count. */
+static const char *finite_sum(Emit *em, int with_x, int with_u, int with_d, int *nterm)
 {
     const FlatSystem *fs = em->fs;
     const char **term = arena_alloc(em->a, sizeof(char *) * (size_t)(fs->nvars + 1));
     int n = 0, i, w;
     for (i = 0; i < fs->nvars; i++)
-        if (em->role[i] == ROLE_X || em->role[i] == ROLE_U || em->role[i] == ROLE_D)
+        if ((with_x && em->role[i] == ROLE_X) || (with_u && em->role[i] == ROLE_U) || (with_d && em->role[i] == ROLE_D))
             term[n++] = arena_printf(em->a, "%s->%s", em->role[i] == ROLE_X ? "x" : em->role[i] == ROLE_U ? "u" : "d",
                                      em->field[i]);
-    if (n == 0) {
-        fprintf(f, "    return 0;  /* no state, input or discrete variable */\n");
-        return;
-    }
+    *nterm = n;
+    if (n == 0)
+        return NULL;
     for (w = 1; w < n; w *= 2)                    /* pairwise: (a + b) + (c + d) ... */
         for (i = 0; i + w < n; i += 2 * w)
             term[i] = arena_printf(em->a, "(%s + %s)", term[i], term[i + w]);
-    fprintf(f, "    {   /* status: the states, inputs and discrete variables all finite (one sum, one test) */\n"
-               "        const double sum = %s;\n        return sum - sum != 0;\n    }\n", term[0]);
+    return term[0];
+}
+
+/* The status NAME_step returns (issue 10 item 3): 1 when a state after the
+   step or an input it read is NaN or infinite, else 0. The discrete memory
+   is not in it: the step takes d const and cannot change it; NAME_event,
+   which writes it, tests it (emit_event). A fixed cost of n - 1 additions
+   and one comparison, no branch. */
+static void emit_step_status(Emit *em, FILE *f)
+{
+    int n;
+    const char *sum = finite_sum(em, 1, 1, 0, &n);
+    if (!sum) {
+        fprintf(f, "    return 0;  /* no state or input */\n");
+        return;
+    }
+    fprintf(f, "    {   /* status: the states and inputs all finite (one sum, one test) */\n"
+               "        const double sum = %s;\n        return sum - sum != 0;\n    }\n", sum);
     count_fixed(em, n - 1, 0, 0, 1);
 }
 
@@ -1803,7 +1818,11 @@ static void emit_held_update(Emit *em, FILE *f)
    against when_pre) and the every blocks due. Returns 1 if a held relation,
    a discrete variable or a state changed, plus 2 if that may change a held
    relation or a condition (the caller iterates); an assignment to what no
-   relation or condition reads (the PID's command) needs no further pass. */
+   relation or condition reads (the PID's command) needs no further pass.
+   NAME_event iterates it and returns -1 (no fixed point), else bit 0 (1)
+   for a change and bit 1 (2) when a discrete variable is not finite after
+   the instant: the check NAME_step's status leaves to it (the step cannot
+   change d). */
 static void emit_event(Emit *em, FILE *f)
 {
     const FlatSystem *fs = em->fs;
@@ -1869,6 +1888,13 @@ static void emit_event(Emit *em, FILE *f)
     fprintf(f, "    for (it = 0; it < %d; it++)  /* until nothing changes; a fixed bound */\n"
                "        if (again) {\n            const int r = %s_event_once(t, x, d, wk, u, p, q, &pre, (int *)0);\n"
                "            changed |= r & 1;\n            again = r >> 1;\n        }\n", EVENT_ITERS, M);
+    {   /* bit 1 of the result: a discrete variable not finite after the instant (emit_step_status) */
+        int nd;
+        const char *sum = finite_sum(em, 0, 0, 1, &nd);
+        if (sum)
+            fprintf(f, "    if (!again) {   /* the discrete variables all finite (one sum, one test) */\n"
+                       "        const double sum = %s;\n        changed |= (sum - sum != 0) << 1;\n    }\n", sum);
+    }
     fprintf(f, "    return again ? -1 : changed;\n}\n\n");
     fprintf(f, "void %s_event_flips(double t, %s,\n    int *flip)\n{\n    const %s_discrete pre = *d;\n    int it;\n",
             M, model_args(em, 1, 1), M);

@@ -5715,6 +5715,10 @@ int AT4_event(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk, const AT4_i
             changed |= r & 1;
             again = r >> 1;
         }
+    if (!again) {   /* the discrete variables all finite (one sum, one test) */
+        const double sum = (((((((d->c1r_locked + d->c1r_dir) + (d->c1r_t_locked + d->c1r_t_released)) + ((d->c1r_n_lock + d->c1r_n_release) + (d->c123_locked + d->c123_dir))) + (((d->c123_t_locked + d->c123_t_released) + (d->c123_n_lock + d->c123_n_release)) + ((d->c34_locked + d->c34_dir) + (d->c34_t_locked + d->c34_t_released)))) + ((((d->c34_n_lock + d->c34_n_release) + (d->c24_locked + d->c24_dir)) + ((d->c24_t_locked + d->c24_t_released) + (d->c24_n_lock + d->c24_n_release))) + (((d->a1r_pid_ref_ok + d->a1r_pid_e) + (d->a1r_pid_kp + d->a1r_pid_ki)) + ((d->a1r_pid_kd + d->a1r_pid_p_cmd) + (d->a1r_pid_u_pid + d->a1r_pid_integ))))) + (((((d->a1r_pid_e_f + d->a1r_pid_u_cmd) + (d->a123_pid_ref_ok + d->a123_pid_e)) + ((d->a123_pid_kp + d->a123_pid_ki) + (d->a123_pid_kd + d->a123_pid_p_cmd))) + (((d->a123_pid_u_pid + d->a123_pid_integ) + (d->a123_pid_e_f + d->a123_pid_u_cmd)) + ((d->a34_pid_ref_ok + d->a34_pid_e) + (d->a34_pid_kp + d->a34_pid_ki)))) + ((((d->a34_pid_kd + d->a34_pid_p_cmd) + (d->a34_pid_u_pid + d->a34_pid_integ)) + ((d->a34_pid_e_f + d->a34_pid_u_cmd) + (d->a24_pid_ref_ok + d->a24_pid_e))) + (((d->a24_pid_kp + d->a24_pid_ki) + (d->a24_pid_kd + d->a24_pid_p_cmd)) + ((d->a24_pid_u_pid + d->a24_pid_integ) + (d->a24_pid_e_f + d->a24_pid_u_cmd)))))) + (((((d->ctl_ph + d->ctl_nxt) + (d->ctl_g_cur + d->ctl_g_to)) + ((d->ctl_t_ph + d->ctl_T0) + (d->ctl_dw + d->ctl_p_on))) + (((d->ctl_p_off + d->ctl_p_off0) + (d->ctl_p_on3 + d->ctl_s_up)) + ((d->ctl_k_on + d->ctl_k_off) + (d->ctl_r1 + d->ctl_r2)))) + (((d->ctl_r3 + d->ctl_r4) + (d->drv_integ + d->drv_u)) + ((d->sch_cmd + d->sch_g) + d->sch_t_last))));
+        changed |= (sum - sum != 0) << 1;
+    }
     return again ? -1 : changed;
 }
 

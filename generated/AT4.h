@@ -1054,7 +1054,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     const AT4_params *p, const AT4_derived *q, double *jac);
 void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
     const AT4_params *p, const AT4_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int AT4_event(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
     const AT4_params *p, const AT4_derived *q);
 /* After AT4_event returned -1: flip[k] = 1 for each condition (whens, then held relations)

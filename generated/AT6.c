@@ -3561,6 +3561,10 @@ int AT6_event(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk, const AT6_i
             changed |= r & 1;
             again = r >> 1;
         }
+    if (!again) {   /* the discrete variables all finite (one sum, one test) */
+        const double sum = ((((((d->ca_locked + d->ca_dir) + (d->ca_t_locked + d->ca_t_released)) + ((d->ca_n_lock + d->ca_n_release) + (d->cb_locked + d->cb_dir))) + (((d->cb_t_locked + d->cb_t_released) + (d->cb_n_lock + d->cb_n_release)) + ((d->ce_locked + d->ce_dir) + (d->ce_t_locked + d->ce_t_released)))) + ((((d->ce_n_lock + d->ce_n_release) + (d->bc_locked + d->bc_dir)) + ((d->bc_t_locked + d->bc_t_released) + (d->bc_n_lock + d->bc_n_release))) + (((d->bd_locked + d->bd_dir) + (d->bd_t_locked + d->bd_t_released)) + ((d->bd_n_lock + d->bd_n_release) + (d->drv_integ + d->drv_u))))) + ((d->sch_cmd + d->sch_g) + d->sch_t_last));
+        changed |= (sum - sum != 0) << 1;
+    }
     return again ? -1 : changed;
 }
 

@@ -492,7 +492,8 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     const AT6_params *p, const AT6_derived *q, double *jac);
 void AT6_roots(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
     const AT6_params *p, const AT6_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int AT6_event(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
     const AT6_params *p, const AT6_derived *q);
 /* After AT6_event returned -1: flip[k] = 1 for each condition (whens, then held relations)

@@ -90,7 +90,8 @@ int BoundedChamber_jac(double t, const BoundedChamber_state *x, const BoundedCha
     const BoundedChamber_params *p, const BoundedChamber_derived *q, double *jac);
 void BoundedChamber_roots(double t, const BoundedChamber_state *x, const BoundedChamber_discrete *d, BoundedChamber_work *wk, const BoundedChamber_inputs *u,
     const BoundedChamber_params *p, const BoundedChamber_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int BoundedChamber_event(double t, BoundedChamber_state *x, BoundedChamber_discrete *d, BoundedChamber_work *wk, const BoundedChamber_inputs *u,
     const BoundedChamber_params *p, const BoundedChamber_derived *q);
 /* After BoundedChamber_event returned -1: flip[k] = 1 for each condition (whens, then held relations)

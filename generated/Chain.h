@@ -469,7 +469,8 @@ void Chain_roots(double t, const Chain_state *x, const Chain_discrete *d, Chain_
 void Chain_jac_pattern(long *colptr, long *rowval);
 int Chain_jac_csc(double t, const Chain_state *x, const Chain_discrete *d, Chain_work *wk, const Chain_inputs *u,
     const Chain_params *p, const Chain_derived *q, double *val);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int Chain_event(double t, Chain_state *x, Chain_discrete *d, Chain_work *wk, const Chain_inputs *u,
     const Chain_params *p, const Chain_derived *q);
 /* After Chain_event returned -1: flip[k] = 1 for each condition (whens, then held relations)

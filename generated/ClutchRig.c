@@ -692,6 +692,10 @@ int ClutchRig_event(double t, ClutchRig_state *x, ClutchRig_discrete *d, ClutchR
             changed |= r & 1;
             again = r >> 1;
         }
+    if (!again) {   /* the discrete variables all finite (one sum, one test) */
+        const double sum = ((((d->pid_ref_ok + d->pid_e) + (d->pid_kp + d->pid_ki)) + ((d->pid_kd + d->pid_p_cmd) + (d->pid_u_pid + d->pid_integ))) + (d->pid_e_f + d->pid_u_cmd));
+        changed |= (sum - sum != 0) << 1;
+    }
     return again ? -1 : changed;
 }
 

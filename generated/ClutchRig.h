@@ -279,7 +279,8 @@ int ClutchRig_jac(double t, const ClutchRig_state *x, const ClutchRig_discrete *
     const ClutchRig_params *p, const ClutchRig_derived *q, double *jac);
 void ClutchRig_roots(double t, const ClutchRig_state *x, const ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
     const ClutchRig_params *p, const ClutchRig_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int ClutchRig_event(double t, ClutchRig_state *x, ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
     const ClutchRig_params *p, const ClutchRig_derived *q);
 /* After ClutchRig_event returned -1: flip[k] = 1 for each condition (whens, then held relations)

@@ -517,7 +517,8 @@ void Dct_roots(double t, const Dct_state *x, const Dct_discrete *d, Dct_work *wk
 void Dct_jac_pattern(long *colptr, long *rowval);
 int Dct_jac_csc(double t, const Dct_state *x, const Dct_discrete *d, Dct_work *wk, const Dct_inputs *u,
     const Dct_params *p, const Dct_derived *q, double *val);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int Dct_event(double t, Dct_state *x, Dct_discrete *d, Dct_work *wk, const Dct_inputs *u,
     const Dct_params *p, const Dct_derived *q);
 /* After Dct_event returned -1: flip[k] = 1 for each condition (whens, then held relations)

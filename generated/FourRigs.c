@@ -2060,6 +2060,10 @@ int FourRigs_event(double t, FourRigs_state *x, FourRigs_discrete *d, FourRigs_w
             changed |= r & 1;
             again = r >> 1;
         }
+    if (!again) {   /* the discrete variables all finite (one sum, one test) */
+        const double sum = ((((((d->pid_1_ref_ok + d->pid_1_e) + (d->pid_1_kp + d->pid_1_ki)) + ((d->pid_1_kd + d->pid_1_p_cmd) + (d->pid_1_u_pid + d->pid_1_integ))) + (((d->pid_1_e_f + d->pid_1_u_cmd) + (d->pid_2_ref_ok + d->pid_2_e)) + ((d->pid_2_kp + d->pid_2_ki) + (d->pid_2_kd + d->pid_2_p_cmd)))) + ((((d->pid_2_u_pid + d->pid_2_integ) + (d->pid_2_e_f + d->pid_2_u_cmd)) + ((d->pid_3_ref_ok + d->pid_3_e) + (d->pid_3_kp + d->pid_3_ki))) + (((d->pid_3_kd + d->pid_3_p_cmd) + (d->pid_3_u_pid + d->pid_3_integ)) + ((d->pid_3_e_f + d->pid_3_u_cmd) + (d->pid_4_ref_ok + d->pid_4_e))))) + (((d->pid_4_kp + d->pid_4_ki) + (d->pid_4_kd + d->pid_4_p_cmd)) + ((d->pid_4_u_pid + d->pid_4_integ) + (d->pid_4_e_f + d->pid_4_u_cmd))));
+        changed |= (sum - sum != 0) << 1;
+    }
     return again ? -1 : changed;
 }
 

@@ -745,7 +745,8 @@ void FourRigs_roots(double t, const FourRigs_state *x, const FourRigs_discrete *
 void FourRigs_jac_pattern(long *colptr, long *rowval);
 int FourRigs_jac_csc(double t, const FourRigs_state *x, const FourRigs_discrete *d, FourRigs_work *wk, const FourRigs_inputs *u,
     const FourRigs_params *p, const FourRigs_derived *q, double *val);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int FourRigs_event(double t, FourRigs_state *x, FourRigs_discrete *d, FourRigs_work *wk, const FourRigs_inputs *u,
     const FourRigs_params *p, const FourRigs_derived *q);
 /* After FourRigs_event returned -1: flip[k] = 1 for each condition (whens, then held relations)

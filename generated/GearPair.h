@@ -104,7 +104,8 @@ int GearPair_jac(double t, const GearPair_state *x, const GearPair_discrete *d, 
     const GearPair_params *p, const GearPair_derived *q, double *jac);
 void GearPair_roots(double t, const GearPair_state *x, const GearPair_discrete *d, GearPair_work *wk, const GearPair_inputs *u,
     const GearPair_params *p, const GearPair_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int GearPair_event(double t, GearPair_state *x, GearPair_discrete *d, GearPair_work *wk, const GearPair_inputs *u,
     const GearPair_params *p, const GearPair_derived *q);
 /* After GearPair_event returned -1: flip[k] = 1 for each condition (whens, then held relations)

@@ -132,6 +132,10 @@ int Gearbox_event(double t, Gearbox_state *x, Gearbox_discrete *d, Gearbox_work 
             changed |= r & 1;
             again = r >> 1;
         }
+    if (!again) {   /* the discrete variables all finite (one sum, one test) */
+        const double sum = ((d->ticks + d->phase) + d->gear);
+        changed |= (sum - sum != 0) << 1;
+    }
     return again ? -1 : changed;
 }
 

@@ -95,7 +95,8 @@ int Gearbox_jac(double t, const Gearbox_state *x, const Gearbox_discrete *d, Gea
     const Gearbox_params *p, const Gearbox_derived *q, double *jac);
 void Gearbox_roots(double t, const Gearbox_state *x, const Gearbox_discrete *d, Gearbox_work *wk, const Gearbox_inputs *u,
     const Gearbox_params *p, const Gearbox_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int Gearbox_event(double t, Gearbox_state *x, Gearbox_discrete *d, Gearbox_work *wk, const Gearbox_inputs *u,
     const Gearbox_params *p, const Gearbox_derived *q);
 /* After Gearbox_event returned -1: flip[k] = 1 for each condition (whens, then held relations)

@@ -95,7 +95,8 @@ int Inherit_jac(double t, const Inherit_state *x, const Inherit_discrete *d, Inh
     const Inherit_params *p, const Inherit_derived *q, double *jac);
 void Inherit_roots(double t, const Inherit_state *x, const Inherit_discrete *d, Inherit_work *wk, const Inherit_inputs *u,
     const Inherit_params *p, const Inherit_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int Inherit_event(double t, Inherit_state *x, Inherit_discrete *d, Inherit_work *wk, const Inherit_inputs *u,
     const Inherit_params *p, const Inherit_derived *q);
 /* After Inherit_event returned -1: flip[k] = 1 for each condition (whens, then held relations)

@@ -93,7 +93,8 @@ int MassSpring_jac(double t, const MassSpring_state *x, const MassSpring_discret
     const MassSpring_params *p, const MassSpring_derived *q, double *jac);
 void MassSpring_roots(double t, const MassSpring_state *x, const MassSpring_discrete *d, MassSpring_work *wk, const MassSpring_inputs *u,
     const MassSpring_params *p, const MassSpring_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int MassSpring_event(double t, MassSpring_state *x, MassSpring_discrete *d, MassSpring_work *wk, const MassSpring_inputs *u,
     const MassSpring_params *p, const MassSpring_derived *q);
 /* After MassSpring_event returned -1: flip[k] = 1 for each condition (whens, then held relations)

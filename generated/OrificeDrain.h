@@ -103,7 +103,8 @@ int OrificeDrain_jac(double t, const OrificeDrain_state *x, const OrificeDrain_d
     const OrificeDrain_params *p, const OrificeDrain_derived *q, double *jac);
 void OrificeDrain_roots(double t, const OrificeDrain_state *x, const OrificeDrain_discrete *d, OrificeDrain_work *wk, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, const OrificeDrain_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int OrificeDrain_event(double t, OrificeDrain_state *x, OrificeDrain_discrete *d, OrificeDrain_work *wk, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, const OrificeDrain_derived *q);
 /* After OrificeDrain_event returned -1: flip[k] = 1 for each condition (whens, then held relations)

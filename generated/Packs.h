@@ -131,7 +131,8 @@ int Packs_jac(double t, const Packs_state *x, const Packs_discrete *d, Packs_wor
     const Packs_params *p, const Packs_derived *q, double *jac);
 void Packs_roots(double t, const Packs_state *x, const Packs_discrete *d, Packs_work *wk, const Packs_inputs *u,
     const Packs_params *p, const Packs_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int Packs_event(double t, Packs_state *x, Packs_discrete *d, Packs_work *wk, const Packs_inputs *u,
     const Packs_params *p, const Packs_derived *q);
 /* After Packs_event returned -1: flip[k] = 1 for each condition (whens, then held relations)

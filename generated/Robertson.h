@@ -93,7 +93,8 @@ int Robertson_jac(double t, const Robertson_state *x, const Robertson_discrete *
     const Robertson_params *p, const Robertson_derived *q, double *jac);
 void Robertson_roots(double t, const Robertson_state *x, const Robertson_discrete *d, Robertson_work *wk, const Robertson_inputs *u,
     const Robertson_params *p, const Robertson_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int Robertson_event(double t, Robertson_state *x, Robertson_discrete *d, Robertson_work *wk, const Robertson_inputs *u,
     const Robertson_params *p, const Robertson_derived *q);
 /* After Robertson_event returned -1: flip[k] = 1 for each condition (whens, then held relations)

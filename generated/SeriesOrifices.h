@@ -109,7 +109,8 @@ int SeriesOrifices_jac(double t, const SeriesOrifices_state *x, const SeriesOrif
     const SeriesOrifices_params *p, const SeriesOrifices_derived *q, double *jac);
 void SeriesOrifices_roots(double t, const SeriesOrifices_state *x, const SeriesOrifices_discrete *d, SeriesOrifices_work *wk, const SeriesOrifices_inputs *u,
     const SeriesOrifices_params *p, const SeriesOrifices_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int SeriesOrifices_event(double t, SeriesOrifices_state *x, SeriesOrifices_discrete *d, SeriesOrifices_work *wk, const SeriesOrifices_inputs *u,
     const SeriesOrifices_params *p, const SeriesOrifices_derived *q);
 /* After SeriesOrifices_event returned -1: flip[k] = 1 for each condition (whens, then held relations)

@@ -122,7 +122,8 @@ int SteadyStart_jac(double t, const SteadyStart_state *x, const SteadyStart_disc
     const SteadyStart_params *p, const SteadyStart_derived *q, double *jac);
 void SteadyStart_roots(double t, const SteadyStart_state *x, const SteadyStart_discrete *d, SteadyStart_work *wk, const SteadyStart_inputs *u,
     const SteadyStart_params *p, const SteadyStart_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int SteadyStart_event(double t, SteadyStart_state *x, SteadyStart_discrete *d, SteadyStart_work *wk, const SteadyStart_inputs *u,
     const SteadyStart_params *p, const SteadyStart_derived *q);
 /* After SteadyStart_event returned -1: flip[k] = 1 for each condition (whens, then held relations)

@@ -101,11 +101,11 @@ static int rk4(SpoolSim *s, double t, double h, double *x, double *d, double *k)
     return 0;
 }
 
-/* NAME_step returned a nonzero status (a state after the step, an input it
-   read or a discrete variable not finite): name the first non-finite state
-   (the loop after the step does, with its message) or input here; 1 to stop,
-   0 with --allow-nonfinite or when neither is (a discrete variable: the
-   outputs at the next row name it). */
+/* NAME_step returned a nonzero status (a state after the step or an input
+   it read not finite): name the first non-finite state (the loop after the
+   step does, with its message) or input here; 1 to stop, 0 with
+   --allow-nonfinite or when neither is. A discrete variable is the event's
+   to report (spool_sim_event: bit 1 of its result). */
 static int rt_status(SpoolSim *s, double t, const double *x)
 {
     const SpoolModel *m = s->m;

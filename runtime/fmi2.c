@@ -111,11 +111,16 @@ static void fmu_derive(Fmu *c)
         c->m->derive(c->p);
 }
 
-/* The event iteration at t (spool_sim_event); 0, or fmi2Error when it does not settle. */
+/* The event iteration at t (spool_sim_event); 0, or fmi2Error when it does not settle or leaves a
+   discrete variable not finite. */
 static fmi2Status fmu_event(Fmu *c, double t)
 {
-    if (c->m->event && c->m->event(t, c->x, c->d, c->u, c->p) < 0)
+    const int r = c->m->event ? c->m->event(t, c->x, c->d, c->u, c->p) : 0;
+    if (r < 0)
         return fmu_error(c, "model '%s': the event iteration at t = %.10g s does not settle", c->m->name, t);
+    if (r & 2)                                    /* bit 1: a discrete variable not finite after the instant */
+        return fmu_error(c, "model '%s': a discrete variable is NaN or infinite after the event at t = %.10g s; "
+                            "the instance stops", c->m->name, t);
     return fmi2OK;
 }
 
@@ -155,7 +160,7 @@ static fmi2Status fmu_one_step(Fmu *c, double t, double t1)
 
     fmu_inputs(c, t);                             /* inputs sampled at the step's start */
     if (m->rt_step && m->rt_step(t, c->x, c->d, c->u, c->p) != 0) {
-        /* the step's status: a state after it, an input or a discrete value not finite */
+        /* the step's status: a state after it or an input not finite */
         for (i = 0; i < m->n_x; i++)
             if (!isfinite(c->x[i]))
                 return fmu_error(c, "state '%s' of model '%s' became %g at t = %.10g s (the step from %.10g s); "
@@ -164,7 +169,7 @@ static fmi2Status fmu_one_step(Fmu *c, double t, double t1)
             if (!isfinite(c->u[i]))
                 return fmu_error(c, "input '%s' of model '%s' is %g at t = %.10g s; the instance stops",
                                  m->inputs[i].name, m->name, c->u[i], t);
-        return fmu_error(c, "the step of model '%s' from t = %.10g s reported a non-finite discrete value; "
+        return fmu_error(c, "the step of model '%s' from t = %.10g s reported a non-finite value; "
                             "the instance stops", m->name, t);
     }
     if (m->event) {

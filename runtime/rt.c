@@ -261,13 +261,16 @@ static int rt_model_init(RtModel *r, double t0)
 }
 
 /* The outputs at t into r->y, after the event iteration at t. Returns 0, -1 when the event iteration
-   did not settle, 1 when an output is not finite. */
+   did not settle, 1 when it left a discrete variable not finite or an output is not finite. */
 static int rt_model_outputs(RtModel *r, double t)
 {
     const SpoolModel *m = r->m;
     int i, status = 0;
-    if (m->event && m->event(t, r->x, r->d, r->u, r->p) < 0)
+    const int ev = m->event ? m->event(t, r->x, r->d, r->u, r->p) : 0;
+    if (ev < 0)
         status = -1;
+    else if (ev & 2)                              /* bit 1: a discrete variable not finite after the instant */
+        status = 1;
     m->eval_outputs(t, r->x, r->d, r->u, r->p, r->y, NULL);
     for (i = 0; i < m->n_y && status == 0; i++)
         if (!isfinite(r->y[i]))
@@ -276,7 +279,7 @@ static int rt_model_outputs(RtModel *r, double t)
 }
 
 /* The step from t to t + h; its status, 0 ok: NAME_step's own (nonzero when a state after the
-   step, an input or a discrete value is not finite; the caller names which). */
+   step or an input is not finite; the caller names which). */
 static int rt_model_step(RtModel *r, double t)
 {
     return r->m->rt_step(t, r->x, r->d, r->u, r->p) != 0;
@@ -507,7 +510,7 @@ static int rt_write_header(const SpoolModel *m, const char *path)
                "**   4  u32      k, the period (low 32 bits)\n"
                "**   8  f64      model time t0 + k*h, s\n"
                "**  16  i32      status of the step that led to this state: 0 ok, -1 the event iteration\n"
-               "**               did not settle, else the step's status (a state or output not finite)\n"
+               "**               did not settle, 1 a state, discrete variable or output not finite\n"
                "**  20  u32      seq of the input packet applied in this period; 0xFFFFFFFF: none yet\n"
                "**  24  f64[%d]  the outputs at t, from the inputs applied in this period\n"
                "** In each period the runner applies the inputs, runs the event iteration, sends the outputs\n"
@@ -675,7 +678,7 @@ static void rt_report_failure(const SpoolModel *m, const RtModel *r, long k, dou
     if (nfail > RT_MAX_REPORTS)
         return;
     fprintf(stderr, "spool rt: error: period %ld, t = %.10g s: %s (status %d)%s\n", k, t,
-            status == -1 ? "the event iteration did not settle" : "the step left a state or output not finite",
+            status == -1 ? "the event iteration did not settle" : "a state, discrete variable or output not finite",
             status, nfail == RT_MAX_REPORTS ? "; further failures are only counted" : "");
     fprintf(stderr, "  state:");
     for (i = 0; i < m->n_x && i < 32; i++)

@@ -217,8 +217,16 @@ int spool_sim_event(SpoolSim *s, double t, double *x, double *d, const double *u
     if (!m->event)
         return 0;
     r = m->event(t, x, d, u, s->p);
+    if (r >= 0 && (r & 2) && !s->allow_nonfinite) {
+        /* bit 1: a discrete variable is NaN or infinite after the instant
+           (the check NAME_step leaves to NAME_event: only the events write d) */
+        spool_sim_error(s, "model '%s': a discrete variable is NaN or infinite after the event at t = %.10g s "
+                        "(a when or every body assigned it); the run stops (--allow-nonfinite lets it go on)",
+                        m->name, t);
+        return -1;
+    }
     if (r >= 0)
-        return r != 0;
+        return r & 1;
     list[0] = '\0';
     flip = m->n_cond > 0 && m->event_flips ? calloc((size_t)m->n_cond, sizeof *flip) : NULL;
     if (flip) {

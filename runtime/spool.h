@@ -64,7 +64,10 @@ typedef struct SpoolModel {
        which bodies are due (pre-values and next instants kept in d). On 1
        CVODE is restarted and a second CSV row is written at the same t.
        It iterates until nothing changes (held relations included); -1 if
-       that did not happen within its bound: the run stops with an error. */
+       that did not happen within its bound: the run stops with an error.
+       Bit 1 (2) of a result >= 0: a discrete variable is NaN or infinite
+       after the instant (the run stops unless --allow-nonfinite); bit 0 is
+       the change. A hand-written event may return 0 or 1 only. */
     int (*event)(double t, double *x, double *d, const double *u, const double *p);
     /* next sample instant of an every-block strictly after t; HUGE_VAL if none */
     double (*next_sample)(double t, const double *d);
@@ -74,9 +77,9 @@ typedef struct SpoolModel {
                          const double *p, double *y, double *w);
     /* one fixed real-time step of length step (NAME_step), or NULL when not
        generated; rt_step because the double step above holds its length.
-       Returns 0, or nonzero when a state after the step, an input or a
-       discrete variable is NaN or infinite (the caller names which). It
-       changes x and the work area of d, never the discrete memory. */
+       Returns 0, or nonzero when a state after the step or an input is NaN
+       or infinite (the caller names which). It changes x and the work area
+       of d, never the discrete memory: event() tests that (bit 1). */
     int (*rt_step)(double t, double *x, double *d, const double *u, const double *p);
     /* initial equations (0 and NULLs without): n_ieq of them, each as its
        text (name), "" and "file:line" (doc); ieq_state[k] is the index in x

@@ -24,7 +24,7 @@
 **   AT4FTP75_init(t0, &u, &p, &q, &x, &d, &wk);
 **   AT4FTP75_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*AT4FTP75_STEP, with the inputs at t:
-**     status = AT4FTP75_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state, input or discrete variable is not finite
+**     status = AT4FTP75_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
 **     (inputs at t + AT4FTP75_STEP) AT4FTP75_event(t + AT4FTP75_STEP, &x, &d, &wk, &u, &p, &q);
 **     AT4FTP75_outputs_eval(t + AT4FTP75_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -1120,7 +1120,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     const AT4FTP75_params *p, const AT4FTP75_derived *q, double *jac);
 void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
     const AT4FTP75_params *p, const AT4FTP75_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int AT4FTP75_event(double t, AT4FTP75_state *x, AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
     const AT4FTP75_params *p, const AT4FTP75_derived *q);
 /* After AT4FTP75_event returned -1: flip[k] = 1 for each condition (whens, then held relations)
@@ -1130,7 +1131,7 @@ void AT4FTP75_event_flips(double t, AT4FTP75_state *x, AT4FTP75_discrete *d, AT4
     int *flip);
 double AT4FTP75_next_sample(double t, const AT4FTP75_discrete *d);
 /* One fixed step of AT4FTP75_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an output at t is NaN or infinite (one
+   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
    sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
 int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
     const AT4FTP75_params *p, const AT4FTP75_derived *q);

@@ -24,7 +24,7 @@
 **   AT6_init(t0, &u, &p, &q, &x, &d, &wk);
 **   AT6_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*AT6_STEP, with the inputs at t:
-**     status = AT6_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state, input or discrete variable is not finite
+**     status = AT6_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
 **     (inputs at t + AT6_STEP) AT6_event(t + AT6_STEP, &x, &d, &wk, &u, &p, &q);
 **     AT6_outputs_eval(t + AT6_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -533,7 +533,8 @@ int AT6_jac(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, c
     const AT6_params *p, const AT6_derived *q, double *jac);
 void AT6_roots(double t, const AT6_state *x, const AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
     const AT6_params *p, const AT6_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int AT6_event(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
     const AT6_params *p, const AT6_derived *q);
 /* After AT6_event returned -1: flip[k] = 1 for each condition (whens, then held relations)
@@ -543,7 +544,7 @@ void AT6_event_flips(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk, cons
     int *flip);
 double AT6_next_sample(double t, const AT6_discrete *d);
 /* One fixed step of AT6_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an output at t is NaN or infinite (one
+   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
    sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
 int AT6_step(double t, AT6_state *x, const AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
     const AT6_params *p, const AT6_derived *q);

@@ -162,7 +162,7 @@ int BoundedChamber_step(double t, BoundedChamber_state *x, const BoundedChamber_
     x->p += fabs(f1[0] - f0[0]) <= 2 * fabs(f0[0])  /* Heun, or Euler */
         ? 0.5 * BoundedChamber_STEP * (f0[0] + f1[0]) : BoundedChamber_STEP * f0[0];
     }
-    {   /* status: the states, inputs and discrete variables all finite (one sum, one test) */
+    {   /* status: the states and inputs all finite (one sum, one test) */
         const double sum = x->p;
         return sum - sum != 0;
     }

@@ -24,7 +24,7 @@
 **   BoundedChamber_init(t0, &u, &p, &q, &x, &d, &wk);
 **   BoundedChamber_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*BoundedChamber_STEP, with the inputs at t:
-**     status = BoundedChamber_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state, input or discrete variable is not finite
+**     status = BoundedChamber_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
 **     (inputs at t + BoundedChamber_STEP) BoundedChamber_event(t + BoundedChamber_STEP, &x, &d, &wk, &u, &p, &q);
 **     BoundedChamber_outputs_eval(t + BoundedChamber_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -94,7 +94,8 @@ int BoundedChamber_jac(double t, const BoundedChamber_state *x, const BoundedCha
     const BoundedChamber_params *p, const BoundedChamber_derived *q, double *jac);
 void BoundedChamber_roots(double t, const BoundedChamber_state *x, const BoundedChamber_discrete *d, BoundedChamber_work *wk, const BoundedChamber_inputs *u,
     const BoundedChamber_params *p, const BoundedChamber_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int BoundedChamber_event(double t, BoundedChamber_state *x, BoundedChamber_discrete *d, BoundedChamber_work *wk, const BoundedChamber_inputs *u,
     const BoundedChamber_params *p, const BoundedChamber_derived *q);
 /* After BoundedChamber_event returned -1: flip[k] = 1 for each condition (whens, then held relations)
@@ -104,7 +105,7 @@ void BoundedChamber_event_flips(double t, BoundedChamber_state *x, BoundedChambe
     int *flip);
 double BoundedChamber_next_sample(double t, const BoundedChamber_discrete *d);
 /* One fixed step of BoundedChamber_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an output at t is NaN or infinite (one
+   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
    sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
 int BoundedChamber_step(double t, BoundedChamber_state *x, const BoundedChamber_discrete *d, BoundedChamber_work *wk, const BoundedChamber_inputs *u,
     const BoundedChamber_params *p, const BoundedChamber_derived *q);

@@ -1794,7 +1794,7 @@ int Chain_step(double t, Chain_state *x, const Chain_discrete *d, Chain_work *wk
     x->v_20_p += fabs(f1[19] - f0[19]) <= 2 * fabs(f0[19])  /* Heun, or Euler */
         ? 0.5 * Chain_STEP * (f0[19] + f1[19]) : Chain_STEP * f0[19];
     }
-    {   /* status: the states, inputs and discrete variables all finite (one sum, one test) */
+    {   /* status: the states and inputs all finite (one sum, one test) */
         const double sum = (((((x->v_1_p + x->v_2_p) + (x->v_3_p + x->v_4_p)) + ((x->v_5_p + x->v_6_p) + (x->v_7_p + x->v_8_p))) + (((x->v_9_p + x->v_10_p) + (x->v_11_p + x->v_12_p)) + ((x->v_13_p + x->v_14_p) + (x->v_15_p + x->v_16_p)))) + ((x->v_17_p + x->v_18_p) + (x->v_19_p + x->v_20_p)));
         return sum - sum != 0;
     }

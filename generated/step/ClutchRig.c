@@ -731,6 +731,10 @@ int ClutchRig_event(double t, ClutchRig_state *x, ClutchRig_discrete *d, ClutchR
             changed |= r & 1;
             again = r >> 1;
         }
+    if (!again) {   /* the discrete variables all finite (one sum, one test) */
+        const double sum = ((((d->pid_ref_ok + d->pid_e) + (d->pid_kp + d->pid_ki)) + ((d->pid_kd + d->pid_p_cmd) + (d->pid_u_pid + d->pid_integ))) + (d->pid_e_f + d->pid_u_cmd));
+        changed |= (sum - sum != 0) << 1;
+    }
     return again ? -1 : changed;
 }
 
@@ -1073,8 +1077,8 @@ int ClutchRig_step(double t, ClutchRig_state *x, const ClutchRig_discrete *d, Cl
     x->piston_v += ClutchRig_STEP * (two0 ? 1.5 * k0[3] + 0.5 * k2_0[3] : d0[3]);
     x->piston_P += ClutchRig_STEP * (two0 ? 1.5 * k0[4] + 0.5 * k2_0[4] : d0[4]);
     }
-    {   /* status: the states, inputs and discrete variables all finite (one sum, one test) */
-        const double sum = (((((x->pipe_p + x->prv_L) + (x->prv_v + x->piston_x)) + ((x->piston_v + x->piston_P) + (d->pid_ref_ok + d->pid_e))) + (((d->pid_kp + d->pid_ki) + (d->pid_kd + d->pid_p_cmd)) + ((d->pid_u_pid + d->pid_integ) + (d->pid_e_f + d->pid_u_cmd)))) + u->ref);
+    {   /* status: the states and inputs all finite (one sum, one test) */
+        const double sum = (((x->pipe_p + x->prv_L) + (x->prv_v + x->piston_x)) + ((x->piston_v + x->piston_P) + u->ref));
         return sum - sum != 0;
     }
 }

@@ -24,7 +24,7 @@
 **   ClutchRig_init(t0, &u, &p, &q, &x, &d, &wk);
 **   ClutchRig_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*ClutchRig_STEP, with the inputs at t:
-**     status = ClutchRig_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state, input or discrete variable is not finite
+**     status = ClutchRig_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
 **     (inputs at t + ClutchRig_STEP) ClutchRig_event(t + ClutchRig_STEP, &x, &d, &wk, &u, &p, &q);
 **     ClutchRig_outputs_eval(t + ClutchRig_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -291,7 +291,8 @@ int ClutchRig_jac(double t, const ClutchRig_state *x, const ClutchRig_discrete *
     const ClutchRig_params *p, const ClutchRig_derived *q, double *jac);
 void ClutchRig_roots(double t, const ClutchRig_state *x, const ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
     const ClutchRig_params *p, const ClutchRig_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int ClutchRig_event(double t, ClutchRig_state *x, ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
     const ClutchRig_params *p, const ClutchRig_derived *q);
 /* After ClutchRig_event returned -1: flip[k] = 1 for each condition (whens, then held relations)
@@ -301,7 +302,7 @@ void ClutchRig_event_flips(double t, ClutchRig_state *x, ClutchRig_discrete *d, 
     int *flip);
 double ClutchRig_next_sample(double t, const ClutchRig_discrete *d);
 /* One fixed step of ClutchRig_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an output at t is NaN or infinite (one
+   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
    sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
 int ClutchRig_step(double t, ClutchRig_state *x, const ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
     const ClutchRig_params *p, const ClutchRig_derived *q);

@@ -2202,7 +2202,7 @@ int Dct_step(double t, Dct_state *x, const Dct_discrete *d, Dct_work *wk, const 
     x->E_cool += fabs(f1[18] - f0[18]) <= 2 * fabs(f0[18])  /* Heun, or Euler */
         ? 0.5 * Dct_STEP * (f0[18] + f1[18]) : Dct_STEP * f0[18];
     }
-    {   /* status: the states, inputs and discrete variables all finite (one sum, one test) */
+    {   /* status: the states and inputs all finite (one sum, one test) */
         const double sum = (((((x->line_p + x->prv_1_L) + (x->prv_1_v + x->prv_2_L)) + ((x->prv_2_v + x->pis_1_x) + (x->pis_1_v + x->pis_1_P))) + (((x->pis_2_x + x->pis_2_v) + (x->pis_2_P + u->p_ref_1)) + ((u->p_ref_2 + u->slip_1) + (u->slip_2 + u->v)))) + (((x->clu_1_T + x->clu_2_T) + (x->bell_T + x->sump_T)) + ((x->housing_T + x->E_slip) + (x->E_air + x->E_cool))));
         return sum - sum != 0;
     }

@@ -2213,6 +2213,10 @@ int FourRigs_event(double t, FourRigs_state *x, FourRigs_discrete *d, FourRigs_w
             changed |= r & 1;
             again = r >> 1;
         }
+    if (!again) {   /* the discrete variables all finite (one sum, one test) */
+        const double sum = ((((((d->pid_1_ref_ok + d->pid_1_e) + (d->pid_1_kp + d->pid_1_ki)) + ((d->pid_1_kd + d->pid_1_p_cmd) + (d->pid_1_u_pid + d->pid_1_integ))) + (((d->pid_1_e_f + d->pid_1_u_cmd) + (d->pid_2_ref_ok + d->pid_2_e)) + ((d->pid_2_kp + d->pid_2_ki) + (d->pid_2_kd + d->pid_2_p_cmd)))) + ((((d->pid_2_u_pid + d->pid_2_integ) + (d->pid_2_e_f + d->pid_2_u_cmd)) + ((d->pid_3_ref_ok + d->pid_3_e) + (d->pid_3_kp + d->pid_3_ki))) + (((d->pid_3_kd + d->pid_3_p_cmd) + (d->pid_3_u_pid + d->pid_3_integ)) + ((d->pid_3_e_f + d->pid_3_u_cmd) + (d->pid_4_ref_ok + d->pid_4_e))))) + (((d->pid_4_kp + d->pid_4_ki) + (d->pid_4_kd + d->pid_4_p_cmd)) + ((d->pid_4_u_pid + d->pid_4_integ) + (d->pid_4_e_f + d->pid_4_u_cmd))));
+        changed |= (sum - sum != 0) << 1;
+    }
     return again ? -1 : changed;
 }
 
@@ -3352,8 +3356,8 @@ int FourRigs_step(double t, FourRigs_state *x, const FourRigs_discrete *d, FourR
     x->piston_4_v += FourRigs_STEP * (two3 ? 1.5 * k3[3] + 0.5 * k2_3[3] : d3[3]);
     x->piston_4_P += FourRigs_STEP * (two3 ? 1.5 * k3[4] + 0.5 * k2_3[4] : d3[4]);
     }
-    {   /* status: the states, inputs and discrete variables all finite (one sum, one test) */
-        const double sum = (((((((x->pipe_p + x->prv_1_L) + (x->prv_1_v + x->prv_2_L)) + ((x->prv_2_v + x->prv_3_L) + (x->prv_3_v + x->prv_4_L))) + (((x->prv_4_v + x->piston_1_x) + (x->piston_1_v + x->piston_1_P)) + ((x->piston_2_x + x->piston_2_v) + (x->piston_2_P + x->piston_3_x)))) + ((((x->piston_3_v + x->piston_3_P) + (x->piston_4_x + x->piston_4_v)) + ((x->piston_4_P + d->pid_1_ref_ok) + (d->pid_1_e + d->pid_1_kp))) + (((d->pid_1_ki + d->pid_1_kd) + (d->pid_1_p_cmd + d->pid_1_u_pid)) + ((d->pid_1_integ + d->pid_1_e_f) + (d->pid_1_u_cmd + d->pid_2_ref_ok))))) + (((((d->pid_2_e + d->pid_2_kp) + (d->pid_2_ki + d->pid_2_kd)) + ((d->pid_2_p_cmd + d->pid_2_u_pid) + (d->pid_2_integ + d->pid_2_e_f))) + (((d->pid_2_u_cmd + d->pid_3_ref_ok) + (d->pid_3_e + d->pid_3_kp)) + ((d->pid_3_ki + d->pid_3_kd) + (d->pid_3_p_cmd + d->pid_3_u_pid)))) + ((((d->pid_3_integ + d->pid_3_e_f) + (d->pid_3_u_cmd + d->pid_4_ref_ok)) + ((d->pid_4_e + d->pid_4_kp) + (d->pid_4_ki + d->pid_4_kd))) + (((d->pid_4_p_cmd + d->pid_4_u_pid) + (d->pid_4_integ + d->pid_4_e_f)) + ((d->pid_4_u_cmd + u->ref_1) + (u->ref_2 + u->ref_3)))))) + u->ref_4);
+    {   /* status: the states and inputs all finite (one sum, one test) */
+        const double sum = (((((x->pipe_p + x->prv_1_L) + (x->prv_1_v + x->prv_2_L)) + ((x->prv_2_v + x->prv_3_L) + (x->prv_3_v + x->prv_4_L))) + (((x->prv_4_v + x->piston_1_x) + (x->piston_1_v + x->piston_1_P)) + ((x->piston_2_x + x->piston_2_v) + (x->piston_2_P + x->piston_3_x)))) + ((((x->piston_3_v + x->piston_3_P) + (x->piston_4_x + x->piston_4_v)) + ((x->piston_4_P + u->ref_1) + (u->ref_2 + u->ref_3))) + u->ref_4));
         return sum - sum != 0;
     }
 }

@@ -175,7 +175,7 @@ int GearPair_step(double t, GearPair_state *x, const GearPair_discrete *d, GearP
     x->in_w += fabs(f1[0] - f0[0]) <= 2 * fabs(f0[0])  /* Heun, or Euler */
         ? 0.5 * GearPair_STEP * (f0[0] + f1[0]) : GearPair_STEP * f0[0];
     }
-    {   /* status: the states, inputs and discrete variables all finite (one sum, one test) */
+    {   /* status: the states and inputs all finite (one sum, one test) */
         const double sum = x->in_w;
         return sum - sum != 0;
     }

@@ -24,7 +24,7 @@
 **   GearPair_init(t0, &u, &p, &q, &x, &d, &wk);
 **   GearPair_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*GearPair_STEP, with the inputs at t:
-**     status = GearPair_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state, input or discrete variable is not finite
+**     status = GearPair_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
 **     (inputs at t + GearPair_STEP) GearPair_event(t + GearPair_STEP, &x, &d, &wk, &u, &p, &q);
 **     GearPair_outputs_eval(t + GearPair_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -110,7 +110,8 @@ int GearPair_jac(double t, const GearPair_state *x, const GearPair_discrete *d, 
     const GearPair_params *p, const GearPair_derived *q, double *jac);
 void GearPair_roots(double t, const GearPair_state *x, const GearPair_discrete *d, GearPair_work *wk, const GearPair_inputs *u,
     const GearPair_params *p, const GearPair_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int GearPair_event(double t, GearPair_state *x, GearPair_discrete *d, GearPair_work *wk, const GearPair_inputs *u,
     const GearPair_params *p, const GearPair_derived *q);
 /* After GearPair_event returned -1: flip[k] = 1 for each condition (whens, then held relations)
@@ -120,7 +121,7 @@ void GearPair_event_flips(double t, GearPair_state *x, GearPair_discrete *d, Gea
     int *flip);
 double GearPair_next_sample(double t, const GearPair_discrete *d);
 /* One fixed step of GearPair_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an output at t is NaN or infinite (one
+   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
    sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
 int GearPair_step(double t, GearPair_state *x, const GearPair_discrete *d, GearPair_work *wk, const GearPair_inputs *u,
     const GearPair_params *p, const GearPair_derived *q);

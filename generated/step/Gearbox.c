@@ -132,6 +132,10 @@ int Gearbox_event(double t, Gearbox_state *x, Gearbox_discrete *d, Gearbox_work 
             changed |= r & 1;
             again = r >> 1;
         }
+    if (!again) {   /* the discrete variables all finite (one sum, one test) */
+        const double sum = ((d->ticks + d->phase) + d->gear);
+        changed |= (sum - sum != 0) << 1;
+    }
     return again ? -1 : changed;
 }
 
@@ -191,8 +195,8 @@ int Gearbox_step(double t, Gearbox_state *x, const Gearbox_discrete *d, Gearbox_
     x->v += fabs(f1[0] - f0[0]) <= 2 * fabs(f0[0])  /* Heun, or Euler */
         ? 0.5 * Gearbox_STEP * (f0[0] + f1[0]) : Gearbox_STEP * f0[0];
     }
-    {   /* status: the states, inputs and discrete variables all finite (one sum, one test) */
-        const double sum = ((d->ticks + d->phase) + (d->gear + x->v));
+    {   /* status: the states and inputs all finite (one sum, one test) */
+        const double sum = x->v;
         return sum - sum != 0;
     }
 }

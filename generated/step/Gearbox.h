@@ -24,7 +24,7 @@
 **   Gearbox_init(t0, &u, &p, &q, &x, &d, &wk);
 **   Gearbox_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*Gearbox_STEP, with the inputs at t:
-**     status = Gearbox_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state, input or discrete variable is not finite
+**     status = Gearbox_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
 **     (inputs at t + Gearbox_STEP) Gearbox_event(t + Gearbox_STEP, &x, &d, &wk, &u, &p, &q);
 **     Gearbox_outputs_eval(t + Gearbox_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -98,7 +98,8 @@ int Gearbox_jac(double t, const Gearbox_state *x, const Gearbox_discrete *d, Gea
     const Gearbox_params *p, const Gearbox_derived *q, double *jac);
 void Gearbox_roots(double t, const Gearbox_state *x, const Gearbox_discrete *d, Gearbox_work *wk, const Gearbox_inputs *u,
     const Gearbox_params *p, const Gearbox_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int Gearbox_event(double t, Gearbox_state *x, Gearbox_discrete *d, Gearbox_work *wk, const Gearbox_inputs *u,
     const Gearbox_params *p, const Gearbox_derived *q);
 /* After Gearbox_event returned -1: flip[k] = 1 for each condition (whens, then held relations)
@@ -108,7 +109,7 @@ void Gearbox_event_flips(double t, Gearbox_state *x, Gearbox_discrete *d, Gearbo
     int *flip);
 double Gearbox_next_sample(double t, const Gearbox_discrete *d);
 /* One fixed step of Gearbox_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an output at t is NaN or infinite (one
+   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
    sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
 int Gearbox_step(double t, Gearbox_state *x, const Gearbox_discrete *d, Gearbox_work *wk, const Gearbox_inputs *u,
     const Gearbox_params *p, const Gearbox_derived *q);

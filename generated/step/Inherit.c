@@ -177,7 +177,7 @@ int Inherit_step(double t, Inherit_state *x, const Inherit_discrete *d, Inherit_
     x->slow_y += fabs(f1[1] - f0[1]) <= 2 * fabs(f0[1])  /* Heun, or Euler */
         ? 0.5 * Inherit_STEP * (f0[1] + f1[1]) : Inherit_STEP * f0[1];
     }
-    {   /* status: the states, inputs and discrete variables all finite (one sum, one test) */
+    {   /* status: the states and inputs all finite (one sum, one test) */
         const double sum = (x->plant_lag_y + x->slow_y);
         return sum - sum != 0;
     }

@@ -24,7 +24,7 @@
 **   Inherit_init(t0, &u, &p, &q, &x, &d, &wk);
 **   Inherit_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*Inherit_STEP, with the inputs at t:
-**     status = Inherit_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state, input or discrete variable is not finite
+**     status = Inherit_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
 **     (inputs at t + Inherit_STEP) Inherit_event(t + Inherit_STEP, &x, &d, &wk, &u, &p, &q);
 **     Inherit_outputs_eval(t + Inherit_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -100,7 +100,8 @@ int Inherit_jac(double t, const Inherit_state *x, const Inherit_discrete *d, Inh
     const Inherit_params *p, const Inherit_derived *q, double *jac);
 void Inherit_roots(double t, const Inherit_state *x, const Inherit_discrete *d, Inherit_work *wk, const Inherit_inputs *u,
     const Inherit_params *p, const Inherit_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int Inherit_event(double t, Inherit_state *x, Inherit_discrete *d, Inherit_work *wk, const Inherit_inputs *u,
     const Inherit_params *p, const Inherit_derived *q);
 /* After Inherit_event returned -1: flip[k] = 1 for each condition (whens, then held relations)
@@ -110,7 +111,7 @@ void Inherit_event_flips(double t, Inherit_state *x, Inherit_discrete *d, Inheri
     int *flip);
 double Inherit_next_sample(double t, const Inherit_discrete *d);
 /* One fixed step of Inherit_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an output at t is NaN or infinite (one
+   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
    sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
 int Inherit_step(double t, Inherit_state *x, const Inherit_discrete *d, Inherit_work *wk, const Inherit_inputs *u,
     const Inherit_params *p, const Inherit_derived *q);

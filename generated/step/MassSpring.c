@@ -173,7 +173,7 @@ int MassSpring_step(double t, MassSpring_state *x, const MassSpring_discrete *d,
     x->v += fabs(f1[1] - f0[1]) <= 2 * fabs(f0[1])  /* Heun, or Euler */
         ? 0.5 * MassSpring_STEP * (f0[1] + f1[1]) : MassSpring_STEP * f0[1];
     }
-    {   /* status: the states, inputs and discrete variables all finite (one sum, one test) */
+    {   /* status: the states and inputs all finite (one sum, one test) */
         const double sum = (x->x + x->v);
         return sum - sum != 0;
     }

@@ -210,7 +210,7 @@ int OrificeDrain_step(double t, OrificeDrain_state *x, const OrificeDrain_discre
     x->vol_p += fabs(f1[0] - f0[0]) <= 2 * fabs(f0[0])  /* Heun, or Euler */
         ? 0.5 * OrificeDrain_STEP * (f0[0] + f1[0]) : OrificeDrain_STEP * f0[0];
     }
-    {   /* status: the states, inputs and discrete variables all finite (one sum, one test) */
+    {   /* status: the states and inputs all finite (one sum, one test) */
         const double sum = x->vol_p;
         return sum - sum != 0;
     }

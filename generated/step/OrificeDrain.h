@@ -24,7 +24,7 @@
 **   OrificeDrain_init(t0, &u, &p, &q, &x, &d, &wk);
 **   OrificeDrain_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*OrificeDrain_STEP, with the inputs at t:
-**     status = OrificeDrain_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state, input or discrete variable is not finite
+**     status = OrificeDrain_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
 **     (inputs at t + OrificeDrain_STEP) OrificeDrain_event(t + OrificeDrain_STEP, &x, &d, &wk, &u, &p, &q);
 **     OrificeDrain_outputs_eval(t + OrificeDrain_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -107,7 +107,8 @@ int OrificeDrain_jac(double t, const OrificeDrain_state *x, const OrificeDrain_d
     const OrificeDrain_params *p, const OrificeDrain_derived *q, double *jac);
 void OrificeDrain_roots(double t, const OrificeDrain_state *x, const OrificeDrain_discrete *d, OrificeDrain_work *wk, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, const OrificeDrain_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int OrificeDrain_event(double t, OrificeDrain_state *x, OrificeDrain_discrete *d, OrificeDrain_work *wk, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, const OrificeDrain_derived *q);
 /* After OrificeDrain_event returned -1: flip[k] = 1 for each condition (whens, then held relations)
@@ -117,7 +118,7 @@ void OrificeDrain_event_flips(double t, OrificeDrain_state *x, OrificeDrain_disc
     int *flip);
 double OrificeDrain_next_sample(double t, const OrificeDrain_discrete *d);
 /* One fixed step of OrificeDrain_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an output at t is NaN or infinite (one
+   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
    sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
 int OrificeDrain_step(double t, OrificeDrain_state *x, const OrificeDrain_discrete *d, OrificeDrain_work *wk, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, const OrificeDrain_derived *q);

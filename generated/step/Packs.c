@@ -243,7 +243,7 @@ int Packs_step(double t, Packs_state *x, const Packs_discrete *d, Packs_work *wk
     x->c_4_p += fabs(f1[3] - f0[3]) <= 2 * fabs(f0[3])  /* Heun, or Euler */
         ? 0.5 * Packs_STEP * (f0[3] + f1[3]) : Packs_STEP * f0[3];
     }
-    {   /* status: the states, inputs and discrete variables all finite (one sum, one test) */
+    {   /* status: the states and inputs all finite (one sum, one test) */
         const double sum = ((x->c_1_p + x->c_2_p) + (x->c_3_p + x->c_4_p));
         return sum - sum != 0;
     }

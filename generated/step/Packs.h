@@ -24,7 +24,7 @@
 **   Packs_init(t0, &u, &p, &q, &x, &d, &wk);
 **   Packs_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*Packs_STEP, with the inputs at t:
-**     status = Packs_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state, input or discrete variable is not finite
+**     status = Packs_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
 **     (inputs at t + Packs_STEP) Packs_event(t + Packs_STEP, &x, &d, &wk, &u, &p, &q);
 **     Packs_outputs_eval(t + Packs_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -142,7 +142,8 @@ int Packs_jac(double t, const Packs_state *x, const Packs_discrete *d, Packs_wor
     const Packs_params *p, const Packs_derived *q, double *jac);
 void Packs_roots(double t, const Packs_state *x, const Packs_discrete *d, Packs_work *wk, const Packs_inputs *u,
     const Packs_params *p, const Packs_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int Packs_event(double t, Packs_state *x, Packs_discrete *d, Packs_work *wk, const Packs_inputs *u,
     const Packs_params *p, const Packs_derived *q);
 /* After Packs_event returned -1: flip[k] = 1 for each condition (whens, then held relations)
@@ -152,7 +153,7 @@ void Packs_event_flips(double t, Packs_state *x, Packs_discrete *d, Packs_work *
     int *flip);
 double Packs_next_sample(double t, const Packs_discrete *d);
 /* One fixed step of Packs_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an output at t is NaN or infinite (one
+   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
    sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
 int Packs_step(double t, Packs_state *x, const Packs_discrete *d, Packs_work *wk, const Packs_inputs *u,
     const Packs_params *p, const Packs_derived *q);

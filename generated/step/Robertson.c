@@ -234,7 +234,7 @@ int Robertson_step(double t, Robertson_state *x, const Robertson_discrete *d, Ro
     x->y3 += fabs(f1[2] - f0[2]) <= 2 * fabs(f0[2])  /* Heun, or Euler */
         ? 0.5 * Robertson_STEP * (f0[2] + f1[2]) : Robertson_STEP * f0[2];
     }
-    {   /* status: the states, inputs and discrete variables all finite (one sum, one test) */
+    {   /* status: the states and inputs all finite (one sum, one test) */
         const double sum = ((x->y1 + x->y2) + x->y3);
         return sum - sum != 0;
     }

@@ -24,7 +24,7 @@
 **   Robertson_init(t0, &u, &p, &q, &x, &d, &wk);
 **   Robertson_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*Robertson_STEP, with the inputs at t:
-**     status = Robertson_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state, input or discrete variable is not finite
+**     status = Robertson_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
 **     (inputs at t + Robertson_STEP) Robertson_event(t + Robertson_STEP, &x, &d, &wk, &u, &p, &q);
 **     Robertson_outputs_eval(t + Robertson_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -96,7 +96,8 @@ int Robertson_jac(double t, const Robertson_state *x, const Robertson_discrete *
     const Robertson_params *p, const Robertson_derived *q, double *jac);
 void Robertson_roots(double t, const Robertson_state *x, const Robertson_discrete *d, Robertson_work *wk, const Robertson_inputs *u,
     const Robertson_params *p, const Robertson_derived *q, double *g);
-/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
+/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
+   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
 int Robertson_event(double t, Robertson_state *x, Robertson_discrete *d, Robertson_work *wk, const Robertson_inputs *u,
     const Robertson_params *p, const Robertson_derived *q);
 /* After Robertson_event returned -1: flip[k] = 1 for each condition (whens, then held relations)
@@ -106,7 +107,7 @@ void Robertson_event_flips(double t, Robertson_state *x, Robertson_discrete *d, 
     int *flip);
 double Robertson_next_sample(double t, const Robertson_discrete *d);
 /* One fixed step of Robertson_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an output at t is NaN or infinite (one
+   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
    sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
 int Robertson_step(double t, Robertson_state *x, const Robertson_discrete *d, Robertson_work *wk, const Robertson_inputs *u,
     const Robertson_params *p, const Robertson_derived *q);

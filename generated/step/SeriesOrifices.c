@@ -536,7 +536,7 @@ int SeriesOrifices_step(double t, SeriesOrifices_state *x, const SeriesOrifices_
     (void)col;
     }
     x->vol_p += dx[0];
-    {   /* status: the states, inputs and discrete variables all finite (one sum, one test) */
+    {   /* status: the states and inputs all finite (one sum, one test) */
         const double sum = x->vol_p;
         return sum - sum != 0;
     }

@@ -363,7 +363,7 @@ int SteadyStart_step(double t, SteadyStart_state *x, const SteadyStart_discrete 
     x->lag_y += fabs(f1[1] - f0[1]) <= 2 * fabs(f0[1])  /* Heun, or Euler */
         ? 0.5 * SteadyStart_STEP * (f0[1] + f1[1]) : SteadyStart_STEP * f0[1];
     }
-    {   /* status: the states, inputs and discrete variables all finite (one sum, one test) */
+    {   /* status: the states and inputs all finite (one sum, one test) */
         const double sum = (x->vol_p + x->lag_y);
         return sum - sum != 0;
     }

@@ -6,13 +6,17 @@
 ** T_NAN. It checks that
 **   1. ClutchRig_step returns 0 on every clean step and on every step before
 **      and well after the NaN, and nonzero on each of the 10 steps that read
-**      the NaN reference (issue 10 item 3: the status reports it);
-**   2. from 100 ms after the reference is valid again to the end of the run,
+**      the NaN reference (issue 10 item 3: the status reports it, through the
+**      input: the step's sum is the states and inputs);
+**   2. ClutchRig_event never sets bit 1 of its result (a discrete variable
+**      not finite after the instant: the check the step leaves to the
+**      event), in either run: ClutchPID keeps its memory finite;
+**   3. from 100 ms after the reference is valid again to the end of the run,
 **      every output is within TOL of the clean run, and over the last 100 ms
 **      within TOL_END (ClutchPID's anti-windup: neither the integral nor the
 **      derivative filter keeps the NaN; with the PID of before, whose integral
 **      stayed NaN, the command stuck at u_lo and this failed by ~100 %).
-** Prints the largest deviations, scaled as in 2.
+** Prints the largest deviations, scaled as in 3.
 */
 #include <math.h>
 #include <stdio.h>
@@ -43,7 +47,7 @@ enum {
 #define TOL_END 1e-5
 enum { K_END = N_STEPS - 100 };
 
-static int run(int inject, double y_out[][ClutchRig_NY], int *status)
+static int run(int inject, double y_out[][ClutchRig_NY], int *status, int *ev_nonfinite)
 {
     ClutchRig_params p;
     ClutchRig_derived q;
@@ -53,14 +57,15 @@ static int run(int inject, double y_out[][ClutchRig_NY], int *status)
     ClutchRig_work wk;
     ClutchRig_outputs y;
     const double h = ClutchRig_STEP;
-    int n;
+    int n, ev;
 
     ClutchRig_params_default(&p);
     ClutchRig_params_derive(&p, &q);
     ClutchRig_inputs_default(0, &p, &q, &u);
     ClutchRig_init(0, &u, &p, &q, &x, &d, &wk);
-    if (ClutchRig_event(0, &x, &d, &wk, &u, &p, &q) < 0)
+    if ((ev = ClutchRig_event(0, &x, &d, &wk, &u, &p, &q)) < 0)
         return 1;
+    *ev_nonfinite = (ev & 2) != 0;
     for (n = 0; n < N_STEPS; n++) {
         const double t = n * h, t1 = (n + 1) * h;
         /* the inputs at t for the step; the NaN for steps K_NAN .. K_NAN + N_NAN - 1 */
@@ -72,8 +77,9 @@ static int run(int inject, double y_out[][ClutchRig_NY], int *status)
         ClutchRig_inputs_default(t1, &p, &q, &u);
         if (inject && n + 1 >= K_NAN && n + 1 < K_NAN + N_NAN)
             u.ref = NAN;
-        if (ClutchRig_event(t1, &x, &d, &wk, &u, &p, &q) < 0)
+        if ((ev = ClutchRig_event(t1, &x, &d, &wk, &u, &p, &q)) < 0)
             return 1;
+        *ev_nonfinite += (ev & 2) != 0;
         ClutchRig_outputs_eval(t1, &x, &d, &wk, &u, &p, &q, &y, NULL);
         memcpy(y_out[n], &y, sizeof y);
     }
@@ -85,11 +91,16 @@ int main(void)
     static double clean[N_STEPS][ClutchRig_NY], bad[N_STEPS][ClutchRig_NY];
     static int st_clean[N_STEPS], st_bad[N_STEPS];
     double scale[ClutchRig_NY] = { 0 }, tol[ClutchRig_NY], worst = 0, worst_end = 0;
-    int n, i, fail = 0, late = 0, worst_i = 0, worst_n = 0, reported = 0;
+    int n, i, fail = 0, late = 0, worst_i = 0, worst_n = 0, reported = 0, ev_clean = 0, ev_bad = 0;
 
-    if (run(0, clean, st_clean) != 0 || run(1, bad, st_bad) != 0) {
+    if (run(0, clean, st_clean, &ev_clean) != 0 || run(1, bad, st_bad, &ev_bad) != 0) {
         printf("FAIL: the event iteration did not settle\n");
         return 1;
+    }
+    if (ev_clean != 0 || ev_bad != 0) {
+        printf("FAIL: ClutchRig_event reported a non-finite discrete variable (bit 1) %d times in the clean run, "
+               "%d times in the NaN run\n", ev_clean, ev_bad);
+        fail = 1;
     }
     for (n = 0; n < N_STEPS; n++) {
         if (st_clean[n] != 0) {

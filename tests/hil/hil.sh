@@ -79,7 +79,7 @@ case_nan_status() {
     build || return
     "$tmp/client" "$tmp/rig/ClutchRig_rt" "$tmp" 0.5 nan || { cat "$tmp/runner.err"; bad "the client's checks (above)"; return; }
     ok "nonzero status in the packets of the NaN periods, exit status 1"
-    grep -q "^spool rt: error: period [0-9]*, t = [0-9.e-]* s: the step left a state or output not finite (status 1)" \
+    grep -q "^spool rt: error: period [0-9]*, t = [0-9.e-]* s: a state, discrete variable or output not finite (status 1)" \
         "$tmp/runner.err" && grep -q "^  state: pipe.p = " "$tmp/runner.err" && grep -q "^  inputs: ref = nan" "$tmp/runner.err" &&
         ok "the failure reported with period, time, state and inputs" || { cat "$tmp/runner.err"; bad "no failure report"; }
     grep -q "^  failed_steps=[1-9]" "$tmp/runner.out" && ok "failed steps counted: $(grep -o 'failed_steps=[0-9]*' "$tmp/runner.out")" ||
