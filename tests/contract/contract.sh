@@ -134,6 +134,48 @@ M
     [ ! -e "$tmp/out.csv" ] && ok "no result written" || bad "a result was written after the NaN"
 }
 
+# A discrete variable that turns NaN is the event's to report (NAME_step
+# takes d const; the step's status sums the states and inputs only): bit 1
+# of NAME_event's result, and spool run stops on it with the time, under
+# CVODE and --solver rt alike, writing no result; --allow-nonfinite goes on.
+case_nan_discrete() {
+    cat >"$tmp/nand.spool" <<'M'
+// A sampled memory that turns NaN at 6 ms while the state stays finite.
+model NanDiscrete {
+    discrete z: 1 = 0;
+    state x = 0;
+    every 1 ms { z = sqrt((5.5 ms - time)/(1 s)); }
+    der(x) = -x/(1 s);
+    output y = x;
+}
+M
+    "$spool" compile "$tmp/nand.spool" -o "$tmp/nd" --step 1ms --horizon 5ms --no-verify 2>"$tmp/c.err" ||
+        { bad "spool compile --step failed: $(cat "$tmp/c.err")"; return; }
+    sed -n '/^int NanDiscrete_event(/,/^}/p' "$tmp/nd/NanDiscrete.c" >"$tmp/event.c"
+    grep -q 'const double sum = d->z;' "$tmp/event.c" && grep -q 'changed |= (sum - sum != 0) << 1;' "$tmp/event.c" &&
+        ok "NanDiscrete_event tests the discrete variables" || bad "no discrete test in NanDiscrete_event"
+    sed -n '/^int NanDiscrete_step(/,/^}/p' "$tmp/nd/NanDiscrete.c" >"$tmp/step.c"
+    grep -q 'const double sum = ' "$tmp/step.c" && ! grep -q 'd->z' "$tmp/step.c" &&
+        ok "the step's status sum leaves the discrete variable out" || bad "the step's status: $(grep -A1 'status:' "$tmp/step.c")"
+    # (the reference run of the partition stops before the NaN: --horizon 5ms)
+    for solver in cvode rt; do
+        rm -f "$tmp/out.csv"
+        opt=""; [ $solver = rt ] && opt="--step 1ms --horizon 5ms --no-verify"
+        if "$spool" run "$tmp/nand.spool" --solver $solver $opt --stop 0.02 --output "$tmp/out.csv" \
+                --no-progress 2>"$tmp/run.err"; then
+            bad "--solver $solver with a NaN discrete variable succeeded"
+        elif grep -q "^spool: error: model 'NanDiscrete': a discrete variable is NaN or infinite after the event at t = 0.006 s" \
+                "$tmp/run.err"; then
+            ok "--solver $solver stops: $(head -n 1 "$tmp/run.err")"
+        else
+            bad "--solver $solver: $(cat "$tmp/run.err")"
+        fi
+        [ ! -e "$tmp/out.csv" ] && ok "--solver $solver: no result written" || bad "--solver $solver: a result was written"
+    done
+    "$spool" run "$tmp/nand.spool" --solver rt --step 1ms --horizon 5ms --no-verify --stop 0.02 --allow-nonfinite --output "$tmp/out.csv" \
+            --no-progress 2>"$tmp/run.err" && ok "--allow-nonfinite runs on" || bad "--allow-nonfinite: $(cat "$tmp/run.err")"
+}
+
 command -v "case_$case" >/dev/null 2>&1 || { echo "contract.sh: no case '$case'"; exit 2; }
 case_"$case"
 echo "$pass passed, $fail failed"
