@@ -590,6 +590,15 @@ const char *driver_seconds(Arena *a, double x)
 ** true trajectory; the output CSV is thrown away with the directory, the
 ** Jacobian file is analysed before that.
 */
+static int has_reduced(const StiffResult *r)
+{
+    int i;
+    for (i = 0; i < r->n; i++)
+        if (r->st[i].group == GROUP_REDUCED)
+            return 1;
+    return 0;
+}
+
 int driver_stiffness(Arena *a, const Schedule *s, const char *model_path, double step, double horizon,
                      const char *input_csv, StiffResult *out)
 {
@@ -597,7 +606,7 @@ int driver_stiffness(Arena *a, const Schedule *s, const char *model_path, double
     ArgVec av = {NULL, 0, 0};
     EmitOptions eo;
     char *dir, *exe, *jac;
-    int rc = 1, status;
+    int rc = 1, status, jac_arg;
 
     memset(out, 0, sizeof *out);
     if (!(horizon > 0) || !isfinite(horizon)) {
@@ -625,6 +634,7 @@ int driver_stiffness(Arena *a, const Schedule *s, const char *model_path, double
     argv_push(a, &av, "--output");
     argv_push(a, &av, arena_printf(a, "%s/reference.csv", dir));
     argv_push(a, &av, "--jacobians");
+    jac_arg = av.n;
     argv_push(a, &av, jac);
     argv_push(a, &av, "--no-progress");
     argv_push(a, &av, "--no-partial");          /* the directory is removed: no rows to point to */
@@ -642,6 +652,26 @@ int driver_stiffness(Arena *a, const Schedule *s, const char *model_path, double
         goto clean;
     }
     rc = stiff_analyse(a, s, jac, step, out);
+    if (rc == 0 && has_reduced(out)) {
+        /* the reduced states over every CVODE step of the same run (a fold
+           lies between two samples): again with --jacobians-steps */
+        const char *steps = arena_printf(a, "%s/jacobians_steps.txt", dir);
+        av.v[jac_arg] = (char *)steps;
+        argv_push(a, &av, "--jacobians-steps");
+        status = driver_simulate(a, exe, av.v, av.n);
+        if (status == 128 + SIGINT || driver_stop) {
+            diag_plain_error("interrupted");
+            rc = 1;
+            goto clean;
+        }
+        if (status != 0) {
+            diag_plain_error("the reference run of '%s' under CVODE (every step, for the reduced states) failed "
+                             "(exit status %d)", model_path, status);
+            rc = 1;
+            goto clean;
+        }
+        rc = stiff_fold_check(a, s, steps, out);
+    }
 clean:
     driver_clean(dir);
 done:

@@ -65,6 +65,7 @@ static const char usage_text[] =
     "  --output FILE, -o FILE  result CSV (default: standard output)\n"
     "  --all                 write every variable, not only the outputs\n"
     "  --jacobians FILE      also write t, the states and the Jacobian at every output row (spool report reads it)\n"
+    "  --jacobians-steps     write them at every internal CVODE step instead (the reference run's fold check)\n"
     "  --set NAME=VALUE      override a parameter, in SI units (repeatable; also -p)\n"
     "  --no-progress         no progress lines on standard error\n"
     "  --allow-nonfinite     write NaN/Inf values instead of stopping (exit 1) at the first one\n"
@@ -160,6 +161,7 @@ static const Option options[] = {
     {"-o",            OPT_SIM,     VAL_TEXT,     ON(CMD_RUN), 0, "--output"},
     {"--all",         OPT_SIM,     VAL_NONE,     SIM_CMD, 0, NULL},
     {"--jacobians",   OPT_SIM,     VAL_TEXT,     ON(CMD_RUN), 0, NULL},
+    {"--jacobians-steps", OPT_SIM, VAL_NONE,     ON(CMD_RUN), 0, NULL},
     {"--set",         OPT_SIM,     VAL_SET,      STEP_CMD, 0, NULL},
     {"-p",            OPT_SIM,     VAL_SET,      STEP_CMD, 0, "--set"},
     {"--no-progress", OPT_SIM,     VAL_NONE,     SIM_CMD, 0, NULL},

@@ -622,12 +622,18 @@ typedef struct StiffResult {
                                                      0: none (an undamped or growing oscillation), inf: any */
     double t_unstable;                            /* h_explicit 0: the first point that makes it so */
     double *J;                                    /* the sampled Jacobians, npoints of n*n column-major */
+    int nsteps;                                   /* CVODE steps the reduced set was checked at (0: none) */
 } StiffResult;
 
 /* Classify the states of s for step h from Jacobians sampled along a
    reference run (file written by a simulator's --jacobians option).
    Annotations @reduce/@implicit/@explicit override. 0 ok, 1 after an error. */
 int stiff_analyse(Arena *a, const Schedule *s, const char *samples_path, double h, StiffResult *out);
+/* The reduced states of out checked at every CVODE step of the reference
+   run (a --jacobians-steps file): where J_RR's eigenvalues are not all fast
+   (h*|lambda| >= 5) and decaying, a fold, the state leaves the reduced
+   group. 0 ok, 1 after an error. */
+int stiff_fold_check(Arena *a, const Schedule *s, const char *steps_path, StiffResult *out);
 void stiff_report(FILE *f, const Schedule *s, const StiffResult *r);
 /* Eigenvalues lr[k] + i*li[k] of the n x n column-major J and participation
    factors P[i + k*n] of state i in mode k (each mode's column sums to 1);

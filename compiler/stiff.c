@@ -600,6 +600,99 @@ int stiff_analyse(Arena *a, const Schedule *s, const char *samples_path, double 
     return 0;
 }
 
+/* ------------------------------------------------------------- folds */
+
+/*
+** The reduced set over the whole reference trajectory (every internal CVODE
+** step, a --jacobians-steps file), not only the sampled points: a quasi-
+** steady manifold that folds (VDPOL: J_RR = (1 - y1^2)/eps -> 0 at |y1| = 1)
+** is crossed between two samples, and a condition number cannot see a fold
+** of a 1 x 1 block. At every step the eigenvalues of J_RR (the quasi-steady
+** subsystem with the other states frozen) must all satisfy
+**   h*|lambda| >= REDUCE_MIN  the same bound as a reduced candidate's modes:
+**                             the manifold attracts within one step (e^-5).
+**                             An eigenvalue of J_RR passes through 0 at a
+**                             fold, so this fails before J_RR is singular,
+**                             a factor REDUCE_MIN/(h*|lambda|) earlier the
+**                             smaller the step;
+**   Re(lambda) < 0            an attracting manifold (the far side of a
+**                             fold repels: the jump itself).
+** Where one does not, the reduced state most involved in the offending
+** mode (largest participation in J_RR's mode) becomes implicit with the
+** reason, and every point is checked again from the first; then reduced_set
+** checks J_RR's condition at every step too. Annotated @reduce states stay,
+** with a warning in their reason. Returns 0, or 1 after an error reading
+** the file.
+*/
+int stiff_fold_check(Arena *a, const Schedule *s, const char *steps_path, StiffResult *out)
+{
+    const FlatSystem *fs = s->fs;
+    const int n = s->nstates;
+    const double h = out->h;
+    Samples sm;
+    int *inR = arena_alloc(a, (size_t)(n + 1) * sizeof *inR), *R = arena_alloc(a, (size_t)(n + 1) * sizeof *R);
+    double *B = arena_alloc(a, ((size_t)n * n + 1) * sizeof *B);
+    double *lr = arena_alloc(a, (size_t)(n + 1) * sizeof *lr), *li = arena_alloc(a, (size_t)(n + 1) * sizeof *li);
+    double *P = arena_alloc(a, ((size_t)n * n + 1) * sizeof *P);
+    int *warned = arena_alloc(a, (size_t)(n + 1) * sizeof *warned);
+    int i, changed = 1;
+
+    for (i = 0; i < n; i++)
+        inR[i] = out->st[i].group == GROUP_REDUCED;
+    if (samples_read(a, steps_path, s, &sm) != 0)
+        return 1;
+    out->nsteps = sm.npoints;
+    while (changed) {
+        int m = 0, pt;
+        changed = 0;
+        for (i = 0; i < n; i++)
+            if (inR[i])
+                R[m++] = i;
+        for (pt = 0; pt < sm.npoints && m > 0 && !changed; pt++) {
+            const double *J = sm.J + (size_t)pt * n * n;
+            int x, y, k, bad = -1, best = -1;
+            for (x = 0; x < m; x++)
+                for (y = 0; y < m; y++)
+                    B[x + (size_t)y * m] = J[R[x] + (size_t)R[y] * n];
+            if (stiff_modes(m, B, lr, li, P, NULL) != 0)
+                continue;                         /* LAPACK failed: reduced_set's SVD judges this point */
+            for (k = 0; k < m; k++)
+                if (h * hypot(lr[k], li[k]) < REDUCE_MIN || lr[k] >= 0) {
+                    if (bad < 0 || hypot(lr[k], li[k]) < hypot(lr[bad], li[bad]))
+                        bad = k;
+                }
+            if (bad < 0)
+                continue;
+            for (x = 0; x < m; x++)               /* near-ties go to the first */
+                if (fs->vars[s->states[R[x]]].annot != ANN_REDUCE &&
+                    (best < 0 || P[x + (size_t)bad * m] > P[best + (size_t)bad * m] * (1 + 1e-9)))
+                    best = x;
+            {
+                const char *why = lr[bad] >= 0
+                    ? arena_printf(a, "repelling: Re(lambda) = %.3g /s of its Jacobian J_RR", lr[bad])
+                    : arena_printf(a, "h*|lambda| = %.3g of its Jacobian J_RR (limit %g)", h * hypot(lr[bad], li[bad]),
+                                   REDUCE_MIN);
+                if (best < 0) {                   /* only annotated states: keep them, say so once */
+                    for (x = 0; x < m; x++)
+                        if (!warned[R[x]]) {
+                            out->st[R[x]].reason = arena_printf(a, "annotated @reduce (warning: quasi-steady equation "
+                                                                "near a fold at t = %.6g s, %s)", sm.t[pt], why);
+                            warned[R[x]] = 1;
+                        }
+                    continue;
+                }
+                inR[R[best]] = 0;
+                out->st[R[best]].group = GROUP_IMPLICIT;
+                out->st[R[best]].reason = arena_printf(a, "fast, but its quasi-steady equation is near a fold at "
+                                                       "t = %.6g s (%s)", sm.t[pt], why);
+                changed = 1;
+            }
+        }
+    }
+    reduced_set(a, s, &sm, inR, out->st);
+    return 0;
+}
+
 /* ------------------------------------------------------------- report */
 
 static const char *const group_name[] = {"explicit", "implicit", "reduced"};   /* ORDER GROUP */
@@ -648,6 +741,9 @@ void stiff_report(FILE *f, const Schedule *s, const StiffResult *r)
     else
         fprintf(f, "largest stable explicit-Euler step: %.3g s\n", r->h_explicit);
     fprintf(f, "operating points: %d, t = %g to %g s\n", r->npoints, r->t_first, r->t_last);
+    if (r->nsteps > 0)
+        fprintf(f, "reduced states checked at every CVODE step of the reference run: %d steps (fold check)\n",
+                r->nsteps);
     arena_free(a);
 }
 

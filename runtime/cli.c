@@ -11,7 +11,7 @@
 /* ORDER OPT: the enum, the table below and the switch in spool_main */
 enum {
     OPT_SOLVER, OPT_STEP, OPT_STOP, OPT_T0, OPT_RTOL, OPT_ATOL, OPT_INPUT, OPT_OUTPUT,
-    OPT_SAMPLE, OPT_TIMES, OPT_ALL, OPT_SET, OPT_NO_PROGRESS, OPT_HELP, OPT_LIST, OPT_JACOBIANS,
+    OPT_SAMPLE, OPT_TIMES, OPT_ALL, OPT_SET, OPT_NO_PROGRESS, OPT_HELP, OPT_LIST, OPT_JACOBIANS, OPT_JACOBIANS_STEPS,
     OPT_ALLOW_NONFINITE, OPT_MAX_ROWS, OPT_NO_PARTIAL
 };
 
@@ -26,7 +26,7 @@ static const struct {
     { "--sample", OPT_SAMPLE, 1 },   { "--times", OPT_TIMES, 1 },     { "--all", OPT_ALL, 0 },
     { "--set", OPT_SET, 1 },         { "-p", OPT_SET, 1 },            { "--no-progress", OPT_NO_PROGRESS, 0 },
     { "--help", OPT_HELP, 0 },       { "-h", OPT_HELP, 0 },           { "--list", OPT_LIST, 0 },
-    { "--jacobians", OPT_JACOBIANS, 1 },
+    { "--jacobians", OPT_JACOBIANS, 1 }, { "--jacobians-steps", OPT_JACOBIANS_STEPS, 0 },
     { "--allow-nonfinite", OPT_ALLOW_NONFINITE, 0 }, { "--max-rows", OPT_MAX_ROWS, 1 },
     { "--no-partial", OPT_NO_PARTIAL, 0 },
 };
@@ -45,6 +45,7 @@ static const char usage_text[] =
     "  --output FILE, -o FILE  result CSV (default: standard output)\n"
     "  --all           write every variable, not only the outputs\n"
     "  --jacobians FILE  also write t, the states and the Jacobian (column-major) at every output row\n"
+    "  --jacobians-steps  write them at every internal CVODE step instead (the trajectory, not the grid)\n"
     "  --set NAME=VALUE, -p NAME=VALUE  override a parameter (SI units; repeatable)\n"
     "  --no-progress   no progress lines on standard error\n"
     "  --allow-nonfinite  write NaN and Inf values instead of stopping at the first one\n"
@@ -291,6 +292,9 @@ int spool_main(const SpoolModel *m, int argc, char **argv)
                 goto done;
             }
             o.jacobians = val;
+            break;
+        case OPT_JACOBIANS_STEPS:
+            o.jacobians_steps = 1;
             break;
         case OPT_TIMES:
             free(times);

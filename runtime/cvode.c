@@ -601,6 +601,42 @@ static int cross_side(Cv *c, void *mem, Side *sd, double *t, double *x)
 }
 
 /*
+** --jacobians-steps: CVode(target, CV_NORMAL) taken one internal step at a
+** time (CV_ONE_STEP), the Jacobian written at each step's end, so the file
+** follows the trajectory CVODE resolved (a fold VDPOL crosses between two
+** output rows is in it). The steps are those CV_NORMAL takes: a step past
+** target is interpolated back to it (CVodeGetDky), as CV_NORMAL does, and a
+** target the last step already passed is interpolated without a step.
+** Returns CVode's flag, or JAC_WRITE_FAILED after the writer's error.
+*/
+#define JAC_WRITE_FAILED (-1000)
+
+static int cv_steps(Cv *c, void *mem, double target, N_Vector y, double *x, double *tret)
+{
+    for (;;) {
+        sunrealtype tcur = 0;
+        int flag;
+        if (CVodeGetCurrentTime(mem, &tcur) == CV_SUCCESS && tcur >= target && tcur > *tret) {
+            flag = CVodeGetDky(mem, target, 0, y);
+            *tret = target;
+            return flag;
+        }
+        flag = CVode(mem, target, y, tret, CV_ONE_STEP);
+        if (flag < 0 || flag == CV_TOO_CLOSE)
+            return flag;
+        if (spool_sim_jacobian(c->s, *tret, x, c->d) != 0)
+            return JAC_WRITE_FAILED;
+        if (flag != CV_SUCCESS)
+            return flag;                            /* a root or the stop time: as CV_NORMAL returns them */
+        if (*tret >= target) {
+            flag = CVodeGetDky(mem, target, 0, y);
+            *tret = target;
+            return flag;
+        }
+    }
+}
+
+/*
 ** The loop lands on three kinds of instants:
 **   output times     reached with CV_NORMAL, i.e. interpolated from CVODE's
 **                    history, so the output grid does not change the solution;
@@ -723,7 +759,9 @@ int spool_solve_cvode(SpoolSim *s, double *x, double *d)
             }
         }
         c.msg[0] = '\0';
-        flag = CVode(mem, target, y, &tret, CV_NORMAL);
+        flag = s->o->jacobians_steps ? cv_steps(&c, mem, target, y, x, &tret) : CVode(mem, target, y, &tret, CV_NORMAL);
+        if (flag == JAC_WRITE_FAILED)
+            goto done;
         if (flag == CV_TOO_CLOSE) {
             /* target lies within rounding of t (a root just before a sample
                instant, say): the state cannot move, so take it as reached

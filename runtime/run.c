@@ -161,6 +161,14 @@ static int row_limit(SpoolSim *s, double t)
     return 0;
 }
 
+int spool_sim_jacobian(SpoolSim *s, double t, const double *x, double *d)
+{
+    if (!s->jac || !s->o->jacobians_steps)
+        return 0;
+    spool_sim_inputs(s, t, s->u);
+    return jacobian_row(s, t, x, d);
+}
+
 int spool_sim_row(SpoolSim *s, double t, const double *x, double *d)
 {
     const SpoolModel *m = s->m;
@@ -172,7 +180,7 @@ int spool_sim_row(SpoolSim *s, double t, const double *x, double *d)
         spool_sim_finite(s, t, "output", m->outputs, s->y, m->n_y) != 0 ||
         (s->all && spool_sim_finite(s, t, "variable", m->vars, s->w, m->n_w) != 0))
         return 1;
-    if (s->jac && jacobian_row(s, t, x, d) != 0)
+    if (s->jac && !s->o->jacobians_steps && jacobian_row(s, t, x, d) != 0)
         return 1;
     if (s->all ? spool_writer_row(s->out, t, s->w, m->n_w) : spool_writer_row(s->out, t, s->y, m->n_y)) {
         s->no_partial = 1;                        /* a write error: the file is not to be trusted */
@@ -541,6 +549,10 @@ int spool_run(const SpoolModel *m, const SpoolRunOptions *o)
     }
     if (spool_outputs_check(o) != 0)
         return 1;
+    if (o->jacobians_steps && (!o->jacobians || o->solver != SPOOL_CVODE)) {
+        spool_error("--jacobians-steps needs --jacobians FILE and --solver cvode");
+        return 1;
+    }
     if (resolve_options(&s) != 0)
         goto done;
     if (o->times && o->ntimes > 0 && resolve_times(&s, &times) != 0)

@@ -141,6 +141,8 @@ typedef struct SpoolRunOptions {
     int allow_nonfinite;              /* --allow-nonfinite: write NaN/Inf rows instead of stopping */
     double max_rows;                  /* --max-rows: bound on written rows, event rows included; <= 0: default */
     int no_partial;                   /* --no-partial: a failed run keeps no OUT.partial.csv */
+    int jacobians_steps;              /* --jacobians-steps: --jacobians at every internal CVODE step
+                                         (and root), not at the output rows; CVODE only */
 } SpoolRunOptions;
 
 /* Run a simulation and write the CSV. Returns 0, or 1 after printing an

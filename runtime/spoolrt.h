@@ -124,6 +124,9 @@ void spool_sim_error(SpoolSim *s, const char *fmt, ...) SPOOL_PRINTF_LIKE(2, 3);
 void spool_sim_warning(SpoolSim *s, const char *fmt, ...) SPOOL_PRINTF_LIKE(2, 3);
 /* inputs at t: the model's defaults, overwritten by the CSV columns */
 void spool_sim_inputs(const SpoolSim *s, double t, double *u);
+/* --jacobians-steps: the Jacobian row at an internal CVODE step (t, x); 0 (also
+   without the option), or 1 after a write error */
+int spool_sim_jacobian(SpoolSim *s, double t, const double *x, double *d);
 /* write one output row for the state x, d at t; 0, or 1 after an error */
 int spool_sim_row(SpoolSim *s, double t, const double *x, double *d);
 /* 0 if v[0..n-1] are finite (or --allow-nonfinite), else 1 after an error

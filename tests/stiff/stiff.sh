@@ -94,15 +94,22 @@ case_vdpol_reference() {
         || bad "VDPOL against the reference: $(cat "$tmp/r")"
 }
 
-# No reduced step is delivered across the fold: over a horizon that reaches
-# the first jump (t = 0.8), the step that follows y2 := y1/(1 - y1^2) past
-# |y1| = 1 is far from CVODE, and compile --verify-tol 1% refuses it (exit 1,
-# nothing written); over 0.5 s, before the fold, the reduction is verified.
+# No reduction is accepted across the fold: over a horizon that reaches the
+# first jump (t = 0.807), the fold check over every CVODE step of the
+# reference run sees J_RR = (1 - y1^2)/eps fall to h*|J_RR| < 5 (at h = 0.1 ms
+# that is |y1^2 - 1| < 0.05) before the fold, and y2 is not reduced (implicit,
+# the reason names the fold and its time); the step at 0.1 ms is then refused
+# by the verification (the jump is not resolved: 41 % NRMSE), nothing written.
+# Over 0.5 s, before the fold, the reduction is accepted and verified.
 case_vdpol_fold() {
+    "$spool" report "$here/vdpol.spool" --step 1e-4 --horizon 2 --no-verify >"$tmp/rep2" 2>&1 || { bad "spool report over 2 s failed"; return; }
+    grep -q '^  y2 .* implicit  fast, but its quasi-steady equation is near a fold at t = 0\.80[0-9]* s (h\*|lambda| = [0-9.]* of its Jacobian J_RR (limit 5))$' "$tmp/rep2" \
+        && grep -q '^groups: .* 0 reduced$' "$tmp/rep2" && grep -q '^reduced states checked at every CVODE step of the reference run: [0-9]* steps' "$tmp/rep2" \
+        && ok "over 2 s: not reduced, $(grep '^  y2 ' "$tmp/rep2" | sed 's/.*implicit  //')" || bad "over 2 s: $(cat "$tmp/rep2")"
     "$spool" compile "$here/vdpol.spool" -o "$tmp/out" --step 1e-4 --horizon 2 --verify-tol 1% 2>"$tmp/err"
     rc=$?
     [ "$rc" = 1 ] && [ ! -e "$tmp/out" ] && grep -q '^spool: error: verification: .*limit 1 %; no code is written$' "$tmp/err" \
-        && ok "over 2 s: refused, $(head -n 1 "$tmp/err" | sed 's/.*instants: //')" || bad "over 2 s: exit $rc, $(cat "$tmp/err")"
+        && ok "over 2 s at 0.1 ms: refused, $(head -n 1 "$tmp/err" | sed 's/.*instants: //')" || bad "over 2 s: exit $rc, $(cat "$tmp/err")"
     "$spool" report "$here/vdpol.spool" --step 1e-4 --horizon 0.5 >"$tmp/rep" 2>&1 || { bad "spool report failed"; return; }
     grep -q '^  y2 .* reduced ' "$tmp/rep" && grep -q '^verification: .*, limit 1 %$' "$tmp/rep" \
         && ok "over 0.5 s: reduced, $(grep '^verification' "$tmp/rep" | sed 's/.*instants: //')" || bad "over 0.5 s: $(cat "$tmp/rep")"
