@@ -1292,21 +1292,104 @@ static const char *finite_sum(Emit *em, int with_x, int with_u, int with_d, int 
     return term[0];
 }
 
-/* The status NAME_step returns (issue 10 item 3): 1 when a state after the
-   step or an input it read is NaN or infinite, else 0. The discrete memory
-   is not in it: the step takes d const and cannot change it; NAME_event,
-   which writes it, tests it (emit_event). A fixed cost of n - 1 additions
-   and one comparison, no branch. */
-static void emit_step_status(Emit *em, FILE *f)
+/* The reduced set's validity indicator (numerics.md §8): J_RR of the
+   reduced states (the full system's symbolic Jacobian, at the point the
+   refresh left in x) in a block of its own that sets int invalid to 1 when
+   (-1)^m det J_RR is below EmitOptions.rr_bound (stiff_rr_bound: half its
+   smallest value along the reference run), NaN included. 1 if it printed
+   one, 0 without an indicator. */
+static int rr_members(const Emit *em, int *R)
 {
-    int n;
+    const Schedule *s = em->s;
+    int m = 0, i;
+    if (!(em->o->rr_bound > 0) || !em->o->group || !s->jac)
+        return 0;
+    for (i = 0; i < s->nstates; i++)
+        if (em->o->group[i] == GROUP_REDUCED) {
+            if (m == RR_MAX)
+                return 0;
+            R[m++] = i;
+        }
+    return m;
+}
+
+static int emit_rr_indicator(Emit *em, FILE *f)
+{
+    const Schedule *s = em->s;
+    const int n = s->nstates;
+    int R[RR_MAX], m = rr_members(em, R), i, j;
+    const char *det;
+    if (m == 0)
+        return 0;
+    fprintf(f, "    {   /* validity of the reduction: (-1)^%d det J_RR of the reduced states at t + h against its\n"
+               "           bound, half its smallest value along the reference run (a fold, or a mode slowing down) */\n", m);
+    scope_reset(em);
+    for (i = 0; i < m; i++)
+        for (j = 0; j < m; j++)
+            emit_assign(em, f, "        ", arena_printf(em->a, "const double jrr_%d_%d", i, j), s->jac[R[i] * n + R[j]], NO_SPAN);
+    if (m == 1)
+        det = "jrr_0_0";
+    else if (m == 2) {
+        det = "jrr_0_0 * jrr_1_1 - jrr_0_1 * jrr_1_0";
+        count_fixed(em, 1, 2, 0, 0);
+    } else {
+        det = "jrr_0_0 * (jrr_1_1 * jrr_2_2 - jrr_1_2 * jrr_2_1) - jrr_0_1 * (jrr_1_0 * jrr_2_2 - jrr_1_2 * jrr_2_0)"
+              " + jrr_0_2 * (jrr_1_0 * jrr_2_1 - jrr_1_1 * jrr_2_0)";
+        count_fixed(em, 5, 9, 0, 0);
+    }
+    fprintf(f, "        const double rr_det = %s%s%s;\n        invalid = !(rr_det >= %.17g);\n    }\n",
+            m % 2 ? "-(" : "", det, m % 2 ? ")" : "", em->o->rr_bound);
+    count_fixed(em, 0, 0, 0, 1);
+    return 1;
+}
+
+/* The status NAME_step returns (issue 10 item 3): bit 0 (1) when a state
+   after the step or an input it read is NaN or infinite; bit 1 (2) when the
+   step left the region where it is valid: the reduced set's indicator
+   (emit_rr_indicator) and, with pivots (the ROS2 step, its LU in scope),
+   a block whose det(I - gamma h J) is not positive (a growing mode with
+   gamma h lambda > 1, which the L-stable step damps instead of growing:
+   VDPOL's jump, numerics.md §9). The discrete memory is not in it: the step
+   takes d const and cannot change it; NAME_event, which writes it, tests it
+   (emit_event). A fixed cost (n - 1 additions, the products, the
+   comparisons), no branch. */
+static void emit_step_status(Emit *em, FILE *f, int pivots)
+{
+    int n, b, o;
     const char *sum = finite_sum(em, 1, 1, 0, &n);
+    const char *grow = NULL;
+    const RtPlan *p = em->plan;
+    int rr, R[RR_MAX];
+    for (b = 0; pivots && p && b < p->nb; b++) {
+        const RtBlock *bl = &p->b[b];
+        const char *prod = NULL;
+        for (o = 0; o < bl->nfactor; o++)
+            if (bl->factor[o].kind == RT_PIVOT) {
+                const char *q = lu_inv(em, bl, "a", bl->factor[o].k);
+                prod = prod ? arena_printf(em->a, "%s * %s", prod, q) : q;
+                if (prod != q)
+                    count_fixed(em, 0, 1, 0, 0);
+            }
+        if (prod) {                               /* the inverse pivots' product: 1/det */
+            const char *t = arena_printf(em->a, "!(%s > 0)", prod);
+            grow = grow ? arena_printf(em->a, "%s | %s", grow, t) : t;
+            count_fixed(em, grow == t ? 0 : 1, 0, 0, 1);
+        }
+    }
+    if (grow || rr_members(em, R) > 0)
+        fprintf(f, "    int invalid = 0;  /* status bit 1: the step left its valid region */\n");
+    rr = emit_rr_indicator(em, f);
+    if (grow) {
+        fprintf(f, "    invalid |= %s;  /* det(I - gamma h J) of a block not positive */\n", grow);
+        count_fixed(em, rr, 0, 0, 0);
+    }
     if (!sum) {
-        fprintf(f, "    return 0;  /* no state or input */\n");
+        fprintf(f, "    return %s;  /* no state or input */\n", rr || grow ? "invalid << 1" : "0");
         return;
     }
     fprintf(f, "    {   /* status: the states and inputs all finite (one sum, one test) */\n"
-               "        const double sum = %s;\n        return sum - sum != 0;\n    }\n", sum);
+               "        const double sum = %s;\n        return (sum - sum != 0)%s;\n    }\n", sum,
+            rr || grow ? " | invalid << 1" : "");
     count_fixed(em, n - 1, 0, 0, 1);
 }
 
@@ -1415,7 +1498,7 @@ static void emit_step_sens(Emit *em, FILE *f)
         }
     if (em->nrefresh)
         fprintf(f, "    %s_rt_refresh(t + %s_STEP, x, d, wk, u, p, q, w);  /* reduced states at the new point */\n", M, M);
-    emit_step_status(em, f);
+    emit_step_status(em, f, 0);
     fprintf(f, "}\n\n");
 }
 
@@ -1625,7 +1708,7 @@ static void emit_step_symbolic(Emit *em, FILE *f)
     if (em->nrefresh)
         fprintf(f, "    {\n    %s_vars wv;\n    %s_rt_refresh(t + %s_STEP, x, d, wk, u, p, q, &wv);  /* reduced states at the new point */\n    }\n",
                 M, M, M);
-    emit_step_status(em, f);
+    emit_step_status(em, f, 1);
     fprintf(f, "}\n\n");
 }
 

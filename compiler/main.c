@@ -53,6 +53,7 @@ static int spool_pipeline(Arena *a, const Args *o)
         if (driver_stiffness(a, s, o->file, o->step, o->horizon, o->input, &sr) != 0)
             return 1;
         eo.group = stiff_groups(a, fs, &sr, o->cmd != CMD_REPORT);   /* stiff.c: the groups, refused @reduce */
+        eo.rr_bound = stiff_rr_bound(&sr, eo.group);   /* stiff.c: NAME_step's validity indicator */
         eo.rt = sched_build_rt(fs, s, eo.group);  /* schedule.c */
         if (diag_errors()) return 1;
         eo.plan = rtplan_build(a, s, &eo);        /* rtplan.c: blocks, pivot order, LU of NAME_step */

@@ -623,6 +623,8 @@ typedef struct StiffResult {
     double t_unstable;                            /* h_explicit 0: the first point that makes it so */
     double *J;                                    /* the sampled Jacobians, npoints of n*n column-major */
     int nsteps;                                   /* CVODE steps the reduced set was checked at (0: none) */
+    int rr_n;                                     /* after stiff_fold_check: states in the reduced set R */
+    double rr_det_min;                            /* and the smallest |det J_RR| over those steps */
 } StiffResult;
 
 /* Classify the states of s for step h from Jacobians sampled along a
@@ -634,6 +636,13 @@ int stiff_analyse(Arena *a, const Schedule *s, const char *samples_path, double 
    (h*|lambda| >= 5) and decaying, a fold, the state leaves the reduced
    group. 0 ok, 1 after an error. */
 int stiff_fold_check(Arena *a, const Schedule *s, const char *steps_path, StiffResult *out);
+/* The bound of NAME_step's validity indicator for the reduced states of
+   group (EmitOptions.rr_bound): RR_MARGIN times the smallest |det J_RR|
+   stiff_fold_check saw, when group reduces that set and it has 1 to
+   RR_MAX states; else 0, no indicator. */
+#define RR_MARGIN 0.5
+#define RR_MAX 3
+double stiff_rr_bound(const StiffResult *r, const int *group);
 void stiff_report(FILE *f, const Schedule *s, const StiffResult *r);
 /* Eigenvalues lr[k] + i*li[k] of the n x n column-major J and participation
    factors P[i + k*n] of state i in mode k (each mode's column sums to 1);
@@ -668,6 +677,8 @@ typedef struct EmitOptions {
     const Schedule *rt;                           /* sched_build_rt of the same groups, with group */
     int scheme;                                   /* SCHEME_*: the integration formula of NAME_step */
     const RtPlan *plan;                           /* rtplan_build of the above, with group */
+    double rr_bound;                              /* > 0: NAME_step's validity indicator of the reduced
+                                                     set, (-1)^m det J_RR >= rr_bound (emit_step_status) */
 } EmitOptions;
 
 /* NAME_step's formula: ROS2 (two stages, second order, L-stable; Heun on the

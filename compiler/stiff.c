@@ -624,6 +624,37 @@ int stiff_analyse(Arena *a, const Schedule *s, const char *samples_path, double 
 ** with a warning in their reason. Returns 0, or 1 after an error reading
 ** the file.
 */
+/* The determinant of the m x m column-major B (overwritten): Gaussian
+   elimination with partial pivoting. */
+static double det_small(double *B, int m)
+{
+    double det = 1;
+    int k, i, j;
+    for (k = 0; k < m; k++) {
+        int p = k;
+        for (i = k + 1; i < m; i++)
+            if (fabs(B[i + (size_t)k * m]) > fabs(B[p + (size_t)k * m]))
+                p = i;
+        if (B[p + (size_t)k * m] == 0)
+            return 0;
+        if (p != k) {
+            for (j = 0; j < m; j++) {
+                double t = B[k + (size_t)j * m];
+                B[k + (size_t)j * m] = B[p + (size_t)j * m];
+                B[p + (size_t)j * m] = t;
+            }
+            det = -det;
+        }
+        det *= B[k + (size_t)k * m];
+        for (i = k + 1; i < m; i++) {
+            double l = B[i + (size_t)k * m] / B[k + (size_t)k * m];
+            for (j = k + 1; j < m; j++)
+                B[i + (size_t)j * m] -= l * B[k + (size_t)j * m];
+        }
+    }
+    return det;
+}
+
 int stiff_fold_check(Arena *a, const Schedule *s, const char *steps_path, StiffResult *out)
 {
     const FlatSystem *fs = s->fs;
@@ -690,7 +721,48 @@ int stiff_fold_check(Arena *a, const Schedule *s, const char *steps_path, StiffR
         }
     }
     reduced_set(a, s, &sm, inR, out->st);
+    /* the run-time indicator's bound (emit_step_status): the smallest
+       |det J_RR| of the reduced set along the trajectory */
+    {
+        int m = 0, pt, x, y;
+        for (i = 0; i < n; i++)
+            if (inR[i])
+                R[m++] = i;
+        out->rr_det_min = INFINITY;
+        out->rr_n = m;
+        for (pt = 0; pt < sm.npoints && m > 0; pt++) {
+            const double *J = sm.J + (size_t)pt * n * n;
+            double det;
+            for (x = 0; x < m; x++)
+                for (y = 0; y < m; y++)
+                    B[x + (size_t)y * m] = J[R[x] + (size_t)R[y] * n];
+            det = det_small(B, m);
+            if (fabs(det) < out->rr_det_min)
+                out->rr_det_min = fabs(det);
+        }
+    }
     return 0;
+}
+
+/*
+** RR_MARGIN: the step reports that it left the verified region when
+** (-1)^m det J_RR falls below half its smallest value along the reference
+** trajectory: for one reduced state, its quasi-steady mode twice as slow as
+** anywhere the fold check and the verification saw it (there h*|lambda| >= 5,
+** so at the bound still >= 2.5, a decay of e^-2.5 per step), or of the sign
+** of a repelling manifold (a fold crossed). A product of eigenvalues, it
+** measures one slowing mode only while the others stay put: RR_MAX 3 keeps
+** it to small sets, for which it is a few multiplications.
+*/
+double stiff_rr_bound(const StiffResult *r, const int *group)
+{
+    int i, m = 0;
+    if (!group || r->nsteps == 0 || r->rr_n < 1 || r->rr_n > RR_MAX || !(r->rr_det_min > 0) ||
+        !isfinite(r->rr_det_min))
+        return 0;
+    for (i = 0; i < r->n; i++)
+        m += group[i] == GROUP_REDUCED;
+    return m == r->rr_n ? RR_MARGIN * r->rr_det_min : 0;
 }
 
 /* ------------------------------------------------------------- report */

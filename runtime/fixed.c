@@ -6,6 +6,8 @@
 
 #include <math.h>
 #include <stdlib.h>
+#include <stdio.h>
+#include <string.h>
 
 /* Whole number of steps of h in span, or -1 if span is not one (to 1e-6 of a step). */
 static long whole_steps(double span, double h)
@@ -118,6 +120,30 @@ static int rt_status(SpoolSim *s, double t, const double *x)
     return spool_sim_finite(s, t, "input (read by the step)", m->inputs, s->u, m->n_u);
 }
 
+/* NAME_step's status bit 1: the step left the region where it is valid (a
+   reduced state's quasi-steady equation near a fold or its mode slowing
+   below its verified bound, or a block damping a growing mode: numerics.md
+   §8-9). Warned once, with the time and the states after the step; the
+   steps that follow are counted (the warning at the end of the run). */
+static void rt_invalid(SpoolSim *s, double t, double t1, const double *x, long *n, double *t_first)
+{
+    const SpoolModel *m = s->m;
+    char list[512];
+    size_t len = 0;
+    int i;
+    if ((*n)++ > 0)
+        return;
+    *t_first = t1;
+    list[0] = '\0';
+    for (i = 0; i < m->n_x && len + 40 < sizeof list; i++) {
+        snprintf(list + len, sizeof list - len, "%s%s = %.6g", i ? ", " : "", m->states[i].name, x[i]);
+        len = strlen(list);
+    }
+    spool_sim_warning(s, "the step of model '%s' from t = %.10g s to %.10g s left the region where it is valid "
+                      "(a reduced state's quasi-steady equation near a fold, or a growing mode the step damps; "
+                      "docs/numerics.md §8-9); states after it: %s", m->name, t, t1, list);
+}
+
 /*
 ** The explosion rule: a step that changes a state by more than EXPLODE times
 ** the largest magnitude the state had at any step boundary before stops the
@@ -159,7 +185,8 @@ int spool_solve_fixed(SpoolSim *s, double *x, double *d)
     const double h = s->step;
     const long nstep = whole_steps(s->stop - s->t0, h);
     double *k = NULL;
-    long n, iout = 0, next_out;
+    long n, iout = 0, next_out, ninvalid = 0;
+    double t_invalid = 0;
     double u_at = NAN;                              /* the time s->u holds the inputs of */
     int rc = 1, i;
 
@@ -198,8 +225,13 @@ int spool_solve_fixed(SpoolSim *s, double *x, double *d)
                 break;                              /* no states and no step function: events only */
             if (u_at != t)                          /* else the last step's events left them at t */
                 spool_sim_inputs(s, t, s->u);
-            if (m->rt_step(t, x, d, s->u, s->p) != 0 && rt_status(s, t, x) != 0)
-                goto done;
+            {
+                const int st = m->rt_step(t, x, d, s->u, s->p);
+                if ((st & 1) && rt_status(s, t, x) != 0)
+                    goto done;
+                if (st & 2)
+                    rt_invalid(s, t, t1, x, &ninvalid, &t_invalid);
+            }
             break;
         }
         for (i = 0; i < m->n_x && !s->allow_nonfinite; i++)
@@ -229,6 +261,9 @@ int spool_solve_fixed(SpoolSim *s, double *x, double *d)
     }
     rc = 0;
 done:
+    if (ninvalid > 1)
+        spool_sim_warning(s, "%ld steps of model '%s' left the region where the step is valid, the first ending at "
+                          "t = %.10g s", ninvalid, m->name, t_invalid);
     free(k);
     return rc;
 }

@@ -26,6 +26,7 @@ typedef struct Fmu {
     double *p, *x, *d, *u, *y;                    /* SpoolModel's arrays */
     double *u_set;                                /* an input's value set by fmi2SetReal */
     char *u_given;                                /* per input: set by the importer (else the model's default) */
+    long ninvalid;                                /* steps whose status had bit 1: outside the valid region */
 } Fmu;
 
 /* ------------------------------------------------------------ messages */
@@ -156,10 +157,27 @@ static fmi2Status fmu_initialize(Fmu *c)
 static fmi2Status fmu_one_step(Fmu *c, double t, double t1)
 {
     const SpoolModel *m = c->m;
-    int i;
+    int i, st;
 
     fmu_inputs(c, t);                             /* inputs sampled at the step's start */
-    if (m->rt_step && m->rt_step(t, c->x, c->d, c->u, c->p) != 0) {
+    st = m->rt_step ? m->rt_step(t, c->x, c->d, c->u, c->p) : 0;
+    if (st & 2) {
+        /* bit 1: the step left the region where it is valid (numerics.md §8-9):
+           logged once, with the time and the states; fmi2DoStep returns fmi2Warning */
+        if (c->ninvalid++ == 0) {
+            char list[512];
+            size_t len = 0;
+            list[0] = '\0';
+            for (i = 0; i < m->n_x && len + 40 < sizeof list; i++) {
+                snprintf(list + len, sizeof list - len, "%s%s = %.6g", i ? ", " : "", m->states[i].name, c->x[i]);
+                len = strlen(list);
+            }
+            fmu_log(c, fmi2Warning, "logStatusWarning", "the step of model '%s' from t = %.10g s left the region where "
+                    "it is valid (a reduced state near a fold, or a growing mode the step damps); states after it: %s",
+                    m->name, t, list);
+        }
+    }
+    if (st & 1) {
         /* the step's status: a state after it or an input not finite */
         for (i = 0; i < m->n_x; i++)
             if (!isfinite(c->x[i]))
@@ -589,7 +607,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint, fm
 {
     Fmu *c = comp;
     const double h = c ? c->m->step : 0;
-    long n, k;
+    long n, k, invalid0;
 
     (void)noSetFMUStatePriorToCurrentPoint;
     if (!c || fmu_refused(c, "fmi2DoStep", IN(ST_STEP)))
@@ -602,6 +620,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint, fm
     if (fabs(currentCommunicationPoint - c->t) > 1e-6 * h)
         return fmu_error(c, "fmi2DoStep: the communication point %.17g s is not the instance's time %.17g s",
                          currentCommunicationPoint, c->t);
+    invalid0 = c->ninvalid;
     for (k = 0; k < n; k++) {
         const double t = c->t0 + (double)c->nstep * h;
         const double t1 = c->t0 + (double)(c->nstep + 1) * h;
@@ -612,7 +631,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint, fm
     }
     if (c->logging)
         fmu_log(c, fmi2OK, "logCalls", "fmi2DoStep: %ld steps to t = %.10g s", n, c->t);
-    return fmi2OK;
+    return c->ninvalid > invalid0 ? fmi2Warning : fmi2OK;
 }
 
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)

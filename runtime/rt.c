@@ -278,11 +278,12 @@ static int rt_model_outputs(RtModel *r, double t)
     return status;
 }
 
-/* The step from t to t + h; its status, 0 ok: NAME_step's own (nonzero when a state after the
-   step or an input is not finite; the caller names which). */
+/* The step from t to t + h; its status, 0 ok: NAME_step's own (bit 0 when a state after the step
+   or an input is not finite, the caller names which; bit 1 when the step left the region where
+   it is valid, numerics.md §8-9). */
 static int rt_model_step(RtModel *r, double t)
 {
-    return r->m->rt_step(t, r->x, r->d, r->u, r->p) != 0;
+    return r->m->rt_step(t, r->x, r->d, r->u, r->p);
 }
 
 /* ---------------------------------------------------------------- packets */
@@ -510,7 +511,8 @@ static int rt_write_header(const SpoolModel *m, const char *path)
                "**   4  u32      k, the period (low 32 bits)\n"
                "**   8  f64      model time t0 + k*h, s\n"
                "**  16  i32      status of the step that led to this state: 0 ok, -1 the event iteration\n"
-               "**               did not settle, 1 a state, discrete variable or output not finite\n"
+               "**               did not settle, 1 a state, discrete variable or output not finite,\n"
+               "**               2 the step left the region where it is valid (a warning, not a failure)\n"
                "**  20  u32      seq of the input packet applied in this period; 0xFFFFFFFF: none yet\n"
                "**  24  f64[%d]  the outputs at t, from the inputs applied in this period\n"
                "** In each period the runner applies the inputs, runs the event iteration, sends the outputs\n"
@@ -672,6 +674,19 @@ static int rt_wait_first(RtIo *io, int n_u, double *u)
     return 1;
 }
 
+/* The first step whose status was 2 (it left the region where it is valid): a warning with the
+   period, the time and the states; later ones are counted (invalid_steps). */
+static void rt_report_invalid(const SpoolModel *m, const RtModel *r, long k, double t)
+{
+    int i;
+    fprintf(stderr, "spool rt: warning: period %ld, t = %.10g s: the step that led here left the region where it is "
+                    "valid (status 2: a reduced state near a fold, or a growing mode the step damps); further ones "
+                    "are only counted\n  state:", k, t);
+    for (i = 0; i < m->n_x && i < 32; i++)
+        fprintf(stderr, " %s = %.10g", m->states[i].name, r->x[i]);
+    fputc('\n', stderr);
+}
+
 static void rt_report_failure(const SpoolModel *m, const RtModel *r, long k, double t, int status, long nfail)
 {
     int i;
@@ -699,7 +714,7 @@ int spool_rt_main(const SpoolModel *m, int argc, char **argv)
     char note[160];
     const double h = m->step, t0 = 0;
     int64_t hns, release0;
-    long k, nperiods, overruns = 0, nfail = 0;
+    long k, nperiods, overruns = 0, nfail = 0, ninvalid = 0;
     int rc = rt_parse_args(&o, argc, argv), status = 0, ok;   /* status: of the last step */
 
     memset(&r, 0, sizeof r);
@@ -771,7 +786,10 @@ int spool_rt_main(const SpoolModel *m, int argc, char **argv)
         if (s != 0)
             status = s;
         rt_io_send(&io, (uint32_t)k, t, status, r.y, m->n_y);
-        if (status != 0) {
+        if (status == 2) {                        /* bit 1 alone: outside the valid region, not a failure */
+            if (ninvalid++ == 0)
+                rt_report_invalid(m, &r, k, t);
+        } else if (status != 0) {
             rt_report_failure(m, &r, k, t, status, ++nfail);
             if (o.stop_on_fail)
                 break;
@@ -779,6 +797,8 @@ int spool_rt_main(const SpoolModel *m, int argc, char **argv)
         if (nperiods < 0 || k < nperiods) {       /* the last period only sends the outputs at stop */
             b = rt_now();
             status = rt_model_step(&r, t);
+            if (status & 1)
+                status = 1;                       /* not finite, whatever bit 1 says */
             c = rt_now();
             model += c - b;
         }
@@ -800,6 +820,7 @@ stopped:
     printf("  inputs applied=%ld held=%ld stale=%ld malformed=%ld  outputs send_failed=%ld\n", io.applied, io.held,
            io.stale, io.malformed, io.send_failed);
     printf("  failed_steps=%ld\n", nfail);
+    printf("  invalid_steps=%ld  (steps outside the region where the step is valid: status 2)\n", ninvalid);
     fflush(stdout);
     rc = rt_stop_signal ? 128 + rt_stop_signal : ok ? 0 : 1;
 done:
