@@ -135,6 +135,41 @@ case_vdpol_order() {
         && ok "ROS2 on VDPOL mu = 10: $(cat "$tmp/r")" || bad "ROS2 on VDPOL mu = 10: $(cat "$tmp/r")"
 }
 
+# VDPOL (eps = 1e-6) with both states implicit through its jumps (issue 13
+# item 4, numerics.md §9). At h = 1 us the jump's growing mode, lambda up to
+# (1 - y1^2)/eps = 1e6 /s at y1 = 0, has gamma*h*lambda = 1.7 > 1, so the
+# L-stable step damps it instead of growing it (it followed the repelling
+# middle branch y2 = y1/(1 - y1^2), |y1| < 1, at 10 us); the step reports it,
+# status bit 1, and --solver rt warns once with the time, inside the first
+# jump (t = 0.807 s). At h = 50 ns (gamma*h*lambda <= 0.09) the landing
+# after each jump is right to (h/eps)^2 and the step follows CVODE over one
+# period (to 1.65 s, both jumps): the verification accepts it at
+# --verify-tol 10 % (a jump that is late by d over a span S costs an NRMSE of
+# about sqrt(d/S) of the jump's size, so 10 % is the NRMSE of the 1 %-of-the-
+# period limit on the jump times; at 1 % no practical step passes: 5.4 % at
+# 50 ns), and the times where y1 crosses 0 are within 1 % of the period of
+# CVODE's (rtol 1e-10; rows every 0.1 ms).
+case_vdpol_jumps() {
+    sed 's/state y1: 1 = 2;/state y1: 1 = 2 @implicit;/; s/state y2: 1 = 0;/state y2: 1 = 0 @implicit;/' \
+        "$here/vdpol.spool" >"$tmp/v.spool"
+    "$spool" run "$tmp/v.spool" --solver rt --step 1e-6 --horizon 1.65 --stop 1.65 --times 1.65 --no-verify --no-progress \
+        -o "$tmp/coarse.csv" 2>"$tmp/coarse.err" || { bad "--solver rt --step 1e-6 failed: $(cat "$tmp/coarse.err")"; return; }
+    grep -q "^spool: warning: the step of model 'Vdpol' from t = 0\.807[0-9]* s to .* left the region where it is valid" \
+        "$tmp/coarse.err" && ok "at 1 us: $(head -n 1 "$tmp/coarse.err" | cut -c1-110)..." || bad "at 1 us, no warning: $(cat "$tmp/coarse.err")"
+    "$spool" run "$tmp/v.spool" --stop 1.65 --sample 1e-4 --rtol 1e-10 --atol 1e-10 --no-progress -o "$tmp/ref.csv" \
+        || { bad "CVODE run failed"; return; }
+    "$spool" run "$tmp/v.spool" --solver rt --step 5e-8 --horizon 1.65 --verify-tol 10% --stop 1.65 --sample 1e-4 \
+        --no-progress -o "$tmp/rt.csv" 2>"$tmp/rt.err" || { bad "at 50 ns: refused or failed: $(cat "$tmp/rt.err")"; return; }
+    [ ! -s "$tmp/rt.err" ] && ok "at 50 ns: accepted by the verification at 10 %, no warning" || bad "at 50 ns: $(cat "$tmp/rt.err")"
+    cross() { awk -F, 'NR > 2 && (p > 0) != ($2 > 0) { printf "%s ", $1 } NR > 1 { p = $2 }' "$1"; }
+    awk -v a="$(cross "$tmp/ref.csv")" -v b="$(cross "$tmp/rt.csv")" 'BEGIN {
+            na = split(a, r, " "); nb = split(b, s, " "); T = 2 * (r[2] - r[1]); w = 0
+            for (i = 1; i <= 2; i++) { e = s[i] - r[i]; if (e < 0) e = -e; if (e > w) w = e }
+            printf "jumps at %s, %s s (CVODE %s, %s s), worst %.3g %% of the period %.4g s (limit 1 %%)", s[1], s[2], r[1], r[2], 100 * w / T, T
+            exit !(na == 2 && nb == 2 && w <= 0.01 * T) }' >"$tmp/r" \
+        && ok "$(cat "$tmp/r")" || bad "$(cat "$tmp/r")"
+}
+
 type "case_$case" >/dev/null 2>&1 || { echo "stiff.sh: unknown case '$case'" >&2; exit 2; }
 echo "stiff.$case:"
 "case_$case"
