@@ -113,6 +113,16 @@ case_vdpol_fold() {
     "$spool" report "$here/vdpol.spool" --step 1e-4 --horizon 0.5 >"$tmp/rep" 2>&1 || { bad "spool report failed"; return; }
     grep -q '^  y2 .* reduced ' "$tmp/rep" && grep -q '^verification: .*, limit 1 %$' "$tmp/rep" \
         && ok "over 0.5 s: reduced, $(grep '^verification' "$tmp/rep" | sed 's/.*instants: //')" || bad "over 0.5 s: $(cat "$tmp/rep")"
+    # that step run past its horizon reports leaving the verified region
+    # (status bit 1: -J_RR = (y1^2 - 1)/eps below half its smallest value over
+    # the 0.5 s, reached at y1 = 1.33, t = 0.706 s) before the fold at 0.807 s
+    "$spool" run "$here/vdpol.spool" --solver rt --step 1e-4 --horizon 0.5 --stop 1 --times 1 --no-verify --no-progress \
+        -o "$tmp/past.csv" 2>"$tmp/past.err" || { bad "--solver rt past the horizon failed: $(cat "$tmp/past.err")"; return; }
+    sed -n "s/^spool: warning: the step of model 'Vdpol' from t = \([0-9.]*\) s to .* left the region where it is valid.*/\1/p" \
+        "$tmp/past.err" >"$tmp/t"
+    awk -v t="$(cat "$tmp/t")" 'BEGIN { exit !(t != "" && t > 0.5 && t < 0.807) }' \
+        && ok "past the 0.5 s horizon: the step warns at t = $(cat "$tmp/t") s, before the fold (0.807 s)" \
+        || bad "past the horizon: $(cat "$tmp/past.err")"
 }
 
 # The step converges at second order on a smooth stiff problem: VDPOL with
