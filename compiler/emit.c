@@ -354,7 +354,7 @@ static void emit_header(Emit *em, FILE *f)
                "**   %s_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0\n", M, M, M, M, M);
     if (em->rt)
         fprintf(f, "**   per step, t = t0 + n*%s_STEP, with the inputs at t:\n"
-                   "**     status = %s_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite\n"
+                   "**     status = %s_step(t, &x, &d, &wk, &u, &p, &q);   0 ok; 1: a state or input not finite; 2: outside the valid region\n"
                    "**     (inputs at t + %s_STEP) %s_event(t + %s_STEP, &x, &d, &wk, &u, &p, &q);\n"
                    "**     %s_outputs_eval(t + %s_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);\n", M, M, M, M, M, M, M);
     else
@@ -436,8 +436,9 @@ static void emit_header(Emit *em, FILE *f)
                 M, em->s->ninit - 1, em->s->ninit, 2 * em->s->ninit - 1, M, M, M, M, M, M, M);
     if (em->rt)
         fprintf(f, "/* One fixed step of %s_STEP s: the real-time scheme (spool report shows the partition).\n"
-                   "   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one\n"
-                   "   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */\n"
+                   "   Returns bit 0 (1) when a state after the step or an input at t is NaN or infinite (one\n"
+                   "   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts) and bit 1 (2)\n"
+                   "   when the step left the region where it is valid (docs/generated-code.md). */\n"
                    "int %s_step(double t, %s);\n",
                 M, M, model_args(em, 1, 0));
     fprintf(f, "/* The outputs y and, when w is not NULL, every variable. */\n");
@@ -1388,8 +1389,8 @@ static void emit_step_status(Emit *em, FILE *f, int pivots)
         return;
     }
     fprintf(f, "    {   /* status: the states and inputs all finite (one sum, one test) */\n"
-               "        const double sum = %s;\n        return (sum - sum != 0)%s;\n    }\n", sum,
-            rr || grow ? " | invalid << 1" : "");
+               "        const double sum = %s;\n        return %s;\n    }\n", sum,
+            rr || grow ? "(sum - sum != 0) | invalid << 1" : "sum - sum != 0");
     count_fixed(em, n - 1, 0, 0, 1);
 }
 

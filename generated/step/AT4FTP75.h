@@ -24,7 +24,7 @@
 **   AT4FTP75_init(t0, &u, &p, &q, &x, &d, &wk);
 **   AT4FTP75_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*AT4FTP75_STEP, with the inputs at t:
-**     status = AT4FTP75_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
+**     status = AT4FTP75_step(t, &x, &d, &wk, &u, &p, &q);   0 ok; 1: a state or input not finite; 2: outside the valid region
 **     (inputs at t + AT4FTP75_STEP) AT4FTP75_event(t + AT4FTP75_STEP, &x, &d, &wk, &u, &p, &q);
 **     AT4FTP75_outputs_eval(t + AT4FTP75_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -1131,8 +1131,9 @@ void AT4FTP75_event_flips(double t, AT4FTP75_state *x, AT4FTP75_discrete *d, AT4
     int *flip);
 double AT4FTP75_next_sample(double t, const AT4FTP75_discrete *d);
 /* One fixed step of AT4FTP75_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
-   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
+   Returns bit 0 (1) when a state after the step or an input at t is NaN or infinite (one
+   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts) and bit 1 (2)
+   when the step left the region where it is valid (docs/generated-code.md). */
 int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
     const AT4FTP75_params *p, const AT4FTP75_derived *q);
 /* The outputs y and, when w is not NULL, every variable. */

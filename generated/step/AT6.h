@@ -24,7 +24,7 @@
 **   AT6_init(t0, &u, &p, &q, &x, &d, &wk);
 **   AT6_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*AT6_STEP, with the inputs at t:
-**     status = AT6_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
+**     status = AT6_step(t, &x, &d, &wk, &u, &p, &q);   0 ok; 1: a state or input not finite; 2: outside the valid region
 **     (inputs at t + AT6_STEP) AT6_event(t + AT6_STEP, &x, &d, &wk, &u, &p, &q);
 **     AT6_outputs_eval(t + AT6_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -544,8 +544,9 @@ void AT6_event_flips(double t, AT6_state *x, AT6_discrete *d, AT6_work *wk, cons
     int *flip);
 double AT6_next_sample(double t, const AT6_discrete *d);
 /* One fixed step of AT6_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
-   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
+   Returns bit 0 (1) when a state after the step or an input at t is NaN or infinite (one
+   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts) and bit 1 (2)
+   when the step left the region where it is valid (docs/generated-code.md). */
 int AT6_step(double t, AT6_state *x, const AT6_discrete *d, AT6_work *wk, const AT6_inputs *u,
     const AT6_params *p, const AT6_derived *q);
 /* The outputs y and, when w is not NULL, every variable. */

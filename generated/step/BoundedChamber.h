@@ -24,7 +24,7 @@
 **   BoundedChamber_init(t0, &u, &p, &q, &x, &d, &wk);
 **   BoundedChamber_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*BoundedChamber_STEP, with the inputs at t:
-**     status = BoundedChamber_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
+**     status = BoundedChamber_step(t, &x, &d, &wk, &u, &p, &q);   0 ok; 1: a state or input not finite; 2: outside the valid region
 **     (inputs at t + BoundedChamber_STEP) BoundedChamber_event(t + BoundedChamber_STEP, &x, &d, &wk, &u, &p, &q);
 **     BoundedChamber_outputs_eval(t + BoundedChamber_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -105,8 +105,9 @@ void BoundedChamber_event_flips(double t, BoundedChamber_state *x, BoundedChambe
     int *flip);
 double BoundedChamber_next_sample(double t, const BoundedChamber_discrete *d);
 /* One fixed step of BoundedChamber_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
-   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
+   Returns bit 0 (1) when a state after the step or an input at t is NaN or infinite (one
+   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts) and bit 1 (2)
+   when the step left the region where it is valid (docs/generated-code.md). */
 int BoundedChamber_step(double t, BoundedChamber_state *x, const BoundedChamber_discrete *d, BoundedChamber_work *wk, const BoundedChamber_inputs *u,
     const BoundedChamber_params *p, const BoundedChamber_derived *q);
 /* The outputs y and, when w is not NULL, every variable. */

@@ -24,7 +24,7 @@
 **   Chain_init(t0, &u, &p, &q, &x, &d, &wk);
 **   Chain_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*Chain_STEP, with the inputs at t:
-**     status = Chain_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
+**     status = Chain_step(t, &x, &d, &wk, &u, &p, &q);   0 ok; 1: a state or input not finite; 2: outside the valid region
 **     (inputs at t + Chain_STEP) Chain_event(t + Chain_STEP, &x, &d, &wk, &u, &p, &q);
 **     Chain_outputs_eval(t + Chain_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -503,8 +503,9 @@ void Chain_event_flips(double t, Chain_state *x, Chain_discrete *d, Chain_work *
     int *flip);
 double Chain_next_sample(double t, const Chain_discrete *d);
 /* One fixed step of Chain_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
-   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
+   Returns bit 0 (1) when a state after the step or an input at t is NaN or infinite (one
+   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts) and bit 1 (2)
+   when the step left the region where it is valid (docs/generated-code.md). */
 int Chain_step(double t, Chain_state *x, const Chain_discrete *d, Chain_work *wk, const Chain_inputs *u,
     const Chain_params *p, const Chain_derived *q);
 /* The outputs y and, when w is not NULL, every variable. */

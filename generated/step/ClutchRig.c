@@ -1077,9 +1077,11 @@ int ClutchRig_step(double t, ClutchRig_state *x, const ClutchRig_discrete *d, Cl
     x->piston_v += ClutchRig_STEP * (two0 ? 1.5 * k0[3] + 0.5 * k2_0[3] : d0[3]);
     x->piston_P += ClutchRig_STEP * (two0 ? 1.5 * k0[4] + 0.5 * k2_0[4] : d0[4]);
     }
+    int invalid = 0;  /* status bit 1: the step left its valid region */
+    invalid |= !(qa_4 * qa_5 * qa_2 > 0);  /* det(I - gamma h J) of a block not positive */
     {   /* status: the states and inputs all finite (one sum, one test) */
         const double sum = (((x->pipe_p + x->prv_L) + (x->prv_v + x->piston_x)) + ((x->piston_v + x->piston_P) + u->ref));
-        return sum - sum != 0;
+        return (sum - sum != 0) | invalid << 1;
     }
 }
 

@@ -24,7 +24,7 @@
 **   ClutchRig_init(t0, &u, &p, &q, &x, &d, &wk);
 **   ClutchRig_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*ClutchRig_STEP, with the inputs at t:
-**     status = ClutchRig_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
+**     status = ClutchRig_step(t, &x, &d, &wk, &u, &p, &q);   0 ok; 1: a state or input not finite; 2: outside the valid region
 **     (inputs at t + ClutchRig_STEP) ClutchRig_event(t + ClutchRig_STEP, &x, &d, &wk, &u, &p, &q);
 **     ClutchRig_outputs_eval(t + ClutchRig_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -302,8 +302,9 @@ void ClutchRig_event_flips(double t, ClutchRig_state *x, ClutchRig_discrete *d, 
     int *flip);
 double ClutchRig_next_sample(double t, const ClutchRig_discrete *d);
 /* One fixed step of ClutchRig_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
-   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
+   Returns bit 0 (1) when a state after the step or an input at t is NaN or infinite (one
+   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts) and bit 1 (2)
+   when the step left the region where it is valid (docs/generated-code.md). */
 int ClutchRig_step(double t, ClutchRig_state *x, const ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
     const ClutchRig_params *p, const ClutchRig_derived *q);
 /* The outputs y and, when w is not NULL, every variable. */

@@ -2202,9 +2202,11 @@ int Dct_step(double t, Dct_state *x, const Dct_discrete *d, Dct_work *wk, const 
     x->E_cool += fabs(f1[18] - f0[18]) <= 2 * fabs(f0[18])  /* Heun, or Euler */
         ? 0.5 * Dct_STEP * (f0[18] + f1[18]) : Dct_STEP * f0[18];
     }
+    int invalid = 0;  /* status bit 1: the step left its valid region */
+    invalid |= !(qa_6 * qa_9 * qa_2 * qa_1 * qa_7 * qa_0 * qa_10 * qa_4 > 0);  /* det(I - gamma h J) of a block not positive */
     {   /* status: the states and inputs all finite (one sum, one test) */
         const double sum = (((((x->line_p + x->prv_1_L) + (x->prv_1_v + x->prv_2_L)) + ((x->prv_2_v + x->pis_1_x) + (x->pis_1_v + x->pis_1_P))) + (((x->pis_2_x + x->pis_2_v) + (x->pis_2_P + u->p_ref_1)) + ((u->p_ref_2 + u->slip_1) + (u->slip_2 + u->v)))) + (((x->clu_1_T + x->clu_2_T) + (x->bell_T + x->sump_T)) + ((x->housing_T + x->E_slip) + (x->E_air + x->E_cool))));
-        return sum - sum != 0;
+        return (sum - sum != 0) | invalid << 1;
     }
 }
 

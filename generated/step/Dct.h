@@ -24,7 +24,7 @@
 **   Dct_init(t0, &u, &p, &q, &x, &d, &wk);
 **   Dct_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*Dct_STEP, with the inputs at t:
-**     status = Dct_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
+**     status = Dct_step(t, &x, &d, &wk, &u, &p, &q);   0 ok; 1: a state or input not finite; 2: outside the valid region
 **     (inputs at t + Dct_STEP) Dct_event(t + Dct_STEP, &x, &d, &wk, &u, &p, &q);
 **     Dct_outputs_eval(t + Dct_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -558,8 +558,9 @@ void Dct_event_flips(double t, Dct_state *x, Dct_discrete *d, Dct_work *wk, cons
     int *flip);
 double Dct_next_sample(double t, const Dct_discrete *d);
 /* One fixed step of Dct_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
-   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
+   Returns bit 0 (1) when a state after the step or an input at t is NaN or infinite (one
+   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts) and bit 1 (2)
+   when the step left the region where it is valid (docs/generated-code.md). */
 int Dct_step(double t, Dct_state *x, const Dct_discrete *d, Dct_work *wk, const Dct_inputs *u,
     const Dct_params *p, const Dct_derived *q);
 /* The outputs y and, when w is not NULL, every variable. */

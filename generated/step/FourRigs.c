@@ -3356,9 +3356,11 @@ int FourRigs_step(double t, FourRigs_state *x, const FourRigs_discrete *d, FourR
     x->piston_4_v += FourRigs_STEP * (two3 ? 1.5 * k3[3] + 0.5 * k2_3[3] : d3[3]);
     x->piston_4_P += FourRigs_STEP * (two3 ? 1.5 * k3[4] + 0.5 * k2_3[4] : d3[4]);
     }
+    int invalid = 0;  /* status bit 1: the step left its valid region */
+    invalid |= !(qa_10 * qa_11 * qa_2 > 0) | !(qa_13 * qa_14 * qa_4 > 0) | !(qa_16 * qa_17 * qa_6 > 0) | !(qa_19 * qa_20 * qa_8 > 0);  /* det(I - gamma h J) of a block not positive */
     {   /* status: the states and inputs all finite (one sum, one test) */
         const double sum = (((((x->pipe_p + x->prv_1_L) + (x->prv_1_v + x->prv_2_L)) + ((x->prv_2_v + x->prv_3_L) + (x->prv_3_v + x->prv_4_L))) + (((x->prv_4_v + x->piston_1_x) + (x->piston_1_v + x->piston_1_P)) + ((x->piston_2_x + x->piston_2_v) + (x->piston_2_P + x->piston_3_x)))) + ((((x->piston_3_v + x->piston_3_P) + (x->piston_4_x + x->piston_4_v)) + ((x->piston_4_P + u->ref_1) + (u->ref_2 + u->ref_3))) + u->ref_4));
-        return sum - sum != 0;
+        return (sum - sum != 0) | invalid << 1;
     }
 }
 

@@ -24,7 +24,7 @@
 **   FourRigs_init(t0, &u, &p, &q, &x, &d, &wk);
 **   FourRigs_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*FourRigs_STEP, with the inputs at t:
-**     status = FourRigs_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
+**     status = FourRigs_step(t, &x, &d, &wk, &u, &p, &q);   0 ok; 1: a state or input not finite; 2: outside the valid region
 **     (inputs at t + FourRigs_STEP) FourRigs_event(t + FourRigs_STEP, &x, &d, &wk, &u, &p, &q);
 **     FourRigs_outputs_eval(t + FourRigs_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -792,8 +792,9 @@ void FourRigs_event_flips(double t, FourRigs_state *x, FourRigs_discrete *d, Fou
     int *flip);
 double FourRigs_next_sample(double t, const FourRigs_discrete *d);
 /* One fixed step of FourRigs_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
-   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
+   Returns bit 0 (1) when a state after the step or an input at t is NaN or infinite (one
+   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts) and bit 1 (2)
+   when the step left the region where it is valid (docs/generated-code.md). */
 int FourRigs_step(double t, FourRigs_state *x, const FourRigs_discrete *d, FourRigs_work *wk, const FourRigs_inputs *u,
     const FourRigs_params *p, const FourRigs_derived *q);
 /* The outputs y and, when w is not NULL, every variable. */

@@ -24,7 +24,7 @@
 **   GearPair_init(t0, &u, &p, &q, &x, &d, &wk);
 **   GearPair_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*GearPair_STEP, with the inputs at t:
-**     status = GearPair_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
+**     status = GearPair_step(t, &x, &d, &wk, &u, &p, &q);   0 ok; 1: a state or input not finite; 2: outside the valid region
 **     (inputs at t + GearPair_STEP) GearPair_event(t + GearPair_STEP, &x, &d, &wk, &u, &p, &q);
 **     GearPair_outputs_eval(t + GearPair_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -121,8 +121,9 @@ void GearPair_event_flips(double t, GearPair_state *x, GearPair_discrete *d, Gea
     int *flip);
 double GearPair_next_sample(double t, const GearPair_discrete *d);
 /* One fixed step of GearPair_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
-   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
+   Returns bit 0 (1) when a state after the step or an input at t is NaN or infinite (one
+   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts) and bit 1 (2)
+   when the step left the region where it is valid (docs/generated-code.md). */
 int GearPair_step(double t, GearPair_state *x, const GearPair_discrete *d, GearPair_work *wk, const GearPair_inputs *u,
     const GearPair_params *p, const GearPair_derived *q);
 /* The outputs y and, when w is not NULL, every variable. */

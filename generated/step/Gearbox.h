@@ -24,7 +24,7 @@
 **   Gearbox_init(t0, &u, &p, &q, &x, &d, &wk);
 **   Gearbox_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*Gearbox_STEP, with the inputs at t:
-**     status = Gearbox_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
+**     status = Gearbox_step(t, &x, &d, &wk, &u, &p, &q);   0 ok; 1: a state or input not finite; 2: outside the valid region
 **     (inputs at t + Gearbox_STEP) Gearbox_event(t + Gearbox_STEP, &x, &d, &wk, &u, &p, &q);
 **     Gearbox_outputs_eval(t + Gearbox_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -109,8 +109,9 @@ void Gearbox_event_flips(double t, Gearbox_state *x, Gearbox_discrete *d, Gearbo
     int *flip);
 double Gearbox_next_sample(double t, const Gearbox_discrete *d);
 /* One fixed step of Gearbox_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
-   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
+   Returns bit 0 (1) when a state after the step or an input at t is NaN or infinite (one
+   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts) and bit 1 (2)
+   when the step left the region where it is valid (docs/generated-code.md). */
 int Gearbox_step(double t, Gearbox_state *x, const Gearbox_discrete *d, Gearbox_work *wk, const Gearbox_inputs *u,
     const Gearbox_params *p, const Gearbox_derived *q);
 /* The outputs y and, when w is not NULL, every variable. */

@@ -24,7 +24,7 @@
 **   Inherit_init(t0, &u, &p, &q, &x, &d, &wk);
 **   Inherit_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*Inherit_STEP, with the inputs at t:
-**     status = Inherit_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
+**     status = Inherit_step(t, &x, &d, &wk, &u, &p, &q);   0 ok; 1: a state or input not finite; 2: outside the valid region
 **     (inputs at t + Inherit_STEP) Inherit_event(t + Inherit_STEP, &x, &d, &wk, &u, &p, &q);
 **     Inherit_outputs_eval(t + Inherit_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -111,8 +111,9 @@ void Inherit_event_flips(double t, Inherit_state *x, Inherit_discrete *d, Inheri
     int *flip);
 double Inherit_next_sample(double t, const Inherit_discrete *d);
 /* One fixed step of Inherit_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
-   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
+   Returns bit 0 (1) when a state after the step or an input at t is NaN or infinite (one
+   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts) and bit 1 (2)
+   when the step left the region where it is valid (docs/generated-code.md). */
 int Inherit_step(double t, Inherit_state *x, const Inherit_discrete *d, Inherit_work *wk, const Inherit_inputs *u,
     const Inherit_params *p, const Inherit_derived *q);
 /* The outputs y and, when w is not NULL, every variable. */

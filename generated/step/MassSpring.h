@@ -24,7 +24,7 @@
 **   MassSpring_init(t0, &u, &p, &q, &x, &d, &wk);
 **   MassSpring_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*MassSpring_STEP, with the inputs at t:
-**     status = MassSpring_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
+**     status = MassSpring_step(t, &x, &d, &wk, &u, &p, &q);   0 ok; 1: a state or input not finite; 2: outside the valid region
 **     (inputs at t + MassSpring_STEP) MassSpring_event(t + MassSpring_STEP, &x, &d, &wk, &u, &p, &q);
 **     MassSpring_outputs_eval(t + MassSpring_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -108,8 +108,9 @@ void MassSpring_event_flips(double t, MassSpring_state *x, MassSpring_discrete *
     int *flip);
 double MassSpring_next_sample(double t, const MassSpring_discrete *d);
 /* One fixed step of MassSpring_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
-   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
+   Returns bit 0 (1) when a state after the step or an input at t is NaN or infinite (one
+   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts) and bit 1 (2)
+   when the step left the region where it is valid (docs/generated-code.md). */
 int MassSpring_step(double t, MassSpring_state *x, const MassSpring_discrete *d, MassSpring_work *wk, const MassSpring_inputs *u,
     const MassSpring_params *p, const MassSpring_derived *q);
 /* The outputs y and, when w is not NULL, every variable. */

@@ -24,7 +24,7 @@
 **   OrificeDrain_init(t0, &u, &p, &q, &x, &d, &wk);
 **   OrificeDrain_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*OrificeDrain_STEP, with the inputs at t:
-**     status = OrificeDrain_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
+**     status = OrificeDrain_step(t, &x, &d, &wk, &u, &p, &q);   0 ok; 1: a state or input not finite; 2: outside the valid region
 **     (inputs at t + OrificeDrain_STEP) OrificeDrain_event(t + OrificeDrain_STEP, &x, &d, &wk, &u, &p, &q);
 **     OrificeDrain_outputs_eval(t + OrificeDrain_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -118,8 +118,9 @@ void OrificeDrain_event_flips(double t, OrificeDrain_state *x, OrificeDrain_disc
     int *flip);
 double OrificeDrain_next_sample(double t, const OrificeDrain_discrete *d);
 /* One fixed step of OrificeDrain_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
-   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
+   Returns bit 0 (1) when a state after the step or an input at t is NaN or infinite (one
+   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts) and bit 1 (2)
+   when the step left the region where it is valid (docs/generated-code.md). */
 int OrificeDrain_step(double t, OrificeDrain_state *x, const OrificeDrain_discrete *d, OrificeDrain_work *wk, const OrificeDrain_inputs *u,
     const OrificeDrain_params *p, const OrificeDrain_derived *q);
 /* The outputs y and, when w is not NULL, every variable. */

@@ -24,7 +24,7 @@
 **   Packs_init(t0, &u, &p, &q, &x, &d, &wk);
 **   Packs_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*Packs_STEP, with the inputs at t:
-**     status = Packs_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
+**     status = Packs_step(t, &x, &d, &wk, &u, &p, &q);   0 ok; 1: a state or input not finite; 2: outside the valid region
 **     (inputs at t + Packs_STEP) Packs_event(t + Packs_STEP, &x, &d, &wk, &u, &p, &q);
 **     Packs_outputs_eval(t + Packs_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -153,8 +153,9 @@ void Packs_event_flips(double t, Packs_state *x, Packs_discrete *d, Packs_work *
     int *flip);
 double Packs_next_sample(double t, const Packs_discrete *d);
 /* One fixed step of Packs_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
-   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
+   Returns bit 0 (1) when a state after the step or an input at t is NaN or infinite (one
+   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts) and bit 1 (2)
+   when the step left the region where it is valid (docs/generated-code.md). */
 int Packs_step(double t, Packs_state *x, const Packs_discrete *d, Packs_work *wk, const Packs_inputs *u,
     const Packs_params *p, const Packs_derived *q);
 /* The outputs y and, when w is not NULL, every variable. */

@@ -234,9 +234,11 @@ int Robertson_step(double t, Robertson_state *x, const Robertson_discrete *d, Ro
     x->y3 += fabs(f1[2] - f0[2]) <= 2 * fabs(f0[2])  /* Heun, or Euler */
         ? 0.5 * Robertson_STEP * (f0[2] + f1[2]) : Robertson_STEP * f0[2];
     }
+    int invalid = 0;  /* status bit 1: the step left its valid region */
+    invalid |= !(qa_1 > 0);  /* det(I - gamma h J) of a block not positive */
     {   /* status: the states and inputs all finite (one sum, one test) */
         const double sum = ((x->y1 + x->y2) + x->y3);
-        return sum - sum != 0;
+        return (sum - sum != 0) | invalid << 1;
     }
 }
 

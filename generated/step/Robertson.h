@@ -24,7 +24,7 @@
 **   Robertson_init(t0, &u, &p, &q, &x, &d, &wk);
 **   Robertson_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*Robertson_STEP, with the inputs at t:
-**     status = Robertson_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
+**     status = Robertson_step(t, &x, &d, &wk, &u, &p, &q);   0 ok; 1: a state or input not finite; 2: outside the valid region
 **     (inputs at t + Robertson_STEP) Robertson_event(t + Robertson_STEP, &x, &d, &wk, &u, &p, &q);
 **     Robertson_outputs_eval(t + Robertson_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -107,8 +107,9 @@ void Robertson_event_flips(double t, Robertson_state *x, Robertson_discrete *d, 
     int *flip);
 double Robertson_next_sample(double t, const Robertson_discrete *d);
 /* One fixed step of Robertson_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
-   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
+   Returns bit 0 (1) when a state after the step or an input at t is NaN or infinite (one
+   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts) and bit 1 (2)
+   when the step left the region where it is valid (docs/generated-code.md). */
 int Robertson_step(double t, Robertson_state *x, const Robertson_discrete *d, Robertson_work *wk, const Robertson_inputs *u,
     const Robertson_params *p, const Robertson_derived *q);
 /* The outputs y and, when w is not NULL, every variable. */

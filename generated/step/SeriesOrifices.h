@@ -24,7 +24,7 @@
 **   SeriesOrifices_init(t0, &u, &p, &q, &x, &d, &wk);
 **   SeriesOrifices_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*SeriesOrifices_STEP, with the inputs at t:
-**     status = SeriesOrifices_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
+**     status = SeriesOrifices_step(t, &x, &d, &wk, &u, &p, &q);   0 ok; 1: a state or input not finite; 2: outside the valid region
 **     (inputs at t + SeriesOrifices_STEP) SeriesOrifices_event(t + SeriesOrifices_STEP, &x, &d, &wk, &u, &p, &q);
 **     SeriesOrifices_outputs_eval(t + SeriesOrifices_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -124,8 +124,9 @@ void SeriesOrifices_event_flips(double t, SeriesOrifices_state *x, SeriesOrifice
     int *flip);
 double SeriesOrifices_next_sample(double t, const SeriesOrifices_discrete *d);
 /* One fixed step of SeriesOrifices_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
-   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
+   Returns bit 0 (1) when a state after the step or an input at t is NaN or infinite (one
+   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts) and bit 1 (2)
+   when the step left the region where it is valid (docs/generated-code.md). */
 int SeriesOrifices_step(double t, SeriesOrifices_state *x, const SeriesOrifices_discrete *d, SeriesOrifices_work *wk, const SeriesOrifices_inputs *u,
     const SeriesOrifices_params *p, const SeriesOrifices_derived *q);
 /* The outputs y and, when w is not NULL, every variable. */

@@ -24,7 +24,7 @@
 **   SteadyStart_init(t0, &u, &p, &q, &x, &d, &wk);
 **   SteadyStart_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0
 **   per step, t = t0 + n*SteadyStart_STEP, with the inputs at t:
-**     status = SteadyStart_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state or input is not finite
+**     status = SteadyStart_step(t, &x, &d, &wk, &u, &p, &q);   0 ok; 1: a state or input not finite; 2: outside the valid region
 **     (inputs at t + SteadyStart_STEP) SteadyStart_event(t + SteadyStart_STEP, &x, &d, &wk, &u, &p, &q);
 **     SteadyStart_outputs_eval(t + SteadyStart_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);
 ** p holds the tunable parameters alone, in declaration order, the same with and without
@@ -143,8 +143,9 @@ double SteadyStart_next_sample(double t, const SteadyStart_discrete *d);
 int SteadyStart_init_check(double t0, const SteadyStart_inputs *u, const SteadyStart_params *p, const SteadyStart_derived *q, SteadyStart_state *x,
     SteadyStart_discrete *d, SteadyStart_work *wk, double *res);
 /* One fixed step of SteadyStart_STEP s: the real-time scheme (spool report shows the partition).
-   Returns 0, or 1 when a state after the step or an input at t is NaN or infinite (one
-   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */
+   Returns bit 0 (1) when a state after the step or an input at t is NaN or infinite (one
+   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts) and bit 1 (2)
+   when the step left the region where it is valid (docs/generated-code.md). */
 int SteadyStart_step(double t, SteadyStart_state *x, const SteadyStart_discrete *d, SteadyStart_work *wk, const SteadyStart_inputs *u,
     const SteadyStart_params *p, const SteadyStart_derived *q);
 /* The outputs y and, when w is not NULL, every variable. */

@@ -109,7 +109,7 @@ case_vdpol_fold() {
     "$spool" compile "$here/vdpol.spool" -o "$tmp/out" --step 1e-4 --horizon 2 --verify-tol 1% 2>"$tmp/err"
     rc=$?
     [ "$rc" = 1 ] && [ ! -e "$tmp/out" ] && grep -q '^spool: error: verification: .*limit 1 %; no code is written$' "$tmp/err" \
-        && ok "over 2 s at 0.1 ms: refused, $(head -n 1 "$tmp/err" | sed 's/.*instants: //')" || bad "over 2 s: exit $rc, $(cat "$tmp/err")"
+        && ok "over 2 s at 0.1 ms: refused, $(grep '^spool: error: verification' "$tmp/err" | sed 's/.*instants: //')" || bad "over 2 s: exit $rc, $(cat "$tmp/err")"
     "$spool" report "$here/vdpol.spool" --step 1e-4 --horizon 0.5 >"$tmp/rep" 2>&1 || { bad "spool report failed"; return; }
     grep -q '^  y2 .* reduced ' "$tmp/rep" && grep -q '^verification: .*, limit 1 %$' "$tmp/rep" \
         && ok "over 0.5 s: reduced, $(grep '^verification' "$tmp/rep" | sed 's/.*instants: //')" || bad "over 0.5 s: $(cat "$tmp/rep")"
