@@ -355,7 +355,7 @@ static void emit_header(Emit *em, FILE *f)
                "**   %s_event(t0, &x, &d, &wk, &u, &p, &q);  events due at t0\n", M, M, M, M, M);
     if (em->rt)
         fprintf(f, "**   per step, t = t0 + n*%s_STEP, with the inputs at t:\n"
-                   "**     status = %s_step(t, &x, &d, &wk, &u, &p, &q);   0 ok, else a state, input or discrete variable is not finite\n"
+                   "**     status = %s_step(t, &x, &d, &wk, &u, &p, &q);   0 ok; 1: a state or input not finite; 2: outside the valid region\n"
                    "**     (inputs at t + %s_STEP) %s_event(t + %s_STEP, &x, &d, &wk, &u, &p, &q);\n"
                    "**     %s_outputs_eval(t + %s_STEP, &x, &d, &wk, &u, &p, &q, &y, NULL);\n", M, M, M, M, M, M, M);
     else
@@ -421,7 +421,8 @@ static void emit_header(Emit *em, FILE *f)
         fprintf(f, "void %s_jac_pattern(long *colptr, long *rowval);\n", M);
         fprintf(f, "int %s_jac_csc(double t, %s, double *val);\n", M, model_args(em, 0, 0));
     }
-    fprintf(f, "/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */\n");
+    fprintf(f, "/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and\n"
+               "   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */\n");
     fprintf(f, "int %s_event(double t, %s);\n", M, model_args(em, 1, 1));
     fprintf(f, "/* After %s_event returned -1: flip[k] = 1 for each condition (whens, then held relations)\n"
                "   that still changes over four more iterations. */\n", M);
@@ -436,8 +437,9 @@ static void emit_header(Emit *em, FILE *f)
                 M, em->s->ninit - 1, em->s->ninit, 2 * em->s->ninit - 1, M, M, M, M, M, M, M);
     if (em->rt)
         fprintf(f, "/* One fixed step of %s_STEP s: the real-time scheme (spool report shows the partition).\n"
-                   "   Returns 0, or 1 when a state after the step or an output at t is NaN or infinite (one\n"
-                   "   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts). */\n"
+                   "   Returns bit 0 (1) when a state after the step or an input at t is NaN or infinite (one\n"
+                   "   sum over them, tested once: a fixed cost; a sum beyond 1.8e308 also counts) and bit 1 (2)\n"
+                   "   when the step left the region where it is valid (docs/generated-code.md). */\n"
                    "int %s_step(double t, %s);\n",
                 M, M, model_args(em, 1, 0));
     fprintf(f, "/* The outputs y and, when w is not NULL, every variable. */\n");
@@ -1397,30 +1399,127 @@ static void emit_lu_solve(Emit *em, FILE *f, const RtBlock *b, const char *a, co
    a compile-time trip count. */
 static void emit_step_symbolic(Emit *em, FILE *f);
 
-/* The status NAME_step returns (issue 10 item 3): 1 when a state after the
-   step, an input it read or a discrete variable (the controller's memory)
-   is NaN or infinite, else 0. One sum over them, added as a balanced tree
-   (its latency is log2 of the count, not the count), tested once: s - s is
-   0 for a finite s and NaN otherwise. A fixed cost of n - 1 additions and
-   one comparison; a sum beyond DBL_MAX of finite terms also reports 1. */
-static void emit_step_status(Emit *em, FILE *f)
+/* The sum of the fields of the given roles (x->, u->, d->), added as a
+   balanced tree (its latency is log2 of the count, not the count), for a
+   finiteness test that is one comparison: s - s is 0 for a finite s and NaN
+   otherwise, and a sum beyond DBL_MAX of finite terms is infinite too.
+   NULL when no variable has one of the roles; *nterm gets the count. */
+static const char *finite_sum(Emit *em, int with_x, int with_u, int with_d, int *nterm)
 {
     const FlatSystem *fs = em->fs;
     const char **term = arena_alloc(em->a, sizeof(char *) * (size_t)(fs->nvars + 1));
     int n = 0, i, w;
     for (i = 0; i < fs->nvars; i++)
-        if (em->role[i] == ROLE_X || em->role[i] == ROLE_U || em->role[i] == ROLE_D)
+        if ((with_x && em->role[i] == ROLE_X) || (with_u && em->role[i] == ROLE_U) || (with_d && em->role[i] == ROLE_D))
             term[n++] = arena_printf(em->a, "%s->%s", em->role[i] == ROLE_X ? "x" : em->role[i] == ROLE_U ? "u" : "d",
                                      em->field[i]);
-    if (n == 0) {
-        fprintf(f, "    return 0;  /* no state, input or discrete variable */\n");
-        return;
-    }
+    *nterm = n;
+    if (n == 0)
+        return NULL;
     for (w = 1; w < n; w *= 2)                    /* pairwise: (a + b) + (c + d) ... */
         for (i = 0; i + w < n; i += 2 * w)
             term[i] = arena_printf(em->a, "(%s + %s)", term[i], term[i + w]);
-    fprintf(f, "    {   /* status: the states, inputs and discrete variables all finite (one sum, one test) */\n"
-               "        const double sum = %s;\n        return sum - sum != 0;\n    }\n", term[0]);
+    return term[0];
+}
+
+/* The reduced set's validity indicator (numerics.md §8): J_RR of the
+   reduced states (the full system's symbolic Jacobian, at the point the
+   refresh left in x) in a block of its own that sets int invalid to 1 when
+   (-1)^m det J_RR is below EmitOptions.rr_bound (stiff_rr_bound: half its
+   smallest value along the reference run), NaN included. 1 if it printed
+   one, 0 without an indicator. */
+static int rr_members(const Emit *em, int *R)
+{
+    const Schedule *s = em->s;
+    int m = 0, i;
+    if (!(em->o->rr_bound > 0) || !em->o->group || !s->jac)
+        return 0;
+    for (i = 0; i < s->nstates; i++)
+        if (em->o->group[i] == GROUP_REDUCED) {
+            if (m == RR_MAX)
+                return 0;
+            R[m++] = i;
+        }
+    return m;
+}
+
+static int emit_rr_indicator(Emit *em, FILE *f)
+{
+    const Schedule *s = em->s;
+    const int n = s->nstates;
+    int R[RR_MAX], m = rr_members(em, R), i, j;
+    const char *det;
+    if (m == 0)
+        return 0;
+    fprintf(f, "    {   /* validity of the reduction: (-1)^%d det J_RR of the reduced states at t + h against its\n"
+               "           bound, half its smallest value along the reference run (a fold, or a mode slowing down) */\n", m);
+    scope_reset(em);
+    for (i = 0; i < m; i++)
+        for (j = 0; j < m; j++)
+            emit_assign(em, f, "        ", arena_printf(em->a, "const double jrr_%d_%d", i, j), s->jac[R[i] * n + R[j]], NO_SPAN);
+    if (m == 1)
+        det = "jrr_0_0";
+    else if (m == 2) {
+        det = "jrr_0_0 * jrr_1_1 - jrr_0_1 * jrr_1_0";
+        count_fixed(em, 1, 2, 0, 0);
+    } else {
+        det = "jrr_0_0 * (jrr_1_1 * jrr_2_2 - jrr_1_2 * jrr_2_1) - jrr_0_1 * (jrr_1_0 * jrr_2_2 - jrr_1_2 * jrr_2_0)"
+              " + jrr_0_2 * (jrr_1_0 * jrr_2_1 - jrr_1_1 * jrr_2_0)";
+        count_fixed(em, 5, 9, 0, 0);
+    }
+    fprintf(f, "        const double rr_det = %s%s%s;\n        invalid = !(rr_det >= %.17g);\n    }\n",
+            m % 2 ? "-(" : "", det, m % 2 ? ")" : "", em->o->rr_bound);
+    count_fixed(em, 0, 0, 0, 1);
+    return 1;
+}
+
+/* The status NAME_step returns (issue 10 item 3): bit 0 (1) when a state
+   after the step or an input it read is NaN or infinite; bit 1 (2) when the
+   step left the region where it is valid: the reduced set's indicator
+   (emit_rr_indicator) and, with pivots (the ROS2 step, its LU in scope),
+   a block whose det(I - gamma h J) is not positive (a growing mode with
+   gamma h lambda > 1, which the L-stable step damps instead of growing:
+   VDPOL's jump, numerics.md §9). The discrete memory is not in it: the step
+   takes d const and cannot change it; NAME_event, which writes it, tests it
+   (emit_event). A fixed cost (n - 1 additions, the products, the
+   comparisons), no branch. */
+static void emit_step_status(Emit *em, FILE *f, int pivots)
+{
+    int n, b, o;
+    const char *sum = finite_sum(em, 1, 1, 0, &n);
+    const char *grow = NULL;
+    const RtPlan *p = em->plan;
+    int rr, R[RR_MAX];
+    for (b = 0; pivots && p && b < p->nb; b++) {
+        const RtBlock *bl = &p->b[b];
+        const char *prod = NULL;
+        for (o = 0; o < bl->nfactor; o++)
+            if (bl->factor[o].kind == RT_PIVOT) {
+                const char *q = lu_inv(em, bl, "a", bl->factor[o].k);
+                prod = prod ? arena_printf(em->a, "%s * %s", prod, q) : q;
+                if (prod != q)
+                    count_fixed(em, 0, 1, 0, 0);
+            }
+        if (prod) {                               /* the inverse pivots' product: 1/det */
+            const char *t = arena_printf(em->a, "!(%s > 0)", prod);
+            grow = grow ? arena_printf(em->a, "%s | %s", grow, t) : t;
+            count_fixed(em, grow == t ? 0 : 1, 0, 0, 1);
+        }
+    }
+    if (grow || rr_members(em, R) > 0)
+        fprintf(f, "    int invalid = 0;  /* status bit 1: the step left its valid region */\n");
+    rr = emit_rr_indicator(em, f);
+    if (grow) {
+        fprintf(f, "    invalid |= %s;  /* det(I - gamma h J) of a block not positive */\n", grow);
+        count_fixed(em, rr, 0, 0, 0);
+    }
+    if (!sum) {
+        fprintf(f, "    return %s;  /* no state or input */\n", rr || grow ? "invalid << 1" : "0");
+        return;
+    }
+    fprintf(f, "    {   /* status: the states and inputs all finite (one sum, one test) */\n"
+               "        const double sum = %s;\n        return %s;\n    }\n", sum,
+            rr || grow ? "(sum - sum != 0) | invalid << 1" : "sum - sum != 0");
     count_fixed(em, n - 1, 0, 0, 1);
 }
 
@@ -1818,7 +1917,7 @@ static void emit_step_sens(Emit *em, FILE *f)
         }
     if (em->nrefresh)
         fprintf(f, "    %s_rt_refresh(t + %s_STEP, x, d, wk, u, p, q, w);  /* reduced states at the new point */\n", M, M);
-    emit_step_status(em, f);
+    emit_step_status(em, f, 0);
     fprintf(f, "}\n\n");
 }
 
@@ -2028,7 +2127,7 @@ static void emit_step_symbolic(Emit *em, FILE *f)
     if (em->nrefresh)
         fprintf(f, "    {\n    %s_vars wv;\n    %s_rt_refresh(t + %s_STEP, x, d, wk, u, p, q, &wv);  /* reduced states at the new point */\n    }\n",
                 M, M, M);
-    emit_step_status(em, f);
+    emit_step_status(em, f, 1);
     fprintf(f, "}\n\n");
 }
 
@@ -2221,7 +2320,11 @@ static void emit_held_update(Emit *em, FILE *f)
    against when_pre) and the every blocks due. Returns 1 if a held relation,
    a discrete variable or a state changed, plus 2 if that may change a held
    relation or a condition (the caller iterates); an assignment to what no
-   relation or condition reads (the PID's command) needs no further pass. */
+   relation or condition reads (the PID's command) needs no further pass.
+   NAME_event iterates it and returns -1 (no fixed point), else bit 0 (1)
+   for a change and bit 1 (2) when a discrete variable is not finite after
+   the instant: the check NAME_step's status leaves to it (the step cannot
+   change d). */
 static void emit_event(Emit *em, FILE *f)
 {
     const FlatSystem *fs = em->fs;
@@ -2287,6 +2390,13 @@ static void emit_event(Emit *em, FILE *f)
     fprintf(f, "    for (it = 0; it < %d; it++)  /* until nothing changes; a fixed bound */\n"
                "        if (again) {\n            const int r = %s_event_once(t, x, d, wk, u, p, q, &pre, (int *)0);\n"
                "            changed |= r & 1;\n            again = r >> 1;\n        }\n", EVENT_ITERS, M);
+    {   /* bit 1 of the result: a discrete variable not finite after the instant (emit_step_status) */
+        int nd;
+        const char *sum = finite_sum(em, 0, 0, 1, &nd);
+        if (sum)
+            fprintf(f, "    if (!again) {   /* the discrete variables all finite (one sum, one test) */\n"
+                       "        const double sum = %s;\n        changed |= (sum - sum != 0) << 1;\n    }\n", sum);
+    }
     fprintf(f, "    return again ? -1 : changed;\n}\n\n");
     fprintf(f, "void %s_event_flips(double t, %s,\n    int *flip)\n{\n    const %s_discrete pre = *d;\n    int it;\n",
             M, model_args(em, 1, 1), M);

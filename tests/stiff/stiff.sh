@@ -94,18 +94,35 @@ case_vdpol_reference() {
         || bad "VDPOL against the reference: $(cat "$tmp/r")"
 }
 
-# No reduced step is delivered across the fold: over a horizon that reaches
-# the first jump (t = 0.8), the step that follows y2 := y1/(1 - y1^2) past
-# |y1| = 1 is far from CVODE, and compile --verify-tol 1% refuses it (exit 1,
-# nothing written); over 0.5 s, before the fold, the reduction is verified.
+# No reduction is accepted across the fold: over a horizon that reaches the
+# first jump (t = 0.807), the fold check over every CVODE step of the
+# reference run sees J_RR = (1 - y1^2)/eps fall to h*|J_RR| < 5 (at h = 0.1 ms
+# that is |y1^2 - 1| < 0.05) before the fold, and y2 is not reduced (implicit,
+# the reason names the fold and its time); the step at 0.1 ms is then refused
+# by the verification (the jump is not resolved: 41 % NRMSE), nothing written.
+# Over 0.5 s, before the fold, the reduction is accepted and verified.
 case_vdpol_fold() {
+    "$spool" report "$here/vdpol.spool" --step 1e-4 --horizon 2 --no-verify >"$tmp/rep2" 2>&1 || { bad "spool report over 2 s failed"; return; }
+    grep -q '^  y2 .* implicit  fast, but its quasi-steady equation is near a fold at t = 0\.80[0-9]* s (h\*|lambda| = [0-9.]* of its Jacobian J_RR (limit 5))$' "$tmp/rep2" \
+        && grep -q '^groups: .* 0 reduced$' "$tmp/rep2" && grep -q '^reduced states checked at every CVODE step of the reference run: [0-9]* steps' "$tmp/rep2" \
+        && ok "over 2 s: not reduced, $(grep '^  y2 ' "$tmp/rep2" | sed 's/.*implicit  //')" || bad "over 2 s: $(cat "$tmp/rep2")"
     "$spool" compile "$here/vdpol.spool" -o "$tmp/out" --step 1e-4 --horizon 2 --verify-tol 1% 2>"$tmp/err"
     rc=$?
     [ "$rc" = 1 ] && [ ! -e "$tmp/out" ] && grep -q '^spool: error: verification: .*limit 1 %; no code is written$' "$tmp/err" \
-        && ok "over 2 s: refused, $(head -n 1 "$tmp/err" | sed 's/.*instants: //')" || bad "over 2 s: exit $rc, $(cat "$tmp/err")"
+        && ok "over 2 s at 0.1 ms: refused, $(grep '^spool: error: verification' "$tmp/err" | sed 's/.*instants: //')" || bad "over 2 s: exit $rc, $(cat "$tmp/err")"
     "$spool" report "$here/vdpol.spool" --step 1e-4 --horizon 0.5 >"$tmp/rep" 2>&1 || { bad "spool report failed"; return; }
     grep -q '^  y2 .* reduced ' "$tmp/rep" && grep -q '^verification: .*, limit 1 %$' "$tmp/rep" \
         && ok "over 0.5 s: reduced, $(grep '^verification' "$tmp/rep" | sed 's/.*instants: //')" || bad "over 0.5 s: $(cat "$tmp/rep")"
+    # that step run past its horizon reports leaving the verified region
+    # (status bit 1: -J_RR = (y1^2 - 1)/eps below half its smallest value over
+    # the 0.5 s, reached at y1 = 1.33, t = 0.706 s) before the fold at 0.807 s
+    "$spool" run "$here/vdpol.spool" --solver rt --step 1e-4 --horizon 0.5 --stop 1 --times 1 --no-verify --no-progress \
+        -o "$tmp/past.csv" 2>"$tmp/past.err" || { bad "--solver rt past the horizon failed: $(cat "$tmp/past.err")"; return; }
+    sed -n "s/^spool: warning: the step of model 'Vdpol' from t = \([0-9.]*\) s to .* left the region where it is valid.*/\1/p" \
+        "$tmp/past.err" >"$tmp/t"
+    awk -v t="$(cat "$tmp/t")" 'BEGIN { exit !(t != "" && t > 0.5 && t < 0.807) }' \
+        && ok "past the 0.5 s horizon: the step warns at t = $(cat "$tmp/t") s, before the fold (0.807 s)" \
+        || bad "past the horizon: $(cat "$tmp/past.err")"
 }
 
 # The step converges at second order on a smooth stiff problem: VDPOL with
@@ -126,6 +143,41 @@ case_vdpol_order() {
     awk -v a="$1" -v b="$2" -v c="$3" 'BEGIN { p = log(a / b) / log(2); q = log(b / c) / log(2)
             printf "errors %.3g %.3g %.3g, orders %.2f %.2f", a, b, c, p, q; exit !(p >= 1.8 && p <= 2.3 && q >= 1.8 && q <= 2.3) }' >"$tmp/r" \
         && ok "ROS2 on VDPOL mu = 10: $(cat "$tmp/r")" || bad "ROS2 on VDPOL mu = 10: $(cat "$tmp/r")"
+}
+
+# VDPOL (eps = 1e-6) with both states implicit through its jumps (issue 13
+# item 4, numerics.md §9). At h = 1 us the jump's growing mode, lambda up to
+# (1 - y1^2)/eps = 1e6 /s at y1 = 0, has gamma*h*lambda = 1.7 > 1, so the
+# L-stable step damps it instead of growing it (it followed the repelling
+# middle branch y2 = y1/(1 - y1^2), |y1| < 1, at 10 us); the step reports it,
+# status bit 1, and --solver rt warns once with the time, inside the first
+# jump (t = 0.807 s). At h = 50 ns (gamma*h*lambda <= 0.09) the landing
+# after each jump is right to (h/eps)^2 and the step follows CVODE over one
+# period (to 1.65 s, both jumps): the verification accepts it at
+# --verify-tol 10 % (a jump that is late by d over a span S costs an NRMSE of
+# about sqrt(d/S) of the jump's size, so 10 % is the NRMSE of the 1 %-of-the-
+# period limit on the jump times; at 1 % no practical step passes: 5.4 % at
+# 50 ns), and the times where y1 crosses 0 are within 1 % of the period of
+# CVODE's (rtol 1e-10; rows every 0.1 ms).
+case_vdpol_jumps() {
+    sed 's/state y1: 1 = 2;/state y1: 1 = 2 @implicit;/; s/state y2: 1 = 0;/state y2: 1 = 0 @implicit;/' \
+        "$here/vdpol.spool" >"$tmp/v.spool"
+    "$spool" run "$tmp/v.spool" --solver rt --step 1e-6 --horizon 1.65 --stop 1.65 --times 1.65 --no-verify --no-progress \
+        -o "$tmp/coarse.csv" 2>"$tmp/coarse.err" || { bad "--solver rt --step 1e-6 failed: $(cat "$tmp/coarse.err")"; return; }
+    grep -q "^spool: warning: the step of model 'Vdpol' from t = 0\.807[0-9]* s to .* left the region where it is valid" \
+        "$tmp/coarse.err" && ok "at 1 us: $(head -n 1 "$tmp/coarse.err" | cut -c1-110)..." || bad "at 1 us, no warning: $(cat "$tmp/coarse.err")"
+    "$spool" run "$tmp/v.spool" --stop 1.65 --sample 1e-4 --rtol 1e-10 --atol 1e-10 --no-progress -o "$tmp/ref.csv" \
+        || { bad "CVODE run failed"; return; }
+    "$spool" run "$tmp/v.spool" --solver rt --step 5e-8 --horizon 1.65 --verify-tol 10% --stop 1.65 --sample 1e-4 \
+        --no-progress -o "$tmp/rt.csv" 2>"$tmp/rt.err" || { bad "at 50 ns: refused or failed: $(cat "$tmp/rt.err")"; return; }
+    [ ! -s "$tmp/rt.err" ] && ok "at 50 ns: accepted by the verification at 10 %, no warning" || bad "at 50 ns: $(cat "$tmp/rt.err")"
+    cross() { awk -F, 'NR > 2 && (p > 0) != ($2 > 0) { printf "%s ", $1 } NR > 1 { p = $2 }' "$1"; }
+    awk -v a="$(cross "$tmp/ref.csv")" -v b="$(cross "$tmp/rt.csv")" 'BEGIN {
+            na = split(a, r, " "); nb = split(b, s, " "); T = 2 * (r[2] - r[1]); w = 0
+            for (i = 1; i <= 2; i++) { e = s[i] - r[i]; if (e < 0) e = -e; if (e > w) w = e }
+            printf "jumps at %s, %s s (CVODE %s, %s s), worst %.3g %% of the period %.4g s (limit 1 %%)", s[1], s[2], r[1], r[2], 100 * w / T, T
+            exit !(na == 2 && nb == 2 && w <= 0.01 * T) }' >"$tmp/r" \
+        && ok "$(cat "$tmp/r")" || bad "$(cat "$tmp/r")"
 }
 
 type "case_$case" >/dev/null 2>&1 || { echo "stiff.sh: unknown case '$case'" >&2; exit 2; }
