@@ -2,7 +2,9 @@
 ** rig_fill.c: models/clutch_rig.spool under CVODE tracks the §4.2 fill profile as the thesis
 ** reports (within 0.2 bar over fill and engagement), strokes the piston 0.7 mm onto the plates,
 ** keeps the valve flow below the 4 L/min of the rig's smallest orifice, and its pump has the
-** 16.2 cm3/rev that eq. 2.6 gives with Table 2.1.
+** 16.2 cm3/rev that eq. 2.6 gives with Table 2.1; the piston breaks away at §4.2's 1.68 bar
+** (the assumed return spring preload of clutch.spool), and the 1 ms PID does not limit-cycle at
+** the 7 bar hold (the assumed 400 mL chamber that the 0.2 bar rests on, clutch.spool).
 */
 #define _POSIX_C_SOURCE 200809L
 #include "simcheck.h"
@@ -14,6 +16,8 @@
 /* The profile of models/lib/clutch.spool (fill_profile, ORDER PROFILE): bleed 0-0.3 s, fill ramp
    0.3-0.5 s (1.68 -> 1.97 -> 1.91 bar), engagement ramp 0.5-0.9 s (to 7 bar). */
 static const double T_FILL = 0.3, T_ENG = 0.5, T_HIGH = 0.9;
+/* The last 0.1 s of the 7 bar hold (0.9-1.2 s), 0.2 s after the engagement ramp: steady state. */
+static const double T_SS0 = 1.1, T_SS1 = 1.2;
 static const double BAR = 1e5, LPM = 1e-3 / 60;
 
 static double now(void)
@@ -29,6 +33,7 @@ int main(int argc, char **argv)
                            "--sample", "0.001", "--output", "rig.csv", NULL };
     int rc, i, it, ip, ir, ix, iq, id, i_worst = 0;
     double t0, wall, worst = 0, worst_fill = 0, qmax = 0, qmin = 0, x0 = 0, x_fill = 0, d_disp;
+    double p_break = -1, t_break = -1, ss_min = INFINITY, ss_max = -INFINITY;
     Csv c;
 
     sc_init(argc, argv, "rig_fill");
@@ -67,6 +72,14 @@ int main(int argc, char **argv)
             x_fill = csv_at(&c, i, ix);           /* the last row at or before the end of the fill ramp */
         qmax = fmax(qmax, q);
         qmin = fmin(qmin, q);
+        if (t_break < 0 && csv_at(&c, i, ix) - x0 > 10e-6) {
+            t_break = t;
+            p_break = csv_at(&c, i, ip);
+        }
+        if (t >= T_SS0 && t <= T_SS1) {
+            ss_min = fmin(ss_min, csv_at(&c, i, ip));
+            ss_max = fmax(ss_max, csv_at(&c, i, ip));
+        }
     }
 
     /* (b) thesis §4.2: "maximum error less than 0.2 bar" during clutch fill and engagement. The
@@ -88,6 +101,22 @@ int main(int argc, char **argv)
     /* (e) eq. 2.6 with Table 2.1 (center distance read as 0.007445 m): 16.2 cm3/rev */
     d_disp = csv_at(&c, 0, id) * 1e6;
     sc_check(fabs(d_disp - 16.2) <= 0.1, "pump displacement %.4f cm3/rev (expected 16.2 +- 0.1)", d_disp);
+
+    /* (f) §4.2: "the clutch piston does not move until the pressure reaches about 1.68 bar". The
+       chamber pressure where the piston has left its seat by 10 um: 1.68 +- 0.08 bar (the smooth
+       seal friction lets a piston creep below its static level, at about v_eps = 0.1 mm/s, and 10 um
+       of travel is some 10 ms of the pressure's rise; with Table 2.1's printed preload the piston
+       left at 0.83 bar). */
+    sc_check(p_break >= 1.60 * BAR && p_break <= 1.76 * BAR,
+             "piston breakaway (10 um of travel) at t = %.4f s, p_chamber = %.4f bar (expected 1.60 ... 1.76 bar)",
+             t_break, p_break / BAR);
+
+    /* (g) no limit cycle: at the 7 bar hold the pressure's peak-to-peak over [T_SS0, T_SS1] stays
+       below 0.02 bar (0.3 % of 7 bar; measured 0.007 bar, the engagement ramp's ringing decaying).
+       A loop that limit-cycles fails it by far: with a 300 mL chamber the same window shows 0.5 bar,
+       with 100 mL 1.6 bar. */
+    sc_check(ss_max - ss_min < 0.02 * BAR, "p_chamber peak-to-peak over [%g, %g] s at the 7 bar hold: %.5f bar (limit 0.02 bar)",
+             T_SS0, T_SS1, (ss_max - ss_min) / BAR);
 
     csv_free(&c);
     return sc_finish();
