@@ -74,8 +74,8 @@ const char *const AT4_state_names[] = {"eng.w", "turbine.w", "sun1.w", "ring1.w"
 const char *const AT4_state_units[] = {"1/s", "1/s", "1/s", "1/s", "Pa", "m", "m/s", "m", "m/s", "Pa", "m", "m/s", "m", "m/s", "Pa", "m", "m/s", "m", "m/s", "Pa", "m", "m/s", "m", "m/s", "Pa", "N*m", "N*m", "N*m", "N*m"};
 const char *const AT4_input_names[] = {"v_ref"};
 const char *const AT4_input_units[] = {"m/s"};
-const char *const AT4_param_names[] = {"p_line", "gear_fixed", "mu_s", "eng.J", "eng.c_f1", "eng.c_f0", "eng.w0", "eng.T_idle", "tc.a_p", "tc.b_p", "tc.c_p", "tc.a_t", "tc.b_t", "tc.c_t", "tc.a_c", "tc.b_c", "tc.c_c", "tc.sr_switch", "tc.sr_blend", "tc.w_min", "turbine.J", "sun1.J", "ring1.J", "sun2.J", "out.J", "p1.S", "p1.R", "p2.S", "p2.R", "fd.r", "veh.M", "veh.K_r", "veh.g", "veh.rho_a", "veh.C_f", "veh.A_f", "veh.r_r", "veh.theta", "veh.F_brake_max", "veh.v_eps", "veh.v0", "c1r.mu_0", "c1r.mu_1", "c1r.w_mu", "c1r.n", "c1r.R_mean", "c1r.T_lock", "c1r.t_check", "c1r.dir0", "c1r.cap_min", "c123.mu_0", "c123.mu_1", "c123.w_mu", "c123.n", "c123.R_mean", "c123.T_lock", "c123.t_check", "c123.dir0", "c123.cap_min", "c34.mu_0", "c34.mu_1", "c34.w_mu", "c34.n", "c34.R_mean", "c34.T_lock", "c34.t_check", "c34.dir0", "c34.cap_min", "c24.mu_0", "c24.mu_1", "c24.w_mu", "c24.n", "c24.R_mean", "c24.T_lock", "c24.t_check", "c24.dir0", "c24.cap_min", "line.p_line", "line.pump.b_g", "line.pump.r_a1", "line.pump.r_a2", "line.pump.e_g", "line.pump.N_p", "line.pump.c_r", "line.pump.e_c", "line.pump.mu", "line.pump.d_d", "line.pump.d_s", "line.pipe.V", "line.pipe.beta0", "line.pipe.R", "line.pipe.gamma", "line.pipe.pa", "line.relief.G", "a1r.n", "a1r.R_mean", "a1r.P0", "a1r.x_start", "a1r.prv.M", "a1r.prv.K", "a1r.prv.L0", "a1r.prv.A", "a1r.prv.Kf", "a1r.prv.imax", "a1r.prv.imin", "a1r.prv.umax", "a1r.prv.theta", "a1r.prv.Cd", "a1r.prv.rho", "a1r.prv.D", "a1r.prv.L_max", "a1r.prv.k_stop", "a1r.prv.v_stop", "a1r.prv.dp_lam", "a1r.head.rho", "a1r.head.A", "a1r.piston.M", "a1r.piston.A", "a1r.piston.K", "a1r.piston.x0", "a1r.piston.D", "a1r.piston.k_m", "a1r.piston.c_m", "a1r.piston.k_s", "a1r.piston.c_s", "a1r.piston.P_c", "a1r.piston.v_eps", "a1r.piston.v_s", "a1r.piston.V", "a1r.piston.beta0", "a1r.piston.R", "a1r.piston.gamma", "a1r.piston.pa", "a1r.piston.x_fill", "a1r.piston.k_pack", "a1r.piston.dx_ref", "a1r.piston.v_pack", "a1r.piston.k_seat", "a1r.piston.v_seat", "a1r.piston.mu", "a1r.pid.t_start", "a1r.pid.t_eng", "a1r.pid.t_high", "a1r.pid.t_rel", "a1r.pid.Ts", "a1r.pid.Kp_fill", "a1r.pid.Ki_fill", "a1r.pid.Kd_fill", "a1r.pid.Kp_eng", "a1r.pid.Ki_eng", "a1r.pid.Kd_eng", "a1r.pid.Kp_high", "a1r.pid.Ki_high", "a1r.pid.Kd_high", "a1r.pid.Kp_dis", "a1r.pid.Ki_dis", "a1r.pid.Kd_dis", "a1r.pid.N_d", "a1r.pid.u_lo", "a1r.pid.u_hi", "a1r.pid.ref_max", "a1r.pid.e_max", "a1r.pid.integ_max", "a1r.pid.K", "a1r.pid.L0", "a1r.pid.A", "a1r.pid.Kf", "a1r.pid.imax", "a1r.pid.imin", "a1r.pid.umax", "a123.n", "a123.R_mean", "a123.P0", "a123.x_start", "a123.prv.M", "a123.prv.K", "a123.prv.L0", "a123.prv.A", "a123.prv.Kf", "a123.prv.imax", "a123.prv.imin", "a123.prv.umax", "a123.prv.theta", "a123.prv.Cd", "a123.prv.rho", "a123.prv.D", "a123.prv.L_max", "a123.prv.k_stop", "a123.prv.v_stop", "a123.prv.dp_lam", "a123.head.rho", "a123.head.A", "a123.piston.M", "a123.piston.A", "a123.piston.K", "a123.piston.x0", "a123.piston.D", "a123.piston.k_m", "a123.piston.c_m", "a123.piston.k_s", "a123.piston.c_s", "a123.piston.P_c", "a123.piston.v_eps", "a123.piston.v_s", "a123.piston.V", "a123.piston.beta0", "a123.piston.R", "a123.piston.gamma", "a123.piston.pa", "a123.piston.x_fill", "a123.piston.k_pack", "a123.piston.dx_ref", "a123.piston.v_pack", "a123.piston.k_seat", "a123.piston.v_seat", "a123.piston.mu", "a123.pid.t_start", "a123.pid.t_eng", "a123.pid.t_high", "a123.pid.t_rel", "a123.pid.Ts", "a123.pid.Kp_fill", "a123.pid.Ki_fill", "a123.pid.Kd_fill", "a123.pid.Kp_eng", "a123.pid.Ki_eng", "a123.pid.Kd_eng", "a123.pid.Kp_high", "a123.pid.Ki_high", "a123.pid.Kd_high", "a123.pid.Kp_dis", "a123.pid.Ki_dis", "a123.pid.Kd_dis", "a123.pid.N_d", "a123.pid.u_lo", "a123.pid.u_hi", "a123.pid.ref_max", "a123.pid.e_max", "a123.pid.integ_max", "a123.pid.K", "a123.pid.L0", "a123.pid.A", "a123.pid.Kf", "a123.pid.imax", "a123.pid.imin", "a123.pid.umax", "a34.n", "a34.R_mean", "a34.P0", "a34.x_start", "a34.prv.M", "a34.prv.K", "a34.prv.L0", "a34.prv.A", "a34.prv.Kf", "a34.prv.imax", "a34.prv.imin", "a34.prv.umax", "a34.prv.theta", "a34.prv.Cd", "a34.prv.rho", "a34.prv.D", "a34.prv.L_max", "a34.prv.k_stop", "a34.prv.v_stop", "a34.prv.dp_lam", "a34.head.rho", "a34.head.A", "a34.piston.M", "a34.piston.A", "a34.piston.K", "a34.piston.x0", "a34.piston.D", "a34.piston.k_m", "a34.piston.c_m", "a34.piston.k_s", "a34.piston.c_s", "a34.piston.P_c", "a34.piston.v_eps", "a34.piston.v_s", "a34.piston.V", "a34.piston.beta0", "a34.piston.R", "a34.piston.gamma", "a34.piston.pa", "a34.piston.x_fill", "a34.piston.k_pack", "a34.piston.dx_ref", "a34.piston.v_pack", "a34.piston.k_seat", "a34.piston.v_seat", "a34.piston.mu", "a34.pid.t_start", "a34.pid.t_eng", "a34.pid.t_high", "a34.pid.t_rel", "a34.pid.Ts", "a34.pid.Kp_fill", "a34.pid.Ki_fill", "a34.pid.Kd_fill", "a34.pid.Kp_eng", "a34.pid.Ki_eng", "a34.pid.Kd_eng", "a34.pid.Kp_high", "a34.pid.Ki_high", "a34.pid.Kd_high", "a34.pid.Kp_dis", "a34.pid.Ki_dis", "a34.pid.Kd_dis", "a34.pid.N_d", "a34.pid.u_lo", "a34.pid.u_hi", "a34.pid.ref_max", "a34.pid.e_max", "a34.pid.integ_max", "a34.pid.K", "a34.pid.L0", "a34.pid.A", "a34.pid.Kf", "a34.pid.imax", "a34.pid.imin", "a34.pid.umax", "a24.n", "a24.R_mean", "a24.P0", "a24.x_start", "a24.prv.M", "a24.prv.K", "a24.prv.L0", "a24.prv.A", "a24.prv.Kf", "a24.prv.imax", "a24.prv.imin", "a24.prv.umax", "a24.prv.theta", "a24.prv.Cd", "a24.prv.rho", "a24.prv.D", "a24.prv.L_max", "a24.prv.k_stop", "a24.prv.v_stop", "a24.prv.dp_lam", "a24.head.rho", "a24.head.A", "a24.piston.M", "a24.piston.A", "a24.piston.K", "a24.piston.x0", "a24.piston.D", "a24.piston.k_m", "a24.piston.c_m", "a24.piston.k_s", "a24.piston.c_s", "a24.piston.P_c", "a24.piston.v_eps", "a24.piston.v_s", "a24.piston.V", "a24.piston.beta0", "a24.piston.R", "a24.piston.gamma", "a24.piston.pa", "a24.piston.x_fill", "a24.piston.k_pack", "a24.piston.dx_ref", "a24.piston.v_pack", "a24.piston.k_seat", "a24.piston.v_seat", "a24.piston.mu", "a24.pid.t_start", "a24.pid.t_eng", "a24.pid.t_high", "a24.pid.t_rel", "a24.pid.Ts", "a24.pid.Kp_fill", "a24.pid.Ki_fill", "a24.pid.Kd_fill", "a24.pid.Kp_eng", "a24.pid.Ki_eng", "a24.pid.Kd_eng", "a24.pid.Kp_high", "a24.pid.Ki_high", "a24.pid.Kd_high", "a24.pid.Kp_dis", "a24.pid.Ki_dis", "a24.pid.Kd_dis", "a24.pid.N_d", "a24.pid.u_lo", "a24.pid.u_hi", "a24.pid.ref_max", "a24.pid.e_max", "a24.pid.integ_max", "a24.pid.K", "a24.pid.L0", "a24.pid.A", "a24.pid.Kf", "a24.pid.imax", "a24.pid.imin", "a24.pid.umax", "ctl.S1", "ctl.R1", "ctl.S2", "ctl.R2", "ctl.nr1", "ctl.nr2", "ctl.nr3", "ctl.nr4", "ctl.A", "ctl.mu", "ctl.p_release", "ctl.p_touch", "ctl.p_fill", "ctl.t_fill", "ctl.t_torque", "ctl.t_inertia", "ctl.t_inertia_max", "ctl.t_apply", "ctl.c_hold", "ctl.c_flare", "ctl.J_in", "ctl.sync_tol", "ctl.w_sync_min", "drv.Kp", "drv.Ki", "sch.n_gears", "sch.t_hold"};
-const char *const AT4_param_units[] = {"Pa", "1", "1", "kg*m2", "N*m*s", "N*m", "1/s", "N*m", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "1", "1", "1/s", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "1", "1", "1", "1", "1", "kg", "1", "m/s^2", "kg/m3", "1", "m2", "m", "1", "N", "m/s", "m/s", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "Pa", "m", "m", "m", "m", "1/s", "m", "m", "Pa*s", "m", "m", "m3", "Pa", "1", "1", "Pa", "m3/(s*Pa)", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "1", "1", "m", "m", "m", "m", "m2", "1", "Pa", "Pa", "Pa", "s", "s", "s", "s", "s", "1", "1", "kg*m2", "1", "1/s", "s/m", "1/m", "1", "s"};
+const char *const AT4_param_names[] = {"p_line", "gear_fixed", "mu_s", "eng.J", "eng.c_f1", "eng.c_f0", "eng.w0", "eng.T_idle", "tc.a_p", "tc.b_p", "tc.c_p", "tc.a_t", "tc.b_t", "tc.c_t", "tc.a_c", "tc.b_c", "tc.c_c", "tc.sr_switch", "tc.sr_blend", "tc.w_min", "turbine.J", "sun1.J", "ring1.J", "sun2.J", "out.J", "p1.S", "p1.R", "p2.S", "p2.R", "fd.r", "veh.M", "veh.K_r", "veh.g", "veh.rho_a", "veh.C_f", "veh.A_f", "veh.r_r", "veh.theta", "veh.F_brake_max", "veh.v_eps", "veh.v0", "c1r.mu_0", "c1r.mu_1", "c1r.w_mu", "c1r.n", "c1r.R_mean", "c1r.T_lock", "c1r.t_check", "c1r.dir0", "c1r.cap_min", "c123.mu_0", "c123.mu_1", "c123.w_mu", "c123.n", "c123.R_mean", "c123.T_lock", "c123.t_check", "c123.dir0", "c123.cap_min", "c34.mu_0", "c34.mu_1", "c34.w_mu", "c34.n", "c34.R_mean", "c34.T_lock", "c34.t_check", "c34.dir0", "c34.cap_min", "c24.mu_0", "c24.mu_1", "c24.w_mu", "c24.n", "c24.R_mean", "c24.T_lock", "c24.t_check", "c24.dir0", "c24.cap_min", "line.p_line", "line.pump.b_g", "line.pump.r_a1", "line.pump.r_a2", "line.pump.e_g", "line.pump.N_p", "line.pump.c_r", "line.pump.e_c", "line.pump.mu", "line.pump.d_d", "line.pump.d_s", "line.pipe.V", "line.pipe.beta0", "line.pipe.R", "line.pipe.gamma", "line.pipe.pa", "line.relief.G", "a1r.n", "a1r.R_mean", "a1r.P0", "a1r.x_start", "a1r.prv.M", "a1r.prv.K", "a1r.prv.L0", "a1r.prv.A", "a1r.prv.Kf", "a1r.prv.imax", "a1r.prv.imin", "a1r.prv.umax", "a1r.prv.theta", "a1r.prv.Cd", "a1r.prv.rho", "a1r.prv.D", "a1r.prv.L_max", "a1r.prv.k_stop", "a1r.prv.v_stop", "a1r.prv.dp_lam", "a1r.head.rho", "a1r.head.A", "a1r.piston.M", "a1r.piston.A", "a1r.piston.K", "a1r.piston.x0", "a1r.piston.D", "a1r.piston.k_m", "a1r.piston.c_m", "a1r.piston.k_s", "a1r.piston.c_s", "a1r.piston.P_c", "a1r.piston.v_eps", "a1r.piston.v_s", "a1r.piston.V", "a1r.piston.beta0", "a1r.piston.R", "a1r.piston.gamma", "a1r.piston.pa", "a1r.piston.x_fill", "a1r.piston.k_pack", "a1r.piston.dx_ref", "a1r.piston.v_pack", "a1r.piston.k_seat", "a1r.piston.v_seat", "a1r.piston.mu", "a1r.pid.t_start", "a1r.pid.t_eng", "a1r.pid.t_high", "a1r.pid.t_rel", "a1r.pid.Ts", "a1r.pid.Kp_fill", "a1r.pid.Ki_fill", "a1r.pid.Kd_fill", "a1r.pid.Kp_eng", "a1r.pid.Ki_eng", "a1r.pid.Kd_eng", "a1r.pid.Kp_high", "a1r.pid.Ki_high", "a1r.pid.Kd_high", "a1r.pid.Kp_dis", "a1r.pid.Ki_dis", "a1r.pid.Kd_dis", "a1r.pid.Kp_low", "a1r.pid.Ki_low", "a1r.pid.Kd_low", "a1r.pid.N_d", "a1r.pid.u_lo", "a1r.pid.u_hi", "a1r.pid.ref_max", "a1r.pid.e_max", "a1r.pid.integ_max", "a1r.pid.K", "a1r.pid.L0", "a1r.pid.A", "a1r.pid.Kf", "a1r.pid.imax", "a1r.pid.imin", "a1r.pid.umax", "a123.n", "a123.R_mean", "a123.P0", "a123.x_start", "a123.prv.M", "a123.prv.K", "a123.prv.L0", "a123.prv.A", "a123.prv.Kf", "a123.prv.imax", "a123.prv.imin", "a123.prv.umax", "a123.prv.theta", "a123.prv.Cd", "a123.prv.rho", "a123.prv.D", "a123.prv.L_max", "a123.prv.k_stop", "a123.prv.v_stop", "a123.prv.dp_lam", "a123.head.rho", "a123.head.A", "a123.piston.M", "a123.piston.A", "a123.piston.K", "a123.piston.x0", "a123.piston.D", "a123.piston.k_m", "a123.piston.c_m", "a123.piston.k_s", "a123.piston.c_s", "a123.piston.P_c", "a123.piston.v_eps", "a123.piston.v_s", "a123.piston.V", "a123.piston.beta0", "a123.piston.R", "a123.piston.gamma", "a123.piston.pa", "a123.piston.x_fill", "a123.piston.k_pack", "a123.piston.dx_ref", "a123.piston.v_pack", "a123.piston.k_seat", "a123.piston.v_seat", "a123.piston.mu", "a123.pid.t_start", "a123.pid.t_eng", "a123.pid.t_high", "a123.pid.t_rel", "a123.pid.Ts", "a123.pid.Kp_fill", "a123.pid.Ki_fill", "a123.pid.Kd_fill", "a123.pid.Kp_eng", "a123.pid.Ki_eng", "a123.pid.Kd_eng", "a123.pid.Kp_high", "a123.pid.Ki_high", "a123.pid.Kd_high", "a123.pid.Kp_dis", "a123.pid.Ki_dis", "a123.pid.Kd_dis", "a123.pid.Kp_low", "a123.pid.Ki_low", "a123.pid.Kd_low", "a123.pid.N_d", "a123.pid.u_lo", "a123.pid.u_hi", "a123.pid.ref_max", "a123.pid.e_max", "a123.pid.integ_max", "a123.pid.K", "a123.pid.L0", "a123.pid.A", "a123.pid.Kf", "a123.pid.imax", "a123.pid.imin", "a123.pid.umax", "a34.n", "a34.R_mean", "a34.P0", "a34.x_start", "a34.prv.M", "a34.prv.K", "a34.prv.L0", "a34.prv.A", "a34.prv.Kf", "a34.prv.imax", "a34.prv.imin", "a34.prv.umax", "a34.prv.theta", "a34.prv.Cd", "a34.prv.rho", "a34.prv.D", "a34.prv.L_max", "a34.prv.k_stop", "a34.prv.v_stop", "a34.prv.dp_lam", "a34.head.rho", "a34.head.A", "a34.piston.M", "a34.piston.A", "a34.piston.K", "a34.piston.x0", "a34.piston.D", "a34.piston.k_m", "a34.piston.c_m", "a34.piston.k_s", "a34.piston.c_s", "a34.piston.P_c", "a34.piston.v_eps", "a34.piston.v_s", "a34.piston.V", "a34.piston.beta0", "a34.piston.R", "a34.piston.gamma", "a34.piston.pa", "a34.piston.x_fill", "a34.piston.k_pack", "a34.piston.dx_ref", "a34.piston.v_pack", "a34.piston.k_seat", "a34.piston.v_seat", "a34.piston.mu", "a34.pid.t_start", "a34.pid.t_eng", "a34.pid.t_high", "a34.pid.t_rel", "a34.pid.Ts", "a34.pid.Kp_fill", "a34.pid.Ki_fill", "a34.pid.Kd_fill", "a34.pid.Kp_eng", "a34.pid.Ki_eng", "a34.pid.Kd_eng", "a34.pid.Kp_high", "a34.pid.Ki_high", "a34.pid.Kd_high", "a34.pid.Kp_dis", "a34.pid.Ki_dis", "a34.pid.Kd_dis", "a34.pid.Kp_low", "a34.pid.Ki_low", "a34.pid.Kd_low", "a34.pid.N_d", "a34.pid.u_lo", "a34.pid.u_hi", "a34.pid.ref_max", "a34.pid.e_max", "a34.pid.integ_max", "a34.pid.K", "a34.pid.L0", "a34.pid.A", "a34.pid.Kf", "a34.pid.imax", "a34.pid.imin", "a34.pid.umax", "a24.n", "a24.R_mean", "a24.P0", "a24.x_start", "a24.prv.M", "a24.prv.K", "a24.prv.L0", "a24.prv.A", "a24.prv.Kf", "a24.prv.imax", "a24.prv.imin", "a24.prv.umax", "a24.prv.theta", "a24.prv.Cd", "a24.prv.rho", "a24.prv.D", "a24.prv.L_max", "a24.prv.k_stop", "a24.prv.v_stop", "a24.prv.dp_lam", "a24.head.rho", "a24.head.A", "a24.piston.M", "a24.piston.A", "a24.piston.K", "a24.piston.x0", "a24.piston.D", "a24.piston.k_m", "a24.piston.c_m", "a24.piston.k_s", "a24.piston.c_s", "a24.piston.P_c", "a24.piston.v_eps", "a24.piston.v_s", "a24.piston.V", "a24.piston.beta0", "a24.piston.R", "a24.piston.gamma", "a24.piston.pa", "a24.piston.x_fill", "a24.piston.k_pack", "a24.piston.dx_ref", "a24.piston.v_pack", "a24.piston.k_seat", "a24.piston.v_seat", "a24.piston.mu", "a24.pid.t_start", "a24.pid.t_eng", "a24.pid.t_high", "a24.pid.t_rel", "a24.pid.Ts", "a24.pid.Kp_fill", "a24.pid.Ki_fill", "a24.pid.Kd_fill", "a24.pid.Kp_eng", "a24.pid.Ki_eng", "a24.pid.Kd_eng", "a24.pid.Kp_high", "a24.pid.Ki_high", "a24.pid.Kd_high", "a24.pid.Kp_dis", "a24.pid.Ki_dis", "a24.pid.Kd_dis", "a24.pid.Kp_low", "a24.pid.Ki_low", "a24.pid.Kd_low", "a24.pid.N_d", "a24.pid.u_lo", "a24.pid.u_hi", "a24.pid.ref_max", "a24.pid.e_max", "a24.pid.integ_max", "a24.pid.K", "a24.pid.L0", "a24.pid.A", "a24.pid.Kf", "a24.pid.imax", "a24.pid.imin", "a24.pid.umax", "ctl.S1", "ctl.R1", "ctl.S2", "ctl.R2", "ctl.nr1", "ctl.nr2", "ctl.nr3", "ctl.nr4", "ctl.A", "ctl.mu", "ctl.p_release", "ctl.p_touch", "ctl.p_fill", "ctl.t_fill", "ctl.t_torque", "ctl.t_inertia", "ctl.t_inertia_max", "ctl.t_apply", "ctl.c_hold", "ctl.c_flare", "ctl.J_in", "ctl.sync_tol", "ctl.w_sync_min", "drv.Kp", "drv.Ki", "sch.n_gears", "sch.t_hold"};
+const char *const AT4_param_units[] = {"Pa", "1", "1", "kg*m2", "N*m*s", "N*m", "1/s", "N*m", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "1", "1", "1/s", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "1", "1", "1", "1", "1", "kg", "1", "m/s^2", "kg/m3", "1", "m2", "m", "1", "N", "m/s", "m/s", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "Pa", "m", "m", "m", "m", "1/s", "m", "m", "Pa*s", "m", "m", "m3", "Pa", "1", "1", "Pa", "m3/(s*Pa)", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "1", "1", "m", "m", "m", "m", "m2", "1", "Pa", "Pa", "Pa", "s", "s", "s", "s", "s", "1", "1", "kg*m2", "1", "1/s", "s/m", "1/m", "1", "s"};
 const char *const AT4_output_names[] = {"v_vehicle", "v_ref_out", "gear", "w_engine", "w_turbine", "w_output", "p_C1R", "p_C123", "p_C34", "p_C24", "T_in", "T_C1R", "T_C123", "T_C34", "T_C24", "lk_C1R", "lk_C123", "lk_C34", "lk_C24", "throttle", "gear_engaged", "shift_phase", "p_ref_C1R", "p_ref_C123", "p_ref_C34", "p_ref_C24", "p_line_out", "W_engine", "W_clutch", "W_converter", "W_road", "E_kin"};
 const char *const AT4_output_units[] = {"m/s", "m/s", "1", "1/s", "1/s", "1/s", "Pa", "Pa", "Pa", "Pa", "N*m", "N*m", "N*m", "N*m", "N*m", "", "", "", "", "1", "1", "1", "Pa", "Pa", "Pa", "Pa", "Pa", "N*m", "N*m", "N*m", "N*m", "N*m"};
 
@@ -159,7 +159,7 @@ void AT4_params_default(AT4_params *p)
     p->c24_t_check = 1e-06;  /* models/lib/clutch_wet.spool:30 */
     p->c24_dir0 = 1.0;  /* models/lib/clutch_wet.spool:31 */
     p->c24_cap_min = 0.1;  /* models/lib/clutch_wet.spool:32 */
-    p->line_p_line = 900000.0;  /* models/lib/clutch_actuator.spool:83 */
+    p->line_p_line = 900000.0;  /* models/lib/clutch_actuator.spool:84 */
     p->line_pump_b_g = 0.010013;  /* models/lib/hydraulics.spool:71 */
     p->line_pump_r_a1 = 0.035131;  /* models/lib/hydraulics.spool:72 */
     p->line_pump_r_a2 = 0.034245;  /* models/lib/hydraulics.spool:73 */
@@ -176,10 +176,10 @@ void AT4_params_default(AT4_params *p)
     p->line_pipe_gamma = 1.4;  /* models/lib/hydraulics.spool:44 */
     p->line_pipe_pa = 101325.0;  /* models/lib/hydraulics.spool:45 */
     p->line_relief_G = 4.166666666666667e-09;  /* models/lib/hydraulics.spool:107 */
-    p->a1r_n = 14.0;  /* models/lib/clutch_actuator.spool:42 */
-    p->a1r_R_mean = 0.0648;  /* models/lib/clutch_actuator.spool:43 */
-    p->a1r_P0 = 700000.0;  /* models/lib/clutch_actuator.spool:44 */
-    p->a1r_x_start = 0.0007676;  /* models/lib/clutch_actuator.spool:45 */
+    p->a1r_n = 14.0;  /* models/lib/clutch_actuator.spool:41 */
+    p->a1r_R_mean = 0.0648;  /* models/lib/clutch_actuator.spool:42 */
+    p->a1r_P0 = 700000.0;  /* models/lib/clutch_actuator.spool:43 */
+    p->a1r_x_start = 0.0007643;  /* models/lib/clutch_actuator.spool:44 */
     p->a1r_prv_M = 0.002;  /* models/lib/hydraulics.spool:130 */
     p->a1r_prv_K = 1087.6;  /* models/lib/hydraulics.spool:131 */
     p->a1r_prv_L0 = 0.0067;  /* models/lib/hydraulics.spool:132 */
@@ -201,61 +201,64 @@ void AT4_params_default(AT4_params *p)
     p->a1r_piston_M = 0.4;  /* models/lib/clutch.spool:21 */
     p->a1r_piston_A = 0.00628;  /* models/lib/clutch.spool:22 */
     p->a1r_piston_K = 242640.0;  /* models/lib/clutch.spool:23 */
-    p->a1r_piston_x0 = 0.0015928;  /* models/lib/clutch.spool:24 */
-    p->a1r_piston_D = 135.4;  /* models/lib/clutch.spool:25 */
-    p->a1r_piston_k_m = 0.001517;  /* models/lib/clutch.spool:26 */
-    p->a1r_piston_c_m = 5.22;  /* models/lib/clutch.spool:27 */
-    p->a1r_piston_k_s = 0.00153;  /* models/lib/clutch.spool:28 */
-    p->a1r_piston_c_s = 5.26;  /* models/lib/clutch.spool:29 */
-    p->a1r_piston_P_c = 0.0;  /* models/lib/clutch.spool:30 */
-    p->a1r_piston_v_eps = 0.001;  /* models/lib/clutch.spool:31 */
-    p->a1r_piston_v_s = 0.005;  /* models/lib/clutch.spool:32 */
-    p->a1r_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:33 */
-    p->a1r_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:34 */
-    p->a1r_piston_R = 0.06;  /* models/lib/clutch.spool:35 */
-    p->a1r_piston_gamma = 1.4;  /* models/lib/clutch.spool:36 */
-    p->a1r_piston_pa = 101325.0;  /* models/lib/clutch.spool:37 */
-    p->a1r_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:38 */
-    p->a1r_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:39 */
-    p->a1r_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:40 */
-    p->a1r_piston_v_pack = 0.01;  /* models/lib/clutch.spool:41 */
-    p->a1r_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:42 */
-    p->a1r_piston_v_seat = 0.01;  /* models/lib/clutch.spool:43 */
-    p->a1r_piston_mu = 0.12;  /* models/lib/clutch.spool:44 */
-    p->a1r_pid_t_start = 0.0;  /* models/lib/clutch.spool:102 */
-    p->a1r_pid_t_eng = 0.5;  /* models/lib/clutch.spool:103 */
-    p->a1r_pid_t_high = 0.9;  /* models/lib/clutch.spool:104 */
-    p->a1r_pid_t_rel = 1.2;  /* models/lib/clutch.spool:105 */
-    p->a1r_pid_Ts = 0.001;  /* models/lib/clutch.spool:106 */
-    p->a1r_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:107 */
-    p->a1r_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:108 */
-    p->a1r_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:109 */
-    p->a1r_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:110 */
-    p->a1r_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:111 */
-    p->a1r_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:112 */
-    p->a1r_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:113 */
-    p->a1r_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:114 */
-    p->a1r_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:115 */
-    p->a1r_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:116 */
-    p->a1r_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:117 */
-    p->a1r_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:118 */
-    p->a1r_pid_N_d = 2.0;  /* models/lib/clutch.spool:123 */
-    p->a1r_pid_u_lo = 0.0;  /* models/lib/clutch.spool:124 */
-    p->a1r_pid_u_hi = 7.0;  /* models/lib/clutch.spool:125 */
-    p->a1r_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:133 */
-    p->a1r_pid_e_max = 10000.0;  /* models/lib/clutch.spool:134 */
-    p->a1r_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:135 */
-    p->a1r_pid_K = 1087.6;  /* models/lib/clutch.spool:137 */
-    p->a1r_pid_L0 = 0.0067;  /* models/lib/clutch.spool:138 */
-    p->a1r_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:139 */
-    p->a1r_pid_Kf = 22.7;  /* models/lib/clutch.spool:140 */
-    p->a1r_pid_imax = 1.28;  /* models/lib/clutch.spool:141 */
-    p->a1r_pid_imin = 0.25;  /* models/lib/clutch.spool:142 */
-    p->a1r_pid_umax = 10.0;  /* models/lib/clutch.spool:143 */
-    p->a123_n = 14.0;  /* models/lib/clutch_actuator.spool:42 */
-    p->a123_R_mean = 0.0466;  /* models/lib/clutch_actuator.spool:43 */
-    p->a123_P0 = 700000.0;  /* models/lib/clutch_actuator.spool:44 */
-    p->a123_x_start = 0.0007676;  /* models/lib/clutch_actuator.spool:45 */
+    p->a1r_piston_x0 = 0.003267;  /* models/lib/clutch.spool:31 */
+    p->a1r_piston_D = 135.4;  /* models/lib/clutch.spool:32 */
+    p->a1r_piston_k_m = 0.001517;  /* models/lib/clutch.spool:33 */
+    p->a1r_piston_c_m = 5.22;  /* models/lib/clutch.spool:34 */
+    p->a1r_piston_k_s = 0.00153;  /* models/lib/clutch.spool:35 */
+    p->a1r_piston_c_s = 5.26;  /* models/lib/clutch.spool:36 */
+    p->a1r_piston_P_c = 0.0;  /* models/lib/clutch.spool:37 */
+    p->a1r_piston_v_eps = 0.001;  /* models/lib/clutch.spool:38 */
+    p->a1r_piston_v_s = 0.005;  /* models/lib/clutch.spool:39 */
+    p->a1r_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:51 */
+    p->a1r_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:52 */
+    p->a1r_piston_R = 0.06;  /* models/lib/clutch.spool:53 */
+    p->a1r_piston_gamma = 1.4;  /* models/lib/clutch.spool:54 */
+    p->a1r_piston_pa = 101325.0;  /* models/lib/clutch.spool:55 */
+    p->a1r_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:56 */
+    p->a1r_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:57 */
+    p->a1r_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:58 */
+    p->a1r_piston_v_pack = 0.01;  /* models/lib/clutch.spool:59 */
+    p->a1r_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:60 */
+    p->a1r_piston_v_seat = 0.01;  /* models/lib/clutch.spool:61 */
+    p->a1r_piston_mu = 0.12;  /* models/lib/clutch.spool:62 */
+    p->a1r_pid_t_start = 0.0;  /* models/lib/clutch.spool:126 */
+    p->a1r_pid_t_eng = 0.5;  /* models/lib/clutch.spool:127 */
+    p->a1r_pid_t_high = 0.9;  /* models/lib/clutch.spool:128 */
+    p->a1r_pid_t_rel = 1.2;  /* models/lib/clutch.spool:129 */
+    p->a1r_pid_Ts = 0.001;  /* models/lib/clutch.spool:130 */
+    p->a1r_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:131 */
+    p->a1r_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:132 */
+    p->a1r_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:133 */
+    p->a1r_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:134 */
+    p->a1r_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:135 */
+    p->a1r_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:136 */
+    p->a1r_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:137 */
+    p->a1r_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:138 */
+    p->a1r_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:139 */
+    p->a1r_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:140 */
+    p->a1r_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:141 */
+    p->a1r_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:142 */
+    p->a1r_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:147 */
+    p->a1r_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:148 */
+    p->a1r_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:149 */
+    p->a1r_pid_N_d = 2.0;  /* models/lib/clutch.spool:154 */
+    p->a1r_pid_u_lo = 0.0;  /* models/lib/clutch.spool:155 */
+    p->a1r_pid_u_hi = 7.0;  /* models/lib/clutch.spool:156 */
+    p->a1r_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:164 */
+    p->a1r_pid_e_max = 10000.0;  /* models/lib/clutch.spool:165 */
+    p->a1r_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:166 */
+    p->a1r_pid_K = 1087.6;  /* models/lib/clutch.spool:168 */
+    p->a1r_pid_L0 = 0.0067;  /* models/lib/clutch.spool:169 */
+    p->a1r_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:170 */
+    p->a1r_pid_Kf = 22.7;  /* models/lib/clutch.spool:171 */
+    p->a1r_pid_imax = 1.28;  /* models/lib/clutch.spool:172 */
+    p->a1r_pid_imin = 0.25;  /* models/lib/clutch.spool:173 */
+    p->a1r_pid_umax = 10.0;  /* models/lib/clutch.spool:174 */
+    p->a123_n = 14.0;  /* models/lib/clutch_actuator.spool:41 */
+    p->a123_R_mean = 0.0466;  /* models/lib/clutch_actuator.spool:42 */
+    p->a123_P0 = 700000.0;  /* models/lib/clutch_actuator.spool:43 */
+    p->a123_x_start = 0.0007643;  /* models/lib/clutch_actuator.spool:44 */
     p->a123_prv_M = 0.002;  /* models/lib/hydraulics.spool:130 */
     p->a123_prv_K = 1087.6;  /* models/lib/hydraulics.spool:131 */
     p->a123_prv_L0 = 0.0067;  /* models/lib/hydraulics.spool:132 */
@@ -277,61 +280,64 @@ void AT4_params_default(AT4_params *p)
     p->a123_piston_M = 0.4;  /* models/lib/clutch.spool:21 */
     p->a123_piston_A = 0.00628;  /* models/lib/clutch.spool:22 */
     p->a123_piston_K = 242640.0;  /* models/lib/clutch.spool:23 */
-    p->a123_piston_x0 = 0.0015928;  /* models/lib/clutch.spool:24 */
-    p->a123_piston_D = 135.4;  /* models/lib/clutch.spool:25 */
-    p->a123_piston_k_m = 0.001517;  /* models/lib/clutch.spool:26 */
-    p->a123_piston_c_m = 5.22;  /* models/lib/clutch.spool:27 */
-    p->a123_piston_k_s = 0.00153;  /* models/lib/clutch.spool:28 */
-    p->a123_piston_c_s = 5.26;  /* models/lib/clutch.spool:29 */
-    p->a123_piston_P_c = 0.0;  /* models/lib/clutch.spool:30 */
-    p->a123_piston_v_eps = 0.001;  /* models/lib/clutch.spool:31 */
-    p->a123_piston_v_s = 0.005;  /* models/lib/clutch.spool:32 */
-    p->a123_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:33 */
-    p->a123_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:34 */
-    p->a123_piston_R = 0.06;  /* models/lib/clutch.spool:35 */
-    p->a123_piston_gamma = 1.4;  /* models/lib/clutch.spool:36 */
-    p->a123_piston_pa = 101325.0;  /* models/lib/clutch.spool:37 */
-    p->a123_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:38 */
-    p->a123_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:39 */
-    p->a123_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:40 */
-    p->a123_piston_v_pack = 0.01;  /* models/lib/clutch.spool:41 */
-    p->a123_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:42 */
-    p->a123_piston_v_seat = 0.01;  /* models/lib/clutch.spool:43 */
-    p->a123_piston_mu = 0.12;  /* models/lib/clutch.spool:44 */
-    p->a123_pid_t_start = 0.0;  /* models/lib/clutch.spool:102 */
-    p->a123_pid_t_eng = 0.5;  /* models/lib/clutch.spool:103 */
-    p->a123_pid_t_high = 0.9;  /* models/lib/clutch.spool:104 */
-    p->a123_pid_t_rel = 1.2;  /* models/lib/clutch.spool:105 */
-    p->a123_pid_Ts = 0.001;  /* models/lib/clutch.spool:106 */
-    p->a123_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:107 */
-    p->a123_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:108 */
-    p->a123_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:109 */
-    p->a123_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:110 */
-    p->a123_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:111 */
-    p->a123_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:112 */
-    p->a123_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:113 */
-    p->a123_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:114 */
-    p->a123_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:115 */
-    p->a123_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:116 */
-    p->a123_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:117 */
-    p->a123_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:118 */
-    p->a123_pid_N_d = 2.0;  /* models/lib/clutch.spool:123 */
-    p->a123_pid_u_lo = 0.0;  /* models/lib/clutch.spool:124 */
-    p->a123_pid_u_hi = 7.0;  /* models/lib/clutch.spool:125 */
-    p->a123_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:133 */
-    p->a123_pid_e_max = 10000.0;  /* models/lib/clutch.spool:134 */
-    p->a123_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:135 */
-    p->a123_pid_K = 1087.6;  /* models/lib/clutch.spool:137 */
-    p->a123_pid_L0 = 0.0067;  /* models/lib/clutch.spool:138 */
-    p->a123_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:139 */
-    p->a123_pid_Kf = 22.7;  /* models/lib/clutch.spool:140 */
-    p->a123_pid_imax = 1.28;  /* models/lib/clutch.spool:141 */
-    p->a123_pid_imin = 0.25;  /* models/lib/clutch.spool:142 */
-    p->a123_pid_umax = 10.0;  /* models/lib/clutch.spool:143 */
-    p->a34_n = 10.0;  /* models/lib/clutch_actuator.spool:42 */
-    p->a34_R_mean = 0.0652;  /* models/lib/clutch_actuator.spool:43 */
-    p->a34_P0 = 30000.0;  /* models/lib/clutch_actuator.spool:44 */
-    p->a34_x_start = 0.0;  /* models/lib/clutch_actuator.spool:45 */
+    p->a123_piston_x0 = 0.003267;  /* models/lib/clutch.spool:31 */
+    p->a123_piston_D = 135.4;  /* models/lib/clutch.spool:32 */
+    p->a123_piston_k_m = 0.001517;  /* models/lib/clutch.spool:33 */
+    p->a123_piston_c_m = 5.22;  /* models/lib/clutch.spool:34 */
+    p->a123_piston_k_s = 0.00153;  /* models/lib/clutch.spool:35 */
+    p->a123_piston_c_s = 5.26;  /* models/lib/clutch.spool:36 */
+    p->a123_piston_P_c = 0.0;  /* models/lib/clutch.spool:37 */
+    p->a123_piston_v_eps = 0.001;  /* models/lib/clutch.spool:38 */
+    p->a123_piston_v_s = 0.005;  /* models/lib/clutch.spool:39 */
+    p->a123_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:51 */
+    p->a123_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:52 */
+    p->a123_piston_R = 0.06;  /* models/lib/clutch.spool:53 */
+    p->a123_piston_gamma = 1.4;  /* models/lib/clutch.spool:54 */
+    p->a123_piston_pa = 101325.0;  /* models/lib/clutch.spool:55 */
+    p->a123_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:56 */
+    p->a123_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:57 */
+    p->a123_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:58 */
+    p->a123_piston_v_pack = 0.01;  /* models/lib/clutch.spool:59 */
+    p->a123_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:60 */
+    p->a123_piston_v_seat = 0.01;  /* models/lib/clutch.spool:61 */
+    p->a123_piston_mu = 0.12;  /* models/lib/clutch.spool:62 */
+    p->a123_pid_t_start = 0.0;  /* models/lib/clutch.spool:126 */
+    p->a123_pid_t_eng = 0.5;  /* models/lib/clutch.spool:127 */
+    p->a123_pid_t_high = 0.9;  /* models/lib/clutch.spool:128 */
+    p->a123_pid_t_rel = 1.2;  /* models/lib/clutch.spool:129 */
+    p->a123_pid_Ts = 0.001;  /* models/lib/clutch.spool:130 */
+    p->a123_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:131 */
+    p->a123_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:132 */
+    p->a123_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:133 */
+    p->a123_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:134 */
+    p->a123_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:135 */
+    p->a123_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:136 */
+    p->a123_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:137 */
+    p->a123_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:138 */
+    p->a123_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:139 */
+    p->a123_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:140 */
+    p->a123_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:141 */
+    p->a123_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:142 */
+    p->a123_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:147 */
+    p->a123_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:148 */
+    p->a123_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:149 */
+    p->a123_pid_N_d = 2.0;  /* models/lib/clutch.spool:154 */
+    p->a123_pid_u_lo = 0.0;  /* models/lib/clutch.spool:155 */
+    p->a123_pid_u_hi = 7.0;  /* models/lib/clutch.spool:156 */
+    p->a123_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:164 */
+    p->a123_pid_e_max = 10000.0;  /* models/lib/clutch.spool:165 */
+    p->a123_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:166 */
+    p->a123_pid_K = 1087.6;  /* models/lib/clutch.spool:168 */
+    p->a123_pid_L0 = 0.0067;  /* models/lib/clutch.spool:169 */
+    p->a123_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:170 */
+    p->a123_pid_Kf = 22.7;  /* models/lib/clutch.spool:171 */
+    p->a123_pid_imax = 1.28;  /* models/lib/clutch.spool:172 */
+    p->a123_pid_imin = 0.25;  /* models/lib/clutch.spool:173 */
+    p->a123_pid_umax = 10.0;  /* models/lib/clutch.spool:174 */
+    p->a34_n = 10.0;  /* models/lib/clutch_actuator.spool:41 */
+    p->a34_R_mean = 0.0652;  /* models/lib/clutch_actuator.spool:42 */
+    p->a34_P0 = 30000.0;  /* models/lib/clutch_actuator.spool:43 */
+    p->a34_x_start = 0.0;  /* models/lib/clutch_actuator.spool:44 */
     p->a34_prv_M = 0.002;  /* models/lib/hydraulics.spool:130 */
     p->a34_prv_K = 1087.6;  /* models/lib/hydraulics.spool:131 */
     p->a34_prv_L0 = 0.0067;  /* models/lib/hydraulics.spool:132 */
@@ -353,61 +359,64 @@ void AT4_params_default(AT4_params *p)
     p->a34_piston_M = 0.4;  /* models/lib/clutch.spool:21 */
     p->a34_piston_A = 0.00628;  /* models/lib/clutch.spool:22 */
     p->a34_piston_K = 242640.0;  /* models/lib/clutch.spool:23 */
-    p->a34_piston_x0 = 0.0015928;  /* models/lib/clutch.spool:24 */
-    p->a34_piston_D = 135.4;  /* models/lib/clutch.spool:25 */
-    p->a34_piston_k_m = 0.001517;  /* models/lib/clutch.spool:26 */
-    p->a34_piston_c_m = 5.22;  /* models/lib/clutch.spool:27 */
-    p->a34_piston_k_s = 0.00153;  /* models/lib/clutch.spool:28 */
-    p->a34_piston_c_s = 5.26;  /* models/lib/clutch.spool:29 */
-    p->a34_piston_P_c = 0.0;  /* models/lib/clutch.spool:30 */
-    p->a34_piston_v_eps = 0.001;  /* models/lib/clutch.spool:31 */
-    p->a34_piston_v_s = 0.005;  /* models/lib/clutch.spool:32 */
-    p->a34_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:33 */
-    p->a34_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:34 */
-    p->a34_piston_R = 0.06;  /* models/lib/clutch.spool:35 */
-    p->a34_piston_gamma = 1.4;  /* models/lib/clutch.spool:36 */
-    p->a34_piston_pa = 101325.0;  /* models/lib/clutch.spool:37 */
-    p->a34_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:38 */
-    p->a34_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:39 */
-    p->a34_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:40 */
-    p->a34_piston_v_pack = 0.01;  /* models/lib/clutch.spool:41 */
-    p->a34_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:42 */
-    p->a34_piston_v_seat = 0.01;  /* models/lib/clutch.spool:43 */
-    p->a34_piston_mu = 0.12;  /* models/lib/clutch.spool:44 */
-    p->a34_pid_t_start = 0.0;  /* models/lib/clutch.spool:102 */
-    p->a34_pid_t_eng = 0.5;  /* models/lib/clutch.spool:103 */
-    p->a34_pid_t_high = 0.9;  /* models/lib/clutch.spool:104 */
-    p->a34_pid_t_rel = 1.2;  /* models/lib/clutch.spool:105 */
-    p->a34_pid_Ts = 0.001;  /* models/lib/clutch.spool:106 */
-    p->a34_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:107 */
-    p->a34_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:108 */
-    p->a34_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:109 */
-    p->a34_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:110 */
-    p->a34_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:111 */
-    p->a34_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:112 */
-    p->a34_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:113 */
-    p->a34_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:114 */
-    p->a34_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:115 */
-    p->a34_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:116 */
-    p->a34_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:117 */
-    p->a34_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:118 */
-    p->a34_pid_N_d = 2.0;  /* models/lib/clutch.spool:123 */
-    p->a34_pid_u_lo = 0.0;  /* models/lib/clutch.spool:124 */
-    p->a34_pid_u_hi = 7.0;  /* models/lib/clutch.spool:125 */
-    p->a34_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:133 */
-    p->a34_pid_e_max = 10000.0;  /* models/lib/clutch.spool:134 */
-    p->a34_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:135 */
-    p->a34_pid_K = 1087.6;  /* models/lib/clutch.spool:137 */
-    p->a34_pid_L0 = 0.0067;  /* models/lib/clutch.spool:138 */
-    p->a34_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:139 */
-    p->a34_pid_Kf = 22.7;  /* models/lib/clutch.spool:140 */
-    p->a34_pid_imax = 1.28;  /* models/lib/clutch.spool:141 */
-    p->a34_pid_imin = 0.25;  /* models/lib/clutch.spool:142 */
-    p->a34_pid_umax = 10.0;  /* models/lib/clutch.spool:143 */
-    p->a24_n = 20.0;  /* models/lib/clutch_actuator.spool:42 */
-    p->a24_R_mean = 0.0321;  /* models/lib/clutch_actuator.spool:43 */
-    p->a24_P0 = 30000.0;  /* models/lib/clutch_actuator.spool:44 */
-    p->a24_x_start = 0.0;  /* models/lib/clutch_actuator.spool:45 */
+    p->a34_piston_x0 = 0.003267;  /* models/lib/clutch.spool:31 */
+    p->a34_piston_D = 135.4;  /* models/lib/clutch.spool:32 */
+    p->a34_piston_k_m = 0.001517;  /* models/lib/clutch.spool:33 */
+    p->a34_piston_c_m = 5.22;  /* models/lib/clutch.spool:34 */
+    p->a34_piston_k_s = 0.00153;  /* models/lib/clutch.spool:35 */
+    p->a34_piston_c_s = 5.26;  /* models/lib/clutch.spool:36 */
+    p->a34_piston_P_c = 0.0;  /* models/lib/clutch.spool:37 */
+    p->a34_piston_v_eps = 0.001;  /* models/lib/clutch.spool:38 */
+    p->a34_piston_v_s = 0.005;  /* models/lib/clutch.spool:39 */
+    p->a34_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:51 */
+    p->a34_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:52 */
+    p->a34_piston_R = 0.06;  /* models/lib/clutch.spool:53 */
+    p->a34_piston_gamma = 1.4;  /* models/lib/clutch.spool:54 */
+    p->a34_piston_pa = 101325.0;  /* models/lib/clutch.spool:55 */
+    p->a34_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:56 */
+    p->a34_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:57 */
+    p->a34_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:58 */
+    p->a34_piston_v_pack = 0.01;  /* models/lib/clutch.spool:59 */
+    p->a34_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:60 */
+    p->a34_piston_v_seat = 0.01;  /* models/lib/clutch.spool:61 */
+    p->a34_piston_mu = 0.12;  /* models/lib/clutch.spool:62 */
+    p->a34_pid_t_start = 0.0;  /* models/lib/clutch.spool:126 */
+    p->a34_pid_t_eng = 0.5;  /* models/lib/clutch.spool:127 */
+    p->a34_pid_t_high = 0.9;  /* models/lib/clutch.spool:128 */
+    p->a34_pid_t_rel = 1.2;  /* models/lib/clutch.spool:129 */
+    p->a34_pid_Ts = 0.001;  /* models/lib/clutch.spool:130 */
+    p->a34_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:131 */
+    p->a34_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:132 */
+    p->a34_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:133 */
+    p->a34_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:134 */
+    p->a34_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:135 */
+    p->a34_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:136 */
+    p->a34_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:137 */
+    p->a34_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:138 */
+    p->a34_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:139 */
+    p->a34_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:140 */
+    p->a34_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:141 */
+    p->a34_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:142 */
+    p->a34_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:147 */
+    p->a34_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:148 */
+    p->a34_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:149 */
+    p->a34_pid_N_d = 2.0;  /* models/lib/clutch.spool:154 */
+    p->a34_pid_u_lo = 0.0;  /* models/lib/clutch.spool:155 */
+    p->a34_pid_u_hi = 7.0;  /* models/lib/clutch.spool:156 */
+    p->a34_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:164 */
+    p->a34_pid_e_max = 10000.0;  /* models/lib/clutch.spool:165 */
+    p->a34_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:166 */
+    p->a34_pid_K = 1087.6;  /* models/lib/clutch.spool:168 */
+    p->a34_pid_L0 = 0.0067;  /* models/lib/clutch.spool:169 */
+    p->a34_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:170 */
+    p->a34_pid_Kf = 22.7;  /* models/lib/clutch.spool:171 */
+    p->a34_pid_imax = 1.28;  /* models/lib/clutch.spool:172 */
+    p->a34_pid_imin = 0.25;  /* models/lib/clutch.spool:173 */
+    p->a34_pid_umax = 10.0;  /* models/lib/clutch.spool:174 */
+    p->a24_n = 20.0;  /* models/lib/clutch_actuator.spool:41 */
+    p->a24_R_mean = 0.0321;  /* models/lib/clutch_actuator.spool:42 */
+    p->a24_P0 = 30000.0;  /* models/lib/clutch_actuator.spool:43 */
+    p->a24_x_start = 0.0;  /* models/lib/clutch_actuator.spool:44 */
     p->a24_prv_M = 0.002;  /* models/lib/hydraulics.spool:130 */
     p->a24_prv_K = 1087.6;  /* models/lib/hydraulics.spool:131 */
     p->a24_prv_L0 = 0.0067;  /* models/lib/hydraulics.spool:132 */
@@ -429,80 +438,83 @@ void AT4_params_default(AT4_params *p)
     p->a24_piston_M = 0.4;  /* models/lib/clutch.spool:21 */
     p->a24_piston_A = 0.00628;  /* models/lib/clutch.spool:22 */
     p->a24_piston_K = 242640.0;  /* models/lib/clutch.spool:23 */
-    p->a24_piston_x0 = 0.0015928;  /* models/lib/clutch.spool:24 */
-    p->a24_piston_D = 135.4;  /* models/lib/clutch.spool:25 */
-    p->a24_piston_k_m = 0.001517;  /* models/lib/clutch.spool:26 */
-    p->a24_piston_c_m = 5.22;  /* models/lib/clutch.spool:27 */
-    p->a24_piston_k_s = 0.00153;  /* models/lib/clutch.spool:28 */
-    p->a24_piston_c_s = 5.26;  /* models/lib/clutch.spool:29 */
-    p->a24_piston_P_c = 0.0;  /* models/lib/clutch.spool:30 */
-    p->a24_piston_v_eps = 0.001;  /* models/lib/clutch.spool:31 */
-    p->a24_piston_v_s = 0.005;  /* models/lib/clutch.spool:32 */
-    p->a24_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:33 */
-    p->a24_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:34 */
-    p->a24_piston_R = 0.06;  /* models/lib/clutch.spool:35 */
-    p->a24_piston_gamma = 1.4;  /* models/lib/clutch.spool:36 */
-    p->a24_piston_pa = 101325.0;  /* models/lib/clutch.spool:37 */
-    p->a24_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:38 */
-    p->a24_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:39 */
-    p->a24_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:40 */
-    p->a24_piston_v_pack = 0.01;  /* models/lib/clutch.spool:41 */
-    p->a24_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:42 */
-    p->a24_piston_v_seat = 0.01;  /* models/lib/clutch.spool:43 */
-    p->a24_piston_mu = 0.12;  /* models/lib/clutch.spool:44 */
-    p->a24_pid_t_start = 0.0;  /* models/lib/clutch.spool:102 */
-    p->a24_pid_t_eng = 0.5;  /* models/lib/clutch.spool:103 */
-    p->a24_pid_t_high = 0.9;  /* models/lib/clutch.spool:104 */
-    p->a24_pid_t_rel = 1.2;  /* models/lib/clutch.spool:105 */
-    p->a24_pid_Ts = 0.001;  /* models/lib/clutch.spool:106 */
-    p->a24_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:107 */
-    p->a24_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:108 */
-    p->a24_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:109 */
-    p->a24_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:110 */
-    p->a24_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:111 */
-    p->a24_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:112 */
-    p->a24_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:113 */
-    p->a24_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:114 */
-    p->a24_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:115 */
-    p->a24_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:116 */
-    p->a24_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:117 */
-    p->a24_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:118 */
-    p->a24_pid_N_d = 2.0;  /* models/lib/clutch.spool:123 */
-    p->a24_pid_u_lo = 0.0;  /* models/lib/clutch.spool:124 */
-    p->a24_pid_u_hi = 7.0;  /* models/lib/clutch.spool:125 */
-    p->a24_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:133 */
-    p->a24_pid_e_max = 10000.0;  /* models/lib/clutch.spool:134 */
-    p->a24_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:135 */
-    p->a24_pid_K = 1087.6;  /* models/lib/clutch.spool:137 */
-    p->a24_pid_L0 = 0.0067;  /* models/lib/clutch.spool:138 */
-    p->a24_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:139 */
-    p->a24_pid_Kf = 22.7;  /* models/lib/clutch.spool:140 */
-    p->a24_pid_imax = 1.28;  /* models/lib/clutch.spool:141 */
-    p->a24_pid_imin = 0.25;  /* models/lib/clutch.spool:142 */
-    p->a24_pid_umax = 10.0;  /* models/lib/clutch.spool:143 */
-    p->ctl_S1 = 56.0;  /* models/lib/shift.spool:122 */
-    p->ctl_R1 = 78.0;  /* models/lib/shift.spool:123 */
-    p->ctl_S2 = 42.0;  /* models/lib/shift.spool:124 */
-    p->ctl_R2 = 88.0;  /* models/lib/shift.spool:125 */
-    p->ctl_nr1 = 0.9072;  /* models/lib/shift.spool:126 */
-    p->ctl_nr2 = 0.6524000000000001;  /* models/lib/shift.spool:127 */
-    p->ctl_nr3 = 0.6519999999999999;  /* models/lib/shift.spool:128 */
-    p->ctl_nr4 = 0.6419999999999999;  /* models/lib/shift.spool:129 */
-    p->ctl_A = 0.00628;  /* models/lib/shift.spool:130 */
-    p->ctl_mu = 0.11;  /* models/lib/shift.spool:131 */
-    p->ctl_p_release = 30000.0;  /* models/lib/shift.spool:133 */
-    p->ctl_p_touch = 118000.0;  /* models/lib/shift.spool:134 */
-    p->ctl_p_fill = 130000.0;  /* models/lib/shift.spool:135 */
-    p->ctl_t_fill = 0.4;  /* models/lib/shift.spool:136 */
-    p->ctl_t_torque = 0.1;  /* models/lib/shift.spool:137 */
-    p->ctl_t_inertia = 0.15;  /* models/lib/shift.spool:138 */
-    p->ctl_t_inertia_max = 0.5;  /* models/lib/shift.spool:139 */
-    p->ctl_t_apply = 0.1;  /* models/lib/shift.spool:140 */
-    p->ctl_c_hold = 1.3;  /* models/lib/shift.spool:141 */
-    p->ctl_c_flare = 0.8;  /* models/lib/shift.spool:142 */
-    p->ctl_J_in = 0.08;  /* models/lib/shift.spool:143 */
-    p->ctl_sync_tol = 0.01;  /* models/lib/shift.spool:144 */
-    p->ctl_w_sync_min = 2.0;  /* models/lib/shift.spool:145 */
+    p->a24_piston_x0 = 0.003267;  /* models/lib/clutch.spool:31 */
+    p->a24_piston_D = 135.4;  /* models/lib/clutch.spool:32 */
+    p->a24_piston_k_m = 0.001517;  /* models/lib/clutch.spool:33 */
+    p->a24_piston_c_m = 5.22;  /* models/lib/clutch.spool:34 */
+    p->a24_piston_k_s = 0.00153;  /* models/lib/clutch.spool:35 */
+    p->a24_piston_c_s = 5.26;  /* models/lib/clutch.spool:36 */
+    p->a24_piston_P_c = 0.0;  /* models/lib/clutch.spool:37 */
+    p->a24_piston_v_eps = 0.001;  /* models/lib/clutch.spool:38 */
+    p->a24_piston_v_s = 0.005;  /* models/lib/clutch.spool:39 */
+    p->a24_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:51 */
+    p->a24_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:52 */
+    p->a24_piston_R = 0.06;  /* models/lib/clutch.spool:53 */
+    p->a24_piston_gamma = 1.4;  /* models/lib/clutch.spool:54 */
+    p->a24_piston_pa = 101325.0;  /* models/lib/clutch.spool:55 */
+    p->a24_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:56 */
+    p->a24_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:57 */
+    p->a24_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:58 */
+    p->a24_piston_v_pack = 0.01;  /* models/lib/clutch.spool:59 */
+    p->a24_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:60 */
+    p->a24_piston_v_seat = 0.01;  /* models/lib/clutch.spool:61 */
+    p->a24_piston_mu = 0.12;  /* models/lib/clutch.spool:62 */
+    p->a24_pid_t_start = 0.0;  /* models/lib/clutch.spool:126 */
+    p->a24_pid_t_eng = 0.5;  /* models/lib/clutch.spool:127 */
+    p->a24_pid_t_high = 0.9;  /* models/lib/clutch.spool:128 */
+    p->a24_pid_t_rel = 1.2;  /* models/lib/clutch.spool:129 */
+    p->a24_pid_Ts = 0.001;  /* models/lib/clutch.spool:130 */
+    p->a24_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:131 */
+    p->a24_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:132 */
+    p->a24_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:133 */
+    p->a24_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:134 */
+    p->a24_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:135 */
+    p->a24_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:136 */
+    p->a24_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:137 */
+    p->a24_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:138 */
+    p->a24_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:139 */
+    p->a24_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:140 */
+    p->a24_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:141 */
+    p->a24_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:142 */
+    p->a24_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:147 */
+    p->a24_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:148 */
+    p->a24_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:149 */
+    p->a24_pid_N_d = 2.0;  /* models/lib/clutch.spool:154 */
+    p->a24_pid_u_lo = 0.0;  /* models/lib/clutch.spool:155 */
+    p->a24_pid_u_hi = 7.0;  /* models/lib/clutch.spool:156 */
+    p->a24_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:164 */
+    p->a24_pid_e_max = 10000.0;  /* models/lib/clutch.spool:165 */
+    p->a24_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:166 */
+    p->a24_pid_K = 1087.6;  /* models/lib/clutch.spool:168 */
+    p->a24_pid_L0 = 0.0067;  /* models/lib/clutch.spool:169 */
+    p->a24_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:170 */
+    p->a24_pid_Kf = 22.7;  /* models/lib/clutch.spool:171 */
+    p->a24_pid_imax = 1.28;  /* models/lib/clutch.spool:172 */
+    p->a24_pid_imin = 0.25;  /* models/lib/clutch.spool:173 */
+    p->a24_pid_umax = 10.0;  /* models/lib/clutch.spool:174 */
+    p->ctl_S1 = 56.0;  /* models/lib/shift.spool:137 */
+    p->ctl_R1 = 78.0;  /* models/lib/shift.spool:138 */
+    p->ctl_S2 = 42.0;  /* models/lib/shift.spool:139 */
+    p->ctl_R2 = 88.0;  /* models/lib/shift.spool:140 */
+    p->ctl_nr1 = 0.9072;  /* models/lib/shift.spool:141 */
+    p->ctl_nr2 = 0.6524000000000001;  /* models/lib/shift.spool:142 */
+    p->ctl_nr3 = 0.6519999999999999;  /* models/lib/shift.spool:143 */
+    p->ctl_nr4 = 0.6419999999999999;  /* models/lib/shift.spool:144 */
+    p->ctl_A = 0.00628;  /* models/lib/shift.spool:145 */
+    p->ctl_mu = 0.11;  /* models/lib/shift.spool:146 */
+    p->ctl_p_release = 30000.0;  /* models/lib/shift.spool:148 */
+    p->ctl_p_touch = 204000.0;  /* models/lib/shift.spool:149 */
+    p->ctl_p_fill = 215000.0;  /* models/lib/shift.spool:150 */
+    p->ctl_t_fill = 0.4;  /* models/lib/shift.spool:151 */
+    p->ctl_t_torque = 0.1;  /* models/lib/shift.spool:152 */
+    p->ctl_t_inertia = 0.15;  /* models/lib/shift.spool:153 */
+    p->ctl_t_inertia_max = 0.5;  /* models/lib/shift.spool:154 */
+    p->ctl_t_apply = 0.1;  /* models/lib/shift.spool:155 */
+    p->ctl_c_hold = 1.3;  /* models/lib/shift.spool:156 */
+    p->ctl_c_flare = 0.8;  /* models/lib/shift.spool:157 */
+    p->ctl_J_in = 0.08;  /* models/lib/shift.spool:158 */
+    p->ctl_sync_tol = 0.01;  /* models/lib/shift.spool:159 */
+    p->ctl_w_sync_min = 2.0;  /* models/lib/shift.spool:160 */
     p->drv_Kp = 0.5;  /* models/lib/powertrain.spool:126 */
     p->drv_Ki = 0.1;  /* models/lib/powertrain.spool:127 */
     p->sch_n_gears = 4.0;  /* models/lib/shift.spool:27 */
@@ -517,30 +529,30 @@ void AT4_params_derive(const AT4_params *p, AT4_derived *q)
     q->c34_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->c24_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->line_pump_d_mg = 2.0*p->line_pump_r_a1;  /* models/lib/hydraulics.spool:81 */
-    const double t742 = p->line_pump_r_a2 - p->line_pump_e_g;
-    q->line_pump_D = 3.141592653589793*p->line_pump_b_g*((p->line_pump_r_a1*p->line_pump_r_a1) - (t742*t742));  /* models/lib/hydraulics.spool:84 */
+    const double t750 = p->line_pump_r_a2 - p->line_pump_e_g;
+    q->line_pump_D = 3.141592653589793*p->line_pump_b_g*((p->line_pump_r_a1*p->line_pump_r_a1) - (t750*t750));  /* models/lib/hydraulics.spool:84 */
     q->line_pump_K2 = 0.02*q->line_pump_D;  /* models/lib/hydraulics.spool:82 */
-    const double t760 = p->line_pump_e_c/p->line_pump_c_r;
-    q->line_pump_K1 = 31.41592653589793*q->line_pump_d_mg*(p->line_pump_c_r*p->line_pump_c_r*p->line_pump_c_r)/(p->line_pump_mu*(p->line_pump_d_d - p->line_pump_d_s))*(1.0 + 1.5*(t760*t760*t760));  /* models/lib/hydraulics.spool:88 */
+    const double t768 = p->line_pump_e_c/p->line_pump_c_r;
+    q->line_pump_K1 = 31.41592653589793*q->line_pump_d_mg*(p->line_pump_c_r*p->line_pump_c_r*p->line_pump_c_r)/(p->line_pump_mu*(p->line_pump_d_d - p->line_pump_d_s))*(1.0 + 1.5*(t768*t768*t768));  /* models/lib/hydraulics.spool:88 */
     q->line_pipe_p0 = p->line_p_line;  /* models/lib/hydraulics.spool:46 */
     q->line_relief_p_crack = p->line_p_line;  /* models/lib/hydraulics.spool:106 */
     q->a1r_prv_d = sqrt(4.0*p->a1r_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
-    q->a1r_piston_n = p->a1r_n;  /* models/lib/clutch.spool:45 */
-    q->a1r_piston_R_mean = p->a1r_R_mean;  /* models/lib/clutch.spool:46 */
-    q->a1r_piston_P0 = p->a1r_P0;  /* models/lib/clutch.spool:47 */
+    q->a1r_piston_n = p->a1r_n;  /* models/lib/clutch.spool:63 */
+    q->a1r_piston_R_mean = p->a1r_R_mean;  /* models/lib/clutch.spool:64 */
+    q->a1r_piston_P0 = p->a1r_P0;  /* models/lib/clutch.spool:65 */
     q->a123_prv_d = sqrt(4.0*p->a123_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
-    q->a123_piston_n = p->a123_n;  /* models/lib/clutch.spool:45 */
-    q->a123_piston_R_mean = p->a123_R_mean;  /* models/lib/clutch.spool:46 */
-    q->a123_piston_P0 = p->a123_P0;  /* models/lib/clutch.spool:47 */
+    q->a123_piston_n = p->a123_n;  /* models/lib/clutch.spool:63 */
+    q->a123_piston_R_mean = p->a123_R_mean;  /* models/lib/clutch.spool:64 */
+    q->a123_piston_P0 = p->a123_P0;  /* models/lib/clutch.spool:65 */
     q->a34_prv_d = sqrt(4.0*p->a34_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
-    q->a34_piston_n = p->a34_n;  /* models/lib/clutch.spool:45 */
-    q->a34_piston_R_mean = p->a34_R_mean;  /* models/lib/clutch.spool:46 */
-    q->a34_piston_P0 = p->a34_P0;  /* models/lib/clutch.spool:47 */
+    q->a34_piston_n = p->a34_n;  /* models/lib/clutch.spool:63 */
+    q->a34_piston_R_mean = p->a34_R_mean;  /* models/lib/clutch.spool:64 */
+    q->a34_piston_P0 = p->a34_P0;  /* models/lib/clutch.spool:65 */
     q->a24_prv_d = sqrt(4.0*p->a24_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
-    q->a24_piston_n = p->a24_n;  /* models/lib/clutch.spool:45 */
-    q->a24_piston_R_mean = p->a24_R_mean;  /* models/lib/clutch.spool:46 */
-    q->a24_piston_P0 = p->a24_P0;  /* models/lib/clutch.spool:47 */
-    q->ctl_p_full = p->p_line;  /* models/lib/shift.spool:132 */
+    q->a24_piston_n = p->a24_n;  /* models/lib/clutch.spool:63 */
+    q->a24_piston_R_mean = p->a24_R_mean;  /* models/lib/clutch.spool:64 */
+    q->a24_piston_P0 = p->a24_P0;  /* models/lib/clutch.spool:65 */
+    q->ctl_p_full = p->p_line;  /* models/lib/shift.spool:147 */
     q->q_27 = p->p1_S + p->p1_R;
     q->q_28 = 1.0/p->veh_r_r;
     q->q_29 = p->veh_M*p->veh_K_r*p->veh_g*cos(p->veh_theta);
@@ -553,14 +565,14 @@ void AT4_params_derive(const AT4_params *p, AT4_derived *q)
     q->q_36 = p->c24_mu_1 - p->c24_mu_0;
     q->q_37 = p->c1r_mu_1 - p->c1r_mu_0;
     q->q_38 = p->c34_mu_1 - p->c34_mu_0;
-    const double t3407 = 1.0 + p->p2_S/p->p2_R;
-    q->q_39 = 1.0 - (t3407 + p->p1_S*t3407/p->p1_R);
-    const double t336 = p->p2_S + p->p2_R;
-    const double t3418 = 1.0 - (t3407 + p->p1_S*t3407/p->p1_R);
-    q->q_40 = t336 - p->p2_S*(-(p->p2_S*((p->p1_S*(-p->ring1_J)/p->p1_R - p->ring1_J)/t3418)/p->p2_R)/p->sun2_J);
+    const double t3643 = 1.0 + p->p2_S/p->p2_R;
+    q->q_39 = 1.0 - (t3643 + p->p1_S*t3643/p->p1_R);
+    const double t344 = p->p2_S + p->p2_R;
+    const double t3654 = 1.0 - (t3643 + p->p1_S*t3643/p->p1_R);
+    q->q_40 = t344 - p->p2_S*(-(p->p2_S*((p->p1_S*(-p->ring1_J)/p->p1_R - p->ring1_J)/t3654)/p->p2_R)/p->sun2_J);
     q->q_41 = p->c123_mu_1 - p->c123_mu_0;
-    const double t3032 = 1.0/p->veh_r_r;
-    q->q_42 = p->out_J - (-(p->veh_M*(1.0/p->fd_r/t3032))/t3032/p->fd_r);
+    const double t3268 = 1.0/p->veh_r_r;
+    q->q_42 = p->out_J - (-(p->veh_M*(1.0/p->fd_r/t3268))/t3268/p->fd_r);
     q->q_43 = ((double)(p->gear_fixed > 0.5));
     q->q_44 = q->c1r_mu_s*p->c1r_n*p->c1r_R_mean;
     q->q_45 = q->c123_mu_s*p->c123_n*p->c123_R_mean;
@@ -628,37 +640,37 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
     w->fd_b_w = w->out_b_w/p->fd_r;  /* models/lib/driveline.spool:29 */
     w->veh_v = w->fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1404 = t1402/p->a123_piston_dx_ref;
-    w->c123_F = (d->rel_0 ? p->a123_piston_k_pack*t1402*(1.0 + (t1404*t1404)) : 0.0)*(d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t1439 = t1437/p->a123_piston_dx_ref;
+    w->c123_F = (d->rel_0 ? p->a123_piston_k_pack*t1437*(1.0 + (t1439*t1439)) : 0.0)*(d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:86 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
     w->c123_w_rel = w->turbine_b_w - w->sun1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->veh_RR = tanh(w->veh_v/p->veh_v_eps)*q->q_29;  /* models/lib/powertrain.spool:105 */
     w->veh_WR = (d->rel_2 ? -w->veh_v : w->veh_v)*(w->veh_v*q->q_30)/2.0;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
     w->veh_brake = fmin(fmax(-d->drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:140 */
-    const double t380 = tanh(w->veh_v/p->veh_v_eps);
-    w->veh_F_b = t380*(w->veh_brake*p->veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
+    const double t388 = tanh(w->veh_v/p->veh_v_eps);
+    w->veh_F_b = t388*(w->veh_brake*p->veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
     w->veh_F_R = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));  /* models/lib/powertrain.spool:109 */
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2095 = t2093/p->a24_piston_dx_ref;
-    w->c24_F = (d->rel_3 ? p->a24_piston_k_pack*t2093*(1.0 + (t2095*t2095)) : 0.0)*(d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t2178 = t2176/p->a24_piston_dx_ref;
+    w->c24_F = (d->rel_3 ? p->a24_piston_k_pack*t2176*(1.0 + (t2178*t2178)) : 0.0)*(d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:86 */
     w->sun2_a_w = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;  /* models/lib/driveline.spool:41 */
     w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1048 = t1046/p->a1r_piston_dx_ref;
-    w->c1r_F = (d->rel_5 ? p->a1r_piston_k_pack*t1046*(1.0 + (t1048*t1048)) : 0.0)*(d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t1057 = t1055/p->a1r_piston_dx_ref;
+    w->c1r_F = (d->rel_5 ? p->a1r_piston_k_pack*t1055*(1.0 + (t1057*t1057)) : 0.0)*(d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:86 */
     w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1750 = t1748/p->a34_piston_dx_ref;
-    w->c34_F = (d->rel_7 ? p->a34_piston_k_pack*t1748*(1.0 + (t1750*t1750)) : 0.0)*(d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t1809 = t1807/p->a34_piston_dx_ref;
+    w->c34_F = (d->rel_7 ? p->a34_piston_k_pack*t1807*(1.0 + (t1809*t1809)) : 0.0)*(d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:86 */
     w->c34_w_rel = w->turbine_b_w - w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
     w->tc_sr = w->tc_turbine_w/(d->rel_9 ? w->eng_flange_w : p->tc_w_min);  /* models/lib/powertrain.spool:72 */
-    const double t223 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-    const double t4616 = t223/q->q_35;
-    w->tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t223/p->tc_sr_blend)*(t4616*t4616)));  /* models/lib/powertrain.spool:73 */
+    const double t231 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+    const double t4852 = t231/q->q_35;
+    w->tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t231/p->tc_sr_blend)*(t4852*t4852)));  /* models/lib/powertrain.spool:73 */
     w->tc_turbine_tau = -(w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c)) + (1.0 - w->tc_lam)*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t)));  /* models/lib/powertrain.spool:75 */
     {   /* Newton block: c1r.s c123.s c34.s c24.s der(out.a.w) */
         double r[5], J[25], dz[5];
@@ -669,112 +681,112 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
         w->c24_s = wk->nw_c24_s;  /* warm start: the last solution */
         w->der_out_a_w = wk->nw_der_out_a_w;  /* warm start: the last solution */
         for (it = 0; it < 12; it++) {
-            const double t661 = ((double)(d->c24_locked > 0.5));
-            const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-            const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-            const double t4628 = (t661 ? w->c24_s : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36)))));
-            const double t4635 = p->out_J*w->der_out_a_w - (-(w->veh_F_R + p->veh_M*(w->der_out_a_w/p->fd_r/q->q_28))/q->q_28/p->fd_r);
-            const double t434 = ((double)(d->c1r_locked > 0.5));
-            const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-            const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-            const double t4643 = (t434 ? w->c1r_s : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37)))));
-            const double t586 = ((double)(d->c34_locked > 0.5));
-            const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-            const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-            const double t4651 = (t586 ? w->c34_s : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38)))));
-            const double t4652 = t4643 - t4651;
-            const double t4669 = (p->p2_R*w->der_out_a_w + p->p2_S*(-(t4628 + p->p2_S*(-(t4635 - (p->p1_S*(-t4652)/p->p1_R - t4652))/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            r[0] = t4669 - (t434 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);  /* models/lib/clutch_wet.spool:48 */
-            const double t510 = ((double)(d->c123_locked > 0.5));
-            const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-            const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-            const double t4678 = (t510 ? w->c123_s : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41)))));
-            const double t4682 = (-(t4651 + t4678) - w->tc_turbine_tau)/p->turbine_J;
-            const double t4683 = p->ring1_J*t4669;
-            const double t4686 = t4643 + (t4683 - t4651);
-            const double t4693 = -(t4635 - (p->p1_S*(-t4686)/p->p1_R - t4686))/q->q_39;
-            const double t4695 = p->p2_S*t4693/p->p2_R;
-            const double t4705 = -(p->p1_S*(-(t4643 + (t4683 + (-t4651 - (t4693 + t4695)))))/p->p1_R - t4678)/p->sun1_J;
-            r[1] = t4682 - t4705 - (t510 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);  /* models/lib/clutch_wet.spool:48 */
-            r[2] = t4682 - t4669 - (t586 ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);  /* models/lib/clutch_wet.spool:48 */
-            r[3] = -(t4628 + t4695)/p->sun2_J - (t661 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);  /* models/lib/clutch_wet.spool:48 */
-            r[4] = w->der_out_a_w*q->q_27 - (p->p1_R*t4669 + p->p1_S*t4705);  /* models/lib/driveline.spool:41 */
-            const double t4724 = d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37)))));
-            const double t4725 = (t434 ? 1.0 : t4724);
-            const double t4731 = d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38)))));
-            const double t4732 = (t586 ? 0.0 : t4731);
-            const double t4733 = t4725 - t4732;
-            const double t4746 = d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36)))));
-            const double t4747 = (t661 ? 0.0 : t4746);
-            const double t4752 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t4733)/p->p1_R - t4733)/q->q_39)/p->p2_R + t4747)/p->sun2_J)/q->q_40;
-            J[0] = t4752 - (t434 ? 0.0 : 1.0);
-            const double t4754 = (t434 ? 0.0 : t4724);
-            const double t4755 = t4754 - t4732;
-            const double t4759 = p->p1_S*(-t4755)/p->p1_R - t4755;
-            const double t4762 = p->p2_S*(t4759/q->q_39)/p->p2_R;
-            const double t4767 = p->p2_S*(-(t4747 + t4762)/p->sun2_J)/q->q_40;
-            J[1] = t4767;
-            const double t4768 = (t586 ? 1.0 : t4731);
-            const double t4769 = t4754 - t4768;
-            const double t4781 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t4769)/p->p1_R - t4769)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-            J[2] = t4781;
-            const double t4782 = (t661 ? 1.0 : t4746);
-            const double t4787 = p->p2_S*(-(t4762 + t4782)/p->sun2_J)/q->q_40;
-            J[3] = t4787;
-            const double t4799 = (p->p2_R + p->p2_S*(-(t4747 + p->p2_S*(-(q->q_42 - t4759)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            J[4] = t4799;
-            const double t4805 = d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41)))));
-            const double t4806 = (t510 ? 0.0 : t4805);
-            const double t4809 = -(t4732 + t4806)/p->turbine_J;
-            const double t4810 = p->ring1_J*t4752;
-            const double t4811 = -t4732;
-            const double t4813 = t4725 + (t4810 - t4732);
-            const double t4818 = (p->p1_S*(-t4813)/p->p1_R - t4813)/q->q_39;
-            const double t4820 = p->p2_S*t4818/p->p2_R;
-            const double t4830 = -(p->p1_S*(-(t4725 + (t4810 + (t4811 - (t4818 + t4820)))))/p->p1_R - t4806)/p->sun1_J;
-            J[5] = t4809 - t4830;
-            const double t4832 = (t510 ? 1.0 : t4805);
-            const double t4835 = -(t4732 + t4832)/p->turbine_J;
-            const double t4836 = p->ring1_J*t4767;
-            const double t4838 = t4754 + (t4836 - t4732);
-            const double t4843 = (p->p1_S*(-t4838)/p->p1_R - t4838)/q->q_39;
-            const double t4845 = p->p2_S*t4843/p->p2_R;
-            const double t4855 = -(p->p1_S*(-(t4754 + (t4836 + (t4811 - (t4843 + t4845)))))/p->p1_R - t4832)/p->sun1_J;
-            J[6] = t4835 - t4855 - (t510 ? 0.0 : 1.0);
-            const double t4860 = -(t4768 + t4806)/p->turbine_J;
-            const double t4861 = p->ring1_J*t4781;
-            const double t4864 = t4754 + (t4861 - t4768);
-            const double t4869 = (p->p1_S*(-t4864)/p->p1_R - t4864)/q->q_39;
-            const double t4871 = p->p2_S*t4869/p->p2_R;
-            const double t4881 = -(p->p1_S*(-(t4754 + (t4861 + (-t4768 - (t4869 + t4871)))))/p->p1_R - t4806)/p->sun1_J;
-            J[7] = t4860 - t4881;
-            const double t4883 = p->ring1_J*t4787;
-            const double t4885 = t4754 + (t4883 - t4732);
-            const double t4890 = (p->p1_S*(-t4885)/p->p1_R - t4885)/q->q_39;
-            const double t4892 = p->p2_S*t4890/p->p2_R;
-            const double t4902 = -(p->p1_S*(-(t4754 + (t4883 + (t4811 - (t4890 + t4892)))))/p->p1_R - t4806)/p->sun1_J;
-            J[8] = t4809 - t4902;
-            const double t4904 = p->ring1_J*t4799;
-            const double t4906 = t4754 + (t4904 - t4732);
-            const double t4913 = -(q->q_42 - (p->p1_S*(-t4906)/p->p1_R - t4906))/q->q_39;
-            const double t4915 = p->p2_S*t4913/p->p2_R;
-            const double t4925 = -(p->p1_S*(-(t4754 + (t4904 + (t4811 - (t4913 + t4915)))))/p->p1_R - t4806)/p->sun1_J;
-            J[9] = t4809 - t4925;
-            J[10] = t4809 - t4752;
-            J[11] = t4835 - t4767;
-            J[12] = t4860 - t4781 - (t586 ? 0.0 : 1.0);
-            J[13] = t4809 - t4787;
-            J[14] = t4809 - t4799;
-            J[15] = -(t4747 + t4820)/p->sun2_J;
-            J[16] = -(t4747 + t4845)/p->sun2_J;
-            J[17] = -(t4747 + t4871)/p->sun2_J;
-            J[18] = -(t4782 + t4892)/p->sun2_J - (t661 ? 0.0 : 1.0);
-            J[19] = -(t4747 + t4915)/p->sun2_J;
-            J[20] = -(p->p1_S*t4830 + p->p1_R*t4752);
-            J[21] = -(p->p1_S*t4855 + p->p1_R*t4767);
-            J[22] = -(p->p1_S*t4881 + p->p1_R*t4781);
-            J[23] = -(p->p1_S*t4902 + p->p1_R*t4787);
-            J[24] = q->q_27 - (p->p1_S*t4925 + p->p1_R*t4799);
+            const double t669 = ((double)(d->c24_locked > 0.5));
+            const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
+            const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+            const double t4864 = (t669 ? w->c24_s : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36)))));
+            const double t4871 = p->out_J*w->der_out_a_w - (-(w->veh_F_R + p->veh_M*(w->der_out_a_w/p->fd_r/q->q_28))/q->q_28/p->fd_r);
+            const double t442 = ((double)(d->c1r_locked > 0.5));
+            const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
+            const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+            const double t4879 = (t442 ? w->c1r_s : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37)))));
+            const double t594 = ((double)(d->c34_locked > 0.5));
+            const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
+            const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+            const double t4887 = (t594 ? w->c34_s : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38)))));
+            const double t4888 = t4879 - t4887;
+            const double t4905 = (p->p2_R*w->der_out_a_w + p->p2_S*(-(t4864 + p->p2_S*(-(t4871 - (p->p1_S*(-t4888)/p->p1_R - t4888))/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
+            r[0] = t4905 - (t442 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);  /* models/lib/clutch_wet.spool:48 */
+            const double t518 = ((double)(d->c123_locked > 0.5));
+            const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
+            const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+            const double t4914 = (t518 ? w->c123_s : d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41)))));
+            const double t4918 = (-(t4887 + t4914) - w->tc_turbine_tau)/p->turbine_J;
+            const double t4919 = p->ring1_J*t4905;
+            const double t4922 = t4879 + (t4919 - t4887);
+            const double t4929 = -(t4871 - (p->p1_S*(-t4922)/p->p1_R - t4922))/q->q_39;
+            const double t4931 = p->p2_S*t4929/p->p2_R;
+            const double t4941 = -(p->p1_S*(-(t4879 + (t4919 + (-t4887 - (t4929 + t4931)))))/p->p1_R - t4914)/p->sun1_J;
+            r[1] = t4918 - t4941 - (t518 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);  /* models/lib/clutch_wet.spool:48 */
+            r[2] = t4918 - t4905 - (t594 ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);  /* models/lib/clutch_wet.spool:48 */
+            r[3] = -(t4864 + t4931)/p->sun2_J - (t669 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);  /* models/lib/clutch_wet.spool:48 */
+            r[4] = w->der_out_a_w*q->q_27 - (p->p1_R*t4905 + p->p1_S*t4941);  /* models/lib/driveline.spool:41 */
+            const double t4960 = d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37)))));
+            const double t4961 = (t442 ? 1.0 : t4960);
+            const double t4967 = d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38)))));
+            const double t4968 = (t594 ? 0.0 : t4967);
+            const double t4969 = t4961 - t4968;
+            const double t4982 = d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36)))));
+            const double t4983 = (t669 ? 0.0 : t4982);
+            const double t4988 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t4969)/p->p1_R - t4969)/q->q_39)/p->p2_R + t4983)/p->sun2_J)/q->q_40;
+            J[0] = t4988 - (t442 ? 0.0 : 1.0);
+            const double t4990 = (t442 ? 0.0 : t4960);
+            const double t4991 = t4990 - t4968;
+            const double t4995 = p->p1_S*(-t4991)/p->p1_R - t4991;
+            const double t4998 = p->p2_S*(t4995/q->q_39)/p->p2_R;
+            const double t5003 = p->p2_S*(-(t4983 + t4998)/p->sun2_J)/q->q_40;
+            J[1] = t5003;
+            const double t5004 = (t594 ? 1.0 : t4967);
+            const double t5005 = t4990 - t5004;
+            const double t5017 = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5005)/p->p1_R - t5005)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            J[2] = t5017;
+            const double t5018 = (t669 ? 1.0 : t4982);
+            const double t5023 = p->p2_S*(-(t4998 + t5018)/p->sun2_J)/q->q_40;
+            J[3] = t5023;
+            const double t5035 = (p->p2_R + p->p2_S*(-(t4983 + p->p2_S*(-(q->q_42 - t4995)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
+            J[4] = t5035;
+            const double t5041 = d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41)))));
+            const double t5042 = (t518 ? 0.0 : t5041);
+            const double t5045 = -(t4968 + t5042)/p->turbine_J;
+            const double t5046 = p->ring1_J*t4988;
+            const double t5047 = -t4968;
+            const double t5049 = t4961 + (t5046 - t4968);
+            const double t5054 = (p->p1_S*(-t5049)/p->p1_R - t5049)/q->q_39;
+            const double t5056 = p->p2_S*t5054/p->p2_R;
+            const double t5066 = -(p->p1_S*(-(t4961 + (t5046 + (t5047 - (t5054 + t5056)))))/p->p1_R - t5042)/p->sun1_J;
+            J[5] = t5045 - t5066;
+            const double t5068 = (t518 ? 1.0 : t5041);
+            const double t5071 = -(t4968 + t5068)/p->turbine_J;
+            const double t5072 = p->ring1_J*t5003;
+            const double t5074 = t4990 + (t5072 - t4968);
+            const double t5079 = (p->p1_S*(-t5074)/p->p1_R - t5074)/q->q_39;
+            const double t5081 = p->p2_S*t5079/p->p2_R;
+            const double t5091 = -(p->p1_S*(-(t4990 + (t5072 + (t5047 - (t5079 + t5081)))))/p->p1_R - t5068)/p->sun1_J;
+            J[6] = t5071 - t5091 - (t518 ? 0.0 : 1.0);
+            const double t5096 = -(t5004 + t5042)/p->turbine_J;
+            const double t5097 = p->ring1_J*t5017;
+            const double t5100 = t4990 + (t5097 - t5004);
+            const double t5105 = (p->p1_S*(-t5100)/p->p1_R - t5100)/q->q_39;
+            const double t5107 = p->p2_S*t5105/p->p2_R;
+            const double t5117 = -(p->p1_S*(-(t4990 + (t5097 + (-t5004 - (t5105 + t5107)))))/p->p1_R - t5042)/p->sun1_J;
+            J[7] = t5096 - t5117;
+            const double t5119 = p->ring1_J*t5023;
+            const double t5121 = t4990 + (t5119 - t4968);
+            const double t5126 = (p->p1_S*(-t5121)/p->p1_R - t5121)/q->q_39;
+            const double t5128 = p->p2_S*t5126/p->p2_R;
+            const double t5138 = -(p->p1_S*(-(t4990 + (t5119 + (t5047 - (t5126 + t5128)))))/p->p1_R - t5042)/p->sun1_J;
+            J[8] = t5045 - t5138;
+            const double t5140 = p->ring1_J*t5035;
+            const double t5142 = t4990 + (t5140 - t4968);
+            const double t5149 = -(q->q_42 - (p->p1_S*(-t5142)/p->p1_R - t5142))/q->q_39;
+            const double t5151 = p->p2_S*t5149/p->p2_R;
+            const double t5161 = -(p->p1_S*(-(t4990 + (t5140 + (t5047 - (t5149 + t5151)))))/p->p1_R - t5042)/p->sun1_J;
+            J[9] = t5045 - t5161;
+            J[10] = t5045 - t4988;
+            J[11] = t5071 - t5003;
+            J[12] = t5096 - t5017 - (t594 ? 0.0 : 1.0);
+            J[13] = t5045 - t5023;
+            J[14] = t5045 - t5035;
+            J[15] = -(t4983 + t5056)/p->sun2_J;
+            J[16] = -(t4983 + t5081)/p->sun2_J;
+            J[17] = -(t4983 + t5107)/p->sun2_J;
+            J[18] = -(t5018 + t5128)/p->sun2_J - (t669 ? 0.0 : 1.0);
+            J[19] = -(t4983 + t5151)/p->sun2_J;
+            J[20] = -(p->p1_S*t5066 + p->p1_R*t4988);
+            J[21] = -(p->p1_S*t5091 + p->p1_R*t5003);
+            J[22] = -(p->p1_S*t5117 + p->p1_R*t5017);
+            J[23] = -(p->p1_S*t5138 + p->p1_R*t5023);
+            J[24] = q->q_27 - (p->p1_S*t5161 + p->p1_R*t5035);
             for (c = 0; c < 5; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 5; i++)
@@ -819,174 +831,174 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t3585 = w->der_out_a_w/p->fd_r;
-    w->der_fd_b_w = t3585;  /* models/lib/driveline.spool:29 */
+    const double t3821 = w->der_out_a_w/p->fd_r;
+    w->der_fd_b_w = t3821;  /* models/lib/driveline.spool:29 */
     w->der_veh_v = w->der_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t3028 = p->p2_R*w->der_out_a_w;
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-    const double t4628 = (t661 ? w->c24_s : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36)))));
-    const double t3284 = p->out_J*w->der_out_a_w;
-    const double t434 = ((double)(d->c1r_locked > 0.5));
-    const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-    const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-    const double t4643 = (t434 ? w->c1r_s : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37)))));
-    const double t586 = ((double)(d->c34_locked > 0.5));
-    const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-    const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-    const double t4651 = (t586 ? w->c34_s : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38)))));
-    const double t4652 = t4643 - t4651;
-    const double t4656 = p->p1_S*(-t4652)/p->p1_R - t4652;
-    w->der_ring1_a_w = (t3028 + p->p2_S*(-(t4628 + p->p2_S*(-(t3284 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28/p->fd_r) - t4656)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;  /* models/lib/driveline.spool:41 */
-    const double t4972 = t3284 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28/p->fd_r);
-    const double t4985 = t4643 + (p->ring1_J*w->der_ring1_a_w - t4651);
-    w->p2_ring_tau = -(t4972 - (p->p1_S*(-t4985)/p->p1_R - t4985))/q->q_39;  /* models/at4.spool:83 */
-    const double t3288 = p->ring1_J*w->der_ring1_a_w;
-    const double t4684 = -t4651;
-    w->p1_ring_tau = -(t4643 + (t3288 + (t4684 - (w->p2_ring_tau + p->p2_S*w->p2_ring_tau/p->p2_R))));  /* models/at4.spool:80 */
-    const double t510 = ((double)(d->c123_locked > 0.5));
-    const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-    const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-    const double t4678 = (t510 ? w->c123_s : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41)))));
-    w->sun1_a_tau = -(p->p1_S*w->p1_ring_tau/p->p1_R - t4678);  /* models/at4.spool:79 */
-    const double t4680 = -(t4651 + t4678);
-    w->turbine_b_tau = t4680;  /* models/at4.spool:78 */
+    const double t3264 = p->p2_R*w->der_out_a_w;
+    const double t669 = ((double)(d->c24_locked > 0.5));
+    const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
+    const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+    const double t4864 = (t669 ? w->c24_s : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36)))));
+    const double t3520 = p->out_J*w->der_out_a_w;
+    const double t442 = ((double)(d->c1r_locked > 0.5));
+    const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
+    const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+    const double t4879 = (t442 ? w->c1r_s : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37)))));
+    const double t594 = ((double)(d->c34_locked > 0.5));
+    const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
+    const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+    const double t4887 = (t594 ? w->c34_s : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38)))));
+    const double t4888 = t4879 - t4887;
+    const double t4892 = p->p1_S*(-t4888)/p->p1_R - t4888;
+    w->der_ring1_a_w = (t3264 + p->p2_S*(-(t4864 + p->p2_S*(-(t3520 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28/p->fd_r) - t4892)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;  /* models/lib/driveline.spool:41 */
+    const double t5208 = t3520 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28/p->fd_r);
+    const double t5221 = t4879 + (p->ring1_J*w->der_ring1_a_w - t4887);
+    w->p2_ring_tau = -(t5208 - (p->p1_S*(-t5221)/p->p1_R - t5221))/q->q_39;  /* models/at4.spool:83 */
+    const double t3524 = p->ring1_J*w->der_ring1_a_w;
+    const double t4920 = -t4887;
+    w->p1_ring_tau = -(t4879 + (t3524 + (t4920 - (w->p2_ring_tau + p->p2_S*w->p2_ring_tau/p->p2_R))));  /* models/at4.spool:80 */
+    const double t518 = ((double)(d->c123_locked > 0.5));
+    const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
+    const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+    const double t4914 = (t518 ? w->c123_s : d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41)))));
+    w->sun1_a_tau = -(p->p1_S*w->p1_ring_tau/p->p1_R - t4914);  /* models/at4.spool:79 */
+    const double t4916 = -(t4887 + t4914);
+    w->turbine_b_tau = t4916;  /* models/at4.spool:78 */
     w->der_sun1_w = w->sun1_a_tau/p->sun1_J;  /* models/lib/driveline.spool:21 */
     w->der_turbine_w = (w->turbine_b_tau - w->tc_turbine_tau)/p->turbine_J;  /* models/lib/driveline.spool:21 */
     w->der_ring1_w = w->der_ring1_a_w;  /* models/lib/driveline.spool:19 */
-    w->c24_a_tau = t4628;  /* models/lib/clutch_wet.spool:49 */
-    w->c34_a_tau = t4651;  /* models/lib/clutch_wet.spool:49 */
-    w->c123_a_tau = t4678;  /* models/lib/clutch_wet.spool:49 */
-    w->c1r_a_tau = t4643;  /* models/lib/clutch_wet.spool:49 */
+    w->c24_a_tau = t4864;  /* models/lib/clutch_wet.spool:49 */
+    w->c34_a_tau = t4887;  /* models/lib/clutch_wet.spool:49 */
+    w->c123_a_tau = t4914;  /* models/lib/clutch_wet.spool:49 */
+    w->c1r_a_tau = t4879;  /* models/lib/clutch_wet.spool:49 */
     w->a123_w_drum = x->turbine_w;  /* models/at4.spool:95 */
     w->a34_w_drum = x->turbine_w;  /* models/at4.spool:96 */
     w->eng_throttle = fmin(fmax(d->drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:139 */
     w->eng_T_max = AT4_lin1(AT4_t0_x, AT4_t0_z, 8, x->eng_w);  /* models/lib/powertrain.spool:33 */
     w->eng_T_e = p->eng_T_idle + w->eng_throttle*(w->eng_T_max - p->eng_T_idle);  /* models/lib/powertrain.spool:35 */
     w->eng_T_f = x->eng_w*p->eng_c_f1 + p->eng_c_f0;  /* models/lib/powertrain.spool:36 */
-    w->der_W_eng = x->eng_w*(w->eng_T_e - w->eng_T_f);  /* models/at4.spool:116 */
-    w->der_W_cl = w->c1r_w_rel*w->c1r_a_tau + w->c123_w_rel*w->c123_a_tau + w->c34_w_rel*w->c34_a_tau + w->c24_w_rel*w->c24_a_tau;  /* models/at4.spool:117 */
-    const double t233 = 1.0 - w->tc_lam;
-    const double t2785 = w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c));
-    w->eng_flange_tau = -(t233*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p)) + t2785);  /* models/lib/powertrain.spool:74 */
-    w->der_W_tc = w->eng_flange_w*(-w->eng_flange_tau) - w->tc_turbine_w*(-w->tc_turbine_tau);  /* models/at4.spool:118 */
-    w->der_W_rd = w->veh_v*w->veh_F_R;  /* models/at4.spool:119 */
-    const double t134 = w->eng_T_e - w->eng_T_f;
-    w->der_eng_w = (t134 + w->eng_flange_tau)/p->eng_J;  /* models/lib/powertrain.spool:38 */
-    w->c1r_cap = t3074*q->q_44;  /* models/lib/clutch_wet.spool:46 */
-    w->c123_cap = t3088*q->q_45;  /* models/lib/clutch_wet.spool:46 */
-    w->c34_cap = t3102*q->q_46;  /* models/lib/clutch_wet.spool:46 */
-    w->c24_cap = t3116*q->q_47;  /* models/lib/clutch_wet.spool:46 */
+    w->der_W_eng = x->eng_w*(w->eng_T_e - w->eng_T_f);  /* models/at4.spool:120 */
+    w->der_W_cl = w->c1r_w_rel*w->c1r_a_tau + w->c123_w_rel*w->c123_a_tau + w->c34_w_rel*w->c34_a_tau + w->c24_w_rel*w->c24_a_tau;  /* models/at4.spool:121 */
+    const double t241 = 1.0 - w->tc_lam;
+    const double t2941 = w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c));
+    w->eng_flange_tau = -(t241*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p)) + t2941);  /* models/lib/powertrain.spool:74 */
+    w->der_W_tc = w->eng_flange_w*(-w->eng_flange_tau) - w->tc_turbine_w*(-w->tc_turbine_tau);  /* models/at4.spool:122 */
+    w->der_W_rd = w->veh_v*w->veh_F_R;  /* models/at4.spool:123 */
+    const double t142 = w->eng_T_e - w->eng_T_f;
+    w->der_eng_w = (t142 + w->eng_flange_tau)/p->eng_J;  /* models/lib/powertrain.spool:38 */
+    w->c1r_cap = t3310*q->q_44;  /* models/lib/clutch_wet.spool:46 */
+    w->c123_cap = t3324*q->q_45;  /* models/lib/clutch_wet.spool:46 */
+    w->c34_cap = t3338*q->q_46;  /* models/lib/clutch_wet.spool:46 */
+    w->c24_cap = t3352*q->q_47;  /* models/lib/clutch_wet.spool:46 */
     w->line_pump_Q_t = q->q_48;  /* models/lib/hydraulics.spool:94 */
     w->line_pump_out_p = x->line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->line_pump_dP = w->line_pump_out_p;  /* models/lib/hydraulics.spool:95 */
     w->line_pump_Q_lk = w->line_pump_dP*q->line_pump_K1 + q->q_49;  /* models/lib/hydraulics.spool:96 */
     w->line_pump_out_q = -(w->line_pump_Q_t - w->line_pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
     w->line_relief_a_q = (d->rel_20 ? p->line_relief_G*(w->line_pump_out_p - q->line_relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
-    w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:57 */
+    w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:75 */
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2821 = w->line_pump_out_p - w->a1r_p;
-    w->a1r_supply_q = (d->rel_21 ? t2821*(p->a1r_prv_Cd*(3.14159265358979*x->a1r_prv_L*q->q_50*(q->a1r_prv_d - x->a1r_prv_L*q->q_50*q->q_51))*q->q_52)/sqrt(sqrt(t2821*t2821 + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t2977 = w->line_pump_out_p - w->a1r_p;
+    w->a1r_supply_q = (d->rel_21 ? t2977*(p->a1r_prv_Cd*(3.14159265358979*x->a1r_prv_L*q->q_50*(q->a1r_prv_d - x->a1r_prv_L*q->q_50*q->q_51))*q->q_52)/sqrt(sqrt(t2977*t2977 + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->a123_P_c = p->a123_head_A*(w->a123_w_drum*(w->a123_w_drum*p->a123_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
-    w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:57 */
+    w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:75 */
     w->a123_p = w->a123_head_piston_p - w->a123_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2850 = w->line_pump_out_p - w->a123_p;
-    w->a123_supply_q = (d->rel_22 ? t2850*(p->a123_prv_Cd*(3.14159265358979*x->a123_prv_L*q->q_54*(q->a123_prv_d - x->a123_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t2850*t2850 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t3006 = w->line_pump_out_p - w->a123_p;
+    w->a123_supply_q = (d->rel_22 ? t3006*(p->a123_prv_Cd*(3.14159265358979*x->a123_prv_L*q->q_54*(q->a123_prv_d - x->a123_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t3006*t3006 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->a34_P_c = p->a34_head_A*(w->a34_w_drum*(w->a34_w_drum*p->a34_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
-    w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:57 */
+    w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:75 */
     w->a34_p = w->a34_head_piston_p - w->a34_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2879 = w->line_pump_out_p - w->a34_p;
-    w->a34_supply_q = (d->rel_23 ? t2879*(p->a34_prv_Cd*(3.14159265358979*x->a34_prv_L*q->q_58*(q->a34_prv_d - x->a34_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t2879*t2879 + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:57 */
+    const double t3035 = w->line_pump_out_p - w->a34_p;
+    w->a34_supply_q = (d->rel_23 ? t3035*(p->a34_prv_Cd*(3.14159265358979*x->a34_prv_L*q->q_58*(q->a34_prv_d - x->a34_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t3035*t3035 + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:75 */
     w->a24_p = w->a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2908 = w->line_pump_out_p - w->a24_p;
-    w->a24_supply_q = (d->rel_24 ? t2908*(p->a24_prv_Cd*(3.14159265358979*x->a24_prv_L*q->q_62*(q->a24_prv_d - x->a24_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t2908*t2908 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t3064 = w->line_pump_out_p - w->a24_p;
+    w->a24_supply_q = (d->rel_24 ? t3064*(p->a24_prv_Cd*(3.14159265358979*x->a24_prv_L*q->q_62*(q->a24_prv_d - x->a24_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t3064*t3064 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->line_out_q = -(w->a24_supply_q + (w->a34_supply_q + (w->a1r_supply_q + w->a123_supply_q)));  /* models/at4.spool:92 */
-    w->line_pipe_a_q = -(w->line_pump_out_q + w->line_relief_a_q - w->line_out_q);  /* models/lib/clutch_actuator.spool:95 */
-    const double t798 = x->line_pipe_p + p->line_pipe_pa;
-    const double t5084 = p->line_pipe_R*pow(p->line_pipe_pa/t798, q->q_66);
-    w->der_line_pipe_p = w->line_pipe_a_q*(p->line_pipe_beta0*(1.0 + t5084)/(1.0 + p->line_pipe_beta0*t5084/(p->line_pipe_gamma*t798))/p->line_pipe_V);  /* models/lib/hydraulics.spool:50 */
-    w->a1r_prv_u = d->a1r_pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    w->line_pipe_a_q = -(w->line_pump_out_q + w->line_relief_a_q - w->line_out_q);  /* models/lib/clutch_actuator.spool:96 */
+    const double t806 = x->line_pipe_p + p->line_pipe_pa;
+    const double t5320 = p->line_pipe_R*pow(p->line_pipe_pa/t806, q->q_66);
+    w->der_line_pipe_p = w->line_pipe_a_q*(p->line_pipe_beta0*(1.0 + t5320)/(1.0 + p->line_pipe_beta0*t5320/(p->line_pipe_gamma*t806))/p->line_pipe_V);  /* models/lib/hydraulics.spool:50 */
+    w->a1r_prv_u = d->a1r_pid_u_cmd;  /* models/lib/clutch.spool:225 */
     w->a1r_prv_F = p->a1r_prv_Kf*(p->a1r_prv_imin + w->a1r_prv_u*q->q_67);  /* models/lib/hydraulics.spool:157 */
     w->der_a1r_prv_L = x->a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t897 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    w->a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t897 : 0.0)*((x->a1r_prv_L - p->a1r_prv_L_max)*q->q_68) : (d->rel_27 ? (d->rel_28 ? 1.0 - t897 : 0.0)*((x->a1r_prv_L + p->a1r_prv_L_max)*q->q_68) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t906 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    w->a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t906 : 0.0)*((x->a1r_prv_L - p->a1r_prv_L_max)*q->q_68) : (d->rel_27 ? (d->rel_28 ? 1.0 - t906 : 0.0)*((x->a1r_prv_L + p->a1r_prv_L_max)*q->q_68) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_a1r_prv_v = (w->a1r_prv_F_stop + (w->a1r_prv_F - p->a1r_prv_K*(x->a1r_prv_L + p->a1r_prv_L0) - x->a1r_prv_v*p->a1r_prv_D - w->a1r_p*p->a1r_prv_A))/p->a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5018 = x->a1r_prv_L*q->q_50*q->q_51;
-    w->a1r_tank_q = -(d->rel_29 ? w->a1r_p*(q->q_52*(p->a1r_prv_Cd*(-3.14159265358979*x->a1r_prv_L*q->q_50*(q->a1r_prv_d + t5018))))/sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t5254 = x->a1r_prv_L*q->q_50*q->q_51;
+    w->a1r_tank_q = -(d->rel_29 ? w->a1r_p*(q->q_52*(p->a1r_prv_Cd*(-3.14159265358979*x->a1r_prv_L*q->q_50*(q->a1r_prv_d + t5254))))/sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a1r_prv_work_q = -w->a1r_tank_q - w->a1r_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_a1r_piston_x = x->a1r_piston_v;  /* models/lib/clutch.spool:58 */
-    w->a1r_piston_Pf = (d->rel_30 ? x->a1r_piston_P + p->a1r_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1022 = w->a1r_piston_Pf*p->a1r_piston_k_m;
-    const double t1032 = x->a1r_piston_v/p->a1r_piston_v_s;
-    w->a1r_piston_F_drag = (t1022 + p->a1r_piston_c_m + (w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t1022 - p->a1r_piston_c_m)*exp(-(t1032*t1032)))*tanh(x->a1r_piston_v/p->a1r_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0)*(x->a1r_piston_x*q->q_70) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1003 = x->a1r_piston_P + p->a1r_piston_P_c;
-    w->der_a1r_piston_v = (w->a1r_piston_F_seat + (p->a1r_piston_A*t1003 - p->a1r_piston_K*(x->a1r_piston_x + p->a1r_piston_x0) - x->a1r_piston_v*p->a1r_piston_D - w->a1r_piston_F_drag - w->c1r_F))/p->a1r_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1073 = x->a1r_piston_P + p->a1r_piston_pa;
-    const double t5124 = p->a1r_piston_R*pow(p->a1r_piston_pa/t1073, q->q_71);
-    w->der_a1r_piston_P = (-w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A)*(p->a1r_piston_beta0*(1.0 + t5124)/(1.0 + p->a1r_piston_beta0*t5124/(p->a1r_piston_gamma*t1073))/p->a1r_piston_V);  /* models/lib/clutch.spool:70 */
-    w->a123_prv_u = d->a123_pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    w->der_a1r_piston_x = x->a1r_piston_v;  /* models/lib/clutch.spool:76 */
+    w->a1r_piston_Pf = (d->rel_30 ? x->a1r_piston_P + p->a1r_piston_P_c : 0.0);  /* models/lib/clutch.spool:82 */
+    const double t1031 = w->a1r_piston_Pf*p->a1r_piston_k_m;
+    const double t1041 = x->a1r_piston_v/p->a1r_piston_v_s;
+    w->a1r_piston_F_drag = (t1031 + p->a1r_piston_c_m + (w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t1031 - p->a1r_piston_c_m)*exp(-(t1041*t1041)))*tanh(x->a1r_piston_v/p->a1r_piston_v_eps);  /* models/lib/clutch.spool:83 */
+    w->a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0)*(x->a1r_piston_x*q->q_70) : 0.0);  /* models/lib/clutch.spool:87 */
+    const double t1012 = x->a1r_piston_P + p->a1r_piston_P_c;
+    w->der_a1r_piston_v = (w->a1r_piston_F_seat + (p->a1r_piston_A*t1012 - p->a1r_piston_K*(x->a1r_piston_x + p->a1r_piston_x0) - x->a1r_piston_v*p->a1r_piston_D - w->a1r_piston_F_drag - w->c1r_F))/p->a1r_piston_M;  /* models/lib/clutch.spool:77 */
+    const double t1082 = x->a1r_piston_P + p->a1r_piston_pa;
+    const double t5360 = p->a1r_piston_R*pow(p->a1r_piston_pa/t1082, q->q_71);
+    w->der_a1r_piston_P = (-w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A)*(p->a1r_piston_beta0*(1.0 + t5360)/(1.0 + p->a1r_piston_beta0*t5360/(p->a1r_piston_gamma*t1082))/p->a1r_piston_V);  /* models/lib/clutch.spool:88 */
+    w->a123_prv_u = d->a123_pid_u_cmd;  /* models/lib/clutch.spool:225 */
     w->a123_prv_F = p->a123_prv_Kf*(p->a123_prv_imin + w->a123_prv_u*q->q_73);  /* models/lib/hydraulics.spool:157 */
     w->der_a123_prv_L = x->a123_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1270 = x->a123_prv_v/p->a123_prv_v_stop;
-    w->a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t1270 : 0.0)*((x->a123_prv_L - p->a123_prv_L_max)*q->q_74) : (d->rel_35 ? (d->rel_36 ? 1.0 - t1270 : 0.0)*((x->a123_prv_L + p->a123_prv_L_max)*q->q_74) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t1305 = x->a123_prv_v/p->a123_prv_v_stop;
+    w->a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t1305 : 0.0)*((x->a123_prv_L - p->a123_prv_L_max)*q->q_74) : (d->rel_35 ? (d->rel_36 ? 1.0 - t1305 : 0.0)*((x->a123_prv_L + p->a123_prv_L_max)*q->q_74) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_a123_prv_v = (w->a123_prv_F_stop + (w->a123_prv_F - p->a123_prv_K*(x->a123_prv_L + p->a123_prv_L0) - x->a123_prv_v*p->a123_prv_D - w->a123_p*p->a123_prv_A))/p->a123_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5035 = x->a123_prv_L*q->q_54*q->q_55;
-    w->a123_tank_q = -(d->rel_37 ? w->a123_p*(q->q_56*(p->a123_prv_Cd*(-3.14159265358979*x->a123_prv_L*q->q_54*(q->a123_prv_d + t5035))))/sqrt(sqrt(w->a123_p*w->a123_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t5271 = x->a123_prv_L*q->q_54*q->q_55;
+    w->a123_tank_q = -(d->rel_37 ? w->a123_p*(q->q_56*(p->a123_prv_Cd*(-3.14159265358979*x->a123_prv_L*q->q_54*(q->a123_prv_d + t5271))))/sqrt(sqrt(w->a123_p*w->a123_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a123_prv_work_q = -w->a123_tank_q - w->a123_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_a123_piston_x = x->a123_piston_v;  /* models/lib/clutch.spool:58 */
-    w->a123_piston_Pf = (d->rel_38 ? x->a123_piston_P + p->a123_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1378 = w->a123_piston_Pf*p->a123_piston_k_m;
-    const double t1388 = x->a123_piston_v/p->a123_piston_v_s;
-    w->a123_piston_F_drag = (t1378 + p->a123_piston_c_m + (w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t1378 - p->a123_piston_c_m)*exp(-(t1388*t1388)))*tanh(x->a123_piston_v/p->a123_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0)*(x->a123_piston_x*q->q_76) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1359 = x->a123_piston_P + p->a123_piston_P_c;
-    w->der_a123_piston_v = (w->a123_piston_F_seat + (p->a123_piston_A*t1359 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - x->a123_piston_v*p->a123_piston_D - w->a123_piston_F_drag - w->c123_F))/p->a123_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1429 = x->a123_piston_P + p->a123_piston_pa;
-    const double t5166 = p->a123_piston_R*pow(p->a123_piston_pa/t1429, q->q_77);
-    w->der_a123_piston_P = (-w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A)*(p->a123_piston_beta0*(1.0 + t5166)/(1.0 + p->a123_piston_beta0*t5166/(p->a123_piston_gamma*t1429))/p->a123_piston_V);  /* models/lib/clutch.spool:70 */
-    w->a34_prv_u = d->a34_pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    w->der_a123_piston_x = x->a123_piston_v;  /* models/lib/clutch.spool:76 */
+    w->a123_piston_Pf = (d->rel_38 ? x->a123_piston_P + p->a123_piston_P_c : 0.0);  /* models/lib/clutch.spool:82 */
+    const double t1413 = w->a123_piston_Pf*p->a123_piston_k_m;
+    const double t1423 = x->a123_piston_v/p->a123_piston_v_s;
+    w->a123_piston_F_drag = (t1413 + p->a123_piston_c_m + (w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t1413 - p->a123_piston_c_m)*exp(-(t1423*t1423)))*tanh(x->a123_piston_v/p->a123_piston_v_eps);  /* models/lib/clutch.spool:83 */
+    w->a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0)*(x->a123_piston_x*q->q_76) : 0.0);  /* models/lib/clutch.spool:87 */
+    const double t1394 = x->a123_piston_P + p->a123_piston_P_c;
+    w->der_a123_piston_v = (w->a123_piston_F_seat + (p->a123_piston_A*t1394 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - x->a123_piston_v*p->a123_piston_D - w->a123_piston_F_drag - w->c123_F))/p->a123_piston_M;  /* models/lib/clutch.spool:77 */
+    const double t1464 = x->a123_piston_P + p->a123_piston_pa;
+    const double t5402 = p->a123_piston_R*pow(p->a123_piston_pa/t1464, q->q_77);
+    w->der_a123_piston_P = (-w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A)*(p->a123_piston_beta0*(1.0 + t5402)/(1.0 + p->a123_piston_beta0*t5402/(p->a123_piston_gamma*t1464))/p->a123_piston_V);  /* models/lib/clutch.spool:88 */
+    w->a34_prv_u = d->a34_pid_u_cmd;  /* models/lib/clutch.spool:225 */
     w->a34_prv_F = p->a34_prv_Kf*(p->a34_prv_imin + w->a34_prv_u*q->q_79);  /* models/lib/hydraulics.spool:157 */
     w->der_a34_prv_L = x->a34_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1616 = x->a34_prv_v/p->a34_prv_v_stop;
-    w->a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t1616 : 0.0)*((x->a34_prv_L - p->a34_prv_L_max)*q->q_80) : (d->rel_43 ? (d->rel_44 ? 1.0 - t1616 : 0.0)*((x->a34_prv_L + p->a34_prv_L_max)*q->q_80) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t1675 = x->a34_prv_v/p->a34_prv_v_stop;
+    w->a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t1675 : 0.0)*((x->a34_prv_L - p->a34_prv_L_max)*q->q_80) : (d->rel_43 ? (d->rel_44 ? 1.0 - t1675 : 0.0)*((x->a34_prv_L + p->a34_prv_L_max)*q->q_80) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_a34_prv_v = (w->a34_prv_F_stop + (w->a34_prv_F - p->a34_prv_K*(x->a34_prv_L + p->a34_prv_L0) - x->a34_prv_v*p->a34_prv_D - w->a34_p*p->a34_prv_A))/p->a34_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5052 = x->a34_prv_L*q->q_58*q->q_59;
-    w->a34_tank_q = -(d->rel_45 ? w->a34_p*(q->q_60*(p->a34_prv_Cd*(-3.14159265358979*x->a34_prv_L*q->q_58*(q->a34_prv_d + t5052))))/sqrt(sqrt(w->a34_p*w->a34_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t5288 = x->a34_prv_L*q->q_58*q->q_59;
+    w->a34_tank_q = -(d->rel_45 ? w->a34_p*(q->q_60*(p->a34_prv_Cd*(-3.14159265358979*x->a34_prv_L*q->q_58*(q->a34_prv_d + t5288))))/sqrt(sqrt(w->a34_p*w->a34_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a34_prv_work_q = -w->a34_tank_q - w->a34_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_a34_piston_x = x->a34_piston_v;  /* models/lib/clutch.spool:58 */
-    w->a34_piston_Pf = (d->rel_46 ? x->a34_piston_P + p->a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1724 = w->a34_piston_Pf*p->a34_piston_k_m;
-    const double t1734 = x->a34_piston_v/p->a34_piston_v_s;
-    w->a34_piston_F_drag = (t1724 + p->a34_piston_c_m + (w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t1724 - p->a34_piston_c_m)*exp(-(t1734*t1734)))*tanh(x->a34_piston_v/p->a34_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0)*(x->a34_piston_x*q->q_82) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1705 = x->a34_piston_P + p->a34_piston_P_c;
-    w->der_a34_piston_v = (w->a34_piston_F_seat + (p->a34_piston_A*t1705 - p->a34_piston_K*(x->a34_piston_x + p->a34_piston_x0) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F))/p->a34_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1775 = x->a34_piston_P + p->a34_piston_pa;
-    const double t5208 = p->a34_piston_R*pow(p->a34_piston_pa/t1775, q->q_83);
-    w->der_a34_piston_P = (-w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A)*(p->a34_piston_beta0*(1.0 + t5208)/(1.0 + p->a34_piston_beta0*t5208/(p->a34_piston_gamma*t1775))/p->a34_piston_V);  /* models/lib/clutch.spool:70 */
-    w->a24_prv_u = d->a24_pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    w->der_a34_piston_x = x->a34_piston_v;  /* models/lib/clutch.spool:76 */
+    w->a34_piston_Pf = (d->rel_46 ? x->a34_piston_P + p->a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:82 */
+    const double t1783 = w->a34_piston_Pf*p->a34_piston_k_m;
+    const double t1793 = x->a34_piston_v/p->a34_piston_v_s;
+    w->a34_piston_F_drag = (t1783 + p->a34_piston_c_m + (w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t1783 - p->a34_piston_c_m)*exp(-(t1793*t1793)))*tanh(x->a34_piston_v/p->a34_piston_v_eps);  /* models/lib/clutch.spool:83 */
+    w->a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0)*(x->a34_piston_x*q->q_82) : 0.0);  /* models/lib/clutch.spool:87 */
+    const double t1764 = x->a34_piston_P + p->a34_piston_P_c;
+    w->der_a34_piston_v = (w->a34_piston_F_seat + (p->a34_piston_A*t1764 - p->a34_piston_K*(x->a34_piston_x + p->a34_piston_x0) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F))/p->a34_piston_M;  /* models/lib/clutch.spool:77 */
+    const double t1834 = x->a34_piston_P + p->a34_piston_pa;
+    const double t5444 = p->a34_piston_R*pow(p->a34_piston_pa/t1834, q->q_83);
+    w->der_a34_piston_P = (-w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A)*(p->a34_piston_beta0*(1.0 + t5444)/(1.0 + p->a34_piston_beta0*t5444/(p->a34_piston_gamma*t1834))/p->a34_piston_V);  /* models/lib/clutch.spool:88 */
+    w->a24_prv_u = d->a24_pid_u_cmd;  /* models/lib/clutch.spool:225 */
     w->a24_prv_F = p->a24_prv_Kf*(p->a24_prv_imin + w->a24_prv_u*q->q_85);  /* models/lib/hydraulics.spool:157 */
     w->der_a24_prv_L = x->a24_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1961 = x->a24_prv_v/p->a24_prv_v_stop;
-    w->a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t1961 : 0.0)*((x->a24_prv_L - p->a24_prv_L_max)*q->q_86) : (d->rel_51 ? (d->rel_52 ? 1.0 - t1961 : 0.0)*((x->a24_prv_L + p->a24_prv_L_max)*q->q_86) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t2044 = x->a24_prv_v/p->a24_prv_v_stop;
+    w->a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t2044 : 0.0)*((x->a24_prv_L - p->a24_prv_L_max)*q->q_86) : (d->rel_51 ? (d->rel_52 ? 1.0 - t2044 : 0.0)*((x->a24_prv_L + p->a24_prv_L_max)*q->q_86) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_a24_prv_v = (w->a24_prv_F_stop + (w->a24_prv_F - p->a24_prv_K*(x->a24_prv_L + p->a24_prv_L0) - x->a24_prv_v*p->a24_prv_D - w->a24_p*p->a24_prv_A))/p->a24_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5069 = x->a24_prv_L*q->q_62*q->q_63;
-    w->a24_tank_q = -(d->rel_53 ? w->a24_p*(q->q_64*(p->a24_prv_Cd*(-3.14159265358979*x->a24_prv_L*q->q_62*(q->a24_prv_d + t5069))))/sqrt(sqrt(w->a24_p*w->a24_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t5305 = x->a24_prv_L*q->q_62*q->q_63;
+    w->a24_tank_q = -(d->rel_53 ? w->a24_p*(q->q_64*(p->a24_prv_Cd*(-3.14159265358979*x->a24_prv_L*q->q_62*(q->a24_prv_d + t5305))))/sqrt(sqrt(w->a24_p*w->a24_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a24_prv_work_q = -w->a24_tank_q - w->a24_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_a24_piston_x = x->a24_piston_v;  /* models/lib/clutch.spool:58 */
-    w->a24_piston_Pf = (d->rel_54 ? x->a24_piston_P + p->a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t2069 = w->a24_piston_Pf*p->a24_piston_k_m;
-    const double t2079 = x->a24_piston_v/p->a24_piston_v_s;
-    w->a24_piston_F_drag = (t2069 + p->a24_piston_c_m + (w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t2069 - p->a24_piston_c_m)*exp(-(t2079*t2079)))*tanh(x->a24_piston_v/p->a24_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0)*(x->a24_piston_x*q->q_88) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t2050 = x->a24_piston_P + p->a24_piston_P_c;
-    w->der_a24_piston_v = (w->a24_piston_F_seat + (p->a24_piston_A*t2050 - p->a24_piston_K*(x->a24_piston_x + p->a24_piston_x0) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F))/p->a24_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t2120 = x->a24_piston_P + p->a24_piston_pa;
-    const double t5250 = p->a24_piston_R*pow(p->a24_piston_pa/t2120, q->q_89);
-    w->der_a24_piston_P = (-w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A)*(p->a24_piston_beta0*(1.0 + t5250)/(1.0 + p->a24_piston_beta0*t5250/(p->a24_piston_gamma*t2120))/p->a24_piston_V);  /* models/lib/clutch.spool:70 */
+    w->der_a24_piston_x = x->a24_piston_v;  /* models/lib/clutch.spool:76 */
+    w->a24_piston_Pf = (d->rel_54 ? x->a24_piston_P + p->a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:82 */
+    const double t2152 = w->a24_piston_Pf*p->a24_piston_k_m;
+    const double t2162 = x->a24_piston_v/p->a24_piston_v_s;
+    w->a24_piston_F_drag = (t2152 + p->a24_piston_c_m + (w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t2152 - p->a24_piston_c_m)*exp(-(t2162*t2162)))*tanh(x->a24_piston_v/p->a24_piston_v_eps);  /* models/lib/clutch.spool:83 */
+    w->a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0)*(x->a24_piston_x*q->q_88) : 0.0);  /* models/lib/clutch.spool:87 */
+    const double t2133 = x->a24_piston_P + p->a24_piston_P_c;
+    w->der_a24_piston_v = (w->a24_piston_F_seat + (p->a24_piston_A*t2133 - p->a24_piston_K*(x->a24_piston_x + p->a24_piston_x0) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F))/p->a24_piston_M;  /* models/lib/clutch.spool:77 */
+    const double t2203 = x->a24_piston_P + p->a24_piston_pa;
+    const double t5486 = p->a24_piston_R*pow(p->a24_piston_pa/t2203, q->q_89);
+    w->der_a24_piston_P = (-w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A)*(p->a24_piston_beta0*(1.0 + t5486)/(1.0 + p->a24_piston_beta0*t5486/(p->a24_piston_gamma*t2203))/p->a24_piston_V);  /* models/lib/clutch.spool:88 */
 }
 
 static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
@@ -994,33 +1006,33 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     AT4_solve_core(t, x, d, wk, u, p, q, w);
-    w->v_vehicle = w->veh_v;  /* models/at4.spool:120 */
-    w->v_ref_out = u->v_ref;  /* models/at4.spool:121 */
-    w->w_engine = x->eng_w;  /* models/at4.spool:123 */
-    w->w_turbine = x->turbine_w;  /* models/at4.spool:124 */
-    w->w_output = w->out_w;  /* models/at4.spool:125 */
+    w->v_vehicle = w->veh_v;  /* models/at4.spool:124 */
+    w->v_ref_out = u->v_ref;  /* models/at4.spool:125 */
+    w->w_engine = x->eng_w;  /* models/at4.spool:127 */
+    w->w_turbine = x->turbine_w;  /* models/at4.spool:128 */
+    w->w_output = w->out_w;  /* models/at4.spool:129 */
     w->ring1_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->housing_flange_w = 0.0;  /* models/lib/driveline.spool:49 */
     w->der_housing_flange_w = 0.0;  /* models/lib/driveline.spool:49 */
     w->sun2_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->sun1_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
-    const double t3328 = p->p2_S*w->p2_ring_tau/p->p2_R;
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-    const double t4628 = (t661 ? w->c24_s : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36)))));
-    w->sun2_a_tau = -(t3328 + t4628);  /* models/at4.spool:81 */
-    const double t4970 = -(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28;
-    w->fd_b_tau = t4970;  /* models/lib/powertrain.spool:111 */
+    const double t3564 = p->p2_S*w->p2_ring_tau/p->p2_R;
+    const double t669 = ((double)(d->c24_locked > 0.5));
+    const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
+    const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+    const double t4864 = (t669 ? w->c24_s : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36)))));
+    w->sun2_a_tau = -(t3564 + t4864);  /* models/at4.spool:81 */
+    const double t5206 = -(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28;
+    w->fd_b_tau = t5206;  /* models/lib/powertrain.spool:111 */
     w->out_b_tau = w->fd_b_tau/p->fd_r;  /* models/lib/driveline.spool:30 */
-    const double t3333 = w->p2_ring_tau + t3328;
-    w->p2_carrier_tau = -t3333;  /* models/lib/driveline.spool:43 */
-    w->p2_sun_tau = t3328;  /* models/lib/driveline.spool:42 */
-    const double t3317 = p->p1_S*w->p1_ring_tau/p->p1_R;
-    w->p1_carrier_tau = -(w->p1_ring_tau + t3317);  /* models/lib/driveline.spool:43 */
-    w->p1_sun_tau = t3317;  /* models/lib/driveline.spool:42 */
-    const double t3284 = p->out_J*w->der_out_a_w;
-    w->out_a_tau = t3284 - w->out_b_tau;  /* models/lib/driveline.spool:21 */
+    const double t3569 = w->p2_ring_tau + t3564;
+    w->p2_carrier_tau = -t3569;  /* models/lib/driveline.spool:43 */
+    w->p2_sun_tau = t3564;  /* models/lib/driveline.spool:42 */
+    const double t3553 = p->p1_S*w->p1_ring_tau/p->p1_R;
+    w->p1_carrier_tau = -(w->p1_ring_tau + t3553);  /* models/lib/driveline.spool:43 */
+    w->p1_sun_tau = t3553;  /* models/lib/driveline.spool:42 */
+    const double t3520 = p->out_J*w->der_out_a_w;
+    w->out_a_tau = t3520 - w->out_b_tau;  /* models/lib/driveline.spool:21 */
     w->der_sun2_w = w->sun2_a_tau/p->sun2_J;  /* models/lib/driveline.spool:21 */
     w->der_c24_w_rel = w->der_sun2_w;  /* models/lib/clutch_wet.spool:47 */
     w->der_c34_w_rel = w->der_turbine_w - w->der_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
@@ -1032,17 +1044,17 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->der_sun1_a_w = w->der_sun1_w;  /* models/lib/driveline.spool:19 */
     w->der_out_w = w->der_out_a_w;  /* models/lib/driveline.spool:19 */
     w->ring1_a_tau = p->ring1_J*w->der_ring1_w;  /* models/lib/driveline.spool:21 */
-    w->T_in = w->c123_a_tau + w->c34_a_tau;  /* models/at4.spool:130 */
-    w->lk_C1R = d->c1r_locked;  /* models/at4.spool:135 */
-    w->lk_C123 = d->c123_locked;  /* models/at4.spool:136 */
-    w->lk_C34 = d->c34_locked;  /* models/at4.spool:137 */
-    w->lk_C24 = d->c24_locked;  /* models/at4.spool:138 */
-    w->W_engine = x->W_eng;  /* models/at4.spool:147 */
-    w->W_clutch = x->W_cl;  /* models/at4.spool:148 */
-    w->W_converter = x->W_tc;  /* models/at4.spool:149 */
-    w->W_road = x->W_rd;  /* models/at4.spool:150 */
+    w->T_in = w->c123_a_tau + w->c34_a_tau;  /* models/at4.spool:134 */
+    w->lk_C1R = d->c1r_locked;  /* models/at4.spool:139 */
+    w->lk_C123 = d->c123_locked;  /* models/at4.spool:140 */
+    w->lk_C34 = d->c34_locked;  /* models/at4.spool:141 */
+    w->lk_C24 = d->c24_locked;  /* models/at4.spool:142 */
+    w->W_engine = x->W_eng;  /* models/at4.spool:151 */
+    w->W_clutch = x->W_cl;  /* models/at4.spool:152 */
+    w->W_converter = x->W_tc;  /* models/at4.spool:153 */
+    w->W_road = x->W_rd;  /* models/at4.spool:154 */
     w->sun2_w = w->sun2_a_w;  /* models/lib/driveline.spool:19 */
-    w->E_kin = (p->eng_J*(x->eng_w*x->eng_w) + p->turbine_J*(x->turbine_w*x->turbine_w) + p->sun1_J*(x->sun1_w*x->sun1_w) + p->ring1_J*(x->ring1_w*x->ring1_w) + p->sun2_J*(w->sun2_w*w->sun2_w) + p->out_J*(w->out_w*w->out_w) + p->veh_M*(w->veh_v*w->veh_v))/2.0;  /* models/at4.spool:151 */
+    w->E_kin = (p->eng_J*(x->eng_w*x->eng_w) + p->turbine_J*(x->turbine_w*x->turbine_w) + p->sun1_J*(x->sun1_w*x->sun1_w) + p->ring1_J*(x->ring1_w*x->ring1_w) + p->sun2_J*(w->sun2_w*w->sun2_w) + p->out_J*(w->out_w*w->out_w) + p->veh_M*(w->veh_v*w->veh_v))/2.0;  /* models/at4.spool:155 */
     w->drv_v_ref = u->v_ref;  /* models/at4.spool:86 */
     w->drv_v = w->veh_v;  /* models/at4.spool:87 */
     w->sch_v = w->veh_v;  /* models/at4.spool:90 */
@@ -1055,37 +1067,41 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->sun1_b_w = x->sun1_w;  /* models/lib/driveline.spool:20 */
     w->ring1_b_w = x->ring1_w;  /* models/lib/driveline.spool:20 */
     w->sun2_b_w = w->sun2_w;  /* models/lib/driveline.spool:20 */
-    w->line_p = x->line_pipe_p;  /* models/lib/clutch_actuator.spool:96 */
+    w->line_p = x->line_pipe_p;  /* models/lib/clutch_actuator.spool:97 */
     w->line_pump_inlet_p = 0.0;  /* models/lib/hydraulics.spool:22 */
-    const double t782 = w->line_pump_Q_t - w->line_pump_Q_lk;
-    w->line_pump_inlet_q = t782;  /* models/lib/hydraulics.spool:98 */
+    const double t790 = w->line_pump_Q_t - w->line_pump_Q_lk;
+    w->line_pump_inlet_q = t790;  /* models/lib/hydraulics.spool:98 */
     w->a1r_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
     w->a24_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1048 = t1046/p->a1r_piston_dx_ref;
-    const double t1052 = (d->rel_5 ? p->a1r_piston_k_pack*t1046*(1.0 + (t1048*t1048)) : 0.0);
-    w->a1r_piston_T = t1052*q->q_72;  /* models/lib/clutch.spool:71 */
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1404 = t1402/p->a123_piston_dx_ref;
-    const double t1408 = (d->rel_0 ? p->a123_piston_k_pack*t1402*(1.0 + (t1404*t1404)) : 0.0);
-    w->a123_piston_T = t1408*q->q_78;  /* models/lib/clutch.spool:71 */
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1750 = t1748/p->a34_piston_dx_ref;
-    const double t1754 = (d->rel_7 ? p->a34_piston_k_pack*t1748*(1.0 + (t1750*t1750)) : 0.0);
-    w->a34_piston_T = t1754*q->q_84;  /* models/lib/clutch.spool:71 */
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2095 = t2093/p->a24_piston_dx_ref;
-    const double t2099 = (d->rel_3 ? p->a24_piston_k_pack*t2093*(1.0 + (t2095*t2095)) : 0.0);
-    w->a24_piston_T = t2099*q->q_90;  /* models/lib/clutch.spool:71 */
-    w->a1r_p_ref = d->ctl_r1;  /* models/lib/shift.spool:226 */
-    w->a123_p_ref = d->ctl_r2;  /* models/lib/shift.spool:227 */
-    w->a34_p_ref = d->ctl_r3;  /* models/lib/shift.spool:228 */
-    w->a24_p_ref = d->ctl_r4;  /* models/lib/shift.spool:229 */
-    w->ctl_gear = d->ctl_g_cur;  /* models/lib/shift.spool:230 */
-    w->ctl_phase = d->ctl_ph;  /* models/lib/shift.spool:231 */
+    const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t1057 = t1055/p->a1r_piston_dx_ref;
+    const double t1061 = (d->rel_5 ? p->a1r_piston_k_pack*t1055*(1.0 + (t1057*t1057)) : 0.0);
+    w->a1r_piston_T = t1061*q->q_72;  /* models/lib/clutch.spool:89 */
+    const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t1439 = t1437/p->a123_piston_dx_ref;
+    const double t1443 = (d->rel_0 ? p->a123_piston_k_pack*t1437*(1.0 + (t1439*t1439)) : 0.0);
+    w->a123_piston_T = t1443*q->q_78;  /* models/lib/clutch.spool:89 */
+    const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t1809 = t1807/p->a34_piston_dx_ref;
+    const double t1813 = (d->rel_7 ? p->a34_piston_k_pack*t1807*(1.0 + (t1809*t1809)) : 0.0);
+    w->a34_piston_T = t1813*q->q_84;  /* models/lib/clutch.spool:89 */
+    const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t2178 = t2176/p->a24_piston_dx_ref;
+    const double t2182 = (d->rel_3 ? p->a24_piston_k_pack*t2176*(1.0 + (t2178*t2178)) : 0.0);
+    w->a24_piston_T = t2182*q->q_90;  /* models/lib/clutch.spool:89 */
+    w->a1r_p_ref = d->ctl_r1;  /* models/lib/shift.spool:253 */
+    w->a123_p_ref = d->ctl_r2;  /* models/lib/shift.spool:254 */
+    w->a34_p_ref = d->ctl_r3;  /* models/lib/shift.spool:255 */
+    w->a24_p_ref = d->ctl_r4;  /* models/lib/shift.spool:256 */
+    w->ctl_gear = d->ctl_g_cur;  /* models/lib/shift.spool:257 */
+    w->ctl_phase = d->ctl_ph;  /* models/lib/shift.spool:258 */
+    w->a1r_row = d->ctl_q1;  /* models/lib/shift.spool:259 */
+    w->a123_row = d->ctl_q2;  /* models/lib/shift.spool:260 */
+    w->a34_row = d->ctl_q3;  /* models/lib/shift.spool:261 */
+    w->a24_row = d->ctl_q4;  /* models/lib/shift.spool:262 */
     w->housing_flange_tau = -(-w->c1r_a_tau - w->c24_a_tau);  /* models/at4.spool:82 */
     w->line_tank_q = -(w->a24_tank_q + (w->a34_tank_q + (w->a1r_tank_q + w->a123_tank_q)));  /* models/at4.spool:93 */
-    w->line_sump_a_q = -(w->line_pump_inlet_q - w->line_relief_a_q - w->line_tank_q);  /* models/lib/clutch_actuator.spool:94 */
+    w->line_sump_a_q = -(w->line_pump_inlet_q - w->line_relief_a_q - w->line_tank_q);  /* models/lib/clutch_actuator.spool:95 */
 }
 
 static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
@@ -1094,464 +1110,464 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
     int changed = 0;
     double c;
     (void)t; (void)x; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t1401 = ((double)(x->a123_piston_x > p->a123_piston_x_fill));
-    c = t1401;
+    const double t1436 = ((double)(x->a123_piston_x > p->a123_piston_x_fill));
+    c = t1436;
     if (d->rel_0 != c) {
         d->rel_0 = c;
         changed = 1;
         if (flip)
             flip[31] = 1;
     }
-    const double t3156 = ((double)(1.0 + x->a123_piston_v/p->a123_piston_v_pack > 0.0));
-    c = t3156;
+    const double t3392 = ((double)(1.0 + x->a123_piston_v/p->a123_piston_v_pack > 0.0));
+    c = t3392;
     if (d->rel_1 != c) {
         d->rel_1 = c;
         changed = 1;
         if (flip)
             flip[32] = 1;
     }
-    const double t3069 = ((double)(w->veh_v < 0.0));
-    c = t3069;
+    const double t3305 = ((double)(w->veh_v < 0.0));
+    c = t3305;
     if (d->rel_2 != c) {
         d->rel_2 = c;
         changed = 1;
         if (flip)
             flip[33] = 1;
     }
-    const double t2092 = ((double)(x->a24_piston_x > p->a24_piston_x_fill));
-    c = t2092;
+    const double t2175 = ((double)(x->a24_piston_x > p->a24_piston_x_fill));
+    c = t2175;
     if (d->rel_3 != c) {
         d->rel_3 = c;
         changed = 1;
         if (flip)
             flip[34] = 1;
     }
-    const double t3190 = ((double)(1.0 + x->a24_piston_v/p->a24_piston_v_pack > 0.0));
-    c = t3190;
+    const double t3426 = ((double)(1.0 + x->a24_piston_v/p->a24_piston_v_pack > 0.0));
+    c = t3426;
     if (d->rel_4 != c) {
         d->rel_4 = c;
         changed = 1;
         if (flip)
             flip[35] = 1;
     }
-    const double t1045 = ((double)(x->a1r_piston_x > p->a1r_piston_x_fill));
-    c = t1045;
+    const double t1054 = ((double)(x->a1r_piston_x > p->a1r_piston_x_fill));
+    c = t1054;
     if (d->rel_5 != c) {
         d->rel_5 = c;
         changed = 1;
         if (flip)
             flip[36] = 1;
     }
-    const double t3139 = ((double)(1.0 + x->a1r_piston_v/p->a1r_piston_v_pack > 0.0));
-    c = t3139;
+    const double t3375 = ((double)(1.0 + x->a1r_piston_v/p->a1r_piston_v_pack > 0.0));
+    c = t3375;
     if (d->rel_6 != c) {
         d->rel_6 = c;
         changed = 1;
         if (flip)
             flip[37] = 1;
     }
-    const double t1747 = ((double)(x->a34_piston_x > p->a34_piston_x_fill));
-    c = t1747;
+    const double t1806 = ((double)(x->a34_piston_x > p->a34_piston_x_fill));
+    c = t1806;
     if (d->rel_7 != c) {
         d->rel_7 = c;
         changed = 1;
         if (flip)
             flip[38] = 1;
     }
-    const double t3173 = ((double)(1.0 + x->a34_piston_v/p->a34_piston_v_pack > 0.0));
-    c = t3173;
+    const double t3409 = ((double)(1.0 + x->a34_piston_v/p->a34_piston_v_pack > 0.0));
+    c = t3409;
     if (d->rel_8 != c) {
         d->rel_8 = c;
         changed = 1;
         if (flip)
             flip[39] = 1;
     }
-    const double t3065 = ((double)(w->eng_flange_w > p->tc_w_min));
-    c = t3065;
+    const double t3301 = ((double)(w->eng_flange_w > p->tc_w_min));
+    c = t3301;
     if (d->rel_9 != c) {
         d->rel_9 = c;
         changed = 1;
         if (flip)
             flip[40] = 1;
     }
-    const double t4612 = ((double)(w->tc_sr <= q->q_33));
-    c = t4612;
+    const double t4848 = ((double)(w->tc_sr <= q->q_33));
+    c = t4848;
     if (d->rel_10 != c) {
         d->rel_10 = c;
         changed = 1;
         if (flip)
             flip[41] = 1;
     }
-    const double t4614 = ((double)(w->tc_sr >= q->q_34));
-    c = t4614;
+    const double t4850 = ((double)(w->tc_sr >= q->q_34));
+    c = t4850;
     if (d->rel_11 != c) {
         d->rel_11 = c;
         changed = 1;
         if (flip)
             flip[42] = 1;
     }
-    const double t3115 = ((double)(w->c24_F > 0.0));
-    c = t3115;
+    const double t3351 = ((double)(w->c24_F > 0.0));
+    c = t3351;
     if (d->rel_12 != c) {
         d->rel_12 = c;
         changed = 1;
         if (flip)
             flip[43] = 1;
     }
-    const double t707 = ((double)(w->c24_w_rel < 0.0));
-    c = t707;
+    const double t715 = ((double)(w->c24_w_rel < 0.0));
+    c = t715;
     if (d->rel_13 != c) {
         d->rel_13 = c;
         changed = 1;
         if (flip)
             flip[44] = 1;
     }
-    const double t3073 = ((double)(w->c1r_F > 0.0));
-    c = t3073;
+    const double t3309 = ((double)(w->c1r_F > 0.0));
+    c = t3309;
     if (d->rel_14 != c) {
         d->rel_14 = c;
         changed = 1;
         if (flip)
             flip[45] = 1;
     }
-    const double t481 = ((double)(w->c1r_w_rel < 0.0));
-    c = t481;
+    const double t489 = ((double)(w->c1r_w_rel < 0.0));
+    c = t489;
     if (d->rel_15 != c) {
         d->rel_15 = c;
         changed = 1;
         if (flip)
             flip[46] = 1;
     }
-    const double t3101 = ((double)(w->c34_F > 0.0));
-    c = t3101;
+    const double t3337 = ((double)(w->c34_F > 0.0));
+    c = t3337;
     if (d->rel_16 != c) {
         d->rel_16 = c;
         changed = 1;
         if (flip)
             flip[47] = 1;
     }
-    const double t632 = ((double)(w->c34_w_rel < 0.0));
-    c = t632;
+    const double t640 = ((double)(w->c34_w_rel < 0.0));
+    c = t640;
     if (d->rel_17 != c) {
         d->rel_17 = c;
         changed = 1;
         if (flip)
             flip[48] = 1;
     }
-    const double t3087 = ((double)(w->c123_F > 0.0));
-    c = t3087;
+    const double t3323 = ((double)(w->c123_F > 0.0));
+    c = t3323;
     if (d->rel_18 != c) {
         d->rel_18 = c;
         changed = 1;
         if (flip)
             flip[49] = 1;
     }
-    const double t556 = ((double)(w->c123_w_rel < 0.0));
-    c = t556;
+    const double t564 = ((double)(w->c123_w_rel < 0.0));
+    c = t564;
     if (d->rel_19 != c) {
         d->rel_19 = c;
         changed = 1;
         if (flip)
             flip[50] = 1;
     }
-    const double t4311 = ((double)(w->line_pump_out_p > q->line_relief_p_crack));
-    c = t4311;
+    const double t4547 = ((double)(w->line_pump_out_p > q->line_relief_p_crack));
+    c = t4547;
     if (d->rel_20 != c) {
         d->rel_20 = c;
         changed = 1;
         if (flip)
             flip[51] = 1;
     }
-    const double t911 = ((double)(x->a1r_prv_L > 0.0));
-    c = t911;
+    const double t920 = ((double)(x->a1r_prv_L > 0.0));
+    c = t920;
     if (d->rel_21 != c) {
         d->rel_21 = c;
         changed = 1;
         if (flip)
             flip[52] = 1;
     }
-    const double t1284 = ((double)(x->a123_prv_L > 0.0));
-    c = t1284;
+    const double t1319 = ((double)(x->a123_prv_L > 0.0));
+    c = t1319;
     if (d->rel_22 != c) {
         d->rel_22 = c;
         changed = 1;
         if (flip)
             flip[53] = 1;
     }
-    const double t1630 = ((double)(x->a34_prv_L > 0.0));
-    c = t1630;
+    const double t1689 = ((double)(x->a34_prv_L > 0.0));
+    c = t1689;
     if (d->rel_23 != c) {
         d->rel_23 = c;
         changed = 1;
         if (flip)
             flip[54] = 1;
     }
-    const double t1975 = ((double)(x->a24_prv_L > 0.0));
-    c = t1975;
+    const double t2058 = ((double)(x->a24_prv_L > 0.0));
+    c = t2058;
     if (d->rel_24 != c) {
         d->rel_24 = c;
         changed = 1;
         if (flip)
             flip[55] = 1;
     }
-    const double t891 = ((double)(x->a1r_prv_L > p->a1r_prv_L_max));
-    c = t891;
+    const double t900 = ((double)(x->a1r_prv_L > p->a1r_prv_L_max));
+    c = t900;
     if (d->rel_25 != c) {
         d->rel_25 = c;
         changed = 1;
         if (flip)
             flip[56] = 1;
     }
-    const double t897 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    const double t3129 = ((double)(1.0 + t897 > 0.0));
-    c = t3129;
+    const double t906 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    const double t3365 = ((double)(1.0 + t906 > 0.0));
+    c = t3365;
     if (d->rel_26 != c) {
         d->rel_26 = c;
         changed = 1;
         if (flip)
             flip[57] = 1;
     }
-    const double t5101 = ((double)(x->a1r_prv_L < q->q_69));
-    c = t5101;
+    const double t5337 = ((double)(x->a1r_prv_L < q->q_69));
+    c = t5337;
     if (d->rel_27 != c) {
         d->rel_27 = c;
         changed = 1;
         if (flip)
             flip[58] = 1;
     }
-    const double t3132 = ((double)(1.0 - t897 > 0.0));
-    c = t3132;
+    const double t3368 = ((double)(1.0 - t906 > 0.0));
+    c = t3368;
     if (d->rel_28 != c) {
         d->rel_28 = c;
         changed = 1;
         if (flip)
             flip[59] = 1;
     }
-    const double t941 = ((double)(x->a1r_prv_L < 0.0));
-    c = t941;
+    const double t950 = ((double)(x->a1r_prv_L < 0.0));
+    c = t950;
     if (d->rel_29 != c) {
         d->rel_29 = c;
         changed = 1;
         if (flip)
             flip[60] = 1;
     }
-    const double t1003 = x->a1r_piston_P + p->a1r_piston_P_c;
-    const double t3137 = ((double)(t1003 > 0.0));
-    c = t3137;
+    const double t1012 = x->a1r_piston_P + p->a1r_piston_P_c;
+    const double t3373 = ((double)(t1012 > 0.0));
+    c = t3373;
     if (d->rel_30 != c) {
         d->rel_30 = c;
         changed = 1;
         if (flip)
             flip[61] = 1;
     }
-    const double t1058 = ((double)(x->a1r_piston_x < 0.0));
-    c = t1058;
+    const double t1067 = ((double)(x->a1r_piston_x < 0.0));
+    c = t1067;
     if (d->rel_31 != c) {
         d->rel_31 = c;
         changed = 1;
         if (flip)
             flip[62] = 1;
     }
-    const double t3142 = ((double)(1.0 - x->a1r_piston_v/p->a1r_piston_v_seat > 0.0));
-    c = t3142;
+    const double t3378 = ((double)(1.0 - x->a1r_piston_v/p->a1r_piston_v_seat > 0.0));
+    c = t3378;
     if (d->rel_32 != c) {
         d->rel_32 = c;
         changed = 1;
         if (flip)
             flip[63] = 1;
     }
-    const double t1264 = ((double)(x->a123_prv_L > p->a123_prv_L_max));
-    c = t1264;
+    const double t1299 = ((double)(x->a123_prv_L > p->a123_prv_L_max));
+    c = t1299;
     if (d->rel_33 != c) {
         d->rel_33 = c;
         changed = 1;
         if (flip)
             flip[64] = 1;
     }
-    const double t1270 = x->a123_prv_v/p->a123_prv_v_stop;
-    const double t3146 = ((double)(1.0 + t1270 > 0.0));
-    c = t3146;
+    const double t1305 = x->a123_prv_v/p->a123_prv_v_stop;
+    const double t3382 = ((double)(1.0 + t1305 > 0.0));
+    c = t3382;
     if (d->rel_34 != c) {
         d->rel_34 = c;
         changed = 1;
         if (flip)
             flip[65] = 1;
     }
-    const double t5143 = ((double)(x->a123_prv_L < q->q_75));
-    c = t5143;
+    const double t5379 = ((double)(x->a123_prv_L < q->q_75));
+    c = t5379;
     if (d->rel_35 != c) {
         d->rel_35 = c;
         changed = 1;
         if (flip)
             flip[66] = 1;
     }
-    const double t3149 = ((double)(1.0 - t1270 > 0.0));
-    c = t3149;
+    const double t3385 = ((double)(1.0 - t1305 > 0.0));
+    c = t3385;
     if (d->rel_36 != c) {
         d->rel_36 = c;
         changed = 1;
         if (flip)
             flip[67] = 1;
     }
-    const double t1313 = ((double)(x->a123_prv_L < 0.0));
-    c = t1313;
+    const double t1348 = ((double)(x->a123_prv_L < 0.0));
+    c = t1348;
     if (d->rel_37 != c) {
         d->rel_37 = c;
         changed = 1;
         if (flip)
             flip[68] = 1;
     }
-    const double t1359 = x->a123_piston_P + p->a123_piston_P_c;
-    const double t3154 = ((double)(t1359 > 0.0));
-    c = t3154;
+    const double t1394 = x->a123_piston_P + p->a123_piston_P_c;
+    const double t3390 = ((double)(t1394 > 0.0));
+    c = t3390;
     if (d->rel_38 != c) {
         d->rel_38 = c;
         changed = 1;
         if (flip)
             flip[69] = 1;
     }
-    const double t1414 = ((double)(x->a123_piston_x < 0.0));
-    c = t1414;
+    const double t1449 = ((double)(x->a123_piston_x < 0.0));
+    c = t1449;
     if (d->rel_39 != c) {
         d->rel_39 = c;
         changed = 1;
         if (flip)
             flip[70] = 1;
     }
-    const double t3159 = ((double)(1.0 - x->a123_piston_v/p->a123_piston_v_seat > 0.0));
-    c = t3159;
+    const double t3395 = ((double)(1.0 - x->a123_piston_v/p->a123_piston_v_seat > 0.0));
+    c = t3395;
     if (d->rel_40 != c) {
         d->rel_40 = c;
         changed = 1;
         if (flip)
             flip[71] = 1;
     }
-    const double t1610 = ((double)(x->a34_prv_L > p->a34_prv_L_max));
-    c = t1610;
+    const double t1669 = ((double)(x->a34_prv_L > p->a34_prv_L_max));
+    c = t1669;
     if (d->rel_41 != c) {
         d->rel_41 = c;
         changed = 1;
         if (flip)
             flip[72] = 1;
     }
-    const double t1616 = x->a34_prv_v/p->a34_prv_v_stop;
-    const double t3163 = ((double)(1.0 + t1616 > 0.0));
-    c = t3163;
+    const double t1675 = x->a34_prv_v/p->a34_prv_v_stop;
+    const double t3399 = ((double)(1.0 + t1675 > 0.0));
+    c = t3399;
     if (d->rel_42 != c) {
         d->rel_42 = c;
         changed = 1;
         if (flip)
             flip[73] = 1;
     }
-    const double t5185 = ((double)(x->a34_prv_L < q->q_81));
-    c = t5185;
+    const double t5421 = ((double)(x->a34_prv_L < q->q_81));
+    c = t5421;
     if (d->rel_43 != c) {
         d->rel_43 = c;
         changed = 1;
         if (flip)
             flip[74] = 1;
     }
-    const double t3166 = ((double)(1.0 - t1616 > 0.0));
-    c = t3166;
+    const double t3402 = ((double)(1.0 - t1675 > 0.0));
+    c = t3402;
     if (d->rel_44 != c) {
         d->rel_44 = c;
         changed = 1;
         if (flip)
             flip[75] = 1;
     }
-    const double t1659 = ((double)(x->a34_prv_L < 0.0));
-    c = t1659;
+    const double t1718 = ((double)(x->a34_prv_L < 0.0));
+    c = t1718;
     if (d->rel_45 != c) {
         d->rel_45 = c;
         changed = 1;
         if (flip)
             flip[76] = 1;
     }
-    const double t1705 = x->a34_piston_P + p->a34_piston_P_c;
-    const double t3171 = ((double)(t1705 > 0.0));
-    c = t3171;
+    const double t1764 = x->a34_piston_P + p->a34_piston_P_c;
+    const double t3407 = ((double)(t1764 > 0.0));
+    c = t3407;
     if (d->rel_46 != c) {
         d->rel_46 = c;
         changed = 1;
         if (flip)
             flip[77] = 1;
     }
-    const double t1760 = ((double)(x->a34_piston_x < 0.0));
-    c = t1760;
+    const double t1819 = ((double)(x->a34_piston_x < 0.0));
+    c = t1819;
     if (d->rel_47 != c) {
         d->rel_47 = c;
         changed = 1;
         if (flip)
             flip[78] = 1;
     }
-    const double t3176 = ((double)(1.0 - x->a34_piston_v/p->a34_piston_v_seat > 0.0));
-    c = t3176;
+    const double t3412 = ((double)(1.0 - x->a34_piston_v/p->a34_piston_v_seat > 0.0));
+    c = t3412;
     if (d->rel_48 != c) {
         d->rel_48 = c;
         changed = 1;
         if (flip)
             flip[79] = 1;
     }
-    const double t1955 = ((double)(x->a24_prv_L > p->a24_prv_L_max));
-    c = t1955;
+    const double t2038 = ((double)(x->a24_prv_L > p->a24_prv_L_max));
+    c = t2038;
     if (d->rel_49 != c) {
         d->rel_49 = c;
         changed = 1;
         if (flip)
             flip[80] = 1;
     }
-    const double t1961 = x->a24_prv_v/p->a24_prv_v_stop;
-    const double t3180 = ((double)(1.0 + t1961 > 0.0));
-    c = t3180;
+    const double t2044 = x->a24_prv_v/p->a24_prv_v_stop;
+    const double t3416 = ((double)(1.0 + t2044 > 0.0));
+    c = t3416;
     if (d->rel_50 != c) {
         d->rel_50 = c;
         changed = 1;
         if (flip)
             flip[81] = 1;
     }
-    const double t5227 = ((double)(x->a24_prv_L < q->q_87));
-    c = t5227;
+    const double t5463 = ((double)(x->a24_prv_L < q->q_87));
+    c = t5463;
     if (d->rel_51 != c) {
         d->rel_51 = c;
         changed = 1;
         if (flip)
             flip[82] = 1;
     }
-    const double t3183 = ((double)(1.0 - t1961 > 0.0));
-    c = t3183;
+    const double t3419 = ((double)(1.0 - t2044 > 0.0));
+    c = t3419;
     if (d->rel_52 != c) {
         d->rel_52 = c;
         changed = 1;
         if (flip)
             flip[83] = 1;
     }
-    const double t2004 = ((double)(x->a24_prv_L < 0.0));
-    c = t2004;
+    const double t2087 = ((double)(x->a24_prv_L < 0.0));
+    c = t2087;
     if (d->rel_53 != c) {
         d->rel_53 = c;
         changed = 1;
         if (flip)
             flip[84] = 1;
     }
-    const double t2050 = x->a24_piston_P + p->a24_piston_P_c;
-    const double t3188 = ((double)(t2050 > 0.0));
-    c = t3188;
+    const double t2133 = x->a24_piston_P + p->a24_piston_P_c;
+    const double t3424 = ((double)(t2133 > 0.0));
+    c = t3424;
     if (d->rel_54 != c) {
         d->rel_54 = c;
         changed = 1;
         if (flip)
             flip[85] = 1;
     }
-    const double t2105 = ((double)(x->a24_piston_x < 0.0));
-    c = t2105;
+    const double t2188 = ((double)(x->a24_piston_x < 0.0));
+    c = t2188;
     if (d->rel_55 != c) {
         d->rel_55 = c;
         changed = 1;
         if (flip)
             flip[86] = 1;
     }
-    const double t3193 = ((double)(1.0 - x->a24_piston_v/p->a24_piston_v_seat > 0.0));
-    c = t3193;
+    const double t3429 = ((double)(1.0 - x->a24_piston_v/p->a24_piston_v_seat > 0.0));
+    c = t3429;
     if (d->rel_56 != c) {
         d->rel_56 = c;
         changed = 1;
@@ -1565,27 +1581,27 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[88] = 1;
     }
-    const double t3233 = ((double)(x->eng_w > p->tc_w_min));
-    c = t3233;
+    const double t3469 = ((double)(x->eng_w > p->tc_w_min));
+    c = t3469;
     if (d->rel_58 != c) {
         d->rel_58 = c;
         changed = 1;
         if (flip)
             flip[89] = 1;
     }
-    const double t3235 = x->turbine_w/(t3233 ? x->eng_w : p->tc_w_min);
-    c = ((double)(t3235 >= q->q_34));
+    const double t3471 = x->turbine_w/(t3469 ? x->eng_w : p->tc_w_min);
+    c = ((double)(t3471 >= q->q_34));
     if (d->rel_59 != c) {
         d->rel_59 = c;
         changed = 1;
         if (flip)
             flip[90] = 1;
     }
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1750 = t1748/p->a34_piston_dx_ref;
-    const double t1754 = (t1747 ? p->a34_piston_k_pack*t1748*(1.0 + (t1750*t1750)) : 0.0);
-    const double t3175 = t1754*(t3173 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
-    c = ((double)(t3175 > 0.0));
+    const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t1809 = t1807/p->a34_piston_dx_ref;
+    const double t1813 = (t1806 ? p->a34_piston_k_pack*t1807*(1.0 + (t1809*t1809)) : 0.0);
+    const double t3411 = t1813*(t3409 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
+    c = ((double)(t3411 > 0.0));
     if (d->rel_60 != c) {
         d->rel_60 = c;
         changed = 1;
@@ -1599,11 +1615,11 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[92] = 1;
     }
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1404 = t1402/p->a123_piston_dx_ref;
-    const double t1408 = (t1401 ? p->a123_piston_k_pack*t1402*(1.0 + (t1404*t1404)) : 0.0);
-    const double t3158 = t1408*(t3156 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
-    c = ((double)(t3158 > 0.0));
+    const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t1439 = t1437/p->a123_piston_dx_ref;
+    const double t1443 = (t1436 ? p->a123_piston_k_pack*t1437*(1.0 + (t1439*t1439)) : 0.0);
+    const double t3394 = t1443*(t3392 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
+    c = ((double)(t3394 > 0.0));
     if (d->rel_62 != c) {
         d->rel_62 = c;
         changed = 1;
@@ -1617,11 +1633,11 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[94] = 1;
     }
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1048 = t1046/p->a1r_piston_dx_ref;
-    const double t1052 = (t1045 ? p->a1r_piston_k_pack*t1046*(1.0 + (t1048*t1048)) : 0.0);
-    const double t3141 = t1052*(t3139 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
-    c = ((double)(t3141 > 0.0));
+    const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t1057 = t1055/p->a1r_piston_dx_ref;
+    const double t1061 = (t1054 ? p->a1r_piston_k_pack*t1055*(1.0 + (t1057*t1057)) : 0.0);
+    const double t3377 = t1061*(t3375 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
+    c = ((double)(t3377 > 0.0));
     if (d->rel_64 != c) {
         d->rel_64 = c;
         changed = 1;
@@ -1635,11 +1651,11 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[96] = 1;
     }
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2095 = t2093/p->a24_piston_dx_ref;
-    const double t2099 = (t2092 ? p->a24_piston_k_pack*t2093*(1.0 + (t2095*t2095)) : 0.0);
-    const double t3192 = t2099*(t3190 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
-    c = ((double)(t3192 > 0.0));
+    const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t2178 = t2176/p->a24_piston_dx_ref;
+    const double t2182 = (t2175 ? p->a24_piston_k_pack*t2176*(1.0 + (t2178*t2178)) : 0.0);
+    const double t3428 = t2182*(t3426 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
+    c = ((double)(t3428 > 0.0));
     if (d->rel_66 != c) {
         d->rel_66 = c;
         changed = 1;
@@ -1653,8 +1669,8 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[98] = 1;
     }
-    const double t5301 = (x->sun1_w*p->p1_S + x->ring1_w*p->p1_R)/q->q_27;
-    c = ((double)(t5301/p->fd_r/q->q_28 < 0.0));
+    const double t5537 = (x->sun1_w*p->p1_S + x->ring1_w*p->p1_R)/q->q_27;
+    c = ((double)(t5537/p->fd_r/q->q_28 < 0.0));
     if (d->rel_68 != c) {
         d->rel_68 = c;
         changed = 1;
@@ -1707,91 +1723,95 @@ void AT4_init(double t0, const AT4_inputs *u, const AT4_params *p, const AT4_der
     x->line_pipe_p = q->line_pipe_p0;  /* models/lib/hydraulics.spool:48 */
     x->a1r_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->a1r_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->a1r_piston_x = p->a1r_x_start;  /* models/lib/clutch.spool:49 */
-    x->a1r_piston_v = 0.0;  /* models/lib/clutch.spool:50 */
-    x->a1r_piston_P = q->a1r_piston_P0;  /* models/lib/clutch.spool:51 */
-    d->a1r_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:147 */
-    d->a1r_pid_e = 0.0;  /* models/lib/clutch.spool:148 */
-    d->a1r_pid_kp = 0.0;  /* models/lib/clutch.spool:149 */
-    d->a1r_pid_ki = 0.0;  /* models/lib/clutch.spool:150 */
-    d->a1r_pid_kd = 0.0;  /* models/lib/clutch.spool:151 */
-    d->a1r_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:152 */
-    d->a1r_pid_u_pid = 0.0;  /* models/lib/clutch.spool:153 */
-    d->a1r_pid_integ = 0.0;  /* models/lib/clutch.spool:154 */
-    d->a1r_pid_e_f = 0.0;  /* models/lib/clutch.spool:155 */
-    d->a1r_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:156 */
+    x->a1r_piston_x = p->a1r_x_start;  /* models/lib/clutch.spool:67 */
+    x->a1r_piston_v = 0.0;  /* models/lib/clutch.spool:68 */
+    x->a1r_piston_P = q->a1r_piston_P0;  /* models/lib/clutch.spool:69 */
+    d->a1r_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:179 */
+    d->a1r_pid_e = 0.0;  /* models/lib/clutch.spool:180 */
+    d->a1r_pid_kp = 0.0;  /* models/lib/clutch.spool:181 */
+    d->a1r_pid_ki = 0.0;  /* models/lib/clutch.spool:182 */
+    d->a1r_pid_kd = 0.0;  /* models/lib/clutch.spool:183 */
+    d->a1r_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:184 */
+    d->a1r_pid_u_pid = 0.0;  /* models/lib/clutch.spool:185 */
+    d->a1r_pid_integ = 0.0;  /* models/lib/clutch.spool:186 */
+    d->a1r_pid_e_f = 0.0;  /* models/lib/clutch.spool:187 */
+    d->a1r_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:188 */
     x->a123_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->a123_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->a123_piston_x = p->a123_x_start;  /* models/lib/clutch.spool:49 */
-    x->a123_piston_v = 0.0;  /* models/lib/clutch.spool:50 */
-    x->a123_piston_P = q->a123_piston_P0;  /* models/lib/clutch.spool:51 */
-    d->a123_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:147 */
-    d->a123_pid_e = 0.0;  /* models/lib/clutch.spool:148 */
-    d->a123_pid_kp = 0.0;  /* models/lib/clutch.spool:149 */
-    d->a123_pid_ki = 0.0;  /* models/lib/clutch.spool:150 */
-    d->a123_pid_kd = 0.0;  /* models/lib/clutch.spool:151 */
-    d->a123_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:152 */
-    d->a123_pid_u_pid = 0.0;  /* models/lib/clutch.spool:153 */
-    d->a123_pid_integ = 0.0;  /* models/lib/clutch.spool:154 */
-    d->a123_pid_e_f = 0.0;  /* models/lib/clutch.spool:155 */
-    d->a123_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:156 */
+    x->a123_piston_x = p->a123_x_start;  /* models/lib/clutch.spool:67 */
+    x->a123_piston_v = 0.0;  /* models/lib/clutch.spool:68 */
+    x->a123_piston_P = q->a123_piston_P0;  /* models/lib/clutch.spool:69 */
+    d->a123_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:179 */
+    d->a123_pid_e = 0.0;  /* models/lib/clutch.spool:180 */
+    d->a123_pid_kp = 0.0;  /* models/lib/clutch.spool:181 */
+    d->a123_pid_ki = 0.0;  /* models/lib/clutch.spool:182 */
+    d->a123_pid_kd = 0.0;  /* models/lib/clutch.spool:183 */
+    d->a123_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:184 */
+    d->a123_pid_u_pid = 0.0;  /* models/lib/clutch.spool:185 */
+    d->a123_pid_integ = 0.0;  /* models/lib/clutch.spool:186 */
+    d->a123_pid_e_f = 0.0;  /* models/lib/clutch.spool:187 */
+    d->a123_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:188 */
     x->a34_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->a34_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->a34_piston_x = p->a34_x_start;  /* models/lib/clutch.spool:49 */
-    x->a34_piston_v = 0.0;  /* models/lib/clutch.spool:50 */
-    x->a34_piston_P = q->a34_piston_P0;  /* models/lib/clutch.spool:51 */
-    d->a34_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:147 */
-    d->a34_pid_e = 0.0;  /* models/lib/clutch.spool:148 */
-    d->a34_pid_kp = 0.0;  /* models/lib/clutch.spool:149 */
-    d->a34_pid_ki = 0.0;  /* models/lib/clutch.spool:150 */
-    d->a34_pid_kd = 0.0;  /* models/lib/clutch.spool:151 */
-    d->a34_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:152 */
-    d->a34_pid_u_pid = 0.0;  /* models/lib/clutch.spool:153 */
-    d->a34_pid_integ = 0.0;  /* models/lib/clutch.spool:154 */
-    d->a34_pid_e_f = 0.0;  /* models/lib/clutch.spool:155 */
-    d->a34_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:156 */
+    x->a34_piston_x = p->a34_x_start;  /* models/lib/clutch.spool:67 */
+    x->a34_piston_v = 0.0;  /* models/lib/clutch.spool:68 */
+    x->a34_piston_P = q->a34_piston_P0;  /* models/lib/clutch.spool:69 */
+    d->a34_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:179 */
+    d->a34_pid_e = 0.0;  /* models/lib/clutch.spool:180 */
+    d->a34_pid_kp = 0.0;  /* models/lib/clutch.spool:181 */
+    d->a34_pid_ki = 0.0;  /* models/lib/clutch.spool:182 */
+    d->a34_pid_kd = 0.0;  /* models/lib/clutch.spool:183 */
+    d->a34_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:184 */
+    d->a34_pid_u_pid = 0.0;  /* models/lib/clutch.spool:185 */
+    d->a34_pid_integ = 0.0;  /* models/lib/clutch.spool:186 */
+    d->a34_pid_e_f = 0.0;  /* models/lib/clutch.spool:187 */
+    d->a34_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:188 */
     x->a24_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->a24_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->a24_piston_x = p->a24_x_start;  /* models/lib/clutch.spool:49 */
-    x->a24_piston_v = 0.0;  /* models/lib/clutch.spool:50 */
-    x->a24_piston_P = q->a24_piston_P0;  /* models/lib/clutch.spool:51 */
-    d->a24_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:147 */
-    d->a24_pid_e = 0.0;  /* models/lib/clutch.spool:148 */
-    d->a24_pid_kp = 0.0;  /* models/lib/clutch.spool:149 */
-    d->a24_pid_ki = 0.0;  /* models/lib/clutch.spool:150 */
-    d->a24_pid_kd = 0.0;  /* models/lib/clutch.spool:151 */
-    d->a24_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:152 */
-    d->a24_pid_u_pid = 0.0;  /* models/lib/clutch.spool:153 */
-    d->a24_pid_integ = 0.0;  /* models/lib/clutch.spool:154 */
-    d->a24_pid_e_f = 0.0;  /* models/lib/clutch.spool:155 */
-    d->a24_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:156 */
-    d->ctl_ph = 0.0;  /* models/lib/shift.spool:156 */
-    d->ctl_nxt = 0.0;  /* models/lib/shift.spool:157 */
-    d->ctl_g_cur = 1.0;  /* models/lib/shift.spool:158 */
-    d->ctl_g_to = 1.0;  /* models/lib/shift.spool:159 */
-    d->ctl_t_ph = 0.0;  /* models/lib/shift.spool:160 */
-    d->ctl_T0 = 0.0;  /* models/lib/shift.spool:161 */
-    d->ctl_dw = 0.0;  /* models/lib/shift.spool:162 */
-    d->ctl_p_on = 0.0;  /* models/lib/shift.spool:163 */
-    d->ctl_p_off = 0.0;  /* models/lib/shift.spool:164 */
-    d->ctl_p_off0 = 0.0;  /* models/lib/shift.spool:165 */
-    d->ctl_p_on3 = 0.0;  /* models/lib/shift.spool:166 */
-    d->ctl_s_up = 1.0;  /* models/lib/shift.spool:167 */
-    d->ctl_k_on = 0.0;  /* models/lib/shift.spool:168 */
-    d->ctl_k_off = 0.0;  /* models/lib/shift.spool:169 */
-    d->ctl_r1 = q->ctl_p_full;  /* models/lib/shift.spool:170 */
-    d->ctl_r2 = q->ctl_p_full;  /* models/lib/shift.spool:171 */
-    d->ctl_r3 = p->ctl_p_release;  /* models/lib/shift.spool:172 */
-    d->ctl_r4 = p->ctl_p_release;  /* models/lib/shift.spool:173 */
+    x->a24_piston_x = p->a24_x_start;  /* models/lib/clutch.spool:67 */
+    x->a24_piston_v = 0.0;  /* models/lib/clutch.spool:68 */
+    x->a24_piston_P = q->a24_piston_P0;  /* models/lib/clutch.spool:69 */
+    d->a24_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:179 */
+    d->a24_pid_e = 0.0;  /* models/lib/clutch.spool:180 */
+    d->a24_pid_kp = 0.0;  /* models/lib/clutch.spool:181 */
+    d->a24_pid_ki = 0.0;  /* models/lib/clutch.spool:182 */
+    d->a24_pid_kd = 0.0;  /* models/lib/clutch.spool:183 */
+    d->a24_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:184 */
+    d->a24_pid_u_pid = 0.0;  /* models/lib/clutch.spool:185 */
+    d->a24_pid_integ = 0.0;  /* models/lib/clutch.spool:186 */
+    d->a24_pid_e_f = 0.0;  /* models/lib/clutch.spool:187 */
+    d->a24_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:188 */
+    d->ctl_ph = 0.0;  /* models/lib/shift.spool:175 */
+    d->ctl_nxt = 0.0;  /* models/lib/shift.spool:176 */
+    d->ctl_g_cur = 1.0;  /* models/lib/shift.spool:177 */
+    d->ctl_g_to = 1.0;  /* models/lib/shift.spool:178 */
+    d->ctl_t_ph = 0.0;  /* models/lib/shift.spool:179 */
+    d->ctl_T0 = 0.0;  /* models/lib/shift.spool:180 */
+    d->ctl_dw = 0.0;  /* models/lib/shift.spool:181 */
+    d->ctl_p_on = 0.0;  /* models/lib/shift.spool:182 */
+    d->ctl_p_off = 0.0;  /* models/lib/shift.spool:183 */
+    d->ctl_p_off0 = 0.0;  /* models/lib/shift.spool:184 */
+    d->ctl_p_on3 = 0.0;  /* models/lib/shift.spool:185 */
+    d->ctl_s_up = 1.0;  /* models/lib/shift.spool:186 */
+    d->ctl_k_on = 0.0;  /* models/lib/shift.spool:187 */
+    d->ctl_k_off = 0.0;  /* models/lib/shift.spool:188 */
+    d->ctl_r1 = q->ctl_p_full;  /* models/lib/shift.spool:189 */
+    d->ctl_r2 = q->ctl_p_full;  /* models/lib/shift.spool:190 */
+    d->ctl_r3 = p->ctl_p_release;  /* models/lib/shift.spool:191 */
+    d->ctl_r4 = p->ctl_p_release;  /* models/lib/shift.spool:192 */
+    d->ctl_q1 = 4.0;  /* models/lib/shift.spool:193 */
+    d->ctl_q2 = 4.0;  /* models/lib/shift.spool:194 */
+    d->ctl_q3 = 1.0;  /* models/lib/shift.spool:195 */
+    d->ctl_q4 = 1.0;  /* models/lib/shift.spool:196 */
     d->drv_integ = 0.0;  /* models/lib/powertrain.spool:132 */
     d->drv_u = 0.0;  /* models/lib/powertrain.spool:133 */
     d->sch_cmd = 1.0;  /* models/lib/shift.spool:32 */
     d->sch_g = 1.0;  /* models/lib/shift.spool:33 */
     d->sch_t_last = -1000.0;  /* models/lib/shift.spool:34 */
-    x->W_eng = 0.0;  /* models/at4.spool:112 */
-    x->W_cl = 0.0;  /* models/at4.spool:113 */
-    x->W_tc = 0.0;  /* models/at4.spool:114 */
-    x->W_rd = 0.0;  /* models/at4.spool:115 */
+    x->W_eng = 0.0;  /* models/at4.spool:116 */
+    x->W_cl = 0.0;  /* models/at4.spool:117 */
+    x->W_tc = 0.0;  /* models/at4.spool:118 */
+    x->W_rd = 0.0;  /* models/at4.spool:119 */
     d->next_sample_12 = t0 + 0.001;
     d->next_sample_13 = t0 + 0.001;
     d->next_sample_14 = t0 + 0.001;
@@ -1906,20 +1926,20 @@ void AT4_init(double t0, const AT4_inputs *u, const AT4_params *p, const AT4_der
     AT4_solve(t0, x, d, wk, u, p, q, w);
     d->when_pre_0 = (((d->c1r_locked + w->c1r_w_rel*d->c1r_dir <= 0.0) && (t >= d->c1r_t_released + p->c1r_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_1 = (((w->c1r_cap > p->c1r_cap_min) && (d->c1r_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t434 = ((double)(d->c1r_locked > 0.5));
-    d->when_pre_2 = (((t434 && (t >= p->c1r_t_check + d->c1r_t_locked)) && (fabs(w->c1r_a_tau) > w->c1r_cap + (1.0 - d->c1r_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t442 = ((double)(d->c1r_locked > 0.5));
+    d->when_pre_2 = (((t442 && (t >= p->c1r_t_check + d->c1r_t_locked)) && (fabs(w->c1r_a_tau) > w->c1r_cap + (1.0 - d->c1r_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_3 = (((d->c123_locked + w->c123_w_rel*d->c123_dir <= 0.0) && (t >= d->c123_t_released + p->c123_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_4 = (((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t510 = ((double)(d->c123_locked > 0.5));
-    d->when_pre_5 = (((t510 && (t >= p->c123_t_check + d->c123_t_locked)) && (fabs(w->c123_a_tau) > w->c123_cap + (1.0 - d->c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t518 = ((double)(d->c123_locked > 0.5));
+    d->when_pre_5 = (((t518 && (t >= p->c123_t_check + d->c123_t_locked)) && (fabs(w->c123_a_tau) > w->c123_cap + (1.0 - d->c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_6 = (((d->c34_locked + w->c34_w_rel*d->c34_dir <= 0.0) && (t >= d->c34_t_released + p->c34_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_7 = (((w->c34_cap > p->c34_cap_min) && (d->c34_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t586 = ((double)(d->c34_locked > 0.5));
-    d->when_pre_8 = (((t586 && (t >= p->c34_t_check + d->c34_t_locked)) && (fabs(w->c34_a_tau) > w->c34_cap + (1.0 - d->c34_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t594 = ((double)(d->c34_locked > 0.5));
+    d->when_pre_8 = (((t594 && (t >= p->c34_t_check + d->c34_t_locked)) && (fabs(w->c34_a_tau) > w->c34_cap + (1.0 - d->c34_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_9 = (((d->c24_locked + w->c24_w_rel*d->c24_dir <= 0.0) && (t >= d->c24_t_released + p->c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_10 = (((w->c24_cap > p->c24_cap_min) && (d->c24_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    d->when_pre_11 = (((t661 && (t >= p->c24_t_check + d->c24_t_locked)) && (fabs(w->c24_a_tau) > w->c24_cap + (1.0 - d->c24_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t669 = ((double)(d->c24_locked > 0.5));
+    d->when_pre_11 = (((t669 && (t >= p->c24_t_check + d->c24_t_locked)) && (fabs(w->c24_a_tau) > w->c24_cap + (1.0 - d->c24_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     }
 }
 
@@ -1964,7 +1984,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;
     AT4_vars wv, *w = &wv;
-    double sx[841], sw[6032];
+    double sx[841], sw[6148];
     int col, i, c, m;
     AT4_solve_core(t, x, d, wk, u, p, q, w);
     (void)i; (void)c; (void)m;
@@ -2009,8 +2029,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t3775 = 1.0/p->fd_r;
-        part[0] = t3775;
+        const double t4011 = 1.0/p->fd_r;
+        part[0] = t4011;
         for (col = 0; col < 29; col++)
             sw[145 + col] = 0
                 + part[0] * sw[116 + col];
@@ -2024,14 +2044,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3157 = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
-        const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-        const double t1403 = p->a123_piston_k_pack*t1402;
-        const double t1404 = t1402/p->a123_piston_dx_ref;
-        const double t1406 = 1.0 + (t1404*t1404);
-        part[0] = t3157*(d->rel_0 ? t1403*(1.0/p->a123_piston_dx_ref*(2.0*t1404)) + p->a123_piston_k_pack*t1406 : 0.0);
-        const double t1408 = (d->rel_0 ? t1403*t1406 : 0.0);
-        part[1] = t1408*(d->rel_1 ? 1.0/p->a123_piston_v_pack : 0.0);
+        const double t3393 = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
+        const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
+        const double t1438 = p->a123_piston_k_pack*t1437;
+        const double t1439 = t1437/p->a123_piston_dx_ref;
+        const double t1441 = 1.0 + (t1439*t1439);
+        part[0] = t3393*(d->rel_0 ? t1438*(1.0/p->a123_piston_dx_ref*(2.0*t1439)) + p->a123_piston_k_pack*t1441 : 0.0);
+        const double t1443 = (d->rel_0 ? t1438*t1441 : 0.0);
+        part[1] = t1443*(d->rel_1 ? 1.0/p->a123_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[348 + col] = 0
                 + part[0] * sx[348 + col]
@@ -2055,17 +2075,17 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t380 = tanh(w->veh_v/p->veh_v_eps);
-        part[0] = q->q_29*(1.0/p->veh_v_eps*(1.0 - (t380*t380)));
+        const double t388 = tanh(w->veh_v/p->veh_v_eps);
+        part[0] = q->q_29*(1.0/p->veh_v_eps*(1.0 - (t388*t388)));
         for (col = 0; col < 29; col++)
             sw[464 + col] = 0
                 + part[0] * sw[174 + col];
     }
     {
         double part[2];
-        const double t3070 = (d->rel_2 ? -w->veh_v : w->veh_v);
-        const double t4603 = w->veh_v*q->q_30;
-        part[0] = (t3070*q->q_30 + t4603*(d->rel_2 ? -1.0 : 1.0))/2.0;
+        const double t3306 = (d->rel_2 ? -w->veh_v : w->veh_v);
+        const double t4839 = w->veh_v*q->q_30;
+        part[0] = (t3306*q->q_30 + t4839*(d->rel_2 ? -1.0 : 1.0))/2.0;
         for (col = 0; col < 29; col++)
             sw[493 + col] = 0
                 + part[0] * sw[174 + col];
@@ -2084,11 +2104,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t398 = w->veh_brake*p->veh_F_brake_max;
-        const double t380 = tanh(w->veh_v/p->veh_v_eps);
-        const double t5536 = 1.0/p->veh_v_eps*(1.0 - (t380*t380));
-        part[0] = t398*t5536;
-        part[1] = t380*p->veh_F_brake_max;
+        const double t406 = w->veh_brake*p->veh_F_brake_max;
+        const double t388 = tanh(w->veh_v/p->veh_v_eps);
+        const double t5772 = 1.0/p->veh_v_eps*(1.0 - (t388*t388));
+        part[0] = t406*t5772;
+        part[1] = t388*p->veh_F_brake_max;
         for (col = 0; col < 29; col++)
             sw[580 + col] = 0
                 + part[0] * sw[174 + col]
@@ -2109,14 +2129,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3191 = (d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
-        const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-        const double t2094 = p->a24_piston_k_pack*t2093;
-        const double t2095 = t2093/p->a24_piston_dx_ref;
-        const double t2097 = 1.0 + (t2095*t2095);
-        part[0] = t3191*(d->rel_3 ? t2094*(1.0/p->a24_piston_dx_ref*(2.0*t2095)) + p->a24_piston_k_pack*t2097 : 0.0);
-        const double t2099 = (d->rel_3 ? t2094*t2097 : 0.0);
-        part[1] = t2099*(d->rel_4 ? 1.0/p->a24_piston_v_pack : 0.0);
+        const double t3427 = (d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
+        const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
+        const double t2177 = p->a24_piston_k_pack*t2176;
+        const double t2178 = t2176/p->a24_piston_dx_ref;
+        const double t2180 = 1.0 + (t2178*t2178);
+        part[0] = t3427*(d->rel_3 ? t2177*(1.0/p->a24_piston_dx_ref*(2.0*t2178)) + p->a24_piston_k_pack*t2180 : 0.0);
+        const double t2182 = (d->rel_3 ? t2177*t2180 : 0.0);
+        part[1] = t2182*(d->rel_4 ? 1.0/p->a24_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[638 + col] = 0
                 + part[0] * sx[638 + col]
@@ -2140,14 +2160,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3140 = (d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
-        const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-        const double t1047 = p->a1r_piston_k_pack*t1046;
-        const double t1048 = t1046/p->a1r_piston_dx_ref;
-        const double t1050 = 1.0 + (t1048*t1048);
-        part[0] = t3140*(d->rel_5 ? t1047*(1.0/p->a1r_piston_dx_ref*(2.0*t1048)) + p->a1r_piston_k_pack*t1050 : 0.0);
-        const double t1052 = (d->rel_5 ? t1047*t1050 : 0.0);
-        part[1] = t1052*(d->rel_6 ? 1.0/p->a1r_piston_v_pack : 0.0);
+        const double t3376 = (d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
+        const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
+        const double t1056 = p->a1r_piston_k_pack*t1055;
+        const double t1057 = t1055/p->a1r_piston_dx_ref;
+        const double t1059 = 1.0 + (t1057*t1057);
+        part[0] = t3376*(d->rel_5 ? t1056*(1.0/p->a1r_piston_dx_ref*(2.0*t1057)) + p->a1r_piston_k_pack*t1059 : 0.0);
+        const double t1061 = (d->rel_5 ? t1056*t1059 : 0.0);
+        part[1] = t1061*(d->rel_6 ? 1.0/p->a1r_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[812 + col] = 0
                 + part[0] * sx[203 + col]
@@ -2162,14 +2182,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3174 = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
-        const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-        const double t1749 = p->a34_piston_k_pack*t1748;
-        const double t1750 = t1748/p->a34_piston_dx_ref;
-        const double t1752 = 1.0 + (t1750*t1750);
-        part[0] = t3174*(d->rel_7 ? t1749*(1.0/p->a34_piston_dx_ref*(2.0*t1750)) + p->a34_piston_k_pack*t1752 : 0.0);
-        const double t1754 = (d->rel_7 ? t1749*t1752 : 0.0);
-        part[1] = t1754*(d->rel_8 ? 1.0/p->a34_piston_v_pack : 0.0);
+        const double t3410 = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
+        const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
+        const double t1808 = p->a34_piston_k_pack*t1807;
+        const double t1809 = t1807/p->a34_piston_dx_ref;
+        const double t1811 = 1.0 + (t1809*t1809);
+        part[0] = t3410*(d->rel_7 ? t1808*(1.0/p->a34_piston_dx_ref*(2.0*t1809)) + p->a34_piston_k_pack*t1811 : 0.0);
+        const double t1813 = (d->rel_7 ? t1808*t1811 : 0.0);
+        part[1] = t1813*(d->rel_8 ? 1.0/p->a34_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[870 + col] = 0
                 + part[0] * sx[493 + col]
@@ -2200,9 +2220,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t3066 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
-        part[0] = 1.0/t3066;
-        part[1] = -(w->tc_turbine_w*(d->rel_9 ? 1.0 : 0.0)/(t3066*t3066));
+        const double t3302 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
+        part[0] = 1.0/t3302;
+        part[1] = -(w->tc_turbine_w*(d->rel_9 ? 1.0 : 0.0)/(t3302*t3302));
         for (col = 0; col < 29; col++)
             sw[986 + col] = 0
                 + part[0] * sw[957 + col]
@@ -2210,29 +2230,29 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t223 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-        const double t229 = 3.0 - t223/p->tc_sr_blend;
-        const double t4616 = t223/q->q_35;
-        const double t4617 = (t4616*t4616);
-        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t229*(1.0/q->q_35*(2.0*t4616)) + t4617*(-(1.0/p->tc_sr_blend))));
+        const double t231 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+        const double t237 = 3.0 - t231/p->tc_sr_blend;
+        const double t4852 = t231/q->q_35;
+        const double t4853 = (t4852*t4852);
+        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t237*(1.0/q->q_35*(2.0*t4852)) + t4853*(-(1.0/p->tc_sr_blend))));
         for (col = 0; col < 29; col++)
             sw[1015 + col] = 0
                 + part[0] * sw[986 + col];
     }
     {
         double part[9];
-        const double t2784 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c);
-        const double t2794 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t);
-        part[0] = -(t2784 - t2794);
-        const double t233 = 1.0 - w->tc_lam;
-        const double t2787 = w->eng_flange_w*p->tc_a_t;
-        const double t2777 = w->eng_flange_w*p->tc_a_c;
-        part[1] = -(t233*(w->tc_turbine_w*p->tc_b_t + (t2787 + t2787)) + w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t2777 + t2777)));
-        const double t2789 = w->eng_flange_w*p->tc_b_t;
-        const double t2792 = w->tc_turbine_w*p->tc_c_t;
-        const double t2779 = w->eng_flange_w*p->tc_b_c;
-        const double t2782 = w->tc_turbine_w*p->tc_c_c;
-        part[2] = -(t233*(t2789 + (t2792 + t2792)) + w->tc_lam*(t2779 + (t2782 + t2782)));
+        const double t2940 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c);
+        const double t2950 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t);
+        part[0] = -(t2940 - t2950);
+        const double t241 = 1.0 - w->tc_lam;
+        const double t2943 = w->eng_flange_w*p->tc_a_t;
+        const double t2933 = w->eng_flange_w*p->tc_a_c;
+        part[1] = -(t241*(w->tc_turbine_w*p->tc_b_t + (t2943 + t2943)) + w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t2933 + t2933)));
+        const double t2945 = w->eng_flange_w*p->tc_b_t;
+        const double t2948 = w->tc_turbine_w*p->tc_c_t;
+        const double t2935 = w->eng_flange_w*p->tc_b_c;
+        const double t2938 = w->tc_turbine_w*p->tc_c_c;
+        part[2] = -(t241*(t2945 + (t2948 + t2948)) + w->tc_lam*(t2935 + (t2938 + t2938)));
         for (col = 0; col < 29; col++)
             sw[1044 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -2243,411 +2263,411 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         double r[145], J[25], dz[145];
         for (col = 0; col < 29; col++)
             r[0 * 29 + col] = 0;
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t4724 = d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37)))));
-        const double t4754 = (t434 ? 0.0 : t4724);
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t4731 = d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38)))));
-        const double t4732 = (t586 ? 0.0 : t4731);
-        const double t4755 = t4754 - t4732;
-        const double t4759 = p->p1_S*(-t4755)/p->p1_R - t4755;
-        const double t4762 = p->p2_S*(t4759/q->q_39)/p->p2_R;
-        const double t661 = ((double)(d->c24_locked > 0.5));
-        const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t4745 = t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-        const double t4625 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
+        const double t442 = ((double)(d->c1r_locked > 0.5));
+        const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t4960 = d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37)))));
+        const double t4990 = (t442 ? 0.0 : t4960);
+        const double t594 = ((double)(d->c34_locked > 0.5));
+        const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
+        const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t4967 = d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38)))));
+        const double t4968 = (t594 ? 0.0 : t4967);
+        const double t4991 = t4990 - t4968;
+        const double t4995 = p->p1_S*(-t4991)/p->p1_R - t4991;
+        const double t4998 = p->p2_S*(t4995/q->q_39)/p->p2_R;
+        const double t669 = ((double)(d->c24_locked > 0.5));
+        const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
+        const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+        const double t4981 = t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
+        const double t4861 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36));
         {
-            const double pr = p->p2_S*(-(t4762 + (t661 ? 0.0 : d->c24_dir*(t4745 + t4625*(d->rel_12 ? 1.0 : 0.0))))/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(t4998 + (t669 ? 0.0 : d->c24_dir*(t4981 + t4861*(d->rel_12 ? 1.0 : 0.0))))/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[638 + col];
         }
         {
-            const double pr = p->p2_S*(-(t4762 + (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)))))))))/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(t4998 + (t669 ? 0.0 : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3357*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)))))))))/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t4746 = d->c24_dir*t4745;
-        const double t4747 = (t661 ? 0.0 : t4746);
+        const double t4982 = d->c24_dir*t4981;
+        const double t4983 = (t669 ? 0.0 : t4982);
         {
-            const double pr = p->p2_S*(-(t4747 + p->p2_S*(-(-(-1.0/q->q_28/p->fd_r) - t4759)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(t4983 + p->p2_S*(-(-(-1.0/q->q_28/p->fd_r) - t4995)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t4723 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t4640 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t5675 = (t434 ? 0.0 : d->c1r_dir*(t4723 + t4640*(d->rel_14 ? 1.0 : 0.0))) - t4732;
+        const double t4959 = t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
+        const double t4876 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
+        const double t5911 = (t442 ? 0.0 : d->c1r_dir*(t4959 + t4876*(d->rel_14 ? 1.0 : 0.0))) - t4968;
         {
-            const double pr = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5675)/p->p1_R - t5675)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5911)/p->p1_R - t5911)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t5701 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)))))))) - t4732;
+        const double t5937 = (t442 ? 0.0 : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3315*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)))))))) - t4968;
         {
-            const double pr = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5701)/p->p1_R - t5701)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40 - (t434 ? -1.0/p->c1r_T_lock : 0.0);
+            const double pr = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5937)/p->p1_R - t5937)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40 - (t442 ? -1.0/p->c1r_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t4730 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t4648 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t5721 = t4754 - (t586 ? 0.0 : d->c34_dir*(t4730 + t4648*(d->rel_16 ? 1.0 : 0.0)));
+        const double t4966 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
+        const double t4884 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
+        const double t5957 = t4990 - (t594 ? 0.0 : d->c34_dir*(t4966 + t4884*(d->rel_16 ? 1.0 : 0.0)));
         {
-            const double pr = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5721)/p->p1_R - t5721)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5957)/p->p1_R - t5957)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5745 = t4754 - (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
+        const double t5981 = t4990 - (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
         {
-            const double pr = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5745)/p->p1_R - t5745)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5981)/p->p1_R - t5981)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t4725 = (t434 ? 1.0 : t4724);
-        const double t4733 = t4725 - t4732;
-        const double t4752 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t4733)/p->p1_R - t4733)/q->q_39)/p->p2_R + t4747)/p->sun2_J)/q->q_40;
-        const double t4753 = t4752 - (t434 ? 0.0 : 1.0);
-        J[0] = t4753;
-        const double t4767 = p->p2_S*(-(t4747 + t4762)/p->sun2_J)/q->q_40;
-        J[1] = t4767;
-        const double t4768 = (t586 ? 1.0 : t4731);
-        const double t4769 = t4754 - t4768;
-        const double t4781 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t4769)/p->p1_R - t4769)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        J[2] = t4781;
-        const double t4782 = (t661 ? 1.0 : t4746);
-        const double t4787 = p->p2_S*(-(t4762 + t4782)/p->sun2_J)/q->q_40;
-        J[3] = t4787;
-        const double t4799 = (p->p2_R + p->p2_S*(-(t4747 + p->p2_S*(-(q->q_42 - t4759)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-        J[4] = t4799;
+        const double t4961 = (t442 ? 1.0 : t4960);
+        const double t4969 = t4961 - t4968;
+        const double t4988 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t4969)/p->p1_R - t4969)/q->q_39)/p->p2_R + t4983)/p->sun2_J)/q->q_40;
+        const double t4989 = t4988 - (t442 ? 0.0 : 1.0);
+        J[0] = t4989;
+        const double t5003 = p->p2_S*(-(t4983 + t4998)/p->sun2_J)/q->q_40;
+        J[1] = t5003;
+        const double t5004 = (t594 ? 1.0 : t4967);
+        const double t5005 = t4990 - t5004;
+        const double t5017 = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5005)/p->p1_R - t5005)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        J[2] = t5017;
+        const double t5018 = (t669 ? 1.0 : t4982);
+        const double t5023 = p->p2_S*(-(t4998 + t5018)/p->sun2_J)/q->q_40;
+        J[3] = t5023;
+        const double t5035 = (p->p2_R + p->p2_S*(-(t4983 + p->p2_S*(-(q->q_42 - t4995)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
+        J[4] = t5035;
         for (col = 0; col < 29; col++)
             r[1 * 29 + col] = 0;
-        const double t510 = ((double)(d->c123_locked > 0.5));
-        const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t4805 = d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41)))));
-        const double t4806 = (t510 ? 0.0 : t4805);
-        const double t5720 = (t586 ? 0.0 : d->c34_dir*(t4730 + t4648*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5734 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5721)/p->p1_R - t5721)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t5759 = p->ring1_J*t5734;
-        const double t5761 = t4754 + (t5759 - t5720);
-        const double t5767 = (p->p1_S*(-t5761)/p->p1_R - t5761)/q->q_39;
+        const double t518 = ((double)(d->c123_locked > 0.5));
+        const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t5041 = d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41)))));
+        const double t5042 = (t518 ? 0.0 : t5041);
+        const double t5956 = (t594 ? 0.0 : d->c34_dir*(t4966 + t4884*(d->rel_16 ? 1.0 : 0.0)));
+        const double t5970 = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5957)/p->p1_R - t5957)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t5995 = p->ring1_J*t5970;
+        const double t5997 = t4990 + (t5995 - t5956);
+        const double t6003 = (p->p1_S*(-t5997)/p->p1_R - t5997)/q->q_39;
         {
-            const double pr = -(t4806 + t5720)/p->turbine_J - (-(p->p1_S*(-(t4754 + (t5759 + (-t5720 - (t5767 + p->p2_S*t5767/p->p2_R)))))/p->p1_R - t4806)/p->sun1_J);
+            const double pr = -(t5042 + t5956)/p->turbine_J - (-(p->p1_S*(-(t4990 + (t5995 + (-t5956 - (t6003 + p->p2_S*t6003/p->p2_R)))))/p->p1_R - t5042)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5744 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        const double t5758 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5745)/p->p1_R - t5745)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t5785 = p->ring1_J*t5758;
-        const double t5787 = t4754 + (t5785 - t5744);
-        const double t5793 = (p->p1_S*(-t5787)/p->p1_R - t5787)/q->q_39;
+        const double t5980 = (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
+        const double t5994 = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5981)/p->p1_R - t5981)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t6021 = p->ring1_J*t5994;
+        const double t6023 = t4990 + (t6021 - t5980);
+        const double t6029 = (p->p1_S*(-t6023)/p->p1_R - t6023)/q->q_39;
         {
-            const double pr = -(t4806 + t5744)/p->turbine_J - (-(p->p1_S*(-(t4754 + (t5785 + (-t5744 - (t5793 + p->p2_S*t5793/p->p2_R)))))/p->p1_R - t4806)/p->sun1_J);
+            const double pr = -(t5042 + t5980)/p->turbine_J - (-(p->p1_S*(-(t4990 + (t6021 + (-t5980 - (t6029 + p->p2_S*t6029/p->p2_R)))))/p->p1_R - t5042)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t4804 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t4675 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-        const double t5815 = (t510 ? 0.0 : d->c123_dir*(t4804 + t4675*(d->rel_18 ? 1.0 : 0.0)));
-        const double t4836 = p->ring1_J*t4767;
-        const double t4811 = -t4732;
-        const double t4838 = t4754 + (t4836 - t4732);
-        const double t4843 = (p->p1_S*(-t4838)/p->p1_R - t4838)/q->q_39;
-        const double t4845 = p->p2_S*t4843/p->p2_R;
-        const double t4852 = p->p1_S*(-(t4754 + (t4836 + (t4811 - (t4843 + t4845)))))/p->p1_R;
+        const double t5040 = t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
+        const double t4911 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41));
+        const double t6051 = (t518 ? 0.0 : d->c123_dir*(t5040 + t4911*(d->rel_18 ? 1.0 : 0.0)));
+        const double t5072 = p->ring1_J*t5003;
+        const double t5047 = -t4968;
+        const double t5074 = t4990 + (t5072 - t4968);
+        const double t5079 = (p->p1_S*(-t5074)/p->p1_R - t5074)/q->q_39;
+        const double t5081 = p->p2_S*t5079/p->p2_R;
+        const double t5088 = p->p1_S*(-(t4990 + (t5072 + (t5047 - (t5079 + t5081)))))/p->p1_R;
         {
-            const double pr = -(t4732 + t5815)/p->turbine_J - (-(t4852 - t5815)/p->sun1_J);
+            const double pr = -(t4968 + t6051)/p->turbine_J - (-(t5088 - t6051)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t5835 = (t510 ? 0.0 : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t3093*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
+        const double t6071 = (t518 ? 0.0 : d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t3329*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
         {
-            const double pr = -(t4732 + t5835)/p->turbine_J - (-(t4852 - t5835)/p->sun1_J) - (t510 ? -1.0/p->c123_T_lock : 0.0);
+            const double pr = -(t4968 + t6071)/p->turbine_J - (-(t5088 - t6071)/p->sun1_J) - (t518 ? -1.0/p->c123_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t4808 = -(t4732 + t4806);
+        const double t5044 = -(t4968 + t5042);
         {
-            const double pr = (t4808 - 1.0)/p->turbine_J - (-(t4852 - t4806)/p->sun1_J);
+            const double pr = (t5044 - 1.0)/p->turbine_J - (-(t5088 - t5042)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[1044 + col];
         }
-        const double t4809 = t4808/p->turbine_J;
-        const double t5674 = (t434 ? 0.0 : d->c1r_dir*(t4723 + t4640*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5688 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5675)/p->p1_R - t5675)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t5850 = p->ring1_J*t5688;
-        const double t5852 = t5674 + (t5850 - t4732);
-        const double t5858 = (p->p1_S*(-t5852)/p->p1_R - t5852)/q->q_39;
+        const double t5045 = t5044/p->turbine_J;
+        const double t5910 = (t442 ? 0.0 : d->c1r_dir*(t4959 + t4876*(d->rel_14 ? 1.0 : 0.0)));
+        const double t5924 = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5911)/p->p1_R - t5911)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t6086 = p->ring1_J*t5924;
+        const double t6088 = t5910 + (t6086 - t4968);
+        const double t6094 = (p->p1_S*(-t6088)/p->p1_R - t6088)/q->q_39;
         {
-            const double pr = t4809 - (-(p->p1_S*(-(t5674 + (t5850 + (t4811 - (t5858 + p->p2_S*t5858/p->p2_R)))))/p->p1_R - t4806)/p->sun1_J);
+            const double pr = t5045 - (-(p->p1_S*(-(t5910 + (t6086 + (t5047 - (t6094 + p->p2_S*t6094/p->p2_R)))))/p->p1_R - t5042)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t5700 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
-        const double t5714 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5701)/p->p1_R - t5701)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t5872 = p->ring1_J*t5714;
-        const double t5874 = t5700 + (t5872 - t4732);
-        const double t5880 = (p->p1_S*(-t5874)/p->p1_R - t5874)/q->q_39;
+        const double t5936 = (t442 ? 0.0 : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3315*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
+        const double t5950 = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5937)/p->p1_R - t5937)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t6108 = p->ring1_J*t5950;
+        const double t6110 = t5936 + (t6108 - t4968);
+        const double t6116 = (p->p1_S*(-t6110)/p->p1_R - t6110)/q->q_39;
         {
-            const double pr = t4809 - (-(p->p1_S*(-(t5700 + (t5872 + (t4811 - (t5880 + p->p2_S*t5880/p->p2_R)))))/p->p1_R - t4806)/p->sun1_J);
+            const double pr = t5045 - (-(p->p1_S*(-(t5936 + (t6108 + (t5047 - (t6116 + p->p2_S*t6116/p->p2_R)))))/p->p1_R - t5042)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t5641 = p->p2_S*(-(t4762 + (t661 ? 0.0 : d->c24_dir*(t4745 + t4625*(d->rel_12 ? 1.0 : 0.0))))/p->sun2_J)/q->q_40;
-        const double t5894 = p->ring1_J*t5641;
-        const double t5896 = t4754 + (t5894 - t4732);
-        const double t5902 = (p->p1_S*(-t5896)/p->p1_R - t5896)/q->q_39;
+        const double t5877 = p->p2_S*(-(t4998 + (t669 ? 0.0 : d->c24_dir*(t4981 + t4861*(d->rel_12 ? 1.0 : 0.0))))/p->sun2_J)/q->q_40;
+        const double t6130 = p->ring1_J*t5877;
+        const double t6132 = t4990 + (t6130 - t4968);
+        const double t6138 = (p->p1_S*(-t6132)/p->p1_R - t6132)/q->q_39;
         {
-            const double pr = t4809 - (-(p->p1_S*(-(t4754 + (t5894 + (t4811 - (t5902 + p->p2_S*t5902/p->p2_R)))))/p->p1_R - t4806)/p->sun1_J);
+            const double pr = t5045 - (-(p->p1_S*(-(t4990 + (t6130 + (t5047 - (t6138 + p->p2_S*t6138/p->p2_R)))))/p->p1_R - t5042)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t5656 = p->p2_S*(-(t4762 + (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)))))))))/p->sun2_J)/q->q_40;
-        const double t5916 = p->ring1_J*t5656;
-        const double t5918 = t4754 + (t5916 - t4732);
-        const double t5924 = (p->p1_S*(-t5918)/p->p1_R - t5918)/q->q_39;
+        const double t5892 = p->p2_S*(-(t4998 + (t669 ? 0.0 : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3357*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)))))))))/p->sun2_J)/q->q_40;
+        const double t6152 = p->ring1_J*t5892;
+        const double t6154 = t4990 + (t6152 - t4968);
+        const double t6160 = (p->p1_S*(-t6154)/p->p1_R - t6154)/q->q_39;
         {
-            const double pr = t4809 - (-(p->p1_S*(-(t4754 + (t5916 + (t4811 - (t5924 + p->p2_S*t5924/p->p2_R)))))/p->p1_R - t4806)/p->sun1_J);
+            const double pr = t5045 - (-(p->p1_S*(-(t4990 + (t6152 + (t5047 - (t6160 + p->p2_S*t6160/p->p2_R)))))/p->p1_R - t5042)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t5659 = -(-1.0/q->q_28/p->fd_r);
-        const double t5669 = p->p2_S*(-(t4747 + p->p2_S*(-(t5659 - t4759)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t5938 = p->ring1_J*t5669;
-        const double t5940 = t4754 + (t5938 - t4732);
-        const double t5947 = -(t5659 - (p->p1_S*(-t5940)/p->p1_R - t5940))/q->q_39;
+        const double t5895 = -(-1.0/q->q_28/p->fd_r);
+        const double t5905 = p->p2_S*(-(t4983 + p->p2_S*(-(t5895 - t4995)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t6174 = p->ring1_J*t5905;
+        const double t6176 = t4990 + (t6174 - t4968);
+        const double t6183 = -(t5895 - (p->p1_S*(-t6176)/p->p1_R - t6176))/q->q_39;
         {
-            const double pr = t4809 - (-(p->p1_S*(-(t4754 + (t5938 + (t4811 - (t5947 + p->p2_S*t5947/p->p2_R)))))/p->p1_R - t4806)/p->sun1_J);
+            const double pr = t5045 - (-(p->p1_S*(-(t4990 + (t6174 + (t5047 - (t6183 + p->p2_S*t6183/p->p2_R)))))/p->p1_R - t5042)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t4810 = p->ring1_J*t4752;
-        const double t4813 = t4725 + (t4810 - t4732);
-        const double t4818 = (p->p1_S*(-t4813)/p->p1_R - t4813)/q->q_39;
-        const double t4820 = p->p2_S*t4818/p->p2_R;
-        const double t4830 = -(p->p1_S*(-(t4725 + (t4810 + (t4811 - (t4818 + t4820)))))/p->p1_R - t4806)/p->sun1_J;
-        const double t4831 = t4809 - t4830;
-        J[5] = t4831;
-        const double t4832 = (t510 ? 1.0 : t4805);
-        const double t4835 = -(t4732 + t4832)/p->turbine_J;
-        const double t4855 = -(t4852 - t4832)/p->sun1_J;
-        const double t4857 = t4835 - t4855 - (t510 ? 0.0 : 1.0);
-        J[6] = t4857;
-        const double t4860 = -(t4768 + t4806)/p->turbine_J;
-        const double t4861 = p->ring1_J*t4781;
-        const double t4864 = t4754 + (t4861 - t4768);
-        const double t4869 = (p->p1_S*(-t4864)/p->p1_R - t4864)/q->q_39;
-        const double t4871 = p->p2_S*t4869/p->p2_R;
-        const double t4881 = -(p->p1_S*(-(t4754 + (t4861 + (-t4768 - (t4869 + t4871)))))/p->p1_R - t4806)/p->sun1_J;
-        const double t4882 = t4860 - t4881;
-        J[7] = t4882;
-        const double t4883 = p->ring1_J*t4787;
-        const double t4885 = t4754 + (t4883 - t4732);
-        const double t4890 = (p->p1_S*(-t4885)/p->p1_R - t4885)/q->q_39;
-        const double t4892 = p->p2_S*t4890/p->p2_R;
-        const double t4902 = -(p->p1_S*(-(t4754 + (t4883 + (t4811 - (t4890 + t4892)))))/p->p1_R - t4806)/p->sun1_J;
-        const double t4903 = t4809 - t4902;
-        J[8] = t4903;
-        const double t4904 = p->ring1_J*t4799;
-        const double t4906 = t4754 + (t4904 - t4732);
-        const double t4913 = -(q->q_42 - (p->p1_S*(-t4906)/p->p1_R - t4906))/q->q_39;
-        const double t4915 = p->p2_S*t4913/p->p2_R;
-        const double t4925 = -(p->p1_S*(-(t4754 + (t4904 + (t4811 - (t4913 + t4915)))))/p->p1_R - t4806)/p->sun1_J;
-        const double t4926 = t4809 - t4925;
-        J[9] = t4926;
+        const double t5046 = p->ring1_J*t4988;
+        const double t5049 = t4961 + (t5046 - t4968);
+        const double t5054 = (p->p1_S*(-t5049)/p->p1_R - t5049)/q->q_39;
+        const double t5056 = p->p2_S*t5054/p->p2_R;
+        const double t5066 = -(p->p1_S*(-(t4961 + (t5046 + (t5047 - (t5054 + t5056)))))/p->p1_R - t5042)/p->sun1_J;
+        const double t5067 = t5045 - t5066;
+        J[5] = t5067;
+        const double t5068 = (t518 ? 1.0 : t5041);
+        const double t5071 = -(t4968 + t5068)/p->turbine_J;
+        const double t5091 = -(t5088 - t5068)/p->sun1_J;
+        const double t5093 = t5071 - t5091 - (t518 ? 0.0 : 1.0);
+        J[6] = t5093;
+        const double t5096 = -(t5004 + t5042)/p->turbine_J;
+        const double t5097 = p->ring1_J*t5017;
+        const double t5100 = t4990 + (t5097 - t5004);
+        const double t5105 = (p->p1_S*(-t5100)/p->p1_R - t5100)/q->q_39;
+        const double t5107 = p->p2_S*t5105/p->p2_R;
+        const double t5117 = -(p->p1_S*(-(t4990 + (t5097 + (-t5004 - (t5105 + t5107)))))/p->p1_R - t5042)/p->sun1_J;
+        const double t5118 = t5096 - t5117;
+        J[7] = t5118;
+        const double t5119 = p->ring1_J*t5023;
+        const double t5121 = t4990 + (t5119 - t4968);
+        const double t5126 = (p->p1_S*(-t5121)/p->p1_R - t5121)/q->q_39;
+        const double t5128 = p->p2_S*t5126/p->p2_R;
+        const double t5138 = -(p->p1_S*(-(t4990 + (t5119 + (t5047 - (t5126 + t5128)))))/p->p1_R - t5042)/p->sun1_J;
+        const double t5139 = t5045 - t5138;
+        J[8] = t5139;
+        const double t5140 = p->ring1_J*t5035;
+        const double t5142 = t4990 + (t5140 - t4968);
+        const double t5149 = -(q->q_42 - (p->p1_S*(-t5142)/p->p1_R - t5142))/q->q_39;
+        const double t5151 = p->p2_S*t5149/p->p2_R;
+        const double t5161 = -(p->p1_S*(-(t4990 + (t5140 + (t5047 - (t5149 + t5151)))))/p->p1_R - t5042)/p->sun1_J;
+        const double t5162 = t5045 - t5161;
+        J[9] = t5162;
         for (col = 0; col < 29; col++)
             r[2 * 29 + col] = 0;
-        const double t5783 = -(t4806 + t5720)/p->turbine_J;
+        const double t6019 = -(t5042 + t5956)/p->turbine_J;
         {
-            const double pr = t5783 - t5734;
+            const double pr = t6019 - t5970;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5809 = -(t4806 + t5744)/p->turbine_J;
+        const double t6045 = -(t5042 + t5980)/p->turbine_J;
         {
-            const double pr = t5809 - t5758 - (t586 ? -1.0/p->c34_T_lock : 0.0);
+            const double pr = t6045 - t5994 - (t594 ? -1.0/p->c34_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t5822 = -(t4732 + t5815)/p->turbine_J;
+        const double t6058 = -(t4968 + t6051)/p->turbine_J;
         {
-            const double pr = t5822 - t4767;
+            const double pr = t6058 - t5003;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t5841 = -(t4732 + t5835)/p->turbine_J;
+        const double t6077 = -(t4968 + t6071)/p->turbine_J;
         {
-            const double pr = t5841 - t4767;
+            const double pr = t6077 - t5003;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t5848 = (t4808 - 1.0)/p->turbine_J;
+        const double t6084 = (t5044 - 1.0)/p->turbine_J;
         {
-            const double pr = t5848 - t4767;
+            const double pr = t6084 - t5003;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[1044 + col];
         }
         {
-            const double pr = t4809 - t5641;
+            const double pr = t5045 - t5877;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[638 + col];
         }
         {
-            const double pr = t4809 - t5656;
+            const double pr = t5045 - t5892;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[725 + col];
         }
         {
-            const double pr = t4809 - t5669;
+            const double pr = t5045 - t5905;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[609 + col];
         }
         {
-            const double pr = t4809 - t5688;
+            const double pr = t5045 - t5924;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[812 + col];
         }
         {
-            const double pr = t4809 - t5714;
+            const double pr = t5045 - t5950;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t4927 = t4809 - t4752;
-        J[10] = t4927;
-        const double t4928 = t4835 - t4767;
-        J[11] = t4928;
-        const double t4930 = t4860 - t4781 - (t586 ? 0.0 : 1.0);
-        J[12] = t4930;
-        const double t4931 = t4809 - t4787;
-        J[13] = t4931;
-        const double t4932 = t4809 - t4799;
-        J[14] = t4932;
+        const double t5163 = t5045 - t4988;
+        J[10] = t5163;
+        const double t5164 = t5071 - t5003;
+        J[11] = t5164;
+        const double t5166 = t5096 - t5017 - (t594 ? 0.0 : 1.0);
+        J[12] = t5166;
+        const double t5167 = t5045 - t5023;
+        J[13] = t5167;
+        const double t5168 = t5045 - t5035;
+        J[14] = t5168;
         for (col = 0; col < 29; col++)
             r[3 * 29 + col] = 0;
-        const double t5635 = (t661 ? 0.0 : d->c24_dir*(t4745 + t4625*(d->rel_12 ? 1.0 : 0.0)));
-        const double t5904 = p->p2_S*t5902/p->p2_R;
+        const double t5871 = (t669 ? 0.0 : d->c24_dir*(t4981 + t4861*(d->rel_12 ? 1.0 : 0.0)));
+        const double t6140 = p->p2_S*t6138/p->p2_R;
         {
-            const double pr = -(t5635 + t5904)/p->sun2_J;
+            const double pr = -(t5871 + t6140)/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t5651 = (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))));
-        const double t5926 = p->p2_S*t5924/p->p2_R;
+        const double t5887 = (t669 ? 0.0 : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3357*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))));
+        const double t6162 = p->p2_S*t6160/p->p2_R;
         {
-            const double pr = -(t5651 + t5926)/p->sun2_J - (t661 ? -1.0/p->c24_T_lock : 0.0);
+            const double pr = -(t5887 + t6162)/p->sun2_J - (t669 ? -1.0/p->c24_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t5949 = p->p2_S*t5947/p->p2_R;
+        const double t6185 = p->p2_S*t6183/p->p2_R;
         {
-            const double pr = -(t4747 + t5949)/p->sun2_J;
+            const double pr = -(t4983 + t6185)/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t5860 = p->p2_S*t5858/p->p2_R;
+        const double t6096 = p->p2_S*t6094/p->p2_R;
         {
-            const double pr = -(t4747 + t5860)/p->sun2_J;
+            const double pr = -(t4983 + t6096)/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t5882 = p->p2_S*t5880/p->p2_R;
+        const double t6118 = p->p2_S*t6116/p->p2_R;
         {
-            const double pr = -(t4747 + t5882)/p->sun2_J;
+            const double pr = -(t4983 + t6118)/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t5769 = p->p2_S*t5767/p->p2_R;
+        const double t6005 = p->p2_S*t6003/p->p2_R;
         {
-            const double pr = -(t4747 + t5769)/p->sun2_J;
+            const double pr = -(t4983 + t6005)/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5795 = p->p2_S*t5793/p->p2_R;
+        const double t6031 = p->p2_S*t6029/p->p2_R;
         {
-            const double pr = -(t4747 + t5795)/p->sun2_J;
+            const double pr = -(t4983 + t6031)/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t4935 = -(t4747 + t4820)/p->sun2_J;
-        J[15] = t4935;
-        const double t4938 = -(t4747 + t4845)/p->sun2_J;
-        J[16] = t4938;
-        const double t4941 = -(t4747 + t4871)/p->sun2_J;
-        J[17] = t4941;
-        const double t4945 = -(t4782 + t4892)/p->sun2_J - (t661 ? 0.0 : 1.0);
-        J[18] = t4945;
-        const double t4948 = -(t4747 + t4915)/p->sun2_J;
-        J[19] = t4948;
+        const double t5171 = -(t4983 + t5056)/p->sun2_J;
+        J[15] = t5171;
+        const double t5174 = -(t4983 + t5081)/p->sun2_J;
+        J[16] = t5174;
+        const double t5177 = -(t4983 + t5107)/p->sun2_J;
+        J[17] = t5177;
+        const double t5181 = -(t5018 + t5128)/p->sun2_J - (t669 ? 0.0 : 1.0);
+        J[18] = t5181;
+        const double t5184 = -(t4983 + t5151)/p->sun2_J;
+        J[19] = t5184;
         for (col = 0; col < 29; col++)
             r[4 * 29 + col] = 0;
-        const double t5914 = -(p->p1_S*(-(t4754 + (t5894 + (t4811 - (t5902 + t5904)))))/p->p1_R - t4806)/p->sun1_J;
+        const double t6150 = -(p->p1_S*(-(t4990 + (t6130 + (t5047 - (t6138 + t6140)))))/p->p1_R - t5042)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t5914 + p->p1_R*t5641);
+            const double pr = -(p->p1_S*t6150 + p->p1_R*t5877);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t5936 = -(p->p1_S*(-(t4754 + (t5916 + (t4811 - (t5924 + t5926)))))/p->p1_R - t4806)/p->sun1_J;
+        const double t6172 = -(p->p1_S*(-(t4990 + (t6152 + (t5047 - (t6160 + t6162)))))/p->p1_R - t5042)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t5936 + p->p1_R*t5656);
+            const double pr = -(p->p1_S*t6172 + p->p1_R*t5892);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t5959 = -(p->p1_S*(-(t4754 + (t5938 + (t4811 - (t5947 + t5949)))))/p->p1_R - t4806)/p->sun1_J;
+        const double t6195 = -(p->p1_S*(-(t4990 + (t6174 + (t5047 - (t6183 + t6185)))))/p->p1_R - t5042)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t5959 + p->p1_R*t5669);
+            const double pr = -(p->p1_S*t6195 + p->p1_R*t5905);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t5870 = -(p->p1_S*(-(t5674 + (t5850 + (t4811 - (t5858 + t5860)))))/p->p1_R - t4806)/p->sun1_J;
+        const double t6106 = -(p->p1_S*(-(t5910 + (t6086 + (t5047 - (t6094 + t6096)))))/p->p1_R - t5042)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t5870 + p->p1_R*t5688);
+            const double pr = -(p->p1_S*t6106 + p->p1_R*t5924);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t5892 = -(p->p1_S*(-(t5700 + (t5872 + (t4811 - (t5880 + t5882)))))/p->p1_R - t4806)/p->sun1_J;
+        const double t6128 = -(p->p1_S*(-(t5936 + (t6108 + (t5047 - (t6116 + t6118)))))/p->p1_R - t5042)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t5892 + p->p1_R*t5714);
+            const double pr = -(p->p1_S*t6128 + p->p1_R*t5950);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t5780 = -(p->p1_S*(-(t4754 + (t5759 + (-t5720 - (t5767 + t5769)))))/p->p1_R - t4806)/p->sun1_J;
+        const double t6016 = -(p->p1_S*(-(t4990 + (t5995 + (-t5956 - (t6003 + t6005)))))/p->p1_R - t5042)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t5780 + p->p1_R*t5734);
+            const double pr = -(p->p1_S*t6016 + p->p1_R*t5970);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5806 = -(p->p1_S*(-(t4754 + (t5785 + (-t5744 - (t5793 + t5795)))))/p->p1_R - t4806)/p->sun1_J;
+        const double t6042 = -(p->p1_S*(-(t4990 + (t6021 + (-t5980 - (t6029 + t6031)))))/p->p1_R - t5042)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t5806 + p->p1_R*t5758);
+            const double pr = -(p->p1_S*t6042 + p->p1_R*t5994);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t4954 = p->p1_R*t4767;
-        const double t5819 = -(t4852 - t5815)/p->sun1_J;
+        const double t5190 = p->p1_R*t5003;
+        const double t6055 = -(t5088 - t6051)/p->sun1_J;
         {
-            const double pr = -(t4954 + p->p1_S*t5819);
+            const double pr = -(t5190 + p->p1_S*t6055);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t5838 = -(t4852 - t5835)/p->sun1_J;
+        const double t6074 = -(t5088 - t6071)/p->sun1_J;
         {
-            const double pr = -(t4954 + p->p1_S*t5838);
+            const double pr = -(t5190 + p->p1_S*t6074);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t4952 = -(p->p1_S*t4830 + p->p1_R*t4752);
-        J[20] = t4952;
-        const double t4956 = -(p->p1_S*t4855 + t4954);
-        J[21] = t4956;
-        const double t4960 = -(p->p1_S*t4881 + p->p1_R*t4781);
-        J[22] = t4960;
-        const double t4964 = -(p->p1_S*t4902 + p->p1_R*t4787);
-        J[23] = t4964;
-        const double t4968 = q->q_27 - (p->p1_S*t4925 + p->p1_R*t4799);
-        J[24] = t4968;
+        const double t5188 = -(p->p1_S*t5066 + p->p1_R*t4988);
+        J[20] = t5188;
+        const double t5192 = -(p->p1_S*t5091 + t5190);
+        J[21] = t5192;
+        const double t5196 = -(p->p1_S*t5117 + p->p1_R*t5017);
+        J[22] = t5196;
+        const double t5200 = -(p->p1_S*t5138 + p->p1_R*t5023);
+        J[23] = t5200;
+        const double t5204 = q->q_27 - (p->p1_S*t5161 + p->p1_R*t5035);
+        J[24] = t5204;
             for (c = 0; c < 5; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 5; i++)
@@ -2688,84 +2708,84 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t3775 = 1.0/p->fd_r;
-        part[0] = t3775;
+        const double t4011 = 1.0/p->fd_r;
+        part[0] = t4011;
         for (col = 0; col < 29; col++)
             sw[1247 + col] = 0
                 + part[0] * sw[1218 + col];
     }
     {
         double part[2];
-        const double t5517 = 1.0/q->q_28;
-        part[0] = t5517;
+        const double t5753 = 1.0/q->q_28;
+        part[0] = t5753;
         for (col = 0; col < 29; col++)
             sw[1276 + col] = 0
                 + part[0] * sw[1247 + col];
     }
     {
         double part[44];
-        const double t661 = ((double)(d->c24_locked > 0.5));
-        const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t4745 = t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-        const double t4746 = d->c24_dir*t4745;
-        const double t4747 = (t661 ? 0.0 : t4746);
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t4723 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t4724 = d->c1r_dir*t4723;
-        const double t4754 = (t434 ? 0.0 : t4724);
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t4730 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t4731 = d->c34_dir*t4730;
-        const double t4732 = (t586 ? 0.0 : t4731);
-        const double t4755 = t4754 - t4732;
-        const double t4759 = p->p1_S*(-t4755)/p->p1_R - t4755;
-        part[0] = (p->p2_R + p->p2_S*(-(t4747 + p->p2_S*(-(p->out_J - t4759)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-        const double t4762 = p->p2_S*(t4759/q->q_39)/p->p2_R;
-        const double t4782 = (t661 ? 1.0 : t4746);
-        const double t4787 = p->p2_S*(-(t4762 + t4782)/p->sun2_J)/q->q_40;
-        part[1] = t4787;
-        const double t4625 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
-        const double t5635 = (t661 ? 0.0 : d->c24_dir*(t4745 + t4625*(d->rel_12 ? 1.0 : 0.0)));
-        const double t5641 = p->p2_S*(-(t4762 + t5635)/p->sun2_J)/q->q_40;
-        part[2] = t5641;
-        const double t5651 = (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))));
-        const double t5656 = p->p2_S*(-(t4762 + t5651)/p->sun2_J)/q->q_40;
-        part[3] = t5656;
-        const double t5659 = -(-1.0/q->q_28/p->fd_r);
-        const double t5669 = p->p2_S*(-(t4747 + p->p2_S*(-(t5659 - t4759)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[4] = t5669;
-        part[5] = p->p2_S*(-(t4747 + p->p2_S*(-(-(-p->veh_M/q->q_28/p->fd_r) - t4759)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t4725 = (t434 ? 1.0 : t4724);
-        const double t4733 = t4725 - t4732;
-        const double t4752 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t4733)/p->p1_R - t4733)/q->q_39)/p->p2_R + t4747)/p->sun2_J)/q->q_40;
-        part[6] = t4752;
-        const double t4640 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t5674 = (t434 ? 0.0 : d->c1r_dir*(t4723 + t4640*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5675 = t5674 - t4732;
-        const double t5688 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5675)/p->p1_R - t5675)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[7] = t5688;
-        const double t5700 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
-        const double t5701 = t5700 - t4732;
-        const double t5714 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5701)/p->p1_R - t5701)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[8] = t5714;
-        const double t4768 = (t586 ? 1.0 : t4731);
-        const double t4769 = t4754 - t4768;
-        const double t4781 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t4769)/p->p1_R - t4769)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[9] = t4781;
-        const double t4648 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t5720 = (t586 ? 0.0 : d->c34_dir*(t4730 + t4648*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5721 = t4754 - t5720;
-        const double t5734 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5721)/p->p1_R - t5721)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[10] = t5734;
-        const double t5744 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        const double t5745 = t4754 - t5744;
-        const double t5758 = p->p2_S*(-(t4747 + p->p2_S*((p->p1_S*(-t5745)/p->p1_R - t5745)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[11] = t5758;
+        const double t669 = ((double)(d->c24_locked > 0.5));
+        const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
+        const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+        const double t4981 = t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
+        const double t4982 = d->c24_dir*t4981;
+        const double t4983 = (t669 ? 0.0 : t4982);
+        const double t442 = ((double)(d->c1r_locked > 0.5));
+        const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t4959 = t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
+        const double t4960 = d->c1r_dir*t4959;
+        const double t4990 = (t442 ? 0.0 : t4960);
+        const double t594 = ((double)(d->c34_locked > 0.5));
+        const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
+        const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t4966 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
+        const double t4967 = d->c34_dir*t4966;
+        const double t4968 = (t594 ? 0.0 : t4967);
+        const double t4991 = t4990 - t4968;
+        const double t4995 = p->p1_S*(-t4991)/p->p1_R - t4991;
+        part[0] = (p->p2_R + p->p2_S*(-(t4983 + p->p2_S*(-(p->out_J - t4995)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
+        const double t4998 = p->p2_S*(t4995/q->q_39)/p->p2_R;
+        const double t5018 = (t669 ? 1.0 : t4982);
+        const double t5023 = p->p2_S*(-(t4998 + t5018)/p->sun2_J)/q->q_40;
+        part[1] = t5023;
+        const double t4861 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36));
+        const double t5871 = (t669 ? 0.0 : d->c24_dir*(t4981 + t4861*(d->rel_12 ? 1.0 : 0.0)));
+        const double t5877 = p->p2_S*(-(t4998 + t5871)/p->sun2_J)/q->q_40;
+        part[2] = t5877;
+        const double t5887 = (t669 ? 0.0 : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3357*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))));
+        const double t5892 = p->p2_S*(-(t4998 + t5887)/p->sun2_J)/q->q_40;
+        part[3] = t5892;
+        const double t5895 = -(-1.0/q->q_28/p->fd_r);
+        const double t5905 = p->p2_S*(-(t4983 + p->p2_S*(-(t5895 - t4995)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[4] = t5905;
+        part[5] = p->p2_S*(-(t4983 + p->p2_S*(-(-(-p->veh_M/q->q_28/p->fd_r) - t4995)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t4961 = (t442 ? 1.0 : t4960);
+        const double t4969 = t4961 - t4968;
+        const double t4988 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t4969)/p->p1_R - t4969)/q->q_39)/p->p2_R + t4983)/p->sun2_J)/q->q_40;
+        part[6] = t4988;
+        const double t4876 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
+        const double t5910 = (t442 ? 0.0 : d->c1r_dir*(t4959 + t4876*(d->rel_14 ? 1.0 : 0.0)));
+        const double t5911 = t5910 - t4968;
+        const double t5924 = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5911)/p->p1_R - t5911)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[7] = t5924;
+        const double t5936 = (t442 ? 0.0 : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3315*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
+        const double t5937 = t5936 - t4968;
+        const double t5950 = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5937)/p->p1_R - t5937)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[8] = t5950;
+        const double t5004 = (t594 ? 1.0 : t4967);
+        const double t5005 = t4990 - t5004;
+        const double t5017 = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5005)/p->p1_R - t5005)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[9] = t5017;
+        const double t4884 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
+        const double t5956 = (t594 ? 0.0 : d->c34_dir*(t4966 + t4884*(d->rel_16 ? 1.0 : 0.0)));
+        const double t5957 = t4990 - t5956;
+        const double t5970 = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5957)/p->p1_R - t5957)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[10] = t5970;
+        const double t5980 = (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
+        const double t5981 = t4990 - t5980;
+        const double t5994 = p->p2_S*(-(t4983 + p->p2_S*((p->p1_S*(-t5981)/p->p1_R - t5981)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[11] = t5994;
         for (col = 0; col < 29; col++)
             sw[1305 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -2783,55 +2803,55 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[32];
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t4723 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t4724 = d->c1r_dir*t4723;
-        const double t4754 = (t434 ? 0.0 : t4724);
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t4730 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t4731 = d->c34_dir*t4730;
-        const double t4732 = (t586 ? 0.0 : t4731);
-        const double t4755 = t4754 - t4732;
-        const double t4759 = p->p1_S*(-t4755)/p->p1_R - t4755;
-        const double t6034 = -(p->out_J - t4759)/q->q_39;
-        part[0] = t6034;
-        const double t5659 = -(-1.0/q->q_28/p->fd_r);
-        const double t5662 = -(t5659 - t4759)/q->q_39;
-        part[1] = t5662;
-        const double t6049 = -(-(-p->veh_M/q->q_28/p->fd_r) - t4759)/q->q_39;
-        part[2] = t6049;
-        const double t4725 = (t434 ? 1.0 : t4724);
-        const double t4733 = t4725 - t4732;
-        const double t4738 = (p->p1_S*(-t4733)/p->p1_R - t4733)/q->q_39;
-        part[3] = t4738;
-        const double t4640 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t5674 = (t434 ? 0.0 : d->c1r_dir*(t4723 + t4640*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5675 = t5674 - t4732;
-        const double t5681 = (p->p1_S*(-t5675)/p->p1_R - t5675)/q->q_39;
-        part[4] = t5681;
-        const double t5700 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
-        const double t5701 = t5700 - t4732;
-        const double t5707 = (p->p1_S*(-t5701)/p->p1_R - t5701)/q->q_39;
-        part[5] = t5707;
-        const double t6060 = t4754 + (p->ring1_J - t4732);
-        part[6] = (p->p1_S*(-t6060)/p->p1_R - t6060)/q->q_39;
-        const double t4768 = (t586 ? 1.0 : t4731);
-        const double t4769 = t4754 - t4768;
-        const double t4774 = (p->p1_S*(-t4769)/p->p1_R - t4769)/q->q_39;
-        part[7] = t4774;
-        const double t4648 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t5720 = (t586 ? 0.0 : d->c34_dir*(t4730 + t4648*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5721 = t4754 - t5720;
-        const double t5727 = (p->p1_S*(-t5721)/p->p1_R - t5721)/q->q_39;
-        part[8] = t5727;
-        const double t5744 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        const double t5745 = t4754 - t5744;
-        const double t5751 = (p->p1_S*(-t5745)/p->p1_R - t5745)/q->q_39;
-        part[9] = t5751;
+        const double t442 = ((double)(d->c1r_locked > 0.5));
+        const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t4959 = t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
+        const double t4960 = d->c1r_dir*t4959;
+        const double t4990 = (t442 ? 0.0 : t4960);
+        const double t594 = ((double)(d->c34_locked > 0.5));
+        const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
+        const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t4966 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
+        const double t4967 = d->c34_dir*t4966;
+        const double t4968 = (t594 ? 0.0 : t4967);
+        const double t4991 = t4990 - t4968;
+        const double t4995 = p->p1_S*(-t4991)/p->p1_R - t4991;
+        const double t6270 = -(p->out_J - t4995)/q->q_39;
+        part[0] = t6270;
+        const double t5895 = -(-1.0/q->q_28/p->fd_r);
+        const double t5898 = -(t5895 - t4995)/q->q_39;
+        part[1] = t5898;
+        const double t6285 = -(-(-p->veh_M/q->q_28/p->fd_r) - t4995)/q->q_39;
+        part[2] = t6285;
+        const double t4961 = (t442 ? 1.0 : t4960);
+        const double t4969 = t4961 - t4968;
+        const double t4974 = (p->p1_S*(-t4969)/p->p1_R - t4969)/q->q_39;
+        part[3] = t4974;
+        const double t4876 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
+        const double t5910 = (t442 ? 0.0 : d->c1r_dir*(t4959 + t4876*(d->rel_14 ? 1.0 : 0.0)));
+        const double t5911 = t5910 - t4968;
+        const double t5917 = (p->p1_S*(-t5911)/p->p1_R - t5911)/q->q_39;
+        part[4] = t5917;
+        const double t5936 = (t442 ? 0.0 : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3315*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
+        const double t5937 = t5936 - t4968;
+        const double t5943 = (p->p1_S*(-t5937)/p->p1_R - t5937)/q->q_39;
+        part[5] = t5943;
+        const double t6296 = t4990 + (p->ring1_J - t4968);
+        part[6] = (p->p1_S*(-t6296)/p->p1_R - t6296)/q->q_39;
+        const double t5004 = (t594 ? 1.0 : t4967);
+        const double t5005 = t4990 - t5004;
+        const double t5010 = (p->p1_S*(-t5005)/p->p1_R - t5005)/q->q_39;
+        part[7] = t5010;
+        const double t4884 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
+        const double t5956 = (t594 ? 0.0 : d->c34_dir*(t4966 + t4884*(d->rel_16 ? 1.0 : 0.0)));
+        const double t5957 = t4990 - t5956;
+        const double t5963 = (p->p1_S*(-t5957)/p->p1_R - t5957)/q->q_39;
+        part[8] = t5963;
+        const double t5980 = (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
+        const double t5981 = t4990 - t5980;
+        const double t5987 = (p->p1_S*(-t5981)/p->p1_R - t5981)/q->q_39;
+        part[9] = t5987;
         for (col = 0; col < 29; col++)
             sw[1334 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -2847,50 +2867,50 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[25];
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t4723 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t4724 = d->c1r_dir*t4723;
-        const double t4725 = (t434 ? 1.0 : t4724);
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t4730 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t4731 = d->c34_dir*t4730;
-        const double t4732 = (t586 ? 0.0 : t4731);
-        const double t4733 = t4725 - t4732;
-        const double t4734 = -t4733;
-        part[0] = t4734;
-        const double t4640 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t5674 = (t434 ? 0.0 : d->c1r_dir*(t4723 + t4640*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5675 = t5674 - t4732;
-        const double t5676 = -t5675;
-        part[1] = t5676;
-        const double t5700 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
-        const double t5701 = t5700 - t4732;
-        const double t5702 = -t5701;
-        part[2] = t5702;
-        const double t4754 = (t434 ? 0.0 : t4724);
-        const double t6060 = t4754 + (p->ring1_J - t4732);
-        const double t6061 = -t6060;
-        part[3] = t6061;
-        const double t4768 = (t586 ? 1.0 : t4731);
-        const double t4769 = t4754 - t4768;
-        const double t4770 = -t4769;
-        part[4] = t4770;
-        const double t4648 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t5720 = (t586 ? 0.0 : d->c34_dir*(t4730 + t4648*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5721 = t4754 - t5720;
-        const double t5722 = -t5721;
-        part[5] = t5722;
-        const double t5744 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        const double t5745 = t4754 - t5744;
-        const double t5746 = -t5745;
-        part[6] = t5746;
-        const double t4811 = -t4732;
-        const double t3407 = 1.0 + p->p2_S/p->p2_R;
-        part[7] = -(t4754 + (t4811 - t3407));
+        const double t442 = ((double)(d->c1r_locked > 0.5));
+        const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t4959 = t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
+        const double t4960 = d->c1r_dir*t4959;
+        const double t4961 = (t442 ? 1.0 : t4960);
+        const double t594 = ((double)(d->c34_locked > 0.5));
+        const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
+        const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t4966 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
+        const double t4967 = d->c34_dir*t4966;
+        const double t4968 = (t594 ? 0.0 : t4967);
+        const double t4969 = t4961 - t4968;
+        const double t4970 = -t4969;
+        part[0] = t4970;
+        const double t4876 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
+        const double t5910 = (t442 ? 0.0 : d->c1r_dir*(t4959 + t4876*(d->rel_14 ? 1.0 : 0.0)));
+        const double t5911 = t5910 - t4968;
+        const double t5912 = -t5911;
+        part[1] = t5912;
+        const double t5936 = (t442 ? 0.0 : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3315*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
+        const double t5937 = t5936 - t4968;
+        const double t5938 = -t5937;
+        part[2] = t5938;
+        const double t4990 = (t442 ? 0.0 : t4960);
+        const double t6296 = t4990 + (p->ring1_J - t4968);
+        const double t6297 = -t6296;
+        part[3] = t6297;
+        const double t5004 = (t594 ? 1.0 : t4967);
+        const double t5005 = t4990 - t5004;
+        const double t5006 = -t5005;
+        part[4] = t5006;
+        const double t4884 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
+        const double t5956 = (t594 ? 0.0 : d->c34_dir*(t4966 + t4884*(d->rel_16 ? 1.0 : 0.0)));
+        const double t5957 = t4990 - t5956;
+        const double t5958 = -t5957;
+        part[5] = t5958;
+        const double t5980 = (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
+        const double t5981 = t4990 - t5980;
+        const double t5982 = -t5981;
+        part[6] = t5982;
+        const double t5047 = -t4968;
+        const double t3643 = 1.0 + p->p2_S/p->p2_R;
+        part[7] = -(t4990 + (t5047 - t3643));
         for (col = 0; col < 29; col++)
             sw[1392 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -2904,20 +2924,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[13];
-        const double t510 = ((double)(d->c123_locked > 0.5));
-        const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t4804 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t4805 = d->c123_dir*t4804;
-        const double t4806 = (t510 ? 0.0 : t4805);
-        part[0] = -(p->p1_S/p->p1_R - t4806);
-        const double t4832 = (t510 ? 1.0 : t4805);
-        part[1] = t4832;
-        const double t4675 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-        const double t5815 = (t510 ? 0.0 : d->c123_dir*(t4804 + t4675*(d->rel_18 ? 1.0 : 0.0)));
-        part[2] = t5815;
-        const double t5835 = (t510 ? 0.0 : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t3093*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
-        part[3] = t5835;
+        const double t518 = ((double)(d->c123_locked > 0.5));
+        const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t5040 = t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
+        const double t5041 = d->c123_dir*t5040;
+        const double t5042 = (t518 ? 0.0 : t5041);
+        part[0] = -(p->p1_S/p->p1_R - t5042);
+        const double t5068 = (t518 ? 1.0 : t5041);
+        part[1] = t5068;
+        const double t4911 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41));
+        const double t6051 = (t518 ? 0.0 : d->c123_dir*(t5040 + t4911*(d->rel_18 ? 1.0 : 0.0)));
+        part[2] = t6051;
+        const double t6071 = (t518 ? 0.0 : d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t3329*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
+        part[3] = t6071;
         for (col = 0; col < 29; col++)
             sw[1421 + col] = 0
                 + part[0] * sw[1392 + col]
@@ -2927,38 +2947,38 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[20];
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t4730 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t4731 = d->c34_dir*t4730;
-        const double t4768 = (t586 ? 1.0 : t4731);
-        const double t510 = ((double)(d->c123_locked > 0.5));
-        const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t4804 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t4805 = d->c123_dir*t4804;
-        const double t4806 = (t510 ? 0.0 : t4805);
-        const double t4859 = -(t4768 + t4806);
-        part[0] = t4859;
-        const double t4648 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t5720 = (t586 ? 0.0 : d->c34_dir*(t4730 + t4648*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5782 = -(t4806 + t5720);
-        part[1] = t5782;
-        const double t5744 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        const double t5808 = -(t4806 + t5744);
-        part[2] = t5808;
-        const double t4732 = (t586 ? 0.0 : t4731);
-        const double t4832 = (t510 ? 1.0 : t4805);
-        const double t4834 = -(t4732 + t4832);
-        part[3] = t4834;
-        const double t4675 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-        const double t5815 = (t510 ? 0.0 : d->c123_dir*(t4804 + t4675*(d->rel_18 ? 1.0 : 0.0)));
-        const double t5821 = -(t4732 + t5815);
-        part[4] = t5821;
-        const double t5835 = (t510 ? 0.0 : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t3093*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
-        const double t5840 = -(t4732 + t5835);
-        part[5] = t5840;
+        const double t594 = ((double)(d->c34_locked > 0.5));
+        const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
+        const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t4966 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
+        const double t4967 = d->c34_dir*t4966;
+        const double t5004 = (t594 ? 1.0 : t4967);
+        const double t518 = ((double)(d->c123_locked > 0.5));
+        const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t5040 = t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
+        const double t5041 = d->c123_dir*t5040;
+        const double t5042 = (t518 ? 0.0 : t5041);
+        const double t5095 = -(t5004 + t5042);
+        part[0] = t5095;
+        const double t4884 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
+        const double t5956 = (t594 ? 0.0 : d->c34_dir*(t4966 + t4884*(d->rel_16 ? 1.0 : 0.0)));
+        const double t6018 = -(t5042 + t5956);
+        part[1] = t6018;
+        const double t5980 = (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
+        const double t6044 = -(t5042 + t5980);
+        part[2] = t6044;
+        const double t4968 = (t594 ? 0.0 : t4967);
+        const double t5068 = (t518 ? 1.0 : t5041);
+        const double t5070 = -(t4968 + t5068);
+        part[3] = t5070;
+        const double t4911 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41));
+        const double t6051 = (t518 ? 0.0 : d->c123_dir*(t5040 + t4911*(d->rel_18 ? 1.0 : 0.0)));
+        const double t6057 = -(t4968 + t6051);
+        part[4] = t6057;
+        const double t6071 = (t518 ? 0.0 : d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t3329*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
+        const double t6076 = -(t4968 + t6071);
+        part[5] = t6076;
         for (col = 0; col < 29; col++)
             sw[1450 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -2993,18 +3013,18 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t661 = ((double)(d->c24_locked > 0.5));
-        const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t4745 = t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-        const double t4746 = d->c24_dir*t4745;
-        const double t4782 = (t661 ? 1.0 : t4746);
-        part[0] = t4782;
-        const double t4625 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
-        const double t5635 = (t661 ? 0.0 : d->c24_dir*(t4745 + t4625*(d->rel_12 ? 1.0 : 0.0)));
-        part[1] = t5635;
-        const double t5651 = (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))));
-        part[2] = t5651;
+        const double t669 = ((double)(d->c24_locked > 0.5));
+        const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
+        const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+        const double t4981 = t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
+        const double t4982 = d->c24_dir*t4981;
+        const double t5018 = (t669 ? 1.0 : t4982);
+        part[0] = t5018;
+        const double t4861 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36));
+        const double t5871 = (t669 ? 0.0 : d->c24_dir*(t4981 + t4861*(d->rel_12 ? 1.0 : 0.0)));
+        part[1] = t5871;
+        const double t5887 = (t669 ? 0.0 : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(-(q->q_36*(t3357*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu))))))));
+        part[2] = t5887;
         for (col = 0; col < 29; col++)
             sw[2059 + col] = 0
                 + part[0] * sw[1189 + col]
@@ -3013,18 +3033,18 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t4730 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t4731 = d->c34_dir*t4730;
-        const double t4768 = (t586 ? 1.0 : t4731);
-        part[0] = t4768;
-        const double t4648 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t5720 = (t586 ? 0.0 : d->c34_dir*(t4730 + t4648*(d->rel_16 ? 1.0 : 0.0)));
-        part[1] = t5720;
-        const double t5744 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
-        part[2] = t5744;
+        const double t594 = ((double)(d->c34_locked > 0.5));
+        const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
+        const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t4966 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
+        const double t4967 = d->c34_dir*t4966;
+        const double t5004 = (t594 ? 1.0 : t4967);
+        part[0] = t5004;
+        const double t4884 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
+        const double t5956 = (t594 ? 0.0 : d->c34_dir*(t4966 + t4884*(d->rel_16 ? 1.0 : 0.0)));
+        part[1] = t5956;
+        const double t5980 = (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(q->q_38*(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu))))))));
+        part[2] = t5980;
         for (col = 0; col < 29; col++)
             sw[2088 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3033,18 +3053,18 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t510 = ((double)(d->c123_locked > 0.5));
-        const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t4804 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t4805 = d->c123_dir*t4804;
-        const double t4832 = (t510 ? 1.0 : t4805);
-        part[0] = t4832;
-        const double t4675 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-        const double t5815 = (t510 ? 0.0 : d->c123_dir*(t4804 + t4675*(d->rel_18 ? 1.0 : 0.0)));
-        part[1] = t5815;
-        const double t5835 = (t510 ? 0.0 : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t3093*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
-        part[2] = t5835;
+        const double t518 = ((double)(d->c123_locked > 0.5));
+        const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t5040 = t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
+        const double t5041 = d->c123_dir*t5040;
+        const double t5068 = (t518 ? 1.0 : t5041);
+        part[0] = t5068;
+        const double t4911 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41));
+        const double t6051 = (t518 ? 0.0 : d->c123_dir*(t5040 + t4911*(d->rel_18 ? 1.0 : 0.0)));
+        part[1] = t6051;
+        const double t6071 = (t518 ? 0.0 : d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(-(q->q_41*(t3329*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu))))))));
+        part[2] = t6071;
         for (col = 0; col < 29; col++)
             sw[2117 + col] = 0
                 + part[0] * sw[1131 + col]
@@ -3053,18 +3073,18 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t4723 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t4724 = d->c1r_dir*t4723;
-        const double t4725 = (t434 ? 1.0 : t4724);
-        part[0] = t4725;
-        const double t4640 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t5674 = (t434 ? 0.0 : d->c1r_dir*(t4723 + t4640*(d->rel_14 ? 1.0 : 0.0)));
-        part[1] = t5674;
-        const double t5700 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
-        part[2] = t5700;
+        const double t442 = ((double)(d->c1r_locked > 0.5));
+        const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t4959 = t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
+        const double t4960 = d->c1r_dir*t4959;
+        const double t4961 = (t442 ? 1.0 : t4960);
+        part[0] = t4961;
+        const double t4876 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
+        const double t5910 = (t442 ? 0.0 : d->c1r_dir*(t4959 + t4876*(d->rel_14 ? 1.0 : 0.0)));
+        part[1] = t5910;
+        const double t5936 = (t442 ? 0.0 : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(q->q_37*(t3315*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu))))))));
+        part[2] = t5936;
         for (col = 0; col < 29; col++)
             sw[2146 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3100,8 +3120,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t181 = w->eng_T_max - p->eng_T_idle;
-        part[0] = t181;
+        const double t189 = w->eng_T_max - p->eng_T_idle;
+        part[0] = t189;
         part[1] = w->eng_throttle;
         for (col = 0; col < 29; col++)
             sw[2900 + col] = 0
@@ -3117,8 +3137,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t134 = w->eng_T_e - w->eng_T_f;
-        part[0] = t134;
+        const double t142 = w->eng_T_e - w->eng_T_f;
+        part[0] = t142;
         part[1] = x->eng_w;
         part[2] = -x->eng_w;
         for (col = 0; col < 29; col++)
@@ -3150,20 +3170,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2777 = w->eng_flange_w*p->tc_a_c;
-        const double t2779 = w->eng_flange_w*p->tc_b_c;
-        const double t2782 = w->tc_turbine_w*p->tc_c_c;
-        const double t2784 = w->eng_flange_w*t2777 + w->tc_turbine_w*t2779 + w->tc_turbine_w*t2782;
-        const double t2775 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p);
-        part[0] = -(t2784 - t2775);
-        const double t5618 = w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t2777 + t2777));
-        const double t233 = 1.0 - w->tc_lam;
-        const double t2768 = w->eng_flange_w*p->tc_a_p;
-        part[1] = -(t5618 + t233*(w->tc_turbine_w*p->tc_b_p + (t2768 + t2768)));
-        const double t5626 = w->tc_lam*(t2779 + (t2782 + t2782));
-        const double t2770 = w->eng_flange_w*p->tc_b_p;
-        const double t2773 = w->tc_turbine_w*p->tc_c_p;
-        part[2] = -(t5626 + t233*(t2770 + (t2773 + t2773)));
+        const double t2933 = w->eng_flange_w*p->tc_a_c;
+        const double t2935 = w->eng_flange_w*p->tc_b_c;
+        const double t2938 = w->tc_turbine_w*p->tc_c_c;
+        const double t2940 = w->eng_flange_w*t2933 + w->tc_turbine_w*t2935 + w->tc_turbine_w*t2938;
+        const double t2931 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p);
+        part[0] = -(t2940 - t2931);
+        const double t5854 = w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t2933 + t2933));
+        const double t241 = 1.0 - w->tc_lam;
+        const double t2924 = w->eng_flange_w*p->tc_a_p;
+        part[1] = -(t5854 + t241*(w->tc_turbine_w*p->tc_b_p + (t2924 + t2924)));
+        const double t5862 = w->tc_lam*(t2935 + (t2938 + t2938));
+        const double t2926 = w->eng_flange_w*p->tc_b_p;
+        const double t2929 = w->tc_turbine_w*p->tc_c_p;
+        part[2] = -(t5862 + t241*(t2926 + (t2929 + t2929)));
         for (col = 0; col < 29; col++)
             sw[3016 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -3196,8 +3216,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         double part[4];
         part[0] = 1.0/p->eng_J;
         part[1] = -1.0/p->eng_J;
-        const double t6098 = 1.0/p->eng_J;
-        part[2] = t6098;
+        const double t6334 = 1.0/p->eng_J;
+        part[2] = t6334;
         for (col = 0; col < 29; col++)
             sw[3103 + col] = 0
                 + part[0] * sw[2900 + col]
@@ -3206,32 +3226,32 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t5670 = (d->rel_14 ? 1.0 : 0.0);
-        part[0] = q->q_44*t5670;
+        const double t5906 = (d->rel_14 ? 1.0 : 0.0);
+        part[0] = q->q_44*t5906;
         for (col = 0; col < 29; col++)
             sw[3219 + col] = 0
                 + part[0] * sw[812 + col];
     }
     {
         double part[2];
-        const double t5811 = (d->rel_18 ? 1.0 : 0.0);
-        part[0] = q->q_45*t5811;
+        const double t6047 = (d->rel_18 ? 1.0 : 0.0);
+        part[0] = q->q_45*t6047;
         for (col = 0; col < 29; col++)
             sw[3248 + col] = 0
                 + part[0] * sw[348 + col];
     }
     {
         double part[2];
-        const double t5716 = (d->rel_16 ? 1.0 : 0.0);
-        part[0] = q->q_46*t5716;
+        const double t5952 = (d->rel_16 ? 1.0 : 0.0);
+        part[0] = q->q_46*t5952;
         for (col = 0; col < 29; col++)
             sw[3277 + col] = 0
                 + part[0] * sw[870 + col];
     }
     {
         double part[2];
-        const double t5631 = (d->rel_12 ? 1.0 : 0.0);
-        part[0] = q->q_47*t5631;
+        const double t5867 = (d->rel_12 ? 1.0 : 0.0);
+        part[0] = q->q_47*t5867;
         for (col = 0; col < 29; col++)
             sw[3306 + col] = 0
                 + part[0] * sw[638 + col];
@@ -3295,20 +3315,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2821 = w->line_pump_out_p - w->a1r_p;
-        const double t5015 = 3.14159265358979*x->a1r_prv_L*q->q_50;
-        const double t5018 = x->a1r_prv_L*q->q_50*q->q_51;
-        const double t5019 = q->a1r_prv_d - t5018;
-        const double t5028 = sqrt(sqrt(t2821*t2821 + q->q_53));
-        part[0] = (d->rel_21 ? t2821*(q->q_52*(p->a1r_prv_Cd*(t5015*(-(q->q_50*q->q_51)) + t5019*(3.14159265358979*q->q_50))))/t5028 : 0.0);
-        const double t5023 = p->a1r_prv_Cd*(t5015*t5019)*q->q_52;
-        const double t5024 = t2821*t5023;
-        const double t5027 = sqrt(t2821*t2821 + q->q_53);
-        part[1] = (d->rel_21 ? t5023/t5028 - t5024*((t2821 + t2821)/(2.0*t5027)/(2.0*t5028))/(t5028*t5028) : 0.0);
-        const double t6114 = 2.0*t5027;
-        const double t6115 = 2.0*t5028;
-        const double t6116 = (t5028*t5028);
-        part[2] = (d->rel_21 ? -t5023/t5028 - t5024*((-t2821 - t2821)/t6114/t6115)/t6116 : 0.0);
+        const double t2977 = w->line_pump_out_p - w->a1r_p;
+        const double t5251 = 3.14159265358979*x->a1r_prv_L*q->q_50;
+        const double t5254 = x->a1r_prv_L*q->q_50*q->q_51;
+        const double t5255 = q->a1r_prv_d - t5254;
+        const double t5264 = sqrt(sqrt(t2977*t2977 + q->q_53));
+        part[0] = (d->rel_21 ? t2977*(q->q_52*(p->a1r_prv_Cd*(t5251*(-(q->q_50*q->q_51)) + t5255*(3.14159265358979*q->q_50))))/t5264 : 0.0);
+        const double t5259 = p->a1r_prv_Cd*(t5251*t5255)*q->q_52;
+        const double t5260 = t2977*t5259;
+        const double t5263 = sqrt(t2977*t2977 + q->q_53);
+        part[1] = (d->rel_21 ? t5259/t5264 - t5260*((t2977 + t2977)/(2.0*t5263)/(2.0*t5264))/(t5264*t5264) : 0.0);
+        const double t6350 = 2.0*t5263;
+        const double t6351 = 2.0*t5264;
+        const double t6352 = (t5264*t5264);
+        part[2] = (d->rel_21 ? -t5259/t5264 - t5260*((-t2977 - t2977)/t6350/t6351)/t6352 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3683 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3317,8 +3337,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t2867 = w->a123_w_drum*p->a123_head_rho;
-        part[0] = p->a123_head_A*(t2867 + t2867)/12.566370614359172;
+        const double t3023 = w->a123_w_drum*p->a123_head_rho;
+        part[0] = p->a123_head_A*(t3023 + t3023)/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3712 + col] = 0
                 + part[0] * sw[2639 + col];
@@ -3341,20 +3361,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2850 = w->line_pump_out_p - w->a123_p;
-        const double t5032 = 3.14159265358979*x->a123_prv_L*q->q_54;
-        const double t5035 = x->a123_prv_L*q->q_54*q->q_55;
-        const double t5036 = q->a123_prv_d - t5035;
-        const double t5045 = sqrt(sqrt(t2850*t2850 + q->q_57));
-        part[0] = (d->rel_22 ? t2850*(q->q_56*(p->a123_prv_Cd*(t5032*(-(q->q_54*q->q_55)) + t5036*(3.14159265358979*q->q_54))))/t5045 : 0.0);
-        const double t5040 = p->a123_prv_Cd*(t5032*t5036)*q->q_56;
-        const double t5041 = t2850*t5040;
-        const double t5044 = sqrt(t2850*t2850 + q->q_57);
-        part[1] = (d->rel_22 ? t5040/t5045 - t5041*((t2850 + t2850)/(2.0*t5044)/(2.0*t5045))/(t5045*t5045) : 0.0);
-        const double t6150 = 2.0*t5044;
-        const double t6151 = 2.0*t5045;
-        const double t6152 = (t5045*t5045);
-        part[2] = (d->rel_22 ? -t5040/t5045 - t5041*((-t2850 - t2850)/t6150/t6151)/t6152 : 0.0);
+        const double t3006 = w->line_pump_out_p - w->a123_p;
+        const double t5268 = 3.14159265358979*x->a123_prv_L*q->q_54;
+        const double t5271 = x->a123_prv_L*q->q_54*q->q_55;
+        const double t5272 = q->a123_prv_d - t5271;
+        const double t5281 = sqrt(sqrt(t3006*t3006 + q->q_57));
+        part[0] = (d->rel_22 ? t3006*(q->q_56*(p->a123_prv_Cd*(t5268*(-(q->q_54*q->q_55)) + t5272*(3.14159265358979*q->q_54))))/t5281 : 0.0);
+        const double t5276 = p->a123_prv_Cd*(t5268*t5272)*q->q_56;
+        const double t5277 = t3006*t5276;
+        const double t5280 = sqrt(t3006*t3006 + q->q_57);
+        part[1] = (d->rel_22 ? t5276/t5281 - t5277*((t3006 + t3006)/(2.0*t5280)/(2.0*t5281))/(t5281*t5281) : 0.0);
+        const double t6386 = 2.0*t5280;
+        const double t6387 = 2.0*t5281;
+        const double t6388 = (t5281*t5281);
+        part[2] = (d->rel_22 ? -t5276/t5281 - t5277*((-t3006 - t3006)/t6386/t6387)/t6388 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3799 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3363,8 +3383,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t2896 = w->a34_w_drum*p->a34_head_rho;
-        part[0] = p->a34_head_A*(t2896 + t2896)/12.566370614359172;
+        const double t3052 = w->a34_w_drum*p->a34_head_rho;
+        part[0] = p->a34_head_A*(t3052 + t3052)/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3828 + col] = 0
                 + part[0] * sw[2668 + col];
@@ -3387,20 +3407,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2879 = w->line_pump_out_p - w->a34_p;
-        const double t5049 = 3.14159265358979*x->a34_prv_L*q->q_58;
-        const double t5052 = x->a34_prv_L*q->q_58*q->q_59;
-        const double t5053 = q->a34_prv_d - t5052;
-        const double t5062 = sqrt(sqrt(t2879*t2879 + q->q_61));
-        part[0] = (d->rel_23 ? t2879*(q->q_60*(p->a34_prv_Cd*(t5049*(-(q->q_58*q->q_59)) + t5053*(3.14159265358979*q->q_58))))/t5062 : 0.0);
-        const double t5057 = p->a34_prv_Cd*(t5049*t5053)*q->q_60;
-        const double t5058 = t2879*t5057;
-        const double t5061 = sqrt(t2879*t2879 + q->q_61);
-        part[1] = (d->rel_23 ? t5057/t5062 - t5058*((t2879 + t2879)/(2.0*t5061)/(2.0*t5062))/(t5062*t5062) : 0.0);
-        const double t6185 = 2.0*t5061;
-        const double t6186 = 2.0*t5062;
-        const double t6187 = (t5062*t5062);
-        part[2] = (d->rel_23 ? -t5057/t5062 - t5058*((-t2879 - t2879)/t6185/t6186)/t6187 : 0.0);
+        const double t3035 = w->line_pump_out_p - w->a34_p;
+        const double t5285 = 3.14159265358979*x->a34_prv_L*q->q_58;
+        const double t5288 = x->a34_prv_L*q->q_58*q->q_59;
+        const double t5289 = q->a34_prv_d - t5288;
+        const double t5298 = sqrt(sqrt(t3035*t3035 + q->q_61));
+        part[0] = (d->rel_23 ? t3035*(q->q_60*(p->a34_prv_Cd*(t5285*(-(q->q_58*q->q_59)) + t5289*(3.14159265358979*q->q_58))))/t5298 : 0.0);
+        const double t5293 = p->a34_prv_Cd*(t5285*t5289)*q->q_60;
+        const double t5294 = t3035*t5293;
+        const double t5297 = sqrt(t3035*t3035 + q->q_61);
+        part[1] = (d->rel_23 ? t5293/t5298 - t5294*((t3035 + t3035)/(2.0*t5297)/(2.0*t5298))/(t5298*t5298) : 0.0);
+        const double t6421 = 2.0*t5297;
+        const double t6422 = 2.0*t5298;
+        const double t6423 = (t5298*t5298);
+        part[2] = (d->rel_23 ? -t5293/t5298 - t5294*((-t3035 - t3035)/t6421/t6422)/t6423 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3915 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3423,20 +3443,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2908 = w->line_pump_out_p - w->a24_p;
-        const double t5066 = 3.14159265358979*x->a24_prv_L*q->q_62;
-        const double t5069 = x->a24_prv_L*q->q_62*q->q_63;
-        const double t5070 = q->a24_prv_d - t5069;
-        const double t5079 = sqrt(sqrt(t2908*t2908 + q->q_65));
-        part[0] = (d->rel_24 ? t2908*(q->q_64*(p->a24_prv_Cd*(t5066*(-(q->q_62*q->q_63)) + t5070*(3.14159265358979*q->q_62))))/t5079 : 0.0);
-        const double t5074 = p->a24_prv_Cd*(t5066*t5070)*q->q_64;
-        const double t5075 = t2908*t5074;
-        const double t5078 = sqrt(t2908*t2908 + q->q_65);
-        part[1] = (d->rel_24 ? t5074/t5079 - t5075*((t2908 + t2908)/(2.0*t5078)/(2.0*t5079))/(t5079*t5079) : 0.0);
-        const double t6217 = 2.0*t5078;
-        const double t6218 = 2.0*t5079;
-        const double t6219 = (t5079*t5079);
-        part[2] = (d->rel_24 ? -t5074/t5079 - t5075*((-t2908 - t2908)/t6217/t6218)/t6219 : 0.0);
+        const double t3064 = w->line_pump_out_p - w->a24_p;
+        const double t5302 = 3.14159265358979*x->a24_prv_L*q->q_62;
+        const double t5305 = x->a24_prv_L*q->q_62*q->q_63;
+        const double t5306 = q->a24_prv_d - t5305;
+        const double t5315 = sqrt(sqrt(t3064*t3064 + q->q_65));
+        part[0] = (d->rel_24 ? t3064*(q->q_64*(p->a24_prv_Cd*(t5302*(-(q->q_62*q->q_63)) + t5306*(3.14159265358979*q->q_62))))/t5315 : 0.0);
+        const double t5310 = p->a24_prv_Cd*(t5302*t5306)*q->q_64;
+        const double t5311 = t3064*t5310;
+        const double t5314 = sqrt(t3064*t3064 + q->q_65);
+        part[1] = (d->rel_24 ? t5310/t5315 - t5311*((t3064 + t3064)/(2.0*t5314)/(2.0*t5315))/(t5315*t5315) : 0.0);
+        const double t6453 = 2.0*t5314;
+        const double t6454 = 2.0*t5315;
+        const double t6455 = (t5315*t5315);
+        part[2] = (d->rel_24 ? -t5310/t5315 - t5311*((-t3064 - t3064)/t6453/t6454)/t6455 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4031 + col] = 0
                 + part[0] * sx[580 + col]
@@ -3469,17 +3489,17 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t798 = x->line_pipe_p + p->line_pipe_pa;
-        const double t5084 = p->line_pipe_R*pow(p->line_pipe_pa/t798, q->q_66);
-        const double t5091 = p->line_pipe_beta0*(1.0 + t5084)/(1.0 + p->line_pipe_beta0*t5084/(p->line_pipe_gamma*t798))/p->line_pipe_V;
-        part[0] = t5091;
-        const double t5083 = pow(p->line_pipe_pa/t798, q->q_66);
-        const double t6251 = p->line_pipe_beta0*(p->line_pipe_R*(-(q->q_66*t5083*(1.0/t798))));
-        const double t5087 = p->line_pipe_beta0*t5084;
-        const double t806 = p->line_pipe_gamma*t798;
-        const double t5089 = 1.0 + t5087/t806;
-        const double t5086 = p->line_pipe_beta0*(1.0 + t5084);
-        part[1] = w->line_pipe_a_q*((t6251/t5089 - t5086*(t6251/t806 - p->line_pipe_gamma*t5087/(t806*t806))/(t5089*t5089))/p->line_pipe_V);
+        const double t806 = x->line_pipe_p + p->line_pipe_pa;
+        const double t5320 = p->line_pipe_R*pow(p->line_pipe_pa/t806, q->q_66);
+        const double t5327 = p->line_pipe_beta0*(1.0 + t5320)/(1.0 + p->line_pipe_beta0*t5320/(p->line_pipe_gamma*t806))/p->line_pipe_V;
+        part[0] = t5327;
+        const double t5319 = pow(p->line_pipe_pa/t806, q->q_66);
+        const double t6487 = p->line_pipe_beta0*(p->line_pipe_R*(-(q->q_66*t5319*(1.0/t806))));
+        const double t5323 = p->line_pipe_beta0*t5320;
+        const double t814 = p->line_pipe_gamma*t806;
+        const double t5325 = 1.0 + t5323/t814;
+        const double t5322 = p->line_pipe_beta0*(1.0 + t5320);
+        part[1] = w->line_pipe_a_q*((t6487/t5325 - t5322*(t6487/t814 - p->line_pipe_gamma*t5323/(t814*t814))/(t5325*t5325))/p->line_pipe_V);
         for (col = 0; col < 29; col++)
             sw[4118 + col] = 0
                 + part[0] * sw[4089 + col]
@@ -3507,14 +3527,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t897 = x->a1r_prv_v/p->a1r_prv_v_stop;
-        const double t3130 = (d->rel_26 ? 1.0 + t897 : 0.0);
-        const double t3133 = (d->rel_28 ? 1.0 - t897 : 0.0);
-        part[0] = (d->rel_25 ? t3130*q->q_68 : (d->rel_27 ? t3133*q->q_68 : 0.0));
-        const double t5098 = (x->a1r_prv_L - p->a1r_prv_L_max)*q->q_68;
-        const double t6268 = 1.0/p->a1r_prv_v_stop;
-        const double t5102 = (x->a1r_prv_L + p->a1r_prv_L_max)*q->q_68;
-        part[1] = (d->rel_25 ? t5098*(d->rel_26 ? t6268 : 0.0) : (d->rel_27 ? t5102*(d->rel_28 ? -t6268 : 0.0) : 0.0));
+        const double t906 = x->a1r_prv_v/p->a1r_prv_v_stop;
+        const double t3366 = (d->rel_26 ? 1.0 + t906 : 0.0);
+        const double t3369 = (d->rel_28 ? 1.0 - t906 : 0.0);
+        part[0] = (d->rel_25 ? t3366*q->q_68 : (d->rel_27 ? t3369*q->q_68 : 0.0));
+        const double t5334 = (x->a1r_prv_L - p->a1r_prv_L_max)*q->q_68;
+        const double t6504 = 1.0/p->a1r_prv_v_stop;
+        const double t5338 = (x->a1r_prv_L + p->a1r_prv_L_max)*q->q_68;
+        part[1] = (d->rel_25 ? t5334*(d->rel_26 ? t6504 : 0.0) : (d->rel_27 ? t5338*(d->rel_28 ? -t6504 : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[4234 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3523,8 +3543,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[10];
         part[0] = 1.0/p->a1r_prv_M;
-        const double t6277 = 1.0/p->a1r_prv_M;
-        part[1] = t6277;
+        const double t6513 = 1.0/p->a1r_prv_M;
+        part[1] = t6513;
         part[2] = -p->a1r_prv_K/p->a1r_prv_M;
         part[3] = -p->a1r_prv_D/p->a1r_prv_M;
         part[4] = -p->a1r_prv_A/p->a1r_prv_M;
@@ -3538,16 +3558,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t5106 = -3.14159265358979*x->a1r_prv_L*q->q_50;
-        const double t6105 = q->q_50*q->q_51;
-        const double t5018 = x->a1r_prv_L*q->q_50*q->q_51;
-        const double t5107 = q->a1r_prv_d + t5018;
-        const double t5114 = sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_53));
-        part[0] = -(d->rel_29 ? w->a1r_p*(q->q_52*(p->a1r_prv_Cd*(t5106*t6105 + t5107*(-3.14159265358979*q->q_50))))/t5114 : 0.0);
-        const double t5110 = q->q_52*(p->a1r_prv_Cd*(t5106*t5107));
-        const double t5111 = w->a1r_p*t5110;
-        const double t5113 = sqrt(w->a1r_p*w->a1r_p + q->q_53);
-        part[1] = -(d->rel_29 ? t5110/t5114 - t5111*((w->a1r_p + w->a1r_p)/(2.0*t5113)/(2.0*t5114))/(t5114*t5114) : 0.0);
+        const double t5342 = -3.14159265358979*x->a1r_prv_L*q->q_50;
+        const double t6341 = q->q_50*q->q_51;
+        const double t5254 = x->a1r_prv_L*q->q_50*q->q_51;
+        const double t5343 = q->a1r_prv_d + t5254;
+        const double t5350 = sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_53));
+        part[0] = -(d->rel_29 ? w->a1r_p*(q->q_52*(p->a1r_prv_Cd*(t5342*t6341 + t5343*(-3.14159265358979*q->q_50))))/t5350 : 0.0);
+        const double t5346 = q->q_52*(p->a1r_prv_Cd*(t5342*t5343));
+        const double t5347 = w->a1r_p*t5346;
+        const double t5349 = sqrt(w->a1r_p*w->a1r_p + q->q_53);
+        part[1] = -(d->rel_29 ? t5346/t5350 - t5347*((w->a1r_p + w->a1r_p)/(2.0*t5349)/(2.0*t5350))/(t5350*t5350) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4292 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3578,14 +3598,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t1040 = tanh(x->a1r_piston_v/p->a1r_piston_v_eps);
-        const double t1032 = x->a1r_piston_v/p->a1r_piston_v_s;
-        const double t1035 = exp(-(t1032*t1032));
-        part[0] = t1040*(p->a1r_piston_k_m + t1035*(p->a1r_piston_k_s - p->a1r_piston_k_m));
-        const double t1022 = w->a1r_piston_Pf*p->a1r_piston_k_m;
-        const double t1030 = w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t1022 - p->a1r_piston_c_m;
-        const double t1037 = t1022 + p->a1r_piston_c_m + t1030*t1035;
-        part[1] = t1037*((1.0 - (t1040*t1040))*(1.0/p->a1r_piston_v_eps)) + t1040*(t1030*(t1035*(-(1.0/p->a1r_piston_v_s*(2.0*t1032)))));
+        const double t1049 = tanh(x->a1r_piston_v/p->a1r_piston_v_eps);
+        const double t1041 = x->a1r_piston_v/p->a1r_piston_v_s;
+        const double t1044 = exp(-(t1041*t1041));
+        part[0] = t1049*(p->a1r_piston_k_m + t1044*(p->a1r_piston_k_s - p->a1r_piston_k_m));
+        const double t1031 = w->a1r_piston_Pf*p->a1r_piston_k_m;
+        const double t1039 = w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t1031 - p->a1r_piston_c_m;
+        const double t1046 = t1031 + p->a1r_piston_c_m + t1039*t1044;
+        part[1] = t1046*((1.0 - (t1049*t1049))*(1.0/p->a1r_piston_v_eps)) + t1049*(t1039*(t1044*(-(1.0/p->a1r_piston_v_s*(2.0*t1041)))));
         for (col = 0; col < 29; col++)
             sw[4408 + col] = 0
                 + part[0] * sw[4379 + col]
@@ -3593,10 +3613,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3143 = (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0);
-        part[0] = (d->rel_31 ? t3143*q->q_70 : 0.0);
-        const double t5119 = x->a1r_piston_x*q->q_70;
-        part[1] = (d->rel_31 ? t5119*(d->rel_32 ? -(1.0/p->a1r_piston_v_seat) : 0.0) : 0.0);
+        const double t3379 = (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0);
+        part[0] = (d->rel_31 ? t3379*q->q_70 : 0.0);
+        const double t5355 = x->a1r_piston_x*q->q_70;
+        part[1] = (d->rel_31 ? t5355*(d->rel_32 ? -(1.0/p->a1r_piston_v_seat) : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4437 + col] = 0
                 + part[0] * sx[203 + col]
@@ -3609,8 +3629,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         part[2] = -p->a1r_piston_K/p->a1r_piston_M;
         part[3] = -p->a1r_piston_D/p->a1r_piston_M;
         part[4] = -1.0/p->a1r_piston_M;
-        const double t6342 = -1.0/p->a1r_piston_M;
-        part[5] = t6342;
+        const double t6578 = -1.0/p->a1r_piston_M;
+        part[5] = t6578;
         for (col = 0; col < 29; col++)
             sw[4466 + col] = 0
                 + part[0] * sw[4437 + col]
@@ -3622,19 +3642,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t1073 = x->a1r_piston_P + p->a1r_piston_pa;
-        const double t5124 = p->a1r_piston_R*pow(p->a1r_piston_pa/t1073, q->q_71);
-        const double t5131 = p->a1r_piston_beta0*(1.0 + t5124)/(1.0 + p->a1r_piston_beta0*t5124/(p->a1r_piston_gamma*t1073))/p->a1r_piston_V;
-        part[0] = -t5131;
-        part[1] = t5131*(-p->a1r_piston_A);
-        const double t2845 = -w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A;
-        const double t5123 = pow(p->a1r_piston_pa/t1073, q->q_71);
-        const double t6357 = p->a1r_piston_beta0*(p->a1r_piston_R*(-(q->q_71*t5123*(1.0/t1073))));
-        const double t5127 = p->a1r_piston_beta0*t5124;
-        const double t1081 = p->a1r_piston_gamma*t1073;
-        const double t5129 = 1.0 + t5127/t1081;
-        const double t5126 = p->a1r_piston_beta0*(1.0 + t5124);
-        part[2] = t2845*((t6357/t5129 - t5126*(t6357/t1081 - p->a1r_piston_gamma*t5127/(t1081*t1081))/(t5129*t5129))/p->a1r_piston_V);
+        const double t1082 = x->a1r_piston_P + p->a1r_piston_pa;
+        const double t5360 = p->a1r_piston_R*pow(p->a1r_piston_pa/t1082, q->q_71);
+        const double t5367 = p->a1r_piston_beta0*(1.0 + t5360)/(1.0 + p->a1r_piston_beta0*t5360/(p->a1r_piston_gamma*t1082))/p->a1r_piston_V;
+        part[0] = -t5367;
+        part[1] = t5367*(-p->a1r_piston_A);
+        const double t3001 = -w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A;
+        const double t5359 = pow(p->a1r_piston_pa/t1082, q->q_71);
+        const double t6593 = p->a1r_piston_beta0*(p->a1r_piston_R*(-(q->q_71*t5359*(1.0/t1082))));
+        const double t5363 = p->a1r_piston_beta0*t5360;
+        const double t1090 = p->a1r_piston_gamma*t1082;
+        const double t5365 = 1.0 + t5363/t1090;
+        const double t5362 = p->a1r_piston_beta0*(1.0 + t5360);
+        part[2] = t3001*((t6593/t5365 - t5362*(t6593/t1090 - p->a1r_piston_gamma*t5363/(t1090*t1090))/(t5365*t5365))/p->a1r_piston_V);
         for (col = 0; col < 29; col++)
             sw[4495 + col] = 0
                 + part[0] * sw[4321 + col]
@@ -3663,14 +3683,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t1270 = x->a123_prv_v/p->a123_prv_v_stop;
-        const double t3147 = (d->rel_34 ? 1.0 + t1270 : 0.0);
-        const double t3150 = (d->rel_36 ? 1.0 - t1270 : 0.0);
-        part[0] = (d->rel_33 ? t3147*q->q_74 : (d->rel_35 ? t3150*q->q_74 : 0.0));
-        const double t5140 = (x->a123_prv_L - p->a123_prv_L_max)*q->q_74;
-        const double t6374 = 1.0/p->a123_prv_v_stop;
-        const double t5144 = (x->a123_prv_L + p->a123_prv_L_max)*q->q_74;
-        part[1] = (d->rel_33 ? t5140*(d->rel_34 ? t6374 : 0.0) : (d->rel_35 ? t5144*(d->rel_36 ? -t6374 : 0.0) : 0.0));
+        const double t1305 = x->a123_prv_v/p->a123_prv_v_stop;
+        const double t3383 = (d->rel_34 ? 1.0 + t1305 : 0.0);
+        const double t3386 = (d->rel_36 ? 1.0 - t1305 : 0.0);
+        part[0] = (d->rel_33 ? t3383*q->q_74 : (d->rel_35 ? t3386*q->q_74 : 0.0));
+        const double t5376 = (x->a123_prv_L - p->a123_prv_L_max)*q->q_74;
+        const double t6610 = 1.0/p->a123_prv_v_stop;
+        const double t5380 = (x->a123_prv_L + p->a123_prv_L_max)*q->q_74;
+        part[1] = (d->rel_33 ? t5376*(d->rel_34 ? t6610 : 0.0) : (d->rel_35 ? t5380*(d->rel_36 ? -t6610 : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[4640 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3679,8 +3699,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[10];
         part[0] = 1.0/p->a123_prv_M;
-        const double t6383 = 1.0/p->a123_prv_M;
-        part[1] = t6383;
+        const double t6619 = 1.0/p->a123_prv_M;
+        part[1] = t6619;
         part[2] = -p->a123_prv_K/p->a123_prv_M;
         part[3] = -p->a123_prv_D/p->a123_prv_M;
         part[4] = -p->a123_prv_A/p->a123_prv_M;
@@ -3694,16 +3714,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t5148 = -3.14159265358979*x->a123_prv_L*q->q_54;
-        const double t6141 = q->q_54*q->q_55;
-        const double t5035 = x->a123_prv_L*q->q_54*q->q_55;
-        const double t5149 = q->a123_prv_d + t5035;
-        const double t5156 = sqrt(sqrt(w->a123_p*w->a123_p + q->q_57));
-        part[0] = -(d->rel_37 ? w->a123_p*(q->q_56*(p->a123_prv_Cd*(t5148*t6141 + t5149*(-3.14159265358979*q->q_54))))/t5156 : 0.0);
-        const double t5152 = q->q_56*(p->a123_prv_Cd*(t5148*t5149));
-        const double t5153 = w->a123_p*t5152;
-        const double t5155 = sqrt(w->a123_p*w->a123_p + q->q_57);
-        part[1] = -(d->rel_37 ? t5152/t5156 - t5153*((w->a123_p + w->a123_p)/(2.0*t5155)/(2.0*t5156))/(t5156*t5156) : 0.0);
+        const double t5384 = -3.14159265358979*x->a123_prv_L*q->q_54;
+        const double t6377 = q->q_54*q->q_55;
+        const double t5271 = x->a123_prv_L*q->q_54*q->q_55;
+        const double t5385 = q->a123_prv_d + t5271;
+        const double t5392 = sqrt(sqrt(w->a123_p*w->a123_p + q->q_57));
+        part[0] = -(d->rel_37 ? w->a123_p*(q->q_56*(p->a123_prv_Cd*(t5384*t6377 + t5385*(-3.14159265358979*q->q_54))))/t5392 : 0.0);
+        const double t5388 = q->q_56*(p->a123_prv_Cd*(t5384*t5385));
+        const double t5389 = w->a123_p*t5388;
+        const double t5391 = sqrt(w->a123_p*w->a123_p + q->q_57);
+        part[1] = -(d->rel_37 ? t5388/t5392 - t5389*((w->a123_p + w->a123_p)/(2.0*t5391)/(2.0*t5392))/(t5392*t5392) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4698 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3734,14 +3754,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t1396 = tanh(x->a123_piston_v/p->a123_piston_v_eps);
-        const double t1388 = x->a123_piston_v/p->a123_piston_v_s;
-        const double t1391 = exp(-(t1388*t1388));
-        part[0] = t1396*(p->a123_piston_k_m + t1391*(p->a123_piston_k_s - p->a123_piston_k_m));
-        const double t1378 = w->a123_piston_Pf*p->a123_piston_k_m;
-        const double t1386 = w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t1378 - p->a123_piston_c_m;
-        const double t1393 = t1378 + p->a123_piston_c_m + t1386*t1391;
-        part[1] = t1393*((1.0 - (t1396*t1396))*(1.0/p->a123_piston_v_eps)) + t1396*(t1386*(t1391*(-(1.0/p->a123_piston_v_s*(2.0*t1388)))));
+        const double t1431 = tanh(x->a123_piston_v/p->a123_piston_v_eps);
+        const double t1423 = x->a123_piston_v/p->a123_piston_v_s;
+        const double t1426 = exp(-(t1423*t1423));
+        part[0] = t1431*(p->a123_piston_k_m + t1426*(p->a123_piston_k_s - p->a123_piston_k_m));
+        const double t1413 = w->a123_piston_Pf*p->a123_piston_k_m;
+        const double t1421 = w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t1413 - p->a123_piston_c_m;
+        const double t1428 = t1413 + p->a123_piston_c_m + t1421*t1426;
+        part[1] = t1428*((1.0 - (t1431*t1431))*(1.0/p->a123_piston_v_eps)) + t1431*(t1421*(t1426*(-(1.0/p->a123_piston_v_s*(2.0*t1423)))));
         for (col = 0; col < 29; col++)
             sw[4814 + col] = 0
                 + part[0] * sw[4785 + col]
@@ -3749,10 +3769,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3160 = (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0);
-        part[0] = (d->rel_39 ? t3160*q->q_76 : 0.0);
-        const double t5161 = x->a123_piston_x*q->q_76;
-        part[1] = (d->rel_39 ? t5161*(d->rel_40 ? -(1.0/p->a123_piston_v_seat) : 0.0) : 0.0);
+        const double t3396 = (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0);
+        part[0] = (d->rel_39 ? t3396*q->q_76 : 0.0);
+        const double t5397 = x->a123_piston_x*q->q_76;
+        part[1] = (d->rel_39 ? t5397*(d->rel_40 ? -(1.0/p->a123_piston_v_seat) : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4843 + col] = 0
                 + part[0] * sx[348 + col]
@@ -3765,8 +3785,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         part[2] = -p->a123_piston_K/p->a123_piston_M;
         part[3] = -p->a123_piston_D/p->a123_piston_M;
         part[4] = -1.0/p->a123_piston_M;
-        const double t6448 = -1.0/p->a123_piston_M;
-        part[5] = t6448;
+        const double t6684 = -1.0/p->a123_piston_M;
+        part[5] = t6684;
         for (col = 0; col < 29; col++)
             sw[4872 + col] = 0
                 + part[0] * sw[4843 + col]
@@ -3778,19 +3798,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t1429 = x->a123_piston_P + p->a123_piston_pa;
-        const double t5166 = p->a123_piston_R*pow(p->a123_piston_pa/t1429, q->q_77);
-        const double t5173 = p->a123_piston_beta0*(1.0 + t5166)/(1.0 + p->a123_piston_beta0*t5166/(p->a123_piston_gamma*t1429))/p->a123_piston_V;
-        part[0] = -t5173;
-        part[1] = t5173*(-p->a123_piston_A);
-        const double t2874 = -w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A;
-        const double t5165 = pow(p->a123_piston_pa/t1429, q->q_77);
-        const double t6463 = p->a123_piston_beta0*(p->a123_piston_R*(-(q->q_77*t5165*(1.0/t1429))));
-        const double t5169 = p->a123_piston_beta0*t5166;
-        const double t1437 = p->a123_piston_gamma*t1429;
-        const double t5171 = 1.0 + t5169/t1437;
-        const double t5168 = p->a123_piston_beta0*(1.0 + t5166);
-        part[2] = t2874*((t6463/t5171 - t5168*(t6463/t1437 - p->a123_piston_gamma*t5169/(t1437*t1437))/(t5171*t5171))/p->a123_piston_V);
+        const double t1464 = x->a123_piston_P + p->a123_piston_pa;
+        const double t5402 = p->a123_piston_R*pow(p->a123_piston_pa/t1464, q->q_77);
+        const double t5409 = p->a123_piston_beta0*(1.0 + t5402)/(1.0 + p->a123_piston_beta0*t5402/(p->a123_piston_gamma*t1464))/p->a123_piston_V;
+        part[0] = -t5409;
+        part[1] = t5409*(-p->a123_piston_A);
+        const double t3030 = -w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A;
+        const double t5401 = pow(p->a123_piston_pa/t1464, q->q_77);
+        const double t6699 = p->a123_piston_beta0*(p->a123_piston_R*(-(q->q_77*t5401*(1.0/t1464))));
+        const double t5405 = p->a123_piston_beta0*t5402;
+        const double t1472 = p->a123_piston_gamma*t1464;
+        const double t5407 = 1.0 + t5405/t1472;
+        const double t5404 = p->a123_piston_beta0*(1.0 + t5402);
+        part[2] = t3030*((t6699/t5407 - t5404*(t6699/t1472 - p->a123_piston_gamma*t5405/(t1472*t1472))/(t5407*t5407))/p->a123_piston_V);
         for (col = 0; col < 29; col++)
             sw[4901 + col] = 0
                 + part[0] * sw[4727 + col]
@@ -3819,14 +3839,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t1616 = x->a34_prv_v/p->a34_prv_v_stop;
-        const double t3164 = (d->rel_42 ? 1.0 + t1616 : 0.0);
-        const double t3167 = (d->rel_44 ? 1.0 - t1616 : 0.0);
-        part[0] = (d->rel_41 ? t3164*q->q_80 : (d->rel_43 ? t3167*q->q_80 : 0.0));
-        const double t5182 = (x->a34_prv_L - p->a34_prv_L_max)*q->q_80;
-        const double t6480 = 1.0/p->a34_prv_v_stop;
-        const double t5186 = (x->a34_prv_L + p->a34_prv_L_max)*q->q_80;
-        part[1] = (d->rel_41 ? t5182*(d->rel_42 ? t6480 : 0.0) : (d->rel_43 ? t5186*(d->rel_44 ? -t6480 : 0.0) : 0.0));
+        const double t1675 = x->a34_prv_v/p->a34_prv_v_stop;
+        const double t3400 = (d->rel_42 ? 1.0 + t1675 : 0.0);
+        const double t3403 = (d->rel_44 ? 1.0 - t1675 : 0.0);
+        part[0] = (d->rel_41 ? t3400*q->q_80 : (d->rel_43 ? t3403*q->q_80 : 0.0));
+        const double t5418 = (x->a34_prv_L - p->a34_prv_L_max)*q->q_80;
+        const double t6716 = 1.0/p->a34_prv_v_stop;
+        const double t5422 = (x->a34_prv_L + p->a34_prv_L_max)*q->q_80;
+        part[1] = (d->rel_41 ? t5418*(d->rel_42 ? t6716 : 0.0) : (d->rel_43 ? t5422*(d->rel_44 ? -t6716 : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[5046 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3835,8 +3855,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[10];
         part[0] = 1.0/p->a34_prv_M;
-        const double t6489 = 1.0/p->a34_prv_M;
-        part[1] = t6489;
+        const double t6725 = 1.0/p->a34_prv_M;
+        part[1] = t6725;
         part[2] = -p->a34_prv_K/p->a34_prv_M;
         part[3] = -p->a34_prv_D/p->a34_prv_M;
         part[4] = -p->a34_prv_A/p->a34_prv_M;
@@ -3850,16 +3870,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t5190 = -3.14159265358979*x->a34_prv_L*q->q_58;
-        const double t6176 = q->q_58*q->q_59;
-        const double t5052 = x->a34_prv_L*q->q_58*q->q_59;
-        const double t5191 = q->a34_prv_d + t5052;
-        const double t5198 = sqrt(sqrt(w->a34_p*w->a34_p + q->q_61));
-        part[0] = -(d->rel_45 ? w->a34_p*(q->q_60*(p->a34_prv_Cd*(t5190*t6176 + t5191*(-3.14159265358979*q->q_58))))/t5198 : 0.0);
-        const double t5194 = q->q_60*(p->a34_prv_Cd*(t5190*t5191));
-        const double t5195 = w->a34_p*t5194;
-        const double t5197 = sqrt(w->a34_p*w->a34_p + q->q_61);
-        part[1] = -(d->rel_45 ? t5194/t5198 - t5195*((w->a34_p + w->a34_p)/(2.0*t5197)/(2.0*t5198))/(t5198*t5198) : 0.0);
+        const double t5426 = -3.14159265358979*x->a34_prv_L*q->q_58;
+        const double t6412 = q->q_58*q->q_59;
+        const double t5288 = x->a34_prv_L*q->q_58*q->q_59;
+        const double t5427 = q->a34_prv_d + t5288;
+        const double t5434 = sqrt(sqrt(w->a34_p*w->a34_p + q->q_61));
+        part[0] = -(d->rel_45 ? w->a34_p*(q->q_60*(p->a34_prv_Cd*(t5426*t6412 + t5427*(-3.14159265358979*q->q_58))))/t5434 : 0.0);
+        const double t5430 = q->q_60*(p->a34_prv_Cd*(t5426*t5427));
+        const double t5431 = w->a34_p*t5430;
+        const double t5433 = sqrt(w->a34_p*w->a34_p + q->q_61);
+        part[1] = -(d->rel_45 ? t5430/t5434 - t5431*((w->a34_p + w->a34_p)/(2.0*t5433)/(2.0*t5434))/(t5434*t5434) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5104 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3890,14 +3910,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t1742 = tanh(x->a34_piston_v/p->a34_piston_v_eps);
-        const double t1734 = x->a34_piston_v/p->a34_piston_v_s;
-        const double t1737 = exp(-(t1734*t1734));
-        part[0] = t1742*(p->a34_piston_k_m + t1737*(p->a34_piston_k_s - p->a34_piston_k_m));
-        const double t1724 = w->a34_piston_Pf*p->a34_piston_k_m;
-        const double t1732 = w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t1724 - p->a34_piston_c_m;
-        const double t1739 = t1724 + p->a34_piston_c_m + t1732*t1737;
-        part[1] = t1739*((1.0 - (t1742*t1742))*(1.0/p->a34_piston_v_eps)) + t1742*(t1732*(t1737*(-(1.0/p->a34_piston_v_s*(2.0*t1734)))));
+        const double t1801 = tanh(x->a34_piston_v/p->a34_piston_v_eps);
+        const double t1793 = x->a34_piston_v/p->a34_piston_v_s;
+        const double t1796 = exp(-(t1793*t1793));
+        part[0] = t1801*(p->a34_piston_k_m + t1796*(p->a34_piston_k_s - p->a34_piston_k_m));
+        const double t1783 = w->a34_piston_Pf*p->a34_piston_k_m;
+        const double t1791 = w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t1783 - p->a34_piston_c_m;
+        const double t1798 = t1783 + p->a34_piston_c_m + t1791*t1796;
+        part[1] = t1798*((1.0 - (t1801*t1801))*(1.0/p->a34_piston_v_eps)) + t1801*(t1791*(t1796*(-(1.0/p->a34_piston_v_s*(2.0*t1793)))));
         for (col = 0; col < 29; col++)
             sw[5220 + col] = 0
                 + part[0] * sw[5191 + col]
@@ -3905,10 +3925,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3177 = (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0);
-        part[0] = (d->rel_47 ? t3177*q->q_82 : 0.0);
-        const double t5203 = x->a34_piston_x*q->q_82;
-        part[1] = (d->rel_47 ? t5203*(d->rel_48 ? -(1.0/p->a34_piston_v_seat) : 0.0) : 0.0);
+        const double t3413 = (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0);
+        part[0] = (d->rel_47 ? t3413*q->q_82 : 0.0);
+        const double t5439 = x->a34_piston_x*q->q_82;
+        part[1] = (d->rel_47 ? t5439*(d->rel_48 ? -(1.0/p->a34_piston_v_seat) : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5249 + col] = 0
                 + part[0] * sx[493 + col]
@@ -3921,8 +3941,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         part[2] = -p->a34_piston_K/p->a34_piston_M;
         part[3] = -p->a34_piston_D/p->a34_piston_M;
         part[4] = -1.0/p->a34_piston_M;
-        const double t6554 = -1.0/p->a34_piston_M;
-        part[5] = t6554;
+        const double t6790 = -1.0/p->a34_piston_M;
+        part[5] = t6790;
         for (col = 0; col < 29; col++)
             sw[5278 + col] = 0
                 + part[0] * sw[5249 + col]
@@ -3934,19 +3954,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t1775 = x->a34_piston_P + p->a34_piston_pa;
-        const double t5208 = p->a34_piston_R*pow(p->a34_piston_pa/t1775, q->q_83);
-        const double t5215 = p->a34_piston_beta0*(1.0 + t5208)/(1.0 + p->a34_piston_beta0*t5208/(p->a34_piston_gamma*t1775))/p->a34_piston_V;
-        part[0] = -t5215;
-        part[1] = t5215*(-p->a34_piston_A);
-        const double t2903 = -w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A;
-        const double t5207 = pow(p->a34_piston_pa/t1775, q->q_83);
-        const double t6569 = p->a34_piston_beta0*(p->a34_piston_R*(-(q->q_83*t5207*(1.0/t1775))));
-        const double t5211 = p->a34_piston_beta0*t5208;
-        const double t1783 = p->a34_piston_gamma*t1775;
-        const double t5213 = 1.0 + t5211/t1783;
-        const double t5210 = p->a34_piston_beta0*(1.0 + t5208);
-        part[2] = t2903*((t6569/t5213 - t5210*(t6569/t1783 - p->a34_piston_gamma*t5211/(t1783*t1783))/(t5213*t5213))/p->a34_piston_V);
+        const double t1834 = x->a34_piston_P + p->a34_piston_pa;
+        const double t5444 = p->a34_piston_R*pow(p->a34_piston_pa/t1834, q->q_83);
+        const double t5451 = p->a34_piston_beta0*(1.0 + t5444)/(1.0 + p->a34_piston_beta0*t5444/(p->a34_piston_gamma*t1834))/p->a34_piston_V;
+        part[0] = -t5451;
+        part[1] = t5451*(-p->a34_piston_A);
+        const double t3059 = -w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A;
+        const double t5443 = pow(p->a34_piston_pa/t1834, q->q_83);
+        const double t6805 = p->a34_piston_beta0*(p->a34_piston_R*(-(q->q_83*t5443*(1.0/t1834))));
+        const double t5447 = p->a34_piston_beta0*t5444;
+        const double t1842 = p->a34_piston_gamma*t1834;
+        const double t5449 = 1.0 + t5447/t1842;
+        const double t5446 = p->a34_piston_beta0*(1.0 + t5444);
+        part[2] = t3059*((t6805/t5449 - t5446*(t6805/t1842 - p->a34_piston_gamma*t5447/(t1842*t1842))/(t5449*t5449))/p->a34_piston_V);
         for (col = 0; col < 29; col++)
             sw[5307 + col] = 0
                 + part[0] * sw[5133 + col]
@@ -3975,14 +3995,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t1961 = x->a24_prv_v/p->a24_prv_v_stop;
-        const double t3181 = (d->rel_50 ? 1.0 + t1961 : 0.0);
-        const double t3184 = (d->rel_52 ? 1.0 - t1961 : 0.0);
-        part[0] = (d->rel_49 ? t3181*q->q_86 : (d->rel_51 ? t3184*q->q_86 : 0.0));
-        const double t5224 = (x->a24_prv_L - p->a24_prv_L_max)*q->q_86;
-        const double t6586 = 1.0/p->a24_prv_v_stop;
-        const double t5228 = (x->a24_prv_L + p->a24_prv_L_max)*q->q_86;
-        part[1] = (d->rel_49 ? t5224*(d->rel_50 ? t6586 : 0.0) : (d->rel_51 ? t5228*(d->rel_52 ? -t6586 : 0.0) : 0.0));
+        const double t2044 = x->a24_prv_v/p->a24_prv_v_stop;
+        const double t3417 = (d->rel_50 ? 1.0 + t2044 : 0.0);
+        const double t3420 = (d->rel_52 ? 1.0 - t2044 : 0.0);
+        part[0] = (d->rel_49 ? t3417*q->q_86 : (d->rel_51 ? t3420*q->q_86 : 0.0));
+        const double t5460 = (x->a24_prv_L - p->a24_prv_L_max)*q->q_86;
+        const double t6822 = 1.0/p->a24_prv_v_stop;
+        const double t5464 = (x->a24_prv_L + p->a24_prv_L_max)*q->q_86;
+        part[1] = (d->rel_49 ? t5460*(d->rel_50 ? t6822 : 0.0) : (d->rel_51 ? t5464*(d->rel_52 ? -t6822 : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[5452 + col] = 0
                 + part[0] * sx[580 + col]
@@ -3991,8 +4011,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     {
         double part[10];
         part[0] = 1.0/p->a24_prv_M;
-        const double t6595 = 1.0/p->a24_prv_M;
-        part[1] = t6595;
+        const double t6831 = 1.0/p->a24_prv_M;
+        part[1] = t6831;
         part[2] = -p->a24_prv_K/p->a24_prv_M;
         part[3] = -p->a24_prv_D/p->a24_prv_M;
         part[4] = -p->a24_prv_A/p->a24_prv_M;
@@ -4006,16 +4026,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t5232 = -3.14159265358979*x->a24_prv_L*q->q_62;
-        const double t6208 = q->q_62*q->q_63;
-        const double t5069 = x->a24_prv_L*q->q_62*q->q_63;
-        const double t5233 = q->a24_prv_d + t5069;
-        const double t5240 = sqrt(sqrt(w->a24_p*w->a24_p + q->q_65));
-        part[0] = -(d->rel_53 ? w->a24_p*(q->q_64*(p->a24_prv_Cd*(t5232*t6208 + t5233*(-3.14159265358979*q->q_62))))/t5240 : 0.0);
-        const double t5236 = q->q_64*(p->a24_prv_Cd*(t5232*t5233));
-        const double t5237 = w->a24_p*t5236;
-        const double t5239 = sqrt(w->a24_p*w->a24_p + q->q_65);
-        part[1] = -(d->rel_53 ? t5236/t5240 - t5237*((w->a24_p + w->a24_p)/(2.0*t5239)/(2.0*t5240))/(t5240*t5240) : 0.0);
+        const double t5468 = -3.14159265358979*x->a24_prv_L*q->q_62;
+        const double t6444 = q->q_62*q->q_63;
+        const double t5305 = x->a24_prv_L*q->q_62*q->q_63;
+        const double t5469 = q->a24_prv_d + t5305;
+        const double t5476 = sqrt(sqrt(w->a24_p*w->a24_p + q->q_65));
+        part[0] = -(d->rel_53 ? w->a24_p*(q->q_64*(p->a24_prv_Cd*(t5468*t6444 + t5469*(-3.14159265358979*q->q_62))))/t5476 : 0.0);
+        const double t5472 = q->q_64*(p->a24_prv_Cd*(t5468*t5469));
+        const double t5473 = w->a24_p*t5472;
+        const double t5475 = sqrt(w->a24_p*w->a24_p + q->q_65);
+        part[1] = -(d->rel_53 ? t5472/t5476 - t5473*((w->a24_p + w->a24_p)/(2.0*t5475)/(2.0*t5476))/(t5476*t5476) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5510 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4046,14 +4066,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t2087 = tanh(x->a24_piston_v/p->a24_piston_v_eps);
-        const double t2079 = x->a24_piston_v/p->a24_piston_v_s;
-        const double t2082 = exp(-(t2079*t2079));
-        part[0] = t2087*(p->a24_piston_k_m + t2082*(p->a24_piston_k_s - p->a24_piston_k_m));
-        const double t2069 = w->a24_piston_Pf*p->a24_piston_k_m;
-        const double t2077 = w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t2069 - p->a24_piston_c_m;
-        const double t2084 = t2069 + p->a24_piston_c_m + t2077*t2082;
-        part[1] = t2084*((1.0 - (t2087*t2087))*(1.0/p->a24_piston_v_eps)) + t2087*(t2077*(t2082*(-(1.0/p->a24_piston_v_s*(2.0*t2079)))));
+        const double t2170 = tanh(x->a24_piston_v/p->a24_piston_v_eps);
+        const double t2162 = x->a24_piston_v/p->a24_piston_v_s;
+        const double t2165 = exp(-(t2162*t2162));
+        part[0] = t2170*(p->a24_piston_k_m + t2165*(p->a24_piston_k_s - p->a24_piston_k_m));
+        const double t2152 = w->a24_piston_Pf*p->a24_piston_k_m;
+        const double t2160 = w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t2152 - p->a24_piston_c_m;
+        const double t2167 = t2152 + p->a24_piston_c_m + t2160*t2165;
+        part[1] = t2167*((1.0 - (t2170*t2170))*(1.0/p->a24_piston_v_eps)) + t2170*(t2160*(t2165*(-(1.0/p->a24_piston_v_s*(2.0*t2162)))));
         for (col = 0; col < 29; col++)
             sw[5626 + col] = 0
                 + part[0] * sw[5597 + col]
@@ -4061,10 +4081,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3194 = (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0);
-        part[0] = (d->rel_55 ? t3194*q->q_88 : 0.0);
-        const double t5245 = x->a24_piston_x*q->q_88;
-        part[1] = (d->rel_55 ? t5245*(d->rel_56 ? -(1.0/p->a24_piston_v_seat) : 0.0) : 0.0);
+        const double t3430 = (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0);
+        part[0] = (d->rel_55 ? t3430*q->q_88 : 0.0);
+        const double t5481 = x->a24_piston_x*q->q_88;
+        part[1] = (d->rel_55 ? t5481*(d->rel_56 ? -(1.0/p->a24_piston_v_seat) : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5655 + col] = 0
                 + part[0] * sx[638 + col]
@@ -4077,8 +4097,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         part[2] = -p->a24_piston_K/p->a24_piston_M;
         part[3] = -p->a24_piston_D/p->a24_piston_M;
         part[4] = -1.0/p->a24_piston_M;
-        const double t6660 = -1.0/p->a24_piston_M;
-        part[5] = t6660;
+        const double t6896 = -1.0/p->a24_piston_M;
+        part[5] = t6896;
         for (col = 0; col < 29; col++)
             sw[5684 + col] = 0
                 + part[0] * sw[5655 + col]
@@ -4090,19 +4110,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t2120 = x->a24_piston_P + p->a24_piston_pa;
-        const double t5250 = p->a24_piston_R*pow(p->a24_piston_pa/t2120, q->q_89);
-        const double t5257 = p->a24_piston_beta0*(1.0 + t5250)/(1.0 + p->a24_piston_beta0*t5250/(p->a24_piston_gamma*t2120))/p->a24_piston_V;
-        part[0] = -t5257;
-        part[1] = t5257*(-p->a24_piston_A);
-        const double t2932 = -w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A;
-        const double t5249 = pow(p->a24_piston_pa/t2120, q->q_89);
-        const double t6675 = p->a24_piston_beta0*(p->a24_piston_R*(-(q->q_89*t5249*(1.0/t2120))));
-        const double t5253 = p->a24_piston_beta0*t5250;
-        const double t2128 = p->a24_piston_gamma*t2120;
-        const double t5255 = 1.0 + t5253/t2128;
-        const double t5252 = p->a24_piston_beta0*(1.0 + t5250);
-        part[2] = t2932*((t6675/t5255 - t5252*(t6675/t2128 - p->a24_piston_gamma*t5253/(t2128*t2128))/(t5255*t5255))/p->a24_piston_V);
+        const double t2203 = x->a24_piston_P + p->a24_piston_pa;
+        const double t5486 = p->a24_piston_R*pow(p->a24_piston_pa/t2203, q->q_89);
+        const double t5493 = p->a24_piston_beta0*(1.0 + t5486)/(1.0 + p->a24_piston_beta0*t5486/(p->a24_piston_gamma*t2203))/p->a24_piston_V;
+        part[0] = -t5493;
+        part[1] = t5493*(-p->a24_piston_A);
+        const double t3088 = -w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A;
+        const double t5485 = pow(p->a24_piston_pa/t2203, q->q_89);
+        const double t6911 = p->a24_piston_beta0*(p->a24_piston_R*(-(q->q_89*t5485*(1.0/t2203))));
+        const double t5489 = p->a24_piston_beta0*t5486;
+        const double t2211 = p->a24_piston_gamma*t2203;
+        const double t5491 = 1.0 + t5489/t2211;
+        const double t5488 = p->a24_piston_beta0*(1.0 + t5486);
+        part[2] = t3088*((t6911/t5491 - t5488*(t6911/t2211 - p->a24_piston_gamma*t5489/(t2211*t2211))/(t5491*t5491))/p->a24_piston_V);
         for (col = 0; col < 29; col++)
             sw[5713 + col] = 0
                 + part[0] * sw[5539 + col]
@@ -4174,23 +4194,23 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
 {
     AT4_vars wv, *w = &wv;
     AT4_solve_core(t, x, d, wk, u, p, q, w);
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    g[0] = t1402;
-    const double t1411 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
-    g[1] = t1411;
+    const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
+    g[0] = t1437;
+    const double t1446 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
+    g[1] = t1446;
     g[2] = w->veh_v;
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    g[3] = t2093;
-    const double t2102 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
-    g[4] = t2102;
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    g[5] = t1046;
-    const double t1055 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
-    g[6] = t1055;
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    g[7] = t1748;
-    const double t1757 = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
-    g[8] = t1757;
+    const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
+    g[3] = t2176;
+    const double t2185 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
+    g[4] = t2185;
+    const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    g[5] = t1055;
+    const double t1064 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
+    g[6] = t1064;
+    const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
+    g[7] = t1807;
+    const double t1816 = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
+    g[8] = t1816;
     g[9] = w->eng_flange_w - p->tc_w_min;
     g[10] = w->tc_sr - q->q_33;
     g[11] = w->tc_sr - q->q_34;
@@ -4202,108 +4222,108 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
     g[17] = w->c34_w_rel;
     g[18] = w->c123_F;
     g[19] = w->c123_w_rel;
-    const double t4312 = w->line_pump_out_p - q->line_relief_p_crack;
-    g[20] = t4312;
+    const double t4548 = w->line_pump_out_p - q->line_relief_p_crack;
+    g[20] = t4548;
     g[21] = x->a1r_prv_L;
     g[22] = x->a123_prv_L;
     g[23] = x->a34_prv_L;
     g[24] = x->a24_prv_L;
-    const double t894 = x->a1r_prv_L - p->a1r_prv_L_max;
-    g[25] = t894;
-    const double t897 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    const double t898 = 1.0 + t897;
-    g[26] = t898;
+    const double t903 = x->a1r_prv_L - p->a1r_prv_L_max;
+    g[25] = t903;
+    const double t906 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    const double t907 = 1.0 + t906;
+    g[26] = t907;
     g[27] = x->a1r_prv_L - q->q_69;
-    const double t905 = 1.0 - t897;
-    g[28] = t905;
+    const double t914 = 1.0 - t906;
+    g[28] = t914;
     g[29] = x->a1r_prv_L;
-    const double t1003 = x->a1r_piston_P + p->a1r_piston_P_c;
-    g[30] = t1003;
+    const double t1012 = x->a1r_piston_P + p->a1r_piston_P_c;
+    g[30] = t1012;
     g[31] = x->a1r_piston_x;
-    const double t1064 = 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat;
-    g[32] = t1064;
-    const double t1267 = x->a123_prv_L - p->a123_prv_L_max;
-    g[33] = t1267;
-    const double t1270 = x->a123_prv_v/p->a123_prv_v_stop;
-    const double t1271 = 1.0 + t1270;
-    g[34] = t1271;
+    const double t1073 = 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat;
+    g[32] = t1073;
+    const double t1302 = x->a123_prv_L - p->a123_prv_L_max;
+    g[33] = t1302;
+    const double t1305 = x->a123_prv_v/p->a123_prv_v_stop;
+    const double t1306 = 1.0 + t1305;
+    g[34] = t1306;
     g[35] = x->a123_prv_L - q->q_75;
-    const double t1278 = 1.0 - t1270;
-    g[36] = t1278;
+    const double t1313 = 1.0 - t1305;
+    g[36] = t1313;
     g[37] = x->a123_prv_L;
-    const double t1359 = x->a123_piston_P + p->a123_piston_P_c;
-    g[38] = t1359;
+    const double t1394 = x->a123_piston_P + p->a123_piston_P_c;
+    g[38] = t1394;
     g[39] = x->a123_piston_x;
-    const double t1420 = 1.0 - x->a123_piston_v/p->a123_piston_v_seat;
-    g[40] = t1420;
-    const double t1613 = x->a34_prv_L - p->a34_prv_L_max;
-    g[41] = t1613;
-    const double t1616 = x->a34_prv_v/p->a34_prv_v_stop;
-    const double t1617 = 1.0 + t1616;
-    g[42] = t1617;
+    const double t1455 = 1.0 - x->a123_piston_v/p->a123_piston_v_seat;
+    g[40] = t1455;
+    const double t1672 = x->a34_prv_L - p->a34_prv_L_max;
+    g[41] = t1672;
+    const double t1675 = x->a34_prv_v/p->a34_prv_v_stop;
+    const double t1676 = 1.0 + t1675;
+    g[42] = t1676;
     g[43] = x->a34_prv_L - q->q_81;
-    const double t1624 = 1.0 - t1616;
-    g[44] = t1624;
+    const double t1683 = 1.0 - t1675;
+    g[44] = t1683;
     g[45] = x->a34_prv_L;
-    const double t1705 = x->a34_piston_P + p->a34_piston_P_c;
-    g[46] = t1705;
+    const double t1764 = x->a34_piston_P + p->a34_piston_P_c;
+    g[46] = t1764;
     g[47] = x->a34_piston_x;
-    const double t1766 = 1.0 - x->a34_piston_v/p->a34_piston_v_seat;
-    g[48] = t1766;
-    const double t1958 = x->a24_prv_L - p->a24_prv_L_max;
-    g[49] = t1958;
-    const double t1961 = x->a24_prv_v/p->a24_prv_v_stop;
-    const double t1962 = 1.0 + t1961;
-    g[50] = t1962;
+    const double t1825 = 1.0 - x->a34_piston_v/p->a34_piston_v_seat;
+    g[48] = t1825;
+    const double t2041 = x->a24_prv_L - p->a24_prv_L_max;
+    g[49] = t2041;
+    const double t2044 = x->a24_prv_v/p->a24_prv_v_stop;
+    const double t2045 = 1.0 + t2044;
+    g[50] = t2045;
     g[51] = x->a24_prv_L - q->q_87;
-    const double t1969 = 1.0 - t1961;
-    g[52] = t1969;
+    const double t2052 = 1.0 - t2044;
+    g[52] = t2052;
     g[53] = x->a24_prv_L;
-    const double t2050 = x->a24_piston_P + p->a24_piston_P_c;
-    g[54] = t2050;
+    const double t2133 = x->a24_piston_P + p->a24_piston_P_c;
+    g[54] = t2133;
     g[55] = x->a24_piston_x;
-    const double t2111 = 1.0 - x->a24_piston_v/p->a24_piston_v_seat;
-    g[56] = t2111;
-    const double t460 = d->c1r_locked + w->c1r_w_rel*d->c1r_dir;
-    g[57] = t460;
-    const double t465 = d->c1r_t_released + p->c1r_t_check;
-    g[58] = t - t465;
+    const double t2194 = 1.0 - x->a24_piston_v/p->a24_piston_v_seat;
+    g[56] = t2194;
+    const double t468 = d->c1r_locked + w->c1r_w_rel*d->c1r_dir;
+    g[57] = t468;
+    const double t473 = d->c1r_t_released + p->c1r_t_check;
+    g[58] = t - t473;
     g[59] = w->c1r_cap - p->c1r_cap_min;
-    const double t483 = p->c1r_t_check + d->c1r_t_locked;
-    g[60] = t - t483;
-    const double t2944 = fabs(w->c1r_a_tau);
-    const double t488 = w->c1r_cap + (1.0 - d->c1r_locked);
-    g[61] = t2944 - t488;
-    const double t536 = d->c123_locked + w->c123_w_rel*d->c123_dir;
-    g[62] = t536;
-    const double t540 = d->c123_t_released + p->c123_t_check;
-    g[63] = t - t540;
+    const double t491 = p->c1r_t_check + d->c1r_t_locked;
+    g[60] = t - t491;
+    const double t3100 = fabs(w->c1r_a_tau);
+    const double t496 = w->c1r_cap + (1.0 - d->c1r_locked);
+    g[61] = t3100 - t496;
+    const double t544 = d->c123_locked + w->c123_w_rel*d->c123_dir;
+    g[62] = t544;
+    const double t548 = d->c123_t_released + p->c123_t_check;
+    g[63] = t - t548;
     g[64] = w->c123_cap - p->c123_cap_min;
-    const double t558 = p->c123_t_check + d->c123_t_locked;
-    g[65] = t - t558;
-    const double t2949 = fabs(w->c123_a_tau);
-    const double t563 = w->c123_cap + (1.0 - d->c123_locked);
-    g[66] = t2949 - t563;
-    const double t612 = d->c34_locked + w->c34_w_rel*d->c34_dir;
-    g[67] = t612;
-    const double t616 = d->c34_t_released + p->c34_t_check;
-    g[68] = t - t616;
+    const double t566 = p->c123_t_check + d->c123_t_locked;
+    g[65] = t - t566;
+    const double t3105 = fabs(w->c123_a_tau);
+    const double t571 = w->c123_cap + (1.0 - d->c123_locked);
+    g[66] = t3105 - t571;
+    const double t620 = d->c34_locked + w->c34_w_rel*d->c34_dir;
+    g[67] = t620;
+    const double t624 = d->c34_t_released + p->c34_t_check;
+    g[68] = t - t624;
     g[69] = w->c34_cap - p->c34_cap_min;
-    const double t634 = p->c34_t_check + d->c34_t_locked;
-    g[70] = t - t634;
-    const double t2954 = fabs(w->c34_a_tau);
-    const double t639 = w->c34_cap + (1.0 - d->c34_locked);
-    g[71] = t2954 - t639;
-    const double t687 = d->c24_locked + w->c24_w_rel*d->c24_dir;
-    g[72] = t687;
-    const double t691 = d->c24_t_released + p->c24_t_check;
-    g[73] = t - t691;
+    const double t642 = p->c34_t_check + d->c34_t_locked;
+    g[70] = t - t642;
+    const double t3110 = fabs(w->c34_a_tau);
+    const double t647 = w->c34_cap + (1.0 - d->c34_locked);
+    g[71] = t3110 - t647;
+    const double t695 = d->c24_locked + w->c24_w_rel*d->c24_dir;
+    g[72] = t695;
+    const double t699 = d->c24_t_released + p->c24_t_check;
+    g[73] = t - t699;
     g[74] = w->c24_cap - p->c24_cap_min;
-    const double t709 = p->c24_t_check + d->c24_t_locked;
-    g[75] = t - t709;
-    const double t2959 = fabs(w->c24_a_tau);
-    const double t714 = w->c24_cap + (1.0 - d->c24_locked);
-    g[76] = t2959 - t714;
+    const double t717 = p->c24_t_check + d->c24_t_locked;
+    g[75] = t - t717;
+    const double t3115 = fabs(w->c24_a_tau);
+    const double t722 = w->c24_cap + (1.0 - d->c24_locked);
+    g[76] = t3115 - t722;
 }
 
 static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
@@ -4312,97 +4332,97 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->sun1_a_w = x->sun1_w;  /* models/lib/driveline.spool:19 */
     w->ring1_a_w = x->ring1_w;  /* models/lib/driveline.spool:19 */
-    const double t4597 = (w->sun1_a_w*p->p1_S + w->ring1_a_w*p->p1_R)/q->q_27;
-    w->out_a_w = t4597;  /* models/lib/driveline.spool:41 */
+    const double t4833 = (w->sun1_a_w*p->p1_S + w->ring1_a_w*p->p1_R)/q->q_27;
+    w->out_a_w = t4833;  /* models/lib/driveline.spool:41 */
     w->out_w = w->out_a_w;  /* models/lib/driveline.spool:19 */
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
-    const double t3205 = w->out_b_w/p->fd_r;
-    w->fd_b_w = t3205;  /* models/lib/driveline.spool:29 */
-    const double t4599 = w->fd_b_w/q->q_28;
-    w->veh_v = t4599;  /* models/lib/powertrain.spool:110 */
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1403 = p->a123_piston_k_pack*t1402;
-    const double t1404 = t1402/p->a123_piston_dx_ref;
-    const double t1406 = 1.0 + (t1404*t1404);
-    const double t1408 = (d->rel_0 ? t1403*t1406 : 0.0);
-    const double t1411 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
-    const double t3157 = (d->rel_1 ? t1411 : 0.0);
-    const double t3158 = t1408*t3157;
-    w->c123_F = t3158;  /* models/lib/clutch.spool:68 */
+    const double t3441 = w->out_b_w/p->fd_r;
+    w->fd_b_w = t3441;  /* models/lib/driveline.spool:29 */
+    const double t4835 = w->fd_b_w/q->q_28;
+    w->veh_v = t4835;  /* models/lib/powertrain.spool:110 */
+    const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t1438 = p->a123_piston_k_pack*t1437;
+    const double t1439 = t1437/p->a123_piston_dx_ref;
+    const double t1441 = 1.0 + (t1439*t1439);
+    const double t1443 = (d->rel_0 ? t1438*t1441 : 0.0);
+    const double t1446 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
+    const double t3393 = (d->rel_1 ? t1446 : 0.0);
+    const double t3394 = t1443*t3393;
+    w->c123_F = t3394;  /* models/lib/clutch.spool:86 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
-    const double t2811 = w->turbine_b_w - w->sun1_a_w;
-    w->c123_w_rel = t2811;  /* models/lib/clutch_wet.spool:47 */
-    const double t380 = tanh(w->veh_v/p->veh_v_eps);
-    const double t4601 = t380*q->q_29;
-    w->veh_RR = t4601;  /* models/lib/powertrain.spool:105 */
-    const double t3070 = (d->rel_2 ? -w->veh_v : w->veh_v);
-    const double t4603 = w->veh_v*q->q_30;
-    const double t4605 = t3070*t4603/2.0;
-    w->veh_WR = t4605;  /* models/lib/powertrain.spool:106 */
+    const double t2967 = w->turbine_b_w - w->sun1_a_w;
+    w->c123_w_rel = t2967;  /* models/lib/clutch_wet.spool:47 */
+    const double t388 = tanh(w->veh_v/p->veh_v_eps);
+    const double t4837 = t388*q->q_29;
+    w->veh_RR = t4837;  /* models/lib/powertrain.spool:105 */
+    const double t3306 = (d->rel_2 ? -w->veh_v : w->veh_v);
+    const double t4839 = w->veh_v*q->q_30;
+    const double t4841 = t3306*t4839/2.0;
+    w->veh_WR = t4841;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
-    const double t2614 = fmin(fmax(-d->drv_u, 0.0), 1.0);
-    w->veh_brake = t2614;  /* models/lib/powertrain.spool:140 */
-    const double t398 = w->veh_brake*p->veh_F_brake_max;
-    const double t399 = t380*t398;
-    w->veh_F_b = t399;  /* models/lib/powertrain.spool:108 */
-    const double t402 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
-    w->veh_F_R = t402;  /* models/lib/powertrain.spool:109 */
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2094 = p->a24_piston_k_pack*t2093;
-    const double t2095 = t2093/p->a24_piston_dx_ref;
-    const double t2097 = 1.0 + (t2095*t2095);
-    const double t2099 = (d->rel_3 ? t2094*t2097 : 0.0);
-    const double t2102 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
-    const double t3191 = (d->rel_4 ? t2102 : 0.0);
-    const double t3192 = t2099*t3191;
-    w->c24_F = t3192;  /* models/lib/clutch.spool:68 */
-    const double t4610 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;
-    w->sun2_a_w = t4610;  /* models/lib/driveline.spool:41 */
+    const double t2770 = fmin(fmax(-d->drv_u, 0.0), 1.0);
+    w->veh_brake = t2770;  /* models/lib/powertrain.spool:140 */
+    const double t406 = w->veh_brake*p->veh_F_brake_max;
+    const double t407 = t388*t406;
+    w->veh_F_b = t407;  /* models/lib/powertrain.spool:108 */
+    const double t410 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
+    w->veh_F_R = t410;  /* models/lib/powertrain.spool:109 */
+    const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t2177 = p->a24_piston_k_pack*t2176;
+    const double t2178 = t2176/p->a24_piston_dx_ref;
+    const double t2180 = 1.0 + (t2178*t2178);
+    const double t2182 = (d->rel_3 ? t2177*t2180 : 0.0);
+    const double t2185 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
+    const double t3427 = (d->rel_4 ? t2185 : 0.0);
+    const double t3428 = t2182*t3427;
+    w->c24_F = t3428;  /* models/lib/clutch.spool:86 */
+    const double t4846 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;
+    w->sun2_a_w = t4846;  /* models/lib/driveline.spool:41 */
     w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1047 = p->a1r_piston_k_pack*t1046;
-    const double t1048 = t1046/p->a1r_piston_dx_ref;
-    const double t1050 = 1.0 + (t1048*t1048);
-    const double t1052 = (d->rel_5 ? t1047*t1050 : 0.0);
-    const double t1055 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
-    const double t3140 = (d->rel_6 ? t1055 : 0.0);
-    const double t3141 = t1052*t3140;
-    w->c1r_F = t3141;  /* models/lib/clutch.spool:68 */
+    const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t1056 = p->a1r_piston_k_pack*t1055;
+    const double t1057 = t1055/p->a1r_piston_dx_ref;
+    const double t1059 = 1.0 + (t1057*t1057);
+    const double t1061 = (d->rel_5 ? t1056*t1059 : 0.0);
+    const double t1064 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
+    const double t3376 = (d->rel_6 ? t1064 : 0.0);
+    const double t3377 = t1061*t3376;
+    w->c1r_F = t3377;  /* models/lib/clutch.spool:86 */
     w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1749 = p->a34_piston_k_pack*t1748;
-    const double t1750 = t1748/p->a34_piston_dx_ref;
-    const double t1752 = 1.0 + (t1750*t1750);
-    const double t1754 = (d->rel_7 ? t1749*t1752 : 0.0);
-    const double t1757 = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
-    const double t3174 = (d->rel_8 ? t1757 : 0.0);
-    const double t3175 = t1754*t3174;
-    w->c34_F = t3175;  /* models/lib/clutch.spool:68 */
-    const double t2812 = w->turbine_b_w - w->ring1_a_w;
-    w->c34_w_rel = t2812;  /* models/lib/clutch_wet.spool:47 */
+    const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t1808 = p->a34_piston_k_pack*t1807;
+    const double t1809 = t1807/p->a34_piston_dx_ref;
+    const double t1811 = 1.0 + (t1809*t1809);
+    const double t1813 = (d->rel_7 ? t1808*t1811 : 0.0);
+    const double t1816 = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
+    const double t3410 = (d->rel_8 ? t1816 : 0.0);
+    const double t3411 = t1813*t3410;
+    w->c34_F = t3411;  /* models/lib/clutch.spool:86 */
+    const double t2968 = w->turbine_b_w - w->ring1_a_w;
+    w->c34_w_rel = t2968;  /* models/lib/clutch_wet.spool:47 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
-    const double t3066 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
-    const double t3067 = w->tc_turbine_w/t3066;
-    w->tc_sr = t3067;  /* models/lib/powertrain.spool:72 */
-    const double t223 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-    const double t229 = 3.0 - t223/p->tc_sr_blend;
-    const double t4616 = t223/q->q_35;
-    const double t4617 = (t4616*t4616);
-    const double t4620 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t229*t4617));
-    w->tc_lam = t4620;  /* models/lib/powertrain.spool:73 */
-    const double t2777 = w->eng_flange_w*p->tc_a_c;
-    const double t2779 = w->eng_flange_w*p->tc_b_c;
-    const double t2782 = w->tc_turbine_w*p->tc_c_c;
-    const double t2784 = w->eng_flange_w*t2777 + w->tc_turbine_w*t2779 + w->tc_turbine_w*t2782;
-    const double t2785 = w->tc_lam*t2784;
-    const double t233 = 1.0 - w->tc_lam;
-    const double t2787 = w->eng_flange_w*p->tc_a_t;
-    const double t2789 = w->eng_flange_w*p->tc_b_t;
-    const double t2792 = w->tc_turbine_w*p->tc_c_t;
-    const double t2794 = w->eng_flange_w*t2787 + w->tc_turbine_w*t2789 + w->tc_turbine_w*t2792;
-    const double t3249 = -(t2785 + t233*t2794);
-    w->tc_turbine_tau = t3249;  /* models/lib/powertrain.spool:75 */
+    const double t3302 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
+    const double t3303 = w->tc_turbine_w/t3302;
+    w->tc_sr = t3303;  /* models/lib/powertrain.spool:72 */
+    const double t231 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+    const double t237 = 3.0 - t231/p->tc_sr_blend;
+    const double t4852 = t231/q->q_35;
+    const double t4853 = (t4852*t4852);
+    const double t4856 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t237*t4853));
+    w->tc_lam = t4856;  /* models/lib/powertrain.spool:73 */
+    const double t2933 = w->eng_flange_w*p->tc_a_c;
+    const double t2935 = w->eng_flange_w*p->tc_b_c;
+    const double t2938 = w->tc_turbine_w*p->tc_c_c;
+    const double t2940 = w->eng_flange_w*t2933 + w->tc_turbine_w*t2935 + w->tc_turbine_w*t2938;
+    const double t2941 = w->tc_lam*t2940;
+    const double t241 = 1.0 - w->tc_lam;
+    const double t2943 = w->eng_flange_w*p->tc_a_t;
+    const double t2945 = w->eng_flange_w*p->tc_b_t;
+    const double t2948 = w->tc_turbine_w*p->tc_c_t;
+    const double t2950 = w->eng_flange_w*t2943 + w->tc_turbine_w*t2945 + w->tc_turbine_w*t2948;
+    const double t3485 = -(t2941 + t241*t2950);
+    w->tc_turbine_tau = t3485;  /* models/lib/powertrain.spool:75 */
     {   /* Newton block: c1r.s c123.s c34.s c24.s der(out.a.w) */
         double r[5], J[25], dz[5];
         int it, i, c, m;
@@ -4412,161 +4432,161 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
         w->c24_s = wk->nw_c24_s;  /* warm start: the last solution */
         w->der_out_a_w = wk->nw_der_out_a_w;  /* warm start: the last solution */
         for (it = 0; it < 12; it++) {
-            const double t3028 = p->p2_R*w->der_out_a_w;
-            const double t661 = ((double)(d->c24_locked > 0.5));
-            const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-            const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-            const double t4625 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
-            const double t4628 = (t661 ? w->c24_s : d->c24_dir*(t3116*t4625));
-            const double t3284 = p->out_J*w->der_out_a_w;
-            const double t3585 = w->der_out_a_w/p->fd_r;
-            const double t4635 = t3284 - (-(w->veh_F_R + p->veh_M*(t3585/q->q_28))/q->q_28/p->fd_r);
-            const double t434 = ((double)(d->c1r_locked > 0.5));
-            const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-            const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-            const double t4640 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-            const double t4643 = (t434 ? w->c1r_s : d->c1r_dir*(t3074*t4640));
-            const double t586 = ((double)(d->c34_locked > 0.5));
-            const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-            const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-            const double t4648 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-            const double t4651 = (t586 ? w->c34_s : d->c34_dir*(t3102*t4648));
-            const double t4652 = t4643 - t4651;
-            const double t4656 = p->p1_S*(-t4652)/p->p1_R - t4652;
-            const double t4669 = (t3028 + p->p2_S*(-(t4628 + p->p2_S*(-(t4635 - t4656)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            const double t4670 = t4669 - (t434 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
-            r[0] = t4670;  /* models/lib/clutch_wet.spool:48 */
-            const double t510 = ((double)(d->c123_locked > 0.5));
-            const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-            const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-            const double t4675 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-            const double t4678 = (t510 ? w->c123_s : d->c123_dir*(t3088*t4675));
-            const double t4680 = -(t4651 + t4678);
-            const double t4682 = (t4680 - w->tc_turbine_tau)/p->turbine_J;
-            const double t4683 = p->ring1_J*t4669;
-            const double t4684 = -t4651;
-            const double t4686 = t4643 + (t4683 - t4651);
-            const double t4693 = -(t4635 - (p->p1_S*(-t4686)/p->p1_R - t4686))/q->q_39;
-            const double t4695 = p->p2_S*t4693/p->p2_R;
-            const double t4705 = -(p->p1_S*(-(t4643 + (t4683 + (t4684 - (t4693 + t4695)))))/p->p1_R - t4678)/p->sun1_J;
-            const double t4707 = t4682 - t4705 - (t510 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
-            r[1] = t4707;  /* models/lib/clutch_wet.spool:48 */
-            const double t4709 = t4682 - t4669 - (t586 ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
-            r[2] = t4709;  /* models/lib/clutch_wet.spool:48 */
-            const double t4713 = -(t4628 + t4695)/p->sun2_J - (t661 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
-            r[3] = t4713;  /* models/lib/clutch_wet.spool:48 */
-            const double t4718 = w->der_out_a_w*q->q_27 - (p->p1_R*t4669 + p->p1_S*t4705);
-            r[4] = t4718;  /* models/lib/driveline.spool:41 */
-            const double t4723 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-            const double t4724 = d->c1r_dir*t4723;
-            const double t4725 = (t434 ? 1.0 : t4724);
-            const double t4730 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-            const double t4731 = d->c34_dir*t4730;
-            const double t4732 = (t586 ? 0.0 : t4731);
-            const double t4733 = t4725 - t4732;
-            const double t4734 = -t4733;
-            const double t4738 = (p->p1_S*t4734/p->p1_R - t4733)/q->q_39;
-            const double t4745 = t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-            const double t4746 = d->c24_dir*t4745;
-            const double t4747 = (t661 ? 0.0 : t4746);
-            const double t4752 = p->p2_S*(-(p->p2_S*t4738/p->p2_R + t4747)/p->sun2_J)/q->q_40;
-            const double t4753 = t4752 - (t434 ? 0.0 : 1.0);
-            J[0] = t4753;
-            const double t4754 = (t434 ? 0.0 : t4724);
-            const double t4755 = t4754 - t4732;
-            const double t4759 = p->p1_S*(-t4755)/p->p1_R - t4755;
-            const double t4762 = p->p2_S*(t4759/q->q_39)/p->p2_R;
-            const double t4767 = p->p2_S*(-(t4747 + t4762)/p->sun2_J)/q->q_40;
-            J[1] = t4767;
-            const double t4768 = (t586 ? 1.0 : t4731);
-            const double t4769 = t4754 - t4768;
-            const double t4770 = -t4769;
-            const double t4774 = (p->p1_S*t4770/p->p1_R - t4769)/q->q_39;
-            const double t4781 = p->p2_S*(-(t4747 + p->p2_S*t4774/p->p2_R)/p->sun2_J)/q->q_40;
-            J[2] = t4781;
-            const double t4782 = (t661 ? 1.0 : t4746);
-            const double t4787 = p->p2_S*(-(t4762 + t4782)/p->sun2_J)/q->q_40;
-            J[3] = t4787;
-            const double t4799 = (p->p2_R + p->p2_S*(-(t4747 + p->p2_S*(-(q->q_42 - t4759)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            J[4] = t4799;
-            const double t4804 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-            const double t4805 = d->c123_dir*t4804;
-            const double t4806 = (t510 ? 0.0 : t4805);
-            const double t4808 = -(t4732 + t4806);
-            const double t4809 = t4808/p->turbine_J;
-            const double t4810 = p->ring1_J*t4752;
-            const double t4811 = -t4732;
-            const double t4813 = t4725 + (t4810 - t4732);
-            const double t4818 = (p->p1_S*(-t4813)/p->p1_R - t4813)/q->q_39;
-            const double t4820 = p->p2_S*t4818/p->p2_R;
-            const double t4830 = -(p->p1_S*(-(t4725 + (t4810 + (t4811 - (t4818 + t4820)))))/p->p1_R - t4806)/p->sun1_J;
-            const double t4831 = t4809 - t4830;
-            J[5] = t4831;
-            const double t4832 = (t510 ? 1.0 : t4805);
-            const double t4834 = -(t4732 + t4832);
-            const double t4835 = t4834/p->turbine_J;
-            const double t4836 = p->ring1_J*t4767;
-            const double t4838 = t4754 + (t4836 - t4732);
-            const double t4843 = (p->p1_S*(-t4838)/p->p1_R - t4838)/q->q_39;
-            const double t4845 = p->p2_S*t4843/p->p2_R;
-            const double t4852 = p->p1_S*(-(t4754 + (t4836 + (t4811 - (t4843 + t4845)))))/p->p1_R;
-            const double t4855 = -(t4852 - t4832)/p->sun1_J;
-            const double t4857 = t4835 - t4855 - (t510 ? 0.0 : 1.0);
-            J[6] = t4857;
-            const double t4859 = -(t4768 + t4806);
-            const double t4860 = t4859/p->turbine_J;
-            const double t4861 = p->ring1_J*t4781;
-            const double t4864 = t4754 + (t4861 - t4768);
-            const double t4869 = (p->p1_S*(-t4864)/p->p1_R - t4864)/q->q_39;
-            const double t4871 = p->p2_S*t4869/p->p2_R;
-            const double t4881 = -(p->p1_S*(-(t4754 + (t4861 + (-t4768 - (t4869 + t4871)))))/p->p1_R - t4806)/p->sun1_J;
-            const double t4882 = t4860 - t4881;
-            J[7] = t4882;
-            const double t4883 = p->ring1_J*t4787;
-            const double t4885 = t4754 + (t4883 - t4732);
-            const double t4890 = (p->p1_S*(-t4885)/p->p1_R - t4885)/q->q_39;
-            const double t4892 = p->p2_S*t4890/p->p2_R;
-            const double t4902 = -(p->p1_S*(-(t4754 + (t4883 + (t4811 - (t4890 + t4892)))))/p->p1_R - t4806)/p->sun1_J;
-            const double t4903 = t4809 - t4902;
-            J[8] = t4903;
-            const double t4904 = p->ring1_J*t4799;
-            const double t4906 = t4754 + (t4904 - t4732);
-            const double t4913 = -(q->q_42 - (p->p1_S*(-t4906)/p->p1_R - t4906))/q->q_39;
-            const double t4915 = p->p2_S*t4913/p->p2_R;
-            const double t4925 = -(p->p1_S*(-(t4754 + (t4904 + (t4811 - (t4913 + t4915)))))/p->p1_R - t4806)/p->sun1_J;
-            const double t4926 = t4809 - t4925;
-            J[9] = t4926;
-            const double t4927 = t4809 - t4752;
-            J[10] = t4927;
-            const double t4928 = t4835 - t4767;
-            J[11] = t4928;
-            const double t4930 = t4860 - t4781 - (t586 ? 0.0 : 1.0);
-            J[12] = t4930;
-            const double t4931 = t4809 - t4787;
-            J[13] = t4931;
-            const double t4932 = t4809 - t4799;
-            J[14] = t4932;
-            const double t4935 = -(t4747 + t4820)/p->sun2_J;
-            J[15] = t4935;
-            const double t4938 = -(t4747 + t4845)/p->sun2_J;
-            J[16] = t4938;
-            const double t4941 = -(t4747 + t4871)/p->sun2_J;
-            J[17] = t4941;
-            const double t4945 = -(t4782 + t4892)/p->sun2_J - (t661 ? 0.0 : 1.0);
-            J[18] = t4945;
-            const double t4948 = -(t4747 + t4915)/p->sun2_J;
-            J[19] = t4948;
-            const double t4952 = -(p->p1_S*t4830 + p->p1_R*t4752);
-            J[20] = t4952;
-            const double t4954 = p->p1_R*t4767;
-            const double t4956 = -(p->p1_S*t4855 + t4954);
-            J[21] = t4956;
-            const double t4960 = -(p->p1_S*t4881 + p->p1_R*t4781);
-            J[22] = t4960;
-            const double t4964 = -(p->p1_S*t4902 + p->p1_R*t4787);
-            J[23] = t4964;
-            const double t4968 = q->q_27 - (p->p1_S*t4925 + p->p1_R*t4799);
-            J[24] = t4968;
+            const double t3264 = p->p2_R*w->der_out_a_w;
+            const double t669 = ((double)(d->c24_locked > 0.5));
+            const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
+            const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+            const double t4861 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36));
+            const double t4864 = (t669 ? w->c24_s : d->c24_dir*(t3352*t4861));
+            const double t3520 = p->out_J*w->der_out_a_w;
+            const double t3821 = w->der_out_a_w/p->fd_r;
+            const double t4871 = t3520 - (-(w->veh_F_R + p->veh_M*(t3821/q->q_28))/q->q_28/p->fd_r);
+            const double t442 = ((double)(d->c1r_locked > 0.5));
+            const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
+            const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+            const double t4876 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
+            const double t4879 = (t442 ? w->c1r_s : d->c1r_dir*(t3310*t4876));
+            const double t594 = ((double)(d->c34_locked > 0.5));
+            const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
+            const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+            const double t4884 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
+            const double t4887 = (t594 ? w->c34_s : d->c34_dir*(t3338*t4884));
+            const double t4888 = t4879 - t4887;
+            const double t4892 = p->p1_S*(-t4888)/p->p1_R - t4888;
+            const double t4905 = (t3264 + p->p2_S*(-(t4864 + p->p2_S*(-(t4871 - t4892)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
+            const double t4906 = t4905 - (t442 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
+            r[0] = t4906;  /* models/lib/clutch_wet.spool:48 */
+            const double t518 = ((double)(d->c123_locked > 0.5));
+            const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
+            const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+            const double t4911 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41));
+            const double t4914 = (t518 ? w->c123_s : d->c123_dir*(t3324*t4911));
+            const double t4916 = -(t4887 + t4914);
+            const double t4918 = (t4916 - w->tc_turbine_tau)/p->turbine_J;
+            const double t4919 = p->ring1_J*t4905;
+            const double t4920 = -t4887;
+            const double t4922 = t4879 + (t4919 - t4887);
+            const double t4929 = -(t4871 - (p->p1_S*(-t4922)/p->p1_R - t4922))/q->q_39;
+            const double t4931 = p->p2_S*t4929/p->p2_R;
+            const double t4941 = -(p->p1_S*(-(t4879 + (t4919 + (t4920 - (t4929 + t4931)))))/p->p1_R - t4914)/p->sun1_J;
+            const double t4943 = t4918 - t4941 - (t518 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
+            r[1] = t4943;  /* models/lib/clutch_wet.spool:48 */
+            const double t4945 = t4918 - t4905 - (t594 ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
+            r[2] = t4945;  /* models/lib/clutch_wet.spool:48 */
+            const double t4949 = -(t4864 + t4931)/p->sun2_J - (t669 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
+            r[3] = t4949;  /* models/lib/clutch_wet.spool:48 */
+            const double t4954 = w->der_out_a_w*q->q_27 - (p->p1_R*t4905 + p->p1_S*t4941);
+            r[4] = t4954;  /* models/lib/driveline.spool:41 */
+            const double t4959 = t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
+            const double t4960 = d->c1r_dir*t4959;
+            const double t4961 = (t442 ? 1.0 : t4960);
+            const double t4966 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
+            const double t4967 = d->c34_dir*t4966;
+            const double t4968 = (t594 ? 0.0 : t4967);
+            const double t4969 = t4961 - t4968;
+            const double t4970 = -t4969;
+            const double t4974 = (p->p1_S*t4970/p->p1_R - t4969)/q->q_39;
+            const double t4981 = t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
+            const double t4982 = d->c24_dir*t4981;
+            const double t4983 = (t669 ? 0.0 : t4982);
+            const double t4988 = p->p2_S*(-(p->p2_S*t4974/p->p2_R + t4983)/p->sun2_J)/q->q_40;
+            const double t4989 = t4988 - (t442 ? 0.0 : 1.0);
+            J[0] = t4989;
+            const double t4990 = (t442 ? 0.0 : t4960);
+            const double t4991 = t4990 - t4968;
+            const double t4995 = p->p1_S*(-t4991)/p->p1_R - t4991;
+            const double t4998 = p->p2_S*(t4995/q->q_39)/p->p2_R;
+            const double t5003 = p->p2_S*(-(t4983 + t4998)/p->sun2_J)/q->q_40;
+            J[1] = t5003;
+            const double t5004 = (t594 ? 1.0 : t4967);
+            const double t5005 = t4990 - t5004;
+            const double t5006 = -t5005;
+            const double t5010 = (p->p1_S*t5006/p->p1_R - t5005)/q->q_39;
+            const double t5017 = p->p2_S*(-(t4983 + p->p2_S*t5010/p->p2_R)/p->sun2_J)/q->q_40;
+            J[2] = t5017;
+            const double t5018 = (t669 ? 1.0 : t4982);
+            const double t5023 = p->p2_S*(-(t4998 + t5018)/p->sun2_J)/q->q_40;
+            J[3] = t5023;
+            const double t5035 = (p->p2_R + p->p2_S*(-(t4983 + p->p2_S*(-(q->q_42 - t4995)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
+            J[4] = t5035;
+            const double t5040 = t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
+            const double t5041 = d->c123_dir*t5040;
+            const double t5042 = (t518 ? 0.0 : t5041);
+            const double t5044 = -(t4968 + t5042);
+            const double t5045 = t5044/p->turbine_J;
+            const double t5046 = p->ring1_J*t4988;
+            const double t5047 = -t4968;
+            const double t5049 = t4961 + (t5046 - t4968);
+            const double t5054 = (p->p1_S*(-t5049)/p->p1_R - t5049)/q->q_39;
+            const double t5056 = p->p2_S*t5054/p->p2_R;
+            const double t5066 = -(p->p1_S*(-(t4961 + (t5046 + (t5047 - (t5054 + t5056)))))/p->p1_R - t5042)/p->sun1_J;
+            const double t5067 = t5045 - t5066;
+            J[5] = t5067;
+            const double t5068 = (t518 ? 1.0 : t5041);
+            const double t5070 = -(t4968 + t5068);
+            const double t5071 = t5070/p->turbine_J;
+            const double t5072 = p->ring1_J*t5003;
+            const double t5074 = t4990 + (t5072 - t4968);
+            const double t5079 = (p->p1_S*(-t5074)/p->p1_R - t5074)/q->q_39;
+            const double t5081 = p->p2_S*t5079/p->p2_R;
+            const double t5088 = p->p1_S*(-(t4990 + (t5072 + (t5047 - (t5079 + t5081)))))/p->p1_R;
+            const double t5091 = -(t5088 - t5068)/p->sun1_J;
+            const double t5093 = t5071 - t5091 - (t518 ? 0.0 : 1.0);
+            J[6] = t5093;
+            const double t5095 = -(t5004 + t5042);
+            const double t5096 = t5095/p->turbine_J;
+            const double t5097 = p->ring1_J*t5017;
+            const double t5100 = t4990 + (t5097 - t5004);
+            const double t5105 = (p->p1_S*(-t5100)/p->p1_R - t5100)/q->q_39;
+            const double t5107 = p->p2_S*t5105/p->p2_R;
+            const double t5117 = -(p->p1_S*(-(t4990 + (t5097 + (-t5004 - (t5105 + t5107)))))/p->p1_R - t5042)/p->sun1_J;
+            const double t5118 = t5096 - t5117;
+            J[7] = t5118;
+            const double t5119 = p->ring1_J*t5023;
+            const double t5121 = t4990 + (t5119 - t4968);
+            const double t5126 = (p->p1_S*(-t5121)/p->p1_R - t5121)/q->q_39;
+            const double t5128 = p->p2_S*t5126/p->p2_R;
+            const double t5138 = -(p->p1_S*(-(t4990 + (t5119 + (t5047 - (t5126 + t5128)))))/p->p1_R - t5042)/p->sun1_J;
+            const double t5139 = t5045 - t5138;
+            J[8] = t5139;
+            const double t5140 = p->ring1_J*t5035;
+            const double t5142 = t4990 + (t5140 - t4968);
+            const double t5149 = -(q->q_42 - (p->p1_S*(-t5142)/p->p1_R - t5142))/q->q_39;
+            const double t5151 = p->p2_S*t5149/p->p2_R;
+            const double t5161 = -(p->p1_S*(-(t4990 + (t5140 + (t5047 - (t5149 + t5151)))))/p->p1_R - t5042)/p->sun1_J;
+            const double t5162 = t5045 - t5161;
+            J[9] = t5162;
+            const double t5163 = t5045 - t4988;
+            J[10] = t5163;
+            const double t5164 = t5071 - t5003;
+            J[11] = t5164;
+            const double t5166 = t5096 - t5017 - (t594 ? 0.0 : 1.0);
+            J[12] = t5166;
+            const double t5167 = t5045 - t5023;
+            J[13] = t5167;
+            const double t5168 = t5045 - t5035;
+            J[14] = t5168;
+            const double t5171 = -(t4983 + t5056)/p->sun2_J;
+            J[15] = t5171;
+            const double t5174 = -(t4983 + t5081)/p->sun2_J;
+            J[16] = t5174;
+            const double t5177 = -(t4983 + t5107)/p->sun2_J;
+            J[17] = t5177;
+            const double t5181 = -(t5018 + t5128)/p->sun2_J - (t669 ? 0.0 : 1.0);
+            J[18] = t5181;
+            const double t5184 = -(t4983 + t5151)/p->sun2_J;
+            J[19] = t5184;
+            const double t5188 = -(p->p1_S*t5066 + p->p1_R*t4988);
+            J[20] = t5188;
+            const double t5190 = p->p1_R*t5003;
+            const double t5192 = -(p->p1_S*t5091 + t5190);
+            J[21] = t5192;
+            const double t5196 = -(p->p1_S*t5117 + p->p1_R*t5017);
+            J[22] = t5196;
+            const double t5200 = -(p->p1_S*t5138 + p->p1_R*t5023);
+            J[23] = t5200;
+            const double t5204 = q->q_27 - (p->p1_S*t5161 + p->p1_R*t5035);
+            J[24] = t5204;
             for (c = 0; c < 5; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 5; i++)
@@ -4611,71 +4631,75 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-    const double t4625 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
-    const double t4628 = (t661 ? w->c24_s : d->c24_dir*(t3116*t4625));
-    w->c24_a_tau = t4628;  /* models/lib/clutch_wet.spool:49 */
-    const double t586 = ((double)(d->c34_locked > 0.5));
-    const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-    const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-    const double t4648 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-    const double t4651 = (t586 ? w->c34_s : d->c34_dir*(t3102*t4648));
-    w->c34_a_tau = t4651;  /* models/lib/clutch_wet.spool:49 */
-    const double t510 = ((double)(d->c123_locked > 0.5));
-    const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-    const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-    const double t4675 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-    const double t4678 = (t510 ? w->c123_s : d->c123_dir*(t3088*t4675));
-    w->c123_a_tau = t4678;  /* models/lib/clutch_wet.spool:49 */
-    const double t434 = ((double)(d->c1r_locked > 0.5));
-    const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-    const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-    const double t4640 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-    const double t4643 = (t434 ? w->c1r_s : d->c1r_dir*(t3074*t4640));
-    w->c1r_a_tau = t4643;  /* models/lib/clutch_wet.spool:49 */
+    const double t669 = ((double)(d->c24_locked > 0.5));
+    const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
+    const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+    const double t4861 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36));
+    const double t4864 = (t669 ? w->c24_s : d->c24_dir*(t3352*t4861));
+    w->c24_a_tau = t4864;  /* models/lib/clutch_wet.spool:49 */
+    const double t594 = ((double)(d->c34_locked > 0.5));
+    const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
+    const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+    const double t4884 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
+    const double t4887 = (t594 ? w->c34_s : d->c34_dir*(t3338*t4884));
+    w->c34_a_tau = t4887;  /* models/lib/clutch_wet.spool:49 */
+    const double t518 = ((double)(d->c123_locked > 0.5));
+    const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
+    const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+    const double t4911 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41));
+    const double t4914 = (t518 ? w->c123_s : d->c123_dir*(t3324*t4911));
+    w->c123_a_tau = t4914;  /* models/lib/clutch_wet.spool:49 */
+    const double t442 = ((double)(d->c1r_locked > 0.5));
+    const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
+    const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+    const double t4876 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
+    const double t4879 = (t442 ? w->c1r_s : d->c1r_dir*(t3310*t4876));
+    w->c1r_a_tau = t4879;  /* models/lib/clutch_wet.spool:49 */
     w->drv_v_ref = u->v_ref;  /* models/at4.spool:86 */
     w->drv_v = w->veh_v;  /* models/at4.spool:87 */
     w->sch_v = w->veh_v;  /* models/at4.spool:90 */
     w->a123_w_drum = x->turbine_w;  /* models/at4.spool:95 */
     w->a34_w_drum = x->turbine_w;  /* models/at4.spool:96 */
     w->sch_gear = d->sch_g;  /* models/lib/shift.spool:46 */
-    const double t5002 = (q->q_43 ? p->gear_fixed : w->sch_gear);
-    w->ctl_gear_cmd = t5002;  /* models/at4.spool:99 */
+    const double t5238 = (q->q_43 ? p->gear_fixed : w->sch_gear);
+    w->ctl_gear_cmd = t5238;  /* models/at4.spool:99 */
     w->ctl_w_in = x->turbine_w;  /* models/at4.spool:101 */
     w->ctl_w_out = w->out_w;  /* models/at4.spool:102 */
-    const double t2611 = fmin(fmax(d->drv_u, 0.0), 1.0);
-    w->eng_throttle = t2611;  /* models/lib/powertrain.spool:139 */
-    const double t5004 = t3074*q->q_44;
-    w->c1r_cap = t5004;  /* models/lib/clutch_wet.spool:46 */
-    const double t5006 = t3088*q->q_45;
-    w->c123_cap = t5006;  /* models/lib/clutch_wet.spool:46 */
-    const double t5008 = t3102*q->q_46;
-    w->c34_cap = t5008;  /* models/lib/clutch_wet.spool:46 */
-    const double t5010 = t3116*q->q_47;
-    w->c24_cap = t5010;  /* models/lib/clutch_wet.spool:46 */
+    const double t2767 = fmin(fmax(d->drv_u, 0.0), 1.0);
+    w->eng_throttle = t2767;  /* models/lib/powertrain.spool:139 */
+    const double t5240 = t3310*q->q_44;
+    w->c1r_cap = t5240;  /* models/lib/clutch_wet.spool:46 */
+    const double t5242 = t3324*q->q_45;
+    w->c123_cap = t5242;  /* models/lib/clutch_wet.spool:46 */
+    const double t5244 = t3338*q->q_46;
+    w->c34_cap = t5244;  /* models/lib/clutch_wet.spool:46 */
+    const double t5246 = t3352*q->q_47;
+    w->c24_cap = t5246;  /* models/lib/clutch_wet.spool:46 */
     w->line_pump_out_p = x->line_pipe_p;  /* models/lib/hydraulics.spool:49 */
-    w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:57 */
+    w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:75 */
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2867 = w->a123_w_drum*p->a123_head_rho;
-    const double t2870 = p->a123_head_A*(w->a123_w_drum*t2867)/12.566370614359172;
-    w->a123_P_c = t2870;  /* models/lib/clutch_actuator.spool:28 */
-    w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:57 */
-    const double t4332 = w->a123_head_piston_p - w->a123_P_c;
-    w->a123_p = t4332;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2896 = w->a34_w_drum*p->a34_head_rho;
-    const double t2899 = p->a34_head_A*(w->a34_w_drum*t2896)/12.566370614359172;
-    w->a34_P_c = t2899;  /* models/lib/clutch_actuator.spool:28 */
-    w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:57 */
-    const double t4348 = w->a34_head_piston_p - w->a34_P_c;
-    w->a34_p = t4348;  /* models/lib/clutch_actuator.spool:29 */
-    w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:57 */
+    const double t3023 = w->a123_w_drum*p->a123_head_rho;
+    const double t3026 = p->a123_head_A*(w->a123_w_drum*t3023)/12.566370614359172;
+    w->a123_P_c = t3026;  /* models/lib/clutch_actuator.spool:28 */
+    w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:75 */
+    const double t4568 = w->a123_head_piston_p - w->a123_P_c;
+    w->a123_p = t4568;  /* models/lib/clutch_actuator.spool:29 */
+    const double t3052 = w->a34_w_drum*p->a34_head_rho;
+    const double t3055 = p->a34_head_A*(w->a34_w_drum*t3052)/12.566370614359172;
+    w->a34_P_c = t3055;  /* models/lib/clutch_actuator.spool:28 */
+    w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:75 */
+    const double t4584 = w->a34_head_piston_p - w->a34_P_c;
+    w->a34_p = t4584;  /* models/lib/clutch_actuator.spool:29 */
+    w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:75 */
     w->a24_p = w->a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    w->a1r_p_ref = d->ctl_r1;  /* models/lib/shift.spool:226 */
-    w->a123_p_ref = d->ctl_r2;  /* models/lib/shift.spool:227 */
-    w->a34_p_ref = d->ctl_r3;  /* models/lib/shift.spool:228 */
-    w->a24_p_ref = d->ctl_r4;  /* models/lib/shift.spool:229 */
+    w->a1r_p_ref = d->ctl_r1;  /* models/lib/shift.spool:253 */
+    w->a123_p_ref = d->ctl_r2;  /* models/lib/shift.spool:254 */
+    w->a34_p_ref = d->ctl_r3;  /* models/lib/shift.spool:255 */
+    w->a24_p_ref = d->ctl_r4;  /* models/lib/shift.spool:256 */
+    w->a1r_row = d->ctl_q1;  /* models/lib/shift.spool:259 */
+    w->a123_row = d->ctl_q2;  /* models/lib/shift.spool:260 */
+    w->a34_row = d->ctl_q3;  /* models/lib/shift.spool:261 */
+    w->a24_row = d->ctl_q4;  /* models/lib/shift.spool:262 */
 }
 
 static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
@@ -4688,61 +4712,61 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     AT4_solve_event(t, x, d, wk, u, p, q, w);
     if (AT4_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
-    const double t460 = d->c1r_locked + w->c1r_w_rel*d->c1r_dir;
-    const double t465 = d->c1r_t_released + p->c1r_t_check;
-    const double t467 = ((double)((t460 <= 0.0) && (t >= t465)));
-    const double c0 = t467;  /* models/lib/clutch_wet.spool:62 */
-    const double t480 = ((double)((w->c1r_cap > p->c1r_cap_min) && (d->c1r_locked < 0.5)));
-    const double c1 = t480;  /* models/lib/clutch_wet.spool:71 */
-    const double t434 = ((double)(d->c1r_locked > 0.5));
-    const double t483 = p->c1r_t_check + d->c1r_t_locked;
-    const double t2944 = fabs(w->c1r_a_tau);
-    const double t488 = w->c1r_cap + (1.0 - d->c1r_locked);
-    const double t2946 = ((double)((t434 && (t >= t483)) && (t2944 > t488)));
-    const double c2 = t2946;  /* models/lib/clutch_wet.spool:77 */
-    const double t536 = d->c123_locked + w->c123_w_rel*d->c123_dir;
-    const double t540 = d->c123_t_released + p->c123_t_check;
-    const double t542 = ((double)((t536 <= 0.0) && (t >= t540)));
-    const double c3 = t542;  /* models/lib/clutch_wet.spool:62 */
-    const double t555 = ((double)((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)));
-    const double c4 = t555;  /* models/lib/clutch_wet.spool:71 */
-    const double t510 = ((double)(d->c123_locked > 0.5));
-    const double t558 = p->c123_t_check + d->c123_t_locked;
-    const double t2949 = fabs(w->c123_a_tau);
-    const double t563 = w->c123_cap + (1.0 - d->c123_locked);
-    const double t2951 = ((double)((t510 && (t >= t558)) && (t2949 > t563)));
-    const double c5 = t2951;  /* models/lib/clutch_wet.spool:77 */
-    const double t612 = d->c34_locked + w->c34_w_rel*d->c34_dir;
-    const double t616 = d->c34_t_released + p->c34_t_check;
-    const double t618 = ((double)((t612 <= 0.0) && (t >= t616)));
-    const double c6 = t618;  /* models/lib/clutch_wet.spool:62 */
-    const double t631 = ((double)((w->c34_cap > p->c34_cap_min) && (d->c34_locked < 0.5)));
-    const double c7 = t631;  /* models/lib/clutch_wet.spool:71 */
-    const double t586 = ((double)(d->c34_locked > 0.5));
-    const double t634 = p->c34_t_check + d->c34_t_locked;
-    const double t2954 = fabs(w->c34_a_tau);
-    const double t639 = w->c34_cap + (1.0 - d->c34_locked);
-    const double t2956 = ((double)((t586 && (t >= t634)) && (t2954 > t639)));
-    const double c8 = t2956;  /* models/lib/clutch_wet.spool:77 */
-    const double t687 = d->c24_locked + w->c24_w_rel*d->c24_dir;
-    const double t691 = d->c24_t_released + p->c24_t_check;
-    const double t693 = ((double)((t687 <= 0.0) && (t >= t691)));
-    const double c9 = t693;  /* models/lib/clutch_wet.spool:62 */
-    const double t706 = ((double)((w->c24_cap > p->c24_cap_min) && (d->c24_locked < 0.5)));
-    const double c10 = t706;  /* models/lib/clutch_wet.spool:71 */
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    const double t709 = p->c24_t_check + d->c24_t_locked;
-    const double t2959 = fabs(w->c24_a_tau);
-    const double t714 = w->c24_cap + (1.0 - d->c24_locked);
-    const double t2961 = ((double)((t661 && (t >= t709)) && (t2959 > t714)));
-    const double c11 = t2961;  /* models/lib/clutch_wet.spool:77 */
+    const double t468 = d->c1r_locked + w->c1r_w_rel*d->c1r_dir;
+    const double t473 = d->c1r_t_released + p->c1r_t_check;
+    const double t475 = ((double)((t468 <= 0.0) && (t >= t473)));
+    const double c0 = t475;  /* models/lib/clutch_wet.spool:62 */
+    const double t488 = ((double)((w->c1r_cap > p->c1r_cap_min) && (d->c1r_locked < 0.5)));
+    const double c1 = t488;  /* models/lib/clutch_wet.spool:71 */
+    const double t442 = ((double)(d->c1r_locked > 0.5));
+    const double t491 = p->c1r_t_check + d->c1r_t_locked;
+    const double t3100 = fabs(w->c1r_a_tau);
+    const double t496 = w->c1r_cap + (1.0 - d->c1r_locked);
+    const double t3102 = ((double)((t442 && (t >= t491)) && (t3100 > t496)));
+    const double c2 = t3102;  /* models/lib/clutch_wet.spool:77 */
+    const double t544 = d->c123_locked + w->c123_w_rel*d->c123_dir;
+    const double t548 = d->c123_t_released + p->c123_t_check;
+    const double t550 = ((double)((t544 <= 0.0) && (t >= t548)));
+    const double c3 = t550;  /* models/lib/clutch_wet.spool:62 */
+    const double t563 = ((double)((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)));
+    const double c4 = t563;  /* models/lib/clutch_wet.spool:71 */
+    const double t518 = ((double)(d->c123_locked > 0.5));
+    const double t566 = p->c123_t_check + d->c123_t_locked;
+    const double t3105 = fabs(w->c123_a_tau);
+    const double t571 = w->c123_cap + (1.0 - d->c123_locked);
+    const double t3107 = ((double)((t518 && (t >= t566)) && (t3105 > t571)));
+    const double c5 = t3107;  /* models/lib/clutch_wet.spool:77 */
+    const double t620 = d->c34_locked + w->c34_w_rel*d->c34_dir;
+    const double t624 = d->c34_t_released + p->c34_t_check;
+    const double t626 = ((double)((t620 <= 0.0) && (t >= t624)));
+    const double c6 = t626;  /* models/lib/clutch_wet.spool:62 */
+    const double t639 = ((double)((w->c34_cap > p->c34_cap_min) && (d->c34_locked < 0.5)));
+    const double c7 = t639;  /* models/lib/clutch_wet.spool:71 */
+    const double t594 = ((double)(d->c34_locked > 0.5));
+    const double t642 = p->c34_t_check + d->c34_t_locked;
+    const double t3110 = fabs(w->c34_a_tau);
+    const double t647 = w->c34_cap + (1.0 - d->c34_locked);
+    const double t3112 = ((double)((t594 && (t >= t642)) && (t3110 > t647)));
+    const double c8 = t3112;  /* models/lib/clutch_wet.spool:77 */
+    const double t695 = d->c24_locked + w->c24_w_rel*d->c24_dir;
+    const double t699 = d->c24_t_released + p->c24_t_check;
+    const double t701 = ((double)((t695 <= 0.0) && (t >= t699)));
+    const double c9 = t701;  /* models/lib/clutch_wet.spool:62 */
+    const double t714 = ((double)((w->c24_cap > p->c24_cap_min) && (d->c24_locked < 0.5)));
+    const double c10 = t714;  /* models/lib/clutch_wet.spool:71 */
+    const double t669 = ((double)(d->c24_locked > 0.5));
+    const double t717 = p->c24_t_check + d->c24_t_locked;
+    const double t3115 = fabs(w->c24_a_tau);
+    const double t722 = w->c24_cap + (1.0 - d->c24_locked);
+    const double t3117 = ((double)((t669 && (t >= t717)) && (t3115 > t722)));
+    const double c11 = t3117;  /* models/lib/clutch_wet.spool:77 */
     {
     if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t469 = ((double)(w->c1r_cap > p->c1r_cap_min));
-        double v0 = (t469 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t469 ? d->c1r_dir : -d->c1r_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t469 ? t : d->c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t469 ? 1.0 + pre->c1r_n_lock : pre->c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t477 = ((double)(w->c1r_cap > p->c1r_cap_min));
+        double v0 = (t477 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t477 ? d->c1r_dir : -d->c1r_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t477 ? t : d->c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t477 ? 1.0 + pre->c1r_n_lock : pre->c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c1r_locked != v0) {
             d->c1r_locked = v0;
             changed |= 3;
@@ -4772,9 +4796,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c1 != 0 && d->when_pre_1 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t481 = ((double)(w->c1r_w_rel < 0.0));
-        const double t482 = (t481 ? -1.0 : 1.0);
-        double v0 = t482;  /* models/lib/clutch_wet.spool:72 */
+        const double t489 = ((double)(w->c1r_w_rel < 0.0));
+        const double t490 = (t489 ? -1.0 : 1.0);
+        double v0 = t490;  /* models/lib/clutch_wet.spool:72 */
         if (d->c1r_dir != v0) {
             d->c1r_dir = v0;
             changed |= 3;
@@ -4819,11 +4843,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c3 != 0 && d->when_pre_3 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t544 = ((double)(w->c123_cap > p->c123_cap_min));
-        double v0 = (t544 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t544 ? d->c123_dir : -d->c123_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t544 ? t : d->c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t544 ? 1.0 + pre->c123_n_lock : pre->c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t552 = ((double)(w->c123_cap > p->c123_cap_min));
+        double v0 = (t552 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t552 ? d->c123_dir : -d->c123_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t552 ? t : d->c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t552 ? 1.0 + pre->c123_n_lock : pre->c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c123_locked != v0) {
             d->c123_locked = v0;
             changed |= 3;
@@ -4853,9 +4877,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c4 != 0 && d->when_pre_4 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t556 = ((double)(w->c123_w_rel < 0.0));
-        const double t557 = (t556 ? -1.0 : 1.0);
-        double v0 = t557;  /* models/lib/clutch_wet.spool:72 */
+        const double t564 = ((double)(w->c123_w_rel < 0.0));
+        const double t565 = (t564 ? -1.0 : 1.0);
+        double v0 = t565;  /* models/lib/clutch_wet.spool:72 */
         if (d->c123_dir != v0) {
             d->c123_dir = v0;
             changed |= 3;
@@ -4900,11 +4924,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c6 != 0 && d->when_pre_6 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t620 = ((double)(w->c34_cap > p->c34_cap_min));
-        double v0 = (t620 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t620 ? d->c34_dir : -d->c34_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t620 ? t : d->c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t620 ? 1.0 + pre->c34_n_lock : pre->c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t628 = ((double)(w->c34_cap > p->c34_cap_min));
+        double v0 = (t628 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t628 ? d->c34_dir : -d->c34_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t628 ? t : d->c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t628 ? 1.0 + pre->c34_n_lock : pre->c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c34_locked != v0) {
             d->c34_locked = v0;
             changed |= 3;
@@ -4934,9 +4958,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c7 != 0 && d->when_pre_7 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t632 = ((double)(w->c34_w_rel < 0.0));
-        const double t633 = (t632 ? -1.0 : 1.0);
-        double v0 = t633;  /* models/lib/clutch_wet.spool:72 */
+        const double t640 = ((double)(w->c34_w_rel < 0.0));
+        const double t641 = (t640 ? -1.0 : 1.0);
+        double v0 = t641;  /* models/lib/clutch_wet.spool:72 */
         if (d->c34_dir != v0) {
             d->c34_dir = v0;
             changed |= 3;
@@ -4981,11 +5005,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c9 != 0 && d->when_pre_9 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t695 = ((double)(w->c24_cap > p->c24_cap_min));
-        double v0 = (t695 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t695 ? d->c24_dir : -d->c24_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t695 ? t : d->c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t695 ? 1.0 + pre->c24_n_lock : pre->c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t703 = ((double)(w->c24_cap > p->c24_cap_min));
+        double v0 = (t703 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t703 ? d->c24_dir : -d->c24_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t703 ? t : d->c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t703 ? 1.0 + pre->c24_n_lock : pre->c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c24_locked != v0) {
             d->c24_locked = v0;
             changed |= 3;
@@ -5015,9 +5039,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c10 != 0 && d->when_pre_10 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t707 = ((double)(w->c24_w_rel < 0.0));
-        const double t708 = (t707 ? -1.0 : 1.0);
-        double v0 = t708;  /* models/lib/clutch_wet.spool:72 */
+        const double t715 = ((double)(w->c24_w_rel < 0.0));
+        const double t716 = (t715 ? -1.0 : 1.0);
+        double v0 = t716;  /* models/lib/clutch_wet.spool:72 */
         if (d->c24_dir != v0) {
             d->c24_dir = v0;
             changed |= 3;
@@ -5061,17 +5085,22 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_11 = c11 != 0;
     }
     {
-    if (t >= d->next_sample_12 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
-        double v0 = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2966 = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);
-        double v1 = (t2966 - w->a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1119 = t - p->a1r_pid_t_start;
-        double v2 = ((t1119 < p->a1r_pid_t_eng) ? p->a1r_pid_Kp_fill : ((t1119 < p->a1r_pid_t_high) ? p->a1r_pid_Kp_eng : ((t1119 < p->a1r_pid_t_rel) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1121 = ((double)(t1119 < p->a1r_pid_t_eng));
-        const double t1124 = ((double)(t1119 < p->a1r_pid_t_high));
-        const double t1127 = ((double)(t1119 < p->a1r_pid_t_rel));
-        double v3 = (t1121 ? p->a1r_pid_Ki_fill : (t1124 ? p->a1r_pid_Ki_eng : (t1127 ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1121 ? p->a1r_pid_Kd_fill : (t1124 ? p->a1r_pid_Kd_eng : (t1127 ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+    if (t >= d->next_sample_12 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:190 */
+        double v0 = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);  /* models/lib/clutch.spool:192 */
+        const double t3122 = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);
+        double v1 = (t3122 - w->a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:193 */
+        const double t1129 = t - p->a1r_pid_t_start;
+        double v2 = ((w->a1r_row < 0.5) ? ((t1129 < p->a1r_pid_t_eng) ? p->a1r_pid_Kp_fill : ((t1129 < p->a1r_pid_t_high) ? p->a1r_pid_Kp_eng : ((t1129 < p->a1r_pid_t_rel) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis))) : ((w->a1r_row < 1.5) ? p->a1r_pid_Kp_low : ((w->a1r_row < 2.5) ? p->a1r_pid_Kp_fill : ((w->a1r_row < 3.5) ? p->a1r_pid_Kp_eng : ((w->a1r_row < 4.5) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis)))));  /* models/lib/clutch.spool:194 */
+        const double t3125 = ((double)(w->a1r_row < 0.5));
+        const double t1131 = ((double)(t1129 < p->a1r_pid_t_eng));
+        const double t1134 = ((double)(t1129 < p->a1r_pid_t_high));
+        const double t1137 = ((double)(t1129 < p->a1r_pid_t_rel));
+        const double t3126 = ((double)(w->a1r_row < 1.5));
+        const double t3127 = ((double)(w->a1r_row < 2.5));
+        const double t3128 = ((double)(w->a1r_row < 3.5));
+        const double t3129 = ((double)(w->a1r_row < 4.5));
+        double v3 = (t3125 ? (t1131 ? p->a1r_pid_Ki_fill : (t1134 ? p->a1r_pid_Ki_eng : (t1137 ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis))) : (t3126 ? p->a1r_pid_Ki_low : (t3127 ? p->a1r_pid_Ki_fill : (t3128 ? p->a1r_pid_Ki_eng : (t3129 ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis)))));  /* models/lib/clutch.spool:198 */
+        double v4 = (t3125 ? (t1131 ? p->a1r_pid_Kd_fill : (t1134 ? p->a1r_pid_Kd_eng : (t1137 ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis))) : (t3126 ? p->a1r_pid_Kd_low : (t3127 ? p->a1r_pid_Kd_fill : (t3128 ? p->a1r_pid_Kd_eng : (t3129 ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis)))));  /* models/lib/clutch.spool:202 */
         if (d->a1r_pid_ref_ok != v0) {
             d->a1r_pid_ref_ok = v0;
             changed |= 1;
@@ -5106,9 +5135,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_13 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->a1r_pid_ref_ok + 6894.757293168361*(d->a1r_pid_e*d->a1r_pid_kp + pre->a1r_pid_integ + d->a1r_pid_e*(d->a1r_pid_ki*p->a1r_pid_Ts) + d->a1r_pid_kd*p->a1r_pid_N_d*(d->a1r_pid_e - pre->a1r_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->a1r_pid_K*p->a1r_pid_L0 + d->a1r_pid_p_cmd*p->a1r_pid_A)/p->a1r_pid_Kf - p->a1r_pid_imin)*p->a1r_pid_umax/(p->a1r_pid_imax - p->a1r_pid_imin);  /* models/lib/clutch.spool:172 */
+    if (t >= d->next_sample_13 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:207 */
+        double v0 = d->a1r_pid_ref_ok + 6894.757293168361*(d->a1r_pid_e*d->a1r_pid_kp + pre->a1r_pid_integ + d->a1r_pid_e*(d->a1r_pid_ki*p->a1r_pid_Ts) + d->a1r_pid_kd*p->a1r_pid_N_d*(d->a1r_pid_e - pre->a1r_pid_e_f));  /* models/lib/clutch.spool:209 */
+        double v1 = ((p->a1r_pid_K*p->a1r_pid_L0 + d->a1r_pid_p_cmd*p->a1r_pid_A)/p->a1r_pid_Kf - p->a1r_pid_imin)*p->a1r_pid_umax/(p->a1r_pid_imax - p->a1r_pid_imin);  /* models/lib/clutch.spool:210 */
         if (d->a1r_pid_p_cmd != v0) {
             d->a1r_pid_p_cmd = v0;
             changed |= 1;
@@ -5125,13 +5154,13 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_14 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
-        double v0 = ((fabs(d->a1r_pid_e) < p->a1r_pid_e_max) ? fmin(fmax(d->a1r_pid_u_pid, p->a1r_pid_u_lo), p->a1r_pid_u_hi) : pre->a1r_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1186 = ((double)(fabs(d->a1r_pid_e) < p->a1r_pid_e_max));
-        const double t1156 = d->a1r_pid_e*(d->a1r_pid_ki*p->a1r_pid_Ts);
-        double v1 = ((!(fabs(pre->a1r_pid_integ) <= p->a1r_pid_integ_max)) ? 0.0 : ((!t1186) ? pre->a1r_pid_integ : ((((d->a1r_pid_u_pid > p->a1r_pid_u_hi) && (d->a1r_pid_e > 0.0)) || ((d->a1r_pid_u_pid < p->a1r_pid_u_lo) && (d->a1r_pid_e < 0.0))) ? pre->a1r_pid_integ : fmin(fmax(pre->a1r_pid_integ + t1156, -p->a1r_pid_integ_max), p->a1r_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1162 = d->a1r_pid_e - pre->a1r_pid_e_f;
-        double v2 = ((!(fabs(pre->a1r_pid_e_f) <= p->a1r_pid_e_max)) ? 0.0 : (t1186 ? pre->a1r_pid_e_f + t1162*(p->a1r_pid_Ts*p->a1r_pid_N_d) : pre->a1r_pid_e_f));  /* models/lib/clutch.spool:184 */
+    if (t >= d->next_sample_14 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:212 */
+        double v0 = ((fabs(d->a1r_pid_e) < p->a1r_pid_e_max) ? fmin(fmax(d->a1r_pid_u_pid, p->a1r_pid_u_lo), p->a1r_pid_u_hi) : pre->a1r_pid_u_cmd);  /* models/lib/clutch.spool:214 */
+        const double t1220 = ((double)(fabs(d->a1r_pid_e) < p->a1r_pid_e_max));
+        const double t1190 = d->a1r_pid_e*(d->a1r_pid_ki*p->a1r_pid_Ts);
+        double v1 = ((!(fabs(pre->a1r_pid_integ) <= p->a1r_pid_integ_max)) ? 0.0 : ((!t1220) ? pre->a1r_pid_integ : ((((d->a1r_pid_u_pid > p->a1r_pid_u_hi) && (d->a1r_pid_e > 0.0)) || ((d->a1r_pid_u_pid < p->a1r_pid_u_lo) && (d->a1r_pid_e < 0.0))) ? pre->a1r_pid_integ : fmin(fmax(pre->a1r_pid_integ + t1190, -p->a1r_pid_integ_max), p->a1r_pid_integ_max))));  /* models/lib/clutch.spool:218 */
+        const double t1196 = d->a1r_pid_e - pre->a1r_pid_e_f;
+        double v2 = ((!(fabs(pre->a1r_pid_e_f) <= p->a1r_pid_e_max)) ? 0.0 : (t1220 ? pre->a1r_pid_e_f + t1196*(p->a1r_pid_Ts*p->a1r_pid_N_d) : pre->a1r_pid_e_f));  /* models/lib/clutch.spool:222 */
         if (d->a1r_pid_u_cmd != v0) {
             d->a1r_pid_u_cmd = v0;
             changed |= 1;
@@ -5154,17 +5183,22 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_15 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
-        double v0 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2971 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);
-        double v1 = (t2971 - w->a123_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1464 = t - p->a123_pid_t_start;
-        double v2 = ((t1464 < p->a123_pid_t_eng) ? p->a123_pid_Kp_fill : ((t1464 < p->a123_pid_t_high) ? p->a123_pid_Kp_eng : ((t1464 < p->a123_pid_t_rel) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1466 = ((double)(t1464 < p->a123_pid_t_eng));
-        const double t1469 = ((double)(t1464 < p->a123_pid_t_high));
-        const double t1472 = ((double)(t1464 < p->a123_pid_t_rel));
-        double v3 = (t1466 ? p->a123_pid_Ki_fill : (t1469 ? p->a123_pid_Ki_eng : (t1472 ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1466 ? p->a123_pid_Kd_fill : (t1469 ? p->a123_pid_Kd_eng : (t1472 ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+    if (t >= d->next_sample_15 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:190 */
+        double v0 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);  /* models/lib/clutch.spool:192 */
+        const double t3147 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);
+        double v1 = (t3147 - w->a123_p)/6894.757293168361;  /* models/lib/clutch.spool:193 */
+        const double t1500 = t - p->a123_pid_t_start;
+        double v2 = ((w->a123_row < 0.5) ? ((t1500 < p->a123_pid_t_eng) ? p->a123_pid_Kp_fill : ((t1500 < p->a123_pid_t_high) ? p->a123_pid_Kp_eng : ((t1500 < p->a123_pid_t_rel) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis))) : ((w->a123_row < 1.5) ? p->a123_pid_Kp_low : ((w->a123_row < 2.5) ? p->a123_pid_Kp_fill : ((w->a123_row < 3.5) ? p->a123_pid_Kp_eng : ((w->a123_row < 4.5) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis)))));  /* models/lib/clutch.spool:194 */
+        const double t3150 = ((double)(w->a123_row < 0.5));
+        const double t1502 = ((double)(t1500 < p->a123_pid_t_eng));
+        const double t1505 = ((double)(t1500 < p->a123_pid_t_high));
+        const double t1508 = ((double)(t1500 < p->a123_pid_t_rel));
+        const double t3151 = ((double)(w->a123_row < 1.5));
+        const double t3152 = ((double)(w->a123_row < 2.5));
+        const double t3153 = ((double)(w->a123_row < 3.5));
+        const double t3154 = ((double)(w->a123_row < 4.5));
+        double v3 = (t3150 ? (t1502 ? p->a123_pid_Ki_fill : (t1505 ? p->a123_pid_Ki_eng : (t1508 ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis))) : (t3151 ? p->a123_pid_Ki_low : (t3152 ? p->a123_pid_Ki_fill : (t3153 ? p->a123_pid_Ki_eng : (t3154 ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis)))));  /* models/lib/clutch.spool:198 */
+        double v4 = (t3150 ? (t1502 ? p->a123_pid_Kd_fill : (t1505 ? p->a123_pid_Kd_eng : (t1508 ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis))) : (t3151 ? p->a123_pid_Kd_low : (t3152 ? p->a123_pid_Kd_fill : (t3153 ? p->a123_pid_Kd_eng : (t3154 ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis)))));  /* models/lib/clutch.spool:202 */
         if (d->a123_pid_ref_ok != v0) {
             d->a123_pid_ref_ok = v0;
             changed |= 1;
@@ -5199,9 +5233,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_16 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->a123_pid_ref_ok + 6894.757293168361*(d->a123_pid_e*d->a123_pid_kp + pre->a123_pid_integ + d->a123_pid_e*(d->a123_pid_ki*p->a123_pid_Ts) + d->a123_pid_kd*p->a123_pid_N_d*(d->a123_pid_e - pre->a123_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->a123_pid_K*p->a123_pid_L0 + d->a123_pid_p_cmd*p->a123_pid_A)/p->a123_pid_Kf - p->a123_pid_imin)*p->a123_pid_umax/(p->a123_pid_imax - p->a123_pid_imin);  /* models/lib/clutch.spool:172 */
+    if (t >= d->next_sample_16 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:207 */
+        double v0 = d->a123_pid_ref_ok + 6894.757293168361*(d->a123_pid_e*d->a123_pid_kp + pre->a123_pid_integ + d->a123_pid_e*(d->a123_pid_ki*p->a123_pid_Ts) + d->a123_pid_kd*p->a123_pid_N_d*(d->a123_pid_e - pre->a123_pid_e_f));  /* models/lib/clutch.spool:209 */
+        double v1 = ((p->a123_pid_K*p->a123_pid_L0 + d->a123_pid_p_cmd*p->a123_pid_A)/p->a123_pid_Kf - p->a123_pid_imin)*p->a123_pid_umax/(p->a123_pid_imax - p->a123_pid_imin);  /* models/lib/clutch.spool:210 */
         if (d->a123_pid_p_cmd != v0) {
             d->a123_pid_p_cmd = v0;
             changed |= 1;
@@ -5218,13 +5252,13 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
-        double v0 = ((fabs(d->a123_pid_e) < p->a123_pid_e_max) ? fmin(fmax(d->a123_pid_u_pid, p->a123_pid_u_lo), p->a123_pid_u_hi) : pre->a123_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1531 = ((double)(fabs(d->a123_pid_e) < p->a123_pid_e_max));
-        const double t1501 = d->a123_pid_e*(d->a123_pid_ki*p->a123_pid_Ts);
-        double v1 = ((!(fabs(pre->a123_pid_integ) <= p->a123_pid_integ_max)) ? 0.0 : ((!t1531) ? pre->a123_pid_integ : ((((d->a123_pid_u_pid > p->a123_pid_u_hi) && (d->a123_pid_e > 0.0)) || ((d->a123_pid_u_pid < p->a123_pid_u_lo) && (d->a123_pid_e < 0.0))) ? pre->a123_pid_integ : fmin(fmax(pre->a123_pid_integ + t1501, -p->a123_pid_integ_max), p->a123_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1507 = d->a123_pid_e - pre->a123_pid_e_f;
-        double v2 = ((!(fabs(pre->a123_pid_e_f) <= p->a123_pid_e_max)) ? 0.0 : (t1531 ? pre->a123_pid_e_f + t1507*(p->a123_pid_Ts*p->a123_pid_N_d) : pre->a123_pid_e_f));  /* models/lib/clutch.spool:184 */
+    if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:212 */
+        double v0 = ((fabs(d->a123_pid_e) < p->a123_pid_e_max) ? fmin(fmax(d->a123_pid_u_pid, p->a123_pid_u_lo), p->a123_pid_u_hi) : pre->a123_pid_u_cmd);  /* models/lib/clutch.spool:214 */
+        const double t1589 = ((double)(fabs(d->a123_pid_e) < p->a123_pid_e_max));
+        const double t1559 = d->a123_pid_e*(d->a123_pid_ki*p->a123_pid_Ts);
+        double v1 = ((!(fabs(pre->a123_pid_integ) <= p->a123_pid_integ_max)) ? 0.0 : ((!t1589) ? pre->a123_pid_integ : ((((d->a123_pid_u_pid > p->a123_pid_u_hi) && (d->a123_pid_e > 0.0)) || ((d->a123_pid_u_pid < p->a123_pid_u_lo) && (d->a123_pid_e < 0.0))) ? pre->a123_pid_integ : fmin(fmax(pre->a123_pid_integ + t1559, -p->a123_pid_integ_max), p->a123_pid_integ_max))));  /* models/lib/clutch.spool:218 */
+        const double t1565 = d->a123_pid_e - pre->a123_pid_e_f;
+        double v2 = ((!(fabs(pre->a123_pid_e_f) <= p->a123_pid_e_max)) ? 0.0 : (t1589 ? pre->a123_pid_e_f + t1565*(p->a123_pid_Ts*p->a123_pid_N_d) : pre->a123_pid_e_f));  /* models/lib/clutch.spool:222 */
         if (d->a123_pid_u_cmd != v0) {
             d->a123_pid_u_cmd = v0;
             changed |= 1;
@@ -5247,17 +5281,22 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_18 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
-        double v0 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2976 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);
-        double v1 = (t2976 - w->a34_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1810 = t - p->a34_pid_t_start;
-        double v2 = ((t1810 < p->a34_pid_t_eng) ? p->a34_pid_Kp_fill : ((t1810 < p->a34_pid_t_high) ? p->a34_pid_Kp_eng : ((t1810 < p->a34_pid_t_rel) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1812 = ((double)(t1810 < p->a34_pid_t_eng));
-        const double t1815 = ((double)(t1810 < p->a34_pid_t_high));
-        const double t1818 = ((double)(t1810 < p->a34_pid_t_rel));
-        double v3 = (t1812 ? p->a34_pid_Ki_fill : (t1815 ? p->a34_pid_Ki_eng : (t1818 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1812 ? p->a34_pid_Kd_fill : (t1815 ? p->a34_pid_Kd_eng : (t1818 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+    if (t >= d->next_sample_18 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:190 */
+        double v0 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);  /* models/lib/clutch.spool:192 */
+        const double t3172 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);
+        double v1 = (t3172 - w->a34_p)/6894.757293168361;  /* models/lib/clutch.spool:193 */
+        const double t1870 = t - p->a34_pid_t_start;
+        double v2 = ((w->a34_row < 0.5) ? ((t1870 < p->a34_pid_t_eng) ? p->a34_pid_Kp_fill : ((t1870 < p->a34_pid_t_high) ? p->a34_pid_Kp_eng : ((t1870 < p->a34_pid_t_rel) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis))) : ((w->a34_row < 1.5) ? p->a34_pid_Kp_low : ((w->a34_row < 2.5) ? p->a34_pid_Kp_fill : ((w->a34_row < 3.5) ? p->a34_pid_Kp_eng : ((w->a34_row < 4.5) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis)))));  /* models/lib/clutch.spool:194 */
+        const double t3175 = ((double)(w->a34_row < 0.5));
+        const double t1872 = ((double)(t1870 < p->a34_pid_t_eng));
+        const double t1875 = ((double)(t1870 < p->a34_pid_t_high));
+        const double t1878 = ((double)(t1870 < p->a34_pid_t_rel));
+        const double t3176 = ((double)(w->a34_row < 1.5));
+        const double t3177 = ((double)(w->a34_row < 2.5));
+        const double t3178 = ((double)(w->a34_row < 3.5));
+        const double t3179 = ((double)(w->a34_row < 4.5));
+        double v3 = (t3175 ? (t1872 ? p->a34_pid_Ki_fill : (t1875 ? p->a34_pid_Ki_eng : (t1878 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis))) : (t3176 ? p->a34_pid_Ki_low : (t3177 ? p->a34_pid_Ki_fill : (t3178 ? p->a34_pid_Ki_eng : (t3179 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis)))));  /* models/lib/clutch.spool:198 */
+        double v4 = (t3175 ? (t1872 ? p->a34_pid_Kd_fill : (t1875 ? p->a34_pid_Kd_eng : (t1878 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis))) : (t3176 ? p->a34_pid_Kd_low : (t3177 ? p->a34_pid_Kd_fill : (t3178 ? p->a34_pid_Kd_eng : (t3179 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis)))));  /* models/lib/clutch.spool:202 */
         if (d->a34_pid_ref_ok != v0) {
             d->a34_pid_ref_ok = v0;
             changed |= 1;
@@ -5292,9 +5331,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_19 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->a34_pid_ref_ok + 6894.757293168361*(d->a34_pid_e*d->a34_pid_kp + pre->a34_pid_integ + d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts) + d->a34_pid_kd*p->a34_pid_N_d*(d->a34_pid_e - pre->a34_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->a34_pid_K*p->a34_pid_L0 + d->a34_pid_p_cmd*p->a34_pid_A)/p->a34_pid_Kf - p->a34_pid_imin)*p->a34_pid_umax/(p->a34_pid_imax - p->a34_pid_imin);  /* models/lib/clutch.spool:172 */
+    if (t >= d->next_sample_19 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:207 */
+        double v0 = d->a34_pid_ref_ok + 6894.757293168361*(d->a34_pid_e*d->a34_pid_kp + pre->a34_pid_integ + d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts) + d->a34_pid_kd*p->a34_pid_N_d*(d->a34_pid_e - pre->a34_pid_e_f));  /* models/lib/clutch.spool:209 */
+        double v1 = ((p->a34_pid_K*p->a34_pid_L0 + d->a34_pid_p_cmd*p->a34_pid_A)/p->a34_pid_Kf - p->a34_pid_imin)*p->a34_pid_umax/(p->a34_pid_imax - p->a34_pid_imin);  /* models/lib/clutch.spool:210 */
         if (d->a34_pid_p_cmd != v0) {
             d->a34_pid_p_cmd = v0;
             changed |= 1;
@@ -5311,13 +5350,13 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_20 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
-        double v0 = ((fabs(d->a34_pid_e) < p->a34_pid_e_max) ? fmin(fmax(d->a34_pid_u_pid, p->a34_pid_u_lo), p->a34_pid_u_hi) : pre->a34_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1877 = ((double)(fabs(d->a34_pid_e) < p->a34_pid_e_max));
-        const double t1847 = d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts);
-        double v1 = ((!(fabs(pre->a34_pid_integ) <= p->a34_pid_integ_max)) ? 0.0 : ((!t1877) ? pre->a34_pid_integ : ((((d->a34_pid_u_pid > p->a34_pid_u_hi) && (d->a34_pid_e > 0.0)) || ((d->a34_pid_u_pid < p->a34_pid_u_lo) && (d->a34_pid_e < 0.0))) ? pre->a34_pid_integ : fmin(fmax(pre->a34_pid_integ + t1847, -p->a34_pid_integ_max), p->a34_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1853 = d->a34_pid_e - pre->a34_pid_e_f;
-        double v2 = ((!(fabs(pre->a34_pid_e_f) <= p->a34_pid_e_max)) ? 0.0 : (t1877 ? pre->a34_pid_e_f + t1853*(p->a34_pid_Ts*p->a34_pid_N_d) : pre->a34_pid_e_f));  /* models/lib/clutch.spool:184 */
+    if (t >= d->next_sample_20 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:212 */
+        double v0 = ((fabs(d->a34_pid_e) < p->a34_pid_e_max) ? fmin(fmax(d->a34_pid_u_pid, p->a34_pid_u_lo), p->a34_pid_u_hi) : pre->a34_pid_u_cmd);  /* models/lib/clutch.spool:214 */
+        const double t1959 = ((double)(fabs(d->a34_pid_e) < p->a34_pid_e_max));
+        const double t1929 = d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts);
+        double v1 = ((!(fabs(pre->a34_pid_integ) <= p->a34_pid_integ_max)) ? 0.0 : ((!t1959) ? pre->a34_pid_integ : ((((d->a34_pid_u_pid > p->a34_pid_u_hi) && (d->a34_pid_e > 0.0)) || ((d->a34_pid_u_pid < p->a34_pid_u_lo) && (d->a34_pid_e < 0.0))) ? pre->a34_pid_integ : fmin(fmax(pre->a34_pid_integ + t1929, -p->a34_pid_integ_max), p->a34_pid_integ_max))));  /* models/lib/clutch.spool:218 */
+        const double t1935 = d->a34_pid_e - pre->a34_pid_e_f;
+        double v2 = ((!(fabs(pre->a34_pid_e_f) <= p->a34_pid_e_max)) ? 0.0 : (t1959 ? pre->a34_pid_e_f + t1935*(p->a34_pid_Ts*p->a34_pid_N_d) : pre->a34_pid_e_f));  /* models/lib/clutch.spool:222 */
         if (d->a34_pid_u_cmd != v0) {
             d->a34_pid_u_cmd = v0;
             changed |= 1;
@@ -5340,17 +5379,22 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_21 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
-        double v0 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2981 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);
-        double v1 = (t2981 - w->a24_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t2155 = t - p->a24_pid_t_start;
-        double v2 = ((t2155 < p->a24_pid_t_eng) ? p->a24_pid_Kp_fill : ((t2155 < p->a24_pid_t_high) ? p->a24_pid_Kp_eng : ((t2155 < p->a24_pid_t_rel) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t2157 = ((double)(t2155 < p->a24_pid_t_eng));
-        const double t2160 = ((double)(t2155 < p->a24_pid_t_high));
-        const double t2163 = ((double)(t2155 < p->a24_pid_t_rel));
-        double v3 = (t2157 ? p->a24_pid_Ki_fill : (t2160 ? p->a24_pid_Ki_eng : (t2163 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t2157 ? p->a24_pid_Kd_fill : (t2160 ? p->a24_pid_Kd_eng : (t2163 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+    if (t >= d->next_sample_21 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:190 */
+        double v0 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);  /* models/lib/clutch.spool:192 */
+        const double t3197 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);
+        double v1 = (t3197 - w->a24_p)/6894.757293168361;  /* models/lib/clutch.spool:193 */
+        const double t2239 = t - p->a24_pid_t_start;
+        double v2 = ((w->a24_row < 0.5) ? ((t2239 < p->a24_pid_t_eng) ? p->a24_pid_Kp_fill : ((t2239 < p->a24_pid_t_high) ? p->a24_pid_Kp_eng : ((t2239 < p->a24_pid_t_rel) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis))) : ((w->a24_row < 1.5) ? p->a24_pid_Kp_low : ((w->a24_row < 2.5) ? p->a24_pid_Kp_fill : ((w->a24_row < 3.5) ? p->a24_pid_Kp_eng : ((w->a24_row < 4.5) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis)))));  /* models/lib/clutch.spool:194 */
+        const double t3200 = ((double)(w->a24_row < 0.5));
+        const double t2241 = ((double)(t2239 < p->a24_pid_t_eng));
+        const double t2244 = ((double)(t2239 < p->a24_pid_t_high));
+        const double t2247 = ((double)(t2239 < p->a24_pid_t_rel));
+        const double t3201 = ((double)(w->a24_row < 1.5));
+        const double t3202 = ((double)(w->a24_row < 2.5));
+        const double t3203 = ((double)(w->a24_row < 3.5));
+        const double t3204 = ((double)(w->a24_row < 4.5));
+        double v3 = (t3200 ? (t2241 ? p->a24_pid_Ki_fill : (t2244 ? p->a24_pid_Ki_eng : (t2247 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis))) : (t3201 ? p->a24_pid_Ki_low : (t3202 ? p->a24_pid_Ki_fill : (t3203 ? p->a24_pid_Ki_eng : (t3204 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis)))));  /* models/lib/clutch.spool:198 */
+        double v4 = (t3200 ? (t2241 ? p->a24_pid_Kd_fill : (t2244 ? p->a24_pid_Kd_eng : (t2247 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis))) : (t3201 ? p->a24_pid_Kd_low : (t3202 ? p->a24_pid_Kd_fill : (t3203 ? p->a24_pid_Kd_eng : (t3204 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis)))));  /* models/lib/clutch.spool:202 */
         if (d->a24_pid_ref_ok != v0) {
             d->a24_pid_ref_ok = v0;
             changed |= 1;
@@ -5385,9 +5429,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_22 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->a24_pid_ref_ok + 6894.757293168361*(d->a24_pid_e*d->a24_pid_kp + pre->a24_pid_integ + d->a24_pid_e*(d->a24_pid_ki*p->a24_pid_Ts) + d->a24_pid_kd*p->a24_pid_N_d*(d->a24_pid_e - pre->a24_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->a24_pid_K*p->a24_pid_L0 + d->a24_pid_p_cmd*p->a24_pid_A)/p->a24_pid_Kf - p->a24_pid_imin)*p->a24_pid_umax/(p->a24_pid_imax - p->a24_pid_imin);  /* models/lib/clutch.spool:172 */
+    if (t >= d->next_sample_22 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:207 */
+        double v0 = d->a24_pid_ref_ok + 6894.757293168361*(d->a24_pid_e*d->a24_pid_kp + pre->a24_pid_integ + d->a24_pid_e*(d->a24_pid_ki*p->a24_pid_Ts) + d->a24_pid_kd*p->a24_pid_N_d*(d->a24_pid_e - pre->a24_pid_e_f));  /* models/lib/clutch.spool:209 */
+        double v1 = ((p->a24_pid_K*p->a24_pid_L0 + d->a24_pid_p_cmd*p->a24_pid_A)/p->a24_pid_Kf - p->a24_pid_imin)*p->a24_pid_umax/(p->a24_pid_imax - p->a24_pid_imin);  /* models/lib/clutch.spool:210 */
         if (d->a24_pid_p_cmd != v0) {
             d->a24_pid_p_cmd = v0;
             changed |= 1;
@@ -5404,13 +5448,13 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
-        double v0 = ((fabs(d->a24_pid_e) < p->a24_pid_e_max) ? fmin(fmax(d->a24_pid_u_pid, p->a24_pid_u_lo), p->a24_pid_u_hi) : pre->a24_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t2222 = ((double)(fabs(d->a24_pid_e) < p->a24_pid_e_max));
-        const double t2192 = d->a24_pid_e*(d->a24_pid_ki*p->a24_pid_Ts);
-        double v1 = ((!(fabs(pre->a24_pid_integ) <= p->a24_pid_integ_max)) ? 0.0 : ((!t2222) ? pre->a24_pid_integ : ((((d->a24_pid_u_pid > p->a24_pid_u_hi) && (d->a24_pid_e > 0.0)) || ((d->a24_pid_u_pid < p->a24_pid_u_lo) && (d->a24_pid_e < 0.0))) ? pre->a24_pid_integ : fmin(fmax(pre->a24_pid_integ + t2192, -p->a24_pid_integ_max), p->a24_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t2198 = d->a24_pid_e - pre->a24_pid_e_f;
-        double v2 = ((!(fabs(pre->a24_pid_e_f) <= p->a24_pid_e_max)) ? 0.0 : (t2222 ? pre->a24_pid_e_f + t2198*(p->a24_pid_Ts*p->a24_pid_N_d) : pre->a24_pid_e_f));  /* models/lib/clutch.spool:184 */
+    if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:212 */
+        double v0 = ((fabs(d->a24_pid_e) < p->a24_pid_e_max) ? fmin(fmax(d->a24_pid_u_pid, p->a24_pid_u_lo), p->a24_pid_u_hi) : pre->a24_pid_u_cmd);  /* models/lib/clutch.spool:214 */
+        const double t2328 = ((double)(fabs(d->a24_pid_e) < p->a24_pid_e_max));
+        const double t2298 = d->a24_pid_e*(d->a24_pid_ki*p->a24_pid_Ts);
+        double v1 = ((!(fabs(pre->a24_pid_integ) <= p->a24_pid_integ_max)) ? 0.0 : ((!t2328) ? pre->a24_pid_integ : ((((d->a24_pid_u_pid > p->a24_pid_u_hi) && (d->a24_pid_e > 0.0)) || ((d->a24_pid_u_pid < p->a24_pid_u_lo) && (d->a24_pid_e < 0.0))) ? pre->a24_pid_integ : fmin(fmax(pre->a24_pid_integ + t2298, -p->a24_pid_integ_max), p->a24_pid_integ_max))));  /* models/lib/clutch.spool:218 */
+        const double t2304 = d->a24_pid_e - pre->a24_pid_e_f;
+        double v2 = ((!(fabs(pre->a24_pid_e_f) <= p->a24_pid_e_max)) ? 0.0 : (t2328 ? pre->a24_pid_e_f + t2304*(p->a24_pid_Ts*p->a24_pid_N_d) : pre->a24_pid_e_f));  /* models/lib/clutch.spool:222 */
         if (d->a24_pid_u_cmd != v0) {
             d->a24_pid_u_cmd = v0;
             changed |= 1;
@@ -5433,11 +5477,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_24 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:175 */
-        const double t2280 = t - d->ctl_t_ph;
-        const double t2298 = 1.0 + p->ctl_R1/p->ctl_S1;
-        const double t2301 = p->ctl_S2 + p->ctl_R2;
-        double v0 = ((d->ctl_ph < 0.5) ? ((fabs(w->ctl_gear_cmd - d->ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->ctl_ph < 1.5) ? ((t2280 >= p->ctl_t_fill) ? 2.0 : 1.0) : ((d->ctl_ph < 2.5) ? ((t2280 >= p->ctl_t_torque) ? 3.0 : 2.0) : ((d->ctl_ph < 3.5) ? (((fabs(w->ctl_w_in - w->ctl_w_out*((d->ctl_g_to < 1.5) ? t2298 : ((d->ctl_g_to < 2.5) ? t2298 - p->ctl_R1*p->ctl_R2/(p->ctl_S1*t2301) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t2301)))) < fmax(p->ctl_sync_tol*fabs(w->ctl_w_in), p->ctl_w_sync_min)) || (t2280 >= p->ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t2280 >= p->ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:176 */
+    if (t >= d->next_sample_24 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:198 */
+        const double t2386 = t - d->ctl_t_ph;
+        const double t2402 = 1.0 + p->ctl_R1/p->ctl_S1;
+        const double t2405 = p->ctl_S2 + p->ctl_R2;
+        double v0 = ((d->ctl_ph < 0.5) ? ((fabs(w->ctl_gear_cmd - d->ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->ctl_ph < 1.5) ? ((t2386 >= p->ctl_t_fill) ? 2.0 : 1.0) : ((d->ctl_ph < 2.5) ? ((t2386 >= p->ctl_t_torque) ? 3.0 : 2.0) : ((d->ctl_ph < 3.5) ? (((fabs(w->ctl_w_in - w->ctl_w_out*((d->ctl_g_to < 1.5) ? t2402 : ((d->ctl_g_to < 2.5) ? t2402 - p->ctl_R1*p->ctl_R2/(p->ctl_S1*t2405) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t2405)))) < fmax(p->ctl_sync_tol*fabs(w->ctl_w_in), p->ctl_w_sync_min)) || (t2386 >= p->ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t2386 >= p->ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:199 */
         if (d->ctl_nxt != v0) {
             d->ctl_nxt = v0;
             changed |= 1;
@@ -5448,36 +5492,36 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_25 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:184 */
-        double v0 = ((fabs(d->ctl_nxt - d->ctl_ph) > 0.5) ? t : d->ctl_t_ph);  /* models/lib/shift.spool:185 */
-        const double t2272 = ((double)(d->ctl_ph < 0.5));
-        double v1 = ((t2272 && (d->ctl_nxt > 0.5)) ? ((w->ctl_gear_cmd > d->ctl_g_cur) ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0) : d->ctl_g_to);  /* models/lib/shift.spool:186 */
-        const double t2336 = ((double)(t2272 && (d->ctl_nxt > 0.5)));
-        const double t2337 = ((double)(w->ctl_gear_cmd > d->ctl_g_cur));
-        double v2 = (t2336 ? (t2337 ? 1.0 : 0.0) : d->ctl_s_up);  /* models/lib/shift.spool:187 */
-        double v3 = (t2336 ? q->ctl_p_full : d->ctl_p_off0);  /* models/lib/shift.spool:188 */
-        const double t2340 = (t2337 ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0);
-        double v4 = (t2336 ? ((t2340 < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0)) + 2.0*((t2340 < 3.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0)) + 3.0*((t2340 > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0)) + 4.0*(((t2340 > 1.5) && (t2340 < 2.5)) ? 1.0 : ((t2340 > 3.5) ? 1.0 : 0.0))*(1.0 - (((d->ctl_g_cur > 1.5) && (d->ctl_g_cur < 2.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0))) : d->ctl_k_on);  /* models/lib/shift.spool:189 */
-        const double t2360 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2348 = ((t2340 < 1.5) ? 1.0 : 0.0);
-        const double t2362 = ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0);
-        const double t2350 = ((t2340 < 3.5) ? 1.0 : 0.0);
-        const double t2364 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2352 = ((t2340 > 2.5) ? 1.0 : 0.0);
-        const double t2370 = (((d->ctl_g_cur > 1.5) && (d->ctl_g_cur < 2.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2358 = (((t2340 > 1.5) && (t2340 < 2.5)) ? 1.0 : ((t2340 > 3.5) ? 1.0 : 0.0));
-        double v5 = (t2336 ? t2360*(1.0 - t2348) + 2.0*t2362*(1.0 - t2350) + 3.0*t2364*(1.0 - t2352) + 4.0*t2370*(1.0 - t2358) : d->ctl_k_off);  /* models/lib/shift.spool:190 */
-        const double t2278 = ((double)(d->ctl_ph < 1.5));
-        double v6 = ((t2278 && ((d->ctl_nxt > 1.5) && (d->ctl_nxt < 2.5))) ? -w->tc_turbine_tau : d->ctl_T0);  /* models/lib/shift.spool:191 */
-        const double t2285 = ((double)(d->ctl_ph < 2.5));
-        const double t2298 = 1.0 + p->ctl_R1/p->ctl_S1;
-        const double t2301 = p->ctl_S2 + p->ctl_R2;
-        const double t2310 = w->ctl_w_out*((d->ctl_g_to < 1.5) ? t2298 : ((d->ctl_g_to < 2.5) ? t2298 - p->ctl_R1*p->ctl_R2/(p->ctl_S1*t2301) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t2301)));
-        double v7 = ((t2285 && ((d->ctl_nxt > 2.5) && (d->ctl_nxt < 3.5))) ? t2310 - w->ctl_w_in : d->ctl_dw);  /* models/lib/shift.spool:192 */
-        const double t2290 = ((double)(d->ctl_ph < 3.5));
-        double v8 = ((t2290 && (d->ctl_nxt > 3.5)) ? d->ctl_p_on : d->ctl_p_on3);  /* models/lib/shift.spool:193 */
-        double v9 = (((d->ctl_nxt < 0.5) && (d->ctl_ph > 3.5)) ? d->ctl_g_to : d->ctl_g_cur);  /* models/lib/shift.spool:194 */
-        double v10 = d->ctl_nxt;  /* models/lib/shift.spool:195 */
+    if (t >= d->next_sample_25 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:207 */
+        double v0 = ((fabs(d->ctl_nxt - d->ctl_ph) > 0.5) ? t : d->ctl_t_ph);  /* models/lib/shift.spool:208 */
+        const double t2378 = ((double)(d->ctl_ph < 0.5));
+        double v1 = ((t2378 && (d->ctl_nxt > 0.5)) ? ((w->ctl_gear_cmd > d->ctl_g_cur) ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0) : d->ctl_g_to);  /* models/lib/shift.spool:209 */
+        const double t2440 = ((double)(t2378 && (d->ctl_nxt > 0.5)));
+        const double t2441 = ((double)(w->ctl_gear_cmd > d->ctl_g_cur));
+        double v2 = (t2440 ? (t2441 ? 1.0 : 0.0) : d->ctl_s_up);  /* models/lib/shift.spool:210 */
+        double v3 = (t2440 ? q->ctl_p_full : d->ctl_p_off0);  /* models/lib/shift.spool:211 */
+        const double t2444 = (t2441 ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0);
+        double v4 = (t2440 ? ((t2444 < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0)) + 2.0*((t2444 < 3.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0)) + 3.0*((t2444 > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0)) + 4.0*(((t2444 > 1.5) && (t2444 < 2.5)) ? 1.0 : ((t2444 > 3.5) ? 1.0 : 0.0))*(1.0 - (((d->ctl_g_cur > 1.5) && (d->ctl_g_cur < 2.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0))) : d->ctl_k_on);  /* models/lib/shift.spool:212 */
+        const double t2464 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t2452 = ((t2444 < 1.5) ? 1.0 : 0.0);
+        const double t2466 = ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0);
+        const double t2454 = ((t2444 < 3.5) ? 1.0 : 0.0);
+        const double t2468 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t2456 = ((t2444 > 2.5) ? 1.0 : 0.0);
+        const double t2474 = (((d->ctl_g_cur > 1.5) && (d->ctl_g_cur < 2.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t2462 = (((t2444 > 1.5) && (t2444 < 2.5)) ? 1.0 : ((t2444 > 3.5) ? 1.0 : 0.0));
+        double v5 = (t2440 ? t2464*(1.0 - t2452) + 2.0*t2466*(1.0 - t2454) + 3.0*t2468*(1.0 - t2456) + 4.0*t2474*(1.0 - t2462) : d->ctl_k_off);  /* models/lib/shift.spool:213 */
+        const double t2384 = ((double)(d->ctl_ph < 1.5));
+        double v6 = ((t2384 && ((d->ctl_nxt > 1.5) && (d->ctl_nxt < 2.5))) ? -w->tc_turbine_tau : d->ctl_T0);  /* models/lib/shift.spool:214 */
+        const double t2390 = ((double)(d->ctl_ph < 2.5));
+        const double t2402 = 1.0 + p->ctl_R1/p->ctl_S1;
+        const double t2405 = p->ctl_S2 + p->ctl_R2;
+        const double t2414 = w->ctl_w_out*((d->ctl_g_to < 1.5) ? t2402 : ((d->ctl_g_to < 2.5) ? t2402 - p->ctl_R1*p->ctl_R2/(p->ctl_S1*t2405) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t2405)));
+        double v7 = ((t2390 && ((d->ctl_nxt > 2.5) && (d->ctl_nxt < 3.5))) ? t2414 - w->ctl_w_in : d->ctl_dw);  /* models/lib/shift.spool:215 */
+        const double t2394 = ((double)(d->ctl_ph < 3.5));
+        double v8 = ((t2394 && (d->ctl_nxt > 3.5)) ? d->ctl_p_on : d->ctl_p_on3);  /* models/lib/shift.spool:216 */
+        double v9 = (((d->ctl_nxt < 0.5) && (d->ctl_ph > 3.5)) ? d->ctl_g_to : d->ctl_g_cur);  /* models/lib/shift.spool:217 */
+        double v10 = d->ctl_nxt;  /* models/lib/shift.spool:218 */
         if (d->ctl_t_ph != v0) {
             d->ctl_t_ph = v0;
             changed |= 1;
@@ -5548,44 +5592,44 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_26 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:197 */
-        const double t2272 = ((double)(d->ctl_ph < 0.5));
-        const double t2278 = ((double)(d->ctl_ph < 1.5));
-        const double t2285 = ((double)(d->ctl_ph < 2.5));
-        const double t2280 = t - d->ctl_t_ph;
-        const double t2428 = ((double)(d->ctl_k_on < 1.5));
-        const double t2296 = ((double)(d->ctl_g_to < 1.5));
-        const double t2430 = ((double)(d->ctl_k_on < 2.5));
-        const double t2305 = ((double)(d->ctl_g_to < 3.5));
-        const double t2432 = ((double)(d->ctl_k_on < 3.5));
-        const double t2299 = ((double)(d->ctl_g_to < 2.5));
-        const double t2297 = p->ctl_R1/p->ctl_S1;
-        const double t2444 = p->ctl_S1 + p->ctl_R1;
-        const double t2301 = p->ctl_S2 + p->ctl_R2;
-        const double t2302 = p->ctl_S1*t2301;
-        const double t2456 = (((t2428 ? (t2296 ? 1.0 : 0.0) : (t2430 ? (t2305 ? 1.0 : 0.0) : (t2432 ? ((d->ctl_g_to > 2.5) ? 1.0 : 0.0) : ((t2299 && (d->ctl_g_to > 1.5)) ? 1.0 : ((d->ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t2428 ? t2297 : (t2430 ? (t2299 ? 1.0 : p->ctl_S1/t2444) : (t2432 ? (t2305 ? p->ctl_R1/t2444 : 1.0) : (t2299 ? p->ctl_R1*p->ctl_S2/t2302 : p->ctl_S2/t2301)))));
-        const double t2471 = p->ctl_A*(p->ctl_mu*(t2428 ? p->ctl_nr1 : (t2430 ? p->ctl_nr2 : (t2432 ? p->ctl_nr3 : p->ctl_nr4))));
-        const double t2290 = ((double)(d->ctl_ph < 3.5));
-        double v0 = (t2272 ? p->ctl_p_release : (t2278 ? p->ctl_p_fill : (t2285 ? fmax(p->ctl_p_fill, p->ctl_p_touch + fabs(d->ctl_T0*(fmin(t2280/p->ctl_t_torque, 1.0)*t2456))/t2471) : (t2290 ? fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t2456*(fabs(d->ctl_T0) + p->ctl_J_in*fabs(d->ctl_dw)/p->ctl_t_inertia))/t2471 + q->ctl_p_full*(fmax(t2280 - p->ctl_t_inertia, 0.0)/(p->ctl_t_inertia_max - p->ctl_t_inertia))) : d->ctl_p_on3 + fmin(t2280/p->ctl_t_apply, 1.0)*(q->ctl_p_full - d->ctl_p_on3)))));  /* models/lib/shift.spool:199 */
-        const double t2513 = ((double)(d->ctl_k_off < 1.5));
-        const double t2360 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2514 = ((double)(d->ctl_k_off < 2.5));
-        const double t2361 = ((double)(d->ctl_g_cur < 3.5));
-        const double t2362 = (t2361 ? 1.0 : 0.0);
-        const double t2515 = ((double)(d->ctl_k_off < 3.5));
-        const double t2364 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2366 = ((double)(d->ctl_g_cur < 2.5));
-        const double t2370 = (((d->ctl_g_cur > 1.5) && t2366) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2445 = p->ctl_S1/t2444;
-        const double t2447 = p->ctl_R1/t2444;
-        const double t2450 = p->ctl_R1*p->ctl_S2/t2302;
-        const double t2451 = p->ctl_S2/t2301;
-        const double t2526 = (((t2513 ? t2360 : (t2514 ? t2362 : (t2515 ? t2364 : t2370))) < 0.5) ? 0.0 : (t2513 ? t2297 : (t2514 ? (t2366 ? 1.0 : t2445) : (t2515 ? (t2361 ? t2447 : 1.0) : (t2366 ? t2450 : t2451)))));
-        const double t2505 = ((double)(d->ctl_s_up > 0.5));
-        const double t2533 = p->ctl_A*(p->ctl_mu*(t2513 ? p->ctl_nr1 : (t2514 ? p->ctl_nr2 : (t2515 ? p->ctl_nr3 : p->ctl_nr4))));
-        const double t2427 = fmin(t2280/p->ctl_t_torque, 1.0);
-        const double t2475 = fabs(d->ctl_T0);
-        double v1 = (t2272 ? p->ctl_p_release : (t2278 ? d->ctl_p_off0 + fmin(t2280/(p->ctl_t_fill/2.0), 1.0)*(fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t2526*(t2505 ? p->ctl_c_hold*fabs(-w->tc_turbine_tau) : p->ctl_c_flare*fmax(-w->tc_turbine_tau, 0.0)))/t2533) - d->ctl_p_off0) : (t2285 ? p->ctl_p_touch + fabs(t2526*(1.0 - t2427)*(t2505 ? t2475 : p->ctl_c_flare*fmax(d->ctl_T0, 0.0)))/t2533 : p->ctl_p_release)));  /* models/lib/shift.spool:207 */
+    if (t >= d->next_sample_26 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:220 */
+        const double t2378 = ((double)(d->ctl_ph < 0.5));
+        const double t2384 = ((double)(d->ctl_ph < 1.5));
+        const double t2390 = ((double)(d->ctl_ph < 2.5));
+        const double t2386 = t - d->ctl_t_ph;
+        const double t2532 = ((double)(d->ctl_k_on < 1.5));
+        const double t2400 = ((double)(d->ctl_g_to < 1.5));
+        const double t2534 = ((double)(d->ctl_k_on < 2.5));
+        const double t2409 = ((double)(d->ctl_g_to < 3.5));
+        const double t2536 = ((double)(d->ctl_k_on < 3.5));
+        const double t2403 = ((double)(d->ctl_g_to < 2.5));
+        const double t2401 = p->ctl_R1/p->ctl_S1;
+        const double t2548 = p->ctl_S1 + p->ctl_R1;
+        const double t2405 = p->ctl_S2 + p->ctl_R2;
+        const double t2406 = p->ctl_S1*t2405;
+        const double t2560 = (((t2532 ? (t2400 ? 1.0 : 0.0) : (t2534 ? (t2409 ? 1.0 : 0.0) : (t2536 ? ((d->ctl_g_to > 2.5) ? 1.0 : 0.0) : ((t2403 && (d->ctl_g_to > 1.5)) ? 1.0 : ((d->ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t2532 ? t2401 : (t2534 ? (t2403 ? 1.0 : p->ctl_S1/t2548) : (t2536 ? (t2409 ? p->ctl_R1/t2548 : 1.0) : (t2403 ? p->ctl_R1*p->ctl_S2/t2406 : p->ctl_S2/t2405)))));
+        const double t2575 = p->ctl_A*(p->ctl_mu*(t2532 ? p->ctl_nr1 : (t2534 ? p->ctl_nr2 : (t2536 ? p->ctl_nr3 : p->ctl_nr4))));
+        const double t2394 = ((double)(d->ctl_ph < 3.5));
+        double v0 = (t2378 ? p->ctl_p_release : (t2384 ? p->ctl_p_fill : (t2390 ? fmax(p->ctl_p_fill, p->ctl_p_touch + fabs(d->ctl_T0*(fmin(t2386/p->ctl_t_torque, 1.0)*t2560))/t2575) : (t2394 ? fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t2560*(fabs(d->ctl_T0) + p->ctl_J_in*fabs(d->ctl_dw)/p->ctl_t_inertia))/t2575 + q->ctl_p_full*(fmax(t2386 - p->ctl_t_inertia, 0.0)/(p->ctl_t_inertia_max - p->ctl_t_inertia))) : d->ctl_p_on3 + fmin(t2386/p->ctl_t_apply, 1.0)*(q->ctl_p_full - d->ctl_p_on3)))));  /* models/lib/shift.spool:222 */
+        const double t2617 = ((double)(d->ctl_k_off < 1.5));
+        const double t2464 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t2618 = ((double)(d->ctl_k_off < 2.5));
+        const double t2465 = ((double)(d->ctl_g_cur < 3.5));
+        const double t2466 = (t2465 ? 1.0 : 0.0);
+        const double t2619 = ((double)(d->ctl_k_off < 3.5));
+        const double t2468 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t2470 = ((double)(d->ctl_g_cur < 2.5));
+        const double t2474 = (((d->ctl_g_cur > 1.5) && t2470) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t2549 = p->ctl_S1/t2548;
+        const double t2551 = p->ctl_R1/t2548;
+        const double t2554 = p->ctl_R1*p->ctl_S2/t2406;
+        const double t2555 = p->ctl_S2/t2405;
+        const double t2630 = (((t2617 ? t2464 : (t2618 ? t2466 : (t2619 ? t2468 : t2474))) < 0.5) ? 0.0 : (t2617 ? t2401 : (t2618 ? (t2470 ? 1.0 : t2549) : (t2619 ? (t2465 ? t2551 : 1.0) : (t2470 ? t2554 : t2555)))));
+        const double t2609 = ((double)(d->ctl_s_up > 0.5));
+        const double t2637 = p->ctl_A*(p->ctl_mu*(t2617 ? p->ctl_nr1 : (t2618 ? p->ctl_nr2 : (t2619 ? p->ctl_nr3 : p->ctl_nr4))));
+        const double t2531 = fmin(t2386/p->ctl_t_torque, 1.0);
+        const double t2579 = fabs(d->ctl_T0);
+        double v1 = (t2378 ? p->ctl_p_release : (t2384 ? d->ctl_p_off0 + fmin(t2386/(p->ctl_t_fill/2.0), 1.0)*(fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t2630*(t2609 ? p->ctl_c_hold*fabs(-w->tc_turbine_tau) : p->ctl_c_flare*fmax(-w->tc_turbine_tau, 0.0)))/t2637) - d->ctl_p_off0) : (t2390 ? p->ctl_p_touch + fabs(t2630*(1.0 - t2531)*(t2609 ? t2579 : p->ctl_c_flare*fmax(d->ctl_T0, 0.0)))/t2637 : p->ctl_p_release)));  /* models/lib/shift.spool:230 */
         if (d->ctl_p_on != v0) {
             d->ctl_p_on = v0;
             changed |= 1;
@@ -5602,25 +5646,32 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_27 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:215 */
-        const double t2428 = ((double)(d->ctl_k_on < 1.5));
-        const double t2555 = ((double)(d->ctl_ph > 0.5));
-        const double t2513 = ((double)(d->ctl_k_off < 1.5));
-        const double t2360 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        double v0 = (((t2428 && (d->ctl_k_on > 0.5)) && t2555) ? d->ctl_p_on : ((t2555 && (t2513 && (d->ctl_k_off > 0.5))) ? d->ctl_p_off : p->ctl_p_release + t2360*(q->ctl_p_full - p->ctl_p_release)));  /* models/lib/shift.spool:217 */
-        const double t2430 = ((double)(d->ctl_k_on < 2.5));
-        const double t2514 = ((double)(d->ctl_k_off < 2.5));
-        const double t2361 = ((double)(d->ctl_g_cur < 3.5));
-        const double t2362 = (t2361 ? 1.0 : 0.0);
-        const double t2560 = q->ctl_p_full - p->ctl_p_release;
-        double v1 = ((t2555 && (t2430 && (d->ctl_k_on > 1.5))) ? d->ctl_p_on : ((t2555 && (t2514 && (d->ctl_k_off > 1.5))) ? d->ctl_p_off : p->ctl_p_release + t2362*t2560));  /* models/lib/shift.spool:219 */
-        const double t2432 = ((double)(d->ctl_k_on < 3.5));
-        const double t2515 = ((double)(d->ctl_k_off < 3.5));
-        const double t2364 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        double v2 = ((t2555 && (t2432 && (d->ctl_k_on > 2.5))) ? d->ctl_p_on : ((t2555 && (t2515 && (d->ctl_k_off > 2.5))) ? d->ctl_p_off : p->ctl_p_release + t2364*t2560));  /* models/lib/shift.spool:221 */
-        const double t2366 = ((double)(d->ctl_g_cur < 2.5));
-        const double t2370 = (((d->ctl_g_cur > 1.5) && t2366) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        double v3 = ((t2555 && (d->ctl_k_on > 3.5)) ? d->ctl_p_on : ((t2555 && (d->ctl_k_off > 3.5)) ? d->ctl_p_off : p->ctl_p_release + t2370*t2560));  /* models/lib/shift.spool:223 */
+    if (t >= d->next_sample_27 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:238 */
+        const double t2532 = ((double)(d->ctl_k_on < 1.5));
+        const double t2659 = ((double)(d->ctl_ph > 0.5));
+        const double t2617 = ((double)(d->ctl_k_off < 1.5));
+        const double t2464 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        double v0 = (((t2532 && (d->ctl_k_on > 0.5)) && t2659) ? d->ctl_p_on : ((t2659 && (t2617 && (d->ctl_k_off > 0.5))) ? d->ctl_p_off : p->ctl_p_release + t2464*(q->ctl_p_full - p->ctl_p_release)));  /* models/lib/shift.spool:240 */
+        const double t2534 = ((double)(d->ctl_k_on < 2.5));
+        const double t2618 = ((double)(d->ctl_k_off < 2.5));
+        const double t2465 = ((double)(d->ctl_g_cur < 3.5));
+        const double t2466 = (t2465 ? 1.0 : 0.0);
+        const double t2664 = q->ctl_p_full - p->ctl_p_release;
+        double v1 = ((t2659 && (t2534 && (d->ctl_k_on > 1.5))) ? d->ctl_p_on : ((t2659 && (t2618 && (d->ctl_k_off > 1.5))) ? d->ctl_p_off : p->ctl_p_release + t2466*t2664));  /* models/lib/shift.spool:242 */
+        const double t2536 = ((double)(d->ctl_k_on < 3.5));
+        const double t2619 = ((double)(d->ctl_k_off < 3.5));
+        const double t2468 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        double v2 = ((t2659 && (t2536 && (d->ctl_k_on > 2.5))) ? d->ctl_p_on : ((t2659 && (t2619 && (d->ctl_k_off > 2.5))) ? d->ctl_p_off : p->ctl_p_release + t2468*t2664));  /* models/lib/shift.spool:244 */
+        const double t2470 = ((double)(d->ctl_g_cur < 2.5));
+        const double t2474 = (((d->ctl_g_cur > 1.5) && t2470) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        double v3 = ((t2659 && (d->ctl_k_on > 3.5)) ? d->ctl_p_on : ((t2659 && (d->ctl_k_off > 3.5)) ? d->ctl_p_off : p->ctl_p_release + t2474*t2664));  /* models/lib/shift.spool:246 */
+        const double t2384 = ((double)(d->ctl_ph < 1.5));
+        double v4 = ((t2659 && (fabs(1.0 - d->ctl_k_on) < 0.5)) ? (t2384 ? 2.0 : 3.0) : ((t2659 && (fabs(1.0 - d->ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t2464));  /* models/lib/shift.spool:248 */
+        const double t2705 = (t2384 ? 2.0 : 3.0);
+        double v5 = ((t2659 && (fabs(2.0 - d->ctl_k_on) < 0.5)) ? t2705 : ((t2659 && (fabs(2.0 - d->ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t2466));  /* models/lib/shift.spool:249 */
+        const double t2497 = 3.0*t2468;
+        double v6 = ((t2659 && (fabs(3.0 - d->ctl_k_on) < 0.5)) ? t2705 : ((t2659 && (fabs(3.0 - d->ctl_k_off) < 0.5)) ? 5.0 : 1.0 + t2497));  /* models/lib/shift.spool:250 */
+        double v7 = ((t2659 && (fabs(4.0 - d->ctl_k_on) < 0.5)) ? t2705 : ((t2659 && (fabs(4.0 - d->ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t2474));  /* models/lib/shift.spool:251 */
         if (d->ctl_r1 != v0) {
             d->ctl_r1 = v0;
             changed |= 1;
@@ -5645,15 +5696,39 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
             if (flip)
                 flip[27] = 1;
         }
+        if (d->ctl_q1 != v4) {
+            d->ctl_q1 = v4;
+            changed |= 1;
+            if (flip)
+                flip[27] = 1;
+        }
+        if (d->ctl_q2 != v5) {
+            d->ctl_q2 = v5;
+            changed |= 1;
+            if (flip)
+                flip[27] = 1;
+        }
+        if (d->ctl_q3 != v6) {
+            d->ctl_q3 = v6;
+            changed |= 1;
+            if (flip)
+                flip[27] = 1;
+        }
+        if (d->ctl_q4 != v7) {
+            d->ctl_q4 = v7;
+            changed |= 1;
+            if (flip)
+                flip[27] = 1;
+        }
         d->next_sample_27 = (floor(t / 0.001 + 0.5) + 1) * 0.001;
     }
     }
     {
     if (t >= d->next_sample_28 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/powertrain.spool:135 */
         double v0 = p->drv_Kp*(w->drv_v_ref - w->drv_v) + p->drv_Ki*d->drv_integ;  /* models/lib/powertrain.spool:136 */
-        const double t2598 = w->drv_v_ref - w->drv_v;
-        const double t2603 = p->drv_Kp*t2598 + p->drv_Ki*d->drv_integ;
-        double v1 = ((fabs(t2603) < 1.0) ? d->drv_integ + 0.01*t2598 : d->drv_integ);  /* models/lib/powertrain.spool:137 */
+        const double t2754 = w->drv_v_ref - w->drv_v;
+        const double t2759 = p->drv_Kp*t2754 + p->drv_Ki*d->drv_integ;
+        double v1 = ((fabs(t2759) < 1.0) ? d->drv_integ + 0.01*t2754 : d->drv_integ);  /* models/lib/powertrain.spool:137 */
         if (d->drv_u != v0) {
             d->drv_u = v0;
             changed |= 3;
@@ -5671,8 +5746,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_29 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/shift.spool:36 */
-        const double t2628 = ((double)(d->sch_g < 2.5));
-        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < p->sch_n_gears) && (w->sch_v > ((d->sch_g < 1.5) ? AT4_lin1(AT4_t1_x, AT4_t1_z, 3, w->eng_throttle) : (t2628 ? AT4_lin1(AT4_t2_x, AT4_t2_z, 3, w->eng_throttle) : AT4_lin1(AT4_t3_x, AT4_t3_z, 3, w->eng_throttle))))) ? 1.0 + d->sch_g : (((d->sch_g > 1.0) && (w->sch_v < (t2628 ? AT4_lin1(AT4_t4_x, AT4_t4_z, 3, w->eng_throttle) : ((d->sch_g < 3.5) ? AT4_lin1(AT4_t5_x, AT4_t5_z, 3, w->eng_throttle) : AT4_lin1(AT4_t6_x, AT4_t6_z, 3, w->eng_throttle))))) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift.spool:37 */
+        const double t2784 = ((double)(d->sch_g < 2.5));
+        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < p->sch_n_gears) && (w->sch_v > ((d->sch_g < 1.5) ? AT4_lin1(AT4_t1_x, AT4_t1_z, 3, w->eng_throttle) : (t2784 ? AT4_lin1(AT4_t2_x, AT4_t2_z, 3, w->eng_throttle) : AT4_lin1(AT4_t3_x, AT4_t3_z, 3, w->eng_throttle))))) ? 1.0 + d->sch_g : (((d->sch_g > 1.0) && (w->sch_v < (t2784 ? AT4_lin1(AT4_t4_x, AT4_t4_z, 3, w->eng_throttle) : ((d->sch_g < 3.5) ? AT4_lin1(AT4_t5_x, AT4_t5_z, 3, w->eng_throttle) : AT4_lin1(AT4_t6_x, AT4_t6_z, 3, w->eng_throttle))))) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift.spool:37 */
         if (d->sch_cmd != v0) {
             d->sch_cmd = v0;
             changed |= 1;

@@ -8,12 +8,12 @@
 #define AT4_NX 29  /* states */
 #define AT4_NU 1  /* inputs */
 #define AT4_NY 32  /* outputs */
-#define AT4_NP 425  /* tunable parameters (AT4_params) */
+#define AT4_NP 437  /* tunable parameters (AT4_params) */
 #define AT4_NQ 91  /* values derived from them (AT4_derived) */
-#define AT4_ND 188  /* discrete memory: 87 variables, 12 when conditions, 19 sample clocks, 70 held relations */
+#define AT4_ND 192  /* discrete memory: 91 variables, 12 when conditions, 19 sample clocks, 70 held relations */
 #define AT4_NK 5  /* solver work area (AT4_work): Newton warm starts */
 #define AT4_NZ 77  /* zero-crossing functions */
-#define AT4_NW 208  /* algebraic variables and derivatives */
+#define AT4_NW 212  /* algebraic variables and derivatives */
 
 /*
 ** Calling order (every function is reentrant: all data lives in the caller's structs):
@@ -127,7 +127,7 @@ typedef struct AT4_params {
     double a1r_n;  /* a1r.n [1] default 14 */
     double a1r_R_mean;  /* a1r.R_mean [m] default 0.0648 */
     double a1r_P0;  /* a1r.P0 [Pa] default 700000 */
-    double a1r_x_start;  /* a1r.x_start [m] default 0.0007676 */
+    double a1r_x_start;  /* a1r.x_start [m] default 0.0007643 */
     double a1r_prv_M;  /* a1r.prv.M [kg] default 0.002 */
     double a1r_prv_K;  /* a1r.prv.K [N/m] default 1087.6 */
     double a1r_prv_L0;  /* a1r.prv.L0 [m] default 0.0067 */
@@ -149,7 +149,7 @@ typedef struct AT4_params {
     double a1r_piston_M;  /* a1r.piston.M [kg] default 0.4 */
     double a1r_piston_A;  /* a1r.piston.A [m2] default 0.00628 */
     double a1r_piston_K;  /* a1r.piston.K [N/m] default 242640 */
-    double a1r_piston_x0;  /* a1r.piston.x0 [m] default 0.0015928 */
+    double a1r_piston_x0;  /* a1r.piston.x0 [m] default 0.003267 */
     double a1r_piston_D;  /* a1r.piston.D [N*s/m] default 135.4 */
     double a1r_piston_k_m;  /* a1r.piston.k_m [m2] default 0.001517 */
     double a1r_piston_c_m;  /* a1r.piston.c_m [N] default 5.22 */
@@ -187,6 +187,9 @@ typedef struct AT4_params {
     double a1r_pid_Kp_dis;  /* a1r.pid.Kp_dis [1] default 5 */
     double a1r_pid_Ki_dis;  /* a1r.pid.Ki_dis [1/s] default 6 */
     double a1r_pid_Kd_dis;  /* a1r.pid.Kd_dis [s] default 0.125 */
+    double a1r_pid_Kp_low;  /* a1r.pid.Kp_low [1] default 6 */
+    double a1r_pid_Ki_low;  /* a1r.pid.Ki_low [1/s] default 5.5 */
+    double a1r_pid_Kd_low;  /* a1r.pid.Kd_low [s] default 0.075 */
     double a1r_pid_N_d;  /* a1r.pid.N_d [1/s] default 2 */
     double a1r_pid_u_lo;  /* a1r.pid.u_lo [V] default 0 */
     double a1r_pid_u_hi;  /* a1r.pid.u_hi [V] default 7 */
@@ -203,7 +206,7 @@ typedef struct AT4_params {
     double a123_n;  /* a123.n [1] default 14 */
     double a123_R_mean;  /* a123.R_mean [m] default 0.0466 */
     double a123_P0;  /* a123.P0 [Pa] default 700000 */
-    double a123_x_start;  /* a123.x_start [m] default 0.0007676 */
+    double a123_x_start;  /* a123.x_start [m] default 0.0007643 */
     double a123_prv_M;  /* a123.prv.M [kg] default 0.002 */
     double a123_prv_K;  /* a123.prv.K [N/m] default 1087.6 */
     double a123_prv_L0;  /* a123.prv.L0 [m] default 0.0067 */
@@ -225,7 +228,7 @@ typedef struct AT4_params {
     double a123_piston_M;  /* a123.piston.M [kg] default 0.4 */
     double a123_piston_A;  /* a123.piston.A [m2] default 0.00628 */
     double a123_piston_K;  /* a123.piston.K [N/m] default 242640 */
-    double a123_piston_x0;  /* a123.piston.x0 [m] default 0.0015928 */
+    double a123_piston_x0;  /* a123.piston.x0 [m] default 0.003267 */
     double a123_piston_D;  /* a123.piston.D [N*s/m] default 135.4 */
     double a123_piston_k_m;  /* a123.piston.k_m [m2] default 0.001517 */
     double a123_piston_c_m;  /* a123.piston.c_m [N] default 5.22 */
@@ -263,6 +266,9 @@ typedef struct AT4_params {
     double a123_pid_Kp_dis;  /* a123.pid.Kp_dis [1] default 5 */
     double a123_pid_Ki_dis;  /* a123.pid.Ki_dis [1/s] default 6 */
     double a123_pid_Kd_dis;  /* a123.pid.Kd_dis [s] default 0.125 */
+    double a123_pid_Kp_low;  /* a123.pid.Kp_low [1] default 6 */
+    double a123_pid_Ki_low;  /* a123.pid.Ki_low [1/s] default 5.5 */
+    double a123_pid_Kd_low;  /* a123.pid.Kd_low [s] default 0.075 */
     double a123_pid_N_d;  /* a123.pid.N_d [1/s] default 2 */
     double a123_pid_u_lo;  /* a123.pid.u_lo [V] default 0 */
     double a123_pid_u_hi;  /* a123.pid.u_hi [V] default 7 */
@@ -301,7 +307,7 @@ typedef struct AT4_params {
     double a34_piston_M;  /* a34.piston.M [kg] default 0.4 */
     double a34_piston_A;  /* a34.piston.A [m2] default 0.00628 */
     double a34_piston_K;  /* a34.piston.K [N/m] default 242640 */
-    double a34_piston_x0;  /* a34.piston.x0 [m] default 0.0015928 */
+    double a34_piston_x0;  /* a34.piston.x0 [m] default 0.003267 */
     double a34_piston_D;  /* a34.piston.D [N*s/m] default 135.4 */
     double a34_piston_k_m;  /* a34.piston.k_m [m2] default 0.001517 */
     double a34_piston_c_m;  /* a34.piston.c_m [N] default 5.22 */
@@ -339,6 +345,9 @@ typedef struct AT4_params {
     double a34_pid_Kp_dis;  /* a34.pid.Kp_dis [1] default 5 */
     double a34_pid_Ki_dis;  /* a34.pid.Ki_dis [1/s] default 6 */
     double a34_pid_Kd_dis;  /* a34.pid.Kd_dis [s] default 0.125 */
+    double a34_pid_Kp_low;  /* a34.pid.Kp_low [1] default 6 */
+    double a34_pid_Ki_low;  /* a34.pid.Ki_low [1/s] default 5.5 */
+    double a34_pid_Kd_low;  /* a34.pid.Kd_low [s] default 0.075 */
     double a34_pid_N_d;  /* a34.pid.N_d [1/s] default 2 */
     double a34_pid_u_lo;  /* a34.pid.u_lo [V] default 0 */
     double a34_pid_u_hi;  /* a34.pid.u_hi [V] default 7 */
@@ -377,7 +386,7 @@ typedef struct AT4_params {
     double a24_piston_M;  /* a24.piston.M [kg] default 0.4 */
     double a24_piston_A;  /* a24.piston.A [m2] default 0.00628 */
     double a24_piston_K;  /* a24.piston.K [N/m] default 242640 */
-    double a24_piston_x0;  /* a24.piston.x0 [m] default 0.0015928 */
+    double a24_piston_x0;  /* a24.piston.x0 [m] default 0.003267 */
     double a24_piston_D;  /* a24.piston.D [N*s/m] default 135.4 */
     double a24_piston_k_m;  /* a24.piston.k_m [m2] default 0.001517 */
     double a24_piston_c_m;  /* a24.piston.c_m [N] default 5.22 */
@@ -415,6 +424,9 @@ typedef struct AT4_params {
     double a24_pid_Kp_dis;  /* a24.pid.Kp_dis [1] default 5 */
     double a24_pid_Ki_dis;  /* a24.pid.Ki_dis [1/s] default 6 */
     double a24_pid_Kd_dis;  /* a24.pid.Kd_dis [s] default 0.125 */
+    double a24_pid_Kp_low;  /* a24.pid.Kp_low [1] default 6 */
+    double a24_pid_Ki_low;  /* a24.pid.Ki_low [1/s] default 5.5 */
+    double a24_pid_Kd_low;  /* a24.pid.Kd_low [s] default 0.075 */
     double a24_pid_N_d;  /* a24.pid.N_d [1/s] default 2 */
     double a24_pid_u_lo;  /* a24.pid.u_lo [V] default 0 */
     double a24_pid_u_hi;  /* a24.pid.u_hi [V] default 7 */
@@ -439,8 +451,8 @@ typedef struct AT4_params {
     double ctl_A;  /* ctl.A [m2] default 0.00628 */
     double ctl_mu;  /* ctl.mu [1] default 0.11 */
     double ctl_p_release;  /* ctl.p_release [Pa] default 30000 */
-    double ctl_p_touch;  /* ctl.p_touch [Pa] default 118000 */
-    double ctl_p_fill;  /* ctl.p_fill [Pa] default 130000 */
+    double ctl_p_touch;  /* ctl.p_touch [Pa] default 204000 */
+    double ctl_p_fill;  /* ctl.p_fill [Pa] default 215000 */
     double ctl_t_fill;  /* ctl.t_fill [s] default 0.4 */
     double ctl_t_torque;  /* ctl.t_torque [s] default 0.1 */
     double ctl_t_inertia;  /* ctl.t_inertia [s] default 0.15 */
@@ -712,6 +724,10 @@ typedef struct AT4_discrete {
     double ctl_r2;  /* ctl.r2 [Pa] */
     double ctl_r3;  /* ctl.r3 [Pa] */
     double ctl_r4;  /* ctl.r4 [Pa] */
+    double ctl_q1;  /* ctl.q1 [1] */
+    double ctl_q2;  /* ctl.q2 [1] */
+    double ctl_q3;  /* ctl.q3 [1] */
+    double ctl_q4;  /* ctl.q4 [1] */
     double drv_integ;  /* drv.integ [m] */
     double drv_u;  /* drv.u [1] */
     double sch_cmd;  /* sch.cmd [1] */
@@ -928,6 +944,7 @@ typedef struct AT4_vars {
     double a1r_tank_q;  /* a1r.tank.q [m3/s] */
     double a1r_p_ref;  /* a1r.p_ref [Pa] */
     double a1r_w_drum;  /* a1r.w_drum [1/s] */
+    double a1r_row;  /* a1r.row [1] */
     double a1r_p;  /* a1r.p [Pa] */
     double a1r_P_c;  /* a1r.P_c [Pa] */
     double a1r_prv_work_q;  /* a1r.prv.work.q [m3/s] */
@@ -948,6 +965,7 @@ typedef struct AT4_vars {
     double a123_tank_q;  /* a123.tank.q [m3/s] */
     double a123_p_ref;  /* a123.p_ref [Pa] */
     double a123_w_drum;  /* a123.w_drum [1/s] */
+    double a123_row;  /* a123.row [1] */
     double a123_p;  /* a123.p [Pa] */
     double a123_P_c;  /* a123.P_c [Pa] */
     double a123_prv_work_q;  /* a123.prv.work.q [m3/s] */
@@ -968,6 +986,7 @@ typedef struct AT4_vars {
     double a34_tank_q;  /* a34.tank.q [m3/s] */
     double a34_p_ref;  /* a34.p_ref [Pa] */
     double a34_w_drum;  /* a34.w_drum [1/s] */
+    double a34_row;  /* a34.row [1] */
     double a34_p;  /* a34.p [Pa] */
     double a34_P_c;  /* a34.P_c [Pa] */
     double a34_prv_work_q;  /* a34.prv.work.q [m3/s] */
@@ -988,6 +1007,7 @@ typedef struct AT4_vars {
     double a24_tank_q;  /* a24.tank.q [m3/s] */
     double a24_p_ref;  /* a24.p_ref [Pa] */
     double a24_w_drum;  /* a24.w_drum [1/s] */
+    double a24_row;  /* a24.row [1] */
     double a24_p;  /* a24.p [Pa] */
     double a24_P_c;  /* a24.P_c [Pa] */
     double a24_prv_work_q;  /* a24.prv.work.q [m3/s] */

@@ -312,8 +312,8 @@ const char *const AT4FTP75_state_names[] = {"pt.eng.w", "pt.turbine.w", "pt.sun1
 const char *const AT4FTP75_state_units[] = {"1/s", "1/s", "1/s", "1/s", "Pa", "m", "m/s", "m", "m/s", "Pa", "m", "m/s", "m", "m/s", "Pa", "m", "m/s", "m", "m/s", "Pa", "m", "m/s", "m", "m/s", "Pa", "N*m", "N*m", "N*m", "N*m"};
 const char *const AT4FTP75_input_names[] = {""};
 const char *const AT4FTP75_input_units[] = {""};
-const char *const AT4FTP75_param_names[] = {"pt.p_line", "pt.gear_fixed", "pt.mu_s", "pt.eng.J", "pt.eng.c_f1", "pt.eng.c_f0", "pt.eng.w0", "pt.eng.T_idle", "pt.tc.a_p", "pt.tc.b_p", "pt.tc.c_p", "pt.tc.a_t", "pt.tc.b_t", "pt.tc.c_t", "pt.tc.a_c", "pt.tc.b_c", "pt.tc.c_c", "pt.tc.sr_switch", "pt.tc.sr_blend", "pt.tc.w_min", "pt.turbine.J", "pt.sun1.J", "pt.ring1.J", "pt.sun2.J", "pt.out.J", "pt.p1.S", "pt.p1.R", "pt.p2.S", "pt.p2.R", "pt.fd.r", "pt.veh.M", "pt.veh.K_r", "pt.veh.g", "pt.veh.rho_a", "pt.veh.C_f", "pt.veh.A_f", "pt.veh.r_r", "pt.veh.theta", "pt.veh.F_brake_max", "pt.veh.v_eps", "pt.veh.v0", "pt.c1r.mu_0", "pt.c1r.mu_1", "pt.c1r.w_mu", "pt.c1r.n", "pt.c1r.R_mean", "pt.c1r.T_lock", "pt.c1r.t_check", "pt.c1r.dir0", "pt.c1r.cap_min", "pt.c123.mu_0", "pt.c123.mu_1", "pt.c123.w_mu", "pt.c123.n", "pt.c123.R_mean", "pt.c123.T_lock", "pt.c123.t_check", "pt.c123.dir0", "pt.c123.cap_min", "pt.c34.mu_0", "pt.c34.mu_1", "pt.c34.w_mu", "pt.c34.n", "pt.c34.R_mean", "pt.c34.T_lock", "pt.c34.t_check", "pt.c34.dir0", "pt.c34.cap_min", "pt.c24.mu_0", "pt.c24.mu_1", "pt.c24.w_mu", "pt.c24.n", "pt.c24.R_mean", "pt.c24.T_lock", "pt.c24.t_check", "pt.c24.dir0", "pt.c24.cap_min", "pt.line.p_line", "pt.line.pump.b_g", "pt.line.pump.r_a1", "pt.line.pump.r_a2", "pt.line.pump.e_g", "pt.line.pump.N_p", "pt.line.pump.c_r", "pt.line.pump.e_c", "pt.line.pump.mu", "pt.line.pump.d_d", "pt.line.pump.d_s", "pt.line.pipe.V", "pt.line.pipe.beta0", "pt.line.pipe.R", "pt.line.pipe.gamma", "pt.line.pipe.pa", "pt.line.relief.G", "pt.a1r.n", "pt.a1r.R_mean", "pt.a1r.P0", "pt.a1r.x_start", "pt.a1r.prv.M", "pt.a1r.prv.K", "pt.a1r.prv.L0", "pt.a1r.prv.A", "pt.a1r.prv.Kf", "pt.a1r.prv.imax", "pt.a1r.prv.imin", "pt.a1r.prv.umax", "pt.a1r.prv.theta", "pt.a1r.prv.Cd", "pt.a1r.prv.rho", "pt.a1r.prv.D", "pt.a1r.prv.L_max", "pt.a1r.prv.k_stop", "pt.a1r.prv.v_stop", "pt.a1r.prv.dp_lam", "pt.a1r.head.rho", "pt.a1r.head.A", "pt.a1r.piston.M", "pt.a1r.piston.A", "pt.a1r.piston.K", "pt.a1r.piston.x0", "pt.a1r.piston.D", "pt.a1r.piston.k_m", "pt.a1r.piston.c_m", "pt.a1r.piston.k_s", "pt.a1r.piston.c_s", "pt.a1r.piston.P_c", "pt.a1r.piston.v_eps", "pt.a1r.piston.v_s", "pt.a1r.piston.V", "pt.a1r.piston.beta0", "pt.a1r.piston.R", "pt.a1r.piston.gamma", "pt.a1r.piston.pa", "pt.a1r.piston.x_fill", "pt.a1r.piston.k_pack", "pt.a1r.piston.dx_ref", "pt.a1r.piston.v_pack", "pt.a1r.piston.k_seat", "pt.a1r.piston.v_seat", "pt.a1r.piston.mu", "pt.a1r.pid.t_start", "pt.a1r.pid.t_eng", "pt.a1r.pid.t_high", "pt.a1r.pid.t_rel", "pt.a1r.pid.Ts", "pt.a1r.pid.Kp_fill", "pt.a1r.pid.Ki_fill", "pt.a1r.pid.Kd_fill", "pt.a1r.pid.Kp_eng", "pt.a1r.pid.Ki_eng", "pt.a1r.pid.Kd_eng", "pt.a1r.pid.Kp_high", "pt.a1r.pid.Ki_high", "pt.a1r.pid.Kd_high", "pt.a1r.pid.Kp_dis", "pt.a1r.pid.Ki_dis", "pt.a1r.pid.Kd_dis", "pt.a1r.pid.N_d", "pt.a1r.pid.u_lo", "pt.a1r.pid.u_hi", "pt.a1r.pid.ref_max", "pt.a1r.pid.e_max", "pt.a1r.pid.integ_max", "pt.a1r.pid.K", "pt.a1r.pid.L0", "pt.a1r.pid.A", "pt.a1r.pid.Kf", "pt.a1r.pid.imax", "pt.a1r.pid.imin", "pt.a1r.pid.umax", "pt.a123.n", "pt.a123.R_mean", "pt.a123.P0", "pt.a123.x_start", "pt.a123.prv.M", "pt.a123.prv.K", "pt.a123.prv.L0", "pt.a123.prv.A", "pt.a123.prv.Kf", "pt.a123.prv.imax", "pt.a123.prv.imin", "pt.a123.prv.umax", "pt.a123.prv.theta", "pt.a123.prv.Cd", "pt.a123.prv.rho", "pt.a123.prv.D", "pt.a123.prv.L_max", "pt.a123.prv.k_stop", "pt.a123.prv.v_stop", "pt.a123.prv.dp_lam", "pt.a123.head.rho", "pt.a123.head.A", "pt.a123.piston.M", "pt.a123.piston.A", "pt.a123.piston.K", "pt.a123.piston.x0", "pt.a123.piston.D", "pt.a123.piston.k_m", "pt.a123.piston.c_m", "pt.a123.piston.k_s", "pt.a123.piston.c_s", "pt.a123.piston.P_c", "pt.a123.piston.v_eps", "pt.a123.piston.v_s", "pt.a123.piston.V", "pt.a123.piston.beta0", "pt.a123.piston.R", "pt.a123.piston.gamma", "pt.a123.piston.pa", "pt.a123.piston.x_fill", "pt.a123.piston.k_pack", "pt.a123.piston.dx_ref", "pt.a123.piston.v_pack", "pt.a123.piston.k_seat", "pt.a123.piston.v_seat", "pt.a123.piston.mu", "pt.a123.pid.t_start", "pt.a123.pid.t_eng", "pt.a123.pid.t_high", "pt.a123.pid.t_rel", "pt.a123.pid.Ts", "pt.a123.pid.Kp_fill", "pt.a123.pid.Ki_fill", "pt.a123.pid.Kd_fill", "pt.a123.pid.Kp_eng", "pt.a123.pid.Ki_eng", "pt.a123.pid.Kd_eng", "pt.a123.pid.Kp_high", "pt.a123.pid.Ki_high", "pt.a123.pid.Kd_high", "pt.a123.pid.Kp_dis", "pt.a123.pid.Ki_dis", "pt.a123.pid.Kd_dis", "pt.a123.pid.N_d", "pt.a123.pid.u_lo", "pt.a123.pid.u_hi", "pt.a123.pid.ref_max", "pt.a123.pid.e_max", "pt.a123.pid.integ_max", "pt.a123.pid.K", "pt.a123.pid.L0", "pt.a123.pid.A", "pt.a123.pid.Kf", "pt.a123.pid.imax", "pt.a123.pid.imin", "pt.a123.pid.umax", "pt.a34.n", "pt.a34.R_mean", "pt.a34.P0", "pt.a34.x_start", "pt.a34.prv.M", "pt.a34.prv.K", "pt.a34.prv.L0", "pt.a34.prv.A", "pt.a34.prv.Kf", "pt.a34.prv.imax", "pt.a34.prv.imin", "pt.a34.prv.umax", "pt.a34.prv.theta", "pt.a34.prv.Cd", "pt.a34.prv.rho", "pt.a34.prv.D", "pt.a34.prv.L_max", "pt.a34.prv.k_stop", "pt.a34.prv.v_stop", "pt.a34.prv.dp_lam", "pt.a34.head.rho", "pt.a34.head.A", "pt.a34.piston.M", "pt.a34.piston.A", "pt.a34.piston.K", "pt.a34.piston.x0", "pt.a34.piston.D", "pt.a34.piston.k_m", "pt.a34.piston.c_m", "pt.a34.piston.k_s", "pt.a34.piston.c_s", "pt.a34.piston.P_c", "pt.a34.piston.v_eps", "pt.a34.piston.v_s", "pt.a34.piston.V", "pt.a34.piston.beta0", "pt.a34.piston.R", "pt.a34.piston.gamma", "pt.a34.piston.pa", "pt.a34.piston.x_fill", "pt.a34.piston.k_pack", "pt.a34.piston.dx_ref", "pt.a34.piston.v_pack", "pt.a34.piston.k_seat", "pt.a34.piston.v_seat", "pt.a34.piston.mu", "pt.a34.pid.t_start", "pt.a34.pid.t_eng", "pt.a34.pid.t_high", "pt.a34.pid.t_rel", "pt.a34.pid.Ts", "pt.a34.pid.Kp_fill", "pt.a34.pid.Ki_fill", "pt.a34.pid.Kd_fill", "pt.a34.pid.Kp_eng", "pt.a34.pid.Ki_eng", "pt.a34.pid.Kd_eng", "pt.a34.pid.Kp_high", "pt.a34.pid.Ki_high", "pt.a34.pid.Kd_high", "pt.a34.pid.Kp_dis", "pt.a34.pid.Ki_dis", "pt.a34.pid.Kd_dis", "pt.a34.pid.N_d", "pt.a34.pid.u_lo", "pt.a34.pid.u_hi", "pt.a34.pid.ref_max", "pt.a34.pid.e_max", "pt.a34.pid.integ_max", "pt.a34.pid.K", "pt.a34.pid.L0", "pt.a34.pid.A", "pt.a34.pid.Kf", "pt.a34.pid.imax", "pt.a34.pid.imin", "pt.a34.pid.umax", "pt.a24.n", "pt.a24.R_mean", "pt.a24.P0", "pt.a24.x_start", "pt.a24.prv.M", "pt.a24.prv.K", "pt.a24.prv.L0", "pt.a24.prv.A", "pt.a24.prv.Kf", "pt.a24.prv.imax", "pt.a24.prv.imin", "pt.a24.prv.umax", "pt.a24.prv.theta", "pt.a24.prv.Cd", "pt.a24.prv.rho", "pt.a24.prv.D", "pt.a24.prv.L_max", "pt.a24.prv.k_stop", "pt.a24.prv.v_stop", "pt.a24.prv.dp_lam", "pt.a24.head.rho", "pt.a24.head.A", "pt.a24.piston.M", "pt.a24.piston.A", "pt.a24.piston.K", "pt.a24.piston.x0", "pt.a24.piston.D", "pt.a24.piston.k_m", "pt.a24.piston.c_m", "pt.a24.piston.k_s", "pt.a24.piston.c_s", "pt.a24.piston.P_c", "pt.a24.piston.v_eps", "pt.a24.piston.v_s", "pt.a24.piston.V", "pt.a24.piston.beta0", "pt.a24.piston.R", "pt.a24.piston.gamma", "pt.a24.piston.pa", "pt.a24.piston.x_fill", "pt.a24.piston.k_pack", "pt.a24.piston.dx_ref", "pt.a24.piston.v_pack", "pt.a24.piston.k_seat", "pt.a24.piston.v_seat", "pt.a24.piston.mu", "pt.a24.pid.t_start", "pt.a24.pid.t_eng", "pt.a24.pid.t_high", "pt.a24.pid.t_rel", "pt.a24.pid.Ts", "pt.a24.pid.Kp_fill", "pt.a24.pid.Ki_fill", "pt.a24.pid.Kd_fill", "pt.a24.pid.Kp_eng", "pt.a24.pid.Ki_eng", "pt.a24.pid.Kd_eng", "pt.a24.pid.Kp_high", "pt.a24.pid.Ki_high", "pt.a24.pid.Kd_high", "pt.a24.pid.Kp_dis", "pt.a24.pid.Ki_dis", "pt.a24.pid.Kd_dis", "pt.a24.pid.N_d", "pt.a24.pid.u_lo", "pt.a24.pid.u_hi", "pt.a24.pid.ref_max", "pt.a24.pid.e_max", "pt.a24.pid.integ_max", "pt.a24.pid.K", "pt.a24.pid.L0", "pt.a24.pid.A", "pt.a24.pid.Kf", "pt.a24.pid.imax", "pt.a24.pid.imin", "pt.a24.pid.umax", "pt.ctl.S1", "pt.ctl.R1", "pt.ctl.S2", "pt.ctl.R2", "pt.ctl.nr1", "pt.ctl.nr2", "pt.ctl.nr3", "pt.ctl.nr4", "pt.ctl.A", "pt.ctl.mu", "pt.ctl.p_release", "pt.ctl.p_touch", "pt.ctl.p_fill", "pt.ctl.t_fill", "pt.ctl.t_torque", "pt.ctl.t_inertia", "pt.ctl.t_inertia_max", "pt.ctl.t_apply", "pt.ctl.c_hold", "pt.ctl.c_flare", "pt.ctl.J_in", "pt.ctl.sync_tol", "pt.ctl.w_sync_min", "pt.drv.Kp", "pt.drv.Ki", "pt.sch.n_gears", "pt.sch.t_hold"};
-const char *const AT4FTP75_param_units[] = {"Pa", "1", "1", "kg*m2", "N*m*s", "N*m", "1/s", "N*m", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "1", "1", "1/s", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "1", "1", "1", "1", "1", "kg", "1", "m/s^2", "kg/m3", "1", "m2", "m", "1", "N", "m/s", "m/s", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "Pa", "m", "m", "m", "m", "1/s", "m", "m", "Pa*s", "m", "m", "m3", "Pa", "1", "1", "Pa", "m3/(s*Pa)", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "1", "1", "m", "m", "m", "m", "m2", "1", "Pa", "Pa", "Pa", "s", "s", "s", "s", "s", "1", "1", "kg*m2", "1", "1/s", "s/m", "1/m", "1", "s"};
+const char *const AT4FTP75_param_names[] = {"pt.p_line", "pt.gear_fixed", "pt.mu_s", "pt.eng.J", "pt.eng.c_f1", "pt.eng.c_f0", "pt.eng.w0", "pt.eng.T_idle", "pt.tc.a_p", "pt.tc.b_p", "pt.tc.c_p", "pt.tc.a_t", "pt.tc.b_t", "pt.tc.c_t", "pt.tc.a_c", "pt.tc.b_c", "pt.tc.c_c", "pt.tc.sr_switch", "pt.tc.sr_blend", "pt.tc.w_min", "pt.turbine.J", "pt.sun1.J", "pt.ring1.J", "pt.sun2.J", "pt.out.J", "pt.p1.S", "pt.p1.R", "pt.p2.S", "pt.p2.R", "pt.fd.r", "pt.veh.M", "pt.veh.K_r", "pt.veh.g", "pt.veh.rho_a", "pt.veh.C_f", "pt.veh.A_f", "pt.veh.r_r", "pt.veh.theta", "pt.veh.F_brake_max", "pt.veh.v_eps", "pt.veh.v0", "pt.c1r.mu_0", "pt.c1r.mu_1", "pt.c1r.w_mu", "pt.c1r.n", "pt.c1r.R_mean", "pt.c1r.T_lock", "pt.c1r.t_check", "pt.c1r.dir0", "pt.c1r.cap_min", "pt.c123.mu_0", "pt.c123.mu_1", "pt.c123.w_mu", "pt.c123.n", "pt.c123.R_mean", "pt.c123.T_lock", "pt.c123.t_check", "pt.c123.dir0", "pt.c123.cap_min", "pt.c34.mu_0", "pt.c34.mu_1", "pt.c34.w_mu", "pt.c34.n", "pt.c34.R_mean", "pt.c34.T_lock", "pt.c34.t_check", "pt.c34.dir0", "pt.c34.cap_min", "pt.c24.mu_0", "pt.c24.mu_1", "pt.c24.w_mu", "pt.c24.n", "pt.c24.R_mean", "pt.c24.T_lock", "pt.c24.t_check", "pt.c24.dir0", "pt.c24.cap_min", "pt.line.p_line", "pt.line.pump.b_g", "pt.line.pump.r_a1", "pt.line.pump.r_a2", "pt.line.pump.e_g", "pt.line.pump.N_p", "pt.line.pump.c_r", "pt.line.pump.e_c", "pt.line.pump.mu", "pt.line.pump.d_d", "pt.line.pump.d_s", "pt.line.pipe.V", "pt.line.pipe.beta0", "pt.line.pipe.R", "pt.line.pipe.gamma", "pt.line.pipe.pa", "pt.line.relief.G", "pt.a1r.n", "pt.a1r.R_mean", "pt.a1r.P0", "pt.a1r.x_start", "pt.a1r.prv.M", "pt.a1r.prv.K", "pt.a1r.prv.L0", "pt.a1r.prv.A", "pt.a1r.prv.Kf", "pt.a1r.prv.imax", "pt.a1r.prv.imin", "pt.a1r.prv.umax", "pt.a1r.prv.theta", "pt.a1r.prv.Cd", "pt.a1r.prv.rho", "pt.a1r.prv.D", "pt.a1r.prv.L_max", "pt.a1r.prv.k_stop", "pt.a1r.prv.v_stop", "pt.a1r.prv.dp_lam", "pt.a1r.head.rho", "pt.a1r.head.A", "pt.a1r.piston.M", "pt.a1r.piston.A", "pt.a1r.piston.K", "pt.a1r.piston.x0", "pt.a1r.piston.D", "pt.a1r.piston.k_m", "pt.a1r.piston.c_m", "pt.a1r.piston.k_s", "pt.a1r.piston.c_s", "pt.a1r.piston.P_c", "pt.a1r.piston.v_eps", "pt.a1r.piston.v_s", "pt.a1r.piston.V", "pt.a1r.piston.beta0", "pt.a1r.piston.R", "pt.a1r.piston.gamma", "pt.a1r.piston.pa", "pt.a1r.piston.x_fill", "pt.a1r.piston.k_pack", "pt.a1r.piston.dx_ref", "pt.a1r.piston.v_pack", "pt.a1r.piston.k_seat", "pt.a1r.piston.v_seat", "pt.a1r.piston.mu", "pt.a1r.pid.t_start", "pt.a1r.pid.t_eng", "pt.a1r.pid.t_high", "pt.a1r.pid.t_rel", "pt.a1r.pid.Ts", "pt.a1r.pid.Kp_fill", "pt.a1r.pid.Ki_fill", "pt.a1r.pid.Kd_fill", "pt.a1r.pid.Kp_eng", "pt.a1r.pid.Ki_eng", "pt.a1r.pid.Kd_eng", "pt.a1r.pid.Kp_high", "pt.a1r.pid.Ki_high", "pt.a1r.pid.Kd_high", "pt.a1r.pid.Kp_dis", "pt.a1r.pid.Ki_dis", "pt.a1r.pid.Kd_dis", "pt.a1r.pid.Kp_low", "pt.a1r.pid.Ki_low", "pt.a1r.pid.Kd_low", "pt.a1r.pid.N_d", "pt.a1r.pid.u_lo", "pt.a1r.pid.u_hi", "pt.a1r.pid.ref_max", "pt.a1r.pid.e_max", "pt.a1r.pid.integ_max", "pt.a1r.pid.K", "pt.a1r.pid.L0", "pt.a1r.pid.A", "pt.a1r.pid.Kf", "pt.a1r.pid.imax", "pt.a1r.pid.imin", "pt.a1r.pid.umax", "pt.a123.n", "pt.a123.R_mean", "pt.a123.P0", "pt.a123.x_start", "pt.a123.prv.M", "pt.a123.prv.K", "pt.a123.prv.L0", "pt.a123.prv.A", "pt.a123.prv.Kf", "pt.a123.prv.imax", "pt.a123.prv.imin", "pt.a123.prv.umax", "pt.a123.prv.theta", "pt.a123.prv.Cd", "pt.a123.prv.rho", "pt.a123.prv.D", "pt.a123.prv.L_max", "pt.a123.prv.k_stop", "pt.a123.prv.v_stop", "pt.a123.prv.dp_lam", "pt.a123.head.rho", "pt.a123.head.A", "pt.a123.piston.M", "pt.a123.piston.A", "pt.a123.piston.K", "pt.a123.piston.x0", "pt.a123.piston.D", "pt.a123.piston.k_m", "pt.a123.piston.c_m", "pt.a123.piston.k_s", "pt.a123.piston.c_s", "pt.a123.piston.P_c", "pt.a123.piston.v_eps", "pt.a123.piston.v_s", "pt.a123.piston.V", "pt.a123.piston.beta0", "pt.a123.piston.R", "pt.a123.piston.gamma", "pt.a123.piston.pa", "pt.a123.piston.x_fill", "pt.a123.piston.k_pack", "pt.a123.piston.dx_ref", "pt.a123.piston.v_pack", "pt.a123.piston.k_seat", "pt.a123.piston.v_seat", "pt.a123.piston.mu", "pt.a123.pid.t_start", "pt.a123.pid.t_eng", "pt.a123.pid.t_high", "pt.a123.pid.t_rel", "pt.a123.pid.Ts", "pt.a123.pid.Kp_fill", "pt.a123.pid.Ki_fill", "pt.a123.pid.Kd_fill", "pt.a123.pid.Kp_eng", "pt.a123.pid.Ki_eng", "pt.a123.pid.Kd_eng", "pt.a123.pid.Kp_high", "pt.a123.pid.Ki_high", "pt.a123.pid.Kd_high", "pt.a123.pid.Kp_dis", "pt.a123.pid.Ki_dis", "pt.a123.pid.Kd_dis", "pt.a123.pid.Kp_low", "pt.a123.pid.Ki_low", "pt.a123.pid.Kd_low", "pt.a123.pid.N_d", "pt.a123.pid.u_lo", "pt.a123.pid.u_hi", "pt.a123.pid.ref_max", "pt.a123.pid.e_max", "pt.a123.pid.integ_max", "pt.a123.pid.K", "pt.a123.pid.L0", "pt.a123.pid.A", "pt.a123.pid.Kf", "pt.a123.pid.imax", "pt.a123.pid.imin", "pt.a123.pid.umax", "pt.a34.n", "pt.a34.R_mean", "pt.a34.P0", "pt.a34.x_start", "pt.a34.prv.M", "pt.a34.prv.K", "pt.a34.prv.L0", "pt.a34.prv.A", "pt.a34.prv.Kf", "pt.a34.prv.imax", "pt.a34.prv.imin", "pt.a34.prv.umax", "pt.a34.prv.theta", "pt.a34.prv.Cd", "pt.a34.prv.rho", "pt.a34.prv.D", "pt.a34.prv.L_max", "pt.a34.prv.k_stop", "pt.a34.prv.v_stop", "pt.a34.prv.dp_lam", "pt.a34.head.rho", "pt.a34.head.A", "pt.a34.piston.M", "pt.a34.piston.A", "pt.a34.piston.K", "pt.a34.piston.x0", "pt.a34.piston.D", "pt.a34.piston.k_m", "pt.a34.piston.c_m", "pt.a34.piston.k_s", "pt.a34.piston.c_s", "pt.a34.piston.P_c", "pt.a34.piston.v_eps", "pt.a34.piston.v_s", "pt.a34.piston.V", "pt.a34.piston.beta0", "pt.a34.piston.R", "pt.a34.piston.gamma", "pt.a34.piston.pa", "pt.a34.piston.x_fill", "pt.a34.piston.k_pack", "pt.a34.piston.dx_ref", "pt.a34.piston.v_pack", "pt.a34.piston.k_seat", "pt.a34.piston.v_seat", "pt.a34.piston.mu", "pt.a34.pid.t_start", "pt.a34.pid.t_eng", "pt.a34.pid.t_high", "pt.a34.pid.t_rel", "pt.a34.pid.Ts", "pt.a34.pid.Kp_fill", "pt.a34.pid.Ki_fill", "pt.a34.pid.Kd_fill", "pt.a34.pid.Kp_eng", "pt.a34.pid.Ki_eng", "pt.a34.pid.Kd_eng", "pt.a34.pid.Kp_high", "pt.a34.pid.Ki_high", "pt.a34.pid.Kd_high", "pt.a34.pid.Kp_dis", "pt.a34.pid.Ki_dis", "pt.a34.pid.Kd_dis", "pt.a34.pid.Kp_low", "pt.a34.pid.Ki_low", "pt.a34.pid.Kd_low", "pt.a34.pid.N_d", "pt.a34.pid.u_lo", "pt.a34.pid.u_hi", "pt.a34.pid.ref_max", "pt.a34.pid.e_max", "pt.a34.pid.integ_max", "pt.a34.pid.K", "pt.a34.pid.L0", "pt.a34.pid.A", "pt.a34.pid.Kf", "pt.a34.pid.imax", "pt.a34.pid.imin", "pt.a34.pid.umax", "pt.a24.n", "pt.a24.R_mean", "pt.a24.P0", "pt.a24.x_start", "pt.a24.prv.M", "pt.a24.prv.K", "pt.a24.prv.L0", "pt.a24.prv.A", "pt.a24.prv.Kf", "pt.a24.prv.imax", "pt.a24.prv.imin", "pt.a24.prv.umax", "pt.a24.prv.theta", "pt.a24.prv.Cd", "pt.a24.prv.rho", "pt.a24.prv.D", "pt.a24.prv.L_max", "pt.a24.prv.k_stop", "pt.a24.prv.v_stop", "pt.a24.prv.dp_lam", "pt.a24.head.rho", "pt.a24.head.A", "pt.a24.piston.M", "pt.a24.piston.A", "pt.a24.piston.K", "pt.a24.piston.x0", "pt.a24.piston.D", "pt.a24.piston.k_m", "pt.a24.piston.c_m", "pt.a24.piston.k_s", "pt.a24.piston.c_s", "pt.a24.piston.P_c", "pt.a24.piston.v_eps", "pt.a24.piston.v_s", "pt.a24.piston.V", "pt.a24.piston.beta0", "pt.a24.piston.R", "pt.a24.piston.gamma", "pt.a24.piston.pa", "pt.a24.piston.x_fill", "pt.a24.piston.k_pack", "pt.a24.piston.dx_ref", "pt.a24.piston.v_pack", "pt.a24.piston.k_seat", "pt.a24.piston.v_seat", "pt.a24.piston.mu", "pt.a24.pid.t_start", "pt.a24.pid.t_eng", "pt.a24.pid.t_high", "pt.a24.pid.t_rel", "pt.a24.pid.Ts", "pt.a24.pid.Kp_fill", "pt.a24.pid.Ki_fill", "pt.a24.pid.Kd_fill", "pt.a24.pid.Kp_eng", "pt.a24.pid.Ki_eng", "pt.a24.pid.Kd_eng", "pt.a24.pid.Kp_high", "pt.a24.pid.Ki_high", "pt.a24.pid.Kd_high", "pt.a24.pid.Kp_dis", "pt.a24.pid.Ki_dis", "pt.a24.pid.Kd_dis", "pt.a24.pid.Kp_low", "pt.a24.pid.Ki_low", "pt.a24.pid.Kd_low", "pt.a24.pid.N_d", "pt.a24.pid.u_lo", "pt.a24.pid.u_hi", "pt.a24.pid.ref_max", "pt.a24.pid.e_max", "pt.a24.pid.integ_max", "pt.a24.pid.K", "pt.a24.pid.L0", "pt.a24.pid.A", "pt.a24.pid.Kf", "pt.a24.pid.imax", "pt.a24.pid.imin", "pt.a24.pid.umax", "pt.ctl.S1", "pt.ctl.R1", "pt.ctl.S2", "pt.ctl.R2", "pt.ctl.nr1", "pt.ctl.nr2", "pt.ctl.nr3", "pt.ctl.nr4", "pt.ctl.A", "pt.ctl.mu", "pt.ctl.p_release", "pt.ctl.p_touch", "pt.ctl.p_fill", "pt.ctl.t_fill", "pt.ctl.t_torque", "pt.ctl.t_inertia", "pt.ctl.t_inertia_max", "pt.ctl.t_apply", "pt.ctl.c_hold", "pt.ctl.c_flare", "pt.ctl.J_in", "pt.ctl.sync_tol", "pt.ctl.w_sync_min", "pt.drv.Kp", "pt.drv.Ki", "pt.sch.n_gears", "pt.sch.t_hold"};
+const char *const AT4FTP75_param_units[] = {"Pa", "1", "1", "kg*m2", "N*m*s", "N*m", "1/s", "N*m", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "1", "1", "1/s", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "1", "1", "1", "1", "1", "kg", "1", "m/s^2", "kg/m3", "1", "m2", "m", "1", "N", "m/s", "m/s", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "Pa", "m", "m", "m", "m", "1/s", "m", "m", "Pa*s", "m", "m", "m3", "Pa", "1", "1", "Pa", "m3/(s*Pa)", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "1", "1", "m", "m", "m", "m", "m2", "1", "Pa", "Pa", "Pa", "s", "s", "s", "s", "s", "1", "1", "kg*m2", "1", "1/s", "s/m", "1/m", "1", "s"};
 const char *const AT4FTP75_output_names[] = {"v_vehicle", "v_ref", "gear", "w_engine", "w_turbine", "w_output", "p_C1R", "p_C123", "p_C34", "p_C24", "T_in", "lk_C24", "lk_C34", "lk_C123", "lk_C1R", "gear_engaged", "shift_phase"};
 const char *const AT4FTP75_output_units[] = {"m/s", "m/s", "1", "1/s", "1/s", "1/s", "Pa", "Pa", "Pa", "Pa", "", "", "", "", "", "", ""};
 
@@ -397,7 +397,7 @@ void AT4FTP75_params_default(AT4FTP75_params *p)
     p->pt_c24_t_check = 1e-06;  /* models/lib/clutch_wet.spool:30 */
     p->pt_c24_dir0 = 1.0;  /* models/lib/clutch_wet.spool:31 */
     p->pt_c24_cap_min = 0.1;  /* models/lib/clutch_wet.spool:32 */
-    p->pt_line_p_line = 900000.0;  /* models/lib/clutch_actuator.spool:83 */
+    p->pt_line_p_line = 900000.0;  /* models/lib/clutch_actuator.spool:84 */
     p->pt_line_pump_b_g = 0.010013;  /* models/lib/hydraulics.spool:71 */
     p->pt_line_pump_r_a1 = 0.035131;  /* models/lib/hydraulics.spool:72 */
     p->pt_line_pump_r_a2 = 0.034245;  /* models/lib/hydraulics.spool:73 */
@@ -414,10 +414,10 @@ void AT4FTP75_params_default(AT4FTP75_params *p)
     p->pt_line_pipe_gamma = 1.4;  /* models/lib/hydraulics.spool:44 */
     p->pt_line_pipe_pa = 101325.0;  /* models/lib/hydraulics.spool:45 */
     p->pt_line_relief_G = 4.166666666666667e-09;  /* models/lib/hydraulics.spool:107 */
-    p->pt_a1r_n = 14.0;  /* models/lib/clutch_actuator.spool:42 */
-    p->pt_a1r_R_mean = 0.0648;  /* models/lib/clutch_actuator.spool:43 */
-    p->pt_a1r_P0 = 700000.0;  /* models/lib/clutch_actuator.spool:44 */
-    p->pt_a1r_x_start = 0.0007676;  /* models/lib/clutch_actuator.spool:45 */
+    p->pt_a1r_n = 14.0;  /* models/lib/clutch_actuator.spool:41 */
+    p->pt_a1r_R_mean = 0.0648;  /* models/lib/clutch_actuator.spool:42 */
+    p->pt_a1r_P0 = 700000.0;  /* models/lib/clutch_actuator.spool:43 */
+    p->pt_a1r_x_start = 0.0007643;  /* models/lib/clutch_actuator.spool:44 */
     p->pt_a1r_prv_M = 0.002;  /* models/lib/hydraulics.spool:130 */
     p->pt_a1r_prv_K = 1087.6;  /* models/lib/hydraulics.spool:131 */
     p->pt_a1r_prv_L0 = 0.0067;  /* models/lib/hydraulics.spool:132 */
@@ -439,61 +439,64 @@ void AT4FTP75_params_default(AT4FTP75_params *p)
     p->pt_a1r_piston_M = 0.4;  /* models/lib/clutch.spool:21 */
     p->pt_a1r_piston_A = 0.00628;  /* models/lib/clutch.spool:22 */
     p->pt_a1r_piston_K = 242640.0;  /* models/lib/clutch.spool:23 */
-    p->pt_a1r_piston_x0 = 0.0015928;  /* models/lib/clutch.spool:24 */
-    p->pt_a1r_piston_D = 135.4;  /* models/lib/clutch.spool:25 */
-    p->pt_a1r_piston_k_m = 0.001517;  /* models/lib/clutch.spool:26 */
-    p->pt_a1r_piston_c_m = 5.22;  /* models/lib/clutch.spool:27 */
-    p->pt_a1r_piston_k_s = 0.00153;  /* models/lib/clutch.spool:28 */
-    p->pt_a1r_piston_c_s = 5.26;  /* models/lib/clutch.spool:29 */
-    p->pt_a1r_piston_P_c = 0.0;  /* models/lib/clutch.spool:30 */
-    p->pt_a1r_piston_v_eps = 0.001;  /* models/lib/clutch.spool:31 */
-    p->pt_a1r_piston_v_s = 0.005;  /* models/lib/clutch.spool:32 */
-    p->pt_a1r_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:33 */
-    p->pt_a1r_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:34 */
-    p->pt_a1r_piston_R = 0.06;  /* models/lib/clutch.spool:35 */
-    p->pt_a1r_piston_gamma = 1.4;  /* models/lib/clutch.spool:36 */
-    p->pt_a1r_piston_pa = 101325.0;  /* models/lib/clutch.spool:37 */
-    p->pt_a1r_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:38 */
-    p->pt_a1r_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:39 */
-    p->pt_a1r_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:40 */
-    p->pt_a1r_piston_v_pack = 0.01;  /* models/lib/clutch.spool:41 */
-    p->pt_a1r_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:42 */
-    p->pt_a1r_piston_v_seat = 0.01;  /* models/lib/clutch.spool:43 */
-    p->pt_a1r_piston_mu = 0.12;  /* models/lib/clutch.spool:44 */
-    p->pt_a1r_pid_t_start = 0.0;  /* models/lib/clutch.spool:102 */
-    p->pt_a1r_pid_t_eng = 0.5;  /* models/lib/clutch.spool:103 */
-    p->pt_a1r_pid_t_high = 0.9;  /* models/lib/clutch.spool:104 */
-    p->pt_a1r_pid_t_rel = 1.2;  /* models/lib/clutch.spool:105 */
-    p->pt_a1r_pid_Ts = 0.001;  /* models/lib/clutch.spool:106 */
-    p->pt_a1r_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:107 */
-    p->pt_a1r_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:108 */
-    p->pt_a1r_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:109 */
-    p->pt_a1r_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:110 */
-    p->pt_a1r_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:111 */
-    p->pt_a1r_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:112 */
-    p->pt_a1r_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:113 */
-    p->pt_a1r_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:114 */
-    p->pt_a1r_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:115 */
-    p->pt_a1r_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:116 */
-    p->pt_a1r_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:117 */
-    p->pt_a1r_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:118 */
-    p->pt_a1r_pid_N_d = 2.0;  /* models/lib/clutch.spool:123 */
-    p->pt_a1r_pid_u_lo = 0.0;  /* models/lib/clutch.spool:124 */
-    p->pt_a1r_pid_u_hi = 7.0;  /* models/lib/clutch.spool:125 */
-    p->pt_a1r_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:133 */
-    p->pt_a1r_pid_e_max = 10000.0;  /* models/lib/clutch.spool:134 */
-    p->pt_a1r_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:135 */
-    p->pt_a1r_pid_K = 1087.6;  /* models/lib/clutch.spool:137 */
-    p->pt_a1r_pid_L0 = 0.0067;  /* models/lib/clutch.spool:138 */
-    p->pt_a1r_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:139 */
-    p->pt_a1r_pid_Kf = 22.7;  /* models/lib/clutch.spool:140 */
-    p->pt_a1r_pid_imax = 1.28;  /* models/lib/clutch.spool:141 */
-    p->pt_a1r_pid_imin = 0.25;  /* models/lib/clutch.spool:142 */
-    p->pt_a1r_pid_umax = 10.0;  /* models/lib/clutch.spool:143 */
-    p->pt_a123_n = 14.0;  /* models/lib/clutch_actuator.spool:42 */
-    p->pt_a123_R_mean = 0.0466;  /* models/lib/clutch_actuator.spool:43 */
-    p->pt_a123_P0 = 700000.0;  /* models/lib/clutch_actuator.spool:44 */
-    p->pt_a123_x_start = 0.0007676;  /* models/lib/clutch_actuator.spool:45 */
+    p->pt_a1r_piston_x0 = 0.003267;  /* models/lib/clutch.spool:31 */
+    p->pt_a1r_piston_D = 135.4;  /* models/lib/clutch.spool:32 */
+    p->pt_a1r_piston_k_m = 0.001517;  /* models/lib/clutch.spool:33 */
+    p->pt_a1r_piston_c_m = 5.22;  /* models/lib/clutch.spool:34 */
+    p->pt_a1r_piston_k_s = 0.00153;  /* models/lib/clutch.spool:35 */
+    p->pt_a1r_piston_c_s = 5.26;  /* models/lib/clutch.spool:36 */
+    p->pt_a1r_piston_P_c = 0.0;  /* models/lib/clutch.spool:37 */
+    p->pt_a1r_piston_v_eps = 0.001;  /* models/lib/clutch.spool:38 */
+    p->pt_a1r_piston_v_s = 0.005;  /* models/lib/clutch.spool:39 */
+    p->pt_a1r_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:51 */
+    p->pt_a1r_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:52 */
+    p->pt_a1r_piston_R = 0.06;  /* models/lib/clutch.spool:53 */
+    p->pt_a1r_piston_gamma = 1.4;  /* models/lib/clutch.spool:54 */
+    p->pt_a1r_piston_pa = 101325.0;  /* models/lib/clutch.spool:55 */
+    p->pt_a1r_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:56 */
+    p->pt_a1r_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:57 */
+    p->pt_a1r_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:58 */
+    p->pt_a1r_piston_v_pack = 0.01;  /* models/lib/clutch.spool:59 */
+    p->pt_a1r_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:60 */
+    p->pt_a1r_piston_v_seat = 0.01;  /* models/lib/clutch.spool:61 */
+    p->pt_a1r_piston_mu = 0.12;  /* models/lib/clutch.spool:62 */
+    p->pt_a1r_pid_t_start = 0.0;  /* models/lib/clutch.spool:126 */
+    p->pt_a1r_pid_t_eng = 0.5;  /* models/lib/clutch.spool:127 */
+    p->pt_a1r_pid_t_high = 0.9;  /* models/lib/clutch.spool:128 */
+    p->pt_a1r_pid_t_rel = 1.2;  /* models/lib/clutch.spool:129 */
+    p->pt_a1r_pid_Ts = 0.001;  /* models/lib/clutch.spool:130 */
+    p->pt_a1r_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:131 */
+    p->pt_a1r_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:132 */
+    p->pt_a1r_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:133 */
+    p->pt_a1r_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:134 */
+    p->pt_a1r_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:135 */
+    p->pt_a1r_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:136 */
+    p->pt_a1r_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:137 */
+    p->pt_a1r_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:138 */
+    p->pt_a1r_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:139 */
+    p->pt_a1r_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:140 */
+    p->pt_a1r_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:141 */
+    p->pt_a1r_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:142 */
+    p->pt_a1r_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:147 */
+    p->pt_a1r_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:148 */
+    p->pt_a1r_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:149 */
+    p->pt_a1r_pid_N_d = 2.0;  /* models/lib/clutch.spool:154 */
+    p->pt_a1r_pid_u_lo = 0.0;  /* models/lib/clutch.spool:155 */
+    p->pt_a1r_pid_u_hi = 7.0;  /* models/lib/clutch.spool:156 */
+    p->pt_a1r_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:164 */
+    p->pt_a1r_pid_e_max = 10000.0;  /* models/lib/clutch.spool:165 */
+    p->pt_a1r_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:166 */
+    p->pt_a1r_pid_K = 1087.6;  /* models/lib/clutch.spool:168 */
+    p->pt_a1r_pid_L0 = 0.0067;  /* models/lib/clutch.spool:169 */
+    p->pt_a1r_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:170 */
+    p->pt_a1r_pid_Kf = 22.7;  /* models/lib/clutch.spool:171 */
+    p->pt_a1r_pid_imax = 1.28;  /* models/lib/clutch.spool:172 */
+    p->pt_a1r_pid_imin = 0.25;  /* models/lib/clutch.spool:173 */
+    p->pt_a1r_pid_umax = 10.0;  /* models/lib/clutch.spool:174 */
+    p->pt_a123_n = 14.0;  /* models/lib/clutch_actuator.spool:41 */
+    p->pt_a123_R_mean = 0.0466;  /* models/lib/clutch_actuator.spool:42 */
+    p->pt_a123_P0 = 700000.0;  /* models/lib/clutch_actuator.spool:43 */
+    p->pt_a123_x_start = 0.0007643;  /* models/lib/clutch_actuator.spool:44 */
     p->pt_a123_prv_M = 0.002;  /* models/lib/hydraulics.spool:130 */
     p->pt_a123_prv_K = 1087.6;  /* models/lib/hydraulics.spool:131 */
     p->pt_a123_prv_L0 = 0.0067;  /* models/lib/hydraulics.spool:132 */
@@ -515,61 +518,64 @@ void AT4FTP75_params_default(AT4FTP75_params *p)
     p->pt_a123_piston_M = 0.4;  /* models/lib/clutch.spool:21 */
     p->pt_a123_piston_A = 0.00628;  /* models/lib/clutch.spool:22 */
     p->pt_a123_piston_K = 242640.0;  /* models/lib/clutch.spool:23 */
-    p->pt_a123_piston_x0 = 0.0015928;  /* models/lib/clutch.spool:24 */
-    p->pt_a123_piston_D = 135.4;  /* models/lib/clutch.spool:25 */
-    p->pt_a123_piston_k_m = 0.001517;  /* models/lib/clutch.spool:26 */
-    p->pt_a123_piston_c_m = 5.22;  /* models/lib/clutch.spool:27 */
-    p->pt_a123_piston_k_s = 0.00153;  /* models/lib/clutch.spool:28 */
-    p->pt_a123_piston_c_s = 5.26;  /* models/lib/clutch.spool:29 */
-    p->pt_a123_piston_P_c = 0.0;  /* models/lib/clutch.spool:30 */
-    p->pt_a123_piston_v_eps = 0.001;  /* models/lib/clutch.spool:31 */
-    p->pt_a123_piston_v_s = 0.005;  /* models/lib/clutch.spool:32 */
-    p->pt_a123_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:33 */
-    p->pt_a123_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:34 */
-    p->pt_a123_piston_R = 0.06;  /* models/lib/clutch.spool:35 */
-    p->pt_a123_piston_gamma = 1.4;  /* models/lib/clutch.spool:36 */
-    p->pt_a123_piston_pa = 101325.0;  /* models/lib/clutch.spool:37 */
-    p->pt_a123_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:38 */
-    p->pt_a123_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:39 */
-    p->pt_a123_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:40 */
-    p->pt_a123_piston_v_pack = 0.01;  /* models/lib/clutch.spool:41 */
-    p->pt_a123_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:42 */
-    p->pt_a123_piston_v_seat = 0.01;  /* models/lib/clutch.spool:43 */
-    p->pt_a123_piston_mu = 0.12;  /* models/lib/clutch.spool:44 */
-    p->pt_a123_pid_t_start = 0.0;  /* models/lib/clutch.spool:102 */
-    p->pt_a123_pid_t_eng = 0.5;  /* models/lib/clutch.spool:103 */
-    p->pt_a123_pid_t_high = 0.9;  /* models/lib/clutch.spool:104 */
-    p->pt_a123_pid_t_rel = 1.2;  /* models/lib/clutch.spool:105 */
-    p->pt_a123_pid_Ts = 0.001;  /* models/lib/clutch.spool:106 */
-    p->pt_a123_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:107 */
-    p->pt_a123_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:108 */
-    p->pt_a123_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:109 */
-    p->pt_a123_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:110 */
-    p->pt_a123_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:111 */
-    p->pt_a123_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:112 */
-    p->pt_a123_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:113 */
-    p->pt_a123_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:114 */
-    p->pt_a123_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:115 */
-    p->pt_a123_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:116 */
-    p->pt_a123_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:117 */
-    p->pt_a123_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:118 */
-    p->pt_a123_pid_N_d = 2.0;  /* models/lib/clutch.spool:123 */
-    p->pt_a123_pid_u_lo = 0.0;  /* models/lib/clutch.spool:124 */
-    p->pt_a123_pid_u_hi = 7.0;  /* models/lib/clutch.spool:125 */
-    p->pt_a123_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:133 */
-    p->pt_a123_pid_e_max = 10000.0;  /* models/lib/clutch.spool:134 */
-    p->pt_a123_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:135 */
-    p->pt_a123_pid_K = 1087.6;  /* models/lib/clutch.spool:137 */
-    p->pt_a123_pid_L0 = 0.0067;  /* models/lib/clutch.spool:138 */
-    p->pt_a123_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:139 */
-    p->pt_a123_pid_Kf = 22.7;  /* models/lib/clutch.spool:140 */
-    p->pt_a123_pid_imax = 1.28;  /* models/lib/clutch.spool:141 */
-    p->pt_a123_pid_imin = 0.25;  /* models/lib/clutch.spool:142 */
-    p->pt_a123_pid_umax = 10.0;  /* models/lib/clutch.spool:143 */
-    p->pt_a34_n = 10.0;  /* models/lib/clutch_actuator.spool:42 */
-    p->pt_a34_R_mean = 0.0652;  /* models/lib/clutch_actuator.spool:43 */
-    p->pt_a34_P0 = 30000.0;  /* models/lib/clutch_actuator.spool:44 */
-    p->pt_a34_x_start = 0.0;  /* models/lib/clutch_actuator.spool:45 */
+    p->pt_a123_piston_x0 = 0.003267;  /* models/lib/clutch.spool:31 */
+    p->pt_a123_piston_D = 135.4;  /* models/lib/clutch.spool:32 */
+    p->pt_a123_piston_k_m = 0.001517;  /* models/lib/clutch.spool:33 */
+    p->pt_a123_piston_c_m = 5.22;  /* models/lib/clutch.spool:34 */
+    p->pt_a123_piston_k_s = 0.00153;  /* models/lib/clutch.spool:35 */
+    p->pt_a123_piston_c_s = 5.26;  /* models/lib/clutch.spool:36 */
+    p->pt_a123_piston_P_c = 0.0;  /* models/lib/clutch.spool:37 */
+    p->pt_a123_piston_v_eps = 0.001;  /* models/lib/clutch.spool:38 */
+    p->pt_a123_piston_v_s = 0.005;  /* models/lib/clutch.spool:39 */
+    p->pt_a123_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:51 */
+    p->pt_a123_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:52 */
+    p->pt_a123_piston_R = 0.06;  /* models/lib/clutch.spool:53 */
+    p->pt_a123_piston_gamma = 1.4;  /* models/lib/clutch.spool:54 */
+    p->pt_a123_piston_pa = 101325.0;  /* models/lib/clutch.spool:55 */
+    p->pt_a123_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:56 */
+    p->pt_a123_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:57 */
+    p->pt_a123_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:58 */
+    p->pt_a123_piston_v_pack = 0.01;  /* models/lib/clutch.spool:59 */
+    p->pt_a123_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:60 */
+    p->pt_a123_piston_v_seat = 0.01;  /* models/lib/clutch.spool:61 */
+    p->pt_a123_piston_mu = 0.12;  /* models/lib/clutch.spool:62 */
+    p->pt_a123_pid_t_start = 0.0;  /* models/lib/clutch.spool:126 */
+    p->pt_a123_pid_t_eng = 0.5;  /* models/lib/clutch.spool:127 */
+    p->pt_a123_pid_t_high = 0.9;  /* models/lib/clutch.spool:128 */
+    p->pt_a123_pid_t_rel = 1.2;  /* models/lib/clutch.spool:129 */
+    p->pt_a123_pid_Ts = 0.001;  /* models/lib/clutch.spool:130 */
+    p->pt_a123_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:131 */
+    p->pt_a123_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:132 */
+    p->pt_a123_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:133 */
+    p->pt_a123_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:134 */
+    p->pt_a123_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:135 */
+    p->pt_a123_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:136 */
+    p->pt_a123_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:137 */
+    p->pt_a123_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:138 */
+    p->pt_a123_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:139 */
+    p->pt_a123_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:140 */
+    p->pt_a123_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:141 */
+    p->pt_a123_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:142 */
+    p->pt_a123_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:147 */
+    p->pt_a123_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:148 */
+    p->pt_a123_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:149 */
+    p->pt_a123_pid_N_d = 2.0;  /* models/lib/clutch.spool:154 */
+    p->pt_a123_pid_u_lo = 0.0;  /* models/lib/clutch.spool:155 */
+    p->pt_a123_pid_u_hi = 7.0;  /* models/lib/clutch.spool:156 */
+    p->pt_a123_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:164 */
+    p->pt_a123_pid_e_max = 10000.0;  /* models/lib/clutch.spool:165 */
+    p->pt_a123_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:166 */
+    p->pt_a123_pid_K = 1087.6;  /* models/lib/clutch.spool:168 */
+    p->pt_a123_pid_L0 = 0.0067;  /* models/lib/clutch.spool:169 */
+    p->pt_a123_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:170 */
+    p->pt_a123_pid_Kf = 22.7;  /* models/lib/clutch.spool:171 */
+    p->pt_a123_pid_imax = 1.28;  /* models/lib/clutch.spool:172 */
+    p->pt_a123_pid_imin = 0.25;  /* models/lib/clutch.spool:173 */
+    p->pt_a123_pid_umax = 10.0;  /* models/lib/clutch.spool:174 */
+    p->pt_a34_n = 10.0;  /* models/lib/clutch_actuator.spool:41 */
+    p->pt_a34_R_mean = 0.0652;  /* models/lib/clutch_actuator.spool:42 */
+    p->pt_a34_P0 = 30000.0;  /* models/lib/clutch_actuator.spool:43 */
+    p->pt_a34_x_start = 0.0;  /* models/lib/clutch_actuator.spool:44 */
     p->pt_a34_prv_M = 0.002;  /* models/lib/hydraulics.spool:130 */
     p->pt_a34_prv_K = 1087.6;  /* models/lib/hydraulics.spool:131 */
     p->pt_a34_prv_L0 = 0.0067;  /* models/lib/hydraulics.spool:132 */
@@ -591,61 +597,64 @@ void AT4FTP75_params_default(AT4FTP75_params *p)
     p->pt_a34_piston_M = 0.4;  /* models/lib/clutch.spool:21 */
     p->pt_a34_piston_A = 0.00628;  /* models/lib/clutch.spool:22 */
     p->pt_a34_piston_K = 242640.0;  /* models/lib/clutch.spool:23 */
-    p->pt_a34_piston_x0 = 0.0015928;  /* models/lib/clutch.spool:24 */
-    p->pt_a34_piston_D = 135.4;  /* models/lib/clutch.spool:25 */
-    p->pt_a34_piston_k_m = 0.001517;  /* models/lib/clutch.spool:26 */
-    p->pt_a34_piston_c_m = 5.22;  /* models/lib/clutch.spool:27 */
-    p->pt_a34_piston_k_s = 0.00153;  /* models/lib/clutch.spool:28 */
-    p->pt_a34_piston_c_s = 5.26;  /* models/lib/clutch.spool:29 */
-    p->pt_a34_piston_P_c = 0.0;  /* models/lib/clutch.spool:30 */
-    p->pt_a34_piston_v_eps = 0.001;  /* models/lib/clutch.spool:31 */
-    p->pt_a34_piston_v_s = 0.005;  /* models/lib/clutch.spool:32 */
-    p->pt_a34_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:33 */
-    p->pt_a34_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:34 */
-    p->pt_a34_piston_R = 0.06;  /* models/lib/clutch.spool:35 */
-    p->pt_a34_piston_gamma = 1.4;  /* models/lib/clutch.spool:36 */
-    p->pt_a34_piston_pa = 101325.0;  /* models/lib/clutch.spool:37 */
-    p->pt_a34_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:38 */
-    p->pt_a34_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:39 */
-    p->pt_a34_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:40 */
-    p->pt_a34_piston_v_pack = 0.01;  /* models/lib/clutch.spool:41 */
-    p->pt_a34_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:42 */
-    p->pt_a34_piston_v_seat = 0.01;  /* models/lib/clutch.spool:43 */
-    p->pt_a34_piston_mu = 0.12;  /* models/lib/clutch.spool:44 */
-    p->pt_a34_pid_t_start = 0.0;  /* models/lib/clutch.spool:102 */
-    p->pt_a34_pid_t_eng = 0.5;  /* models/lib/clutch.spool:103 */
-    p->pt_a34_pid_t_high = 0.9;  /* models/lib/clutch.spool:104 */
-    p->pt_a34_pid_t_rel = 1.2;  /* models/lib/clutch.spool:105 */
-    p->pt_a34_pid_Ts = 0.001;  /* models/lib/clutch.spool:106 */
-    p->pt_a34_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:107 */
-    p->pt_a34_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:108 */
-    p->pt_a34_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:109 */
-    p->pt_a34_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:110 */
-    p->pt_a34_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:111 */
-    p->pt_a34_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:112 */
-    p->pt_a34_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:113 */
-    p->pt_a34_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:114 */
-    p->pt_a34_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:115 */
-    p->pt_a34_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:116 */
-    p->pt_a34_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:117 */
-    p->pt_a34_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:118 */
-    p->pt_a34_pid_N_d = 2.0;  /* models/lib/clutch.spool:123 */
-    p->pt_a34_pid_u_lo = 0.0;  /* models/lib/clutch.spool:124 */
-    p->pt_a34_pid_u_hi = 7.0;  /* models/lib/clutch.spool:125 */
-    p->pt_a34_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:133 */
-    p->pt_a34_pid_e_max = 10000.0;  /* models/lib/clutch.spool:134 */
-    p->pt_a34_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:135 */
-    p->pt_a34_pid_K = 1087.6;  /* models/lib/clutch.spool:137 */
-    p->pt_a34_pid_L0 = 0.0067;  /* models/lib/clutch.spool:138 */
-    p->pt_a34_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:139 */
-    p->pt_a34_pid_Kf = 22.7;  /* models/lib/clutch.spool:140 */
-    p->pt_a34_pid_imax = 1.28;  /* models/lib/clutch.spool:141 */
-    p->pt_a34_pid_imin = 0.25;  /* models/lib/clutch.spool:142 */
-    p->pt_a34_pid_umax = 10.0;  /* models/lib/clutch.spool:143 */
-    p->pt_a24_n = 20.0;  /* models/lib/clutch_actuator.spool:42 */
-    p->pt_a24_R_mean = 0.0321;  /* models/lib/clutch_actuator.spool:43 */
-    p->pt_a24_P0 = 30000.0;  /* models/lib/clutch_actuator.spool:44 */
-    p->pt_a24_x_start = 0.0;  /* models/lib/clutch_actuator.spool:45 */
+    p->pt_a34_piston_x0 = 0.003267;  /* models/lib/clutch.spool:31 */
+    p->pt_a34_piston_D = 135.4;  /* models/lib/clutch.spool:32 */
+    p->pt_a34_piston_k_m = 0.001517;  /* models/lib/clutch.spool:33 */
+    p->pt_a34_piston_c_m = 5.22;  /* models/lib/clutch.spool:34 */
+    p->pt_a34_piston_k_s = 0.00153;  /* models/lib/clutch.spool:35 */
+    p->pt_a34_piston_c_s = 5.26;  /* models/lib/clutch.spool:36 */
+    p->pt_a34_piston_P_c = 0.0;  /* models/lib/clutch.spool:37 */
+    p->pt_a34_piston_v_eps = 0.001;  /* models/lib/clutch.spool:38 */
+    p->pt_a34_piston_v_s = 0.005;  /* models/lib/clutch.spool:39 */
+    p->pt_a34_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:51 */
+    p->pt_a34_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:52 */
+    p->pt_a34_piston_R = 0.06;  /* models/lib/clutch.spool:53 */
+    p->pt_a34_piston_gamma = 1.4;  /* models/lib/clutch.spool:54 */
+    p->pt_a34_piston_pa = 101325.0;  /* models/lib/clutch.spool:55 */
+    p->pt_a34_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:56 */
+    p->pt_a34_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:57 */
+    p->pt_a34_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:58 */
+    p->pt_a34_piston_v_pack = 0.01;  /* models/lib/clutch.spool:59 */
+    p->pt_a34_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:60 */
+    p->pt_a34_piston_v_seat = 0.01;  /* models/lib/clutch.spool:61 */
+    p->pt_a34_piston_mu = 0.12;  /* models/lib/clutch.spool:62 */
+    p->pt_a34_pid_t_start = 0.0;  /* models/lib/clutch.spool:126 */
+    p->pt_a34_pid_t_eng = 0.5;  /* models/lib/clutch.spool:127 */
+    p->pt_a34_pid_t_high = 0.9;  /* models/lib/clutch.spool:128 */
+    p->pt_a34_pid_t_rel = 1.2;  /* models/lib/clutch.spool:129 */
+    p->pt_a34_pid_Ts = 0.001;  /* models/lib/clutch.spool:130 */
+    p->pt_a34_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:131 */
+    p->pt_a34_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:132 */
+    p->pt_a34_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:133 */
+    p->pt_a34_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:134 */
+    p->pt_a34_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:135 */
+    p->pt_a34_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:136 */
+    p->pt_a34_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:137 */
+    p->pt_a34_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:138 */
+    p->pt_a34_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:139 */
+    p->pt_a34_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:140 */
+    p->pt_a34_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:141 */
+    p->pt_a34_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:142 */
+    p->pt_a34_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:147 */
+    p->pt_a34_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:148 */
+    p->pt_a34_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:149 */
+    p->pt_a34_pid_N_d = 2.0;  /* models/lib/clutch.spool:154 */
+    p->pt_a34_pid_u_lo = 0.0;  /* models/lib/clutch.spool:155 */
+    p->pt_a34_pid_u_hi = 7.0;  /* models/lib/clutch.spool:156 */
+    p->pt_a34_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:164 */
+    p->pt_a34_pid_e_max = 10000.0;  /* models/lib/clutch.spool:165 */
+    p->pt_a34_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:166 */
+    p->pt_a34_pid_K = 1087.6;  /* models/lib/clutch.spool:168 */
+    p->pt_a34_pid_L0 = 0.0067;  /* models/lib/clutch.spool:169 */
+    p->pt_a34_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:170 */
+    p->pt_a34_pid_Kf = 22.7;  /* models/lib/clutch.spool:171 */
+    p->pt_a34_pid_imax = 1.28;  /* models/lib/clutch.spool:172 */
+    p->pt_a34_pid_imin = 0.25;  /* models/lib/clutch.spool:173 */
+    p->pt_a34_pid_umax = 10.0;  /* models/lib/clutch.spool:174 */
+    p->pt_a24_n = 20.0;  /* models/lib/clutch_actuator.spool:41 */
+    p->pt_a24_R_mean = 0.0321;  /* models/lib/clutch_actuator.spool:42 */
+    p->pt_a24_P0 = 30000.0;  /* models/lib/clutch_actuator.spool:43 */
+    p->pt_a24_x_start = 0.0;  /* models/lib/clutch_actuator.spool:44 */
     p->pt_a24_prv_M = 0.002;  /* models/lib/hydraulics.spool:130 */
     p->pt_a24_prv_K = 1087.6;  /* models/lib/hydraulics.spool:131 */
     p->pt_a24_prv_L0 = 0.0067;  /* models/lib/hydraulics.spool:132 */
@@ -667,80 +676,83 @@ void AT4FTP75_params_default(AT4FTP75_params *p)
     p->pt_a24_piston_M = 0.4;  /* models/lib/clutch.spool:21 */
     p->pt_a24_piston_A = 0.00628;  /* models/lib/clutch.spool:22 */
     p->pt_a24_piston_K = 242640.0;  /* models/lib/clutch.spool:23 */
-    p->pt_a24_piston_x0 = 0.0015928;  /* models/lib/clutch.spool:24 */
-    p->pt_a24_piston_D = 135.4;  /* models/lib/clutch.spool:25 */
-    p->pt_a24_piston_k_m = 0.001517;  /* models/lib/clutch.spool:26 */
-    p->pt_a24_piston_c_m = 5.22;  /* models/lib/clutch.spool:27 */
-    p->pt_a24_piston_k_s = 0.00153;  /* models/lib/clutch.spool:28 */
-    p->pt_a24_piston_c_s = 5.26;  /* models/lib/clutch.spool:29 */
-    p->pt_a24_piston_P_c = 0.0;  /* models/lib/clutch.spool:30 */
-    p->pt_a24_piston_v_eps = 0.001;  /* models/lib/clutch.spool:31 */
-    p->pt_a24_piston_v_s = 0.005;  /* models/lib/clutch.spool:32 */
-    p->pt_a24_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:33 */
-    p->pt_a24_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:34 */
-    p->pt_a24_piston_R = 0.06;  /* models/lib/clutch.spool:35 */
-    p->pt_a24_piston_gamma = 1.4;  /* models/lib/clutch.spool:36 */
-    p->pt_a24_piston_pa = 101325.0;  /* models/lib/clutch.spool:37 */
-    p->pt_a24_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:38 */
-    p->pt_a24_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:39 */
-    p->pt_a24_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:40 */
-    p->pt_a24_piston_v_pack = 0.01;  /* models/lib/clutch.spool:41 */
-    p->pt_a24_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:42 */
-    p->pt_a24_piston_v_seat = 0.01;  /* models/lib/clutch.spool:43 */
-    p->pt_a24_piston_mu = 0.12;  /* models/lib/clutch.spool:44 */
-    p->pt_a24_pid_t_start = 0.0;  /* models/lib/clutch.spool:102 */
-    p->pt_a24_pid_t_eng = 0.5;  /* models/lib/clutch.spool:103 */
-    p->pt_a24_pid_t_high = 0.9;  /* models/lib/clutch.spool:104 */
-    p->pt_a24_pid_t_rel = 1.2;  /* models/lib/clutch.spool:105 */
-    p->pt_a24_pid_Ts = 0.001;  /* models/lib/clutch.spool:106 */
-    p->pt_a24_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:107 */
-    p->pt_a24_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:108 */
-    p->pt_a24_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:109 */
-    p->pt_a24_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:110 */
-    p->pt_a24_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:111 */
-    p->pt_a24_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:112 */
-    p->pt_a24_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:113 */
-    p->pt_a24_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:114 */
-    p->pt_a24_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:115 */
-    p->pt_a24_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:116 */
-    p->pt_a24_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:117 */
-    p->pt_a24_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:118 */
-    p->pt_a24_pid_N_d = 2.0;  /* models/lib/clutch.spool:123 */
-    p->pt_a24_pid_u_lo = 0.0;  /* models/lib/clutch.spool:124 */
-    p->pt_a24_pid_u_hi = 7.0;  /* models/lib/clutch.spool:125 */
-    p->pt_a24_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:133 */
-    p->pt_a24_pid_e_max = 10000.0;  /* models/lib/clutch.spool:134 */
-    p->pt_a24_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:135 */
-    p->pt_a24_pid_K = 1087.6;  /* models/lib/clutch.spool:137 */
-    p->pt_a24_pid_L0 = 0.0067;  /* models/lib/clutch.spool:138 */
-    p->pt_a24_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:139 */
-    p->pt_a24_pid_Kf = 22.7;  /* models/lib/clutch.spool:140 */
-    p->pt_a24_pid_imax = 1.28;  /* models/lib/clutch.spool:141 */
-    p->pt_a24_pid_imin = 0.25;  /* models/lib/clutch.spool:142 */
-    p->pt_a24_pid_umax = 10.0;  /* models/lib/clutch.spool:143 */
-    p->pt_ctl_S1 = 56.0;  /* models/lib/shift.spool:122 */
-    p->pt_ctl_R1 = 78.0;  /* models/lib/shift.spool:123 */
-    p->pt_ctl_S2 = 42.0;  /* models/lib/shift.spool:124 */
-    p->pt_ctl_R2 = 88.0;  /* models/lib/shift.spool:125 */
-    p->pt_ctl_nr1 = 0.9072;  /* models/lib/shift.spool:126 */
-    p->pt_ctl_nr2 = 0.6524000000000001;  /* models/lib/shift.spool:127 */
-    p->pt_ctl_nr3 = 0.6519999999999999;  /* models/lib/shift.spool:128 */
-    p->pt_ctl_nr4 = 0.6419999999999999;  /* models/lib/shift.spool:129 */
-    p->pt_ctl_A = 0.00628;  /* models/lib/shift.spool:130 */
-    p->pt_ctl_mu = 0.11;  /* models/lib/shift.spool:131 */
-    p->pt_ctl_p_release = 30000.0;  /* models/lib/shift.spool:133 */
-    p->pt_ctl_p_touch = 118000.0;  /* models/lib/shift.spool:134 */
-    p->pt_ctl_p_fill = 130000.0;  /* models/lib/shift.spool:135 */
-    p->pt_ctl_t_fill = 0.4;  /* models/lib/shift.spool:136 */
-    p->pt_ctl_t_torque = 0.1;  /* models/lib/shift.spool:137 */
-    p->pt_ctl_t_inertia = 0.15;  /* models/lib/shift.spool:138 */
-    p->pt_ctl_t_inertia_max = 0.5;  /* models/lib/shift.spool:139 */
-    p->pt_ctl_t_apply = 0.1;  /* models/lib/shift.spool:140 */
-    p->pt_ctl_c_hold = 1.3;  /* models/lib/shift.spool:141 */
-    p->pt_ctl_c_flare = 0.8;  /* models/lib/shift.spool:142 */
-    p->pt_ctl_J_in = 0.08;  /* models/lib/shift.spool:143 */
-    p->pt_ctl_sync_tol = 0.01;  /* models/lib/shift.spool:144 */
-    p->pt_ctl_w_sync_min = 2.0;  /* models/lib/shift.spool:145 */
+    p->pt_a24_piston_x0 = 0.003267;  /* models/lib/clutch.spool:31 */
+    p->pt_a24_piston_D = 135.4;  /* models/lib/clutch.spool:32 */
+    p->pt_a24_piston_k_m = 0.001517;  /* models/lib/clutch.spool:33 */
+    p->pt_a24_piston_c_m = 5.22;  /* models/lib/clutch.spool:34 */
+    p->pt_a24_piston_k_s = 0.00153;  /* models/lib/clutch.spool:35 */
+    p->pt_a24_piston_c_s = 5.26;  /* models/lib/clutch.spool:36 */
+    p->pt_a24_piston_P_c = 0.0;  /* models/lib/clutch.spool:37 */
+    p->pt_a24_piston_v_eps = 0.001;  /* models/lib/clutch.spool:38 */
+    p->pt_a24_piston_v_s = 0.005;  /* models/lib/clutch.spool:39 */
+    p->pt_a24_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:51 */
+    p->pt_a24_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:52 */
+    p->pt_a24_piston_R = 0.06;  /* models/lib/clutch.spool:53 */
+    p->pt_a24_piston_gamma = 1.4;  /* models/lib/clutch.spool:54 */
+    p->pt_a24_piston_pa = 101325.0;  /* models/lib/clutch.spool:55 */
+    p->pt_a24_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:56 */
+    p->pt_a24_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:57 */
+    p->pt_a24_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:58 */
+    p->pt_a24_piston_v_pack = 0.01;  /* models/lib/clutch.spool:59 */
+    p->pt_a24_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:60 */
+    p->pt_a24_piston_v_seat = 0.01;  /* models/lib/clutch.spool:61 */
+    p->pt_a24_piston_mu = 0.12;  /* models/lib/clutch.spool:62 */
+    p->pt_a24_pid_t_start = 0.0;  /* models/lib/clutch.spool:126 */
+    p->pt_a24_pid_t_eng = 0.5;  /* models/lib/clutch.spool:127 */
+    p->pt_a24_pid_t_high = 0.9;  /* models/lib/clutch.spool:128 */
+    p->pt_a24_pid_t_rel = 1.2;  /* models/lib/clutch.spool:129 */
+    p->pt_a24_pid_Ts = 0.001;  /* models/lib/clutch.spool:130 */
+    p->pt_a24_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:131 */
+    p->pt_a24_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:132 */
+    p->pt_a24_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:133 */
+    p->pt_a24_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:134 */
+    p->pt_a24_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:135 */
+    p->pt_a24_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:136 */
+    p->pt_a24_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:137 */
+    p->pt_a24_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:138 */
+    p->pt_a24_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:139 */
+    p->pt_a24_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:140 */
+    p->pt_a24_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:141 */
+    p->pt_a24_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:142 */
+    p->pt_a24_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:147 */
+    p->pt_a24_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:148 */
+    p->pt_a24_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:149 */
+    p->pt_a24_pid_N_d = 2.0;  /* models/lib/clutch.spool:154 */
+    p->pt_a24_pid_u_lo = 0.0;  /* models/lib/clutch.spool:155 */
+    p->pt_a24_pid_u_hi = 7.0;  /* models/lib/clutch.spool:156 */
+    p->pt_a24_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:164 */
+    p->pt_a24_pid_e_max = 10000.0;  /* models/lib/clutch.spool:165 */
+    p->pt_a24_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:166 */
+    p->pt_a24_pid_K = 1087.6;  /* models/lib/clutch.spool:168 */
+    p->pt_a24_pid_L0 = 0.0067;  /* models/lib/clutch.spool:169 */
+    p->pt_a24_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:170 */
+    p->pt_a24_pid_Kf = 22.7;  /* models/lib/clutch.spool:171 */
+    p->pt_a24_pid_imax = 1.28;  /* models/lib/clutch.spool:172 */
+    p->pt_a24_pid_imin = 0.25;  /* models/lib/clutch.spool:173 */
+    p->pt_a24_pid_umax = 10.0;  /* models/lib/clutch.spool:174 */
+    p->pt_ctl_S1 = 56.0;  /* models/lib/shift.spool:137 */
+    p->pt_ctl_R1 = 78.0;  /* models/lib/shift.spool:138 */
+    p->pt_ctl_S2 = 42.0;  /* models/lib/shift.spool:139 */
+    p->pt_ctl_R2 = 88.0;  /* models/lib/shift.spool:140 */
+    p->pt_ctl_nr1 = 0.9072;  /* models/lib/shift.spool:141 */
+    p->pt_ctl_nr2 = 0.6524000000000001;  /* models/lib/shift.spool:142 */
+    p->pt_ctl_nr3 = 0.6519999999999999;  /* models/lib/shift.spool:143 */
+    p->pt_ctl_nr4 = 0.6419999999999999;  /* models/lib/shift.spool:144 */
+    p->pt_ctl_A = 0.00628;  /* models/lib/shift.spool:145 */
+    p->pt_ctl_mu = 0.11;  /* models/lib/shift.spool:146 */
+    p->pt_ctl_p_release = 30000.0;  /* models/lib/shift.spool:148 */
+    p->pt_ctl_p_touch = 204000.0;  /* models/lib/shift.spool:149 */
+    p->pt_ctl_p_fill = 215000.0;  /* models/lib/shift.spool:150 */
+    p->pt_ctl_t_fill = 0.4;  /* models/lib/shift.spool:151 */
+    p->pt_ctl_t_torque = 0.1;  /* models/lib/shift.spool:152 */
+    p->pt_ctl_t_inertia = 0.15;  /* models/lib/shift.spool:153 */
+    p->pt_ctl_t_inertia_max = 0.5;  /* models/lib/shift.spool:154 */
+    p->pt_ctl_t_apply = 0.1;  /* models/lib/shift.spool:155 */
+    p->pt_ctl_c_hold = 1.3;  /* models/lib/shift.spool:156 */
+    p->pt_ctl_c_flare = 0.8;  /* models/lib/shift.spool:157 */
+    p->pt_ctl_J_in = 0.08;  /* models/lib/shift.spool:158 */
+    p->pt_ctl_sync_tol = 0.01;  /* models/lib/shift.spool:159 */
+    p->pt_ctl_w_sync_min = 2.0;  /* models/lib/shift.spool:160 */
     p->pt_drv_Kp = 0.5;  /* models/lib/powertrain.spool:126 */
     p->pt_drv_Ki = 0.1;  /* models/lib/powertrain.spool:127 */
     p->pt_sch_n_gears = 4.0;  /* models/lib/shift.spool:27 */
@@ -755,30 +767,30 @@ void AT4FTP75_params_derive(const AT4FTP75_params *p, AT4FTP75_derived *q)
     q->pt_c34_mu_s = p->pt_mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->pt_c24_mu_s = p->pt_mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->pt_line_pump_d_mg = 2.0*p->pt_line_pump_r_a1;  /* models/lib/hydraulics.spool:81 */
-    const double t760 = p->pt_line_pump_r_a2 - p->pt_line_pump_e_g;
-    q->pt_line_pump_D = 3.141592653589793*p->pt_line_pump_b_g*((p->pt_line_pump_r_a1*p->pt_line_pump_r_a1) - (t760*t760));  /* models/lib/hydraulics.spool:84 */
+    const double t768 = p->pt_line_pump_r_a2 - p->pt_line_pump_e_g;
+    q->pt_line_pump_D = 3.141592653589793*p->pt_line_pump_b_g*((p->pt_line_pump_r_a1*p->pt_line_pump_r_a1) - (t768*t768));  /* models/lib/hydraulics.spool:84 */
     q->pt_line_pump_K2 = 0.02*q->pt_line_pump_D;  /* models/lib/hydraulics.spool:82 */
-    const double t778 = p->pt_line_pump_e_c/p->pt_line_pump_c_r;
-    q->pt_line_pump_K1 = 31.41592653589793*q->pt_line_pump_d_mg*(p->pt_line_pump_c_r*p->pt_line_pump_c_r*p->pt_line_pump_c_r)/(p->pt_line_pump_mu*(p->pt_line_pump_d_d - p->pt_line_pump_d_s))*(1.0 + 1.5*(t778*t778*t778));  /* models/lib/hydraulics.spool:88 */
+    const double t786 = p->pt_line_pump_e_c/p->pt_line_pump_c_r;
+    q->pt_line_pump_K1 = 31.41592653589793*q->pt_line_pump_d_mg*(p->pt_line_pump_c_r*p->pt_line_pump_c_r*p->pt_line_pump_c_r)/(p->pt_line_pump_mu*(p->pt_line_pump_d_d - p->pt_line_pump_d_s))*(1.0 + 1.5*(t786*t786*t786));  /* models/lib/hydraulics.spool:88 */
     q->pt_line_pipe_p0 = p->pt_line_p_line;  /* models/lib/hydraulics.spool:46 */
     q->pt_line_relief_p_crack = p->pt_line_p_line;  /* models/lib/hydraulics.spool:106 */
     q->pt_a1r_prv_d = sqrt(4.0*p->pt_a1r_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
-    q->pt_a1r_piston_n = p->pt_a1r_n;  /* models/lib/clutch.spool:45 */
-    q->pt_a1r_piston_R_mean = p->pt_a1r_R_mean;  /* models/lib/clutch.spool:46 */
-    q->pt_a1r_piston_P0 = p->pt_a1r_P0;  /* models/lib/clutch.spool:47 */
+    q->pt_a1r_piston_n = p->pt_a1r_n;  /* models/lib/clutch.spool:63 */
+    q->pt_a1r_piston_R_mean = p->pt_a1r_R_mean;  /* models/lib/clutch.spool:64 */
+    q->pt_a1r_piston_P0 = p->pt_a1r_P0;  /* models/lib/clutch.spool:65 */
     q->pt_a123_prv_d = sqrt(4.0*p->pt_a123_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
-    q->pt_a123_piston_n = p->pt_a123_n;  /* models/lib/clutch.spool:45 */
-    q->pt_a123_piston_R_mean = p->pt_a123_R_mean;  /* models/lib/clutch.spool:46 */
-    q->pt_a123_piston_P0 = p->pt_a123_P0;  /* models/lib/clutch.spool:47 */
+    q->pt_a123_piston_n = p->pt_a123_n;  /* models/lib/clutch.spool:63 */
+    q->pt_a123_piston_R_mean = p->pt_a123_R_mean;  /* models/lib/clutch.spool:64 */
+    q->pt_a123_piston_P0 = p->pt_a123_P0;  /* models/lib/clutch.spool:65 */
     q->pt_a34_prv_d = sqrt(4.0*p->pt_a34_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
-    q->pt_a34_piston_n = p->pt_a34_n;  /* models/lib/clutch.spool:45 */
-    q->pt_a34_piston_R_mean = p->pt_a34_R_mean;  /* models/lib/clutch.spool:46 */
-    q->pt_a34_piston_P0 = p->pt_a34_P0;  /* models/lib/clutch.spool:47 */
+    q->pt_a34_piston_n = p->pt_a34_n;  /* models/lib/clutch.spool:63 */
+    q->pt_a34_piston_R_mean = p->pt_a34_R_mean;  /* models/lib/clutch.spool:64 */
+    q->pt_a34_piston_P0 = p->pt_a34_P0;  /* models/lib/clutch.spool:65 */
     q->pt_a24_prv_d = sqrt(4.0*p->pt_a24_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
-    q->pt_a24_piston_n = p->pt_a24_n;  /* models/lib/clutch.spool:45 */
-    q->pt_a24_piston_R_mean = p->pt_a24_R_mean;  /* models/lib/clutch.spool:46 */
-    q->pt_a24_piston_P0 = p->pt_a24_P0;  /* models/lib/clutch.spool:47 */
-    q->pt_ctl_p_full = p->pt_p_line;  /* models/lib/shift.spool:132 */
+    q->pt_a24_piston_n = p->pt_a24_n;  /* models/lib/clutch.spool:63 */
+    q->pt_a24_piston_R_mean = p->pt_a24_R_mean;  /* models/lib/clutch.spool:64 */
+    q->pt_a24_piston_P0 = p->pt_a24_P0;  /* models/lib/clutch.spool:65 */
+    q->pt_ctl_p_full = p->pt_p_line;  /* models/lib/shift.spool:147 */
     q->q_27 = p->pt_p1_S + p->pt_p1_R;
     q->q_28 = 1.0/p->pt_veh_r_r;
     q->q_29 = p->pt_veh_M*p->pt_veh_K_r*p->pt_veh_g*cos(p->pt_veh_theta);
@@ -791,14 +803,14 @@ void AT4FTP75_params_derive(const AT4FTP75_params *p, AT4FTP75_derived *q)
     q->q_36 = p->pt_c24_mu_1 - p->pt_c24_mu_0;
     q->q_37 = p->pt_c1r_mu_1 - p->pt_c1r_mu_0;
     q->q_38 = p->pt_c34_mu_1 - p->pt_c34_mu_0;
-    const double t3433 = 1.0 + p->pt_p2_S/p->pt_p2_R;
-    q->q_39 = 1.0 - (t3433 + p->pt_p1_S*t3433/p->pt_p1_R);
-    const double t355 = p->pt_p2_S + p->pt_p2_R;
-    const double t3444 = 1.0 - (t3433 + p->pt_p1_S*t3433/p->pt_p1_R);
-    q->q_40 = t355 - p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J)/t3444)/p->pt_p2_R)/p->pt_sun2_J);
+    const double t3669 = 1.0 + p->pt_p2_S/p->pt_p2_R;
+    q->q_39 = 1.0 - (t3669 + p->pt_p1_S*t3669/p->pt_p1_R);
+    const double t363 = p->pt_p2_S + p->pt_p2_R;
+    const double t3680 = 1.0 - (t3669 + p->pt_p1_S*t3669/p->pt_p1_R);
+    q->q_40 = t363 - p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J)/t3680)/p->pt_p2_R)/p->pt_sun2_J);
     q->q_41 = p->pt_c123_mu_1 - p->pt_c123_mu_0;
-    const double t3058 = 1.0/p->pt_veh_r_r;
-    q->q_42 = p->pt_out_J - (-(p->pt_veh_M*(1.0/p->pt_fd_r/t3058))/t3058/p->pt_fd_r);
+    const double t3294 = 1.0/p->pt_veh_r_r;
+    q->q_42 = p->pt_out_J - (-(p->pt_veh_M*(1.0/p->pt_fd_r/t3294))/t3294/p->pt_fd_r);
     q->q_43 = ((double)(p->pt_gear_fixed > 0.5));
     q->q_44 = q->pt_c1r_mu_s*p->pt_c1r_n*p->pt_c1r_R_mean;
     q->q_45 = q->pt_c123_mu_s*p->pt_c123_n*p->pt_c123_R_mean;
@@ -865,37 +877,37 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     w->pt_out_b_w = w->pt_out_w;  /* models/lib/driveline.spool:20 */
     w->pt_fd_b_w = w->pt_out_b_w/p->pt_fd_r;  /* models/lib/driveline.spool:29 */
     w->pt_veh_v = w->pt_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t1420 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t1422 = t1420/p->pt_a123_piston_dx_ref;
-    w->pt_c123_F = (d->rel_0 ? p->pt_a123_piston_k_pack*t1420*(1.0 + (t1422*t1422)) : 0.0)*(d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t1457 = t1455/p->pt_a123_piston_dx_ref;
+    w->pt_c123_F = (d->rel_0 ? p->pt_a123_piston_k_pack*t1455*(1.0 + (t1457*t1457)) : 0.0)*(d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:86 */
     w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
     w->pt_c123_w_rel = w->pt_turbine_b_w - w->pt_sun1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->pt_veh_RR = tanh(w->pt_veh_v/p->pt_veh_v_eps)*q->q_29;  /* models/lib/powertrain.spool:105 */
     w->pt_veh_WR = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v)*(w->pt_veh_v*q->q_30)/2.0;  /* models/lib/powertrain.spool:106 */
     w->pt_veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
     w->pt_veh_brake = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:140 */
-    const double t399 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-    w->pt_veh_F_b = t399*(w->pt_veh_brake*p->pt_veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
+    const double t407 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+    w->pt_veh_F_b = t407*(w->pt_veh_brake*p->pt_veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
     w->pt_veh_F_R = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_RR + w->pt_veh_WR));  /* models/lib/powertrain.spool:109 */
-    const double t2111 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t2113 = t2111/p->pt_a24_piston_dx_ref;
-    w->pt_c24_F = (d->rel_3 ? p->pt_a24_piston_k_pack*t2111*(1.0 + (t2113*t2113)) : 0.0)*(d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t2196 = t2194/p->pt_a24_piston_dx_ref;
+    w->pt_c24_F = (d->rel_3 ? p->pt_a24_piston_k_pack*t2194*(1.0 + (t2196*t2196)) : 0.0)*(d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:86 */
     w->pt_sun2_a_w = (w->pt_ring1_a_w*q->q_32 - w->pt_out_a_w*p->pt_p2_R)/p->pt_p2_S;  /* models/lib/driveline.spool:41 */
     w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1064 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t1066 = t1064/p->pt_a1r_piston_dx_ref;
-    w->pt_c1r_F = (d->rel_5 ? p->pt_a1r_piston_k_pack*t1064*(1.0 + (t1066*t1066)) : 0.0)*(d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t1075 = t1073/p->pt_a1r_piston_dx_ref;
+    w->pt_c1r_F = (d->rel_5 ? p->pt_a1r_piston_k_pack*t1073*(1.0 + (t1075*t1075)) : 0.0)*(d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:86 */
     w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1766 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t1768 = t1766/p->pt_a34_piston_dx_ref;
-    w->pt_c34_F = (d->rel_7 ? p->pt_a34_piston_k_pack*t1766*(1.0 + (t1768*t1768)) : 0.0)*(d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t1827 = t1825/p->pt_a34_piston_dx_ref;
+    w->pt_c34_F = (d->rel_7 ? p->pt_a34_piston_k_pack*t1825*(1.0 + (t1827*t1827)) : 0.0)*(d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:86 */
     w->pt_c34_w_rel = w->pt_turbine_b_w - w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->pt_eng_flange_w = x->pt_eng_w;  /* models/lib/powertrain.spool:37 */
     w->pt_tc_turbine_w = x->pt_turbine_w;  /* models/lib/driveline.spool:19 */
     w->pt_tc_sr = w->pt_tc_turbine_w/(d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);  /* models/lib/powertrain.spool:72 */
-    const double t242 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-    const double t4642 = t242/q->q_35;
-    w->pt_tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t242/p->pt_tc_sr_blend)*(t4642*t4642)));  /* models/lib/powertrain.spool:73 */
+    const double t250 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
+    const double t4878 = t250/q->q_35;
+    w->pt_tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t250/p->pt_tc_sr_blend)*(t4878*t4878)));  /* models/lib/powertrain.spool:73 */
     w->pt_tc_turbine_tau = -(w->pt_tc_lam*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c)) + (1.0 - w->pt_tc_lam)*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_t) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_t) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_t)));  /* models/lib/powertrain.spool:75 */
     {   /* Newton block: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
         double r[5], J[25], dz[5];
@@ -906,112 +918,112 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
         w->pt_c24_s = wk->nw_pt_c24_s;  /* warm start: the last solution */
         w->der_pt_out_a_w = wk->nw_der_pt_out_a_w;  /* warm start: the last solution */
         for (it = 0; it < 12; it++) {
-            const double t679 = ((double)(d->pt_c24_locked > 0.5));
-            const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-            const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-            const double t4654 = (t679 ? w->pt_c24_s : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36)))));
-            const double t4661 = p->pt_out_J*w->der_pt_out_a_w - (-(w->pt_veh_F_R + p->pt_veh_M*(w->der_pt_out_a_w/p->pt_fd_r/q->q_28))/q->q_28/p->pt_fd_r);
-            const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-            const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-            const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-            const double t4669 = (t453 ? w->pt_c1r_s : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37)))));
-            const double t604 = ((double)(d->pt_c34_locked > 0.5));
-            const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-            const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-            const double t4677 = (t604 ? w->pt_c34_s : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38)))));
-            const double t4678 = t4669 - t4677;
-            const double t4695 = (p->pt_p2_R*w->der_pt_out_a_w + p->pt_p2_S*(-(t4654 + p->pt_p2_S*(-(t4661 - (p->pt_p1_S*(-t4678)/p->pt_p1_R - t4678))/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            r[0] = t4695 - (t453 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);  /* models/lib/clutch_wet.spool:48 */
-            const double t528 = ((double)(d->pt_c123_locked > 0.5));
-            const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-            const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-            const double t4704 = (t528 ? w->pt_c123_s : d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41)))));
-            const double t4708 = (-(t4677 + t4704) - w->pt_tc_turbine_tau)/p->pt_turbine_J;
-            const double t4709 = p->pt_ring1_J*t4695;
-            const double t4712 = t4669 + (t4709 - t4677);
-            const double t4719 = -(t4661 - (p->pt_p1_S*(-t4712)/p->pt_p1_R - t4712))/q->q_39;
-            const double t4721 = p->pt_p2_S*t4719/p->pt_p2_R;
-            const double t4731 = -(p->pt_p1_S*(-(t4669 + (t4709 + (-t4677 - (t4719 + t4721)))))/p->pt_p1_R - t4704)/p->pt_sun1_J;
-            r[1] = t4708 - t4731 - (t528 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);  /* models/lib/clutch_wet.spool:48 */
-            r[2] = t4708 - t4695 - (t604 ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);  /* models/lib/clutch_wet.spool:48 */
-            r[3] = -(t4654 + t4721)/p->pt_sun2_J - (t679 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);  /* models/lib/clutch_wet.spool:48 */
-            r[4] = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_R*t4695 + p->pt_p1_S*t4731);  /* models/lib/driveline.spool:41 */
-            const double t4750 = d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37)))));
-            const double t4751 = (t453 ? 1.0 : t4750);
-            const double t4757 = d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38)))));
-            const double t4758 = (t604 ? 0.0 : t4757);
-            const double t4759 = t4751 - t4758;
-            const double t4772 = d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36)))));
-            const double t4773 = (t679 ? 0.0 : t4772);
-            const double t4778 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t4759)/p->pt_p1_R - t4759)/q->q_39)/p->pt_p2_R + t4773)/p->pt_sun2_J)/q->q_40;
-            J[0] = t4778 - (t453 ? 0.0 : 1.0);
-            const double t4780 = (t453 ? 0.0 : t4750);
-            const double t4781 = t4780 - t4758;
-            const double t4785 = p->pt_p1_S*(-t4781)/p->pt_p1_R - t4781;
-            const double t4788 = p->pt_p2_S*(t4785/q->q_39)/p->pt_p2_R;
-            const double t4793 = p->pt_p2_S*(-(t4773 + t4788)/p->pt_sun2_J)/q->q_40;
-            J[1] = t4793;
-            const double t4794 = (t604 ? 1.0 : t4757);
-            const double t4795 = t4780 - t4794;
-            const double t4807 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t4795)/p->pt_p1_R - t4795)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-            J[2] = t4807;
-            const double t4808 = (t679 ? 1.0 : t4772);
-            const double t4813 = p->pt_p2_S*(-(t4788 + t4808)/p->pt_sun2_J)/q->q_40;
-            J[3] = t4813;
-            const double t4825 = (p->pt_p2_R + p->pt_p2_S*(-(t4773 + p->pt_p2_S*(-(q->q_42 - t4785)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            J[4] = t4825;
-            const double t4831 = d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41)))));
-            const double t4832 = (t528 ? 0.0 : t4831);
-            const double t4835 = -(t4758 + t4832)/p->pt_turbine_J;
-            const double t4836 = p->pt_ring1_J*t4778;
-            const double t4837 = -t4758;
-            const double t4839 = t4751 + (t4836 - t4758);
-            const double t4844 = (p->pt_p1_S*(-t4839)/p->pt_p1_R - t4839)/q->q_39;
-            const double t4846 = p->pt_p2_S*t4844/p->pt_p2_R;
-            const double t4856 = -(p->pt_p1_S*(-(t4751 + (t4836 + (t4837 - (t4844 + t4846)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
-            J[5] = t4835 - t4856;
-            const double t4858 = (t528 ? 1.0 : t4831);
-            const double t4861 = -(t4758 + t4858)/p->pt_turbine_J;
-            const double t4862 = p->pt_ring1_J*t4793;
-            const double t4864 = t4780 + (t4862 - t4758);
-            const double t4869 = (p->pt_p1_S*(-t4864)/p->pt_p1_R - t4864)/q->q_39;
-            const double t4871 = p->pt_p2_S*t4869/p->pt_p2_R;
-            const double t4881 = -(p->pt_p1_S*(-(t4780 + (t4862 + (t4837 - (t4869 + t4871)))))/p->pt_p1_R - t4858)/p->pt_sun1_J;
-            J[6] = t4861 - t4881 - (t528 ? 0.0 : 1.0);
-            const double t4886 = -(t4794 + t4832)/p->pt_turbine_J;
-            const double t4887 = p->pt_ring1_J*t4807;
-            const double t4890 = t4780 + (t4887 - t4794);
-            const double t4895 = (p->pt_p1_S*(-t4890)/p->pt_p1_R - t4890)/q->q_39;
-            const double t4897 = p->pt_p2_S*t4895/p->pt_p2_R;
-            const double t4907 = -(p->pt_p1_S*(-(t4780 + (t4887 + (-t4794 - (t4895 + t4897)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
-            J[7] = t4886 - t4907;
-            const double t4909 = p->pt_ring1_J*t4813;
-            const double t4911 = t4780 + (t4909 - t4758);
-            const double t4916 = (p->pt_p1_S*(-t4911)/p->pt_p1_R - t4911)/q->q_39;
-            const double t4918 = p->pt_p2_S*t4916/p->pt_p2_R;
-            const double t4928 = -(p->pt_p1_S*(-(t4780 + (t4909 + (t4837 - (t4916 + t4918)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
-            J[8] = t4835 - t4928;
-            const double t4930 = p->pt_ring1_J*t4825;
-            const double t4932 = t4780 + (t4930 - t4758);
-            const double t4939 = -(q->q_42 - (p->pt_p1_S*(-t4932)/p->pt_p1_R - t4932))/q->q_39;
-            const double t4941 = p->pt_p2_S*t4939/p->pt_p2_R;
-            const double t4951 = -(p->pt_p1_S*(-(t4780 + (t4930 + (t4837 - (t4939 + t4941)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
-            J[9] = t4835 - t4951;
-            J[10] = t4835 - t4778;
-            J[11] = t4861 - t4793;
-            J[12] = t4886 - t4807 - (t604 ? 0.0 : 1.0);
-            J[13] = t4835 - t4813;
-            J[14] = t4835 - t4825;
-            J[15] = -(t4773 + t4846)/p->pt_sun2_J;
-            J[16] = -(t4773 + t4871)/p->pt_sun2_J;
-            J[17] = -(t4773 + t4897)/p->pt_sun2_J;
-            J[18] = -(t4808 + t4918)/p->pt_sun2_J - (t679 ? 0.0 : 1.0);
-            J[19] = -(t4773 + t4941)/p->pt_sun2_J;
-            J[20] = -(p->pt_p1_S*t4856 + p->pt_p1_R*t4778);
-            J[21] = -(p->pt_p1_S*t4881 + p->pt_p1_R*t4793);
-            J[22] = -(p->pt_p1_S*t4907 + p->pt_p1_R*t4807);
-            J[23] = -(p->pt_p1_S*t4928 + p->pt_p1_R*t4813);
-            J[24] = q->q_27 - (p->pt_p1_S*t4951 + p->pt_p1_R*t4825);
+            const double t687 = ((double)(d->pt_c24_locked > 0.5));
+            const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
+            const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+            const double t4890 = (t687 ? w->pt_c24_s : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36)))));
+            const double t4897 = p->pt_out_J*w->der_pt_out_a_w - (-(w->pt_veh_F_R + p->pt_veh_M*(w->der_pt_out_a_w/p->pt_fd_r/q->q_28))/q->q_28/p->pt_fd_r);
+            const double t461 = ((double)(d->pt_c1r_locked > 0.5));
+            const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+            const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+            const double t4905 = (t461 ? w->pt_c1r_s : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37)))));
+            const double t612 = ((double)(d->pt_c34_locked > 0.5));
+            const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
+            const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+            const double t4913 = (t612 ? w->pt_c34_s : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38)))));
+            const double t4914 = t4905 - t4913;
+            const double t4931 = (p->pt_p2_R*w->der_pt_out_a_w + p->pt_p2_S*(-(t4890 + p->pt_p2_S*(-(t4897 - (p->pt_p1_S*(-t4914)/p->pt_p1_R - t4914))/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
+            r[0] = t4931 - (t461 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);  /* models/lib/clutch_wet.spool:48 */
+            const double t536 = ((double)(d->pt_c123_locked > 0.5));
+            const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
+            const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+            const double t4940 = (t536 ? w->pt_c123_s : d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41)))));
+            const double t4944 = (-(t4913 + t4940) - w->pt_tc_turbine_tau)/p->pt_turbine_J;
+            const double t4945 = p->pt_ring1_J*t4931;
+            const double t4948 = t4905 + (t4945 - t4913);
+            const double t4955 = -(t4897 - (p->pt_p1_S*(-t4948)/p->pt_p1_R - t4948))/q->q_39;
+            const double t4957 = p->pt_p2_S*t4955/p->pt_p2_R;
+            const double t4967 = -(p->pt_p1_S*(-(t4905 + (t4945 + (-t4913 - (t4955 + t4957)))))/p->pt_p1_R - t4940)/p->pt_sun1_J;
+            r[1] = t4944 - t4967 - (t536 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);  /* models/lib/clutch_wet.spool:48 */
+            r[2] = t4944 - t4931 - (t612 ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);  /* models/lib/clutch_wet.spool:48 */
+            r[3] = -(t4890 + t4957)/p->pt_sun2_J - (t687 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);  /* models/lib/clutch_wet.spool:48 */
+            r[4] = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_R*t4931 + p->pt_p1_S*t4967);  /* models/lib/driveline.spool:41 */
+            const double t4986 = d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37)))));
+            const double t4987 = (t461 ? 1.0 : t4986);
+            const double t4993 = d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38)))));
+            const double t4994 = (t612 ? 0.0 : t4993);
+            const double t4995 = t4987 - t4994;
+            const double t5008 = d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36)))));
+            const double t5009 = (t687 ? 0.0 : t5008);
+            const double t5014 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t4995)/p->pt_p1_R - t4995)/q->q_39)/p->pt_p2_R + t5009)/p->pt_sun2_J)/q->q_40;
+            J[0] = t5014 - (t461 ? 0.0 : 1.0);
+            const double t5016 = (t461 ? 0.0 : t4986);
+            const double t5017 = t5016 - t4994;
+            const double t5021 = p->pt_p1_S*(-t5017)/p->pt_p1_R - t5017;
+            const double t5024 = p->pt_p2_S*(t5021/q->q_39)/p->pt_p2_R;
+            const double t5029 = p->pt_p2_S*(-(t5009 + t5024)/p->pt_sun2_J)/q->q_40;
+            J[1] = t5029;
+            const double t5030 = (t612 ? 1.0 : t4993);
+            const double t5031 = t5016 - t5030;
+            const double t5043 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t5031)/p->pt_p1_R - t5031)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            J[2] = t5043;
+            const double t5044 = (t687 ? 1.0 : t5008);
+            const double t5049 = p->pt_p2_S*(-(t5024 + t5044)/p->pt_sun2_J)/q->q_40;
+            J[3] = t5049;
+            const double t5061 = (p->pt_p2_R + p->pt_p2_S*(-(t5009 + p->pt_p2_S*(-(q->q_42 - t5021)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
+            J[4] = t5061;
+            const double t5067 = d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41)))));
+            const double t5068 = (t536 ? 0.0 : t5067);
+            const double t5071 = -(t4994 + t5068)/p->pt_turbine_J;
+            const double t5072 = p->pt_ring1_J*t5014;
+            const double t5073 = -t4994;
+            const double t5075 = t4987 + (t5072 - t4994);
+            const double t5080 = (p->pt_p1_S*(-t5075)/p->pt_p1_R - t5075)/q->q_39;
+            const double t5082 = p->pt_p2_S*t5080/p->pt_p2_R;
+            const double t5092 = -(p->pt_p1_S*(-(t4987 + (t5072 + (t5073 - (t5080 + t5082)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
+            J[5] = t5071 - t5092;
+            const double t5094 = (t536 ? 1.0 : t5067);
+            const double t5097 = -(t4994 + t5094)/p->pt_turbine_J;
+            const double t5098 = p->pt_ring1_J*t5029;
+            const double t5100 = t5016 + (t5098 - t4994);
+            const double t5105 = (p->pt_p1_S*(-t5100)/p->pt_p1_R - t5100)/q->q_39;
+            const double t5107 = p->pt_p2_S*t5105/p->pt_p2_R;
+            const double t5117 = -(p->pt_p1_S*(-(t5016 + (t5098 + (t5073 - (t5105 + t5107)))))/p->pt_p1_R - t5094)/p->pt_sun1_J;
+            J[6] = t5097 - t5117 - (t536 ? 0.0 : 1.0);
+            const double t5122 = -(t5030 + t5068)/p->pt_turbine_J;
+            const double t5123 = p->pt_ring1_J*t5043;
+            const double t5126 = t5016 + (t5123 - t5030);
+            const double t5131 = (p->pt_p1_S*(-t5126)/p->pt_p1_R - t5126)/q->q_39;
+            const double t5133 = p->pt_p2_S*t5131/p->pt_p2_R;
+            const double t5143 = -(p->pt_p1_S*(-(t5016 + (t5123 + (-t5030 - (t5131 + t5133)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
+            J[7] = t5122 - t5143;
+            const double t5145 = p->pt_ring1_J*t5049;
+            const double t5147 = t5016 + (t5145 - t4994);
+            const double t5152 = (p->pt_p1_S*(-t5147)/p->pt_p1_R - t5147)/q->q_39;
+            const double t5154 = p->pt_p2_S*t5152/p->pt_p2_R;
+            const double t5164 = -(p->pt_p1_S*(-(t5016 + (t5145 + (t5073 - (t5152 + t5154)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
+            J[8] = t5071 - t5164;
+            const double t5166 = p->pt_ring1_J*t5061;
+            const double t5168 = t5016 + (t5166 - t4994);
+            const double t5175 = -(q->q_42 - (p->pt_p1_S*(-t5168)/p->pt_p1_R - t5168))/q->q_39;
+            const double t5177 = p->pt_p2_S*t5175/p->pt_p2_R;
+            const double t5187 = -(p->pt_p1_S*(-(t5016 + (t5166 + (t5073 - (t5175 + t5177)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
+            J[9] = t5071 - t5187;
+            J[10] = t5071 - t5014;
+            J[11] = t5097 - t5029;
+            J[12] = t5122 - t5043 - (t612 ? 0.0 : 1.0);
+            J[13] = t5071 - t5049;
+            J[14] = t5071 - t5061;
+            J[15] = -(t5009 + t5082)/p->pt_sun2_J;
+            J[16] = -(t5009 + t5107)/p->pt_sun2_J;
+            J[17] = -(t5009 + t5133)/p->pt_sun2_J;
+            J[18] = -(t5044 + t5154)/p->pt_sun2_J - (t687 ? 0.0 : 1.0);
+            J[19] = -(t5009 + t5177)/p->pt_sun2_J;
+            J[20] = -(p->pt_p1_S*t5092 + p->pt_p1_R*t5014);
+            J[21] = -(p->pt_p1_S*t5117 + p->pt_p1_R*t5029);
+            J[22] = -(p->pt_p1_S*t5143 + p->pt_p1_R*t5043);
+            J[23] = -(p->pt_p1_S*t5164 + p->pt_p1_R*t5049);
+            J[24] = q->q_27 - (p->pt_p1_S*t5187 + p->pt_p1_R*t5061);
             for (c = 0; c < 5; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 5; i++)
@@ -1056,174 +1068,174 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
         if (w->der_pt_out_a_w - w->der_pt_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_pt_out_a_w = w->der_pt_out_a_w;
     }
-    const double t3611 = w->der_pt_out_a_w/p->pt_fd_r;
-    w->der_pt_fd_b_w = t3611;  /* models/lib/driveline.spool:29 */
+    const double t3847 = w->der_pt_out_a_w/p->pt_fd_r;
+    w->der_pt_fd_b_w = t3847;  /* models/lib/driveline.spool:29 */
     w->der_pt_veh_v = w->der_pt_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t3054 = p->pt_p2_R*w->der_pt_out_a_w;
-    const double t679 = ((double)(d->pt_c24_locked > 0.5));
-    const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-    const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-    const double t4654 = (t679 ? w->pt_c24_s : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36)))));
-    const double t3310 = p->pt_out_J*w->der_pt_out_a_w;
-    const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-    const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-    const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-    const double t4669 = (t453 ? w->pt_c1r_s : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37)))));
-    const double t604 = ((double)(d->pt_c34_locked > 0.5));
-    const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-    const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-    const double t4677 = (t604 ? w->pt_c34_s : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38)))));
-    const double t4678 = t4669 - t4677;
-    const double t4682 = p->pt_p1_S*(-t4678)/p->pt_p1_R - t4678;
-    w->der_pt_ring1_a_w = (t3054 + p->pt_p2_S*(-(t4654 + p->pt_p2_S*(-(t3310 - (-(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28/p->pt_fd_r) - t4682)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;  /* models/lib/driveline.spool:41 */
-    const double t4998 = t3310 - (-(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28/p->pt_fd_r);
-    const double t5011 = t4669 + (p->pt_ring1_J*w->der_pt_ring1_a_w - t4677);
-    w->pt_p2_ring_tau = -(t4998 - (p->pt_p1_S*(-t5011)/p->pt_p1_R - t5011))/q->q_39;  /* models/at4.spool:83 */
-    const double t3314 = p->pt_ring1_J*w->der_pt_ring1_a_w;
-    const double t4710 = -t4677;
-    w->pt_p1_ring_tau = -(t4669 + (t3314 + (t4710 - (w->pt_p2_ring_tau + p->pt_p2_S*w->pt_p2_ring_tau/p->pt_p2_R))));  /* models/at4.spool:80 */
-    const double t528 = ((double)(d->pt_c123_locked > 0.5));
-    const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-    const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-    const double t4704 = (t528 ? w->pt_c123_s : d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41)))));
-    w->pt_sun1_a_tau = -(p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R - t4704);  /* models/at4.spool:79 */
-    const double t4706 = -(t4677 + t4704);
-    w->pt_turbine_b_tau = t4706;  /* models/at4.spool:78 */
+    const double t3290 = p->pt_p2_R*w->der_pt_out_a_w;
+    const double t687 = ((double)(d->pt_c24_locked > 0.5));
+    const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
+    const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+    const double t4890 = (t687 ? w->pt_c24_s : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36)))));
+    const double t3546 = p->pt_out_J*w->der_pt_out_a_w;
+    const double t461 = ((double)(d->pt_c1r_locked > 0.5));
+    const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+    const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+    const double t4905 = (t461 ? w->pt_c1r_s : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37)))));
+    const double t612 = ((double)(d->pt_c34_locked > 0.5));
+    const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
+    const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+    const double t4913 = (t612 ? w->pt_c34_s : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38)))));
+    const double t4914 = t4905 - t4913;
+    const double t4918 = p->pt_p1_S*(-t4914)/p->pt_p1_R - t4914;
+    w->der_pt_ring1_a_w = (t3290 + p->pt_p2_S*(-(t4890 + p->pt_p2_S*(-(t3546 - (-(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28/p->pt_fd_r) - t4918)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;  /* models/lib/driveline.spool:41 */
+    const double t5234 = t3546 - (-(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28/p->pt_fd_r);
+    const double t5247 = t4905 + (p->pt_ring1_J*w->der_pt_ring1_a_w - t4913);
+    w->pt_p2_ring_tau = -(t5234 - (p->pt_p1_S*(-t5247)/p->pt_p1_R - t5247))/q->q_39;  /* models/at4.spool:83 */
+    const double t3550 = p->pt_ring1_J*w->der_pt_ring1_a_w;
+    const double t4946 = -t4913;
+    w->pt_p1_ring_tau = -(t4905 + (t3550 + (t4946 - (w->pt_p2_ring_tau + p->pt_p2_S*w->pt_p2_ring_tau/p->pt_p2_R))));  /* models/at4.spool:80 */
+    const double t536 = ((double)(d->pt_c123_locked > 0.5));
+    const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
+    const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+    const double t4940 = (t536 ? w->pt_c123_s : d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41)))));
+    w->pt_sun1_a_tau = -(p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R - t4940);  /* models/at4.spool:79 */
+    const double t4942 = -(t4913 + t4940);
+    w->pt_turbine_b_tau = t4942;  /* models/at4.spool:78 */
     w->der_pt_sun1_w = w->pt_sun1_a_tau/p->pt_sun1_J;  /* models/lib/driveline.spool:21 */
     w->der_pt_turbine_w = (w->pt_turbine_b_tau - w->pt_tc_turbine_tau)/p->pt_turbine_J;  /* models/lib/driveline.spool:21 */
     w->der_pt_ring1_w = w->der_pt_ring1_a_w;  /* models/lib/driveline.spool:19 */
-    w->pt_c24_a_tau = t4654;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c34_a_tau = t4677;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c123_a_tau = t4704;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c1r_a_tau = t4669;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c24_a_tau = t4890;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c34_a_tau = t4913;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c123_a_tau = t4940;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c1r_a_tau = t4905;  /* models/lib/clutch_wet.spool:49 */
     w->pt_a123_w_drum = x->pt_turbine_w;  /* models/at4.spool:95 */
     w->pt_a34_w_drum = x->pt_turbine_w;  /* models/at4.spool:96 */
     w->pt_eng_throttle = fmin(fmax(d->pt_drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:139 */
     w->pt_eng_T_max = AT4FTP75_lin1(AT4FTP75_t1_x, AT4FTP75_t1_z, 8, x->pt_eng_w);  /* models/lib/powertrain.spool:33 */
     w->pt_eng_T_e = p->pt_eng_T_idle + w->pt_eng_throttle*(w->pt_eng_T_max - p->pt_eng_T_idle);  /* models/lib/powertrain.spool:35 */
     w->pt_eng_T_f = x->pt_eng_w*p->pt_eng_c_f1 + p->pt_eng_c_f0;  /* models/lib/powertrain.spool:36 */
-    w->der_pt_W_eng = x->pt_eng_w*(w->pt_eng_T_e - w->pt_eng_T_f);  /* models/at4.spool:116 */
-    w->der_pt_W_cl = w->pt_c1r_w_rel*w->pt_c1r_a_tau + w->pt_c123_w_rel*w->pt_c123_a_tau + w->pt_c34_w_rel*w->pt_c34_a_tau + w->pt_c24_w_rel*w->pt_c24_a_tau;  /* models/at4.spool:117 */
-    const double t252 = 1.0 - w->pt_tc_lam;
-    const double t2803 = w->pt_tc_lam*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c));
-    w->pt_eng_flange_tau = -(t252*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_p) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_p) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_p)) + t2803);  /* models/lib/powertrain.spool:74 */
-    w->der_pt_W_tc = w->pt_eng_flange_w*(-w->pt_eng_flange_tau) - w->pt_tc_turbine_w*(-w->pt_tc_turbine_tau);  /* models/at4.spool:118 */
-    w->der_pt_W_rd = w->pt_veh_v*w->pt_veh_F_R;  /* models/at4.spool:119 */
-    const double t153 = w->pt_eng_T_e - w->pt_eng_T_f;
-    w->der_pt_eng_w = (t153 + w->pt_eng_flange_tau)/p->pt_eng_J;  /* models/lib/powertrain.spool:38 */
-    w->pt_c1r_cap = t3100*q->q_44;  /* models/lib/clutch_wet.spool:46 */
-    w->pt_c123_cap = t3114*q->q_45;  /* models/lib/clutch_wet.spool:46 */
-    w->pt_c34_cap = t3128*q->q_46;  /* models/lib/clutch_wet.spool:46 */
-    w->pt_c24_cap = t3142*q->q_47;  /* models/lib/clutch_wet.spool:46 */
+    w->der_pt_W_eng = x->pt_eng_w*(w->pt_eng_T_e - w->pt_eng_T_f);  /* models/at4.spool:120 */
+    w->der_pt_W_cl = w->pt_c1r_w_rel*w->pt_c1r_a_tau + w->pt_c123_w_rel*w->pt_c123_a_tau + w->pt_c34_w_rel*w->pt_c34_a_tau + w->pt_c24_w_rel*w->pt_c24_a_tau;  /* models/at4.spool:121 */
+    const double t260 = 1.0 - w->pt_tc_lam;
+    const double t2959 = w->pt_tc_lam*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c));
+    w->pt_eng_flange_tau = -(t260*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_p) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_p) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_p)) + t2959);  /* models/lib/powertrain.spool:74 */
+    w->der_pt_W_tc = w->pt_eng_flange_w*(-w->pt_eng_flange_tau) - w->pt_tc_turbine_w*(-w->pt_tc_turbine_tau);  /* models/at4.spool:122 */
+    w->der_pt_W_rd = w->pt_veh_v*w->pt_veh_F_R;  /* models/at4.spool:123 */
+    const double t161 = w->pt_eng_T_e - w->pt_eng_T_f;
+    w->der_pt_eng_w = (t161 + w->pt_eng_flange_tau)/p->pt_eng_J;  /* models/lib/powertrain.spool:38 */
+    w->pt_c1r_cap = t3336*q->q_44;  /* models/lib/clutch_wet.spool:46 */
+    w->pt_c123_cap = t3350*q->q_45;  /* models/lib/clutch_wet.spool:46 */
+    w->pt_c34_cap = t3364*q->q_46;  /* models/lib/clutch_wet.spool:46 */
+    w->pt_c24_cap = t3378*q->q_47;  /* models/lib/clutch_wet.spool:46 */
     w->pt_line_pump_Q_t = q->q_48;  /* models/lib/hydraulics.spool:94 */
     w->pt_line_pump_out_p = x->pt_line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->pt_line_pump_dP = w->pt_line_pump_out_p;  /* models/lib/hydraulics.spool:95 */
     w->pt_line_pump_Q_lk = w->pt_line_pump_dP*q->pt_line_pump_K1 + q->q_49;  /* models/lib/hydraulics.spool:96 */
     w->pt_line_pump_out_q = -(w->pt_line_pump_Q_t - w->pt_line_pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
     w->pt_line_relief_a_q = (d->rel_20 ? p->pt_line_relief_G*(w->pt_line_pump_out_p - q->pt_line_relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
-    w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:57 */
+    w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:75 */
     w->pt_a1r_p = w->pt_a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2839 = w->pt_line_pump_out_p - w->pt_a1r_p;
-    w->pt_a1r_supply_q = (d->rel_21 ? t2839*(p->pt_a1r_prv_Cd*(3.14159265358979*x->pt_a1r_prv_L*q->q_50*(q->pt_a1r_prv_d - x->pt_a1r_prv_L*q->q_50*q->q_51))*q->q_52)/sqrt(sqrt(t2839*t2839 + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t2995 = w->pt_line_pump_out_p - w->pt_a1r_p;
+    w->pt_a1r_supply_q = (d->rel_21 ? t2995*(p->pt_a1r_prv_Cd*(3.14159265358979*x->pt_a1r_prv_L*q->q_50*(q->pt_a1r_prv_d - x->pt_a1r_prv_L*q->q_50*q->q_51))*q->q_52)/sqrt(sqrt(t2995*t2995 + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_a123_P_c = p->pt_a123_head_A*(w->pt_a123_w_drum*(w->pt_a123_w_drum*p->pt_a123_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
-    w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:57 */
+    w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:75 */
     w->pt_a123_p = w->pt_a123_head_piston_p - w->pt_a123_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2868 = w->pt_line_pump_out_p - w->pt_a123_p;
-    w->pt_a123_supply_q = (d->rel_22 ? t2868*(p->pt_a123_prv_Cd*(3.14159265358979*x->pt_a123_prv_L*q->q_54*(q->pt_a123_prv_d - x->pt_a123_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t2868*t2868 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t3024 = w->pt_line_pump_out_p - w->pt_a123_p;
+    w->pt_a123_supply_q = (d->rel_22 ? t3024*(p->pt_a123_prv_Cd*(3.14159265358979*x->pt_a123_prv_L*q->q_54*(q->pt_a123_prv_d - x->pt_a123_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t3024*t3024 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_a34_P_c = p->pt_a34_head_A*(w->pt_a34_w_drum*(w->pt_a34_w_drum*p->pt_a34_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
-    w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:57 */
+    w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:75 */
     w->pt_a34_p = w->pt_a34_head_piston_p - w->pt_a34_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2897 = w->pt_line_pump_out_p - w->pt_a34_p;
-    w->pt_a34_supply_q = (d->rel_23 ? t2897*(p->pt_a34_prv_Cd*(3.14159265358979*x->pt_a34_prv_L*q->q_58*(q->pt_a34_prv_d - x->pt_a34_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t2897*t2897 + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:57 */
+    const double t3053 = w->pt_line_pump_out_p - w->pt_a34_p;
+    w->pt_a34_supply_q = (d->rel_23 ? t3053*(p->pt_a34_prv_Cd*(3.14159265358979*x->pt_a34_prv_L*q->q_58*(q->pt_a34_prv_d - x->pt_a34_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t3053*t3053 + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:75 */
     w->pt_a24_p = w->pt_a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2926 = w->pt_line_pump_out_p - w->pt_a24_p;
-    w->pt_a24_supply_q = (d->rel_24 ? t2926*(p->pt_a24_prv_Cd*(3.14159265358979*x->pt_a24_prv_L*q->q_62*(q->pt_a24_prv_d - x->pt_a24_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t2926*t2926 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t3082 = w->pt_line_pump_out_p - w->pt_a24_p;
+    w->pt_a24_supply_q = (d->rel_24 ? t3082*(p->pt_a24_prv_Cd*(3.14159265358979*x->pt_a24_prv_L*q->q_62*(q->pt_a24_prv_d - x->pt_a24_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t3082*t3082 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_line_out_q = -(w->pt_a24_supply_q + (w->pt_a34_supply_q + (w->pt_a1r_supply_q + w->pt_a123_supply_q)));  /* models/at4.spool:92 */
-    w->pt_line_pipe_a_q = -(w->pt_line_pump_out_q + w->pt_line_relief_a_q - w->pt_line_out_q);  /* models/lib/clutch_actuator.spool:95 */
-    const double t816 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
-    const double t5110 = p->pt_line_pipe_R*pow(p->pt_line_pipe_pa/t816, q->q_66);
-    w->der_pt_line_pipe_p = w->pt_line_pipe_a_q*(p->pt_line_pipe_beta0*(1.0 + t5110)/(1.0 + p->pt_line_pipe_beta0*t5110/(p->pt_line_pipe_gamma*t816))/p->pt_line_pipe_V);  /* models/lib/hydraulics.spool:50 */
-    w->pt_a1r_prv_u = d->pt_a1r_pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    w->pt_line_pipe_a_q = -(w->pt_line_pump_out_q + w->pt_line_relief_a_q - w->pt_line_out_q);  /* models/lib/clutch_actuator.spool:96 */
+    const double t824 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
+    const double t5346 = p->pt_line_pipe_R*pow(p->pt_line_pipe_pa/t824, q->q_66);
+    w->der_pt_line_pipe_p = w->pt_line_pipe_a_q*(p->pt_line_pipe_beta0*(1.0 + t5346)/(1.0 + p->pt_line_pipe_beta0*t5346/(p->pt_line_pipe_gamma*t824))/p->pt_line_pipe_V);  /* models/lib/hydraulics.spool:50 */
+    w->pt_a1r_prv_u = d->pt_a1r_pid_u_cmd;  /* models/lib/clutch.spool:225 */
     w->pt_a1r_prv_F = p->pt_a1r_prv_Kf*(p->pt_a1r_prv_imin + w->pt_a1r_prv_u*q->q_67);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a1r_prv_L = x->pt_a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t915 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-    w->pt_a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t915 : 0.0)*((x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_68) : (d->rel_27 ? (d->rel_28 ? 1.0 - t915 : 0.0)*((x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_68) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t924 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+    w->pt_a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t924 : 0.0)*((x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_68) : (d->rel_27 ? (d->rel_28 ? 1.0 - t924 : 0.0)*((x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_68) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_pt_a1r_prv_v = (w->pt_a1r_prv_F_stop + (w->pt_a1r_prv_F - p->pt_a1r_prv_K*(x->pt_a1r_prv_L + p->pt_a1r_prv_L0) - x->pt_a1r_prv_v*p->pt_a1r_prv_D - w->pt_a1r_p*p->pt_a1r_prv_A))/p->pt_a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5044 = x->pt_a1r_prv_L*q->q_50*q->q_51;
-    w->pt_a1r_tank_q = -(d->rel_29 ? w->pt_a1r_p*(q->q_52*(p->pt_a1r_prv_Cd*(-3.14159265358979*x->pt_a1r_prv_L*q->q_50*(q->pt_a1r_prv_d + t5044))))/sqrt(sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t5280 = x->pt_a1r_prv_L*q->q_50*q->q_51;
+    w->pt_a1r_tank_q = -(d->rel_29 ? w->pt_a1r_p*(q->q_52*(p->pt_a1r_prv_Cd*(-3.14159265358979*x->pt_a1r_prv_L*q->q_50*(q->pt_a1r_prv_d + t5280))))/sqrt(sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a1r_prv_work_q = -w->pt_a1r_tank_q - w->pt_a1r_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_pt_a1r_piston_x = x->pt_a1r_piston_v;  /* models/lib/clutch.spool:58 */
-    w->pt_a1r_piston_Pf = (d->rel_30 ? x->pt_a1r_piston_P + p->pt_a1r_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1040 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
-    const double t1050 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
-    w->pt_a1r_piston_F_drag = (t1040 + p->pt_a1r_piston_c_m + (w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t1040 - p->pt_a1r_piston_c_m)*exp(-(t1050*t1050)))*tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->pt_a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0)*(x->pt_a1r_piston_x*q->q_70) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1021 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
-    w->der_pt_a1r_piston_v = (w->pt_a1r_piston_F_seat + (p->pt_a1r_piston_A*t1021 - p->pt_a1r_piston_K*(x->pt_a1r_piston_x + p->pt_a1r_piston_x0) - x->pt_a1r_piston_v*p->pt_a1r_piston_D - w->pt_a1r_piston_F_drag - w->pt_c1r_F))/p->pt_a1r_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1091 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
-    const double t5150 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t1091, q->q_71);
-    w->der_pt_a1r_piston_P = (-w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A)*(p->pt_a1r_piston_beta0*(1.0 + t5150)/(1.0 + p->pt_a1r_piston_beta0*t5150/(p->pt_a1r_piston_gamma*t1091))/p->pt_a1r_piston_V);  /* models/lib/clutch.spool:70 */
-    w->pt_a123_prv_u = d->pt_a123_pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    w->der_pt_a1r_piston_x = x->pt_a1r_piston_v;  /* models/lib/clutch.spool:76 */
+    w->pt_a1r_piston_Pf = (d->rel_30 ? x->pt_a1r_piston_P + p->pt_a1r_piston_P_c : 0.0);  /* models/lib/clutch.spool:82 */
+    const double t1049 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
+    const double t1059 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
+    w->pt_a1r_piston_F_drag = (t1049 + p->pt_a1r_piston_c_m + (w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t1049 - p->pt_a1r_piston_c_m)*exp(-(t1059*t1059)))*tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);  /* models/lib/clutch.spool:83 */
+    w->pt_a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0)*(x->pt_a1r_piston_x*q->q_70) : 0.0);  /* models/lib/clutch.spool:87 */
+    const double t1030 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
+    w->der_pt_a1r_piston_v = (w->pt_a1r_piston_F_seat + (p->pt_a1r_piston_A*t1030 - p->pt_a1r_piston_K*(x->pt_a1r_piston_x + p->pt_a1r_piston_x0) - x->pt_a1r_piston_v*p->pt_a1r_piston_D - w->pt_a1r_piston_F_drag - w->pt_c1r_F))/p->pt_a1r_piston_M;  /* models/lib/clutch.spool:77 */
+    const double t1100 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
+    const double t5386 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t1100, q->q_71);
+    w->der_pt_a1r_piston_P = (-w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A)*(p->pt_a1r_piston_beta0*(1.0 + t5386)/(1.0 + p->pt_a1r_piston_beta0*t5386/(p->pt_a1r_piston_gamma*t1100))/p->pt_a1r_piston_V);  /* models/lib/clutch.spool:88 */
+    w->pt_a123_prv_u = d->pt_a123_pid_u_cmd;  /* models/lib/clutch.spool:225 */
     w->pt_a123_prv_F = p->pt_a123_prv_Kf*(p->pt_a123_prv_imin + w->pt_a123_prv_u*q->q_73);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a123_prv_L = x->pt_a123_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1288 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-    w->pt_a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t1288 : 0.0)*((x->pt_a123_prv_L - p->pt_a123_prv_L_max)*q->q_74) : (d->rel_35 ? (d->rel_36 ? 1.0 - t1288 : 0.0)*((x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_74) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t1323 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+    w->pt_a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t1323 : 0.0)*((x->pt_a123_prv_L - p->pt_a123_prv_L_max)*q->q_74) : (d->rel_35 ? (d->rel_36 ? 1.0 - t1323 : 0.0)*((x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_74) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_pt_a123_prv_v = (w->pt_a123_prv_F_stop + (w->pt_a123_prv_F - p->pt_a123_prv_K*(x->pt_a123_prv_L + p->pt_a123_prv_L0) - x->pt_a123_prv_v*p->pt_a123_prv_D - w->pt_a123_p*p->pt_a123_prv_A))/p->pt_a123_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5061 = x->pt_a123_prv_L*q->q_54*q->q_55;
-    w->pt_a123_tank_q = -(d->rel_37 ? w->pt_a123_p*(q->q_56*(p->pt_a123_prv_Cd*(-3.14159265358979*x->pt_a123_prv_L*q->q_54*(q->pt_a123_prv_d + t5061))))/sqrt(sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t5297 = x->pt_a123_prv_L*q->q_54*q->q_55;
+    w->pt_a123_tank_q = -(d->rel_37 ? w->pt_a123_p*(q->q_56*(p->pt_a123_prv_Cd*(-3.14159265358979*x->pt_a123_prv_L*q->q_54*(q->pt_a123_prv_d + t5297))))/sqrt(sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a123_prv_work_q = -w->pt_a123_tank_q - w->pt_a123_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_pt_a123_piston_x = x->pt_a123_piston_v;  /* models/lib/clutch.spool:58 */
-    w->pt_a123_piston_Pf = (d->rel_38 ? x->pt_a123_piston_P + p->pt_a123_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1396 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
-    const double t1406 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
-    w->pt_a123_piston_F_drag = (t1396 + p->pt_a123_piston_c_m + (w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t1396 - p->pt_a123_piston_c_m)*exp(-(t1406*t1406)))*tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->pt_a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0)*(x->pt_a123_piston_x*q->q_76) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1377 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
-    w->der_pt_a123_piston_v = (w->pt_a123_piston_F_seat + (p->pt_a123_piston_A*t1377 - p->pt_a123_piston_K*(x->pt_a123_piston_x + p->pt_a123_piston_x0) - x->pt_a123_piston_v*p->pt_a123_piston_D - w->pt_a123_piston_F_drag - w->pt_c123_F))/p->pt_a123_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1447 = x->pt_a123_piston_P + p->pt_a123_piston_pa;
-    const double t5192 = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t1447, q->q_77);
-    w->der_pt_a123_piston_P = (-w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A)*(p->pt_a123_piston_beta0*(1.0 + t5192)/(1.0 + p->pt_a123_piston_beta0*t5192/(p->pt_a123_piston_gamma*t1447))/p->pt_a123_piston_V);  /* models/lib/clutch.spool:70 */
-    w->pt_a34_prv_u = d->pt_a34_pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    w->der_pt_a123_piston_x = x->pt_a123_piston_v;  /* models/lib/clutch.spool:76 */
+    w->pt_a123_piston_Pf = (d->rel_38 ? x->pt_a123_piston_P + p->pt_a123_piston_P_c : 0.0);  /* models/lib/clutch.spool:82 */
+    const double t1431 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
+    const double t1441 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
+    w->pt_a123_piston_F_drag = (t1431 + p->pt_a123_piston_c_m + (w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t1431 - p->pt_a123_piston_c_m)*exp(-(t1441*t1441)))*tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);  /* models/lib/clutch.spool:83 */
+    w->pt_a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0)*(x->pt_a123_piston_x*q->q_76) : 0.0);  /* models/lib/clutch.spool:87 */
+    const double t1412 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
+    w->der_pt_a123_piston_v = (w->pt_a123_piston_F_seat + (p->pt_a123_piston_A*t1412 - p->pt_a123_piston_K*(x->pt_a123_piston_x + p->pt_a123_piston_x0) - x->pt_a123_piston_v*p->pt_a123_piston_D - w->pt_a123_piston_F_drag - w->pt_c123_F))/p->pt_a123_piston_M;  /* models/lib/clutch.spool:77 */
+    const double t1482 = x->pt_a123_piston_P + p->pt_a123_piston_pa;
+    const double t5428 = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t1482, q->q_77);
+    w->der_pt_a123_piston_P = (-w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A)*(p->pt_a123_piston_beta0*(1.0 + t5428)/(1.0 + p->pt_a123_piston_beta0*t5428/(p->pt_a123_piston_gamma*t1482))/p->pt_a123_piston_V);  /* models/lib/clutch.spool:88 */
+    w->pt_a34_prv_u = d->pt_a34_pid_u_cmd;  /* models/lib/clutch.spool:225 */
     w->pt_a34_prv_F = p->pt_a34_prv_Kf*(p->pt_a34_prv_imin + w->pt_a34_prv_u*q->q_79);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a34_prv_L = x->pt_a34_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1634 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-    w->pt_a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t1634 : 0.0)*((x->pt_a34_prv_L - p->pt_a34_prv_L_max)*q->q_80) : (d->rel_43 ? (d->rel_44 ? 1.0 - t1634 : 0.0)*((x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_80) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t1693 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+    w->pt_a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t1693 : 0.0)*((x->pt_a34_prv_L - p->pt_a34_prv_L_max)*q->q_80) : (d->rel_43 ? (d->rel_44 ? 1.0 - t1693 : 0.0)*((x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_80) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_pt_a34_prv_v = (w->pt_a34_prv_F_stop + (w->pt_a34_prv_F - p->pt_a34_prv_K*(x->pt_a34_prv_L + p->pt_a34_prv_L0) - x->pt_a34_prv_v*p->pt_a34_prv_D - w->pt_a34_p*p->pt_a34_prv_A))/p->pt_a34_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5078 = x->pt_a34_prv_L*q->q_58*q->q_59;
-    w->pt_a34_tank_q = -(d->rel_45 ? w->pt_a34_p*(q->q_60*(p->pt_a34_prv_Cd*(-3.14159265358979*x->pt_a34_prv_L*q->q_58*(q->pt_a34_prv_d + t5078))))/sqrt(sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t5314 = x->pt_a34_prv_L*q->q_58*q->q_59;
+    w->pt_a34_tank_q = -(d->rel_45 ? w->pt_a34_p*(q->q_60*(p->pt_a34_prv_Cd*(-3.14159265358979*x->pt_a34_prv_L*q->q_58*(q->pt_a34_prv_d + t5314))))/sqrt(sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a34_prv_work_q = -w->pt_a34_tank_q - w->pt_a34_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_pt_a34_piston_x = x->pt_a34_piston_v;  /* models/lib/clutch.spool:58 */
-    w->pt_a34_piston_Pf = (d->rel_46 ? x->pt_a34_piston_P + p->pt_a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1742 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
-    const double t1752 = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
-    w->pt_a34_piston_F_drag = (t1742 + p->pt_a34_piston_c_m + (w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t1742 - p->pt_a34_piston_c_m)*exp(-(t1752*t1752)))*tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->pt_a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0)*(x->pt_a34_piston_x*q->q_82) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1723 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
-    w->der_pt_a34_piston_v = (w->pt_a34_piston_F_seat + (p->pt_a34_piston_A*t1723 - p->pt_a34_piston_K*(x->pt_a34_piston_x + p->pt_a34_piston_x0) - x->pt_a34_piston_v*p->pt_a34_piston_D - w->pt_a34_piston_F_drag - w->pt_c34_F))/p->pt_a34_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1793 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
-    const double t5234 = p->pt_a34_piston_R*pow(p->pt_a34_piston_pa/t1793, q->q_83);
-    w->der_pt_a34_piston_P = (-w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A)*(p->pt_a34_piston_beta0*(1.0 + t5234)/(1.0 + p->pt_a34_piston_beta0*t5234/(p->pt_a34_piston_gamma*t1793))/p->pt_a34_piston_V);  /* models/lib/clutch.spool:70 */
-    w->pt_a24_prv_u = d->pt_a24_pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    w->der_pt_a34_piston_x = x->pt_a34_piston_v;  /* models/lib/clutch.spool:76 */
+    w->pt_a34_piston_Pf = (d->rel_46 ? x->pt_a34_piston_P + p->pt_a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:82 */
+    const double t1801 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
+    const double t1811 = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
+    w->pt_a34_piston_F_drag = (t1801 + p->pt_a34_piston_c_m + (w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t1801 - p->pt_a34_piston_c_m)*exp(-(t1811*t1811)))*tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);  /* models/lib/clutch.spool:83 */
+    w->pt_a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0)*(x->pt_a34_piston_x*q->q_82) : 0.0);  /* models/lib/clutch.spool:87 */
+    const double t1782 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
+    w->der_pt_a34_piston_v = (w->pt_a34_piston_F_seat + (p->pt_a34_piston_A*t1782 - p->pt_a34_piston_K*(x->pt_a34_piston_x + p->pt_a34_piston_x0) - x->pt_a34_piston_v*p->pt_a34_piston_D - w->pt_a34_piston_F_drag - w->pt_c34_F))/p->pt_a34_piston_M;  /* models/lib/clutch.spool:77 */
+    const double t1852 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
+    const double t5470 = p->pt_a34_piston_R*pow(p->pt_a34_piston_pa/t1852, q->q_83);
+    w->der_pt_a34_piston_P = (-w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A)*(p->pt_a34_piston_beta0*(1.0 + t5470)/(1.0 + p->pt_a34_piston_beta0*t5470/(p->pt_a34_piston_gamma*t1852))/p->pt_a34_piston_V);  /* models/lib/clutch.spool:88 */
+    w->pt_a24_prv_u = d->pt_a24_pid_u_cmd;  /* models/lib/clutch.spool:225 */
     w->pt_a24_prv_F = p->pt_a24_prv_Kf*(p->pt_a24_prv_imin + w->pt_a24_prv_u*q->q_85);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a24_prv_L = x->pt_a24_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1979 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-    w->pt_a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t1979 : 0.0)*((x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_86) : (d->rel_51 ? (d->rel_52 ? 1.0 - t1979 : 0.0)*((x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_86) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t2062 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+    w->pt_a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t2062 : 0.0)*((x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_86) : (d->rel_51 ? (d->rel_52 ? 1.0 - t2062 : 0.0)*((x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_86) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_pt_a24_prv_v = (w->pt_a24_prv_F_stop + (w->pt_a24_prv_F - p->pt_a24_prv_K*(x->pt_a24_prv_L + p->pt_a24_prv_L0) - x->pt_a24_prv_v*p->pt_a24_prv_D - w->pt_a24_p*p->pt_a24_prv_A))/p->pt_a24_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t5095 = x->pt_a24_prv_L*q->q_62*q->q_63;
-    w->pt_a24_tank_q = -(d->rel_53 ? w->pt_a24_p*(q->q_64*(p->pt_a24_prv_Cd*(-3.14159265358979*x->pt_a24_prv_L*q->q_62*(q->pt_a24_prv_d + t5095))))/sqrt(sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t5331 = x->pt_a24_prv_L*q->q_62*q->q_63;
+    w->pt_a24_tank_q = -(d->rel_53 ? w->pt_a24_p*(q->q_64*(p->pt_a24_prv_Cd*(-3.14159265358979*x->pt_a24_prv_L*q->q_62*(q->pt_a24_prv_d + t5331))))/sqrt(sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a24_prv_work_q = -w->pt_a24_tank_q - w->pt_a24_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_pt_a24_piston_x = x->pt_a24_piston_v;  /* models/lib/clutch.spool:58 */
-    w->pt_a24_piston_Pf = (d->rel_54 ? x->pt_a24_piston_P + p->pt_a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t2087 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
-    const double t2097 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
-    w->pt_a24_piston_F_drag = (t2087 + p->pt_a24_piston_c_m + (w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t2087 - p->pt_a24_piston_c_m)*exp(-(t2097*t2097)))*tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->pt_a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0)*(x->pt_a24_piston_x*q->q_88) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t2068 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
-    w->der_pt_a24_piston_v = (w->pt_a24_piston_F_seat + (p->pt_a24_piston_A*t2068 - p->pt_a24_piston_K*(x->pt_a24_piston_x + p->pt_a24_piston_x0) - x->pt_a24_piston_v*p->pt_a24_piston_D - w->pt_a24_piston_F_drag - w->pt_c24_F))/p->pt_a24_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t2138 = x->pt_a24_piston_P + p->pt_a24_piston_pa;
-    const double t5276 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t2138, q->q_89);
-    w->der_pt_a24_piston_P = (-w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A)*(p->pt_a24_piston_beta0*(1.0 + t5276)/(1.0 + p->pt_a24_piston_beta0*t5276/(p->pt_a24_piston_gamma*t2138))/p->pt_a24_piston_V);  /* models/lib/clutch.spool:70 */
+    w->der_pt_a24_piston_x = x->pt_a24_piston_v;  /* models/lib/clutch.spool:76 */
+    w->pt_a24_piston_Pf = (d->rel_54 ? x->pt_a24_piston_P + p->pt_a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:82 */
+    const double t2170 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
+    const double t2180 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
+    w->pt_a24_piston_F_drag = (t2170 + p->pt_a24_piston_c_m + (w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t2170 - p->pt_a24_piston_c_m)*exp(-(t2180*t2180)))*tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);  /* models/lib/clutch.spool:83 */
+    w->pt_a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0)*(x->pt_a24_piston_x*q->q_88) : 0.0);  /* models/lib/clutch.spool:87 */
+    const double t2151 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
+    w->der_pt_a24_piston_v = (w->pt_a24_piston_F_seat + (p->pt_a24_piston_A*t2151 - p->pt_a24_piston_K*(x->pt_a24_piston_x + p->pt_a24_piston_x0) - x->pt_a24_piston_v*p->pt_a24_piston_D - w->pt_a24_piston_F_drag - w->pt_c24_F))/p->pt_a24_piston_M;  /* models/lib/clutch.spool:77 */
+    const double t2221 = x->pt_a24_piston_P + p->pt_a24_piston_pa;
+    const double t5512 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t2221, q->q_89);
+    w->der_pt_a24_piston_P = (-w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A)*(p->pt_a24_piston_beta0*(1.0 + t5512)/(1.0 + p->pt_a24_piston_beta0*t5512/(p->pt_a24_piston_gamma*t2221))/p->pt_a24_piston_V);  /* models/lib/clutch.spool:88 */
 }
 
 static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
@@ -1232,32 +1244,32 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     AT4FTP75_solve_core(t, x, d, wk, u, p, q, w);
     w->pt_v_ref = AT4FTP75_lin1(AT4FTP75_t0_x, AT4FTP75_t0_z, 1878, t);  /* models/at4_ftp75.spool:8 */
-    w->pt_v_vehicle = w->pt_veh_v;  /* models/at4.spool:120 */
-    w->pt_w_engine = x->pt_eng_w;  /* models/at4.spool:123 */
-    w->pt_w_turbine = x->pt_turbine_w;  /* models/at4.spool:124 */
-    w->pt_w_output = w->pt_out_w;  /* models/at4.spool:125 */
+    w->pt_v_vehicle = w->pt_veh_v;  /* models/at4.spool:124 */
+    w->pt_w_engine = x->pt_eng_w;  /* models/at4.spool:127 */
+    w->pt_w_turbine = x->pt_turbine_w;  /* models/at4.spool:128 */
+    w->pt_w_output = w->pt_out_w;  /* models/at4.spool:129 */
     w->pt_ring1_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->pt_housing_flange_w = 0.0;  /* models/lib/driveline.spool:49 */
     w->der_pt_housing_flange_w = 0.0;  /* models/lib/driveline.spool:49 */
     w->pt_sun2_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->pt_sun1_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
-    const double t3354 = p->pt_p2_S*w->pt_p2_ring_tau/p->pt_p2_R;
-    const double t679 = ((double)(d->pt_c24_locked > 0.5));
-    const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-    const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-    const double t4654 = (t679 ? w->pt_c24_s : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36)))));
-    w->pt_sun2_a_tau = -(t3354 + t4654);  /* models/at4.spool:81 */
-    const double t4996 = -(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28;
-    w->pt_fd_b_tau = t4996;  /* models/lib/powertrain.spool:111 */
+    const double t3590 = p->pt_p2_S*w->pt_p2_ring_tau/p->pt_p2_R;
+    const double t687 = ((double)(d->pt_c24_locked > 0.5));
+    const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
+    const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+    const double t4890 = (t687 ? w->pt_c24_s : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36)))));
+    w->pt_sun2_a_tau = -(t3590 + t4890);  /* models/at4.spool:81 */
+    const double t5232 = -(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28;
+    w->pt_fd_b_tau = t5232;  /* models/lib/powertrain.spool:111 */
     w->pt_out_b_tau = w->pt_fd_b_tau/p->pt_fd_r;  /* models/lib/driveline.spool:30 */
-    const double t3359 = w->pt_p2_ring_tau + t3354;
-    w->pt_p2_carrier_tau = -t3359;  /* models/lib/driveline.spool:43 */
-    w->pt_p2_sun_tau = t3354;  /* models/lib/driveline.spool:42 */
-    const double t3343 = p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R;
-    w->pt_p1_carrier_tau = -(w->pt_p1_ring_tau + t3343);  /* models/lib/driveline.spool:43 */
-    w->pt_p1_sun_tau = t3343;  /* models/lib/driveline.spool:42 */
-    const double t3310 = p->pt_out_J*w->der_pt_out_a_w;
-    w->pt_out_a_tau = t3310 - w->pt_out_b_tau;  /* models/lib/driveline.spool:21 */
+    const double t3595 = w->pt_p2_ring_tau + t3590;
+    w->pt_p2_carrier_tau = -t3595;  /* models/lib/driveline.spool:43 */
+    w->pt_p2_sun_tau = t3590;  /* models/lib/driveline.spool:42 */
+    const double t3579 = p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R;
+    w->pt_p1_carrier_tau = -(w->pt_p1_ring_tau + t3579);  /* models/lib/driveline.spool:43 */
+    w->pt_p1_sun_tau = t3579;  /* models/lib/driveline.spool:42 */
+    const double t3546 = p->pt_out_J*w->der_pt_out_a_w;
+    w->pt_out_a_tau = t3546 - w->pt_out_b_tau;  /* models/lib/driveline.spool:21 */
     w->der_pt_sun2_w = w->pt_sun2_a_tau/p->pt_sun2_J;  /* models/lib/driveline.spool:21 */
     w->der_pt_c24_w_rel = w->der_pt_sun2_w;  /* models/lib/clutch_wet.spool:47 */
     w->der_pt_c34_w_rel = w->der_pt_turbine_w - w->der_pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
@@ -1269,17 +1281,17 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->der_pt_sun1_a_w = w->der_pt_sun1_w;  /* models/lib/driveline.spool:19 */
     w->der_pt_out_w = w->der_pt_out_a_w;  /* models/lib/driveline.spool:19 */
     w->pt_ring1_a_tau = p->pt_ring1_J*w->der_pt_ring1_w;  /* models/lib/driveline.spool:21 */
-    w->pt_T_in = w->pt_c123_a_tau + w->pt_c34_a_tau;  /* models/at4.spool:130 */
-    w->pt_lk_C1R = d->pt_c1r_locked;  /* models/at4.spool:135 */
-    w->pt_lk_C123 = d->pt_c123_locked;  /* models/at4.spool:136 */
-    w->pt_lk_C34 = d->pt_c34_locked;  /* models/at4.spool:137 */
-    w->pt_lk_C24 = d->pt_c24_locked;  /* models/at4.spool:138 */
-    w->pt_W_engine = x->pt_W_eng;  /* models/at4.spool:147 */
-    w->pt_W_clutch = x->pt_W_cl;  /* models/at4.spool:148 */
-    w->pt_W_converter = x->pt_W_tc;  /* models/at4.spool:149 */
-    w->pt_W_road = x->pt_W_rd;  /* models/at4.spool:150 */
+    w->pt_T_in = w->pt_c123_a_tau + w->pt_c34_a_tau;  /* models/at4.spool:134 */
+    w->pt_lk_C1R = d->pt_c1r_locked;  /* models/at4.spool:139 */
+    w->pt_lk_C123 = d->pt_c123_locked;  /* models/at4.spool:140 */
+    w->pt_lk_C34 = d->pt_c34_locked;  /* models/at4.spool:141 */
+    w->pt_lk_C24 = d->pt_c24_locked;  /* models/at4.spool:142 */
+    w->pt_W_engine = x->pt_W_eng;  /* models/at4.spool:151 */
+    w->pt_W_clutch = x->pt_W_cl;  /* models/at4.spool:152 */
+    w->pt_W_converter = x->pt_W_tc;  /* models/at4.spool:153 */
+    w->pt_W_road = x->pt_W_rd;  /* models/at4.spool:154 */
     w->pt_sun2_w = w->pt_sun2_a_w;  /* models/lib/driveline.spool:19 */
-    w->pt_E_kin = (p->pt_eng_J*(x->pt_eng_w*x->pt_eng_w) + p->pt_turbine_J*(x->pt_turbine_w*x->pt_turbine_w) + p->pt_sun1_J*(x->pt_sun1_w*x->pt_sun1_w) + p->pt_ring1_J*(x->pt_ring1_w*x->pt_ring1_w) + p->pt_sun2_J*(w->pt_sun2_w*w->pt_sun2_w) + p->pt_out_J*(w->pt_out_w*w->pt_out_w) + p->pt_veh_M*(w->pt_veh_v*w->pt_veh_v))/2.0;  /* models/at4.spool:151 */
+    w->pt_E_kin = (p->pt_eng_J*(x->pt_eng_w*x->pt_eng_w) + p->pt_turbine_J*(x->pt_turbine_w*x->pt_turbine_w) + p->pt_sun1_J*(x->pt_sun1_w*x->pt_sun1_w) + p->pt_ring1_J*(x->pt_ring1_w*x->pt_ring1_w) + p->pt_sun2_J*(w->pt_sun2_w*w->pt_sun2_w) + p->pt_out_J*(w->pt_out_w*w->pt_out_w) + p->pt_veh_M*(w->pt_veh_v*w->pt_veh_v))/2.0;  /* models/at4.spool:155 */
     w->pt_drv_v = w->pt_veh_v;  /* models/at4.spool:87 */
     w->pt_sch_v = w->pt_veh_v;  /* models/at4.spool:90 */
     w->pt_a1r_w_drum = 0.0;  /* models/at4.spool:94 */
@@ -1291,37 +1303,41 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->pt_sun1_b_w = x->pt_sun1_w;  /* models/lib/driveline.spool:20 */
     w->pt_ring1_b_w = x->pt_ring1_w;  /* models/lib/driveline.spool:20 */
     w->pt_sun2_b_w = w->pt_sun2_w;  /* models/lib/driveline.spool:20 */
-    w->pt_line_p = x->pt_line_pipe_p;  /* models/lib/clutch_actuator.spool:96 */
+    w->pt_line_p = x->pt_line_pipe_p;  /* models/lib/clutch_actuator.spool:97 */
     w->pt_line_pump_inlet_p = 0.0;  /* models/lib/hydraulics.spool:22 */
-    const double t800 = w->pt_line_pump_Q_t - w->pt_line_pump_Q_lk;
-    w->pt_line_pump_inlet_q = t800;  /* models/lib/hydraulics.spool:98 */
+    const double t808 = w->pt_line_pump_Q_t - w->pt_line_pump_Q_lk;
+    w->pt_line_pump_inlet_q = t808;  /* models/lib/hydraulics.spool:98 */
     w->pt_a1r_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a24_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
-    const double t1064 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t1066 = t1064/p->pt_a1r_piston_dx_ref;
-    const double t1070 = (d->rel_5 ? p->pt_a1r_piston_k_pack*t1064*(1.0 + (t1066*t1066)) : 0.0);
-    w->pt_a1r_piston_T = t1070*q->q_72;  /* models/lib/clutch.spool:71 */
-    const double t1420 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t1422 = t1420/p->pt_a123_piston_dx_ref;
-    const double t1426 = (d->rel_0 ? p->pt_a123_piston_k_pack*t1420*(1.0 + (t1422*t1422)) : 0.0);
-    w->pt_a123_piston_T = t1426*q->q_78;  /* models/lib/clutch.spool:71 */
-    const double t1766 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t1768 = t1766/p->pt_a34_piston_dx_ref;
-    const double t1772 = (d->rel_7 ? p->pt_a34_piston_k_pack*t1766*(1.0 + (t1768*t1768)) : 0.0);
-    w->pt_a34_piston_T = t1772*q->q_84;  /* models/lib/clutch.spool:71 */
-    const double t2111 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t2113 = t2111/p->pt_a24_piston_dx_ref;
-    const double t2117 = (d->rel_3 ? p->pt_a24_piston_k_pack*t2111*(1.0 + (t2113*t2113)) : 0.0);
-    w->pt_a24_piston_T = t2117*q->q_90;  /* models/lib/clutch.spool:71 */
-    w->pt_a1r_p_ref = d->pt_ctl_r1;  /* models/lib/shift.spool:226 */
-    w->pt_a123_p_ref = d->pt_ctl_r2;  /* models/lib/shift.spool:227 */
-    w->pt_a34_p_ref = d->pt_ctl_r3;  /* models/lib/shift.spool:228 */
-    w->pt_a24_p_ref = d->pt_ctl_r4;  /* models/lib/shift.spool:229 */
-    w->pt_ctl_gear = d->pt_ctl_g_cur;  /* models/lib/shift.spool:230 */
-    w->pt_ctl_phase = d->pt_ctl_ph;  /* models/lib/shift.spool:231 */
+    const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t1075 = t1073/p->pt_a1r_piston_dx_ref;
+    const double t1079 = (d->rel_5 ? p->pt_a1r_piston_k_pack*t1073*(1.0 + (t1075*t1075)) : 0.0);
+    w->pt_a1r_piston_T = t1079*q->q_72;  /* models/lib/clutch.spool:89 */
+    const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t1457 = t1455/p->pt_a123_piston_dx_ref;
+    const double t1461 = (d->rel_0 ? p->pt_a123_piston_k_pack*t1455*(1.0 + (t1457*t1457)) : 0.0);
+    w->pt_a123_piston_T = t1461*q->q_78;  /* models/lib/clutch.spool:89 */
+    const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t1827 = t1825/p->pt_a34_piston_dx_ref;
+    const double t1831 = (d->rel_7 ? p->pt_a34_piston_k_pack*t1825*(1.0 + (t1827*t1827)) : 0.0);
+    w->pt_a34_piston_T = t1831*q->q_84;  /* models/lib/clutch.spool:89 */
+    const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t2196 = t2194/p->pt_a24_piston_dx_ref;
+    const double t2200 = (d->rel_3 ? p->pt_a24_piston_k_pack*t2194*(1.0 + (t2196*t2196)) : 0.0);
+    w->pt_a24_piston_T = t2200*q->q_90;  /* models/lib/clutch.spool:89 */
+    w->pt_a1r_p_ref = d->pt_ctl_r1;  /* models/lib/shift.spool:253 */
+    w->pt_a123_p_ref = d->pt_ctl_r2;  /* models/lib/shift.spool:254 */
+    w->pt_a34_p_ref = d->pt_ctl_r3;  /* models/lib/shift.spool:255 */
+    w->pt_a24_p_ref = d->pt_ctl_r4;  /* models/lib/shift.spool:256 */
+    w->pt_ctl_gear = d->pt_ctl_g_cur;  /* models/lib/shift.spool:257 */
+    w->pt_ctl_phase = d->pt_ctl_ph;  /* models/lib/shift.spool:258 */
+    w->pt_a1r_row = d->pt_ctl_q1;  /* models/lib/shift.spool:259 */
+    w->pt_a123_row = d->pt_ctl_q2;  /* models/lib/shift.spool:260 */
+    w->pt_a34_row = d->pt_ctl_q3;  /* models/lib/shift.spool:261 */
+    w->pt_a24_row = d->pt_ctl_q4;  /* models/lib/shift.spool:262 */
     w->pt_housing_flange_tau = -(-w->pt_c1r_a_tau - w->pt_c24_a_tau);  /* models/at4.spool:82 */
     w->pt_line_tank_q = -(w->pt_a24_tank_q + (w->pt_a34_tank_q + (w->pt_a1r_tank_q + w->pt_a123_tank_q)));  /* models/at4.spool:93 */
-    w->pt_line_sump_a_q = -(w->pt_line_pump_inlet_q - w->pt_line_relief_a_q - w->pt_line_tank_q);  /* models/lib/clutch_actuator.spool:94 */
+    w->pt_line_sump_a_q = -(w->pt_line_pump_inlet_q - w->pt_line_relief_a_q - w->pt_line_tank_q);  /* models/lib/clutch_actuator.spool:95 */
 }
 
 static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
@@ -1330,464 +1346,464 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
     int changed = 0;
     double c;
     (void)t; (void)x; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t1419 = ((double)(x->pt_a123_piston_x > p->pt_a123_piston_x_fill));
-    c = t1419;
+    const double t1454 = ((double)(x->pt_a123_piston_x > p->pt_a123_piston_x_fill));
+    c = t1454;
     if (d->rel_0 != c) {
         d->rel_0 = c;
         changed = 1;
         if (flip)
             flip[31] = 1;
     }
-    const double t3182 = ((double)(1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack > 0.0));
-    c = t3182;
+    const double t3418 = ((double)(1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack > 0.0));
+    c = t3418;
     if (d->rel_1 != c) {
         d->rel_1 = c;
         changed = 1;
         if (flip)
             flip[32] = 1;
     }
-    const double t3095 = ((double)(w->pt_veh_v < 0.0));
-    c = t3095;
+    const double t3331 = ((double)(w->pt_veh_v < 0.0));
+    c = t3331;
     if (d->rel_2 != c) {
         d->rel_2 = c;
         changed = 1;
         if (flip)
             flip[33] = 1;
     }
-    const double t2110 = ((double)(x->pt_a24_piston_x > p->pt_a24_piston_x_fill));
-    c = t2110;
+    const double t2193 = ((double)(x->pt_a24_piston_x > p->pt_a24_piston_x_fill));
+    c = t2193;
     if (d->rel_3 != c) {
         d->rel_3 = c;
         changed = 1;
         if (flip)
             flip[34] = 1;
     }
-    const double t3216 = ((double)(1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack > 0.0));
-    c = t3216;
+    const double t3452 = ((double)(1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack > 0.0));
+    c = t3452;
     if (d->rel_4 != c) {
         d->rel_4 = c;
         changed = 1;
         if (flip)
             flip[35] = 1;
     }
-    const double t1063 = ((double)(x->pt_a1r_piston_x > p->pt_a1r_piston_x_fill));
-    c = t1063;
+    const double t1072 = ((double)(x->pt_a1r_piston_x > p->pt_a1r_piston_x_fill));
+    c = t1072;
     if (d->rel_5 != c) {
         d->rel_5 = c;
         changed = 1;
         if (flip)
             flip[36] = 1;
     }
-    const double t3165 = ((double)(1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack > 0.0));
-    c = t3165;
+    const double t3401 = ((double)(1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack > 0.0));
+    c = t3401;
     if (d->rel_6 != c) {
         d->rel_6 = c;
         changed = 1;
         if (flip)
             flip[37] = 1;
     }
-    const double t1765 = ((double)(x->pt_a34_piston_x > p->pt_a34_piston_x_fill));
-    c = t1765;
+    const double t1824 = ((double)(x->pt_a34_piston_x > p->pt_a34_piston_x_fill));
+    c = t1824;
     if (d->rel_7 != c) {
         d->rel_7 = c;
         changed = 1;
         if (flip)
             flip[38] = 1;
     }
-    const double t3199 = ((double)(1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack > 0.0));
-    c = t3199;
+    const double t3435 = ((double)(1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack > 0.0));
+    c = t3435;
     if (d->rel_8 != c) {
         d->rel_8 = c;
         changed = 1;
         if (flip)
             flip[39] = 1;
     }
-    const double t3091 = ((double)(w->pt_eng_flange_w > p->pt_tc_w_min));
-    c = t3091;
+    const double t3327 = ((double)(w->pt_eng_flange_w > p->pt_tc_w_min));
+    c = t3327;
     if (d->rel_9 != c) {
         d->rel_9 = c;
         changed = 1;
         if (flip)
             flip[40] = 1;
     }
-    const double t4638 = ((double)(w->pt_tc_sr <= q->q_33));
-    c = t4638;
+    const double t4874 = ((double)(w->pt_tc_sr <= q->q_33));
+    c = t4874;
     if (d->rel_10 != c) {
         d->rel_10 = c;
         changed = 1;
         if (flip)
             flip[41] = 1;
     }
-    const double t4640 = ((double)(w->pt_tc_sr >= q->q_34));
-    c = t4640;
+    const double t4876 = ((double)(w->pt_tc_sr >= q->q_34));
+    c = t4876;
     if (d->rel_11 != c) {
         d->rel_11 = c;
         changed = 1;
         if (flip)
             flip[42] = 1;
     }
-    const double t3141 = ((double)(w->pt_c24_F > 0.0));
-    c = t3141;
+    const double t3377 = ((double)(w->pt_c24_F > 0.0));
+    c = t3377;
     if (d->rel_12 != c) {
         d->rel_12 = c;
         changed = 1;
         if (flip)
             flip[43] = 1;
     }
-    const double t725 = ((double)(w->pt_c24_w_rel < 0.0));
-    c = t725;
+    const double t733 = ((double)(w->pt_c24_w_rel < 0.0));
+    c = t733;
     if (d->rel_13 != c) {
         d->rel_13 = c;
         changed = 1;
         if (flip)
             flip[44] = 1;
     }
-    const double t3099 = ((double)(w->pt_c1r_F > 0.0));
-    c = t3099;
+    const double t3335 = ((double)(w->pt_c1r_F > 0.0));
+    c = t3335;
     if (d->rel_14 != c) {
         d->rel_14 = c;
         changed = 1;
         if (flip)
             flip[45] = 1;
     }
-    const double t499 = ((double)(w->pt_c1r_w_rel < 0.0));
-    c = t499;
+    const double t507 = ((double)(w->pt_c1r_w_rel < 0.0));
+    c = t507;
     if (d->rel_15 != c) {
         d->rel_15 = c;
         changed = 1;
         if (flip)
             flip[46] = 1;
     }
-    const double t3127 = ((double)(w->pt_c34_F > 0.0));
-    c = t3127;
+    const double t3363 = ((double)(w->pt_c34_F > 0.0));
+    c = t3363;
     if (d->rel_16 != c) {
         d->rel_16 = c;
         changed = 1;
         if (flip)
             flip[47] = 1;
     }
-    const double t650 = ((double)(w->pt_c34_w_rel < 0.0));
-    c = t650;
+    const double t658 = ((double)(w->pt_c34_w_rel < 0.0));
+    c = t658;
     if (d->rel_17 != c) {
         d->rel_17 = c;
         changed = 1;
         if (flip)
             flip[48] = 1;
     }
-    const double t3113 = ((double)(w->pt_c123_F > 0.0));
-    c = t3113;
+    const double t3349 = ((double)(w->pt_c123_F > 0.0));
+    c = t3349;
     if (d->rel_18 != c) {
         d->rel_18 = c;
         changed = 1;
         if (flip)
             flip[49] = 1;
     }
-    const double t574 = ((double)(w->pt_c123_w_rel < 0.0));
-    c = t574;
+    const double t582 = ((double)(w->pt_c123_w_rel < 0.0));
+    c = t582;
     if (d->rel_19 != c) {
         d->rel_19 = c;
         changed = 1;
         if (flip)
             flip[50] = 1;
     }
-    const double t4337 = ((double)(w->pt_line_pump_out_p > q->pt_line_relief_p_crack));
-    c = t4337;
+    const double t4573 = ((double)(w->pt_line_pump_out_p > q->pt_line_relief_p_crack));
+    c = t4573;
     if (d->rel_20 != c) {
         d->rel_20 = c;
         changed = 1;
         if (flip)
             flip[51] = 1;
     }
-    const double t929 = ((double)(x->pt_a1r_prv_L > 0.0));
-    c = t929;
+    const double t938 = ((double)(x->pt_a1r_prv_L > 0.0));
+    c = t938;
     if (d->rel_21 != c) {
         d->rel_21 = c;
         changed = 1;
         if (flip)
             flip[52] = 1;
     }
-    const double t1302 = ((double)(x->pt_a123_prv_L > 0.0));
-    c = t1302;
+    const double t1337 = ((double)(x->pt_a123_prv_L > 0.0));
+    c = t1337;
     if (d->rel_22 != c) {
         d->rel_22 = c;
         changed = 1;
         if (flip)
             flip[53] = 1;
     }
-    const double t1648 = ((double)(x->pt_a34_prv_L > 0.0));
-    c = t1648;
+    const double t1707 = ((double)(x->pt_a34_prv_L > 0.0));
+    c = t1707;
     if (d->rel_23 != c) {
         d->rel_23 = c;
         changed = 1;
         if (flip)
             flip[54] = 1;
     }
-    const double t1993 = ((double)(x->pt_a24_prv_L > 0.0));
-    c = t1993;
+    const double t2076 = ((double)(x->pt_a24_prv_L > 0.0));
+    c = t2076;
     if (d->rel_24 != c) {
         d->rel_24 = c;
         changed = 1;
         if (flip)
             flip[55] = 1;
     }
-    const double t909 = ((double)(x->pt_a1r_prv_L > p->pt_a1r_prv_L_max));
-    c = t909;
+    const double t918 = ((double)(x->pt_a1r_prv_L > p->pt_a1r_prv_L_max));
+    c = t918;
     if (d->rel_25 != c) {
         d->rel_25 = c;
         changed = 1;
         if (flip)
             flip[56] = 1;
     }
-    const double t915 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-    const double t3155 = ((double)(1.0 + t915 > 0.0));
-    c = t3155;
+    const double t924 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+    const double t3391 = ((double)(1.0 + t924 > 0.0));
+    c = t3391;
     if (d->rel_26 != c) {
         d->rel_26 = c;
         changed = 1;
         if (flip)
             flip[57] = 1;
     }
-    const double t5127 = ((double)(x->pt_a1r_prv_L < q->q_69));
-    c = t5127;
+    const double t5363 = ((double)(x->pt_a1r_prv_L < q->q_69));
+    c = t5363;
     if (d->rel_27 != c) {
         d->rel_27 = c;
         changed = 1;
         if (flip)
             flip[58] = 1;
     }
-    const double t3158 = ((double)(1.0 - t915 > 0.0));
-    c = t3158;
+    const double t3394 = ((double)(1.0 - t924 > 0.0));
+    c = t3394;
     if (d->rel_28 != c) {
         d->rel_28 = c;
         changed = 1;
         if (flip)
             flip[59] = 1;
     }
-    const double t959 = ((double)(x->pt_a1r_prv_L < 0.0));
-    c = t959;
+    const double t968 = ((double)(x->pt_a1r_prv_L < 0.0));
+    c = t968;
     if (d->rel_29 != c) {
         d->rel_29 = c;
         changed = 1;
         if (flip)
             flip[60] = 1;
     }
-    const double t1021 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
-    const double t3163 = ((double)(t1021 > 0.0));
-    c = t3163;
+    const double t1030 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
+    const double t3399 = ((double)(t1030 > 0.0));
+    c = t3399;
     if (d->rel_30 != c) {
         d->rel_30 = c;
         changed = 1;
         if (flip)
             flip[61] = 1;
     }
-    const double t1076 = ((double)(x->pt_a1r_piston_x < 0.0));
-    c = t1076;
+    const double t1085 = ((double)(x->pt_a1r_piston_x < 0.0));
+    c = t1085;
     if (d->rel_31 != c) {
         d->rel_31 = c;
         changed = 1;
         if (flip)
             flip[62] = 1;
     }
-    const double t3168 = ((double)(1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat > 0.0));
-    c = t3168;
+    const double t3404 = ((double)(1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat > 0.0));
+    c = t3404;
     if (d->rel_32 != c) {
         d->rel_32 = c;
         changed = 1;
         if (flip)
             flip[63] = 1;
     }
-    const double t1282 = ((double)(x->pt_a123_prv_L > p->pt_a123_prv_L_max));
-    c = t1282;
+    const double t1317 = ((double)(x->pt_a123_prv_L > p->pt_a123_prv_L_max));
+    c = t1317;
     if (d->rel_33 != c) {
         d->rel_33 = c;
         changed = 1;
         if (flip)
             flip[64] = 1;
     }
-    const double t1288 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-    const double t3172 = ((double)(1.0 + t1288 > 0.0));
-    c = t3172;
+    const double t1323 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+    const double t3408 = ((double)(1.0 + t1323 > 0.0));
+    c = t3408;
     if (d->rel_34 != c) {
         d->rel_34 = c;
         changed = 1;
         if (flip)
             flip[65] = 1;
     }
-    const double t5169 = ((double)(x->pt_a123_prv_L < q->q_75));
-    c = t5169;
+    const double t5405 = ((double)(x->pt_a123_prv_L < q->q_75));
+    c = t5405;
     if (d->rel_35 != c) {
         d->rel_35 = c;
         changed = 1;
         if (flip)
             flip[66] = 1;
     }
-    const double t3175 = ((double)(1.0 - t1288 > 0.0));
-    c = t3175;
+    const double t3411 = ((double)(1.0 - t1323 > 0.0));
+    c = t3411;
     if (d->rel_36 != c) {
         d->rel_36 = c;
         changed = 1;
         if (flip)
             flip[67] = 1;
     }
-    const double t1331 = ((double)(x->pt_a123_prv_L < 0.0));
-    c = t1331;
+    const double t1366 = ((double)(x->pt_a123_prv_L < 0.0));
+    c = t1366;
     if (d->rel_37 != c) {
         d->rel_37 = c;
         changed = 1;
         if (flip)
             flip[68] = 1;
     }
-    const double t1377 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
-    const double t3180 = ((double)(t1377 > 0.0));
-    c = t3180;
+    const double t1412 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
+    const double t3416 = ((double)(t1412 > 0.0));
+    c = t3416;
     if (d->rel_38 != c) {
         d->rel_38 = c;
         changed = 1;
         if (flip)
             flip[69] = 1;
     }
-    const double t1432 = ((double)(x->pt_a123_piston_x < 0.0));
-    c = t1432;
+    const double t1467 = ((double)(x->pt_a123_piston_x < 0.0));
+    c = t1467;
     if (d->rel_39 != c) {
         d->rel_39 = c;
         changed = 1;
         if (flip)
             flip[70] = 1;
     }
-    const double t3185 = ((double)(1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat > 0.0));
-    c = t3185;
+    const double t3421 = ((double)(1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat > 0.0));
+    c = t3421;
     if (d->rel_40 != c) {
         d->rel_40 = c;
         changed = 1;
         if (flip)
             flip[71] = 1;
     }
-    const double t1628 = ((double)(x->pt_a34_prv_L > p->pt_a34_prv_L_max));
-    c = t1628;
+    const double t1687 = ((double)(x->pt_a34_prv_L > p->pt_a34_prv_L_max));
+    c = t1687;
     if (d->rel_41 != c) {
         d->rel_41 = c;
         changed = 1;
         if (flip)
             flip[72] = 1;
     }
-    const double t1634 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-    const double t3189 = ((double)(1.0 + t1634 > 0.0));
-    c = t3189;
+    const double t1693 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+    const double t3425 = ((double)(1.0 + t1693 > 0.0));
+    c = t3425;
     if (d->rel_42 != c) {
         d->rel_42 = c;
         changed = 1;
         if (flip)
             flip[73] = 1;
     }
-    const double t5211 = ((double)(x->pt_a34_prv_L < q->q_81));
-    c = t5211;
+    const double t5447 = ((double)(x->pt_a34_prv_L < q->q_81));
+    c = t5447;
     if (d->rel_43 != c) {
         d->rel_43 = c;
         changed = 1;
         if (flip)
             flip[74] = 1;
     }
-    const double t3192 = ((double)(1.0 - t1634 > 0.0));
-    c = t3192;
+    const double t3428 = ((double)(1.0 - t1693 > 0.0));
+    c = t3428;
     if (d->rel_44 != c) {
         d->rel_44 = c;
         changed = 1;
         if (flip)
             flip[75] = 1;
     }
-    const double t1677 = ((double)(x->pt_a34_prv_L < 0.0));
-    c = t1677;
+    const double t1736 = ((double)(x->pt_a34_prv_L < 0.0));
+    c = t1736;
     if (d->rel_45 != c) {
         d->rel_45 = c;
         changed = 1;
         if (flip)
             flip[76] = 1;
     }
-    const double t1723 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
-    const double t3197 = ((double)(t1723 > 0.0));
-    c = t3197;
+    const double t1782 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
+    const double t3433 = ((double)(t1782 > 0.0));
+    c = t3433;
     if (d->rel_46 != c) {
         d->rel_46 = c;
         changed = 1;
         if (flip)
             flip[77] = 1;
     }
-    const double t1778 = ((double)(x->pt_a34_piston_x < 0.0));
-    c = t1778;
+    const double t1837 = ((double)(x->pt_a34_piston_x < 0.0));
+    c = t1837;
     if (d->rel_47 != c) {
         d->rel_47 = c;
         changed = 1;
         if (flip)
             flip[78] = 1;
     }
-    const double t3202 = ((double)(1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat > 0.0));
-    c = t3202;
+    const double t3438 = ((double)(1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat > 0.0));
+    c = t3438;
     if (d->rel_48 != c) {
         d->rel_48 = c;
         changed = 1;
         if (flip)
             flip[79] = 1;
     }
-    const double t1973 = ((double)(x->pt_a24_prv_L > p->pt_a24_prv_L_max));
-    c = t1973;
+    const double t2056 = ((double)(x->pt_a24_prv_L > p->pt_a24_prv_L_max));
+    c = t2056;
     if (d->rel_49 != c) {
         d->rel_49 = c;
         changed = 1;
         if (flip)
             flip[80] = 1;
     }
-    const double t1979 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-    const double t3206 = ((double)(1.0 + t1979 > 0.0));
-    c = t3206;
+    const double t2062 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+    const double t3442 = ((double)(1.0 + t2062 > 0.0));
+    c = t3442;
     if (d->rel_50 != c) {
         d->rel_50 = c;
         changed = 1;
         if (flip)
             flip[81] = 1;
     }
-    const double t5253 = ((double)(x->pt_a24_prv_L < q->q_87));
-    c = t5253;
+    const double t5489 = ((double)(x->pt_a24_prv_L < q->q_87));
+    c = t5489;
     if (d->rel_51 != c) {
         d->rel_51 = c;
         changed = 1;
         if (flip)
             flip[82] = 1;
     }
-    const double t3209 = ((double)(1.0 - t1979 > 0.0));
-    c = t3209;
+    const double t3445 = ((double)(1.0 - t2062 > 0.0));
+    c = t3445;
     if (d->rel_52 != c) {
         d->rel_52 = c;
         changed = 1;
         if (flip)
             flip[83] = 1;
     }
-    const double t2022 = ((double)(x->pt_a24_prv_L < 0.0));
-    c = t2022;
+    const double t2105 = ((double)(x->pt_a24_prv_L < 0.0));
+    c = t2105;
     if (d->rel_53 != c) {
         d->rel_53 = c;
         changed = 1;
         if (flip)
             flip[84] = 1;
     }
-    const double t2068 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
-    const double t3214 = ((double)(t2068 > 0.0));
-    c = t3214;
+    const double t2151 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
+    const double t3450 = ((double)(t2151 > 0.0));
+    c = t3450;
     if (d->rel_54 != c) {
         d->rel_54 = c;
         changed = 1;
         if (flip)
             flip[85] = 1;
     }
-    const double t2123 = ((double)(x->pt_a24_piston_x < 0.0));
-    c = t2123;
+    const double t2206 = ((double)(x->pt_a24_piston_x < 0.0));
+    c = t2206;
     if (d->rel_55 != c) {
         d->rel_55 = c;
         changed = 1;
         if (flip)
             flip[86] = 1;
     }
-    const double t3219 = ((double)(1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat > 0.0));
-    c = t3219;
+    const double t3455 = ((double)(1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat > 0.0));
+    c = t3455;
     if (d->rel_56 != c) {
         d->rel_56 = c;
         changed = 1;
@@ -1801,27 +1817,27 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[88] = 1;
     }
-    const double t3259 = ((double)(x->pt_eng_w > p->pt_tc_w_min));
-    c = t3259;
+    const double t3495 = ((double)(x->pt_eng_w > p->pt_tc_w_min));
+    c = t3495;
     if (d->rel_58 != c) {
         d->rel_58 = c;
         changed = 1;
         if (flip)
             flip[89] = 1;
     }
-    const double t3261 = x->pt_turbine_w/(t3259 ? x->pt_eng_w : p->pt_tc_w_min);
-    c = ((double)(t3261 >= q->q_34));
+    const double t3497 = x->pt_turbine_w/(t3495 ? x->pt_eng_w : p->pt_tc_w_min);
+    c = ((double)(t3497 >= q->q_34));
     if (d->rel_59 != c) {
         d->rel_59 = c;
         changed = 1;
         if (flip)
             flip[90] = 1;
     }
-    const double t1766 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t1768 = t1766/p->pt_a34_piston_dx_ref;
-    const double t1772 = (t1765 ? p->pt_a34_piston_k_pack*t1766*(1.0 + (t1768*t1768)) : 0.0);
-    const double t3201 = t1772*(t3199 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
-    c = ((double)(t3201 > 0.0));
+    const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t1827 = t1825/p->pt_a34_piston_dx_ref;
+    const double t1831 = (t1824 ? p->pt_a34_piston_k_pack*t1825*(1.0 + (t1827*t1827)) : 0.0);
+    const double t3437 = t1831*(t3435 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
+    c = ((double)(t3437 > 0.0));
     if (d->rel_60 != c) {
         d->rel_60 = c;
         changed = 1;
@@ -1835,11 +1851,11 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[92] = 1;
     }
-    const double t1420 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t1422 = t1420/p->pt_a123_piston_dx_ref;
-    const double t1426 = (t1419 ? p->pt_a123_piston_k_pack*t1420*(1.0 + (t1422*t1422)) : 0.0);
-    const double t3184 = t1426*(t3182 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
-    c = ((double)(t3184 > 0.0));
+    const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t1457 = t1455/p->pt_a123_piston_dx_ref;
+    const double t1461 = (t1454 ? p->pt_a123_piston_k_pack*t1455*(1.0 + (t1457*t1457)) : 0.0);
+    const double t3420 = t1461*(t3418 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
+    c = ((double)(t3420 > 0.0));
     if (d->rel_62 != c) {
         d->rel_62 = c;
         changed = 1;
@@ -1853,11 +1869,11 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[94] = 1;
     }
-    const double t1064 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t1066 = t1064/p->pt_a1r_piston_dx_ref;
-    const double t1070 = (t1063 ? p->pt_a1r_piston_k_pack*t1064*(1.0 + (t1066*t1066)) : 0.0);
-    const double t3167 = t1070*(t3165 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
-    c = ((double)(t3167 > 0.0));
+    const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t1075 = t1073/p->pt_a1r_piston_dx_ref;
+    const double t1079 = (t1072 ? p->pt_a1r_piston_k_pack*t1073*(1.0 + (t1075*t1075)) : 0.0);
+    const double t3403 = t1079*(t3401 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
+    c = ((double)(t3403 > 0.0));
     if (d->rel_64 != c) {
         d->rel_64 = c;
         changed = 1;
@@ -1871,11 +1887,11 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[96] = 1;
     }
-    const double t2111 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t2113 = t2111/p->pt_a24_piston_dx_ref;
-    const double t2117 = (t2110 ? p->pt_a24_piston_k_pack*t2111*(1.0 + (t2113*t2113)) : 0.0);
-    const double t3218 = t2117*(t3216 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
-    c = ((double)(t3218 > 0.0));
+    const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t2196 = t2194/p->pt_a24_piston_dx_ref;
+    const double t2200 = (t2193 ? p->pt_a24_piston_k_pack*t2194*(1.0 + (t2196*t2196)) : 0.0);
+    const double t3454 = t2200*(t3452 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
+    c = ((double)(t3454 > 0.0));
     if (d->rel_66 != c) {
         d->rel_66 = c;
         changed = 1;
@@ -1889,8 +1905,8 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[98] = 1;
     }
-    const double t5327 = (x->pt_sun1_w*p->pt_p1_S + x->pt_ring1_w*p->pt_p1_R)/q->q_27;
-    c = ((double)(t5327/p->pt_fd_r/q->q_28 < 0.0));
+    const double t5563 = (x->pt_sun1_w*p->pt_p1_S + x->pt_ring1_w*p->pt_p1_R)/q->q_27;
+    c = ((double)(t5563/p->pt_fd_r/q->q_28 < 0.0));
     if (d->rel_68 != c) {
         d->rel_68 = c;
         changed = 1;
@@ -1943,91 +1959,95 @@ void AT4FTP75_init(double t0, const AT4FTP75_inputs *u, const AT4FTP75_params *p
     x->pt_line_pipe_p = q->pt_line_pipe_p0;  /* models/lib/hydraulics.spool:48 */
     x->pt_a1r_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->pt_a1r_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->pt_a1r_piston_x = p->pt_a1r_x_start;  /* models/lib/clutch.spool:49 */
-    x->pt_a1r_piston_v = 0.0;  /* models/lib/clutch.spool:50 */
-    x->pt_a1r_piston_P = q->pt_a1r_piston_P0;  /* models/lib/clutch.spool:51 */
-    d->pt_a1r_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:147 */
-    d->pt_a1r_pid_e = 0.0;  /* models/lib/clutch.spool:148 */
-    d->pt_a1r_pid_kp = 0.0;  /* models/lib/clutch.spool:149 */
-    d->pt_a1r_pid_ki = 0.0;  /* models/lib/clutch.spool:150 */
-    d->pt_a1r_pid_kd = 0.0;  /* models/lib/clutch.spool:151 */
-    d->pt_a1r_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:152 */
-    d->pt_a1r_pid_u_pid = 0.0;  /* models/lib/clutch.spool:153 */
-    d->pt_a1r_pid_integ = 0.0;  /* models/lib/clutch.spool:154 */
-    d->pt_a1r_pid_e_f = 0.0;  /* models/lib/clutch.spool:155 */
-    d->pt_a1r_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:156 */
+    x->pt_a1r_piston_x = p->pt_a1r_x_start;  /* models/lib/clutch.spool:67 */
+    x->pt_a1r_piston_v = 0.0;  /* models/lib/clutch.spool:68 */
+    x->pt_a1r_piston_P = q->pt_a1r_piston_P0;  /* models/lib/clutch.spool:69 */
+    d->pt_a1r_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:179 */
+    d->pt_a1r_pid_e = 0.0;  /* models/lib/clutch.spool:180 */
+    d->pt_a1r_pid_kp = 0.0;  /* models/lib/clutch.spool:181 */
+    d->pt_a1r_pid_ki = 0.0;  /* models/lib/clutch.spool:182 */
+    d->pt_a1r_pid_kd = 0.0;  /* models/lib/clutch.spool:183 */
+    d->pt_a1r_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:184 */
+    d->pt_a1r_pid_u_pid = 0.0;  /* models/lib/clutch.spool:185 */
+    d->pt_a1r_pid_integ = 0.0;  /* models/lib/clutch.spool:186 */
+    d->pt_a1r_pid_e_f = 0.0;  /* models/lib/clutch.spool:187 */
+    d->pt_a1r_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:188 */
     x->pt_a123_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->pt_a123_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->pt_a123_piston_x = p->pt_a123_x_start;  /* models/lib/clutch.spool:49 */
-    x->pt_a123_piston_v = 0.0;  /* models/lib/clutch.spool:50 */
-    x->pt_a123_piston_P = q->pt_a123_piston_P0;  /* models/lib/clutch.spool:51 */
-    d->pt_a123_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:147 */
-    d->pt_a123_pid_e = 0.0;  /* models/lib/clutch.spool:148 */
-    d->pt_a123_pid_kp = 0.0;  /* models/lib/clutch.spool:149 */
-    d->pt_a123_pid_ki = 0.0;  /* models/lib/clutch.spool:150 */
-    d->pt_a123_pid_kd = 0.0;  /* models/lib/clutch.spool:151 */
-    d->pt_a123_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:152 */
-    d->pt_a123_pid_u_pid = 0.0;  /* models/lib/clutch.spool:153 */
-    d->pt_a123_pid_integ = 0.0;  /* models/lib/clutch.spool:154 */
-    d->pt_a123_pid_e_f = 0.0;  /* models/lib/clutch.spool:155 */
-    d->pt_a123_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:156 */
+    x->pt_a123_piston_x = p->pt_a123_x_start;  /* models/lib/clutch.spool:67 */
+    x->pt_a123_piston_v = 0.0;  /* models/lib/clutch.spool:68 */
+    x->pt_a123_piston_P = q->pt_a123_piston_P0;  /* models/lib/clutch.spool:69 */
+    d->pt_a123_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:179 */
+    d->pt_a123_pid_e = 0.0;  /* models/lib/clutch.spool:180 */
+    d->pt_a123_pid_kp = 0.0;  /* models/lib/clutch.spool:181 */
+    d->pt_a123_pid_ki = 0.0;  /* models/lib/clutch.spool:182 */
+    d->pt_a123_pid_kd = 0.0;  /* models/lib/clutch.spool:183 */
+    d->pt_a123_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:184 */
+    d->pt_a123_pid_u_pid = 0.0;  /* models/lib/clutch.spool:185 */
+    d->pt_a123_pid_integ = 0.0;  /* models/lib/clutch.spool:186 */
+    d->pt_a123_pid_e_f = 0.0;  /* models/lib/clutch.spool:187 */
+    d->pt_a123_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:188 */
     x->pt_a34_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->pt_a34_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->pt_a34_piston_x = p->pt_a34_x_start;  /* models/lib/clutch.spool:49 */
-    x->pt_a34_piston_v = 0.0;  /* models/lib/clutch.spool:50 */
-    x->pt_a34_piston_P = q->pt_a34_piston_P0;  /* models/lib/clutch.spool:51 */
-    d->pt_a34_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:147 */
-    d->pt_a34_pid_e = 0.0;  /* models/lib/clutch.spool:148 */
-    d->pt_a34_pid_kp = 0.0;  /* models/lib/clutch.spool:149 */
-    d->pt_a34_pid_ki = 0.0;  /* models/lib/clutch.spool:150 */
-    d->pt_a34_pid_kd = 0.0;  /* models/lib/clutch.spool:151 */
-    d->pt_a34_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:152 */
-    d->pt_a34_pid_u_pid = 0.0;  /* models/lib/clutch.spool:153 */
-    d->pt_a34_pid_integ = 0.0;  /* models/lib/clutch.spool:154 */
-    d->pt_a34_pid_e_f = 0.0;  /* models/lib/clutch.spool:155 */
-    d->pt_a34_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:156 */
+    x->pt_a34_piston_x = p->pt_a34_x_start;  /* models/lib/clutch.spool:67 */
+    x->pt_a34_piston_v = 0.0;  /* models/lib/clutch.spool:68 */
+    x->pt_a34_piston_P = q->pt_a34_piston_P0;  /* models/lib/clutch.spool:69 */
+    d->pt_a34_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:179 */
+    d->pt_a34_pid_e = 0.0;  /* models/lib/clutch.spool:180 */
+    d->pt_a34_pid_kp = 0.0;  /* models/lib/clutch.spool:181 */
+    d->pt_a34_pid_ki = 0.0;  /* models/lib/clutch.spool:182 */
+    d->pt_a34_pid_kd = 0.0;  /* models/lib/clutch.spool:183 */
+    d->pt_a34_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:184 */
+    d->pt_a34_pid_u_pid = 0.0;  /* models/lib/clutch.spool:185 */
+    d->pt_a34_pid_integ = 0.0;  /* models/lib/clutch.spool:186 */
+    d->pt_a34_pid_e_f = 0.0;  /* models/lib/clutch.spool:187 */
+    d->pt_a34_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:188 */
     x->pt_a24_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->pt_a24_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->pt_a24_piston_x = p->pt_a24_x_start;  /* models/lib/clutch.spool:49 */
-    x->pt_a24_piston_v = 0.0;  /* models/lib/clutch.spool:50 */
-    x->pt_a24_piston_P = q->pt_a24_piston_P0;  /* models/lib/clutch.spool:51 */
-    d->pt_a24_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:147 */
-    d->pt_a24_pid_e = 0.0;  /* models/lib/clutch.spool:148 */
-    d->pt_a24_pid_kp = 0.0;  /* models/lib/clutch.spool:149 */
-    d->pt_a24_pid_ki = 0.0;  /* models/lib/clutch.spool:150 */
-    d->pt_a24_pid_kd = 0.0;  /* models/lib/clutch.spool:151 */
-    d->pt_a24_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:152 */
-    d->pt_a24_pid_u_pid = 0.0;  /* models/lib/clutch.spool:153 */
-    d->pt_a24_pid_integ = 0.0;  /* models/lib/clutch.spool:154 */
-    d->pt_a24_pid_e_f = 0.0;  /* models/lib/clutch.spool:155 */
-    d->pt_a24_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:156 */
-    d->pt_ctl_ph = 0.0;  /* models/lib/shift.spool:156 */
-    d->pt_ctl_nxt = 0.0;  /* models/lib/shift.spool:157 */
-    d->pt_ctl_g_cur = 1.0;  /* models/lib/shift.spool:158 */
-    d->pt_ctl_g_to = 1.0;  /* models/lib/shift.spool:159 */
-    d->pt_ctl_t_ph = 0.0;  /* models/lib/shift.spool:160 */
-    d->pt_ctl_T0 = 0.0;  /* models/lib/shift.spool:161 */
-    d->pt_ctl_dw = 0.0;  /* models/lib/shift.spool:162 */
-    d->pt_ctl_p_on = 0.0;  /* models/lib/shift.spool:163 */
-    d->pt_ctl_p_off = 0.0;  /* models/lib/shift.spool:164 */
-    d->pt_ctl_p_off0 = 0.0;  /* models/lib/shift.spool:165 */
-    d->pt_ctl_p_on3 = 0.0;  /* models/lib/shift.spool:166 */
-    d->pt_ctl_s_up = 1.0;  /* models/lib/shift.spool:167 */
-    d->pt_ctl_k_on = 0.0;  /* models/lib/shift.spool:168 */
-    d->pt_ctl_k_off = 0.0;  /* models/lib/shift.spool:169 */
-    d->pt_ctl_r1 = q->pt_ctl_p_full;  /* models/lib/shift.spool:170 */
-    d->pt_ctl_r2 = q->pt_ctl_p_full;  /* models/lib/shift.spool:171 */
-    d->pt_ctl_r3 = p->pt_ctl_p_release;  /* models/lib/shift.spool:172 */
-    d->pt_ctl_r4 = p->pt_ctl_p_release;  /* models/lib/shift.spool:173 */
+    x->pt_a24_piston_x = p->pt_a24_x_start;  /* models/lib/clutch.spool:67 */
+    x->pt_a24_piston_v = 0.0;  /* models/lib/clutch.spool:68 */
+    x->pt_a24_piston_P = q->pt_a24_piston_P0;  /* models/lib/clutch.spool:69 */
+    d->pt_a24_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:179 */
+    d->pt_a24_pid_e = 0.0;  /* models/lib/clutch.spool:180 */
+    d->pt_a24_pid_kp = 0.0;  /* models/lib/clutch.spool:181 */
+    d->pt_a24_pid_ki = 0.0;  /* models/lib/clutch.spool:182 */
+    d->pt_a24_pid_kd = 0.0;  /* models/lib/clutch.spool:183 */
+    d->pt_a24_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:184 */
+    d->pt_a24_pid_u_pid = 0.0;  /* models/lib/clutch.spool:185 */
+    d->pt_a24_pid_integ = 0.0;  /* models/lib/clutch.spool:186 */
+    d->pt_a24_pid_e_f = 0.0;  /* models/lib/clutch.spool:187 */
+    d->pt_a24_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:188 */
+    d->pt_ctl_ph = 0.0;  /* models/lib/shift.spool:175 */
+    d->pt_ctl_nxt = 0.0;  /* models/lib/shift.spool:176 */
+    d->pt_ctl_g_cur = 1.0;  /* models/lib/shift.spool:177 */
+    d->pt_ctl_g_to = 1.0;  /* models/lib/shift.spool:178 */
+    d->pt_ctl_t_ph = 0.0;  /* models/lib/shift.spool:179 */
+    d->pt_ctl_T0 = 0.0;  /* models/lib/shift.spool:180 */
+    d->pt_ctl_dw = 0.0;  /* models/lib/shift.spool:181 */
+    d->pt_ctl_p_on = 0.0;  /* models/lib/shift.spool:182 */
+    d->pt_ctl_p_off = 0.0;  /* models/lib/shift.spool:183 */
+    d->pt_ctl_p_off0 = 0.0;  /* models/lib/shift.spool:184 */
+    d->pt_ctl_p_on3 = 0.0;  /* models/lib/shift.spool:185 */
+    d->pt_ctl_s_up = 1.0;  /* models/lib/shift.spool:186 */
+    d->pt_ctl_k_on = 0.0;  /* models/lib/shift.spool:187 */
+    d->pt_ctl_k_off = 0.0;  /* models/lib/shift.spool:188 */
+    d->pt_ctl_r1 = q->pt_ctl_p_full;  /* models/lib/shift.spool:189 */
+    d->pt_ctl_r2 = q->pt_ctl_p_full;  /* models/lib/shift.spool:190 */
+    d->pt_ctl_r3 = p->pt_ctl_p_release;  /* models/lib/shift.spool:191 */
+    d->pt_ctl_r4 = p->pt_ctl_p_release;  /* models/lib/shift.spool:192 */
+    d->pt_ctl_q1 = 4.0;  /* models/lib/shift.spool:193 */
+    d->pt_ctl_q2 = 4.0;  /* models/lib/shift.spool:194 */
+    d->pt_ctl_q3 = 1.0;  /* models/lib/shift.spool:195 */
+    d->pt_ctl_q4 = 1.0;  /* models/lib/shift.spool:196 */
     d->pt_drv_integ = 0.0;  /* models/lib/powertrain.spool:132 */
     d->pt_drv_u = 0.0;  /* models/lib/powertrain.spool:133 */
     d->pt_sch_cmd = 1.0;  /* models/lib/shift.spool:32 */
     d->pt_sch_g = 1.0;  /* models/lib/shift.spool:33 */
     d->pt_sch_t_last = -1000.0;  /* models/lib/shift.spool:34 */
-    x->pt_W_eng = 0.0;  /* models/at4.spool:112 */
-    x->pt_W_cl = 0.0;  /* models/at4.spool:113 */
-    x->pt_W_tc = 0.0;  /* models/at4.spool:114 */
-    x->pt_W_rd = 0.0;  /* models/at4.spool:115 */
+    x->pt_W_eng = 0.0;  /* models/at4.spool:116 */
+    x->pt_W_cl = 0.0;  /* models/at4.spool:117 */
+    x->pt_W_tc = 0.0;  /* models/at4.spool:118 */
+    x->pt_W_rd = 0.0;  /* models/at4.spool:119 */
     d->next_sample_12 = t0 + 0.001;
     d->next_sample_13 = t0 + 0.001;
     d->next_sample_14 = t0 + 0.001;
@@ -2142,20 +2162,20 @@ void AT4FTP75_init(double t0, const AT4FTP75_inputs *u, const AT4FTP75_params *p
     AT4FTP75_solve(t0, x, d, wk, u, p, q, w);
     d->when_pre_0 = (((d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir <= 0.0) && (t >= d->pt_c1r_t_released + p->pt_c1r_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_1 = (((w->pt_c1r_cap > p->pt_c1r_cap_min) && (d->pt_c1r_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-    d->when_pre_2 = (((t453 && (t >= p->pt_c1r_t_check + d->pt_c1r_t_locked)) && (fabs(w->pt_c1r_a_tau) > w->pt_c1r_cap + (1.0 - d->pt_c1r_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t461 = ((double)(d->pt_c1r_locked > 0.5));
+    d->when_pre_2 = (((t461 && (t >= p->pt_c1r_t_check + d->pt_c1r_t_locked)) && (fabs(w->pt_c1r_a_tau) > w->pt_c1r_cap + (1.0 - d->pt_c1r_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_3 = (((d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir <= 0.0) && (t >= d->pt_c123_t_released + p->pt_c123_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_4 = (((w->pt_c123_cap > p->pt_c123_cap_min) && (d->pt_c123_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t528 = ((double)(d->pt_c123_locked > 0.5));
-    d->when_pre_5 = (((t528 && (t >= p->pt_c123_t_check + d->pt_c123_t_locked)) && (fabs(w->pt_c123_a_tau) > w->pt_c123_cap + (1.0 - d->pt_c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t536 = ((double)(d->pt_c123_locked > 0.5));
+    d->when_pre_5 = (((t536 && (t >= p->pt_c123_t_check + d->pt_c123_t_locked)) && (fabs(w->pt_c123_a_tau) > w->pt_c123_cap + (1.0 - d->pt_c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_6 = (((d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir <= 0.0) && (t >= d->pt_c34_t_released + p->pt_c34_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_7 = (((w->pt_c34_cap > p->pt_c34_cap_min) && (d->pt_c34_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t604 = ((double)(d->pt_c34_locked > 0.5));
-    d->when_pre_8 = (((t604 && (t >= p->pt_c34_t_check + d->pt_c34_t_locked)) && (fabs(w->pt_c34_a_tau) > w->pt_c34_cap + (1.0 - d->pt_c34_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t612 = ((double)(d->pt_c34_locked > 0.5));
+    d->when_pre_8 = (((t612 && (t >= p->pt_c34_t_check + d->pt_c34_t_locked)) && (fabs(w->pt_c34_a_tau) > w->pt_c34_cap + (1.0 - d->pt_c34_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_9 = (((d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir <= 0.0) && (t >= d->pt_c24_t_released + p->pt_c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_10 = (((w->pt_c24_cap > p->pt_c24_cap_min) && (d->pt_c24_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t679 = ((double)(d->pt_c24_locked > 0.5));
-    d->when_pre_11 = (((t679 && (t >= p->pt_c24_t_check + d->pt_c24_t_locked)) && (fabs(w->pt_c24_a_tau) > w->pt_c24_cap + (1.0 - d->pt_c24_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t687 = ((double)(d->pt_c24_locked > 0.5));
+    d->when_pre_11 = (((t687 && (t >= p->pt_c24_t_check + d->pt_c24_t_locked)) && (fabs(w->pt_c24_a_tau) > w->pt_c24_cap + (1.0 - d->pt_c24_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     }
 }
 
@@ -2200,7 +2220,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;
     AT4FTP75_vars wv, *w = &wv;
-    double sx[841], sw[6003];
+    double sx[841], sw[6119];
     int col, i, c, m;
     AT4FTP75_solve_core(t, x, d, wk, u, p, q, w);
     (void)i; (void)c; (void)m;
@@ -2245,8 +2265,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        const double t3801 = 1.0/p->pt_fd_r;
-        part[0] = t3801;
+        const double t4037 = 1.0/p->pt_fd_r;
+        part[0] = t4037;
         for (col = 0; col < 29; col++)
             sw[174 + col] = 0
                 + part[0] * sw[145 + col];
@@ -2260,14 +2280,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t3183 = (d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
-        const double t1420 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-        const double t1421 = p->pt_a123_piston_k_pack*t1420;
-        const double t1422 = t1420/p->pt_a123_piston_dx_ref;
-        const double t1424 = 1.0 + (t1422*t1422);
-        part[0] = t3183*(d->rel_0 ? t1421*(1.0/p->pt_a123_piston_dx_ref*(2.0*t1422)) + p->pt_a123_piston_k_pack*t1424 : 0.0);
-        const double t1426 = (d->rel_0 ? t1421*t1424 : 0.0);
-        part[1] = t1426*(d->rel_1 ? 1.0/p->pt_a123_piston_v_pack : 0.0);
+        const double t3419 = (d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
+        const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+        const double t1456 = p->pt_a123_piston_k_pack*t1455;
+        const double t1457 = t1455/p->pt_a123_piston_dx_ref;
+        const double t1459 = 1.0 + (t1457*t1457);
+        part[0] = t3419*(d->rel_0 ? t1456*(1.0/p->pt_a123_piston_dx_ref*(2.0*t1457)) + p->pt_a123_piston_k_pack*t1459 : 0.0);
+        const double t1461 = (d->rel_0 ? t1456*t1459 : 0.0);
+        part[1] = t1461*(d->rel_1 ? 1.0/p->pt_a123_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[348 + col] = 0
                 + part[0] * sx[348 + col]
@@ -2291,17 +2311,17 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t399 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-        part[0] = q->q_29*(1.0/p->pt_veh_v_eps*(1.0 - (t399*t399)));
+        const double t407 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+        part[0] = q->q_29*(1.0/p->pt_veh_v_eps*(1.0 - (t407*t407)));
         for (col = 0; col < 29; col++)
             sw[464 + col] = 0
                 + part[0] * sw[203 + col];
     }
     {
         double part[2];
-        const double t3096 = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
-        const double t4629 = w->pt_veh_v*q->q_30;
-        part[0] = (t3096*q->q_30 + t4629*(d->rel_2 ? -1.0 : 1.0))/2.0;
+        const double t3332 = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
+        const double t4865 = w->pt_veh_v*q->q_30;
+        part[0] = (t3332*q->q_30 + t4865*(d->rel_2 ? -1.0 : 1.0))/2.0;
         for (col = 0; col < 29; col++)
             sw[493 + col] = 0
                 + part[0] * sw[203 + col];
@@ -2320,11 +2340,11 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t417 = w->pt_veh_brake*p->pt_veh_F_brake_max;
-        const double t399 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-        const double t5562 = 1.0/p->pt_veh_v_eps*(1.0 - (t399*t399));
-        part[0] = t417*t5562;
-        part[1] = t399*p->pt_veh_F_brake_max;
+        const double t425 = w->pt_veh_brake*p->pt_veh_F_brake_max;
+        const double t407 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+        const double t5798 = 1.0/p->pt_veh_v_eps*(1.0 - (t407*t407));
+        part[0] = t425*t5798;
+        part[1] = t407*p->pt_veh_F_brake_max;
         for (col = 0; col < 29; col++)
             sw[580 + col] = 0
                 + part[0] * sw[203 + col]
@@ -2345,14 +2365,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t3217 = (d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
-        const double t2111 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-        const double t2112 = p->pt_a24_piston_k_pack*t2111;
-        const double t2113 = t2111/p->pt_a24_piston_dx_ref;
-        const double t2115 = 1.0 + (t2113*t2113);
-        part[0] = t3217*(d->rel_3 ? t2112*(1.0/p->pt_a24_piston_dx_ref*(2.0*t2113)) + p->pt_a24_piston_k_pack*t2115 : 0.0);
-        const double t2117 = (d->rel_3 ? t2112*t2115 : 0.0);
-        part[1] = t2117*(d->rel_4 ? 1.0/p->pt_a24_piston_v_pack : 0.0);
+        const double t3453 = (d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
+        const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+        const double t2195 = p->pt_a24_piston_k_pack*t2194;
+        const double t2196 = t2194/p->pt_a24_piston_dx_ref;
+        const double t2198 = 1.0 + (t2196*t2196);
+        part[0] = t3453*(d->rel_3 ? t2195*(1.0/p->pt_a24_piston_dx_ref*(2.0*t2196)) + p->pt_a24_piston_k_pack*t2198 : 0.0);
+        const double t2200 = (d->rel_3 ? t2195*t2198 : 0.0);
+        part[1] = t2200*(d->rel_4 ? 1.0/p->pt_a24_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[638 + col] = 0
                 + part[0] * sx[638 + col]
@@ -2376,14 +2396,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t3166 = (d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
-        const double t1064 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-        const double t1065 = p->pt_a1r_piston_k_pack*t1064;
-        const double t1066 = t1064/p->pt_a1r_piston_dx_ref;
-        const double t1068 = 1.0 + (t1066*t1066);
-        part[0] = t3166*(d->rel_5 ? t1065*(1.0/p->pt_a1r_piston_dx_ref*(2.0*t1066)) + p->pt_a1r_piston_k_pack*t1068 : 0.0);
-        const double t1070 = (d->rel_5 ? t1065*t1068 : 0.0);
-        part[1] = t1070*(d->rel_6 ? 1.0/p->pt_a1r_piston_v_pack : 0.0);
+        const double t3402 = (d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
+        const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+        const double t1074 = p->pt_a1r_piston_k_pack*t1073;
+        const double t1075 = t1073/p->pt_a1r_piston_dx_ref;
+        const double t1077 = 1.0 + (t1075*t1075);
+        part[0] = t3402*(d->rel_5 ? t1074*(1.0/p->pt_a1r_piston_dx_ref*(2.0*t1075)) + p->pt_a1r_piston_k_pack*t1077 : 0.0);
+        const double t1079 = (d->rel_5 ? t1074*t1077 : 0.0);
+        part[1] = t1079*(d->rel_6 ? 1.0/p->pt_a1r_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[812 + col] = 0
                 + part[0] * sx[203 + col]
@@ -2398,14 +2418,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t3200 = (d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
-        const double t1766 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-        const double t1767 = p->pt_a34_piston_k_pack*t1766;
-        const double t1768 = t1766/p->pt_a34_piston_dx_ref;
-        const double t1770 = 1.0 + (t1768*t1768);
-        part[0] = t3200*(d->rel_7 ? t1767*(1.0/p->pt_a34_piston_dx_ref*(2.0*t1768)) + p->pt_a34_piston_k_pack*t1770 : 0.0);
-        const double t1772 = (d->rel_7 ? t1767*t1770 : 0.0);
-        part[1] = t1772*(d->rel_8 ? 1.0/p->pt_a34_piston_v_pack : 0.0);
+        const double t3436 = (d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
+        const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+        const double t1826 = p->pt_a34_piston_k_pack*t1825;
+        const double t1827 = t1825/p->pt_a34_piston_dx_ref;
+        const double t1829 = 1.0 + (t1827*t1827);
+        part[0] = t3436*(d->rel_7 ? t1826*(1.0/p->pt_a34_piston_dx_ref*(2.0*t1827)) + p->pt_a34_piston_k_pack*t1829 : 0.0);
+        const double t1831 = (d->rel_7 ? t1826*t1829 : 0.0);
+        part[1] = t1831*(d->rel_8 ? 1.0/p->pt_a34_piston_v_pack : 0.0);
         for (col = 0; col < 29; col++)
             sw[870 + col] = 0
                 + part[0] * sx[493 + col]
@@ -2436,9 +2456,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t3092 = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
-        part[0] = 1.0/t3092;
-        part[1] = -(w->pt_tc_turbine_w*(d->rel_9 ? 1.0 : 0.0)/(t3092*t3092));
+        const double t3328 = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
+        part[0] = 1.0/t3328;
+        part[1] = -(w->pt_tc_turbine_w*(d->rel_9 ? 1.0 : 0.0)/(t3328*t3328));
         for (col = 0; col < 29; col++)
             sw[986 + col] = 0
                 + part[0] * sw[957 + col]
@@ -2446,29 +2466,29 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t242 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-        const double t248 = 3.0 - t242/p->pt_tc_sr_blend;
-        const double t4642 = t242/q->q_35;
-        const double t4643 = (t4642*t4642);
-        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t248*(1.0/q->q_35*(2.0*t4642)) + t4643*(-(1.0/p->pt_tc_sr_blend))));
+        const double t250 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
+        const double t256 = 3.0 - t250/p->pt_tc_sr_blend;
+        const double t4878 = t250/q->q_35;
+        const double t4879 = (t4878*t4878);
+        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t256*(1.0/q->q_35*(2.0*t4878)) + t4879*(-(1.0/p->pt_tc_sr_blend))));
         for (col = 0; col < 29; col++)
             sw[1015 + col] = 0
                 + part[0] * sw[986 + col];
     }
     {
         double part[9];
-        const double t2802 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c);
-        const double t2812 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_t) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_t) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_t);
-        part[0] = -(t2802 - t2812);
-        const double t252 = 1.0 - w->pt_tc_lam;
-        const double t2805 = w->pt_eng_flange_w*p->pt_tc_a_t;
-        const double t2795 = w->pt_eng_flange_w*p->pt_tc_a_c;
-        part[1] = -(t252*(w->pt_tc_turbine_w*p->pt_tc_b_t + (t2805 + t2805)) + w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t2795 + t2795)));
-        const double t2807 = w->pt_eng_flange_w*p->pt_tc_b_t;
-        const double t2810 = w->pt_tc_turbine_w*p->pt_tc_c_t;
-        const double t2797 = w->pt_eng_flange_w*p->pt_tc_b_c;
-        const double t2800 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-        part[2] = -(t252*(t2807 + (t2810 + t2810)) + w->pt_tc_lam*(t2797 + (t2800 + t2800)));
+        const double t2958 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c);
+        const double t2968 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_t) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_t) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_t);
+        part[0] = -(t2958 - t2968);
+        const double t260 = 1.0 - w->pt_tc_lam;
+        const double t2961 = w->pt_eng_flange_w*p->pt_tc_a_t;
+        const double t2951 = w->pt_eng_flange_w*p->pt_tc_a_c;
+        part[1] = -(t260*(w->pt_tc_turbine_w*p->pt_tc_b_t + (t2961 + t2961)) + w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t2951 + t2951)));
+        const double t2963 = w->pt_eng_flange_w*p->pt_tc_b_t;
+        const double t2966 = w->pt_tc_turbine_w*p->pt_tc_c_t;
+        const double t2953 = w->pt_eng_flange_w*p->pt_tc_b_c;
+        const double t2956 = w->pt_tc_turbine_w*p->pt_tc_c_c;
+        part[2] = -(t260*(t2963 + (t2966 + t2966)) + w->pt_tc_lam*(t2953 + (t2956 + t2956)));
         for (col = 0; col < 29; col++)
             sw[1044 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -2479,411 +2499,411 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         double r[145], J[25], dz[145];
         for (col = 0; col < 29; col++)
             r[0 * 29 + col] = 0;
-        const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t4750 = d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37)))));
-        const double t4780 = (t453 ? 0.0 : t4750);
-        const double t604 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t4757 = d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38)))));
-        const double t4758 = (t604 ? 0.0 : t4757);
-        const double t4781 = t4780 - t4758;
-        const double t4785 = p->pt_p1_S*(-t4781)/p->pt_p1_R - t4781;
-        const double t4788 = p->pt_p2_S*(t4785/q->q_39)/p->pt_p2_R;
-        const double t679 = ((double)(d->pt_c24_locked > 0.5));
-        const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-        const double t4771 = t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
-        const double t4651 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36));
+        const double t461 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t4986 = d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37)))));
+        const double t5016 = (t461 ? 0.0 : t4986);
+        const double t612 = ((double)(d->pt_c34_locked > 0.5));
+        const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t4993 = d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38)))));
+        const double t4994 = (t612 ? 0.0 : t4993);
+        const double t5017 = t5016 - t4994;
+        const double t5021 = p->pt_p1_S*(-t5017)/p->pt_p1_R - t5017;
+        const double t5024 = p->pt_p2_S*(t5021/q->q_39)/p->pt_p2_R;
+        const double t687 = ((double)(d->pt_c24_locked > 0.5));
+        const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
+        const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+        const double t5007 = t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
+        const double t4887 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36));
         {
-            const double pr = p->pt_p2_S*(-(t4788 + (t679 ? 0.0 : d->pt_c24_dir*(t4771 + t4651*(d->rel_12 ? 1.0 : 0.0))))/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(t5024 + (t687 ? 0.0 : d->pt_c24_dir*(t5007 + t4887*(d->rel_12 ? 1.0 : 0.0))))/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[638 + col];
         }
         {
-            const double pr = p->pt_p2_S*(-(t4788 + (t679 ? 0.0 : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t3147*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))))))))/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(t5024 + (t687 ? 0.0 : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t3383*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))))))))/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t4772 = d->pt_c24_dir*t4771;
-        const double t4773 = (t679 ? 0.0 : t4772);
+        const double t5008 = d->pt_c24_dir*t5007;
+        const double t5009 = (t687 ? 0.0 : t5008);
         {
-            const double pr = p->pt_p2_S*(-(t4773 + p->pt_p2_S*(-(-(-1.0/q->q_28/p->pt_fd_r) - t4785)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(t5009 + p->pt_p2_S*(-(-(-1.0/q->q_28/p->pt_fd_r) - t5021)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t4749 = t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t4666 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-        const double t5701 = (t453 ? 0.0 : d->pt_c1r_dir*(t4749 + t4666*(d->rel_14 ? 1.0 : 0.0))) - t4758;
+        const double t4985 = t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
+        const double t4902 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
+        const double t5937 = (t461 ? 0.0 : d->pt_c1r_dir*(t4985 + t4902*(d->rel_14 ? 1.0 : 0.0))) - t4994;
         {
-            const double pr = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t5701)/p->pt_p1_R - t5701)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t5937)/p->pt_p1_R - t5937)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t5727 = (t453 ? 0.0 : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t3105*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)))))))) - t4758;
+        const double t5963 = (t461 ? 0.0 : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t3341*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)))))))) - t4994;
         {
-            const double pr = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t5727)/p->pt_p1_R - t5727)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40 - (t453 ? -1.0/p->pt_c1r_T_lock : 0.0);
+            const double pr = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t5963)/p->pt_p1_R - t5963)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40 - (t461 ? -1.0/p->pt_c1r_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t4756 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t4674 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-        const double t5747 = t4780 - (t604 ? 0.0 : d->pt_c34_dir*(t4756 + t4674*(d->rel_16 ? 1.0 : 0.0)));
+        const double t4992 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
+        const double t4910 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
+        const double t5983 = t5016 - (t612 ? 0.0 : d->pt_c34_dir*(t4992 + t4910*(d->rel_16 ? 1.0 : 0.0)));
         {
-            const double pr = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t5747)/p->pt_p1_R - t5747)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t5983)/p->pt_p1_R - t5983)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5771 = t4780 - (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
+        const double t6007 = t5016 - (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
         {
-            const double pr = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t5771)/p->pt_p1_R - t5771)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t6007)/p->pt_p1_R - t6007)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t4751 = (t453 ? 1.0 : t4750);
-        const double t4759 = t4751 - t4758;
-        const double t4778 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t4759)/p->pt_p1_R - t4759)/q->q_39)/p->pt_p2_R + t4773)/p->pt_sun2_J)/q->q_40;
-        const double t4779 = t4778 - (t453 ? 0.0 : 1.0);
-        J[0] = t4779;
-        const double t4793 = p->pt_p2_S*(-(t4773 + t4788)/p->pt_sun2_J)/q->q_40;
-        J[1] = t4793;
-        const double t4794 = (t604 ? 1.0 : t4757);
-        const double t4795 = t4780 - t4794;
-        const double t4807 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t4795)/p->pt_p1_R - t4795)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        J[2] = t4807;
-        const double t4808 = (t679 ? 1.0 : t4772);
-        const double t4813 = p->pt_p2_S*(-(t4788 + t4808)/p->pt_sun2_J)/q->q_40;
-        J[3] = t4813;
-        const double t4825 = (p->pt_p2_R + p->pt_p2_S*(-(t4773 + p->pt_p2_S*(-(q->q_42 - t4785)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-        J[4] = t4825;
+        const double t4987 = (t461 ? 1.0 : t4986);
+        const double t4995 = t4987 - t4994;
+        const double t5014 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t4995)/p->pt_p1_R - t4995)/q->q_39)/p->pt_p2_R + t5009)/p->pt_sun2_J)/q->q_40;
+        const double t5015 = t5014 - (t461 ? 0.0 : 1.0);
+        J[0] = t5015;
+        const double t5029 = p->pt_p2_S*(-(t5009 + t5024)/p->pt_sun2_J)/q->q_40;
+        J[1] = t5029;
+        const double t5030 = (t612 ? 1.0 : t4993);
+        const double t5031 = t5016 - t5030;
+        const double t5043 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t5031)/p->pt_p1_R - t5031)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        J[2] = t5043;
+        const double t5044 = (t687 ? 1.0 : t5008);
+        const double t5049 = p->pt_p2_S*(-(t5024 + t5044)/p->pt_sun2_J)/q->q_40;
+        J[3] = t5049;
+        const double t5061 = (p->pt_p2_R + p->pt_p2_S*(-(t5009 + p->pt_p2_S*(-(q->q_42 - t5021)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
+        J[4] = t5061;
         for (col = 0; col < 29; col++)
             r[1 * 29 + col] = 0;
-        const double t528 = ((double)(d->pt_c123_locked > 0.5));
-        const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t4831 = d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41)))));
-        const double t4832 = (t528 ? 0.0 : t4831);
-        const double t5746 = (t604 ? 0.0 : d->pt_c34_dir*(t4756 + t4674*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5760 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t5747)/p->pt_p1_R - t5747)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t5785 = p->pt_ring1_J*t5760;
-        const double t5787 = t4780 + (t5785 - t5746);
-        const double t5793 = (p->pt_p1_S*(-t5787)/p->pt_p1_R - t5787)/q->q_39;
+        const double t536 = ((double)(d->pt_c123_locked > 0.5));
+        const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+        const double t5067 = d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41)))));
+        const double t5068 = (t536 ? 0.0 : t5067);
+        const double t5982 = (t612 ? 0.0 : d->pt_c34_dir*(t4992 + t4910*(d->rel_16 ? 1.0 : 0.0)));
+        const double t5996 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t5983)/p->pt_p1_R - t5983)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t6021 = p->pt_ring1_J*t5996;
+        const double t6023 = t5016 + (t6021 - t5982);
+        const double t6029 = (p->pt_p1_S*(-t6023)/p->pt_p1_R - t6023)/q->q_39;
         {
-            const double pr = -(t4832 + t5746)/p->pt_turbine_J - (-(p->pt_p1_S*(-(t4780 + (t5785 + (-t5746 - (t5793 + p->pt_p2_S*t5793/p->pt_p2_R)))))/p->pt_p1_R - t4832)/p->pt_sun1_J);
+            const double pr = -(t5068 + t5982)/p->pt_turbine_J - (-(p->pt_p1_S*(-(t5016 + (t6021 + (-t5982 - (t6029 + p->pt_p2_S*t6029/p->pt_p2_R)))))/p->pt_p1_R - t5068)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5770 = (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
-        const double t5784 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t5771)/p->pt_p1_R - t5771)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t5811 = p->pt_ring1_J*t5784;
-        const double t5813 = t4780 + (t5811 - t5770);
-        const double t5819 = (p->pt_p1_S*(-t5813)/p->pt_p1_R - t5813)/q->q_39;
+        const double t6006 = (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
+        const double t6020 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t6007)/p->pt_p1_R - t6007)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t6047 = p->pt_ring1_J*t6020;
+        const double t6049 = t5016 + (t6047 - t6006);
+        const double t6055 = (p->pt_p1_S*(-t6049)/p->pt_p1_R - t6049)/q->q_39;
         {
-            const double pr = -(t4832 + t5770)/p->pt_turbine_J - (-(p->pt_p1_S*(-(t4780 + (t5811 + (-t5770 - (t5819 + p->pt_p2_S*t5819/p->pt_p2_R)))))/p->pt_p1_R - t4832)/p->pt_sun1_J);
+            const double pr = -(t5068 + t6006)/p->pt_turbine_J - (-(p->pt_p1_S*(-(t5016 + (t6047 + (-t6006 - (t6055 + p->pt_p2_S*t6055/p->pt_p2_R)))))/p->pt_p1_R - t5068)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t4830 = t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-        const double t4701 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41));
-        const double t5841 = (t528 ? 0.0 : d->pt_c123_dir*(t4830 + t4701*(d->rel_18 ? 1.0 : 0.0)));
-        const double t4862 = p->pt_ring1_J*t4793;
-        const double t4837 = -t4758;
-        const double t4864 = t4780 + (t4862 - t4758);
-        const double t4869 = (p->pt_p1_S*(-t4864)/p->pt_p1_R - t4864)/q->q_39;
-        const double t4871 = p->pt_p2_S*t4869/p->pt_p2_R;
-        const double t4878 = p->pt_p1_S*(-(t4780 + (t4862 + (t4837 - (t4869 + t4871)))))/p->pt_p1_R;
+        const double t5066 = t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
+        const double t4937 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41));
+        const double t6077 = (t536 ? 0.0 : d->pt_c123_dir*(t5066 + t4937*(d->rel_18 ? 1.0 : 0.0)));
+        const double t5098 = p->pt_ring1_J*t5029;
+        const double t5073 = -t4994;
+        const double t5100 = t5016 + (t5098 - t4994);
+        const double t5105 = (p->pt_p1_S*(-t5100)/p->pt_p1_R - t5100)/q->q_39;
+        const double t5107 = p->pt_p2_S*t5105/p->pt_p2_R;
+        const double t5114 = p->pt_p1_S*(-(t5016 + (t5098 + (t5073 - (t5105 + t5107)))))/p->pt_p1_R;
         {
-            const double pr = -(t4758 + t5841)/p->pt_turbine_J - (-(t4878 - t5841)/p->pt_sun1_J);
+            const double pr = -(t4994 + t6077)/p->pt_turbine_J - (-(t5114 - t6077)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t5861 = (t528 ? 0.0 : d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t3119*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu))))))));
+        const double t6097 = (t536 ? 0.0 : d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t3355*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu))))))));
         {
-            const double pr = -(t4758 + t5861)/p->pt_turbine_J - (-(t4878 - t5861)/p->pt_sun1_J) - (t528 ? -1.0/p->pt_c123_T_lock : 0.0);
+            const double pr = -(t4994 + t6097)/p->pt_turbine_J - (-(t5114 - t6097)/p->pt_sun1_J) - (t536 ? -1.0/p->pt_c123_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t4834 = -(t4758 + t4832);
+        const double t5070 = -(t4994 + t5068);
         {
-            const double pr = (t4834 - 1.0)/p->pt_turbine_J - (-(t4878 - t4832)/p->pt_sun1_J);
+            const double pr = (t5070 - 1.0)/p->pt_turbine_J - (-(t5114 - t5068)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[1044 + col];
         }
-        const double t4835 = t4834/p->pt_turbine_J;
-        const double t5700 = (t453 ? 0.0 : d->pt_c1r_dir*(t4749 + t4666*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5714 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t5701)/p->pt_p1_R - t5701)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t5876 = p->pt_ring1_J*t5714;
-        const double t5878 = t5700 + (t5876 - t4758);
-        const double t5884 = (p->pt_p1_S*(-t5878)/p->pt_p1_R - t5878)/q->q_39;
+        const double t5071 = t5070/p->pt_turbine_J;
+        const double t5936 = (t461 ? 0.0 : d->pt_c1r_dir*(t4985 + t4902*(d->rel_14 ? 1.0 : 0.0)));
+        const double t5950 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t5937)/p->pt_p1_R - t5937)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t6112 = p->pt_ring1_J*t5950;
+        const double t6114 = t5936 + (t6112 - t4994);
+        const double t6120 = (p->pt_p1_S*(-t6114)/p->pt_p1_R - t6114)/q->q_39;
         {
-            const double pr = t4835 - (-(p->pt_p1_S*(-(t5700 + (t5876 + (t4837 - (t5884 + p->pt_p2_S*t5884/p->pt_p2_R)))))/p->pt_p1_R - t4832)/p->pt_sun1_J);
+            const double pr = t5071 - (-(p->pt_p1_S*(-(t5936 + (t6112 + (t5073 - (t6120 + p->pt_p2_S*t6120/p->pt_p2_R)))))/p->pt_p1_R - t5068)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t5726 = (t453 ? 0.0 : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t3105*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
-        const double t5740 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t5727)/p->pt_p1_R - t5727)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t5898 = p->pt_ring1_J*t5740;
-        const double t5900 = t5726 + (t5898 - t4758);
-        const double t5906 = (p->pt_p1_S*(-t5900)/p->pt_p1_R - t5900)/q->q_39;
+        const double t5962 = (t461 ? 0.0 : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t3341*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
+        const double t5976 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t5963)/p->pt_p1_R - t5963)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t6134 = p->pt_ring1_J*t5976;
+        const double t6136 = t5962 + (t6134 - t4994);
+        const double t6142 = (p->pt_p1_S*(-t6136)/p->pt_p1_R - t6136)/q->q_39;
         {
-            const double pr = t4835 - (-(p->pt_p1_S*(-(t5726 + (t5898 + (t4837 - (t5906 + p->pt_p2_S*t5906/p->pt_p2_R)))))/p->pt_p1_R - t4832)/p->pt_sun1_J);
+            const double pr = t5071 - (-(p->pt_p1_S*(-(t5962 + (t6134 + (t5073 - (t6142 + p->pt_p2_S*t6142/p->pt_p2_R)))))/p->pt_p1_R - t5068)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t5667 = p->pt_p2_S*(-(t4788 + (t679 ? 0.0 : d->pt_c24_dir*(t4771 + t4651*(d->rel_12 ? 1.0 : 0.0))))/p->pt_sun2_J)/q->q_40;
-        const double t5920 = p->pt_ring1_J*t5667;
-        const double t5922 = t4780 + (t5920 - t4758);
-        const double t5928 = (p->pt_p1_S*(-t5922)/p->pt_p1_R - t5922)/q->q_39;
+        const double t5903 = p->pt_p2_S*(-(t5024 + (t687 ? 0.0 : d->pt_c24_dir*(t5007 + t4887*(d->rel_12 ? 1.0 : 0.0))))/p->pt_sun2_J)/q->q_40;
+        const double t6156 = p->pt_ring1_J*t5903;
+        const double t6158 = t5016 + (t6156 - t4994);
+        const double t6164 = (p->pt_p1_S*(-t6158)/p->pt_p1_R - t6158)/q->q_39;
         {
-            const double pr = t4835 - (-(p->pt_p1_S*(-(t4780 + (t5920 + (t4837 - (t5928 + p->pt_p2_S*t5928/p->pt_p2_R)))))/p->pt_p1_R - t4832)/p->pt_sun1_J);
+            const double pr = t5071 - (-(p->pt_p1_S*(-(t5016 + (t6156 + (t5073 - (t6164 + p->pt_p2_S*t6164/p->pt_p2_R)))))/p->pt_p1_R - t5068)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t5682 = p->pt_p2_S*(-(t4788 + (t679 ? 0.0 : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t3147*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))))))))/p->pt_sun2_J)/q->q_40;
-        const double t5942 = p->pt_ring1_J*t5682;
-        const double t5944 = t4780 + (t5942 - t4758);
-        const double t5950 = (p->pt_p1_S*(-t5944)/p->pt_p1_R - t5944)/q->q_39;
+        const double t5918 = p->pt_p2_S*(-(t5024 + (t687 ? 0.0 : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t3383*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)))))))))/p->pt_sun2_J)/q->q_40;
+        const double t6178 = p->pt_ring1_J*t5918;
+        const double t6180 = t5016 + (t6178 - t4994);
+        const double t6186 = (p->pt_p1_S*(-t6180)/p->pt_p1_R - t6180)/q->q_39;
         {
-            const double pr = t4835 - (-(p->pt_p1_S*(-(t4780 + (t5942 + (t4837 - (t5950 + p->pt_p2_S*t5950/p->pt_p2_R)))))/p->pt_p1_R - t4832)/p->pt_sun1_J);
+            const double pr = t5071 - (-(p->pt_p1_S*(-(t5016 + (t6178 + (t5073 - (t6186 + p->pt_p2_S*t6186/p->pt_p2_R)))))/p->pt_p1_R - t5068)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t5685 = -(-1.0/q->q_28/p->pt_fd_r);
-        const double t5695 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*(-(t5685 - t4785)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t5964 = p->pt_ring1_J*t5695;
-        const double t5966 = t4780 + (t5964 - t4758);
-        const double t5973 = -(t5685 - (p->pt_p1_S*(-t5966)/p->pt_p1_R - t5966))/q->q_39;
+        const double t5921 = -(-1.0/q->q_28/p->pt_fd_r);
+        const double t5931 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*(-(t5921 - t5021)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t6200 = p->pt_ring1_J*t5931;
+        const double t6202 = t5016 + (t6200 - t4994);
+        const double t6209 = -(t5921 - (p->pt_p1_S*(-t6202)/p->pt_p1_R - t6202))/q->q_39;
         {
-            const double pr = t4835 - (-(p->pt_p1_S*(-(t4780 + (t5964 + (t4837 - (t5973 + p->pt_p2_S*t5973/p->pt_p2_R)))))/p->pt_p1_R - t4832)/p->pt_sun1_J);
+            const double pr = t5071 - (-(p->pt_p1_S*(-(t5016 + (t6200 + (t5073 - (t6209 + p->pt_p2_S*t6209/p->pt_p2_R)))))/p->pt_p1_R - t5068)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t4836 = p->pt_ring1_J*t4778;
-        const double t4839 = t4751 + (t4836 - t4758);
-        const double t4844 = (p->pt_p1_S*(-t4839)/p->pt_p1_R - t4839)/q->q_39;
-        const double t4846 = p->pt_p2_S*t4844/p->pt_p2_R;
-        const double t4856 = -(p->pt_p1_S*(-(t4751 + (t4836 + (t4837 - (t4844 + t4846)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
-        const double t4857 = t4835 - t4856;
-        J[5] = t4857;
-        const double t4858 = (t528 ? 1.0 : t4831);
-        const double t4861 = -(t4758 + t4858)/p->pt_turbine_J;
-        const double t4881 = -(t4878 - t4858)/p->pt_sun1_J;
-        const double t4883 = t4861 - t4881 - (t528 ? 0.0 : 1.0);
-        J[6] = t4883;
-        const double t4886 = -(t4794 + t4832)/p->pt_turbine_J;
-        const double t4887 = p->pt_ring1_J*t4807;
-        const double t4890 = t4780 + (t4887 - t4794);
-        const double t4895 = (p->pt_p1_S*(-t4890)/p->pt_p1_R - t4890)/q->q_39;
-        const double t4897 = p->pt_p2_S*t4895/p->pt_p2_R;
-        const double t4907 = -(p->pt_p1_S*(-(t4780 + (t4887 + (-t4794 - (t4895 + t4897)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
-        const double t4908 = t4886 - t4907;
-        J[7] = t4908;
-        const double t4909 = p->pt_ring1_J*t4813;
-        const double t4911 = t4780 + (t4909 - t4758);
-        const double t4916 = (p->pt_p1_S*(-t4911)/p->pt_p1_R - t4911)/q->q_39;
-        const double t4918 = p->pt_p2_S*t4916/p->pt_p2_R;
-        const double t4928 = -(p->pt_p1_S*(-(t4780 + (t4909 + (t4837 - (t4916 + t4918)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
-        const double t4929 = t4835 - t4928;
-        J[8] = t4929;
-        const double t4930 = p->pt_ring1_J*t4825;
-        const double t4932 = t4780 + (t4930 - t4758);
-        const double t4939 = -(q->q_42 - (p->pt_p1_S*(-t4932)/p->pt_p1_R - t4932))/q->q_39;
-        const double t4941 = p->pt_p2_S*t4939/p->pt_p2_R;
-        const double t4951 = -(p->pt_p1_S*(-(t4780 + (t4930 + (t4837 - (t4939 + t4941)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
-        const double t4952 = t4835 - t4951;
-        J[9] = t4952;
+        const double t5072 = p->pt_ring1_J*t5014;
+        const double t5075 = t4987 + (t5072 - t4994);
+        const double t5080 = (p->pt_p1_S*(-t5075)/p->pt_p1_R - t5075)/q->q_39;
+        const double t5082 = p->pt_p2_S*t5080/p->pt_p2_R;
+        const double t5092 = -(p->pt_p1_S*(-(t4987 + (t5072 + (t5073 - (t5080 + t5082)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
+        const double t5093 = t5071 - t5092;
+        J[5] = t5093;
+        const double t5094 = (t536 ? 1.0 : t5067);
+        const double t5097 = -(t4994 + t5094)/p->pt_turbine_J;
+        const double t5117 = -(t5114 - t5094)/p->pt_sun1_J;
+        const double t5119 = t5097 - t5117 - (t536 ? 0.0 : 1.0);
+        J[6] = t5119;
+        const double t5122 = -(t5030 + t5068)/p->pt_turbine_J;
+        const double t5123 = p->pt_ring1_J*t5043;
+        const double t5126 = t5016 + (t5123 - t5030);
+        const double t5131 = (p->pt_p1_S*(-t5126)/p->pt_p1_R - t5126)/q->q_39;
+        const double t5133 = p->pt_p2_S*t5131/p->pt_p2_R;
+        const double t5143 = -(p->pt_p1_S*(-(t5016 + (t5123 + (-t5030 - (t5131 + t5133)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
+        const double t5144 = t5122 - t5143;
+        J[7] = t5144;
+        const double t5145 = p->pt_ring1_J*t5049;
+        const double t5147 = t5016 + (t5145 - t4994);
+        const double t5152 = (p->pt_p1_S*(-t5147)/p->pt_p1_R - t5147)/q->q_39;
+        const double t5154 = p->pt_p2_S*t5152/p->pt_p2_R;
+        const double t5164 = -(p->pt_p1_S*(-(t5016 + (t5145 + (t5073 - (t5152 + t5154)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
+        const double t5165 = t5071 - t5164;
+        J[8] = t5165;
+        const double t5166 = p->pt_ring1_J*t5061;
+        const double t5168 = t5016 + (t5166 - t4994);
+        const double t5175 = -(q->q_42 - (p->pt_p1_S*(-t5168)/p->pt_p1_R - t5168))/q->q_39;
+        const double t5177 = p->pt_p2_S*t5175/p->pt_p2_R;
+        const double t5187 = -(p->pt_p1_S*(-(t5016 + (t5166 + (t5073 - (t5175 + t5177)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
+        const double t5188 = t5071 - t5187;
+        J[9] = t5188;
         for (col = 0; col < 29; col++)
             r[2 * 29 + col] = 0;
-        const double t5809 = -(t4832 + t5746)/p->pt_turbine_J;
+        const double t6045 = -(t5068 + t5982)/p->pt_turbine_J;
         {
-            const double pr = t5809 - t5760;
+            const double pr = t6045 - t5996;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5835 = -(t4832 + t5770)/p->pt_turbine_J;
+        const double t6071 = -(t5068 + t6006)/p->pt_turbine_J;
         {
-            const double pr = t5835 - t5784 - (t604 ? -1.0/p->pt_c34_T_lock : 0.0);
+            const double pr = t6071 - t6020 - (t612 ? -1.0/p->pt_c34_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t5848 = -(t4758 + t5841)/p->pt_turbine_J;
+        const double t6084 = -(t4994 + t6077)/p->pt_turbine_J;
         {
-            const double pr = t5848 - t4793;
+            const double pr = t6084 - t5029;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t5867 = -(t4758 + t5861)/p->pt_turbine_J;
+        const double t6103 = -(t4994 + t6097)/p->pt_turbine_J;
         {
-            const double pr = t5867 - t4793;
+            const double pr = t6103 - t5029;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t5874 = (t4834 - 1.0)/p->pt_turbine_J;
+        const double t6110 = (t5070 - 1.0)/p->pt_turbine_J;
         {
-            const double pr = t5874 - t4793;
+            const double pr = t6110 - t5029;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[1044 + col];
         }
         {
-            const double pr = t4835 - t5667;
+            const double pr = t5071 - t5903;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[638 + col];
         }
         {
-            const double pr = t4835 - t5682;
+            const double pr = t5071 - t5918;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[725 + col];
         }
         {
-            const double pr = t4835 - t5695;
+            const double pr = t5071 - t5931;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[609 + col];
         }
         {
-            const double pr = t4835 - t5714;
+            const double pr = t5071 - t5950;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[812 + col];
         }
         {
-            const double pr = t4835 - t5740;
+            const double pr = t5071 - t5976;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t4953 = t4835 - t4778;
-        J[10] = t4953;
-        const double t4954 = t4861 - t4793;
-        J[11] = t4954;
-        const double t4956 = t4886 - t4807 - (t604 ? 0.0 : 1.0);
-        J[12] = t4956;
-        const double t4957 = t4835 - t4813;
-        J[13] = t4957;
-        const double t4958 = t4835 - t4825;
-        J[14] = t4958;
+        const double t5189 = t5071 - t5014;
+        J[10] = t5189;
+        const double t5190 = t5097 - t5029;
+        J[11] = t5190;
+        const double t5192 = t5122 - t5043 - (t612 ? 0.0 : 1.0);
+        J[12] = t5192;
+        const double t5193 = t5071 - t5049;
+        J[13] = t5193;
+        const double t5194 = t5071 - t5061;
+        J[14] = t5194;
         for (col = 0; col < 29; col++)
             r[3 * 29 + col] = 0;
-        const double t5661 = (t679 ? 0.0 : d->pt_c24_dir*(t4771 + t4651*(d->rel_12 ? 1.0 : 0.0)));
-        const double t5930 = p->pt_p2_S*t5928/p->pt_p2_R;
+        const double t5897 = (t687 ? 0.0 : d->pt_c24_dir*(t5007 + t4887*(d->rel_12 ? 1.0 : 0.0)));
+        const double t6166 = p->pt_p2_S*t6164/p->pt_p2_R;
         {
-            const double pr = -(t5661 + t5930)/p->pt_sun2_J;
+            const double pr = -(t5897 + t6166)/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t5677 = (t679 ? 0.0 : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t3147*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu))))))));
-        const double t5952 = p->pt_p2_S*t5950/p->pt_p2_R;
+        const double t5913 = (t687 ? 0.0 : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t3383*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu))))))));
+        const double t6188 = p->pt_p2_S*t6186/p->pt_p2_R;
         {
-            const double pr = -(t5677 + t5952)/p->pt_sun2_J - (t679 ? -1.0/p->pt_c24_T_lock : 0.0);
+            const double pr = -(t5913 + t6188)/p->pt_sun2_J - (t687 ? -1.0/p->pt_c24_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t5975 = p->pt_p2_S*t5973/p->pt_p2_R;
+        const double t6211 = p->pt_p2_S*t6209/p->pt_p2_R;
         {
-            const double pr = -(t4773 + t5975)/p->pt_sun2_J;
+            const double pr = -(t5009 + t6211)/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t5886 = p->pt_p2_S*t5884/p->pt_p2_R;
+        const double t6122 = p->pt_p2_S*t6120/p->pt_p2_R;
         {
-            const double pr = -(t4773 + t5886)/p->pt_sun2_J;
+            const double pr = -(t5009 + t6122)/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t5908 = p->pt_p2_S*t5906/p->pt_p2_R;
+        const double t6144 = p->pt_p2_S*t6142/p->pt_p2_R;
         {
-            const double pr = -(t4773 + t5908)/p->pt_sun2_J;
+            const double pr = -(t5009 + t6144)/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t5795 = p->pt_p2_S*t5793/p->pt_p2_R;
+        const double t6031 = p->pt_p2_S*t6029/p->pt_p2_R;
         {
-            const double pr = -(t4773 + t5795)/p->pt_sun2_J;
+            const double pr = -(t5009 + t6031)/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5821 = p->pt_p2_S*t5819/p->pt_p2_R;
+        const double t6057 = p->pt_p2_S*t6055/p->pt_p2_R;
         {
-            const double pr = -(t4773 + t5821)/p->pt_sun2_J;
+            const double pr = -(t5009 + t6057)/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t4961 = -(t4773 + t4846)/p->pt_sun2_J;
-        J[15] = t4961;
-        const double t4964 = -(t4773 + t4871)/p->pt_sun2_J;
-        J[16] = t4964;
-        const double t4967 = -(t4773 + t4897)/p->pt_sun2_J;
-        J[17] = t4967;
-        const double t4971 = -(t4808 + t4918)/p->pt_sun2_J - (t679 ? 0.0 : 1.0);
-        J[18] = t4971;
-        const double t4974 = -(t4773 + t4941)/p->pt_sun2_J;
-        J[19] = t4974;
+        const double t5197 = -(t5009 + t5082)/p->pt_sun2_J;
+        J[15] = t5197;
+        const double t5200 = -(t5009 + t5107)/p->pt_sun2_J;
+        J[16] = t5200;
+        const double t5203 = -(t5009 + t5133)/p->pt_sun2_J;
+        J[17] = t5203;
+        const double t5207 = -(t5044 + t5154)/p->pt_sun2_J - (t687 ? 0.0 : 1.0);
+        J[18] = t5207;
+        const double t5210 = -(t5009 + t5177)/p->pt_sun2_J;
+        J[19] = t5210;
         for (col = 0; col < 29; col++)
             r[4 * 29 + col] = 0;
-        const double t5940 = -(p->pt_p1_S*(-(t4780 + (t5920 + (t4837 - (t5928 + t5930)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
+        const double t6176 = -(p->pt_p1_S*(-(t5016 + (t6156 + (t5073 - (t6164 + t6166)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t5940 + p->pt_p1_R*t5667);
+            const double pr = -(p->pt_p1_S*t6176 + p->pt_p1_R*t5903);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t5962 = -(p->pt_p1_S*(-(t4780 + (t5942 + (t4837 - (t5950 + t5952)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
+        const double t6198 = -(p->pt_p1_S*(-(t5016 + (t6178 + (t5073 - (t6186 + t6188)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t5962 + p->pt_p1_R*t5682);
+            const double pr = -(p->pt_p1_S*t6198 + p->pt_p1_R*t5918);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t5985 = -(p->pt_p1_S*(-(t4780 + (t5964 + (t4837 - (t5973 + t5975)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
+        const double t6221 = -(p->pt_p1_S*(-(t5016 + (t6200 + (t5073 - (t6209 + t6211)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t5985 + p->pt_p1_R*t5695);
+            const double pr = -(p->pt_p1_S*t6221 + p->pt_p1_R*t5931);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t5896 = -(p->pt_p1_S*(-(t5700 + (t5876 + (t4837 - (t5884 + t5886)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
+        const double t6132 = -(p->pt_p1_S*(-(t5936 + (t6112 + (t5073 - (t6120 + t6122)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t5896 + p->pt_p1_R*t5714);
+            const double pr = -(p->pt_p1_S*t6132 + p->pt_p1_R*t5950);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t5918 = -(p->pt_p1_S*(-(t5726 + (t5898 + (t4837 - (t5906 + t5908)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
+        const double t6154 = -(p->pt_p1_S*(-(t5962 + (t6134 + (t5073 - (t6142 + t6144)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t5918 + p->pt_p1_R*t5740);
+            const double pr = -(p->pt_p1_S*t6154 + p->pt_p1_R*t5976);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t5806 = -(p->pt_p1_S*(-(t4780 + (t5785 + (-t5746 - (t5793 + t5795)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
+        const double t6042 = -(p->pt_p1_S*(-(t5016 + (t6021 + (-t5982 - (t6029 + t6031)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t5806 + p->pt_p1_R*t5760);
+            const double pr = -(p->pt_p1_S*t6042 + p->pt_p1_R*t5996);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t5832 = -(p->pt_p1_S*(-(t4780 + (t5811 + (-t5770 - (t5819 + t5821)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
+        const double t6068 = -(p->pt_p1_S*(-(t5016 + (t6047 + (-t6006 - (t6055 + t6057)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t5832 + p->pt_p1_R*t5784);
+            const double pr = -(p->pt_p1_S*t6068 + p->pt_p1_R*t6020);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t4980 = p->pt_p1_R*t4793;
-        const double t5845 = -(t4878 - t5841)/p->pt_sun1_J;
+        const double t5216 = p->pt_p1_R*t5029;
+        const double t6081 = -(t5114 - t6077)/p->pt_sun1_J;
         {
-            const double pr = -(t4980 + p->pt_p1_S*t5845);
+            const double pr = -(t5216 + p->pt_p1_S*t6081);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t5864 = -(t4878 - t5861)/p->pt_sun1_J;
+        const double t6100 = -(t5114 - t6097)/p->pt_sun1_J;
         {
-            const double pr = -(t4980 + p->pt_p1_S*t5864);
+            const double pr = -(t5216 + p->pt_p1_S*t6100);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t4978 = -(p->pt_p1_S*t4856 + p->pt_p1_R*t4778);
-        J[20] = t4978;
-        const double t4982 = -(p->pt_p1_S*t4881 + t4980);
-        J[21] = t4982;
-        const double t4986 = -(p->pt_p1_S*t4907 + p->pt_p1_R*t4807);
-        J[22] = t4986;
-        const double t4990 = -(p->pt_p1_S*t4928 + p->pt_p1_R*t4813);
-        J[23] = t4990;
-        const double t4994 = q->q_27 - (p->pt_p1_S*t4951 + p->pt_p1_R*t4825);
-        J[24] = t4994;
+        const double t5214 = -(p->pt_p1_S*t5092 + p->pt_p1_R*t5014);
+        J[20] = t5214;
+        const double t5218 = -(p->pt_p1_S*t5117 + t5216);
+        J[21] = t5218;
+        const double t5222 = -(p->pt_p1_S*t5143 + p->pt_p1_R*t5043);
+        J[22] = t5222;
+        const double t5226 = -(p->pt_p1_S*t5164 + p->pt_p1_R*t5049);
+        J[23] = t5226;
+        const double t5230 = q->q_27 - (p->pt_p1_S*t5187 + p->pt_p1_R*t5061);
+        J[24] = t5230;
             for (c = 0; c < 5; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 5; i++)
@@ -2924,84 +2944,84 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        const double t3801 = 1.0/p->pt_fd_r;
-        part[0] = t3801;
+        const double t4037 = 1.0/p->pt_fd_r;
+        part[0] = t4037;
         for (col = 0; col < 29; col++)
             sw[1247 + col] = 0
                 + part[0] * sw[1218 + col];
     }
     {
         double part[2];
-        const double t5543 = 1.0/q->q_28;
-        part[0] = t5543;
+        const double t5779 = 1.0/q->q_28;
+        part[0] = t5779;
         for (col = 0; col < 29; col++)
             sw[1276 + col] = 0
                 + part[0] * sw[1247 + col];
     }
     {
         double part[44];
-        const double t679 = ((double)(d->pt_c24_locked > 0.5));
-        const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-        const double t4771 = t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
-        const double t4772 = d->pt_c24_dir*t4771;
-        const double t4773 = (t679 ? 0.0 : t4772);
-        const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t4749 = t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t4750 = d->pt_c1r_dir*t4749;
-        const double t4780 = (t453 ? 0.0 : t4750);
-        const double t604 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t4756 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t4757 = d->pt_c34_dir*t4756;
-        const double t4758 = (t604 ? 0.0 : t4757);
-        const double t4781 = t4780 - t4758;
-        const double t4785 = p->pt_p1_S*(-t4781)/p->pt_p1_R - t4781;
-        part[0] = (p->pt_p2_R + p->pt_p2_S*(-(t4773 + p->pt_p2_S*(-(p->pt_out_J - t4785)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-        const double t4788 = p->pt_p2_S*(t4785/q->q_39)/p->pt_p2_R;
-        const double t4808 = (t679 ? 1.0 : t4772);
-        const double t4813 = p->pt_p2_S*(-(t4788 + t4808)/p->pt_sun2_J)/q->q_40;
-        part[1] = t4813;
-        const double t4651 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36));
-        const double t5661 = (t679 ? 0.0 : d->pt_c24_dir*(t4771 + t4651*(d->rel_12 ? 1.0 : 0.0)));
-        const double t5667 = p->pt_p2_S*(-(t4788 + t5661)/p->pt_sun2_J)/q->q_40;
-        part[2] = t5667;
-        const double t5677 = (t679 ? 0.0 : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t3147*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu))))))));
-        const double t5682 = p->pt_p2_S*(-(t4788 + t5677)/p->pt_sun2_J)/q->q_40;
-        part[3] = t5682;
-        const double t5685 = -(-1.0/q->q_28/p->pt_fd_r);
-        const double t5695 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*(-(t5685 - t4785)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[4] = t5695;
-        part[5] = p->pt_p2_S*(-(t4773 + p->pt_p2_S*(-(-(-p->pt_veh_M/q->q_28/p->pt_fd_r) - t4785)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t4751 = (t453 ? 1.0 : t4750);
-        const double t4759 = t4751 - t4758;
-        const double t4778 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t4759)/p->pt_p1_R - t4759)/q->q_39)/p->pt_p2_R + t4773)/p->pt_sun2_J)/q->q_40;
-        part[6] = t4778;
-        const double t4666 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-        const double t5700 = (t453 ? 0.0 : d->pt_c1r_dir*(t4749 + t4666*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5701 = t5700 - t4758;
-        const double t5714 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t5701)/p->pt_p1_R - t5701)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[7] = t5714;
-        const double t5726 = (t453 ? 0.0 : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t3105*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
-        const double t5727 = t5726 - t4758;
-        const double t5740 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t5727)/p->pt_p1_R - t5727)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[8] = t5740;
-        const double t4794 = (t604 ? 1.0 : t4757);
-        const double t4795 = t4780 - t4794;
-        const double t4807 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t4795)/p->pt_p1_R - t4795)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[9] = t4807;
-        const double t4674 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-        const double t5746 = (t604 ? 0.0 : d->pt_c34_dir*(t4756 + t4674*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5747 = t4780 - t5746;
-        const double t5760 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t5747)/p->pt_p1_R - t5747)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[10] = t5760;
-        const double t5770 = (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
-        const double t5771 = t4780 - t5770;
-        const double t5784 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*((p->pt_p1_S*(-t5771)/p->pt_p1_R - t5771)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[11] = t5784;
+        const double t687 = ((double)(d->pt_c24_locked > 0.5));
+        const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
+        const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+        const double t5007 = t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
+        const double t5008 = d->pt_c24_dir*t5007;
+        const double t5009 = (t687 ? 0.0 : t5008);
+        const double t461 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t4985 = t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
+        const double t4986 = d->pt_c1r_dir*t4985;
+        const double t5016 = (t461 ? 0.0 : t4986);
+        const double t612 = ((double)(d->pt_c34_locked > 0.5));
+        const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t4992 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
+        const double t4993 = d->pt_c34_dir*t4992;
+        const double t4994 = (t612 ? 0.0 : t4993);
+        const double t5017 = t5016 - t4994;
+        const double t5021 = p->pt_p1_S*(-t5017)/p->pt_p1_R - t5017;
+        part[0] = (p->pt_p2_R + p->pt_p2_S*(-(t5009 + p->pt_p2_S*(-(p->pt_out_J - t5021)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
+        const double t5024 = p->pt_p2_S*(t5021/q->q_39)/p->pt_p2_R;
+        const double t5044 = (t687 ? 1.0 : t5008);
+        const double t5049 = p->pt_p2_S*(-(t5024 + t5044)/p->pt_sun2_J)/q->q_40;
+        part[1] = t5049;
+        const double t4887 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36));
+        const double t5897 = (t687 ? 0.0 : d->pt_c24_dir*(t5007 + t4887*(d->rel_12 ? 1.0 : 0.0)));
+        const double t5903 = p->pt_p2_S*(-(t5024 + t5897)/p->pt_sun2_J)/q->q_40;
+        part[2] = t5903;
+        const double t5913 = (t687 ? 0.0 : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t3383*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu))))))));
+        const double t5918 = p->pt_p2_S*(-(t5024 + t5913)/p->pt_sun2_J)/q->q_40;
+        part[3] = t5918;
+        const double t5921 = -(-1.0/q->q_28/p->pt_fd_r);
+        const double t5931 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*(-(t5921 - t5021)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[4] = t5931;
+        part[5] = p->pt_p2_S*(-(t5009 + p->pt_p2_S*(-(-(-p->pt_veh_M/q->q_28/p->pt_fd_r) - t5021)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t4987 = (t461 ? 1.0 : t4986);
+        const double t4995 = t4987 - t4994;
+        const double t5014 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t4995)/p->pt_p1_R - t4995)/q->q_39)/p->pt_p2_R + t5009)/p->pt_sun2_J)/q->q_40;
+        part[6] = t5014;
+        const double t4902 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
+        const double t5936 = (t461 ? 0.0 : d->pt_c1r_dir*(t4985 + t4902*(d->rel_14 ? 1.0 : 0.0)));
+        const double t5937 = t5936 - t4994;
+        const double t5950 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t5937)/p->pt_p1_R - t5937)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[7] = t5950;
+        const double t5962 = (t461 ? 0.0 : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t3341*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
+        const double t5963 = t5962 - t4994;
+        const double t5976 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t5963)/p->pt_p1_R - t5963)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[8] = t5976;
+        const double t5030 = (t612 ? 1.0 : t4993);
+        const double t5031 = t5016 - t5030;
+        const double t5043 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t5031)/p->pt_p1_R - t5031)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[9] = t5043;
+        const double t4910 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
+        const double t5982 = (t612 ? 0.0 : d->pt_c34_dir*(t4992 + t4910*(d->rel_16 ? 1.0 : 0.0)));
+        const double t5983 = t5016 - t5982;
+        const double t5996 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t5983)/p->pt_p1_R - t5983)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[10] = t5996;
+        const double t6006 = (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
+        const double t6007 = t5016 - t6006;
+        const double t6020 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*((p->pt_p1_S*(-t6007)/p->pt_p1_R - t6007)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[11] = t6020;
         for (col = 0; col < 29; col++)
             sw[1305 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3019,55 +3039,55 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[32];
-        const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t4749 = t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t4750 = d->pt_c1r_dir*t4749;
-        const double t4780 = (t453 ? 0.0 : t4750);
-        const double t604 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t4756 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t4757 = d->pt_c34_dir*t4756;
-        const double t4758 = (t604 ? 0.0 : t4757);
-        const double t4781 = t4780 - t4758;
-        const double t4785 = p->pt_p1_S*(-t4781)/p->pt_p1_R - t4781;
-        const double t6060 = -(p->pt_out_J - t4785)/q->q_39;
-        part[0] = t6060;
-        const double t5685 = -(-1.0/q->q_28/p->pt_fd_r);
-        const double t5688 = -(t5685 - t4785)/q->q_39;
-        part[1] = t5688;
-        const double t6075 = -(-(-p->pt_veh_M/q->q_28/p->pt_fd_r) - t4785)/q->q_39;
-        part[2] = t6075;
-        const double t4751 = (t453 ? 1.0 : t4750);
-        const double t4759 = t4751 - t4758;
-        const double t4764 = (p->pt_p1_S*(-t4759)/p->pt_p1_R - t4759)/q->q_39;
-        part[3] = t4764;
-        const double t4666 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-        const double t5700 = (t453 ? 0.0 : d->pt_c1r_dir*(t4749 + t4666*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5701 = t5700 - t4758;
-        const double t5707 = (p->pt_p1_S*(-t5701)/p->pt_p1_R - t5701)/q->q_39;
-        part[4] = t5707;
-        const double t5726 = (t453 ? 0.0 : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t3105*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
-        const double t5727 = t5726 - t4758;
-        const double t5733 = (p->pt_p1_S*(-t5727)/p->pt_p1_R - t5727)/q->q_39;
-        part[5] = t5733;
-        const double t6086 = t4780 + (p->pt_ring1_J - t4758);
-        part[6] = (p->pt_p1_S*(-t6086)/p->pt_p1_R - t6086)/q->q_39;
-        const double t4794 = (t604 ? 1.0 : t4757);
-        const double t4795 = t4780 - t4794;
-        const double t4800 = (p->pt_p1_S*(-t4795)/p->pt_p1_R - t4795)/q->q_39;
-        part[7] = t4800;
-        const double t4674 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-        const double t5746 = (t604 ? 0.0 : d->pt_c34_dir*(t4756 + t4674*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5747 = t4780 - t5746;
-        const double t5753 = (p->pt_p1_S*(-t5747)/p->pt_p1_R - t5747)/q->q_39;
-        part[8] = t5753;
-        const double t5770 = (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
-        const double t5771 = t4780 - t5770;
-        const double t5777 = (p->pt_p1_S*(-t5771)/p->pt_p1_R - t5771)/q->q_39;
-        part[9] = t5777;
+        const double t461 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t4985 = t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
+        const double t4986 = d->pt_c1r_dir*t4985;
+        const double t5016 = (t461 ? 0.0 : t4986);
+        const double t612 = ((double)(d->pt_c34_locked > 0.5));
+        const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t4992 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
+        const double t4993 = d->pt_c34_dir*t4992;
+        const double t4994 = (t612 ? 0.0 : t4993);
+        const double t5017 = t5016 - t4994;
+        const double t5021 = p->pt_p1_S*(-t5017)/p->pt_p1_R - t5017;
+        const double t6296 = -(p->pt_out_J - t5021)/q->q_39;
+        part[0] = t6296;
+        const double t5921 = -(-1.0/q->q_28/p->pt_fd_r);
+        const double t5924 = -(t5921 - t5021)/q->q_39;
+        part[1] = t5924;
+        const double t6311 = -(-(-p->pt_veh_M/q->q_28/p->pt_fd_r) - t5021)/q->q_39;
+        part[2] = t6311;
+        const double t4987 = (t461 ? 1.0 : t4986);
+        const double t4995 = t4987 - t4994;
+        const double t5000 = (p->pt_p1_S*(-t4995)/p->pt_p1_R - t4995)/q->q_39;
+        part[3] = t5000;
+        const double t4902 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
+        const double t5936 = (t461 ? 0.0 : d->pt_c1r_dir*(t4985 + t4902*(d->rel_14 ? 1.0 : 0.0)));
+        const double t5937 = t5936 - t4994;
+        const double t5943 = (p->pt_p1_S*(-t5937)/p->pt_p1_R - t5937)/q->q_39;
+        part[4] = t5943;
+        const double t5962 = (t461 ? 0.0 : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t3341*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
+        const double t5963 = t5962 - t4994;
+        const double t5969 = (p->pt_p1_S*(-t5963)/p->pt_p1_R - t5963)/q->q_39;
+        part[5] = t5969;
+        const double t6322 = t5016 + (p->pt_ring1_J - t4994);
+        part[6] = (p->pt_p1_S*(-t6322)/p->pt_p1_R - t6322)/q->q_39;
+        const double t5030 = (t612 ? 1.0 : t4993);
+        const double t5031 = t5016 - t5030;
+        const double t5036 = (p->pt_p1_S*(-t5031)/p->pt_p1_R - t5031)/q->q_39;
+        part[7] = t5036;
+        const double t4910 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
+        const double t5982 = (t612 ? 0.0 : d->pt_c34_dir*(t4992 + t4910*(d->rel_16 ? 1.0 : 0.0)));
+        const double t5983 = t5016 - t5982;
+        const double t5989 = (p->pt_p1_S*(-t5983)/p->pt_p1_R - t5983)/q->q_39;
+        part[8] = t5989;
+        const double t6006 = (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
+        const double t6007 = t5016 - t6006;
+        const double t6013 = (p->pt_p1_S*(-t6007)/p->pt_p1_R - t6007)/q->q_39;
+        part[9] = t6013;
         for (col = 0; col < 29; col++)
             sw[1334 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3083,50 +3103,50 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[25];
-        const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t4749 = t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t4750 = d->pt_c1r_dir*t4749;
-        const double t4751 = (t453 ? 1.0 : t4750);
-        const double t604 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t4756 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t4757 = d->pt_c34_dir*t4756;
-        const double t4758 = (t604 ? 0.0 : t4757);
-        const double t4759 = t4751 - t4758;
-        const double t4760 = -t4759;
-        part[0] = t4760;
-        const double t4666 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-        const double t5700 = (t453 ? 0.0 : d->pt_c1r_dir*(t4749 + t4666*(d->rel_14 ? 1.0 : 0.0)));
-        const double t5701 = t5700 - t4758;
-        const double t5702 = -t5701;
-        part[1] = t5702;
-        const double t5726 = (t453 ? 0.0 : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t3105*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
-        const double t5727 = t5726 - t4758;
-        const double t5728 = -t5727;
-        part[2] = t5728;
-        const double t4780 = (t453 ? 0.0 : t4750);
-        const double t6086 = t4780 + (p->pt_ring1_J - t4758);
-        const double t6087 = -t6086;
-        part[3] = t6087;
-        const double t4794 = (t604 ? 1.0 : t4757);
-        const double t4795 = t4780 - t4794;
-        const double t4796 = -t4795;
-        part[4] = t4796;
-        const double t4674 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-        const double t5746 = (t604 ? 0.0 : d->pt_c34_dir*(t4756 + t4674*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5747 = t4780 - t5746;
-        const double t5748 = -t5747;
-        part[5] = t5748;
-        const double t5770 = (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
-        const double t5771 = t4780 - t5770;
-        const double t5772 = -t5771;
-        part[6] = t5772;
-        const double t4837 = -t4758;
-        const double t3433 = 1.0 + p->pt_p2_S/p->pt_p2_R;
-        part[7] = -(t4780 + (t4837 - t3433));
+        const double t461 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t4985 = t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
+        const double t4986 = d->pt_c1r_dir*t4985;
+        const double t4987 = (t461 ? 1.0 : t4986);
+        const double t612 = ((double)(d->pt_c34_locked > 0.5));
+        const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t4992 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
+        const double t4993 = d->pt_c34_dir*t4992;
+        const double t4994 = (t612 ? 0.0 : t4993);
+        const double t4995 = t4987 - t4994;
+        const double t4996 = -t4995;
+        part[0] = t4996;
+        const double t4902 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
+        const double t5936 = (t461 ? 0.0 : d->pt_c1r_dir*(t4985 + t4902*(d->rel_14 ? 1.0 : 0.0)));
+        const double t5937 = t5936 - t4994;
+        const double t5938 = -t5937;
+        part[1] = t5938;
+        const double t5962 = (t461 ? 0.0 : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t3341*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
+        const double t5963 = t5962 - t4994;
+        const double t5964 = -t5963;
+        part[2] = t5964;
+        const double t5016 = (t461 ? 0.0 : t4986);
+        const double t6322 = t5016 + (p->pt_ring1_J - t4994);
+        const double t6323 = -t6322;
+        part[3] = t6323;
+        const double t5030 = (t612 ? 1.0 : t4993);
+        const double t5031 = t5016 - t5030;
+        const double t5032 = -t5031;
+        part[4] = t5032;
+        const double t4910 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
+        const double t5982 = (t612 ? 0.0 : d->pt_c34_dir*(t4992 + t4910*(d->rel_16 ? 1.0 : 0.0)));
+        const double t5983 = t5016 - t5982;
+        const double t5984 = -t5983;
+        part[5] = t5984;
+        const double t6006 = (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
+        const double t6007 = t5016 - t6006;
+        const double t6008 = -t6007;
+        part[6] = t6008;
+        const double t5073 = -t4994;
+        const double t3669 = 1.0 + p->pt_p2_S/p->pt_p2_R;
+        part[7] = -(t5016 + (t5073 - t3669));
         for (col = 0; col < 29; col++)
             sw[1392 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3140,20 +3160,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[13];
-        const double t528 = ((double)(d->pt_c123_locked > 0.5));
-        const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t4830 = t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-        const double t4831 = d->pt_c123_dir*t4830;
-        const double t4832 = (t528 ? 0.0 : t4831);
-        part[0] = -(p->pt_p1_S/p->pt_p1_R - t4832);
-        const double t4858 = (t528 ? 1.0 : t4831);
-        part[1] = t4858;
-        const double t4701 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41));
-        const double t5841 = (t528 ? 0.0 : d->pt_c123_dir*(t4830 + t4701*(d->rel_18 ? 1.0 : 0.0)));
-        part[2] = t5841;
-        const double t5861 = (t528 ? 0.0 : d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t3119*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu))))))));
-        part[3] = t5861;
+        const double t536 = ((double)(d->pt_c123_locked > 0.5));
+        const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+        const double t5066 = t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
+        const double t5067 = d->pt_c123_dir*t5066;
+        const double t5068 = (t536 ? 0.0 : t5067);
+        part[0] = -(p->pt_p1_S/p->pt_p1_R - t5068);
+        const double t5094 = (t536 ? 1.0 : t5067);
+        part[1] = t5094;
+        const double t4937 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41));
+        const double t6077 = (t536 ? 0.0 : d->pt_c123_dir*(t5066 + t4937*(d->rel_18 ? 1.0 : 0.0)));
+        part[2] = t6077;
+        const double t6097 = (t536 ? 0.0 : d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t3355*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu))))))));
+        part[3] = t6097;
         for (col = 0; col < 29; col++)
             sw[1421 + col] = 0
                 + part[0] * sw[1392 + col]
@@ -3163,38 +3183,38 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[20];
-        const double t604 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t4756 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t4757 = d->pt_c34_dir*t4756;
-        const double t4794 = (t604 ? 1.0 : t4757);
-        const double t528 = ((double)(d->pt_c123_locked > 0.5));
-        const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t4830 = t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-        const double t4831 = d->pt_c123_dir*t4830;
-        const double t4832 = (t528 ? 0.0 : t4831);
-        const double t4885 = -(t4794 + t4832);
-        part[0] = t4885;
-        const double t4674 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-        const double t5746 = (t604 ? 0.0 : d->pt_c34_dir*(t4756 + t4674*(d->rel_16 ? 1.0 : 0.0)));
-        const double t5808 = -(t4832 + t5746);
-        part[1] = t5808;
-        const double t5770 = (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
-        const double t5834 = -(t4832 + t5770);
-        part[2] = t5834;
-        const double t4758 = (t604 ? 0.0 : t4757);
-        const double t4858 = (t528 ? 1.0 : t4831);
-        const double t4860 = -(t4758 + t4858);
-        part[3] = t4860;
-        const double t4701 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41));
-        const double t5841 = (t528 ? 0.0 : d->pt_c123_dir*(t4830 + t4701*(d->rel_18 ? 1.0 : 0.0)));
-        const double t5847 = -(t4758 + t5841);
-        part[4] = t5847;
-        const double t5861 = (t528 ? 0.0 : d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t3119*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu))))))));
-        const double t5866 = -(t4758 + t5861);
-        part[5] = t5866;
+        const double t612 = ((double)(d->pt_c34_locked > 0.5));
+        const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t4992 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
+        const double t4993 = d->pt_c34_dir*t4992;
+        const double t5030 = (t612 ? 1.0 : t4993);
+        const double t536 = ((double)(d->pt_c123_locked > 0.5));
+        const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+        const double t5066 = t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
+        const double t5067 = d->pt_c123_dir*t5066;
+        const double t5068 = (t536 ? 0.0 : t5067);
+        const double t5121 = -(t5030 + t5068);
+        part[0] = t5121;
+        const double t4910 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
+        const double t5982 = (t612 ? 0.0 : d->pt_c34_dir*(t4992 + t4910*(d->rel_16 ? 1.0 : 0.0)));
+        const double t6044 = -(t5068 + t5982);
+        part[1] = t6044;
+        const double t6006 = (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
+        const double t6070 = -(t5068 + t6006);
+        part[2] = t6070;
+        const double t4994 = (t612 ? 0.0 : t4993);
+        const double t5094 = (t536 ? 1.0 : t5067);
+        const double t5096 = -(t4994 + t5094);
+        part[3] = t5096;
+        const double t4937 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41));
+        const double t6077 = (t536 ? 0.0 : d->pt_c123_dir*(t5066 + t4937*(d->rel_18 ? 1.0 : 0.0)));
+        const double t6083 = -(t4994 + t6077);
+        part[4] = t6083;
+        const double t6097 = (t536 ? 0.0 : d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t3355*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu))))))));
+        const double t6102 = -(t4994 + t6097);
+        part[5] = t6102;
         for (col = 0; col < 29; col++)
             sw[1450 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3229,18 +3249,18 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t679 = ((double)(d->pt_c24_locked > 0.5));
-        const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-        const double t4771 = t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
-        const double t4772 = d->pt_c24_dir*t4771;
-        const double t4808 = (t679 ? 1.0 : t4772);
-        part[0] = t4808;
-        const double t4651 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36));
-        const double t5661 = (t679 ? 0.0 : d->pt_c24_dir*(t4771 + t4651*(d->rel_12 ? 1.0 : 0.0)));
-        part[1] = t5661;
-        const double t5677 = (t679 ? 0.0 : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t3147*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu))))))));
-        part[2] = t5677;
+        const double t687 = ((double)(d->pt_c24_locked > 0.5));
+        const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
+        const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+        const double t5007 = t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
+        const double t5008 = d->pt_c24_dir*t5007;
+        const double t5044 = (t687 ? 1.0 : t5008);
+        part[0] = t5044;
+        const double t4887 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36));
+        const double t5897 = (t687 ? 0.0 : d->pt_c24_dir*(t5007 + t4887*(d->rel_12 ? 1.0 : 0.0)));
+        part[1] = t5897;
+        const double t5913 = (t687 ? 0.0 : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(q->q_36*(t3383*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu))))))));
+        part[2] = t5913;
         for (col = 0; col < 29; col++)
             sw[2059 + col] = 0
                 + part[0] * sw[1189 + col]
@@ -3249,18 +3269,18 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t604 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t4756 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t4757 = d->pt_c34_dir*t4756;
-        const double t4794 = (t604 ? 1.0 : t4757);
-        part[0] = t4794;
-        const double t4674 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-        const double t5746 = (t604 ? 0.0 : d->pt_c34_dir*(t4756 + t4674*(d->rel_16 ? 1.0 : 0.0)));
-        part[1] = t5746;
-        const double t5770 = (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
-        part[2] = t5770;
+        const double t612 = ((double)(d->pt_c34_locked > 0.5));
+        const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t4992 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
+        const double t4993 = d->pt_c34_dir*t4992;
+        const double t5030 = (t612 ? 1.0 : t4993);
+        part[0] = t5030;
+        const double t4910 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
+        const double t5982 = (t612 ? 0.0 : d->pt_c34_dir*(t4992 + t4910*(d->rel_16 ? 1.0 : 0.0)));
+        part[1] = t5982;
+        const double t6006 = (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(q->q_38*(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu))))))));
+        part[2] = t6006;
         for (col = 0; col < 29; col++)
             sw[2088 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3269,18 +3289,18 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t528 = ((double)(d->pt_c123_locked > 0.5));
-        const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t4830 = t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-        const double t4831 = d->pt_c123_dir*t4830;
-        const double t4858 = (t528 ? 1.0 : t4831);
-        part[0] = t4858;
-        const double t4701 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41));
-        const double t5841 = (t528 ? 0.0 : d->pt_c123_dir*(t4830 + t4701*(d->rel_18 ? 1.0 : 0.0)));
-        part[1] = t5841;
-        const double t5861 = (t528 ? 0.0 : d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t3119*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu))))))));
-        part[2] = t5861;
+        const double t536 = ((double)(d->pt_c123_locked > 0.5));
+        const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+        const double t5066 = t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
+        const double t5067 = d->pt_c123_dir*t5066;
+        const double t5094 = (t536 ? 1.0 : t5067);
+        part[0] = t5094;
+        const double t4937 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41));
+        const double t6077 = (t536 ? 0.0 : d->pt_c123_dir*(t5066 + t4937*(d->rel_18 ? 1.0 : 0.0)));
+        part[1] = t6077;
+        const double t6097 = (t536 ? 0.0 : d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(q->q_41*(t3355*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu))))))));
+        part[2] = t6097;
         for (col = 0; col < 29; col++)
             sw[2117 + col] = 0
                 + part[0] * sw[1131 + col]
@@ -3289,18 +3309,18 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t4749 = t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t4750 = d->pt_c1r_dir*t4749;
-        const double t4751 = (t453 ? 1.0 : t4750);
-        part[0] = t4751;
-        const double t4666 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-        const double t5700 = (t453 ? 0.0 : d->pt_c1r_dir*(t4749 + t4666*(d->rel_14 ? 1.0 : 0.0)));
-        part[1] = t5700;
-        const double t5726 = (t453 ? 0.0 : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t3105*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
-        part[2] = t5726;
+        const double t461 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t4985 = t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
+        const double t4986 = d->pt_c1r_dir*t4985;
+        const double t4987 = (t461 ? 1.0 : t4986);
+        part[0] = t4987;
+        const double t4902 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
+        const double t5936 = (t461 ? 0.0 : d->pt_c1r_dir*(t4985 + t4902*(d->rel_14 ? 1.0 : 0.0)));
+        part[1] = t5936;
+        const double t5962 = (t461 ? 0.0 : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(q->q_37*(t3341*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu))))))));
+        part[2] = t5962;
         for (col = 0; col < 29; col++)
             sw[2146 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3336,8 +3356,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t200 = w->pt_eng_T_max - p->pt_eng_T_idle;
-        part[0] = t200;
+        const double t208 = w->pt_eng_T_max - p->pt_eng_T_idle;
+        part[0] = t208;
         part[1] = w->pt_eng_throttle;
         for (col = 0; col < 29; col++)
             sw[2871 + col] = 0
@@ -3353,8 +3373,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t153 = w->pt_eng_T_e - w->pt_eng_T_f;
-        part[0] = t153;
+        const double t161 = w->pt_eng_T_e - w->pt_eng_T_f;
+        part[0] = t161;
         part[1] = x->pt_eng_w;
         part[2] = -x->pt_eng_w;
         for (col = 0; col < 29; col++)
@@ -3386,20 +3406,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t2795 = w->pt_eng_flange_w*p->pt_tc_a_c;
-        const double t2797 = w->pt_eng_flange_w*p->pt_tc_b_c;
-        const double t2800 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-        const double t2802 = w->pt_eng_flange_w*t2795 + w->pt_tc_turbine_w*t2797 + w->pt_tc_turbine_w*t2800;
-        const double t2793 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_p) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_p) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_p);
-        part[0] = -(t2802 - t2793);
-        const double t5644 = w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t2795 + t2795));
-        const double t252 = 1.0 - w->pt_tc_lam;
-        const double t2786 = w->pt_eng_flange_w*p->pt_tc_a_p;
-        part[1] = -(t5644 + t252*(w->pt_tc_turbine_w*p->pt_tc_b_p + (t2786 + t2786)));
-        const double t5652 = w->pt_tc_lam*(t2797 + (t2800 + t2800));
-        const double t2788 = w->pt_eng_flange_w*p->pt_tc_b_p;
-        const double t2791 = w->pt_tc_turbine_w*p->pt_tc_c_p;
-        part[2] = -(t5652 + t252*(t2788 + (t2791 + t2791)));
+        const double t2951 = w->pt_eng_flange_w*p->pt_tc_a_c;
+        const double t2953 = w->pt_eng_flange_w*p->pt_tc_b_c;
+        const double t2956 = w->pt_tc_turbine_w*p->pt_tc_c_c;
+        const double t2958 = w->pt_eng_flange_w*t2951 + w->pt_tc_turbine_w*t2953 + w->pt_tc_turbine_w*t2956;
+        const double t2949 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_p) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_p) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_p);
+        part[0] = -(t2958 - t2949);
+        const double t5880 = w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t2951 + t2951));
+        const double t260 = 1.0 - w->pt_tc_lam;
+        const double t2942 = w->pt_eng_flange_w*p->pt_tc_a_p;
+        part[1] = -(t5880 + t260*(w->pt_tc_turbine_w*p->pt_tc_b_p + (t2942 + t2942)));
+        const double t5888 = w->pt_tc_lam*(t2953 + (t2956 + t2956));
+        const double t2944 = w->pt_eng_flange_w*p->pt_tc_b_p;
+        const double t2947 = w->pt_tc_turbine_w*p->pt_tc_c_p;
+        part[2] = -(t5888 + t260*(t2944 + (t2947 + t2947)));
         for (col = 0; col < 29; col++)
             sw[2987 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -3432,8 +3452,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         double part[4];
         part[0] = 1.0/p->pt_eng_J;
         part[1] = -1.0/p->pt_eng_J;
-        const double t6124 = 1.0/p->pt_eng_J;
-        part[2] = t6124;
+        const double t6360 = 1.0/p->pt_eng_J;
+        part[2] = t6360;
         for (col = 0; col < 29; col++)
             sw[3074 + col] = 0
                 + part[0] * sw[2871 + col]
@@ -3442,32 +3462,32 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        const double t5696 = (d->rel_14 ? 1.0 : 0.0);
-        part[0] = q->q_44*t5696;
+        const double t5932 = (d->rel_14 ? 1.0 : 0.0);
+        part[0] = q->q_44*t5932;
         for (col = 0; col < 29; col++)
             sw[3190 + col] = 0
                 + part[0] * sw[812 + col];
     }
     {
         double part[2];
-        const double t5837 = (d->rel_18 ? 1.0 : 0.0);
-        part[0] = q->q_45*t5837;
+        const double t6073 = (d->rel_18 ? 1.0 : 0.0);
+        part[0] = q->q_45*t6073;
         for (col = 0; col < 29; col++)
             sw[3219 + col] = 0
                 + part[0] * sw[348 + col];
     }
     {
         double part[2];
-        const double t5742 = (d->rel_16 ? 1.0 : 0.0);
-        part[0] = q->q_46*t5742;
+        const double t5978 = (d->rel_16 ? 1.0 : 0.0);
+        part[0] = q->q_46*t5978;
         for (col = 0; col < 29; col++)
             sw[3248 + col] = 0
                 + part[0] * sw[870 + col];
     }
     {
         double part[2];
-        const double t5657 = (d->rel_12 ? 1.0 : 0.0);
-        part[0] = q->q_47*t5657;
+        const double t5893 = (d->rel_12 ? 1.0 : 0.0);
+        part[0] = q->q_47*t5893;
         for (col = 0; col < 29; col++)
             sw[3277 + col] = 0
                 + part[0] * sw[638 + col];
@@ -3531,20 +3551,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t2839 = w->pt_line_pump_out_p - w->pt_a1r_p;
-        const double t5041 = 3.14159265358979*x->pt_a1r_prv_L*q->q_50;
-        const double t5044 = x->pt_a1r_prv_L*q->q_50*q->q_51;
-        const double t5045 = q->pt_a1r_prv_d - t5044;
-        const double t5054 = sqrt(sqrt(t2839*t2839 + q->q_53));
-        part[0] = (d->rel_21 ? t2839*(q->q_52*(p->pt_a1r_prv_Cd*(t5041*(-(q->q_50*q->q_51)) + t5045*(3.14159265358979*q->q_50))))/t5054 : 0.0);
-        const double t5049 = p->pt_a1r_prv_Cd*(t5041*t5045)*q->q_52;
-        const double t5050 = t2839*t5049;
-        const double t5053 = sqrt(t2839*t2839 + q->q_53);
-        part[1] = (d->rel_21 ? t5049/t5054 - t5050*((t2839 + t2839)/(2.0*t5053)/(2.0*t5054))/(t5054*t5054) : 0.0);
-        const double t6140 = 2.0*t5053;
-        const double t6141 = 2.0*t5054;
-        const double t6142 = (t5054*t5054);
-        part[2] = (d->rel_21 ? -t5049/t5054 - t5050*((-t2839 - t2839)/t6140/t6141)/t6142 : 0.0);
+        const double t2995 = w->pt_line_pump_out_p - w->pt_a1r_p;
+        const double t5277 = 3.14159265358979*x->pt_a1r_prv_L*q->q_50;
+        const double t5280 = x->pt_a1r_prv_L*q->q_50*q->q_51;
+        const double t5281 = q->pt_a1r_prv_d - t5280;
+        const double t5290 = sqrt(sqrt(t2995*t2995 + q->q_53));
+        part[0] = (d->rel_21 ? t2995*(q->q_52*(p->pt_a1r_prv_Cd*(t5277*(-(q->q_50*q->q_51)) + t5281*(3.14159265358979*q->q_50))))/t5290 : 0.0);
+        const double t5285 = p->pt_a1r_prv_Cd*(t5277*t5281)*q->q_52;
+        const double t5286 = t2995*t5285;
+        const double t5289 = sqrt(t2995*t2995 + q->q_53);
+        part[1] = (d->rel_21 ? t5285/t5290 - t5286*((t2995 + t2995)/(2.0*t5289)/(2.0*t5290))/(t5290*t5290) : 0.0);
+        const double t6376 = 2.0*t5289;
+        const double t6377 = 2.0*t5290;
+        const double t6378 = (t5290*t5290);
+        part[2] = (d->rel_21 ? -t5285/t5290 - t5286*((-t2995 - t2995)/t6376/t6377)/t6378 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3654 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3553,8 +3573,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t2885 = w->pt_a123_w_drum*p->pt_a123_head_rho;
-        part[0] = p->pt_a123_head_A*(t2885 + t2885)/12.566370614359172;
+        const double t3041 = w->pt_a123_w_drum*p->pt_a123_head_rho;
+        part[0] = p->pt_a123_head_A*(t3041 + t3041)/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3683 + col] = 0
                 + part[0] * sw[2610 + col];
@@ -3577,20 +3597,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t2868 = w->pt_line_pump_out_p - w->pt_a123_p;
-        const double t5058 = 3.14159265358979*x->pt_a123_prv_L*q->q_54;
-        const double t5061 = x->pt_a123_prv_L*q->q_54*q->q_55;
-        const double t5062 = q->pt_a123_prv_d - t5061;
-        const double t5071 = sqrt(sqrt(t2868*t2868 + q->q_57));
-        part[0] = (d->rel_22 ? t2868*(q->q_56*(p->pt_a123_prv_Cd*(t5058*(-(q->q_54*q->q_55)) + t5062*(3.14159265358979*q->q_54))))/t5071 : 0.0);
-        const double t5066 = p->pt_a123_prv_Cd*(t5058*t5062)*q->q_56;
-        const double t5067 = t2868*t5066;
-        const double t5070 = sqrt(t2868*t2868 + q->q_57);
-        part[1] = (d->rel_22 ? t5066/t5071 - t5067*((t2868 + t2868)/(2.0*t5070)/(2.0*t5071))/(t5071*t5071) : 0.0);
-        const double t6176 = 2.0*t5070;
-        const double t6177 = 2.0*t5071;
-        const double t6178 = (t5071*t5071);
-        part[2] = (d->rel_22 ? -t5066/t5071 - t5067*((-t2868 - t2868)/t6176/t6177)/t6178 : 0.0);
+        const double t3024 = w->pt_line_pump_out_p - w->pt_a123_p;
+        const double t5294 = 3.14159265358979*x->pt_a123_prv_L*q->q_54;
+        const double t5297 = x->pt_a123_prv_L*q->q_54*q->q_55;
+        const double t5298 = q->pt_a123_prv_d - t5297;
+        const double t5307 = sqrt(sqrt(t3024*t3024 + q->q_57));
+        part[0] = (d->rel_22 ? t3024*(q->q_56*(p->pt_a123_prv_Cd*(t5294*(-(q->q_54*q->q_55)) + t5298*(3.14159265358979*q->q_54))))/t5307 : 0.0);
+        const double t5302 = p->pt_a123_prv_Cd*(t5294*t5298)*q->q_56;
+        const double t5303 = t3024*t5302;
+        const double t5306 = sqrt(t3024*t3024 + q->q_57);
+        part[1] = (d->rel_22 ? t5302/t5307 - t5303*((t3024 + t3024)/(2.0*t5306)/(2.0*t5307))/(t5307*t5307) : 0.0);
+        const double t6412 = 2.0*t5306;
+        const double t6413 = 2.0*t5307;
+        const double t6414 = (t5307*t5307);
+        part[2] = (d->rel_22 ? -t5302/t5307 - t5303*((-t3024 - t3024)/t6412/t6413)/t6414 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3770 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3599,8 +3619,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t2914 = w->pt_a34_w_drum*p->pt_a34_head_rho;
-        part[0] = p->pt_a34_head_A*(t2914 + t2914)/12.566370614359172;
+        const double t3070 = w->pt_a34_w_drum*p->pt_a34_head_rho;
+        part[0] = p->pt_a34_head_A*(t3070 + t3070)/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3799 + col] = 0
                 + part[0] * sw[2639 + col];
@@ -3623,20 +3643,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t2897 = w->pt_line_pump_out_p - w->pt_a34_p;
-        const double t5075 = 3.14159265358979*x->pt_a34_prv_L*q->q_58;
-        const double t5078 = x->pt_a34_prv_L*q->q_58*q->q_59;
-        const double t5079 = q->pt_a34_prv_d - t5078;
-        const double t5088 = sqrt(sqrt(t2897*t2897 + q->q_61));
-        part[0] = (d->rel_23 ? t2897*(q->q_60*(p->pt_a34_prv_Cd*(t5075*(-(q->q_58*q->q_59)) + t5079*(3.14159265358979*q->q_58))))/t5088 : 0.0);
-        const double t5083 = p->pt_a34_prv_Cd*(t5075*t5079)*q->q_60;
-        const double t5084 = t2897*t5083;
-        const double t5087 = sqrt(t2897*t2897 + q->q_61);
-        part[1] = (d->rel_23 ? t5083/t5088 - t5084*((t2897 + t2897)/(2.0*t5087)/(2.0*t5088))/(t5088*t5088) : 0.0);
-        const double t6211 = 2.0*t5087;
-        const double t6212 = 2.0*t5088;
-        const double t6213 = (t5088*t5088);
-        part[2] = (d->rel_23 ? -t5083/t5088 - t5084*((-t2897 - t2897)/t6211/t6212)/t6213 : 0.0);
+        const double t3053 = w->pt_line_pump_out_p - w->pt_a34_p;
+        const double t5311 = 3.14159265358979*x->pt_a34_prv_L*q->q_58;
+        const double t5314 = x->pt_a34_prv_L*q->q_58*q->q_59;
+        const double t5315 = q->pt_a34_prv_d - t5314;
+        const double t5324 = sqrt(sqrt(t3053*t3053 + q->q_61));
+        part[0] = (d->rel_23 ? t3053*(q->q_60*(p->pt_a34_prv_Cd*(t5311*(-(q->q_58*q->q_59)) + t5315*(3.14159265358979*q->q_58))))/t5324 : 0.0);
+        const double t5319 = p->pt_a34_prv_Cd*(t5311*t5315)*q->q_60;
+        const double t5320 = t3053*t5319;
+        const double t5323 = sqrt(t3053*t3053 + q->q_61);
+        part[1] = (d->rel_23 ? t5319/t5324 - t5320*((t3053 + t3053)/(2.0*t5323)/(2.0*t5324))/(t5324*t5324) : 0.0);
+        const double t6447 = 2.0*t5323;
+        const double t6448 = 2.0*t5324;
+        const double t6449 = (t5324*t5324);
+        part[2] = (d->rel_23 ? -t5319/t5324 - t5320*((-t3053 - t3053)/t6447/t6448)/t6449 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3886 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3659,20 +3679,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t2926 = w->pt_line_pump_out_p - w->pt_a24_p;
-        const double t5092 = 3.14159265358979*x->pt_a24_prv_L*q->q_62;
-        const double t5095 = x->pt_a24_prv_L*q->q_62*q->q_63;
-        const double t5096 = q->pt_a24_prv_d - t5095;
-        const double t5105 = sqrt(sqrt(t2926*t2926 + q->q_65));
-        part[0] = (d->rel_24 ? t2926*(q->q_64*(p->pt_a24_prv_Cd*(t5092*(-(q->q_62*q->q_63)) + t5096*(3.14159265358979*q->q_62))))/t5105 : 0.0);
-        const double t5100 = p->pt_a24_prv_Cd*(t5092*t5096)*q->q_64;
-        const double t5101 = t2926*t5100;
-        const double t5104 = sqrt(t2926*t2926 + q->q_65);
-        part[1] = (d->rel_24 ? t5100/t5105 - t5101*((t2926 + t2926)/(2.0*t5104)/(2.0*t5105))/(t5105*t5105) : 0.0);
-        const double t6243 = 2.0*t5104;
-        const double t6244 = 2.0*t5105;
-        const double t6245 = (t5105*t5105);
-        part[2] = (d->rel_24 ? -t5100/t5105 - t5101*((-t2926 - t2926)/t6243/t6244)/t6245 : 0.0);
+        const double t3082 = w->pt_line_pump_out_p - w->pt_a24_p;
+        const double t5328 = 3.14159265358979*x->pt_a24_prv_L*q->q_62;
+        const double t5331 = x->pt_a24_prv_L*q->q_62*q->q_63;
+        const double t5332 = q->pt_a24_prv_d - t5331;
+        const double t5341 = sqrt(sqrt(t3082*t3082 + q->q_65));
+        part[0] = (d->rel_24 ? t3082*(q->q_64*(p->pt_a24_prv_Cd*(t5328*(-(q->q_62*q->q_63)) + t5332*(3.14159265358979*q->q_62))))/t5341 : 0.0);
+        const double t5336 = p->pt_a24_prv_Cd*(t5328*t5332)*q->q_64;
+        const double t5337 = t3082*t5336;
+        const double t5340 = sqrt(t3082*t3082 + q->q_65);
+        part[1] = (d->rel_24 ? t5336/t5341 - t5337*((t3082 + t3082)/(2.0*t5340)/(2.0*t5341))/(t5341*t5341) : 0.0);
+        const double t6479 = 2.0*t5340;
+        const double t6480 = 2.0*t5341;
+        const double t6481 = (t5341*t5341);
+        part[2] = (d->rel_24 ? -t5336/t5341 - t5337*((-t3082 - t3082)/t6479/t6480)/t6481 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4002 + col] = 0
                 + part[0] * sx[580 + col]
@@ -3705,17 +3725,17 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t816 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
-        const double t5110 = p->pt_line_pipe_R*pow(p->pt_line_pipe_pa/t816, q->q_66);
-        const double t5117 = p->pt_line_pipe_beta0*(1.0 + t5110)/(1.0 + p->pt_line_pipe_beta0*t5110/(p->pt_line_pipe_gamma*t816))/p->pt_line_pipe_V;
-        part[0] = t5117;
-        const double t5109 = pow(p->pt_line_pipe_pa/t816, q->q_66);
-        const double t6277 = p->pt_line_pipe_beta0*(p->pt_line_pipe_R*(-(q->q_66*t5109*(1.0/t816))));
-        const double t5113 = p->pt_line_pipe_beta0*t5110;
-        const double t824 = p->pt_line_pipe_gamma*t816;
-        const double t5115 = 1.0 + t5113/t824;
-        const double t5112 = p->pt_line_pipe_beta0*(1.0 + t5110);
-        part[1] = w->pt_line_pipe_a_q*((t6277/t5115 - t5112*(t6277/t824 - p->pt_line_pipe_gamma*t5113/(t824*t824))/(t5115*t5115))/p->pt_line_pipe_V);
+        const double t824 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
+        const double t5346 = p->pt_line_pipe_R*pow(p->pt_line_pipe_pa/t824, q->q_66);
+        const double t5353 = p->pt_line_pipe_beta0*(1.0 + t5346)/(1.0 + p->pt_line_pipe_beta0*t5346/(p->pt_line_pipe_gamma*t824))/p->pt_line_pipe_V;
+        part[0] = t5353;
+        const double t5345 = pow(p->pt_line_pipe_pa/t824, q->q_66);
+        const double t6513 = p->pt_line_pipe_beta0*(p->pt_line_pipe_R*(-(q->q_66*t5345*(1.0/t824))));
+        const double t5349 = p->pt_line_pipe_beta0*t5346;
+        const double t832 = p->pt_line_pipe_gamma*t824;
+        const double t5351 = 1.0 + t5349/t832;
+        const double t5348 = p->pt_line_pipe_beta0*(1.0 + t5346);
+        part[1] = w->pt_line_pipe_a_q*((t6513/t5351 - t5348*(t6513/t832 - p->pt_line_pipe_gamma*t5349/(t832*t832))/(t5351*t5351))/p->pt_line_pipe_V);
         for (col = 0; col < 29; col++)
             sw[4089 + col] = 0
                 + part[0] * sw[4060 + col]
@@ -3743,14 +3763,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t915 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-        const double t3156 = (d->rel_26 ? 1.0 + t915 : 0.0);
-        const double t3159 = (d->rel_28 ? 1.0 - t915 : 0.0);
-        part[0] = (d->rel_25 ? t3156*q->q_68 : (d->rel_27 ? t3159*q->q_68 : 0.0));
-        const double t5124 = (x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_68;
-        const double t6294 = 1.0/p->pt_a1r_prv_v_stop;
-        const double t5128 = (x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_68;
-        part[1] = (d->rel_25 ? t5124*(d->rel_26 ? t6294 : 0.0) : (d->rel_27 ? t5128*(d->rel_28 ? -t6294 : 0.0) : 0.0));
+        const double t924 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+        const double t3392 = (d->rel_26 ? 1.0 + t924 : 0.0);
+        const double t3395 = (d->rel_28 ? 1.0 - t924 : 0.0);
+        part[0] = (d->rel_25 ? t3392*q->q_68 : (d->rel_27 ? t3395*q->q_68 : 0.0));
+        const double t5360 = (x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_68;
+        const double t6530 = 1.0/p->pt_a1r_prv_v_stop;
+        const double t5364 = (x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_68;
+        part[1] = (d->rel_25 ? t5360*(d->rel_26 ? t6530 : 0.0) : (d->rel_27 ? t5364*(d->rel_28 ? -t6530 : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[4205 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3759,8 +3779,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[10];
         part[0] = 1.0/p->pt_a1r_prv_M;
-        const double t6303 = 1.0/p->pt_a1r_prv_M;
-        part[1] = t6303;
+        const double t6539 = 1.0/p->pt_a1r_prv_M;
+        part[1] = t6539;
         part[2] = -p->pt_a1r_prv_K/p->pt_a1r_prv_M;
         part[3] = -p->pt_a1r_prv_D/p->pt_a1r_prv_M;
         part[4] = -p->pt_a1r_prv_A/p->pt_a1r_prv_M;
@@ -3774,16 +3794,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t5132 = -3.14159265358979*x->pt_a1r_prv_L*q->q_50;
-        const double t6131 = q->q_50*q->q_51;
-        const double t5044 = x->pt_a1r_prv_L*q->q_50*q->q_51;
-        const double t5133 = q->pt_a1r_prv_d + t5044;
-        const double t5140 = sqrt(sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53));
-        part[0] = -(d->rel_29 ? w->pt_a1r_p*(q->q_52*(p->pt_a1r_prv_Cd*(t5132*t6131 + t5133*(-3.14159265358979*q->q_50))))/t5140 : 0.0);
-        const double t5136 = q->q_52*(p->pt_a1r_prv_Cd*(t5132*t5133));
-        const double t5137 = w->pt_a1r_p*t5136;
-        const double t5139 = sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53);
-        part[1] = -(d->rel_29 ? t5136/t5140 - t5137*((w->pt_a1r_p + w->pt_a1r_p)/(2.0*t5139)/(2.0*t5140))/(t5140*t5140) : 0.0);
+        const double t5368 = -3.14159265358979*x->pt_a1r_prv_L*q->q_50;
+        const double t6367 = q->q_50*q->q_51;
+        const double t5280 = x->pt_a1r_prv_L*q->q_50*q->q_51;
+        const double t5369 = q->pt_a1r_prv_d + t5280;
+        const double t5376 = sqrt(sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53));
+        part[0] = -(d->rel_29 ? w->pt_a1r_p*(q->q_52*(p->pt_a1r_prv_Cd*(t5368*t6367 + t5369*(-3.14159265358979*q->q_50))))/t5376 : 0.0);
+        const double t5372 = q->q_52*(p->pt_a1r_prv_Cd*(t5368*t5369));
+        const double t5373 = w->pt_a1r_p*t5372;
+        const double t5375 = sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53);
+        part[1] = -(d->rel_29 ? t5372/t5376 - t5373*((w->pt_a1r_p + w->pt_a1r_p)/(2.0*t5375)/(2.0*t5376))/(t5376*t5376) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4263 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3814,14 +3834,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t1058 = tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);
-        const double t1050 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
-        const double t1053 = exp(-(t1050*t1050));
-        part[0] = t1058*(p->pt_a1r_piston_k_m + t1053*(p->pt_a1r_piston_k_s - p->pt_a1r_piston_k_m));
-        const double t1040 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
-        const double t1048 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t1040 - p->pt_a1r_piston_c_m;
-        const double t1055 = t1040 + p->pt_a1r_piston_c_m + t1048*t1053;
-        part[1] = t1055*((1.0 - (t1058*t1058))*(1.0/p->pt_a1r_piston_v_eps)) + t1058*(t1048*(t1053*(-(1.0/p->pt_a1r_piston_v_s*(2.0*t1050)))));
+        const double t1067 = tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);
+        const double t1059 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
+        const double t1062 = exp(-(t1059*t1059));
+        part[0] = t1067*(p->pt_a1r_piston_k_m + t1062*(p->pt_a1r_piston_k_s - p->pt_a1r_piston_k_m));
+        const double t1049 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
+        const double t1057 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t1049 - p->pt_a1r_piston_c_m;
+        const double t1064 = t1049 + p->pt_a1r_piston_c_m + t1057*t1062;
+        part[1] = t1064*((1.0 - (t1067*t1067))*(1.0/p->pt_a1r_piston_v_eps)) + t1067*(t1057*(t1062*(-(1.0/p->pt_a1r_piston_v_s*(2.0*t1059)))));
         for (col = 0; col < 29; col++)
             sw[4379 + col] = 0
                 + part[0] * sw[4350 + col]
@@ -3829,10 +3849,10 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t3169 = (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0);
-        part[0] = (d->rel_31 ? t3169*q->q_70 : 0.0);
-        const double t5145 = x->pt_a1r_piston_x*q->q_70;
-        part[1] = (d->rel_31 ? t5145*(d->rel_32 ? -(1.0/p->pt_a1r_piston_v_seat) : 0.0) : 0.0);
+        const double t3405 = (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0);
+        part[0] = (d->rel_31 ? t3405*q->q_70 : 0.0);
+        const double t5381 = x->pt_a1r_piston_x*q->q_70;
+        part[1] = (d->rel_31 ? t5381*(d->rel_32 ? -(1.0/p->pt_a1r_piston_v_seat) : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4408 + col] = 0
                 + part[0] * sx[203 + col]
@@ -3845,8 +3865,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         part[2] = -p->pt_a1r_piston_K/p->pt_a1r_piston_M;
         part[3] = -p->pt_a1r_piston_D/p->pt_a1r_piston_M;
         part[4] = -1.0/p->pt_a1r_piston_M;
-        const double t6368 = -1.0/p->pt_a1r_piston_M;
-        part[5] = t6368;
+        const double t6604 = -1.0/p->pt_a1r_piston_M;
+        part[5] = t6604;
         for (col = 0; col < 29; col++)
             sw[4437 + col] = 0
                 + part[0] * sw[4408 + col]
@@ -3858,19 +3878,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t1091 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
-        const double t5150 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t1091, q->q_71);
-        const double t5157 = p->pt_a1r_piston_beta0*(1.0 + t5150)/(1.0 + p->pt_a1r_piston_beta0*t5150/(p->pt_a1r_piston_gamma*t1091))/p->pt_a1r_piston_V;
-        part[0] = -t5157;
-        part[1] = t5157*(-p->pt_a1r_piston_A);
-        const double t2863 = -w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A;
-        const double t5149 = pow(p->pt_a1r_piston_pa/t1091, q->q_71);
-        const double t6383 = p->pt_a1r_piston_beta0*(p->pt_a1r_piston_R*(-(q->q_71*t5149*(1.0/t1091))));
-        const double t5153 = p->pt_a1r_piston_beta0*t5150;
-        const double t1099 = p->pt_a1r_piston_gamma*t1091;
-        const double t5155 = 1.0 + t5153/t1099;
-        const double t5152 = p->pt_a1r_piston_beta0*(1.0 + t5150);
-        part[2] = t2863*((t6383/t5155 - t5152*(t6383/t1099 - p->pt_a1r_piston_gamma*t5153/(t1099*t1099))/(t5155*t5155))/p->pt_a1r_piston_V);
+        const double t1100 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
+        const double t5386 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t1100, q->q_71);
+        const double t5393 = p->pt_a1r_piston_beta0*(1.0 + t5386)/(1.0 + p->pt_a1r_piston_beta0*t5386/(p->pt_a1r_piston_gamma*t1100))/p->pt_a1r_piston_V;
+        part[0] = -t5393;
+        part[1] = t5393*(-p->pt_a1r_piston_A);
+        const double t3019 = -w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A;
+        const double t5385 = pow(p->pt_a1r_piston_pa/t1100, q->q_71);
+        const double t6619 = p->pt_a1r_piston_beta0*(p->pt_a1r_piston_R*(-(q->q_71*t5385*(1.0/t1100))));
+        const double t5389 = p->pt_a1r_piston_beta0*t5386;
+        const double t1108 = p->pt_a1r_piston_gamma*t1100;
+        const double t5391 = 1.0 + t5389/t1108;
+        const double t5388 = p->pt_a1r_piston_beta0*(1.0 + t5386);
+        part[2] = t3019*((t6619/t5391 - t5388*(t6619/t1108 - p->pt_a1r_piston_gamma*t5389/(t1108*t1108))/(t5391*t5391))/p->pt_a1r_piston_V);
         for (col = 0; col < 29; col++)
             sw[4466 + col] = 0
                 + part[0] * sw[4292 + col]
@@ -3899,14 +3919,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t1288 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-        const double t3173 = (d->rel_34 ? 1.0 + t1288 : 0.0);
-        const double t3176 = (d->rel_36 ? 1.0 - t1288 : 0.0);
-        part[0] = (d->rel_33 ? t3173*q->q_74 : (d->rel_35 ? t3176*q->q_74 : 0.0));
-        const double t5166 = (x->pt_a123_prv_L - p->pt_a123_prv_L_max)*q->q_74;
-        const double t6400 = 1.0/p->pt_a123_prv_v_stop;
-        const double t5170 = (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_74;
-        part[1] = (d->rel_33 ? t5166*(d->rel_34 ? t6400 : 0.0) : (d->rel_35 ? t5170*(d->rel_36 ? -t6400 : 0.0) : 0.0));
+        const double t1323 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+        const double t3409 = (d->rel_34 ? 1.0 + t1323 : 0.0);
+        const double t3412 = (d->rel_36 ? 1.0 - t1323 : 0.0);
+        part[0] = (d->rel_33 ? t3409*q->q_74 : (d->rel_35 ? t3412*q->q_74 : 0.0));
+        const double t5402 = (x->pt_a123_prv_L - p->pt_a123_prv_L_max)*q->q_74;
+        const double t6636 = 1.0/p->pt_a123_prv_v_stop;
+        const double t5406 = (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_74;
+        part[1] = (d->rel_33 ? t5402*(d->rel_34 ? t6636 : 0.0) : (d->rel_35 ? t5406*(d->rel_36 ? -t6636 : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[4611 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3915,8 +3935,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[10];
         part[0] = 1.0/p->pt_a123_prv_M;
-        const double t6409 = 1.0/p->pt_a123_prv_M;
-        part[1] = t6409;
+        const double t6645 = 1.0/p->pt_a123_prv_M;
+        part[1] = t6645;
         part[2] = -p->pt_a123_prv_K/p->pt_a123_prv_M;
         part[3] = -p->pt_a123_prv_D/p->pt_a123_prv_M;
         part[4] = -p->pt_a123_prv_A/p->pt_a123_prv_M;
@@ -3930,16 +3950,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t5174 = -3.14159265358979*x->pt_a123_prv_L*q->q_54;
-        const double t6167 = q->q_54*q->q_55;
-        const double t5061 = x->pt_a123_prv_L*q->q_54*q->q_55;
-        const double t5175 = q->pt_a123_prv_d + t5061;
-        const double t5182 = sqrt(sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57));
-        part[0] = -(d->rel_37 ? w->pt_a123_p*(q->q_56*(p->pt_a123_prv_Cd*(t5174*t6167 + t5175*(-3.14159265358979*q->q_54))))/t5182 : 0.0);
-        const double t5178 = q->q_56*(p->pt_a123_prv_Cd*(t5174*t5175));
-        const double t5179 = w->pt_a123_p*t5178;
-        const double t5181 = sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57);
-        part[1] = -(d->rel_37 ? t5178/t5182 - t5179*((w->pt_a123_p + w->pt_a123_p)/(2.0*t5181)/(2.0*t5182))/(t5182*t5182) : 0.0);
+        const double t5410 = -3.14159265358979*x->pt_a123_prv_L*q->q_54;
+        const double t6403 = q->q_54*q->q_55;
+        const double t5297 = x->pt_a123_prv_L*q->q_54*q->q_55;
+        const double t5411 = q->pt_a123_prv_d + t5297;
+        const double t5418 = sqrt(sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57));
+        part[0] = -(d->rel_37 ? w->pt_a123_p*(q->q_56*(p->pt_a123_prv_Cd*(t5410*t6403 + t5411*(-3.14159265358979*q->q_54))))/t5418 : 0.0);
+        const double t5414 = q->q_56*(p->pt_a123_prv_Cd*(t5410*t5411));
+        const double t5415 = w->pt_a123_p*t5414;
+        const double t5417 = sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57);
+        part[1] = -(d->rel_37 ? t5414/t5418 - t5415*((w->pt_a123_p + w->pt_a123_p)/(2.0*t5417)/(2.0*t5418))/(t5418*t5418) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4669 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3970,14 +3990,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t1414 = tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);
-        const double t1406 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
-        const double t1409 = exp(-(t1406*t1406));
-        part[0] = t1414*(p->pt_a123_piston_k_m + t1409*(p->pt_a123_piston_k_s - p->pt_a123_piston_k_m));
-        const double t1396 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
-        const double t1404 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t1396 - p->pt_a123_piston_c_m;
-        const double t1411 = t1396 + p->pt_a123_piston_c_m + t1404*t1409;
-        part[1] = t1411*((1.0 - (t1414*t1414))*(1.0/p->pt_a123_piston_v_eps)) + t1414*(t1404*(t1409*(-(1.0/p->pt_a123_piston_v_s*(2.0*t1406)))));
+        const double t1449 = tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);
+        const double t1441 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
+        const double t1444 = exp(-(t1441*t1441));
+        part[0] = t1449*(p->pt_a123_piston_k_m + t1444*(p->pt_a123_piston_k_s - p->pt_a123_piston_k_m));
+        const double t1431 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
+        const double t1439 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t1431 - p->pt_a123_piston_c_m;
+        const double t1446 = t1431 + p->pt_a123_piston_c_m + t1439*t1444;
+        part[1] = t1446*((1.0 - (t1449*t1449))*(1.0/p->pt_a123_piston_v_eps)) + t1449*(t1439*(t1444*(-(1.0/p->pt_a123_piston_v_s*(2.0*t1441)))));
         for (col = 0; col < 29; col++)
             sw[4785 + col] = 0
                 + part[0] * sw[4756 + col]
@@ -3985,10 +4005,10 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t3186 = (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0);
-        part[0] = (d->rel_39 ? t3186*q->q_76 : 0.0);
-        const double t5187 = x->pt_a123_piston_x*q->q_76;
-        part[1] = (d->rel_39 ? t5187*(d->rel_40 ? -(1.0/p->pt_a123_piston_v_seat) : 0.0) : 0.0);
+        const double t3422 = (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0);
+        part[0] = (d->rel_39 ? t3422*q->q_76 : 0.0);
+        const double t5423 = x->pt_a123_piston_x*q->q_76;
+        part[1] = (d->rel_39 ? t5423*(d->rel_40 ? -(1.0/p->pt_a123_piston_v_seat) : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4814 + col] = 0
                 + part[0] * sx[348 + col]
@@ -4001,8 +4021,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         part[2] = -p->pt_a123_piston_K/p->pt_a123_piston_M;
         part[3] = -p->pt_a123_piston_D/p->pt_a123_piston_M;
         part[4] = -1.0/p->pt_a123_piston_M;
-        const double t6474 = -1.0/p->pt_a123_piston_M;
-        part[5] = t6474;
+        const double t6710 = -1.0/p->pt_a123_piston_M;
+        part[5] = t6710;
         for (col = 0; col < 29; col++)
             sw[4843 + col] = 0
                 + part[0] * sw[4814 + col]
@@ -4014,19 +4034,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t1447 = x->pt_a123_piston_P + p->pt_a123_piston_pa;
-        const double t5192 = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t1447, q->q_77);
-        const double t5199 = p->pt_a123_piston_beta0*(1.0 + t5192)/(1.0 + p->pt_a123_piston_beta0*t5192/(p->pt_a123_piston_gamma*t1447))/p->pt_a123_piston_V;
-        part[0] = -t5199;
-        part[1] = t5199*(-p->pt_a123_piston_A);
-        const double t2892 = -w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A;
-        const double t5191 = pow(p->pt_a123_piston_pa/t1447, q->q_77);
-        const double t6489 = p->pt_a123_piston_beta0*(p->pt_a123_piston_R*(-(q->q_77*t5191*(1.0/t1447))));
-        const double t5195 = p->pt_a123_piston_beta0*t5192;
-        const double t1455 = p->pt_a123_piston_gamma*t1447;
-        const double t5197 = 1.0 + t5195/t1455;
-        const double t5194 = p->pt_a123_piston_beta0*(1.0 + t5192);
-        part[2] = t2892*((t6489/t5197 - t5194*(t6489/t1455 - p->pt_a123_piston_gamma*t5195/(t1455*t1455))/(t5197*t5197))/p->pt_a123_piston_V);
+        const double t1482 = x->pt_a123_piston_P + p->pt_a123_piston_pa;
+        const double t5428 = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t1482, q->q_77);
+        const double t5435 = p->pt_a123_piston_beta0*(1.0 + t5428)/(1.0 + p->pt_a123_piston_beta0*t5428/(p->pt_a123_piston_gamma*t1482))/p->pt_a123_piston_V;
+        part[0] = -t5435;
+        part[1] = t5435*(-p->pt_a123_piston_A);
+        const double t3048 = -w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A;
+        const double t5427 = pow(p->pt_a123_piston_pa/t1482, q->q_77);
+        const double t6725 = p->pt_a123_piston_beta0*(p->pt_a123_piston_R*(-(q->q_77*t5427*(1.0/t1482))));
+        const double t5431 = p->pt_a123_piston_beta0*t5428;
+        const double t1490 = p->pt_a123_piston_gamma*t1482;
+        const double t5433 = 1.0 + t5431/t1490;
+        const double t5430 = p->pt_a123_piston_beta0*(1.0 + t5428);
+        part[2] = t3048*((t6725/t5433 - t5430*(t6725/t1490 - p->pt_a123_piston_gamma*t5431/(t1490*t1490))/(t5433*t5433))/p->pt_a123_piston_V);
         for (col = 0; col < 29; col++)
             sw[4872 + col] = 0
                 + part[0] * sw[4698 + col]
@@ -4055,14 +4075,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t1634 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-        const double t3190 = (d->rel_42 ? 1.0 + t1634 : 0.0);
-        const double t3193 = (d->rel_44 ? 1.0 - t1634 : 0.0);
-        part[0] = (d->rel_41 ? t3190*q->q_80 : (d->rel_43 ? t3193*q->q_80 : 0.0));
-        const double t5208 = (x->pt_a34_prv_L - p->pt_a34_prv_L_max)*q->q_80;
-        const double t6506 = 1.0/p->pt_a34_prv_v_stop;
-        const double t5212 = (x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_80;
-        part[1] = (d->rel_41 ? t5208*(d->rel_42 ? t6506 : 0.0) : (d->rel_43 ? t5212*(d->rel_44 ? -t6506 : 0.0) : 0.0));
+        const double t1693 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+        const double t3426 = (d->rel_42 ? 1.0 + t1693 : 0.0);
+        const double t3429 = (d->rel_44 ? 1.0 - t1693 : 0.0);
+        part[0] = (d->rel_41 ? t3426*q->q_80 : (d->rel_43 ? t3429*q->q_80 : 0.0));
+        const double t5444 = (x->pt_a34_prv_L - p->pt_a34_prv_L_max)*q->q_80;
+        const double t6742 = 1.0/p->pt_a34_prv_v_stop;
+        const double t5448 = (x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_80;
+        part[1] = (d->rel_41 ? t5444*(d->rel_42 ? t6742 : 0.0) : (d->rel_43 ? t5448*(d->rel_44 ? -t6742 : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[5017 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4071,8 +4091,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[10];
         part[0] = 1.0/p->pt_a34_prv_M;
-        const double t6515 = 1.0/p->pt_a34_prv_M;
-        part[1] = t6515;
+        const double t6751 = 1.0/p->pt_a34_prv_M;
+        part[1] = t6751;
         part[2] = -p->pt_a34_prv_K/p->pt_a34_prv_M;
         part[3] = -p->pt_a34_prv_D/p->pt_a34_prv_M;
         part[4] = -p->pt_a34_prv_A/p->pt_a34_prv_M;
@@ -4086,16 +4106,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t5216 = -3.14159265358979*x->pt_a34_prv_L*q->q_58;
-        const double t6202 = q->q_58*q->q_59;
-        const double t5078 = x->pt_a34_prv_L*q->q_58*q->q_59;
-        const double t5217 = q->pt_a34_prv_d + t5078;
-        const double t5224 = sqrt(sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61));
-        part[0] = -(d->rel_45 ? w->pt_a34_p*(q->q_60*(p->pt_a34_prv_Cd*(t5216*t6202 + t5217*(-3.14159265358979*q->q_58))))/t5224 : 0.0);
-        const double t5220 = q->q_60*(p->pt_a34_prv_Cd*(t5216*t5217));
-        const double t5221 = w->pt_a34_p*t5220;
-        const double t5223 = sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61);
-        part[1] = -(d->rel_45 ? t5220/t5224 - t5221*((w->pt_a34_p + w->pt_a34_p)/(2.0*t5223)/(2.0*t5224))/(t5224*t5224) : 0.0);
+        const double t5452 = -3.14159265358979*x->pt_a34_prv_L*q->q_58;
+        const double t6438 = q->q_58*q->q_59;
+        const double t5314 = x->pt_a34_prv_L*q->q_58*q->q_59;
+        const double t5453 = q->pt_a34_prv_d + t5314;
+        const double t5460 = sqrt(sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61));
+        part[0] = -(d->rel_45 ? w->pt_a34_p*(q->q_60*(p->pt_a34_prv_Cd*(t5452*t6438 + t5453*(-3.14159265358979*q->q_58))))/t5460 : 0.0);
+        const double t5456 = q->q_60*(p->pt_a34_prv_Cd*(t5452*t5453));
+        const double t5457 = w->pt_a34_p*t5456;
+        const double t5459 = sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61);
+        part[1] = -(d->rel_45 ? t5456/t5460 - t5457*((w->pt_a34_p + w->pt_a34_p)/(2.0*t5459)/(2.0*t5460))/(t5460*t5460) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5075 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4126,14 +4146,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t1760 = tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);
-        const double t1752 = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
-        const double t1755 = exp(-(t1752*t1752));
-        part[0] = t1760*(p->pt_a34_piston_k_m + t1755*(p->pt_a34_piston_k_s - p->pt_a34_piston_k_m));
-        const double t1742 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
-        const double t1750 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t1742 - p->pt_a34_piston_c_m;
-        const double t1757 = t1742 + p->pt_a34_piston_c_m + t1750*t1755;
-        part[1] = t1757*((1.0 - (t1760*t1760))*(1.0/p->pt_a34_piston_v_eps)) + t1760*(t1750*(t1755*(-(1.0/p->pt_a34_piston_v_s*(2.0*t1752)))));
+        const double t1819 = tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);
+        const double t1811 = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
+        const double t1814 = exp(-(t1811*t1811));
+        part[0] = t1819*(p->pt_a34_piston_k_m + t1814*(p->pt_a34_piston_k_s - p->pt_a34_piston_k_m));
+        const double t1801 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
+        const double t1809 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t1801 - p->pt_a34_piston_c_m;
+        const double t1816 = t1801 + p->pt_a34_piston_c_m + t1809*t1814;
+        part[1] = t1816*((1.0 - (t1819*t1819))*(1.0/p->pt_a34_piston_v_eps)) + t1819*(t1809*(t1814*(-(1.0/p->pt_a34_piston_v_s*(2.0*t1811)))));
         for (col = 0; col < 29; col++)
             sw[5191 + col] = 0
                 + part[0] * sw[5162 + col]
@@ -4141,10 +4161,10 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t3203 = (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0);
-        part[0] = (d->rel_47 ? t3203*q->q_82 : 0.0);
-        const double t5229 = x->pt_a34_piston_x*q->q_82;
-        part[1] = (d->rel_47 ? t5229*(d->rel_48 ? -(1.0/p->pt_a34_piston_v_seat) : 0.0) : 0.0);
+        const double t3439 = (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0);
+        part[0] = (d->rel_47 ? t3439*q->q_82 : 0.0);
+        const double t5465 = x->pt_a34_piston_x*q->q_82;
+        part[1] = (d->rel_47 ? t5465*(d->rel_48 ? -(1.0/p->pt_a34_piston_v_seat) : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5220 + col] = 0
                 + part[0] * sx[493 + col]
@@ -4157,8 +4177,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         part[2] = -p->pt_a34_piston_K/p->pt_a34_piston_M;
         part[3] = -p->pt_a34_piston_D/p->pt_a34_piston_M;
         part[4] = -1.0/p->pt_a34_piston_M;
-        const double t6580 = -1.0/p->pt_a34_piston_M;
-        part[5] = t6580;
+        const double t6816 = -1.0/p->pt_a34_piston_M;
+        part[5] = t6816;
         for (col = 0; col < 29; col++)
             sw[5249 + col] = 0
                 + part[0] * sw[5220 + col]
@@ -4170,19 +4190,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t1793 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
-        const double t5234 = p->pt_a34_piston_R*pow(p->pt_a34_piston_pa/t1793, q->q_83);
-        const double t5241 = p->pt_a34_piston_beta0*(1.0 + t5234)/(1.0 + p->pt_a34_piston_beta0*t5234/(p->pt_a34_piston_gamma*t1793))/p->pt_a34_piston_V;
-        part[0] = -t5241;
-        part[1] = t5241*(-p->pt_a34_piston_A);
-        const double t2921 = -w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A;
-        const double t5233 = pow(p->pt_a34_piston_pa/t1793, q->q_83);
-        const double t6595 = p->pt_a34_piston_beta0*(p->pt_a34_piston_R*(-(q->q_83*t5233*(1.0/t1793))));
-        const double t5237 = p->pt_a34_piston_beta0*t5234;
-        const double t1801 = p->pt_a34_piston_gamma*t1793;
-        const double t5239 = 1.0 + t5237/t1801;
-        const double t5236 = p->pt_a34_piston_beta0*(1.0 + t5234);
-        part[2] = t2921*((t6595/t5239 - t5236*(t6595/t1801 - p->pt_a34_piston_gamma*t5237/(t1801*t1801))/(t5239*t5239))/p->pt_a34_piston_V);
+        const double t1852 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
+        const double t5470 = p->pt_a34_piston_R*pow(p->pt_a34_piston_pa/t1852, q->q_83);
+        const double t5477 = p->pt_a34_piston_beta0*(1.0 + t5470)/(1.0 + p->pt_a34_piston_beta0*t5470/(p->pt_a34_piston_gamma*t1852))/p->pt_a34_piston_V;
+        part[0] = -t5477;
+        part[1] = t5477*(-p->pt_a34_piston_A);
+        const double t3077 = -w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A;
+        const double t5469 = pow(p->pt_a34_piston_pa/t1852, q->q_83);
+        const double t6831 = p->pt_a34_piston_beta0*(p->pt_a34_piston_R*(-(q->q_83*t5469*(1.0/t1852))));
+        const double t5473 = p->pt_a34_piston_beta0*t5470;
+        const double t1860 = p->pt_a34_piston_gamma*t1852;
+        const double t5475 = 1.0 + t5473/t1860;
+        const double t5472 = p->pt_a34_piston_beta0*(1.0 + t5470);
+        part[2] = t3077*((t6831/t5475 - t5472*(t6831/t1860 - p->pt_a34_piston_gamma*t5473/(t1860*t1860))/(t5475*t5475))/p->pt_a34_piston_V);
         for (col = 0; col < 29; col++)
             sw[5278 + col] = 0
                 + part[0] * sw[5104 + col]
@@ -4211,14 +4231,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t1979 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-        const double t3207 = (d->rel_50 ? 1.0 + t1979 : 0.0);
-        const double t3210 = (d->rel_52 ? 1.0 - t1979 : 0.0);
-        part[0] = (d->rel_49 ? t3207*q->q_86 : (d->rel_51 ? t3210*q->q_86 : 0.0));
-        const double t5250 = (x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_86;
-        const double t6612 = 1.0/p->pt_a24_prv_v_stop;
-        const double t5254 = (x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_86;
-        part[1] = (d->rel_49 ? t5250*(d->rel_50 ? t6612 : 0.0) : (d->rel_51 ? t5254*(d->rel_52 ? -t6612 : 0.0) : 0.0));
+        const double t2062 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+        const double t3443 = (d->rel_50 ? 1.0 + t2062 : 0.0);
+        const double t3446 = (d->rel_52 ? 1.0 - t2062 : 0.0);
+        part[0] = (d->rel_49 ? t3443*q->q_86 : (d->rel_51 ? t3446*q->q_86 : 0.0));
+        const double t5486 = (x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_86;
+        const double t6848 = 1.0/p->pt_a24_prv_v_stop;
+        const double t5490 = (x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_86;
+        part[1] = (d->rel_49 ? t5486*(d->rel_50 ? t6848 : 0.0) : (d->rel_51 ? t5490*(d->rel_52 ? -t6848 : 0.0) : 0.0));
         for (col = 0; col < 29; col++)
             sw[5423 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4227,8 +4247,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     {
         double part[10];
         part[0] = 1.0/p->pt_a24_prv_M;
-        const double t6621 = 1.0/p->pt_a24_prv_M;
-        part[1] = t6621;
+        const double t6857 = 1.0/p->pt_a24_prv_M;
+        part[1] = t6857;
         part[2] = -p->pt_a24_prv_K/p->pt_a24_prv_M;
         part[3] = -p->pt_a24_prv_D/p->pt_a24_prv_M;
         part[4] = -p->pt_a24_prv_A/p->pt_a24_prv_M;
@@ -4242,16 +4262,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t5258 = -3.14159265358979*x->pt_a24_prv_L*q->q_62;
-        const double t6234 = q->q_62*q->q_63;
-        const double t5095 = x->pt_a24_prv_L*q->q_62*q->q_63;
-        const double t5259 = q->pt_a24_prv_d + t5095;
-        const double t5266 = sqrt(sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65));
-        part[0] = -(d->rel_53 ? w->pt_a24_p*(q->q_64*(p->pt_a24_prv_Cd*(t5258*t6234 + t5259*(-3.14159265358979*q->q_62))))/t5266 : 0.0);
-        const double t5262 = q->q_64*(p->pt_a24_prv_Cd*(t5258*t5259));
-        const double t5263 = w->pt_a24_p*t5262;
-        const double t5265 = sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65);
-        part[1] = -(d->rel_53 ? t5262/t5266 - t5263*((w->pt_a24_p + w->pt_a24_p)/(2.0*t5265)/(2.0*t5266))/(t5266*t5266) : 0.0);
+        const double t5494 = -3.14159265358979*x->pt_a24_prv_L*q->q_62;
+        const double t6470 = q->q_62*q->q_63;
+        const double t5331 = x->pt_a24_prv_L*q->q_62*q->q_63;
+        const double t5495 = q->pt_a24_prv_d + t5331;
+        const double t5502 = sqrt(sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65));
+        part[0] = -(d->rel_53 ? w->pt_a24_p*(q->q_64*(p->pt_a24_prv_Cd*(t5494*t6470 + t5495*(-3.14159265358979*q->q_62))))/t5502 : 0.0);
+        const double t5498 = q->q_64*(p->pt_a24_prv_Cd*(t5494*t5495));
+        const double t5499 = w->pt_a24_p*t5498;
+        const double t5501 = sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65);
+        part[1] = -(d->rel_53 ? t5498/t5502 - t5499*((w->pt_a24_p + w->pt_a24_p)/(2.0*t5501)/(2.0*t5502))/(t5502*t5502) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5481 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4282,14 +4302,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t2105 = tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);
-        const double t2097 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
-        const double t2100 = exp(-(t2097*t2097));
-        part[0] = t2105*(p->pt_a24_piston_k_m + t2100*(p->pt_a24_piston_k_s - p->pt_a24_piston_k_m));
-        const double t2087 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
-        const double t2095 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t2087 - p->pt_a24_piston_c_m;
-        const double t2102 = t2087 + p->pt_a24_piston_c_m + t2095*t2100;
-        part[1] = t2102*((1.0 - (t2105*t2105))*(1.0/p->pt_a24_piston_v_eps)) + t2105*(t2095*(t2100*(-(1.0/p->pt_a24_piston_v_s*(2.0*t2097)))));
+        const double t2188 = tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);
+        const double t2180 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
+        const double t2183 = exp(-(t2180*t2180));
+        part[0] = t2188*(p->pt_a24_piston_k_m + t2183*(p->pt_a24_piston_k_s - p->pt_a24_piston_k_m));
+        const double t2170 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
+        const double t2178 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t2170 - p->pt_a24_piston_c_m;
+        const double t2185 = t2170 + p->pt_a24_piston_c_m + t2178*t2183;
+        part[1] = t2185*((1.0 - (t2188*t2188))*(1.0/p->pt_a24_piston_v_eps)) + t2188*(t2178*(t2183*(-(1.0/p->pt_a24_piston_v_s*(2.0*t2180)))));
         for (col = 0; col < 29; col++)
             sw[5597 + col] = 0
                 + part[0] * sw[5568 + col]
@@ -4297,10 +4317,10 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t3220 = (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0);
-        part[0] = (d->rel_55 ? t3220*q->q_88 : 0.0);
-        const double t5271 = x->pt_a24_piston_x*q->q_88;
-        part[1] = (d->rel_55 ? t5271*(d->rel_56 ? -(1.0/p->pt_a24_piston_v_seat) : 0.0) : 0.0);
+        const double t3456 = (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0);
+        part[0] = (d->rel_55 ? t3456*q->q_88 : 0.0);
+        const double t5507 = x->pt_a24_piston_x*q->q_88;
+        part[1] = (d->rel_55 ? t5507*(d->rel_56 ? -(1.0/p->pt_a24_piston_v_seat) : 0.0) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5626 + col] = 0
                 + part[0] * sx[638 + col]
@@ -4313,8 +4333,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         part[2] = -p->pt_a24_piston_K/p->pt_a24_piston_M;
         part[3] = -p->pt_a24_piston_D/p->pt_a24_piston_M;
         part[4] = -1.0/p->pt_a24_piston_M;
-        const double t6686 = -1.0/p->pt_a24_piston_M;
-        part[5] = t6686;
+        const double t6922 = -1.0/p->pt_a24_piston_M;
+        part[5] = t6922;
         for (col = 0; col < 29; col++)
             sw[5655 + col] = 0
                 + part[0] * sw[5626 + col]
@@ -4326,19 +4346,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t2138 = x->pt_a24_piston_P + p->pt_a24_piston_pa;
-        const double t5276 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t2138, q->q_89);
-        const double t5283 = p->pt_a24_piston_beta0*(1.0 + t5276)/(1.0 + p->pt_a24_piston_beta0*t5276/(p->pt_a24_piston_gamma*t2138))/p->pt_a24_piston_V;
-        part[0] = -t5283;
-        part[1] = t5283*(-p->pt_a24_piston_A);
-        const double t2950 = -w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A;
-        const double t5275 = pow(p->pt_a24_piston_pa/t2138, q->q_89);
-        const double t6701 = p->pt_a24_piston_beta0*(p->pt_a24_piston_R*(-(q->q_89*t5275*(1.0/t2138))));
-        const double t5279 = p->pt_a24_piston_beta0*t5276;
-        const double t2146 = p->pt_a24_piston_gamma*t2138;
-        const double t5281 = 1.0 + t5279/t2146;
-        const double t5278 = p->pt_a24_piston_beta0*(1.0 + t5276);
-        part[2] = t2950*((t6701/t5281 - t5278*(t6701/t2146 - p->pt_a24_piston_gamma*t5279/(t2146*t2146))/(t5281*t5281))/p->pt_a24_piston_V);
+        const double t2221 = x->pt_a24_piston_P + p->pt_a24_piston_pa;
+        const double t5512 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t2221, q->q_89);
+        const double t5519 = p->pt_a24_piston_beta0*(1.0 + t5512)/(1.0 + p->pt_a24_piston_beta0*t5512/(p->pt_a24_piston_gamma*t2221))/p->pt_a24_piston_V;
+        part[0] = -t5519;
+        part[1] = t5519*(-p->pt_a24_piston_A);
+        const double t3106 = -w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A;
+        const double t5511 = pow(p->pt_a24_piston_pa/t2221, q->q_89);
+        const double t6937 = p->pt_a24_piston_beta0*(p->pt_a24_piston_R*(-(q->q_89*t5511*(1.0/t2221))));
+        const double t5515 = p->pt_a24_piston_beta0*t5512;
+        const double t2229 = p->pt_a24_piston_gamma*t2221;
+        const double t5517 = 1.0 + t5515/t2229;
+        const double t5514 = p->pt_a24_piston_beta0*(1.0 + t5512);
+        part[2] = t3106*((t6937/t5517 - t5514*(t6937/t2229 - p->pt_a24_piston_gamma*t5515/(t2229*t2229))/(t5517*t5517))/p->pt_a24_piston_V);
         for (col = 0; col < 29; col++)
             sw[5684 + col] = 0
                 + part[0] * sw[5510 + col]
@@ -4410,23 +4430,23 @@ void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *
 {
     AT4FTP75_vars wv, *w = &wv;
     AT4FTP75_solve_core(t, x, d, wk, u, p, q, w);
-    const double t1420 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    g[0] = t1420;
-    const double t1429 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
-    g[1] = t1429;
+    const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    g[0] = t1455;
+    const double t1464 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
+    g[1] = t1464;
     g[2] = w->pt_veh_v;
-    const double t2111 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    g[3] = t2111;
-    const double t2120 = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
-    g[4] = t2120;
-    const double t1064 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    g[5] = t1064;
-    const double t1073 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
-    g[6] = t1073;
-    const double t1766 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    g[7] = t1766;
-    const double t1775 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
-    g[8] = t1775;
+    const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    g[3] = t2194;
+    const double t2203 = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
+    g[4] = t2203;
+    const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    g[5] = t1073;
+    const double t1082 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
+    g[6] = t1082;
+    const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    g[7] = t1825;
+    const double t1834 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
+    g[8] = t1834;
     g[9] = w->pt_eng_flange_w - p->pt_tc_w_min;
     g[10] = w->pt_tc_sr - q->q_33;
     g[11] = w->pt_tc_sr - q->q_34;
@@ -4438,108 +4458,108 @@ void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *
     g[17] = w->pt_c34_w_rel;
     g[18] = w->pt_c123_F;
     g[19] = w->pt_c123_w_rel;
-    const double t4338 = w->pt_line_pump_out_p - q->pt_line_relief_p_crack;
-    g[20] = t4338;
+    const double t4574 = w->pt_line_pump_out_p - q->pt_line_relief_p_crack;
+    g[20] = t4574;
     g[21] = x->pt_a1r_prv_L;
     g[22] = x->pt_a123_prv_L;
     g[23] = x->pt_a34_prv_L;
     g[24] = x->pt_a24_prv_L;
-    const double t912 = x->pt_a1r_prv_L - p->pt_a1r_prv_L_max;
-    g[25] = t912;
-    const double t915 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-    const double t916 = 1.0 + t915;
-    g[26] = t916;
+    const double t921 = x->pt_a1r_prv_L - p->pt_a1r_prv_L_max;
+    g[25] = t921;
+    const double t924 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+    const double t925 = 1.0 + t924;
+    g[26] = t925;
     g[27] = x->pt_a1r_prv_L - q->q_69;
-    const double t923 = 1.0 - t915;
-    g[28] = t923;
+    const double t932 = 1.0 - t924;
+    g[28] = t932;
     g[29] = x->pt_a1r_prv_L;
-    const double t1021 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
-    g[30] = t1021;
+    const double t1030 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
+    g[30] = t1030;
     g[31] = x->pt_a1r_piston_x;
-    const double t1082 = 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat;
-    g[32] = t1082;
-    const double t1285 = x->pt_a123_prv_L - p->pt_a123_prv_L_max;
-    g[33] = t1285;
-    const double t1288 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-    const double t1289 = 1.0 + t1288;
-    g[34] = t1289;
+    const double t1091 = 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat;
+    g[32] = t1091;
+    const double t1320 = x->pt_a123_prv_L - p->pt_a123_prv_L_max;
+    g[33] = t1320;
+    const double t1323 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+    const double t1324 = 1.0 + t1323;
+    g[34] = t1324;
     g[35] = x->pt_a123_prv_L - q->q_75;
-    const double t1296 = 1.0 - t1288;
-    g[36] = t1296;
+    const double t1331 = 1.0 - t1323;
+    g[36] = t1331;
     g[37] = x->pt_a123_prv_L;
-    const double t1377 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
-    g[38] = t1377;
+    const double t1412 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
+    g[38] = t1412;
     g[39] = x->pt_a123_piston_x;
-    const double t1438 = 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat;
-    g[40] = t1438;
-    const double t1631 = x->pt_a34_prv_L - p->pt_a34_prv_L_max;
-    g[41] = t1631;
-    const double t1634 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-    const double t1635 = 1.0 + t1634;
-    g[42] = t1635;
+    const double t1473 = 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat;
+    g[40] = t1473;
+    const double t1690 = x->pt_a34_prv_L - p->pt_a34_prv_L_max;
+    g[41] = t1690;
+    const double t1693 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+    const double t1694 = 1.0 + t1693;
+    g[42] = t1694;
     g[43] = x->pt_a34_prv_L - q->q_81;
-    const double t1642 = 1.0 - t1634;
-    g[44] = t1642;
+    const double t1701 = 1.0 - t1693;
+    g[44] = t1701;
     g[45] = x->pt_a34_prv_L;
-    const double t1723 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
-    g[46] = t1723;
+    const double t1782 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
+    g[46] = t1782;
     g[47] = x->pt_a34_piston_x;
-    const double t1784 = 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat;
-    g[48] = t1784;
-    const double t1976 = x->pt_a24_prv_L - p->pt_a24_prv_L_max;
-    g[49] = t1976;
-    const double t1979 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-    const double t1980 = 1.0 + t1979;
-    g[50] = t1980;
+    const double t1843 = 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat;
+    g[48] = t1843;
+    const double t2059 = x->pt_a24_prv_L - p->pt_a24_prv_L_max;
+    g[49] = t2059;
+    const double t2062 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+    const double t2063 = 1.0 + t2062;
+    g[50] = t2063;
     g[51] = x->pt_a24_prv_L - q->q_87;
-    const double t1987 = 1.0 - t1979;
-    g[52] = t1987;
+    const double t2070 = 1.0 - t2062;
+    g[52] = t2070;
     g[53] = x->pt_a24_prv_L;
-    const double t2068 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
-    g[54] = t2068;
+    const double t2151 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
+    g[54] = t2151;
     g[55] = x->pt_a24_piston_x;
-    const double t2129 = 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat;
-    g[56] = t2129;
-    const double t479 = d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir;
-    g[57] = t479;
-    const double t483 = d->pt_c1r_t_released + p->pt_c1r_t_check;
-    g[58] = t - t483;
+    const double t2212 = 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat;
+    g[56] = t2212;
+    const double t487 = d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir;
+    g[57] = t487;
+    const double t491 = d->pt_c1r_t_released + p->pt_c1r_t_check;
+    g[58] = t - t491;
     g[59] = w->pt_c1r_cap - p->pt_c1r_cap_min;
-    const double t501 = p->pt_c1r_t_check + d->pt_c1r_t_locked;
-    g[60] = t - t501;
-    const double t2962 = fabs(w->pt_c1r_a_tau);
-    const double t506 = w->pt_c1r_cap + (1.0 - d->pt_c1r_locked);
-    g[61] = t2962 - t506;
-    const double t554 = d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir;
-    g[62] = t554;
-    const double t558 = d->pt_c123_t_released + p->pt_c123_t_check;
-    g[63] = t - t558;
+    const double t509 = p->pt_c1r_t_check + d->pt_c1r_t_locked;
+    g[60] = t - t509;
+    const double t3118 = fabs(w->pt_c1r_a_tau);
+    const double t514 = w->pt_c1r_cap + (1.0 - d->pt_c1r_locked);
+    g[61] = t3118 - t514;
+    const double t562 = d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir;
+    g[62] = t562;
+    const double t566 = d->pt_c123_t_released + p->pt_c123_t_check;
+    g[63] = t - t566;
     g[64] = w->pt_c123_cap - p->pt_c123_cap_min;
-    const double t576 = p->pt_c123_t_check + d->pt_c123_t_locked;
-    g[65] = t - t576;
-    const double t2967 = fabs(w->pt_c123_a_tau);
-    const double t581 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
-    g[66] = t2967 - t581;
-    const double t630 = d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir;
-    g[67] = t630;
-    const double t634 = d->pt_c34_t_released + p->pt_c34_t_check;
-    g[68] = t - t634;
+    const double t584 = p->pt_c123_t_check + d->pt_c123_t_locked;
+    g[65] = t - t584;
+    const double t3123 = fabs(w->pt_c123_a_tau);
+    const double t589 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
+    g[66] = t3123 - t589;
+    const double t638 = d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir;
+    g[67] = t638;
+    const double t642 = d->pt_c34_t_released + p->pt_c34_t_check;
+    g[68] = t - t642;
     g[69] = w->pt_c34_cap - p->pt_c34_cap_min;
-    const double t652 = p->pt_c34_t_check + d->pt_c34_t_locked;
-    g[70] = t - t652;
-    const double t2972 = fabs(w->pt_c34_a_tau);
-    const double t657 = w->pt_c34_cap + (1.0 - d->pt_c34_locked);
-    g[71] = t2972 - t657;
-    const double t705 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
-    g[72] = t705;
-    const double t709 = d->pt_c24_t_released + p->pt_c24_t_check;
-    g[73] = t - t709;
+    const double t660 = p->pt_c34_t_check + d->pt_c34_t_locked;
+    g[70] = t - t660;
+    const double t3128 = fabs(w->pt_c34_a_tau);
+    const double t665 = w->pt_c34_cap + (1.0 - d->pt_c34_locked);
+    g[71] = t3128 - t665;
+    const double t713 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
+    g[72] = t713;
+    const double t717 = d->pt_c24_t_released + p->pt_c24_t_check;
+    g[73] = t - t717;
     g[74] = w->pt_c24_cap - p->pt_c24_cap_min;
-    const double t727 = p->pt_c24_t_check + d->pt_c24_t_locked;
-    g[75] = t - t727;
-    const double t2977 = fabs(w->pt_c24_a_tau);
-    const double t732 = w->pt_c24_cap + (1.0 - d->pt_c24_locked);
-    g[76] = t2977 - t732;
+    const double t735 = p->pt_c24_t_check + d->pt_c24_t_locked;
+    g[75] = t - t735;
+    const double t3133 = fabs(w->pt_c24_a_tau);
+    const double t740 = w->pt_c24_cap + (1.0 - d->pt_c24_locked);
+    g[76] = t3133 - t740;
 }
 
 static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
@@ -4550,97 +4570,97 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     w->pt_v_ref = t37;  /* models/at4_ftp75.spool:8 */
     w->pt_sun1_a_w = x->pt_sun1_w;  /* models/lib/driveline.spool:19 */
     w->pt_ring1_a_w = x->pt_ring1_w;  /* models/lib/driveline.spool:19 */
-    const double t4623 = (w->pt_sun1_a_w*p->pt_p1_S + w->pt_ring1_a_w*p->pt_p1_R)/q->q_27;
-    w->pt_out_a_w = t4623;  /* models/lib/driveline.spool:41 */
+    const double t4859 = (w->pt_sun1_a_w*p->pt_p1_S + w->pt_ring1_a_w*p->pt_p1_R)/q->q_27;
+    w->pt_out_a_w = t4859;  /* models/lib/driveline.spool:41 */
     w->pt_out_w = w->pt_out_a_w;  /* models/lib/driveline.spool:19 */
     w->pt_out_b_w = w->pt_out_w;  /* models/lib/driveline.spool:20 */
-    const double t3231 = w->pt_out_b_w/p->pt_fd_r;
-    w->pt_fd_b_w = t3231;  /* models/lib/driveline.spool:29 */
-    const double t4625 = w->pt_fd_b_w/q->q_28;
-    w->pt_veh_v = t4625;  /* models/lib/powertrain.spool:110 */
-    const double t1420 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t1421 = p->pt_a123_piston_k_pack*t1420;
-    const double t1422 = t1420/p->pt_a123_piston_dx_ref;
-    const double t1424 = 1.0 + (t1422*t1422);
-    const double t1426 = (d->rel_0 ? t1421*t1424 : 0.0);
-    const double t1429 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
-    const double t3183 = (d->rel_1 ? t1429 : 0.0);
-    const double t3184 = t1426*t3183;
-    w->pt_c123_F = t3184;  /* models/lib/clutch.spool:68 */
+    const double t3467 = w->pt_out_b_w/p->pt_fd_r;
+    w->pt_fd_b_w = t3467;  /* models/lib/driveline.spool:29 */
+    const double t4861 = w->pt_fd_b_w/q->q_28;
+    w->pt_veh_v = t4861;  /* models/lib/powertrain.spool:110 */
+    const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t1456 = p->pt_a123_piston_k_pack*t1455;
+    const double t1457 = t1455/p->pt_a123_piston_dx_ref;
+    const double t1459 = 1.0 + (t1457*t1457);
+    const double t1461 = (d->rel_0 ? t1456*t1459 : 0.0);
+    const double t1464 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
+    const double t3419 = (d->rel_1 ? t1464 : 0.0);
+    const double t3420 = t1461*t3419;
+    w->pt_c123_F = t3420;  /* models/lib/clutch.spool:86 */
     w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
-    const double t2829 = w->pt_turbine_b_w - w->pt_sun1_a_w;
-    w->pt_c123_w_rel = t2829;  /* models/lib/clutch_wet.spool:47 */
-    const double t399 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-    const double t4627 = t399*q->q_29;
-    w->pt_veh_RR = t4627;  /* models/lib/powertrain.spool:105 */
-    const double t3096 = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
-    const double t4629 = w->pt_veh_v*q->q_30;
-    const double t4631 = t3096*t4629/2.0;
-    w->pt_veh_WR = t4631;  /* models/lib/powertrain.spool:106 */
+    const double t2985 = w->pt_turbine_b_w - w->pt_sun1_a_w;
+    w->pt_c123_w_rel = t2985;  /* models/lib/clutch_wet.spool:47 */
+    const double t407 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+    const double t4863 = t407*q->q_29;
+    w->pt_veh_RR = t4863;  /* models/lib/powertrain.spool:105 */
+    const double t3332 = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
+    const double t4865 = w->pt_veh_v*q->q_30;
+    const double t4867 = t3332*t4865/2.0;
+    w->pt_veh_WR = t4867;  /* models/lib/powertrain.spool:106 */
     w->pt_veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
-    const double t2632 = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);
-    w->pt_veh_brake = t2632;  /* models/lib/powertrain.spool:140 */
-    const double t417 = w->pt_veh_brake*p->pt_veh_F_brake_max;
-    const double t418 = t399*t417;
-    w->pt_veh_F_b = t418;  /* models/lib/powertrain.spool:108 */
-    const double t421 = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_RR + w->pt_veh_WR));
-    w->pt_veh_F_R = t421;  /* models/lib/powertrain.spool:109 */
-    const double t2111 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t2112 = p->pt_a24_piston_k_pack*t2111;
-    const double t2113 = t2111/p->pt_a24_piston_dx_ref;
-    const double t2115 = 1.0 + (t2113*t2113);
-    const double t2117 = (d->rel_3 ? t2112*t2115 : 0.0);
-    const double t2120 = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
-    const double t3217 = (d->rel_4 ? t2120 : 0.0);
-    const double t3218 = t2117*t3217;
-    w->pt_c24_F = t3218;  /* models/lib/clutch.spool:68 */
-    const double t4636 = (w->pt_ring1_a_w*q->q_32 - w->pt_out_a_w*p->pt_p2_R)/p->pt_p2_S;
-    w->pt_sun2_a_w = t4636;  /* models/lib/driveline.spool:41 */
+    const double t2788 = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);
+    w->pt_veh_brake = t2788;  /* models/lib/powertrain.spool:140 */
+    const double t425 = w->pt_veh_brake*p->pt_veh_F_brake_max;
+    const double t426 = t407*t425;
+    w->pt_veh_F_b = t426;  /* models/lib/powertrain.spool:108 */
+    const double t429 = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_RR + w->pt_veh_WR));
+    w->pt_veh_F_R = t429;  /* models/lib/powertrain.spool:109 */
+    const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t2195 = p->pt_a24_piston_k_pack*t2194;
+    const double t2196 = t2194/p->pt_a24_piston_dx_ref;
+    const double t2198 = 1.0 + (t2196*t2196);
+    const double t2200 = (d->rel_3 ? t2195*t2198 : 0.0);
+    const double t2203 = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
+    const double t3453 = (d->rel_4 ? t2203 : 0.0);
+    const double t3454 = t2200*t3453;
+    w->pt_c24_F = t3454;  /* models/lib/clutch.spool:86 */
+    const double t4872 = (w->pt_ring1_a_w*q->q_32 - w->pt_out_a_w*p->pt_p2_R)/p->pt_p2_S;
+    w->pt_sun2_a_w = t4872;  /* models/lib/driveline.spool:41 */
     w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1064 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t1065 = p->pt_a1r_piston_k_pack*t1064;
-    const double t1066 = t1064/p->pt_a1r_piston_dx_ref;
-    const double t1068 = 1.0 + (t1066*t1066);
-    const double t1070 = (d->rel_5 ? t1065*t1068 : 0.0);
-    const double t1073 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
-    const double t3166 = (d->rel_6 ? t1073 : 0.0);
-    const double t3167 = t1070*t3166;
-    w->pt_c1r_F = t3167;  /* models/lib/clutch.spool:68 */
+    const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t1074 = p->pt_a1r_piston_k_pack*t1073;
+    const double t1075 = t1073/p->pt_a1r_piston_dx_ref;
+    const double t1077 = 1.0 + (t1075*t1075);
+    const double t1079 = (d->rel_5 ? t1074*t1077 : 0.0);
+    const double t1082 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
+    const double t3402 = (d->rel_6 ? t1082 : 0.0);
+    const double t3403 = t1079*t3402;
+    w->pt_c1r_F = t3403;  /* models/lib/clutch.spool:86 */
     w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1766 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t1767 = p->pt_a34_piston_k_pack*t1766;
-    const double t1768 = t1766/p->pt_a34_piston_dx_ref;
-    const double t1770 = 1.0 + (t1768*t1768);
-    const double t1772 = (d->rel_7 ? t1767*t1770 : 0.0);
-    const double t1775 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
-    const double t3200 = (d->rel_8 ? t1775 : 0.0);
-    const double t3201 = t1772*t3200;
-    w->pt_c34_F = t3201;  /* models/lib/clutch.spool:68 */
-    const double t2830 = w->pt_turbine_b_w - w->pt_ring1_a_w;
-    w->pt_c34_w_rel = t2830;  /* models/lib/clutch_wet.spool:47 */
+    const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t1826 = p->pt_a34_piston_k_pack*t1825;
+    const double t1827 = t1825/p->pt_a34_piston_dx_ref;
+    const double t1829 = 1.0 + (t1827*t1827);
+    const double t1831 = (d->rel_7 ? t1826*t1829 : 0.0);
+    const double t1834 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
+    const double t3436 = (d->rel_8 ? t1834 : 0.0);
+    const double t3437 = t1831*t3436;
+    w->pt_c34_F = t3437;  /* models/lib/clutch.spool:86 */
+    const double t2986 = w->pt_turbine_b_w - w->pt_ring1_a_w;
+    w->pt_c34_w_rel = t2986;  /* models/lib/clutch_wet.spool:47 */
     w->pt_eng_flange_w = x->pt_eng_w;  /* models/lib/powertrain.spool:37 */
     w->pt_tc_turbine_w = x->pt_turbine_w;  /* models/lib/driveline.spool:19 */
-    const double t3092 = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
-    const double t3093 = w->pt_tc_turbine_w/t3092;
-    w->pt_tc_sr = t3093;  /* models/lib/powertrain.spool:72 */
-    const double t242 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-    const double t248 = 3.0 - t242/p->pt_tc_sr_blend;
-    const double t4642 = t242/q->q_35;
-    const double t4643 = (t4642*t4642);
-    const double t4646 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t248*t4643));
-    w->pt_tc_lam = t4646;  /* models/lib/powertrain.spool:73 */
-    const double t2795 = w->pt_eng_flange_w*p->pt_tc_a_c;
-    const double t2797 = w->pt_eng_flange_w*p->pt_tc_b_c;
-    const double t2800 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-    const double t2802 = w->pt_eng_flange_w*t2795 + w->pt_tc_turbine_w*t2797 + w->pt_tc_turbine_w*t2800;
-    const double t2803 = w->pt_tc_lam*t2802;
-    const double t252 = 1.0 - w->pt_tc_lam;
-    const double t2805 = w->pt_eng_flange_w*p->pt_tc_a_t;
-    const double t2807 = w->pt_eng_flange_w*p->pt_tc_b_t;
-    const double t2810 = w->pt_tc_turbine_w*p->pt_tc_c_t;
-    const double t2812 = w->pt_eng_flange_w*t2805 + w->pt_tc_turbine_w*t2807 + w->pt_tc_turbine_w*t2810;
-    const double t3275 = -(t2803 + t252*t2812);
-    w->pt_tc_turbine_tau = t3275;  /* models/lib/powertrain.spool:75 */
+    const double t3328 = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
+    const double t3329 = w->pt_tc_turbine_w/t3328;
+    w->pt_tc_sr = t3329;  /* models/lib/powertrain.spool:72 */
+    const double t250 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
+    const double t256 = 3.0 - t250/p->pt_tc_sr_blend;
+    const double t4878 = t250/q->q_35;
+    const double t4879 = (t4878*t4878);
+    const double t4882 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t256*t4879));
+    w->pt_tc_lam = t4882;  /* models/lib/powertrain.spool:73 */
+    const double t2951 = w->pt_eng_flange_w*p->pt_tc_a_c;
+    const double t2953 = w->pt_eng_flange_w*p->pt_tc_b_c;
+    const double t2956 = w->pt_tc_turbine_w*p->pt_tc_c_c;
+    const double t2958 = w->pt_eng_flange_w*t2951 + w->pt_tc_turbine_w*t2953 + w->pt_tc_turbine_w*t2956;
+    const double t2959 = w->pt_tc_lam*t2958;
+    const double t260 = 1.0 - w->pt_tc_lam;
+    const double t2961 = w->pt_eng_flange_w*p->pt_tc_a_t;
+    const double t2963 = w->pt_eng_flange_w*p->pt_tc_b_t;
+    const double t2966 = w->pt_tc_turbine_w*p->pt_tc_c_t;
+    const double t2968 = w->pt_eng_flange_w*t2961 + w->pt_tc_turbine_w*t2963 + w->pt_tc_turbine_w*t2966;
+    const double t3511 = -(t2959 + t260*t2968);
+    w->pt_tc_turbine_tau = t3511;  /* models/lib/powertrain.spool:75 */
     {   /* Newton block: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
         double r[5], J[25], dz[5];
         int it, i, c, m;
@@ -4650,161 +4670,161 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
         w->pt_c24_s = wk->nw_pt_c24_s;  /* warm start: the last solution */
         w->der_pt_out_a_w = wk->nw_der_pt_out_a_w;  /* warm start: the last solution */
         for (it = 0; it < 12; it++) {
-            const double t3054 = p->pt_p2_R*w->der_pt_out_a_w;
-            const double t679 = ((double)(d->pt_c24_locked > 0.5));
-            const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-            const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-            const double t4651 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36));
-            const double t4654 = (t679 ? w->pt_c24_s : d->pt_c24_dir*(t3142*t4651));
-            const double t3310 = p->pt_out_J*w->der_pt_out_a_w;
-            const double t3611 = w->der_pt_out_a_w/p->pt_fd_r;
-            const double t4661 = t3310 - (-(w->pt_veh_F_R + p->pt_veh_M*(t3611/q->q_28))/q->q_28/p->pt_fd_r);
-            const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-            const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-            const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-            const double t4666 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-            const double t4669 = (t453 ? w->pt_c1r_s : d->pt_c1r_dir*(t3100*t4666));
-            const double t604 = ((double)(d->pt_c34_locked > 0.5));
-            const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-            const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-            const double t4674 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-            const double t4677 = (t604 ? w->pt_c34_s : d->pt_c34_dir*(t3128*t4674));
-            const double t4678 = t4669 - t4677;
-            const double t4682 = p->pt_p1_S*(-t4678)/p->pt_p1_R - t4678;
-            const double t4695 = (t3054 + p->pt_p2_S*(-(t4654 + p->pt_p2_S*(-(t4661 - t4682)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            const double t4696 = t4695 - (t453 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);
-            r[0] = t4696;  /* models/lib/clutch_wet.spool:48 */
-            const double t528 = ((double)(d->pt_c123_locked > 0.5));
-            const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-            const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-            const double t4701 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41));
-            const double t4704 = (t528 ? w->pt_c123_s : d->pt_c123_dir*(t3114*t4701));
-            const double t4706 = -(t4677 + t4704);
-            const double t4708 = (t4706 - w->pt_tc_turbine_tau)/p->pt_turbine_J;
-            const double t4709 = p->pt_ring1_J*t4695;
-            const double t4710 = -t4677;
-            const double t4712 = t4669 + (t4709 - t4677);
-            const double t4719 = -(t4661 - (p->pt_p1_S*(-t4712)/p->pt_p1_R - t4712))/q->q_39;
-            const double t4721 = p->pt_p2_S*t4719/p->pt_p2_R;
-            const double t4731 = -(p->pt_p1_S*(-(t4669 + (t4709 + (t4710 - (t4719 + t4721)))))/p->pt_p1_R - t4704)/p->pt_sun1_J;
-            const double t4733 = t4708 - t4731 - (t528 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);
-            r[1] = t4733;  /* models/lib/clutch_wet.spool:48 */
-            const double t4735 = t4708 - t4695 - (t604 ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);
-            r[2] = t4735;  /* models/lib/clutch_wet.spool:48 */
-            const double t4739 = -(t4654 + t4721)/p->pt_sun2_J - (t679 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);
-            r[3] = t4739;  /* models/lib/clutch_wet.spool:48 */
-            const double t4744 = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_R*t4695 + p->pt_p1_S*t4731);
-            r[4] = t4744;  /* models/lib/driveline.spool:41 */
-            const double t4749 = t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-            const double t4750 = d->pt_c1r_dir*t4749;
-            const double t4751 = (t453 ? 1.0 : t4750);
-            const double t4756 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-            const double t4757 = d->pt_c34_dir*t4756;
-            const double t4758 = (t604 ? 0.0 : t4757);
-            const double t4759 = t4751 - t4758;
-            const double t4760 = -t4759;
-            const double t4764 = (p->pt_p1_S*t4760/p->pt_p1_R - t4759)/q->q_39;
-            const double t4771 = t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
-            const double t4772 = d->pt_c24_dir*t4771;
-            const double t4773 = (t679 ? 0.0 : t4772);
-            const double t4778 = p->pt_p2_S*(-(p->pt_p2_S*t4764/p->pt_p2_R + t4773)/p->pt_sun2_J)/q->q_40;
-            const double t4779 = t4778 - (t453 ? 0.0 : 1.0);
-            J[0] = t4779;
-            const double t4780 = (t453 ? 0.0 : t4750);
-            const double t4781 = t4780 - t4758;
-            const double t4785 = p->pt_p1_S*(-t4781)/p->pt_p1_R - t4781;
-            const double t4788 = p->pt_p2_S*(t4785/q->q_39)/p->pt_p2_R;
-            const double t4793 = p->pt_p2_S*(-(t4773 + t4788)/p->pt_sun2_J)/q->q_40;
-            J[1] = t4793;
-            const double t4794 = (t604 ? 1.0 : t4757);
-            const double t4795 = t4780 - t4794;
-            const double t4796 = -t4795;
-            const double t4800 = (p->pt_p1_S*t4796/p->pt_p1_R - t4795)/q->q_39;
-            const double t4807 = p->pt_p2_S*(-(t4773 + p->pt_p2_S*t4800/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-            J[2] = t4807;
-            const double t4808 = (t679 ? 1.0 : t4772);
-            const double t4813 = p->pt_p2_S*(-(t4788 + t4808)/p->pt_sun2_J)/q->q_40;
-            J[3] = t4813;
-            const double t4825 = (p->pt_p2_R + p->pt_p2_S*(-(t4773 + p->pt_p2_S*(-(q->q_42 - t4785)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            J[4] = t4825;
-            const double t4830 = t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-            const double t4831 = d->pt_c123_dir*t4830;
-            const double t4832 = (t528 ? 0.0 : t4831);
-            const double t4834 = -(t4758 + t4832);
-            const double t4835 = t4834/p->pt_turbine_J;
-            const double t4836 = p->pt_ring1_J*t4778;
-            const double t4837 = -t4758;
-            const double t4839 = t4751 + (t4836 - t4758);
-            const double t4844 = (p->pt_p1_S*(-t4839)/p->pt_p1_R - t4839)/q->q_39;
-            const double t4846 = p->pt_p2_S*t4844/p->pt_p2_R;
-            const double t4856 = -(p->pt_p1_S*(-(t4751 + (t4836 + (t4837 - (t4844 + t4846)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
-            const double t4857 = t4835 - t4856;
-            J[5] = t4857;
-            const double t4858 = (t528 ? 1.0 : t4831);
-            const double t4860 = -(t4758 + t4858);
-            const double t4861 = t4860/p->pt_turbine_J;
-            const double t4862 = p->pt_ring1_J*t4793;
-            const double t4864 = t4780 + (t4862 - t4758);
-            const double t4869 = (p->pt_p1_S*(-t4864)/p->pt_p1_R - t4864)/q->q_39;
-            const double t4871 = p->pt_p2_S*t4869/p->pt_p2_R;
-            const double t4878 = p->pt_p1_S*(-(t4780 + (t4862 + (t4837 - (t4869 + t4871)))))/p->pt_p1_R;
-            const double t4881 = -(t4878 - t4858)/p->pt_sun1_J;
-            const double t4883 = t4861 - t4881 - (t528 ? 0.0 : 1.0);
-            J[6] = t4883;
-            const double t4885 = -(t4794 + t4832);
-            const double t4886 = t4885/p->pt_turbine_J;
-            const double t4887 = p->pt_ring1_J*t4807;
-            const double t4890 = t4780 + (t4887 - t4794);
-            const double t4895 = (p->pt_p1_S*(-t4890)/p->pt_p1_R - t4890)/q->q_39;
-            const double t4897 = p->pt_p2_S*t4895/p->pt_p2_R;
-            const double t4907 = -(p->pt_p1_S*(-(t4780 + (t4887 + (-t4794 - (t4895 + t4897)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
-            const double t4908 = t4886 - t4907;
-            J[7] = t4908;
-            const double t4909 = p->pt_ring1_J*t4813;
-            const double t4911 = t4780 + (t4909 - t4758);
-            const double t4916 = (p->pt_p1_S*(-t4911)/p->pt_p1_R - t4911)/q->q_39;
-            const double t4918 = p->pt_p2_S*t4916/p->pt_p2_R;
-            const double t4928 = -(p->pt_p1_S*(-(t4780 + (t4909 + (t4837 - (t4916 + t4918)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
-            const double t4929 = t4835 - t4928;
-            J[8] = t4929;
-            const double t4930 = p->pt_ring1_J*t4825;
-            const double t4932 = t4780 + (t4930 - t4758);
-            const double t4939 = -(q->q_42 - (p->pt_p1_S*(-t4932)/p->pt_p1_R - t4932))/q->q_39;
-            const double t4941 = p->pt_p2_S*t4939/p->pt_p2_R;
-            const double t4951 = -(p->pt_p1_S*(-(t4780 + (t4930 + (t4837 - (t4939 + t4941)))))/p->pt_p1_R - t4832)/p->pt_sun1_J;
-            const double t4952 = t4835 - t4951;
-            J[9] = t4952;
-            const double t4953 = t4835 - t4778;
-            J[10] = t4953;
-            const double t4954 = t4861 - t4793;
-            J[11] = t4954;
-            const double t4956 = t4886 - t4807 - (t604 ? 0.0 : 1.0);
-            J[12] = t4956;
-            const double t4957 = t4835 - t4813;
-            J[13] = t4957;
-            const double t4958 = t4835 - t4825;
-            J[14] = t4958;
-            const double t4961 = -(t4773 + t4846)/p->pt_sun2_J;
-            J[15] = t4961;
-            const double t4964 = -(t4773 + t4871)/p->pt_sun2_J;
-            J[16] = t4964;
-            const double t4967 = -(t4773 + t4897)/p->pt_sun2_J;
-            J[17] = t4967;
-            const double t4971 = -(t4808 + t4918)/p->pt_sun2_J - (t679 ? 0.0 : 1.0);
-            J[18] = t4971;
-            const double t4974 = -(t4773 + t4941)/p->pt_sun2_J;
-            J[19] = t4974;
-            const double t4978 = -(p->pt_p1_S*t4856 + p->pt_p1_R*t4778);
-            J[20] = t4978;
-            const double t4980 = p->pt_p1_R*t4793;
-            const double t4982 = -(p->pt_p1_S*t4881 + t4980);
-            J[21] = t4982;
-            const double t4986 = -(p->pt_p1_S*t4907 + p->pt_p1_R*t4807);
-            J[22] = t4986;
-            const double t4990 = -(p->pt_p1_S*t4928 + p->pt_p1_R*t4813);
-            J[23] = t4990;
-            const double t4994 = q->q_27 - (p->pt_p1_S*t4951 + p->pt_p1_R*t4825);
-            J[24] = t4994;
+            const double t3290 = p->pt_p2_R*w->der_pt_out_a_w;
+            const double t687 = ((double)(d->pt_c24_locked > 0.5));
+            const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
+            const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+            const double t4887 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36));
+            const double t4890 = (t687 ? w->pt_c24_s : d->pt_c24_dir*(t3378*t4887));
+            const double t3546 = p->pt_out_J*w->der_pt_out_a_w;
+            const double t3847 = w->der_pt_out_a_w/p->pt_fd_r;
+            const double t4897 = t3546 - (-(w->pt_veh_F_R + p->pt_veh_M*(t3847/q->q_28))/q->q_28/p->pt_fd_r);
+            const double t461 = ((double)(d->pt_c1r_locked > 0.5));
+            const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+            const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+            const double t4902 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
+            const double t4905 = (t461 ? w->pt_c1r_s : d->pt_c1r_dir*(t3336*t4902));
+            const double t612 = ((double)(d->pt_c34_locked > 0.5));
+            const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
+            const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+            const double t4910 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
+            const double t4913 = (t612 ? w->pt_c34_s : d->pt_c34_dir*(t3364*t4910));
+            const double t4914 = t4905 - t4913;
+            const double t4918 = p->pt_p1_S*(-t4914)/p->pt_p1_R - t4914;
+            const double t4931 = (t3290 + p->pt_p2_S*(-(t4890 + p->pt_p2_S*(-(t4897 - t4918)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
+            const double t4932 = t4931 - (t461 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);
+            r[0] = t4932;  /* models/lib/clutch_wet.spool:48 */
+            const double t536 = ((double)(d->pt_c123_locked > 0.5));
+            const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
+            const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+            const double t4937 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41));
+            const double t4940 = (t536 ? w->pt_c123_s : d->pt_c123_dir*(t3350*t4937));
+            const double t4942 = -(t4913 + t4940);
+            const double t4944 = (t4942 - w->pt_tc_turbine_tau)/p->pt_turbine_J;
+            const double t4945 = p->pt_ring1_J*t4931;
+            const double t4946 = -t4913;
+            const double t4948 = t4905 + (t4945 - t4913);
+            const double t4955 = -(t4897 - (p->pt_p1_S*(-t4948)/p->pt_p1_R - t4948))/q->q_39;
+            const double t4957 = p->pt_p2_S*t4955/p->pt_p2_R;
+            const double t4967 = -(p->pt_p1_S*(-(t4905 + (t4945 + (t4946 - (t4955 + t4957)))))/p->pt_p1_R - t4940)/p->pt_sun1_J;
+            const double t4969 = t4944 - t4967 - (t536 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);
+            r[1] = t4969;  /* models/lib/clutch_wet.spool:48 */
+            const double t4971 = t4944 - t4931 - (t612 ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);
+            r[2] = t4971;  /* models/lib/clutch_wet.spool:48 */
+            const double t4975 = -(t4890 + t4957)/p->pt_sun2_J - (t687 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);
+            r[3] = t4975;  /* models/lib/clutch_wet.spool:48 */
+            const double t4980 = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_R*t4931 + p->pt_p1_S*t4967);
+            r[4] = t4980;  /* models/lib/driveline.spool:41 */
+            const double t4985 = t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
+            const double t4986 = d->pt_c1r_dir*t4985;
+            const double t4987 = (t461 ? 1.0 : t4986);
+            const double t4992 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
+            const double t4993 = d->pt_c34_dir*t4992;
+            const double t4994 = (t612 ? 0.0 : t4993);
+            const double t4995 = t4987 - t4994;
+            const double t4996 = -t4995;
+            const double t5000 = (p->pt_p1_S*t4996/p->pt_p1_R - t4995)/q->q_39;
+            const double t5007 = t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
+            const double t5008 = d->pt_c24_dir*t5007;
+            const double t5009 = (t687 ? 0.0 : t5008);
+            const double t5014 = p->pt_p2_S*(-(p->pt_p2_S*t5000/p->pt_p2_R + t5009)/p->pt_sun2_J)/q->q_40;
+            const double t5015 = t5014 - (t461 ? 0.0 : 1.0);
+            J[0] = t5015;
+            const double t5016 = (t461 ? 0.0 : t4986);
+            const double t5017 = t5016 - t4994;
+            const double t5021 = p->pt_p1_S*(-t5017)/p->pt_p1_R - t5017;
+            const double t5024 = p->pt_p2_S*(t5021/q->q_39)/p->pt_p2_R;
+            const double t5029 = p->pt_p2_S*(-(t5009 + t5024)/p->pt_sun2_J)/q->q_40;
+            J[1] = t5029;
+            const double t5030 = (t612 ? 1.0 : t4993);
+            const double t5031 = t5016 - t5030;
+            const double t5032 = -t5031;
+            const double t5036 = (p->pt_p1_S*t5032/p->pt_p1_R - t5031)/q->q_39;
+            const double t5043 = p->pt_p2_S*(-(t5009 + p->pt_p2_S*t5036/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            J[2] = t5043;
+            const double t5044 = (t687 ? 1.0 : t5008);
+            const double t5049 = p->pt_p2_S*(-(t5024 + t5044)/p->pt_sun2_J)/q->q_40;
+            J[3] = t5049;
+            const double t5061 = (p->pt_p2_R + p->pt_p2_S*(-(t5009 + p->pt_p2_S*(-(q->q_42 - t5021)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
+            J[4] = t5061;
+            const double t5066 = t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
+            const double t5067 = d->pt_c123_dir*t5066;
+            const double t5068 = (t536 ? 0.0 : t5067);
+            const double t5070 = -(t4994 + t5068);
+            const double t5071 = t5070/p->pt_turbine_J;
+            const double t5072 = p->pt_ring1_J*t5014;
+            const double t5073 = -t4994;
+            const double t5075 = t4987 + (t5072 - t4994);
+            const double t5080 = (p->pt_p1_S*(-t5075)/p->pt_p1_R - t5075)/q->q_39;
+            const double t5082 = p->pt_p2_S*t5080/p->pt_p2_R;
+            const double t5092 = -(p->pt_p1_S*(-(t4987 + (t5072 + (t5073 - (t5080 + t5082)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
+            const double t5093 = t5071 - t5092;
+            J[5] = t5093;
+            const double t5094 = (t536 ? 1.0 : t5067);
+            const double t5096 = -(t4994 + t5094);
+            const double t5097 = t5096/p->pt_turbine_J;
+            const double t5098 = p->pt_ring1_J*t5029;
+            const double t5100 = t5016 + (t5098 - t4994);
+            const double t5105 = (p->pt_p1_S*(-t5100)/p->pt_p1_R - t5100)/q->q_39;
+            const double t5107 = p->pt_p2_S*t5105/p->pt_p2_R;
+            const double t5114 = p->pt_p1_S*(-(t5016 + (t5098 + (t5073 - (t5105 + t5107)))))/p->pt_p1_R;
+            const double t5117 = -(t5114 - t5094)/p->pt_sun1_J;
+            const double t5119 = t5097 - t5117 - (t536 ? 0.0 : 1.0);
+            J[6] = t5119;
+            const double t5121 = -(t5030 + t5068);
+            const double t5122 = t5121/p->pt_turbine_J;
+            const double t5123 = p->pt_ring1_J*t5043;
+            const double t5126 = t5016 + (t5123 - t5030);
+            const double t5131 = (p->pt_p1_S*(-t5126)/p->pt_p1_R - t5126)/q->q_39;
+            const double t5133 = p->pt_p2_S*t5131/p->pt_p2_R;
+            const double t5143 = -(p->pt_p1_S*(-(t5016 + (t5123 + (-t5030 - (t5131 + t5133)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
+            const double t5144 = t5122 - t5143;
+            J[7] = t5144;
+            const double t5145 = p->pt_ring1_J*t5049;
+            const double t5147 = t5016 + (t5145 - t4994);
+            const double t5152 = (p->pt_p1_S*(-t5147)/p->pt_p1_R - t5147)/q->q_39;
+            const double t5154 = p->pt_p2_S*t5152/p->pt_p2_R;
+            const double t5164 = -(p->pt_p1_S*(-(t5016 + (t5145 + (t5073 - (t5152 + t5154)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
+            const double t5165 = t5071 - t5164;
+            J[8] = t5165;
+            const double t5166 = p->pt_ring1_J*t5061;
+            const double t5168 = t5016 + (t5166 - t4994);
+            const double t5175 = -(q->q_42 - (p->pt_p1_S*(-t5168)/p->pt_p1_R - t5168))/q->q_39;
+            const double t5177 = p->pt_p2_S*t5175/p->pt_p2_R;
+            const double t5187 = -(p->pt_p1_S*(-(t5016 + (t5166 + (t5073 - (t5175 + t5177)))))/p->pt_p1_R - t5068)/p->pt_sun1_J;
+            const double t5188 = t5071 - t5187;
+            J[9] = t5188;
+            const double t5189 = t5071 - t5014;
+            J[10] = t5189;
+            const double t5190 = t5097 - t5029;
+            J[11] = t5190;
+            const double t5192 = t5122 - t5043 - (t612 ? 0.0 : 1.0);
+            J[12] = t5192;
+            const double t5193 = t5071 - t5049;
+            J[13] = t5193;
+            const double t5194 = t5071 - t5061;
+            J[14] = t5194;
+            const double t5197 = -(t5009 + t5082)/p->pt_sun2_J;
+            J[15] = t5197;
+            const double t5200 = -(t5009 + t5107)/p->pt_sun2_J;
+            J[16] = t5200;
+            const double t5203 = -(t5009 + t5133)/p->pt_sun2_J;
+            J[17] = t5203;
+            const double t5207 = -(t5044 + t5154)/p->pt_sun2_J - (t687 ? 0.0 : 1.0);
+            J[18] = t5207;
+            const double t5210 = -(t5009 + t5177)/p->pt_sun2_J;
+            J[19] = t5210;
+            const double t5214 = -(p->pt_p1_S*t5092 + p->pt_p1_R*t5014);
+            J[20] = t5214;
+            const double t5216 = p->pt_p1_R*t5029;
+            const double t5218 = -(p->pt_p1_S*t5117 + t5216);
+            J[21] = t5218;
+            const double t5222 = -(p->pt_p1_S*t5143 + p->pt_p1_R*t5043);
+            J[22] = t5222;
+            const double t5226 = -(p->pt_p1_S*t5164 + p->pt_p1_R*t5049);
+            J[23] = t5226;
+            const double t5230 = q->q_27 - (p->pt_p1_S*t5187 + p->pt_p1_R*t5061);
+            J[24] = t5230;
             for (c = 0; c < 5; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 5; i++)
@@ -4849,70 +4869,74 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
         if (w->der_pt_out_a_w - w->der_pt_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_pt_out_a_w = w->der_pt_out_a_w;
     }
-    const double t679 = ((double)(d->pt_c24_locked > 0.5));
-    const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-    const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-    const double t4651 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36));
-    const double t4654 = (t679 ? w->pt_c24_s : d->pt_c24_dir*(t3142*t4651));
-    w->pt_c24_a_tau = t4654;  /* models/lib/clutch_wet.spool:49 */
-    const double t604 = ((double)(d->pt_c34_locked > 0.5));
-    const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-    const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-    const double t4674 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-    const double t4677 = (t604 ? w->pt_c34_s : d->pt_c34_dir*(t3128*t4674));
-    w->pt_c34_a_tau = t4677;  /* models/lib/clutch_wet.spool:49 */
-    const double t528 = ((double)(d->pt_c123_locked > 0.5));
-    const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-    const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-    const double t4701 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41));
-    const double t4704 = (t528 ? w->pt_c123_s : d->pt_c123_dir*(t3114*t4701));
-    w->pt_c123_a_tau = t4704;  /* models/lib/clutch_wet.spool:49 */
-    const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-    const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-    const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-    const double t4666 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-    const double t4669 = (t453 ? w->pt_c1r_s : d->pt_c1r_dir*(t3100*t4666));
-    w->pt_c1r_a_tau = t4669;  /* models/lib/clutch_wet.spool:49 */
+    const double t687 = ((double)(d->pt_c24_locked > 0.5));
+    const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
+    const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+    const double t4887 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36));
+    const double t4890 = (t687 ? w->pt_c24_s : d->pt_c24_dir*(t3378*t4887));
+    w->pt_c24_a_tau = t4890;  /* models/lib/clutch_wet.spool:49 */
+    const double t612 = ((double)(d->pt_c34_locked > 0.5));
+    const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
+    const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+    const double t4910 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
+    const double t4913 = (t612 ? w->pt_c34_s : d->pt_c34_dir*(t3364*t4910));
+    w->pt_c34_a_tau = t4913;  /* models/lib/clutch_wet.spool:49 */
+    const double t536 = ((double)(d->pt_c123_locked > 0.5));
+    const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
+    const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+    const double t4937 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41));
+    const double t4940 = (t536 ? w->pt_c123_s : d->pt_c123_dir*(t3350*t4937));
+    w->pt_c123_a_tau = t4940;  /* models/lib/clutch_wet.spool:49 */
+    const double t461 = ((double)(d->pt_c1r_locked > 0.5));
+    const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+    const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+    const double t4902 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
+    const double t4905 = (t461 ? w->pt_c1r_s : d->pt_c1r_dir*(t3336*t4902));
+    w->pt_c1r_a_tau = t4905;  /* models/lib/clutch_wet.spool:49 */
     w->pt_drv_v = w->pt_veh_v;  /* models/at4.spool:87 */
     w->pt_sch_v = w->pt_veh_v;  /* models/at4.spool:90 */
     w->pt_a123_w_drum = x->pt_turbine_w;  /* models/at4.spool:95 */
     w->pt_a34_w_drum = x->pt_turbine_w;  /* models/at4.spool:96 */
     w->pt_sch_gear = d->pt_sch_g;  /* models/lib/shift.spool:46 */
-    const double t5028 = (q->q_43 ? p->pt_gear_fixed : w->pt_sch_gear);
-    w->pt_ctl_gear_cmd = t5028;  /* models/at4.spool:99 */
+    const double t5264 = (q->q_43 ? p->pt_gear_fixed : w->pt_sch_gear);
+    w->pt_ctl_gear_cmd = t5264;  /* models/at4.spool:99 */
     w->pt_ctl_w_in = x->pt_turbine_w;  /* models/at4.spool:101 */
     w->pt_ctl_w_out = w->pt_out_w;  /* models/at4.spool:102 */
-    const double t2629 = fmin(fmax(d->pt_drv_u, 0.0), 1.0);
-    w->pt_eng_throttle = t2629;  /* models/lib/powertrain.spool:139 */
-    const double t5030 = t3100*q->q_44;
-    w->pt_c1r_cap = t5030;  /* models/lib/clutch_wet.spool:46 */
-    const double t5032 = t3114*q->q_45;
-    w->pt_c123_cap = t5032;  /* models/lib/clutch_wet.spool:46 */
-    const double t5034 = t3128*q->q_46;
-    w->pt_c34_cap = t5034;  /* models/lib/clutch_wet.spool:46 */
-    const double t5036 = t3142*q->q_47;
-    w->pt_c24_cap = t5036;  /* models/lib/clutch_wet.spool:46 */
+    const double t2785 = fmin(fmax(d->pt_drv_u, 0.0), 1.0);
+    w->pt_eng_throttle = t2785;  /* models/lib/powertrain.spool:139 */
+    const double t5266 = t3336*q->q_44;
+    w->pt_c1r_cap = t5266;  /* models/lib/clutch_wet.spool:46 */
+    const double t5268 = t3350*q->q_45;
+    w->pt_c123_cap = t5268;  /* models/lib/clutch_wet.spool:46 */
+    const double t5270 = t3364*q->q_46;
+    w->pt_c34_cap = t5270;  /* models/lib/clutch_wet.spool:46 */
+    const double t5272 = t3378*q->q_47;
+    w->pt_c24_cap = t5272;  /* models/lib/clutch_wet.spool:46 */
     w->pt_line_pump_out_p = x->pt_line_pipe_p;  /* models/lib/hydraulics.spool:49 */
-    w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:57 */
+    w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:75 */
     w->pt_a1r_p = w->pt_a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2885 = w->pt_a123_w_drum*p->pt_a123_head_rho;
-    const double t2888 = p->pt_a123_head_A*(w->pt_a123_w_drum*t2885)/12.566370614359172;
-    w->pt_a123_P_c = t2888;  /* models/lib/clutch_actuator.spool:28 */
-    w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:57 */
-    const double t4358 = w->pt_a123_head_piston_p - w->pt_a123_P_c;
-    w->pt_a123_p = t4358;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2914 = w->pt_a34_w_drum*p->pt_a34_head_rho;
-    const double t2917 = p->pt_a34_head_A*(w->pt_a34_w_drum*t2914)/12.566370614359172;
-    w->pt_a34_P_c = t2917;  /* models/lib/clutch_actuator.spool:28 */
-    w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:57 */
-    const double t4374 = w->pt_a34_head_piston_p - w->pt_a34_P_c;
-    w->pt_a34_p = t4374;  /* models/lib/clutch_actuator.spool:29 */
-    w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:57 */
+    const double t3041 = w->pt_a123_w_drum*p->pt_a123_head_rho;
+    const double t3044 = p->pt_a123_head_A*(w->pt_a123_w_drum*t3041)/12.566370614359172;
+    w->pt_a123_P_c = t3044;  /* models/lib/clutch_actuator.spool:28 */
+    w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:75 */
+    const double t4594 = w->pt_a123_head_piston_p - w->pt_a123_P_c;
+    w->pt_a123_p = t4594;  /* models/lib/clutch_actuator.spool:29 */
+    const double t3070 = w->pt_a34_w_drum*p->pt_a34_head_rho;
+    const double t3073 = p->pt_a34_head_A*(w->pt_a34_w_drum*t3070)/12.566370614359172;
+    w->pt_a34_P_c = t3073;  /* models/lib/clutch_actuator.spool:28 */
+    w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:75 */
+    const double t4610 = w->pt_a34_head_piston_p - w->pt_a34_P_c;
+    w->pt_a34_p = t4610;  /* models/lib/clutch_actuator.spool:29 */
+    w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:75 */
     w->pt_a24_p = w->pt_a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    w->pt_a1r_p_ref = d->pt_ctl_r1;  /* models/lib/shift.spool:226 */
-    w->pt_a123_p_ref = d->pt_ctl_r2;  /* models/lib/shift.spool:227 */
-    w->pt_a34_p_ref = d->pt_ctl_r3;  /* models/lib/shift.spool:228 */
-    w->pt_a24_p_ref = d->pt_ctl_r4;  /* models/lib/shift.spool:229 */
+    w->pt_a1r_p_ref = d->pt_ctl_r1;  /* models/lib/shift.spool:253 */
+    w->pt_a123_p_ref = d->pt_ctl_r2;  /* models/lib/shift.spool:254 */
+    w->pt_a34_p_ref = d->pt_ctl_r3;  /* models/lib/shift.spool:255 */
+    w->pt_a24_p_ref = d->pt_ctl_r4;  /* models/lib/shift.spool:256 */
+    w->pt_a1r_row = d->pt_ctl_q1;  /* models/lib/shift.spool:259 */
+    w->pt_a123_row = d->pt_ctl_q2;  /* models/lib/shift.spool:260 */
+    w->pt_a34_row = d->pt_ctl_q3;  /* models/lib/shift.spool:261 */
+    w->pt_a24_row = d->pt_ctl_q4;  /* models/lib/shift.spool:262 */
 }
 
 static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
@@ -4925,61 +4949,61 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     AT4FTP75_solve_event(t, x, d, wk, u, p, q, w);
     if (AT4FTP75_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
-    const double t479 = d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir;
-    const double t483 = d->pt_c1r_t_released + p->pt_c1r_t_check;
-    const double t485 = ((double)((t479 <= 0.0) && (t >= t483)));
-    const double c0 = t485;  /* models/lib/clutch_wet.spool:62 */
-    const double t498 = ((double)((w->pt_c1r_cap > p->pt_c1r_cap_min) && (d->pt_c1r_locked < 0.5)));
-    const double c1 = t498;  /* models/lib/clutch_wet.spool:71 */
-    const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-    const double t501 = p->pt_c1r_t_check + d->pt_c1r_t_locked;
-    const double t2962 = fabs(w->pt_c1r_a_tau);
-    const double t506 = w->pt_c1r_cap + (1.0 - d->pt_c1r_locked);
-    const double t2964 = ((double)((t453 && (t >= t501)) && (t2962 > t506)));
-    const double c2 = t2964;  /* models/lib/clutch_wet.spool:77 */
-    const double t554 = d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir;
-    const double t558 = d->pt_c123_t_released + p->pt_c123_t_check;
-    const double t560 = ((double)((t554 <= 0.0) && (t >= t558)));
-    const double c3 = t560;  /* models/lib/clutch_wet.spool:62 */
-    const double t573 = ((double)((w->pt_c123_cap > p->pt_c123_cap_min) && (d->pt_c123_locked < 0.5)));
-    const double c4 = t573;  /* models/lib/clutch_wet.spool:71 */
-    const double t528 = ((double)(d->pt_c123_locked > 0.5));
-    const double t576 = p->pt_c123_t_check + d->pt_c123_t_locked;
-    const double t2967 = fabs(w->pt_c123_a_tau);
-    const double t581 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
-    const double t2969 = ((double)((t528 && (t >= t576)) && (t2967 > t581)));
-    const double c5 = t2969;  /* models/lib/clutch_wet.spool:77 */
-    const double t630 = d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir;
-    const double t634 = d->pt_c34_t_released + p->pt_c34_t_check;
-    const double t636 = ((double)((t630 <= 0.0) && (t >= t634)));
-    const double c6 = t636;  /* models/lib/clutch_wet.spool:62 */
-    const double t649 = ((double)((w->pt_c34_cap > p->pt_c34_cap_min) && (d->pt_c34_locked < 0.5)));
-    const double c7 = t649;  /* models/lib/clutch_wet.spool:71 */
-    const double t604 = ((double)(d->pt_c34_locked > 0.5));
-    const double t652 = p->pt_c34_t_check + d->pt_c34_t_locked;
-    const double t2972 = fabs(w->pt_c34_a_tau);
-    const double t657 = w->pt_c34_cap + (1.0 - d->pt_c34_locked);
-    const double t2974 = ((double)((t604 && (t >= t652)) && (t2972 > t657)));
-    const double c8 = t2974;  /* models/lib/clutch_wet.spool:77 */
-    const double t705 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
-    const double t709 = d->pt_c24_t_released + p->pt_c24_t_check;
-    const double t711 = ((double)((t705 <= 0.0) && (t >= t709)));
-    const double c9 = t711;  /* models/lib/clutch_wet.spool:62 */
-    const double t724 = ((double)((w->pt_c24_cap > p->pt_c24_cap_min) && (d->pt_c24_locked < 0.5)));
-    const double c10 = t724;  /* models/lib/clutch_wet.spool:71 */
-    const double t679 = ((double)(d->pt_c24_locked > 0.5));
-    const double t727 = p->pt_c24_t_check + d->pt_c24_t_locked;
-    const double t2977 = fabs(w->pt_c24_a_tau);
-    const double t732 = w->pt_c24_cap + (1.0 - d->pt_c24_locked);
-    const double t2979 = ((double)((t679 && (t >= t727)) && (t2977 > t732)));
-    const double c11 = t2979;  /* models/lib/clutch_wet.spool:77 */
+    const double t487 = d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir;
+    const double t491 = d->pt_c1r_t_released + p->pt_c1r_t_check;
+    const double t493 = ((double)((t487 <= 0.0) && (t >= t491)));
+    const double c0 = t493;  /* models/lib/clutch_wet.spool:62 */
+    const double t506 = ((double)((w->pt_c1r_cap > p->pt_c1r_cap_min) && (d->pt_c1r_locked < 0.5)));
+    const double c1 = t506;  /* models/lib/clutch_wet.spool:71 */
+    const double t461 = ((double)(d->pt_c1r_locked > 0.5));
+    const double t509 = p->pt_c1r_t_check + d->pt_c1r_t_locked;
+    const double t3118 = fabs(w->pt_c1r_a_tau);
+    const double t514 = w->pt_c1r_cap + (1.0 - d->pt_c1r_locked);
+    const double t3120 = ((double)((t461 && (t >= t509)) && (t3118 > t514)));
+    const double c2 = t3120;  /* models/lib/clutch_wet.spool:77 */
+    const double t562 = d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir;
+    const double t566 = d->pt_c123_t_released + p->pt_c123_t_check;
+    const double t568 = ((double)((t562 <= 0.0) && (t >= t566)));
+    const double c3 = t568;  /* models/lib/clutch_wet.spool:62 */
+    const double t581 = ((double)((w->pt_c123_cap > p->pt_c123_cap_min) && (d->pt_c123_locked < 0.5)));
+    const double c4 = t581;  /* models/lib/clutch_wet.spool:71 */
+    const double t536 = ((double)(d->pt_c123_locked > 0.5));
+    const double t584 = p->pt_c123_t_check + d->pt_c123_t_locked;
+    const double t3123 = fabs(w->pt_c123_a_tau);
+    const double t589 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
+    const double t3125 = ((double)((t536 && (t >= t584)) && (t3123 > t589)));
+    const double c5 = t3125;  /* models/lib/clutch_wet.spool:77 */
+    const double t638 = d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir;
+    const double t642 = d->pt_c34_t_released + p->pt_c34_t_check;
+    const double t644 = ((double)((t638 <= 0.0) && (t >= t642)));
+    const double c6 = t644;  /* models/lib/clutch_wet.spool:62 */
+    const double t657 = ((double)((w->pt_c34_cap > p->pt_c34_cap_min) && (d->pt_c34_locked < 0.5)));
+    const double c7 = t657;  /* models/lib/clutch_wet.spool:71 */
+    const double t612 = ((double)(d->pt_c34_locked > 0.5));
+    const double t660 = p->pt_c34_t_check + d->pt_c34_t_locked;
+    const double t3128 = fabs(w->pt_c34_a_tau);
+    const double t665 = w->pt_c34_cap + (1.0 - d->pt_c34_locked);
+    const double t3130 = ((double)((t612 && (t >= t660)) && (t3128 > t665)));
+    const double c8 = t3130;  /* models/lib/clutch_wet.spool:77 */
+    const double t713 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
+    const double t717 = d->pt_c24_t_released + p->pt_c24_t_check;
+    const double t719 = ((double)((t713 <= 0.0) && (t >= t717)));
+    const double c9 = t719;  /* models/lib/clutch_wet.spool:62 */
+    const double t732 = ((double)((w->pt_c24_cap > p->pt_c24_cap_min) && (d->pt_c24_locked < 0.5)));
+    const double c10 = t732;  /* models/lib/clutch_wet.spool:71 */
+    const double t687 = ((double)(d->pt_c24_locked > 0.5));
+    const double t735 = p->pt_c24_t_check + d->pt_c24_t_locked;
+    const double t3133 = fabs(w->pt_c24_a_tau);
+    const double t740 = w->pt_c24_cap + (1.0 - d->pt_c24_locked);
+    const double t3135 = ((double)((t687 && (t >= t735)) && (t3133 > t740)));
+    const double c11 = t3135;  /* models/lib/clutch_wet.spool:77 */
     {
     if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t487 = ((double)(w->pt_c1r_cap > p->pt_c1r_cap_min));
-        double v0 = (t487 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t487 ? d->pt_c1r_dir : -d->pt_c1r_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t487 ? t : d->pt_c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t487 ? 1.0 + pre->pt_c1r_n_lock : pre->pt_c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t495 = ((double)(w->pt_c1r_cap > p->pt_c1r_cap_min));
+        double v0 = (t495 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t495 ? d->pt_c1r_dir : -d->pt_c1r_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t495 ? t : d->pt_c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t495 ? 1.0 + pre->pt_c1r_n_lock : pre->pt_c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->pt_c1r_locked != v0) {
             d->pt_c1r_locked = v0;
             changed |= 3;
@@ -5009,9 +5033,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c1 != 0 && d->when_pre_1 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t499 = ((double)(w->pt_c1r_w_rel < 0.0));
-        const double t500 = (t499 ? -1.0 : 1.0);
-        double v0 = t500;  /* models/lib/clutch_wet.spool:72 */
+        const double t507 = ((double)(w->pt_c1r_w_rel < 0.0));
+        const double t508 = (t507 ? -1.0 : 1.0);
+        double v0 = t508;  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c1r_dir != v0) {
             d->pt_c1r_dir = v0;
             changed |= 3;
@@ -5056,11 +5080,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c3 != 0 && d->when_pre_3 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t562 = ((double)(w->pt_c123_cap > p->pt_c123_cap_min));
-        double v0 = (t562 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t562 ? d->pt_c123_dir : -d->pt_c123_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t562 ? t : d->pt_c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t562 ? 1.0 + pre->pt_c123_n_lock : pre->pt_c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t570 = ((double)(w->pt_c123_cap > p->pt_c123_cap_min));
+        double v0 = (t570 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t570 ? d->pt_c123_dir : -d->pt_c123_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t570 ? t : d->pt_c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t570 ? 1.0 + pre->pt_c123_n_lock : pre->pt_c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->pt_c123_locked != v0) {
             d->pt_c123_locked = v0;
             changed |= 3;
@@ -5090,9 +5114,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c4 != 0 && d->when_pre_4 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t574 = ((double)(w->pt_c123_w_rel < 0.0));
-        const double t575 = (t574 ? -1.0 : 1.0);
-        double v0 = t575;  /* models/lib/clutch_wet.spool:72 */
+        const double t582 = ((double)(w->pt_c123_w_rel < 0.0));
+        const double t583 = (t582 ? -1.0 : 1.0);
+        double v0 = t583;  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c123_dir != v0) {
             d->pt_c123_dir = v0;
             changed |= 3;
@@ -5137,11 +5161,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c6 != 0 && d->when_pre_6 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t638 = ((double)(w->pt_c34_cap > p->pt_c34_cap_min));
-        double v0 = (t638 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t638 ? d->pt_c34_dir : -d->pt_c34_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t638 ? t : d->pt_c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t638 ? 1.0 + pre->pt_c34_n_lock : pre->pt_c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t646 = ((double)(w->pt_c34_cap > p->pt_c34_cap_min));
+        double v0 = (t646 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t646 ? d->pt_c34_dir : -d->pt_c34_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t646 ? t : d->pt_c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t646 ? 1.0 + pre->pt_c34_n_lock : pre->pt_c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->pt_c34_locked != v0) {
             d->pt_c34_locked = v0;
             changed |= 3;
@@ -5171,9 +5195,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c7 != 0 && d->when_pre_7 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t650 = ((double)(w->pt_c34_w_rel < 0.0));
-        const double t651 = (t650 ? -1.0 : 1.0);
-        double v0 = t651;  /* models/lib/clutch_wet.spool:72 */
+        const double t658 = ((double)(w->pt_c34_w_rel < 0.0));
+        const double t659 = (t658 ? -1.0 : 1.0);
+        double v0 = t659;  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c34_dir != v0) {
             d->pt_c34_dir = v0;
             changed |= 3;
@@ -5218,11 +5242,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c9 != 0 && d->when_pre_9 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t713 = ((double)(w->pt_c24_cap > p->pt_c24_cap_min));
-        double v0 = (t713 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t713 ? d->pt_c24_dir : -d->pt_c24_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t713 ? t : d->pt_c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t713 ? 1.0 + pre->pt_c24_n_lock : pre->pt_c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t721 = ((double)(w->pt_c24_cap > p->pt_c24_cap_min));
+        double v0 = (t721 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t721 ? d->pt_c24_dir : -d->pt_c24_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t721 ? t : d->pt_c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t721 ? 1.0 + pre->pt_c24_n_lock : pre->pt_c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->pt_c24_locked != v0) {
             d->pt_c24_locked = v0;
             changed |= 3;
@@ -5252,9 +5276,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c10 != 0 && d->when_pre_10 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t725 = ((double)(w->pt_c24_w_rel < 0.0));
-        const double t726 = (t725 ? -1.0 : 1.0);
-        double v0 = t726;  /* models/lib/clutch_wet.spool:72 */
+        const double t733 = ((double)(w->pt_c24_w_rel < 0.0));
+        const double t734 = (t733 ? -1.0 : 1.0);
+        double v0 = t734;  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c24_dir != v0) {
             d->pt_c24_dir = v0;
             changed |= 3;
@@ -5298,17 +5322,22 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     d->when_pre_11 = c11 != 0;
     }
     {
-    if (t >= d->next_sample_12 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
-        double v0 = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2984 = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);
-        double v1 = (t2984 - w->pt_a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1137 = t - p->pt_a1r_pid_t_start;
-        double v2 = ((t1137 < p->pt_a1r_pid_t_eng) ? p->pt_a1r_pid_Kp_fill : ((t1137 < p->pt_a1r_pid_t_high) ? p->pt_a1r_pid_Kp_eng : ((t1137 < p->pt_a1r_pid_t_rel) ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1139 = ((double)(t1137 < p->pt_a1r_pid_t_eng));
-        const double t1142 = ((double)(t1137 < p->pt_a1r_pid_t_high));
-        const double t1145 = ((double)(t1137 < p->pt_a1r_pid_t_rel));
-        double v3 = (t1139 ? p->pt_a1r_pid_Ki_fill : (t1142 ? p->pt_a1r_pid_Ki_eng : (t1145 ? p->pt_a1r_pid_Ki_high : p->pt_a1r_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1139 ? p->pt_a1r_pid_Kd_fill : (t1142 ? p->pt_a1r_pid_Kd_eng : (t1145 ? p->pt_a1r_pid_Kd_high : p->pt_a1r_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+    if (t >= d->next_sample_12 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:190 */
+        double v0 = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);  /* models/lib/clutch.spool:192 */
+        const double t3140 = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);
+        double v1 = (t3140 - w->pt_a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:193 */
+        const double t1147 = t - p->pt_a1r_pid_t_start;
+        double v2 = ((w->pt_a1r_row < 0.5) ? ((t1147 < p->pt_a1r_pid_t_eng) ? p->pt_a1r_pid_Kp_fill : ((t1147 < p->pt_a1r_pid_t_high) ? p->pt_a1r_pid_Kp_eng : ((t1147 < p->pt_a1r_pid_t_rel) ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis))) : ((w->pt_a1r_row < 1.5) ? p->pt_a1r_pid_Kp_low : ((w->pt_a1r_row < 2.5) ? p->pt_a1r_pid_Kp_fill : ((w->pt_a1r_row < 3.5) ? p->pt_a1r_pid_Kp_eng : ((w->pt_a1r_row < 4.5) ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis)))));  /* models/lib/clutch.spool:194 */
+        const double t3143 = ((double)(w->pt_a1r_row < 0.5));
+        const double t1149 = ((double)(t1147 < p->pt_a1r_pid_t_eng));
+        const double t1152 = ((double)(t1147 < p->pt_a1r_pid_t_high));
+        const double t1155 = ((double)(t1147 < p->pt_a1r_pid_t_rel));
+        const double t3144 = ((double)(w->pt_a1r_row < 1.5));
+        const double t3145 = ((double)(w->pt_a1r_row < 2.5));
+        const double t3146 = ((double)(w->pt_a1r_row < 3.5));
+        const double t3147 = ((double)(w->pt_a1r_row < 4.5));
+        double v3 = (t3143 ? (t1149 ? p->pt_a1r_pid_Ki_fill : (t1152 ? p->pt_a1r_pid_Ki_eng : (t1155 ? p->pt_a1r_pid_Ki_high : p->pt_a1r_pid_Ki_dis))) : (t3144 ? p->pt_a1r_pid_Ki_low : (t3145 ? p->pt_a1r_pid_Ki_fill : (t3146 ? p->pt_a1r_pid_Ki_eng : (t3147 ? p->pt_a1r_pid_Ki_high : p->pt_a1r_pid_Ki_dis)))));  /* models/lib/clutch.spool:198 */
+        double v4 = (t3143 ? (t1149 ? p->pt_a1r_pid_Kd_fill : (t1152 ? p->pt_a1r_pid_Kd_eng : (t1155 ? p->pt_a1r_pid_Kd_high : p->pt_a1r_pid_Kd_dis))) : (t3144 ? p->pt_a1r_pid_Kd_low : (t3145 ? p->pt_a1r_pid_Kd_fill : (t3146 ? p->pt_a1r_pid_Kd_eng : (t3147 ? p->pt_a1r_pid_Kd_high : p->pt_a1r_pid_Kd_dis)))));  /* models/lib/clutch.spool:202 */
         if (d->pt_a1r_pid_ref_ok != v0) {
             d->pt_a1r_pid_ref_ok = v0;
             changed |= 1;
@@ -5343,9 +5372,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_13 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->pt_a1r_pid_ref_ok + 6894.757293168361*(d->pt_a1r_pid_e*d->pt_a1r_pid_kp + pre->pt_a1r_pid_integ + d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts) + d->pt_a1r_pid_kd*p->pt_a1r_pid_N_d*(d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->pt_a1r_pid_K*p->pt_a1r_pid_L0 + d->pt_a1r_pid_p_cmd*p->pt_a1r_pid_A)/p->pt_a1r_pid_Kf - p->pt_a1r_pid_imin)*p->pt_a1r_pid_umax/(p->pt_a1r_pid_imax - p->pt_a1r_pid_imin);  /* models/lib/clutch.spool:172 */
+    if (t >= d->next_sample_13 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:207 */
+        double v0 = d->pt_a1r_pid_ref_ok + 6894.757293168361*(d->pt_a1r_pid_e*d->pt_a1r_pid_kp + pre->pt_a1r_pid_integ + d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts) + d->pt_a1r_pid_kd*p->pt_a1r_pid_N_d*(d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:209 */
+        double v1 = ((p->pt_a1r_pid_K*p->pt_a1r_pid_L0 + d->pt_a1r_pid_p_cmd*p->pt_a1r_pid_A)/p->pt_a1r_pid_Kf - p->pt_a1r_pid_imin)*p->pt_a1r_pid_umax/(p->pt_a1r_pid_imax - p->pt_a1r_pid_imin);  /* models/lib/clutch.spool:210 */
         if (d->pt_a1r_pid_p_cmd != v0) {
             d->pt_a1r_pid_p_cmd = v0;
             changed |= 1;
@@ -5362,13 +5391,13 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_14 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
-        double v0 = ((fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max) ? fmin(fmax(d->pt_a1r_pid_u_pid, p->pt_a1r_pid_u_lo), p->pt_a1r_pid_u_hi) : pre->pt_a1r_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1204 = ((double)(fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max));
-        const double t1174 = d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a1r_pid_integ) <= p->pt_a1r_pid_integ_max)) ? 0.0 : ((!t1204) ? pre->pt_a1r_pid_integ : ((((d->pt_a1r_pid_u_pid > p->pt_a1r_pid_u_hi) && (d->pt_a1r_pid_e > 0.0)) || ((d->pt_a1r_pid_u_pid < p->pt_a1r_pid_u_lo) && (d->pt_a1r_pid_e < 0.0))) ? pre->pt_a1r_pid_integ : fmin(fmax(pre->pt_a1r_pid_integ + t1174, -p->pt_a1r_pid_integ_max), p->pt_a1r_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1180 = d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a1r_pid_e_f) <= p->pt_a1r_pid_e_max)) ? 0.0 : (t1204 ? pre->pt_a1r_pid_e_f + t1180*(p->pt_a1r_pid_Ts*p->pt_a1r_pid_N_d) : pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:184 */
+    if (t >= d->next_sample_14 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:212 */
+        double v0 = ((fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max) ? fmin(fmax(d->pt_a1r_pid_u_pid, p->pt_a1r_pid_u_lo), p->pt_a1r_pid_u_hi) : pre->pt_a1r_pid_u_cmd);  /* models/lib/clutch.spool:214 */
+        const double t1238 = ((double)(fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max));
+        const double t1208 = d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts);
+        double v1 = ((!(fabs(pre->pt_a1r_pid_integ) <= p->pt_a1r_pid_integ_max)) ? 0.0 : ((!t1238) ? pre->pt_a1r_pid_integ : ((((d->pt_a1r_pid_u_pid > p->pt_a1r_pid_u_hi) && (d->pt_a1r_pid_e > 0.0)) || ((d->pt_a1r_pid_u_pid < p->pt_a1r_pid_u_lo) && (d->pt_a1r_pid_e < 0.0))) ? pre->pt_a1r_pid_integ : fmin(fmax(pre->pt_a1r_pid_integ + t1208, -p->pt_a1r_pid_integ_max), p->pt_a1r_pid_integ_max))));  /* models/lib/clutch.spool:218 */
+        const double t1214 = d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f;
+        double v2 = ((!(fabs(pre->pt_a1r_pid_e_f) <= p->pt_a1r_pid_e_max)) ? 0.0 : (t1238 ? pre->pt_a1r_pid_e_f + t1214*(p->pt_a1r_pid_Ts*p->pt_a1r_pid_N_d) : pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:222 */
         if (d->pt_a1r_pid_u_cmd != v0) {
             d->pt_a1r_pid_u_cmd = v0;
             changed |= 1;
@@ -5391,17 +5420,22 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_15 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
-        double v0 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2989 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);
-        double v1 = (t2989 - w->pt_a123_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1482 = t - p->pt_a123_pid_t_start;
-        double v2 = ((t1482 < p->pt_a123_pid_t_eng) ? p->pt_a123_pid_Kp_fill : ((t1482 < p->pt_a123_pid_t_high) ? p->pt_a123_pid_Kp_eng : ((t1482 < p->pt_a123_pid_t_rel) ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1484 = ((double)(t1482 < p->pt_a123_pid_t_eng));
-        const double t1487 = ((double)(t1482 < p->pt_a123_pid_t_high));
-        const double t1490 = ((double)(t1482 < p->pt_a123_pid_t_rel));
-        double v3 = (t1484 ? p->pt_a123_pid_Ki_fill : (t1487 ? p->pt_a123_pid_Ki_eng : (t1490 ? p->pt_a123_pid_Ki_high : p->pt_a123_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1484 ? p->pt_a123_pid_Kd_fill : (t1487 ? p->pt_a123_pid_Kd_eng : (t1490 ? p->pt_a123_pid_Kd_high : p->pt_a123_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+    if (t >= d->next_sample_15 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:190 */
+        double v0 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);  /* models/lib/clutch.spool:192 */
+        const double t3165 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);
+        double v1 = (t3165 - w->pt_a123_p)/6894.757293168361;  /* models/lib/clutch.spool:193 */
+        const double t1518 = t - p->pt_a123_pid_t_start;
+        double v2 = ((w->pt_a123_row < 0.5) ? ((t1518 < p->pt_a123_pid_t_eng) ? p->pt_a123_pid_Kp_fill : ((t1518 < p->pt_a123_pid_t_high) ? p->pt_a123_pid_Kp_eng : ((t1518 < p->pt_a123_pid_t_rel) ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis))) : ((w->pt_a123_row < 1.5) ? p->pt_a123_pid_Kp_low : ((w->pt_a123_row < 2.5) ? p->pt_a123_pid_Kp_fill : ((w->pt_a123_row < 3.5) ? p->pt_a123_pid_Kp_eng : ((w->pt_a123_row < 4.5) ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis)))));  /* models/lib/clutch.spool:194 */
+        const double t3168 = ((double)(w->pt_a123_row < 0.5));
+        const double t1520 = ((double)(t1518 < p->pt_a123_pid_t_eng));
+        const double t1523 = ((double)(t1518 < p->pt_a123_pid_t_high));
+        const double t1526 = ((double)(t1518 < p->pt_a123_pid_t_rel));
+        const double t3169 = ((double)(w->pt_a123_row < 1.5));
+        const double t3170 = ((double)(w->pt_a123_row < 2.5));
+        const double t3171 = ((double)(w->pt_a123_row < 3.5));
+        const double t3172 = ((double)(w->pt_a123_row < 4.5));
+        double v3 = (t3168 ? (t1520 ? p->pt_a123_pid_Ki_fill : (t1523 ? p->pt_a123_pid_Ki_eng : (t1526 ? p->pt_a123_pid_Ki_high : p->pt_a123_pid_Ki_dis))) : (t3169 ? p->pt_a123_pid_Ki_low : (t3170 ? p->pt_a123_pid_Ki_fill : (t3171 ? p->pt_a123_pid_Ki_eng : (t3172 ? p->pt_a123_pid_Ki_high : p->pt_a123_pid_Ki_dis)))));  /* models/lib/clutch.spool:198 */
+        double v4 = (t3168 ? (t1520 ? p->pt_a123_pid_Kd_fill : (t1523 ? p->pt_a123_pid_Kd_eng : (t1526 ? p->pt_a123_pid_Kd_high : p->pt_a123_pid_Kd_dis))) : (t3169 ? p->pt_a123_pid_Kd_low : (t3170 ? p->pt_a123_pid_Kd_fill : (t3171 ? p->pt_a123_pid_Kd_eng : (t3172 ? p->pt_a123_pid_Kd_high : p->pt_a123_pid_Kd_dis)))));  /* models/lib/clutch.spool:202 */
         if (d->pt_a123_pid_ref_ok != v0) {
             d->pt_a123_pid_ref_ok = v0;
             changed |= 1;
@@ -5436,9 +5470,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_16 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->pt_a123_pid_ref_ok + 6894.757293168361*(d->pt_a123_pid_e*d->pt_a123_pid_kp + pre->pt_a123_pid_integ + d->pt_a123_pid_e*(d->pt_a123_pid_ki*p->pt_a123_pid_Ts) + d->pt_a123_pid_kd*p->pt_a123_pid_N_d*(d->pt_a123_pid_e - pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->pt_a123_pid_K*p->pt_a123_pid_L0 + d->pt_a123_pid_p_cmd*p->pt_a123_pid_A)/p->pt_a123_pid_Kf - p->pt_a123_pid_imin)*p->pt_a123_pid_umax/(p->pt_a123_pid_imax - p->pt_a123_pid_imin);  /* models/lib/clutch.spool:172 */
+    if (t >= d->next_sample_16 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:207 */
+        double v0 = d->pt_a123_pid_ref_ok + 6894.757293168361*(d->pt_a123_pid_e*d->pt_a123_pid_kp + pre->pt_a123_pid_integ + d->pt_a123_pid_e*(d->pt_a123_pid_ki*p->pt_a123_pid_Ts) + d->pt_a123_pid_kd*p->pt_a123_pid_N_d*(d->pt_a123_pid_e - pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:209 */
+        double v1 = ((p->pt_a123_pid_K*p->pt_a123_pid_L0 + d->pt_a123_pid_p_cmd*p->pt_a123_pid_A)/p->pt_a123_pid_Kf - p->pt_a123_pid_imin)*p->pt_a123_pid_umax/(p->pt_a123_pid_imax - p->pt_a123_pid_imin);  /* models/lib/clutch.spool:210 */
         if (d->pt_a123_pid_p_cmd != v0) {
             d->pt_a123_pid_p_cmd = v0;
             changed |= 1;
@@ -5455,13 +5489,13 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
-        double v0 = ((fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max) ? fmin(fmax(d->pt_a123_pid_u_pid, p->pt_a123_pid_u_lo), p->pt_a123_pid_u_hi) : pre->pt_a123_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1549 = ((double)(fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max));
-        const double t1519 = d->pt_a123_pid_e*(d->pt_a123_pid_ki*p->pt_a123_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a123_pid_integ) <= p->pt_a123_pid_integ_max)) ? 0.0 : ((!t1549) ? pre->pt_a123_pid_integ : ((((d->pt_a123_pid_u_pid > p->pt_a123_pid_u_hi) && (d->pt_a123_pid_e > 0.0)) || ((d->pt_a123_pid_u_pid < p->pt_a123_pid_u_lo) && (d->pt_a123_pid_e < 0.0))) ? pre->pt_a123_pid_integ : fmin(fmax(pre->pt_a123_pid_integ + t1519, -p->pt_a123_pid_integ_max), p->pt_a123_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1525 = d->pt_a123_pid_e - pre->pt_a123_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a123_pid_e_f) <= p->pt_a123_pid_e_max)) ? 0.0 : (t1549 ? pre->pt_a123_pid_e_f + t1525*(p->pt_a123_pid_Ts*p->pt_a123_pid_N_d) : pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:184 */
+    if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:212 */
+        double v0 = ((fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max) ? fmin(fmax(d->pt_a123_pid_u_pid, p->pt_a123_pid_u_lo), p->pt_a123_pid_u_hi) : pre->pt_a123_pid_u_cmd);  /* models/lib/clutch.spool:214 */
+        const double t1607 = ((double)(fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max));
+        const double t1577 = d->pt_a123_pid_e*(d->pt_a123_pid_ki*p->pt_a123_pid_Ts);
+        double v1 = ((!(fabs(pre->pt_a123_pid_integ) <= p->pt_a123_pid_integ_max)) ? 0.0 : ((!t1607) ? pre->pt_a123_pid_integ : ((((d->pt_a123_pid_u_pid > p->pt_a123_pid_u_hi) && (d->pt_a123_pid_e > 0.0)) || ((d->pt_a123_pid_u_pid < p->pt_a123_pid_u_lo) && (d->pt_a123_pid_e < 0.0))) ? pre->pt_a123_pid_integ : fmin(fmax(pre->pt_a123_pid_integ + t1577, -p->pt_a123_pid_integ_max), p->pt_a123_pid_integ_max))));  /* models/lib/clutch.spool:218 */
+        const double t1583 = d->pt_a123_pid_e - pre->pt_a123_pid_e_f;
+        double v2 = ((!(fabs(pre->pt_a123_pid_e_f) <= p->pt_a123_pid_e_max)) ? 0.0 : (t1607 ? pre->pt_a123_pid_e_f + t1583*(p->pt_a123_pid_Ts*p->pt_a123_pid_N_d) : pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:222 */
         if (d->pt_a123_pid_u_cmd != v0) {
             d->pt_a123_pid_u_cmd = v0;
             changed |= 1;
@@ -5484,17 +5518,22 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_18 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
-        double v0 = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2994 = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);
-        double v1 = (t2994 - w->pt_a34_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1828 = t - p->pt_a34_pid_t_start;
-        double v2 = ((t1828 < p->pt_a34_pid_t_eng) ? p->pt_a34_pid_Kp_fill : ((t1828 < p->pt_a34_pid_t_high) ? p->pt_a34_pid_Kp_eng : ((t1828 < p->pt_a34_pid_t_rel) ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1830 = ((double)(t1828 < p->pt_a34_pid_t_eng));
-        const double t1833 = ((double)(t1828 < p->pt_a34_pid_t_high));
-        const double t1836 = ((double)(t1828 < p->pt_a34_pid_t_rel));
-        double v3 = (t1830 ? p->pt_a34_pid_Ki_fill : (t1833 ? p->pt_a34_pid_Ki_eng : (t1836 ? p->pt_a34_pid_Ki_high : p->pt_a34_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1830 ? p->pt_a34_pid_Kd_fill : (t1833 ? p->pt_a34_pid_Kd_eng : (t1836 ? p->pt_a34_pid_Kd_high : p->pt_a34_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+    if (t >= d->next_sample_18 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:190 */
+        double v0 = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);  /* models/lib/clutch.spool:192 */
+        const double t3190 = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);
+        double v1 = (t3190 - w->pt_a34_p)/6894.757293168361;  /* models/lib/clutch.spool:193 */
+        const double t1888 = t - p->pt_a34_pid_t_start;
+        double v2 = ((w->pt_a34_row < 0.5) ? ((t1888 < p->pt_a34_pid_t_eng) ? p->pt_a34_pid_Kp_fill : ((t1888 < p->pt_a34_pid_t_high) ? p->pt_a34_pid_Kp_eng : ((t1888 < p->pt_a34_pid_t_rel) ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis))) : ((w->pt_a34_row < 1.5) ? p->pt_a34_pid_Kp_low : ((w->pt_a34_row < 2.5) ? p->pt_a34_pid_Kp_fill : ((w->pt_a34_row < 3.5) ? p->pt_a34_pid_Kp_eng : ((w->pt_a34_row < 4.5) ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis)))));  /* models/lib/clutch.spool:194 */
+        const double t3193 = ((double)(w->pt_a34_row < 0.5));
+        const double t1890 = ((double)(t1888 < p->pt_a34_pid_t_eng));
+        const double t1893 = ((double)(t1888 < p->pt_a34_pid_t_high));
+        const double t1896 = ((double)(t1888 < p->pt_a34_pid_t_rel));
+        const double t3194 = ((double)(w->pt_a34_row < 1.5));
+        const double t3195 = ((double)(w->pt_a34_row < 2.5));
+        const double t3196 = ((double)(w->pt_a34_row < 3.5));
+        const double t3197 = ((double)(w->pt_a34_row < 4.5));
+        double v3 = (t3193 ? (t1890 ? p->pt_a34_pid_Ki_fill : (t1893 ? p->pt_a34_pid_Ki_eng : (t1896 ? p->pt_a34_pid_Ki_high : p->pt_a34_pid_Ki_dis))) : (t3194 ? p->pt_a34_pid_Ki_low : (t3195 ? p->pt_a34_pid_Ki_fill : (t3196 ? p->pt_a34_pid_Ki_eng : (t3197 ? p->pt_a34_pid_Ki_high : p->pt_a34_pid_Ki_dis)))));  /* models/lib/clutch.spool:198 */
+        double v4 = (t3193 ? (t1890 ? p->pt_a34_pid_Kd_fill : (t1893 ? p->pt_a34_pid_Kd_eng : (t1896 ? p->pt_a34_pid_Kd_high : p->pt_a34_pid_Kd_dis))) : (t3194 ? p->pt_a34_pid_Kd_low : (t3195 ? p->pt_a34_pid_Kd_fill : (t3196 ? p->pt_a34_pid_Kd_eng : (t3197 ? p->pt_a34_pid_Kd_high : p->pt_a34_pid_Kd_dis)))));  /* models/lib/clutch.spool:202 */
         if (d->pt_a34_pid_ref_ok != v0) {
             d->pt_a34_pid_ref_ok = v0;
             changed |= 1;
@@ -5529,9 +5568,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_19 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->pt_a34_pid_ref_ok + 6894.757293168361*(d->pt_a34_pid_e*d->pt_a34_pid_kp + pre->pt_a34_pid_integ + d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts) + d->pt_a34_pid_kd*p->pt_a34_pid_N_d*(d->pt_a34_pid_e - pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->pt_a34_pid_K*p->pt_a34_pid_L0 + d->pt_a34_pid_p_cmd*p->pt_a34_pid_A)/p->pt_a34_pid_Kf - p->pt_a34_pid_imin)*p->pt_a34_pid_umax/(p->pt_a34_pid_imax - p->pt_a34_pid_imin);  /* models/lib/clutch.spool:172 */
+    if (t >= d->next_sample_19 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:207 */
+        double v0 = d->pt_a34_pid_ref_ok + 6894.757293168361*(d->pt_a34_pid_e*d->pt_a34_pid_kp + pre->pt_a34_pid_integ + d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts) + d->pt_a34_pid_kd*p->pt_a34_pid_N_d*(d->pt_a34_pid_e - pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:209 */
+        double v1 = ((p->pt_a34_pid_K*p->pt_a34_pid_L0 + d->pt_a34_pid_p_cmd*p->pt_a34_pid_A)/p->pt_a34_pid_Kf - p->pt_a34_pid_imin)*p->pt_a34_pid_umax/(p->pt_a34_pid_imax - p->pt_a34_pid_imin);  /* models/lib/clutch.spool:210 */
         if (d->pt_a34_pid_p_cmd != v0) {
             d->pt_a34_pid_p_cmd = v0;
             changed |= 1;
@@ -5548,13 +5587,13 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_20 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
-        double v0 = ((fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max) ? fmin(fmax(d->pt_a34_pid_u_pid, p->pt_a34_pid_u_lo), p->pt_a34_pid_u_hi) : pre->pt_a34_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1895 = ((double)(fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max));
-        const double t1865 = d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a34_pid_integ) <= p->pt_a34_pid_integ_max)) ? 0.0 : ((!t1895) ? pre->pt_a34_pid_integ : ((((d->pt_a34_pid_u_pid > p->pt_a34_pid_u_hi) && (d->pt_a34_pid_e > 0.0)) || ((d->pt_a34_pid_u_pid < p->pt_a34_pid_u_lo) && (d->pt_a34_pid_e < 0.0))) ? pre->pt_a34_pid_integ : fmin(fmax(pre->pt_a34_pid_integ + t1865, -p->pt_a34_pid_integ_max), p->pt_a34_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1871 = d->pt_a34_pid_e - pre->pt_a34_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a34_pid_e_f) <= p->pt_a34_pid_e_max)) ? 0.0 : (t1895 ? pre->pt_a34_pid_e_f + t1871*(p->pt_a34_pid_Ts*p->pt_a34_pid_N_d) : pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:184 */
+    if (t >= d->next_sample_20 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:212 */
+        double v0 = ((fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max) ? fmin(fmax(d->pt_a34_pid_u_pid, p->pt_a34_pid_u_lo), p->pt_a34_pid_u_hi) : pre->pt_a34_pid_u_cmd);  /* models/lib/clutch.spool:214 */
+        const double t1977 = ((double)(fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max));
+        const double t1947 = d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts);
+        double v1 = ((!(fabs(pre->pt_a34_pid_integ) <= p->pt_a34_pid_integ_max)) ? 0.0 : ((!t1977) ? pre->pt_a34_pid_integ : ((((d->pt_a34_pid_u_pid > p->pt_a34_pid_u_hi) && (d->pt_a34_pid_e > 0.0)) || ((d->pt_a34_pid_u_pid < p->pt_a34_pid_u_lo) && (d->pt_a34_pid_e < 0.0))) ? pre->pt_a34_pid_integ : fmin(fmax(pre->pt_a34_pid_integ + t1947, -p->pt_a34_pid_integ_max), p->pt_a34_pid_integ_max))));  /* models/lib/clutch.spool:218 */
+        const double t1953 = d->pt_a34_pid_e - pre->pt_a34_pid_e_f;
+        double v2 = ((!(fabs(pre->pt_a34_pid_e_f) <= p->pt_a34_pid_e_max)) ? 0.0 : (t1977 ? pre->pt_a34_pid_e_f + t1953*(p->pt_a34_pid_Ts*p->pt_a34_pid_N_d) : pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:222 */
         if (d->pt_a34_pid_u_cmd != v0) {
             d->pt_a34_pid_u_cmd = v0;
             changed |= 1;
@@ -5577,17 +5616,22 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_21 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
-        double v0 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2999 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);
-        double v1 = (t2999 - w->pt_a24_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t2173 = t - p->pt_a24_pid_t_start;
-        double v2 = ((t2173 < p->pt_a24_pid_t_eng) ? p->pt_a24_pid_Kp_fill : ((t2173 < p->pt_a24_pid_t_high) ? p->pt_a24_pid_Kp_eng : ((t2173 < p->pt_a24_pid_t_rel) ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t2175 = ((double)(t2173 < p->pt_a24_pid_t_eng));
-        const double t2178 = ((double)(t2173 < p->pt_a24_pid_t_high));
-        const double t2181 = ((double)(t2173 < p->pt_a24_pid_t_rel));
-        double v3 = (t2175 ? p->pt_a24_pid_Ki_fill : (t2178 ? p->pt_a24_pid_Ki_eng : (t2181 ? p->pt_a24_pid_Ki_high : p->pt_a24_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t2175 ? p->pt_a24_pid_Kd_fill : (t2178 ? p->pt_a24_pid_Kd_eng : (t2181 ? p->pt_a24_pid_Kd_high : p->pt_a24_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+    if (t >= d->next_sample_21 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:190 */
+        double v0 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);  /* models/lib/clutch.spool:192 */
+        const double t3215 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);
+        double v1 = (t3215 - w->pt_a24_p)/6894.757293168361;  /* models/lib/clutch.spool:193 */
+        const double t2257 = t - p->pt_a24_pid_t_start;
+        double v2 = ((w->pt_a24_row < 0.5) ? ((t2257 < p->pt_a24_pid_t_eng) ? p->pt_a24_pid_Kp_fill : ((t2257 < p->pt_a24_pid_t_high) ? p->pt_a24_pid_Kp_eng : ((t2257 < p->pt_a24_pid_t_rel) ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis))) : ((w->pt_a24_row < 1.5) ? p->pt_a24_pid_Kp_low : ((w->pt_a24_row < 2.5) ? p->pt_a24_pid_Kp_fill : ((w->pt_a24_row < 3.5) ? p->pt_a24_pid_Kp_eng : ((w->pt_a24_row < 4.5) ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis)))));  /* models/lib/clutch.spool:194 */
+        const double t3218 = ((double)(w->pt_a24_row < 0.5));
+        const double t2259 = ((double)(t2257 < p->pt_a24_pid_t_eng));
+        const double t2262 = ((double)(t2257 < p->pt_a24_pid_t_high));
+        const double t2265 = ((double)(t2257 < p->pt_a24_pid_t_rel));
+        const double t3219 = ((double)(w->pt_a24_row < 1.5));
+        const double t3220 = ((double)(w->pt_a24_row < 2.5));
+        const double t3221 = ((double)(w->pt_a24_row < 3.5));
+        const double t3222 = ((double)(w->pt_a24_row < 4.5));
+        double v3 = (t3218 ? (t2259 ? p->pt_a24_pid_Ki_fill : (t2262 ? p->pt_a24_pid_Ki_eng : (t2265 ? p->pt_a24_pid_Ki_high : p->pt_a24_pid_Ki_dis))) : (t3219 ? p->pt_a24_pid_Ki_low : (t3220 ? p->pt_a24_pid_Ki_fill : (t3221 ? p->pt_a24_pid_Ki_eng : (t3222 ? p->pt_a24_pid_Ki_high : p->pt_a24_pid_Ki_dis)))));  /* models/lib/clutch.spool:198 */
+        double v4 = (t3218 ? (t2259 ? p->pt_a24_pid_Kd_fill : (t2262 ? p->pt_a24_pid_Kd_eng : (t2265 ? p->pt_a24_pid_Kd_high : p->pt_a24_pid_Kd_dis))) : (t3219 ? p->pt_a24_pid_Kd_low : (t3220 ? p->pt_a24_pid_Kd_fill : (t3221 ? p->pt_a24_pid_Kd_eng : (t3222 ? p->pt_a24_pid_Kd_high : p->pt_a24_pid_Kd_dis)))));  /* models/lib/clutch.spool:202 */
         if (d->pt_a24_pid_ref_ok != v0) {
             d->pt_a24_pid_ref_ok = v0;
             changed |= 1;
@@ -5622,9 +5666,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_22 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->pt_a24_pid_ref_ok + 6894.757293168361*(d->pt_a24_pid_e*d->pt_a24_pid_kp + pre->pt_a24_pid_integ + d->pt_a24_pid_e*(d->pt_a24_pid_ki*p->pt_a24_pid_Ts) + d->pt_a24_pid_kd*p->pt_a24_pid_N_d*(d->pt_a24_pid_e - pre->pt_a24_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->pt_a24_pid_K*p->pt_a24_pid_L0 + d->pt_a24_pid_p_cmd*p->pt_a24_pid_A)/p->pt_a24_pid_Kf - p->pt_a24_pid_imin)*p->pt_a24_pid_umax/(p->pt_a24_pid_imax - p->pt_a24_pid_imin);  /* models/lib/clutch.spool:172 */
+    if (t >= d->next_sample_22 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:207 */
+        double v0 = d->pt_a24_pid_ref_ok + 6894.757293168361*(d->pt_a24_pid_e*d->pt_a24_pid_kp + pre->pt_a24_pid_integ + d->pt_a24_pid_e*(d->pt_a24_pid_ki*p->pt_a24_pid_Ts) + d->pt_a24_pid_kd*p->pt_a24_pid_N_d*(d->pt_a24_pid_e - pre->pt_a24_pid_e_f));  /* models/lib/clutch.spool:209 */
+        double v1 = ((p->pt_a24_pid_K*p->pt_a24_pid_L0 + d->pt_a24_pid_p_cmd*p->pt_a24_pid_A)/p->pt_a24_pid_Kf - p->pt_a24_pid_imin)*p->pt_a24_pid_umax/(p->pt_a24_pid_imax - p->pt_a24_pid_imin);  /* models/lib/clutch.spool:210 */
         if (d->pt_a24_pid_p_cmd != v0) {
             d->pt_a24_pid_p_cmd = v0;
             changed |= 1;
@@ -5641,13 +5685,13 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
-        double v0 = ((fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max) ? fmin(fmax(d->pt_a24_pid_u_pid, p->pt_a24_pid_u_lo), p->pt_a24_pid_u_hi) : pre->pt_a24_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t2240 = ((double)(fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max));
-        const double t2210 = d->pt_a24_pid_e*(d->pt_a24_pid_ki*p->pt_a24_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a24_pid_integ) <= p->pt_a24_pid_integ_max)) ? 0.0 : ((!t2240) ? pre->pt_a24_pid_integ : ((((d->pt_a24_pid_u_pid > p->pt_a24_pid_u_hi) && (d->pt_a24_pid_e > 0.0)) || ((d->pt_a24_pid_u_pid < p->pt_a24_pid_u_lo) && (d->pt_a24_pid_e < 0.0))) ? pre->pt_a24_pid_integ : fmin(fmax(pre->pt_a24_pid_integ + t2210, -p->pt_a24_pid_integ_max), p->pt_a24_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t2216 = d->pt_a24_pid_e - pre->pt_a24_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a24_pid_e_f) <= p->pt_a24_pid_e_max)) ? 0.0 : (t2240 ? pre->pt_a24_pid_e_f + t2216*(p->pt_a24_pid_Ts*p->pt_a24_pid_N_d) : pre->pt_a24_pid_e_f));  /* models/lib/clutch.spool:184 */
+    if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:212 */
+        double v0 = ((fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max) ? fmin(fmax(d->pt_a24_pid_u_pid, p->pt_a24_pid_u_lo), p->pt_a24_pid_u_hi) : pre->pt_a24_pid_u_cmd);  /* models/lib/clutch.spool:214 */
+        const double t2346 = ((double)(fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max));
+        const double t2316 = d->pt_a24_pid_e*(d->pt_a24_pid_ki*p->pt_a24_pid_Ts);
+        double v1 = ((!(fabs(pre->pt_a24_pid_integ) <= p->pt_a24_pid_integ_max)) ? 0.0 : ((!t2346) ? pre->pt_a24_pid_integ : ((((d->pt_a24_pid_u_pid > p->pt_a24_pid_u_hi) && (d->pt_a24_pid_e > 0.0)) || ((d->pt_a24_pid_u_pid < p->pt_a24_pid_u_lo) && (d->pt_a24_pid_e < 0.0))) ? pre->pt_a24_pid_integ : fmin(fmax(pre->pt_a24_pid_integ + t2316, -p->pt_a24_pid_integ_max), p->pt_a24_pid_integ_max))));  /* models/lib/clutch.spool:218 */
+        const double t2322 = d->pt_a24_pid_e - pre->pt_a24_pid_e_f;
+        double v2 = ((!(fabs(pre->pt_a24_pid_e_f) <= p->pt_a24_pid_e_max)) ? 0.0 : (t2346 ? pre->pt_a24_pid_e_f + t2322*(p->pt_a24_pid_Ts*p->pt_a24_pid_N_d) : pre->pt_a24_pid_e_f));  /* models/lib/clutch.spool:222 */
         if (d->pt_a24_pid_u_cmd != v0) {
             d->pt_a24_pid_u_cmd = v0;
             changed |= 1;
@@ -5670,11 +5714,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_24 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:175 */
-        const double t2298 = t - d->pt_ctl_t_ph;
-        const double t2316 = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
-        const double t2319 = p->pt_ctl_S2 + p->pt_ctl_R2;
-        double v0 = ((d->pt_ctl_ph < 0.5) ? ((fabs(w->pt_ctl_gear_cmd - d->pt_ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->pt_ctl_ph < 1.5) ? ((t2298 >= p->pt_ctl_t_fill) ? 2.0 : 1.0) : ((d->pt_ctl_ph < 2.5) ? ((t2298 >= p->pt_ctl_t_torque) ? 3.0 : 2.0) : ((d->pt_ctl_ph < 3.5) ? (((fabs(w->pt_ctl_w_in - w->pt_ctl_w_out*((d->pt_ctl_g_to < 1.5) ? t2316 : ((d->pt_ctl_g_to < 2.5) ? t2316 - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t2319) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t2319)))) < fmax(p->pt_ctl_sync_tol*fabs(w->pt_ctl_w_in), p->pt_ctl_w_sync_min)) || (t2298 >= p->pt_ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t2298 >= p->pt_ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:176 */
+    if (t >= d->next_sample_24 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:198 */
+        const double t2404 = t - d->pt_ctl_t_ph;
+        const double t2420 = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
+        const double t2423 = p->pt_ctl_S2 + p->pt_ctl_R2;
+        double v0 = ((d->pt_ctl_ph < 0.5) ? ((fabs(w->pt_ctl_gear_cmd - d->pt_ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->pt_ctl_ph < 1.5) ? ((t2404 >= p->pt_ctl_t_fill) ? 2.0 : 1.0) : ((d->pt_ctl_ph < 2.5) ? ((t2404 >= p->pt_ctl_t_torque) ? 3.0 : 2.0) : ((d->pt_ctl_ph < 3.5) ? (((fabs(w->pt_ctl_w_in - w->pt_ctl_w_out*((d->pt_ctl_g_to < 1.5) ? t2420 : ((d->pt_ctl_g_to < 2.5) ? t2420 - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t2423) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t2423)))) < fmax(p->pt_ctl_sync_tol*fabs(w->pt_ctl_w_in), p->pt_ctl_w_sync_min)) || (t2404 >= p->pt_ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t2404 >= p->pt_ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:199 */
         if (d->pt_ctl_nxt != v0) {
             d->pt_ctl_nxt = v0;
             changed |= 1;
@@ -5685,36 +5729,36 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_25 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:184 */
-        double v0 = ((fabs(d->pt_ctl_nxt - d->pt_ctl_ph) > 0.5) ? t : d->pt_ctl_t_ph);  /* models/lib/shift.spool:185 */
-        const double t2290 = ((double)(d->pt_ctl_ph < 0.5));
-        double v1 = ((t2290 && (d->pt_ctl_nxt > 0.5)) ? ((w->pt_ctl_gear_cmd > d->pt_ctl_g_cur) ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0) : d->pt_ctl_g_to);  /* models/lib/shift.spool:186 */
-        const double t2354 = ((double)(t2290 && (d->pt_ctl_nxt > 0.5)));
-        const double t2355 = ((double)(w->pt_ctl_gear_cmd > d->pt_ctl_g_cur));
-        double v2 = (t2354 ? (t2355 ? 1.0 : 0.0) : d->pt_ctl_s_up);  /* models/lib/shift.spool:187 */
-        double v3 = (t2354 ? q->pt_ctl_p_full : d->pt_ctl_p_off0);  /* models/lib/shift.spool:188 */
-        const double t2358 = (t2355 ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0);
-        double v4 = (t2354 ? ((t2358 < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0)) + 2.0*((t2358 < 3.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0)) + 3.0*((t2358 > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0)) + 4.0*(((t2358 > 1.5) && (t2358 < 2.5)) ? 1.0 : ((t2358 > 3.5) ? 1.0 : 0.0))*(1.0 - (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0))) : d->pt_ctl_k_on);  /* models/lib/shift.spool:189 */
-        const double t2378 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2366 = ((t2358 < 1.5) ? 1.0 : 0.0);
-        const double t2380 = ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0);
-        const double t2368 = ((t2358 < 3.5) ? 1.0 : 0.0);
-        const double t2382 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2370 = ((t2358 > 2.5) ? 1.0 : 0.0);
-        const double t2388 = (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2376 = (((t2358 > 1.5) && (t2358 < 2.5)) ? 1.0 : ((t2358 > 3.5) ? 1.0 : 0.0));
-        double v5 = (t2354 ? t2378*(1.0 - t2366) + 2.0*t2380*(1.0 - t2368) + 3.0*t2382*(1.0 - t2370) + 4.0*t2388*(1.0 - t2376) : d->pt_ctl_k_off);  /* models/lib/shift.spool:190 */
-        const double t2296 = ((double)(d->pt_ctl_ph < 1.5));
-        double v6 = ((t2296 && ((d->pt_ctl_nxt > 1.5) && (d->pt_ctl_nxt < 2.5))) ? -w->pt_tc_turbine_tau : d->pt_ctl_T0);  /* models/lib/shift.spool:191 */
-        const double t2303 = ((double)(d->pt_ctl_ph < 2.5));
-        const double t2316 = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
-        const double t2319 = p->pt_ctl_S2 + p->pt_ctl_R2;
-        const double t2328 = w->pt_ctl_w_out*((d->pt_ctl_g_to < 1.5) ? t2316 : ((d->pt_ctl_g_to < 2.5) ? t2316 - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t2319) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t2319)));
-        double v7 = ((t2303 && ((d->pt_ctl_nxt > 2.5) && (d->pt_ctl_nxt < 3.5))) ? t2328 - w->pt_ctl_w_in : d->pt_ctl_dw);  /* models/lib/shift.spool:192 */
-        const double t2308 = ((double)(d->pt_ctl_ph < 3.5));
-        double v8 = ((t2308 && (d->pt_ctl_nxt > 3.5)) ? d->pt_ctl_p_on : d->pt_ctl_p_on3);  /* models/lib/shift.spool:193 */
-        double v9 = (((d->pt_ctl_nxt < 0.5) && (d->pt_ctl_ph > 3.5)) ? d->pt_ctl_g_to : d->pt_ctl_g_cur);  /* models/lib/shift.spool:194 */
-        double v10 = d->pt_ctl_nxt;  /* models/lib/shift.spool:195 */
+    if (t >= d->next_sample_25 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:207 */
+        double v0 = ((fabs(d->pt_ctl_nxt - d->pt_ctl_ph) > 0.5) ? t : d->pt_ctl_t_ph);  /* models/lib/shift.spool:208 */
+        const double t2396 = ((double)(d->pt_ctl_ph < 0.5));
+        double v1 = ((t2396 && (d->pt_ctl_nxt > 0.5)) ? ((w->pt_ctl_gear_cmd > d->pt_ctl_g_cur) ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0) : d->pt_ctl_g_to);  /* models/lib/shift.spool:209 */
+        const double t2458 = ((double)(t2396 && (d->pt_ctl_nxt > 0.5)));
+        const double t2459 = ((double)(w->pt_ctl_gear_cmd > d->pt_ctl_g_cur));
+        double v2 = (t2458 ? (t2459 ? 1.0 : 0.0) : d->pt_ctl_s_up);  /* models/lib/shift.spool:210 */
+        double v3 = (t2458 ? q->pt_ctl_p_full : d->pt_ctl_p_off0);  /* models/lib/shift.spool:211 */
+        const double t2462 = (t2459 ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0);
+        double v4 = (t2458 ? ((t2462 < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0)) + 2.0*((t2462 < 3.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0)) + 3.0*((t2462 > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0)) + 4.0*(((t2462 > 1.5) && (t2462 < 2.5)) ? 1.0 : ((t2462 > 3.5) ? 1.0 : 0.0))*(1.0 - (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0))) : d->pt_ctl_k_on);  /* models/lib/shift.spool:212 */
+        const double t2482 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t2470 = ((t2462 < 1.5) ? 1.0 : 0.0);
+        const double t2484 = ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0);
+        const double t2472 = ((t2462 < 3.5) ? 1.0 : 0.0);
+        const double t2486 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t2474 = ((t2462 > 2.5) ? 1.0 : 0.0);
+        const double t2492 = (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t2480 = (((t2462 > 1.5) && (t2462 < 2.5)) ? 1.0 : ((t2462 > 3.5) ? 1.0 : 0.0));
+        double v5 = (t2458 ? t2482*(1.0 - t2470) + 2.0*t2484*(1.0 - t2472) + 3.0*t2486*(1.0 - t2474) + 4.0*t2492*(1.0 - t2480) : d->pt_ctl_k_off);  /* models/lib/shift.spool:213 */
+        const double t2402 = ((double)(d->pt_ctl_ph < 1.5));
+        double v6 = ((t2402 && ((d->pt_ctl_nxt > 1.5) && (d->pt_ctl_nxt < 2.5))) ? -w->pt_tc_turbine_tau : d->pt_ctl_T0);  /* models/lib/shift.spool:214 */
+        const double t2408 = ((double)(d->pt_ctl_ph < 2.5));
+        const double t2420 = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
+        const double t2423 = p->pt_ctl_S2 + p->pt_ctl_R2;
+        const double t2432 = w->pt_ctl_w_out*((d->pt_ctl_g_to < 1.5) ? t2420 : ((d->pt_ctl_g_to < 2.5) ? t2420 - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t2423) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t2423)));
+        double v7 = ((t2408 && ((d->pt_ctl_nxt > 2.5) && (d->pt_ctl_nxt < 3.5))) ? t2432 - w->pt_ctl_w_in : d->pt_ctl_dw);  /* models/lib/shift.spool:215 */
+        const double t2412 = ((double)(d->pt_ctl_ph < 3.5));
+        double v8 = ((t2412 && (d->pt_ctl_nxt > 3.5)) ? d->pt_ctl_p_on : d->pt_ctl_p_on3);  /* models/lib/shift.spool:216 */
+        double v9 = (((d->pt_ctl_nxt < 0.5) && (d->pt_ctl_ph > 3.5)) ? d->pt_ctl_g_to : d->pt_ctl_g_cur);  /* models/lib/shift.spool:217 */
+        double v10 = d->pt_ctl_nxt;  /* models/lib/shift.spool:218 */
         if (d->pt_ctl_t_ph != v0) {
             d->pt_ctl_t_ph = v0;
             changed |= 1;
@@ -5785,44 +5829,44 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_26 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:197 */
-        const double t2290 = ((double)(d->pt_ctl_ph < 0.5));
-        const double t2296 = ((double)(d->pt_ctl_ph < 1.5));
-        const double t2303 = ((double)(d->pt_ctl_ph < 2.5));
-        const double t2298 = t - d->pt_ctl_t_ph;
-        const double t2446 = ((double)(d->pt_ctl_k_on < 1.5));
-        const double t2314 = ((double)(d->pt_ctl_g_to < 1.5));
-        const double t2448 = ((double)(d->pt_ctl_k_on < 2.5));
-        const double t2323 = ((double)(d->pt_ctl_g_to < 3.5));
-        const double t2450 = ((double)(d->pt_ctl_k_on < 3.5));
-        const double t2317 = ((double)(d->pt_ctl_g_to < 2.5));
-        const double t2315 = p->pt_ctl_R1/p->pt_ctl_S1;
-        const double t2462 = p->pt_ctl_S1 + p->pt_ctl_R1;
-        const double t2319 = p->pt_ctl_S2 + p->pt_ctl_R2;
-        const double t2320 = p->pt_ctl_S1*t2319;
-        const double t2474 = (((t2446 ? (t2314 ? 1.0 : 0.0) : (t2448 ? (t2323 ? 1.0 : 0.0) : (t2450 ? ((d->pt_ctl_g_to > 2.5) ? 1.0 : 0.0) : ((t2317 && (d->pt_ctl_g_to > 1.5)) ? 1.0 : ((d->pt_ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t2446 ? t2315 : (t2448 ? (t2317 ? 1.0 : p->pt_ctl_S1/t2462) : (t2450 ? (t2323 ? p->pt_ctl_R1/t2462 : 1.0) : (t2317 ? p->pt_ctl_R1*p->pt_ctl_S2/t2320 : p->pt_ctl_S2/t2319)))));
-        const double t2489 = p->pt_ctl_A*(p->pt_ctl_mu*(t2446 ? p->pt_ctl_nr1 : (t2448 ? p->pt_ctl_nr2 : (t2450 ? p->pt_ctl_nr3 : p->pt_ctl_nr4))));
-        const double t2308 = ((double)(d->pt_ctl_ph < 3.5));
-        double v0 = (t2290 ? p->pt_ctl_p_release : (t2296 ? p->pt_ctl_p_fill : (t2303 ? fmax(p->pt_ctl_p_fill, p->pt_ctl_p_touch + fabs(d->pt_ctl_T0*(fmin(t2298/p->pt_ctl_t_torque, 1.0)*t2474))/t2489) : (t2308 ? fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t2474*(fabs(d->pt_ctl_T0) + p->pt_ctl_J_in*fabs(d->pt_ctl_dw)/p->pt_ctl_t_inertia))/t2489 + q->pt_ctl_p_full*(fmax(t2298 - p->pt_ctl_t_inertia, 0.0)/(p->pt_ctl_t_inertia_max - p->pt_ctl_t_inertia))) : d->pt_ctl_p_on3 + fmin(t2298/p->pt_ctl_t_apply, 1.0)*(q->pt_ctl_p_full - d->pt_ctl_p_on3)))));  /* models/lib/shift.spool:199 */
-        const double t2531 = ((double)(d->pt_ctl_k_off < 1.5));
-        const double t2378 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2532 = ((double)(d->pt_ctl_k_off < 2.5));
-        const double t2379 = ((double)(d->pt_ctl_g_cur < 3.5));
-        const double t2380 = (t2379 ? 1.0 : 0.0);
-        const double t2533 = ((double)(d->pt_ctl_k_off < 3.5));
-        const double t2382 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2384 = ((double)(d->pt_ctl_g_cur < 2.5));
-        const double t2388 = (((d->pt_ctl_g_cur > 1.5) && t2384) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2463 = p->pt_ctl_S1/t2462;
-        const double t2465 = p->pt_ctl_R1/t2462;
-        const double t2468 = p->pt_ctl_R1*p->pt_ctl_S2/t2320;
-        const double t2469 = p->pt_ctl_S2/t2319;
-        const double t2544 = (((t2531 ? t2378 : (t2532 ? t2380 : (t2533 ? t2382 : t2388))) < 0.5) ? 0.0 : (t2531 ? t2315 : (t2532 ? (t2384 ? 1.0 : t2463) : (t2533 ? (t2379 ? t2465 : 1.0) : (t2384 ? t2468 : t2469)))));
-        const double t2523 = ((double)(d->pt_ctl_s_up > 0.5));
-        const double t2551 = p->pt_ctl_A*(p->pt_ctl_mu*(t2531 ? p->pt_ctl_nr1 : (t2532 ? p->pt_ctl_nr2 : (t2533 ? p->pt_ctl_nr3 : p->pt_ctl_nr4))));
-        const double t2445 = fmin(t2298/p->pt_ctl_t_torque, 1.0);
-        const double t2493 = fabs(d->pt_ctl_T0);
-        double v1 = (t2290 ? p->pt_ctl_p_release : (t2296 ? d->pt_ctl_p_off0 + fmin(t2298/(p->pt_ctl_t_fill/2.0), 1.0)*(fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t2544*(t2523 ? p->pt_ctl_c_hold*fabs(-w->pt_tc_turbine_tau) : p->pt_ctl_c_flare*fmax(-w->pt_tc_turbine_tau, 0.0)))/t2551) - d->pt_ctl_p_off0) : (t2303 ? p->pt_ctl_p_touch + fabs(t2544*(1.0 - t2445)*(t2523 ? t2493 : p->pt_ctl_c_flare*fmax(d->pt_ctl_T0, 0.0)))/t2551 : p->pt_ctl_p_release)));  /* models/lib/shift.spool:207 */
+    if (t >= d->next_sample_26 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:220 */
+        const double t2396 = ((double)(d->pt_ctl_ph < 0.5));
+        const double t2402 = ((double)(d->pt_ctl_ph < 1.5));
+        const double t2408 = ((double)(d->pt_ctl_ph < 2.5));
+        const double t2404 = t - d->pt_ctl_t_ph;
+        const double t2550 = ((double)(d->pt_ctl_k_on < 1.5));
+        const double t2418 = ((double)(d->pt_ctl_g_to < 1.5));
+        const double t2552 = ((double)(d->pt_ctl_k_on < 2.5));
+        const double t2427 = ((double)(d->pt_ctl_g_to < 3.5));
+        const double t2554 = ((double)(d->pt_ctl_k_on < 3.5));
+        const double t2421 = ((double)(d->pt_ctl_g_to < 2.5));
+        const double t2419 = p->pt_ctl_R1/p->pt_ctl_S1;
+        const double t2566 = p->pt_ctl_S1 + p->pt_ctl_R1;
+        const double t2423 = p->pt_ctl_S2 + p->pt_ctl_R2;
+        const double t2424 = p->pt_ctl_S1*t2423;
+        const double t2578 = (((t2550 ? (t2418 ? 1.0 : 0.0) : (t2552 ? (t2427 ? 1.0 : 0.0) : (t2554 ? ((d->pt_ctl_g_to > 2.5) ? 1.0 : 0.0) : ((t2421 && (d->pt_ctl_g_to > 1.5)) ? 1.0 : ((d->pt_ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t2550 ? t2419 : (t2552 ? (t2421 ? 1.0 : p->pt_ctl_S1/t2566) : (t2554 ? (t2427 ? p->pt_ctl_R1/t2566 : 1.0) : (t2421 ? p->pt_ctl_R1*p->pt_ctl_S2/t2424 : p->pt_ctl_S2/t2423)))));
+        const double t2593 = p->pt_ctl_A*(p->pt_ctl_mu*(t2550 ? p->pt_ctl_nr1 : (t2552 ? p->pt_ctl_nr2 : (t2554 ? p->pt_ctl_nr3 : p->pt_ctl_nr4))));
+        const double t2412 = ((double)(d->pt_ctl_ph < 3.5));
+        double v0 = (t2396 ? p->pt_ctl_p_release : (t2402 ? p->pt_ctl_p_fill : (t2408 ? fmax(p->pt_ctl_p_fill, p->pt_ctl_p_touch + fabs(d->pt_ctl_T0*(fmin(t2404/p->pt_ctl_t_torque, 1.0)*t2578))/t2593) : (t2412 ? fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t2578*(fabs(d->pt_ctl_T0) + p->pt_ctl_J_in*fabs(d->pt_ctl_dw)/p->pt_ctl_t_inertia))/t2593 + q->pt_ctl_p_full*(fmax(t2404 - p->pt_ctl_t_inertia, 0.0)/(p->pt_ctl_t_inertia_max - p->pt_ctl_t_inertia))) : d->pt_ctl_p_on3 + fmin(t2404/p->pt_ctl_t_apply, 1.0)*(q->pt_ctl_p_full - d->pt_ctl_p_on3)))));  /* models/lib/shift.spool:222 */
+        const double t2635 = ((double)(d->pt_ctl_k_off < 1.5));
+        const double t2482 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t2636 = ((double)(d->pt_ctl_k_off < 2.5));
+        const double t2483 = ((double)(d->pt_ctl_g_cur < 3.5));
+        const double t2484 = (t2483 ? 1.0 : 0.0);
+        const double t2637 = ((double)(d->pt_ctl_k_off < 3.5));
+        const double t2486 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t2488 = ((double)(d->pt_ctl_g_cur < 2.5));
+        const double t2492 = (((d->pt_ctl_g_cur > 1.5) && t2488) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t2567 = p->pt_ctl_S1/t2566;
+        const double t2569 = p->pt_ctl_R1/t2566;
+        const double t2572 = p->pt_ctl_R1*p->pt_ctl_S2/t2424;
+        const double t2573 = p->pt_ctl_S2/t2423;
+        const double t2648 = (((t2635 ? t2482 : (t2636 ? t2484 : (t2637 ? t2486 : t2492))) < 0.5) ? 0.0 : (t2635 ? t2419 : (t2636 ? (t2488 ? 1.0 : t2567) : (t2637 ? (t2483 ? t2569 : 1.0) : (t2488 ? t2572 : t2573)))));
+        const double t2627 = ((double)(d->pt_ctl_s_up > 0.5));
+        const double t2655 = p->pt_ctl_A*(p->pt_ctl_mu*(t2635 ? p->pt_ctl_nr1 : (t2636 ? p->pt_ctl_nr2 : (t2637 ? p->pt_ctl_nr3 : p->pt_ctl_nr4))));
+        const double t2549 = fmin(t2404/p->pt_ctl_t_torque, 1.0);
+        const double t2597 = fabs(d->pt_ctl_T0);
+        double v1 = (t2396 ? p->pt_ctl_p_release : (t2402 ? d->pt_ctl_p_off0 + fmin(t2404/(p->pt_ctl_t_fill/2.0), 1.0)*(fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t2648*(t2627 ? p->pt_ctl_c_hold*fabs(-w->pt_tc_turbine_tau) : p->pt_ctl_c_flare*fmax(-w->pt_tc_turbine_tau, 0.0)))/t2655) - d->pt_ctl_p_off0) : (t2408 ? p->pt_ctl_p_touch + fabs(t2648*(1.0 - t2549)*(t2627 ? t2597 : p->pt_ctl_c_flare*fmax(d->pt_ctl_T0, 0.0)))/t2655 : p->pt_ctl_p_release)));  /* models/lib/shift.spool:230 */
         if (d->pt_ctl_p_on != v0) {
             d->pt_ctl_p_on = v0;
             changed |= 1;
@@ -5839,25 +5883,32 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_27 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:215 */
-        const double t2446 = ((double)(d->pt_ctl_k_on < 1.5));
-        const double t2573 = ((double)(d->pt_ctl_ph > 0.5));
-        const double t2531 = ((double)(d->pt_ctl_k_off < 1.5));
-        const double t2378 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        double v0 = (((t2446 && (d->pt_ctl_k_on > 0.5)) && t2573) ? d->pt_ctl_p_on : ((t2573 && (t2531 && (d->pt_ctl_k_off > 0.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2378*(q->pt_ctl_p_full - p->pt_ctl_p_release)));  /* models/lib/shift.spool:217 */
-        const double t2448 = ((double)(d->pt_ctl_k_on < 2.5));
-        const double t2532 = ((double)(d->pt_ctl_k_off < 2.5));
-        const double t2379 = ((double)(d->pt_ctl_g_cur < 3.5));
-        const double t2380 = (t2379 ? 1.0 : 0.0);
-        const double t2578 = q->pt_ctl_p_full - p->pt_ctl_p_release;
-        double v1 = ((t2573 && (t2448 && (d->pt_ctl_k_on > 1.5))) ? d->pt_ctl_p_on : ((t2573 && (t2532 && (d->pt_ctl_k_off > 1.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2380*t2578));  /* models/lib/shift.spool:219 */
-        const double t2450 = ((double)(d->pt_ctl_k_on < 3.5));
-        const double t2533 = ((double)(d->pt_ctl_k_off < 3.5));
-        const double t2382 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        double v2 = ((t2573 && (t2450 && (d->pt_ctl_k_on > 2.5))) ? d->pt_ctl_p_on : ((t2573 && (t2533 && (d->pt_ctl_k_off > 2.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2382*t2578));  /* models/lib/shift.spool:221 */
-        const double t2384 = ((double)(d->pt_ctl_g_cur < 2.5));
-        const double t2388 = (((d->pt_ctl_g_cur > 1.5) && t2384) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        double v3 = ((t2573 && (d->pt_ctl_k_on > 3.5)) ? d->pt_ctl_p_on : ((t2573 && (d->pt_ctl_k_off > 3.5)) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2388*t2578));  /* models/lib/shift.spool:223 */
+    if (t >= d->next_sample_27 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:238 */
+        const double t2550 = ((double)(d->pt_ctl_k_on < 1.5));
+        const double t2677 = ((double)(d->pt_ctl_ph > 0.5));
+        const double t2635 = ((double)(d->pt_ctl_k_off < 1.5));
+        const double t2482 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        double v0 = (((t2550 && (d->pt_ctl_k_on > 0.5)) && t2677) ? d->pt_ctl_p_on : ((t2677 && (t2635 && (d->pt_ctl_k_off > 0.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2482*(q->pt_ctl_p_full - p->pt_ctl_p_release)));  /* models/lib/shift.spool:240 */
+        const double t2552 = ((double)(d->pt_ctl_k_on < 2.5));
+        const double t2636 = ((double)(d->pt_ctl_k_off < 2.5));
+        const double t2483 = ((double)(d->pt_ctl_g_cur < 3.5));
+        const double t2484 = (t2483 ? 1.0 : 0.0);
+        const double t2682 = q->pt_ctl_p_full - p->pt_ctl_p_release;
+        double v1 = ((t2677 && (t2552 && (d->pt_ctl_k_on > 1.5))) ? d->pt_ctl_p_on : ((t2677 && (t2636 && (d->pt_ctl_k_off > 1.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2484*t2682));  /* models/lib/shift.spool:242 */
+        const double t2554 = ((double)(d->pt_ctl_k_on < 3.5));
+        const double t2637 = ((double)(d->pt_ctl_k_off < 3.5));
+        const double t2486 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        double v2 = ((t2677 && (t2554 && (d->pt_ctl_k_on > 2.5))) ? d->pt_ctl_p_on : ((t2677 && (t2637 && (d->pt_ctl_k_off > 2.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2486*t2682));  /* models/lib/shift.spool:244 */
+        const double t2488 = ((double)(d->pt_ctl_g_cur < 2.5));
+        const double t2492 = (((d->pt_ctl_g_cur > 1.5) && t2488) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        double v3 = ((t2677 && (d->pt_ctl_k_on > 3.5)) ? d->pt_ctl_p_on : ((t2677 && (d->pt_ctl_k_off > 3.5)) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2492*t2682));  /* models/lib/shift.spool:246 */
+        const double t2402 = ((double)(d->pt_ctl_ph < 1.5));
+        double v4 = ((t2677 && (fabs(1.0 - d->pt_ctl_k_on) < 0.5)) ? (t2402 ? 2.0 : 3.0) : ((t2677 && (fabs(1.0 - d->pt_ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t2482));  /* models/lib/shift.spool:248 */
+        const double t2723 = (t2402 ? 2.0 : 3.0);
+        double v5 = ((t2677 && (fabs(2.0 - d->pt_ctl_k_on) < 0.5)) ? t2723 : ((t2677 && (fabs(2.0 - d->pt_ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t2484));  /* models/lib/shift.spool:249 */
+        const double t2515 = 3.0*t2486;
+        double v6 = ((t2677 && (fabs(3.0 - d->pt_ctl_k_on) < 0.5)) ? t2723 : ((t2677 && (fabs(3.0 - d->pt_ctl_k_off) < 0.5)) ? 5.0 : 1.0 + t2515));  /* models/lib/shift.spool:250 */
+        double v7 = ((t2677 && (fabs(4.0 - d->pt_ctl_k_on) < 0.5)) ? t2723 : ((t2677 && (fabs(4.0 - d->pt_ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t2492));  /* models/lib/shift.spool:251 */
         if (d->pt_ctl_r1 != v0) {
             d->pt_ctl_r1 = v0;
             changed |= 1;
@@ -5882,15 +5933,39 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
             if (flip)
                 flip[27] = 1;
         }
+        if (d->pt_ctl_q1 != v4) {
+            d->pt_ctl_q1 = v4;
+            changed |= 1;
+            if (flip)
+                flip[27] = 1;
+        }
+        if (d->pt_ctl_q2 != v5) {
+            d->pt_ctl_q2 = v5;
+            changed |= 1;
+            if (flip)
+                flip[27] = 1;
+        }
+        if (d->pt_ctl_q3 != v6) {
+            d->pt_ctl_q3 = v6;
+            changed |= 1;
+            if (flip)
+                flip[27] = 1;
+        }
+        if (d->pt_ctl_q4 != v7) {
+            d->pt_ctl_q4 = v7;
+            changed |= 1;
+            if (flip)
+                flip[27] = 1;
+        }
         d->next_sample_27 = (floor(t / 0.001 + 0.5) + 1) * 0.001;
     }
     }
     {
     if (t >= d->next_sample_28 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/powertrain.spool:135 */
         double v0 = p->pt_drv_Ki*d->pt_drv_integ + p->pt_drv_Kp*(w->pt_v_ref - w->pt_drv_v);  /* models/lib/powertrain.spool:136 */
-        const double t3018 = w->pt_v_ref - w->pt_drv_v;
-        const double t3020 = p->pt_drv_Ki*d->pt_drv_integ + p->pt_drv_Kp*t3018;
-        double v1 = ((fabs(t3020) < 1.0) ? d->pt_drv_integ + 0.01*t3018 : d->pt_drv_integ);  /* models/lib/powertrain.spool:137 */
+        const double t3254 = w->pt_v_ref - w->pt_drv_v;
+        const double t3256 = p->pt_drv_Ki*d->pt_drv_integ + p->pt_drv_Kp*t3254;
+        double v1 = ((fabs(t3256) < 1.0) ? d->pt_drv_integ + 0.01*t3254 : d->pt_drv_integ);  /* models/lib/powertrain.spool:137 */
         if (d->pt_drv_u != v0) {
             d->pt_drv_u = v0;
             changed |= 3;
@@ -5908,8 +5983,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_29 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/shift.spool:36 */
-        const double t2646 = ((double)(d->pt_sch_g < 2.5));
-        double v0 = ((t - d->pt_sch_t_last < p->pt_sch_t_hold) ? d->pt_sch_g : (((d->pt_sch_g < p->pt_sch_n_gears) && (w->pt_sch_v > ((d->pt_sch_g < 1.5) ? AT4FTP75_lin1(AT4FTP75_t2_x, AT4FTP75_t2_z, 3, w->pt_eng_throttle) : (t2646 ? AT4FTP75_lin1(AT4FTP75_t3_x, AT4FTP75_t3_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t4_x, AT4FTP75_t4_z, 3, w->pt_eng_throttle))))) ? 1.0 + d->pt_sch_g : (((d->pt_sch_g > 1.0) && (w->pt_sch_v < (t2646 ? AT4FTP75_lin1(AT4FTP75_t5_x, AT4FTP75_t5_z, 3, w->pt_eng_throttle) : ((d->pt_sch_g < 3.5) ? AT4FTP75_lin1(AT4FTP75_t6_x, AT4FTP75_t6_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t7_x, AT4FTP75_t7_z, 3, w->pt_eng_throttle))))) ? d->pt_sch_g - 1.0 : d->pt_sch_g)));  /* models/lib/shift.spool:37 */
+        const double t2802 = ((double)(d->pt_sch_g < 2.5));
+        double v0 = ((t - d->pt_sch_t_last < p->pt_sch_t_hold) ? d->pt_sch_g : (((d->pt_sch_g < p->pt_sch_n_gears) && (w->pt_sch_v > ((d->pt_sch_g < 1.5) ? AT4FTP75_lin1(AT4FTP75_t2_x, AT4FTP75_t2_z, 3, w->pt_eng_throttle) : (t2802 ? AT4FTP75_lin1(AT4FTP75_t3_x, AT4FTP75_t3_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t4_x, AT4FTP75_t4_z, 3, w->pt_eng_throttle))))) ? 1.0 + d->pt_sch_g : (((d->pt_sch_g > 1.0) && (w->pt_sch_v < (t2802 ? AT4FTP75_lin1(AT4FTP75_t5_x, AT4FTP75_t5_z, 3, w->pt_eng_throttle) : ((d->pt_sch_g < 3.5) ? AT4FTP75_lin1(AT4FTP75_t6_x, AT4FTP75_t6_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t7_x, AT4FTP75_t7_z, 3, w->pt_eng_throttle))))) ? d->pt_sch_g - 1.0 : d->pt_sch_g)));  /* models/lib/shift.spool:37 */
         if (d->pt_sch_cmd != v0) {
             d->pt_sch_cmd = v0;
             changed |= 1;

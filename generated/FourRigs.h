@@ -8,12 +8,12 @@
 #define FourRigs_NX 21  /* states */
 #define FourRigs_NU 4  /* inputs */
 #define FourRigs_NY 17  /* outputs */
-#define FourRigs_NP 309  /* tunable parameters (FourRigs_params) */
+#define FourRigs_NP 321  /* tunable parameters (FourRigs_params) */
 #define FourRigs_NQ 113  /* values derived from them (FourRigs_derived) */
 #define FourRigs_ND 98  /* discrete memory: 40 variables, 0 when conditions, 12 sample clocks, 46 held relations */
 #define FourRigs_NK 0  /* solver work area (FourRigs_work): Newton warm starts */
 #define FourRigs_NZ 45  /* zero-crossing functions */
-#define FourRigs_NW 100  /* algebraic variables and derivatives */
+#define FourRigs_NW 104  /* algebraic variables and derivatives */
 
 /*
 ** Calling order (every function is reentrant: all data lives in the caller's structs):
@@ -114,7 +114,7 @@ typedef struct FourRigs_params {
     double piston_1_M;  /* piston[1].M [kg] default 0.4 */
     double piston_1_A;  /* piston[1].A [m2] default 0.00628 */
     double piston_1_K;  /* piston[1].K [N/m] default 242640 */
-    double piston_1_x0;  /* piston[1].x0 [m] default 0.0015928 */
+    double piston_1_x0;  /* piston[1].x0 [m] default 0.003267 */
     double piston_1_D;  /* piston[1].D [N*s/m] default 135.4 */
     double piston_1_k_m;  /* piston[1].k_m [m2] default 0.001517 */
     double piston_1_c_m;  /* piston[1].c_m [N] default 5.22 */
@@ -141,7 +141,7 @@ typedef struct FourRigs_params {
     double piston_2_M;  /* piston[2].M [kg] default 0.4 */
     double piston_2_A;  /* piston[2].A [m2] default 0.00628 */
     double piston_2_K;  /* piston[2].K [N/m] default 242640 */
-    double piston_2_x0;  /* piston[2].x0 [m] default 0.0015928 */
+    double piston_2_x0;  /* piston[2].x0 [m] default 0.003267 */
     double piston_2_D;  /* piston[2].D [N*s/m] default 135.4 */
     double piston_2_k_m;  /* piston[2].k_m [m2] default 0.001517 */
     double piston_2_c_m;  /* piston[2].c_m [N] default 5.22 */
@@ -168,7 +168,7 @@ typedef struct FourRigs_params {
     double piston_3_M;  /* piston[3].M [kg] default 0.4 */
     double piston_3_A;  /* piston[3].A [m2] default 0.00628 */
     double piston_3_K;  /* piston[3].K [N/m] default 242640 */
-    double piston_3_x0;  /* piston[3].x0 [m] default 0.0015928 */
+    double piston_3_x0;  /* piston[3].x0 [m] default 0.003267 */
     double piston_3_D;  /* piston[3].D [N*s/m] default 135.4 */
     double piston_3_k_m;  /* piston[3].k_m [m2] default 0.001517 */
     double piston_3_c_m;  /* piston[3].c_m [N] default 5.22 */
@@ -195,7 +195,7 @@ typedef struct FourRigs_params {
     double piston_4_M;  /* piston[4].M [kg] default 0.4 */
     double piston_4_A;  /* piston[4].A [m2] default 0.00628 */
     double piston_4_K;  /* piston[4].K [N/m] default 242640 */
-    double piston_4_x0;  /* piston[4].x0 [m] default 0.0015928 */
+    double piston_4_x0;  /* piston[4].x0 [m] default 0.003267 */
     double piston_4_D;  /* piston[4].D [N*s/m] default 135.4 */
     double piston_4_k_m;  /* piston[4].k_m [m2] default 0.001517 */
     double piston_4_c_m;  /* piston[4].c_m [N] default 5.22 */
@@ -236,6 +236,9 @@ typedef struct FourRigs_params {
     double pid_1_Kp_dis;  /* pid[1].Kp_dis [1] default 5 */
     double pid_1_Ki_dis;  /* pid[1].Ki_dis [1/s] default 6 */
     double pid_1_Kd_dis;  /* pid[1].Kd_dis [s] default 0.125 */
+    double pid_1_Kp_low;  /* pid[1].Kp_low [1] default 6 */
+    double pid_1_Ki_low;  /* pid[1].Ki_low [1/s] default 5.5 */
+    double pid_1_Kd_low;  /* pid[1].Kd_low [s] default 0.075 */
     double pid_1_N_d;  /* pid[1].N_d [1/s] default 2 */
     double pid_1_u_lo;  /* pid[1].u_lo [V] default 0 */
     double pid_1_u_hi;  /* pid[1].u_hi [V] default 7 */
@@ -266,6 +269,9 @@ typedef struct FourRigs_params {
     double pid_2_Kp_dis;  /* pid[2].Kp_dis [1] default 5 */
     double pid_2_Ki_dis;  /* pid[2].Ki_dis [1/s] default 6 */
     double pid_2_Kd_dis;  /* pid[2].Kd_dis [s] default 0.125 */
+    double pid_2_Kp_low;  /* pid[2].Kp_low [1] default 6 */
+    double pid_2_Ki_low;  /* pid[2].Ki_low [1/s] default 5.5 */
+    double pid_2_Kd_low;  /* pid[2].Kd_low [s] default 0.075 */
     double pid_2_N_d;  /* pid[2].N_d [1/s] default 2 */
     double pid_2_u_lo;  /* pid[2].u_lo [V] default 0 */
     double pid_2_u_hi;  /* pid[2].u_hi [V] default 7 */
@@ -296,6 +302,9 @@ typedef struct FourRigs_params {
     double pid_3_Kp_dis;  /* pid[3].Kp_dis [1] default 5 */
     double pid_3_Ki_dis;  /* pid[3].Ki_dis [1/s] default 6 */
     double pid_3_Kd_dis;  /* pid[3].Kd_dis [s] default 0.125 */
+    double pid_3_Kp_low;  /* pid[3].Kp_low [1] default 6 */
+    double pid_3_Ki_low;  /* pid[3].Ki_low [1/s] default 5.5 */
+    double pid_3_Kd_low;  /* pid[3].Kd_low [s] default 0.075 */
     double pid_3_N_d;  /* pid[3].N_d [1/s] default 2 */
     double pid_3_u_lo;  /* pid[3].u_lo [V] default 0 */
     double pid_3_u_hi;  /* pid[3].u_hi [V] default 7 */
@@ -326,6 +335,9 @@ typedef struct FourRigs_params {
     double pid_4_Kp_dis;  /* pid[4].Kp_dis [1] default 5 */
     double pid_4_Ki_dis;  /* pid[4].Ki_dis [1/s] default 6 */
     double pid_4_Kd_dis;  /* pid[4].Kd_dis [s] default 0.125 */
+    double pid_4_Kp_low;  /* pid[4].Kp_low [1] default 6 */
+    double pid_4_Ki_low;  /* pid[4].Ki_low [1/s] default 5.5 */
+    double pid_4_Kd_low;  /* pid[4].Kd_low [s] default 0.075 */
     double pid_4_N_d;  /* pid[4].N_d [1/s] default 2 */
     double pid_4_u_lo;  /* pid[4].u_lo [V] default 0 */
     double pid_4_u_hi;  /* pid[4].u_hi [V] default 7 */
@@ -705,12 +717,16 @@ typedef struct FourRigs_vars {
     double piston_4_T;  /* piston[4].T [N*m] */
     double pid_1_ref;  /* pid[1].ref [Pa] */
     double pid_1_p;  /* pid[1].p [Pa] */
+    double pid_1_row;  /* pid[1].row [1] */
     double pid_2_ref;  /* pid[2].ref [Pa] */
     double pid_2_p;  /* pid[2].p [Pa] */
+    double pid_2_row;  /* pid[2].row [1] */
     double pid_3_ref;  /* pid[3].ref [Pa] */
     double pid_3_p;  /* pid[3].p [Pa] */
+    double pid_3_row;  /* pid[3].row [1] */
     double pid_4_ref;  /* pid[4].ref [Pa] */
     double pid_4_p;  /* pid[4].p [Pa] */
+    double pid_4_row;  /* pid[4].row [1] */
     double p_line_out;  /* p_line_out [Pa] */
     double p_chamber1;  /* p_chamber1 [Pa] */
     double p_chamber2;  /* p_chamber2 [Pa] */

@@ -9,7 +9,7 @@
 
 /* the runtime passes plain double arrays: the structs must be exactly that */
 typedef char FourRigs_check_x[sizeof(FourRigs_state) == 21 * sizeof(double) ? 1 : -1];
-typedef char FourRigs_check_p[sizeof(FourRigs_params) == 309 * sizeof(double) ? 1 : -1];
+typedef char FourRigs_check_p[sizeof(FourRigs_params) == 321 * sizeof(double) ? 1 : -1];
 typedef char FourRigs_check_u[sizeof(FourRigs_inputs) == 4 * sizeof(double) ? 1 : -1];
 typedef char FourRigs_check_y[sizeof(FourRigs_outputs) == 17 * sizeof(double) ? 1 : -1];
 typedef char FourRigs_check_q[sizeof(FourRigs_derived) == 113 * sizeof(double) ? 1 : -1];
@@ -131,7 +131,7 @@ static const SpoolSignal sig_params[] = {
     {"piston[1].M", "kg", "0.4"},
     {"piston[1].A", "m2", "0.00628"},
     {"piston[1].K", "N/m", "242640"},
-    {"piston[1].x0", "m", "0.0015928"},
+    {"piston[1].x0", "m", "0.003267"},
     {"piston[1].D", "N*s/m", "135.4"},
     {"piston[1].k_m", "m2", "0.001517"},
     {"piston[1].c_m", "N", "5.22"},
@@ -158,7 +158,7 @@ static const SpoolSignal sig_params[] = {
     {"piston[2].M", "kg", "0.4"},
     {"piston[2].A", "m2", "0.00628"},
     {"piston[2].K", "N/m", "242640"},
-    {"piston[2].x0", "m", "0.0015928"},
+    {"piston[2].x0", "m", "0.003267"},
     {"piston[2].D", "N*s/m", "135.4"},
     {"piston[2].k_m", "m2", "0.001517"},
     {"piston[2].c_m", "N", "5.22"},
@@ -185,7 +185,7 @@ static const SpoolSignal sig_params[] = {
     {"piston[3].M", "kg", "0.4"},
     {"piston[3].A", "m2", "0.00628"},
     {"piston[3].K", "N/m", "242640"},
-    {"piston[3].x0", "m", "0.0015928"},
+    {"piston[3].x0", "m", "0.003267"},
     {"piston[3].D", "N*s/m", "135.4"},
     {"piston[3].k_m", "m2", "0.001517"},
     {"piston[3].c_m", "N", "5.22"},
@@ -212,7 +212,7 @@ static const SpoolSignal sig_params[] = {
     {"piston[4].M", "kg", "0.4"},
     {"piston[4].A", "m2", "0.00628"},
     {"piston[4].K", "N/m", "242640"},
-    {"piston[4].x0", "m", "0.0015928"},
+    {"piston[4].x0", "m", "0.003267"},
     {"piston[4].D", "N*s/m", "135.4"},
     {"piston[4].k_m", "m2", "0.001517"},
     {"piston[4].c_m", "N", "5.22"},
@@ -253,6 +253,9 @@ static const SpoolSignal sig_params[] = {
     {"pid[1].Kp_dis", "1", "5"},
     {"pid[1].Ki_dis", "1/s", "6"},
     {"pid[1].Kd_dis", "s", "0.125"},
+    {"pid[1].Kp_low", "1", "6"},
+    {"pid[1].Ki_low", "1/s", "5.5"},
+    {"pid[1].Kd_low", "s", "0.075"},
     {"pid[1].N_d", "1/s", "2"},
     {"pid[1].u_lo", "V", "0"},
     {"pid[1].u_hi", "V", "7"},
@@ -283,6 +286,9 @@ static const SpoolSignal sig_params[] = {
     {"pid[2].Kp_dis", "1", "5"},
     {"pid[2].Ki_dis", "1/s", "6"},
     {"pid[2].Kd_dis", "s", "0.125"},
+    {"pid[2].Kp_low", "1", "6"},
+    {"pid[2].Ki_low", "1/s", "5.5"},
+    {"pid[2].Kd_low", "s", "0.075"},
     {"pid[2].N_d", "1/s", "2"},
     {"pid[2].u_lo", "V", "0"},
     {"pid[2].u_hi", "V", "7"},
@@ -313,6 +319,9 @@ static const SpoolSignal sig_params[] = {
     {"pid[3].Kp_dis", "1", "5"},
     {"pid[3].Ki_dis", "1/s", "6"},
     {"pid[3].Kd_dis", "s", "0.125"},
+    {"pid[3].Kp_low", "1", "6"},
+    {"pid[3].Ki_low", "1/s", "5.5"},
+    {"pid[3].Kd_low", "s", "0.075"},
     {"pid[3].N_d", "1/s", "2"},
     {"pid[3].u_lo", "V", "0"},
     {"pid[3].u_hi", "V", "7"},
@@ -343,6 +352,9 @@ static const SpoolSignal sig_params[] = {
     {"pid[4].Kp_dis", "1", "5"},
     {"pid[4].Ki_dis", "1/s", "6"},
     {"pid[4].Kd_dis", "s", "0.125"},
+    {"pid[4].Kp_low", "1", "6"},
+    {"pid[4].Ki_low", "1/s", "5.5"},
+    {"pid[4].Kd_low", "s", "0.075"},
     {"pid[4].N_d", "1/s", "2"},
     {"pid[4].u_lo", "V", "0"},
     {"pid[4].u_hi", "V", "7"},
@@ -583,15 +595,19 @@ static const SpoolSignal sig_vars[] = {
     {"piston[4].T", "N*m", ""},
     {"pid[1].ref", "Pa", ""},
     {"pid[1].p", "Pa", ""},
+    {"pid[1].row", "1", ""},
     {"pid[1].u", "V", ""},
     {"pid[2].ref", "Pa", ""},
     {"pid[2].p", "Pa", ""},
+    {"pid[2].row", "1", ""},
     {"pid[2].u", "V", ""},
     {"pid[3].ref", "Pa", ""},
     {"pid[3].p", "Pa", ""},
+    {"pid[3].row", "1", ""},
     {"pid[3].u", "V", ""},
     {"pid[4].ref", "Pa", ""},
     {"pid[4].p", "Pa", ""},
+    {"pid[4].row", "1", ""},
     {"pid[4].u", "V", ""},
     {"p_line_out", "Pa", ""},
     {"p_chamber1", "Pa", ""},
@@ -642,6 +658,8 @@ static const double p_lo[] = {
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     4.9406564584124654e-324, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
@@ -758,6 +776,8 @@ static const double p_hi[] = {
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND,
     0
 };
@@ -783,18 +803,18 @@ static const SpoolSignal sig_outputs[] = {
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_conds[] = {
-    {"every 0.001 s", "", "models/lib/clutch.spool:158"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:169"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:174"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:158"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:169"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:174"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:158"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:169"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:174"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:158"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:169"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:174"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:190"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:207"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:212"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:190"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:207"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:212"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:190"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:207"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:212"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:190"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:207"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:212"},
     {"relation pump.out.p > relief.p_crack", "", ""},
     {"relation prv[1].L > 0", "", ""},
     {"relation prv[2].L > 0", "", ""},
@@ -1016,37 +1036,41 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
     wout[108] = w.piston_4_T;
     wout[109] = w.pid_1_ref;
     wout[110] = w.pid_1_p;
-    wout[111] = w.prv_1_u;
-    wout[112] = w.pid_2_ref;
-    wout[113] = w.pid_2_p;
-    wout[114] = w.prv_2_u;
-    wout[115] = w.pid_3_ref;
-    wout[116] = w.pid_3_p;
-    wout[117] = w.prv_3_u;
-    wout[118] = w.pid_4_ref;
-    wout[119] = w.pid_4_p;
-    wout[120] = w.prv_4_u;
-    wout[121] = w.p_line_out;
-    wout[122] = w.p_chamber1;
-    wout[123] = w.p_chamber2;
-    wout[124] = w.p_chamber3;
-    wout[125] = w.p_chamber4;
-    wout[126] = w.p_ref1;
-    wout[127] = w.p_ref2;
-    wout[128] = w.p_ref3;
-    wout[129] = w.p_ref4;
-    wout[130] = w.x_piston1;
-    wout[131] = w.x_piston2;
-    wout[132] = w.x_piston3;
-    wout[133] = w.x_piston4;
-    wout[134] = -w.prv_1_work_q;
-    wout[135] = -w.prv_2_work_q;
-    wout[136] = -w.prv_3_work_q;
-    wout[137] = -w.prv_4_work_q;
+    wout[111] = w.pid_1_row;
+    wout[112] = w.prv_1_u;
+    wout[113] = w.pid_2_ref;
+    wout[114] = w.pid_2_p;
+    wout[115] = w.pid_2_row;
+    wout[116] = w.prv_2_u;
+    wout[117] = w.pid_3_ref;
+    wout[118] = w.pid_3_p;
+    wout[119] = w.pid_3_row;
+    wout[120] = w.prv_3_u;
+    wout[121] = w.pid_4_ref;
+    wout[122] = w.pid_4_p;
+    wout[123] = w.pid_4_row;
+    wout[124] = w.prv_4_u;
+    wout[125] = w.p_line_out;
+    wout[126] = w.p_chamber1;
+    wout[127] = w.p_chamber2;
+    wout[128] = w.p_chamber3;
+    wout[129] = w.p_chamber4;
+    wout[130] = w.p_ref1;
+    wout[131] = w.p_ref2;
+    wout[132] = w.p_ref3;
+    wout[133] = w.p_ref4;
+    wout[134] = w.x_piston1;
+    wout[135] = w.x_piston2;
+    wout[136] = w.x_piston3;
+    wout[137] = w.x_piston4;
+    wout[138] = -w.prv_1_work_q;
+    wout[139] = -w.prv_2_work_q;
+    wout[140] = -w.prv_3_work_q;
+    wout[141] = -w.prv_4_work_q;
 }
 
 const SpoolModel FourRigs_model = {
-    "FourRigs", 21, 4, 17, 422, 98, 45, 138,
+    "FourRigs", 21, 4, 17, 434, 98, 45, 142,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,

@@ -74,8 +74,8 @@ const char *const AT4_state_names[] = {"eng.w", "turbine.w", "sun1.w", "ring1.w"
 const char *const AT4_state_units[] = {"1/s", "1/s", "1/s", "1/s", "Pa", "m", "m/s", "m", "m/s", "Pa", "m", "m/s", "m", "m/s", "Pa", "m", "m/s", "m", "m/s", "Pa", "m", "m/s", "m", "m/s", "Pa", "N*m", "N*m", "N*m", "N*m"};
 const char *const AT4_input_names[] = {"v_ref"};
 const char *const AT4_input_units[] = {"m/s"};
-const char *const AT4_param_names[] = {"p_line", "gear_fixed", "mu_s", "eng.J", "eng.c_f1", "eng.c_f0", "eng.w0", "eng.T_idle", "tc.a_p", "tc.b_p", "tc.c_p", "tc.a_t", "tc.b_t", "tc.c_t", "tc.a_c", "tc.b_c", "tc.c_c", "tc.sr_switch", "tc.sr_blend", "tc.w_min", "turbine.J", "sun1.J", "ring1.J", "sun2.J", "out.J", "p1.S", "p1.R", "p2.S", "p2.R", "fd.r", "veh.M", "veh.K_r", "veh.g", "veh.rho_a", "veh.C_f", "veh.A_f", "veh.r_r", "veh.theta", "veh.F_brake_max", "veh.v_eps", "veh.v0", "c1r.mu_0", "c1r.mu_1", "c1r.w_mu", "c1r.n", "c1r.R_mean", "c1r.T_lock", "c1r.t_check", "c1r.dir0", "c1r.cap_min", "c123.mu_0", "c123.mu_1", "c123.w_mu", "c123.n", "c123.R_mean", "c123.T_lock", "c123.t_check", "c123.dir0", "c123.cap_min", "c34.mu_0", "c34.mu_1", "c34.w_mu", "c34.n", "c34.R_mean", "c34.T_lock", "c34.t_check", "c34.dir0", "c34.cap_min", "c24.mu_0", "c24.mu_1", "c24.w_mu", "c24.n", "c24.R_mean", "c24.T_lock", "c24.t_check", "c24.dir0", "c24.cap_min", "line.p_line", "line.pump.b_g", "line.pump.r_a1", "line.pump.r_a2", "line.pump.e_g", "line.pump.N_p", "line.pump.c_r", "line.pump.e_c", "line.pump.mu", "line.pump.d_d", "line.pump.d_s", "line.pipe.V", "line.pipe.beta0", "line.pipe.R", "line.pipe.gamma", "line.pipe.pa", "line.relief.G", "a1r.n", "a1r.R_mean", "a1r.P0", "a1r.x_start", "a1r.prv.M", "a1r.prv.K", "a1r.prv.L0", "a1r.prv.A", "a1r.prv.Kf", "a1r.prv.imax", "a1r.prv.imin", "a1r.prv.umax", "a1r.prv.theta", "a1r.prv.Cd", "a1r.prv.rho", "a1r.prv.D", "a1r.prv.L_max", "a1r.prv.k_stop", "a1r.prv.v_stop", "a1r.prv.dp_lam", "a1r.head.rho", "a1r.head.A", "a1r.piston.M", "a1r.piston.A", "a1r.piston.K", "a1r.piston.x0", "a1r.piston.D", "a1r.piston.k_m", "a1r.piston.c_m", "a1r.piston.k_s", "a1r.piston.c_s", "a1r.piston.P_c", "a1r.piston.v_eps", "a1r.piston.v_s", "a1r.piston.V", "a1r.piston.beta0", "a1r.piston.R", "a1r.piston.gamma", "a1r.piston.pa", "a1r.piston.x_fill", "a1r.piston.k_pack", "a1r.piston.dx_ref", "a1r.piston.v_pack", "a1r.piston.k_seat", "a1r.piston.v_seat", "a1r.piston.mu", "a1r.pid.t_start", "a1r.pid.t_eng", "a1r.pid.t_high", "a1r.pid.t_rel", "a1r.pid.Ts", "a1r.pid.Kp_fill", "a1r.pid.Ki_fill", "a1r.pid.Kd_fill", "a1r.pid.Kp_eng", "a1r.pid.Ki_eng", "a1r.pid.Kd_eng", "a1r.pid.Kp_high", "a1r.pid.Ki_high", "a1r.pid.Kd_high", "a1r.pid.Kp_dis", "a1r.pid.Ki_dis", "a1r.pid.Kd_dis", "a1r.pid.N_d", "a1r.pid.u_lo", "a1r.pid.u_hi", "a1r.pid.ref_max", "a1r.pid.e_max", "a1r.pid.integ_max", "a1r.pid.K", "a1r.pid.L0", "a1r.pid.A", "a1r.pid.Kf", "a1r.pid.imax", "a1r.pid.imin", "a1r.pid.umax", "a123.n", "a123.R_mean", "a123.P0", "a123.x_start", "a123.prv.M", "a123.prv.K", "a123.prv.L0", "a123.prv.A", "a123.prv.Kf", "a123.prv.imax", "a123.prv.imin", "a123.prv.umax", "a123.prv.theta", "a123.prv.Cd", "a123.prv.rho", "a123.prv.D", "a123.prv.L_max", "a123.prv.k_stop", "a123.prv.v_stop", "a123.prv.dp_lam", "a123.head.rho", "a123.head.A", "a123.piston.M", "a123.piston.A", "a123.piston.K", "a123.piston.x0", "a123.piston.D", "a123.piston.k_m", "a123.piston.c_m", "a123.piston.k_s", "a123.piston.c_s", "a123.piston.P_c", "a123.piston.v_eps", "a123.piston.v_s", "a123.piston.V", "a123.piston.beta0", "a123.piston.R", "a123.piston.gamma", "a123.piston.pa", "a123.piston.x_fill", "a123.piston.k_pack", "a123.piston.dx_ref", "a123.piston.v_pack", "a123.piston.k_seat", "a123.piston.v_seat", "a123.piston.mu", "a123.pid.t_start", "a123.pid.t_eng", "a123.pid.t_high", "a123.pid.t_rel", "a123.pid.Ts", "a123.pid.Kp_fill", "a123.pid.Ki_fill", "a123.pid.Kd_fill", "a123.pid.Kp_eng", "a123.pid.Ki_eng", "a123.pid.Kd_eng", "a123.pid.Kp_high", "a123.pid.Ki_high", "a123.pid.Kd_high", "a123.pid.Kp_dis", "a123.pid.Ki_dis", "a123.pid.Kd_dis", "a123.pid.N_d", "a123.pid.u_lo", "a123.pid.u_hi", "a123.pid.ref_max", "a123.pid.e_max", "a123.pid.integ_max", "a123.pid.K", "a123.pid.L0", "a123.pid.A", "a123.pid.Kf", "a123.pid.imax", "a123.pid.imin", "a123.pid.umax", "a34.n", "a34.R_mean", "a34.P0", "a34.x_start", "a34.prv.M", "a34.prv.K", "a34.prv.L0", "a34.prv.A", "a34.prv.Kf", "a34.prv.imax", "a34.prv.imin", "a34.prv.umax", "a34.prv.theta", "a34.prv.Cd", "a34.prv.rho", "a34.prv.D", "a34.prv.L_max", "a34.prv.k_stop", "a34.prv.v_stop", "a34.prv.dp_lam", "a34.head.rho", "a34.head.A", "a34.piston.M", "a34.piston.A", "a34.piston.K", "a34.piston.x0", "a34.piston.D", "a34.piston.k_m", "a34.piston.c_m", "a34.piston.k_s", "a34.piston.c_s", "a34.piston.P_c", "a34.piston.v_eps", "a34.piston.v_s", "a34.piston.V", "a34.piston.beta0", "a34.piston.R", "a34.piston.gamma", "a34.piston.pa", "a34.piston.x_fill", "a34.piston.k_pack", "a34.piston.dx_ref", "a34.piston.v_pack", "a34.piston.k_seat", "a34.piston.v_seat", "a34.piston.mu", "a34.pid.t_start", "a34.pid.t_eng", "a34.pid.t_high", "a34.pid.t_rel", "a34.pid.Ts", "a34.pid.Kp_fill", "a34.pid.Ki_fill", "a34.pid.Kd_fill", "a34.pid.Kp_eng", "a34.pid.Ki_eng", "a34.pid.Kd_eng", "a34.pid.Kp_high", "a34.pid.Ki_high", "a34.pid.Kd_high", "a34.pid.Kp_dis", "a34.pid.Ki_dis", "a34.pid.Kd_dis", "a34.pid.N_d", "a34.pid.u_lo", "a34.pid.u_hi", "a34.pid.ref_max", "a34.pid.e_max", "a34.pid.integ_max", "a34.pid.K", "a34.pid.L0", "a34.pid.A", "a34.pid.Kf", "a34.pid.imax", "a34.pid.imin", "a34.pid.umax", "a24.n", "a24.R_mean", "a24.P0", "a24.x_start", "a24.prv.M", "a24.prv.K", "a24.prv.L0", "a24.prv.A", "a24.prv.Kf", "a24.prv.imax", "a24.prv.imin", "a24.prv.umax", "a24.prv.theta", "a24.prv.Cd", "a24.prv.rho", "a24.prv.D", "a24.prv.L_max", "a24.prv.k_stop", "a24.prv.v_stop", "a24.prv.dp_lam", "a24.head.rho", "a24.head.A", "a24.piston.M", "a24.piston.A", "a24.piston.K", "a24.piston.x0", "a24.piston.D", "a24.piston.k_m", "a24.piston.c_m", "a24.piston.k_s", "a24.piston.c_s", "a24.piston.P_c", "a24.piston.v_eps", "a24.piston.v_s", "a24.piston.V", "a24.piston.beta0", "a24.piston.R", "a24.piston.gamma", "a24.piston.pa", "a24.piston.x_fill", "a24.piston.k_pack", "a24.piston.dx_ref", "a24.piston.v_pack", "a24.piston.k_seat", "a24.piston.v_seat", "a24.piston.mu", "a24.pid.t_start", "a24.pid.t_eng", "a24.pid.t_high", "a24.pid.t_rel", "a24.pid.Ts", "a24.pid.Kp_fill", "a24.pid.Ki_fill", "a24.pid.Kd_fill", "a24.pid.Kp_eng", "a24.pid.Ki_eng", "a24.pid.Kd_eng", "a24.pid.Kp_high", "a24.pid.Ki_high", "a24.pid.Kd_high", "a24.pid.Kp_dis", "a24.pid.Ki_dis", "a24.pid.Kd_dis", "a24.pid.N_d", "a24.pid.u_lo", "a24.pid.u_hi", "a24.pid.ref_max", "a24.pid.e_max", "a24.pid.integ_max", "a24.pid.K", "a24.pid.L0", "a24.pid.A", "a24.pid.Kf", "a24.pid.imax", "a24.pid.imin", "a24.pid.umax", "ctl.S1", "ctl.R1", "ctl.S2", "ctl.R2", "ctl.nr1", "ctl.nr2", "ctl.nr3", "ctl.nr4", "ctl.A", "ctl.mu", "ctl.p_release", "ctl.p_touch", "ctl.p_fill", "ctl.t_fill", "ctl.t_torque", "ctl.t_inertia", "ctl.t_inertia_max", "ctl.t_apply", "ctl.c_hold", "ctl.c_flare", "ctl.J_in", "ctl.sync_tol", "ctl.w_sync_min", "drv.Kp", "drv.Ki", "sch.n_gears", "sch.t_hold"};
-const char *const AT4_param_units[] = {"Pa", "1", "1", "kg*m2", "N*m*s", "N*m", "1/s", "N*m", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "1", "1", "1/s", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "1", "1", "1", "1", "1", "kg", "1", "m/s^2", "kg/m3", "1", "m2", "m", "1", "N", "m/s", "m/s", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "Pa", "m", "m", "m", "m", "1/s", "m", "m", "Pa*s", "m", "m", "m3", "Pa", "1", "1", "Pa", "m3/(s*Pa)", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "1", "1", "m", "m", "m", "m", "m2", "1", "Pa", "Pa", "Pa", "s", "s", "s", "s", "s", "1", "1", "kg*m2", "1", "1/s", "s/m", "1/m", "1", "s"};
+const char *const AT4_param_names[] = {"p_line", "gear_fixed", "mu_s", "eng.J", "eng.c_f1", "eng.c_f0", "eng.w0", "eng.T_idle", "tc.a_p", "tc.b_p", "tc.c_p", "tc.a_t", "tc.b_t", "tc.c_t", "tc.a_c", "tc.b_c", "tc.c_c", "tc.sr_switch", "tc.sr_blend", "tc.w_min", "turbine.J", "sun1.J", "ring1.J", "sun2.J", "out.J", "p1.S", "p1.R", "p2.S", "p2.R", "fd.r", "veh.M", "veh.K_r", "veh.g", "veh.rho_a", "veh.C_f", "veh.A_f", "veh.r_r", "veh.theta", "veh.F_brake_max", "veh.v_eps", "veh.v0", "c1r.mu_0", "c1r.mu_1", "c1r.w_mu", "c1r.n", "c1r.R_mean", "c1r.T_lock", "c1r.t_check", "c1r.dir0", "c1r.cap_min", "c123.mu_0", "c123.mu_1", "c123.w_mu", "c123.n", "c123.R_mean", "c123.T_lock", "c123.t_check", "c123.dir0", "c123.cap_min", "c34.mu_0", "c34.mu_1", "c34.w_mu", "c34.n", "c34.R_mean", "c34.T_lock", "c34.t_check", "c34.dir0", "c34.cap_min", "c24.mu_0", "c24.mu_1", "c24.w_mu", "c24.n", "c24.R_mean", "c24.T_lock", "c24.t_check", "c24.dir0", "c24.cap_min", "line.p_line", "line.pump.b_g", "line.pump.r_a1", "line.pump.r_a2", "line.pump.e_g", "line.pump.N_p", "line.pump.c_r", "line.pump.e_c", "line.pump.mu", "line.pump.d_d", "line.pump.d_s", "line.pipe.V", "line.pipe.beta0", "line.pipe.R", "line.pipe.gamma", "line.pipe.pa", "line.relief.G", "a1r.n", "a1r.R_mean", "a1r.P0", "a1r.x_start", "a1r.prv.M", "a1r.prv.K", "a1r.prv.L0", "a1r.prv.A", "a1r.prv.Kf", "a1r.prv.imax", "a1r.prv.imin", "a1r.prv.umax", "a1r.prv.theta", "a1r.prv.Cd", "a1r.prv.rho", "a1r.prv.D", "a1r.prv.L_max", "a1r.prv.k_stop", "a1r.prv.v_stop", "a1r.prv.dp_lam", "a1r.head.rho", "a1r.head.A", "a1r.piston.M", "a1r.piston.A", "a1r.piston.K", "a1r.piston.x0", "a1r.piston.D", "a1r.piston.k_m", "a1r.piston.c_m", "a1r.piston.k_s", "a1r.piston.c_s", "a1r.piston.P_c", "a1r.piston.v_eps", "a1r.piston.v_s", "a1r.piston.V", "a1r.piston.beta0", "a1r.piston.R", "a1r.piston.gamma", "a1r.piston.pa", "a1r.piston.x_fill", "a1r.piston.k_pack", "a1r.piston.dx_ref", "a1r.piston.v_pack", "a1r.piston.k_seat", "a1r.piston.v_seat", "a1r.piston.mu", "a1r.pid.t_start", "a1r.pid.t_eng", "a1r.pid.t_high", "a1r.pid.t_rel", "a1r.pid.Ts", "a1r.pid.Kp_fill", "a1r.pid.Ki_fill", "a1r.pid.Kd_fill", "a1r.pid.Kp_eng", "a1r.pid.Ki_eng", "a1r.pid.Kd_eng", "a1r.pid.Kp_high", "a1r.pid.Ki_high", "a1r.pid.Kd_high", "a1r.pid.Kp_dis", "a1r.pid.Ki_dis", "a1r.pid.Kd_dis", "a1r.pid.Kp_low", "a1r.pid.Ki_low", "a1r.pid.Kd_low", "a1r.pid.N_d", "a1r.pid.u_lo", "a1r.pid.u_hi", "a1r.pid.ref_max", "a1r.pid.e_max", "a1r.pid.integ_max", "a1r.pid.K", "a1r.pid.L0", "a1r.pid.A", "a1r.pid.Kf", "a1r.pid.imax", "a1r.pid.imin", "a1r.pid.umax", "a123.n", "a123.R_mean", "a123.P0", "a123.x_start", "a123.prv.M", "a123.prv.K", "a123.prv.L0", "a123.prv.A", "a123.prv.Kf", "a123.prv.imax", "a123.prv.imin", "a123.prv.umax", "a123.prv.theta", "a123.prv.Cd", "a123.prv.rho", "a123.prv.D", "a123.prv.L_max", "a123.prv.k_stop", "a123.prv.v_stop", "a123.prv.dp_lam", "a123.head.rho", "a123.head.A", "a123.piston.M", "a123.piston.A", "a123.piston.K", "a123.piston.x0", "a123.piston.D", "a123.piston.k_m", "a123.piston.c_m", "a123.piston.k_s", "a123.piston.c_s", "a123.piston.P_c", "a123.piston.v_eps", "a123.piston.v_s", "a123.piston.V", "a123.piston.beta0", "a123.piston.R", "a123.piston.gamma", "a123.piston.pa", "a123.piston.x_fill", "a123.piston.k_pack", "a123.piston.dx_ref", "a123.piston.v_pack", "a123.piston.k_seat", "a123.piston.v_seat", "a123.piston.mu", "a123.pid.t_start", "a123.pid.t_eng", "a123.pid.t_high", "a123.pid.t_rel", "a123.pid.Ts", "a123.pid.Kp_fill", "a123.pid.Ki_fill", "a123.pid.Kd_fill", "a123.pid.Kp_eng", "a123.pid.Ki_eng", "a123.pid.Kd_eng", "a123.pid.Kp_high", "a123.pid.Ki_high", "a123.pid.Kd_high", "a123.pid.Kp_dis", "a123.pid.Ki_dis", "a123.pid.Kd_dis", "a123.pid.Kp_low", "a123.pid.Ki_low", "a123.pid.Kd_low", "a123.pid.N_d", "a123.pid.u_lo", "a123.pid.u_hi", "a123.pid.ref_max", "a123.pid.e_max", "a123.pid.integ_max", "a123.pid.K", "a123.pid.L0", "a123.pid.A", "a123.pid.Kf", "a123.pid.imax", "a123.pid.imin", "a123.pid.umax", "a34.n", "a34.R_mean", "a34.P0", "a34.x_start", "a34.prv.M", "a34.prv.K", "a34.prv.L0", "a34.prv.A", "a34.prv.Kf", "a34.prv.imax", "a34.prv.imin", "a34.prv.umax", "a34.prv.theta", "a34.prv.Cd", "a34.prv.rho", "a34.prv.D", "a34.prv.L_max", "a34.prv.k_stop", "a34.prv.v_stop", "a34.prv.dp_lam", "a34.head.rho", "a34.head.A", "a34.piston.M", "a34.piston.A", "a34.piston.K", "a34.piston.x0", "a34.piston.D", "a34.piston.k_m", "a34.piston.c_m", "a34.piston.k_s", "a34.piston.c_s", "a34.piston.P_c", "a34.piston.v_eps", "a34.piston.v_s", "a34.piston.V", "a34.piston.beta0", "a34.piston.R", "a34.piston.gamma", "a34.piston.pa", "a34.piston.x_fill", "a34.piston.k_pack", "a34.piston.dx_ref", "a34.piston.v_pack", "a34.piston.k_seat", "a34.piston.v_seat", "a34.piston.mu", "a34.pid.t_start", "a34.pid.t_eng", "a34.pid.t_high", "a34.pid.t_rel", "a34.pid.Ts", "a34.pid.Kp_fill", "a34.pid.Ki_fill", "a34.pid.Kd_fill", "a34.pid.Kp_eng", "a34.pid.Ki_eng", "a34.pid.Kd_eng", "a34.pid.Kp_high", "a34.pid.Ki_high", "a34.pid.Kd_high", "a34.pid.Kp_dis", "a34.pid.Ki_dis", "a34.pid.Kd_dis", "a34.pid.Kp_low", "a34.pid.Ki_low", "a34.pid.Kd_low", "a34.pid.N_d", "a34.pid.u_lo", "a34.pid.u_hi", "a34.pid.ref_max", "a34.pid.e_max", "a34.pid.integ_max", "a34.pid.K", "a34.pid.L0", "a34.pid.A", "a34.pid.Kf", "a34.pid.imax", "a34.pid.imin", "a34.pid.umax", "a24.n", "a24.R_mean", "a24.P0", "a24.x_start", "a24.prv.M", "a24.prv.K", "a24.prv.L0", "a24.prv.A", "a24.prv.Kf", "a24.prv.imax", "a24.prv.imin", "a24.prv.umax", "a24.prv.theta", "a24.prv.Cd", "a24.prv.rho", "a24.prv.D", "a24.prv.L_max", "a24.prv.k_stop", "a24.prv.v_stop", "a24.prv.dp_lam", "a24.head.rho", "a24.head.A", "a24.piston.M", "a24.piston.A", "a24.piston.K", "a24.piston.x0", "a24.piston.D", "a24.piston.k_m", "a24.piston.c_m", "a24.piston.k_s", "a24.piston.c_s", "a24.piston.P_c", "a24.piston.v_eps", "a24.piston.v_s", "a24.piston.V", "a24.piston.beta0", "a24.piston.R", "a24.piston.gamma", "a24.piston.pa", "a24.piston.x_fill", "a24.piston.k_pack", "a24.piston.dx_ref", "a24.piston.v_pack", "a24.piston.k_seat", "a24.piston.v_seat", "a24.piston.mu", "a24.pid.t_start", "a24.pid.t_eng", "a24.pid.t_high", "a24.pid.t_rel", "a24.pid.Ts", "a24.pid.Kp_fill", "a24.pid.Ki_fill", "a24.pid.Kd_fill", "a24.pid.Kp_eng", "a24.pid.Ki_eng", "a24.pid.Kd_eng", "a24.pid.Kp_high", "a24.pid.Ki_high", "a24.pid.Kd_high", "a24.pid.Kp_dis", "a24.pid.Ki_dis", "a24.pid.Kd_dis", "a24.pid.Kp_low", "a24.pid.Ki_low", "a24.pid.Kd_low", "a24.pid.N_d", "a24.pid.u_lo", "a24.pid.u_hi", "a24.pid.ref_max", "a24.pid.e_max", "a24.pid.integ_max", "a24.pid.K", "a24.pid.L0", "a24.pid.A", "a24.pid.Kf", "a24.pid.imax", "a24.pid.imin", "a24.pid.umax", "ctl.S1", "ctl.R1", "ctl.S2", "ctl.R2", "ctl.nr1", "ctl.nr2", "ctl.nr3", "ctl.nr4", "ctl.A", "ctl.mu", "ctl.p_release", "ctl.p_touch", "ctl.p_fill", "ctl.t_fill", "ctl.t_torque", "ctl.t_inertia", "ctl.t_inertia_max", "ctl.t_apply", "ctl.c_hold", "ctl.c_flare", "ctl.J_in", "ctl.sync_tol", "ctl.w_sync_min", "drv.Kp", "drv.Ki", "sch.n_gears", "sch.t_hold"};
+const char *const AT4_param_units[] = {"Pa", "1", "1", "kg*m2", "N*m*s", "N*m", "1/s", "N*m", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "1", "1", "1/s", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "1", "1", "1", "1", "1", "kg", "1", "m/s^2", "kg/m3", "1", "m2", "m", "1", "N", "m/s", "m/s", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "Pa", "m", "m", "m", "m", "1/s", "m", "m", "Pa*s", "m", "m", "m3", "Pa", "1", "1", "Pa", "m3/(s*Pa)", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "1", "1", "m", "m", "m", "m", "m2", "1", "Pa", "Pa", "Pa", "s", "s", "s", "s", "s", "1", "1", "kg*m2", "1", "1/s", "s/m", "1/m", "1", "s"};
 const char *const AT4_output_names[] = {"v_vehicle", "v_ref_out", "gear", "w_engine", "w_turbine", "w_output", "p_C1R", "p_C123", "p_C34", "p_C24", "T_in", "T_C1R", "T_C123", "T_C34", "T_C24", "lk_C1R", "lk_C123", "lk_C34", "lk_C24", "throttle", "gear_engaged", "shift_phase", "p_ref_C1R", "p_ref_C123", "p_ref_C34", "p_ref_C24", "p_line_out", "W_engine", "W_clutch", "W_converter", "W_road", "E_kin"};
 const char *const AT4_output_units[] = {"m/s", "m/s", "1", "1/s", "1/s", "1/s", "Pa", "Pa", "Pa", "Pa", "N*m", "N*m", "N*m", "N*m", "N*m", "", "", "", "", "1", "1", "1", "Pa", "Pa", "Pa", "Pa", "Pa", "N*m", "N*m", "N*m", "N*m", "N*m"};
 
@@ -159,7 +159,7 @@ void AT4_params_default(AT4_params *p)
     p->c24_t_check = 1e-06;  /* models/lib/clutch_wet.spool:30 */
     p->c24_dir0 = 1.0;  /* models/lib/clutch_wet.spool:31 */
     p->c24_cap_min = 0.1;  /* models/lib/clutch_wet.spool:32 */
-    p->line_p_line = 900000.0;  /* models/lib/clutch_actuator.spool:83 */
+    p->line_p_line = 900000.0;  /* models/lib/clutch_actuator.spool:84 */
     p->line_pump_b_g = 0.010013;  /* models/lib/hydraulics.spool:71 */
     p->line_pump_r_a1 = 0.035131;  /* models/lib/hydraulics.spool:72 */
     p->line_pump_r_a2 = 0.034245;  /* models/lib/hydraulics.spool:73 */
@@ -176,10 +176,10 @@ void AT4_params_default(AT4_params *p)
     p->line_pipe_gamma = 1.4;  /* models/lib/hydraulics.spool:44 */
     p->line_pipe_pa = 101325.0;  /* models/lib/hydraulics.spool:45 */
     p->line_relief_G = 4.166666666666667e-09;  /* models/lib/hydraulics.spool:107 */
-    p->a1r_n = 14.0;  /* models/lib/clutch_actuator.spool:42 */
-    p->a1r_R_mean = 0.0648;  /* models/lib/clutch_actuator.spool:43 */
-    p->a1r_P0 = 700000.0;  /* models/lib/clutch_actuator.spool:44 */
-    p->a1r_x_start = 0.0007676;  /* models/lib/clutch_actuator.spool:45 */
+    p->a1r_n = 14.0;  /* models/lib/clutch_actuator.spool:41 */
+    p->a1r_R_mean = 0.0648;  /* models/lib/clutch_actuator.spool:42 */
+    p->a1r_P0 = 700000.0;  /* models/lib/clutch_actuator.spool:43 */
+    p->a1r_x_start = 0.0007643;  /* models/lib/clutch_actuator.spool:44 */
     p->a1r_prv_M = 0.002;  /* models/lib/hydraulics.spool:130 */
     p->a1r_prv_K = 1087.6;  /* models/lib/hydraulics.spool:131 */
     p->a1r_prv_L0 = 0.0067;  /* models/lib/hydraulics.spool:132 */
@@ -201,61 +201,64 @@ void AT4_params_default(AT4_params *p)
     p->a1r_piston_M = 0.4;  /* models/lib/clutch.spool:21 */
     p->a1r_piston_A = 0.00628;  /* models/lib/clutch.spool:22 */
     p->a1r_piston_K = 242640.0;  /* models/lib/clutch.spool:23 */
-    p->a1r_piston_x0 = 0.0015928;  /* models/lib/clutch.spool:24 */
-    p->a1r_piston_D = 135.4;  /* models/lib/clutch.spool:25 */
-    p->a1r_piston_k_m = 0.001517;  /* models/lib/clutch.spool:26 */
-    p->a1r_piston_c_m = 5.22;  /* models/lib/clutch.spool:27 */
-    p->a1r_piston_k_s = 0.00153;  /* models/lib/clutch.spool:28 */
-    p->a1r_piston_c_s = 5.26;  /* models/lib/clutch.spool:29 */
-    p->a1r_piston_P_c = 0.0;  /* models/lib/clutch.spool:30 */
-    p->a1r_piston_v_eps = 0.001;  /* models/lib/clutch.spool:31 */
-    p->a1r_piston_v_s = 0.005;  /* models/lib/clutch.spool:32 */
-    p->a1r_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:33 */
-    p->a1r_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:34 */
-    p->a1r_piston_R = 0.06;  /* models/lib/clutch.spool:35 */
-    p->a1r_piston_gamma = 1.4;  /* models/lib/clutch.spool:36 */
-    p->a1r_piston_pa = 101325.0;  /* models/lib/clutch.spool:37 */
-    p->a1r_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:38 */
-    p->a1r_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:39 */
-    p->a1r_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:40 */
-    p->a1r_piston_v_pack = 0.01;  /* models/lib/clutch.spool:41 */
-    p->a1r_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:42 */
-    p->a1r_piston_v_seat = 0.01;  /* models/lib/clutch.spool:43 */
-    p->a1r_piston_mu = 0.12;  /* models/lib/clutch.spool:44 */
-    p->a1r_pid_t_start = 0.0;  /* models/lib/clutch.spool:102 */
-    p->a1r_pid_t_eng = 0.5;  /* models/lib/clutch.spool:103 */
-    p->a1r_pid_t_high = 0.9;  /* models/lib/clutch.spool:104 */
-    p->a1r_pid_t_rel = 1.2;  /* models/lib/clutch.spool:105 */
-    p->a1r_pid_Ts = 0.001;  /* models/lib/clutch.spool:106 */
-    p->a1r_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:107 */
-    p->a1r_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:108 */
-    p->a1r_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:109 */
-    p->a1r_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:110 */
-    p->a1r_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:111 */
-    p->a1r_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:112 */
-    p->a1r_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:113 */
-    p->a1r_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:114 */
-    p->a1r_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:115 */
-    p->a1r_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:116 */
-    p->a1r_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:117 */
-    p->a1r_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:118 */
-    p->a1r_pid_N_d = 2.0;  /* models/lib/clutch.spool:123 */
-    p->a1r_pid_u_lo = 0.0;  /* models/lib/clutch.spool:124 */
-    p->a1r_pid_u_hi = 7.0;  /* models/lib/clutch.spool:125 */
-    p->a1r_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:133 */
-    p->a1r_pid_e_max = 10000.0;  /* models/lib/clutch.spool:134 */
-    p->a1r_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:135 */
-    p->a1r_pid_K = 1087.6;  /* models/lib/clutch.spool:137 */
-    p->a1r_pid_L0 = 0.0067;  /* models/lib/clutch.spool:138 */
-    p->a1r_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:139 */
-    p->a1r_pid_Kf = 22.7;  /* models/lib/clutch.spool:140 */
-    p->a1r_pid_imax = 1.28;  /* models/lib/clutch.spool:141 */
-    p->a1r_pid_imin = 0.25;  /* models/lib/clutch.spool:142 */
-    p->a1r_pid_umax = 10.0;  /* models/lib/clutch.spool:143 */
-    p->a123_n = 14.0;  /* models/lib/clutch_actuator.spool:42 */
-    p->a123_R_mean = 0.0466;  /* models/lib/clutch_actuator.spool:43 */
-    p->a123_P0 = 700000.0;  /* models/lib/clutch_actuator.spool:44 */
-    p->a123_x_start = 0.0007676;  /* models/lib/clutch_actuator.spool:45 */
+    p->a1r_piston_x0 = 0.003267;  /* models/lib/clutch.spool:31 */
+    p->a1r_piston_D = 135.4;  /* models/lib/clutch.spool:32 */
+    p->a1r_piston_k_m = 0.001517;  /* models/lib/clutch.spool:33 */
+    p->a1r_piston_c_m = 5.22;  /* models/lib/clutch.spool:34 */
+    p->a1r_piston_k_s = 0.00153;  /* models/lib/clutch.spool:35 */
+    p->a1r_piston_c_s = 5.26;  /* models/lib/clutch.spool:36 */
+    p->a1r_piston_P_c = 0.0;  /* models/lib/clutch.spool:37 */
+    p->a1r_piston_v_eps = 0.001;  /* models/lib/clutch.spool:38 */
+    p->a1r_piston_v_s = 0.005;  /* models/lib/clutch.spool:39 */
+    p->a1r_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:51 */
+    p->a1r_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:52 */
+    p->a1r_piston_R = 0.06;  /* models/lib/clutch.spool:53 */
+    p->a1r_piston_gamma = 1.4;  /* models/lib/clutch.spool:54 */
+    p->a1r_piston_pa = 101325.0;  /* models/lib/clutch.spool:55 */
+    p->a1r_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:56 */
+    p->a1r_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:57 */
+    p->a1r_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:58 */
+    p->a1r_piston_v_pack = 0.01;  /* models/lib/clutch.spool:59 */
+    p->a1r_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:60 */
+    p->a1r_piston_v_seat = 0.01;  /* models/lib/clutch.spool:61 */
+    p->a1r_piston_mu = 0.12;  /* models/lib/clutch.spool:62 */
+    p->a1r_pid_t_start = 0.0;  /* models/lib/clutch.spool:126 */
+    p->a1r_pid_t_eng = 0.5;  /* models/lib/clutch.spool:127 */
+    p->a1r_pid_t_high = 0.9;  /* models/lib/clutch.spool:128 */
+    p->a1r_pid_t_rel = 1.2;  /* models/lib/clutch.spool:129 */
+    p->a1r_pid_Ts = 0.001;  /* models/lib/clutch.spool:130 */
+    p->a1r_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:131 */
+    p->a1r_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:132 */
+    p->a1r_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:133 */
+    p->a1r_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:134 */
+    p->a1r_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:135 */
+    p->a1r_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:136 */
+    p->a1r_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:137 */
+    p->a1r_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:138 */
+    p->a1r_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:139 */
+    p->a1r_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:140 */
+    p->a1r_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:141 */
+    p->a1r_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:142 */
+    p->a1r_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:147 */
+    p->a1r_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:148 */
+    p->a1r_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:149 */
+    p->a1r_pid_N_d = 2.0;  /* models/lib/clutch.spool:154 */
+    p->a1r_pid_u_lo = 0.0;  /* models/lib/clutch.spool:155 */
+    p->a1r_pid_u_hi = 7.0;  /* models/lib/clutch.spool:156 */
+    p->a1r_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:164 */
+    p->a1r_pid_e_max = 10000.0;  /* models/lib/clutch.spool:165 */
+    p->a1r_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:166 */
+    p->a1r_pid_K = 1087.6;  /* models/lib/clutch.spool:168 */
+    p->a1r_pid_L0 = 0.0067;  /* models/lib/clutch.spool:169 */
+    p->a1r_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:170 */
+    p->a1r_pid_Kf = 22.7;  /* models/lib/clutch.spool:171 */
+    p->a1r_pid_imax = 1.28;  /* models/lib/clutch.spool:172 */
+    p->a1r_pid_imin = 0.25;  /* models/lib/clutch.spool:173 */
+    p->a1r_pid_umax = 10.0;  /* models/lib/clutch.spool:174 */
+    p->a123_n = 14.0;  /* models/lib/clutch_actuator.spool:41 */
+    p->a123_R_mean = 0.0466;  /* models/lib/clutch_actuator.spool:42 */
+    p->a123_P0 = 700000.0;  /* models/lib/clutch_actuator.spool:43 */
+    p->a123_x_start = 0.0007643;  /* models/lib/clutch_actuator.spool:44 */
     p->a123_prv_M = 0.002;  /* models/lib/hydraulics.spool:130 */
     p->a123_prv_K = 1087.6;  /* models/lib/hydraulics.spool:131 */
     p->a123_prv_L0 = 0.0067;  /* models/lib/hydraulics.spool:132 */
@@ -277,61 +280,64 @@ void AT4_params_default(AT4_params *p)
     p->a123_piston_M = 0.4;  /* models/lib/clutch.spool:21 */
     p->a123_piston_A = 0.00628;  /* models/lib/clutch.spool:22 */
     p->a123_piston_K = 242640.0;  /* models/lib/clutch.spool:23 */
-    p->a123_piston_x0 = 0.0015928;  /* models/lib/clutch.spool:24 */
-    p->a123_piston_D = 135.4;  /* models/lib/clutch.spool:25 */
-    p->a123_piston_k_m = 0.001517;  /* models/lib/clutch.spool:26 */
-    p->a123_piston_c_m = 5.22;  /* models/lib/clutch.spool:27 */
-    p->a123_piston_k_s = 0.00153;  /* models/lib/clutch.spool:28 */
-    p->a123_piston_c_s = 5.26;  /* models/lib/clutch.spool:29 */
-    p->a123_piston_P_c = 0.0;  /* models/lib/clutch.spool:30 */
-    p->a123_piston_v_eps = 0.001;  /* models/lib/clutch.spool:31 */
-    p->a123_piston_v_s = 0.005;  /* models/lib/clutch.spool:32 */
-    p->a123_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:33 */
-    p->a123_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:34 */
-    p->a123_piston_R = 0.06;  /* models/lib/clutch.spool:35 */
-    p->a123_piston_gamma = 1.4;  /* models/lib/clutch.spool:36 */
-    p->a123_piston_pa = 101325.0;  /* models/lib/clutch.spool:37 */
-    p->a123_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:38 */
-    p->a123_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:39 */
-    p->a123_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:40 */
-    p->a123_piston_v_pack = 0.01;  /* models/lib/clutch.spool:41 */
-    p->a123_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:42 */
-    p->a123_piston_v_seat = 0.01;  /* models/lib/clutch.spool:43 */
-    p->a123_piston_mu = 0.12;  /* models/lib/clutch.spool:44 */
-    p->a123_pid_t_start = 0.0;  /* models/lib/clutch.spool:102 */
-    p->a123_pid_t_eng = 0.5;  /* models/lib/clutch.spool:103 */
-    p->a123_pid_t_high = 0.9;  /* models/lib/clutch.spool:104 */
-    p->a123_pid_t_rel = 1.2;  /* models/lib/clutch.spool:105 */
-    p->a123_pid_Ts = 0.001;  /* models/lib/clutch.spool:106 */
-    p->a123_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:107 */
-    p->a123_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:108 */
-    p->a123_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:109 */
-    p->a123_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:110 */
-    p->a123_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:111 */
-    p->a123_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:112 */
-    p->a123_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:113 */
-    p->a123_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:114 */
-    p->a123_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:115 */
-    p->a123_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:116 */
-    p->a123_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:117 */
-    p->a123_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:118 */
-    p->a123_pid_N_d = 2.0;  /* models/lib/clutch.spool:123 */
-    p->a123_pid_u_lo = 0.0;  /* models/lib/clutch.spool:124 */
-    p->a123_pid_u_hi = 7.0;  /* models/lib/clutch.spool:125 */
-    p->a123_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:133 */
-    p->a123_pid_e_max = 10000.0;  /* models/lib/clutch.spool:134 */
-    p->a123_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:135 */
-    p->a123_pid_K = 1087.6;  /* models/lib/clutch.spool:137 */
-    p->a123_pid_L0 = 0.0067;  /* models/lib/clutch.spool:138 */
-    p->a123_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:139 */
-    p->a123_pid_Kf = 22.7;  /* models/lib/clutch.spool:140 */
-    p->a123_pid_imax = 1.28;  /* models/lib/clutch.spool:141 */
-    p->a123_pid_imin = 0.25;  /* models/lib/clutch.spool:142 */
-    p->a123_pid_umax = 10.0;  /* models/lib/clutch.spool:143 */
-    p->a34_n = 10.0;  /* models/lib/clutch_actuator.spool:42 */
-    p->a34_R_mean = 0.0652;  /* models/lib/clutch_actuator.spool:43 */
-    p->a34_P0 = 30000.0;  /* models/lib/clutch_actuator.spool:44 */
-    p->a34_x_start = 0.0;  /* models/lib/clutch_actuator.spool:45 */
+    p->a123_piston_x0 = 0.003267;  /* models/lib/clutch.spool:31 */
+    p->a123_piston_D = 135.4;  /* models/lib/clutch.spool:32 */
+    p->a123_piston_k_m = 0.001517;  /* models/lib/clutch.spool:33 */
+    p->a123_piston_c_m = 5.22;  /* models/lib/clutch.spool:34 */
+    p->a123_piston_k_s = 0.00153;  /* models/lib/clutch.spool:35 */
+    p->a123_piston_c_s = 5.26;  /* models/lib/clutch.spool:36 */
+    p->a123_piston_P_c = 0.0;  /* models/lib/clutch.spool:37 */
+    p->a123_piston_v_eps = 0.001;  /* models/lib/clutch.spool:38 */
+    p->a123_piston_v_s = 0.005;  /* models/lib/clutch.spool:39 */
+    p->a123_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:51 */
+    p->a123_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:52 */
+    p->a123_piston_R = 0.06;  /* models/lib/clutch.spool:53 */
+    p->a123_piston_gamma = 1.4;  /* models/lib/clutch.spool:54 */
+    p->a123_piston_pa = 101325.0;  /* models/lib/clutch.spool:55 */
+    p->a123_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:56 */
+    p->a123_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:57 */
+    p->a123_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:58 */
+    p->a123_piston_v_pack = 0.01;  /* models/lib/clutch.spool:59 */
+    p->a123_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:60 */
+    p->a123_piston_v_seat = 0.01;  /* models/lib/clutch.spool:61 */
+    p->a123_piston_mu = 0.12;  /* models/lib/clutch.spool:62 */
+    p->a123_pid_t_start = 0.0;  /* models/lib/clutch.spool:126 */
+    p->a123_pid_t_eng = 0.5;  /* models/lib/clutch.spool:127 */
+    p->a123_pid_t_high = 0.9;  /* models/lib/clutch.spool:128 */
+    p->a123_pid_t_rel = 1.2;  /* models/lib/clutch.spool:129 */
+    p->a123_pid_Ts = 0.001;  /* models/lib/clutch.spool:130 */
+    p->a123_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:131 */
+    p->a123_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:132 */
+    p->a123_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:133 */
+    p->a123_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:134 */
+    p->a123_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:135 */
+    p->a123_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:136 */
+    p->a123_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:137 */
+    p->a123_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:138 */
+    p->a123_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:139 */
+    p->a123_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:140 */
+    p->a123_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:141 */
+    p->a123_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:142 */
+    p->a123_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:147 */
+    p->a123_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:148 */
+    p->a123_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:149 */
+    p->a123_pid_N_d = 2.0;  /* models/lib/clutch.spool:154 */
+    p->a123_pid_u_lo = 0.0;  /* models/lib/clutch.spool:155 */
+    p->a123_pid_u_hi = 7.0;  /* models/lib/clutch.spool:156 */
+    p->a123_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:164 */
+    p->a123_pid_e_max = 10000.0;  /* models/lib/clutch.spool:165 */
+    p->a123_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:166 */
+    p->a123_pid_K = 1087.6;  /* models/lib/clutch.spool:168 */
+    p->a123_pid_L0 = 0.0067;  /* models/lib/clutch.spool:169 */
+    p->a123_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:170 */
+    p->a123_pid_Kf = 22.7;  /* models/lib/clutch.spool:171 */
+    p->a123_pid_imax = 1.28;  /* models/lib/clutch.spool:172 */
+    p->a123_pid_imin = 0.25;  /* models/lib/clutch.spool:173 */
+    p->a123_pid_umax = 10.0;  /* models/lib/clutch.spool:174 */
+    p->a34_n = 10.0;  /* models/lib/clutch_actuator.spool:41 */
+    p->a34_R_mean = 0.0652;  /* models/lib/clutch_actuator.spool:42 */
+    p->a34_P0 = 30000.0;  /* models/lib/clutch_actuator.spool:43 */
+    p->a34_x_start = 0.0;  /* models/lib/clutch_actuator.spool:44 */
     p->a34_prv_M = 0.002;  /* models/lib/hydraulics.spool:130 */
     p->a34_prv_K = 1087.6;  /* models/lib/hydraulics.spool:131 */
     p->a34_prv_L0 = 0.0067;  /* models/lib/hydraulics.spool:132 */
@@ -353,61 +359,64 @@ void AT4_params_default(AT4_params *p)
     p->a34_piston_M = 0.4;  /* models/lib/clutch.spool:21 */
     p->a34_piston_A = 0.00628;  /* models/lib/clutch.spool:22 */
     p->a34_piston_K = 242640.0;  /* models/lib/clutch.spool:23 */
-    p->a34_piston_x0 = 0.0015928;  /* models/lib/clutch.spool:24 */
-    p->a34_piston_D = 135.4;  /* models/lib/clutch.spool:25 */
-    p->a34_piston_k_m = 0.001517;  /* models/lib/clutch.spool:26 */
-    p->a34_piston_c_m = 5.22;  /* models/lib/clutch.spool:27 */
-    p->a34_piston_k_s = 0.00153;  /* models/lib/clutch.spool:28 */
-    p->a34_piston_c_s = 5.26;  /* models/lib/clutch.spool:29 */
-    p->a34_piston_P_c = 0.0;  /* models/lib/clutch.spool:30 */
-    p->a34_piston_v_eps = 0.001;  /* models/lib/clutch.spool:31 */
-    p->a34_piston_v_s = 0.005;  /* models/lib/clutch.spool:32 */
-    p->a34_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:33 */
-    p->a34_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:34 */
-    p->a34_piston_R = 0.06;  /* models/lib/clutch.spool:35 */
-    p->a34_piston_gamma = 1.4;  /* models/lib/clutch.spool:36 */
-    p->a34_piston_pa = 101325.0;  /* models/lib/clutch.spool:37 */
-    p->a34_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:38 */
-    p->a34_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:39 */
-    p->a34_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:40 */
-    p->a34_piston_v_pack = 0.01;  /* models/lib/clutch.spool:41 */
-    p->a34_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:42 */
-    p->a34_piston_v_seat = 0.01;  /* models/lib/clutch.spool:43 */
-    p->a34_piston_mu = 0.12;  /* models/lib/clutch.spool:44 */
-    p->a34_pid_t_start = 0.0;  /* models/lib/clutch.spool:102 */
-    p->a34_pid_t_eng = 0.5;  /* models/lib/clutch.spool:103 */
-    p->a34_pid_t_high = 0.9;  /* models/lib/clutch.spool:104 */
-    p->a34_pid_t_rel = 1.2;  /* models/lib/clutch.spool:105 */
-    p->a34_pid_Ts = 0.001;  /* models/lib/clutch.spool:106 */
-    p->a34_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:107 */
-    p->a34_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:108 */
-    p->a34_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:109 */
-    p->a34_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:110 */
-    p->a34_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:111 */
-    p->a34_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:112 */
-    p->a34_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:113 */
-    p->a34_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:114 */
-    p->a34_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:115 */
-    p->a34_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:116 */
-    p->a34_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:117 */
-    p->a34_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:118 */
-    p->a34_pid_N_d = 2.0;  /* models/lib/clutch.spool:123 */
-    p->a34_pid_u_lo = 0.0;  /* models/lib/clutch.spool:124 */
-    p->a34_pid_u_hi = 7.0;  /* models/lib/clutch.spool:125 */
-    p->a34_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:133 */
-    p->a34_pid_e_max = 10000.0;  /* models/lib/clutch.spool:134 */
-    p->a34_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:135 */
-    p->a34_pid_K = 1087.6;  /* models/lib/clutch.spool:137 */
-    p->a34_pid_L0 = 0.0067;  /* models/lib/clutch.spool:138 */
-    p->a34_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:139 */
-    p->a34_pid_Kf = 22.7;  /* models/lib/clutch.spool:140 */
-    p->a34_pid_imax = 1.28;  /* models/lib/clutch.spool:141 */
-    p->a34_pid_imin = 0.25;  /* models/lib/clutch.spool:142 */
-    p->a34_pid_umax = 10.0;  /* models/lib/clutch.spool:143 */
-    p->a24_n = 20.0;  /* models/lib/clutch_actuator.spool:42 */
-    p->a24_R_mean = 0.0321;  /* models/lib/clutch_actuator.spool:43 */
-    p->a24_P0 = 30000.0;  /* models/lib/clutch_actuator.spool:44 */
-    p->a24_x_start = 0.0;  /* models/lib/clutch_actuator.spool:45 */
+    p->a34_piston_x0 = 0.003267;  /* models/lib/clutch.spool:31 */
+    p->a34_piston_D = 135.4;  /* models/lib/clutch.spool:32 */
+    p->a34_piston_k_m = 0.001517;  /* models/lib/clutch.spool:33 */
+    p->a34_piston_c_m = 5.22;  /* models/lib/clutch.spool:34 */
+    p->a34_piston_k_s = 0.00153;  /* models/lib/clutch.spool:35 */
+    p->a34_piston_c_s = 5.26;  /* models/lib/clutch.spool:36 */
+    p->a34_piston_P_c = 0.0;  /* models/lib/clutch.spool:37 */
+    p->a34_piston_v_eps = 0.001;  /* models/lib/clutch.spool:38 */
+    p->a34_piston_v_s = 0.005;  /* models/lib/clutch.spool:39 */
+    p->a34_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:51 */
+    p->a34_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:52 */
+    p->a34_piston_R = 0.06;  /* models/lib/clutch.spool:53 */
+    p->a34_piston_gamma = 1.4;  /* models/lib/clutch.spool:54 */
+    p->a34_piston_pa = 101325.0;  /* models/lib/clutch.spool:55 */
+    p->a34_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:56 */
+    p->a34_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:57 */
+    p->a34_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:58 */
+    p->a34_piston_v_pack = 0.01;  /* models/lib/clutch.spool:59 */
+    p->a34_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:60 */
+    p->a34_piston_v_seat = 0.01;  /* models/lib/clutch.spool:61 */
+    p->a34_piston_mu = 0.12;  /* models/lib/clutch.spool:62 */
+    p->a34_pid_t_start = 0.0;  /* models/lib/clutch.spool:126 */
+    p->a34_pid_t_eng = 0.5;  /* models/lib/clutch.spool:127 */
+    p->a34_pid_t_high = 0.9;  /* models/lib/clutch.spool:128 */
+    p->a34_pid_t_rel = 1.2;  /* models/lib/clutch.spool:129 */
+    p->a34_pid_Ts = 0.001;  /* models/lib/clutch.spool:130 */
+    p->a34_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:131 */
+    p->a34_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:132 */
+    p->a34_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:133 */
+    p->a34_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:134 */
+    p->a34_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:135 */
+    p->a34_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:136 */
+    p->a34_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:137 */
+    p->a34_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:138 */
+    p->a34_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:139 */
+    p->a34_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:140 */
+    p->a34_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:141 */
+    p->a34_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:142 */
+    p->a34_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:147 */
+    p->a34_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:148 */
+    p->a34_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:149 */
+    p->a34_pid_N_d = 2.0;  /* models/lib/clutch.spool:154 */
+    p->a34_pid_u_lo = 0.0;  /* models/lib/clutch.spool:155 */
+    p->a34_pid_u_hi = 7.0;  /* models/lib/clutch.spool:156 */
+    p->a34_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:164 */
+    p->a34_pid_e_max = 10000.0;  /* models/lib/clutch.spool:165 */
+    p->a34_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:166 */
+    p->a34_pid_K = 1087.6;  /* models/lib/clutch.spool:168 */
+    p->a34_pid_L0 = 0.0067;  /* models/lib/clutch.spool:169 */
+    p->a34_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:170 */
+    p->a34_pid_Kf = 22.7;  /* models/lib/clutch.spool:171 */
+    p->a34_pid_imax = 1.28;  /* models/lib/clutch.spool:172 */
+    p->a34_pid_imin = 0.25;  /* models/lib/clutch.spool:173 */
+    p->a34_pid_umax = 10.0;  /* models/lib/clutch.spool:174 */
+    p->a24_n = 20.0;  /* models/lib/clutch_actuator.spool:41 */
+    p->a24_R_mean = 0.0321;  /* models/lib/clutch_actuator.spool:42 */
+    p->a24_P0 = 30000.0;  /* models/lib/clutch_actuator.spool:43 */
+    p->a24_x_start = 0.0;  /* models/lib/clutch_actuator.spool:44 */
     p->a24_prv_M = 0.002;  /* models/lib/hydraulics.spool:130 */
     p->a24_prv_K = 1087.6;  /* models/lib/hydraulics.spool:131 */
     p->a24_prv_L0 = 0.0067;  /* models/lib/hydraulics.spool:132 */
@@ -429,80 +438,83 @@ void AT4_params_default(AT4_params *p)
     p->a24_piston_M = 0.4;  /* models/lib/clutch.spool:21 */
     p->a24_piston_A = 0.00628;  /* models/lib/clutch.spool:22 */
     p->a24_piston_K = 242640.0;  /* models/lib/clutch.spool:23 */
-    p->a24_piston_x0 = 0.0015928;  /* models/lib/clutch.spool:24 */
-    p->a24_piston_D = 135.4;  /* models/lib/clutch.spool:25 */
-    p->a24_piston_k_m = 0.001517;  /* models/lib/clutch.spool:26 */
-    p->a24_piston_c_m = 5.22;  /* models/lib/clutch.spool:27 */
-    p->a24_piston_k_s = 0.00153;  /* models/lib/clutch.spool:28 */
-    p->a24_piston_c_s = 5.26;  /* models/lib/clutch.spool:29 */
-    p->a24_piston_P_c = 0.0;  /* models/lib/clutch.spool:30 */
-    p->a24_piston_v_eps = 0.001;  /* models/lib/clutch.spool:31 */
-    p->a24_piston_v_s = 0.005;  /* models/lib/clutch.spool:32 */
-    p->a24_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:33 */
-    p->a24_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:34 */
-    p->a24_piston_R = 0.06;  /* models/lib/clutch.spool:35 */
-    p->a24_piston_gamma = 1.4;  /* models/lib/clutch.spool:36 */
-    p->a24_piston_pa = 101325.0;  /* models/lib/clutch.spool:37 */
-    p->a24_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:38 */
-    p->a24_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:39 */
-    p->a24_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:40 */
-    p->a24_piston_v_pack = 0.01;  /* models/lib/clutch.spool:41 */
-    p->a24_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:42 */
-    p->a24_piston_v_seat = 0.01;  /* models/lib/clutch.spool:43 */
-    p->a24_piston_mu = 0.12;  /* models/lib/clutch.spool:44 */
-    p->a24_pid_t_start = 0.0;  /* models/lib/clutch.spool:102 */
-    p->a24_pid_t_eng = 0.5;  /* models/lib/clutch.spool:103 */
-    p->a24_pid_t_high = 0.9;  /* models/lib/clutch.spool:104 */
-    p->a24_pid_t_rel = 1.2;  /* models/lib/clutch.spool:105 */
-    p->a24_pid_Ts = 0.001;  /* models/lib/clutch.spool:106 */
-    p->a24_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:107 */
-    p->a24_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:108 */
-    p->a24_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:109 */
-    p->a24_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:110 */
-    p->a24_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:111 */
-    p->a24_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:112 */
-    p->a24_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:113 */
-    p->a24_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:114 */
-    p->a24_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:115 */
-    p->a24_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:116 */
-    p->a24_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:117 */
-    p->a24_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:118 */
-    p->a24_pid_N_d = 2.0;  /* models/lib/clutch.spool:123 */
-    p->a24_pid_u_lo = 0.0;  /* models/lib/clutch.spool:124 */
-    p->a24_pid_u_hi = 7.0;  /* models/lib/clutch.spool:125 */
-    p->a24_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:133 */
-    p->a24_pid_e_max = 10000.0;  /* models/lib/clutch.spool:134 */
-    p->a24_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:135 */
-    p->a24_pid_K = 1087.6;  /* models/lib/clutch.spool:137 */
-    p->a24_pid_L0 = 0.0067;  /* models/lib/clutch.spool:138 */
-    p->a24_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:139 */
-    p->a24_pid_Kf = 22.7;  /* models/lib/clutch.spool:140 */
-    p->a24_pid_imax = 1.28;  /* models/lib/clutch.spool:141 */
-    p->a24_pid_imin = 0.25;  /* models/lib/clutch.spool:142 */
-    p->a24_pid_umax = 10.0;  /* models/lib/clutch.spool:143 */
-    p->ctl_S1 = 56.0;  /* models/lib/shift.spool:122 */
-    p->ctl_R1 = 78.0;  /* models/lib/shift.spool:123 */
-    p->ctl_S2 = 42.0;  /* models/lib/shift.spool:124 */
-    p->ctl_R2 = 88.0;  /* models/lib/shift.spool:125 */
-    p->ctl_nr1 = 0.9072;  /* models/lib/shift.spool:126 */
-    p->ctl_nr2 = 0.6524000000000001;  /* models/lib/shift.spool:127 */
-    p->ctl_nr3 = 0.6519999999999999;  /* models/lib/shift.spool:128 */
-    p->ctl_nr4 = 0.6419999999999999;  /* models/lib/shift.spool:129 */
-    p->ctl_A = 0.00628;  /* models/lib/shift.spool:130 */
-    p->ctl_mu = 0.11;  /* models/lib/shift.spool:131 */
-    p->ctl_p_release = 30000.0;  /* models/lib/shift.spool:133 */
-    p->ctl_p_touch = 118000.0;  /* models/lib/shift.spool:134 */
-    p->ctl_p_fill = 130000.0;  /* models/lib/shift.spool:135 */
-    p->ctl_t_fill = 0.4;  /* models/lib/shift.spool:136 */
-    p->ctl_t_torque = 0.1;  /* models/lib/shift.spool:137 */
-    p->ctl_t_inertia = 0.15;  /* models/lib/shift.spool:138 */
-    p->ctl_t_inertia_max = 0.5;  /* models/lib/shift.spool:139 */
-    p->ctl_t_apply = 0.1;  /* models/lib/shift.spool:140 */
-    p->ctl_c_hold = 1.3;  /* models/lib/shift.spool:141 */
-    p->ctl_c_flare = 0.8;  /* models/lib/shift.spool:142 */
-    p->ctl_J_in = 0.08;  /* models/lib/shift.spool:143 */
-    p->ctl_sync_tol = 0.01;  /* models/lib/shift.spool:144 */
-    p->ctl_w_sync_min = 2.0;  /* models/lib/shift.spool:145 */
+    p->a24_piston_x0 = 0.003267;  /* models/lib/clutch.spool:31 */
+    p->a24_piston_D = 135.4;  /* models/lib/clutch.spool:32 */
+    p->a24_piston_k_m = 0.001517;  /* models/lib/clutch.spool:33 */
+    p->a24_piston_c_m = 5.22;  /* models/lib/clutch.spool:34 */
+    p->a24_piston_k_s = 0.00153;  /* models/lib/clutch.spool:35 */
+    p->a24_piston_c_s = 5.26;  /* models/lib/clutch.spool:36 */
+    p->a24_piston_P_c = 0.0;  /* models/lib/clutch.spool:37 */
+    p->a24_piston_v_eps = 0.001;  /* models/lib/clutch.spool:38 */
+    p->a24_piston_v_s = 0.005;  /* models/lib/clutch.spool:39 */
+    p->a24_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:51 */
+    p->a24_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:52 */
+    p->a24_piston_R = 0.06;  /* models/lib/clutch.spool:53 */
+    p->a24_piston_gamma = 1.4;  /* models/lib/clutch.spool:54 */
+    p->a24_piston_pa = 101325.0;  /* models/lib/clutch.spool:55 */
+    p->a24_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:56 */
+    p->a24_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:57 */
+    p->a24_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:58 */
+    p->a24_piston_v_pack = 0.01;  /* models/lib/clutch.spool:59 */
+    p->a24_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:60 */
+    p->a24_piston_v_seat = 0.01;  /* models/lib/clutch.spool:61 */
+    p->a24_piston_mu = 0.12;  /* models/lib/clutch.spool:62 */
+    p->a24_pid_t_start = 0.0;  /* models/lib/clutch.spool:126 */
+    p->a24_pid_t_eng = 0.5;  /* models/lib/clutch.spool:127 */
+    p->a24_pid_t_high = 0.9;  /* models/lib/clutch.spool:128 */
+    p->a24_pid_t_rel = 1.2;  /* models/lib/clutch.spool:129 */
+    p->a24_pid_Ts = 0.001;  /* models/lib/clutch.spool:130 */
+    p->a24_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:131 */
+    p->a24_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:132 */
+    p->a24_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:133 */
+    p->a24_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:134 */
+    p->a24_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:135 */
+    p->a24_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:136 */
+    p->a24_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:137 */
+    p->a24_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:138 */
+    p->a24_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:139 */
+    p->a24_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:140 */
+    p->a24_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:141 */
+    p->a24_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:142 */
+    p->a24_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:147 */
+    p->a24_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:148 */
+    p->a24_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:149 */
+    p->a24_pid_N_d = 2.0;  /* models/lib/clutch.spool:154 */
+    p->a24_pid_u_lo = 0.0;  /* models/lib/clutch.spool:155 */
+    p->a24_pid_u_hi = 7.0;  /* models/lib/clutch.spool:156 */
+    p->a24_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:164 */
+    p->a24_pid_e_max = 10000.0;  /* models/lib/clutch.spool:165 */
+    p->a24_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:166 */
+    p->a24_pid_K = 1087.6;  /* models/lib/clutch.spool:168 */
+    p->a24_pid_L0 = 0.0067;  /* models/lib/clutch.spool:169 */
+    p->a24_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:170 */
+    p->a24_pid_Kf = 22.7;  /* models/lib/clutch.spool:171 */
+    p->a24_pid_imax = 1.28;  /* models/lib/clutch.spool:172 */
+    p->a24_pid_imin = 0.25;  /* models/lib/clutch.spool:173 */
+    p->a24_pid_umax = 10.0;  /* models/lib/clutch.spool:174 */
+    p->ctl_S1 = 56.0;  /* models/lib/shift.spool:137 */
+    p->ctl_R1 = 78.0;  /* models/lib/shift.spool:138 */
+    p->ctl_S2 = 42.0;  /* models/lib/shift.spool:139 */
+    p->ctl_R2 = 88.0;  /* models/lib/shift.spool:140 */
+    p->ctl_nr1 = 0.9072;  /* models/lib/shift.spool:141 */
+    p->ctl_nr2 = 0.6524000000000001;  /* models/lib/shift.spool:142 */
+    p->ctl_nr3 = 0.6519999999999999;  /* models/lib/shift.spool:143 */
+    p->ctl_nr4 = 0.6419999999999999;  /* models/lib/shift.spool:144 */
+    p->ctl_A = 0.00628;  /* models/lib/shift.spool:145 */
+    p->ctl_mu = 0.11;  /* models/lib/shift.spool:146 */
+    p->ctl_p_release = 30000.0;  /* models/lib/shift.spool:148 */
+    p->ctl_p_touch = 204000.0;  /* models/lib/shift.spool:149 */
+    p->ctl_p_fill = 215000.0;  /* models/lib/shift.spool:150 */
+    p->ctl_t_fill = 0.4;  /* models/lib/shift.spool:151 */
+    p->ctl_t_torque = 0.1;  /* models/lib/shift.spool:152 */
+    p->ctl_t_inertia = 0.15;  /* models/lib/shift.spool:153 */
+    p->ctl_t_inertia_max = 0.5;  /* models/lib/shift.spool:154 */
+    p->ctl_t_apply = 0.1;  /* models/lib/shift.spool:155 */
+    p->ctl_c_hold = 1.3;  /* models/lib/shift.spool:156 */
+    p->ctl_c_flare = 0.8;  /* models/lib/shift.spool:157 */
+    p->ctl_J_in = 0.08;  /* models/lib/shift.spool:158 */
+    p->ctl_sync_tol = 0.01;  /* models/lib/shift.spool:159 */
+    p->ctl_w_sync_min = 2.0;  /* models/lib/shift.spool:160 */
     p->drv_Kp = 0.5;  /* models/lib/powertrain.spool:126 */
     p->drv_Ki = 0.1;  /* models/lib/powertrain.spool:127 */
     p->sch_n_gears = 4.0;  /* models/lib/shift.spool:27 */
@@ -517,30 +529,30 @@ void AT4_params_derive(const AT4_params *p, AT4_derived *q)
     q->c34_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->c24_mu_s = p->mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->line_pump_d_mg = 2.0*p->line_pump_r_a1;  /* models/lib/hydraulics.spool:81 */
-    const double t742 = p->line_pump_r_a2 - p->line_pump_e_g;
-    q->line_pump_D = 3.141592653589793*p->line_pump_b_g*((p->line_pump_r_a1*p->line_pump_r_a1) - (t742*t742));  /* models/lib/hydraulics.spool:84 */
+    const double t750 = p->line_pump_r_a2 - p->line_pump_e_g;
+    q->line_pump_D = 3.141592653589793*p->line_pump_b_g*((p->line_pump_r_a1*p->line_pump_r_a1) - (t750*t750));  /* models/lib/hydraulics.spool:84 */
     q->line_pump_K2 = 0.02*q->line_pump_D;  /* models/lib/hydraulics.spool:82 */
-    const double t760 = p->line_pump_e_c/p->line_pump_c_r;
-    q->line_pump_K1 = 31.41592653589793*q->line_pump_d_mg*(p->line_pump_c_r*p->line_pump_c_r*p->line_pump_c_r)/(p->line_pump_mu*(p->line_pump_d_d - p->line_pump_d_s))*(1.0 + 1.5*(t760*t760*t760));  /* models/lib/hydraulics.spool:88 */
+    const double t768 = p->line_pump_e_c/p->line_pump_c_r;
+    q->line_pump_K1 = 31.41592653589793*q->line_pump_d_mg*(p->line_pump_c_r*p->line_pump_c_r*p->line_pump_c_r)/(p->line_pump_mu*(p->line_pump_d_d - p->line_pump_d_s))*(1.0 + 1.5*(t768*t768*t768));  /* models/lib/hydraulics.spool:88 */
     q->line_pipe_p0 = p->line_p_line;  /* models/lib/hydraulics.spool:46 */
     q->line_relief_p_crack = p->line_p_line;  /* models/lib/hydraulics.spool:106 */
     q->a1r_prv_d = sqrt(4.0*p->a1r_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
-    q->a1r_piston_n = p->a1r_n;  /* models/lib/clutch.spool:45 */
-    q->a1r_piston_R_mean = p->a1r_R_mean;  /* models/lib/clutch.spool:46 */
-    q->a1r_piston_P0 = p->a1r_P0;  /* models/lib/clutch.spool:47 */
+    q->a1r_piston_n = p->a1r_n;  /* models/lib/clutch.spool:63 */
+    q->a1r_piston_R_mean = p->a1r_R_mean;  /* models/lib/clutch.spool:64 */
+    q->a1r_piston_P0 = p->a1r_P0;  /* models/lib/clutch.spool:65 */
     q->a123_prv_d = sqrt(4.0*p->a123_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
-    q->a123_piston_n = p->a123_n;  /* models/lib/clutch.spool:45 */
-    q->a123_piston_R_mean = p->a123_R_mean;  /* models/lib/clutch.spool:46 */
-    q->a123_piston_P0 = p->a123_P0;  /* models/lib/clutch.spool:47 */
+    q->a123_piston_n = p->a123_n;  /* models/lib/clutch.spool:63 */
+    q->a123_piston_R_mean = p->a123_R_mean;  /* models/lib/clutch.spool:64 */
+    q->a123_piston_P0 = p->a123_P0;  /* models/lib/clutch.spool:65 */
     q->a34_prv_d = sqrt(4.0*p->a34_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
-    q->a34_piston_n = p->a34_n;  /* models/lib/clutch.spool:45 */
-    q->a34_piston_R_mean = p->a34_R_mean;  /* models/lib/clutch.spool:46 */
-    q->a34_piston_P0 = p->a34_P0;  /* models/lib/clutch.spool:47 */
+    q->a34_piston_n = p->a34_n;  /* models/lib/clutch.spool:63 */
+    q->a34_piston_R_mean = p->a34_R_mean;  /* models/lib/clutch.spool:64 */
+    q->a34_piston_P0 = p->a34_P0;  /* models/lib/clutch.spool:65 */
     q->a24_prv_d = sqrt(4.0*p->a24_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
-    q->a24_piston_n = p->a24_n;  /* models/lib/clutch.spool:45 */
-    q->a24_piston_R_mean = p->a24_R_mean;  /* models/lib/clutch.spool:46 */
-    q->a24_piston_P0 = p->a24_P0;  /* models/lib/clutch.spool:47 */
-    q->ctl_p_full = p->p_line;  /* models/lib/shift.spool:132 */
+    q->a24_piston_n = p->a24_n;  /* models/lib/clutch.spool:63 */
+    q->a24_piston_R_mean = p->a24_R_mean;  /* models/lib/clutch.spool:64 */
+    q->a24_piston_P0 = p->a24_P0;  /* models/lib/clutch.spool:65 */
+    q->ctl_p_full = p->p_line;  /* models/lib/shift.spool:147 */
     q->q_27 = p->p1_S + p->p1_R;
     q->q_28 = 1.0/p->veh_r_r;
     q->q_29 = p->veh_M*p->veh_K_r*p->veh_g*cos(p->veh_theta);
@@ -553,14 +565,14 @@ void AT4_params_derive(const AT4_params *p, AT4_derived *q)
     q->q_36 = p->c24_mu_1 - p->c24_mu_0;
     q->q_37 = p->c1r_mu_1 - p->c1r_mu_0;
     q->q_38 = p->c34_mu_1 - p->c34_mu_0;
-    const double t3407 = 1.0 + p->p2_S/p->p2_R;
-    q->q_39 = 1.0 - (t3407 + p->p1_S*t3407/p->p1_R);
-    const double t336 = p->p2_S + p->p2_R;
-    const double t3418 = 1.0 - (t3407 + p->p1_S*t3407/p->p1_R);
-    q->q_40 = t336 - p->p2_S*(-(p->p2_S*((p->p1_S*(-p->ring1_J)/p->p1_R - p->ring1_J)/t3418)/p->p2_R)/p->sun2_J);
+    const double t3643 = 1.0 + p->p2_S/p->p2_R;
+    q->q_39 = 1.0 - (t3643 + p->p1_S*t3643/p->p1_R);
+    const double t344 = p->p2_S + p->p2_R;
+    const double t3654 = 1.0 - (t3643 + p->p1_S*t3643/p->p1_R);
+    q->q_40 = t344 - p->p2_S*(-(p->p2_S*((p->p1_S*(-p->ring1_J)/p->p1_R - p->ring1_J)/t3654)/p->p2_R)/p->sun2_J);
     q->q_41 = p->c123_mu_1 - p->c123_mu_0;
-    const double t3032 = 1.0/p->veh_r_r;
-    q->q_42 = p->out_J - (-(p->veh_M*(1.0/p->fd_r/t3032))/t3032/p->fd_r);
+    const double t3268 = 1.0/p->veh_r_r;
+    q->q_42 = p->out_J - (-(p->veh_M*(1.0/p->fd_r/t3268))/t3268/p->fd_r);
     q->q_43 = ((double)(p->gear_fixed > 0.5));
     q->q_44 = q->c1r_mu_s*p->c1r_n*p->c1r_R_mean;
     q->q_45 = q->c123_mu_s*p->c123_n*p->c123_R_mean;
@@ -611,21 +623,21 @@ void AT4_params_derive(const AT4_params *p, AT4_derived *q)
     q->q_90 = q->a24_piston_R_mean*(p->a24_piston_mu*q->a24_piston_n);
     q->q_91 = 1.0/p->a123_piston_dx_ref;
     q->q_92 = 1.0/p->a123_piston_v_pack;
-    const double t317 = p->p1_S + p->p1_R;
-    q->q_93 = 1.0/t317;
+    const double t325 = p->p1_S + p->p1_R;
+    q->q_93 = 1.0/t325;
     q->q_94 = 1.0/p->p2_S;
     q->q_95 = 1.0/p->a24_piston_dx_ref;
     q->q_96 = 1.0/p->a24_piston_v_pack;
-    const double t3775 = 1.0/p->fd_r;
-    q->q_97 = t3775;
-    q->q_98 = 1.0/t3032;
+    const double t4011 = 1.0/p->fd_r;
+    q->q_97 = t4011;
+    q->q_98 = 1.0/t3268;
     q->q_99 = 1.0/p->veh_v_eps;
     q->q_100 = 1.0/p->a1r_piston_dx_ref;
     q->q_101 = 1.0/p->a1r_piston_v_pack;
     q->q_102 = 1.0/p->a34_piston_dx_ref;
     q->q_103 = 1.0/p->a34_piston_v_pack;
-    const double t224 = 2.0*p->tc_sr_blend;
-    q->q_104 = 1.0/t224;
+    const double t232 = 2.0*p->tc_sr_blend;
+    q->q_104 = 1.0/t232;
     q->q_105 = 1.0/p->tc_sr_blend;
     q->q_106 = 1.0/p->ring1_J;
     q->q_107 = 1.0/p->c1r_w_mu;
@@ -688,37 +700,37 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
     w->fd_b_w = w->out_b_w/p->fd_r;  /* models/lib/driveline.spool:29 */
     w->veh_v = w->fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1404 = t1402/p->a123_piston_dx_ref;
-    w->c123_F = (d->rel_0 ? p->a123_piston_k_pack*t1402*(1.0 + (t1404*t1404)) : 0.0)*(d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t1439 = t1437/p->a123_piston_dx_ref;
+    w->c123_F = (d->rel_0 ? p->a123_piston_k_pack*t1437*(1.0 + (t1439*t1439)) : 0.0)*(d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:86 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
     w->c123_w_rel = w->turbine_b_w - w->sun1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->veh_RR = tanh(w->veh_v/p->veh_v_eps)*q->q_29;  /* models/lib/powertrain.spool:105 */
     w->veh_WR = (d->rel_2 ? -w->veh_v : w->veh_v)*(w->veh_v*q->q_30)/2.0;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
     w->veh_brake = fmin(fmax(-d->drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:140 */
-    const double t380 = tanh(w->veh_v/p->veh_v_eps);
-    w->veh_F_b = t380*(w->veh_brake*p->veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
+    const double t388 = tanh(w->veh_v/p->veh_v_eps);
+    w->veh_F_b = t388*(w->veh_brake*p->veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
     w->veh_F_R = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));  /* models/lib/powertrain.spool:109 */
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2095 = t2093/p->a24_piston_dx_ref;
-    w->c24_F = (d->rel_3 ? p->a24_piston_k_pack*t2093*(1.0 + (t2095*t2095)) : 0.0)*(d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t2178 = t2176/p->a24_piston_dx_ref;
+    w->c24_F = (d->rel_3 ? p->a24_piston_k_pack*t2176*(1.0 + (t2178*t2178)) : 0.0)*(d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:86 */
     w->sun2_a_w = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;  /* models/lib/driveline.spool:41 */
     w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1048 = t1046/p->a1r_piston_dx_ref;
-    w->c1r_F = (d->rel_5 ? p->a1r_piston_k_pack*t1046*(1.0 + (t1048*t1048)) : 0.0)*(d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t1057 = t1055/p->a1r_piston_dx_ref;
+    w->c1r_F = (d->rel_5 ? p->a1r_piston_k_pack*t1055*(1.0 + (t1057*t1057)) : 0.0)*(d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:86 */
     w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1750 = t1748/p->a34_piston_dx_ref;
-    w->c34_F = (d->rel_7 ? p->a34_piston_k_pack*t1748*(1.0 + (t1750*t1750)) : 0.0)*(d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t1809 = t1807/p->a34_piston_dx_ref;
+    w->c34_F = (d->rel_7 ? p->a34_piston_k_pack*t1807*(1.0 + (t1809*t1809)) : 0.0)*(d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:86 */
     w->c34_w_rel = w->turbine_b_w - w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
     w->tc_sr = w->tc_turbine_w/(d->rel_9 ? w->eng_flange_w : p->tc_w_min);  /* models/lib/powertrain.spool:72 */
-    const double t223 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-    const double t6402 = t223/q->q_35;
-    w->tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t223/p->tc_sr_blend)*(t6402*t6402)));  /* models/lib/powertrain.spool:73 */
+    const double t231 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+    const double t6638 = t231/q->q_35;
+    w->tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t231/p->tc_sr_blend)*(t6638*t6638)));  /* models/lib/powertrain.spool:73 */
     w->tc_turbine_tau = -(w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c)) + (1.0 - w->tc_lam)*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t)));  /* models/lib/powertrain.spool:75 */
     {   /* Newton block: c1r.s c123.s c34.s c24.s der(out.a.w) */
         double r[5], J[25], dz[5];
@@ -729,112 +741,112 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
         w->c24_s = wk->nw_c24_s;  /* warm start: the last solution */
         w->der_out_a_w = wk->nw_der_out_a_w;  /* warm start: the last solution */
         for (it = 0; it < 12; it++) {
-            const double t661 = ((double)(d->c24_locked > 0.5));
-            const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-            const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-            const double t6414 = (t661 ? w->c24_s : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36)))));
-            const double t6421 = p->out_J*w->der_out_a_w - (-(w->veh_F_R + p->veh_M*(w->der_out_a_w/p->fd_r/q->q_28))/q->q_28/p->fd_r);
-            const double t434 = ((double)(d->c1r_locked > 0.5));
-            const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-            const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-            const double t6429 = (t434 ? w->c1r_s : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37)))));
-            const double t586 = ((double)(d->c34_locked > 0.5));
-            const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-            const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-            const double t6437 = (t586 ? w->c34_s : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38)))));
-            const double t6438 = t6429 - t6437;
-            const double t6455 = (p->p2_R*w->der_out_a_w + p->p2_S*(-(t6414 + p->p2_S*(-(t6421 - (p->p1_S*(-t6438)/p->p1_R - t6438))/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            r[0] = t6455 - (t434 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);  /* models/lib/clutch_wet.spool:48 */
-            const double t510 = ((double)(d->c123_locked > 0.5));
-            const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-            const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-            const double t6464 = (t510 ? w->c123_s : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41)))));
-            const double t6468 = (-(t6437 + t6464) - w->tc_turbine_tau)/p->turbine_J;
-            const double t6469 = p->ring1_J*t6455;
-            const double t6472 = t6429 + (t6469 - t6437);
-            const double t6479 = -(t6421 - (p->p1_S*(-t6472)/p->p1_R - t6472))/q->q_39;
-            const double t6481 = p->p2_S*t6479/p->p2_R;
-            const double t6491 = -(p->p1_S*(-(t6429 + (t6469 + (-t6437 - (t6479 + t6481)))))/p->p1_R - t6464)/p->sun1_J;
-            r[1] = t6468 - t6491 - (t510 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);  /* models/lib/clutch_wet.spool:48 */
-            r[2] = t6468 - t6455 - (t586 ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);  /* models/lib/clutch_wet.spool:48 */
-            r[3] = -(t6414 + t6481)/p->sun2_J - (t661 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);  /* models/lib/clutch_wet.spool:48 */
-            r[4] = w->der_out_a_w*q->q_27 - (p->p1_R*t6455 + p->p1_S*t6491);  /* models/lib/driveline.spool:41 */
-            const double t6510 = d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37)))));
-            const double t6511 = (t434 ? 1.0 : t6510);
-            const double t6517 = d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38)))));
-            const double t6518 = (t586 ? 0.0 : t6517);
-            const double t6519 = t6511 - t6518;
-            const double t6532 = d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36)))));
-            const double t6533 = (t661 ? 0.0 : t6532);
-            const double t6538 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t6519)/p->p1_R - t6519)/q->q_39)/p->p2_R + t6533)/p->sun2_J)/q->q_40;
-            J[0] = t6538 - (t434 ? 0.0 : 1.0);
-            const double t6540 = (t434 ? 0.0 : t6510);
-            const double t6541 = t6540 - t6518;
-            const double t6545 = p->p1_S*(-t6541)/p->p1_R - t6541;
-            const double t6548 = p->p2_S*(t6545/q->q_39)/p->p2_R;
-            const double t6553 = p->p2_S*(-(t6533 + t6548)/p->sun2_J)/q->q_40;
-            J[1] = t6553;
-            const double t6554 = (t586 ? 1.0 : t6517);
-            const double t6555 = t6540 - t6554;
-            const double t6567 = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t6555)/p->p1_R - t6555)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-            J[2] = t6567;
-            const double t6568 = (t661 ? 1.0 : t6532);
-            const double t6573 = p->p2_S*(-(t6548 + t6568)/p->sun2_J)/q->q_40;
-            J[3] = t6573;
-            const double t6585 = (p->p2_R + p->p2_S*(-(t6533 + p->p2_S*(-(q->q_42 - t6545)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            J[4] = t6585;
-            const double t6591 = d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41)))));
-            const double t6592 = (t510 ? 0.0 : t6591);
-            const double t6595 = -(t6518 + t6592)/p->turbine_J;
-            const double t6596 = p->ring1_J*t6538;
-            const double t6597 = -t6518;
-            const double t6599 = t6511 + (t6596 - t6518);
-            const double t6604 = (p->p1_S*(-t6599)/p->p1_R - t6599)/q->q_39;
-            const double t6606 = p->p2_S*t6604/p->p2_R;
-            const double t6616 = -(p->p1_S*(-(t6511 + (t6596 + (t6597 - (t6604 + t6606)))))/p->p1_R - t6592)/p->sun1_J;
-            J[5] = t6595 - t6616;
-            const double t6618 = (t510 ? 1.0 : t6591);
-            const double t6621 = -(t6518 + t6618)/p->turbine_J;
-            const double t6622 = p->ring1_J*t6553;
-            const double t6624 = t6540 + (t6622 - t6518);
-            const double t6629 = (p->p1_S*(-t6624)/p->p1_R - t6624)/q->q_39;
-            const double t6631 = p->p2_S*t6629/p->p2_R;
-            const double t6641 = -(p->p1_S*(-(t6540 + (t6622 + (t6597 - (t6629 + t6631)))))/p->p1_R - t6618)/p->sun1_J;
-            J[6] = t6621 - t6641 - (t510 ? 0.0 : 1.0);
-            const double t6646 = -(t6554 + t6592)/p->turbine_J;
-            const double t6647 = p->ring1_J*t6567;
-            const double t6650 = t6540 + (t6647 - t6554);
-            const double t6655 = (p->p1_S*(-t6650)/p->p1_R - t6650)/q->q_39;
-            const double t6657 = p->p2_S*t6655/p->p2_R;
-            const double t6667 = -(p->p1_S*(-(t6540 + (t6647 + (-t6554 - (t6655 + t6657)))))/p->p1_R - t6592)/p->sun1_J;
-            J[7] = t6646 - t6667;
-            const double t6669 = p->ring1_J*t6573;
-            const double t6671 = t6540 + (t6669 - t6518);
-            const double t6676 = (p->p1_S*(-t6671)/p->p1_R - t6671)/q->q_39;
-            const double t6678 = p->p2_S*t6676/p->p2_R;
-            const double t6688 = -(p->p1_S*(-(t6540 + (t6669 + (t6597 - (t6676 + t6678)))))/p->p1_R - t6592)/p->sun1_J;
-            J[8] = t6595 - t6688;
-            const double t6690 = p->ring1_J*t6585;
-            const double t6692 = t6540 + (t6690 - t6518);
-            const double t6699 = -(q->q_42 - (p->p1_S*(-t6692)/p->p1_R - t6692))/q->q_39;
-            const double t6701 = p->p2_S*t6699/p->p2_R;
-            const double t6711 = -(p->p1_S*(-(t6540 + (t6690 + (t6597 - (t6699 + t6701)))))/p->p1_R - t6592)/p->sun1_J;
-            J[9] = t6595 - t6711;
-            J[10] = t6595 - t6538;
-            J[11] = t6621 - t6553;
-            J[12] = t6646 - t6567 - (t586 ? 0.0 : 1.0);
-            J[13] = t6595 - t6573;
-            J[14] = t6595 - t6585;
-            J[15] = -(t6533 + t6606)/p->sun2_J;
-            J[16] = -(t6533 + t6631)/p->sun2_J;
-            J[17] = -(t6533 + t6657)/p->sun2_J;
-            J[18] = -(t6568 + t6678)/p->sun2_J - (t661 ? 0.0 : 1.0);
-            J[19] = -(t6533 + t6701)/p->sun2_J;
-            J[20] = -(p->p1_S*t6616 + p->p1_R*t6538);
-            J[21] = -(p->p1_S*t6641 + p->p1_R*t6553);
-            J[22] = -(p->p1_S*t6667 + p->p1_R*t6567);
-            J[23] = -(p->p1_S*t6688 + p->p1_R*t6573);
-            J[24] = q->q_27 - (p->p1_S*t6711 + p->p1_R*t6585);
+            const double t669 = ((double)(d->c24_locked > 0.5));
+            const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
+            const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+            const double t6650 = (t669 ? w->c24_s : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36)))));
+            const double t6657 = p->out_J*w->der_out_a_w - (-(w->veh_F_R + p->veh_M*(w->der_out_a_w/p->fd_r/q->q_28))/q->q_28/p->fd_r);
+            const double t442 = ((double)(d->c1r_locked > 0.5));
+            const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
+            const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+            const double t6665 = (t442 ? w->c1r_s : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37)))));
+            const double t594 = ((double)(d->c34_locked > 0.5));
+            const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
+            const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+            const double t6673 = (t594 ? w->c34_s : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38)))));
+            const double t6674 = t6665 - t6673;
+            const double t6691 = (p->p2_R*w->der_out_a_w + p->p2_S*(-(t6650 + p->p2_S*(-(t6657 - (p->p1_S*(-t6674)/p->p1_R - t6674))/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
+            r[0] = t6691 - (t442 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);  /* models/lib/clutch_wet.spool:48 */
+            const double t518 = ((double)(d->c123_locked > 0.5));
+            const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
+            const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+            const double t6700 = (t518 ? w->c123_s : d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41)))));
+            const double t6704 = (-(t6673 + t6700) - w->tc_turbine_tau)/p->turbine_J;
+            const double t6705 = p->ring1_J*t6691;
+            const double t6708 = t6665 + (t6705 - t6673);
+            const double t6715 = -(t6657 - (p->p1_S*(-t6708)/p->p1_R - t6708))/q->q_39;
+            const double t6717 = p->p2_S*t6715/p->p2_R;
+            const double t6727 = -(p->p1_S*(-(t6665 + (t6705 + (-t6673 - (t6715 + t6717)))))/p->p1_R - t6700)/p->sun1_J;
+            r[1] = t6704 - t6727 - (t518 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);  /* models/lib/clutch_wet.spool:48 */
+            r[2] = t6704 - t6691 - (t594 ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);  /* models/lib/clutch_wet.spool:48 */
+            r[3] = -(t6650 + t6717)/p->sun2_J - (t669 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);  /* models/lib/clutch_wet.spool:48 */
+            r[4] = w->der_out_a_w*q->q_27 - (p->p1_R*t6691 + p->p1_S*t6727);  /* models/lib/driveline.spool:41 */
+            const double t6746 = d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37)))));
+            const double t6747 = (t442 ? 1.0 : t6746);
+            const double t6753 = d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38)))));
+            const double t6754 = (t594 ? 0.0 : t6753);
+            const double t6755 = t6747 - t6754;
+            const double t6768 = d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36)))));
+            const double t6769 = (t669 ? 0.0 : t6768);
+            const double t6774 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t6755)/p->p1_R - t6755)/q->q_39)/p->p2_R + t6769)/p->sun2_J)/q->q_40;
+            J[0] = t6774 - (t442 ? 0.0 : 1.0);
+            const double t6776 = (t442 ? 0.0 : t6746);
+            const double t6777 = t6776 - t6754;
+            const double t6781 = p->p1_S*(-t6777)/p->p1_R - t6777;
+            const double t6784 = p->p2_S*(t6781/q->q_39)/p->p2_R;
+            const double t6789 = p->p2_S*(-(t6769 + t6784)/p->sun2_J)/q->q_40;
+            J[1] = t6789;
+            const double t6790 = (t594 ? 1.0 : t6753);
+            const double t6791 = t6776 - t6790;
+            const double t6803 = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t6791)/p->p1_R - t6791)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            J[2] = t6803;
+            const double t6804 = (t669 ? 1.0 : t6768);
+            const double t6809 = p->p2_S*(-(t6784 + t6804)/p->sun2_J)/q->q_40;
+            J[3] = t6809;
+            const double t6821 = (p->p2_R + p->p2_S*(-(t6769 + p->p2_S*(-(q->q_42 - t6781)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
+            J[4] = t6821;
+            const double t6827 = d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41)))));
+            const double t6828 = (t518 ? 0.0 : t6827);
+            const double t6831 = -(t6754 + t6828)/p->turbine_J;
+            const double t6832 = p->ring1_J*t6774;
+            const double t6833 = -t6754;
+            const double t6835 = t6747 + (t6832 - t6754);
+            const double t6840 = (p->p1_S*(-t6835)/p->p1_R - t6835)/q->q_39;
+            const double t6842 = p->p2_S*t6840/p->p2_R;
+            const double t6852 = -(p->p1_S*(-(t6747 + (t6832 + (t6833 - (t6840 + t6842)))))/p->p1_R - t6828)/p->sun1_J;
+            J[5] = t6831 - t6852;
+            const double t6854 = (t518 ? 1.0 : t6827);
+            const double t6857 = -(t6754 + t6854)/p->turbine_J;
+            const double t6858 = p->ring1_J*t6789;
+            const double t6860 = t6776 + (t6858 - t6754);
+            const double t6865 = (p->p1_S*(-t6860)/p->p1_R - t6860)/q->q_39;
+            const double t6867 = p->p2_S*t6865/p->p2_R;
+            const double t6877 = -(p->p1_S*(-(t6776 + (t6858 + (t6833 - (t6865 + t6867)))))/p->p1_R - t6854)/p->sun1_J;
+            J[6] = t6857 - t6877 - (t518 ? 0.0 : 1.0);
+            const double t6882 = -(t6790 + t6828)/p->turbine_J;
+            const double t6883 = p->ring1_J*t6803;
+            const double t6886 = t6776 + (t6883 - t6790);
+            const double t6891 = (p->p1_S*(-t6886)/p->p1_R - t6886)/q->q_39;
+            const double t6893 = p->p2_S*t6891/p->p2_R;
+            const double t6903 = -(p->p1_S*(-(t6776 + (t6883 + (-t6790 - (t6891 + t6893)))))/p->p1_R - t6828)/p->sun1_J;
+            J[7] = t6882 - t6903;
+            const double t6905 = p->ring1_J*t6809;
+            const double t6907 = t6776 + (t6905 - t6754);
+            const double t6912 = (p->p1_S*(-t6907)/p->p1_R - t6907)/q->q_39;
+            const double t6914 = p->p2_S*t6912/p->p2_R;
+            const double t6924 = -(p->p1_S*(-(t6776 + (t6905 + (t6833 - (t6912 + t6914)))))/p->p1_R - t6828)/p->sun1_J;
+            J[8] = t6831 - t6924;
+            const double t6926 = p->ring1_J*t6821;
+            const double t6928 = t6776 + (t6926 - t6754);
+            const double t6935 = -(q->q_42 - (p->p1_S*(-t6928)/p->p1_R - t6928))/q->q_39;
+            const double t6937 = p->p2_S*t6935/p->p2_R;
+            const double t6947 = -(p->p1_S*(-(t6776 + (t6926 + (t6833 - (t6935 + t6937)))))/p->p1_R - t6828)/p->sun1_J;
+            J[9] = t6831 - t6947;
+            J[10] = t6831 - t6774;
+            J[11] = t6857 - t6789;
+            J[12] = t6882 - t6803 - (t594 ? 0.0 : 1.0);
+            J[13] = t6831 - t6809;
+            J[14] = t6831 - t6821;
+            J[15] = -(t6769 + t6842)/p->sun2_J;
+            J[16] = -(t6769 + t6867)/p->sun2_J;
+            J[17] = -(t6769 + t6893)/p->sun2_J;
+            J[18] = -(t6804 + t6914)/p->sun2_J - (t669 ? 0.0 : 1.0);
+            J[19] = -(t6769 + t6937)/p->sun2_J;
+            J[20] = -(p->p1_S*t6852 + p->p1_R*t6774);
+            J[21] = -(p->p1_S*t6877 + p->p1_R*t6789);
+            J[22] = -(p->p1_S*t6903 + p->p1_R*t6803);
+            J[23] = -(p->p1_S*t6924 + p->p1_R*t6809);
+            J[24] = q->q_27 - (p->p1_S*t6947 + p->p1_R*t6821);
             for (c = 0; c < 5; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 5; i++)
@@ -879,174 +891,174 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t3585 = w->der_out_a_w/p->fd_r;
-    w->der_fd_b_w = t3585;  /* models/lib/driveline.spool:29 */
+    const double t3821 = w->der_out_a_w/p->fd_r;
+    w->der_fd_b_w = t3821;  /* models/lib/driveline.spool:29 */
     w->der_veh_v = w->der_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t3028 = p->p2_R*w->der_out_a_w;
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-    const double t6414 = (t661 ? w->c24_s : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36)))));
-    const double t3284 = p->out_J*w->der_out_a_w;
-    const double t434 = ((double)(d->c1r_locked > 0.5));
-    const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-    const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-    const double t6429 = (t434 ? w->c1r_s : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37)))));
-    const double t586 = ((double)(d->c34_locked > 0.5));
-    const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-    const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-    const double t6437 = (t586 ? w->c34_s : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38)))));
-    const double t6438 = t6429 - t6437;
-    const double t6442 = p->p1_S*(-t6438)/p->p1_R - t6438;
-    w->der_ring1_a_w = (t3028 + p->p2_S*(-(t6414 + p->p2_S*(-(t3284 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28/p->fd_r) - t6442)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;  /* models/lib/driveline.spool:41 */
-    const double t6758 = t3284 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28/p->fd_r);
-    const double t6771 = t6429 + (p->ring1_J*w->der_ring1_a_w - t6437);
-    w->p2_ring_tau = -(t6758 - (p->p1_S*(-t6771)/p->p1_R - t6771))/q->q_39;  /* models/at4.spool:83 */
-    const double t3288 = p->ring1_J*w->der_ring1_a_w;
-    const double t6470 = -t6437;
-    w->p1_ring_tau = -(t6429 + (t3288 + (t6470 - (w->p2_ring_tau + p->p2_S*w->p2_ring_tau/p->p2_R))));  /* models/at4.spool:80 */
-    const double t510 = ((double)(d->c123_locked > 0.5));
-    const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-    const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-    const double t6464 = (t510 ? w->c123_s : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41)))));
-    w->sun1_a_tau = -(p->p1_S*w->p1_ring_tau/p->p1_R - t6464);  /* models/at4.spool:79 */
-    const double t6466 = -(t6437 + t6464);
-    w->turbine_b_tau = t6466;  /* models/at4.spool:78 */
+    const double t3264 = p->p2_R*w->der_out_a_w;
+    const double t669 = ((double)(d->c24_locked > 0.5));
+    const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
+    const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+    const double t6650 = (t669 ? w->c24_s : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36)))));
+    const double t3520 = p->out_J*w->der_out_a_w;
+    const double t442 = ((double)(d->c1r_locked > 0.5));
+    const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
+    const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+    const double t6665 = (t442 ? w->c1r_s : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37)))));
+    const double t594 = ((double)(d->c34_locked > 0.5));
+    const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
+    const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+    const double t6673 = (t594 ? w->c34_s : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38)))));
+    const double t6674 = t6665 - t6673;
+    const double t6678 = p->p1_S*(-t6674)/p->p1_R - t6674;
+    w->der_ring1_a_w = (t3264 + p->p2_S*(-(t6650 + p->p2_S*(-(t3520 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28/p->fd_r) - t6678)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;  /* models/lib/driveline.spool:41 */
+    const double t6994 = t3520 - (-(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28/p->fd_r);
+    const double t7007 = t6665 + (p->ring1_J*w->der_ring1_a_w - t6673);
+    w->p2_ring_tau = -(t6994 - (p->p1_S*(-t7007)/p->p1_R - t7007))/q->q_39;  /* models/at4.spool:83 */
+    const double t3524 = p->ring1_J*w->der_ring1_a_w;
+    const double t6706 = -t6673;
+    w->p1_ring_tau = -(t6665 + (t3524 + (t6706 - (w->p2_ring_tau + p->p2_S*w->p2_ring_tau/p->p2_R))));  /* models/at4.spool:80 */
+    const double t518 = ((double)(d->c123_locked > 0.5));
+    const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
+    const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+    const double t6700 = (t518 ? w->c123_s : d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41)))));
+    w->sun1_a_tau = -(p->p1_S*w->p1_ring_tau/p->p1_R - t6700);  /* models/at4.spool:79 */
+    const double t6702 = -(t6673 + t6700);
+    w->turbine_b_tau = t6702;  /* models/at4.spool:78 */
     w->der_sun1_w = w->sun1_a_tau/p->sun1_J;  /* models/lib/driveline.spool:21 */
     w->der_turbine_w = (w->turbine_b_tau - w->tc_turbine_tau)/p->turbine_J;  /* models/lib/driveline.spool:21 */
     w->der_ring1_w = w->der_ring1_a_w;  /* models/lib/driveline.spool:19 */
-    w->c24_a_tau = t6414;  /* models/lib/clutch_wet.spool:49 */
-    w->c34_a_tau = t6437;  /* models/lib/clutch_wet.spool:49 */
-    w->c123_a_tau = t6464;  /* models/lib/clutch_wet.spool:49 */
-    w->c1r_a_tau = t6429;  /* models/lib/clutch_wet.spool:49 */
+    w->c24_a_tau = t6650;  /* models/lib/clutch_wet.spool:49 */
+    w->c34_a_tau = t6673;  /* models/lib/clutch_wet.spool:49 */
+    w->c123_a_tau = t6700;  /* models/lib/clutch_wet.spool:49 */
+    w->c1r_a_tau = t6665;  /* models/lib/clutch_wet.spool:49 */
     w->a123_w_drum = x->turbine_w;  /* models/at4.spool:95 */
     w->a34_w_drum = x->turbine_w;  /* models/at4.spool:96 */
     w->eng_throttle = fmin(fmax(d->drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:139 */
     w->eng_T_max = AT4_lin1(AT4_t0_x, AT4_t0_z, 8, x->eng_w);  /* models/lib/powertrain.spool:33 */
     w->eng_T_e = p->eng_T_idle + w->eng_throttle*(w->eng_T_max - p->eng_T_idle);  /* models/lib/powertrain.spool:35 */
     w->eng_T_f = x->eng_w*p->eng_c_f1 + p->eng_c_f0;  /* models/lib/powertrain.spool:36 */
-    w->der_W_eng = x->eng_w*(w->eng_T_e - w->eng_T_f);  /* models/at4.spool:116 */
-    w->der_W_cl = w->c1r_w_rel*w->c1r_a_tau + w->c123_w_rel*w->c123_a_tau + w->c34_w_rel*w->c34_a_tau + w->c24_w_rel*w->c24_a_tau;  /* models/at4.spool:117 */
-    const double t233 = 1.0 - w->tc_lam;
-    const double t2785 = w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c));
-    w->eng_flange_tau = -(t233*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p)) + t2785);  /* models/lib/powertrain.spool:74 */
-    w->der_W_tc = w->eng_flange_w*(-w->eng_flange_tau) - w->tc_turbine_w*(-w->tc_turbine_tau);  /* models/at4.spool:118 */
-    w->der_W_rd = w->veh_v*w->veh_F_R;  /* models/at4.spool:119 */
-    const double t134 = w->eng_T_e - w->eng_T_f;
-    w->der_eng_w = (t134 + w->eng_flange_tau)/p->eng_J;  /* models/lib/powertrain.spool:38 */
-    w->c1r_cap = t3074*q->q_44;  /* models/lib/clutch_wet.spool:46 */
-    w->c123_cap = t3088*q->q_45;  /* models/lib/clutch_wet.spool:46 */
-    w->c34_cap = t3102*q->q_46;  /* models/lib/clutch_wet.spool:46 */
-    w->c24_cap = t3116*q->q_47;  /* models/lib/clutch_wet.spool:46 */
+    w->der_W_eng = x->eng_w*(w->eng_T_e - w->eng_T_f);  /* models/at4.spool:120 */
+    w->der_W_cl = w->c1r_w_rel*w->c1r_a_tau + w->c123_w_rel*w->c123_a_tau + w->c34_w_rel*w->c34_a_tau + w->c24_w_rel*w->c24_a_tau;  /* models/at4.spool:121 */
+    const double t241 = 1.0 - w->tc_lam;
+    const double t2941 = w->tc_lam*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c));
+    w->eng_flange_tau = -(t241*(w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p)) + t2941);  /* models/lib/powertrain.spool:74 */
+    w->der_W_tc = w->eng_flange_w*(-w->eng_flange_tau) - w->tc_turbine_w*(-w->tc_turbine_tau);  /* models/at4.spool:122 */
+    w->der_W_rd = w->veh_v*w->veh_F_R;  /* models/at4.spool:123 */
+    const double t142 = w->eng_T_e - w->eng_T_f;
+    w->der_eng_w = (t142 + w->eng_flange_tau)/p->eng_J;  /* models/lib/powertrain.spool:38 */
+    w->c1r_cap = t3310*q->q_44;  /* models/lib/clutch_wet.spool:46 */
+    w->c123_cap = t3324*q->q_45;  /* models/lib/clutch_wet.spool:46 */
+    w->c34_cap = t3338*q->q_46;  /* models/lib/clutch_wet.spool:46 */
+    w->c24_cap = t3352*q->q_47;  /* models/lib/clutch_wet.spool:46 */
     w->line_pump_Q_t = q->q_48;  /* models/lib/hydraulics.spool:94 */
     w->line_pump_out_p = x->line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->line_pump_dP = w->line_pump_out_p;  /* models/lib/hydraulics.spool:95 */
     w->line_pump_Q_lk = w->line_pump_dP*q->line_pump_K1 + q->q_49;  /* models/lib/hydraulics.spool:96 */
     w->line_pump_out_q = -(w->line_pump_Q_t - w->line_pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
     w->line_relief_a_q = (d->rel_20 ? p->line_relief_G*(w->line_pump_out_p - q->line_relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
-    w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:57 */
+    w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:75 */
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2821 = w->line_pump_out_p - w->a1r_p;
-    w->a1r_supply_q = (d->rel_21 ? t2821*(p->a1r_prv_Cd*(3.14159265358979*x->a1r_prv_L*q->q_50*(q->a1r_prv_d - x->a1r_prv_L*q->q_50*q->q_51))*q->q_52)/sqrt(sqrt(t2821*t2821 + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t2977 = w->line_pump_out_p - w->a1r_p;
+    w->a1r_supply_q = (d->rel_21 ? t2977*(p->a1r_prv_Cd*(3.14159265358979*x->a1r_prv_L*q->q_50*(q->a1r_prv_d - x->a1r_prv_L*q->q_50*q->q_51))*q->q_52)/sqrt(sqrt(t2977*t2977 + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->a123_P_c = p->a123_head_A*(w->a123_w_drum*(w->a123_w_drum*p->a123_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
-    w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:57 */
+    w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:75 */
     w->a123_p = w->a123_head_piston_p - w->a123_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2850 = w->line_pump_out_p - w->a123_p;
-    w->a123_supply_q = (d->rel_22 ? t2850*(p->a123_prv_Cd*(3.14159265358979*x->a123_prv_L*q->q_54*(q->a123_prv_d - x->a123_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t2850*t2850 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t3006 = w->line_pump_out_p - w->a123_p;
+    w->a123_supply_q = (d->rel_22 ? t3006*(p->a123_prv_Cd*(3.14159265358979*x->a123_prv_L*q->q_54*(q->a123_prv_d - x->a123_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t3006*t3006 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->a34_P_c = p->a34_head_A*(w->a34_w_drum*(w->a34_w_drum*p->a34_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
-    w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:57 */
+    w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:75 */
     w->a34_p = w->a34_head_piston_p - w->a34_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2879 = w->line_pump_out_p - w->a34_p;
-    w->a34_supply_q = (d->rel_23 ? t2879*(p->a34_prv_Cd*(3.14159265358979*x->a34_prv_L*q->q_58*(q->a34_prv_d - x->a34_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t2879*t2879 + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:57 */
+    const double t3035 = w->line_pump_out_p - w->a34_p;
+    w->a34_supply_q = (d->rel_23 ? t3035*(p->a34_prv_Cd*(3.14159265358979*x->a34_prv_L*q->q_58*(q->a34_prv_d - x->a34_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t3035*t3035 + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:75 */
     w->a24_p = w->a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2908 = w->line_pump_out_p - w->a24_p;
-    w->a24_supply_q = (d->rel_24 ? t2908*(p->a24_prv_Cd*(3.14159265358979*x->a24_prv_L*q->q_62*(q->a24_prv_d - x->a24_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t2908*t2908 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t3064 = w->line_pump_out_p - w->a24_p;
+    w->a24_supply_q = (d->rel_24 ? t3064*(p->a24_prv_Cd*(3.14159265358979*x->a24_prv_L*q->q_62*(q->a24_prv_d - x->a24_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t3064*t3064 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->line_out_q = -(w->a24_supply_q + (w->a34_supply_q + (w->a1r_supply_q + w->a123_supply_q)));  /* models/at4.spool:92 */
-    w->line_pipe_a_q = -(w->line_pump_out_q + w->line_relief_a_q - w->line_out_q);  /* models/lib/clutch_actuator.spool:95 */
-    const double t798 = x->line_pipe_p + p->line_pipe_pa;
-    const double t6870 = p->line_pipe_R*pow(p->line_pipe_pa/t798, q->q_66);
-    w->der_line_pipe_p = w->line_pipe_a_q*(p->line_pipe_beta0*(1.0 + t6870)/(1.0 + p->line_pipe_beta0*t6870/(p->line_pipe_gamma*t798))/p->line_pipe_V);  /* models/lib/hydraulics.spool:50 */
-    w->a1r_prv_u = d->a1r_pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    w->line_pipe_a_q = -(w->line_pump_out_q + w->line_relief_a_q - w->line_out_q);  /* models/lib/clutch_actuator.spool:96 */
+    const double t806 = x->line_pipe_p + p->line_pipe_pa;
+    const double t7106 = p->line_pipe_R*pow(p->line_pipe_pa/t806, q->q_66);
+    w->der_line_pipe_p = w->line_pipe_a_q*(p->line_pipe_beta0*(1.0 + t7106)/(1.0 + p->line_pipe_beta0*t7106/(p->line_pipe_gamma*t806))/p->line_pipe_V);  /* models/lib/hydraulics.spool:50 */
+    w->a1r_prv_u = d->a1r_pid_u_cmd;  /* models/lib/clutch.spool:225 */
     w->a1r_prv_F = p->a1r_prv_Kf*(p->a1r_prv_imin + w->a1r_prv_u*q->q_67);  /* models/lib/hydraulics.spool:157 */
     w->der_a1r_prv_L = x->a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t897 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    w->a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t897 : 0.0)*((x->a1r_prv_L - p->a1r_prv_L_max)*q->q_68) : (d->rel_27 ? (d->rel_28 ? 1.0 - t897 : 0.0)*((x->a1r_prv_L + p->a1r_prv_L_max)*q->q_68) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t906 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    w->a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t906 : 0.0)*((x->a1r_prv_L - p->a1r_prv_L_max)*q->q_68) : (d->rel_27 ? (d->rel_28 ? 1.0 - t906 : 0.0)*((x->a1r_prv_L + p->a1r_prv_L_max)*q->q_68) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_a1r_prv_v = (w->a1r_prv_F_stop + (w->a1r_prv_F - p->a1r_prv_K*(x->a1r_prv_L + p->a1r_prv_L0) - x->a1r_prv_v*p->a1r_prv_D - w->a1r_p*p->a1r_prv_A))/p->a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t6804 = x->a1r_prv_L*q->q_50*q->q_51;
-    w->a1r_tank_q = -(d->rel_29 ? w->a1r_p*(q->q_52*(p->a1r_prv_Cd*(-3.14159265358979*x->a1r_prv_L*q->q_50*(q->a1r_prv_d + t6804))))/sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t7040 = x->a1r_prv_L*q->q_50*q->q_51;
+    w->a1r_tank_q = -(d->rel_29 ? w->a1r_p*(q->q_52*(p->a1r_prv_Cd*(-3.14159265358979*x->a1r_prv_L*q->q_50*(q->a1r_prv_d + t7040))))/sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a1r_prv_work_q = -w->a1r_tank_q - w->a1r_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_a1r_piston_x = x->a1r_piston_v;  /* models/lib/clutch.spool:58 */
-    w->a1r_piston_Pf = (d->rel_30 ? x->a1r_piston_P + p->a1r_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1022 = w->a1r_piston_Pf*p->a1r_piston_k_m;
-    const double t1032 = x->a1r_piston_v/p->a1r_piston_v_s;
-    w->a1r_piston_F_drag = (t1022 + p->a1r_piston_c_m + (w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t1022 - p->a1r_piston_c_m)*exp(-(t1032*t1032)))*tanh(x->a1r_piston_v/p->a1r_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0)*(x->a1r_piston_x*q->q_70) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1003 = x->a1r_piston_P + p->a1r_piston_P_c;
-    w->der_a1r_piston_v = (w->a1r_piston_F_seat + (p->a1r_piston_A*t1003 - p->a1r_piston_K*(x->a1r_piston_x + p->a1r_piston_x0) - x->a1r_piston_v*p->a1r_piston_D - w->a1r_piston_F_drag - w->c1r_F))/p->a1r_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1073 = x->a1r_piston_P + p->a1r_piston_pa;
-    const double t6910 = p->a1r_piston_R*pow(p->a1r_piston_pa/t1073, q->q_71);
-    w->der_a1r_piston_P = (-w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A)*(p->a1r_piston_beta0*(1.0 + t6910)/(1.0 + p->a1r_piston_beta0*t6910/(p->a1r_piston_gamma*t1073))/p->a1r_piston_V);  /* models/lib/clutch.spool:70 */
-    w->a123_prv_u = d->a123_pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    w->der_a1r_piston_x = x->a1r_piston_v;  /* models/lib/clutch.spool:76 */
+    w->a1r_piston_Pf = (d->rel_30 ? x->a1r_piston_P + p->a1r_piston_P_c : 0.0);  /* models/lib/clutch.spool:82 */
+    const double t1031 = w->a1r_piston_Pf*p->a1r_piston_k_m;
+    const double t1041 = x->a1r_piston_v/p->a1r_piston_v_s;
+    w->a1r_piston_F_drag = (t1031 + p->a1r_piston_c_m + (w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t1031 - p->a1r_piston_c_m)*exp(-(t1041*t1041)))*tanh(x->a1r_piston_v/p->a1r_piston_v_eps);  /* models/lib/clutch.spool:83 */
+    w->a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0)*(x->a1r_piston_x*q->q_70) : 0.0);  /* models/lib/clutch.spool:87 */
+    const double t1012 = x->a1r_piston_P + p->a1r_piston_P_c;
+    w->der_a1r_piston_v = (w->a1r_piston_F_seat + (p->a1r_piston_A*t1012 - p->a1r_piston_K*(x->a1r_piston_x + p->a1r_piston_x0) - x->a1r_piston_v*p->a1r_piston_D - w->a1r_piston_F_drag - w->c1r_F))/p->a1r_piston_M;  /* models/lib/clutch.spool:77 */
+    const double t1082 = x->a1r_piston_P + p->a1r_piston_pa;
+    const double t7146 = p->a1r_piston_R*pow(p->a1r_piston_pa/t1082, q->q_71);
+    w->der_a1r_piston_P = (-w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A)*(p->a1r_piston_beta0*(1.0 + t7146)/(1.0 + p->a1r_piston_beta0*t7146/(p->a1r_piston_gamma*t1082))/p->a1r_piston_V);  /* models/lib/clutch.spool:88 */
+    w->a123_prv_u = d->a123_pid_u_cmd;  /* models/lib/clutch.spool:225 */
     w->a123_prv_F = p->a123_prv_Kf*(p->a123_prv_imin + w->a123_prv_u*q->q_73);  /* models/lib/hydraulics.spool:157 */
     w->der_a123_prv_L = x->a123_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1270 = x->a123_prv_v/p->a123_prv_v_stop;
-    w->a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t1270 : 0.0)*((x->a123_prv_L - p->a123_prv_L_max)*q->q_74) : (d->rel_35 ? (d->rel_36 ? 1.0 - t1270 : 0.0)*((x->a123_prv_L + p->a123_prv_L_max)*q->q_74) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t1305 = x->a123_prv_v/p->a123_prv_v_stop;
+    w->a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t1305 : 0.0)*((x->a123_prv_L - p->a123_prv_L_max)*q->q_74) : (d->rel_35 ? (d->rel_36 ? 1.0 - t1305 : 0.0)*((x->a123_prv_L + p->a123_prv_L_max)*q->q_74) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_a123_prv_v = (w->a123_prv_F_stop + (w->a123_prv_F - p->a123_prv_K*(x->a123_prv_L + p->a123_prv_L0) - x->a123_prv_v*p->a123_prv_D - w->a123_p*p->a123_prv_A))/p->a123_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t6821 = x->a123_prv_L*q->q_54*q->q_55;
-    w->a123_tank_q = -(d->rel_37 ? w->a123_p*(q->q_56*(p->a123_prv_Cd*(-3.14159265358979*x->a123_prv_L*q->q_54*(q->a123_prv_d + t6821))))/sqrt(sqrt(w->a123_p*w->a123_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t7057 = x->a123_prv_L*q->q_54*q->q_55;
+    w->a123_tank_q = -(d->rel_37 ? w->a123_p*(q->q_56*(p->a123_prv_Cd*(-3.14159265358979*x->a123_prv_L*q->q_54*(q->a123_prv_d + t7057))))/sqrt(sqrt(w->a123_p*w->a123_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a123_prv_work_q = -w->a123_tank_q - w->a123_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_a123_piston_x = x->a123_piston_v;  /* models/lib/clutch.spool:58 */
-    w->a123_piston_Pf = (d->rel_38 ? x->a123_piston_P + p->a123_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1378 = w->a123_piston_Pf*p->a123_piston_k_m;
-    const double t1388 = x->a123_piston_v/p->a123_piston_v_s;
-    w->a123_piston_F_drag = (t1378 + p->a123_piston_c_m + (w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t1378 - p->a123_piston_c_m)*exp(-(t1388*t1388)))*tanh(x->a123_piston_v/p->a123_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0)*(x->a123_piston_x*q->q_76) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1359 = x->a123_piston_P + p->a123_piston_P_c;
-    w->der_a123_piston_v = (w->a123_piston_F_seat + (p->a123_piston_A*t1359 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - x->a123_piston_v*p->a123_piston_D - w->a123_piston_F_drag - w->c123_F))/p->a123_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1429 = x->a123_piston_P + p->a123_piston_pa;
-    const double t6952 = p->a123_piston_R*pow(p->a123_piston_pa/t1429, q->q_77);
-    w->der_a123_piston_P = (-w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A)*(p->a123_piston_beta0*(1.0 + t6952)/(1.0 + p->a123_piston_beta0*t6952/(p->a123_piston_gamma*t1429))/p->a123_piston_V);  /* models/lib/clutch.spool:70 */
-    w->a34_prv_u = d->a34_pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    w->der_a123_piston_x = x->a123_piston_v;  /* models/lib/clutch.spool:76 */
+    w->a123_piston_Pf = (d->rel_38 ? x->a123_piston_P + p->a123_piston_P_c : 0.0);  /* models/lib/clutch.spool:82 */
+    const double t1413 = w->a123_piston_Pf*p->a123_piston_k_m;
+    const double t1423 = x->a123_piston_v/p->a123_piston_v_s;
+    w->a123_piston_F_drag = (t1413 + p->a123_piston_c_m + (w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t1413 - p->a123_piston_c_m)*exp(-(t1423*t1423)))*tanh(x->a123_piston_v/p->a123_piston_v_eps);  /* models/lib/clutch.spool:83 */
+    w->a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0)*(x->a123_piston_x*q->q_76) : 0.0);  /* models/lib/clutch.spool:87 */
+    const double t1394 = x->a123_piston_P + p->a123_piston_P_c;
+    w->der_a123_piston_v = (w->a123_piston_F_seat + (p->a123_piston_A*t1394 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - x->a123_piston_v*p->a123_piston_D - w->a123_piston_F_drag - w->c123_F))/p->a123_piston_M;  /* models/lib/clutch.spool:77 */
+    const double t1464 = x->a123_piston_P + p->a123_piston_pa;
+    const double t7188 = p->a123_piston_R*pow(p->a123_piston_pa/t1464, q->q_77);
+    w->der_a123_piston_P = (-w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A)*(p->a123_piston_beta0*(1.0 + t7188)/(1.0 + p->a123_piston_beta0*t7188/(p->a123_piston_gamma*t1464))/p->a123_piston_V);  /* models/lib/clutch.spool:88 */
+    w->a34_prv_u = d->a34_pid_u_cmd;  /* models/lib/clutch.spool:225 */
     w->a34_prv_F = p->a34_prv_Kf*(p->a34_prv_imin + w->a34_prv_u*q->q_79);  /* models/lib/hydraulics.spool:157 */
     w->der_a34_prv_L = x->a34_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1616 = x->a34_prv_v/p->a34_prv_v_stop;
-    w->a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t1616 : 0.0)*((x->a34_prv_L - p->a34_prv_L_max)*q->q_80) : (d->rel_43 ? (d->rel_44 ? 1.0 - t1616 : 0.0)*((x->a34_prv_L + p->a34_prv_L_max)*q->q_80) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t1675 = x->a34_prv_v/p->a34_prv_v_stop;
+    w->a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t1675 : 0.0)*((x->a34_prv_L - p->a34_prv_L_max)*q->q_80) : (d->rel_43 ? (d->rel_44 ? 1.0 - t1675 : 0.0)*((x->a34_prv_L + p->a34_prv_L_max)*q->q_80) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_a34_prv_v = (w->a34_prv_F_stop + (w->a34_prv_F - p->a34_prv_K*(x->a34_prv_L + p->a34_prv_L0) - x->a34_prv_v*p->a34_prv_D - w->a34_p*p->a34_prv_A))/p->a34_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t6838 = x->a34_prv_L*q->q_58*q->q_59;
-    w->a34_tank_q = -(d->rel_45 ? w->a34_p*(q->q_60*(p->a34_prv_Cd*(-3.14159265358979*x->a34_prv_L*q->q_58*(q->a34_prv_d + t6838))))/sqrt(sqrt(w->a34_p*w->a34_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t7074 = x->a34_prv_L*q->q_58*q->q_59;
+    w->a34_tank_q = -(d->rel_45 ? w->a34_p*(q->q_60*(p->a34_prv_Cd*(-3.14159265358979*x->a34_prv_L*q->q_58*(q->a34_prv_d + t7074))))/sqrt(sqrt(w->a34_p*w->a34_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a34_prv_work_q = -w->a34_tank_q - w->a34_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_a34_piston_x = x->a34_piston_v;  /* models/lib/clutch.spool:58 */
-    w->a34_piston_Pf = (d->rel_46 ? x->a34_piston_P + p->a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1724 = w->a34_piston_Pf*p->a34_piston_k_m;
-    const double t1734 = x->a34_piston_v/p->a34_piston_v_s;
-    w->a34_piston_F_drag = (t1724 + p->a34_piston_c_m + (w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t1724 - p->a34_piston_c_m)*exp(-(t1734*t1734)))*tanh(x->a34_piston_v/p->a34_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0)*(x->a34_piston_x*q->q_82) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1705 = x->a34_piston_P + p->a34_piston_P_c;
-    w->der_a34_piston_v = (w->a34_piston_F_seat + (p->a34_piston_A*t1705 - p->a34_piston_K*(x->a34_piston_x + p->a34_piston_x0) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F))/p->a34_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1775 = x->a34_piston_P + p->a34_piston_pa;
-    const double t6994 = p->a34_piston_R*pow(p->a34_piston_pa/t1775, q->q_83);
-    w->der_a34_piston_P = (-w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A)*(p->a34_piston_beta0*(1.0 + t6994)/(1.0 + p->a34_piston_beta0*t6994/(p->a34_piston_gamma*t1775))/p->a34_piston_V);  /* models/lib/clutch.spool:70 */
-    w->a24_prv_u = d->a24_pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    w->der_a34_piston_x = x->a34_piston_v;  /* models/lib/clutch.spool:76 */
+    w->a34_piston_Pf = (d->rel_46 ? x->a34_piston_P + p->a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:82 */
+    const double t1783 = w->a34_piston_Pf*p->a34_piston_k_m;
+    const double t1793 = x->a34_piston_v/p->a34_piston_v_s;
+    w->a34_piston_F_drag = (t1783 + p->a34_piston_c_m + (w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t1783 - p->a34_piston_c_m)*exp(-(t1793*t1793)))*tanh(x->a34_piston_v/p->a34_piston_v_eps);  /* models/lib/clutch.spool:83 */
+    w->a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0)*(x->a34_piston_x*q->q_82) : 0.0);  /* models/lib/clutch.spool:87 */
+    const double t1764 = x->a34_piston_P + p->a34_piston_P_c;
+    w->der_a34_piston_v = (w->a34_piston_F_seat + (p->a34_piston_A*t1764 - p->a34_piston_K*(x->a34_piston_x + p->a34_piston_x0) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F))/p->a34_piston_M;  /* models/lib/clutch.spool:77 */
+    const double t1834 = x->a34_piston_P + p->a34_piston_pa;
+    const double t7230 = p->a34_piston_R*pow(p->a34_piston_pa/t1834, q->q_83);
+    w->der_a34_piston_P = (-w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A)*(p->a34_piston_beta0*(1.0 + t7230)/(1.0 + p->a34_piston_beta0*t7230/(p->a34_piston_gamma*t1834))/p->a34_piston_V);  /* models/lib/clutch.spool:88 */
+    w->a24_prv_u = d->a24_pid_u_cmd;  /* models/lib/clutch.spool:225 */
     w->a24_prv_F = p->a24_prv_Kf*(p->a24_prv_imin + w->a24_prv_u*q->q_85);  /* models/lib/hydraulics.spool:157 */
     w->der_a24_prv_L = x->a24_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1961 = x->a24_prv_v/p->a24_prv_v_stop;
-    w->a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t1961 : 0.0)*((x->a24_prv_L - p->a24_prv_L_max)*q->q_86) : (d->rel_51 ? (d->rel_52 ? 1.0 - t1961 : 0.0)*((x->a24_prv_L + p->a24_prv_L_max)*q->q_86) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t2044 = x->a24_prv_v/p->a24_prv_v_stop;
+    w->a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t2044 : 0.0)*((x->a24_prv_L - p->a24_prv_L_max)*q->q_86) : (d->rel_51 ? (d->rel_52 ? 1.0 - t2044 : 0.0)*((x->a24_prv_L + p->a24_prv_L_max)*q->q_86) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_a24_prv_v = (w->a24_prv_F_stop + (w->a24_prv_F - p->a24_prv_K*(x->a24_prv_L + p->a24_prv_L0) - x->a24_prv_v*p->a24_prv_D - w->a24_p*p->a24_prv_A))/p->a24_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t6855 = x->a24_prv_L*q->q_62*q->q_63;
-    w->a24_tank_q = -(d->rel_53 ? w->a24_p*(q->q_64*(p->a24_prv_Cd*(-3.14159265358979*x->a24_prv_L*q->q_62*(q->a24_prv_d + t6855))))/sqrt(sqrt(w->a24_p*w->a24_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t7091 = x->a24_prv_L*q->q_62*q->q_63;
+    w->a24_tank_q = -(d->rel_53 ? w->a24_p*(q->q_64*(p->a24_prv_Cd*(-3.14159265358979*x->a24_prv_L*q->q_62*(q->a24_prv_d + t7091))))/sqrt(sqrt(w->a24_p*w->a24_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a24_prv_work_q = -w->a24_tank_q - w->a24_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_a24_piston_x = x->a24_piston_v;  /* models/lib/clutch.spool:58 */
-    w->a24_piston_Pf = (d->rel_54 ? x->a24_piston_P + p->a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t2069 = w->a24_piston_Pf*p->a24_piston_k_m;
-    const double t2079 = x->a24_piston_v/p->a24_piston_v_s;
-    w->a24_piston_F_drag = (t2069 + p->a24_piston_c_m + (w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t2069 - p->a24_piston_c_m)*exp(-(t2079*t2079)))*tanh(x->a24_piston_v/p->a24_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0)*(x->a24_piston_x*q->q_88) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t2050 = x->a24_piston_P + p->a24_piston_P_c;
-    w->der_a24_piston_v = (w->a24_piston_F_seat + (p->a24_piston_A*t2050 - p->a24_piston_K*(x->a24_piston_x + p->a24_piston_x0) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F))/p->a24_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t2120 = x->a24_piston_P + p->a24_piston_pa;
-    const double t7036 = p->a24_piston_R*pow(p->a24_piston_pa/t2120, q->q_89);
-    w->der_a24_piston_P = (-w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A)*(p->a24_piston_beta0*(1.0 + t7036)/(1.0 + p->a24_piston_beta0*t7036/(p->a24_piston_gamma*t2120))/p->a24_piston_V);  /* models/lib/clutch.spool:70 */
+    w->der_a24_piston_x = x->a24_piston_v;  /* models/lib/clutch.spool:76 */
+    w->a24_piston_Pf = (d->rel_54 ? x->a24_piston_P + p->a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:82 */
+    const double t2152 = w->a24_piston_Pf*p->a24_piston_k_m;
+    const double t2162 = x->a24_piston_v/p->a24_piston_v_s;
+    w->a24_piston_F_drag = (t2152 + p->a24_piston_c_m + (w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t2152 - p->a24_piston_c_m)*exp(-(t2162*t2162)))*tanh(x->a24_piston_v/p->a24_piston_v_eps);  /* models/lib/clutch.spool:83 */
+    w->a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0)*(x->a24_piston_x*q->q_88) : 0.0);  /* models/lib/clutch.spool:87 */
+    const double t2133 = x->a24_piston_P + p->a24_piston_P_c;
+    w->der_a24_piston_v = (w->a24_piston_F_seat + (p->a24_piston_A*t2133 - p->a24_piston_K*(x->a24_piston_x + p->a24_piston_x0) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F))/p->a24_piston_M;  /* models/lib/clutch.spool:77 */
+    const double t2203 = x->a24_piston_P + p->a24_piston_pa;
+    const double t7272 = p->a24_piston_R*pow(p->a24_piston_pa/t2203, q->q_89);
+    w->der_a24_piston_P = (-w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A)*(p->a24_piston_beta0*(1.0 + t7272)/(1.0 + p->a24_piston_beta0*t7272/(p->a24_piston_gamma*t2203))/p->a24_piston_V);  /* models/lib/clutch.spool:88 */
 }
 
 static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
@@ -1054,33 +1066,33 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     AT4_solve_core(t, x, d, wk, u, p, q, w);
-    w->v_vehicle = w->veh_v;  /* models/at4.spool:120 */
-    w->v_ref_out = u->v_ref;  /* models/at4.spool:121 */
-    w->w_engine = x->eng_w;  /* models/at4.spool:123 */
-    w->w_turbine = x->turbine_w;  /* models/at4.spool:124 */
-    w->w_output = w->out_w;  /* models/at4.spool:125 */
+    w->v_vehicle = w->veh_v;  /* models/at4.spool:124 */
+    w->v_ref_out = u->v_ref;  /* models/at4.spool:125 */
+    w->w_engine = x->eng_w;  /* models/at4.spool:127 */
+    w->w_turbine = x->turbine_w;  /* models/at4.spool:128 */
+    w->w_output = w->out_w;  /* models/at4.spool:129 */
     w->ring1_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->housing_flange_w = 0.0;  /* models/lib/driveline.spool:49 */
     w->der_housing_flange_w = 0.0;  /* models/lib/driveline.spool:49 */
     w->sun2_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->sun1_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
-    const double t3328 = p->p2_S*w->p2_ring_tau/p->p2_R;
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-    const double t6414 = (t661 ? w->c24_s : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36)))));
-    w->sun2_a_tau = -(t3328 + t6414);  /* models/at4.spool:81 */
-    const double t6756 = -(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28;
-    w->fd_b_tau = t6756;  /* models/lib/powertrain.spool:111 */
+    const double t3564 = p->p2_S*w->p2_ring_tau/p->p2_R;
+    const double t669 = ((double)(d->c24_locked > 0.5));
+    const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
+    const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+    const double t6650 = (t669 ? w->c24_s : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36)))));
+    w->sun2_a_tau = -(t3564 + t6650);  /* models/at4.spool:81 */
+    const double t6992 = -(w->veh_F_R + p->veh_M*w->der_veh_v)/q->q_28;
+    w->fd_b_tau = t6992;  /* models/lib/powertrain.spool:111 */
     w->out_b_tau = w->fd_b_tau/p->fd_r;  /* models/lib/driveline.spool:30 */
-    const double t3333 = w->p2_ring_tau + t3328;
-    w->p2_carrier_tau = -t3333;  /* models/lib/driveline.spool:43 */
-    w->p2_sun_tau = t3328;  /* models/lib/driveline.spool:42 */
-    const double t3317 = p->p1_S*w->p1_ring_tau/p->p1_R;
-    w->p1_carrier_tau = -(w->p1_ring_tau + t3317);  /* models/lib/driveline.spool:43 */
-    w->p1_sun_tau = t3317;  /* models/lib/driveline.spool:42 */
-    const double t3284 = p->out_J*w->der_out_a_w;
-    w->out_a_tau = t3284 - w->out_b_tau;  /* models/lib/driveline.spool:21 */
+    const double t3569 = w->p2_ring_tau + t3564;
+    w->p2_carrier_tau = -t3569;  /* models/lib/driveline.spool:43 */
+    w->p2_sun_tau = t3564;  /* models/lib/driveline.spool:42 */
+    const double t3553 = p->p1_S*w->p1_ring_tau/p->p1_R;
+    w->p1_carrier_tau = -(w->p1_ring_tau + t3553);  /* models/lib/driveline.spool:43 */
+    w->p1_sun_tau = t3553;  /* models/lib/driveline.spool:42 */
+    const double t3520 = p->out_J*w->der_out_a_w;
+    w->out_a_tau = t3520 - w->out_b_tau;  /* models/lib/driveline.spool:21 */
     w->der_sun2_w = w->sun2_a_tau/p->sun2_J;  /* models/lib/driveline.spool:21 */
     w->der_c24_w_rel = w->der_sun2_w;  /* models/lib/clutch_wet.spool:47 */
     w->der_c34_w_rel = w->der_turbine_w - w->der_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
@@ -1092,17 +1104,17 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->der_sun1_a_w = w->der_sun1_w;  /* models/lib/driveline.spool:19 */
     w->der_out_w = w->der_out_a_w;  /* models/lib/driveline.spool:19 */
     w->ring1_a_tau = p->ring1_J*w->der_ring1_w;  /* models/lib/driveline.spool:21 */
-    w->T_in = w->c123_a_tau + w->c34_a_tau;  /* models/at4.spool:130 */
-    w->lk_C1R = d->c1r_locked;  /* models/at4.spool:135 */
-    w->lk_C123 = d->c123_locked;  /* models/at4.spool:136 */
-    w->lk_C34 = d->c34_locked;  /* models/at4.spool:137 */
-    w->lk_C24 = d->c24_locked;  /* models/at4.spool:138 */
-    w->W_engine = x->W_eng;  /* models/at4.spool:147 */
-    w->W_clutch = x->W_cl;  /* models/at4.spool:148 */
-    w->W_converter = x->W_tc;  /* models/at4.spool:149 */
-    w->W_road = x->W_rd;  /* models/at4.spool:150 */
+    w->T_in = w->c123_a_tau + w->c34_a_tau;  /* models/at4.spool:134 */
+    w->lk_C1R = d->c1r_locked;  /* models/at4.spool:139 */
+    w->lk_C123 = d->c123_locked;  /* models/at4.spool:140 */
+    w->lk_C34 = d->c34_locked;  /* models/at4.spool:141 */
+    w->lk_C24 = d->c24_locked;  /* models/at4.spool:142 */
+    w->W_engine = x->W_eng;  /* models/at4.spool:151 */
+    w->W_clutch = x->W_cl;  /* models/at4.spool:152 */
+    w->W_converter = x->W_tc;  /* models/at4.spool:153 */
+    w->W_road = x->W_rd;  /* models/at4.spool:154 */
     w->sun2_w = w->sun2_a_w;  /* models/lib/driveline.spool:19 */
-    w->E_kin = (p->eng_J*(x->eng_w*x->eng_w) + p->turbine_J*(x->turbine_w*x->turbine_w) + p->sun1_J*(x->sun1_w*x->sun1_w) + p->ring1_J*(x->ring1_w*x->ring1_w) + p->sun2_J*(w->sun2_w*w->sun2_w) + p->out_J*(w->out_w*w->out_w) + p->veh_M*(w->veh_v*w->veh_v))/2.0;  /* models/at4.spool:151 */
+    w->E_kin = (p->eng_J*(x->eng_w*x->eng_w) + p->turbine_J*(x->turbine_w*x->turbine_w) + p->sun1_J*(x->sun1_w*x->sun1_w) + p->ring1_J*(x->ring1_w*x->ring1_w) + p->sun2_J*(w->sun2_w*w->sun2_w) + p->out_J*(w->out_w*w->out_w) + p->veh_M*(w->veh_v*w->veh_v))/2.0;  /* models/at4.spool:155 */
     w->drv_v_ref = u->v_ref;  /* models/at4.spool:86 */
     w->drv_v = w->veh_v;  /* models/at4.spool:87 */
     w->sch_v = w->veh_v;  /* models/at4.spool:90 */
@@ -1115,37 +1127,41 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     w->sun1_b_w = x->sun1_w;  /* models/lib/driveline.spool:20 */
     w->ring1_b_w = x->ring1_w;  /* models/lib/driveline.spool:20 */
     w->sun2_b_w = w->sun2_w;  /* models/lib/driveline.spool:20 */
-    w->line_p = x->line_pipe_p;  /* models/lib/clutch_actuator.spool:96 */
+    w->line_p = x->line_pipe_p;  /* models/lib/clutch_actuator.spool:97 */
     w->line_pump_inlet_p = 0.0;  /* models/lib/hydraulics.spool:22 */
-    const double t782 = w->line_pump_Q_t - w->line_pump_Q_lk;
-    w->line_pump_inlet_q = t782;  /* models/lib/hydraulics.spool:98 */
+    const double t790 = w->line_pump_Q_t - w->line_pump_Q_lk;
+    w->line_pump_inlet_q = t790;  /* models/lib/hydraulics.spool:98 */
     w->a1r_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
     w->a24_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1048 = t1046/p->a1r_piston_dx_ref;
-    const double t1052 = (d->rel_5 ? p->a1r_piston_k_pack*t1046*(1.0 + (t1048*t1048)) : 0.0);
-    w->a1r_piston_T = t1052*q->q_72;  /* models/lib/clutch.spool:71 */
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1404 = t1402/p->a123_piston_dx_ref;
-    const double t1408 = (d->rel_0 ? p->a123_piston_k_pack*t1402*(1.0 + (t1404*t1404)) : 0.0);
-    w->a123_piston_T = t1408*q->q_78;  /* models/lib/clutch.spool:71 */
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1750 = t1748/p->a34_piston_dx_ref;
-    const double t1754 = (d->rel_7 ? p->a34_piston_k_pack*t1748*(1.0 + (t1750*t1750)) : 0.0);
-    w->a34_piston_T = t1754*q->q_84;  /* models/lib/clutch.spool:71 */
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2095 = t2093/p->a24_piston_dx_ref;
-    const double t2099 = (d->rel_3 ? p->a24_piston_k_pack*t2093*(1.0 + (t2095*t2095)) : 0.0);
-    w->a24_piston_T = t2099*q->q_90;  /* models/lib/clutch.spool:71 */
-    w->a1r_p_ref = d->ctl_r1;  /* models/lib/shift.spool:226 */
-    w->a123_p_ref = d->ctl_r2;  /* models/lib/shift.spool:227 */
-    w->a34_p_ref = d->ctl_r3;  /* models/lib/shift.spool:228 */
-    w->a24_p_ref = d->ctl_r4;  /* models/lib/shift.spool:229 */
-    w->ctl_gear = d->ctl_g_cur;  /* models/lib/shift.spool:230 */
-    w->ctl_phase = d->ctl_ph;  /* models/lib/shift.spool:231 */
+    const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t1057 = t1055/p->a1r_piston_dx_ref;
+    const double t1061 = (d->rel_5 ? p->a1r_piston_k_pack*t1055*(1.0 + (t1057*t1057)) : 0.0);
+    w->a1r_piston_T = t1061*q->q_72;  /* models/lib/clutch.spool:89 */
+    const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t1439 = t1437/p->a123_piston_dx_ref;
+    const double t1443 = (d->rel_0 ? p->a123_piston_k_pack*t1437*(1.0 + (t1439*t1439)) : 0.0);
+    w->a123_piston_T = t1443*q->q_78;  /* models/lib/clutch.spool:89 */
+    const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t1809 = t1807/p->a34_piston_dx_ref;
+    const double t1813 = (d->rel_7 ? p->a34_piston_k_pack*t1807*(1.0 + (t1809*t1809)) : 0.0);
+    w->a34_piston_T = t1813*q->q_84;  /* models/lib/clutch.spool:89 */
+    const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t2178 = t2176/p->a24_piston_dx_ref;
+    const double t2182 = (d->rel_3 ? p->a24_piston_k_pack*t2176*(1.0 + (t2178*t2178)) : 0.0);
+    w->a24_piston_T = t2182*q->q_90;  /* models/lib/clutch.spool:89 */
+    w->a1r_p_ref = d->ctl_r1;  /* models/lib/shift.spool:253 */
+    w->a123_p_ref = d->ctl_r2;  /* models/lib/shift.spool:254 */
+    w->a34_p_ref = d->ctl_r3;  /* models/lib/shift.spool:255 */
+    w->a24_p_ref = d->ctl_r4;  /* models/lib/shift.spool:256 */
+    w->ctl_gear = d->ctl_g_cur;  /* models/lib/shift.spool:257 */
+    w->ctl_phase = d->ctl_ph;  /* models/lib/shift.spool:258 */
+    w->a1r_row = d->ctl_q1;  /* models/lib/shift.spool:259 */
+    w->a123_row = d->ctl_q2;  /* models/lib/shift.spool:260 */
+    w->a34_row = d->ctl_q3;  /* models/lib/shift.spool:261 */
+    w->a24_row = d->ctl_q4;  /* models/lib/shift.spool:262 */
     w->housing_flange_tau = -(-w->c1r_a_tau - w->c24_a_tau);  /* models/at4.spool:82 */
     w->line_tank_q = -(w->a24_tank_q + (w->a34_tank_q + (w->a1r_tank_q + w->a123_tank_q)));  /* models/at4.spool:93 */
-    w->line_sump_a_q = -(w->line_pump_inlet_q - w->line_relief_a_q - w->line_tank_q);  /* models/lib/clutch_actuator.spool:94 */
+    w->line_sump_a_q = -(w->line_pump_inlet_q - w->line_relief_a_q - w->line_tank_q);  /* models/lib/clutch_actuator.spool:95 */
 }
 
 static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
@@ -1154,464 +1170,464 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
     int changed = 0;
     double c;
     (void)t; (void)x; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t1401 = ((double)(x->a123_piston_x > p->a123_piston_x_fill));
-    c = t1401;
+    const double t1436 = ((double)(x->a123_piston_x > p->a123_piston_x_fill));
+    c = t1436;
     if (d->rel_0 != c) {
         d->rel_0 = c;
         changed = 1;
         if (flip)
             flip[31] = 1;
     }
-    const double t3156 = ((double)(1.0 + x->a123_piston_v/p->a123_piston_v_pack > 0.0));
-    c = t3156;
+    const double t3392 = ((double)(1.0 + x->a123_piston_v/p->a123_piston_v_pack > 0.0));
+    c = t3392;
     if (d->rel_1 != c) {
         d->rel_1 = c;
         changed = 1;
         if (flip)
             flip[32] = 1;
     }
-    const double t3069 = ((double)(w->veh_v < 0.0));
-    c = t3069;
+    const double t3305 = ((double)(w->veh_v < 0.0));
+    c = t3305;
     if (d->rel_2 != c) {
         d->rel_2 = c;
         changed = 1;
         if (flip)
             flip[33] = 1;
     }
-    const double t2092 = ((double)(x->a24_piston_x > p->a24_piston_x_fill));
-    c = t2092;
+    const double t2175 = ((double)(x->a24_piston_x > p->a24_piston_x_fill));
+    c = t2175;
     if (d->rel_3 != c) {
         d->rel_3 = c;
         changed = 1;
         if (flip)
             flip[34] = 1;
     }
-    const double t3190 = ((double)(1.0 + x->a24_piston_v/p->a24_piston_v_pack > 0.0));
-    c = t3190;
+    const double t3426 = ((double)(1.0 + x->a24_piston_v/p->a24_piston_v_pack > 0.0));
+    c = t3426;
     if (d->rel_4 != c) {
         d->rel_4 = c;
         changed = 1;
         if (flip)
             flip[35] = 1;
     }
-    const double t1045 = ((double)(x->a1r_piston_x > p->a1r_piston_x_fill));
-    c = t1045;
+    const double t1054 = ((double)(x->a1r_piston_x > p->a1r_piston_x_fill));
+    c = t1054;
     if (d->rel_5 != c) {
         d->rel_5 = c;
         changed = 1;
         if (flip)
             flip[36] = 1;
     }
-    const double t3139 = ((double)(1.0 + x->a1r_piston_v/p->a1r_piston_v_pack > 0.0));
-    c = t3139;
+    const double t3375 = ((double)(1.0 + x->a1r_piston_v/p->a1r_piston_v_pack > 0.0));
+    c = t3375;
     if (d->rel_6 != c) {
         d->rel_6 = c;
         changed = 1;
         if (flip)
             flip[37] = 1;
     }
-    const double t1747 = ((double)(x->a34_piston_x > p->a34_piston_x_fill));
-    c = t1747;
+    const double t1806 = ((double)(x->a34_piston_x > p->a34_piston_x_fill));
+    c = t1806;
     if (d->rel_7 != c) {
         d->rel_7 = c;
         changed = 1;
         if (flip)
             flip[38] = 1;
     }
-    const double t3173 = ((double)(1.0 + x->a34_piston_v/p->a34_piston_v_pack > 0.0));
-    c = t3173;
+    const double t3409 = ((double)(1.0 + x->a34_piston_v/p->a34_piston_v_pack > 0.0));
+    c = t3409;
     if (d->rel_8 != c) {
         d->rel_8 = c;
         changed = 1;
         if (flip)
             flip[39] = 1;
     }
-    const double t3065 = ((double)(w->eng_flange_w > p->tc_w_min));
-    c = t3065;
+    const double t3301 = ((double)(w->eng_flange_w > p->tc_w_min));
+    c = t3301;
     if (d->rel_9 != c) {
         d->rel_9 = c;
         changed = 1;
         if (flip)
             flip[40] = 1;
     }
-    const double t6398 = ((double)(w->tc_sr <= q->q_33));
-    c = t6398;
+    const double t6634 = ((double)(w->tc_sr <= q->q_33));
+    c = t6634;
     if (d->rel_10 != c) {
         d->rel_10 = c;
         changed = 1;
         if (flip)
             flip[41] = 1;
     }
-    const double t6400 = ((double)(w->tc_sr >= q->q_34));
-    c = t6400;
+    const double t6636 = ((double)(w->tc_sr >= q->q_34));
+    c = t6636;
     if (d->rel_11 != c) {
         d->rel_11 = c;
         changed = 1;
         if (flip)
             flip[42] = 1;
     }
-    const double t3115 = ((double)(w->c24_F > 0.0));
-    c = t3115;
+    const double t3351 = ((double)(w->c24_F > 0.0));
+    c = t3351;
     if (d->rel_12 != c) {
         d->rel_12 = c;
         changed = 1;
         if (flip)
             flip[43] = 1;
     }
-    const double t707 = ((double)(w->c24_w_rel < 0.0));
-    c = t707;
+    const double t715 = ((double)(w->c24_w_rel < 0.0));
+    c = t715;
     if (d->rel_13 != c) {
         d->rel_13 = c;
         changed = 1;
         if (flip)
             flip[44] = 1;
     }
-    const double t3073 = ((double)(w->c1r_F > 0.0));
-    c = t3073;
+    const double t3309 = ((double)(w->c1r_F > 0.0));
+    c = t3309;
     if (d->rel_14 != c) {
         d->rel_14 = c;
         changed = 1;
         if (flip)
             flip[45] = 1;
     }
-    const double t481 = ((double)(w->c1r_w_rel < 0.0));
-    c = t481;
+    const double t489 = ((double)(w->c1r_w_rel < 0.0));
+    c = t489;
     if (d->rel_15 != c) {
         d->rel_15 = c;
         changed = 1;
         if (flip)
             flip[46] = 1;
     }
-    const double t3101 = ((double)(w->c34_F > 0.0));
-    c = t3101;
+    const double t3337 = ((double)(w->c34_F > 0.0));
+    c = t3337;
     if (d->rel_16 != c) {
         d->rel_16 = c;
         changed = 1;
         if (flip)
             flip[47] = 1;
     }
-    const double t632 = ((double)(w->c34_w_rel < 0.0));
-    c = t632;
+    const double t640 = ((double)(w->c34_w_rel < 0.0));
+    c = t640;
     if (d->rel_17 != c) {
         d->rel_17 = c;
         changed = 1;
         if (flip)
             flip[48] = 1;
     }
-    const double t3087 = ((double)(w->c123_F > 0.0));
-    c = t3087;
+    const double t3323 = ((double)(w->c123_F > 0.0));
+    c = t3323;
     if (d->rel_18 != c) {
         d->rel_18 = c;
         changed = 1;
         if (flip)
             flip[49] = 1;
     }
-    const double t556 = ((double)(w->c123_w_rel < 0.0));
-    c = t556;
+    const double t564 = ((double)(w->c123_w_rel < 0.0));
+    c = t564;
     if (d->rel_19 != c) {
         d->rel_19 = c;
         changed = 1;
         if (flip)
             flip[50] = 1;
     }
-    const double t4311 = ((double)(w->line_pump_out_p > q->line_relief_p_crack));
-    c = t4311;
+    const double t4547 = ((double)(w->line_pump_out_p > q->line_relief_p_crack));
+    c = t4547;
     if (d->rel_20 != c) {
         d->rel_20 = c;
         changed = 1;
         if (flip)
             flip[51] = 1;
     }
-    const double t911 = ((double)(x->a1r_prv_L > 0.0));
-    c = t911;
+    const double t920 = ((double)(x->a1r_prv_L > 0.0));
+    c = t920;
     if (d->rel_21 != c) {
         d->rel_21 = c;
         changed = 1;
         if (flip)
             flip[52] = 1;
     }
-    const double t1284 = ((double)(x->a123_prv_L > 0.0));
-    c = t1284;
+    const double t1319 = ((double)(x->a123_prv_L > 0.0));
+    c = t1319;
     if (d->rel_22 != c) {
         d->rel_22 = c;
         changed = 1;
         if (flip)
             flip[53] = 1;
     }
-    const double t1630 = ((double)(x->a34_prv_L > 0.0));
-    c = t1630;
+    const double t1689 = ((double)(x->a34_prv_L > 0.0));
+    c = t1689;
     if (d->rel_23 != c) {
         d->rel_23 = c;
         changed = 1;
         if (flip)
             flip[54] = 1;
     }
-    const double t1975 = ((double)(x->a24_prv_L > 0.0));
-    c = t1975;
+    const double t2058 = ((double)(x->a24_prv_L > 0.0));
+    c = t2058;
     if (d->rel_24 != c) {
         d->rel_24 = c;
         changed = 1;
         if (flip)
             flip[55] = 1;
     }
-    const double t891 = ((double)(x->a1r_prv_L > p->a1r_prv_L_max));
-    c = t891;
+    const double t900 = ((double)(x->a1r_prv_L > p->a1r_prv_L_max));
+    c = t900;
     if (d->rel_25 != c) {
         d->rel_25 = c;
         changed = 1;
         if (flip)
             flip[56] = 1;
     }
-    const double t897 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    const double t3129 = ((double)(1.0 + t897 > 0.0));
-    c = t3129;
+    const double t906 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    const double t3365 = ((double)(1.0 + t906 > 0.0));
+    c = t3365;
     if (d->rel_26 != c) {
         d->rel_26 = c;
         changed = 1;
         if (flip)
             flip[57] = 1;
     }
-    const double t6887 = ((double)(x->a1r_prv_L < q->q_69));
-    c = t6887;
+    const double t7123 = ((double)(x->a1r_prv_L < q->q_69));
+    c = t7123;
     if (d->rel_27 != c) {
         d->rel_27 = c;
         changed = 1;
         if (flip)
             flip[58] = 1;
     }
-    const double t3132 = ((double)(1.0 - t897 > 0.0));
-    c = t3132;
+    const double t3368 = ((double)(1.0 - t906 > 0.0));
+    c = t3368;
     if (d->rel_28 != c) {
         d->rel_28 = c;
         changed = 1;
         if (flip)
             flip[59] = 1;
     }
-    const double t941 = ((double)(x->a1r_prv_L < 0.0));
-    c = t941;
+    const double t950 = ((double)(x->a1r_prv_L < 0.0));
+    c = t950;
     if (d->rel_29 != c) {
         d->rel_29 = c;
         changed = 1;
         if (flip)
             flip[60] = 1;
     }
-    const double t1003 = x->a1r_piston_P + p->a1r_piston_P_c;
-    const double t3137 = ((double)(t1003 > 0.0));
-    c = t3137;
+    const double t1012 = x->a1r_piston_P + p->a1r_piston_P_c;
+    const double t3373 = ((double)(t1012 > 0.0));
+    c = t3373;
     if (d->rel_30 != c) {
         d->rel_30 = c;
         changed = 1;
         if (flip)
             flip[61] = 1;
     }
-    const double t1058 = ((double)(x->a1r_piston_x < 0.0));
-    c = t1058;
+    const double t1067 = ((double)(x->a1r_piston_x < 0.0));
+    c = t1067;
     if (d->rel_31 != c) {
         d->rel_31 = c;
         changed = 1;
         if (flip)
             flip[62] = 1;
     }
-    const double t3142 = ((double)(1.0 - x->a1r_piston_v/p->a1r_piston_v_seat > 0.0));
-    c = t3142;
+    const double t3378 = ((double)(1.0 - x->a1r_piston_v/p->a1r_piston_v_seat > 0.0));
+    c = t3378;
     if (d->rel_32 != c) {
         d->rel_32 = c;
         changed = 1;
         if (flip)
             flip[63] = 1;
     }
-    const double t1264 = ((double)(x->a123_prv_L > p->a123_prv_L_max));
-    c = t1264;
+    const double t1299 = ((double)(x->a123_prv_L > p->a123_prv_L_max));
+    c = t1299;
     if (d->rel_33 != c) {
         d->rel_33 = c;
         changed = 1;
         if (flip)
             flip[64] = 1;
     }
-    const double t1270 = x->a123_prv_v/p->a123_prv_v_stop;
-    const double t3146 = ((double)(1.0 + t1270 > 0.0));
-    c = t3146;
+    const double t1305 = x->a123_prv_v/p->a123_prv_v_stop;
+    const double t3382 = ((double)(1.0 + t1305 > 0.0));
+    c = t3382;
     if (d->rel_34 != c) {
         d->rel_34 = c;
         changed = 1;
         if (flip)
             flip[65] = 1;
     }
-    const double t6929 = ((double)(x->a123_prv_L < q->q_75));
-    c = t6929;
+    const double t7165 = ((double)(x->a123_prv_L < q->q_75));
+    c = t7165;
     if (d->rel_35 != c) {
         d->rel_35 = c;
         changed = 1;
         if (flip)
             flip[66] = 1;
     }
-    const double t3149 = ((double)(1.0 - t1270 > 0.0));
-    c = t3149;
+    const double t3385 = ((double)(1.0 - t1305 > 0.0));
+    c = t3385;
     if (d->rel_36 != c) {
         d->rel_36 = c;
         changed = 1;
         if (flip)
             flip[67] = 1;
     }
-    const double t1313 = ((double)(x->a123_prv_L < 0.0));
-    c = t1313;
+    const double t1348 = ((double)(x->a123_prv_L < 0.0));
+    c = t1348;
     if (d->rel_37 != c) {
         d->rel_37 = c;
         changed = 1;
         if (flip)
             flip[68] = 1;
     }
-    const double t1359 = x->a123_piston_P + p->a123_piston_P_c;
-    const double t3154 = ((double)(t1359 > 0.0));
-    c = t3154;
+    const double t1394 = x->a123_piston_P + p->a123_piston_P_c;
+    const double t3390 = ((double)(t1394 > 0.0));
+    c = t3390;
     if (d->rel_38 != c) {
         d->rel_38 = c;
         changed = 1;
         if (flip)
             flip[69] = 1;
     }
-    const double t1414 = ((double)(x->a123_piston_x < 0.0));
-    c = t1414;
+    const double t1449 = ((double)(x->a123_piston_x < 0.0));
+    c = t1449;
     if (d->rel_39 != c) {
         d->rel_39 = c;
         changed = 1;
         if (flip)
             flip[70] = 1;
     }
-    const double t3159 = ((double)(1.0 - x->a123_piston_v/p->a123_piston_v_seat > 0.0));
-    c = t3159;
+    const double t3395 = ((double)(1.0 - x->a123_piston_v/p->a123_piston_v_seat > 0.0));
+    c = t3395;
     if (d->rel_40 != c) {
         d->rel_40 = c;
         changed = 1;
         if (flip)
             flip[71] = 1;
     }
-    const double t1610 = ((double)(x->a34_prv_L > p->a34_prv_L_max));
-    c = t1610;
+    const double t1669 = ((double)(x->a34_prv_L > p->a34_prv_L_max));
+    c = t1669;
     if (d->rel_41 != c) {
         d->rel_41 = c;
         changed = 1;
         if (flip)
             flip[72] = 1;
     }
-    const double t1616 = x->a34_prv_v/p->a34_prv_v_stop;
-    const double t3163 = ((double)(1.0 + t1616 > 0.0));
-    c = t3163;
+    const double t1675 = x->a34_prv_v/p->a34_prv_v_stop;
+    const double t3399 = ((double)(1.0 + t1675 > 0.0));
+    c = t3399;
     if (d->rel_42 != c) {
         d->rel_42 = c;
         changed = 1;
         if (flip)
             flip[73] = 1;
     }
-    const double t6971 = ((double)(x->a34_prv_L < q->q_81));
-    c = t6971;
+    const double t7207 = ((double)(x->a34_prv_L < q->q_81));
+    c = t7207;
     if (d->rel_43 != c) {
         d->rel_43 = c;
         changed = 1;
         if (flip)
             flip[74] = 1;
     }
-    const double t3166 = ((double)(1.0 - t1616 > 0.0));
-    c = t3166;
+    const double t3402 = ((double)(1.0 - t1675 > 0.0));
+    c = t3402;
     if (d->rel_44 != c) {
         d->rel_44 = c;
         changed = 1;
         if (flip)
             flip[75] = 1;
     }
-    const double t1659 = ((double)(x->a34_prv_L < 0.0));
-    c = t1659;
+    const double t1718 = ((double)(x->a34_prv_L < 0.0));
+    c = t1718;
     if (d->rel_45 != c) {
         d->rel_45 = c;
         changed = 1;
         if (flip)
             flip[76] = 1;
     }
-    const double t1705 = x->a34_piston_P + p->a34_piston_P_c;
-    const double t3171 = ((double)(t1705 > 0.0));
-    c = t3171;
+    const double t1764 = x->a34_piston_P + p->a34_piston_P_c;
+    const double t3407 = ((double)(t1764 > 0.0));
+    c = t3407;
     if (d->rel_46 != c) {
         d->rel_46 = c;
         changed = 1;
         if (flip)
             flip[77] = 1;
     }
-    const double t1760 = ((double)(x->a34_piston_x < 0.0));
-    c = t1760;
+    const double t1819 = ((double)(x->a34_piston_x < 0.0));
+    c = t1819;
     if (d->rel_47 != c) {
         d->rel_47 = c;
         changed = 1;
         if (flip)
             flip[78] = 1;
     }
-    const double t3176 = ((double)(1.0 - x->a34_piston_v/p->a34_piston_v_seat > 0.0));
-    c = t3176;
+    const double t3412 = ((double)(1.0 - x->a34_piston_v/p->a34_piston_v_seat > 0.0));
+    c = t3412;
     if (d->rel_48 != c) {
         d->rel_48 = c;
         changed = 1;
         if (flip)
             flip[79] = 1;
     }
-    const double t1955 = ((double)(x->a24_prv_L > p->a24_prv_L_max));
-    c = t1955;
+    const double t2038 = ((double)(x->a24_prv_L > p->a24_prv_L_max));
+    c = t2038;
     if (d->rel_49 != c) {
         d->rel_49 = c;
         changed = 1;
         if (flip)
             flip[80] = 1;
     }
-    const double t1961 = x->a24_prv_v/p->a24_prv_v_stop;
-    const double t3180 = ((double)(1.0 + t1961 > 0.0));
-    c = t3180;
+    const double t2044 = x->a24_prv_v/p->a24_prv_v_stop;
+    const double t3416 = ((double)(1.0 + t2044 > 0.0));
+    c = t3416;
     if (d->rel_50 != c) {
         d->rel_50 = c;
         changed = 1;
         if (flip)
             flip[81] = 1;
     }
-    const double t7013 = ((double)(x->a24_prv_L < q->q_87));
-    c = t7013;
+    const double t7249 = ((double)(x->a24_prv_L < q->q_87));
+    c = t7249;
     if (d->rel_51 != c) {
         d->rel_51 = c;
         changed = 1;
         if (flip)
             flip[82] = 1;
     }
-    const double t3183 = ((double)(1.0 - t1961 > 0.0));
-    c = t3183;
+    const double t3419 = ((double)(1.0 - t2044 > 0.0));
+    c = t3419;
     if (d->rel_52 != c) {
         d->rel_52 = c;
         changed = 1;
         if (flip)
             flip[83] = 1;
     }
-    const double t2004 = ((double)(x->a24_prv_L < 0.0));
-    c = t2004;
+    const double t2087 = ((double)(x->a24_prv_L < 0.0));
+    c = t2087;
     if (d->rel_53 != c) {
         d->rel_53 = c;
         changed = 1;
         if (flip)
             flip[84] = 1;
     }
-    const double t2050 = x->a24_piston_P + p->a24_piston_P_c;
-    const double t3188 = ((double)(t2050 > 0.0));
-    c = t3188;
+    const double t2133 = x->a24_piston_P + p->a24_piston_P_c;
+    const double t3424 = ((double)(t2133 > 0.0));
+    c = t3424;
     if (d->rel_54 != c) {
         d->rel_54 = c;
         changed = 1;
         if (flip)
             flip[85] = 1;
     }
-    const double t2105 = ((double)(x->a24_piston_x < 0.0));
-    c = t2105;
+    const double t2188 = ((double)(x->a24_piston_x < 0.0));
+    c = t2188;
     if (d->rel_55 != c) {
         d->rel_55 = c;
         changed = 1;
         if (flip)
             flip[86] = 1;
     }
-    const double t3193 = ((double)(1.0 - x->a24_piston_v/p->a24_piston_v_seat > 0.0));
-    c = t3193;
+    const double t3429 = ((double)(1.0 - x->a24_piston_v/p->a24_piston_v_seat > 0.0));
+    c = t3429;
     if (d->rel_56 != c) {
         d->rel_56 = c;
         changed = 1;
@@ -1625,27 +1641,27 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[88] = 1;
     }
-    const double t3233 = ((double)(x->eng_w > p->tc_w_min));
-    c = t3233;
+    const double t3469 = ((double)(x->eng_w > p->tc_w_min));
+    c = t3469;
     if (d->rel_58 != c) {
         d->rel_58 = c;
         changed = 1;
         if (flip)
             flip[89] = 1;
     }
-    const double t3235 = x->turbine_w/(t3233 ? x->eng_w : p->tc_w_min);
-    c = ((double)(t3235 >= q->q_34));
+    const double t3471 = x->turbine_w/(t3469 ? x->eng_w : p->tc_w_min);
+    c = ((double)(t3471 >= q->q_34));
     if (d->rel_59 != c) {
         d->rel_59 = c;
         changed = 1;
         if (flip)
             flip[90] = 1;
     }
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1750 = t1748/p->a34_piston_dx_ref;
-    const double t1754 = (t1747 ? p->a34_piston_k_pack*t1748*(1.0 + (t1750*t1750)) : 0.0);
-    const double t3175 = t1754*(t3173 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
-    c = ((double)(t3175 > 0.0));
+    const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t1809 = t1807/p->a34_piston_dx_ref;
+    const double t1813 = (t1806 ? p->a34_piston_k_pack*t1807*(1.0 + (t1809*t1809)) : 0.0);
+    const double t3411 = t1813*(t3409 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
+    c = ((double)(t3411 > 0.0));
     if (d->rel_60 != c) {
         d->rel_60 = c;
         changed = 1;
@@ -1659,11 +1675,11 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[92] = 1;
     }
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1404 = t1402/p->a123_piston_dx_ref;
-    const double t1408 = (t1401 ? p->a123_piston_k_pack*t1402*(1.0 + (t1404*t1404)) : 0.0);
-    const double t3158 = t1408*(t3156 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
-    c = ((double)(t3158 > 0.0));
+    const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t1439 = t1437/p->a123_piston_dx_ref;
+    const double t1443 = (t1436 ? p->a123_piston_k_pack*t1437*(1.0 + (t1439*t1439)) : 0.0);
+    const double t3394 = t1443*(t3392 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
+    c = ((double)(t3394 > 0.0));
     if (d->rel_62 != c) {
         d->rel_62 = c;
         changed = 1;
@@ -1677,11 +1693,11 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[94] = 1;
     }
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1048 = t1046/p->a1r_piston_dx_ref;
-    const double t1052 = (t1045 ? p->a1r_piston_k_pack*t1046*(1.0 + (t1048*t1048)) : 0.0);
-    const double t3141 = t1052*(t3139 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
-    c = ((double)(t3141 > 0.0));
+    const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t1057 = t1055/p->a1r_piston_dx_ref;
+    const double t1061 = (t1054 ? p->a1r_piston_k_pack*t1055*(1.0 + (t1057*t1057)) : 0.0);
+    const double t3377 = t1061*(t3375 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
+    c = ((double)(t3377 > 0.0));
     if (d->rel_64 != c) {
         d->rel_64 = c;
         changed = 1;
@@ -1695,11 +1711,11 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[96] = 1;
     }
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2095 = t2093/p->a24_piston_dx_ref;
-    const double t2099 = (t2092 ? p->a24_piston_k_pack*t2093*(1.0 + (t2095*t2095)) : 0.0);
-    const double t3192 = t2099*(t3190 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
-    c = ((double)(t3192 > 0.0));
+    const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t2178 = t2176/p->a24_piston_dx_ref;
+    const double t2182 = (t2175 ? p->a24_piston_k_pack*t2176*(1.0 + (t2178*t2178)) : 0.0);
+    const double t3428 = t2182*(t3426 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
+    c = ((double)(t3428 > 0.0));
     if (d->rel_66 != c) {
         d->rel_66 = c;
         changed = 1;
@@ -1713,8 +1729,8 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[98] = 1;
     }
-    const double t7087 = (x->sun1_w*p->p1_S + x->ring1_w*p->p1_R)/q->q_27;
-    c = ((double)(t7087/p->fd_r/q->q_28 < 0.0));
+    const double t7323 = (x->sun1_w*p->p1_S + x->ring1_w*p->p1_R)/q->q_27;
+    c = ((double)(t7323/p->fd_r/q->q_28 < 0.0));
     if (d->rel_68 != c) {
         d->rel_68 = c;
         changed = 1;
@@ -1763,8 +1779,8 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[105] = 1;
     }
-    const double t7667 = x->a1r_prv_v*q->q_120;
-    c = ((double)(1.0 - t7667 > 0.0));
+    const double t7903 = x->a1r_prv_v*q->q_120;
+    c = ((double)(1.0 - t7903 > 0.0));
     if (d->rel_75 != c) {
         d->rel_75 = c;
         changed = 1;
@@ -1785,8 +1801,8 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[108] = 1;
     }
-    const double t7706 = x->a123_prv_v*q->q_127;
-    c = ((double)(1.0 - t7706 > 0.0));
+    const double t7942 = x->a123_prv_v*q->q_127;
+    c = ((double)(1.0 - t7942 > 0.0));
     if (d->rel_78 != c) {
         d->rel_78 = c;
         changed = 1;
@@ -1807,8 +1823,8 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[111] = 1;
     }
-    const double t7745 = x->a34_prv_v*q->q_134;
-    c = ((double)(1.0 - t7745 > 0.0));
+    const double t7981 = x->a34_prv_v*q->q_134;
+    c = ((double)(1.0 - t7981 > 0.0));
     if (d->rel_81 != c) {
         d->rel_81 = c;
         changed = 1;
@@ -1829,8 +1845,8 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[114] = 1;
     }
-    const double t7784 = x->a24_prv_v*q->q_141;
-    c = ((double)(1.0 - t7784 > 0.0));
+    const double t8020 = x->a24_prv_v*q->q_141;
+    c = ((double)(1.0 - t8020 > 0.0));
     if (d->rel_84 != c) {
         d->rel_84 = c;
         changed = 1;
@@ -1844,41 +1860,41 @@ static int AT4_held_update(double t, const AT4_state *x, AT4_discrete *d, AT4_wo
         if (flip)
             flip[116] = 1;
     }
-    const double t1749 = p->a34_piston_k_pack*t1748;
-    const double t7340 = t1748*q->q_102;
-    const double t7347 = 1.0 + x->a34_piston_v*q->q_103;
-    const double t7348 = ((double)(t7347 > 0.0));
-    c = ((double)((t1747 ? t1749*(1.0 + (t7340*t7340)) : 0.0)*(t7348 ? t7347 : 0.0) > 0.0));
+    const double t1808 = p->a34_piston_k_pack*t1807;
+    const double t7576 = t1807*q->q_102;
+    const double t7583 = 1.0 + x->a34_piston_v*q->q_103;
+    const double t7584 = ((double)(t7583 > 0.0));
+    c = ((double)((t1806 ? t1808*(1.0 + (t7576*t7576)) : 0.0)*(t7584 ? t7583 : 0.0) > 0.0));
     if (d->rel_86 != c) {
         d->rel_86 = c;
         changed = 1;
         if (flip)
             flip[117] = 1;
     }
-    const double t1403 = p->a123_piston_k_pack*t1402;
-    const double t7288 = t1402*q->q_91;
-    const double t7295 = 1.0 + x->a123_piston_v*q->q_92;
-    const double t7296 = ((double)(t7295 > 0.0));
-    c = ((double)((t1401 ? t1403*(1.0 + (t7288*t7288)) : 0.0)*(t7296 ? t7295 : 0.0) > 0.0));
+    const double t1438 = p->a123_piston_k_pack*t1437;
+    const double t7524 = t1437*q->q_91;
+    const double t7531 = 1.0 + x->a123_piston_v*q->q_92;
+    const double t7532 = ((double)(t7531 > 0.0));
+    c = ((double)((t1436 ? t1438*(1.0 + (t7524*t7524)) : 0.0)*(t7532 ? t7531 : 0.0) > 0.0));
     if (d->rel_87 != c) {
         d->rel_87 = c;
         changed = 1;
         if (flip)
             flip[118] = 1;
     }
-    const double t1047 = p->a1r_piston_k_pack*t1046;
-    const double t7328 = t1046*q->q_100;
-    const double t7335 = 1.0 + x->a1r_piston_v*q->q_101;
-    const double t7336 = ((double)(t7335 > 0.0));
-    c = ((double)((t1045 ? t1047*(1.0 + (t7328*t7328)) : 0.0)*(t7336 ? t7335 : 0.0) > 0.0));
+    const double t1056 = p->a1r_piston_k_pack*t1055;
+    const double t7564 = t1055*q->q_100;
+    const double t7571 = 1.0 + x->a1r_piston_v*q->q_101;
+    const double t7572 = ((double)(t7571 > 0.0));
+    c = ((double)((t1054 ? t1056*(1.0 + (t7564*t7564)) : 0.0)*(t7572 ? t7571 : 0.0) > 0.0));
     if (d->rel_88 != c) {
         d->rel_88 = c;
         changed = 1;
         if (flip)
             flip[119] = 1;
     }
-    const double t3202 = x->sun1_w*p->p1_S + x->ring1_w*p->p1_R;
-    c = ((double)(q->q_98*(q->q_97*(t3202*q->q_93)) < 0.0));
+    const double t3438 = x->sun1_w*p->p1_S + x->ring1_w*p->p1_R;
+    c = ((double)(q->q_98*(q->q_97*(t3438*q->q_93)) < 0.0));
     if (d->rel_89 != c) {
         d->rel_89 = c;
         changed = 1;
@@ -1924,91 +1940,95 @@ void AT4_init(double t0, const AT4_inputs *u, const AT4_params *p, const AT4_der
     x->line_pipe_p = q->line_pipe_p0;  /* models/lib/hydraulics.spool:48 */
     x->a1r_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->a1r_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->a1r_piston_x = p->a1r_x_start;  /* models/lib/clutch.spool:49 */
-    x->a1r_piston_v = 0.0;  /* models/lib/clutch.spool:50 */
-    x->a1r_piston_P = q->a1r_piston_P0;  /* models/lib/clutch.spool:51 */
-    d->a1r_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:147 */
-    d->a1r_pid_e = 0.0;  /* models/lib/clutch.spool:148 */
-    d->a1r_pid_kp = 0.0;  /* models/lib/clutch.spool:149 */
-    d->a1r_pid_ki = 0.0;  /* models/lib/clutch.spool:150 */
-    d->a1r_pid_kd = 0.0;  /* models/lib/clutch.spool:151 */
-    d->a1r_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:152 */
-    d->a1r_pid_u_pid = 0.0;  /* models/lib/clutch.spool:153 */
-    d->a1r_pid_integ = 0.0;  /* models/lib/clutch.spool:154 */
-    d->a1r_pid_e_f = 0.0;  /* models/lib/clutch.spool:155 */
-    d->a1r_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:156 */
+    x->a1r_piston_x = p->a1r_x_start;  /* models/lib/clutch.spool:67 */
+    x->a1r_piston_v = 0.0;  /* models/lib/clutch.spool:68 */
+    x->a1r_piston_P = q->a1r_piston_P0;  /* models/lib/clutch.spool:69 */
+    d->a1r_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:179 */
+    d->a1r_pid_e = 0.0;  /* models/lib/clutch.spool:180 */
+    d->a1r_pid_kp = 0.0;  /* models/lib/clutch.spool:181 */
+    d->a1r_pid_ki = 0.0;  /* models/lib/clutch.spool:182 */
+    d->a1r_pid_kd = 0.0;  /* models/lib/clutch.spool:183 */
+    d->a1r_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:184 */
+    d->a1r_pid_u_pid = 0.0;  /* models/lib/clutch.spool:185 */
+    d->a1r_pid_integ = 0.0;  /* models/lib/clutch.spool:186 */
+    d->a1r_pid_e_f = 0.0;  /* models/lib/clutch.spool:187 */
+    d->a1r_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:188 */
     x->a123_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->a123_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->a123_piston_x = p->a123_x_start;  /* models/lib/clutch.spool:49 */
-    x->a123_piston_v = 0.0;  /* models/lib/clutch.spool:50 */
-    x->a123_piston_P = q->a123_piston_P0;  /* models/lib/clutch.spool:51 */
-    d->a123_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:147 */
-    d->a123_pid_e = 0.0;  /* models/lib/clutch.spool:148 */
-    d->a123_pid_kp = 0.0;  /* models/lib/clutch.spool:149 */
-    d->a123_pid_ki = 0.0;  /* models/lib/clutch.spool:150 */
-    d->a123_pid_kd = 0.0;  /* models/lib/clutch.spool:151 */
-    d->a123_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:152 */
-    d->a123_pid_u_pid = 0.0;  /* models/lib/clutch.spool:153 */
-    d->a123_pid_integ = 0.0;  /* models/lib/clutch.spool:154 */
-    d->a123_pid_e_f = 0.0;  /* models/lib/clutch.spool:155 */
-    d->a123_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:156 */
+    x->a123_piston_x = p->a123_x_start;  /* models/lib/clutch.spool:67 */
+    x->a123_piston_v = 0.0;  /* models/lib/clutch.spool:68 */
+    x->a123_piston_P = q->a123_piston_P0;  /* models/lib/clutch.spool:69 */
+    d->a123_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:179 */
+    d->a123_pid_e = 0.0;  /* models/lib/clutch.spool:180 */
+    d->a123_pid_kp = 0.0;  /* models/lib/clutch.spool:181 */
+    d->a123_pid_ki = 0.0;  /* models/lib/clutch.spool:182 */
+    d->a123_pid_kd = 0.0;  /* models/lib/clutch.spool:183 */
+    d->a123_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:184 */
+    d->a123_pid_u_pid = 0.0;  /* models/lib/clutch.spool:185 */
+    d->a123_pid_integ = 0.0;  /* models/lib/clutch.spool:186 */
+    d->a123_pid_e_f = 0.0;  /* models/lib/clutch.spool:187 */
+    d->a123_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:188 */
     x->a34_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->a34_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->a34_piston_x = p->a34_x_start;  /* models/lib/clutch.spool:49 */
-    x->a34_piston_v = 0.0;  /* models/lib/clutch.spool:50 */
-    x->a34_piston_P = q->a34_piston_P0;  /* models/lib/clutch.spool:51 */
-    d->a34_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:147 */
-    d->a34_pid_e = 0.0;  /* models/lib/clutch.spool:148 */
-    d->a34_pid_kp = 0.0;  /* models/lib/clutch.spool:149 */
-    d->a34_pid_ki = 0.0;  /* models/lib/clutch.spool:150 */
-    d->a34_pid_kd = 0.0;  /* models/lib/clutch.spool:151 */
-    d->a34_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:152 */
-    d->a34_pid_u_pid = 0.0;  /* models/lib/clutch.spool:153 */
-    d->a34_pid_integ = 0.0;  /* models/lib/clutch.spool:154 */
-    d->a34_pid_e_f = 0.0;  /* models/lib/clutch.spool:155 */
-    d->a34_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:156 */
+    x->a34_piston_x = p->a34_x_start;  /* models/lib/clutch.spool:67 */
+    x->a34_piston_v = 0.0;  /* models/lib/clutch.spool:68 */
+    x->a34_piston_P = q->a34_piston_P0;  /* models/lib/clutch.spool:69 */
+    d->a34_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:179 */
+    d->a34_pid_e = 0.0;  /* models/lib/clutch.spool:180 */
+    d->a34_pid_kp = 0.0;  /* models/lib/clutch.spool:181 */
+    d->a34_pid_ki = 0.0;  /* models/lib/clutch.spool:182 */
+    d->a34_pid_kd = 0.0;  /* models/lib/clutch.spool:183 */
+    d->a34_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:184 */
+    d->a34_pid_u_pid = 0.0;  /* models/lib/clutch.spool:185 */
+    d->a34_pid_integ = 0.0;  /* models/lib/clutch.spool:186 */
+    d->a34_pid_e_f = 0.0;  /* models/lib/clutch.spool:187 */
+    d->a34_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:188 */
     x->a24_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->a24_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->a24_piston_x = p->a24_x_start;  /* models/lib/clutch.spool:49 */
-    x->a24_piston_v = 0.0;  /* models/lib/clutch.spool:50 */
-    x->a24_piston_P = q->a24_piston_P0;  /* models/lib/clutch.spool:51 */
-    d->a24_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:147 */
-    d->a24_pid_e = 0.0;  /* models/lib/clutch.spool:148 */
-    d->a24_pid_kp = 0.0;  /* models/lib/clutch.spool:149 */
-    d->a24_pid_ki = 0.0;  /* models/lib/clutch.spool:150 */
-    d->a24_pid_kd = 0.0;  /* models/lib/clutch.spool:151 */
-    d->a24_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:152 */
-    d->a24_pid_u_pid = 0.0;  /* models/lib/clutch.spool:153 */
-    d->a24_pid_integ = 0.0;  /* models/lib/clutch.spool:154 */
-    d->a24_pid_e_f = 0.0;  /* models/lib/clutch.spool:155 */
-    d->a24_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:156 */
-    d->ctl_ph = 0.0;  /* models/lib/shift.spool:156 */
-    d->ctl_nxt = 0.0;  /* models/lib/shift.spool:157 */
-    d->ctl_g_cur = 1.0;  /* models/lib/shift.spool:158 */
-    d->ctl_g_to = 1.0;  /* models/lib/shift.spool:159 */
-    d->ctl_t_ph = 0.0;  /* models/lib/shift.spool:160 */
-    d->ctl_T0 = 0.0;  /* models/lib/shift.spool:161 */
-    d->ctl_dw = 0.0;  /* models/lib/shift.spool:162 */
-    d->ctl_p_on = 0.0;  /* models/lib/shift.spool:163 */
-    d->ctl_p_off = 0.0;  /* models/lib/shift.spool:164 */
-    d->ctl_p_off0 = 0.0;  /* models/lib/shift.spool:165 */
-    d->ctl_p_on3 = 0.0;  /* models/lib/shift.spool:166 */
-    d->ctl_s_up = 1.0;  /* models/lib/shift.spool:167 */
-    d->ctl_k_on = 0.0;  /* models/lib/shift.spool:168 */
-    d->ctl_k_off = 0.0;  /* models/lib/shift.spool:169 */
-    d->ctl_r1 = q->ctl_p_full;  /* models/lib/shift.spool:170 */
-    d->ctl_r2 = q->ctl_p_full;  /* models/lib/shift.spool:171 */
-    d->ctl_r3 = p->ctl_p_release;  /* models/lib/shift.spool:172 */
-    d->ctl_r4 = p->ctl_p_release;  /* models/lib/shift.spool:173 */
+    x->a24_piston_x = p->a24_x_start;  /* models/lib/clutch.spool:67 */
+    x->a24_piston_v = 0.0;  /* models/lib/clutch.spool:68 */
+    x->a24_piston_P = q->a24_piston_P0;  /* models/lib/clutch.spool:69 */
+    d->a24_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:179 */
+    d->a24_pid_e = 0.0;  /* models/lib/clutch.spool:180 */
+    d->a24_pid_kp = 0.0;  /* models/lib/clutch.spool:181 */
+    d->a24_pid_ki = 0.0;  /* models/lib/clutch.spool:182 */
+    d->a24_pid_kd = 0.0;  /* models/lib/clutch.spool:183 */
+    d->a24_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:184 */
+    d->a24_pid_u_pid = 0.0;  /* models/lib/clutch.spool:185 */
+    d->a24_pid_integ = 0.0;  /* models/lib/clutch.spool:186 */
+    d->a24_pid_e_f = 0.0;  /* models/lib/clutch.spool:187 */
+    d->a24_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:188 */
+    d->ctl_ph = 0.0;  /* models/lib/shift.spool:175 */
+    d->ctl_nxt = 0.0;  /* models/lib/shift.spool:176 */
+    d->ctl_g_cur = 1.0;  /* models/lib/shift.spool:177 */
+    d->ctl_g_to = 1.0;  /* models/lib/shift.spool:178 */
+    d->ctl_t_ph = 0.0;  /* models/lib/shift.spool:179 */
+    d->ctl_T0 = 0.0;  /* models/lib/shift.spool:180 */
+    d->ctl_dw = 0.0;  /* models/lib/shift.spool:181 */
+    d->ctl_p_on = 0.0;  /* models/lib/shift.spool:182 */
+    d->ctl_p_off = 0.0;  /* models/lib/shift.spool:183 */
+    d->ctl_p_off0 = 0.0;  /* models/lib/shift.spool:184 */
+    d->ctl_p_on3 = 0.0;  /* models/lib/shift.spool:185 */
+    d->ctl_s_up = 1.0;  /* models/lib/shift.spool:186 */
+    d->ctl_k_on = 0.0;  /* models/lib/shift.spool:187 */
+    d->ctl_k_off = 0.0;  /* models/lib/shift.spool:188 */
+    d->ctl_r1 = q->ctl_p_full;  /* models/lib/shift.spool:189 */
+    d->ctl_r2 = q->ctl_p_full;  /* models/lib/shift.spool:190 */
+    d->ctl_r3 = p->ctl_p_release;  /* models/lib/shift.spool:191 */
+    d->ctl_r4 = p->ctl_p_release;  /* models/lib/shift.spool:192 */
+    d->ctl_q1 = 4.0;  /* models/lib/shift.spool:193 */
+    d->ctl_q2 = 4.0;  /* models/lib/shift.spool:194 */
+    d->ctl_q3 = 1.0;  /* models/lib/shift.spool:195 */
+    d->ctl_q4 = 1.0;  /* models/lib/shift.spool:196 */
     d->drv_integ = 0.0;  /* models/lib/powertrain.spool:132 */
     d->drv_u = 0.0;  /* models/lib/powertrain.spool:133 */
     d->sch_cmd = 1.0;  /* models/lib/shift.spool:32 */
     d->sch_g = 1.0;  /* models/lib/shift.spool:33 */
     d->sch_t_last = -1000.0;  /* models/lib/shift.spool:34 */
-    x->W_eng = 0.0;  /* models/at4.spool:112 */
-    x->W_cl = 0.0;  /* models/at4.spool:113 */
-    x->W_tc = 0.0;  /* models/at4.spool:114 */
-    x->W_rd = 0.0;  /* models/at4.spool:115 */
+    x->W_eng = 0.0;  /* models/at4.spool:116 */
+    x->W_cl = 0.0;  /* models/at4.spool:117 */
+    x->W_tc = 0.0;  /* models/at4.spool:118 */
+    x->W_rd = 0.0;  /* models/at4.spool:119 */
     d->next_sample_12 = t0 + 0.001;
     d->next_sample_13 = t0 + 0.001;
     d->next_sample_14 = t0 + 0.001;
@@ -2145,20 +2165,20 @@ void AT4_init(double t0, const AT4_inputs *u, const AT4_params *p, const AT4_der
     AT4_solve(t0, x, d, wk, u, p, q, w);
     d->when_pre_0 = (((d->c1r_locked + w->c1r_w_rel*d->c1r_dir <= 0.0) && (t >= d->c1r_t_released + p->c1r_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_1 = (((w->c1r_cap > p->c1r_cap_min) && (d->c1r_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t434 = ((double)(d->c1r_locked > 0.5));
-    d->when_pre_2 = (((t434 && (t >= p->c1r_t_check + d->c1r_t_locked)) && (fabs(w->c1r_a_tau) > w->c1r_cap + (1.0 - d->c1r_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t442 = ((double)(d->c1r_locked > 0.5));
+    d->when_pre_2 = (((t442 && (t >= p->c1r_t_check + d->c1r_t_locked)) && (fabs(w->c1r_a_tau) > w->c1r_cap + (1.0 - d->c1r_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_3 = (((d->c123_locked + w->c123_w_rel*d->c123_dir <= 0.0) && (t >= d->c123_t_released + p->c123_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_4 = (((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t510 = ((double)(d->c123_locked > 0.5));
-    d->when_pre_5 = (((t510 && (t >= p->c123_t_check + d->c123_t_locked)) && (fabs(w->c123_a_tau) > w->c123_cap + (1.0 - d->c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t518 = ((double)(d->c123_locked > 0.5));
+    d->when_pre_5 = (((t518 && (t >= p->c123_t_check + d->c123_t_locked)) && (fabs(w->c123_a_tau) > w->c123_cap + (1.0 - d->c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_6 = (((d->c34_locked + w->c34_w_rel*d->c34_dir <= 0.0) && (t >= d->c34_t_released + p->c34_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_7 = (((w->c34_cap > p->c34_cap_min) && (d->c34_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t586 = ((double)(d->c34_locked > 0.5));
-    d->when_pre_8 = (((t586 && (t >= p->c34_t_check + d->c34_t_locked)) && (fabs(w->c34_a_tau) > w->c34_cap + (1.0 - d->c34_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t594 = ((double)(d->c34_locked > 0.5));
+    d->when_pre_8 = (((t594 && (t >= p->c34_t_check + d->c34_t_locked)) && (fabs(w->c34_a_tau) > w->c34_cap + (1.0 - d->c34_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_9 = (((d->c24_locked + w->c24_w_rel*d->c24_dir <= 0.0) && (t >= d->c24_t_released + p->c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_10 = (((w->c24_cap > p->c24_cap_min) && (d->c24_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    d->when_pre_11 = (((t661 && (t >= p->c24_t_check + d->c24_t_locked)) && (fabs(w->c24_a_tau) > w->c24_cap + (1.0 - d->c24_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t669 = ((double)(d->c24_locked > 0.5));
+    d->when_pre_11 = (((t669 && (t >= p->c24_t_check + d->c24_t_locked)) && (fabs(w->c24_a_tau) > w->c24_cap + (1.0 - d->c24_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     }
 }
 
@@ -2203,7 +2223,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;
     AT4_vars wv, *w = &wv;
-    double sx[841], sw[6032];
+    double sx[841], sw[6148];
     int col, i, c, m;
     AT4_solve_core(t, x, d, wk, u, p, q, w);
     (void)i; (void)c; (void)m;
@@ -2248,8 +2268,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t3775 = 1.0/p->fd_r;
-        part[0] = t3775;
+        const double t4011 = 1.0/p->fd_r;
+        part[0] = t4011;
         for (col = 0; col < 29; col++)
             sw[145 + col] = 0
                 + part[0] * sw[116 + col];
@@ -2263,16 +2283,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3157 = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
-        const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-        const double t1403 = p->a123_piston_k_pack*t1402;
-        const double t4614 = 1.0/p->a123_piston_dx_ref;
-        const double t1404 = t1402/p->a123_piston_dx_ref;
-        const double t1406 = 1.0 + (t1404*t1404);
-        part[0] = t3157*(d->rel_0 ? t1403*(t4614*(2.0*t1404)) + p->a123_piston_k_pack*t1406 : 0.0);
-        const double t1408 = (d->rel_0 ? t1403*t1406 : 0.0);
-        const double t4622 = 1.0/p->a123_piston_v_pack;
-        part[1] = t1408*(d->rel_1 ? t4622 : 0.0);
+        const double t3393 = (d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);
+        const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
+        const double t1438 = p->a123_piston_k_pack*t1437;
+        const double t4850 = 1.0/p->a123_piston_dx_ref;
+        const double t1439 = t1437/p->a123_piston_dx_ref;
+        const double t1441 = 1.0 + (t1439*t1439);
+        part[0] = t3393*(d->rel_0 ? t1438*(t4850*(2.0*t1439)) + p->a123_piston_k_pack*t1441 : 0.0);
+        const double t1443 = (d->rel_0 ? t1438*t1441 : 0.0);
+        const double t4858 = 1.0/p->a123_piston_v_pack;
+        part[1] = t1443*(d->rel_1 ? t4858 : 0.0);
         for (col = 0; col < 29; col++)
             sw[348 + col] = 0
                 + part[0] * sx[348 + col]
@@ -2296,18 +2316,18 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t4627 = 1.0/p->veh_v_eps;
-        const double t380 = tanh(w->veh_v/p->veh_v_eps);
-        part[0] = t4627*(1.0 - (t380*t380))*q->q_29;
+        const double t4863 = 1.0/p->veh_v_eps;
+        const double t388 = tanh(w->veh_v/p->veh_v_eps);
+        part[0] = t4863*(1.0 - (t388*t388))*q->q_29;
         for (col = 0; col < 29; col++)
             sw[464 + col] = 0
                 + part[0] * sw[174 + col];
     }
     {
         double part[2];
-        const double t3070 = (d->rel_2 ? -w->veh_v : w->veh_v);
-        const double t6389 = w->veh_v*q->q_30;
-        part[0] = (t3070*q->q_30 + (d->rel_2 ? -1.0 : 1.0)*t6389)/2.0;
+        const double t3306 = (d->rel_2 ? -w->veh_v : w->veh_v);
+        const double t6625 = w->veh_v*q->q_30;
+        part[0] = (t3306*q->q_30 + (d->rel_2 ? -1.0 : 1.0)*t6625)/2.0;
         for (col = 0; col < 29; col++)
             sw[493 + col] = 0
                 + part[0] * sw[174 + col];
@@ -2326,12 +2346,12 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t398 = w->veh_brake*p->veh_F_brake_max;
-        const double t4627 = 1.0/p->veh_v_eps;
-        const double t380 = tanh(w->veh_v/p->veh_v_eps);
-        const double t4630 = t4627*(1.0 - (t380*t380));
-        part[0] = t398*t4630;
-        part[1] = t380*p->veh_F_brake_max;
+        const double t406 = w->veh_brake*p->veh_F_brake_max;
+        const double t4863 = 1.0/p->veh_v_eps;
+        const double t388 = tanh(w->veh_v/p->veh_v_eps);
+        const double t4866 = t4863*(1.0 - (t388*t388));
+        part[0] = t406*t4866;
+        part[1] = t388*p->veh_F_brake_max;
         for (col = 0; col < 29; col++)
             sw[580 + col] = 0
                 + part[0] * sw[174 + col]
@@ -2352,16 +2372,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3191 = (d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
-        const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-        const double t2094 = p->a24_piston_k_pack*t2093;
-        const double t4642 = 1.0/p->a24_piston_dx_ref;
-        const double t2095 = t2093/p->a24_piston_dx_ref;
-        const double t2097 = 1.0 + (t2095*t2095);
-        part[0] = t3191*(d->rel_3 ? t2094*(t4642*(2.0*t2095)) + p->a24_piston_k_pack*t2097 : 0.0);
-        const double t2099 = (d->rel_3 ? t2094*t2097 : 0.0);
-        const double t4650 = 1.0/p->a24_piston_v_pack;
-        part[1] = t2099*(d->rel_4 ? t4650 : 0.0);
+        const double t3427 = (d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);
+        const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
+        const double t2177 = p->a24_piston_k_pack*t2176;
+        const double t4878 = 1.0/p->a24_piston_dx_ref;
+        const double t2178 = t2176/p->a24_piston_dx_ref;
+        const double t2180 = 1.0 + (t2178*t2178);
+        part[0] = t3427*(d->rel_3 ? t2177*(t4878*(2.0*t2178)) + p->a24_piston_k_pack*t2180 : 0.0);
+        const double t2182 = (d->rel_3 ? t2177*t2180 : 0.0);
+        const double t4886 = 1.0/p->a24_piston_v_pack;
+        part[1] = t2182*(d->rel_4 ? t4886 : 0.0);
         for (col = 0; col < 29; col++)
             sw[638 + col] = 0
                 + part[0] * sx[638 + col]
@@ -2385,16 +2405,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3140 = (d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
-        const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-        const double t1047 = p->a1r_piston_k_pack*t1046;
-        const double t4659 = 1.0/p->a1r_piston_dx_ref;
-        const double t1048 = t1046/p->a1r_piston_dx_ref;
-        const double t1050 = 1.0 + (t1048*t1048);
-        part[0] = t3140*(d->rel_5 ? t1047*(t4659*(2.0*t1048)) + p->a1r_piston_k_pack*t1050 : 0.0);
-        const double t1052 = (d->rel_5 ? t1047*t1050 : 0.0);
-        const double t4667 = 1.0/p->a1r_piston_v_pack;
-        part[1] = t1052*(d->rel_6 ? t4667 : 0.0);
+        const double t3376 = (d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);
+        const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
+        const double t1056 = p->a1r_piston_k_pack*t1055;
+        const double t4895 = 1.0/p->a1r_piston_dx_ref;
+        const double t1057 = t1055/p->a1r_piston_dx_ref;
+        const double t1059 = 1.0 + (t1057*t1057);
+        part[0] = t3376*(d->rel_5 ? t1056*(t4895*(2.0*t1057)) + p->a1r_piston_k_pack*t1059 : 0.0);
+        const double t1061 = (d->rel_5 ? t1056*t1059 : 0.0);
+        const double t4903 = 1.0/p->a1r_piston_v_pack;
+        part[1] = t1061*(d->rel_6 ? t4903 : 0.0);
         for (col = 0; col < 29; col++)
             sw[812 + col] = 0
                 + part[0] * sx[203 + col]
@@ -2409,16 +2429,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t3174 = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
-        const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-        const double t1749 = p->a34_piston_k_pack*t1748;
-        const double t4673 = 1.0/p->a34_piston_dx_ref;
-        const double t1750 = t1748/p->a34_piston_dx_ref;
-        const double t1752 = 1.0 + (t1750*t1750);
-        part[0] = t3174*(d->rel_7 ? t1749*(t4673*(2.0*t1750)) + p->a34_piston_k_pack*t1752 : 0.0);
-        const double t1754 = (d->rel_7 ? t1749*t1752 : 0.0);
-        const double t4681 = 1.0/p->a34_piston_v_pack;
-        part[1] = t1754*(d->rel_8 ? t4681 : 0.0);
+        const double t3410 = (d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);
+        const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
+        const double t1808 = p->a34_piston_k_pack*t1807;
+        const double t4909 = 1.0/p->a34_piston_dx_ref;
+        const double t1809 = t1807/p->a34_piston_dx_ref;
+        const double t1811 = 1.0 + (t1809*t1809);
+        part[0] = t3410*(d->rel_7 ? t1808*(t4909*(2.0*t1809)) + p->a34_piston_k_pack*t1811 : 0.0);
+        const double t1813 = (d->rel_7 ? t1808*t1811 : 0.0);
+        const double t4917 = 1.0/p->a34_piston_v_pack;
+        part[1] = t1813*(d->rel_8 ? t4917 : 0.0);
         for (col = 0; col < 29; col++)
             sw[870 + col] = 0
                 + part[0] * sx[493 + col]
@@ -2449,9 +2469,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t3066 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
-        part[0] = 1.0/t3066;
-        part[1] = -(w->tc_turbine_w*(d->rel_9 ? 1.0 : 0.0)/(t3066*t3066));
+        const double t3302 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
+        part[0] = 1.0/t3302;
+        part[1] = -(w->tc_turbine_w*(d->rel_9 ? 1.0 : 0.0)/(t3302*t3302));
         for (col = 0; col < 29; col++)
             sw[986 + col] = 0
                 + part[0] * sw[957 + col]
@@ -2459,30 +2479,30 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t223 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-        const double t229 = 3.0 - t223/p->tc_sr_blend;
-        const double t6402 = t223/q->q_35;
-        const double t4692 = 1.0/p->tc_sr_blend;
-        const double t6403 = (t6402*t6402);
-        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t229*(1.0/q->q_35*(2.0*t6402)) + (-t4692*t6403)));
+        const double t231 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+        const double t237 = 3.0 - t231/p->tc_sr_blend;
+        const double t6638 = t231/q->q_35;
+        const double t4928 = 1.0/p->tc_sr_blend;
+        const double t6639 = (t6638*t6638);
+        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t237*(1.0/q->q_35*(2.0*t6638)) + (-t4928*t6639)));
         for (col = 0; col < 29; col++)
             sw[1015 + col] = 0
                 + part[0] * sw[986 + col];
     }
     {
         double part[9];
-        const double t2784 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c);
-        const double t2794 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t);
-        part[0] = -(t2784 - t2794);
-        const double t233 = 1.0 - w->tc_lam;
-        const double t2787 = w->eng_flange_w*p->tc_a_t;
-        const double t2777 = w->eng_flange_w*p->tc_a_c;
-        part[1] = -(t233*(w->tc_turbine_w*p->tc_b_t + (t2787 + t2787)) + w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t2777 + t2777)));
-        const double t2789 = w->eng_flange_w*p->tc_b_t;
-        const double t2792 = w->tc_turbine_w*p->tc_c_t;
-        const double t2779 = w->eng_flange_w*p->tc_b_c;
-        const double t2782 = w->tc_turbine_w*p->tc_c_c;
-        part[2] = -(t233*(t2789 + (t2792 + t2792)) + w->tc_lam*(t2779 + (t2782 + t2782)));
+        const double t2940 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_c) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_c) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_c);
+        const double t2950 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_t) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_t) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_t);
+        part[0] = -(t2940 - t2950);
+        const double t241 = 1.0 - w->tc_lam;
+        const double t2943 = w->eng_flange_w*p->tc_a_t;
+        const double t2933 = w->eng_flange_w*p->tc_a_c;
+        part[1] = -(t241*(w->tc_turbine_w*p->tc_b_t + (t2943 + t2943)) + w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t2933 + t2933)));
+        const double t2945 = w->eng_flange_w*p->tc_b_t;
+        const double t2948 = w->tc_turbine_w*p->tc_c_t;
+        const double t2935 = w->eng_flange_w*p->tc_b_c;
+        const double t2938 = w->tc_turbine_w*p->tc_c_c;
+        part[2] = -(t241*(t2945 + (t2948 + t2948)) + w->tc_lam*(t2935 + (t2938 + t2938)));
         for (col = 0; col < 29; col++)
             sw[1044 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -2493,411 +2513,411 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
         double r[145], J[25], dz[145];
         for (col = 0; col < 29; col++)
             r[0 * 29 + col] = 0;
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t6510 = d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37)))));
-        const double t6540 = (t434 ? 0.0 : t6510);
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t6517 = d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38)))));
-        const double t6518 = (t586 ? 0.0 : t6517);
-        const double t6541 = t6540 - t6518;
-        const double t6545 = p->p1_S*(-t6541)/p->p1_R - t6541;
-        const double t6548 = p->p2_S*(t6545/q->q_39)/p->p2_R;
-        const double t661 = ((double)(d->c24_locked > 0.5));
-        const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t6531 = t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-        const double t6411 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
+        const double t442 = ((double)(d->c1r_locked > 0.5));
+        const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t6746 = d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37)))));
+        const double t6776 = (t442 ? 0.0 : t6746);
+        const double t594 = ((double)(d->c34_locked > 0.5));
+        const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
+        const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t6753 = d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38)))));
+        const double t6754 = (t594 ? 0.0 : t6753);
+        const double t6777 = t6776 - t6754;
+        const double t6781 = p->p1_S*(-t6777)/p->p1_R - t6777;
+        const double t6784 = p->p2_S*(t6781/q->q_39)/p->p2_R;
+        const double t669 = ((double)(d->c24_locked > 0.5));
+        const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
+        const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+        const double t6767 = t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
+        const double t6647 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36));
         {
-            const double pr = p->p2_S*(-(t6548 + (t661 ? 0.0 : d->c24_dir*(t6531 + (d->rel_12 ? 1.0 : 0.0)*t6411)))/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(t6784 + (t669 ? 0.0 : d->c24_dir*(t6767 + (d->rel_12 ? 1.0 : 0.0)*t6647)))/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[638 + col];
         }
         {
-            const double pr = p->p2_S*(-(t6548 + (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36)))))))/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(t6784 + (t669 ? 0.0 : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36)))))))/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t6532 = d->c24_dir*t6531;
-        const double t6533 = (t661 ? 0.0 : t6532);
+        const double t6768 = d->c24_dir*t6767;
+        const double t6769 = (t669 ? 0.0 : t6768);
         {
-            const double pr = p->p2_S*(-(t6533 + p->p2_S*(-(-(-1.0/q->q_28/p->fd_r) - t6545)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(t6769 + p->p2_S*(-(-(-1.0/q->q_28/p->fd_r) - t6781)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t6509 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t6426 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t8090 = (t434 ? 0.0 : d->c1r_dir*(t6509 + (d->rel_14 ? 1.0 : 0.0)*t6426)) - t6518;
+        const double t6745 = t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
+        const double t6662 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
+        const double t8326 = (t442 ? 0.0 : d->c1r_dir*(t6745 + (d->rel_14 ? 1.0 : 0.0)*t6662)) - t6754;
         {
-            const double pr = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t8090)/p->p1_R - t8090)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t8326)/p->p1_R - t8326)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t8111 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37)))))) - t6518;
+        const double t8347 = (t442 ? 0.0 : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37)))))) - t6754;
         {
-            const double pr = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t8111)/p->p1_R - t8111)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40 - (t434 ? -1.0/p->c1r_T_lock : 0.0);
+            const double pr = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t8347)/p->p1_R - t8347)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40 - (t442 ? -1.0/p->c1r_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t6516 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t6434 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t8130 = t6540 - (t586 ? 0.0 : d->c34_dir*(t6516 + (d->rel_16 ? 1.0 : 0.0)*t6434));
+        const double t6752 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
+        const double t6670 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
+        const double t8366 = t6776 - (t594 ? 0.0 : d->c34_dir*(t6752 + (d->rel_16 ? 1.0 : 0.0)*t6670));
         {
-            const double pr = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t8130)/p->p1_R - t8130)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t8366)/p->p1_R - t8366)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8151 = t6540 - (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
+        const double t8387 = t6776 - (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
         {
-            const double pr = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t8151)/p->p1_R - t8151)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+            const double pr = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t8387)/p->p1_R - t8387)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6511 = (t434 ? 1.0 : t6510);
-        const double t6519 = t6511 - t6518;
-        const double t6538 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t6519)/p->p1_R - t6519)/q->q_39)/p->p2_R + t6533)/p->sun2_J)/q->q_40;
-        const double t6539 = t6538 - (t434 ? 0.0 : 1.0);
-        J[0] = t6539;
-        const double t6553 = p->p2_S*(-(t6533 + t6548)/p->sun2_J)/q->q_40;
-        J[1] = t6553;
-        const double t6554 = (t586 ? 1.0 : t6517);
-        const double t6555 = t6540 - t6554;
-        const double t6567 = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t6555)/p->p1_R - t6555)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        J[2] = t6567;
-        const double t6568 = (t661 ? 1.0 : t6532);
-        const double t6573 = p->p2_S*(-(t6548 + t6568)/p->sun2_J)/q->q_40;
-        J[3] = t6573;
-        const double t6585 = (p->p2_R + p->p2_S*(-(t6533 + p->p2_S*(-(q->q_42 - t6545)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-        J[4] = t6585;
+        const double t6747 = (t442 ? 1.0 : t6746);
+        const double t6755 = t6747 - t6754;
+        const double t6774 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t6755)/p->p1_R - t6755)/q->q_39)/p->p2_R + t6769)/p->sun2_J)/q->q_40;
+        const double t6775 = t6774 - (t442 ? 0.0 : 1.0);
+        J[0] = t6775;
+        const double t6789 = p->p2_S*(-(t6769 + t6784)/p->sun2_J)/q->q_40;
+        J[1] = t6789;
+        const double t6790 = (t594 ? 1.0 : t6753);
+        const double t6791 = t6776 - t6790;
+        const double t6803 = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t6791)/p->p1_R - t6791)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        J[2] = t6803;
+        const double t6804 = (t669 ? 1.0 : t6768);
+        const double t6809 = p->p2_S*(-(t6784 + t6804)/p->sun2_J)/q->q_40;
+        J[3] = t6809;
+        const double t6821 = (p->p2_R + p->p2_S*(-(t6769 + p->p2_S*(-(q->q_42 - t6781)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
+        J[4] = t6821;
         for (col = 0; col < 29; col++)
             r[1 * 29 + col] = 0;
-        const double t510 = ((double)(d->c123_locked > 0.5));
-        const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t6591 = d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41)))));
-        const double t6592 = (t510 ? 0.0 : t6591);
-        const double t8129 = (t586 ? 0.0 : d->c34_dir*(t6516 + (d->rel_16 ? 1.0 : 0.0)*t6434));
-        const double t8143 = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t8130)/p->p1_R - t8130)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t8165 = p->ring1_J*t8143;
-        const double t8167 = t6540 + (t8165 - t8129);
-        const double t8173 = (p->p1_S*(-t8167)/p->p1_R - t8167)/q->q_39;
+        const double t518 = ((double)(d->c123_locked > 0.5));
+        const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t6827 = d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41)))));
+        const double t6828 = (t518 ? 0.0 : t6827);
+        const double t8365 = (t594 ? 0.0 : d->c34_dir*(t6752 + (d->rel_16 ? 1.0 : 0.0)*t6670));
+        const double t8379 = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t8366)/p->p1_R - t8366)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t8401 = p->ring1_J*t8379;
+        const double t8403 = t6776 + (t8401 - t8365);
+        const double t8409 = (p->p1_S*(-t8403)/p->p1_R - t8403)/q->q_39;
         {
-            const double pr = -(t6592 + t8129)/p->turbine_J - (-(p->p1_S*(-(t6540 + (t8165 + (-t8129 - (t8173 + p->p2_S*t8173/p->p2_R)))))/p->p1_R - t6592)/p->sun1_J);
+            const double pr = -(t6828 + t8365)/p->turbine_J - (-(p->p1_S*(-(t6776 + (t8401 + (-t8365 - (t8409 + p->p2_S*t8409/p->p2_R)))))/p->p1_R - t6828)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8150 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
-        const double t8164 = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t8151)/p->p1_R - t8151)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t8191 = p->ring1_J*t8164;
-        const double t8193 = t6540 + (t8191 - t8150);
-        const double t8199 = (p->p1_S*(-t8193)/p->p1_R - t8193)/q->q_39;
+        const double t8386 = (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
+        const double t8400 = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t8387)/p->p1_R - t8387)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t8427 = p->ring1_J*t8400;
+        const double t8429 = t6776 + (t8427 - t8386);
+        const double t8435 = (p->p1_S*(-t8429)/p->p1_R - t8429)/q->q_39;
         {
-            const double pr = -(t6592 + t8150)/p->turbine_J - (-(p->p1_S*(-(t6540 + (t8191 + (-t8150 - (t8199 + p->p2_S*t8199/p->p2_R)))))/p->p1_R - t6592)/p->sun1_J);
+            const double pr = -(t6828 + t8386)/p->turbine_J - (-(p->p1_S*(-(t6776 + (t8427 + (-t8386 - (t8435 + p->p2_S*t8435/p->p2_R)))))/p->p1_R - t6828)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6590 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t6461 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-        const double t8220 = (t510 ? 0.0 : d->c123_dir*(t6590 + (d->rel_18 ? 1.0 : 0.0)*t6461));
-        const double t6622 = p->ring1_J*t6553;
-        const double t6597 = -t6518;
-        const double t6624 = t6540 + (t6622 - t6518);
-        const double t6629 = (p->p1_S*(-t6624)/p->p1_R - t6624)/q->q_39;
-        const double t6631 = p->p2_S*t6629/p->p2_R;
-        const double t6638 = p->p1_S*(-(t6540 + (t6622 + (t6597 - (t6629 + t6631)))))/p->p1_R;
+        const double t6826 = t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
+        const double t6697 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41));
+        const double t8456 = (t518 ? 0.0 : d->c123_dir*(t6826 + (d->rel_18 ? 1.0 : 0.0)*t6697));
+        const double t6858 = p->ring1_J*t6789;
+        const double t6833 = -t6754;
+        const double t6860 = t6776 + (t6858 - t6754);
+        const double t6865 = (p->p1_S*(-t6860)/p->p1_R - t6860)/q->q_39;
+        const double t6867 = p->p2_S*t6865/p->p2_R;
+        const double t6874 = p->p1_S*(-(t6776 + (t6858 + (t6833 - (t6865 + t6867)))))/p->p1_R;
         {
-            const double pr = -(t6518 + t8220)/p->turbine_J - (-(t6638 - t8220)/p->sun1_J);
+            const double pr = -(t6754 + t8456)/p->turbine_J - (-(t6874 - t8456)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t8235 = (t510 ? 0.0 : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu)*q->q_41))))));
+        const double t8471 = (t518 ? 0.0 : d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu)*q->q_41))))));
         {
-            const double pr = -(t6518 + t8235)/p->turbine_J - (-(t6638 - t8235)/p->sun1_J) - (t510 ? -1.0/p->c123_T_lock : 0.0);
+            const double pr = -(t6754 + t8471)/p->turbine_J - (-(t6874 - t8471)/p->sun1_J) - (t518 ? -1.0/p->c123_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t6594 = -(t6518 + t6592);
+        const double t6830 = -(t6754 + t6828);
         {
-            const double pr = (t6594 - 1.0)/p->turbine_J - (-(t6638 - t6592)/p->sun1_J);
+            const double pr = (t6830 - 1.0)/p->turbine_J - (-(t6874 - t6828)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[1044 + col];
         }
-        const double t6595 = t6594/p->turbine_J;
-        const double t8089 = (t434 ? 0.0 : d->c1r_dir*(t6509 + (d->rel_14 ? 1.0 : 0.0)*t6426));
-        const double t8103 = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t8090)/p->p1_R - t8090)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t8250 = p->ring1_J*t8103;
-        const double t8252 = t8089 + (t8250 - t6518);
-        const double t8258 = (p->p1_S*(-t8252)/p->p1_R - t8252)/q->q_39;
+        const double t6831 = t6830/p->turbine_J;
+        const double t8325 = (t442 ? 0.0 : d->c1r_dir*(t6745 + (d->rel_14 ? 1.0 : 0.0)*t6662));
+        const double t8339 = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t8326)/p->p1_R - t8326)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t8486 = p->ring1_J*t8339;
+        const double t8488 = t8325 + (t8486 - t6754);
+        const double t8494 = (p->p1_S*(-t8488)/p->p1_R - t8488)/q->q_39;
         {
-            const double pr = t6595 - (-(p->p1_S*(-(t8089 + (t8250 + (t6597 - (t8258 + p->p2_S*t8258/p->p2_R)))))/p->p1_R - t6592)/p->sun1_J);
+            const double pr = t6831 - (-(p->p1_S*(-(t8325 + (t8486 + (t6833 - (t8494 + p->p2_S*t8494/p->p2_R)))))/p->p1_R - t6828)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t8110 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
-        const double t8124 = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t8111)/p->p1_R - t8111)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t8272 = p->ring1_J*t8124;
-        const double t8274 = t8110 + (t8272 - t6518);
-        const double t8280 = (p->p1_S*(-t8274)/p->p1_R - t8274)/q->q_39;
+        const double t8346 = (t442 ? 0.0 : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
+        const double t8360 = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t8347)/p->p1_R - t8347)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t8508 = p->ring1_J*t8360;
+        const double t8510 = t8346 + (t8508 - t6754);
+        const double t8516 = (p->p1_S*(-t8510)/p->p1_R - t8510)/q->q_39;
         {
-            const double pr = t6595 - (-(p->p1_S*(-(t8110 + (t8272 + (t6597 - (t8280 + p->p2_S*t8280/p->p2_R)))))/p->p1_R - t6592)/p->sun1_J);
+            const double pr = t6831 - (-(p->p1_S*(-(t8346 + (t8508 + (t6833 - (t8516 + p->p2_S*t8516/p->p2_R)))))/p->p1_R - t6828)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t8060 = p->p2_S*(-(t6548 + (t661 ? 0.0 : d->c24_dir*(t6531 + (d->rel_12 ? 1.0 : 0.0)*t6411)))/p->sun2_J)/q->q_40;
-        const double t8294 = p->ring1_J*t8060;
-        const double t8296 = t6540 + (t8294 - t6518);
-        const double t8302 = (p->p1_S*(-t8296)/p->p1_R - t8296)/q->q_39;
+        const double t8296 = p->p2_S*(-(t6784 + (t669 ? 0.0 : d->c24_dir*(t6767 + (d->rel_12 ? 1.0 : 0.0)*t6647)))/p->sun2_J)/q->q_40;
+        const double t8530 = p->ring1_J*t8296;
+        const double t8532 = t6776 + (t8530 - t6754);
+        const double t8538 = (p->p1_S*(-t8532)/p->p1_R - t8532)/q->q_39;
         {
-            const double pr = t6595 - (-(p->p1_S*(-(t6540 + (t8294 + (t6597 - (t8302 + p->p2_S*t8302/p->p2_R)))))/p->p1_R - t6592)/p->sun1_J);
+            const double pr = t6831 - (-(p->p1_S*(-(t6776 + (t8530 + (t6833 - (t8538 + p->p2_S*t8538/p->p2_R)))))/p->p1_R - t6828)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t8072 = p->p2_S*(-(t6548 + (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36)))))))/p->sun2_J)/q->q_40;
-        const double t8316 = p->ring1_J*t8072;
-        const double t8318 = t6540 + (t8316 - t6518);
-        const double t8324 = (p->p1_S*(-t8318)/p->p1_R - t8318)/q->q_39;
+        const double t8308 = p->p2_S*(-(t6784 + (t669 ? 0.0 : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36)))))))/p->sun2_J)/q->q_40;
+        const double t8552 = p->ring1_J*t8308;
+        const double t8554 = t6776 + (t8552 - t6754);
+        const double t8560 = (p->p1_S*(-t8554)/p->p1_R - t8554)/q->q_39;
         {
-            const double pr = t6595 - (-(p->p1_S*(-(t6540 + (t8316 + (t6597 - (t8324 + p->p2_S*t8324/p->p2_R)))))/p->p1_R - t6592)/p->sun1_J);
+            const double pr = t6831 - (-(p->p1_S*(-(t6776 + (t8552 + (t6833 - (t8560 + p->p2_S*t8560/p->p2_R)))))/p->p1_R - t6828)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t8075 = -(-1.0/q->q_28/p->fd_r);
-        const double t8085 = p->p2_S*(-(t6533 + p->p2_S*(-(t8075 - t6545)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t8338 = p->ring1_J*t8085;
-        const double t8340 = t6540 + (t8338 - t6518);
-        const double t8347 = -(t8075 - (p->p1_S*(-t8340)/p->p1_R - t8340))/q->q_39;
+        const double t8311 = -(-1.0/q->q_28/p->fd_r);
+        const double t8321 = p->p2_S*(-(t6769 + p->p2_S*(-(t8311 - t6781)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t8574 = p->ring1_J*t8321;
+        const double t8576 = t6776 + (t8574 - t6754);
+        const double t8583 = -(t8311 - (p->p1_S*(-t8576)/p->p1_R - t8576))/q->q_39;
         {
-            const double pr = t6595 - (-(p->p1_S*(-(t6540 + (t8338 + (t6597 - (t8347 + p->p2_S*t8347/p->p2_R)))))/p->p1_R - t6592)/p->sun1_J);
+            const double pr = t6831 - (-(p->p1_S*(-(t6776 + (t8574 + (t6833 - (t8583 + p->p2_S*t8583/p->p2_R)))))/p->p1_R - t6828)/p->sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t6596 = p->ring1_J*t6538;
-        const double t6599 = t6511 + (t6596 - t6518);
-        const double t6604 = (p->p1_S*(-t6599)/p->p1_R - t6599)/q->q_39;
-        const double t6606 = p->p2_S*t6604/p->p2_R;
-        const double t6616 = -(p->p1_S*(-(t6511 + (t6596 + (t6597 - (t6604 + t6606)))))/p->p1_R - t6592)/p->sun1_J;
-        const double t6617 = t6595 - t6616;
-        J[5] = t6617;
-        const double t6618 = (t510 ? 1.0 : t6591);
-        const double t6621 = -(t6518 + t6618)/p->turbine_J;
-        const double t6641 = -(t6638 - t6618)/p->sun1_J;
-        const double t6643 = t6621 - t6641 - (t510 ? 0.0 : 1.0);
-        J[6] = t6643;
-        const double t6646 = -(t6554 + t6592)/p->turbine_J;
-        const double t6647 = p->ring1_J*t6567;
-        const double t6650 = t6540 + (t6647 - t6554);
-        const double t6655 = (p->p1_S*(-t6650)/p->p1_R - t6650)/q->q_39;
-        const double t6657 = p->p2_S*t6655/p->p2_R;
-        const double t6667 = -(p->p1_S*(-(t6540 + (t6647 + (-t6554 - (t6655 + t6657)))))/p->p1_R - t6592)/p->sun1_J;
-        const double t6668 = t6646 - t6667;
-        J[7] = t6668;
-        const double t6669 = p->ring1_J*t6573;
-        const double t6671 = t6540 + (t6669 - t6518);
-        const double t6676 = (p->p1_S*(-t6671)/p->p1_R - t6671)/q->q_39;
-        const double t6678 = p->p2_S*t6676/p->p2_R;
-        const double t6688 = -(p->p1_S*(-(t6540 + (t6669 + (t6597 - (t6676 + t6678)))))/p->p1_R - t6592)/p->sun1_J;
-        const double t6689 = t6595 - t6688;
-        J[8] = t6689;
-        const double t6690 = p->ring1_J*t6585;
-        const double t6692 = t6540 + (t6690 - t6518);
-        const double t6699 = -(q->q_42 - (p->p1_S*(-t6692)/p->p1_R - t6692))/q->q_39;
-        const double t6701 = p->p2_S*t6699/p->p2_R;
-        const double t6711 = -(p->p1_S*(-(t6540 + (t6690 + (t6597 - (t6699 + t6701)))))/p->p1_R - t6592)/p->sun1_J;
-        const double t6712 = t6595 - t6711;
-        J[9] = t6712;
+        const double t6832 = p->ring1_J*t6774;
+        const double t6835 = t6747 + (t6832 - t6754);
+        const double t6840 = (p->p1_S*(-t6835)/p->p1_R - t6835)/q->q_39;
+        const double t6842 = p->p2_S*t6840/p->p2_R;
+        const double t6852 = -(p->p1_S*(-(t6747 + (t6832 + (t6833 - (t6840 + t6842)))))/p->p1_R - t6828)/p->sun1_J;
+        const double t6853 = t6831 - t6852;
+        J[5] = t6853;
+        const double t6854 = (t518 ? 1.0 : t6827);
+        const double t6857 = -(t6754 + t6854)/p->turbine_J;
+        const double t6877 = -(t6874 - t6854)/p->sun1_J;
+        const double t6879 = t6857 - t6877 - (t518 ? 0.0 : 1.0);
+        J[6] = t6879;
+        const double t6882 = -(t6790 + t6828)/p->turbine_J;
+        const double t6883 = p->ring1_J*t6803;
+        const double t6886 = t6776 + (t6883 - t6790);
+        const double t6891 = (p->p1_S*(-t6886)/p->p1_R - t6886)/q->q_39;
+        const double t6893 = p->p2_S*t6891/p->p2_R;
+        const double t6903 = -(p->p1_S*(-(t6776 + (t6883 + (-t6790 - (t6891 + t6893)))))/p->p1_R - t6828)/p->sun1_J;
+        const double t6904 = t6882 - t6903;
+        J[7] = t6904;
+        const double t6905 = p->ring1_J*t6809;
+        const double t6907 = t6776 + (t6905 - t6754);
+        const double t6912 = (p->p1_S*(-t6907)/p->p1_R - t6907)/q->q_39;
+        const double t6914 = p->p2_S*t6912/p->p2_R;
+        const double t6924 = -(p->p1_S*(-(t6776 + (t6905 + (t6833 - (t6912 + t6914)))))/p->p1_R - t6828)/p->sun1_J;
+        const double t6925 = t6831 - t6924;
+        J[8] = t6925;
+        const double t6926 = p->ring1_J*t6821;
+        const double t6928 = t6776 + (t6926 - t6754);
+        const double t6935 = -(q->q_42 - (p->p1_S*(-t6928)/p->p1_R - t6928))/q->q_39;
+        const double t6937 = p->p2_S*t6935/p->p2_R;
+        const double t6947 = -(p->p1_S*(-(t6776 + (t6926 + (t6833 - (t6935 + t6937)))))/p->p1_R - t6828)/p->sun1_J;
+        const double t6948 = t6831 - t6947;
+        J[9] = t6948;
         for (col = 0; col < 29; col++)
             r[2 * 29 + col] = 0;
-        const double t8189 = -(t6592 + t8129)/p->turbine_J;
+        const double t8425 = -(t6828 + t8365)/p->turbine_J;
         {
-            const double pr = t8189 - t8143;
+            const double pr = t8425 - t8379;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8215 = -(t6592 + t8150)/p->turbine_J;
+        const double t8451 = -(t6828 + t8386)/p->turbine_J;
         {
-            const double pr = t8215 - t8164 - (t586 ? -1.0/p->c34_T_lock : 0.0);
+            const double pr = t8451 - t8400 - (t594 ? -1.0/p->c34_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t8227 = -(t6518 + t8220)/p->turbine_J;
+        const double t8463 = -(t6754 + t8456)/p->turbine_J;
         {
-            const double pr = t8227 - t6553;
+            const double pr = t8463 - t6789;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t8241 = -(t6518 + t8235)/p->turbine_J;
+        const double t8477 = -(t6754 + t8471)/p->turbine_J;
         {
-            const double pr = t8241 - t6553;
+            const double pr = t8477 - t6789;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t8248 = (t6594 - 1.0)/p->turbine_J;
+        const double t8484 = (t6830 - 1.0)/p->turbine_J;
         {
-            const double pr = t8248 - t6553;
+            const double pr = t8484 - t6789;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[1044 + col];
         }
         {
-            const double pr = t6595 - t8060;
+            const double pr = t6831 - t8296;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[638 + col];
         }
         {
-            const double pr = t6595 - t8072;
+            const double pr = t6831 - t8308;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[725 + col];
         }
         {
-            const double pr = t6595 - t8085;
+            const double pr = t6831 - t8321;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[609 + col];
         }
         {
-            const double pr = t6595 - t8103;
+            const double pr = t6831 - t8339;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[812 + col];
         }
         {
-            const double pr = t6595 - t8124;
+            const double pr = t6831 - t8360;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t6713 = t6595 - t6538;
-        J[10] = t6713;
-        const double t6714 = t6621 - t6553;
-        J[11] = t6714;
-        const double t6716 = t6646 - t6567 - (t586 ? 0.0 : 1.0);
-        J[12] = t6716;
-        const double t6717 = t6595 - t6573;
-        J[13] = t6717;
-        const double t6718 = t6595 - t6585;
-        J[14] = t6718;
+        const double t6949 = t6831 - t6774;
+        J[10] = t6949;
+        const double t6950 = t6857 - t6789;
+        J[11] = t6950;
+        const double t6952 = t6882 - t6803 - (t594 ? 0.0 : 1.0);
+        J[12] = t6952;
+        const double t6953 = t6831 - t6809;
+        J[13] = t6953;
+        const double t6954 = t6831 - t6821;
+        J[14] = t6954;
         for (col = 0; col < 29; col++)
             r[3 * 29 + col] = 0;
-        const double t8054 = (t661 ? 0.0 : d->c24_dir*(t6531 + (d->rel_12 ? 1.0 : 0.0)*t6411));
-        const double t8304 = p->p2_S*t8302/p->p2_R;
+        const double t8290 = (t669 ? 0.0 : d->c24_dir*(t6767 + (d->rel_12 ? 1.0 : 0.0)*t6647));
+        const double t8540 = p->p2_S*t8538/p->p2_R;
         {
-            const double pr = -(t8054 + t8304)/p->sun2_J;
+            const double pr = -(t8290 + t8540)/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t8067 = (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36))))));
-        const double t8326 = p->p2_S*t8324/p->p2_R;
+        const double t8303 = (t669 ? 0.0 : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36))))));
+        const double t8562 = p->p2_S*t8560/p->p2_R;
         {
-            const double pr = -(t8067 + t8326)/p->sun2_J - (t661 ? -1.0/p->c24_T_lock : 0.0);
+            const double pr = -(t8303 + t8562)/p->sun2_J - (t669 ? -1.0/p->c24_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t8349 = p->p2_S*t8347/p->p2_R;
+        const double t8585 = p->p2_S*t8583/p->p2_R;
         {
-            const double pr = -(t6533 + t8349)/p->sun2_J;
+            const double pr = -(t6769 + t8585)/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t8260 = p->p2_S*t8258/p->p2_R;
+        const double t8496 = p->p2_S*t8494/p->p2_R;
         {
-            const double pr = -(t6533 + t8260)/p->sun2_J;
+            const double pr = -(t6769 + t8496)/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t8282 = p->p2_S*t8280/p->p2_R;
+        const double t8518 = p->p2_S*t8516/p->p2_R;
         {
-            const double pr = -(t6533 + t8282)/p->sun2_J;
+            const double pr = -(t6769 + t8518)/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t8175 = p->p2_S*t8173/p->p2_R;
+        const double t8411 = p->p2_S*t8409/p->p2_R;
         {
-            const double pr = -(t6533 + t8175)/p->sun2_J;
+            const double pr = -(t6769 + t8411)/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8201 = p->p2_S*t8199/p->p2_R;
+        const double t8437 = p->p2_S*t8435/p->p2_R;
         {
-            const double pr = -(t6533 + t8201)/p->sun2_J;
+            const double pr = -(t6769 + t8437)/p->sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6721 = -(t6533 + t6606)/p->sun2_J;
-        J[15] = t6721;
-        const double t6724 = -(t6533 + t6631)/p->sun2_J;
-        J[16] = t6724;
-        const double t6727 = -(t6533 + t6657)/p->sun2_J;
-        J[17] = t6727;
-        const double t6731 = -(t6568 + t6678)/p->sun2_J - (t661 ? 0.0 : 1.0);
-        J[18] = t6731;
-        const double t6734 = -(t6533 + t6701)/p->sun2_J;
-        J[19] = t6734;
+        const double t6957 = -(t6769 + t6842)/p->sun2_J;
+        J[15] = t6957;
+        const double t6960 = -(t6769 + t6867)/p->sun2_J;
+        J[16] = t6960;
+        const double t6963 = -(t6769 + t6893)/p->sun2_J;
+        J[17] = t6963;
+        const double t6967 = -(t6804 + t6914)/p->sun2_J - (t669 ? 0.0 : 1.0);
+        J[18] = t6967;
+        const double t6970 = -(t6769 + t6937)/p->sun2_J;
+        J[19] = t6970;
         for (col = 0; col < 29; col++)
             r[4 * 29 + col] = 0;
-        const double t8314 = -(p->p1_S*(-(t6540 + (t8294 + (t6597 - (t8302 + t8304)))))/p->p1_R - t6592)/p->sun1_J;
+        const double t8550 = -(p->p1_S*(-(t6776 + (t8530 + (t6833 - (t8538 + t8540)))))/p->p1_R - t6828)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t8314 + p->p1_R*t8060);
+            const double pr = -(p->p1_S*t8550 + p->p1_R*t8296);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t8336 = -(p->p1_S*(-(t6540 + (t8316 + (t6597 - (t8324 + t8326)))))/p->p1_R - t6592)/p->sun1_J;
+        const double t8572 = -(p->p1_S*(-(t6776 + (t8552 + (t6833 - (t8560 + t8562)))))/p->p1_R - t6828)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t8336 + p->p1_R*t8072);
+            const double pr = -(p->p1_S*t8572 + p->p1_R*t8308);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t8359 = -(p->p1_S*(-(t6540 + (t8338 + (t6597 - (t8347 + t8349)))))/p->p1_R - t6592)/p->sun1_J;
+        const double t8595 = -(p->p1_S*(-(t6776 + (t8574 + (t6833 - (t8583 + t8585)))))/p->p1_R - t6828)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t8359 + p->p1_R*t8085);
+            const double pr = -(p->p1_S*t8595 + p->p1_R*t8321);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t8270 = -(p->p1_S*(-(t8089 + (t8250 + (t6597 - (t8258 + t8260)))))/p->p1_R - t6592)/p->sun1_J;
+        const double t8506 = -(p->p1_S*(-(t8325 + (t8486 + (t6833 - (t8494 + t8496)))))/p->p1_R - t6828)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t8270 + p->p1_R*t8103);
+            const double pr = -(p->p1_S*t8506 + p->p1_R*t8339);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t8292 = -(p->p1_S*(-(t8110 + (t8272 + (t6597 - (t8280 + t8282)))))/p->p1_R - t6592)/p->sun1_J;
+        const double t8528 = -(p->p1_S*(-(t8346 + (t8508 + (t6833 - (t8516 + t8518)))))/p->p1_R - t6828)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t8292 + p->p1_R*t8124);
+            const double pr = -(p->p1_S*t8528 + p->p1_R*t8360);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t8186 = -(p->p1_S*(-(t6540 + (t8165 + (-t8129 - (t8173 + t8175)))))/p->p1_R - t6592)/p->sun1_J;
+        const double t8422 = -(p->p1_S*(-(t6776 + (t8401 + (-t8365 - (t8409 + t8411)))))/p->p1_R - t6828)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t8186 + p->p1_R*t8143);
+            const double pr = -(p->p1_S*t8422 + p->p1_R*t8379);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8212 = -(p->p1_S*(-(t6540 + (t8191 + (-t8150 - (t8199 + t8201)))))/p->p1_R - t6592)/p->sun1_J;
+        const double t8448 = -(p->p1_S*(-(t6776 + (t8427 + (-t8386 - (t8435 + t8437)))))/p->p1_R - t6828)/p->sun1_J;
         {
-            const double pr = -(p->p1_S*t8212 + p->p1_R*t8164);
+            const double pr = -(p->p1_S*t8448 + p->p1_R*t8400);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6740 = p->p1_R*t6553;
-        const double t8224 = -(t6638 - t8220)/p->sun1_J;
+        const double t6976 = p->p1_R*t6789;
+        const double t8460 = -(t6874 - t8456)/p->sun1_J;
         {
-            const double pr = -(t6740 + p->p1_S*t8224);
+            const double pr = -(t6976 + p->p1_S*t8460);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t8238 = -(t6638 - t8235)/p->sun1_J;
+        const double t8474 = -(t6874 - t8471)/p->sun1_J;
         {
-            const double pr = -(t6740 + p->p1_S*t8238);
+            const double pr = -(t6976 + p->p1_S*t8474);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t6738 = -(p->p1_S*t6616 + p->p1_R*t6538);
-        J[20] = t6738;
-        const double t6742 = -(p->p1_S*t6641 + t6740);
-        J[21] = t6742;
-        const double t6746 = -(p->p1_S*t6667 + p->p1_R*t6567);
-        J[22] = t6746;
-        const double t6750 = -(p->p1_S*t6688 + p->p1_R*t6573);
-        J[23] = t6750;
-        const double t6754 = q->q_27 - (p->p1_S*t6711 + p->p1_R*t6585);
-        J[24] = t6754;
+        const double t6974 = -(p->p1_S*t6852 + p->p1_R*t6774);
+        J[20] = t6974;
+        const double t6978 = -(p->p1_S*t6877 + t6976);
+        J[21] = t6978;
+        const double t6982 = -(p->p1_S*t6903 + p->p1_R*t6803);
+        J[22] = t6982;
+        const double t6986 = -(p->p1_S*t6924 + p->p1_R*t6809);
+        J[23] = t6986;
+        const double t6990 = q->q_27 - (p->p1_S*t6947 + p->p1_R*t6821);
+        J[24] = t6990;
             for (c = 0; c < 5; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 5; i++)
@@ -2938,84 +2958,84 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t3775 = 1.0/p->fd_r;
-        part[0] = t3775;
+        const double t4011 = 1.0/p->fd_r;
+        part[0] = t4011;
         for (col = 0; col < 29; col++)
             sw[1247 + col] = 0
                 + part[0] * sw[1218 + col];
     }
     {
         double part[2];
-        const double t8033 = 1.0/q->q_28;
-        part[0] = t8033;
+        const double t8269 = 1.0/q->q_28;
+        part[0] = t8269;
         for (col = 0; col < 29; col++)
             sw[1276 + col] = 0
                 + part[0] * sw[1247 + col];
     }
     {
         double part[44];
-        const double t661 = ((double)(d->c24_locked > 0.5));
-        const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t6531 = t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-        const double t6532 = d->c24_dir*t6531;
-        const double t6533 = (t661 ? 0.0 : t6532);
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t6509 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t6510 = d->c1r_dir*t6509;
-        const double t6540 = (t434 ? 0.0 : t6510);
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t6516 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t6517 = d->c34_dir*t6516;
-        const double t6518 = (t586 ? 0.0 : t6517);
-        const double t6541 = t6540 - t6518;
-        const double t6545 = p->p1_S*(-t6541)/p->p1_R - t6541;
-        part[0] = (p->p2_R + p->p2_S*(-(t6533 + p->p2_S*(-(p->out_J - t6545)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-        const double t6548 = p->p2_S*(t6545/q->q_39)/p->p2_R;
-        const double t6568 = (t661 ? 1.0 : t6532);
-        const double t6573 = p->p2_S*(-(t6548 + t6568)/p->sun2_J)/q->q_40;
-        part[1] = t6573;
-        const double t6411 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
-        const double t8054 = (t661 ? 0.0 : d->c24_dir*(t6531 + (d->rel_12 ? 1.0 : 0.0)*t6411));
-        const double t8060 = p->p2_S*(-(t6548 + t8054)/p->sun2_J)/q->q_40;
-        part[2] = t8060;
-        const double t8067 = (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36))))));
-        const double t8072 = p->p2_S*(-(t6548 + t8067)/p->sun2_J)/q->q_40;
-        part[3] = t8072;
-        const double t8075 = -(-1.0/q->q_28/p->fd_r);
-        const double t8085 = p->p2_S*(-(t6533 + p->p2_S*(-(t8075 - t6545)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[4] = t8085;
-        part[5] = p->p2_S*(-(t6533 + p->p2_S*(-(-(-p->veh_M/q->q_28/p->fd_r) - t6545)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        const double t6511 = (t434 ? 1.0 : t6510);
-        const double t6519 = t6511 - t6518;
-        const double t6538 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t6519)/p->p1_R - t6519)/q->q_39)/p->p2_R + t6533)/p->sun2_J)/q->q_40;
-        part[6] = t6538;
-        const double t6426 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t8089 = (t434 ? 0.0 : d->c1r_dir*(t6509 + (d->rel_14 ? 1.0 : 0.0)*t6426));
-        const double t8090 = t8089 - t6518;
-        const double t8103 = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t8090)/p->p1_R - t8090)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[7] = t8103;
-        const double t8110 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
-        const double t8111 = t8110 - t6518;
-        const double t8124 = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t8111)/p->p1_R - t8111)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[8] = t8124;
-        const double t6554 = (t586 ? 1.0 : t6517);
-        const double t6555 = t6540 - t6554;
-        const double t6567 = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t6555)/p->p1_R - t6555)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[9] = t6567;
-        const double t6434 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t8129 = (t586 ? 0.0 : d->c34_dir*(t6516 + (d->rel_16 ? 1.0 : 0.0)*t6434));
-        const double t8130 = t6540 - t8129;
-        const double t8143 = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t8130)/p->p1_R - t8130)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[10] = t8143;
-        const double t8150 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
-        const double t8151 = t6540 - t8150;
-        const double t8164 = p->p2_S*(-(t6533 + p->p2_S*((p->p1_S*(-t8151)/p->p1_R - t8151)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
-        part[11] = t8164;
+        const double t669 = ((double)(d->c24_locked > 0.5));
+        const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
+        const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+        const double t6767 = t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
+        const double t6768 = d->c24_dir*t6767;
+        const double t6769 = (t669 ? 0.0 : t6768);
+        const double t442 = ((double)(d->c1r_locked > 0.5));
+        const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t6745 = t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
+        const double t6746 = d->c1r_dir*t6745;
+        const double t6776 = (t442 ? 0.0 : t6746);
+        const double t594 = ((double)(d->c34_locked > 0.5));
+        const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
+        const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t6752 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
+        const double t6753 = d->c34_dir*t6752;
+        const double t6754 = (t594 ? 0.0 : t6753);
+        const double t6777 = t6776 - t6754;
+        const double t6781 = p->p1_S*(-t6777)/p->p1_R - t6777;
+        part[0] = (p->p2_R + p->p2_S*(-(t6769 + p->p2_S*(-(p->out_J - t6781)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
+        const double t6784 = p->p2_S*(t6781/q->q_39)/p->p2_R;
+        const double t6804 = (t669 ? 1.0 : t6768);
+        const double t6809 = p->p2_S*(-(t6784 + t6804)/p->sun2_J)/q->q_40;
+        part[1] = t6809;
+        const double t6647 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36));
+        const double t8290 = (t669 ? 0.0 : d->c24_dir*(t6767 + (d->rel_12 ? 1.0 : 0.0)*t6647));
+        const double t8296 = p->p2_S*(-(t6784 + t8290)/p->sun2_J)/q->q_40;
+        part[2] = t8296;
+        const double t8303 = (t669 ? 0.0 : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36))))));
+        const double t8308 = p->p2_S*(-(t6784 + t8303)/p->sun2_J)/q->q_40;
+        part[3] = t8308;
+        const double t8311 = -(-1.0/q->q_28/p->fd_r);
+        const double t8321 = p->p2_S*(-(t6769 + p->p2_S*(-(t8311 - t6781)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[4] = t8321;
+        part[5] = p->p2_S*(-(t6769 + p->p2_S*(-(-(-p->veh_M/q->q_28/p->fd_r) - t6781)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        const double t6747 = (t442 ? 1.0 : t6746);
+        const double t6755 = t6747 - t6754;
+        const double t6774 = p->p2_S*(-(p->p2_S*((p->p1_S*(-t6755)/p->p1_R - t6755)/q->q_39)/p->p2_R + t6769)/p->sun2_J)/q->q_40;
+        part[6] = t6774;
+        const double t6662 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
+        const double t8325 = (t442 ? 0.0 : d->c1r_dir*(t6745 + (d->rel_14 ? 1.0 : 0.0)*t6662));
+        const double t8326 = t8325 - t6754;
+        const double t8339 = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t8326)/p->p1_R - t8326)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[7] = t8339;
+        const double t8346 = (t442 ? 0.0 : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
+        const double t8347 = t8346 - t6754;
+        const double t8360 = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t8347)/p->p1_R - t8347)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[8] = t8360;
+        const double t6790 = (t594 ? 1.0 : t6753);
+        const double t6791 = t6776 - t6790;
+        const double t6803 = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t6791)/p->p1_R - t6791)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[9] = t6803;
+        const double t6670 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
+        const double t8365 = (t594 ? 0.0 : d->c34_dir*(t6752 + (d->rel_16 ? 1.0 : 0.0)*t6670));
+        const double t8366 = t6776 - t8365;
+        const double t8379 = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t8366)/p->p1_R - t8366)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[10] = t8379;
+        const double t8386 = (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
+        const double t8387 = t6776 - t8386;
+        const double t8400 = p->p2_S*(-(t6769 + p->p2_S*((p->p1_S*(-t8387)/p->p1_R - t8387)/q->q_39)/p->p2_R)/p->sun2_J)/q->q_40;
+        part[11] = t8400;
         for (col = 0; col < 29; col++)
             sw[1305 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3033,55 +3053,55 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[32];
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t6509 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t6510 = d->c1r_dir*t6509;
-        const double t6540 = (t434 ? 0.0 : t6510);
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t6516 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t6517 = d->c34_dir*t6516;
-        const double t6518 = (t586 ? 0.0 : t6517);
-        const double t6541 = t6540 - t6518;
-        const double t6545 = p->p1_S*(-t6541)/p->p1_R - t6541;
-        const double t8430 = -(p->out_J - t6545)/q->q_39;
-        part[0] = t8430;
-        const double t8075 = -(-1.0/q->q_28/p->fd_r);
-        const double t8078 = -(t8075 - t6545)/q->q_39;
-        part[1] = t8078;
-        const double t8444 = -(-(-p->veh_M/q->q_28/p->fd_r) - t6545)/q->q_39;
-        part[2] = t8444;
-        const double t6511 = (t434 ? 1.0 : t6510);
-        const double t6519 = t6511 - t6518;
-        const double t6524 = (p->p1_S*(-t6519)/p->p1_R - t6519)/q->q_39;
-        part[3] = t6524;
-        const double t6426 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t8089 = (t434 ? 0.0 : d->c1r_dir*(t6509 + (d->rel_14 ? 1.0 : 0.0)*t6426));
-        const double t8090 = t8089 - t6518;
-        const double t8096 = (p->p1_S*(-t8090)/p->p1_R - t8090)/q->q_39;
-        part[4] = t8096;
-        const double t8110 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
-        const double t8111 = t8110 - t6518;
-        const double t8117 = (p->p1_S*(-t8111)/p->p1_R - t8111)/q->q_39;
-        part[5] = t8117;
-        const double t8455 = t6540 + (p->ring1_J - t6518);
-        part[6] = (p->p1_S*(-t8455)/p->p1_R - t8455)/q->q_39;
-        const double t6554 = (t586 ? 1.0 : t6517);
-        const double t6555 = t6540 - t6554;
-        const double t6560 = (p->p1_S*(-t6555)/p->p1_R - t6555)/q->q_39;
-        part[7] = t6560;
-        const double t6434 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t8129 = (t586 ? 0.0 : d->c34_dir*(t6516 + (d->rel_16 ? 1.0 : 0.0)*t6434));
-        const double t8130 = t6540 - t8129;
-        const double t8136 = (p->p1_S*(-t8130)/p->p1_R - t8130)/q->q_39;
-        part[8] = t8136;
-        const double t8150 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
-        const double t8151 = t6540 - t8150;
-        const double t8157 = (p->p1_S*(-t8151)/p->p1_R - t8151)/q->q_39;
-        part[9] = t8157;
+        const double t442 = ((double)(d->c1r_locked > 0.5));
+        const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t6745 = t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
+        const double t6746 = d->c1r_dir*t6745;
+        const double t6776 = (t442 ? 0.0 : t6746);
+        const double t594 = ((double)(d->c34_locked > 0.5));
+        const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
+        const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t6752 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
+        const double t6753 = d->c34_dir*t6752;
+        const double t6754 = (t594 ? 0.0 : t6753);
+        const double t6777 = t6776 - t6754;
+        const double t6781 = p->p1_S*(-t6777)/p->p1_R - t6777;
+        const double t8666 = -(p->out_J - t6781)/q->q_39;
+        part[0] = t8666;
+        const double t8311 = -(-1.0/q->q_28/p->fd_r);
+        const double t8314 = -(t8311 - t6781)/q->q_39;
+        part[1] = t8314;
+        const double t8680 = -(-(-p->veh_M/q->q_28/p->fd_r) - t6781)/q->q_39;
+        part[2] = t8680;
+        const double t6747 = (t442 ? 1.0 : t6746);
+        const double t6755 = t6747 - t6754;
+        const double t6760 = (p->p1_S*(-t6755)/p->p1_R - t6755)/q->q_39;
+        part[3] = t6760;
+        const double t6662 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
+        const double t8325 = (t442 ? 0.0 : d->c1r_dir*(t6745 + (d->rel_14 ? 1.0 : 0.0)*t6662));
+        const double t8326 = t8325 - t6754;
+        const double t8332 = (p->p1_S*(-t8326)/p->p1_R - t8326)/q->q_39;
+        part[4] = t8332;
+        const double t8346 = (t442 ? 0.0 : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
+        const double t8347 = t8346 - t6754;
+        const double t8353 = (p->p1_S*(-t8347)/p->p1_R - t8347)/q->q_39;
+        part[5] = t8353;
+        const double t8691 = t6776 + (p->ring1_J - t6754);
+        part[6] = (p->p1_S*(-t8691)/p->p1_R - t8691)/q->q_39;
+        const double t6790 = (t594 ? 1.0 : t6753);
+        const double t6791 = t6776 - t6790;
+        const double t6796 = (p->p1_S*(-t6791)/p->p1_R - t6791)/q->q_39;
+        part[7] = t6796;
+        const double t6670 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
+        const double t8365 = (t594 ? 0.0 : d->c34_dir*(t6752 + (d->rel_16 ? 1.0 : 0.0)*t6670));
+        const double t8366 = t6776 - t8365;
+        const double t8372 = (p->p1_S*(-t8366)/p->p1_R - t8366)/q->q_39;
+        part[8] = t8372;
+        const double t8386 = (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
+        const double t8387 = t6776 - t8386;
+        const double t8393 = (p->p1_S*(-t8387)/p->p1_R - t8387)/q->q_39;
+        part[9] = t8393;
         for (col = 0; col < 29; col++)
             sw[1334 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3097,50 +3117,50 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[25];
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t6509 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t6510 = d->c1r_dir*t6509;
-        const double t6511 = (t434 ? 1.0 : t6510);
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t6516 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t6517 = d->c34_dir*t6516;
-        const double t6518 = (t586 ? 0.0 : t6517);
-        const double t6519 = t6511 - t6518;
-        const double t6520 = -t6519;
-        part[0] = t6520;
-        const double t6426 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t8089 = (t434 ? 0.0 : d->c1r_dir*(t6509 + (d->rel_14 ? 1.0 : 0.0)*t6426));
-        const double t8090 = t8089 - t6518;
-        const double t8091 = -t8090;
-        part[1] = t8091;
-        const double t8110 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
-        const double t8111 = t8110 - t6518;
-        const double t8112 = -t8111;
-        part[2] = t8112;
-        const double t6540 = (t434 ? 0.0 : t6510);
-        const double t8455 = t6540 + (p->ring1_J - t6518);
-        const double t8456 = -t8455;
-        part[3] = t8456;
-        const double t6554 = (t586 ? 1.0 : t6517);
-        const double t6555 = t6540 - t6554;
-        const double t6556 = -t6555;
-        part[4] = t6556;
-        const double t6434 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t8129 = (t586 ? 0.0 : d->c34_dir*(t6516 + (d->rel_16 ? 1.0 : 0.0)*t6434));
-        const double t8130 = t6540 - t8129;
-        const double t8131 = -t8130;
-        part[5] = t8131;
-        const double t8150 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
-        const double t8151 = t6540 - t8150;
-        const double t8152 = -t8151;
-        part[6] = t8152;
-        const double t6597 = -t6518;
-        const double t3407 = 1.0 + p->p2_S/p->p2_R;
-        part[7] = -(t6540 + (t6597 - t3407));
+        const double t442 = ((double)(d->c1r_locked > 0.5));
+        const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t6745 = t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
+        const double t6746 = d->c1r_dir*t6745;
+        const double t6747 = (t442 ? 1.0 : t6746);
+        const double t594 = ((double)(d->c34_locked > 0.5));
+        const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
+        const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t6752 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
+        const double t6753 = d->c34_dir*t6752;
+        const double t6754 = (t594 ? 0.0 : t6753);
+        const double t6755 = t6747 - t6754;
+        const double t6756 = -t6755;
+        part[0] = t6756;
+        const double t6662 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
+        const double t8325 = (t442 ? 0.0 : d->c1r_dir*(t6745 + (d->rel_14 ? 1.0 : 0.0)*t6662));
+        const double t8326 = t8325 - t6754;
+        const double t8327 = -t8326;
+        part[1] = t8327;
+        const double t8346 = (t442 ? 0.0 : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
+        const double t8347 = t8346 - t6754;
+        const double t8348 = -t8347;
+        part[2] = t8348;
+        const double t6776 = (t442 ? 0.0 : t6746);
+        const double t8691 = t6776 + (p->ring1_J - t6754);
+        const double t8692 = -t8691;
+        part[3] = t8692;
+        const double t6790 = (t594 ? 1.0 : t6753);
+        const double t6791 = t6776 - t6790;
+        const double t6792 = -t6791;
+        part[4] = t6792;
+        const double t6670 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
+        const double t8365 = (t594 ? 0.0 : d->c34_dir*(t6752 + (d->rel_16 ? 1.0 : 0.0)*t6670));
+        const double t8366 = t6776 - t8365;
+        const double t8367 = -t8366;
+        part[5] = t8367;
+        const double t8386 = (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
+        const double t8387 = t6776 - t8386;
+        const double t8388 = -t8387;
+        part[6] = t8388;
+        const double t6833 = -t6754;
+        const double t3643 = 1.0 + p->p2_S/p->p2_R;
+        part[7] = -(t6776 + (t6833 - t3643));
         for (col = 0; col < 29; col++)
             sw[1392 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3154,20 +3174,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[13];
-        const double t510 = ((double)(d->c123_locked > 0.5));
-        const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t6590 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t6591 = d->c123_dir*t6590;
-        const double t6592 = (t510 ? 0.0 : t6591);
-        part[0] = -(p->p1_S/p->p1_R - t6592);
-        const double t6618 = (t510 ? 1.0 : t6591);
-        part[1] = t6618;
-        const double t6461 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-        const double t8220 = (t510 ? 0.0 : d->c123_dir*(t6590 + (d->rel_18 ? 1.0 : 0.0)*t6461));
-        part[2] = t8220;
-        const double t8235 = (t510 ? 0.0 : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu)*q->q_41))))));
-        part[3] = t8235;
+        const double t518 = ((double)(d->c123_locked > 0.5));
+        const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t6826 = t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
+        const double t6827 = d->c123_dir*t6826;
+        const double t6828 = (t518 ? 0.0 : t6827);
+        part[0] = -(p->p1_S/p->p1_R - t6828);
+        const double t6854 = (t518 ? 1.0 : t6827);
+        part[1] = t6854;
+        const double t6697 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41));
+        const double t8456 = (t518 ? 0.0 : d->c123_dir*(t6826 + (d->rel_18 ? 1.0 : 0.0)*t6697));
+        part[2] = t8456;
+        const double t8471 = (t518 ? 0.0 : d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu)*q->q_41))))));
+        part[3] = t8471;
         for (col = 0; col < 29; col++)
             sw[1421 + col] = 0
                 + part[0] * sw[1392 + col]
@@ -3177,38 +3197,38 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[20];
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t6516 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t6517 = d->c34_dir*t6516;
-        const double t6554 = (t586 ? 1.0 : t6517);
-        const double t510 = ((double)(d->c123_locked > 0.5));
-        const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t6590 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t6591 = d->c123_dir*t6590;
-        const double t6592 = (t510 ? 0.0 : t6591);
-        const double t6645 = -(t6554 + t6592);
-        part[0] = t6645;
-        const double t6434 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t8129 = (t586 ? 0.0 : d->c34_dir*(t6516 + (d->rel_16 ? 1.0 : 0.0)*t6434));
-        const double t8188 = -(t6592 + t8129);
-        part[1] = t8188;
-        const double t8150 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
-        const double t8214 = -(t6592 + t8150);
-        part[2] = t8214;
-        const double t6518 = (t586 ? 0.0 : t6517);
-        const double t6618 = (t510 ? 1.0 : t6591);
-        const double t6620 = -(t6518 + t6618);
-        part[3] = t6620;
-        const double t6461 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-        const double t8220 = (t510 ? 0.0 : d->c123_dir*(t6590 + (d->rel_18 ? 1.0 : 0.0)*t6461));
-        const double t8226 = -(t6518 + t8220);
-        part[4] = t8226;
-        const double t8235 = (t510 ? 0.0 : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu)*q->q_41))))));
-        const double t8240 = -(t6518 + t8235);
-        part[5] = t8240;
+        const double t594 = ((double)(d->c34_locked > 0.5));
+        const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
+        const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t6752 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
+        const double t6753 = d->c34_dir*t6752;
+        const double t6790 = (t594 ? 1.0 : t6753);
+        const double t518 = ((double)(d->c123_locked > 0.5));
+        const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t6826 = t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
+        const double t6827 = d->c123_dir*t6826;
+        const double t6828 = (t518 ? 0.0 : t6827);
+        const double t6881 = -(t6790 + t6828);
+        part[0] = t6881;
+        const double t6670 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
+        const double t8365 = (t594 ? 0.0 : d->c34_dir*(t6752 + (d->rel_16 ? 1.0 : 0.0)*t6670));
+        const double t8424 = -(t6828 + t8365);
+        part[1] = t8424;
+        const double t8386 = (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
+        const double t8450 = -(t6828 + t8386);
+        part[2] = t8450;
+        const double t6754 = (t594 ? 0.0 : t6753);
+        const double t6854 = (t518 ? 1.0 : t6827);
+        const double t6856 = -(t6754 + t6854);
+        part[3] = t6856;
+        const double t6697 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41));
+        const double t8456 = (t518 ? 0.0 : d->c123_dir*(t6826 + (d->rel_18 ? 1.0 : 0.0)*t6697));
+        const double t8462 = -(t6754 + t8456);
+        part[4] = t8462;
+        const double t8471 = (t518 ? 0.0 : d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu)*q->q_41))))));
+        const double t8476 = -(t6754 + t8471);
+        part[5] = t8476;
         for (col = 0; col < 29; col++)
             sw[1450 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3227,8 +3247,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t5166 = 1.0/p->turbine_J;
-        part[0] = t5166;
+        const double t5402 = 1.0/p->turbine_J;
+        part[0] = t5402;
         part[1] = -1.0/p->turbine_J;
         for (col = 0; col < 29; col++)
             sw[1740 + col] = 0
@@ -3244,18 +3264,18 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t661 = ((double)(d->c24_locked > 0.5));
-        const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-        const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-        const double t6531 = t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-        const double t6532 = d->c24_dir*t6531;
-        const double t6568 = (t661 ? 1.0 : t6532);
-        part[0] = t6568;
-        const double t6411 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
-        const double t8054 = (t661 ? 0.0 : d->c24_dir*(t6531 + (d->rel_12 ? 1.0 : 0.0)*t6411));
-        part[1] = t8054;
-        const double t8067 = (t661 ? 0.0 : d->c24_dir*(t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36))))));
-        part[2] = t8067;
+        const double t669 = ((double)(d->c24_locked > 0.5));
+        const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
+        const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+        const double t6767 = t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
+        const double t6768 = d->c24_dir*t6767;
+        const double t6804 = (t669 ? 1.0 : t6768);
+        part[0] = t6804;
+        const double t6647 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36));
+        const double t8290 = (t669 ? 0.0 : d->c24_dir*(t6767 + (d->rel_12 ? 1.0 : 0.0)*t6647));
+        part[1] = t8290;
+        const double t8303 = (t669 ? 0.0 : d->c24_dir*(t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -1.0 : 1.0)/p->c24_w_mu)*q->q_36))))));
+        part[2] = t8303;
         for (col = 0; col < 29; col++)
             sw[2059 + col] = 0
                 + part[0] * sw[1189 + col]
@@ -3264,18 +3284,18 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t586 = ((double)(d->c34_locked > 0.5));
-        const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-        const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-        const double t6516 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-        const double t6517 = d->c34_dir*t6516;
-        const double t6554 = (t586 ? 1.0 : t6517);
-        part[0] = t6554;
-        const double t6434 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-        const double t8129 = (t586 ? 0.0 : d->c34_dir*(t6516 + (d->rel_16 ? 1.0 : 0.0)*t6434));
-        part[1] = t8129;
-        const double t8150 = (t586 ? 0.0 : d->c34_dir*(t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
-        part[2] = t8150;
+        const double t594 = ((double)(d->c34_locked > 0.5));
+        const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
+        const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+        const double t6752 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
+        const double t6753 = d->c34_dir*t6752;
+        const double t6790 = (t594 ? 1.0 : t6753);
+        part[0] = t6790;
+        const double t6670 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
+        const double t8365 = (t594 ? 0.0 : d->c34_dir*(t6752 + (d->rel_16 ? 1.0 : 0.0)*t6670));
+        part[1] = t8365;
+        const double t8386 = (t594 ? 0.0 : d->c34_dir*(t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -1.0 : 1.0)/p->c34_w_mu)*q->q_38))))));
+        part[2] = t8386;
         for (col = 0; col < 29; col++)
             sw[2088 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3284,18 +3304,18 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t510 = ((double)(d->c123_locked > 0.5));
-        const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-        const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-        const double t6590 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-        const double t6591 = d->c123_dir*t6590;
-        const double t6618 = (t510 ? 1.0 : t6591);
-        part[0] = t6618;
-        const double t6461 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-        const double t8220 = (t510 ? 0.0 : d->c123_dir*(t6590 + (d->rel_18 ? 1.0 : 0.0)*t6461));
-        part[1] = t8220;
-        const double t8235 = (t510 ? 0.0 : d->c123_dir*(t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu)*q->q_41))))));
-        part[2] = t8235;
+        const double t518 = ((double)(d->c123_locked > 0.5));
+        const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
+        const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+        const double t6826 = t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
+        const double t6827 = d->c123_dir*t6826;
+        const double t6854 = (t518 ? 1.0 : t6827);
+        part[0] = t6854;
+        const double t6697 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41));
+        const double t8456 = (t518 ? 0.0 : d->c123_dir*(t6826 + (d->rel_18 ? 1.0 : 0.0)*t6697));
+        part[1] = t8456;
+        const double t8471 = (t518 ? 0.0 : d->c123_dir*(t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -1.0 : 1.0)/p->c123_w_mu)*q->q_41))))));
+        part[2] = t8471;
         for (col = 0; col < 29; col++)
             sw[2117 + col] = 0
                 + part[0] * sw[1131 + col]
@@ -3304,18 +3324,18 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t434 = ((double)(d->c1r_locked > 0.5));
-        const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-        const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-        const double t6509 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-        const double t6510 = d->c1r_dir*t6509;
-        const double t6511 = (t434 ? 1.0 : t6510);
-        part[0] = t6511;
-        const double t6426 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-        const double t8089 = (t434 ? 0.0 : d->c1r_dir*(t6509 + (d->rel_14 ? 1.0 : 0.0)*t6426));
-        part[1] = t8089;
-        const double t8110 = (t434 ? 0.0 : d->c1r_dir*(t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
-        part[2] = t8110;
+        const double t442 = ((double)(d->c1r_locked > 0.5));
+        const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
+        const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+        const double t6745 = t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
+        const double t6746 = d->c1r_dir*t6745;
+        const double t6747 = (t442 ? 1.0 : t6746);
+        part[0] = t6747;
+        const double t6662 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
+        const double t8325 = (t442 ? 0.0 : d->c1r_dir*(t6745 + (d->rel_14 ? 1.0 : 0.0)*t6662));
+        part[1] = t8325;
+        const double t8346 = (t442 ? 0.0 : d->c1r_dir*(t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -1.0 : 1.0)/p->c1r_w_mu)*q->q_37))))));
+        part[2] = t8346;
         for (col = 0; col < 29; col++)
             sw[2146 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3351,8 +3371,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t181 = w->eng_T_max - p->eng_T_idle;
-        part[0] = t181;
+        const double t189 = w->eng_T_max - p->eng_T_idle;
+        part[0] = t189;
         part[1] = w->eng_throttle;
         for (col = 0; col < 29; col++)
             sw[2900 + col] = 0
@@ -3368,8 +3388,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t134 = w->eng_T_e - w->eng_T_f;
-        part[0] = t134;
+        const double t142 = w->eng_T_e - w->eng_T_f;
+        part[0] = t142;
         part[1] = x->eng_w;
         part[2] = -x->eng_w;
         for (col = 0; col < 29; col++)
@@ -3401,20 +3421,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2777 = w->eng_flange_w*p->tc_a_c;
-        const double t2779 = w->eng_flange_w*p->tc_b_c;
-        const double t2782 = w->tc_turbine_w*p->tc_c_c;
-        const double t2784 = w->eng_flange_w*t2777 + w->tc_turbine_w*t2779 + w->tc_turbine_w*t2782;
-        const double t2775 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p);
-        part[0] = -(t2784 - t2775);
-        const double t4713 = w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t2777 + t2777));
-        const double t233 = 1.0 - w->tc_lam;
-        const double t2768 = w->eng_flange_w*p->tc_a_p;
-        part[1] = -(t4713 + t233*(w->tc_turbine_w*p->tc_b_p + (t2768 + t2768)));
-        const double t4721 = w->tc_lam*(t2779 + (t2782 + t2782));
-        const double t2770 = w->eng_flange_w*p->tc_b_p;
-        const double t2773 = w->tc_turbine_w*p->tc_c_p;
-        part[2] = -(t4721 + t233*(t2770 + (t2773 + t2773)));
+        const double t2933 = w->eng_flange_w*p->tc_a_c;
+        const double t2935 = w->eng_flange_w*p->tc_b_c;
+        const double t2938 = w->tc_turbine_w*p->tc_c_c;
+        const double t2940 = w->eng_flange_w*t2933 + w->tc_turbine_w*t2935 + w->tc_turbine_w*t2938;
+        const double t2931 = w->eng_flange_w*(w->eng_flange_w*p->tc_a_p) + w->tc_turbine_w*(w->eng_flange_w*p->tc_b_p) + w->tc_turbine_w*(w->tc_turbine_w*p->tc_c_p);
+        part[0] = -(t2940 - t2931);
+        const double t4949 = w->tc_lam*(w->tc_turbine_w*p->tc_b_c + (t2933 + t2933));
+        const double t241 = 1.0 - w->tc_lam;
+        const double t2924 = w->eng_flange_w*p->tc_a_p;
+        part[1] = -(t4949 + t241*(w->tc_turbine_w*p->tc_b_p + (t2924 + t2924)));
+        const double t4957 = w->tc_lam*(t2935 + (t2938 + t2938));
+        const double t2926 = w->eng_flange_w*p->tc_b_p;
+        const double t2929 = w->tc_turbine_w*p->tc_c_p;
+        part[2] = -(t4957 + t241*(t2926 + (t2929 + t2929)));
         for (col = 0; col < 29; col++)
             sw[3016 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -3445,10 +3465,10 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t5187 = 1.0/p->eng_J;
-        part[0] = t5187;
+        const double t5423 = 1.0/p->eng_J;
+        part[0] = t5423;
         part[1] = -1.0/p->eng_J;
-        part[2] = t5187;
+        part[2] = t5423;
         for (col = 0; col < 29; col++)
             sw[3103 + col] = 0
                 + part[0] * sw[2900 + col]
@@ -3457,32 +3477,32 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[2];
-        const double t4762 = (d->rel_14 ? 1.0 : 0.0);
-        part[0] = t4762*q->q_44;
+        const double t4998 = (d->rel_14 ? 1.0 : 0.0);
+        part[0] = t4998*q->q_44;
         for (col = 0; col < 29; col++)
             sw[3219 + col] = 0
                 + part[0] * sw[812 + col];
     }
     {
         double part[2];
-        const double t4851 = (d->rel_18 ? 1.0 : 0.0);
-        part[0] = t4851*q->q_45;
+        const double t5087 = (d->rel_18 ? 1.0 : 0.0);
+        part[0] = t5087*q->q_45;
         for (col = 0; col < 29; col++)
             sw[3248 + col] = 0
                 + part[0] * sw[348 + col];
     }
     {
         double part[2];
-        const double t4808 = (d->rel_16 ? 1.0 : 0.0);
-        part[0] = t4808*q->q_46;
+        const double t5044 = (d->rel_16 ? 1.0 : 0.0);
+        part[0] = t5044*q->q_46;
         for (col = 0; col < 29; col++)
             sw[3277 + col] = 0
                 + part[0] * sw[870 + col];
     }
     {
         double part[2];
-        const double t4724 = (d->rel_12 ? 1.0 : 0.0);
-        part[0] = t4724*q->q_47;
+        const double t4960 = (d->rel_12 ? 1.0 : 0.0);
+        part[0] = t4960*q->q_47;
         for (col = 0; col < 29; col++)
             sw[3306 + col] = 0
                 + part[0] * sw[638 + col];
@@ -3546,20 +3566,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2821 = w->line_pump_out_p - w->a1r_p;
-        const double t6801 = 3.14159265358979*x->a1r_prv_L*q->q_50;
-        const double t6804 = x->a1r_prv_L*q->q_50*q->q_51;
-        const double t6805 = q->a1r_prv_d - t6804;
-        const double t6814 = sqrt(sqrt(t2821*t2821 + q->q_53));
-        part[0] = (d->rel_21 ? t2821*(q->q_52*(p->a1r_prv_Cd*(t6801*(-(q->q_50*q->q_51)) + t6805*(3.14159265358979*q->q_50))))/t6814 : 0.0);
-        const double t6809 = p->a1r_prv_Cd*(t6801*t6805)*q->q_52;
-        const double t6810 = t2821*t6809;
-        const double t6813 = sqrt(t2821*t2821 + q->q_53);
-        part[1] = (d->rel_21 ? t6809/t6814 - t6810*((t2821 + t2821)/(2.0*t6813)/(2.0*t6814))/(t6814*t6814) : 0.0);
-        const double t8483 = 2.0*t6813;
-        const double t8484 = 2.0*t6814;
-        const double t8485 = (t6814*t6814);
-        part[2] = (d->rel_21 ? -t6809/t6814 - t6810*((-t2821 - t2821)/t8483/t8484)/t8485 : 0.0);
+        const double t2977 = w->line_pump_out_p - w->a1r_p;
+        const double t7037 = 3.14159265358979*x->a1r_prv_L*q->q_50;
+        const double t7040 = x->a1r_prv_L*q->q_50*q->q_51;
+        const double t7041 = q->a1r_prv_d - t7040;
+        const double t7050 = sqrt(sqrt(t2977*t2977 + q->q_53));
+        part[0] = (d->rel_21 ? t2977*(q->q_52*(p->a1r_prv_Cd*(t7037*(-(q->q_50*q->q_51)) + t7041*(3.14159265358979*q->q_50))))/t7050 : 0.0);
+        const double t7045 = p->a1r_prv_Cd*(t7037*t7041)*q->q_52;
+        const double t7046 = t2977*t7045;
+        const double t7049 = sqrt(t2977*t2977 + q->q_53);
+        part[1] = (d->rel_21 ? t7045/t7050 - t7046*((t2977 + t2977)/(2.0*t7049)/(2.0*t7050))/(t7050*t7050) : 0.0);
+        const double t8719 = 2.0*t7049;
+        const double t8720 = 2.0*t7050;
+        const double t8721 = (t7050*t7050);
+        part[2] = (d->rel_21 ? -t7045/t7050 - t7046*((-t2977 - t2977)/t8719/t8720)/t8721 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3683 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3568,8 +3588,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t2867 = w->a123_w_drum*p->a123_head_rho;
-        part[0] = p->a123_head_A*(t2867 + t2867)/12.566370614359172;
+        const double t3023 = w->a123_w_drum*p->a123_head_rho;
+        part[0] = p->a123_head_A*(t3023 + t3023)/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3712 + col] = 0
                 + part[0] * sw[2639 + col];
@@ -3592,20 +3612,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2850 = w->line_pump_out_p - w->a123_p;
-        const double t6818 = 3.14159265358979*x->a123_prv_L*q->q_54;
-        const double t6821 = x->a123_prv_L*q->q_54*q->q_55;
-        const double t6822 = q->a123_prv_d - t6821;
-        const double t6831 = sqrt(sqrt(t2850*t2850 + q->q_57));
-        part[0] = (d->rel_22 ? t2850*(q->q_56*(p->a123_prv_Cd*(t6818*(-(q->q_54*q->q_55)) + t6822*(3.14159265358979*q->q_54))))/t6831 : 0.0);
-        const double t6826 = p->a123_prv_Cd*(t6818*t6822)*q->q_56;
-        const double t6827 = t2850*t6826;
-        const double t6830 = sqrt(t2850*t2850 + q->q_57);
-        part[1] = (d->rel_22 ? t6826/t6831 - t6827*((t2850 + t2850)/(2.0*t6830)/(2.0*t6831))/(t6831*t6831) : 0.0);
-        const double t8512 = 2.0*t6830;
-        const double t8513 = 2.0*t6831;
-        const double t8514 = (t6831*t6831);
-        part[2] = (d->rel_22 ? -t6826/t6831 - t6827*((-t2850 - t2850)/t8512/t8513)/t8514 : 0.0);
+        const double t3006 = w->line_pump_out_p - w->a123_p;
+        const double t7054 = 3.14159265358979*x->a123_prv_L*q->q_54;
+        const double t7057 = x->a123_prv_L*q->q_54*q->q_55;
+        const double t7058 = q->a123_prv_d - t7057;
+        const double t7067 = sqrt(sqrt(t3006*t3006 + q->q_57));
+        part[0] = (d->rel_22 ? t3006*(q->q_56*(p->a123_prv_Cd*(t7054*(-(q->q_54*q->q_55)) + t7058*(3.14159265358979*q->q_54))))/t7067 : 0.0);
+        const double t7062 = p->a123_prv_Cd*(t7054*t7058)*q->q_56;
+        const double t7063 = t3006*t7062;
+        const double t7066 = sqrt(t3006*t3006 + q->q_57);
+        part[1] = (d->rel_22 ? t7062/t7067 - t7063*((t3006 + t3006)/(2.0*t7066)/(2.0*t7067))/(t7067*t7067) : 0.0);
+        const double t8748 = 2.0*t7066;
+        const double t8749 = 2.0*t7067;
+        const double t8750 = (t7067*t7067);
+        part[2] = (d->rel_22 ? -t7062/t7067 - t7063*((-t3006 - t3006)/t8748/t8749)/t8750 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3799 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3614,8 +3634,8 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[3];
-        const double t2896 = w->a34_w_drum*p->a34_head_rho;
-        part[0] = p->a34_head_A*(t2896 + t2896)/12.566370614359172;
+        const double t3052 = w->a34_w_drum*p->a34_head_rho;
+        part[0] = p->a34_head_A*(t3052 + t3052)/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3828 + col] = 0
                 + part[0] * sw[2668 + col];
@@ -3638,20 +3658,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2879 = w->line_pump_out_p - w->a34_p;
-        const double t6835 = 3.14159265358979*x->a34_prv_L*q->q_58;
-        const double t6838 = x->a34_prv_L*q->q_58*q->q_59;
-        const double t6839 = q->a34_prv_d - t6838;
-        const double t6848 = sqrt(sqrt(t2879*t2879 + q->q_61));
-        part[0] = (d->rel_23 ? t2879*(q->q_60*(p->a34_prv_Cd*(t6835*(-(q->q_58*q->q_59)) + t6839*(3.14159265358979*q->q_58))))/t6848 : 0.0);
-        const double t6843 = p->a34_prv_Cd*(t6835*t6839)*q->q_60;
-        const double t6844 = t2879*t6843;
-        const double t6847 = sqrt(t2879*t2879 + q->q_61);
-        part[1] = (d->rel_23 ? t6843/t6848 - t6844*((t2879 + t2879)/(2.0*t6847)/(2.0*t6848))/(t6848*t6848) : 0.0);
-        const double t8541 = 2.0*t6847;
-        const double t8542 = 2.0*t6848;
-        const double t8543 = (t6848*t6848);
-        part[2] = (d->rel_23 ? -t6843/t6848 - t6844*((-t2879 - t2879)/t8541/t8542)/t8543 : 0.0);
+        const double t3035 = w->line_pump_out_p - w->a34_p;
+        const double t7071 = 3.14159265358979*x->a34_prv_L*q->q_58;
+        const double t7074 = x->a34_prv_L*q->q_58*q->q_59;
+        const double t7075 = q->a34_prv_d - t7074;
+        const double t7084 = sqrt(sqrt(t3035*t3035 + q->q_61));
+        part[0] = (d->rel_23 ? t3035*(q->q_60*(p->a34_prv_Cd*(t7071*(-(q->q_58*q->q_59)) + t7075*(3.14159265358979*q->q_58))))/t7084 : 0.0);
+        const double t7079 = p->a34_prv_Cd*(t7071*t7075)*q->q_60;
+        const double t7080 = t3035*t7079;
+        const double t7083 = sqrt(t3035*t3035 + q->q_61);
+        part[1] = (d->rel_23 ? t7079/t7084 - t7080*((t3035 + t3035)/(2.0*t7083)/(2.0*t7084))/(t7084*t7084) : 0.0);
+        const double t8777 = 2.0*t7083;
+        const double t8778 = 2.0*t7084;
+        const double t8779 = (t7084*t7084);
+        part[2] = (d->rel_23 ? -t7079/t7084 - t7080*((-t3035 - t3035)/t8777/t8778)/t8779 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3915 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3674,20 +3694,20 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[9];
-        const double t2908 = w->line_pump_out_p - w->a24_p;
-        const double t6852 = 3.14159265358979*x->a24_prv_L*q->q_62;
-        const double t6855 = x->a24_prv_L*q->q_62*q->q_63;
-        const double t6856 = q->a24_prv_d - t6855;
-        const double t6865 = sqrt(sqrt(t2908*t2908 + q->q_65));
-        part[0] = (d->rel_24 ? t2908*(q->q_64*(p->a24_prv_Cd*(t6852*(-(q->q_62*q->q_63)) + t6856*(3.14159265358979*q->q_62))))/t6865 : 0.0);
-        const double t6860 = p->a24_prv_Cd*(t6852*t6856)*q->q_64;
-        const double t6861 = t2908*t6860;
-        const double t6864 = sqrt(t2908*t2908 + q->q_65);
-        part[1] = (d->rel_24 ? t6860/t6865 - t6861*((t2908 + t2908)/(2.0*t6864)/(2.0*t6865))/(t6865*t6865) : 0.0);
-        const double t8570 = 2.0*t6864;
-        const double t8571 = 2.0*t6865;
-        const double t8572 = (t6865*t6865);
-        part[2] = (d->rel_24 ? -t6860/t6865 - t6861*((-t2908 - t2908)/t8570/t8571)/t8572 : 0.0);
+        const double t3064 = w->line_pump_out_p - w->a24_p;
+        const double t7088 = 3.14159265358979*x->a24_prv_L*q->q_62;
+        const double t7091 = x->a24_prv_L*q->q_62*q->q_63;
+        const double t7092 = q->a24_prv_d - t7091;
+        const double t7101 = sqrt(sqrt(t3064*t3064 + q->q_65));
+        part[0] = (d->rel_24 ? t3064*(q->q_64*(p->a24_prv_Cd*(t7088*(-(q->q_62*q->q_63)) + t7092*(3.14159265358979*q->q_62))))/t7101 : 0.0);
+        const double t7096 = p->a24_prv_Cd*(t7088*t7092)*q->q_64;
+        const double t7097 = t3064*t7096;
+        const double t7100 = sqrt(t3064*t3064 + q->q_65);
+        part[1] = (d->rel_24 ? t7096/t7101 - t7097*((t3064 + t3064)/(2.0*t7100)/(2.0*t7101))/(t7101*t7101) : 0.0);
+        const double t8806 = 2.0*t7100;
+        const double t8807 = 2.0*t7101;
+        const double t8808 = (t7101*t7101);
+        part[2] = (d->rel_24 ? -t7096/t7101 - t7097*((-t3064 - t3064)/t8806/t8807)/t8808 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4031 + col] = 0
                 + part[0] * sx[580 + col]
@@ -3720,17 +3740,17 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t798 = x->line_pipe_p + p->line_pipe_pa;
-        const double t6870 = p->line_pipe_R*pow(p->line_pipe_pa/t798, q->q_66);
-        const double t6877 = p->line_pipe_beta0*(1.0 + t6870)/(1.0 + p->line_pipe_beta0*t6870/(p->line_pipe_gamma*t798))/p->line_pipe_V;
-        part[0] = t6877;
-        const double t6869 = pow(p->line_pipe_pa/t798, q->q_66);
-        const double t8595 = p->line_pipe_beta0*(p->line_pipe_R*(-(1.0/t798*(q->q_66*t6869))));
-        const double t6873 = p->line_pipe_beta0*t6870;
-        const double t806 = p->line_pipe_gamma*t798;
-        const double t6875 = 1.0 + t6873/t806;
-        const double t6872 = p->line_pipe_beta0*(1.0 + t6870);
-        part[1] = w->line_pipe_a_q*((t8595/t6875 - t6872*(t8595/t806 - p->line_pipe_gamma*t6873/(t806*t806))/(t6875*t6875))/p->line_pipe_V);
+        const double t806 = x->line_pipe_p + p->line_pipe_pa;
+        const double t7106 = p->line_pipe_R*pow(p->line_pipe_pa/t806, q->q_66);
+        const double t7113 = p->line_pipe_beta0*(1.0 + t7106)/(1.0 + p->line_pipe_beta0*t7106/(p->line_pipe_gamma*t806))/p->line_pipe_V;
+        part[0] = t7113;
+        const double t7105 = pow(p->line_pipe_pa/t806, q->q_66);
+        const double t8831 = p->line_pipe_beta0*(p->line_pipe_R*(-(1.0/t806*(q->q_66*t7105))));
+        const double t7109 = p->line_pipe_beta0*t7106;
+        const double t814 = p->line_pipe_gamma*t806;
+        const double t7111 = 1.0 + t7109/t814;
+        const double t7108 = p->line_pipe_beta0*(1.0 + t7106);
+        part[1] = w->line_pipe_a_q*((t8831/t7111 - t7108*(t8831/t814 - p->line_pipe_gamma*t7109/(t814*t814))/(t7111*t7111))/p->line_pipe_V);
         for (col = 0; col < 29; col++)
             sw[4118 + col] = 0
                 + part[0] * sw[4089 + col]
@@ -3758,14 +3778,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t897 = x->a1r_prv_v/p->a1r_prv_v_stop;
-        const double t3130 = (d->rel_26 ? 1.0 + t897 : 0.0);
-        const double t3133 = (d->rel_28 ? 1.0 - t897 : 0.0);
-        part[0] = (d->rel_25 ? t3130*q->q_68 : (d->rel_27 ? t3133*q->q_68 : 0.0));
-        const double t5372 = 1.0/p->a1r_prv_v_stop;
-        const double t6884 = (x->a1r_prv_L - p->a1r_prv_L_max)*q->q_68;
-        const double t6888 = (x->a1r_prv_L + p->a1r_prv_L_max)*q->q_68;
-        part[1] = (d->rel_25 ? (d->rel_26 ? t5372 : 0.0)*t6884 : (d->rel_27 ? (d->rel_28 ? -t5372 : 0.0)*t6888 : 0.0));
+        const double t906 = x->a1r_prv_v/p->a1r_prv_v_stop;
+        const double t3366 = (d->rel_26 ? 1.0 + t906 : 0.0);
+        const double t3369 = (d->rel_28 ? 1.0 - t906 : 0.0);
+        part[0] = (d->rel_25 ? t3366*q->q_68 : (d->rel_27 ? t3369*q->q_68 : 0.0));
+        const double t5608 = 1.0/p->a1r_prv_v_stop;
+        const double t7120 = (x->a1r_prv_L - p->a1r_prv_L_max)*q->q_68;
+        const double t7124 = (x->a1r_prv_L + p->a1r_prv_L_max)*q->q_68;
+        part[1] = (d->rel_25 ? (d->rel_26 ? t5608 : 0.0)*t7120 : (d->rel_27 ? (d->rel_28 ? -t5608 : 0.0)*t7124 : 0.0));
         for (col = 0; col < 29; col++)
             sw[4234 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3773,9 +3793,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t5381 = 1.0/p->a1r_prv_M;
-        part[0] = t5381;
-        part[1] = t5381;
+        const double t5617 = 1.0/p->a1r_prv_M;
+        part[0] = t5617;
+        part[1] = t5617;
         part[2] = -p->a1r_prv_K/p->a1r_prv_M;
         part[3] = -p->a1r_prv_D/p->a1r_prv_M;
         part[4] = -p->a1r_prv_A/p->a1r_prv_M;
@@ -3789,16 +3809,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t6892 = -3.14159265358979*x->a1r_prv_L*q->q_50;
-        const double t8474 = q->q_50*q->q_51;
-        const double t6804 = x->a1r_prv_L*q->q_50*q->q_51;
-        const double t6893 = q->a1r_prv_d + t6804;
-        const double t6900 = sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_53));
-        part[0] = -(d->rel_29 ? w->a1r_p*(q->q_52*(p->a1r_prv_Cd*(t6892*t8474 + t6893*(-3.14159265358979*q->q_50))))/t6900 : 0.0);
-        const double t6896 = q->q_52*(p->a1r_prv_Cd*(t6892*t6893));
-        const double t6897 = w->a1r_p*t6896;
-        const double t6899 = sqrt(w->a1r_p*w->a1r_p + q->q_53);
-        part[1] = -(d->rel_29 ? t6896/t6900 - t6897*((w->a1r_p + w->a1r_p)/(2.0*t6899)/(2.0*t6900))/(t6900*t6900) : 0.0);
+        const double t7128 = -3.14159265358979*x->a1r_prv_L*q->q_50;
+        const double t8710 = q->q_50*q->q_51;
+        const double t7040 = x->a1r_prv_L*q->q_50*q->q_51;
+        const double t7129 = q->a1r_prv_d + t7040;
+        const double t7136 = sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_53));
+        part[0] = -(d->rel_29 ? w->a1r_p*(q->q_52*(p->a1r_prv_Cd*(t7128*t8710 + t7129*(-3.14159265358979*q->q_50))))/t7136 : 0.0);
+        const double t7132 = q->q_52*(p->a1r_prv_Cd*(t7128*t7129));
+        const double t7133 = w->a1r_p*t7132;
+        const double t7135 = sqrt(w->a1r_p*w->a1r_p + q->q_53);
+        part[1] = -(d->rel_29 ? t7132/t7136 - t7133*((w->a1r_p + w->a1r_p)/(2.0*t7135)/(2.0*t7136))/(t7136*t7136) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4292 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3829,16 +3849,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t1040 = tanh(x->a1r_piston_v/p->a1r_piston_v_eps);
-        const double t1032 = x->a1r_piston_v/p->a1r_piston_v_s;
-        const double t1035 = exp(-(t1032*t1032));
-        part[0] = t1040*(p->a1r_piston_k_m + t1035*(p->a1r_piston_k_s - p->a1r_piston_k_m));
-        const double t1022 = w->a1r_piston_Pf*p->a1r_piston_k_m;
-        const double t1030 = w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t1022 - p->a1r_piston_c_m;
-        const double t1037 = t1022 + p->a1r_piston_c_m + t1030*t1035;
-        const double t5420 = 1.0/p->a1r_piston_v_eps;
-        const double t5423 = 1.0/p->a1r_piston_v_s;
-        part[1] = t1037*((1.0 - (t1040*t1040))*t5420) + t1040*(t1030*(t1035*(-(t5423*(2.0*t1032)))));
+        const double t1049 = tanh(x->a1r_piston_v/p->a1r_piston_v_eps);
+        const double t1041 = x->a1r_piston_v/p->a1r_piston_v_s;
+        const double t1044 = exp(-(t1041*t1041));
+        part[0] = t1049*(p->a1r_piston_k_m + t1044*(p->a1r_piston_k_s - p->a1r_piston_k_m));
+        const double t1031 = w->a1r_piston_Pf*p->a1r_piston_k_m;
+        const double t1039 = w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t1031 - p->a1r_piston_c_m;
+        const double t1046 = t1031 + p->a1r_piston_c_m + t1039*t1044;
+        const double t5656 = 1.0/p->a1r_piston_v_eps;
+        const double t5659 = 1.0/p->a1r_piston_v_s;
+        part[1] = t1046*((1.0 - (t1049*t1049))*t5656) + t1049*(t1039*(t1044*(-(t5659*(2.0*t1041)))));
         for (col = 0; col < 29; col++)
             sw[4408 + col] = 0
                 + part[0] * sw[4379 + col]
@@ -3846,11 +3866,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3143 = (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0);
-        part[0] = (d->rel_31 ? t3143*q->q_70 : 0.0);
-        const double t5434 = 1.0/p->a1r_piston_v_seat;
-        const double t6905 = x->a1r_piston_x*q->q_70;
-        part[1] = (d->rel_31 ? (d->rel_32 ? -t5434 : 0.0)*t6905 : 0.0);
+        const double t3379 = (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0);
+        part[0] = (d->rel_31 ? t3379*q->q_70 : 0.0);
+        const double t5670 = 1.0/p->a1r_piston_v_seat;
+        const double t7141 = x->a1r_piston_x*q->q_70;
+        part[1] = (d->rel_31 ? (d->rel_32 ? -t5670 : 0.0)*t7141 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4437 + col] = 0
                 + part[0] * sx[203 + col]
@@ -3858,14 +3878,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[12];
-        const double t5440 = 1.0/p->a1r_piston_M;
-        part[0] = t5440;
+        const double t5676 = 1.0/p->a1r_piston_M;
+        part[0] = t5676;
         part[1] = p->a1r_piston_A/p->a1r_piston_M;
         part[2] = -p->a1r_piston_K/p->a1r_piston_M;
         part[3] = -p->a1r_piston_D/p->a1r_piston_M;
         part[4] = -1.0/p->a1r_piston_M;
-        const double t5446 = -1.0/p->a1r_piston_M;
-        part[5] = t5446;
+        const double t5682 = -1.0/p->a1r_piston_M;
+        part[5] = t5682;
         for (col = 0; col < 29; col++)
             sw[4466 + col] = 0
                 + part[0] * sw[4437 + col]
@@ -3877,19 +3897,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t1073 = x->a1r_piston_P + p->a1r_piston_pa;
-        const double t6910 = p->a1r_piston_R*pow(p->a1r_piston_pa/t1073, q->q_71);
-        const double t6917 = p->a1r_piston_beta0*(1.0 + t6910)/(1.0 + p->a1r_piston_beta0*t6910/(p->a1r_piston_gamma*t1073))/p->a1r_piston_V;
-        part[0] = -t6917;
-        part[1] = -p->a1r_piston_A*t6917;
-        const double t2845 = -w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A;
-        const double t6909 = pow(p->a1r_piston_pa/t1073, q->q_71);
-        const double t8647 = p->a1r_piston_beta0*(p->a1r_piston_R*(-(1.0/t1073*(q->q_71*t6909))));
-        const double t6913 = p->a1r_piston_beta0*t6910;
-        const double t1081 = p->a1r_piston_gamma*t1073;
-        const double t6915 = 1.0 + t6913/t1081;
-        const double t6912 = p->a1r_piston_beta0*(1.0 + t6910);
-        part[2] = t2845*((t8647/t6915 - t6912*(t8647/t1081 - p->a1r_piston_gamma*t6913/(t1081*t1081))/(t6915*t6915))/p->a1r_piston_V);
+        const double t1082 = x->a1r_piston_P + p->a1r_piston_pa;
+        const double t7146 = p->a1r_piston_R*pow(p->a1r_piston_pa/t1082, q->q_71);
+        const double t7153 = p->a1r_piston_beta0*(1.0 + t7146)/(1.0 + p->a1r_piston_beta0*t7146/(p->a1r_piston_gamma*t1082))/p->a1r_piston_V;
+        part[0] = -t7153;
+        part[1] = -p->a1r_piston_A*t7153;
+        const double t3001 = -w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A;
+        const double t7145 = pow(p->a1r_piston_pa/t1082, q->q_71);
+        const double t8883 = p->a1r_piston_beta0*(p->a1r_piston_R*(-(1.0/t1082*(q->q_71*t7145))));
+        const double t7149 = p->a1r_piston_beta0*t7146;
+        const double t1090 = p->a1r_piston_gamma*t1082;
+        const double t7151 = 1.0 + t7149/t1090;
+        const double t7148 = p->a1r_piston_beta0*(1.0 + t7146);
+        part[2] = t3001*((t8883/t7151 - t7148*(t8883/t1090 - p->a1r_piston_gamma*t7149/(t1090*t1090))/(t7151*t7151))/p->a1r_piston_V);
         for (col = 0; col < 29; col++)
             sw[4495 + col] = 0
                 + part[0] * sw[4321 + col]
@@ -3918,14 +3938,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t1270 = x->a123_prv_v/p->a123_prv_v_stop;
-        const double t3147 = (d->rel_34 ? 1.0 + t1270 : 0.0);
-        const double t3150 = (d->rel_36 ? 1.0 - t1270 : 0.0);
-        part[0] = (d->rel_33 ? t3147*q->q_74 : (d->rel_35 ? t3150*q->q_74 : 0.0));
-        const double t5480 = 1.0/p->a123_prv_v_stop;
-        const double t6926 = (x->a123_prv_L - p->a123_prv_L_max)*q->q_74;
-        const double t6930 = (x->a123_prv_L + p->a123_prv_L_max)*q->q_74;
-        part[1] = (d->rel_33 ? (d->rel_34 ? t5480 : 0.0)*t6926 : (d->rel_35 ? (d->rel_36 ? -t5480 : 0.0)*t6930 : 0.0));
+        const double t1305 = x->a123_prv_v/p->a123_prv_v_stop;
+        const double t3383 = (d->rel_34 ? 1.0 + t1305 : 0.0);
+        const double t3386 = (d->rel_36 ? 1.0 - t1305 : 0.0);
+        part[0] = (d->rel_33 ? t3383*q->q_74 : (d->rel_35 ? t3386*q->q_74 : 0.0));
+        const double t5716 = 1.0/p->a123_prv_v_stop;
+        const double t7162 = (x->a123_prv_L - p->a123_prv_L_max)*q->q_74;
+        const double t7166 = (x->a123_prv_L + p->a123_prv_L_max)*q->q_74;
+        part[1] = (d->rel_33 ? (d->rel_34 ? t5716 : 0.0)*t7162 : (d->rel_35 ? (d->rel_36 ? -t5716 : 0.0)*t7166 : 0.0));
         for (col = 0; col < 29; col++)
             sw[4640 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3933,9 +3953,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t5489 = 1.0/p->a123_prv_M;
-        part[0] = t5489;
-        part[1] = t5489;
+        const double t5725 = 1.0/p->a123_prv_M;
+        part[0] = t5725;
+        part[1] = t5725;
         part[2] = -p->a123_prv_K/p->a123_prv_M;
         part[3] = -p->a123_prv_D/p->a123_prv_M;
         part[4] = -p->a123_prv_A/p->a123_prv_M;
@@ -3949,16 +3969,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t6934 = -3.14159265358979*x->a123_prv_L*q->q_54;
-        const double t8503 = q->q_54*q->q_55;
-        const double t6821 = x->a123_prv_L*q->q_54*q->q_55;
-        const double t6935 = q->a123_prv_d + t6821;
-        const double t6942 = sqrt(sqrt(w->a123_p*w->a123_p + q->q_57));
-        part[0] = -(d->rel_37 ? w->a123_p*(q->q_56*(p->a123_prv_Cd*(t6934*t8503 + t6935*(-3.14159265358979*q->q_54))))/t6942 : 0.0);
-        const double t6938 = q->q_56*(p->a123_prv_Cd*(t6934*t6935));
-        const double t6939 = w->a123_p*t6938;
-        const double t6941 = sqrt(w->a123_p*w->a123_p + q->q_57);
-        part[1] = -(d->rel_37 ? t6938/t6942 - t6939*((w->a123_p + w->a123_p)/(2.0*t6941)/(2.0*t6942))/(t6942*t6942) : 0.0);
+        const double t7170 = -3.14159265358979*x->a123_prv_L*q->q_54;
+        const double t8739 = q->q_54*q->q_55;
+        const double t7057 = x->a123_prv_L*q->q_54*q->q_55;
+        const double t7171 = q->a123_prv_d + t7057;
+        const double t7178 = sqrt(sqrt(w->a123_p*w->a123_p + q->q_57));
+        part[0] = -(d->rel_37 ? w->a123_p*(q->q_56*(p->a123_prv_Cd*(t7170*t8739 + t7171*(-3.14159265358979*q->q_54))))/t7178 : 0.0);
+        const double t7174 = q->q_56*(p->a123_prv_Cd*(t7170*t7171));
+        const double t7175 = w->a123_p*t7174;
+        const double t7177 = sqrt(w->a123_p*w->a123_p + q->q_57);
+        part[1] = -(d->rel_37 ? t7174/t7178 - t7175*((w->a123_p + w->a123_p)/(2.0*t7177)/(2.0*t7178))/(t7178*t7178) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4698 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3989,16 +4009,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t1396 = tanh(x->a123_piston_v/p->a123_piston_v_eps);
-        const double t1388 = x->a123_piston_v/p->a123_piston_v_s;
-        const double t1391 = exp(-(t1388*t1388));
-        part[0] = t1396*(p->a123_piston_k_m + t1391*(p->a123_piston_k_s - p->a123_piston_k_m));
-        const double t1378 = w->a123_piston_Pf*p->a123_piston_k_m;
-        const double t1386 = w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t1378 - p->a123_piston_c_m;
-        const double t1393 = t1378 + p->a123_piston_c_m + t1386*t1391;
-        const double t5528 = 1.0/p->a123_piston_v_eps;
-        const double t5531 = 1.0/p->a123_piston_v_s;
-        part[1] = t1393*((1.0 - (t1396*t1396))*t5528) + t1396*(t1386*(t1391*(-(t5531*(2.0*t1388)))));
+        const double t1431 = tanh(x->a123_piston_v/p->a123_piston_v_eps);
+        const double t1423 = x->a123_piston_v/p->a123_piston_v_s;
+        const double t1426 = exp(-(t1423*t1423));
+        part[0] = t1431*(p->a123_piston_k_m + t1426*(p->a123_piston_k_s - p->a123_piston_k_m));
+        const double t1413 = w->a123_piston_Pf*p->a123_piston_k_m;
+        const double t1421 = w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t1413 - p->a123_piston_c_m;
+        const double t1428 = t1413 + p->a123_piston_c_m + t1421*t1426;
+        const double t5764 = 1.0/p->a123_piston_v_eps;
+        const double t5767 = 1.0/p->a123_piston_v_s;
+        part[1] = t1428*((1.0 - (t1431*t1431))*t5764) + t1431*(t1421*(t1426*(-(t5767*(2.0*t1423)))));
         for (col = 0; col < 29; col++)
             sw[4814 + col] = 0
                 + part[0] * sw[4785 + col]
@@ -4006,11 +4026,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3160 = (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0);
-        part[0] = (d->rel_39 ? t3160*q->q_76 : 0.0);
-        const double t5542 = 1.0/p->a123_piston_v_seat;
-        const double t6947 = x->a123_piston_x*q->q_76;
-        part[1] = (d->rel_39 ? (d->rel_40 ? -t5542 : 0.0)*t6947 : 0.0);
+        const double t3396 = (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0);
+        part[0] = (d->rel_39 ? t3396*q->q_76 : 0.0);
+        const double t5778 = 1.0/p->a123_piston_v_seat;
+        const double t7183 = x->a123_piston_x*q->q_76;
+        part[1] = (d->rel_39 ? (d->rel_40 ? -t5778 : 0.0)*t7183 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4843 + col] = 0
                 + part[0] * sx[348 + col]
@@ -4018,14 +4038,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[12];
-        const double t5548 = 1.0/p->a123_piston_M;
-        part[0] = t5548;
+        const double t5784 = 1.0/p->a123_piston_M;
+        part[0] = t5784;
         part[1] = p->a123_piston_A/p->a123_piston_M;
         part[2] = -p->a123_piston_K/p->a123_piston_M;
         part[3] = -p->a123_piston_D/p->a123_piston_M;
         part[4] = -1.0/p->a123_piston_M;
-        const double t5554 = -1.0/p->a123_piston_M;
-        part[5] = t5554;
+        const double t5790 = -1.0/p->a123_piston_M;
+        part[5] = t5790;
         for (col = 0; col < 29; col++)
             sw[4872 + col] = 0
                 + part[0] * sw[4843 + col]
@@ -4037,19 +4057,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t1429 = x->a123_piston_P + p->a123_piston_pa;
-        const double t6952 = p->a123_piston_R*pow(p->a123_piston_pa/t1429, q->q_77);
-        const double t6959 = p->a123_piston_beta0*(1.0 + t6952)/(1.0 + p->a123_piston_beta0*t6952/(p->a123_piston_gamma*t1429))/p->a123_piston_V;
-        part[0] = -t6959;
-        part[1] = -p->a123_piston_A*t6959;
-        const double t2874 = -w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A;
-        const double t6951 = pow(p->a123_piston_pa/t1429, q->q_77);
-        const double t8699 = p->a123_piston_beta0*(p->a123_piston_R*(-(1.0/t1429*(q->q_77*t6951))));
-        const double t6955 = p->a123_piston_beta0*t6952;
-        const double t1437 = p->a123_piston_gamma*t1429;
-        const double t6957 = 1.0 + t6955/t1437;
-        const double t6954 = p->a123_piston_beta0*(1.0 + t6952);
-        part[2] = t2874*((t8699/t6957 - t6954*(t8699/t1437 - p->a123_piston_gamma*t6955/(t1437*t1437))/(t6957*t6957))/p->a123_piston_V);
+        const double t1464 = x->a123_piston_P + p->a123_piston_pa;
+        const double t7188 = p->a123_piston_R*pow(p->a123_piston_pa/t1464, q->q_77);
+        const double t7195 = p->a123_piston_beta0*(1.0 + t7188)/(1.0 + p->a123_piston_beta0*t7188/(p->a123_piston_gamma*t1464))/p->a123_piston_V;
+        part[0] = -t7195;
+        part[1] = -p->a123_piston_A*t7195;
+        const double t3030 = -w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A;
+        const double t7187 = pow(p->a123_piston_pa/t1464, q->q_77);
+        const double t8935 = p->a123_piston_beta0*(p->a123_piston_R*(-(1.0/t1464*(q->q_77*t7187))));
+        const double t7191 = p->a123_piston_beta0*t7188;
+        const double t1472 = p->a123_piston_gamma*t1464;
+        const double t7193 = 1.0 + t7191/t1472;
+        const double t7190 = p->a123_piston_beta0*(1.0 + t7188);
+        part[2] = t3030*((t8935/t7193 - t7190*(t8935/t1472 - p->a123_piston_gamma*t7191/(t1472*t1472))/(t7193*t7193))/p->a123_piston_V);
         for (col = 0; col < 29; col++)
             sw[4901 + col] = 0
                 + part[0] * sw[4727 + col]
@@ -4078,14 +4098,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t1616 = x->a34_prv_v/p->a34_prv_v_stop;
-        const double t3164 = (d->rel_42 ? 1.0 + t1616 : 0.0);
-        const double t3167 = (d->rel_44 ? 1.0 - t1616 : 0.0);
-        part[0] = (d->rel_41 ? t3164*q->q_80 : (d->rel_43 ? t3167*q->q_80 : 0.0));
-        const double t5588 = 1.0/p->a34_prv_v_stop;
-        const double t6968 = (x->a34_prv_L - p->a34_prv_L_max)*q->q_80;
-        const double t6972 = (x->a34_prv_L + p->a34_prv_L_max)*q->q_80;
-        part[1] = (d->rel_41 ? (d->rel_42 ? t5588 : 0.0)*t6968 : (d->rel_43 ? (d->rel_44 ? -t5588 : 0.0)*t6972 : 0.0));
+        const double t1675 = x->a34_prv_v/p->a34_prv_v_stop;
+        const double t3400 = (d->rel_42 ? 1.0 + t1675 : 0.0);
+        const double t3403 = (d->rel_44 ? 1.0 - t1675 : 0.0);
+        part[0] = (d->rel_41 ? t3400*q->q_80 : (d->rel_43 ? t3403*q->q_80 : 0.0));
+        const double t5824 = 1.0/p->a34_prv_v_stop;
+        const double t7204 = (x->a34_prv_L - p->a34_prv_L_max)*q->q_80;
+        const double t7208 = (x->a34_prv_L + p->a34_prv_L_max)*q->q_80;
+        part[1] = (d->rel_41 ? (d->rel_42 ? t5824 : 0.0)*t7204 : (d->rel_43 ? (d->rel_44 ? -t5824 : 0.0)*t7208 : 0.0));
         for (col = 0; col < 29; col++)
             sw[5046 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4093,9 +4113,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t5597 = 1.0/p->a34_prv_M;
-        part[0] = t5597;
-        part[1] = t5597;
+        const double t5833 = 1.0/p->a34_prv_M;
+        part[0] = t5833;
+        part[1] = t5833;
         part[2] = -p->a34_prv_K/p->a34_prv_M;
         part[3] = -p->a34_prv_D/p->a34_prv_M;
         part[4] = -p->a34_prv_A/p->a34_prv_M;
@@ -4109,16 +4129,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t6976 = -3.14159265358979*x->a34_prv_L*q->q_58;
-        const double t8532 = q->q_58*q->q_59;
-        const double t6838 = x->a34_prv_L*q->q_58*q->q_59;
-        const double t6977 = q->a34_prv_d + t6838;
-        const double t6984 = sqrt(sqrt(w->a34_p*w->a34_p + q->q_61));
-        part[0] = -(d->rel_45 ? w->a34_p*(q->q_60*(p->a34_prv_Cd*(t6976*t8532 + t6977*(-3.14159265358979*q->q_58))))/t6984 : 0.0);
-        const double t6980 = q->q_60*(p->a34_prv_Cd*(t6976*t6977));
-        const double t6981 = w->a34_p*t6980;
-        const double t6983 = sqrt(w->a34_p*w->a34_p + q->q_61);
-        part[1] = -(d->rel_45 ? t6980/t6984 - t6981*((w->a34_p + w->a34_p)/(2.0*t6983)/(2.0*t6984))/(t6984*t6984) : 0.0);
+        const double t7212 = -3.14159265358979*x->a34_prv_L*q->q_58;
+        const double t8768 = q->q_58*q->q_59;
+        const double t7074 = x->a34_prv_L*q->q_58*q->q_59;
+        const double t7213 = q->a34_prv_d + t7074;
+        const double t7220 = sqrt(sqrt(w->a34_p*w->a34_p + q->q_61));
+        part[0] = -(d->rel_45 ? w->a34_p*(q->q_60*(p->a34_prv_Cd*(t7212*t8768 + t7213*(-3.14159265358979*q->q_58))))/t7220 : 0.0);
+        const double t7216 = q->q_60*(p->a34_prv_Cd*(t7212*t7213));
+        const double t7217 = w->a34_p*t7216;
+        const double t7219 = sqrt(w->a34_p*w->a34_p + q->q_61);
+        part[1] = -(d->rel_45 ? t7216/t7220 - t7217*((w->a34_p + w->a34_p)/(2.0*t7219)/(2.0*t7220))/(t7220*t7220) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5104 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4149,16 +4169,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t1742 = tanh(x->a34_piston_v/p->a34_piston_v_eps);
-        const double t1734 = x->a34_piston_v/p->a34_piston_v_s;
-        const double t1737 = exp(-(t1734*t1734));
-        part[0] = t1742*(p->a34_piston_k_m + t1737*(p->a34_piston_k_s - p->a34_piston_k_m));
-        const double t1724 = w->a34_piston_Pf*p->a34_piston_k_m;
-        const double t1732 = w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t1724 - p->a34_piston_c_m;
-        const double t1739 = t1724 + p->a34_piston_c_m + t1732*t1737;
-        const double t5636 = 1.0/p->a34_piston_v_eps;
-        const double t5639 = 1.0/p->a34_piston_v_s;
-        part[1] = t1739*((1.0 - (t1742*t1742))*t5636) + t1742*(t1732*(t1737*(-(t5639*(2.0*t1734)))));
+        const double t1801 = tanh(x->a34_piston_v/p->a34_piston_v_eps);
+        const double t1793 = x->a34_piston_v/p->a34_piston_v_s;
+        const double t1796 = exp(-(t1793*t1793));
+        part[0] = t1801*(p->a34_piston_k_m + t1796*(p->a34_piston_k_s - p->a34_piston_k_m));
+        const double t1783 = w->a34_piston_Pf*p->a34_piston_k_m;
+        const double t1791 = w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t1783 - p->a34_piston_c_m;
+        const double t1798 = t1783 + p->a34_piston_c_m + t1791*t1796;
+        const double t5872 = 1.0/p->a34_piston_v_eps;
+        const double t5875 = 1.0/p->a34_piston_v_s;
+        part[1] = t1798*((1.0 - (t1801*t1801))*t5872) + t1801*(t1791*(t1796*(-(t5875*(2.0*t1793)))));
         for (col = 0; col < 29; col++)
             sw[5220 + col] = 0
                 + part[0] * sw[5191 + col]
@@ -4166,11 +4186,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3177 = (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0);
-        part[0] = (d->rel_47 ? t3177*q->q_82 : 0.0);
-        const double t5650 = 1.0/p->a34_piston_v_seat;
-        const double t6989 = x->a34_piston_x*q->q_82;
-        part[1] = (d->rel_47 ? (d->rel_48 ? -t5650 : 0.0)*t6989 : 0.0);
+        const double t3413 = (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0);
+        part[0] = (d->rel_47 ? t3413*q->q_82 : 0.0);
+        const double t5886 = 1.0/p->a34_piston_v_seat;
+        const double t7225 = x->a34_piston_x*q->q_82;
+        part[1] = (d->rel_47 ? (d->rel_48 ? -t5886 : 0.0)*t7225 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5249 + col] = 0
                 + part[0] * sx[493 + col]
@@ -4178,14 +4198,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[12];
-        const double t5656 = 1.0/p->a34_piston_M;
-        part[0] = t5656;
+        const double t5892 = 1.0/p->a34_piston_M;
+        part[0] = t5892;
         part[1] = p->a34_piston_A/p->a34_piston_M;
         part[2] = -p->a34_piston_K/p->a34_piston_M;
         part[3] = -p->a34_piston_D/p->a34_piston_M;
         part[4] = -1.0/p->a34_piston_M;
-        const double t5662 = -1.0/p->a34_piston_M;
-        part[5] = t5662;
+        const double t5898 = -1.0/p->a34_piston_M;
+        part[5] = t5898;
         for (col = 0; col < 29; col++)
             sw[5278 + col] = 0
                 + part[0] * sw[5249 + col]
@@ -4197,19 +4217,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t1775 = x->a34_piston_P + p->a34_piston_pa;
-        const double t6994 = p->a34_piston_R*pow(p->a34_piston_pa/t1775, q->q_83);
-        const double t7001 = p->a34_piston_beta0*(1.0 + t6994)/(1.0 + p->a34_piston_beta0*t6994/(p->a34_piston_gamma*t1775))/p->a34_piston_V;
-        part[0] = -t7001;
-        part[1] = -p->a34_piston_A*t7001;
-        const double t2903 = -w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A;
-        const double t6993 = pow(p->a34_piston_pa/t1775, q->q_83);
-        const double t8751 = p->a34_piston_beta0*(p->a34_piston_R*(-(1.0/t1775*(q->q_83*t6993))));
-        const double t6997 = p->a34_piston_beta0*t6994;
-        const double t1783 = p->a34_piston_gamma*t1775;
-        const double t6999 = 1.0 + t6997/t1783;
-        const double t6996 = p->a34_piston_beta0*(1.0 + t6994);
-        part[2] = t2903*((t8751/t6999 - t6996*(t8751/t1783 - p->a34_piston_gamma*t6997/(t1783*t1783))/(t6999*t6999))/p->a34_piston_V);
+        const double t1834 = x->a34_piston_P + p->a34_piston_pa;
+        const double t7230 = p->a34_piston_R*pow(p->a34_piston_pa/t1834, q->q_83);
+        const double t7237 = p->a34_piston_beta0*(1.0 + t7230)/(1.0 + p->a34_piston_beta0*t7230/(p->a34_piston_gamma*t1834))/p->a34_piston_V;
+        part[0] = -t7237;
+        part[1] = -p->a34_piston_A*t7237;
+        const double t3059 = -w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A;
+        const double t7229 = pow(p->a34_piston_pa/t1834, q->q_83);
+        const double t8987 = p->a34_piston_beta0*(p->a34_piston_R*(-(1.0/t1834*(q->q_83*t7229))));
+        const double t7233 = p->a34_piston_beta0*t7230;
+        const double t1842 = p->a34_piston_gamma*t1834;
+        const double t7235 = 1.0 + t7233/t1842;
+        const double t7232 = p->a34_piston_beta0*(1.0 + t7230);
+        part[2] = t3059*((t8987/t7235 - t7232*(t8987/t1842 - p->a34_piston_gamma*t7233/(t1842*t1842))/(t7235*t7235))/p->a34_piston_V);
         for (col = 0; col < 29; col++)
             sw[5307 + col] = 0
                 + part[0] * sw[5133 + col]
@@ -4238,14 +4258,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[6];
-        const double t1961 = x->a24_prv_v/p->a24_prv_v_stop;
-        const double t3181 = (d->rel_50 ? 1.0 + t1961 : 0.0);
-        const double t3184 = (d->rel_52 ? 1.0 - t1961 : 0.0);
-        part[0] = (d->rel_49 ? t3181*q->q_86 : (d->rel_51 ? t3184*q->q_86 : 0.0));
-        const double t5696 = 1.0/p->a24_prv_v_stop;
-        const double t7010 = (x->a24_prv_L - p->a24_prv_L_max)*q->q_86;
-        const double t7014 = (x->a24_prv_L + p->a24_prv_L_max)*q->q_86;
-        part[1] = (d->rel_49 ? (d->rel_50 ? t5696 : 0.0)*t7010 : (d->rel_51 ? (d->rel_52 ? -t5696 : 0.0)*t7014 : 0.0));
+        const double t2044 = x->a24_prv_v/p->a24_prv_v_stop;
+        const double t3417 = (d->rel_50 ? 1.0 + t2044 : 0.0);
+        const double t3420 = (d->rel_52 ? 1.0 - t2044 : 0.0);
+        part[0] = (d->rel_49 ? t3417*q->q_86 : (d->rel_51 ? t3420*q->q_86 : 0.0));
+        const double t5932 = 1.0/p->a24_prv_v_stop;
+        const double t7246 = (x->a24_prv_L - p->a24_prv_L_max)*q->q_86;
+        const double t7250 = (x->a24_prv_L + p->a24_prv_L_max)*q->q_86;
+        part[1] = (d->rel_49 ? (d->rel_50 ? t5932 : 0.0)*t7246 : (d->rel_51 ? (d->rel_52 ? -t5932 : 0.0)*t7250 : 0.0));
         for (col = 0; col < 29; col++)
             sw[5452 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4253,9 +4273,9 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t5705 = 1.0/p->a24_prv_M;
-        part[0] = t5705;
-        part[1] = t5705;
+        const double t5941 = 1.0/p->a24_prv_M;
+        part[0] = t5941;
+        part[1] = t5941;
         part[2] = -p->a24_prv_K/p->a24_prv_M;
         part[3] = -p->a24_prv_D/p->a24_prv_M;
         part[4] = -p->a24_prv_A/p->a24_prv_M;
@@ -4269,16 +4289,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t7018 = -3.14159265358979*x->a24_prv_L*q->q_62;
-        const double t8561 = q->q_62*q->q_63;
-        const double t6855 = x->a24_prv_L*q->q_62*q->q_63;
-        const double t7019 = q->a24_prv_d + t6855;
-        const double t7026 = sqrt(sqrt(w->a24_p*w->a24_p + q->q_65));
-        part[0] = -(d->rel_53 ? w->a24_p*(q->q_64*(p->a24_prv_Cd*(t7018*t8561 + t7019*(-3.14159265358979*q->q_62))))/t7026 : 0.0);
-        const double t7022 = q->q_64*(p->a24_prv_Cd*(t7018*t7019));
-        const double t7023 = w->a24_p*t7022;
-        const double t7025 = sqrt(w->a24_p*w->a24_p + q->q_65);
-        part[1] = -(d->rel_53 ? t7022/t7026 - t7023*((w->a24_p + w->a24_p)/(2.0*t7025)/(2.0*t7026))/(t7026*t7026) : 0.0);
+        const double t7254 = -3.14159265358979*x->a24_prv_L*q->q_62;
+        const double t8797 = q->q_62*q->q_63;
+        const double t7091 = x->a24_prv_L*q->q_62*q->q_63;
+        const double t7255 = q->a24_prv_d + t7091;
+        const double t7262 = sqrt(sqrt(w->a24_p*w->a24_p + q->q_65));
+        part[0] = -(d->rel_53 ? w->a24_p*(q->q_64*(p->a24_prv_Cd*(t7254*t8797 + t7255*(-3.14159265358979*q->q_62))))/t7262 : 0.0);
+        const double t7258 = q->q_64*(p->a24_prv_Cd*(t7254*t7255));
+        const double t7259 = w->a24_p*t7258;
+        const double t7261 = sqrt(w->a24_p*w->a24_p + q->q_65);
+        part[1] = -(d->rel_53 ? t7258/t7262 - t7259*((w->a24_p + w->a24_p)/(2.0*t7261)/(2.0*t7262))/(t7262*t7262) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5510 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4309,16 +4329,16 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[8];
-        const double t2087 = tanh(x->a24_piston_v/p->a24_piston_v_eps);
-        const double t2079 = x->a24_piston_v/p->a24_piston_v_s;
-        const double t2082 = exp(-(t2079*t2079));
-        part[0] = t2087*(p->a24_piston_k_m + t2082*(p->a24_piston_k_s - p->a24_piston_k_m));
-        const double t2069 = w->a24_piston_Pf*p->a24_piston_k_m;
-        const double t2077 = w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t2069 - p->a24_piston_c_m;
-        const double t2084 = t2069 + p->a24_piston_c_m + t2077*t2082;
-        const double t5744 = 1.0/p->a24_piston_v_eps;
-        const double t5747 = 1.0/p->a24_piston_v_s;
-        part[1] = t2084*((1.0 - (t2087*t2087))*t5744) + t2087*(t2077*(t2082*(-(t5747*(2.0*t2079)))));
+        const double t2170 = tanh(x->a24_piston_v/p->a24_piston_v_eps);
+        const double t2162 = x->a24_piston_v/p->a24_piston_v_s;
+        const double t2165 = exp(-(t2162*t2162));
+        part[0] = t2170*(p->a24_piston_k_m + t2165*(p->a24_piston_k_s - p->a24_piston_k_m));
+        const double t2152 = w->a24_piston_Pf*p->a24_piston_k_m;
+        const double t2160 = w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t2152 - p->a24_piston_c_m;
+        const double t2167 = t2152 + p->a24_piston_c_m + t2160*t2165;
+        const double t5980 = 1.0/p->a24_piston_v_eps;
+        const double t5983 = 1.0/p->a24_piston_v_s;
+        part[1] = t2167*((1.0 - (t2170*t2170))*t5980) + t2170*(t2160*(t2165*(-(t5983*(2.0*t2162)))));
         for (col = 0; col < 29; col++)
             sw[5626 + col] = 0
                 + part[0] * sw[5597 + col]
@@ -4326,11 +4346,11 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[4];
-        const double t3194 = (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0);
-        part[0] = (d->rel_55 ? t3194*q->q_88 : 0.0);
-        const double t5758 = 1.0/p->a24_piston_v_seat;
-        const double t7031 = x->a24_piston_x*q->q_88;
-        part[1] = (d->rel_55 ? (d->rel_56 ? -t5758 : 0.0)*t7031 : 0.0);
+        const double t3430 = (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0);
+        part[0] = (d->rel_55 ? t3430*q->q_88 : 0.0);
+        const double t5994 = 1.0/p->a24_piston_v_seat;
+        const double t7267 = x->a24_piston_x*q->q_88;
+        part[1] = (d->rel_55 ? (d->rel_56 ? -t5994 : 0.0)*t7267 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5655 + col] = 0
                 + part[0] * sx[638 + col]
@@ -4338,14 +4358,14 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[12];
-        const double t5764 = 1.0/p->a24_piston_M;
-        part[0] = t5764;
+        const double t6000 = 1.0/p->a24_piston_M;
+        part[0] = t6000;
         part[1] = p->a24_piston_A/p->a24_piston_M;
         part[2] = -p->a24_piston_K/p->a24_piston_M;
         part[3] = -p->a24_piston_D/p->a24_piston_M;
         part[4] = -1.0/p->a24_piston_M;
-        const double t5770 = -1.0/p->a24_piston_M;
-        part[5] = t5770;
+        const double t6006 = -1.0/p->a24_piston_M;
+        part[5] = t6006;
         for (col = 0; col < 29; col++)
             sw[5684 + col] = 0
                 + part[0] * sw[5655 + col]
@@ -4357,19 +4377,19 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     }
     {
         double part[10];
-        const double t2120 = x->a24_piston_P + p->a24_piston_pa;
-        const double t7036 = p->a24_piston_R*pow(p->a24_piston_pa/t2120, q->q_89);
-        const double t7043 = p->a24_piston_beta0*(1.0 + t7036)/(1.0 + p->a24_piston_beta0*t7036/(p->a24_piston_gamma*t2120))/p->a24_piston_V;
-        part[0] = -t7043;
-        part[1] = -p->a24_piston_A*t7043;
-        const double t2932 = -w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A;
-        const double t7035 = pow(p->a24_piston_pa/t2120, q->q_89);
-        const double t8803 = p->a24_piston_beta0*(p->a24_piston_R*(-(1.0/t2120*(q->q_89*t7035))));
-        const double t7039 = p->a24_piston_beta0*t7036;
-        const double t2128 = p->a24_piston_gamma*t2120;
-        const double t7041 = 1.0 + t7039/t2128;
-        const double t7038 = p->a24_piston_beta0*(1.0 + t7036);
-        part[2] = t2932*((t8803/t7041 - t7038*(t8803/t2128 - p->a24_piston_gamma*t7039/(t2128*t2128))/(t7041*t7041))/p->a24_piston_V);
+        const double t2203 = x->a24_piston_P + p->a24_piston_pa;
+        const double t7272 = p->a24_piston_R*pow(p->a24_piston_pa/t2203, q->q_89);
+        const double t7279 = p->a24_piston_beta0*(1.0 + t7272)/(1.0 + p->a24_piston_beta0*t7272/(p->a24_piston_gamma*t2203))/p->a24_piston_V;
+        part[0] = -t7279;
+        part[1] = -p->a24_piston_A*t7279;
+        const double t3088 = -w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A;
+        const double t7271 = pow(p->a24_piston_pa/t2203, q->q_89);
+        const double t9039 = p->a24_piston_beta0*(p->a24_piston_R*(-(1.0/t2203*(q->q_89*t7271))));
+        const double t7275 = p->a24_piston_beta0*t7272;
+        const double t2211 = p->a24_piston_gamma*t2203;
+        const double t7277 = 1.0 + t7275/t2211;
+        const double t7274 = p->a24_piston_beta0*(1.0 + t7272);
+        part[2] = t3088*((t9039/t7277 - t7274*(t9039/t2211 - p->a24_piston_gamma*t7275/(t2211*t2211))/(t7277*t7277))/p->a24_piston_V);
         for (col = 0; col < 29; col++)
             sw[5713 + col] = 0
                 + part[0] * sw[5539 + col]
@@ -4441,23 +4461,23 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
 {
     AT4_vars wv, *w = &wv;
     AT4_solve_core(t, x, d, wk, u, p, q, w);
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    g[0] = t1402;
-    const double t1411 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
-    g[1] = t1411;
+    const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
+    g[0] = t1437;
+    const double t1446 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
+    g[1] = t1446;
     g[2] = w->veh_v;
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    g[3] = t2093;
-    const double t2102 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
-    g[4] = t2102;
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    g[5] = t1046;
-    const double t1055 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
-    g[6] = t1055;
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    g[7] = t1748;
-    const double t1757 = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
-    g[8] = t1757;
+    const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
+    g[3] = t2176;
+    const double t2185 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
+    g[4] = t2185;
+    const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    g[5] = t1055;
+    const double t1064 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
+    g[6] = t1064;
+    const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
+    g[7] = t1807;
+    const double t1816 = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
+    g[8] = t1816;
     g[9] = w->eng_flange_w - p->tc_w_min;
     g[10] = w->tc_sr - q->q_33;
     g[11] = w->tc_sr - q->q_34;
@@ -4469,108 +4489,108 @@ void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk
     g[17] = w->c34_w_rel;
     g[18] = w->c123_F;
     g[19] = w->c123_w_rel;
-    const double t4312 = w->line_pump_out_p - q->line_relief_p_crack;
-    g[20] = t4312;
+    const double t4548 = w->line_pump_out_p - q->line_relief_p_crack;
+    g[20] = t4548;
     g[21] = x->a1r_prv_L;
     g[22] = x->a123_prv_L;
     g[23] = x->a34_prv_L;
     g[24] = x->a24_prv_L;
-    const double t894 = x->a1r_prv_L - p->a1r_prv_L_max;
-    g[25] = t894;
-    const double t897 = x->a1r_prv_v/p->a1r_prv_v_stop;
-    const double t898 = 1.0 + t897;
-    g[26] = t898;
+    const double t903 = x->a1r_prv_L - p->a1r_prv_L_max;
+    g[25] = t903;
+    const double t906 = x->a1r_prv_v/p->a1r_prv_v_stop;
+    const double t907 = 1.0 + t906;
+    g[26] = t907;
     g[27] = x->a1r_prv_L - q->q_69;
-    const double t905 = 1.0 - t897;
-    g[28] = t905;
+    const double t914 = 1.0 - t906;
+    g[28] = t914;
     g[29] = x->a1r_prv_L;
-    const double t1003 = x->a1r_piston_P + p->a1r_piston_P_c;
-    g[30] = t1003;
+    const double t1012 = x->a1r_piston_P + p->a1r_piston_P_c;
+    g[30] = t1012;
     g[31] = x->a1r_piston_x;
-    const double t1064 = 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat;
-    g[32] = t1064;
-    const double t1267 = x->a123_prv_L - p->a123_prv_L_max;
-    g[33] = t1267;
-    const double t1270 = x->a123_prv_v/p->a123_prv_v_stop;
-    const double t1271 = 1.0 + t1270;
-    g[34] = t1271;
+    const double t1073 = 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat;
+    g[32] = t1073;
+    const double t1302 = x->a123_prv_L - p->a123_prv_L_max;
+    g[33] = t1302;
+    const double t1305 = x->a123_prv_v/p->a123_prv_v_stop;
+    const double t1306 = 1.0 + t1305;
+    g[34] = t1306;
     g[35] = x->a123_prv_L - q->q_75;
-    const double t1278 = 1.0 - t1270;
-    g[36] = t1278;
+    const double t1313 = 1.0 - t1305;
+    g[36] = t1313;
     g[37] = x->a123_prv_L;
-    const double t1359 = x->a123_piston_P + p->a123_piston_P_c;
-    g[38] = t1359;
+    const double t1394 = x->a123_piston_P + p->a123_piston_P_c;
+    g[38] = t1394;
     g[39] = x->a123_piston_x;
-    const double t1420 = 1.0 - x->a123_piston_v/p->a123_piston_v_seat;
-    g[40] = t1420;
-    const double t1613 = x->a34_prv_L - p->a34_prv_L_max;
-    g[41] = t1613;
-    const double t1616 = x->a34_prv_v/p->a34_prv_v_stop;
-    const double t1617 = 1.0 + t1616;
-    g[42] = t1617;
+    const double t1455 = 1.0 - x->a123_piston_v/p->a123_piston_v_seat;
+    g[40] = t1455;
+    const double t1672 = x->a34_prv_L - p->a34_prv_L_max;
+    g[41] = t1672;
+    const double t1675 = x->a34_prv_v/p->a34_prv_v_stop;
+    const double t1676 = 1.0 + t1675;
+    g[42] = t1676;
     g[43] = x->a34_prv_L - q->q_81;
-    const double t1624 = 1.0 - t1616;
-    g[44] = t1624;
+    const double t1683 = 1.0 - t1675;
+    g[44] = t1683;
     g[45] = x->a34_prv_L;
-    const double t1705 = x->a34_piston_P + p->a34_piston_P_c;
-    g[46] = t1705;
+    const double t1764 = x->a34_piston_P + p->a34_piston_P_c;
+    g[46] = t1764;
     g[47] = x->a34_piston_x;
-    const double t1766 = 1.0 - x->a34_piston_v/p->a34_piston_v_seat;
-    g[48] = t1766;
-    const double t1958 = x->a24_prv_L - p->a24_prv_L_max;
-    g[49] = t1958;
-    const double t1961 = x->a24_prv_v/p->a24_prv_v_stop;
-    const double t1962 = 1.0 + t1961;
-    g[50] = t1962;
+    const double t1825 = 1.0 - x->a34_piston_v/p->a34_piston_v_seat;
+    g[48] = t1825;
+    const double t2041 = x->a24_prv_L - p->a24_prv_L_max;
+    g[49] = t2041;
+    const double t2044 = x->a24_prv_v/p->a24_prv_v_stop;
+    const double t2045 = 1.0 + t2044;
+    g[50] = t2045;
     g[51] = x->a24_prv_L - q->q_87;
-    const double t1969 = 1.0 - t1961;
-    g[52] = t1969;
+    const double t2052 = 1.0 - t2044;
+    g[52] = t2052;
     g[53] = x->a24_prv_L;
-    const double t2050 = x->a24_piston_P + p->a24_piston_P_c;
-    g[54] = t2050;
+    const double t2133 = x->a24_piston_P + p->a24_piston_P_c;
+    g[54] = t2133;
     g[55] = x->a24_piston_x;
-    const double t2111 = 1.0 - x->a24_piston_v/p->a24_piston_v_seat;
-    g[56] = t2111;
-    const double t460 = d->c1r_locked + w->c1r_w_rel*d->c1r_dir;
-    g[57] = t460;
-    const double t465 = d->c1r_t_released + p->c1r_t_check;
-    g[58] = t - t465;
+    const double t2194 = 1.0 - x->a24_piston_v/p->a24_piston_v_seat;
+    g[56] = t2194;
+    const double t468 = d->c1r_locked + w->c1r_w_rel*d->c1r_dir;
+    g[57] = t468;
+    const double t473 = d->c1r_t_released + p->c1r_t_check;
+    g[58] = t - t473;
     g[59] = w->c1r_cap - p->c1r_cap_min;
-    const double t483 = p->c1r_t_check + d->c1r_t_locked;
-    g[60] = t - t483;
-    const double t2944 = fabs(w->c1r_a_tau);
-    const double t488 = w->c1r_cap + (1.0 - d->c1r_locked);
-    g[61] = t2944 - t488;
-    const double t536 = d->c123_locked + w->c123_w_rel*d->c123_dir;
-    g[62] = t536;
-    const double t540 = d->c123_t_released + p->c123_t_check;
-    g[63] = t - t540;
+    const double t491 = p->c1r_t_check + d->c1r_t_locked;
+    g[60] = t - t491;
+    const double t3100 = fabs(w->c1r_a_tau);
+    const double t496 = w->c1r_cap + (1.0 - d->c1r_locked);
+    g[61] = t3100 - t496;
+    const double t544 = d->c123_locked + w->c123_w_rel*d->c123_dir;
+    g[62] = t544;
+    const double t548 = d->c123_t_released + p->c123_t_check;
+    g[63] = t - t548;
     g[64] = w->c123_cap - p->c123_cap_min;
-    const double t558 = p->c123_t_check + d->c123_t_locked;
-    g[65] = t - t558;
-    const double t2949 = fabs(w->c123_a_tau);
-    const double t563 = w->c123_cap + (1.0 - d->c123_locked);
-    g[66] = t2949 - t563;
-    const double t612 = d->c34_locked + w->c34_w_rel*d->c34_dir;
-    g[67] = t612;
-    const double t616 = d->c34_t_released + p->c34_t_check;
-    g[68] = t - t616;
+    const double t566 = p->c123_t_check + d->c123_t_locked;
+    g[65] = t - t566;
+    const double t3105 = fabs(w->c123_a_tau);
+    const double t571 = w->c123_cap + (1.0 - d->c123_locked);
+    g[66] = t3105 - t571;
+    const double t620 = d->c34_locked + w->c34_w_rel*d->c34_dir;
+    g[67] = t620;
+    const double t624 = d->c34_t_released + p->c34_t_check;
+    g[68] = t - t624;
     g[69] = w->c34_cap - p->c34_cap_min;
-    const double t634 = p->c34_t_check + d->c34_t_locked;
-    g[70] = t - t634;
-    const double t2954 = fabs(w->c34_a_tau);
-    const double t639 = w->c34_cap + (1.0 - d->c34_locked);
-    g[71] = t2954 - t639;
-    const double t687 = d->c24_locked + w->c24_w_rel*d->c24_dir;
-    g[72] = t687;
-    const double t691 = d->c24_t_released + p->c24_t_check;
-    g[73] = t - t691;
+    const double t642 = p->c34_t_check + d->c34_t_locked;
+    g[70] = t - t642;
+    const double t3110 = fabs(w->c34_a_tau);
+    const double t647 = w->c34_cap + (1.0 - d->c34_locked);
+    g[71] = t3110 - t647;
+    const double t695 = d->c24_locked + w->c24_w_rel*d->c24_dir;
+    g[72] = t695;
+    const double t699 = d->c24_t_released + p->c24_t_check;
+    g[73] = t - t699;
     g[74] = w->c24_cap - p->c24_cap_min;
-    const double t709 = p->c24_t_check + d->c24_t_locked;
-    g[75] = t - t709;
-    const double t2959 = fabs(w->c24_a_tau);
-    const double t714 = w->c24_cap + (1.0 - d->c24_locked);
-    g[76] = t2959 - t714;
+    const double t717 = p->c24_t_check + d->c24_t_locked;
+    g[75] = t - t717;
+    const double t3115 = fabs(w->c24_a_tau);
+    const double t722 = w->c24_cap + (1.0 - d->c24_locked);
+    g[76] = t3115 - t722;
 }
 
 static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
@@ -4579,97 +4599,97 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->sun1_a_w = x->sun1_w;  /* models/lib/driveline.spool:19 */
     w->ring1_a_w = x->ring1_w;  /* models/lib/driveline.spool:19 */
-    const double t6383 = (w->sun1_a_w*p->p1_S + w->ring1_a_w*p->p1_R)/q->q_27;
-    w->out_a_w = t6383;  /* models/lib/driveline.spool:41 */
+    const double t6619 = (w->sun1_a_w*p->p1_S + w->ring1_a_w*p->p1_R)/q->q_27;
+    w->out_a_w = t6619;  /* models/lib/driveline.spool:41 */
     w->out_w = w->out_a_w;  /* models/lib/driveline.spool:19 */
     w->out_b_w = w->out_w;  /* models/lib/driveline.spool:20 */
-    const double t3205 = w->out_b_w/p->fd_r;
-    w->fd_b_w = t3205;  /* models/lib/driveline.spool:29 */
-    const double t6385 = w->fd_b_w/q->q_28;
-    w->veh_v = t6385;  /* models/lib/powertrain.spool:110 */
-    const double t1402 = x->a123_piston_x - p->a123_piston_x_fill;
-    const double t1403 = p->a123_piston_k_pack*t1402;
-    const double t1404 = t1402/p->a123_piston_dx_ref;
-    const double t1406 = 1.0 + (t1404*t1404);
-    const double t1408 = (d->rel_0 ? t1403*t1406 : 0.0);
-    const double t1411 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
-    const double t3157 = (d->rel_1 ? t1411 : 0.0);
-    const double t3158 = t1408*t3157;
-    w->c123_F = t3158;  /* models/lib/clutch.spool:68 */
+    const double t3441 = w->out_b_w/p->fd_r;
+    w->fd_b_w = t3441;  /* models/lib/driveline.spool:29 */
+    const double t6621 = w->fd_b_w/q->q_28;
+    w->veh_v = t6621;  /* models/lib/powertrain.spool:110 */
+    const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
+    const double t1438 = p->a123_piston_k_pack*t1437;
+    const double t1439 = t1437/p->a123_piston_dx_ref;
+    const double t1441 = 1.0 + (t1439*t1439);
+    const double t1443 = (d->rel_0 ? t1438*t1441 : 0.0);
+    const double t1446 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
+    const double t3393 = (d->rel_1 ? t1446 : 0.0);
+    const double t3394 = t1443*t3393;
+    w->c123_F = t3394;  /* models/lib/clutch.spool:86 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
-    const double t2811 = w->turbine_b_w - w->sun1_a_w;
-    w->c123_w_rel = t2811;  /* models/lib/clutch_wet.spool:47 */
-    const double t380 = tanh(w->veh_v/p->veh_v_eps);
-    const double t6387 = t380*q->q_29;
-    w->veh_RR = t6387;  /* models/lib/powertrain.spool:105 */
-    const double t3070 = (d->rel_2 ? -w->veh_v : w->veh_v);
-    const double t6389 = w->veh_v*q->q_30;
-    const double t6391 = t3070*t6389/2.0;
-    w->veh_WR = t6391;  /* models/lib/powertrain.spool:106 */
+    const double t2967 = w->turbine_b_w - w->sun1_a_w;
+    w->c123_w_rel = t2967;  /* models/lib/clutch_wet.spool:47 */
+    const double t388 = tanh(w->veh_v/p->veh_v_eps);
+    const double t6623 = t388*q->q_29;
+    w->veh_RR = t6623;  /* models/lib/powertrain.spool:105 */
+    const double t3306 = (d->rel_2 ? -w->veh_v : w->veh_v);
+    const double t6625 = w->veh_v*q->q_30;
+    const double t6627 = t3306*t6625/2.0;
+    w->veh_WR = t6627;  /* models/lib/powertrain.spool:106 */
     w->veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
-    const double t2614 = fmin(fmax(-d->drv_u, 0.0), 1.0);
-    w->veh_brake = t2614;  /* models/lib/powertrain.spool:140 */
-    const double t398 = w->veh_brake*p->veh_F_brake_max;
-    const double t399 = t380*t398;
-    w->veh_F_b = t399;  /* models/lib/powertrain.spool:108 */
-    const double t402 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
-    w->veh_F_R = t402;  /* models/lib/powertrain.spool:109 */
-    const double t2093 = x->a24_piston_x - p->a24_piston_x_fill;
-    const double t2094 = p->a24_piston_k_pack*t2093;
-    const double t2095 = t2093/p->a24_piston_dx_ref;
-    const double t2097 = 1.0 + (t2095*t2095);
-    const double t2099 = (d->rel_3 ? t2094*t2097 : 0.0);
-    const double t2102 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
-    const double t3191 = (d->rel_4 ? t2102 : 0.0);
-    const double t3192 = t2099*t3191;
-    w->c24_F = t3192;  /* models/lib/clutch.spool:68 */
-    const double t6396 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;
-    w->sun2_a_w = t6396;  /* models/lib/driveline.spool:41 */
+    const double t2770 = fmin(fmax(-d->drv_u, 0.0), 1.0);
+    w->veh_brake = t2770;  /* models/lib/powertrain.spool:140 */
+    const double t406 = w->veh_brake*p->veh_F_brake_max;
+    const double t407 = t388*t406;
+    w->veh_F_b = t407;  /* models/lib/powertrain.spool:108 */
+    const double t410 = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));
+    w->veh_F_R = t410;  /* models/lib/powertrain.spool:109 */
+    const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
+    const double t2177 = p->a24_piston_k_pack*t2176;
+    const double t2178 = t2176/p->a24_piston_dx_ref;
+    const double t2180 = 1.0 + (t2178*t2178);
+    const double t2182 = (d->rel_3 ? t2177*t2180 : 0.0);
+    const double t2185 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
+    const double t3427 = (d->rel_4 ? t2185 : 0.0);
+    const double t3428 = t2182*t3427;
+    w->c24_F = t3428;  /* models/lib/clutch.spool:86 */
+    const double t6632 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;
+    w->sun2_a_w = t6632;  /* models/lib/driveline.spool:41 */
     w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1046 = x->a1r_piston_x - p->a1r_piston_x_fill;
-    const double t1047 = p->a1r_piston_k_pack*t1046;
-    const double t1048 = t1046/p->a1r_piston_dx_ref;
-    const double t1050 = 1.0 + (t1048*t1048);
-    const double t1052 = (d->rel_5 ? t1047*t1050 : 0.0);
-    const double t1055 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
-    const double t3140 = (d->rel_6 ? t1055 : 0.0);
-    const double t3141 = t1052*t3140;
-    w->c1r_F = t3141;  /* models/lib/clutch.spool:68 */
+    const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
+    const double t1056 = p->a1r_piston_k_pack*t1055;
+    const double t1057 = t1055/p->a1r_piston_dx_ref;
+    const double t1059 = 1.0 + (t1057*t1057);
+    const double t1061 = (d->rel_5 ? t1056*t1059 : 0.0);
+    const double t1064 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
+    const double t3376 = (d->rel_6 ? t1064 : 0.0);
+    const double t3377 = t1061*t3376;
+    w->c1r_F = t3377;  /* models/lib/clutch.spool:86 */
     w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1748 = x->a34_piston_x - p->a34_piston_x_fill;
-    const double t1749 = p->a34_piston_k_pack*t1748;
-    const double t1750 = t1748/p->a34_piston_dx_ref;
-    const double t1752 = 1.0 + (t1750*t1750);
-    const double t1754 = (d->rel_7 ? t1749*t1752 : 0.0);
-    const double t1757 = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
-    const double t3174 = (d->rel_8 ? t1757 : 0.0);
-    const double t3175 = t1754*t3174;
-    w->c34_F = t3175;  /* models/lib/clutch.spool:68 */
-    const double t2812 = w->turbine_b_w - w->ring1_a_w;
-    w->c34_w_rel = t2812;  /* models/lib/clutch_wet.spool:47 */
+    const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
+    const double t1808 = p->a34_piston_k_pack*t1807;
+    const double t1809 = t1807/p->a34_piston_dx_ref;
+    const double t1811 = 1.0 + (t1809*t1809);
+    const double t1813 = (d->rel_7 ? t1808*t1811 : 0.0);
+    const double t1816 = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
+    const double t3410 = (d->rel_8 ? t1816 : 0.0);
+    const double t3411 = t1813*t3410;
+    w->c34_F = t3411;  /* models/lib/clutch.spool:86 */
+    const double t2968 = w->turbine_b_w - w->ring1_a_w;
+    w->c34_w_rel = t2968;  /* models/lib/clutch_wet.spool:47 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
-    const double t3066 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
-    const double t3067 = w->tc_turbine_w/t3066;
-    w->tc_sr = t3067;  /* models/lib/powertrain.spool:72 */
-    const double t223 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
-    const double t229 = 3.0 - t223/p->tc_sr_blend;
-    const double t6402 = t223/q->q_35;
-    const double t6403 = (t6402*t6402);
-    const double t6406 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t229*t6403));
-    w->tc_lam = t6406;  /* models/lib/powertrain.spool:73 */
-    const double t2777 = w->eng_flange_w*p->tc_a_c;
-    const double t2779 = w->eng_flange_w*p->tc_b_c;
-    const double t2782 = w->tc_turbine_w*p->tc_c_c;
-    const double t2784 = w->eng_flange_w*t2777 + w->tc_turbine_w*t2779 + w->tc_turbine_w*t2782;
-    const double t2785 = w->tc_lam*t2784;
-    const double t233 = 1.0 - w->tc_lam;
-    const double t2787 = w->eng_flange_w*p->tc_a_t;
-    const double t2789 = w->eng_flange_w*p->tc_b_t;
-    const double t2792 = w->tc_turbine_w*p->tc_c_t;
-    const double t2794 = w->eng_flange_w*t2787 + w->tc_turbine_w*t2789 + w->tc_turbine_w*t2792;
-    const double t3249 = -(t2785 + t233*t2794);
-    w->tc_turbine_tau = t3249;  /* models/lib/powertrain.spool:75 */
+    const double t3302 = (d->rel_9 ? w->eng_flange_w : p->tc_w_min);
+    const double t3303 = w->tc_turbine_w/t3302;
+    w->tc_sr = t3303;  /* models/lib/powertrain.spool:72 */
+    const double t231 = p->tc_sr_blend + (w->tc_sr - p->tc_sr_switch);
+    const double t237 = 3.0 - t231/p->tc_sr_blend;
+    const double t6638 = t231/q->q_35;
+    const double t6639 = (t6638*t6638);
+    const double t6642 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t237*t6639));
+    w->tc_lam = t6642;  /* models/lib/powertrain.spool:73 */
+    const double t2933 = w->eng_flange_w*p->tc_a_c;
+    const double t2935 = w->eng_flange_w*p->tc_b_c;
+    const double t2938 = w->tc_turbine_w*p->tc_c_c;
+    const double t2940 = w->eng_flange_w*t2933 + w->tc_turbine_w*t2935 + w->tc_turbine_w*t2938;
+    const double t2941 = w->tc_lam*t2940;
+    const double t241 = 1.0 - w->tc_lam;
+    const double t2943 = w->eng_flange_w*p->tc_a_t;
+    const double t2945 = w->eng_flange_w*p->tc_b_t;
+    const double t2948 = w->tc_turbine_w*p->tc_c_t;
+    const double t2950 = w->eng_flange_w*t2943 + w->tc_turbine_w*t2945 + w->tc_turbine_w*t2948;
+    const double t3485 = -(t2941 + t241*t2950);
+    w->tc_turbine_tau = t3485;  /* models/lib/powertrain.spool:75 */
     {   /* Newton block: c1r.s c123.s c34.s c24.s der(out.a.w) */
         double r[5], J[25], dz[5];
         int it, i, c, m;
@@ -4679,161 +4699,161 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
         w->c24_s = wk->nw_c24_s;  /* warm start: the last solution */
         w->der_out_a_w = wk->nw_der_out_a_w;  /* warm start: the last solution */
         for (it = 0; it < 12; it++) {
-            const double t3028 = p->p2_R*w->der_out_a_w;
-            const double t661 = ((double)(d->c24_locked > 0.5));
-            const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-            const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-            const double t6411 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
-            const double t6414 = (t661 ? w->c24_s : d->c24_dir*(t3116*t6411));
-            const double t3284 = p->out_J*w->der_out_a_w;
-            const double t3585 = w->der_out_a_w/p->fd_r;
-            const double t6421 = t3284 - (-(w->veh_F_R + p->veh_M*(t3585/q->q_28))/q->q_28/p->fd_r);
-            const double t434 = ((double)(d->c1r_locked > 0.5));
-            const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-            const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-            const double t6426 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-            const double t6429 = (t434 ? w->c1r_s : d->c1r_dir*(t3074*t6426));
-            const double t586 = ((double)(d->c34_locked > 0.5));
-            const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-            const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-            const double t6434 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-            const double t6437 = (t586 ? w->c34_s : d->c34_dir*(t3102*t6434));
-            const double t6438 = t6429 - t6437;
-            const double t6442 = p->p1_S*(-t6438)/p->p1_R - t6438;
-            const double t6455 = (t3028 + p->p2_S*(-(t6414 + p->p2_S*(-(t6421 - t6442)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            const double t6456 = t6455 - (t434 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
-            r[0] = t6456;  /* models/lib/clutch_wet.spool:48 */
-            const double t510 = ((double)(d->c123_locked > 0.5));
-            const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-            const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-            const double t6461 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-            const double t6464 = (t510 ? w->c123_s : d->c123_dir*(t3088*t6461));
-            const double t6466 = -(t6437 + t6464);
-            const double t6468 = (t6466 - w->tc_turbine_tau)/p->turbine_J;
-            const double t6469 = p->ring1_J*t6455;
-            const double t6470 = -t6437;
-            const double t6472 = t6429 + (t6469 - t6437);
-            const double t6479 = -(t6421 - (p->p1_S*(-t6472)/p->p1_R - t6472))/q->q_39;
-            const double t6481 = p->p2_S*t6479/p->p2_R;
-            const double t6491 = -(p->p1_S*(-(t6429 + (t6469 + (t6470 - (t6479 + t6481)))))/p->p1_R - t6464)/p->sun1_J;
-            const double t6493 = t6468 - t6491 - (t510 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
-            r[1] = t6493;  /* models/lib/clutch_wet.spool:48 */
-            const double t6495 = t6468 - t6455 - (t586 ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
-            r[2] = t6495;  /* models/lib/clutch_wet.spool:48 */
-            const double t6499 = -(t6414 + t6481)/p->sun2_J - (t661 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
-            r[3] = t6499;  /* models/lib/clutch_wet.spool:48 */
-            const double t6504 = w->der_out_a_w*q->q_27 - (p->p1_R*t6455 + p->p1_S*t6491);
-            r[4] = t6504;  /* models/lib/driveline.spool:41 */
-            const double t6509 = t3074*(p->c1r_R_mean*(p->c1r_n*(-(t3079*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
-            const double t6510 = d->c1r_dir*t6509;
-            const double t6511 = (t434 ? 1.0 : t6510);
-            const double t6516 = t3102*(p->c34_R_mean*(p->c34_n*(-(t3107*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
-            const double t6517 = d->c34_dir*t6516;
-            const double t6518 = (t586 ? 0.0 : t6517);
-            const double t6519 = t6511 - t6518;
-            const double t6520 = -t6519;
-            const double t6524 = (p->p1_S*t6520/p->p1_R - t6519)/q->q_39;
-            const double t6531 = t3116*(p->c24_R_mean*(p->c24_n*(-(t3121*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
-            const double t6532 = d->c24_dir*t6531;
-            const double t6533 = (t661 ? 0.0 : t6532);
-            const double t6538 = p->p2_S*(-(p->p2_S*t6524/p->p2_R + t6533)/p->sun2_J)/q->q_40;
-            const double t6539 = t6538 - (t434 ? 0.0 : 1.0);
-            J[0] = t6539;
-            const double t6540 = (t434 ? 0.0 : t6510);
-            const double t6541 = t6540 - t6518;
-            const double t6545 = p->p1_S*(-t6541)/p->p1_R - t6541;
-            const double t6548 = p->p2_S*(t6545/q->q_39)/p->p2_R;
-            const double t6553 = p->p2_S*(-(t6533 + t6548)/p->sun2_J)/q->q_40;
-            J[1] = t6553;
-            const double t6554 = (t586 ? 1.0 : t6517);
-            const double t6555 = t6540 - t6554;
-            const double t6556 = -t6555;
-            const double t6560 = (p->p1_S*t6556/p->p1_R - t6555)/q->q_39;
-            const double t6567 = p->p2_S*(-(t6533 + p->p2_S*t6560/p->p2_R)/p->sun2_J)/q->q_40;
-            J[2] = t6567;
-            const double t6568 = (t661 ? 1.0 : t6532);
-            const double t6573 = p->p2_S*(-(t6548 + t6568)/p->sun2_J)/q->q_40;
-            J[3] = t6573;
-            const double t6585 = (p->p2_R + p->p2_S*(-(t6533 + p->p2_S*(-(q->q_42 - t6545)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
-            J[4] = t6585;
-            const double t6590 = t3088*(p->c123_R_mean*(p->c123_n*(-(t3093*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
-            const double t6591 = d->c123_dir*t6590;
-            const double t6592 = (t510 ? 0.0 : t6591);
-            const double t6594 = -(t6518 + t6592);
-            const double t6595 = t6594/p->turbine_J;
-            const double t6596 = p->ring1_J*t6538;
-            const double t6597 = -t6518;
-            const double t6599 = t6511 + (t6596 - t6518);
-            const double t6604 = (p->p1_S*(-t6599)/p->p1_R - t6599)/q->q_39;
-            const double t6606 = p->p2_S*t6604/p->p2_R;
-            const double t6616 = -(p->p1_S*(-(t6511 + (t6596 + (t6597 - (t6604 + t6606)))))/p->p1_R - t6592)/p->sun1_J;
-            const double t6617 = t6595 - t6616;
-            J[5] = t6617;
-            const double t6618 = (t510 ? 1.0 : t6591);
-            const double t6620 = -(t6518 + t6618);
-            const double t6621 = t6620/p->turbine_J;
-            const double t6622 = p->ring1_J*t6553;
-            const double t6624 = t6540 + (t6622 - t6518);
-            const double t6629 = (p->p1_S*(-t6624)/p->p1_R - t6624)/q->q_39;
-            const double t6631 = p->p2_S*t6629/p->p2_R;
-            const double t6638 = p->p1_S*(-(t6540 + (t6622 + (t6597 - (t6629 + t6631)))))/p->p1_R;
-            const double t6641 = -(t6638 - t6618)/p->sun1_J;
-            const double t6643 = t6621 - t6641 - (t510 ? 0.0 : 1.0);
-            J[6] = t6643;
-            const double t6645 = -(t6554 + t6592);
-            const double t6646 = t6645/p->turbine_J;
-            const double t6647 = p->ring1_J*t6567;
-            const double t6650 = t6540 + (t6647 - t6554);
-            const double t6655 = (p->p1_S*(-t6650)/p->p1_R - t6650)/q->q_39;
-            const double t6657 = p->p2_S*t6655/p->p2_R;
-            const double t6667 = -(p->p1_S*(-(t6540 + (t6647 + (-t6554 - (t6655 + t6657)))))/p->p1_R - t6592)/p->sun1_J;
-            const double t6668 = t6646 - t6667;
-            J[7] = t6668;
-            const double t6669 = p->ring1_J*t6573;
-            const double t6671 = t6540 + (t6669 - t6518);
-            const double t6676 = (p->p1_S*(-t6671)/p->p1_R - t6671)/q->q_39;
-            const double t6678 = p->p2_S*t6676/p->p2_R;
-            const double t6688 = -(p->p1_S*(-(t6540 + (t6669 + (t6597 - (t6676 + t6678)))))/p->p1_R - t6592)/p->sun1_J;
-            const double t6689 = t6595 - t6688;
-            J[8] = t6689;
-            const double t6690 = p->ring1_J*t6585;
-            const double t6692 = t6540 + (t6690 - t6518);
-            const double t6699 = -(q->q_42 - (p->p1_S*(-t6692)/p->p1_R - t6692))/q->q_39;
-            const double t6701 = p->p2_S*t6699/p->p2_R;
-            const double t6711 = -(p->p1_S*(-(t6540 + (t6690 + (t6597 - (t6699 + t6701)))))/p->p1_R - t6592)/p->sun1_J;
-            const double t6712 = t6595 - t6711;
-            J[9] = t6712;
-            const double t6713 = t6595 - t6538;
-            J[10] = t6713;
-            const double t6714 = t6621 - t6553;
-            J[11] = t6714;
-            const double t6716 = t6646 - t6567 - (t586 ? 0.0 : 1.0);
-            J[12] = t6716;
-            const double t6717 = t6595 - t6573;
-            J[13] = t6717;
-            const double t6718 = t6595 - t6585;
-            J[14] = t6718;
-            const double t6721 = -(t6533 + t6606)/p->sun2_J;
-            J[15] = t6721;
-            const double t6724 = -(t6533 + t6631)/p->sun2_J;
-            J[16] = t6724;
-            const double t6727 = -(t6533 + t6657)/p->sun2_J;
-            J[17] = t6727;
-            const double t6731 = -(t6568 + t6678)/p->sun2_J - (t661 ? 0.0 : 1.0);
-            J[18] = t6731;
-            const double t6734 = -(t6533 + t6701)/p->sun2_J;
-            J[19] = t6734;
-            const double t6738 = -(p->p1_S*t6616 + p->p1_R*t6538);
-            J[20] = t6738;
-            const double t6740 = p->p1_R*t6553;
-            const double t6742 = -(p->p1_S*t6641 + t6740);
-            J[21] = t6742;
-            const double t6746 = -(p->p1_S*t6667 + p->p1_R*t6567);
-            J[22] = t6746;
-            const double t6750 = -(p->p1_S*t6688 + p->p1_R*t6573);
-            J[23] = t6750;
-            const double t6754 = q->q_27 - (p->p1_S*t6711 + p->p1_R*t6585);
-            J[24] = t6754;
+            const double t3264 = p->p2_R*w->der_out_a_w;
+            const double t669 = ((double)(d->c24_locked > 0.5));
+            const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
+            const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+            const double t6647 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36));
+            const double t6650 = (t669 ? w->c24_s : d->c24_dir*(t3352*t6647));
+            const double t3520 = p->out_J*w->der_out_a_w;
+            const double t3821 = w->der_out_a_w/p->fd_r;
+            const double t6657 = t3520 - (-(w->veh_F_R + p->veh_M*(t3821/q->q_28))/q->q_28/p->fd_r);
+            const double t442 = ((double)(d->c1r_locked > 0.5));
+            const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
+            const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+            const double t6662 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
+            const double t6665 = (t442 ? w->c1r_s : d->c1r_dir*(t3310*t6662));
+            const double t594 = ((double)(d->c34_locked > 0.5));
+            const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
+            const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+            const double t6670 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
+            const double t6673 = (t594 ? w->c34_s : d->c34_dir*(t3338*t6670));
+            const double t6674 = t6665 - t6673;
+            const double t6678 = p->p1_S*(-t6674)/p->p1_R - t6674;
+            const double t6691 = (t3264 + p->p2_S*(-(t6650 + p->p2_S*(-(t6657 - t6678)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
+            const double t6692 = t6691 - (t442 ? -w->c1r_w_rel/p->c1r_T_lock : w->c1r_s);
+            r[0] = t6692;  /* models/lib/clutch_wet.spool:48 */
+            const double t518 = ((double)(d->c123_locked > 0.5));
+            const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
+            const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+            const double t6697 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41));
+            const double t6700 = (t518 ? w->c123_s : d->c123_dir*(t3324*t6697));
+            const double t6702 = -(t6673 + t6700);
+            const double t6704 = (t6702 - w->tc_turbine_tau)/p->turbine_J;
+            const double t6705 = p->ring1_J*t6691;
+            const double t6706 = -t6673;
+            const double t6708 = t6665 + (t6705 - t6673);
+            const double t6715 = -(t6657 - (p->p1_S*(-t6708)/p->p1_R - t6708))/q->q_39;
+            const double t6717 = p->p2_S*t6715/p->p2_R;
+            const double t6727 = -(p->p1_S*(-(t6665 + (t6705 + (t6706 - (t6715 + t6717)))))/p->p1_R - t6700)/p->sun1_J;
+            const double t6729 = t6704 - t6727 - (t518 ? -w->c123_w_rel/p->c123_T_lock : w->c123_s);
+            r[1] = t6729;  /* models/lib/clutch_wet.spool:48 */
+            const double t6731 = t6704 - t6691 - (t594 ? -w->c34_w_rel/p->c34_T_lock : w->c34_s);
+            r[2] = t6731;  /* models/lib/clutch_wet.spool:48 */
+            const double t6735 = -(t6650 + t6717)/p->sun2_J - (t669 ? -w->c24_w_rel/p->c24_T_lock : w->c24_s);
+            r[3] = t6735;  /* models/lib/clutch_wet.spool:48 */
+            const double t6740 = w->der_out_a_w*q->q_27 - (p->p1_R*t6691 + p->p1_S*t6727);
+            r[4] = t6740;  /* models/lib/driveline.spool:41 */
+            const double t6745 = t3310*(p->c1r_R_mean*(p->c1r_n*(-(t3315*(-(d->rel_15 ? -0.0 : 0.0)/p->c1r_w_mu)*q->q_37))));
+            const double t6746 = d->c1r_dir*t6745;
+            const double t6747 = (t442 ? 1.0 : t6746);
+            const double t6752 = t3338*(p->c34_R_mean*(p->c34_n*(-(t3343*(-(d->rel_17 ? -0.0 : 0.0)/p->c34_w_mu)*q->q_38))));
+            const double t6753 = d->c34_dir*t6752;
+            const double t6754 = (t594 ? 0.0 : t6753);
+            const double t6755 = t6747 - t6754;
+            const double t6756 = -t6755;
+            const double t6760 = (p->p1_S*t6756/p->p1_R - t6755)/q->q_39;
+            const double t6767 = t3352*(p->c24_R_mean*(p->c24_n*(-(t3357*(-(d->rel_13 ? -0.0 : 0.0)/p->c24_w_mu)*q->q_36))));
+            const double t6768 = d->c24_dir*t6767;
+            const double t6769 = (t669 ? 0.0 : t6768);
+            const double t6774 = p->p2_S*(-(p->p2_S*t6760/p->p2_R + t6769)/p->sun2_J)/q->q_40;
+            const double t6775 = t6774 - (t442 ? 0.0 : 1.0);
+            J[0] = t6775;
+            const double t6776 = (t442 ? 0.0 : t6746);
+            const double t6777 = t6776 - t6754;
+            const double t6781 = p->p1_S*(-t6777)/p->p1_R - t6777;
+            const double t6784 = p->p2_S*(t6781/q->q_39)/p->p2_R;
+            const double t6789 = p->p2_S*(-(t6769 + t6784)/p->sun2_J)/q->q_40;
+            J[1] = t6789;
+            const double t6790 = (t594 ? 1.0 : t6753);
+            const double t6791 = t6776 - t6790;
+            const double t6792 = -t6791;
+            const double t6796 = (p->p1_S*t6792/p->p1_R - t6791)/q->q_39;
+            const double t6803 = p->p2_S*(-(t6769 + p->p2_S*t6796/p->p2_R)/p->sun2_J)/q->q_40;
+            J[2] = t6803;
+            const double t6804 = (t669 ? 1.0 : t6768);
+            const double t6809 = p->p2_S*(-(t6784 + t6804)/p->sun2_J)/q->q_40;
+            J[3] = t6809;
+            const double t6821 = (p->p2_R + p->p2_S*(-(t6769 + p->p2_S*(-(q->q_42 - t6781)/q->q_39)/p->p2_R)/p->sun2_J))/q->q_40;
+            J[4] = t6821;
+            const double t6826 = t3324*(p->c123_R_mean*(p->c123_n*(-(t3329*(-(d->rel_19 ? -0.0 : 0.0)/p->c123_w_mu)*q->q_41))));
+            const double t6827 = d->c123_dir*t6826;
+            const double t6828 = (t518 ? 0.0 : t6827);
+            const double t6830 = -(t6754 + t6828);
+            const double t6831 = t6830/p->turbine_J;
+            const double t6832 = p->ring1_J*t6774;
+            const double t6833 = -t6754;
+            const double t6835 = t6747 + (t6832 - t6754);
+            const double t6840 = (p->p1_S*(-t6835)/p->p1_R - t6835)/q->q_39;
+            const double t6842 = p->p2_S*t6840/p->p2_R;
+            const double t6852 = -(p->p1_S*(-(t6747 + (t6832 + (t6833 - (t6840 + t6842)))))/p->p1_R - t6828)/p->sun1_J;
+            const double t6853 = t6831 - t6852;
+            J[5] = t6853;
+            const double t6854 = (t518 ? 1.0 : t6827);
+            const double t6856 = -(t6754 + t6854);
+            const double t6857 = t6856/p->turbine_J;
+            const double t6858 = p->ring1_J*t6789;
+            const double t6860 = t6776 + (t6858 - t6754);
+            const double t6865 = (p->p1_S*(-t6860)/p->p1_R - t6860)/q->q_39;
+            const double t6867 = p->p2_S*t6865/p->p2_R;
+            const double t6874 = p->p1_S*(-(t6776 + (t6858 + (t6833 - (t6865 + t6867)))))/p->p1_R;
+            const double t6877 = -(t6874 - t6854)/p->sun1_J;
+            const double t6879 = t6857 - t6877 - (t518 ? 0.0 : 1.0);
+            J[6] = t6879;
+            const double t6881 = -(t6790 + t6828);
+            const double t6882 = t6881/p->turbine_J;
+            const double t6883 = p->ring1_J*t6803;
+            const double t6886 = t6776 + (t6883 - t6790);
+            const double t6891 = (p->p1_S*(-t6886)/p->p1_R - t6886)/q->q_39;
+            const double t6893 = p->p2_S*t6891/p->p2_R;
+            const double t6903 = -(p->p1_S*(-(t6776 + (t6883 + (-t6790 - (t6891 + t6893)))))/p->p1_R - t6828)/p->sun1_J;
+            const double t6904 = t6882 - t6903;
+            J[7] = t6904;
+            const double t6905 = p->ring1_J*t6809;
+            const double t6907 = t6776 + (t6905 - t6754);
+            const double t6912 = (p->p1_S*(-t6907)/p->p1_R - t6907)/q->q_39;
+            const double t6914 = p->p2_S*t6912/p->p2_R;
+            const double t6924 = -(p->p1_S*(-(t6776 + (t6905 + (t6833 - (t6912 + t6914)))))/p->p1_R - t6828)/p->sun1_J;
+            const double t6925 = t6831 - t6924;
+            J[8] = t6925;
+            const double t6926 = p->ring1_J*t6821;
+            const double t6928 = t6776 + (t6926 - t6754);
+            const double t6935 = -(q->q_42 - (p->p1_S*(-t6928)/p->p1_R - t6928))/q->q_39;
+            const double t6937 = p->p2_S*t6935/p->p2_R;
+            const double t6947 = -(p->p1_S*(-(t6776 + (t6926 + (t6833 - (t6935 + t6937)))))/p->p1_R - t6828)/p->sun1_J;
+            const double t6948 = t6831 - t6947;
+            J[9] = t6948;
+            const double t6949 = t6831 - t6774;
+            J[10] = t6949;
+            const double t6950 = t6857 - t6789;
+            J[11] = t6950;
+            const double t6952 = t6882 - t6803 - (t594 ? 0.0 : 1.0);
+            J[12] = t6952;
+            const double t6953 = t6831 - t6809;
+            J[13] = t6953;
+            const double t6954 = t6831 - t6821;
+            J[14] = t6954;
+            const double t6957 = -(t6769 + t6842)/p->sun2_J;
+            J[15] = t6957;
+            const double t6960 = -(t6769 + t6867)/p->sun2_J;
+            J[16] = t6960;
+            const double t6963 = -(t6769 + t6893)/p->sun2_J;
+            J[17] = t6963;
+            const double t6967 = -(t6804 + t6914)/p->sun2_J - (t669 ? 0.0 : 1.0);
+            J[18] = t6967;
+            const double t6970 = -(t6769 + t6937)/p->sun2_J;
+            J[19] = t6970;
+            const double t6974 = -(p->p1_S*t6852 + p->p1_R*t6774);
+            J[20] = t6974;
+            const double t6976 = p->p1_R*t6789;
+            const double t6978 = -(p->p1_S*t6877 + t6976);
+            J[21] = t6978;
+            const double t6982 = -(p->p1_S*t6903 + p->p1_R*t6803);
+            J[22] = t6982;
+            const double t6986 = -(p->p1_S*t6924 + p->p1_R*t6809);
+            J[23] = t6986;
+            const double t6990 = q->q_27 - (p->p1_S*t6947 + p->p1_R*t6821);
+            J[24] = t6990;
             for (c = 0; c < 5; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 5; i++)
@@ -4878,71 +4898,75 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
         if (w->der_out_a_w - w->der_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_out_a_w = w->der_out_a_w;
     }
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    const double t3116 = (d->rel_12 ? w->c24_F : 0.0);
-    const double t3121 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
-    const double t6411 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3121*q->q_36));
-    const double t6414 = (t661 ? w->c24_s : d->c24_dir*(t3116*t6411));
-    w->c24_a_tau = t6414;  /* models/lib/clutch_wet.spool:49 */
-    const double t586 = ((double)(d->c34_locked > 0.5));
-    const double t3102 = (d->rel_16 ? w->c34_F : 0.0);
-    const double t3107 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
-    const double t6434 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3107*q->q_38));
-    const double t6437 = (t586 ? w->c34_s : d->c34_dir*(t3102*t6434));
-    w->c34_a_tau = t6437;  /* models/lib/clutch_wet.spool:49 */
-    const double t510 = ((double)(d->c123_locked > 0.5));
-    const double t3088 = (d->rel_18 ? w->c123_F : 0.0);
-    const double t3093 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
-    const double t6461 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3093*q->q_41));
-    const double t6464 = (t510 ? w->c123_s : d->c123_dir*(t3088*t6461));
-    w->c123_a_tau = t6464;  /* models/lib/clutch_wet.spool:49 */
-    const double t434 = ((double)(d->c1r_locked > 0.5));
-    const double t3074 = (d->rel_14 ? w->c1r_F : 0.0);
-    const double t3079 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
-    const double t6426 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3079*q->q_37));
-    const double t6429 = (t434 ? w->c1r_s : d->c1r_dir*(t3074*t6426));
-    w->c1r_a_tau = t6429;  /* models/lib/clutch_wet.spool:49 */
+    const double t669 = ((double)(d->c24_locked > 0.5));
+    const double t3352 = (d->rel_12 ? w->c24_F : 0.0);
+    const double t3357 = exp(-(d->rel_13 ? -w->c24_w_rel : w->c24_w_rel)/p->c24_w_mu);
+    const double t6647 = p->c24_R_mean*(p->c24_n*(p->c24_mu_1 - t3357*q->q_36));
+    const double t6650 = (t669 ? w->c24_s : d->c24_dir*(t3352*t6647));
+    w->c24_a_tau = t6650;  /* models/lib/clutch_wet.spool:49 */
+    const double t594 = ((double)(d->c34_locked > 0.5));
+    const double t3338 = (d->rel_16 ? w->c34_F : 0.0);
+    const double t3343 = exp(-(d->rel_17 ? -w->c34_w_rel : w->c34_w_rel)/p->c34_w_mu);
+    const double t6670 = p->c34_R_mean*(p->c34_n*(p->c34_mu_1 - t3343*q->q_38));
+    const double t6673 = (t594 ? w->c34_s : d->c34_dir*(t3338*t6670));
+    w->c34_a_tau = t6673;  /* models/lib/clutch_wet.spool:49 */
+    const double t518 = ((double)(d->c123_locked > 0.5));
+    const double t3324 = (d->rel_18 ? w->c123_F : 0.0);
+    const double t3329 = exp(-(d->rel_19 ? -w->c123_w_rel : w->c123_w_rel)/p->c123_w_mu);
+    const double t6697 = p->c123_R_mean*(p->c123_n*(p->c123_mu_1 - t3329*q->q_41));
+    const double t6700 = (t518 ? w->c123_s : d->c123_dir*(t3324*t6697));
+    w->c123_a_tau = t6700;  /* models/lib/clutch_wet.spool:49 */
+    const double t442 = ((double)(d->c1r_locked > 0.5));
+    const double t3310 = (d->rel_14 ? w->c1r_F : 0.0);
+    const double t3315 = exp(-(d->rel_15 ? -w->c1r_w_rel : w->c1r_w_rel)/p->c1r_w_mu);
+    const double t6662 = p->c1r_R_mean*(p->c1r_n*(p->c1r_mu_1 - t3315*q->q_37));
+    const double t6665 = (t442 ? w->c1r_s : d->c1r_dir*(t3310*t6662));
+    w->c1r_a_tau = t6665;  /* models/lib/clutch_wet.spool:49 */
     w->drv_v_ref = u->v_ref;  /* models/at4.spool:86 */
     w->drv_v = w->veh_v;  /* models/at4.spool:87 */
     w->sch_v = w->veh_v;  /* models/at4.spool:90 */
     w->a123_w_drum = x->turbine_w;  /* models/at4.spool:95 */
     w->a34_w_drum = x->turbine_w;  /* models/at4.spool:96 */
     w->sch_gear = d->sch_g;  /* models/lib/shift.spool:46 */
-    const double t6788 = (q->q_43 ? p->gear_fixed : w->sch_gear);
-    w->ctl_gear_cmd = t6788;  /* models/at4.spool:99 */
+    const double t7024 = (q->q_43 ? p->gear_fixed : w->sch_gear);
+    w->ctl_gear_cmd = t7024;  /* models/at4.spool:99 */
     w->ctl_w_in = x->turbine_w;  /* models/at4.spool:101 */
     w->ctl_w_out = w->out_w;  /* models/at4.spool:102 */
-    const double t2611 = fmin(fmax(d->drv_u, 0.0), 1.0);
-    w->eng_throttle = t2611;  /* models/lib/powertrain.spool:139 */
-    const double t6790 = t3074*q->q_44;
-    w->c1r_cap = t6790;  /* models/lib/clutch_wet.spool:46 */
-    const double t6792 = t3088*q->q_45;
-    w->c123_cap = t6792;  /* models/lib/clutch_wet.spool:46 */
-    const double t6794 = t3102*q->q_46;
-    w->c34_cap = t6794;  /* models/lib/clutch_wet.spool:46 */
-    const double t6796 = t3116*q->q_47;
-    w->c24_cap = t6796;  /* models/lib/clutch_wet.spool:46 */
+    const double t2767 = fmin(fmax(d->drv_u, 0.0), 1.0);
+    w->eng_throttle = t2767;  /* models/lib/powertrain.spool:139 */
+    const double t7026 = t3310*q->q_44;
+    w->c1r_cap = t7026;  /* models/lib/clutch_wet.spool:46 */
+    const double t7028 = t3324*q->q_45;
+    w->c123_cap = t7028;  /* models/lib/clutch_wet.spool:46 */
+    const double t7030 = t3338*q->q_46;
+    w->c34_cap = t7030;  /* models/lib/clutch_wet.spool:46 */
+    const double t7032 = t3352*q->q_47;
+    w->c24_cap = t7032;  /* models/lib/clutch_wet.spool:46 */
     w->line_pump_out_p = x->line_pipe_p;  /* models/lib/hydraulics.spool:49 */
-    w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:57 */
+    w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:75 */
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2867 = w->a123_w_drum*p->a123_head_rho;
-    const double t2870 = p->a123_head_A*(w->a123_w_drum*t2867)/12.566370614359172;
-    w->a123_P_c = t2870;  /* models/lib/clutch_actuator.spool:28 */
-    w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:57 */
-    const double t4332 = w->a123_head_piston_p - w->a123_P_c;
-    w->a123_p = t4332;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2896 = w->a34_w_drum*p->a34_head_rho;
-    const double t2899 = p->a34_head_A*(w->a34_w_drum*t2896)/12.566370614359172;
-    w->a34_P_c = t2899;  /* models/lib/clutch_actuator.spool:28 */
-    w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:57 */
-    const double t4348 = w->a34_head_piston_p - w->a34_P_c;
-    w->a34_p = t4348;  /* models/lib/clutch_actuator.spool:29 */
-    w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:57 */
+    const double t3023 = w->a123_w_drum*p->a123_head_rho;
+    const double t3026 = p->a123_head_A*(w->a123_w_drum*t3023)/12.566370614359172;
+    w->a123_P_c = t3026;  /* models/lib/clutch_actuator.spool:28 */
+    w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:75 */
+    const double t4568 = w->a123_head_piston_p - w->a123_P_c;
+    w->a123_p = t4568;  /* models/lib/clutch_actuator.spool:29 */
+    const double t3052 = w->a34_w_drum*p->a34_head_rho;
+    const double t3055 = p->a34_head_A*(w->a34_w_drum*t3052)/12.566370614359172;
+    w->a34_P_c = t3055;  /* models/lib/clutch_actuator.spool:28 */
+    w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:75 */
+    const double t4584 = w->a34_head_piston_p - w->a34_P_c;
+    w->a34_p = t4584;  /* models/lib/clutch_actuator.spool:29 */
+    w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:75 */
     w->a24_p = w->a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    w->a1r_p_ref = d->ctl_r1;  /* models/lib/shift.spool:226 */
-    w->a123_p_ref = d->ctl_r2;  /* models/lib/shift.spool:227 */
-    w->a34_p_ref = d->ctl_r3;  /* models/lib/shift.spool:228 */
-    w->a24_p_ref = d->ctl_r4;  /* models/lib/shift.spool:229 */
+    w->a1r_p_ref = d->ctl_r1;  /* models/lib/shift.spool:253 */
+    w->a123_p_ref = d->ctl_r2;  /* models/lib/shift.spool:254 */
+    w->a34_p_ref = d->ctl_r3;  /* models/lib/shift.spool:255 */
+    w->a24_p_ref = d->ctl_r4;  /* models/lib/shift.spool:256 */
+    w->a1r_row = d->ctl_q1;  /* models/lib/shift.spool:259 */
+    w->a123_row = d->ctl_q2;  /* models/lib/shift.spool:260 */
+    w->a34_row = d->ctl_q3;  /* models/lib/shift.spool:261 */
+    w->a24_row = d->ctl_q4;  /* models/lib/shift.spool:262 */
 }
 
 static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
@@ -4955,61 +4979,61 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     AT4_solve_event(t, x, d, wk, u, p, q, w);
     if (AT4_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
-    const double t460 = d->c1r_locked + w->c1r_w_rel*d->c1r_dir;
-    const double t465 = d->c1r_t_released + p->c1r_t_check;
-    const double t467 = ((double)((t460 <= 0.0) && (t >= t465)));
-    const double c0 = t467;  /* models/lib/clutch_wet.spool:62 */
-    const double t480 = ((double)((w->c1r_cap > p->c1r_cap_min) && (d->c1r_locked < 0.5)));
-    const double c1 = t480;  /* models/lib/clutch_wet.spool:71 */
-    const double t434 = ((double)(d->c1r_locked > 0.5));
-    const double t483 = p->c1r_t_check + d->c1r_t_locked;
-    const double t2944 = fabs(w->c1r_a_tau);
-    const double t488 = w->c1r_cap + (1.0 - d->c1r_locked);
-    const double t2946 = ((double)((t434 && (t >= t483)) && (t2944 > t488)));
-    const double c2 = t2946;  /* models/lib/clutch_wet.spool:77 */
-    const double t536 = d->c123_locked + w->c123_w_rel*d->c123_dir;
-    const double t540 = d->c123_t_released + p->c123_t_check;
-    const double t542 = ((double)((t536 <= 0.0) && (t >= t540)));
-    const double c3 = t542;  /* models/lib/clutch_wet.spool:62 */
-    const double t555 = ((double)((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)));
-    const double c4 = t555;  /* models/lib/clutch_wet.spool:71 */
-    const double t510 = ((double)(d->c123_locked > 0.5));
-    const double t558 = p->c123_t_check + d->c123_t_locked;
-    const double t2949 = fabs(w->c123_a_tau);
-    const double t563 = w->c123_cap + (1.0 - d->c123_locked);
-    const double t2951 = ((double)((t510 && (t >= t558)) && (t2949 > t563)));
-    const double c5 = t2951;  /* models/lib/clutch_wet.spool:77 */
-    const double t612 = d->c34_locked + w->c34_w_rel*d->c34_dir;
-    const double t616 = d->c34_t_released + p->c34_t_check;
-    const double t618 = ((double)((t612 <= 0.0) && (t >= t616)));
-    const double c6 = t618;  /* models/lib/clutch_wet.spool:62 */
-    const double t631 = ((double)((w->c34_cap > p->c34_cap_min) && (d->c34_locked < 0.5)));
-    const double c7 = t631;  /* models/lib/clutch_wet.spool:71 */
-    const double t586 = ((double)(d->c34_locked > 0.5));
-    const double t634 = p->c34_t_check + d->c34_t_locked;
-    const double t2954 = fabs(w->c34_a_tau);
-    const double t639 = w->c34_cap + (1.0 - d->c34_locked);
-    const double t2956 = ((double)((t586 && (t >= t634)) && (t2954 > t639)));
-    const double c8 = t2956;  /* models/lib/clutch_wet.spool:77 */
-    const double t687 = d->c24_locked + w->c24_w_rel*d->c24_dir;
-    const double t691 = d->c24_t_released + p->c24_t_check;
-    const double t693 = ((double)((t687 <= 0.0) && (t >= t691)));
-    const double c9 = t693;  /* models/lib/clutch_wet.spool:62 */
-    const double t706 = ((double)((w->c24_cap > p->c24_cap_min) && (d->c24_locked < 0.5)));
-    const double c10 = t706;  /* models/lib/clutch_wet.spool:71 */
-    const double t661 = ((double)(d->c24_locked > 0.5));
-    const double t709 = p->c24_t_check + d->c24_t_locked;
-    const double t2959 = fabs(w->c24_a_tau);
-    const double t714 = w->c24_cap + (1.0 - d->c24_locked);
-    const double t2961 = ((double)((t661 && (t >= t709)) && (t2959 > t714)));
-    const double c11 = t2961;  /* models/lib/clutch_wet.spool:77 */
+    const double t468 = d->c1r_locked + w->c1r_w_rel*d->c1r_dir;
+    const double t473 = d->c1r_t_released + p->c1r_t_check;
+    const double t475 = ((double)((t468 <= 0.0) && (t >= t473)));
+    const double c0 = t475;  /* models/lib/clutch_wet.spool:62 */
+    const double t488 = ((double)((w->c1r_cap > p->c1r_cap_min) && (d->c1r_locked < 0.5)));
+    const double c1 = t488;  /* models/lib/clutch_wet.spool:71 */
+    const double t442 = ((double)(d->c1r_locked > 0.5));
+    const double t491 = p->c1r_t_check + d->c1r_t_locked;
+    const double t3100 = fabs(w->c1r_a_tau);
+    const double t496 = w->c1r_cap + (1.0 - d->c1r_locked);
+    const double t3102 = ((double)((t442 && (t >= t491)) && (t3100 > t496)));
+    const double c2 = t3102;  /* models/lib/clutch_wet.spool:77 */
+    const double t544 = d->c123_locked + w->c123_w_rel*d->c123_dir;
+    const double t548 = d->c123_t_released + p->c123_t_check;
+    const double t550 = ((double)((t544 <= 0.0) && (t >= t548)));
+    const double c3 = t550;  /* models/lib/clutch_wet.spool:62 */
+    const double t563 = ((double)((w->c123_cap > p->c123_cap_min) && (d->c123_locked < 0.5)));
+    const double c4 = t563;  /* models/lib/clutch_wet.spool:71 */
+    const double t518 = ((double)(d->c123_locked > 0.5));
+    const double t566 = p->c123_t_check + d->c123_t_locked;
+    const double t3105 = fabs(w->c123_a_tau);
+    const double t571 = w->c123_cap + (1.0 - d->c123_locked);
+    const double t3107 = ((double)((t518 && (t >= t566)) && (t3105 > t571)));
+    const double c5 = t3107;  /* models/lib/clutch_wet.spool:77 */
+    const double t620 = d->c34_locked + w->c34_w_rel*d->c34_dir;
+    const double t624 = d->c34_t_released + p->c34_t_check;
+    const double t626 = ((double)((t620 <= 0.0) && (t >= t624)));
+    const double c6 = t626;  /* models/lib/clutch_wet.spool:62 */
+    const double t639 = ((double)((w->c34_cap > p->c34_cap_min) && (d->c34_locked < 0.5)));
+    const double c7 = t639;  /* models/lib/clutch_wet.spool:71 */
+    const double t594 = ((double)(d->c34_locked > 0.5));
+    const double t642 = p->c34_t_check + d->c34_t_locked;
+    const double t3110 = fabs(w->c34_a_tau);
+    const double t647 = w->c34_cap + (1.0 - d->c34_locked);
+    const double t3112 = ((double)((t594 && (t >= t642)) && (t3110 > t647)));
+    const double c8 = t3112;  /* models/lib/clutch_wet.spool:77 */
+    const double t695 = d->c24_locked + w->c24_w_rel*d->c24_dir;
+    const double t699 = d->c24_t_released + p->c24_t_check;
+    const double t701 = ((double)((t695 <= 0.0) && (t >= t699)));
+    const double c9 = t701;  /* models/lib/clutch_wet.spool:62 */
+    const double t714 = ((double)((w->c24_cap > p->c24_cap_min) && (d->c24_locked < 0.5)));
+    const double c10 = t714;  /* models/lib/clutch_wet.spool:71 */
+    const double t669 = ((double)(d->c24_locked > 0.5));
+    const double t717 = p->c24_t_check + d->c24_t_locked;
+    const double t3115 = fabs(w->c24_a_tau);
+    const double t722 = w->c24_cap + (1.0 - d->c24_locked);
+    const double t3117 = ((double)((t669 && (t >= t717)) && (t3115 > t722)));
+    const double c11 = t3117;  /* models/lib/clutch_wet.spool:77 */
     {
     if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t469 = ((double)(w->c1r_cap > p->c1r_cap_min));
-        double v0 = (t469 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t469 ? d->c1r_dir : -d->c1r_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t469 ? t : d->c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t469 ? 1.0 + pre->c1r_n_lock : pre->c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t477 = ((double)(w->c1r_cap > p->c1r_cap_min));
+        double v0 = (t477 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t477 ? d->c1r_dir : -d->c1r_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t477 ? t : d->c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t477 ? 1.0 + pre->c1r_n_lock : pre->c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c1r_locked != v0) {
             d->c1r_locked = v0;
             changed |= 3;
@@ -5039,9 +5063,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c1 != 0 && d->when_pre_1 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t481 = ((double)(w->c1r_w_rel < 0.0));
-        const double t482 = (t481 ? -1.0 : 1.0);
-        double v0 = t482;  /* models/lib/clutch_wet.spool:72 */
+        const double t489 = ((double)(w->c1r_w_rel < 0.0));
+        const double t490 = (t489 ? -1.0 : 1.0);
+        double v0 = t490;  /* models/lib/clutch_wet.spool:72 */
         if (d->c1r_dir != v0) {
             d->c1r_dir = v0;
             changed |= 3;
@@ -5086,11 +5110,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c3 != 0 && d->when_pre_3 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t544 = ((double)(w->c123_cap > p->c123_cap_min));
-        double v0 = (t544 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t544 ? d->c123_dir : -d->c123_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t544 ? t : d->c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t544 ? 1.0 + pre->c123_n_lock : pre->c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t552 = ((double)(w->c123_cap > p->c123_cap_min));
+        double v0 = (t552 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t552 ? d->c123_dir : -d->c123_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t552 ? t : d->c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t552 ? 1.0 + pre->c123_n_lock : pre->c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c123_locked != v0) {
             d->c123_locked = v0;
             changed |= 3;
@@ -5120,9 +5144,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c4 != 0 && d->when_pre_4 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t556 = ((double)(w->c123_w_rel < 0.0));
-        const double t557 = (t556 ? -1.0 : 1.0);
-        double v0 = t557;  /* models/lib/clutch_wet.spool:72 */
+        const double t564 = ((double)(w->c123_w_rel < 0.0));
+        const double t565 = (t564 ? -1.0 : 1.0);
+        double v0 = t565;  /* models/lib/clutch_wet.spool:72 */
         if (d->c123_dir != v0) {
             d->c123_dir = v0;
             changed |= 3;
@@ -5167,11 +5191,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c6 != 0 && d->when_pre_6 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t620 = ((double)(w->c34_cap > p->c34_cap_min));
-        double v0 = (t620 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t620 ? d->c34_dir : -d->c34_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t620 ? t : d->c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t620 ? 1.0 + pre->c34_n_lock : pre->c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t628 = ((double)(w->c34_cap > p->c34_cap_min));
+        double v0 = (t628 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t628 ? d->c34_dir : -d->c34_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t628 ? t : d->c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t628 ? 1.0 + pre->c34_n_lock : pre->c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c34_locked != v0) {
             d->c34_locked = v0;
             changed |= 3;
@@ -5201,9 +5225,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c7 != 0 && d->when_pre_7 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t632 = ((double)(w->c34_w_rel < 0.0));
-        const double t633 = (t632 ? -1.0 : 1.0);
-        double v0 = t633;  /* models/lib/clutch_wet.spool:72 */
+        const double t640 = ((double)(w->c34_w_rel < 0.0));
+        const double t641 = (t640 ? -1.0 : 1.0);
+        double v0 = t641;  /* models/lib/clutch_wet.spool:72 */
         if (d->c34_dir != v0) {
             d->c34_dir = v0;
             changed |= 3;
@@ -5248,11 +5272,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c9 != 0 && d->when_pre_9 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t695 = ((double)(w->c24_cap > p->c24_cap_min));
-        double v0 = (t695 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t695 ? d->c24_dir : -d->c24_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t695 ? t : d->c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t695 ? 1.0 + pre->c24_n_lock : pre->c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t703 = ((double)(w->c24_cap > p->c24_cap_min));
+        double v0 = (t703 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t703 ? d->c24_dir : -d->c24_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t703 ? t : d->c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t703 ? 1.0 + pre->c24_n_lock : pre->c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->c24_locked != v0) {
             d->c24_locked = v0;
             changed |= 3;
@@ -5282,9 +5306,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (c10 != 0 && d->when_pre_10 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t707 = ((double)(w->c24_w_rel < 0.0));
-        const double t708 = (t707 ? -1.0 : 1.0);
-        double v0 = t708;  /* models/lib/clutch_wet.spool:72 */
+        const double t715 = ((double)(w->c24_w_rel < 0.0));
+        const double t716 = (t715 ? -1.0 : 1.0);
+        double v0 = t716;  /* models/lib/clutch_wet.spool:72 */
         if (d->c24_dir != v0) {
             d->c24_dir = v0;
             changed |= 3;
@@ -5328,17 +5352,22 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_11 = c11 != 0;
     }
     {
-    if (t >= d->next_sample_12 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
-        double v0 = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2966 = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);
-        double v1 = (t2966 - w->a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1119 = t - p->a1r_pid_t_start;
-        double v2 = ((t1119 < p->a1r_pid_t_eng) ? p->a1r_pid_Kp_fill : ((t1119 < p->a1r_pid_t_high) ? p->a1r_pid_Kp_eng : ((t1119 < p->a1r_pid_t_rel) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1121 = ((double)(t1119 < p->a1r_pid_t_eng));
-        const double t1124 = ((double)(t1119 < p->a1r_pid_t_high));
-        const double t1127 = ((double)(t1119 < p->a1r_pid_t_rel));
-        double v3 = (t1121 ? p->a1r_pid_Ki_fill : (t1124 ? p->a1r_pid_Ki_eng : (t1127 ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1121 ? p->a1r_pid_Kd_fill : (t1124 ? p->a1r_pid_Kd_eng : (t1127 ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+    if (t >= d->next_sample_12 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:190 */
+        double v0 = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);  /* models/lib/clutch.spool:192 */
+        const double t3122 = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);
+        double v1 = (t3122 - w->a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:193 */
+        const double t1129 = t - p->a1r_pid_t_start;
+        double v2 = ((w->a1r_row < 0.5) ? ((t1129 < p->a1r_pid_t_eng) ? p->a1r_pid_Kp_fill : ((t1129 < p->a1r_pid_t_high) ? p->a1r_pid_Kp_eng : ((t1129 < p->a1r_pid_t_rel) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis))) : ((w->a1r_row < 1.5) ? p->a1r_pid_Kp_low : ((w->a1r_row < 2.5) ? p->a1r_pid_Kp_fill : ((w->a1r_row < 3.5) ? p->a1r_pid_Kp_eng : ((w->a1r_row < 4.5) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis)))));  /* models/lib/clutch.spool:194 */
+        const double t3125 = ((double)(w->a1r_row < 0.5));
+        const double t1131 = ((double)(t1129 < p->a1r_pid_t_eng));
+        const double t1134 = ((double)(t1129 < p->a1r_pid_t_high));
+        const double t1137 = ((double)(t1129 < p->a1r_pid_t_rel));
+        const double t3126 = ((double)(w->a1r_row < 1.5));
+        const double t3127 = ((double)(w->a1r_row < 2.5));
+        const double t3128 = ((double)(w->a1r_row < 3.5));
+        const double t3129 = ((double)(w->a1r_row < 4.5));
+        double v3 = (t3125 ? (t1131 ? p->a1r_pid_Ki_fill : (t1134 ? p->a1r_pid_Ki_eng : (t1137 ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis))) : (t3126 ? p->a1r_pid_Ki_low : (t3127 ? p->a1r_pid_Ki_fill : (t3128 ? p->a1r_pid_Ki_eng : (t3129 ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis)))));  /* models/lib/clutch.spool:198 */
+        double v4 = (t3125 ? (t1131 ? p->a1r_pid_Kd_fill : (t1134 ? p->a1r_pid_Kd_eng : (t1137 ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis))) : (t3126 ? p->a1r_pid_Kd_low : (t3127 ? p->a1r_pid_Kd_fill : (t3128 ? p->a1r_pid_Kd_eng : (t3129 ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis)))));  /* models/lib/clutch.spool:202 */
         if (d->a1r_pid_ref_ok != v0) {
             d->a1r_pid_ref_ok = v0;
             changed |= 1;
@@ -5373,9 +5402,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_13 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->a1r_pid_ref_ok + 6894.757293168361*(d->a1r_pid_e*d->a1r_pid_kp + pre->a1r_pid_integ + d->a1r_pid_e*(d->a1r_pid_ki*p->a1r_pid_Ts) + d->a1r_pid_kd*p->a1r_pid_N_d*(d->a1r_pid_e - pre->a1r_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->a1r_pid_K*p->a1r_pid_L0 + d->a1r_pid_p_cmd*p->a1r_pid_A)/p->a1r_pid_Kf - p->a1r_pid_imin)*p->a1r_pid_umax/(p->a1r_pid_imax - p->a1r_pid_imin);  /* models/lib/clutch.spool:172 */
+    if (t >= d->next_sample_13 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:207 */
+        double v0 = d->a1r_pid_ref_ok + 6894.757293168361*(d->a1r_pid_e*d->a1r_pid_kp + pre->a1r_pid_integ + d->a1r_pid_e*(d->a1r_pid_ki*p->a1r_pid_Ts) + d->a1r_pid_kd*p->a1r_pid_N_d*(d->a1r_pid_e - pre->a1r_pid_e_f));  /* models/lib/clutch.spool:209 */
+        double v1 = ((p->a1r_pid_K*p->a1r_pid_L0 + d->a1r_pid_p_cmd*p->a1r_pid_A)/p->a1r_pid_Kf - p->a1r_pid_imin)*p->a1r_pid_umax/(p->a1r_pid_imax - p->a1r_pid_imin);  /* models/lib/clutch.spool:210 */
         if (d->a1r_pid_p_cmd != v0) {
             d->a1r_pid_p_cmd = v0;
             changed |= 1;
@@ -5392,13 +5421,13 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_14 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
-        double v0 = ((fabs(d->a1r_pid_e) < p->a1r_pid_e_max) ? fmin(fmax(d->a1r_pid_u_pid, p->a1r_pid_u_lo), p->a1r_pid_u_hi) : pre->a1r_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1186 = ((double)(fabs(d->a1r_pid_e) < p->a1r_pid_e_max));
-        const double t1156 = d->a1r_pid_e*(d->a1r_pid_ki*p->a1r_pid_Ts);
-        double v1 = ((!(fabs(pre->a1r_pid_integ) <= p->a1r_pid_integ_max)) ? 0.0 : ((!t1186) ? pre->a1r_pid_integ : ((((d->a1r_pid_u_pid > p->a1r_pid_u_hi) && (d->a1r_pid_e > 0.0)) || ((d->a1r_pid_u_pid < p->a1r_pid_u_lo) && (d->a1r_pid_e < 0.0))) ? pre->a1r_pid_integ : fmin(fmax(pre->a1r_pid_integ + t1156, -p->a1r_pid_integ_max), p->a1r_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1162 = d->a1r_pid_e - pre->a1r_pid_e_f;
-        double v2 = ((!(fabs(pre->a1r_pid_e_f) <= p->a1r_pid_e_max)) ? 0.0 : (t1186 ? pre->a1r_pid_e_f + t1162*(p->a1r_pid_Ts*p->a1r_pid_N_d) : pre->a1r_pid_e_f));  /* models/lib/clutch.spool:184 */
+    if (t >= d->next_sample_14 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:212 */
+        double v0 = ((fabs(d->a1r_pid_e) < p->a1r_pid_e_max) ? fmin(fmax(d->a1r_pid_u_pid, p->a1r_pid_u_lo), p->a1r_pid_u_hi) : pre->a1r_pid_u_cmd);  /* models/lib/clutch.spool:214 */
+        const double t1220 = ((double)(fabs(d->a1r_pid_e) < p->a1r_pid_e_max));
+        const double t1190 = d->a1r_pid_e*(d->a1r_pid_ki*p->a1r_pid_Ts);
+        double v1 = ((!(fabs(pre->a1r_pid_integ) <= p->a1r_pid_integ_max)) ? 0.0 : ((!t1220) ? pre->a1r_pid_integ : ((((d->a1r_pid_u_pid > p->a1r_pid_u_hi) && (d->a1r_pid_e > 0.0)) || ((d->a1r_pid_u_pid < p->a1r_pid_u_lo) && (d->a1r_pid_e < 0.0))) ? pre->a1r_pid_integ : fmin(fmax(pre->a1r_pid_integ + t1190, -p->a1r_pid_integ_max), p->a1r_pid_integ_max))));  /* models/lib/clutch.spool:218 */
+        const double t1196 = d->a1r_pid_e - pre->a1r_pid_e_f;
+        double v2 = ((!(fabs(pre->a1r_pid_e_f) <= p->a1r_pid_e_max)) ? 0.0 : (t1220 ? pre->a1r_pid_e_f + t1196*(p->a1r_pid_Ts*p->a1r_pid_N_d) : pre->a1r_pid_e_f));  /* models/lib/clutch.spool:222 */
         if (d->a1r_pid_u_cmd != v0) {
             d->a1r_pid_u_cmd = v0;
             changed |= 1;
@@ -5421,17 +5450,22 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_15 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
-        double v0 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2971 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);
-        double v1 = (t2971 - w->a123_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1464 = t - p->a123_pid_t_start;
-        double v2 = ((t1464 < p->a123_pid_t_eng) ? p->a123_pid_Kp_fill : ((t1464 < p->a123_pid_t_high) ? p->a123_pid_Kp_eng : ((t1464 < p->a123_pid_t_rel) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1466 = ((double)(t1464 < p->a123_pid_t_eng));
-        const double t1469 = ((double)(t1464 < p->a123_pid_t_high));
-        const double t1472 = ((double)(t1464 < p->a123_pid_t_rel));
-        double v3 = (t1466 ? p->a123_pid_Ki_fill : (t1469 ? p->a123_pid_Ki_eng : (t1472 ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1466 ? p->a123_pid_Kd_fill : (t1469 ? p->a123_pid_Kd_eng : (t1472 ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+    if (t >= d->next_sample_15 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:190 */
+        double v0 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);  /* models/lib/clutch.spool:192 */
+        const double t3147 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);
+        double v1 = (t3147 - w->a123_p)/6894.757293168361;  /* models/lib/clutch.spool:193 */
+        const double t1500 = t - p->a123_pid_t_start;
+        double v2 = ((w->a123_row < 0.5) ? ((t1500 < p->a123_pid_t_eng) ? p->a123_pid_Kp_fill : ((t1500 < p->a123_pid_t_high) ? p->a123_pid_Kp_eng : ((t1500 < p->a123_pid_t_rel) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis))) : ((w->a123_row < 1.5) ? p->a123_pid_Kp_low : ((w->a123_row < 2.5) ? p->a123_pid_Kp_fill : ((w->a123_row < 3.5) ? p->a123_pid_Kp_eng : ((w->a123_row < 4.5) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis)))));  /* models/lib/clutch.spool:194 */
+        const double t3150 = ((double)(w->a123_row < 0.5));
+        const double t1502 = ((double)(t1500 < p->a123_pid_t_eng));
+        const double t1505 = ((double)(t1500 < p->a123_pid_t_high));
+        const double t1508 = ((double)(t1500 < p->a123_pid_t_rel));
+        const double t3151 = ((double)(w->a123_row < 1.5));
+        const double t3152 = ((double)(w->a123_row < 2.5));
+        const double t3153 = ((double)(w->a123_row < 3.5));
+        const double t3154 = ((double)(w->a123_row < 4.5));
+        double v3 = (t3150 ? (t1502 ? p->a123_pid_Ki_fill : (t1505 ? p->a123_pid_Ki_eng : (t1508 ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis))) : (t3151 ? p->a123_pid_Ki_low : (t3152 ? p->a123_pid_Ki_fill : (t3153 ? p->a123_pid_Ki_eng : (t3154 ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis)))));  /* models/lib/clutch.spool:198 */
+        double v4 = (t3150 ? (t1502 ? p->a123_pid_Kd_fill : (t1505 ? p->a123_pid_Kd_eng : (t1508 ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis))) : (t3151 ? p->a123_pid_Kd_low : (t3152 ? p->a123_pid_Kd_fill : (t3153 ? p->a123_pid_Kd_eng : (t3154 ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis)))));  /* models/lib/clutch.spool:202 */
         if (d->a123_pid_ref_ok != v0) {
             d->a123_pid_ref_ok = v0;
             changed |= 1;
@@ -5466,9 +5500,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_16 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->a123_pid_ref_ok + 6894.757293168361*(d->a123_pid_e*d->a123_pid_kp + pre->a123_pid_integ + d->a123_pid_e*(d->a123_pid_ki*p->a123_pid_Ts) + d->a123_pid_kd*p->a123_pid_N_d*(d->a123_pid_e - pre->a123_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->a123_pid_K*p->a123_pid_L0 + d->a123_pid_p_cmd*p->a123_pid_A)/p->a123_pid_Kf - p->a123_pid_imin)*p->a123_pid_umax/(p->a123_pid_imax - p->a123_pid_imin);  /* models/lib/clutch.spool:172 */
+    if (t >= d->next_sample_16 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:207 */
+        double v0 = d->a123_pid_ref_ok + 6894.757293168361*(d->a123_pid_e*d->a123_pid_kp + pre->a123_pid_integ + d->a123_pid_e*(d->a123_pid_ki*p->a123_pid_Ts) + d->a123_pid_kd*p->a123_pid_N_d*(d->a123_pid_e - pre->a123_pid_e_f));  /* models/lib/clutch.spool:209 */
+        double v1 = ((p->a123_pid_K*p->a123_pid_L0 + d->a123_pid_p_cmd*p->a123_pid_A)/p->a123_pid_Kf - p->a123_pid_imin)*p->a123_pid_umax/(p->a123_pid_imax - p->a123_pid_imin);  /* models/lib/clutch.spool:210 */
         if (d->a123_pid_p_cmd != v0) {
             d->a123_pid_p_cmd = v0;
             changed |= 1;
@@ -5485,13 +5519,13 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
-        double v0 = ((fabs(d->a123_pid_e) < p->a123_pid_e_max) ? fmin(fmax(d->a123_pid_u_pid, p->a123_pid_u_lo), p->a123_pid_u_hi) : pre->a123_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1531 = ((double)(fabs(d->a123_pid_e) < p->a123_pid_e_max));
-        const double t1501 = d->a123_pid_e*(d->a123_pid_ki*p->a123_pid_Ts);
-        double v1 = ((!(fabs(pre->a123_pid_integ) <= p->a123_pid_integ_max)) ? 0.0 : ((!t1531) ? pre->a123_pid_integ : ((((d->a123_pid_u_pid > p->a123_pid_u_hi) && (d->a123_pid_e > 0.0)) || ((d->a123_pid_u_pid < p->a123_pid_u_lo) && (d->a123_pid_e < 0.0))) ? pre->a123_pid_integ : fmin(fmax(pre->a123_pid_integ + t1501, -p->a123_pid_integ_max), p->a123_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1507 = d->a123_pid_e - pre->a123_pid_e_f;
-        double v2 = ((!(fabs(pre->a123_pid_e_f) <= p->a123_pid_e_max)) ? 0.0 : (t1531 ? pre->a123_pid_e_f + t1507*(p->a123_pid_Ts*p->a123_pid_N_d) : pre->a123_pid_e_f));  /* models/lib/clutch.spool:184 */
+    if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:212 */
+        double v0 = ((fabs(d->a123_pid_e) < p->a123_pid_e_max) ? fmin(fmax(d->a123_pid_u_pid, p->a123_pid_u_lo), p->a123_pid_u_hi) : pre->a123_pid_u_cmd);  /* models/lib/clutch.spool:214 */
+        const double t1589 = ((double)(fabs(d->a123_pid_e) < p->a123_pid_e_max));
+        const double t1559 = d->a123_pid_e*(d->a123_pid_ki*p->a123_pid_Ts);
+        double v1 = ((!(fabs(pre->a123_pid_integ) <= p->a123_pid_integ_max)) ? 0.0 : ((!t1589) ? pre->a123_pid_integ : ((((d->a123_pid_u_pid > p->a123_pid_u_hi) && (d->a123_pid_e > 0.0)) || ((d->a123_pid_u_pid < p->a123_pid_u_lo) && (d->a123_pid_e < 0.0))) ? pre->a123_pid_integ : fmin(fmax(pre->a123_pid_integ + t1559, -p->a123_pid_integ_max), p->a123_pid_integ_max))));  /* models/lib/clutch.spool:218 */
+        const double t1565 = d->a123_pid_e - pre->a123_pid_e_f;
+        double v2 = ((!(fabs(pre->a123_pid_e_f) <= p->a123_pid_e_max)) ? 0.0 : (t1589 ? pre->a123_pid_e_f + t1565*(p->a123_pid_Ts*p->a123_pid_N_d) : pre->a123_pid_e_f));  /* models/lib/clutch.spool:222 */
         if (d->a123_pid_u_cmd != v0) {
             d->a123_pid_u_cmd = v0;
             changed |= 1;
@@ -5514,17 +5548,22 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_18 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
-        double v0 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2976 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);
-        double v1 = (t2976 - w->a34_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1810 = t - p->a34_pid_t_start;
-        double v2 = ((t1810 < p->a34_pid_t_eng) ? p->a34_pid_Kp_fill : ((t1810 < p->a34_pid_t_high) ? p->a34_pid_Kp_eng : ((t1810 < p->a34_pid_t_rel) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1812 = ((double)(t1810 < p->a34_pid_t_eng));
-        const double t1815 = ((double)(t1810 < p->a34_pid_t_high));
-        const double t1818 = ((double)(t1810 < p->a34_pid_t_rel));
-        double v3 = (t1812 ? p->a34_pid_Ki_fill : (t1815 ? p->a34_pid_Ki_eng : (t1818 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1812 ? p->a34_pid_Kd_fill : (t1815 ? p->a34_pid_Kd_eng : (t1818 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+    if (t >= d->next_sample_18 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:190 */
+        double v0 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);  /* models/lib/clutch.spool:192 */
+        const double t3172 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);
+        double v1 = (t3172 - w->a34_p)/6894.757293168361;  /* models/lib/clutch.spool:193 */
+        const double t1870 = t - p->a34_pid_t_start;
+        double v2 = ((w->a34_row < 0.5) ? ((t1870 < p->a34_pid_t_eng) ? p->a34_pid_Kp_fill : ((t1870 < p->a34_pid_t_high) ? p->a34_pid_Kp_eng : ((t1870 < p->a34_pid_t_rel) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis))) : ((w->a34_row < 1.5) ? p->a34_pid_Kp_low : ((w->a34_row < 2.5) ? p->a34_pid_Kp_fill : ((w->a34_row < 3.5) ? p->a34_pid_Kp_eng : ((w->a34_row < 4.5) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis)))));  /* models/lib/clutch.spool:194 */
+        const double t3175 = ((double)(w->a34_row < 0.5));
+        const double t1872 = ((double)(t1870 < p->a34_pid_t_eng));
+        const double t1875 = ((double)(t1870 < p->a34_pid_t_high));
+        const double t1878 = ((double)(t1870 < p->a34_pid_t_rel));
+        const double t3176 = ((double)(w->a34_row < 1.5));
+        const double t3177 = ((double)(w->a34_row < 2.5));
+        const double t3178 = ((double)(w->a34_row < 3.5));
+        const double t3179 = ((double)(w->a34_row < 4.5));
+        double v3 = (t3175 ? (t1872 ? p->a34_pid_Ki_fill : (t1875 ? p->a34_pid_Ki_eng : (t1878 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis))) : (t3176 ? p->a34_pid_Ki_low : (t3177 ? p->a34_pid_Ki_fill : (t3178 ? p->a34_pid_Ki_eng : (t3179 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis)))));  /* models/lib/clutch.spool:198 */
+        double v4 = (t3175 ? (t1872 ? p->a34_pid_Kd_fill : (t1875 ? p->a34_pid_Kd_eng : (t1878 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis))) : (t3176 ? p->a34_pid_Kd_low : (t3177 ? p->a34_pid_Kd_fill : (t3178 ? p->a34_pid_Kd_eng : (t3179 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis)))));  /* models/lib/clutch.spool:202 */
         if (d->a34_pid_ref_ok != v0) {
             d->a34_pid_ref_ok = v0;
             changed |= 1;
@@ -5559,9 +5598,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_19 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->a34_pid_ref_ok + 6894.757293168361*(d->a34_pid_e*d->a34_pid_kp + pre->a34_pid_integ + d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts) + d->a34_pid_kd*p->a34_pid_N_d*(d->a34_pid_e - pre->a34_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->a34_pid_K*p->a34_pid_L0 + d->a34_pid_p_cmd*p->a34_pid_A)/p->a34_pid_Kf - p->a34_pid_imin)*p->a34_pid_umax/(p->a34_pid_imax - p->a34_pid_imin);  /* models/lib/clutch.spool:172 */
+    if (t >= d->next_sample_19 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:207 */
+        double v0 = d->a34_pid_ref_ok + 6894.757293168361*(d->a34_pid_e*d->a34_pid_kp + pre->a34_pid_integ + d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts) + d->a34_pid_kd*p->a34_pid_N_d*(d->a34_pid_e - pre->a34_pid_e_f));  /* models/lib/clutch.spool:209 */
+        double v1 = ((p->a34_pid_K*p->a34_pid_L0 + d->a34_pid_p_cmd*p->a34_pid_A)/p->a34_pid_Kf - p->a34_pid_imin)*p->a34_pid_umax/(p->a34_pid_imax - p->a34_pid_imin);  /* models/lib/clutch.spool:210 */
         if (d->a34_pid_p_cmd != v0) {
             d->a34_pid_p_cmd = v0;
             changed |= 1;
@@ -5578,13 +5617,13 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_20 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
-        double v0 = ((fabs(d->a34_pid_e) < p->a34_pid_e_max) ? fmin(fmax(d->a34_pid_u_pid, p->a34_pid_u_lo), p->a34_pid_u_hi) : pre->a34_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1877 = ((double)(fabs(d->a34_pid_e) < p->a34_pid_e_max));
-        const double t1847 = d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts);
-        double v1 = ((!(fabs(pre->a34_pid_integ) <= p->a34_pid_integ_max)) ? 0.0 : ((!t1877) ? pre->a34_pid_integ : ((((d->a34_pid_u_pid > p->a34_pid_u_hi) && (d->a34_pid_e > 0.0)) || ((d->a34_pid_u_pid < p->a34_pid_u_lo) && (d->a34_pid_e < 0.0))) ? pre->a34_pid_integ : fmin(fmax(pre->a34_pid_integ + t1847, -p->a34_pid_integ_max), p->a34_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1853 = d->a34_pid_e - pre->a34_pid_e_f;
-        double v2 = ((!(fabs(pre->a34_pid_e_f) <= p->a34_pid_e_max)) ? 0.0 : (t1877 ? pre->a34_pid_e_f + t1853*(p->a34_pid_Ts*p->a34_pid_N_d) : pre->a34_pid_e_f));  /* models/lib/clutch.spool:184 */
+    if (t >= d->next_sample_20 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:212 */
+        double v0 = ((fabs(d->a34_pid_e) < p->a34_pid_e_max) ? fmin(fmax(d->a34_pid_u_pid, p->a34_pid_u_lo), p->a34_pid_u_hi) : pre->a34_pid_u_cmd);  /* models/lib/clutch.spool:214 */
+        const double t1959 = ((double)(fabs(d->a34_pid_e) < p->a34_pid_e_max));
+        const double t1929 = d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts);
+        double v1 = ((!(fabs(pre->a34_pid_integ) <= p->a34_pid_integ_max)) ? 0.0 : ((!t1959) ? pre->a34_pid_integ : ((((d->a34_pid_u_pid > p->a34_pid_u_hi) && (d->a34_pid_e > 0.0)) || ((d->a34_pid_u_pid < p->a34_pid_u_lo) && (d->a34_pid_e < 0.0))) ? pre->a34_pid_integ : fmin(fmax(pre->a34_pid_integ + t1929, -p->a34_pid_integ_max), p->a34_pid_integ_max))));  /* models/lib/clutch.spool:218 */
+        const double t1935 = d->a34_pid_e - pre->a34_pid_e_f;
+        double v2 = ((!(fabs(pre->a34_pid_e_f) <= p->a34_pid_e_max)) ? 0.0 : (t1959 ? pre->a34_pid_e_f + t1935*(p->a34_pid_Ts*p->a34_pid_N_d) : pre->a34_pid_e_f));  /* models/lib/clutch.spool:222 */
         if (d->a34_pid_u_cmd != v0) {
             d->a34_pid_u_cmd = v0;
             changed |= 1;
@@ -5607,17 +5646,22 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_21 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
-        double v0 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2981 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);
-        double v1 = (t2981 - w->a24_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t2155 = t - p->a24_pid_t_start;
-        double v2 = ((t2155 < p->a24_pid_t_eng) ? p->a24_pid_Kp_fill : ((t2155 < p->a24_pid_t_high) ? p->a24_pid_Kp_eng : ((t2155 < p->a24_pid_t_rel) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t2157 = ((double)(t2155 < p->a24_pid_t_eng));
-        const double t2160 = ((double)(t2155 < p->a24_pid_t_high));
-        const double t2163 = ((double)(t2155 < p->a24_pid_t_rel));
-        double v3 = (t2157 ? p->a24_pid_Ki_fill : (t2160 ? p->a24_pid_Ki_eng : (t2163 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t2157 ? p->a24_pid_Kd_fill : (t2160 ? p->a24_pid_Kd_eng : (t2163 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+    if (t >= d->next_sample_21 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:190 */
+        double v0 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);  /* models/lib/clutch.spool:192 */
+        const double t3197 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);
+        double v1 = (t3197 - w->a24_p)/6894.757293168361;  /* models/lib/clutch.spool:193 */
+        const double t2239 = t - p->a24_pid_t_start;
+        double v2 = ((w->a24_row < 0.5) ? ((t2239 < p->a24_pid_t_eng) ? p->a24_pid_Kp_fill : ((t2239 < p->a24_pid_t_high) ? p->a24_pid_Kp_eng : ((t2239 < p->a24_pid_t_rel) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis))) : ((w->a24_row < 1.5) ? p->a24_pid_Kp_low : ((w->a24_row < 2.5) ? p->a24_pid_Kp_fill : ((w->a24_row < 3.5) ? p->a24_pid_Kp_eng : ((w->a24_row < 4.5) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis)))));  /* models/lib/clutch.spool:194 */
+        const double t3200 = ((double)(w->a24_row < 0.5));
+        const double t2241 = ((double)(t2239 < p->a24_pid_t_eng));
+        const double t2244 = ((double)(t2239 < p->a24_pid_t_high));
+        const double t2247 = ((double)(t2239 < p->a24_pid_t_rel));
+        const double t3201 = ((double)(w->a24_row < 1.5));
+        const double t3202 = ((double)(w->a24_row < 2.5));
+        const double t3203 = ((double)(w->a24_row < 3.5));
+        const double t3204 = ((double)(w->a24_row < 4.5));
+        double v3 = (t3200 ? (t2241 ? p->a24_pid_Ki_fill : (t2244 ? p->a24_pid_Ki_eng : (t2247 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis))) : (t3201 ? p->a24_pid_Ki_low : (t3202 ? p->a24_pid_Ki_fill : (t3203 ? p->a24_pid_Ki_eng : (t3204 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis)))));  /* models/lib/clutch.spool:198 */
+        double v4 = (t3200 ? (t2241 ? p->a24_pid_Kd_fill : (t2244 ? p->a24_pid_Kd_eng : (t2247 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis))) : (t3201 ? p->a24_pid_Kd_low : (t3202 ? p->a24_pid_Kd_fill : (t3203 ? p->a24_pid_Kd_eng : (t3204 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis)))));  /* models/lib/clutch.spool:202 */
         if (d->a24_pid_ref_ok != v0) {
             d->a24_pid_ref_ok = v0;
             changed |= 1;
@@ -5652,9 +5696,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_22 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->a24_pid_ref_ok + 6894.757293168361*(d->a24_pid_e*d->a24_pid_kp + pre->a24_pid_integ + d->a24_pid_e*(d->a24_pid_ki*p->a24_pid_Ts) + d->a24_pid_kd*p->a24_pid_N_d*(d->a24_pid_e - pre->a24_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->a24_pid_K*p->a24_pid_L0 + d->a24_pid_p_cmd*p->a24_pid_A)/p->a24_pid_Kf - p->a24_pid_imin)*p->a24_pid_umax/(p->a24_pid_imax - p->a24_pid_imin);  /* models/lib/clutch.spool:172 */
+    if (t >= d->next_sample_22 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:207 */
+        double v0 = d->a24_pid_ref_ok + 6894.757293168361*(d->a24_pid_e*d->a24_pid_kp + pre->a24_pid_integ + d->a24_pid_e*(d->a24_pid_ki*p->a24_pid_Ts) + d->a24_pid_kd*p->a24_pid_N_d*(d->a24_pid_e - pre->a24_pid_e_f));  /* models/lib/clutch.spool:209 */
+        double v1 = ((p->a24_pid_K*p->a24_pid_L0 + d->a24_pid_p_cmd*p->a24_pid_A)/p->a24_pid_Kf - p->a24_pid_imin)*p->a24_pid_umax/(p->a24_pid_imax - p->a24_pid_imin);  /* models/lib/clutch.spool:210 */
         if (d->a24_pid_p_cmd != v0) {
             d->a24_pid_p_cmd = v0;
             changed |= 1;
@@ -5671,13 +5715,13 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
-        double v0 = ((fabs(d->a24_pid_e) < p->a24_pid_e_max) ? fmin(fmax(d->a24_pid_u_pid, p->a24_pid_u_lo), p->a24_pid_u_hi) : pre->a24_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t2222 = ((double)(fabs(d->a24_pid_e) < p->a24_pid_e_max));
-        const double t2192 = d->a24_pid_e*(d->a24_pid_ki*p->a24_pid_Ts);
-        double v1 = ((!(fabs(pre->a24_pid_integ) <= p->a24_pid_integ_max)) ? 0.0 : ((!t2222) ? pre->a24_pid_integ : ((((d->a24_pid_u_pid > p->a24_pid_u_hi) && (d->a24_pid_e > 0.0)) || ((d->a24_pid_u_pid < p->a24_pid_u_lo) && (d->a24_pid_e < 0.0))) ? pre->a24_pid_integ : fmin(fmax(pre->a24_pid_integ + t2192, -p->a24_pid_integ_max), p->a24_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t2198 = d->a24_pid_e - pre->a24_pid_e_f;
-        double v2 = ((!(fabs(pre->a24_pid_e_f) <= p->a24_pid_e_max)) ? 0.0 : (t2222 ? pre->a24_pid_e_f + t2198*(p->a24_pid_Ts*p->a24_pid_N_d) : pre->a24_pid_e_f));  /* models/lib/clutch.spool:184 */
+    if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:212 */
+        double v0 = ((fabs(d->a24_pid_e) < p->a24_pid_e_max) ? fmin(fmax(d->a24_pid_u_pid, p->a24_pid_u_lo), p->a24_pid_u_hi) : pre->a24_pid_u_cmd);  /* models/lib/clutch.spool:214 */
+        const double t2328 = ((double)(fabs(d->a24_pid_e) < p->a24_pid_e_max));
+        const double t2298 = d->a24_pid_e*(d->a24_pid_ki*p->a24_pid_Ts);
+        double v1 = ((!(fabs(pre->a24_pid_integ) <= p->a24_pid_integ_max)) ? 0.0 : ((!t2328) ? pre->a24_pid_integ : ((((d->a24_pid_u_pid > p->a24_pid_u_hi) && (d->a24_pid_e > 0.0)) || ((d->a24_pid_u_pid < p->a24_pid_u_lo) && (d->a24_pid_e < 0.0))) ? pre->a24_pid_integ : fmin(fmax(pre->a24_pid_integ + t2298, -p->a24_pid_integ_max), p->a24_pid_integ_max))));  /* models/lib/clutch.spool:218 */
+        const double t2304 = d->a24_pid_e - pre->a24_pid_e_f;
+        double v2 = ((!(fabs(pre->a24_pid_e_f) <= p->a24_pid_e_max)) ? 0.0 : (t2328 ? pre->a24_pid_e_f + t2304*(p->a24_pid_Ts*p->a24_pid_N_d) : pre->a24_pid_e_f));  /* models/lib/clutch.spool:222 */
         if (d->a24_pid_u_cmd != v0) {
             d->a24_pid_u_cmd = v0;
             changed |= 1;
@@ -5700,11 +5744,11 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_24 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:175 */
-        const double t2280 = t - d->ctl_t_ph;
-        const double t2298 = 1.0 + p->ctl_R1/p->ctl_S1;
-        const double t2301 = p->ctl_S2 + p->ctl_R2;
-        double v0 = ((d->ctl_ph < 0.5) ? ((fabs(w->ctl_gear_cmd - d->ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->ctl_ph < 1.5) ? ((t2280 >= p->ctl_t_fill) ? 2.0 : 1.0) : ((d->ctl_ph < 2.5) ? ((t2280 >= p->ctl_t_torque) ? 3.0 : 2.0) : ((d->ctl_ph < 3.5) ? (((fabs(w->ctl_w_in - w->ctl_w_out*((d->ctl_g_to < 1.5) ? t2298 : ((d->ctl_g_to < 2.5) ? t2298 - p->ctl_R1*p->ctl_R2/(p->ctl_S1*t2301) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t2301)))) < fmax(p->ctl_sync_tol*fabs(w->ctl_w_in), p->ctl_w_sync_min)) || (t2280 >= p->ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t2280 >= p->ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:176 */
+    if (t >= d->next_sample_24 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:198 */
+        const double t2386 = t - d->ctl_t_ph;
+        const double t2402 = 1.0 + p->ctl_R1/p->ctl_S1;
+        const double t2405 = p->ctl_S2 + p->ctl_R2;
+        double v0 = ((d->ctl_ph < 0.5) ? ((fabs(w->ctl_gear_cmd - d->ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->ctl_ph < 1.5) ? ((t2386 >= p->ctl_t_fill) ? 2.0 : 1.0) : ((d->ctl_ph < 2.5) ? ((t2386 >= p->ctl_t_torque) ? 3.0 : 2.0) : ((d->ctl_ph < 3.5) ? (((fabs(w->ctl_w_in - w->ctl_w_out*((d->ctl_g_to < 1.5) ? t2402 : ((d->ctl_g_to < 2.5) ? t2402 - p->ctl_R1*p->ctl_R2/(p->ctl_S1*t2405) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t2405)))) < fmax(p->ctl_sync_tol*fabs(w->ctl_w_in), p->ctl_w_sync_min)) || (t2386 >= p->ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t2386 >= p->ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:199 */
         if (d->ctl_nxt != v0) {
             d->ctl_nxt = v0;
             changed |= 1;
@@ -5715,36 +5759,36 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_25 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:184 */
-        double v0 = ((fabs(d->ctl_nxt - d->ctl_ph) > 0.5) ? t : d->ctl_t_ph);  /* models/lib/shift.spool:185 */
-        const double t2272 = ((double)(d->ctl_ph < 0.5));
-        double v1 = ((t2272 && (d->ctl_nxt > 0.5)) ? ((w->ctl_gear_cmd > d->ctl_g_cur) ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0) : d->ctl_g_to);  /* models/lib/shift.spool:186 */
-        const double t2336 = ((double)(t2272 && (d->ctl_nxt > 0.5)));
-        const double t2337 = ((double)(w->ctl_gear_cmd > d->ctl_g_cur));
-        double v2 = (t2336 ? (t2337 ? 1.0 : 0.0) : d->ctl_s_up);  /* models/lib/shift.spool:187 */
-        double v3 = (t2336 ? q->ctl_p_full : d->ctl_p_off0);  /* models/lib/shift.spool:188 */
-        const double t2340 = (t2337 ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0);
-        double v4 = (t2336 ? ((t2340 < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0)) + 2.0*((t2340 < 3.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0)) + 3.0*((t2340 > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0)) + 4.0*(((t2340 > 1.5) && (t2340 < 2.5)) ? 1.0 : ((t2340 > 3.5) ? 1.0 : 0.0))*(1.0 - (((d->ctl_g_cur > 1.5) && (d->ctl_g_cur < 2.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0))) : d->ctl_k_on);  /* models/lib/shift.spool:189 */
-        const double t2360 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2348 = ((t2340 < 1.5) ? 1.0 : 0.0);
-        const double t2362 = ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0);
-        const double t2350 = ((t2340 < 3.5) ? 1.0 : 0.0);
-        const double t2364 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2352 = ((t2340 > 2.5) ? 1.0 : 0.0);
-        const double t2370 = (((d->ctl_g_cur > 1.5) && (d->ctl_g_cur < 2.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2358 = (((t2340 > 1.5) && (t2340 < 2.5)) ? 1.0 : ((t2340 > 3.5) ? 1.0 : 0.0));
-        double v5 = (t2336 ? t2360*(1.0 - t2348) + 2.0*t2362*(1.0 - t2350) + 3.0*t2364*(1.0 - t2352) + 4.0*t2370*(1.0 - t2358) : d->ctl_k_off);  /* models/lib/shift.spool:190 */
-        const double t2278 = ((double)(d->ctl_ph < 1.5));
-        double v6 = ((t2278 && ((d->ctl_nxt > 1.5) && (d->ctl_nxt < 2.5))) ? -w->tc_turbine_tau : d->ctl_T0);  /* models/lib/shift.spool:191 */
-        const double t2285 = ((double)(d->ctl_ph < 2.5));
-        const double t2298 = 1.0 + p->ctl_R1/p->ctl_S1;
-        const double t2301 = p->ctl_S2 + p->ctl_R2;
-        const double t2310 = w->ctl_w_out*((d->ctl_g_to < 1.5) ? t2298 : ((d->ctl_g_to < 2.5) ? t2298 - p->ctl_R1*p->ctl_R2/(p->ctl_S1*t2301) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t2301)));
-        double v7 = ((t2285 && ((d->ctl_nxt > 2.5) && (d->ctl_nxt < 3.5))) ? t2310 - w->ctl_w_in : d->ctl_dw);  /* models/lib/shift.spool:192 */
-        const double t2290 = ((double)(d->ctl_ph < 3.5));
-        double v8 = ((t2290 && (d->ctl_nxt > 3.5)) ? d->ctl_p_on : d->ctl_p_on3);  /* models/lib/shift.spool:193 */
-        double v9 = (((d->ctl_nxt < 0.5) && (d->ctl_ph > 3.5)) ? d->ctl_g_to : d->ctl_g_cur);  /* models/lib/shift.spool:194 */
-        double v10 = d->ctl_nxt;  /* models/lib/shift.spool:195 */
+    if (t >= d->next_sample_25 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:207 */
+        double v0 = ((fabs(d->ctl_nxt - d->ctl_ph) > 0.5) ? t : d->ctl_t_ph);  /* models/lib/shift.spool:208 */
+        const double t2378 = ((double)(d->ctl_ph < 0.5));
+        double v1 = ((t2378 && (d->ctl_nxt > 0.5)) ? ((w->ctl_gear_cmd > d->ctl_g_cur) ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0) : d->ctl_g_to);  /* models/lib/shift.spool:209 */
+        const double t2440 = ((double)(t2378 && (d->ctl_nxt > 0.5)));
+        const double t2441 = ((double)(w->ctl_gear_cmd > d->ctl_g_cur));
+        double v2 = (t2440 ? (t2441 ? 1.0 : 0.0) : d->ctl_s_up);  /* models/lib/shift.spool:210 */
+        double v3 = (t2440 ? q->ctl_p_full : d->ctl_p_off0);  /* models/lib/shift.spool:211 */
+        const double t2444 = (t2441 ? 1.0 + d->ctl_g_cur : d->ctl_g_cur - 1.0);
+        double v4 = (t2440 ? ((t2444 < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0)) + 2.0*((t2444 < 3.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0)) + 3.0*((t2444 > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0)) + 4.0*(((t2444 > 1.5) && (t2444 < 2.5)) ? 1.0 : ((t2444 > 3.5) ? 1.0 : 0.0))*(1.0 - (((d->ctl_g_cur > 1.5) && (d->ctl_g_cur < 2.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0))) : d->ctl_k_on);  /* models/lib/shift.spool:212 */
+        const double t2464 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t2452 = ((t2444 < 1.5) ? 1.0 : 0.0);
+        const double t2466 = ((d->ctl_g_cur < 3.5) ? 1.0 : 0.0);
+        const double t2454 = ((t2444 < 3.5) ? 1.0 : 0.0);
+        const double t2468 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t2456 = ((t2444 > 2.5) ? 1.0 : 0.0);
+        const double t2474 = (((d->ctl_g_cur > 1.5) && (d->ctl_g_cur < 2.5)) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t2462 = (((t2444 > 1.5) && (t2444 < 2.5)) ? 1.0 : ((t2444 > 3.5) ? 1.0 : 0.0));
+        double v5 = (t2440 ? t2464*(1.0 - t2452) + 2.0*t2466*(1.0 - t2454) + 3.0*t2468*(1.0 - t2456) + 4.0*t2474*(1.0 - t2462) : d->ctl_k_off);  /* models/lib/shift.spool:213 */
+        const double t2384 = ((double)(d->ctl_ph < 1.5));
+        double v6 = ((t2384 && ((d->ctl_nxt > 1.5) && (d->ctl_nxt < 2.5))) ? -w->tc_turbine_tau : d->ctl_T0);  /* models/lib/shift.spool:214 */
+        const double t2390 = ((double)(d->ctl_ph < 2.5));
+        const double t2402 = 1.0 + p->ctl_R1/p->ctl_S1;
+        const double t2405 = p->ctl_S2 + p->ctl_R2;
+        const double t2414 = w->ctl_w_out*((d->ctl_g_to < 1.5) ? t2402 : ((d->ctl_g_to < 2.5) ? t2402 - p->ctl_R1*p->ctl_R2/(p->ctl_S1*t2405) : ((d->ctl_g_to < 3.5) ? 1.0 : p->ctl_R2/t2405)));
+        double v7 = ((t2390 && ((d->ctl_nxt > 2.5) && (d->ctl_nxt < 3.5))) ? t2414 - w->ctl_w_in : d->ctl_dw);  /* models/lib/shift.spool:215 */
+        const double t2394 = ((double)(d->ctl_ph < 3.5));
+        double v8 = ((t2394 && (d->ctl_nxt > 3.5)) ? d->ctl_p_on : d->ctl_p_on3);  /* models/lib/shift.spool:216 */
+        double v9 = (((d->ctl_nxt < 0.5) && (d->ctl_ph > 3.5)) ? d->ctl_g_to : d->ctl_g_cur);  /* models/lib/shift.spool:217 */
+        double v10 = d->ctl_nxt;  /* models/lib/shift.spool:218 */
         if (d->ctl_t_ph != v0) {
             d->ctl_t_ph = v0;
             changed |= 1;
@@ -5815,44 +5859,44 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_26 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:197 */
-        const double t2272 = ((double)(d->ctl_ph < 0.5));
-        const double t2278 = ((double)(d->ctl_ph < 1.5));
-        const double t2285 = ((double)(d->ctl_ph < 2.5));
-        const double t2280 = t - d->ctl_t_ph;
-        const double t2428 = ((double)(d->ctl_k_on < 1.5));
-        const double t2296 = ((double)(d->ctl_g_to < 1.5));
-        const double t2430 = ((double)(d->ctl_k_on < 2.5));
-        const double t2305 = ((double)(d->ctl_g_to < 3.5));
-        const double t2432 = ((double)(d->ctl_k_on < 3.5));
-        const double t2299 = ((double)(d->ctl_g_to < 2.5));
-        const double t2297 = p->ctl_R1/p->ctl_S1;
-        const double t2444 = p->ctl_S1 + p->ctl_R1;
-        const double t2301 = p->ctl_S2 + p->ctl_R2;
-        const double t2302 = p->ctl_S1*t2301;
-        const double t2456 = (((t2428 ? (t2296 ? 1.0 : 0.0) : (t2430 ? (t2305 ? 1.0 : 0.0) : (t2432 ? ((d->ctl_g_to > 2.5) ? 1.0 : 0.0) : ((t2299 && (d->ctl_g_to > 1.5)) ? 1.0 : ((d->ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t2428 ? t2297 : (t2430 ? (t2299 ? 1.0 : p->ctl_S1/t2444) : (t2432 ? (t2305 ? p->ctl_R1/t2444 : 1.0) : (t2299 ? p->ctl_R1*p->ctl_S2/t2302 : p->ctl_S2/t2301)))));
-        const double t2471 = p->ctl_A*(p->ctl_mu*(t2428 ? p->ctl_nr1 : (t2430 ? p->ctl_nr2 : (t2432 ? p->ctl_nr3 : p->ctl_nr4))));
-        const double t2290 = ((double)(d->ctl_ph < 3.5));
-        double v0 = (t2272 ? p->ctl_p_release : (t2278 ? p->ctl_p_fill : (t2285 ? fmax(p->ctl_p_fill, p->ctl_p_touch + fabs(d->ctl_T0*(fmin(t2280/p->ctl_t_torque, 1.0)*t2456))/t2471) : (t2290 ? fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t2456*(fabs(d->ctl_T0) + p->ctl_J_in*fabs(d->ctl_dw)/p->ctl_t_inertia))/t2471 + q->ctl_p_full*(fmax(t2280 - p->ctl_t_inertia, 0.0)/(p->ctl_t_inertia_max - p->ctl_t_inertia))) : d->ctl_p_on3 + fmin(t2280/p->ctl_t_apply, 1.0)*(q->ctl_p_full - d->ctl_p_on3)))));  /* models/lib/shift.spool:199 */
-        const double t2513 = ((double)(d->ctl_k_off < 1.5));
-        const double t2360 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2514 = ((double)(d->ctl_k_off < 2.5));
-        const double t2361 = ((double)(d->ctl_g_cur < 3.5));
-        const double t2362 = (t2361 ? 1.0 : 0.0);
-        const double t2515 = ((double)(d->ctl_k_off < 3.5));
-        const double t2364 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2366 = ((double)(d->ctl_g_cur < 2.5));
-        const double t2370 = (((d->ctl_g_cur > 1.5) && t2366) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2445 = p->ctl_S1/t2444;
-        const double t2447 = p->ctl_R1/t2444;
-        const double t2450 = p->ctl_R1*p->ctl_S2/t2302;
-        const double t2451 = p->ctl_S2/t2301;
-        const double t2526 = (((t2513 ? t2360 : (t2514 ? t2362 : (t2515 ? t2364 : t2370))) < 0.5) ? 0.0 : (t2513 ? t2297 : (t2514 ? (t2366 ? 1.0 : t2445) : (t2515 ? (t2361 ? t2447 : 1.0) : (t2366 ? t2450 : t2451)))));
-        const double t2505 = ((double)(d->ctl_s_up > 0.5));
-        const double t2533 = p->ctl_A*(p->ctl_mu*(t2513 ? p->ctl_nr1 : (t2514 ? p->ctl_nr2 : (t2515 ? p->ctl_nr3 : p->ctl_nr4))));
-        const double t2427 = fmin(t2280/p->ctl_t_torque, 1.0);
-        const double t2475 = fabs(d->ctl_T0);
-        double v1 = (t2272 ? p->ctl_p_release : (t2278 ? d->ctl_p_off0 + fmin(t2280/(p->ctl_t_fill/2.0), 1.0)*(fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t2526*(t2505 ? p->ctl_c_hold*fabs(-w->tc_turbine_tau) : p->ctl_c_flare*fmax(-w->tc_turbine_tau, 0.0)))/t2533) - d->ctl_p_off0) : (t2285 ? p->ctl_p_touch + fabs(t2526*(1.0 - t2427)*(t2505 ? t2475 : p->ctl_c_flare*fmax(d->ctl_T0, 0.0)))/t2533 : p->ctl_p_release)));  /* models/lib/shift.spool:207 */
+    if (t >= d->next_sample_26 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:220 */
+        const double t2378 = ((double)(d->ctl_ph < 0.5));
+        const double t2384 = ((double)(d->ctl_ph < 1.5));
+        const double t2390 = ((double)(d->ctl_ph < 2.5));
+        const double t2386 = t - d->ctl_t_ph;
+        const double t2532 = ((double)(d->ctl_k_on < 1.5));
+        const double t2400 = ((double)(d->ctl_g_to < 1.5));
+        const double t2534 = ((double)(d->ctl_k_on < 2.5));
+        const double t2409 = ((double)(d->ctl_g_to < 3.5));
+        const double t2536 = ((double)(d->ctl_k_on < 3.5));
+        const double t2403 = ((double)(d->ctl_g_to < 2.5));
+        const double t2401 = p->ctl_R1/p->ctl_S1;
+        const double t2548 = p->ctl_S1 + p->ctl_R1;
+        const double t2405 = p->ctl_S2 + p->ctl_R2;
+        const double t2406 = p->ctl_S1*t2405;
+        const double t2560 = (((t2532 ? (t2400 ? 1.0 : 0.0) : (t2534 ? (t2409 ? 1.0 : 0.0) : (t2536 ? ((d->ctl_g_to > 2.5) ? 1.0 : 0.0) : ((t2403 && (d->ctl_g_to > 1.5)) ? 1.0 : ((d->ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t2532 ? t2401 : (t2534 ? (t2403 ? 1.0 : p->ctl_S1/t2548) : (t2536 ? (t2409 ? p->ctl_R1/t2548 : 1.0) : (t2403 ? p->ctl_R1*p->ctl_S2/t2406 : p->ctl_S2/t2405)))));
+        const double t2575 = p->ctl_A*(p->ctl_mu*(t2532 ? p->ctl_nr1 : (t2534 ? p->ctl_nr2 : (t2536 ? p->ctl_nr3 : p->ctl_nr4))));
+        const double t2394 = ((double)(d->ctl_ph < 3.5));
+        double v0 = (t2378 ? p->ctl_p_release : (t2384 ? p->ctl_p_fill : (t2390 ? fmax(p->ctl_p_fill, p->ctl_p_touch + fabs(d->ctl_T0*(fmin(t2386/p->ctl_t_torque, 1.0)*t2560))/t2575) : (t2394 ? fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t2560*(fabs(d->ctl_T0) + p->ctl_J_in*fabs(d->ctl_dw)/p->ctl_t_inertia))/t2575 + q->ctl_p_full*(fmax(t2386 - p->ctl_t_inertia, 0.0)/(p->ctl_t_inertia_max - p->ctl_t_inertia))) : d->ctl_p_on3 + fmin(t2386/p->ctl_t_apply, 1.0)*(q->ctl_p_full - d->ctl_p_on3)))));  /* models/lib/shift.spool:222 */
+        const double t2617 = ((double)(d->ctl_k_off < 1.5));
+        const double t2464 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t2618 = ((double)(d->ctl_k_off < 2.5));
+        const double t2465 = ((double)(d->ctl_g_cur < 3.5));
+        const double t2466 = (t2465 ? 1.0 : 0.0);
+        const double t2619 = ((double)(d->ctl_k_off < 3.5));
+        const double t2468 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t2470 = ((double)(d->ctl_g_cur < 2.5));
+        const double t2474 = (((d->ctl_g_cur > 1.5) && t2470) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t2549 = p->ctl_S1/t2548;
+        const double t2551 = p->ctl_R1/t2548;
+        const double t2554 = p->ctl_R1*p->ctl_S2/t2406;
+        const double t2555 = p->ctl_S2/t2405;
+        const double t2630 = (((t2617 ? t2464 : (t2618 ? t2466 : (t2619 ? t2468 : t2474))) < 0.5) ? 0.0 : (t2617 ? t2401 : (t2618 ? (t2470 ? 1.0 : t2549) : (t2619 ? (t2465 ? t2551 : 1.0) : (t2470 ? t2554 : t2555)))));
+        const double t2609 = ((double)(d->ctl_s_up > 0.5));
+        const double t2637 = p->ctl_A*(p->ctl_mu*(t2617 ? p->ctl_nr1 : (t2618 ? p->ctl_nr2 : (t2619 ? p->ctl_nr3 : p->ctl_nr4))));
+        const double t2531 = fmin(t2386/p->ctl_t_torque, 1.0);
+        const double t2579 = fabs(d->ctl_T0);
+        double v1 = (t2378 ? p->ctl_p_release : (t2384 ? d->ctl_p_off0 + fmin(t2386/(p->ctl_t_fill/2.0), 1.0)*(fmin(q->ctl_p_full, p->ctl_p_touch + fabs(t2630*(t2609 ? p->ctl_c_hold*fabs(-w->tc_turbine_tau) : p->ctl_c_flare*fmax(-w->tc_turbine_tau, 0.0)))/t2637) - d->ctl_p_off0) : (t2390 ? p->ctl_p_touch + fabs(t2630*(1.0 - t2531)*(t2609 ? t2579 : p->ctl_c_flare*fmax(d->ctl_T0, 0.0)))/t2637 : p->ctl_p_release)));  /* models/lib/shift.spool:230 */
         if (d->ctl_p_on != v0) {
             d->ctl_p_on = v0;
             changed |= 1;
@@ -5869,25 +5913,32 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_27 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:215 */
-        const double t2428 = ((double)(d->ctl_k_on < 1.5));
-        const double t2555 = ((double)(d->ctl_ph > 0.5));
-        const double t2513 = ((double)(d->ctl_k_off < 1.5));
-        const double t2360 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        double v0 = (((t2428 && (d->ctl_k_on > 0.5)) && t2555) ? d->ctl_p_on : ((t2555 && (t2513 && (d->ctl_k_off > 0.5))) ? d->ctl_p_off : p->ctl_p_release + t2360*(q->ctl_p_full - p->ctl_p_release)));  /* models/lib/shift.spool:217 */
-        const double t2430 = ((double)(d->ctl_k_on < 2.5));
-        const double t2514 = ((double)(d->ctl_k_off < 2.5));
-        const double t2361 = ((double)(d->ctl_g_cur < 3.5));
-        const double t2362 = (t2361 ? 1.0 : 0.0);
-        const double t2560 = q->ctl_p_full - p->ctl_p_release;
-        double v1 = ((t2555 && (t2430 && (d->ctl_k_on > 1.5))) ? d->ctl_p_on : ((t2555 && (t2514 && (d->ctl_k_off > 1.5))) ? d->ctl_p_off : p->ctl_p_release + t2362*t2560));  /* models/lib/shift.spool:219 */
-        const double t2432 = ((double)(d->ctl_k_on < 3.5));
-        const double t2515 = ((double)(d->ctl_k_off < 3.5));
-        const double t2364 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        double v2 = ((t2555 && (t2432 && (d->ctl_k_on > 2.5))) ? d->ctl_p_on : ((t2555 && (t2515 && (d->ctl_k_off > 2.5))) ? d->ctl_p_off : p->ctl_p_release + t2364*t2560));  /* models/lib/shift.spool:221 */
-        const double t2366 = ((double)(d->ctl_g_cur < 2.5));
-        const double t2370 = (((d->ctl_g_cur > 1.5) && t2366) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        double v3 = ((t2555 && (d->ctl_k_on > 3.5)) ? d->ctl_p_on : ((t2555 && (d->ctl_k_off > 3.5)) ? d->ctl_p_off : p->ctl_p_release + t2370*t2560));  /* models/lib/shift.spool:223 */
+    if (t >= d->next_sample_27 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:238 */
+        const double t2532 = ((double)(d->ctl_k_on < 1.5));
+        const double t2659 = ((double)(d->ctl_ph > 0.5));
+        const double t2617 = ((double)(d->ctl_k_off < 1.5));
+        const double t2464 = ((d->ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        double v0 = (((t2532 && (d->ctl_k_on > 0.5)) && t2659) ? d->ctl_p_on : ((t2659 && (t2617 && (d->ctl_k_off > 0.5))) ? d->ctl_p_off : p->ctl_p_release + t2464*(q->ctl_p_full - p->ctl_p_release)));  /* models/lib/shift.spool:240 */
+        const double t2534 = ((double)(d->ctl_k_on < 2.5));
+        const double t2618 = ((double)(d->ctl_k_off < 2.5));
+        const double t2465 = ((double)(d->ctl_g_cur < 3.5));
+        const double t2466 = (t2465 ? 1.0 : 0.0);
+        const double t2664 = q->ctl_p_full - p->ctl_p_release;
+        double v1 = ((t2659 && (t2534 && (d->ctl_k_on > 1.5))) ? d->ctl_p_on : ((t2659 && (t2618 && (d->ctl_k_off > 1.5))) ? d->ctl_p_off : p->ctl_p_release + t2466*t2664));  /* models/lib/shift.spool:242 */
+        const double t2536 = ((double)(d->ctl_k_on < 3.5));
+        const double t2619 = ((double)(d->ctl_k_off < 3.5));
+        const double t2468 = ((d->ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        double v2 = ((t2659 && (t2536 && (d->ctl_k_on > 2.5))) ? d->ctl_p_on : ((t2659 && (t2619 && (d->ctl_k_off > 2.5))) ? d->ctl_p_off : p->ctl_p_release + t2468*t2664));  /* models/lib/shift.spool:244 */
+        const double t2470 = ((double)(d->ctl_g_cur < 2.5));
+        const double t2474 = (((d->ctl_g_cur > 1.5) && t2470) ? 1.0 : ((d->ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        double v3 = ((t2659 && (d->ctl_k_on > 3.5)) ? d->ctl_p_on : ((t2659 && (d->ctl_k_off > 3.5)) ? d->ctl_p_off : p->ctl_p_release + t2474*t2664));  /* models/lib/shift.spool:246 */
+        const double t2384 = ((double)(d->ctl_ph < 1.5));
+        double v4 = ((t2659 && (fabs(1.0 - d->ctl_k_on) < 0.5)) ? (t2384 ? 2.0 : 3.0) : ((t2659 && (fabs(1.0 - d->ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t2464));  /* models/lib/shift.spool:248 */
+        const double t2705 = (t2384 ? 2.0 : 3.0);
+        double v5 = ((t2659 && (fabs(2.0 - d->ctl_k_on) < 0.5)) ? t2705 : ((t2659 && (fabs(2.0 - d->ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t2466));  /* models/lib/shift.spool:249 */
+        const double t2497 = 3.0*t2468;
+        double v6 = ((t2659 && (fabs(3.0 - d->ctl_k_on) < 0.5)) ? t2705 : ((t2659 && (fabs(3.0 - d->ctl_k_off) < 0.5)) ? 5.0 : 1.0 + t2497));  /* models/lib/shift.spool:250 */
+        double v7 = ((t2659 && (fabs(4.0 - d->ctl_k_on) < 0.5)) ? t2705 : ((t2659 && (fabs(4.0 - d->ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t2474));  /* models/lib/shift.spool:251 */
         if (d->ctl_r1 != v0) {
             d->ctl_r1 = v0;
             changed |= 1;
@@ -5912,15 +5963,39 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
             if (flip)
                 flip[27] = 1;
         }
+        if (d->ctl_q1 != v4) {
+            d->ctl_q1 = v4;
+            changed |= 1;
+            if (flip)
+                flip[27] = 1;
+        }
+        if (d->ctl_q2 != v5) {
+            d->ctl_q2 = v5;
+            changed |= 1;
+            if (flip)
+                flip[27] = 1;
+        }
+        if (d->ctl_q3 != v6) {
+            d->ctl_q3 = v6;
+            changed |= 1;
+            if (flip)
+                flip[27] = 1;
+        }
+        if (d->ctl_q4 != v7) {
+            d->ctl_q4 = v7;
+            changed |= 1;
+            if (flip)
+                flip[27] = 1;
+        }
         d->next_sample_27 = (floor(t / 0.001 + 0.5) + 1) * 0.001;
     }
     }
     {
     if (t >= d->next_sample_28 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/powertrain.spool:135 */
         double v0 = p->drv_Kp*(w->drv_v_ref - w->drv_v) + p->drv_Ki*d->drv_integ;  /* models/lib/powertrain.spool:136 */
-        const double t2598 = w->drv_v_ref - w->drv_v;
-        const double t2603 = p->drv_Kp*t2598 + p->drv_Ki*d->drv_integ;
-        double v1 = ((fabs(t2603) < 1.0) ? d->drv_integ + 0.01*t2598 : d->drv_integ);  /* models/lib/powertrain.spool:137 */
+        const double t2754 = w->drv_v_ref - w->drv_v;
+        const double t2759 = p->drv_Kp*t2754 + p->drv_Ki*d->drv_integ;
+        double v1 = ((fabs(t2759) < 1.0) ? d->drv_integ + 0.01*t2754 : d->drv_integ);  /* models/lib/powertrain.spool:137 */
         if (d->drv_u != v0) {
             d->drv_u = v0;
             changed |= 3;
@@ -5938,8 +6013,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     {
     if (t >= d->next_sample_29 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/shift.spool:36 */
-        const double t2628 = ((double)(d->sch_g < 2.5));
-        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < p->sch_n_gears) && (w->sch_v > ((d->sch_g < 1.5) ? AT4_lin1(AT4_t1_x, AT4_t1_z, 3, w->eng_throttle) : (t2628 ? AT4_lin1(AT4_t2_x, AT4_t2_z, 3, w->eng_throttle) : AT4_lin1(AT4_t3_x, AT4_t3_z, 3, w->eng_throttle))))) ? 1.0 + d->sch_g : (((d->sch_g > 1.0) && (w->sch_v < (t2628 ? AT4_lin1(AT4_t4_x, AT4_t4_z, 3, w->eng_throttle) : ((d->sch_g < 3.5) ? AT4_lin1(AT4_t5_x, AT4_t5_z, 3, w->eng_throttle) : AT4_lin1(AT4_t6_x, AT4_t6_z, 3, w->eng_throttle))))) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift.spool:37 */
+        const double t2784 = ((double)(d->sch_g < 2.5));
+        double v0 = ((t - d->sch_t_last < p->sch_t_hold) ? d->sch_g : (((d->sch_g < p->sch_n_gears) && (w->sch_v > ((d->sch_g < 1.5) ? AT4_lin1(AT4_t1_x, AT4_t1_z, 3, w->eng_throttle) : (t2784 ? AT4_lin1(AT4_t2_x, AT4_t2_z, 3, w->eng_throttle) : AT4_lin1(AT4_t3_x, AT4_t3_z, 3, w->eng_throttle))))) ? 1.0 + d->sch_g : (((d->sch_g > 1.0) && (w->sch_v < (t2784 ? AT4_lin1(AT4_t4_x, AT4_t4_z, 3, w->eng_throttle) : ((d->sch_g < 3.5) ? AT4_lin1(AT4_t5_x, AT4_t5_z, 3, w->eng_throttle) : AT4_lin1(AT4_t6_x, AT4_t6_z, 3, w->eng_throttle))))) ? d->sch_g - 1.0 : d->sch_g)));  /* models/lib/shift.spool:37 */
         if (d->sch_cmd != v0) {
             d->sch_cmd = v0;
             changed |= 1;
@@ -6070,7 +6145,7 @@ static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work
     const double t_339825 = t_7127f6*q->q_91;
     const double t_c23570 = 1.0 + x->a123_piston_v*q->q_92;
     const double t_9b4b33 = (d->rel_0 ? t_eefa7d*(1.0 + (t_339825*t_339825)) : 0.0)*(d->rel_70 ? t_c23570 : 0.0);
-    w->c123_F = t_9b4b33;  /* models/lib/clutch.spool:68 */
+    w->c123_F = t_9b4b33;  /* models/lib/clutch.spool:86 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
     w->sun1_a_w = x->sun1_w;  /* models/lib/driveline.spool:19 */
     const double t_69f794 = w->turbine_b_w - w->sun1_a_w;
@@ -6085,7 +6160,7 @@ static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work
     const double t_023156 = p->a24_piston_k_pack*t_0f5474;
     const double t_71cc76 = t_0f5474*q->q_95;
     const double t_672a97 = 1.0 + x->a24_piston_v*q->q_96;
-    w->c24_F = (d->rel_3 ? t_023156*(1.0 + (t_71cc76*t_71cc76)) : 0.0)*(d->rel_71 ? t_672a97 : 0.0);  /* models/lib/clutch.spool:68 */
+    w->c24_F = (d->rel_3 ? t_023156*(1.0 + (t_71cc76*t_71cc76)) : 0.0)*(d->rel_71 ? t_672a97 : 0.0);  /* models/lib/clutch.spool:86 */
     w->fd_b_w = w->out_a_w*q->q_97;  /* models/lib/driveline.spool:29 */
     w->veh_v = w->fd_b_w*q->q_98;  /* models/lib/powertrain.spool:110 */
     w->veh_RR = q->q_29*tanh(w->veh_v*q->q_99);  /* models/lib/powertrain.spool:105 */
@@ -6106,14 +6181,14 @@ static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work
     const double t_129b06 = t_f857d9*q->q_100;
     const double t_b8aad1 = 1.0 + x->a1r_piston_v*q->q_101;
     const double t_9d33e0 = (d->rel_5 ? t_d28da7*(1.0 + (t_129b06*t_129b06)) : 0.0)*(d->rel_72 ? t_b8aad1 : 0.0);
-    w->c1r_F = t_9d33e0;  /* models/lib/clutch.spool:68 */
+    w->c1r_F = t_9d33e0;  /* models/lib/clutch.spool:86 */
     w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     const double t_2bb1a0 = x->a34_piston_x - p->a34_piston_x_fill;
     const double t_f21531 = p->a34_piston_k_pack*t_2bb1a0;
     const double t_1bdaa7 = t_2bb1a0*q->q_102;
     const double t_90a563 = 1.0 + x->a34_piston_v*q->q_103;
     const double t_bfc6c2 = (d->rel_7 ? t_f21531*(1.0 + (t_1bdaa7*t_1bdaa7)) : 0.0)*(d->rel_73 ? t_90a563 : 0.0);
-    w->c34_F = t_bfc6c2;  /* models/lib/clutch.spool:68 */
+    w->c34_F = t_bfc6c2;  /* models/lib/clutch.spool:86 */
     const double t_e2d722 = w->turbine_b_w - w->ring1_a_w;
     w->c34_w_rel = t_e2d722;  /* models/lib/clutch_wet.spool:47 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
@@ -6343,9 +6418,9 @@ static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work
     w->eng_T_f = t_24ea29;  /* models/lib/powertrain.spool:36 */
     const double t_ed9359 = w->eng_T_e - w->eng_T_f;
     const double t_9f49dd = x->eng_w*t_ed9359;
-    w->der_W_eng = t_9f49dd;  /* models/at4.spool:116 */
+    w->der_W_eng = t_9f49dd;  /* models/at4.spool:120 */
     const double t_dc4b0c = w->c1r_w_rel*w->c1r_a_tau + w->c123_w_rel*w->c123_a_tau + w->c34_w_rel*w->c34_a_tau + w->c24_w_rel*w->c24_a_tau;
-    w->der_W_cl = t_dc4b0c;  /* models/at4.spool:117 */
+    w->der_W_cl = t_dc4b0c;  /* models/at4.spool:121 */
     const double t_8b7bce = w->eng_flange_w*p->tc_a_p;
     const double t_0e0d4a = w->eng_flange_w*p->tc_b_p;
     const double t_72431e = w->tc_turbine_w*p->tc_c_p;
@@ -6353,9 +6428,9 @@ static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work
     const double t_470e3d = -(t_3c8796*t_d70739 + t_5b9013);
     w->eng_flange_tau = t_470e3d;  /* models/lib/powertrain.spool:74 */
     const double t_e6246d = w->eng_flange_w*(-w->eng_flange_tau) - w->tc_turbine_w*(-w->tc_turbine_tau);
-    w->der_W_tc = t_e6246d;  /* models/at4.spool:118 */
+    w->der_W_tc = t_e6246d;  /* models/at4.spool:122 */
     const double t_808cd1 = w->veh_v*w->veh_F_R;
-    w->der_W_rd = t_808cd1;  /* models/at4.spool:119 */
+    w->der_W_rd = t_808cd1;  /* models/at4.spool:123 */
     const double t_73663f = t_ed9359 + w->eng_flange_tau;
     w->der_eng_w = t_73663f*q->q_118;  /* models/lib/powertrain.spool:38 */
     w->line_pump_Q_t = q->q_48;  /* models/lib/hydraulics.spool:94 */
@@ -6369,7 +6444,7 @@ static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work
     const double t_188723 = w->line_pump_out_p - q->line_relief_p_crack;
     const double t_f4ca8c = (d->rel_20 ? p->line_relief_G*t_188723 : 0.0);
     w->line_relief_a_q = t_f4ca8c;  /* models/lib/hydraulics.spool:111 */
-    w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:57 */
+    w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:75 */
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t_6849a3 = w->line_pump_out_p - w->a1r_p;
     const double t_ae7ad8 = 3.14159265358979*x->a1r_prv_L*q->q_50;
@@ -6384,7 +6459,7 @@ static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work
     const double t_d868cd = w->a123_w_drum*p->a123_head_rho;
     const double t_41551e = p->a123_head_A*(w->a123_w_drum*t_d868cd);
     w->a123_P_c = 0.07957747154594767*t_41551e;  /* models/lib/clutch_actuator.spool:28 */
-    w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:57 */
+    w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:75 */
     const double t_d7d272 = w->a123_head_piston_p - w->a123_P_c;
     w->a123_p = t_d7d272;  /* models/lib/clutch_actuator.spool:29 */
     const double t_a60720 = w->line_pump_out_p - w->a123_p;
@@ -6400,7 +6475,7 @@ static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work
     const double t_57e526 = w->a34_w_drum*p->a34_head_rho;
     const double t_6a1a54 = p->a34_head_A*(w->a34_w_drum*t_57e526);
     w->a34_P_c = 0.07957747154594767*t_6a1a54;  /* models/lib/clutch_actuator.spool:28 */
-    w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:57 */
+    w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:75 */
     const double t_8384ef = w->a34_head_piston_p - w->a34_P_c;
     w->a34_p = t_8384ef;  /* models/lib/clutch_actuator.spool:29 */
     const double t_a6dcb0 = w->line_pump_out_p - w->a34_p;
@@ -6413,7 +6488,7 @@ static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work
     const double t_9f5084 = sqrt(t_74cbce);
     const double t_e68be0 = (d->rel_23 ? t_d50ccb/t_9f5084 : 0.0);
     w->a34_supply_q = t_e68be0;  /* models/lib/hydraulics.spool:166 */
-    w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:57 */
+    w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:75 */
     w->a24_p = w->a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t_39bcd8 = w->line_pump_out_p - w->a24_p;
     const double t_b7967b = 3.14159265358979*x->a24_prv_L*q->q_62;
@@ -6428,7 +6503,7 @@ static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work
     const double t_adaf20 = -(w->a24_supply_q + (w->a34_supply_q + (w->a1r_supply_q + w->a123_supply_q)));
     w->line_out_q = t_adaf20;  /* models/at4.spool:92 */
     const double t_01f040 = -(w->line_pump_out_q + w->line_relief_a_q - w->line_out_q);
-    w->line_pipe_a_q = t_01f040;  /* models/lib/clutch_actuator.spool:95 */
+    w->line_pipe_a_q = t_01f040;  /* models/lib/clutch_actuator.spool:96 */
     const double t_9713a2 = x->line_pipe_p + p->line_pipe_pa;
     const double t_3558c4 = pow(p->line_pipe_pa/t_9713a2, q->q_66);
     const double t_d67af5 = p->line_pipe_R*t_3558c4;
@@ -6438,7 +6513,7 @@ static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work
     const double t_2b6af6 = 1.0 + t_2713bc/t_5f9496;
     const double t_85e1ca = t_11647d/t_2b6af6;
     w->der_line_pipe_p = w->line_pipe_a_q*(t_85e1ca*q->q_119);  /* models/lib/hydraulics.spool:50 */
-    w->a1r_prv_u = d->a1r_pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    w->a1r_prv_u = d->a1r_pid_u_cmd;  /* models/lib/clutch.spool:225 */
     const double t_c1d939 = p->a1r_prv_Kf*(p->a1r_prv_imin + w->a1r_prv_u*q->q_67);
     w->a1r_prv_F = t_c1d939;  /* models/lib/hydraulics.spool:157 */
     w->der_a1r_prv_L = x->a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
@@ -6461,20 +6536,20 @@ static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work
     w->a1r_tank_q = t_8a57b7;  /* models/lib/hydraulics.spool:168 */
     const double t_f52bfd = -w->a1r_tank_q - w->a1r_supply_q;
     w->a1r_prv_work_q = t_f52bfd;  /* models/lib/hydraulics.spool:171 */
-    w->der_a1r_piston_x = x->a1r_piston_v;  /* models/lib/clutch.spool:58 */
+    w->der_a1r_piston_x = x->a1r_piston_v;  /* models/lib/clutch.spool:76 */
     const double t_de6b70 = x->a1r_piston_P + p->a1r_piston_P_c;
     const double t_a74c89 = (d->rel_30 ? t_de6b70 : 0.0);
-    w->a1r_piston_Pf = t_a74c89;  /* models/lib/clutch.spool:64 */
+    w->a1r_piston_Pf = t_a74c89;  /* models/lib/clutch.spool:82 */
     const double t_390a5a = w->a1r_piston_Pf*p->a1r_piston_k_m;
     const double t_dcc295 = t_390a5a + p->a1r_piston_c_m;
     const double t_151365 = w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t_390a5a - p->a1r_piston_c_m;
     const double t_5d4a51 = x->a1r_piston_v*q->q_122;
-    w->a1r_piston_F_drag = (t_dcc295 + t_151365*exp(-(t_5d4a51*t_5d4a51)))*tanh(x->a1r_piston_v*q->q_123);  /* models/lib/clutch.spool:65 */
+    w->a1r_piston_F_drag = (t_dcc295 + t_151365*exp(-(t_5d4a51*t_5d4a51)))*tanh(x->a1r_piston_v*q->q_123);  /* models/lib/clutch.spool:83 */
     const double t_b6ce7b = x->a1r_piston_x*q->q_70;
     const double t_5535e8 = 1.0 - x->a1r_piston_v*q->q_124;
-    w->a1r_piston_F_seat = (d->rel_31 ? t_b6ce7b*(d->rel_76 ? t_5535e8 : 0.0) : 0.0);  /* models/lib/clutch.spool:69 */
+    w->a1r_piston_F_seat = (d->rel_31 ? t_b6ce7b*(d->rel_76 ? t_5535e8 : 0.0) : 0.0);  /* models/lib/clutch.spool:87 */
     const double t_5b4247 = w->a1r_piston_F_seat + (p->a1r_piston_A*t_de6b70 - p->a1r_piston_K*(x->a1r_piston_x + p->a1r_piston_x0) - x->a1r_piston_v*p->a1r_piston_D - w->a1r_piston_F_drag - w->c1r_F);
-    w->der_a1r_piston_v = t_5b4247*q->q_125;  /* models/lib/clutch.spool:59 */
+    w->der_a1r_piston_v = t_5b4247*q->q_125;  /* models/lib/clutch.spool:77 */
     const double t_19dc13 = -w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A;
     const double t_c2dd11 = x->a1r_piston_P + p->a1r_piston_pa;
     const double t_3fcd52 = pow(p->a1r_piston_pa/t_c2dd11, q->q_71);
@@ -6484,8 +6559,8 @@ static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work
     const double t_087ca1 = p->a1r_piston_gamma*t_c2dd11;
     const double t_04efc7 = 1.0 + t_48f653/t_087ca1;
     const double t_c5f83d = t_0c2894/t_04efc7;
-    w->der_a1r_piston_P = t_19dc13*(t_c5f83d*q->q_126);  /* models/lib/clutch.spool:70 */
-    w->a123_prv_u = d->a123_pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    w->der_a1r_piston_P = t_19dc13*(t_c5f83d*q->q_126);  /* models/lib/clutch.spool:88 */
+    w->a123_prv_u = d->a123_pid_u_cmd;  /* models/lib/clutch.spool:225 */
     const double t_3bd0ce = p->a123_prv_Kf*(p->a123_prv_imin + w->a123_prv_u*q->q_73);
     w->a123_prv_F = t_3bd0ce;  /* models/lib/hydraulics.spool:157 */
     w->der_a123_prv_L = x->a123_prv_v;  /* models/lib/hydraulics.spool:158 */
@@ -6508,20 +6583,20 @@ static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work
     w->a123_tank_q = t_fd7ce8;  /* models/lib/hydraulics.spool:168 */
     const double t_bdccaa = -w->a123_tank_q - w->a123_supply_q;
     w->a123_prv_work_q = t_bdccaa;  /* models/lib/hydraulics.spool:171 */
-    w->der_a123_piston_x = x->a123_piston_v;  /* models/lib/clutch.spool:58 */
+    w->der_a123_piston_x = x->a123_piston_v;  /* models/lib/clutch.spool:76 */
     const double t_657391 = x->a123_piston_P + p->a123_piston_P_c;
     const double t_0a8bdf = (d->rel_38 ? t_657391 : 0.0);
-    w->a123_piston_Pf = t_0a8bdf;  /* models/lib/clutch.spool:64 */
+    w->a123_piston_Pf = t_0a8bdf;  /* models/lib/clutch.spool:82 */
     const double t_174f7b = w->a123_piston_Pf*p->a123_piston_k_m;
     const double t_687a5a = t_174f7b + p->a123_piston_c_m;
     const double t_e3711b = w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t_174f7b - p->a123_piston_c_m;
     const double t_951974 = x->a123_piston_v*q->q_129;
-    w->a123_piston_F_drag = (t_687a5a + t_e3711b*exp(-(t_951974*t_951974)))*tanh(x->a123_piston_v*q->q_130);  /* models/lib/clutch.spool:65 */
+    w->a123_piston_F_drag = (t_687a5a + t_e3711b*exp(-(t_951974*t_951974)))*tanh(x->a123_piston_v*q->q_130);  /* models/lib/clutch.spool:83 */
     const double t_8cd8c9 = x->a123_piston_x*q->q_76;
     const double t_49bec1 = 1.0 - x->a123_piston_v*q->q_131;
-    w->a123_piston_F_seat = (d->rel_39 ? t_8cd8c9*(d->rel_79 ? t_49bec1 : 0.0) : 0.0);  /* models/lib/clutch.spool:69 */
+    w->a123_piston_F_seat = (d->rel_39 ? t_8cd8c9*(d->rel_79 ? t_49bec1 : 0.0) : 0.0);  /* models/lib/clutch.spool:87 */
     const double t_92f37a = w->a123_piston_F_seat + (p->a123_piston_A*t_657391 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - x->a123_piston_v*p->a123_piston_D - w->a123_piston_F_drag - w->c123_F);
-    w->der_a123_piston_v = t_92f37a*q->q_132;  /* models/lib/clutch.spool:59 */
+    w->der_a123_piston_v = t_92f37a*q->q_132;  /* models/lib/clutch.spool:77 */
     const double t_19a4da = -w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A;
     const double t_2c3b49 = x->a123_piston_P + p->a123_piston_pa;
     const double t_ebd064 = pow(p->a123_piston_pa/t_2c3b49, q->q_77);
@@ -6531,8 +6606,8 @@ static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work
     const double t_0dc195 = p->a123_piston_gamma*t_2c3b49;
     const double t_6fcec1 = 1.0 + t_6d72c4/t_0dc195;
     const double t_f32f98 = t_a3a39e/t_6fcec1;
-    w->der_a123_piston_P = t_19a4da*(t_f32f98*q->q_133);  /* models/lib/clutch.spool:70 */
-    w->a34_prv_u = d->a34_pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    w->der_a123_piston_P = t_19a4da*(t_f32f98*q->q_133);  /* models/lib/clutch.spool:88 */
+    w->a34_prv_u = d->a34_pid_u_cmd;  /* models/lib/clutch.spool:225 */
     const double t_5f1d76 = p->a34_prv_Kf*(p->a34_prv_imin + w->a34_prv_u*q->q_79);
     w->a34_prv_F = t_5f1d76;  /* models/lib/hydraulics.spool:157 */
     w->der_a34_prv_L = x->a34_prv_v;  /* models/lib/hydraulics.spool:158 */
@@ -6555,20 +6630,20 @@ static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work
     w->a34_tank_q = t_a8b870;  /* models/lib/hydraulics.spool:168 */
     const double t_b407e7 = -w->a34_tank_q - w->a34_supply_q;
     w->a34_prv_work_q = t_b407e7;  /* models/lib/hydraulics.spool:171 */
-    w->der_a34_piston_x = x->a34_piston_v;  /* models/lib/clutch.spool:58 */
+    w->der_a34_piston_x = x->a34_piston_v;  /* models/lib/clutch.spool:76 */
     const double t_d21364 = x->a34_piston_P + p->a34_piston_P_c;
     const double t_5d50df = (d->rel_46 ? t_d21364 : 0.0);
-    w->a34_piston_Pf = t_5d50df;  /* models/lib/clutch.spool:64 */
+    w->a34_piston_Pf = t_5d50df;  /* models/lib/clutch.spool:82 */
     const double t_d32e82 = w->a34_piston_Pf*p->a34_piston_k_m;
     const double t_4ea57a = t_d32e82 + p->a34_piston_c_m;
     const double t_078e91 = w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t_d32e82 - p->a34_piston_c_m;
     const double t_8c3850 = x->a34_piston_v*q->q_136;
-    w->a34_piston_F_drag = (t_4ea57a + t_078e91*exp(-(t_8c3850*t_8c3850)))*tanh(x->a34_piston_v*q->q_137);  /* models/lib/clutch.spool:65 */
+    w->a34_piston_F_drag = (t_4ea57a + t_078e91*exp(-(t_8c3850*t_8c3850)))*tanh(x->a34_piston_v*q->q_137);  /* models/lib/clutch.spool:83 */
     const double t_617839 = x->a34_piston_x*q->q_82;
     const double t_228579 = 1.0 - x->a34_piston_v*q->q_138;
-    w->a34_piston_F_seat = (d->rel_47 ? t_617839*(d->rel_82 ? t_228579 : 0.0) : 0.0);  /* models/lib/clutch.spool:69 */
+    w->a34_piston_F_seat = (d->rel_47 ? t_617839*(d->rel_82 ? t_228579 : 0.0) : 0.0);  /* models/lib/clutch.spool:87 */
     const double t_3cbf1e = w->a34_piston_F_seat + (p->a34_piston_A*t_d21364 - p->a34_piston_K*(x->a34_piston_x + p->a34_piston_x0) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F);
-    w->der_a34_piston_v = t_3cbf1e*q->q_139;  /* models/lib/clutch.spool:59 */
+    w->der_a34_piston_v = t_3cbf1e*q->q_139;  /* models/lib/clutch.spool:77 */
     const double t_63879d = -w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A;
     const double t_7a73bb = x->a34_piston_P + p->a34_piston_pa;
     const double t_a523e1 = pow(p->a34_piston_pa/t_7a73bb, q->q_83);
@@ -6578,8 +6653,8 @@ static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work
     const double t_19292d = p->a34_piston_gamma*t_7a73bb;
     const double t_76715c = 1.0 + t_884d1e/t_19292d;
     const double t_2fd067 = t_7eef7b/t_76715c;
-    w->der_a34_piston_P = t_63879d*(t_2fd067*q->q_140);  /* models/lib/clutch.spool:70 */
-    w->a24_prv_u = d->a24_pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    w->der_a34_piston_P = t_63879d*(t_2fd067*q->q_140);  /* models/lib/clutch.spool:88 */
+    w->a24_prv_u = d->a24_pid_u_cmd;  /* models/lib/clutch.spool:225 */
     const double t_f5d07f = p->a24_prv_Kf*(p->a24_prv_imin + w->a24_prv_u*q->q_85);
     w->a24_prv_F = t_f5d07f;  /* models/lib/hydraulics.spool:157 */
     w->der_a24_prv_L = x->a24_prv_v;  /* models/lib/hydraulics.spool:158 */
@@ -6602,20 +6677,20 @@ static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work
     w->a24_tank_q = t_1b80cc;  /* models/lib/hydraulics.spool:168 */
     const double t_f04146 = -w->a24_tank_q - w->a24_supply_q;
     w->a24_prv_work_q = t_f04146;  /* models/lib/hydraulics.spool:171 */
-    w->der_a24_piston_x = x->a24_piston_v;  /* models/lib/clutch.spool:58 */
+    w->der_a24_piston_x = x->a24_piston_v;  /* models/lib/clutch.spool:76 */
     const double t_dde85c = x->a24_piston_P + p->a24_piston_P_c;
     const double t_5167e6 = (d->rel_54 ? t_dde85c : 0.0);
-    w->a24_piston_Pf = t_5167e6;  /* models/lib/clutch.spool:64 */
+    w->a24_piston_Pf = t_5167e6;  /* models/lib/clutch.spool:82 */
     const double t_bac41f = w->a24_piston_Pf*p->a24_piston_k_m;
     const double t_0d4226 = t_bac41f + p->a24_piston_c_m;
     const double t_579302 = w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t_bac41f - p->a24_piston_c_m;
     const double t_0bba1f = x->a24_piston_v*q->q_143;
-    w->a24_piston_F_drag = (t_0d4226 + t_579302*exp(-(t_0bba1f*t_0bba1f)))*tanh(x->a24_piston_v*q->q_144);  /* models/lib/clutch.spool:65 */
+    w->a24_piston_F_drag = (t_0d4226 + t_579302*exp(-(t_0bba1f*t_0bba1f)))*tanh(x->a24_piston_v*q->q_144);  /* models/lib/clutch.spool:83 */
     const double t_bbdbcb = x->a24_piston_x*q->q_88;
     const double t_34cae1 = 1.0 - x->a24_piston_v*q->q_145;
-    w->a24_piston_F_seat = (d->rel_55 ? t_bbdbcb*(d->rel_85 ? t_34cae1 : 0.0) : 0.0);  /* models/lib/clutch.spool:69 */
+    w->a24_piston_F_seat = (d->rel_55 ? t_bbdbcb*(d->rel_85 ? t_34cae1 : 0.0) : 0.0);  /* models/lib/clutch.spool:87 */
     const double t_71780c = w->a24_piston_F_seat + (p->a24_piston_A*t_dde85c - p->a24_piston_K*(x->a24_piston_x + p->a24_piston_x0) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F);
-    w->der_a24_piston_v = t_71780c*q->q_146;  /* models/lib/clutch.spool:59 */
+    w->der_a24_piston_v = t_71780c*q->q_146;  /* models/lib/clutch.spool:77 */
     const double t_e26e8c = -w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A;
     const double t_fe4a45 = x->a24_piston_P + p->a24_piston_pa;
     const double t_3c851e = pow(p->a24_piston_pa/t_fe4a45, q->q_89);
@@ -6625,7 +6700,7 @@ static void AT4_rt_solve(double t, AT4_state *x, const AT4_discrete *d, AT4_work
     const double t_84a5e2 = p->a24_piston_gamma*t_fe4a45;
     const double t_1c9d51 = 1.0 + t_2b272e/t_84a5e2;
     const double t_fc92a0 = t_bb9d08/t_1c9d51;
-    w->der_a24_piston_P = t_e26e8c*(t_fc92a0*q->q_147);  /* models/lib/clutch.spool:70 */
+    w->der_a24_piston_P = t_e26e8c*(t_fc92a0*q->q_147);  /* models/lib/clutch.spool:88 */
 }
 
 int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
@@ -8722,14 +8797,14 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     r[4] = AT4_STEP * w->der_a1r_prv_v;  /* models/lib/hydraulics.spool:159 */
     col = 6;
     a_7_8 = 0.0 - AT4_STEP * sw[1680 + col];
-    r[5] = AT4_STEP * w->der_a1r_piston_x;  /* models/lib/clutch.spool:58 */
+    r[5] = AT4_STEP * w->der_a1r_piston_x;  /* models/lib/clutch.spool:76 */
     col = 5;
     a_8_7 = 0.0 - AT4_STEP * sw[1776 + col];
     col = 6;
     a_8_8 = 1.0 - AT4_STEP * sw[1776 + col];
     col = 7;
     a_8_9 = 0.0 - AT4_STEP * sw[1776 + col];
-    r[6] = AT4_STEP * w->der_a1r_piston_v;  /* models/lib/clutch.spool:59 */
+    r[6] = AT4_STEP * w->der_a1r_piston_v;  /* models/lib/clutch.spool:77 */
     col = 3;
     a_9_5 = 0.0 - AT4_STEP * sw[1800 + col];
     col = 4;
@@ -8738,7 +8813,7 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     a_9_8 = 0.0 - AT4_STEP * sw[1800 + col];
     col = 7;
     a_9_9 = 1.0 - AT4_STEP * sw[1800 + col];
-    r[7] = AT4_STEP * w->der_a1r_piston_P;  /* models/lib/clutch.spool:70 */
+    r[7] = AT4_STEP * w->der_a1r_piston_P;  /* models/lib/clutch.spool:88 */
     col = 9;
     a_10_11 = 0.0 - AT4_STEP * sw[1824 + col];
     r[8] = AT4_STEP * w->der_a123_prv_L;  /* models/lib/hydraulics.spool:158 */
@@ -8753,7 +8828,7 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     r[9] = AT4_STEP * w->der_a123_prv_v;  /* models/lib/hydraulics.spool:159 */
     col = 11;
     a_12_13 = 0.0 - AT4_STEP * sw[1944 + col];
-    r[10] = AT4_STEP * w->der_a123_piston_x;  /* models/lib/clutch.spool:58 */
+    r[10] = AT4_STEP * w->der_a123_piston_x;  /* models/lib/clutch.spool:76 */
     col = 0;
     a_13_1 = 0.0 - AT4_STEP * sw[2040 + col];
     col = 10;
@@ -8762,7 +8837,7 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     a_13_13 = 1.0 - AT4_STEP * sw[2040 + col];
     col = 12;
     a_13_14 = 0.0 - AT4_STEP * sw[2040 + col];
-    r[11] = AT4_STEP * w->der_a123_piston_v;  /* models/lib/clutch.spool:59 */
+    r[11] = AT4_STEP * w->der_a123_piston_v;  /* models/lib/clutch.spool:77 */
     col = 0;
     a_14_1 = 0.0 - AT4_STEP * sw[2064 + col];
     col = 8;
@@ -8773,7 +8848,7 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     a_14_13 = 0.0 - AT4_STEP * sw[2064 + col];
     col = 12;
     a_14_14 = 1.0 - AT4_STEP * sw[2064 + col];
-    r[12] = AT4_STEP * w->der_a123_piston_P;  /* models/lib/clutch.spool:70 */
+    r[12] = AT4_STEP * w->der_a123_piston_P;  /* models/lib/clutch.spool:88 */
     col = 14;
     a_15_16 = 0.0 - AT4_STEP * sw[2088 + col];
     r[13] = AT4_STEP * w->der_a34_prv_L;  /* models/lib/hydraulics.spool:158 */
@@ -8788,7 +8863,7 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     r[14] = AT4_STEP * w->der_a34_prv_v;  /* models/lib/hydraulics.spool:159 */
     col = 16;
     a_17_18 = 0.0 - AT4_STEP * sw[2208 + col];
-    r[15] = AT4_STEP * w->der_a34_piston_x;  /* models/lib/clutch.spool:58 */
+    r[15] = AT4_STEP * w->der_a34_piston_x;  /* models/lib/clutch.spool:76 */
     col = 0;
     a_18_1 = 0.0 - AT4_STEP * sw[2304 + col];
     col = 15;
@@ -8797,7 +8872,7 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     a_18_18 = 1.0 - AT4_STEP * sw[2304 + col];
     col = 17;
     a_18_19 = 0.0 - AT4_STEP * sw[2304 + col];
-    r[16] = AT4_STEP * w->der_a34_piston_v;  /* models/lib/clutch.spool:59 */
+    r[16] = AT4_STEP * w->der_a34_piston_v;  /* models/lib/clutch.spool:77 */
     col = 0;
     a_19_1 = 0.0 - AT4_STEP * sw[2328 + col];
     col = 13;
@@ -8808,7 +8883,7 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     a_19_18 = 0.0 - AT4_STEP * sw[2328 + col];
     col = 17;
     a_19_19 = 1.0 - AT4_STEP * sw[2328 + col];
-    r[17] = AT4_STEP * w->der_a34_piston_P;  /* models/lib/clutch.spool:70 */
+    r[17] = AT4_STEP * w->der_a34_piston_P;  /* models/lib/clutch.spool:88 */
     col = 19;
     a_20_21 = 0.0 - AT4_STEP * sw[2352 + col];
     r[18] = AT4_STEP * w->der_a24_prv_L;  /* models/lib/hydraulics.spool:158 */
@@ -8821,14 +8896,14 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     r[19] = AT4_STEP * w->der_a24_prv_v;  /* models/lib/hydraulics.spool:159 */
     col = 21;
     a_22_23 = 0.0 - AT4_STEP * sw[2472 + col];
-    r[20] = AT4_STEP * w->der_a24_piston_x;  /* models/lib/clutch.spool:58 */
+    r[20] = AT4_STEP * w->der_a24_piston_x;  /* models/lib/clutch.spool:76 */
     col = 20;
     a_23_22 = 0.0 - AT4_STEP * sw[2568 + col];
     col = 21;
     a_23_23 = 1.0 - AT4_STEP * sw[2568 + col];
     col = 22;
     a_23_24 = 0.0 - AT4_STEP * sw[2568 + col];
-    r[21] = AT4_STEP * w->der_a24_piston_v;  /* models/lib/clutch.spool:59 */
+    r[21] = AT4_STEP * w->der_a24_piston_v;  /* models/lib/clutch.spool:77 */
     col = 18;
     a_24_20 = 0.0 - AT4_STEP * sw[2592 + col];
     col = 19;
@@ -8837,7 +8912,7 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     a_24_23 = 0.0 - AT4_STEP * sw[2592 + col];
     col = 22;
     a_24_24 = 1.0 - AT4_STEP * sw[2592 + col];
-    r[22] = AT4_STEP * w->der_a24_piston_P;  /* models/lib/clutch.spool:70 */
+    r[22] = AT4_STEP * w->der_a24_piston_P;  /* models/lib/clutch.spool:88 */
     col = 0;
     a_26_1 = 0.0 - AT4_STEP * sw[1032 + col];
     col = 1;
@@ -8860,7 +8935,7 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     a_26_22 = 0.0 - AT4_STEP * sw[1032 + col];
     col = 21;
     a_26_23 = 0.0 - AT4_STEP * sw[1032 + col];
-    r[23] = AT4_STEP * w->der_W_cl;  /* models/at4.spool:117 */
+    r[23] = AT4_STEP * w->der_W_cl;  /* models/at4.spool:121 */
     a_6_6 -= a_6_5 * a_5_6;
     a_9_6 -= a_9_5 * a_5_6;
     const double qa_6 = 1.0 / (a_6_6 != 0 ? a_6_6 : 1e-300);
@@ -9101,7 +9176,7 @@ int AT4_step(double t, AT4_state *x, const AT4_discrete *d, AT4_work *wk, const 
     x->W_tc += AT4_STEP * w->der_W_tc;  /* explicit Euler */
     x->W_rd += AT4_STEP * w->der_W_rd;  /* explicit Euler */
     {   /* status: the states, inputs and discrete variables all finite (one sum, one test) */
-        const double sum = (((((((u->v_ref + x->eng_w) + (x->turbine_w + x->sun1_w)) + ((x->ring1_w + d->c1r_locked) + (d->c1r_dir + d->c1r_t_locked))) + (((d->c1r_t_released + d->c1r_n_lock) + (d->c1r_n_release + d->c123_locked)) + ((d->c123_dir + d->c123_t_locked) + (d->c123_t_released + d->c123_n_lock)))) + ((((d->c123_n_release + d->c34_locked) + (d->c34_dir + d->c34_t_locked)) + ((d->c34_t_released + d->c34_n_lock) + (d->c34_n_release + d->c24_locked))) + (((d->c24_dir + d->c24_t_locked) + (d->c24_t_released + d->c24_n_lock)) + ((d->c24_n_release + x->line_pipe_p) + (x->a1r_prv_L + x->a1r_prv_v))))) + (((((x->a1r_piston_x + x->a1r_piston_v) + (x->a1r_piston_P + d->a1r_pid_ref_ok)) + ((d->a1r_pid_e + d->a1r_pid_kp) + (d->a1r_pid_ki + d->a1r_pid_kd))) + (((d->a1r_pid_p_cmd + d->a1r_pid_u_pid) + (d->a1r_pid_integ + d->a1r_pid_e_f)) + ((d->a1r_pid_u_cmd + x->a123_prv_L) + (x->a123_prv_v + x->a123_piston_x)))) + ((((x->a123_piston_v + x->a123_piston_P) + (d->a123_pid_ref_ok + d->a123_pid_e)) + ((d->a123_pid_kp + d->a123_pid_ki) + (d->a123_pid_kd + d->a123_pid_p_cmd))) + (((d->a123_pid_u_pid + d->a123_pid_integ) + (d->a123_pid_e_f + d->a123_pid_u_cmd)) + ((x->a34_prv_L + x->a34_prv_v) + (x->a34_piston_x + x->a34_piston_v)))))) + ((((((x->a34_piston_P + d->a34_pid_ref_ok) + (d->a34_pid_e + d->a34_pid_kp)) + ((d->a34_pid_ki + d->a34_pid_kd) + (d->a34_pid_p_cmd + d->a34_pid_u_pid))) + (((d->a34_pid_integ + d->a34_pid_e_f) + (d->a34_pid_u_cmd + x->a24_prv_L)) + ((x->a24_prv_v + x->a24_piston_x) + (x->a24_piston_v + x->a24_piston_P)))) + ((((d->a24_pid_ref_ok + d->a24_pid_e) + (d->a24_pid_kp + d->a24_pid_ki)) + ((d->a24_pid_kd + d->a24_pid_p_cmd) + (d->a24_pid_u_pid + d->a24_pid_integ))) + (((d->a24_pid_e_f + d->a24_pid_u_cmd) + (d->ctl_ph + d->ctl_nxt)) + ((d->ctl_g_cur + d->ctl_g_to) + (d->ctl_t_ph + d->ctl_T0))))) + (((((d->ctl_dw + d->ctl_p_on) + (d->ctl_p_off + d->ctl_p_off0)) + ((d->ctl_p_on3 + d->ctl_s_up) + (d->ctl_k_on + d->ctl_k_off))) + (((d->ctl_r1 + d->ctl_r2) + (d->ctl_r3 + d->ctl_r4)) + ((d->drv_integ + d->drv_u) + (d->sch_cmd + d->sch_g)))) + (((d->sch_t_last + x->W_eng) + (x->W_cl + x->W_tc)) + x->W_rd))));
+        const double sum = (((((((u->v_ref + x->eng_w) + (x->turbine_w + x->sun1_w)) + ((x->ring1_w + d->c1r_locked) + (d->c1r_dir + d->c1r_t_locked))) + (((d->c1r_t_released + d->c1r_n_lock) + (d->c1r_n_release + d->c123_locked)) + ((d->c123_dir + d->c123_t_locked) + (d->c123_t_released + d->c123_n_lock)))) + ((((d->c123_n_release + d->c34_locked) + (d->c34_dir + d->c34_t_locked)) + ((d->c34_t_released + d->c34_n_lock) + (d->c34_n_release + d->c24_locked))) + (((d->c24_dir + d->c24_t_locked) + (d->c24_t_released + d->c24_n_lock)) + ((d->c24_n_release + x->line_pipe_p) + (x->a1r_prv_L + x->a1r_prv_v))))) + (((((x->a1r_piston_x + x->a1r_piston_v) + (x->a1r_piston_P + d->a1r_pid_ref_ok)) + ((d->a1r_pid_e + d->a1r_pid_kp) + (d->a1r_pid_ki + d->a1r_pid_kd))) + (((d->a1r_pid_p_cmd + d->a1r_pid_u_pid) + (d->a1r_pid_integ + d->a1r_pid_e_f)) + ((d->a1r_pid_u_cmd + x->a123_prv_L) + (x->a123_prv_v + x->a123_piston_x)))) + ((((x->a123_piston_v + x->a123_piston_P) + (d->a123_pid_ref_ok + d->a123_pid_e)) + ((d->a123_pid_kp + d->a123_pid_ki) + (d->a123_pid_kd + d->a123_pid_p_cmd))) + (((d->a123_pid_u_pid + d->a123_pid_integ) + (d->a123_pid_e_f + d->a123_pid_u_cmd)) + ((x->a34_prv_L + x->a34_prv_v) + (x->a34_piston_x + x->a34_piston_v)))))) + ((((((x->a34_piston_P + d->a34_pid_ref_ok) + (d->a34_pid_e + d->a34_pid_kp)) + ((d->a34_pid_ki + d->a34_pid_kd) + (d->a34_pid_p_cmd + d->a34_pid_u_pid))) + (((d->a34_pid_integ + d->a34_pid_e_f) + (d->a34_pid_u_cmd + x->a24_prv_L)) + ((x->a24_prv_v + x->a24_piston_x) + (x->a24_piston_v + x->a24_piston_P)))) + ((((d->a24_pid_ref_ok + d->a24_pid_e) + (d->a24_pid_kp + d->a24_pid_ki)) + ((d->a24_pid_kd + d->a24_pid_p_cmd) + (d->a24_pid_u_pid + d->a24_pid_integ))) + (((d->a24_pid_e_f + d->a24_pid_u_cmd) + (d->ctl_ph + d->ctl_nxt)) + ((d->ctl_g_cur + d->ctl_g_to) + (d->ctl_t_ph + d->ctl_T0))))) + (((((d->ctl_dw + d->ctl_p_on) + (d->ctl_p_off + d->ctl_p_off0)) + ((d->ctl_p_on3 + d->ctl_s_up) + (d->ctl_k_on + d->ctl_k_off))) + (((d->ctl_r1 + d->ctl_r2) + (d->ctl_r3 + d->ctl_r4)) + ((d->ctl_q1 + d->ctl_q2) + (d->ctl_q3 + d->ctl_q4)))) + ((((d->drv_integ + d->drv_u) + (d->sch_cmd + d->sch_g)) + ((d->sch_t_last + x->W_eng) + (x->W_cl + x->W_tc))) + x->W_rd))));
         return sum - sum != 0;
     }
 }

@@ -312,8 +312,8 @@ const char *const AT4FTP75_state_names[] = {"pt.eng.w", "pt.turbine.w", "pt.sun1
 const char *const AT4FTP75_state_units[] = {"1/s", "1/s", "1/s", "1/s", "Pa", "m", "m/s", "m", "m/s", "Pa", "m", "m/s", "m", "m/s", "Pa", "m", "m/s", "m", "m/s", "Pa", "m", "m/s", "m", "m/s", "Pa", "N*m", "N*m", "N*m", "N*m"};
 const char *const AT4FTP75_input_names[] = {""};
 const char *const AT4FTP75_input_units[] = {""};
-const char *const AT4FTP75_param_names[] = {"pt.p_line", "pt.gear_fixed", "pt.mu_s", "pt.eng.J", "pt.eng.c_f1", "pt.eng.c_f0", "pt.eng.w0", "pt.eng.T_idle", "pt.tc.a_p", "pt.tc.b_p", "pt.tc.c_p", "pt.tc.a_t", "pt.tc.b_t", "pt.tc.c_t", "pt.tc.a_c", "pt.tc.b_c", "pt.tc.c_c", "pt.tc.sr_switch", "pt.tc.sr_blend", "pt.tc.w_min", "pt.turbine.J", "pt.sun1.J", "pt.ring1.J", "pt.sun2.J", "pt.out.J", "pt.p1.S", "pt.p1.R", "pt.p2.S", "pt.p2.R", "pt.fd.r", "pt.veh.M", "pt.veh.K_r", "pt.veh.g", "pt.veh.rho_a", "pt.veh.C_f", "pt.veh.A_f", "pt.veh.r_r", "pt.veh.theta", "pt.veh.F_brake_max", "pt.veh.v_eps", "pt.veh.v0", "pt.c1r.mu_0", "pt.c1r.mu_1", "pt.c1r.w_mu", "pt.c1r.n", "pt.c1r.R_mean", "pt.c1r.T_lock", "pt.c1r.t_check", "pt.c1r.dir0", "pt.c1r.cap_min", "pt.c123.mu_0", "pt.c123.mu_1", "pt.c123.w_mu", "pt.c123.n", "pt.c123.R_mean", "pt.c123.T_lock", "pt.c123.t_check", "pt.c123.dir0", "pt.c123.cap_min", "pt.c34.mu_0", "pt.c34.mu_1", "pt.c34.w_mu", "pt.c34.n", "pt.c34.R_mean", "pt.c34.T_lock", "pt.c34.t_check", "pt.c34.dir0", "pt.c34.cap_min", "pt.c24.mu_0", "pt.c24.mu_1", "pt.c24.w_mu", "pt.c24.n", "pt.c24.R_mean", "pt.c24.T_lock", "pt.c24.t_check", "pt.c24.dir0", "pt.c24.cap_min", "pt.line.p_line", "pt.line.pump.b_g", "pt.line.pump.r_a1", "pt.line.pump.r_a2", "pt.line.pump.e_g", "pt.line.pump.N_p", "pt.line.pump.c_r", "pt.line.pump.e_c", "pt.line.pump.mu", "pt.line.pump.d_d", "pt.line.pump.d_s", "pt.line.pipe.V", "pt.line.pipe.beta0", "pt.line.pipe.R", "pt.line.pipe.gamma", "pt.line.pipe.pa", "pt.line.relief.G", "pt.a1r.n", "pt.a1r.R_mean", "pt.a1r.P0", "pt.a1r.x_start", "pt.a1r.prv.M", "pt.a1r.prv.K", "pt.a1r.prv.L0", "pt.a1r.prv.A", "pt.a1r.prv.Kf", "pt.a1r.prv.imax", "pt.a1r.prv.imin", "pt.a1r.prv.umax", "pt.a1r.prv.theta", "pt.a1r.prv.Cd", "pt.a1r.prv.rho", "pt.a1r.prv.D", "pt.a1r.prv.L_max", "pt.a1r.prv.k_stop", "pt.a1r.prv.v_stop", "pt.a1r.prv.dp_lam", "pt.a1r.head.rho", "pt.a1r.head.A", "pt.a1r.piston.M", "pt.a1r.piston.A", "pt.a1r.piston.K", "pt.a1r.piston.x0", "pt.a1r.piston.D", "pt.a1r.piston.k_m", "pt.a1r.piston.c_m", "pt.a1r.piston.k_s", "pt.a1r.piston.c_s", "pt.a1r.piston.P_c", "pt.a1r.piston.v_eps", "pt.a1r.piston.v_s", "pt.a1r.piston.V", "pt.a1r.piston.beta0", "pt.a1r.piston.R", "pt.a1r.piston.gamma", "pt.a1r.piston.pa", "pt.a1r.piston.x_fill", "pt.a1r.piston.k_pack", "pt.a1r.piston.dx_ref", "pt.a1r.piston.v_pack", "pt.a1r.piston.k_seat", "pt.a1r.piston.v_seat", "pt.a1r.piston.mu", "pt.a1r.pid.t_start", "pt.a1r.pid.t_eng", "pt.a1r.pid.t_high", "pt.a1r.pid.t_rel", "pt.a1r.pid.Ts", "pt.a1r.pid.Kp_fill", "pt.a1r.pid.Ki_fill", "pt.a1r.pid.Kd_fill", "pt.a1r.pid.Kp_eng", "pt.a1r.pid.Ki_eng", "pt.a1r.pid.Kd_eng", "pt.a1r.pid.Kp_high", "pt.a1r.pid.Ki_high", "pt.a1r.pid.Kd_high", "pt.a1r.pid.Kp_dis", "pt.a1r.pid.Ki_dis", "pt.a1r.pid.Kd_dis", "pt.a1r.pid.N_d", "pt.a1r.pid.u_lo", "pt.a1r.pid.u_hi", "pt.a1r.pid.ref_max", "pt.a1r.pid.e_max", "pt.a1r.pid.integ_max", "pt.a1r.pid.K", "pt.a1r.pid.L0", "pt.a1r.pid.A", "pt.a1r.pid.Kf", "pt.a1r.pid.imax", "pt.a1r.pid.imin", "pt.a1r.pid.umax", "pt.a123.n", "pt.a123.R_mean", "pt.a123.P0", "pt.a123.x_start", "pt.a123.prv.M", "pt.a123.prv.K", "pt.a123.prv.L0", "pt.a123.prv.A", "pt.a123.prv.Kf", "pt.a123.prv.imax", "pt.a123.prv.imin", "pt.a123.prv.umax", "pt.a123.prv.theta", "pt.a123.prv.Cd", "pt.a123.prv.rho", "pt.a123.prv.D", "pt.a123.prv.L_max", "pt.a123.prv.k_stop", "pt.a123.prv.v_stop", "pt.a123.prv.dp_lam", "pt.a123.head.rho", "pt.a123.head.A", "pt.a123.piston.M", "pt.a123.piston.A", "pt.a123.piston.K", "pt.a123.piston.x0", "pt.a123.piston.D", "pt.a123.piston.k_m", "pt.a123.piston.c_m", "pt.a123.piston.k_s", "pt.a123.piston.c_s", "pt.a123.piston.P_c", "pt.a123.piston.v_eps", "pt.a123.piston.v_s", "pt.a123.piston.V", "pt.a123.piston.beta0", "pt.a123.piston.R", "pt.a123.piston.gamma", "pt.a123.piston.pa", "pt.a123.piston.x_fill", "pt.a123.piston.k_pack", "pt.a123.piston.dx_ref", "pt.a123.piston.v_pack", "pt.a123.piston.k_seat", "pt.a123.piston.v_seat", "pt.a123.piston.mu", "pt.a123.pid.t_start", "pt.a123.pid.t_eng", "pt.a123.pid.t_high", "pt.a123.pid.t_rel", "pt.a123.pid.Ts", "pt.a123.pid.Kp_fill", "pt.a123.pid.Ki_fill", "pt.a123.pid.Kd_fill", "pt.a123.pid.Kp_eng", "pt.a123.pid.Ki_eng", "pt.a123.pid.Kd_eng", "pt.a123.pid.Kp_high", "pt.a123.pid.Ki_high", "pt.a123.pid.Kd_high", "pt.a123.pid.Kp_dis", "pt.a123.pid.Ki_dis", "pt.a123.pid.Kd_dis", "pt.a123.pid.N_d", "pt.a123.pid.u_lo", "pt.a123.pid.u_hi", "pt.a123.pid.ref_max", "pt.a123.pid.e_max", "pt.a123.pid.integ_max", "pt.a123.pid.K", "pt.a123.pid.L0", "pt.a123.pid.A", "pt.a123.pid.Kf", "pt.a123.pid.imax", "pt.a123.pid.imin", "pt.a123.pid.umax", "pt.a34.n", "pt.a34.R_mean", "pt.a34.P0", "pt.a34.x_start", "pt.a34.prv.M", "pt.a34.prv.K", "pt.a34.prv.L0", "pt.a34.prv.A", "pt.a34.prv.Kf", "pt.a34.prv.imax", "pt.a34.prv.imin", "pt.a34.prv.umax", "pt.a34.prv.theta", "pt.a34.prv.Cd", "pt.a34.prv.rho", "pt.a34.prv.D", "pt.a34.prv.L_max", "pt.a34.prv.k_stop", "pt.a34.prv.v_stop", "pt.a34.prv.dp_lam", "pt.a34.head.rho", "pt.a34.head.A", "pt.a34.piston.M", "pt.a34.piston.A", "pt.a34.piston.K", "pt.a34.piston.x0", "pt.a34.piston.D", "pt.a34.piston.k_m", "pt.a34.piston.c_m", "pt.a34.piston.k_s", "pt.a34.piston.c_s", "pt.a34.piston.P_c", "pt.a34.piston.v_eps", "pt.a34.piston.v_s", "pt.a34.piston.V", "pt.a34.piston.beta0", "pt.a34.piston.R", "pt.a34.piston.gamma", "pt.a34.piston.pa", "pt.a34.piston.x_fill", "pt.a34.piston.k_pack", "pt.a34.piston.dx_ref", "pt.a34.piston.v_pack", "pt.a34.piston.k_seat", "pt.a34.piston.v_seat", "pt.a34.piston.mu", "pt.a34.pid.t_start", "pt.a34.pid.t_eng", "pt.a34.pid.t_high", "pt.a34.pid.t_rel", "pt.a34.pid.Ts", "pt.a34.pid.Kp_fill", "pt.a34.pid.Ki_fill", "pt.a34.pid.Kd_fill", "pt.a34.pid.Kp_eng", "pt.a34.pid.Ki_eng", "pt.a34.pid.Kd_eng", "pt.a34.pid.Kp_high", "pt.a34.pid.Ki_high", "pt.a34.pid.Kd_high", "pt.a34.pid.Kp_dis", "pt.a34.pid.Ki_dis", "pt.a34.pid.Kd_dis", "pt.a34.pid.N_d", "pt.a34.pid.u_lo", "pt.a34.pid.u_hi", "pt.a34.pid.ref_max", "pt.a34.pid.e_max", "pt.a34.pid.integ_max", "pt.a34.pid.K", "pt.a34.pid.L0", "pt.a34.pid.A", "pt.a34.pid.Kf", "pt.a34.pid.imax", "pt.a34.pid.imin", "pt.a34.pid.umax", "pt.a24.n", "pt.a24.R_mean", "pt.a24.P0", "pt.a24.x_start", "pt.a24.prv.M", "pt.a24.prv.K", "pt.a24.prv.L0", "pt.a24.prv.A", "pt.a24.prv.Kf", "pt.a24.prv.imax", "pt.a24.prv.imin", "pt.a24.prv.umax", "pt.a24.prv.theta", "pt.a24.prv.Cd", "pt.a24.prv.rho", "pt.a24.prv.D", "pt.a24.prv.L_max", "pt.a24.prv.k_stop", "pt.a24.prv.v_stop", "pt.a24.prv.dp_lam", "pt.a24.head.rho", "pt.a24.head.A", "pt.a24.piston.M", "pt.a24.piston.A", "pt.a24.piston.K", "pt.a24.piston.x0", "pt.a24.piston.D", "pt.a24.piston.k_m", "pt.a24.piston.c_m", "pt.a24.piston.k_s", "pt.a24.piston.c_s", "pt.a24.piston.P_c", "pt.a24.piston.v_eps", "pt.a24.piston.v_s", "pt.a24.piston.V", "pt.a24.piston.beta0", "pt.a24.piston.R", "pt.a24.piston.gamma", "pt.a24.piston.pa", "pt.a24.piston.x_fill", "pt.a24.piston.k_pack", "pt.a24.piston.dx_ref", "pt.a24.piston.v_pack", "pt.a24.piston.k_seat", "pt.a24.piston.v_seat", "pt.a24.piston.mu", "pt.a24.pid.t_start", "pt.a24.pid.t_eng", "pt.a24.pid.t_high", "pt.a24.pid.t_rel", "pt.a24.pid.Ts", "pt.a24.pid.Kp_fill", "pt.a24.pid.Ki_fill", "pt.a24.pid.Kd_fill", "pt.a24.pid.Kp_eng", "pt.a24.pid.Ki_eng", "pt.a24.pid.Kd_eng", "pt.a24.pid.Kp_high", "pt.a24.pid.Ki_high", "pt.a24.pid.Kd_high", "pt.a24.pid.Kp_dis", "pt.a24.pid.Ki_dis", "pt.a24.pid.Kd_dis", "pt.a24.pid.N_d", "pt.a24.pid.u_lo", "pt.a24.pid.u_hi", "pt.a24.pid.ref_max", "pt.a24.pid.e_max", "pt.a24.pid.integ_max", "pt.a24.pid.K", "pt.a24.pid.L0", "pt.a24.pid.A", "pt.a24.pid.Kf", "pt.a24.pid.imax", "pt.a24.pid.imin", "pt.a24.pid.umax", "pt.ctl.S1", "pt.ctl.R1", "pt.ctl.S2", "pt.ctl.R2", "pt.ctl.nr1", "pt.ctl.nr2", "pt.ctl.nr3", "pt.ctl.nr4", "pt.ctl.A", "pt.ctl.mu", "pt.ctl.p_release", "pt.ctl.p_touch", "pt.ctl.p_fill", "pt.ctl.t_fill", "pt.ctl.t_torque", "pt.ctl.t_inertia", "pt.ctl.t_inertia_max", "pt.ctl.t_apply", "pt.ctl.c_hold", "pt.ctl.c_flare", "pt.ctl.J_in", "pt.ctl.sync_tol", "pt.ctl.w_sync_min", "pt.drv.Kp", "pt.drv.Ki", "pt.sch.n_gears", "pt.sch.t_hold"};
-const char *const AT4FTP75_param_units[] = {"Pa", "1", "1", "kg*m2", "N*m*s", "N*m", "1/s", "N*m", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "1", "1", "1/s", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "1", "1", "1", "1", "1", "kg", "1", "m/s^2", "kg/m3", "1", "m2", "m", "1", "N", "m/s", "m/s", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "Pa", "m", "m", "m", "m", "1/s", "m", "m", "Pa*s", "m", "m", "m3", "Pa", "1", "1", "Pa", "m3/(s*Pa)", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "1", "1", "m", "m", "m", "m", "m2", "1", "Pa", "Pa", "Pa", "s", "s", "s", "s", "s", "1", "1", "kg*m2", "1", "1/s", "s/m", "1/m", "1", "s"};
+const char *const AT4FTP75_param_names[] = {"pt.p_line", "pt.gear_fixed", "pt.mu_s", "pt.eng.J", "pt.eng.c_f1", "pt.eng.c_f0", "pt.eng.w0", "pt.eng.T_idle", "pt.tc.a_p", "pt.tc.b_p", "pt.tc.c_p", "pt.tc.a_t", "pt.tc.b_t", "pt.tc.c_t", "pt.tc.a_c", "pt.tc.b_c", "pt.tc.c_c", "pt.tc.sr_switch", "pt.tc.sr_blend", "pt.tc.w_min", "pt.turbine.J", "pt.sun1.J", "pt.ring1.J", "pt.sun2.J", "pt.out.J", "pt.p1.S", "pt.p1.R", "pt.p2.S", "pt.p2.R", "pt.fd.r", "pt.veh.M", "pt.veh.K_r", "pt.veh.g", "pt.veh.rho_a", "pt.veh.C_f", "pt.veh.A_f", "pt.veh.r_r", "pt.veh.theta", "pt.veh.F_brake_max", "pt.veh.v_eps", "pt.veh.v0", "pt.c1r.mu_0", "pt.c1r.mu_1", "pt.c1r.w_mu", "pt.c1r.n", "pt.c1r.R_mean", "pt.c1r.T_lock", "pt.c1r.t_check", "pt.c1r.dir0", "pt.c1r.cap_min", "pt.c123.mu_0", "pt.c123.mu_1", "pt.c123.w_mu", "pt.c123.n", "pt.c123.R_mean", "pt.c123.T_lock", "pt.c123.t_check", "pt.c123.dir0", "pt.c123.cap_min", "pt.c34.mu_0", "pt.c34.mu_1", "pt.c34.w_mu", "pt.c34.n", "pt.c34.R_mean", "pt.c34.T_lock", "pt.c34.t_check", "pt.c34.dir0", "pt.c34.cap_min", "pt.c24.mu_0", "pt.c24.mu_1", "pt.c24.w_mu", "pt.c24.n", "pt.c24.R_mean", "pt.c24.T_lock", "pt.c24.t_check", "pt.c24.dir0", "pt.c24.cap_min", "pt.line.p_line", "pt.line.pump.b_g", "pt.line.pump.r_a1", "pt.line.pump.r_a2", "pt.line.pump.e_g", "pt.line.pump.N_p", "pt.line.pump.c_r", "pt.line.pump.e_c", "pt.line.pump.mu", "pt.line.pump.d_d", "pt.line.pump.d_s", "pt.line.pipe.V", "pt.line.pipe.beta0", "pt.line.pipe.R", "pt.line.pipe.gamma", "pt.line.pipe.pa", "pt.line.relief.G", "pt.a1r.n", "pt.a1r.R_mean", "pt.a1r.P0", "pt.a1r.x_start", "pt.a1r.prv.M", "pt.a1r.prv.K", "pt.a1r.prv.L0", "pt.a1r.prv.A", "pt.a1r.prv.Kf", "pt.a1r.prv.imax", "pt.a1r.prv.imin", "pt.a1r.prv.umax", "pt.a1r.prv.theta", "pt.a1r.prv.Cd", "pt.a1r.prv.rho", "pt.a1r.prv.D", "pt.a1r.prv.L_max", "pt.a1r.prv.k_stop", "pt.a1r.prv.v_stop", "pt.a1r.prv.dp_lam", "pt.a1r.head.rho", "pt.a1r.head.A", "pt.a1r.piston.M", "pt.a1r.piston.A", "pt.a1r.piston.K", "pt.a1r.piston.x0", "pt.a1r.piston.D", "pt.a1r.piston.k_m", "pt.a1r.piston.c_m", "pt.a1r.piston.k_s", "pt.a1r.piston.c_s", "pt.a1r.piston.P_c", "pt.a1r.piston.v_eps", "pt.a1r.piston.v_s", "pt.a1r.piston.V", "pt.a1r.piston.beta0", "pt.a1r.piston.R", "pt.a1r.piston.gamma", "pt.a1r.piston.pa", "pt.a1r.piston.x_fill", "pt.a1r.piston.k_pack", "pt.a1r.piston.dx_ref", "pt.a1r.piston.v_pack", "pt.a1r.piston.k_seat", "pt.a1r.piston.v_seat", "pt.a1r.piston.mu", "pt.a1r.pid.t_start", "pt.a1r.pid.t_eng", "pt.a1r.pid.t_high", "pt.a1r.pid.t_rel", "pt.a1r.pid.Ts", "pt.a1r.pid.Kp_fill", "pt.a1r.pid.Ki_fill", "pt.a1r.pid.Kd_fill", "pt.a1r.pid.Kp_eng", "pt.a1r.pid.Ki_eng", "pt.a1r.pid.Kd_eng", "pt.a1r.pid.Kp_high", "pt.a1r.pid.Ki_high", "pt.a1r.pid.Kd_high", "pt.a1r.pid.Kp_dis", "pt.a1r.pid.Ki_dis", "pt.a1r.pid.Kd_dis", "pt.a1r.pid.Kp_low", "pt.a1r.pid.Ki_low", "pt.a1r.pid.Kd_low", "pt.a1r.pid.N_d", "pt.a1r.pid.u_lo", "pt.a1r.pid.u_hi", "pt.a1r.pid.ref_max", "pt.a1r.pid.e_max", "pt.a1r.pid.integ_max", "pt.a1r.pid.K", "pt.a1r.pid.L0", "pt.a1r.pid.A", "pt.a1r.pid.Kf", "pt.a1r.pid.imax", "pt.a1r.pid.imin", "pt.a1r.pid.umax", "pt.a123.n", "pt.a123.R_mean", "pt.a123.P0", "pt.a123.x_start", "pt.a123.prv.M", "pt.a123.prv.K", "pt.a123.prv.L0", "pt.a123.prv.A", "pt.a123.prv.Kf", "pt.a123.prv.imax", "pt.a123.prv.imin", "pt.a123.prv.umax", "pt.a123.prv.theta", "pt.a123.prv.Cd", "pt.a123.prv.rho", "pt.a123.prv.D", "pt.a123.prv.L_max", "pt.a123.prv.k_stop", "pt.a123.prv.v_stop", "pt.a123.prv.dp_lam", "pt.a123.head.rho", "pt.a123.head.A", "pt.a123.piston.M", "pt.a123.piston.A", "pt.a123.piston.K", "pt.a123.piston.x0", "pt.a123.piston.D", "pt.a123.piston.k_m", "pt.a123.piston.c_m", "pt.a123.piston.k_s", "pt.a123.piston.c_s", "pt.a123.piston.P_c", "pt.a123.piston.v_eps", "pt.a123.piston.v_s", "pt.a123.piston.V", "pt.a123.piston.beta0", "pt.a123.piston.R", "pt.a123.piston.gamma", "pt.a123.piston.pa", "pt.a123.piston.x_fill", "pt.a123.piston.k_pack", "pt.a123.piston.dx_ref", "pt.a123.piston.v_pack", "pt.a123.piston.k_seat", "pt.a123.piston.v_seat", "pt.a123.piston.mu", "pt.a123.pid.t_start", "pt.a123.pid.t_eng", "pt.a123.pid.t_high", "pt.a123.pid.t_rel", "pt.a123.pid.Ts", "pt.a123.pid.Kp_fill", "pt.a123.pid.Ki_fill", "pt.a123.pid.Kd_fill", "pt.a123.pid.Kp_eng", "pt.a123.pid.Ki_eng", "pt.a123.pid.Kd_eng", "pt.a123.pid.Kp_high", "pt.a123.pid.Ki_high", "pt.a123.pid.Kd_high", "pt.a123.pid.Kp_dis", "pt.a123.pid.Ki_dis", "pt.a123.pid.Kd_dis", "pt.a123.pid.Kp_low", "pt.a123.pid.Ki_low", "pt.a123.pid.Kd_low", "pt.a123.pid.N_d", "pt.a123.pid.u_lo", "pt.a123.pid.u_hi", "pt.a123.pid.ref_max", "pt.a123.pid.e_max", "pt.a123.pid.integ_max", "pt.a123.pid.K", "pt.a123.pid.L0", "pt.a123.pid.A", "pt.a123.pid.Kf", "pt.a123.pid.imax", "pt.a123.pid.imin", "pt.a123.pid.umax", "pt.a34.n", "pt.a34.R_mean", "pt.a34.P0", "pt.a34.x_start", "pt.a34.prv.M", "pt.a34.prv.K", "pt.a34.prv.L0", "pt.a34.prv.A", "pt.a34.prv.Kf", "pt.a34.prv.imax", "pt.a34.prv.imin", "pt.a34.prv.umax", "pt.a34.prv.theta", "pt.a34.prv.Cd", "pt.a34.prv.rho", "pt.a34.prv.D", "pt.a34.prv.L_max", "pt.a34.prv.k_stop", "pt.a34.prv.v_stop", "pt.a34.prv.dp_lam", "pt.a34.head.rho", "pt.a34.head.A", "pt.a34.piston.M", "pt.a34.piston.A", "pt.a34.piston.K", "pt.a34.piston.x0", "pt.a34.piston.D", "pt.a34.piston.k_m", "pt.a34.piston.c_m", "pt.a34.piston.k_s", "pt.a34.piston.c_s", "pt.a34.piston.P_c", "pt.a34.piston.v_eps", "pt.a34.piston.v_s", "pt.a34.piston.V", "pt.a34.piston.beta0", "pt.a34.piston.R", "pt.a34.piston.gamma", "pt.a34.piston.pa", "pt.a34.piston.x_fill", "pt.a34.piston.k_pack", "pt.a34.piston.dx_ref", "pt.a34.piston.v_pack", "pt.a34.piston.k_seat", "pt.a34.piston.v_seat", "pt.a34.piston.mu", "pt.a34.pid.t_start", "pt.a34.pid.t_eng", "pt.a34.pid.t_high", "pt.a34.pid.t_rel", "pt.a34.pid.Ts", "pt.a34.pid.Kp_fill", "pt.a34.pid.Ki_fill", "pt.a34.pid.Kd_fill", "pt.a34.pid.Kp_eng", "pt.a34.pid.Ki_eng", "pt.a34.pid.Kd_eng", "pt.a34.pid.Kp_high", "pt.a34.pid.Ki_high", "pt.a34.pid.Kd_high", "pt.a34.pid.Kp_dis", "pt.a34.pid.Ki_dis", "pt.a34.pid.Kd_dis", "pt.a34.pid.Kp_low", "pt.a34.pid.Ki_low", "pt.a34.pid.Kd_low", "pt.a34.pid.N_d", "pt.a34.pid.u_lo", "pt.a34.pid.u_hi", "pt.a34.pid.ref_max", "pt.a34.pid.e_max", "pt.a34.pid.integ_max", "pt.a34.pid.K", "pt.a34.pid.L0", "pt.a34.pid.A", "pt.a34.pid.Kf", "pt.a34.pid.imax", "pt.a34.pid.imin", "pt.a34.pid.umax", "pt.a24.n", "pt.a24.R_mean", "pt.a24.P0", "pt.a24.x_start", "pt.a24.prv.M", "pt.a24.prv.K", "pt.a24.prv.L0", "pt.a24.prv.A", "pt.a24.prv.Kf", "pt.a24.prv.imax", "pt.a24.prv.imin", "pt.a24.prv.umax", "pt.a24.prv.theta", "pt.a24.prv.Cd", "pt.a24.prv.rho", "pt.a24.prv.D", "pt.a24.prv.L_max", "pt.a24.prv.k_stop", "pt.a24.prv.v_stop", "pt.a24.prv.dp_lam", "pt.a24.head.rho", "pt.a24.head.A", "pt.a24.piston.M", "pt.a24.piston.A", "pt.a24.piston.K", "pt.a24.piston.x0", "pt.a24.piston.D", "pt.a24.piston.k_m", "pt.a24.piston.c_m", "pt.a24.piston.k_s", "pt.a24.piston.c_s", "pt.a24.piston.P_c", "pt.a24.piston.v_eps", "pt.a24.piston.v_s", "pt.a24.piston.V", "pt.a24.piston.beta0", "pt.a24.piston.R", "pt.a24.piston.gamma", "pt.a24.piston.pa", "pt.a24.piston.x_fill", "pt.a24.piston.k_pack", "pt.a24.piston.dx_ref", "pt.a24.piston.v_pack", "pt.a24.piston.k_seat", "pt.a24.piston.v_seat", "pt.a24.piston.mu", "pt.a24.pid.t_start", "pt.a24.pid.t_eng", "pt.a24.pid.t_high", "pt.a24.pid.t_rel", "pt.a24.pid.Ts", "pt.a24.pid.Kp_fill", "pt.a24.pid.Ki_fill", "pt.a24.pid.Kd_fill", "pt.a24.pid.Kp_eng", "pt.a24.pid.Ki_eng", "pt.a24.pid.Kd_eng", "pt.a24.pid.Kp_high", "pt.a24.pid.Ki_high", "pt.a24.pid.Kd_high", "pt.a24.pid.Kp_dis", "pt.a24.pid.Ki_dis", "pt.a24.pid.Kd_dis", "pt.a24.pid.Kp_low", "pt.a24.pid.Ki_low", "pt.a24.pid.Kd_low", "pt.a24.pid.N_d", "pt.a24.pid.u_lo", "pt.a24.pid.u_hi", "pt.a24.pid.ref_max", "pt.a24.pid.e_max", "pt.a24.pid.integ_max", "pt.a24.pid.K", "pt.a24.pid.L0", "pt.a24.pid.A", "pt.a24.pid.Kf", "pt.a24.pid.imax", "pt.a24.pid.imin", "pt.a24.pid.umax", "pt.ctl.S1", "pt.ctl.R1", "pt.ctl.S2", "pt.ctl.R2", "pt.ctl.nr1", "pt.ctl.nr2", "pt.ctl.nr3", "pt.ctl.nr4", "pt.ctl.A", "pt.ctl.mu", "pt.ctl.p_release", "pt.ctl.p_touch", "pt.ctl.p_fill", "pt.ctl.t_fill", "pt.ctl.t_torque", "pt.ctl.t_inertia", "pt.ctl.t_inertia_max", "pt.ctl.t_apply", "pt.ctl.c_hold", "pt.ctl.c_flare", "pt.ctl.J_in", "pt.ctl.sync_tol", "pt.ctl.w_sync_min", "pt.drv.Kp", "pt.drv.Ki", "pt.sch.n_gears", "pt.sch.t_hold"};
+const char *const AT4FTP75_param_units[] = {"Pa", "1", "1", "kg*m2", "N*m*s", "N*m", "1/s", "N*m", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "1", "1", "1/s", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "kg*m2", "1", "1", "1", "1", "1", "kg", "1", "m/s^2", "kg/m3", "1", "m2", "m", "1", "N", "m/s", "m/s", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "1", "1", "1/s", "1", "m", "s", "s", "1", "N*m", "Pa", "m", "m", "m", "m", "1/s", "m", "m", "Pa*s", "m", "m", "m3", "Pa", "1", "1", "Pa", "m3/(s*Pa)", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "m", "Pa", "m", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg/m3", "m2", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "1", "1", "m", "m", "m", "m", "m2", "1", "Pa", "Pa", "Pa", "s", "s", "s", "s", "s", "1", "1", "kg*m2", "1", "1/s", "s/m", "1/m", "1", "s"};
 const char *const AT4FTP75_output_names[] = {"v_vehicle", "v_ref", "gear", "w_engine", "w_turbine", "w_output", "p_C1R", "p_C123", "p_C34", "p_C24", "T_in", "lk_C24", "lk_C34", "lk_C123", "lk_C1R", "gear_engaged", "shift_phase"};
 const char *const AT4FTP75_output_units[] = {"m/s", "m/s", "1", "1/s", "1/s", "1/s", "Pa", "Pa", "Pa", "Pa", "", "", "", "", "", "", ""};
 
@@ -397,7 +397,7 @@ void AT4FTP75_params_default(AT4FTP75_params *p)
     p->pt_c24_t_check = 1e-06;  /* models/lib/clutch_wet.spool:30 */
     p->pt_c24_dir0 = 1.0;  /* models/lib/clutch_wet.spool:31 */
     p->pt_c24_cap_min = 0.1;  /* models/lib/clutch_wet.spool:32 */
-    p->pt_line_p_line = 900000.0;  /* models/lib/clutch_actuator.spool:83 */
+    p->pt_line_p_line = 900000.0;  /* models/lib/clutch_actuator.spool:84 */
     p->pt_line_pump_b_g = 0.010013;  /* models/lib/hydraulics.spool:71 */
     p->pt_line_pump_r_a1 = 0.035131;  /* models/lib/hydraulics.spool:72 */
     p->pt_line_pump_r_a2 = 0.034245;  /* models/lib/hydraulics.spool:73 */
@@ -414,10 +414,10 @@ void AT4FTP75_params_default(AT4FTP75_params *p)
     p->pt_line_pipe_gamma = 1.4;  /* models/lib/hydraulics.spool:44 */
     p->pt_line_pipe_pa = 101325.0;  /* models/lib/hydraulics.spool:45 */
     p->pt_line_relief_G = 4.166666666666667e-09;  /* models/lib/hydraulics.spool:107 */
-    p->pt_a1r_n = 14.0;  /* models/lib/clutch_actuator.spool:42 */
-    p->pt_a1r_R_mean = 0.0648;  /* models/lib/clutch_actuator.spool:43 */
-    p->pt_a1r_P0 = 700000.0;  /* models/lib/clutch_actuator.spool:44 */
-    p->pt_a1r_x_start = 0.0007676;  /* models/lib/clutch_actuator.spool:45 */
+    p->pt_a1r_n = 14.0;  /* models/lib/clutch_actuator.spool:41 */
+    p->pt_a1r_R_mean = 0.0648;  /* models/lib/clutch_actuator.spool:42 */
+    p->pt_a1r_P0 = 700000.0;  /* models/lib/clutch_actuator.spool:43 */
+    p->pt_a1r_x_start = 0.0007643;  /* models/lib/clutch_actuator.spool:44 */
     p->pt_a1r_prv_M = 0.002;  /* models/lib/hydraulics.spool:130 */
     p->pt_a1r_prv_K = 1087.6;  /* models/lib/hydraulics.spool:131 */
     p->pt_a1r_prv_L0 = 0.0067;  /* models/lib/hydraulics.spool:132 */
@@ -439,61 +439,64 @@ void AT4FTP75_params_default(AT4FTP75_params *p)
     p->pt_a1r_piston_M = 0.4;  /* models/lib/clutch.spool:21 */
     p->pt_a1r_piston_A = 0.00628;  /* models/lib/clutch.spool:22 */
     p->pt_a1r_piston_K = 242640.0;  /* models/lib/clutch.spool:23 */
-    p->pt_a1r_piston_x0 = 0.0015928;  /* models/lib/clutch.spool:24 */
-    p->pt_a1r_piston_D = 135.4;  /* models/lib/clutch.spool:25 */
-    p->pt_a1r_piston_k_m = 0.001517;  /* models/lib/clutch.spool:26 */
-    p->pt_a1r_piston_c_m = 5.22;  /* models/lib/clutch.spool:27 */
-    p->pt_a1r_piston_k_s = 0.00153;  /* models/lib/clutch.spool:28 */
-    p->pt_a1r_piston_c_s = 5.26;  /* models/lib/clutch.spool:29 */
-    p->pt_a1r_piston_P_c = 0.0;  /* models/lib/clutch.spool:30 */
-    p->pt_a1r_piston_v_eps = 0.001;  /* models/lib/clutch.spool:31 */
-    p->pt_a1r_piston_v_s = 0.005;  /* models/lib/clutch.spool:32 */
-    p->pt_a1r_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:33 */
-    p->pt_a1r_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:34 */
-    p->pt_a1r_piston_R = 0.06;  /* models/lib/clutch.spool:35 */
-    p->pt_a1r_piston_gamma = 1.4;  /* models/lib/clutch.spool:36 */
-    p->pt_a1r_piston_pa = 101325.0;  /* models/lib/clutch.spool:37 */
-    p->pt_a1r_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:38 */
-    p->pt_a1r_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:39 */
-    p->pt_a1r_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:40 */
-    p->pt_a1r_piston_v_pack = 0.01;  /* models/lib/clutch.spool:41 */
-    p->pt_a1r_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:42 */
-    p->pt_a1r_piston_v_seat = 0.01;  /* models/lib/clutch.spool:43 */
-    p->pt_a1r_piston_mu = 0.12;  /* models/lib/clutch.spool:44 */
-    p->pt_a1r_pid_t_start = 0.0;  /* models/lib/clutch.spool:102 */
-    p->pt_a1r_pid_t_eng = 0.5;  /* models/lib/clutch.spool:103 */
-    p->pt_a1r_pid_t_high = 0.9;  /* models/lib/clutch.spool:104 */
-    p->pt_a1r_pid_t_rel = 1.2;  /* models/lib/clutch.spool:105 */
-    p->pt_a1r_pid_Ts = 0.001;  /* models/lib/clutch.spool:106 */
-    p->pt_a1r_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:107 */
-    p->pt_a1r_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:108 */
-    p->pt_a1r_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:109 */
-    p->pt_a1r_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:110 */
-    p->pt_a1r_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:111 */
-    p->pt_a1r_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:112 */
-    p->pt_a1r_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:113 */
-    p->pt_a1r_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:114 */
-    p->pt_a1r_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:115 */
-    p->pt_a1r_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:116 */
-    p->pt_a1r_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:117 */
-    p->pt_a1r_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:118 */
-    p->pt_a1r_pid_N_d = 2.0;  /* models/lib/clutch.spool:123 */
-    p->pt_a1r_pid_u_lo = 0.0;  /* models/lib/clutch.spool:124 */
-    p->pt_a1r_pid_u_hi = 7.0;  /* models/lib/clutch.spool:125 */
-    p->pt_a1r_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:133 */
-    p->pt_a1r_pid_e_max = 10000.0;  /* models/lib/clutch.spool:134 */
-    p->pt_a1r_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:135 */
-    p->pt_a1r_pid_K = 1087.6;  /* models/lib/clutch.spool:137 */
-    p->pt_a1r_pid_L0 = 0.0067;  /* models/lib/clutch.spool:138 */
-    p->pt_a1r_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:139 */
-    p->pt_a1r_pid_Kf = 22.7;  /* models/lib/clutch.spool:140 */
-    p->pt_a1r_pid_imax = 1.28;  /* models/lib/clutch.spool:141 */
-    p->pt_a1r_pid_imin = 0.25;  /* models/lib/clutch.spool:142 */
-    p->pt_a1r_pid_umax = 10.0;  /* models/lib/clutch.spool:143 */
-    p->pt_a123_n = 14.0;  /* models/lib/clutch_actuator.spool:42 */
-    p->pt_a123_R_mean = 0.0466;  /* models/lib/clutch_actuator.spool:43 */
-    p->pt_a123_P0 = 700000.0;  /* models/lib/clutch_actuator.spool:44 */
-    p->pt_a123_x_start = 0.0007676;  /* models/lib/clutch_actuator.spool:45 */
+    p->pt_a1r_piston_x0 = 0.003267;  /* models/lib/clutch.spool:31 */
+    p->pt_a1r_piston_D = 135.4;  /* models/lib/clutch.spool:32 */
+    p->pt_a1r_piston_k_m = 0.001517;  /* models/lib/clutch.spool:33 */
+    p->pt_a1r_piston_c_m = 5.22;  /* models/lib/clutch.spool:34 */
+    p->pt_a1r_piston_k_s = 0.00153;  /* models/lib/clutch.spool:35 */
+    p->pt_a1r_piston_c_s = 5.26;  /* models/lib/clutch.spool:36 */
+    p->pt_a1r_piston_P_c = 0.0;  /* models/lib/clutch.spool:37 */
+    p->pt_a1r_piston_v_eps = 0.001;  /* models/lib/clutch.spool:38 */
+    p->pt_a1r_piston_v_s = 0.005;  /* models/lib/clutch.spool:39 */
+    p->pt_a1r_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:51 */
+    p->pt_a1r_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:52 */
+    p->pt_a1r_piston_R = 0.06;  /* models/lib/clutch.spool:53 */
+    p->pt_a1r_piston_gamma = 1.4;  /* models/lib/clutch.spool:54 */
+    p->pt_a1r_piston_pa = 101325.0;  /* models/lib/clutch.spool:55 */
+    p->pt_a1r_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:56 */
+    p->pt_a1r_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:57 */
+    p->pt_a1r_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:58 */
+    p->pt_a1r_piston_v_pack = 0.01;  /* models/lib/clutch.spool:59 */
+    p->pt_a1r_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:60 */
+    p->pt_a1r_piston_v_seat = 0.01;  /* models/lib/clutch.spool:61 */
+    p->pt_a1r_piston_mu = 0.12;  /* models/lib/clutch.spool:62 */
+    p->pt_a1r_pid_t_start = 0.0;  /* models/lib/clutch.spool:126 */
+    p->pt_a1r_pid_t_eng = 0.5;  /* models/lib/clutch.spool:127 */
+    p->pt_a1r_pid_t_high = 0.9;  /* models/lib/clutch.spool:128 */
+    p->pt_a1r_pid_t_rel = 1.2;  /* models/lib/clutch.spool:129 */
+    p->pt_a1r_pid_Ts = 0.001;  /* models/lib/clutch.spool:130 */
+    p->pt_a1r_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:131 */
+    p->pt_a1r_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:132 */
+    p->pt_a1r_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:133 */
+    p->pt_a1r_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:134 */
+    p->pt_a1r_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:135 */
+    p->pt_a1r_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:136 */
+    p->pt_a1r_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:137 */
+    p->pt_a1r_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:138 */
+    p->pt_a1r_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:139 */
+    p->pt_a1r_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:140 */
+    p->pt_a1r_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:141 */
+    p->pt_a1r_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:142 */
+    p->pt_a1r_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:147 */
+    p->pt_a1r_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:148 */
+    p->pt_a1r_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:149 */
+    p->pt_a1r_pid_N_d = 2.0;  /* models/lib/clutch.spool:154 */
+    p->pt_a1r_pid_u_lo = 0.0;  /* models/lib/clutch.spool:155 */
+    p->pt_a1r_pid_u_hi = 7.0;  /* models/lib/clutch.spool:156 */
+    p->pt_a1r_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:164 */
+    p->pt_a1r_pid_e_max = 10000.0;  /* models/lib/clutch.spool:165 */
+    p->pt_a1r_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:166 */
+    p->pt_a1r_pid_K = 1087.6;  /* models/lib/clutch.spool:168 */
+    p->pt_a1r_pid_L0 = 0.0067;  /* models/lib/clutch.spool:169 */
+    p->pt_a1r_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:170 */
+    p->pt_a1r_pid_Kf = 22.7;  /* models/lib/clutch.spool:171 */
+    p->pt_a1r_pid_imax = 1.28;  /* models/lib/clutch.spool:172 */
+    p->pt_a1r_pid_imin = 0.25;  /* models/lib/clutch.spool:173 */
+    p->pt_a1r_pid_umax = 10.0;  /* models/lib/clutch.spool:174 */
+    p->pt_a123_n = 14.0;  /* models/lib/clutch_actuator.spool:41 */
+    p->pt_a123_R_mean = 0.0466;  /* models/lib/clutch_actuator.spool:42 */
+    p->pt_a123_P0 = 700000.0;  /* models/lib/clutch_actuator.spool:43 */
+    p->pt_a123_x_start = 0.0007643;  /* models/lib/clutch_actuator.spool:44 */
     p->pt_a123_prv_M = 0.002;  /* models/lib/hydraulics.spool:130 */
     p->pt_a123_prv_K = 1087.6;  /* models/lib/hydraulics.spool:131 */
     p->pt_a123_prv_L0 = 0.0067;  /* models/lib/hydraulics.spool:132 */
@@ -515,61 +518,64 @@ void AT4FTP75_params_default(AT4FTP75_params *p)
     p->pt_a123_piston_M = 0.4;  /* models/lib/clutch.spool:21 */
     p->pt_a123_piston_A = 0.00628;  /* models/lib/clutch.spool:22 */
     p->pt_a123_piston_K = 242640.0;  /* models/lib/clutch.spool:23 */
-    p->pt_a123_piston_x0 = 0.0015928;  /* models/lib/clutch.spool:24 */
-    p->pt_a123_piston_D = 135.4;  /* models/lib/clutch.spool:25 */
-    p->pt_a123_piston_k_m = 0.001517;  /* models/lib/clutch.spool:26 */
-    p->pt_a123_piston_c_m = 5.22;  /* models/lib/clutch.spool:27 */
-    p->pt_a123_piston_k_s = 0.00153;  /* models/lib/clutch.spool:28 */
-    p->pt_a123_piston_c_s = 5.26;  /* models/lib/clutch.spool:29 */
-    p->pt_a123_piston_P_c = 0.0;  /* models/lib/clutch.spool:30 */
-    p->pt_a123_piston_v_eps = 0.001;  /* models/lib/clutch.spool:31 */
-    p->pt_a123_piston_v_s = 0.005;  /* models/lib/clutch.spool:32 */
-    p->pt_a123_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:33 */
-    p->pt_a123_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:34 */
-    p->pt_a123_piston_R = 0.06;  /* models/lib/clutch.spool:35 */
-    p->pt_a123_piston_gamma = 1.4;  /* models/lib/clutch.spool:36 */
-    p->pt_a123_piston_pa = 101325.0;  /* models/lib/clutch.spool:37 */
-    p->pt_a123_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:38 */
-    p->pt_a123_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:39 */
-    p->pt_a123_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:40 */
-    p->pt_a123_piston_v_pack = 0.01;  /* models/lib/clutch.spool:41 */
-    p->pt_a123_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:42 */
-    p->pt_a123_piston_v_seat = 0.01;  /* models/lib/clutch.spool:43 */
-    p->pt_a123_piston_mu = 0.12;  /* models/lib/clutch.spool:44 */
-    p->pt_a123_pid_t_start = 0.0;  /* models/lib/clutch.spool:102 */
-    p->pt_a123_pid_t_eng = 0.5;  /* models/lib/clutch.spool:103 */
-    p->pt_a123_pid_t_high = 0.9;  /* models/lib/clutch.spool:104 */
-    p->pt_a123_pid_t_rel = 1.2;  /* models/lib/clutch.spool:105 */
-    p->pt_a123_pid_Ts = 0.001;  /* models/lib/clutch.spool:106 */
-    p->pt_a123_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:107 */
-    p->pt_a123_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:108 */
-    p->pt_a123_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:109 */
-    p->pt_a123_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:110 */
-    p->pt_a123_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:111 */
-    p->pt_a123_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:112 */
-    p->pt_a123_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:113 */
-    p->pt_a123_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:114 */
-    p->pt_a123_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:115 */
-    p->pt_a123_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:116 */
-    p->pt_a123_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:117 */
-    p->pt_a123_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:118 */
-    p->pt_a123_pid_N_d = 2.0;  /* models/lib/clutch.spool:123 */
-    p->pt_a123_pid_u_lo = 0.0;  /* models/lib/clutch.spool:124 */
-    p->pt_a123_pid_u_hi = 7.0;  /* models/lib/clutch.spool:125 */
-    p->pt_a123_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:133 */
-    p->pt_a123_pid_e_max = 10000.0;  /* models/lib/clutch.spool:134 */
-    p->pt_a123_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:135 */
-    p->pt_a123_pid_K = 1087.6;  /* models/lib/clutch.spool:137 */
-    p->pt_a123_pid_L0 = 0.0067;  /* models/lib/clutch.spool:138 */
-    p->pt_a123_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:139 */
-    p->pt_a123_pid_Kf = 22.7;  /* models/lib/clutch.spool:140 */
-    p->pt_a123_pid_imax = 1.28;  /* models/lib/clutch.spool:141 */
-    p->pt_a123_pid_imin = 0.25;  /* models/lib/clutch.spool:142 */
-    p->pt_a123_pid_umax = 10.0;  /* models/lib/clutch.spool:143 */
-    p->pt_a34_n = 10.0;  /* models/lib/clutch_actuator.spool:42 */
-    p->pt_a34_R_mean = 0.0652;  /* models/lib/clutch_actuator.spool:43 */
-    p->pt_a34_P0 = 30000.0;  /* models/lib/clutch_actuator.spool:44 */
-    p->pt_a34_x_start = 0.0;  /* models/lib/clutch_actuator.spool:45 */
+    p->pt_a123_piston_x0 = 0.003267;  /* models/lib/clutch.spool:31 */
+    p->pt_a123_piston_D = 135.4;  /* models/lib/clutch.spool:32 */
+    p->pt_a123_piston_k_m = 0.001517;  /* models/lib/clutch.spool:33 */
+    p->pt_a123_piston_c_m = 5.22;  /* models/lib/clutch.spool:34 */
+    p->pt_a123_piston_k_s = 0.00153;  /* models/lib/clutch.spool:35 */
+    p->pt_a123_piston_c_s = 5.26;  /* models/lib/clutch.spool:36 */
+    p->pt_a123_piston_P_c = 0.0;  /* models/lib/clutch.spool:37 */
+    p->pt_a123_piston_v_eps = 0.001;  /* models/lib/clutch.spool:38 */
+    p->pt_a123_piston_v_s = 0.005;  /* models/lib/clutch.spool:39 */
+    p->pt_a123_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:51 */
+    p->pt_a123_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:52 */
+    p->pt_a123_piston_R = 0.06;  /* models/lib/clutch.spool:53 */
+    p->pt_a123_piston_gamma = 1.4;  /* models/lib/clutch.spool:54 */
+    p->pt_a123_piston_pa = 101325.0;  /* models/lib/clutch.spool:55 */
+    p->pt_a123_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:56 */
+    p->pt_a123_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:57 */
+    p->pt_a123_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:58 */
+    p->pt_a123_piston_v_pack = 0.01;  /* models/lib/clutch.spool:59 */
+    p->pt_a123_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:60 */
+    p->pt_a123_piston_v_seat = 0.01;  /* models/lib/clutch.spool:61 */
+    p->pt_a123_piston_mu = 0.12;  /* models/lib/clutch.spool:62 */
+    p->pt_a123_pid_t_start = 0.0;  /* models/lib/clutch.spool:126 */
+    p->pt_a123_pid_t_eng = 0.5;  /* models/lib/clutch.spool:127 */
+    p->pt_a123_pid_t_high = 0.9;  /* models/lib/clutch.spool:128 */
+    p->pt_a123_pid_t_rel = 1.2;  /* models/lib/clutch.spool:129 */
+    p->pt_a123_pid_Ts = 0.001;  /* models/lib/clutch.spool:130 */
+    p->pt_a123_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:131 */
+    p->pt_a123_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:132 */
+    p->pt_a123_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:133 */
+    p->pt_a123_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:134 */
+    p->pt_a123_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:135 */
+    p->pt_a123_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:136 */
+    p->pt_a123_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:137 */
+    p->pt_a123_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:138 */
+    p->pt_a123_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:139 */
+    p->pt_a123_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:140 */
+    p->pt_a123_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:141 */
+    p->pt_a123_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:142 */
+    p->pt_a123_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:147 */
+    p->pt_a123_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:148 */
+    p->pt_a123_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:149 */
+    p->pt_a123_pid_N_d = 2.0;  /* models/lib/clutch.spool:154 */
+    p->pt_a123_pid_u_lo = 0.0;  /* models/lib/clutch.spool:155 */
+    p->pt_a123_pid_u_hi = 7.0;  /* models/lib/clutch.spool:156 */
+    p->pt_a123_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:164 */
+    p->pt_a123_pid_e_max = 10000.0;  /* models/lib/clutch.spool:165 */
+    p->pt_a123_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:166 */
+    p->pt_a123_pid_K = 1087.6;  /* models/lib/clutch.spool:168 */
+    p->pt_a123_pid_L0 = 0.0067;  /* models/lib/clutch.spool:169 */
+    p->pt_a123_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:170 */
+    p->pt_a123_pid_Kf = 22.7;  /* models/lib/clutch.spool:171 */
+    p->pt_a123_pid_imax = 1.28;  /* models/lib/clutch.spool:172 */
+    p->pt_a123_pid_imin = 0.25;  /* models/lib/clutch.spool:173 */
+    p->pt_a123_pid_umax = 10.0;  /* models/lib/clutch.spool:174 */
+    p->pt_a34_n = 10.0;  /* models/lib/clutch_actuator.spool:41 */
+    p->pt_a34_R_mean = 0.0652;  /* models/lib/clutch_actuator.spool:42 */
+    p->pt_a34_P0 = 30000.0;  /* models/lib/clutch_actuator.spool:43 */
+    p->pt_a34_x_start = 0.0;  /* models/lib/clutch_actuator.spool:44 */
     p->pt_a34_prv_M = 0.002;  /* models/lib/hydraulics.spool:130 */
     p->pt_a34_prv_K = 1087.6;  /* models/lib/hydraulics.spool:131 */
     p->pt_a34_prv_L0 = 0.0067;  /* models/lib/hydraulics.spool:132 */
@@ -591,61 +597,64 @@ void AT4FTP75_params_default(AT4FTP75_params *p)
     p->pt_a34_piston_M = 0.4;  /* models/lib/clutch.spool:21 */
     p->pt_a34_piston_A = 0.00628;  /* models/lib/clutch.spool:22 */
     p->pt_a34_piston_K = 242640.0;  /* models/lib/clutch.spool:23 */
-    p->pt_a34_piston_x0 = 0.0015928;  /* models/lib/clutch.spool:24 */
-    p->pt_a34_piston_D = 135.4;  /* models/lib/clutch.spool:25 */
-    p->pt_a34_piston_k_m = 0.001517;  /* models/lib/clutch.spool:26 */
-    p->pt_a34_piston_c_m = 5.22;  /* models/lib/clutch.spool:27 */
-    p->pt_a34_piston_k_s = 0.00153;  /* models/lib/clutch.spool:28 */
-    p->pt_a34_piston_c_s = 5.26;  /* models/lib/clutch.spool:29 */
-    p->pt_a34_piston_P_c = 0.0;  /* models/lib/clutch.spool:30 */
-    p->pt_a34_piston_v_eps = 0.001;  /* models/lib/clutch.spool:31 */
-    p->pt_a34_piston_v_s = 0.005;  /* models/lib/clutch.spool:32 */
-    p->pt_a34_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:33 */
-    p->pt_a34_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:34 */
-    p->pt_a34_piston_R = 0.06;  /* models/lib/clutch.spool:35 */
-    p->pt_a34_piston_gamma = 1.4;  /* models/lib/clutch.spool:36 */
-    p->pt_a34_piston_pa = 101325.0;  /* models/lib/clutch.spool:37 */
-    p->pt_a34_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:38 */
-    p->pt_a34_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:39 */
-    p->pt_a34_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:40 */
-    p->pt_a34_piston_v_pack = 0.01;  /* models/lib/clutch.spool:41 */
-    p->pt_a34_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:42 */
-    p->pt_a34_piston_v_seat = 0.01;  /* models/lib/clutch.spool:43 */
-    p->pt_a34_piston_mu = 0.12;  /* models/lib/clutch.spool:44 */
-    p->pt_a34_pid_t_start = 0.0;  /* models/lib/clutch.spool:102 */
-    p->pt_a34_pid_t_eng = 0.5;  /* models/lib/clutch.spool:103 */
-    p->pt_a34_pid_t_high = 0.9;  /* models/lib/clutch.spool:104 */
-    p->pt_a34_pid_t_rel = 1.2;  /* models/lib/clutch.spool:105 */
-    p->pt_a34_pid_Ts = 0.001;  /* models/lib/clutch.spool:106 */
-    p->pt_a34_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:107 */
-    p->pt_a34_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:108 */
-    p->pt_a34_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:109 */
-    p->pt_a34_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:110 */
-    p->pt_a34_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:111 */
-    p->pt_a34_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:112 */
-    p->pt_a34_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:113 */
-    p->pt_a34_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:114 */
-    p->pt_a34_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:115 */
-    p->pt_a34_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:116 */
-    p->pt_a34_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:117 */
-    p->pt_a34_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:118 */
-    p->pt_a34_pid_N_d = 2.0;  /* models/lib/clutch.spool:123 */
-    p->pt_a34_pid_u_lo = 0.0;  /* models/lib/clutch.spool:124 */
-    p->pt_a34_pid_u_hi = 7.0;  /* models/lib/clutch.spool:125 */
-    p->pt_a34_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:133 */
-    p->pt_a34_pid_e_max = 10000.0;  /* models/lib/clutch.spool:134 */
-    p->pt_a34_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:135 */
-    p->pt_a34_pid_K = 1087.6;  /* models/lib/clutch.spool:137 */
-    p->pt_a34_pid_L0 = 0.0067;  /* models/lib/clutch.spool:138 */
-    p->pt_a34_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:139 */
-    p->pt_a34_pid_Kf = 22.7;  /* models/lib/clutch.spool:140 */
-    p->pt_a34_pid_imax = 1.28;  /* models/lib/clutch.spool:141 */
-    p->pt_a34_pid_imin = 0.25;  /* models/lib/clutch.spool:142 */
-    p->pt_a34_pid_umax = 10.0;  /* models/lib/clutch.spool:143 */
-    p->pt_a24_n = 20.0;  /* models/lib/clutch_actuator.spool:42 */
-    p->pt_a24_R_mean = 0.0321;  /* models/lib/clutch_actuator.spool:43 */
-    p->pt_a24_P0 = 30000.0;  /* models/lib/clutch_actuator.spool:44 */
-    p->pt_a24_x_start = 0.0;  /* models/lib/clutch_actuator.spool:45 */
+    p->pt_a34_piston_x0 = 0.003267;  /* models/lib/clutch.spool:31 */
+    p->pt_a34_piston_D = 135.4;  /* models/lib/clutch.spool:32 */
+    p->pt_a34_piston_k_m = 0.001517;  /* models/lib/clutch.spool:33 */
+    p->pt_a34_piston_c_m = 5.22;  /* models/lib/clutch.spool:34 */
+    p->pt_a34_piston_k_s = 0.00153;  /* models/lib/clutch.spool:35 */
+    p->pt_a34_piston_c_s = 5.26;  /* models/lib/clutch.spool:36 */
+    p->pt_a34_piston_P_c = 0.0;  /* models/lib/clutch.spool:37 */
+    p->pt_a34_piston_v_eps = 0.001;  /* models/lib/clutch.spool:38 */
+    p->pt_a34_piston_v_s = 0.005;  /* models/lib/clutch.spool:39 */
+    p->pt_a34_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:51 */
+    p->pt_a34_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:52 */
+    p->pt_a34_piston_R = 0.06;  /* models/lib/clutch.spool:53 */
+    p->pt_a34_piston_gamma = 1.4;  /* models/lib/clutch.spool:54 */
+    p->pt_a34_piston_pa = 101325.0;  /* models/lib/clutch.spool:55 */
+    p->pt_a34_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:56 */
+    p->pt_a34_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:57 */
+    p->pt_a34_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:58 */
+    p->pt_a34_piston_v_pack = 0.01;  /* models/lib/clutch.spool:59 */
+    p->pt_a34_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:60 */
+    p->pt_a34_piston_v_seat = 0.01;  /* models/lib/clutch.spool:61 */
+    p->pt_a34_piston_mu = 0.12;  /* models/lib/clutch.spool:62 */
+    p->pt_a34_pid_t_start = 0.0;  /* models/lib/clutch.spool:126 */
+    p->pt_a34_pid_t_eng = 0.5;  /* models/lib/clutch.spool:127 */
+    p->pt_a34_pid_t_high = 0.9;  /* models/lib/clutch.spool:128 */
+    p->pt_a34_pid_t_rel = 1.2;  /* models/lib/clutch.spool:129 */
+    p->pt_a34_pid_Ts = 0.001;  /* models/lib/clutch.spool:130 */
+    p->pt_a34_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:131 */
+    p->pt_a34_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:132 */
+    p->pt_a34_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:133 */
+    p->pt_a34_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:134 */
+    p->pt_a34_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:135 */
+    p->pt_a34_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:136 */
+    p->pt_a34_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:137 */
+    p->pt_a34_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:138 */
+    p->pt_a34_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:139 */
+    p->pt_a34_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:140 */
+    p->pt_a34_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:141 */
+    p->pt_a34_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:142 */
+    p->pt_a34_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:147 */
+    p->pt_a34_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:148 */
+    p->pt_a34_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:149 */
+    p->pt_a34_pid_N_d = 2.0;  /* models/lib/clutch.spool:154 */
+    p->pt_a34_pid_u_lo = 0.0;  /* models/lib/clutch.spool:155 */
+    p->pt_a34_pid_u_hi = 7.0;  /* models/lib/clutch.spool:156 */
+    p->pt_a34_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:164 */
+    p->pt_a34_pid_e_max = 10000.0;  /* models/lib/clutch.spool:165 */
+    p->pt_a34_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:166 */
+    p->pt_a34_pid_K = 1087.6;  /* models/lib/clutch.spool:168 */
+    p->pt_a34_pid_L0 = 0.0067;  /* models/lib/clutch.spool:169 */
+    p->pt_a34_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:170 */
+    p->pt_a34_pid_Kf = 22.7;  /* models/lib/clutch.spool:171 */
+    p->pt_a34_pid_imax = 1.28;  /* models/lib/clutch.spool:172 */
+    p->pt_a34_pid_imin = 0.25;  /* models/lib/clutch.spool:173 */
+    p->pt_a34_pid_umax = 10.0;  /* models/lib/clutch.spool:174 */
+    p->pt_a24_n = 20.0;  /* models/lib/clutch_actuator.spool:41 */
+    p->pt_a24_R_mean = 0.0321;  /* models/lib/clutch_actuator.spool:42 */
+    p->pt_a24_P0 = 30000.0;  /* models/lib/clutch_actuator.spool:43 */
+    p->pt_a24_x_start = 0.0;  /* models/lib/clutch_actuator.spool:44 */
     p->pt_a24_prv_M = 0.002;  /* models/lib/hydraulics.spool:130 */
     p->pt_a24_prv_K = 1087.6;  /* models/lib/hydraulics.spool:131 */
     p->pt_a24_prv_L0 = 0.0067;  /* models/lib/hydraulics.spool:132 */
@@ -667,80 +676,83 @@ void AT4FTP75_params_default(AT4FTP75_params *p)
     p->pt_a24_piston_M = 0.4;  /* models/lib/clutch.spool:21 */
     p->pt_a24_piston_A = 0.00628;  /* models/lib/clutch.spool:22 */
     p->pt_a24_piston_K = 242640.0;  /* models/lib/clutch.spool:23 */
-    p->pt_a24_piston_x0 = 0.0015928;  /* models/lib/clutch.spool:24 */
-    p->pt_a24_piston_D = 135.4;  /* models/lib/clutch.spool:25 */
-    p->pt_a24_piston_k_m = 0.001517;  /* models/lib/clutch.spool:26 */
-    p->pt_a24_piston_c_m = 5.22;  /* models/lib/clutch.spool:27 */
-    p->pt_a24_piston_k_s = 0.00153;  /* models/lib/clutch.spool:28 */
-    p->pt_a24_piston_c_s = 5.26;  /* models/lib/clutch.spool:29 */
-    p->pt_a24_piston_P_c = 0.0;  /* models/lib/clutch.spool:30 */
-    p->pt_a24_piston_v_eps = 0.001;  /* models/lib/clutch.spool:31 */
-    p->pt_a24_piston_v_s = 0.005;  /* models/lib/clutch.spool:32 */
-    p->pt_a24_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:33 */
-    p->pt_a24_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:34 */
-    p->pt_a24_piston_R = 0.06;  /* models/lib/clutch.spool:35 */
-    p->pt_a24_piston_gamma = 1.4;  /* models/lib/clutch.spool:36 */
-    p->pt_a24_piston_pa = 101325.0;  /* models/lib/clutch.spool:37 */
-    p->pt_a24_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:38 */
-    p->pt_a24_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:39 */
-    p->pt_a24_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:40 */
-    p->pt_a24_piston_v_pack = 0.01;  /* models/lib/clutch.spool:41 */
-    p->pt_a24_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:42 */
-    p->pt_a24_piston_v_seat = 0.01;  /* models/lib/clutch.spool:43 */
-    p->pt_a24_piston_mu = 0.12;  /* models/lib/clutch.spool:44 */
-    p->pt_a24_pid_t_start = 0.0;  /* models/lib/clutch.spool:102 */
-    p->pt_a24_pid_t_eng = 0.5;  /* models/lib/clutch.spool:103 */
-    p->pt_a24_pid_t_high = 0.9;  /* models/lib/clutch.spool:104 */
-    p->pt_a24_pid_t_rel = 1.2;  /* models/lib/clutch.spool:105 */
-    p->pt_a24_pid_Ts = 0.001;  /* models/lib/clutch.spool:106 */
-    p->pt_a24_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:107 */
-    p->pt_a24_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:108 */
-    p->pt_a24_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:109 */
-    p->pt_a24_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:110 */
-    p->pt_a24_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:111 */
-    p->pt_a24_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:112 */
-    p->pt_a24_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:113 */
-    p->pt_a24_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:114 */
-    p->pt_a24_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:115 */
-    p->pt_a24_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:116 */
-    p->pt_a24_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:117 */
-    p->pt_a24_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:118 */
-    p->pt_a24_pid_N_d = 2.0;  /* models/lib/clutch.spool:123 */
-    p->pt_a24_pid_u_lo = 0.0;  /* models/lib/clutch.spool:124 */
-    p->pt_a24_pid_u_hi = 7.0;  /* models/lib/clutch.spool:125 */
-    p->pt_a24_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:133 */
-    p->pt_a24_pid_e_max = 10000.0;  /* models/lib/clutch.spool:134 */
-    p->pt_a24_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:135 */
-    p->pt_a24_pid_K = 1087.6;  /* models/lib/clutch.spool:137 */
-    p->pt_a24_pid_L0 = 0.0067;  /* models/lib/clutch.spool:138 */
-    p->pt_a24_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:139 */
-    p->pt_a24_pid_Kf = 22.7;  /* models/lib/clutch.spool:140 */
-    p->pt_a24_pid_imax = 1.28;  /* models/lib/clutch.spool:141 */
-    p->pt_a24_pid_imin = 0.25;  /* models/lib/clutch.spool:142 */
-    p->pt_a24_pid_umax = 10.0;  /* models/lib/clutch.spool:143 */
-    p->pt_ctl_S1 = 56.0;  /* models/lib/shift.spool:122 */
-    p->pt_ctl_R1 = 78.0;  /* models/lib/shift.spool:123 */
-    p->pt_ctl_S2 = 42.0;  /* models/lib/shift.spool:124 */
-    p->pt_ctl_R2 = 88.0;  /* models/lib/shift.spool:125 */
-    p->pt_ctl_nr1 = 0.9072;  /* models/lib/shift.spool:126 */
-    p->pt_ctl_nr2 = 0.6524000000000001;  /* models/lib/shift.spool:127 */
-    p->pt_ctl_nr3 = 0.6519999999999999;  /* models/lib/shift.spool:128 */
-    p->pt_ctl_nr4 = 0.6419999999999999;  /* models/lib/shift.spool:129 */
-    p->pt_ctl_A = 0.00628;  /* models/lib/shift.spool:130 */
-    p->pt_ctl_mu = 0.11;  /* models/lib/shift.spool:131 */
-    p->pt_ctl_p_release = 30000.0;  /* models/lib/shift.spool:133 */
-    p->pt_ctl_p_touch = 118000.0;  /* models/lib/shift.spool:134 */
-    p->pt_ctl_p_fill = 130000.0;  /* models/lib/shift.spool:135 */
-    p->pt_ctl_t_fill = 0.4;  /* models/lib/shift.spool:136 */
-    p->pt_ctl_t_torque = 0.1;  /* models/lib/shift.spool:137 */
-    p->pt_ctl_t_inertia = 0.15;  /* models/lib/shift.spool:138 */
-    p->pt_ctl_t_inertia_max = 0.5;  /* models/lib/shift.spool:139 */
-    p->pt_ctl_t_apply = 0.1;  /* models/lib/shift.spool:140 */
-    p->pt_ctl_c_hold = 1.3;  /* models/lib/shift.spool:141 */
-    p->pt_ctl_c_flare = 0.8;  /* models/lib/shift.spool:142 */
-    p->pt_ctl_J_in = 0.08;  /* models/lib/shift.spool:143 */
-    p->pt_ctl_sync_tol = 0.01;  /* models/lib/shift.spool:144 */
-    p->pt_ctl_w_sync_min = 2.0;  /* models/lib/shift.spool:145 */
+    p->pt_a24_piston_x0 = 0.003267;  /* models/lib/clutch.spool:31 */
+    p->pt_a24_piston_D = 135.4;  /* models/lib/clutch.spool:32 */
+    p->pt_a24_piston_k_m = 0.001517;  /* models/lib/clutch.spool:33 */
+    p->pt_a24_piston_c_m = 5.22;  /* models/lib/clutch.spool:34 */
+    p->pt_a24_piston_k_s = 0.00153;  /* models/lib/clutch.spool:35 */
+    p->pt_a24_piston_c_s = 5.26;  /* models/lib/clutch.spool:36 */
+    p->pt_a24_piston_P_c = 0.0;  /* models/lib/clutch.spool:37 */
+    p->pt_a24_piston_v_eps = 0.001;  /* models/lib/clutch.spool:38 */
+    p->pt_a24_piston_v_s = 0.005;  /* models/lib/clutch.spool:39 */
+    p->pt_a24_piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:51 */
+    p->pt_a24_piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:52 */
+    p->pt_a24_piston_R = 0.06;  /* models/lib/clutch.spool:53 */
+    p->pt_a24_piston_gamma = 1.4;  /* models/lib/clutch.spool:54 */
+    p->pt_a24_piston_pa = 101325.0;  /* models/lib/clutch.spool:55 */
+    p->pt_a24_piston_x_fill = 0.0007;  /* models/lib/clutch.spool:56 */
+    p->pt_a24_piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:57 */
+    p->pt_a24_piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:58 */
+    p->pt_a24_piston_v_pack = 0.01;  /* models/lib/clutch.spool:59 */
+    p->pt_a24_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:60 */
+    p->pt_a24_piston_v_seat = 0.01;  /* models/lib/clutch.spool:61 */
+    p->pt_a24_piston_mu = 0.12;  /* models/lib/clutch.spool:62 */
+    p->pt_a24_pid_t_start = 0.0;  /* models/lib/clutch.spool:126 */
+    p->pt_a24_pid_t_eng = 0.5;  /* models/lib/clutch.spool:127 */
+    p->pt_a24_pid_t_high = 0.9;  /* models/lib/clutch.spool:128 */
+    p->pt_a24_pid_t_rel = 1.2;  /* models/lib/clutch.spool:129 */
+    p->pt_a24_pid_Ts = 0.001;  /* models/lib/clutch.spool:130 */
+    p->pt_a24_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:131 */
+    p->pt_a24_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:132 */
+    p->pt_a24_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:133 */
+    p->pt_a24_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:134 */
+    p->pt_a24_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:135 */
+    p->pt_a24_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:136 */
+    p->pt_a24_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:137 */
+    p->pt_a24_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:138 */
+    p->pt_a24_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:139 */
+    p->pt_a24_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:140 */
+    p->pt_a24_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:141 */
+    p->pt_a24_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:142 */
+    p->pt_a24_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:147 */
+    p->pt_a24_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:148 */
+    p->pt_a24_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:149 */
+    p->pt_a24_pid_N_d = 2.0;  /* models/lib/clutch.spool:154 */
+    p->pt_a24_pid_u_lo = 0.0;  /* models/lib/clutch.spool:155 */
+    p->pt_a24_pid_u_hi = 7.0;  /* models/lib/clutch.spool:156 */
+    p->pt_a24_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:164 */
+    p->pt_a24_pid_e_max = 10000.0;  /* models/lib/clutch.spool:165 */
+    p->pt_a24_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:166 */
+    p->pt_a24_pid_K = 1087.6;  /* models/lib/clutch.spool:168 */
+    p->pt_a24_pid_L0 = 0.0067;  /* models/lib/clutch.spool:169 */
+    p->pt_a24_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:170 */
+    p->pt_a24_pid_Kf = 22.7;  /* models/lib/clutch.spool:171 */
+    p->pt_a24_pid_imax = 1.28;  /* models/lib/clutch.spool:172 */
+    p->pt_a24_pid_imin = 0.25;  /* models/lib/clutch.spool:173 */
+    p->pt_a24_pid_umax = 10.0;  /* models/lib/clutch.spool:174 */
+    p->pt_ctl_S1 = 56.0;  /* models/lib/shift.spool:137 */
+    p->pt_ctl_R1 = 78.0;  /* models/lib/shift.spool:138 */
+    p->pt_ctl_S2 = 42.0;  /* models/lib/shift.spool:139 */
+    p->pt_ctl_R2 = 88.0;  /* models/lib/shift.spool:140 */
+    p->pt_ctl_nr1 = 0.9072;  /* models/lib/shift.spool:141 */
+    p->pt_ctl_nr2 = 0.6524000000000001;  /* models/lib/shift.spool:142 */
+    p->pt_ctl_nr3 = 0.6519999999999999;  /* models/lib/shift.spool:143 */
+    p->pt_ctl_nr4 = 0.6419999999999999;  /* models/lib/shift.spool:144 */
+    p->pt_ctl_A = 0.00628;  /* models/lib/shift.spool:145 */
+    p->pt_ctl_mu = 0.11;  /* models/lib/shift.spool:146 */
+    p->pt_ctl_p_release = 30000.0;  /* models/lib/shift.spool:148 */
+    p->pt_ctl_p_touch = 204000.0;  /* models/lib/shift.spool:149 */
+    p->pt_ctl_p_fill = 215000.0;  /* models/lib/shift.spool:150 */
+    p->pt_ctl_t_fill = 0.4;  /* models/lib/shift.spool:151 */
+    p->pt_ctl_t_torque = 0.1;  /* models/lib/shift.spool:152 */
+    p->pt_ctl_t_inertia = 0.15;  /* models/lib/shift.spool:153 */
+    p->pt_ctl_t_inertia_max = 0.5;  /* models/lib/shift.spool:154 */
+    p->pt_ctl_t_apply = 0.1;  /* models/lib/shift.spool:155 */
+    p->pt_ctl_c_hold = 1.3;  /* models/lib/shift.spool:156 */
+    p->pt_ctl_c_flare = 0.8;  /* models/lib/shift.spool:157 */
+    p->pt_ctl_J_in = 0.08;  /* models/lib/shift.spool:158 */
+    p->pt_ctl_sync_tol = 0.01;  /* models/lib/shift.spool:159 */
+    p->pt_ctl_w_sync_min = 2.0;  /* models/lib/shift.spool:160 */
     p->pt_drv_Kp = 0.5;  /* models/lib/powertrain.spool:126 */
     p->pt_drv_Ki = 0.1;  /* models/lib/powertrain.spool:127 */
     p->pt_sch_n_gears = 4.0;  /* models/lib/shift.spool:27 */
@@ -755,30 +767,30 @@ void AT4FTP75_params_derive(const AT4FTP75_params *p, AT4FTP75_derived *q)
     q->pt_c34_mu_s = p->pt_mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->pt_c24_mu_s = p->pt_mu_s;  /* models/lib/clutch_wet.spool:23 */
     q->pt_line_pump_d_mg = 2.0*p->pt_line_pump_r_a1;  /* models/lib/hydraulics.spool:81 */
-    const double t760 = p->pt_line_pump_r_a2 - p->pt_line_pump_e_g;
-    q->pt_line_pump_D = 3.141592653589793*p->pt_line_pump_b_g*((p->pt_line_pump_r_a1*p->pt_line_pump_r_a1) - (t760*t760));  /* models/lib/hydraulics.spool:84 */
+    const double t768 = p->pt_line_pump_r_a2 - p->pt_line_pump_e_g;
+    q->pt_line_pump_D = 3.141592653589793*p->pt_line_pump_b_g*((p->pt_line_pump_r_a1*p->pt_line_pump_r_a1) - (t768*t768));  /* models/lib/hydraulics.spool:84 */
     q->pt_line_pump_K2 = 0.02*q->pt_line_pump_D;  /* models/lib/hydraulics.spool:82 */
-    const double t778 = p->pt_line_pump_e_c/p->pt_line_pump_c_r;
-    q->pt_line_pump_K1 = 31.41592653589793*q->pt_line_pump_d_mg*(p->pt_line_pump_c_r*p->pt_line_pump_c_r*p->pt_line_pump_c_r)/(p->pt_line_pump_mu*(p->pt_line_pump_d_d - p->pt_line_pump_d_s))*(1.0 + 1.5*(t778*t778*t778));  /* models/lib/hydraulics.spool:88 */
+    const double t786 = p->pt_line_pump_e_c/p->pt_line_pump_c_r;
+    q->pt_line_pump_K1 = 31.41592653589793*q->pt_line_pump_d_mg*(p->pt_line_pump_c_r*p->pt_line_pump_c_r*p->pt_line_pump_c_r)/(p->pt_line_pump_mu*(p->pt_line_pump_d_d - p->pt_line_pump_d_s))*(1.0 + 1.5*(t786*t786*t786));  /* models/lib/hydraulics.spool:88 */
     q->pt_line_pipe_p0 = p->pt_line_p_line;  /* models/lib/hydraulics.spool:46 */
     q->pt_line_relief_p_crack = p->pt_line_p_line;  /* models/lib/hydraulics.spool:106 */
     q->pt_a1r_prv_d = sqrt(4.0*p->pt_a1r_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
-    q->pt_a1r_piston_n = p->pt_a1r_n;  /* models/lib/clutch.spool:45 */
-    q->pt_a1r_piston_R_mean = p->pt_a1r_R_mean;  /* models/lib/clutch.spool:46 */
-    q->pt_a1r_piston_P0 = p->pt_a1r_P0;  /* models/lib/clutch.spool:47 */
+    q->pt_a1r_piston_n = p->pt_a1r_n;  /* models/lib/clutch.spool:63 */
+    q->pt_a1r_piston_R_mean = p->pt_a1r_R_mean;  /* models/lib/clutch.spool:64 */
+    q->pt_a1r_piston_P0 = p->pt_a1r_P0;  /* models/lib/clutch.spool:65 */
     q->pt_a123_prv_d = sqrt(4.0*p->pt_a123_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
-    q->pt_a123_piston_n = p->pt_a123_n;  /* models/lib/clutch.spool:45 */
-    q->pt_a123_piston_R_mean = p->pt_a123_R_mean;  /* models/lib/clutch.spool:46 */
-    q->pt_a123_piston_P0 = p->pt_a123_P0;  /* models/lib/clutch.spool:47 */
+    q->pt_a123_piston_n = p->pt_a123_n;  /* models/lib/clutch.spool:63 */
+    q->pt_a123_piston_R_mean = p->pt_a123_R_mean;  /* models/lib/clutch.spool:64 */
+    q->pt_a123_piston_P0 = p->pt_a123_P0;  /* models/lib/clutch.spool:65 */
     q->pt_a34_prv_d = sqrt(4.0*p->pt_a34_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
-    q->pt_a34_piston_n = p->pt_a34_n;  /* models/lib/clutch.spool:45 */
-    q->pt_a34_piston_R_mean = p->pt_a34_R_mean;  /* models/lib/clutch.spool:46 */
-    q->pt_a34_piston_P0 = p->pt_a34_P0;  /* models/lib/clutch.spool:47 */
+    q->pt_a34_piston_n = p->pt_a34_n;  /* models/lib/clutch.spool:63 */
+    q->pt_a34_piston_R_mean = p->pt_a34_R_mean;  /* models/lib/clutch.spool:64 */
+    q->pt_a34_piston_P0 = p->pt_a34_P0;  /* models/lib/clutch.spool:65 */
     q->pt_a24_prv_d = sqrt(4.0*p->pt_a24_prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
-    q->pt_a24_piston_n = p->pt_a24_n;  /* models/lib/clutch.spool:45 */
-    q->pt_a24_piston_R_mean = p->pt_a24_R_mean;  /* models/lib/clutch.spool:46 */
-    q->pt_a24_piston_P0 = p->pt_a24_P0;  /* models/lib/clutch.spool:47 */
-    q->pt_ctl_p_full = p->pt_p_line;  /* models/lib/shift.spool:132 */
+    q->pt_a24_piston_n = p->pt_a24_n;  /* models/lib/clutch.spool:63 */
+    q->pt_a24_piston_R_mean = p->pt_a24_R_mean;  /* models/lib/clutch.spool:64 */
+    q->pt_a24_piston_P0 = p->pt_a24_P0;  /* models/lib/clutch.spool:65 */
+    q->pt_ctl_p_full = p->pt_p_line;  /* models/lib/shift.spool:147 */
     q->q_27 = p->pt_p1_S + p->pt_p1_R;
     q->q_28 = 1.0/p->pt_veh_r_r;
     q->q_29 = p->pt_veh_M*p->pt_veh_K_r*p->pt_veh_g*cos(p->pt_veh_theta);
@@ -791,14 +803,14 @@ void AT4FTP75_params_derive(const AT4FTP75_params *p, AT4FTP75_derived *q)
     q->q_36 = p->pt_c24_mu_1 - p->pt_c24_mu_0;
     q->q_37 = p->pt_c1r_mu_1 - p->pt_c1r_mu_0;
     q->q_38 = p->pt_c34_mu_1 - p->pt_c34_mu_0;
-    const double t3433 = 1.0 + p->pt_p2_S/p->pt_p2_R;
-    q->q_39 = 1.0 - (t3433 + p->pt_p1_S*t3433/p->pt_p1_R);
-    const double t355 = p->pt_p2_S + p->pt_p2_R;
-    const double t3444 = 1.0 - (t3433 + p->pt_p1_S*t3433/p->pt_p1_R);
-    q->q_40 = t355 - p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J)/t3444)/p->pt_p2_R)/p->pt_sun2_J);
+    const double t3669 = 1.0 + p->pt_p2_S/p->pt_p2_R;
+    q->q_39 = 1.0 - (t3669 + p->pt_p1_S*t3669/p->pt_p1_R);
+    const double t363 = p->pt_p2_S + p->pt_p2_R;
+    const double t3680 = 1.0 - (t3669 + p->pt_p1_S*t3669/p->pt_p1_R);
+    q->q_40 = t363 - p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-p->pt_ring1_J)/p->pt_p1_R - p->pt_ring1_J)/t3680)/p->pt_p2_R)/p->pt_sun2_J);
     q->q_41 = p->pt_c123_mu_1 - p->pt_c123_mu_0;
-    const double t3058 = 1.0/p->pt_veh_r_r;
-    q->q_42 = p->pt_out_J - (-(p->pt_veh_M*(1.0/p->pt_fd_r/t3058))/t3058/p->pt_fd_r);
+    const double t3294 = 1.0/p->pt_veh_r_r;
+    q->q_42 = p->pt_out_J - (-(p->pt_veh_M*(1.0/p->pt_fd_r/t3294))/t3294/p->pt_fd_r);
     q->q_43 = ((double)(p->pt_gear_fixed > 0.5));
     q->q_44 = q->pt_c1r_mu_s*p->pt_c1r_n*p->pt_c1r_R_mean;
     q->q_45 = q->pt_c123_mu_s*p->pt_c123_n*p->pt_c123_R_mean;
@@ -849,21 +861,21 @@ void AT4FTP75_params_derive(const AT4FTP75_params *p, AT4FTP75_derived *q)
     q->q_90 = q->pt_a24_piston_R_mean*(p->pt_a24_piston_mu*q->pt_a24_piston_n);
     q->q_91 = 1.0/p->pt_a123_piston_dx_ref;
     q->q_92 = 1.0/p->pt_a123_piston_v_pack;
-    const double t336 = p->pt_p1_S + p->pt_p1_R;
-    q->q_93 = 1.0/t336;
+    const double t344 = p->pt_p1_S + p->pt_p1_R;
+    q->q_93 = 1.0/t344;
     q->q_94 = 1.0/p->pt_p2_S;
     q->q_95 = 1.0/p->pt_a24_piston_dx_ref;
     q->q_96 = 1.0/p->pt_a24_piston_v_pack;
-    const double t3801 = 1.0/p->pt_fd_r;
-    q->q_97 = t3801;
-    q->q_98 = 1.0/t3058;
+    const double t4037 = 1.0/p->pt_fd_r;
+    q->q_97 = t4037;
+    q->q_98 = 1.0/t3294;
     q->q_99 = 1.0/p->pt_veh_v_eps;
     q->q_100 = 1.0/p->pt_a1r_piston_dx_ref;
     q->q_101 = 1.0/p->pt_a1r_piston_v_pack;
     q->q_102 = 1.0/p->pt_a34_piston_dx_ref;
     q->q_103 = 1.0/p->pt_a34_piston_v_pack;
-    const double t243 = 2.0*p->pt_tc_sr_blend;
-    q->q_104 = 1.0/t243;
+    const double t251 = 2.0*p->pt_tc_sr_blend;
+    q->q_104 = 1.0/t251;
     q->q_105 = 1.0/p->pt_tc_sr_blend;
     q->q_106 = 1.0/p->pt_ring1_J;
     q->q_107 = 1.0/p->pt_c1r_w_mu;
@@ -925,37 +937,37 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     w->pt_out_b_w = w->pt_out_w;  /* models/lib/driveline.spool:20 */
     w->pt_fd_b_w = w->pt_out_b_w/p->pt_fd_r;  /* models/lib/driveline.spool:29 */
     w->pt_veh_v = w->pt_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t1420 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t1422 = t1420/p->pt_a123_piston_dx_ref;
-    w->pt_c123_F = (d->rel_0 ? p->pt_a123_piston_k_pack*t1420*(1.0 + (t1422*t1422)) : 0.0)*(d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t1457 = t1455/p->pt_a123_piston_dx_ref;
+    w->pt_c123_F = (d->rel_0 ? p->pt_a123_piston_k_pack*t1455*(1.0 + (t1457*t1457)) : 0.0)*(d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:86 */
     w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
     w->pt_c123_w_rel = w->pt_turbine_b_w - w->pt_sun1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->pt_veh_RR = tanh(w->pt_veh_v/p->pt_veh_v_eps)*q->q_29;  /* models/lib/powertrain.spool:105 */
     w->pt_veh_WR = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v)*(w->pt_veh_v*q->q_30)/2.0;  /* models/lib/powertrain.spool:106 */
     w->pt_veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
     w->pt_veh_brake = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:140 */
-    const double t399 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-    w->pt_veh_F_b = t399*(w->pt_veh_brake*p->pt_veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
+    const double t407 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+    w->pt_veh_F_b = t407*(w->pt_veh_brake*p->pt_veh_F_brake_max);  /* models/lib/powertrain.spool:108 */
     w->pt_veh_F_R = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_RR + w->pt_veh_WR));  /* models/lib/powertrain.spool:109 */
-    const double t2111 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t2113 = t2111/p->pt_a24_piston_dx_ref;
-    w->pt_c24_F = (d->rel_3 ? p->pt_a24_piston_k_pack*t2111*(1.0 + (t2113*t2113)) : 0.0)*(d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t2196 = t2194/p->pt_a24_piston_dx_ref;
+    w->pt_c24_F = (d->rel_3 ? p->pt_a24_piston_k_pack*t2194*(1.0 + (t2196*t2196)) : 0.0)*(d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:86 */
     w->pt_sun2_a_w = (w->pt_ring1_a_w*q->q_32 - w->pt_out_a_w*p->pt_p2_R)/p->pt_p2_S;  /* models/lib/driveline.spool:41 */
     w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1064 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t1066 = t1064/p->pt_a1r_piston_dx_ref;
-    w->pt_c1r_F = (d->rel_5 ? p->pt_a1r_piston_k_pack*t1064*(1.0 + (t1066*t1066)) : 0.0)*(d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t1075 = t1073/p->pt_a1r_piston_dx_ref;
+    w->pt_c1r_F = (d->rel_5 ? p->pt_a1r_piston_k_pack*t1073*(1.0 + (t1075*t1075)) : 0.0)*(d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:86 */
     w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1766 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t1768 = t1766/p->pt_a34_piston_dx_ref;
-    w->pt_c34_F = (d->rel_7 ? p->pt_a34_piston_k_pack*t1766*(1.0 + (t1768*t1768)) : 0.0)*(d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
+    const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t1827 = t1825/p->pt_a34_piston_dx_ref;
+    w->pt_c34_F = (d->rel_7 ? p->pt_a34_piston_k_pack*t1825*(1.0 + (t1827*t1827)) : 0.0)*(d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:86 */
     w->pt_c34_w_rel = w->pt_turbine_b_w - w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->pt_eng_flange_w = x->pt_eng_w;  /* models/lib/powertrain.spool:37 */
     w->pt_tc_turbine_w = x->pt_turbine_w;  /* models/lib/driveline.spool:19 */
     w->pt_tc_sr = w->pt_tc_turbine_w/(d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);  /* models/lib/powertrain.spool:72 */
-    const double t242 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-    const double t6428 = t242/q->q_35;
-    w->pt_tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t242/p->pt_tc_sr_blend)*(t6428*t6428)));  /* models/lib/powertrain.spool:73 */
+    const double t250 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
+    const double t6664 = t250/q->q_35;
+    w->pt_tc_lam = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : (3.0 - t250/p->pt_tc_sr_blend)*(t6664*t6664)));  /* models/lib/powertrain.spool:73 */
     w->pt_tc_turbine_tau = -(w->pt_tc_lam*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c)) + (1.0 - w->pt_tc_lam)*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_t) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_t) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_t)));  /* models/lib/powertrain.spool:75 */
     {   /* Newton block: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
         double r[5], J[25], dz[5];
@@ -966,112 +978,112 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
         w->pt_c24_s = wk->nw_pt_c24_s;  /* warm start: the last solution */
         w->der_pt_out_a_w = wk->nw_der_pt_out_a_w;  /* warm start: the last solution */
         for (it = 0; it < 12; it++) {
-            const double t679 = ((double)(d->pt_c24_locked > 0.5));
-            const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-            const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-            const double t6440 = (t679 ? w->pt_c24_s : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36)))));
-            const double t6447 = p->pt_out_J*w->der_pt_out_a_w - (-(w->pt_veh_F_R + p->pt_veh_M*(w->der_pt_out_a_w/p->pt_fd_r/q->q_28))/q->q_28/p->pt_fd_r);
-            const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-            const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-            const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-            const double t6455 = (t453 ? w->pt_c1r_s : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37)))));
-            const double t604 = ((double)(d->pt_c34_locked > 0.5));
-            const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-            const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-            const double t6463 = (t604 ? w->pt_c34_s : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38)))));
-            const double t6464 = t6455 - t6463;
-            const double t6481 = (p->pt_p2_R*w->der_pt_out_a_w + p->pt_p2_S*(-(t6440 + p->pt_p2_S*(-(t6447 - (p->pt_p1_S*(-t6464)/p->pt_p1_R - t6464))/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            r[0] = t6481 - (t453 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);  /* models/lib/clutch_wet.spool:48 */
-            const double t528 = ((double)(d->pt_c123_locked > 0.5));
-            const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-            const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-            const double t6490 = (t528 ? w->pt_c123_s : d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41)))));
-            const double t6494 = (-(t6463 + t6490) - w->pt_tc_turbine_tau)/p->pt_turbine_J;
-            const double t6495 = p->pt_ring1_J*t6481;
-            const double t6498 = t6455 + (t6495 - t6463);
-            const double t6505 = -(t6447 - (p->pt_p1_S*(-t6498)/p->pt_p1_R - t6498))/q->q_39;
-            const double t6507 = p->pt_p2_S*t6505/p->pt_p2_R;
-            const double t6517 = -(p->pt_p1_S*(-(t6455 + (t6495 + (-t6463 - (t6505 + t6507)))))/p->pt_p1_R - t6490)/p->pt_sun1_J;
-            r[1] = t6494 - t6517 - (t528 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);  /* models/lib/clutch_wet.spool:48 */
-            r[2] = t6494 - t6481 - (t604 ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);  /* models/lib/clutch_wet.spool:48 */
-            r[3] = -(t6440 + t6507)/p->pt_sun2_J - (t679 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);  /* models/lib/clutch_wet.spool:48 */
-            r[4] = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_R*t6481 + p->pt_p1_S*t6517);  /* models/lib/driveline.spool:41 */
-            const double t6536 = d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37)))));
-            const double t6537 = (t453 ? 1.0 : t6536);
-            const double t6543 = d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38)))));
-            const double t6544 = (t604 ? 0.0 : t6543);
-            const double t6545 = t6537 - t6544;
-            const double t6558 = d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36)))));
-            const double t6559 = (t679 ? 0.0 : t6558);
-            const double t6564 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t6545)/p->pt_p1_R - t6545)/q->q_39)/p->pt_p2_R + t6559)/p->pt_sun2_J)/q->q_40;
-            J[0] = t6564 - (t453 ? 0.0 : 1.0);
-            const double t6566 = (t453 ? 0.0 : t6536);
-            const double t6567 = t6566 - t6544;
-            const double t6571 = p->pt_p1_S*(-t6567)/p->pt_p1_R - t6567;
-            const double t6574 = p->pt_p2_S*(t6571/q->q_39)/p->pt_p2_R;
-            const double t6579 = p->pt_p2_S*(-(t6559 + t6574)/p->pt_sun2_J)/q->q_40;
-            J[1] = t6579;
-            const double t6580 = (t604 ? 1.0 : t6543);
-            const double t6581 = t6566 - t6580;
-            const double t6593 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t6581)/p->pt_p1_R - t6581)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-            J[2] = t6593;
-            const double t6594 = (t679 ? 1.0 : t6558);
-            const double t6599 = p->pt_p2_S*(-(t6574 + t6594)/p->pt_sun2_J)/q->q_40;
-            J[3] = t6599;
-            const double t6611 = (p->pt_p2_R + p->pt_p2_S*(-(t6559 + p->pt_p2_S*(-(q->q_42 - t6571)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            J[4] = t6611;
-            const double t6617 = d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41)))));
-            const double t6618 = (t528 ? 0.0 : t6617);
-            const double t6621 = -(t6544 + t6618)/p->pt_turbine_J;
-            const double t6622 = p->pt_ring1_J*t6564;
-            const double t6623 = -t6544;
-            const double t6625 = t6537 + (t6622 - t6544);
-            const double t6630 = (p->pt_p1_S*(-t6625)/p->pt_p1_R - t6625)/q->q_39;
-            const double t6632 = p->pt_p2_S*t6630/p->pt_p2_R;
-            const double t6642 = -(p->pt_p1_S*(-(t6537 + (t6622 + (t6623 - (t6630 + t6632)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
-            J[5] = t6621 - t6642;
-            const double t6644 = (t528 ? 1.0 : t6617);
-            const double t6647 = -(t6544 + t6644)/p->pt_turbine_J;
-            const double t6648 = p->pt_ring1_J*t6579;
-            const double t6650 = t6566 + (t6648 - t6544);
-            const double t6655 = (p->pt_p1_S*(-t6650)/p->pt_p1_R - t6650)/q->q_39;
-            const double t6657 = p->pt_p2_S*t6655/p->pt_p2_R;
-            const double t6667 = -(p->pt_p1_S*(-(t6566 + (t6648 + (t6623 - (t6655 + t6657)))))/p->pt_p1_R - t6644)/p->pt_sun1_J;
-            J[6] = t6647 - t6667 - (t528 ? 0.0 : 1.0);
-            const double t6672 = -(t6580 + t6618)/p->pt_turbine_J;
-            const double t6673 = p->pt_ring1_J*t6593;
-            const double t6676 = t6566 + (t6673 - t6580);
-            const double t6681 = (p->pt_p1_S*(-t6676)/p->pt_p1_R - t6676)/q->q_39;
-            const double t6683 = p->pt_p2_S*t6681/p->pt_p2_R;
-            const double t6693 = -(p->pt_p1_S*(-(t6566 + (t6673 + (-t6580 - (t6681 + t6683)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
-            J[7] = t6672 - t6693;
-            const double t6695 = p->pt_ring1_J*t6599;
-            const double t6697 = t6566 + (t6695 - t6544);
-            const double t6702 = (p->pt_p1_S*(-t6697)/p->pt_p1_R - t6697)/q->q_39;
-            const double t6704 = p->pt_p2_S*t6702/p->pt_p2_R;
-            const double t6714 = -(p->pt_p1_S*(-(t6566 + (t6695 + (t6623 - (t6702 + t6704)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
-            J[8] = t6621 - t6714;
-            const double t6716 = p->pt_ring1_J*t6611;
-            const double t6718 = t6566 + (t6716 - t6544);
-            const double t6725 = -(q->q_42 - (p->pt_p1_S*(-t6718)/p->pt_p1_R - t6718))/q->q_39;
-            const double t6727 = p->pt_p2_S*t6725/p->pt_p2_R;
-            const double t6737 = -(p->pt_p1_S*(-(t6566 + (t6716 + (t6623 - (t6725 + t6727)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
-            J[9] = t6621 - t6737;
-            J[10] = t6621 - t6564;
-            J[11] = t6647 - t6579;
-            J[12] = t6672 - t6593 - (t604 ? 0.0 : 1.0);
-            J[13] = t6621 - t6599;
-            J[14] = t6621 - t6611;
-            J[15] = -(t6559 + t6632)/p->pt_sun2_J;
-            J[16] = -(t6559 + t6657)/p->pt_sun2_J;
-            J[17] = -(t6559 + t6683)/p->pt_sun2_J;
-            J[18] = -(t6594 + t6704)/p->pt_sun2_J - (t679 ? 0.0 : 1.0);
-            J[19] = -(t6559 + t6727)/p->pt_sun2_J;
-            J[20] = -(p->pt_p1_S*t6642 + p->pt_p1_R*t6564);
-            J[21] = -(p->pt_p1_S*t6667 + p->pt_p1_R*t6579);
-            J[22] = -(p->pt_p1_S*t6693 + p->pt_p1_R*t6593);
-            J[23] = -(p->pt_p1_S*t6714 + p->pt_p1_R*t6599);
-            J[24] = q->q_27 - (p->pt_p1_S*t6737 + p->pt_p1_R*t6611);
+            const double t687 = ((double)(d->pt_c24_locked > 0.5));
+            const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
+            const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+            const double t6676 = (t687 ? w->pt_c24_s : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36)))));
+            const double t6683 = p->pt_out_J*w->der_pt_out_a_w - (-(w->pt_veh_F_R + p->pt_veh_M*(w->der_pt_out_a_w/p->pt_fd_r/q->q_28))/q->q_28/p->pt_fd_r);
+            const double t461 = ((double)(d->pt_c1r_locked > 0.5));
+            const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+            const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+            const double t6691 = (t461 ? w->pt_c1r_s : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37)))));
+            const double t612 = ((double)(d->pt_c34_locked > 0.5));
+            const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
+            const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+            const double t6699 = (t612 ? w->pt_c34_s : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38)))));
+            const double t6700 = t6691 - t6699;
+            const double t6717 = (p->pt_p2_R*w->der_pt_out_a_w + p->pt_p2_S*(-(t6676 + p->pt_p2_S*(-(t6683 - (p->pt_p1_S*(-t6700)/p->pt_p1_R - t6700))/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
+            r[0] = t6717 - (t461 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);  /* models/lib/clutch_wet.spool:48 */
+            const double t536 = ((double)(d->pt_c123_locked > 0.5));
+            const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
+            const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+            const double t6726 = (t536 ? w->pt_c123_s : d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41)))));
+            const double t6730 = (-(t6699 + t6726) - w->pt_tc_turbine_tau)/p->pt_turbine_J;
+            const double t6731 = p->pt_ring1_J*t6717;
+            const double t6734 = t6691 + (t6731 - t6699);
+            const double t6741 = -(t6683 - (p->pt_p1_S*(-t6734)/p->pt_p1_R - t6734))/q->q_39;
+            const double t6743 = p->pt_p2_S*t6741/p->pt_p2_R;
+            const double t6753 = -(p->pt_p1_S*(-(t6691 + (t6731 + (-t6699 - (t6741 + t6743)))))/p->pt_p1_R - t6726)/p->pt_sun1_J;
+            r[1] = t6730 - t6753 - (t536 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);  /* models/lib/clutch_wet.spool:48 */
+            r[2] = t6730 - t6717 - (t612 ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);  /* models/lib/clutch_wet.spool:48 */
+            r[3] = -(t6676 + t6743)/p->pt_sun2_J - (t687 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);  /* models/lib/clutch_wet.spool:48 */
+            r[4] = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_R*t6717 + p->pt_p1_S*t6753);  /* models/lib/driveline.spool:41 */
+            const double t6772 = d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37)))));
+            const double t6773 = (t461 ? 1.0 : t6772);
+            const double t6779 = d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38)))));
+            const double t6780 = (t612 ? 0.0 : t6779);
+            const double t6781 = t6773 - t6780;
+            const double t6794 = d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36)))));
+            const double t6795 = (t687 ? 0.0 : t6794);
+            const double t6800 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t6781)/p->pt_p1_R - t6781)/q->q_39)/p->pt_p2_R + t6795)/p->pt_sun2_J)/q->q_40;
+            J[0] = t6800 - (t461 ? 0.0 : 1.0);
+            const double t6802 = (t461 ? 0.0 : t6772);
+            const double t6803 = t6802 - t6780;
+            const double t6807 = p->pt_p1_S*(-t6803)/p->pt_p1_R - t6803;
+            const double t6810 = p->pt_p2_S*(t6807/q->q_39)/p->pt_p2_R;
+            const double t6815 = p->pt_p2_S*(-(t6795 + t6810)/p->pt_sun2_J)/q->q_40;
+            J[1] = t6815;
+            const double t6816 = (t612 ? 1.0 : t6779);
+            const double t6817 = t6802 - t6816;
+            const double t6829 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t6817)/p->pt_p1_R - t6817)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            J[2] = t6829;
+            const double t6830 = (t687 ? 1.0 : t6794);
+            const double t6835 = p->pt_p2_S*(-(t6810 + t6830)/p->pt_sun2_J)/q->q_40;
+            J[3] = t6835;
+            const double t6847 = (p->pt_p2_R + p->pt_p2_S*(-(t6795 + p->pt_p2_S*(-(q->q_42 - t6807)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
+            J[4] = t6847;
+            const double t6853 = d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41)))));
+            const double t6854 = (t536 ? 0.0 : t6853);
+            const double t6857 = -(t6780 + t6854)/p->pt_turbine_J;
+            const double t6858 = p->pt_ring1_J*t6800;
+            const double t6859 = -t6780;
+            const double t6861 = t6773 + (t6858 - t6780);
+            const double t6866 = (p->pt_p1_S*(-t6861)/p->pt_p1_R - t6861)/q->q_39;
+            const double t6868 = p->pt_p2_S*t6866/p->pt_p2_R;
+            const double t6878 = -(p->pt_p1_S*(-(t6773 + (t6858 + (t6859 - (t6866 + t6868)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
+            J[5] = t6857 - t6878;
+            const double t6880 = (t536 ? 1.0 : t6853);
+            const double t6883 = -(t6780 + t6880)/p->pt_turbine_J;
+            const double t6884 = p->pt_ring1_J*t6815;
+            const double t6886 = t6802 + (t6884 - t6780);
+            const double t6891 = (p->pt_p1_S*(-t6886)/p->pt_p1_R - t6886)/q->q_39;
+            const double t6893 = p->pt_p2_S*t6891/p->pt_p2_R;
+            const double t6903 = -(p->pt_p1_S*(-(t6802 + (t6884 + (t6859 - (t6891 + t6893)))))/p->pt_p1_R - t6880)/p->pt_sun1_J;
+            J[6] = t6883 - t6903 - (t536 ? 0.0 : 1.0);
+            const double t6908 = -(t6816 + t6854)/p->pt_turbine_J;
+            const double t6909 = p->pt_ring1_J*t6829;
+            const double t6912 = t6802 + (t6909 - t6816);
+            const double t6917 = (p->pt_p1_S*(-t6912)/p->pt_p1_R - t6912)/q->q_39;
+            const double t6919 = p->pt_p2_S*t6917/p->pt_p2_R;
+            const double t6929 = -(p->pt_p1_S*(-(t6802 + (t6909 + (-t6816 - (t6917 + t6919)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
+            J[7] = t6908 - t6929;
+            const double t6931 = p->pt_ring1_J*t6835;
+            const double t6933 = t6802 + (t6931 - t6780);
+            const double t6938 = (p->pt_p1_S*(-t6933)/p->pt_p1_R - t6933)/q->q_39;
+            const double t6940 = p->pt_p2_S*t6938/p->pt_p2_R;
+            const double t6950 = -(p->pt_p1_S*(-(t6802 + (t6931 + (t6859 - (t6938 + t6940)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
+            J[8] = t6857 - t6950;
+            const double t6952 = p->pt_ring1_J*t6847;
+            const double t6954 = t6802 + (t6952 - t6780);
+            const double t6961 = -(q->q_42 - (p->pt_p1_S*(-t6954)/p->pt_p1_R - t6954))/q->q_39;
+            const double t6963 = p->pt_p2_S*t6961/p->pt_p2_R;
+            const double t6973 = -(p->pt_p1_S*(-(t6802 + (t6952 + (t6859 - (t6961 + t6963)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
+            J[9] = t6857 - t6973;
+            J[10] = t6857 - t6800;
+            J[11] = t6883 - t6815;
+            J[12] = t6908 - t6829 - (t612 ? 0.0 : 1.0);
+            J[13] = t6857 - t6835;
+            J[14] = t6857 - t6847;
+            J[15] = -(t6795 + t6868)/p->pt_sun2_J;
+            J[16] = -(t6795 + t6893)/p->pt_sun2_J;
+            J[17] = -(t6795 + t6919)/p->pt_sun2_J;
+            J[18] = -(t6830 + t6940)/p->pt_sun2_J - (t687 ? 0.0 : 1.0);
+            J[19] = -(t6795 + t6963)/p->pt_sun2_J;
+            J[20] = -(p->pt_p1_S*t6878 + p->pt_p1_R*t6800);
+            J[21] = -(p->pt_p1_S*t6903 + p->pt_p1_R*t6815);
+            J[22] = -(p->pt_p1_S*t6929 + p->pt_p1_R*t6829);
+            J[23] = -(p->pt_p1_S*t6950 + p->pt_p1_R*t6835);
+            J[24] = q->q_27 - (p->pt_p1_S*t6973 + p->pt_p1_R*t6847);
             for (c = 0; c < 5; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 5; i++)
@@ -1116,174 +1128,174 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
         if (w->der_pt_out_a_w - w->der_pt_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_pt_out_a_w = w->der_pt_out_a_w;
     }
-    const double t3611 = w->der_pt_out_a_w/p->pt_fd_r;
-    w->der_pt_fd_b_w = t3611;  /* models/lib/driveline.spool:29 */
+    const double t3847 = w->der_pt_out_a_w/p->pt_fd_r;
+    w->der_pt_fd_b_w = t3847;  /* models/lib/driveline.spool:29 */
     w->der_pt_veh_v = w->der_pt_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
-    const double t3054 = p->pt_p2_R*w->der_pt_out_a_w;
-    const double t679 = ((double)(d->pt_c24_locked > 0.5));
-    const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-    const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-    const double t6440 = (t679 ? w->pt_c24_s : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36)))));
-    const double t3310 = p->pt_out_J*w->der_pt_out_a_w;
-    const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-    const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-    const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-    const double t6455 = (t453 ? w->pt_c1r_s : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37)))));
-    const double t604 = ((double)(d->pt_c34_locked > 0.5));
-    const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-    const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-    const double t6463 = (t604 ? w->pt_c34_s : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38)))));
-    const double t6464 = t6455 - t6463;
-    const double t6468 = p->pt_p1_S*(-t6464)/p->pt_p1_R - t6464;
-    w->der_pt_ring1_a_w = (t3054 + p->pt_p2_S*(-(t6440 + p->pt_p2_S*(-(t3310 - (-(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28/p->pt_fd_r) - t6468)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;  /* models/lib/driveline.spool:41 */
-    const double t6784 = t3310 - (-(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28/p->pt_fd_r);
-    const double t6797 = t6455 + (p->pt_ring1_J*w->der_pt_ring1_a_w - t6463);
-    w->pt_p2_ring_tau = -(t6784 - (p->pt_p1_S*(-t6797)/p->pt_p1_R - t6797))/q->q_39;  /* models/at4.spool:83 */
-    const double t3314 = p->pt_ring1_J*w->der_pt_ring1_a_w;
-    const double t6496 = -t6463;
-    w->pt_p1_ring_tau = -(t6455 + (t3314 + (t6496 - (w->pt_p2_ring_tau + p->pt_p2_S*w->pt_p2_ring_tau/p->pt_p2_R))));  /* models/at4.spool:80 */
-    const double t528 = ((double)(d->pt_c123_locked > 0.5));
-    const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-    const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-    const double t6490 = (t528 ? w->pt_c123_s : d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41)))));
-    w->pt_sun1_a_tau = -(p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R - t6490);  /* models/at4.spool:79 */
-    const double t6492 = -(t6463 + t6490);
-    w->pt_turbine_b_tau = t6492;  /* models/at4.spool:78 */
+    const double t3290 = p->pt_p2_R*w->der_pt_out_a_w;
+    const double t687 = ((double)(d->pt_c24_locked > 0.5));
+    const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
+    const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+    const double t6676 = (t687 ? w->pt_c24_s : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36)))));
+    const double t3546 = p->pt_out_J*w->der_pt_out_a_w;
+    const double t461 = ((double)(d->pt_c1r_locked > 0.5));
+    const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+    const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+    const double t6691 = (t461 ? w->pt_c1r_s : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37)))));
+    const double t612 = ((double)(d->pt_c34_locked > 0.5));
+    const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
+    const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+    const double t6699 = (t612 ? w->pt_c34_s : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38)))));
+    const double t6700 = t6691 - t6699;
+    const double t6704 = p->pt_p1_S*(-t6700)/p->pt_p1_R - t6700;
+    w->der_pt_ring1_a_w = (t3290 + p->pt_p2_S*(-(t6676 + p->pt_p2_S*(-(t3546 - (-(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28/p->pt_fd_r) - t6704)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;  /* models/lib/driveline.spool:41 */
+    const double t7020 = t3546 - (-(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28/p->pt_fd_r);
+    const double t7033 = t6691 + (p->pt_ring1_J*w->der_pt_ring1_a_w - t6699);
+    w->pt_p2_ring_tau = -(t7020 - (p->pt_p1_S*(-t7033)/p->pt_p1_R - t7033))/q->q_39;  /* models/at4.spool:83 */
+    const double t3550 = p->pt_ring1_J*w->der_pt_ring1_a_w;
+    const double t6732 = -t6699;
+    w->pt_p1_ring_tau = -(t6691 + (t3550 + (t6732 - (w->pt_p2_ring_tau + p->pt_p2_S*w->pt_p2_ring_tau/p->pt_p2_R))));  /* models/at4.spool:80 */
+    const double t536 = ((double)(d->pt_c123_locked > 0.5));
+    const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
+    const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+    const double t6726 = (t536 ? w->pt_c123_s : d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41)))));
+    w->pt_sun1_a_tau = -(p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R - t6726);  /* models/at4.spool:79 */
+    const double t6728 = -(t6699 + t6726);
+    w->pt_turbine_b_tau = t6728;  /* models/at4.spool:78 */
     w->der_pt_sun1_w = w->pt_sun1_a_tau/p->pt_sun1_J;  /* models/lib/driveline.spool:21 */
     w->der_pt_turbine_w = (w->pt_turbine_b_tau - w->pt_tc_turbine_tau)/p->pt_turbine_J;  /* models/lib/driveline.spool:21 */
     w->der_pt_ring1_w = w->der_pt_ring1_a_w;  /* models/lib/driveline.spool:19 */
-    w->pt_c24_a_tau = t6440;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c34_a_tau = t6463;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c123_a_tau = t6490;  /* models/lib/clutch_wet.spool:49 */
-    w->pt_c1r_a_tau = t6455;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c24_a_tau = t6676;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c34_a_tau = t6699;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c123_a_tau = t6726;  /* models/lib/clutch_wet.spool:49 */
+    w->pt_c1r_a_tau = t6691;  /* models/lib/clutch_wet.spool:49 */
     w->pt_a123_w_drum = x->pt_turbine_w;  /* models/at4.spool:95 */
     w->pt_a34_w_drum = x->pt_turbine_w;  /* models/at4.spool:96 */
     w->pt_eng_throttle = fmin(fmax(d->pt_drv_u, 0.0), 1.0);  /* models/lib/powertrain.spool:139 */
     w->pt_eng_T_max = AT4FTP75_lin1(AT4FTP75_t1_x, AT4FTP75_t1_z, 8, x->pt_eng_w);  /* models/lib/powertrain.spool:33 */
     w->pt_eng_T_e = p->pt_eng_T_idle + w->pt_eng_throttle*(w->pt_eng_T_max - p->pt_eng_T_idle);  /* models/lib/powertrain.spool:35 */
     w->pt_eng_T_f = x->pt_eng_w*p->pt_eng_c_f1 + p->pt_eng_c_f0;  /* models/lib/powertrain.spool:36 */
-    w->der_pt_W_eng = x->pt_eng_w*(w->pt_eng_T_e - w->pt_eng_T_f);  /* models/at4.spool:116 */
-    w->der_pt_W_cl = w->pt_c1r_w_rel*w->pt_c1r_a_tau + w->pt_c123_w_rel*w->pt_c123_a_tau + w->pt_c34_w_rel*w->pt_c34_a_tau + w->pt_c24_w_rel*w->pt_c24_a_tau;  /* models/at4.spool:117 */
-    const double t252 = 1.0 - w->pt_tc_lam;
-    const double t2803 = w->pt_tc_lam*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c));
-    w->pt_eng_flange_tau = -(t252*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_p) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_p) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_p)) + t2803);  /* models/lib/powertrain.spool:74 */
-    w->der_pt_W_tc = w->pt_eng_flange_w*(-w->pt_eng_flange_tau) - w->pt_tc_turbine_w*(-w->pt_tc_turbine_tau);  /* models/at4.spool:118 */
-    w->der_pt_W_rd = w->pt_veh_v*w->pt_veh_F_R;  /* models/at4.spool:119 */
-    const double t153 = w->pt_eng_T_e - w->pt_eng_T_f;
-    w->der_pt_eng_w = (t153 + w->pt_eng_flange_tau)/p->pt_eng_J;  /* models/lib/powertrain.spool:38 */
-    w->pt_c1r_cap = t3100*q->q_44;  /* models/lib/clutch_wet.spool:46 */
-    w->pt_c123_cap = t3114*q->q_45;  /* models/lib/clutch_wet.spool:46 */
-    w->pt_c34_cap = t3128*q->q_46;  /* models/lib/clutch_wet.spool:46 */
-    w->pt_c24_cap = t3142*q->q_47;  /* models/lib/clutch_wet.spool:46 */
+    w->der_pt_W_eng = x->pt_eng_w*(w->pt_eng_T_e - w->pt_eng_T_f);  /* models/at4.spool:120 */
+    w->der_pt_W_cl = w->pt_c1r_w_rel*w->pt_c1r_a_tau + w->pt_c123_w_rel*w->pt_c123_a_tau + w->pt_c34_w_rel*w->pt_c34_a_tau + w->pt_c24_w_rel*w->pt_c24_a_tau;  /* models/at4.spool:121 */
+    const double t260 = 1.0 - w->pt_tc_lam;
+    const double t2959 = w->pt_tc_lam*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c));
+    w->pt_eng_flange_tau = -(t260*(w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_p) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_p) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_p)) + t2959);  /* models/lib/powertrain.spool:74 */
+    w->der_pt_W_tc = w->pt_eng_flange_w*(-w->pt_eng_flange_tau) - w->pt_tc_turbine_w*(-w->pt_tc_turbine_tau);  /* models/at4.spool:122 */
+    w->der_pt_W_rd = w->pt_veh_v*w->pt_veh_F_R;  /* models/at4.spool:123 */
+    const double t161 = w->pt_eng_T_e - w->pt_eng_T_f;
+    w->der_pt_eng_w = (t161 + w->pt_eng_flange_tau)/p->pt_eng_J;  /* models/lib/powertrain.spool:38 */
+    w->pt_c1r_cap = t3336*q->q_44;  /* models/lib/clutch_wet.spool:46 */
+    w->pt_c123_cap = t3350*q->q_45;  /* models/lib/clutch_wet.spool:46 */
+    w->pt_c34_cap = t3364*q->q_46;  /* models/lib/clutch_wet.spool:46 */
+    w->pt_c24_cap = t3378*q->q_47;  /* models/lib/clutch_wet.spool:46 */
     w->pt_line_pump_Q_t = q->q_48;  /* models/lib/hydraulics.spool:94 */
     w->pt_line_pump_out_p = x->pt_line_pipe_p;  /* models/lib/hydraulics.spool:49 */
     w->pt_line_pump_dP = w->pt_line_pump_out_p;  /* models/lib/hydraulics.spool:95 */
     w->pt_line_pump_Q_lk = w->pt_line_pump_dP*q->pt_line_pump_K1 + q->q_49;  /* models/lib/hydraulics.spool:96 */
     w->pt_line_pump_out_q = -(w->pt_line_pump_Q_t - w->pt_line_pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
     w->pt_line_relief_a_q = (d->rel_20 ? p->pt_line_relief_G*(w->pt_line_pump_out_p - q->pt_line_relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
-    w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:57 */
+    w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:75 */
     w->pt_a1r_p = w->pt_a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2839 = w->pt_line_pump_out_p - w->pt_a1r_p;
-    w->pt_a1r_supply_q = (d->rel_21 ? t2839*(p->pt_a1r_prv_Cd*(3.14159265358979*x->pt_a1r_prv_L*q->q_50*(q->pt_a1r_prv_d - x->pt_a1r_prv_L*q->q_50*q->q_51))*q->q_52)/sqrt(sqrt(t2839*t2839 + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t2995 = w->pt_line_pump_out_p - w->pt_a1r_p;
+    w->pt_a1r_supply_q = (d->rel_21 ? t2995*(p->pt_a1r_prv_Cd*(3.14159265358979*x->pt_a1r_prv_L*q->q_50*(q->pt_a1r_prv_d - x->pt_a1r_prv_L*q->q_50*q->q_51))*q->q_52)/sqrt(sqrt(t2995*t2995 + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_a123_P_c = p->pt_a123_head_A*(w->pt_a123_w_drum*(w->pt_a123_w_drum*p->pt_a123_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
-    w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:57 */
+    w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:75 */
     w->pt_a123_p = w->pt_a123_head_piston_p - w->pt_a123_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2868 = w->pt_line_pump_out_p - w->pt_a123_p;
-    w->pt_a123_supply_q = (d->rel_22 ? t2868*(p->pt_a123_prv_Cd*(3.14159265358979*x->pt_a123_prv_L*q->q_54*(q->pt_a123_prv_d - x->pt_a123_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t2868*t2868 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t3024 = w->pt_line_pump_out_p - w->pt_a123_p;
+    w->pt_a123_supply_q = (d->rel_22 ? t3024*(p->pt_a123_prv_Cd*(3.14159265358979*x->pt_a123_prv_L*q->q_54*(q->pt_a123_prv_d - x->pt_a123_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t3024*t3024 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_a34_P_c = p->pt_a34_head_A*(w->pt_a34_w_drum*(w->pt_a34_w_drum*p->pt_a34_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
-    w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:57 */
+    w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:75 */
     w->pt_a34_p = w->pt_a34_head_piston_p - w->pt_a34_P_c;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2897 = w->pt_line_pump_out_p - w->pt_a34_p;
-    w->pt_a34_supply_q = (d->rel_23 ? t2897*(p->pt_a34_prv_Cd*(3.14159265358979*x->pt_a34_prv_L*q->q_58*(q->pt_a34_prv_d - x->pt_a34_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t2897*t2897 + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:57 */
+    const double t3053 = w->pt_line_pump_out_p - w->pt_a34_p;
+    w->pt_a34_supply_q = (d->rel_23 ? t3053*(p->pt_a34_prv_Cd*(3.14159265358979*x->pt_a34_prv_L*q->q_58*(q->pt_a34_prv_d - x->pt_a34_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t3053*t3053 + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:75 */
     w->pt_a24_p = w->pt_a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2926 = w->pt_line_pump_out_p - w->pt_a24_p;
-    w->pt_a24_supply_q = (d->rel_24 ? t2926*(p->pt_a24_prv_Cd*(3.14159265358979*x->pt_a24_prv_L*q->q_62*(q->pt_a24_prv_d - x->pt_a24_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t2926*t2926 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    const double t3082 = w->pt_line_pump_out_p - w->pt_a24_p;
+    w->pt_a24_supply_q = (d->rel_24 ? t3082*(p->pt_a24_prv_Cd*(3.14159265358979*x->pt_a24_prv_L*q->q_62*(q->pt_a24_prv_d - x->pt_a24_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t3082*t3082 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_line_out_q = -(w->pt_a24_supply_q + (w->pt_a34_supply_q + (w->pt_a1r_supply_q + w->pt_a123_supply_q)));  /* models/at4.spool:92 */
-    w->pt_line_pipe_a_q = -(w->pt_line_pump_out_q + w->pt_line_relief_a_q - w->pt_line_out_q);  /* models/lib/clutch_actuator.spool:95 */
-    const double t816 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
-    const double t6896 = p->pt_line_pipe_R*pow(p->pt_line_pipe_pa/t816, q->q_66);
-    w->der_pt_line_pipe_p = w->pt_line_pipe_a_q*(p->pt_line_pipe_beta0*(1.0 + t6896)/(1.0 + p->pt_line_pipe_beta0*t6896/(p->pt_line_pipe_gamma*t816))/p->pt_line_pipe_V);  /* models/lib/hydraulics.spool:50 */
-    w->pt_a1r_prv_u = d->pt_a1r_pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    w->pt_line_pipe_a_q = -(w->pt_line_pump_out_q + w->pt_line_relief_a_q - w->pt_line_out_q);  /* models/lib/clutch_actuator.spool:96 */
+    const double t824 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
+    const double t7132 = p->pt_line_pipe_R*pow(p->pt_line_pipe_pa/t824, q->q_66);
+    w->der_pt_line_pipe_p = w->pt_line_pipe_a_q*(p->pt_line_pipe_beta0*(1.0 + t7132)/(1.0 + p->pt_line_pipe_beta0*t7132/(p->pt_line_pipe_gamma*t824))/p->pt_line_pipe_V);  /* models/lib/hydraulics.spool:50 */
+    w->pt_a1r_prv_u = d->pt_a1r_pid_u_cmd;  /* models/lib/clutch.spool:225 */
     w->pt_a1r_prv_F = p->pt_a1r_prv_Kf*(p->pt_a1r_prv_imin + w->pt_a1r_prv_u*q->q_67);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a1r_prv_L = x->pt_a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t915 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-    w->pt_a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t915 : 0.0)*((x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_68) : (d->rel_27 ? (d->rel_28 ? 1.0 - t915 : 0.0)*((x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_68) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t924 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+    w->pt_a1r_prv_F_stop = (d->rel_25 ? (d->rel_26 ? 1.0 + t924 : 0.0)*((x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_68) : (d->rel_27 ? (d->rel_28 ? 1.0 - t924 : 0.0)*((x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_68) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_pt_a1r_prv_v = (w->pt_a1r_prv_F_stop + (w->pt_a1r_prv_F - p->pt_a1r_prv_K*(x->pt_a1r_prv_L + p->pt_a1r_prv_L0) - x->pt_a1r_prv_v*p->pt_a1r_prv_D - w->pt_a1r_p*p->pt_a1r_prv_A))/p->pt_a1r_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t6830 = x->pt_a1r_prv_L*q->q_50*q->q_51;
-    w->pt_a1r_tank_q = -(d->rel_29 ? w->pt_a1r_p*(q->q_52*(p->pt_a1r_prv_Cd*(-3.14159265358979*x->pt_a1r_prv_L*q->q_50*(q->pt_a1r_prv_d + t6830))))/sqrt(sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t7066 = x->pt_a1r_prv_L*q->q_50*q->q_51;
+    w->pt_a1r_tank_q = -(d->rel_29 ? w->pt_a1r_p*(q->q_52*(p->pt_a1r_prv_Cd*(-3.14159265358979*x->pt_a1r_prv_L*q->q_50*(q->pt_a1r_prv_d + t7066))))/sqrt(sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a1r_prv_work_q = -w->pt_a1r_tank_q - w->pt_a1r_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_pt_a1r_piston_x = x->pt_a1r_piston_v;  /* models/lib/clutch.spool:58 */
-    w->pt_a1r_piston_Pf = (d->rel_30 ? x->pt_a1r_piston_P + p->pt_a1r_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1040 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
-    const double t1050 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
-    w->pt_a1r_piston_F_drag = (t1040 + p->pt_a1r_piston_c_m + (w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t1040 - p->pt_a1r_piston_c_m)*exp(-(t1050*t1050)))*tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->pt_a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0)*(x->pt_a1r_piston_x*q->q_70) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1021 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
-    w->der_pt_a1r_piston_v = (w->pt_a1r_piston_F_seat + (p->pt_a1r_piston_A*t1021 - p->pt_a1r_piston_K*(x->pt_a1r_piston_x + p->pt_a1r_piston_x0) - x->pt_a1r_piston_v*p->pt_a1r_piston_D - w->pt_a1r_piston_F_drag - w->pt_c1r_F))/p->pt_a1r_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1091 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
-    const double t6936 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t1091, q->q_71);
-    w->der_pt_a1r_piston_P = (-w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A)*(p->pt_a1r_piston_beta0*(1.0 + t6936)/(1.0 + p->pt_a1r_piston_beta0*t6936/(p->pt_a1r_piston_gamma*t1091))/p->pt_a1r_piston_V);  /* models/lib/clutch.spool:70 */
-    w->pt_a123_prv_u = d->pt_a123_pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    w->der_pt_a1r_piston_x = x->pt_a1r_piston_v;  /* models/lib/clutch.spool:76 */
+    w->pt_a1r_piston_Pf = (d->rel_30 ? x->pt_a1r_piston_P + p->pt_a1r_piston_P_c : 0.0);  /* models/lib/clutch.spool:82 */
+    const double t1049 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
+    const double t1059 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
+    w->pt_a1r_piston_F_drag = (t1049 + p->pt_a1r_piston_c_m + (w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t1049 - p->pt_a1r_piston_c_m)*exp(-(t1059*t1059)))*tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);  /* models/lib/clutch.spool:83 */
+    w->pt_a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0)*(x->pt_a1r_piston_x*q->q_70) : 0.0);  /* models/lib/clutch.spool:87 */
+    const double t1030 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
+    w->der_pt_a1r_piston_v = (w->pt_a1r_piston_F_seat + (p->pt_a1r_piston_A*t1030 - p->pt_a1r_piston_K*(x->pt_a1r_piston_x + p->pt_a1r_piston_x0) - x->pt_a1r_piston_v*p->pt_a1r_piston_D - w->pt_a1r_piston_F_drag - w->pt_c1r_F))/p->pt_a1r_piston_M;  /* models/lib/clutch.spool:77 */
+    const double t1100 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
+    const double t7172 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t1100, q->q_71);
+    w->der_pt_a1r_piston_P = (-w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A)*(p->pt_a1r_piston_beta0*(1.0 + t7172)/(1.0 + p->pt_a1r_piston_beta0*t7172/(p->pt_a1r_piston_gamma*t1100))/p->pt_a1r_piston_V);  /* models/lib/clutch.spool:88 */
+    w->pt_a123_prv_u = d->pt_a123_pid_u_cmd;  /* models/lib/clutch.spool:225 */
     w->pt_a123_prv_F = p->pt_a123_prv_Kf*(p->pt_a123_prv_imin + w->pt_a123_prv_u*q->q_73);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a123_prv_L = x->pt_a123_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1288 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-    w->pt_a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t1288 : 0.0)*((x->pt_a123_prv_L - p->pt_a123_prv_L_max)*q->q_74) : (d->rel_35 ? (d->rel_36 ? 1.0 - t1288 : 0.0)*((x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_74) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t1323 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+    w->pt_a123_prv_F_stop = (d->rel_33 ? (d->rel_34 ? 1.0 + t1323 : 0.0)*((x->pt_a123_prv_L - p->pt_a123_prv_L_max)*q->q_74) : (d->rel_35 ? (d->rel_36 ? 1.0 - t1323 : 0.0)*((x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_74) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_pt_a123_prv_v = (w->pt_a123_prv_F_stop + (w->pt_a123_prv_F - p->pt_a123_prv_K*(x->pt_a123_prv_L + p->pt_a123_prv_L0) - x->pt_a123_prv_v*p->pt_a123_prv_D - w->pt_a123_p*p->pt_a123_prv_A))/p->pt_a123_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t6847 = x->pt_a123_prv_L*q->q_54*q->q_55;
-    w->pt_a123_tank_q = -(d->rel_37 ? w->pt_a123_p*(q->q_56*(p->pt_a123_prv_Cd*(-3.14159265358979*x->pt_a123_prv_L*q->q_54*(q->pt_a123_prv_d + t6847))))/sqrt(sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t7083 = x->pt_a123_prv_L*q->q_54*q->q_55;
+    w->pt_a123_tank_q = -(d->rel_37 ? w->pt_a123_p*(q->q_56*(p->pt_a123_prv_Cd*(-3.14159265358979*x->pt_a123_prv_L*q->q_54*(q->pt_a123_prv_d + t7083))))/sqrt(sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a123_prv_work_q = -w->pt_a123_tank_q - w->pt_a123_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_pt_a123_piston_x = x->pt_a123_piston_v;  /* models/lib/clutch.spool:58 */
-    w->pt_a123_piston_Pf = (d->rel_38 ? x->pt_a123_piston_P + p->pt_a123_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1396 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
-    const double t1406 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
-    w->pt_a123_piston_F_drag = (t1396 + p->pt_a123_piston_c_m + (w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t1396 - p->pt_a123_piston_c_m)*exp(-(t1406*t1406)))*tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->pt_a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0)*(x->pt_a123_piston_x*q->q_76) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1377 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
-    w->der_pt_a123_piston_v = (w->pt_a123_piston_F_seat + (p->pt_a123_piston_A*t1377 - p->pt_a123_piston_K*(x->pt_a123_piston_x + p->pt_a123_piston_x0) - x->pt_a123_piston_v*p->pt_a123_piston_D - w->pt_a123_piston_F_drag - w->pt_c123_F))/p->pt_a123_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1447 = x->pt_a123_piston_P + p->pt_a123_piston_pa;
-    const double t6978 = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t1447, q->q_77);
-    w->der_pt_a123_piston_P = (-w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A)*(p->pt_a123_piston_beta0*(1.0 + t6978)/(1.0 + p->pt_a123_piston_beta0*t6978/(p->pt_a123_piston_gamma*t1447))/p->pt_a123_piston_V);  /* models/lib/clutch.spool:70 */
-    w->pt_a34_prv_u = d->pt_a34_pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    w->der_pt_a123_piston_x = x->pt_a123_piston_v;  /* models/lib/clutch.spool:76 */
+    w->pt_a123_piston_Pf = (d->rel_38 ? x->pt_a123_piston_P + p->pt_a123_piston_P_c : 0.0);  /* models/lib/clutch.spool:82 */
+    const double t1431 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
+    const double t1441 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
+    w->pt_a123_piston_F_drag = (t1431 + p->pt_a123_piston_c_m + (w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t1431 - p->pt_a123_piston_c_m)*exp(-(t1441*t1441)))*tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);  /* models/lib/clutch.spool:83 */
+    w->pt_a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0)*(x->pt_a123_piston_x*q->q_76) : 0.0);  /* models/lib/clutch.spool:87 */
+    const double t1412 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
+    w->der_pt_a123_piston_v = (w->pt_a123_piston_F_seat + (p->pt_a123_piston_A*t1412 - p->pt_a123_piston_K*(x->pt_a123_piston_x + p->pt_a123_piston_x0) - x->pt_a123_piston_v*p->pt_a123_piston_D - w->pt_a123_piston_F_drag - w->pt_c123_F))/p->pt_a123_piston_M;  /* models/lib/clutch.spool:77 */
+    const double t1482 = x->pt_a123_piston_P + p->pt_a123_piston_pa;
+    const double t7214 = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t1482, q->q_77);
+    w->der_pt_a123_piston_P = (-w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A)*(p->pt_a123_piston_beta0*(1.0 + t7214)/(1.0 + p->pt_a123_piston_beta0*t7214/(p->pt_a123_piston_gamma*t1482))/p->pt_a123_piston_V);  /* models/lib/clutch.spool:88 */
+    w->pt_a34_prv_u = d->pt_a34_pid_u_cmd;  /* models/lib/clutch.spool:225 */
     w->pt_a34_prv_F = p->pt_a34_prv_Kf*(p->pt_a34_prv_imin + w->pt_a34_prv_u*q->q_79);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a34_prv_L = x->pt_a34_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1634 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-    w->pt_a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t1634 : 0.0)*((x->pt_a34_prv_L - p->pt_a34_prv_L_max)*q->q_80) : (d->rel_43 ? (d->rel_44 ? 1.0 - t1634 : 0.0)*((x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_80) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t1693 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+    w->pt_a34_prv_F_stop = (d->rel_41 ? (d->rel_42 ? 1.0 + t1693 : 0.0)*((x->pt_a34_prv_L - p->pt_a34_prv_L_max)*q->q_80) : (d->rel_43 ? (d->rel_44 ? 1.0 - t1693 : 0.0)*((x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_80) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_pt_a34_prv_v = (w->pt_a34_prv_F_stop + (w->pt_a34_prv_F - p->pt_a34_prv_K*(x->pt_a34_prv_L + p->pt_a34_prv_L0) - x->pt_a34_prv_v*p->pt_a34_prv_D - w->pt_a34_p*p->pt_a34_prv_A))/p->pt_a34_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t6864 = x->pt_a34_prv_L*q->q_58*q->q_59;
-    w->pt_a34_tank_q = -(d->rel_45 ? w->pt_a34_p*(q->q_60*(p->pt_a34_prv_Cd*(-3.14159265358979*x->pt_a34_prv_L*q->q_58*(q->pt_a34_prv_d + t6864))))/sqrt(sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t7100 = x->pt_a34_prv_L*q->q_58*q->q_59;
+    w->pt_a34_tank_q = -(d->rel_45 ? w->pt_a34_p*(q->q_60*(p->pt_a34_prv_Cd*(-3.14159265358979*x->pt_a34_prv_L*q->q_58*(q->pt_a34_prv_d + t7100))))/sqrt(sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a34_prv_work_q = -w->pt_a34_tank_q - w->pt_a34_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_pt_a34_piston_x = x->pt_a34_piston_v;  /* models/lib/clutch.spool:58 */
-    w->pt_a34_piston_Pf = (d->rel_46 ? x->pt_a34_piston_P + p->pt_a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t1742 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
-    const double t1752 = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
-    w->pt_a34_piston_F_drag = (t1742 + p->pt_a34_piston_c_m + (w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t1742 - p->pt_a34_piston_c_m)*exp(-(t1752*t1752)))*tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->pt_a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0)*(x->pt_a34_piston_x*q->q_82) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t1723 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
-    w->der_pt_a34_piston_v = (w->pt_a34_piston_F_seat + (p->pt_a34_piston_A*t1723 - p->pt_a34_piston_K*(x->pt_a34_piston_x + p->pt_a34_piston_x0) - x->pt_a34_piston_v*p->pt_a34_piston_D - w->pt_a34_piston_F_drag - w->pt_c34_F))/p->pt_a34_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t1793 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
-    const double t7020 = p->pt_a34_piston_R*pow(p->pt_a34_piston_pa/t1793, q->q_83);
-    w->der_pt_a34_piston_P = (-w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A)*(p->pt_a34_piston_beta0*(1.0 + t7020)/(1.0 + p->pt_a34_piston_beta0*t7020/(p->pt_a34_piston_gamma*t1793))/p->pt_a34_piston_V);  /* models/lib/clutch.spool:70 */
-    w->pt_a24_prv_u = d->pt_a24_pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    w->der_pt_a34_piston_x = x->pt_a34_piston_v;  /* models/lib/clutch.spool:76 */
+    w->pt_a34_piston_Pf = (d->rel_46 ? x->pt_a34_piston_P + p->pt_a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:82 */
+    const double t1801 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
+    const double t1811 = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
+    w->pt_a34_piston_F_drag = (t1801 + p->pt_a34_piston_c_m + (w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t1801 - p->pt_a34_piston_c_m)*exp(-(t1811*t1811)))*tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);  /* models/lib/clutch.spool:83 */
+    w->pt_a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0)*(x->pt_a34_piston_x*q->q_82) : 0.0);  /* models/lib/clutch.spool:87 */
+    const double t1782 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
+    w->der_pt_a34_piston_v = (w->pt_a34_piston_F_seat + (p->pt_a34_piston_A*t1782 - p->pt_a34_piston_K*(x->pt_a34_piston_x + p->pt_a34_piston_x0) - x->pt_a34_piston_v*p->pt_a34_piston_D - w->pt_a34_piston_F_drag - w->pt_c34_F))/p->pt_a34_piston_M;  /* models/lib/clutch.spool:77 */
+    const double t1852 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
+    const double t7256 = p->pt_a34_piston_R*pow(p->pt_a34_piston_pa/t1852, q->q_83);
+    w->der_pt_a34_piston_P = (-w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A)*(p->pt_a34_piston_beta0*(1.0 + t7256)/(1.0 + p->pt_a34_piston_beta0*t7256/(p->pt_a34_piston_gamma*t1852))/p->pt_a34_piston_V);  /* models/lib/clutch.spool:88 */
+    w->pt_a24_prv_u = d->pt_a24_pid_u_cmd;  /* models/lib/clutch.spool:225 */
     w->pt_a24_prv_F = p->pt_a24_prv_Kf*(p->pt_a24_prv_imin + w->pt_a24_prv_u*q->q_85);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a24_prv_L = x->pt_a24_prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t1979 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-    w->pt_a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t1979 : 0.0)*((x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_86) : (d->rel_51 ? (d->rel_52 ? 1.0 - t1979 : 0.0)*((x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_86) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t2062 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+    w->pt_a24_prv_F_stop = (d->rel_49 ? (d->rel_50 ? 1.0 + t2062 : 0.0)*((x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_86) : (d->rel_51 ? (d->rel_52 ? 1.0 - t2062 : 0.0)*((x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_86) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_pt_a24_prv_v = (w->pt_a24_prv_F_stop + (w->pt_a24_prv_F - p->pt_a24_prv_K*(x->pt_a24_prv_L + p->pt_a24_prv_L0) - x->pt_a24_prv_v*p->pt_a24_prv_D - w->pt_a24_p*p->pt_a24_prv_A))/p->pt_a24_prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t6881 = x->pt_a24_prv_L*q->q_62*q->q_63;
-    w->pt_a24_tank_q = -(d->rel_53 ? w->pt_a24_p*(q->q_64*(p->pt_a24_prv_Cd*(-3.14159265358979*x->pt_a24_prv_L*q->q_62*(q->pt_a24_prv_d + t6881))))/sqrt(sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t7117 = x->pt_a24_prv_L*q->q_62*q->q_63;
+    w->pt_a24_tank_q = -(d->rel_53 ? w->pt_a24_p*(q->q_64*(p->pt_a24_prv_Cd*(-3.14159265358979*x->pt_a24_prv_L*q->q_62*(q->pt_a24_prv_d + t7117))))/sqrt(sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a24_prv_work_q = -w->pt_a24_tank_q - w->pt_a24_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_pt_a24_piston_x = x->pt_a24_piston_v;  /* models/lib/clutch.spool:58 */
-    w->pt_a24_piston_Pf = (d->rel_54 ? x->pt_a24_piston_P + p->pt_a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t2087 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
-    const double t2097 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
-    w->pt_a24_piston_F_drag = (t2087 + p->pt_a24_piston_c_m + (w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t2087 - p->pt_a24_piston_c_m)*exp(-(t2097*t2097)))*tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);  /* models/lib/clutch.spool:65 */
-    w->pt_a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0)*(x->pt_a24_piston_x*q->q_88) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t2068 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
-    w->der_pt_a24_piston_v = (w->pt_a24_piston_F_seat + (p->pt_a24_piston_A*t2068 - p->pt_a24_piston_K*(x->pt_a24_piston_x + p->pt_a24_piston_x0) - x->pt_a24_piston_v*p->pt_a24_piston_D - w->pt_a24_piston_F_drag - w->pt_c24_F))/p->pt_a24_piston_M;  /* models/lib/clutch.spool:59 */
-    const double t2138 = x->pt_a24_piston_P + p->pt_a24_piston_pa;
-    const double t7062 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t2138, q->q_89);
-    w->der_pt_a24_piston_P = (-w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A)*(p->pt_a24_piston_beta0*(1.0 + t7062)/(1.0 + p->pt_a24_piston_beta0*t7062/(p->pt_a24_piston_gamma*t2138))/p->pt_a24_piston_V);  /* models/lib/clutch.spool:70 */
+    w->der_pt_a24_piston_x = x->pt_a24_piston_v;  /* models/lib/clutch.spool:76 */
+    w->pt_a24_piston_Pf = (d->rel_54 ? x->pt_a24_piston_P + p->pt_a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:82 */
+    const double t2170 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
+    const double t2180 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
+    w->pt_a24_piston_F_drag = (t2170 + p->pt_a24_piston_c_m + (w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t2170 - p->pt_a24_piston_c_m)*exp(-(t2180*t2180)))*tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);  /* models/lib/clutch.spool:83 */
+    w->pt_a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0)*(x->pt_a24_piston_x*q->q_88) : 0.0);  /* models/lib/clutch.spool:87 */
+    const double t2151 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
+    w->der_pt_a24_piston_v = (w->pt_a24_piston_F_seat + (p->pt_a24_piston_A*t2151 - p->pt_a24_piston_K*(x->pt_a24_piston_x + p->pt_a24_piston_x0) - x->pt_a24_piston_v*p->pt_a24_piston_D - w->pt_a24_piston_F_drag - w->pt_c24_F))/p->pt_a24_piston_M;  /* models/lib/clutch.spool:77 */
+    const double t2221 = x->pt_a24_piston_P + p->pt_a24_piston_pa;
+    const double t7298 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t2221, q->q_89);
+    w->der_pt_a24_piston_P = (-w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A)*(p->pt_a24_piston_beta0*(1.0 + t7298)/(1.0 + p->pt_a24_piston_beta0*t7298/(p->pt_a24_piston_gamma*t2221))/p->pt_a24_piston_V);  /* models/lib/clutch.spool:88 */
 }
 
 static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
@@ -1292,32 +1304,32 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     AT4FTP75_solve_core(t, x, d, wk, u, p, q, w);
     w->pt_v_ref = AT4FTP75_lin1(AT4FTP75_t0_x, AT4FTP75_t0_z, 1878, t);  /* models/at4_ftp75.spool:8 */
-    w->pt_v_vehicle = w->pt_veh_v;  /* models/at4.spool:120 */
-    w->pt_w_engine = x->pt_eng_w;  /* models/at4.spool:123 */
-    w->pt_w_turbine = x->pt_turbine_w;  /* models/at4.spool:124 */
-    w->pt_w_output = w->pt_out_w;  /* models/at4.spool:125 */
+    w->pt_v_vehicle = w->pt_veh_v;  /* models/at4.spool:124 */
+    w->pt_w_engine = x->pt_eng_w;  /* models/at4.spool:127 */
+    w->pt_w_turbine = x->pt_turbine_w;  /* models/at4.spool:128 */
+    w->pt_w_output = w->pt_out_w;  /* models/at4.spool:129 */
     w->pt_ring1_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->pt_housing_flange_w = 0.0;  /* models/lib/driveline.spool:49 */
     w->der_pt_housing_flange_w = 0.0;  /* models/lib/driveline.spool:49 */
     w->pt_sun2_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
     w->pt_sun1_b_tau = 0.0;  /* models/lib/driveline.spool:17 */
-    const double t3354 = p->pt_p2_S*w->pt_p2_ring_tau/p->pt_p2_R;
-    const double t679 = ((double)(d->pt_c24_locked > 0.5));
-    const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-    const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-    const double t6440 = (t679 ? w->pt_c24_s : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36)))));
-    w->pt_sun2_a_tau = -(t3354 + t6440);  /* models/at4.spool:81 */
-    const double t6782 = -(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28;
-    w->pt_fd_b_tau = t6782;  /* models/lib/powertrain.spool:111 */
+    const double t3590 = p->pt_p2_S*w->pt_p2_ring_tau/p->pt_p2_R;
+    const double t687 = ((double)(d->pt_c24_locked > 0.5));
+    const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
+    const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+    const double t6676 = (t687 ? w->pt_c24_s : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36)))));
+    w->pt_sun2_a_tau = -(t3590 + t6676);  /* models/at4.spool:81 */
+    const double t7018 = -(w->pt_veh_F_R + p->pt_veh_M*w->der_pt_veh_v)/q->q_28;
+    w->pt_fd_b_tau = t7018;  /* models/lib/powertrain.spool:111 */
     w->pt_out_b_tau = w->pt_fd_b_tau/p->pt_fd_r;  /* models/lib/driveline.spool:30 */
-    const double t3359 = w->pt_p2_ring_tau + t3354;
-    w->pt_p2_carrier_tau = -t3359;  /* models/lib/driveline.spool:43 */
-    w->pt_p2_sun_tau = t3354;  /* models/lib/driveline.spool:42 */
-    const double t3343 = p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R;
-    w->pt_p1_carrier_tau = -(w->pt_p1_ring_tau + t3343);  /* models/lib/driveline.spool:43 */
-    w->pt_p1_sun_tau = t3343;  /* models/lib/driveline.spool:42 */
-    const double t3310 = p->pt_out_J*w->der_pt_out_a_w;
-    w->pt_out_a_tau = t3310 - w->pt_out_b_tau;  /* models/lib/driveline.spool:21 */
+    const double t3595 = w->pt_p2_ring_tau + t3590;
+    w->pt_p2_carrier_tau = -t3595;  /* models/lib/driveline.spool:43 */
+    w->pt_p2_sun_tau = t3590;  /* models/lib/driveline.spool:42 */
+    const double t3579 = p->pt_p1_S*w->pt_p1_ring_tau/p->pt_p1_R;
+    w->pt_p1_carrier_tau = -(w->pt_p1_ring_tau + t3579);  /* models/lib/driveline.spool:43 */
+    w->pt_p1_sun_tau = t3579;  /* models/lib/driveline.spool:42 */
+    const double t3546 = p->pt_out_J*w->der_pt_out_a_w;
+    w->pt_out_a_tau = t3546 - w->pt_out_b_tau;  /* models/lib/driveline.spool:21 */
     w->der_pt_sun2_w = w->pt_sun2_a_tau/p->pt_sun2_J;  /* models/lib/driveline.spool:21 */
     w->der_pt_c24_w_rel = w->der_pt_sun2_w;  /* models/lib/clutch_wet.spool:47 */
     w->der_pt_c34_w_rel = w->der_pt_turbine_w - w->der_pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
@@ -1329,17 +1341,17 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->der_pt_sun1_a_w = w->der_pt_sun1_w;  /* models/lib/driveline.spool:19 */
     w->der_pt_out_w = w->der_pt_out_a_w;  /* models/lib/driveline.spool:19 */
     w->pt_ring1_a_tau = p->pt_ring1_J*w->der_pt_ring1_w;  /* models/lib/driveline.spool:21 */
-    w->pt_T_in = w->pt_c123_a_tau + w->pt_c34_a_tau;  /* models/at4.spool:130 */
-    w->pt_lk_C1R = d->pt_c1r_locked;  /* models/at4.spool:135 */
-    w->pt_lk_C123 = d->pt_c123_locked;  /* models/at4.spool:136 */
-    w->pt_lk_C34 = d->pt_c34_locked;  /* models/at4.spool:137 */
-    w->pt_lk_C24 = d->pt_c24_locked;  /* models/at4.spool:138 */
-    w->pt_W_engine = x->pt_W_eng;  /* models/at4.spool:147 */
-    w->pt_W_clutch = x->pt_W_cl;  /* models/at4.spool:148 */
-    w->pt_W_converter = x->pt_W_tc;  /* models/at4.spool:149 */
-    w->pt_W_road = x->pt_W_rd;  /* models/at4.spool:150 */
+    w->pt_T_in = w->pt_c123_a_tau + w->pt_c34_a_tau;  /* models/at4.spool:134 */
+    w->pt_lk_C1R = d->pt_c1r_locked;  /* models/at4.spool:139 */
+    w->pt_lk_C123 = d->pt_c123_locked;  /* models/at4.spool:140 */
+    w->pt_lk_C34 = d->pt_c34_locked;  /* models/at4.spool:141 */
+    w->pt_lk_C24 = d->pt_c24_locked;  /* models/at4.spool:142 */
+    w->pt_W_engine = x->pt_W_eng;  /* models/at4.spool:151 */
+    w->pt_W_clutch = x->pt_W_cl;  /* models/at4.spool:152 */
+    w->pt_W_converter = x->pt_W_tc;  /* models/at4.spool:153 */
+    w->pt_W_road = x->pt_W_rd;  /* models/at4.spool:154 */
     w->pt_sun2_w = w->pt_sun2_a_w;  /* models/lib/driveline.spool:19 */
-    w->pt_E_kin = (p->pt_eng_J*(x->pt_eng_w*x->pt_eng_w) + p->pt_turbine_J*(x->pt_turbine_w*x->pt_turbine_w) + p->pt_sun1_J*(x->pt_sun1_w*x->pt_sun1_w) + p->pt_ring1_J*(x->pt_ring1_w*x->pt_ring1_w) + p->pt_sun2_J*(w->pt_sun2_w*w->pt_sun2_w) + p->pt_out_J*(w->pt_out_w*w->pt_out_w) + p->pt_veh_M*(w->pt_veh_v*w->pt_veh_v))/2.0;  /* models/at4.spool:151 */
+    w->pt_E_kin = (p->pt_eng_J*(x->pt_eng_w*x->pt_eng_w) + p->pt_turbine_J*(x->pt_turbine_w*x->pt_turbine_w) + p->pt_sun1_J*(x->pt_sun1_w*x->pt_sun1_w) + p->pt_ring1_J*(x->pt_ring1_w*x->pt_ring1_w) + p->pt_sun2_J*(w->pt_sun2_w*w->pt_sun2_w) + p->pt_out_J*(w->pt_out_w*w->pt_out_w) + p->pt_veh_M*(w->pt_veh_v*w->pt_veh_v))/2.0;  /* models/at4.spool:155 */
     w->pt_drv_v = w->pt_veh_v;  /* models/at4.spool:87 */
     w->pt_sch_v = w->pt_veh_v;  /* models/at4.spool:90 */
     w->pt_a1r_w_drum = 0.0;  /* models/at4.spool:94 */
@@ -1351,37 +1363,41 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     w->pt_sun1_b_w = x->pt_sun1_w;  /* models/lib/driveline.spool:20 */
     w->pt_ring1_b_w = x->pt_ring1_w;  /* models/lib/driveline.spool:20 */
     w->pt_sun2_b_w = w->pt_sun2_w;  /* models/lib/driveline.spool:20 */
-    w->pt_line_p = x->pt_line_pipe_p;  /* models/lib/clutch_actuator.spool:96 */
+    w->pt_line_p = x->pt_line_pipe_p;  /* models/lib/clutch_actuator.spool:97 */
     w->pt_line_pump_inlet_p = 0.0;  /* models/lib/hydraulics.spool:22 */
-    const double t800 = w->pt_line_pump_Q_t - w->pt_line_pump_Q_lk;
-    w->pt_line_pump_inlet_q = t800;  /* models/lib/hydraulics.spool:98 */
+    const double t808 = w->pt_line_pump_Q_t - w->pt_line_pump_Q_lk;
+    w->pt_line_pump_inlet_q = t808;  /* models/lib/hydraulics.spool:98 */
     w->pt_a1r_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
     w->pt_a24_P_c = 0.0;  /* models/lib/clutch_actuator.spool:28 */
-    const double t1064 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t1066 = t1064/p->pt_a1r_piston_dx_ref;
-    const double t1070 = (d->rel_5 ? p->pt_a1r_piston_k_pack*t1064*(1.0 + (t1066*t1066)) : 0.0);
-    w->pt_a1r_piston_T = t1070*q->q_72;  /* models/lib/clutch.spool:71 */
-    const double t1420 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t1422 = t1420/p->pt_a123_piston_dx_ref;
-    const double t1426 = (d->rel_0 ? p->pt_a123_piston_k_pack*t1420*(1.0 + (t1422*t1422)) : 0.0);
-    w->pt_a123_piston_T = t1426*q->q_78;  /* models/lib/clutch.spool:71 */
-    const double t1766 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t1768 = t1766/p->pt_a34_piston_dx_ref;
-    const double t1772 = (d->rel_7 ? p->pt_a34_piston_k_pack*t1766*(1.0 + (t1768*t1768)) : 0.0);
-    w->pt_a34_piston_T = t1772*q->q_84;  /* models/lib/clutch.spool:71 */
-    const double t2111 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t2113 = t2111/p->pt_a24_piston_dx_ref;
-    const double t2117 = (d->rel_3 ? p->pt_a24_piston_k_pack*t2111*(1.0 + (t2113*t2113)) : 0.0);
-    w->pt_a24_piston_T = t2117*q->q_90;  /* models/lib/clutch.spool:71 */
-    w->pt_a1r_p_ref = d->pt_ctl_r1;  /* models/lib/shift.spool:226 */
-    w->pt_a123_p_ref = d->pt_ctl_r2;  /* models/lib/shift.spool:227 */
-    w->pt_a34_p_ref = d->pt_ctl_r3;  /* models/lib/shift.spool:228 */
-    w->pt_a24_p_ref = d->pt_ctl_r4;  /* models/lib/shift.spool:229 */
-    w->pt_ctl_gear = d->pt_ctl_g_cur;  /* models/lib/shift.spool:230 */
-    w->pt_ctl_phase = d->pt_ctl_ph;  /* models/lib/shift.spool:231 */
+    const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t1075 = t1073/p->pt_a1r_piston_dx_ref;
+    const double t1079 = (d->rel_5 ? p->pt_a1r_piston_k_pack*t1073*(1.0 + (t1075*t1075)) : 0.0);
+    w->pt_a1r_piston_T = t1079*q->q_72;  /* models/lib/clutch.spool:89 */
+    const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t1457 = t1455/p->pt_a123_piston_dx_ref;
+    const double t1461 = (d->rel_0 ? p->pt_a123_piston_k_pack*t1455*(1.0 + (t1457*t1457)) : 0.0);
+    w->pt_a123_piston_T = t1461*q->q_78;  /* models/lib/clutch.spool:89 */
+    const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t1827 = t1825/p->pt_a34_piston_dx_ref;
+    const double t1831 = (d->rel_7 ? p->pt_a34_piston_k_pack*t1825*(1.0 + (t1827*t1827)) : 0.0);
+    w->pt_a34_piston_T = t1831*q->q_84;  /* models/lib/clutch.spool:89 */
+    const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t2196 = t2194/p->pt_a24_piston_dx_ref;
+    const double t2200 = (d->rel_3 ? p->pt_a24_piston_k_pack*t2194*(1.0 + (t2196*t2196)) : 0.0);
+    w->pt_a24_piston_T = t2200*q->q_90;  /* models/lib/clutch.spool:89 */
+    w->pt_a1r_p_ref = d->pt_ctl_r1;  /* models/lib/shift.spool:253 */
+    w->pt_a123_p_ref = d->pt_ctl_r2;  /* models/lib/shift.spool:254 */
+    w->pt_a34_p_ref = d->pt_ctl_r3;  /* models/lib/shift.spool:255 */
+    w->pt_a24_p_ref = d->pt_ctl_r4;  /* models/lib/shift.spool:256 */
+    w->pt_ctl_gear = d->pt_ctl_g_cur;  /* models/lib/shift.spool:257 */
+    w->pt_ctl_phase = d->pt_ctl_ph;  /* models/lib/shift.spool:258 */
+    w->pt_a1r_row = d->pt_ctl_q1;  /* models/lib/shift.spool:259 */
+    w->pt_a123_row = d->pt_ctl_q2;  /* models/lib/shift.spool:260 */
+    w->pt_a34_row = d->pt_ctl_q3;  /* models/lib/shift.spool:261 */
+    w->pt_a24_row = d->pt_ctl_q4;  /* models/lib/shift.spool:262 */
     w->pt_housing_flange_tau = -(-w->pt_c1r_a_tau - w->pt_c24_a_tau);  /* models/at4.spool:82 */
     w->pt_line_tank_q = -(w->pt_a24_tank_q + (w->pt_a34_tank_q + (w->pt_a1r_tank_q + w->pt_a123_tank_q)));  /* models/at4.spool:93 */
-    w->pt_line_sump_a_q = -(w->pt_line_pump_inlet_q - w->pt_line_relief_a_q - w->pt_line_tank_q);  /* models/lib/clutch_actuator.spool:94 */
+    w->pt_line_sump_a_q = -(w->pt_line_pump_inlet_q - w->pt_line_relief_a_q - w->pt_line_tank_q);  /* models/lib/clutch_actuator.spool:95 */
 }
 
 static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
@@ -1390,464 +1406,464 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
     int changed = 0;
     double c;
     (void)t; (void)x; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t1419 = ((double)(x->pt_a123_piston_x > p->pt_a123_piston_x_fill));
-    c = t1419;
+    const double t1454 = ((double)(x->pt_a123_piston_x > p->pt_a123_piston_x_fill));
+    c = t1454;
     if (d->rel_0 != c) {
         d->rel_0 = c;
         changed = 1;
         if (flip)
             flip[31] = 1;
     }
-    const double t3182 = ((double)(1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack > 0.0));
-    c = t3182;
+    const double t3418 = ((double)(1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack > 0.0));
+    c = t3418;
     if (d->rel_1 != c) {
         d->rel_1 = c;
         changed = 1;
         if (flip)
             flip[32] = 1;
     }
-    const double t3095 = ((double)(w->pt_veh_v < 0.0));
-    c = t3095;
+    const double t3331 = ((double)(w->pt_veh_v < 0.0));
+    c = t3331;
     if (d->rel_2 != c) {
         d->rel_2 = c;
         changed = 1;
         if (flip)
             flip[33] = 1;
     }
-    const double t2110 = ((double)(x->pt_a24_piston_x > p->pt_a24_piston_x_fill));
-    c = t2110;
+    const double t2193 = ((double)(x->pt_a24_piston_x > p->pt_a24_piston_x_fill));
+    c = t2193;
     if (d->rel_3 != c) {
         d->rel_3 = c;
         changed = 1;
         if (flip)
             flip[34] = 1;
     }
-    const double t3216 = ((double)(1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack > 0.0));
-    c = t3216;
+    const double t3452 = ((double)(1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack > 0.0));
+    c = t3452;
     if (d->rel_4 != c) {
         d->rel_4 = c;
         changed = 1;
         if (flip)
             flip[35] = 1;
     }
-    const double t1063 = ((double)(x->pt_a1r_piston_x > p->pt_a1r_piston_x_fill));
-    c = t1063;
+    const double t1072 = ((double)(x->pt_a1r_piston_x > p->pt_a1r_piston_x_fill));
+    c = t1072;
     if (d->rel_5 != c) {
         d->rel_5 = c;
         changed = 1;
         if (flip)
             flip[36] = 1;
     }
-    const double t3165 = ((double)(1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack > 0.0));
-    c = t3165;
+    const double t3401 = ((double)(1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack > 0.0));
+    c = t3401;
     if (d->rel_6 != c) {
         d->rel_6 = c;
         changed = 1;
         if (flip)
             flip[37] = 1;
     }
-    const double t1765 = ((double)(x->pt_a34_piston_x > p->pt_a34_piston_x_fill));
-    c = t1765;
+    const double t1824 = ((double)(x->pt_a34_piston_x > p->pt_a34_piston_x_fill));
+    c = t1824;
     if (d->rel_7 != c) {
         d->rel_7 = c;
         changed = 1;
         if (flip)
             flip[38] = 1;
     }
-    const double t3199 = ((double)(1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack > 0.0));
-    c = t3199;
+    const double t3435 = ((double)(1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack > 0.0));
+    c = t3435;
     if (d->rel_8 != c) {
         d->rel_8 = c;
         changed = 1;
         if (flip)
             flip[39] = 1;
     }
-    const double t3091 = ((double)(w->pt_eng_flange_w > p->pt_tc_w_min));
-    c = t3091;
+    const double t3327 = ((double)(w->pt_eng_flange_w > p->pt_tc_w_min));
+    c = t3327;
     if (d->rel_9 != c) {
         d->rel_9 = c;
         changed = 1;
         if (flip)
             flip[40] = 1;
     }
-    const double t6424 = ((double)(w->pt_tc_sr <= q->q_33));
-    c = t6424;
+    const double t6660 = ((double)(w->pt_tc_sr <= q->q_33));
+    c = t6660;
     if (d->rel_10 != c) {
         d->rel_10 = c;
         changed = 1;
         if (flip)
             flip[41] = 1;
     }
-    const double t6426 = ((double)(w->pt_tc_sr >= q->q_34));
-    c = t6426;
+    const double t6662 = ((double)(w->pt_tc_sr >= q->q_34));
+    c = t6662;
     if (d->rel_11 != c) {
         d->rel_11 = c;
         changed = 1;
         if (flip)
             flip[42] = 1;
     }
-    const double t3141 = ((double)(w->pt_c24_F > 0.0));
-    c = t3141;
+    const double t3377 = ((double)(w->pt_c24_F > 0.0));
+    c = t3377;
     if (d->rel_12 != c) {
         d->rel_12 = c;
         changed = 1;
         if (flip)
             flip[43] = 1;
     }
-    const double t725 = ((double)(w->pt_c24_w_rel < 0.0));
-    c = t725;
+    const double t733 = ((double)(w->pt_c24_w_rel < 0.0));
+    c = t733;
     if (d->rel_13 != c) {
         d->rel_13 = c;
         changed = 1;
         if (flip)
             flip[44] = 1;
     }
-    const double t3099 = ((double)(w->pt_c1r_F > 0.0));
-    c = t3099;
+    const double t3335 = ((double)(w->pt_c1r_F > 0.0));
+    c = t3335;
     if (d->rel_14 != c) {
         d->rel_14 = c;
         changed = 1;
         if (flip)
             flip[45] = 1;
     }
-    const double t499 = ((double)(w->pt_c1r_w_rel < 0.0));
-    c = t499;
+    const double t507 = ((double)(w->pt_c1r_w_rel < 0.0));
+    c = t507;
     if (d->rel_15 != c) {
         d->rel_15 = c;
         changed = 1;
         if (flip)
             flip[46] = 1;
     }
-    const double t3127 = ((double)(w->pt_c34_F > 0.0));
-    c = t3127;
+    const double t3363 = ((double)(w->pt_c34_F > 0.0));
+    c = t3363;
     if (d->rel_16 != c) {
         d->rel_16 = c;
         changed = 1;
         if (flip)
             flip[47] = 1;
     }
-    const double t650 = ((double)(w->pt_c34_w_rel < 0.0));
-    c = t650;
+    const double t658 = ((double)(w->pt_c34_w_rel < 0.0));
+    c = t658;
     if (d->rel_17 != c) {
         d->rel_17 = c;
         changed = 1;
         if (flip)
             flip[48] = 1;
     }
-    const double t3113 = ((double)(w->pt_c123_F > 0.0));
-    c = t3113;
+    const double t3349 = ((double)(w->pt_c123_F > 0.0));
+    c = t3349;
     if (d->rel_18 != c) {
         d->rel_18 = c;
         changed = 1;
         if (flip)
             flip[49] = 1;
     }
-    const double t574 = ((double)(w->pt_c123_w_rel < 0.0));
-    c = t574;
+    const double t582 = ((double)(w->pt_c123_w_rel < 0.0));
+    c = t582;
     if (d->rel_19 != c) {
         d->rel_19 = c;
         changed = 1;
         if (flip)
             flip[50] = 1;
     }
-    const double t4337 = ((double)(w->pt_line_pump_out_p > q->pt_line_relief_p_crack));
-    c = t4337;
+    const double t4573 = ((double)(w->pt_line_pump_out_p > q->pt_line_relief_p_crack));
+    c = t4573;
     if (d->rel_20 != c) {
         d->rel_20 = c;
         changed = 1;
         if (flip)
             flip[51] = 1;
     }
-    const double t929 = ((double)(x->pt_a1r_prv_L > 0.0));
-    c = t929;
+    const double t938 = ((double)(x->pt_a1r_prv_L > 0.0));
+    c = t938;
     if (d->rel_21 != c) {
         d->rel_21 = c;
         changed = 1;
         if (flip)
             flip[52] = 1;
     }
-    const double t1302 = ((double)(x->pt_a123_prv_L > 0.0));
-    c = t1302;
+    const double t1337 = ((double)(x->pt_a123_prv_L > 0.0));
+    c = t1337;
     if (d->rel_22 != c) {
         d->rel_22 = c;
         changed = 1;
         if (flip)
             flip[53] = 1;
     }
-    const double t1648 = ((double)(x->pt_a34_prv_L > 0.0));
-    c = t1648;
+    const double t1707 = ((double)(x->pt_a34_prv_L > 0.0));
+    c = t1707;
     if (d->rel_23 != c) {
         d->rel_23 = c;
         changed = 1;
         if (flip)
             flip[54] = 1;
     }
-    const double t1993 = ((double)(x->pt_a24_prv_L > 0.0));
-    c = t1993;
+    const double t2076 = ((double)(x->pt_a24_prv_L > 0.0));
+    c = t2076;
     if (d->rel_24 != c) {
         d->rel_24 = c;
         changed = 1;
         if (flip)
             flip[55] = 1;
     }
-    const double t909 = ((double)(x->pt_a1r_prv_L > p->pt_a1r_prv_L_max));
-    c = t909;
+    const double t918 = ((double)(x->pt_a1r_prv_L > p->pt_a1r_prv_L_max));
+    c = t918;
     if (d->rel_25 != c) {
         d->rel_25 = c;
         changed = 1;
         if (flip)
             flip[56] = 1;
     }
-    const double t915 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-    const double t3155 = ((double)(1.0 + t915 > 0.0));
-    c = t3155;
+    const double t924 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+    const double t3391 = ((double)(1.0 + t924 > 0.0));
+    c = t3391;
     if (d->rel_26 != c) {
         d->rel_26 = c;
         changed = 1;
         if (flip)
             flip[57] = 1;
     }
-    const double t6913 = ((double)(x->pt_a1r_prv_L < q->q_69));
-    c = t6913;
+    const double t7149 = ((double)(x->pt_a1r_prv_L < q->q_69));
+    c = t7149;
     if (d->rel_27 != c) {
         d->rel_27 = c;
         changed = 1;
         if (flip)
             flip[58] = 1;
     }
-    const double t3158 = ((double)(1.0 - t915 > 0.0));
-    c = t3158;
+    const double t3394 = ((double)(1.0 - t924 > 0.0));
+    c = t3394;
     if (d->rel_28 != c) {
         d->rel_28 = c;
         changed = 1;
         if (flip)
             flip[59] = 1;
     }
-    const double t959 = ((double)(x->pt_a1r_prv_L < 0.0));
-    c = t959;
+    const double t968 = ((double)(x->pt_a1r_prv_L < 0.0));
+    c = t968;
     if (d->rel_29 != c) {
         d->rel_29 = c;
         changed = 1;
         if (flip)
             flip[60] = 1;
     }
-    const double t1021 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
-    const double t3163 = ((double)(t1021 > 0.0));
-    c = t3163;
+    const double t1030 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
+    const double t3399 = ((double)(t1030 > 0.0));
+    c = t3399;
     if (d->rel_30 != c) {
         d->rel_30 = c;
         changed = 1;
         if (flip)
             flip[61] = 1;
     }
-    const double t1076 = ((double)(x->pt_a1r_piston_x < 0.0));
-    c = t1076;
+    const double t1085 = ((double)(x->pt_a1r_piston_x < 0.0));
+    c = t1085;
     if (d->rel_31 != c) {
         d->rel_31 = c;
         changed = 1;
         if (flip)
             flip[62] = 1;
     }
-    const double t3168 = ((double)(1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat > 0.0));
-    c = t3168;
+    const double t3404 = ((double)(1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat > 0.0));
+    c = t3404;
     if (d->rel_32 != c) {
         d->rel_32 = c;
         changed = 1;
         if (flip)
             flip[63] = 1;
     }
-    const double t1282 = ((double)(x->pt_a123_prv_L > p->pt_a123_prv_L_max));
-    c = t1282;
+    const double t1317 = ((double)(x->pt_a123_prv_L > p->pt_a123_prv_L_max));
+    c = t1317;
     if (d->rel_33 != c) {
         d->rel_33 = c;
         changed = 1;
         if (flip)
             flip[64] = 1;
     }
-    const double t1288 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-    const double t3172 = ((double)(1.0 + t1288 > 0.0));
-    c = t3172;
+    const double t1323 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+    const double t3408 = ((double)(1.0 + t1323 > 0.0));
+    c = t3408;
     if (d->rel_34 != c) {
         d->rel_34 = c;
         changed = 1;
         if (flip)
             flip[65] = 1;
     }
-    const double t6955 = ((double)(x->pt_a123_prv_L < q->q_75));
-    c = t6955;
+    const double t7191 = ((double)(x->pt_a123_prv_L < q->q_75));
+    c = t7191;
     if (d->rel_35 != c) {
         d->rel_35 = c;
         changed = 1;
         if (flip)
             flip[66] = 1;
     }
-    const double t3175 = ((double)(1.0 - t1288 > 0.0));
-    c = t3175;
+    const double t3411 = ((double)(1.0 - t1323 > 0.0));
+    c = t3411;
     if (d->rel_36 != c) {
         d->rel_36 = c;
         changed = 1;
         if (flip)
             flip[67] = 1;
     }
-    const double t1331 = ((double)(x->pt_a123_prv_L < 0.0));
-    c = t1331;
+    const double t1366 = ((double)(x->pt_a123_prv_L < 0.0));
+    c = t1366;
     if (d->rel_37 != c) {
         d->rel_37 = c;
         changed = 1;
         if (flip)
             flip[68] = 1;
     }
-    const double t1377 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
-    const double t3180 = ((double)(t1377 > 0.0));
-    c = t3180;
+    const double t1412 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
+    const double t3416 = ((double)(t1412 > 0.0));
+    c = t3416;
     if (d->rel_38 != c) {
         d->rel_38 = c;
         changed = 1;
         if (flip)
             flip[69] = 1;
     }
-    const double t1432 = ((double)(x->pt_a123_piston_x < 0.0));
-    c = t1432;
+    const double t1467 = ((double)(x->pt_a123_piston_x < 0.0));
+    c = t1467;
     if (d->rel_39 != c) {
         d->rel_39 = c;
         changed = 1;
         if (flip)
             flip[70] = 1;
     }
-    const double t3185 = ((double)(1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat > 0.0));
-    c = t3185;
+    const double t3421 = ((double)(1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat > 0.0));
+    c = t3421;
     if (d->rel_40 != c) {
         d->rel_40 = c;
         changed = 1;
         if (flip)
             flip[71] = 1;
     }
-    const double t1628 = ((double)(x->pt_a34_prv_L > p->pt_a34_prv_L_max));
-    c = t1628;
+    const double t1687 = ((double)(x->pt_a34_prv_L > p->pt_a34_prv_L_max));
+    c = t1687;
     if (d->rel_41 != c) {
         d->rel_41 = c;
         changed = 1;
         if (flip)
             flip[72] = 1;
     }
-    const double t1634 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-    const double t3189 = ((double)(1.0 + t1634 > 0.0));
-    c = t3189;
+    const double t1693 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+    const double t3425 = ((double)(1.0 + t1693 > 0.0));
+    c = t3425;
     if (d->rel_42 != c) {
         d->rel_42 = c;
         changed = 1;
         if (flip)
             flip[73] = 1;
     }
-    const double t6997 = ((double)(x->pt_a34_prv_L < q->q_81));
-    c = t6997;
+    const double t7233 = ((double)(x->pt_a34_prv_L < q->q_81));
+    c = t7233;
     if (d->rel_43 != c) {
         d->rel_43 = c;
         changed = 1;
         if (flip)
             flip[74] = 1;
     }
-    const double t3192 = ((double)(1.0 - t1634 > 0.0));
-    c = t3192;
+    const double t3428 = ((double)(1.0 - t1693 > 0.0));
+    c = t3428;
     if (d->rel_44 != c) {
         d->rel_44 = c;
         changed = 1;
         if (flip)
             flip[75] = 1;
     }
-    const double t1677 = ((double)(x->pt_a34_prv_L < 0.0));
-    c = t1677;
+    const double t1736 = ((double)(x->pt_a34_prv_L < 0.0));
+    c = t1736;
     if (d->rel_45 != c) {
         d->rel_45 = c;
         changed = 1;
         if (flip)
             flip[76] = 1;
     }
-    const double t1723 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
-    const double t3197 = ((double)(t1723 > 0.0));
-    c = t3197;
+    const double t1782 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
+    const double t3433 = ((double)(t1782 > 0.0));
+    c = t3433;
     if (d->rel_46 != c) {
         d->rel_46 = c;
         changed = 1;
         if (flip)
             flip[77] = 1;
     }
-    const double t1778 = ((double)(x->pt_a34_piston_x < 0.0));
-    c = t1778;
+    const double t1837 = ((double)(x->pt_a34_piston_x < 0.0));
+    c = t1837;
     if (d->rel_47 != c) {
         d->rel_47 = c;
         changed = 1;
         if (flip)
             flip[78] = 1;
     }
-    const double t3202 = ((double)(1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat > 0.0));
-    c = t3202;
+    const double t3438 = ((double)(1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat > 0.0));
+    c = t3438;
     if (d->rel_48 != c) {
         d->rel_48 = c;
         changed = 1;
         if (flip)
             flip[79] = 1;
     }
-    const double t1973 = ((double)(x->pt_a24_prv_L > p->pt_a24_prv_L_max));
-    c = t1973;
+    const double t2056 = ((double)(x->pt_a24_prv_L > p->pt_a24_prv_L_max));
+    c = t2056;
     if (d->rel_49 != c) {
         d->rel_49 = c;
         changed = 1;
         if (flip)
             flip[80] = 1;
     }
-    const double t1979 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-    const double t3206 = ((double)(1.0 + t1979 > 0.0));
-    c = t3206;
+    const double t2062 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+    const double t3442 = ((double)(1.0 + t2062 > 0.0));
+    c = t3442;
     if (d->rel_50 != c) {
         d->rel_50 = c;
         changed = 1;
         if (flip)
             flip[81] = 1;
     }
-    const double t7039 = ((double)(x->pt_a24_prv_L < q->q_87));
-    c = t7039;
+    const double t7275 = ((double)(x->pt_a24_prv_L < q->q_87));
+    c = t7275;
     if (d->rel_51 != c) {
         d->rel_51 = c;
         changed = 1;
         if (flip)
             flip[82] = 1;
     }
-    const double t3209 = ((double)(1.0 - t1979 > 0.0));
-    c = t3209;
+    const double t3445 = ((double)(1.0 - t2062 > 0.0));
+    c = t3445;
     if (d->rel_52 != c) {
         d->rel_52 = c;
         changed = 1;
         if (flip)
             flip[83] = 1;
     }
-    const double t2022 = ((double)(x->pt_a24_prv_L < 0.0));
-    c = t2022;
+    const double t2105 = ((double)(x->pt_a24_prv_L < 0.0));
+    c = t2105;
     if (d->rel_53 != c) {
         d->rel_53 = c;
         changed = 1;
         if (flip)
             flip[84] = 1;
     }
-    const double t2068 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
-    const double t3214 = ((double)(t2068 > 0.0));
-    c = t3214;
+    const double t2151 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
+    const double t3450 = ((double)(t2151 > 0.0));
+    c = t3450;
     if (d->rel_54 != c) {
         d->rel_54 = c;
         changed = 1;
         if (flip)
             flip[85] = 1;
     }
-    const double t2123 = ((double)(x->pt_a24_piston_x < 0.0));
-    c = t2123;
+    const double t2206 = ((double)(x->pt_a24_piston_x < 0.0));
+    c = t2206;
     if (d->rel_55 != c) {
         d->rel_55 = c;
         changed = 1;
         if (flip)
             flip[86] = 1;
     }
-    const double t3219 = ((double)(1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat > 0.0));
-    c = t3219;
+    const double t3455 = ((double)(1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat > 0.0));
+    c = t3455;
     if (d->rel_56 != c) {
         d->rel_56 = c;
         changed = 1;
@@ -1861,27 +1877,27 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[88] = 1;
     }
-    const double t3259 = ((double)(x->pt_eng_w > p->pt_tc_w_min));
-    c = t3259;
+    const double t3495 = ((double)(x->pt_eng_w > p->pt_tc_w_min));
+    c = t3495;
     if (d->rel_58 != c) {
         d->rel_58 = c;
         changed = 1;
         if (flip)
             flip[89] = 1;
     }
-    const double t3261 = x->pt_turbine_w/(t3259 ? x->pt_eng_w : p->pt_tc_w_min);
-    c = ((double)(t3261 >= q->q_34));
+    const double t3497 = x->pt_turbine_w/(t3495 ? x->pt_eng_w : p->pt_tc_w_min);
+    c = ((double)(t3497 >= q->q_34));
     if (d->rel_59 != c) {
         d->rel_59 = c;
         changed = 1;
         if (flip)
             flip[90] = 1;
     }
-    const double t1766 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t1768 = t1766/p->pt_a34_piston_dx_ref;
-    const double t1772 = (t1765 ? p->pt_a34_piston_k_pack*t1766*(1.0 + (t1768*t1768)) : 0.0);
-    const double t3201 = t1772*(t3199 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
-    c = ((double)(t3201 > 0.0));
+    const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t1827 = t1825/p->pt_a34_piston_dx_ref;
+    const double t1831 = (t1824 ? p->pt_a34_piston_k_pack*t1825*(1.0 + (t1827*t1827)) : 0.0);
+    const double t3437 = t1831*(t3435 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
+    c = ((double)(t3437 > 0.0));
     if (d->rel_60 != c) {
         d->rel_60 = c;
         changed = 1;
@@ -1895,11 +1911,11 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[92] = 1;
     }
-    const double t1420 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t1422 = t1420/p->pt_a123_piston_dx_ref;
-    const double t1426 = (t1419 ? p->pt_a123_piston_k_pack*t1420*(1.0 + (t1422*t1422)) : 0.0);
-    const double t3184 = t1426*(t3182 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
-    c = ((double)(t3184 > 0.0));
+    const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t1457 = t1455/p->pt_a123_piston_dx_ref;
+    const double t1461 = (t1454 ? p->pt_a123_piston_k_pack*t1455*(1.0 + (t1457*t1457)) : 0.0);
+    const double t3420 = t1461*(t3418 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
+    c = ((double)(t3420 > 0.0));
     if (d->rel_62 != c) {
         d->rel_62 = c;
         changed = 1;
@@ -1913,11 +1929,11 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[94] = 1;
     }
-    const double t1064 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t1066 = t1064/p->pt_a1r_piston_dx_ref;
-    const double t1070 = (t1063 ? p->pt_a1r_piston_k_pack*t1064*(1.0 + (t1066*t1066)) : 0.0);
-    const double t3167 = t1070*(t3165 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
-    c = ((double)(t3167 > 0.0));
+    const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t1075 = t1073/p->pt_a1r_piston_dx_ref;
+    const double t1079 = (t1072 ? p->pt_a1r_piston_k_pack*t1073*(1.0 + (t1075*t1075)) : 0.0);
+    const double t3403 = t1079*(t3401 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
+    c = ((double)(t3403 > 0.0));
     if (d->rel_64 != c) {
         d->rel_64 = c;
         changed = 1;
@@ -1931,11 +1947,11 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[96] = 1;
     }
-    const double t2111 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t2113 = t2111/p->pt_a24_piston_dx_ref;
-    const double t2117 = (t2110 ? p->pt_a24_piston_k_pack*t2111*(1.0 + (t2113*t2113)) : 0.0);
-    const double t3218 = t2117*(t3216 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
-    c = ((double)(t3218 > 0.0));
+    const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t2196 = t2194/p->pt_a24_piston_dx_ref;
+    const double t2200 = (t2193 ? p->pt_a24_piston_k_pack*t2194*(1.0 + (t2196*t2196)) : 0.0);
+    const double t3454 = t2200*(t3452 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
+    c = ((double)(t3454 > 0.0));
     if (d->rel_66 != c) {
         d->rel_66 = c;
         changed = 1;
@@ -1949,8 +1965,8 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[98] = 1;
     }
-    const double t7113 = (x->pt_sun1_w*p->pt_p1_S + x->pt_ring1_w*p->pt_p1_R)/q->q_27;
-    c = ((double)(t7113/p->pt_fd_r/q->q_28 < 0.0));
+    const double t7349 = (x->pt_sun1_w*p->pt_p1_S + x->pt_ring1_w*p->pt_p1_R)/q->q_27;
+    c = ((double)(t7349/p->pt_fd_r/q->q_28 < 0.0));
     if (d->rel_68 != c) {
         d->rel_68 = c;
         changed = 1;
@@ -1999,8 +2015,8 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[105] = 1;
     }
-    const double t7693 = x->pt_a1r_prv_v*q->q_120;
-    c = ((double)(1.0 - t7693 > 0.0));
+    const double t7929 = x->pt_a1r_prv_v*q->q_120;
+    c = ((double)(1.0 - t7929 > 0.0));
     if (d->rel_75 != c) {
         d->rel_75 = c;
         changed = 1;
@@ -2021,8 +2037,8 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[108] = 1;
     }
-    const double t7732 = x->pt_a123_prv_v*q->q_127;
-    c = ((double)(1.0 - t7732 > 0.0));
+    const double t7968 = x->pt_a123_prv_v*q->q_127;
+    c = ((double)(1.0 - t7968 > 0.0));
     if (d->rel_78 != c) {
         d->rel_78 = c;
         changed = 1;
@@ -2043,8 +2059,8 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[111] = 1;
     }
-    const double t7771 = x->pt_a34_prv_v*q->q_134;
-    c = ((double)(1.0 - t7771 > 0.0));
+    const double t8007 = x->pt_a34_prv_v*q->q_134;
+    c = ((double)(1.0 - t8007 > 0.0));
     if (d->rel_81 != c) {
         d->rel_81 = c;
         changed = 1;
@@ -2065,8 +2081,8 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[114] = 1;
     }
-    const double t7810 = x->pt_a24_prv_v*q->q_141;
-    c = ((double)(1.0 - t7810 > 0.0));
+    const double t8046 = x->pt_a24_prv_v*q->q_141;
+    c = ((double)(1.0 - t8046 > 0.0));
     if (d->rel_84 != c) {
         d->rel_84 = c;
         changed = 1;
@@ -2080,41 +2096,41 @@ static int AT4FTP75_held_update(double t, const AT4FTP75_state *x, AT4FTP75_disc
         if (flip)
             flip[116] = 1;
     }
-    const double t1767 = p->pt_a34_piston_k_pack*t1766;
-    const double t7366 = t1766*q->q_102;
-    const double t7373 = 1.0 + x->pt_a34_piston_v*q->q_103;
-    const double t7374 = ((double)(t7373 > 0.0));
-    c = ((double)((t1765 ? t1767*(1.0 + (t7366*t7366)) : 0.0)*(t7374 ? t7373 : 0.0) > 0.0));
+    const double t1826 = p->pt_a34_piston_k_pack*t1825;
+    const double t7602 = t1825*q->q_102;
+    const double t7609 = 1.0 + x->pt_a34_piston_v*q->q_103;
+    const double t7610 = ((double)(t7609 > 0.0));
+    c = ((double)((t1824 ? t1826*(1.0 + (t7602*t7602)) : 0.0)*(t7610 ? t7609 : 0.0) > 0.0));
     if (d->rel_86 != c) {
         d->rel_86 = c;
         changed = 1;
         if (flip)
             flip[117] = 1;
     }
-    const double t1421 = p->pt_a123_piston_k_pack*t1420;
-    const double t7314 = t1420*q->q_91;
-    const double t7321 = 1.0 + x->pt_a123_piston_v*q->q_92;
-    const double t7322 = ((double)(t7321 > 0.0));
-    c = ((double)((t1419 ? t1421*(1.0 + (t7314*t7314)) : 0.0)*(t7322 ? t7321 : 0.0) > 0.0));
+    const double t1456 = p->pt_a123_piston_k_pack*t1455;
+    const double t7550 = t1455*q->q_91;
+    const double t7557 = 1.0 + x->pt_a123_piston_v*q->q_92;
+    const double t7558 = ((double)(t7557 > 0.0));
+    c = ((double)((t1454 ? t1456*(1.0 + (t7550*t7550)) : 0.0)*(t7558 ? t7557 : 0.0) > 0.0));
     if (d->rel_87 != c) {
         d->rel_87 = c;
         changed = 1;
         if (flip)
             flip[118] = 1;
     }
-    const double t1065 = p->pt_a1r_piston_k_pack*t1064;
-    const double t7354 = t1064*q->q_100;
-    const double t7361 = 1.0 + x->pt_a1r_piston_v*q->q_101;
-    const double t7362 = ((double)(t7361 > 0.0));
-    c = ((double)((t1063 ? t1065*(1.0 + (t7354*t7354)) : 0.0)*(t7362 ? t7361 : 0.0) > 0.0));
+    const double t1074 = p->pt_a1r_piston_k_pack*t1073;
+    const double t7590 = t1073*q->q_100;
+    const double t7597 = 1.0 + x->pt_a1r_piston_v*q->q_101;
+    const double t7598 = ((double)(t7597 > 0.0));
+    c = ((double)((t1072 ? t1074*(1.0 + (t7590*t7590)) : 0.0)*(t7598 ? t7597 : 0.0) > 0.0));
     if (d->rel_88 != c) {
         d->rel_88 = c;
         changed = 1;
         if (flip)
             flip[119] = 1;
     }
-    const double t3228 = x->pt_sun1_w*p->pt_p1_S + x->pt_ring1_w*p->pt_p1_R;
-    c = ((double)(q->q_98*(q->q_97*(t3228*q->q_93)) < 0.0));
+    const double t3464 = x->pt_sun1_w*p->pt_p1_S + x->pt_ring1_w*p->pt_p1_R;
+    c = ((double)(q->q_98*(q->q_97*(t3464*q->q_93)) < 0.0));
     if (d->rel_89 != c) {
         d->rel_89 = c;
         changed = 1;
@@ -2160,91 +2176,95 @@ void AT4FTP75_init(double t0, const AT4FTP75_inputs *u, const AT4FTP75_params *p
     x->pt_line_pipe_p = q->pt_line_pipe_p0;  /* models/lib/hydraulics.spool:48 */
     x->pt_a1r_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->pt_a1r_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->pt_a1r_piston_x = p->pt_a1r_x_start;  /* models/lib/clutch.spool:49 */
-    x->pt_a1r_piston_v = 0.0;  /* models/lib/clutch.spool:50 */
-    x->pt_a1r_piston_P = q->pt_a1r_piston_P0;  /* models/lib/clutch.spool:51 */
-    d->pt_a1r_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:147 */
-    d->pt_a1r_pid_e = 0.0;  /* models/lib/clutch.spool:148 */
-    d->pt_a1r_pid_kp = 0.0;  /* models/lib/clutch.spool:149 */
-    d->pt_a1r_pid_ki = 0.0;  /* models/lib/clutch.spool:150 */
-    d->pt_a1r_pid_kd = 0.0;  /* models/lib/clutch.spool:151 */
-    d->pt_a1r_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:152 */
-    d->pt_a1r_pid_u_pid = 0.0;  /* models/lib/clutch.spool:153 */
-    d->pt_a1r_pid_integ = 0.0;  /* models/lib/clutch.spool:154 */
-    d->pt_a1r_pid_e_f = 0.0;  /* models/lib/clutch.spool:155 */
-    d->pt_a1r_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:156 */
+    x->pt_a1r_piston_x = p->pt_a1r_x_start;  /* models/lib/clutch.spool:67 */
+    x->pt_a1r_piston_v = 0.0;  /* models/lib/clutch.spool:68 */
+    x->pt_a1r_piston_P = q->pt_a1r_piston_P0;  /* models/lib/clutch.spool:69 */
+    d->pt_a1r_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:179 */
+    d->pt_a1r_pid_e = 0.0;  /* models/lib/clutch.spool:180 */
+    d->pt_a1r_pid_kp = 0.0;  /* models/lib/clutch.spool:181 */
+    d->pt_a1r_pid_ki = 0.0;  /* models/lib/clutch.spool:182 */
+    d->pt_a1r_pid_kd = 0.0;  /* models/lib/clutch.spool:183 */
+    d->pt_a1r_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:184 */
+    d->pt_a1r_pid_u_pid = 0.0;  /* models/lib/clutch.spool:185 */
+    d->pt_a1r_pid_integ = 0.0;  /* models/lib/clutch.spool:186 */
+    d->pt_a1r_pid_e_f = 0.0;  /* models/lib/clutch.spool:187 */
+    d->pt_a1r_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:188 */
     x->pt_a123_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->pt_a123_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->pt_a123_piston_x = p->pt_a123_x_start;  /* models/lib/clutch.spool:49 */
-    x->pt_a123_piston_v = 0.0;  /* models/lib/clutch.spool:50 */
-    x->pt_a123_piston_P = q->pt_a123_piston_P0;  /* models/lib/clutch.spool:51 */
-    d->pt_a123_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:147 */
-    d->pt_a123_pid_e = 0.0;  /* models/lib/clutch.spool:148 */
-    d->pt_a123_pid_kp = 0.0;  /* models/lib/clutch.spool:149 */
-    d->pt_a123_pid_ki = 0.0;  /* models/lib/clutch.spool:150 */
-    d->pt_a123_pid_kd = 0.0;  /* models/lib/clutch.spool:151 */
-    d->pt_a123_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:152 */
-    d->pt_a123_pid_u_pid = 0.0;  /* models/lib/clutch.spool:153 */
-    d->pt_a123_pid_integ = 0.0;  /* models/lib/clutch.spool:154 */
-    d->pt_a123_pid_e_f = 0.0;  /* models/lib/clutch.spool:155 */
-    d->pt_a123_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:156 */
+    x->pt_a123_piston_x = p->pt_a123_x_start;  /* models/lib/clutch.spool:67 */
+    x->pt_a123_piston_v = 0.0;  /* models/lib/clutch.spool:68 */
+    x->pt_a123_piston_P = q->pt_a123_piston_P0;  /* models/lib/clutch.spool:69 */
+    d->pt_a123_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:179 */
+    d->pt_a123_pid_e = 0.0;  /* models/lib/clutch.spool:180 */
+    d->pt_a123_pid_kp = 0.0;  /* models/lib/clutch.spool:181 */
+    d->pt_a123_pid_ki = 0.0;  /* models/lib/clutch.spool:182 */
+    d->pt_a123_pid_kd = 0.0;  /* models/lib/clutch.spool:183 */
+    d->pt_a123_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:184 */
+    d->pt_a123_pid_u_pid = 0.0;  /* models/lib/clutch.spool:185 */
+    d->pt_a123_pid_integ = 0.0;  /* models/lib/clutch.spool:186 */
+    d->pt_a123_pid_e_f = 0.0;  /* models/lib/clutch.spool:187 */
+    d->pt_a123_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:188 */
     x->pt_a34_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->pt_a34_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->pt_a34_piston_x = p->pt_a34_x_start;  /* models/lib/clutch.spool:49 */
-    x->pt_a34_piston_v = 0.0;  /* models/lib/clutch.spool:50 */
-    x->pt_a34_piston_P = q->pt_a34_piston_P0;  /* models/lib/clutch.spool:51 */
-    d->pt_a34_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:147 */
-    d->pt_a34_pid_e = 0.0;  /* models/lib/clutch.spool:148 */
-    d->pt_a34_pid_kp = 0.0;  /* models/lib/clutch.spool:149 */
-    d->pt_a34_pid_ki = 0.0;  /* models/lib/clutch.spool:150 */
-    d->pt_a34_pid_kd = 0.0;  /* models/lib/clutch.spool:151 */
-    d->pt_a34_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:152 */
-    d->pt_a34_pid_u_pid = 0.0;  /* models/lib/clutch.spool:153 */
-    d->pt_a34_pid_integ = 0.0;  /* models/lib/clutch.spool:154 */
-    d->pt_a34_pid_e_f = 0.0;  /* models/lib/clutch.spool:155 */
-    d->pt_a34_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:156 */
+    x->pt_a34_piston_x = p->pt_a34_x_start;  /* models/lib/clutch.spool:67 */
+    x->pt_a34_piston_v = 0.0;  /* models/lib/clutch.spool:68 */
+    x->pt_a34_piston_P = q->pt_a34_piston_P0;  /* models/lib/clutch.spool:69 */
+    d->pt_a34_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:179 */
+    d->pt_a34_pid_e = 0.0;  /* models/lib/clutch.spool:180 */
+    d->pt_a34_pid_kp = 0.0;  /* models/lib/clutch.spool:181 */
+    d->pt_a34_pid_ki = 0.0;  /* models/lib/clutch.spool:182 */
+    d->pt_a34_pid_kd = 0.0;  /* models/lib/clutch.spool:183 */
+    d->pt_a34_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:184 */
+    d->pt_a34_pid_u_pid = 0.0;  /* models/lib/clutch.spool:185 */
+    d->pt_a34_pid_integ = 0.0;  /* models/lib/clutch.spool:186 */
+    d->pt_a34_pid_e_f = 0.0;  /* models/lib/clutch.spool:187 */
+    d->pt_a34_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:188 */
     x->pt_a24_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->pt_a24_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->pt_a24_piston_x = p->pt_a24_x_start;  /* models/lib/clutch.spool:49 */
-    x->pt_a24_piston_v = 0.0;  /* models/lib/clutch.spool:50 */
-    x->pt_a24_piston_P = q->pt_a24_piston_P0;  /* models/lib/clutch.spool:51 */
-    d->pt_a24_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:147 */
-    d->pt_a24_pid_e = 0.0;  /* models/lib/clutch.spool:148 */
-    d->pt_a24_pid_kp = 0.0;  /* models/lib/clutch.spool:149 */
-    d->pt_a24_pid_ki = 0.0;  /* models/lib/clutch.spool:150 */
-    d->pt_a24_pid_kd = 0.0;  /* models/lib/clutch.spool:151 */
-    d->pt_a24_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:152 */
-    d->pt_a24_pid_u_pid = 0.0;  /* models/lib/clutch.spool:153 */
-    d->pt_a24_pid_integ = 0.0;  /* models/lib/clutch.spool:154 */
-    d->pt_a24_pid_e_f = 0.0;  /* models/lib/clutch.spool:155 */
-    d->pt_a24_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:156 */
-    d->pt_ctl_ph = 0.0;  /* models/lib/shift.spool:156 */
-    d->pt_ctl_nxt = 0.0;  /* models/lib/shift.spool:157 */
-    d->pt_ctl_g_cur = 1.0;  /* models/lib/shift.spool:158 */
-    d->pt_ctl_g_to = 1.0;  /* models/lib/shift.spool:159 */
-    d->pt_ctl_t_ph = 0.0;  /* models/lib/shift.spool:160 */
-    d->pt_ctl_T0 = 0.0;  /* models/lib/shift.spool:161 */
-    d->pt_ctl_dw = 0.0;  /* models/lib/shift.spool:162 */
-    d->pt_ctl_p_on = 0.0;  /* models/lib/shift.spool:163 */
-    d->pt_ctl_p_off = 0.0;  /* models/lib/shift.spool:164 */
-    d->pt_ctl_p_off0 = 0.0;  /* models/lib/shift.spool:165 */
-    d->pt_ctl_p_on3 = 0.0;  /* models/lib/shift.spool:166 */
-    d->pt_ctl_s_up = 1.0;  /* models/lib/shift.spool:167 */
-    d->pt_ctl_k_on = 0.0;  /* models/lib/shift.spool:168 */
-    d->pt_ctl_k_off = 0.0;  /* models/lib/shift.spool:169 */
-    d->pt_ctl_r1 = q->pt_ctl_p_full;  /* models/lib/shift.spool:170 */
-    d->pt_ctl_r2 = q->pt_ctl_p_full;  /* models/lib/shift.spool:171 */
-    d->pt_ctl_r3 = p->pt_ctl_p_release;  /* models/lib/shift.spool:172 */
-    d->pt_ctl_r4 = p->pt_ctl_p_release;  /* models/lib/shift.spool:173 */
+    x->pt_a24_piston_x = p->pt_a24_x_start;  /* models/lib/clutch.spool:67 */
+    x->pt_a24_piston_v = 0.0;  /* models/lib/clutch.spool:68 */
+    x->pt_a24_piston_P = q->pt_a24_piston_P0;  /* models/lib/clutch.spool:69 */
+    d->pt_a24_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:179 */
+    d->pt_a24_pid_e = 0.0;  /* models/lib/clutch.spool:180 */
+    d->pt_a24_pid_kp = 0.0;  /* models/lib/clutch.spool:181 */
+    d->pt_a24_pid_ki = 0.0;  /* models/lib/clutch.spool:182 */
+    d->pt_a24_pid_kd = 0.0;  /* models/lib/clutch.spool:183 */
+    d->pt_a24_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:184 */
+    d->pt_a24_pid_u_pid = 0.0;  /* models/lib/clutch.spool:185 */
+    d->pt_a24_pid_integ = 0.0;  /* models/lib/clutch.spool:186 */
+    d->pt_a24_pid_e_f = 0.0;  /* models/lib/clutch.spool:187 */
+    d->pt_a24_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:188 */
+    d->pt_ctl_ph = 0.0;  /* models/lib/shift.spool:175 */
+    d->pt_ctl_nxt = 0.0;  /* models/lib/shift.spool:176 */
+    d->pt_ctl_g_cur = 1.0;  /* models/lib/shift.spool:177 */
+    d->pt_ctl_g_to = 1.0;  /* models/lib/shift.spool:178 */
+    d->pt_ctl_t_ph = 0.0;  /* models/lib/shift.spool:179 */
+    d->pt_ctl_T0 = 0.0;  /* models/lib/shift.spool:180 */
+    d->pt_ctl_dw = 0.0;  /* models/lib/shift.spool:181 */
+    d->pt_ctl_p_on = 0.0;  /* models/lib/shift.spool:182 */
+    d->pt_ctl_p_off = 0.0;  /* models/lib/shift.spool:183 */
+    d->pt_ctl_p_off0 = 0.0;  /* models/lib/shift.spool:184 */
+    d->pt_ctl_p_on3 = 0.0;  /* models/lib/shift.spool:185 */
+    d->pt_ctl_s_up = 1.0;  /* models/lib/shift.spool:186 */
+    d->pt_ctl_k_on = 0.0;  /* models/lib/shift.spool:187 */
+    d->pt_ctl_k_off = 0.0;  /* models/lib/shift.spool:188 */
+    d->pt_ctl_r1 = q->pt_ctl_p_full;  /* models/lib/shift.spool:189 */
+    d->pt_ctl_r2 = q->pt_ctl_p_full;  /* models/lib/shift.spool:190 */
+    d->pt_ctl_r3 = p->pt_ctl_p_release;  /* models/lib/shift.spool:191 */
+    d->pt_ctl_r4 = p->pt_ctl_p_release;  /* models/lib/shift.spool:192 */
+    d->pt_ctl_q1 = 4.0;  /* models/lib/shift.spool:193 */
+    d->pt_ctl_q2 = 4.0;  /* models/lib/shift.spool:194 */
+    d->pt_ctl_q3 = 1.0;  /* models/lib/shift.spool:195 */
+    d->pt_ctl_q4 = 1.0;  /* models/lib/shift.spool:196 */
     d->pt_drv_integ = 0.0;  /* models/lib/powertrain.spool:132 */
     d->pt_drv_u = 0.0;  /* models/lib/powertrain.spool:133 */
     d->pt_sch_cmd = 1.0;  /* models/lib/shift.spool:32 */
     d->pt_sch_g = 1.0;  /* models/lib/shift.spool:33 */
     d->pt_sch_t_last = -1000.0;  /* models/lib/shift.spool:34 */
-    x->pt_W_eng = 0.0;  /* models/at4.spool:112 */
-    x->pt_W_cl = 0.0;  /* models/at4.spool:113 */
-    x->pt_W_tc = 0.0;  /* models/at4.spool:114 */
-    x->pt_W_rd = 0.0;  /* models/at4.spool:115 */
+    x->pt_W_eng = 0.0;  /* models/at4.spool:116 */
+    x->pt_W_cl = 0.0;  /* models/at4.spool:117 */
+    x->pt_W_tc = 0.0;  /* models/at4.spool:118 */
+    x->pt_W_rd = 0.0;  /* models/at4.spool:119 */
     d->next_sample_12 = t0 + 0.001;
     d->next_sample_13 = t0 + 0.001;
     d->next_sample_14 = t0 + 0.001;
@@ -2381,20 +2401,20 @@ void AT4FTP75_init(double t0, const AT4FTP75_inputs *u, const AT4FTP75_params *p
     AT4FTP75_solve(t0, x, d, wk, u, p, q, w);
     d->when_pre_0 = (((d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir <= 0.0) && (t >= d->pt_c1r_t_released + p->pt_c1r_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_1 = (((w->pt_c1r_cap > p->pt_c1r_cap_min) && (d->pt_c1r_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-    d->when_pre_2 = (((t453 && (t >= p->pt_c1r_t_check + d->pt_c1r_t_locked)) && (fabs(w->pt_c1r_a_tau) > w->pt_c1r_cap + (1.0 - d->pt_c1r_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t461 = ((double)(d->pt_c1r_locked > 0.5));
+    d->when_pre_2 = (((t461 && (t >= p->pt_c1r_t_check + d->pt_c1r_t_locked)) && (fabs(w->pt_c1r_a_tau) > w->pt_c1r_cap + (1.0 - d->pt_c1r_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_3 = (((d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir <= 0.0) && (t >= d->pt_c123_t_released + p->pt_c123_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_4 = (((w->pt_c123_cap > p->pt_c123_cap_min) && (d->pt_c123_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t528 = ((double)(d->pt_c123_locked > 0.5));
-    d->when_pre_5 = (((t528 && (t >= p->pt_c123_t_check + d->pt_c123_t_locked)) && (fabs(w->pt_c123_a_tau) > w->pt_c123_cap + (1.0 - d->pt_c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t536 = ((double)(d->pt_c123_locked > 0.5));
+    d->when_pre_5 = (((t536 && (t >= p->pt_c123_t_check + d->pt_c123_t_locked)) && (fabs(w->pt_c123_a_tau) > w->pt_c123_cap + (1.0 - d->pt_c123_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_6 = (((d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir <= 0.0) && (t >= d->pt_c34_t_released + p->pt_c34_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_7 = (((w->pt_c34_cap > p->pt_c34_cap_min) && (d->pt_c34_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t604 = ((double)(d->pt_c34_locked > 0.5));
-    d->when_pre_8 = (((t604 && (t >= p->pt_c34_t_check + d->pt_c34_t_locked)) && (fabs(w->pt_c34_a_tau) > w->pt_c34_cap + (1.0 - d->pt_c34_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t612 = ((double)(d->pt_c34_locked > 0.5));
+    d->when_pre_8 = (((t612 && (t >= p->pt_c34_t_check + d->pt_c34_t_locked)) && (fabs(w->pt_c34_a_tau) > w->pt_c34_cap + (1.0 - d->pt_c34_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     d->when_pre_9 = (((d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir <= 0.0) && (t >= d->pt_c24_t_released + p->pt_c24_t_check)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:62 */
     d->when_pre_10 = (((w->pt_c24_cap > p->pt_c24_cap_min) && (d->pt_c24_locked < 0.5)) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:71 */
-    const double t679 = ((double)(d->pt_c24_locked > 0.5));
-    d->when_pre_11 = (((t679 && (t >= p->pt_c24_t_check + d->pt_c24_t_locked)) && (fabs(w->pt_c24_a_tau) > w->pt_c24_cap + (1.0 - d->pt_c24_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
+    const double t687 = ((double)(d->pt_c24_locked > 0.5));
+    d->when_pre_11 = (((t687 && (t >= p->pt_c24_t_check + d->pt_c24_t_locked)) && (fabs(w->pt_c24_a_tau) > w->pt_c24_cap + (1.0 - d->pt_c24_locked))) ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:77 */
     }
 }
 
@@ -2439,7 +2459,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;
     AT4FTP75_vars wv, *w = &wv;
-    double sx[841], sw[6003];
+    double sx[841], sw[6119];
     int col, i, c, m;
     AT4FTP75_solve_core(t, x, d, wk, u, p, q, w);
     (void)i; (void)c; (void)m;
@@ -2484,8 +2504,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        const double t3801 = 1.0/p->pt_fd_r;
-        part[0] = t3801;
+        const double t4037 = 1.0/p->pt_fd_r;
+        part[0] = t4037;
         for (col = 0; col < 29; col++)
             sw[174 + col] = 0
                 + part[0] * sw[145 + col];
@@ -2499,16 +2519,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t3183 = (d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
-        const double t1420 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-        const double t1421 = p->pt_a123_piston_k_pack*t1420;
-        const double t4640 = 1.0/p->pt_a123_piston_dx_ref;
-        const double t1422 = t1420/p->pt_a123_piston_dx_ref;
-        const double t1424 = 1.0 + (t1422*t1422);
-        part[0] = t3183*(d->rel_0 ? t1421*(t4640*(2.0*t1422)) + p->pt_a123_piston_k_pack*t1424 : 0.0);
-        const double t1426 = (d->rel_0 ? t1421*t1424 : 0.0);
-        const double t4648 = 1.0/p->pt_a123_piston_v_pack;
-        part[1] = t1426*(d->rel_1 ? t4648 : 0.0);
+        const double t3419 = (d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);
+        const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+        const double t1456 = p->pt_a123_piston_k_pack*t1455;
+        const double t4876 = 1.0/p->pt_a123_piston_dx_ref;
+        const double t1457 = t1455/p->pt_a123_piston_dx_ref;
+        const double t1459 = 1.0 + (t1457*t1457);
+        part[0] = t3419*(d->rel_0 ? t1456*(t4876*(2.0*t1457)) + p->pt_a123_piston_k_pack*t1459 : 0.0);
+        const double t1461 = (d->rel_0 ? t1456*t1459 : 0.0);
+        const double t4884 = 1.0/p->pt_a123_piston_v_pack;
+        part[1] = t1461*(d->rel_1 ? t4884 : 0.0);
         for (col = 0; col < 29; col++)
             sw[348 + col] = 0
                 + part[0] * sx[348 + col]
@@ -2532,18 +2552,18 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t4653 = 1.0/p->pt_veh_v_eps;
-        const double t399 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-        part[0] = t4653*(1.0 - (t399*t399))*q->q_29;
+        const double t4889 = 1.0/p->pt_veh_v_eps;
+        const double t407 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+        part[0] = t4889*(1.0 - (t407*t407))*q->q_29;
         for (col = 0; col < 29; col++)
             sw[464 + col] = 0
                 + part[0] * sw[203 + col];
     }
     {
         double part[2];
-        const double t3096 = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
-        const double t6415 = w->pt_veh_v*q->q_30;
-        part[0] = (t3096*q->q_30 + (d->rel_2 ? -1.0 : 1.0)*t6415)/2.0;
+        const double t3332 = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
+        const double t6651 = w->pt_veh_v*q->q_30;
+        part[0] = (t3332*q->q_30 + (d->rel_2 ? -1.0 : 1.0)*t6651)/2.0;
         for (col = 0; col < 29; col++)
             sw[493 + col] = 0
                 + part[0] * sw[203 + col];
@@ -2562,12 +2582,12 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t417 = w->pt_veh_brake*p->pt_veh_F_brake_max;
-        const double t4653 = 1.0/p->pt_veh_v_eps;
-        const double t399 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-        const double t4656 = t4653*(1.0 - (t399*t399));
-        part[0] = t417*t4656;
-        part[1] = t399*p->pt_veh_F_brake_max;
+        const double t425 = w->pt_veh_brake*p->pt_veh_F_brake_max;
+        const double t4889 = 1.0/p->pt_veh_v_eps;
+        const double t407 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+        const double t4892 = t4889*(1.0 - (t407*t407));
+        part[0] = t425*t4892;
+        part[1] = t407*p->pt_veh_F_brake_max;
         for (col = 0; col < 29; col++)
             sw[580 + col] = 0
                 + part[0] * sw[203 + col]
@@ -2588,16 +2608,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t3217 = (d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
-        const double t2111 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-        const double t2112 = p->pt_a24_piston_k_pack*t2111;
-        const double t4668 = 1.0/p->pt_a24_piston_dx_ref;
-        const double t2113 = t2111/p->pt_a24_piston_dx_ref;
-        const double t2115 = 1.0 + (t2113*t2113);
-        part[0] = t3217*(d->rel_3 ? t2112*(t4668*(2.0*t2113)) + p->pt_a24_piston_k_pack*t2115 : 0.0);
-        const double t2117 = (d->rel_3 ? t2112*t2115 : 0.0);
-        const double t4676 = 1.0/p->pt_a24_piston_v_pack;
-        part[1] = t2117*(d->rel_4 ? t4676 : 0.0);
+        const double t3453 = (d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);
+        const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+        const double t2195 = p->pt_a24_piston_k_pack*t2194;
+        const double t4904 = 1.0/p->pt_a24_piston_dx_ref;
+        const double t2196 = t2194/p->pt_a24_piston_dx_ref;
+        const double t2198 = 1.0 + (t2196*t2196);
+        part[0] = t3453*(d->rel_3 ? t2195*(t4904*(2.0*t2196)) + p->pt_a24_piston_k_pack*t2198 : 0.0);
+        const double t2200 = (d->rel_3 ? t2195*t2198 : 0.0);
+        const double t4912 = 1.0/p->pt_a24_piston_v_pack;
+        part[1] = t2200*(d->rel_4 ? t4912 : 0.0);
         for (col = 0; col < 29; col++)
             sw[638 + col] = 0
                 + part[0] * sx[638 + col]
@@ -2621,16 +2641,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t3166 = (d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
-        const double t1064 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-        const double t1065 = p->pt_a1r_piston_k_pack*t1064;
-        const double t4685 = 1.0/p->pt_a1r_piston_dx_ref;
-        const double t1066 = t1064/p->pt_a1r_piston_dx_ref;
-        const double t1068 = 1.0 + (t1066*t1066);
-        part[0] = t3166*(d->rel_5 ? t1065*(t4685*(2.0*t1066)) + p->pt_a1r_piston_k_pack*t1068 : 0.0);
-        const double t1070 = (d->rel_5 ? t1065*t1068 : 0.0);
-        const double t4693 = 1.0/p->pt_a1r_piston_v_pack;
-        part[1] = t1070*(d->rel_6 ? t4693 : 0.0);
+        const double t3402 = (d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);
+        const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+        const double t1074 = p->pt_a1r_piston_k_pack*t1073;
+        const double t4921 = 1.0/p->pt_a1r_piston_dx_ref;
+        const double t1075 = t1073/p->pt_a1r_piston_dx_ref;
+        const double t1077 = 1.0 + (t1075*t1075);
+        part[0] = t3402*(d->rel_5 ? t1074*(t4921*(2.0*t1075)) + p->pt_a1r_piston_k_pack*t1077 : 0.0);
+        const double t1079 = (d->rel_5 ? t1074*t1077 : 0.0);
+        const double t4929 = 1.0/p->pt_a1r_piston_v_pack;
+        part[1] = t1079*(d->rel_6 ? t4929 : 0.0);
         for (col = 0; col < 29; col++)
             sw[812 + col] = 0
                 + part[0] * sx[203 + col]
@@ -2645,16 +2665,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t3200 = (d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
-        const double t1766 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-        const double t1767 = p->pt_a34_piston_k_pack*t1766;
-        const double t4699 = 1.0/p->pt_a34_piston_dx_ref;
-        const double t1768 = t1766/p->pt_a34_piston_dx_ref;
-        const double t1770 = 1.0 + (t1768*t1768);
-        part[0] = t3200*(d->rel_7 ? t1767*(t4699*(2.0*t1768)) + p->pt_a34_piston_k_pack*t1770 : 0.0);
-        const double t1772 = (d->rel_7 ? t1767*t1770 : 0.0);
-        const double t4707 = 1.0/p->pt_a34_piston_v_pack;
-        part[1] = t1772*(d->rel_8 ? t4707 : 0.0);
+        const double t3436 = (d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);
+        const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+        const double t1826 = p->pt_a34_piston_k_pack*t1825;
+        const double t4935 = 1.0/p->pt_a34_piston_dx_ref;
+        const double t1827 = t1825/p->pt_a34_piston_dx_ref;
+        const double t1829 = 1.0 + (t1827*t1827);
+        part[0] = t3436*(d->rel_7 ? t1826*(t4935*(2.0*t1827)) + p->pt_a34_piston_k_pack*t1829 : 0.0);
+        const double t1831 = (d->rel_7 ? t1826*t1829 : 0.0);
+        const double t4943 = 1.0/p->pt_a34_piston_v_pack;
+        part[1] = t1831*(d->rel_8 ? t4943 : 0.0);
         for (col = 0; col < 29; col++)
             sw[870 + col] = 0
                 + part[0] * sx[493 + col]
@@ -2685,9 +2705,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t3092 = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
-        part[0] = 1.0/t3092;
-        part[1] = -(w->pt_tc_turbine_w*(d->rel_9 ? 1.0 : 0.0)/(t3092*t3092));
+        const double t3328 = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
+        part[0] = 1.0/t3328;
+        part[1] = -(w->pt_tc_turbine_w*(d->rel_9 ? 1.0 : 0.0)/(t3328*t3328));
         for (col = 0; col < 29; col++)
             sw[986 + col] = 0
                 + part[0] * sw[957 + col]
@@ -2695,30 +2715,30 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t242 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-        const double t248 = 3.0 - t242/p->pt_tc_sr_blend;
-        const double t6428 = t242/q->q_35;
-        const double t4718 = 1.0/p->pt_tc_sr_blend;
-        const double t6429 = (t6428*t6428);
-        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t248*(1.0/q->q_35*(2.0*t6428)) + (-t4718*t6429)));
+        const double t250 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
+        const double t256 = 3.0 - t250/p->pt_tc_sr_blend;
+        const double t6664 = t250/q->q_35;
+        const double t4954 = 1.0/p->pt_tc_sr_blend;
+        const double t6665 = (t6664*t6664);
+        part[0] = (d->rel_10 ? 0.0 : (d->rel_11 ? 0.0 : t256*(1.0/q->q_35*(2.0*t6664)) + (-t4954*t6665)));
         for (col = 0; col < 29; col++)
             sw[1015 + col] = 0
                 + part[0] * sw[986 + col];
     }
     {
         double part[9];
-        const double t2802 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c);
-        const double t2812 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_t) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_t) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_t);
-        part[0] = -(t2802 - t2812);
-        const double t252 = 1.0 - w->pt_tc_lam;
-        const double t2805 = w->pt_eng_flange_w*p->pt_tc_a_t;
-        const double t2795 = w->pt_eng_flange_w*p->pt_tc_a_c;
-        part[1] = -(t252*(w->pt_tc_turbine_w*p->pt_tc_b_t + (t2805 + t2805)) + w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t2795 + t2795)));
-        const double t2807 = w->pt_eng_flange_w*p->pt_tc_b_t;
-        const double t2810 = w->pt_tc_turbine_w*p->pt_tc_c_t;
-        const double t2797 = w->pt_eng_flange_w*p->pt_tc_b_c;
-        const double t2800 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-        part[2] = -(t252*(t2807 + (t2810 + t2810)) + w->pt_tc_lam*(t2797 + (t2800 + t2800)));
+        const double t2958 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_c) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_c) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_c);
+        const double t2968 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_t) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_t) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_t);
+        part[0] = -(t2958 - t2968);
+        const double t260 = 1.0 - w->pt_tc_lam;
+        const double t2961 = w->pt_eng_flange_w*p->pt_tc_a_t;
+        const double t2951 = w->pt_eng_flange_w*p->pt_tc_a_c;
+        part[1] = -(t260*(w->pt_tc_turbine_w*p->pt_tc_b_t + (t2961 + t2961)) + w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t2951 + t2951)));
+        const double t2963 = w->pt_eng_flange_w*p->pt_tc_b_t;
+        const double t2966 = w->pt_tc_turbine_w*p->pt_tc_c_t;
+        const double t2953 = w->pt_eng_flange_w*p->pt_tc_b_c;
+        const double t2956 = w->pt_tc_turbine_w*p->pt_tc_c_c;
+        part[2] = -(t260*(t2963 + (t2966 + t2966)) + w->pt_tc_lam*(t2953 + (t2956 + t2956)));
         for (col = 0; col < 29; col++)
             sw[1044 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -2729,411 +2749,411 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
         double r[145], J[25], dz[145];
         for (col = 0; col < 29; col++)
             r[0 * 29 + col] = 0;
-        const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t6536 = d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37)))));
-        const double t6566 = (t453 ? 0.0 : t6536);
-        const double t604 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t6543 = d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38)))));
-        const double t6544 = (t604 ? 0.0 : t6543);
-        const double t6567 = t6566 - t6544;
-        const double t6571 = p->pt_p1_S*(-t6567)/p->pt_p1_R - t6567;
-        const double t6574 = p->pt_p2_S*(t6571/q->q_39)/p->pt_p2_R;
-        const double t679 = ((double)(d->pt_c24_locked > 0.5));
-        const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-        const double t6557 = t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
-        const double t6437 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36));
+        const double t461 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t6772 = d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37)))));
+        const double t6802 = (t461 ? 0.0 : t6772);
+        const double t612 = ((double)(d->pt_c34_locked > 0.5));
+        const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t6779 = d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38)))));
+        const double t6780 = (t612 ? 0.0 : t6779);
+        const double t6803 = t6802 - t6780;
+        const double t6807 = p->pt_p1_S*(-t6803)/p->pt_p1_R - t6803;
+        const double t6810 = p->pt_p2_S*(t6807/q->q_39)/p->pt_p2_R;
+        const double t687 = ((double)(d->pt_c24_locked > 0.5));
+        const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
+        const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+        const double t6793 = t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
+        const double t6673 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36));
         {
-            const double pr = p->pt_p2_S*(-(t6574 + (t679 ? 0.0 : d->pt_c24_dir*(t6557 + (d->rel_12 ? 1.0 : 0.0)*t6437)))/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(t6810 + (t687 ? 0.0 : d->pt_c24_dir*(t6793 + (d->rel_12 ? 1.0 : 0.0)*t6673)))/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[638 + col];
         }
         {
-            const double pr = p->pt_p2_S*(-(t6574 + (t679 ? 0.0 : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36)))))))/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(t6810 + (t687 ? 0.0 : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36)))))))/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t6558 = d->pt_c24_dir*t6557;
-        const double t6559 = (t679 ? 0.0 : t6558);
+        const double t6794 = d->pt_c24_dir*t6793;
+        const double t6795 = (t687 ? 0.0 : t6794);
         {
-            const double pr = p->pt_p2_S*(-(t6559 + p->pt_p2_S*(-(-(-1.0/q->q_28/p->pt_fd_r) - t6571)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(t6795 + p->pt_p2_S*(-(-(-1.0/q->q_28/p->pt_fd_r) - t6807)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t6535 = t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t6452 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-        const double t8116 = (t453 ? 0.0 : d->pt_c1r_dir*(t6535 + (d->rel_14 ? 1.0 : 0.0)*t6452)) - t6544;
+        const double t6771 = t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
+        const double t6688 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
+        const double t8352 = (t461 ? 0.0 : d->pt_c1r_dir*(t6771 + (d->rel_14 ? 1.0 : 0.0)*t6688)) - t6780;
         {
-            const double pr = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t8116)/p->pt_p1_R - t8116)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t8352)/p->pt_p1_R - t8352)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t8137 = (t453 ? 0.0 : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37)))))) - t6544;
+        const double t8373 = (t461 ? 0.0 : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37)))))) - t6780;
         {
-            const double pr = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t8137)/p->pt_p1_R - t8137)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40 - (t453 ? -1.0/p->pt_c1r_T_lock : 0.0);
+            const double pr = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t8373)/p->pt_p1_R - t8373)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40 - (t461 ? -1.0/p->pt_c1r_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t6542 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t6460 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-        const double t8156 = t6566 - (t604 ? 0.0 : d->pt_c34_dir*(t6542 + (d->rel_16 ? 1.0 : 0.0)*t6460));
+        const double t6778 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
+        const double t6696 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
+        const double t8392 = t6802 - (t612 ? 0.0 : d->pt_c34_dir*(t6778 + (d->rel_16 ? 1.0 : 0.0)*t6696));
         {
-            const double pr = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t8156)/p->pt_p1_R - t8156)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t8392)/p->pt_p1_R - t8392)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8177 = t6566 - (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
+        const double t8413 = t6802 - (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
         {
-            const double pr = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t8177)/p->pt_p1_R - t8177)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            const double pr = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t8413)/p->pt_p1_R - t8413)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
             for (col = 0; col < 29; col++)
                 r[0 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6537 = (t453 ? 1.0 : t6536);
-        const double t6545 = t6537 - t6544;
-        const double t6564 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t6545)/p->pt_p1_R - t6545)/q->q_39)/p->pt_p2_R + t6559)/p->pt_sun2_J)/q->q_40;
-        const double t6565 = t6564 - (t453 ? 0.0 : 1.0);
-        J[0] = t6565;
-        const double t6579 = p->pt_p2_S*(-(t6559 + t6574)/p->pt_sun2_J)/q->q_40;
-        J[1] = t6579;
-        const double t6580 = (t604 ? 1.0 : t6543);
-        const double t6581 = t6566 - t6580;
-        const double t6593 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t6581)/p->pt_p1_R - t6581)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        J[2] = t6593;
-        const double t6594 = (t679 ? 1.0 : t6558);
-        const double t6599 = p->pt_p2_S*(-(t6574 + t6594)/p->pt_sun2_J)/q->q_40;
-        J[3] = t6599;
-        const double t6611 = (p->pt_p2_R + p->pt_p2_S*(-(t6559 + p->pt_p2_S*(-(q->q_42 - t6571)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-        J[4] = t6611;
+        const double t6773 = (t461 ? 1.0 : t6772);
+        const double t6781 = t6773 - t6780;
+        const double t6800 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t6781)/p->pt_p1_R - t6781)/q->q_39)/p->pt_p2_R + t6795)/p->pt_sun2_J)/q->q_40;
+        const double t6801 = t6800 - (t461 ? 0.0 : 1.0);
+        J[0] = t6801;
+        const double t6815 = p->pt_p2_S*(-(t6795 + t6810)/p->pt_sun2_J)/q->q_40;
+        J[1] = t6815;
+        const double t6816 = (t612 ? 1.0 : t6779);
+        const double t6817 = t6802 - t6816;
+        const double t6829 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t6817)/p->pt_p1_R - t6817)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        J[2] = t6829;
+        const double t6830 = (t687 ? 1.0 : t6794);
+        const double t6835 = p->pt_p2_S*(-(t6810 + t6830)/p->pt_sun2_J)/q->q_40;
+        J[3] = t6835;
+        const double t6847 = (p->pt_p2_R + p->pt_p2_S*(-(t6795 + p->pt_p2_S*(-(q->q_42 - t6807)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
+        J[4] = t6847;
         for (col = 0; col < 29; col++)
             r[1 * 29 + col] = 0;
-        const double t528 = ((double)(d->pt_c123_locked > 0.5));
-        const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t6617 = d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41)))));
-        const double t6618 = (t528 ? 0.0 : t6617);
-        const double t8155 = (t604 ? 0.0 : d->pt_c34_dir*(t6542 + (d->rel_16 ? 1.0 : 0.0)*t6460));
-        const double t8169 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t8156)/p->pt_p1_R - t8156)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t8191 = p->pt_ring1_J*t8169;
-        const double t8193 = t6566 + (t8191 - t8155);
-        const double t8199 = (p->pt_p1_S*(-t8193)/p->pt_p1_R - t8193)/q->q_39;
+        const double t536 = ((double)(d->pt_c123_locked > 0.5));
+        const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+        const double t6853 = d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41)))));
+        const double t6854 = (t536 ? 0.0 : t6853);
+        const double t8391 = (t612 ? 0.0 : d->pt_c34_dir*(t6778 + (d->rel_16 ? 1.0 : 0.0)*t6696));
+        const double t8405 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t8392)/p->pt_p1_R - t8392)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t8427 = p->pt_ring1_J*t8405;
+        const double t8429 = t6802 + (t8427 - t8391);
+        const double t8435 = (p->pt_p1_S*(-t8429)/p->pt_p1_R - t8429)/q->q_39;
         {
-            const double pr = -(t6618 + t8155)/p->pt_turbine_J - (-(p->pt_p1_S*(-(t6566 + (t8191 + (-t8155 - (t8199 + p->pt_p2_S*t8199/p->pt_p2_R)))))/p->pt_p1_R - t6618)/p->pt_sun1_J);
+            const double pr = -(t6854 + t8391)/p->pt_turbine_J - (-(p->pt_p1_S*(-(t6802 + (t8427 + (-t8391 - (t8435 + p->pt_p2_S*t8435/p->pt_p2_R)))))/p->pt_p1_R - t6854)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8176 = (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
-        const double t8190 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t8177)/p->pt_p1_R - t8177)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t8217 = p->pt_ring1_J*t8190;
-        const double t8219 = t6566 + (t8217 - t8176);
-        const double t8225 = (p->pt_p1_S*(-t8219)/p->pt_p1_R - t8219)/q->q_39;
+        const double t8412 = (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
+        const double t8426 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t8413)/p->pt_p1_R - t8413)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t8453 = p->pt_ring1_J*t8426;
+        const double t8455 = t6802 + (t8453 - t8412);
+        const double t8461 = (p->pt_p1_S*(-t8455)/p->pt_p1_R - t8455)/q->q_39;
         {
-            const double pr = -(t6618 + t8176)/p->pt_turbine_J - (-(p->pt_p1_S*(-(t6566 + (t8217 + (-t8176 - (t8225 + p->pt_p2_S*t8225/p->pt_p2_R)))))/p->pt_p1_R - t6618)/p->pt_sun1_J);
+            const double pr = -(t6854 + t8412)/p->pt_turbine_J - (-(p->pt_p1_S*(-(t6802 + (t8453 + (-t8412 - (t8461 + p->pt_p2_S*t8461/p->pt_p2_R)))))/p->pt_p1_R - t6854)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6616 = t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-        const double t6487 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41));
-        const double t8246 = (t528 ? 0.0 : d->pt_c123_dir*(t6616 + (d->rel_18 ? 1.0 : 0.0)*t6487));
-        const double t6648 = p->pt_ring1_J*t6579;
-        const double t6623 = -t6544;
-        const double t6650 = t6566 + (t6648 - t6544);
-        const double t6655 = (p->pt_p1_S*(-t6650)/p->pt_p1_R - t6650)/q->q_39;
-        const double t6657 = p->pt_p2_S*t6655/p->pt_p2_R;
-        const double t6664 = p->pt_p1_S*(-(t6566 + (t6648 + (t6623 - (t6655 + t6657)))))/p->pt_p1_R;
+        const double t6852 = t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
+        const double t6723 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41));
+        const double t8482 = (t536 ? 0.0 : d->pt_c123_dir*(t6852 + (d->rel_18 ? 1.0 : 0.0)*t6723));
+        const double t6884 = p->pt_ring1_J*t6815;
+        const double t6859 = -t6780;
+        const double t6886 = t6802 + (t6884 - t6780);
+        const double t6891 = (p->pt_p1_S*(-t6886)/p->pt_p1_R - t6886)/q->q_39;
+        const double t6893 = p->pt_p2_S*t6891/p->pt_p2_R;
+        const double t6900 = p->pt_p1_S*(-(t6802 + (t6884 + (t6859 - (t6891 + t6893)))))/p->pt_p1_R;
         {
-            const double pr = -(t6544 + t8246)/p->pt_turbine_J - (-(t6664 - t8246)/p->pt_sun1_J);
+            const double pr = -(t6780 + t8482)/p->pt_turbine_J - (-(t6900 - t8482)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t8261 = (t528 ? 0.0 : d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41))))));
+        const double t8497 = (t536 ? 0.0 : d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41))))));
         {
-            const double pr = -(t6544 + t8261)/p->pt_turbine_J - (-(t6664 - t8261)/p->pt_sun1_J) - (t528 ? -1.0/p->pt_c123_T_lock : 0.0);
+            const double pr = -(t6780 + t8497)/p->pt_turbine_J - (-(t6900 - t8497)/p->pt_sun1_J) - (t536 ? -1.0/p->pt_c123_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t6620 = -(t6544 + t6618);
+        const double t6856 = -(t6780 + t6854);
         {
-            const double pr = (t6620 - 1.0)/p->pt_turbine_J - (-(t6664 - t6618)/p->pt_sun1_J);
+            const double pr = (t6856 - 1.0)/p->pt_turbine_J - (-(t6900 - t6854)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[1044 + col];
         }
-        const double t6621 = t6620/p->pt_turbine_J;
-        const double t8115 = (t453 ? 0.0 : d->pt_c1r_dir*(t6535 + (d->rel_14 ? 1.0 : 0.0)*t6452));
-        const double t8129 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t8116)/p->pt_p1_R - t8116)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t8276 = p->pt_ring1_J*t8129;
-        const double t8278 = t8115 + (t8276 - t6544);
-        const double t8284 = (p->pt_p1_S*(-t8278)/p->pt_p1_R - t8278)/q->q_39;
+        const double t6857 = t6856/p->pt_turbine_J;
+        const double t8351 = (t461 ? 0.0 : d->pt_c1r_dir*(t6771 + (d->rel_14 ? 1.0 : 0.0)*t6688));
+        const double t8365 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t8352)/p->pt_p1_R - t8352)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t8512 = p->pt_ring1_J*t8365;
+        const double t8514 = t8351 + (t8512 - t6780);
+        const double t8520 = (p->pt_p1_S*(-t8514)/p->pt_p1_R - t8514)/q->q_39;
         {
-            const double pr = t6621 - (-(p->pt_p1_S*(-(t8115 + (t8276 + (t6623 - (t8284 + p->pt_p2_S*t8284/p->pt_p2_R)))))/p->pt_p1_R - t6618)/p->pt_sun1_J);
+            const double pr = t6857 - (-(p->pt_p1_S*(-(t8351 + (t8512 + (t6859 - (t8520 + p->pt_p2_S*t8520/p->pt_p2_R)))))/p->pt_p1_R - t6854)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t8136 = (t453 ? 0.0 : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
-        const double t8150 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t8137)/p->pt_p1_R - t8137)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t8298 = p->pt_ring1_J*t8150;
-        const double t8300 = t8136 + (t8298 - t6544);
-        const double t8306 = (p->pt_p1_S*(-t8300)/p->pt_p1_R - t8300)/q->q_39;
+        const double t8372 = (t461 ? 0.0 : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
+        const double t8386 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t8373)/p->pt_p1_R - t8373)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t8534 = p->pt_ring1_J*t8386;
+        const double t8536 = t8372 + (t8534 - t6780);
+        const double t8542 = (p->pt_p1_S*(-t8536)/p->pt_p1_R - t8536)/q->q_39;
         {
-            const double pr = t6621 - (-(p->pt_p1_S*(-(t8136 + (t8298 + (t6623 - (t8306 + p->pt_p2_S*t8306/p->pt_p2_R)))))/p->pt_p1_R - t6618)/p->pt_sun1_J);
+            const double pr = t6857 - (-(p->pt_p1_S*(-(t8372 + (t8534 + (t6859 - (t8542 + p->pt_p2_S*t8542/p->pt_p2_R)))))/p->pt_p1_R - t6854)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t8086 = p->pt_p2_S*(-(t6574 + (t679 ? 0.0 : d->pt_c24_dir*(t6557 + (d->rel_12 ? 1.0 : 0.0)*t6437)))/p->pt_sun2_J)/q->q_40;
-        const double t8320 = p->pt_ring1_J*t8086;
-        const double t8322 = t6566 + (t8320 - t6544);
-        const double t8328 = (p->pt_p1_S*(-t8322)/p->pt_p1_R - t8322)/q->q_39;
+        const double t8322 = p->pt_p2_S*(-(t6810 + (t687 ? 0.0 : d->pt_c24_dir*(t6793 + (d->rel_12 ? 1.0 : 0.0)*t6673)))/p->pt_sun2_J)/q->q_40;
+        const double t8556 = p->pt_ring1_J*t8322;
+        const double t8558 = t6802 + (t8556 - t6780);
+        const double t8564 = (p->pt_p1_S*(-t8558)/p->pt_p1_R - t8558)/q->q_39;
         {
-            const double pr = t6621 - (-(p->pt_p1_S*(-(t6566 + (t8320 + (t6623 - (t8328 + p->pt_p2_S*t8328/p->pt_p2_R)))))/p->pt_p1_R - t6618)/p->pt_sun1_J);
+            const double pr = t6857 - (-(p->pt_p1_S*(-(t6802 + (t8556 + (t6859 - (t8564 + p->pt_p2_S*t8564/p->pt_p2_R)))))/p->pt_p1_R - t6854)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t8098 = p->pt_p2_S*(-(t6574 + (t679 ? 0.0 : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36)))))))/p->pt_sun2_J)/q->q_40;
-        const double t8342 = p->pt_ring1_J*t8098;
-        const double t8344 = t6566 + (t8342 - t6544);
-        const double t8350 = (p->pt_p1_S*(-t8344)/p->pt_p1_R - t8344)/q->q_39;
+        const double t8334 = p->pt_p2_S*(-(t6810 + (t687 ? 0.0 : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36)))))))/p->pt_sun2_J)/q->q_40;
+        const double t8578 = p->pt_ring1_J*t8334;
+        const double t8580 = t6802 + (t8578 - t6780);
+        const double t8586 = (p->pt_p1_S*(-t8580)/p->pt_p1_R - t8580)/q->q_39;
         {
-            const double pr = t6621 - (-(p->pt_p1_S*(-(t6566 + (t8342 + (t6623 - (t8350 + p->pt_p2_S*t8350/p->pt_p2_R)))))/p->pt_p1_R - t6618)/p->pt_sun1_J);
+            const double pr = t6857 - (-(p->pt_p1_S*(-(t6802 + (t8578 + (t6859 - (t8586 + p->pt_p2_S*t8586/p->pt_p2_R)))))/p->pt_p1_R - t6854)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t8101 = -(-1.0/q->q_28/p->pt_fd_r);
-        const double t8111 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*(-(t8101 - t6571)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t8364 = p->pt_ring1_J*t8111;
-        const double t8366 = t6566 + (t8364 - t6544);
-        const double t8373 = -(t8101 - (p->pt_p1_S*(-t8366)/p->pt_p1_R - t8366))/q->q_39;
+        const double t8337 = -(-1.0/q->q_28/p->pt_fd_r);
+        const double t8347 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*(-(t8337 - t6807)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t8600 = p->pt_ring1_J*t8347;
+        const double t8602 = t6802 + (t8600 - t6780);
+        const double t8609 = -(t8337 - (p->pt_p1_S*(-t8602)/p->pt_p1_R - t8602))/q->q_39;
         {
-            const double pr = t6621 - (-(p->pt_p1_S*(-(t6566 + (t8364 + (t6623 - (t8373 + p->pt_p2_S*t8373/p->pt_p2_R)))))/p->pt_p1_R - t6618)/p->pt_sun1_J);
+            const double pr = t6857 - (-(p->pt_p1_S*(-(t6802 + (t8600 + (t6859 - (t8609 + p->pt_p2_S*t8609/p->pt_p2_R)))))/p->pt_p1_R - t6854)/p->pt_sun1_J);
             for (col = 0; col < 29; col++)
                 r[1 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t6622 = p->pt_ring1_J*t6564;
-        const double t6625 = t6537 + (t6622 - t6544);
-        const double t6630 = (p->pt_p1_S*(-t6625)/p->pt_p1_R - t6625)/q->q_39;
-        const double t6632 = p->pt_p2_S*t6630/p->pt_p2_R;
-        const double t6642 = -(p->pt_p1_S*(-(t6537 + (t6622 + (t6623 - (t6630 + t6632)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
-        const double t6643 = t6621 - t6642;
-        J[5] = t6643;
-        const double t6644 = (t528 ? 1.0 : t6617);
-        const double t6647 = -(t6544 + t6644)/p->pt_turbine_J;
-        const double t6667 = -(t6664 - t6644)/p->pt_sun1_J;
-        const double t6669 = t6647 - t6667 - (t528 ? 0.0 : 1.0);
-        J[6] = t6669;
-        const double t6672 = -(t6580 + t6618)/p->pt_turbine_J;
-        const double t6673 = p->pt_ring1_J*t6593;
-        const double t6676 = t6566 + (t6673 - t6580);
-        const double t6681 = (p->pt_p1_S*(-t6676)/p->pt_p1_R - t6676)/q->q_39;
-        const double t6683 = p->pt_p2_S*t6681/p->pt_p2_R;
-        const double t6693 = -(p->pt_p1_S*(-(t6566 + (t6673 + (-t6580 - (t6681 + t6683)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
-        const double t6694 = t6672 - t6693;
-        J[7] = t6694;
-        const double t6695 = p->pt_ring1_J*t6599;
-        const double t6697 = t6566 + (t6695 - t6544);
-        const double t6702 = (p->pt_p1_S*(-t6697)/p->pt_p1_R - t6697)/q->q_39;
-        const double t6704 = p->pt_p2_S*t6702/p->pt_p2_R;
-        const double t6714 = -(p->pt_p1_S*(-(t6566 + (t6695 + (t6623 - (t6702 + t6704)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
-        const double t6715 = t6621 - t6714;
-        J[8] = t6715;
-        const double t6716 = p->pt_ring1_J*t6611;
-        const double t6718 = t6566 + (t6716 - t6544);
-        const double t6725 = -(q->q_42 - (p->pt_p1_S*(-t6718)/p->pt_p1_R - t6718))/q->q_39;
-        const double t6727 = p->pt_p2_S*t6725/p->pt_p2_R;
-        const double t6737 = -(p->pt_p1_S*(-(t6566 + (t6716 + (t6623 - (t6725 + t6727)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
-        const double t6738 = t6621 - t6737;
-        J[9] = t6738;
+        const double t6858 = p->pt_ring1_J*t6800;
+        const double t6861 = t6773 + (t6858 - t6780);
+        const double t6866 = (p->pt_p1_S*(-t6861)/p->pt_p1_R - t6861)/q->q_39;
+        const double t6868 = p->pt_p2_S*t6866/p->pt_p2_R;
+        const double t6878 = -(p->pt_p1_S*(-(t6773 + (t6858 + (t6859 - (t6866 + t6868)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
+        const double t6879 = t6857 - t6878;
+        J[5] = t6879;
+        const double t6880 = (t536 ? 1.0 : t6853);
+        const double t6883 = -(t6780 + t6880)/p->pt_turbine_J;
+        const double t6903 = -(t6900 - t6880)/p->pt_sun1_J;
+        const double t6905 = t6883 - t6903 - (t536 ? 0.0 : 1.0);
+        J[6] = t6905;
+        const double t6908 = -(t6816 + t6854)/p->pt_turbine_J;
+        const double t6909 = p->pt_ring1_J*t6829;
+        const double t6912 = t6802 + (t6909 - t6816);
+        const double t6917 = (p->pt_p1_S*(-t6912)/p->pt_p1_R - t6912)/q->q_39;
+        const double t6919 = p->pt_p2_S*t6917/p->pt_p2_R;
+        const double t6929 = -(p->pt_p1_S*(-(t6802 + (t6909 + (-t6816 - (t6917 + t6919)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
+        const double t6930 = t6908 - t6929;
+        J[7] = t6930;
+        const double t6931 = p->pt_ring1_J*t6835;
+        const double t6933 = t6802 + (t6931 - t6780);
+        const double t6938 = (p->pt_p1_S*(-t6933)/p->pt_p1_R - t6933)/q->q_39;
+        const double t6940 = p->pt_p2_S*t6938/p->pt_p2_R;
+        const double t6950 = -(p->pt_p1_S*(-(t6802 + (t6931 + (t6859 - (t6938 + t6940)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
+        const double t6951 = t6857 - t6950;
+        J[8] = t6951;
+        const double t6952 = p->pt_ring1_J*t6847;
+        const double t6954 = t6802 + (t6952 - t6780);
+        const double t6961 = -(q->q_42 - (p->pt_p1_S*(-t6954)/p->pt_p1_R - t6954))/q->q_39;
+        const double t6963 = p->pt_p2_S*t6961/p->pt_p2_R;
+        const double t6973 = -(p->pt_p1_S*(-(t6802 + (t6952 + (t6859 - (t6961 + t6963)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
+        const double t6974 = t6857 - t6973;
+        J[9] = t6974;
         for (col = 0; col < 29; col++)
             r[2 * 29 + col] = 0;
-        const double t8215 = -(t6618 + t8155)/p->pt_turbine_J;
+        const double t8451 = -(t6854 + t8391)/p->pt_turbine_J;
         {
-            const double pr = t8215 - t8169;
+            const double pr = t8451 - t8405;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8241 = -(t6618 + t8176)/p->pt_turbine_J;
+        const double t8477 = -(t6854 + t8412)/p->pt_turbine_J;
         {
-            const double pr = t8241 - t8190 - (t604 ? -1.0/p->pt_c34_T_lock : 0.0);
+            const double pr = t8477 - t8426 - (t612 ? -1.0/p->pt_c34_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t8253 = -(t6544 + t8246)/p->pt_turbine_J;
+        const double t8489 = -(t6780 + t8482)/p->pt_turbine_J;
         {
-            const double pr = t8253 - t6579;
+            const double pr = t8489 - t6815;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t8267 = -(t6544 + t8261)/p->pt_turbine_J;
+        const double t8503 = -(t6780 + t8497)/p->pt_turbine_J;
         {
-            const double pr = t8267 - t6579;
+            const double pr = t8503 - t6815;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t8274 = (t6620 - 1.0)/p->pt_turbine_J;
+        const double t8510 = (t6856 - 1.0)/p->pt_turbine_J;
         {
-            const double pr = t8274 - t6579;
+            const double pr = t8510 - t6815;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[1044 + col];
         }
         {
-            const double pr = t6621 - t8086;
+            const double pr = t6857 - t8322;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[638 + col];
         }
         {
-            const double pr = t6621 - t8098;
+            const double pr = t6857 - t8334;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[725 + col];
         }
         {
-            const double pr = t6621 - t8111;
+            const double pr = t6857 - t8347;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[609 + col];
         }
         {
-            const double pr = t6621 - t8129;
+            const double pr = t6857 - t8365;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[812 + col];
         }
         {
-            const double pr = t6621 - t8150;
+            const double pr = t6857 - t8386;
             for (col = 0; col < 29; col++)
                 r[2 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t6739 = t6621 - t6564;
-        J[10] = t6739;
-        const double t6740 = t6647 - t6579;
-        J[11] = t6740;
-        const double t6742 = t6672 - t6593 - (t604 ? 0.0 : 1.0);
-        J[12] = t6742;
-        const double t6743 = t6621 - t6599;
-        J[13] = t6743;
-        const double t6744 = t6621 - t6611;
-        J[14] = t6744;
+        const double t6975 = t6857 - t6800;
+        J[10] = t6975;
+        const double t6976 = t6883 - t6815;
+        J[11] = t6976;
+        const double t6978 = t6908 - t6829 - (t612 ? 0.0 : 1.0);
+        J[12] = t6978;
+        const double t6979 = t6857 - t6835;
+        J[13] = t6979;
+        const double t6980 = t6857 - t6847;
+        J[14] = t6980;
         for (col = 0; col < 29; col++)
             r[3 * 29 + col] = 0;
-        const double t8080 = (t679 ? 0.0 : d->pt_c24_dir*(t6557 + (d->rel_12 ? 1.0 : 0.0)*t6437));
-        const double t8330 = p->pt_p2_S*t8328/p->pt_p2_R;
+        const double t8316 = (t687 ? 0.0 : d->pt_c24_dir*(t6793 + (d->rel_12 ? 1.0 : 0.0)*t6673));
+        const double t8566 = p->pt_p2_S*t8564/p->pt_p2_R;
         {
-            const double pr = -(t8080 + t8330)/p->pt_sun2_J;
+            const double pr = -(t8316 + t8566)/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t8093 = (t679 ? 0.0 : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36))))));
-        const double t8352 = p->pt_p2_S*t8350/p->pt_p2_R;
+        const double t8329 = (t687 ? 0.0 : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36))))));
+        const double t8588 = p->pt_p2_S*t8586/p->pt_p2_R;
         {
-            const double pr = -(t8093 + t8352)/p->pt_sun2_J - (t679 ? -1.0/p->pt_c24_T_lock : 0.0);
+            const double pr = -(t8329 + t8588)/p->pt_sun2_J - (t687 ? -1.0/p->pt_c24_T_lock : 0.0);
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t8375 = p->pt_p2_S*t8373/p->pt_p2_R;
+        const double t8611 = p->pt_p2_S*t8609/p->pt_p2_R;
         {
-            const double pr = -(t6559 + t8375)/p->pt_sun2_J;
+            const double pr = -(t6795 + t8611)/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t8286 = p->pt_p2_S*t8284/p->pt_p2_R;
+        const double t8522 = p->pt_p2_S*t8520/p->pt_p2_R;
         {
-            const double pr = -(t6559 + t8286)/p->pt_sun2_J;
+            const double pr = -(t6795 + t8522)/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t8308 = p->pt_p2_S*t8306/p->pt_p2_R;
+        const double t8544 = p->pt_p2_S*t8542/p->pt_p2_R;
         {
-            const double pr = -(t6559 + t8308)/p->pt_sun2_J;
+            const double pr = -(t6795 + t8544)/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t8201 = p->pt_p2_S*t8199/p->pt_p2_R;
+        const double t8437 = p->pt_p2_S*t8435/p->pt_p2_R;
         {
-            const double pr = -(t6559 + t8201)/p->pt_sun2_J;
+            const double pr = -(t6795 + t8437)/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8227 = p->pt_p2_S*t8225/p->pt_p2_R;
+        const double t8463 = p->pt_p2_S*t8461/p->pt_p2_R;
         {
-            const double pr = -(t6559 + t8227)/p->pt_sun2_J;
+            const double pr = -(t6795 + t8463)/p->pt_sun2_J;
             for (col = 0; col < 29; col++)
                 r[3 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6747 = -(t6559 + t6632)/p->pt_sun2_J;
-        J[15] = t6747;
-        const double t6750 = -(t6559 + t6657)/p->pt_sun2_J;
-        J[16] = t6750;
-        const double t6753 = -(t6559 + t6683)/p->pt_sun2_J;
-        J[17] = t6753;
-        const double t6757 = -(t6594 + t6704)/p->pt_sun2_J - (t679 ? 0.0 : 1.0);
-        J[18] = t6757;
-        const double t6760 = -(t6559 + t6727)/p->pt_sun2_J;
-        J[19] = t6760;
+        const double t6983 = -(t6795 + t6868)/p->pt_sun2_J;
+        J[15] = t6983;
+        const double t6986 = -(t6795 + t6893)/p->pt_sun2_J;
+        J[16] = t6986;
+        const double t6989 = -(t6795 + t6919)/p->pt_sun2_J;
+        J[17] = t6989;
+        const double t6993 = -(t6830 + t6940)/p->pt_sun2_J - (t687 ? 0.0 : 1.0);
+        J[18] = t6993;
+        const double t6996 = -(t6795 + t6963)/p->pt_sun2_J;
+        J[19] = t6996;
         for (col = 0; col < 29; col++)
             r[4 * 29 + col] = 0;
-        const double t8340 = -(p->pt_p1_S*(-(t6566 + (t8320 + (t6623 - (t8328 + t8330)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
+        const double t8576 = -(p->pt_p1_S*(-(t6802 + (t8556 + (t6859 - (t8564 + t8566)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t8340 + p->pt_p1_R*t8086);
+            const double pr = -(p->pt_p1_S*t8576 + p->pt_p1_R*t8322);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[638 + col];
         }
-        const double t8362 = -(p->pt_p1_S*(-(t6566 + (t8342 + (t6623 - (t8350 + t8352)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
+        const double t8598 = -(p->pt_p1_S*(-(t6802 + (t8578 + (t6859 - (t8586 + t8588)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t8362 + p->pt_p1_R*t8098);
+            const double pr = -(p->pt_p1_S*t8598 + p->pt_p1_R*t8334);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[725 + col];
         }
-        const double t8385 = -(p->pt_p1_S*(-(t6566 + (t8364 + (t6623 - (t8373 + t8375)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
+        const double t8621 = -(p->pt_p1_S*(-(t6802 + (t8600 + (t6859 - (t8609 + t8611)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t8385 + p->pt_p1_R*t8111);
+            const double pr = -(p->pt_p1_S*t8621 + p->pt_p1_R*t8347);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[609 + col];
         }
-        const double t8296 = -(p->pt_p1_S*(-(t8115 + (t8276 + (t6623 - (t8284 + t8286)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
+        const double t8532 = -(p->pt_p1_S*(-(t8351 + (t8512 + (t6859 - (t8520 + t8522)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t8296 + p->pt_p1_R*t8129);
+            const double pr = -(p->pt_p1_S*t8532 + p->pt_p1_R*t8365);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[812 + col];
         }
-        const double t8318 = -(p->pt_p1_S*(-(t8136 + (t8298 + (t6623 - (t8306 + t8308)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
+        const double t8554 = -(p->pt_p1_S*(-(t8372 + (t8534 + (t6859 - (t8542 + t8544)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t8318 + p->pt_p1_R*t8150);
+            const double pr = -(p->pt_p1_S*t8554 + p->pt_p1_R*t8386);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[841 + col];
         }
-        const double t8212 = -(p->pt_p1_S*(-(t6566 + (t8191 + (-t8155 - (t8199 + t8201)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
+        const double t8448 = -(p->pt_p1_S*(-(t6802 + (t8427 + (-t8391 - (t8435 + t8437)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t8212 + p->pt_p1_R*t8169);
+            const double pr = -(p->pt_p1_S*t8448 + p->pt_p1_R*t8405);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[870 + col];
         }
-        const double t8238 = -(p->pt_p1_S*(-(t6566 + (t8217 + (-t8176 - (t8225 + t8227)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
+        const double t8474 = -(p->pt_p1_S*(-(t6802 + (t8453 + (-t8412 - (t8461 + t8463)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
         {
-            const double pr = -(p->pt_p1_S*t8238 + p->pt_p1_R*t8190);
+            const double pr = -(p->pt_p1_S*t8474 + p->pt_p1_R*t8426);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[899 + col];
         }
-        const double t6766 = p->pt_p1_R*t6579;
-        const double t8250 = -(t6664 - t8246)/p->pt_sun1_J;
+        const double t7002 = p->pt_p1_R*t6815;
+        const double t8486 = -(t6900 - t8482)/p->pt_sun1_J;
         {
-            const double pr = -(t6766 + p->pt_p1_S*t8250);
+            const double pr = -(t7002 + p->pt_p1_S*t8486);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[348 + col];
         }
-        const double t8264 = -(t6664 - t8261)/p->pt_sun1_J;
+        const double t8500 = -(t6900 - t8497)/p->pt_sun1_J;
         {
-            const double pr = -(t6766 + p->pt_p1_S*t8264);
+            const double pr = -(t7002 + p->pt_p1_S*t8500);
             for (col = 0; col < 29; col++)
                 r[4 * 29 + col] -= pr * sw[406 + col];
         }
-        const double t6764 = -(p->pt_p1_S*t6642 + p->pt_p1_R*t6564);
-        J[20] = t6764;
-        const double t6768 = -(p->pt_p1_S*t6667 + t6766);
-        J[21] = t6768;
-        const double t6772 = -(p->pt_p1_S*t6693 + p->pt_p1_R*t6593);
-        J[22] = t6772;
-        const double t6776 = -(p->pt_p1_S*t6714 + p->pt_p1_R*t6599);
-        J[23] = t6776;
-        const double t6780 = q->q_27 - (p->pt_p1_S*t6737 + p->pt_p1_R*t6611);
-        J[24] = t6780;
+        const double t7000 = -(p->pt_p1_S*t6878 + p->pt_p1_R*t6800);
+        J[20] = t7000;
+        const double t7004 = -(p->pt_p1_S*t6903 + t7002);
+        J[21] = t7004;
+        const double t7008 = -(p->pt_p1_S*t6929 + p->pt_p1_R*t6829);
+        J[22] = t7008;
+        const double t7012 = -(p->pt_p1_S*t6950 + p->pt_p1_R*t6835);
+        J[23] = t7012;
+        const double t7016 = q->q_27 - (p->pt_p1_S*t6973 + p->pt_p1_R*t6847);
+        J[24] = t7016;
             for (c = 0; c < 5; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 5; i++)
@@ -3174,84 +3194,84 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        const double t3801 = 1.0/p->pt_fd_r;
-        part[0] = t3801;
+        const double t4037 = 1.0/p->pt_fd_r;
+        part[0] = t4037;
         for (col = 0; col < 29; col++)
             sw[1247 + col] = 0
                 + part[0] * sw[1218 + col];
     }
     {
         double part[2];
-        const double t8059 = 1.0/q->q_28;
-        part[0] = t8059;
+        const double t8295 = 1.0/q->q_28;
+        part[0] = t8295;
         for (col = 0; col < 29; col++)
             sw[1276 + col] = 0
                 + part[0] * sw[1247 + col];
     }
     {
         double part[44];
-        const double t679 = ((double)(d->pt_c24_locked > 0.5));
-        const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-        const double t6557 = t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
-        const double t6558 = d->pt_c24_dir*t6557;
-        const double t6559 = (t679 ? 0.0 : t6558);
-        const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t6535 = t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t6536 = d->pt_c1r_dir*t6535;
-        const double t6566 = (t453 ? 0.0 : t6536);
-        const double t604 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t6542 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t6543 = d->pt_c34_dir*t6542;
-        const double t6544 = (t604 ? 0.0 : t6543);
-        const double t6567 = t6566 - t6544;
-        const double t6571 = p->pt_p1_S*(-t6567)/p->pt_p1_R - t6567;
-        part[0] = (p->pt_p2_R + p->pt_p2_S*(-(t6559 + p->pt_p2_S*(-(p->pt_out_J - t6571)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-        const double t6574 = p->pt_p2_S*(t6571/q->q_39)/p->pt_p2_R;
-        const double t6594 = (t679 ? 1.0 : t6558);
-        const double t6599 = p->pt_p2_S*(-(t6574 + t6594)/p->pt_sun2_J)/q->q_40;
-        part[1] = t6599;
-        const double t6437 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36));
-        const double t8080 = (t679 ? 0.0 : d->pt_c24_dir*(t6557 + (d->rel_12 ? 1.0 : 0.0)*t6437));
-        const double t8086 = p->pt_p2_S*(-(t6574 + t8080)/p->pt_sun2_J)/q->q_40;
-        part[2] = t8086;
-        const double t8093 = (t679 ? 0.0 : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36))))));
-        const double t8098 = p->pt_p2_S*(-(t6574 + t8093)/p->pt_sun2_J)/q->q_40;
-        part[3] = t8098;
-        const double t8101 = -(-1.0/q->q_28/p->pt_fd_r);
-        const double t8111 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*(-(t8101 - t6571)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[4] = t8111;
-        part[5] = p->pt_p2_S*(-(t6559 + p->pt_p2_S*(-(-(-p->pt_veh_M/q->q_28/p->pt_fd_r) - t6571)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        const double t6537 = (t453 ? 1.0 : t6536);
-        const double t6545 = t6537 - t6544;
-        const double t6564 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t6545)/p->pt_p1_R - t6545)/q->q_39)/p->pt_p2_R + t6559)/p->pt_sun2_J)/q->q_40;
-        part[6] = t6564;
-        const double t6452 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-        const double t8115 = (t453 ? 0.0 : d->pt_c1r_dir*(t6535 + (d->rel_14 ? 1.0 : 0.0)*t6452));
-        const double t8116 = t8115 - t6544;
-        const double t8129 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t8116)/p->pt_p1_R - t8116)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[7] = t8129;
-        const double t8136 = (t453 ? 0.0 : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
-        const double t8137 = t8136 - t6544;
-        const double t8150 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t8137)/p->pt_p1_R - t8137)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[8] = t8150;
-        const double t6580 = (t604 ? 1.0 : t6543);
-        const double t6581 = t6566 - t6580;
-        const double t6593 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t6581)/p->pt_p1_R - t6581)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[9] = t6593;
-        const double t6460 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-        const double t8155 = (t604 ? 0.0 : d->pt_c34_dir*(t6542 + (d->rel_16 ? 1.0 : 0.0)*t6460));
-        const double t8156 = t6566 - t8155;
-        const double t8169 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t8156)/p->pt_p1_R - t8156)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[10] = t8169;
-        const double t8176 = (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
-        const double t8177 = t6566 - t8176;
-        const double t8190 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*((p->pt_p1_S*(-t8177)/p->pt_p1_R - t8177)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-        part[11] = t8190;
+        const double t687 = ((double)(d->pt_c24_locked > 0.5));
+        const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
+        const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+        const double t6793 = t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
+        const double t6794 = d->pt_c24_dir*t6793;
+        const double t6795 = (t687 ? 0.0 : t6794);
+        const double t461 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t6771 = t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
+        const double t6772 = d->pt_c1r_dir*t6771;
+        const double t6802 = (t461 ? 0.0 : t6772);
+        const double t612 = ((double)(d->pt_c34_locked > 0.5));
+        const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t6778 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
+        const double t6779 = d->pt_c34_dir*t6778;
+        const double t6780 = (t612 ? 0.0 : t6779);
+        const double t6803 = t6802 - t6780;
+        const double t6807 = p->pt_p1_S*(-t6803)/p->pt_p1_R - t6803;
+        part[0] = (p->pt_p2_R + p->pt_p2_S*(-(t6795 + p->pt_p2_S*(-(p->pt_out_J - t6807)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
+        const double t6810 = p->pt_p2_S*(t6807/q->q_39)/p->pt_p2_R;
+        const double t6830 = (t687 ? 1.0 : t6794);
+        const double t6835 = p->pt_p2_S*(-(t6810 + t6830)/p->pt_sun2_J)/q->q_40;
+        part[1] = t6835;
+        const double t6673 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36));
+        const double t8316 = (t687 ? 0.0 : d->pt_c24_dir*(t6793 + (d->rel_12 ? 1.0 : 0.0)*t6673));
+        const double t8322 = p->pt_p2_S*(-(t6810 + t8316)/p->pt_sun2_J)/q->q_40;
+        part[2] = t8322;
+        const double t8329 = (t687 ? 0.0 : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36))))));
+        const double t8334 = p->pt_p2_S*(-(t6810 + t8329)/p->pt_sun2_J)/q->q_40;
+        part[3] = t8334;
+        const double t8337 = -(-1.0/q->q_28/p->pt_fd_r);
+        const double t8347 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*(-(t8337 - t6807)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[4] = t8347;
+        part[5] = p->pt_p2_S*(-(t6795 + p->pt_p2_S*(-(-(-p->pt_veh_M/q->q_28/p->pt_fd_r) - t6807)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        const double t6773 = (t461 ? 1.0 : t6772);
+        const double t6781 = t6773 - t6780;
+        const double t6800 = p->pt_p2_S*(-(p->pt_p2_S*((p->pt_p1_S*(-t6781)/p->pt_p1_R - t6781)/q->q_39)/p->pt_p2_R + t6795)/p->pt_sun2_J)/q->q_40;
+        part[6] = t6800;
+        const double t6688 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
+        const double t8351 = (t461 ? 0.0 : d->pt_c1r_dir*(t6771 + (d->rel_14 ? 1.0 : 0.0)*t6688));
+        const double t8352 = t8351 - t6780;
+        const double t8365 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t8352)/p->pt_p1_R - t8352)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[7] = t8365;
+        const double t8372 = (t461 ? 0.0 : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
+        const double t8373 = t8372 - t6780;
+        const double t8386 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t8373)/p->pt_p1_R - t8373)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[8] = t8386;
+        const double t6816 = (t612 ? 1.0 : t6779);
+        const double t6817 = t6802 - t6816;
+        const double t6829 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t6817)/p->pt_p1_R - t6817)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[9] = t6829;
+        const double t6696 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
+        const double t8391 = (t612 ? 0.0 : d->pt_c34_dir*(t6778 + (d->rel_16 ? 1.0 : 0.0)*t6696));
+        const double t8392 = t6802 - t8391;
+        const double t8405 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t8392)/p->pt_p1_R - t8392)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[10] = t8405;
+        const double t8412 = (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
+        const double t8413 = t6802 - t8412;
+        const double t8426 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*((p->pt_p1_S*(-t8413)/p->pt_p1_R - t8413)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+        part[11] = t8426;
         for (col = 0; col < 29; col++)
             sw[1305 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3269,55 +3289,55 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[32];
-        const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t6535 = t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t6536 = d->pt_c1r_dir*t6535;
-        const double t6566 = (t453 ? 0.0 : t6536);
-        const double t604 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t6542 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t6543 = d->pt_c34_dir*t6542;
-        const double t6544 = (t604 ? 0.0 : t6543);
-        const double t6567 = t6566 - t6544;
-        const double t6571 = p->pt_p1_S*(-t6567)/p->pt_p1_R - t6567;
-        const double t8456 = -(p->pt_out_J - t6571)/q->q_39;
-        part[0] = t8456;
-        const double t8101 = -(-1.0/q->q_28/p->pt_fd_r);
-        const double t8104 = -(t8101 - t6571)/q->q_39;
-        part[1] = t8104;
-        const double t8470 = -(-(-p->pt_veh_M/q->q_28/p->pt_fd_r) - t6571)/q->q_39;
-        part[2] = t8470;
-        const double t6537 = (t453 ? 1.0 : t6536);
-        const double t6545 = t6537 - t6544;
-        const double t6550 = (p->pt_p1_S*(-t6545)/p->pt_p1_R - t6545)/q->q_39;
-        part[3] = t6550;
-        const double t6452 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-        const double t8115 = (t453 ? 0.0 : d->pt_c1r_dir*(t6535 + (d->rel_14 ? 1.0 : 0.0)*t6452));
-        const double t8116 = t8115 - t6544;
-        const double t8122 = (p->pt_p1_S*(-t8116)/p->pt_p1_R - t8116)/q->q_39;
-        part[4] = t8122;
-        const double t8136 = (t453 ? 0.0 : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
-        const double t8137 = t8136 - t6544;
-        const double t8143 = (p->pt_p1_S*(-t8137)/p->pt_p1_R - t8137)/q->q_39;
-        part[5] = t8143;
-        const double t8481 = t6566 + (p->pt_ring1_J - t6544);
-        part[6] = (p->pt_p1_S*(-t8481)/p->pt_p1_R - t8481)/q->q_39;
-        const double t6580 = (t604 ? 1.0 : t6543);
-        const double t6581 = t6566 - t6580;
-        const double t6586 = (p->pt_p1_S*(-t6581)/p->pt_p1_R - t6581)/q->q_39;
-        part[7] = t6586;
-        const double t6460 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-        const double t8155 = (t604 ? 0.0 : d->pt_c34_dir*(t6542 + (d->rel_16 ? 1.0 : 0.0)*t6460));
-        const double t8156 = t6566 - t8155;
-        const double t8162 = (p->pt_p1_S*(-t8156)/p->pt_p1_R - t8156)/q->q_39;
-        part[8] = t8162;
-        const double t8176 = (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
-        const double t8177 = t6566 - t8176;
-        const double t8183 = (p->pt_p1_S*(-t8177)/p->pt_p1_R - t8177)/q->q_39;
-        part[9] = t8183;
+        const double t461 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t6771 = t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
+        const double t6772 = d->pt_c1r_dir*t6771;
+        const double t6802 = (t461 ? 0.0 : t6772);
+        const double t612 = ((double)(d->pt_c34_locked > 0.5));
+        const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t6778 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
+        const double t6779 = d->pt_c34_dir*t6778;
+        const double t6780 = (t612 ? 0.0 : t6779);
+        const double t6803 = t6802 - t6780;
+        const double t6807 = p->pt_p1_S*(-t6803)/p->pt_p1_R - t6803;
+        const double t8692 = -(p->pt_out_J - t6807)/q->q_39;
+        part[0] = t8692;
+        const double t8337 = -(-1.0/q->q_28/p->pt_fd_r);
+        const double t8340 = -(t8337 - t6807)/q->q_39;
+        part[1] = t8340;
+        const double t8706 = -(-(-p->pt_veh_M/q->q_28/p->pt_fd_r) - t6807)/q->q_39;
+        part[2] = t8706;
+        const double t6773 = (t461 ? 1.0 : t6772);
+        const double t6781 = t6773 - t6780;
+        const double t6786 = (p->pt_p1_S*(-t6781)/p->pt_p1_R - t6781)/q->q_39;
+        part[3] = t6786;
+        const double t6688 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
+        const double t8351 = (t461 ? 0.0 : d->pt_c1r_dir*(t6771 + (d->rel_14 ? 1.0 : 0.0)*t6688));
+        const double t8352 = t8351 - t6780;
+        const double t8358 = (p->pt_p1_S*(-t8352)/p->pt_p1_R - t8352)/q->q_39;
+        part[4] = t8358;
+        const double t8372 = (t461 ? 0.0 : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
+        const double t8373 = t8372 - t6780;
+        const double t8379 = (p->pt_p1_S*(-t8373)/p->pt_p1_R - t8373)/q->q_39;
+        part[5] = t8379;
+        const double t8717 = t6802 + (p->pt_ring1_J - t6780);
+        part[6] = (p->pt_p1_S*(-t8717)/p->pt_p1_R - t8717)/q->q_39;
+        const double t6816 = (t612 ? 1.0 : t6779);
+        const double t6817 = t6802 - t6816;
+        const double t6822 = (p->pt_p1_S*(-t6817)/p->pt_p1_R - t6817)/q->q_39;
+        part[7] = t6822;
+        const double t6696 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
+        const double t8391 = (t612 ? 0.0 : d->pt_c34_dir*(t6778 + (d->rel_16 ? 1.0 : 0.0)*t6696));
+        const double t8392 = t6802 - t8391;
+        const double t8398 = (p->pt_p1_S*(-t8392)/p->pt_p1_R - t8392)/q->q_39;
+        part[8] = t8398;
+        const double t8412 = (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
+        const double t8413 = t6802 - t8412;
+        const double t8419 = (p->pt_p1_S*(-t8413)/p->pt_p1_R - t8413)/q->q_39;
+        part[9] = t8419;
         for (col = 0; col < 29; col++)
             sw[1334 + col] = 0
                 + part[0] * sw[1218 + col]
@@ -3333,50 +3353,50 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[25];
-        const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t6535 = t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t6536 = d->pt_c1r_dir*t6535;
-        const double t6537 = (t453 ? 1.0 : t6536);
-        const double t604 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t6542 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t6543 = d->pt_c34_dir*t6542;
-        const double t6544 = (t604 ? 0.0 : t6543);
-        const double t6545 = t6537 - t6544;
-        const double t6546 = -t6545;
-        part[0] = t6546;
-        const double t6452 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-        const double t8115 = (t453 ? 0.0 : d->pt_c1r_dir*(t6535 + (d->rel_14 ? 1.0 : 0.0)*t6452));
-        const double t8116 = t8115 - t6544;
-        const double t8117 = -t8116;
-        part[1] = t8117;
-        const double t8136 = (t453 ? 0.0 : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
-        const double t8137 = t8136 - t6544;
-        const double t8138 = -t8137;
-        part[2] = t8138;
-        const double t6566 = (t453 ? 0.0 : t6536);
-        const double t8481 = t6566 + (p->pt_ring1_J - t6544);
-        const double t8482 = -t8481;
-        part[3] = t8482;
-        const double t6580 = (t604 ? 1.0 : t6543);
-        const double t6581 = t6566 - t6580;
-        const double t6582 = -t6581;
-        part[4] = t6582;
-        const double t6460 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-        const double t8155 = (t604 ? 0.0 : d->pt_c34_dir*(t6542 + (d->rel_16 ? 1.0 : 0.0)*t6460));
-        const double t8156 = t6566 - t8155;
-        const double t8157 = -t8156;
-        part[5] = t8157;
-        const double t8176 = (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
-        const double t8177 = t6566 - t8176;
-        const double t8178 = -t8177;
-        part[6] = t8178;
-        const double t6623 = -t6544;
-        const double t3433 = 1.0 + p->pt_p2_S/p->pt_p2_R;
-        part[7] = -(t6566 + (t6623 - t3433));
+        const double t461 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t6771 = t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
+        const double t6772 = d->pt_c1r_dir*t6771;
+        const double t6773 = (t461 ? 1.0 : t6772);
+        const double t612 = ((double)(d->pt_c34_locked > 0.5));
+        const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t6778 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
+        const double t6779 = d->pt_c34_dir*t6778;
+        const double t6780 = (t612 ? 0.0 : t6779);
+        const double t6781 = t6773 - t6780;
+        const double t6782 = -t6781;
+        part[0] = t6782;
+        const double t6688 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
+        const double t8351 = (t461 ? 0.0 : d->pt_c1r_dir*(t6771 + (d->rel_14 ? 1.0 : 0.0)*t6688));
+        const double t8352 = t8351 - t6780;
+        const double t8353 = -t8352;
+        part[1] = t8353;
+        const double t8372 = (t461 ? 0.0 : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
+        const double t8373 = t8372 - t6780;
+        const double t8374 = -t8373;
+        part[2] = t8374;
+        const double t6802 = (t461 ? 0.0 : t6772);
+        const double t8717 = t6802 + (p->pt_ring1_J - t6780);
+        const double t8718 = -t8717;
+        part[3] = t8718;
+        const double t6816 = (t612 ? 1.0 : t6779);
+        const double t6817 = t6802 - t6816;
+        const double t6818 = -t6817;
+        part[4] = t6818;
+        const double t6696 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
+        const double t8391 = (t612 ? 0.0 : d->pt_c34_dir*(t6778 + (d->rel_16 ? 1.0 : 0.0)*t6696));
+        const double t8392 = t6802 - t8391;
+        const double t8393 = -t8392;
+        part[5] = t8393;
+        const double t8412 = (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
+        const double t8413 = t6802 - t8412;
+        const double t8414 = -t8413;
+        part[6] = t8414;
+        const double t6859 = -t6780;
+        const double t3669 = 1.0 + p->pt_p2_S/p->pt_p2_R;
+        part[7] = -(t6802 + (t6859 - t3669));
         for (col = 0; col < 29; col++)
             sw[1392 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3390,20 +3410,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[13];
-        const double t528 = ((double)(d->pt_c123_locked > 0.5));
-        const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t6616 = t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-        const double t6617 = d->pt_c123_dir*t6616;
-        const double t6618 = (t528 ? 0.0 : t6617);
-        part[0] = -(p->pt_p1_S/p->pt_p1_R - t6618);
-        const double t6644 = (t528 ? 1.0 : t6617);
-        part[1] = t6644;
-        const double t6487 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41));
-        const double t8246 = (t528 ? 0.0 : d->pt_c123_dir*(t6616 + (d->rel_18 ? 1.0 : 0.0)*t6487));
-        part[2] = t8246;
-        const double t8261 = (t528 ? 0.0 : d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41))))));
-        part[3] = t8261;
+        const double t536 = ((double)(d->pt_c123_locked > 0.5));
+        const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+        const double t6852 = t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
+        const double t6853 = d->pt_c123_dir*t6852;
+        const double t6854 = (t536 ? 0.0 : t6853);
+        part[0] = -(p->pt_p1_S/p->pt_p1_R - t6854);
+        const double t6880 = (t536 ? 1.0 : t6853);
+        part[1] = t6880;
+        const double t6723 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41));
+        const double t8482 = (t536 ? 0.0 : d->pt_c123_dir*(t6852 + (d->rel_18 ? 1.0 : 0.0)*t6723));
+        part[2] = t8482;
+        const double t8497 = (t536 ? 0.0 : d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41))))));
+        part[3] = t8497;
         for (col = 0; col < 29; col++)
             sw[1421 + col] = 0
                 + part[0] * sw[1392 + col]
@@ -3413,38 +3433,38 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[20];
-        const double t604 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t6542 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t6543 = d->pt_c34_dir*t6542;
-        const double t6580 = (t604 ? 1.0 : t6543);
-        const double t528 = ((double)(d->pt_c123_locked > 0.5));
-        const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t6616 = t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-        const double t6617 = d->pt_c123_dir*t6616;
-        const double t6618 = (t528 ? 0.0 : t6617);
-        const double t6671 = -(t6580 + t6618);
-        part[0] = t6671;
-        const double t6460 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-        const double t8155 = (t604 ? 0.0 : d->pt_c34_dir*(t6542 + (d->rel_16 ? 1.0 : 0.0)*t6460));
-        const double t8214 = -(t6618 + t8155);
-        part[1] = t8214;
-        const double t8176 = (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
-        const double t8240 = -(t6618 + t8176);
-        part[2] = t8240;
-        const double t6544 = (t604 ? 0.0 : t6543);
-        const double t6644 = (t528 ? 1.0 : t6617);
-        const double t6646 = -(t6544 + t6644);
-        part[3] = t6646;
-        const double t6487 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41));
-        const double t8246 = (t528 ? 0.0 : d->pt_c123_dir*(t6616 + (d->rel_18 ? 1.0 : 0.0)*t6487));
-        const double t8252 = -(t6544 + t8246);
-        part[4] = t8252;
-        const double t8261 = (t528 ? 0.0 : d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41))))));
-        const double t8266 = -(t6544 + t8261);
-        part[5] = t8266;
+        const double t612 = ((double)(d->pt_c34_locked > 0.5));
+        const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t6778 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
+        const double t6779 = d->pt_c34_dir*t6778;
+        const double t6816 = (t612 ? 1.0 : t6779);
+        const double t536 = ((double)(d->pt_c123_locked > 0.5));
+        const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+        const double t6852 = t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
+        const double t6853 = d->pt_c123_dir*t6852;
+        const double t6854 = (t536 ? 0.0 : t6853);
+        const double t6907 = -(t6816 + t6854);
+        part[0] = t6907;
+        const double t6696 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
+        const double t8391 = (t612 ? 0.0 : d->pt_c34_dir*(t6778 + (d->rel_16 ? 1.0 : 0.0)*t6696));
+        const double t8450 = -(t6854 + t8391);
+        part[1] = t8450;
+        const double t8412 = (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
+        const double t8476 = -(t6854 + t8412);
+        part[2] = t8476;
+        const double t6780 = (t612 ? 0.0 : t6779);
+        const double t6880 = (t536 ? 1.0 : t6853);
+        const double t6882 = -(t6780 + t6880);
+        part[3] = t6882;
+        const double t6723 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41));
+        const double t8482 = (t536 ? 0.0 : d->pt_c123_dir*(t6852 + (d->rel_18 ? 1.0 : 0.0)*t6723));
+        const double t8488 = -(t6780 + t8482);
+        part[4] = t8488;
+        const double t8497 = (t536 ? 0.0 : d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41))))));
+        const double t8502 = -(t6780 + t8497);
+        part[5] = t8502;
         for (col = 0; col < 29; col++)
             sw[1450 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3463,8 +3483,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t5192 = 1.0/p->pt_turbine_J;
-        part[0] = t5192;
+        const double t5428 = 1.0/p->pt_turbine_J;
+        part[0] = t5428;
         part[1] = -1.0/p->pt_turbine_J;
         for (col = 0; col < 29; col++)
             sw[1740 + col] = 0
@@ -3480,18 +3500,18 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t679 = ((double)(d->pt_c24_locked > 0.5));
-        const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-        const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-        const double t6557 = t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
-        const double t6558 = d->pt_c24_dir*t6557;
-        const double t6594 = (t679 ? 1.0 : t6558);
-        part[0] = t6594;
-        const double t6437 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36));
-        const double t8080 = (t679 ? 0.0 : d->pt_c24_dir*(t6557 + (d->rel_12 ? 1.0 : 0.0)*t6437));
-        part[1] = t8080;
-        const double t8093 = (t679 ? 0.0 : d->pt_c24_dir*(t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36))))));
-        part[2] = t8093;
+        const double t687 = ((double)(d->pt_c24_locked > 0.5));
+        const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
+        const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+        const double t6793 = t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
+        const double t6794 = d->pt_c24_dir*t6793;
+        const double t6830 = (t687 ? 1.0 : t6794);
+        part[0] = t6830;
+        const double t6673 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36));
+        const double t8316 = (t687 ? 0.0 : d->pt_c24_dir*(t6793 + (d->rel_12 ? 1.0 : 0.0)*t6673));
+        part[1] = t8316;
+        const double t8329 = (t687 ? 0.0 : d->pt_c24_dir*(t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -1.0 : 1.0)/p->pt_c24_w_mu)*q->q_36))))));
+        part[2] = t8329;
         for (col = 0; col < 29; col++)
             sw[2059 + col] = 0
                 + part[0] * sw[1189 + col]
@@ -3500,18 +3520,18 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t604 = ((double)(d->pt_c34_locked > 0.5));
-        const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-        const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-        const double t6542 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-        const double t6543 = d->pt_c34_dir*t6542;
-        const double t6580 = (t604 ? 1.0 : t6543);
-        part[0] = t6580;
-        const double t6460 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-        const double t8155 = (t604 ? 0.0 : d->pt_c34_dir*(t6542 + (d->rel_16 ? 1.0 : 0.0)*t6460));
-        part[1] = t8155;
-        const double t8176 = (t604 ? 0.0 : d->pt_c34_dir*(t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
-        part[2] = t8176;
+        const double t612 = ((double)(d->pt_c34_locked > 0.5));
+        const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
+        const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+        const double t6778 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
+        const double t6779 = d->pt_c34_dir*t6778;
+        const double t6816 = (t612 ? 1.0 : t6779);
+        part[0] = t6816;
+        const double t6696 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
+        const double t8391 = (t612 ? 0.0 : d->pt_c34_dir*(t6778 + (d->rel_16 ? 1.0 : 0.0)*t6696));
+        part[1] = t8391;
+        const double t8412 = (t612 ? 0.0 : d->pt_c34_dir*(t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -1.0 : 1.0)/p->pt_c34_w_mu)*q->q_38))))));
+        part[2] = t8412;
         for (col = 0; col < 29; col++)
             sw[2088 + col] = 0
                 + part[0] * sw[1160 + col]
@@ -3520,18 +3540,18 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t528 = ((double)(d->pt_c123_locked > 0.5));
-        const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-        const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-        const double t6616 = t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-        const double t6617 = d->pt_c123_dir*t6616;
-        const double t6644 = (t528 ? 1.0 : t6617);
-        part[0] = t6644;
-        const double t6487 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41));
-        const double t8246 = (t528 ? 0.0 : d->pt_c123_dir*(t6616 + (d->rel_18 ? 1.0 : 0.0)*t6487));
-        part[1] = t8246;
-        const double t8261 = (t528 ? 0.0 : d->pt_c123_dir*(t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41))))));
-        part[2] = t8261;
+        const double t536 = ((double)(d->pt_c123_locked > 0.5));
+        const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
+        const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+        const double t6852 = t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
+        const double t6853 = d->pt_c123_dir*t6852;
+        const double t6880 = (t536 ? 1.0 : t6853);
+        part[0] = t6880;
+        const double t6723 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41));
+        const double t8482 = (t536 ? 0.0 : d->pt_c123_dir*(t6852 + (d->rel_18 ? 1.0 : 0.0)*t6723));
+        part[1] = t8482;
+        const double t8497 = (t536 ? 0.0 : d->pt_c123_dir*(t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -1.0 : 1.0)/p->pt_c123_w_mu)*q->q_41))))));
+        part[2] = t8497;
         for (col = 0; col < 29; col++)
             sw[2117 + col] = 0
                 + part[0] * sw[1131 + col]
@@ -3540,18 +3560,18 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-        const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-        const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-        const double t6535 = t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-        const double t6536 = d->pt_c1r_dir*t6535;
-        const double t6537 = (t453 ? 1.0 : t6536);
-        part[0] = t6537;
-        const double t6452 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-        const double t8115 = (t453 ? 0.0 : d->pt_c1r_dir*(t6535 + (d->rel_14 ? 1.0 : 0.0)*t6452));
-        part[1] = t8115;
-        const double t8136 = (t453 ? 0.0 : d->pt_c1r_dir*(t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
-        part[2] = t8136;
+        const double t461 = ((double)(d->pt_c1r_locked > 0.5));
+        const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+        const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+        const double t6771 = t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
+        const double t6772 = d->pt_c1r_dir*t6771;
+        const double t6773 = (t461 ? 1.0 : t6772);
+        part[0] = t6773;
+        const double t6688 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
+        const double t8351 = (t461 ? 0.0 : d->pt_c1r_dir*(t6771 + (d->rel_14 ? 1.0 : 0.0)*t6688));
+        part[1] = t8351;
+        const double t8372 = (t461 ? 0.0 : d->pt_c1r_dir*(t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -1.0 : 1.0)/p->pt_c1r_w_mu)*q->q_37))))));
+        part[2] = t8372;
         for (col = 0; col < 29; col++)
             sw[2146 + col] = 0
                 + part[0] * sw[1102 + col]
@@ -3587,8 +3607,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t200 = w->pt_eng_T_max - p->pt_eng_T_idle;
-        part[0] = t200;
+        const double t208 = w->pt_eng_T_max - p->pt_eng_T_idle;
+        part[0] = t208;
         part[1] = w->pt_eng_throttle;
         for (col = 0; col < 29; col++)
             sw[2871 + col] = 0
@@ -3604,8 +3624,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t153 = w->pt_eng_T_e - w->pt_eng_T_f;
-        part[0] = t153;
+        const double t161 = w->pt_eng_T_e - w->pt_eng_T_f;
+        part[0] = t161;
         part[1] = x->pt_eng_w;
         part[2] = -x->pt_eng_w;
         for (col = 0; col < 29; col++)
@@ -3637,20 +3657,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t2795 = w->pt_eng_flange_w*p->pt_tc_a_c;
-        const double t2797 = w->pt_eng_flange_w*p->pt_tc_b_c;
-        const double t2800 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-        const double t2802 = w->pt_eng_flange_w*t2795 + w->pt_tc_turbine_w*t2797 + w->pt_tc_turbine_w*t2800;
-        const double t2793 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_p) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_p) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_p);
-        part[0] = -(t2802 - t2793);
-        const double t4739 = w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t2795 + t2795));
-        const double t252 = 1.0 - w->pt_tc_lam;
-        const double t2786 = w->pt_eng_flange_w*p->pt_tc_a_p;
-        part[1] = -(t4739 + t252*(w->pt_tc_turbine_w*p->pt_tc_b_p + (t2786 + t2786)));
-        const double t4747 = w->pt_tc_lam*(t2797 + (t2800 + t2800));
-        const double t2788 = w->pt_eng_flange_w*p->pt_tc_b_p;
-        const double t2791 = w->pt_tc_turbine_w*p->pt_tc_c_p;
-        part[2] = -(t4747 + t252*(t2788 + (t2791 + t2791)));
+        const double t2951 = w->pt_eng_flange_w*p->pt_tc_a_c;
+        const double t2953 = w->pt_eng_flange_w*p->pt_tc_b_c;
+        const double t2956 = w->pt_tc_turbine_w*p->pt_tc_c_c;
+        const double t2958 = w->pt_eng_flange_w*t2951 + w->pt_tc_turbine_w*t2953 + w->pt_tc_turbine_w*t2956;
+        const double t2949 = w->pt_eng_flange_w*(w->pt_eng_flange_w*p->pt_tc_a_p) + w->pt_tc_turbine_w*(w->pt_eng_flange_w*p->pt_tc_b_p) + w->pt_tc_turbine_w*(w->pt_tc_turbine_w*p->pt_tc_c_p);
+        part[0] = -(t2958 - t2949);
+        const double t4975 = w->pt_tc_lam*(w->pt_tc_turbine_w*p->pt_tc_b_c + (t2951 + t2951));
+        const double t260 = 1.0 - w->pt_tc_lam;
+        const double t2942 = w->pt_eng_flange_w*p->pt_tc_a_p;
+        part[1] = -(t4975 + t260*(w->pt_tc_turbine_w*p->pt_tc_b_p + (t2942 + t2942)));
+        const double t4983 = w->pt_tc_lam*(t2953 + (t2956 + t2956));
+        const double t2944 = w->pt_eng_flange_w*p->pt_tc_b_p;
+        const double t2947 = w->pt_tc_turbine_w*p->pt_tc_c_p;
+        part[2] = -(t4983 + t260*(t2944 + (t2947 + t2947)));
         for (col = 0; col < 29; col++)
             sw[2987 + col] = 0
                 + part[0] * sw[1015 + col]
@@ -3681,10 +3701,10 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t5213 = 1.0/p->pt_eng_J;
-        part[0] = t5213;
+        const double t5449 = 1.0/p->pt_eng_J;
+        part[0] = t5449;
         part[1] = -1.0/p->pt_eng_J;
-        part[2] = t5213;
+        part[2] = t5449;
         for (col = 0; col < 29; col++)
             sw[3074 + col] = 0
                 + part[0] * sw[2871 + col]
@@ -3693,32 +3713,32 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[2];
-        const double t4788 = (d->rel_14 ? 1.0 : 0.0);
-        part[0] = t4788*q->q_44;
+        const double t5024 = (d->rel_14 ? 1.0 : 0.0);
+        part[0] = t5024*q->q_44;
         for (col = 0; col < 29; col++)
             sw[3190 + col] = 0
                 + part[0] * sw[812 + col];
     }
     {
         double part[2];
-        const double t4877 = (d->rel_18 ? 1.0 : 0.0);
-        part[0] = t4877*q->q_45;
+        const double t5113 = (d->rel_18 ? 1.0 : 0.0);
+        part[0] = t5113*q->q_45;
         for (col = 0; col < 29; col++)
             sw[3219 + col] = 0
                 + part[0] * sw[348 + col];
     }
     {
         double part[2];
-        const double t4834 = (d->rel_16 ? 1.0 : 0.0);
-        part[0] = t4834*q->q_46;
+        const double t5070 = (d->rel_16 ? 1.0 : 0.0);
+        part[0] = t5070*q->q_46;
         for (col = 0; col < 29; col++)
             sw[3248 + col] = 0
                 + part[0] * sw[870 + col];
     }
     {
         double part[2];
-        const double t4750 = (d->rel_12 ? 1.0 : 0.0);
-        part[0] = t4750*q->q_47;
+        const double t4986 = (d->rel_12 ? 1.0 : 0.0);
+        part[0] = t4986*q->q_47;
         for (col = 0; col < 29; col++)
             sw[3277 + col] = 0
                 + part[0] * sw[638 + col];
@@ -3782,20 +3802,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t2839 = w->pt_line_pump_out_p - w->pt_a1r_p;
-        const double t6827 = 3.14159265358979*x->pt_a1r_prv_L*q->q_50;
-        const double t6830 = x->pt_a1r_prv_L*q->q_50*q->q_51;
-        const double t6831 = q->pt_a1r_prv_d - t6830;
-        const double t6840 = sqrt(sqrt(t2839*t2839 + q->q_53));
-        part[0] = (d->rel_21 ? t2839*(q->q_52*(p->pt_a1r_prv_Cd*(t6827*(-(q->q_50*q->q_51)) + t6831*(3.14159265358979*q->q_50))))/t6840 : 0.0);
-        const double t6835 = p->pt_a1r_prv_Cd*(t6827*t6831)*q->q_52;
-        const double t6836 = t2839*t6835;
-        const double t6839 = sqrt(t2839*t2839 + q->q_53);
-        part[1] = (d->rel_21 ? t6835/t6840 - t6836*((t2839 + t2839)/(2.0*t6839)/(2.0*t6840))/(t6840*t6840) : 0.0);
-        const double t8509 = 2.0*t6839;
-        const double t8510 = 2.0*t6840;
-        const double t8511 = (t6840*t6840);
-        part[2] = (d->rel_21 ? -t6835/t6840 - t6836*((-t2839 - t2839)/t8509/t8510)/t8511 : 0.0);
+        const double t2995 = w->pt_line_pump_out_p - w->pt_a1r_p;
+        const double t7063 = 3.14159265358979*x->pt_a1r_prv_L*q->q_50;
+        const double t7066 = x->pt_a1r_prv_L*q->q_50*q->q_51;
+        const double t7067 = q->pt_a1r_prv_d - t7066;
+        const double t7076 = sqrt(sqrt(t2995*t2995 + q->q_53));
+        part[0] = (d->rel_21 ? t2995*(q->q_52*(p->pt_a1r_prv_Cd*(t7063*(-(q->q_50*q->q_51)) + t7067*(3.14159265358979*q->q_50))))/t7076 : 0.0);
+        const double t7071 = p->pt_a1r_prv_Cd*(t7063*t7067)*q->q_52;
+        const double t7072 = t2995*t7071;
+        const double t7075 = sqrt(t2995*t2995 + q->q_53);
+        part[1] = (d->rel_21 ? t7071/t7076 - t7072*((t2995 + t2995)/(2.0*t7075)/(2.0*t7076))/(t7076*t7076) : 0.0);
+        const double t8745 = 2.0*t7075;
+        const double t8746 = 2.0*t7076;
+        const double t8747 = (t7076*t7076);
+        part[2] = (d->rel_21 ? -t7071/t7076 - t7072*((-t2995 - t2995)/t8745/t8746)/t8747 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3654 + col] = 0
                 + part[0] * sx[145 + col]
@@ -3804,8 +3824,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t2885 = w->pt_a123_w_drum*p->pt_a123_head_rho;
-        part[0] = p->pt_a123_head_A*(t2885 + t2885)/12.566370614359172;
+        const double t3041 = w->pt_a123_w_drum*p->pt_a123_head_rho;
+        part[0] = p->pt_a123_head_A*(t3041 + t3041)/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3683 + col] = 0
                 + part[0] * sw[2610 + col];
@@ -3828,20 +3848,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t2868 = w->pt_line_pump_out_p - w->pt_a123_p;
-        const double t6844 = 3.14159265358979*x->pt_a123_prv_L*q->q_54;
-        const double t6847 = x->pt_a123_prv_L*q->q_54*q->q_55;
-        const double t6848 = q->pt_a123_prv_d - t6847;
-        const double t6857 = sqrt(sqrt(t2868*t2868 + q->q_57));
-        part[0] = (d->rel_22 ? t2868*(q->q_56*(p->pt_a123_prv_Cd*(t6844*(-(q->q_54*q->q_55)) + t6848*(3.14159265358979*q->q_54))))/t6857 : 0.0);
-        const double t6852 = p->pt_a123_prv_Cd*(t6844*t6848)*q->q_56;
-        const double t6853 = t2868*t6852;
-        const double t6856 = sqrt(t2868*t2868 + q->q_57);
-        part[1] = (d->rel_22 ? t6852/t6857 - t6853*((t2868 + t2868)/(2.0*t6856)/(2.0*t6857))/(t6857*t6857) : 0.0);
-        const double t8538 = 2.0*t6856;
-        const double t8539 = 2.0*t6857;
-        const double t8540 = (t6857*t6857);
-        part[2] = (d->rel_22 ? -t6852/t6857 - t6853*((-t2868 - t2868)/t8538/t8539)/t8540 : 0.0);
+        const double t3024 = w->pt_line_pump_out_p - w->pt_a123_p;
+        const double t7080 = 3.14159265358979*x->pt_a123_prv_L*q->q_54;
+        const double t7083 = x->pt_a123_prv_L*q->q_54*q->q_55;
+        const double t7084 = q->pt_a123_prv_d - t7083;
+        const double t7093 = sqrt(sqrt(t3024*t3024 + q->q_57));
+        part[0] = (d->rel_22 ? t3024*(q->q_56*(p->pt_a123_prv_Cd*(t7080*(-(q->q_54*q->q_55)) + t7084*(3.14159265358979*q->q_54))))/t7093 : 0.0);
+        const double t7088 = p->pt_a123_prv_Cd*(t7080*t7084)*q->q_56;
+        const double t7089 = t3024*t7088;
+        const double t7092 = sqrt(t3024*t3024 + q->q_57);
+        part[1] = (d->rel_22 ? t7088/t7093 - t7089*((t3024 + t3024)/(2.0*t7092)/(2.0*t7093))/(t7093*t7093) : 0.0);
+        const double t8774 = 2.0*t7092;
+        const double t8775 = 2.0*t7093;
+        const double t8776 = (t7093*t7093);
+        part[2] = (d->rel_22 ? -t7088/t7093 - t7089*((-t3024 - t3024)/t8774/t8775)/t8776 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3770 + col] = 0
                 + part[0] * sx[290 + col]
@@ -3850,8 +3870,8 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[3];
-        const double t2914 = w->pt_a34_w_drum*p->pt_a34_head_rho;
-        part[0] = p->pt_a34_head_A*(t2914 + t2914)/12.566370614359172;
+        const double t3070 = w->pt_a34_w_drum*p->pt_a34_head_rho;
+        part[0] = p->pt_a34_head_A*(t3070 + t3070)/12.566370614359172;
         for (col = 0; col < 29; col++)
             sw[3799 + col] = 0
                 + part[0] * sw[2639 + col];
@@ -3874,20 +3894,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t2897 = w->pt_line_pump_out_p - w->pt_a34_p;
-        const double t6861 = 3.14159265358979*x->pt_a34_prv_L*q->q_58;
-        const double t6864 = x->pt_a34_prv_L*q->q_58*q->q_59;
-        const double t6865 = q->pt_a34_prv_d - t6864;
-        const double t6874 = sqrt(sqrt(t2897*t2897 + q->q_61));
-        part[0] = (d->rel_23 ? t2897*(q->q_60*(p->pt_a34_prv_Cd*(t6861*(-(q->q_58*q->q_59)) + t6865*(3.14159265358979*q->q_58))))/t6874 : 0.0);
-        const double t6869 = p->pt_a34_prv_Cd*(t6861*t6865)*q->q_60;
-        const double t6870 = t2897*t6869;
-        const double t6873 = sqrt(t2897*t2897 + q->q_61);
-        part[1] = (d->rel_23 ? t6869/t6874 - t6870*((t2897 + t2897)/(2.0*t6873)/(2.0*t6874))/(t6874*t6874) : 0.0);
-        const double t8567 = 2.0*t6873;
-        const double t8568 = 2.0*t6874;
-        const double t8569 = (t6874*t6874);
-        part[2] = (d->rel_23 ? -t6869/t6874 - t6870*((-t2897 - t2897)/t8567/t8568)/t8569 : 0.0);
+        const double t3053 = w->pt_line_pump_out_p - w->pt_a34_p;
+        const double t7097 = 3.14159265358979*x->pt_a34_prv_L*q->q_58;
+        const double t7100 = x->pt_a34_prv_L*q->q_58*q->q_59;
+        const double t7101 = q->pt_a34_prv_d - t7100;
+        const double t7110 = sqrt(sqrt(t3053*t3053 + q->q_61));
+        part[0] = (d->rel_23 ? t3053*(q->q_60*(p->pt_a34_prv_Cd*(t7097*(-(q->q_58*q->q_59)) + t7101*(3.14159265358979*q->q_58))))/t7110 : 0.0);
+        const double t7105 = p->pt_a34_prv_Cd*(t7097*t7101)*q->q_60;
+        const double t7106 = t3053*t7105;
+        const double t7109 = sqrt(t3053*t3053 + q->q_61);
+        part[1] = (d->rel_23 ? t7105/t7110 - t7106*((t3053 + t3053)/(2.0*t7109)/(2.0*t7110))/(t7110*t7110) : 0.0);
+        const double t8803 = 2.0*t7109;
+        const double t8804 = 2.0*t7110;
+        const double t8805 = (t7110*t7110);
+        part[2] = (d->rel_23 ? -t7105/t7110 - t7106*((-t3053 - t3053)/t8803/t8804)/t8805 : 0.0);
         for (col = 0; col < 29; col++)
             sw[3886 + col] = 0
                 + part[0] * sx[435 + col]
@@ -3910,20 +3930,20 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[9];
-        const double t2926 = w->pt_line_pump_out_p - w->pt_a24_p;
-        const double t6878 = 3.14159265358979*x->pt_a24_prv_L*q->q_62;
-        const double t6881 = x->pt_a24_prv_L*q->q_62*q->q_63;
-        const double t6882 = q->pt_a24_prv_d - t6881;
-        const double t6891 = sqrt(sqrt(t2926*t2926 + q->q_65));
-        part[0] = (d->rel_24 ? t2926*(q->q_64*(p->pt_a24_prv_Cd*(t6878*(-(q->q_62*q->q_63)) + t6882*(3.14159265358979*q->q_62))))/t6891 : 0.0);
-        const double t6886 = p->pt_a24_prv_Cd*(t6878*t6882)*q->q_64;
-        const double t6887 = t2926*t6886;
-        const double t6890 = sqrt(t2926*t2926 + q->q_65);
-        part[1] = (d->rel_24 ? t6886/t6891 - t6887*((t2926 + t2926)/(2.0*t6890)/(2.0*t6891))/(t6891*t6891) : 0.0);
-        const double t8596 = 2.0*t6890;
-        const double t8597 = 2.0*t6891;
-        const double t8598 = (t6891*t6891);
-        part[2] = (d->rel_24 ? -t6886/t6891 - t6887*((-t2926 - t2926)/t8596/t8597)/t8598 : 0.0);
+        const double t3082 = w->pt_line_pump_out_p - w->pt_a24_p;
+        const double t7114 = 3.14159265358979*x->pt_a24_prv_L*q->q_62;
+        const double t7117 = x->pt_a24_prv_L*q->q_62*q->q_63;
+        const double t7118 = q->pt_a24_prv_d - t7117;
+        const double t7127 = sqrt(sqrt(t3082*t3082 + q->q_65));
+        part[0] = (d->rel_24 ? t3082*(q->q_64*(p->pt_a24_prv_Cd*(t7114*(-(q->q_62*q->q_63)) + t7118*(3.14159265358979*q->q_62))))/t7127 : 0.0);
+        const double t7122 = p->pt_a24_prv_Cd*(t7114*t7118)*q->q_64;
+        const double t7123 = t3082*t7122;
+        const double t7126 = sqrt(t3082*t3082 + q->q_65);
+        part[1] = (d->rel_24 ? t7122/t7127 - t7123*((t3082 + t3082)/(2.0*t7126)/(2.0*t7127))/(t7127*t7127) : 0.0);
+        const double t8832 = 2.0*t7126;
+        const double t8833 = 2.0*t7127;
+        const double t8834 = (t7127*t7127);
+        part[2] = (d->rel_24 ? -t7122/t7127 - t7123*((-t3082 - t3082)/t8832/t8833)/t8834 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4002 + col] = 0
                 + part[0] * sx[580 + col]
@@ -3956,17 +3976,17 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t816 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
-        const double t6896 = p->pt_line_pipe_R*pow(p->pt_line_pipe_pa/t816, q->q_66);
-        const double t6903 = p->pt_line_pipe_beta0*(1.0 + t6896)/(1.0 + p->pt_line_pipe_beta0*t6896/(p->pt_line_pipe_gamma*t816))/p->pt_line_pipe_V;
-        part[0] = t6903;
-        const double t6895 = pow(p->pt_line_pipe_pa/t816, q->q_66);
-        const double t8621 = p->pt_line_pipe_beta0*(p->pt_line_pipe_R*(-(1.0/t816*(q->q_66*t6895))));
-        const double t6899 = p->pt_line_pipe_beta0*t6896;
-        const double t824 = p->pt_line_pipe_gamma*t816;
-        const double t6901 = 1.0 + t6899/t824;
-        const double t6898 = p->pt_line_pipe_beta0*(1.0 + t6896);
-        part[1] = w->pt_line_pipe_a_q*((t8621/t6901 - t6898*(t8621/t824 - p->pt_line_pipe_gamma*t6899/(t824*t824))/(t6901*t6901))/p->pt_line_pipe_V);
+        const double t824 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
+        const double t7132 = p->pt_line_pipe_R*pow(p->pt_line_pipe_pa/t824, q->q_66);
+        const double t7139 = p->pt_line_pipe_beta0*(1.0 + t7132)/(1.0 + p->pt_line_pipe_beta0*t7132/(p->pt_line_pipe_gamma*t824))/p->pt_line_pipe_V;
+        part[0] = t7139;
+        const double t7131 = pow(p->pt_line_pipe_pa/t824, q->q_66);
+        const double t8857 = p->pt_line_pipe_beta0*(p->pt_line_pipe_R*(-(1.0/t824*(q->q_66*t7131))));
+        const double t7135 = p->pt_line_pipe_beta0*t7132;
+        const double t832 = p->pt_line_pipe_gamma*t824;
+        const double t7137 = 1.0 + t7135/t832;
+        const double t7134 = p->pt_line_pipe_beta0*(1.0 + t7132);
+        part[1] = w->pt_line_pipe_a_q*((t8857/t7137 - t7134*(t8857/t832 - p->pt_line_pipe_gamma*t7135/(t832*t832))/(t7137*t7137))/p->pt_line_pipe_V);
         for (col = 0; col < 29; col++)
             sw[4089 + col] = 0
                 + part[0] * sw[4060 + col]
@@ -3994,14 +4014,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t915 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-        const double t3156 = (d->rel_26 ? 1.0 + t915 : 0.0);
-        const double t3159 = (d->rel_28 ? 1.0 - t915 : 0.0);
-        part[0] = (d->rel_25 ? t3156*q->q_68 : (d->rel_27 ? t3159*q->q_68 : 0.0));
-        const double t5398 = 1.0/p->pt_a1r_prv_v_stop;
-        const double t6910 = (x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_68;
-        const double t6914 = (x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_68;
-        part[1] = (d->rel_25 ? (d->rel_26 ? t5398 : 0.0)*t6910 : (d->rel_27 ? (d->rel_28 ? -t5398 : 0.0)*t6914 : 0.0));
+        const double t924 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+        const double t3392 = (d->rel_26 ? 1.0 + t924 : 0.0);
+        const double t3395 = (d->rel_28 ? 1.0 - t924 : 0.0);
+        part[0] = (d->rel_25 ? t3392*q->q_68 : (d->rel_27 ? t3395*q->q_68 : 0.0));
+        const double t5634 = 1.0/p->pt_a1r_prv_v_stop;
+        const double t7146 = (x->pt_a1r_prv_L - p->pt_a1r_prv_L_max)*q->q_68;
+        const double t7150 = (x->pt_a1r_prv_L + p->pt_a1r_prv_L_max)*q->q_68;
+        part[1] = (d->rel_25 ? (d->rel_26 ? t5634 : 0.0)*t7146 : (d->rel_27 ? (d->rel_28 ? -t5634 : 0.0)*t7150 : 0.0));
         for (col = 0; col < 29; col++)
             sw[4205 + col] = 0
                 + part[0] * sx[145 + col]
@@ -4009,9 +4029,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t5407 = 1.0/p->pt_a1r_prv_M;
-        part[0] = t5407;
-        part[1] = t5407;
+        const double t5643 = 1.0/p->pt_a1r_prv_M;
+        part[0] = t5643;
+        part[1] = t5643;
         part[2] = -p->pt_a1r_prv_K/p->pt_a1r_prv_M;
         part[3] = -p->pt_a1r_prv_D/p->pt_a1r_prv_M;
         part[4] = -p->pt_a1r_prv_A/p->pt_a1r_prv_M;
@@ -4025,16 +4045,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t6918 = -3.14159265358979*x->pt_a1r_prv_L*q->q_50;
-        const double t8500 = q->q_50*q->q_51;
-        const double t6830 = x->pt_a1r_prv_L*q->q_50*q->q_51;
-        const double t6919 = q->pt_a1r_prv_d + t6830;
-        const double t6926 = sqrt(sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53));
-        part[0] = -(d->rel_29 ? w->pt_a1r_p*(q->q_52*(p->pt_a1r_prv_Cd*(t6918*t8500 + t6919*(-3.14159265358979*q->q_50))))/t6926 : 0.0);
-        const double t6922 = q->q_52*(p->pt_a1r_prv_Cd*(t6918*t6919));
-        const double t6923 = w->pt_a1r_p*t6922;
-        const double t6925 = sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53);
-        part[1] = -(d->rel_29 ? t6922/t6926 - t6923*((w->pt_a1r_p + w->pt_a1r_p)/(2.0*t6925)/(2.0*t6926))/(t6926*t6926) : 0.0);
+        const double t7154 = -3.14159265358979*x->pt_a1r_prv_L*q->q_50;
+        const double t8736 = q->q_50*q->q_51;
+        const double t7066 = x->pt_a1r_prv_L*q->q_50*q->q_51;
+        const double t7155 = q->pt_a1r_prv_d + t7066;
+        const double t7162 = sqrt(sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53));
+        part[0] = -(d->rel_29 ? w->pt_a1r_p*(q->q_52*(p->pt_a1r_prv_Cd*(t7154*t8736 + t7155*(-3.14159265358979*q->q_50))))/t7162 : 0.0);
+        const double t7158 = q->q_52*(p->pt_a1r_prv_Cd*(t7154*t7155));
+        const double t7159 = w->pt_a1r_p*t7158;
+        const double t7161 = sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53);
+        part[1] = -(d->rel_29 ? t7158/t7162 - t7159*((w->pt_a1r_p + w->pt_a1r_p)/(2.0*t7161)/(2.0*t7162))/(t7162*t7162) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4263 + col] = 0
                 + part[0] * sx[145 + col]
@@ -4065,16 +4085,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t1058 = tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);
-        const double t1050 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
-        const double t1053 = exp(-(t1050*t1050));
-        part[0] = t1058*(p->pt_a1r_piston_k_m + t1053*(p->pt_a1r_piston_k_s - p->pt_a1r_piston_k_m));
-        const double t1040 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
-        const double t1048 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t1040 - p->pt_a1r_piston_c_m;
-        const double t1055 = t1040 + p->pt_a1r_piston_c_m + t1048*t1053;
-        const double t5446 = 1.0/p->pt_a1r_piston_v_eps;
-        const double t5449 = 1.0/p->pt_a1r_piston_v_s;
-        part[1] = t1055*((1.0 - (t1058*t1058))*t5446) + t1058*(t1048*(t1053*(-(t5449*(2.0*t1050)))));
+        const double t1067 = tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);
+        const double t1059 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
+        const double t1062 = exp(-(t1059*t1059));
+        part[0] = t1067*(p->pt_a1r_piston_k_m + t1062*(p->pt_a1r_piston_k_s - p->pt_a1r_piston_k_m));
+        const double t1049 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
+        const double t1057 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t1049 - p->pt_a1r_piston_c_m;
+        const double t1064 = t1049 + p->pt_a1r_piston_c_m + t1057*t1062;
+        const double t5682 = 1.0/p->pt_a1r_piston_v_eps;
+        const double t5685 = 1.0/p->pt_a1r_piston_v_s;
+        part[1] = t1064*((1.0 - (t1067*t1067))*t5682) + t1067*(t1057*(t1062*(-(t5685*(2.0*t1059)))));
         for (col = 0; col < 29; col++)
             sw[4379 + col] = 0
                 + part[0] * sw[4350 + col]
@@ -4082,11 +4102,11 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t3169 = (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0);
-        part[0] = (d->rel_31 ? t3169*q->q_70 : 0.0);
-        const double t5460 = 1.0/p->pt_a1r_piston_v_seat;
-        const double t6931 = x->pt_a1r_piston_x*q->q_70;
-        part[1] = (d->rel_31 ? (d->rel_32 ? -t5460 : 0.0)*t6931 : 0.0);
+        const double t3405 = (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0);
+        part[0] = (d->rel_31 ? t3405*q->q_70 : 0.0);
+        const double t5696 = 1.0/p->pt_a1r_piston_v_seat;
+        const double t7167 = x->pt_a1r_piston_x*q->q_70;
+        part[1] = (d->rel_31 ? (d->rel_32 ? -t5696 : 0.0)*t7167 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4408 + col] = 0
                 + part[0] * sx[203 + col]
@@ -4094,14 +4114,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[12];
-        const double t5466 = 1.0/p->pt_a1r_piston_M;
-        part[0] = t5466;
+        const double t5702 = 1.0/p->pt_a1r_piston_M;
+        part[0] = t5702;
         part[1] = p->pt_a1r_piston_A/p->pt_a1r_piston_M;
         part[2] = -p->pt_a1r_piston_K/p->pt_a1r_piston_M;
         part[3] = -p->pt_a1r_piston_D/p->pt_a1r_piston_M;
         part[4] = -1.0/p->pt_a1r_piston_M;
-        const double t5472 = -1.0/p->pt_a1r_piston_M;
-        part[5] = t5472;
+        const double t5708 = -1.0/p->pt_a1r_piston_M;
+        part[5] = t5708;
         for (col = 0; col < 29; col++)
             sw[4437 + col] = 0
                 + part[0] * sw[4408 + col]
@@ -4113,19 +4133,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t1091 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
-        const double t6936 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t1091, q->q_71);
-        const double t6943 = p->pt_a1r_piston_beta0*(1.0 + t6936)/(1.0 + p->pt_a1r_piston_beta0*t6936/(p->pt_a1r_piston_gamma*t1091))/p->pt_a1r_piston_V;
-        part[0] = -t6943;
-        part[1] = -p->pt_a1r_piston_A*t6943;
-        const double t2863 = -w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A;
-        const double t6935 = pow(p->pt_a1r_piston_pa/t1091, q->q_71);
-        const double t8673 = p->pt_a1r_piston_beta0*(p->pt_a1r_piston_R*(-(1.0/t1091*(q->q_71*t6935))));
-        const double t6939 = p->pt_a1r_piston_beta0*t6936;
-        const double t1099 = p->pt_a1r_piston_gamma*t1091;
-        const double t6941 = 1.0 + t6939/t1099;
-        const double t6938 = p->pt_a1r_piston_beta0*(1.0 + t6936);
-        part[2] = t2863*((t8673/t6941 - t6938*(t8673/t1099 - p->pt_a1r_piston_gamma*t6939/(t1099*t1099))/(t6941*t6941))/p->pt_a1r_piston_V);
+        const double t1100 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
+        const double t7172 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t1100, q->q_71);
+        const double t7179 = p->pt_a1r_piston_beta0*(1.0 + t7172)/(1.0 + p->pt_a1r_piston_beta0*t7172/(p->pt_a1r_piston_gamma*t1100))/p->pt_a1r_piston_V;
+        part[0] = -t7179;
+        part[1] = -p->pt_a1r_piston_A*t7179;
+        const double t3019 = -w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A;
+        const double t7171 = pow(p->pt_a1r_piston_pa/t1100, q->q_71);
+        const double t8909 = p->pt_a1r_piston_beta0*(p->pt_a1r_piston_R*(-(1.0/t1100*(q->q_71*t7171))));
+        const double t7175 = p->pt_a1r_piston_beta0*t7172;
+        const double t1108 = p->pt_a1r_piston_gamma*t1100;
+        const double t7177 = 1.0 + t7175/t1108;
+        const double t7174 = p->pt_a1r_piston_beta0*(1.0 + t7172);
+        part[2] = t3019*((t8909/t7177 - t7174*(t8909/t1108 - p->pt_a1r_piston_gamma*t7175/(t1108*t1108))/(t7177*t7177))/p->pt_a1r_piston_V);
         for (col = 0; col < 29; col++)
             sw[4466 + col] = 0
                 + part[0] * sw[4292 + col]
@@ -4154,14 +4174,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t1288 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-        const double t3173 = (d->rel_34 ? 1.0 + t1288 : 0.0);
-        const double t3176 = (d->rel_36 ? 1.0 - t1288 : 0.0);
-        part[0] = (d->rel_33 ? t3173*q->q_74 : (d->rel_35 ? t3176*q->q_74 : 0.0));
-        const double t5506 = 1.0/p->pt_a123_prv_v_stop;
-        const double t6952 = (x->pt_a123_prv_L - p->pt_a123_prv_L_max)*q->q_74;
-        const double t6956 = (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_74;
-        part[1] = (d->rel_33 ? (d->rel_34 ? t5506 : 0.0)*t6952 : (d->rel_35 ? (d->rel_36 ? -t5506 : 0.0)*t6956 : 0.0));
+        const double t1323 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+        const double t3409 = (d->rel_34 ? 1.0 + t1323 : 0.0);
+        const double t3412 = (d->rel_36 ? 1.0 - t1323 : 0.0);
+        part[0] = (d->rel_33 ? t3409*q->q_74 : (d->rel_35 ? t3412*q->q_74 : 0.0));
+        const double t5742 = 1.0/p->pt_a123_prv_v_stop;
+        const double t7188 = (x->pt_a123_prv_L - p->pt_a123_prv_L_max)*q->q_74;
+        const double t7192 = (x->pt_a123_prv_L + p->pt_a123_prv_L_max)*q->q_74;
+        part[1] = (d->rel_33 ? (d->rel_34 ? t5742 : 0.0)*t7188 : (d->rel_35 ? (d->rel_36 ? -t5742 : 0.0)*t7192 : 0.0));
         for (col = 0; col < 29; col++)
             sw[4611 + col] = 0
                 + part[0] * sx[290 + col]
@@ -4169,9 +4189,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t5515 = 1.0/p->pt_a123_prv_M;
-        part[0] = t5515;
-        part[1] = t5515;
+        const double t5751 = 1.0/p->pt_a123_prv_M;
+        part[0] = t5751;
+        part[1] = t5751;
         part[2] = -p->pt_a123_prv_K/p->pt_a123_prv_M;
         part[3] = -p->pt_a123_prv_D/p->pt_a123_prv_M;
         part[4] = -p->pt_a123_prv_A/p->pt_a123_prv_M;
@@ -4185,16 +4205,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t6960 = -3.14159265358979*x->pt_a123_prv_L*q->q_54;
-        const double t8529 = q->q_54*q->q_55;
-        const double t6847 = x->pt_a123_prv_L*q->q_54*q->q_55;
-        const double t6961 = q->pt_a123_prv_d + t6847;
-        const double t6968 = sqrt(sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57));
-        part[0] = -(d->rel_37 ? w->pt_a123_p*(q->q_56*(p->pt_a123_prv_Cd*(t6960*t8529 + t6961*(-3.14159265358979*q->q_54))))/t6968 : 0.0);
-        const double t6964 = q->q_56*(p->pt_a123_prv_Cd*(t6960*t6961));
-        const double t6965 = w->pt_a123_p*t6964;
-        const double t6967 = sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57);
-        part[1] = -(d->rel_37 ? t6964/t6968 - t6965*((w->pt_a123_p + w->pt_a123_p)/(2.0*t6967)/(2.0*t6968))/(t6968*t6968) : 0.0);
+        const double t7196 = -3.14159265358979*x->pt_a123_prv_L*q->q_54;
+        const double t8765 = q->q_54*q->q_55;
+        const double t7083 = x->pt_a123_prv_L*q->q_54*q->q_55;
+        const double t7197 = q->pt_a123_prv_d + t7083;
+        const double t7204 = sqrt(sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57));
+        part[0] = -(d->rel_37 ? w->pt_a123_p*(q->q_56*(p->pt_a123_prv_Cd*(t7196*t8765 + t7197*(-3.14159265358979*q->q_54))))/t7204 : 0.0);
+        const double t7200 = q->q_56*(p->pt_a123_prv_Cd*(t7196*t7197));
+        const double t7201 = w->pt_a123_p*t7200;
+        const double t7203 = sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57);
+        part[1] = -(d->rel_37 ? t7200/t7204 - t7201*((w->pt_a123_p + w->pt_a123_p)/(2.0*t7203)/(2.0*t7204))/(t7204*t7204) : 0.0);
         for (col = 0; col < 29; col++)
             sw[4669 + col] = 0
                 + part[0] * sx[290 + col]
@@ -4225,16 +4245,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t1414 = tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);
-        const double t1406 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
-        const double t1409 = exp(-(t1406*t1406));
-        part[0] = t1414*(p->pt_a123_piston_k_m + t1409*(p->pt_a123_piston_k_s - p->pt_a123_piston_k_m));
-        const double t1396 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
-        const double t1404 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t1396 - p->pt_a123_piston_c_m;
-        const double t1411 = t1396 + p->pt_a123_piston_c_m + t1404*t1409;
-        const double t5554 = 1.0/p->pt_a123_piston_v_eps;
-        const double t5557 = 1.0/p->pt_a123_piston_v_s;
-        part[1] = t1411*((1.0 - (t1414*t1414))*t5554) + t1414*(t1404*(t1409*(-(t5557*(2.0*t1406)))));
+        const double t1449 = tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);
+        const double t1441 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
+        const double t1444 = exp(-(t1441*t1441));
+        part[0] = t1449*(p->pt_a123_piston_k_m + t1444*(p->pt_a123_piston_k_s - p->pt_a123_piston_k_m));
+        const double t1431 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
+        const double t1439 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t1431 - p->pt_a123_piston_c_m;
+        const double t1446 = t1431 + p->pt_a123_piston_c_m + t1439*t1444;
+        const double t5790 = 1.0/p->pt_a123_piston_v_eps;
+        const double t5793 = 1.0/p->pt_a123_piston_v_s;
+        part[1] = t1446*((1.0 - (t1449*t1449))*t5790) + t1449*(t1439*(t1444*(-(t5793*(2.0*t1441)))));
         for (col = 0; col < 29; col++)
             sw[4785 + col] = 0
                 + part[0] * sw[4756 + col]
@@ -4242,11 +4262,11 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t3186 = (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0);
-        part[0] = (d->rel_39 ? t3186*q->q_76 : 0.0);
-        const double t5568 = 1.0/p->pt_a123_piston_v_seat;
-        const double t6973 = x->pt_a123_piston_x*q->q_76;
-        part[1] = (d->rel_39 ? (d->rel_40 ? -t5568 : 0.0)*t6973 : 0.0);
+        const double t3422 = (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0);
+        part[0] = (d->rel_39 ? t3422*q->q_76 : 0.0);
+        const double t5804 = 1.0/p->pt_a123_piston_v_seat;
+        const double t7209 = x->pt_a123_piston_x*q->q_76;
+        part[1] = (d->rel_39 ? (d->rel_40 ? -t5804 : 0.0)*t7209 : 0.0);
         for (col = 0; col < 29; col++)
             sw[4814 + col] = 0
                 + part[0] * sx[348 + col]
@@ -4254,14 +4274,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[12];
-        const double t5574 = 1.0/p->pt_a123_piston_M;
-        part[0] = t5574;
+        const double t5810 = 1.0/p->pt_a123_piston_M;
+        part[0] = t5810;
         part[1] = p->pt_a123_piston_A/p->pt_a123_piston_M;
         part[2] = -p->pt_a123_piston_K/p->pt_a123_piston_M;
         part[3] = -p->pt_a123_piston_D/p->pt_a123_piston_M;
         part[4] = -1.0/p->pt_a123_piston_M;
-        const double t5580 = -1.0/p->pt_a123_piston_M;
-        part[5] = t5580;
+        const double t5816 = -1.0/p->pt_a123_piston_M;
+        part[5] = t5816;
         for (col = 0; col < 29; col++)
             sw[4843 + col] = 0
                 + part[0] * sw[4814 + col]
@@ -4273,19 +4293,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t1447 = x->pt_a123_piston_P + p->pt_a123_piston_pa;
-        const double t6978 = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t1447, q->q_77);
-        const double t6985 = p->pt_a123_piston_beta0*(1.0 + t6978)/(1.0 + p->pt_a123_piston_beta0*t6978/(p->pt_a123_piston_gamma*t1447))/p->pt_a123_piston_V;
-        part[0] = -t6985;
-        part[1] = -p->pt_a123_piston_A*t6985;
-        const double t2892 = -w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A;
-        const double t6977 = pow(p->pt_a123_piston_pa/t1447, q->q_77);
-        const double t8725 = p->pt_a123_piston_beta0*(p->pt_a123_piston_R*(-(1.0/t1447*(q->q_77*t6977))));
-        const double t6981 = p->pt_a123_piston_beta0*t6978;
-        const double t1455 = p->pt_a123_piston_gamma*t1447;
-        const double t6983 = 1.0 + t6981/t1455;
-        const double t6980 = p->pt_a123_piston_beta0*(1.0 + t6978);
-        part[2] = t2892*((t8725/t6983 - t6980*(t8725/t1455 - p->pt_a123_piston_gamma*t6981/(t1455*t1455))/(t6983*t6983))/p->pt_a123_piston_V);
+        const double t1482 = x->pt_a123_piston_P + p->pt_a123_piston_pa;
+        const double t7214 = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t1482, q->q_77);
+        const double t7221 = p->pt_a123_piston_beta0*(1.0 + t7214)/(1.0 + p->pt_a123_piston_beta0*t7214/(p->pt_a123_piston_gamma*t1482))/p->pt_a123_piston_V;
+        part[0] = -t7221;
+        part[1] = -p->pt_a123_piston_A*t7221;
+        const double t3048 = -w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A;
+        const double t7213 = pow(p->pt_a123_piston_pa/t1482, q->q_77);
+        const double t8961 = p->pt_a123_piston_beta0*(p->pt_a123_piston_R*(-(1.0/t1482*(q->q_77*t7213))));
+        const double t7217 = p->pt_a123_piston_beta0*t7214;
+        const double t1490 = p->pt_a123_piston_gamma*t1482;
+        const double t7219 = 1.0 + t7217/t1490;
+        const double t7216 = p->pt_a123_piston_beta0*(1.0 + t7214);
+        part[2] = t3048*((t8961/t7219 - t7216*(t8961/t1490 - p->pt_a123_piston_gamma*t7217/(t1490*t1490))/(t7219*t7219))/p->pt_a123_piston_V);
         for (col = 0; col < 29; col++)
             sw[4872 + col] = 0
                 + part[0] * sw[4698 + col]
@@ -4314,14 +4334,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t1634 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-        const double t3190 = (d->rel_42 ? 1.0 + t1634 : 0.0);
-        const double t3193 = (d->rel_44 ? 1.0 - t1634 : 0.0);
-        part[0] = (d->rel_41 ? t3190*q->q_80 : (d->rel_43 ? t3193*q->q_80 : 0.0));
-        const double t5614 = 1.0/p->pt_a34_prv_v_stop;
-        const double t6994 = (x->pt_a34_prv_L - p->pt_a34_prv_L_max)*q->q_80;
-        const double t6998 = (x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_80;
-        part[1] = (d->rel_41 ? (d->rel_42 ? t5614 : 0.0)*t6994 : (d->rel_43 ? (d->rel_44 ? -t5614 : 0.0)*t6998 : 0.0));
+        const double t1693 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+        const double t3426 = (d->rel_42 ? 1.0 + t1693 : 0.0);
+        const double t3429 = (d->rel_44 ? 1.0 - t1693 : 0.0);
+        part[0] = (d->rel_41 ? t3426*q->q_80 : (d->rel_43 ? t3429*q->q_80 : 0.0));
+        const double t5850 = 1.0/p->pt_a34_prv_v_stop;
+        const double t7230 = (x->pt_a34_prv_L - p->pt_a34_prv_L_max)*q->q_80;
+        const double t7234 = (x->pt_a34_prv_L + p->pt_a34_prv_L_max)*q->q_80;
+        part[1] = (d->rel_41 ? (d->rel_42 ? t5850 : 0.0)*t7230 : (d->rel_43 ? (d->rel_44 ? -t5850 : 0.0)*t7234 : 0.0));
         for (col = 0; col < 29; col++)
             sw[5017 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4329,9 +4349,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t5623 = 1.0/p->pt_a34_prv_M;
-        part[0] = t5623;
-        part[1] = t5623;
+        const double t5859 = 1.0/p->pt_a34_prv_M;
+        part[0] = t5859;
+        part[1] = t5859;
         part[2] = -p->pt_a34_prv_K/p->pt_a34_prv_M;
         part[3] = -p->pt_a34_prv_D/p->pt_a34_prv_M;
         part[4] = -p->pt_a34_prv_A/p->pt_a34_prv_M;
@@ -4345,16 +4365,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t7002 = -3.14159265358979*x->pt_a34_prv_L*q->q_58;
-        const double t8558 = q->q_58*q->q_59;
-        const double t6864 = x->pt_a34_prv_L*q->q_58*q->q_59;
-        const double t7003 = q->pt_a34_prv_d + t6864;
-        const double t7010 = sqrt(sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61));
-        part[0] = -(d->rel_45 ? w->pt_a34_p*(q->q_60*(p->pt_a34_prv_Cd*(t7002*t8558 + t7003*(-3.14159265358979*q->q_58))))/t7010 : 0.0);
-        const double t7006 = q->q_60*(p->pt_a34_prv_Cd*(t7002*t7003));
-        const double t7007 = w->pt_a34_p*t7006;
-        const double t7009 = sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61);
-        part[1] = -(d->rel_45 ? t7006/t7010 - t7007*((w->pt_a34_p + w->pt_a34_p)/(2.0*t7009)/(2.0*t7010))/(t7010*t7010) : 0.0);
+        const double t7238 = -3.14159265358979*x->pt_a34_prv_L*q->q_58;
+        const double t8794 = q->q_58*q->q_59;
+        const double t7100 = x->pt_a34_prv_L*q->q_58*q->q_59;
+        const double t7239 = q->pt_a34_prv_d + t7100;
+        const double t7246 = sqrt(sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61));
+        part[0] = -(d->rel_45 ? w->pt_a34_p*(q->q_60*(p->pt_a34_prv_Cd*(t7238*t8794 + t7239*(-3.14159265358979*q->q_58))))/t7246 : 0.0);
+        const double t7242 = q->q_60*(p->pt_a34_prv_Cd*(t7238*t7239));
+        const double t7243 = w->pt_a34_p*t7242;
+        const double t7245 = sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61);
+        part[1] = -(d->rel_45 ? t7242/t7246 - t7243*((w->pt_a34_p + w->pt_a34_p)/(2.0*t7245)/(2.0*t7246))/(t7246*t7246) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5075 + col] = 0
                 + part[0] * sx[435 + col]
@@ -4385,16 +4405,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t1760 = tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);
-        const double t1752 = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
-        const double t1755 = exp(-(t1752*t1752));
-        part[0] = t1760*(p->pt_a34_piston_k_m + t1755*(p->pt_a34_piston_k_s - p->pt_a34_piston_k_m));
-        const double t1742 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
-        const double t1750 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t1742 - p->pt_a34_piston_c_m;
-        const double t1757 = t1742 + p->pt_a34_piston_c_m + t1750*t1755;
-        const double t5662 = 1.0/p->pt_a34_piston_v_eps;
-        const double t5665 = 1.0/p->pt_a34_piston_v_s;
-        part[1] = t1757*((1.0 - (t1760*t1760))*t5662) + t1760*(t1750*(t1755*(-(t5665*(2.0*t1752)))));
+        const double t1819 = tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);
+        const double t1811 = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
+        const double t1814 = exp(-(t1811*t1811));
+        part[0] = t1819*(p->pt_a34_piston_k_m + t1814*(p->pt_a34_piston_k_s - p->pt_a34_piston_k_m));
+        const double t1801 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
+        const double t1809 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t1801 - p->pt_a34_piston_c_m;
+        const double t1816 = t1801 + p->pt_a34_piston_c_m + t1809*t1814;
+        const double t5898 = 1.0/p->pt_a34_piston_v_eps;
+        const double t5901 = 1.0/p->pt_a34_piston_v_s;
+        part[1] = t1816*((1.0 - (t1819*t1819))*t5898) + t1819*(t1809*(t1814*(-(t5901*(2.0*t1811)))));
         for (col = 0; col < 29; col++)
             sw[5191 + col] = 0
                 + part[0] * sw[5162 + col]
@@ -4402,11 +4422,11 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t3203 = (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0);
-        part[0] = (d->rel_47 ? t3203*q->q_82 : 0.0);
-        const double t5676 = 1.0/p->pt_a34_piston_v_seat;
-        const double t7015 = x->pt_a34_piston_x*q->q_82;
-        part[1] = (d->rel_47 ? (d->rel_48 ? -t5676 : 0.0)*t7015 : 0.0);
+        const double t3439 = (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0);
+        part[0] = (d->rel_47 ? t3439*q->q_82 : 0.0);
+        const double t5912 = 1.0/p->pt_a34_piston_v_seat;
+        const double t7251 = x->pt_a34_piston_x*q->q_82;
+        part[1] = (d->rel_47 ? (d->rel_48 ? -t5912 : 0.0)*t7251 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5220 + col] = 0
                 + part[0] * sx[493 + col]
@@ -4414,14 +4434,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[12];
-        const double t5682 = 1.0/p->pt_a34_piston_M;
-        part[0] = t5682;
+        const double t5918 = 1.0/p->pt_a34_piston_M;
+        part[0] = t5918;
         part[1] = p->pt_a34_piston_A/p->pt_a34_piston_M;
         part[2] = -p->pt_a34_piston_K/p->pt_a34_piston_M;
         part[3] = -p->pt_a34_piston_D/p->pt_a34_piston_M;
         part[4] = -1.0/p->pt_a34_piston_M;
-        const double t5688 = -1.0/p->pt_a34_piston_M;
-        part[5] = t5688;
+        const double t5924 = -1.0/p->pt_a34_piston_M;
+        part[5] = t5924;
         for (col = 0; col < 29; col++)
             sw[5249 + col] = 0
                 + part[0] * sw[5220 + col]
@@ -4433,19 +4453,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t1793 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
-        const double t7020 = p->pt_a34_piston_R*pow(p->pt_a34_piston_pa/t1793, q->q_83);
-        const double t7027 = p->pt_a34_piston_beta0*(1.0 + t7020)/(1.0 + p->pt_a34_piston_beta0*t7020/(p->pt_a34_piston_gamma*t1793))/p->pt_a34_piston_V;
-        part[0] = -t7027;
-        part[1] = -p->pt_a34_piston_A*t7027;
-        const double t2921 = -w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A;
-        const double t7019 = pow(p->pt_a34_piston_pa/t1793, q->q_83);
-        const double t8777 = p->pt_a34_piston_beta0*(p->pt_a34_piston_R*(-(1.0/t1793*(q->q_83*t7019))));
-        const double t7023 = p->pt_a34_piston_beta0*t7020;
-        const double t1801 = p->pt_a34_piston_gamma*t1793;
-        const double t7025 = 1.0 + t7023/t1801;
-        const double t7022 = p->pt_a34_piston_beta0*(1.0 + t7020);
-        part[2] = t2921*((t8777/t7025 - t7022*(t8777/t1801 - p->pt_a34_piston_gamma*t7023/(t1801*t1801))/(t7025*t7025))/p->pt_a34_piston_V);
+        const double t1852 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
+        const double t7256 = p->pt_a34_piston_R*pow(p->pt_a34_piston_pa/t1852, q->q_83);
+        const double t7263 = p->pt_a34_piston_beta0*(1.0 + t7256)/(1.0 + p->pt_a34_piston_beta0*t7256/(p->pt_a34_piston_gamma*t1852))/p->pt_a34_piston_V;
+        part[0] = -t7263;
+        part[1] = -p->pt_a34_piston_A*t7263;
+        const double t3077 = -w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A;
+        const double t7255 = pow(p->pt_a34_piston_pa/t1852, q->q_83);
+        const double t9013 = p->pt_a34_piston_beta0*(p->pt_a34_piston_R*(-(1.0/t1852*(q->q_83*t7255))));
+        const double t7259 = p->pt_a34_piston_beta0*t7256;
+        const double t1860 = p->pt_a34_piston_gamma*t1852;
+        const double t7261 = 1.0 + t7259/t1860;
+        const double t7258 = p->pt_a34_piston_beta0*(1.0 + t7256);
+        part[2] = t3077*((t9013/t7261 - t7258*(t9013/t1860 - p->pt_a34_piston_gamma*t7259/(t1860*t1860))/(t7261*t7261))/p->pt_a34_piston_V);
         for (col = 0; col < 29; col++)
             sw[5278 + col] = 0
                 + part[0] * sw[5104 + col]
@@ -4474,14 +4494,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[6];
-        const double t1979 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-        const double t3207 = (d->rel_50 ? 1.0 + t1979 : 0.0);
-        const double t3210 = (d->rel_52 ? 1.0 - t1979 : 0.0);
-        part[0] = (d->rel_49 ? t3207*q->q_86 : (d->rel_51 ? t3210*q->q_86 : 0.0));
-        const double t5722 = 1.0/p->pt_a24_prv_v_stop;
-        const double t7036 = (x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_86;
-        const double t7040 = (x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_86;
-        part[1] = (d->rel_49 ? (d->rel_50 ? t5722 : 0.0)*t7036 : (d->rel_51 ? (d->rel_52 ? -t5722 : 0.0)*t7040 : 0.0));
+        const double t2062 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+        const double t3443 = (d->rel_50 ? 1.0 + t2062 : 0.0);
+        const double t3446 = (d->rel_52 ? 1.0 - t2062 : 0.0);
+        part[0] = (d->rel_49 ? t3443*q->q_86 : (d->rel_51 ? t3446*q->q_86 : 0.0));
+        const double t5958 = 1.0/p->pt_a24_prv_v_stop;
+        const double t7272 = (x->pt_a24_prv_L - p->pt_a24_prv_L_max)*q->q_86;
+        const double t7276 = (x->pt_a24_prv_L + p->pt_a24_prv_L_max)*q->q_86;
+        part[1] = (d->rel_49 ? (d->rel_50 ? t5958 : 0.0)*t7272 : (d->rel_51 ? (d->rel_52 ? -t5958 : 0.0)*t7276 : 0.0));
         for (col = 0; col < 29; col++)
             sw[5423 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4489,9 +4509,9 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t5731 = 1.0/p->pt_a24_prv_M;
-        part[0] = t5731;
-        part[1] = t5731;
+        const double t5967 = 1.0/p->pt_a24_prv_M;
+        part[0] = t5967;
+        part[1] = t5967;
         part[2] = -p->pt_a24_prv_K/p->pt_a24_prv_M;
         part[3] = -p->pt_a24_prv_D/p->pt_a24_prv_M;
         part[4] = -p->pt_a24_prv_A/p->pt_a24_prv_M;
@@ -4505,16 +4525,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t7044 = -3.14159265358979*x->pt_a24_prv_L*q->q_62;
-        const double t8587 = q->q_62*q->q_63;
-        const double t6881 = x->pt_a24_prv_L*q->q_62*q->q_63;
-        const double t7045 = q->pt_a24_prv_d + t6881;
-        const double t7052 = sqrt(sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65));
-        part[0] = -(d->rel_53 ? w->pt_a24_p*(q->q_64*(p->pt_a24_prv_Cd*(t7044*t8587 + t7045*(-3.14159265358979*q->q_62))))/t7052 : 0.0);
-        const double t7048 = q->q_64*(p->pt_a24_prv_Cd*(t7044*t7045));
-        const double t7049 = w->pt_a24_p*t7048;
-        const double t7051 = sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65);
-        part[1] = -(d->rel_53 ? t7048/t7052 - t7049*((w->pt_a24_p + w->pt_a24_p)/(2.0*t7051)/(2.0*t7052))/(t7052*t7052) : 0.0);
+        const double t7280 = -3.14159265358979*x->pt_a24_prv_L*q->q_62;
+        const double t8823 = q->q_62*q->q_63;
+        const double t7117 = x->pt_a24_prv_L*q->q_62*q->q_63;
+        const double t7281 = q->pt_a24_prv_d + t7117;
+        const double t7288 = sqrt(sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65));
+        part[0] = -(d->rel_53 ? w->pt_a24_p*(q->q_64*(p->pt_a24_prv_Cd*(t7280*t8823 + t7281*(-3.14159265358979*q->q_62))))/t7288 : 0.0);
+        const double t7284 = q->q_64*(p->pt_a24_prv_Cd*(t7280*t7281));
+        const double t7285 = w->pt_a24_p*t7284;
+        const double t7287 = sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65);
+        part[1] = -(d->rel_53 ? t7284/t7288 - t7285*((w->pt_a24_p + w->pt_a24_p)/(2.0*t7287)/(2.0*t7288))/(t7288*t7288) : 0.0);
         for (col = 0; col < 29; col++)
             sw[5481 + col] = 0
                 + part[0] * sx[580 + col]
@@ -4545,16 +4565,16 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[8];
-        const double t2105 = tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);
-        const double t2097 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
-        const double t2100 = exp(-(t2097*t2097));
-        part[0] = t2105*(p->pt_a24_piston_k_m + t2100*(p->pt_a24_piston_k_s - p->pt_a24_piston_k_m));
-        const double t2087 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
-        const double t2095 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t2087 - p->pt_a24_piston_c_m;
-        const double t2102 = t2087 + p->pt_a24_piston_c_m + t2095*t2100;
-        const double t5770 = 1.0/p->pt_a24_piston_v_eps;
-        const double t5773 = 1.0/p->pt_a24_piston_v_s;
-        part[1] = t2102*((1.0 - (t2105*t2105))*t5770) + t2105*(t2095*(t2100*(-(t5773*(2.0*t2097)))));
+        const double t2188 = tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);
+        const double t2180 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
+        const double t2183 = exp(-(t2180*t2180));
+        part[0] = t2188*(p->pt_a24_piston_k_m + t2183*(p->pt_a24_piston_k_s - p->pt_a24_piston_k_m));
+        const double t2170 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
+        const double t2178 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t2170 - p->pt_a24_piston_c_m;
+        const double t2185 = t2170 + p->pt_a24_piston_c_m + t2178*t2183;
+        const double t6006 = 1.0/p->pt_a24_piston_v_eps;
+        const double t6009 = 1.0/p->pt_a24_piston_v_s;
+        part[1] = t2185*((1.0 - (t2188*t2188))*t6006) + t2188*(t2178*(t2183*(-(t6009*(2.0*t2180)))));
         for (col = 0; col < 29; col++)
             sw[5597 + col] = 0
                 + part[0] * sw[5568 + col]
@@ -4562,11 +4582,11 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[4];
-        const double t3220 = (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0);
-        part[0] = (d->rel_55 ? t3220*q->q_88 : 0.0);
-        const double t5784 = 1.0/p->pt_a24_piston_v_seat;
-        const double t7057 = x->pt_a24_piston_x*q->q_88;
-        part[1] = (d->rel_55 ? (d->rel_56 ? -t5784 : 0.0)*t7057 : 0.0);
+        const double t3456 = (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0);
+        part[0] = (d->rel_55 ? t3456*q->q_88 : 0.0);
+        const double t6020 = 1.0/p->pt_a24_piston_v_seat;
+        const double t7293 = x->pt_a24_piston_x*q->q_88;
+        part[1] = (d->rel_55 ? (d->rel_56 ? -t6020 : 0.0)*t7293 : 0.0);
         for (col = 0; col < 29; col++)
             sw[5626 + col] = 0
                 + part[0] * sx[638 + col]
@@ -4574,14 +4594,14 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[12];
-        const double t5790 = 1.0/p->pt_a24_piston_M;
-        part[0] = t5790;
+        const double t6026 = 1.0/p->pt_a24_piston_M;
+        part[0] = t6026;
         part[1] = p->pt_a24_piston_A/p->pt_a24_piston_M;
         part[2] = -p->pt_a24_piston_K/p->pt_a24_piston_M;
         part[3] = -p->pt_a24_piston_D/p->pt_a24_piston_M;
         part[4] = -1.0/p->pt_a24_piston_M;
-        const double t5796 = -1.0/p->pt_a24_piston_M;
-        part[5] = t5796;
+        const double t6032 = -1.0/p->pt_a24_piston_M;
+        part[5] = t6032;
         for (col = 0; col < 29; col++)
             sw[5655 + col] = 0
                 + part[0] * sw[5626 + col]
@@ -4593,19 +4613,19 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     }
     {
         double part[10];
-        const double t2138 = x->pt_a24_piston_P + p->pt_a24_piston_pa;
-        const double t7062 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t2138, q->q_89);
-        const double t7069 = p->pt_a24_piston_beta0*(1.0 + t7062)/(1.0 + p->pt_a24_piston_beta0*t7062/(p->pt_a24_piston_gamma*t2138))/p->pt_a24_piston_V;
-        part[0] = -t7069;
-        part[1] = -p->pt_a24_piston_A*t7069;
-        const double t2950 = -w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A;
-        const double t7061 = pow(p->pt_a24_piston_pa/t2138, q->q_89);
-        const double t8829 = p->pt_a24_piston_beta0*(p->pt_a24_piston_R*(-(1.0/t2138*(q->q_89*t7061))));
-        const double t7065 = p->pt_a24_piston_beta0*t7062;
-        const double t2146 = p->pt_a24_piston_gamma*t2138;
-        const double t7067 = 1.0 + t7065/t2146;
-        const double t7064 = p->pt_a24_piston_beta0*(1.0 + t7062);
-        part[2] = t2950*((t8829/t7067 - t7064*(t8829/t2146 - p->pt_a24_piston_gamma*t7065/(t2146*t2146))/(t7067*t7067))/p->pt_a24_piston_V);
+        const double t2221 = x->pt_a24_piston_P + p->pt_a24_piston_pa;
+        const double t7298 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t2221, q->q_89);
+        const double t7305 = p->pt_a24_piston_beta0*(1.0 + t7298)/(1.0 + p->pt_a24_piston_beta0*t7298/(p->pt_a24_piston_gamma*t2221))/p->pt_a24_piston_V;
+        part[0] = -t7305;
+        part[1] = -p->pt_a24_piston_A*t7305;
+        const double t3106 = -w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A;
+        const double t7297 = pow(p->pt_a24_piston_pa/t2221, q->q_89);
+        const double t9065 = p->pt_a24_piston_beta0*(p->pt_a24_piston_R*(-(1.0/t2221*(q->q_89*t7297))));
+        const double t7301 = p->pt_a24_piston_beta0*t7298;
+        const double t2229 = p->pt_a24_piston_gamma*t2221;
+        const double t7303 = 1.0 + t7301/t2229;
+        const double t7300 = p->pt_a24_piston_beta0*(1.0 + t7298);
+        part[2] = t3106*((t9065/t7303 - t7300*(t9065/t2229 - p->pt_a24_piston_gamma*t7301/(t2229*t2229))/(t7303*t7303))/p->pt_a24_piston_V);
         for (col = 0; col < 29; col++)
             sw[5684 + col] = 0
                 + part[0] * sw[5510 + col]
@@ -4677,23 +4697,23 @@ void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *
 {
     AT4FTP75_vars wv, *w = &wv;
     AT4FTP75_solve_core(t, x, d, wk, u, p, q, w);
-    const double t1420 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    g[0] = t1420;
-    const double t1429 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
-    g[1] = t1429;
+    const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    g[0] = t1455;
+    const double t1464 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
+    g[1] = t1464;
     g[2] = w->pt_veh_v;
-    const double t2111 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    g[3] = t2111;
-    const double t2120 = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
-    g[4] = t2120;
-    const double t1064 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    g[5] = t1064;
-    const double t1073 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
-    g[6] = t1073;
-    const double t1766 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    g[7] = t1766;
-    const double t1775 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
-    g[8] = t1775;
+    const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    g[3] = t2194;
+    const double t2203 = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
+    g[4] = t2203;
+    const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    g[5] = t1073;
+    const double t1082 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
+    g[6] = t1082;
+    const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    g[7] = t1825;
+    const double t1834 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
+    g[8] = t1834;
     g[9] = w->pt_eng_flange_w - p->pt_tc_w_min;
     g[10] = w->pt_tc_sr - q->q_33;
     g[11] = w->pt_tc_sr - q->q_34;
@@ -4705,108 +4725,108 @@ void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *
     g[17] = w->pt_c34_w_rel;
     g[18] = w->pt_c123_F;
     g[19] = w->pt_c123_w_rel;
-    const double t4338 = w->pt_line_pump_out_p - q->pt_line_relief_p_crack;
-    g[20] = t4338;
+    const double t4574 = w->pt_line_pump_out_p - q->pt_line_relief_p_crack;
+    g[20] = t4574;
     g[21] = x->pt_a1r_prv_L;
     g[22] = x->pt_a123_prv_L;
     g[23] = x->pt_a34_prv_L;
     g[24] = x->pt_a24_prv_L;
-    const double t912 = x->pt_a1r_prv_L - p->pt_a1r_prv_L_max;
-    g[25] = t912;
-    const double t915 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
-    const double t916 = 1.0 + t915;
-    g[26] = t916;
+    const double t921 = x->pt_a1r_prv_L - p->pt_a1r_prv_L_max;
+    g[25] = t921;
+    const double t924 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
+    const double t925 = 1.0 + t924;
+    g[26] = t925;
     g[27] = x->pt_a1r_prv_L - q->q_69;
-    const double t923 = 1.0 - t915;
-    g[28] = t923;
+    const double t932 = 1.0 - t924;
+    g[28] = t932;
     g[29] = x->pt_a1r_prv_L;
-    const double t1021 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
-    g[30] = t1021;
+    const double t1030 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
+    g[30] = t1030;
     g[31] = x->pt_a1r_piston_x;
-    const double t1082 = 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat;
-    g[32] = t1082;
-    const double t1285 = x->pt_a123_prv_L - p->pt_a123_prv_L_max;
-    g[33] = t1285;
-    const double t1288 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
-    const double t1289 = 1.0 + t1288;
-    g[34] = t1289;
+    const double t1091 = 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat;
+    g[32] = t1091;
+    const double t1320 = x->pt_a123_prv_L - p->pt_a123_prv_L_max;
+    g[33] = t1320;
+    const double t1323 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
+    const double t1324 = 1.0 + t1323;
+    g[34] = t1324;
     g[35] = x->pt_a123_prv_L - q->q_75;
-    const double t1296 = 1.0 - t1288;
-    g[36] = t1296;
+    const double t1331 = 1.0 - t1323;
+    g[36] = t1331;
     g[37] = x->pt_a123_prv_L;
-    const double t1377 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
-    g[38] = t1377;
+    const double t1412 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
+    g[38] = t1412;
     g[39] = x->pt_a123_piston_x;
-    const double t1438 = 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat;
-    g[40] = t1438;
-    const double t1631 = x->pt_a34_prv_L - p->pt_a34_prv_L_max;
-    g[41] = t1631;
-    const double t1634 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
-    const double t1635 = 1.0 + t1634;
-    g[42] = t1635;
+    const double t1473 = 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat;
+    g[40] = t1473;
+    const double t1690 = x->pt_a34_prv_L - p->pt_a34_prv_L_max;
+    g[41] = t1690;
+    const double t1693 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
+    const double t1694 = 1.0 + t1693;
+    g[42] = t1694;
     g[43] = x->pt_a34_prv_L - q->q_81;
-    const double t1642 = 1.0 - t1634;
-    g[44] = t1642;
+    const double t1701 = 1.0 - t1693;
+    g[44] = t1701;
     g[45] = x->pt_a34_prv_L;
-    const double t1723 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
-    g[46] = t1723;
+    const double t1782 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
+    g[46] = t1782;
     g[47] = x->pt_a34_piston_x;
-    const double t1784 = 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat;
-    g[48] = t1784;
-    const double t1976 = x->pt_a24_prv_L - p->pt_a24_prv_L_max;
-    g[49] = t1976;
-    const double t1979 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
-    const double t1980 = 1.0 + t1979;
-    g[50] = t1980;
+    const double t1843 = 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat;
+    g[48] = t1843;
+    const double t2059 = x->pt_a24_prv_L - p->pt_a24_prv_L_max;
+    g[49] = t2059;
+    const double t2062 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
+    const double t2063 = 1.0 + t2062;
+    g[50] = t2063;
     g[51] = x->pt_a24_prv_L - q->q_87;
-    const double t1987 = 1.0 - t1979;
-    g[52] = t1987;
+    const double t2070 = 1.0 - t2062;
+    g[52] = t2070;
     g[53] = x->pt_a24_prv_L;
-    const double t2068 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
-    g[54] = t2068;
+    const double t2151 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
+    g[54] = t2151;
     g[55] = x->pt_a24_piston_x;
-    const double t2129 = 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat;
-    g[56] = t2129;
-    const double t479 = d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir;
-    g[57] = t479;
-    const double t483 = d->pt_c1r_t_released + p->pt_c1r_t_check;
-    g[58] = t - t483;
+    const double t2212 = 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat;
+    g[56] = t2212;
+    const double t487 = d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir;
+    g[57] = t487;
+    const double t491 = d->pt_c1r_t_released + p->pt_c1r_t_check;
+    g[58] = t - t491;
     g[59] = w->pt_c1r_cap - p->pt_c1r_cap_min;
-    const double t501 = p->pt_c1r_t_check + d->pt_c1r_t_locked;
-    g[60] = t - t501;
-    const double t2962 = fabs(w->pt_c1r_a_tau);
-    const double t506 = w->pt_c1r_cap + (1.0 - d->pt_c1r_locked);
-    g[61] = t2962 - t506;
-    const double t554 = d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir;
-    g[62] = t554;
-    const double t558 = d->pt_c123_t_released + p->pt_c123_t_check;
-    g[63] = t - t558;
+    const double t509 = p->pt_c1r_t_check + d->pt_c1r_t_locked;
+    g[60] = t - t509;
+    const double t3118 = fabs(w->pt_c1r_a_tau);
+    const double t514 = w->pt_c1r_cap + (1.0 - d->pt_c1r_locked);
+    g[61] = t3118 - t514;
+    const double t562 = d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir;
+    g[62] = t562;
+    const double t566 = d->pt_c123_t_released + p->pt_c123_t_check;
+    g[63] = t - t566;
     g[64] = w->pt_c123_cap - p->pt_c123_cap_min;
-    const double t576 = p->pt_c123_t_check + d->pt_c123_t_locked;
-    g[65] = t - t576;
-    const double t2967 = fabs(w->pt_c123_a_tau);
-    const double t581 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
-    g[66] = t2967 - t581;
-    const double t630 = d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir;
-    g[67] = t630;
-    const double t634 = d->pt_c34_t_released + p->pt_c34_t_check;
-    g[68] = t - t634;
+    const double t584 = p->pt_c123_t_check + d->pt_c123_t_locked;
+    g[65] = t - t584;
+    const double t3123 = fabs(w->pt_c123_a_tau);
+    const double t589 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
+    g[66] = t3123 - t589;
+    const double t638 = d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir;
+    g[67] = t638;
+    const double t642 = d->pt_c34_t_released + p->pt_c34_t_check;
+    g[68] = t - t642;
     g[69] = w->pt_c34_cap - p->pt_c34_cap_min;
-    const double t652 = p->pt_c34_t_check + d->pt_c34_t_locked;
-    g[70] = t - t652;
-    const double t2972 = fabs(w->pt_c34_a_tau);
-    const double t657 = w->pt_c34_cap + (1.0 - d->pt_c34_locked);
-    g[71] = t2972 - t657;
-    const double t705 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
-    g[72] = t705;
-    const double t709 = d->pt_c24_t_released + p->pt_c24_t_check;
-    g[73] = t - t709;
+    const double t660 = p->pt_c34_t_check + d->pt_c34_t_locked;
+    g[70] = t - t660;
+    const double t3128 = fabs(w->pt_c34_a_tau);
+    const double t665 = w->pt_c34_cap + (1.0 - d->pt_c34_locked);
+    g[71] = t3128 - t665;
+    const double t713 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
+    g[72] = t713;
+    const double t717 = d->pt_c24_t_released + p->pt_c24_t_check;
+    g[73] = t - t717;
     g[74] = w->pt_c24_cap - p->pt_c24_cap_min;
-    const double t727 = p->pt_c24_t_check + d->pt_c24_t_locked;
-    g[75] = t - t727;
-    const double t2977 = fabs(w->pt_c24_a_tau);
-    const double t732 = w->pt_c24_cap + (1.0 - d->pt_c24_locked);
-    g[76] = t2977 - t732;
+    const double t735 = p->pt_c24_t_check + d->pt_c24_t_locked;
+    g[75] = t - t735;
+    const double t3133 = fabs(w->pt_c24_a_tau);
+    const double t740 = w->pt_c24_cap + (1.0 - d->pt_c24_locked);
+    g[76] = t3133 - t740;
 }
 
 static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
@@ -4817,97 +4837,97 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     w->pt_v_ref = t37;  /* models/at4_ftp75.spool:8 */
     w->pt_sun1_a_w = x->pt_sun1_w;  /* models/lib/driveline.spool:19 */
     w->pt_ring1_a_w = x->pt_ring1_w;  /* models/lib/driveline.spool:19 */
-    const double t6409 = (w->pt_sun1_a_w*p->pt_p1_S + w->pt_ring1_a_w*p->pt_p1_R)/q->q_27;
-    w->pt_out_a_w = t6409;  /* models/lib/driveline.spool:41 */
+    const double t6645 = (w->pt_sun1_a_w*p->pt_p1_S + w->pt_ring1_a_w*p->pt_p1_R)/q->q_27;
+    w->pt_out_a_w = t6645;  /* models/lib/driveline.spool:41 */
     w->pt_out_w = w->pt_out_a_w;  /* models/lib/driveline.spool:19 */
     w->pt_out_b_w = w->pt_out_w;  /* models/lib/driveline.spool:20 */
-    const double t3231 = w->pt_out_b_w/p->pt_fd_r;
-    w->pt_fd_b_w = t3231;  /* models/lib/driveline.spool:29 */
-    const double t6411 = w->pt_fd_b_w/q->q_28;
-    w->pt_veh_v = t6411;  /* models/lib/powertrain.spool:110 */
-    const double t1420 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
-    const double t1421 = p->pt_a123_piston_k_pack*t1420;
-    const double t1422 = t1420/p->pt_a123_piston_dx_ref;
-    const double t1424 = 1.0 + (t1422*t1422);
-    const double t1426 = (d->rel_0 ? t1421*t1424 : 0.0);
-    const double t1429 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
-    const double t3183 = (d->rel_1 ? t1429 : 0.0);
-    const double t3184 = t1426*t3183;
-    w->pt_c123_F = t3184;  /* models/lib/clutch.spool:68 */
+    const double t3467 = w->pt_out_b_w/p->pt_fd_r;
+    w->pt_fd_b_w = t3467;  /* models/lib/driveline.spool:29 */
+    const double t6647 = w->pt_fd_b_w/q->q_28;
+    w->pt_veh_v = t6647;  /* models/lib/powertrain.spool:110 */
+    const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
+    const double t1456 = p->pt_a123_piston_k_pack*t1455;
+    const double t1457 = t1455/p->pt_a123_piston_dx_ref;
+    const double t1459 = 1.0 + (t1457*t1457);
+    const double t1461 = (d->rel_0 ? t1456*t1459 : 0.0);
+    const double t1464 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
+    const double t3419 = (d->rel_1 ? t1464 : 0.0);
+    const double t3420 = t1461*t3419;
+    w->pt_c123_F = t3420;  /* models/lib/clutch.spool:86 */
     w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
-    const double t2829 = w->pt_turbine_b_w - w->pt_sun1_a_w;
-    w->pt_c123_w_rel = t2829;  /* models/lib/clutch_wet.spool:47 */
-    const double t399 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
-    const double t6413 = t399*q->q_29;
-    w->pt_veh_RR = t6413;  /* models/lib/powertrain.spool:105 */
-    const double t3096 = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
-    const double t6415 = w->pt_veh_v*q->q_30;
-    const double t6417 = t3096*t6415/2.0;
-    w->pt_veh_WR = t6417;  /* models/lib/powertrain.spool:106 */
+    const double t2985 = w->pt_turbine_b_w - w->pt_sun1_a_w;
+    w->pt_c123_w_rel = t2985;  /* models/lib/clutch_wet.spool:47 */
+    const double t407 = tanh(w->pt_veh_v/p->pt_veh_v_eps);
+    const double t6649 = t407*q->q_29;
+    w->pt_veh_RR = t6649;  /* models/lib/powertrain.spool:105 */
+    const double t3332 = (d->rel_2 ? -w->pt_veh_v : w->pt_veh_v);
+    const double t6651 = w->pt_veh_v*q->q_30;
+    const double t6653 = t3332*t6651/2.0;
+    w->pt_veh_WR = t6653;  /* models/lib/powertrain.spool:106 */
     w->pt_veh_GR = q->q_31;  /* models/lib/powertrain.spool:107 */
-    const double t2632 = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);
-    w->pt_veh_brake = t2632;  /* models/lib/powertrain.spool:140 */
-    const double t417 = w->pt_veh_brake*p->pt_veh_F_brake_max;
-    const double t418 = t399*t417;
-    w->pt_veh_F_b = t418;  /* models/lib/powertrain.spool:108 */
-    const double t421 = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_RR + w->pt_veh_WR));
-    w->pt_veh_F_R = t421;  /* models/lib/powertrain.spool:109 */
-    const double t2111 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
-    const double t2112 = p->pt_a24_piston_k_pack*t2111;
-    const double t2113 = t2111/p->pt_a24_piston_dx_ref;
-    const double t2115 = 1.0 + (t2113*t2113);
-    const double t2117 = (d->rel_3 ? t2112*t2115 : 0.0);
-    const double t2120 = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
-    const double t3217 = (d->rel_4 ? t2120 : 0.0);
-    const double t3218 = t2117*t3217;
-    w->pt_c24_F = t3218;  /* models/lib/clutch.spool:68 */
-    const double t6422 = (w->pt_ring1_a_w*q->q_32 - w->pt_out_a_w*p->pt_p2_R)/p->pt_p2_S;
-    w->pt_sun2_a_w = t6422;  /* models/lib/driveline.spool:41 */
+    const double t2788 = fmin(fmax(-d->pt_drv_u, 0.0), 1.0);
+    w->pt_veh_brake = t2788;  /* models/lib/powertrain.spool:140 */
+    const double t425 = w->pt_veh_brake*p->pt_veh_F_brake_max;
+    const double t426 = t407*t425;
+    w->pt_veh_F_b = t426;  /* models/lib/powertrain.spool:108 */
+    const double t429 = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_RR + w->pt_veh_WR));
+    w->pt_veh_F_R = t429;  /* models/lib/powertrain.spool:109 */
+    const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
+    const double t2195 = p->pt_a24_piston_k_pack*t2194;
+    const double t2196 = t2194/p->pt_a24_piston_dx_ref;
+    const double t2198 = 1.0 + (t2196*t2196);
+    const double t2200 = (d->rel_3 ? t2195*t2198 : 0.0);
+    const double t2203 = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
+    const double t3453 = (d->rel_4 ? t2203 : 0.0);
+    const double t3454 = t2200*t3453;
+    w->pt_c24_F = t3454;  /* models/lib/clutch.spool:86 */
+    const double t6658 = (w->pt_ring1_a_w*q->q_32 - w->pt_out_a_w*p->pt_p2_R)/p->pt_p2_S;
+    w->pt_sun2_a_w = t6658;  /* models/lib/driveline.spool:41 */
     w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1064 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
-    const double t1065 = p->pt_a1r_piston_k_pack*t1064;
-    const double t1066 = t1064/p->pt_a1r_piston_dx_ref;
-    const double t1068 = 1.0 + (t1066*t1066);
-    const double t1070 = (d->rel_5 ? t1065*t1068 : 0.0);
-    const double t1073 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
-    const double t3166 = (d->rel_6 ? t1073 : 0.0);
-    const double t3167 = t1070*t3166;
-    w->pt_c1r_F = t3167;  /* models/lib/clutch.spool:68 */
+    const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
+    const double t1074 = p->pt_a1r_piston_k_pack*t1073;
+    const double t1075 = t1073/p->pt_a1r_piston_dx_ref;
+    const double t1077 = 1.0 + (t1075*t1075);
+    const double t1079 = (d->rel_5 ? t1074*t1077 : 0.0);
+    const double t1082 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
+    const double t3402 = (d->rel_6 ? t1082 : 0.0);
+    const double t3403 = t1079*t3402;
+    w->pt_c1r_F = t3403;  /* models/lib/clutch.spool:86 */
     w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
-    const double t1766 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
-    const double t1767 = p->pt_a34_piston_k_pack*t1766;
-    const double t1768 = t1766/p->pt_a34_piston_dx_ref;
-    const double t1770 = 1.0 + (t1768*t1768);
-    const double t1772 = (d->rel_7 ? t1767*t1770 : 0.0);
-    const double t1775 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
-    const double t3200 = (d->rel_8 ? t1775 : 0.0);
-    const double t3201 = t1772*t3200;
-    w->pt_c34_F = t3201;  /* models/lib/clutch.spool:68 */
-    const double t2830 = w->pt_turbine_b_w - w->pt_ring1_a_w;
-    w->pt_c34_w_rel = t2830;  /* models/lib/clutch_wet.spool:47 */
+    const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
+    const double t1826 = p->pt_a34_piston_k_pack*t1825;
+    const double t1827 = t1825/p->pt_a34_piston_dx_ref;
+    const double t1829 = 1.0 + (t1827*t1827);
+    const double t1831 = (d->rel_7 ? t1826*t1829 : 0.0);
+    const double t1834 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
+    const double t3436 = (d->rel_8 ? t1834 : 0.0);
+    const double t3437 = t1831*t3436;
+    w->pt_c34_F = t3437;  /* models/lib/clutch.spool:86 */
+    const double t2986 = w->pt_turbine_b_w - w->pt_ring1_a_w;
+    w->pt_c34_w_rel = t2986;  /* models/lib/clutch_wet.spool:47 */
     w->pt_eng_flange_w = x->pt_eng_w;  /* models/lib/powertrain.spool:37 */
     w->pt_tc_turbine_w = x->pt_turbine_w;  /* models/lib/driveline.spool:19 */
-    const double t3092 = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
-    const double t3093 = w->pt_tc_turbine_w/t3092;
-    w->pt_tc_sr = t3093;  /* models/lib/powertrain.spool:72 */
-    const double t242 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
-    const double t248 = 3.0 - t242/p->pt_tc_sr_blend;
-    const double t6428 = t242/q->q_35;
-    const double t6429 = (t6428*t6428);
-    const double t6432 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t248*t6429));
-    w->pt_tc_lam = t6432;  /* models/lib/powertrain.spool:73 */
-    const double t2795 = w->pt_eng_flange_w*p->pt_tc_a_c;
-    const double t2797 = w->pt_eng_flange_w*p->pt_tc_b_c;
-    const double t2800 = w->pt_tc_turbine_w*p->pt_tc_c_c;
-    const double t2802 = w->pt_eng_flange_w*t2795 + w->pt_tc_turbine_w*t2797 + w->pt_tc_turbine_w*t2800;
-    const double t2803 = w->pt_tc_lam*t2802;
-    const double t252 = 1.0 - w->pt_tc_lam;
-    const double t2805 = w->pt_eng_flange_w*p->pt_tc_a_t;
-    const double t2807 = w->pt_eng_flange_w*p->pt_tc_b_t;
-    const double t2810 = w->pt_tc_turbine_w*p->pt_tc_c_t;
-    const double t2812 = w->pt_eng_flange_w*t2805 + w->pt_tc_turbine_w*t2807 + w->pt_tc_turbine_w*t2810;
-    const double t3275 = -(t2803 + t252*t2812);
-    w->pt_tc_turbine_tau = t3275;  /* models/lib/powertrain.spool:75 */
+    const double t3328 = (d->rel_9 ? w->pt_eng_flange_w : p->pt_tc_w_min);
+    const double t3329 = w->pt_tc_turbine_w/t3328;
+    w->pt_tc_sr = t3329;  /* models/lib/powertrain.spool:72 */
+    const double t250 = p->pt_tc_sr_blend + (w->pt_tc_sr - p->pt_tc_sr_switch);
+    const double t256 = 3.0 - t250/p->pt_tc_sr_blend;
+    const double t6664 = t250/q->q_35;
+    const double t6665 = (t6664*t6664);
+    const double t6668 = (d->rel_10 ? 0.0 : (d->rel_11 ? 1.0 : t256*t6665));
+    w->pt_tc_lam = t6668;  /* models/lib/powertrain.spool:73 */
+    const double t2951 = w->pt_eng_flange_w*p->pt_tc_a_c;
+    const double t2953 = w->pt_eng_flange_w*p->pt_tc_b_c;
+    const double t2956 = w->pt_tc_turbine_w*p->pt_tc_c_c;
+    const double t2958 = w->pt_eng_flange_w*t2951 + w->pt_tc_turbine_w*t2953 + w->pt_tc_turbine_w*t2956;
+    const double t2959 = w->pt_tc_lam*t2958;
+    const double t260 = 1.0 - w->pt_tc_lam;
+    const double t2961 = w->pt_eng_flange_w*p->pt_tc_a_t;
+    const double t2963 = w->pt_eng_flange_w*p->pt_tc_b_t;
+    const double t2966 = w->pt_tc_turbine_w*p->pt_tc_c_t;
+    const double t2968 = w->pt_eng_flange_w*t2961 + w->pt_tc_turbine_w*t2963 + w->pt_tc_turbine_w*t2966;
+    const double t3511 = -(t2959 + t260*t2968);
+    w->pt_tc_turbine_tau = t3511;  /* models/lib/powertrain.spool:75 */
     {   /* Newton block: pt.c1r.s pt.c123.s pt.c34.s pt.c24.s der(pt.out.a.w) */
         double r[5], J[25], dz[5];
         int it, i, c, m;
@@ -4917,161 +4937,161 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
         w->pt_c24_s = wk->nw_pt_c24_s;  /* warm start: the last solution */
         w->der_pt_out_a_w = wk->nw_der_pt_out_a_w;  /* warm start: the last solution */
         for (it = 0; it < 12; it++) {
-            const double t3054 = p->pt_p2_R*w->der_pt_out_a_w;
-            const double t679 = ((double)(d->pt_c24_locked > 0.5));
-            const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-            const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-            const double t6437 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36));
-            const double t6440 = (t679 ? w->pt_c24_s : d->pt_c24_dir*(t3142*t6437));
-            const double t3310 = p->pt_out_J*w->der_pt_out_a_w;
-            const double t3611 = w->der_pt_out_a_w/p->pt_fd_r;
-            const double t6447 = t3310 - (-(w->pt_veh_F_R + p->pt_veh_M*(t3611/q->q_28))/q->q_28/p->pt_fd_r);
-            const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-            const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-            const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-            const double t6452 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-            const double t6455 = (t453 ? w->pt_c1r_s : d->pt_c1r_dir*(t3100*t6452));
-            const double t604 = ((double)(d->pt_c34_locked > 0.5));
-            const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-            const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-            const double t6460 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-            const double t6463 = (t604 ? w->pt_c34_s : d->pt_c34_dir*(t3128*t6460));
-            const double t6464 = t6455 - t6463;
-            const double t6468 = p->pt_p1_S*(-t6464)/p->pt_p1_R - t6464;
-            const double t6481 = (t3054 + p->pt_p2_S*(-(t6440 + p->pt_p2_S*(-(t6447 - t6468)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            const double t6482 = t6481 - (t453 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);
-            r[0] = t6482;  /* models/lib/clutch_wet.spool:48 */
-            const double t528 = ((double)(d->pt_c123_locked > 0.5));
-            const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-            const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-            const double t6487 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41));
-            const double t6490 = (t528 ? w->pt_c123_s : d->pt_c123_dir*(t3114*t6487));
-            const double t6492 = -(t6463 + t6490);
-            const double t6494 = (t6492 - w->pt_tc_turbine_tau)/p->pt_turbine_J;
-            const double t6495 = p->pt_ring1_J*t6481;
-            const double t6496 = -t6463;
-            const double t6498 = t6455 + (t6495 - t6463);
-            const double t6505 = -(t6447 - (p->pt_p1_S*(-t6498)/p->pt_p1_R - t6498))/q->q_39;
-            const double t6507 = p->pt_p2_S*t6505/p->pt_p2_R;
-            const double t6517 = -(p->pt_p1_S*(-(t6455 + (t6495 + (t6496 - (t6505 + t6507)))))/p->pt_p1_R - t6490)/p->pt_sun1_J;
-            const double t6519 = t6494 - t6517 - (t528 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);
-            r[1] = t6519;  /* models/lib/clutch_wet.spool:48 */
-            const double t6521 = t6494 - t6481 - (t604 ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);
-            r[2] = t6521;  /* models/lib/clutch_wet.spool:48 */
-            const double t6525 = -(t6440 + t6507)/p->pt_sun2_J - (t679 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);
-            r[3] = t6525;  /* models/lib/clutch_wet.spool:48 */
-            const double t6530 = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_R*t6481 + p->pt_p1_S*t6517);
-            r[4] = t6530;  /* models/lib/driveline.spool:41 */
-            const double t6535 = t3100*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3105*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
-            const double t6536 = d->pt_c1r_dir*t6535;
-            const double t6537 = (t453 ? 1.0 : t6536);
-            const double t6542 = t3128*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3133*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
-            const double t6543 = d->pt_c34_dir*t6542;
-            const double t6544 = (t604 ? 0.0 : t6543);
-            const double t6545 = t6537 - t6544;
-            const double t6546 = -t6545;
-            const double t6550 = (p->pt_p1_S*t6546/p->pt_p1_R - t6545)/q->q_39;
-            const double t6557 = t3142*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3147*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
-            const double t6558 = d->pt_c24_dir*t6557;
-            const double t6559 = (t679 ? 0.0 : t6558);
-            const double t6564 = p->pt_p2_S*(-(p->pt_p2_S*t6550/p->pt_p2_R + t6559)/p->pt_sun2_J)/q->q_40;
-            const double t6565 = t6564 - (t453 ? 0.0 : 1.0);
-            J[0] = t6565;
-            const double t6566 = (t453 ? 0.0 : t6536);
-            const double t6567 = t6566 - t6544;
-            const double t6571 = p->pt_p1_S*(-t6567)/p->pt_p1_R - t6567;
-            const double t6574 = p->pt_p2_S*(t6571/q->q_39)/p->pt_p2_R;
-            const double t6579 = p->pt_p2_S*(-(t6559 + t6574)/p->pt_sun2_J)/q->q_40;
-            J[1] = t6579;
-            const double t6580 = (t604 ? 1.0 : t6543);
-            const double t6581 = t6566 - t6580;
-            const double t6582 = -t6581;
-            const double t6586 = (p->pt_p1_S*t6582/p->pt_p1_R - t6581)/q->q_39;
-            const double t6593 = p->pt_p2_S*(-(t6559 + p->pt_p2_S*t6586/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
-            J[2] = t6593;
-            const double t6594 = (t679 ? 1.0 : t6558);
-            const double t6599 = p->pt_p2_S*(-(t6574 + t6594)/p->pt_sun2_J)/q->q_40;
-            J[3] = t6599;
-            const double t6611 = (p->pt_p2_R + p->pt_p2_S*(-(t6559 + p->pt_p2_S*(-(q->q_42 - t6571)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
-            J[4] = t6611;
-            const double t6616 = t3114*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3119*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
-            const double t6617 = d->pt_c123_dir*t6616;
-            const double t6618 = (t528 ? 0.0 : t6617);
-            const double t6620 = -(t6544 + t6618);
-            const double t6621 = t6620/p->pt_turbine_J;
-            const double t6622 = p->pt_ring1_J*t6564;
-            const double t6623 = -t6544;
-            const double t6625 = t6537 + (t6622 - t6544);
-            const double t6630 = (p->pt_p1_S*(-t6625)/p->pt_p1_R - t6625)/q->q_39;
-            const double t6632 = p->pt_p2_S*t6630/p->pt_p2_R;
-            const double t6642 = -(p->pt_p1_S*(-(t6537 + (t6622 + (t6623 - (t6630 + t6632)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
-            const double t6643 = t6621 - t6642;
-            J[5] = t6643;
-            const double t6644 = (t528 ? 1.0 : t6617);
-            const double t6646 = -(t6544 + t6644);
-            const double t6647 = t6646/p->pt_turbine_J;
-            const double t6648 = p->pt_ring1_J*t6579;
-            const double t6650 = t6566 + (t6648 - t6544);
-            const double t6655 = (p->pt_p1_S*(-t6650)/p->pt_p1_R - t6650)/q->q_39;
-            const double t6657 = p->pt_p2_S*t6655/p->pt_p2_R;
-            const double t6664 = p->pt_p1_S*(-(t6566 + (t6648 + (t6623 - (t6655 + t6657)))))/p->pt_p1_R;
-            const double t6667 = -(t6664 - t6644)/p->pt_sun1_J;
-            const double t6669 = t6647 - t6667 - (t528 ? 0.0 : 1.0);
-            J[6] = t6669;
-            const double t6671 = -(t6580 + t6618);
-            const double t6672 = t6671/p->pt_turbine_J;
-            const double t6673 = p->pt_ring1_J*t6593;
-            const double t6676 = t6566 + (t6673 - t6580);
-            const double t6681 = (p->pt_p1_S*(-t6676)/p->pt_p1_R - t6676)/q->q_39;
-            const double t6683 = p->pt_p2_S*t6681/p->pt_p2_R;
-            const double t6693 = -(p->pt_p1_S*(-(t6566 + (t6673 + (-t6580 - (t6681 + t6683)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
-            const double t6694 = t6672 - t6693;
-            J[7] = t6694;
-            const double t6695 = p->pt_ring1_J*t6599;
-            const double t6697 = t6566 + (t6695 - t6544);
-            const double t6702 = (p->pt_p1_S*(-t6697)/p->pt_p1_R - t6697)/q->q_39;
-            const double t6704 = p->pt_p2_S*t6702/p->pt_p2_R;
-            const double t6714 = -(p->pt_p1_S*(-(t6566 + (t6695 + (t6623 - (t6702 + t6704)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
-            const double t6715 = t6621 - t6714;
-            J[8] = t6715;
-            const double t6716 = p->pt_ring1_J*t6611;
-            const double t6718 = t6566 + (t6716 - t6544);
-            const double t6725 = -(q->q_42 - (p->pt_p1_S*(-t6718)/p->pt_p1_R - t6718))/q->q_39;
-            const double t6727 = p->pt_p2_S*t6725/p->pt_p2_R;
-            const double t6737 = -(p->pt_p1_S*(-(t6566 + (t6716 + (t6623 - (t6725 + t6727)))))/p->pt_p1_R - t6618)/p->pt_sun1_J;
-            const double t6738 = t6621 - t6737;
-            J[9] = t6738;
-            const double t6739 = t6621 - t6564;
-            J[10] = t6739;
-            const double t6740 = t6647 - t6579;
-            J[11] = t6740;
-            const double t6742 = t6672 - t6593 - (t604 ? 0.0 : 1.0);
-            J[12] = t6742;
-            const double t6743 = t6621 - t6599;
-            J[13] = t6743;
-            const double t6744 = t6621 - t6611;
-            J[14] = t6744;
-            const double t6747 = -(t6559 + t6632)/p->pt_sun2_J;
-            J[15] = t6747;
-            const double t6750 = -(t6559 + t6657)/p->pt_sun2_J;
-            J[16] = t6750;
-            const double t6753 = -(t6559 + t6683)/p->pt_sun2_J;
-            J[17] = t6753;
-            const double t6757 = -(t6594 + t6704)/p->pt_sun2_J - (t679 ? 0.0 : 1.0);
-            J[18] = t6757;
-            const double t6760 = -(t6559 + t6727)/p->pt_sun2_J;
-            J[19] = t6760;
-            const double t6764 = -(p->pt_p1_S*t6642 + p->pt_p1_R*t6564);
-            J[20] = t6764;
-            const double t6766 = p->pt_p1_R*t6579;
-            const double t6768 = -(p->pt_p1_S*t6667 + t6766);
-            J[21] = t6768;
-            const double t6772 = -(p->pt_p1_S*t6693 + p->pt_p1_R*t6593);
-            J[22] = t6772;
-            const double t6776 = -(p->pt_p1_S*t6714 + p->pt_p1_R*t6599);
-            J[23] = t6776;
-            const double t6780 = q->q_27 - (p->pt_p1_S*t6737 + p->pt_p1_R*t6611);
-            J[24] = t6780;
+            const double t3290 = p->pt_p2_R*w->der_pt_out_a_w;
+            const double t687 = ((double)(d->pt_c24_locked > 0.5));
+            const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
+            const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+            const double t6673 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36));
+            const double t6676 = (t687 ? w->pt_c24_s : d->pt_c24_dir*(t3378*t6673));
+            const double t3546 = p->pt_out_J*w->der_pt_out_a_w;
+            const double t3847 = w->der_pt_out_a_w/p->pt_fd_r;
+            const double t6683 = t3546 - (-(w->pt_veh_F_R + p->pt_veh_M*(t3847/q->q_28))/q->q_28/p->pt_fd_r);
+            const double t461 = ((double)(d->pt_c1r_locked > 0.5));
+            const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+            const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+            const double t6688 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
+            const double t6691 = (t461 ? w->pt_c1r_s : d->pt_c1r_dir*(t3336*t6688));
+            const double t612 = ((double)(d->pt_c34_locked > 0.5));
+            const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
+            const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+            const double t6696 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
+            const double t6699 = (t612 ? w->pt_c34_s : d->pt_c34_dir*(t3364*t6696));
+            const double t6700 = t6691 - t6699;
+            const double t6704 = p->pt_p1_S*(-t6700)/p->pt_p1_R - t6700;
+            const double t6717 = (t3290 + p->pt_p2_S*(-(t6676 + p->pt_p2_S*(-(t6683 - t6704)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
+            const double t6718 = t6717 - (t461 ? -w->pt_c1r_w_rel/p->pt_c1r_T_lock : w->pt_c1r_s);
+            r[0] = t6718;  /* models/lib/clutch_wet.spool:48 */
+            const double t536 = ((double)(d->pt_c123_locked > 0.5));
+            const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
+            const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+            const double t6723 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41));
+            const double t6726 = (t536 ? w->pt_c123_s : d->pt_c123_dir*(t3350*t6723));
+            const double t6728 = -(t6699 + t6726);
+            const double t6730 = (t6728 - w->pt_tc_turbine_tau)/p->pt_turbine_J;
+            const double t6731 = p->pt_ring1_J*t6717;
+            const double t6732 = -t6699;
+            const double t6734 = t6691 + (t6731 - t6699);
+            const double t6741 = -(t6683 - (p->pt_p1_S*(-t6734)/p->pt_p1_R - t6734))/q->q_39;
+            const double t6743 = p->pt_p2_S*t6741/p->pt_p2_R;
+            const double t6753 = -(p->pt_p1_S*(-(t6691 + (t6731 + (t6732 - (t6741 + t6743)))))/p->pt_p1_R - t6726)/p->pt_sun1_J;
+            const double t6755 = t6730 - t6753 - (t536 ? -w->pt_c123_w_rel/p->pt_c123_T_lock : w->pt_c123_s);
+            r[1] = t6755;  /* models/lib/clutch_wet.spool:48 */
+            const double t6757 = t6730 - t6717 - (t612 ? -w->pt_c34_w_rel/p->pt_c34_T_lock : w->pt_c34_s);
+            r[2] = t6757;  /* models/lib/clutch_wet.spool:48 */
+            const double t6761 = -(t6676 + t6743)/p->pt_sun2_J - (t687 ? -w->pt_c24_w_rel/p->pt_c24_T_lock : w->pt_c24_s);
+            r[3] = t6761;  /* models/lib/clutch_wet.spool:48 */
+            const double t6766 = w->der_pt_out_a_w*q->q_27 - (p->pt_p1_R*t6717 + p->pt_p1_S*t6753);
+            r[4] = t6766;  /* models/lib/driveline.spool:41 */
+            const double t6771 = t3336*(p->pt_c1r_R_mean*(p->pt_c1r_n*(-(t3341*(-(d->rel_15 ? -0.0 : 0.0)/p->pt_c1r_w_mu)*q->q_37))));
+            const double t6772 = d->pt_c1r_dir*t6771;
+            const double t6773 = (t461 ? 1.0 : t6772);
+            const double t6778 = t3364*(p->pt_c34_R_mean*(p->pt_c34_n*(-(t3369*(-(d->rel_17 ? -0.0 : 0.0)/p->pt_c34_w_mu)*q->q_38))));
+            const double t6779 = d->pt_c34_dir*t6778;
+            const double t6780 = (t612 ? 0.0 : t6779);
+            const double t6781 = t6773 - t6780;
+            const double t6782 = -t6781;
+            const double t6786 = (p->pt_p1_S*t6782/p->pt_p1_R - t6781)/q->q_39;
+            const double t6793 = t3378*(p->pt_c24_R_mean*(p->pt_c24_n*(-(t3383*(-(d->rel_13 ? -0.0 : 0.0)/p->pt_c24_w_mu)*q->q_36))));
+            const double t6794 = d->pt_c24_dir*t6793;
+            const double t6795 = (t687 ? 0.0 : t6794);
+            const double t6800 = p->pt_p2_S*(-(p->pt_p2_S*t6786/p->pt_p2_R + t6795)/p->pt_sun2_J)/q->q_40;
+            const double t6801 = t6800 - (t461 ? 0.0 : 1.0);
+            J[0] = t6801;
+            const double t6802 = (t461 ? 0.0 : t6772);
+            const double t6803 = t6802 - t6780;
+            const double t6807 = p->pt_p1_S*(-t6803)/p->pt_p1_R - t6803;
+            const double t6810 = p->pt_p2_S*(t6807/q->q_39)/p->pt_p2_R;
+            const double t6815 = p->pt_p2_S*(-(t6795 + t6810)/p->pt_sun2_J)/q->q_40;
+            J[1] = t6815;
+            const double t6816 = (t612 ? 1.0 : t6779);
+            const double t6817 = t6802 - t6816;
+            const double t6818 = -t6817;
+            const double t6822 = (p->pt_p1_S*t6818/p->pt_p1_R - t6817)/q->q_39;
+            const double t6829 = p->pt_p2_S*(-(t6795 + p->pt_p2_S*t6822/p->pt_p2_R)/p->pt_sun2_J)/q->q_40;
+            J[2] = t6829;
+            const double t6830 = (t687 ? 1.0 : t6794);
+            const double t6835 = p->pt_p2_S*(-(t6810 + t6830)/p->pt_sun2_J)/q->q_40;
+            J[3] = t6835;
+            const double t6847 = (p->pt_p2_R + p->pt_p2_S*(-(t6795 + p->pt_p2_S*(-(q->q_42 - t6807)/q->q_39)/p->pt_p2_R)/p->pt_sun2_J))/q->q_40;
+            J[4] = t6847;
+            const double t6852 = t3350*(p->pt_c123_R_mean*(p->pt_c123_n*(-(t3355*(-(d->rel_19 ? -0.0 : 0.0)/p->pt_c123_w_mu)*q->q_41))));
+            const double t6853 = d->pt_c123_dir*t6852;
+            const double t6854 = (t536 ? 0.0 : t6853);
+            const double t6856 = -(t6780 + t6854);
+            const double t6857 = t6856/p->pt_turbine_J;
+            const double t6858 = p->pt_ring1_J*t6800;
+            const double t6859 = -t6780;
+            const double t6861 = t6773 + (t6858 - t6780);
+            const double t6866 = (p->pt_p1_S*(-t6861)/p->pt_p1_R - t6861)/q->q_39;
+            const double t6868 = p->pt_p2_S*t6866/p->pt_p2_R;
+            const double t6878 = -(p->pt_p1_S*(-(t6773 + (t6858 + (t6859 - (t6866 + t6868)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
+            const double t6879 = t6857 - t6878;
+            J[5] = t6879;
+            const double t6880 = (t536 ? 1.0 : t6853);
+            const double t6882 = -(t6780 + t6880);
+            const double t6883 = t6882/p->pt_turbine_J;
+            const double t6884 = p->pt_ring1_J*t6815;
+            const double t6886 = t6802 + (t6884 - t6780);
+            const double t6891 = (p->pt_p1_S*(-t6886)/p->pt_p1_R - t6886)/q->q_39;
+            const double t6893 = p->pt_p2_S*t6891/p->pt_p2_R;
+            const double t6900 = p->pt_p1_S*(-(t6802 + (t6884 + (t6859 - (t6891 + t6893)))))/p->pt_p1_R;
+            const double t6903 = -(t6900 - t6880)/p->pt_sun1_J;
+            const double t6905 = t6883 - t6903 - (t536 ? 0.0 : 1.0);
+            J[6] = t6905;
+            const double t6907 = -(t6816 + t6854);
+            const double t6908 = t6907/p->pt_turbine_J;
+            const double t6909 = p->pt_ring1_J*t6829;
+            const double t6912 = t6802 + (t6909 - t6816);
+            const double t6917 = (p->pt_p1_S*(-t6912)/p->pt_p1_R - t6912)/q->q_39;
+            const double t6919 = p->pt_p2_S*t6917/p->pt_p2_R;
+            const double t6929 = -(p->pt_p1_S*(-(t6802 + (t6909 + (-t6816 - (t6917 + t6919)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
+            const double t6930 = t6908 - t6929;
+            J[7] = t6930;
+            const double t6931 = p->pt_ring1_J*t6835;
+            const double t6933 = t6802 + (t6931 - t6780);
+            const double t6938 = (p->pt_p1_S*(-t6933)/p->pt_p1_R - t6933)/q->q_39;
+            const double t6940 = p->pt_p2_S*t6938/p->pt_p2_R;
+            const double t6950 = -(p->pt_p1_S*(-(t6802 + (t6931 + (t6859 - (t6938 + t6940)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
+            const double t6951 = t6857 - t6950;
+            J[8] = t6951;
+            const double t6952 = p->pt_ring1_J*t6847;
+            const double t6954 = t6802 + (t6952 - t6780);
+            const double t6961 = -(q->q_42 - (p->pt_p1_S*(-t6954)/p->pt_p1_R - t6954))/q->q_39;
+            const double t6963 = p->pt_p2_S*t6961/p->pt_p2_R;
+            const double t6973 = -(p->pt_p1_S*(-(t6802 + (t6952 + (t6859 - (t6961 + t6963)))))/p->pt_p1_R - t6854)/p->pt_sun1_J;
+            const double t6974 = t6857 - t6973;
+            J[9] = t6974;
+            const double t6975 = t6857 - t6800;
+            J[10] = t6975;
+            const double t6976 = t6883 - t6815;
+            J[11] = t6976;
+            const double t6978 = t6908 - t6829 - (t612 ? 0.0 : 1.0);
+            J[12] = t6978;
+            const double t6979 = t6857 - t6835;
+            J[13] = t6979;
+            const double t6980 = t6857 - t6847;
+            J[14] = t6980;
+            const double t6983 = -(t6795 + t6868)/p->pt_sun2_J;
+            J[15] = t6983;
+            const double t6986 = -(t6795 + t6893)/p->pt_sun2_J;
+            J[16] = t6986;
+            const double t6989 = -(t6795 + t6919)/p->pt_sun2_J;
+            J[17] = t6989;
+            const double t6993 = -(t6830 + t6940)/p->pt_sun2_J - (t687 ? 0.0 : 1.0);
+            J[18] = t6993;
+            const double t6996 = -(t6795 + t6963)/p->pt_sun2_J;
+            J[19] = t6996;
+            const double t7000 = -(p->pt_p1_S*t6878 + p->pt_p1_R*t6800);
+            J[20] = t7000;
+            const double t7002 = p->pt_p1_R*t6815;
+            const double t7004 = -(p->pt_p1_S*t6903 + t7002);
+            J[21] = t7004;
+            const double t7008 = -(p->pt_p1_S*t6929 + p->pt_p1_R*t6829);
+            J[22] = t7008;
+            const double t7012 = -(p->pt_p1_S*t6950 + p->pt_p1_R*t6835);
+            J[23] = t7012;
+            const double t7016 = q->q_27 - (p->pt_p1_S*t6973 + p->pt_p1_R*t6847);
+            J[24] = t7016;
             for (c = 0; c < 5; c++) {          /* eliminate column c */
                 int piv = c;
                 for (i = c + 1; i < 5; i++)
@@ -5116,70 +5136,74 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
         if (w->der_pt_out_a_w - w->der_pt_out_a_w == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
             wk->nw_der_pt_out_a_w = w->der_pt_out_a_w;
     }
-    const double t679 = ((double)(d->pt_c24_locked > 0.5));
-    const double t3142 = (d->rel_12 ? w->pt_c24_F : 0.0);
-    const double t3147 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
-    const double t6437 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3147*q->q_36));
-    const double t6440 = (t679 ? w->pt_c24_s : d->pt_c24_dir*(t3142*t6437));
-    w->pt_c24_a_tau = t6440;  /* models/lib/clutch_wet.spool:49 */
-    const double t604 = ((double)(d->pt_c34_locked > 0.5));
-    const double t3128 = (d->rel_16 ? w->pt_c34_F : 0.0);
-    const double t3133 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
-    const double t6460 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3133*q->q_38));
-    const double t6463 = (t604 ? w->pt_c34_s : d->pt_c34_dir*(t3128*t6460));
-    w->pt_c34_a_tau = t6463;  /* models/lib/clutch_wet.spool:49 */
-    const double t528 = ((double)(d->pt_c123_locked > 0.5));
-    const double t3114 = (d->rel_18 ? w->pt_c123_F : 0.0);
-    const double t3119 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
-    const double t6487 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3119*q->q_41));
-    const double t6490 = (t528 ? w->pt_c123_s : d->pt_c123_dir*(t3114*t6487));
-    w->pt_c123_a_tau = t6490;  /* models/lib/clutch_wet.spool:49 */
-    const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-    const double t3100 = (d->rel_14 ? w->pt_c1r_F : 0.0);
-    const double t3105 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
-    const double t6452 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3105*q->q_37));
-    const double t6455 = (t453 ? w->pt_c1r_s : d->pt_c1r_dir*(t3100*t6452));
-    w->pt_c1r_a_tau = t6455;  /* models/lib/clutch_wet.spool:49 */
+    const double t687 = ((double)(d->pt_c24_locked > 0.5));
+    const double t3378 = (d->rel_12 ? w->pt_c24_F : 0.0);
+    const double t3383 = exp(-(d->rel_13 ? -w->pt_c24_w_rel : w->pt_c24_w_rel)/p->pt_c24_w_mu);
+    const double t6673 = p->pt_c24_R_mean*(p->pt_c24_n*(p->pt_c24_mu_1 - t3383*q->q_36));
+    const double t6676 = (t687 ? w->pt_c24_s : d->pt_c24_dir*(t3378*t6673));
+    w->pt_c24_a_tau = t6676;  /* models/lib/clutch_wet.spool:49 */
+    const double t612 = ((double)(d->pt_c34_locked > 0.5));
+    const double t3364 = (d->rel_16 ? w->pt_c34_F : 0.0);
+    const double t3369 = exp(-(d->rel_17 ? -w->pt_c34_w_rel : w->pt_c34_w_rel)/p->pt_c34_w_mu);
+    const double t6696 = p->pt_c34_R_mean*(p->pt_c34_n*(p->pt_c34_mu_1 - t3369*q->q_38));
+    const double t6699 = (t612 ? w->pt_c34_s : d->pt_c34_dir*(t3364*t6696));
+    w->pt_c34_a_tau = t6699;  /* models/lib/clutch_wet.spool:49 */
+    const double t536 = ((double)(d->pt_c123_locked > 0.5));
+    const double t3350 = (d->rel_18 ? w->pt_c123_F : 0.0);
+    const double t3355 = exp(-(d->rel_19 ? -w->pt_c123_w_rel : w->pt_c123_w_rel)/p->pt_c123_w_mu);
+    const double t6723 = p->pt_c123_R_mean*(p->pt_c123_n*(p->pt_c123_mu_1 - t3355*q->q_41));
+    const double t6726 = (t536 ? w->pt_c123_s : d->pt_c123_dir*(t3350*t6723));
+    w->pt_c123_a_tau = t6726;  /* models/lib/clutch_wet.spool:49 */
+    const double t461 = ((double)(d->pt_c1r_locked > 0.5));
+    const double t3336 = (d->rel_14 ? w->pt_c1r_F : 0.0);
+    const double t3341 = exp(-(d->rel_15 ? -w->pt_c1r_w_rel : w->pt_c1r_w_rel)/p->pt_c1r_w_mu);
+    const double t6688 = p->pt_c1r_R_mean*(p->pt_c1r_n*(p->pt_c1r_mu_1 - t3341*q->q_37));
+    const double t6691 = (t461 ? w->pt_c1r_s : d->pt_c1r_dir*(t3336*t6688));
+    w->pt_c1r_a_tau = t6691;  /* models/lib/clutch_wet.spool:49 */
     w->pt_drv_v = w->pt_veh_v;  /* models/at4.spool:87 */
     w->pt_sch_v = w->pt_veh_v;  /* models/at4.spool:90 */
     w->pt_a123_w_drum = x->pt_turbine_w;  /* models/at4.spool:95 */
     w->pt_a34_w_drum = x->pt_turbine_w;  /* models/at4.spool:96 */
     w->pt_sch_gear = d->pt_sch_g;  /* models/lib/shift.spool:46 */
-    const double t6814 = (q->q_43 ? p->pt_gear_fixed : w->pt_sch_gear);
-    w->pt_ctl_gear_cmd = t6814;  /* models/at4.spool:99 */
+    const double t7050 = (q->q_43 ? p->pt_gear_fixed : w->pt_sch_gear);
+    w->pt_ctl_gear_cmd = t7050;  /* models/at4.spool:99 */
     w->pt_ctl_w_in = x->pt_turbine_w;  /* models/at4.spool:101 */
     w->pt_ctl_w_out = w->pt_out_w;  /* models/at4.spool:102 */
-    const double t2629 = fmin(fmax(d->pt_drv_u, 0.0), 1.0);
-    w->pt_eng_throttle = t2629;  /* models/lib/powertrain.spool:139 */
-    const double t6816 = t3100*q->q_44;
-    w->pt_c1r_cap = t6816;  /* models/lib/clutch_wet.spool:46 */
-    const double t6818 = t3114*q->q_45;
-    w->pt_c123_cap = t6818;  /* models/lib/clutch_wet.spool:46 */
-    const double t6820 = t3128*q->q_46;
-    w->pt_c34_cap = t6820;  /* models/lib/clutch_wet.spool:46 */
-    const double t6822 = t3142*q->q_47;
-    w->pt_c24_cap = t6822;  /* models/lib/clutch_wet.spool:46 */
+    const double t2785 = fmin(fmax(d->pt_drv_u, 0.0), 1.0);
+    w->pt_eng_throttle = t2785;  /* models/lib/powertrain.spool:139 */
+    const double t7052 = t3336*q->q_44;
+    w->pt_c1r_cap = t7052;  /* models/lib/clutch_wet.spool:46 */
+    const double t7054 = t3350*q->q_45;
+    w->pt_c123_cap = t7054;  /* models/lib/clutch_wet.spool:46 */
+    const double t7056 = t3364*q->q_46;
+    w->pt_c34_cap = t7056;  /* models/lib/clutch_wet.spool:46 */
+    const double t7058 = t3378*q->q_47;
+    w->pt_c24_cap = t7058;  /* models/lib/clutch_wet.spool:46 */
     w->pt_line_pump_out_p = x->pt_line_pipe_p;  /* models/lib/hydraulics.spool:49 */
-    w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:57 */
+    w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:75 */
     w->pt_a1r_p = w->pt_a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2885 = w->pt_a123_w_drum*p->pt_a123_head_rho;
-    const double t2888 = p->pt_a123_head_A*(w->pt_a123_w_drum*t2885)/12.566370614359172;
-    w->pt_a123_P_c = t2888;  /* models/lib/clutch_actuator.spool:28 */
-    w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:57 */
-    const double t4358 = w->pt_a123_head_piston_p - w->pt_a123_P_c;
-    w->pt_a123_p = t4358;  /* models/lib/clutch_actuator.spool:29 */
-    const double t2914 = w->pt_a34_w_drum*p->pt_a34_head_rho;
-    const double t2917 = p->pt_a34_head_A*(w->pt_a34_w_drum*t2914)/12.566370614359172;
-    w->pt_a34_P_c = t2917;  /* models/lib/clutch_actuator.spool:28 */
-    w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:57 */
-    const double t4374 = w->pt_a34_head_piston_p - w->pt_a34_P_c;
-    w->pt_a34_p = t4374;  /* models/lib/clutch_actuator.spool:29 */
-    w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:57 */
+    const double t3041 = w->pt_a123_w_drum*p->pt_a123_head_rho;
+    const double t3044 = p->pt_a123_head_A*(w->pt_a123_w_drum*t3041)/12.566370614359172;
+    w->pt_a123_P_c = t3044;  /* models/lib/clutch_actuator.spool:28 */
+    w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:75 */
+    const double t4594 = w->pt_a123_head_piston_p - w->pt_a123_P_c;
+    w->pt_a123_p = t4594;  /* models/lib/clutch_actuator.spool:29 */
+    const double t3070 = w->pt_a34_w_drum*p->pt_a34_head_rho;
+    const double t3073 = p->pt_a34_head_A*(w->pt_a34_w_drum*t3070)/12.566370614359172;
+    w->pt_a34_P_c = t3073;  /* models/lib/clutch_actuator.spool:28 */
+    w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:75 */
+    const double t4610 = w->pt_a34_head_piston_p - w->pt_a34_P_c;
+    w->pt_a34_p = t4610;  /* models/lib/clutch_actuator.spool:29 */
+    w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:75 */
     w->pt_a24_p = w->pt_a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
-    w->pt_a1r_p_ref = d->pt_ctl_r1;  /* models/lib/shift.spool:226 */
-    w->pt_a123_p_ref = d->pt_ctl_r2;  /* models/lib/shift.spool:227 */
-    w->pt_a34_p_ref = d->pt_ctl_r3;  /* models/lib/shift.spool:228 */
-    w->pt_a24_p_ref = d->pt_ctl_r4;  /* models/lib/shift.spool:229 */
+    w->pt_a1r_p_ref = d->pt_ctl_r1;  /* models/lib/shift.spool:253 */
+    w->pt_a123_p_ref = d->pt_ctl_r2;  /* models/lib/shift.spool:254 */
+    w->pt_a34_p_ref = d->pt_ctl_r3;  /* models/lib/shift.spool:255 */
+    w->pt_a24_p_ref = d->pt_ctl_r4;  /* models/lib/shift.spool:256 */
+    w->pt_a1r_row = d->pt_ctl_q1;  /* models/lib/shift.spool:259 */
+    w->pt_a123_row = d->pt_ctl_q2;  /* models/lib/shift.spool:260 */
+    w->pt_a34_row = d->pt_ctl_q3;  /* models/lib/shift.spool:261 */
+    w->pt_a24_row = d->pt_ctl_q4;  /* models/lib/shift.spool:262 */
 }
 
 static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
@@ -5192,61 +5216,61 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     AT4FTP75_solve_event(t, x, d, wk, u, p, q, w);
     if (AT4FTP75_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
-    const double t479 = d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir;
-    const double t483 = d->pt_c1r_t_released + p->pt_c1r_t_check;
-    const double t485 = ((double)((t479 <= 0.0) && (t >= t483)));
-    const double c0 = t485;  /* models/lib/clutch_wet.spool:62 */
-    const double t498 = ((double)((w->pt_c1r_cap > p->pt_c1r_cap_min) && (d->pt_c1r_locked < 0.5)));
-    const double c1 = t498;  /* models/lib/clutch_wet.spool:71 */
-    const double t453 = ((double)(d->pt_c1r_locked > 0.5));
-    const double t501 = p->pt_c1r_t_check + d->pt_c1r_t_locked;
-    const double t2962 = fabs(w->pt_c1r_a_tau);
-    const double t506 = w->pt_c1r_cap + (1.0 - d->pt_c1r_locked);
-    const double t2964 = ((double)((t453 && (t >= t501)) && (t2962 > t506)));
-    const double c2 = t2964;  /* models/lib/clutch_wet.spool:77 */
-    const double t554 = d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir;
-    const double t558 = d->pt_c123_t_released + p->pt_c123_t_check;
-    const double t560 = ((double)((t554 <= 0.0) && (t >= t558)));
-    const double c3 = t560;  /* models/lib/clutch_wet.spool:62 */
-    const double t573 = ((double)((w->pt_c123_cap > p->pt_c123_cap_min) && (d->pt_c123_locked < 0.5)));
-    const double c4 = t573;  /* models/lib/clutch_wet.spool:71 */
-    const double t528 = ((double)(d->pt_c123_locked > 0.5));
-    const double t576 = p->pt_c123_t_check + d->pt_c123_t_locked;
-    const double t2967 = fabs(w->pt_c123_a_tau);
-    const double t581 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
-    const double t2969 = ((double)((t528 && (t >= t576)) && (t2967 > t581)));
-    const double c5 = t2969;  /* models/lib/clutch_wet.spool:77 */
-    const double t630 = d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir;
-    const double t634 = d->pt_c34_t_released + p->pt_c34_t_check;
-    const double t636 = ((double)((t630 <= 0.0) && (t >= t634)));
-    const double c6 = t636;  /* models/lib/clutch_wet.spool:62 */
-    const double t649 = ((double)((w->pt_c34_cap > p->pt_c34_cap_min) && (d->pt_c34_locked < 0.5)));
-    const double c7 = t649;  /* models/lib/clutch_wet.spool:71 */
-    const double t604 = ((double)(d->pt_c34_locked > 0.5));
-    const double t652 = p->pt_c34_t_check + d->pt_c34_t_locked;
-    const double t2972 = fabs(w->pt_c34_a_tau);
-    const double t657 = w->pt_c34_cap + (1.0 - d->pt_c34_locked);
-    const double t2974 = ((double)((t604 && (t >= t652)) && (t2972 > t657)));
-    const double c8 = t2974;  /* models/lib/clutch_wet.spool:77 */
-    const double t705 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
-    const double t709 = d->pt_c24_t_released + p->pt_c24_t_check;
-    const double t711 = ((double)((t705 <= 0.0) && (t >= t709)));
-    const double c9 = t711;  /* models/lib/clutch_wet.spool:62 */
-    const double t724 = ((double)((w->pt_c24_cap > p->pt_c24_cap_min) && (d->pt_c24_locked < 0.5)));
-    const double c10 = t724;  /* models/lib/clutch_wet.spool:71 */
-    const double t679 = ((double)(d->pt_c24_locked > 0.5));
-    const double t727 = p->pt_c24_t_check + d->pt_c24_t_locked;
-    const double t2977 = fabs(w->pt_c24_a_tau);
-    const double t732 = w->pt_c24_cap + (1.0 - d->pt_c24_locked);
-    const double t2979 = ((double)((t679 && (t >= t727)) && (t2977 > t732)));
-    const double c11 = t2979;  /* models/lib/clutch_wet.spool:77 */
+    const double t487 = d->pt_c1r_locked + w->pt_c1r_w_rel*d->pt_c1r_dir;
+    const double t491 = d->pt_c1r_t_released + p->pt_c1r_t_check;
+    const double t493 = ((double)((t487 <= 0.0) && (t >= t491)));
+    const double c0 = t493;  /* models/lib/clutch_wet.spool:62 */
+    const double t506 = ((double)((w->pt_c1r_cap > p->pt_c1r_cap_min) && (d->pt_c1r_locked < 0.5)));
+    const double c1 = t506;  /* models/lib/clutch_wet.spool:71 */
+    const double t461 = ((double)(d->pt_c1r_locked > 0.5));
+    const double t509 = p->pt_c1r_t_check + d->pt_c1r_t_locked;
+    const double t3118 = fabs(w->pt_c1r_a_tau);
+    const double t514 = w->pt_c1r_cap + (1.0 - d->pt_c1r_locked);
+    const double t3120 = ((double)((t461 && (t >= t509)) && (t3118 > t514)));
+    const double c2 = t3120;  /* models/lib/clutch_wet.spool:77 */
+    const double t562 = d->pt_c123_locked + w->pt_c123_w_rel*d->pt_c123_dir;
+    const double t566 = d->pt_c123_t_released + p->pt_c123_t_check;
+    const double t568 = ((double)((t562 <= 0.0) && (t >= t566)));
+    const double c3 = t568;  /* models/lib/clutch_wet.spool:62 */
+    const double t581 = ((double)((w->pt_c123_cap > p->pt_c123_cap_min) && (d->pt_c123_locked < 0.5)));
+    const double c4 = t581;  /* models/lib/clutch_wet.spool:71 */
+    const double t536 = ((double)(d->pt_c123_locked > 0.5));
+    const double t584 = p->pt_c123_t_check + d->pt_c123_t_locked;
+    const double t3123 = fabs(w->pt_c123_a_tau);
+    const double t589 = w->pt_c123_cap + (1.0 - d->pt_c123_locked);
+    const double t3125 = ((double)((t536 && (t >= t584)) && (t3123 > t589)));
+    const double c5 = t3125;  /* models/lib/clutch_wet.spool:77 */
+    const double t638 = d->pt_c34_locked + w->pt_c34_w_rel*d->pt_c34_dir;
+    const double t642 = d->pt_c34_t_released + p->pt_c34_t_check;
+    const double t644 = ((double)((t638 <= 0.0) && (t >= t642)));
+    const double c6 = t644;  /* models/lib/clutch_wet.spool:62 */
+    const double t657 = ((double)((w->pt_c34_cap > p->pt_c34_cap_min) && (d->pt_c34_locked < 0.5)));
+    const double c7 = t657;  /* models/lib/clutch_wet.spool:71 */
+    const double t612 = ((double)(d->pt_c34_locked > 0.5));
+    const double t660 = p->pt_c34_t_check + d->pt_c34_t_locked;
+    const double t3128 = fabs(w->pt_c34_a_tau);
+    const double t665 = w->pt_c34_cap + (1.0 - d->pt_c34_locked);
+    const double t3130 = ((double)((t612 && (t >= t660)) && (t3128 > t665)));
+    const double c8 = t3130;  /* models/lib/clutch_wet.spool:77 */
+    const double t713 = d->pt_c24_locked + w->pt_c24_w_rel*d->pt_c24_dir;
+    const double t717 = d->pt_c24_t_released + p->pt_c24_t_check;
+    const double t719 = ((double)((t713 <= 0.0) && (t >= t717)));
+    const double c9 = t719;  /* models/lib/clutch_wet.spool:62 */
+    const double t732 = ((double)((w->pt_c24_cap > p->pt_c24_cap_min) && (d->pt_c24_locked < 0.5)));
+    const double c10 = t732;  /* models/lib/clutch_wet.spool:71 */
+    const double t687 = ((double)(d->pt_c24_locked > 0.5));
+    const double t735 = p->pt_c24_t_check + d->pt_c24_t_locked;
+    const double t3133 = fabs(w->pt_c24_a_tau);
+    const double t740 = w->pt_c24_cap + (1.0 - d->pt_c24_locked);
+    const double t3135 = ((double)((t687 && (t >= t735)) && (t3133 > t740)));
+    const double c11 = t3135;  /* models/lib/clutch_wet.spool:77 */
     {
     if (c0 != 0 && d->when_pre_0 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t487 = ((double)(w->pt_c1r_cap > p->pt_c1r_cap_min));
-        double v0 = (t487 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t487 ? d->pt_c1r_dir : -d->pt_c1r_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t487 ? t : d->pt_c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t487 ? 1.0 + pre->pt_c1r_n_lock : pre->pt_c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t495 = ((double)(w->pt_c1r_cap > p->pt_c1r_cap_min));
+        double v0 = (t495 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t495 ? d->pt_c1r_dir : -d->pt_c1r_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t495 ? t : d->pt_c1r_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t495 ? 1.0 + pre->pt_c1r_n_lock : pre->pt_c1r_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->pt_c1r_locked != v0) {
             d->pt_c1r_locked = v0;
             changed |= 3;
@@ -5276,9 +5300,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c1 != 0 && d->when_pre_1 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t499 = ((double)(w->pt_c1r_w_rel < 0.0));
-        const double t500 = (t499 ? -1.0 : 1.0);
-        double v0 = t500;  /* models/lib/clutch_wet.spool:72 */
+        const double t507 = ((double)(w->pt_c1r_w_rel < 0.0));
+        const double t508 = (t507 ? -1.0 : 1.0);
+        double v0 = t508;  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c1r_dir != v0) {
             d->pt_c1r_dir = v0;
             changed |= 3;
@@ -5323,11 +5347,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c3 != 0 && d->when_pre_3 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t562 = ((double)(w->pt_c123_cap > p->pt_c123_cap_min));
-        double v0 = (t562 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t562 ? d->pt_c123_dir : -d->pt_c123_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t562 ? t : d->pt_c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t562 ? 1.0 + pre->pt_c123_n_lock : pre->pt_c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t570 = ((double)(w->pt_c123_cap > p->pt_c123_cap_min));
+        double v0 = (t570 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t570 ? d->pt_c123_dir : -d->pt_c123_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t570 ? t : d->pt_c123_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t570 ? 1.0 + pre->pt_c123_n_lock : pre->pt_c123_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->pt_c123_locked != v0) {
             d->pt_c123_locked = v0;
             changed |= 3;
@@ -5357,9 +5381,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c4 != 0 && d->when_pre_4 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t574 = ((double)(w->pt_c123_w_rel < 0.0));
-        const double t575 = (t574 ? -1.0 : 1.0);
-        double v0 = t575;  /* models/lib/clutch_wet.spool:72 */
+        const double t582 = ((double)(w->pt_c123_w_rel < 0.0));
+        const double t583 = (t582 ? -1.0 : 1.0);
+        double v0 = t583;  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c123_dir != v0) {
             d->pt_c123_dir = v0;
             changed |= 3;
@@ -5404,11 +5428,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c6 != 0 && d->when_pre_6 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t638 = ((double)(w->pt_c34_cap > p->pt_c34_cap_min));
-        double v0 = (t638 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t638 ? d->pt_c34_dir : -d->pt_c34_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t638 ? t : d->pt_c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t638 ? 1.0 + pre->pt_c34_n_lock : pre->pt_c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t646 = ((double)(w->pt_c34_cap > p->pt_c34_cap_min));
+        double v0 = (t646 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t646 ? d->pt_c34_dir : -d->pt_c34_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t646 ? t : d->pt_c34_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t646 ? 1.0 + pre->pt_c34_n_lock : pre->pt_c34_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->pt_c34_locked != v0) {
             d->pt_c34_locked = v0;
             changed |= 3;
@@ -5438,9 +5462,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c7 != 0 && d->when_pre_7 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t650 = ((double)(w->pt_c34_w_rel < 0.0));
-        const double t651 = (t650 ? -1.0 : 1.0);
-        double v0 = t651;  /* models/lib/clutch_wet.spool:72 */
+        const double t658 = ((double)(w->pt_c34_w_rel < 0.0));
+        const double t659 = (t658 ? -1.0 : 1.0);
+        double v0 = t659;  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c34_dir != v0) {
             d->pt_c34_dir = v0;
             changed |= 3;
@@ -5485,11 +5509,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c9 != 0 && d->when_pre_9 == 0) {  /* when */  /* models/lib/clutch_wet.spool:62 */
-        const double t713 = ((double)(w->pt_c24_cap > p->pt_c24_cap_min));
-        double v0 = (t713 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
-        double v1 = (t713 ? d->pt_c24_dir : -d->pt_c24_dir);  /* models/lib/clutch_wet.spool:64 */
-        double v2 = (t713 ? t : d->pt_c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
-        double v3 = (t713 ? 1.0 + pre->pt_c24_n_lock : pre->pt_c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
+        const double t721 = ((double)(w->pt_c24_cap > p->pt_c24_cap_min));
+        double v0 = (t721 ? 1.0 : 0.0);  /* models/lib/clutch_wet.spool:63 */
+        double v1 = (t721 ? d->pt_c24_dir : -d->pt_c24_dir);  /* models/lib/clutch_wet.spool:64 */
+        double v2 = (t721 ? t : d->pt_c24_t_locked);  /* models/lib/clutch_wet.spool:65 */
+        double v3 = (t721 ? 1.0 + pre->pt_c24_n_lock : pre->pt_c24_n_lock);  /* models/lib/clutch_wet.spool:66 */
         if (d->pt_c24_locked != v0) {
             d->pt_c24_locked = v0;
             changed |= 3;
@@ -5519,9 +5543,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (c10 != 0 && d->when_pre_10 == 0) {  /* when */  /* models/lib/clutch_wet.spool:71 */
-        const double t725 = ((double)(w->pt_c24_w_rel < 0.0));
-        const double t726 = (t725 ? -1.0 : 1.0);
-        double v0 = t726;  /* models/lib/clutch_wet.spool:72 */
+        const double t733 = ((double)(w->pt_c24_w_rel < 0.0));
+        const double t734 = (t733 ? -1.0 : 1.0);
+        double v0 = t734;  /* models/lib/clutch_wet.spool:72 */
         if (d->pt_c24_dir != v0) {
             d->pt_c24_dir = v0;
             changed |= 3;
@@ -5565,17 +5589,22 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     d->when_pre_11 = c11 != 0;
     }
     {
-    if (t >= d->next_sample_12 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
-        double v0 = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2984 = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);
-        double v1 = (t2984 - w->pt_a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1137 = t - p->pt_a1r_pid_t_start;
-        double v2 = ((t1137 < p->pt_a1r_pid_t_eng) ? p->pt_a1r_pid_Kp_fill : ((t1137 < p->pt_a1r_pid_t_high) ? p->pt_a1r_pid_Kp_eng : ((t1137 < p->pt_a1r_pid_t_rel) ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1139 = ((double)(t1137 < p->pt_a1r_pid_t_eng));
-        const double t1142 = ((double)(t1137 < p->pt_a1r_pid_t_high));
-        const double t1145 = ((double)(t1137 < p->pt_a1r_pid_t_rel));
-        double v3 = (t1139 ? p->pt_a1r_pid_Ki_fill : (t1142 ? p->pt_a1r_pid_Ki_eng : (t1145 ? p->pt_a1r_pid_Ki_high : p->pt_a1r_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1139 ? p->pt_a1r_pid_Kd_fill : (t1142 ? p->pt_a1r_pid_Kd_eng : (t1145 ? p->pt_a1r_pid_Kd_high : p->pt_a1r_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+    if (t >= d->next_sample_12 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:190 */
+        double v0 = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);  /* models/lib/clutch.spool:192 */
+        const double t3140 = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);
+        double v1 = (t3140 - w->pt_a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:193 */
+        const double t1147 = t - p->pt_a1r_pid_t_start;
+        double v2 = ((w->pt_a1r_row < 0.5) ? ((t1147 < p->pt_a1r_pid_t_eng) ? p->pt_a1r_pid_Kp_fill : ((t1147 < p->pt_a1r_pid_t_high) ? p->pt_a1r_pid_Kp_eng : ((t1147 < p->pt_a1r_pid_t_rel) ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis))) : ((w->pt_a1r_row < 1.5) ? p->pt_a1r_pid_Kp_low : ((w->pt_a1r_row < 2.5) ? p->pt_a1r_pid_Kp_fill : ((w->pt_a1r_row < 3.5) ? p->pt_a1r_pid_Kp_eng : ((w->pt_a1r_row < 4.5) ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis)))));  /* models/lib/clutch.spool:194 */
+        const double t3143 = ((double)(w->pt_a1r_row < 0.5));
+        const double t1149 = ((double)(t1147 < p->pt_a1r_pid_t_eng));
+        const double t1152 = ((double)(t1147 < p->pt_a1r_pid_t_high));
+        const double t1155 = ((double)(t1147 < p->pt_a1r_pid_t_rel));
+        const double t3144 = ((double)(w->pt_a1r_row < 1.5));
+        const double t3145 = ((double)(w->pt_a1r_row < 2.5));
+        const double t3146 = ((double)(w->pt_a1r_row < 3.5));
+        const double t3147 = ((double)(w->pt_a1r_row < 4.5));
+        double v3 = (t3143 ? (t1149 ? p->pt_a1r_pid_Ki_fill : (t1152 ? p->pt_a1r_pid_Ki_eng : (t1155 ? p->pt_a1r_pid_Ki_high : p->pt_a1r_pid_Ki_dis))) : (t3144 ? p->pt_a1r_pid_Ki_low : (t3145 ? p->pt_a1r_pid_Ki_fill : (t3146 ? p->pt_a1r_pid_Ki_eng : (t3147 ? p->pt_a1r_pid_Ki_high : p->pt_a1r_pid_Ki_dis)))));  /* models/lib/clutch.spool:198 */
+        double v4 = (t3143 ? (t1149 ? p->pt_a1r_pid_Kd_fill : (t1152 ? p->pt_a1r_pid_Kd_eng : (t1155 ? p->pt_a1r_pid_Kd_high : p->pt_a1r_pid_Kd_dis))) : (t3144 ? p->pt_a1r_pid_Kd_low : (t3145 ? p->pt_a1r_pid_Kd_fill : (t3146 ? p->pt_a1r_pid_Kd_eng : (t3147 ? p->pt_a1r_pid_Kd_high : p->pt_a1r_pid_Kd_dis)))));  /* models/lib/clutch.spool:202 */
         if (d->pt_a1r_pid_ref_ok != v0) {
             d->pt_a1r_pid_ref_ok = v0;
             changed |= 1;
@@ -5610,9 +5639,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_13 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->pt_a1r_pid_ref_ok + 6894.757293168361*(d->pt_a1r_pid_e*d->pt_a1r_pid_kp + pre->pt_a1r_pid_integ + d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts) + d->pt_a1r_pid_kd*p->pt_a1r_pid_N_d*(d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->pt_a1r_pid_K*p->pt_a1r_pid_L0 + d->pt_a1r_pid_p_cmd*p->pt_a1r_pid_A)/p->pt_a1r_pid_Kf - p->pt_a1r_pid_imin)*p->pt_a1r_pid_umax/(p->pt_a1r_pid_imax - p->pt_a1r_pid_imin);  /* models/lib/clutch.spool:172 */
+    if (t >= d->next_sample_13 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:207 */
+        double v0 = d->pt_a1r_pid_ref_ok + 6894.757293168361*(d->pt_a1r_pid_e*d->pt_a1r_pid_kp + pre->pt_a1r_pid_integ + d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts) + d->pt_a1r_pid_kd*p->pt_a1r_pid_N_d*(d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:209 */
+        double v1 = ((p->pt_a1r_pid_K*p->pt_a1r_pid_L0 + d->pt_a1r_pid_p_cmd*p->pt_a1r_pid_A)/p->pt_a1r_pid_Kf - p->pt_a1r_pid_imin)*p->pt_a1r_pid_umax/(p->pt_a1r_pid_imax - p->pt_a1r_pid_imin);  /* models/lib/clutch.spool:210 */
         if (d->pt_a1r_pid_p_cmd != v0) {
             d->pt_a1r_pid_p_cmd = v0;
             changed |= 1;
@@ -5629,13 +5658,13 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_14 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
-        double v0 = ((fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max) ? fmin(fmax(d->pt_a1r_pid_u_pid, p->pt_a1r_pid_u_lo), p->pt_a1r_pid_u_hi) : pre->pt_a1r_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1204 = ((double)(fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max));
-        const double t1174 = d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a1r_pid_integ) <= p->pt_a1r_pid_integ_max)) ? 0.0 : ((!t1204) ? pre->pt_a1r_pid_integ : ((((d->pt_a1r_pid_u_pid > p->pt_a1r_pid_u_hi) && (d->pt_a1r_pid_e > 0.0)) || ((d->pt_a1r_pid_u_pid < p->pt_a1r_pid_u_lo) && (d->pt_a1r_pid_e < 0.0))) ? pre->pt_a1r_pid_integ : fmin(fmax(pre->pt_a1r_pid_integ + t1174, -p->pt_a1r_pid_integ_max), p->pt_a1r_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1180 = d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a1r_pid_e_f) <= p->pt_a1r_pid_e_max)) ? 0.0 : (t1204 ? pre->pt_a1r_pid_e_f + t1180*(p->pt_a1r_pid_Ts*p->pt_a1r_pid_N_d) : pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:184 */
+    if (t >= d->next_sample_14 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:212 */
+        double v0 = ((fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max) ? fmin(fmax(d->pt_a1r_pid_u_pid, p->pt_a1r_pid_u_lo), p->pt_a1r_pid_u_hi) : pre->pt_a1r_pid_u_cmd);  /* models/lib/clutch.spool:214 */
+        const double t1238 = ((double)(fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max));
+        const double t1208 = d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts);
+        double v1 = ((!(fabs(pre->pt_a1r_pid_integ) <= p->pt_a1r_pid_integ_max)) ? 0.0 : ((!t1238) ? pre->pt_a1r_pid_integ : ((((d->pt_a1r_pid_u_pid > p->pt_a1r_pid_u_hi) && (d->pt_a1r_pid_e > 0.0)) || ((d->pt_a1r_pid_u_pid < p->pt_a1r_pid_u_lo) && (d->pt_a1r_pid_e < 0.0))) ? pre->pt_a1r_pid_integ : fmin(fmax(pre->pt_a1r_pid_integ + t1208, -p->pt_a1r_pid_integ_max), p->pt_a1r_pid_integ_max))));  /* models/lib/clutch.spool:218 */
+        const double t1214 = d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f;
+        double v2 = ((!(fabs(pre->pt_a1r_pid_e_f) <= p->pt_a1r_pid_e_max)) ? 0.0 : (t1238 ? pre->pt_a1r_pid_e_f + t1214*(p->pt_a1r_pid_Ts*p->pt_a1r_pid_N_d) : pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:222 */
         if (d->pt_a1r_pid_u_cmd != v0) {
             d->pt_a1r_pid_u_cmd = v0;
             changed |= 1;
@@ -5658,17 +5687,22 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_15 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
-        double v0 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2989 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);
-        double v1 = (t2989 - w->pt_a123_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1482 = t - p->pt_a123_pid_t_start;
-        double v2 = ((t1482 < p->pt_a123_pid_t_eng) ? p->pt_a123_pid_Kp_fill : ((t1482 < p->pt_a123_pid_t_high) ? p->pt_a123_pid_Kp_eng : ((t1482 < p->pt_a123_pid_t_rel) ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1484 = ((double)(t1482 < p->pt_a123_pid_t_eng));
-        const double t1487 = ((double)(t1482 < p->pt_a123_pid_t_high));
-        const double t1490 = ((double)(t1482 < p->pt_a123_pid_t_rel));
-        double v3 = (t1484 ? p->pt_a123_pid_Ki_fill : (t1487 ? p->pt_a123_pid_Ki_eng : (t1490 ? p->pt_a123_pid_Ki_high : p->pt_a123_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1484 ? p->pt_a123_pid_Kd_fill : (t1487 ? p->pt_a123_pid_Kd_eng : (t1490 ? p->pt_a123_pid_Kd_high : p->pt_a123_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+    if (t >= d->next_sample_15 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:190 */
+        double v0 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);  /* models/lib/clutch.spool:192 */
+        const double t3165 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);
+        double v1 = (t3165 - w->pt_a123_p)/6894.757293168361;  /* models/lib/clutch.spool:193 */
+        const double t1518 = t - p->pt_a123_pid_t_start;
+        double v2 = ((w->pt_a123_row < 0.5) ? ((t1518 < p->pt_a123_pid_t_eng) ? p->pt_a123_pid_Kp_fill : ((t1518 < p->pt_a123_pid_t_high) ? p->pt_a123_pid_Kp_eng : ((t1518 < p->pt_a123_pid_t_rel) ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis))) : ((w->pt_a123_row < 1.5) ? p->pt_a123_pid_Kp_low : ((w->pt_a123_row < 2.5) ? p->pt_a123_pid_Kp_fill : ((w->pt_a123_row < 3.5) ? p->pt_a123_pid_Kp_eng : ((w->pt_a123_row < 4.5) ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis)))));  /* models/lib/clutch.spool:194 */
+        const double t3168 = ((double)(w->pt_a123_row < 0.5));
+        const double t1520 = ((double)(t1518 < p->pt_a123_pid_t_eng));
+        const double t1523 = ((double)(t1518 < p->pt_a123_pid_t_high));
+        const double t1526 = ((double)(t1518 < p->pt_a123_pid_t_rel));
+        const double t3169 = ((double)(w->pt_a123_row < 1.5));
+        const double t3170 = ((double)(w->pt_a123_row < 2.5));
+        const double t3171 = ((double)(w->pt_a123_row < 3.5));
+        const double t3172 = ((double)(w->pt_a123_row < 4.5));
+        double v3 = (t3168 ? (t1520 ? p->pt_a123_pid_Ki_fill : (t1523 ? p->pt_a123_pid_Ki_eng : (t1526 ? p->pt_a123_pid_Ki_high : p->pt_a123_pid_Ki_dis))) : (t3169 ? p->pt_a123_pid_Ki_low : (t3170 ? p->pt_a123_pid_Ki_fill : (t3171 ? p->pt_a123_pid_Ki_eng : (t3172 ? p->pt_a123_pid_Ki_high : p->pt_a123_pid_Ki_dis)))));  /* models/lib/clutch.spool:198 */
+        double v4 = (t3168 ? (t1520 ? p->pt_a123_pid_Kd_fill : (t1523 ? p->pt_a123_pid_Kd_eng : (t1526 ? p->pt_a123_pid_Kd_high : p->pt_a123_pid_Kd_dis))) : (t3169 ? p->pt_a123_pid_Kd_low : (t3170 ? p->pt_a123_pid_Kd_fill : (t3171 ? p->pt_a123_pid_Kd_eng : (t3172 ? p->pt_a123_pid_Kd_high : p->pt_a123_pid_Kd_dis)))));  /* models/lib/clutch.spool:202 */
         if (d->pt_a123_pid_ref_ok != v0) {
             d->pt_a123_pid_ref_ok = v0;
             changed |= 1;
@@ -5703,9 +5737,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_16 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->pt_a123_pid_ref_ok + 6894.757293168361*(d->pt_a123_pid_e*d->pt_a123_pid_kp + pre->pt_a123_pid_integ + d->pt_a123_pid_e*(d->pt_a123_pid_ki*p->pt_a123_pid_Ts) + d->pt_a123_pid_kd*p->pt_a123_pid_N_d*(d->pt_a123_pid_e - pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->pt_a123_pid_K*p->pt_a123_pid_L0 + d->pt_a123_pid_p_cmd*p->pt_a123_pid_A)/p->pt_a123_pid_Kf - p->pt_a123_pid_imin)*p->pt_a123_pid_umax/(p->pt_a123_pid_imax - p->pt_a123_pid_imin);  /* models/lib/clutch.spool:172 */
+    if (t >= d->next_sample_16 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:207 */
+        double v0 = d->pt_a123_pid_ref_ok + 6894.757293168361*(d->pt_a123_pid_e*d->pt_a123_pid_kp + pre->pt_a123_pid_integ + d->pt_a123_pid_e*(d->pt_a123_pid_ki*p->pt_a123_pid_Ts) + d->pt_a123_pid_kd*p->pt_a123_pid_N_d*(d->pt_a123_pid_e - pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:209 */
+        double v1 = ((p->pt_a123_pid_K*p->pt_a123_pid_L0 + d->pt_a123_pid_p_cmd*p->pt_a123_pid_A)/p->pt_a123_pid_Kf - p->pt_a123_pid_imin)*p->pt_a123_pid_umax/(p->pt_a123_pid_imax - p->pt_a123_pid_imin);  /* models/lib/clutch.spool:210 */
         if (d->pt_a123_pid_p_cmd != v0) {
             d->pt_a123_pid_p_cmd = v0;
             changed |= 1;
@@ -5722,13 +5756,13 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
-        double v0 = ((fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max) ? fmin(fmax(d->pt_a123_pid_u_pid, p->pt_a123_pid_u_lo), p->pt_a123_pid_u_hi) : pre->pt_a123_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1549 = ((double)(fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max));
-        const double t1519 = d->pt_a123_pid_e*(d->pt_a123_pid_ki*p->pt_a123_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a123_pid_integ) <= p->pt_a123_pid_integ_max)) ? 0.0 : ((!t1549) ? pre->pt_a123_pid_integ : ((((d->pt_a123_pid_u_pid > p->pt_a123_pid_u_hi) && (d->pt_a123_pid_e > 0.0)) || ((d->pt_a123_pid_u_pid < p->pt_a123_pid_u_lo) && (d->pt_a123_pid_e < 0.0))) ? pre->pt_a123_pid_integ : fmin(fmax(pre->pt_a123_pid_integ + t1519, -p->pt_a123_pid_integ_max), p->pt_a123_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1525 = d->pt_a123_pid_e - pre->pt_a123_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a123_pid_e_f) <= p->pt_a123_pid_e_max)) ? 0.0 : (t1549 ? pre->pt_a123_pid_e_f + t1525*(p->pt_a123_pid_Ts*p->pt_a123_pid_N_d) : pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:184 */
+    if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:212 */
+        double v0 = ((fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max) ? fmin(fmax(d->pt_a123_pid_u_pid, p->pt_a123_pid_u_lo), p->pt_a123_pid_u_hi) : pre->pt_a123_pid_u_cmd);  /* models/lib/clutch.spool:214 */
+        const double t1607 = ((double)(fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max));
+        const double t1577 = d->pt_a123_pid_e*(d->pt_a123_pid_ki*p->pt_a123_pid_Ts);
+        double v1 = ((!(fabs(pre->pt_a123_pid_integ) <= p->pt_a123_pid_integ_max)) ? 0.0 : ((!t1607) ? pre->pt_a123_pid_integ : ((((d->pt_a123_pid_u_pid > p->pt_a123_pid_u_hi) && (d->pt_a123_pid_e > 0.0)) || ((d->pt_a123_pid_u_pid < p->pt_a123_pid_u_lo) && (d->pt_a123_pid_e < 0.0))) ? pre->pt_a123_pid_integ : fmin(fmax(pre->pt_a123_pid_integ + t1577, -p->pt_a123_pid_integ_max), p->pt_a123_pid_integ_max))));  /* models/lib/clutch.spool:218 */
+        const double t1583 = d->pt_a123_pid_e - pre->pt_a123_pid_e_f;
+        double v2 = ((!(fabs(pre->pt_a123_pid_e_f) <= p->pt_a123_pid_e_max)) ? 0.0 : (t1607 ? pre->pt_a123_pid_e_f + t1583*(p->pt_a123_pid_Ts*p->pt_a123_pid_N_d) : pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:222 */
         if (d->pt_a123_pid_u_cmd != v0) {
             d->pt_a123_pid_u_cmd = v0;
             changed |= 1;
@@ -5751,17 +5785,22 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_18 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
-        double v0 = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2994 = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);
-        double v1 = (t2994 - w->pt_a34_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t1828 = t - p->pt_a34_pid_t_start;
-        double v2 = ((t1828 < p->pt_a34_pid_t_eng) ? p->pt_a34_pid_Kp_fill : ((t1828 < p->pt_a34_pid_t_high) ? p->pt_a34_pid_Kp_eng : ((t1828 < p->pt_a34_pid_t_rel) ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t1830 = ((double)(t1828 < p->pt_a34_pid_t_eng));
-        const double t1833 = ((double)(t1828 < p->pt_a34_pid_t_high));
-        const double t1836 = ((double)(t1828 < p->pt_a34_pid_t_rel));
-        double v3 = (t1830 ? p->pt_a34_pid_Ki_fill : (t1833 ? p->pt_a34_pid_Ki_eng : (t1836 ? p->pt_a34_pid_Ki_high : p->pt_a34_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t1830 ? p->pt_a34_pid_Kd_fill : (t1833 ? p->pt_a34_pid_Kd_eng : (t1836 ? p->pt_a34_pid_Kd_high : p->pt_a34_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+    if (t >= d->next_sample_18 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:190 */
+        double v0 = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);  /* models/lib/clutch.spool:192 */
+        const double t3190 = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);
+        double v1 = (t3190 - w->pt_a34_p)/6894.757293168361;  /* models/lib/clutch.spool:193 */
+        const double t1888 = t - p->pt_a34_pid_t_start;
+        double v2 = ((w->pt_a34_row < 0.5) ? ((t1888 < p->pt_a34_pid_t_eng) ? p->pt_a34_pid_Kp_fill : ((t1888 < p->pt_a34_pid_t_high) ? p->pt_a34_pid_Kp_eng : ((t1888 < p->pt_a34_pid_t_rel) ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis))) : ((w->pt_a34_row < 1.5) ? p->pt_a34_pid_Kp_low : ((w->pt_a34_row < 2.5) ? p->pt_a34_pid_Kp_fill : ((w->pt_a34_row < 3.5) ? p->pt_a34_pid_Kp_eng : ((w->pt_a34_row < 4.5) ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis)))));  /* models/lib/clutch.spool:194 */
+        const double t3193 = ((double)(w->pt_a34_row < 0.5));
+        const double t1890 = ((double)(t1888 < p->pt_a34_pid_t_eng));
+        const double t1893 = ((double)(t1888 < p->pt_a34_pid_t_high));
+        const double t1896 = ((double)(t1888 < p->pt_a34_pid_t_rel));
+        const double t3194 = ((double)(w->pt_a34_row < 1.5));
+        const double t3195 = ((double)(w->pt_a34_row < 2.5));
+        const double t3196 = ((double)(w->pt_a34_row < 3.5));
+        const double t3197 = ((double)(w->pt_a34_row < 4.5));
+        double v3 = (t3193 ? (t1890 ? p->pt_a34_pid_Ki_fill : (t1893 ? p->pt_a34_pid_Ki_eng : (t1896 ? p->pt_a34_pid_Ki_high : p->pt_a34_pid_Ki_dis))) : (t3194 ? p->pt_a34_pid_Ki_low : (t3195 ? p->pt_a34_pid_Ki_fill : (t3196 ? p->pt_a34_pid_Ki_eng : (t3197 ? p->pt_a34_pid_Ki_high : p->pt_a34_pid_Ki_dis)))));  /* models/lib/clutch.spool:198 */
+        double v4 = (t3193 ? (t1890 ? p->pt_a34_pid_Kd_fill : (t1893 ? p->pt_a34_pid_Kd_eng : (t1896 ? p->pt_a34_pid_Kd_high : p->pt_a34_pid_Kd_dis))) : (t3194 ? p->pt_a34_pid_Kd_low : (t3195 ? p->pt_a34_pid_Kd_fill : (t3196 ? p->pt_a34_pid_Kd_eng : (t3197 ? p->pt_a34_pid_Kd_high : p->pt_a34_pid_Kd_dis)))));  /* models/lib/clutch.spool:202 */
         if (d->pt_a34_pid_ref_ok != v0) {
             d->pt_a34_pid_ref_ok = v0;
             changed |= 1;
@@ -5796,9 +5835,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_19 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->pt_a34_pid_ref_ok + 6894.757293168361*(d->pt_a34_pid_e*d->pt_a34_pid_kp + pre->pt_a34_pid_integ + d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts) + d->pt_a34_pid_kd*p->pt_a34_pid_N_d*(d->pt_a34_pid_e - pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->pt_a34_pid_K*p->pt_a34_pid_L0 + d->pt_a34_pid_p_cmd*p->pt_a34_pid_A)/p->pt_a34_pid_Kf - p->pt_a34_pid_imin)*p->pt_a34_pid_umax/(p->pt_a34_pid_imax - p->pt_a34_pid_imin);  /* models/lib/clutch.spool:172 */
+    if (t >= d->next_sample_19 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:207 */
+        double v0 = d->pt_a34_pid_ref_ok + 6894.757293168361*(d->pt_a34_pid_e*d->pt_a34_pid_kp + pre->pt_a34_pid_integ + d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts) + d->pt_a34_pid_kd*p->pt_a34_pid_N_d*(d->pt_a34_pid_e - pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:209 */
+        double v1 = ((p->pt_a34_pid_K*p->pt_a34_pid_L0 + d->pt_a34_pid_p_cmd*p->pt_a34_pid_A)/p->pt_a34_pid_Kf - p->pt_a34_pid_imin)*p->pt_a34_pid_umax/(p->pt_a34_pid_imax - p->pt_a34_pid_imin);  /* models/lib/clutch.spool:210 */
         if (d->pt_a34_pid_p_cmd != v0) {
             d->pt_a34_pid_p_cmd = v0;
             changed |= 1;
@@ -5815,13 +5854,13 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_20 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
-        double v0 = ((fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max) ? fmin(fmax(d->pt_a34_pid_u_pid, p->pt_a34_pid_u_lo), p->pt_a34_pid_u_hi) : pre->pt_a34_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t1895 = ((double)(fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max));
-        const double t1865 = d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a34_pid_integ) <= p->pt_a34_pid_integ_max)) ? 0.0 : ((!t1895) ? pre->pt_a34_pid_integ : ((((d->pt_a34_pid_u_pid > p->pt_a34_pid_u_hi) && (d->pt_a34_pid_e > 0.0)) || ((d->pt_a34_pid_u_pid < p->pt_a34_pid_u_lo) && (d->pt_a34_pid_e < 0.0))) ? pre->pt_a34_pid_integ : fmin(fmax(pre->pt_a34_pid_integ + t1865, -p->pt_a34_pid_integ_max), p->pt_a34_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t1871 = d->pt_a34_pid_e - pre->pt_a34_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a34_pid_e_f) <= p->pt_a34_pid_e_max)) ? 0.0 : (t1895 ? pre->pt_a34_pid_e_f + t1871*(p->pt_a34_pid_Ts*p->pt_a34_pid_N_d) : pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:184 */
+    if (t >= d->next_sample_20 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:212 */
+        double v0 = ((fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max) ? fmin(fmax(d->pt_a34_pid_u_pid, p->pt_a34_pid_u_lo), p->pt_a34_pid_u_hi) : pre->pt_a34_pid_u_cmd);  /* models/lib/clutch.spool:214 */
+        const double t1977 = ((double)(fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max));
+        const double t1947 = d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts);
+        double v1 = ((!(fabs(pre->pt_a34_pid_integ) <= p->pt_a34_pid_integ_max)) ? 0.0 : ((!t1977) ? pre->pt_a34_pid_integ : ((((d->pt_a34_pid_u_pid > p->pt_a34_pid_u_hi) && (d->pt_a34_pid_e > 0.0)) || ((d->pt_a34_pid_u_pid < p->pt_a34_pid_u_lo) && (d->pt_a34_pid_e < 0.0))) ? pre->pt_a34_pid_integ : fmin(fmax(pre->pt_a34_pid_integ + t1947, -p->pt_a34_pid_integ_max), p->pt_a34_pid_integ_max))));  /* models/lib/clutch.spool:218 */
+        const double t1953 = d->pt_a34_pid_e - pre->pt_a34_pid_e_f;
+        double v2 = ((!(fabs(pre->pt_a34_pid_e_f) <= p->pt_a34_pid_e_max)) ? 0.0 : (t1977 ? pre->pt_a34_pid_e_f + t1953*(p->pt_a34_pid_Ts*p->pt_a34_pid_N_d) : pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:222 */
         if (d->pt_a34_pid_u_cmd != v0) {
             d->pt_a34_pid_u_cmd = v0;
             changed |= 1;
@@ -5844,17 +5883,22 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_21 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
-        double v0 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t2999 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);
-        double v1 = (t2999 - w->pt_a24_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t2173 = t - p->pt_a24_pid_t_start;
-        double v2 = ((t2173 < p->pt_a24_pid_t_eng) ? p->pt_a24_pid_Kp_fill : ((t2173 < p->pt_a24_pid_t_high) ? p->pt_a24_pid_Kp_eng : ((t2173 < p->pt_a24_pid_t_rel) ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t2175 = ((double)(t2173 < p->pt_a24_pid_t_eng));
-        const double t2178 = ((double)(t2173 < p->pt_a24_pid_t_high));
-        const double t2181 = ((double)(t2173 < p->pt_a24_pid_t_rel));
-        double v3 = (t2175 ? p->pt_a24_pid_Ki_fill : (t2178 ? p->pt_a24_pid_Ki_eng : (t2181 ? p->pt_a24_pid_Ki_high : p->pt_a24_pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t2175 ? p->pt_a24_pid_Kd_fill : (t2178 ? p->pt_a24_pid_Kd_eng : (t2181 ? p->pt_a24_pid_Kd_high : p->pt_a24_pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+    if (t >= d->next_sample_21 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:190 */
+        double v0 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);  /* models/lib/clutch.spool:192 */
+        const double t3215 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);
+        double v1 = (t3215 - w->pt_a24_p)/6894.757293168361;  /* models/lib/clutch.spool:193 */
+        const double t2257 = t - p->pt_a24_pid_t_start;
+        double v2 = ((w->pt_a24_row < 0.5) ? ((t2257 < p->pt_a24_pid_t_eng) ? p->pt_a24_pid_Kp_fill : ((t2257 < p->pt_a24_pid_t_high) ? p->pt_a24_pid_Kp_eng : ((t2257 < p->pt_a24_pid_t_rel) ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis))) : ((w->pt_a24_row < 1.5) ? p->pt_a24_pid_Kp_low : ((w->pt_a24_row < 2.5) ? p->pt_a24_pid_Kp_fill : ((w->pt_a24_row < 3.5) ? p->pt_a24_pid_Kp_eng : ((w->pt_a24_row < 4.5) ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis)))));  /* models/lib/clutch.spool:194 */
+        const double t3218 = ((double)(w->pt_a24_row < 0.5));
+        const double t2259 = ((double)(t2257 < p->pt_a24_pid_t_eng));
+        const double t2262 = ((double)(t2257 < p->pt_a24_pid_t_high));
+        const double t2265 = ((double)(t2257 < p->pt_a24_pid_t_rel));
+        const double t3219 = ((double)(w->pt_a24_row < 1.5));
+        const double t3220 = ((double)(w->pt_a24_row < 2.5));
+        const double t3221 = ((double)(w->pt_a24_row < 3.5));
+        const double t3222 = ((double)(w->pt_a24_row < 4.5));
+        double v3 = (t3218 ? (t2259 ? p->pt_a24_pid_Ki_fill : (t2262 ? p->pt_a24_pid_Ki_eng : (t2265 ? p->pt_a24_pid_Ki_high : p->pt_a24_pid_Ki_dis))) : (t3219 ? p->pt_a24_pid_Ki_low : (t3220 ? p->pt_a24_pid_Ki_fill : (t3221 ? p->pt_a24_pid_Ki_eng : (t3222 ? p->pt_a24_pid_Ki_high : p->pt_a24_pid_Ki_dis)))));  /* models/lib/clutch.spool:198 */
+        double v4 = (t3218 ? (t2259 ? p->pt_a24_pid_Kd_fill : (t2262 ? p->pt_a24_pid_Kd_eng : (t2265 ? p->pt_a24_pid_Kd_high : p->pt_a24_pid_Kd_dis))) : (t3219 ? p->pt_a24_pid_Kd_low : (t3220 ? p->pt_a24_pid_Kd_fill : (t3221 ? p->pt_a24_pid_Kd_eng : (t3222 ? p->pt_a24_pid_Kd_high : p->pt_a24_pid_Kd_dis)))));  /* models/lib/clutch.spool:202 */
         if (d->pt_a24_pid_ref_ok != v0) {
             d->pt_a24_pid_ref_ok = v0;
             changed |= 1;
@@ -5889,9 +5933,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_22 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->pt_a24_pid_ref_ok + 6894.757293168361*(d->pt_a24_pid_e*d->pt_a24_pid_kp + pre->pt_a24_pid_integ + d->pt_a24_pid_e*(d->pt_a24_pid_ki*p->pt_a24_pid_Ts) + d->pt_a24_pid_kd*p->pt_a24_pid_N_d*(d->pt_a24_pid_e - pre->pt_a24_pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->pt_a24_pid_K*p->pt_a24_pid_L0 + d->pt_a24_pid_p_cmd*p->pt_a24_pid_A)/p->pt_a24_pid_Kf - p->pt_a24_pid_imin)*p->pt_a24_pid_umax/(p->pt_a24_pid_imax - p->pt_a24_pid_imin);  /* models/lib/clutch.spool:172 */
+    if (t >= d->next_sample_22 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:207 */
+        double v0 = d->pt_a24_pid_ref_ok + 6894.757293168361*(d->pt_a24_pid_e*d->pt_a24_pid_kp + pre->pt_a24_pid_integ + d->pt_a24_pid_e*(d->pt_a24_pid_ki*p->pt_a24_pid_Ts) + d->pt_a24_pid_kd*p->pt_a24_pid_N_d*(d->pt_a24_pid_e - pre->pt_a24_pid_e_f));  /* models/lib/clutch.spool:209 */
+        double v1 = ((p->pt_a24_pid_K*p->pt_a24_pid_L0 + d->pt_a24_pid_p_cmd*p->pt_a24_pid_A)/p->pt_a24_pid_Kf - p->pt_a24_pid_imin)*p->pt_a24_pid_umax/(p->pt_a24_pid_imax - p->pt_a24_pid_imin);  /* models/lib/clutch.spool:210 */
         if (d->pt_a24_pid_p_cmd != v0) {
             d->pt_a24_pid_p_cmd = v0;
             changed |= 1;
@@ -5908,13 +5952,13 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
-        double v0 = ((fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max) ? fmin(fmax(d->pt_a24_pid_u_pid, p->pt_a24_pid_u_lo), p->pt_a24_pid_u_hi) : pre->pt_a24_pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t2240 = ((double)(fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max));
-        const double t2210 = d->pt_a24_pid_e*(d->pt_a24_pid_ki*p->pt_a24_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a24_pid_integ) <= p->pt_a24_pid_integ_max)) ? 0.0 : ((!t2240) ? pre->pt_a24_pid_integ : ((((d->pt_a24_pid_u_pid > p->pt_a24_pid_u_hi) && (d->pt_a24_pid_e > 0.0)) || ((d->pt_a24_pid_u_pid < p->pt_a24_pid_u_lo) && (d->pt_a24_pid_e < 0.0))) ? pre->pt_a24_pid_integ : fmin(fmax(pre->pt_a24_pid_integ + t2210, -p->pt_a24_pid_integ_max), p->pt_a24_pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t2216 = d->pt_a24_pid_e - pre->pt_a24_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a24_pid_e_f) <= p->pt_a24_pid_e_max)) ? 0.0 : (t2240 ? pre->pt_a24_pid_e_f + t2216*(p->pt_a24_pid_Ts*p->pt_a24_pid_N_d) : pre->pt_a24_pid_e_f));  /* models/lib/clutch.spool:184 */
+    if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:212 */
+        double v0 = ((fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max) ? fmin(fmax(d->pt_a24_pid_u_pid, p->pt_a24_pid_u_lo), p->pt_a24_pid_u_hi) : pre->pt_a24_pid_u_cmd);  /* models/lib/clutch.spool:214 */
+        const double t2346 = ((double)(fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max));
+        const double t2316 = d->pt_a24_pid_e*(d->pt_a24_pid_ki*p->pt_a24_pid_Ts);
+        double v1 = ((!(fabs(pre->pt_a24_pid_integ) <= p->pt_a24_pid_integ_max)) ? 0.0 : ((!t2346) ? pre->pt_a24_pid_integ : ((((d->pt_a24_pid_u_pid > p->pt_a24_pid_u_hi) && (d->pt_a24_pid_e > 0.0)) || ((d->pt_a24_pid_u_pid < p->pt_a24_pid_u_lo) && (d->pt_a24_pid_e < 0.0))) ? pre->pt_a24_pid_integ : fmin(fmax(pre->pt_a24_pid_integ + t2316, -p->pt_a24_pid_integ_max), p->pt_a24_pid_integ_max))));  /* models/lib/clutch.spool:218 */
+        const double t2322 = d->pt_a24_pid_e - pre->pt_a24_pid_e_f;
+        double v2 = ((!(fabs(pre->pt_a24_pid_e_f) <= p->pt_a24_pid_e_max)) ? 0.0 : (t2346 ? pre->pt_a24_pid_e_f + t2322*(p->pt_a24_pid_Ts*p->pt_a24_pid_N_d) : pre->pt_a24_pid_e_f));  /* models/lib/clutch.spool:222 */
         if (d->pt_a24_pid_u_cmd != v0) {
             d->pt_a24_pid_u_cmd = v0;
             changed |= 1;
@@ -5937,11 +5981,11 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_24 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:175 */
-        const double t2298 = t - d->pt_ctl_t_ph;
-        const double t2316 = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
-        const double t2319 = p->pt_ctl_S2 + p->pt_ctl_R2;
-        double v0 = ((d->pt_ctl_ph < 0.5) ? ((fabs(w->pt_ctl_gear_cmd - d->pt_ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->pt_ctl_ph < 1.5) ? ((t2298 >= p->pt_ctl_t_fill) ? 2.0 : 1.0) : ((d->pt_ctl_ph < 2.5) ? ((t2298 >= p->pt_ctl_t_torque) ? 3.0 : 2.0) : ((d->pt_ctl_ph < 3.5) ? (((fabs(w->pt_ctl_w_in - w->pt_ctl_w_out*((d->pt_ctl_g_to < 1.5) ? t2316 : ((d->pt_ctl_g_to < 2.5) ? t2316 - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t2319) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t2319)))) < fmax(p->pt_ctl_sync_tol*fabs(w->pt_ctl_w_in), p->pt_ctl_w_sync_min)) || (t2298 >= p->pt_ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t2298 >= p->pt_ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:176 */
+    if (t >= d->next_sample_24 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:198 */
+        const double t2404 = t - d->pt_ctl_t_ph;
+        const double t2420 = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
+        const double t2423 = p->pt_ctl_S2 + p->pt_ctl_R2;
+        double v0 = ((d->pt_ctl_ph < 0.5) ? ((fabs(w->pt_ctl_gear_cmd - d->pt_ctl_g_cur) > 0.5) ? 1.0 : 0.0) : ((d->pt_ctl_ph < 1.5) ? ((t2404 >= p->pt_ctl_t_fill) ? 2.0 : 1.0) : ((d->pt_ctl_ph < 2.5) ? ((t2404 >= p->pt_ctl_t_torque) ? 3.0 : 2.0) : ((d->pt_ctl_ph < 3.5) ? (((fabs(w->pt_ctl_w_in - w->pt_ctl_w_out*((d->pt_ctl_g_to < 1.5) ? t2420 : ((d->pt_ctl_g_to < 2.5) ? t2420 - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t2423) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t2423)))) < fmax(p->pt_ctl_sync_tol*fabs(w->pt_ctl_w_in), p->pt_ctl_w_sync_min)) || (t2404 >= p->pt_ctl_t_inertia_max)) ? 4.0 : 3.0) : ((t2404 >= p->pt_ctl_t_apply) ? 0.0 : 4.0)))));  /* models/lib/shift.spool:199 */
         if (d->pt_ctl_nxt != v0) {
             d->pt_ctl_nxt = v0;
             changed |= 1;
@@ -5952,36 +5996,36 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_25 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:184 */
-        double v0 = ((fabs(d->pt_ctl_nxt - d->pt_ctl_ph) > 0.5) ? t : d->pt_ctl_t_ph);  /* models/lib/shift.spool:185 */
-        const double t2290 = ((double)(d->pt_ctl_ph < 0.5));
-        double v1 = ((t2290 && (d->pt_ctl_nxt > 0.5)) ? ((w->pt_ctl_gear_cmd > d->pt_ctl_g_cur) ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0) : d->pt_ctl_g_to);  /* models/lib/shift.spool:186 */
-        const double t2354 = ((double)(t2290 && (d->pt_ctl_nxt > 0.5)));
-        const double t2355 = ((double)(w->pt_ctl_gear_cmd > d->pt_ctl_g_cur));
-        double v2 = (t2354 ? (t2355 ? 1.0 : 0.0) : d->pt_ctl_s_up);  /* models/lib/shift.spool:187 */
-        double v3 = (t2354 ? q->pt_ctl_p_full : d->pt_ctl_p_off0);  /* models/lib/shift.spool:188 */
-        const double t2358 = (t2355 ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0);
-        double v4 = (t2354 ? ((t2358 < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0)) + 2.0*((t2358 < 3.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0)) + 3.0*((t2358 > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0)) + 4.0*(((t2358 > 1.5) && (t2358 < 2.5)) ? 1.0 : ((t2358 > 3.5) ? 1.0 : 0.0))*(1.0 - (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0))) : d->pt_ctl_k_on);  /* models/lib/shift.spool:189 */
-        const double t2378 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2366 = ((t2358 < 1.5) ? 1.0 : 0.0);
-        const double t2380 = ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0);
-        const double t2368 = ((t2358 < 3.5) ? 1.0 : 0.0);
-        const double t2382 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2370 = ((t2358 > 2.5) ? 1.0 : 0.0);
-        const double t2388 = (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2376 = (((t2358 > 1.5) && (t2358 < 2.5)) ? 1.0 : ((t2358 > 3.5) ? 1.0 : 0.0));
-        double v5 = (t2354 ? t2378*(1.0 - t2366) + 2.0*t2380*(1.0 - t2368) + 3.0*t2382*(1.0 - t2370) + 4.0*t2388*(1.0 - t2376) : d->pt_ctl_k_off);  /* models/lib/shift.spool:190 */
-        const double t2296 = ((double)(d->pt_ctl_ph < 1.5));
-        double v6 = ((t2296 && ((d->pt_ctl_nxt > 1.5) && (d->pt_ctl_nxt < 2.5))) ? -w->pt_tc_turbine_tau : d->pt_ctl_T0);  /* models/lib/shift.spool:191 */
-        const double t2303 = ((double)(d->pt_ctl_ph < 2.5));
-        const double t2316 = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
-        const double t2319 = p->pt_ctl_S2 + p->pt_ctl_R2;
-        const double t2328 = w->pt_ctl_w_out*((d->pt_ctl_g_to < 1.5) ? t2316 : ((d->pt_ctl_g_to < 2.5) ? t2316 - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t2319) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t2319)));
-        double v7 = ((t2303 && ((d->pt_ctl_nxt > 2.5) && (d->pt_ctl_nxt < 3.5))) ? t2328 - w->pt_ctl_w_in : d->pt_ctl_dw);  /* models/lib/shift.spool:192 */
-        const double t2308 = ((double)(d->pt_ctl_ph < 3.5));
-        double v8 = ((t2308 && (d->pt_ctl_nxt > 3.5)) ? d->pt_ctl_p_on : d->pt_ctl_p_on3);  /* models/lib/shift.spool:193 */
-        double v9 = (((d->pt_ctl_nxt < 0.5) && (d->pt_ctl_ph > 3.5)) ? d->pt_ctl_g_to : d->pt_ctl_g_cur);  /* models/lib/shift.spool:194 */
-        double v10 = d->pt_ctl_nxt;  /* models/lib/shift.spool:195 */
+    if (t >= d->next_sample_25 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:207 */
+        double v0 = ((fabs(d->pt_ctl_nxt - d->pt_ctl_ph) > 0.5) ? t : d->pt_ctl_t_ph);  /* models/lib/shift.spool:208 */
+        const double t2396 = ((double)(d->pt_ctl_ph < 0.5));
+        double v1 = ((t2396 && (d->pt_ctl_nxt > 0.5)) ? ((w->pt_ctl_gear_cmd > d->pt_ctl_g_cur) ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0) : d->pt_ctl_g_to);  /* models/lib/shift.spool:209 */
+        const double t2458 = ((double)(t2396 && (d->pt_ctl_nxt > 0.5)));
+        const double t2459 = ((double)(w->pt_ctl_gear_cmd > d->pt_ctl_g_cur));
+        double v2 = (t2458 ? (t2459 ? 1.0 : 0.0) : d->pt_ctl_s_up);  /* models/lib/shift.spool:210 */
+        double v3 = (t2458 ? q->pt_ctl_p_full : d->pt_ctl_p_off0);  /* models/lib/shift.spool:211 */
+        const double t2462 = (t2459 ? 1.0 + d->pt_ctl_g_cur : d->pt_ctl_g_cur - 1.0);
+        double v4 = (t2458 ? ((t2462 < 1.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0)) + 2.0*((t2462 < 3.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0)) + 3.0*((t2462 > 2.5) ? 1.0 : 0.0)*(1.0 - ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0)) + 4.0*(((t2462 > 1.5) && (t2462 < 2.5)) ? 1.0 : ((t2462 > 3.5) ? 1.0 : 0.0))*(1.0 - (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0))) : d->pt_ctl_k_on);  /* models/lib/shift.spool:212 */
+        const double t2482 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t2470 = ((t2462 < 1.5) ? 1.0 : 0.0);
+        const double t2484 = ((d->pt_ctl_g_cur < 3.5) ? 1.0 : 0.0);
+        const double t2472 = ((t2462 < 3.5) ? 1.0 : 0.0);
+        const double t2486 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t2474 = ((t2462 > 2.5) ? 1.0 : 0.0);
+        const double t2492 = (((d->pt_ctl_g_cur > 1.5) && (d->pt_ctl_g_cur < 2.5)) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t2480 = (((t2462 > 1.5) && (t2462 < 2.5)) ? 1.0 : ((t2462 > 3.5) ? 1.0 : 0.0));
+        double v5 = (t2458 ? t2482*(1.0 - t2470) + 2.0*t2484*(1.0 - t2472) + 3.0*t2486*(1.0 - t2474) + 4.0*t2492*(1.0 - t2480) : d->pt_ctl_k_off);  /* models/lib/shift.spool:213 */
+        const double t2402 = ((double)(d->pt_ctl_ph < 1.5));
+        double v6 = ((t2402 && ((d->pt_ctl_nxt > 1.5) && (d->pt_ctl_nxt < 2.5))) ? -w->pt_tc_turbine_tau : d->pt_ctl_T0);  /* models/lib/shift.spool:214 */
+        const double t2408 = ((double)(d->pt_ctl_ph < 2.5));
+        const double t2420 = 1.0 + p->pt_ctl_R1/p->pt_ctl_S1;
+        const double t2423 = p->pt_ctl_S2 + p->pt_ctl_R2;
+        const double t2432 = w->pt_ctl_w_out*((d->pt_ctl_g_to < 1.5) ? t2420 : ((d->pt_ctl_g_to < 2.5) ? t2420 - p->pt_ctl_R1*p->pt_ctl_R2/(p->pt_ctl_S1*t2423) : ((d->pt_ctl_g_to < 3.5) ? 1.0 : p->pt_ctl_R2/t2423)));
+        double v7 = ((t2408 && ((d->pt_ctl_nxt > 2.5) && (d->pt_ctl_nxt < 3.5))) ? t2432 - w->pt_ctl_w_in : d->pt_ctl_dw);  /* models/lib/shift.spool:215 */
+        const double t2412 = ((double)(d->pt_ctl_ph < 3.5));
+        double v8 = ((t2412 && (d->pt_ctl_nxt > 3.5)) ? d->pt_ctl_p_on : d->pt_ctl_p_on3);  /* models/lib/shift.spool:216 */
+        double v9 = (((d->pt_ctl_nxt < 0.5) && (d->pt_ctl_ph > 3.5)) ? d->pt_ctl_g_to : d->pt_ctl_g_cur);  /* models/lib/shift.spool:217 */
+        double v10 = d->pt_ctl_nxt;  /* models/lib/shift.spool:218 */
         if (d->pt_ctl_t_ph != v0) {
             d->pt_ctl_t_ph = v0;
             changed |= 1;
@@ -6052,44 +6096,44 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_26 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:197 */
-        const double t2290 = ((double)(d->pt_ctl_ph < 0.5));
-        const double t2296 = ((double)(d->pt_ctl_ph < 1.5));
-        const double t2303 = ((double)(d->pt_ctl_ph < 2.5));
-        const double t2298 = t - d->pt_ctl_t_ph;
-        const double t2446 = ((double)(d->pt_ctl_k_on < 1.5));
-        const double t2314 = ((double)(d->pt_ctl_g_to < 1.5));
-        const double t2448 = ((double)(d->pt_ctl_k_on < 2.5));
-        const double t2323 = ((double)(d->pt_ctl_g_to < 3.5));
-        const double t2450 = ((double)(d->pt_ctl_k_on < 3.5));
-        const double t2317 = ((double)(d->pt_ctl_g_to < 2.5));
-        const double t2315 = p->pt_ctl_R1/p->pt_ctl_S1;
-        const double t2462 = p->pt_ctl_S1 + p->pt_ctl_R1;
-        const double t2319 = p->pt_ctl_S2 + p->pt_ctl_R2;
-        const double t2320 = p->pt_ctl_S1*t2319;
-        const double t2474 = (((t2446 ? (t2314 ? 1.0 : 0.0) : (t2448 ? (t2323 ? 1.0 : 0.0) : (t2450 ? ((d->pt_ctl_g_to > 2.5) ? 1.0 : 0.0) : ((t2317 && (d->pt_ctl_g_to > 1.5)) ? 1.0 : ((d->pt_ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t2446 ? t2315 : (t2448 ? (t2317 ? 1.0 : p->pt_ctl_S1/t2462) : (t2450 ? (t2323 ? p->pt_ctl_R1/t2462 : 1.0) : (t2317 ? p->pt_ctl_R1*p->pt_ctl_S2/t2320 : p->pt_ctl_S2/t2319)))));
-        const double t2489 = p->pt_ctl_A*(p->pt_ctl_mu*(t2446 ? p->pt_ctl_nr1 : (t2448 ? p->pt_ctl_nr2 : (t2450 ? p->pt_ctl_nr3 : p->pt_ctl_nr4))));
-        const double t2308 = ((double)(d->pt_ctl_ph < 3.5));
-        double v0 = (t2290 ? p->pt_ctl_p_release : (t2296 ? p->pt_ctl_p_fill : (t2303 ? fmax(p->pt_ctl_p_fill, p->pt_ctl_p_touch + fabs(d->pt_ctl_T0*(fmin(t2298/p->pt_ctl_t_torque, 1.0)*t2474))/t2489) : (t2308 ? fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t2474*(fabs(d->pt_ctl_T0) + p->pt_ctl_J_in*fabs(d->pt_ctl_dw)/p->pt_ctl_t_inertia))/t2489 + q->pt_ctl_p_full*(fmax(t2298 - p->pt_ctl_t_inertia, 0.0)/(p->pt_ctl_t_inertia_max - p->pt_ctl_t_inertia))) : d->pt_ctl_p_on3 + fmin(t2298/p->pt_ctl_t_apply, 1.0)*(q->pt_ctl_p_full - d->pt_ctl_p_on3)))));  /* models/lib/shift.spool:199 */
-        const double t2531 = ((double)(d->pt_ctl_k_off < 1.5));
-        const double t2378 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        const double t2532 = ((double)(d->pt_ctl_k_off < 2.5));
-        const double t2379 = ((double)(d->pt_ctl_g_cur < 3.5));
-        const double t2380 = (t2379 ? 1.0 : 0.0);
-        const double t2533 = ((double)(d->pt_ctl_k_off < 3.5));
-        const double t2382 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        const double t2384 = ((double)(d->pt_ctl_g_cur < 2.5));
-        const double t2388 = (((d->pt_ctl_g_cur > 1.5) && t2384) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        const double t2463 = p->pt_ctl_S1/t2462;
-        const double t2465 = p->pt_ctl_R1/t2462;
-        const double t2468 = p->pt_ctl_R1*p->pt_ctl_S2/t2320;
-        const double t2469 = p->pt_ctl_S2/t2319;
-        const double t2544 = (((t2531 ? t2378 : (t2532 ? t2380 : (t2533 ? t2382 : t2388))) < 0.5) ? 0.0 : (t2531 ? t2315 : (t2532 ? (t2384 ? 1.0 : t2463) : (t2533 ? (t2379 ? t2465 : 1.0) : (t2384 ? t2468 : t2469)))));
-        const double t2523 = ((double)(d->pt_ctl_s_up > 0.5));
-        const double t2551 = p->pt_ctl_A*(p->pt_ctl_mu*(t2531 ? p->pt_ctl_nr1 : (t2532 ? p->pt_ctl_nr2 : (t2533 ? p->pt_ctl_nr3 : p->pt_ctl_nr4))));
-        const double t2445 = fmin(t2298/p->pt_ctl_t_torque, 1.0);
-        const double t2493 = fabs(d->pt_ctl_T0);
-        double v1 = (t2290 ? p->pt_ctl_p_release : (t2296 ? d->pt_ctl_p_off0 + fmin(t2298/(p->pt_ctl_t_fill/2.0), 1.0)*(fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t2544*(t2523 ? p->pt_ctl_c_hold*fabs(-w->pt_tc_turbine_tau) : p->pt_ctl_c_flare*fmax(-w->pt_tc_turbine_tau, 0.0)))/t2551) - d->pt_ctl_p_off0) : (t2303 ? p->pt_ctl_p_touch + fabs(t2544*(1.0 - t2445)*(t2523 ? t2493 : p->pt_ctl_c_flare*fmax(d->pt_ctl_T0, 0.0)))/t2551 : p->pt_ctl_p_release)));  /* models/lib/shift.spool:207 */
+    if (t >= d->next_sample_26 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:220 */
+        const double t2396 = ((double)(d->pt_ctl_ph < 0.5));
+        const double t2402 = ((double)(d->pt_ctl_ph < 1.5));
+        const double t2408 = ((double)(d->pt_ctl_ph < 2.5));
+        const double t2404 = t - d->pt_ctl_t_ph;
+        const double t2550 = ((double)(d->pt_ctl_k_on < 1.5));
+        const double t2418 = ((double)(d->pt_ctl_g_to < 1.5));
+        const double t2552 = ((double)(d->pt_ctl_k_on < 2.5));
+        const double t2427 = ((double)(d->pt_ctl_g_to < 3.5));
+        const double t2554 = ((double)(d->pt_ctl_k_on < 3.5));
+        const double t2421 = ((double)(d->pt_ctl_g_to < 2.5));
+        const double t2419 = p->pt_ctl_R1/p->pt_ctl_S1;
+        const double t2566 = p->pt_ctl_S1 + p->pt_ctl_R1;
+        const double t2423 = p->pt_ctl_S2 + p->pt_ctl_R2;
+        const double t2424 = p->pt_ctl_S1*t2423;
+        const double t2578 = (((t2550 ? (t2418 ? 1.0 : 0.0) : (t2552 ? (t2427 ? 1.0 : 0.0) : (t2554 ? ((d->pt_ctl_g_to > 2.5) ? 1.0 : 0.0) : ((t2421 && (d->pt_ctl_g_to > 1.5)) ? 1.0 : ((d->pt_ctl_g_to > 3.5) ? 1.0 : 0.0))))) < 0.5) ? 0.0 : (t2550 ? t2419 : (t2552 ? (t2421 ? 1.0 : p->pt_ctl_S1/t2566) : (t2554 ? (t2427 ? p->pt_ctl_R1/t2566 : 1.0) : (t2421 ? p->pt_ctl_R1*p->pt_ctl_S2/t2424 : p->pt_ctl_S2/t2423)))));
+        const double t2593 = p->pt_ctl_A*(p->pt_ctl_mu*(t2550 ? p->pt_ctl_nr1 : (t2552 ? p->pt_ctl_nr2 : (t2554 ? p->pt_ctl_nr3 : p->pt_ctl_nr4))));
+        const double t2412 = ((double)(d->pt_ctl_ph < 3.5));
+        double v0 = (t2396 ? p->pt_ctl_p_release : (t2402 ? p->pt_ctl_p_fill : (t2408 ? fmax(p->pt_ctl_p_fill, p->pt_ctl_p_touch + fabs(d->pt_ctl_T0*(fmin(t2404/p->pt_ctl_t_torque, 1.0)*t2578))/t2593) : (t2412 ? fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t2578*(fabs(d->pt_ctl_T0) + p->pt_ctl_J_in*fabs(d->pt_ctl_dw)/p->pt_ctl_t_inertia))/t2593 + q->pt_ctl_p_full*(fmax(t2404 - p->pt_ctl_t_inertia, 0.0)/(p->pt_ctl_t_inertia_max - p->pt_ctl_t_inertia))) : d->pt_ctl_p_on3 + fmin(t2404/p->pt_ctl_t_apply, 1.0)*(q->pt_ctl_p_full - d->pt_ctl_p_on3)))));  /* models/lib/shift.spool:222 */
+        const double t2635 = ((double)(d->pt_ctl_k_off < 1.5));
+        const double t2482 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        const double t2636 = ((double)(d->pt_ctl_k_off < 2.5));
+        const double t2483 = ((double)(d->pt_ctl_g_cur < 3.5));
+        const double t2484 = (t2483 ? 1.0 : 0.0);
+        const double t2637 = ((double)(d->pt_ctl_k_off < 3.5));
+        const double t2486 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        const double t2488 = ((double)(d->pt_ctl_g_cur < 2.5));
+        const double t2492 = (((d->pt_ctl_g_cur > 1.5) && t2488) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        const double t2567 = p->pt_ctl_S1/t2566;
+        const double t2569 = p->pt_ctl_R1/t2566;
+        const double t2572 = p->pt_ctl_R1*p->pt_ctl_S2/t2424;
+        const double t2573 = p->pt_ctl_S2/t2423;
+        const double t2648 = (((t2635 ? t2482 : (t2636 ? t2484 : (t2637 ? t2486 : t2492))) < 0.5) ? 0.0 : (t2635 ? t2419 : (t2636 ? (t2488 ? 1.0 : t2567) : (t2637 ? (t2483 ? t2569 : 1.0) : (t2488 ? t2572 : t2573)))));
+        const double t2627 = ((double)(d->pt_ctl_s_up > 0.5));
+        const double t2655 = p->pt_ctl_A*(p->pt_ctl_mu*(t2635 ? p->pt_ctl_nr1 : (t2636 ? p->pt_ctl_nr2 : (t2637 ? p->pt_ctl_nr3 : p->pt_ctl_nr4))));
+        const double t2549 = fmin(t2404/p->pt_ctl_t_torque, 1.0);
+        const double t2597 = fabs(d->pt_ctl_T0);
+        double v1 = (t2396 ? p->pt_ctl_p_release : (t2402 ? d->pt_ctl_p_off0 + fmin(t2404/(p->pt_ctl_t_fill/2.0), 1.0)*(fmin(q->pt_ctl_p_full, p->pt_ctl_p_touch + fabs(t2648*(t2627 ? p->pt_ctl_c_hold*fabs(-w->pt_tc_turbine_tau) : p->pt_ctl_c_flare*fmax(-w->pt_tc_turbine_tau, 0.0)))/t2655) - d->pt_ctl_p_off0) : (t2408 ? p->pt_ctl_p_touch + fabs(t2648*(1.0 - t2549)*(t2627 ? t2597 : p->pt_ctl_c_flare*fmax(d->pt_ctl_T0, 0.0)))/t2655 : p->pt_ctl_p_release)));  /* models/lib/shift.spool:230 */
         if (d->pt_ctl_p_on != v0) {
             d->pt_ctl_p_on = v0;
             changed |= 1;
@@ -6106,25 +6150,32 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_27 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:215 */
-        const double t2446 = ((double)(d->pt_ctl_k_on < 1.5));
-        const double t2573 = ((double)(d->pt_ctl_ph > 0.5));
-        const double t2531 = ((double)(d->pt_ctl_k_off < 1.5));
-        const double t2378 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
-        double v0 = (((t2446 && (d->pt_ctl_k_on > 0.5)) && t2573) ? d->pt_ctl_p_on : ((t2573 && (t2531 && (d->pt_ctl_k_off > 0.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2378*(q->pt_ctl_p_full - p->pt_ctl_p_release)));  /* models/lib/shift.spool:217 */
-        const double t2448 = ((double)(d->pt_ctl_k_on < 2.5));
-        const double t2532 = ((double)(d->pt_ctl_k_off < 2.5));
-        const double t2379 = ((double)(d->pt_ctl_g_cur < 3.5));
-        const double t2380 = (t2379 ? 1.0 : 0.0);
-        const double t2578 = q->pt_ctl_p_full - p->pt_ctl_p_release;
-        double v1 = ((t2573 && (t2448 && (d->pt_ctl_k_on > 1.5))) ? d->pt_ctl_p_on : ((t2573 && (t2532 && (d->pt_ctl_k_off > 1.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2380*t2578));  /* models/lib/shift.spool:219 */
-        const double t2450 = ((double)(d->pt_ctl_k_on < 3.5));
-        const double t2533 = ((double)(d->pt_ctl_k_off < 3.5));
-        const double t2382 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
-        double v2 = ((t2573 && (t2450 && (d->pt_ctl_k_on > 2.5))) ? d->pt_ctl_p_on : ((t2573 && (t2533 && (d->pt_ctl_k_off > 2.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2382*t2578));  /* models/lib/shift.spool:221 */
-        const double t2384 = ((double)(d->pt_ctl_g_cur < 2.5));
-        const double t2388 = (((d->pt_ctl_g_cur > 1.5) && t2384) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
-        double v3 = ((t2573 && (d->pt_ctl_k_on > 3.5)) ? d->pt_ctl_p_on : ((t2573 && (d->pt_ctl_k_off > 3.5)) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2388*t2578));  /* models/lib/shift.spool:223 */
+    if (t >= d->next_sample_27 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/shift.spool:238 */
+        const double t2550 = ((double)(d->pt_ctl_k_on < 1.5));
+        const double t2677 = ((double)(d->pt_ctl_ph > 0.5));
+        const double t2635 = ((double)(d->pt_ctl_k_off < 1.5));
+        const double t2482 = ((d->pt_ctl_g_cur < 1.5) ? 1.0 : 0.0);
+        double v0 = (((t2550 && (d->pt_ctl_k_on > 0.5)) && t2677) ? d->pt_ctl_p_on : ((t2677 && (t2635 && (d->pt_ctl_k_off > 0.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2482*(q->pt_ctl_p_full - p->pt_ctl_p_release)));  /* models/lib/shift.spool:240 */
+        const double t2552 = ((double)(d->pt_ctl_k_on < 2.5));
+        const double t2636 = ((double)(d->pt_ctl_k_off < 2.5));
+        const double t2483 = ((double)(d->pt_ctl_g_cur < 3.5));
+        const double t2484 = (t2483 ? 1.0 : 0.0);
+        const double t2682 = q->pt_ctl_p_full - p->pt_ctl_p_release;
+        double v1 = ((t2677 && (t2552 && (d->pt_ctl_k_on > 1.5))) ? d->pt_ctl_p_on : ((t2677 && (t2636 && (d->pt_ctl_k_off > 1.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2484*t2682));  /* models/lib/shift.spool:242 */
+        const double t2554 = ((double)(d->pt_ctl_k_on < 3.5));
+        const double t2637 = ((double)(d->pt_ctl_k_off < 3.5));
+        const double t2486 = ((d->pt_ctl_g_cur > 2.5) ? 1.0 : 0.0);
+        double v2 = ((t2677 && (t2554 && (d->pt_ctl_k_on > 2.5))) ? d->pt_ctl_p_on : ((t2677 && (t2637 && (d->pt_ctl_k_off > 2.5))) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2486*t2682));  /* models/lib/shift.spool:244 */
+        const double t2488 = ((double)(d->pt_ctl_g_cur < 2.5));
+        const double t2492 = (((d->pt_ctl_g_cur > 1.5) && t2488) ? 1.0 : ((d->pt_ctl_g_cur > 3.5) ? 1.0 : 0.0));
+        double v3 = ((t2677 && (d->pt_ctl_k_on > 3.5)) ? d->pt_ctl_p_on : ((t2677 && (d->pt_ctl_k_off > 3.5)) ? d->pt_ctl_p_off : p->pt_ctl_p_release + t2492*t2682));  /* models/lib/shift.spool:246 */
+        const double t2402 = ((double)(d->pt_ctl_ph < 1.5));
+        double v4 = ((t2677 && (fabs(1.0 - d->pt_ctl_k_on) < 0.5)) ? (t2402 ? 2.0 : 3.0) : ((t2677 && (fabs(1.0 - d->pt_ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t2482));  /* models/lib/shift.spool:248 */
+        const double t2723 = (t2402 ? 2.0 : 3.0);
+        double v5 = ((t2677 && (fabs(2.0 - d->pt_ctl_k_on) < 0.5)) ? t2723 : ((t2677 && (fabs(2.0 - d->pt_ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t2484));  /* models/lib/shift.spool:249 */
+        const double t2515 = 3.0*t2486;
+        double v6 = ((t2677 && (fabs(3.0 - d->pt_ctl_k_on) < 0.5)) ? t2723 : ((t2677 && (fabs(3.0 - d->pt_ctl_k_off) < 0.5)) ? 5.0 : 1.0 + t2515));  /* models/lib/shift.spool:250 */
+        double v7 = ((t2677 && (fabs(4.0 - d->pt_ctl_k_on) < 0.5)) ? t2723 : ((t2677 && (fabs(4.0 - d->pt_ctl_k_off) < 0.5)) ? 5.0 : 1.0 + 3.0*t2492));  /* models/lib/shift.spool:251 */
         if (d->pt_ctl_r1 != v0) {
             d->pt_ctl_r1 = v0;
             changed |= 1;
@@ -6149,15 +6200,39 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
             if (flip)
                 flip[27] = 1;
         }
+        if (d->pt_ctl_q1 != v4) {
+            d->pt_ctl_q1 = v4;
+            changed |= 1;
+            if (flip)
+                flip[27] = 1;
+        }
+        if (d->pt_ctl_q2 != v5) {
+            d->pt_ctl_q2 = v5;
+            changed |= 1;
+            if (flip)
+                flip[27] = 1;
+        }
+        if (d->pt_ctl_q3 != v6) {
+            d->pt_ctl_q3 = v6;
+            changed |= 1;
+            if (flip)
+                flip[27] = 1;
+        }
+        if (d->pt_ctl_q4 != v7) {
+            d->pt_ctl_q4 = v7;
+            changed |= 1;
+            if (flip)
+                flip[27] = 1;
+        }
         d->next_sample_27 = (floor(t / 0.001 + 0.5) + 1) * 0.001;
     }
     }
     {
     if (t >= d->next_sample_28 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/powertrain.spool:135 */
         double v0 = p->pt_drv_Ki*d->pt_drv_integ + p->pt_drv_Kp*(w->pt_v_ref - w->pt_drv_v);  /* models/lib/powertrain.spool:136 */
-        const double t3018 = w->pt_v_ref - w->pt_drv_v;
-        const double t3020 = p->pt_drv_Ki*d->pt_drv_integ + p->pt_drv_Kp*t3018;
-        double v1 = ((fabs(t3020) < 1.0) ? d->pt_drv_integ + 0.01*t3018 : d->pt_drv_integ);  /* models/lib/powertrain.spool:137 */
+        const double t3254 = w->pt_v_ref - w->pt_drv_v;
+        const double t3256 = p->pt_drv_Ki*d->pt_drv_integ + p->pt_drv_Kp*t3254;
+        double v1 = ((fabs(t3256) < 1.0) ? d->pt_drv_integ + 0.01*t3254 : d->pt_drv_integ);  /* models/lib/powertrain.spool:137 */
         if (d->pt_drv_u != v0) {
             d->pt_drv_u = v0;
             changed |= 3;
@@ -6175,8 +6250,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     {
     if (t >= d->next_sample_29 - 1.0000000000000001e-11) {  /* every 0.01 s */  /* models/lib/shift.spool:36 */
-        const double t2646 = ((double)(d->pt_sch_g < 2.5));
-        double v0 = ((t - d->pt_sch_t_last < p->pt_sch_t_hold) ? d->pt_sch_g : (((d->pt_sch_g < p->pt_sch_n_gears) && (w->pt_sch_v > ((d->pt_sch_g < 1.5) ? AT4FTP75_lin1(AT4FTP75_t2_x, AT4FTP75_t2_z, 3, w->pt_eng_throttle) : (t2646 ? AT4FTP75_lin1(AT4FTP75_t3_x, AT4FTP75_t3_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t4_x, AT4FTP75_t4_z, 3, w->pt_eng_throttle))))) ? 1.0 + d->pt_sch_g : (((d->pt_sch_g > 1.0) && (w->pt_sch_v < (t2646 ? AT4FTP75_lin1(AT4FTP75_t5_x, AT4FTP75_t5_z, 3, w->pt_eng_throttle) : ((d->pt_sch_g < 3.5) ? AT4FTP75_lin1(AT4FTP75_t6_x, AT4FTP75_t6_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t7_x, AT4FTP75_t7_z, 3, w->pt_eng_throttle))))) ? d->pt_sch_g - 1.0 : d->pt_sch_g)));  /* models/lib/shift.spool:37 */
+        const double t2802 = ((double)(d->pt_sch_g < 2.5));
+        double v0 = ((t - d->pt_sch_t_last < p->pt_sch_t_hold) ? d->pt_sch_g : (((d->pt_sch_g < p->pt_sch_n_gears) && (w->pt_sch_v > ((d->pt_sch_g < 1.5) ? AT4FTP75_lin1(AT4FTP75_t2_x, AT4FTP75_t2_z, 3, w->pt_eng_throttle) : (t2802 ? AT4FTP75_lin1(AT4FTP75_t3_x, AT4FTP75_t3_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t4_x, AT4FTP75_t4_z, 3, w->pt_eng_throttle))))) ? 1.0 + d->pt_sch_g : (((d->pt_sch_g > 1.0) && (w->pt_sch_v < (t2802 ? AT4FTP75_lin1(AT4FTP75_t5_x, AT4FTP75_t5_z, 3, w->pt_eng_throttle) : ((d->pt_sch_g < 3.5) ? AT4FTP75_lin1(AT4FTP75_t6_x, AT4FTP75_t6_z, 3, w->pt_eng_throttle) : AT4FTP75_lin1(AT4FTP75_t7_x, AT4FTP75_t7_z, 3, w->pt_eng_throttle))))) ? d->pt_sch_g - 1.0 : d->pt_sch_g)));  /* models/lib/shift.spool:37 */
         if (d->pt_sch_cmd != v0) {
             d->pt_sch_cmd = v0;
             changed |= 1;
@@ -6292,7 +6367,7 @@ static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discre
     const double t_b4545c = t_0e4916*q->q_91;
     const double t_0da495 = 1.0 + x->pt_a123_piston_v*q->q_92;
     const double t_6dc63b = (d->rel_0 ? t_c4e069*(1.0 + (t_b4545c*t_b4545c)) : 0.0)*(d->rel_70 ? t_0da495 : 0.0);
-    w->pt_c123_F = t_6dc63b;  /* models/lib/clutch.spool:68 */
+    w->pt_c123_F = t_6dc63b;  /* models/lib/clutch.spool:86 */
     w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
     w->pt_sun1_a_w = x->pt_sun1_w;  /* models/lib/driveline.spool:19 */
     const double t_9cdfd4 = w->pt_turbine_b_w - w->pt_sun1_a_w;
@@ -6307,7 +6382,7 @@ static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discre
     const double t_6c8bb3 = p->pt_a24_piston_k_pack*t_7283e3;
     const double t_b5f35e = t_7283e3*q->q_95;
     const double t_537096 = 1.0 + x->pt_a24_piston_v*q->q_96;
-    w->pt_c24_F = (d->rel_3 ? t_6c8bb3*(1.0 + (t_b5f35e*t_b5f35e)) : 0.0)*(d->rel_71 ? t_537096 : 0.0);  /* models/lib/clutch.spool:68 */
+    w->pt_c24_F = (d->rel_3 ? t_6c8bb3*(1.0 + (t_b5f35e*t_b5f35e)) : 0.0)*(d->rel_71 ? t_537096 : 0.0);  /* models/lib/clutch.spool:86 */
     w->pt_fd_b_w = w->pt_out_a_w*q->q_97;  /* models/lib/driveline.spool:29 */
     w->pt_veh_v = w->pt_fd_b_w*q->q_98;  /* models/lib/powertrain.spool:110 */
     w->pt_veh_RR = q->q_29*tanh(w->pt_veh_v*q->q_99);  /* models/lib/powertrain.spool:105 */
@@ -6328,14 +6403,14 @@ static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discre
     const double t_6e7935 = t_6e8f1f*q->q_100;
     const double t_7e07f8 = 1.0 + x->pt_a1r_piston_v*q->q_101;
     const double t_43c0eb = (d->rel_5 ? t_b3ede0*(1.0 + (t_6e7935*t_6e7935)) : 0.0)*(d->rel_72 ? t_7e07f8 : 0.0);
-    w->pt_c1r_F = t_43c0eb;  /* models/lib/clutch.spool:68 */
+    w->pt_c1r_F = t_43c0eb;  /* models/lib/clutch.spool:86 */
     w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     const double t_d074f7 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
     const double t_7964b4 = p->pt_a34_piston_k_pack*t_d074f7;
     const double t_05afdd = t_d074f7*q->q_102;
     const double t_900865 = 1.0 + x->pt_a34_piston_v*q->q_103;
     const double t_3cca2a = (d->rel_7 ? t_7964b4*(1.0 + (t_05afdd*t_05afdd)) : 0.0)*(d->rel_73 ? t_900865 : 0.0);
-    w->pt_c34_F = t_3cca2a;  /* models/lib/clutch.spool:68 */
+    w->pt_c34_F = t_3cca2a;  /* models/lib/clutch.spool:86 */
     const double t_c68ff4 = w->pt_turbine_b_w - w->pt_ring1_a_w;
     w->pt_c34_w_rel = t_c68ff4;  /* models/lib/clutch_wet.spool:47 */
     w->pt_eng_flange_w = x->pt_eng_w;  /* models/lib/powertrain.spool:37 */
@@ -6565,9 +6640,9 @@ static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discre
     w->pt_eng_T_f = t_f65e40;  /* models/lib/powertrain.spool:36 */
     const double t_021bdc = w->pt_eng_T_e - w->pt_eng_T_f;
     const double t_3718b9 = x->pt_eng_w*t_021bdc;
-    w->der_pt_W_eng = t_3718b9;  /* models/at4.spool:116 */
+    w->der_pt_W_eng = t_3718b9;  /* models/at4.spool:120 */
     const double t_dbc319 = w->pt_c1r_w_rel*w->pt_c1r_a_tau + w->pt_c123_w_rel*w->pt_c123_a_tau + w->pt_c34_w_rel*w->pt_c34_a_tau + w->pt_c24_w_rel*w->pt_c24_a_tau;
-    w->der_pt_W_cl = t_dbc319;  /* models/at4.spool:117 */
+    w->der_pt_W_cl = t_dbc319;  /* models/at4.spool:121 */
     const double t_a0bdda = w->pt_eng_flange_w*p->pt_tc_a_p;
     const double t_8fd5e8 = w->pt_eng_flange_w*p->pt_tc_b_p;
     const double t_478f1d = w->pt_tc_turbine_w*p->pt_tc_c_p;
@@ -6575,9 +6650,9 @@ static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discre
     const double t_5ecdc9 = -(t_373b2e*t_3077bb + t_e8968b);
     w->pt_eng_flange_tau = t_5ecdc9;  /* models/lib/powertrain.spool:74 */
     const double t_f6fc76 = w->pt_eng_flange_w*(-w->pt_eng_flange_tau) - w->pt_tc_turbine_w*(-w->pt_tc_turbine_tau);
-    w->der_pt_W_tc = t_f6fc76;  /* models/at4.spool:118 */
+    w->der_pt_W_tc = t_f6fc76;  /* models/at4.spool:122 */
     const double t_70f338 = w->pt_veh_v*w->pt_veh_F_R;
-    w->der_pt_W_rd = t_70f338;  /* models/at4.spool:119 */
+    w->der_pt_W_rd = t_70f338;  /* models/at4.spool:123 */
     const double t_0bc25c = t_021bdc + w->pt_eng_flange_tau;
     w->der_pt_eng_w = t_0bc25c*q->q_118;  /* models/lib/powertrain.spool:38 */
     w->pt_line_pump_Q_t = q->q_48;  /* models/lib/hydraulics.spool:94 */
@@ -6591,7 +6666,7 @@ static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discre
     const double t_da04ed = w->pt_line_pump_out_p - q->pt_line_relief_p_crack;
     const double t_51ac31 = (d->rel_20 ? p->pt_line_relief_G*t_da04ed : 0.0);
     w->pt_line_relief_a_q = t_51ac31;  /* models/lib/hydraulics.spool:111 */
-    w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:57 */
+    w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:75 */
     w->pt_a1r_p = w->pt_a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t_13edf5 = w->pt_line_pump_out_p - w->pt_a1r_p;
     const double t_f1c4a6 = 3.14159265358979*x->pt_a1r_prv_L*q->q_50;
@@ -6606,7 +6681,7 @@ static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discre
     const double t_b3bf30 = w->pt_a123_w_drum*p->pt_a123_head_rho;
     const double t_03aad4 = p->pt_a123_head_A*(w->pt_a123_w_drum*t_b3bf30);
     w->pt_a123_P_c = 0.07957747154594767*t_03aad4;  /* models/lib/clutch_actuator.spool:28 */
-    w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:57 */
+    w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:75 */
     const double t_1c5a59 = w->pt_a123_head_piston_p - w->pt_a123_P_c;
     w->pt_a123_p = t_1c5a59;  /* models/lib/clutch_actuator.spool:29 */
     const double t_c29fce = w->pt_line_pump_out_p - w->pt_a123_p;
@@ -6622,7 +6697,7 @@ static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discre
     const double t_4b8f40 = w->pt_a34_w_drum*p->pt_a34_head_rho;
     const double t_9cf10d = p->pt_a34_head_A*(w->pt_a34_w_drum*t_4b8f40);
     w->pt_a34_P_c = 0.07957747154594767*t_9cf10d;  /* models/lib/clutch_actuator.spool:28 */
-    w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:57 */
+    w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:75 */
     const double t_ebab22 = w->pt_a34_head_piston_p - w->pt_a34_P_c;
     w->pt_a34_p = t_ebab22;  /* models/lib/clutch_actuator.spool:29 */
     const double t_5a4cf4 = w->pt_line_pump_out_p - w->pt_a34_p;
@@ -6635,7 +6710,7 @@ static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discre
     const double t_28734d = sqrt(t_863427);
     const double t_db3dd0 = (d->rel_23 ? t_fc0f17/t_28734d : 0.0);
     w->pt_a34_supply_q = t_db3dd0;  /* models/lib/hydraulics.spool:166 */
-    w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:57 */
+    w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:75 */
     w->pt_a24_p = w->pt_a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t_d74171 = w->pt_line_pump_out_p - w->pt_a24_p;
     const double t_6840b5 = 3.14159265358979*x->pt_a24_prv_L*q->q_62;
@@ -6650,7 +6725,7 @@ static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discre
     const double t_3d8fe2 = -(w->pt_a24_supply_q + (w->pt_a34_supply_q + (w->pt_a1r_supply_q + w->pt_a123_supply_q)));
     w->pt_line_out_q = t_3d8fe2;  /* models/at4.spool:92 */
     const double t_dea81a = -(w->pt_line_pump_out_q + w->pt_line_relief_a_q - w->pt_line_out_q);
-    w->pt_line_pipe_a_q = t_dea81a;  /* models/lib/clutch_actuator.spool:95 */
+    w->pt_line_pipe_a_q = t_dea81a;  /* models/lib/clutch_actuator.spool:96 */
     const double t_935fc5 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
     const double t_a5e11b = pow(p->pt_line_pipe_pa/t_935fc5, q->q_66);
     const double t_62cbc9 = p->pt_line_pipe_R*t_a5e11b;
@@ -6660,7 +6735,7 @@ static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discre
     const double t_b84ef2 = 1.0 + t_1c3148/t_c58a92;
     const double t_565a26 = t_d29be5/t_b84ef2;
     w->der_pt_line_pipe_p = w->pt_line_pipe_a_q*(t_565a26*q->q_119);  /* models/lib/hydraulics.spool:50 */
-    w->pt_a1r_prv_u = d->pt_a1r_pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    w->pt_a1r_prv_u = d->pt_a1r_pid_u_cmd;  /* models/lib/clutch.spool:225 */
     const double t_20260e = p->pt_a1r_prv_Kf*(p->pt_a1r_prv_imin + w->pt_a1r_prv_u*q->q_67);
     w->pt_a1r_prv_F = t_20260e;  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a1r_prv_L = x->pt_a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
@@ -6683,20 +6758,20 @@ static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discre
     w->pt_a1r_tank_q = t_f1d2f2;  /* models/lib/hydraulics.spool:168 */
     const double t_95f0c7 = -w->pt_a1r_tank_q - w->pt_a1r_supply_q;
     w->pt_a1r_prv_work_q = t_95f0c7;  /* models/lib/hydraulics.spool:171 */
-    w->der_pt_a1r_piston_x = x->pt_a1r_piston_v;  /* models/lib/clutch.spool:58 */
+    w->der_pt_a1r_piston_x = x->pt_a1r_piston_v;  /* models/lib/clutch.spool:76 */
     const double t_7f5a45 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
     const double t_a86a9c = (d->rel_30 ? t_7f5a45 : 0.0);
-    w->pt_a1r_piston_Pf = t_a86a9c;  /* models/lib/clutch.spool:64 */
+    w->pt_a1r_piston_Pf = t_a86a9c;  /* models/lib/clutch.spool:82 */
     const double t_7c7342 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
     const double t_eaa565 = t_7c7342 + p->pt_a1r_piston_c_m;
     const double t_c0b4ee = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t_7c7342 - p->pt_a1r_piston_c_m;
     const double t_6f0089 = x->pt_a1r_piston_v*q->q_122;
-    w->pt_a1r_piston_F_drag = (t_eaa565 + t_c0b4ee*exp(-(t_6f0089*t_6f0089)))*tanh(x->pt_a1r_piston_v*q->q_123);  /* models/lib/clutch.spool:65 */
+    w->pt_a1r_piston_F_drag = (t_eaa565 + t_c0b4ee*exp(-(t_6f0089*t_6f0089)))*tanh(x->pt_a1r_piston_v*q->q_123);  /* models/lib/clutch.spool:83 */
     const double t_325e6b = x->pt_a1r_piston_x*q->q_70;
     const double t_0b49c7 = 1.0 - x->pt_a1r_piston_v*q->q_124;
-    w->pt_a1r_piston_F_seat = (d->rel_31 ? t_325e6b*(d->rel_76 ? t_0b49c7 : 0.0) : 0.0);  /* models/lib/clutch.spool:69 */
+    w->pt_a1r_piston_F_seat = (d->rel_31 ? t_325e6b*(d->rel_76 ? t_0b49c7 : 0.0) : 0.0);  /* models/lib/clutch.spool:87 */
     const double t_a31496 = w->pt_a1r_piston_F_seat + (p->pt_a1r_piston_A*t_7f5a45 - p->pt_a1r_piston_K*(x->pt_a1r_piston_x + p->pt_a1r_piston_x0) - x->pt_a1r_piston_v*p->pt_a1r_piston_D - w->pt_a1r_piston_F_drag - w->pt_c1r_F);
-    w->der_pt_a1r_piston_v = t_a31496*q->q_125;  /* models/lib/clutch.spool:59 */
+    w->der_pt_a1r_piston_v = t_a31496*q->q_125;  /* models/lib/clutch.spool:77 */
     const double t_dc144b = -w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A;
     const double t_1168b3 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
     const double t_fd492c = pow(p->pt_a1r_piston_pa/t_1168b3, q->q_71);
@@ -6706,8 +6781,8 @@ static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discre
     const double t_c450d6 = p->pt_a1r_piston_gamma*t_1168b3;
     const double t_de0a0e = 1.0 + t_9f117e/t_c450d6;
     const double t_cf0a47 = t_f133bb/t_de0a0e;
-    w->der_pt_a1r_piston_P = t_dc144b*(t_cf0a47*q->q_126);  /* models/lib/clutch.spool:70 */
-    w->pt_a123_prv_u = d->pt_a123_pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    w->der_pt_a1r_piston_P = t_dc144b*(t_cf0a47*q->q_126);  /* models/lib/clutch.spool:88 */
+    w->pt_a123_prv_u = d->pt_a123_pid_u_cmd;  /* models/lib/clutch.spool:225 */
     const double t_b8cfe9 = p->pt_a123_prv_Kf*(p->pt_a123_prv_imin + w->pt_a123_prv_u*q->q_73);
     w->pt_a123_prv_F = t_b8cfe9;  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a123_prv_L = x->pt_a123_prv_v;  /* models/lib/hydraulics.spool:158 */
@@ -6730,20 +6805,20 @@ static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discre
     w->pt_a123_tank_q = t_920601;  /* models/lib/hydraulics.spool:168 */
     const double t_0d5338 = -w->pt_a123_tank_q - w->pt_a123_supply_q;
     w->pt_a123_prv_work_q = t_0d5338;  /* models/lib/hydraulics.spool:171 */
-    w->der_pt_a123_piston_x = x->pt_a123_piston_v;  /* models/lib/clutch.spool:58 */
+    w->der_pt_a123_piston_x = x->pt_a123_piston_v;  /* models/lib/clutch.spool:76 */
     const double t_0bc3bc = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
     const double t_3f2903 = (d->rel_38 ? t_0bc3bc : 0.0);
-    w->pt_a123_piston_Pf = t_3f2903;  /* models/lib/clutch.spool:64 */
+    w->pt_a123_piston_Pf = t_3f2903;  /* models/lib/clutch.spool:82 */
     const double t_11c785 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
     const double t_78560c = t_11c785 + p->pt_a123_piston_c_m;
     const double t_9de004 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t_11c785 - p->pt_a123_piston_c_m;
     const double t_54b46a = x->pt_a123_piston_v*q->q_129;
-    w->pt_a123_piston_F_drag = (t_78560c + t_9de004*exp(-(t_54b46a*t_54b46a)))*tanh(x->pt_a123_piston_v*q->q_130);  /* models/lib/clutch.spool:65 */
+    w->pt_a123_piston_F_drag = (t_78560c + t_9de004*exp(-(t_54b46a*t_54b46a)))*tanh(x->pt_a123_piston_v*q->q_130);  /* models/lib/clutch.spool:83 */
     const double t_c01b31 = x->pt_a123_piston_x*q->q_76;
     const double t_351968 = 1.0 - x->pt_a123_piston_v*q->q_131;
-    w->pt_a123_piston_F_seat = (d->rel_39 ? t_c01b31*(d->rel_79 ? t_351968 : 0.0) : 0.0);  /* models/lib/clutch.spool:69 */
+    w->pt_a123_piston_F_seat = (d->rel_39 ? t_c01b31*(d->rel_79 ? t_351968 : 0.0) : 0.0);  /* models/lib/clutch.spool:87 */
     const double t_7485ad = w->pt_a123_piston_F_seat + (p->pt_a123_piston_A*t_0bc3bc - p->pt_a123_piston_K*(x->pt_a123_piston_x + p->pt_a123_piston_x0) - x->pt_a123_piston_v*p->pt_a123_piston_D - w->pt_a123_piston_F_drag - w->pt_c123_F);
-    w->der_pt_a123_piston_v = t_7485ad*q->q_132;  /* models/lib/clutch.spool:59 */
+    w->der_pt_a123_piston_v = t_7485ad*q->q_132;  /* models/lib/clutch.spool:77 */
     const double t_9264c4 = -w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A;
     const double t_d846cc = x->pt_a123_piston_P + p->pt_a123_piston_pa;
     const double t_17a69f = pow(p->pt_a123_piston_pa/t_d846cc, q->q_77);
@@ -6753,8 +6828,8 @@ static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discre
     const double t_99565e = p->pt_a123_piston_gamma*t_d846cc;
     const double t_c9e13d = 1.0 + t_61ab99/t_99565e;
     const double t_74bd77 = t_2680a4/t_c9e13d;
-    w->der_pt_a123_piston_P = t_9264c4*(t_74bd77*q->q_133);  /* models/lib/clutch.spool:70 */
-    w->pt_a34_prv_u = d->pt_a34_pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    w->der_pt_a123_piston_P = t_9264c4*(t_74bd77*q->q_133);  /* models/lib/clutch.spool:88 */
+    w->pt_a34_prv_u = d->pt_a34_pid_u_cmd;  /* models/lib/clutch.spool:225 */
     const double t_ded040 = p->pt_a34_prv_Kf*(p->pt_a34_prv_imin + w->pt_a34_prv_u*q->q_79);
     w->pt_a34_prv_F = t_ded040;  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a34_prv_L = x->pt_a34_prv_v;  /* models/lib/hydraulics.spool:158 */
@@ -6777,20 +6852,20 @@ static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discre
     w->pt_a34_tank_q = t_19bc35;  /* models/lib/hydraulics.spool:168 */
     const double t_80e3d4 = -w->pt_a34_tank_q - w->pt_a34_supply_q;
     w->pt_a34_prv_work_q = t_80e3d4;  /* models/lib/hydraulics.spool:171 */
-    w->der_pt_a34_piston_x = x->pt_a34_piston_v;  /* models/lib/clutch.spool:58 */
+    w->der_pt_a34_piston_x = x->pt_a34_piston_v;  /* models/lib/clutch.spool:76 */
     const double t_3d7c21 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
     const double t_2b11d5 = (d->rel_46 ? t_3d7c21 : 0.0);
-    w->pt_a34_piston_Pf = t_2b11d5;  /* models/lib/clutch.spool:64 */
+    w->pt_a34_piston_Pf = t_2b11d5;  /* models/lib/clutch.spool:82 */
     const double t_a0ff4a = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
     const double t_31c3b9 = t_a0ff4a + p->pt_a34_piston_c_m;
     const double t_9a6127 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t_a0ff4a - p->pt_a34_piston_c_m;
     const double t_3237bf = x->pt_a34_piston_v*q->q_136;
-    w->pt_a34_piston_F_drag = (t_31c3b9 + t_9a6127*exp(-(t_3237bf*t_3237bf)))*tanh(x->pt_a34_piston_v*q->q_137);  /* models/lib/clutch.spool:65 */
+    w->pt_a34_piston_F_drag = (t_31c3b9 + t_9a6127*exp(-(t_3237bf*t_3237bf)))*tanh(x->pt_a34_piston_v*q->q_137);  /* models/lib/clutch.spool:83 */
     const double t_6c6018 = x->pt_a34_piston_x*q->q_82;
     const double t_e7b0c6 = 1.0 - x->pt_a34_piston_v*q->q_138;
-    w->pt_a34_piston_F_seat = (d->rel_47 ? t_6c6018*(d->rel_82 ? t_e7b0c6 : 0.0) : 0.0);  /* models/lib/clutch.spool:69 */
+    w->pt_a34_piston_F_seat = (d->rel_47 ? t_6c6018*(d->rel_82 ? t_e7b0c6 : 0.0) : 0.0);  /* models/lib/clutch.spool:87 */
     const double t_861047 = w->pt_a34_piston_F_seat + (p->pt_a34_piston_A*t_3d7c21 - p->pt_a34_piston_K*(x->pt_a34_piston_x + p->pt_a34_piston_x0) - x->pt_a34_piston_v*p->pt_a34_piston_D - w->pt_a34_piston_F_drag - w->pt_c34_F);
-    w->der_pt_a34_piston_v = t_861047*q->q_139;  /* models/lib/clutch.spool:59 */
+    w->der_pt_a34_piston_v = t_861047*q->q_139;  /* models/lib/clutch.spool:77 */
     const double t_18bdfc = -w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A;
     const double t_d05052 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
     const double t_94d203 = pow(p->pt_a34_piston_pa/t_d05052, q->q_83);
@@ -6800,8 +6875,8 @@ static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discre
     const double t_7b7dd0 = p->pt_a34_piston_gamma*t_d05052;
     const double t_099cf7 = 1.0 + t_8f3868/t_7b7dd0;
     const double t_2a98b0 = t_194da6/t_099cf7;
-    w->der_pt_a34_piston_P = t_18bdfc*(t_2a98b0*q->q_140);  /* models/lib/clutch.spool:70 */
-    w->pt_a24_prv_u = d->pt_a24_pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    w->der_pt_a34_piston_P = t_18bdfc*(t_2a98b0*q->q_140);  /* models/lib/clutch.spool:88 */
+    w->pt_a24_prv_u = d->pt_a24_pid_u_cmd;  /* models/lib/clutch.spool:225 */
     const double t_c71344 = p->pt_a24_prv_Kf*(p->pt_a24_prv_imin + w->pt_a24_prv_u*q->q_85);
     w->pt_a24_prv_F = t_c71344;  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a24_prv_L = x->pt_a24_prv_v;  /* models/lib/hydraulics.spool:158 */
@@ -6824,20 +6899,20 @@ static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discre
     w->pt_a24_tank_q = t_04611e;  /* models/lib/hydraulics.spool:168 */
     const double t_758c35 = -w->pt_a24_tank_q - w->pt_a24_supply_q;
     w->pt_a24_prv_work_q = t_758c35;  /* models/lib/hydraulics.spool:171 */
-    w->der_pt_a24_piston_x = x->pt_a24_piston_v;  /* models/lib/clutch.spool:58 */
+    w->der_pt_a24_piston_x = x->pt_a24_piston_v;  /* models/lib/clutch.spool:76 */
     const double t_6d3bfb = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
     const double t_382021 = (d->rel_54 ? t_6d3bfb : 0.0);
-    w->pt_a24_piston_Pf = t_382021;  /* models/lib/clutch.spool:64 */
+    w->pt_a24_piston_Pf = t_382021;  /* models/lib/clutch.spool:82 */
     const double t_2d6711 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
     const double t_bd4c4d = t_2d6711 + p->pt_a24_piston_c_m;
     const double t_9f0e2b = w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t_2d6711 - p->pt_a24_piston_c_m;
     const double t_6673c7 = x->pt_a24_piston_v*q->q_143;
-    w->pt_a24_piston_F_drag = (t_bd4c4d + t_9f0e2b*exp(-(t_6673c7*t_6673c7)))*tanh(x->pt_a24_piston_v*q->q_144);  /* models/lib/clutch.spool:65 */
+    w->pt_a24_piston_F_drag = (t_bd4c4d + t_9f0e2b*exp(-(t_6673c7*t_6673c7)))*tanh(x->pt_a24_piston_v*q->q_144);  /* models/lib/clutch.spool:83 */
     const double t_ca82f0 = x->pt_a24_piston_x*q->q_88;
     const double t_6f54dc = 1.0 - x->pt_a24_piston_v*q->q_145;
-    w->pt_a24_piston_F_seat = (d->rel_55 ? t_ca82f0*(d->rel_85 ? t_6f54dc : 0.0) : 0.0);  /* models/lib/clutch.spool:69 */
+    w->pt_a24_piston_F_seat = (d->rel_55 ? t_ca82f0*(d->rel_85 ? t_6f54dc : 0.0) : 0.0);  /* models/lib/clutch.spool:87 */
     const double t_09427e = w->pt_a24_piston_F_seat + (p->pt_a24_piston_A*t_6d3bfb - p->pt_a24_piston_K*(x->pt_a24_piston_x + p->pt_a24_piston_x0) - x->pt_a24_piston_v*p->pt_a24_piston_D - w->pt_a24_piston_F_drag - w->pt_c24_F);
-    w->der_pt_a24_piston_v = t_09427e*q->q_146;  /* models/lib/clutch.spool:59 */
+    w->der_pt_a24_piston_v = t_09427e*q->q_146;  /* models/lib/clutch.spool:77 */
     const double t_840388 = -w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A;
     const double t_3bb07a = x->pt_a24_piston_P + p->pt_a24_piston_pa;
     const double t_151d73 = pow(p->pt_a24_piston_pa/t_3bb07a, q->q_89);
@@ -6847,7 +6922,7 @@ static void AT4FTP75_rt_solve(double t, AT4FTP75_state *x, const AT4FTP75_discre
     const double t_947e27 = p->pt_a24_piston_gamma*t_3bb07a;
     const double t_82ec50 = 1.0 + t_f41b83/t_947e27;
     const double t_20136b = t_034f48/t_82ec50;
-    w->der_pt_a24_piston_P = t_840388*(t_20136b*q->q_147);  /* models/lib/clutch.spool:70 */
+    w->der_pt_a24_piston_P = t_840388*(t_20136b*q->q_147);  /* models/lib/clutch.spool:88 */
 }
 
 int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
@@ -8944,14 +9019,14 @@ int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FT
     r[4] = AT4FTP75_STEP * w->der_pt_a1r_prv_v;  /* models/lib/hydraulics.spool:159 */
     col = 6;
     a_7_8 = 0.0 - AT4FTP75_STEP * sw[1680 + col];
-    r[5] = AT4FTP75_STEP * w->der_pt_a1r_piston_x;  /* models/lib/clutch.spool:58 */
+    r[5] = AT4FTP75_STEP * w->der_pt_a1r_piston_x;  /* models/lib/clutch.spool:76 */
     col = 5;
     a_8_7 = 0.0 - AT4FTP75_STEP * sw[1776 + col];
     col = 6;
     a_8_8 = 1.0 - AT4FTP75_STEP * sw[1776 + col];
     col = 7;
     a_8_9 = 0.0 - AT4FTP75_STEP * sw[1776 + col];
-    r[6] = AT4FTP75_STEP * w->der_pt_a1r_piston_v;  /* models/lib/clutch.spool:59 */
+    r[6] = AT4FTP75_STEP * w->der_pt_a1r_piston_v;  /* models/lib/clutch.spool:77 */
     col = 3;
     a_9_5 = 0.0 - AT4FTP75_STEP * sw[1800 + col];
     col = 4;
@@ -8960,7 +9035,7 @@ int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FT
     a_9_8 = 0.0 - AT4FTP75_STEP * sw[1800 + col];
     col = 7;
     a_9_9 = 1.0 - AT4FTP75_STEP * sw[1800 + col];
-    r[7] = AT4FTP75_STEP * w->der_pt_a1r_piston_P;  /* models/lib/clutch.spool:70 */
+    r[7] = AT4FTP75_STEP * w->der_pt_a1r_piston_P;  /* models/lib/clutch.spool:88 */
     col = 9;
     a_10_11 = 0.0 - AT4FTP75_STEP * sw[1824 + col];
     r[8] = AT4FTP75_STEP * w->der_pt_a123_prv_L;  /* models/lib/hydraulics.spool:158 */
@@ -8975,7 +9050,7 @@ int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FT
     r[9] = AT4FTP75_STEP * w->der_pt_a123_prv_v;  /* models/lib/hydraulics.spool:159 */
     col = 11;
     a_12_13 = 0.0 - AT4FTP75_STEP * sw[1944 + col];
-    r[10] = AT4FTP75_STEP * w->der_pt_a123_piston_x;  /* models/lib/clutch.spool:58 */
+    r[10] = AT4FTP75_STEP * w->der_pt_a123_piston_x;  /* models/lib/clutch.spool:76 */
     col = 0;
     a_13_1 = 0.0 - AT4FTP75_STEP * sw[2040 + col];
     col = 10;
@@ -8984,7 +9059,7 @@ int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FT
     a_13_13 = 1.0 - AT4FTP75_STEP * sw[2040 + col];
     col = 12;
     a_13_14 = 0.0 - AT4FTP75_STEP * sw[2040 + col];
-    r[11] = AT4FTP75_STEP * w->der_pt_a123_piston_v;  /* models/lib/clutch.spool:59 */
+    r[11] = AT4FTP75_STEP * w->der_pt_a123_piston_v;  /* models/lib/clutch.spool:77 */
     col = 0;
     a_14_1 = 0.0 - AT4FTP75_STEP * sw[2064 + col];
     col = 8;
@@ -8995,7 +9070,7 @@ int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FT
     a_14_13 = 0.0 - AT4FTP75_STEP * sw[2064 + col];
     col = 12;
     a_14_14 = 1.0 - AT4FTP75_STEP * sw[2064 + col];
-    r[12] = AT4FTP75_STEP * w->der_pt_a123_piston_P;  /* models/lib/clutch.spool:70 */
+    r[12] = AT4FTP75_STEP * w->der_pt_a123_piston_P;  /* models/lib/clutch.spool:88 */
     col = 14;
     a_15_16 = 0.0 - AT4FTP75_STEP * sw[2088 + col];
     r[13] = AT4FTP75_STEP * w->der_pt_a34_prv_L;  /* models/lib/hydraulics.spool:158 */
@@ -9010,7 +9085,7 @@ int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FT
     r[14] = AT4FTP75_STEP * w->der_pt_a34_prv_v;  /* models/lib/hydraulics.spool:159 */
     col = 16;
     a_17_18 = 0.0 - AT4FTP75_STEP * sw[2208 + col];
-    r[15] = AT4FTP75_STEP * w->der_pt_a34_piston_x;  /* models/lib/clutch.spool:58 */
+    r[15] = AT4FTP75_STEP * w->der_pt_a34_piston_x;  /* models/lib/clutch.spool:76 */
     col = 0;
     a_18_1 = 0.0 - AT4FTP75_STEP * sw[2304 + col];
     col = 15;
@@ -9019,7 +9094,7 @@ int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FT
     a_18_18 = 1.0 - AT4FTP75_STEP * sw[2304 + col];
     col = 17;
     a_18_19 = 0.0 - AT4FTP75_STEP * sw[2304 + col];
-    r[16] = AT4FTP75_STEP * w->der_pt_a34_piston_v;  /* models/lib/clutch.spool:59 */
+    r[16] = AT4FTP75_STEP * w->der_pt_a34_piston_v;  /* models/lib/clutch.spool:77 */
     col = 0;
     a_19_1 = 0.0 - AT4FTP75_STEP * sw[2328 + col];
     col = 13;
@@ -9030,7 +9105,7 @@ int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FT
     a_19_18 = 0.0 - AT4FTP75_STEP * sw[2328 + col];
     col = 17;
     a_19_19 = 1.0 - AT4FTP75_STEP * sw[2328 + col];
-    r[17] = AT4FTP75_STEP * w->der_pt_a34_piston_P;  /* models/lib/clutch.spool:70 */
+    r[17] = AT4FTP75_STEP * w->der_pt_a34_piston_P;  /* models/lib/clutch.spool:88 */
     col = 19;
     a_20_21 = 0.0 - AT4FTP75_STEP * sw[2352 + col];
     r[18] = AT4FTP75_STEP * w->der_pt_a24_prv_L;  /* models/lib/hydraulics.spool:158 */
@@ -9043,14 +9118,14 @@ int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FT
     r[19] = AT4FTP75_STEP * w->der_pt_a24_prv_v;  /* models/lib/hydraulics.spool:159 */
     col = 21;
     a_22_23 = 0.0 - AT4FTP75_STEP * sw[2472 + col];
-    r[20] = AT4FTP75_STEP * w->der_pt_a24_piston_x;  /* models/lib/clutch.spool:58 */
+    r[20] = AT4FTP75_STEP * w->der_pt_a24_piston_x;  /* models/lib/clutch.spool:76 */
     col = 20;
     a_23_22 = 0.0 - AT4FTP75_STEP * sw[2568 + col];
     col = 21;
     a_23_23 = 1.0 - AT4FTP75_STEP * sw[2568 + col];
     col = 22;
     a_23_24 = 0.0 - AT4FTP75_STEP * sw[2568 + col];
-    r[21] = AT4FTP75_STEP * w->der_pt_a24_piston_v;  /* models/lib/clutch.spool:59 */
+    r[21] = AT4FTP75_STEP * w->der_pt_a24_piston_v;  /* models/lib/clutch.spool:77 */
     col = 18;
     a_24_20 = 0.0 - AT4FTP75_STEP * sw[2592 + col];
     col = 19;
@@ -9059,7 +9134,7 @@ int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FT
     a_24_23 = 0.0 - AT4FTP75_STEP * sw[2592 + col];
     col = 22;
     a_24_24 = 1.0 - AT4FTP75_STEP * sw[2592 + col];
-    r[22] = AT4FTP75_STEP * w->der_pt_a24_piston_P;  /* models/lib/clutch.spool:70 */
+    r[22] = AT4FTP75_STEP * w->der_pt_a24_piston_P;  /* models/lib/clutch.spool:88 */
     col = 0;
     a_26_1 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
     col = 1;
@@ -9082,7 +9157,7 @@ int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FT
     a_26_22 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
     col = 21;
     a_26_23 = 0.0 - AT4FTP75_STEP * sw[1032 + col];
-    r[23] = AT4FTP75_STEP * w->der_pt_W_cl;  /* models/at4.spool:117 */
+    r[23] = AT4FTP75_STEP * w->der_pt_W_cl;  /* models/at4.spool:121 */
     a_6_6 -= a_6_5 * a_5_6;
     a_9_6 -= a_9_5 * a_5_6;
     const double qa_6 = 1.0 / (a_6_6 != 0 ? a_6_6 : 1e-300);
@@ -9323,7 +9398,7 @@ int AT4FTP75_step(double t, AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FT
     x->pt_W_tc += AT4FTP75_STEP * w->der_pt_W_tc;  /* explicit Euler */
     x->pt_W_rd += AT4FTP75_STEP * w->der_pt_W_rd;  /* explicit Euler */
     {   /* status: the states, inputs and discrete variables all finite (one sum, one test) */
-        const double sum = (((((((x->pt_eng_w + x->pt_turbine_w) + (x->pt_sun1_w + x->pt_ring1_w)) + ((d->pt_c1r_locked + d->pt_c1r_dir) + (d->pt_c1r_t_locked + d->pt_c1r_t_released))) + (((d->pt_c1r_n_lock + d->pt_c1r_n_release) + (d->pt_c123_locked + d->pt_c123_dir)) + ((d->pt_c123_t_locked + d->pt_c123_t_released) + (d->pt_c123_n_lock + d->pt_c123_n_release)))) + ((((d->pt_c34_locked + d->pt_c34_dir) + (d->pt_c34_t_locked + d->pt_c34_t_released)) + ((d->pt_c34_n_lock + d->pt_c34_n_release) + (d->pt_c24_locked + d->pt_c24_dir))) + (((d->pt_c24_t_locked + d->pt_c24_t_released) + (d->pt_c24_n_lock + d->pt_c24_n_release)) + ((x->pt_line_pipe_p + x->pt_a1r_prv_L) + (x->pt_a1r_prv_v + x->pt_a1r_piston_x))))) + (((((x->pt_a1r_piston_v + x->pt_a1r_piston_P) + (d->pt_a1r_pid_ref_ok + d->pt_a1r_pid_e)) + ((d->pt_a1r_pid_kp + d->pt_a1r_pid_ki) + (d->pt_a1r_pid_kd + d->pt_a1r_pid_p_cmd))) + (((d->pt_a1r_pid_u_pid + d->pt_a1r_pid_integ) + (d->pt_a1r_pid_e_f + d->pt_a1r_pid_u_cmd)) + ((x->pt_a123_prv_L + x->pt_a123_prv_v) + (x->pt_a123_piston_x + x->pt_a123_piston_v)))) + ((((x->pt_a123_piston_P + d->pt_a123_pid_ref_ok) + (d->pt_a123_pid_e + d->pt_a123_pid_kp)) + ((d->pt_a123_pid_ki + d->pt_a123_pid_kd) + (d->pt_a123_pid_p_cmd + d->pt_a123_pid_u_pid))) + (((d->pt_a123_pid_integ + d->pt_a123_pid_e_f) + (d->pt_a123_pid_u_cmd + x->pt_a34_prv_L)) + ((x->pt_a34_prv_v + x->pt_a34_piston_x) + (x->pt_a34_piston_v + x->pt_a34_piston_P)))))) + ((((((d->pt_a34_pid_ref_ok + d->pt_a34_pid_e) + (d->pt_a34_pid_kp + d->pt_a34_pid_ki)) + ((d->pt_a34_pid_kd + d->pt_a34_pid_p_cmd) + (d->pt_a34_pid_u_pid + d->pt_a34_pid_integ))) + (((d->pt_a34_pid_e_f + d->pt_a34_pid_u_cmd) + (x->pt_a24_prv_L + x->pt_a24_prv_v)) + ((x->pt_a24_piston_x + x->pt_a24_piston_v) + (x->pt_a24_piston_P + d->pt_a24_pid_ref_ok)))) + ((((d->pt_a24_pid_e + d->pt_a24_pid_kp) + (d->pt_a24_pid_ki + d->pt_a24_pid_kd)) + ((d->pt_a24_pid_p_cmd + d->pt_a24_pid_u_pid) + (d->pt_a24_pid_integ + d->pt_a24_pid_e_f))) + (((d->pt_a24_pid_u_cmd + d->pt_ctl_ph) + (d->pt_ctl_nxt + d->pt_ctl_g_cur)) + ((d->pt_ctl_g_to + d->pt_ctl_t_ph) + (d->pt_ctl_T0 + d->pt_ctl_dw))))) + (((((d->pt_ctl_p_on + d->pt_ctl_p_off) + (d->pt_ctl_p_off0 + d->pt_ctl_p_on3)) + ((d->pt_ctl_s_up + d->pt_ctl_k_on) + (d->pt_ctl_k_off + d->pt_ctl_r1))) + (((d->pt_ctl_r2 + d->pt_ctl_r3) + (d->pt_ctl_r4 + d->pt_drv_integ)) + ((d->pt_drv_u + d->pt_sch_cmd) + (d->pt_sch_g + d->pt_sch_t_last)))) + ((x->pt_W_eng + x->pt_W_cl) + (x->pt_W_tc + x->pt_W_rd)))));
+        const double sum = (((((((x->pt_eng_w + x->pt_turbine_w) + (x->pt_sun1_w + x->pt_ring1_w)) + ((d->pt_c1r_locked + d->pt_c1r_dir) + (d->pt_c1r_t_locked + d->pt_c1r_t_released))) + (((d->pt_c1r_n_lock + d->pt_c1r_n_release) + (d->pt_c123_locked + d->pt_c123_dir)) + ((d->pt_c123_t_locked + d->pt_c123_t_released) + (d->pt_c123_n_lock + d->pt_c123_n_release)))) + ((((d->pt_c34_locked + d->pt_c34_dir) + (d->pt_c34_t_locked + d->pt_c34_t_released)) + ((d->pt_c34_n_lock + d->pt_c34_n_release) + (d->pt_c24_locked + d->pt_c24_dir))) + (((d->pt_c24_t_locked + d->pt_c24_t_released) + (d->pt_c24_n_lock + d->pt_c24_n_release)) + ((x->pt_line_pipe_p + x->pt_a1r_prv_L) + (x->pt_a1r_prv_v + x->pt_a1r_piston_x))))) + (((((x->pt_a1r_piston_v + x->pt_a1r_piston_P) + (d->pt_a1r_pid_ref_ok + d->pt_a1r_pid_e)) + ((d->pt_a1r_pid_kp + d->pt_a1r_pid_ki) + (d->pt_a1r_pid_kd + d->pt_a1r_pid_p_cmd))) + (((d->pt_a1r_pid_u_pid + d->pt_a1r_pid_integ) + (d->pt_a1r_pid_e_f + d->pt_a1r_pid_u_cmd)) + ((x->pt_a123_prv_L + x->pt_a123_prv_v) + (x->pt_a123_piston_x + x->pt_a123_piston_v)))) + ((((x->pt_a123_piston_P + d->pt_a123_pid_ref_ok) + (d->pt_a123_pid_e + d->pt_a123_pid_kp)) + ((d->pt_a123_pid_ki + d->pt_a123_pid_kd) + (d->pt_a123_pid_p_cmd + d->pt_a123_pid_u_pid))) + (((d->pt_a123_pid_integ + d->pt_a123_pid_e_f) + (d->pt_a123_pid_u_cmd + x->pt_a34_prv_L)) + ((x->pt_a34_prv_v + x->pt_a34_piston_x) + (x->pt_a34_piston_v + x->pt_a34_piston_P)))))) + ((((((d->pt_a34_pid_ref_ok + d->pt_a34_pid_e) + (d->pt_a34_pid_kp + d->pt_a34_pid_ki)) + ((d->pt_a34_pid_kd + d->pt_a34_pid_p_cmd) + (d->pt_a34_pid_u_pid + d->pt_a34_pid_integ))) + (((d->pt_a34_pid_e_f + d->pt_a34_pid_u_cmd) + (x->pt_a24_prv_L + x->pt_a24_prv_v)) + ((x->pt_a24_piston_x + x->pt_a24_piston_v) + (x->pt_a24_piston_P + d->pt_a24_pid_ref_ok)))) + ((((d->pt_a24_pid_e + d->pt_a24_pid_kp) + (d->pt_a24_pid_ki + d->pt_a24_pid_kd)) + ((d->pt_a24_pid_p_cmd + d->pt_a24_pid_u_pid) + (d->pt_a24_pid_integ + d->pt_a24_pid_e_f))) + (((d->pt_a24_pid_u_cmd + d->pt_ctl_ph) + (d->pt_ctl_nxt + d->pt_ctl_g_cur)) + ((d->pt_ctl_g_to + d->pt_ctl_t_ph) + (d->pt_ctl_T0 + d->pt_ctl_dw))))) + (((((d->pt_ctl_p_on + d->pt_ctl_p_off) + (d->pt_ctl_p_off0 + d->pt_ctl_p_on3)) + ((d->pt_ctl_s_up + d->pt_ctl_k_on) + (d->pt_ctl_k_off + d->pt_ctl_r1))) + (((d->pt_ctl_r2 + d->pt_ctl_r3) + (d->pt_ctl_r4 + d->pt_ctl_q1)) + ((d->pt_ctl_q2 + d->pt_ctl_q3) + (d->pt_ctl_q4 + d->pt_drv_integ)))) + (((d->pt_drv_u + d->pt_sch_cmd) + (d->pt_sch_g + d->pt_sch_t_last)) + ((x->pt_W_eng + x->pt_W_cl) + (x->pt_W_tc + x->pt_W_rd))))));
         return sum - sum != 0;
     }
 }

@@ -9,10 +9,10 @@
 
 /* the runtime passes plain double arrays: the structs must be exactly that */
 typedef char AT4FTP75_check_x[sizeof(AT4FTP75_state) == 29 * sizeof(double) ? 1 : -1];
-typedef char AT4FTP75_check_p[sizeof(AT4FTP75_params) == 425 * sizeof(double) ? 1 : -1];
+typedef char AT4FTP75_check_p[sizeof(AT4FTP75_params) == 437 * sizeof(double) ? 1 : -1];
 typedef char AT4FTP75_check_y[sizeof(AT4FTP75_outputs) == 17 * sizeof(double) ? 1 : -1];
 typedef char AT4FTP75_check_q[sizeof(AT4FTP75_derived) == 148 * sizeof(double) ? 1 : -1];
-typedef char AT4FTP75_check_d[sizeof(AT4FTP75_discrete) == 208 * sizeof(double) ? 1 : -1];
+typedef char AT4FTP75_check_d[sizeof(AT4FTP75_discrete) == 212 * sizeof(double) ? 1 : -1];
 typedef char AT4FTP75_check_k[sizeof(AT4FTP75_work) == 7 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
@@ -148,7 +148,7 @@ static const SpoolSignal sig_params[] = {
     {"pt.a1r.n", "1", "14"},
     {"pt.a1r.R_mean", "m", "0.0648"},
     {"pt.a1r.P0", "Pa", "700000"},
-    {"pt.a1r.x_start", "m", "0.0007676"},
+    {"pt.a1r.x_start", "m", "0.0007643"},
     {"pt.a1r.prv.M", "kg", "0.002"},
     {"pt.a1r.prv.K", "N/m", "1087.6"},
     {"pt.a1r.prv.L0", "m", "0.0067"},
@@ -170,7 +170,7 @@ static const SpoolSignal sig_params[] = {
     {"pt.a1r.piston.M", "kg", "0.4"},
     {"pt.a1r.piston.A", "m2", "0.00628"},
     {"pt.a1r.piston.K", "N/m", "242640"},
-    {"pt.a1r.piston.x0", "m", "0.0015928"},
+    {"pt.a1r.piston.x0", "m", "0.003267"},
     {"pt.a1r.piston.D", "N*s/m", "135.4"},
     {"pt.a1r.piston.k_m", "m2", "0.001517"},
     {"pt.a1r.piston.c_m", "N", "5.22"},
@@ -208,6 +208,9 @@ static const SpoolSignal sig_params[] = {
     {"pt.a1r.pid.Kp_dis", "1", "5"},
     {"pt.a1r.pid.Ki_dis", "1/s", "6"},
     {"pt.a1r.pid.Kd_dis", "s", "0.125"},
+    {"pt.a1r.pid.Kp_low", "1", "6"},
+    {"pt.a1r.pid.Ki_low", "1/s", "5.5"},
+    {"pt.a1r.pid.Kd_low", "s", "0.075"},
     {"pt.a1r.pid.N_d", "1/s", "2"},
     {"pt.a1r.pid.u_lo", "V", "0"},
     {"pt.a1r.pid.u_hi", "V", "7"},
@@ -224,7 +227,7 @@ static const SpoolSignal sig_params[] = {
     {"pt.a123.n", "1", "14"},
     {"pt.a123.R_mean", "m", "0.0466"},
     {"pt.a123.P0", "Pa", "700000"},
-    {"pt.a123.x_start", "m", "0.0007676"},
+    {"pt.a123.x_start", "m", "0.0007643"},
     {"pt.a123.prv.M", "kg", "0.002"},
     {"pt.a123.prv.K", "N/m", "1087.6"},
     {"pt.a123.prv.L0", "m", "0.0067"},
@@ -246,7 +249,7 @@ static const SpoolSignal sig_params[] = {
     {"pt.a123.piston.M", "kg", "0.4"},
     {"pt.a123.piston.A", "m2", "0.00628"},
     {"pt.a123.piston.K", "N/m", "242640"},
-    {"pt.a123.piston.x0", "m", "0.0015928"},
+    {"pt.a123.piston.x0", "m", "0.003267"},
     {"pt.a123.piston.D", "N*s/m", "135.4"},
     {"pt.a123.piston.k_m", "m2", "0.001517"},
     {"pt.a123.piston.c_m", "N", "5.22"},
@@ -284,6 +287,9 @@ static const SpoolSignal sig_params[] = {
     {"pt.a123.pid.Kp_dis", "1", "5"},
     {"pt.a123.pid.Ki_dis", "1/s", "6"},
     {"pt.a123.pid.Kd_dis", "s", "0.125"},
+    {"pt.a123.pid.Kp_low", "1", "6"},
+    {"pt.a123.pid.Ki_low", "1/s", "5.5"},
+    {"pt.a123.pid.Kd_low", "s", "0.075"},
     {"pt.a123.pid.N_d", "1/s", "2"},
     {"pt.a123.pid.u_lo", "V", "0"},
     {"pt.a123.pid.u_hi", "V", "7"},
@@ -322,7 +328,7 @@ static const SpoolSignal sig_params[] = {
     {"pt.a34.piston.M", "kg", "0.4"},
     {"pt.a34.piston.A", "m2", "0.00628"},
     {"pt.a34.piston.K", "N/m", "242640"},
-    {"pt.a34.piston.x0", "m", "0.0015928"},
+    {"pt.a34.piston.x0", "m", "0.003267"},
     {"pt.a34.piston.D", "N*s/m", "135.4"},
     {"pt.a34.piston.k_m", "m2", "0.001517"},
     {"pt.a34.piston.c_m", "N", "5.22"},
@@ -360,6 +366,9 @@ static const SpoolSignal sig_params[] = {
     {"pt.a34.pid.Kp_dis", "1", "5"},
     {"pt.a34.pid.Ki_dis", "1/s", "6"},
     {"pt.a34.pid.Kd_dis", "s", "0.125"},
+    {"pt.a34.pid.Kp_low", "1", "6"},
+    {"pt.a34.pid.Ki_low", "1/s", "5.5"},
+    {"pt.a34.pid.Kd_low", "s", "0.075"},
     {"pt.a34.pid.N_d", "1/s", "2"},
     {"pt.a34.pid.u_lo", "V", "0"},
     {"pt.a34.pid.u_hi", "V", "7"},
@@ -398,7 +407,7 @@ static const SpoolSignal sig_params[] = {
     {"pt.a24.piston.M", "kg", "0.4"},
     {"pt.a24.piston.A", "m2", "0.00628"},
     {"pt.a24.piston.K", "N/m", "242640"},
-    {"pt.a24.piston.x0", "m", "0.0015928"},
+    {"pt.a24.piston.x0", "m", "0.003267"},
     {"pt.a24.piston.D", "N*s/m", "135.4"},
     {"pt.a24.piston.k_m", "m2", "0.001517"},
     {"pt.a24.piston.c_m", "N", "5.22"},
@@ -436,6 +445,9 @@ static const SpoolSignal sig_params[] = {
     {"pt.a24.pid.Kp_dis", "1", "5"},
     {"pt.a24.pid.Ki_dis", "1/s", "6"},
     {"pt.a24.pid.Kd_dis", "s", "0.125"},
+    {"pt.a24.pid.Kp_low", "1", "6"},
+    {"pt.a24.pid.Ki_low", "1/s", "5.5"},
+    {"pt.a24.pid.Kd_low", "s", "0.075"},
     {"pt.a24.pid.N_d", "1/s", "2"},
     {"pt.a24.pid.u_lo", "V", "0"},
     {"pt.a24.pid.u_hi", "V", "7"},
@@ -460,8 +472,8 @@ static const SpoolSignal sig_params[] = {
     {"pt.ctl.A", "m2", "0.00628"},
     {"pt.ctl.mu", "1", "0.11"},
     {"pt.ctl.p_release", "Pa", "30000"},
-    {"pt.ctl.p_touch", "Pa", "118000"},
-    {"pt.ctl.p_fill", "Pa", "130000"},
+    {"pt.ctl.p_touch", "Pa", "204000"},
+    {"pt.ctl.p_fill", "Pa", "215000"},
     {"pt.ctl.t_fill", "s", "0.4"},
     {"pt.ctl.t_torque", "s", "0.1"},
     {"pt.ctl.t_inertia", "s", "0.15"},
@@ -768,6 +780,7 @@ static const SpoolSignal sig_vars[] = {
     {"pt.a1r.tank.q", "m3/s", ""},
     {"pt.a1r.p_ref", "Pa", ""},
     {"pt.a1r.w_drum", "1/s", ""},
+    {"pt.a1r.row", "1", ""},
     {"pt.a1r.p", "Pa", ""},
     {"pt.a1r.F", "N", ""},
     {"pt.a1r.P_c", "Pa", ""},
@@ -802,6 +815,7 @@ static const SpoolSignal sig_vars[] = {
     {"pt.a1r.piston.T", "N*m", ""},
     {"pt.a1r.pid.ref", "Pa", ""},
     {"pt.a1r.pid.p", "Pa", ""},
+    {"pt.a1r.pid.row", "1", ""},
     {"pt.a1r.pid.u", "V", ""},
     {"pt.a123.supply.p", "Pa", ""},
     {"pt.a123.supply.q", "m3/s", ""},
@@ -809,6 +823,7 @@ static const SpoolSignal sig_vars[] = {
     {"pt.a123.tank.q", "m3/s", ""},
     {"pt.a123.p_ref", "Pa", ""},
     {"pt.a123.w_drum", "1/s", ""},
+    {"pt.a123.row", "1", ""},
     {"pt.a123.p", "Pa", ""},
     {"pt.a123.F", "N", ""},
     {"pt.a123.P_c", "Pa", ""},
@@ -843,6 +858,7 @@ static const SpoolSignal sig_vars[] = {
     {"pt.a123.piston.T", "N*m", ""},
     {"pt.a123.pid.ref", "Pa", ""},
     {"pt.a123.pid.p", "Pa", ""},
+    {"pt.a123.pid.row", "1", ""},
     {"pt.a123.pid.u", "V", ""},
     {"pt.a34.supply.p", "Pa", ""},
     {"pt.a34.supply.q", "m3/s", ""},
@@ -850,6 +866,7 @@ static const SpoolSignal sig_vars[] = {
     {"pt.a34.tank.q", "m3/s", ""},
     {"pt.a34.p_ref", "Pa", ""},
     {"pt.a34.w_drum", "1/s", ""},
+    {"pt.a34.row", "1", ""},
     {"pt.a34.p", "Pa", ""},
     {"pt.a34.F", "N", ""},
     {"pt.a34.P_c", "Pa", ""},
@@ -884,6 +901,7 @@ static const SpoolSignal sig_vars[] = {
     {"pt.a34.piston.T", "N*m", ""},
     {"pt.a34.pid.ref", "Pa", ""},
     {"pt.a34.pid.p", "Pa", ""},
+    {"pt.a34.pid.row", "1", ""},
     {"pt.a34.pid.u", "V", ""},
     {"pt.a24.supply.p", "Pa", ""},
     {"pt.a24.supply.q", "m3/s", ""},
@@ -891,6 +909,7 @@ static const SpoolSignal sig_vars[] = {
     {"pt.a24.tank.q", "m3/s", ""},
     {"pt.a24.p_ref", "Pa", ""},
     {"pt.a24.w_drum", "1/s", ""},
+    {"pt.a24.row", "1", ""},
     {"pt.a24.p", "Pa", ""},
     {"pt.a24.F", "N", ""},
     {"pt.a24.P_c", "Pa", ""},
@@ -925,6 +944,7 @@ static const SpoolSignal sig_vars[] = {
     {"pt.a24.piston.T", "N*m", ""},
     {"pt.a24.pid.ref", "Pa", ""},
     {"pt.a24.pid.p", "Pa", ""},
+    {"pt.a24.pid.row", "1", ""},
     {"pt.a24.pid.u", "V", ""},
     {"pt.ctl.gear_cmd", "1", ""},
     {"pt.ctl.w_in", "1/s", ""},
@@ -936,6 +956,10 @@ static const SpoolSignal sig_vars[] = {
     {"pt.ctl.p_C24", "Pa", ""},
     {"pt.ctl.gear", "1", ""},
     {"pt.ctl.phase", "1", ""},
+    {"pt.ctl.row_C1R", "1", ""},
+    {"pt.ctl.row_C123", "1", ""},
+    {"pt.ctl.row_C34", "1", ""},
+    {"pt.ctl.row_C24", "1", ""},
     {"pt.drv.v_ref", "m/s", ""},
     {"pt.drv.v", "m/s", ""},
     {"pt.drv.throttle", "1", ""},
@@ -1038,10 +1062,11 @@ static const double p_lo[] = {
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
-    4.9406564584124654e-324, -NO_BOUND, -NO_BOUND, 4.9406564584124654e-324, -NO_BOUND, -NO_BOUND,
-    -NO_BOUND, -NO_BOUND, -NO_BOUND, 4.9406564584124654e-324, 4.9406564584124654e-324, -NO_BOUND,
-    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, 4.9406564584124654e-324, 4.9406564584124654e-324,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, 4.9406564584124654e-324, -NO_BOUND, -NO_BOUND,
     4.9406564584124654e-324, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    4.9406564584124654e-324, 4.9406564584124654e-324, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, 4.9406564584124654e-324, 4.9406564584124654e-324, 4.9406564584124654e-324, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
@@ -1063,10 +1088,11 @@ static const double p_lo[] = {
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
-    -NO_BOUND, -NO_BOUND, 4.9406564584124654e-324, -NO_BOUND, -NO_BOUND, 4.9406564584124654e-324,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, 4.9406564584124654e-324,
-    4.9406564584124654e-324, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
-    4.9406564584124654e-324, 4.9406564584124654e-324, 4.9406564584124654e-324, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, 4.9406564584124654e-324, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, 4.9406564584124654e-324, 4.9406564584124654e-324, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, 4.9406564584124654e-324, 4.9406564584124654e-324, 4.9406564584124654e-324,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
@@ -1138,7 +1164,8 @@ static const double p_hi[] = {
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
-    NO_BOUND, NO_BOUND, NO_BOUND, 1, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    1, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
@@ -1163,7 +1190,8 @@ static const double p_hi[] = {
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
-    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, 1,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, 1, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
@@ -1240,22 +1268,22 @@ static const SpoolSignal sig_conds[] = {
     {"when pt.c24.locked + pt.c24.w_rel*pt.c24.dir <= 0 && time >= pt.c24.t_released + pt.c24.t_check", "", "models/lib/clutch_wet.spool:62"},
     {"when pt.c24.cap > pt.c24.cap_min && pt.c24.locked < 0.5", "", "models/lib/clutch_wet.spool:71"},
     {"when pt.c24.locked > 0.5 && time >= pt.c24.t_check + pt.c24.t_locked && abs(pt.c24.a.tau) > pt.c24.cap + (1 - pt.c24.locked)", "", "models/lib/clutch_wet.spool:77"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:158"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:169"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:174"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:158"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:169"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:174"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:158"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:169"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:174"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:158"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:169"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:174"},
-    {"every 0.001 s", "", "models/lib/shift.spool:175"},
-    {"every 0.001 s", "", "models/lib/shift.spool:184"},
-    {"every 0.001 s", "", "models/lib/shift.spool:197"},
-    {"every 0.001 s", "", "models/lib/shift.spool:215"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:190"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:207"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:212"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:190"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:207"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:212"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:190"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:207"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:212"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:190"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:207"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:212"},
+    {"every 0.001 s", "", "models/lib/shift.spool:198"},
+    {"every 0.001 s", "", "models/lib/shift.spool:207"},
+    {"every 0.001 s", "", "models/lib/shift.spool:220"},
+    {"every 0.001 s", "", "models/lib/shift.spool:238"},
     {"every 0.01 s", "", "models/lib/powertrain.spool:135"},
     {"every 0.01 s", "", "models/lib/shift.spool:36"},
     {"every 0.01 s", "", "models/lib/shift.spool:42"},
@@ -1548,243 +1576,255 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
     wout[138] = w.pt_a1r_tank_q;
     wout[139] = w.pt_a1r_p_ref;
     wout[140] = w.pt_a1r_w_drum;
-    wout[141] = w.pt_a1r_p;
-    wout[142] = w.pt_c1r_F;
-    wout[143] = w.pt_a1r_P_c;
-    wout[144] = w.pt_line_pump_out_p;
-    wout[145] = w.pt_a1r_supply_q;
-    wout[146] = w.pt_a1r_p;
-    wout[147] = w.pt_a1r_prv_work_q;
-    wout[148] = w.pt_line_pump_inlet_p;
-    wout[149] = w.pt_a1r_tank_q;
-    wout[150] = w.pt_a1r_prv_u;
-    wout[151] = x[5];
-    wout[152] = x[6];
-    wout[153] = w.pt_a1r_prv_F;
-    wout[154] = w.pt_a1r_prv_F_stop;
-    wout[155] = w.pt_a1r_supply_q;
-    wout[156] = -w.pt_a1r_tank_q;
-    wout[157] = w.pt_a1r_w_drum;
-    wout[158] = w.pt_a1r_p;
-    wout[159] = -w.pt_a1r_prv_work_q;
-    wout[160] = w.pt_a1r_head_piston_p;
-    wout[161] = w.pt_a1r_prv_work_q;
-    wout[162] = w.pt_a1r_P_c;
-    wout[163] = w.pt_a1r_head_piston_p;
-    wout[164] = -w.pt_a1r_prv_work_q;
-    wout[165] = x[7];
-    wout[166] = x[8];
-    wout[167] = x[9];
-    wout[168] = w.pt_a1r_piston_F_drag;
-    wout[169] = w.pt_c1r_F;
-    wout[170] = w.pt_a1r_piston_F_seat;
-    wout[171] = w.pt_a1r_piston_Pf;
-    wout[172] = w.pt_a1r_piston_T;
-    wout[173] = w.pt_a1r_p_ref;
-    wout[174] = w.pt_a1r_p;
-    wout[175] = w.pt_a1r_prv_u;
-    wout[176] = w.pt_line_pump_out_p;
-    wout[177] = w.pt_a123_supply_q;
-    wout[178] = w.pt_line_pump_inlet_p;
-    wout[179] = w.pt_a123_tank_q;
-    wout[180] = w.pt_a123_p_ref;
-    wout[181] = w.pt_a123_w_drum;
-    wout[182] = w.pt_a123_p;
-    wout[183] = w.pt_c123_F;
-    wout[184] = w.pt_a123_P_c;
-    wout[185] = w.pt_line_pump_out_p;
-    wout[186] = w.pt_a123_supply_q;
-    wout[187] = w.pt_a123_p;
-    wout[188] = w.pt_a123_prv_work_q;
-    wout[189] = w.pt_line_pump_inlet_p;
-    wout[190] = w.pt_a123_tank_q;
-    wout[191] = w.pt_a123_prv_u;
-    wout[192] = x[10];
-    wout[193] = x[11];
-    wout[194] = w.pt_a123_prv_F;
-    wout[195] = w.pt_a123_prv_F_stop;
-    wout[196] = w.pt_a123_supply_q;
-    wout[197] = -w.pt_a123_tank_q;
-    wout[198] = w.pt_a123_w_drum;
-    wout[199] = w.pt_a123_p;
-    wout[200] = -w.pt_a123_prv_work_q;
-    wout[201] = w.pt_a123_head_piston_p;
-    wout[202] = w.pt_a123_prv_work_q;
-    wout[203] = w.pt_a123_P_c;
+    wout[141] = w.pt_a1r_row;
+    wout[142] = w.pt_a1r_p;
+    wout[143] = w.pt_c1r_F;
+    wout[144] = w.pt_a1r_P_c;
+    wout[145] = w.pt_line_pump_out_p;
+    wout[146] = w.pt_a1r_supply_q;
+    wout[147] = w.pt_a1r_p;
+    wout[148] = w.pt_a1r_prv_work_q;
+    wout[149] = w.pt_line_pump_inlet_p;
+    wout[150] = w.pt_a1r_tank_q;
+    wout[151] = w.pt_a1r_prv_u;
+    wout[152] = x[5];
+    wout[153] = x[6];
+    wout[154] = w.pt_a1r_prv_F;
+    wout[155] = w.pt_a1r_prv_F_stop;
+    wout[156] = w.pt_a1r_supply_q;
+    wout[157] = -w.pt_a1r_tank_q;
+    wout[158] = w.pt_a1r_w_drum;
+    wout[159] = w.pt_a1r_p;
+    wout[160] = -w.pt_a1r_prv_work_q;
+    wout[161] = w.pt_a1r_head_piston_p;
+    wout[162] = w.pt_a1r_prv_work_q;
+    wout[163] = w.pt_a1r_P_c;
+    wout[164] = w.pt_a1r_head_piston_p;
+    wout[165] = -w.pt_a1r_prv_work_q;
+    wout[166] = x[7];
+    wout[167] = x[8];
+    wout[168] = x[9];
+    wout[169] = w.pt_a1r_piston_F_drag;
+    wout[170] = w.pt_c1r_F;
+    wout[171] = w.pt_a1r_piston_F_seat;
+    wout[172] = w.pt_a1r_piston_Pf;
+    wout[173] = w.pt_a1r_piston_T;
+    wout[174] = w.pt_a1r_p_ref;
+    wout[175] = w.pt_a1r_p;
+    wout[176] = w.pt_a1r_row;
+    wout[177] = w.pt_a1r_prv_u;
+    wout[178] = w.pt_line_pump_out_p;
+    wout[179] = w.pt_a123_supply_q;
+    wout[180] = w.pt_line_pump_inlet_p;
+    wout[181] = w.pt_a123_tank_q;
+    wout[182] = w.pt_a123_p_ref;
+    wout[183] = w.pt_a123_w_drum;
+    wout[184] = w.pt_a123_row;
+    wout[185] = w.pt_a123_p;
+    wout[186] = w.pt_c123_F;
+    wout[187] = w.pt_a123_P_c;
+    wout[188] = w.pt_line_pump_out_p;
+    wout[189] = w.pt_a123_supply_q;
+    wout[190] = w.pt_a123_p;
+    wout[191] = w.pt_a123_prv_work_q;
+    wout[192] = w.pt_line_pump_inlet_p;
+    wout[193] = w.pt_a123_tank_q;
+    wout[194] = w.pt_a123_prv_u;
+    wout[195] = x[10];
+    wout[196] = x[11];
+    wout[197] = w.pt_a123_prv_F;
+    wout[198] = w.pt_a123_prv_F_stop;
+    wout[199] = w.pt_a123_supply_q;
+    wout[200] = -w.pt_a123_tank_q;
+    wout[201] = w.pt_a123_w_drum;
+    wout[202] = w.pt_a123_p;
+    wout[203] = -w.pt_a123_prv_work_q;
     wout[204] = w.pt_a123_head_piston_p;
-    wout[205] = -w.pt_a123_prv_work_q;
-    wout[206] = x[12];
-    wout[207] = x[13];
-    wout[208] = x[14];
-    wout[209] = w.pt_a123_piston_F_drag;
-    wout[210] = w.pt_c123_F;
-    wout[211] = w.pt_a123_piston_F_seat;
-    wout[212] = w.pt_a123_piston_Pf;
-    wout[213] = w.pt_a123_piston_T;
-    wout[214] = w.pt_a123_p_ref;
-    wout[215] = w.pt_a123_p;
-    wout[216] = w.pt_a123_prv_u;
-    wout[217] = w.pt_line_pump_out_p;
-    wout[218] = w.pt_a34_supply_q;
-    wout[219] = w.pt_line_pump_inlet_p;
-    wout[220] = w.pt_a34_tank_q;
-    wout[221] = w.pt_a34_p_ref;
-    wout[222] = w.pt_a34_w_drum;
-    wout[223] = w.pt_a34_p;
-    wout[224] = w.pt_c34_F;
-    wout[225] = w.pt_a34_P_c;
-    wout[226] = w.pt_line_pump_out_p;
-    wout[227] = w.pt_a34_supply_q;
+    wout[205] = w.pt_a123_prv_work_q;
+    wout[206] = w.pt_a123_P_c;
+    wout[207] = w.pt_a123_head_piston_p;
+    wout[208] = -w.pt_a123_prv_work_q;
+    wout[209] = x[12];
+    wout[210] = x[13];
+    wout[211] = x[14];
+    wout[212] = w.pt_a123_piston_F_drag;
+    wout[213] = w.pt_c123_F;
+    wout[214] = w.pt_a123_piston_F_seat;
+    wout[215] = w.pt_a123_piston_Pf;
+    wout[216] = w.pt_a123_piston_T;
+    wout[217] = w.pt_a123_p_ref;
+    wout[218] = w.pt_a123_p;
+    wout[219] = w.pt_a123_row;
+    wout[220] = w.pt_a123_prv_u;
+    wout[221] = w.pt_line_pump_out_p;
+    wout[222] = w.pt_a34_supply_q;
+    wout[223] = w.pt_line_pump_inlet_p;
+    wout[224] = w.pt_a34_tank_q;
+    wout[225] = w.pt_a34_p_ref;
+    wout[226] = w.pt_a34_w_drum;
+    wout[227] = w.pt_a34_row;
     wout[228] = w.pt_a34_p;
-    wout[229] = w.pt_a34_prv_work_q;
-    wout[230] = w.pt_line_pump_inlet_p;
-    wout[231] = w.pt_a34_tank_q;
-    wout[232] = w.pt_a34_prv_u;
-    wout[233] = x[15];
-    wout[234] = x[16];
-    wout[235] = w.pt_a34_prv_F;
-    wout[236] = w.pt_a34_prv_F_stop;
-    wout[237] = w.pt_a34_supply_q;
-    wout[238] = -w.pt_a34_tank_q;
-    wout[239] = w.pt_a34_w_drum;
-    wout[240] = w.pt_a34_p;
-    wout[241] = -w.pt_a34_prv_work_q;
-    wout[242] = w.pt_a34_head_piston_p;
-    wout[243] = w.pt_a34_prv_work_q;
-    wout[244] = w.pt_a34_P_c;
-    wout[245] = w.pt_a34_head_piston_p;
+    wout[229] = w.pt_c34_F;
+    wout[230] = w.pt_a34_P_c;
+    wout[231] = w.pt_line_pump_out_p;
+    wout[232] = w.pt_a34_supply_q;
+    wout[233] = w.pt_a34_p;
+    wout[234] = w.pt_a34_prv_work_q;
+    wout[235] = w.pt_line_pump_inlet_p;
+    wout[236] = w.pt_a34_tank_q;
+    wout[237] = w.pt_a34_prv_u;
+    wout[238] = x[15];
+    wout[239] = x[16];
+    wout[240] = w.pt_a34_prv_F;
+    wout[241] = w.pt_a34_prv_F_stop;
+    wout[242] = w.pt_a34_supply_q;
+    wout[243] = -w.pt_a34_tank_q;
+    wout[244] = w.pt_a34_w_drum;
+    wout[245] = w.pt_a34_p;
     wout[246] = -w.pt_a34_prv_work_q;
-    wout[247] = x[17];
-    wout[248] = x[18];
-    wout[249] = x[19];
-    wout[250] = w.pt_a34_piston_F_drag;
-    wout[251] = w.pt_c34_F;
-    wout[252] = w.pt_a34_piston_F_seat;
-    wout[253] = w.pt_a34_piston_Pf;
-    wout[254] = w.pt_a34_piston_T;
-    wout[255] = w.pt_a34_p_ref;
-    wout[256] = w.pt_a34_p;
-    wout[257] = w.pt_a34_prv_u;
-    wout[258] = w.pt_line_pump_out_p;
-    wout[259] = w.pt_a24_supply_q;
-    wout[260] = w.pt_line_pump_inlet_p;
-    wout[261] = w.pt_a24_tank_q;
-    wout[262] = w.pt_a24_p_ref;
-    wout[263] = w.pt_a24_w_drum;
-    wout[264] = w.pt_a24_p;
-    wout[265] = w.pt_c24_F;
-    wout[266] = w.pt_a24_P_c;
-    wout[267] = w.pt_line_pump_out_p;
-    wout[268] = w.pt_a24_supply_q;
-    wout[269] = w.pt_a24_p;
-    wout[270] = w.pt_a24_prv_work_q;
-    wout[271] = w.pt_line_pump_inlet_p;
-    wout[272] = w.pt_a24_tank_q;
-    wout[273] = w.pt_a24_prv_u;
-    wout[274] = x[20];
-    wout[275] = x[21];
-    wout[276] = w.pt_a24_prv_F;
-    wout[277] = w.pt_a24_prv_F_stop;
-    wout[278] = w.pt_a24_supply_q;
-    wout[279] = -w.pt_a24_tank_q;
-    wout[280] = w.pt_a24_w_drum;
-    wout[281] = w.pt_a24_p;
-    wout[282] = -w.pt_a24_prv_work_q;
-    wout[283] = w.pt_a24_head_piston_p;
-    wout[284] = w.pt_a24_prv_work_q;
-    wout[285] = w.pt_a24_P_c;
-    wout[286] = w.pt_a24_head_piston_p;
-    wout[287] = -w.pt_a24_prv_work_q;
-    wout[288] = x[22];
-    wout[289] = x[23];
-    wout[290] = x[24];
-    wout[291] = w.pt_a24_piston_F_drag;
-    wout[292] = w.pt_c24_F;
-    wout[293] = w.pt_a24_piston_F_seat;
-    wout[294] = w.pt_a24_piston_Pf;
-    wout[295] = w.pt_a24_piston_T;
-    wout[296] = w.pt_a24_p_ref;
-    wout[297] = w.pt_a24_p;
-    wout[298] = w.pt_a24_prv_u;
-    wout[299] = w.pt_ctl_gear_cmd;
-    wout[300] = w.pt_ctl_w_in;
-    wout[301] = w.pt_ctl_w_out;
-    wout[302] = -w.pt_tc_turbine_tau;
-    wout[303] = w.pt_a1r_p_ref;
-    wout[304] = w.pt_a123_p_ref;
-    wout[305] = w.pt_a34_p_ref;
-    wout[306] = w.pt_a24_p_ref;
-    wout[307] = w.pt_ctl_gear;
-    wout[308] = w.pt_ctl_phase;
-    wout[309] = w.pt_v_ref;
-    wout[310] = w.pt_drv_v;
-    wout[311] = w.pt_eng_throttle;
-    wout[312] = w.pt_veh_brake;
-    wout[313] = w.pt_sch_v;
-    wout[314] = w.pt_eng_throttle;
-    wout[315] = w.pt_sch_gear;
-    wout[316] = w.pt_ctl_gear_cmd;
-    wout[317] = x[25];
-    wout[318] = x[26];
-    wout[319] = x[27];
-    wout[320] = x[28];
-    wout[321] = w.pt_v_vehicle;
-    wout[322] = w.pt_v_ref;
-    wout[323] = w.pt_ctl_gear_cmd;
-    wout[324] = w.pt_w_engine;
-    wout[325] = w.pt_w_turbine;
-    wout[326] = w.pt_w_output;
-    wout[327] = w.pt_a1r_p;
-    wout[328] = w.pt_a123_p;
-    wout[329] = w.pt_a34_p;
-    wout[330] = w.pt_a24_p;
-    wout[331] = w.pt_T_in;
-    wout[332] = w.pt_c1r_a_tau;
-    wout[333] = w.pt_c123_a_tau;
-    wout[334] = w.pt_c34_a_tau;
-    wout[335] = w.pt_c24_a_tau;
-    wout[336] = w.pt_lk_C1R;
-    wout[337] = w.pt_lk_C123;
-    wout[338] = w.pt_lk_C34;
-    wout[339] = w.pt_lk_C24;
-    wout[340] = w.pt_eng_throttle;
-    wout[341] = w.pt_ctl_gear;
-    wout[342] = w.pt_ctl_phase;
-    wout[343] = w.pt_a1r_p_ref;
-    wout[344] = w.pt_a123_p_ref;
-    wout[345] = w.pt_a34_p_ref;
-    wout[346] = w.pt_a24_p_ref;
-    wout[347] = w.pt_line_p;
-    wout[348] = w.pt_W_engine;
-    wout[349] = w.pt_W_clutch;
-    wout[350] = w.pt_W_converter;
-    wout[351] = w.pt_W_road;
-    wout[352] = w.pt_E_kin;
-    wout[353] = w.pt_v_vehicle;
-    wout[354] = w.pt_v_ref;
-    wout[355] = w.pt_ctl_gear_cmd;
-    wout[356] = w.pt_w_engine;
-    wout[357] = w.pt_w_turbine;
-    wout[358] = w.pt_w_output;
-    wout[359] = w.pt_a1r_p;
-    wout[360] = w.pt_a123_p;
-    wout[361] = w.pt_a34_p;
-    wout[362] = w.pt_a24_p;
-    wout[363] = w.pt_T_in;
-    wout[364] = w.pt_lk_C24;
-    wout[365] = w.pt_lk_C34;
-    wout[366] = w.pt_lk_C123;
-    wout[367] = w.pt_lk_C1R;
-    wout[368] = w.pt_ctl_gear;
-    wout[369] = w.pt_ctl_phase;
-    wout[370] = w.der_pt_out_a_w;
-    wout[371] = w.der_pt_sun1_a_w;
-    wout[372] = w.der_pt_ring1_a_w;
-    wout[373] = w.der_pt_sun2_a_w;
-    wout[374] = w.der_pt_fd_b_w;
-    wout[375] = w.der_pt_out_b_w;
-    wout[376] = w.der_pt_housing_flange_w;
-    wout[377] = w.der_pt_turbine_b_w;
+    wout[247] = w.pt_a34_head_piston_p;
+    wout[248] = w.pt_a34_prv_work_q;
+    wout[249] = w.pt_a34_P_c;
+    wout[250] = w.pt_a34_head_piston_p;
+    wout[251] = -w.pt_a34_prv_work_q;
+    wout[252] = x[17];
+    wout[253] = x[18];
+    wout[254] = x[19];
+    wout[255] = w.pt_a34_piston_F_drag;
+    wout[256] = w.pt_c34_F;
+    wout[257] = w.pt_a34_piston_F_seat;
+    wout[258] = w.pt_a34_piston_Pf;
+    wout[259] = w.pt_a34_piston_T;
+    wout[260] = w.pt_a34_p_ref;
+    wout[261] = w.pt_a34_p;
+    wout[262] = w.pt_a34_row;
+    wout[263] = w.pt_a34_prv_u;
+    wout[264] = w.pt_line_pump_out_p;
+    wout[265] = w.pt_a24_supply_q;
+    wout[266] = w.pt_line_pump_inlet_p;
+    wout[267] = w.pt_a24_tank_q;
+    wout[268] = w.pt_a24_p_ref;
+    wout[269] = w.pt_a24_w_drum;
+    wout[270] = w.pt_a24_row;
+    wout[271] = w.pt_a24_p;
+    wout[272] = w.pt_c24_F;
+    wout[273] = w.pt_a24_P_c;
+    wout[274] = w.pt_line_pump_out_p;
+    wout[275] = w.pt_a24_supply_q;
+    wout[276] = w.pt_a24_p;
+    wout[277] = w.pt_a24_prv_work_q;
+    wout[278] = w.pt_line_pump_inlet_p;
+    wout[279] = w.pt_a24_tank_q;
+    wout[280] = w.pt_a24_prv_u;
+    wout[281] = x[20];
+    wout[282] = x[21];
+    wout[283] = w.pt_a24_prv_F;
+    wout[284] = w.pt_a24_prv_F_stop;
+    wout[285] = w.pt_a24_supply_q;
+    wout[286] = -w.pt_a24_tank_q;
+    wout[287] = w.pt_a24_w_drum;
+    wout[288] = w.pt_a24_p;
+    wout[289] = -w.pt_a24_prv_work_q;
+    wout[290] = w.pt_a24_head_piston_p;
+    wout[291] = w.pt_a24_prv_work_q;
+    wout[292] = w.pt_a24_P_c;
+    wout[293] = w.pt_a24_head_piston_p;
+    wout[294] = -w.pt_a24_prv_work_q;
+    wout[295] = x[22];
+    wout[296] = x[23];
+    wout[297] = x[24];
+    wout[298] = w.pt_a24_piston_F_drag;
+    wout[299] = w.pt_c24_F;
+    wout[300] = w.pt_a24_piston_F_seat;
+    wout[301] = w.pt_a24_piston_Pf;
+    wout[302] = w.pt_a24_piston_T;
+    wout[303] = w.pt_a24_p_ref;
+    wout[304] = w.pt_a24_p;
+    wout[305] = w.pt_a24_row;
+    wout[306] = w.pt_a24_prv_u;
+    wout[307] = w.pt_ctl_gear_cmd;
+    wout[308] = w.pt_ctl_w_in;
+    wout[309] = w.pt_ctl_w_out;
+    wout[310] = -w.pt_tc_turbine_tau;
+    wout[311] = w.pt_a1r_p_ref;
+    wout[312] = w.pt_a123_p_ref;
+    wout[313] = w.pt_a34_p_ref;
+    wout[314] = w.pt_a24_p_ref;
+    wout[315] = w.pt_ctl_gear;
+    wout[316] = w.pt_ctl_phase;
+    wout[317] = w.pt_a1r_row;
+    wout[318] = w.pt_a123_row;
+    wout[319] = w.pt_a34_row;
+    wout[320] = w.pt_a24_row;
+    wout[321] = w.pt_v_ref;
+    wout[322] = w.pt_drv_v;
+    wout[323] = w.pt_eng_throttle;
+    wout[324] = w.pt_veh_brake;
+    wout[325] = w.pt_sch_v;
+    wout[326] = w.pt_eng_throttle;
+    wout[327] = w.pt_sch_gear;
+    wout[328] = w.pt_ctl_gear_cmd;
+    wout[329] = x[25];
+    wout[330] = x[26];
+    wout[331] = x[27];
+    wout[332] = x[28];
+    wout[333] = w.pt_v_vehicle;
+    wout[334] = w.pt_v_ref;
+    wout[335] = w.pt_ctl_gear_cmd;
+    wout[336] = w.pt_w_engine;
+    wout[337] = w.pt_w_turbine;
+    wout[338] = w.pt_w_output;
+    wout[339] = w.pt_a1r_p;
+    wout[340] = w.pt_a123_p;
+    wout[341] = w.pt_a34_p;
+    wout[342] = w.pt_a24_p;
+    wout[343] = w.pt_T_in;
+    wout[344] = w.pt_c1r_a_tau;
+    wout[345] = w.pt_c123_a_tau;
+    wout[346] = w.pt_c34_a_tau;
+    wout[347] = w.pt_c24_a_tau;
+    wout[348] = w.pt_lk_C1R;
+    wout[349] = w.pt_lk_C123;
+    wout[350] = w.pt_lk_C34;
+    wout[351] = w.pt_lk_C24;
+    wout[352] = w.pt_eng_throttle;
+    wout[353] = w.pt_ctl_gear;
+    wout[354] = w.pt_ctl_phase;
+    wout[355] = w.pt_a1r_p_ref;
+    wout[356] = w.pt_a123_p_ref;
+    wout[357] = w.pt_a34_p_ref;
+    wout[358] = w.pt_a24_p_ref;
+    wout[359] = w.pt_line_p;
+    wout[360] = w.pt_W_engine;
+    wout[361] = w.pt_W_clutch;
+    wout[362] = w.pt_W_converter;
+    wout[363] = w.pt_W_road;
+    wout[364] = w.pt_E_kin;
+    wout[365] = w.pt_v_vehicle;
+    wout[366] = w.pt_v_ref;
+    wout[367] = w.pt_ctl_gear_cmd;
+    wout[368] = w.pt_w_engine;
+    wout[369] = w.pt_w_turbine;
+    wout[370] = w.pt_w_output;
+    wout[371] = w.pt_a1r_p;
+    wout[372] = w.pt_a123_p;
+    wout[373] = w.pt_a34_p;
+    wout[374] = w.pt_a24_p;
+    wout[375] = w.pt_T_in;
+    wout[376] = w.pt_lk_C24;
+    wout[377] = w.pt_lk_C34;
+    wout[378] = w.pt_lk_C123;
+    wout[379] = w.pt_lk_C1R;
+    wout[380] = w.pt_ctl_gear;
+    wout[381] = w.pt_ctl_phase;
+    wout[382] = w.der_pt_out_a_w;
+    wout[383] = w.der_pt_sun1_a_w;
+    wout[384] = w.der_pt_ring1_a_w;
+    wout[385] = w.der_pt_sun2_a_w;
+    wout[386] = w.der_pt_fd_b_w;
+    wout[387] = w.der_pt_out_b_w;
+    wout[388] = w.der_pt_housing_flange_w;
+    wout[389] = w.der_pt_turbine_b_w;
 }
 
 static int g_step(double t, double *x, double *d, const double *u, const double *p)
@@ -1794,7 +1834,7 @@ static int g_step(double t, double *x, double *d, const double *u, const double 
 }
 
 const SpoolModel AT4FTP75_model = {
-    "AT4FTP75", 29, 0, 17, 573, 215, 77, 378,
+    "AT4FTP75", 29, 0, 17, 585, 219, 77, 390,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,

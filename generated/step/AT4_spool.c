@@ -9,11 +9,11 @@
 
 /* the runtime passes plain double arrays: the structs must be exactly that */
 typedef char AT4_check_x[sizeof(AT4_state) == 29 * sizeof(double) ? 1 : -1];
-typedef char AT4_check_p[sizeof(AT4_params) == 425 * sizeof(double) ? 1 : -1];
+typedef char AT4_check_p[sizeof(AT4_params) == 437 * sizeof(double) ? 1 : -1];
 typedef char AT4_check_u[sizeof(AT4_inputs) == 1 * sizeof(double) ? 1 : -1];
 typedef char AT4_check_y[sizeof(AT4_outputs) == 32 * sizeof(double) ? 1 : -1];
 typedef char AT4_check_q[sizeof(AT4_derived) == 148 * sizeof(double) ? 1 : -1];
-typedef char AT4_check_d[sizeof(AT4_discrete) == 208 * sizeof(double) ? 1 : -1];
+typedef char AT4_check_d[sizeof(AT4_discrete) == 212 * sizeof(double) ? 1 : -1];
 typedef char AT4_check_k[sizeof(AT4_work) == 7 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
@@ -150,7 +150,7 @@ static const SpoolSignal sig_params[] = {
     {"a1r.n", "1", "14"},
     {"a1r.R_mean", "m", "0.0648"},
     {"a1r.P0", "Pa", "700000"},
-    {"a1r.x_start", "m", "0.0007676"},
+    {"a1r.x_start", "m", "0.0007643"},
     {"a1r.prv.M", "kg", "0.002"},
     {"a1r.prv.K", "N/m", "1087.6"},
     {"a1r.prv.L0", "m", "0.0067"},
@@ -172,7 +172,7 @@ static const SpoolSignal sig_params[] = {
     {"a1r.piston.M", "kg", "0.4"},
     {"a1r.piston.A", "m2", "0.00628"},
     {"a1r.piston.K", "N/m", "242640"},
-    {"a1r.piston.x0", "m", "0.0015928"},
+    {"a1r.piston.x0", "m", "0.003267"},
     {"a1r.piston.D", "N*s/m", "135.4"},
     {"a1r.piston.k_m", "m2", "0.001517"},
     {"a1r.piston.c_m", "N", "5.22"},
@@ -210,6 +210,9 @@ static const SpoolSignal sig_params[] = {
     {"a1r.pid.Kp_dis", "1", "5"},
     {"a1r.pid.Ki_dis", "1/s", "6"},
     {"a1r.pid.Kd_dis", "s", "0.125"},
+    {"a1r.pid.Kp_low", "1", "6"},
+    {"a1r.pid.Ki_low", "1/s", "5.5"},
+    {"a1r.pid.Kd_low", "s", "0.075"},
     {"a1r.pid.N_d", "1/s", "2"},
     {"a1r.pid.u_lo", "V", "0"},
     {"a1r.pid.u_hi", "V", "7"},
@@ -226,7 +229,7 @@ static const SpoolSignal sig_params[] = {
     {"a123.n", "1", "14"},
     {"a123.R_mean", "m", "0.0466"},
     {"a123.P0", "Pa", "700000"},
-    {"a123.x_start", "m", "0.0007676"},
+    {"a123.x_start", "m", "0.0007643"},
     {"a123.prv.M", "kg", "0.002"},
     {"a123.prv.K", "N/m", "1087.6"},
     {"a123.prv.L0", "m", "0.0067"},
@@ -248,7 +251,7 @@ static const SpoolSignal sig_params[] = {
     {"a123.piston.M", "kg", "0.4"},
     {"a123.piston.A", "m2", "0.00628"},
     {"a123.piston.K", "N/m", "242640"},
-    {"a123.piston.x0", "m", "0.0015928"},
+    {"a123.piston.x0", "m", "0.003267"},
     {"a123.piston.D", "N*s/m", "135.4"},
     {"a123.piston.k_m", "m2", "0.001517"},
     {"a123.piston.c_m", "N", "5.22"},
@@ -286,6 +289,9 @@ static const SpoolSignal sig_params[] = {
     {"a123.pid.Kp_dis", "1", "5"},
     {"a123.pid.Ki_dis", "1/s", "6"},
     {"a123.pid.Kd_dis", "s", "0.125"},
+    {"a123.pid.Kp_low", "1", "6"},
+    {"a123.pid.Ki_low", "1/s", "5.5"},
+    {"a123.pid.Kd_low", "s", "0.075"},
     {"a123.pid.N_d", "1/s", "2"},
     {"a123.pid.u_lo", "V", "0"},
     {"a123.pid.u_hi", "V", "7"},
@@ -324,7 +330,7 @@ static const SpoolSignal sig_params[] = {
     {"a34.piston.M", "kg", "0.4"},
     {"a34.piston.A", "m2", "0.00628"},
     {"a34.piston.K", "N/m", "242640"},
-    {"a34.piston.x0", "m", "0.0015928"},
+    {"a34.piston.x0", "m", "0.003267"},
     {"a34.piston.D", "N*s/m", "135.4"},
     {"a34.piston.k_m", "m2", "0.001517"},
     {"a34.piston.c_m", "N", "5.22"},
@@ -362,6 +368,9 @@ static const SpoolSignal sig_params[] = {
     {"a34.pid.Kp_dis", "1", "5"},
     {"a34.pid.Ki_dis", "1/s", "6"},
     {"a34.pid.Kd_dis", "s", "0.125"},
+    {"a34.pid.Kp_low", "1", "6"},
+    {"a34.pid.Ki_low", "1/s", "5.5"},
+    {"a34.pid.Kd_low", "s", "0.075"},
     {"a34.pid.N_d", "1/s", "2"},
     {"a34.pid.u_lo", "V", "0"},
     {"a34.pid.u_hi", "V", "7"},
@@ -400,7 +409,7 @@ static const SpoolSignal sig_params[] = {
     {"a24.piston.M", "kg", "0.4"},
     {"a24.piston.A", "m2", "0.00628"},
     {"a24.piston.K", "N/m", "242640"},
-    {"a24.piston.x0", "m", "0.0015928"},
+    {"a24.piston.x0", "m", "0.003267"},
     {"a24.piston.D", "N*s/m", "135.4"},
     {"a24.piston.k_m", "m2", "0.001517"},
     {"a24.piston.c_m", "N", "5.22"},
@@ -438,6 +447,9 @@ static const SpoolSignal sig_params[] = {
     {"a24.pid.Kp_dis", "1", "5"},
     {"a24.pid.Ki_dis", "1/s", "6"},
     {"a24.pid.Kd_dis", "s", "0.125"},
+    {"a24.pid.Kp_low", "1", "6"},
+    {"a24.pid.Ki_low", "1/s", "5.5"},
+    {"a24.pid.Kd_low", "s", "0.075"},
     {"a24.pid.N_d", "1/s", "2"},
     {"a24.pid.u_lo", "V", "0"},
     {"a24.pid.u_hi", "V", "7"},
@@ -462,8 +474,8 @@ static const SpoolSignal sig_params[] = {
     {"ctl.A", "m2", "0.00628"},
     {"ctl.mu", "1", "0.11"},
     {"ctl.p_release", "Pa", "30000"},
-    {"ctl.p_touch", "Pa", "118000"},
-    {"ctl.p_fill", "Pa", "130000"},
+    {"ctl.p_touch", "Pa", "204000"},
+    {"ctl.p_fill", "Pa", "215000"},
     {"ctl.t_fill", "s", "0.4"},
     {"ctl.t_torque", "s", "0.1"},
     {"ctl.t_inertia", "s", "0.15"},
@@ -769,6 +781,7 @@ static const SpoolSignal sig_vars[] = {
     {"a1r.tank.q", "m3/s", ""},
     {"a1r.p_ref", "Pa", ""},
     {"a1r.w_drum", "1/s", ""},
+    {"a1r.row", "1", ""},
     {"a1r.p", "Pa", ""},
     {"a1r.F", "N", ""},
     {"a1r.P_c", "Pa", ""},
@@ -803,6 +816,7 @@ static const SpoolSignal sig_vars[] = {
     {"a1r.piston.T", "N*m", ""},
     {"a1r.pid.ref", "Pa", ""},
     {"a1r.pid.p", "Pa", ""},
+    {"a1r.pid.row", "1", ""},
     {"a1r.pid.u", "V", ""},
     {"a123.supply.p", "Pa", ""},
     {"a123.supply.q", "m3/s", ""},
@@ -810,6 +824,7 @@ static const SpoolSignal sig_vars[] = {
     {"a123.tank.q", "m3/s", ""},
     {"a123.p_ref", "Pa", ""},
     {"a123.w_drum", "1/s", ""},
+    {"a123.row", "1", ""},
     {"a123.p", "Pa", ""},
     {"a123.F", "N", ""},
     {"a123.P_c", "Pa", ""},
@@ -844,6 +859,7 @@ static const SpoolSignal sig_vars[] = {
     {"a123.piston.T", "N*m", ""},
     {"a123.pid.ref", "Pa", ""},
     {"a123.pid.p", "Pa", ""},
+    {"a123.pid.row", "1", ""},
     {"a123.pid.u", "V", ""},
     {"a34.supply.p", "Pa", ""},
     {"a34.supply.q", "m3/s", ""},
@@ -851,6 +867,7 @@ static const SpoolSignal sig_vars[] = {
     {"a34.tank.q", "m3/s", ""},
     {"a34.p_ref", "Pa", ""},
     {"a34.w_drum", "1/s", ""},
+    {"a34.row", "1", ""},
     {"a34.p", "Pa", ""},
     {"a34.F", "N", ""},
     {"a34.P_c", "Pa", ""},
@@ -885,6 +902,7 @@ static const SpoolSignal sig_vars[] = {
     {"a34.piston.T", "N*m", ""},
     {"a34.pid.ref", "Pa", ""},
     {"a34.pid.p", "Pa", ""},
+    {"a34.pid.row", "1", ""},
     {"a34.pid.u", "V", ""},
     {"a24.supply.p", "Pa", ""},
     {"a24.supply.q", "m3/s", ""},
@@ -892,6 +910,7 @@ static const SpoolSignal sig_vars[] = {
     {"a24.tank.q", "m3/s", ""},
     {"a24.p_ref", "Pa", ""},
     {"a24.w_drum", "1/s", ""},
+    {"a24.row", "1", ""},
     {"a24.p", "Pa", ""},
     {"a24.F", "N", ""},
     {"a24.P_c", "Pa", ""},
@@ -926,6 +945,7 @@ static const SpoolSignal sig_vars[] = {
     {"a24.piston.T", "N*m", ""},
     {"a24.pid.ref", "Pa", ""},
     {"a24.pid.p", "Pa", ""},
+    {"a24.pid.row", "1", ""},
     {"a24.pid.u", "V", ""},
     {"ctl.gear_cmd", "1", ""},
     {"ctl.w_in", "1/s", ""},
@@ -937,6 +957,10 @@ static const SpoolSignal sig_vars[] = {
     {"ctl.p_C24", "Pa", ""},
     {"ctl.gear", "1", ""},
     {"ctl.phase", "1", ""},
+    {"ctl.row_C1R", "1", ""},
+    {"ctl.row_C123", "1", ""},
+    {"ctl.row_C34", "1", ""},
+    {"ctl.row_C24", "1", ""},
     {"drv.v_ref", "m/s", ""},
     {"drv.v", "m/s", ""},
     {"drv.throttle", "1", ""},
@@ -1022,10 +1046,11 @@ static const double p_lo[] = {
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
-    4.9406564584124654e-324, -NO_BOUND, -NO_BOUND, 4.9406564584124654e-324, -NO_BOUND, -NO_BOUND,
-    -NO_BOUND, -NO_BOUND, -NO_BOUND, 4.9406564584124654e-324, 4.9406564584124654e-324, -NO_BOUND,
-    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, 4.9406564584124654e-324, 4.9406564584124654e-324,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, 4.9406564584124654e-324, -NO_BOUND, -NO_BOUND,
     4.9406564584124654e-324, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    4.9406564584124654e-324, 4.9406564584124654e-324, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, 4.9406564584124654e-324, 4.9406564584124654e-324, 4.9406564584124654e-324, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
@@ -1047,10 +1072,11 @@ static const double p_lo[] = {
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
-    -NO_BOUND, -NO_BOUND, 4.9406564584124654e-324, -NO_BOUND, -NO_BOUND, 4.9406564584124654e-324,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, 4.9406564584124654e-324,
-    4.9406564584124654e-324, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
-    4.9406564584124654e-324, 4.9406564584124654e-324, 4.9406564584124654e-324, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, 4.9406564584124654e-324, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, 4.9406564584124654e-324, 4.9406564584124654e-324, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, 4.9406564584124654e-324, 4.9406564584124654e-324, 4.9406564584124654e-324,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
@@ -1122,7 +1148,8 @@ static const double p_hi[] = {
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
-    NO_BOUND, NO_BOUND, NO_BOUND, 1, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    1, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
@@ -1147,7 +1174,8 @@ static const double p_hi[] = {
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
-    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, 1,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, 1, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
@@ -1239,22 +1267,22 @@ static const SpoolSignal sig_conds[] = {
     {"when c24.locked + c24.w_rel*c24.dir <= 0 && time >= c24.t_released + c24.t_check", "", "models/lib/clutch_wet.spool:62"},
     {"when c24.cap > c24.cap_min && c24.locked < 0.5", "", "models/lib/clutch_wet.spool:71"},
     {"when c24.locked > 0.5 && time >= c24.t_check + c24.t_locked && abs(c24.a.tau) > c24.cap + (1 - c24.locked)", "", "models/lib/clutch_wet.spool:77"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:158"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:169"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:174"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:158"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:169"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:174"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:158"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:169"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:174"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:158"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:169"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:174"},
-    {"every 0.001 s", "", "models/lib/shift.spool:175"},
-    {"every 0.001 s", "", "models/lib/shift.spool:184"},
-    {"every 0.001 s", "", "models/lib/shift.spool:197"},
-    {"every 0.001 s", "", "models/lib/shift.spool:215"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:190"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:207"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:212"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:190"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:207"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:212"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:190"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:207"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:212"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:190"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:207"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:212"},
+    {"every 0.001 s", "", "models/lib/shift.spool:198"},
+    {"every 0.001 s", "", "models/lib/shift.spool:207"},
+    {"every 0.001 s", "", "models/lib/shift.spool:220"},
+    {"every 0.001 s", "", "models/lib/shift.spool:238"},
     {"every 0.01 s", "", "models/lib/powertrain.spool:135"},
     {"every 0.01 s", "", "models/lib/shift.spool:36"},
     {"every 0.01 s", "", "models/lib/shift.spool:42"},
@@ -1546,226 +1574,238 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
     wout[137] = w.a1r_tank_q;
     wout[138] = w.a1r_p_ref;
     wout[139] = w.a1r_w_drum;
-    wout[140] = w.a1r_p;
-    wout[141] = w.c1r_F;
-    wout[142] = w.a1r_P_c;
-    wout[143] = w.line_pump_out_p;
-    wout[144] = w.a1r_supply_q;
-    wout[145] = w.a1r_p;
-    wout[146] = w.a1r_prv_work_q;
-    wout[147] = w.line_pump_inlet_p;
-    wout[148] = w.a1r_tank_q;
-    wout[149] = w.a1r_prv_u;
-    wout[150] = x[5];
-    wout[151] = x[6];
-    wout[152] = w.a1r_prv_F;
-    wout[153] = w.a1r_prv_F_stop;
-    wout[154] = w.a1r_supply_q;
-    wout[155] = -w.a1r_tank_q;
-    wout[156] = w.a1r_w_drum;
-    wout[157] = w.a1r_p;
-    wout[158] = -w.a1r_prv_work_q;
-    wout[159] = w.a1r_head_piston_p;
-    wout[160] = w.a1r_prv_work_q;
-    wout[161] = w.a1r_P_c;
-    wout[162] = w.a1r_head_piston_p;
-    wout[163] = -w.a1r_prv_work_q;
-    wout[164] = x[7];
-    wout[165] = x[8];
-    wout[166] = x[9];
-    wout[167] = w.a1r_piston_F_drag;
-    wout[168] = w.c1r_F;
-    wout[169] = w.a1r_piston_F_seat;
-    wout[170] = w.a1r_piston_Pf;
-    wout[171] = w.a1r_piston_T;
-    wout[172] = w.a1r_p_ref;
-    wout[173] = w.a1r_p;
-    wout[174] = w.a1r_prv_u;
-    wout[175] = w.line_pump_out_p;
-    wout[176] = w.a123_supply_q;
-    wout[177] = w.line_pump_inlet_p;
-    wout[178] = w.a123_tank_q;
-    wout[179] = w.a123_p_ref;
-    wout[180] = w.a123_w_drum;
-    wout[181] = w.a123_p;
-    wout[182] = w.c123_F;
-    wout[183] = w.a123_P_c;
-    wout[184] = w.line_pump_out_p;
-    wout[185] = w.a123_supply_q;
-    wout[186] = w.a123_p;
-    wout[187] = w.a123_prv_work_q;
-    wout[188] = w.line_pump_inlet_p;
-    wout[189] = w.a123_tank_q;
-    wout[190] = w.a123_prv_u;
-    wout[191] = x[10];
-    wout[192] = x[11];
-    wout[193] = w.a123_prv_F;
-    wout[194] = w.a123_prv_F_stop;
-    wout[195] = w.a123_supply_q;
-    wout[196] = -w.a123_tank_q;
-    wout[197] = w.a123_w_drum;
-    wout[198] = w.a123_p;
-    wout[199] = -w.a123_prv_work_q;
-    wout[200] = w.a123_head_piston_p;
-    wout[201] = w.a123_prv_work_q;
-    wout[202] = w.a123_P_c;
+    wout[140] = w.a1r_row;
+    wout[141] = w.a1r_p;
+    wout[142] = w.c1r_F;
+    wout[143] = w.a1r_P_c;
+    wout[144] = w.line_pump_out_p;
+    wout[145] = w.a1r_supply_q;
+    wout[146] = w.a1r_p;
+    wout[147] = w.a1r_prv_work_q;
+    wout[148] = w.line_pump_inlet_p;
+    wout[149] = w.a1r_tank_q;
+    wout[150] = w.a1r_prv_u;
+    wout[151] = x[5];
+    wout[152] = x[6];
+    wout[153] = w.a1r_prv_F;
+    wout[154] = w.a1r_prv_F_stop;
+    wout[155] = w.a1r_supply_q;
+    wout[156] = -w.a1r_tank_q;
+    wout[157] = w.a1r_w_drum;
+    wout[158] = w.a1r_p;
+    wout[159] = -w.a1r_prv_work_q;
+    wout[160] = w.a1r_head_piston_p;
+    wout[161] = w.a1r_prv_work_q;
+    wout[162] = w.a1r_P_c;
+    wout[163] = w.a1r_head_piston_p;
+    wout[164] = -w.a1r_prv_work_q;
+    wout[165] = x[7];
+    wout[166] = x[8];
+    wout[167] = x[9];
+    wout[168] = w.a1r_piston_F_drag;
+    wout[169] = w.c1r_F;
+    wout[170] = w.a1r_piston_F_seat;
+    wout[171] = w.a1r_piston_Pf;
+    wout[172] = w.a1r_piston_T;
+    wout[173] = w.a1r_p_ref;
+    wout[174] = w.a1r_p;
+    wout[175] = w.a1r_row;
+    wout[176] = w.a1r_prv_u;
+    wout[177] = w.line_pump_out_p;
+    wout[178] = w.a123_supply_q;
+    wout[179] = w.line_pump_inlet_p;
+    wout[180] = w.a123_tank_q;
+    wout[181] = w.a123_p_ref;
+    wout[182] = w.a123_w_drum;
+    wout[183] = w.a123_row;
+    wout[184] = w.a123_p;
+    wout[185] = w.c123_F;
+    wout[186] = w.a123_P_c;
+    wout[187] = w.line_pump_out_p;
+    wout[188] = w.a123_supply_q;
+    wout[189] = w.a123_p;
+    wout[190] = w.a123_prv_work_q;
+    wout[191] = w.line_pump_inlet_p;
+    wout[192] = w.a123_tank_q;
+    wout[193] = w.a123_prv_u;
+    wout[194] = x[10];
+    wout[195] = x[11];
+    wout[196] = w.a123_prv_F;
+    wout[197] = w.a123_prv_F_stop;
+    wout[198] = w.a123_supply_q;
+    wout[199] = -w.a123_tank_q;
+    wout[200] = w.a123_w_drum;
+    wout[201] = w.a123_p;
+    wout[202] = -w.a123_prv_work_q;
     wout[203] = w.a123_head_piston_p;
-    wout[204] = -w.a123_prv_work_q;
-    wout[205] = x[12];
-    wout[206] = x[13];
-    wout[207] = x[14];
-    wout[208] = w.a123_piston_F_drag;
-    wout[209] = w.c123_F;
-    wout[210] = w.a123_piston_F_seat;
-    wout[211] = w.a123_piston_Pf;
-    wout[212] = w.a123_piston_T;
-    wout[213] = w.a123_p_ref;
-    wout[214] = w.a123_p;
-    wout[215] = w.a123_prv_u;
-    wout[216] = w.line_pump_out_p;
-    wout[217] = w.a34_supply_q;
-    wout[218] = w.line_pump_inlet_p;
-    wout[219] = w.a34_tank_q;
-    wout[220] = w.a34_p_ref;
-    wout[221] = w.a34_w_drum;
-    wout[222] = w.a34_p;
-    wout[223] = w.c34_F;
-    wout[224] = w.a34_P_c;
-    wout[225] = w.line_pump_out_p;
-    wout[226] = w.a34_supply_q;
+    wout[204] = w.a123_prv_work_q;
+    wout[205] = w.a123_P_c;
+    wout[206] = w.a123_head_piston_p;
+    wout[207] = -w.a123_prv_work_q;
+    wout[208] = x[12];
+    wout[209] = x[13];
+    wout[210] = x[14];
+    wout[211] = w.a123_piston_F_drag;
+    wout[212] = w.c123_F;
+    wout[213] = w.a123_piston_F_seat;
+    wout[214] = w.a123_piston_Pf;
+    wout[215] = w.a123_piston_T;
+    wout[216] = w.a123_p_ref;
+    wout[217] = w.a123_p;
+    wout[218] = w.a123_row;
+    wout[219] = w.a123_prv_u;
+    wout[220] = w.line_pump_out_p;
+    wout[221] = w.a34_supply_q;
+    wout[222] = w.line_pump_inlet_p;
+    wout[223] = w.a34_tank_q;
+    wout[224] = w.a34_p_ref;
+    wout[225] = w.a34_w_drum;
+    wout[226] = w.a34_row;
     wout[227] = w.a34_p;
-    wout[228] = w.a34_prv_work_q;
-    wout[229] = w.line_pump_inlet_p;
-    wout[230] = w.a34_tank_q;
-    wout[231] = w.a34_prv_u;
-    wout[232] = x[15];
-    wout[233] = x[16];
-    wout[234] = w.a34_prv_F;
-    wout[235] = w.a34_prv_F_stop;
-    wout[236] = w.a34_supply_q;
-    wout[237] = -w.a34_tank_q;
-    wout[238] = w.a34_w_drum;
-    wout[239] = w.a34_p;
-    wout[240] = -w.a34_prv_work_q;
-    wout[241] = w.a34_head_piston_p;
-    wout[242] = w.a34_prv_work_q;
-    wout[243] = w.a34_P_c;
-    wout[244] = w.a34_head_piston_p;
+    wout[228] = w.c34_F;
+    wout[229] = w.a34_P_c;
+    wout[230] = w.line_pump_out_p;
+    wout[231] = w.a34_supply_q;
+    wout[232] = w.a34_p;
+    wout[233] = w.a34_prv_work_q;
+    wout[234] = w.line_pump_inlet_p;
+    wout[235] = w.a34_tank_q;
+    wout[236] = w.a34_prv_u;
+    wout[237] = x[15];
+    wout[238] = x[16];
+    wout[239] = w.a34_prv_F;
+    wout[240] = w.a34_prv_F_stop;
+    wout[241] = w.a34_supply_q;
+    wout[242] = -w.a34_tank_q;
+    wout[243] = w.a34_w_drum;
+    wout[244] = w.a34_p;
     wout[245] = -w.a34_prv_work_q;
-    wout[246] = x[17];
-    wout[247] = x[18];
-    wout[248] = x[19];
-    wout[249] = w.a34_piston_F_drag;
-    wout[250] = w.c34_F;
-    wout[251] = w.a34_piston_F_seat;
-    wout[252] = w.a34_piston_Pf;
-    wout[253] = w.a34_piston_T;
-    wout[254] = w.a34_p_ref;
-    wout[255] = w.a34_p;
-    wout[256] = w.a34_prv_u;
-    wout[257] = w.line_pump_out_p;
-    wout[258] = w.a24_supply_q;
-    wout[259] = w.line_pump_inlet_p;
-    wout[260] = w.a24_tank_q;
-    wout[261] = w.a24_p_ref;
-    wout[262] = w.a24_w_drum;
-    wout[263] = w.a24_p;
-    wout[264] = w.c24_F;
-    wout[265] = w.a24_P_c;
-    wout[266] = w.line_pump_out_p;
-    wout[267] = w.a24_supply_q;
-    wout[268] = w.a24_p;
-    wout[269] = w.a24_prv_work_q;
-    wout[270] = w.line_pump_inlet_p;
-    wout[271] = w.a24_tank_q;
-    wout[272] = w.a24_prv_u;
-    wout[273] = x[20];
-    wout[274] = x[21];
-    wout[275] = w.a24_prv_F;
-    wout[276] = w.a24_prv_F_stop;
-    wout[277] = w.a24_supply_q;
-    wout[278] = -w.a24_tank_q;
-    wout[279] = w.a24_w_drum;
-    wout[280] = w.a24_p;
-    wout[281] = -w.a24_prv_work_q;
-    wout[282] = w.a24_head_piston_p;
-    wout[283] = w.a24_prv_work_q;
-    wout[284] = w.a24_P_c;
-    wout[285] = w.a24_head_piston_p;
-    wout[286] = -w.a24_prv_work_q;
-    wout[287] = x[22];
-    wout[288] = x[23];
-    wout[289] = x[24];
-    wout[290] = w.a24_piston_F_drag;
-    wout[291] = w.c24_F;
-    wout[292] = w.a24_piston_F_seat;
-    wout[293] = w.a24_piston_Pf;
-    wout[294] = w.a24_piston_T;
-    wout[295] = w.a24_p_ref;
-    wout[296] = w.a24_p;
-    wout[297] = w.a24_prv_u;
-    wout[298] = w.ctl_gear_cmd;
-    wout[299] = w.ctl_w_in;
-    wout[300] = w.ctl_w_out;
-    wout[301] = -w.tc_turbine_tau;
-    wout[302] = w.a1r_p_ref;
-    wout[303] = w.a123_p_ref;
-    wout[304] = w.a34_p_ref;
-    wout[305] = w.a24_p_ref;
-    wout[306] = w.ctl_gear;
-    wout[307] = w.ctl_phase;
-    wout[308] = w.drv_v_ref;
-    wout[309] = w.drv_v;
-    wout[310] = w.eng_throttle;
-    wout[311] = w.veh_brake;
-    wout[312] = w.sch_v;
-    wout[313] = w.eng_throttle;
-    wout[314] = w.sch_gear;
-    wout[315] = w.ctl_gear_cmd;
-    wout[316] = x[25];
-    wout[317] = x[26];
-    wout[318] = x[27];
-    wout[319] = x[28];
-    wout[320] = w.v_vehicle;
-    wout[321] = w.v_ref_out;
-    wout[322] = w.ctl_gear_cmd;
-    wout[323] = w.w_engine;
-    wout[324] = w.w_turbine;
-    wout[325] = w.w_output;
-    wout[326] = w.a1r_p;
-    wout[327] = w.a123_p;
-    wout[328] = w.a34_p;
-    wout[329] = w.a24_p;
-    wout[330] = w.T_in;
-    wout[331] = w.c1r_a_tau;
-    wout[332] = w.c123_a_tau;
-    wout[333] = w.c34_a_tau;
-    wout[334] = w.c24_a_tau;
-    wout[335] = w.lk_C1R;
-    wout[336] = w.lk_C123;
-    wout[337] = w.lk_C34;
-    wout[338] = w.lk_C24;
-    wout[339] = w.eng_throttle;
-    wout[340] = w.ctl_gear;
-    wout[341] = w.ctl_phase;
-    wout[342] = w.a1r_p_ref;
-    wout[343] = w.a123_p_ref;
-    wout[344] = w.a34_p_ref;
-    wout[345] = w.a24_p_ref;
-    wout[346] = w.line_p;
-    wout[347] = w.W_engine;
-    wout[348] = w.W_clutch;
-    wout[349] = w.W_converter;
-    wout[350] = w.W_road;
-    wout[351] = w.E_kin;
-    wout[352] = w.der_out_a_w;
-    wout[353] = w.der_sun1_a_w;
-    wout[354] = w.der_ring1_a_w;
-    wout[355] = w.der_sun2_a_w;
-    wout[356] = w.der_fd_b_w;
-    wout[357] = w.der_out_b_w;
-    wout[358] = w.der_housing_flange_w;
-    wout[359] = w.der_turbine_b_w;
+    wout[246] = w.a34_head_piston_p;
+    wout[247] = w.a34_prv_work_q;
+    wout[248] = w.a34_P_c;
+    wout[249] = w.a34_head_piston_p;
+    wout[250] = -w.a34_prv_work_q;
+    wout[251] = x[17];
+    wout[252] = x[18];
+    wout[253] = x[19];
+    wout[254] = w.a34_piston_F_drag;
+    wout[255] = w.c34_F;
+    wout[256] = w.a34_piston_F_seat;
+    wout[257] = w.a34_piston_Pf;
+    wout[258] = w.a34_piston_T;
+    wout[259] = w.a34_p_ref;
+    wout[260] = w.a34_p;
+    wout[261] = w.a34_row;
+    wout[262] = w.a34_prv_u;
+    wout[263] = w.line_pump_out_p;
+    wout[264] = w.a24_supply_q;
+    wout[265] = w.line_pump_inlet_p;
+    wout[266] = w.a24_tank_q;
+    wout[267] = w.a24_p_ref;
+    wout[268] = w.a24_w_drum;
+    wout[269] = w.a24_row;
+    wout[270] = w.a24_p;
+    wout[271] = w.c24_F;
+    wout[272] = w.a24_P_c;
+    wout[273] = w.line_pump_out_p;
+    wout[274] = w.a24_supply_q;
+    wout[275] = w.a24_p;
+    wout[276] = w.a24_prv_work_q;
+    wout[277] = w.line_pump_inlet_p;
+    wout[278] = w.a24_tank_q;
+    wout[279] = w.a24_prv_u;
+    wout[280] = x[20];
+    wout[281] = x[21];
+    wout[282] = w.a24_prv_F;
+    wout[283] = w.a24_prv_F_stop;
+    wout[284] = w.a24_supply_q;
+    wout[285] = -w.a24_tank_q;
+    wout[286] = w.a24_w_drum;
+    wout[287] = w.a24_p;
+    wout[288] = -w.a24_prv_work_q;
+    wout[289] = w.a24_head_piston_p;
+    wout[290] = w.a24_prv_work_q;
+    wout[291] = w.a24_P_c;
+    wout[292] = w.a24_head_piston_p;
+    wout[293] = -w.a24_prv_work_q;
+    wout[294] = x[22];
+    wout[295] = x[23];
+    wout[296] = x[24];
+    wout[297] = w.a24_piston_F_drag;
+    wout[298] = w.c24_F;
+    wout[299] = w.a24_piston_F_seat;
+    wout[300] = w.a24_piston_Pf;
+    wout[301] = w.a24_piston_T;
+    wout[302] = w.a24_p_ref;
+    wout[303] = w.a24_p;
+    wout[304] = w.a24_row;
+    wout[305] = w.a24_prv_u;
+    wout[306] = w.ctl_gear_cmd;
+    wout[307] = w.ctl_w_in;
+    wout[308] = w.ctl_w_out;
+    wout[309] = -w.tc_turbine_tau;
+    wout[310] = w.a1r_p_ref;
+    wout[311] = w.a123_p_ref;
+    wout[312] = w.a34_p_ref;
+    wout[313] = w.a24_p_ref;
+    wout[314] = w.ctl_gear;
+    wout[315] = w.ctl_phase;
+    wout[316] = w.a1r_row;
+    wout[317] = w.a123_row;
+    wout[318] = w.a34_row;
+    wout[319] = w.a24_row;
+    wout[320] = w.drv_v_ref;
+    wout[321] = w.drv_v;
+    wout[322] = w.eng_throttle;
+    wout[323] = w.veh_brake;
+    wout[324] = w.sch_v;
+    wout[325] = w.eng_throttle;
+    wout[326] = w.sch_gear;
+    wout[327] = w.ctl_gear_cmd;
+    wout[328] = x[25];
+    wout[329] = x[26];
+    wout[330] = x[27];
+    wout[331] = x[28];
+    wout[332] = w.v_vehicle;
+    wout[333] = w.v_ref_out;
+    wout[334] = w.ctl_gear_cmd;
+    wout[335] = w.w_engine;
+    wout[336] = w.w_turbine;
+    wout[337] = w.w_output;
+    wout[338] = w.a1r_p;
+    wout[339] = w.a123_p;
+    wout[340] = w.a34_p;
+    wout[341] = w.a24_p;
+    wout[342] = w.T_in;
+    wout[343] = w.c1r_a_tau;
+    wout[344] = w.c123_a_tau;
+    wout[345] = w.c34_a_tau;
+    wout[346] = w.c24_a_tau;
+    wout[347] = w.lk_C1R;
+    wout[348] = w.lk_C123;
+    wout[349] = w.lk_C34;
+    wout[350] = w.lk_C24;
+    wout[351] = w.eng_throttle;
+    wout[352] = w.ctl_gear;
+    wout[353] = w.ctl_phase;
+    wout[354] = w.a1r_p_ref;
+    wout[355] = w.a123_p_ref;
+    wout[356] = w.a34_p_ref;
+    wout[357] = w.a24_p_ref;
+    wout[358] = w.line_p;
+    wout[359] = w.W_engine;
+    wout[360] = w.W_clutch;
+    wout[361] = w.W_converter;
+    wout[362] = w.W_road;
+    wout[363] = w.E_kin;
+    wout[364] = w.der_out_a_w;
+    wout[365] = w.der_sun1_a_w;
+    wout[366] = w.der_ring1_a_w;
+    wout[367] = w.der_sun2_a_w;
+    wout[368] = w.der_fd_b_w;
+    wout[369] = w.der_out_b_w;
+    wout[370] = w.der_housing_flange_w;
+    wout[371] = w.der_turbine_b_w;
 }
 
 static int g_step(double t, double *x, double *d, const double *u, const double *p)
@@ -1775,7 +1815,7 @@ static int g_step(double t, double *x, double *d, const double *u, const double 
 }
 
 const SpoolModel AT4_model = {
-    "AT4", 29, 1, 32, 573, 215, 77, 360,
+    "AT4", 29, 1, 32, 585, 219, 77, 372,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,

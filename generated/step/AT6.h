@@ -122,19 +122,19 @@ typedef struct AT6_params {
     double bd_dir0;  /* bd.dir0 [1] default 1 */
     double bd_cap_min;  /* bd.cap_min [N*m] default 0.1 */
     double aa_A;  /* aa.A [m2] default 0.00628 */
-    double aa_F_spring;  /* aa.F_spring [N] default 556.3 */
+    double aa_F_spring;  /* aa.F_spring [N] default 962.6 */
     double aa_T_p;  /* aa.T_p [s] default 0.05 */
     double ab_A;  /* ab.A [m2] default 0.00628 */
-    double ab_F_spring;  /* ab.F_spring [N] default 556.3 */
+    double ab_F_spring;  /* ab.F_spring [N] default 962.6 */
     double ab_T_p;  /* ab.T_p [s] default 0.05 */
     double ae_A;  /* ae.A [m2] default 0.00628 */
-    double ae_F_spring;  /* ae.F_spring [N] default 556.3 */
+    double ae_F_spring;  /* ae.F_spring [N] default 962.6 */
     double ae_T_p;  /* ae.T_p [s] default 0.05 */
     double ac_A;  /* ac.A [m2] default 0.00628 */
-    double ac_F_spring;  /* ac.F_spring [N] default 556.3 */
+    double ac_F_spring;  /* ac.F_spring [N] default 962.6 */
     double ac_T_p;  /* ac.T_p [s] default 0.05 */
     double ad_A;  /* ad.A [m2] default 0.00628 */
-    double ad_F_spring;  /* ad.F_spring [N] default 556.3 */
+    double ad_F_spring;  /* ad.F_spring [N] default 962.6 */
     double ad_T_p;  /* ad.T_p [s] default 0.05 */
     double drv_Kp;  /* drv.Kp [s/m] default 0.5 */
     double drv_Ki;  /* drv.Ki [1/m] default 0.1 */

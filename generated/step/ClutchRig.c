@@ -41,8 +41,8 @@ const char *const ClutchRig_state_names[] = {"pipe.p", "prv.L", "prv.v", "piston
 const char *const ClutchRig_state_units[] = {"Pa", "m", "m/s", "m", "m/s", "Pa"};
 const char *const ClutchRig_input_names[] = {"ref"};
 const char *const ClutchRig_input_units[] = {"Pa"};
-const char *const ClutchRig_param_names[] = {"p_line", "pump.b_g", "pump.r_a1", "pump.r_a2", "pump.e_g", "pump.N_p", "pump.c_r", "pump.e_c", "pump.mu", "pump.d_d", "pump.d_s", "pipe.V", "pipe.beta0", "pipe.R", "pipe.gamma", "pipe.pa", "relief.G", "prv.M", "prv.K", "prv.L0", "prv.A", "prv.Kf", "prv.imax", "prv.imin", "prv.umax", "prv.theta", "prv.Cd", "prv.rho", "prv.D", "prv.L_max", "prv.k_stop", "prv.v_stop", "prv.dp_lam", "piston.M", "piston.A", "piston.K", "piston.x0", "piston.D", "piston.k_m", "piston.c_m", "piston.k_s", "piston.c_s", "piston.P_c", "piston.v_eps", "piston.v_s", "piston.V", "piston.beta0", "piston.R", "piston.gamma", "piston.pa", "piston.x_fill", "piston.k_pack", "piston.dx_ref", "piston.v_pack", "piston.k_seat", "piston.v_seat", "piston.mu", "piston.n", "piston.R_mean", "piston.P0", "pid.t_start", "pid.t_eng", "pid.t_high", "pid.t_rel", "pid.Ts", "pid.Kp_fill", "pid.Ki_fill", "pid.Kd_fill", "pid.Kp_eng", "pid.Ki_eng", "pid.Kd_eng", "pid.Kp_high", "pid.Ki_high", "pid.Kd_high", "pid.Kp_dis", "pid.Ki_dis", "pid.Kd_dis", "pid.N_d", "pid.u_lo", "pid.u_hi", "pid.ref_max", "pid.e_max", "pid.integ_max", "pid.K", "pid.L0", "pid.A", "pid.Kf", "pid.imax", "pid.imin", "pid.umax"};
-const char *const ClutchRig_param_units[] = {"Pa", "m", "m", "m", "m", "1/s", "m", "m", "Pa*s", "m", "m", "m3", "Pa", "1", "1", "Pa", "m3/(s*Pa)", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "1", "m", "Pa", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V"};
+const char *const ClutchRig_param_names[] = {"p_line", "pump.b_g", "pump.r_a1", "pump.r_a2", "pump.e_g", "pump.N_p", "pump.c_r", "pump.e_c", "pump.mu", "pump.d_d", "pump.d_s", "pipe.V", "pipe.beta0", "pipe.R", "pipe.gamma", "pipe.pa", "relief.G", "prv.M", "prv.K", "prv.L0", "prv.A", "prv.Kf", "prv.imax", "prv.imin", "prv.umax", "prv.theta", "prv.Cd", "prv.rho", "prv.D", "prv.L_max", "prv.k_stop", "prv.v_stop", "prv.dp_lam", "piston.M", "piston.A", "piston.K", "piston.x0", "piston.D", "piston.k_m", "piston.c_m", "piston.k_s", "piston.c_s", "piston.P_c", "piston.v_eps", "piston.v_s", "piston.V", "piston.beta0", "piston.R", "piston.gamma", "piston.pa", "piston.x_fill", "piston.k_pack", "piston.dx_ref", "piston.v_pack", "piston.k_seat", "piston.v_seat", "piston.mu", "piston.n", "piston.R_mean", "piston.P0", "pid.t_start", "pid.t_eng", "pid.t_high", "pid.t_rel", "pid.Ts", "pid.Kp_fill", "pid.Ki_fill", "pid.Kd_fill", "pid.Kp_eng", "pid.Ki_eng", "pid.Kd_eng", "pid.Kp_high", "pid.Ki_high", "pid.Kd_high", "pid.Kp_dis", "pid.Ki_dis", "pid.Kd_dis", "pid.Kp_low", "pid.Ki_low", "pid.Kd_low", "pid.N_d", "pid.u_lo", "pid.u_hi", "pid.ref_max", "pid.e_max", "pid.integ_max", "pid.K", "pid.L0", "pid.A", "pid.Kf", "pid.imax", "pid.imin", "pid.umax"};
+const char *const ClutchRig_param_units[] = {"Pa", "m", "m", "m", "m", "1/s", "m", "m", "Pa*s", "m", "m", "m3", "Pa", "1", "1", "Pa", "m3/(s*Pa)", "kg", "N/m", "m", "m2", "N/A", "A", "A", "V", "1", "1", "kg/m3", "N*s/m", "m", "N/m", "m/s", "Pa", "kg", "m2", "N/m", "m", "N*s/m", "m2", "N", "m2", "N", "Pa", "m/s", "m/s", "m3", "Pa", "1", "1", "Pa", "m", "N/m", "m", "m/s", "N/m", "m/s", "1", "1", "m", "Pa", "s", "s", "s", "s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1", "1/s", "s", "1/s", "V", "V", "Pa", "1", "1", "N/m", "m", "m2", "N/A", "A", "A", "V"};
 const char *const ClutchRig_output_names[] = {"p_chamber", "p_ref", "x_piston", "q_valve", "u_valve", "L_spool", "p_line_out", "torque", "D_pump"};
 const char *const ClutchRig_output_units[] = {"Pa", "Pa", "m", "m3/s", "V", "m", "Pa", "N*m", "m3"};
 
@@ -85,71 +85,74 @@ void ClutchRig_params_default(ClutchRig_params *p)
     p->piston_M = 0.4;  /* models/lib/clutch.spool:21 */
     p->piston_A = 0.00628;  /* models/lib/clutch.spool:22 */
     p->piston_K = 242640.0;  /* models/lib/clutch.spool:23 */
-    p->piston_x0 = 0.0015928;  /* models/lib/clutch.spool:24 */
-    p->piston_D = 135.4;  /* models/lib/clutch.spool:25 */
-    p->piston_k_m = 0.001517;  /* models/lib/clutch.spool:26 */
-    p->piston_c_m = 5.22;  /* models/lib/clutch.spool:27 */
-    p->piston_k_s = 0.00153;  /* models/lib/clutch.spool:28 */
-    p->piston_c_s = 5.26;  /* models/lib/clutch.spool:29 */
-    p->piston_P_c = 0.0;  /* models/lib/clutch.spool:30 */
-    p->piston_v_eps = 0.0001;  /* models/lib/clutch.spool:31 */
-    p->piston_v_s = 0.001;  /* models/lib/clutch.spool:32 */
-    p->piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:33 */
-    p->piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:34 */
-    p->piston_R = 0.06;  /* models/lib/clutch.spool:35 */
-    p->piston_gamma = 1.4;  /* models/lib/clutch.spool:36 */
-    p->piston_pa = 101325.0;  /* models/lib/clutch.spool:37 */
-    p->piston_x_fill = 0.0007;  /* models/lib/clutch.spool:38 */
-    p->piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:39 */
-    p->piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:40 */
-    p->piston_v_pack = 0.01;  /* models/lib/clutch.spool:41 */
-    p->piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:42 */
-    p->piston_v_seat = 0.01;  /* models/lib/clutch.spool:43 */
-    p->piston_mu = 0.12;  /* models/lib/clutch.spool:44 */
-    p->piston_n = 10.0;  /* models/lib/clutch.spool:45 */
-    p->piston_R_mean = 0.0321;  /* models/lib/clutch.spool:46 */
-    p->piston_P0 = 0.0;  /* models/lib/clutch.spool:47 */
-    p->pid_t_start = 0.0;  /* models/lib/clutch.spool:102 */
-    p->pid_t_eng = 0.5;  /* models/lib/clutch.spool:103 */
-    p->pid_t_high = 0.9;  /* models/lib/clutch.spool:104 */
-    p->pid_t_rel = 1.2;  /* models/lib/clutch.spool:105 */
-    p->pid_Ts = 0.001;  /* models/lib/clutch.spool:106 */
-    p->pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:107 */
-    p->pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:108 */
-    p->pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:109 */
-    p->pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:110 */
-    p->pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:111 */
-    p->pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:112 */
-    p->pid_Kp_high = 5.0;  /* models/lib/clutch.spool:113 */
-    p->pid_Ki_high = 4.5;  /* models/lib/clutch.spool:114 */
-    p->pid_Kd_high = 0.25;  /* models/lib/clutch.spool:115 */
-    p->pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:116 */
-    p->pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:117 */
-    p->pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:118 */
-    p->pid_N_d = 2.0;  /* models/lib/clutch.spool:123 */
-    p->pid_u_lo = 0.0;  /* models/lib/clutch.spool:124 */
-    p->pid_u_hi = 7.0;  /* models/lib/clutch.spool:125 */
-    p->pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:133 */
-    p->pid_e_max = 10000.0;  /* models/lib/clutch.spool:134 */
-    p->pid_integ_max = 1000.0;  /* models/lib/clutch.spool:135 */
-    p->pid_K = 1087.6;  /* models/lib/clutch.spool:137 */
-    p->pid_L0 = 0.0067;  /* models/lib/clutch.spool:138 */
-    p->pid_A = 5.0645e-06;  /* models/lib/clutch.spool:139 */
-    p->pid_Kf = 22.7;  /* models/lib/clutch.spool:140 */
-    p->pid_imax = 1.28;  /* models/lib/clutch.spool:141 */
-    p->pid_imin = 0.25;  /* models/lib/clutch.spool:142 */
-    p->pid_umax = 10.0;  /* models/lib/clutch.spool:143 */
+    p->piston_x0 = 0.003267;  /* models/lib/clutch.spool:31 */
+    p->piston_D = 135.4;  /* models/lib/clutch.spool:32 */
+    p->piston_k_m = 0.001517;  /* models/lib/clutch.spool:33 */
+    p->piston_c_m = 5.22;  /* models/lib/clutch.spool:34 */
+    p->piston_k_s = 0.00153;  /* models/lib/clutch.spool:35 */
+    p->piston_c_s = 5.26;  /* models/lib/clutch.spool:36 */
+    p->piston_P_c = 0.0;  /* models/lib/clutch.spool:37 */
+    p->piston_v_eps = 0.0001;  /* models/lib/clutch.spool:38 */
+    p->piston_v_s = 0.001;  /* models/lib/clutch.spool:39 */
+    p->piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:51 */
+    p->piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:52 */
+    p->piston_R = 0.06;  /* models/lib/clutch.spool:53 */
+    p->piston_gamma = 1.4;  /* models/lib/clutch.spool:54 */
+    p->piston_pa = 101325.0;  /* models/lib/clutch.spool:55 */
+    p->piston_x_fill = 0.0007;  /* models/lib/clutch.spool:56 */
+    p->piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:57 */
+    p->piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:58 */
+    p->piston_v_pack = 0.01;  /* models/lib/clutch.spool:59 */
+    p->piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:60 */
+    p->piston_v_seat = 0.01;  /* models/lib/clutch.spool:61 */
+    p->piston_mu = 0.12;  /* models/lib/clutch.spool:62 */
+    p->piston_n = 10.0;  /* models/lib/clutch.spool:63 */
+    p->piston_R_mean = 0.0321;  /* models/lib/clutch.spool:64 */
+    p->piston_P0 = 0.0;  /* models/lib/clutch.spool:65 */
+    p->pid_t_start = 0.0;  /* models/lib/clutch.spool:126 */
+    p->pid_t_eng = 0.5;  /* models/lib/clutch.spool:127 */
+    p->pid_t_high = 0.9;  /* models/lib/clutch.spool:128 */
+    p->pid_t_rel = 1.2;  /* models/lib/clutch.spool:129 */
+    p->pid_Ts = 0.001;  /* models/lib/clutch.spool:130 */
+    p->pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:131 */
+    p->pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:132 */
+    p->pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:133 */
+    p->pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:134 */
+    p->pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:135 */
+    p->pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:136 */
+    p->pid_Kp_high = 5.0;  /* models/lib/clutch.spool:137 */
+    p->pid_Ki_high = 4.5;  /* models/lib/clutch.spool:138 */
+    p->pid_Kd_high = 0.25;  /* models/lib/clutch.spool:139 */
+    p->pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:140 */
+    p->pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:141 */
+    p->pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:142 */
+    p->pid_Kp_low = 6.0;  /* models/lib/clutch.spool:147 */
+    p->pid_Ki_low = 5.5;  /* models/lib/clutch.spool:148 */
+    p->pid_Kd_low = 0.075;  /* models/lib/clutch.spool:149 */
+    p->pid_N_d = 2.0;  /* models/lib/clutch.spool:154 */
+    p->pid_u_lo = 0.0;  /* models/lib/clutch.spool:155 */
+    p->pid_u_hi = 7.0;  /* models/lib/clutch.spool:156 */
+    p->pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:164 */
+    p->pid_e_max = 10000.0;  /* models/lib/clutch.spool:165 */
+    p->pid_integ_max = 1000.0;  /* models/lib/clutch.spool:166 */
+    p->pid_K = 1087.6;  /* models/lib/clutch.spool:168 */
+    p->pid_L0 = 0.0067;  /* models/lib/clutch.spool:169 */
+    p->pid_A = 5.0645e-06;  /* models/lib/clutch.spool:170 */
+    p->pid_Kf = 22.7;  /* models/lib/clutch.spool:171 */
+    p->pid_imax = 1.28;  /* models/lib/clutch.spool:172 */
+    p->pid_imin = 0.25;  /* models/lib/clutch.spool:173 */
+    p->pid_umax = 10.0;  /* models/lib/clutch.spool:174 */
 }
 
 void ClutchRig_params_derive(const ClutchRig_params *p, ClutchRig_derived *q)
 {
     (void)p; (void)q;
     q->pump_d_mg = 2.0*p->pump_r_a1;  /* models/lib/hydraulics.spool:81 */
-    const double t61 = p->pump_r_a2 - p->pump_e_g;
-    q->pump_D = 3.141592653589793*p->pump_b_g*((p->pump_r_a1*p->pump_r_a1) - (t61*t61));  /* models/lib/hydraulics.spool:84 */
+    const double t62 = p->pump_r_a2 - p->pump_e_g;
+    q->pump_D = 3.141592653589793*p->pump_b_g*((p->pump_r_a1*p->pump_r_a1) - (t62*t62));  /* models/lib/hydraulics.spool:84 */
     q->pump_K2 = 0.02*q->pump_D;  /* models/lib/hydraulics.spool:82 */
-    const double t82 = p->pump_e_c/p->pump_c_r;
-    q->pump_K1 = 31.41592653589793*q->pump_d_mg*(p->pump_c_r*p->pump_c_r*p->pump_c_r)/(p->pump_mu*(p->pump_d_d - p->pump_d_s))*(1.0 + 1.5*(t82*t82*t82));  /* models/lib/hydraulics.spool:88 */
+    const double t83 = p->pump_e_c/p->pump_c_r;
+    q->pump_K1 = 31.41592653589793*q->pump_d_mg*(p->pump_c_r*p->pump_c_r*p->pump_c_r)/(p->pump_mu*(p->pump_d_d - p->pump_d_s))*(1.0 + 1.5*(t83*t83*t83));  /* models/lib/hydraulics.spool:88 */
     q->pipe_p0 = p->p_line;  /* models/lib/hydraulics.spool:46 */
     q->relief_p_crack = p->p_line;  /* models/lib/hydraulics.spool:106 */
     q->prv_d = sqrt(4.0*p->prv_A/3.141592653589793);  /* models/lib/hydraulics.spool:141 */
@@ -166,13 +169,13 @@ void ClutchRig_params_derive(const ClutchRig_params *p, ClutchRig_derived *q)
     q->q_17 = -p->piston_k_seat;
     q->q_18 = 1.0/p->piston_gamma;
     q->q_19 = p->piston_R_mean*(p->piston_mu*p->piston_n);
-    const double t229 = sin(p->prv_theta);
-    const double t232 = cos(p->prv_theta);
-    q->q_20 = -(t229*t232);
-    q->q_21 = 3.14159265358979*t229;
+    const double t230 = sin(p->prv_theta);
+    const double t233 = cos(p->prv_theta);
+    q->q_20 = -(t230*t233);
+    q->q_21 = 3.14159265358979*t230;
     q->q_22 = 1.0/p->prv_v_stop;
-    const double t733 = 1.0/p->prv_v_stop;
-    q->q_23 = -t733;
+    const double t759 = 1.0/p->prv_v_stop;
+    q->q_23 = -t759;
     q->q_24 = -p->prv_A/p->prv_M;
     q->q_25 = -p->piston_K;
     q->q_26 = 1.0/p->piston_dx_ref;
@@ -181,14 +184,14 @@ void ClutchRig_params_derive(const ClutchRig_params *p, ClutchRig_derived *q)
     q->q_29 = 1.0/p->piston_v_eps;
     q->q_30 = 1.0/p->piston_v_pack;
     q->q_31 = -(1.0/p->piston_v_seat);
-    const double t697 = t229*t232;
-    q->q_32 = t697;
-    q->q_33 = -3.14159265358979*t229;
+    const double t723 = t230*t233;
+    q->q_32 = t723;
+    q->q_33 = -3.14159265358979*t230;
     q->q_34 = -p->piston_A;
     q->q_35 = 1.0/p->pipe_V;
     q->q_36 = 1.0/p->prv_M;
-    const double t786 = 1.0/p->piston_v_seat;
-    q->q_37 = t786;
+    const double t812 = 1.0/p->piston_v_seat;
+    q->q_37 = t812;
     q->q_38 = 1.0/p->piston_M;
     q->q_39 = 1.0/p->piston_V;
 }
@@ -209,36 +212,36 @@ static void ClutchRig_solve_core(double t, const ClutchRig_state *x, const Clutc
     w->pump_Q_lk = w->pump_dP*q->pump_K1 + q->q_8;  /* models/lib/hydraulics.spool:96 */
     w->pump_out_q = -(w->pump_Q_t - w->pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
     w->relief_a_q = (d->rel_0 ? p->relief_G*(w->pump_out_p - q->relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
-    w->prv_work_p = x->piston_P;  /* models/lib/clutch.spool:57 */
-    const double t530 = w->pump_out_p - w->prv_work_p;
-    w->prv_supply_q = (d->rel_1 ? t530*(p->prv_Cd*(3.14159265358979*x->prv_L*q->q_9*(q->prv_d - x->prv_L*q->q_9*q->q_10))*q->q_11)/sqrt(sqrt(t530*t530 + q->q_12)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->prv_work_p = x->piston_P;  /* models/lib/clutch.spool:75 */
+    const double t556 = w->pump_out_p - w->prv_work_p;
+    w->prv_supply_q = (d->rel_1 ? t556*(p->prv_Cd*(3.14159265358979*x->prv_L*q->q_9*(q->prv_d - x->prv_L*q->q_9*q->q_10))*q->q_11)/sqrt(sqrt(t556*t556 + q->q_12)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pipe_a_q = -(w->prv_supply_q + (w->pump_out_q + w->relief_a_q));  /* models/clutch_rig.spool:26 */
-    const double t120 = x->pipe_p + p->pipe_pa;
-    const double t888 = p->pipe_R*pow(p->pipe_pa/t120, q->q_13);
-    w->der_pipe_p = w->pipe_a_q*(p->pipe_beta0*(1.0 + t888)/(1.0 + p->pipe_beta0*t888/(p->pipe_gamma*t120))/p->pipe_V);  /* models/lib/hydraulics.spool:50 */
-    w->prv_u = d->pid_u_cmd;  /* models/lib/clutch.spool:187 */
+    const double t121 = x->pipe_p + p->pipe_pa;
+    const double t914 = p->pipe_R*pow(p->pipe_pa/t121, q->q_13);
+    w->der_pipe_p = w->pipe_a_q*(p->pipe_beta0*(1.0 + t914)/(1.0 + p->pipe_beta0*t914/(p->pipe_gamma*t121))/p->pipe_V);  /* models/lib/hydraulics.spool:50 */
+    w->prv_u = d->pid_u_cmd;  /* models/lib/clutch.spool:225 */
     w->prv_F = p->prv_Kf*(p->prv_imin + w->prv_u*q->q_14);  /* models/lib/hydraulics.spool:157 */
     w->der_prv_L = x->prv_v;  /* models/lib/hydraulics.spool:158 */
-    const double t208 = x->prv_v/p->prv_v_stop;
-    w->prv_F_stop = (d->rel_2 ? (d->rel_3 ? 1.0 + t208 : 0.0)*((x->prv_L - p->prv_L_max)*q->q_15) : (d->rel_4 ? (d->rel_5 ? 1.0 - t208 : 0.0)*((x->prv_L + p->prv_L_max)*q->q_15) : 0.0));  /* models/lib/hydraulics.spool:163 */
+    const double t209 = x->prv_v/p->prv_v_stop;
+    w->prv_F_stop = (d->rel_2 ? (d->rel_3 ? 1.0 + t209 : 0.0)*((x->prv_L - p->prv_L_max)*q->q_15) : (d->rel_4 ? (d->rel_5 ? 1.0 - t209 : 0.0)*((x->prv_L + p->prv_L_max)*q->q_15) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_prv_v = (w->prv_F - p->prv_K*(x->prv_L + p->prv_L0) - x->prv_v*p->prv_D - p->prv_A*w->prv_work_p + w->prv_F_stop)/p->prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t873 = x->prv_L*q->q_9*q->q_10;
-    w->prv_tank_q = -(d->rel_6 ? w->prv_work_p*(q->q_11*(p->prv_Cd*(-3.14159265358979*x->prv_L*q->q_9*(q->prv_d + t873))))/sqrt(sqrt(w->prv_work_p*w->prv_work_p + q->q_12)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t899 = x->prv_L*q->q_9*q->q_10;
+    w->prv_tank_q = -(d->rel_6 ? w->prv_work_p*(q->q_11*(p->prv_Cd*(-3.14159265358979*x->prv_L*q->q_9*(q->prv_d + t899))))/sqrt(sqrt(w->prv_work_p*w->prv_work_p + q->q_12)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->prv_work_q = -w->prv_tank_q - w->prv_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_piston_x = x->piston_v;  /* models/lib/clutch.spool:58 */
-    w->piston_Pf = (d->rel_7 ? x->piston_P + p->piston_P_c : 0.0);  /* models/lib/clutch.spool:64 */
-    const double t319 = w->piston_Pf*p->piston_k_m;
-    const double t329 = x->piston_v/p->piston_v_s;
-    w->piston_F_drag = (t319 + p->piston_c_m + (w->piston_Pf*p->piston_k_s + p->piston_c_s - t319 - p->piston_c_m)*exp(-(t329*t329)))*tanh(x->piston_v/p->piston_v_eps);  /* models/lib/clutch.spool:65 */
-    const double t343 = x->piston_x - p->piston_x_fill;
-    const double t345 = t343/p->piston_dx_ref;
-    w->piston_F_eng = (d->rel_8 ? p->piston_k_pack*t343*(1.0 + (t345*t345)) : 0.0)*(d->rel_9 ? 1.0 + x->piston_v/p->piston_v_pack : 0.0);  /* models/lib/clutch.spool:68 */
-    w->piston_F_seat = (d->rel_10 ? (d->rel_11 ? 1.0 - x->piston_v/p->piston_v_seat : 0.0)*(x->piston_x*q->q_17) : 0.0);  /* models/lib/clutch.spool:69 */
-    const double t300 = x->piston_P + p->piston_P_c;
-    w->der_piston_v = (p->piston_A*t300 - p->piston_K*(x->piston_x + p->piston_x0) - x->piston_v*p->piston_D - w->piston_F_drag - w->piston_F_eng + w->piston_F_seat)/p->piston_M;  /* models/lib/clutch.spool:59 */
-    const double t370 = x->piston_P + p->piston_pa;
-    const double t928 = p->piston_R*pow(p->piston_pa/t370, q->q_18);
-    w->der_piston_P = (-w->prv_work_q - x->piston_v*p->piston_A)*(p->piston_beta0*(1.0 + t928)/(1.0 + p->piston_beta0*t928/(p->piston_gamma*t370))/p->piston_V);  /* models/lib/clutch.spool:70 */
+    w->der_piston_x = x->piston_v;  /* models/lib/clutch.spool:76 */
+    w->piston_Pf = (d->rel_7 ? x->piston_P + p->piston_P_c : 0.0);  /* models/lib/clutch.spool:82 */
+    const double t320 = w->piston_Pf*p->piston_k_m;
+    const double t330 = x->piston_v/p->piston_v_s;
+    w->piston_F_drag = (t320 + p->piston_c_m + (w->piston_Pf*p->piston_k_s + p->piston_c_s - t320 - p->piston_c_m)*exp(-(t330*t330)))*tanh(x->piston_v/p->piston_v_eps);  /* models/lib/clutch.spool:83 */
+    const double t344 = x->piston_x - p->piston_x_fill;
+    const double t346 = t344/p->piston_dx_ref;
+    w->piston_F_eng = (d->rel_8 ? p->piston_k_pack*t344*(1.0 + (t346*t346)) : 0.0)*(d->rel_9 ? 1.0 + x->piston_v/p->piston_v_pack : 0.0);  /* models/lib/clutch.spool:86 */
+    w->piston_F_seat = (d->rel_10 ? (d->rel_11 ? 1.0 - x->piston_v/p->piston_v_seat : 0.0)*(x->piston_x*q->q_17) : 0.0);  /* models/lib/clutch.spool:87 */
+    const double t301 = x->piston_P + p->piston_P_c;
+    w->der_piston_v = (p->piston_A*t301 - p->piston_K*(x->piston_x + p->piston_x0) - x->piston_v*p->piston_D - w->piston_F_drag - w->piston_F_eng + w->piston_F_seat)/p->piston_M;  /* models/lib/clutch.spool:77 */
+    const double t371 = x->piston_P + p->piston_pa;
+    const double t954 = p->piston_R*pow(p->piston_pa/t371, q->q_18);
+    w->der_piston_P = (-w->prv_work_q - x->piston_v*p->piston_A)*(p->piston_beta0*(1.0 + t954)/(1.0 + p->piston_beta0*t954/(p->piston_gamma*t371))/p->piston_V);  /* models/lib/clutch.spool:88 */
 }
 
 static void ClutchRig_solve(double t, const ClutchRig_state *x, const ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
@@ -246,21 +249,22 @@ static void ClutchRig_solve(double t, const ClutchRig_state *x, const ClutchRig_
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     ClutchRig_solve_core(t, x, d, wk, u, p, q, w);
-    w->p_chamber = x->piston_P;  /* models/clutch_rig.spool:34 */
-    w->p_ref = u->ref;  /* models/clutch_rig.spool:35 */
-    w->x_piston = x->piston_x;  /* models/clutch_rig.spool:36 */
-    w->L_spool = x->prv_L;  /* models/clutch_rig.spool:39 */
-    w->p_line_out = x->pipe_p;  /* models/clutch_rig.spool:40 */
-    w->D_pump = q->pump_D;  /* models/clutch_rig.spool:42 */
+    w->p_chamber = x->piston_P;  /* models/clutch_rig.spool:35 */
+    w->p_ref = u->ref;  /* models/clutch_rig.spool:36 */
+    w->x_piston = x->piston_x;  /* models/clutch_rig.spool:37 */
+    w->L_spool = x->prv_L;  /* models/clutch_rig.spool:40 */
+    w->p_line_out = x->pipe_p;  /* models/clutch_rig.spool:41 */
+    w->D_pump = q->pump_D;  /* models/clutch_rig.spool:43 */
     w->pid_ref = u->ref;  /* models/clutch_rig.spool:30 */
     w->pid_p = x->piston_P;  /* models/clutch_rig.spool:31 */
+    w->pid_row = 0.0;  /* models/clutch_rig.spool:32 */
     w->pump_inlet_p = 0.0;  /* models/lib/hydraulics.spool:22 */
-    const double t104 = w->pump_Q_t - w->pump_Q_lk;
-    w->pump_inlet_q = t104;  /* models/lib/hydraulics.spool:98 */
-    const double t343 = x->piston_x - p->piston_x_fill;
-    const double t345 = t343/p->piston_dx_ref;
-    const double t349 = (d->rel_8 ? p->piston_k_pack*t343*(1.0 + (t345*t345)) : 0.0);
-    w->piston_T = t349*q->q_19;  /* models/lib/clutch.spool:71 */
+    const double t105 = w->pump_Q_t - w->pump_Q_lk;
+    w->pump_inlet_q = t105;  /* models/lib/hydraulics.spool:98 */
+    const double t344 = x->piston_x - p->piston_x_fill;
+    const double t346 = t344/p->piston_dx_ref;
+    const double t350 = (d->rel_8 ? p->piston_k_pack*t344*(1.0 + (t346*t346)) : 0.0);
+    w->piston_T = t350*q->q_19;  /* models/lib/clutch.spool:89 */
     w->tank_a_q = -(w->prv_tank_q + (w->pump_inlet_q - w->relief_a_q));  /* models/clutch_rig.spool:25 */
 }
 
@@ -270,98 +274,98 @@ static int ClutchRig_held_update(double t, const ClutchRig_state *x, ClutchRig_d
     int changed = 0;
     double c;
     (void)t; (void)x; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t572 = ((double)(w->pump_out_p > q->relief_p_crack));
-    c = t572;
+    const double t598 = ((double)(w->pump_out_p > q->relief_p_crack));
+    c = t598;
     if (d->rel_0 != c) {
         d->rel_0 = c;
         changed = 1;
         if (flip)
             flip[3] = 1;
     }
-    const double t222 = ((double)(x->prv_L > 0.0));
-    c = t222;
+    const double t223 = ((double)(x->prv_L > 0.0));
+    c = t223;
     if (d->rel_1 != c) {
         d->rel_1 = c;
         changed = 1;
         if (flip)
             flip[4] = 1;
     }
-    const double t202 = ((double)(x->prv_L > p->prv_L_max));
-    c = t202;
+    const double t203 = ((double)(x->prv_L > p->prv_L_max));
+    c = t203;
     if (d->rel_2 != c) {
         d->rel_2 = c;
         changed = 1;
         if (flip)
             flip[5] = 1;
     }
-    const double t208 = x->prv_v/p->prv_v_stop;
-    const double t551 = ((double)(1.0 + t208 > 0.0));
-    c = t551;
+    const double t209 = x->prv_v/p->prv_v_stop;
+    const double t577 = ((double)(1.0 + t209 > 0.0));
+    c = t577;
     if (d->rel_3 != c) {
         d->rel_3 = c;
         changed = 1;
         if (flip)
             flip[6] = 1;
     }
-    const double t905 = ((double)(x->prv_L < q->q_16));
-    c = t905;
+    const double t931 = ((double)(x->prv_L < q->q_16));
+    c = t931;
     if (d->rel_4 != c) {
         d->rel_4 = c;
         changed = 1;
         if (flip)
             flip[7] = 1;
     }
-    const double t554 = ((double)(1.0 - t208 > 0.0));
-    c = t554;
+    const double t580 = ((double)(1.0 - t209 > 0.0));
+    c = t580;
     if (d->rel_5 != c) {
         d->rel_5 = c;
         changed = 1;
         if (flip)
             flip[8] = 1;
     }
-    const double t252 = ((double)(x->prv_L < 0.0));
-    c = t252;
+    const double t253 = ((double)(x->prv_L < 0.0));
+    c = t253;
     if (d->rel_6 != c) {
         d->rel_6 = c;
         changed = 1;
         if (flip)
             flip[9] = 1;
     }
-    const double t300 = x->piston_P + p->piston_P_c;
-    const double t559 = ((double)(t300 > 0.0));
-    c = t559;
+    const double t301 = x->piston_P + p->piston_P_c;
+    const double t585 = ((double)(t301 > 0.0));
+    c = t585;
     if (d->rel_7 != c) {
         d->rel_7 = c;
         changed = 1;
         if (flip)
             flip[10] = 1;
     }
-    const double t342 = ((double)(x->piston_x > p->piston_x_fill));
-    c = t342;
+    const double t343 = ((double)(x->piston_x > p->piston_x_fill));
+    c = t343;
     if (d->rel_8 != c) {
         d->rel_8 = c;
         changed = 1;
         if (flip)
             flip[11] = 1;
     }
-    const double t561 = ((double)(1.0 + x->piston_v/p->piston_v_pack > 0.0));
-    c = t561;
+    const double t587 = ((double)(1.0 + x->piston_v/p->piston_v_pack > 0.0));
+    c = t587;
     if (d->rel_9 != c) {
         d->rel_9 = c;
         changed = 1;
         if (flip)
             flip[12] = 1;
     }
-    const double t355 = ((double)(x->piston_x < 0.0));
-    c = t355;
+    const double t356 = ((double)(x->piston_x < 0.0));
+    c = t356;
     if (d->rel_10 != c) {
         d->rel_10 = c;
         changed = 1;
         if (flip)
             flip[13] = 1;
     }
-    const double t564 = ((double)(1.0 - x->piston_v/p->piston_v_seat > 0.0));
-    c = t564;
+    const double t590 = ((double)(1.0 - x->piston_v/p->piston_v_seat > 0.0));
+    c = t590;
     if (d->rel_11 != c) {
         d->rel_11 = c;
         changed = 1;
@@ -382,8 +386,8 @@ static int ClutchRig_held_update(double t, const ClutchRig_state *x, ClutchRig_d
         if (flip)
             flip[16] = 1;
     }
-    const double t1124 = x->prv_v*q->q_22;
-    c = ((double)(1.0 - t1124 > 0.0));
+    const double t1150 = x->prv_v*q->q_22;
+    c = ((double)(1.0 - t1150 > 0.0));
     if (d->rel_14 != c) {
         d->rel_14 = c;
         changed = 1;
@@ -415,19 +419,19 @@ void ClutchRig_init(double t0, const ClutchRig_inputs *u, const ClutchRig_params
     x->pipe_p = q->pipe_p0;  /* models/lib/hydraulics.spool:48 */
     x->prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->piston_x = 0.0;  /* models/lib/clutch.spool:49 */
-    x->piston_v = 0.0;  /* models/lib/clutch.spool:50 */
-    x->piston_P = p->piston_P0;  /* models/lib/clutch.spool:51 */
-    d->pid_ref_ok = 0.0;  /* models/lib/clutch.spool:147 */
-    d->pid_e = 0.0;  /* models/lib/clutch.spool:148 */
-    d->pid_kp = 0.0;  /* models/lib/clutch.spool:149 */
-    d->pid_ki = 0.0;  /* models/lib/clutch.spool:150 */
-    d->pid_kd = 0.0;  /* models/lib/clutch.spool:151 */
-    d->pid_p_cmd = 0.0;  /* models/lib/clutch.spool:152 */
-    d->pid_u_pid = 0.0;  /* models/lib/clutch.spool:153 */
-    d->pid_integ = 0.0;  /* models/lib/clutch.spool:154 */
-    d->pid_e_f = 0.0;  /* models/lib/clutch.spool:155 */
-    d->pid_u_cmd = 0.0;  /* models/lib/clutch.spool:156 */
+    x->piston_x = 0.0;  /* models/lib/clutch.spool:67 */
+    x->piston_v = 0.0;  /* models/lib/clutch.spool:68 */
+    x->piston_P = p->piston_P0;  /* models/lib/clutch.spool:69 */
+    d->pid_ref_ok = 0.0;  /* models/lib/clutch.spool:179 */
+    d->pid_e = 0.0;  /* models/lib/clutch.spool:180 */
+    d->pid_kp = 0.0;  /* models/lib/clutch.spool:181 */
+    d->pid_ki = 0.0;  /* models/lib/clutch.spool:182 */
+    d->pid_kd = 0.0;  /* models/lib/clutch.spool:183 */
+    d->pid_p_cmd = 0.0;  /* models/lib/clutch.spool:184 */
+    d->pid_u_pid = 0.0;  /* models/lib/clutch.spool:185 */
+    d->pid_integ = 0.0;  /* models/lib/clutch.spool:186 */
+    d->pid_e_f = 0.0;  /* models/lib/clutch.spool:187 */
+    d->pid_u_cmd = 0.0;  /* models/lib/clutch.spool:188 */
     d->next_sample_0 = t0 + 0.001;
     d->next_sample_1 = t0 + 0.001;
     d->next_sample_2 = t0 + 0.001;
@@ -476,61 +480,61 @@ int ClutchRig_jac(double t, const ClutchRig_state *x, const ClutchRig_discrete *
     const ClutchRig_params *p, const ClutchRig_derived *q, double *jac)
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;
-    const double t120 = x->pipe_p + p->pipe_pa;
-    const double t887 = pow(p->pipe_pa/t120, q->q_13);
-    const double t888 = p->pipe_R*t887;
-    const double t890 = p->pipe_beta0*(1.0 + t888);
-    const double t891 = p->pipe_beta0*t888;
-    const double t128 = p->pipe_gamma*t120;
-    const double t893 = 1.0 + t891/t128;
-    const double t895 = t890/t893/p->pipe_V;
-    const double t870 = 3.14159265358979*x->prv_L*q->q_9;
-    const double t873 = x->prv_L*q->q_9*q->q_10;
-    const double t874 = q->prv_d - t873;
-    const double t878 = p->prv_Cd*(t870*t874)*q->q_11;
-    const double t580 = x->pipe_p - x->piston_P;
-    const double t940 = sqrt(t580*t580 + q->q_12);
-    const double t941 = sqrt(t940);
-    const double t943 = t580*t878;
-    const double t944 = 2.0*t940;
-    const double t946 = 2.0*t941;
-    const double t949 = (t941*t941);
-    const double t952 = (d->rel_1 ? t878/t941 - t943*((t580 + t580)/t944/t946)/t949 : 0.0);
-    const double t957 = (d->rel_1 ? t943/t941 : 0.0);
-    const double t967 = p->pipe_beta0*(p->pipe_R*(-(1.0/t120*(q->q_13*t887))));
-    jac[0] = t895*(-(q->pump_K1 + (d->rel_12 ? p->relief_G : 0.0) + t952)) + (-(t957 + ((d->rel_12 ? p->relief_G*(x->pipe_p - q->relief_p_crack) : 0.0) - (q->q_7 - (x->pipe_p*q->pump_K1 + q->q_8))))*((t967/t893 - t890*(t967/t128 - p->pipe_gamma*t891/(t128*t128))/(t893*t893))/p->pipe_V));  /* d der(pipe.p) / d pipe.p */
+    const double t121 = x->pipe_p + p->pipe_pa;
+    const double t913 = pow(p->pipe_pa/t121, q->q_13);
+    const double t914 = p->pipe_R*t913;
+    const double t916 = p->pipe_beta0*(1.0 + t914);
+    const double t917 = p->pipe_beta0*t914;
+    const double t129 = p->pipe_gamma*t121;
+    const double t919 = 1.0 + t917/t129;
+    const double t921 = t916/t919/p->pipe_V;
+    const double t896 = 3.14159265358979*x->prv_L*q->q_9;
+    const double t899 = x->prv_L*q->q_9*q->q_10;
+    const double t900 = q->prv_d - t899;
+    const double t904 = p->prv_Cd*(t896*t900)*q->q_11;
+    const double t606 = x->pipe_p - x->piston_P;
+    const double t966 = sqrt(t606*t606 + q->q_12);
+    const double t967 = sqrt(t966);
+    const double t969 = t606*t904;
+    const double t970 = 2.0*t966;
+    const double t972 = 2.0*t967;
+    const double t975 = (t967*t967);
+    const double t978 = (d->rel_1 ? t904/t967 - t969*((t606 + t606)/t970/t972)/t975 : 0.0);
+    const double t983 = (d->rel_1 ? t969/t967 : 0.0);
+    const double t993 = p->pipe_beta0*(p->pipe_R*(-(1.0/t121*(q->q_13*t913))));
+    jac[0] = t921*(-(q->pump_K1 + (d->rel_12 ? p->relief_G : 0.0) + t978)) + (-(t983 + ((d->rel_12 ? p->relief_G*(x->pipe_p - q->relief_p_crack) : 0.0) - (q->q_7 - (x->pipe_p*q->pump_K1 + q->q_8))))*((t993/t919 - t916*(t993/t129 - p->pipe_gamma*t917/(t129*t129))/(t919*t919))/p->pipe_V));  /* d der(pipe.p) / d pipe.p */
     jac[1] = 0.0;  /* d der(prv.L) / d pipe.p */
     jac[2] = 0.0;  /* d der(prv.v) / d pipe.p */
     jac[3] = 0.0;  /* d der(piston.x) / d pipe.p */
     jac[4] = 0.0;  /* d der(piston.v) / d pipe.p */
-    const double t370 = x->piston_P + p->piston_pa;
-    const double t927 = pow(p->piston_pa/t370, q->q_18);
-    const double t928 = p->piston_R*t927;
-    const double t930 = p->piston_beta0*(1.0 + t928);
-    const double t931 = p->piston_beta0*t928;
-    const double t378 = p->piston_gamma*t370;
-    const double t933 = 1.0 + t931/t378;
-    const double t935 = t930/t933/p->piston_V;
-    jac[5] = t935*t952;  /* d der(piston.P) / d pipe.p */
-    const double t989 = (d->rel_1 ? t580*(q->q_11*(p->prv_Cd*(t870*q->q_20 + t874*q->q_21)))/t941 : 0.0);
-    jac[6] = t895*(-t989);  /* d der(pipe.p) / d prv.L */
+    const double t371 = x->piston_P + p->piston_pa;
+    const double t953 = pow(p->piston_pa/t371, q->q_18);
+    const double t954 = p->piston_R*t953;
+    const double t956 = p->piston_beta0*(1.0 + t954);
+    const double t957 = p->piston_beta0*t954;
+    const double t379 = p->piston_gamma*t371;
+    const double t959 = 1.0 + t957/t379;
+    const double t961 = t956/t959/p->piston_V;
+    jac[5] = t961*t978;  /* d der(piston.P) / d pipe.p */
+    const double t1015 = (d->rel_1 ? t606*(q->q_11*(p->prv_Cd*(t896*q->q_20 + t900*q->q_21)))/t967 : 0.0);
+    jac[6] = t921*(-t1015);  /* d der(pipe.p) / d prv.L */
     jac[7] = 0.0;  /* d der(prv.L) / d prv.L */
-    const double t208 = x->prv_v/p->prv_v_stop;
-    const double t552 = (d->rel_3 ? 1.0 + t208 : 0.0);
-    const double t555 = (d->rel_5 ? 1.0 - t208 : 0.0);
-    jac[8] = ((d->rel_2 ? t552*q->q_15 : (d->rel_4 ? t555*q->q_15 : 0.0)) - p->prv_K)/p->prv_M;  /* d der(prv.v) / d prv.L */
+    const double t209 = x->prv_v/p->prv_v_stop;
+    const double t578 = (d->rel_3 ? 1.0 + t209 : 0.0);
+    const double t581 = (d->rel_5 ? 1.0 - t209 : 0.0);
+    jac[8] = ((d->rel_2 ? t578*q->q_15 : (d->rel_4 ? t581*q->q_15 : 0.0)) - p->prv_K)/p->prv_M;  /* d der(prv.v) / d prv.L */
     jac[9] = 0.0;  /* d der(piston.x) / d prv.L */
     jac[10] = 0.0;  /* d der(piston.v) / d prv.L */
-    const double t910 = -3.14159265358979*x->prv_L*q->q_9;
-    const double t911 = q->prv_d + t873;
-    const double t1063 = sqrt(x->piston_P*x->piston_P + q->q_12);
-    const double t1064 = sqrt(t1063);
-    jac[11] = t935*(-((d->rel_6 ? x->piston_P*(q->q_11*(p->prv_Cd*(t910*q->q_32 + t911*q->q_33)))/t1064 : 0.0) - t989));  /* d der(piston.P) / d prv.L */
+    const double t936 = -3.14159265358979*x->prv_L*q->q_9;
+    const double t937 = q->prv_d + t899;
+    const double t1089 = sqrt(x->piston_P*x->piston_P + q->q_12);
+    const double t1090 = sqrt(t1089);
+    jac[11] = t961*(-((d->rel_6 ? x->piston_P*(q->q_11*(p->prv_Cd*(t936*q->q_32 + t937*q->q_33)))/t1090 : 0.0) - t1015));  /* d der(piston.P) / d prv.L */
     jac[12] = 0.0;  /* d der(pipe.p) / d prv.v */
     jac[13] = 1.0;  /* d der(prv.L) / d prv.v */
-    const double t902 = (x->prv_L - p->prv_L_max)*q->q_15;
-    const double t906 = (x->prv_L + p->prv_L_max)*q->q_15;
-    jac[14] = ((d->rel_2 ? t902*(d->rel_3 ? q->q_22 : 0.0) : (d->rel_4 ? t906*(d->rel_5 ? q->q_23 : 0.0) : 0.0)) - p->prv_D)/p->prv_M;  /* d der(prv.v) / d prv.v */
+    const double t928 = (x->prv_L - p->prv_L_max)*q->q_15;
+    const double t932 = (x->prv_L + p->prv_L_max)*q->q_15;
+    jac[14] = ((d->rel_2 ? t928*(d->rel_3 ? q->q_22 : 0.0) : (d->rel_4 ? t932*(d->rel_5 ? q->q_23 : 0.0) : 0.0)) - p->prv_D)/p->prv_M;  /* d der(prv.v) / d prv.v */
     jac[15] = 0.0;  /* d der(piston.x) / d prv.v */
     jac[16] = 0.0;  /* d der(piston.v) / d prv.v */
     jac[17] = 0.0;  /* d der(piston.P) / d prv.v */
@@ -538,42 +542,42 @@ int ClutchRig_jac(double t, const ClutchRig_state *x, const ClutchRig_discrete *
     jac[19] = 0.0;  /* d der(prv.L) / d piston.x */
     jac[20] = 0.0;  /* d der(prv.v) / d piston.x */
     jac[21] = 0.0;  /* d der(piston.x) / d piston.x */
-    const double t562 = (d->rel_9 ? 1.0 + x->piston_v/p->piston_v_pack : 0.0);
-    const double t343 = x->piston_x - p->piston_x_fill;
-    const double t345 = t343/p->piston_dx_ref;
-    const double t347 = 1.0 + (t345*t345);
-    const double t344 = p->piston_k_pack*t343;
-    const double t565 = (d->rel_11 ? 1.0 - x->piston_v/p->piston_v_seat : 0.0);
-    jac[22] = (q->q_25 - t562*(d->rel_8 ? p->piston_k_pack*t347 + t344*(2.0*t345*q->q_26) : 0.0) + (d->rel_10 ? t565*q->q_17 : 0.0))/p->piston_M;  /* d der(piston.v) / d piston.x */
+    const double t588 = (d->rel_9 ? 1.0 + x->piston_v/p->piston_v_pack : 0.0);
+    const double t344 = x->piston_x - p->piston_x_fill;
+    const double t346 = t344/p->piston_dx_ref;
+    const double t348 = 1.0 + (t346*t346);
+    const double t345 = p->piston_k_pack*t344;
+    const double t591 = (d->rel_11 ? 1.0 - x->piston_v/p->piston_v_seat : 0.0);
+    jac[22] = (q->q_25 - t588*(d->rel_8 ? p->piston_k_pack*t348 + t345*(2.0*t346*q->q_26) : 0.0) + (d->rel_10 ? t591*q->q_17 : 0.0))/p->piston_M;  /* d der(piston.v) / d piston.x */
     jac[23] = 0.0;  /* d der(piston.P) / d piston.x */
     jac[24] = 0.0;  /* d der(pipe.p) / d piston.v */
     jac[25] = 0.0;  /* d der(prv.L) / d piston.v */
     jac[26] = 0.0;  /* d der(prv.v) / d piston.v */
     jac[27] = 1.0;  /* d der(piston.x) / d piston.v */
-    const double t337 = tanh(x->piston_v/p->piston_v_eps);
-    const double t300 = x->piston_P + p->piston_P_c;
-    const double t560 = (d->rel_7 ? t300 : 0.0);
-    const double t627 = p->piston_k_m*t560;
-    const double t632 = p->piston_c_s + p->piston_k_s*t560 - t627 - p->piston_c_m;
-    const double t329 = x->piston_v/p->piston_v_s;
-    const double t332 = exp(-(t329*t329));
-    const double t349 = (d->rel_8 ? t344*t347 : 0.0);
-    const double t923 = x->piston_x*q->q_17;
-    jac[28] = (q->q_27 - (t337*(t632*(t332*(-(2.0*t329*q->q_28)))) + (p->piston_c_m + t627 + t332*t632)*((1.0 - (t337*t337))*q->q_29)) - t349*(d->rel_9 ? q->q_30 : 0.0) + (d->rel_10 ? t923*(d->rel_11 ? q->q_31 : 0.0) : 0.0))/p->piston_M;  /* d der(piston.v) / d piston.v */
-    jac[29] = t935*q->q_34;  /* d der(piston.P) / d piston.v */
-    const double t999 = (d->rel_1 ? -t878/t941 - t943*((-t580 - t580)/t944/t946)/t949 : 0.0);
-    jac[30] = t895*(-t999);  /* d der(pipe.p) / d piston.P */
+    const double t338 = tanh(x->piston_v/p->piston_v_eps);
+    const double t301 = x->piston_P + p->piston_P_c;
+    const double t586 = (d->rel_7 ? t301 : 0.0);
+    const double t653 = p->piston_k_m*t586;
+    const double t658 = p->piston_c_s + p->piston_k_s*t586 - t653 - p->piston_c_m;
+    const double t330 = x->piston_v/p->piston_v_s;
+    const double t333 = exp(-(t330*t330));
+    const double t350 = (d->rel_8 ? t345*t348 : 0.0);
+    const double t949 = x->piston_x*q->q_17;
+    jac[28] = (q->q_27 - (t338*(t658*(t333*(-(2.0*t330*q->q_28)))) + (p->piston_c_m + t653 + t333*t658)*((1.0 - (t338*t338))*q->q_29)) - t350*(d->rel_9 ? q->q_30 : 0.0) + (d->rel_10 ? t949*(d->rel_11 ? q->q_31 : 0.0) : 0.0))/p->piston_M;  /* d der(piston.v) / d piston.v */
+    jac[29] = t961*q->q_34;  /* d der(piston.P) / d piston.v */
+    const double t1025 = (d->rel_1 ? -t904/t967 - t969*((-t606 - t606)/t970/t972)/t975 : 0.0);
+    jac[30] = t921*(-t1025);  /* d der(pipe.p) / d piston.P */
     jac[31] = 0.0;  /* d der(prv.L) / d piston.P */
     jac[32] = q->q_24;  /* d der(prv.v) / d piston.P */
     jac[33] = 0.0;  /* d der(piston.x) / d piston.P */
-    const double t793 = (d->rel_7 ? 1.0 : 0.0);
-    const double t794 = p->piston_k_m*t793;
-    jac[34] = (p->piston_A - t337*(t794 + t332*(p->piston_k_s*t793 - t794)))/p->piston_M;  /* d der(piston.v) / d piston.P */
-    const double t914 = q->q_11*(p->prv_Cd*(t910*t911));
-    const double t1073 = x->piston_P*t914;
-    const double t384 = x->piston_v*p->piston_A;
-    const double t1095 = p->piston_beta0*(p->piston_R*(-(1.0/t370*(q->q_18*t927))));
-    jac[35] = t935*(-((d->rel_6 ? t914/t1064 - t1073*((x->piston_P + x->piston_P)/(2.0*t1063)/(2.0*t1064))/(t1064*t1064) : 0.0) - t999)) + (-((d->rel_6 ? t1073/t1064 : 0.0) - t957) - t384)*((t1095/t933 - t930*(t1095/t378 - p->piston_gamma*t931/(t378*t378))/(t933*t933))/p->piston_V);  /* d der(piston.P) / d piston.P */
+    const double t819 = (d->rel_7 ? 1.0 : 0.0);
+    const double t820 = p->piston_k_m*t819;
+    jac[34] = (p->piston_A - t338*(t820 + t333*(p->piston_k_s*t819 - t820)))/p->piston_M;  /* d der(piston.v) / d piston.P */
+    const double t940 = q->q_11*(p->prv_Cd*(t936*t937));
+    const double t1099 = x->piston_P*t940;
+    const double t385 = x->piston_v*p->piston_A;
+    const double t1121 = p->piston_beta0*(p->piston_R*(-(1.0/t371*(q->q_18*t953))));
+    jac[35] = t961*(-((d->rel_6 ? t940/t1090 - t1099*((x->piston_P + x->piston_P)/(2.0*t1089)/(2.0*t1090))/(t1090*t1090) : 0.0) - t1025)) + (-((d->rel_6 ? t1099/t1090 : 0.0) - t983) - t385)*((t1121/t959 - t956*(t1121/t379 - p->piston_gamma*t957/(t379*t379))/(t959*t959))/p->piston_V);  /* d der(piston.P) / d piston.P */
     return 1;
 }
 
@@ -582,27 +586,27 @@ void ClutchRig_roots(double t, const ClutchRig_state *x, const ClutchRig_discret
 {
     ClutchRig_vars wv, *w = &wv;
     ClutchRig_solve_core(t, x, d, wk, u, p, q, w);
-    const double t573 = w->pump_out_p - q->relief_p_crack;
-    g[0] = t573;
+    const double t599 = w->pump_out_p - q->relief_p_crack;
+    g[0] = t599;
     g[1] = x->prv_L;
-    const double t205 = x->prv_L - p->prv_L_max;
-    g[2] = t205;
-    const double t208 = x->prv_v/p->prv_v_stop;
-    const double t209 = 1.0 + t208;
-    g[3] = t209;
+    const double t206 = x->prv_L - p->prv_L_max;
+    g[2] = t206;
+    const double t209 = x->prv_v/p->prv_v_stop;
+    const double t210 = 1.0 + t209;
+    g[3] = t210;
     g[4] = x->prv_L - q->q_16;
-    const double t216 = 1.0 - t208;
-    g[5] = t216;
+    const double t217 = 1.0 - t209;
+    g[5] = t217;
     g[6] = x->prv_L;
-    const double t300 = x->piston_P + p->piston_P_c;
-    g[7] = t300;
-    const double t343 = x->piston_x - p->piston_x_fill;
-    g[8] = t343;
-    const double t352 = 1.0 + x->piston_v/p->piston_v_pack;
-    g[9] = t352;
+    const double t301 = x->piston_P + p->piston_P_c;
+    g[7] = t301;
+    const double t344 = x->piston_x - p->piston_x_fill;
+    g[8] = t344;
+    const double t353 = 1.0 + x->piston_v/p->piston_v_pack;
+    g[9] = t353;
     g[10] = x->piston_x;
-    const double t361 = 1.0 - x->piston_v/p->piston_v_seat;
-    g[11] = t361;
+    const double t362 = 1.0 - x->piston_v/p->piston_v_seat;
+    g[11] = t362;
 }
 
 static void ClutchRig_solve_event(double t, const ClutchRig_state *x, const ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
@@ -611,6 +615,7 @@ static void ClutchRig_solve_event(double t, const ClutchRig_state *x, const Clut
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     w->pid_ref = u->ref;  /* models/clutch_rig.spool:30 */
     w->pid_p = x->piston_P;  /* models/clutch_rig.spool:31 */
+    w->pid_row = 0.0;  /* models/clutch_rig.spool:32 */
     w->pump_out_p = x->pipe_p;  /* models/lib/hydraulics.spool:49 */
 }
 
@@ -625,17 +630,22 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
     if (ClutchRig_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
     {
-    if (t >= d->next_sample_0 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:158 */
-        double v0 = ((fabs(w->pid_ref) < p->pid_ref_max) ? w->pid_ref : pre->pid_ref_ok);  /* models/lib/clutch.spool:160 */
-        const double t407 = ((fabs(w->pid_ref) < p->pid_ref_max) ? w->pid_ref : pre->pid_ref_ok);
-        double v1 = (t407 - w->pid_p)/6894.757293168361;  /* models/lib/clutch.spool:161 */
-        const double t413 = t - p->pid_t_start;
-        double v2 = ((t413 < p->pid_t_eng) ? p->pid_Kp_fill : ((t413 < p->pid_t_high) ? p->pid_Kp_eng : ((t413 < p->pid_t_rel) ? p->pid_Kp_high : p->pid_Kp_dis)));  /* models/lib/clutch.spool:162 */
-        const double t415 = ((double)(t413 < p->pid_t_eng));
-        const double t418 = ((double)(t413 < p->pid_t_high));
-        const double t421 = ((double)(t413 < p->pid_t_rel));
-        double v3 = (t415 ? p->pid_Ki_fill : (t418 ? p->pid_Ki_eng : (t421 ? p->pid_Ki_high : p->pid_Ki_dis)));  /* models/lib/clutch.spool:164 */
-        double v4 = (t415 ? p->pid_Kd_fill : (t418 ? p->pid_Kd_eng : (t421 ? p->pid_Kd_high : p->pid_Kd_dis)));  /* models/lib/clutch.spool:166 */
+    if (t >= d->next_sample_0 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:190 */
+        double v0 = ((fabs(w->pid_ref) < p->pid_ref_max) ? w->pid_ref : pre->pid_ref_ok);  /* models/lib/clutch.spool:192 */
+        const double t408 = ((fabs(w->pid_ref) < p->pid_ref_max) ? w->pid_ref : pre->pid_ref_ok);
+        double v1 = (t408 - w->pid_p)/6894.757293168361;  /* models/lib/clutch.spool:193 */
+        const double t415 = t - p->pid_t_start;
+        double v2 = ((w->pid_row < 0.5) ? ((t415 < p->pid_t_eng) ? p->pid_Kp_fill : ((t415 < p->pid_t_high) ? p->pid_Kp_eng : ((t415 < p->pid_t_rel) ? p->pid_Kp_high : p->pid_Kp_dis))) : ((w->pid_row < 1.5) ? p->pid_Kp_low : ((w->pid_row < 2.5) ? p->pid_Kp_fill : ((w->pid_row < 3.5) ? p->pid_Kp_eng : ((w->pid_row < 4.5) ? p->pid_Kp_high : p->pid_Kp_dis)))));  /* models/lib/clutch.spool:194 */
+        const double t413 = ((double)(w->pid_row < 0.5));
+        const double t417 = ((double)(t415 < p->pid_t_eng));
+        const double t420 = ((double)(t415 < p->pid_t_high));
+        const double t423 = ((double)(t415 < p->pid_t_rel));
+        const double t429 = ((double)(w->pid_row < 1.5));
+        const double t432 = ((double)(w->pid_row < 2.5));
+        const double t434 = ((double)(w->pid_row < 3.5));
+        const double t435 = ((double)(w->pid_row < 4.5));
+        double v3 = (t413 ? (t417 ? p->pid_Ki_fill : (t420 ? p->pid_Ki_eng : (t423 ? p->pid_Ki_high : p->pid_Ki_dis))) : (t429 ? p->pid_Ki_low : (t432 ? p->pid_Ki_fill : (t434 ? p->pid_Ki_eng : (t435 ? p->pid_Ki_high : p->pid_Ki_dis)))));  /* models/lib/clutch.spool:198 */
+        double v4 = (t413 ? (t417 ? p->pid_Kd_fill : (t420 ? p->pid_Kd_eng : (t423 ? p->pid_Kd_high : p->pid_Kd_dis))) : (t429 ? p->pid_Kd_low : (t432 ? p->pid_Kd_fill : (t434 ? p->pid_Kd_eng : (t435 ? p->pid_Kd_high : p->pid_Kd_dis)))));  /* models/lib/clutch.spool:202 */
         if (d->pid_ref_ok != v0) {
             d->pid_ref_ok = v0;
             changed |= 1;
@@ -670,9 +680,9 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
     }
     }
     {
-    if (t >= d->next_sample_1 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:169 */
-        double v0 = d->pid_ref_ok + 6894.757293168361*(d->pid_e*d->pid_kp + pre->pid_integ + d->pid_e*(d->pid_ki*p->pid_Ts) + d->pid_kd*p->pid_N_d*(d->pid_e - pre->pid_e_f));  /* models/lib/clutch.spool:171 */
-        double v1 = ((p->pid_K*p->pid_L0 + d->pid_p_cmd*p->pid_A)/p->pid_Kf - p->pid_imin)*p->pid_umax/(p->pid_imax - p->pid_imin);  /* models/lib/clutch.spool:172 */
+    if (t >= d->next_sample_1 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:207 */
+        double v0 = d->pid_ref_ok + 6894.757293168361*(d->pid_e*d->pid_kp + pre->pid_integ + d->pid_e*(d->pid_ki*p->pid_Ts) + d->pid_kd*p->pid_N_d*(d->pid_e - pre->pid_e_f));  /* models/lib/clutch.spool:209 */
+        double v1 = ((p->pid_K*p->pid_L0 + d->pid_p_cmd*p->pid_A)/p->pid_Kf - p->pid_imin)*p->pid_umax/(p->pid_imax - p->pid_imin);  /* models/lib/clutch.spool:210 */
         if (d->pid_p_cmd != v0) {
             d->pid_p_cmd = v0;
             changed |= 1;
@@ -689,13 +699,13 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
     }
     }
     {
-    if (t >= d->next_sample_2 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:174 */
-        double v0 = ((fabs(d->pid_e) < p->pid_e_max) ? fmin(fmax(d->pid_u_pid, p->pid_u_lo), p->pid_u_hi) : pre->pid_u_cmd);  /* models/lib/clutch.spool:176 */
-        const double t480 = ((double)(fabs(d->pid_e) < p->pid_e_max));
-        const double t450 = d->pid_e*(d->pid_ki*p->pid_Ts);
-        double v1 = ((!(fabs(pre->pid_integ) <= p->pid_integ_max)) ? 0.0 : ((!t480) ? pre->pid_integ : ((((d->pid_u_pid > p->pid_u_hi) && (d->pid_e > 0.0)) || ((d->pid_u_pid < p->pid_u_lo) && (d->pid_e < 0.0))) ? pre->pid_integ : fmin(fmax(pre->pid_integ + t450, -p->pid_integ_max), p->pid_integ_max))));  /* models/lib/clutch.spool:180 */
-        const double t456 = d->pid_e - pre->pid_e_f;
-        double v2 = ((!(fabs(pre->pid_e_f) <= p->pid_e_max)) ? 0.0 : (t480 ? pre->pid_e_f + t456*(p->pid_Ts*p->pid_N_d) : pre->pid_e_f));  /* models/lib/clutch.spool:184 */
+    if (t >= d->next_sample_2 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:212 */
+        double v0 = ((fabs(d->pid_e) < p->pid_e_max) ? fmin(fmax(d->pid_u_pid, p->pid_u_lo), p->pid_u_hi) : pre->pid_u_cmd);  /* models/lib/clutch.spool:214 */
+        const double t506 = ((double)(fabs(d->pid_e) < p->pid_e_max));
+        const double t476 = d->pid_e*(d->pid_ki*p->pid_Ts);
+        double v1 = ((!(fabs(pre->pid_integ) <= p->pid_integ_max)) ? 0.0 : ((!t506) ? pre->pid_integ : ((((d->pid_u_pid > p->pid_u_hi) && (d->pid_e > 0.0)) || ((d->pid_u_pid < p->pid_u_lo) && (d->pid_e < 0.0))) ? pre->pid_integ : fmin(fmax(pre->pid_integ + t476, -p->pid_integ_max), p->pid_integ_max))));  /* models/lib/clutch.spool:218 */
+        const double t482 = d->pid_e - pre->pid_e_f;
+        double v2 = ((!(fabs(pre->pid_e_f) <= p->pid_e_max)) ? 0.0 : (t506 ? pre->pid_e_f + t482*(p->pid_Ts*p->pid_N_d) : pre->pid_e_f));  /* models/lib/clutch.spool:222 */
         if (d->pid_u_cmd != v0) {
             d->pid_u_cmd = v0;
             changed |= 1;
@@ -804,7 +814,7 @@ static void ClutchRig_rt_der(double t, const ClutchRig_state *x, const ClutchRig
     const double t_fcb5f9 = (x->prv_L + p->prv_L_max)*q->q_15;
     const double t_a90c84 = 1.0 - t_7e44c0;
     f[2] = q->q_36*(p->prv_Kf*(p->prv_imin + d->pid_u_cmd*q->q_14) - t_1bcf52 - t_85e736 - x->piston_P*p->prv_A + (d->rel_2 ? t_5138f8*(d->rel_13 ? t_ca3445 : 0.0) : (d->rel_4 ? t_fcb5f9*(d->rel_14 ? t_a90c84 : 0.0) : 0.0)));  /* models/lib/hydraulics.spool:159 */
-    f[3] = x->piston_v;  /* models/lib/clutch.spool:58 */
+    f[3] = x->piston_v;  /* models/lib/clutch.spool:76 */
     const double t_e31b03 = x->piston_x*q->q_17;
     const double t_d5425d = 1.0 - x->piston_v*q->q_37;
     const double t_13001b = x->piston_P + p->piston_P_c;
@@ -818,7 +828,7 @@ static void ClutchRig_rt_der(double t, const ClutchRig_state *x, const ClutchRig
     const double t_2f2c29 = p->piston_k_pack*t_f86549;
     const double t_c9ccc1 = t_f86549*q->q_26;
     const double t_ee04fc = 1.0 + x->piston_v*q->q_30;
-    f[4] = q->q_38*((d->rel_10 ? t_e31b03*(d->rel_16 ? t_d5425d : 0.0) : 0.0) + (t_c85264 - tanh(x->piston_v*q->q_29)*(t_fb7c8c + t_8805bb*exp(-(t_f599a7*t_f599a7))) - (d->rel_8 ? t_2f2c29*(1.0 + (t_c9ccc1*t_c9ccc1)) : 0.0)*(d->rel_15 ? t_ee04fc : 0.0)));  /* models/lib/clutch.spool:59 */
+    f[4] = q->q_38*((d->rel_10 ? t_e31b03*(d->rel_16 ? t_d5425d : 0.0) : 0.0) + (t_c85264 - tanh(x->piston_v*q->q_29)*(t_fb7c8c + t_8805bb*exp(-(t_f599a7*t_f599a7))) - (d->rel_8 ? t_2f2c29*(1.0 + (t_c9ccc1*t_c9ccc1)) : 0.0)*(d->rel_15 ? t_ee04fc : 0.0)));  /* models/lib/clutch.spool:77 */
     const double t_df32e1 = -3.14159265358979*x->prv_L*q->q_9;
     const double t_bda823 = q->prv_d + t_909034;
     const double t_e1d8cb = q->q_11*(p->prv_Cd*(t_df32e1*t_bda823));
@@ -835,7 +845,7 @@ static void ClutchRig_rt_der(double t, const ClutchRig_state *x, const ClutchRig
     const double t_adaa2a = p->piston_gamma*t_8d21b5;
     const double t_02aa2f = 1.0 + t_c71592/t_adaa2a;
     const double t_d1008b = t_69420f/t_02aa2f;
-    f[5] = t_c5ac49*(t_d1008b*q->q_39);  /* models/lib/clutch.spool:70 */
+    f[5] = t_c5ac49*(t_d1008b*q->q_39);  /* models/lib/clutch.spool:88 */
 }
 
 #define ClutchRig_GAMMA 1.7071067811865475  /* ROS2's gamma, 1 + 1/sqrt(2) */
@@ -891,7 +901,7 @@ int ClutchRig_step(double t, ClutchRig_state *x, const ClutchRig_discrete *d, Cl
     const double t_679b4a = (d->rel_14 ? t_a90c84 : 0.0);
     const double t_4ecfe3 = q->q_36*(p->prv_Kf*(p->prv_imin + d->pid_u_cmd*q->q_14) - t_1bcf52 - t_85e736 - x->piston_P*p->prv_A + (d->rel_2 ? t_5138f8*t_7540dc : (d->rel_4 ? t_fcb5f9*t_679b4a : 0.0)));
     f0[2] = t_4ecfe3;  /* models/lib/hydraulics.spool:159 */
-    f0[3] = x->piston_v;  /* models/lib/clutch.spool:58 */
+    f0[3] = x->piston_v;  /* models/lib/clutch.spool:76 */
     const double t_e31b03 = x->piston_x*q->q_17;
     const double t_d5425d = 1.0 - x->piston_v*q->q_37;
     const double t_7ac0b9 = (d->rel_16 ? t_d5425d : 0.0);
@@ -914,7 +924,7 @@ int ClutchRig_step(double t, ClutchRig_state *x, const ClutchRig_discrete *d, Cl
     const double t_ee04fc = 1.0 + x->piston_v*q->q_30;
     const double t_f57cca = (d->rel_15 ? t_ee04fc : 0.0);
     const double t_17b3f2 = q->q_38*((d->rel_10 ? t_e31b03*t_7ac0b9 : 0.0) + (t_c85264 - t_5781a9*t_e052cd - t_a41740*t_f57cca));
-    f0[4] = t_17b3f2;  /* models/lib/clutch.spool:59 */
+    f0[4] = t_17b3f2;  /* models/lib/clutch.spool:77 */
     const double t_df32e1 = -3.14159265358979*x->prv_L*q->q_9;
     const double t_bda823 = q->prv_d + t_909034;
     const double t_e1d8cb = q->q_11*(p->prv_Cd*(t_df32e1*t_bda823));
@@ -933,7 +943,7 @@ int ClutchRig_step(double t, ClutchRig_state *x, const ClutchRig_discrete *d, Cl
     const double t_d1008b = t_69420f/t_02aa2f;
     const double t_ed0b25 = t_d1008b*q->q_39;
     const double t_3a7b12 = t_c5ac49*t_ed0b25;
-    f0[5] = t_3a7b12;  /* models/lib/clutch.spool:70 */
+    f0[5] = t_3a7b12;  /* models/lib/clutch.spool:88 */
     e_1_2 = 1.0;  /* models/lib/hydraulics.spool:158 */
     a_1_2 = -ClutchRig_GAMMA * ClutchRig_STEP * e_1_2;
     e_1_2 = -ClutchRig_STEP * e_1_2;
@@ -946,27 +956,27 @@ int ClutchRig_step(double t, ClutchRig_state *x, const ClutchRig_discrete *d, Cl
     e_2_5 = q->q_24;  /* models/lib/hydraulics.spool:159 */
     a_2_5 = -ClutchRig_GAMMA * ClutchRig_STEP * e_2_5;
     e_2_5 = -ClutchRig_STEP * e_2_5;
-    e_3_4 = 1.0;  /* models/lib/clutch.spool:58 */
+    e_3_4 = 1.0;  /* models/lib/clutch.spool:76 */
     a_3_4 = -ClutchRig_GAMMA * ClutchRig_STEP * e_3_4;
     e_3_4 = -ClutchRig_STEP * e_3_4;
-    e_4_3 = q->q_38*(q->q_25 - t_f57cca*(d->rel_8 ? t_2f2c29*(q->q_26*(2.0*t_c9ccc1)) + p->piston_k_pack*t_24feb5 : 0.0) + (d->rel_10 ? q->q_17*t_7ac0b9 : 0.0));  /* models/lib/clutch.spool:59 */
+    e_4_3 = q->q_38*(q->q_25 - t_f57cca*(d->rel_8 ? t_2f2c29*(q->q_26*(2.0*t_c9ccc1)) + p->piston_k_pack*t_24feb5 : 0.0) + (d->rel_10 ? q->q_17*t_7ac0b9 : 0.0));  /* models/lib/clutch.spool:77 */
     a_4_3 = -ClutchRig_GAMMA * ClutchRig_STEP * e_4_3;
     e_4_3 = -ClutchRig_STEP * e_4_3;
-    e_4_4 = q->q_38*((d->rel_10 ? t_e31b03*(d->rel_16 ? q->q_31 : 0.0) : 0.0) + (q->q_27 - (t_5781a9*(t_8805bb*(t_463a2d*(-(q->q_28*(2.0*t_f599a7))))) + t_e052cd*(q->q_29*((0.0 == t_cc7e9a) ? 1.0 : t_5781a9/t_cc7e9a))) - t_a41740*(d->rel_15 ? q->q_30 : 0.0)));  /* models/lib/clutch.spool:59 */
+    e_4_4 = q->q_38*((d->rel_10 ? t_e31b03*(d->rel_16 ? q->q_31 : 0.0) : 0.0) + (q->q_27 - (t_5781a9*(t_8805bb*(t_463a2d*(-(q->q_28*(2.0*t_f599a7))))) + t_e052cd*(q->q_29*((0.0 == t_cc7e9a) ? 1.0 : t_5781a9/t_cc7e9a))) - t_a41740*(d->rel_15 ? q->q_30 : 0.0)));  /* models/lib/clutch.spool:77 */
     a_4_4 = 1 - ClutchRig_GAMMA * ClutchRig_STEP * e_4_4;
     e_4_4 = 1 - ClutchRig_STEP * e_4_4;
     const double t_55fc9a = (d->rel_7 ? 1.0 : 0.0);
     const double t_13fd49 = p->piston_k_m*t_55fc9a;
     const double t_8df869 = p->piston_k_s*t_55fc9a - t_13fd49;
-    e_4_5 = q->q_38*(p->piston_A - t_5781a9*(t_13fd49 + t_8df869*t_463a2d));  /* models/lib/clutch.spool:59 */
+    e_4_5 = q->q_38*(p->piston_A - t_5781a9*(t_13fd49 + t_8df869*t_463a2d));  /* models/lib/clutch.spool:77 */
     a_4_5 = -ClutchRig_GAMMA * ClutchRig_STEP * e_4_5;
     e_4_5 = -ClutchRig_STEP * e_4_5;
     const double t_b52900 = (d->rel_1 ? t_c00b29*(q->q_11*(p->prv_Cd*(t_cb22ca*q->q_20 + t_b59ae6*q->q_21)))/t_89eff5 : 0.0);
     const double t_22f4d9 = -((d->rel_6 ? x->piston_P*(q->q_11*(p->prv_Cd*(t_df32e1*q->q_32 + t_bda823*q->q_33)))/t_b8480c : 0.0) - t_b52900);
-    e_5_1 = t_22f4d9*t_ed0b25;  /* models/lib/clutch.spool:70 */
+    e_5_1 = t_22f4d9*t_ed0b25;  /* models/lib/clutch.spool:88 */
     a_5_1 = -ClutchRig_GAMMA * ClutchRig_STEP * e_5_1;
     e_5_1 = -ClutchRig_STEP * e_5_1;
-    e_5_4 = q->q_34*t_ed0b25;  /* models/lib/clutch.spool:70 */
+    e_5_4 = q->q_34*t_ed0b25;  /* models/lib/clutch.spool:88 */
     a_5_4 = -ClutchRig_GAMMA * ClutchRig_STEP * e_5_4;
     e_5_4 = -ClutchRig_STEP * e_5_4;
     const double t_433b16 = 2.0*t_3f7356;
@@ -976,7 +986,7 @@ int ClutchRig_step(double t, ClutchRig_state *x, const ClutchRig_discrete *d, Cl
     const double t_2cb8f9 = -((d->rel_6 ? t_e1d8cb/t_b8480c - t_b5ab33*((x->piston_P + x->piston_P)/(2.0*t_c55a9c)/(2.0*t_b8480c))/(t_b8480c*t_b8480c) : 0.0) - t_fac866);
     const double t_07c723 = p->piston_beta0*(p->piston_R*(-(1.0/t_8d21b5*(q->q_18*t_3c20ba))));
     const double t_3371a7 = t_07c723/t_02aa2f - t_69420f*(t_07c723/t_adaa2a - p->piston_gamma*t_c71592/(t_adaa2a*t_adaa2a))/(t_02aa2f*t_02aa2f);
-    e_5_5 = t_2cb8f9*t_ed0b25 + t_c5ac49*(t_3371a7*q->q_39);  /* models/lib/clutch.spool:70 */
+    e_5_5 = t_2cb8f9*t_ed0b25 + t_c5ac49*(t_3371a7*q->q_39);  /* models/lib/clutch.spool:88 */
     a_5_5 = 1 - ClutchRig_GAMMA * ClutchRig_STEP * e_5_5;
     e_5_5 = 1 - ClutchRig_STEP * e_5_5;
     /* block 0: LU, then (I - gamma*h*J) k1 = f0 */

@@ -8,12 +8,12 @@
 #define ClutchRig_NX 6  /* states */
 #define ClutchRig_NU 1  /* inputs */
 #define ClutchRig_NY 9  /* outputs */
-#define ClutchRig_NP 90  /* tunable parameters (ClutchRig_params) */
+#define ClutchRig_NP 93  /* tunable parameters (ClutchRig_params) */
 #define ClutchRig_NQ 40  /* values derived from them (ClutchRig_derived) */
 #define ClutchRig_ND 30  /* discrete memory: 10 variables, 0 when conditions, 3 sample clocks, 17 held relations */
 #define ClutchRig_NK 0  /* solver work area (ClutchRig_work): Newton warm starts */
 #define ClutchRig_NZ 12  /* zero-crossing functions */
-#define ClutchRig_NW 36  /* algebraic variables and derivatives */
+#define ClutchRig_NW 37  /* algebraic variables and derivatives */
 #define ClutchRig_STEP 0.001  /* fixed step of ClutchRig_step, s */
 
 /*
@@ -69,7 +69,7 @@ typedef struct ClutchRig_params {
     double piston_M;  /* piston.M [kg] default 0.4 */
     double piston_A;  /* piston.A [m2] default 0.00628 */
     double piston_K;  /* piston.K [N/m] default 242640 */
-    double piston_x0;  /* piston.x0 [m] default 0.0015928 */
+    double piston_x0;  /* piston.x0 [m] default 0.003267 */
     double piston_D;  /* piston.D [N*s/m] default 135.4 */
     double piston_k_m;  /* piston.k_m [m2] default 0.001517 */
     double piston_c_m;  /* piston.c_m [N] default 5.22 */
@@ -110,6 +110,9 @@ typedef struct ClutchRig_params {
     double pid_Kp_dis;  /* pid.Kp_dis [1] default 5 */
     double pid_Ki_dis;  /* pid.Ki_dis [1/s] default 6 */
     double pid_Kd_dis;  /* pid.Kd_dis [s] default 0.125 */
+    double pid_Kp_low;  /* pid.Kp_low [1] default 6 */
+    double pid_Ki_low;  /* pid.Ki_low [1/s] default 5.5 */
+    double pid_Kd_low;  /* pid.Kd_low [s] default 0.075 */
     double pid_N_d;  /* pid.N_d [1/s] default 2 */
     double pid_u_lo;  /* pid.u_lo [V] default 0 */
     double pid_u_hi;  /* pid.u_hi [V] default 7 */
@@ -271,6 +274,7 @@ typedef struct ClutchRig_vars {
     double piston_T;  /* piston.T [N*m] */
     double pid_ref;  /* pid.ref [Pa] */
     double pid_p;  /* pid.p [Pa] */
+    double pid_row;  /* pid.row [1] */
     double p_chamber;  /* p_chamber [Pa] */
     double p_ref;  /* p_ref [Pa] */
     double x_piston;  /* x_piston [m] */

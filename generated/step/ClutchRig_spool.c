@@ -9,7 +9,7 @@
 
 /* the runtime passes plain double arrays: the structs must be exactly that */
 typedef char ClutchRig_check_x[sizeof(ClutchRig_state) == 6 * sizeof(double) ? 1 : -1];
-typedef char ClutchRig_check_p[sizeof(ClutchRig_params) == 90 * sizeof(double) ? 1 : -1];
+typedef char ClutchRig_check_p[sizeof(ClutchRig_params) == 93 * sizeof(double) ? 1 : -1];
 typedef char ClutchRig_check_u[sizeof(ClutchRig_inputs) == 1 * sizeof(double) ? 1 : -1];
 typedef char ClutchRig_check_y[sizeof(ClutchRig_outputs) == 9 * sizeof(double) ? 1 : -1];
 typedef char ClutchRig_check_q[sizeof(ClutchRig_derived) == 40 * sizeof(double) ? 1 : -1];
@@ -65,7 +65,7 @@ static const SpoolSignal sig_params[] = {
     {"piston.M", "kg", "0.4"},
     {"piston.A", "m2", "0.00628"},
     {"piston.K", "N/m", "242640"},
-    {"piston.x0", "m", "0.0015928"},
+    {"piston.x0", "m", "0.003267"},
     {"piston.D", "N*s/m", "135.4"},
     {"piston.k_m", "m2", "0.001517"},
     {"piston.c_m", "N", "5.22"},
@@ -106,6 +106,9 @@ static const SpoolSignal sig_params[] = {
     {"pid.Kp_dis", "1", "5"},
     {"pid.Ki_dis", "1/s", "6"},
     {"pid.Kd_dis", "s", "0.125"},
+    {"pid.Kp_low", "1", "6"},
+    {"pid.Ki_low", "1/s", "5.5"},
+    {"pid.Kd_low", "s", "0.075"},
     {"pid.N_d", "1/s", "2"},
     {"pid.u_lo", "V", "0"},
     {"pid.u_hi", "V", "7"},
@@ -204,6 +207,7 @@ static const SpoolSignal sig_vars[] = {
     {"piston.T", "N*m", ""},
     {"pid.ref", "Pa", ""},
     {"pid.p", "Pa", ""},
+    {"pid.row", "1", ""},
     {"pid.u", "V", ""},
     {"p_chamber", "Pa", ""},
     {"p_ref", "Pa", ""},
@@ -239,7 +243,8 @@ static const double p_lo[] = {
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
-    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND,
     0
 };
 static const double p_hi[] = {
@@ -264,7 +269,8 @@ static const double p_hi[] = {
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
-    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND,
     0
 };
 #undef NO_BOUND
@@ -281,9 +287,9 @@ static const SpoolSignal sig_outputs[] = {
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_conds[] = {
-    {"every 0.001 s", "", "models/lib/clutch.spool:158"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:169"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:174"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:190"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:207"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:212"},
     {"relation pump.out.p > relief.p_crack", "", ""},
     {"relation prv.L > 0", "", ""},
     {"relation prv.L > prv.L_max", "", ""},
@@ -401,16 +407,17 @@ static void g_outputs(double t, const double *x, double *d, const double *u, con
     wout[39] = w.piston_T;
     wout[40] = w.pid_ref;
     wout[41] = w.pid_p;
-    wout[42] = w.prv_u;
-    wout[43] = w.p_chamber;
-    wout[44] = w.p_ref;
-    wout[45] = w.x_piston;
-    wout[46] = -w.prv_work_q;
-    wout[47] = w.prv_u;
-    wout[48] = w.L_spool;
-    wout[49] = w.p_line_out;
-    wout[50] = w.piston_T;
-    wout[51] = w.D_pump;
+    wout[42] = w.pid_row;
+    wout[43] = w.prv_u;
+    wout[44] = w.p_chamber;
+    wout[45] = w.p_ref;
+    wout[46] = w.x_piston;
+    wout[47] = -w.prv_work_q;
+    wout[48] = w.prv_u;
+    wout[49] = w.L_spool;
+    wout[50] = w.p_line_out;
+    wout[51] = w.piston_T;
+    wout[52] = w.D_pump;
 }
 
 static int g_step(double t, double *x, double *d, const double *u, const double *p)
@@ -420,7 +427,7 @@ static int g_step(double t, double *x, double *d, const double *u, const double 
 }
 
 const SpoolModel ClutchRig_model = {
-    "ClutchRig", 6, 1, 9, 130, 30, 12, 52,
+    "ClutchRig", 6, 1, 9, 133, 30, 12, 53,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,

@@ -33,7 +33,7 @@ int main(int argc, char **argv)
                            "--sample", "0.001", "--output", "rig.csv", NULL };
     int rc, i, it, ip, ir, ix, iq, id, i_worst = 0;
     double t0, wall, worst = 0, worst_fill = 0, qmax = 0, qmin = 0, x0 = 0, x_fill = 0, d_disp;
-    double p_break = -1, t_break = -1, ss_min = INFINITY, ss_max = -INFINITY;
+    double p_break = -1, t_break = -1, ss_min = INFINITY, ss_max = -INFINITY, creep = 0;
     Csv c;
 
     sc_init(argc, argv, "rig_fill");
@@ -72,7 +72,9 @@ int main(int argc, char **argv)
             x_fill = csv_at(&c, i, ix);           /* the last row at or before the end of the fill ramp */
         qmax = fmax(qmax, q);
         qmin = fmin(qmin, q);
-        if (t_break < 0 && csv_at(&c, i, ix) - x0 > 10e-6) {
+        if (t < T_FILL && csv_at(&c, i, ip) < 1.6 * BAR)
+            creep = fmax(creep, csv_at(&c, i, ix) - x0);
+        if (t_break < 0 && csv_at(&c, i, ix) - x0 > 50e-6) {
             t_break = t;
             p_break = csv_at(&c, i, ip);
         }
@@ -102,13 +104,15 @@ int main(int argc, char **argv)
     d_disp = csv_at(&c, 0, id) * 1e6;
     sc_check(fabs(d_disp - 16.2) <= 0.1, "pump displacement %.4f cm3/rev (expected 16.2 +- 0.1)", d_disp);
 
-    /* (f) §4.2: "the clutch piston does not move until the pressure reaches about 1.68 bar". The
-       chamber pressure where the piston has left its seat by 10 um: 1.68 +- 0.08 bar (the smooth
-       seal friction lets a piston creep below its static level, at about v_eps = 0.1 mm/s, and 10 um
-       of travel is some 10 ms of the pressure's rise; with Table 2.1's printed preload the piston
-       left at 0.83 bar). */
+    /* (f) §4.2: "the clutch piston does not move until the pressure reaches about 1.68 bar". Below
+       the 1.6 bar bleed level it has moved less than 0.03 mm (the smooth seal friction lets it creep
+       at about v_eps = 1 mm/s under a net force below its static level: measured 0.013 mm), and
+       the chamber pressure where it has travelled 0.05 mm (it breaks away, then runs at ~2 mm/s)
+       is 1.68 +- 0.08 bar (0.08 bar: the creep before and the 20-30 ms it takes to the 0.05 mm;
+       measured 1.70 bar). With Table 2.1's printed preload it was on the plates by 1.18 bar. */
+    sc_check(creep < 0.03e-3, "piston travel while p_chamber < 1.6 bar in the bleed: %.4f mm (limit 0.03 mm)", creep * 1e3);
     sc_check(p_break >= 1.60 * BAR && p_break <= 1.76 * BAR,
-             "piston breakaway (10 um of travel) at t = %.4f s, p_chamber = %.4f bar (expected 1.60 ... 1.76 bar)",
+             "piston breakaway (0.05 mm of travel) at t = %.4f s, p_chamber = %.4f bar (expected 1.60 ... 1.76 bar)",
              t_break, p_break / BAR);
 
     /* (g) no limit cycle: at the 7 bar hold the pressure's peak-to-peak over [T_SS0, T_SS1] stays
