@@ -92,56 +92,56 @@ void ClutchRig_params_default(ClutchRig_params *p)
     p->piston_k_s = 0.00153;  /* models/lib/clutch.spool:35 */
     p->piston_c_s = 5.26;  /* models/lib/clutch.spool:36 */
     p->piston_P_c = 0.0;  /* models/lib/clutch.spool:37 */
-    p->piston_v_eps = 0.0001;  /* models/lib/clutch.spool:38 */
-    p->piston_v_s = 0.001;  /* models/lib/clutch.spool:39 */
-    p->piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:51 */
-    p->piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:52 */
-    p->piston_R = 0.06;  /* models/lib/clutch.spool:53 */
-    p->piston_gamma = 1.4;  /* models/lib/clutch.spool:54 */
-    p->piston_pa = 101325.0;  /* models/lib/clutch.spool:55 */
-    p->piston_x_fill = 0.0007;  /* models/lib/clutch.spool:56 */
-    p->piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:57 */
-    p->piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:58 */
-    p->piston_v_pack = 0.01;  /* models/lib/clutch.spool:59 */
-    p->piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:60 */
-    p->piston_v_seat = 0.01;  /* models/lib/clutch.spool:61 */
-    p->piston_mu = 0.12;  /* models/lib/clutch.spool:62 */
-    p->piston_n = 10.0;  /* models/lib/clutch.spool:63 */
-    p->piston_R_mean = 0.0321;  /* models/lib/clutch.spool:64 */
-    p->piston_P0 = 0.0;  /* models/lib/clutch.spool:65 */
-    p->pid_t_start = 0.0;  /* models/lib/clutch.spool:126 */
-    p->pid_t_eng = 0.5;  /* models/lib/clutch.spool:127 */
-    p->pid_t_high = 0.9;  /* models/lib/clutch.spool:128 */
-    p->pid_t_rel = 1.2;  /* models/lib/clutch.spool:129 */
-    p->pid_Ts = 0.001;  /* models/lib/clutch.spool:130 */
-    p->pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:131 */
-    p->pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:132 */
-    p->pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:133 */
-    p->pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:134 */
-    p->pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:135 */
-    p->pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:136 */
-    p->pid_Kp_high = 5.0;  /* models/lib/clutch.spool:137 */
-    p->pid_Ki_high = 4.5;  /* models/lib/clutch.spool:138 */
-    p->pid_Kd_high = 0.25;  /* models/lib/clutch.spool:139 */
-    p->pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:140 */
-    p->pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:141 */
-    p->pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:142 */
-    p->pid_Kp_low = 6.0;  /* models/lib/clutch.spool:147 */
-    p->pid_Ki_low = 5.5;  /* models/lib/clutch.spool:148 */
-    p->pid_Kd_low = 0.075;  /* models/lib/clutch.spool:149 */
-    p->pid_N_d = 2.0;  /* models/lib/clutch.spool:154 */
-    p->pid_u_lo = 0.0;  /* models/lib/clutch.spool:155 */
-    p->pid_u_hi = 7.0;  /* models/lib/clutch.spool:156 */
-    p->pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:164 */
-    p->pid_e_max = 10000.0;  /* models/lib/clutch.spool:165 */
-    p->pid_integ_max = 1000.0;  /* models/lib/clutch.spool:166 */
-    p->pid_K = 1087.6;  /* models/lib/clutch.spool:168 */
-    p->pid_L0 = 0.0067;  /* models/lib/clutch.spool:169 */
-    p->pid_A = 5.0645e-06;  /* models/lib/clutch.spool:170 */
-    p->pid_Kf = 22.7;  /* models/lib/clutch.spool:171 */
-    p->pid_imax = 1.28;  /* models/lib/clutch.spool:172 */
-    p->pid_imin = 0.25;  /* models/lib/clutch.spool:173 */
-    p->pid_umax = 10.0;  /* models/lib/clutch.spool:174 */
+    p->piston_v_eps = 0.001;  /* models/lib/clutch.spool:46 */
+    p->piston_v_s = 0.005;  /* models/lib/clutch.spool:47 */
+    p->piston_V = 0.00039999999999999996;  /* models/lib/clutch.spool:59 */
+    p->piston_beta0 = 1700000000.0;  /* models/lib/clutch.spool:60 */
+    p->piston_R = 0.06;  /* models/lib/clutch.spool:61 */
+    p->piston_gamma = 1.4;  /* models/lib/clutch.spool:62 */
+    p->piston_pa = 101325.0;  /* models/lib/clutch.spool:63 */
+    p->piston_x_fill = 0.0007;  /* models/lib/clutch.spool:64 */
+    p->piston_k_pack = 20000000.0;  /* models/lib/clutch.spool:65 */
+    p->piston_dx_ref = 5e-05;  /* models/lib/clutch.spool:66 */
+    p->piston_v_pack = 0.01;  /* models/lib/clutch.spool:67 */
+    p->piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:68 */
+    p->piston_v_seat = 0.01;  /* models/lib/clutch.spool:69 */
+    p->piston_mu = 0.12;  /* models/lib/clutch.spool:70 */
+    p->piston_n = 10.0;  /* models/lib/clutch.spool:71 */
+    p->piston_R_mean = 0.0321;  /* models/lib/clutch.spool:72 */
+    p->piston_P0 = 0.0;  /* models/lib/clutch.spool:73 */
+    p->pid_t_start = 0.0;  /* models/lib/clutch.spool:134 */
+    p->pid_t_eng = 0.5;  /* models/lib/clutch.spool:135 */
+    p->pid_t_high = 0.9;  /* models/lib/clutch.spool:136 */
+    p->pid_t_rel = 1.2;  /* models/lib/clutch.spool:137 */
+    p->pid_Ts = 0.001;  /* models/lib/clutch.spool:138 */
+    p->pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:139 */
+    p->pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:140 */
+    p->pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:141 */
+    p->pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:142 */
+    p->pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:143 */
+    p->pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:144 */
+    p->pid_Kp_high = 5.0;  /* models/lib/clutch.spool:145 */
+    p->pid_Ki_high = 4.5;  /* models/lib/clutch.spool:146 */
+    p->pid_Kd_high = 0.25;  /* models/lib/clutch.spool:147 */
+    p->pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:148 */
+    p->pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:149 */
+    p->pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:150 */
+    p->pid_Kp_low = 6.0;  /* models/lib/clutch.spool:155 */
+    p->pid_Ki_low = 5.5;  /* models/lib/clutch.spool:156 */
+    p->pid_Kd_low = 0.075;  /* models/lib/clutch.spool:157 */
+    p->pid_N_d = 2.0;  /* models/lib/clutch.spool:162 */
+    p->pid_u_lo = 0.0;  /* models/lib/clutch.spool:163 */
+    p->pid_u_hi = 7.0;  /* models/lib/clutch.spool:164 */
+    p->pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:172 */
+    p->pid_e_max = 10000.0;  /* models/lib/clutch.spool:173 */
+    p->pid_integ_max = 1000.0;  /* models/lib/clutch.spool:174 */
+    p->pid_K = 1087.6;  /* models/lib/clutch.spool:176 */
+    p->pid_L0 = 0.0067;  /* models/lib/clutch.spool:177 */
+    p->pid_A = 5.0645e-06;  /* models/lib/clutch.spool:178 */
+    p->pid_Kf = 22.7;  /* models/lib/clutch.spool:179 */
+    p->pid_imax = 1.28;  /* models/lib/clutch.spool:180 */
+    p->pid_imin = 0.25;  /* models/lib/clutch.spool:181 */
+    p->pid_umax = 10.0;  /* models/lib/clutch.spool:182 */
 }
 
 void ClutchRig_params_derive(const ClutchRig_params *p, ClutchRig_derived *q)
@@ -206,14 +206,14 @@ static void ClutchRig_solve_core(double t, const ClutchRig_state *x, const Clutc
     w->pump_Q_lk = w->pump_dP*q->pump_K1 + q->q_8;  /* models/lib/hydraulics.spool:96 */
     w->pump_out_q = -(w->pump_Q_t - w->pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
     w->relief_a_q = (d->rel_0 ? p->relief_G*(w->pump_out_p - q->relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
-    w->prv_work_p = x->piston_P;  /* models/lib/clutch.spool:75 */
+    w->prv_work_p = x->piston_P;  /* models/lib/clutch.spool:83 */
     const double t556 = w->pump_out_p - w->prv_work_p;
     w->prv_supply_q = (d->rel_1 ? t556*(p->prv_Cd*(3.14159265358979*x->prv_L*q->q_9*(q->prv_d - x->prv_L*q->q_9*q->q_10))*q->q_11)/sqrt(sqrt(t556*t556 + q->q_12)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pipe_a_q = -(w->prv_supply_q + (w->pump_out_q + w->relief_a_q));  /* models/clutch_rig.spool:26 */
     const double t121 = x->pipe_p + p->pipe_pa;
     const double t904 = p->pipe_R*pow(p->pipe_pa/t121, q->q_13);
     w->der_pipe_p = w->pipe_a_q*(p->pipe_beta0*(1.0 + t904)/(1.0 + p->pipe_beta0*t904/(p->pipe_gamma*t121))/p->pipe_V);  /* models/lib/hydraulics.spool:50 */
-    w->prv_u = d->pid_u_cmd;  /* models/lib/clutch.spool:225 */
+    w->prv_u = d->pid_u_cmd;  /* models/lib/clutch.spool:233 */
     w->prv_F = p->prv_Kf*(p->prv_imin + w->prv_u*q->q_14);  /* models/lib/hydraulics.spool:157 */
     w->der_prv_L = x->prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t209 = x->prv_v/p->prv_v_stop;
@@ -222,20 +222,20 @@ static void ClutchRig_solve_core(double t, const ClutchRig_state *x, const Clutc
     const double t889 = x->prv_L*q->q_9*q->q_10;
     w->prv_tank_q = -(d->rel_6 ? w->prv_work_p*(q->q_11*(p->prv_Cd*(-3.14159265358979*x->prv_L*q->q_9*(q->prv_d + t889))))/sqrt(sqrt(w->prv_work_p*w->prv_work_p + q->q_12)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->prv_work_q = -w->prv_tank_q - w->prv_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_piston_x = x->piston_v;  /* models/lib/clutch.spool:76 */
-    w->piston_Pf = (d->rel_7 ? x->piston_P + p->piston_P_c : 0.0);  /* models/lib/clutch.spool:82 */
+    w->der_piston_x = x->piston_v;  /* models/lib/clutch.spool:84 */
+    w->piston_Pf = (d->rel_7 ? x->piston_P + p->piston_P_c : 0.0);  /* models/lib/clutch.spool:90 */
     const double t320 = w->piston_Pf*p->piston_k_m;
     const double t330 = x->piston_v/p->piston_v_s;
-    w->piston_F_drag = (t320 + p->piston_c_m + (w->piston_Pf*p->piston_k_s + p->piston_c_s - t320 - p->piston_c_m)*exp(-(t330*t330)))*tanh(x->piston_v/p->piston_v_eps);  /* models/lib/clutch.spool:83 */
+    w->piston_F_drag = (t320 + p->piston_c_m + (w->piston_Pf*p->piston_k_s + p->piston_c_s - t320 - p->piston_c_m)*exp(-(t330*t330)))*tanh(x->piston_v/p->piston_v_eps);  /* models/lib/clutch.spool:91 */
     const double t344 = x->piston_x - p->piston_x_fill;
     const double t346 = t344/p->piston_dx_ref;
-    w->piston_F_eng = (d->rel_8 ? p->piston_k_pack*t344*(1.0 + (t346*t346)) : 0.0)*(d->rel_9 ? 1.0 + x->piston_v/p->piston_v_pack : 0.0);  /* models/lib/clutch.spool:86 */
-    w->piston_F_seat = (d->rel_10 ? (d->rel_11 ? 1.0 - x->piston_v/p->piston_v_seat : 0.0)*(x->piston_x*q->q_17) : 0.0);  /* models/lib/clutch.spool:87 */
+    w->piston_F_eng = (d->rel_8 ? p->piston_k_pack*t344*(1.0 + (t346*t346)) : 0.0)*(d->rel_9 ? 1.0 + x->piston_v/p->piston_v_pack : 0.0);  /* models/lib/clutch.spool:94 */
+    w->piston_F_seat = (d->rel_10 ? (d->rel_11 ? 1.0 - x->piston_v/p->piston_v_seat : 0.0)*(x->piston_x*q->q_17) : 0.0);  /* models/lib/clutch.spool:95 */
     const double t301 = x->piston_P + p->piston_P_c;
-    w->der_piston_v = (p->piston_A*t301 - p->piston_K*(x->piston_x + p->piston_x0) - x->piston_v*p->piston_D - w->piston_F_drag - w->piston_F_eng + w->piston_F_seat)/p->piston_M;  /* models/lib/clutch.spool:77 */
+    w->der_piston_v = (p->piston_A*t301 - p->piston_K*(x->piston_x + p->piston_x0) - x->piston_v*p->piston_D - w->piston_F_drag - w->piston_F_eng + w->piston_F_seat)/p->piston_M;  /* models/lib/clutch.spool:85 */
     const double t371 = x->piston_P + p->piston_pa;
     const double t944 = p->piston_R*pow(p->piston_pa/t371, q->q_18);
-    w->der_piston_P = (-w->prv_work_q - x->piston_v*p->piston_A)*(p->piston_beta0*(1.0 + t944)/(1.0 + p->piston_beta0*t944/(p->piston_gamma*t371))/p->piston_V);  /* models/lib/clutch.spool:88 */
+    w->der_piston_P = (-w->prv_work_q - x->piston_v*p->piston_A)*(p->piston_beta0*(1.0 + t944)/(1.0 + p->piston_beta0*t944/(p->piston_gamma*t371))/p->piston_V);  /* models/lib/clutch.spool:96 */
 }
 
 static void ClutchRig_solve(double t, const ClutchRig_state *x, const ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
@@ -258,7 +258,7 @@ static void ClutchRig_solve(double t, const ClutchRig_state *x, const ClutchRig_
     const double t344 = x->piston_x - p->piston_x_fill;
     const double t346 = t344/p->piston_dx_ref;
     const double t350 = (d->rel_8 ? p->piston_k_pack*t344*(1.0 + (t346*t346)) : 0.0);
-    w->piston_T = t350*q->q_19;  /* models/lib/clutch.spool:89 */
+    w->piston_T = t350*q->q_19;  /* models/lib/clutch.spool:97 */
     w->tank_a_q = -(w->prv_tank_q + (w->pump_inlet_q - w->relief_a_q));  /* models/clutch_rig.spool:25 */
 }
 
@@ -384,19 +384,19 @@ void ClutchRig_init(double t0, const ClutchRig_inputs *u, const ClutchRig_params
     x->pipe_p = q->pipe_p0;  /* models/lib/hydraulics.spool:48 */
     x->prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->piston_x = 0.0;  /* models/lib/clutch.spool:67 */
-    x->piston_v = 0.0;  /* models/lib/clutch.spool:68 */
-    x->piston_P = p->piston_P0;  /* models/lib/clutch.spool:69 */
-    d->pid_ref_ok = 0.0;  /* models/lib/clutch.spool:179 */
-    d->pid_e = 0.0;  /* models/lib/clutch.spool:180 */
-    d->pid_kp = 0.0;  /* models/lib/clutch.spool:181 */
-    d->pid_ki = 0.0;  /* models/lib/clutch.spool:182 */
-    d->pid_kd = 0.0;  /* models/lib/clutch.spool:183 */
-    d->pid_p_cmd = 0.0;  /* models/lib/clutch.spool:184 */
-    d->pid_u_pid = 0.0;  /* models/lib/clutch.spool:185 */
-    d->pid_integ = 0.0;  /* models/lib/clutch.spool:186 */
-    d->pid_e_f = 0.0;  /* models/lib/clutch.spool:187 */
-    d->pid_u_cmd = 0.0;  /* models/lib/clutch.spool:188 */
+    x->piston_x = 0.0;  /* models/lib/clutch.spool:75 */
+    x->piston_v = 0.0;  /* models/lib/clutch.spool:76 */
+    x->piston_P = p->piston_P0;  /* models/lib/clutch.spool:77 */
+    d->pid_ref_ok = 0.0;  /* models/lib/clutch.spool:187 */
+    d->pid_e = 0.0;  /* models/lib/clutch.spool:188 */
+    d->pid_kp = 0.0;  /* models/lib/clutch.spool:189 */
+    d->pid_ki = 0.0;  /* models/lib/clutch.spool:190 */
+    d->pid_kd = 0.0;  /* models/lib/clutch.spool:191 */
+    d->pid_p_cmd = 0.0;  /* models/lib/clutch.spool:192 */
+    d->pid_u_pid = 0.0;  /* models/lib/clutch.spool:193 */
+    d->pid_integ = 0.0;  /* models/lib/clutch.spool:194 */
+    d->pid_e_f = 0.0;  /* models/lib/clutch.spool:195 */
+    d->pid_u_cmd = 0.0;  /* models/lib/clutch.spool:196 */
     d->next_sample_0 = t0 + 0.001;
     d->next_sample_1 = t0 + 0.001;
     d->next_sample_2 = t0 + 0.001;
@@ -591,12 +591,12 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
     if (ClutchRig_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
     {
-    if (t >= d->next_sample_0 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:190 */
-        double v0 = ((fabs(w->pid_ref) < p->pid_ref_max) ? w->pid_ref : pre->pid_ref_ok);  /* models/lib/clutch.spool:192 */
+    if (t >= d->next_sample_0 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:198 */
+        double v0 = ((fabs(w->pid_ref) < p->pid_ref_max) ? w->pid_ref : pre->pid_ref_ok);  /* models/lib/clutch.spool:200 */
         const double t408 = ((fabs(w->pid_ref) < p->pid_ref_max) ? w->pid_ref : pre->pid_ref_ok);
-        double v1 = (t408 - w->pid_p)/6894.757293168361;  /* models/lib/clutch.spool:193 */
+        double v1 = (t408 - w->pid_p)/6894.757293168361;  /* models/lib/clutch.spool:201 */
         const double t415 = t - p->pid_t_start;
-        double v2 = ((w->pid_row < 0.5) ? ((t415 < p->pid_t_eng) ? p->pid_Kp_fill : ((t415 < p->pid_t_high) ? p->pid_Kp_eng : ((t415 < p->pid_t_rel) ? p->pid_Kp_high : p->pid_Kp_dis))) : ((w->pid_row < 1.5) ? p->pid_Kp_low : ((w->pid_row < 2.5) ? p->pid_Kp_fill : ((w->pid_row < 3.5) ? p->pid_Kp_eng : ((w->pid_row < 4.5) ? p->pid_Kp_high : p->pid_Kp_dis)))));  /* models/lib/clutch.spool:194 */
+        double v2 = ((w->pid_row < 0.5) ? ((t415 < p->pid_t_eng) ? p->pid_Kp_fill : ((t415 < p->pid_t_high) ? p->pid_Kp_eng : ((t415 < p->pid_t_rel) ? p->pid_Kp_high : p->pid_Kp_dis))) : ((w->pid_row < 1.5) ? p->pid_Kp_low : ((w->pid_row < 2.5) ? p->pid_Kp_fill : ((w->pid_row < 3.5) ? p->pid_Kp_eng : ((w->pid_row < 4.5) ? p->pid_Kp_high : p->pid_Kp_dis)))));  /* models/lib/clutch.spool:202 */
         const double t413 = ((double)(w->pid_row < 0.5));
         const double t417 = ((double)(t415 < p->pid_t_eng));
         const double t420 = ((double)(t415 < p->pid_t_high));
@@ -605,8 +605,8 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
         const double t432 = ((double)(w->pid_row < 2.5));
         const double t434 = ((double)(w->pid_row < 3.5));
         const double t435 = ((double)(w->pid_row < 4.5));
-        double v3 = (t413 ? (t417 ? p->pid_Ki_fill : (t420 ? p->pid_Ki_eng : (t423 ? p->pid_Ki_high : p->pid_Ki_dis))) : (t429 ? p->pid_Ki_low : (t432 ? p->pid_Ki_fill : (t434 ? p->pid_Ki_eng : (t435 ? p->pid_Ki_high : p->pid_Ki_dis)))));  /* models/lib/clutch.spool:198 */
-        double v4 = (t413 ? (t417 ? p->pid_Kd_fill : (t420 ? p->pid_Kd_eng : (t423 ? p->pid_Kd_high : p->pid_Kd_dis))) : (t429 ? p->pid_Kd_low : (t432 ? p->pid_Kd_fill : (t434 ? p->pid_Kd_eng : (t435 ? p->pid_Kd_high : p->pid_Kd_dis)))));  /* models/lib/clutch.spool:202 */
+        double v3 = (t413 ? (t417 ? p->pid_Ki_fill : (t420 ? p->pid_Ki_eng : (t423 ? p->pid_Ki_high : p->pid_Ki_dis))) : (t429 ? p->pid_Ki_low : (t432 ? p->pid_Ki_fill : (t434 ? p->pid_Ki_eng : (t435 ? p->pid_Ki_high : p->pid_Ki_dis)))));  /* models/lib/clutch.spool:206 */
+        double v4 = (t413 ? (t417 ? p->pid_Kd_fill : (t420 ? p->pid_Kd_eng : (t423 ? p->pid_Kd_high : p->pid_Kd_dis))) : (t429 ? p->pid_Kd_low : (t432 ? p->pid_Kd_fill : (t434 ? p->pid_Kd_eng : (t435 ? p->pid_Kd_high : p->pid_Kd_dis)))));  /* models/lib/clutch.spool:210 */
         if (d->pid_ref_ok != v0) {
             d->pid_ref_ok = v0;
             changed |= 1;
@@ -641,9 +641,9 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
     }
     }
     {
-    if (t >= d->next_sample_1 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:207 */
-        double v0 = d->pid_ref_ok + 6894.757293168361*(d->pid_e*d->pid_kp + pre->pid_integ + d->pid_e*(d->pid_ki*p->pid_Ts) + d->pid_kd*p->pid_N_d*(d->pid_e - pre->pid_e_f));  /* models/lib/clutch.spool:209 */
-        double v1 = ((p->pid_K*p->pid_L0 + d->pid_p_cmd*p->pid_A)/p->pid_Kf - p->pid_imin)*p->pid_umax/(p->pid_imax - p->pid_imin);  /* models/lib/clutch.spool:210 */
+    if (t >= d->next_sample_1 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:215 */
+        double v0 = d->pid_ref_ok + 6894.757293168361*(d->pid_e*d->pid_kp + pre->pid_integ + d->pid_e*(d->pid_ki*p->pid_Ts) + d->pid_kd*p->pid_N_d*(d->pid_e - pre->pid_e_f));  /* models/lib/clutch.spool:217 */
+        double v1 = ((p->pid_K*p->pid_L0 + d->pid_p_cmd*p->pid_A)/p->pid_Kf - p->pid_imin)*p->pid_umax/(p->pid_imax - p->pid_imin);  /* models/lib/clutch.spool:218 */
         if (d->pid_p_cmd != v0) {
             d->pid_p_cmd = v0;
             changed |= 1;
@@ -660,13 +660,13 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
     }
     }
     {
-    if (t >= d->next_sample_2 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:212 */
-        double v0 = ((fabs(d->pid_e) < p->pid_e_max) ? fmin(fmax(d->pid_u_pid, p->pid_u_lo), p->pid_u_hi) : pre->pid_u_cmd);  /* models/lib/clutch.spool:214 */
+    if (t >= d->next_sample_2 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:220 */
+        double v0 = ((fabs(d->pid_e) < p->pid_e_max) ? fmin(fmax(d->pid_u_pid, p->pid_u_lo), p->pid_u_hi) : pre->pid_u_cmd);  /* models/lib/clutch.spool:222 */
         const double t506 = ((double)(fabs(d->pid_e) < p->pid_e_max));
         const double t476 = d->pid_e*(d->pid_ki*p->pid_Ts);
-        double v1 = ((!(fabs(pre->pid_integ) <= p->pid_integ_max)) ? 0.0 : ((!t506) ? pre->pid_integ : ((((d->pid_u_pid > p->pid_u_hi) && (d->pid_e > 0.0)) || ((d->pid_u_pid < p->pid_u_lo) && (d->pid_e < 0.0))) ? pre->pid_integ : fmin(fmax(pre->pid_integ + t476, -p->pid_integ_max), p->pid_integ_max))));  /* models/lib/clutch.spool:218 */
+        double v1 = ((!(fabs(pre->pid_integ) <= p->pid_integ_max)) ? 0.0 : ((!t506) ? pre->pid_integ : ((((d->pid_u_pid > p->pid_u_hi) && (d->pid_e > 0.0)) || ((d->pid_u_pid < p->pid_u_lo) && (d->pid_e < 0.0))) ? pre->pid_integ : fmin(fmax(pre->pid_integ + t476, -p->pid_integ_max), p->pid_integ_max))));  /* models/lib/clutch.spool:226 */
         const double t482 = d->pid_e - pre->pid_e_f;
-        double v2 = ((!(fabs(pre->pid_e_f) <= p->pid_e_max)) ? 0.0 : (t506 ? pre->pid_e_f + t482*(p->pid_Ts*p->pid_N_d) : pre->pid_e_f));  /* models/lib/clutch.spool:222 */
+        double v2 = ((!(fabs(pre->pid_e_f) <= p->pid_e_max)) ? 0.0 : (t506 ? pre->pid_e_f + t482*(p->pid_Ts*p->pid_N_d) : pre->pid_e_f));  /* models/lib/clutch.spool:230 */
         if (d->pid_u_cmd != v0) {
             d->pid_u_cmd = v0;
             changed |= 1;

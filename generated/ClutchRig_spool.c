@@ -72,8 +72,8 @@ static const SpoolSignal sig_params[] = {
     {"piston.k_s", "m2", "0.00153"},
     {"piston.c_s", "N", "5.26"},
     {"piston.P_c", "Pa", "0"},
-    {"piston.v_eps", "m/s", "0.0001"},
-    {"piston.v_s", "m/s", "0.001"},
+    {"piston.v_eps", "m/s", "0.001"},
+    {"piston.v_s", "m/s", "0.005"},
     {"piston.V", "m3", "0.00039999999999999996"},
     {"piston.beta0", "Pa", "1700000000"},
     {"piston.R", "1", "0.06"},
@@ -280,9 +280,9 @@ static const SpoolSignal sig_outputs[] = {
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_conds[] = {
-    {"every 0.001 s", "", "models/lib/clutch.spool:190"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:207"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:212"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:198"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:215"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:220"},
     {"relation pump.out.p > relief.p_crack", "", ""},
     {"relation prv.L > 0", "", ""},
     {"relation prv.L > prv.L_max", "", ""},

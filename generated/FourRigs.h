@@ -121,8 +121,8 @@ typedef struct FourRigs_params {
     double piston_1_k_s;  /* piston[1].k_s [m2] default 0.00153 */
     double piston_1_c_s;  /* piston[1].c_s [N] default 5.26 */
     double piston_1_P_c;  /* piston[1].P_c [Pa] default 0 */
-    double piston_1_v_eps;  /* piston[1].v_eps [m/s] default 0.0001 */
-    double piston_1_v_s;  /* piston[1].v_s [m/s] default 0.001 */
+    double piston_1_v_eps;  /* piston[1].v_eps [m/s] default 0.001 */
+    double piston_1_v_s;  /* piston[1].v_s [m/s] default 0.005 */
     double piston_1_V;  /* piston[1].V [m3] default 0.00039999999999999996 */
     double piston_1_beta0;  /* piston[1].beta0 [Pa] default 1700000000 */
     double piston_1_R;  /* piston[1].R [1] default 0.06 */
@@ -148,8 +148,8 @@ typedef struct FourRigs_params {
     double piston_2_k_s;  /* piston[2].k_s [m2] default 0.00153 */
     double piston_2_c_s;  /* piston[2].c_s [N] default 5.26 */
     double piston_2_P_c;  /* piston[2].P_c [Pa] default 0 */
-    double piston_2_v_eps;  /* piston[2].v_eps [m/s] default 0.0001 */
-    double piston_2_v_s;  /* piston[2].v_s [m/s] default 0.001 */
+    double piston_2_v_eps;  /* piston[2].v_eps [m/s] default 0.001 */
+    double piston_2_v_s;  /* piston[2].v_s [m/s] default 0.005 */
     double piston_2_V;  /* piston[2].V [m3] default 0.00039999999999999996 */
     double piston_2_beta0;  /* piston[2].beta0 [Pa] default 1700000000 */
     double piston_2_R;  /* piston[2].R [1] default 0.06 */
@@ -175,8 +175,8 @@ typedef struct FourRigs_params {
     double piston_3_k_s;  /* piston[3].k_s [m2] default 0.00153 */
     double piston_3_c_s;  /* piston[3].c_s [N] default 5.26 */
     double piston_3_P_c;  /* piston[3].P_c [Pa] default 0 */
-    double piston_3_v_eps;  /* piston[3].v_eps [m/s] default 0.0001 */
-    double piston_3_v_s;  /* piston[3].v_s [m/s] default 0.001 */
+    double piston_3_v_eps;  /* piston[3].v_eps [m/s] default 0.001 */
+    double piston_3_v_s;  /* piston[3].v_s [m/s] default 0.005 */
     double piston_3_V;  /* piston[3].V [m3] default 0.00039999999999999996 */
     double piston_3_beta0;  /* piston[3].beta0 [Pa] default 1700000000 */
     double piston_3_R;  /* piston[3].R [1] default 0.06 */
@@ -202,8 +202,8 @@ typedef struct FourRigs_params {
     double piston_4_k_s;  /* piston[4].k_s [m2] default 0.00153 */
     double piston_4_c_s;  /* piston[4].c_s [N] default 5.26 */
     double piston_4_P_c;  /* piston[4].P_c [Pa] default 0 */
-    double piston_4_v_eps;  /* piston[4].v_eps [m/s] default 0.0001 */
-    double piston_4_v_s;  /* piston[4].v_s [m/s] default 0.001 */
+    double piston_4_v_eps;  /* piston[4].v_eps [m/s] default 0.001 */
+    double piston_4_v_s;  /* piston[4].v_s [m/s] default 0.005 */
     double piston_4_V;  /* piston[4].V [m3] default 0.00039999999999999996 */
     double piston_4_beta0;  /* piston[4].beta0 [Pa] default 1700000000 */
     double piston_4_R;  /* piston[4].R [1] default 0.06 */

@@ -76,8 +76,8 @@ typedef struct ClutchRig_params {
     double piston_k_s;  /* piston.k_s [m2] default 0.00153 */
     double piston_c_s;  /* piston.c_s [N] default 5.26 */
     double piston_P_c;  /* piston.P_c [Pa] default 0 */
-    double piston_v_eps;  /* piston.v_eps [m/s] default 0.0001 */
-    double piston_v_s;  /* piston.v_s [m/s] default 0.001 */
+    double piston_v_eps;  /* piston.v_eps [m/s] default 0.001 */
+    double piston_v_s;  /* piston.v_s [m/s] default 0.005 */
     double piston_V;  /* piston.V [m3] default 0.00039999999999999996 */
     double piston_beta0;  /* piston.beta0 [Pa] default 1700000000 */
     double piston_R;  /* piston.R [1] default 0.06 */

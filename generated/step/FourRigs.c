@@ -155,23 +155,23 @@ void FourRigs_params_default(FourRigs_params *p)
     p->piston_1_k_s = 0.00153;  /* models/lib/clutch.spool:35 */
     p->piston_1_c_s = 5.26;  /* models/lib/clutch.spool:36 */
     p->piston_1_P_c = 0.0;  /* models/lib/clutch.spool:37 */
-    p->piston_1_v_eps = 0.0001;  /* models/lib/clutch.spool:38 */
-    p->piston_1_v_s = 0.001;  /* models/lib/clutch.spool:39 */
-    p->piston_1_V = 0.00039999999999999996;  /* models/lib/clutch.spool:51 */
-    p->piston_1_beta0 = 1700000000.0;  /* models/lib/clutch.spool:52 */
-    p->piston_1_R = 0.06;  /* models/lib/clutch.spool:53 */
-    p->piston_1_gamma = 1.4;  /* models/lib/clutch.spool:54 */
-    p->piston_1_pa = 101325.0;  /* models/lib/clutch.spool:55 */
-    p->piston_1_x_fill = 0.0007;  /* models/lib/clutch.spool:56 */
-    p->piston_1_k_pack = 20000000.0;  /* models/lib/clutch.spool:57 */
-    p->piston_1_dx_ref = 5e-05;  /* models/lib/clutch.spool:58 */
-    p->piston_1_v_pack = 0.01;  /* models/lib/clutch.spool:59 */
-    p->piston_1_k_seat = 100000000.0;  /* models/lib/clutch.spool:60 */
-    p->piston_1_v_seat = 0.01;  /* models/lib/clutch.spool:61 */
-    p->piston_1_mu = 0.12;  /* models/lib/clutch.spool:62 */
-    p->piston_1_n = 10.0;  /* models/lib/clutch.spool:63 */
-    p->piston_1_R_mean = 0.0321;  /* models/lib/clutch.spool:64 */
-    p->piston_1_P0 = 0.0;  /* models/lib/clutch.spool:65 */
+    p->piston_1_v_eps = 0.001;  /* models/lib/clutch.spool:46 */
+    p->piston_1_v_s = 0.005;  /* models/lib/clutch.spool:47 */
+    p->piston_1_V = 0.00039999999999999996;  /* models/lib/clutch.spool:59 */
+    p->piston_1_beta0 = 1700000000.0;  /* models/lib/clutch.spool:60 */
+    p->piston_1_R = 0.06;  /* models/lib/clutch.spool:61 */
+    p->piston_1_gamma = 1.4;  /* models/lib/clutch.spool:62 */
+    p->piston_1_pa = 101325.0;  /* models/lib/clutch.spool:63 */
+    p->piston_1_x_fill = 0.0007;  /* models/lib/clutch.spool:64 */
+    p->piston_1_k_pack = 20000000.0;  /* models/lib/clutch.spool:65 */
+    p->piston_1_dx_ref = 5e-05;  /* models/lib/clutch.spool:66 */
+    p->piston_1_v_pack = 0.01;  /* models/lib/clutch.spool:67 */
+    p->piston_1_k_seat = 100000000.0;  /* models/lib/clutch.spool:68 */
+    p->piston_1_v_seat = 0.01;  /* models/lib/clutch.spool:69 */
+    p->piston_1_mu = 0.12;  /* models/lib/clutch.spool:70 */
+    p->piston_1_n = 10.0;  /* models/lib/clutch.spool:71 */
+    p->piston_1_R_mean = 0.0321;  /* models/lib/clutch.spool:72 */
+    p->piston_1_P0 = 0.0;  /* models/lib/clutch.spool:73 */
     p->piston_2_M = 0.4;  /* models/lib/clutch.spool:21 */
     p->piston_2_A = 0.00628;  /* models/lib/clutch.spool:22 */
     p->piston_2_K = 242640.0;  /* models/lib/clutch.spool:23 */
@@ -182,23 +182,23 @@ void FourRigs_params_default(FourRigs_params *p)
     p->piston_2_k_s = 0.00153;  /* models/lib/clutch.spool:35 */
     p->piston_2_c_s = 5.26;  /* models/lib/clutch.spool:36 */
     p->piston_2_P_c = 0.0;  /* models/lib/clutch.spool:37 */
-    p->piston_2_v_eps = 0.0001;  /* models/lib/clutch.spool:38 */
-    p->piston_2_v_s = 0.001;  /* models/lib/clutch.spool:39 */
-    p->piston_2_V = 0.00039999999999999996;  /* models/lib/clutch.spool:51 */
-    p->piston_2_beta0 = 1700000000.0;  /* models/lib/clutch.spool:52 */
-    p->piston_2_R = 0.06;  /* models/lib/clutch.spool:53 */
-    p->piston_2_gamma = 1.4;  /* models/lib/clutch.spool:54 */
-    p->piston_2_pa = 101325.0;  /* models/lib/clutch.spool:55 */
-    p->piston_2_x_fill = 0.0007;  /* models/lib/clutch.spool:56 */
-    p->piston_2_k_pack = 20000000.0;  /* models/lib/clutch.spool:57 */
-    p->piston_2_dx_ref = 5e-05;  /* models/lib/clutch.spool:58 */
-    p->piston_2_v_pack = 0.01;  /* models/lib/clutch.spool:59 */
-    p->piston_2_k_seat = 100000000.0;  /* models/lib/clutch.spool:60 */
-    p->piston_2_v_seat = 0.01;  /* models/lib/clutch.spool:61 */
-    p->piston_2_mu = 0.12;  /* models/lib/clutch.spool:62 */
-    p->piston_2_n = 10.0;  /* models/lib/clutch.spool:63 */
-    p->piston_2_R_mean = 0.0321;  /* models/lib/clutch.spool:64 */
-    p->piston_2_P0 = 0.0;  /* models/lib/clutch.spool:65 */
+    p->piston_2_v_eps = 0.001;  /* models/lib/clutch.spool:46 */
+    p->piston_2_v_s = 0.005;  /* models/lib/clutch.spool:47 */
+    p->piston_2_V = 0.00039999999999999996;  /* models/lib/clutch.spool:59 */
+    p->piston_2_beta0 = 1700000000.0;  /* models/lib/clutch.spool:60 */
+    p->piston_2_R = 0.06;  /* models/lib/clutch.spool:61 */
+    p->piston_2_gamma = 1.4;  /* models/lib/clutch.spool:62 */
+    p->piston_2_pa = 101325.0;  /* models/lib/clutch.spool:63 */
+    p->piston_2_x_fill = 0.0007;  /* models/lib/clutch.spool:64 */
+    p->piston_2_k_pack = 20000000.0;  /* models/lib/clutch.spool:65 */
+    p->piston_2_dx_ref = 5e-05;  /* models/lib/clutch.spool:66 */
+    p->piston_2_v_pack = 0.01;  /* models/lib/clutch.spool:67 */
+    p->piston_2_k_seat = 100000000.0;  /* models/lib/clutch.spool:68 */
+    p->piston_2_v_seat = 0.01;  /* models/lib/clutch.spool:69 */
+    p->piston_2_mu = 0.12;  /* models/lib/clutch.spool:70 */
+    p->piston_2_n = 10.0;  /* models/lib/clutch.spool:71 */
+    p->piston_2_R_mean = 0.0321;  /* models/lib/clutch.spool:72 */
+    p->piston_2_P0 = 0.0;  /* models/lib/clutch.spool:73 */
     p->piston_3_M = 0.4;  /* models/lib/clutch.spool:21 */
     p->piston_3_A = 0.00628;  /* models/lib/clutch.spool:22 */
     p->piston_3_K = 242640.0;  /* models/lib/clutch.spool:23 */
@@ -209,23 +209,23 @@ void FourRigs_params_default(FourRigs_params *p)
     p->piston_3_k_s = 0.00153;  /* models/lib/clutch.spool:35 */
     p->piston_3_c_s = 5.26;  /* models/lib/clutch.spool:36 */
     p->piston_3_P_c = 0.0;  /* models/lib/clutch.spool:37 */
-    p->piston_3_v_eps = 0.0001;  /* models/lib/clutch.spool:38 */
-    p->piston_3_v_s = 0.001;  /* models/lib/clutch.spool:39 */
-    p->piston_3_V = 0.00039999999999999996;  /* models/lib/clutch.spool:51 */
-    p->piston_3_beta0 = 1700000000.0;  /* models/lib/clutch.spool:52 */
-    p->piston_3_R = 0.06;  /* models/lib/clutch.spool:53 */
-    p->piston_3_gamma = 1.4;  /* models/lib/clutch.spool:54 */
-    p->piston_3_pa = 101325.0;  /* models/lib/clutch.spool:55 */
-    p->piston_3_x_fill = 0.0007;  /* models/lib/clutch.spool:56 */
-    p->piston_3_k_pack = 20000000.0;  /* models/lib/clutch.spool:57 */
-    p->piston_3_dx_ref = 5e-05;  /* models/lib/clutch.spool:58 */
-    p->piston_3_v_pack = 0.01;  /* models/lib/clutch.spool:59 */
-    p->piston_3_k_seat = 100000000.0;  /* models/lib/clutch.spool:60 */
-    p->piston_3_v_seat = 0.01;  /* models/lib/clutch.spool:61 */
-    p->piston_3_mu = 0.12;  /* models/lib/clutch.spool:62 */
-    p->piston_3_n = 10.0;  /* models/lib/clutch.spool:63 */
-    p->piston_3_R_mean = 0.0321;  /* models/lib/clutch.spool:64 */
-    p->piston_3_P0 = 0.0;  /* models/lib/clutch.spool:65 */
+    p->piston_3_v_eps = 0.001;  /* models/lib/clutch.spool:46 */
+    p->piston_3_v_s = 0.005;  /* models/lib/clutch.spool:47 */
+    p->piston_3_V = 0.00039999999999999996;  /* models/lib/clutch.spool:59 */
+    p->piston_3_beta0 = 1700000000.0;  /* models/lib/clutch.spool:60 */
+    p->piston_3_R = 0.06;  /* models/lib/clutch.spool:61 */
+    p->piston_3_gamma = 1.4;  /* models/lib/clutch.spool:62 */
+    p->piston_3_pa = 101325.0;  /* models/lib/clutch.spool:63 */
+    p->piston_3_x_fill = 0.0007;  /* models/lib/clutch.spool:64 */
+    p->piston_3_k_pack = 20000000.0;  /* models/lib/clutch.spool:65 */
+    p->piston_3_dx_ref = 5e-05;  /* models/lib/clutch.spool:66 */
+    p->piston_3_v_pack = 0.01;  /* models/lib/clutch.spool:67 */
+    p->piston_3_k_seat = 100000000.0;  /* models/lib/clutch.spool:68 */
+    p->piston_3_v_seat = 0.01;  /* models/lib/clutch.spool:69 */
+    p->piston_3_mu = 0.12;  /* models/lib/clutch.spool:70 */
+    p->piston_3_n = 10.0;  /* models/lib/clutch.spool:71 */
+    p->piston_3_R_mean = 0.0321;  /* models/lib/clutch.spool:72 */
+    p->piston_3_P0 = 0.0;  /* models/lib/clutch.spool:73 */
     p->piston_4_M = 0.4;  /* models/lib/clutch.spool:21 */
     p->piston_4_A = 0.00628;  /* models/lib/clutch.spool:22 */
     p->piston_4_K = 242640.0;  /* models/lib/clutch.spool:23 */
@@ -236,155 +236,155 @@ void FourRigs_params_default(FourRigs_params *p)
     p->piston_4_k_s = 0.00153;  /* models/lib/clutch.spool:35 */
     p->piston_4_c_s = 5.26;  /* models/lib/clutch.spool:36 */
     p->piston_4_P_c = 0.0;  /* models/lib/clutch.spool:37 */
-    p->piston_4_v_eps = 0.0001;  /* models/lib/clutch.spool:38 */
-    p->piston_4_v_s = 0.001;  /* models/lib/clutch.spool:39 */
-    p->piston_4_V = 0.00039999999999999996;  /* models/lib/clutch.spool:51 */
-    p->piston_4_beta0 = 1700000000.0;  /* models/lib/clutch.spool:52 */
-    p->piston_4_R = 0.06;  /* models/lib/clutch.spool:53 */
-    p->piston_4_gamma = 1.4;  /* models/lib/clutch.spool:54 */
-    p->piston_4_pa = 101325.0;  /* models/lib/clutch.spool:55 */
-    p->piston_4_x_fill = 0.0007;  /* models/lib/clutch.spool:56 */
-    p->piston_4_k_pack = 20000000.0;  /* models/lib/clutch.spool:57 */
-    p->piston_4_dx_ref = 5e-05;  /* models/lib/clutch.spool:58 */
-    p->piston_4_v_pack = 0.01;  /* models/lib/clutch.spool:59 */
-    p->piston_4_k_seat = 100000000.0;  /* models/lib/clutch.spool:60 */
-    p->piston_4_v_seat = 0.01;  /* models/lib/clutch.spool:61 */
-    p->piston_4_mu = 0.12;  /* models/lib/clutch.spool:62 */
-    p->piston_4_n = 10.0;  /* models/lib/clutch.spool:63 */
-    p->piston_4_R_mean = 0.0321;  /* models/lib/clutch.spool:64 */
-    p->piston_4_P0 = 0.0;  /* models/lib/clutch.spool:65 */
-    p->pid_1_t_start = 0.0;  /* models/lib/clutch.spool:126 */
-    p->pid_1_t_eng = 0.5;  /* models/lib/clutch.spool:127 */
-    p->pid_1_t_high = 0.9;  /* models/lib/clutch.spool:128 */
-    p->pid_1_t_rel = 1.2;  /* models/lib/clutch.spool:129 */
-    p->pid_1_Ts = 0.001;  /* models/lib/clutch.spool:130 */
-    p->pid_1_Kp_fill = 6.0;  /* models/lib/clutch.spool:131 */
-    p->pid_1_Ki_fill = 5.5;  /* models/lib/clutch.spool:132 */
-    p->pid_1_Kd_fill = 0.075;  /* models/lib/clutch.spool:133 */
-    p->pid_1_Kp_eng = 8.0;  /* models/lib/clutch.spool:134 */
-    p->pid_1_Ki_eng = 7.5;  /* models/lib/clutch.spool:135 */
-    p->pid_1_Kd_eng = 0.25;  /* models/lib/clutch.spool:136 */
-    p->pid_1_Kp_high = 5.0;  /* models/lib/clutch.spool:137 */
-    p->pid_1_Ki_high = 4.5;  /* models/lib/clutch.spool:138 */
-    p->pid_1_Kd_high = 0.25;  /* models/lib/clutch.spool:139 */
-    p->pid_1_Kp_dis = 5.0;  /* models/lib/clutch.spool:140 */
-    p->pid_1_Ki_dis = 6.0;  /* models/lib/clutch.spool:141 */
-    p->pid_1_Kd_dis = 0.125;  /* models/lib/clutch.spool:142 */
-    p->pid_1_Kp_low = 6.0;  /* models/lib/clutch.spool:147 */
-    p->pid_1_Ki_low = 5.5;  /* models/lib/clutch.spool:148 */
-    p->pid_1_Kd_low = 0.075;  /* models/lib/clutch.spool:149 */
-    p->pid_1_N_d = 2.0;  /* models/lib/clutch.spool:154 */
-    p->pid_1_u_lo = 0.0;  /* models/lib/clutch.spool:155 */
-    p->pid_1_u_hi = 7.0;  /* models/lib/clutch.spool:156 */
-    p->pid_1_ref_max = 69000000.0;  /* models/lib/clutch.spool:164 */
-    p->pid_1_e_max = 10000.0;  /* models/lib/clutch.spool:165 */
-    p->pid_1_integ_max = 1000.0;  /* models/lib/clutch.spool:166 */
-    p->pid_1_K = 1087.6;  /* models/lib/clutch.spool:168 */
-    p->pid_1_L0 = 0.0067;  /* models/lib/clutch.spool:169 */
-    p->pid_1_A = 5.0645e-06;  /* models/lib/clutch.spool:170 */
-    p->pid_1_Kf = 22.7;  /* models/lib/clutch.spool:171 */
-    p->pid_1_imax = 1.28;  /* models/lib/clutch.spool:172 */
-    p->pid_1_imin = 0.25;  /* models/lib/clutch.spool:173 */
-    p->pid_1_umax = 10.0;  /* models/lib/clutch.spool:174 */
-    p->pid_2_t_start = 0.1;  /* models/lib/clutch.spool:126 */
-    p->pid_2_t_eng = 0.5;  /* models/lib/clutch.spool:127 */
-    p->pid_2_t_high = 0.9;  /* models/lib/clutch.spool:128 */
-    p->pid_2_t_rel = 1.2;  /* models/lib/clutch.spool:129 */
-    p->pid_2_Ts = 0.001;  /* models/lib/clutch.spool:130 */
-    p->pid_2_Kp_fill = 6.0;  /* models/lib/clutch.spool:131 */
-    p->pid_2_Ki_fill = 5.5;  /* models/lib/clutch.spool:132 */
-    p->pid_2_Kd_fill = 0.075;  /* models/lib/clutch.spool:133 */
-    p->pid_2_Kp_eng = 8.0;  /* models/lib/clutch.spool:134 */
-    p->pid_2_Ki_eng = 7.5;  /* models/lib/clutch.spool:135 */
-    p->pid_2_Kd_eng = 0.25;  /* models/lib/clutch.spool:136 */
-    p->pid_2_Kp_high = 5.0;  /* models/lib/clutch.spool:137 */
-    p->pid_2_Ki_high = 4.5;  /* models/lib/clutch.spool:138 */
-    p->pid_2_Kd_high = 0.25;  /* models/lib/clutch.spool:139 */
-    p->pid_2_Kp_dis = 5.0;  /* models/lib/clutch.spool:140 */
-    p->pid_2_Ki_dis = 6.0;  /* models/lib/clutch.spool:141 */
-    p->pid_2_Kd_dis = 0.125;  /* models/lib/clutch.spool:142 */
-    p->pid_2_Kp_low = 6.0;  /* models/lib/clutch.spool:147 */
-    p->pid_2_Ki_low = 5.5;  /* models/lib/clutch.spool:148 */
-    p->pid_2_Kd_low = 0.075;  /* models/lib/clutch.spool:149 */
-    p->pid_2_N_d = 2.0;  /* models/lib/clutch.spool:154 */
-    p->pid_2_u_lo = 0.0;  /* models/lib/clutch.spool:155 */
-    p->pid_2_u_hi = 7.0;  /* models/lib/clutch.spool:156 */
-    p->pid_2_ref_max = 69000000.0;  /* models/lib/clutch.spool:164 */
-    p->pid_2_e_max = 10000.0;  /* models/lib/clutch.spool:165 */
-    p->pid_2_integ_max = 1000.0;  /* models/lib/clutch.spool:166 */
-    p->pid_2_K = 1087.6;  /* models/lib/clutch.spool:168 */
-    p->pid_2_L0 = 0.0067;  /* models/lib/clutch.spool:169 */
-    p->pid_2_A = 5.0645e-06;  /* models/lib/clutch.spool:170 */
-    p->pid_2_Kf = 22.7;  /* models/lib/clutch.spool:171 */
-    p->pid_2_imax = 1.28;  /* models/lib/clutch.spool:172 */
-    p->pid_2_imin = 0.25;  /* models/lib/clutch.spool:173 */
-    p->pid_2_umax = 10.0;  /* models/lib/clutch.spool:174 */
-    p->pid_3_t_start = 0.2;  /* models/lib/clutch.spool:126 */
-    p->pid_3_t_eng = 0.5;  /* models/lib/clutch.spool:127 */
-    p->pid_3_t_high = 0.9;  /* models/lib/clutch.spool:128 */
-    p->pid_3_t_rel = 1.2;  /* models/lib/clutch.spool:129 */
-    p->pid_3_Ts = 0.001;  /* models/lib/clutch.spool:130 */
-    p->pid_3_Kp_fill = 6.0;  /* models/lib/clutch.spool:131 */
-    p->pid_3_Ki_fill = 5.5;  /* models/lib/clutch.spool:132 */
-    p->pid_3_Kd_fill = 0.075;  /* models/lib/clutch.spool:133 */
-    p->pid_3_Kp_eng = 8.0;  /* models/lib/clutch.spool:134 */
-    p->pid_3_Ki_eng = 7.5;  /* models/lib/clutch.spool:135 */
-    p->pid_3_Kd_eng = 0.25;  /* models/lib/clutch.spool:136 */
-    p->pid_3_Kp_high = 5.0;  /* models/lib/clutch.spool:137 */
-    p->pid_3_Ki_high = 4.5;  /* models/lib/clutch.spool:138 */
-    p->pid_3_Kd_high = 0.25;  /* models/lib/clutch.spool:139 */
-    p->pid_3_Kp_dis = 5.0;  /* models/lib/clutch.spool:140 */
-    p->pid_3_Ki_dis = 6.0;  /* models/lib/clutch.spool:141 */
-    p->pid_3_Kd_dis = 0.125;  /* models/lib/clutch.spool:142 */
-    p->pid_3_Kp_low = 6.0;  /* models/lib/clutch.spool:147 */
-    p->pid_3_Ki_low = 5.5;  /* models/lib/clutch.spool:148 */
-    p->pid_3_Kd_low = 0.075;  /* models/lib/clutch.spool:149 */
-    p->pid_3_N_d = 2.0;  /* models/lib/clutch.spool:154 */
-    p->pid_3_u_lo = 0.0;  /* models/lib/clutch.spool:155 */
-    p->pid_3_u_hi = 7.0;  /* models/lib/clutch.spool:156 */
-    p->pid_3_ref_max = 69000000.0;  /* models/lib/clutch.spool:164 */
-    p->pid_3_e_max = 10000.0;  /* models/lib/clutch.spool:165 */
-    p->pid_3_integ_max = 1000.0;  /* models/lib/clutch.spool:166 */
-    p->pid_3_K = 1087.6;  /* models/lib/clutch.spool:168 */
-    p->pid_3_L0 = 0.0067;  /* models/lib/clutch.spool:169 */
-    p->pid_3_A = 5.0645e-06;  /* models/lib/clutch.spool:170 */
-    p->pid_3_Kf = 22.7;  /* models/lib/clutch.spool:171 */
-    p->pid_3_imax = 1.28;  /* models/lib/clutch.spool:172 */
-    p->pid_3_imin = 0.25;  /* models/lib/clutch.spool:173 */
-    p->pid_3_umax = 10.0;  /* models/lib/clutch.spool:174 */
-    p->pid_4_t_start = 0.3;  /* models/lib/clutch.spool:126 */
-    p->pid_4_t_eng = 0.5;  /* models/lib/clutch.spool:127 */
-    p->pid_4_t_high = 0.9;  /* models/lib/clutch.spool:128 */
-    p->pid_4_t_rel = 1.2;  /* models/lib/clutch.spool:129 */
-    p->pid_4_Ts = 0.001;  /* models/lib/clutch.spool:130 */
-    p->pid_4_Kp_fill = 6.0;  /* models/lib/clutch.spool:131 */
-    p->pid_4_Ki_fill = 5.5;  /* models/lib/clutch.spool:132 */
-    p->pid_4_Kd_fill = 0.075;  /* models/lib/clutch.spool:133 */
-    p->pid_4_Kp_eng = 8.0;  /* models/lib/clutch.spool:134 */
-    p->pid_4_Ki_eng = 7.5;  /* models/lib/clutch.spool:135 */
-    p->pid_4_Kd_eng = 0.25;  /* models/lib/clutch.spool:136 */
-    p->pid_4_Kp_high = 5.0;  /* models/lib/clutch.spool:137 */
-    p->pid_4_Ki_high = 4.5;  /* models/lib/clutch.spool:138 */
-    p->pid_4_Kd_high = 0.25;  /* models/lib/clutch.spool:139 */
-    p->pid_4_Kp_dis = 5.0;  /* models/lib/clutch.spool:140 */
-    p->pid_4_Ki_dis = 6.0;  /* models/lib/clutch.spool:141 */
-    p->pid_4_Kd_dis = 0.125;  /* models/lib/clutch.spool:142 */
-    p->pid_4_Kp_low = 6.0;  /* models/lib/clutch.spool:147 */
-    p->pid_4_Ki_low = 5.5;  /* models/lib/clutch.spool:148 */
-    p->pid_4_Kd_low = 0.075;  /* models/lib/clutch.spool:149 */
-    p->pid_4_N_d = 2.0;  /* models/lib/clutch.spool:154 */
-    p->pid_4_u_lo = 0.0;  /* models/lib/clutch.spool:155 */
-    p->pid_4_u_hi = 7.0;  /* models/lib/clutch.spool:156 */
-    p->pid_4_ref_max = 69000000.0;  /* models/lib/clutch.spool:164 */
-    p->pid_4_e_max = 10000.0;  /* models/lib/clutch.spool:165 */
-    p->pid_4_integ_max = 1000.0;  /* models/lib/clutch.spool:166 */
-    p->pid_4_K = 1087.6;  /* models/lib/clutch.spool:168 */
-    p->pid_4_L0 = 0.0067;  /* models/lib/clutch.spool:169 */
-    p->pid_4_A = 5.0645e-06;  /* models/lib/clutch.spool:170 */
-    p->pid_4_Kf = 22.7;  /* models/lib/clutch.spool:171 */
-    p->pid_4_imax = 1.28;  /* models/lib/clutch.spool:172 */
-    p->pid_4_imin = 0.25;  /* models/lib/clutch.spool:173 */
-    p->pid_4_umax = 10.0;  /* models/lib/clutch.spool:174 */
+    p->piston_4_v_eps = 0.001;  /* models/lib/clutch.spool:46 */
+    p->piston_4_v_s = 0.005;  /* models/lib/clutch.spool:47 */
+    p->piston_4_V = 0.00039999999999999996;  /* models/lib/clutch.spool:59 */
+    p->piston_4_beta0 = 1700000000.0;  /* models/lib/clutch.spool:60 */
+    p->piston_4_R = 0.06;  /* models/lib/clutch.spool:61 */
+    p->piston_4_gamma = 1.4;  /* models/lib/clutch.spool:62 */
+    p->piston_4_pa = 101325.0;  /* models/lib/clutch.spool:63 */
+    p->piston_4_x_fill = 0.0007;  /* models/lib/clutch.spool:64 */
+    p->piston_4_k_pack = 20000000.0;  /* models/lib/clutch.spool:65 */
+    p->piston_4_dx_ref = 5e-05;  /* models/lib/clutch.spool:66 */
+    p->piston_4_v_pack = 0.01;  /* models/lib/clutch.spool:67 */
+    p->piston_4_k_seat = 100000000.0;  /* models/lib/clutch.spool:68 */
+    p->piston_4_v_seat = 0.01;  /* models/lib/clutch.spool:69 */
+    p->piston_4_mu = 0.12;  /* models/lib/clutch.spool:70 */
+    p->piston_4_n = 10.0;  /* models/lib/clutch.spool:71 */
+    p->piston_4_R_mean = 0.0321;  /* models/lib/clutch.spool:72 */
+    p->piston_4_P0 = 0.0;  /* models/lib/clutch.spool:73 */
+    p->pid_1_t_start = 0.0;  /* models/lib/clutch.spool:134 */
+    p->pid_1_t_eng = 0.5;  /* models/lib/clutch.spool:135 */
+    p->pid_1_t_high = 0.9;  /* models/lib/clutch.spool:136 */
+    p->pid_1_t_rel = 1.2;  /* models/lib/clutch.spool:137 */
+    p->pid_1_Ts = 0.001;  /* models/lib/clutch.spool:138 */
+    p->pid_1_Kp_fill = 6.0;  /* models/lib/clutch.spool:139 */
+    p->pid_1_Ki_fill = 5.5;  /* models/lib/clutch.spool:140 */
+    p->pid_1_Kd_fill = 0.075;  /* models/lib/clutch.spool:141 */
+    p->pid_1_Kp_eng = 8.0;  /* models/lib/clutch.spool:142 */
+    p->pid_1_Ki_eng = 7.5;  /* models/lib/clutch.spool:143 */
+    p->pid_1_Kd_eng = 0.25;  /* models/lib/clutch.spool:144 */
+    p->pid_1_Kp_high = 5.0;  /* models/lib/clutch.spool:145 */
+    p->pid_1_Ki_high = 4.5;  /* models/lib/clutch.spool:146 */
+    p->pid_1_Kd_high = 0.25;  /* models/lib/clutch.spool:147 */
+    p->pid_1_Kp_dis = 5.0;  /* models/lib/clutch.spool:148 */
+    p->pid_1_Ki_dis = 6.0;  /* models/lib/clutch.spool:149 */
+    p->pid_1_Kd_dis = 0.125;  /* models/lib/clutch.spool:150 */
+    p->pid_1_Kp_low = 6.0;  /* models/lib/clutch.spool:155 */
+    p->pid_1_Ki_low = 5.5;  /* models/lib/clutch.spool:156 */
+    p->pid_1_Kd_low = 0.075;  /* models/lib/clutch.spool:157 */
+    p->pid_1_N_d = 2.0;  /* models/lib/clutch.spool:162 */
+    p->pid_1_u_lo = 0.0;  /* models/lib/clutch.spool:163 */
+    p->pid_1_u_hi = 7.0;  /* models/lib/clutch.spool:164 */
+    p->pid_1_ref_max = 69000000.0;  /* models/lib/clutch.spool:172 */
+    p->pid_1_e_max = 10000.0;  /* models/lib/clutch.spool:173 */
+    p->pid_1_integ_max = 1000.0;  /* models/lib/clutch.spool:174 */
+    p->pid_1_K = 1087.6;  /* models/lib/clutch.spool:176 */
+    p->pid_1_L0 = 0.0067;  /* models/lib/clutch.spool:177 */
+    p->pid_1_A = 5.0645e-06;  /* models/lib/clutch.spool:178 */
+    p->pid_1_Kf = 22.7;  /* models/lib/clutch.spool:179 */
+    p->pid_1_imax = 1.28;  /* models/lib/clutch.spool:180 */
+    p->pid_1_imin = 0.25;  /* models/lib/clutch.spool:181 */
+    p->pid_1_umax = 10.0;  /* models/lib/clutch.spool:182 */
+    p->pid_2_t_start = 0.1;  /* models/lib/clutch.spool:134 */
+    p->pid_2_t_eng = 0.5;  /* models/lib/clutch.spool:135 */
+    p->pid_2_t_high = 0.9;  /* models/lib/clutch.spool:136 */
+    p->pid_2_t_rel = 1.2;  /* models/lib/clutch.spool:137 */
+    p->pid_2_Ts = 0.001;  /* models/lib/clutch.spool:138 */
+    p->pid_2_Kp_fill = 6.0;  /* models/lib/clutch.spool:139 */
+    p->pid_2_Ki_fill = 5.5;  /* models/lib/clutch.spool:140 */
+    p->pid_2_Kd_fill = 0.075;  /* models/lib/clutch.spool:141 */
+    p->pid_2_Kp_eng = 8.0;  /* models/lib/clutch.spool:142 */
+    p->pid_2_Ki_eng = 7.5;  /* models/lib/clutch.spool:143 */
+    p->pid_2_Kd_eng = 0.25;  /* models/lib/clutch.spool:144 */
+    p->pid_2_Kp_high = 5.0;  /* models/lib/clutch.spool:145 */
+    p->pid_2_Ki_high = 4.5;  /* models/lib/clutch.spool:146 */
+    p->pid_2_Kd_high = 0.25;  /* models/lib/clutch.spool:147 */
+    p->pid_2_Kp_dis = 5.0;  /* models/lib/clutch.spool:148 */
+    p->pid_2_Ki_dis = 6.0;  /* models/lib/clutch.spool:149 */
+    p->pid_2_Kd_dis = 0.125;  /* models/lib/clutch.spool:150 */
+    p->pid_2_Kp_low = 6.0;  /* models/lib/clutch.spool:155 */
+    p->pid_2_Ki_low = 5.5;  /* models/lib/clutch.spool:156 */
+    p->pid_2_Kd_low = 0.075;  /* models/lib/clutch.spool:157 */
+    p->pid_2_N_d = 2.0;  /* models/lib/clutch.spool:162 */
+    p->pid_2_u_lo = 0.0;  /* models/lib/clutch.spool:163 */
+    p->pid_2_u_hi = 7.0;  /* models/lib/clutch.spool:164 */
+    p->pid_2_ref_max = 69000000.0;  /* models/lib/clutch.spool:172 */
+    p->pid_2_e_max = 10000.0;  /* models/lib/clutch.spool:173 */
+    p->pid_2_integ_max = 1000.0;  /* models/lib/clutch.spool:174 */
+    p->pid_2_K = 1087.6;  /* models/lib/clutch.spool:176 */
+    p->pid_2_L0 = 0.0067;  /* models/lib/clutch.spool:177 */
+    p->pid_2_A = 5.0645e-06;  /* models/lib/clutch.spool:178 */
+    p->pid_2_Kf = 22.7;  /* models/lib/clutch.spool:179 */
+    p->pid_2_imax = 1.28;  /* models/lib/clutch.spool:180 */
+    p->pid_2_imin = 0.25;  /* models/lib/clutch.spool:181 */
+    p->pid_2_umax = 10.0;  /* models/lib/clutch.spool:182 */
+    p->pid_3_t_start = 0.2;  /* models/lib/clutch.spool:134 */
+    p->pid_3_t_eng = 0.5;  /* models/lib/clutch.spool:135 */
+    p->pid_3_t_high = 0.9;  /* models/lib/clutch.spool:136 */
+    p->pid_3_t_rel = 1.2;  /* models/lib/clutch.spool:137 */
+    p->pid_3_Ts = 0.001;  /* models/lib/clutch.spool:138 */
+    p->pid_3_Kp_fill = 6.0;  /* models/lib/clutch.spool:139 */
+    p->pid_3_Ki_fill = 5.5;  /* models/lib/clutch.spool:140 */
+    p->pid_3_Kd_fill = 0.075;  /* models/lib/clutch.spool:141 */
+    p->pid_3_Kp_eng = 8.0;  /* models/lib/clutch.spool:142 */
+    p->pid_3_Ki_eng = 7.5;  /* models/lib/clutch.spool:143 */
+    p->pid_3_Kd_eng = 0.25;  /* models/lib/clutch.spool:144 */
+    p->pid_3_Kp_high = 5.0;  /* models/lib/clutch.spool:145 */
+    p->pid_3_Ki_high = 4.5;  /* models/lib/clutch.spool:146 */
+    p->pid_3_Kd_high = 0.25;  /* models/lib/clutch.spool:147 */
+    p->pid_3_Kp_dis = 5.0;  /* models/lib/clutch.spool:148 */
+    p->pid_3_Ki_dis = 6.0;  /* models/lib/clutch.spool:149 */
+    p->pid_3_Kd_dis = 0.125;  /* models/lib/clutch.spool:150 */
+    p->pid_3_Kp_low = 6.0;  /* models/lib/clutch.spool:155 */
+    p->pid_3_Ki_low = 5.5;  /* models/lib/clutch.spool:156 */
+    p->pid_3_Kd_low = 0.075;  /* models/lib/clutch.spool:157 */
+    p->pid_3_N_d = 2.0;  /* models/lib/clutch.spool:162 */
+    p->pid_3_u_lo = 0.0;  /* models/lib/clutch.spool:163 */
+    p->pid_3_u_hi = 7.0;  /* models/lib/clutch.spool:164 */
+    p->pid_3_ref_max = 69000000.0;  /* models/lib/clutch.spool:172 */
+    p->pid_3_e_max = 10000.0;  /* models/lib/clutch.spool:173 */
+    p->pid_3_integ_max = 1000.0;  /* models/lib/clutch.spool:174 */
+    p->pid_3_K = 1087.6;  /* models/lib/clutch.spool:176 */
+    p->pid_3_L0 = 0.0067;  /* models/lib/clutch.spool:177 */
+    p->pid_3_A = 5.0645e-06;  /* models/lib/clutch.spool:178 */
+    p->pid_3_Kf = 22.7;  /* models/lib/clutch.spool:179 */
+    p->pid_3_imax = 1.28;  /* models/lib/clutch.spool:180 */
+    p->pid_3_imin = 0.25;  /* models/lib/clutch.spool:181 */
+    p->pid_3_umax = 10.0;  /* models/lib/clutch.spool:182 */
+    p->pid_4_t_start = 0.3;  /* models/lib/clutch.spool:134 */
+    p->pid_4_t_eng = 0.5;  /* models/lib/clutch.spool:135 */
+    p->pid_4_t_high = 0.9;  /* models/lib/clutch.spool:136 */
+    p->pid_4_t_rel = 1.2;  /* models/lib/clutch.spool:137 */
+    p->pid_4_Ts = 0.001;  /* models/lib/clutch.spool:138 */
+    p->pid_4_Kp_fill = 6.0;  /* models/lib/clutch.spool:139 */
+    p->pid_4_Ki_fill = 5.5;  /* models/lib/clutch.spool:140 */
+    p->pid_4_Kd_fill = 0.075;  /* models/lib/clutch.spool:141 */
+    p->pid_4_Kp_eng = 8.0;  /* models/lib/clutch.spool:142 */
+    p->pid_4_Ki_eng = 7.5;  /* models/lib/clutch.spool:143 */
+    p->pid_4_Kd_eng = 0.25;  /* models/lib/clutch.spool:144 */
+    p->pid_4_Kp_high = 5.0;  /* models/lib/clutch.spool:145 */
+    p->pid_4_Ki_high = 4.5;  /* models/lib/clutch.spool:146 */
+    p->pid_4_Kd_high = 0.25;  /* models/lib/clutch.spool:147 */
+    p->pid_4_Kp_dis = 5.0;  /* models/lib/clutch.spool:148 */
+    p->pid_4_Ki_dis = 6.0;  /* models/lib/clutch.spool:149 */
+    p->pid_4_Kd_dis = 0.125;  /* models/lib/clutch.spool:150 */
+    p->pid_4_Kp_low = 6.0;  /* models/lib/clutch.spool:155 */
+    p->pid_4_Ki_low = 5.5;  /* models/lib/clutch.spool:156 */
+    p->pid_4_Kd_low = 0.075;  /* models/lib/clutch.spool:157 */
+    p->pid_4_N_d = 2.0;  /* models/lib/clutch.spool:162 */
+    p->pid_4_u_lo = 0.0;  /* models/lib/clutch.spool:163 */
+    p->pid_4_u_hi = 7.0;  /* models/lib/clutch.spool:164 */
+    p->pid_4_ref_max = 69000000.0;  /* models/lib/clutch.spool:172 */
+    p->pid_4_e_max = 10000.0;  /* models/lib/clutch.spool:173 */
+    p->pid_4_integ_max = 1000.0;  /* models/lib/clutch.spool:174 */
+    p->pid_4_K = 1087.6;  /* models/lib/clutch.spool:176 */
+    p->pid_4_L0 = 0.0067;  /* models/lib/clutch.spool:177 */
+    p->pid_4_A = 5.0645e-06;  /* models/lib/clutch.spool:178 */
+    p->pid_4_Kf = 22.7;  /* models/lib/clutch.spool:179 */
+    p->pid_4_imax = 1.28;  /* models/lib/clutch.spool:180 */
+    p->pid_4_imin = 0.25;  /* models/lib/clutch.spool:181 */
+    p->pid_4_umax = 10.0;  /* models/lib/clutch.spool:182 */
 }
 
 void FourRigs_params_derive(const FourRigs_params *p, FourRigs_derived *q)
@@ -540,16 +540,17 @@ void FourRigs_params_derive(const FourRigs_params *p, FourRigs_derived *q)
     q->q_126 = 1.0/p->piston_3_V;
     const double t2711 = 1.0/p->piston_4_v_seat;
     q->q_127 = t2711;
-    q->q_128 = 1.0/p->piston_4_V;
+    q->q_128 = 1.0/p->piston_4_M;
+    q->q_129 = 1.0/p->piston_4_V;
 }
 
 void FourRigs_inputs_default(double t, const FourRigs_params *p, const FourRigs_derived *q, FourRigs_inputs *u)
 {
     (void)t; (void)p; (void)q; (void)u;
-    u->ref_1 = FourRigs_lin1(FourRigs_t0_x, FourRigs_t0_z, 10, t);  /* models/four_rigs.spool:24 */
-    u->ref_2 = FourRigs_lin1(FourRigs_t1_x, FourRigs_t1_z, 10, t - 0.1);  /* models/four_rigs.spool:24 */
-    u->ref_3 = FourRigs_lin1(FourRigs_t2_x, FourRigs_t2_z, 10, t - 0.2);  /* models/four_rigs.spool:24 */
-    u->ref_4 = FourRigs_lin1(FourRigs_t3_x, FourRigs_t3_z, 10, t - 0.3);  /* models/four_rigs.spool:24 */
+    u->ref_1 = FourRigs_lin1(FourRigs_t0_x, FourRigs_t0_z, 10, t);  /* models/four_rigs.spool:28 */
+    u->ref_2 = FourRigs_lin1(FourRigs_t1_x, FourRigs_t1_z, 10, t - 0.1);  /* models/four_rigs.spool:28 */
+    u->ref_3 = FourRigs_lin1(FourRigs_t2_x, FourRigs_t2_z, 10, t - 0.2);  /* models/four_rigs.spool:28 */
+    u->ref_4 = FourRigs_lin1(FourRigs_t3_x, FourRigs_t3_z, 10, t - 0.3);  /* models/four_rigs.spool:28 */
 }
 
 static void FourRigs_solve_core(double t, const FourRigs_state *x, const FourRigs_discrete *d, FourRigs_work *wk, const FourRigs_inputs *u,
@@ -562,114 +563,114 @@ static void FourRigs_solve_core(double t, const FourRigs_state *x, const FourRig
     w->pump_Q_lk = w->pump_dP*q->pump_K1 + q->q_11;  /* models/lib/hydraulics.spool:96 */
     w->pump_out_q = -(w->pump_Q_t - w->pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
     w->relief_a_q = (d->rel_0 ? p->relief_G*(w->pump_out_p - q->relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
-    w->prv_1_work_p = x->piston_1_P;  /* models/lib/clutch.spool:75 */
+    w->prv_1_work_p = x->piston_1_P;  /* models/lib/clutch.spool:83 */
     const double t1639 = w->pump_out_p - w->prv_1_work_p;
     w->prv_1_supply_q = (d->rel_1 ? t1639*(p->prv_1_Cd*(3.14159265358979*x->prv_1_L*q->q_12*(q->prv_1_d - x->prv_1_L*q->q_12*q->q_13))*q->q_14)/sqrt(sqrt(t1639*t1639 + q->q_15)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->prv_2_work_p = x->piston_2_P;  /* models/lib/clutch.spool:75 */
+    w->prv_2_work_p = x->piston_2_P;  /* models/lib/clutch.spool:83 */
     const double t1656 = w->pump_out_p - w->prv_2_work_p;
     w->prv_2_supply_q = (d->rel_2 ? t1656*(p->prv_2_Cd*(3.14159265358979*x->prv_2_L*q->q_16*(q->prv_2_d - x->prv_2_L*q->q_16*q->q_17))*q->q_18)/sqrt(sqrt(t1656*t1656 + q->q_19)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->prv_3_work_p = x->piston_3_P;  /* models/lib/clutch.spool:75 */
+    w->prv_3_work_p = x->piston_3_P;  /* models/lib/clutch.spool:83 */
     const double t1673 = w->pump_out_p - w->prv_3_work_p;
     w->prv_3_supply_q = (d->rel_3 ? t1673*(p->prv_3_Cd*(3.14159265358979*x->prv_3_L*q->q_20*(q->prv_3_d - x->prv_3_L*q->q_20*q->q_21))*q->q_22)/sqrt(sqrt(t1673*t1673 + q->q_23)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->prv_4_work_p = x->piston_4_P;  /* models/lib/clutch.spool:75 */
+    w->prv_4_work_p = x->piston_4_P;  /* models/lib/clutch.spool:83 */
     const double t1690 = w->pump_out_p - w->prv_4_work_p;
     w->prv_4_supply_q = (d->rel_4 ? t1690*(p->prv_4_Cd*(3.14159265358979*x->prv_4_L*q->q_24*(q->prv_4_d - x->prv_4_L*q->q_24*q->q_25))*q->q_26)/sqrt(sqrt(t1690*t1690 + q->q_27)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->pipe_a_q = -(w->prv_4_supply_q + (w->prv_3_supply_q + (w->prv_2_supply_q + (w->prv_1_supply_q + (w->pump_out_q + w->relief_a_q)))));  /* models/four_rigs.spool:19 */
+    w->pipe_a_q = -(w->prv_4_supply_q + (w->prv_3_supply_q + (w->prv_2_supply_q + (w->prv_1_supply_q + (w->pump_out_q + w->relief_a_q)))));  /* models/four_rigs.spool:23 */
     const double t162 = x->pipe_p + p->pipe_pa;
-    const double t2871 = p->pipe_R*pow(p->pipe_pa/t162, q->q_28);
-    w->der_pipe_p = w->pipe_a_q*(p->pipe_beta0*(1.0 + t2871)/(1.0 + p->pipe_beta0*t2871/(p->pipe_gamma*t162))/p->pipe_V);  /* models/lib/hydraulics.spool:50 */
-    w->prv_1_u = d->pid_1_u_cmd;  /* models/lib/clutch.spool:225 */
+    const double t2894 = p->pipe_R*pow(p->pipe_pa/t162, q->q_28);
+    w->der_pipe_p = w->pipe_a_q*(p->pipe_beta0*(1.0 + t2894)/(1.0 + p->pipe_beta0*t2894/(p->pipe_gamma*t162))/p->pipe_V);  /* models/lib/hydraulics.spool:50 */
+    w->prv_1_u = d->pid_1_u_cmd;  /* models/lib/clutch.spool:233 */
     w->prv_1_F = p->prv_1_Kf*(p->prv_1_imin + w->prv_1_u*q->q_29);  /* models/lib/hydraulics.spool:157 */
     w->der_prv_1_L = x->prv_1_v;  /* models/lib/hydraulics.spool:158 */
     const double t250 = x->prv_1_v/p->prv_1_v_stop;
     w->prv_1_F_stop = (d->rel_5 ? (d->rel_6 ? 1.0 + t250 : 0.0)*((x->prv_1_L - p->prv_1_L_max)*q->q_30) : (d->rel_7 ? (d->rel_8 ? 1.0 - t250 : 0.0)*((x->prv_1_L + p->prv_1_L_max)*q->q_30) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_prv_1_v = (w->prv_1_F - p->prv_1_K*(x->prv_1_L + p->prv_1_L0) - x->prv_1_v*p->prv_1_D - p->prv_1_A*w->prv_1_work_p + w->prv_1_F_stop)/p->prv_1_M;  /* models/lib/hydraulics.spool:159 */
-    const double t2805 = x->prv_1_L*q->q_12*q->q_13;
-    w->prv_1_tank_q = -(d->rel_9 ? w->prv_1_work_p*(q->q_14*(p->prv_1_Cd*(-3.14159265358979*x->prv_1_L*q->q_12*(q->prv_1_d + t2805))))/sqrt(sqrt(w->prv_1_work_p*w->prv_1_work_p + q->q_15)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t2828 = x->prv_1_L*q->q_12*q->q_13;
+    w->prv_1_tank_q = -(d->rel_9 ? w->prv_1_work_p*(q->q_14*(p->prv_1_Cd*(-3.14159265358979*x->prv_1_L*q->q_12*(q->prv_1_d + t2828))))/sqrt(sqrt(w->prv_1_work_p*w->prv_1_work_p + q->q_15)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->prv_1_work_q = -w->prv_1_tank_q - w->prv_1_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->prv_2_u = d->pid_2_u_cmd;  /* models/lib/clutch.spool:225 */
+    w->prv_2_u = d->pid_2_u_cmd;  /* models/lib/clutch.spool:233 */
     w->prv_2_F = p->prv_2_Kf*(p->prv_2_imin + w->prv_2_u*q->q_32);  /* models/lib/hydraulics.spool:157 */
     w->der_prv_2_L = x->prv_2_v;  /* models/lib/hydraulics.spool:158 */
     const double t356 = x->prv_2_v/p->prv_2_v_stop;
     w->prv_2_F_stop = (d->rel_10 ? (d->rel_11 ? 1.0 + t356 : 0.0)*((x->prv_2_L - p->prv_2_L_max)*q->q_33) : (d->rel_12 ? (d->rel_13 ? 1.0 - t356 : 0.0)*((x->prv_2_L + p->prv_2_L_max)*q->q_33) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_prv_2_v = (w->prv_2_F - p->prv_2_K*(x->prv_2_L + p->prv_2_L0) - x->prv_2_v*p->prv_2_D - p->prv_2_A*w->prv_2_work_p + w->prv_2_F_stop)/p->prv_2_M;  /* models/lib/hydraulics.spool:159 */
-    const double t2822 = x->prv_2_L*q->q_16*q->q_17;
-    w->prv_2_tank_q = -(d->rel_14 ? w->prv_2_work_p*(q->q_18*(p->prv_2_Cd*(-3.14159265358979*x->prv_2_L*q->q_16*(q->prv_2_d + t2822))))/sqrt(sqrt(w->prv_2_work_p*w->prv_2_work_p + q->q_19)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t2845 = x->prv_2_L*q->q_16*q->q_17;
+    w->prv_2_tank_q = -(d->rel_14 ? w->prv_2_work_p*(q->q_18*(p->prv_2_Cd*(-3.14159265358979*x->prv_2_L*q->q_16*(q->prv_2_d + t2845))))/sqrt(sqrt(w->prv_2_work_p*w->prv_2_work_p + q->q_19)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->prv_2_work_q = -w->prv_2_tank_q - w->prv_2_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->prv_3_u = d->pid_3_u_cmd;  /* models/lib/clutch.spool:225 */
+    w->prv_3_u = d->pid_3_u_cmd;  /* models/lib/clutch.spool:233 */
     w->prv_3_F = p->prv_3_Kf*(p->prv_3_imin + w->prv_3_u*q->q_35);  /* models/lib/hydraulics.spool:157 */
     w->der_prv_3_L = x->prv_3_v;  /* models/lib/hydraulics.spool:158 */
     const double t460 = x->prv_3_v/p->prv_3_v_stop;
     w->prv_3_F_stop = (d->rel_15 ? (d->rel_16 ? 1.0 + t460 : 0.0)*((x->prv_3_L - p->prv_3_L_max)*q->q_36) : (d->rel_17 ? (d->rel_18 ? 1.0 - t460 : 0.0)*((x->prv_3_L + p->prv_3_L_max)*q->q_36) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_prv_3_v = (w->prv_3_F - p->prv_3_K*(x->prv_3_L + p->prv_3_L0) - x->prv_3_v*p->prv_3_D - p->prv_3_A*w->prv_3_work_p + w->prv_3_F_stop)/p->prv_3_M;  /* models/lib/hydraulics.spool:159 */
-    const double t2839 = x->prv_3_L*q->q_20*q->q_21;
-    w->prv_3_tank_q = -(d->rel_19 ? w->prv_3_work_p*(q->q_22*(p->prv_3_Cd*(-3.14159265358979*x->prv_3_L*q->q_20*(q->prv_3_d + t2839))))/sqrt(sqrt(w->prv_3_work_p*w->prv_3_work_p + q->q_23)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t2862 = x->prv_3_L*q->q_20*q->q_21;
+    w->prv_3_tank_q = -(d->rel_19 ? w->prv_3_work_p*(q->q_22*(p->prv_3_Cd*(-3.14159265358979*x->prv_3_L*q->q_20*(q->prv_3_d + t2862))))/sqrt(sqrt(w->prv_3_work_p*w->prv_3_work_p + q->q_23)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->prv_3_work_q = -w->prv_3_tank_q - w->prv_3_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->prv_4_u = d->pid_4_u_cmd;  /* models/lib/clutch.spool:225 */
+    w->prv_4_u = d->pid_4_u_cmd;  /* models/lib/clutch.spool:233 */
     w->prv_4_F = p->prv_4_Kf*(p->prv_4_imin + w->prv_4_u*q->q_38);  /* models/lib/hydraulics.spool:157 */
     w->der_prv_4_L = x->prv_4_v;  /* models/lib/hydraulics.spool:158 */
     const double t564 = x->prv_4_v/p->prv_4_v_stop;
     w->prv_4_F_stop = (d->rel_20 ? (d->rel_21 ? 1.0 + t564 : 0.0)*((x->prv_4_L - p->prv_4_L_max)*q->q_39) : (d->rel_22 ? (d->rel_23 ? 1.0 - t564 : 0.0)*((x->prv_4_L + p->prv_4_L_max)*q->q_39) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_prv_4_v = (w->prv_4_F - p->prv_4_K*(x->prv_4_L + p->prv_4_L0) - x->prv_4_v*p->prv_4_D - p->prv_4_A*w->prv_4_work_p + w->prv_4_F_stop)/p->prv_4_M;  /* models/lib/hydraulics.spool:159 */
-    const double t2856 = x->prv_4_L*q->q_24*q->q_25;
-    w->prv_4_tank_q = -(d->rel_24 ? w->prv_4_work_p*(q->q_26*(p->prv_4_Cd*(-3.14159265358979*x->prv_4_L*q->q_24*(q->prv_4_d + t2856))))/sqrt(sqrt(w->prv_4_work_p*w->prv_4_work_p + q->q_27)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t2879 = x->prv_4_L*q->q_24*q->q_25;
+    w->prv_4_tank_q = -(d->rel_24 ? w->prv_4_work_p*(q->q_26*(p->prv_4_Cd*(-3.14159265358979*x->prv_4_L*q->q_24*(q->prv_4_d + t2879))))/sqrt(sqrt(w->prv_4_work_p*w->prv_4_work_p + q->q_27)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->prv_4_work_q = -w->prv_4_tank_q - w->prv_4_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_piston_1_x = x->piston_1_v;  /* models/lib/clutch.spool:76 */
-    w->piston_1_Pf = (d->rel_25 ? x->piston_1_P + p->piston_1_P_c : 0.0);  /* models/lib/clutch.spool:82 */
+    w->der_piston_1_x = x->piston_1_v;  /* models/lib/clutch.spool:84 */
+    w->piston_1_Pf = (d->rel_25 ? x->piston_1_P + p->piston_1_P_c : 0.0);  /* models/lib/clutch.spool:90 */
     const double t673 = w->piston_1_Pf*p->piston_1_k_m;
     const double t683 = x->piston_1_v/p->piston_1_v_s;
-    w->piston_1_F_drag = (t673 + p->piston_1_c_m + (w->piston_1_Pf*p->piston_1_k_s + p->piston_1_c_s - t673 - p->piston_1_c_m)*exp(-(t683*t683)))*tanh(x->piston_1_v/p->piston_1_v_eps);  /* models/lib/clutch.spool:83 */
+    w->piston_1_F_drag = (t673 + p->piston_1_c_m + (w->piston_1_Pf*p->piston_1_k_s + p->piston_1_c_s - t673 - p->piston_1_c_m)*exp(-(t683*t683)))*tanh(x->piston_1_v/p->piston_1_v_eps);  /* models/lib/clutch.spool:91 */
     const double t697 = x->piston_1_x - p->piston_1_x_fill;
     const double t699 = t697/p->piston_1_dx_ref;
-    w->piston_1_F_eng = (d->rel_26 ? p->piston_1_k_pack*t697*(1.0 + (t699*t699)) : 0.0)*(d->rel_27 ? 1.0 + x->piston_1_v/p->piston_1_v_pack : 0.0);  /* models/lib/clutch.spool:86 */
-    w->piston_1_F_seat = (d->rel_28 ? (d->rel_29 ? 1.0 - x->piston_1_v/p->piston_1_v_seat : 0.0)*(x->piston_1_x*q->q_41) : 0.0);  /* models/lib/clutch.spool:87 */
+    w->piston_1_F_eng = (d->rel_26 ? p->piston_1_k_pack*t697*(1.0 + (t699*t699)) : 0.0)*(d->rel_27 ? 1.0 + x->piston_1_v/p->piston_1_v_pack : 0.0);  /* models/lib/clutch.spool:94 */
+    w->piston_1_F_seat = (d->rel_28 ? (d->rel_29 ? 1.0 - x->piston_1_v/p->piston_1_v_seat : 0.0)*(x->piston_1_x*q->q_41) : 0.0);  /* models/lib/clutch.spool:95 */
     const double t654 = x->piston_1_P + p->piston_1_P_c;
-    w->der_piston_1_v = (p->piston_1_A*t654 - p->piston_1_K*(x->piston_1_x + p->piston_1_x0) - x->piston_1_v*p->piston_1_D - w->piston_1_F_drag - w->piston_1_F_eng + w->piston_1_F_seat)/p->piston_1_M;  /* models/lib/clutch.spool:77 */
+    w->der_piston_1_v = (p->piston_1_A*t654 - p->piston_1_K*(x->piston_1_x + p->piston_1_x0) - x->piston_1_v*p->piston_1_D - w->piston_1_F_drag - w->piston_1_F_eng + w->piston_1_F_seat)/p->piston_1_M;  /* models/lib/clutch.spool:85 */
     const double t724 = x->piston_1_P + p->piston_1_pa;
-    const double t2986 = p->piston_1_R*pow(p->piston_1_pa/t724, q->q_42);
-    w->der_piston_1_P = (-w->prv_1_work_q - x->piston_1_v*p->piston_1_A)*(p->piston_1_beta0*(1.0 + t2986)/(1.0 + p->piston_1_beta0*t2986/(p->piston_1_gamma*t724))/p->piston_1_V);  /* models/lib/clutch.spool:88 */
-    w->der_piston_2_x = x->piston_2_v;  /* models/lib/clutch.spool:76 */
-    w->piston_2_Pf = (d->rel_30 ? x->piston_2_P + p->piston_2_P_c : 0.0);  /* models/lib/clutch.spool:82 */
+    const double t3009 = p->piston_1_R*pow(p->piston_1_pa/t724, q->q_42);
+    w->der_piston_1_P = (-w->prv_1_work_q - x->piston_1_v*p->piston_1_A)*(p->piston_1_beta0*(1.0 + t3009)/(1.0 + p->piston_1_beta0*t3009/(p->piston_1_gamma*t724))/p->piston_1_V);  /* models/lib/clutch.spool:96 */
+    w->der_piston_2_x = x->piston_2_v;  /* models/lib/clutch.spool:84 */
+    w->piston_2_Pf = (d->rel_30 ? x->piston_2_P + p->piston_2_P_c : 0.0);  /* models/lib/clutch.spool:90 */
     const double t776 = w->piston_2_Pf*p->piston_2_k_m;
     const double t786 = x->piston_2_v/p->piston_2_v_s;
-    w->piston_2_F_drag = (t776 + p->piston_2_c_m + (w->piston_2_Pf*p->piston_2_k_s + p->piston_2_c_s - t776 - p->piston_2_c_m)*exp(-(t786*t786)))*tanh(x->piston_2_v/p->piston_2_v_eps);  /* models/lib/clutch.spool:83 */
+    w->piston_2_F_drag = (t776 + p->piston_2_c_m + (w->piston_2_Pf*p->piston_2_k_s + p->piston_2_c_s - t776 - p->piston_2_c_m)*exp(-(t786*t786)))*tanh(x->piston_2_v/p->piston_2_v_eps);  /* models/lib/clutch.spool:91 */
     const double t800 = x->piston_2_x - p->piston_2_x_fill;
     const double t802 = t800/p->piston_2_dx_ref;
-    w->piston_2_F_eng = (d->rel_31 ? p->piston_2_k_pack*t800*(1.0 + (t802*t802)) : 0.0)*(d->rel_32 ? 1.0 + x->piston_2_v/p->piston_2_v_pack : 0.0);  /* models/lib/clutch.spool:86 */
-    w->piston_2_F_seat = (d->rel_33 ? (d->rel_34 ? 1.0 - x->piston_2_v/p->piston_2_v_seat : 0.0)*(x->piston_2_x*q->q_44) : 0.0);  /* models/lib/clutch.spool:87 */
+    w->piston_2_F_eng = (d->rel_31 ? p->piston_2_k_pack*t800*(1.0 + (t802*t802)) : 0.0)*(d->rel_32 ? 1.0 + x->piston_2_v/p->piston_2_v_pack : 0.0);  /* models/lib/clutch.spool:94 */
+    w->piston_2_F_seat = (d->rel_33 ? (d->rel_34 ? 1.0 - x->piston_2_v/p->piston_2_v_seat : 0.0)*(x->piston_2_x*q->q_44) : 0.0);  /* models/lib/clutch.spool:95 */
     const double t757 = x->piston_2_P + p->piston_2_P_c;
-    w->der_piston_2_v = (p->piston_2_A*t757 - p->piston_2_K*(x->piston_2_x + p->piston_2_x0) - x->piston_2_v*p->piston_2_D - w->piston_2_F_drag - w->piston_2_F_eng + w->piston_2_F_seat)/p->piston_2_M;  /* models/lib/clutch.spool:77 */
+    w->der_piston_2_v = (p->piston_2_A*t757 - p->piston_2_K*(x->piston_2_x + p->piston_2_x0) - x->piston_2_v*p->piston_2_D - w->piston_2_F_drag - w->piston_2_F_eng + w->piston_2_F_seat)/p->piston_2_M;  /* models/lib/clutch.spool:85 */
     const double t827 = x->piston_2_P + p->piston_2_pa;
-    const double t3003 = p->piston_2_R*pow(p->piston_2_pa/t827, q->q_45);
-    w->der_piston_2_P = (-w->prv_2_work_q - x->piston_2_v*p->piston_2_A)*(p->piston_2_beta0*(1.0 + t3003)/(1.0 + p->piston_2_beta0*t3003/(p->piston_2_gamma*t827))/p->piston_2_V);  /* models/lib/clutch.spool:88 */
-    w->der_piston_3_x = x->piston_3_v;  /* models/lib/clutch.spool:76 */
-    w->piston_3_Pf = (d->rel_35 ? x->piston_3_P + p->piston_3_P_c : 0.0);  /* models/lib/clutch.spool:82 */
+    const double t3026 = p->piston_2_R*pow(p->piston_2_pa/t827, q->q_45);
+    w->der_piston_2_P = (-w->prv_2_work_q - x->piston_2_v*p->piston_2_A)*(p->piston_2_beta0*(1.0 + t3026)/(1.0 + p->piston_2_beta0*t3026/(p->piston_2_gamma*t827))/p->piston_2_V);  /* models/lib/clutch.spool:96 */
+    w->der_piston_3_x = x->piston_3_v;  /* models/lib/clutch.spool:84 */
+    w->piston_3_Pf = (d->rel_35 ? x->piston_3_P + p->piston_3_P_c : 0.0);  /* models/lib/clutch.spool:90 */
     const double t879 = w->piston_3_Pf*p->piston_3_k_m;
     const double t889 = x->piston_3_v/p->piston_3_v_s;
-    w->piston_3_F_drag = (t879 + p->piston_3_c_m + (w->piston_3_Pf*p->piston_3_k_s + p->piston_3_c_s - t879 - p->piston_3_c_m)*exp(-(t889*t889)))*tanh(x->piston_3_v/p->piston_3_v_eps);  /* models/lib/clutch.spool:83 */
+    w->piston_3_F_drag = (t879 + p->piston_3_c_m + (w->piston_3_Pf*p->piston_3_k_s + p->piston_3_c_s - t879 - p->piston_3_c_m)*exp(-(t889*t889)))*tanh(x->piston_3_v/p->piston_3_v_eps);  /* models/lib/clutch.spool:91 */
     const double t903 = x->piston_3_x - p->piston_3_x_fill;
     const double t905 = t903/p->piston_3_dx_ref;
-    w->piston_3_F_eng = (d->rel_36 ? p->piston_3_k_pack*t903*(1.0 + (t905*t905)) : 0.0)*(d->rel_37 ? 1.0 + x->piston_3_v/p->piston_3_v_pack : 0.0);  /* models/lib/clutch.spool:86 */
-    w->piston_3_F_seat = (d->rel_38 ? (d->rel_39 ? 1.0 - x->piston_3_v/p->piston_3_v_seat : 0.0)*(x->piston_3_x*q->q_47) : 0.0);  /* models/lib/clutch.spool:87 */
+    w->piston_3_F_eng = (d->rel_36 ? p->piston_3_k_pack*t903*(1.0 + (t905*t905)) : 0.0)*(d->rel_37 ? 1.0 + x->piston_3_v/p->piston_3_v_pack : 0.0);  /* models/lib/clutch.spool:94 */
+    w->piston_3_F_seat = (d->rel_38 ? (d->rel_39 ? 1.0 - x->piston_3_v/p->piston_3_v_seat : 0.0)*(x->piston_3_x*q->q_47) : 0.0);  /* models/lib/clutch.spool:95 */
     const double t860 = x->piston_3_P + p->piston_3_P_c;
-    w->der_piston_3_v = (p->piston_3_A*t860 - p->piston_3_K*(x->piston_3_x + p->piston_3_x0) - x->piston_3_v*p->piston_3_D - w->piston_3_F_drag - w->piston_3_F_eng + w->piston_3_F_seat)/p->piston_3_M;  /* models/lib/clutch.spool:77 */
+    w->der_piston_3_v = (p->piston_3_A*t860 - p->piston_3_K*(x->piston_3_x + p->piston_3_x0) - x->piston_3_v*p->piston_3_D - w->piston_3_F_drag - w->piston_3_F_eng + w->piston_3_F_seat)/p->piston_3_M;  /* models/lib/clutch.spool:85 */
     const double t930 = x->piston_3_P + p->piston_3_pa;
-    const double t3020 = p->piston_3_R*pow(p->piston_3_pa/t930, q->q_48);
-    w->der_piston_3_P = (-w->prv_3_work_q - x->piston_3_v*p->piston_3_A)*(p->piston_3_beta0*(1.0 + t3020)/(1.0 + p->piston_3_beta0*t3020/(p->piston_3_gamma*t930))/p->piston_3_V);  /* models/lib/clutch.spool:88 */
-    w->der_piston_4_x = x->piston_4_v;  /* models/lib/clutch.spool:76 */
-    w->piston_4_Pf = (d->rel_40 ? x->piston_4_P + p->piston_4_P_c : 0.0);  /* models/lib/clutch.spool:82 */
+    const double t3043 = p->piston_3_R*pow(p->piston_3_pa/t930, q->q_48);
+    w->der_piston_3_P = (-w->prv_3_work_q - x->piston_3_v*p->piston_3_A)*(p->piston_3_beta0*(1.0 + t3043)/(1.0 + p->piston_3_beta0*t3043/(p->piston_3_gamma*t930))/p->piston_3_V);  /* models/lib/clutch.spool:96 */
+    w->der_piston_4_x = x->piston_4_v;  /* models/lib/clutch.spool:84 */
+    w->piston_4_Pf = (d->rel_40 ? x->piston_4_P + p->piston_4_P_c : 0.0);  /* models/lib/clutch.spool:90 */
     const double t982 = w->piston_4_Pf*p->piston_4_k_m;
     const double t992 = x->piston_4_v/p->piston_4_v_s;
-    w->piston_4_F_drag = (t982 + p->piston_4_c_m + (w->piston_4_Pf*p->piston_4_k_s + p->piston_4_c_s - t982 - p->piston_4_c_m)*exp(-(t992*t992)))*tanh(x->piston_4_v/p->piston_4_v_eps);  /* models/lib/clutch.spool:83 */
+    w->piston_4_F_drag = (t982 + p->piston_4_c_m + (w->piston_4_Pf*p->piston_4_k_s + p->piston_4_c_s - t982 - p->piston_4_c_m)*exp(-(t992*t992)))*tanh(x->piston_4_v/p->piston_4_v_eps);  /* models/lib/clutch.spool:91 */
     const double t1006 = x->piston_4_x - p->piston_4_x_fill;
     const double t1008 = t1006/p->piston_4_dx_ref;
-    w->piston_4_F_eng = (d->rel_41 ? p->piston_4_k_pack*t1006*(1.0 + (t1008*t1008)) : 0.0)*(d->rel_42 ? 1.0 + x->piston_4_v/p->piston_4_v_pack : 0.0);  /* models/lib/clutch.spool:86 */
-    w->piston_4_F_seat = (d->rel_43 ? (d->rel_44 ? 1.0 - x->piston_4_v/p->piston_4_v_seat : 0.0)*(x->piston_4_x*q->q_50) : 0.0);  /* models/lib/clutch.spool:87 */
+    w->piston_4_F_eng = (d->rel_41 ? p->piston_4_k_pack*t1006*(1.0 + (t1008*t1008)) : 0.0)*(d->rel_42 ? 1.0 + x->piston_4_v/p->piston_4_v_pack : 0.0);  /* models/lib/clutch.spool:94 */
+    w->piston_4_F_seat = (d->rel_43 ? (d->rel_44 ? 1.0 - x->piston_4_v/p->piston_4_v_seat : 0.0)*(x->piston_4_x*q->q_50) : 0.0);  /* models/lib/clutch.spool:95 */
     const double t963 = x->piston_4_P + p->piston_4_P_c;
-    w->der_piston_4_v = (p->piston_4_A*t963 - p->piston_4_K*(x->piston_4_x + p->piston_4_x0) - x->piston_4_v*p->piston_4_D - w->piston_4_F_drag - w->piston_4_F_eng + w->piston_4_F_seat)/p->piston_4_M;  /* models/lib/clutch.spool:77 */
+    w->der_piston_4_v = (p->piston_4_A*t963 - p->piston_4_K*(x->piston_4_x + p->piston_4_x0) - x->piston_4_v*p->piston_4_D - w->piston_4_F_drag - w->piston_4_F_eng + w->piston_4_F_seat)/p->piston_4_M;  /* models/lib/clutch.spool:85 */
     const double t1033 = x->piston_4_P + p->piston_4_pa;
-    const double t3037 = p->piston_4_R*pow(p->piston_4_pa/t1033, q->q_51);
-    w->der_piston_4_P = (-w->prv_4_work_q - x->piston_4_v*p->piston_4_A)*(p->piston_4_beta0*(1.0 + t3037)/(1.0 + p->piston_4_beta0*t3037/(p->piston_4_gamma*t1033))/p->piston_4_V);  /* models/lib/clutch.spool:88 */
+    const double t3060 = p->piston_4_R*pow(p->piston_4_pa/t1033, q->q_51);
+    w->der_piston_4_P = (-w->prv_4_work_q - x->piston_4_v*p->piston_4_A)*(p->piston_4_beta0*(1.0 + t3060)/(1.0 + p->piston_4_beta0*t3060/(p->piston_4_gamma*t1033))/p->piston_4_V);  /* models/lib/clutch.spool:96 */
 }
 
 static void FourRigs_solve(double t, const FourRigs_state *x, const FourRigs_discrete *d, FourRigs_work *wk, const FourRigs_inputs *u,
@@ -677,51 +678,51 @@ static void FourRigs_solve(double t, const FourRigs_state *x, const FourRigs_dis
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
     FourRigs_solve_core(t, x, d, wk, u, p, q, w);
-    w->p_line_out = x->pipe_p;  /* models/four_rigs.spool:39 */
-    w->p_chamber1 = x->piston_1_P;  /* models/four_rigs.spool:40 */
-    w->p_chamber2 = x->piston_2_P;  /* models/four_rigs.spool:41 */
-    w->p_chamber3 = x->piston_3_P;  /* models/four_rigs.spool:42 */
-    w->p_chamber4 = x->piston_4_P;  /* models/four_rigs.spool:43 */
-    w->p_ref1 = u->ref_1;  /* models/four_rigs.spool:44 */
-    w->p_ref2 = u->ref_2;  /* models/four_rigs.spool:45 */
-    w->p_ref3 = u->ref_3;  /* models/four_rigs.spool:46 */
-    w->p_ref4 = u->ref_4;  /* models/four_rigs.spool:47 */
-    w->x_piston1 = x->piston_1_x;  /* models/four_rigs.spool:48 */
-    w->x_piston2 = x->piston_2_x;  /* models/four_rigs.spool:49 */
-    w->x_piston3 = x->piston_3_x;  /* models/four_rigs.spool:50 */
-    w->x_piston4 = x->piston_4_x;  /* models/four_rigs.spool:51 */
-    w->pid_1_ref = u->ref_1;  /* models/four_rigs.spool:27 */
-    w->pid_2_ref = u->ref_2;  /* models/four_rigs.spool:27 */
-    w->pid_3_ref = u->ref_3;  /* models/four_rigs.spool:27 */
-    w->pid_4_ref = u->ref_4;  /* models/four_rigs.spool:27 */
-    w->pid_1_p = x->piston_1_P;  /* models/four_rigs.spool:30 */
-    w->pid_2_p = x->piston_2_P;  /* models/four_rigs.spool:30 */
-    w->pid_3_p = x->piston_3_P;  /* models/four_rigs.spool:30 */
-    w->pid_4_p = x->piston_4_P;  /* models/four_rigs.spool:30 */
-    w->pid_1_row = 0.0;  /* models/four_rigs.spool:33 */
-    w->pid_2_row = 0.0;  /* models/four_rigs.spool:33 */
-    w->pid_3_row = 0.0;  /* models/four_rigs.spool:33 */
-    w->pid_4_row = 0.0;  /* models/four_rigs.spool:33 */
+    w->p_line_out = x->pipe_p;  /* models/four_rigs.spool:43 */
+    w->p_chamber1 = x->piston_1_P;  /* models/four_rigs.spool:44 */
+    w->p_chamber2 = x->piston_2_P;  /* models/four_rigs.spool:45 */
+    w->p_chamber3 = x->piston_3_P;  /* models/four_rigs.spool:46 */
+    w->p_chamber4 = x->piston_4_P;  /* models/four_rigs.spool:47 */
+    w->p_ref1 = u->ref_1;  /* models/four_rigs.spool:48 */
+    w->p_ref2 = u->ref_2;  /* models/four_rigs.spool:49 */
+    w->p_ref3 = u->ref_3;  /* models/four_rigs.spool:50 */
+    w->p_ref4 = u->ref_4;  /* models/four_rigs.spool:51 */
+    w->x_piston1 = x->piston_1_x;  /* models/four_rigs.spool:52 */
+    w->x_piston2 = x->piston_2_x;  /* models/four_rigs.spool:53 */
+    w->x_piston3 = x->piston_3_x;  /* models/four_rigs.spool:54 */
+    w->x_piston4 = x->piston_4_x;  /* models/four_rigs.spool:55 */
+    w->pid_1_ref = u->ref_1;  /* models/four_rigs.spool:31 */
+    w->pid_2_ref = u->ref_2;  /* models/four_rigs.spool:31 */
+    w->pid_3_ref = u->ref_3;  /* models/four_rigs.spool:31 */
+    w->pid_4_ref = u->ref_4;  /* models/four_rigs.spool:31 */
+    w->pid_1_p = x->piston_1_P;  /* models/four_rigs.spool:34 */
+    w->pid_2_p = x->piston_2_P;  /* models/four_rigs.spool:34 */
+    w->pid_3_p = x->piston_3_P;  /* models/four_rigs.spool:34 */
+    w->pid_4_p = x->piston_4_P;  /* models/four_rigs.spool:34 */
+    w->pid_1_row = 0.0;  /* models/four_rigs.spool:37 */
+    w->pid_2_row = 0.0;  /* models/four_rigs.spool:37 */
+    w->pid_3_row = 0.0;  /* models/four_rigs.spool:37 */
+    w->pid_4_row = 0.0;  /* models/four_rigs.spool:37 */
     w->pump_inlet_p = 0.0;  /* models/lib/hydraulics.spool:22 */
     const double t146 = w->pump_Q_t - w->pump_Q_lk;
     w->pump_inlet_q = t146;  /* models/lib/hydraulics.spool:98 */
     const double t697 = x->piston_1_x - p->piston_1_x_fill;
     const double t699 = t697/p->piston_1_dx_ref;
     const double t703 = (d->rel_26 ? p->piston_1_k_pack*t697*(1.0 + (t699*t699)) : 0.0);
-    w->piston_1_T = t703*q->q_43;  /* models/lib/clutch.spool:89 */
+    w->piston_1_T = t703*q->q_43;  /* models/lib/clutch.spool:97 */
     const double t800 = x->piston_2_x - p->piston_2_x_fill;
     const double t802 = t800/p->piston_2_dx_ref;
     const double t806 = (d->rel_31 ? p->piston_2_k_pack*t800*(1.0 + (t802*t802)) : 0.0);
-    w->piston_2_T = t806*q->q_46;  /* models/lib/clutch.spool:89 */
+    w->piston_2_T = t806*q->q_46;  /* models/lib/clutch.spool:97 */
     const double t903 = x->piston_3_x - p->piston_3_x_fill;
     const double t905 = t903/p->piston_3_dx_ref;
     const double t909 = (d->rel_36 ? p->piston_3_k_pack*t903*(1.0 + (t905*t905)) : 0.0);
-    w->piston_3_T = t909*q->q_49;  /* models/lib/clutch.spool:89 */
+    w->piston_3_T = t909*q->q_49;  /* models/lib/clutch.spool:97 */
     const double t1006 = x->piston_4_x - p->piston_4_x_fill;
     const double t1008 = t1006/p->piston_4_dx_ref;
     const double t1012 = (d->rel_41 ? p->piston_4_k_pack*t1006*(1.0 + (t1008*t1008)) : 0.0);
-    w->piston_4_T = t1012*q->q_52;  /* models/lib/clutch.spool:89 */
-    w->tank_a_q = -(w->prv_4_tank_q + (w->prv_3_tank_q + (w->prv_2_tank_q + (w->prv_1_tank_q + (w->pump_inlet_q - w->relief_a_q)))));  /* models/four_rigs.spool:18 */
+    w->piston_4_T = t1012*q->q_52;  /* models/lib/clutch.spool:97 */
+    w->tank_a_q = -(w->prv_4_tank_q + (w->prv_3_tank_q + (w->prv_2_tank_q + (w->prv_1_tank_q + (w->pump_inlet_q - w->relief_a_q)))));  /* models/four_rigs.spool:22 */
 }
 
 static int FourRigs_held_update(double t, const FourRigs_state *x, FourRigs_discrete *d, FourRigs_work *wk, const FourRigs_inputs *u,
@@ -787,8 +788,8 @@ static int FourRigs_held_update(double t, const FourRigs_state *x, FourRigs_disc
         if (flip)
             flip[18] = 1;
     }
-    const double t2888 = ((double)(x->prv_1_L < q->q_31));
-    c = t2888;
+    const double t2911 = ((double)(x->prv_1_L < q->q_31));
+    c = t2911;
     if (d->rel_7 != c) {
         d->rel_7 = c;
         changed = 1;
@@ -828,8 +829,8 @@ static int FourRigs_held_update(double t, const FourRigs_state *x, FourRigs_disc
         if (flip)
             flip[23] = 1;
     }
-    const double t2913 = ((double)(x->prv_2_L < q->q_34));
-    c = t2913;
+    const double t2936 = ((double)(x->prv_2_L < q->q_34));
+    c = t2936;
     if (d->rel_12 != c) {
         d->rel_12 = c;
         changed = 1;
@@ -869,8 +870,8 @@ static int FourRigs_held_update(double t, const FourRigs_state *x, FourRigs_disc
         if (flip)
             flip[28] = 1;
     }
-    const double t2938 = ((double)(x->prv_3_L < q->q_37));
-    c = t2938;
+    const double t2961 = ((double)(x->prv_3_L < q->q_37));
+    c = t2961;
     if (d->rel_17 != c) {
         d->rel_17 = c;
         changed = 1;
@@ -910,8 +911,8 @@ static int FourRigs_held_update(double t, const FourRigs_state *x, FourRigs_disc
         if (flip)
             flip[33] = 1;
     }
-    const double t2963 = ((double)(x->prv_4_L < q->q_40));
-    c = t2963;
+    const double t2986 = ((double)(x->prv_4_L < q->q_40));
+    c = t2986;
     if (d->rel_22 != c) {
         d->rel_22 = c;
         changed = 1;
@@ -1112,8 +1113,8 @@ static int FourRigs_held_update(double t, const FourRigs_state *x, FourRigs_disc
         if (flip)
             flip[58] = 1;
     }
-    const double t3704 = x->prv_1_v*q->q_61;
-    c = ((double)(1.0 - t3704 > 0.0));
+    const double t3727 = x->prv_1_v*q->q_61;
+    c = ((double)(1.0 - t3727 > 0.0));
     if (d->rel_47 != c) {
         d->rel_47 = c;
         changed = 1;
@@ -1127,8 +1128,8 @@ static int FourRigs_held_update(double t, const FourRigs_state *x, FourRigs_disc
         if (flip)
             flip[60] = 1;
     }
-    const double t3718 = x->prv_2_v*q->q_64;
-    c = ((double)(1.0 - t3718 > 0.0));
+    const double t3741 = x->prv_2_v*q->q_64;
+    c = ((double)(1.0 - t3741 > 0.0));
     if (d->rel_49 != c) {
         d->rel_49 = c;
         changed = 1;
@@ -1142,8 +1143,8 @@ static int FourRigs_held_update(double t, const FourRigs_state *x, FourRigs_disc
         if (flip)
             flip[62] = 1;
     }
-    const double t3732 = x->prv_3_v*q->q_67;
-    c = ((double)(1.0 - t3732 > 0.0));
+    const double t3755 = x->prv_3_v*q->q_67;
+    c = ((double)(1.0 - t3755 > 0.0));
     if (d->rel_51 != c) {
         d->rel_51 = c;
         changed = 1;
@@ -1157,8 +1158,8 @@ static int FourRigs_held_update(double t, const FourRigs_state *x, FourRigs_disc
         if (flip)
             flip[64] = 1;
     }
-    const double t3746 = x->prv_4_v*q->q_70;
-    c = ((double)(1.0 - t3746 > 0.0));
+    const double t3769 = x->prv_4_v*q->q_70;
+    c = ((double)(1.0 - t3769 > 0.0));
     if (d->rel_53 != c) {
         d->rel_53 = c;
         changed = 1;
@@ -1207,14 +1208,14 @@ static int FourRigs_held_update(double t, const FourRigs_state *x, FourRigs_disc
         if (flip)
             flip[71] = 1;
     }
-    c = ((double)(1.0 - x->piston_4_v*q->q_127 > 0.0));
+    c = ((double)(1.0 + x->piston_4_v*q->q_108 > 0.0));
     if (d->rel_60 != c) {
         d->rel_60 = c;
         changed = 1;
         if (flip)
             flip[72] = 1;
     }
-    c = ((double)(1.0 + x->piston_4_v*q->q_108 > 0.0));
+    c = ((double)(1.0 - x->piston_4_v*q->q_127 > 0.0));
     if (d->rel_61 != c) {
         d->rel_61 = c;
         changed = 1;
@@ -1238,58 +1239,58 @@ void FourRigs_init(double t0, const FourRigs_inputs *u, const FourRigs_params *p
     x->prv_3_v = 0.0;  /* models/lib/hydraulics.spool:152 */
     x->prv_4_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->prv_4_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->piston_1_x = 0.0;  /* models/lib/clutch.spool:67 */
-    x->piston_1_v = 0.0;  /* models/lib/clutch.spool:68 */
-    x->piston_1_P = p->piston_1_P0;  /* models/lib/clutch.spool:69 */
-    x->piston_2_x = 0.0;  /* models/lib/clutch.spool:67 */
-    x->piston_2_v = 0.0;  /* models/lib/clutch.spool:68 */
-    x->piston_2_P = p->piston_2_P0;  /* models/lib/clutch.spool:69 */
-    x->piston_3_x = 0.0;  /* models/lib/clutch.spool:67 */
-    x->piston_3_v = 0.0;  /* models/lib/clutch.spool:68 */
-    x->piston_3_P = p->piston_3_P0;  /* models/lib/clutch.spool:69 */
-    x->piston_4_x = 0.0;  /* models/lib/clutch.spool:67 */
-    x->piston_4_v = 0.0;  /* models/lib/clutch.spool:68 */
-    x->piston_4_P = p->piston_4_P0;  /* models/lib/clutch.spool:69 */
-    d->pid_1_ref_ok = 0.0;  /* models/lib/clutch.spool:179 */
-    d->pid_1_e = 0.0;  /* models/lib/clutch.spool:180 */
-    d->pid_1_kp = 0.0;  /* models/lib/clutch.spool:181 */
-    d->pid_1_ki = 0.0;  /* models/lib/clutch.spool:182 */
-    d->pid_1_kd = 0.0;  /* models/lib/clutch.spool:183 */
-    d->pid_1_p_cmd = 0.0;  /* models/lib/clutch.spool:184 */
-    d->pid_1_u_pid = 0.0;  /* models/lib/clutch.spool:185 */
-    d->pid_1_integ = 0.0;  /* models/lib/clutch.spool:186 */
-    d->pid_1_e_f = 0.0;  /* models/lib/clutch.spool:187 */
-    d->pid_1_u_cmd = 0.0;  /* models/lib/clutch.spool:188 */
-    d->pid_2_ref_ok = 0.0;  /* models/lib/clutch.spool:179 */
-    d->pid_2_e = 0.0;  /* models/lib/clutch.spool:180 */
-    d->pid_2_kp = 0.0;  /* models/lib/clutch.spool:181 */
-    d->pid_2_ki = 0.0;  /* models/lib/clutch.spool:182 */
-    d->pid_2_kd = 0.0;  /* models/lib/clutch.spool:183 */
-    d->pid_2_p_cmd = 0.0;  /* models/lib/clutch.spool:184 */
-    d->pid_2_u_pid = 0.0;  /* models/lib/clutch.spool:185 */
-    d->pid_2_integ = 0.0;  /* models/lib/clutch.spool:186 */
-    d->pid_2_e_f = 0.0;  /* models/lib/clutch.spool:187 */
-    d->pid_2_u_cmd = 0.0;  /* models/lib/clutch.spool:188 */
-    d->pid_3_ref_ok = 0.0;  /* models/lib/clutch.spool:179 */
-    d->pid_3_e = 0.0;  /* models/lib/clutch.spool:180 */
-    d->pid_3_kp = 0.0;  /* models/lib/clutch.spool:181 */
-    d->pid_3_ki = 0.0;  /* models/lib/clutch.spool:182 */
-    d->pid_3_kd = 0.0;  /* models/lib/clutch.spool:183 */
-    d->pid_3_p_cmd = 0.0;  /* models/lib/clutch.spool:184 */
-    d->pid_3_u_pid = 0.0;  /* models/lib/clutch.spool:185 */
-    d->pid_3_integ = 0.0;  /* models/lib/clutch.spool:186 */
-    d->pid_3_e_f = 0.0;  /* models/lib/clutch.spool:187 */
-    d->pid_3_u_cmd = 0.0;  /* models/lib/clutch.spool:188 */
-    d->pid_4_ref_ok = 0.0;  /* models/lib/clutch.spool:179 */
-    d->pid_4_e = 0.0;  /* models/lib/clutch.spool:180 */
-    d->pid_4_kp = 0.0;  /* models/lib/clutch.spool:181 */
-    d->pid_4_ki = 0.0;  /* models/lib/clutch.spool:182 */
-    d->pid_4_kd = 0.0;  /* models/lib/clutch.spool:183 */
-    d->pid_4_p_cmd = 0.0;  /* models/lib/clutch.spool:184 */
-    d->pid_4_u_pid = 0.0;  /* models/lib/clutch.spool:185 */
-    d->pid_4_integ = 0.0;  /* models/lib/clutch.spool:186 */
-    d->pid_4_e_f = 0.0;  /* models/lib/clutch.spool:187 */
-    d->pid_4_u_cmd = 0.0;  /* models/lib/clutch.spool:188 */
+    x->piston_1_x = 0.0;  /* models/lib/clutch.spool:75 */
+    x->piston_1_v = 0.0;  /* models/lib/clutch.spool:76 */
+    x->piston_1_P = p->piston_1_P0;  /* models/lib/clutch.spool:77 */
+    x->piston_2_x = 0.0;  /* models/lib/clutch.spool:75 */
+    x->piston_2_v = 0.0;  /* models/lib/clutch.spool:76 */
+    x->piston_2_P = p->piston_2_P0;  /* models/lib/clutch.spool:77 */
+    x->piston_3_x = 0.0;  /* models/lib/clutch.spool:75 */
+    x->piston_3_v = 0.0;  /* models/lib/clutch.spool:76 */
+    x->piston_3_P = p->piston_3_P0;  /* models/lib/clutch.spool:77 */
+    x->piston_4_x = 0.0;  /* models/lib/clutch.spool:75 */
+    x->piston_4_v = 0.0;  /* models/lib/clutch.spool:76 */
+    x->piston_4_P = p->piston_4_P0;  /* models/lib/clutch.spool:77 */
+    d->pid_1_ref_ok = 0.0;  /* models/lib/clutch.spool:187 */
+    d->pid_1_e = 0.0;  /* models/lib/clutch.spool:188 */
+    d->pid_1_kp = 0.0;  /* models/lib/clutch.spool:189 */
+    d->pid_1_ki = 0.0;  /* models/lib/clutch.spool:190 */
+    d->pid_1_kd = 0.0;  /* models/lib/clutch.spool:191 */
+    d->pid_1_p_cmd = 0.0;  /* models/lib/clutch.spool:192 */
+    d->pid_1_u_pid = 0.0;  /* models/lib/clutch.spool:193 */
+    d->pid_1_integ = 0.0;  /* models/lib/clutch.spool:194 */
+    d->pid_1_e_f = 0.0;  /* models/lib/clutch.spool:195 */
+    d->pid_1_u_cmd = 0.0;  /* models/lib/clutch.spool:196 */
+    d->pid_2_ref_ok = 0.0;  /* models/lib/clutch.spool:187 */
+    d->pid_2_e = 0.0;  /* models/lib/clutch.spool:188 */
+    d->pid_2_kp = 0.0;  /* models/lib/clutch.spool:189 */
+    d->pid_2_ki = 0.0;  /* models/lib/clutch.spool:190 */
+    d->pid_2_kd = 0.0;  /* models/lib/clutch.spool:191 */
+    d->pid_2_p_cmd = 0.0;  /* models/lib/clutch.spool:192 */
+    d->pid_2_u_pid = 0.0;  /* models/lib/clutch.spool:193 */
+    d->pid_2_integ = 0.0;  /* models/lib/clutch.spool:194 */
+    d->pid_2_e_f = 0.0;  /* models/lib/clutch.spool:195 */
+    d->pid_2_u_cmd = 0.0;  /* models/lib/clutch.spool:196 */
+    d->pid_3_ref_ok = 0.0;  /* models/lib/clutch.spool:187 */
+    d->pid_3_e = 0.0;  /* models/lib/clutch.spool:188 */
+    d->pid_3_kp = 0.0;  /* models/lib/clutch.spool:189 */
+    d->pid_3_ki = 0.0;  /* models/lib/clutch.spool:190 */
+    d->pid_3_kd = 0.0;  /* models/lib/clutch.spool:191 */
+    d->pid_3_p_cmd = 0.0;  /* models/lib/clutch.spool:192 */
+    d->pid_3_u_pid = 0.0;  /* models/lib/clutch.spool:193 */
+    d->pid_3_integ = 0.0;  /* models/lib/clutch.spool:194 */
+    d->pid_3_e_f = 0.0;  /* models/lib/clutch.spool:195 */
+    d->pid_3_u_cmd = 0.0;  /* models/lib/clutch.spool:196 */
+    d->pid_4_ref_ok = 0.0;  /* models/lib/clutch.spool:187 */
+    d->pid_4_e = 0.0;  /* models/lib/clutch.spool:188 */
+    d->pid_4_kp = 0.0;  /* models/lib/clutch.spool:189 */
+    d->pid_4_ki = 0.0;  /* models/lib/clutch.spool:190 */
+    d->pid_4_kd = 0.0;  /* models/lib/clutch.spool:191 */
+    d->pid_4_p_cmd = 0.0;  /* models/lib/clutch.spool:192 */
+    d->pid_4_u_pid = 0.0;  /* models/lib/clutch.spool:193 */
+    d->pid_4_integ = 0.0;  /* models/lib/clutch.spool:194 */
+    d->pid_4_e_f = 0.0;  /* models/lib/clutch.spool:195 */
+    d->pid_4_u_cmd = 0.0;  /* models/lib/clutch.spool:196 */
     d->next_sample_0 = t0 + 0.001;
     d->next_sample_1 = t0 + 0.001;
     d->next_sample_2 = t0 + 0.001;
@@ -1364,13 +1365,6 @@ void FourRigs_init(double t0, const FourRigs_inputs *u, const FourRigs_params *p
     d->rel_59 = 0;
     d->rel_60 = 0;
     d->rel_61 = 0;
-    wk->nw_piston_4_v = 0;
-    {   /* converge the Newton blocks from a cold start: 8 warm-started solves */
-        FourRigs_vars wv;
-        int k;
-        for (k = 0; k < 8; k++)
-            FourRigs_solve(t0, x, d, wk, u, p, q, &wv);
-    }
     {
     FourRigs_vars wv;
     int k, again = 1;
@@ -1415,163 +1409,163 @@ static void FourRigs_jac_part0(double t, const FourRigs_state *x, const FourRigs
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;
     const double t162 = x->pipe_p + p->pipe_pa;
-    const double t2870 = pow(p->pipe_pa/t162, q->q_28);
-    const double t2871 = p->pipe_R*t2870;
-    const double t2873 = p->pipe_beta0*(1.0 + t2871);
-    const double t2874 = p->pipe_beta0*t2871;
+    const double t2893 = pow(p->pipe_pa/t162, q->q_28);
+    const double t2894 = p->pipe_R*t2893;
+    const double t2896 = p->pipe_beta0*(1.0 + t2894);
+    const double t2897 = p->pipe_beta0*t2894;
     const double t170 = p->pipe_gamma*t162;
-    const double t2876 = 1.0 + t2874/t170;
-    const double t2878 = t2873/t2876/p->pipe_V;
-    const double t2802 = 3.14159265358979*x->prv_1_L*q->q_12;
-    const double t2805 = x->prv_1_L*q->q_12*q->q_13;
-    const double t2806 = q->prv_1_d - t2805;
-    const double t2810 = p->prv_1_Cd*(t2802*t2806)*q->q_14;
+    const double t2899 = 1.0 + t2897/t170;
+    const double t2901 = t2896/t2899/p->pipe_V;
+    const double t2825 = 3.14159265358979*x->prv_1_L*q->q_12;
+    const double t2828 = x->prv_1_L*q->q_12*q->q_13;
+    const double t2829 = q->prv_1_d - t2828;
+    const double t2833 = p->prv_1_Cd*(t2825*t2829)*q->q_14;
     const double t1800 = x->pipe_p - x->piston_1_P;
-    const double t3049 = sqrt(t1800*t1800 + q->q_15);
-    const double t3050 = sqrt(t3049);
-    const double t3052 = t1800*t2810;
-    const double t3053 = 2.0*t3049;
-    const double t3055 = 2.0*t3050;
-    const double t3058 = (t3050*t3050);
-    const double t3061 = (d->rel_1 ? t2810/t3050 - t3052*((t1800 + t1800)/t3053/t3055)/t3058 : 0.0);
-    const double t2819 = 3.14159265358979*x->prv_2_L*q->q_16;
-    const double t2822 = x->prv_2_L*q->q_16*q->q_17;
-    const double t2823 = q->prv_2_d - t2822;
-    const double t2827 = p->prv_2_Cd*(t2819*t2823)*q->q_18;
+    const double t3072 = sqrt(t1800*t1800 + q->q_15);
+    const double t3073 = sqrt(t3072);
+    const double t3075 = t1800*t2833;
+    const double t3076 = 2.0*t3072;
+    const double t3078 = 2.0*t3073;
+    const double t3081 = (t3073*t3073);
+    const double t3084 = (d->rel_1 ? t2833/t3073 - t3075*((t1800 + t1800)/t3076/t3078)/t3081 : 0.0);
+    const double t2842 = 3.14159265358979*x->prv_2_L*q->q_16;
+    const double t2845 = x->prv_2_L*q->q_16*q->q_17;
+    const double t2846 = q->prv_2_d - t2845;
+    const double t2850 = p->prv_2_Cd*(t2842*t2846)*q->q_18;
     const double t1808 = x->pipe_p - x->piston_2_P;
-    const double t3064 = sqrt(t1808*t1808 + q->q_19);
-    const double t3065 = sqrt(t3064);
-    const double t3067 = t1808*t2827;
-    const double t3068 = 2.0*t3064;
-    const double t3070 = 2.0*t3065;
-    const double t3073 = (t3065*t3065);
-    const double t3076 = (d->rel_2 ? t2827/t3065 - t3067*((t1808 + t1808)/t3068/t3070)/t3073 : 0.0);
-    const double t2836 = 3.14159265358979*x->prv_3_L*q->q_20;
-    const double t2839 = x->prv_3_L*q->q_20*q->q_21;
-    const double t2840 = q->prv_3_d - t2839;
-    const double t2844 = p->prv_3_Cd*(t2836*t2840)*q->q_22;
+    const double t3087 = sqrt(t1808*t1808 + q->q_19);
+    const double t3088 = sqrt(t3087);
+    const double t3090 = t1808*t2850;
+    const double t3091 = 2.0*t3087;
+    const double t3093 = 2.0*t3088;
+    const double t3096 = (t3088*t3088);
+    const double t3099 = (d->rel_2 ? t2850/t3088 - t3090*((t1808 + t1808)/t3091/t3093)/t3096 : 0.0);
+    const double t2859 = 3.14159265358979*x->prv_3_L*q->q_20;
+    const double t2862 = x->prv_3_L*q->q_20*q->q_21;
+    const double t2863 = q->prv_3_d - t2862;
+    const double t2867 = p->prv_3_Cd*(t2859*t2863)*q->q_22;
     const double t1816 = x->pipe_p - x->piston_3_P;
-    const double t3079 = sqrt(t1816*t1816 + q->q_23);
-    const double t3080 = sqrt(t3079);
-    const double t3082 = t1816*t2844;
-    const double t3083 = 2.0*t3079;
-    const double t3085 = 2.0*t3080;
-    const double t3088 = (t3080*t3080);
-    const double t3091 = (d->rel_3 ? t2844/t3080 - t3082*((t1816 + t1816)/t3083/t3085)/t3088 : 0.0);
-    const double t2853 = 3.14159265358979*x->prv_4_L*q->q_24;
-    const double t2856 = x->prv_4_L*q->q_24*q->q_25;
-    const double t2857 = q->prv_4_d - t2856;
-    const double t2861 = p->prv_4_Cd*(t2853*t2857)*q->q_26;
+    const double t3102 = sqrt(t1816*t1816 + q->q_23);
+    const double t3103 = sqrt(t3102);
+    const double t3105 = t1816*t2867;
+    const double t3106 = 2.0*t3102;
+    const double t3108 = 2.0*t3103;
+    const double t3111 = (t3103*t3103);
+    const double t3114 = (d->rel_3 ? t2867/t3103 - t3105*((t1816 + t1816)/t3106/t3108)/t3111 : 0.0);
+    const double t2876 = 3.14159265358979*x->prv_4_L*q->q_24;
+    const double t2879 = x->prv_4_L*q->q_24*q->q_25;
+    const double t2880 = q->prv_4_d - t2879;
+    const double t2884 = p->prv_4_Cd*(t2876*t2880)*q->q_26;
     const double t1824 = x->pipe_p - x->piston_4_P;
-    const double t3094 = sqrt(t1824*t1824 + q->q_27);
-    const double t3095 = sqrt(t3094);
-    const double t3097 = t1824*t2861;
-    const double t3098 = 2.0*t3094;
-    const double t3100 = 2.0*t3095;
-    const double t3103 = (t3095*t3095);
-    const double t3106 = (d->rel_4 ? t2861/t3095 - t3097*((t1824 + t1824)/t3098/t3100)/t3103 : 0.0);
-    const double t3111 = (d->rel_4 ? t3097/t3095 : 0.0);
-    const double t3113 = (d->rel_3 ? t3082/t3080 : 0.0);
-    const double t3115 = (d->rel_2 ? t3067/t3065 : 0.0);
-    const double t3117 = (d->rel_1 ? t3052/t3050 : 0.0);
-    const double t3130 = p->pipe_beta0*(p->pipe_R*(-(1.0/t162*(q->q_28*t2870))));
-    val[0] = t2878*(-(q->pump_K1 + (d->rel_45 ? p->relief_G : 0.0) + t3061 + t3076 + t3091 + t3106)) + (-(t3111 + (t3113 + (t3115 + (t3117 + ((d->rel_45 ? p->relief_G*(x->pipe_p - q->relief_p_crack) : 0.0) - (q->q_10 - (x->pipe_p*q->pump_K1 + q->q_11)))))))*((t3130/t2876 - t2873*(t3130/t170 - p->pipe_gamma*t2874/(t170*t170))/(t2876*t2876))/p->pipe_V));  /* d der(pipe.p) / d pipe.p */
+    const double t3117 = sqrt(t1824*t1824 + q->q_27);
+    const double t3118 = sqrt(t3117);
+    const double t3120 = t1824*t2884;
+    const double t3121 = 2.0*t3117;
+    const double t3123 = 2.0*t3118;
+    const double t3126 = (t3118*t3118);
+    const double t3129 = (d->rel_4 ? t2884/t3118 - t3120*((t1824 + t1824)/t3121/t3123)/t3126 : 0.0);
+    const double t3134 = (d->rel_4 ? t3120/t3118 : 0.0);
+    const double t3136 = (d->rel_3 ? t3105/t3103 : 0.0);
+    const double t3138 = (d->rel_2 ? t3090/t3088 : 0.0);
+    const double t3140 = (d->rel_1 ? t3075/t3073 : 0.0);
+    const double t3153 = p->pipe_beta0*(p->pipe_R*(-(1.0/t162*(q->q_28*t2893))));
+    val[0] = t2901*(-(q->pump_K1 + (d->rel_45 ? p->relief_G : 0.0) + t3084 + t3099 + t3114 + t3129)) + (-(t3134 + (t3136 + (t3138 + (t3140 + ((d->rel_45 ? p->relief_G*(x->pipe_p - q->relief_p_crack) : 0.0) - (q->q_10 - (x->pipe_p*q->pump_K1 + q->q_11)))))))*((t3153/t2899 - t2896*(t3153/t170 - p->pipe_gamma*t2897/(t170*t170))/(t2899*t2899))/p->pipe_V));  /* d der(pipe.p) / d pipe.p */
     const double t724 = x->piston_1_P + p->piston_1_pa;
-    const double t2985 = pow(p->piston_1_pa/t724, q->q_42);
-    const double t2986 = p->piston_1_R*t2985;
-    const double t2988 = p->piston_1_beta0*(1.0 + t2986);
-    const double t2989 = p->piston_1_beta0*t2986;
+    const double t3008 = pow(p->piston_1_pa/t724, q->q_42);
+    const double t3009 = p->piston_1_R*t3008;
+    const double t3011 = p->piston_1_beta0*(1.0 + t3009);
+    const double t3012 = p->piston_1_beta0*t3009;
     const double t732 = p->piston_1_gamma*t724;
-    const double t2991 = 1.0 + t2989/t732;
-    const double t2993 = t2988/t2991/p->piston_1_V;
-    val[1] = t2993*t3061;  /* d der(piston[1].P) / d pipe.p */
+    const double t3014 = 1.0 + t3012/t732;
+    const double t3016 = t3011/t3014/p->piston_1_V;
+    val[1] = t3016*t3084;  /* d der(piston[1].P) / d pipe.p */
     const double t827 = x->piston_2_P + p->piston_2_pa;
-    const double t3002 = pow(p->piston_2_pa/t827, q->q_45);
-    const double t3003 = p->piston_2_R*t3002;
-    const double t3005 = p->piston_2_beta0*(1.0 + t3003);
-    const double t3006 = p->piston_2_beta0*t3003;
+    const double t3025 = pow(p->piston_2_pa/t827, q->q_45);
+    const double t3026 = p->piston_2_R*t3025;
+    const double t3028 = p->piston_2_beta0*(1.0 + t3026);
+    const double t3029 = p->piston_2_beta0*t3026;
     const double t835 = p->piston_2_gamma*t827;
-    const double t3008 = 1.0 + t3006/t835;
-    const double t3010 = t3005/t3008/p->piston_2_V;
-    val[2] = t3010*t3076;  /* d der(piston[2].P) / d pipe.p */
+    const double t3031 = 1.0 + t3029/t835;
+    const double t3033 = t3028/t3031/p->piston_2_V;
+    val[2] = t3033*t3099;  /* d der(piston[2].P) / d pipe.p */
     const double t930 = x->piston_3_P + p->piston_3_pa;
-    const double t3019 = pow(p->piston_3_pa/t930, q->q_48);
-    const double t3020 = p->piston_3_R*t3019;
-    const double t3022 = p->piston_3_beta0*(1.0 + t3020);
-    const double t3023 = p->piston_3_beta0*t3020;
+    const double t3042 = pow(p->piston_3_pa/t930, q->q_48);
+    const double t3043 = p->piston_3_R*t3042;
+    const double t3045 = p->piston_3_beta0*(1.0 + t3043);
+    const double t3046 = p->piston_3_beta0*t3043;
     const double t938 = p->piston_3_gamma*t930;
-    const double t3025 = 1.0 + t3023/t938;
-    const double t3027 = t3022/t3025/p->piston_3_V;
-    val[3] = t3027*t3091;  /* d der(piston[3].P) / d pipe.p */
+    const double t3048 = 1.0 + t3046/t938;
+    const double t3050 = t3045/t3048/p->piston_3_V;
+    val[3] = t3050*t3114;  /* d der(piston[3].P) / d pipe.p */
     const double t1033 = x->piston_4_P + p->piston_4_pa;
-    const double t3036 = pow(p->piston_4_pa/t1033, q->q_51);
-    const double t3037 = p->piston_4_R*t3036;
-    const double t3039 = p->piston_4_beta0*(1.0 + t3037);
-    const double t3040 = p->piston_4_beta0*t3037;
+    const double t3059 = pow(p->piston_4_pa/t1033, q->q_51);
+    const double t3060 = p->piston_4_R*t3059;
+    const double t3062 = p->piston_4_beta0*(1.0 + t3060);
+    const double t3063 = p->piston_4_beta0*t3060;
     const double t1041 = p->piston_4_gamma*t1033;
-    const double t3042 = 1.0 + t3040/t1041;
-    const double t3044 = t3039/t3042/p->piston_4_V;
-    val[4] = t3044*t3106;  /* d der(piston[4].P) / d pipe.p */
-    const double t3152 = (d->rel_1 ? t1800*(q->q_14*(p->prv_1_Cd*(t2802*q->q_53 + t2806*q->q_54)))/t3050 : 0.0);
-    val[5] = t2878*(-t3152);  /* d der(pipe.p) / d prv[1].L */
+    const double t3065 = 1.0 + t3063/t1041;
+    const double t3067 = t3062/t3065/p->piston_4_V;
+    val[4] = t3067*t3129;  /* d der(piston[4].P) / d pipe.p */
+    const double t3175 = (d->rel_1 ? t1800*(q->q_14*(p->prv_1_Cd*(t2825*q->q_53 + t2829*q->q_54)))/t3073 : 0.0);
+    val[5] = t2901*(-t3175);  /* d der(pipe.p) / d prv[1].L */
     const double t250 = x->prv_1_v/p->prv_1_v_stop;
     const double t1721 = (d->rel_6 ? 1.0 + t250 : 0.0);
     const double t1724 = (d->rel_8 ? 1.0 - t250 : 0.0);
     val[6] = ((d->rel_5 ? t1721*q->q_30 : (d->rel_7 ? t1724*q->q_30 : 0.0)) - p->prv_1_K)/p->prv_1_M;  /* d der(prv[1].v) / d prv[1].L */
-    const double t2893 = -3.14159265358979*x->prv_1_L*q->q_12;
-    const double t2894 = q->prv_1_d + t2805;
-    const double t3343 = sqrt(x->piston_1_P*x->piston_1_P + q->q_15);
-    const double t3344 = sqrt(t3343);
-    val[7] = t2993*(-((d->rel_9 ? x->piston_1_P*(q->q_14*(p->prv_1_Cd*(t2893*q->q_80 + t2894*q->q_81)))/t3344 : 0.0) - t3152));  /* d der(piston[1].P) / d prv[1].L */
+    const double t2916 = -3.14159265358979*x->prv_1_L*q->q_12;
+    const double t2917 = q->prv_1_d + t2828;
+    const double t3366 = sqrt(x->piston_1_P*x->piston_1_P + q->q_15);
+    const double t3367 = sqrt(t3366);
+    val[7] = t3016*(-((d->rel_9 ? x->piston_1_P*(q->q_14*(p->prv_1_Cd*(t2916*q->q_80 + t2917*q->q_81)))/t3367 : 0.0) - t3175));  /* d der(piston[1].P) / d prv[1].L */
     val[8] = 1.0;  /* d der(prv[1].L) / d prv[1].v */
-    const double t2885 = (x->prv_1_L - p->prv_1_L_max)*q->q_30;
-    const double t2889 = (x->prv_1_L + p->prv_1_L_max)*q->q_30;
-    val[9] = ((d->rel_5 ? t2885*(d->rel_6 ? q->q_61 : 0.0) : (d->rel_7 ? t2889*(d->rel_8 ? q->q_62 : 0.0) : 0.0)) - p->prv_1_D)/p->prv_1_M;  /* d der(prv[1].v) / d prv[1].v */
-    const double t3164 = (d->rel_2 ? t1808*(q->q_18*(p->prv_2_Cd*(t2819*q->q_55 + t2823*q->q_56)))/t3065 : 0.0);
-    val[10] = t2878*(-t3164);  /* d der(pipe.p) / d prv[2].L */
+    const double t2908 = (x->prv_1_L - p->prv_1_L_max)*q->q_30;
+    const double t2912 = (x->prv_1_L + p->prv_1_L_max)*q->q_30;
+    val[9] = ((d->rel_5 ? t2908*(d->rel_6 ? q->q_61 : 0.0) : (d->rel_7 ? t2912*(d->rel_8 ? q->q_62 : 0.0) : 0.0)) - p->prv_1_D)/p->prv_1_M;  /* d der(prv[1].v) / d prv[1].v */
+    const double t3187 = (d->rel_2 ? t1808*(q->q_18*(p->prv_2_Cd*(t2842*q->q_55 + t2846*q->q_56)))/t3088 : 0.0);
+    val[10] = t2901*(-t3187);  /* d der(pipe.p) / d prv[2].L */
     const double t356 = x->prv_2_v/p->prv_2_v_stop;
     const double t1729 = (d->rel_11 ? 1.0 + t356 : 0.0);
     const double t1732 = (d->rel_13 ? 1.0 - t356 : 0.0);
     val[11] = ((d->rel_10 ? t1729*q->q_33 : (d->rel_12 ? t1732*q->q_33 : 0.0)) - p->prv_2_K)/p->prv_2_M;  /* d der(prv[2].v) / d prv[2].L */
-    const double t2918 = -3.14159265358979*x->prv_2_L*q->q_16;
-    const double t2919 = q->prv_2_d + t2822;
-    const double t3432 = sqrt(x->piston_2_P*x->piston_2_P + q->q_19);
-    const double t3433 = sqrt(t3432);
-    val[12] = t3010*(-((d->rel_14 ? x->piston_2_P*(q->q_18*(p->prv_2_Cd*(t2918*q->q_90 + t2919*q->q_91)))/t3433 : 0.0) - t3164));  /* d der(piston[2].P) / d prv[2].L */
+    const double t2941 = -3.14159265358979*x->prv_2_L*q->q_16;
+    const double t2942 = q->prv_2_d + t2845;
+    const double t3455 = sqrt(x->piston_2_P*x->piston_2_P + q->q_19);
+    const double t3456 = sqrt(t3455);
+    val[12] = t3033*(-((d->rel_14 ? x->piston_2_P*(q->q_18*(p->prv_2_Cd*(t2941*q->q_90 + t2942*q->q_91)))/t3456 : 0.0) - t3187));  /* d der(piston[2].P) / d prv[2].L */
     val[13] = 1.0;  /* d der(prv[2].L) / d prv[2].v */
-    const double t2910 = (x->prv_2_L - p->prv_2_L_max)*q->q_33;
-    const double t2914 = (x->prv_2_L + p->prv_2_L_max)*q->q_33;
-    val[14] = ((d->rel_10 ? t2910*(d->rel_11 ? q->q_64 : 0.0) : (d->rel_12 ? t2914*(d->rel_13 ? q->q_65 : 0.0) : 0.0)) - p->prv_2_D)/p->prv_2_M;  /* d der(prv[2].v) / d prv[2].v */
-    const double t3176 = (d->rel_3 ? t1816*(q->q_22*(p->prv_3_Cd*(t2836*q->q_57 + t2840*q->q_58)))/t3080 : 0.0);
-    val[15] = t2878*(-t3176);  /* d der(pipe.p) / d prv[3].L */
+    const double t2933 = (x->prv_2_L - p->prv_2_L_max)*q->q_33;
+    const double t2937 = (x->prv_2_L + p->prv_2_L_max)*q->q_33;
+    val[14] = ((d->rel_10 ? t2933*(d->rel_11 ? q->q_64 : 0.0) : (d->rel_12 ? t2937*(d->rel_13 ? q->q_65 : 0.0) : 0.0)) - p->prv_2_D)/p->prv_2_M;  /* d der(prv[2].v) / d prv[2].v */
+    const double t3199 = (d->rel_3 ? t1816*(q->q_22*(p->prv_3_Cd*(t2859*q->q_57 + t2863*q->q_58)))/t3103 : 0.0);
+    val[15] = t2901*(-t3199);  /* d der(pipe.p) / d prv[3].L */
     const double t460 = x->prv_3_v/p->prv_3_v_stop;
     const double t1737 = (d->rel_16 ? 1.0 + t460 : 0.0);
     const double t1740 = (d->rel_18 ? 1.0 - t460 : 0.0);
     val[16] = ((d->rel_15 ? t1737*q->q_36 : (d->rel_17 ? t1740*q->q_36 : 0.0)) - p->prv_3_K)/p->prv_3_M;  /* d der(prv[3].v) / d prv[3].L */
-    const double t2943 = -3.14159265358979*x->prv_3_L*q->q_20;
-    const double t2944 = q->prv_3_d + t2839;
-    const double t3521 = sqrt(x->piston_3_P*x->piston_3_P + q->q_23);
-    const double t3522 = sqrt(t3521);
-    val[17] = t3027*(-((d->rel_19 ? x->piston_3_P*(q->q_22*(p->prv_3_Cd*(t2943*q->q_100 + t2944*q->q_101)))/t3522 : 0.0) - t3176));  /* d der(piston[3].P) / d prv[3].L */
+    const double t2966 = -3.14159265358979*x->prv_3_L*q->q_20;
+    const double t2967 = q->prv_3_d + t2862;
+    const double t3544 = sqrt(x->piston_3_P*x->piston_3_P + q->q_23);
+    const double t3545 = sqrt(t3544);
+    val[17] = t3050*(-((d->rel_19 ? x->piston_3_P*(q->q_22*(p->prv_3_Cd*(t2966*q->q_100 + t2967*q->q_101)))/t3545 : 0.0) - t3199));  /* d der(piston[3].P) / d prv[3].L */
     val[18] = 1.0;  /* d der(prv[3].L) / d prv[3].v */
-    const double t2935 = (x->prv_3_L - p->prv_3_L_max)*q->q_36;
-    const double t2939 = (x->prv_3_L + p->prv_3_L_max)*q->q_36;
-    val[19] = ((d->rel_15 ? t2935*(d->rel_16 ? q->q_67 : 0.0) : (d->rel_17 ? t2939*(d->rel_18 ? q->q_68 : 0.0) : 0.0)) - p->prv_3_D)/p->prv_3_M;  /* d der(prv[3].v) / d prv[3].v */
-    const double t3188 = (d->rel_4 ? t1824*(q->q_26*(p->prv_4_Cd*(t2853*q->q_59 + t2857*q->q_60)))/t3095 : 0.0);
-    val[20] = t2878*(-t3188);  /* d der(pipe.p) / d prv[4].L */
+    const double t2958 = (x->prv_3_L - p->prv_3_L_max)*q->q_36;
+    const double t2962 = (x->prv_3_L + p->prv_3_L_max)*q->q_36;
+    val[19] = ((d->rel_15 ? t2958*(d->rel_16 ? q->q_67 : 0.0) : (d->rel_17 ? t2962*(d->rel_18 ? q->q_68 : 0.0) : 0.0)) - p->prv_3_D)/p->prv_3_M;  /* d der(prv[3].v) / d prv[3].v */
+    const double t3211 = (d->rel_4 ? t1824*(q->q_26*(p->prv_4_Cd*(t2876*q->q_59 + t2880*q->q_60)))/t3118 : 0.0);
+    val[20] = t2901*(-t3211);  /* d der(pipe.p) / d prv[4].L */
     const double t564 = x->prv_4_v/p->prv_4_v_stop;
     const double t1745 = (d->rel_21 ? 1.0 + t564 : 0.0);
     const double t1748 = (d->rel_23 ? 1.0 - t564 : 0.0);
     val[21] = ((d->rel_20 ? t1745*q->q_39 : (d->rel_22 ? t1748*q->q_39 : 0.0)) - p->prv_4_K)/p->prv_4_M;  /* d der(prv[4].v) / d prv[4].L */
-    const double t2968 = -3.14159265358979*x->prv_4_L*q->q_24;
-    const double t2969 = q->prv_4_d + t2856;
-    const double t3610 = sqrt(x->piston_4_P*x->piston_4_P + q->q_27);
-    const double t3611 = sqrt(t3610);
-    val[22] = t3044*(-((d->rel_24 ? x->piston_4_P*(q->q_26*(p->prv_4_Cd*(t2968*q->q_110 + t2969*q->q_111)))/t3611 : 0.0) - t3188));  /* d der(piston[4].P) / d prv[4].L */
+    const double t2991 = -3.14159265358979*x->prv_4_L*q->q_24;
+    const double t2992 = q->prv_4_d + t2879;
+    const double t3633 = sqrt(x->piston_4_P*x->piston_4_P + q->q_27);
+    const double t3634 = sqrt(t3633);
+    val[22] = t3067*(-((d->rel_24 ? x->piston_4_P*(q->q_26*(p->prv_4_Cd*(t2991*q->q_110 + t2992*q->q_111)))/t3634 : 0.0) - t3211));  /* d der(piston[4].P) / d prv[4].L */
     val[23] = 1.0;  /* d der(prv[4].L) / d prv[4].v */
-    const double t2960 = (x->prv_4_L - p->prv_4_L_max)*q->q_39;
-    const double t2964 = (x->prv_4_L + p->prv_4_L_max)*q->q_39;
-    val[24] = ((d->rel_20 ? t2960*(d->rel_21 ? q->q_70 : 0.0) : (d->rel_22 ? t2964*(d->rel_23 ? q->q_71 : 0.0) : 0.0)) - p->prv_4_D)/p->prv_4_M;  /* d der(prv[4].v) / d prv[4].v */
+    const double t2983 = (x->prv_4_L - p->prv_4_L_max)*q->q_39;
+    const double t2987 = (x->prv_4_L + p->prv_4_L_max)*q->q_39;
+    val[24] = ((d->rel_20 ? t2983*(d->rel_21 ? q->q_70 : 0.0) : (d->rel_22 ? t2987*(d->rel_23 ? q->q_71 : 0.0) : 0.0)) - p->prv_4_D)/p->prv_4_M;  /* d der(prv[4].v) / d prv[4].v */
     const double t1755 = (d->rel_27 ? 1.0 + x->piston_1_v/p->piston_1_v_pack : 0.0);
     const double t697 = x->piston_1_x - p->piston_1_x_fill;
     const double t699 = t697/p->piston_1_dx_ref;
@@ -1588,20 +1582,20 @@ static void FourRigs_jac_part0(double t, const FourRigs_state *x, const FourRigs
     const double t683 = x->piston_1_v/p->piston_1_v_s;
     const double t686 = exp(-(t683*t683));
     const double t703 = (d->rel_26 ? t698*t701 : 0.0);
-    const double t2981 = x->piston_1_x*q->q_41;
-    val[27] = (q->q_75 - (t691*(t1972*(t686*(-(2.0*t683*q->q_76)))) + (p->piston_1_c_m + t1967 + t686*t1972)*((1.0 - (t691*t691))*q->q_77)) - t703*(d->rel_27 ? q->q_78 : 0.0) + (d->rel_28 ? t2981*(d->rel_29 ? q->q_79 : 0.0) : 0.0))/p->piston_1_M;  /* d der(piston[1].v) / d piston[1].v */
-    val[28] = t2993*q->q_82;  /* d der(piston[1].P) / d piston[1].v */
-    const double t3198 = (d->rel_1 ? -t2810/t3050 - t3052*((-t1800 - t1800)/t3053/t3055)/t3058 : 0.0);
-    val[29] = t2878*(-t3198);  /* d der(pipe.p) / d piston[1].P */
+    const double t3004 = x->piston_1_x*q->q_41;
+    val[27] = (q->q_75 - (t691*(t1972*(t686*(-(2.0*t683*q->q_76)))) + (p->piston_1_c_m + t1967 + t686*t1972)*((1.0 - (t691*t691))*q->q_77)) - t703*(d->rel_27 ? q->q_78 : 0.0) + (d->rel_28 ? t3004*(d->rel_29 ? q->q_79 : 0.0) : 0.0))/p->piston_1_M;  /* d der(piston[1].v) / d piston[1].v */
+    val[28] = t3016*q->q_82;  /* d der(piston[1].P) / d piston[1].v */
+    const double t3221 = (d->rel_1 ? -t2833/t3073 - t3075*((-t1800 - t1800)/t3076/t3078)/t3081 : 0.0);
+    val[29] = t2901*(-t3221);  /* d der(pipe.p) / d piston[1].P */
     val[30] = q->q_63;  /* d der(prv[1].v) / d piston[1].P */
     const double t2385 = (d->rel_25 ? 1.0 : 0.0);
     const double t2386 = p->piston_1_k_m*t2385;
     val[31] = (p->piston_1_A - t691*(t2386 + t686*(p->piston_1_k_s*t2385 - t2386)))/p->piston_1_M;  /* d der(piston[1].v) / d piston[1].P */
-    const double t2897 = q->q_14*(p->prv_1_Cd*(t2893*t2894));
-    const double t3353 = x->piston_1_P*t2897;
+    const double t2920 = q->q_14*(p->prv_1_Cd*(t2916*t2917));
+    const double t3376 = x->piston_1_P*t2920;
     const double t738 = x->piston_1_v*p->piston_1_A;
-    const double t3375 = p->piston_1_beta0*(p->piston_1_R*(-(1.0/t724*(q->q_42*t2985))));
-    val[32] = t2993*(-((d->rel_9 ? t2897/t3344 - t3353*((x->piston_1_P + x->piston_1_P)/(2.0*t3343)/(2.0*t3344))/(t3344*t3344) : 0.0) - t3198)) + (-((d->rel_9 ? t3353/t3344 : 0.0) - t3117) - t738)*((t3375/t2991 - t2988*(t3375/t732 - p->piston_1_gamma*t2989/(t732*t732))/(t2991*t2991))/p->piston_1_V);  /* d der(piston[1].P) / d piston[1].P */
+    const double t3398 = p->piston_1_beta0*(p->piston_1_R*(-(1.0/t724*(q->q_42*t3008))));
+    val[32] = t3016*(-((d->rel_9 ? t2920/t3367 - t3376*((x->piston_1_P + x->piston_1_P)/(2.0*t3366)/(2.0*t3367))/(t3367*t3367) : 0.0) - t3221)) + (-((d->rel_9 ? t3376/t3367 : 0.0) - t3140) - t738)*((t3398/t3014 - t3011*(t3398/t732 - p->piston_1_gamma*t3012/(t732*t732))/(t3014*t3014))/p->piston_1_V);  /* d der(piston[1].P) / d piston[1].P */
     const double t1764 = (d->rel_32 ? 1.0 + x->piston_2_v/p->piston_2_v_pack : 0.0);
     const double t800 = x->piston_2_x - p->piston_2_x_fill;
     const double t802 = t800/p->piston_2_dx_ref;
@@ -1618,20 +1612,20 @@ static void FourRigs_jac_part0(double t, const FourRigs_state *x, const FourRigs
     const double t786 = x->piston_2_v/p->piston_2_v_s;
     const double t789 = exp(-(t786*t786));
     const double t806 = (d->rel_31 ? t801*t804 : 0.0);
-    const double t2998 = x->piston_2_x*q->q_44;
-    val[35] = (q->q_85 - (t794*(t1991*(t789*(-(2.0*t786*q->q_86)))) + (p->piston_2_c_m + t1986 + t789*t1991)*((1.0 - (t794*t794))*q->q_87)) - t806*(d->rel_32 ? q->q_88 : 0.0) + (d->rel_33 ? t2998*(d->rel_34 ? q->q_89 : 0.0) : 0.0))/p->piston_2_M;  /* d der(piston[2].v) / d piston[2].v */
-    val[36] = t3010*q->q_92;  /* d der(piston[2].P) / d piston[2].v */
-    const double t3208 = (d->rel_2 ? -t2827/t3065 - t3067*((-t1808 - t1808)/t3068/t3070)/t3073 : 0.0);
-    val[37] = t2878*(-t3208);  /* d der(pipe.p) / d piston[2].P */
+    const double t3021 = x->piston_2_x*q->q_44;
+    val[35] = (q->q_85 - (t794*(t1991*(t789*(-(2.0*t786*q->q_86)))) + (p->piston_2_c_m + t1986 + t789*t1991)*((1.0 - (t794*t794))*q->q_87)) - t806*(d->rel_32 ? q->q_88 : 0.0) + (d->rel_33 ? t3021*(d->rel_34 ? q->q_89 : 0.0) : 0.0))/p->piston_2_M;  /* d der(piston[2].v) / d piston[2].v */
+    val[36] = t3033*q->q_92;  /* d der(piston[2].P) / d piston[2].v */
+    const double t3231 = (d->rel_2 ? -t2850/t3088 - t3090*((-t1808 - t1808)/t3091/t3093)/t3096 : 0.0);
+    val[37] = t2901*(-t3231);  /* d der(pipe.p) / d piston[2].P */
     val[38] = q->q_66;  /* d der(prv[2].v) / d piston[2].P */
     const double t2496 = (d->rel_30 ? 1.0 : 0.0);
     const double t2497 = p->piston_2_k_m*t2496;
     val[39] = (p->piston_2_A - t794*(t2497 + t789*(p->piston_2_k_s*t2496 - t2497)))/p->piston_2_M;  /* d der(piston[2].v) / d piston[2].P */
-    const double t2922 = q->q_18*(p->prv_2_Cd*(t2918*t2919));
-    const double t3442 = x->piston_2_P*t2922;
+    const double t2945 = q->q_18*(p->prv_2_Cd*(t2941*t2942));
+    const double t3465 = x->piston_2_P*t2945;
     const double t841 = x->piston_2_v*p->piston_2_A;
-    const double t3464 = p->piston_2_beta0*(p->piston_2_R*(-(1.0/t827*(q->q_45*t3002))));
-    val[40] = t3010*(-((d->rel_14 ? t2922/t3433 - t3442*((x->piston_2_P + x->piston_2_P)/(2.0*t3432)/(2.0*t3433))/(t3433*t3433) : 0.0) - t3208)) + (-((d->rel_14 ? t3442/t3433 : 0.0) - t3115) - t841)*((t3464/t3008 - t3005*(t3464/t835 - p->piston_2_gamma*t3006/(t835*t835))/(t3008*t3008))/p->piston_2_V);  /* d der(piston[2].P) / d piston[2].P */
+    const double t3487 = p->piston_2_beta0*(p->piston_2_R*(-(1.0/t827*(q->q_45*t3025))));
+    val[40] = t3033*(-((d->rel_14 ? t2945/t3456 - t3465*((x->piston_2_P + x->piston_2_P)/(2.0*t3455)/(2.0*t3456))/(t3456*t3456) : 0.0) - t3231)) + (-((d->rel_14 ? t3465/t3456 : 0.0) - t3138) - t841)*((t3487/t3031 - t3028*(t3487/t835 - p->piston_2_gamma*t3029/(t835*t835))/(t3031*t3031))/p->piston_2_V);  /* d der(piston[2].P) / d piston[2].P */
     const double t1773 = (d->rel_37 ? 1.0 + x->piston_3_v/p->piston_3_v_pack : 0.0);
     const double t903 = x->piston_3_x - p->piston_3_x_fill;
     const double t905 = t903/p->piston_3_dx_ref;
@@ -1648,20 +1642,20 @@ static void FourRigs_jac_part0(double t, const FourRigs_state *x, const FourRigs
     const double t889 = x->piston_3_v/p->piston_3_v_s;
     const double t892 = exp(-(t889*t889));
     const double t909 = (d->rel_36 ? t904*t907 : 0.0);
-    const double t3015 = x->piston_3_x*q->q_47;
-    val[43] = (q->q_95 - (t897*(t2010*(t892*(-(2.0*t889*q->q_96)))) + (p->piston_3_c_m + t2005 + t892*t2010)*((1.0 - (t897*t897))*q->q_97)) - t909*(d->rel_37 ? q->q_98 : 0.0) + (d->rel_38 ? t3015*(d->rel_39 ? q->q_99 : 0.0) : 0.0))/p->piston_3_M;  /* d der(piston[3].v) / d piston[3].v */
-    val[44] = t3027*q->q_102;  /* d der(piston[3].P) / d piston[3].v */
-    const double t3218 = (d->rel_3 ? -t2844/t3080 - t3082*((-t1816 - t1816)/t3083/t3085)/t3088 : 0.0);
-    val[45] = t2878*(-t3218);  /* d der(pipe.p) / d piston[3].P */
+    const double t3038 = x->piston_3_x*q->q_47;
+    val[43] = (q->q_95 - (t897*(t2010*(t892*(-(2.0*t889*q->q_96)))) + (p->piston_3_c_m + t2005 + t892*t2010)*((1.0 - (t897*t897))*q->q_97)) - t909*(d->rel_37 ? q->q_98 : 0.0) + (d->rel_38 ? t3038*(d->rel_39 ? q->q_99 : 0.0) : 0.0))/p->piston_3_M;  /* d der(piston[3].v) / d piston[3].v */
+    val[44] = t3050*q->q_102;  /* d der(piston[3].P) / d piston[3].v */
+    const double t3241 = (d->rel_3 ? -t2867/t3103 - t3105*((-t1816 - t1816)/t3106/t3108)/t3111 : 0.0);
+    val[45] = t2901*(-t3241);  /* d der(pipe.p) / d piston[3].P */
     val[46] = q->q_69;  /* d der(prv[3].v) / d piston[3].P */
     const double t2607 = (d->rel_35 ? 1.0 : 0.0);
     const double t2608 = p->piston_3_k_m*t2607;
     val[47] = (p->piston_3_A - t897*(t2608 + t892*(p->piston_3_k_s*t2607 - t2608)))/p->piston_3_M;  /* d der(piston[3].v) / d piston[3].P */
-    const double t2947 = q->q_22*(p->prv_3_Cd*(t2943*t2944));
-    const double t3531 = x->piston_3_P*t2947;
+    const double t2970 = q->q_22*(p->prv_3_Cd*(t2966*t2967));
+    const double t3554 = x->piston_3_P*t2970;
     const double t944 = x->piston_3_v*p->piston_3_A;
-    const double t3553 = p->piston_3_beta0*(p->piston_3_R*(-(1.0/t930*(q->q_48*t3019))));
-    val[48] = t3027*(-((d->rel_19 ? t2947/t3522 - t3531*((x->piston_3_P + x->piston_3_P)/(2.0*t3521)/(2.0*t3522))/(t3522*t3522) : 0.0) - t3218)) + (-((d->rel_19 ? t3531/t3522 : 0.0) - t3113) - t944)*((t3553/t3025 - t3022*(t3553/t938 - p->piston_3_gamma*t3023/(t938*t938))/(t3025*t3025))/p->piston_3_V);  /* d der(piston[3].P) / d piston[3].P */
+    const double t3576 = p->piston_3_beta0*(p->piston_3_R*(-(1.0/t930*(q->q_48*t3042))));
+    val[48] = t3050*(-((d->rel_19 ? t2970/t3545 - t3554*((x->piston_3_P + x->piston_3_P)/(2.0*t3544)/(2.0*t3545))/(t3545*t3545) : 0.0) - t3241)) + (-((d->rel_19 ? t3554/t3545 : 0.0) - t3136) - t944)*((t3576/t3048 - t3045*(t3576/t938 - p->piston_3_gamma*t3046/(t938*t938))/(t3048*t3048))/p->piston_3_V);  /* d der(piston[3].P) / d piston[3].P */
     const double t1782 = (d->rel_42 ? 1.0 + x->piston_4_v/p->piston_4_v_pack : 0.0);
     const double t1006 = x->piston_4_x - p->piston_4_x_fill;
     const double t1008 = t1006/p->piston_4_dx_ref;
@@ -1678,20 +1672,20 @@ static void FourRigs_jac_part0(double t, const FourRigs_state *x, const FourRigs
     const double t992 = x->piston_4_v/p->piston_4_v_s;
     const double t995 = exp(-(t992*t992));
     const double t1012 = (d->rel_41 ? t1007*t1010 : 0.0);
-    const double t3032 = x->piston_4_x*q->q_50;
-    val[51] = (q->q_105 - (t1000*(t2029*(t995*(-(2.0*t992*q->q_106)))) + (p->piston_4_c_m + t2024 + t995*t2029)*((1.0 - (t1000*t1000))*q->q_107)) - t1012*(d->rel_42 ? q->q_108 : 0.0) + (d->rel_43 ? t3032*(d->rel_44 ? q->q_109 : 0.0) : 0.0))/p->piston_4_M;  /* d der(piston[4].v) / d piston[4].v */
-    val[52] = t3044*q->q_112;  /* d der(piston[4].P) / d piston[4].v */
-    const double t3228 = (d->rel_4 ? -t2861/t3095 - t3097*((-t1824 - t1824)/t3098/t3100)/t3103 : 0.0);
-    val[53] = t2878*(-t3228);  /* d der(pipe.p) / d piston[4].P */
+    const double t3055 = x->piston_4_x*q->q_50;
+    val[51] = (q->q_105 - (t1000*(t2029*(t995*(-(2.0*t992*q->q_106)))) + (p->piston_4_c_m + t2024 + t995*t2029)*((1.0 - (t1000*t1000))*q->q_107)) - t1012*(d->rel_42 ? q->q_108 : 0.0) + (d->rel_43 ? t3055*(d->rel_44 ? q->q_109 : 0.0) : 0.0))/p->piston_4_M;  /* d der(piston[4].v) / d piston[4].v */
+    val[52] = t3067*q->q_112;  /* d der(piston[4].P) / d piston[4].v */
+    const double t3251 = (d->rel_4 ? -t2884/t3118 - t3120*((-t1824 - t1824)/t3121/t3123)/t3126 : 0.0);
+    val[53] = t2901*(-t3251);  /* d der(pipe.p) / d piston[4].P */
     val[54] = q->q_72;  /* d der(prv[4].v) / d piston[4].P */
     const double t2718 = (d->rel_40 ? 1.0 : 0.0);
     const double t2719 = p->piston_4_k_m*t2718;
     val[55] = (p->piston_4_A - t1000*(t2719 + t995*(p->piston_4_k_s*t2718 - t2719)))/p->piston_4_M;  /* d der(piston[4].v) / d piston[4].P */
-    const double t2972 = q->q_26*(p->prv_4_Cd*(t2968*t2969));
-    const double t3620 = x->piston_4_P*t2972;
+    const double t2995 = q->q_26*(p->prv_4_Cd*(t2991*t2992));
+    const double t3643 = x->piston_4_P*t2995;
     const double t1047 = x->piston_4_v*p->piston_4_A;
-    const double t3642 = p->piston_4_beta0*(p->piston_4_R*(-(1.0/t1033*(q->q_51*t3036))));
-    val[56] = t3044*(-((d->rel_24 ? t2972/t3611 - t3620*((x->piston_4_P + x->piston_4_P)/(2.0*t3610)/(2.0*t3611))/(t3611*t3611) : 0.0) - t3228)) + (-((d->rel_24 ? t3620/t3611 : 0.0) - t3111) - t1047)*((t3642/t3042 - t3039*(t3642/t1041 - p->piston_4_gamma*t3040/(t1041*t1041))/(t3042*t3042))/p->piston_4_V);  /* d der(piston[4].P) / d piston[4].P */
+    const double t3665 = p->piston_4_beta0*(p->piston_4_R*(-(1.0/t1033*(q->q_51*t3059))));
+    val[56] = t3067*(-((d->rel_24 ? t2995/t3634 - t3643*((x->piston_4_P + x->piston_4_P)/(2.0*t3633)/(2.0*t3634))/(t3634*t3634) : 0.0) - t3251)) + (-((d->rel_24 ? t3643/t3634 : 0.0) - t3134) - t1047)*((t3665/t3065 - t3062*(t3665/t1041 - p->piston_4_gamma*t3063/(t1041*t1041))/(t3065*t3065))/p->piston_4_V);  /* d der(piston[4].P) / d piston[4].P */
 }
 
 int FourRigs_jac(double t, const FourRigs_state *x, const FourRigs_discrete *d, FourRigs_work *wk, const FourRigs_inputs *u,
@@ -1828,18 +1822,18 @@ static void FourRigs_solve_event(double t, const FourRigs_state *x, const FourRi
     const FourRigs_params *p, const FourRigs_derived *q, FourRigs_vars *w)
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    w->pid_1_ref = u->ref_1;  /* models/four_rigs.spool:27 */
-    w->pid_2_ref = u->ref_2;  /* models/four_rigs.spool:27 */
-    w->pid_3_ref = u->ref_3;  /* models/four_rigs.spool:27 */
-    w->pid_4_ref = u->ref_4;  /* models/four_rigs.spool:27 */
-    w->pid_1_p = x->piston_1_P;  /* models/four_rigs.spool:30 */
-    w->pid_2_p = x->piston_2_P;  /* models/four_rigs.spool:30 */
-    w->pid_3_p = x->piston_3_P;  /* models/four_rigs.spool:30 */
-    w->pid_4_p = x->piston_4_P;  /* models/four_rigs.spool:30 */
-    w->pid_1_row = 0.0;  /* models/four_rigs.spool:33 */
-    w->pid_2_row = 0.0;  /* models/four_rigs.spool:33 */
-    w->pid_3_row = 0.0;  /* models/four_rigs.spool:33 */
-    w->pid_4_row = 0.0;  /* models/four_rigs.spool:33 */
+    w->pid_1_ref = u->ref_1;  /* models/four_rigs.spool:31 */
+    w->pid_2_ref = u->ref_2;  /* models/four_rigs.spool:31 */
+    w->pid_3_ref = u->ref_3;  /* models/four_rigs.spool:31 */
+    w->pid_4_ref = u->ref_4;  /* models/four_rigs.spool:31 */
+    w->pid_1_p = x->piston_1_P;  /* models/four_rigs.spool:34 */
+    w->pid_2_p = x->piston_2_P;  /* models/four_rigs.spool:34 */
+    w->pid_3_p = x->piston_3_P;  /* models/four_rigs.spool:34 */
+    w->pid_4_p = x->piston_4_P;  /* models/four_rigs.spool:34 */
+    w->pid_1_row = 0.0;  /* models/four_rigs.spool:37 */
+    w->pid_2_row = 0.0;  /* models/four_rigs.spool:37 */
+    w->pid_3_row = 0.0;  /* models/four_rigs.spool:37 */
+    w->pid_4_row = 0.0;  /* models/four_rigs.spool:37 */
     w->pump_out_p = x->pipe_p;  /* models/lib/hydraulics.spool:49 */
 }
 
@@ -1854,12 +1848,12 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     if (FourRigs_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
     {
-    if (t >= d->next_sample_0 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:190 */
-        double v0 = ((fabs(w->pid_1_ref) < p->pid_1_ref_max) ? w->pid_1_ref : pre->pid_1_ref_ok);  /* models/lib/clutch.spool:192 */
+    if (t >= d->next_sample_0 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:198 */
+        double v0 = ((fabs(w->pid_1_ref) < p->pid_1_ref_max) ? w->pid_1_ref : pre->pid_1_ref_ok);  /* models/lib/clutch.spool:200 */
         const double t1071 = ((fabs(w->pid_1_ref) < p->pid_1_ref_max) ? w->pid_1_ref : pre->pid_1_ref_ok);
-        double v1 = (t1071 - w->pid_1_p)/6894.757293168361;  /* models/lib/clutch.spool:193 */
+        double v1 = (t1071 - w->pid_1_p)/6894.757293168361;  /* models/lib/clutch.spool:201 */
         const double t1078 = t - p->pid_1_t_start;
-        double v2 = ((w->pid_1_row < 0.5) ? ((t1078 < p->pid_1_t_eng) ? p->pid_1_Kp_fill : ((t1078 < p->pid_1_t_high) ? p->pid_1_Kp_eng : ((t1078 < p->pid_1_t_rel) ? p->pid_1_Kp_high : p->pid_1_Kp_dis))) : ((w->pid_1_row < 1.5) ? p->pid_1_Kp_low : ((w->pid_1_row < 2.5) ? p->pid_1_Kp_fill : ((w->pid_1_row < 3.5) ? p->pid_1_Kp_eng : ((w->pid_1_row < 4.5) ? p->pid_1_Kp_high : p->pid_1_Kp_dis)))));  /* models/lib/clutch.spool:194 */
+        double v2 = ((w->pid_1_row < 0.5) ? ((t1078 < p->pid_1_t_eng) ? p->pid_1_Kp_fill : ((t1078 < p->pid_1_t_high) ? p->pid_1_Kp_eng : ((t1078 < p->pid_1_t_rel) ? p->pid_1_Kp_high : p->pid_1_Kp_dis))) : ((w->pid_1_row < 1.5) ? p->pid_1_Kp_low : ((w->pid_1_row < 2.5) ? p->pid_1_Kp_fill : ((w->pid_1_row < 3.5) ? p->pid_1_Kp_eng : ((w->pid_1_row < 4.5) ? p->pid_1_Kp_high : p->pid_1_Kp_dis)))));  /* models/lib/clutch.spool:202 */
         const double t1076 = ((double)(w->pid_1_row < 0.5));
         const double t1080 = ((double)(t1078 < p->pid_1_t_eng));
         const double t1083 = ((double)(t1078 < p->pid_1_t_high));
@@ -1868,8 +1862,8 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
         const double t1095 = ((double)(w->pid_1_row < 2.5));
         const double t1097 = ((double)(w->pid_1_row < 3.5));
         const double t1098 = ((double)(w->pid_1_row < 4.5));
-        double v3 = (t1076 ? (t1080 ? p->pid_1_Ki_fill : (t1083 ? p->pid_1_Ki_eng : (t1086 ? p->pid_1_Ki_high : p->pid_1_Ki_dis))) : (t1092 ? p->pid_1_Ki_low : (t1095 ? p->pid_1_Ki_fill : (t1097 ? p->pid_1_Ki_eng : (t1098 ? p->pid_1_Ki_high : p->pid_1_Ki_dis)))));  /* models/lib/clutch.spool:198 */
-        double v4 = (t1076 ? (t1080 ? p->pid_1_Kd_fill : (t1083 ? p->pid_1_Kd_eng : (t1086 ? p->pid_1_Kd_high : p->pid_1_Kd_dis))) : (t1092 ? p->pid_1_Kd_low : (t1095 ? p->pid_1_Kd_fill : (t1097 ? p->pid_1_Kd_eng : (t1098 ? p->pid_1_Kd_high : p->pid_1_Kd_dis)))));  /* models/lib/clutch.spool:202 */
+        double v3 = (t1076 ? (t1080 ? p->pid_1_Ki_fill : (t1083 ? p->pid_1_Ki_eng : (t1086 ? p->pid_1_Ki_high : p->pid_1_Ki_dis))) : (t1092 ? p->pid_1_Ki_low : (t1095 ? p->pid_1_Ki_fill : (t1097 ? p->pid_1_Ki_eng : (t1098 ? p->pid_1_Ki_high : p->pid_1_Ki_dis)))));  /* models/lib/clutch.spool:206 */
+        double v4 = (t1076 ? (t1080 ? p->pid_1_Kd_fill : (t1083 ? p->pid_1_Kd_eng : (t1086 ? p->pid_1_Kd_high : p->pid_1_Kd_dis))) : (t1092 ? p->pid_1_Kd_low : (t1095 ? p->pid_1_Kd_fill : (t1097 ? p->pid_1_Kd_eng : (t1098 ? p->pid_1_Kd_high : p->pid_1_Kd_dis)))));  /* models/lib/clutch.spool:210 */
         if (d->pid_1_ref_ok != v0) {
             d->pid_1_ref_ok = v0;
             changed |= 1;
@@ -1904,9 +1898,9 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_1 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:207 */
-        double v0 = d->pid_1_ref_ok + 6894.757293168361*(d->pid_1_e*d->pid_1_kp + pre->pid_1_integ + d->pid_1_e*(d->pid_1_ki*p->pid_1_Ts) + d->pid_1_kd*p->pid_1_N_d*(d->pid_1_e - pre->pid_1_e_f));  /* models/lib/clutch.spool:209 */
-        double v1 = ((p->pid_1_K*p->pid_1_L0 + d->pid_1_p_cmd*p->pid_1_A)/p->pid_1_Kf - p->pid_1_imin)*p->pid_1_umax/(p->pid_1_imax - p->pid_1_imin);  /* models/lib/clutch.spool:210 */
+    if (t >= d->next_sample_1 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:215 */
+        double v0 = d->pid_1_ref_ok + 6894.757293168361*(d->pid_1_e*d->pid_1_kp + pre->pid_1_integ + d->pid_1_e*(d->pid_1_ki*p->pid_1_Ts) + d->pid_1_kd*p->pid_1_N_d*(d->pid_1_e - pre->pid_1_e_f));  /* models/lib/clutch.spool:217 */
+        double v1 = ((p->pid_1_K*p->pid_1_L0 + d->pid_1_p_cmd*p->pid_1_A)/p->pid_1_Kf - p->pid_1_imin)*p->pid_1_umax/(p->pid_1_imax - p->pid_1_imin);  /* models/lib/clutch.spool:218 */
         if (d->pid_1_p_cmd != v0) {
             d->pid_1_p_cmd = v0;
             changed |= 1;
@@ -1923,13 +1917,13 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_2 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:212 */
-        double v0 = ((fabs(d->pid_1_e) < p->pid_1_e_max) ? fmin(fmax(d->pid_1_u_pid, p->pid_1_u_lo), p->pid_1_u_hi) : pre->pid_1_u_cmd);  /* models/lib/clutch.spool:214 */
+    if (t >= d->next_sample_2 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:220 */
+        double v0 = ((fabs(d->pid_1_e) < p->pid_1_e_max) ? fmin(fmax(d->pid_1_u_pid, p->pid_1_u_lo), p->pid_1_u_hi) : pre->pid_1_u_cmd);  /* models/lib/clutch.spool:222 */
         const double t1169 = ((double)(fabs(d->pid_1_e) < p->pid_1_e_max));
         const double t1139 = d->pid_1_e*(d->pid_1_ki*p->pid_1_Ts);
-        double v1 = ((!(fabs(pre->pid_1_integ) <= p->pid_1_integ_max)) ? 0.0 : ((!t1169) ? pre->pid_1_integ : ((((d->pid_1_u_pid > p->pid_1_u_hi) && (d->pid_1_e > 0.0)) || ((d->pid_1_u_pid < p->pid_1_u_lo) && (d->pid_1_e < 0.0))) ? pre->pid_1_integ : fmin(fmax(pre->pid_1_integ + t1139, -p->pid_1_integ_max), p->pid_1_integ_max))));  /* models/lib/clutch.spool:218 */
+        double v1 = ((!(fabs(pre->pid_1_integ) <= p->pid_1_integ_max)) ? 0.0 : ((!t1169) ? pre->pid_1_integ : ((((d->pid_1_u_pid > p->pid_1_u_hi) && (d->pid_1_e > 0.0)) || ((d->pid_1_u_pid < p->pid_1_u_lo) && (d->pid_1_e < 0.0))) ? pre->pid_1_integ : fmin(fmax(pre->pid_1_integ + t1139, -p->pid_1_integ_max), p->pid_1_integ_max))));  /* models/lib/clutch.spool:226 */
         const double t1145 = d->pid_1_e - pre->pid_1_e_f;
-        double v2 = ((!(fabs(pre->pid_1_e_f) <= p->pid_1_e_max)) ? 0.0 : (t1169 ? pre->pid_1_e_f + t1145*(p->pid_1_Ts*p->pid_1_N_d) : pre->pid_1_e_f));  /* models/lib/clutch.spool:222 */
+        double v2 = ((!(fabs(pre->pid_1_e_f) <= p->pid_1_e_max)) ? 0.0 : (t1169 ? pre->pid_1_e_f + t1145*(p->pid_1_Ts*p->pid_1_N_d) : pre->pid_1_e_f));  /* models/lib/clutch.spool:230 */
         if (d->pid_1_u_cmd != v0) {
             d->pid_1_u_cmd = v0;
             changed |= 1;
@@ -1952,12 +1946,12 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_3 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:190 */
-        double v0 = ((fabs(w->pid_2_ref) < p->pid_2_ref_max) ? w->pid_2_ref : pre->pid_2_ref_ok);  /* models/lib/clutch.spool:192 */
+    if (t >= d->next_sample_3 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:198 */
+        double v0 = ((fabs(w->pid_2_ref) < p->pid_2_ref_max) ? w->pid_2_ref : pre->pid_2_ref_ok);  /* models/lib/clutch.spool:200 */
         const double t1209 = ((fabs(w->pid_2_ref) < p->pid_2_ref_max) ? w->pid_2_ref : pre->pid_2_ref_ok);
-        double v1 = (t1209 - w->pid_2_p)/6894.757293168361;  /* models/lib/clutch.spool:193 */
+        double v1 = (t1209 - w->pid_2_p)/6894.757293168361;  /* models/lib/clutch.spool:201 */
         const double t1215 = t - p->pid_2_t_start;
-        double v2 = ((w->pid_2_row < 0.5) ? ((t1215 < p->pid_2_t_eng) ? p->pid_2_Kp_fill : ((t1215 < p->pid_2_t_high) ? p->pid_2_Kp_eng : ((t1215 < p->pid_2_t_rel) ? p->pid_2_Kp_high : p->pid_2_Kp_dis))) : ((w->pid_2_row < 1.5) ? p->pid_2_Kp_low : ((w->pid_2_row < 2.5) ? p->pid_2_Kp_fill : ((w->pid_2_row < 3.5) ? p->pid_2_Kp_eng : ((w->pid_2_row < 4.5) ? p->pid_2_Kp_high : p->pid_2_Kp_dis)))));  /* models/lib/clutch.spool:194 */
+        double v2 = ((w->pid_2_row < 0.5) ? ((t1215 < p->pid_2_t_eng) ? p->pid_2_Kp_fill : ((t1215 < p->pid_2_t_high) ? p->pid_2_Kp_eng : ((t1215 < p->pid_2_t_rel) ? p->pid_2_Kp_high : p->pid_2_Kp_dis))) : ((w->pid_2_row < 1.5) ? p->pid_2_Kp_low : ((w->pid_2_row < 2.5) ? p->pid_2_Kp_fill : ((w->pid_2_row < 3.5) ? p->pid_2_Kp_eng : ((w->pid_2_row < 4.5) ? p->pid_2_Kp_high : p->pid_2_Kp_dis)))));  /* models/lib/clutch.spool:202 */
         const double t1213 = ((double)(w->pid_2_row < 0.5));
         const double t1217 = ((double)(t1215 < p->pid_2_t_eng));
         const double t1220 = ((double)(t1215 < p->pid_2_t_high));
@@ -1966,8 +1960,8 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
         const double t1231 = ((double)(w->pid_2_row < 2.5));
         const double t1232 = ((double)(w->pid_2_row < 3.5));
         const double t1233 = ((double)(w->pid_2_row < 4.5));
-        double v3 = (t1213 ? (t1217 ? p->pid_2_Ki_fill : (t1220 ? p->pid_2_Ki_eng : (t1223 ? p->pid_2_Ki_high : p->pid_2_Ki_dis))) : (t1229 ? p->pid_2_Ki_low : (t1231 ? p->pid_2_Ki_fill : (t1232 ? p->pid_2_Ki_eng : (t1233 ? p->pid_2_Ki_high : p->pid_2_Ki_dis)))));  /* models/lib/clutch.spool:198 */
-        double v4 = (t1213 ? (t1217 ? p->pid_2_Kd_fill : (t1220 ? p->pid_2_Kd_eng : (t1223 ? p->pid_2_Kd_high : p->pid_2_Kd_dis))) : (t1229 ? p->pid_2_Kd_low : (t1231 ? p->pid_2_Kd_fill : (t1232 ? p->pid_2_Kd_eng : (t1233 ? p->pid_2_Kd_high : p->pid_2_Kd_dis)))));  /* models/lib/clutch.spool:202 */
+        double v3 = (t1213 ? (t1217 ? p->pid_2_Ki_fill : (t1220 ? p->pid_2_Ki_eng : (t1223 ? p->pid_2_Ki_high : p->pid_2_Ki_dis))) : (t1229 ? p->pid_2_Ki_low : (t1231 ? p->pid_2_Ki_fill : (t1232 ? p->pid_2_Ki_eng : (t1233 ? p->pid_2_Ki_high : p->pid_2_Ki_dis)))));  /* models/lib/clutch.spool:206 */
+        double v4 = (t1213 ? (t1217 ? p->pid_2_Kd_fill : (t1220 ? p->pid_2_Kd_eng : (t1223 ? p->pid_2_Kd_high : p->pid_2_Kd_dis))) : (t1229 ? p->pid_2_Kd_low : (t1231 ? p->pid_2_Kd_fill : (t1232 ? p->pid_2_Kd_eng : (t1233 ? p->pid_2_Kd_high : p->pid_2_Kd_dis)))));  /* models/lib/clutch.spool:210 */
         if (d->pid_2_ref_ok != v0) {
             d->pid_2_ref_ok = v0;
             changed |= 1;
@@ -2002,9 +1996,9 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_4 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:207 */
-        double v0 = d->pid_2_ref_ok + 6894.757293168361*(d->pid_2_e*d->pid_2_kp + pre->pid_2_integ + d->pid_2_e*(d->pid_2_ki*p->pid_2_Ts) + d->pid_2_kd*p->pid_2_N_d*(d->pid_2_e - pre->pid_2_e_f));  /* models/lib/clutch.spool:209 */
-        double v1 = ((p->pid_2_K*p->pid_2_L0 + d->pid_2_p_cmd*p->pid_2_A)/p->pid_2_Kf - p->pid_2_imin)*p->pid_2_umax/(p->pid_2_imax - p->pid_2_imin);  /* models/lib/clutch.spool:210 */
+    if (t >= d->next_sample_4 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:215 */
+        double v0 = d->pid_2_ref_ok + 6894.757293168361*(d->pid_2_e*d->pid_2_kp + pre->pid_2_integ + d->pid_2_e*(d->pid_2_ki*p->pid_2_Ts) + d->pid_2_kd*p->pid_2_N_d*(d->pid_2_e - pre->pid_2_e_f));  /* models/lib/clutch.spool:217 */
+        double v1 = ((p->pid_2_K*p->pid_2_L0 + d->pid_2_p_cmd*p->pid_2_A)/p->pid_2_Kf - p->pid_2_imin)*p->pid_2_umax/(p->pid_2_imax - p->pid_2_imin);  /* models/lib/clutch.spool:218 */
         if (d->pid_2_p_cmd != v0) {
             d->pid_2_p_cmd = v0;
             changed |= 1;
@@ -2021,13 +2015,13 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_5 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:212 */
-        double v0 = ((fabs(d->pid_2_e) < p->pid_2_e_max) ? fmin(fmax(d->pid_2_u_pid, p->pid_2_u_lo), p->pid_2_u_hi) : pre->pid_2_u_cmd);  /* models/lib/clutch.spool:214 */
+    if (t >= d->next_sample_5 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:220 */
+        double v0 = ((fabs(d->pid_2_e) < p->pid_2_e_max) ? fmin(fmax(d->pid_2_u_pid, p->pid_2_u_lo), p->pid_2_u_hi) : pre->pid_2_u_cmd);  /* models/lib/clutch.spool:222 */
         const double t1304 = ((double)(fabs(d->pid_2_e) < p->pid_2_e_max));
         const double t1274 = d->pid_2_e*(d->pid_2_ki*p->pid_2_Ts);
-        double v1 = ((!(fabs(pre->pid_2_integ) <= p->pid_2_integ_max)) ? 0.0 : ((!t1304) ? pre->pid_2_integ : ((((d->pid_2_u_pid > p->pid_2_u_hi) && (d->pid_2_e > 0.0)) || ((d->pid_2_u_pid < p->pid_2_u_lo) && (d->pid_2_e < 0.0))) ? pre->pid_2_integ : fmin(fmax(pre->pid_2_integ + t1274, -p->pid_2_integ_max), p->pid_2_integ_max))));  /* models/lib/clutch.spool:218 */
+        double v1 = ((!(fabs(pre->pid_2_integ) <= p->pid_2_integ_max)) ? 0.0 : ((!t1304) ? pre->pid_2_integ : ((((d->pid_2_u_pid > p->pid_2_u_hi) && (d->pid_2_e > 0.0)) || ((d->pid_2_u_pid < p->pid_2_u_lo) && (d->pid_2_e < 0.0))) ? pre->pid_2_integ : fmin(fmax(pre->pid_2_integ + t1274, -p->pid_2_integ_max), p->pid_2_integ_max))));  /* models/lib/clutch.spool:226 */
         const double t1280 = d->pid_2_e - pre->pid_2_e_f;
-        double v2 = ((!(fabs(pre->pid_2_e_f) <= p->pid_2_e_max)) ? 0.0 : (t1304 ? pre->pid_2_e_f + t1280*(p->pid_2_Ts*p->pid_2_N_d) : pre->pid_2_e_f));  /* models/lib/clutch.spool:222 */
+        double v2 = ((!(fabs(pre->pid_2_e_f) <= p->pid_2_e_max)) ? 0.0 : (t1304 ? pre->pid_2_e_f + t1280*(p->pid_2_Ts*p->pid_2_N_d) : pre->pid_2_e_f));  /* models/lib/clutch.spool:230 */
         if (d->pid_2_u_cmd != v0) {
             d->pid_2_u_cmd = v0;
             changed |= 1;
@@ -2050,12 +2044,12 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_6 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:190 */
-        double v0 = ((fabs(w->pid_3_ref) < p->pid_3_ref_max) ? w->pid_3_ref : pre->pid_3_ref_ok);  /* models/lib/clutch.spool:192 */
+    if (t >= d->next_sample_6 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:198 */
+        double v0 = ((fabs(w->pid_3_ref) < p->pid_3_ref_max) ? w->pid_3_ref : pre->pid_3_ref_ok);  /* models/lib/clutch.spool:200 */
         const double t1344 = ((fabs(w->pid_3_ref) < p->pid_3_ref_max) ? w->pid_3_ref : pre->pid_3_ref_ok);
-        double v1 = (t1344 - w->pid_3_p)/6894.757293168361;  /* models/lib/clutch.spool:193 */
+        double v1 = (t1344 - w->pid_3_p)/6894.757293168361;  /* models/lib/clutch.spool:201 */
         const double t1350 = t - p->pid_3_t_start;
-        double v2 = ((w->pid_3_row < 0.5) ? ((t1350 < p->pid_3_t_eng) ? p->pid_3_Kp_fill : ((t1350 < p->pid_3_t_high) ? p->pid_3_Kp_eng : ((t1350 < p->pid_3_t_rel) ? p->pid_3_Kp_high : p->pid_3_Kp_dis))) : ((w->pid_3_row < 1.5) ? p->pid_3_Kp_low : ((w->pid_3_row < 2.5) ? p->pid_3_Kp_fill : ((w->pid_3_row < 3.5) ? p->pid_3_Kp_eng : ((w->pid_3_row < 4.5) ? p->pid_3_Kp_high : p->pid_3_Kp_dis)))));  /* models/lib/clutch.spool:194 */
+        double v2 = ((w->pid_3_row < 0.5) ? ((t1350 < p->pid_3_t_eng) ? p->pid_3_Kp_fill : ((t1350 < p->pid_3_t_high) ? p->pid_3_Kp_eng : ((t1350 < p->pid_3_t_rel) ? p->pid_3_Kp_high : p->pid_3_Kp_dis))) : ((w->pid_3_row < 1.5) ? p->pid_3_Kp_low : ((w->pid_3_row < 2.5) ? p->pid_3_Kp_fill : ((w->pid_3_row < 3.5) ? p->pid_3_Kp_eng : ((w->pid_3_row < 4.5) ? p->pid_3_Kp_high : p->pid_3_Kp_dis)))));  /* models/lib/clutch.spool:202 */
         const double t1348 = ((double)(w->pid_3_row < 0.5));
         const double t1352 = ((double)(t1350 < p->pid_3_t_eng));
         const double t1355 = ((double)(t1350 < p->pid_3_t_high));
@@ -2064,8 +2058,8 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
         const double t1366 = ((double)(w->pid_3_row < 2.5));
         const double t1367 = ((double)(w->pid_3_row < 3.5));
         const double t1368 = ((double)(w->pid_3_row < 4.5));
-        double v3 = (t1348 ? (t1352 ? p->pid_3_Ki_fill : (t1355 ? p->pid_3_Ki_eng : (t1358 ? p->pid_3_Ki_high : p->pid_3_Ki_dis))) : (t1364 ? p->pid_3_Ki_low : (t1366 ? p->pid_3_Ki_fill : (t1367 ? p->pid_3_Ki_eng : (t1368 ? p->pid_3_Ki_high : p->pid_3_Ki_dis)))));  /* models/lib/clutch.spool:198 */
-        double v4 = (t1348 ? (t1352 ? p->pid_3_Kd_fill : (t1355 ? p->pid_3_Kd_eng : (t1358 ? p->pid_3_Kd_high : p->pid_3_Kd_dis))) : (t1364 ? p->pid_3_Kd_low : (t1366 ? p->pid_3_Kd_fill : (t1367 ? p->pid_3_Kd_eng : (t1368 ? p->pid_3_Kd_high : p->pid_3_Kd_dis)))));  /* models/lib/clutch.spool:202 */
+        double v3 = (t1348 ? (t1352 ? p->pid_3_Ki_fill : (t1355 ? p->pid_3_Ki_eng : (t1358 ? p->pid_3_Ki_high : p->pid_3_Ki_dis))) : (t1364 ? p->pid_3_Ki_low : (t1366 ? p->pid_3_Ki_fill : (t1367 ? p->pid_3_Ki_eng : (t1368 ? p->pid_3_Ki_high : p->pid_3_Ki_dis)))));  /* models/lib/clutch.spool:206 */
+        double v4 = (t1348 ? (t1352 ? p->pid_3_Kd_fill : (t1355 ? p->pid_3_Kd_eng : (t1358 ? p->pid_3_Kd_high : p->pid_3_Kd_dis))) : (t1364 ? p->pid_3_Kd_low : (t1366 ? p->pid_3_Kd_fill : (t1367 ? p->pid_3_Kd_eng : (t1368 ? p->pid_3_Kd_high : p->pid_3_Kd_dis)))));  /* models/lib/clutch.spool:210 */
         if (d->pid_3_ref_ok != v0) {
             d->pid_3_ref_ok = v0;
             changed |= 1;
@@ -2100,9 +2094,9 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_7 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:207 */
-        double v0 = d->pid_3_ref_ok + 6894.757293168361*(d->pid_3_e*d->pid_3_kp + pre->pid_3_integ + d->pid_3_e*(d->pid_3_ki*p->pid_3_Ts) + d->pid_3_kd*p->pid_3_N_d*(d->pid_3_e - pre->pid_3_e_f));  /* models/lib/clutch.spool:209 */
-        double v1 = ((p->pid_3_K*p->pid_3_L0 + d->pid_3_p_cmd*p->pid_3_A)/p->pid_3_Kf - p->pid_3_imin)*p->pid_3_umax/(p->pid_3_imax - p->pid_3_imin);  /* models/lib/clutch.spool:210 */
+    if (t >= d->next_sample_7 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:215 */
+        double v0 = d->pid_3_ref_ok + 6894.757293168361*(d->pid_3_e*d->pid_3_kp + pre->pid_3_integ + d->pid_3_e*(d->pid_3_ki*p->pid_3_Ts) + d->pid_3_kd*p->pid_3_N_d*(d->pid_3_e - pre->pid_3_e_f));  /* models/lib/clutch.spool:217 */
+        double v1 = ((p->pid_3_K*p->pid_3_L0 + d->pid_3_p_cmd*p->pid_3_A)/p->pid_3_Kf - p->pid_3_imin)*p->pid_3_umax/(p->pid_3_imax - p->pid_3_imin);  /* models/lib/clutch.spool:218 */
         if (d->pid_3_p_cmd != v0) {
             d->pid_3_p_cmd = v0;
             changed |= 1;
@@ -2119,13 +2113,13 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_8 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:212 */
-        double v0 = ((fabs(d->pid_3_e) < p->pid_3_e_max) ? fmin(fmax(d->pid_3_u_pid, p->pid_3_u_lo), p->pid_3_u_hi) : pre->pid_3_u_cmd);  /* models/lib/clutch.spool:214 */
+    if (t >= d->next_sample_8 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:220 */
+        double v0 = ((fabs(d->pid_3_e) < p->pid_3_e_max) ? fmin(fmax(d->pid_3_u_pid, p->pid_3_u_lo), p->pid_3_u_hi) : pre->pid_3_u_cmd);  /* models/lib/clutch.spool:222 */
         const double t1439 = ((double)(fabs(d->pid_3_e) < p->pid_3_e_max));
         const double t1409 = d->pid_3_e*(d->pid_3_ki*p->pid_3_Ts);
-        double v1 = ((!(fabs(pre->pid_3_integ) <= p->pid_3_integ_max)) ? 0.0 : ((!t1439) ? pre->pid_3_integ : ((((d->pid_3_u_pid > p->pid_3_u_hi) && (d->pid_3_e > 0.0)) || ((d->pid_3_u_pid < p->pid_3_u_lo) && (d->pid_3_e < 0.0))) ? pre->pid_3_integ : fmin(fmax(pre->pid_3_integ + t1409, -p->pid_3_integ_max), p->pid_3_integ_max))));  /* models/lib/clutch.spool:218 */
+        double v1 = ((!(fabs(pre->pid_3_integ) <= p->pid_3_integ_max)) ? 0.0 : ((!t1439) ? pre->pid_3_integ : ((((d->pid_3_u_pid > p->pid_3_u_hi) && (d->pid_3_e > 0.0)) || ((d->pid_3_u_pid < p->pid_3_u_lo) && (d->pid_3_e < 0.0))) ? pre->pid_3_integ : fmin(fmax(pre->pid_3_integ + t1409, -p->pid_3_integ_max), p->pid_3_integ_max))));  /* models/lib/clutch.spool:226 */
         const double t1415 = d->pid_3_e - pre->pid_3_e_f;
-        double v2 = ((!(fabs(pre->pid_3_e_f) <= p->pid_3_e_max)) ? 0.0 : (t1439 ? pre->pid_3_e_f + t1415*(p->pid_3_Ts*p->pid_3_N_d) : pre->pid_3_e_f));  /* models/lib/clutch.spool:222 */
+        double v2 = ((!(fabs(pre->pid_3_e_f) <= p->pid_3_e_max)) ? 0.0 : (t1439 ? pre->pid_3_e_f + t1415*(p->pid_3_Ts*p->pid_3_N_d) : pre->pid_3_e_f));  /* models/lib/clutch.spool:230 */
         if (d->pid_3_u_cmd != v0) {
             d->pid_3_u_cmd = v0;
             changed |= 1;
@@ -2148,12 +2142,12 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_9 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:190 */
-        double v0 = ((fabs(w->pid_4_ref) < p->pid_4_ref_max) ? w->pid_4_ref : pre->pid_4_ref_ok);  /* models/lib/clutch.spool:192 */
+    if (t >= d->next_sample_9 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:198 */
+        double v0 = ((fabs(w->pid_4_ref) < p->pid_4_ref_max) ? w->pid_4_ref : pre->pid_4_ref_ok);  /* models/lib/clutch.spool:200 */
         const double t1479 = ((fabs(w->pid_4_ref) < p->pid_4_ref_max) ? w->pid_4_ref : pre->pid_4_ref_ok);
-        double v1 = (t1479 - w->pid_4_p)/6894.757293168361;  /* models/lib/clutch.spool:193 */
+        double v1 = (t1479 - w->pid_4_p)/6894.757293168361;  /* models/lib/clutch.spool:201 */
         const double t1485 = t - p->pid_4_t_start;
-        double v2 = ((w->pid_4_row < 0.5) ? ((t1485 < p->pid_4_t_eng) ? p->pid_4_Kp_fill : ((t1485 < p->pid_4_t_high) ? p->pid_4_Kp_eng : ((t1485 < p->pid_4_t_rel) ? p->pid_4_Kp_high : p->pid_4_Kp_dis))) : ((w->pid_4_row < 1.5) ? p->pid_4_Kp_low : ((w->pid_4_row < 2.5) ? p->pid_4_Kp_fill : ((w->pid_4_row < 3.5) ? p->pid_4_Kp_eng : ((w->pid_4_row < 4.5) ? p->pid_4_Kp_high : p->pid_4_Kp_dis)))));  /* models/lib/clutch.spool:194 */
+        double v2 = ((w->pid_4_row < 0.5) ? ((t1485 < p->pid_4_t_eng) ? p->pid_4_Kp_fill : ((t1485 < p->pid_4_t_high) ? p->pid_4_Kp_eng : ((t1485 < p->pid_4_t_rel) ? p->pid_4_Kp_high : p->pid_4_Kp_dis))) : ((w->pid_4_row < 1.5) ? p->pid_4_Kp_low : ((w->pid_4_row < 2.5) ? p->pid_4_Kp_fill : ((w->pid_4_row < 3.5) ? p->pid_4_Kp_eng : ((w->pid_4_row < 4.5) ? p->pid_4_Kp_high : p->pid_4_Kp_dis)))));  /* models/lib/clutch.spool:202 */
         const double t1483 = ((double)(w->pid_4_row < 0.5));
         const double t1487 = ((double)(t1485 < p->pid_4_t_eng));
         const double t1490 = ((double)(t1485 < p->pid_4_t_high));
@@ -2162,8 +2156,8 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
         const double t1501 = ((double)(w->pid_4_row < 2.5));
         const double t1502 = ((double)(w->pid_4_row < 3.5));
         const double t1503 = ((double)(w->pid_4_row < 4.5));
-        double v3 = (t1483 ? (t1487 ? p->pid_4_Ki_fill : (t1490 ? p->pid_4_Ki_eng : (t1493 ? p->pid_4_Ki_high : p->pid_4_Ki_dis))) : (t1499 ? p->pid_4_Ki_low : (t1501 ? p->pid_4_Ki_fill : (t1502 ? p->pid_4_Ki_eng : (t1503 ? p->pid_4_Ki_high : p->pid_4_Ki_dis)))));  /* models/lib/clutch.spool:198 */
-        double v4 = (t1483 ? (t1487 ? p->pid_4_Kd_fill : (t1490 ? p->pid_4_Kd_eng : (t1493 ? p->pid_4_Kd_high : p->pid_4_Kd_dis))) : (t1499 ? p->pid_4_Kd_low : (t1501 ? p->pid_4_Kd_fill : (t1502 ? p->pid_4_Kd_eng : (t1503 ? p->pid_4_Kd_high : p->pid_4_Kd_dis)))));  /* models/lib/clutch.spool:202 */
+        double v3 = (t1483 ? (t1487 ? p->pid_4_Ki_fill : (t1490 ? p->pid_4_Ki_eng : (t1493 ? p->pid_4_Ki_high : p->pid_4_Ki_dis))) : (t1499 ? p->pid_4_Ki_low : (t1501 ? p->pid_4_Ki_fill : (t1502 ? p->pid_4_Ki_eng : (t1503 ? p->pid_4_Ki_high : p->pid_4_Ki_dis)))));  /* models/lib/clutch.spool:206 */
+        double v4 = (t1483 ? (t1487 ? p->pid_4_Kd_fill : (t1490 ? p->pid_4_Kd_eng : (t1493 ? p->pid_4_Kd_high : p->pid_4_Kd_dis))) : (t1499 ? p->pid_4_Kd_low : (t1501 ? p->pid_4_Kd_fill : (t1502 ? p->pid_4_Kd_eng : (t1503 ? p->pid_4_Kd_high : p->pid_4_Kd_dis)))));  /* models/lib/clutch.spool:210 */
         if (d->pid_4_ref_ok != v0) {
             d->pid_4_ref_ok = v0;
             changed |= 1;
@@ -2198,9 +2192,9 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_10 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:207 */
-        double v0 = d->pid_4_ref_ok + 6894.757293168361*(d->pid_4_e*d->pid_4_kp + pre->pid_4_integ + d->pid_4_e*(d->pid_4_ki*p->pid_4_Ts) + d->pid_4_kd*p->pid_4_N_d*(d->pid_4_e - pre->pid_4_e_f));  /* models/lib/clutch.spool:209 */
-        double v1 = ((p->pid_4_K*p->pid_4_L0 + d->pid_4_p_cmd*p->pid_4_A)/p->pid_4_Kf - p->pid_4_imin)*p->pid_4_umax/(p->pid_4_imax - p->pid_4_imin);  /* models/lib/clutch.spool:210 */
+    if (t >= d->next_sample_10 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:215 */
+        double v0 = d->pid_4_ref_ok + 6894.757293168361*(d->pid_4_e*d->pid_4_kp + pre->pid_4_integ + d->pid_4_e*(d->pid_4_ki*p->pid_4_Ts) + d->pid_4_kd*p->pid_4_N_d*(d->pid_4_e - pre->pid_4_e_f));  /* models/lib/clutch.spool:217 */
+        double v1 = ((p->pid_4_K*p->pid_4_L0 + d->pid_4_p_cmd*p->pid_4_A)/p->pid_4_Kf - p->pid_4_imin)*p->pid_4_umax/(p->pid_4_imax - p->pid_4_imin);  /* models/lib/clutch.spool:218 */
         if (d->pid_4_p_cmd != v0) {
             d->pid_4_p_cmd = v0;
             changed |= 1;
@@ -2217,13 +2211,13 @@ static int FourRigs_event_once(double t, FourRigs_state *x, FourRigs_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_11 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:212 */
-        double v0 = ((fabs(d->pid_4_e) < p->pid_4_e_max) ? fmin(fmax(d->pid_4_u_pid, p->pid_4_u_lo), p->pid_4_u_hi) : pre->pid_4_u_cmd);  /* models/lib/clutch.spool:214 */
+    if (t >= d->next_sample_11 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:220 */
+        double v0 = ((fabs(d->pid_4_e) < p->pid_4_e_max) ? fmin(fmax(d->pid_4_u_pid, p->pid_4_u_lo), p->pid_4_u_hi) : pre->pid_4_u_cmd);  /* models/lib/clutch.spool:222 */
         const double t1574 = ((double)(fabs(d->pid_4_e) < p->pid_4_e_max));
         const double t1544 = d->pid_4_e*(d->pid_4_ki*p->pid_4_Ts);
-        double v1 = ((!(fabs(pre->pid_4_integ) <= p->pid_4_integ_max)) ? 0.0 : ((!t1574) ? pre->pid_4_integ : ((((d->pid_4_u_pid > p->pid_4_u_hi) && (d->pid_4_e > 0.0)) || ((d->pid_4_u_pid < p->pid_4_u_lo) && (d->pid_4_e < 0.0))) ? pre->pid_4_integ : fmin(fmax(pre->pid_4_integ + t1544, -p->pid_4_integ_max), p->pid_4_integ_max))));  /* models/lib/clutch.spool:218 */
+        double v1 = ((!(fabs(pre->pid_4_integ) <= p->pid_4_integ_max)) ? 0.0 : ((!t1574) ? pre->pid_4_integ : ((((d->pid_4_u_pid > p->pid_4_u_hi) && (d->pid_4_e > 0.0)) || ((d->pid_4_u_pid < p->pid_4_u_lo) && (d->pid_4_e < 0.0))) ? pre->pid_4_integ : fmin(fmax(pre->pid_4_integ + t1544, -p->pid_4_integ_max), p->pid_4_integ_max))));  /* models/lib/clutch.spool:226 */
         const double t1550 = d->pid_4_e - pre->pid_4_e_f;
-        double v2 = ((!(fabs(pre->pid_4_e_f) <= p->pid_4_e_max)) ? 0.0 : (t1574 ? pre->pid_4_e_f + t1550*(p->pid_4_Ts*p->pid_4_N_d) : pre->pid_4_e_f));  /* models/lib/clutch.spool:222 */
+        double v2 = ((!(fabs(pre->pid_4_e_f) <= p->pid_4_e_max)) ? 0.0 : (t1574 ? pre->pid_4_e_f + t1550*(p->pid_4_Ts*p->pid_4_N_d) : pre->pid_4_e_f));  /* models/lib/clutch.spool:230 */
         if (d->pid_4_u_cmd != v0) {
             d->pid_4_u_cmd = v0;
             changed |= 1;
@@ -2316,55 +2310,47 @@ void FourRigs_outputs_eval(double t, const FourRigs_state *x, const FourRigs_dis
     y->q_valve4 = -w->prv_4_work_q;
 }
 
-static void FourRigs_rt_solve(double t, FourRigs_state *x, const FourRigs_discrete *d, FourRigs_work *wk, const FourRigs_inputs *u,
-    const FourRigs_params *p, const FourRigs_derived *q, FourRigs_vars *w)
+static void FourRigs_rt_der(double t, const FourRigs_state *x, const FourRigs_discrete *d, FourRigs_work *wk, const FourRigs_inputs *u,
+    const FourRigs_params *p, const FourRigs_derived *q, double *f)
 {
-    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    w->pump_Q_t = q->q_10;  /* models/lib/hydraulics.spool:94 */
-    w->pump_out_p = x->pipe_p;  /* models/lib/hydraulics.spool:49 */
-    w->pump_dP = w->pump_out_p;  /* models/lib/hydraulics.spool:95 */
-    const double t_30af08 = w->pump_dP*q->pump_K1 + q->q_11;
-    w->pump_Q_lk = t_30af08;  /* models/lib/hydraulics.spool:96 */
-    const double t_9124b7 = w->pump_Q_t - w->pump_Q_lk;
-    const double t_958ee7 = -t_9124b7;
-    w->pump_out_q = t_958ee7;  /* models/lib/hydraulics.spool:97 */
-    const double t_06540c = w->pump_out_p - q->relief_p_crack;
-    const double t_39c52a = (d->rel_0 ? p->relief_G*t_06540c : 0.0);
-    w->relief_a_q = t_39c52a;  /* models/lib/hydraulics.spool:111 */
-    w->prv_1_work_p = x->piston_1_P;  /* models/lib/clutch.spool:75 */
-    const double t_3d6e52 = w->pump_out_p - w->prv_1_work_p;
-    const double t_8e5333 = 3.14159265358979*x->prv_1_L*q->q_12;
-    const double t_70a032 = x->prv_1_L*q->q_12*q->q_13;
-    const double t_f629fa = q->prv_1_d - t_70a032;
-    const double t_196506 = p->prv_1_Cd*(t_8e5333*t_f629fa)*q->q_14;
-    const double t_7503d0 = (d->rel_1 ? t_3d6e52*t_196506/sqrt(sqrt(t_3d6e52*t_3d6e52 + q->q_15)) : 0.0);
-    w->prv_1_supply_q = t_7503d0;  /* models/lib/hydraulics.spool:166 */
-    w->prv_2_work_p = x->piston_2_P;  /* models/lib/clutch.spool:75 */
-    const double t_3c51a1 = w->pump_out_p - w->prv_2_work_p;
-    const double t_0cd012 = 3.14159265358979*x->prv_2_L*q->q_16;
-    const double t_34773f = x->prv_2_L*q->q_16*q->q_17;
-    const double t_1f4dd8 = q->prv_2_d - t_34773f;
-    const double t_25260b = p->prv_2_Cd*(t_0cd012*t_1f4dd8)*q->q_18;
-    const double t_7c63d6 = (d->rel_2 ? t_3c51a1*t_25260b/sqrt(sqrt(t_3c51a1*t_3c51a1 + q->q_19)) : 0.0);
-    w->prv_2_supply_q = t_7c63d6;  /* models/lib/hydraulics.spool:166 */
-    w->prv_3_work_p = x->piston_3_P;  /* models/lib/clutch.spool:75 */
-    const double t_9b95e2 = w->pump_out_p - w->prv_3_work_p;
-    const double t_97e40a = 3.14159265358979*x->prv_3_L*q->q_20;
-    const double t_a15de7 = x->prv_3_L*q->q_20*q->q_21;
-    const double t_0d1fc2 = q->prv_3_d - t_a15de7;
-    const double t_7521b1 = p->prv_3_Cd*(t_97e40a*t_0d1fc2)*q->q_22;
-    const double t_f1ea23 = (d->rel_3 ? t_9b95e2*t_7521b1/sqrt(sqrt(t_9b95e2*t_9b95e2 + q->q_23)) : 0.0);
-    w->prv_3_supply_q = t_f1ea23;  /* models/lib/hydraulics.spool:166 */
-    w->prv_4_work_p = x->piston_4_P;  /* models/lib/clutch.spool:75 */
-    const double t_e9a327 = w->pump_out_p - w->prv_4_work_p;
+    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;
+    const double t_aebfae = x->pipe_p - x->piston_4_P;
     const double t_5d3e70 = 3.14159265358979*x->prv_4_L*q->q_24;
     const double t_b5962f = x->prv_4_L*q->q_24*q->q_25;
     const double t_0c29a5 = q->prv_4_d - t_b5962f;
     const double t_4579e6 = p->prv_4_Cd*(t_5d3e70*t_0c29a5)*q->q_26;
-    const double t_30ef70 = (d->rel_4 ? t_e9a327*t_4579e6/sqrt(sqrt(t_e9a327*t_e9a327 + q->q_27)) : 0.0);
-    w->prv_4_supply_q = t_30ef70;  /* models/lib/hydraulics.spool:166 */
-    const double t_f54d8a = -(w->prv_4_supply_q + (w->prv_3_supply_q + (w->prv_2_supply_q + (w->prv_1_supply_q + (w->pump_out_q + w->relief_a_q)))));
-    w->pipe_a_q = t_f54d8a;  /* models/four_rigs.spool:19 */
+    const double t_a764a8 = t_aebfae*t_4579e6;
+    const double t_549c01 = sqrt(t_aebfae*t_aebfae + q->q_27);
+    const double t_637208 = sqrt(t_549c01);
+    const double t_e4543f = (d->rel_4 ? t_a764a8/t_637208 : 0.0);
+    const double t_d4c6b7 = x->pipe_p - x->piston_3_P;
+    const double t_97e40a = 3.14159265358979*x->prv_3_L*q->q_20;
+    const double t_a15de7 = x->prv_3_L*q->q_20*q->q_21;
+    const double t_0d1fc2 = q->prv_3_d - t_a15de7;
+    const double t_7521b1 = p->prv_3_Cd*(t_97e40a*t_0d1fc2)*q->q_22;
+    const double t_a10455 = t_d4c6b7*t_7521b1;
+    const double t_f51cf0 = sqrt(t_d4c6b7*t_d4c6b7 + q->q_23);
+    const double t_8ce5e6 = sqrt(t_f51cf0);
+    const double t_b8ac4f = (d->rel_3 ? t_a10455/t_8ce5e6 : 0.0);
+    const double t_b345b1 = x->pipe_p - x->piston_2_P;
+    const double t_0cd012 = 3.14159265358979*x->prv_2_L*q->q_16;
+    const double t_34773f = x->prv_2_L*q->q_16*q->q_17;
+    const double t_1f4dd8 = q->prv_2_d - t_34773f;
+    const double t_25260b = p->prv_2_Cd*(t_0cd012*t_1f4dd8)*q->q_18;
+    const double t_41a877 = t_b345b1*t_25260b;
+    const double t_94eac3 = sqrt(t_b345b1*t_b345b1 + q->q_19);
+    const double t_2d96f6 = sqrt(t_94eac3);
+    const double t_aaa89e = (d->rel_2 ? t_41a877/t_2d96f6 : 0.0);
+    const double t_59bc21 = x->pipe_p - x->piston_1_P;
+    const double t_8e5333 = 3.14159265358979*x->prv_1_L*q->q_12;
+    const double t_70a032 = x->prv_1_L*q->q_12*q->q_13;
+    const double t_f629fa = q->prv_1_d - t_70a032;
+    const double t_196506 = p->prv_1_Cd*(t_8e5333*t_f629fa)*q->q_14;
+    const double t_bb95ea = t_59bc21*t_196506;
+    const double t_ef5b8a = sqrt(t_59bc21*t_59bc21 + q->q_15);
+    const double t_78ebaf = sqrt(t_ef5b8a);
+    const double t_3d441b = (d->rel_1 ? t_bb95ea/t_78ebaf : 0.0);
+    const double t_b1065d = -(t_e4543f + (t_b8ac4f + (t_aaa89e + (t_3d441b + ((d->rel_45 ? p->relief_G*(x->pipe_p - q->relief_p_crack) : 0.0) - (q->q_10 - (x->pipe_p*q->pump_K1 + q->q_11)))))));
     const double t_fa111b = x->pipe_p + p->pipe_pa;
     const double t_9acf66 = pow(p->pipe_pa/t_fa111b, q->q_28);
     const double t_f90c29 = p->pipe_R*t_9acf66;
@@ -2373,108 +2359,70 @@ static void FourRigs_rt_solve(double t, FourRigs_state *x, const FourRigs_discre
     const double t_60b1c3 = p->pipe_gamma*t_fa111b;
     const double t_1d1a4c = 1.0 + t_269343/t_60b1c3;
     const double t_a4dafe = t_02dcc3/t_1d1a4c;
-    w->der_pipe_p = w->pipe_a_q*(t_a4dafe*q->q_113);  /* models/lib/hydraulics.spool:50 */
-    w->prv_1_u = d->pid_1_u_cmd;  /* models/lib/clutch.spool:225 */
-    const double t_7b11cf = p->prv_1_Kf*(p->prv_1_imin + w->prv_1_u*q->q_29);
-    w->prv_1_F = t_7b11cf;  /* models/lib/hydraulics.spool:157 */
-    w->der_prv_1_L = x->prv_1_v;  /* models/lib/hydraulics.spool:158 */
+    f[0] = t_b1065d*(t_a4dafe*q->q_113);  /* models/lib/hydraulics.spool:50 */
+    f[1] = x->prv_1_v;  /* models/lib/hydraulics.spool:158 */
+    const double t_b7dfaf = p->prv_1_K*(x->prv_1_L + p->prv_1_L0);
+    const double t_d17e89 = x->prv_1_v*p->prv_1_D;
     const double t_0f636d = x->prv_1_L - p->prv_1_L_max;
     const double t_7d1094 = t_0f636d*q->q_30;
     const double t_8df628 = x->prv_1_v*q->q_61;
     const double t_d43afd = 1.0 + t_8df628;
     const double t_237623 = (x->prv_1_L + p->prv_1_L_max)*q->q_30;
     const double t_72e860 = 1.0 - t_8df628;
-    w->prv_1_F_stop = (d->rel_5 ? t_7d1094*(d->rel_46 ? t_d43afd : 0.0) : (d->rel_7 ? t_237623*(d->rel_47 ? t_72e860 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    const double t_bacc48 = w->prv_1_F - p->prv_1_K*(x->prv_1_L + p->prv_1_L0) - x->prv_1_v*p->prv_1_D - p->prv_1_A*w->prv_1_work_p + w->prv_1_F_stop;
-    w->der_prv_1_v = t_bacc48*q->q_114;  /* models/lib/hydraulics.spool:159 */
-    const double t_59203f = -3.14159265358979*x->prv_1_L*q->q_12;
-    const double t_1340b7 = q->prv_1_d + t_70a032;
-    const double t_e3d909 = q->q_14*(p->prv_1_Cd*(t_59203f*t_1340b7));
-    const double t_fd4f59 = -(d->rel_9 ? w->prv_1_work_p*t_e3d909/sqrt(sqrt(w->prv_1_work_p*w->prv_1_work_p + q->q_15)) : 0.0);
-    w->prv_1_tank_q = t_fd4f59;  /* models/lib/hydraulics.spool:168 */
-    const double t_f35d77 = -w->prv_1_tank_q - w->prv_1_supply_q;
-    w->prv_1_work_q = t_f35d77;  /* models/lib/hydraulics.spool:171 */
-    w->prv_2_u = d->pid_2_u_cmd;  /* models/lib/clutch.spool:225 */
-    const double t_fb3198 = p->prv_2_Kf*(p->prv_2_imin + w->prv_2_u*q->q_32);
-    w->prv_2_F = t_fb3198;  /* models/lib/hydraulics.spool:157 */
-    w->der_prv_2_L = x->prv_2_v;  /* models/lib/hydraulics.spool:158 */
+    f[2] = q->q_114*(p->prv_1_Kf*(p->prv_1_imin + d->pid_1_u_cmd*q->q_29) - t_b7dfaf - t_d17e89 - x->piston_1_P*p->prv_1_A + (d->rel_5 ? t_7d1094*(d->rel_46 ? t_d43afd : 0.0) : (d->rel_7 ? t_237623*(d->rel_47 ? t_72e860 : 0.0) : 0.0)));  /* models/lib/hydraulics.spool:159 */
+    f[3] = x->prv_2_v;  /* models/lib/hydraulics.spool:158 */
+    const double t_59931d = p->prv_2_K*(x->prv_2_L + p->prv_2_L0);
+    const double t_17cedd = x->prv_2_v*p->prv_2_D;
     const double t_1a1e34 = x->prv_2_L - p->prv_2_L_max;
     const double t_9704ba = t_1a1e34*q->q_33;
     const double t_6376e3 = x->prv_2_v*q->q_64;
     const double t_d3070d = 1.0 + t_6376e3;
     const double t_d0ad59 = (x->prv_2_L + p->prv_2_L_max)*q->q_33;
     const double t_420df8 = 1.0 - t_6376e3;
-    w->prv_2_F_stop = (d->rel_10 ? t_9704ba*(d->rel_48 ? t_d3070d : 0.0) : (d->rel_12 ? t_d0ad59*(d->rel_49 ? t_420df8 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    const double t_7a06c4 = w->prv_2_F - p->prv_2_K*(x->prv_2_L + p->prv_2_L0) - x->prv_2_v*p->prv_2_D - p->prv_2_A*w->prv_2_work_p + w->prv_2_F_stop;
-    w->der_prv_2_v = t_7a06c4*q->q_115;  /* models/lib/hydraulics.spool:159 */
-    const double t_5d6e5f = -3.14159265358979*x->prv_2_L*q->q_16;
-    const double t_c96531 = q->prv_2_d + t_34773f;
-    const double t_c179f2 = q->q_18*(p->prv_2_Cd*(t_5d6e5f*t_c96531));
-    const double t_03685e = -(d->rel_14 ? w->prv_2_work_p*t_c179f2/sqrt(sqrt(w->prv_2_work_p*w->prv_2_work_p + q->q_19)) : 0.0);
-    w->prv_2_tank_q = t_03685e;  /* models/lib/hydraulics.spool:168 */
-    const double t_11e7bb = -w->prv_2_tank_q - w->prv_2_supply_q;
-    w->prv_2_work_q = t_11e7bb;  /* models/lib/hydraulics.spool:171 */
-    w->prv_3_u = d->pid_3_u_cmd;  /* models/lib/clutch.spool:225 */
-    const double t_9e780c = p->prv_3_Kf*(p->prv_3_imin + w->prv_3_u*q->q_35);
-    w->prv_3_F = t_9e780c;  /* models/lib/hydraulics.spool:157 */
-    w->der_prv_3_L = x->prv_3_v;  /* models/lib/hydraulics.spool:158 */
+    f[4] = q->q_115*(p->prv_2_Kf*(p->prv_2_imin + d->pid_2_u_cmd*q->q_32) - t_59931d - t_17cedd - x->piston_2_P*p->prv_2_A + (d->rel_10 ? t_9704ba*(d->rel_48 ? t_d3070d : 0.0) : (d->rel_12 ? t_d0ad59*(d->rel_49 ? t_420df8 : 0.0) : 0.0)));  /* models/lib/hydraulics.spool:159 */
+    f[5] = x->prv_3_v;  /* models/lib/hydraulics.spool:158 */
+    const double t_14901e = p->prv_3_K*(x->prv_3_L + p->prv_3_L0);
+    const double t_4f5bb2 = x->prv_3_v*p->prv_3_D;
     const double t_a3da76 = x->prv_3_L - p->prv_3_L_max;
     const double t_a2ea1c = t_a3da76*q->q_36;
     const double t_1b9492 = x->prv_3_v*q->q_67;
     const double t_c924c8 = 1.0 + t_1b9492;
     const double t_72d173 = (x->prv_3_L + p->prv_3_L_max)*q->q_36;
     const double t_6b5715 = 1.0 - t_1b9492;
-    w->prv_3_F_stop = (d->rel_15 ? t_a2ea1c*(d->rel_50 ? t_c924c8 : 0.0) : (d->rel_17 ? t_72d173*(d->rel_51 ? t_6b5715 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    const double t_2ccf68 = w->prv_3_F - p->prv_3_K*(x->prv_3_L + p->prv_3_L0) - x->prv_3_v*p->prv_3_D - p->prv_3_A*w->prv_3_work_p + w->prv_3_F_stop;
-    w->der_prv_3_v = t_2ccf68*q->q_116;  /* models/lib/hydraulics.spool:159 */
-    const double t_e3b6ce = -3.14159265358979*x->prv_3_L*q->q_20;
-    const double t_2edb83 = q->prv_3_d + t_a15de7;
-    const double t_e652a0 = q->q_22*(p->prv_3_Cd*(t_e3b6ce*t_2edb83));
-    const double t_c8b5fc = -(d->rel_19 ? w->prv_3_work_p*t_e652a0/sqrt(sqrt(w->prv_3_work_p*w->prv_3_work_p + q->q_23)) : 0.0);
-    w->prv_3_tank_q = t_c8b5fc;  /* models/lib/hydraulics.spool:168 */
-    const double t_89df58 = -w->prv_3_tank_q - w->prv_3_supply_q;
-    w->prv_3_work_q = t_89df58;  /* models/lib/hydraulics.spool:171 */
-    w->prv_4_u = d->pid_4_u_cmd;  /* models/lib/clutch.spool:225 */
-    const double t_5c95d6 = p->prv_4_Kf*(p->prv_4_imin + w->prv_4_u*q->q_38);
-    w->prv_4_F = t_5c95d6;  /* models/lib/hydraulics.spool:157 */
-    w->der_prv_4_L = x->prv_4_v;  /* models/lib/hydraulics.spool:158 */
+    f[6] = q->q_116*(p->prv_3_Kf*(p->prv_3_imin + d->pid_3_u_cmd*q->q_35) - t_14901e - t_4f5bb2 - x->piston_3_P*p->prv_3_A + (d->rel_15 ? t_a2ea1c*(d->rel_50 ? t_c924c8 : 0.0) : (d->rel_17 ? t_72d173*(d->rel_51 ? t_6b5715 : 0.0) : 0.0)));  /* models/lib/hydraulics.spool:159 */
+    f[7] = x->prv_4_v;  /* models/lib/hydraulics.spool:158 */
+    const double t_50e047 = p->prv_4_K*(x->prv_4_L + p->prv_4_L0);
+    const double t_a343de = x->prv_4_v*p->prv_4_D;
     const double t_cdbb5b = x->prv_4_L - p->prv_4_L_max;
     const double t_90532b = t_cdbb5b*q->q_39;
     const double t_7432ab = x->prv_4_v*q->q_70;
     const double t_608c9d = 1.0 + t_7432ab;
     const double t_b4e64e = (x->prv_4_L + p->prv_4_L_max)*q->q_39;
     const double t_621074 = 1.0 - t_7432ab;
-    w->prv_4_F_stop = (d->rel_20 ? t_90532b*(d->rel_52 ? t_608c9d : 0.0) : (d->rel_22 ? t_b4e64e*(d->rel_53 ? t_621074 : 0.0) : 0.0));  /* models/lib/hydraulics.spool:163 */
-    const double t_7d931f = w->prv_4_F - p->prv_4_K*(x->prv_4_L + p->prv_4_L0) - x->prv_4_v*p->prv_4_D - p->prv_4_A*w->prv_4_work_p + w->prv_4_F_stop;
-    w->der_prv_4_v = t_7d931f*q->q_117;  /* models/lib/hydraulics.spool:159 */
-    const double t_969e8b = -3.14159265358979*x->prv_4_L*q->q_24;
-    const double t_a33510 = q->prv_4_d + t_b5962f;
-    const double t_46358c = q->q_26*(p->prv_4_Cd*(t_969e8b*t_a33510));
-    const double t_e60f19 = -(d->rel_24 ? w->prv_4_work_p*t_46358c/sqrt(sqrt(w->prv_4_work_p*w->prv_4_work_p + q->q_27)) : 0.0);
-    w->prv_4_tank_q = t_e60f19;  /* models/lib/hydraulics.spool:168 */
-    const double t_fbdb8d = -w->prv_4_tank_q - w->prv_4_supply_q;
-    w->prv_4_work_q = t_fbdb8d;  /* models/lib/hydraulics.spool:171 */
-    w->der_piston_1_x = x->piston_1_v;  /* models/lib/clutch.spool:76 */
+    f[8] = q->q_117*(p->prv_4_Kf*(p->prv_4_imin + d->pid_4_u_cmd*q->q_38) - t_50e047 - t_a343de - x->piston_4_P*p->prv_4_A + (d->rel_20 ? t_90532b*(d->rel_52 ? t_608c9d : 0.0) : (d->rel_22 ? t_b4e64e*(d->rel_53 ? t_621074 : 0.0) : 0.0)));  /* models/lib/hydraulics.spool:159 */
+    f[9] = x->piston_1_v;  /* models/lib/clutch.spool:84 */
+    const double t_6f4b57 = x->piston_1_x*q->q_41;
+    const double t_bee877 = 1.0 - x->piston_1_v*q->q_118;
     const double t_6f4872 = x->piston_1_P + p->piston_1_P_c;
+    const double t_abe8b2 = p->piston_1_A*t_6f4872 - p->piston_1_K*(x->piston_1_x + p->piston_1_x0) - x->piston_1_v*p->piston_1_D;
     const double t_634d6c = (d->rel_25 ? t_6f4872 : 0.0);
-    w->piston_1_Pf = t_634d6c;  /* models/lib/clutch.spool:82 */
-    const double t_550b01 = w->piston_1_Pf*p->piston_1_k_m;
-    const double t_71abec = t_550b01 + p->piston_1_c_m;
-    const double t_dd2b0b = w->piston_1_Pf*p->piston_1_k_s + p->piston_1_c_s - t_550b01 - p->piston_1_c_m;
+    const double t_8ff51b = p->piston_1_k_m*t_634d6c;
+    const double t_305645 = p->piston_1_c_m + t_8ff51b;
+    const double t_2ce44d = p->piston_1_c_s + p->piston_1_k_s*t_634d6c - t_8ff51b - p->piston_1_c_m;
     const double t_8e8a43 = x->piston_1_v*q->q_76;
-    w->piston_1_F_drag = (t_71abec + t_dd2b0b*exp(-(t_8e8a43*t_8e8a43)))*tanh(x->piston_1_v*q->q_77);  /* models/lib/clutch.spool:83 */
     const double t_a427d0 = x->piston_1_x - p->piston_1_x_fill;
     const double t_5e744b = p->piston_1_k_pack*t_a427d0;
     const double t_425977 = t_a427d0*q->q_74;
     const double t_7a384c = 1.0 + x->piston_1_v*q->q_78;
-    w->piston_1_F_eng = (d->rel_26 ? t_5e744b*(1.0 + (t_425977*t_425977)) : 0.0)*(d->rel_54 ? t_7a384c : 0.0);  /* models/lib/clutch.spool:86 */
-    const double t_6f4b57 = x->piston_1_x*q->q_41;
-    const double t_bee877 = 1.0 - x->piston_1_v*q->q_118;
-    w->piston_1_F_seat = (d->rel_28 ? t_6f4b57*(d->rel_55 ? t_bee877 : 0.0) : 0.0);  /* models/lib/clutch.spool:87 */
-    const double t_2f1d80 = p->piston_1_A*t_6f4872 - p->piston_1_K*(x->piston_1_x + p->piston_1_x0) - x->piston_1_v*p->piston_1_D - w->piston_1_F_drag - w->piston_1_F_eng + w->piston_1_F_seat;
-    w->der_piston_1_v = t_2f1d80*q->q_119;  /* models/lib/clutch.spool:77 */
+    f[10] = q->q_119*((d->rel_28 ? t_6f4b57*(d->rel_55 ? t_bee877 : 0.0) : 0.0) + (t_abe8b2 - tanh(x->piston_1_v*q->q_77)*(t_305645 + t_2ce44d*exp(-(t_8e8a43*t_8e8a43))) - (d->rel_26 ? t_5e744b*(1.0 + (t_425977*t_425977)) : 0.0)*(d->rel_54 ? t_7a384c : 0.0)));  /* models/lib/clutch.spool:85 */
+    const double t_59203f = -3.14159265358979*x->prv_1_L*q->q_12;
+    const double t_1340b7 = q->prv_1_d + t_70a032;
+    const double t_e3d909 = q->q_14*(p->prv_1_Cd*(t_59203f*t_1340b7));
+    const double t_ca7fe7 = x->piston_1_P*t_e3d909;
+    const double t_c7cea5 = sqrt(x->piston_1_P*x->piston_1_P + q->q_15);
+    const double t_acb270 = sqrt(t_c7cea5);
     const double t_e2ec3a = x->piston_1_v*p->piston_1_A;
-    const double t_e34ed2 = -w->prv_1_work_q - t_e2ec3a;
+    const double t_0340ee = -((d->rel_9 ? t_ca7fe7/t_acb270 : 0.0) - t_3d441b) - t_e2ec3a;
     const double t_370de0 = x->piston_1_P + p->piston_1_pa;
     const double t_242425 = pow(p->piston_1_pa/t_370de0, q->q_42);
     const double t_0d75a7 = p->piston_1_R*t_242425;
@@ -2483,28 +2431,30 @@ static void FourRigs_rt_solve(double t, FourRigs_state *x, const FourRigs_discre
     const double t_446e9f = p->piston_1_gamma*t_370de0;
     const double t_901bda = 1.0 + t_47492b/t_446e9f;
     const double t_e2353b = t_408f72/t_901bda;
-    w->der_piston_1_P = t_e34ed2*(t_e2353b*q->q_120);  /* models/lib/clutch.spool:88 */
-    w->der_piston_2_x = x->piston_2_v;  /* models/lib/clutch.spool:76 */
+    f[11] = t_0340ee*(t_e2353b*q->q_120);  /* models/lib/clutch.spool:96 */
+    f[12] = x->piston_2_v;  /* models/lib/clutch.spool:84 */
+    const double t_47d915 = x->piston_2_x*q->q_44;
+    const double t_b8e236 = 1.0 - x->piston_2_v*q->q_121;
     const double t_fcb1cb = x->piston_2_P + p->piston_2_P_c;
+    const double t_c6af92 = p->piston_2_A*t_fcb1cb - p->piston_2_K*(x->piston_2_x + p->piston_2_x0) - x->piston_2_v*p->piston_2_D;
     const double t_97983a = (d->rel_30 ? t_fcb1cb : 0.0);
-    w->piston_2_Pf = t_97983a;  /* models/lib/clutch.spool:82 */
-    const double t_f9689d = w->piston_2_Pf*p->piston_2_k_m;
-    const double t_67684b = t_f9689d + p->piston_2_c_m;
-    const double t_e8ca46 = w->piston_2_Pf*p->piston_2_k_s + p->piston_2_c_s - t_f9689d - p->piston_2_c_m;
+    const double t_3cf688 = p->piston_2_k_m*t_97983a;
+    const double t_f81b8a = p->piston_2_c_m + t_3cf688;
+    const double t_3dc8e7 = p->piston_2_c_s + p->piston_2_k_s*t_97983a - t_3cf688 - p->piston_2_c_m;
     const double t_511609 = x->piston_2_v*q->q_86;
-    w->piston_2_F_drag = (t_67684b + t_e8ca46*exp(-(t_511609*t_511609)))*tanh(x->piston_2_v*q->q_87);  /* models/lib/clutch.spool:83 */
     const double t_c2786d = x->piston_2_x - p->piston_2_x_fill;
     const double t_d34c29 = p->piston_2_k_pack*t_c2786d;
     const double t_f9141c = t_c2786d*q->q_84;
     const double t_a39c6a = 1.0 + x->piston_2_v*q->q_88;
-    w->piston_2_F_eng = (d->rel_31 ? t_d34c29*(1.0 + (t_f9141c*t_f9141c)) : 0.0)*(d->rel_56 ? t_a39c6a : 0.0);  /* models/lib/clutch.spool:86 */
-    const double t_47d915 = x->piston_2_x*q->q_44;
-    const double t_b8e236 = 1.0 - x->piston_2_v*q->q_121;
-    w->piston_2_F_seat = (d->rel_33 ? t_47d915*(d->rel_57 ? t_b8e236 : 0.0) : 0.0);  /* models/lib/clutch.spool:87 */
-    const double t_73009a = p->piston_2_A*t_fcb1cb - p->piston_2_K*(x->piston_2_x + p->piston_2_x0) - x->piston_2_v*p->piston_2_D - w->piston_2_F_drag - w->piston_2_F_eng + w->piston_2_F_seat;
-    w->der_piston_2_v = t_73009a*q->q_122;  /* models/lib/clutch.spool:77 */
+    f[13] = q->q_122*((d->rel_33 ? t_47d915*(d->rel_57 ? t_b8e236 : 0.0) : 0.0) + (t_c6af92 - tanh(x->piston_2_v*q->q_87)*(t_f81b8a + t_3dc8e7*exp(-(t_511609*t_511609))) - (d->rel_31 ? t_d34c29*(1.0 + (t_f9141c*t_f9141c)) : 0.0)*(d->rel_56 ? t_a39c6a : 0.0)));  /* models/lib/clutch.spool:85 */
+    const double t_5d6e5f = -3.14159265358979*x->prv_2_L*q->q_16;
+    const double t_c96531 = q->prv_2_d + t_34773f;
+    const double t_c179f2 = q->q_18*(p->prv_2_Cd*(t_5d6e5f*t_c96531));
+    const double t_c75ce9 = x->piston_2_P*t_c179f2;
+    const double t_5bba4d = sqrt(x->piston_2_P*x->piston_2_P + q->q_19);
+    const double t_44802c = sqrt(t_5bba4d);
     const double t_5a04d9 = x->piston_2_v*p->piston_2_A;
-    const double t_dc8829 = -w->prv_2_work_q - t_5a04d9;
+    const double t_14e7e8 = -((d->rel_14 ? t_c75ce9/t_44802c : 0.0) - t_aaa89e) - t_5a04d9;
     const double t_95932e = x->piston_2_P + p->piston_2_pa;
     const double t_da1892 = pow(p->piston_2_pa/t_95932e, q->q_45);
     const double t_bf39c7 = p->piston_2_R*t_da1892;
@@ -2513,28 +2463,30 @@ static void FourRigs_rt_solve(double t, FourRigs_state *x, const FourRigs_discre
     const double t_ee5bc5 = p->piston_2_gamma*t_95932e;
     const double t_6d8f83 = 1.0 + t_9b614e/t_ee5bc5;
     const double t_b06a94 = t_892378/t_6d8f83;
-    w->der_piston_2_P = t_dc8829*(t_b06a94*q->q_123);  /* models/lib/clutch.spool:88 */
-    w->der_piston_3_x = x->piston_3_v;  /* models/lib/clutch.spool:76 */
+    f[14] = t_14e7e8*(t_b06a94*q->q_123);  /* models/lib/clutch.spool:96 */
+    f[15] = x->piston_3_v;  /* models/lib/clutch.spool:84 */
+    const double t_c6d4ec = x->piston_3_x*q->q_47;
+    const double t_cdfa82 = 1.0 - x->piston_3_v*q->q_124;
     const double t_0f4a05 = x->piston_3_P + p->piston_3_P_c;
+    const double t_cca352 = p->piston_3_A*t_0f4a05 - p->piston_3_K*(x->piston_3_x + p->piston_3_x0) - x->piston_3_v*p->piston_3_D;
     const double t_07f099 = (d->rel_35 ? t_0f4a05 : 0.0);
-    w->piston_3_Pf = t_07f099;  /* models/lib/clutch.spool:82 */
-    const double t_9a5e8f = w->piston_3_Pf*p->piston_3_k_m;
-    const double t_7f5c4a = t_9a5e8f + p->piston_3_c_m;
-    const double t_1d65d8 = w->piston_3_Pf*p->piston_3_k_s + p->piston_3_c_s - t_9a5e8f - p->piston_3_c_m;
+    const double t_da8313 = p->piston_3_k_m*t_07f099;
+    const double t_62b4f0 = p->piston_3_c_m + t_da8313;
+    const double t_876315 = p->piston_3_c_s + p->piston_3_k_s*t_07f099 - t_da8313 - p->piston_3_c_m;
     const double t_5e6bdb = x->piston_3_v*q->q_96;
-    w->piston_3_F_drag = (t_7f5c4a + t_1d65d8*exp(-(t_5e6bdb*t_5e6bdb)))*tanh(x->piston_3_v*q->q_97);  /* models/lib/clutch.spool:83 */
     const double t_7f70be = x->piston_3_x - p->piston_3_x_fill;
     const double t_120500 = p->piston_3_k_pack*t_7f70be;
     const double t_71abd9 = t_7f70be*q->q_94;
     const double t_fedf33 = 1.0 + x->piston_3_v*q->q_98;
-    w->piston_3_F_eng = (d->rel_36 ? t_120500*(1.0 + (t_71abd9*t_71abd9)) : 0.0)*(d->rel_58 ? t_fedf33 : 0.0);  /* models/lib/clutch.spool:86 */
-    const double t_c6d4ec = x->piston_3_x*q->q_47;
-    const double t_cdfa82 = 1.0 - x->piston_3_v*q->q_124;
-    w->piston_3_F_seat = (d->rel_38 ? t_c6d4ec*(d->rel_59 ? t_cdfa82 : 0.0) : 0.0);  /* models/lib/clutch.spool:87 */
-    const double t_bce17e = p->piston_3_A*t_0f4a05 - p->piston_3_K*(x->piston_3_x + p->piston_3_x0) - x->piston_3_v*p->piston_3_D - w->piston_3_F_drag - w->piston_3_F_eng + w->piston_3_F_seat;
-    w->der_piston_3_v = t_bce17e*q->q_125;  /* models/lib/clutch.spool:77 */
+    f[16] = q->q_125*((d->rel_38 ? t_c6d4ec*(d->rel_59 ? t_cdfa82 : 0.0) : 0.0) + (t_cca352 - tanh(x->piston_3_v*q->q_97)*(t_62b4f0 + t_876315*exp(-(t_5e6bdb*t_5e6bdb))) - (d->rel_36 ? t_120500*(1.0 + (t_71abd9*t_71abd9)) : 0.0)*(d->rel_58 ? t_fedf33 : 0.0)));  /* models/lib/clutch.spool:85 */
+    const double t_e3b6ce = -3.14159265358979*x->prv_3_L*q->q_20;
+    const double t_2edb83 = q->prv_3_d + t_a15de7;
+    const double t_e652a0 = q->q_22*(p->prv_3_Cd*(t_e3b6ce*t_2edb83));
+    const double t_ca5e51 = x->piston_3_P*t_e652a0;
+    const double t_d872c2 = sqrt(x->piston_3_P*x->piston_3_P + q->q_23);
+    const double t_98f9bc = sqrt(t_d872c2);
     const double t_aad363 = x->piston_3_v*p->piston_3_A;
-    const double t_47141e = -w->prv_3_work_q - t_aad363;
+    const double t_53299b = -((d->rel_19 ? t_ca5e51/t_98f9bc : 0.0) - t_b8ac4f) - t_aad363;
     const double t_f403aa = x->piston_3_P + p->piston_3_pa;
     const double t_9784ba = pow(p->piston_3_pa/t_f403aa, q->q_48);
     const double t_b5f8f2 = p->piston_3_R*t_9784ba;
@@ -2543,67 +2495,30 @@ static void FourRigs_rt_solve(double t, FourRigs_state *x, const FourRigs_discre
     const double t_8bd588 = p->piston_3_gamma*t_f403aa;
     const double t_14089a = 1.0 + t_1ce2f5/t_8bd588;
     const double t_1633a6 = t_160165/t_14089a;
-    w->der_piston_3_P = t_47141e*(t_1633a6*q->q_126);  /* models/lib/clutch.spool:88 */
+    f[17] = t_53299b*(t_1633a6*q->q_126);  /* models/lib/clutch.spool:96 */
+    f[18] = x->piston_4_v;  /* models/lib/clutch.spool:84 */
+    const double t_f967d4 = x->piston_4_x*q->q_50;
+    const double t_023236 = 1.0 - x->piston_4_v*q->q_127;
     const double t_fbda5d = x->piston_4_P + p->piston_4_P_c;
+    const double t_d12bee = p->piston_4_A*t_fbda5d - p->piston_4_K*(x->piston_4_x + p->piston_4_x0) - x->piston_4_v*p->piston_4_D;
     const double t_b93352 = (d->rel_40 ? t_fbda5d : 0.0);
-    w->piston_4_Pf = t_b93352;  /* models/lib/clutch.spool:82 */
-    {   /* Newton block: piston[4].v */
-        double r[1], J[1], dz[1];
-        int it, i, c, m;
-        x->piston_4_v = wk->nw_piston_4_v;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t_f967d4 = x->piston_4_x*q->q_50;
-            const double t_023236 = 1.0 - x->piston_4_v*q->q_127;
-            const double t_d12bee = p->piston_4_A*t_fbda5d - p->piston_4_K*(x->piston_4_x + p->piston_4_x0) - x->piston_4_v*p->piston_4_D;
-            const double t_020c83 = w->piston_4_Pf*p->piston_4_k_m;
-            const double t_7b50b8 = t_020c83 + p->piston_4_c_m;
-            const double t_c933df = w->piston_4_Pf*p->piston_4_k_s + p->piston_4_c_s - t_020c83 - p->piston_4_c_m;
-            const double t_4333db = x->piston_4_v*q->q_106;
-            const double t_8fef9d = exp(-(t_4333db*t_4333db));
-            const double t_833280 = t_7b50b8 + t_c933df*t_8fef9d;
-            const double t_bab25b = tanh(x->piston_4_v*q->q_107);
-            const double t_cde87a = x->piston_4_x - p->piston_4_x_fill;
-            const double t_20d179 = p->piston_4_k_pack*t_cde87a;
-            const double t_912034 = t_cde87a*q->q_104;
-            const double t_d03425 = (d->rel_41 ? t_20d179*(1.0 + (t_912034*t_912034)) : 0.0);
-            const double t_eb4025 = 1.0 + x->piston_4_v*q->q_108;
-            r[0] = -((d->rel_43 ? t_f967d4*(d->rel_60 ? t_023236 : 0.0) : 0.0) + (t_d12bee - t_833280*t_bab25b - t_d03425*(d->rel_61 ? t_eb4025 : 0.0)));  /* models/lib/clutch.spool:77 */
-            J[0] = -((d->rel_43 ? t_f967d4*(d->rel_60 ? q->q_109 : 0.0) : 0.0) + (q->q_105 - (t_833280*(q->q_107*(1.0 - (t_bab25b*t_bab25b))) + t_bab25b*(t_c933df*(t_8fef9d*(-(q->q_106*(2.0*t_4333db)))))) - t_d03425*(d->rel_61 ? q->q_108 : 0.0)));
-            for (c = 0; c < 1; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 1; i++)
-                    piv = fabs(J[i * 1 + c]) > fabs(J[piv * 1 + c]) ? i : piv;
-                for (m = 0; m < 1; m++) {
-                    double tmp = J[c * 1 + m]; J[c * 1 + m] = J[piv * 1 + m]; J[piv * 1 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 1 + c] == 0)
-                    J[c * 1 + c] = 1e-300;
-                for (i = c + 1; i < 1; i++) {
-                    double l = J[i * 1 + c] / J[c * 1 + c];
-                    for (m = c; m < 1; m++)
-                        J[i * 1 + m] -= l * J[c * 1 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 1 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 1; m++)
-                        acc -= J[i * 1 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 1 + i];
-                }
-            x->piston_4_v -= dz[0];
-        }
-        if (x->piston_4_v - x->piston_4_v == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
-            wk->nw_piston_4_v = x->piston_4_v;
-    }
-    w->der_piston_4_x = x->piston_4_v;  /* models/lib/clutch.spool:76 */
+    const double t_5df0ae = p->piston_4_k_m*t_b93352;
+    const double t_9ca7ee = p->piston_4_c_m + t_5df0ae;
+    const double t_81c0f8 = p->piston_4_c_s + p->piston_4_k_s*t_b93352 - t_5df0ae - p->piston_4_c_m;
+    const double t_4333db = x->piston_4_v*q->q_106;
+    const double t_cde87a = x->piston_4_x - p->piston_4_x_fill;
+    const double t_20d179 = p->piston_4_k_pack*t_cde87a;
+    const double t_912034 = t_cde87a*q->q_104;
+    const double t_eb4025 = 1.0 + x->piston_4_v*q->q_108;
+    f[19] = q->q_128*((d->rel_43 ? t_f967d4*(d->rel_61 ? t_023236 : 0.0) : 0.0) + (t_d12bee - tanh(x->piston_4_v*q->q_107)*(t_9ca7ee + t_81c0f8*exp(-(t_4333db*t_4333db))) - (d->rel_41 ? t_20d179*(1.0 + (t_912034*t_912034)) : 0.0)*(d->rel_60 ? t_eb4025 : 0.0)));  /* models/lib/clutch.spool:85 */
+    const double t_969e8b = -3.14159265358979*x->prv_4_L*q->q_24;
+    const double t_a33510 = q->prv_4_d + t_b5962f;
+    const double t_46358c = q->q_26*(p->prv_4_Cd*(t_969e8b*t_a33510));
+    const double t_b40e62 = x->piston_4_P*t_46358c;
+    const double t_45fb77 = sqrt(x->piston_4_P*x->piston_4_P + q->q_27);
+    const double t_3a59a2 = sqrt(t_45fb77);
     const double t_6030ff = x->piston_4_v*p->piston_4_A;
-    const double t_257b52 = -w->prv_4_work_q - t_6030ff;
+    const double t_db5728 = -((d->rel_24 ? t_b40e62/t_3a59a2 : 0.0) - t_e4543f) - t_6030ff;
     const double t_838760 = x->piston_4_P + p->piston_4_pa;
     const double t_d59907 = pow(p->piston_4_pa/t_838760, q->q_51);
     const double t_7898ef = p->piston_4_R*t_d59907;
@@ -2612,336 +2527,489 @@ static void FourRigs_rt_solve(double t, FourRigs_state *x, const FourRigs_discre
     const double t_7af9c9 = p->piston_4_gamma*t_838760;
     const double t_5ac71c = 1.0 + t_65bc08/t_7af9c9;
     const double t_3595ca = t_c91b81/t_5ac71c;
-    w->der_piston_4_P = t_257b52*(t_3595ca*q->q_128);  /* models/lib/clutch.spool:88 */
+    f[20] = t_db5728*(t_3595ca*q->q_129);  /* models/lib/clutch.spool:96 */
 }
 
-static void FourRigs_rt_refresh(double t, FourRigs_state *x, const FourRigs_discrete *d, FourRigs_work *wk, const FourRigs_inputs *u,
-    const FourRigs_params *p, const FourRigs_derived *q, FourRigs_vars *w)
-{
-    (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t_fbda5d = x->piston_4_P + p->piston_4_P_c;
-    const double t_b93352 = (d->rel_40 ? t_fbda5d : 0.0);
-    w->piston_4_Pf = t_b93352;  /* models/lib/clutch.spool:82 */
-    {   /* Newton block: piston[4].v */
-        double r[1], J[1], dz[1];
-        int it, i, c, m;
-        x->piston_4_v = wk->nw_piston_4_v;  /* warm start: the last solution */
-        for (it = 0; it < 12; it++) {
-            const double t_f967d4 = x->piston_4_x*q->q_50;
-            const double t_023236 = 1.0 - x->piston_4_v*q->q_127;
-            const double t_d12bee = p->piston_4_A*t_fbda5d - p->piston_4_K*(x->piston_4_x + p->piston_4_x0) - x->piston_4_v*p->piston_4_D;
-            const double t_020c83 = w->piston_4_Pf*p->piston_4_k_m;
-            const double t_7b50b8 = t_020c83 + p->piston_4_c_m;
-            const double t_c933df = w->piston_4_Pf*p->piston_4_k_s + p->piston_4_c_s - t_020c83 - p->piston_4_c_m;
-            const double t_4333db = x->piston_4_v*q->q_106;
-            const double t_8fef9d = exp(-(t_4333db*t_4333db));
-            const double t_833280 = t_7b50b8 + t_c933df*t_8fef9d;
-            const double t_bab25b = tanh(x->piston_4_v*q->q_107);
-            const double t_cde87a = x->piston_4_x - p->piston_4_x_fill;
-            const double t_20d179 = p->piston_4_k_pack*t_cde87a;
-            const double t_912034 = t_cde87a*q->q_104;
-            const double t_d03425 = (d->rel_41 ? t_20d179*(1.0 + (t_912034*t_912034)) : 0.0);
-            const double t_eb4025 = 1.0 + x->piston_4_v*q->q_108;
-            const double t_a80ef5 = -((d->rel_43 ? t_f967d4*(d->rel_60 ? t_023236 : 0.0) : 0.0) + (t_d12bee - t_833280*t_bab25b - t_d03425*(d->rel_61 ? t_eb4025 : 0.0)));
-            r[0] = t_a80ef5;  /* models/lib/clutch.spool:77 */
-            const double t_ad9b1c = -((d->rel_43 ? t_f967d4*(d->rel_60 ? q->q_109 : 0.0) : 0.0) + (q->q_105 - (t_833280*(q->q_107*(1.0 - (t_bab25b*t_bab25b))) + t_bab25b*(t_c933df*(t_8fef9d*(-(q->q_106*(2.0*t_4333db)))))) - t_d03425*(d->rel_61 ? q->q_108 : 0.0)));
-            J[0] = t_ad9b1c;
-            for (c = 0; c < 1; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 1; i++)
-                    piv = fabs(J[i * 1 + c]) > fabs(J[piv * 1 + c]) ? i : piv;
-                for (m = 0; m < 1; m++) {
-                    double tmp = J[c * 1 + m]; J[c * 1 + m] = J[piv * 1 + m]; J[piv * 1 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 1 + c] == 0)
-                    J[c * 1 + c] = 1e-300;
-                for (i = c + 1; i < 1; i++) {
-                    double l = J[i * 1 + c] / J[c * 1 + c];
-                    for (m = c; m < 1; m++)
-                        J[i * 1 + m] -= l * J[c * 1 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 1 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 1; m++)
-                        acc -= J[i * 1 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 1 + i];
-                }
-            x->piston_4_v -= dz[0];
-        }
-        if (x->piston_4_v - x->piston_4_v == 0)  /* keep only finite solutions (inf - inf and NaN are not 0) */
-            wk->nw_piston_4_v = x->piston_4_v;
-    }
-}
+#define FourRigs_GAMMA 1.7071067811865475  /* ROS2's gamma, 1 + 1/sqrt(2) */
 
 int FourRigs_step(double t, FourRigs_state *x, const FourRigs_discrete *d, FourRigs_work *wk, const FourRigs_inputs *u,
     const FourRigs_params *p, const FourRigs_derived *q)
 {
-    FourRigs_vars wv, *w = &wv;
-    double dx[18];  /* implicit increments: applied after every block is solved at x(t) */
-    FourRigs_rt_solve(t, x, d, wk, u, p, q, w);
-    {   /* linearly implicit Euler, block 0: prv[1].L prv[1].v piston[1].x piston[1].v piston[1].P */
-    double sx[25], sw[80];
-    int col, i, c, m;
-    for (i = 0; i < 25; i++)
-        sx[i] = i / 5 == i % 5;
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 5; col++)
-            sw[0 + col] = 0
-                + part[0] * sx[20 + col];
-    }
-    {
-        double part[9];
-        const double t_3d6e52 = w->pump_out_p - w->prv_1_work_p;
-        const double t_8e5333 = 3.14159265358979*x->prv_1_L*q->q_12;
-        const double t_70a032 = x->prv_1_L*q->q_12*q->q_13;
-        const double t_f629fa = q->prv_1_d - t_70a032;
-        const double t_4f31a5 = sqrt(sqrt(t_3d6e52*t_3d6e52 + q->q_15));
-        part[0] = (d->rel_1 ? t_3d6e52*(q->q_14*(p->prv_1_Cd*(t_8e5333*(-(q->q_12*q->q_13)) + t_f629fa*(3.14159265358979*q->q_12))))/t_4f31a5 : 0.0);
-        const double t_196506 = p->prv_1_Cd*(t_8e5333*t_f629fa)*q->q_14;
-        const double t_f8b3c8 = -t_196506;
-        const double t_6c2e01 = t_3d6e52*t_196506;
-        const double t_b8d2b3 = sqrt(t_3d6e52*t_3d6e52 + q->q_15);
-        part[1] = (d->rel_1 ? t_f8b3c8/t_4f31a5 - t_6c2e01*((-t_3d6e52 - t_3d6e52)/(2.0*t_b8d2b3)/(2.0*t_4f31a5))/(t_4f31a5*t_4f31a5) : 0.0);
-        for (col = 0; col < 5; col++)
-            sw[5 + col] = 0
-                + part[0] * sx[0 + col]
-                + part[1] * sw[0 + col];
-    }
-    {
-        double part[6];
-        part[0] = -1.0;
-        for (col = 0; col < 5; col++)
-            sw[10 + col] = 0
-                + part[0] * sw[5 + col];
-    }
-    {
-        double part[8];
-        const double t_fa111b = x->pipe_p + p->pipe_pa;
-        const double t_9acf66 = pow(p->pipe_pa/t_fa111b, q->q_28);
-        const double t_f90c29 = p->pipe_R*t_9acf66;
-        const double t_02dcc3 = p->pipe_beta0*(1.0 + t_f90c29);
-        const double t_269343 = p->pipe_beta0*t_f90c29;
-        const double t_60b1c3 = p->pipe_gamma*t_fa111b;
-        const double t_1d1a4c = 1.0 + t_269343/t_60b1c3;
-        const double t_a4dafe = t_02dcc3/t_1d1a4c;
-        const double t_eaf914 = t_a4dafe*q->q_113;
-        part[0] = t_eaf914;
-        for (col = 0; col < 5; col++)
-            sw[15 + col] = 0
-                + part[0] * sw[10 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 5; col++)
-            sw[20 + col] = 0
-                + part[0] * sx[5 + col];
-    }
-    {
-        double part[6];
-        const double t_8df628 = x->prv_1_v*q->q_61;
-        const double t_d43afd = 1.0 + t_8df628;
-        const double t_cf27b8 = (d->rel_46 ? t_d43afd : 0.0);
-        const double t_72e860 = 1.0 - t_8df628;
-        const double t_c97c40 = (d->rel_47 ? t_72e860 : 0.0);
-        part[0] = (d->rel_5 ? q->q_30*t_cf27b8 : (d->rel_7 ? q->q_30*t_c97c40 : 0.0));
-        const double t_0f636d = x->prv_1_L - p->prv_1_L_max;
-        const double t_7d1094 = t_0f636d*q->q_30;
-        const double t_237623 = (x->prv_1_L + p->prv_1_L_max)*q->q_30;
-        part[1] = (d->rel_5 ? t_7d1094*(d->rel_46 ? q->q_61 : 0.0) : (d->rel_7 ? t_237623*(d->rel_47 ? -q->q_61 : 0.0) : 0.0));
-        for (col = 0; col < 5; col++)
-            sw[25 + col] = 0
-                + part[0] * sx[0 + col]
-                + part[1] * sx[5 + col];
-    }
-    {
-        double part[10];
-        part[0] = -p->prv_1_K*q->q_114;
-        part[1] = -p->prv_1_D*q->q_114;
-        part[2] = -p->prv_1_A*q->q_114;
-        part[3] = q->q_114;
-        for (col = 0; col < 5; col++)
-            sw[30 + col] = 0
-                + part[0] * sx[0 + col]
-                + part[1] * sx[5 + col]
-                + part[2] * sw[0 + col]
-                + part[3] * sw[25 + col];
-    }
-    {
-        double part[8];
-        const double t_59203f = -3.14159265358979*x->prv_1_L*q->q_12;
-        const double t_c32d88 = q->q_12*q->q_13;
-        const double t_70a032 = x->prv_1_L*q->q_12*q->q_13;
-        const double t_1340b7 = q->prv_1_d + t_70a032;
-        const double t_91c210 = sqrt(sqrt(w->prv_1_work_p*w->prv_1_work_p + q->q_15));
-        part[0] = -(d->rel_9 ? w->prv_1_work_p*(q->q_14*(p->prv_1_Cd*(t_59203f*t_c32d88 + t_1340b7*(-3.14159265358979*q->q_12))))/t_91c210 : 0.0);
-        const double t_e3d909 = q->q_14*(p->prv_1_Cd*(t_59203f*t_1340b7));
-        const double t_496218 = w->prv_1_work_p*t_e3d909;
-        const double t_d1863c = sqrt(w->prv_1_work_p*w->prv_1_work_p + q->q_15);
-        part[1] = -(d->rel_9 ? t_e3d909/t_91c210 - t_496218*((w->prv_1_work_p + w->prv_1_work_p)/(2.0*t_d1863c)/(2.0*t_91c210))/(t_91c210*t_91c210) : 0.0);
-        for (col = 0; col < 5; col++)
-            sw[35 + col] = 0
-                + part[0] * sx[0 + col]
-                + part[1] * sw[0 + col];
-    }
-    {
-        double part[2];
-        part[0] = -1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 5; col++)
-            sw[40 + col] = 0
-                + part[0] * sw[35 + col]
-                + part[1] * sw[5 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 5; col++)
-            sw[45 + col] = 0
-                + part[0] * sx[15 + col];
-    }
-    {
-        double part[2];
-        const double t_90d2eb = (d->rel_25 ? 1.0 : 0.0);
-        part[0] = t_90d2eb;
-        for (col = 0; col < 5; col++)
-            sw[50 + col] = 0
-                + part[0] * sx[20 + col];
-    }
-    {
-        double part[8];
-        const double t_6214fd = tanh(x->piston_1_v*q->q_77);
-        const double t_8e8a43 = x->piston_1_v*q->q_76;
-        const double t_affb1c = exp(-(t_8e8a43*t_8e8a43));
-        part[0] = t_6214fd*(p->piston_1_k_m + t_affb1c*(p->piston_1_k_s - p->piston_1_k_m));
-        const double t_550b01 = w->piston_1_Pf*p->piston_1_k_m;
-        const double t_71abec = t_550b01 + p->piston_1_c_m;
-        const double t_dd2b0b = w->piston_1_Pf*p->piston_1_k_s + p->piston_1_c_s - t_550b01 - p->piston_1_c_m;
-        const double t_25c479 = t_71abec + t_dd2b0b*t_affb1c;
-        part[1] = t_25c479*(q->q_77*(1.0 - (t_6214fd*t_6214fd))) + t_6214fd*(t_dd2b0b*(t_affb1c*(-(q->q_76*(2.0*t_8e8a43)))));
-        for (col = 0; col < 5; col++)
-            sw[55 + col] = 0
-                + part[0] * sw[50 + col]
-                + part[1] * sx[15 + col];
-    }
-    {
-        double part[6];
-        const double t_7a384c = 1.0 + x->piston_1_v*q->q_78;
-        const double t_1006c4 = (d->rel_54 ? t_7a384c : 0.0);
-        const double t_a427d0 = x->piston_1_x - p->piston_1_x_fill;
-        const double t_5e744b = p->piston_1_k_pack*t_a427d0;
-        const double t_425977 = t_a427d0*q->q_74;
-        const double t_b25063 = 1.0 + (t_425977*t_425977);
-        part[0] = t_1006c4*(d->rel_26 ? t_5e744b*(q->q_74*(2.0*t_425977)) + p->piston_1_k_pack*t_b25063 : 0.0);
-        const double t_af9778 = (d->rel_26 ? t_5e744b*t_b25063 : 0.0);
-        part[1] = t_af9778*(d->rel_54 ? q->q_78 : 0.0);
-        for (col = 0; col < 5; col++)
-            sw[60 + col] = 0
-                + part[0] * sx[10 + col]
-                + part[1] * sx[15 + col];
-    }
-    {
-        double part[4];
-        const double t_bee877 = 1.0 - x->piston_1_v*q->q_118;
-        const double t_83b9a6 = (d->rel_55 ? t_bee877 : 0.0);
-        part[0] = (d->rel_28 ? q->q_41*t_83b9a6 : 0.0);
-        const double t_6f4b57 = x->piston_1_x*q->q_41;
-        part[1] = (d->rel_28 ? t_6f4b57*(d->rel_55 ? -q->q_118 : 0.0) : 0.0);
-        for (col = 0; col < 5; col++)
-            sw[65 + col] = 0
-                + part[0] * sx[10 + col]
-                + part[1] * sx[15 + col];
-    }
-    {
-        double part[12];
-        part[0] = p->piston_1_A*q->q_119;
-        part[1] = -p->piston_1_K*q->q_119;
-        part[2] = -p->piston_1_D*q->q_119;
-        part[3] = -q->q_119;
-        part[4] = -q->q_119;
-        part[5] = q->q_119;
-        for (col = 0; col < 5; col++)
-            sw[70 + col] = 0
-                + part[0] * sx[20 + col]
-                + part[1] * sx[10 + col]
-                + part[2] * sx[15 + col]
-                + part[3] * sw[55 + col]
-                + part[4] * sw[60 + col]
-                + part[5] * sw[65 + col];
-    }
-    {
-        double part[10];
-        const double t_370de0 = x->piston_1_P + p->piston_1_pa;
-        const double t_242425 = pow(p->piston_1_pa/t_370de0, q->q_42);
-        const double t_0d75a7 = p->piston_1_R*t_242425;
-        const double t_408f72 = p->piston_1_beta0*(1.0 + t_0d75a7);
-        const double t_47492b = p->piston_1_beta0*t_0d75a7;
-        const double t_446e9f = p->piston_1_gamma*t_370de0;
-        const double t_901bda = 1.0 + t_47492b/t_446e9f;
-        const double t_e2353b = t_408f72/t_901bda;
-        const double t_ee4cda = t_e2353b*q->q_120;
-        part[0] = -t_ee4cda;
-        part[1] = -p->piston_1_A*t_ee4cda;
-        const double t_e2ec3a = x->piston_1_v*p->piston_1_A;
-        const double t_e34ed2 = -w->prv_1_work_q - t_e2ec3a;
-        const double t_899712 = p->piston_1_beta0*(p->piston_1_R*(-(1.0/t_370de0*(q->q_42*t_242425))));
-        const double t_7b8fc7 = t_899712/t_901bda - t_408f72*(t_899712/t_446e9f - p->piston_1_gamma*t_47492b/(t_446e9f*t_446e9f))/(t_901bda*t_901bda);
-        part[2] = t_e34ed2*(t_7b8fc7*q->q_120);
-        for (col = 0; col < 5; col++)
-            sw[75 + col] = 0
-                + part[0] * sw[40 + col]
-                + part[1] * sx[15 + col]
-                + part[2] * sx[20 + col];
-    }
-    {
-    double r[5];
-    double a_1_2;  /* d der(prv[1].L) / d prv[1].v */
-    double a_2_1;  /* d der(prv[1].v) / d prv[1].L */
-    double a_2_2;  /* d der(prv[1].v) / d prv[1].v */
-    double a_2_11;  /* d der(prv[1].v) / d piston[1].P */
-    double a_9_10;  /* d der(piston[1].x) / d piston[1].v */
-    double a_10_9;  /* d der(piston[1].v) / d piston[1].x */
-    double a_10_10;  /* d der(piston[1].v) / d piston[1].v */
-    double a_10_11;  /* d der(piston[1].v) / d piston[1].P */
-    double a_11_1;  /* d der(piston[1].P) / d prv[1].L */
-    double a_11_10;  /* d der(piston[1].P) / d piston[1].v */
-    double a_11_11;  /* d der(piston[1].P) / d piston[1].P */
-    col = 1;
-    a_1_2 = 0.0 - FourRigs_STEP * sw[20 + col];
-    r[0] = FourRigs_STEP * w->der_prv_1_L;  /* models/lib/hydraulics.spool:158 */
-    col = 0;
-    a_2_1 = 0.0 - FourRigs_STEP * sw[30 + col];
-    col = 1;
-    a_2_2 = 1.0 - FourRigs_STEP * sw[30 + col];
-    col = 4;
-    a_2_11 = 0.0 - FourRigs_STEP * sw[30 + col];
-    r[1] = FourRigs_STEP * w->der_prv_1_v;  /* models/lib/hydraulics.spool:159 */
-    col = 3;
-    a_9_10 = 0.0 - FourRigs_STEP * sw[45 + col];
-    r[2] = FourRigs_STEP * w->der_piston_1_x;  /* models/lib/clutch.spool:76 */
-    col = 2;
-    a_10_9 = 0.0 - FourRigs_STEP * sw[70 + col];
-    col = 3;
-    a_10_10 = 1.0 - FourRigs_STEP * sw[70 + col];
-    col = 4;
-    a_10_11 = 0.0 - FourRigs_STEP * sw[70 + col];
-    r[3] = FourRigs_STEP * w->der_piston_1_v;  /* models/lib/clutch.spool:77 */
-    col = 0;
-    a_11_1 = 0.0 - FourRigs_STEP * sw[75 + col];
-    col = 3;
-    a_11_10 = 0.0 - FourRigs_STEP * sw[75 + col];
-    col = 4;
-    a_11_11 = 1.0 - FourRigs_STEP * sw[75 + col];
-    r[4] = FourRigs_STEP * w->der_piston_1_P;  /* models/lib/clutch.spool:88 */
+    double f0[21];
+    double k0[5];  /* block 0: prv[1].L prv[1].v piston[1].x piston[1].v piston[1].P */
+    double a_1_2 = 0, e_1_2 = 0;  /* d der(prv[1].L) / d prv[1].v */
+    double a_2_1 = 0, e_2_1 = 0;  /* d der(prv[1].v) / d prv[1].L */
+    double a_2_2 = 0, e_2_2 = 0;  /* d der(prv[1].v) / d prv[1].v */
+    double a_2_11 = 0, e_2_11 = 0;  /* d der(prv[1].v) / d piston[1].P */
+    double a_9_10 = 0, e_9_10 = 0;  /* d der(piston[1].x) / d piston[1].v */
+    double a_10_9 = 0, e_10_9 = 0;  /* d der(piston[1].v) / d piston[1].x */
+    double a_10_10 = 0, e_10_10 = 0;  /* d der(piston[1].v) / d piston[1].v */
+    double a_10_11 = 0, e_10_11 = 0;  /* d der(piston[1].v) / d piston[1].P */
+    double a_11_1 = 0, e_11_1 = 0;  /* d der(piston[1].P) / d prv[1].L */
+    double a_11_10 = 0, e_11_10 = 0;  /* d der(piston[1].P) / d piston[1].v */
+    double a_11_11 = 0, e_11_11 = 0;  /* d der(piston[1].P) / d piston[1].P */
+    double d0[5];  /* the one-stage increment, for a step across a switch */
+    double k1[5];  /* block 1: prv[2].L prv[2].v piston[2].x piston[2].v piston[2].P */
+    double a_3_4 = 0, e_3_4 = 0;  /* d der(prv[2].L) / d prv[2].v */
+    double a_4_3 = 0, e_4_3 = 0;  /* d der(prv[2].v) / d prv[2].L */
+    double a_4_4 = 0, e_4_4 = 0;  /* d der(prv[2].v) / d prv[2].v */
+    double a_4_14 = 0, e_4_14 = 0;  /* d der(prv[2].v) / d piston[2].P */
+    double a_12_13 = 0, e_12_13 = 0;  /* d der(piston[2].x) / d piston[2].v */
+    double a_13_12 = 0, e_13_12 = 0;  /* d der(piston[2].v) / d piston[2].x */
+    double a_13_13 = 0, e_13_13 = 0;  /* d der(piston[2].v) / d piston[2].v */
+    double a_13_14 = 0, e_13_14 = 0;  /* d der(piston[2].v) / d piston[2].P */
+    double a_14_3 = 0, e_14_3 = 0;  /* d der(piston[2].P) / d prv[2].L */
+    double a_14_13 = 0, e_14_13 = 0;  /* d der(piston[2].P) / d piston[2].v */
+    double a_14_14 = 0, e_14_14 = 0;  /* d der(piston[2].P) / d piston[2].P */
+    double d1[5];  /* the one-stage increment, for a step across a switch */
+    double k2[5];  /* block 2: prv[3].L prv[3].v piston[3].x piston[3].v piston[3].P */
+    double a_5_6 = 0, e_5_6 = 0;  /* d der(prv[3].L) / d prv[3].v */
+    double a_6_5 = 0, e_6_5 = 0;  /* d der(prv[3].v) / d prv[3].L */
+    double a_6_6 = 0, e_6_6 = 0;  /* d der(prv[3].v) / d prv[3].v */
+    double a_6_17 = 0, e_6_17 = 0;  /* d der(prv[3].v) / d piston[3].P */
+    double a_15_16 = 0, e_15_16 = 0;  /* d der(piston[3].x) / d piston[3].v */
+    double a_16_15 = 0, e_16_15 = 0;  /* d der(piston[3].v) / d piston[3].x */
+    double a_16_16 = 0, e_16_16 = 0;  /* d der(piston[3].v) / d piston[3].v */
+    double a_16_17 = 0, e_16_17 = 0;  /* d der(piston[3].v) / d piston[3].P */
+    double a_17_5 = 0, e_17_5 = 0;  /* d der(piston[3].P) / d prv[3].L */
+    double a_17_16 = 0, e_17_16 = 0;  /* d der(piston[3].P) / d piston[3].v */
+    double a_17_17 = 0, e_17_17 = 0;  /* d der(piston[3].P) / d piston[3].P */
+    double d2[5];  /* the one-stage increment, for a step across a switch */
+    double k3[2];  /* block 3: prv[4].L prv[4].v */
+    double a_7_8 = 0, e_7_8 = 0;  /* d der(prv[4].L) / d prv[4].v */
+    double a_8_7 = 0, e_8_7 = 0;  /* d der(prv[4].v) / d prv[4].L */
+    double a_8_8 = 0, e_8_8 = 0;  /* d der(prv[4].v) / d prv[4].v */
+    double d3[2];  /* the one-stage increment, for a step across a switch */
+    double k4[2];  /* block 4: piston[4].x piston[4].v */
+    double a_18_19 = 0, e_18_19 = 0;  /* d der(piston[4].x) / d piston[4].v */
+    double a_19_18 = 0, e_19_18 = 0;  /* d der(piston[4].v) / d piston[4].x */
+    double a_19_19 = 0, e_19_19 = 0;  /* d der(piston[4].v) / d piston[4].v */
+    double d4[2];  /* the one-stage increment, for a step across a switch */
+    (void)d;
+    const double t_aebfae = x->pipe_p - x->piston_4_P;
+    const double t_5d3e70 = 3.14159265358979*x->prv_4_L*q->q_24;
+    const double t_b5962f = x->prv_4_L*q->q_24*q->q_25;
+    const double t_0c29a5 = q->prv_4_d - t_b5962f;
+    const double t_4579e6 = p->prv_4_Cd*(t_5d3e70*t_0c29a5)*q->q_26;
+    const double t_a764a8 = t_aebfae*t_4579e6;
+    const double t_549c01 = sqrt(t_aebfae*t_aebfae + q->q_27);
+    const double t_637208 = sqrt(t_549c01);
+    const double t_e4543f = (d->rel_4 ? t_a764a8/t_637208 : 0.0);
+    const double t_d4c6b7 = x->pipe_p - x->piston_3_P;
+    const double t_97e40a = 3.14159265358979*x->prv_3_L*q->q_20;
+    const double t_a15de7 = x->prv_3_L*q->q_20*q->q_21;
+    const double t_0d1fc2 = q->prv_3_d - t_a15de7;
+    const double t_7521b1 = p->prv_3_Cd*(t_97e40a*t_0d1fc2)*q->q_22;
+    const double t_a10455 = t_d4c6b7*t_7521b1;
+    const double t_f51cf0 = sqrt(t_d4c6b7*t_d4c6b7 + q->q_23);
+    const double t_8ce5e6 = sqrt(t_f51cf0);
+    const double t_b8ac4f = (d->rel_3 ? t_a10455/t_8ce5e6 : 0.0);
+    const double t_b345b1 = x->pipe_p - x->piston_2_P;
+    const double t_0cd012 = 3.14159265358979*x->prv_2_L*q->q_16;
+    const double t_34773f = x->prv_2_L*q->q_16*q->q_17;
+    const double t_1f4dd8 = q->prv_2_d - t_34773f;
+    const double t_25260b = p->prv_2_Cd*(t_0cd012*t_1f4dd8)*q->q_18;
+    const double t_41a877 = t_b345b1*t_25260b;
+    const double t_94eac3 = sqrt(t_b345b1*t_b345b1 + q->q_19);
+    const double t_2d96f6 = sqrt(t_94eac3);
+    const double t_aaa89e = (d->rel_2 ? t_41a877/t_2d96f6 : 0.0);
+    const double t_59bc21 = x->pipe_p - x->piston_1_P;
+    const double t_8e5333 = 3.14159265358979*x->prv_1_L*q->q_12;
+    const double t_70a032 = x->prv_1_L*q->q_12*q->q_13;
+    const double t_f629fa = q->prv_1_d - t_70a032;
+    const double t_196506 = p->prv_1_Cd*(t_8e5333*t_f629fa)*q->q_14;
+    const double t_bb95ea = t_59bc21*t_196506;
+    const double t_ef5b8a = sqrt(t_59bc21*t_59bc21 + q->q_15);
+    const double t_78ebaf = sqrt(t_ef5b8a);
+    const double t_3d441b = (d->rel_1 ? t_bb95ea/t_78ebaf : 0.0);
+    const double t_b1065d = -(t_e4543f + (t_b8ac4f + (t_aaa89e + (t_3d441b + ((d->rel_45 ? p->relief_G*(x->pipe_p - q->relief_p_crack) : 0.0) - (q->q_10 - (x->pipe_p*q->pump_K1 + q->q_11)))))));
+    const double t_fa111b = x->pipe_p + p->pipe_pa;
+    const double t_9acf66 = pow(p->pipe_pa/t_fa111b, q->q_28);
+    const double t_f90c29 = p->pipe_R*t_9acf66;
+    const double t_02dcc3 = p->pipe_beta0*(1.0 + t_f90c29);
+    const double t_269343 = p->pipe_beta0*t_f90c29;
+    const double t_60b1c3 = p->pipe_gamma*t_fa111b;
+    const double t_1d1a4c = 1.0 + t_269343/t_60b1c3;
+    const double t_a4dafe = t_02dcc3/t_1d1a4c;
+    const double t_3caf7f = t_b1065d*(t_a4dafe*q->q_113);
+    f0[0] = t_3caf7f;  /* models/lib/hydraulics.spool:50 */
+    f0[1] = x->prv_1_v;  /* models/lib/hydraulics.spool:158 */
+    const double t_b7dfaf = p->prv_1_K*(x->prv_1_L + p->prv_1_L0);
+    const double t_d17e89 = x->prv_1_v*p->prv_1_D;
+    const double t_0f636d = x->prv_1_L - p->prv_1_L_max;
+    const double t_7d1094 = t_0f636d*q->q_30;
+    const double t_8df628 = x->prv_1_v*q->q_61;
+    const double t_d43afd = 1.0 + t_8df628;
+    const double t_cf27b8 = (d->rel_46 ? t_d43afd : 0.0);
+    const double t_237623 = (x->prv_1_L + p->prv_1_L_max)*q->q_30;
+    const double t_72e860 = 1.0 - t_8df628;
+    const double t_c97c40 = (d->rel_47 ? t_72e860 : 0.0);
+    const double t_4655d7 = q->q_114*(p->prv_1_Kf*(p->prv_1_imin + d->pid_1_u_cmd*q->q_29) - t_b7dfaf - t_d17e89 - x->piston_1_P*p->prv_1_A + (d->rel_5 ? t_7d1094*t_cf27b8 : (d->rel_7 ? t_237623*t_c97c40 : 0.0)));
+    f0[2] = t_4655d7;  /* models/lib/hydraulics.spool:159 */
+    f0[3] = x->prv_2_v;  /* models/lib/hydraulics.spool:158 */
+    const double t_59931d = p->prv_2_K*(x->prv_2_L + p->prv_2_L0);
+    const double t_17cedd = x->prv_2_v*p->prv_2_D;
+    const double t_1a1e34 = x->prv_2_L - p->prv_2_L_max;
+    const double t_9704ba = t_1a1e34*q->q_33;
+    const double t_6376e3 = x->prv_2_v*q->q_64;
+    const double t_d3070d = 1.0 + t_6376e3;
+    const double t_25eac6 = (d->rel_48 ? t_d3070d : 0.0);
+    const double t_d0ad59 = (x->prv_2_L + p->prv_2_L_max)*q->q_33;
+    const double t_420df8 = 1.0 - t_6376e3;
+    const double t_e3fa16 = (d->rel_49 ? t_420df8 : 0.0);
+    const double t_179b90 = q->q_115*(p->prv_2_Kf*(p->prv_2_imin + d->pid_2_u_cmd*q->q_32) - t_59931d - t_17cedd - x->piston_2_P*p->prv_2_A + (d->rel_10 ? t_9704ba*t_25eac6 : (d->rel_12 ? t_d0ad59*t_e3fa16 : 0.0)));
+    f0[4] = t_179b90;  /* models/lib/hydraulics.spool:159 */
+    f0[5] = x->prv_3_v;  /* models/lib/hydraulics.spool:158 */
+    const double t_14901e = p->prv_3_K*(x->prv_3_L + p->prv_3_L0);
+    const double t_4f5bb2 = x->prv_3_v*p->prv_3_D;
+    const double t_a3da76 = x->prv_3_L - p->prv_3_L_max;
+    const double t_a2ea1c = t_a3da76*q->q_36;
+    const double t_1b9492 = x->prv_3_v*q->q_67;
+    const double t_c924c8 = 1.0 + t_1b9492;
+    const double t_534abb = (d->rel_50 ? t_c924c8 : 0.0);
+    const double t_72d173 = (x->prv_3_L + p->prv_3_L_max)*q->q_36;
+    const double t_6b5715 = 1.0 - t_1b9492;
+    const double t_6955d1 = (d->rel_51 ? t_6b5715 : 0.0);
+    const double t_7d9963 = q->q_116*(p->prv_3_Kf*(p->prv_3_imin + d->pid_3_u_cmd*q->q_35) - t_14901e - t_4f5bb2 - x->piston_3_P*p->prv_3_A + (d->rel_15 ? t_a2ea1c*t_534abb : (d->rel_17 ? t_72d173*t_6955d1 : 0.0)));
+    f0[6] = t_7d9963;  /* models/lib/hydraulics.spool:159 */
+    f0[7] = x->prv_4_v;  /* models/lib/hydraulics.spool:158 */
+    const double t_50e047 = p->prv_4_K*(x->prv_4_L + p->prv_4_L0);
+    const double t_a343de = x->prv_4_v*p->prv_4_D;
+    const double t_cdbb5b = x->prv_4_L - p->prv_4_L_max;
+    const double t_90532b = t_cdbb5b*q->q_39;
+    const double t_7432ab = x->prv_4_v*q->q_70;
+    const double t_608c9d = 1.0 + t_7432ab;
+    const double t_8dc620 = (d->rel_52 ? t_608c9d : 0.0);
+    const double t_b4e64e = (x->prv_4_L + p->prv_4_L_max)*q->q_39;
+    const double t_621074 = 1.0 - t_7432ab;
+    const double t_08ae3c = (d->rel_53 ? t_621074 : 0.0);
+    const double t_e3a184 = q->q_117*(p->prv_4_Kf*(p->prv_4_imin + d->pid_4_u_cmd*q->q_38) - t_50e047 - t_a343de - x->piston_4_P*p->prv_4_A + (d->rel_20 ? t_90532b*t_8dc620 : (d->rel_22 ? t_b4e64e*t_08ae3c : 0.0)));
+    f0[8] = t_e3a184;  /* models/lib/hydraulics.spool:159 */
+    f0[9] = x->piston_1_v;  /* models/lib/clutch.spool:84 */
+    const double t_6f4b57 = x->piston_1_x*q->q_41;
+    const double t_bee877 = 1.0 - x->piston_1_v*q->q_118;
+    const double t_83b9a6 = (d->rel_55 ? t_bee877 : 0.0);
+    const double t_6f4872 = x->piston_1_P + p->piston_1_P_c;
+    const double t_abe8b2 = p->piston_1_A*t_6f4872 - p->piston_1_K*(x->piston_1_x + p->piston_1_x0) - x->piston_1_v*p->piston_1_D;
+    const double t_a71ba3 = x->piston_1_v*q->q_77;
+    const double t_6214fd = tanh(t_a71ba3);
+    const double t_634d6c = (d->rel_25 ? t_6f4872 : 0.0);
+    const double t_8ff51b = p->piston_1_k_m*t_634d6c;
+    const double t_305645 = p->piston_1_c_m + t_8ff51b;
+    const double t_2ce44d = p->piston_1_c_s + p->piston_1_k_s*t_634d6c - t_8ff51b - p->piston_1_c_m;
+    const double t_8e8a43 = x->piston_1_v*q->q_76;
+    const double t_affb1c = exp(-(t_8e8a43*t_8e8a43));
+    const double t_cab610 = t_305645 + t_2ce44d*t_affb1c;
+    const double t_a427d0 = x->piston_1_x - p->piston_1_x_fill;
+    const double t_5e744b = p->piston_1_k_pack*t_a427d0;
+    const double t_425977 = t_a427d0*q->q_74;
+    const double t_b25063 = 1.0 + (t_425977*t_425977);
+    const double t_af9778 = (d->rel_26 ? t_5e744b*t_b25063 : 0.0);
+    const double t_7a384c = 1.0 + x->piston_1_v*q->q_78;
+    const double t_1006c4 = (d->rel_54 ? t_7a384c : 0.0);
+    const double t_ad629d = q->q_119*((d->rel_28 ? t_6f4b57*t_83b9a6 : 0.0) + (t_abe8b2 - t_6214fd*t_cab610 - t_af9778*t_1006c4));
+    f0[10] = t_ad629d;  /* models/lib/clutch.spool:85 */
+    const double t_59203f = -3.14159265358979*x->prv_1_L*q->q_12;
+    const double t_1340b7 = q->prv_1_d + t_70a032;
+    const double t_e3d909 = q->q_14*(p->prv_1_Cd*(t_59203f*t_1340b7));
+    const double t_ca7fe7 = x->piston_1_P*t_e3d909;
+    const double t_c7cea5 = sqrt(x->piston_1_P*x->piston_1_P + q->q_15);
+    const double t_acb270 = sqrt(t_c7cea5);
+    const double t_e2ec3a = x->piston_1_v*p->piston_1_A;
+    const double t_0340ee = -((d->rel_9 ? t_ca7fe7/t_acb270 : 0.0) - t_3d441b) - t_e2ec3a;
+    const double t_370de0 = x->piston_1_P + p->piston_1_pa;
+    const double t_242425 = pow(p->piston_1_pa/t_370de0, q->q_42);
+    const double t_0d75a7 = p->piston_1_R*t_242425;
+    const double t_408f72 = p->piston_1_beta0*(1.0 + t_0d75a7);
+    const double t_47492b = p->piston_1_beta0*t_0d75a7;
+    const double t_446e9f = p->piston_1_gamma*t_370de0;
+    const double t_901bda = 1.0 + t_47492b/t_446e9f;
+    const double t_e2353b = t_408f72/t_901bda;
+    const double t_ee4cda = t_e2353b*q->q_120;
+    const double t_c0bf5e = t_0340ee*t_ee4cda;
+    f0[11] = t_c0bf5e;  /* models/lib/clutch.spool:96 */
+    f0[12] = x->piston_2_v;  /* models/lib/clutch.spool:84 */
+    const double t_47d915 = x->piston_2_x*q->q_44;
+    const double t_b8e236 = 1.0 - x->piston_2_v*q->q_121;
+    const double t_3f9546 = (d->rel_57 ? t_b8e236 : 0.0);
+    const double t_fcb1cb = x->piston_2_P + p->piston_2_P_c;
+    const double t_c6af92 = p->piston_2_A*t_fcb1cb - p->piston_2_K*(x->piston_2_x + p->piston_2_x0) - x->piston_2_v*p->piston_2_D;
+    const double t_d8200f = x->piston_2_v*q->q_87;
+    const double t_93492d = tanh(t_d8200f);
+    const double t_97983a = (d->rel_30 ? t_fcb1cb : 0.0);
+    const double t_3cf688 = p->piston_2_k_m*t_97983a;
+    const double t_f81b8a = p->piston_2_c_m + t_3cf688;
+    const double t_3dc8e7 = p->piston_2_c_s + p->piston_2_k_s*t_97983a - t_3cf688 - p->piston_2_c_m;
+    const double t_511609 = x->piston_2_v*q->q_86;
+    const double t_4db27e = exp(-(t_511609*t_511609));
+    const double t_aaf9ee = t_f81b8a + t_3dc8e7*t_4db27e;
+    const double t_c2786d = x->piston_2_x - p->piston_2_x_fill;
+    const double t_d34c29 = p->piston_2_k_pack*t_c2786d;
+    const double t_f9141c = t_c2786d*q->q_84;
+    const double t_a31e7f = 1.0 + (t_f9141c*t_f9141c);
+    const double t_1a360d = (d->rel_31 ? t_d34c29*t_a31e7f : 0.0);
+    const double t_a39c6a = 1.0 + x->piston_2_v*q->q_88;
+    const double t_131b17 = (d->rel_56 ? t_a39c6a : 0.0);
+    const double t_7437e9 = q->q_122*((d->rel_33 ? t_47d915*t_3f9546 : 0.0) + (t_c6af92 - t_93492d*t_aaf9ee - t_1a360d*t_131b17));
+    f0[13] = t_7437e9;  /* models/lib/clutch.spool:85 */
+    const double t_5d6e5f = -3.14159265358979*x->prv_2_L*q->q_16;
+    const double t_c96531 = q->prv_2_d + t_34773f;
+    const double t_c179f2 = q->q_18*(p->prv_2_Cd*(t_5d6e5f*t_c96531));
+    const double t_c75ce9 = x->piston_2_P*t_c179f2;
+    const double t_5bba4d = sqrt(x->piston_2_P*x->piston_2_P + q->q_19);
+    const double t_44802c = sqrt(t_5bba4d);
+    const double t_5a04d9 = x->piston_2_v*p->piston_2_A;
+    const double t_14e7e8 = -((d->rel_14 ? t_c75ce9/t_44802c : 0.0) - t_aaa89e) - t_5a04d9;
+    const double t_95932e = x->piston_2_P + p->piston_2_pa;
+    const double t_da1892 = pow(p->piston_2_pa/t_95932e, q->q_45);
+    const double t_bf39c7 = p->piston_2_R*t_da1892;
+    const double t_892378 = p->piston_2_beta0*(1.0 + t_bf39c7);
+    const double t_9b614e = p->piston_2_beta0*t_bf39c7;
+    const double t_ee5bc5 = p->piston_2_gamma*t_95932e;
+    const double t_6d8f83 = 1.0 + t_9b614e/t_ee5bc5;
+    const double t_b06a94 = t_892378/t_6d8f83;
+    const double t_42149f = t_b06a94*q->q_123;
+    const double t_b3f9d2 = t_14e7e8*t_42149f;
+    f0[14] = t_b3f9d2;  /* models/lib/clutch.spool:96 */
+    f0[15] = x->piston_3_v;  /* models/lib/clutch.spool:84 */
+    const double t_c6d4ec = x->piston_3_x*q->q_47;
+    const double t_cdfa82 = 1.0 - x->piston_3_v*q->q_124;
+    const double t_440dab = (d->rel_59 ? t_cdfa82 : 0.0);
+    const double t_0f4a05 = x->piston_3_P + p->piston_3_P_c;
+    const double t_cca352 = p->piston_3_A*t_0f4a05 - p->piston_3_K*(x->piston_3_x + p->piston_3_x0) - x->piston_3_v*p->piston_3_D;
+    const double t_13c8b8 = x->piston_3_v*q->q_97;
+    const double t_2d522f = tanh(t_13c8b8);
+    const double t_07f099 = (d->rel_35 ? t_0f4a05 : 0.0);
+    const double t_da8313 = p->piston_3_k_m*t_07f099;
+    const double t_62b4f0 = p->piston_3_c_m + t_da8313;
+    const double t_876315 = p->piston_3_c_s + p->piston_3_k_s*t_07f099 - t_da8313 - p->piston_3_c_m;
+    const double t_5e6bdb = x->piston_3_v*q->q_96;
+    const double t_288737 = exp(-(t_5e6bdb*t_5e6bdb));
+    const double t_16271e = t_62b4f0 + t_876315*t_288737;
+    const double t_7f70be = x->piston_3_x - p->piston_3_x_fill;
+    const double t_120500 = p->piston_3_k_pack*t_7f70be;
+    const double t_71abd9 = t_7f70be*q->q_94;
+    const double t_703bc2 = 1.0 + (t_71abd9*t_71abd9);
+    const double t_b3d8d9 = (d->rel_36 ? t_120500*t_703bc2 : 0.0);
+    const double t_fedf33 = 1.0 + x->piston_3_v*q->q_98;
+    const double t_e89c1c = (d->rel_58 ? t_fedf33 : 0.0);
+    const double t_3c4381 = q->q_125*((d->rel_38 ? t_c6d4ec*t_440dab : 0.0) + (t_cca352 - t_2d522f*t_16271e - t_b3d8d9*t_e89c1c));
+    f0[16] = t_3c4381;  /* models/lib/clutch.spool:85 */
+    const double t_e3b6ce = -3.14159265358979*x->prv_3_L*q->q_20;
+    const double t_2edb83 = q->prv_3_d + t_a15de7;
+    const double t_e652a0 = q->q_22*(p->prv_3_Cd*(t_e3b6ce*t_2edb83));
+    const double t_ca5e51 = x->piston_3_P*t_e652a0;
+    const double t_d872c2 = sqrt(x->piston_3_P*x->piston_3_P + q->q_23);
+    const double t_98f9bc = sqrt(t_d872c2);
+    const double t_aad363 = x->piston_3_v*p->piston_3_A;
+    const double t_53299b = -((d->rel_19 ? t_ca5e51/t_98f9bc : 0.0) - t_b8ac4f) - t_aad363;
+    const double t_f403aa = x->piston_3_P + p->piston_3_pa;
+    const double t_9784ba = pow(p->piston_3_pa/t_f403aa, q->q_48);
+    const double t_b5f8f2 = p->piston_3_R*t_9784ba;
+    const double t_160165 = p->piston_3_beta0*(1.0 + t_b5f8f2);
+    const double t_1ce2f5 = p->piston_3_beta0*t_b5f8f2;
+    const double t_8bd588 = p->piston_3_gamma*t_f403aa;
+    const double t_14089a = 1.0 + t_1ce2f5/t_8bd588;
+    const double t_1633a6 = t_160165/t_14089a;
+    const double t_7c9efb = t_1633a6*q->q_126;
+    const double t_75fb21 = t_53299b*t_7c9efb;
+    f0[17] = t_75fb21;  /* models/lib/clutch.spool:96 */
+    f0[18] = x->piston_4_v;  /* models/lib/clutch.spool:84 */
+    const double t_f967d4 = x->piston_4_x*q->q_50;
+    const double t_023236 = 1.0 - x->piston_4_v*q->q_127;
+    const double t_7de3df = (d->rel_61 ? t_023236 : 0.0);
+    const double t_fbda5d = x->piston_4_P + p->piston_4_P_c;
+    const double t_d12bee = p->piston_4_A*t_fbda5d - p->piston_4_K*(x->piston_4_x + p->piston_4_x0) - x->piston_4_v*p->piston_4_D;
+    const double t_b0d3c8 = x->piston_4_v*q->q_107;
+    const double t_bab25b = tanh(t_b0d3c8);
+    const double t_b93352 = (d->rel_40 ? t_fbda5d : 0.0);
+    const double t_5df0ae = p->piston_4_k_m*t_b93352;
+    const double t_9ca7ee = p->piston_4_c_m + t_5df0ae;
+    const double t_81c0f8 = p->piston_4_c_s + p->piston_4_k_s*t_b93352 - t_5df0ae - p->piston_4_c_m;
+    const double t_4333db = x->piston_4_v*q->q_106;
+    const double t_8fef9d = exp(-(t_4333db*t_4333db));
+    const double t_7c6caf = t_9ca7ee + t_81c0f8*t_8fef9d;
+    const double t_cde87a = x->piston_4_x - p->piston_4_x_fill;
+    const double t_20d179 = p->piston_4_k_pack*t_cde87a;
+    const double t_912034 = t_cde87a*q->q_104;
+    const double t_619a24 = 1.0 + (t_912034*t_912034);
+    const double t_d03425 = (d->rel_41 ? t_20d179*t_619a24 : 0.0);
+    const double t_eb4025 = 1.0 + x->piston_4_v*q->q_108;
+    const double t_bc28ea = (d->rel_60 ? t_eb4025 : 0.0);
+    const double t_53d834 = q->q_128*((d->rel_43 ? t_f967d4*t_7de3df : 0.0) + (t_d12bee - t_bab25b*t_7c6caf - t_d03425*t_bc28ea));
+    f0[19] = t_53d834;  /* models/lib/clutch.spool:85 */
+    const double t_969e8b = -3.14159265358979*x->prv_4_L*q->q_24;
+    const double t_a33510 = q->prv_4_d + t_b5962f;
+    const double t_46358c = q->q_26*(p->prv_4_Cd*(t_969e8b*t_a33510));
+    const double t_b40e62 = x->piston_4_P*t_46358c;
+    const double t_45fb77 = sqrt(x->piston_4_P*x->piston_4_P + q->q_27);
+    const double t_3a59a2 = sqrt(t_45fb77);
+    const double t_6030ff = x->piston_4_v*p->piston_4_A;
+    const double t_db5728 = -((d->rel_24 ? t_b40e62/t_3a59a2 : 0.0) - t_e4543f) - t_6030ff;
+    const double t_838760 = x->piston_4_P + p->piston_4_pa;
+    const double t_d59907 = pow(p->piston_4_pa/t_838760, q->q_51);
+    const double t_7898ef = p->piston_4_R*t_d59907;
+    const double t_c91b81 = p->piston_4_beta0*(1.0 + t_7898ef);
+    const double t_65bc08 = p->piston_4_beta0*t_7898ef;
+    const double t_7af9c9 = p->piston_4_gamma*t_838760;
+    const double t_5ac71c = 1.0 + t_65bc08/t_7af9c9;
+    const double t_3595ca = t_c91b81/t_5ac71c;
+    const double t_570c56 = t_db5728*(t_3595ca*q->q_129);
+    f0[20] = t_570c56;  /* models/lib/clutch.spool:96 */
+    e_1_2 = 1.0;  /* models/lib/hydraulics.spool:158 */
+    a_1_2 = -FourRigs_GAMMA * FourRigs_STEP * e_1_2;
+    e_1_2 = -FourRigs_STEP * e_1_2;
+    e_2_1 = q->q_114*((d->rel_5 ? q->q_30*t_cf27b8 : (d->rel_7 ? q->q_30*t_c97c40 : 0.0)) - p->prv_1_K);  /* models/lib/hydraulics.spool:159 */
+    a_2_1 = -FourRigs_GAMMA * FourRigs_STEP * e_2_1;
+    e_2_1 = -FourRigs_STEP * e_2_1;
+    e_2_2 = q->q_114*((d->rel_5 ? t_7d1094*(d->rel_46 ? q->q_61 : 0.0) : (d->rel_7 ? t_237623*(d->rel_47 ? q->q_62 : 0.0) : 0.0)) - p->prv_1_D);  /* models/lib/hydraulics.spool:159 */
+    a_2_2 = 1 - FourRigs_GAMMA * FourRigs_STEP * e_2_2;
+    e_2_2 = 1 - FourRigs_STEP * e_2_2;
+    e_2_11 = q->q_63;  /* models/lib/hydraulics.spool:159 */
+    a_2_11 = -FourRigs_GAMMA * FourRigs_STEP * e_2_11;
+    e_2_11 = -FourRigs_STEP * e_2_11;
+    e_9_10 = 1.0;  /* models/lib/clutch.spool:84 */
+    a_9_10 = -FourRigs_GAMMA * FourRigs_STEP * e_9_10;
+    e_9_10 = -FourRigs_STEP * e_9_10;
+    e_10_9 = q->q_119*(q->q_73 - t_1006c4*(d->rel_26 ? t_5e744b*(q->q_74*(2.0*t_425977)) + p->piston_1_k_pack*t_b25063 : 0.0) + (d->rel_28 ? q->q_41*t_83b9a6 : 0.0));  /* models/lib/clutch.spool:85 */
+    a_10_9 = -FourRigs_GAMMA * FourRigs_STEP * e_10_9;
+    e_10_9 = -FourRigs_STEP * e_10_9;
+    e_10_10 = q->q_119*((d->rel_28 ? t_6f4b57*(d->rel_55 ? q->q_79 : 0.0) : 0.0) + (q->q_75 - (t_6214fd*(t_2ce44d*(t_affb1c*(-(q->q_76*(2.0*t_8e8a43))))) + t_cab610*(q->q_77*((0.0 == t_a71ba3) ? 1.0 : t_6214fd/t_a71ba3))) - t_af9778*(d->rel_54 ? q->q_78 : 0.0)));  /* models/lib/clutch.spool:85 */
+    a_10_10 = 1 - FourRigs_GAMMA * FourRigs_STEP * e_10_10;
+    e_10_10 = 1 - FourRigs_STEP * e_10_10;
+    const double t_90d2eb = (d->rel_25 ? 1.0 : 0.0);
+    const double t_36f6f6 = p->piston_1_k_m*t_90d2eb;
+    const double t_f6d98a = p->piston_1_k_s*t_90d2eb - t_36f6f6;
+    e_10_11 = q->q_119*(p->piston_1_A - t_6214fd*(t_36f6f6 + t_f6d98a*t_affb1c));  /* models/lib/clutch.spool:85 */
+    a_10_11 = -FourRigs_GAMMA * FourRigs_STEP * e_10_11;
+    e_10_11 = -FourRigs_STEP * e_10_11;
+    const double t_4ebcde = (d->rel_1 ? t_59bc21*(q->q_14*(p->prv_1_Cd*(t_8e5333*q->q_53 + t_f629fa*q->q_54)))/t_78ebaf : 0.0);
+    const double t_21748a = -((d->rel_9 ? x->piston_1_P*(q->q_14*(p->prv_1_Cd*(t_59203f*q->q_80 + t_1340b7*q->q_81)))/t_acb270 : 0.0) - t_4ebcde);
+    e_11_1 = t_21748a*t_ee4cda;  /* models/lib/clutch.spool:96 */
+    a_11_1 = -FourRigs_GAMMA * FourRigs_STEP * e_11_1;
+    e_11_1 = -FourRigs_STEP * e_11_1;
+    e_11_10 = q->q_82*t_ee4cda;  /* models/lib/clutch.spool:96 */
+    a_11_10 = -FourRigs_GAMMA * FourRigs_STEP * e_11_10;
+    e_11_10 = -FourRigs_STEP * e_11_10;
+    const double t_d0b4f0 = 2.0*t_ef5b8a;
+    const double t_3f6ff5 = 2.0*t_78ebaf;
+    const double t_fc9bbf = (t_78ebaf*t_78ebaf);
+    const double t_193949 = (d->rel_1 ? -t_196506/t_78ebaf - t_bb95ea*((-t_59bc21 - t_59bc21)/t_d0b4f0/t_3f6ff5)/t_fc9bbf : 0.0);
+    const double t_2a0983 = -((d->rel_9 ? t_e3d909/t_acb270 - t_ca7fe7*((x->piston_1_P + x->piston_1_P)/(2.0*t_c7cea5)/(2.0*t_acb270))/(t_acb270*t_acb270) : 0.0) - t_193949);
+    const double t_899712 = p->piston_1_beta0*(p->piston_1_R*(-(1.0/t_370de0*(q->q_42*t_242425))));
+    const double t_7b8fc7 = t_899712/t_901bda - t_408f72*(t_899712/t_446e9f - p->piston_1_gamma*t_47492b/(t_446e9f*t_446e9f))/(t_901bda*t_901bda);
+    e_11_11 = t_2a0983*t_ee4cda + t_0340ee*(t_7b8fc7*q->q_120);  /* models/lib/clutch.spool:96 */
+    a_11_11 = 1 - FourRigs_GAMMA * FourRigs_STEP * e_11_11;
+    e_11_11 = 1 - FourRigs_STEP * e_11_11;
+    e_3_4 = 1.0;  /* models/lib/hydraulics.spool:158 */
+    a_3_4 = -FourRigs_GAMMA * FourRigs_STEP * e_3_4;
+    e_3_4 = -FourRigs_STEP * e_3_4;
+    e_4_3 = q->q_115*((d->rel_10 ? q->q_33*t_25eac6 : (d->rel_12 ? q->q_33*t_e3fa16 : 0.0)) - p->prv_2_K);  /* models/lib/hydraulics.spool:159 */
+    a_4_3 = -FourRigs_GAMMA * FourRigs_STEP * e_4_3;
+    e_4_3 = -FourRigs_STEP * e_4_3;
+    e_4_4 = q->q_115*((d->rel_10 ? t_9704ba*(d->rel_48 ? q->q_64 : 0.0) : (d->rel_12 ? t_d0ad59*(d->rel_49 ? q->q_65 : 0.0) : 0.0)) - p->prv_2_D);  /* models/lib/hydraulics.spool:159 */
+    a_4_4 = 1 - FourRigs_GAMMA * FourRigs_STEP * e_4_4;
+    e_4_4 = 1 - FourRigs_STEP * e_4_4;
+    e_4_14 = q->q_66;  /* models/lib/hydraulics.spool:159 */
+    a_4_14 = -FourRigs_GAMMA * FourRigs_STEP * e_4_14;
+    e_4_14 = -FourRigs_STEP * e_4_14;
+    e_12_13 = 1.0;  /* models/lib/clutch.spool:84 */
+    a_12_13 = -FourRigs_GAMMA * FourRigs_STEP * e_12_13;
+    e_12_13 = -FourRigs_STEP * e_12_13;
+    e_13_12 = q->q_122*(q->q_83 - t_131b17*(d->rel_31 ? t_d34c29*(q->q_84*(2.0*t_f9141c)) + p->piston_2_k_pack*t_a31e7f : 0.0) + (d->rel_33 ? q->q_44*t_3f9546 : 0.0));  /* models/lib/clutch.spool:85 */
+    a_13_12 = -FourRigs_GAMMA * FourRigs_STEP * e_13_12;
+    e_13_12 = -FourRigs_STEP * e_13_12;
+    e_13_13 = q->q_122*((d->rel_33 ? t_47d915*(d->rel_57 ? q->q_89 : 0.0) : 0.0) + (q->q_85 - (t_93492d*(t_3dc8e7*(t_4db27e*(-(q->q_86*(2.0*t_511609))))) + t_aaf9ee*(q->q_87*((0.0 == t_d8200f) ? 1.0 : t_93492d/t_d8200f))) - t_1a360d*(d->rel_56 ? q->q_88 : 0.0)));  /* models/lib/clutch.spool:85 */
+    a_13_13 = 1 - FourRigs_GAMMA * FourRigs_STEP * e_13_13;
+    e_13_13 = 1 - FourRigs_STEP * e_13_13;
+    const double t_094f4e = (d->rel_30 ? 1.0 : 0.0);
+    const double t_0fab8a = p->piston_2_k_m*t_094f4e;
+    const double t_6cfca6 = p->piston_2_k_s*t_094f4e - t_0fab8a;
+    e_13_14 = q->q_122*(p->piston_2_A - t_93492d*(t_0fab8a + t_6cfca6*t_4db27e));  /* models/lib/clutch.spool:85 */
+    a_13_14 = -FourRigs_GAMMA * FourRigs_STEP * e_13_14;
+    e_13_14 = -FourRigs_STEP * e_13_14;
+    const double t_b5b362 = (d->rel_2 ? t_b345b1*(q->q_18*(p->prv_2_Cd*(t_0cd012*q->q_55 + t_1f4dd8*q->q_56)))/t_2d96f6 : 0.0);
+    const double t_86d532 = -((d->rel_14 ? x->piston_2_P*(q->q_18*(p->prv_2_Cd*(t_5d6e5f*q->q_90 + t_c96531*q->q_91)))/t_44802c : 0.0) - t_b5b362);
+    e_14_3 = t_86d532*t_42149f;  /* models/lib/clutch.spool:96 */
+    a_14_3 = -FourRigs_GAMMA * FourRigs_STEP * e_14_3;
+    e_14_3 = -FourRigs_STEP * e_14_3;
+    e_14_13 = q->q_92*t_42149f;  /* models/lib/clutch.spool:96 */
+    a_14_13 = -FourRigs_GAMMA * FourRigs_STEP * e_14_13;
+    e_14_13 = -FourRigs_STEP * e_14_13;
+    const double t_21a459 = 2.0*t_94eac3;
+    const double t_80255c = 2.0*t_2d96f6;
+    const double t_e8acaa = (t_2d96f6*t_2d96f6);
+    const double t_2254ab = (d->rel_2 ? -t_25260b/t_2d96f6 - t_41a877*((-t_b345b1 - t_b345b1)/t_21a459/t_80255c)/t_e8acaa : 0.0);
+    const double t_69d623 = -((d->rel_14 ? t_c179f2/t_44802c - t_c75ce9*((x->piston_2_P + x->piston_2_P)/(2.0*t_5bba4d)/(2.0*t_44802c))/(t_44802c*t_44802c) : 0.0) - t_2254ab);
+    const double t_e249a9 = p->piston_2_beta0*(p->piston_2_R*(-(1.0/t_95932e*(q->q_45*t_da1892))));
+    const double t_023087 = t_e249a9/t_6d8f83 - t_892378*(t_e249a9/t_ee5bc5 - p->piston_2_gamma*t_9b614e/(t_ee5bc5*t_ee5bc5))/(t_6d8f83*t_6d8f83);
+    e_14_14 = t_69d623*t_42149f + t_14e7e8*(t_023087*q->q_123);  /* models/lib/clutch.spool:96 */
+    a_14_14 = 1 - FourRigs_GAMMA * FourRigs_STEP * e_14_14;
+    e_14_14 = 1 - FourRigs_STEP * e_14_14;
+    e_5_6 = 1.0;  /* models/lib/hydraulics.spool:158 */
+    a_5_6 = -FourRigs_GAMMA * FourRigs_STEP * e_5_6;
+    e_5_6 = -FourRigs_STEP * e_5_6;
+    e_6_5 = q->q_116*((d->rel_15 ? q->q_36*t_534abb : (d->rel_17 ? q->q_36*t_6955d1 : 0.0)) - p->prv_3_K);  /* models/lib/hydraulics.spool:159 */
+    a_6_5 = -FourRigs_GAMMA * FourRigs_STEP * e_6_5;
+    e_6_5 = -FourRigs_STEP * e_6_5;
+    e_6_6 = q->q_116*((d->rel_15 ? t_a2ea1c*(d->rel_50 ? q->q_67 : 0.0) : (d->rel_17 ? t_72d173*(d->rel_51 ? q->q_68 : 0.0) : 0.0)) - p->prv_3_D);  /* models/lib/hydraulics.spool:159 */
+    a_6_6 = 1 - FourRigs_GAMMA * FourRigs_STEP * e_6_6;
+    e_6_6 = 1 - FourRigs_STEP * e_6_6;
+    e_6_17 = q->q_69;  /* models/lib/hydraulics.spool:159 */
+    a_6_17 = -FourRigs_GAMMA * FourRigs_STEP * e_6_17;
+    e_6_17 = -FourRigs_STEP * e_6_17;
+    e_15_16 = 1.0;  /* models/lib/clutch.spool:84 */
+    a_15_16 = -FourRigs_GAMMA * FourRigs_STEP * e_15_16;
+    e_15_16 = -FourRigs_STEP * e_15_16;
+    e_16_15 = q->q_125*(q->q_93 - t_e89c1c*(d->rel_36 ? t_120500*(q->q_94*(2.0*t_71abd9)) + p->piston_3_k_pack*t_703bc2 : 0.0) + (d->rel_38 ? q->q_47*t_440dab : 0.0));  /* models/lib/clutch.spool:85 */
+    a_16_15 = -FourRigs_GAMMA * FourRigs_STEP * e_16_15;
+    e_16_15 = -FourRigs_STEP * e_16_15;
+    e_16_16 = q->q_125*((d->rel_38 ? t_c6d4ec*(d->rel_59 ? q->q_99 : 0.0) : 0.0) + (q->q_95 - (t_2d522f*(t_876315*(t_288737*(-(q->q_96*(2.0*t_5e6bdb))))) + t_16271e*(q->q_97*((0.0 == t_13c8b8) ? 1.0 : t_2d522f/t_13c8b8))) - t_b3d8d9*(d->rel_58 ? q->q_98 : 0.0)));  /* models/lib/clutch.spool:85 */
+    a_16_16 = 1 - FourRigs_GAMMA * FourRigs_STEP * e_16_16;
+    e_16_16 = 1 - FourRigs_STEP * e_16_16;
+    const double t_c70134 = (d->rel_35 ? 1.0 : 0.0);
+    const double t_113d78 = p->piston_3_k_m*t_c70134;
+    const double t_14b503 = p->piston_3_k_s*t_c70134 - t_113d78;
+    e_16_17 = q->q_125*(p->piston_3_A - t_2d522f*(t_113d78 + t_14b503*t_288737));  /* models/lib/clutch.spool:85 */
+    a_16_17 = -FourRigs_GAMMA * FourRigs_STEP * e_16_17;
+    e_16_17 = -FourRigs_STEP * e_16_17;
+    const double t_3b059b = (d->rel_3 ? t_d4c6b7*(q->q_22*(p->prv_3_Cd*(t_97e40a*q->q_57 + t_0d1fc2*q->q_58)))/t_8ce5e6 : 0.0);
+    const double t_90101d = -((d->rel_19 ? x->piston_3_P*(q->q_22*(p->prv_3_Cd*(t_e3b6ce*q->q_100 + t_2edb83*q->q_101)))/t_98f9bc : 0.0) - t_3b059b);
+    e_17_5 = t_90101d*t_7c9efb;  /* models/lib/clutch.spool:96 */
+    a_17_5 = -FourRigs_GAMMA * FourRigs_STEP * e_17_5;
+    e_17_5 = -FourRigs_STEP * e_17_5;
+    e_17_16 = q->q_102*t_7c9efb;  /* models/lib/clutch.spool:96 */
+    a_17_16 = -FourRigs_GAMMA * FourRigs_STEP * e_17_16;
+    e_17_16 = -FourRigs_STEP * e_17_16;
+    const double t_f88955 = 2.0*t_f51cf0;
+    const double t_0ca36b = 2.0*t_8ce5e6;
+    const double t_c6dd1d = (t_8ce5e6*t_8ce5e6);
+    const double t_11a5e4 = (d->rel_3 ? -t_7521b1/t_8ce5e6 - t_a10455*((-t_d4c6b7 - t_d4c6b7)/t_f88955/t_0ca36b)/t_c6dd1d : 0.0);
+    const double t_25a136 = -((d->rel_19 ? t_e652a0/t_98f9bc - t_ca5e51*((x->piston_3_P + x->piston_3_P)/(2.0*t_d872c2)/(2.0*t_98f9bc))/(t_98f9bc*t_98f9bc) : 0.0) - t_11a5e4);
+    const double t_48b5f5 = p->piston_3_beta0*(p->piston_3_R*(-(1.0/t_f403aa*(q->q_48*t_9784ba))));
+    const double t_5249e8 = t_48b5f5/t_14089a - t_160165*(t_48b5f5/t_8bd588 - p->piston_3_gamma*t_1ce2f5/(t_8bd588*t_8bd588))/(t_14089a*t_14089a);
+    e_17_17 = t_25a136*t_7c9efb + t_53299b*(t_5249e8*q->q_126);  /* models/lib/clutch.spool:96 */
+    a_17_17 = 1 - FourRigs_GAMMA * FourRigs_STEP * e_17_17;
+    e_17_17 = 1 - FourRigs_STEP * e_17_17;
+    e_7_8 = 1.0;  /* models/lib/hydraulics.spool:158 */
+    a_7_8 = -FourRigs_GAMMA * FourRigs_STEP * e_7_8;
+    e_7_8 = -FourRigs_STEP * e_7_8;
+    e_8_7 = q->q_117*((d->rel_20 ? q->q_39*t_8dc620 : (d->rel_22 ? q->q_39*t_08ae3c : 0.0)) - p->prv_4_K);  /* models/lib/hydraulics.spool:159 */
+    a_8_7 = -FourRigs_GAMMA * FourRigs_STEP * e_8_7;
+    e_8_7 = -FourRigs_STEP * e_8_7;
+    e_8_8 = q->q_117*((d->rel_20 ? t_90532b*(d->rel_52 ? q->q_70 : 0.0) : (d->rel_22 ? t_b4e64e*(d->rel_53 ? q->q_71 : 0.0) : 0.0)) - p->prv_4_D);  /* models/lib/hydraulics.spool:159 */
+    a_8_8 = 1 - FourRigs_GAMMA * FourRigs_STEP * e_8_8;
+    e_8_8 = 1 - FourRigs_STEP * e_8_8;
+    e_18_19 = 1.0;  /* models/lib/clutch.spool:84 */
+    a_18_19 = -FourRigs_GAMMA * FourRigs_STEP * e_18_19;
+    e_18_19 = -FourRigs_STEP * e_18_19;
+    e_19_18 = q->q_128*(q->q_103 - t_bc28ea*(d->rel_41 ? t_20d179*(q->q_104*(2.0*t_912034)) + p->piston_4_k_pack*t_619a24 : 0.0) + (d->rel_43 ? q->q_50*t_7de3df : 0.0));  /* models/lib/clutch.spool:85 */
+    a_19_18 = -FourRigs_GAMMA * FourRigs_STEP * e_19_18;
+    e_19_18 = -FourRigs_STEP * e_19_18;
+    e_19_19 = q->q_128*((d->rel_43 ? t_f967d4*(d->rel_61 ? q->q_109 : 0.0) : 0.0) + (q->q_105 - (t_bab25b*(t_81c0f8*(t_8fef9d*(-(q->q_106*(2.0*t_4333db))))) + t_7c6caf*(q->q_107*((0.0 == t_b0d3c8) ? 1.0 : t_bab25b/t_b0d3c8))) - t_d03425*(d->rel_60 ? q->q_108 : 0.0)));  /* models/lib/clutch.spool:85 */
+    a_19_19 = 1 - FourRigs_GAMMA * FourRigs_STEP * e_19_19;
+    e_19_19 = 1 - FourRigs_STEP * e_19_19;
+    /* block 0: LU, then (I - gamma*h*J) k1 = f0 */
     a_10_10 -= a_10_9 * a_9_10;
     const double qa_10 = 1.0 / (a_10_10 != 0 ? a_10_10 : 1e-300);
     a_11_10 *= qa_10;
@@ -2951,281 +3019,49 @@ int FourRigs_step(double t, FourRigs_state *x, const FourRigs_discrete *d, FourR
     a_2_1 -= a_2_11 * a_11_1;
     a_2_2 -= a_2_1 * a_1_2;
     const double qa_2 = 1.0 / (a_2_2 != 0 ? a_2_2 : 1e-300);
-    r[3] -= a_10_9 * r[2];
-    r[4] -= a_11_10 * r[3];
-    r[1] -= a_2_11 * r[4];
-    r[1] -= a_2_1 * r[0];
-    r[1] *= qa_2;
-    r[0] -= a_1_2 * r[1];
-    r[4] -= a_11_1 * r[0];
-    r[4] *= qa_11;
-    r[3] -= a_10_11 * r[4];
-    r[3] *= qa_10;
-    r[2] -= a_9_10 * r[3];
-    dx[0] = r[0];
-    dx[1] = r[1];
-    dx[8] = r[2];
-    dx[9] = r[3];
-    dx[10] = r[4];
-    }
-    (void)col;
-    }
-    {   /* linearly implicit Euler, block 1: prv[2].L prv[2].v piston[2].x piston[2].v piston[2].P */
-    double sx[25], sw[80];
-    int col, i, c, m;
-    for (i = 0; i < 25; i++)
-        sx[i] = i / 5 == i % 5;
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 5; col++)
-            sw[0 + col] = 0
-                + part[0] * sx[20 + col];
-    }
-    {
-        double part[9];
-        const double t_3c51a1 = w->pump_out_p - w->prv_2_work_p;
-        const double t_0cd012 = 3.14159265358979*x->prv_2_L*q->q_16;
-        const double t_34773f = x->prv_2_L*q->q_16*q->q_17;
-        const double t_1f4dd8 = q->prv_2_d - t_34773f;
-        const double t_9f35ed = sqrt(sqrt(t_3c51a1*t_3c51a1 + q->q_19));
-        part[0] = (d->rel_2 ? t_3c51a1*(q->q_18*(p->prv_2_Cd*(t_0cd012*(-(q->q_16*q->q_17)) + t_1f4dd8*(3.14159265358979*q->q_16))))/t_9f35ed : 0.0);
-        const double t_25260b = p->prv_2_Cd*(t_0cd012*t_1f4dd8)*q->q_18;
-        const double t_a00684 = -t_25260b;
-        const double t_82c67b = t_3c51a1*t_25260b;
-        const double t_26a0ec = sqrt(t_3c51a1*t_3c51a1 + q->q_19);
-        part[1] = (d->rel_2 ? t_a00684/t_9f35ed - t_82c67b*((-t_3c51a1 - t_3c51a1)/(2.0*t_26a0ec)/(2.0*t_9f35ed))/(t_9f35ed*t_9f35ed) : 0.0);
-        for (col = 0; col < 5; col++)
-            sw[5 + col] = 0
-                + part[0] * sx[0 + col]
-                + part[1] * sw[0 + col];
-    }
-    {
-        double part[6];
-        part[0] = -1.0;
-        for (col = 0; col < 5; col++)
-            sw[10 + col] = 0
-                + part[0] * sw[5 + col];
-    }
-    {
-        double part[8];
-        const double t_fa111b = x->pipe_p + p->pipe_pa;
-        const double t_9acf66 = pow(p->pipe_pa/t_fa111b, q->q_28);
-        const double t_f90c29 = p->pipe_R*t_9acf66;
-        const double t_02dcc3 = p->pipe_beta0*(1.0 + t_f90c29);
-        const double t_269343 = p->pipe_beta0*t_f90c29;
-        const double t_60b1c3 = p->pipe_gamma*t_fa111b;
-        const double t_1d1a4c = 1.0 + t_269343/t_60b1c3;
-        const double t_a4dafe = t_02dcc3/t_1d1a4c;
-        const double t_eaf914 = t_a4dafe*q->q_113;
-        part[0] = t_eaf914;
-        for (col = 0; col < 5; col++)
-            sw[15 + col] = 0
-                + part[0] * sw[10 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 5; col++)
-            sw[20 + col] = 0
-                + part[0] * sx[5 + col];
-    }
-    {
-        double part[6];
-        const double t_6376e3 = x->prv_2_v*q->q_64;
-        const double t_d3070d = 1.0 + t_6376e3;
-        const double t_25eac6 = (d->rel_48 ? t_d3070d : 0.0);
-        const double t_420df8 = 1.0 - t_6376e3;
-        const double t_e3fa16 = (d->rel_49 ? t_420df8 : 0.0);
-        part[0] = (d->rel_10 ? q->q_33*t_25eac6 : (d->rel_12 ? q->q_33*t_e3fa16 : 0.0));
-        const double t_1a1e34 = x->prv_2_L - p->prv_2_L_max;
-        const double t_9704ba = t_1a1e34*q->q_33;
-        const double t_d0ad59 = (x->prv_2_L + p->prv_2_L_max)*q->q_33;
-        part[1] = (d->rel_10 ? t_9704ba*(d->rel_48 ? q->q_64 : 0.0) : (d->rel_12 ? t_d0ad59*(d->rel_49 ? -q->q_64 : 0.0) : 0.0));
-        for (col = 0; col < 5; col++)
-            sw[25 + col] = 0
-                + part[0] * sx[0 + col]
-                + part[1] * sx[5 + col];
-    }
-    {
-        double part[10];
-        part[0] = -p->prv_2_K*q->q_115;
-        part[1] = -p->prv_2_D*q->q_115;
-        part[2] = -p->prv_2_A*q->q_115;
-        part[3] = q->q_115;
-        for (col = 0; col < 5; col++)
-            sw[30 + col] = 0
-                + part[0] * sx[0 + col]
-                + part[1] * sx[5 + col]
-                + part[2] * sw[0 + col]
-                + part[3] * sw[25 + col];
-    }
-    {
-        double part[8];
-        const double t_5d6e5f = -3.14159265358979*x->prv_2_L*q->q_16;
-        const double t_4b7669 = q->q_16*q->q_17;
-        const double t_34773f = x->prv_2_L*q->q_16*q->q_17;
-        const double t_c96531 = q->prv_2_d + t_34773f;
-        const double t_50fea6 = sqrt(sqrt(w->prv_2_work_p*w->prv_2_work_p + q->q_19));
-        part[0] = -(d->rel_14 ? w->prv_2_work_p*(q->q_18*(p->prv_2_Cd*(t_5d6e5f*t_4b7669 + t_c96531*(-3.14159265358979*q->q_16))))/t_50fea6 : 0.0);
-        const double t_c179f2 = q->q_18*(p->prv_2_Cd*(t_5d6e5f*t_c96531));
-        const double t_8c9ef9 = w->prv_2_work_p*t_c179f2;
-        const double t_bb9104 = sqrt(w->prv_2_work_p*w->prv_2_work_p + q->q_19);
-        part[1] = -(d->rel_14 ? t_c179f2/t_50fea6 - t_8c9ef9*((w->prv_2_work_p + w->prv_2_work_p)/(2.0*t_bb9104)/(2.0*t_50fea6))/(t_50fea6*t_50fea6) : 0.0);
-        for (col = 0; col < 5; col++)
-            sw[35 + col] = 0
-                + part[0] * sx[0 + col]
-                + part[1] * sw[0 + col];
-    }
-    {
-        double part[2];
-        part[0] = -1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 5; col++)
-            sw[40 + col] = 0
-                + part[0] * sw[35 + col]
-                + part[1] * sw[5 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 5; col++)
-            sw[45 + col] = 0
-                + part[0] * sx[15 + col];
-    }
-    {
-        double part[2];
-        const double t_094f4e = (d->rel_30 ? 1.0 : 0.0);
-        part[0] = t_094f4e;
-        for (col = 0; col < 5; col++)
-            sw[50 + col] = 0
-                + part[0] * sx[20 + col];
-    }
-    {
-        double part[8];
-        const double t_93492d = tanh(x->piston_2_v*q->q_87);
-        const double t_511609 = x->piston_2_v*q->q_86;
-        const double t_4db27e = exp(-(t_511609*t_511609));
-        part[0] = t_93492d*(p->piston_2_k_m + t_4db27e*(p->piston_2_k_s - p->piston_2_k_m));
-        const double t_f9689d = w->piston_2_Pf*p->piston_2_k_m;
-        const double t_67684b = t_f9689d + p->piston_2_c_m;
-        const double t_e8ca46 = w->piston_2_Pf*p->piston_2_k_s + p->piston_2_c_s - t_f9689d - p->piston_2_c_m;
-        const double t_6846f2 = t_67684b + t_e8ca46*t_4db27e;
-        part[1] = t_6846f2*(q->q_87*(1.0 - (t_93492d*t_93492d))) + t_93492d*(t_e8ca46*(t_4db27e*(-(q->q_86*(2.0*t_511609)))));
-        for (col = 0; col < 5; col++)
-            sw[55 + col] = 0
-                + part[0] * sw[50 + col]
-                + part[1] * sx[15 + col];
-    }
-    {
-        double part[6];
-        const double t_a39c6a = 1.0 + x->piston_2_v*q->q_88;
-        const double t_131b17 = (d->rel_56 ? t_a39c6a : 0.0);
-        const double t_c2786d = x->piston_2_x - p->piston_2_x_fill;
-        const double t_d34c29 = p->piston_2_k_pack*t_c2786d;
-        const double t_f9141c = t_c2786d*q->q_84;
-        const double t_a31e7f = 1.0 + (t_f9141c*t_f9141c);
-        part[0] = t_131b17*(d->rel_31 ? t_d34c29*(q->q_84*(2.0*t_f9141c)) + p->piston_2_k_pack*t_a31e7f : 0.0);
-        const double t_1a360d = (d->rel_31 ? t_d34c29*t_a31e7f : 0.0);
-        part[1] = t_1a360d*(d->rel_56 ? q->q_88 : 0.0);
-        for (col = 0; col < 5; col++)
-            sw[60 + col] = 0
-                + part[0] * sx[10 + col]
-                + part[1] * sx[15 + col];
-    }
-    {
-        double part[4];
-        const double t_b8e236 = 1.0 - x->piston_2_v*q->q_121;
-        const double t_3f9546 = (d->rel_57 ? t_b8e236 : 0.0);
-        part[0] = (d->rel_33 ? q->q_44*t_3f9546 : 0.0);
-        const double t_47d915 = x->piston_2_x*q->q_44;
-        part[1] = (d->rel_33 ? t_47d915*(d->rel_57 ? -q->q_121 : 0.0) : 0.0);
-        for (col = 0; col < 5; col++)
-            sw[65 + col] = 0
-                + part[0] * sx[10 + col]
-                + part[1] * sx[15 + col];
-    }
-    {
-        double part[12];
-        part[0] = p->piston_2_A*q->q_122;
-        part[1] = -p->piston_2_K*q->q_122;
-        part[2] = -p->piston_2_D*q->q_122;
-        part[3] = -q->q_122;
-        part[4] = -q->q_122;
-        part[5] = q->q_122;
-        for (col = 0; col < 5; col++)
-            sw[70 + col] = 0
-                + part[0] * sx[20 + col]
-                + part[1] * sx[10 + col]
-                + part[2] * sx[15 + col]
-                + part[3] * sw[55 + col]
-                + part[4] * sw[60 + col]
-                + part[5] * sw[65 + col];
-    }
-    {
-        double part[10];
-        const double t_95932e = x->piston_2_P + p->piston_2_pa;
-        const double t_da1892 = pow(p->piston_2_pa/t_95932e, q->q_45);
-        const double t_bf39c7 = p->piston_2_R*t_da1892;
-        const double t_892378 = p->piston_2_beta0*(1.0 + t_bf39c7);
-        const double t_9b614e = p->piston_2_beta0*t_bf39c7;
-        const double t_ee5bc5 = p->piston_2_gamma*t_95932e;
-        const double t_6d8f83 = 1.0 + t_9b614e/t_ee5bc5;
-        const double t_b06a94 = t_892378/t_6d8f83;
-        const double t_42149f = t_b06a94*q->q_123;
-        part[0] = -t_42149f;
-        part[1] = -p->piston_2_A*t_42149f;
-        const double t_5a04d9 = x->piston_2_v*p->piston_2_A;
-        const double t_dc8829 = -w->prv_2_work_q - t_5a04d9;
-        const double t_e249a9 = p->piston_2_beta0*(p->piston_2_R*(-(1.0/t_95932e*(q->q_45*t_da1892))));
-        const double t_023087 = t_e249a9/t_6d8f83 - t_892378*(t_e249a9/t_ee5bc5 - p->piston_2_gamma*t_9b614e/(t_ee5bc5*t_ee5bc5))/(t_6d8f83*t_6d8f83);
-        part[2] = t_dc8829*(t_023087*q->q_123);
-        for (col = 0; col < 5; col++)
-            sw[75 + col] = 0
-                + part[0] * sw[40 + col]
-                + part[1] * sx[15 + col]
-                + part[2] * sx[20 + col];
-    }
-    {
-    double r[5];
-    double a_3_4;  /* d der(prv[2].L) / d prv[2].v */
-    double a_4_3;  /* d der(prv[2].v) / d prv[2].L */
-    double a_4_4;  /* d der(prv[2].v) / d prv[2].v */
-    double a_4_14;  /* d der(prv[2].v) / d piston[2].P */
-    double a_12_13;  /* d der(piston[2].x) / d piston[2].v */
-    double a_13_12;  /* d der(piston[2].v) / d piston[2].x */
-    double a_13_13;  /* d der(piston[2].v) / d piston[2].v */
-    double a_13_14;  /* d der(piston[2].v) / d piston[2].P */
-    double a_14_3;  /* d der(piston[2].P) / d prv[2].L */
-    double a_14_13;  /* d der(piston[2].P) / d piston[2].v */
-    double a_14_14;  /* d der(piston[2].P) / d piston[2].P */
-    col = 1;
-    a_3_4 = 0.0 - FourRigs_STEP * sw[20 + col];
-    r[0] = FourRigs_STEP * w->der_prv_2_L;  /* models/lib/hydraulics.spool:158 */
-    col = 0;
-    a_4_3 = 0.0 - FourRigs_STEP * sw[30 + col];
-    col = 1;
-    a_4_4 = 1.0 - FourRigs_STEP * sw[30 + col];
-    col = 4;
-    a_4_14 = 0.0 - FourRigs_STEP * sw[30 + col];
-    r[1] = FourRigs_STEP * w->der_prv_2_v;  /* models/lib/hydraulics.spool:159 */
-    col = 3;
-    a_12_13 = 0.0 - FourRigs_STEP * sw[45 + col];
-    r[2] = FourRigs_STEP * w->der_piston_2_x;  /* models/lib/clutch.spool:76 */
-    col = 2;
-    a_13_12 = 0.0 - FourRigs_STEP * sw[70 + col];
-    col = 3;
-    a_13_13 = 1.0 - FourRigs_STEP * sw[70 + col];
-    col = 4;
-    a_13_14 = 0.0 - FourRigs_STEP * sw[70 + col];
-    r[3] = FourRigs_STEP * w->der_piston_2_v;  /* models/lib/clutch.spool:77 */
-    col = 0;
-    a_14_3 = 0.0 - FourRigs_STEP * sw[75 + col];
-    col = 3;
-    a_14_13 = 0.0 - FourRigs_STEP * sw[75 + col];
-    col = 4;
-    a_14_14 = 1.0 - FourRigs_STEP * sw[75 + col];
-    r[4] = FourRigs_STEP * w->der_piston_2_P;  /* models/lib/clutch.spool:88 */
+    k0[0] = f0[1];
+    k0[1] = f0[2];
+    k0[2] = f0[9];
+    k0[3] = f0[10];
+    k0[4] = f0[11];
+    k0[3] -= a_10_9 * k0[2];
+    k0[4] -= a_11_10 * k0[3];
+    k0[1] -= a_2_11 * k0[4];
+    k0[1] -= a_2_1 * k0[0];
+    k0[1] *= qa_2;
+    k0[0] -= a_1_2 * k0[1];
+    k0[4] -= a_11_1 * k0[0];
+    k0[4] *= qa_11;
+    k0[3] -= a_10_11 * k0[4];
+    k0[3] *= qa_10;
+    k0[2] -= a_9_10 * k0[3];
+    /* and (I - h*J) d = f0 */
+    e_10_10 -= e_10_9 * e_9_10;
+    const double qe_10 = 1.0 / (e_10_10 != 0 ? e_10_10 : 1e-300);
+    e_11_10 *= qe_10;
+    e_11_11 -= e_11_10 * e_10_11;
+    const double qe_11 = 1.0 / (e_11_11 != 0 ? e_11_11 : 1e-300);
+    e_2_11 *= qe_11;
+    e_2_1 -= e_2_11 * e_11_1;
+    e_2_2 -= e_2_1 * e_1_2;
+    const double qe_2 = 1.0 / (e_2_2 != 0 ? e_2_2 : 1e-300);
+    d0[0] = f0[1];
+    d0[1] = f0[2];
+    d0[2] = f0[9];
+    d0[3] = f0[10];
+    d0[4] = f0[11];
+    d0[3] -= e_10_9 * d0[2];
+    d0[4] -= e_11_10 * d0[3];
+    d0[1] -= e_2_11 * d0[4];
+    d0[1] -= e_2_1 * d0[0];
+    d0[1] *= qe_2;
+    d0[0] -= e_1_2 * d0[1];
+    d0[4] -= e_11_1 * d0[0];
+    d0[4] *= qe_11;
+    d0[3] -= e_10_11 * d0[4];
+    d0[3] *= qe_10;
+    d0[2] -= e_9_10 * d0[3];
+    /* block 1: LU, then (I - gamma*h*J) k1 = f0 */
     a_13_13 -= a_13_12 * a_12_13;
     const double qa_13 = 1.0 / (a_13_13 != 0 ? a_13_13 : 1e-300);
     a_14_13 *= qa_13;
@@ -3235,281 +3071,49 @@ int FourRigs_step(double t, FourRigs_state *x, const FourRigs_discrete *d, FourR
     a_4_3 -= a_4_14 * a_14_3;
     a_4_4 -= a_4_3 * a_3_4;
     const double qa_4 = 1.0 / (a_4_4 != 0 ? a_4_4 : 1e-300);
-    r[3] -= a_13_12 * r[2];
-    r[4] -= a_14_13 * r[3];
-    r[1] -= a_4_14 * r[4];
-    r[1] -= a_4_3 * r[0];
-    r[1] *= qa_4;
-    r[0] -= a_3_4 * r[1];
-    r[4] -= a_14_3 * r[0];
-    r[4] *= qa_14;
-    r[3] -= a_13_14 * r[4];
-    r[3] *= qa_13;
-    r[2] -= a_12_13 * r[3];
-    dx[2] = r[0];
-    dx[3] = r[1];
-    dx[11] = r[2];
-    dx[12] = r[3];
-    dx[13] = r[4];
-    }
-    (void)col;
-    }
-    {   /* linearly implicit Euler, block 2: prv[3].L prv[3].v piston[3].x piston[3].v piston[3].P */
-    double sx[25], sw[80];
-    int col, i, c, m;
-    for (i = 0; i < 25; i++)
-        sx[i] = i / 5 == i % 5;
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 5; col++)
-            sw[0 + col] = 0
-                + part[0] * sx[20 + col];
-    }
-    {
-        double part[9];
-        const double t_9b95e2 = w->pump_out_p - w->prv_3_work_p;
-        const double t_97e40a = 3.14159265358979*x->prv_3_L*q->q_20;
-        const double t_a15de7 = x->prv_3_L*q->q_20*q->q_21;
-        const double t_0d1fc2 = q->prv_3_d - t_a15de7;
-        const double t_84c7e5 = sqrt(sqrt(t_9b95e2*t_9b95e2 + q->q_23));
-        part[0] = (d->rel_3 ? t_9b95e2*(q->q_22*(p->prv_3_Cd*(t_97e40a*(-(q->q_20*q->q_21)) + t_0d1fc2*(3.14159265358979*q->q_20))))/t_84c7e5 : 0.0);
-        const double t_7521b1 = p->prv_3_Cd*(t_97e40a*t_0d1fc2)*q->q_22;
-        const double t_f02d2a = -t_7521b1;
-        const double t_9aa815 = t_9b95e2*t_7521b1;
-        const double t_ff1299 = sqrt(t_9b95e2*t_9b95e2 + q->q_23);
-        part[1] = (d->rel_3 ? t_f02d2a/t_84c7e5 - t_9aa815*((-t_9b95e2 - t_9b95e2)/(2.0*t_ff1299)/(2.0*t_84c7e5))/(t_84c7e5*t_84c7e5) : 0.0);
-        for (col = 0; col < 5; col++)
-            sw[5 + col] = 0
-                + part[0] * sx[0 + col]
-                + part[1] * sw[0 + col];
-    }
-    {
-        double part[6];
-        part[0] = -1.0;
-        for (col = 0; col < 5; col++)
-            sw[10 + col] = 0
-                + part[0] * sw[5 + col];
-    }
-    {
-        double part[8];
-        const double t_fa111b = x->pipe_p + p->pipe_pa;
-        const double t_9acf66 = pow(p->pipe_pa/t_fa111b, q->q_28);
-        const double t_f90c29 = p->pipe_R*t_9acf66;
-        const double t_02dcc3 = p->pipe_beta0*(1.0 + t_f90c29);
-        const double t_269343 = p->pipe_beta0*t_f90c29;
-        const double t_60b1c3 = p->pipe_gamma*t_fa111b;
-        const double t_1d1a4c = 1.0 + t_269343/t_60b1c3;
-        const double t_a4dafe = t_02dcc3/t_1d1a4c;
-        const double t_eaf914 = t_a4dafe*q->q_113;
-        part[0] = t_eaf914;
-        for (col = 0; col < 5; col++)
-            sw[15 + col] = 0
-                + part[0] * sw[10 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 5; col++)
-            sw[20 + col] = 0
-                + part[0] * sx[5 + col];
-    }
-    {
-        double part[6];
-        const double t_1b9492 = x->prv_3_v*q->q_67;
-        const double t_c924c8 = 1.0 + t_1b9492;
-        const double t_534abb = (d->rel_50 ? t_c924c8 : 0.0);
-        const double t_6b5715 = 1.0 - t_1b9492;
-        const double t_6955d1 = (d->rel_51 ? t_6b5715 : 0.0);
-        part[0] = (d->rel_15 ? q->q_36*t_534abb : (d->rel_17 ? q->q_36*t_6955d1 : 0.0));
-        const double t_a3da76 = x->prv_3_L - p->prv_3_L_max;
-        const double t_a2ea1c = t_a3da76*q->q_36;
-        const double t_72d173 = (x->prv_3_L + p->prv_3_L_max)*q->q_36;
-        part[1] = (d->rel_15 ? t_a2ea1c*(d->rel_50 ? q->q_67 : 0.0) : (d->rel_17 ? t_72d173*(d->rel_51 ? -q->q_67 : 0.0) : 0.0));
-        for (col = 0; col < 5; col++)
-            sw[25 + col] = 0
-                + part[0] * sx[0 + col]
-                + part[1] * sx[5 + col];
-    }
-    {
-        double part[10];
-        part[0] = -p->prv_3_K*q->q_116;
-        part[1] = -p->prv_3_D*q->q_116;
-        part[2] = -p->prv_3_A*q->q_116;
-        part[3] = q->q_116;
-        for (col = 0; col < 5; col++)
-            sw[30 + col] = 0
-                + part[0] * sx[0 + col]
-                + part[1] * sx[5 + col]
-                + part[2] * sw[0 + col]
-                + part[3] * sw[25 + col];
-    }
-    {
-        double part[8];
-        const double t_e3b6ce = -3.14159265358979*x->prv_3_L*q->q_20;
-        const double t_1a1477 = q->q_20*q->q_21;
-        const double t_a15de7 = x->prv_3_L*q->q_20*q->q_21;
-        const double t_2edb83 = q->prv_3_d + t_a15de7;
-        const double t_76f2f5 = sqrt(sqrt(w->prv_3_work_p*w->prv_3_work_p + q->q_23));
-        part[0] = -(d->rel_19 ? w->prv_3_work_p*(q->q_22*(p->prv_3_Cd*(t_e3b6ce*t_1a1477 + t_2edb83*(-3.14159265358979*q->q_20))))/t_76f2f5 : 0.0);
-        const double t_e652a0 = q->q_22*(p->prv_3_Cd*(t_e3b6ce*t_2edb83));
-        const double t_b9cbac = w->prv_3_work_p*t_e652a0;
-        const double t_c3ebc2 = sqrt(w->prv_3_work_p*w->prv_3_work_p + q->q_23);
-        part[1] = -(d->rel_19 ? t_e652a0/t_76f2f5 - t_b9cbac*((w->prv_3_work_p + w->prv_3_work_p)/(2.0*t_c3ebc2)/(2.0*t_76f2f5))/(t_76f2f5*t_76f2f5) : 0.0);
-        for (col = 0; col < 5; col++)
-            sw[35 + col] = 0
-                + part[0] * sx[0 + col]
-                + part[1] * sw[0 + col];
-    }
-    {
-        double part[2];
-        part[0] = -1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 5; col++)
-            sw[40 + col] = 0
-                + part[0] * sw[35 + col]
-                + part[1] * sw[5 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 5; col++)
-            sw[45 + col] = 0
-                + part[0] * sx[15 + col];
-    }
-    {
-        double part[2];
-        const double t_c70134 = (d->rel_35 ? 1.0 : 0.0);
-        part[0] = t_c70134;
-        for (col = 0; col < 5; col++)
-            sw[50 + col] = 0
-                + part[0] * sx[20 + col];
-    }
-    {
-        double part[8];
-        const double t_2d522f = tanh(x->piston_3_v*q->q_97);
-        const double t_5e6bdb = x->piston_3_v*q->q_96;
-        const double t_288737 = exp(-(t_5e6bdb*t_5e6bdb));
-        part[0] = t_2d522f*(p->piston_3_k_m + t_288737*(p->piston_3_k_s - p->piston_3_k_m));
-        const double t_9a5e8f = w->piston_3_Pf*p->piston_3_k_m;
-        const double t_7f5c4a = t_9a5e8f + p->piston_3_c_m;
-        const double t_1d65d8 = w->piston_3_Pf*p->piston_3_k_s + p->piston_3_c_s - t_9a5e8f - p->piston_3_c_m;
-        const double t_5236f6 = t_7f5c4a + t_1d65d8*t_288737;
-        part[1] = t_5236f6*(q->q_97*(1.0 - (t_2d522f*t_2d522f))) + t_2d522f*(t_1d65d8*(t_288737*(-(q->q_96*(2.0*t_5e6bdb)))));
-        for (col = 0; col < 5; col++)
-            sw[55 + col] = 0
-                + part[0] * sw[50 + col]
-                + part[1] * sx[15 + col];
-    }
-    {
-        double part[6];
-        const double t_fedf33 = 1.0 + x->piston_3_v*q->q_98;
-        const double t_e89c1c = (d->rel_58 ? t_fedf33 : 0.0);
-        const double t_7f70be = x->piston_3_x - p->piston_3_x_fill;
-        const double t_120500 = p->piston_3_k_pack*t_7f70be;
-        const double t_71abd9 = t_7f70be*q->q_94;
-        const double t_703bc2 = 1.0 + (t_71abd9*t_71abd9);
-        part[0] = t_e89c1c*(d->rel_36 ? t_120500*(q->q_94*(2.0*t_71abd9)) + p->piston_3_k_pack*t_703bc2 : 0.0);
-        const double t_b3d8d9 = (d->rel_36 ? t_120500*t_703bc2 : 0.0);
-        part[1] = t_b3d8d9*(d->rel_58 ? q->q_98 : 0.0);
-        for (col = 0; col < 5; col++)
-            sw[60 + col] = 0
-                + part[0] * sx[10 + col]
-                + part[1] * sx[15 + col];
-    }
-    {
-        double part[4];
-        const double t_cdfa82 = 1.0 - x->piston_3_v*q->q_124;
-        const double t_440dab = (d->rel_59 ? t_cdfa82 : 0.0);
-        part[0] = (d->rel_38 ? q->q_47*t_440dab : 0.0);
-        const double t_c6d4ec = x->piston_3_x*q->q_47;
-        part[1] = (d->rel_38 ? t_c6d4ec*(d->rel_59 ? -q->q_124 : 0.0) : 0.0);
-        for (col = 0; col < 5; col++)
-            sw[65 + col] = 0
-                + part[0] * sx[10 + col]
-                + part[1] * sx[15 + col];
-    }
-    {
-        double part[12];
-        part[0] = p->piston_3_A*q->q_125;
-        part[1] = -p->piston_3_K*q->q_125;
-        part[2] = -p->piston_3_D*q->q_125;
-        part[3] = -q->q_125;
-        part[4] = -q->q_125;
-        part[5] = q->q_125;
-        for (col = 0; col < 5; col++)
-            sw[70 + col] = 0
-                + part[0] * sx[20 + col]
-                + part[1] * sx[10 + col]
-                + part[2] * sx[15 + col]
-                + part[3] * sw[55 + col]
-                + part[4] * sw[60 + col]
-                + part[5] * sw[65 + col];
-    }
-    {
-        double part[10];
-        const double t_f403aa = x->piston_3_P + p->piston_3_pa;
-        const double t_9784ba = pow(p->piston_3_pa/t_f403aa, q->q_48);
-        const double t_b5f8f2 = p->piston_3_R*t_9784ba;
-        const double t_160165 = p->piston_3_beta0*(1.0 + t_b5f8f2);
-        const double t_1ce2f5 = p->piston_3_beta0*t_b5f8f2;
-        const double t_8bd588 = p->piston_3_gamma*t_f403aa;
-        const double t_14089a = 1.0 + t_1ce2f5/t_8bd588;
-        const double t_1633a6 = t_160165/t_14089a;
-        const double t_7c9efb = t_1633a6*q->q_126;
-        part[0] = -t_7c9efb;
-        part[1] = -p->piston_3_A*t_7c9efb;
-        const double t_aad363 = x->piston_3_v*p->piston_3_A;
-        const double t_47141e = -w->prv_3_work_q - t_aad363;
-        const double t_48b5f5 = p->piston_3_beta0*(p->piston_3_R*(-(1.0/t_f403aa*(q->q_48*t_9784ba))));
-        const double t_5249e8 = t_48b5f5/t_14089a - t_160165*(t_48b5f5/t_8bd588 - p->piston_3_gamma*t_1ce2f5/(t_8bd588*t_8bd588))/(t_14089a*t_14089a);
-        part[2] = t_47141e*(t_5249e8*q->q_126);
-        for (col = 0; col < 5; col++)
-            sw[75 + col] = 0
-                + part[0] * sw[40 + col]
-                + part[1] * sx[15 + col]
-                + part[2] * sx[20 + col];
-    }
-    {
-    double r[5];
-    double a_5_6;  /* d der(prv[3].L) / d prv[3].v */
-    double a_6_5;  /* d der(prv[3].v) / d prv[3].L */
-    double a_6_6;  /* d der(prv[3].v) / d prv[3].v */
-    double a_6_17;  /* d der(prv[3].v) / d piston[3].P */
-    double a_15_16;  /* d der(piston[3].x) / d piston[3].v */
-    double a_16_15;  /* d der(piston[3].v) / d piston[3].x */
-    double a_16_16;  /* d der(piston[3].v) / d piston[3].v */
-    double a_16_17;  /* d der(piston[3].v) / d piston[3].P */
-    double a_17_5;  /* d der(piston[3].P) / d prv[3].L */
-    double a_17_16;  /* d der(piston[3].P) / d piston[3].v */
-    double a_17_17;  /* d der(piston[3].P) / d piston[3].P */
-    col = 1;
-    a_5_6 = 0.0 - FourRigs_STEP * sw[20 + col];
-    r[0] = FourRigs_STEP * w->der_prv_3_L;  /* models/lib/hydraulics.spool:158 */
-    col = 0;
-    a_6_5 = 0.0 - FourRigs_STEP * sw[30 + col];
-    col = 1;
-    a_6_6 = 1.0 - FourRigs_STEP * sw[30 + col];
-    col = 4;
-    a_6_17 = 0.0 - FourRigs_STEP * sw[30 + col];
-    r[1] = FourRigs_STEP * w->der_prv_3_v;  /* models/lib/hydraulics.spool:159 */
-    col = 3;
-    a_15_16 = 0.0 - FourRigs_STEP * sw[45 + col];
-    r[2] = FourRigs_STEP * w->der_piston_3_x;  /* models/lib/clutch.spool:76 */
-    col = 2;
-    a_16_15 = 0.0 - FourRigs_STEP * sw[70 + col];
-    col = 3;
-    a_16_16 = 1.0 - FourRigs_STEP * sw[70 + col];
-    col = 4;
-    a_16_17 = 0.0 - FourRigs_STEP * sw[70 + col];
-    r[3] = FourRigs_STEP * w->der_piston_3_v;  /* models/lib/clutch.spool:77 */
-    col = 0;
-    a_17_5 = 0.0 - FourRigs_STEP * sw[75 + col];
-    col = 3;
-    a_17_16 = 0.0 - FourRigs_STEP * sw[75 + col];
-    col = 4;
-    a_17_17 = 1.0 - FourRigs_STEP * sw[75 + col];
-    r[4] = FourRigs_STEP * w->der_piston_3_P;  /* models/lib/clutch.spool:88 */
+    k1[0] = f0[3];
+    k1[1] = f0[4];
+    k1[2] = f0[12];
+    k1[3] = f0[13];
+    k1[4] = f0[14];
+    k1[3] -= a_13_12 * k1[2];
+    k1[4] -= a_14_13 * k1[3];
+    k1[1] -= a_4_14 * k1[4];
+    k1[1] -= a_4_3 * k1[0];
+    k1[1] *= qa_4;
+    k1[0] -= a_3_4 * k1[1];
+    k1[4] -= a_14_3 * k1[0];
+    k1[4] *= qa_14;
+    k1[3] -= a_13_14 * k1[4];
+    k1[3] *= qa_13;
+    k1[2] -= a_12_13 * k1[3];
+    /* and (I - h*J) d = f0 */
+    e_13_13 -= e_13_12 * e_12_13;
+    const double qe_13 = 1.0 / (e_13_13 != 0 ? e_13_13 : 1e-300);
+    e_14_13 *= qe_13;
+    e_14_14 -= e_14_13 * e_13_14;
+    const double qe_14 = 1.0 / (e_14_14 != 0 ? e_14_14 : 1e-300);
+    e_4_14 *= qe_14;
+    e_4_3 -= e_4_14 * e_14_3;
+    e_4_4 -= e_4_3 * e_3_4;
+    const double qe_4 = 1.0 / (e_4_4 != 0 ? e_4_4 : 1e-300);
+    d1[0] = f0[3];
+    d1[1] = f0[4];
+    d1[2] = f0[12];
+    d1[3] = f0[13];
+    d1[4] = f0[14];
+    d1[3] -= e_13_12 * d1[2];
+    d1[4] -= e_14_13 * d1[3];
+    d1[1] -= e_4_14 * d1[4];
+    d1[1] -= e_4_3 * d1[0];
+    d1[1] *= qe_4;
+    d1[0] -= e_3_4 * d1[1];
+    d1[4] -= e_14_3 * d1[0];
+    d1[4] *= qe_14;
+    d1[3] -= e_13_14 * d1[4];
+    d1[3] *= qe_13;
+    d1[2] -= e_12_13 * d1[3];
+    /* block 2: LU, then (I - gamma*h*J) k1 = f0 */
     a_16_16 -= a_16_15 * a_15_16;
     const double qa_16 = 1.0 / (a_16_16 != 0 ? a_16_16 : 1e-300);
     a_17_16 *= qa_16;
@@ -3519,279 +3123,221 @@ int FourRigs_step(double t, FourRigs_state *x, const FourRigs_discrete *d, FourR
     a_6_5 -= a_6_17 * a_17_5;
     a_6_6 -= a_6_5 * a_5_6;
     const double qa_6 = 1.0 / (a_6_6 != 0 ? a_6_6 : 1e-300);
-    r[3] -= a_16_15 * r[2];
-    r[4] -= a_17_16 * r[3];
-    r[1] -= a_6_17 * r[4];
-    r[1] -= a_6_5 * r[0];
-    r[1] *= qa_6;
-    r[0] -= a_5_6 * r[1];
-    r[4] -= a_17_5 * r[0];
-    r[4] *= qa_17;
-    r[3] -= a_16_17 * r[4];
-    r[3] *= qa_16;
-    r[2] -= a_15_16 * r[3];
-    dx[4] = r[0];
-    dx[5] = r[1];
-    dx[14] = r[2];
-    dx[15] = r[3];
-    dx[16] = r[4];
-    }
-    (void)col;
-    }
-    {   /* linearly implicit Euler, block 3: prv[4].L prv[4].v */
-    double sx[4], sw[18];
-    int col, i, c, m;
-    for (i = 0; i < 4; i++)
-        sx[i] = i / 2 == i % 2;
-    {
-        double part[9];
-        const double t_e9a327 = w->pump_out_p - w->prv_4_work_p;
-        const double t_5d3e70 = 3.14159265358979*x->prv_4_L*q->q_24;
-        const double t_b5962f = x->prv_4_L*q->q_24*q->q_25;
-        const double t_0c29a5 = q->prv_4_d - t_b5962f;
-        const double t_cdf072 = sqrt(sqrt(t_e9a327*t_e9a327 + q->q_27));
-        part[0] = (d->rel_4 ? t_e9a327*(q->q_26*(p->prv_4_Cd*(t_5d3e70*(-(q->q_24*q->q_25)) + t_0c29a5*(3.14159265358979*q->q_24))))/t_cdf072 : 0.0);
-        for (col = 0; col < 2; col++)
-            sw[0 + col] = 0
-                + part[0] * sx[0 + col];
-    }
-    {
-        double part[6];
-        part[0] = -1.0;
-        for (col = 0; col < 2; col++)
-            sw[2 + col] = 0
-                + part[0] * sw[0 + col];
-    }
-    {
-        double part[8];
-        const double t_fa111b = x->pipe_p + p->pipe_pa;
-        const double t_9acf66 = pow(p->pipe_pa/t_fa111b, q->q_28);
-        const double t_f90c29 = p->pipe_R*t_9acf66;
-        const double t_02dcc3 = p->pipe_beta0*(1.0 + t_f90c29);
-        const double t_269343 = p->pipe_beta0*t_f90c29;
-        const double t_60b1c3 = p->pipe_gamma*t_fa111b;
-        const double t_1d1a4c = 1.0 + t_269343/t_60b1c3;
-        const double t_a4dafe = t_02dcc3/t_1d1a4c;
-        const double t_eaf914 = t_a4dafe*q->q_113;
-        part[0] = t_eaf914;
-        for (col = 0; col < 2; col++)
-            sw[4 + col] = 0
-                + part[0] * sw[2 + col];
-    }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 2; col++)
-            sw[6 + col] = 0
-                + part[0] * sx[2 + col];
-    }
-    {
-        double part[6];
-        const double t_7432ab = x->prv_4_v*q->q_70;
-        const double t_608c9d = 1.0 + t_7432ab;
-        const double t_8dc620 = (d->rel_52 ? t_608c9d : 0.0);
-        const double t_621074 = 1.0 - t_7432ab;
-        const double t_08ae3c = (d->rel_53 ? t_621074 : 0.0);
-        part[0] = (d->rel_20 ? q->q_39*t_8dc620 : (d->rel_22 ? q->q_39*t_08ae3c : 0.0));
-        const double t_cdbb5b = x->prv_4_L - p->prv_4_L_max;
-        const double t_90532b = t_cdbb5b*q->q_39;
-        const double t_b4e64e = (x->prv_4_L + p->prv_4_L_max)*q->q_39;
-        part[1] = (d->rel_20 ? t_90532b*(d->rel_52 ? q->q_70 : 0.0) : (d->rel_22 ? t_b4e64e*(d->rel_53 ? -q->q_70 : 0.0) : 0.0));
-        for (col = 0; col < 2; col++)
-            sw[8 + col] = 0
-                + part[0] * sx[0 + col]
-                + part[1] * sx[2 + col];
-    }
-    {
-        double part[10];
-        part[0] = -p->prv_4_K*q->q_117;
-        part[1] = -p->prv_4_D*q->q_117;
-        part[2] = q->q_117;
-        for (col = 0; col < 2; col++)
-            sw[10 + col] = 0
-                + part[0] * sx[0 + col]
-                + part[1] * sx[2 + col]
-                + part[2] * sw[8 + col];
-    }
-    {
-        double part[8];
-        const double t_969e8b = -3.14159265358979*x->prv_4_L*q->q_24;
-        const double t_fb0b80 = q->q_24*q->q_25;
-        const double t_b5962f = x->prv_4_L*q->q_24*q->q_25;
-        const double t_a33510 = q->prv_4_d + t_b5962f;
-        const double t_67f861 = sqrt(sqrt(w->prv_4_work_p*w->prv_4_work_p + q->q_27));
-        part[0] = -(d->rel_24 ? w->prv_4_work_p*(q->q_26*(p->prv_4_Cd*(t_969e8b*t_fb0b80 + t_a33510*(-3.14159265358979*q->q_24))))/t_67f861 : 0.0);
-        for (col = 0; col < 2; col++)
-            sw[12 + col] = 0
-                + part[0] * sx[0 + col];
-    }
-    {
-        double part[2];
-        part[0] = -1.0;
-        part[1] = -1.0;
-        for (col = 0; col < 2; col++)
-            sw[14 + col] = 0
-                + part[0] * sw[12 + col]
-                + part[1] * sw[0 + col];
-    }
-    {
-        double part[10];
-        const double t_838760 = x->piston_4_P + p->piston_4_pa;
-        const double t_d59907 = pow(p->piston_4_pa/t_838760, q->q_51);
-        const double t_7898ef = p->piston_4_R*t_d59907;
-        const double t_c91b81 = p->piston_4_beta0*(1.0 + t_7898ef);
-        const double t_65bc08 = p->piston_4_beta0*t_7898ef;
-        const double t_7af9c9 = p->piston_4_gamma*t_838760;
-        const double t_5ac71c = 1.0 + t_65bc08/t_7af9c9;
-        const double t_3595ca = t_c91b81/t_5ac71c;
-        const double t_6f8492 = t_3595ca*q->q_128;
-        part[0] = -t_6f8492;
-        for (col = 0; col < 2; col++)
-            sw[16 + col] = 0
-                + part[0] * sw[14 + col];
-    }
-    {
-    double r[2];
-    double a_7_8;  /* d der(prv[4].L) / d prv[4].v */
-    double a_8_7;  /* d der(prv[4].v) / d prv[4].L */
-    double a_8_8;  /* d der(prv[4].v) / d prv[4].v */
-    col = 1;
-    a_7_8 = 0.0 - FourRigs_STEP * sw[6 + col];
-    r[0] = FourRigs_STEP * w->der_prv_4_L;  /* models/lib/hydraulics.spool:158 */
-    col = 0;
-    a_8_7 = 0.0 - FourRigs_STEP * sw[10 + col];
-    col = 1;
-    a_8_8 = 1.0 - FourRigs_STEP * sw[10 + col];
-    r[1] = FourRigs_STEP * w->der_prv_4_v;  /* models/lib/hydraulics.spool:159 */
+    k2[0] = f0[5];
+    k2[1] = f0[6];
+    k2[2] = f0[15];
+    k2[3] = f0[16];
+    k2[4] = f0[17];
+    k2[3] -= a_16_15 * k2[2];
+    k2[4] -= a_17_16 * k2[3];
+    k2[1] -= a_6_17 * k2[4];
+    k2[1] -= a_6_5 * k2[0];
+    k2[1] *= qa_6;
+    k2[0] -= a_5_6 * k2[1];
+    k2[4] -= a_17_5 * k2[0];
+    k2[4] *= qa_17;
+    k2[3] -= a_16_17 * k2[4];
+    k2[3] *= qa_16;
+    k2[2] -= a_15_16 * k2[3];
+    /* and (I - h*J) d = f0 */
+    e_16_16 -= e_16_15 * e_15_16;
+    const double qe_16 = 1.0 / (e_16_16 != 0 ? e_16_16 : 1e-300);
+    e_17_16 *= qe_16;
+    e_17_17 -= e_17_16 * e_16_17;
+    const double qe_17 = 1.0 / (e_17_17 != 0 ? e_17_17 : 1e-300);
+    e_6_17 *= qe_17;
+    e_6_5 -= e_6_17 * e_17_5;
+    e_6_6 -= e_6_5 * e_5_6;
+    const double qe_6 = 1.0 / (e_6_6 != 0 ? e_6_6 : 1e-300);
+    d2[0] = f0[5];
+    d2[1] = f0[6];
+    d2[2] = f0[15];
+    d2[3] = f0[16];
+    d2[4] = f0[17];
+    d2[3] -= e_16_15 * d2[2];
+    d2[4] -= e_17_16 * d2[3];
+    d2[1] -= e_6_17 * d2[4];
+    d2[1] -= e_6_5 * d2[0];
+    d2[1] *= qe_6;
+    d2[0] -= e_5_6 * d2[1];
+    d2[4] -= e_17_5 * d2[0];
+    d2[4] *= qe_17;
+    d2[3] -= e_16_17 * d2[4];
+    d2[3] *= qe_16;
+    d2[2] -= e_15_16 * d2[3];
+    /* block 3: LU, then (I - gamma*h*J) k1 = f0 */
     a_8_8 -= a_8_7 * a_7_8;
     const double qa_8 = 1.0 / (a_8_8 != 0 ? a_8_8 : 1e-300);
-    r[1] -= a_8_7 * r[0];
-    r[1] *= qa_8;
-    r[0] -= a_7_8 * r[1];
-    dx[6] = r[0];
-    dx[7] = r[1];
-    }
-    (void)col;
-    }
-    {   /* linearly implicit Euler, block 4: piston[4].x */
-    double sx[1], sw[3];
-    int col, i, c, m;
-    for (i = 0; i < 1; i++)
-        sx[i] = i / 1 == i % 1;
+    k3[0] = f0[7];
+    k3[1] = f0[8];
+    k3[1] -= a_8_7 * k3[0];
+    k3[1] *= qa_8;
+    k3[0] -= a_7_8 * k3[1];
+    /* and (I - h*J) d = f0 */
+    e_8_8 -= e_8_7 * e_7_8;
+    const double qe_8 = 1.0 / (e_8_8 != 0 ? e_8_8 : 1e-300);
+    d3[0] = f0[7];
+    d3[1] = f0[8];
+    d3[1] -= e_8_7 * d3[0];
+    d3[1] *= qe_8;
+    d3[0] -= e_7_8 * d3[1];
+    /* block 4: LU, then (I - gamma*h*J) k1 = f0 */
+    a_19_19 -= a_19_18 * a_18_19;
+    const double qa_19 = 1.0 / (a_19_19 != 0 ? a_19_19 : 1e-300);
+    k4[0] = f0[18];
+    k4[1] = f0[19];
+    k4[1] -= a_19_18 * k4[0];
+    k4[1] *= qa_19;
+    k4[0] -= a_18_19 * k4[1];
+    /* and (I - h*J) d = f0 */
+    e_19_19 -= e_19_18 * e_18_19;
+    const double qe_19 = 1.0 / (e_19_19 != 0 ? e_19_19 : 1e-300);
+    d4[0] = f0[18];
+    d4[1] = f0[19];
+    d4[1] -= e_19_18 * d4[0];
+    d4[1] *= qe_19;
+    d4[0] -= e_18_19 * d4[1];
     {
-        double r[1], J[1], dz[1];
-        for (col = 0; col < 1; col++)
-            r[0 * 1 + col] = 0;
-        const double t_eb4025 = 1.0 + x->piston_4_v*q->q_108;
-        const double t_bc28ea = (d->rel_61 ? t_eb4025 : 0.0);
-        const double t_cde87a = x->piston_4_x - p->piston_4_x_fill;
-        const double t_20d179 = p->piston_4_k_pack*t_cde87a;
-        const double t_912034 = t_cde87a*q->q_104;
-        const double t_619a24 = 1.0 + (t_912034*t_912034);
-        const double t_023236 = 1.0 - x->piston_4_v*q->q_127;
-        const double t_7de3df = (d->rel_60 ? t_023236 : 0.0);
-        {
-            const double pr = -(-p->piston_4_K - t_bc28ea*(d->rel_41 ? t_20d179*(q->q_104*(2.0*t_912034)) + p->piston_4_k_pack*t_619a24 : 0.0) + (d->rel_43 ? q->q_50*t_7de3df : 0.0));
-            for (col = 0; col < 1; col++)
-                r[0 * 1 + col] -= pr * sx[0 + col];
-        }
-        const double t_f967d4 = x->piston_4_x*q->q_50;
-        const double t_020c83 = w->piston_4_Pf*p->piston_4_k_m;
-        const double t_7b50b8 = t_020c83 + p->piston_4_c_m;
-        const double t_c933df = w->piston_4_Pf*p->piston_4_k_s + p->piston_4_c_s - t_020c83 - p->piston_4_c_m;
-        const double t_4333db = x->piston_4_v*q->q_106;
-        const double t_8fef9d = exp(-(t_4333db*t_4333db));
-        const double t_833280 = t_7b50b8 + t_c933df*t_8fef9d;
-        const double t_bab25b = tanh(x->piston_4_v*q->q_107);
-        const double t_d03425 = (d->rel_41 ? t_20d179*t_619a24 : 0.0);
-        const double t_ad9b1c = -((d->rel_43 ? t_f967d4*(d->rel_60 ? q->q_109 : 0.0) : 0.0) + (q->q_105 - (t_833280*(q->q_107*(1.0 - (t_bab25b*t_bab25b))) + t_bab25b*(t_c933df*(t_8fef9d*(-(q->q_106*(2.0*t_4333db)))))) - t_d03425*(d->rel_61 ? q->q_108 : 0.0)));
-        J[0] = t_ad9b1c;
-            for (c = 0; c < 1; c++) {          /* eliminate column c */
-                int piv = c;
-                for (i = c + 1; i < 1; i++)
-                    piv = fabs(J[i * 1 + c]) > fabs(J[piv * 1 + c]) ? i : piv;
-                for (m = 0; m < 1; m++) {
-                    double tmp = J[c * 1 + m]; J[c * 1 + m] = J[piv * 1 + m]; J[piv * 1 + m] = tmp;
-                }
-                for (m = 0; m < 1; m++) {
-                    double tmp = r[c * 1 + m]; r[c * 1 + m] = r[piv * 1 + m]; r[piv * 1 + m] = tmp;
-                }
-                if (J[c * 1 + c] == 0)
-                    J[c * 1 + c] = 1e-300;
-                for (i = c + 1; i < 1; i++) {
-                    double l = J[i * 1 + c] / J[c * 1 + c];
-                    for (m = c; m < 1; m++)
-                        J[i * 1 + m] -= l * J[c * 1 + m];
-                    for (m = 0; m < 1; m++)
-                        r[i * 1 + m] -= l * r[c * 1 + m];
-                }
-            }
-            for (i = 1 - 1; i >= 0; i--)          /* back substitution */
-                for (c = 0; c < 1; c++) {
-                    double acc = r[i * 1 + c];
-                    for (m = i + 1; m < 1; m++)
-                        acc -= J[i * 1 + m] * dz[m * 1 + c];
-                    dz[i * 1 + c] = acc / J[i * 1 + i];
-                }
-        for (col = 0; col < 1; col++)
-            sw[0 + col] = dz[0 * 1 + col];
+    FourRigs_state x1 = *x;
+    double f1[21];
+    x1.pipe_p += FourRigs_STEP * f0[0];
+    x1.prv_1_L += FourRigs_STEP * k0[0];
+    x1.prv_1_v += FourRigs_STEP * k0[1];
+    x1.prv_2_L += FourRigs_STEP * k1[0];
+    x1.prv_2_v += FourRigs_STEP * k1[1];
+    x1.prv_3_L += FourRigs_STEP * k2[0];
+    x1.prv_3_v += FourRigs_STEP * k2[1];
+    x1.prv_4_L += FourRigs_STEP * k3[0];
+    x1.prv_4_v += FourRigs_STEP * k3[1];
+    x1.piston_1_x += FourRigs_STEP * k0[2];
+    x1.piston_1_v += FourRigs_STEP * k0[3];
+    x1.piston_1_P += FourRigs_STEP * k0[4];
+    x1.piston_2_x += FourRigs_STEP * k1[2];
+    x1.piston_2_v += FourRigs_STEP * k1[3];
+    x1.piston_2_P += FourRigs_STEP * k1[4];
+    x1.piston_3_x += FourRigs_STEP * k2[2];
+    x1.piston_3_v += FourRigs_STEP * k2[3];
+    x1.piston_3_P += FourRigs_STEP * k2[4];
+    x1.piston_4_x += FourRigs_STEP * k4[0];
+    x1.piston_4_v += FourRigs_STEP * k4[1];
+    x1.piston_4_P += FourRigs_STEP * f0[20];
+    FourRigs_rt_der(t + FourRigs_STEP, &x1, d, wk, u, p, q, f1);
+    /* block 0: (I - gamma*h*J) k2 = f1 - 2*k1 */
+    double k2_0[5];
+    k2_0[0] = f1[1] - 2 * k0[0];
+    k2_0[1] = f1[2] - 2 * k0[1];
+    k2_0[2] = f1[9] - 2 * k0[2];
+    k2_0[3] = f1[10] - 2 * k0[3];
+    k2_0[4] = f1[11] - 2 * k0[4];
+    k2_0[3] -= a_10_9 * k2_0[2];
+    k2_0[4] -= a_11_10 * k2_0[3];
+    k2_0[1] -= a_2_11 * k2_0[4];
+    k2_0[1] -= a_2_1 * k2_0[0];
+    k2_0[1] *= qa_2;
+    k2_0[0] -= a_1_2 * k2_0[1];
+    k2_0[4] -= a_11_1 * k2_0[0];
+    k2_0[4] *= qa_11;
+    k2_0[3] -= a_10_11 * k2_0[4];
+    k2_0[3] *= qa_10;
+    k2_0[2] -= a_9_10 * k2_0[3];
+    /* block 1: (I - gamma*h*J) k2 = f1 - 2*k1 */
+    double k2_1[5];
+    k2_1[0] = f1[3] - 2 * k1[0];
+    k2_1[1] = f1[4] - 2 * k1[1];
+    k2_1[2] = f1[12] - 2 * k1[2];
+    k2_1[3] = f1[13] - 2 * k1[3];
+    k2_1[4] = f1[14] - 2 * k1[4];
+    k2_1[3] -= a_13_12 * k2_1[2];
+    k2_1[4] -= a_14_13 * k2_1[3];
+    k2_1[1] -= a_4_14 * k2_1[4];
+    k2_1[1] -= a_4_3 * k2_1[0];
+    k2_1[1] *= qa_4;
+    k2_1[0] -= a_3_4 * k2_1[1];
+    k2_1[4] -= a_14_3 * k2_1[0];
+    k2_1[4] *= qa_14;
+    k2_1[3] -= a_13_14 * k2_1[4];
+    k2_1[3] *= qa_13;
+    k2_1[2] -= a_12_13 * k2_1[3];
+    /* block 2: (I - gamma*h*J) k2 = f1 - 2*k1 */
+    double k2_2[5];
+    k2_2[0] = f1[5] - 2 * k2[0];
+    k2_2[1] = f1[6] - 2 * k2[1];
+    k2_2[2] = f1[15] - 2 * k2[2];
+    k2_2[3] = f1[16] - 2 * k2[3];
+    k2_2[4] = f1[17] - 2 * k2[4];
+    k2_2[3] -= a_16_15 * k2_2[2];
+    k2_2[4] -= a_17_16 * k2_2[3];
+    k2_2[1] -= a_6_17 * k2_2[4];
+    k2_2[1] -= a_6_5 * k2_2[0];
+    k2_2[1] *= qa_6;
+    k2_2[0] -= a_5_6 * k2_2[1];
+    k2_2[4] -= a_17_5 * k2_2[0];
+    k2_2[4] *= qa_17;
+    k2_2[3] -= a_16_17 * k2_2[4];
+    k2_2[3] *= qa_16;
+    k2_2[2] -= a_15_16 * k2_2[3];
+    /* block 3: (I - gamma*h*J) k2 = f1 - 2*k1 */
+    double k2_3[2];
+    k2_3[0] = f1[7] - 2 * k3[0];
+    k2_3[1] = f1[8] - 2 * k3[1];
+    k2_3[1] -= a_8_7 * k2_3[0];
+    k2_3[1] *= qa_8;
+    k2_3[0] -= a_7_8 * k2_3[1];
+    /* block 4: (I - gamma*h*J) k2 = f1 - 2*k1 */
+    double k2_4[2];
+    k2_4[0] = f1[18] - 2 * k4[0];
+    k2_4[1] = f1[19] - 2 * k4[1];
+    k2_4[1] -= a_19_18 * k2_4[0];
+    k2_4[1] *= qa_19;
+    k2_4[0] -= a_18_19 * k2_4[1];
+    const int two0 = 1
+        && fabs(k0[0] + k2_0[0]) <= 2 * fabs(k0[0])
+        && fabs(k0[1] + k2_0[1]) <= 2 * fabs(k0[1])
+        && fabs(k0[2] + k2_0[2]) <= 2 * fabs(k0[2])
+        && fabs(k0[3] + k2_0[3]) <= 2 * fabs(k0[3])
+        && fabs(k0[4] + k2_0[4]) <= 2 * fabs(k0[4]);
+    const int two1 = 1
+        && fabs(k1[0] + k2_1[0]) <= 2 * fabs(k1[0])
+        && fabs(k1[1] + k2_1[1]) <= 2 * fabs(k1[1])
+        && fabs(k1[2] + k2_1[2]) <= 2 * fabs(k1[2])
+        && fabs(k1[3] + k2_1[3]) <= 2 * fabs(k1[3])
+        && fabs(k1[4] + k2_1[4]) <= 2 * fabs(k1[4]);
+    const int two2 = 1
+        && fabs(k2[0] + k2_2[0]) <= 2 * fabs(k2[0])
+        && fabs(k2[1] + k2_2[1]) <= 2 * fabs(k2[1])
+        && fabs(k2[2] + k2_2[2]) <= 2 * fabs(k2[2])
+        && fabs(k2[3] + k2_2[3]) <= 2 * fabs(k2[3])
+        && fabs(k2[4] + k2_2[4]) <= 2 * fabs(k2[4]);
+    const int two3 = 1
+        && fabs(k3[0] + k2_3[0]) <= 2 * fabs(k3[0])
+        && fabs(k3[1] + k2_3[1]) <= 2 * fabs(k3[1]);
+    const int two4 = 1
+        && fabs(k4[0] + k2_4[0]) <= 2 * fabs(k4[0])
+        && fabs(k4[1] + k2_4[1]) <= 2 * fabs(k4[1]);
+    x->pipe_p += fabs(f1[0] - f0[0]) <= 2 * fabs(f0[0])  /* Heun, or Euler */
+        ? 0.5 * FourRigs_STEP * (f0[0] + f1[0]) : FourRigs_STEP * f0[0];
+    x->prv_1_L += FourRigs_STEP * (two0 ? 1.5 * k0[0] + 0.5 * k2_0[0] : d0[0]);
+    x->prv_1_v += FourRigs_STEP * (two0 ? 1.5 * k0[1] + 0.5 * k2_0[1] : d0[1]);
+    x->prv_2_L += FourRigs_STEP * (two1 ? 1.5 * k1[0] + 0.5 * k2_1[0] : d1[0]);
+    x->prv_2_v += FourRigs_STEP * (two1 ? 1.5 * k1[1] + 0.5 * k2_1[1] : d1[1]);
+    x->prv_3_L += FourRigs_STEP * (two2 ? 1.5 * k2[0] + 0.5 * k2_2[0] : d2[0]);
+    x->prv_3_v += FourRigs_STEP * (two2 ? 1.5 * k2[1] + 0.5 * k2_2[1] : d2[1]);
+    x->prv_4_L += FourRigs_STEP * (two3 ? 1.5 * k3[0] + 0.5 * k2_3[0] : d3[0]);
+    x->prv_4_v += FourRigs_STEP * (two3 ? 1.5 * k3[1] + 0.5 * k2_3[1] : d3[1]);
+    x->piston_1_x += FourRigs_STEP * (two0 ? 1.5 * k0[2] + 0.5 * k2_0[2] : d0[2]);
+    x->piston_1_v += FourRigs_STEP * (two0 ? 1.5 * k0[3] + 0.5 * k2_0[3] : d0[3]);
+    x->piston_1_P += FourRigs_STEP * (two0 ? 1.5 * k0[4] + 0.5 * k2_0[4] : d0[4]);
+    x->piston_2_x += FourRigs_STEP * (two1 ? 1.5 * k1[2] + 0.5 * k2_1[2] : d1[2]);
+    x->piston_2_v += FourRigs_STEP * (two1 ? 1.5 * k1[3] + 0.5 * k2_1[3] : d1[3]);
+    x->piston_2_P += FourRigs_STEP * (two1 ? 1.5 * k1[4] + 0.5 * k2_1[4] : d1[4]);
+    x->piston_3_x += FourRigs_STEP * (two2 ? 1.5 * k2[2] + 0.5 * k2_2[2] : d2[2]);
+    x->piston_3_v += FourRigs_STEP * (two2 ? 1.5 * k2[3] + 0.5 * k2_2[3] : d2[3]);
+    x->piston_3_P += FourRigs_STEP * (two2 ? 1.5 * k2[4] + 0.5 * k2_2[4] : d2[4]);
+    x->piston_4_x += FourRigs_STEP * (two4 ? 1.5 * k4[0] + 0.5 * k2_4[0] : d4[0]);
+    x->piston_4_v += FourRigs_STEP * (two4 ? 1.5 * k4[1] + 0.5 * k2_4[1] : d4[1]);
+    x->piston_4_P += fabs(f1[20] - f0[20]) <= 2 * fabs(f0[20])  /* Heun, or Euler */
+        ? 0.5 * FourRigs_STEP * (f0[20] + f1[20]) : FourRigs_STEP * f0[20];
     }
-    {
-        double part[1];
-        part[0] = 1.0;
-        for (col = 0; col < 1; col++)
-            sw[1 + col] = 0
-                + part[0] * sw[0 + col];
-    }
-    {
-        double part[10];
-        const double t_838760 = x->piston_4_P + p->piston_4_pa;
-        const double t_d59907 = pow(p->piston_4_pa/t_838760, q->q_51);
-        const double t_7898ef = p->piston_4_R*t_d59907;
-        const double t_c91b81 = p->piston_4_beta0*(1.0 + t_7898ef);
-        const double t_65bc08 = p->piston_4_beta0*t_7898ef;
-        const double t_7af9c9 = p->piston_4_gamma*t_838760;
-        const double t_5ac71c = 1.0 + t_65bc08/t_7af9c9;
-        const double t_3595ca = t_c91b81/t_5ac71c;
-        const double t_6f8492 = t_3595ca*q->q_128;
-        part[0] = -p->piston_4_A*t_6f8492;
-        for (col = 0; col < 1; col++)
-            sw[2 + col] = 0
-                + part[0] * sw[0 + col];
-    }
-    {
-    double r[1];
-    double a_18_18;  /* d der(piston[4].x) / d piston[4].x */
-    col = 0;
-    a_18_18 = 1.0 - FourRigs_STEP * sw[1 + col];
-    r[0] = FourRigs_STEP * w->der_piston_4_x;  /* models/lib/clutch.spool:76 */
-    const double qa_18 = 1.0 / (a_18_18 != 0 ? a_18_18 : 1e-300);
-    r[0] *= qa_18;
-    dx[17] = r[0];
-    }
-    (void)col;
-    }
-    x->prv_1_L += dx[0];
-    x->prv_1_v += dx[1];
-    x->prv_2_L += dx[2];
-    x->prv_2_v += dx[3];
-    x->prv_3_L += dx[4];
-    x->prv_3_v += dx[5];
-    x->prv_4_L += dx[6];
-    x->prv_4_v += dx[7];
-    x->piston_1_x += dx[8];
-    x->piston_1_v += dx[9];
-    x->piston_1_P += dx[10];
-    x->piston_2_x += dx[11];
-    x->piston_2_v += dx[12];
-    x->piston_2_P += dx[13];
-    x->piston_3_x += dx[14];
-    x->piston_3_v += dx[15];
-    x->piston_3_P += dx[16];
-    x->piston_4_x += dx[17];
-    x->pipe_p += FourRigs_STEP * w->der_pipe_p;  /* explicit Euler */
-    x->piston_4_P += FourRigs_STEP * w->der_piston_4_P;  /* explicit Euler */
-    FourRigs_rt_refresh(t + FourRigs_STEP, x, d, wk, u, p, q, w);  /* reduced states at the new point */
     {   /* status: the states, inputs and discrete variables all finite (one sum, one test) */
         const double sum = (((((((x->pipe_p + x->prv_1_L) + (x->prv_1_v + x->prv_2_L)) + ((x->prv_2_v + x->prv_3_L) + (x->prv_3_v + x->prv_4_L))) + (((x->prv_4_v + x->piston_1_x) + (x->piston_1_v + x->piston_1_P)) + ((x->piston_2_x + x->piston_2_v) + (x->piston_2_P + x->piston_3_x)))) + ((((x->piston_3_v + x->piston_3_P) + (x->piston_4_x + x->piston_4_v)) + ((x->piston_4_P + d->pid_1_ref_ok) + (d->pid_1_e + d->pid_1_kp))) + (((d->pid_1_ki + d->pid_1_kd) + (d->pid_1_p_cmd + d->pid_1_u_pid)) + ((d->pid_1_integ + d->pid_1_e_f) + (d->pid_1_u_cmd + d->pid_2_ref_ok))))) + (((((d->pid_2_e + d->pid_2_kp) + (d->pid_2_ki + d->pid_2_kd)) + ((d->pid_2_p_cmd + d->pid_2_u_pid) + (d->pid_2_integ + d->pid_2_e_f))) + (((d->pid_2_u_cmd + d->pid_3_ref_ok) + (d->pid_3_e + d->pid_3_kp)) + ((d->pid_3_ki + d->pid_3_kd) + (d->pid_3_p_cmd + d->pid_3_u_pid)))) + ((((d->pid_3_integ + d->pid_3_e_f) + (d->pid_3_u_cmd + d->pid_4_ref_ok)) + ((d->pid_4_e + d->pid_4_kp) + (d->pid_4_ki + d->pid_4_kd))) + (((d->pid_4_p_cmd + d->pid_4_u_pid) + (d->pid_4_integ + d->pid_4_e_f)) + ((d->pid_4_u_cmd + u->ref_1) + (u->ref_2 + u->ref_3)))))) + u->ref_4);
         return sum - sum != 0;

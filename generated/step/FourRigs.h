@@ -9,9 +9,9 @@
 #define FourRigs_NU 4  /* inputs */
 #define FourRigs_NY 17  /* outputs */
 #define FourRigs_NP 321  /* tunable parameters (FourRigs_params) */
-#define FourRigs_NQ 129  /* values derived from them (FourRigs_derived) */
+#define FourRigs_NQ 130  /* values derived from them (FourRigs_derived) */
 #define FourRigs_ND 114  /* discrete memory: 40 variables, 0 when conditions, 12 sample clocks, 62 held relations */
-#define FourRigs_NK 1  /* solver work area (FourRigs_work): Newton warm starts */
+#define FourRigs_NK 0  /* solver work area (FourRigs_work): Newton warm starts */
 #define FourRigs_NZ 45  /* zero-crossing functions */
 #define FourRigs_NW 104  /* algebraic variables and derivatives */
 #define FourRigs_STEP 0.001  /* fixed step of FourRigs_step, s */
@@ -124,8 +124,8 @@ typedef struct FourRigs_params {
     double piston_1_k_s;  /* piston[1].k_s [m2] default 0.00153 */
     double piston_1_c_s;  /* piston[1].c_s [N] default 5.26 */
     double piston_1_P_c;  /* piston[1].P_c [Pa] default 0 */
-    double piston_1_v_eps;  /* piston[1].v_eps [m/s] default 0.0001 */
-    double piston_1_v_s;  /* piston[1].v_s [m/s] default 0.001 */
+    double piston_1_v_eps;  /* piston[1].v_eps [m/s] default 0.001 */
+    double piston_1_v_s;  /* piston[1].v_s [m/s] default 0.005 */
     double piston_1_V;  /* piston[1].V [m3] default 0.00039999999999999996 */
     double piston_1_beta0;  /* piston[1].beta0 [Pa] default 1700000000 */
     double piston_1_R;  /* piston[1].R [1] default 0.06 */
@@ -151,8 +151,8 @@ typedef struct FourRigs_params {
     double piston_2_k_s;  /* piston[2].k_s [m2] default 0.00153 */
     double piston_2_c_s;  /* piston[2].c_s [N] default 5.26 */
     double piston_2_P_c;  /* piston[2].P_c [Pa] default 0 */
-    double piston_2_v_eps;  /* piston[2].v_eps [m/s] default 0.0001 */
-    double piston_2_v_s;  /* piston[2].v_s [m/s] default 0.001 */
+    double piston_2_v_eps;  /* piston[2].v_eps [m/s] default 0.001 */
+    double piston_2_v_s;  /* piston[2].v_s [m/s] default 0.005 */
     double piston_2_V;  /* piston[2].V [m3] default 0.00039999999999999996 */
     double piston_2_beta0;  /* piston[2].beta0 [Pa] default 1700000000 */
     double piston_2_R;  /* piston[2].R [1] default 0.06 */
@@ -178,8 +178,8 @@ typedef struct FourRigs_params {
     double piston_3_k_s;  /* piston[3].k_s [m2] default 0.00153 */
     double piston_3_c_s;  /* piston[3].c_s [N] default 5.26 */
     double piston_3_P_c;  /* piston[3].P_c [Pa] default 0 */
-    double piston_3_v_eps;  /* piston[3].v_eps [m/s] default 0.0001 */
-    double piston_3_v_s;  /* piston[3].v_s [m/s] default 0.001 */
+    double piston_3_v_eps;  /* piston[3].v_eps [m/s] default 0.001 */
+    double piston_3_v_s;  /* piston[3].v_s [m/s] default 0.005 */
     double piston_3_V;  /* piston[3].V [m3] default 0.00039999999999999996 */
     double piston_3_beta0;  /* piston[3].beta0 [Pa] default 1700000000 */
     double piston_3_R;  /* piston[3].R [1] default 0.06 */
@@ -205,8 +205,8 @@ typedef struct FourRigs_params {
     double piston_4_k_s;  /* piston[4].k_s [m2] default 0.00153 */
     double piston_4_c_s;  /* piston[4].c_s [N] default 5.26 */
     double piston_4_P_c;  /* piston[4].P_c [Pa] default 0 */
-    double piston_4_v_eps;  /* piston[4].v_eps [m/s] default 0.0001 */
-    double piston_4_v_s;  /* piston[4].v_s [m/s] default 0.001 */
+    double piston_4_v_eps;  /* piston[4].v_eps [m/s] default 0.001 */
+    double piston_4_v_s;  /* piston[4].v_s [m/s] default 0.005 */
     double piston_4_V;  /* piston[4].V [m3] default 0.00039999999999999996 */
     double piston_4_beta0;  /* piston[4].beta0 [Pa] default 1700000000 */
     double piston_4_R;  /* piston[4].R [1] default 0.06 */
@@ -487,7 +487,8 @@ typedef struct FourRigs_derived {
     double q_125;  /* [1/kg] hoisted: 1/piston[3].M */
     double q_126;  /* [1/m^3] hoisted: 1/piston[3].V */
     double q_127;  /* [s/m] hoisted: 1/piston[4].v_seat */
-    double q_128;  /* [1/m^3] hoisted: 1/piston[4].V */
+    double q_128;  /* [1/kg] hoisted: 1/piston[4].M */
+    double q_129;  /* [1/m^3] hoisted: 1/piston[4].V */
 } FourRigs_derived;
 
 /* Continuous states. */
@@ -659,14 +660,14 @@ typedef struct FourRigs_discrete {
     double rel_57;  /* held relation 1 - piston[2].v*(1/piston[2].v_seat) > 0, 0 or 1 */
     double rel_58;  /* held relation 1 + piston[3].v*(1/piston[3].v_pack) > 0, 0 or 1 */
     double rel_59;  /* held relation 1 - piston[3].v*(1/piston[3].v_seat) > 0, 0 or 1 */
-    double rel_60;  /* held relation 1 - piston[4].v*(1/piston[4].v_seat) > 0, 0 or 1 */
-    double rel_61;  /* held relation 1 + piston[4].v*(1/piston[4].v_pack) > 0, 0 or 1 */
+    double rel_60;  /* held relation 1 + piston[4].v*(1/piston[4].v_pack) > 0, 0 or 1 */
+    double rel_61;  /* held relation 1 - piston[4].v*(1/piston[4].v_seat) > 0, 0 or 1 */
 } FourRigs_discrete;
 
 /* Solver work area: each Newton block's last solution, its next start (any values will
    do; FourRigs_init sets them). */
 typedef struct FourRigs_work {
-    double nw_piston_4_v;  /* Newton warm start of piston[4].v */
+    double unused_;  /* C forbids empty structs */
 } FourRigs_work;
 
 /* Algebraic variables and derivatives, as computed by the model. */

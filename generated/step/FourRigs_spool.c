@@ -12,9 +12,8 @@ typedef char FourRigs_check_x[sizeof(FourRigs_state) == 21 * sizeof(double) ? 1 
 typedef char FourRigs_check_p[sizeof(FourRigs_params) == 321 * sizeof(double) ? 1 : -1];
 typedef char FourRigs_check_u[sizeof(FourRigs_inputs) == 4 * sizeof(double) ? 1 : -1];
 typedef char FourRigs_check_y[sizeof(FourRigs_outputs) == 17 * sizeof(double) ? 1 : -1];
-typedef char FourRigs_check_q[sizeof(FourRigs_derived) == 129 * sizeof(double) ? 1 : -1];
+typedef char FourRigs_check_q[sizeof(FourRigs_derived) == 130 * sizeof(double) ? 1 : -1];
 typedef char FourRigs_check_d[sizeof(FourRigs_discrete) == 114 * sizeof(double) ? 1 : -1];
-typedef char FourRigs_check_k[sizeof(FourRigs_work) == 1 * sizeof(double) ? 1 : -1];
 
 static const SpoolSignal sig_states[] = {
     {"pipe.p", "Pa", "pipe.p0"},
@@ -139,8 +138,8 @@ static const SpoolSignal sig_params[] = {
     {"piston[1].k_s", "m2", "0.00153"},
     {"piston[1].c_s", "N", "5.26"},
     {"piston[1].P_c", "Pa", "0"},
-    {"piston[1].v_eps", "m/s", "0.0001"},
-    {"piston[1].v_s", "m/s", "0.001"},
+    {"piston[1].v_eps", "m/s", "0.001"},
+    {"piston[1].v_s", "m/s", "0.005"},
     {"piston[1].V", "m3", "0.00039999999999999996"},
     {"piston[1].beta0", "Pa", "1700000000"},
     {"piston[1].R", "1", "0.06"},
@@ -166,8 +165,8 @@ static const SpoolSignal sig_params[] = {
     {"piston[2].k_s", "m2", "0.00153"},
     {"piston[2].c_s", "N", "5.26"},
     {"piston[2].P_c", "Pa", "0"},
-    {"piston[2].v_eps", "m/s", "0.0001"},
-    {"piston[2].v_s", "m/s", "0.001"},
+    {"piston[2].v_eps", "m/s", "0.001"},
+    {"piston[2].v_s", "m/s", "0.005"},
     {"piston[2].V", "m3", "0.00039999999999999996"},
     {"piston[2].beta0", "Pa", "1700000000"},
     {"piston[2].R", "1", "0.06"},
@@ -193,8 +192,8 @@ static const SpoolSignal sig_params[] = {
     {"piston[3].k_s", "m2", "0.00153"},
     {"piston[3].c_s", "N", "5.26"},
     {"piston[3].P_c", "Pa", "0"},
-    {"piston[3].v_eps", "m/s", "0.0001"},
-    {"piston[3].v_s", "m/s", "0.001"},
+    {"piston[3].v_eps", "m/s", "0.001"},
+    {"piston[3].v_s", "m/s", "0.005"},
     {"piston[3].V", "m3", "0.00039999999999999996"},
     {"piston[3].beta0", "Pa", "1700000000"},
     {"piston[3].R", "1", "0.06"},
@@ -220,8 +219,8 @@ static const SpoolSignal sig_params[] = {
     {"piston[4].k_s", "m2", "0.00153"},
     {"piston[4].c_s", "N", "5.26"},
     {"piston[4].P_c", "Pa", "0"},
-    {"piston[4].v_eps", "m/s", "0.0001"},
-    {"piston[4].v_s", "m/s", "0.001"},
+    {"piston[4].v_eps", "m/s", "0.001"},
+    {"piston[4].v_s", "m/s", "0.005"},
     {"piston[4].V", "m3", "0.00039999999999999996"},
     {"piston[4].beta0", "Pa", "1700000000"},
     {"piston[4].R", "1", "0.06"},
@@ -497,6 +496,7 @@ static const SpoolSignal sig_params[] = {
     {"(1/piston[3].M)", "", "1/piston[3].M"},
     {"(1/piston[3].V)", "", "1/piston[3].V"},
     {"(1/piston[4].v_seat)", "", "1/piston[4].v_seat"},
+    {"(1/piston[4].M)", "", "1/piston[4].M"},
     {"(1/piston[4].V)", "", "1/piston[4].V"},
     {NULL, NULL, NULL}
 };
@@ -722,6 +722,7 @@ static const double p_lo[] = {
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
     -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND, -NO_BOUND,
+    -NO_BOUND,
     0
 };
 static const double p_hi[] = {
@@ -800,6 +801,7 @@ static const double p_hi[] = {
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
     NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND, NO_BOUND,
+    NO_BOUND,
     0
 };
 #undef NO_BOUND
@@ -824,18 +826,18 @@ static const SpoolSignal sig_outputs[] = {
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_conds[] = {
-    {"every 0.001 s", "", "models/lib/clutch.spool:190"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:207"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:212"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:190"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:207"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:212"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:190"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:207"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:212"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:190"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:207"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:212"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:198"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:215"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:220"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:198"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:215"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:220"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:198"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:215"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:220"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:198"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:215"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:220"},
     {"relation pump.out.p > relief.p_crack", "", ""},
     {"relation prv[1].L > 0", "", ""},
     {"relation prv[2].L > 0", "", ""},
@@ -896,8 +898,8 @@ static const SpoolSignal sig_conds[] = {
     {"relation 1 - piston[2].v*(1/piston[2].v_seat) > 0", "", ""},
     {"relation 1 + piston[3].v*(1/piston[3].v_pack) > 0", "", ""},
     {"relation 1 - piston[3].v*(1/piston[3].v_seat) > 0", "", ""},
-    {"relation 1 - piston[4].v*(1/piston[4].v_seat) > 0", "", ""},
     {"relation 1 + piston[4].v*(1/piston[4].v_pack) > 0", "", ""},
+    {"relation 1 - piston[4].v*(1/piston[4].v_seat) > 0", "", ""},
     {NULL, NULL, NULL}
 };
 
@@ -1113,7 +1115,7 @@ static int g_step(double t, double *x, double *d, const double *u, const double 
 }
 
 const SpoolModel FourRigs_model = {
-    "FourRigs", 21, 4, 17, 450, 115, 45, 142,
+    "FourRigs", 21, 4, 17, 451, 114, 45, 142,
     sig_states, sig_inputs, sig_outputs, sig_params, sig_vars,
     0.001, NULL,
     g_defaults, g_derive, g_input_defaults, g_init, g_rhs, g_jac, g_roots, g_event, g_next_sample,
@@ -1122,5 +1124,5 @@ const SpoolModel FourRigs_model = {
     74, sig_conds, g_event_flips,
     p_lo, p_hi,
     57, FourRigs_jac_pattern, g_jac_csc,
-    129, 1  /* n_derived (of n_p), n_work (of n_d) */
+    130, 0  /* n_derived (of n_p), n_work (of n_d) */
 };

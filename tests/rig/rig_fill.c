@@ -117,8 +117,8 @@ int main(int argc, char **argv)
 
     /* (g) no limit cycle: at the 7 bar hold the pressure's peak-to-peak over [T_SS0, T_SS1] stays
        below 0.02 bar (0.3 % of 7 bar; measured 0.007 bar, the engagement ramp's ringing decaying).
-       A loop that limit-cycles fails it by far: with a 300 mL chamber the same window shows 0.5 bar,
-       with 100 mL 1.6 bar. */
+       A loop that limit-cycles fails it by far: with a 300 mL chamber the same window shows 0.32 bar,
+       with 100 mL 1.5 bar. */
     sc_check(ss_max - ss_min < 0.02 * BAR, "p_chamber peak-to-peak over [%g, %g] s at the 7 bar hold: %.5f bar (limit 0.02 bar)",
              T_SS0, T_SS1, (ss_max - ss_min) / BAR);
 
