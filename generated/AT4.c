@@ -222,39 +222,39 @@ void AT4_params_default(AT4_params *p)
     p->a1r_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:68 */
     p->a1r_piston_v_seat = 0.01;  /* models/lib/clutch.spool:69 */
     p->a1r_piston_mu = 0.12;  /* models/lib/clutch.spool:70 */
-    p->a1r_pid_t_start = 0.0;  /* models/lib/clutch.spool:134 */
-    p->a1r_pid_t_eng = 0.5;  /* models/lib/clutch.spool:135 */
-    p->a1r_pid_t_high = 0.9;  /* models/lib/clutch.spool:136 */
-    p->a1r_pid_t_rel = 1.2;  /* models/lib/clutch.spool:137 */
-    p->a1r_pid_Ts = 0.001;  /* models/lib/clutch.spool:138 */
-    p->a1r_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:139 */
-    p->a1r_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:140 */
-    p->a1r_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:141 */
-    p->a1r_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:142 */
-    p->a1r_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:143 */
-    p->a1r_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:144 */
-    p->a1r_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:145 */
-    p->a1r_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:146 */
-    p->a1r_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:147 */
-    p->a1r_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:148 */
-    p->a1r_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:149 */
-    p->a1r_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:150 */
-    p->a1r_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:155 */
-    p->a1r_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:156 */
-    p->a1r_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:157 */
-    p->a1r_pid_N_d = 2.0;  /* models/lib/clutch.spool:162 */
-    p->a1r_pid_u_lo = 0.0;  /* models/lib/clutch.spool:163 */
-    p->a1r_pid_u_hi = 7.0;  /* models/lib/clutch.spool:164 */
-    p->a1r_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:172 */
-    p->a1r_pid_e_max = 10000.0;  /* models/lib/clutch.spool:173 */
-    p->a1r_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:174 */
-    p->a1r_pid_K = 1087.6;  /* models/lib/clutch.spool:176 */
-    p->a1r_pid_L0 = 0.0067;  /* models/lib/clutch.spool:177 */
-    p->a1r_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:178 */
-    p->a1r_pid_Kf = 22.7;  /* models/lib/clutch.spool:179 */
-    p->a1r_pid_imax = 1.28;  /* models/lib/clutch.spool:180 */
-    p->a1r_pid_imin = 0.25;  /* models/lib/clutch.spool:181 */
-    p->a1r_pid_umax = 10.0;  /* models/lib/clutch.spool:182 */
+    p->a1r_pid_t_start = 0.0;  /* models/lib/clutch.spool:138 */
+    p->a1r_pid_t_eng = 0.5;  /* models/lib/clutch.spool:139 */
+    p->a1r_pid_t_high = 0.9;  /* models/lib/clutch.spool:140 */
+    p->a1r_pid_t_rel = 1.2;  /* models/lib/clutch.spool:141 */
+    p->a1r_pid_Ts = 0.001;  /* models/lib/clutch.spool:142 */
+    p->a1r_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:143 */
+    p->a1r_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:144 */
+    p->a1r_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:145 */
+    p->a1r_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:146 */
+    p->a1r_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:147 */
+    p->a1r_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:148 */
+    p->a1r_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:149 */
+    p->a1r_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:150 */
+    p->a1r_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:151 */
+    p->a1r_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:152 */
+    p->a1r_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:153 */
+    p->a1r_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:154 */
+    p->a1r_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:159 */
+    p->a1r_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:160 */
+    p->a1r_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:161 */
+    p->a1r_pid_N_d = 2.0;  /* models/lib/clutch.spool:166 */
+    p->a1r_pid_u_lo = 0.0;  /* models/lib/clutch.spool:167 */
+    p->a1r_pid_u_hi = 7.0;  /* models/lib/clutch.spool:168 */
+    p->a1r_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:176 */
+    p->a1r_pid_e_max = 10000.0;  /* models/lib/clutch.spool:177 */
+    p->a1r_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:178 */
+    p->a1r_pid_K = 1087.6;  /* models/lib/clutch.spool:180 */
+    p->a1r_pid_L0 = 0.0067;  /* models/lib/clutch.spool:181 */
+    p->a1r_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:182 */
+    p->a1r_pid_Kf = 22.7;  /* models/lib/clutch.spool:183 */
+    p->a1r_pid_imax = 1.28;  /* models/lib/clutch.spool:184 */
+    p->a1r_pid_imin = 0.25;  /* models/lib/clutch.spool:185 */
+    p->a1r_pid_umax = 10.0;  /* models/lib/clutch.spool:186 */
     p->a123_n = 14.0;  /* models/lib/clutch_actuator.spool:41 */
     p->a123_R_mean = 0.0466;  /* models/lib/clutch_actuator.spool:42 */
     p->a123_P0 = 700000.0;  /* models/lib/clutch_actuator.spool:43 */
@@ -301,39 +301,39 @@ void AT4_params_default(AT4_params *p)
     p->a123_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:68 */
     p->a123_piston_v_seat = 0.01;  /* models/lib/clutch.spool:69 */
     p->a123_piston_mu = 0.12;  /* models/lib/clutch.spool:70 */
-    p->a123_pid_t_start = 0.0;  /* models/lib/clutch.spool:134 */
-    p->a123_pid_t_eng = 0.5;  /* models/lib/clutch.spool:135 */
-    p->a123_pid_t_high = 0.9;  /* models/lib/clutch.spool:136 */
-    p->a123_pid_t_rel = 1.2;  /* models/lib/clutch.spool:137 */
-    p->a123_pid_Ts = 0.001;  /* models/lib/clutch.spool:138 */
-    p->a123_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:139 */
-    p->a123_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:140 */
-    p->a123_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:141 */
-    p->a123_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:142 */
-    p->a123_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:143 */
-    p->a123_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:144 */
-    p->a123_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:145 */
-    p->a123_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:146 */
-    p->a123_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:147 */
-    p->a123_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:148 */
-    p->a123_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:149 */
-    p->a123_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:150 */
-    p->a123_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:155 */
-    p->a123_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:156 */
-    p->a123_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:157 */
-    p->a123_pid_N_d = 2.0;  /* models/lib/clutch.spool:162 */
-    p->a123_pid_u_lo = 0.0;  /* models/lib/clutch.spool:163 */
-    p->a123_pid_u_hi = 7.0;  /* models/lib/clutch.spool:164 */
-    p->a123_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:172 */
-    p->a123_pid_e_max = 10000.0;  /* models/lib/clutch.spool:173 */
-    p->a123_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:174 */
-    p->a123_pid_K = 1087.6;  /* models/lib/clutch.spool:176 */
-    p->a123_pid_L0 = 0.0067;  /* models/lib/clutch.spool:177 */
-    p->a123_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:178 */
-    p->a123_pid_Kf = 22.7;  /* models/lib/clutch.spool:179 */
-    p->a123_pid_imax = 1.28;  /* models/lib/clutch.spool:180 */
-    p->a123_pid_imin = 0.25;  /* models/lib/clutch.spool:181 */
-    p->a123_pid_umax = 10.0;  /* models/lib/clutch.spool:182 */
+    p->a123_pid_t_start = 0.0;  /* models/lib/clutch.spool:138 */
+    p->a123_pid_t_eng = 0.5;  /* models/lib/clutch.spool:139 */
+    p->a123_pid_t_high = 0.9;  /* models/lib/clutch.spool:140 */
+    p->a123_pid_t_rel = 1.2;  /* models/lib/clutch.spool:141 */
+    p->a123_pid_Ts = 0.001;  /* models/lib/clutch.spool:142 */
+    p->a123_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:143 */
+    p->a123_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:144 */
+    p->a123_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:145 */
+    p->a123_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:146 */
+    p->a123_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:147 */
+    p->a123_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:148 */
+    p->a123_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:149 */
+    p->a123_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:150 */
+    p->a123_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:151 */
+    p->a123_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:152 */
+    p->a123_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:153 */
+    p->a123_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:154 */
+    p->a123_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:159 */
+    p->a123_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:160 */
+    p->a123_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:161 */
+    p->a123_pid_N_d = 2.0;  /* models/lib/clutch.spool:166 */
+    p->a123_pid_u_lo = 0.0;  /* models/lib/clutch.spool:167 */
+    p->a123_pid_u_hi = 7.0;  /* models/lib/clutch.spool:168 */
+    p->a123_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:176 */
+    p->a123_pid_e_max = 10000.0;  /* models/lib/clutch.spool:177 */
+    p->a123_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:178 */
+    p->a123_pid_K = 1087.6;  /* models/lib/clutch.spool:180 */
+    p->a123_pid_L0 = 0.0067;  /* models/lib/clutch.spool:181 */
+    p->a123_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:182 */
+    p->a123_pid_Kf = 22.7;  /* models/lib/clutch.spool:183 */
+    p->a123_pid_imax = 1.28;  /* models/lib/clutch.spool:184 */
+    p->a123_pid_imin = 0.25;  /* models/lib/clutch.spool:185 */
+    p->a123_pid_umax = 10.0;  /* models/lib/clutch.spool:186 */
     p->a34_n = 10.0;  /* models/lib/clutch_actuator.spool:41 */
     p->a34_R_mean = 0.0652;  /* models/lib/clutch_actuator.spool:42 */
     p->a34_P0 = 30000.0;  /* models/lib/clutch_actuator.spool:43 */
@@ -380,39 +380,39 @@ void AT4_params_default(AT4_params *p)
     p->a34_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:68 */
     p->a34_piston_v_seat = 0.01;  /* models/lib/clutch.spool:69 */
     p->a34_piston_mu = 0.12;  /* models/lib/clutch.spool:70 */
-    p->a34_pid_t_start = 0.0;  /* models/lib/clutch.spool:134 */
-    p->a34_pid_t_eng = 0.5;  /* models/lib/clutch.spool:135 */
-    p->a34_pid_t_high = 0.9;  /* models/lib/clutch.spool:136 */
-    p->a34_pid_t_rel = 1.2;  /* models/lib/clutch.spool:137 */
-    p->a34_pid_Ts = 0.001;  /* models/lib/clutch.spool:138 */
-    p->a34_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:139 */
-    p->a34_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:140 */
-    p->a34_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:141 */
-    p->a34_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:142 */
-    p->a34_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:143 */
-    p->a34_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:144 */
-    p->a34_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:145 */
-    p->a34_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:146 */
-    p->a34_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:147 */
-    p->a34_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:148 */
-    p->a34_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:149 */
-    p->a34_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:150 */
-    p->a34_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:155 */
-    p->a34_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:156 */
-    p->a34_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:157 */
-    p->a34_pid_N_d = 2.0;  /* models/lib/clutch.spool:162 */
-    p->a34_pid_u_lo = 0.0;  /* models/lib/clutch.spool:163 */
-    p->a34_pid_u_hi = 7.0;  /* models/lib/clutch.spool:164 */
-    p->a34_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:172 */
-    p->a34_pid_e_max = 10000.0;  /* models/lib/clutch.spool:173 */
-    p->a34_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:174 */
-    p->a34_pid_K = 1087.6;  /* models/lib/clutch.spool:176 */
-    p->a34_pid_L0 = 0.0067;  /* models/lib/clutch.spool:177 */
-    p->a34_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:178 */
-    p->a34_pid_Kf = 22.7;  /* models/lib/clutch.spool:179 */
-    p->a34_pid_imax = 1.28;  /* models/lib/clutch.spool:180 */
-    p->a34_pid_imin = 0.25;  /* models/lib/clutch.spool:181 */
-    p->a34_pid_umax = 10.0;  /* models/lib/clutch.spool:182 */
+    p->a34_pid_t_start = 0.0;  /* models/lib/clutch.spool:138 */
+    p->a34_pid_t_eng = 0.5;  /* models/lib/clutch.spool:139 */
+    p->a34_pid_t_high = 0.9;  /* models/lib/clutch.spool:140 */
+    p->a34_pid_t_rel = 1.2;  /* models/lib/clutch.spool:141 */
+    p->a34_pid_Ts = 0.001;  /* models/lib/clutch.spool:142 */
+    p->a34_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:143 */
+    p->a34_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:144 */
+    p->a34_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:145 */
+    p->a34_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:146 */
+    p->a34_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:147 */
+    p->a34_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:148 */
+    p->a34_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:149 */
+    p->a34_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:150 */
+    p->a34_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:151 */
+    p->a34_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:152 */
+    p->a34_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:153 */
+    p->a34_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:154 */
+    p->a34_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:159 */
+    p->a34_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:160 */
+    p->a34_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:161 */
+    p->a34_pid_N_d = 2.0;  /* models/lib/clutch.spool:166 */
+    p->a34_pid_u_lo = 0.0;  /* models/lib/clutch.spool:167 */
+    p->a34_pid_u_hi = 7.0;  /* models/lib/clutch.spool:168 */
+    p->a34_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:176 */
+    p->a34_pid_e_max = 10000.0;  /* models/lib/clutch.spool:177 */
+    p->a34_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:178 */
+    p->a34_pid_K = 1087.6;  /* models/lib/clutch.spool:180 */
+    p->a34_pid_L0 = 0.0067;  /* models/lib/clutch.spool:181 */
+    p->a34_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:182 */
+    p->a34_pid_Kf = 22.7;  /* models/lib/clutch.spool:183 */
+    p->a34_pid_imax = 1.28;  /* models/lib/clutch.spool:184 */
+    p->a34_pid_imin = 0.25;  /* models/lib/clutch.spool:185 */
+    p->a34_pid_umax = 10.0;  /* models/lib/clutch.spool:186 */
     p->a24_n = 20.0;  /* models/lib/clutch_actuator.spool:41 */
     p->a24_R_mean = 0.0321;  /* models/lib/clutch_actuator.spool:42 */
     p->a24_P0 = 30000.0;  /* models/lib/clutch_actuator.spool:43 */
@@ -459,39 +459,39 @@ void AT4_params_default(AT4_params *p)
     p->a24_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:68 */
     p->a24_piston_v_seat = 0.01;  /* models/lib/clutch.spool:69 */
     p->a24_piston_mu = 0.12;  /* models/lib/clutch.spool:70 */
-    p->a24_pid_t_start = 0.0;  /* models/lib/clutch.spool:134 */
-    p->a24_pid_t_eng = 0.5;  /* models/lib/clutch.spool:135 */
-    p->a24_pid_t_high = 0.9;  /* models/lib/clutch.spool:136 */
-    p->a24_pid_t_rel = 1.2;  /* models/lib/clutch.spool:137 */
-    p->a24_pid_Ts = 0.001;  /* models/lib/clutch.spool:138 */
-    p->a24_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:139 */
-    p->a24_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:140 */
-    p->a24_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:141 */
-    p->a24_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:142 */
-    p->a24_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:143 */
-    p->a24_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:144 */
-    p->a24_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:145 */
-    p->a24_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:146 */
-    p->a24_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:147 */
-    p->a24_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:148 */
-    p->a24_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:149 */
-    p->a24_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:150 */
-    p->a24_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:155 */
-    p->a24_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:156 */
-    p->a24_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:157 */
-    p->a24_pid_N_d = 2.0;  /* models/lib/clutch.spool:162 */
-    p->a24_pid_u_lo = 0.0;  /* models/lib/clutch.spool:163 */
-    p->a24_pid_u_hi = 7.0;  /* models/lib/clutch.spool:164 */
-    p->a24_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:172 */
-    p->a24_pid_e_max = 10000.0;  /* models/lib/clutch.spool:173 */
-    p->a24_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:174 */
-    p->a24_pid_K = 1087.6;  /* models/lib/clutch.spool:176 */
-    p->a24_pid_L0 = 0.0067;  /* models/lib/clutch.spool:177 */
-    p->a24_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:178 */
-    p->a24_pid_Kf = 22.7;  /* models/lib/clutch.spool:179 */
-    p->a24_pid_imax = 1.28;  /* models/lib/clutch.spool:180 */
-    p->a24_pid_imin = 0.25;  /* models/lib/clutch.spool:181 */
-    p->a24_pid_umax = 10.0;  /* models/lib/clutch.spool:182 */
+    p->a24_pid_t_start = 0.0;  /* models/lib/clutch.spool:138 */
+    p->a24_pid_t_eng = 0.5;  /* models/lib/clutch.spool:139 */
+    p->a24_pid_t_high = 0.9;  /* models/lib/clutch.spool:140 */
+    p->a24_pid_t_rel = 1.2;  /* models/lib/clutch.spool:141 */
+    p->a24_pid_Ts = 0.001;  /* models/lib/clutch.spool:142 */
+    p->a24_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:143 */
+    p->a24_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:144 */
+    p->a24_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:145 */
+    p->a24_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:146 */
+    p->a24_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:147 */
+    p->a24_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:148 */
+    p->a24_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:149 */
+    p->a24_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:150 */
+    p->a24_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:151 */
+    p->a24_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:152 */
+    p->a24_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:153 */
+    p->a24_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:154 */
+    p->a24_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:159 */
+    p->a24_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:160 */
+    p->a24_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:161 */
+    p->a24_pid_N_d = 2.0;  /* models/lib/clutch.spool:166 */
+    p->a24_pid_u_lo = 0.0;  /* models/lib/clutch.spool:167 */
+    p->a24_pid_u_hi = 7.0;  /* models/lib/clutch.spool:168 */
+    p->a24_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:176 */
+    p->a24_pid_e_max = 10000.0;  /* models/lib/clutch.spool:177 */
+    p->a24_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:178 */
+    p->a24_pid_K = 1087.6;  /* models/lib/clutch.spool:180 */
+    p->a24_pid_L0 = 0.0067;  /* models/lib/clutch.spool:181 */
+    p->a24_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:182 */
+    p->a24_pid_Kf = 22.7;  /* models/lib/clutch.spool:183 */
+    p->a24_pid_imax = 1.28;  /* models/lib/clutch.spool:184 */
+    p->a24_pid_imin = 0.25;  /* models/lib/clutch.spool:185 */
+    p->a24_pid_umax = 10.0;  /* models/lib/clutch.spool:186 */
     p->ctl_S1 = 56.0;  /* models/lib/shift.spool:137 */
     p->ctl_R1 = 78.0;  /* models/lib/shift.spool:138 */
     p->ctl_S2 = 42.0;  /* models/lib/shift.spool:139 */
@@ -642,7 +642,7 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     w->veh_v = w->fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
     const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
     const double t1439 = t1437/p->a123_piston_dx_ref;
-    w->c123_F = (d->rel_0 ? p->a123_piston_k_pack*t1437*(1.0 + (t1439*t1439)) : 0.0)*(d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:94 */
+    w->c123_F = (d->rel_0 ? p->a123_piston_k_pack*t1437*(1.0 + (t1439*t1439)) : 0.0)*(d->rel_1 ? 1.0 + x->a123_piston_v/p->a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
     w->c123_w_rel = w->turbine_b_w - w->sun1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->veh_RR = tanh(w->veh_v/p->veh_v_eps)*q->q_29;  /* models/lib/powertrain.spool:105 */
@@ -654,16 +654,16 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     w->veh_F_R = w->veh_F_b + (w->veh_GR + (w->veh_RR + w->veh_WR));  /* models/lib/powertrain.spool:109 */
     const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
     const double t2178 = t2176/p->a24_piston_dx_ref;
-    w->c24_F = (d->rel_3 ? p->a24_piston_k_pack*t2176*(1.0 + (t2178*t2178)) : 0.0)*(d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:94 */
+    w->c24_F = (d->rel_3 ? p->a24_piston_k_pack*t2176*(1.0 + (t2178*t2178)) : 0.0)*(d->rel_4 ? 1.0 + x->a24_piston_v/p->a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
     w->sun2_a_w = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;  /* models/lib/driveline.spool:41 */
     w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
     const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
     const double t1057 = t1055/p->a1r_piston_dx_ref;
-    w->c1r_F = (d->rel_5 ? p->a1r_piston_k_pack*t1055*(1.0 + (t1057*t1057)) : 0.0)*(d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:94 */
+    w->c1r_F = (d->rel_5 ? p->a1r_piston_k_pack*t1055*(1.0 + (t1057*t1057)) : 0.0)*(d->rel_6 ? 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
     w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
     const double t1809 = t1807/p->a34_piston_dx_ref;
-    w->c34_F = (d->rel_7 ? p->a34_piston_k_pack*t1807*(1.0 + (t1809*t1809)) : 0.0)*(d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:94 */
+    w->c34_F = (d->rel_7 ? p->a34_piston_k_pack*t1807*(1.0 + (t1809*t1809)) : 0.0)*(d->rel_8 ? 1.0 + x->a34_piston_v/p->a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
     w->c34_w_rel = w->turbine_b_w - w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
     w->tc_turbine_w = x->turbine_w;  /* models/lib/driveline.spool:19 */
@@ -896,21 +896,21 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     w->line_pump_Q_lk = w->line_pump_dP*q->line_pump_K1 + q->q_49;  /* models/lib/hydraulics.spool:96 */
     w->line_pump_out_q = -(w->line_pump_Q_t - w->line_pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
     w->line_relief_a_q = (d->rel_20 ? p->line_relief_G*(w->line_pump_out_p - q->line_relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
-    w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:83 */
+    w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:87 */
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t2977 = w->line_pump_out_p - w->a1r_p;
     w->a1r_supply_q = (d->rel_21 ? t2977*(p->a1r_prv_Cd*(3.14159265358979*x->a1r_prv_L*q->q_50*(q->a1r_prv_d - x->a1r_prv_L*q->q_50*q->q_51))*q->q_52)/sqrt(sqrt(t2977*t2977 + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->a123_P_c = p->a123_head_A*(w->a123_w_drum*(w->a123_w_drum*p->a123_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
-    w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:83 */
+    w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:87 */
     w->a123_p = w->a123_head_piston_p - w->a123_P_c;  /* models/lib/clutch_actuator.spool:29 */
     const double t3006 = w->line_pump_out_p - w->a123_p;
     w->a123_supply_q = (d->rel_22 ? t3006*(p->a123_prv_Cd*(3.14159265358979*x->a123_prv_L*q->q_54*(q->a123_prv_d - x->a123_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t3006*t3006 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->a34_P_c = p->a34_head_A*(w->a34_w_drum*(w->a34_w_drum*p->a34_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
-    w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:83 */
+    w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:87 */
     w->a34_p = w->a34_head_piston_p - w->a34_P_c;  /* models/lib/clutch_actuator.spool:29 */
     const double t3035 = w->line_pump_out_p - w->a34_p;
     w->a34_supply_q = (d->rel_23 ? t3035*(p->a34_prv_Cd*(3.14159265358979*x->a34_prv_L*q->q_58*(q->a34_prv_d - x->a34_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t3035*t3035 + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:83 */
+    w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:87 */
     w->a24_p = w->a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t3064 = w->line_pump_out_p - w->a24_p;
     w->a24_supply_q = (d->rel_24 ? t3064*(p->a24_prv_Cd*(3.14159265358979*x->a24_prv_L*q->q_62*(q->a24_prv_d - x->a24_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t3064*t3064 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
@@ -919,7 +919,7 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     const double t806 = x->line_pipe_p + p->line_pipe_pa;
     const double t5320 = p->line_pipe_R*pow(p->line_pipe_pa/t806, q->q_66);
     w->der_line_pipe_p = w->line_pipe_a_q*(p->line_pipe_beta0*(1.0 + t5320)/(1.0 + p->line_pipe_beta0*t5320/(p->line_pipe_gamma*t806))/p->line_pipe_V);  /* models/lib/hydraulics.spool:50 */
-    w->a1r_prv_u = d->a1r_pid_u_cmd;  /* models/lib/clutch.spool:233 */
+    w->a1r_prv_u = d->a1r_pid_u_cmd;  /* models/lib/clutch.spool:237 */
     w->a1r_prv_F = p->a1r_prv_Kf*(p->a1r_prv_imin + w->a1r_prv_u*q->q_67);  /* models/lib/hydraulics.spool:157 */
     w->der_a1r_prv_L = x->a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t906 = x->a1r_prv_v/p->a1r_prv_v_stop;
@@ -928,18 +928,18 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     const double t5254 = x->a1r_prv_L*q->q_50*q->q_51;
     w->a1r_tank_q = -(d->rel_29 ? w->a1r_p*(q->q_52*(p->a1r_prv_Cd*(-3.14159265358979*x->a1r_prv_L*q->q_50*(q->a1r_prv_d + t5254))))/sqrt(sqrt(w->a1r_p*w->a1r_p + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a1r_prv_work_q = -w->a1r_tank_q - w->a1r_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_a1r_piston_x = x->a1r_piston_v;  /* models/lib/clutch.spool:84 */
-    w->a1r_piston_Pf = (d->rel_30 ? x->a1r_piston_P + p->a1r_piston_P_c : 0.0);  /* models/lib/clutch.spool:90 */
+    w->der_a1r_piston_x = x->a1r_piston_v;  /* models/lib/clutch.spool:88 */
+    w->a1r_piston_Pf = (d->rel_30 ? x->a1r_piston_P + p->a1r_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
     const double t1031 = w->a1r_piston_Pf*p->a1r_piston_k_m;
     const double t1041 = x->a1r_piston_v/p->a1r_piston_v_s;
-    w->a1r_piston_F_drag = (t1031 + p->a1r_piston_c_m + (w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t1031 - p->a1r_piston_c_m)*exp(-(t1041*t1041)))*tanh(x->a1r_piston_v/p->a1r_piston_v_eps);  /* models/lib/clutch.spool:91 */
-    w->a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0)*(x->a1r_piston_x*q->q_70) : 0.0);  /* models/lib/clutch.spool:95 */
+    w->a1r_piston_F_drag = (t1031 + p->a1r_piston_c_m + (w->a1r_piston_Pf*p->a1r_piston_k_s + p->a1r_piston_c_s - t1031 - p->a1r_piston_c_m)*exp(-(t1041*t1041)))*tanh(x->a1r_piston_v/p->a1r_piston_v_eps);  /* models/lib/clutch.spool:95 */
+    w->a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->a1r_piston_v/p->a1r_piston_v_seat : 0.0)*(x->a1r_piston_x*q->q_70) : 0.0);  /* models/lib/clutch.spool:99 */
     const double t1012 = x->a1r_piston_P + p->a1r_piston_P_c;
-    w->der_a1r_piston_v = (w->a1r_piston_F_seat + (p->a1r_piston_A*t1012 - p->a1r_piston_K*(x->a1r_piston_x + p->a1r_piston_x0) - x->a1r_piston_v*p->a1r_piston_D - w->a1r_piston_F_drag - w->c1r_F))/p->a1r_piston_M;  /* models/lib/clutch.spool:85 */
+    w->der_a1r_piston_v = (w->a1r_piston_F_seat + (p->a1r_piston_A*t1012 - p->a1r_piston_K*(x->a1r_piston_x + p->a1r_piston_x0) - x->a1r_piston_v*p->a1r_piston_D - w->a1r_piston_F_drag - w->c1r_F))/p->a1r_piston_M;  /* models/lib/clutch.spool:89 */
     const double t1082 = x->a1r_piston_P + p->a1r_piston_pa;
     const double t5360 = p->a1r_piston_R*pow(p->a1r_piston_pa/t1082, q->q_71);
-    w->der_a1r_piston_P = (-w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A)*(p->a1r_piston_beta0*(1.0 + t5360)/(1.0 + p->a1r_piston_beta0*t5360/(p->a1r_piston_gamma*t1082))/p->a1r_piston_V);  /* models/lib/clutch.spool:96 */
-    w->a123_prv_u = d->a123_pid_u_cmd;  /* models/lib/clutch.spool:233 */
+    w->der_a1r_piston_P = (-w->a1r_prv_work_q - x->a1r_piston_v*p->a1r_piston_A)*(p->a1r_piston_beta0*(1.0 + t5360)/(1.0 + p->a1r_piston_beta0*t5360/(p->a1r_piston_gamma*t1082))/p->a1r_piston_V);  /* models/lib/clutch.spool:100 */
+    w->a123_prv_u = d->a123_pid_u_cmd;  /* models/lib/clutch.spool:237 */
     w->a123_prv_F = p->a123_prv_Kf*(p->a123_prv_imin + w->a123_prv_u*q->q_73);  /* models/lib/hydraulics.spool:157 */
     w->der_a123_prv_L = x->a123_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t1305 = x->a123_prv_v/p->a123_prv_v_stop;
@@ -948,18 +948,18 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     const double t5271 = x->a123_prv_L*q->q_54*q->q_55;
     w->a123_tank_q = -(d->rel_37 ? w->a123_p*(q->q_56*(p->a123_prv_Cd*(-3.14159265358979*x->a123_prv_L*q->q_54*(q->a123_prv_d + t5271))))/sqrt(sqrt(w->a123_p*w->a123_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a123_prv_work_q = -w->a123_tank_q - w->a123_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_a123_piston_x = x->a123_piston_v;  /* models/lib/clutch.spool:84 */
-    w->a123_piston_Pf = (d->rel_38 ? x->a123_piston_P + p->a123_piston_P_c : 0.0);  /* models/lib/clutch.spool:90 */
+    w->der_a123_piston_x = x->a123_piston_v;  /* models/lib/clutch.spool:88 */
+    w->a123_piston_Pf = (d->rel_38 ? x->a123_piston_P + p->a123_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
     const double t1413 = w->a123_piston_Pf*p->a123_piston_k_m;
     const double t1423 = x->a123_piston_v/p->a123_piston_v_s;
-    w->a123_piston_F_drag = (t1413 + p->a123_piston_c_m + (w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t1413 - p->a123_piston_c_m)*exp(-(t1423*t1423)))*tanh(x->a123_piston_v/p->a123_piston_v_eps);  /* models/lib/clutch.spool:91 */
-    w->a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0)*(x->a123_piston_x*q->q_76) : 0.0);  /* models/lib/clutch.spool:95 */
+    w->a123_piston_F_drag = (t1413 + p->a123_piston_c_m + (w->a123_piston_Pf*p->a123_piston_k_s + p->a123_piston_c_s - t1413 - p->a123_piston_c_m)*exp(-(t1423*t1423)))*tanh(x->a123_piston_v/p->a123_piston_v_eps);  /* models/lib/clutch.spool:95 */
+    w->a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->a123_piston_v/p->a123_piston_v_seat : 0.0)*(x->a123_piston_x*q->q_76) : 0.0);  /* models/lib/clutch.spool:99 */
     const double t1394 = x->a123_piston_P + p->a123_piston_P_c;
-    w->der_a123_piston_v = (w->a123_piston_F_seat + (p->a123_piston_A*t1394 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - x->a123_piston_v*p->a123_piston_D - w->a123_piston_F_drag - w->c123_F))/p->a123_piston_M;  /* models/lib/clutch.spool:85 */
+    w->der_a123_piston_v = (w->a123_piston_F_seat + (p->a123_piston_A*t1394 - p->a123_piston_K*(x->a123_piston_x + p->a123_piston_x0) - x->a123_piston_v*p->a123_piston_D - w->a123_piston_F_drag - w->c123_F))/p->a123_piston_M;  /* models/lib/clutch.spool:89 */
     const double t1464 = x->a123_piston_P + p->a123_piston_pa;
     const double t5402 = p->a123_piston_R*pow(p->a123_piston_pa/t1464, q->q_77);
-    w->der_a123_piston_P = (-w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A)*(p->a123_piston_beta0*(1.0 + t5402)/(1.0 + p->a123_piston_beta0*t5402/(p->a123_piston_gamma*t1464))/p->a123_piston_V);  /* models/lib/clutch.spool:96 */
-    w->a34_prv_u = d->a34_pid_u_cmd;  /* models/lib/clutch.spool:233 */
+    w->der_a123_piston_P = (-w->a123_prv_work_q - x->a123_piston_v*p->a123_piston_A)*(p->a123_piston_beta0*(1.0 + t5402)/(1.0 + p->a123_piston_beta0*t5402/(p->a123_piston_gamma*t1464))/p->a123_piston_V);  /* models/lib/clutch.spool:100 */
+    w->a34_prv_u = d->a34_pid_u_cmd;  /* models/lib/clutch.spool:237 */
     w->a34_prv_F = p->a34_prv_Kf*(p->a34_prv_imin + w->a34_prv_u*q->q_79);  /* models/lib/hydraulics.spool:157 */
     w->der_a34_prv_L = x->a34_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t1675 = x->a34_prv_v/p->a34_prv_v_stop;
@@ -968,18 +968,18 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     const double t5288 = x->a34_prv_L*q->q_58*q->q_59;
     w->a34_tank_q = -(d->rel_45 ? w->a34_p*(q->q_60*(p->a34_prv_Cd*(-3.14159265358979*x->a34_prv_L*q->q_58*(q->a34_prv_d + t5288))))/sqrt(sqrt(w->a34_p*w->a34_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a34_prv_work_q = -w->a34_tank_q - w->a34_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_a34_piston_x = x->a34_piston_v;  /* models/lib/clutch.spool:84 */
-    w->a34_piston_Pf = (d->rel_46 ? x->a34_piston_P + p->a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:90 */
+    w->der_a34_piston_x = x->a34_piston_v;  /* models/lib/clutch.spool:88 */
+    w->a34_piston_Pf = (d->rel_46 ? x->a34_piston_P + p->a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
     const double t1783 = w->a34_piston_Pf*p->a34_piston_k_m;
     const double t1793 = x->a34_piston_v/p->a34_piston_v_s;
-    w->a34_piston_F_drag = (t1783 + p->a34_piston_c_m + (w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t1783 - p->a34_piston_c_m)*exp(-(t1793*t1793)))*tanh(x->a34_piston_v/p->a34_piston_v_eps);  /* models/lib/clutch.spool:91 */
-    w->a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0)*(x->a34_piston_x*q->q_82) : 0.0);  /* models/lib/clutch.spool:95 */
+    w->a34_piston_F_drag = (t1783 + p->a34_piston_c_m + (w->a34_piston_Pf*p->a34_piston_k_s + p->a34_piston_c_s - t1783 - p->a34_piston_c_m)*exp(-(t1793*t1793)))*tanh(x->a34_piston_v/p->a34_piston_v_eps);  /* models/lib/clutch.spool:95 */
+    w->a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->a34_piston_v/p->a34_piston_v_seat : 0.0)*(x->a34_piston_x*q->q_82) : 0.0);  /* models/lib/clutch.spool:99 */
     const double t1764 = x->a34_piston_P + p->a34_piston_P_c;
-    w->der_a34_piston_v = (w->a34_piston_F_seat + (p->a34_piston_A*t1764 - p->a34_piston_K*(x->a34_piston_x + p->a34_piston_x0) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F))/p->a34_piston_M;  /* models/lib/clutch.spool:85 */
+    w->der_a34_piston_v = (w->a34_piston_F_seat + (p->a34_piston_A*t1764 - p->a34_piston_K*(x->a34_piston_x + p->a34_piston_x0) - x->a34_piston_v*p->a34_piston_D - w->a34_piston_F_drag - w->c34_F))/p->a34_piston_M;  /* models/lib/clutch.spool:89 */
     const double t1834 = x->a34_piston_P + p->a34_piston_pa;
     const double t5444 = p->a34_piston_R*pow(p->a34_piston_pa/t1834, q->q_83);
-    w->der_a34_piston_P = (-w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A)*(p->a34_piston_beta0*(1.0 + t5444)/(1.0 + p->a34_piston_beta0*t5444/(p->a34_piston_gamma*t1834))/p->a34_piston_V);  /* models/lib/clutch.spool:96 */
-    w->a24_prv_u = d->a24_pid_u_cmd;  /* models/lib/clutch.spool:233 */
+    w->der_a34_piston_P = (-w->a34_prv_work_q - x->a34_piston_v*p->a34_piston_A)*(p->a34_piston_beta0*(1.0 + t5444)/(1.0 + p->a34_piston_beta0*t5444/(p->a34_piston_gamma*t1834))/p->a34_piston_V);  /* models/lib/clutch.spool:100 */
+    w->a24_prv_u = d->a24_pid_u_cmd;  /* models/lib/clutch.spool:237 */
     w->a24_prv_F = p->a24_prv_Kf*(p->a24_prv_imin + w->a24_prv_u*q->q_85);  /* models/lib/hydraulics.spool:157 */
     w->der_a24_prv_L = x->a24_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t2044 = x->a24_prv_v/p->a24_prv_v_stop;
@@ -988,17 +988,17 @@ static void AT4_solve_core(double t, const AT4_state *x, const AT4_discrete *d, 
     const double t5305 = x->a24_prv_L*q->q_62*q->q_63;
     w->a24_tank_q = -(d->rel_53 ? w->a24_p*(q->q_64*(p->a24_prv_Cd*(-3.14159265358979*x->a24_prv_L*q->q_62*(q->a24_prv_d + t5305))))/sqrt(sqrt(w->a24_p*w->a24_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->a24_prv_work_q = -w->a24_tank_q - w->a24_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_a24_piston_x = x->a24_piston_v;  /* models/lib/clutch.spool:84 */
-    w->a24_piston_Pf = (d->rel_54 ? x->a24_piston_P + p->a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:90 */
+    w->der_a24_piston_x = x->a24_piston_v;  /* models/lib/clutch.spool:88 */
+    w->a24_piston_Pf = (d->rel_54 ? x->a24_piston_P + p->a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
     const double t2152 = w->a24_piston_Pf*p->a24_piston_k_m;
     const double t2162 = x->a24_piston_v/p->a24_piston_v_s;
-    w->a24_piston_F_drag = (t2152 + p->a24_piston_c_m + (w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t2152 - p->a24_piston_c_m)*exp(-(t2162*t2162)))*tanh(x->a24_piston_v/p->a24_piston_v_eps);  /* models/lib/clutch.spool:91 */
-    w->a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0)*(x->a24_piston_x*q->q_88) : 0.0);  /* models/lib/clutch.spool:95 */
+    w->a24_piston_F_drag = (t2152 + p->a24_piston_c_m + (w->a24_piston_Pf*p->a24_piston_k_s + p->a24_piston_c_s - t2152 - p->a24_piston_c_m)*exp(-(t2162*t2162)))*tanh(x->a24_piston_v/p->a24_piston_v_eps);  /* models/lib/clutch.spool:95 */
+    w->a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->a24_piston_v/p->a24_piston_v_seat : 0.0)*(x->a24_piston_x*q->q_88) : 0.0);  /* models/lib/clutch.spool:99 */
     const double t2133 = x->a24_piston_P + p->a24_piston_P_c;
-    w->der_a24_piston_v = (w->a24_piston_F_seat + (p->a24_piston_A*t2133 - p->a24_piston_K*(x->a24_piston_x + p->a24_piston_x0) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F))/p->a24_piston_M;  /* models/lib/clutch.spool:85 */
+    w->der_a24_piston_v = (w->a24_piston_F_seat + (p->a24_piston_A*t2133 - p->a24_piston_K*(x->a24_piston_x + p->a24_piston_x0) - x->a24_piston_v*p->a24_piston_D - w->a24_piston_F_drag - w->c24_F))/p->a24_piston_M;  /* models/lib/clutch.spool:89 */
     const double t2203 = x->a24_piston_P + p->a24_piston_pa;
     const double t5486 = p->a24_piston_R*pow(p->a24_piston_pa/t2203, q->q_89);
-    w->der_a24_piston_P = (-w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A)*(p->a24_piston_beta0*(1.0 + t5486)/(1.0 + p->a24_piston_beta0*t5486/(p->a24_piston_gamma*t2203))/p->a24_piston_V);  /* models/lib/clutch.spool:96 */
+    w->der_a24_piston_P = (-w->a24_prv_work_q - x->a24_piston_v*p->a24_piston_A)*(p->a24_piston_beta0*(1.0 + t5486)/(1.0 + p->a24_piston_beta0*t5486/(p->a24_piston_gamma*t2203))/p->a24_piston_V);  /* models/lib/clutch.spool:100 */
 }
 
 static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
@@ -1076,19 +1076,19 @@ static void AT4_solve(double t, const AT4_state *x, const AT4_discrete *d, AT4_w
     const double t1055 = x->a1r_piston_x - p->a1r_piston_x_fill;
     const double t1057 = t1055/p->a1r_piston_dx_ref;
     const double t1061 = (d->rel_5 ? p->a1r_piston_k_pack*t1055*(1.0 + (t1057*t1057)) : 0.0);
-    w->a1r_piston_T = t1061*q->q_72;  /* models/lib/clutch.spool:97 */
+    w->a1r_piston_T = t1061*q->q_72;  /* models/lib/clutch.spool:101 */
     const double t1437 = x->a123_piston_x - p->a123_piston_x_fill;
     const double t1439 = t1437/p->a123_piston_dx_ref;
     const double t1443 = (d->rel_0 ? p->a123_piston_k_pack*t1437*(1.0 + (t1439*t1439)) : 0.0);
-    w->a123_piston_T = t1443*q->q_78;  /* models/lib/clutch.spool:97 */
+    w->a123_piston_T = t1443*q->q_78;  /* models/lib/clutch.spool:101 */
     const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
     const double t1809 = t1807/p->a34_piston_dx_ref;
     const double t1813 = (d->rel_7 ? p->a34_piston_k_pack*t1807*(1.0 + (t1809*t1809)) : 0.0);
-    w->a34_piston_T = t1813*q->q_84;  /* models/lib/clutch.spool:97 */
+    w->a34_piston_T = t1813*q->q_84;  /* models/lib/clutch.spool:101 */
     const double t2176 = x->a24_piston_x - p->a24_piston_x_fill;
     const double t2178 = t2176/p->a24_piston_dx_ref;
     const double t2182 = (d->rel_3 ? p->a24_piston_k_pack*t2176*(1.0 + (t2178*t2178)) : 0.0);
-    w->a24_piston_T = t2182*q->q_90;  /* models/lib/clutch.spool:97 */
+    w->a24_piston_T = t2182*q->q_90;  /* models/lib/clutch.spool:101 */
     w->a1r_p_ref = d->ctl_r1;  /* models/lib/shift.spool:253 */
     w->a123_p_ref = d->ctl_r2;  /* models/lib/shift.spool:254 */
     w->a34_p_ref = d->ctl_r3;  /* models/lib/shift.spool:255 */
@@ -1723,64 +1723,64 @@ void AT4_init(double t0, const AT4_inputs *u, const AT4_params *p, const AT4_der
     x->line_pipe_p = q->line_pipe_p0;  /* models/lib/hydraulics.spool:48 */
     x->a1r_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->a1r_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->a1r_piston_x = p->a1r_x_start;  /* models/lib/clutch.spool:75 */
-    x->a1r_piston_v = 0.0;  /* models/lib/clutch.spool:76 */
-    x->a1r_piston_P = q->a1r_piston_P0;  /* models/lib/clutch.spool:77 */
-    d->a1r_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:187 */
-    d->a1r_pid_e = 0.0;  /* models/lib/clutch.spool:188 */
-    d->a1r_pid_kp = 0.0;  /* models/lib/clutch.spool:189 */
-    d->a1r_pid_ki = 0.0;  /* models/lib/clutch.spool:190 */
-    d->a1r_pid_kd = 0.0;  /* models/lib/clutch.spool:191 */
-    d->a1r_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:192 */
-    d->a1r_pid_u_pid = 0.0;  /* models/lib/clutch.spool:193 */
-    d->a1r_pid_integ = 0.0;  /* models/lib/clutch.spool:194 */
-    d->a1r_pid_e_f = 0.0;  /* models/lib/clutch.spool:195 */
-    d->a1r_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:196 */
+    x->a1r_piston_x = p->a1r_x_start;  /* models/lib/clutch.spool:79 */
+    x->a1r_piston_v = 0.0;  /* models/lib/clutch.spool:80 */
+    x->a1r_piston_P = q->a1r_piston_P0;  /* models/lib/clutch.spool:81 */
+    d->a1r_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:191 */
+    d->a1r_pid_e = 0.0;  /* models/lib/clutch.spool:192 */
+    d->a1r_pid_kp = 0.0;  /* models/lib/clutch.spool:193 */
+    d->a1r_pid_ki = 0.0;  /* models/lib/clutch.spool:194 */
+    d->a1r_pid_kd = 0.0;  /* models/lib/clutch.spool:195 */
+    d->a1r_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:196 */
+    d->a1r_pid_u_pid = 0.0;  /* models/lib/clutch.spool:197 */
+    d->a1r_pid_integ = 0.0;  /* models/lib/clutch.spool:198 */
+    d->a1r_pid_e_f = 0.0;  /* models/lib/clutch.spool:199 */
+    d->a1r_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:200 */
     x->a123_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->a123_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->a123_piston_x = p->a123_x_start;  /* models/lib/clutch.spool:75 */
-    x->a123_piston_v = 0.0;  /* models/lib/clutch.spool:76 */
-    x->a123_piston_P = q->a123_piston_P0;  /* models/lib/clutch.spool:77 */
-    d->a123_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:187 */
-    d->a123_pid_e = 0.0;  /* models/lib/clutch.spool:188 */
-    d->a123_pid_kp = 0.0;  /* models/lib/clutch.spool:189 */
-    d->a123_pid_ki = 0.0;  /* models/lib/clutch.spool:190 */
-    d->a123_pid_kd = 0.0;  /* models/lib/clutch.spool:191 */
-    d->a123_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:192 */
-    d->a123_pid_u_pid = 0.0;  /* models/lib/clutch.spool:193 */
-    d->a123_pid_integ = 0.0;  /* models/lib/clutch.spool:194 */
-    d->a123_pid_e_f = 0.0;  /* models/lib/clutch.spool:195 */
-    d->a123_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:196 */
+    x->a123_piston_x = p->a123_x_start;  /* models/lib/clutch.spool:79 */
+    x->a123_piston_v = 0.0;  /* models/lib/clutch.spool:80 */
+    x->a123_piston_P = q->a123_piston_P0;  /* models/lib/clutch.spool:81 */
+    d->a123_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:191 */
+    d->a123_pid_e = 0.0;  /* models/lib/clutch.spool:192 */
+    d->a123_pid_kp = 0.0;  /* models/lib/clutch.spool:193 */
+    d->a123_pid_ki = 0.0;  /* models/lib/clutch.spool:194 */
+    d->a123_pid_kd = 0.0;  /* models/lib/clutch.spool:195 */
+    d->a123_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:196 */
+    d->a123_pid_u_pid = 0.0;  /* models/lib/clutch.spool:197 */
+    d->a123_pid_integ = 0.0;  /* models/lib/clutch.spool:198 */
+    d->a123_pid_e_f = 0.0;  /* models/lib/clutch.spool:199 */
+    d->a123_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:200 */
     x->a34_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->a34_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->a34_piston_x = p->a34_x_start;  /* models/lib/clutch.spool:75 */
-    x->a34_piston_v = 0.0;  /* models/lib/clutch.spool:76 */
-    x->a34_piston_P = q->a34_piston_P0;  /* models/lib/clutch.spool:77 */
-    d->a34_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:187 */
-    d->a34_pid_e = 0.0;  /* models/lib/clutch.spool:188 */
-    d->a34_pid_kp = 0.0;  /* models/lib/clutch.spool:189 */
-    d->a34_pid_ki = 0.0;  /* models/lib/clutch.spool:190 */
-    d->a34_pid_kd = 0.0;  /* models/lib/clutch.spool:191 */
-    d->a34_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:192 */
-    d->a34_pid_u_pid = 0.0;  /* models/lib/clutch.spool:193 */
-    d->a34_pid_integ = 0.0;  /* models/lib/clutch.spool:194 */
-    d->a34_pid_e_f = 0.0;  /* models/lib/clutch.spool:195 */
-    d->a34_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:196 */
+    x->a34_piston_x = p->a34_x_start;  /* models/lib/clutch.spool:79 */
+    x->a34_piston_v = 0.0;  /* models/lib/clutch.spool:80 */
+    x->a34_piston_P = q->a34_piston_P0;  /* models/lib/clutch.spool:81 */
+    d->a34_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:191 */
+    d->a34_pid_e = 0.0;  /* models/lib/clutch.spool:192 */
+    d->a34_pid_kp = 0.0;  /* models/lib/clutch.spool:193 */
+    d->a34_pid_ki = 0.0;  /* models/lib/clutch.spool:194 */
+    d->a34_pid_kd = 0.0;  /* models/lib/clutch.spool:195 */
+    d->a34_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:196 */
+    d->a34_pid_u_pid = 0.0;  /* models/lib/clutch.spool:197 */
+    d->a34_pid_integ = 0.0;  /* models/lib/clutch.spool:198 */
+    d->a34_pid_e_f = 0.0;  /* models/lib/clutch.spool:199 */
+    d->a34_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:200 */
     x->a24_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->a24_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->a24_piston_x = p->a24_x_start;  /* models/lib/clutch.spool:75 */
-    x->a24_piston_v = 0.0;  /* models/lib/clutch.spool:76 */
-    x->a24_piston_P = q->a24_piston_P0;  /* models/lib/clutch.spool:77 */
-    d->a24_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:187 */
-    d->a24_pid_e = 0.0;  /* models/lib/clutch.spool:188 */
-    d->a24_pid_kp = 0.0;  /* models/lib/clutch.spool:189 */
-    d->a24_pid_ki = 0.0;  /* models/lib/clutch.spool:190 */
-    d->a24_pid_kd = 0.0;  /* models/lib/clutch.spool:191 */
-    d->a24_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:192 */
-    d->a24_pid_u_pid = 0.0;  /* models/lib/clutch.spool:193 */
-    d->a24_pid_integ = 0.0;  /* models/lib/clutch.spool:194 */
-    d->a24_pid_e_f = 0.0;  /* models/lib/clutch.spool:195 */
-    d->a24_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:196 */
+    x->a24_piston_x = p->a24_x_start;  /* models/lib/clutch.spool:79 */
+    x->a24_piston_v = 0.0;  /* models/lib/clutch.spool:80 */
+    x->a24_piston_P = q->a24_piston_P0;  /* models/lib/clutch.spool:81 */
+    d->a24_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:191 */
+    d->a24_pid_e = 0.0;  /* models/lib/clutch.spool:192 */
+    d->a24_pid_kp = 0.0;  /* models/lib/clutch.spool:193 */
+    d->a24_pid_ki = 0.0;  /* models/lib/clutch.spool:194 */
+    d->a24_pid_kd = 0.0;  /* models/lib/clutch.spool:195 */
+    d->a24_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:196 */
+    d->a24_pid_u_pid = 0.0;  /* models/lib/clutch.spool:197 */
+    d->a24_pid_integ = 0.0;  /* models/lib/clutch.spool:198 */
+    d->a24_pid_e_f = 0.0;  /* models/lib/clutch.spool:199 */
+    d->a24_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:200 */
     d->ctl_ph = 0.0;  /* models/lib/shift.spool:175 */
     d->ctl_nxt = 0.0;  /* models/lib/shift.spool:176 */
     d->ctl_g_cur = 1.0;  /* models/lib/shift.spool:177 */
@@ -4348,7 +4348,7 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     const double t1446 = 1.0 + x->a123_piston_v/p->a123_piston_v_pack;
     const double t3393 = (d->rel_1 ? t1446 : 0.0);
     const double t3394 = t1443*t3393;
-    w->c123_F = t3394;  /* models/lib/clutch.spool:94 */
+    w->c123_F = t3394;  /* models/lib/clutch.spool:98 */
     w->turbine_b_w = x->turbine_w;  /* models/lib/driveline.spool:20 */
     const double t2967 = w->turbine_b_w - w->sun1_a_w;
     w->c123_w_rel = t2967;  /* models/lib/clutch_wet.spool:47 */
@@ -4375,7 +4375,7 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     const double t2185 = 1.0 + x->a24_piston_v/p->a24_piston_v_pack;
     const double t3427 = (d->rel_4 ? t2185 : 0.0);
     const double t3428 = t2182*t3427;
-    w->c24_F = t3428;  /* models/lib/clutch.spool:94 */
+    w->c24_F = t3428;  /* models/lib/clutch.spool:98 */
     const double t4846 = (w->ring1_a_w*q->q_32 - w->out_a_w*p->p2_R)/p->p2_S;
     w->sun2_a_w = t4846;  /* models/lib/driveline.spool:41 */
     w->c24_w_rel = w->sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
@@ -4387,7 +4387,7 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     const double t1064 = 1.0 + x->a1r_piston_v/p->a1r_piston_v_pack;
     const double t3376 = (d->rel_6 ? t1064 : 0.0);
     const double t3377 = t1061*t3376;
-    w->c1r_F = t3377;  /* models/lib/clutch.spool:94 */
+    w->c1r_F = t3377;  /* models/lib/clutch.spool:98 */
     w->c1r_w_rel = w->ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     const double t1807 = x->a34_piston_x - p->a34_piston_x_fill;
     const double t1808 = p->a34_piston_k_pack*t1807;
@@ -4397,7 +4397,7 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     const double t1816 = 1.0 + x->a34_piston_v/p->a34_piston_v_pack;
     const double t3410 = (d->rel_8 ? t1816 : 0.0);
     const double t3411 = t1813*t3410;
-    w->c34_F = t3411;  /* models/lib/clutch.spool:94 */
+    w->c34_F = t3411;  /* models/lib/clutch.spool:98 */
     const double t2968 = w->turbine_b_w - w->ring1_a_w;
     w->c34_w_rel = t2968;  /* models/lib/clutch_wet.spool:47 */
     w->eng_flange_w = x->eng_w;  /* models/lib/powertrain.spool:37 */
@@ -4676,21 +4676,21 @@ static void AT4_solve_event(double t, const AT4_state *x, const AT4_discrete *d,
     const double t5246 = t3352*q->q_47;
     w->c24_cap = t5246;  /* models/lib/clutch_wet.spool:46 */
     w->line_pump_out_p = x->line_pipe_p;  /* models/lib/hydraulics.spool:49 */
-    w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:83 */
+    w->a1r_head_piston_p = x->a1r_piston_P;  /* models/lib/clutch.spool:87 */
     w->a1r_p = w->a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t3023 = w->a123_w_drum*p->a123_head_rho;
     const double t3026 = p->a123_head_A*(w->a123_w_drum*t3023)/12.566370614359172;
     w->a123_P_c = t3026;  /* models/lib/clutch_actuator.spool:28 */
-    w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:83 */
+    w->a123_head_piston_p = x->a123_piston_P;  /* models/lib/clutch.spool:87 */
     const double t4568 = w->a123_head_piston_p - w->a123_P_c;
     w->a123_p = t4568;  /* models/lib/clutch_actuator.spool:29 */
     const double t3052 = w->a34_w_drum*p->a34_head_rho;
     const double t3055 = p->a34_head_A*(w->a34_w_drum*t3052)/12.566370614359172;
     w->a34_P_c = t3055;  /* models/lib/clutch_actuator.spool:28 */
-    w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:83 */
+    w->a34_head_piston_p = x->a34_piston_P;  /* models/lib/clutch.spool:87 */
     const double t4584 = w->a34_head_piston_p - w->a34_P_c;
     w->a34_p = t4584;  /* models/lib/clutch_actuator.spool:29 */
-    w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:83 */
+    w->a24_head_piston_p = x->a24_piston_P;  /* models/lib/clutch.spool:87 */
     w->a24_p = w->a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     w->a1r_p_ref = d->ctl_r1;  /* models/lib/shift.spool:253 */
     w->a123_p_ref = d->ctl_r2;  /* models/lib/shift.spool:254 */
@@ -5085,12 +5085,12 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     d->when_pre_11 = c11 != 0;
     }
     {
-    if (t >= d->next_sample_12 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:198 */
-        double v0 = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);  /* models/lib/clutch.spool:200 */
+    if (t >= d->next_sample_12 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
+        double v0 = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);  /* models/lib/clutch.spool:204 */
         const double t3122 = ((fabs(w->a1r_p_ref) < p->a1r_pid_ref_max) ? w->a1r_p_ref : pre->a1r_pid_ref_ok);
-        double v1 = (t3122 - w->a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:201 */
+        double v1 = (t3122 - w->a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
         const double t1129 = t - p->a1r_pid_t_start;
-        double v2 = ((w->a1r_row < 0.5) ? ((t1129 < p->a1r_pid_t_eng) ? p->a1r_pid_Kp_fill : ((t1129 < p->a1r_pid_t_high) ? p->a1r_pid_Kp_eng : ((t1129 < p->a1r_pid_t_rel) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis))) : ((w->a1r_row < 1.5) ? p->a1r_pid_Kp_low : ((w->a1r_row < 2.5) ? p->a1r_pid_Kp_fill : ((w->a1r_row < 3.5) ? p->a1r_pid_Kp_eng : ((w->a1r_row < 4.5) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis)))));  /* models/lib/clutch.spool:202 */
+        double v2 = ((w->a1r_row < 0.5) ? ((t1129 < p->a1r_pid_t_eng) ? p->a1r_pid_Kp_fill : ((t1129 < p->a1r_pid_t_high) ? p->a1r_pid_Kp_eng : ((t1129 < p->a1r_pid_t_rel) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis))) : ((w->a1r_row < 1.5) ? p->a1r_pid_Kp_low : ((w->a1r_row < 2.5) ? p->a1r_pid_Kp_fill : ((w->a1r_row < 3.5) ? p->a1r_pid_Kp_eng : ((w->a1r_row < 4.5) ? p->a1r_pid_Kp_high : p->a1r_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
         const double t3125 = ((double)(w->a1r_row < 0.5));
         const double t1131 = ((double)(t1129 < p->a1r_pid_t_eng));
         const double t1134 = ((double)(t1129 < p->a1r_pid_t_high));
@@ -5099,8 +5099,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
         const double t3127 = ((double)(w->a1r_row < 2.5));
         const double t3128 = ((double)(w->a1r_row < 3.5));
         const double t3129 = ((double)(w->a1r_row < 4.5));
-        double v3 = (t3125 ? (t1131 ? p->a1r_pid_Ki_fill : (t1134 ? p->a1r_pid_Ki_eng : (t1137 ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis))) : (t3126 ? p->a1r_pid_Ki_low : (t3127 ? p->a1r_pid_Ki_fill : (t3128 ? p->a1r_pid_Ki_eng : (t3129 ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis)))));  /* models/lib/clutch.spool:206 */
-        double v4 = (t3125 ? (t1131 ? p->a1r_pid_Kd_fill : (t1134 ? p->a1r_pid_Kd_eng : (t1137 ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis))) : (t3126 ? p->a1r_pid_Kd_low : (t3127 ? p->a1r_pid_Kd_fill : (t3128 ? p->a1r_pid_Kd_eng : (t3129 ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis)))));  /* models/lib/clutch.spool:210 */
+        double v3 = (t3125 ? (t1131 ? p->a1r_pid_Ki_fill : (t1134 ? p->a1r_pid_Ki_eng : (t1137 ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis))) : (t3126 ? p->a1r_pid_Ki_low : (t3127 ? p->a1r_pid_Ki_fill : (t3128 ? p->a1r_pid_Ki_eng : (t3129 ? p->a1r_pid_Ki_high : p->a1r_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t3125 ? (t1131 ? p->a1r_pid_Kd_fill : (t1134 ? p->a1r_pid_Kd_eng : (t1137 ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis))) : (t3126 ? p->a1r_pid_Kd_low : (t3127 ? p->a1r_pid_Kd_fill : (t3128 ? p->a1r_pid_Kd_eng : (t3129 ? p->a1r_pid_Kd_high : p->a1r_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->a1r_pid_ref_ok != v0) {
             d->a1r_pid_ref_ok = v0;
             changed |= 1;
@@ -5135,9 +5135,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_13 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:215 */
-        double v0 = d->a1r_pid_ref_ok + 6894.757293168361*(d->a1r_pid_e*d->a1r_pid_kp + pre->a1r_pid_integ + d->a1r_pid_e*(d->a1r_pid_ki*p->a1r_pid_Ts) + d->a1r_pid_kd*p->a1r_pid_N_d*(d->a1r_pid_e - pre->a1r_pid_e_f));  /* models/lib/clutch.spool:217 */
-        double v1 = ((p->a1r_pid_K*p->a1r_pid_L0 + d->a1r_pid_p_cmd*p->a1r_pid_A)/p->a1r_pid_Kf - p->a1r_pid_imin)*p->a1r_pid_umax/(p->a1r_pid_imax - p->a1r_pid_imin);  /* models/lib/clutch.spool:218 */
+    if (t >= d->next_sample_13 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
+        double v0 = d->a1r_pid_ref_ok + 6894.757293168361*(d->a1r_pid_e*d->a1r_pid_kp + pre->a1r_pid_integ + d->a1r_pid_e*(d->a1r_pid_ki*p->a1r_pid_Ts) + d->a1r_pid_kd*p->a1r_pid_N_d*(d->a1r_pid_e - pre->a1r_pid_e_f));  /* models/lib/clutch.spool:221 */
+        double v1 = ((p->a1r_pid_K*p->a1r_pid_L0 + d->a1r_pid_p_cmd*p->a1r_pid_A)/p->a1r_pid_Kf - p->a1r_pid_imin)*p->a1r_pid_umax/(p->a1r_pid_imax - p->a1r_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->a1r_pid_p_cmd != v0) {
             d->a1r_pid_p_cmd = v0;
             changed |= 1;
@@ -5154,13 +5154,13 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_14 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:220 */
-        double v0 = ((fabs(d->a1r_pid_e) < p->a1r_pid_e_max) ? fmin(fmax(d->a1r_pid_u_pid, p->a1r_pid_u_lo), p->a1r_pid_u_hi) : pre->a1r_pid_u_cmd);  /* models/lib/clutch.spool:222 */
+    if (t >= d->next_sample_14 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
+        double v0 = ((fabs(d->a1r_pid_e) < p->a1r_pid_e_max) ? fmin(fmax(d->a1r_pid_u_pid, p->a1r_pid_u_lo), p->a1r_pid_u_hi) : pre->a1r_pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t1220 = ((double)(fabs(d->a1r_pid_e) < p->a1r_pid_e_max));
         const double t1190 = d->a1r_pid_e*(d->a1r_pid_ki*p->a1r_pid_Ts);
-        double v1 = ((!(fabs(pre->a1r_pid_integ) <= p->a1r_pid_integ_max)) ? 0.0 : ((!t1220) ? pre->a1r_pid_integ : ((((d->a1r_pid_u_pid > p->a1r_pid_u_hi) && (d->a1r_pid_e > 0.0)) || ((d->a1r_pid_u_pid < p->a1r_pid_u_lo) && (d->a1r_pid_e < 0.0))) ? pre->a1r_pid_integ : fmin(fmax(pre->a1r_pid_integ + t1190, -p->a1r_pid_integ_max), p->a1r_pid_integ_max))));  /* models/lib/clutch.spool:226 */
+        double v1 = ((!(fabs(pre->a1r_pid_integ) <= p->a1r_pid_integ_max)) ? 0.0 : ((!t1220) ? pre->a1r_pid_integ : ((((d->a1r_pid_u_pid > p->a1r_pid_u_hi) && (d->a1r_pid_e > 0.0)) || ((d->a1r_pid_u_pid < p->a1r_pid_u_lo) && (d->a1r_pid_e < 0.0))) ? pre->a1r_pid_integ : fmin(fmax(pre->a1r_pid_integ + t1190, -p->a1r_pid_integ_max), p->a1r_pid_integ_max))));  /* models/lib/clutch.spool:230 */
         const double t1196 = d->a1r_pid_e - pre->a1r_pid_e_f;
-        double v2 = ((!(fabs(pre->a1r_pid_e_f) <= p->a1r_pid_e_max)) ? 0.0 : (t1220 ? pre->a1r_pid_e_f + t1196*(p->a1r_pid_Ts*p->a1r_pid_N_d) : pre->a1r_pid_e_f));  /* models/lib/clutch.spool:230 */
+        double v2 = ((!(fabs(pre->a1r_pid_e_f) <= p->a1r_pid_e_max)) ? 0.0 : (t1220 ? pre->a1r_pid_e_f + t1196*(p->a1r_pid_Ts*p->a1r_pid_N_d) : pre->a1r_pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->a1r_pid_u_cmd != v0) {
             d->a1r_pid_u_cmd = v0;
             changed |= 1;
@@ -5183,12 +5183,12 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_15 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:198 */
-        double v0 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);  /* models/lib/clutch.spool:200 */
+    if (t >= d->next_sample_15 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
+        double v0 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);  /* models/lib/clutch.spool:204 */
         const double t3147 = ((fabs(w->a123_p_ref) < p->a123_pid_ref_max) ? w->a123_p_ref : pre->a123_pid_ref_ok);
-        double v1 = (t3147 - w->a123_p)/6894.757293168361;  /* models/lib/clutch.spool:201 */
+        double v1 = (t3147 - w->a123_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
         const double t1500 = t - p->a123_pid_t_start;
-        double v2 = ((w->a123_row < 0.5) ? ((t1500 < p->a123_pid_t_eng) ? p->a123_pid_Kp_fill : ((t1500 < p->a123_pid_t_high) ? p->a123_pid_Kp_eng : ((t1500 < p->a123_pid_t_rel) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis))) : ((w->a123_row < 1.5) ? p->a123_pid_Kp_low : ((w->a123_row < 2.5) ? p->a123_pid_Kp_fill : ((w->a123_row < 3.5) ? p->a123_pid_Kp_eng : ((w->a123_row < 4.5) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis)))));  /* models/lib/clutch.spool:202 */
+        double v2 = ((w->a123_row < 0.5) ? ((t1500 < p->a123_pid_t_eng) ? p->a123_pid_Kp_fill : ((t1500 < p->a123_pid_t_high) ? p->a123_pid_Kp_eng : ((t1500 < p->a123_pid_t_rel) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis))) : ((w->a123_row < 1.5) ? p->a123_pid_Kp_low : ((w->a123_row < 2.5) ? p->a123_pid_Kp_fill : ((w->a123_row < 3.5) ? p->a123_pid_Kp_eng : ((w->a123_row < 4.5) ? p->a123_pid_Kp_high : p->a123_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
         const double t3150 = ((double)(w->a123_row < 0.5));
         const double t1502 = ((double)(t1500 < p->a123_pid_t_eng));
         const double t1505 = ((double)(t1500 < p->a123_pid_t_high));
@@ -5197,8 +5197,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
         const double t3152 = ((double)(w->a123_row < 2.5));
         const double t3153 = ((double)(w->a123_row < 3.5));
         const double t3154 = ((double)(w->a123_row < 4.5));
-        double v3 = (t3150 ? (t1502 ? p->a123_pid_Ki_fill : (t1505 ? p->a123_pid_Ki_eng : (t1508 ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis))) : (t3151 ? p->a123_pid_Ki_low : (t3152 ? p->a123_pid_Ki_fill : (t3153 ? p->a123_pid_Ki_eng : (t3154 ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis)))));  /* models/lib/clutch.spool:206 */
-        double v4 = (t3150 ? (t1502 ? p->a123_pid_Kd_fill : (t1505 ? p->a123_pid_Kd_eng : (t1508 ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis))) : (t3151 ? p->a123_pid_Kd_low : (t3152 ? p->a123_pid_Kd_fill : (t3153 ? p->a123_pid_Kd_eng : (t3154 ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis)))));  /* models/lib/clutch.spool:210 */
+        double v3 = (t3150 ? (t1502 ? p->a123_pid_Ki_fill : (t1505 ? p->a123_pid_Ki_eng : (t1508 ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis))) : (t3151 ? p->a123_pid_Ki_low : (t3152 ? p->a123_pid_Ki_fill : (t3153 ? p->a123_pid_Ki_eng : (t3154 ? p->a123_pid_Ki_high : p->a123_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t3150 ? (t1502 ? p->a123_pid_Kd_fill : (t1505 ? p->a123_pid_Kd_eng : (t1508 ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis))) : (t3151 ? p->a123_pid_Kd_low : (t3152 ? p->a123_pid_Kd_fill : (t3153 ? p->a123_pid_Kd_eng : (t3154 ? p->a123_pid_Kd_high : p->a123_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->a123_pid_ref_ok != v0) {
             d->a123_pid_ref_ok = v0;
             changed |= 1;
@@ -5233,9 +5233,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_16 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:215 */
-        double v0 = d->a123_pid_ref_ok + 6894.757293168361*(d->a123_pid_e*d->a123_pid_kp + pre->a123_pid_integ + d->a123_pid_e*(d->a123_pid_ki*p->a123_pid_Ts) + d->a123_pid_kd*p->a123_pid_N_d*(d->a123_pid_e - pre->a123_pid_e_f));  /* models/lib/clutch.spool:217 */
-        double v1 = ((p->a123_pid_K*p->a123_pid_L0 + d->a123_pid_p_cmd*p->a123_pid_A)/p->a123_pid_Kf - p->a123_pid_imin)*p->a123_pid_umax/(p->a123_pid_imax - p->a123_pid_imin);  /* models/lib/clutch.spool:218 */
+    if (t >= d->next_sample_16 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
+        double v0 = d->a123_pid_ref_ok + 6894.757293168361*(d->a123_pid_e*d->a123_pid_kp + pre->a123_pid_integ + d->a123_pid_e*(d->a123_pid_ki*p->a123_pid_Ts) + d->a123_pid_kd*p->a123_pid_N_d*(d->a123_pid_e - pre->a123_pid_e_f));  /* models/lib/clutch.spool:221 */
+        double v1 = ((p->a123_pid_K*p->a123_pid_L0 + d->a123_pid_p_cmd*p->a123_pid_A)/p->a123_pid_Kf - p->a123_pid_imin)*p->a123_pid_umax/(p->a123_pid_imax - p->a123_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->a123_pid_p_cmd != v0) {
             d->a123_pid_p_cmd = v0;
             changed |= 1;
@@ -5252,13 +5252,13 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:220 */
-        double v0 = ((fabs(d->a123_pid_e) < p->a123_pid_e_max) ? fmin(fmax(d->a123_pid_u_pid, p->a123_pid_u_lo), p->a123_pid_u_hi) : pre->a123_pid_u_cmd);  /* models/lib/clutch.spool:222 */
+    if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
+        double v0 = ((fabs(d->a123_pid_e) < p->a123_pid_e_max) ? fmin(fmax(d->a123_pid_u_pid, p->a123_pid_u_lo), p->a123_pid_u_hi) : pre->a123_pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t1589 = ((double)(fabs(d->a123_pid_e) < p->a123_pid_e_max));
         const double t1559 = d->a123_pid_e*(d->a123_pid_ki*p->a123_pid_Ts);
-        double v1 = ((!(fabs(pre->a123_pid_integ) <= p->a123_pid_integ_max)) ? 0.0 : ((!t1589) ? pre->a123_pid_integ : ((((d->a123_pid_u_pid > p->a123_pid_u_hi) && (d->a123_pid_e > 0.0)) || ((d->a123_pid_u_pid < p->a123_pid_u_lo) && (d->a123_pid_e < 0.0))) ? pre->a123_pid_integ : fmin(fmax(pre->a123_pid_integ + t1559, -p->a123_pid_integ_max), p->a123_pid_integ_max))));  /* models/lib/clutch.spool:226 */
+        double v1 = ((!(fabs(pre->a123_pid_integ) <= p->a123_pid_integ_max)) ? 0.0 : ((!t1589) ? pre->a123_pid_integ : ((((d->a123_pid_u_pid > p->a123_pid_u_hi) && (d->a123_pid_e > 0.0)) || ((d->a123_pid_u_pid < p->a123_pid_u_lo) && (d->a123_pid_e < 0.0))) ? pre->a123_pid_integ : fmin(fmax(pre->a123_pid_integ + t1559, -p->a123_pid_integ_max), p->a123_pid_integ_max))));  /* models/lib/clutch.spool:230 */
         const double t1565 = d->a123_pid_e - pre->a123_pid_e_f;
-        double v2 = ((!(fabs(pre->a123_pid_e_f) <= p->a123_pid_e_max)) ? 0.0 : (t1589 ? pre->a123_pid_e_f + t1565*(p->a123_pid_Ts*p->a123_pid_N_d) : pre->a123_pid_e_f));  /* models/lib/clutch.spool:230 */
+        double v2 = ((!(fabs(pre->a123_pid_e_f) <= p->a123_pid_e_max)) ? 0.0 : (t1589 ? pre->a123_pid_e_f + t1565*(p->a123_pid_Ts*p->a123_pid_N_d) : pre->a123_pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->a123_pid_u_cmd != v0) {
             d->a123_pid_u_cmd = v0;
             changed |= 1;
@@ -5281,12 +5281,12 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_18 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:198 */
-        double v0 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);  /* models/lib/clutch.spool:200 */
+    if (t >= d->next_sample_18 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
+        double v0 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);  /* models/lib/clutch.spool:204 */
         const double t3172 = ((fabs(w->a34_p_ref) < p->a34_pid_ref_max) ? w->a34_p_ref : pre->a34_pid_ref_ok);
-        double v1 = (t3172 - w->a34_p)/6894.757293168361;  /* models/lib/clutch.spool:201 */
+        double v1 = (t3172 - w->a34_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
         const double t1870 = t - p->a34_pid_t_start;
-        double v2 = ((w->a34_row < 0.5) ? ((t1870 < p->a34_pid_t_eng) ? p->a34_pid_Kp_fill : ((t1870 < p->a34_pid_t_high) ? p->a34_pid_Kp_eng : ((t1870 < p->a34_pid_t_rel) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis))) : ((w->a34_row < 1.5) ? p->a34_pid_Kp_low : ((w->a34_row < 2.5) ? p->a34_pid_Kp_fill : ((w->a34_row < 3.5) ? p->a34_pid_Kp_eng : ((w->a34_row < 4.5) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis)))));  /* models/lib/clutch.spool:202 */
+        double v2 = ((w->a34_row < 0.5) ? ((t1870 < p->a34_pid_t_eng) ? p->a34_pid_Kp_fill : ((t1870 < p->a34_pid_t_high) ? p->a34_pid_Kp_eng : ((t1870 < p->a34_pid_t_rel) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis))) : ((w->a34_row < 1.5) ? p->a34_pid_Kp_low : ((w->a34_row < 2.5) ? p->a34_pid_Kp_fill : ((w->a34_row < 3.5) ? p->a34_pid_Kp_eng : ((w->a34_row < 4.5) ? p->a34_pid_Kp_high : p->a34_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
         const double t3175 = ((double)(w->a34_row < 0.5));
         const double t1872 = ((double)(t1870 < p->a34_pid_t_eng));
         const double t1875 = ((double)(t1870 < p->a34_pid_t_high));
@@ -5295,8 +5295,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
         const double t3177 = ((double)(w->a34_row < 2.5));
         const double t3178 = ((double)(w->a34_row < 3.5));
         const double t3179 = ((double)(w->a34_row < 4.5));
-        double v3 = (t3175 ? (t1872 ? p->a34_pid_Ki_fill : (t1875 ? p->a34_pid_Ki_eng : (t1878 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis))) : (t3176 ? p->a34_pid_Ki_low : (t3177 ? p->a34_pid_Ki_fill : (t3178 ? p->a34_pid_Ki_eng : (t3179 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis)))));  /* models/lib/clutch.spool:206 */
-        double v4 = (t3175 ? (t1872 ? p->a34_pid_Kd_fill : (t1875 ? p->a34_pid_Kd_eng : (t1878 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis))) : (t3176 ? p->a34_pid_Kd_low : (t3177 ? p->a34_pid_Kd_fill : (t3178 ? p->a34_pid_Kd_eng : (t3179 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis)))));  /* models/lib/clutch.spool:210 */
+        double v3 = (t3175 ? (t1872 ? p->a34_pid_Ki_fill : (t1875 ? p->a34_pid_Ki_eng : (t1878 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis))) : (t3176 ? p->a34_pid_Ki_low : (t3177 ? p->a34_pid_Ki_fill : (t3178 ? p->a34_pid_Ki_eng : (t3179 ? p->a34_pid_Ki_high : p->a34_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t3175 ? (t1872 ? p->a34_pid_Kd_fill : (t1875 ? p->a34_pid_Kd_eng : (t1878 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis))) : (t3176 ? p->a34_pid_Kd_low : (t3177 ? p->a34_pid_Kd_fill : (t3178 ? p->a34_pid_Kd_eng : (t3179 ? p->a34_pid_Kd_high : p->a34_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->a34_pid_ref_ok != v0) {
             d->a34_pid_ref_ok = v0;
             changed |= 1;
@@ -5331,9 +5331,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_19 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:215 */
-        double v0 = d->a34_pid_ref_ok + 6894.757293168361*(d->a34_pid_e*d->a34_pid_kp + pre->a34_pid_integ + d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts) + d->a34_pid_kd*p->a34_pid_N_d*(d->a34_pid_e - pre->a34_pid_e_f));  /* models/lib/clutch.spool:217 */
-        double v1 = ((p->a34_pid_K*p->a34_pid_L0 + d->a34_pid_p_cmd*p->a34_pid_A)/p->a34_pid_Kf - p->a34_pid_imin)*p->a34_pid_umax/(p->a34_pid_imax - p->a34_pid_imin);  /* models/lib/clutch.spool:218 */
+    if (t >= d->next_sample_19 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
+        double v0 = d->a34_pid_ref_ok + 6894.757293168361*(d->a34_pid_e*d->a34_pid_kp + pre->a34_pid_integ + d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts) + d->a34_pid_kd*p->a34_pid_N_d*(d->a34_pid_e - pre->a34_pid_e_f));  /* models/lib/clutch.spool:221 */
+        double v1 = ((p->a34_pid_K*p->a34_pid_L0 + d->a34_pid_p_cmd*p->a34_pid_A)/p->a34_pid_Kf - p->a34_pid_imin)*p->a34_pid_umax/(p->a34_pid_imax - p->a34_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->a34_pid_p_cmd != v0) {
             d->a34_pid_p_cmd = v0;
             changed |= 1;
@@ -5350,13 +5350,13 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_20 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:220 */
-        double v0 = ((fabs(d->a34_pid_e) < p->a34_pid_e_max) ? fmin(fmax(d->a34_pid_u_pid, p->a34_pid_u_lo), p->a34_pid_u_hi) : pre->a34_pid_u_cmd);  /* models/lib/clutch.spool:222 */
+    if (t >= d->next_sample_20 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
+        double v0 = ((fabs(d->a34_pid_e) < p->a34_pid_e_max) ? fmin(fmax(d->a34_pid_u_pid, p->a34_pid_u_lo), p->a34_pid_u_hi) : pre->a34_pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t1959 = ((double)(fabs(d->a34_pid_e) < p->a34_pid_e_max));
         const double t1929 = d->a34_pid_e*(d->a34_pid_ki*p->a34_pid_Ts);
-        double v1 = ((!(fabs(pre->a34_pid_integ) <= p->a34_pid_integ_max)) ? 0.0 : ((!t1959) ? pre->a34_pid_integ : ((((d->a34_pid_u_pid > p->a34_pid_u_hi) && (d->a34_pid_e > 0.0)) || ((d->a34_pid_u_pid < p->a34_pid_u_lo) && (d->a34_pid_e < 0.0))) ? pre->a34_pid_integ : fmin(fmax(pre->a34_pid_integ + t1929, -p->a34_pid_integ_max), p->a34_pid_integ_max))));  /* models/lib/clutch.spool:226 */
+        double v1 = ((!(fabs(pre->a34_pid_integ) <= p->a34_pid_integ_max)) ? 0.0 : ((!t1959) ? pre->a34_pid_integ : ((((d->a34_pid_u_pid > p->a34_pid_u_hi) && (d->a34_pid_e > 0.0)) || ((d->a34_pid_u_pid < p->a34_pid_u_lo) && (d->a34_pid_e < 0.0))) ? pre->a34_pid_integ : fmin(fmax(pre->a34_pid_integ + t1929, -p->a34_pid_integ_max), p->a34_pid_integ_max))));  /* models/lib/clutch.spool:230 */
         const double t1935 = d->a34_pid_e - pre->a34_pid_e_f;
-        double v2 = ((!(fabs(pre->a34_pid_e_f) <= p->a34_pid_e_max)) ? 0.0 : (t1959 ? pre->a34_pid_e_f + t1935*(p->a34_pid_Ts*p->a34_pid_N_d) : pre->a34_pid_e_f));  /* models/lib/clutch.spool:230 */
+        double v2 = ((!(fabs(pre->a34_pid_e_f) <= p->a34_pid_e_max)) ? 0.0 : (t1959 ? pre->a34_pid_e_f + t1935*(p->a34_pid_Ts*p->a34_pid_N_d) : pre->a34_pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->a34_pid_u_cmd != v0) {
             d->a34_pid_u_cmd = v0;
             changed |= 1;
@@ -5379,12 +5379,12 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_21 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:198 */
-        double v0 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);  /* models/lib/clutch.spool:200 */
+    if (t >= d->next_sample_21 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
+        double v0 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);  /* models/lib/clutch.spool:204 */
         const double t3197 = ((fabs(w->a24_p_ref) < p->a24_pid_ref_max) ? w->a24_p_ref : pre->a24_pid_ref_ok);
-        double v1 = (t3197 - w->a24_p)/6894.757293168361;  /* models/lib/clutch.spool:201 */
+        double v1 = (t3197 - w->a24_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
         const double t2239 = t - p->a24_pid_t_start;
-        double v2 = ((w->a24_row < 0.5) ? ((t2239 < p->a24_pid_t_eng) ? p->a24_pid_Kp_fill : ((t2239 < p->a24_pid_t_high) ? p->a24_pid_Kp_eng : ((t2239 < p->a24_pid_t_rel) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis))) : ((w->a24_row < 1.5) ? p->a24_pid_Kp_low : ((w->a24_row < 2.5) ? p->a24_pid_Kp_fill : ((w->a24_row < 3.5) ? p->a24_pid_Kp_eng : ((w->a24_row < 4.5) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis)))));  /* models/lib/clutch.spool:202 */
+        double v2 = ((w->a24_row < 0.5) ? ((t2239 < p->a24_pid_t_eng) ? p->a24_pid_Kp_fill : ((t2239 < p->a24_pid_t_high) ? p->a24_pid_Kp_eng : ((t2239 < p->a24_pid_t_rel) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis))) : ((w->a24_row < 1.5) ? p->a24_pid_Kp_low : ((w->a24_row < 2.5) ? p->a24_pid_Kp_fill : ((w->a24_row < 3.5) ? p->a24_pid_Kp_eng : ((w->a24_row < 4.5) ? p->a24_pid_Kp_high : p->a24_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
         const double t3200 = ((double)(w->a24_row < 0.5));
         const double t2241 = ((double)(t2239 < p->a24_pid_t_eng));
         const double t2244 = ((double)(t2239 < p->a24_pid_t_high));
@@ -5393,8 +5393,8 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
         const double t3202 = ((double)(w->a24_row < 2.5));
         const double t3203 = ((double)(w->a24_row < 3.5));
         const double t3204 = ((double)(w->a24_row < 4.5));
-        double v3 = (t3200 ? (t2241 ? p->a24_pid_Ki_fill : (t2244 ? p->a24_pid_Ki_eng : (t2247 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis))) : (t3201 ? p->a24_pid_Ki_low : (t3202 ? p->a24_pid_Ki_fill : (t3203 ? p->a24_pid_Ki_eng : (t3204 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis)))));  /* models/lib/clutch.spool:206 */
-        double v4 = (t3200 ? (t2241 ? p->a24_pid_Kd_fill : (t2244 ? p->a24_pid_Kd_eng : (t2247 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis))) : (t3201 ? p->a24_pid_Kd_low : (t3202 ? p->a24_pid_Kd_fill : (t3203 ? p->a24_pid_Kd_eng : (t3204 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis)))));  /* models/lib/clutch.spool:210 */
+        double v3 = (t3200 ? (t2241 ? p->a24_pid_Ki_fill : (t2244 ? p->a24_pid_Ki_eng : (t2247 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis))) : (t3201 ? p->a24_pid_Ki_low : (t3202 ? p->a24_pid_Ki_fill : (t3203 ? p->a24_pid_Ki_eng : (t3204 ? p->a24_pid_Ki_high : p->a24_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t3200 ? (t2241 ? p->a24_pid_Kd_fill : (t2244 ? p->a24_pid_Kd_eng : (t2247 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis))) : (t3201 ? p->a24_pid_Kd_low : (t3202 ? p->a24_pid_Kd_fill : (t3203 ? p->a24_pid_Kd_eng : (t3204 ? p->a24_pid_Kd_high : p->a24_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->a24_pid_ref_ok != v0) {
             d->a24_pid_ref_ok = v0;
             changed |= 1;
@@ -5429,9 +5429,9 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_22 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:215 */
-        double v0 = d->a24_pid_ref_ok + 6894.757293168361*(d->a24_pid_e*d->a24_pid_kp + pre->a24_pid_integ + d->a24_pid_e*(d->a24_pid_ki*p->a24_pid_Ts) + d->a24_pid_kd*p->a24_pid_N_d*(d->a24_pid_e - pre->a24_pid_e_f));  /* models/lib/clutch.spool:217 */
-        double v1 = ((p->a24_pid_K*p->a24_pid_L0 + d->a24_pid_p_cmd*p->a24_pid_A)/p->a24_pid_Kf - p->a24_pid_imin)*p->a24_pid_umax/(p->a24_pid_imax - p->a24_pid_imin);  /* models/lib/clutch.spool:218 */
+    if (t >= d->next_sample_22 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
+        double v0 = d->a24_pid_ref_ok + 6894.757293168361*(d->a24_pid_e*d->a24_pid_kp + pre->a24_pid_integ + d->a24_pid_e*(d->a24_pid_ki*p->a24_pid_Ts) + d->a24_pid_kd*p->a24_pid_N_d*(d->a24_pid_e - pre->a24_pid_e_f));  /* models/lib/clutch.spool:221 */
+        double v1 = ((p->a24_pid_K*p->a24_pid_L0 + d->a24_pid_p_cmd*p->a24_pid_A)/p->a24_pid_Kf - p->a24_pid_imin)*p->a24_pid_umax/(p->a24_pid_imax - p->a24_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->a24_pid_p_cmd != v0) {
             d->a24_pid_p_cmd = v0;
             changed |= 1;
@@ -5448,13 +5448,13 @@ static int AT4_event_once(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk,
     }
     }
     {
-    if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:220 */
-        double v0 = ((fabs(d->a24_pid_e) < p->a24_pid_e_max) ? fmin(fmax(d->a24_pid_u_pid, p->a24_pid_u_lo), p->a24_pid_u_hi) : pre->a24_pid_u_cmd);  /* models/lib/clutch.spool:222 */
+    if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
+        double v0 = ((fabs(d->a24_pid_e) < p->a24_pid_e_max) ? fmin(fmax(d->a24_pid_u_pid, p->a24_pid_u_lo), p->a24_pid_u_hi) : pre->a24_pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t2328 = ((double)(fabs(d->a24_pid_e) < p->a24_pid_e_max));
         const double t2298 = d->a24_pid_e*(d->a24_pid_ki*p->a24_pid_Ts);
-        double v1 = ((!(fabs(pre->a24_pid_integ) <= p->a24_pid_integ_max)) ? 0.0 : ((!t2328) ? pre->a24_pid_integ : ((((d->a24_pid_u_pid > p->a24_pid_u_hi) && (d->a24_pid_e > 0.0)) || ((d->a24_pid_u_pid < p->a24_pid_u_lo) && (d->a24_pid_e < 0.0))) ? pre->a24_pid_integ : fmin(fmax(pre->a24_pid_integ + t2298, -p->a24_pid_integ_max), p->a24_pid_integ_max))));  /* models/lib/clutch.spool:226 */
+        double v1 = ((!(fabs(pre->a24_pid_integ) <= p->a24_pid_integ_max)) ? 0.0 : ((!t2328) ? pre->a24_pid_integ : ((((d->a24_pid_u_pid > p->a24_pid_u_hi) && (d->a24_pid_e > 0.0)) || ((d->a24_pid_u_pid < p->a24_pid_u_lo) && (d->a24_pid_e < 0.0))) ? pre->a24_pid_integ : fmin(fmax(pre->a24_pid_integ + t2298, -p->a24_pid_integ_max), p->a24_pid_integ_max))));  /* models/lib/clutch.spool:230 */
         const double t2304 = d->a24_pid_e - pre->a24_pid_e_f;
-        double v2 = ((!(fabs(pre->a24_pid_e_f) <= p->a24_pid_e_max)) ? 0.0 : (t2328 ? pre->a24_pid_e_f + t2304*(p->a24_pid_Ts*p->a24_pid_N_d) : pre->a24_pid_e_f));  /* models/lib/clutch.spool:230 */
+        double v2 = ((!(fabs(pre->a24_pid_e_f) <= p->a24_pid_e_max)) ? 0.0 : (t2328 ? pre->a24_pid_e_f + t2304*(p->a24_pid_Ts*p->a24_pid_N_d) : pre->a24_pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->a24_pid_u_cmd != v0) {
             d->a24_pid_u_cmd = v0;
             changed |= 1;

@@ -460,39 +460,39 @@ void AT4FTP75_params_default(AT4FTP75_params *p)
     p->pt_a1r_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:68 */
     p->pt_a1r_piston_v_seat = 0.01;  /* models/lib/clutch.spool:69 */
     p->pt_a1r_piston_mu = 0.12;  /* models/lib/clutch.spool:70 */
-    p->pt_a1r_pid_t_start = 0.0;  /* models/lib/clutch.spool:134 */
-    p->pt_a1r_pid_t_eng = 0.5;  /* models/lib/clutch.spool:135 */
-    p->pt_a1r_pid_t_high = 0.9;  /* models/lib/clutch.spool:136 */
-    p->pt_a1r_pid_t_rel = 1.2;  /* models/lib/clutch.spool:137 */
-    p->pt_a1r_pid_Ts = 0.001;  /* models/lib/clutch.spool:138 */
-    p->pt_a1r_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:139 */
-    p->pt_a1r_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:140 */
-    p->pt_a1r_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:141 */
-    p->pt_a1r_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:142 */
-    p->pt_a1r_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:143 */
-    p->pt_a1r_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:144 */
-    p->pt_a1r_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:145 */
-    p->pt_a1r_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:146 */
-    p->pt_a1r_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:147 */
-    p->pt_a1r_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:148 */
-    p->pt_a1r_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:149 */
-    p->pt_a1r_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:150 */
-    p->pt_a1r_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:155 */
-    p->pt_a1r_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:156 */
-    p->pt_a1r_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:157 */
-    p->pt_a1r_pid_N_d = 2.0;  /* models/lib/clutch.spool:162 */
-    p->pt_a1r_pid_u_lo = 0.0;  /* models/lib/clutch.spool:163 */
-    p->pt_a1r_pid_u_hi = 7.0;  /* models/lib/clutch.spool:164 */
-    p->pt_a1r_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:172 */
-    p->pt_a1r_pid_e_max = 10000.0;  /* models/lib/clutch.spool:173 */
-    p->pt_a1r_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:174 */
-    p->pt_a1r_pid_K = 1087.6;  /* models/lib/clutch.spool:176 */
-    p->pt_a1r_pid_L0 = 0.0067;  /* models/lib/clutch.spool:177 */
-    p->pt_a1r_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:178 */
-    p->pt_a1r_pid_Kf = 22.7;  /* models/lib/clutch.spool:179 */
-    p->pt_a1r_pid_imax = 1.28;  /* models/lib/clutch.spool:180 */
-    p->pt_a1r_pid_imin = 0.25;  /* models/lib/clutch.spool:181 */
-    p->pt_a1r_pid_umax = 10.0;  /* models/lib/clutch.spool:182 */
+    p->pt_a1r_pid_t_start = 0.0;  /* models/lib/clutch.spool:138 */
+    p->pt_a1r_pid_t_eng = 0.5;  /* models/lib/clutch.spool:139 */
+    p->pt_a1r_pid_t_high = 0.9;  /* models/lib/clutch.spool:140 */
+    p->pt_a1r_pid_t_rel = 1.2;  /* models/lib/clutch.spool:141 */
+    p->pt_a1r_pid_Ts = 0.001;  /* models/lib/clutch.spool:142 */
+    p->pt_a1r_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:143 */
+    p->pt_a1r_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:144 */
+    p->pt_a1r_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:145 */
+    p->pt_a1r_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:146 */
+    p->pt_a1r_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:147 */
+    p->pt_a1r_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:148 */
+    p->pt_a1r_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:149 */
+    p->pt_a1r_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:150 */
+    p->pt_a1r_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:151 */
+    p->pt_a1r_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:152 */
+    p->pt_a1r_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:153 */
+    p->pt_a1r_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:154 */
+    p->pt_a1r_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:159 */
+    p->pt_a1r_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:160 */
+    p->pt_a1r_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:161 */
+    p->pt_a1r_pid_N_d = 2.0;  /* models/lib/clutch.spool:166 */
+    p->pt_a1r_pid_u_lo = 0.0;  /* models/lib/clutch.spool:167 */
+    p->pt_a1r_pid_u_hi = 7.0;  /* models/lib/clutch.spool:168 */
+    p->pt_a1r_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:176 */
+    p->pt_a1r_pid_e_max = 10000.0;  /* models/lib/clutch.spool:177 */
+    p->pt_a1r_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:178 */
+    p->pt_a1r_pid_K = 1087.6;  /* models/lib/clutch.spool:180 */
+    p->pt_a1r_pid_L0 = 0.0067;  /* models/lib/clutch.spool:181 */
+    p->pt_a1r_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:182 */
+    p->pt_a1r_pid_Kf = 22.7;  /* models/lib/clutch.spool:183 */
+    p->pt_a1r_pid_imax = 1.28;  /* models/lib/clutch.spool:184 */
+    p->pt_a1r_pid_imin = 0.25;  /* models/lib/clutch.spool:185 */
+    p->pt_a1r_pid_umax = 10.0;  /* models/lib/clutch.spool:186 */
     p->pt_a123_n = 14.0;  /* models/lib/clutch_actuator.spool:41 */
     p->pt_a123_R_mean = 0.0466;  /* models/lib/clutch_actuator.spool:42 */
     p->pt_a123_P0 = 700000.0;  /* models/lib/clutch_actuator.spool:43 */
@@ -539,39 +539,39 @@ void AT4FTP75_params_default(AT4FTP75_params *p)
     p->pt_a123_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:68 */
     p->pt_a123_piston_v_seat = 0.01;  /* models/lib/clutch.spool:69 */
     p->pt_a123_piston_mu = 0.12;  /* models/lib/clutch.spool:70 */
-    p->pt_a123_pid_t_start = 0.0;  /* models/lib/clutch.spool:134 */
-    p->pt_a123_pid_t_eng = 0.5;  /* models/lib/clutch.spool:135 */
-    p->pt_a123_pid_t_high = 0.9;  /* models/lib/clutch.spool:136 */
-    p->pt_a123_pid_t_rel = 1.2;  /* models/lib/clutch.spool:137 */
-    p->pt_a123_pid_Ts = 0.001;  /* models/lib/clutch.spool:138 */
-    p->pt_a123_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:139 */
-    p->pt_a123_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:140 */
-    p->pt_a123_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:141 */
-    p->pt_a123_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:142 */
-    p->pt_a123_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:143 */
-    p->pt_a123_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:144 */
-    p->pt_a123_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:145 */
-    p->pt_a123_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:146 */
-    p->pt_a123_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:147 */
-    p->pt_a123_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:148 */
-    p->pt_a123_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:149 */
-    p->pt_a123_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:150 */
-    p->pt_a123_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:155 */
-    p->pt_a123_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:156 */
-    p->pt_a123_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:157 */
-    p->pt_a123_pid_N_d = 2.0;  /* models/lib/clutch.spool:162 */
-    p->pt_a123_pid_u_lo = 0.0;  /* models/lib/clutch.spool:163 */
-    p->pt_a123_pid_u_hi = 7.0;  /* models/lib/clutch.spool:164 */
-    p->pt_a123_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:172 */
-    p->pt_a123_pid_e_max = 10000.0;  /* models/lib/clutch.spool:173 */
-    p->pt_a123_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:174 */
-    p->pt_a123_pid_K = 1087.6;  /* models/lib/clutch.spool:176 */
-    p->pt_a123_pid_L0 = 0.0067;  /* models/lib/clutch.spool:177 */
-    p->pt_a123_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:178 */
-    p->pt_a123_pid_Kf = 22.7;  /* models/lib/clutch.spool:179 */
-    p->pt_a123_pid_imax = 1.28;  /* models/lib/clutch.spool:180 */
-    p->pt_a123_pid_imin = 0.25;  /* models/lib/clutch.spool:181 */
-    p->pt_a123_pid_umax = 10.0;  /* models/lib/clutch.spool:182 */
+    p->pt_a123_pid_t_start = 0.0;  /* models/lib/clutch.spool:138 */
+    p->pt_a123_pid_t_eng = 0.5;  /* models/lib/clutch.spool:139 */
+    p->pt_a123_pid_t_high = 0.9;  /* models/lib/clutch.spool:140 */
+    p->pt_a123_pid_t_rel = 1.2;  /* models/lib/clutch.spool:141 */
+    p->pt_a123_pid_Ts = 0.001;  /* models/lib/clutch.spool:142 */
+    p->pt_a123_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:143 */
+    p->pt_a123_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:144 */
+    p->pt_a123_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:145 */
+    p->pt_a123_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:146 */
+    p->pt_a123_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:147 */
+    p->pt_a123_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:148 */
+    p->pt_a123_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:149 */
+    p->pt_a123_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:150 */
+    p->pt_a123_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:151 */
+    p->pt_a123_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:152 */
+    p->pt_a123_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:153 */
+    p->pt_a123_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:154 */
+    p->pt_a123_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:159 */
+    p->pt_a123_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:160 */
+    p->pt_a123_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:161 */
+    p->pt_a123_pid_N_d = 2.0;  /* models/lib/clutch.spool:166 */
+    p->pt_a123_pid_u_lo = 0.0;  /* models/lib/clutch.spool:167 */
+    p->pt_a123_pid_u_hi = 7.0;  /* models/lib/clutch.spool:168 */
+    p->pt_a123_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:176 */
+    p->pt_a123_pid_e_max = 10000.0;  /* models/lib/clutch.spool:177 */
+    p->pt_a123_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:178 */
+    p->pt_a123_pid_K = 1087.6;  /* models/lib/clutch.spool:180 */
+    p->pt_a123_pid_L0 = 0.0067;  /* models/lib/clutch.spool:181 */
+    p->pt_a123_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:182 */
+    p->pt_a123_pid_Kf = 22.7;  /* models/lib/clutch.spool:183 */
+    p->pt_a123_pid_imax = 1.28;  /* models/lib/clutch.spool:184 */
+    p->pt_a123_pid_imin = 0.25;  /* models/lib/clutch.spool:185 */
+    p->pt_a123_pid_umax = 10.0;  /* models/lib/clutch.spool:186 */
     p->pt_a34_n = 10.0;  /* models/lib/clutch_actuator.spool:41 */
     p->pt_a34_R_mean = 0.0652;  /* models/lib/clutch_actuator.spool:42 */
     p->pt_a34_P0 = 30000.0;  /* models/lib/clutch_actuator.spool:43 */
@@ -618,39 +618,39 @@ void AT4FTP75_params_default(AT4FTP75_params *p)
     p->pt_a34_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:68 */
     p->pt_a34_piston_v_seat = 0.01;  /* models/lib/clutch.spool:69 */
     p->pt_a34_piston_mu = 0.12;  /* models/lib/clutch.spool:70 */
-    p->pt_a34_pid_t_start = 0.0;  /* models/lib/clutch.spool:134 */
-    p->pt_a34_pid_t_eng = 0.5;  /* models/lib/clutch.spool:135 */
-    p->pt_a34_pid_t_high = 0.9;  /* models/lib/clutch.spool:136 */
-    p->pt_a34_pid_t_rel = 1.2;  /* models/lib/clutch.spool:137 */
-    p->pt_a34_pid_Ts = 0.001;  /* models/lib/clutch.spool:138 */
-    p->pt_a34_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:139 */
-    p->pt_a34_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:140 */
-    p->pt_a34_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:141 */
-    p->pt_a34_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:142 */
-    p->pt_a34_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:143 */
-    p->pt_a34_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:144 */
-    p->pt_a34_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:145 */
-    p->pt_a34_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:146 */
-    p->pt_a34_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:147 */
-    p->pt_a34_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:148 */
-    p->pt_a34_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:149 */
-    p->pt_a34_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:150 */
-    p->pt_a34_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:155 */
-    p->pt_a34_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:156 */
-    p->pt_a34_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:157 */
-    p->pt_a34_pid_N_d = 2.0;  /* models/lib/clutch.spool:162 */
-    p->pt_a34_pid_u_lo = 0.0;  /* models/lib/clutch.spool:163 */
-    p->pt_a34_pid_u_hi = 7.0;  /* models/lib/clutch.spool:164 */
-    p->pt_a34_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:172 */
-    p->pt_a34_pid_e_max = 10000.0;  /* models/lib/clutch.spool:173 */
-    p->pt_a34_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:174 */
-    p->pt_a34_pid_K = 1087.6;  /* models/lib/clutch.spool:176 */
-    p->pt_a34_pid_L0 = 0.0067;  /* models/lib/clutch.spool:177 */
-    p->pt_a34_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:178 */
-    p->pt_a34_pid_Kf = 22.7;  /* models/lib/clutch.spool:179 */
-    p->pt_a34_pid_imax = 1.28;  /* models/lib/clutch.spool:180 */
-    p->pt_a34_pid_imin = 0.25;  /* models/lib/clutch.spool:181 */
-    p->pt_a34_pid_umax = 10.0;  /* models/lib/clutch.spool:182 */
+    p->pt_a34_pid_t_start = 0.0;  /* models/lib/clutch.spool:138 */
+    p->pt_a34_pid_t_eng = 0.5;  /* models/lib/clutch.spool:139 */
+    p->pt_a34_pid_t_high = 0.9;  /* models/lib/clutch.spool:140 */
+    p->pt_a34_pid_t_rel = 1.2;  /* models/lib/clutch.spool:141 */
+    p->pt_a34_pid_Ts = 0.001;  /* models/lib/clutch.spool:142 */
+    p->pt_a34_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:143 */
+    p->pt_a34_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:144 */
+    p->pt_a34_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:145 */
+    p->pt_a34_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:146 */
+    p->pt_a34_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:147 */
+    p->pt_a34_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:148 */
+    p->pt_a34_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:149 */
+    p->pt_a34_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:150 */
+    p->pt_a34_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:151 */
+    p->pt_a34_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:152 */
+    p->pt_a34_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:153 */
+    p->pt_a34_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:154 */
+    p->pt_a34_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:159 */
+    p->pt_a34_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:160 */
+    p->pt_a34_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:161 */
+    p->pt_a34_pid_N_d = 2.0;  /* models/lib/clutch.spool:166 */
+    p->pt_a34_pid_u_lo = 0.0;  /* models/lib/clutch.spool:167 */
+    p->pt_a34_pid_u_hi = 7.0;  /* models/lib/clutch.spool:168 */
+    p->pt_a34_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:176 */
+    p->pt_a34_pid_e_max = 10000.0;  /* models/lib/clutch.spool:177 */
+    p->pt_a34_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:178 */
+    p->pt_a34_pid_K = 1087.6;  /* models/lib/clutch.spool:180 */
+    p->pt_a34_pid_L0 = 0.0067;  /* models/lib/clutch.spool:181 */
+    p->pt_a34_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:182 */
+    p->pt_a34_pid_Kf = 22.7;  /* models/lib/clutch.spool:183 */
+    p->pt_a34_pid_imax = 1.28;  /* models/lib/clutch.spool:184 */
+    p->pt_a34_pid_imin = 0.25;  /* models/lib/clutch.spool:185 */
+    p->pt_a34_pid_umax = 10.0;  /* models/lib/clutch.spool:186 */
     p->pt_a24_n = 20.0;  /* models/lib/clutch_actuator.spool:41 */
     p->pt_a24_R_mean = 0.0321;  /* models/lib/clutch_actuator.spool:42 */
     p->pt_a24_P0 = 30000.0;  /* models/lib/clutch_actuator.spool:43 */
@@ -697,39 +697,39 @@ void AT4FTP75_params_default(AT4FTP75_params *p)
     p->pt_a24_piston_k_seat = 100000000.0;  /* models/lib/clutch.spool:68 */
     p->pt_a24_piston_v_seat = 0.01;  /* models/lib/clutch.spool:69 */
     p->pt_a24_piston_mu = 0.12;  /* models/lib/clutch.spool:70 */
-    p->pt_a24_pid_t_start = 0.0;  /* models/lib/clutch.spool:134 */
-    p->pt_a24_pid_t_eng = 0.5;  /* models/lib/clutch.spool:135 */
-    p->pt_a24_pid_t_high = 0.9;  /* models/lib/clutch.spool:136 */
-    p->pt_a24_pid_t_rel = 1.2;  /* models/lib/clutch.spool:137 */
-    p->pt_a24_pid_Ts = 0.001;  /* models/lib/clutch.spool:138 */
-    p->pt_a24_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:139 */
-    p->pt_a24_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:140 */
-    p->pt_a24_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:141 */
-    p->pt_a24_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:142 */
-    p->pt_a24_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:143 */
-    p->pt_a24_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:144 */
-    p->pt_a24_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:145 */
-    p->pt_a24_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:146 */
-    p->pt_a24_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:147 */
-    p->pt_a24_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:148 */
-    p->pt_a24_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:149 */
-    p->pt_a24_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:150 */
-    p->pt_a24_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:155 */
-    p->pt_a24_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:156 */
-    p->pt_a24_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:157 */
-    p->pt_a24_pid_N_d = 2.0;  /* models/lib/clutch.spool:162 */
-    p->pt_a24_pid_u_lo = 0.0;  /* models/lib/clutch.spool:163 */
-    p->pt_a24_pid_u_hi = 7.0;  /* models/lib/clutch.spool:164 */
-    p->pt_a24_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:172 */
-    p->pt_a24_pid_e_max = 10000.0;  /* models/lib/clutch.spool:173 */
-    p->pt_a24_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:174 */
-    p->pt_a24_pid_K = 1087.6;  /* models/lib/clutch.spool:176 */
-    p->pt_a24_pid_L0 = 0.0067;  /* models/lib/clutch.spool:177 */
-    p->pt_a24_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:178 */
-    p->pt_a24_pid_Kf = 22.7;  /* models/lib/clutch.spool:179 */
-    p->pt_a24_pid_imax = 1.28;  /* models/lib/clutch.spool:180 */
-    p->pt_a24_pid_imin = 0.25;  /* models/lib/clutch.spool:181 */
-    p->pt_a24_pid_umax = 10.0;  /* models/lib/clutch.spool:182 */
+    p->pt_a24_pid_t_start = 0.0;  /* models/lib/clutch.spool:138 */
+    p->pt_a24_pid_t_eng = 0.5;  /* models/lib/clutch.spool:139 */
+    p->pt_a24_pid_t_high = 0.9;  /* models/lib/clutch.spool:140 */
+    p->pt_a24_pid_t_rel = 1.2;  /* models/lib/clutch.spool:141 */
+    p->pt_a24_pid_Ts = 0.001;  /* models/lib/clutch.spool:142 */
+    p->pt_a24_pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:143 */
+    p->pt_a24_pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:144 */
+    p->pt_a24_pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:145 */
+    p->pt_a24_pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:146 */
+    p->pt_a24_pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:147 */
+    p->pt_a24_pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:148 */
+    p->pt_a24_pid_Kp_high = 5.0;  /* models/lib/clutch.spool:149 */
+    p->pt_a24_pid_Ki_high = 4.5;  /* models/lib/clutch.spool:150 */
+    p->pt_a24_pid_Kd_high = 0.25;  /* models/lib/clutch.spool:151 */
+    p->pt_a24_pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:152 */
+    p->pt_a24_pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:153 */
+    p->pt_a24_pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:154 */
+    p->pt_a24_pid_Kp_low = 6.0;  /* models/lib/clutch.spool:159 */
+    p->pt_a24_pid_Ki_low = 5.5;  /* models/lib/clutch.spool:160 */
+    p->pt_a24_pid_Kd_low = 0.075;  /* models/lib/clutch.spool:161 */
+    p->pt_a24_pid_N_d = 2.0;  /* models/lib/clutch.spool:166 */
+    p->pt_a24_pid_u_lo = 0.0;  /* models/lib/clutch.spool:167 */
+    p->pt_a24_pid_u_hi = 7.0;  /* models/lib/clutch.spool:168 */
+    p->pt_a24_pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:176 */
+    p->pt_a24_pid_e_max = 10000.0;  /* models/lib/clutch.spool:177 */
+    p->pt_a24_pid_integ_max = 1000.0;  /* models/lib/clutch.spool:178 */
+    p->pt_a24_pid_K = 1087.6;  /* models/lib/clutch.spool:180 */
+    p->pt_a24_pid_L0 = 0.0067;  /* models/lib/clutch.spool:181 */
+    p->pt_a24_pid_A = 5.0645e-06;  /* models/lib/clutch.spool:182 */
+    p->pt_a24_pid_Kf = 22.7;  /* models/lib/clutch.spool:183 */
+    p->pt_a24_pid_imax = 1.28;  /* models/lib/clutch.spool:184 */
+    p->pt_a24_pid_imin = 0.25;  /* models/lib/clutch.spool:185 */
+    p->pt_a24_pid_umax = 10.0;  /* models/lib/clutch.spool:186 */
     p->pt_ctl_S1 = 56.0;  /* models/lib/shift.spool:137 */
     p->pt_ctl_R1 = 78.0;  /* models/lib/shift.spool:138 */
     p->pt_ctl_S2 = 42.0;  /* models/lib/shift.spool:139 */
@@ -879,7 +879,7 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     w->pt_veh_v = w->pt_fd_b_w/q->q_28;  /* models/lib/powertrain.spool:110 */
     const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
     const double t1457 = t1455/p->pt_a123_piston_dx_ref;
-    w->pt_c123_F = (d->rel_0 ? p->pt_a123_piston_k_pack*t1455*(1.0 + (t1457*t1457)) : 0.0)*(d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:94 */
+    w->pt_c123_F = (d->rel_0 ? p->pt_a123_piston_k_pack*t1455*(1.0 + (t1457*t1457)) : 0.0)*(d->rel_1 ? 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
     w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
     w->pt_c123_w_rel = w->pt_turbine_b_w - w->pt_sun1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->pt_veh_RR = tanh(w->pt_veh_v/p->pt_veh_v_eps)*q->q_29;  /* models/lib/powertrain.spool:105 */
@@ -891,16 +891,16 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     w->pt_veh_F_R = w->pt_veh_F_b + (w->pt_veh_GR + (w->pt_veh_RR + w->pt_veh_WR));  /* models/lib/powertrain.spool:109 */
     const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
     const double t2196 = t2194/p->pt_a24_piston_dx_ref;
-    w->pt_c24_F = (d->rel_3 ? p->pt_a24_piston_k_pack*t2194*(1.0 + (t2196*t2196)) : 0.0)*(d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:94 */
+    w->pt_c24_F = (d->rel_3 ? p->pt_a24_piston_k_pack*t2194*(1.0 + (t2196*t2196)) : 0.0)*(d->rel_4 ? 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
     w->pt_sun2_a_w = (w->pt_ring1_a_w*q->q_32 - w->pt_out_a_w*p->pt_p2_R)/p->pt_p2_S;  /* models/lib/driveline.spool:41 */
     w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
     const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
     const double t1075 = t1073/p->pt_a1r_piston_dx_ref;
-    w->pt_c1r_F = (d->rel_5 ? p->pt_a1r_piston_k_pack*t1073*(1.0 + (t1075*t1075)) : 0.0)*(d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:94 */
+    w->pt_c1r_F = (d->rel_5 ? p->pt_a1r_piston_k_pack*t1073*(1.0 + (t1075*t1075)) : 0.0)*(d->rel_6 ? 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
     w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
     const double t1827 = t1825/p->pt_a34_piston_dx_ref;
-    w->pt_c34_F = (d->rel_7 ? p->pt_a34_piston_k_pack*t1825*(1.0 + (t1827*t1827)) : 0.0)*(d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:94 */
+    w->pt_c34_F = (d->rel_7 ? p->pt_a34_piston_k_pack*t1825*(1.0 + (t1827*t1827)) : 0.0)*(d->rel_8 ? 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
     w->pt_c34_w_rel = w->pt_turbine_b_w - w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     w->pt_eng_flange_w = x->pt_eng_w;  /* models/lib/powertrain.spool:37 */
     w->pt_tc_turbine_w = x->pt_turbine_w;  /* models/lib/driveline.spool:19 */
@@ -1133,21 +1133,21 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     w->pt_line_pump_Q_lk = w->pt_line_pump_dP*q->pt_line_pump_K1 + q->q_49;  /* models/lib/hydraulics.spool:96 */
     w->pt_line_pump_out_q = -(w->pt_line_pump_Q_t - w->pt_line_pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
     w->pt_line_relief_a_q = (d->rel_20 ? p->pt_line_relief_G*(w->pt_line_pump_out_p - q->pt_line_relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
-    w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:83 */
+    w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:87 */
     w->pt_a1r_p = w->pt_a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t2995 = w->pt_line_pump_out_p - w->pt_a1r_p;
     w->pt_a1r_supply_q = (d->rel_21 ? t2995*(p->pt_a1r_prv_Cd*(3.14159265358979*x->pt_a1r_prv_L*q->q_50*(q->pt_a1r_prv_d - x->pt_a1r_prv_L*q->q_50*q->q_51))*q->q_52)/sqrt(sqrt(t2995*t2995 + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_a123_P_c = p->pt_a123_head_A*(w->pt_a123_w_drum*(w->pt_a123_w_drum*p->pt_a123_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
-    w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:83 */
+    w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:87 */
     w->pt_a123_p = w->pt_a123_head_piston_p - w->pt_a123_P_c;  /* models/lib/clutch_actuator.spool:29 */
     const double t3024 = w->pt_line_pump_out_p - w->pt_a123_p;
     w->pt_a123_supply_q = (d->rel_22 ? t3024*(p->pt_a123_prv_Cd*(3.14159265358979*x->pt_a123_prv_L*q->q_54*(q->pt_a123_prv_d - x->pt_a123_prv_L*q->q_54*q->q_55))*q->q_56)/sqrt(sqrt(t3024*t3024 + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pt_a34_P_c = p->pt_a34_head_A*(w->pt_a34_w_drum*(w->pt_a34_w_drum*p->pt_a34_head_rho))/12.566370614359172;  /* models/lib/clutch_actuator.spool:28 */
-    w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:83 */
+    w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:87 */
     w->pt_a34_p = w->pt_a34_head_piston_p - w->pt_a34_P_c;  /* models/lib/clutch_actuator.spool:29 */
     const double t3053 = w->pt_line_pump_out_p - w->pt_a34_p;
     w->pt_a34_supply_q = (d->rel_23 ? t3053*(p->pt_a34_prv_Cd*(3.14159265358979*x->pt_a34_prv_L*q->q_58*(q->pt_a34_prv_d - x->pt_a34_prv_L*q->q_58*q->q_59))*q->q_60)/sqrt(sqrt(t3053*t3053 + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:166 */
-    w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:83 */
+    w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:87 */
     w->pt_a24_p = w->pt_a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t3082 = w->pt_line_pump_out_p - w->pt_a24_p;
     w->pt_a24_supply_q = (d->rel_24 ? t3082*(p->pt_a24_prv_Cd*(3.14159265358979*x->pt_a24_prv_L*q->q_62*(q->pt_a24_prv_d - x->pt_a24_prv_L*q->q_62*q->q_63))*q->q_64)/sqrt(sqrt(t3082*t3082 + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:166 */
@@ -1156,7 +1156,7 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     const double t824 = x->pt_line_pipe_p + p->pt_line_pipe_pa;
     const double t5346 = p->pt_line_pipe_R*pow(p->pt_line_pipe_pa/t824, q->q_66);
     w->der_pt_line_pipe_p = w->pt_line_pipe_a_q*(p->pt_line_pipe_beta0*(1.0 + t5346)/(1.0 + p->pt_line_pipe_beta0*t5346/(p->pt_line_pipe_gamma*t824))/p->pt_line_pipe_V);  /* models/lib/hydraulics.spool:50 */
-    w->pt_a1r_prv_u = d->pt_a1r_pid_u_cmd;  /* models/lib/clutch.spool:233 */
+    w->pt_a1r_prv_u = d->pt_a1r_pid_u_cmd;  /* models/lib/clutch.spool:237 */
     w->pt_a1r_prv_F = p->pt_a1r_prv_Kf*(p->pt_a1r_prv_imin + w->pt_a1r_prv_u*q->q_67);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a1r_prv_L = x->pt_a1r_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t924 = x->pt_a1r_prv_v/p->pt_a1r_prv_v_stop;
@@ -1165,18 +1165,18 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     const double t5280 = x->pt_a1r_prv_L*q->q_50*q->q_51;
     w->pt_a1r_tank_q = -(d->rel_29 ? w->pt_a1r_p*(q->q_52*(p->pt_a1r_prv_Cd*(-3.14159265358979*x->pt_a1r_prv_L*q->q_50*(q->pt_a1r_prv_d + t5280))))/sqrt(sqrt(w->pt_a1r_p*w->pt_a1r_p + q->q_53)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a1r_prv_work_q = -w->pt_a1r_tank_q - w->pt_a1r_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_pt_a1r_piston_x = x->pt_a1r_piston_v;  /* models/lib/clutch.spool:84 */
-    w->pt_a1r_piston_Pf = (d->rel_30 ? x->pt_a1r_piston_P + p->pt_a1r_piston_P_c : 0.0);  /* models/lib/clutch.spool:90 */
+    w->der_pt_a1r_piston_x = x->pt_a1r_piston_v;  /* models/lib/clutch.spool:88 */
+    w->pt_a1r_piston_Pf = (d->rel_30 ? x->pt_a1r_piston_P + p->pt_a1r_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
     const double t1049 = w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_m;
     const double t1059 = x->pt_a1r_piston_v/p->pt_a1r_piston_v_s;
-    w->pt_a1r_piston_F_drag = (t1049 + p->pt_a1r_piston_c_m + (w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t1049 - p->pt_a1r_piston_c_m)*exp(-(t1059*t1059)))*tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);  /* models/lib/clutch.spool:91 */
-    w->pt_a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0)*(x->pt_a1r_piston_x*q->q_70) : 0.0);  /* models/lib/clutch.spool:95 */
+    w->pt_a1r_piston_F_drag = (t1049 + p->pt_a1r_piston_c_m + (w->pt_a1r_piston_Pf*p->pt_a1r_piston_k_s + p->pt_a1r_piston_c_s - t1049 - p->pt_a1r_piston_c_m)*exp(-(t1059*t1059)))*tanh(x->pt_a1r_piston_v/p->pt_a1r_piston_v_eps);  /* models/lib/clutch.spool:95 */
+    w->pt_a1r_piston_F_seat = (d->rel_31 ? (d->rel_32 ? 1.0 - x->pt_a1r_piston_v/p->pt_a1r_piston_v_seat : 0.0)*(x->pt_a1r_piston_x*q->q_70) : 0.0);  /* models/lib/clutch.spool:99 */
     const double t1030 = x->pt_a1r_piston_P + p->pt_a1r_piston_P_c;
-    w->der_pt_a1r_piston_v = (w->pt_a1r_piston_F_seat + (p->pt_a1r_piston_A*t1030 - p->pt_a1r_piston_K*(x->pt_a1r_piston_x + p->pt_a1r_piston_x0) - x->pt_a1r_piston_v*p->pt_a1r_piston_D - w->pt_a1r_piston_F_drag - w->pt_c1r_F))/p->pt_a1r_piston_M;  /* models/lib/clutch.spool:85 */
+    w->der_pt_a1r_piston_v = (w->pt_a1r_piston_F_seat + (p->pt_a1r_piston_A*t1030 - p->pt_a1r_piston_K*(x->pt_a1r_piston_x + p->pt_a1r_piston_x0) - x->pt_a1r_piston_v*p->pt_a1r_piston_D - w->pt_a1r_piston_F_drag - w->pt_c1r_F))/p->pt_a1r_piston_M;  /* models/lib/clutch.spool:89 */
     const double t1100 = x->pt_a1r_piston_P + p->pt_a1r_piston_pa;
     const double t5386 = p->pt_a1r_piston_R*pow(p->pt_a1r_piston_pa/t1100, q->q_71);
-    w->der_pt_a1r_piston_P = (-w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A)*(p->pt_a1r_piston_beta0*(1.0 + t5386)/(1.0 + p->pt_a1r_piston_beta0*t5386/(p->pt_a1r_piston_gamma*t1100))/p->pt_a1r_piston_V);  /* models/lib/clutch.spool:96 */
-    w->pt_a123_prv_u = d->pt_a123_pid_u_cmd;  /* models/lib/clutch.spool:233 */
+    w->der_pt_a1r_piston_P = (-w->pt_a1r_prv_work_q - x->pt_a1r_piston_v*p->pt_a1r_piston_A)*(p->pt_a1r_piston_beta0*(1.0 + t5386)/(1.0 + p->pt_a1r_piston_beta0*t5386/(p->pt_a1r_piston_gamma*t1100))/p->pt_a1r_piston_V);  /* models/lib/clutch.spool:100 */
+    w->pt_a123_prv_u = d->pt_a123_pid_u_cmd;  /* models/lib/clutch.spool:237 */
     w->pt_a123_prv_F = p->pt_a123_prv_Kf*(p->pt_a123_prv_imin + w->pt_a123_prv_u*q->q_73);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a123_prv_L = x->pt_a123_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t1323 = x->pt_a123_prv_v/p->pt_a123_prv_v_stop;
@@ -1185,18 +1185,18 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     const double t5297 = x->pt_a123_prv_L*q->q_54*q->q_55;
     w->pt_a123_tank_q = -(d->rel_37 ? w->pt_a123_p*(q->q_56*(p->pt_a123_prv_Cd*(-3.14159265358979*x->pt_a123_prv_L*q->q_54*(q->pt_a123_prv_d + t5297))))/sqrt(sqrt(w->pt_a123_p*w->pt_a123_p + q->q_57)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a123_prv_work_q = -w->pt_a123_tank_q - w->pt_a123_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_pt_a123_piston_x = x->pt_a123_piston_v;  /* models/lib/clutch.spool:84 */
-    w->pt_a123_piston_Pf = (d->rel_38 ? x->pt_a123_piston_P + p->pt_a123_piston_P_c : 0.0);  /* models/lib/clutch.spool:90 */
+    w->der_pt_a123_piston_x = x->pt_a123_piston_v;  /* models/lib/clutch.spool:88 */
+    w->pt_a123_piston_Pf = (d->rel_38 ? x->pt_a123_piston_P + p->pt_a123_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
     const double t1431 = w->pt_a123_piston_Pf*p->pt_a123_piston_k_m;
     const double t1441 = x->pt_a123_piston_v/p->pt_a123_piston_v_s;
-    w->pt_a123_piston_F_drag = (t1431 + p->pt_a123_piston_c_m + (w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t1431 - p->pt_a123_piston_c_m)*exp(-(t1441*t1441)))*tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);  /* models/lib/clutch.spool:91 */
-    w->pt_a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0)*(x->pt_a123_piston_x*q->q_76) : 0.0);  /* models/lib/clutch.spool:95 */
+    w->pt_a123_piston_F_drag = (t1431 + p->pt_a123_piston_c_m + (w->pt_a123_piston_Pf*p->pt_a123_piston_k_s + p->pt_a123_piston_c_s - t1431 - p->pt_a123_piston_c_m)*exp(-(t1441*t1441)))*tanh(x->pt_a123_piston_v/p->pt_a123_piston_v_eps);  /* models/lib/clutch.spool:95 */
+    w->pt_a123_piston_F_seat = (d->rel_39 ? (d->rel_40 ? 1.0 - x->pt_a123_piston_v/p->pt_a123_piston_v_seat : 0.0)*(x->pt_a123_piston_x*q->q_76) : 0.0);  /* models/lib/clutch.spool:99 */
     const double t1412 = x->pt_a123_piston_P + p->pt_a123_piston_P_c;
-    w->der_pt_a123_piston_v = (w->pt_a123_piston_F_seat + (p->pt_a123_piston_A*t1412 - p->pt_a123_piston_K*(x->pt_a123_piston_x + p->pt_a123_piston_x0) - x->pt_a123_piston_v*p->pt_a123_piston_D - w->pt_a123_piston_F_drag - w->pt_c123_F))/p->pt_a123_piston_M;  /* models/lib/clutch.spool:85 */
+    w->der_pt_a123_piston_v = (w->pt_a123_piston_F_seat + (p->pt_a123_piston_A*t1412 - p->pt_a123_piston_K*(x->pt_a123_piston_x + p->pt_a123_piston_x0) - x->pt_a123_piston_v*p->pt_a123_piston_D - w->pt_a123_piston_F_drag - w->pt_c123_F))/p->pt_a123_piston_M;  /* models/lib/clutch.spool:89 */
     const double t1482 = x->pt_a123_piston_P + p->pt_a123_piston_pa;
     const double t5428 = p->pt_a123_piston_R*pow(p->pt_a123_piston_pa/t1482, q->q_77);
-    w->der_pt_a123_piston_P = (-w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A)*(p->pt_a123_piston_beta0*(1.0 + t5428)/(1.0 + p->pt_a123_piston_beta0*t5428/(p->pt_a123_piston_gamma*t1482))/p->pt_a123_piston_V);  /* models/lib/clutch.spool:96 */
-    w->pt_a34_prv_u = d->pt_a34_pid_u_cmd;  /* models/lib/clutch.spool:233 */
+    w->der_pt_a123_piston_P = (-w->pt_a123_prv_work_q - x->pt_a123_piston_v*p->pt_a123_piston_A)*(p->pt_a123_piston_beta0*(1.0 + t5428)/(1.0 + p->pt_a123_piston_beta0*t5428/(p->pt_a123_piston_gamma*t1482))/p->pt_a123_piston_V);  /* models/lib/clutch.spool:100 */
+    w->pt_a34_prv_u = d->pt_a34_pid_u_cmd;  /* models/lib/clutch.spool:237 */
     w->pt_a34_prv_F = p->pt_a34_prv_Kf*(p->pt_a34_prv_imin + w->pt_a34_prv_u*q->q_79);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a34_prv_L = x->pt_a34_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t1693 = x->pt_a34_prv_v/p->pt_a34_prv_v_stop;
@@ -1205,18 +1205,18 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     const double t5314 = x->pt_a34_prv_L*q->q_58*q->q_59;
     w->pt_a34_tank_q = -(d->rel_45 ? w->pt_a34_p*(q->q_60*(p->pt_a34_prv_Cd*(-3.14159265358979*x->pt_a34_prv_L*q->q_58*(q->pt_a34_prv_d + t5314))))/sqrt(sqrt(w->pt_a34_p*w->pt_a34_p + q->q_61)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a34_prv_work_q = -w->pt_a34_tank_q - w->pt_a34_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_pt_a34_piston_x = x->pt_a34_piston_v;  /* models/lib/clutch.spool:84 */
-    w->pt_a34_piston_Pf = (d->rel_46 ? x->pt_a34_piston_P + p->pt_a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:90 */
+    w->der_pt_a34_piston_x = x->pt_a34_piston_v;  /* models/lib/clutch.spool:88 */
+    w->pt_a34_piston_Pf = (d->rel_46 ? x->pt_a34_piston_P + p->pt_a34_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
     const double t1801 = w->pt_a34_piston_Pf*p->pt_a34_piston_k_m;
     const double t1811 = x->pt_a34_piston_v/p->pt_a34_piston_v_s;
-    w->pt_a34_piston_F_drag = (t1801 + p->pt_a34_piston_c_m + (w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t1801 - p->pt_a34_piston_c_m)*exp(-(t1811*t1811)))*tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);  /* models/lib/clutch.spool:91 */
-    w->pt_a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0)*(x->pt_a34_piston_x*q->q_82) : 0.0);  /* models/lib/clutch.spool:95 */
+    w->pt_a34_piston_F_drag = (t1801 + p->pt_a34_piston_c_m + (w->pt_a34_piston_Pf*p->pt_a34_piston_k_s + p->pt_a34_piston_c_s - t1801 - p->pt_a34_piston_c_m)*exp(-(t1811*t1811)))*tanh(x->pt_a34_piston_v/p->pt_a34_piston_v_eps);  /* models/lib/clutch.spool:95 */
+    w->pt_a34_piston_F_seat = (d->rel_47 ? (d->rel_48 ? 1.0 - x->pt_a34_piston_v/p->pt_a34_piston_v_seat : 0.0)*(x->pt_a34_piston_x*q->q_82) : 0.0);  /* models/lib/clutch.spool:99 */
     const double t1782 = x->pt_a34_piston_P + p->pt_a34_piston_P_c;
-    w->der_pt_a34_piston_v = (w->pt_a34_piston_F_seat + (p->pt_a34_piston_A*t1782 - p->pt_a34_piston_K*(x->pt_a34_piston_x + p->pt_a34_piston_x0) - x->pt_a34_piston_v*p->pt_a34_piston_D - w->pt_a34_piston_F_drag - w->pt_c34_F))/p->pt_a34_piston_M;  /* models/lib/clutch.spool:85 */
+    w->der_pt_a34_piston_v = (w->pt_a34_piston_F_seat + (p->pt_a34_piston_A*t1782 - p->pt_a34_piston_K*(x->pt_a34_piston_x + p->pt_a34_piston_x0) - x->pt_a34_piston_v*p->pt_a34_piston_D - w->pt_a34_piston_F_drag - w->pt_c34_F))/p->pt_a34_piston_M;  /* models/lib/clutch.spool:89 */
     const double t1852 = x->pt_a34_piston_P + p->pt_a34_piston_pa;
     const double t5470 = p->pt_a34_piston_R*pow(p->pt_a34_piston_pa/t1852, q->q_83);
-    w->der_pt_a34_piston_P = (-w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A)*(p->pt_a34_piston_beta0*(1.0 + t5470)/(1.0 + p->pt_a34_piston_beta0*t5470/(p->pt_a34_piston_gamma*t1852))/p->pt_a34_piston_V);  /* models/lib/clutch.spool:96 */
-    w->pt_a24_prv_u = d->pt_a24_pid_u_cmd;  /* models/lib/clutch.spool:233 */
+    w->der_pt_a34_piston_P = (-w->pt_a34_prv_work_q - x->pt_a34_piston_v*p->pt_a34_piston_A)*(p->pt_a34_piston_beta0*(1.0 + t5470)/(1.0 + p->pt_a34_piston_beta0*t5470/(p->pt_a34_piston_gamma*t1852))/p->pt_a34_piston_V);  /* models/lib/clutch.spool:100 */
+    w->pt_a24_prv_u = d->pt_a24_pid_u_cmd;  /* models/lib/clutch.spool:237 */
     w->pt_a24_prv_F = p->pt_a24_prv_Kf*(p->pt_a24_prv_imin + w->pt_a24_prv_u*q->q_85);  /* models/lib/hydraulics.spool:157 */
     w->der_pt_a24_prv_L = x->pt_a24_prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t2062 = x->pt_a24_prv_v/p->pt_a24_prv_v_stop;
@@ -1225,17 +1225,17 @@ static void AT4FTP75_solve_core(double t, const AT4FTP75_state *x, const AT4FTP7
     const double t5331 = x->pt_a24_prv_L*q->q_62*q->q_63;
     w->pt_a24_tank_q = -(d->rel_53 ? w->pt_a24_p*(q->q_64*(p->pt_a24_prv_Cd*(-3.14159265358979*x->pt_a24_prv_L*q->q_62*(q->pt_a24_prv_d + t5331))))/sqrt(sqrt(w->pt_a24_p*w->pt_a24_p + q->q_65)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->pt_a24_prv_work_q = -w->pt_a24_tank_q - w->pt_a24_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_pt_a24_piston_x = x->pt_a24_piston_v;  /* models/lib/clutch.spool:84 */
-    w->pt_a24_piston_Pf = (d->rel_54 ? x->pt_a24_piston_P + p->pt_a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:90 */
+    w->der_pt_a24_piston_x = x->pt_a24_piston_v;  /* models/lib/clutch.spool:88 */
+    w->pt_a24_piston_Pf = (d->rel_54 ? x->pt_a24_piston_P + p->pt_a24_piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
     const double t2170 = w->pt_a24_piston_Pf*p->pt_a24_piston_k_m;
     const double t2180 = x->pt_a24_piston_v/p->pt_a24_piston_v_s;
-    w->pt_a24_piston_F_drag = (t2170 + p->pt_a24_piston_c_m + (w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t2170 - p->pt_a24_piston_c_m)*exp(-(t2180*t2180)))*tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);  /* models/lib/clutch.spool:91 */
-    w->pt_a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0)*(x->pt_a24_piston_x*q->q_88) : 0.0);  /* models/lib/clutch.spool:95 */
+    w->pt_a24_piston_F_drag = (t2170 + p->pt_a24_piston_c_m + (w->pt_a24_piston_Pf*p->pt_a24_piston_k_s + p->pt_a24_piston_c_s - t2170 - p->pt_a24_piston_c_m)*exp(-(t2180*t2180)))*tanh(x->pt_a24_piston_v/p->pt_a24_piston_v_eps);  /* models/lib/clutch.spool:95 */
+    w->pt_a24_piston_F_seat = (d->rel_55 ? (d->rel_56 ? 1.0 - x->pt_a24_piston_v/p->pt_a24_piston_v_seat : 0.0)*(x->pt_a24_piston_x*q->q_88) : 0.0);  /* models/lib/clutch.spool:99 */
     const double t2151 = x->pt_a24_piston_P + p->pt_a24_piston_P_c;
-    w->der_pt_a24_piston_v = (w->pt_a24_piston_F_seat + (p->pt_a24_piston_A*t2151 - p->pt_a24_piston_K*(x->pt_a24_piston_x + p->pt_a24_piston_x0) - x->pt_a24_piston_v*p->pt_a24_piston_D - w->pt_a24_piston_F_drag - w->pt_c24_F))/p->pt_a24_piston_M;  /* models/lib/clutch.spool:85 */
+    w->der_pt_a24_piston_v = (w->pt_a24_piston_F_seat + (p->pt_a24_piston_A*t2151 - p->pt_a24_piston_K*(x->pt_a24_piston_x + p->pt_a24_piston_x0) - x->pt_a24_piston_v*p->pt_a24_piston_D - w->pt_a24_piston_F_drag - w->pt_c24_F))/p->pt_a24_piston_M;  /* models/lib/clutch.spool:89 */
     const double t2221 = x->pt_a24_piston_P + p->pt_a24_piston_pa;
     const double t5512 = p->pt_a24_piston_R*pow(p->pt_a24_piston_pa/t2221, q->q_89);
-    w->der_pt_a24_piston_P = (-w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A)*(p->pt_a24_piston_beta0*(1.0 + t5512)/(1.0 + p->pt_a24_piston_beta0*t5512/(p->pt_a24_piston_gamma*t2221))/p->pt_a24_piston_V);  /* models/lib/clutch.spool:96 */
+    w->der_pt_a24_piston_P = (-w->pt_a24_prv_work_q - x->pt_a24_piston_v*p->pt_a24_piston_A)*(p->pt_a24_piston_beta0*(1.0 + t5512)/(1.0 + p->pt_a24_piston_beta0*t5512/(p->pt_a24_piston_gamma*t2221))/p->pt_a24_piston_V);  /* models/lib/clutch.spool:100 */
 }
 
 static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
@@ -1312,19 +1312,19 @@ static void AT4FTP75_solve(double t, const AT4FTP75_state *x, const AT4FTP75_dis
     const double t1073 = x->pt_a1r_piston_x - p->pt_a1r_piston_x_fill;
     const double t1075 = t1073/p->pt_a1r_piston_dx_ref;
     const double t1079 = (d->rel_5 ? p->pt_a1r_piston_k_pack*t1073*(1.0 + (t1075*t1075)) : 0.0);
-    w->pt_a1r_piston_T = t1079*q->q_72;  /* models/lib/clutch.spool:97 */
+    w->pt_a1r_piston_T = t1079*q->q_72;  /* models/lib/clutch.spool:101 */
     const double t1455 = x->pt_a123_piston_x - p->pt_a123_piston_x_fill;
     const double t1457 = t1455/p->pt_a123_piston_dx_ref;
     const double t1461 = (d->rel_0 ? p->pt_a123_piston_k_pack*t1455*(1.0 + (t1457*t1457)) : 0.0);
-    w->pt_a123_piston_T = t1461*q->q_78;  /* models/lib/clutch.spool:97 */
+    w->pt_a123_piston_T = t1461*q->q_78;  /* models/lib/clutch.spool:101 */
     const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
     const double t1827 = t1825/p->pt_a34_piston_dx_ref;
     const double t1831 = (d->rel_7 ? p->pt_a34_piston_k_pack*t1825*(1.0 + (t1827*t1827)) : 0.0);
-    w->pt_a34_piston_T = t1831*q->q_84;  /* models/lib/clutch.spool:97 */
+    w->pt_a34_piston_T = t1831*q->q_84;  /* models/lib/clutch.spool:101 */
     const double t2194 = x->pt_a24_piston_x - p->pt_a24_piston_x_fill;
     const double t2196 = t2194/p->pt_a24_piston_dx_ref;
     const double t2200 = (d->rel_3 ? p->pt_a24_piston_k_pack*t2194*(1.0 + (t2196*t2196)) : 0.0);
-    w->pt_a24_piston_T = t2200*q->q_90;  /* models/lib/clutch.spool:97 */
+    w->pt_a24_piston_T = t2200*q->q_90;  /* models/lib/clutch.spool:101 */
     w->pt_a1r_p_ref = d->pt_ctl_r1;  /* models/lib/shift.spool:253 */
     w->pt_a123_p_ref = d->pt_ctl_r2;  /* models/lib/shift.spool:254 */
     w->pt_a34_p_ref = d->pt_ctl_r3;  /* models/lib/shift.spool:255 */
@@ -1959,64 +1959,64 @@ void AT4FTP75_init(double t0, const AT4FTP75_inputs *u, const AT4FTP75_params *p
     x->pt_line_pipe_p = q->pt_line_pipe_p0;  /* models/lib/hydraulics.spool:48 */
     x->pt_a1r_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->pt_a1r_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->pt_a1r_piston_x = p->pt_a1r_x_start;  /* models/lib/clutch.spool:75 */
-    x->pt_a1r_piston_v = 0.0;  /* models/lib/clutch.spool:76 */
-    x->pt_a1r_piston_P = q->pt_a1r_piston_P0;  /* models/lib/clutch.spool:77 */
-    d->pt_a1r_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:187 */
-    d->pt_a1r_pid_e = 0.0;  /* models/lib/clutch.spool:188 */
-    d->pt_a1r_pid_kp = 0.0;  /* models/lib/clutch.spool:189 */
-    d->pt_a1r_pid_ki = 0.0;  /* models/lib/clutch.spool:190 */
-    d->pt_a1r_pid_kd = 0.0;  /* models/lib/clutch.spool:191 */
-    d->pt_a1r_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:192 */
-    d->pt_a1r_pid_u_pid = 0.0;  /* models/lib/clutch.spool:193 */
-    d->pt_a1r_pid_integ = 0.0;  /* models/lib/clutch.spool:194 */
-    d->pt_a1r_pid_e_f = 0.0;  /* models/lib/clutch.spool:195 */
-    d->pt_a1r_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:196 */
+    x->pt_a1r_piston_x = p->pt_a1r_x_start;  /* models/lib/clutch.spool:79 */
+    x->pt_a1r_piston_v = 0.0;  /* models/lib/clutch.spool:80 */
+    x->pt_a1r_piston_P = q->pt_a1r_piston_P0;  /* models/lib/clutch.spool:81 */
+    d->pt_a1r_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:191 */
+    d->pt_a1r_pid_e = 0.0;  /* models/lib/clutch.spool:192 */
+    d->pt_a1r_pid_kp = 0.0;  /* models/lib/clutch.spool:193 */
+    d->pt_a1r_pid_ki = 0.0;  /* models/lib/clutch.spool:194 */
+    d->pt_a1r_pid_kd = 0.0;  /* models/lib/clutch.spool:195 */
+    d->pt_a1r_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:196 */
+    d->pt_a1r_pid_u_pid = 0.0;  /* models/lib/clutch.spool:197 */
+    d->pt_a1r_pid_integ = 0.0;  /* models/lib/clutch.spool:198 */
+    d->pt_a1r_pid_e_f = 0.0;  /* models/lib/clutch.spool:199 */
+    d->pt_a1r_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:200 */
     x->pt_a123_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->pt_a123_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->pt_a123_piston_x = p->pt_a123_x_start;  /* models/lib/clutch.spool:75 */
-    x->pt_a123_piston_v = 0.0;  /* models/lib/clutch.spool:76 */
-    x->pt_a123_piston_P = q->pt_a123_piston_P0;  /* models/lib/clutch.spool:77 */
-    d->pt_a123_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:187 */
-    d->pt_a123_pid_e = 0.0;  /* models/lib/clutch.spool:188 */
-    d->pt_a123_pid_kp = 0.0;  /* models/lib/clutch.spool:189 */
-    d->pt_a123_pid_ki = 0.0;  /* models/lib/clutch.spool:190 */
-    d->pt_a123_pid_kd = 0.0;  /* models/lib/clutch.spool:191 */
-    d->pt_a123_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:192 */
-    d->pt_a123_pid_u_pid = 0.0;  /* models/lib/clutch.spool:193 */
-    d->pt_a123_pid_integ = 0.0;  /* models/lib/clutch.spool:194 */
-    d->pt_a123_pid_e_f = 0.0;  /* models/lib/clutch.spool:195 */
-    d->pt_a123_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:196 */
+    x->pt_a123_piston_x = p->pt_a123_x_start;  /* models/lib/clutch.spool:79 */
+    x->pt_a123_piston_v = 0.0;  /* models/lib/clutch.spool:80 */
+    x->pt_a123_piston_P = q->pt_a123_piston_P0;  /* models/lib/clutch.spool:81 */
+    d->pt_a123_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:191 */
+    d->pt_a123_pid_e = 0.0;  /* models/lib/clutch.spool:192 */
+    d->pt_a123_pid_kp = 0.0;  /* models/lib/clutch.spool:193 */
+    d->pt_a123_pid_ki = 0.0;  /* models/lib/clutch.spool:194 */
+    d->pt_a123_pid_kd = 0.0;  /* models/lib/clutch.spool:195 */
+    d->pt_a123_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:196 */
+    d->pt_a123_pid_u_pid = 0.0;  /* models/lib/clutch.spool:197 */
+    d->pt_a123_pid_integ = 0.0;  /* models/lib/clutch.spool:198 */
+    d->pt_a123_pid_e_f = 0.0;  /* models/lib/clutch.spool:199 */
+    d->pt_a123_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:200 */
     x->pt_a34_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->pt_a34_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->pt_a34_piston_x = p->pt_a34_x_start;  /* models/lib/clutch.spool:75 */
-    x->pt_a34_piston_v = 0.0;  /* models/lib/clutch.spool:76 */
-    x->pt_a34_piston_P = q->pt_a34_piston_P0;  /* models/lib/clutch.spool:77 */
-    d->pt_a34_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:187 */
-    d->pt_a34_pid_e = 0.0;  /* models/lib/clutch.spool:188 */
-    d->pt_a34_pid_kp = 0.0;  /* models/lib/clutch.spool:189 */
-    d->pt_a34_pid_ki = 0.0;  /* models/lib/clutch.spool:190 */
-    d->pt_a34_pid_kd = 0.0;  /* models/lib/clutch.spool:191 */
-    d->pt_a34_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:192 */
-    d->pt_a34_pid_u_pid = 0.0;  /* models/lib/clutch.spool:193 */
-    d->pt_a34_pid_integ = 0.0;  /* models/lib/clutch.spool:194 */
-    d->pt_a34_pid_e_f = 0.0;  /* models/lib/clutch.spool:195 */
-    d->pt_a34_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:196 */
+    x->pt_a34_piston_x = p->pt_a34_x_start;  /* models/lib/clutch.spool:79 */
+    x->pt_a34_piston_v = 0.0;  /* models/lib/clutch.spool:80 */
+    x->pt_a34_piston_P = q->pt_a34_piston_P0;  /* models/lib/clutch.spool:81 */
+    d->pt_a34_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:191 */
+    d->pt_a34_pid_e = 0.0;  /* models/lib/clutch.spool:192 */
+    d->pt_a34_pid_kp = 0.0;  /* models/lib/clutch.spool:193 */
+    d->pt_a34_pid_ki = 0.0;  /* models/lib/clutch.spool:194 */
+    d->pt_a34_pid_kd = 0.0;  /* models/lib/clutch.spool:195 */
+    d->pt_a34_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:196 */
+    d->pt_a34_pid_u_pid = 0.0;  /* models/lib/clutch.spool:197 */
+    d->pt_a34_pid_integ = 0.0;  /* models/lib/clutch.spool:198 */
+    d->pt_a34_pid_e_f = 0.0;  /* models/lib/clutch.spool:199 */
+    d->pt_a34_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:200 */
     x->pt_a24_prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->pt_a24_prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->pt_a24_piston_x = p->pt_a24_x_start;  /* models/lib/clutch.spool:75 */
-    x->pt_a24_piston_v = 0.0;  /* models/lib/clutch.spool:76 */
-    x->pt_a24_piston_P = q->pt_a24_piston_P0;  /* models/lib/clutch.spool:77 */
-    d->pt_a24_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:187 */
-    d->pt_a24_pid_e = 0.0;  /* models/lib/clutch.spool:188 */
-    d->pt_a24_pid_kp = 0.0;  /* models/lib/clutch.spool:189 */
-    d->pt_a24_pid_ki = 0.0;  /* models/lib/clutch.spool:190 */
-    d->pt_a24_pid_kd = 0.0;  /* models/lib/clutch.spool:191 */
-    d->pt_a24_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:192 */
-    d->pt_a24_pid_u_pid = 0.0;  /* models/lib/clutch.spool:193 */
-    d->pt_a24_pid_integ = 0.0;  /* models/lib/clutch.spool:194 */
-    d->pt_a24_pid_e_f = 0.0;  /* models/lib/clutch.spool:195 */
-    d->pt_a24_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:196 */
+    x->pt_a24_piston_x = p->pt_a24_x_start;  /* models/lib/clutch.spool:79 */
+    x->pt_a24_piston_v = 0.0;  /* models/lib/clutch.spool:80 */
+    x->pt_a24_piston_P = q->pt_a24_piston_P0;  /* models/lib/clutch.spool:81 */
+    d->pt_a24_pid_ref_ok = 0.0;  /* models/lib/clutch.spool:191 */
+    d->pt_a24_pid_e = 0.0;  /* models/lib/clutch.spool:192 */
+    d->pt_a24_pid_kp = 0.0;  /* models/lib/clutch.spool:193 */
+    d->pt_a24_pid_ki = 0.0;  /* models/lib/clutch.spool:194 */
+    d->pt_a24_pid_kd = 0.0;  /* models/lib/clutch.spool:195 */
+    d->pt_a24_pid_p_cmd = 0.0;  /* models/lib/clutch.spool:196 */
+    d->pt_a24_pid_u_pid = 0.0;  /* models/lib/clutch.spool:197 */
+    d->pt_a24_pid_integ = 0.0;  /* models/lib/clutch.spool:198 */
+    d->pt_a24_pid_e_f = 0.0;  /* models/lib/clutch.spool:199 */
+    d->pt_a24_pid_u_cmd = 0.0;  /* models/lib/clutch.spool:200 */
     d->pt_ctl_ph = 0.0;  /* models/lib/shift.spool:175 */
     d->pt_ctl_nxt = 0.0;  /* models/lib/shift.spool:176 */
     d->pt_ctl_g_cur = 1.0;  /* models/lib/shift.spool:177 */
@@ -4586,7 +4586,7 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     const double t1464 = 1.0 + x->pt_a123_piston_v/p->pt_a123_piston_v_pack;
     const double t3419 = (d->rel_1 ? t1464 : 0.0);
     const double t3420 = t1461*t3419;
-    w->pt_c123_F = t3420;  /* models/lib/clutch.spool:94 */
+    w->pt_c123_F = t3420;  /* models/lib/clutch.spool:98 */
     w->pt_turbine_b_w = x->pt_turbine_w;  /* models/lib/driveline.spool:20 */
     const double t2985 = w->pt_turbine_b_w - w->pt_sun1_a_w;
     w->pt_c123_w_rel = t2985;  /* models/lib/clutch_wet.spool:47 */
@@ -4613,7 +4613,7 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     const double t2203 = 1.0 + x->pt_a24_piston_v/p->pt_a24_piston_v_pack;
     const double t3453 = (d->rel_4 ? t2203 : 0.0);
     const double t3454 = t2200*t3453;
-    w->pt_c24_F = t3454;  /* models/lib/clutch.spool:94 */
+    w->pt_c24_F = t3454;  /* models/lib/clutch.spool:98 */
     const double t4872 = (w->pt_ring1_a_w*q->q_32 - w->pt_out_a_w*p->pt_p2_R)/p->pt_p2_S;
     w->pt_sun2_a_w = t4872;  /* models/lib/driveline.spool:41 */
     w->pt_c24_w_rel = w->pt_sun2_a_w;  /* models/lib/clutch_wet.spool:47 */
@@ -4625,7 +4625,7 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     const double t1082 = 1.0 + x->pt_a1r_piston_v/p->pt_a1r_piston_v_pack;
     const double t3402 = (d->rel_6 ? t1082 : 0.0);
     const double t3403 = t1079*t3402;
-    w->pt_c1r_F = t3403;  /* models/lib/clutch.spool:94 */
+    w->pt_c1r_F = t3403;  /* models/lib/clutch.spool:98 */
     w->pt_c1r_w_rel = w->pt_ring1_a_w;  /* models/lib/clutch_wet.spool:47 */
     const double t1825 = x->pt_a34_piston_x - p->pt_a34_piston_x_fill;
     const double t1826 = p->pt_a34_piston_k_pack*t1825;
@@ -4635,7 +4635,7 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     const double t1834 = 1.0 + x->pt_a34_piston_v/p->pt_a34_piston_v_pack;
     const double t3436 = (d->rel_8 ? t1834 : 0.0);
     const double t3437 = t1831*t3436;
-    w->pt_c34_F = t3437;  /* models/lib/clutch.spool:94 */
+    w->pt_c34_F = t3437;  /* models/lib/clutch.spool:98 */
     const double t2986 = w->pt_turbine_b_w - w->pt_ring1_a_w;
     w->pt_c34_w_rel = t2986;  /* models/lib/clutch_wet.spool:47 */
     w->pt_eng_flange_w = x->pt_eng_w;  /* models/lib/powertrain.spool:37 */
@@ -4913,21 +4913,21 @@ static void AT4FTP75_solve_event(double t, const AT4FTP75_state *x, const AT4FTP
     const double t5272 = t3378*q->q_47;
     w->pt_c24_cap = t5272;  /* models/lib/clutch_wet.spool:46 */
     w->pt_line_pump_out_p = x->pt_line_pipe_p;  /* models/lib/hydraulics.spool:49 */
-    w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:83 */
+    w->pt_a1r_head_piston_p = x->pt_a1r_piston_P;  /* models/lib/clutch.spool:87 */
     w->pt_a1r_p = w->pt_a1r_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     const double t3041 = w->pt_a123_w_drum*p->pt_a123_head_rho;
     const double t3044 = p->pt_a123_head_A*(w->pt_a123_w_drum*t3041)/12.566370614359172;
     w->pt_a123_P_c = t3044;  /* models/lib/clutch_actuator.spool:28 */
-    w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:83 */
+    w->pt_a123_head_piston_p = x->pt_a123_piston_P;  /* models/lib/clutch.spool:87 */
     const double t4594 = w->pt_a123_head_piston_p - w->pt_a123_P_c;
     w->pt_a123_p = t4594;  /* models/lib/clutch_actuator.spool:29 */
     const double t3070 = w->pt_a34_w_drum*p->pt_a34_head_rho;
     const double t3073 = p->pt_a34_head_A*(w->pt_a34_w_drum*t3070)/12.566370614359172;
     w->pt_a34_P_c = t3073;  /* models/lib/clutch_actuator.spool:28 */
-    w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:83 */
+    w->pt_a34_head_piston_p = x->pt_a34_piston_P;  /* models/lib/clutch.spool:87 */
     const double t4610 = w->pt_a34_head_piston_p - w->pt_a34_P_c;
     w->pt_a34_p = t4610;  /* models/lib/clutch_actuator.spool:29 */
-    w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:83 */
+    w->pt_a24_head_piston_p = x->pt_a24_piston_P;  /* models/lib/clutch.spool:87 */
     w->pt_a24_p = w->pt_a24_head_piston_p;  /* models/lib/clutch_actuator.spool:29 */
     w->pt_a1r_p_ref = d->pt_ctl_r1;  /* models/lib/shift.spool:253 */
     w->pt_a123_p_ref = d->pt_ctl_r2;  /* models/lib/shift.spool:254 */
@@ -5322,12 +5322,12 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     d->when_pre_11 = c11 != 0;
     }
     {
-    if (t >= d->next_sample_12 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:198 */
-        double v0 = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);  /* models/lib/clutch.spool:200 */
+    if (t >= d->next_sample_12 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
+        double v0 = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);  /* models/lib/clutch.spool:204 */
         const double t3140 = ((fabs(w->pt_a1r_p_ref) < p->pt_a1r_pid_ref_max) ? w->pt_a1r_p_ref : pre->pt_a1r_pid_ref_ok);
-        double v1 = (t3140 - w->pt_a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:201 */
+        double v1 = (t3140 - w->pt_a1r_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
         const double t1147 = t - p->pt_a1r_pid_t_start;
-        double v2 = ((w->pt_a1r_row < 0.5) ? ((t1147 < p->pt_a1r_pid_t_eng) ? p->pt_a1r_pid_Kp_fill : ((t1147 < p->pt_a1r_pid_t_high) ? p->pt_a1r_pid_Kp_eng : ((t1147 < p->pt_a1r_pid_t_rel) ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis))) : ((w->pt_a1r_row < 1.5) ? p->pt_a1r_pid_Kp_low : ((w->pt_a1r_row < 2.5) ? p->pt_a1r_pid_Kp_fill : ((w->pt_a1r_row < 3.5) ? p->pt_a1r_pid_Kp_eng : ((w->pt_a1r_row < 4.5) ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis)))));  /* models/lib/clutch.spool:202 */
+        double v2 = ((w->pt_a1r_row < 0.5) ? ((t1147 < p->pt_a1r_pid_t_eng) ? p->pt_a1r_pid_Kp_fill : ((t1147 < p->pt_a1r_pid_t_high) ? p->pt_a1r_pid_Kp_eng : ((t1147 < p->pt_a1r_pid_t_rel) ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis))) : ((w->pt_a1r_row < 1.5) ? p->pt_a1r_pid_Kp_low : ((w->pt_a1r_row < 2.5) ? p->pt_a1r_pid_Kp_fill : ((w->pt_a1r_row < 3.5) ? p->pt_a1r_pid_Kp_eng : ((w->pt_a1r_row < 4.5) ? p->pt_a1r_pid_Kp_high : p->pt_a1r_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
         const double t3143 = ((double)(w->pt_a1r_row < 0.5));
         const double t1149 = ((double)(t1147 < p->pt_a1r_pid_t_eng));
         const double t1152 = ((double)(t1147 < p->pt_a1r_pid_t_high));
@@ -5336,8 +5336,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
         const double t3145 = ((double)(w->pt_a1r_row < 2.5));
         const double t3146 = ((double)(w->pt_a1r_row < 3.5));
         const double t3147 = ((double)(w->pt_a1r_row < 4.5));
-        double v3 = (t3143 ? (t1149 ? p->pt_a1r_pid_Ki_fill : (t1152 ? p->pt_a1r_pid_Ki_eng : (t1155 ? p->pt_a1r_pid_Ki_high : p->pt_a1r_pid_Ki_dis))) : (t3144 ? p->pt_a1r_pid_Ki_low : (t3145 ? p->pt_a1r_pid_Ki_fill : (t3146 ? p->pt_a1r_pid_Ki_eng : (t3147 ? p->pt_a1r_pid_Ki_high : p->pt_a1r_pid_Ki_dis)))));  /* models/lib/clutch.spool:206 */
-        double v4 = (t3143 ? (t1149 ? p->pt_a1r_pid_Kd_fill : (t1152 ? p->pt_a1r_pid_Kd_eng : (t1155 ? p->pt_a1r_pid_Kd_high : p->pt_a1r_pid_Kd_dis))) : (t3144 ? p->pt_a1r_pid_Kd_low : (t3145 ? p->pt_a1r_pid_Kd_fill : (t3146 ? p->pt_a1r_pid_Kd_eng : (t3147 ? p->pt_a1r_pid_Kd_high : p->pt_a1r_pid_Kd_dis)))));  /* models/lib/clutch.spool:210 */
+        double v3 = (t3143 ? (t1149 ? p->pt_a1r_pid_Ki_fill : (t1152 ? p->pt_a1r_pid_Ki_eng : (t1155 ? p->pt_a1r_pid_Ki_high : p->pt_a1r_pid_Ki_dis))) : (t3144 ? p->pt_a1r_pid_Ki_low : (t3145 ? p->pt_a1r_pid_Ki_fill : (t3146 ? p->pt_a1r_pid_Ki_eng : (t3147 ? p->pt_a1r_pid_Ki_high : p->pt_a1r_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t3143 ? (t1149 ? p->pt_a1r_pid_Kd_fill : (t1152 ? p->pt_a1r_pid_Kd_eng : (t1155 ? p->pt_a1r_pid_Kd_high : p->pt_a1r_pid_Kd_dis))) : (t3144 ? p->pt_a1r_pid_Kd_low : (t3145 ? p->pt_a1r_pid_Kd_fill : (t3146 ? p->pt_a1r_pid_Kd_eng : (t3147 ? p->pt_a1r_pid_Kd_high : p->pt_a1r_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->pt_a1r_pid_ref_ok != v0) {
             d->pt_a1r_pid_ref_ok = v0;
             changed |= 1;
@@ -5372,9 +5372,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_13 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:215 */
-        double v0 = d->pt_a1r_pid_ref_ok + 6894.757293168361*(d->pt_a1r_pid_e*d->pt_a1r_pid_kp + pre->pt_a1r_pid_integ + d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts) + d->pt_a1r_pid_kd*p->pt_a1r_pid_N_d*(d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:217 */
-        double v1 = ((p->pt_a1r_pid_K*p->pt_a1r_pid_L0 + d->pt_a1r_pid_p_cmd*p->pt_a1r_pid_A)/p->pt_a1r_pid_Kf - p->pt_a1r_pid_imin)*p->pt_a1r_pid_umax/(p->pt_a1r_pid_imax - p->pt_a1r_pid_imin);  /* models/lib/clutch.spool:218 */
+    if (t >= d->next_sample_13 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
+        double v0 = d->pt_a1r_pid_ref_ok + 6894.757293168361*(d->pt_a1r_pid_e*d->pt_a1r_pid_kp + pre->pt_a1r_pid_integ + d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts) + d->pt_a1r_pid_kd*p->pt_a1r_pid_N_d*(d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:221 */
+        double v1 = ((p->pt_a1r_pid_K*p->pt_a1r_pid_L0 + d->pt_a1r_pid_p_cmd*p->pt_a1r_pid_A)/p->pt_a1r_pid_Kf - p->pt_a1r_pid_imin)*p->pt_a1r_pid_umax/(p->pt_a1r_pid_imax - p->pt_a1r_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->pt_a1r_pid_p_cmd != v0) {
             d->pt_a1r_pid_p_cmd = v0;
             changed |= 1;
@@ -5391,13 +5391,13 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_14 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:220 */
-        double v0 = ((fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max) ? fmin(fmax(d->pt_a1r_pid_u_pid, p->pt_a1r_pid_u_lo), p->pt_a1r_pid_u_hi) : pre->pt_a1r_pid_u_cmd);  /* models/lib/clutch.spool:222 */
+    if (t >= d->next_sample_14 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
+        double v0 = ((fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max) ? fmin(fmax(d->pt_a1r_pid_u_pid, p->pt_a1r_pid_u_lo), p->pt_a1r_pid_u_hi) : pre->pt_a1r_pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t1238 = ((double)(fabs(d->pt_a1r_pid_e) < p->pt_a1r_pid_e_max));
         const double t1208 = d->pt_a1r_pid_e*(d->pt_a1r_pid_ki*p->pt_a1r_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a1r_pid_integ) <= p->pt_a1r_pid_integ_max)) ? 0.0 : ((!t1238) ? pre->pt_a1r_pid_integ : ((((d->pt_a1r_pid_u_pid > p->pt_a1r_pid_u_hi) && (d->pt_a1r_pid_e > 0.0)) || ((d->pt_a1r_pid_u_pid < p->pt_a1r_pid_u_lo) && (d->pt_a1r_pid_e < 0.0))) ? pre->pt_a1r_pid_integ : fmin(fmax(pre->pt_a1r_pid_integ + t1208, -p->pt_a1r_pid_integ_max), p->pt_a1r_pid_integ_max))));  /* models/lib/clutch.spool:226 */
+        double v1 = ((!(fabs(pre->pt_a1r_pid_integ) <= p->pt_a1r_pid_integ_max)) ? 0.0 : ((!t1238) ? pre->pt_a1r_pid_integ : ((((d->pt_a1r_pid_u_pid > p->pt_a1r_pid_u_hi) && (d->pt_a1r_pid_e > 0.0)) || ((d->pt_a1r_pid_u_pid < p->pt_a1r_pid_u_lo) && (d->pt_a1r_pid_e < 0.0))) ? pre->pt_a1r_pid_integ : fmin(fmax(pre->pt_a1r_pid_integ + t1208, -p->pt_a1r_pid_integ_max), p->pt_a1r_pid_integ_max))));  /* models/lib/clutch.spool:230 */
         const double t1214 = d->pt_a1r_pid_e - pre->pt_a1r_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a1r_pid_e_f) <= p->pt_a1r_pid_e_max)) ? 0.0 : (t1238 ? pre->pt_a1r_pid_e_f + t1214*(p->pt_a1r_pid_Ts*p->pt_a1r_pid_N_d) : pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:230 */
+        double v2 = ((!(fabs(pre->pt_a1r_pid_e_f) <= p->pt_a1r_pid_e_max)) ? 0.0 : (t1238 ? pre->pt_a1r_pid_e_f + t1214*(p->pt_a1r_pid_Ts*p->pt_a1r_pid_N_d) : pre->pt_a1r_pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->pt_a1r_pid_u_cmd != v0) {
             d->pt_a1r_pid_u_cmd = v0;
             changed |= 1;
@@ -5420,12 +5420,12 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_15 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:198 */
-        double v0 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);  /* models/lib/clutch.spool:200 */
+    if (t >= d->next_sample_15 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
+        double v0 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);  /* models/lib/clutch.spool:204 */
         const double t3165 = ((fabs(w->pt_a123_p_ref) < p->pt_a123_pid_ref_max) ? w->pt_a123_p_ref : pre->pt_a123_pid_ref_ok);
-        double v1 = (t3165 - w->pt_a123_p)/6894.757293168361;  /* models/lib/clutch.spool:201 */
+        double v1 = (t3165 - w->pt_a123_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
         const double t1518 = t - p->pt_a123_pid_t_start;
-        double v2 = ((w->pt_a123_row < 0.5) ? ((t1518 < p->pt_a123_pid_t_eng) ? p->pt_a123_pid_Kp_fill : ((t1518 < p->pt_a123_pid_t_high) ? p->pt_a123_pid_Kp_eng : ((t1518 < p->pt_a123_pid_t_rel) ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis))) : ((w->pt_a123_row < 1.5) ? p->pt_a123_pid_Kp_low : ((w->pt_a123_row < 2.5) ? p->pt_a123_pid_Kp_fill : ((w->pt_a123_row < 3.5) ? p->pt_a123_pid_Kp_eng : ((w->pt_a123_row < 4.5) ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis)))));  /* models/lib/clutch.spool:202 */
+        double v2 = ((w->pt_a123_row < 0.5) ? ((t1518 < p->pt_a123_pid_t_eng) ? p->pt_a123_pid_Kp_fill : ((t1518 < p->pt_a123_pid_t_high) ? p->pt_a123_pid_Kp_eng : ((t1518 < p->pt_a123_pid_t_rel) ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis))) : ((w->pt_a123_row < 1.5) ? p->pt_a123_pid_Kp_low : ((w->pt_a123_row < 2.5) ? p->pt_a123_pid_Kp_fill : ((w->pt_a123_row < 3.5) ? p->pt_a123_pid_Kp_eng : ((w->pt_a123_row < 4.5) ? p->pt_a123_pid_Kp_high : p->pt_a123_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
         const double t3168 = ((double)(w->pt_a123_row < 0.5));
         const double t1520 = ((double)(t1518 < p->pt_a123_pid_t_eng));
         const double t1523 = ((double)(t1518 < p->pt_a123_pid_t_high));
@@ -5434,8 +5434,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
         const double t3170 = ((double)(w->pt_a123_row < 2.5));
         const double t3171 = ((double)(w->pt_a123_row < 3.5));
         const double t3172 = ((double)(w->pt_a123_row < 4.5));
-        double v3 = (t3168 ? (t1520 ? p->pt_a123_pid_Ki_fill : (t1523 ? p->pt_a123_pid_Ki_eng : (t1526 ? p->pt_a123_pid_Ki_high : p->pt_a123_pid_Ki_dis))) : (t3169 ? p->pt_a123_pid_Ki_low : (t3170 ? p->pt_a123_pid_Ki_fill : (t3171 ? p->pt_a123_pid_Ki_eng : (t3172 ? p->pt_a123_pid_Ki_high : p->pt_a123_pid_Ki_dis)))));  /* models/lib/clutch.spool:206 */
-        double v4 = (t3168 ? (t1520 ? p->pt_a123_pid_Kd_fill : (t1523 ? p->pt_a123_pid_Kd_eng : (t1526 ? p->pt_a123_pid_Kd_high : p->pt_a123_pid_Kd_dis))) : (t3169 ? p->pt_a123_pid_Kd_low : (t3170 ? p->pt_a123_pid_Kd_fill : (t3171 ? p->pt_a123_pid_Kd_eng : (t3172 ? p->pt_a123_pid_Kd_high : p->pt_a123_pid_Kd_dis)))));  /* models/lib/clutch.spool:210 */
+        double v3 = (t3168 ? (t1520 ? p->pt_a123_pid_Ki_fill : (t1523 ? p->pt_a123_pid_Ki_eng : (t1526 ? p->pt_a123_pid_Ki_high : p->pt_a123_pid_Ki_dis))) : (t3169 ? p->pt_a123_pid_Ki_low : (t3170 ? p->pt_a123_pid_Ki_fill : (t3171 ? p->pt_a123_pid_Ki_eng : (t3172 ? p->pt_a123_pid_Ki_high : p->pt_a123_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t3168 ? (t1520 ? p->pt_a123_pid_Kd_fill : (t1523 ? p->pt_a123_pid_Kd_eng : (t1526 ? p->pt_a123_pid_Kd_high : p->pt_a123_pid_Kd_dis))) : (t3169 ? p->pt_a123_pid_Kd_low : (t3170 ? p->pt_a123_pid_Kd_fill : (t3171 ? p->pt_a123_pid_Kd_eng : (t3172 ? p->pt_a123_pid_Kd_high : p->pt_a123_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->pt_a123_pid_ref_ok != v0) {
             d->pt_a123_pid_ref_ok = v0;
             changed |= 1;
@@ -5470,9 +5470,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_16 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:215 */
-        double v0 = d->pt_a123_pid_ref_ok + 6894.757293168361*(d->pt_a123_pid_e*d->pt_a123_pid_kp + pre->pt_a123_pid_integ + d->pt_a123_pid_e*(d->pt_a123_pid_ki*p->pt_a123_pid_Ts) + d->pt_a123_pid_kd*p->pt_a123_pid_N_d*(d->pt_a123_pid_e - pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:217 */
-        double v1 = ((p->pt_a123_pid_K*p->pt_a123_pid_L0 + d->pt_a123_pid_p_cmd*p->pt_a123_pid_A)/p->pt_a123_pid_Kf - p->pt_a123_pid_imin)*p->pt_a123_pid_umax/(p->pt_a123_pid_imax - p->pt_a123_pid_imin);  /* models/lib/clutch.spool:218 */
+    if (t >= d->next_sample_16 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
+        double v0 = d->pt_a123_pid_ref_ok + 6894.757293168361*(d->pt_a123_pid_e*d->pt_a123_pid_kp + pre->pt_a123_pid_integ + d->pt_a123_pid_e*(d->pt_a123_pid_ki*p->pt_a123_pid_Ts) + d->pt_a123_pid_kd*p->pt_a123_pid_N_d*(d->pt_a123_pid_e - pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:221 */
+        double v1 = ((p->pt_a123_pid_K*p->pt_a123_pid_L0 + d->pt_a123_pid_p_cmd*p->pt_a123_pid_A)/p->pt_a123_pid_Kf - p->pt_a123_pid_imin)*p->pt_a123_pid_umax/(p->pt_a123_pid_imax - p->pt_a123_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->pt_a123_pid_p_cmd != v0) {
             d->pt_a123_pid_p_cmd = v0;
             changed |= 1;
@@ -5489,13 +5489,13 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:220 */
-        double v0 = ((fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max) ? fmin(fmax(d->pt_a123_pid_u_pid, p->pt_a123_pid_u_lo), p->pt_a123_pid_u_hi) : pre->pt_a123_pid_u_cmd);  /* models/lib/clutch.spool:222 */
+    if (t >= d->next_sample_17 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
+        double v0 = ((fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max) ? fmin(fmax(d->pt_a123_pid_u_pid, p->pt_a123_pid_u_lo), p->pt_a123_pid_u_hi) : pre->pt_a123_pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t1607 = ((double)(fabs(d->pt_a123_pid_e) < p->pt_a123_pid_e_max));
         const double t1577 = d->pt_a123_pid_e*(d->pt_a123_pid_ki*p->pt_a123_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a123_pid_integ) <= p->pt_a123_pid_integ_max)) ? 0.0 : ((!t1607) ? pre->pt_a123_pid_integ : ((((d->pt_a123_pid_u_pid > p->pt_a123_pid_u_hi) && (d->pt_a123_pid_e > 0.0)) || ((d->pt_a123_pid_u_pid < p->pt_a123_pid_u_lo) && (d->pt_a123_pid_e < 0.0))) ? pre->pt_a123_pid_integ : fmin(fmax(pre->pt_a123_pid_integ + t1577, -p->pt_a123_pid_integ_max), p->pt_a123_pid_integ_max))));  /* models/lib/clutch.spool:226 */
+        double v1 = ((!(fabs(pre->pt_a123_pid_integ) <= p->pt_a123_pid_integ_max)) ? 0.0 : ((!t1607) ? pre->pt_a123_pid_integ : ((((d->pt_a123_pid_u_pid > p->pt_a123_pid_u_hi) && (d->pt_a123_pid_e > 0.0)) || ((d->pt_a123_pid_u_pid < p->pt_a123_pid_u_lo) && (d->pt_a123_pid_e < 0.0))) ? pre->pt_a123_pid_integ : fmin(fmax(pre->pt_a123_pid_integ + t1577, -p->pt_a123_pid_integ_max), p->pt_a123_pid_integ_max))));  /* models/lib/clutch.spool:230 */
         const double t1583 = d->pt_a123_pid_e - pre->pt_a123_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a123_pid_e_f) <= p->pt_a123_pid_e_max)) ? 0.0 : (t1607 ? pre->pt_a123_pid_e_f + t1583*(p->pt_a123_pid_Ts*p->pt_a123_pid_N_d) : pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:230 */
+        double v2 = ((!(fabs(pre->pt_a123_pid_e_f) <= p->pt_a123_pid_e_max)) ? 0.0 : (t1607 ? pre->pt_a123_pid_e_f + t1583*(p->pt_a123_pid_Ts*p->pt_a123_pid_N_d) : pre->pt_a123_pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->pt_a123_pid_u_cmd != v0) {
             d->pt_a123_pid_u_cmd = v0;
             changed |= 1;
@@ -5518,12 +5518,12 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_18 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:198 */
-        double v0 = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);  /* models/lib/clutch.spool:200 */
+    if (t >= d->next_sample_18 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
+        double v0 = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);  /* models/lib/clutch.spool:204 */
         const double t3190 = ((fabs(w->pt_a34_p_ref) < p->pt_a34_pid_ref_max) ? w->pt_a34_p_ref : pre->pt_a34_pid_ref_ok);
-        double v1 = (t3190 - w->pt_a34_p)/6894.757293168361;  /* models/lib/clutch.spool:201 */
+        double v1 = (t3190 - w->pt_a34_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
         const double t1888 = t - p->pt_a34_pid_t_start;
-        double v2 = ((w->pt_a34_row < 0.5) ? ((t1888 < p->pt_a34_pid_t_eng) ? p->pt_a34_pid_Kp_fill : ((t1888 < p->pt_a34_pid_t_high) ? p->pt_a34_pid_Kp_eng : ((t1888 < p->pt_a34_pid_t_rel) ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis))) : ((w->pt_a34_row < 1.5) ? p->pt_a34_pid_Kp_low : ((w->pt_a34_row < 2.5) ? p->pt_a34_pid_Kp_fill : ((w->pt_a34_row < 3.5) ? p->pt_a34_pid_Kp_eng : ((w->pt_a34_row < 4.5) ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis)))));  /* models/lib/clutch.spool:202 */
+        double v2 = ((w->pt_a34_row < 0.5) ? ((t1888 < p->pt_a34_pid_t_eng) ? p->pt_a34_pid_Kp_fill : ((t1888 < p->pt_a34_pid_t_high) ? p->pt_a34_pid_Kp_eng : ((t1888 < p->pt_a34_pid_t_rel) ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis))) : ((w->pt_a34_row < 1.5) ? p->pt_a34_pid_Kp_low : ((w->pt_a34_row < 2.5) ? p->pt_a34_pid_Kp_fill : ((w->pt_a34_row < 3.5) ? p->pt_a34_pid_Kp_eng : ((w->pt_a34_row < 4.5) ? p->pt_a34_pid_Kp_high : p->pt_a34_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
         const double t3193 = ((double)(w->pt_a34_row < 0.5));
         const double t1890 = ((double)(t1888 < p->pt_a34_pid_t_eng));
         const double t1893 = ((double)(t1888 < p->pt_a34_pid_t_high));
@@ -5532,8 +5532,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
         const double t3195 = ((double)(w->pt_a34_row < 2.5));
         const double t3196 = ((double)(w->pt_a34_row < 3.5));
         const double t3197 = ((double)(w->pt_a34_row < 4.5));
-        double v3 = (t3193 ? (t1890 ? p->pt_a34_pid_Ki_fill : (t1893 ? p->pt_a34_pid_Ki_eng : (t1896 ? p->pt_a34_pid_Ki_high : p->pt_a34_pid_Ki_dis))) : (t3194 ? p->pt_a34_pid_Ki_low : (t3195 ? p->pt_a34_pid_Ki_fill : (t3196 ? p->pt_a34_pid_Ki_eng : (t3197 ? p->pt_a34_pid_Ki_high : p->pt_a34_pid_Ki_dis)))));  /* models/lib/clutch.spool:206 */
-        double v4 = (t3193 ? (t1890 ? p->pt_a34_pid_Kd_fill : (t1893 ? p->pt_a34_pid_Kd_eng : (t1896 ? p->pt_a34_pid_Kd_high : p->pt_a34_pid_Kd_dis))) : (t3194 ? p->pt_a34_pid_Kd_low : (t3195 ? p->pt_a34_pid_Kd_fill : (t3196 ? p->pt_a34_pid_Kd_eng : (t3197 ? p->pt_a34_pid_Kd_high : p->pt_a34_pid_Kd_dis)))));  /* models/lib/clutch.spool:210 */
+        double v3 = (t3193 ? (t1890 ? p->pt_a34_pid_Ki_fill : (t1893 ? p->pt_a34_pid_Ki_eng : (t1896 ? p->pt_a34_pid_Ki_high : p->pt_a34_pid_Ki_dis))) : (t3194 ? p->pt_a34_pid_Ki_low : (t3195 ? p->pt_a34_pid_Ki_fill : (t3196 ? p->pt_a34_pid_Ki_eng : (t3197 ? p->pt_a34_pid_Ki_high : p->pt_a34_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t3193 ? (t1890 ? p->pt_a34_pid_Kd_fill : (t1893 ? p->pt_a34_pid_Kd_eng : (t1896 ? p->pt_a34_pid_Kd_high : p->pt_a34_pid_Kd_dis))) : (t3194 ? p->pt_a34_pid_Kd_low : (t3195 ? p->pt_a34_pid_Kd_fill : (t3196 ? p->pt_a34_pid_Kd_eng : (t3197 ? p->pt_a34_pid_Kd_high : p->pt_a34_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->pt_a34_pid_ref_ok != v0) {
             d->pt_a34_pid_ref_ok = v0;
             changed |= 1;
@@ -5568,9 +5568,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_19 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:215 */
-        double v0 = d->pt_a34_pid_ref_ok + 6894.757293168361*(d->pt_a34_pid_e*d->pt_a34_pid_kp + pre->pt_a34_pid_integ + d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts) + d->pt_a34_pid_kd*p->pt_a34_pid_N_d*(d->pt_a34_pid_e - pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:217 */
-        double v1 = ((p->pt_a34_pid_K*p->pt_a34_pid_L0 + d->pt_a34_pid_p_cmd*p->pt_a34_pid_A)/p->pt_a34_pid_Kf - p->pt_a34_pid_imin)*p->pt_a34_pid_umax/(p->pt_a34_pid_imax - p->pt_a34_pid_imin);  /* models/lib/clutch.spool:218 */
+    if (t >= d->next_sample_19 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
+        double v0 = d->pt_a34_pid_ref_ok + 6894.757293168361*(d->pt_a34_pid_e*d->pt_a34_pid_kp + pre->pt_a34_pid_integ + d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts) + d->pt_a34_pid_kd*p->pt_a34_pid_N_d*(d->pt_a34_pid_e - pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:221 */
+        double v1 = ((p->pt_a34_pid_K*p->pt_a34_pid_L0 + d->pt_a34_pid_p_cmd*p->pt_a34_pid_A)/p->pt_a34_pid_Kf - p->pt_a34_pid_imin)*p->pt_a34_pid_umax/(p->pt_a34_pid_imax - p->pt_a34_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->pt_a34_pid_p_cmd != v0) {
             d->pt_a34_pid_p_cmd = v0;
             changed |= 1;
@@ -5587,13 +5587,13 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_20 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:220 */
-        double v0 = ((fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max) ? fmin(fmax(d->pt_a34_pid_u_pid, p->pt_a34_pid_u_lo), p->pt_a34_pid_u_hi) : pre->pt_a34_pid_u_cmd);  /* models/lib/clutch.spool:222 */
+    if (t >= d->next_sample_20 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
+        double v0 = ((fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max) ? fmin(fmax(d->pt_a34_pid_u_pid, p->pt_a34_pid_u_lo), p->pt_a34_pid_u_hi) : pre->pt_a34_pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t1977 = ((double)(fabs(d->pt_a34_pid_e) < p->pt_a34_pid_e_max));
         const double t1947 = d->pt_a34_pid_e*(d->pt_a34_pid_ki*p->pt_a34_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a34_pid_integ) <= p->pt_a34_pid_integ_max)) ? 0.0 : ((!t1977) ? pre->pt_a34_pid_integ : ((((d->pt_a34_pid_u_pid > p->pt_a34_pid_u_hi) && (d->pt_a34_pid_e > 0.0)) || ((d->pt_a34_pid_u_pid < p->pt_a34_pid_u_lo) && (d->pt_a34_pid_e < 0.0))) ? pre->pt_a34_pid_integ : fmin(fmax(pre->pt_a34_pid_integ + t1947, -p->pt_a34_pid_integ_max), p->pt_a34_pid_integ_max))));  /* models/lib/clutch.spool:226 */
+        double v1 = ((!(fabs(pre->pt_a34_pid_integ) <= p->pt_a34_pid_integ_max)) ? 0.0 : ((!t1977) ? pre->pt_a34_pid_integ : ((((d->pt_a34_pid_u_pid > p->pt_a34_pid_u_hi) && (d->pt_a34_pid_e > 0.0)) || ((d->pt_a34_pid_u_pid < p->pt_a34_pid_u_lo) && (d->pt_a34_pid_e < 0.0))) ? pre->pt_a34_pid_integ : fmin(fmax(pre->pt_a34_pid_integ + t1947, -p->pt_a34_pid_integ_max), p->pt_a34_pid_integ_max))));  /* models/lib/clutch.spool:230 */
         const double t1953 = d->pt_a34_pid_e - pre->pt_a34_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a34_pid_e_f) <= p->pt_a34_pid_e_max)) ? 0.0 : (t1977 ? pre->pt_a34_pid_e_f + t1953*(p->pt_a34_pid_Ts*p->pt_a34_pid_N_d) : pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:230 */
+        double v2 = ((!(fabs(pre->pt_a34_pid_e_f) <= p->pt_a34_pid_e_max)) ? 0.0 : (t1977 ? pre->pt_a34_pid_e_f + t1953*(p->pt_a34_pid_Ts*p->pt_a34_pid_N_d) : pre->pt_a34_pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->pt_a34_pid_u_cmd != v0) {
             d->pt_a34_pid_u_cmd = v0;
             changed |= 1;
@@ -5616,12 +5616,12 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_21 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:198 */
-        double v0 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);  /* models/lib/clutch.spool:200 */
+    if (t >= d->next_sample_21 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
+        double v0 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);  /* models/lib/clutch.spool:204 */
         const double t3215 = ((fabs(w->pt_a24_p_ref) < p->pt_a24_pid_ref_max) ? w->pt_a24_p_ref : pre->pt_a24_pid_ref_ok);
-        double v1 = (t3215 - w->pt_a24_p)/6894.757293168361;  /* models/lib/clutch.spool:201 */
+        double v1 = (t3215 - w->pt_a24_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
         const double t2257 = t - p->pt_a24_pid_t_start;
-        double v2 = ((w->pt_a24_row < 0.5) ? ((t2257 < p->pt_a24_pid_t_eng) ? p->pt_a24_pid_Kp_fill : ((t2257 < p->pt_a24_pid_t_high) ? p->pt_a24_pid_Kp_eng : ((t2257 < p->pt_a24_pid_t_rel) ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis))) : ((w->pt_a24_row < 1.5) ? p->pt_a24_pid_Kp_low : ((w->pt_a24_row < 2.5) ? p->pt_a24_pid_Kp_fill : ((w->pt_a24_row < 3.5) ? p->pt_a24_pid_Kp_eng : ((w->pt_a24_row < 4.5) ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis)))));  /* models/lib/clutch.spool:202 */
+        double v2 = ((w->pt_a24_row < 0.5) ? ((t2257 < p->pt_a24_pid_t_eng) ? p->pt_a24_pid_Kp_fill : ((t2257 < p->pt_a24_pid_t_high) ? p->pt_a24_pid_Kp_eng : ((t2257 < p->pt_a24_pid_t_rel) ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis))) : ((w->pt_a24_row < 1.5) ? p->pt_a24_pid_Kp_low : ((w->pt_a24_row < 2.5) ? p->pt_a24_pid_Kp_fill : ((w->pt_a24_row < 3.5) ? p->pt_a24_pid_Kp_eng : ((w->pt_a24_row < 4.5) ? p->pt_a24_pid_Kp_high : p->pt_a24_pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
         const double t3218 = ((double)(w->pt_a24_row < 0.5));
         const double t2259 = ((double)(t2257 < p->pt_a24_pid_t_eng));
         const double t2262 = ((double)(t2257 < p->pt_a24_pid_t_high));
@@ -5630,8 +5630,8 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
         const double t3220 = ((double)(w->pt_a24_row < 2.5));
         const double t3221 = ((double)(w->pt_a24_row < 3.5));
         const double t3222 = ((double)(w->pt_a24_row < 4.5));
-        double v3 = (t3218 ? (t2259 ? p->pt_a24_pid_Ki_fill : (t2262 ? p->pt_a24_pid_Ki_eng : (t2265 ? p->pt_a24_pid_Ki_high : p->pt_a24_pid_Ki_dis))) : (t3219 ? p->pt_a24_pid_Ki_low : (t3220 ? p->pt_a24_pid_Ki_fill : (t3221 ? p->pt_a24_pid_Ki_eng : (t3222 ? p->pt_a24_pid_Ki_high : p->pt_a24_pid_Ki_dis)))));  /* models/lib/clutch.spool:206 */
-        double v4 = (t3218 ? (t2259 ? p->pt_a24_pid_Kd_fill : (t2262 ? p->pt_a24_pid_Kd_eng : (t2265 ? p->pt_a24_pid_Kd_high : p->pt_a24_pid_Kd_dis))) : (t3219 ? p->pt_a24_pid_Kd_low : (t3220 ? p->pt_a24_pid_Kd_fill : (t3221 ? p->pt_a24_pid_Kd_eng : (t3222 ? p->pt_a24_pid_Kd_high : p->pt_a24_pid_Kd_dis)))));  /* models/lib/clutch.spool:210 */
+        double v3 = (t3218 ? (t2259 ? p->pt_a24_pid_Ki_fill : (t2262 ? p->pt_a24_pid_Ki_eng : (t2265 ? p->pt_a24_pid_Ki_high : p->pt_a24_pid_Ki_dis))) : (t3219 ? p->pt_a24_pid_Ki_low : (t3220 ? p->pt_a24_pid_Ki_fill : (t3221 ? p->pt_a24_pid_Ki_eng : (t3222 ? p->pt_a24_pid_Ki_high : p->pt_a24_pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t3218 ? (t2259 ? p->pt_a24_pid_Kd_fill : (t2262 ? p->pt_a24_pid_Kd_eng : (t2265 ? p->pt_a24_pid_Kd_high : p->pt_a24_pid_Kd_dis))) : (t3219 ? p->pt_a24_pid_Kd_low : (t3220 ? p->pt_a24_pid_Kd_fill : (t3221 ? p->pt_a24_pid_Kd_eng : (t3222 ? p->pt_a24_pid_Kd_high : p->pt_a24_pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->pt_a24_pid_ref_ok != v0) {
             d->pt_a24_pid_ref_ok = v0;
             changed |= 1;
@@ -5666,9 +5666,9 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_22 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:215 */
-        double v0 = d->pt_a24_pid_ref_ok + 6894.757293168361*(d->pt_a24_pid_e*d->pt_a24_pid_kp + pre->pt_a24_pid_integ + d->pt_a24_pid_e*(d->pt_a24_pid_ki*p->pt_a24_pid_Ts) + d->pt_a24_pid_kd*p->pt_a24_pid_N_d*(d->pt_a24_pid_e - pre->pt_a24_pid_e_f));  /* models/lib/clutch.spool:217 */
-        double v1 = ((p->pt_a24_pid_K*p->pt_a24_pid_L0 + d->pt_a24_pid_p_cmd*p->pt_a24_pid_A)/p->pt_a24_pid_Kf - p->pt_a24_pid_imin)*p->pt_a24_pid_umax/(p->pt_a24_pid_imax - p->pt_a24_pid_imin);  /* models/lib/clutch.spool:218 */
+    if (t >= d->next_sample_22 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
+        double v0 = d->pt_a24_pid_ref_ok + 6894.757293168361*(d->pt_a24_pid_e*d->pt_a24_pid_kp + pre->pt_a24_pid_integ + d->pt_a24_pid_e*(d->pt_a24_pid_ki*p->pt_a24_pid_Ts) + d->pt_a24_pid_kd*p->pt_a24_pid_N_d*(d->pt_a24_pid_e - pre->pt_a24_pid_e_f));  /* models/lib/clutch.spool:221 */
+        double v1 = ((p->pt_a24_pid_K*p->pt_a24_pid_L0 + d->pt_a24_pid_p_cmd*p->pt_a24_pid_A)/p->pt_a24_pid_Kf - p->pt_a24_pid_imin)*p->pt_a24_pid_umax/(p->pt_a24_pid_imax - p->pt_a24_pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->pt_a24_pid_p_cmd != v0) {
             d->pt_a24_pid_p_cmd = v0;
             changed |= 1;
@@ -5685,13 +5685,13 @@ static int AT4FTP75_event_once(double t, AT4FTP75_state *x, AT4FTP75_discrete *d
     }
     }
     {
-    if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:220 */
-        double v0 = ((fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max) ? fmin(fmax(d->pt_a24_pid_u_pid, p->pt_a24_pid_u_lo), p->pt_a24_pid_u_hi) : pre->pt_a24_pid_u_cmd);  /* models/lib/clutch.spool:222 */
+    if (t >= d->next_sample_23 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
+        double v0 = ((fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max) ? fmin(fmax(d->pt_a24_pid_u_pid, p->pt_a24_pid_u_lo), p->pt_a24_pid_u_hi) : pre->pt_a24_pid_u_cmd);  /* models/lib/clutch.spool:226 */
         const double t2346 = ((double)(fabs(d->pt_a24_pid_e) < p->pt_a24_pid_e_max));
         const double t2316 = d->pt_a24_pid_e*(d->pt_a24_pid_ki*p->pt_a24_pid_Ts);
-        double v1 = ((!(fabs(pre->pt_a24_pid_integ) <= p->pt_a24_pid_integ_max)) ? 0.0 : ((!t2346) ? pre->pt_a24_pid_integ : ((((d->pt_a24_pid_u_pid > p->pt_a24_pid_u_hi) && (d->pt_a24_pid_e > 0.0)) || ((d->pt_a24_pid_u_pid < p->pt_a24_pid_u_lo) && (d->pt_a24_pid_e < 0.0))) ? pre->pt_a24_pid_integ : fmin(fmax(pre->pt_a24_pid_integ + t2316, -p->pt_a24_pid_integ_max), p->pt_a24_pid_integ_max))));  /* models/lib/clutch.spool:226 */
+        double v1 = ((!(fabs(pre->pt_a24_pid_integ) <= p->pt_a24_pid_integ_max)) ? 0.0 : ((!t2346) ? pre->pt_a24_pid_integ : ((((d->pt_a24_pid_u_pid > p->pt_a24_pid_u_hi) && (d->pt_a24_pid_e > 0.0)) || ((d->pt_a24_pid_u_pid < p->pt_a24_pid_u_lo) && (d->pt_a24_pid_e < 0.0))) ? pre->pt_a24_pid_integ : fmin(fmax(pre->pt_a24_pid_integ + t2316, -p->pt_a24_pid_integ_max), p->pt_a24_pid_integ_max))));  /* models/lib/clutch.spool:230 */
         const double t2322 = d->pt_a24_pid_e - pre->pt_a24_pid_e_f;
-        double v2 = ((!(fabs(pre->pt_a24_pid_e_f) <= p->pt_a24_pid_e_max)) ? 0.0 : (t2346 ? pre->pt_a24_pid_e_f + t2322*(p->pt_a24_pid_Ts*p->pt_a24_pid_N_d) : pre->pt_a24_pid_e_f));  /* models/lib/clutch.spool:230 */
+        double v2 = ((!(fabs(pre->pt_a24_pid_e_f) <= p->pt_a24_pid_e_max)) ? 0.0 : (t2346 ? pre->pt_a24_pid_e_f + t2322*(p->pt_a24_pid_Ts*p->pt_a24_pid_N_d) : pre->pt_a24_pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->pt_a24_pid_u_cmd != v0) {
             d->pt_a24_pid_u_cmd = v0;
             changed |= 1;

@@ -109,39 +109,39 @@ void ClutchRig_params_default(ClutchRig_params *p)
     p->piston_n = 10.0;  /* models/lib/clutch.spool:71 */
     p->piston_R_mean = 0.0321;  /* models/lib/clutch.spool:72 */
     p->piston_P0 = 0.0;  /* models/lib/clutch.spool:73 */
-    p->pid_t_start = 0.0;  /* models/lib/clutch.spool:134 */
-    p->pid_t_eng = 0.5;  /* models/lib/clutch.spool:135 */
-    p->pid_t_high = 0.9;  /* models/lib/clutch.spool:136 */
-    p->pid_t_rel = 1.2;  /* models/lib/clutch.spool:137 */
-    p->pid_Ts = 0.001;  /* models/lib/clutch.spool:138 */
-    p->pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:139 */
-    p->pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:140 */
-    p->pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:141 */
-    p->pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:142 */
-    p->pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:143 */
-    p->pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:144 */
-    p->pid_Kp_high = 5.0;  /* models/lib/clutch.spool:145 */
-    p->pid_Ki_high = 4.5;  /* models/lib/clutch.spool:146 */
-    p->pid_Kd_high = 0.25;  /* models/lib/clutch.spool:147 */
-    p->pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:148 */
-    p->pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:149 */
-    p->pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:150 */
-    p->pid_Kp_low = 6.0;  /* models/lib/clutch.spool:155 */
-    p->pid_Ki_low = 5.5;  /* models/lib/clutch.spool:156 */
-    p->pid_Kd_low = 0.075;  /* models/lib/clutch.spool:157 */
-    p->pid_N_d = 2.0;  /* models/lib/clutch.spool:162 */
-    p->pid_u_lo = 0.0;  /* models/lib/clutch.spool:163 */
-    p->pid_u_hi = 7.0;  /* models/lib/clutch.spool:164 */
-    p->pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:172 */
-    p->pid_e_max = 10000.0;  /* models/lib/clutch.spool:173 */
-    p->pid_integ_max = 1000.0;  /* models/lib/clutch.spool:174 */
-    p->pid_K = 1087.6;  /* models/lib/clutch.spool:176 */
-    p->pid_L0 = 0.0067;  /* models/lib/clutch.spool:177 */
-    p->pid_A = 5.0645e-06;  /* models/lib/clutch.spool:178 */
-    p->pid_Kf = 22.7;  /* models/lib/clutch.spool:179 */
-    p->pid_imax = 1.28;  /* models/lib/clutch.spool:180 */
-    p->pid_imin = 0.25;  /* models/lib/clutch.spool:181 */
-    p->pid_umax = 10.0;  /* models/lib/clutch.spool:182 */
+    p->pid_t_start = 0.0;  /* models/lib/clutch.spool:138 */
+    p->pid_t_eng = 0.5;  /* models/lib/clutch.spool:139 */
+    p->pid_t_high = 0.9;  /* models/lib/clutch.spool:140 */
+    p->pid_t_rel = 1.2;  /* models/lib/clutch.spool:141 */
+    p->pid_Ts = 0.001;  /* models/lib/clutch.spool:142 */
+    p->pid_Kp_fill = 6.0;  /* models/lib/clutch.spool:143 */
+    p->pid_Ki_fill = 5.5;  /* models/lib/clutch.spool:144 */
+    p->pid_Kd_fill = 0.075;  /* models/lib/clutch.spool:145 */
+    p->pid_Kp_eng = 8.0;  /* models/lib/clutch.spool:146 */
+    p->pid_Ki_eng = 7.5;  /* models/lib/clutch.spool:147 */
+    p->pid_Kd_eng = 0.25;  /* models/lib/clutch.spool:148 */
+    p->pid_Kp_high = 5.0;  /* models/lib/clutch.spool:149 */
+    p->pid_Ki_high = 4.5;  /* models/lib/clutch.spool:150 */
+    p->pid_Kd_high = 0.25;  /* models/lib/clutch.spool:151 */
+    p->pid_Kp_dis = 5.0;  /* models/lib/clutch.spool:152 */
+    p->pid_Ki_dis = 6.0;  /* models/lib/clutch.spool:153 */
+    p->pid_Kd_dis = 0.125;  /* models/lib/clutch.spool:154 */
+    p->pid_Kp_low = 6.0;  /* models/lib/clutch.spool:159 */
+    p->pid_Ki_low = 5.5;  /* models/lib/clutch.spool:160 */
+    p->pid_Kd_low = 0.075;  /* models/lib/clutch.spool:161 */
+    p->pid_N_d = 2.0;  /* models/lib/clutch.spool:166 */
+    p->pid_u_lo = 0.0;  /* models/lib/clutch.spool:167 */
+    p->pid_u_hi = 7.0;  /* models/lib/clutch.spool:168 */
+    p->pid_ref_max = 69000000.0;  /* models/lib/clutch.spool:176 */
+    p->pid_e_max = 10000.0;  /* models/lib/clutch.spool:177 */
+    p->pid_integ_max = 1000.0;  /* models/lib/clutch.spool:178 */
+    p->pid_K = 1087.6;  /* models/lib/clutch.spool:180 */
+    p->pid_L0 = 0.0067;  /* models/lib/clutch.spool:181 */
+    p->pid_A = 5.0645e-06;  /* models/lib/clutch.spool:182 */
+    p->pid_Kf = 22.7;  /* models/lib/clutch.spool:183 */
+    p->pid_imax = 1.28;  /* models/lib/clutch.spool:184 */
+    p->pid_imin = 0.25;  /* models/lib/clutch.spool:185 */
+    p->pid_umax = 10.0;  /* models/lib/clutch.spool:186 */
 }
 
 void ClutchRig_params_derive(const ClutchRig_params *p, ClutchRig_derived *q)
@@ -174,8 +174,8 @@ void ClutchRig_params_derive(const ClutchRig_params *p, ClutchRig_derived *q)
     q->q_20 = -(t230*t233);
     q->q_21 = 3.14159265358979*t230;
     q->q_22 = 1.0/p->prv_v_stop;
-    const double t759 = 1.0/p->prv_v_stop;
-    q->q_23 = -t759;
+    const double t764 = 1.0/p->prv_v_stop;
+    q->q_23 = -t764;
     q->q_24 = -p->prv_A/p->prv_M;
     q->q_25 = -p->piston_K;
     q->q_26 = 1.0/p->piston_dx_ref;
@@ -184,14 +184,14 @@ void ClutchRig_params_derive(const ClutchRig_params *p, ClutchRig_derived *q)
     q->q_29 = 1.0/p->piston_v_eps;
     q->q_30 = 1.0/p->piston_v_pack;
     q->q_31 = -(1.0/p->piston_v_seat);
-    const double t723 = t230*t233;
-    q->q_32 = t723;
+    const double t728 = t230*t233;
+    q->q_32 = t728;
     q->q_33 = -3.14159265358979*t230;
     q->q_34 = -p->piston_A;
     q->q_35 = 1.0/p->pipe_V;
     q->q_36 = 1.0/p->prv_M;
-    const double t812 = 1.0/p->piston_v_seat;
-    q->q_37 = t812;
+    const double t817 = 1.0/p->piston_v_seat;
+    q->q_37 = t817;
     q->q_38 = 1.0/p->piston_M;
     q->q_39 = 1.0/p->piston_V;
 }
@@ -212,36 +212,36 @@ static void ClutchRig_solve_core(double t, const ClutchRig_state *x, const Clutc
     w->pump_Q_lk = w->pump_dP*q->pump_K1 + q->q_8;  /* models/lib/hydraulics.spool:96 */
     w->pump_out_q = -(w->pump_Q_t - w->pump_Q_lk);  /* models/lib/hydraulics.spool:97 */
     w->relief_a_q = (d->rel_0 ? p->relief_G*(w->pump_out_p - q->relief_p_crack) : 0.0);  /* models/lib/hydraulics.spool:111 */
-    w->prv_work_p = x->piston_P;  /* models/lib/clutch.spool:83 */
-    const double t556 = w->pump_out_p - w->prv_work_p;
-    w->prv_supply_q = (d->rel_1 ? t556*(p->prv_Cd*(3.14159265358979*x->prv_L*q->q_9*(q->prv_d - x->prv_L*q->q_9*q->q_10))*q->q_11)/sqrt(sqrt(t556*t556 + q->q_12)) : 0.0);  /* models/lib/hydraulics.spool:166 */
+    w->prv_work_p = x->piston_P;  /* models/lib/clutch.spool:87 */
+    const double t561 = w->pump_out_p - w->prv_work_p;
+    w->prv_supply_q = (d->rel_1 ? t561*(p->prv_Cd*(3.14159265358979*x->prv_L*q->q_9*(q->prv_d - x->prv_L*q->q_9*q->q_10))*q->q_11)/sqrt(sqrt(t561*t561 + q->q_12)) : 0.0);  /* models/lib/hydraulics.spool:166 */
     w->pipe_a_q = -(w->prv_supply_q + (w->pump_out_q + w->relief_a_q));  /* models/clutch_rig.spool:26 */
     const double t121 = x->pipe_p + p->pipe_pa;
-    const double t914 = p->pipe_R*pow(p->pipe_pa/t121, q->q_13);
-    w->der_pipe_p = w->pipe_a_q*(p->pipe_beta0*(1.0 + t914)/(1.0 + p->pipe_beta0*t914/(p->pipe_gamma*t121))/p->pipe_V);  /* models/lib/hydraulics.spool:50 */
-    w->prv_u = d->pid_u_cmd;  /* models/lib/clutch.spool:233 */
+    const double t919 = p->pipe_R*pow(p->pipe_pa/t121, q->q_13);
+    w->der_pipe_p = w->pipe_a_q*(p->pipe_beta0*(1.0 + t919)/(1.0 + p->pipe_beta0*t919/(p->pipe_gamma*t121))/p->pipe_V);  /* models/lib/hydraulics.spool:50 */
+    w->prv_u = d->pid_u_cmd;  /* models/lib/clutch.spool:237 */
     w->prv_F = p->prv_Kf*(p->prv_imin + w->prv_u*q->q_14);  /* models/lib/hydraulics.spool:157 */
     w->der_prv_L = x->prv_v;  /* models/lib/hydraulics.spool:158 */
     const double t209 = x->prv_v/p->prv_v_stop;
     w->prv_F_stop = (d->rel_2 ? (d->rel_3 ? 1.0 + t209 : 0.0)*((x->prv_L - p->prv_L_max)*q->q_15) : (d->rel_4 ? (d->rel_5 ? 1.0 - t209 : 0.0)*((x->prv_L + p->prv_L_max)*q->q_15) : 0.0));  /* models/lib/hydraulics.spool:163 */
     w->der_prv_v = (w->prv_F - p->prv_K*(x->prv_L + p->prv_L0) - x->prv_v*p->prv_D - p->prv_A*w->prv_work_p + w->prv_F_stop)/p->prv_M;  /* models/lib/hydraulics.spool:159 */
-    const double t899 = x->prv_L*q->q_9*q->q_10;
-    w->prv_tank_q = -(d->rel_6 ? w->prv_work_p*(q->q_11*(p->prv_Cd*(-3.14159265358979*x->prv_L*q->q_9*(q->prv_d + t899))))/sqrt(sqrt(w->prv_work_p*w->prv_work_p + q->q_12)) : 0.0);  /* models/lib/hydraulics.spool:168 */
+    const double t904 = x->prv_L*q->q_9*q->q_10;
+    w->prv_tank_q = -(d->rel_6 ? w->prv_work_p*(q->q_11*(p->prv_Cd*(-3.14159265358979*x->prv_L*q->q_9*(q->prv_d + t904))))/sqrt(sqrt(w->prv_work_p*w->prv_work_p + q->q_12)) : 0.0);  /* models/lib/hydraulics.spool:168 */
     w->prv_work_q = -w->prv_tank_q - w->prv_supply_q;  /* models/lib/hydraulics.spool:171 */
-    w->der_piston_x = x->piston_v;  /* models/lib/clutch.spool:84 */
-    w->piston_Pf = (d->rel_7 ? x->piston_P + p->piston_P_c : 0.0);  /* models/lib/clutch.spool:90 */
-    const double t320 = w->piston_Pf*p->piston_k_m;
-    const double t330 = x->piston_v/p->piston_v_s;
-    w->piston_F_drag = (t320 + p->piston_c_m + (w->piston_Pf*p->piston_k_s + p->piston_c_s - t320 - p->piston_c_m)*exp(-(t330*t330)))*tanh(x->piston_v/p->piston_v_eps);  /* models/lib/clutch.spool:91 */
-    const double t344 = x->piston_x - p->piston_x_fill;
-    const double t346 = t344/p->piston_dx_ref;
-    w->piston_F_eng = (d->rel_8 ? p->piston_k_pack*t344*(1.0 + (t346*t346)) : 0.0)*(d->rel_9 ? 1.0 + x->piston_v/p->piston_v_pack : 0.0);  /* models/lib/clutch.spool:94 */
-    w->piston_F_seat = (d->rel_10 ? (d->rel_11 ? 1.0 - x->piston_v/p->piston_v_seat : 0.0)*(x->piston_x*q->q_17) : 0.0);  /* models/lib/clutch.spool:95 */
-    const double t301 = x->piston_P + p->piston_P_c;
-    w->der_piston_v = (p->piston_A*t301 - p->piston_K*(x->piston_x + p->piston_x0) - x->piston_v*p->piston_D - w->piston_F_drag - w->piston_F_eng + w->piston_F_seat)/p->piston_M;  /* models/lib/clutch.spool:85 */
-    const double t371 = x->piston_P + p->piston_pa;
-    const double t954 = p->piston_R*pow(p->piston_pa/t371, q->q_18);
-    w->der_piston_P = (-w->prv_work_q - x->piston_v*p->piston_A)*(p->piston_beta0*(1.0 + t954)/(1.0 + p->piston_beta0*t954/(p->piston_gamma*t371))/p->piston_V);  /* models/lib/clutch.spool:96 */
+    w->der_piston_x = x->piston_v;  /* models/lib/clutch.spool:88 */
+    w->piston_Pf = (d->rel_7 ? x->piston_P + p->piston_P_c : 0.0);  /* models/lib/clutch.spool:94 */
+    const double t326 = w->piston_Pf*p->piston_k_m;
+    const double t336 = x->piston_v/p->piston_v_s;
+    w->piston_F_drag = (t326 + p->piston_c_m + (w->piston_Pf*p->piston_k_s + p->piston_c_s - t326 - p->piston_c_m)*exp(-(t336*t336)))*tanh(x->piston_v/p->piston_v_eps);  /* models/lib/clutch.spool:95 */
+    const double t350 = x->piston_x - p->piston_x_fill;
+    const double t352 = t350/p->piston_dx_ref;
+    w->piston_F_eng = (d->rel_8 ? p->piston_k_pack*t350*(1.0 + (t352*t352)) : 0.0)*(d->rel_9 ? 1.0 + x->piston_v/p->piston_v_pack : 0.0);  /* models/lib/clutch.spool:98 */
+    w->piston_F_seat = (d->rel_10 ? (d->rel_11 ? 1.0 - x->piston_v/p->piston_v_seat : 0.0)*(x->piston_x*q->q_17) : 0.0);  /* models/lib/clutch.spool:99 */
+    const double t309 = x->piston_P + p->piston_P_c;
+    w->der_piston_v = (p->piston_A*t309 - p->piston_K*(x->piston_x + p->piston_x0) - x->piston_v*p->piston_D - w->piston_F_drag - w->piston_F_eng + w->piston_F_seat)/p->piston_M;  /* models/lib/clutch.spool:89 */
+    const double t376 = x->piston_P + p->piston_pa;
+    const double t959 = p->piston_R*pow(p->piston_pa/t376, q->q_18);
+    w->der_piston_P = (-w->prv_work_q - p->piston_A*x->piston_v)*(p->piston_beta0*(1.0 + t959)/(1.0 + p->piston_beta0*t959/(p->piston_gamma*t376))/p->piston_V);  /* models/lib/clutch.spool:100 */
 }
 
 static void ClutchRig_solve(double t, const ClutchRig_state *x, const ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
@@ -261,10 +261,10 @@ static void ClutchRig_solve(double t, const ClutchRig_state *x, const ClutchRig_
     w->pump_inlet_p = 0.0;  /* models/lib/hydraulics.spool:22 */
     const double t105 = w->pump_Q_t - w->pump_Q_lk;
     w->pump_inlet_q = t105;  /* models/lib/hydraulics.spool:98 */
-    const double t344 = x->piston_x - p->piston_x_fill;
-    const double t346 = t344/p->piston_dx_ref;
-    const double t350 = (d->rel_8 ? p->piston_k_pack*t344*(1.0 + (t346*t346)) : 0.0);
-    w->piston_T = t350*q->q_19;  /* models/lib/clutch.spool:97 */
+    const double t350 = x->piston_x - p->piston_x_fill;
+    const double t352 = t350/p->piston_dx_ref;
+    const double t356 = (d->rel_8 ? p->piston_k_pack*t350*(1.0 + (t352*t352)) : 0.0);
+    w->piston_T = t356*q->q_19;  /* models/lib/clutch.spool:101 */
     w->tank_a_q = -(w->prv_tank_q + (w->pump_inlet_q - w->relief_a_q));  /* models/clutch_rig.spool:25 */
 }
 
@@ -274,8 +274,8 @@ static int ClutchRig_held_update(double t, const ClutchRig_state *x, ClutchRig_d
     int changed = 0;
     double c;
     (void)t; (void)x; (void)wk; (void)u; (void)p; (void)q; (void)w;
-    const double t598 = ((double)(w->pump_out_p > q->relief_p_crack));
-    c = t598;
+    const double t603 = ((double)(w->pump_out_p > q->relief_p_crack));
+    c = t603;
     if (d->rel_0 != c) {
         d->rel_0 = c;
         changed = 1;
@@ -299,24 +299,24 @@ static int ClutchRig_held_update(double t, const ClutchRig_state *x, ClutchRig_d
             flip[5] = 1;
     }
     const double t209 = x->prv_v/p->prv_v_stop;
-    const double t577 = ((double)(1.0 + t209 > 0.0));
-    c = t577;
+    const double t582 = ((double)(1.0 + t209 > 0.0));
+    c = t582;
     if (d->rel_3 != c) {
         d->rel_3 = c;
         changed = 1;
         if (flip)
             flip[6] = 1;
     }
-    const double t931 = ((double)(x->prv_L < q->q_16));
-    c = t931;
+    const double t936 = ((double)(x->prv_L < q->q_16));
+    c = t936;
     if (d->rel_4 != c) {
         d->rel_4 = c;
         changed = 1;
         if (flip)
             flip[7] = 1;
     }
-    const double t580 = ((double)(1.0 - t209 > 0.0));
-    c = t580;
+    const double t585 = ((double)(1.0 - t209 > 0.0));
+    c = t585;
     if (d->rel_5 != c) {
         d->rel_5 = c;
         changed = 1;
@@ -331,41 +331,41 @@ static int ClutchRig_held_update(double t, const ClutchRig_state *x, ClutchRig_d
         if (flip)
             flip[9] = 1;
     }
-    const double t301 = x->piston_P + p->piston_P_c;
-    const double t585 = ((double)(t301 > 0.0));
-    c = t585;
+    const double t309 = x->piston_P + p->piston_P_c;
+    const double t590 = ((double)(t309 > 0.0));
+    c = t590;
     if (d->rel_7 != c) {
         d->rel_7 = c;
         changed = 1;
         if (flip)
             flip[10] = 1;
     }
-    const double t343 = ((double)(x->piston_x > p->piston_x_fill));
-    c = t343;
+    const double t349 = ((double)(x->piston_x > p->piston_x_fill));
+    c = t349;
     if (d->rel_8 != c) {
         d->rel_8 = c;
         changed = 1;
         if (flip)
             flip[11] = 1;
     }
-    const double t587 = ((double)(1.0 + x->piston_v/p->piston_v_pack > 0.0));
-    c = t587;
+    const double t592 = ((double)(1.0 + x->piston_v/p->piston_v_pack > 0.0));
+    c = t592;
     if (d->rel_9 != c) {
         d->rel_9 = c;
         changed = 1;
         if (flip)
             flip[12] = 1;
     }
-    const double t356 = ((double)(x->piston_x < 0.0));
-    c = t356;
+    const double t362 = ((double)(x->piston_x < 0.0));
+    c = t362;
     if (d->rel_10 != c) {
         d->rel_10 = c;
         changed = 1;
         if (flip)
             flip[13] = 1;
     }
-    const double t590 = ((double)(1.0 - x->piston_v/p->piston_v_seat > 0.0));
-    c = t590;
+    const double t595 = ((double)(1.0 - x->piston_v/p->piston_v_seat > 0.0));
+    c = t595;
     if (d->rel_11 != c) {
         d->rel_11 = c;
         changed = 1;
@@ -386,8 +386,8 @@ static int ClutchRig_held_update(double t, const ClutchRig_state *x, ClutchRig_d
         if (flip)
             flip[16] = 1;
     }
-    const double t1150 = x->prv_v*q->q_22;
-    c = ((double)(1.0 - t1150 > 0.0));
+    const double t1155 = x->prv_v*q->q_22;
+    c = ((double)(1.0 - t1155 > 0.0));
     if (d->rel_14 != c) {
         d->rel_14 = c;
         changed = 1;
@@ -419,19 +419,19 @@ void ClutchRig_init(double t0, const ClutchRig_inputs *u, const ClutchRig_params
     x->pipe_p = q->pipe_p0;  /* models/lib/hydraulics.spool:48 */
     x->prv_L = 0.0;  /* models/lib/hydraulics.spool:151 */
     x->prv_v = 0.0;  /* models/lib/hydraulics.spool:152 */
-    x->piston_x = 0.0;  /* models/lib/clutch.spool:75 */
-    x->piston_v = 0.0;  /* models/lib/clutch.spool:76 */
-    x->piston_P = p->piston_P0;  /* models/lib/clutch.spool:77 */
-    d->pid_ref_ok = 0.0;  /* models/lib/clutch.spool:187 */
-    d->pid_e = 0.0;  /* models/lib/clutch.spool:188 */
-    d->pid_kp = 0.0;  /* models/lib/clutch.spool:189 */
-    d->pid_ki = 0.0;  /* models/lib/clutch.spool:190 */
-    d->pid_kd = 0.0;  /* models/lib/clutch.spool:191 */
-    d->pid_p_cmd = 0.0;  /* models/lib/clutch.spool:192 */
-    d->pid_u_pid = 0.0;  /* models/lib/clutch.spool:193 */
-    d->pid_integ = 0.0;  /* models/lib/clutch.spool:194 */
-    d->pid_e_f = 0.0;  /* models/lib/clutch.spool:195 */
-    d->pid_u_cmd = 0.0;  /* models/lib/clutch.spool:196 */
+    x->piston_x = -(p->piston_K*p->piston_x0 - p->piston_A*p->piston_P0)/p->piston_k_seat;  /* models/lib/clutch.spool:79 */
+    x->piston_v = 0.0;  /* models/lib/clutch.spool:80 */
+    x->piston_P = p->piston_P0;  /* models/lib/clutch.spool:81 */
+    d->pid_ref_ok = 0.0;  /* models/lib/clutch.spool:191 */
+    d->pid_e = 0.0;  /* models/lib/clutch.spool:192 */
+    d->pid_kp = 0.0;  /* models/lib/clutch.spool:193 */
+    d->pid_ki = 0.0;  /* models/lib/clutch.spool:194 */
+    d->pid_kd = 0.0;  /* models/lib/clutch.spool:195 */
+    d->pid_p_cmd = 0.0;  /* models/lib/clutch.spool:196 */
+    d->pid_u_pid = 0.0;  /* models/lib/clutch.spool:197 */
+    d->pid_integ = 0.0;  /* models/lib/clutch.spool:198 */
+    d->pid_e_f = 0.0;  /* models/lib/clutch.spool:199 */
+    d->pid_u_cmd = 0.0;  /* models/lib/clutch.spool:200 */
     d->next_sample_0 = t0 + 0.001;
     d->next_sample_1 = t0 + 0.001;
     d->next_sample_2 = t0 + 0.001;
@@ -481,60 +481,60 @@ int ClutchRig_jac(double t, const ClutchRig_state *x, const ClutchRig_discrete *
 {
     (void)t; (void)x; (void)d; (void)wk; (void)u; (void)p; (void)q;
     const double t121 = x->pipe_p + p->pipe_pa;
-    const double t913 = pow(p->pipe_pa/t121, q->q_13);
-    const double t914 = p->pipe_R*t913;
-    const double t916 = p->pipe_beta0*(1.0 + t914);
-    const double t917 = p->pipe_beta0*t914;
+    const double t918 = pow(p->pipe_pa/t121, q->q_13);
+    const double t919 = p->pipe_R*t918;
+    const double t921 = p->pipe_beta0*(1.0 + t919);
+    const double t922 = p->pipe_beta0*t919;
     const double t129 = p->pipe_gamma*t121;
-    const double t919 = 1.0 + t917/t129;
-    const double t921 = t916/t919/p->pipe_V;
-    const double t896 = 3.14159265358979*x->prv_L*q->q_9;
-    const double t899 = x->prv_L*q->q_9*q->q_10;
-    const double t900 = q->prv_d - t899;
-    const double t904 = p->prv_Cd*(t896*t900)*q->q_11;
-    const double t606 = x->pipe_p - x->piston_P;
-    const double t966 = sqrt(t606*t606 + q->q_12);
-    const double t967 = sqrt(t966);
-    const double t969 = t606*t904;
-    const double t970 = 2.0*t966;
-    const double t972 = 2.0*t967;
-    const double t975 = (t967*t967);
-    const double t978 = (d->rel_1 ? t904/t967 - t969*((t606 + t606)/t970/t972)/t975 : 0.0);
-    const double t983 = (d->rel_1 ? t969/t967 : 0.0);
-    const double t993 = p->pipe_beta0*(p->pipe_R*(-(1.0/t121*(q->q_13*t913))));
-    jac[0] = t921*(-(q->pump_K1 + (d->rel_12 ? p->relief_G : 0.0) + t978)) + (-(t983 + ((d->rel_12 ? p->relief_G*(x->pipe_p - q->relief_p_crack) : 0.0) - (q->q_7 - (x->pipe_p*q->pump_K1 + q->q_8))))*((t993/t919 - t916*(t993/t129 - p->pipe_gamma*t917/(t129*t129))/(t919*t919))/p->pipe_V));  /* d der(pipe.p) / d pipe.p */
+    const double t924 = 1.0 + t922/t129;
+    const double t926 = t921/t924/p->pipe_V;
+    const double t901 = 3.14159265358979*x->prv_L*q->q_9;
+    const double t904 = x->prv_L*q->q_9*q->q_10;
+    const double t905 = q->prv_d - t904;
+    const double t909 = p->prv_Cd*(t901*t905)*q->q_11;
+    const double t611 = x->pipe_p - x->piston_P;
+    const double t971 = sqrt(t611*t611 + q->q_12);
+    const double t972 = sqrt(t971);
+    const double t974 = t611*t909;
+    const double t975 = 2.0*t971;
+    const double t977 = 2.0*t972;
+    const double t980 = (t972*t972);
+    const double t983 = (d->rel_1 ? t909/t972 - t974*((t611 + t611)/t975/t977)/t980 : 0.0);
+    const double t988 = (d->rel_1 ? t974/t972 : 0.0);
+    const double t998 = p->pipe_beta0*(p->pipe_R*(-(1.0/t121*(q->q_13*t918))));
+    jac[0] = t926*(-(q->pump_K1 + (d->rel_12 ? p->relief_G : 0.0) + t983)) + (-(t988 + ((d->rel_12 ? p->relief_G*(x->pipe_p - q->relief_p_crack) : 0.0) - (q->q_7 - (x->pipe_p*q->pump_K1 + q->q_8))))*((t998/t924 - t921*(t998/t129 - p->pipe_gamma*t922/(t129*t129))/(t924*t924))/p->pipe_V));  /* d der(pipe.p) / d pipe.p */
     jac[1] = 0.0;  /* d der(prv.L) / d pipe.p */
     jac[2] = 0.0;  /* d der(prv.v) / d pipe.p */
     jac[3] = 0.0;  /* d der(piston.x) / d pipe.p */
     jac[4] = 0.0;  /* d der(piston.v) / d pipe.p */
-    const double t371 = x->piston_P + p->piston_pa;
-    const double t953 = pow(p->piston_pa/t371, q->q_18);
-    const double t954 = p->piston_R*t953;
-    const double t956 = p->piston_beta0*(1.0 + t954);
-    const double t957 = p->piston_beta0*t954;
-    const double t379 = p->piston_gamma*t371;
-    const double t959 = 1.0 + t957/t379;
-    const double t961 = t956/t959/p->piston_V;
-    jac[5] = t961*t978;  /* d der(piston.P) / d pipe.p */
-    const double t1015 = (d->rel_1 ? t606*(q->q_11*(p->prv_Cd*(t896*q->q_20 + t900*q->q_21)))/t967 : 0.0);
-    jac[6] = t921*(-t1015);  /* d der(pipe.p) / d prv.L */
+    const double t376 = x->piston_P + p->piston_pa;
+    const double t958 = pow(p->piston_pa/t376, q->q_18);
+    const double t959 = p->piston_R*t958;
+    const double t961 = p->piston_beta0*(1.0 + t959);
+    const double t962 = p->piston_beta0*t959;
+    const double t384 = p->piston_gamma*t376;
+    const double t964 = 1.0 + t962/t384;
+    const double t966 = t961/t964/p->piston_V;
+    jac[5] = t966*t983;  /* d der(piston.P) / d pipe.p */
+    const double t1020 = (d->rel_1 ? t611*(q->q_11*(p->prv_Cd*(t901*q->q_20 + t905*q->q_21)))/t972 : 0.0);
+    jac[6] = t926*(-t1020);  /* d der(pipe.p) / d prv.L */
     jac[7] = 0.0;  /* d der(prv.L) / d prv.L */
     const double t209 = x->prv_v/p->prv_v_stop;
-    const double t578 = (d->rel_3 ? 1.0 + t209 : 0.0);
-    const double t581 = (d->rel_5 ? 1.0 - t209 : 0.0);
-    jac[8] = ((d->rel_2 ? t578*q->q_15 : (d->rel_4 ? t581*q->q_15 : 0.0)) - p->prv_K)/p->prv_M;  /* d der(prv.v) / d prv.L */
+    const double t583 = (d->rel_3 ? 1.0 + t209 : 0.0);
+    const double t586 = (d->rel_5 ? 1.0 - t209 : 0.0);
+    jac[8] = ((d->rel_2 ? t583*q->q_15 : (d->rel_4 ? t586*q->q_15 : 0.0)) - p->prv_K)/p->prv_M;  /* d der(prv.v) / d prv.L */
     jac[9] = 0.0;  /* d der(piston.x) / d prv.L */
     jac[10] = 0.0;  /* d der(piston.v) / d prv.L */
-    const double t936 = -3.14159265358979*x->prv_L*q->q_9;
-    const double t937 = q->prv_d + t899;
-    const double t1089 = sqrt(x->piston_P*x->piston_P + q->q_12);
-    const double t1090 = sqrt(t1089);
-    jac[11] = t961*(-((d->rel_6 ? x->piston_P*(q->q_11*(p->prv_Cd*(t936*q->q_32 + t937*q->q_33)))/t1090 : 0.0) - t1015));  /* d der(piston.P) / d prv.L */
+    const double t941 = -3.14159265358979*x->prv_L*q->q_9;
+    const double t942 = q->prv_d + t904;
+    const double t1094 = sqrt(x->piston_P*x->piston_P + q->q_12);
+    const double t1095 = sqrt(t1094);
+    jac[11] = t966*(-((d->rel_6 ? x->piston_P*(q->q_11*(p->prv_Cd*(t941*q->q_32 + t942*q->q_33)))/t1095 : 0.0) - t1020));  /* d der(piston.P) / d prv.L */
     jac[12] = 0.0;  /* d der(pipe.p) / d prv.v */
     jac[13] = 1.0;  /* d der(prv.L) / d prv.v */
-    const double t928 = (x->prv_L - p->prv_L_max)*q->q_15;
-    const double t932 = (x->prv_L + p->prv_L_max)*q->q_15;
-    jac[14] = ((d->rel_2 ? t928*(d->rel_3 ? q->q_22 : 0.0) : (d->rel_4 ? t932*(d->rel_5 ? q->q_23 : 0.0) : 0.0)) - p->prv_D)/p->prv_M;  /* d der(prv.v) / d prv.v */
+    const double t933 = (x->prv_L - p->prv_L_max)*q->q_15;
+    const double t937 = (x->prv_L + p->prv_L_max)*q->q_15;
+    jac[14] = ((d->rel_2 ? t933*(d->rel_3 ? q->q_22 : 0.0) : (d->rel_4 ? t937*(d->rel_5 ? q->q_23 : 0.0) : 0.0)) - p->prv_D)/p->prv_M;  /* d der(prv.v) / d prv.v */
     jac[15] = 0.0;  /* d der(piston.x) / d prv.v */
     jac[16] = 0.0;  /* d der(piston.v) / d prv.v */
     jac[17] = 0.0;  /* d der(piston.P) / d prv.v */
@@ -542,42 +542,42 @@ int ClutchRig_jac(double t, const ClutchRig_state *x, const ClutchRig_discrete *
     jac[19] = 0.0;  /* d der(prv.L) / d piston.x */
     jac[20] = 0.0;  /* d der(prv.v) / d piston.x */
     jac[21] = 0.0;  /* d der(piston.x) / d piston.x */
-    const double t588 = (d->rel_9 ? 1.0 + x->piston_v/p->piston_v_pack : 0.0);
-    const double t344 = x->piston_x - p->piston_x_fill;
-    const double t346 = t344/p->piston_dx_ref;
-    const double t348 = 1.0 + (t346*t346);
-    const double t345 = p->piston_k_pack*t344;
-    const double t591 = (d->rel_11 ? 1.0 - x->piston_v/p->piston_v_seat : 0.0);
-    jac[22] = (q->q_25 - t588*(d->rel_8 ? p->piston_k_pack*t348 + t345*(2.0*t346*q->q_26) : 0.0) + (d->rel_10 ? t591*q->q_17 : 0.0))/p->piston_M;  /* d der(piston.v) / d piston.x */
+    const double t593 = (d->rel_9 ? 1.0 + x->piston_v/p->piston_v_pack : 0.0);
+    const double t350 = x->piston_x - p->piston_x_fill;
+    const double t352 = t350/p->piston_dx_ref;
+    const double t354 = 1.0 + (t352*t352);
+    const double t351 = p->piston_k_pack*t350;
+    const double t596 = (d->rel_11 ? 1.0 - x->piston_v/p->piston_v_seat : 0.0);
+    jac[22] = (q->q_25 - t593*(d->rel_8 ? p->piston_k_pack*t354 + t351*(2.0*t352*q->q_26) : 0.0) + (d->rel_10 ? t596*q->q_17 : 0.0))/p->piston_M;  /* d der(piston.v) / d piston.x */
     jac[23] = 0.0;  /* d der(piston.P) / d piston.x */
     jac[24] = 0.0;  /* d der(pipe.p) / d piston.v */
     jac[25] = 0.0;  /* d der(prv.L) / d piston.v */
     jac[26] = 0.0;  /* d der(prv.v) / d piston.v */
     jac[27] = 1.0;  /* d der(piston.x) / d piston.v */
-    const double t338 = tanh(x->piston_v/p->piston_v_eps);
-    const double t301 = x->piston_P + p->piston_P_c;
-    const double t586 = (d->rel_7 ? t301 : 0.0);
-    const double t653 = p->piston_k_m*t586;
-    const double t658 = p->piston_c_s + p->piston_k_s*t586 - t653 - p->piston_c_m;
-    const double t330 = x->piston_v/p->piston_v_s;
-    const double t333 = exp(-(t330*t330));
-    const double t350 = (d->rel_8 ? t345*t348 : 0.0);
-    const double t949 = x->piston_x*q->q_17;
-    jac[28] = (q->q_27 - (t338*(t658*(t333*(-(2.0*t330*q->q_28)))) + (p->piston_c_m + t653 + t333*t658)*((1.0 - (t338*t338))*q->q_29)) - t350*(d->rel_9 ? q->q_30 : 0.0) + (d->rel_10 ? t949*(d->rel_11 ? q->q_31 : 0.0) : 0.0))/p->piston_M;  /* d der(piston.v) / d piston.v */
-    jac[29] = t961*q->q_34;  /* d der(piston.P) / d piston.v */
-    const double t1025 = (d->rel_1 ? -t904/t967 - t969*((-t606 - t606)/t970/t972)/t975 : 0.0);
-    jac[30] = t921*(-t1025);  /* d der(pipe.p) / d piston.P */
+    const double t344 = tanh(x->piston_v/p->piston_v_eps);
+    const double t309 = x->piston_P + p->piston_P_c;
+    const double t591 = (d->rel_7 ? t309 : 0.0);
+    const double t658 = p->piston_k_m*t591;
+    const double t663 = p->piston_c_s + p->piston_k_s*t591 - t658 - p->piston_c_m;
+    const double t336 = x->piston_v/p->piston_v_s;
+    const double t339 = exp(-(t336*t336));
+    const double t356 = (d->rel_8 ? t351*t354 : 0.0);
+    const double t954 = x->piston_x*q->q_17;
+    jac[28] = (q->q_27 - (t344*(t663*(t339*(-(2.0*t336*q->q_28)))) + (p->piston_c_m + t658 + t339*t663)*((1.0 - (t344*t344))*q->q_29)) - t356*(d->rel_9 ? q->q_30 : 0.0) + (d->rel_10 ? t954*(d->rel_11 ? q->q_31 : 0.0) : 0.0))/p->piston_M;  /* d der(piston.v) / d piston.v */
+    jac[29] = t966*q->q_34;  /* d der(piston.P) / d piston.v */
+    const double t1030 = (d->rel_1 ? -t909/t972 - t974*((-t611 - t611)/t975/t977)/t980 : 0.0);
+    jac[30] = t926*(-t1030);  /* d der(pipe.p) / d piston.P */
     jac[31] = 0.0;  /* d der(prv.L) / d piston.P */
     jac[32] = q->q_24;  /* d der(prv.v) / d piston.P */
     jac[33] = 0.0;  /* d der(piston.x) / d piston.P */
-    const double t819 = (d->rel_7 ? 1.0 : 0.0);
-    const double t820 = p->piston_k_m*t819;
-    jac[34] = (p->piston_A - t338*(t820 + t333*(p->piston_k_s*t819 - t820)))/p->piston_M;  /* d der(piston.v) / d piston.P */
-    const double t940 = q->q_11*(p->prv_Cd*(t936*t937));
-    const double t1099 = x->piston_P*t940;
-    const double t385 = x->piston_v*p->piston_A;
-    const double t1121 = p->piston_beta0*(p->piston_R*(-(1.0/t371*(q->q_18*t953))));
-    jac[35] = t961*(-((d->rel_6 ? t940/t1090 - t1099*((x->piston_P + x->piston_P)/(2.0*t1089)/(2.0*t1090))/(t1090*t1090) : 0.0) - t1025)) + (-((d->rel_6 ? t1099/t1090 : 0.0) - t983) - t385)*((t1121/t959 - t956*(t1121/t379 - p->piston_gamma*t957/(t379*t379))/(t959*t959))/p->piston_V);  /* d der(piston.P) / d piston.P */
+    const double t824 = (d->rel_7 ? 1.0 : 0.0);
+    const double t825 = p->piston_k_m*t824;
+    jac[34] = (p->piston_A - t344*(t825 + t339*(p->piston_k_s*t824 - t825)))/p->piston_M;  /* d der(piston.v) / d piston.P */
+    const double t945 = q->q_11*(p->prv_Cd*(t941*t942));
+    const double t1104 = x->piston_P*t945;
+    const double t390 = p->piston_A*x->piston_v;
+    const double t1126 = p->piston_beta0*(p->piston_R*(-(1.0/t376*(q->q_18*t958))));
+    jac[35] = t966*(-((d->rel_6 ? t945/t1095 - t1104*((x->piston_P + x->piston_P)/(2.0*t1094)/(2.0*t1095))/(t1095*t1095) : 0.0) - t1030)) + (-((d->rel_6 ? t1104/t1095 : 0.0) - t988) - t390)*((t1126/t964 - t961*(t1126/t384 - p->piston_gamma*t962/(t384*t384))/(t964*t964))/p->piston_V);  /* d der(piston.P) / d piston.P */
     return 1;
 }
 
@@ -586,8 +586,8 @@ void ClutchRig_roots(double t, const ClutchRig_state *x, const ClutchRig_discret
 {
     ClutchRig_vars wv, *w = &wv;
     ClutchRig_solve_core(t, x, d, wk, u, p, q, w);
-    const double t599 = w->pump_out_p - q->relief_p_crack;
-    g[0] = t599;
+    const double t604 = w->pump_out_p - q->relief_p_crack;
+    g[0] = t604;
     g[1] = x->prv_L;
     const double t206 = x->prv_L - p->prv_L_max;
     g[2] = t206;
@@ -598,15 +598,15 @@ void ClutchRig_roots(double t, const ClutchRig_state *x, const ClutchRig_discret
     const double t217 = 1.0 - t209;
     g[5] = t217;
     g[6] = x->prv_L;
-    const double t301 = x->piston_P + p->piston_P_c;
-    g[7] = t301;
-    const double t344 = x->piston_x - p->piston_x_fill;
-    g[8] = t344;
-    const double t353 = 1.0 + x->piston_v/p->piston_v_pack;
-    g[9] = t353;
+    const double t309 = x->piston_P + p->piston_P_c;
+    g[7] = t309;
+    const double t350 = x->piston_x - p->piston_x_fill;
+    g[8] = t350;
+    const double t359 = 1.0 + x->piston_v/p->piston_v_pack;
+    g[9] = t359;
     g[10] = x->piston_x;
-    const double t362 = 1.0 - x->piston_v/p->piston_v_seat;
-    g[11] = t362;
+    const double t367 = 1.0 - x->piston_v/p->piston_v_seat;
+    g[11] = t367;
 }
 
 static void ClutchRig_solve_event(double t, const ClutchRig_state *x, const ClutchRig_discrete *d, ClutchRig_work *wk, const ClutchRig_inputs *u,
@@ -630,22 +630,22 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
     if (ClutchRig_held_update(t, x, d, wk, u, p, q, w, flip))
         return 3;  /* the conditions read the new branches after the next solve */
     {
-    if (t >= d->next_sample_0 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:198 */
-        double v0 = ((fabs(w->pid_ref) < p->pid_ref_max) ? w->pid_ref : pre->pid_ref_ok);  /* models/lib/clutch.spool:200 */
-        const double t408 = ((fabs(w->pid_ref) < p->pid_ref_max) ? w->pid_ref : pre->pid_ref_ok);
-        double v1 = (t408 - w->pid_p)/6894.757293168361;  /* models/lib/clutch.spool:201 */
-        const double t415 = t - p->pid_t_start;
-        double v2 = ((w->pid_row < 0.5) ? ((t415 < p->pid_t_eng) ? p->pid_Kp_fill : ((t415 < p->pid_t_high) ? p->pid_Kp_eng : ((t415 < p->pid_t_rel) ? p->pid_Kp_high : p->pid_Kp_dis))) : ((w->pid_row < 1.5) ? p->pid_Kp_low : ((w->pid_row < 2.5) ? p->pid_Kp_fill : ((w->pid_row < 3.5) ? p->pid_Kp_eng : ((w->pid_row < 4.5) ? p->pid_Kp_high : p->pid_Kp_dis)))));  /* models/lib/clutch.spool:202 */
-        const double t413 = ((double)(w->pid_row < 0.5));
-        const double t417 = ((double)(t415 < p->pid_t_eng));
-        const double t420 = ((double)(t415 < p->pid_t_high));
-        const double t423 = ((double)(t415 < p->pid_t_rel));
-        const double t429 = ((double)(w->pid_row < 1.5));
-        const double t432 = ((double)(w->pid_row < 2.5));
-        const double t434 = ((double)(w->pid_row < 3.5));
-        const double t435 = ((double)(w->pid_row < 4.5));
-        double v3 = (t413 ? (t417 ? p->pid_Ki_fill : (t420 ? p->pid_Ki_eng : (t423 ? p->pid_Ki_high : p->pid_Ki_dis))) : (t429 ? p->pid_Ki_low : (t432 ? p->pid_Ki_fill : (t434 ? p->pid_Ki_eng : (t435 ? p->pid_Ki_high : p->pid_Ki_dis)))));  /* models/lib/clutch.spool:206 */
-        double v4 = (t413 ? (t417 ? p->pid_Kd_fill : (t420 ? p->pid_Kd_eng : (t423 ? p->pid_Kd_high : p->pid_Kd_dis))) : (t429 ? p->pid_Kd_low : (t432 ? p->pid_Kd_fill : (t434 ? p->pid_Kd_eng : (t435 ? p->pid_Kd_high : p->pid_Kd_dis)))));  /* models/lib/clutch.spool:210 */
+    if (t >= d->next_sample_0 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:202 */
+        double v0 = ((fabs(w->pid_ref) < p->pid_ref_max) ? w->pid_ref : pre->pid_ref_ok);  /* models/lib/clutch.spool:204 */
+        const double t413 = ((fabs(w->pid_ref) < p->pid_ref_max) ? w->pid_ref : pre->pid_ref_ok);
+        double v1 = (t413 - w->pid_p)/6894.757293168361;  /* models/lib/clutch.spool:205 */
+        const double t420 = t - p->pid_t_start;
+        double v2 = ((w->pid_row < 0.5) ? ((t420 < p->pid_t_eng) ? p->pid_Kp_fill : ((t420 < p->pid_t_high) ? p->pid_Kp_eng : ((t420 < p->pid_t_rel) ? p->pid_Kp_high : p->pid_Kp_dis))) : ((w->pid_row < 1.5) ? p->pid_Kp_low : ((w->pid_row < 2.5) ? p->pid_Kp_fill : ((w->pid_row < 3.5) ? p->pid_Kp_eng : ((w->pid_row < 4.5) ? p->pid_Kp_high : p->pid_Kp_dis)))));  /* models/lib/clutch.spool:206 */
+        const double t418 = ((double)(w->pid_row < 0.5));
+        const double t422 = ((double)(t420 < p->pid_t_eng));
+        const double t425 = ((double)(t420 < p->pid_t_high));
+        const double t428 = ((double)(t420 < p->pid_t_rel));
+        const double t434 = ((double)(w->pid_row < 1.5));
+        const double t437 = ((double)(w->pid_row < 2.5));
+        const double t439 = ((double)(w->pid_row < 3.5));
+        const double t440 = ((double)(w->pid_row < 4.5));
+        double v3 = (t418 ? (t422 ? p->pid_Ki_fill : (t425 ? p->pid_Ki_eng : (t428 ? p->pid_Ki_high : p->pid_Ki_dis))) : (t434 ? p->pid_Ki_low : (t437 ? p->pid_Ki_fill : (t439 ? p->pid_Ki_eng : (t440 ? p->pid_Ki_high : p->pid_Ki_dis)))));  /* models/lib/clutch.spool:210 */
+        double v4 = (t418 ? (t422 ? p->pid_Kd_fill : (t425 ? p->pid_Kd_eng : (t428 ? p->pid_Kd_high : p->pid_Kd_dis))) : (t434 ? p->pid_Kd_low : (t437 ? p->pid_Kd_fill : (t439 ? p->pid_Kd_eng : (t440 ? p->pid_Kd_high : p->pid_Kd_dis)))));  /* models/lib/clutch.spool:214 */
         if (d->pid_ref_ok != v0) {
             d->pid_ref_ok = v0;
             changed |= 1;
@@ -680,9 +680,9 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
     }
     }
     {
-    if (t >= d->next_sample_1 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:215 */
-        double v0 = d->pid_ref_ok + 6894.757293168361*(d->pid_e*d->pid_kp + pre->pid_integ + d->pid_e*(d->pid_ki*p->pid_Ts) + d->pid_kd*p->pid_N_d*(d->pid_e - pre->pid_e_f));  /* models/lib/clutch.spool:217 */
-        double v1 = ((p->pid_K*p->pid_L0 + d->pid_p_cmd*p->pid_A)/p->pid_Kf - p->pid_imin)*p->pid_umax/(p->pid_imax - p->pid_imin);  /* models/lib/clutch.spool:218 */
+    if (t >= d->next_sample_1 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:219 */
+        double v0 = d->pid_ref_ok + 6894.757293168361*(d->pid_e*d->pid_kp + pre->pid_integ + d->pid_e*(d->pid_ki*p->pid_Ts) + d->pid_kd*p->pid_N_d*(d->pid_e - pre->pid_e_f));  /* models/lib/clutch.spool:221 */
+        double v1 = ((p->pid_K*p->pid_L0 + d->pid_p_cmd*p->pid_A)/p->pid_Kf - p->pid_imin)*p->pid_umax/(p->pid_imax - p->pid_imin);  /* models/lib/clutch.spool:222 */
         if (d->pid_p_cmd != v0) {
             d->pid_p_cmd = v0;
             changed |= 1;
@@ -699,13 +699,13 @@ static int ClutchRig_event_once(double t, ClutchRig_state *x, ClutchRig_discrete
     }
     }
     {
-    if (t >= d->next_sample_2 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:220 */
-        double v0 = ((fabs(d->pid_e) < p->pid_e_max) ? fmin(fmax(d->pid_u_pid, p->pid_u_lo), p->pid_u_hi) : pre->pid_u_cmd);  /* models/lib/clutch.spool:222 */
-        const double t506 = ((double)(fabs(d->pid_e) < p->pid_e_max));
-        const double t476 = d->pid_e*(d->pid_ki*p->pid_Ts);
-        double v1 = ((!(fabs(pre->pid_integ) <= p->pid_integ_max)) ? 0.0 : ((!t506) ? pre->pid_integ : ((((d->pid_u_pid > p->pid_u_hi) && (d->pid_e > 0.0)) || ((d->pid_u_pid < p->pid_u_lo) && (d->pid_e < 0.0))) ? pre->pid_integ : fmin(fmax(pre->pid_integ + t476, -p->pid_integ_max), p->pid_integ_max))));  /* models/lib/clutch.spool:226 */
-        const double t482 = d->pid_e - pre->pid_e_f;
-        double v2 = ((!(fabs(pre->pid_e_f) <= p->pid_e_max)) ? 0.0 : (t506 ? pre->pid_e_f + t482*(p->pid_Ts*p->pid_N_d) : pre->pid_e_f));  /* models/lib/clutch.spool:230 */
+    if (t >= d->next_sample_2 - 1.0000000000000002e-12) {  /* every 0.001 s */  /* models/lib/clutch.spool:224 */
+        double v0 = ((fabs(d->pid_e) < p->pid_e_max) ? fmin(fmax(d->pid_u_pid, p->pid_u_lo), p->pid_u_hi) : pre->pid_u_cmd);  /* models/lib/clutch.spool:226 */
+        const double t511 = ((double)(fabs(d->pid_e) < p->pid_e_max));
+        const double t481 = d->pid_e*(d->pid_ki*p->pid_Ts);
+        double v1 = ((!(fabs(pre->pid_integ) <= p->pid_integ_max)) ? 0.0 : ((!t511) ? pre->pid_integ : ((((d->pid_u_pid > p->pid_u_hi) && (d->pid_e > 0.0)) || ((d->pid_u_pid < p->pid_u_lo) && (d->pid_e < 0.0))) ? pre->pid_integ : fmin(fmax(pre->pid_integ + t481, -p->pid_integ_max), p->pid_integ_max))));  /* models/lib/clutch.spool:230 */
+        const double t487 = d->pid_e - pre->pid_e_f;
+        double v2 = ((!(fabs(pre->pid_e_f) <= p->pid_e_max)) ? 0.0 : (t511 ? pre->pid_e_f + t487*(p->pid_Ts*p->pid_N_d) : pre->pid_e_f));  /* models/lib/clutch.spool:234 */
         if (d->pid_u_cmd != v0) {
             d->pid_u_cmd = v0;
             changed |= 1;
@@ -814,7 +814,7 @@ static void ClutchRig_rt_der(double t, const ClutchRig_state *x, const ClutchRig
     const double t_fcb5f9 = (x->prv_L + p->prv_L_max)*q->q_15;
     const double t_a90c84 = 1.0 - t_7e44c0;
     f[2] = q->q_36*(p->prv_Kf*(p->prv_imin + d->pid_u_cmd*q->q_14) - t_1bcf52 - t_85e736 - x->piston_P*p->prv_A + (d->rel_2 ? t_5138f8*(d->rel_13 ? t_ca3445 : 0.0) : (d->rel_4 ? t_fcb5f9*(d->rel_14 ? t_a90c84 : 0.0) : 0.0)));  /* models/lib/hydraulics.spool:159 */
-    f[3] = x->piston_v;  /* models/lib/clutch.spool:84 */
+    f[3] = x->piston_v;  /* models/lib/clutch.spool:88 */
     const double t_e31b03 = x->piston_x*q->q_17;
     const double t_d5425d = 1.0 - x->piston_v*q->q_37;
     const double t_13001b = x->piston_P + p->piston_P_c;
@@ -828,15 +828,15 @@ static void ClutchRig_rt_der(double t, const ClutchRig_state *x, const ClutchRig
     const double t_2f2c29 = p->piston_k_pack*t_f86549;
     const double t_c9ccc1 = t_f86549*q->q_26;
     const double t_ee04fc = 1.0 + x->piston_v*q->q_30;
-    f[4] = q->q_38*((d->rel_10 ? t_e31b03*(d->rel_16 ? t_d5425d : 0.0) : 0.0) + (t_c85264 - tanh(x->piston_v*q->q_29)*(t_fb7c8c + t_8805bb*exp(-(t_f599a7*t_f599a7))) - (d->rel_8 ? t_2f2c29*(1.0 + (t_c9ccc1*t_c9ccc1)) : 0.0)*(d->rel_15 ? t_ee04fc : 0.0)));  /* models/lib/clutch.spool:85 */
+    f[4] = q->q_38*((d->rel_10 ? t_e31b03*(d->rel_16 ? t_d5425d : 0.0) : 0.0) + (t_c85264 - tanh(x->piston_v*q->q_29)*(t_fb7c8c + t_8805bb*exp(-(t_f599a7*t_f599a7))) - (d->rel_8 ? t_2f2c29*(1.0 + (t_c9ccc1*t_c9ccc1)) : 0.0)*(d->rel_15 ? t_ee04fc : 0.0)));  /* models/lib/clutch.spool:89 */
     const double t_df32e1 = -3.14159265358979*x->prv_L*q->q_9;
     const double t_bda823 = q->prv_d + t_909034;
     const double t_e1d8cb = q->q_11*(p->prv_Cd*(t_df32e1*t_bda823));
     const double t_b5ab33 = x->piston_P*t_e1d8cb;
     const double t_c55a9c = sqrt(x->piston_P*x->piston_P + q->q_12);
     const double t_b8480c = sqrt(t_c55a9c);
-    const double t_c3c895 = x->piston_v*p->piston_A;
-    const double t_c5ac49 = -((d->rel_6 ? t_b5ab33/t_b8480c : 0.0) - t_e6e23f) - t_c3c895;
+    const double t_eec9ed = p->piston_A*x->piston_v;
+    const double t_a38a22 = -((d->rel_6 ? t_b5ab33/t_b8480c : 0.0) - t_e6e23f) - t_eec9ed;
     const double t_8d21b5 = x->piston_P + p->piston_pa;
     const double t_3c20ba = pow(p->piston_pa/t_8d21b5, q->q_18);
     const double t_89a0e5 = p->piston_R*t_3c20ba;
@@ -845,7 +845,7 @@ static void ClutchRig_rt_der(double t, const ClutchRig_state *x, const ClutchRig
     const double t_adaa2a = p->piston_gamma*t_8d21b5;
     const double t_02aa2f = 1.0 + t_c71592/t_adaa2a;
     const double t_d1008b = t_69420f/t_02aa2f;
-    f[5] = t_c5ac49*(t_d1008b*q->q_39);  /* models/lib/clutch.spool:96 */
+    f[5] = t_a38a22*(t_d1008b*q->q_39);  /* models/lib/clutch.spool:100 */
 }
 
 #define ClutchRig_GAMMA 1.7071067811865475  /* ROS2's gamma, 1 + 1/sqrt(2) */
@@ -901,7 +901,7 @@ int ClutchRig_step(double t, ClutchRig_state *x, const ClutchRig_discrete *d, Cl
     const double t_679b4a = (d->rel_14 ? t_a90c84 : 0.0);
     const double t_4ecfe3 = q->q_36*(p->prv_Kf*(p->prv_imin + d->pid_u_cmd*q->q_14) - t_1bcf52 - t_85e736 - x->piston_P*p->prv_A + (d->rel_2 ? t_5138f8*t_7540dc : (d->rel_4 ? t_fcb5f9*t_679b4a : 0.0)));
     f0[2] = t_4ecfe3;  /* models/lib/hydraulics.spool:159 */
-    f0[3] = x->piston_v;  /* models/lib/clutch.spool:84 */
+    f0[3] = x->piston_v;  /* models/lib/clutch.spool:88 */
     const double t_e31b03 = x->piston_x*q->q_17;
     const double t_d5425d = 1.0 - x->piston_v*q->q_37;
     const double t_7ac0b9 = (d->rel_16 ? t_d5425d : 0.0);
@@ -924,15 +924,15 @@ int ClutchRig_step(double t, ClutchRig_state *x, const ClutchRig_discrete *d, Cl
     const double t_ee04fc = 1.0 + x->piston_v*q->q_30;
     const double t_f57cca = (d->rel_15 ? t_ee04fc : 0.0);
     const double t_17b3f2 = q->q_38*((d->rel_10 ? t_e31b03*t_7ac0b9 : 0.0) + (t_c85264 - t_5781a9*t_e052cd - t_a41740*t_f57cca));
-    f0[4] = t_17b3f2;  /* models/lib/clutch.spool:85 */
+    f0[4] = t_17b3f2;  /* models/lib/clutch.spool:89 */
     const double t_df32e1 = -3.14159265358979*x->prv_L*q->q_9;
     const double t_bda823 = q->prv_d + t_909034;
     const double t_e1d8cb = q->q_11*(p->prv_Cd*(t_df32e1*t_bda823));
     const double t_b5ab33 = x->piston_P*t_e1d8cb;
     const double t_c55a9c = sqrt(x->piston_P*x->piston_P + q->q_12);
     const double t_b8480c = sqrt(t_c55a9c);
-    const double t_c3c895 = x->piston_v*p->piston_A;
-    const double t_c5ac49 = -((d->rel_6 ? t_b5ab33/t_b8480c : 0.0) - t_e6e23f) - t_c3c895;
+    const double t_eec9ed = p->piston_A*x->piston_v;
+    const double t_a38a22 = -((d->rel_6 ? t_b5ab33/t_b8480c : 0.0) - t_e6e23f) - t_eec9ed;
     const double t_8d21b5 = x->piston_P + p->piston_pa;
     const double t_3c20ba = pow(p->piston_pa/t_8d21b5, q->q_18);
     const double t_89a0e5 = p->piston_R*t_3c20ba;
@@ -942,8 +942,8 @@ int ClutchRig_step(double t, ClutchRig_state *x, const ClutchRig_discrete *d, Cl
     const double t_02aa2f = 1.0 + t_c71592/t_adaa2a;
     const double t_d1008b = t_69420f/t_02aa2f;
     const double t_ed0b25 = t_d1008b*q->q_39;
-    const double t_3a7b12 = t_c5ac49*t_ed0b25;
-    f0[5] = t_3a7b12;  /* models/lib/clutch.spool:96 */
+    const double t_99cffa = t_a38a22*t_ed0b25;
+    f0[5] = t_99cffa;  /* models/lib/clutch.spool:100 */
     e_1_2 = 1.0;  /* models/lib/hydraulics.spool:158 */
     a_1_2 = -ClutchRig_GAMMA * ClutchRig_STEP * e_1_2;
     e_1_2 = -ClutchRig_STEP * e_1_2;
@@ -956,27 +956,27 @@ int ClutchRig_step(double t, ClutchRig_state *x, const ClutchRig_discrete *d, Cl
     e_2_5 = q->q_24;  /* models/lib/hydraulics.spool:159 */
     a_2_5 = -ClutchRig_GAMMA * ClutchRig_STEP * e_2_5;
     e_2_5 = -ClutchRig_STEP * e_2_5;
-    e_3_4 = 1.0;  /* models/lib/clutch.spool:84 */
+    e_3_4 = 1.0;  /* models/lib/clutch.spool:88 */
     a_3_4 = -ClutchRig_GAMMA * ClutchRig_STEP * e_3_4;
     e_3_4 = -ClutchRig_STEP * e_3_4;
-    e_4_3 = q->q_38*(q->q_25 - t_f57cca*(d->rel_8 ? t_2f2c29*(q->q_26*(2.0*t_c9ccc1)) + p->piston_k_pack*t_24feb5 : 0.0) + (d->rel_10 ? q->q_17*t_7ac0b9 : 0.0));  /* models/lib/clutch.spool:85 */
+    e_4_3 = q->q_38*(q->q_25 - t_f57cca*(d->rel_8 ? t_2f2c29*(q->q_26*(2.0*t_c9ccc1)) + p->piston_k_pack*t_24feb5 : 0.0) + (d->rel_10 ? q->q_17*t_7ac0b9 : 0.0));  /* models/lib/clutch.spool:89 */
     a_4_3 = -ClutchRig_GAMMA * ClutchRig_STEP * e_4_3;
     e_4_3 = -ClutchRig_STEP * e_4_3;
-    e_4_4 = q->q_38*((d->rel_10 ? t_e31b03*(d->rel_16 ? q->q_31 : 0.0) : 0.0) + (q->q_27 - (t_5781a9*(t_8805bb*(t_463a2d*(-(q->q_28*(2.0*t_f599a7))))) + t_e052cd*(q->q_29*((0.0 == t_cc7e9a) ? 1.0 : t_5781a9/t_cc7e9a))) - t_a41740*(d->rel_15 ? q->q_30 : 0.0)));  /* models/lib/clutch.spool:85 */
+    e_4_4 = q->q_38*((d->rel_10 ? t_e31b03*(d->rel_16 ? q->q_31 : 0.0) : 0.0) + (q->q_27 - (t_5781a9*(t_8805bb*(t_463a2d*(-(q->q_28*(2.0*t_f599a7))))) + t_e052cd*(q->q_29*((0.0 == t_cc7e9a) ? 1.0 : t_5781a9/t_cc7e9a))) - t_a41740*(d->rel_15 ? q->q_30 : 0.0)));  /* models/lib/clutch.spool:89 */
     a_4_4 = 1 - ClutchRig_GAMMA * ClutchRig_STEP * e_4_4;
     e_4_4 = 1 - ClutchRig_STEP * e_4_4;
     const double t_55fc9a = (d->rel_7 ? 1.0 : 0.0);
     const double t_13fd49 = p->piston_k_m*t_55fc9a;
     const double t_8df869 = p->piston_k_s*t_55fc9a - t_13fd49;
-    e_4_5 = q->q_38*(p->piston_A - t_5781a9*(t_13fd49 + t_8df869*t_463a2d));  /* models/lib/clutch.spool:85 */
+    e_4_5 = q->q_38*(p->piston_A - t_5781a9*(t_13fd49 + t_8df869*t_463a2d));  /* models/lib/clutch.spool:89 */
     a_4_5 = -ClutchRig_GAMMA * ClutchRig_STEP * e_4_5;
     e_4_5 = -ClutchRig_STEP * e_4_5;
     const double t_b52900 = (d->rel_1 ? t_c00b29*(q->q_11*(p->prv_Cd*(t_cb22ca*q->q_20 + t_b59ae6*q->q_21)))/t_89eff5 : 0.0);
     const double t_22f4d9 = -((d->rel_6 ? x->piston_P*(q->q_11*(p->prv_Cd*(t_df32e1*q->q_32 + t_bda823*q->q_33)))/t_b8480c : 0.0) - t_b52900);
-    e_5_1 = t_22f4d9*t_ed0b25;  /* models/lib/clutch.spool:96 */
+    e_5_1 = t_22f4d9*t_ed0b25;  /* models/lib/clutch.spool:100 */
     a_5_1 = -ClutchRig_GAMMA * ClutchRig_STEP * e_5_1;
     e_5_1 = -ClutchRig_STEP * e_5_1;
-    e_5_4 = q->q_34*t_ed0b25;  /* models/lib/clutch.spool:96 */
+    e_5_4 = q->q_34*t_ed0b25;  /* models/lib/clutch.spool:100 */
     a_5_4 = -ClutchRig_GAMMA * ClutchRig_STEP * e_5_4;
     e_5_4 = -ClutchRig_STEP * e_5_4;
     const double t_433b16 = 2.0*t_3f7356;
@@ -986,7 +986,7 @@ int ClutchRig_step(double t, ClutchRig_state *x, const ClutchRig_discrete *d, Cl
     const double t_2cb8f9 = -((d->rel_6 ? t_e1d8cb/t_b8480c - t_b5ab33*((x->piston_P + x->piston_P)/(2.0*t_c55a9c)/(2.0*t_b8480c))/(t_b8480c*t_b8480c) : 0.0) - t_fac866);
     const double t_07c723 = p->piston_beta0*(p->piston_R*(-(1.0/t_8d21b5*(q->q_18*t_3c20ba))));
     const double t_3371a7 = t_07c723/t_02aa2f - t_69420f*(t_07c723/t_adaa2a - p->piston_gamma*t_c71592/(t_adaa2a*t_adaa2a))/(t_02aa2f*t_02aa2f);
-    e_5_5 = t_2cb8f9*t_ed0b25 + t_c5ac49*(t_3371a7*q->q_39);  /* models/lib/clutch.spool:96 */
+    e_5_5 = t_2cb8f9*t_ed0b25 + t_a38a22*(t_3371a7*q->q_39);  /* models/lib/clutch.spool:100 */
     a_5_5 = 1 - ClutchRig_GAMMA * ClutchRig_STEP * e_5_5;
     e_5_5 = 1 - ClutchRig_STEP * e_5_5;
     /* block 0: LU, then (I - gamma*h*J) k1 = f0 */

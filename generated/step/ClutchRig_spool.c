@@ -19,7 +19,7 @@ static const SpoolSignal sig_states[] = {
     {"pipe.p", "Pa", "pipe.p0"},
     {"prv.L", "m", "0"},
     {"prv.v", "m/s", "0"},
-    {"piston.x", "m", "0"},
+    {"piston.x", "m", "-(piston.K*piston.x0 - piston.A*piston.P0)/piston.k_seat"},
     {"piston.v", "m/s", "0"},
     {"piston.P", "Pa", "piston.P0"},
     {NULL, NULL, NULL}
@@ -197,7 +197,7 @@ static const SpoolSignal sig_vars[] = {
     {"prv.Qd", "m3/s", ""},
     {"piston.chamber.p", "Pa", ""},
     {"piston.chamber.q", "m3/s", ""},
-    {"piston.x", "m", "0"},
+    {"piston.x", "m", "-(piston.K*piston.x0 - piston.A*piston.P0)/piston.k_seat"},
     {"piston.v", "m/s", "0"},
     {"piston.P", "Pa", "piston.P0"},
     {"piston.F_drag", "N", ""},
@@ -287,9 +287,9 @@ static const SpoolSignal sig_outputs[] = {
     {NULL, NULL, NULL}
 };
 static const SpoolSignal sig_conds[] = {
-    {"every 0.001 s", "", "models/lib/clutch.spool:198"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:215"},
-    {"every 0.001 s", "", "models/lib/clutch.spool:220"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:202"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:219"},
+    {"every 0.001 s", "", "models/lib/clutch.spool:224"},
     {"relation pump.out.p > relief.p_crack", "", ""},
     {"relation prv.L > 0", "", ""},
     {"relation prv.L > prv.L_max", "", ""},
