@@ -8,12 +8,12 @@
 #define AT4_NX 29  /* states */
 #define AT4_NU 1  /* inputs */
 #define AT4_NY 32  /* outputs */
-#define AT4_NP 425  /* tunable parameters (AT4_params) */
-#define AT4_NQ 95  /* values derived from them (AT4_derived) */
-#define AT4_ND 188  /* discrete memory: 87 variables, 12 when conditions, 19 sample clocks, 70 held relations */
+#define AT4_NP 437  /* tunable parameters (AT4_params) */
+#define AT4_NQ 91  /* values derived from them (AT4_derived) */
+#define AT4_ND 192  /* discrete memory: 91 variables, 12 when conditions, 19 sample clocks, 70 held relations */
 #define AT4_NK 5  /* solver work area (AT4_work): Newton warm starts */
 #define AT4_NZ 77  /* zero-crossing functions */
-#define AT4_NW 208  /* algebraic variables and derivatives */
+#define AT4_NW 212  /* algebraic variables and derivatives */
 
 /*
 ** Calling order (every function is reentrant: all data lives in the caller's structs):
@@ -127,7 +127,7 @@ typedef struct AT4_params {
     double a1r_n;  /* a1r.n [1] default 14 */
     double a1r_R_mean;  /* a1r.R_mean [m] default 0.0648 */
     double a1r_P0;  /* a1r.P0 [Pa] default 700000 */
-    double a1r_x_start;  /* a1r.x_start [m] default 0.0007676 */
+    double a1r_x_start;  /* a1r.x_start [m] default 0.0007643 */
     double a1r_prv_M;  /* a1r.prv.M [kg] default 0.002 */
     double a1r_prv_K;  /* a1r.prv.K [N/m] default 1087.6 */
     double a1r_prv_L0;  /* a1r.prv.L0 [m] default 0.0067 */
@@ -149,7 +149,7 @@ typedef struct AT4_params {
     double a1r_piston_M;  /* a1r.piston.M [kg] default 0.4 */
     double a1r_piston_A;  /* a1r.piston.A [m2] default 0.00628 */
     double a1r_piston_K;  /* a1r.piston.K [N/m] default 242640 */
-    double a1r_piston_x0;  /* a1r.piston.x0 [m] default 0.0015928 */
+    double a1r_piston_x0;  /* a1r.piston.x0 [m] default 0.003267 */
     double a1r_piston_D;  /* a1r.piston.D [N*s/m] default 135.4 */
     double a1r_piston_k_m;  /* a1r.piston.k_m [m2] default 0.001517 */
     double a1r_piston_c_m;  /* a1r.piston.c_m [N] default 5.22 */
@@ -187,6 +187,9 @@ typedef struct AT4_params {
     double a1r_pid_Kp_dis;  /* a1r.pid.Kp_dis [1] default 5 */
     double a1r_pid_Ki_dis;  /* a1r.pid.Ki_dis [1/s] default 6 */
     double a1r_pid_Kd_dis;  /* a1r.pid.Kd_dis [s] default 0.125 */
+    double a1r_pid_Kp_low;  /* a1r.pid.Kp_low [1] default 6 */
+    double a1r_pid_Ki_low;  /* a1r.pid.Ki_low [1/s] default 5.5 */
+    double a1r_pid_Kd_low;  /* a1r.pid.Kd_low [s] default 0.075 */
     double a1r_pid_N_d;  /* a1r.pid.N_d [1/s] default 2 */
     double a1r_pid_u_lo;  /* a1r.pid.u_lo [V] default 0 */
     double a1r_pid_u_hi;  /* a1r.pid.u_hi [V] default 7 */
@@ -203,7 +206,7 @@ typedef struct AT4_params {
     double a123_n;  /* a123.n [1] default 14 */
     double a123_R_mean;  /* a123.R_mean [m] default 0.0466 */
     double a123_P0;  /* a123.P0 [Pa] default 700000 */
-    double a123_x_start;  /* a123.x_start [m] default 0.0007676 */
+    double a123_x_start;  /* a123.x_start [m] default 0.0007643 */
     double a123_prv_M;  /* a123.prv.M [kg] default 0.002 */
     double a123_prv_K;  /* a123.prv.K [N/m] default 1087.6 */
     double a123_prv_L0;  /* a123.prv.L0 [m] default 0.0067 */
@@ -225,7 +228,7 @@ typedef struct AT4_params {
     double a123_piston_M;  /* a123.piston.M [kg] default 0.4 */
     double a123_piston_A;  /* a123.piston.A [m2] default 0.00628 */
     double a123_piston_K;  /* a123.piston.K [N/m] default 242640 */
-    double a123_piston_x0;  /* a123.piston.x0 [m] default 0.0015928 */
+    double a123_piston_x0;  /* a123.piston.x0 [m] default 0.003267 */
     double a123_piston_D;  /* a123.piston.D [N*s/m] default 135.4 */
     double a123_piston_k_m;  /* a123.piston.k_m [m2] default 0.001517 */
     double a123_piston_c_m;  /* a123.piston.c_m [N] default 5.22 */
@@ -263,6 +266,9 @@ typedef struct AT4_params {
     double a123_pid_Kp_dis;  /* a123.pid.Kp_dis [1] default 5 */
     double a123_pid_Ki_dis;  /* a123.pid.Ki_dis [1/s] default 6 */
     double a123_pid_Kd_dis;  /* a123.pid.Kd_dis [s] default 0.125 */
+    double a123_pid_Kp_low;  /* a123.pid.Kp_low [1] default 6 */
+    double a123_pid_Ki_low;  /* a123.pid.Ki_low [1/s] default 5.5 */
+    double a123_pid_Kd_low;  /* a123.pid.Kd_low [s] default 0.075 */
     double a123_pid_N_d;  /* a123.pid.N_d [1/s] default 2 */
     double a123_pid_u_lo;  /* a123.pid.u_lo [V] default 0 */
     double a123_pid_u_hi;  /* a123.pid.u_hi [V] default 7 */
@@ -301,7 +307,7 @@ typedef struct AT4_params {
     double a34_piston_M;  /* a34.piston.M [kg] default 0.4 */
     double a34_piston_A;  /* a34.piston.A [m2] default 0.00628 */
     double a34_piston_K;  /* a34.piston.K [N/m] default 242640 */
-    double a34_piston_x0;  /* a34.piston.x0 [m] default 0.0015928 */
+    double a34_piston_x0;  /* a34.piston.x0 [m] default 0.003267 */
     double a34_piston_D;  /* a34.piston.D [N*s/m] default 135.4 */
     double a34_piston_k_m;  /* a34.piston.k_m [m2] default 0.001517 */
     double a34_piston_c_m;  /* a34.piston.c_m [N] default 5.22 */
@@ -339,6 +345,9 @@ typedef struct AT4_params {
     double a34_pid_Kp_dis;  /* a34.pid.Kp_dis [1] default 5 */
     double a34_pid_Ki_dis;  /* a34.pid.Ki_dis [1/s] default 6 */
     double a34_pid_Kd_dis;  /* a34.pid.Kd_dis [s] default 0.125 */
+    double a34_pid_Kp_low;  /* a34.pid.Kp_low [1] default 6 */
+    double a34_pid_Ki_low;  /* a34.pid.Ki_low [1/s] default 5.5 */
+    double a34_pid_Kd_low;  /* a34.pid.Kd_low [s] default 0.075 */
     double a34_pid_N_d;  /* a34.pid.N_d [1/s] default 2 */
     double a34_pid_u_lo;  /* a34.pid.u_lo [V] default 0 */
     double a34_pid_u_hi;  /* a34.pid.u_hi [V] default 7 */
@@ -377,7 +386,7 @@ typedef struct AT4_params {
     double a24_piston_M;  /* a24.piston.M [kg] default 0.4 */
     double a24_piston_A;  /* a24.piston.A [m2] default 0.00628 */
     double a24_piston_K;  /* a24.piston.K [N/m] default 242640 */
-    double a24_piston_x0;  /* a24.piston.x0 [m] default 0.0015928 */
+    double a24_piston_x0;  /* a24.piston.x0 [m] default 0.003267 */
     double a24_piston_D;  /* a24.piston.D [N*s/m] default 135.4 */
     double a24_piston_k_m;  /* a24.piston.k_m [m2] default 0.001517 */
     double a24_piston_c_m;  /* a24.piston.c_m [N] default 5.22 */
@@ -415,6 +424,9 @@ typedef struct AT4_params {
     double a24_pid_Kp_dis;  /* a24.pid.Kp_dis [1] default 5 */
     double a24_pid_Ki_dis;  /* a24.pid.Ki_dis [1/s] default 6 */
     double a24_pid_Kd_dis;  /* a24.pid.Kd_dis [s] default 0.125 */
+    double a24_pid_Kp_low;  /* a24.pid.Kp_low [1] default 6 */
+    double a24_pid_Ki_low;  /* a24.pid.Ki_low [1/s] default 5.5 */
+    double a24_pid_Kd_low;  /* a24.pid.Kd_low [s] default 0.075 */
     double a24_pid_N_d;  /* a24.pid.N_d [1/s] default 2 */
     double a24_pid_u_lo;  /* a24.pid.u_lo [V] default 0 */
     double a24_pid_u_hi;  /* a24.pid.u_hi [V] default 7 */
@@ -439,8 +451,8 @@ typedef struct AT4_params {
     double ctl_A;  /* ctl.A [m2] default 0.00628 */
     double ctl_mu;  /* ctl.mu [1] default 0.11 */
     double ctl_p_release;  /* ctl.p_release [Pa] default 30000 */
-    double ctl_p_touch;  /* ctl.p_touch [Pa] default 118000 */
-    double ctl_p_fill;  /* ctl.p_fill [Pa] default 130000 */
+    double ctl_p_touch;  /* ctl.p_touch [Pa] default 204000 */
+    double ctl_p_fill;  /* ctl.p_fill [Pa] default 215000 */
     double ctl_t_fill;  /* ctl.t_fill [s] default 0.4 */
     double ctl_t_torque;  /* ctl.t_torque [s] default 0.1 */
     double ctl_t_inertia;  /* ctl.t_inertia [s] default 0.15 */
@@ -502,59 +514,55 @@ typedef struct AT4_derived {
     double q_39;  /* [1] hoisted: 1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R) */
     double q_40;  /* [1] hoisted: p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J) */
     double q_41;  /* [1] hoisted: c123.mu_1 - c123.mu_0 */
-    double q_42;  /* [1] hoisted: (p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)) */
-    double q_43;  /* [1] hoisted: -(-(p1.S*(-(ring1.J*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))) - (-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r) - (p1.S*(-(ring1.J*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)))))/p1.R - ring1.J*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)))))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)) + p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r) - (p1.S*(-(ring1.J*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)))))/p1.R - ring1.J*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)))))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)))/p1.R)/sun1.J) */
-    double q_44;  /* [1] hoisted: -((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))) */
-    double q_45;  /* [1] hoisted: -(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r) - (p1.S*(-(ring1.J*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)))))/p1.R - ring1.J*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)))))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J */
-    double q_46;  /* [1] hoisted: p1.S + p1.R - (p1.R*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))) + p1.S*(-(p1.S*(-(ring1.J*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))) - (-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r) - (p1.S*(-(ring1.J*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)))))/p1.R - ring1.J*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)))))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)) + p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r) - (p1.S*(-(ring1.J*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)))))/p1.R - ring1.J*((p2.R + p2.S*(-(p2.S*(-(out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J))/(p2.S + p2.R - p2.S*(-(p2.S*((p1.S*(-ring1.J)/p1.R - ring1.J)/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)/sun2.J)))))/(1 - (1 + p2.S/p2.R + p1.S*(1 + p2.S/p2.R)/p1.R)))/p2.R)))/p1.R)/sun1.J)) */
-    double q_47;  /* [unit not inferred: a variable in it has none] hoisted: gear_fixed > 0.5 */
-    double q_48;  /* [m] hoisted: c1r.mu_s*c1r.n*c1r.R_mean */
-    double q_49;  /* [m] hoisted: c123.mu_s*c123.n*c123.R_mean */
-    double q_50;  /* [m] hoisted: c34.mu_s*c34.n*c34.R_mean */
-    double q_51;  /* [m] hoisted: c24.mu_s*c24.n*c24.R_mean */
-    double q_52;  /* [m3/s] hoisted: line.pump.D/6.283185307179586*line.pump.N_p */
-    double q_53;  /* [m3/s] hoisted: line.pump.N_p*(line.pump.K2/6.283185307179586) */
-    double q_54;  /* [1] hoisted: sin(a1r.prv.theta) */
-    double q_55;  /* [1] hoisted: cos(a1r.prv.theta) */
-    double q_56;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/a1r.prv.rho) */
-    double q_57;  /* [kg^2/(m^2*s^4)] hoisted: a1r.prv.dp_lam*a1r.prv.dp_lam */
-    double q_58;  /* [1] hoisted: sin(a123.prv.theta) */
-    double q_59;  /* [1] hoisted: cos(a123.prv.theta) */
-    double q_60;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/a123.prv.rho) */
-    double q_61;  /* [kg^2/(m^2*s^4)] hoisted: a123.prv.dp_lam*a123.prv.dp_lam */
-    double q_62;  /* [1] hoisted: sin(a34.prv.theta) */
-    double q_63;  /* [1] hoisted: cos(a34.prv.theta) */
-    double q_64;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/a34.prv.rho) */
-    double q_65;  /* [kg^2/(m^2*s^4)] hoisted: a34.prv.dp_lam*a34.prv.dp_lam */
-    double q_66;  /* [1] hoisted: sin(a24.prv.theta) */
-    double q_67;  /* [1] hoisted: cos(a24.prv.theta) */
-    double q_68;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/a24.prv.rho) */
-    double q_69;  /* [kg^2/(m^2*s^4)] hoisted: a24.prv.dp_lam*a24.prv.dp_lam */
-    double q_70;  /* [1] hoisted: 1/line.pipe.gamma */
-    double q_71;  /* [s^3*A^2/(kg*m^2)] hoisted: (a1r.prv.imax - a1r.prv.imin)/a1r.prv.umax */
-    double q_72;  /* [N/m] hoisted: -a1r.prv.k_stop */
-    double q_73;  /* [m] hoisted: -a1r.prv.L_max */
-    double q_74;  /* [N/m] hoisted: -a1r.piston.k_seat */
-    double q_75;  /* [1] hoisted: 1/a1r.piston.gamma */
-    double q_76;  /* [m] hoisted: a1r.piston.R_mean*(a1r.piston.mu*a1r.piston.n) */
-    double q_77;  /* [s^3*A^2/(kg*m^2)] hoisted: (a123.prv.imax - a123.prv.imin)/a123.prv.umax */
-    double q_78;  /* [N/m] hoisted: -a123.prv.k_stop */
-    double q_79;  /* [m] hoisted: -a123.prv.L_max */
-    double q_80;  /* [N/m] hoisted: -a123.piston.k_seat */
-    double q_81;  /* [1] hoisted: 1/a123.piston.gamma */
-    double q_82;  /* [m] hoisted: a123.piston.R_mean*(a123.piston.mu*a123.piston.n) */
-    double q_83;  /* [s^3*A^2/(kg*m^2)] hoisted: (a34.prv.imax - a34.prv.imin)/a34.prv.umax */
-    double q_84;  /* [N/m] hoisted: -a34.prv.k_stop */
-    double q_85;  /* [m] hoisted: -a34.prv.L_max */
-    double q_86;  /* [N/m] hoisted: -a34.piston.k_seat */
-    double q_87;  /* [1] hoisted: 1/a34.piston.gamma */
-    double q_88;  /* [m] hoisted: a34.piston.R_mean*(a34.piston.mu*a34.piston.n) */
-    double q_89;  /* [s^3*A^2/(kg*m^2)] hoisted: (a24.prv.imax - a24.prv.imin)/a24.prv.umax */
-    double q_90;  /* [N/m] hoisted: -a24.prv.k_stop */
-    double q_91;  /* [m] hoisted: -a24.prv.L_max */
-    double q_92;  /* [N/m] hoisted: -a24.piston.k_seat */
-    double q_93;  /* [1] hoisted: 1/a24.piston.gamma */
-    double q_94;  /* [m] hoisted: a24.piston.R_mean*(a24.piston.mu*a24.piston.n) */
+    double q_42;  /* [kg*m2] hoisted: out.J - (-(veh.M*(1/fd.r/(1/veh.r_r)))/(1/veh.r_r)/fd.r) */
+    double q_43;  /* [unit not inferred: a variable in it has none] hoisted: gear_fixed > 0.5 */
+    double q_44;  /* [m] hoisted: c1r.mu_s*c1r.n*c1r.R_mean */
+    double q_45;  /* [m] hoisted: c123.mu_s*c123.n*c123.R_mean */
+    double q_46;  /* [m] hoisted: c34.mu_s*c34.n*c34.R_mean */
+    double q_47;  /* [m] hoisted: c24.mu_s*c24.n*c24.R_mean */
+    double q_48;  /* [m3/s] hoisted: line.pump.D/6.283185307179586*line.pump.N_p */
+    double q_49;  /* [m3/s] hoisted: line.pump.N_p*(line.pump.K2/6.283185307179586) */
+    double q_50;  /* [1] hoisted: sin(a1r.prv.theta) */
+    double q_51;  /* [1] hoisted: cos(a1r.prv.theta) */
+    double q_52;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/a1r.prv.rho) */
+    double q_53;  /* [kg^2/(m^2*s^4)] hoisted: a1r.prv.dp_lam*a1r.prv.dp_lam */
+    double q_54;  /* [1] hoisted: sin(a123.prv.theta) */
+    double q_55;  /* [1] hoisted: cos(a123.prv.theta) */
+    double q_56;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/a123.prv.rho) */
+    double q_57;  /* [kg^2/(m^2*s^4)] hoisted: a123.prv.dp_lam*a123.prv.dp_lam */
+    double q_58;  /* [1] hoisted: sin(a34.prv.theta) */
+    double q_59;  /* [1] hoisted: cos(a34.prv.theta) */
+    double q_60;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/a34.prv.rho) */
+    double q_61;  /* [kg^2/(m^2*s^4)] hoisted: a34.prv.dp_lam*a34.prv.dp_lam */
+    double q_62;  /* [1] hoisted: sin(a24.prv.theta) */
+    double q_63;  /* [1] hoisted: cos(a24.prv.theta) */
+    double q_64;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/a24.prv.rho) */
+    double q_65;  /* [kg^2/(m^2*s^4)] hoisted: a24.prv.dp_lam*a24.prv.dp_lam */
+    double q_66;  /* [1] hoisted: 1/line.pipe.gamma */
+    double q_67;  /* [s^3*A^2/(kg*m^2)] hoisted: (a1r.prv.imax - a1r.prv.imin)/a1r.prv.umax */
+    double q_68;  /* [N/m] hoisted: -a1r.prv.k_stop */
+    double q_69;  /* [m] hoisted: -a1r.prv.L_max */
+    double q_70;  /* [N/m] hoisted: -a1r.piston.k_seat */
+    double q_71;  /* [1] hoisted: 1/a1r.piston.gamma */
+    double q_72;  /* [m] hoisted: a1r.piston.R_mean*(a1r.piston.mu*a1r.piston.n) */
+    double q_73;  /* [s^3*A^2/(kg*m^2)] hoisted: (a123.prv.imax - a123.prv.imin)/a123.prv.umax */
+    double q_74;  /* [N/m] hoisted: -a123.prv.k_stop */
+    double q_75;  /* [m] hoisted: -a123.prv.L_max */
+    double q_76;  /* [N/m] hoisted: -a123.piston.k_seat */
+    double q_77;  /* [1] hoisted: 1/a123.piston.gamma */
+    double q_78;  /* [m] hoisted: a123.piston.R_mean*(a123.piston.mu*a123.piston.n) */
+    double q_79;  /* [s^3*A^2/(kg*m^2)] hoisted: (a34.prv.imax - a34.prv.imin)/a34.prv.umax */
+    double q_80;  /* [N/m] hoisted: -a34.prv.k_stop */
+    double q_81;  /* [m] hoisted: -a34.prv.L_max */
+    double q_82;  /* [N/m] hoisted: -a34.piston.k_seat */
+    double q_83;  /* [1] hoisted: 1/a34.piston.gamma */
+    double q_84;  /* [m] hoisted: a34.piston.R_mean*(a34.piston.mu*a34.piston.n) */
+    double q_85;  /* [s^3*A^2/(kg*m^2)] hoisted: (a24.prv.imax - a24.prv.imin)/a24.prv.umax */
+    double q_86;  /* [N/m] hoisted: -a24.prv.k_stop */
+    double q_87;  /* [m] hoisted: -a24.prv.L_max */
+    double q_88;  /* [N/m] hoisted: -a24.piston.k_seat */
+    double q_89;  /* [1] hoisted: 1/a24.piston.gamma */
+    double q_90;  /* [m] hoisted: a24.piston.R_mean*(a24.piston.mu*a24.piston.n) */
 } AT4_derived;
 
 /* Continuous states. */
@@ -716,6 +724,10 @@ typedef struct AT4_discrete {
     double ctl_r2;  /* ctl.r2 [Pa] */
     double ctl_r3;  /* ctl.r3 [Pa] */
     double ctl_r4;  /* ctl.r4 [Pa] */
+    double ctl_q1;  /* ctl.q1 [1] */
+    double ctl_q2;  /* ctl.q2 [1] */
+    double ctl_q3;  /* ctl.q3 [1] */
+    double ctl_q4;  /* ctl.q4 [1] */
     double drv_integ;  /* drv.integ [m] */
     double drv_u;  /* drv.u [1] */
     double sch_cmd;  /* sch.cmd [1] */
@@ -932,6 +944,7 @@ typedef struct AT4_vars {
     double a1r_tank_q;  /* a1r.tank.q [m3/s] */
     double a1r_p_ref;  /* a1r.p_ref [Pa] */
     double a1r_w_drum;  /* a1r.w_drum [1/s] */
+    double a1r_row;  /* a1r.row [1] */
     double a1r_p;  /* a1r.p [Pa] */
     double a1r_P_c;  /* a1r.P_c [Pa] */
     double a1r_prv_work_q;  /* a1r.prv.work.q [m3/s] */
@@ -952,6 +965,7 @@ typedef struct AT4_vars {
     double a123_tank_q;  /* a123.tank.q [m3/s] */
     double a123_p_ref;  /* a123.p_ref [Pa] */
     double a123_w_drum;  /* a123.w_drum [1/s] */
+    double a123_row;  /* a123.row [1] */
     double a123_p;  /* a123.p [Pa] */
     double a123_P_c;  /* a123.P_c [Pa] */
     double a123_prv_work_q;  /* a123.prv.work.q [m3/s] */
@@ -972,6 +986,7 @@ typedef struct AT4_vars {
     double a34_tank_q;  /* a34.tank.q [m3/s] */
     double a34_p_ref;  /* a34.p_ref [Pa] */
     double a34_w_drum;  /* a34.w_drum [1/s] */
+    double a34_row;  /* a34.row [1] */
     double a34_p;  /* a34.p [Pa] */
     double a34_P_c;  /* a34.P_c [Pa] */
     double a34_prv_work_q;  /* a34.prv.work.q [m3/s] */
@@ -992,6 +1007,7 @@ typedef struct AT4_vars {
     double a24_tank_q;  /* a24.tank.q [m3/s] */
     double a24_p_ref;  /* a24.p_ref [Pa] */
     double a24_w_drum;  /* a24.w_drum [1/s] */
+    double a24_row;  /* a24.row [1] */
     double a24_p;  /* a24.p [Pa] */
     double a24_P_c;  /* a24.P_c [Pa] */
     double a24_prv_work_q;  /* a24.prv.work.q [m3/s] */
@@ -1058,8 +1074,7 @@ int AT4_jac(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, c
     const AT4_params *p, const AT4_derived *q, double *jac);
 void AT4_roots(double t, const AT4_state *x, const AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
     const AT4_params *p, const AT4_derived *q, double *g);
-/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
-   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
+/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
 int AT4_event(double t, AT4_state *x, AT4_discrete *d, AT4_work *wk, const AT4_inputs *u,
     const AT4_params *p, const AT4_derived *q);
 /* After AT4_event returned -1: flip[k] = 1 for each condition (whens, then held relations)

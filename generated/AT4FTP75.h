@@ -8,12 +8,12 @@
 #define AT4FTP75_NX 29  /* states */
 #define AT4FTP75_NU 0  /* inputs */
 #define AT4FTP75_NY 17  /* outputs */
-#define AT4FTP75_NP 425  /* tunable parameters (AT4FTP75_params) */
-#define AT4FTP75_NQ 95  /* values derived from them (AT4FTP75_derived) */
-#define AT4FTP75_ND 188  /* discrete memory: 87 variables, 12 when conditions, 19 sample clocks, 70 held relations */
+#define AT4FTP75_NP 437  /* tunable parameters (AT4FTP75_params) */
+#define AT4FTP75_NQ 91  /* values derived from them (AT4FTP75_derived) */
+#define AT4FTP75_ND 192  /* discrete memory: 91 variables, 12 when conditions, 19 sample clocks, 70 held relations */
 #define AT4FTP75_NK 5  /* solver work area (AT4FTP75_work): Newton warm starts */
 #define AT4FTP75_NZ 77  /* zero-crossing functions */
-#define AT4FTP75_NW 207  /* algebraic variables and derivatives */
+#define AT4FTP75_NW 211  /* algebraic variables and derivatives */
 
 /*
 ** Calling order (every function is reentrant: all data lives in the caller's structs):
@@ -127,7 +127,7 @@ typedef struct AT4FTP75_params {
     double pt_a1r_n;  /* pt.a1r.n [1] default 14 */
     double pt_a1r_R_mean;  /* pt.a1r.R_mean [m] default 0.0648 */
     double pt_a1r_P0;  /* pt.a1r.P0 [Pa] default 700000 */
-    double pt_a1r_x_start;  /* pt.a1r.x_start [m] default 0.0007676 */
+    double pt_a1r_x_start;  /* pt.a1r.x_start [m] default 0.0007643 */
     double pt_a1r_prv_M;  /* pt.a1r.prv.M [kg] default 0.002 */
     double pt_a1r_prv_K;  /* pt.a1r.prv.K [N/m] default 1087.6 */
     double pt_a1r_prv_L0;  /* pt.a1r.prv.L0 [m] default 0.0067 */
@@ -149,7 +149,7 @@ typedef struct AT4FTP75_params {
     double pt_a1r_piston_M;  /* pt.a1r.piston.M [kg] default 0.4 */
     double pt_a1r_piston_A;  /* pt.a1r.piston.A [m2] default 0.00628 */
     double pt_a1r_piston_K;  /* pt.a1r.piston.K [N/m] default 242640 */
-    double pt_a1r_piston_x0;  /* pt.a1r.piston.x0 [m] default 0.0015928 */
+    double pt_a1r_piston_x0;  /* pt.a1r.piston.x0 [m] default 0.003267 */
     double pt_a1r_piston_D;  /* pt.a1r.piston.D [N*s/m] default 135.4 */
     double pt_a1r_piston_k_m;  /* pt.a1r.piston.k_m [m2] default 0.001517 */
     double pt_a1r_piston_c_m;  /* pt.a1r.piston.c_m [N] default 5.22 */
@@ -187,6 +187,9 @@ typedef struct AT4FTP75_params {
     double pt_a1r_pid_Kp_dis;  /* pt.a1r.pid.Kp_dis [1] default 5 */
     double pt_a1r_pid_Ki_dis;  /* pt.a1r.pid.Ki_dis [1/s] default 6 */
     double pt_a1r_pid_Kd_dis;  /* pt.a1r.pid.Kd_dis [s] default 0.125 */
+    double pt_a1r_pid_Kp_low;  /* pt.a1r.pid.Kp_low [1] default 6 */
+    double pt_a1r_pid_Ki_low;  /* pt.a1r.pid.Ki_low [1/s] default 5.5 */
+    double pt_a1r_pid_Kd_low;  /* pt.a1r.pid.Kd_low [s] default 0.075 */
     double pt_a1r_pid_N_d;  /* pt.a1r.pid.N_d [1/s] default 2 */
     double pt_a1r_pid_u_lo;  /* pt.a1r.pid.u_lo [V] default 0 */
     double pt_a1r_pid_u_hi;  /* pt.a1r.pid.u_hi [V] default 7 */
@@ -203,7 +206,7 @@ typedef struct AT4FTP75_params {
     double pt_a123_n;  /* pt.a123.n [1] default 14 */
     double pt_a123_R_mean;  /* pt.a123.R_mean [m] default 0.0466 */
     double pt_a123_P0;  /* pt.a123.P0 [Pa] default 700000 */
-    double pt_a123_x_start;  /* pt.a123.x_start [m] default 0.0007676 */
+    double pt_a123_x_start;  /* pt.a123.x_start [m] default 0.0007643 */
     double pt_a123_prv_M;  /* pt.a123.prv.M [kg] default 0.002 */
     double pt_a123_prv_K;  /* pt.a123.prv.K [N/m] default 1087.6 */
     double pt_a123_prv_L0;  /* pt.a123.prv.L0 [m] default 0.0067 */
@@ -225,7 +228,7 @@ typedef struct AT4FTP75_params {
     double pt_a123_piston_M;  /* pt.a123.piston.M [kg] default 0.4 */
     double pt_a123_piston_A;  /* pt.a123.piston.A [m2] default 0.00628 */
     double pt_a123_piston_K;  /* pt.a123.piston.K [N/m] default 242640 */
-    double pt_a123_piston_x0;  /* pt.a123.piston.x0 [m] default 0.0015928 */
+    double pt_a123_piston_x0;  /* pt.a123.piston.x0 [m] default 0.003267 */
     double pt_a123_piston_D;  /* pt.a123.piston.D [N*s/m] default 135.4 */
     double pt_a123_piston_k_m;  /* pt.a123.piston.k_m [m2] default 0.001517 */
     double pt_a123_piston_c_m;  /* pt.a123.piston.c_m [N] default 5.22 */
@@ -263,6 +266,9 @@ typedef struct AT4FTP75_params {
     double pt_a123_pid_Kp_dis;  /* pt.a123.pid.Kp_dis [1] default 5 */
     double pt_a123_pid_Ki_dis;  /* pt.a123.pid.Ki_dis [1/s] default 6 */
     double pt_a123_pid_Kd_dis;  /* pt.a123.pid.Kd_dis [s] default 0.125 */
+    double pt_a123_pid_Kp_low;  /* pt.a123.pid.Kp_low [1] default 6 */
+    double pt_a123_pid_Ki_low;  /* pt.a123.pid.Ki_low [1/s] default 5.5 */
+    double pt_a123_pid_Kd_low;  /* pt.a123.pid.Kd_low [s] default 0.075 */
     double pt_a123_pid_N_d;  /* pt.a123.pid.N_d [1/s] default 2 */
     double pt_a123_pid_u_lo;  /* pt.a123.pid.u_lo [V] default 0 */
     double pt_a123_pid_u_hi;  /* pt.a123.pid.u_hi [V] default 7 */
@@ -301,7 +307,7 @@ typedef struct AT4FTP75_params {
     double pt_a34_piston_M;  /* pt.a34.piston.M [kg] default 0.4 */
     double pt_a34_piston_A;  /* pt.a34.piston.A [m2] default 0.00628 */
     double pt_a34_piston_K;  /* pt.a34.piston.K [N/m] default 242640 */
-    double pt_a34_piston_x0;  /* pt.a34.piston.x0 [m] default 0.0015928 */
+    double pt_a34_piston_x0;  /* pt.a34.piston.x0 [m] default 0.003267 */
     double pt_a34_piston_D;  /* pt.a34.piston.D [N*s/m] default 135.4 */
     double pt_a34_piston_k_m;  /* pt.a34.piston.k_m [m2] default 0.001517 */
     double pt_a34_piston_c_m;  /* pt.a34.piston.c_m [N] default 5.22 */
@@ -339,6 +345,9 @@ typedef struct AT4FTP75_params {
     double pt_a34_pid_Kp_dis;  /* pt.a34.pid.Kp_dis [1] default 5 */
     double pt_a34_pid_Ki_dis;  /* pt.a34.pid.Ki_dis [1/s] default 6 */
     double pt_a34_pid_Kd_dis;  /* pt.a34.pid.Kd_dis [s] default 0.125 */
+    double pt_a34_pid_Kp_low;  /* pt.a34.pid.Kp_low [1] default 6 */
+    double pt_a34_pid_Ki_low;  /* pt.a34.pid.Ki_low [1/s] default 5.5 */
+    double pt_a34_pid_Kd_low;  /* pt.a34.pid.Kd_low [s] default 0.075 */
     double pt_a34_pid_N_d;  /* pt.a34.pid.N_d [1/s] default 2 */
     double pt_a34_pid_u_lo;  /* pt.a34.pid.u_lo [V] default 0 */
     double pt_a34_pid_u_hi;  /* pt.a34.pid.u_hi [V] default 7 */
@@ -377,7 +386,7 @@ typedef struct AT4FTP75_params {
     double pt_a24_piston_M;  /* pt.a24.piston.M [kg] default 0.4 */
     double pt_a24_piston_A;  /* pt.a24.piston.A [m2] default 0.00628 */
     double pt_a24_piston_K;  /* pt.a24.piston.K [N/m] default 242640 */
-    double pt_a24_piston_x0;  /* pt.a24.piston.x0 [m] default 0.0015928 */
+    double pt_a24_piston_x0;  /* pt.a24.piston.x0 [m] default 0.003267 */
     double pt_a24_piston_D;  /* pt.a24.piston.D [N*s/m] default 135.4 */
     double pt_a24_piston_k_m;  /* pt.a24.piston.k_m [m2] default 0.001517 */
     double pt_a24_piston_c_m;  /* pt.a24.piston.c_m [N] default 5.22 */
@@ -415,6 +424,9 @@ typedef struct AT4FTP75_params {
     double pt_a24_pid_Kp_dis;  /* pt.a24.pid.Kp_dis [1] default 5 */
     double pt_a24_pid_Ki_dis;  /* pt.a24.pid.Ki_dis [1/s] default 6 */
     double pt_a24_pid_Kd_dis;  /* pt.a24.pid.Kd_dis [s] default 0.125 */
+    double pt_a24_pid_Kp_low;  /* pt.a24.pid.Kp_low [1] default 6 */
+    double pt_a24_pid_Ki_low;  /* pt.a24.pid.Ki_low [1/s] default 5.5 */
+    double pt_a24_pid_Kd_low;  /* pt.a24.pid.Kd_low [s] default 0.075 */
     double pt_a24_pid_N_d;  /* pt.a24.pid.N_d [1/s] default 2 */
     double pt_a24_pid_u_lo;  /* pt.a24.pid.u_lo [V] default 0 */
     double pt_a24_pid_u_hi;  /* pt.a24.pid.u_hi [V] default 7 */
@@ -439,8 +451,8 @@ typedef struct AT4FTP75_params {
     double pt_ctl_A;  /* pt.ctl.A [m2] default 0.00628 */
     double pt_ctl_mu;  /* pt.ctl.mu [1] default 0.11 */
     double pt_ctl_p_release;  /* pt.ctl.p_release [Pa] default 30000 */
-    double pt_ctl_p_touch;  /* pt.ctl.p_touch [Pa] default 118000 */
-    double pt_ctl_p_fill;  /* pt.ctl.p_fill [Pa] default 130000 */
+    double pt_ctl_p_touch;  /* pt.ctl.p_touch [Pa] default 204000 */
+    double pt_ctl_p_fill;  /* pt.ctl.p_fill [Pa] default 215000 */
     double pt_ctl_t_fill;  /* pt.ctl.t_fill [s] default 0.4 */
     double pt_ctl_t_torque;  /* pt.ctl.t_torque [s] default 0.1 */
     double pt_ctl_t_inertia;  /* pt.ctl.t_inertia [s] default 0.15 */
@@ -502,59 +514,55 @@ typedef struct AT4FTP75_derived {
     double q_39;  /* [1] hoisted: 1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R) */
     double q_40;  /* [1] hoisted: pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J) */
     double q_41;  /* [1] hoisted: pt.c123.mu_1 - pt.c123.mu_0 */
-    double q_42;  /* [1] hoisted: (pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)) */
-    double q_43;  /* [1] hoisted: -(-(pt.p1.S*(-(pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))) - (-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r) - (pt.p1.S*(-(pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/pt.p1.R - pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)) + pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r) - (pt.p1.S*(-(pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/pt.p1.R - pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)))/pt.p1.R)/pt.sun1.J) */
-    double q_44;  /* [1] hoisted: -((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))) */
-    double q_45;  /* [1] hoisted: -(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r) - (pt.p1.S*(-(pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/pt.p1.R - pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J */
-    double q_46;  /* [1] hoisted: pt.p1.S + pt.p1.R - (pt.p1.R*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))) + pt.p1.S*(-(pt.p1.S*(-(pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))) - (-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r) - (pt.p1.S*(-(pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/pt.p1.R - pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)) + pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r) - (pt.p1.S*(-(pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/pt.p1.R - pt.ring1.J*((pt.p2.R + pt.p2.S*(-(pt.p2.S*(-(pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J))/(pt.p2.S + pt.p2.R - pt.p2.S*(-(pt.p2.S*((pt.p1.S*(-pt.ring1.J)/pt.p1.R - pt.ring1.J)/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)/pt.sun2.J)))))/(1 - (1 + pt.p2.S/pt.p2.R + pt.p1.S*(1 + pt.p2.S/pt.p2.R)/pt.p1.R)))/pt.p2.R)))/pt.p1.R)/pt.sun1.J)) */
-    double q_47;  /* [unit not inferred: a variable in it has none] hoisted: pt.gear_fixed > 0.5 */
-    double q_48;  /* [m] hoisted: pt.c1r.mu_s*pt.c1r.n*pt.c1r.R_mean */
-    double q_49;  /* [m] hoisted: pt.c123.mu_s*pt.c123.n*pt.c123.R_mean */
-    double q_50;  /* [m] hoisted: pt.c34.mu_s*pt.c34.n*pt.c34.R_mean */
-    double q_51;  /* [m] hoisted: pt.c24.mu_s*pt.c24.n*pt.c24.R_mean */
-    double q_52;  /* [m3/s] hoisted: pt.line.pump.D/6.283185307179586*pt.line.pump.N_p */
-    double q_53;  /* [m3/s] hoisted: pt.line.pump.N_p*(pt.line.pump.K2/6.283185307179586) */
-    double q_54;  /* [1] hoisted: sin(pt.a1r.prv.theta) */
-    double q_55;  /* [1] hoisted: cos(pt.a1r.prv.theta) */
-    double q_56;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/pt.a1r.prv.rho) */
-    double q_57;  /* [kg^2/(m^2*s^4)] hoisted: pt.a1r.prv.dp_lam*pt.a1r.prv.dp_lam */
-    double q_58;  /* [1] hoisted: sin(pt.a123.prv.theta) */
-    double q_59;  /* [1] hoisted: cos(pt.a123.prv.theta) */
-    double q_60;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/pt.a123.prv.rho) */
-    double q_61;  /* [kg^2/(m^2*s^4)] hoisted: pt.a123.prv.dp_lam*pt.a123.prv.dp_lam */
-    double q_62;  /* [1] hoisted: sin(pt.a34.prv.theta) */
-    double q_63;  /* [1] hoisted: cos(pt.a34.prv.theta) */
-    double q_64;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/pt.a34.prv.rho) */
-    double q_65;  /* [kg^2/(m^2*s^4)] hoisted: pt.a34.prv.dp_lam*pt.a34.prv.dp_lam */
-    double q_66;  /* [1] hoisted: sin(pt.a24.prv.theta) */
-    double q_67;  /* [1] hoisted: cos(pt.a24.prv.theta) */
-    double q_68;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/pt.a24.prv.rho) */
-    double q_69;  /* [kg^2/(m^2*s^4)] hoisted: pt.a24.prv.dp_lam*pt.a24.prv.dp_lam */
-    double q_70;  /* [1] hoisted: 1/pt.line.pipe.gamma */
-    double q_71;  /* [s^3*A^2/(kg*m^2)] hoisted: (pt.a1r.prv.imax - pt.a1r.prv.imin)/pt.a1r.prv.umax */
-    double q_72;  /* [N/m] hoisted: -pt.a1r.prv.k_stop */
-    double q_73;  /* [m] hoisted: -pt.a1r.prv.L_max */
-    double q_74;  /* [N/m] hoisted: -pt.a1r.piston.k_seat */
-    double q_75;  /* [1] hoisted: 1/pt.a1r.piston.gamma */
-    double q_76;  /* [m] hoisted: pt.a1r.piston.R_mean*(pt.a1r.piston.mu*pt.a1r.piston.n) */
-    double q_77;  /* [s^3*A^2/(kg*m^2)] hoisted: (pt.a123.prv.imax - pt.a123.prv.imin)/pt.a123.prv.umax */
-    double q_78;  /* [N/m] hoisted: -pt.a123.prv.k_stop */
-    double q_79;  /* [m] hoisted: -pt.a123.prv.L_max */
-    double q_80;  /* [N/m] hoisted: -pt.a123.piston.k_seat */
-    double q_81;  /* [1] hoisted: 1/pt.a123.piston.gamma */
-    double q_82;  /* [m] hoisted: pt.a123.piston.R_mean*(pt.a123.piston.mu*pt.a123.piston.n) */
-    double q_83;  /* [s^3*A^2/(kg*m^2)] hoisted: (pt.a34.prv.imax - pt.a34.prv.imin)/pt.a34.prv.umax */
-    double q_84;  /* [N/m] hoisted: -pt.a34.prv.k_stop */
-    double q_85;  /* [m] hoisted: -pt.a34.prv.L_max */
-    double q_86;  /* [N/m] hoisted: -pt.a34.piston.k_seat */
-    double q_87;  /* [1] hoisted: 1/pt.a34.piston.gamma */
-    double q_88;  /* [m] hoisted: pt.a34.piston.R_mean*(pt.a34.piston.mu*pt.a34.piston.n) */
-    double q_89;  /* [s^3*A^2/(kg*m^2)] hoisted: (pt.a24.prv.imax - pt.a24.prv.imin)/pt.a24.prv.umax */
-    double q_90;  /* [N/m] hoisted: -pt.a24.prv.k_stop */
-    double q_91;  /* [m] hoisted: -pt.a24.prv.L_max */
-    double q_92;  /* [N/m] hoisted: -pt.a24.piston.k_seat */
-    double q_93;  /* [1] hoisted: 1/pt.a24.piston.gamma */
-    double q_94;  /* [m] hoisted: pt.a24.piston.R_mean*(pt.a24.piston.mu*pt.a24.piston.n) */
+    double q_42;  /* [kg*m2] hoisted: pt.out.J - (-(pt.veh.M*(1/pt.fd.r/(1/pt.veh.r_r)))/(1/pt.veh.r_r)/pt.fd.r) */
+    double q_43;  /* [unit not inferred: a variable in it has none] hoisted: pt.gear_fixed > 0.5 */
+    double q_44;  /* [m] hoisted: pt.c1r.mu_s*pt.c1r.n*pt.c1r.R_mean */
+    double q_45;  /* [m] hoisted: pt.c123.mu_s*pt.c123.n*pt.c123.R_mean */
+    double q_46;  /* [m] hoisted: pt.c34.mu_s*pt.c34.n*pt.c34.R_mean */
+    double q_47;  /* [m] hoisted: pt.c24.mu_s*pt.c24.n*pt.c24.R_mean */
+    double q_48;  /* [m3/s] hoisted: pt.line.pump.D/6.283185307179586*pt.line.pump.N_p */
+    double q_49;  /* [m3/s] hoisted: pt.line.pump.N_p*(pt.line.pump.K2/6.283185307179586) */
+    double q_50;  /* [1] hoisted: sin(pt.a1r.prv.theta) */
+    double q_51;  /* [1] hoisted: cos(pt.a1r.prv.theta) */
+    double q_52;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/pt.a1r.prv.rho) */
+    double q_53;  /* [kg^2/(m^2*s^4)] hoisted: pt.a1r.prv.dp_lam*pt.a1r.prv.dp_lam */
+    double q_54;  /* [1] hoisted: sin(pt.a123.prv.theta) */
+    double q_55;  /* [1] hoisted: cos(pt.a123.prv.theta) */
+    double q_56;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/pt.a123.prv.rho) */
+    double q_57;  /* [kg^2/(m^2*s^4)] hoisted: pt.a123.prv.dp_lam*pt.a123.prv.dp_lam */
+    double q_58;  /* [1] hoisted: sin(pt.a34.prv.theta) */
+    double q_59;  /* [1] hoisted: cos(pt.a34.prv.theta) */
+    double q_60;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/pt.a34.prv.rho) */
+    double q_61;  /* [kg^2/(m^2*s^4)] hoisted: pt.a34.prv.dp_lam*pt.a34.prv.dp_lam */
+    double q_62;  /* [1] hoisted: sin(pt.a24.prv.theta) */
+    double q_63;  /* [1] hoisted: cos(pt.a24.prv.theta) */
+    double q_64;  /* [m^1.5/kg^0.5] hoisted: sqrt(2/pt.a24.prv.rho) */
+    double q_65;  /* [kg^2/(m^2*s^4)] hoisted: pt.a24.prv.dp_lam*pt.a24.prv.dp_lam */
+    double q_66;  /* [1] hoisted: 1/pt.line.pipe.gamma */
+    double q_67;  /* [s^3*A^2/(kg*m^2)] hoisted: (pt.a1r.prv.imax - pt.a1r.prv.imin)/pt.a1r.prv.umax */
+    double q_68;  /* [N/m] hoisted: -pt.a1r.prv.k_stop */
+    double q_69;  /* [m] hoisted: -pt.a1r.prv.L_max */
+    double q_70;  /* [N/m] hoisted: -pt.a1r.piston.k_seat */
+    double q_71;  /* [1] hoisted: 1/pt.a1r.piston.gamma */
+    double q_72;  /* [m] hoisted: pt.a1r.piston.R_mean*(pt.a1r.piston.mu*pt.a1r.piston.n) */
+    double q_73;  /* [s^3*A^2/(kg*m^2)] hoisted: (pt.a123.prv.imax - pt.a123.prv.imin)/pt.a123.prv.umax */
+    double q_74;  /* [N/m] hoisted: -pt.a123.prv.k_stop */
+    double q_75;  /* [m] hoisted: -pt.a123.prv.L_max */
+    double q_76;  /* [N/m] hoisted: -pt.a123.piston.k_seat */
+    double q_77;  /* [1] hoisted: 1/pt.a123.piston.gamma */
+    double q_78;  /* [m] hoisted: pt.a123.piston.R_mean*(pt.a123.piston.mu*pt.a123.piston.n) */
+    double q_79;  /* [s^3*A^2/(kg*m^2)] hoisted: (pt.a34.prv.imax - pt.a34.prv.imin)/pt.a34.prv.umax */
+    double q_80;  /* [N/m] hoisted: -pt.a34.prv.k_stop */
+    double q_81;  /* [m] hoisted: -pt.a34.prv.L_max */
+    double q_82;  /* [N/m] hoisted: -pt.a34.piston.k_seat */
+    double q_83;  /* [1] hoisted: 1/pt.a34.piston.gamma */
+    double q_84;  /* [m] hoisted: pt.a34.piston.R_mean*(pt.a34.piston.mu*pt.a34.piston.n) */
+    double q_85;  /* [s^3*A^2/(kg*m^2)] hoisted: (pt.a24.prv.imax - pt.a24.prv.imin)/pt.a24.prv.umax */
+    double q_86;  /* [N/m] hoisted: -pt.a24.prv.k_stop */
+    double q_87;  /* [m] hoisted: -pt.a24.prv.L_max */
+    double q_88;  /* [N/m] hoisted: -pt.a24.piston.k_seat */
+    double q_89;  /* [1] hoisted: 1/pt.a24.piston.gamma */
+    double q_90;  /* [m] hoisted: pt.a24.piston.R_mean*(pt.a24.piston.mu*pt.a24.piston.n) */
 } AT4FTP75_derived;
 
 /* Continuous states. */
@@ -701,6 +709,10 @@ typedef struct AT4FTP75_discrete {
     double pt_ctl_r2;  /* pt.ctl.r2 [Pa] */
     double pt_ctl_r3;  /* pt.ctl.r3 [Pa] */
     double pt_ctl_r4;  /* pt.ctl.r4 [Pa] */
+    double pt_ctl_q1;  /* pt.ctl.q1 [1] */
+    double pt_ctl_q2;  /* pt.ctl.q2 [1] */
+    double pt_ctl_q3;  /* pt.ctl.q3 [1] */
+    double pt_ctl_q4;  /* pt.ctl.q4 [1] */
     double pt_drv_integ;  /* pt.drv.integ [m] */
     double pt_drv_u;  /* pt.drv.u [1] */
     double pt_sch_cmd;  /* pt.sch.cmd [1] */
@@ -918,6 +930,7 @@ typedef struct AT4FTP75_vars {
     double pt_a1r_tank_q;  /* pt.a1r.tank.q [m3/s] */
     double pt_a1r_p_ref;  /* pt.a1r.p_ref [Pa] */
     double pt_a1r_w_drum;  /* pt.a1r.w_drum [1/s] */
+    double pt_a1r_row;  /* pt.a1r.row [1] */
     double pt_a1r_p;  /* pt.a1r.p [Pa] */
     double pt_a1r_P_c;  /* pt.a1r.P_c [Pa] */
     double pt_a1r_prv_work_q;  /* pt.a1r.prv.work.q [m3/s] */
@@ -938,6 +951,7 @@ typedef struct AT4FTP75_vars {
     double pt_a123_tank_q;  /* pt.a123.tank.q [m3/s] */
     double pt_a123_p_ref;  /* pt.a123.p_ref [Pa] */
     double pt_a123_w_drum;  /* pt.a123.w_drum [1/s] */
+    double pt_a123_row;  /* pt.a123.row [1] */
     double pt_a123_p;  /* pt.a123.p [Pa] */
     double pt_a123_P_c;  /* pt.a123.P_c [Pa] */
     double pt_a123_prv_work_q;  /* pt.a123.prv.work.q [m3/s] */
@@ -958,6 +972,7 @@ typedef struct AT4FTP75_vars {
     double pt_a34_tank_q;  /* pt.a34.tank.q [m3/s] */
     double pt_a34_p_ref;  /* pt.a34.p_ref [Pa] */
     double pt_a34_w_drum;  /* pt.a34.w_drum [1/s] */
+    double pt_a34_row;  /* pt.a34.row [1] */
     double pt_a34_p;  /* pt.a34.p [Pa] */
     double pt_a34_P_c;  /* pt.a34.P_c [Pa] */
     double pt_a34_prv_work_q;  /* pt.a34.prv.work.q [m3/s] */
@@ -978,6 +993,7 @@ typedef struct AT4FTP75_vars {
     double pt_a24_tank_q;  /* pt.a24.tank.q [m3/s] */
     double pt_a24_p_ref;  /* pt.a24.p_ref [Pa] */
     double pt_a24_w_drum;  /* pt.a24.w_drum [1/s] */
+    double pt_a24_row;  /* pt.a24.row [1] */
     double pt_a24_p;  /* pt.a24.p [Pa] */
     double pt_a24_P_c;  /* pt.a24.P_c [Pa] */
     double pt_a24_prv_work_q;  /* pt.a24.prv.work.q [m3/s] */
@@ -1042,8 +1058,7 @@ int AT4FTP75_jac(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, 
     const AT4FTP75_params *p, const AT4FTP75_derived *q, double *jac);
 void AT4FTP75_roots(double t, const AT4FTP75_state *x, const AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
     const AT4FTP75_params *p, const AT4FTP75_derived *q, double *g);
-/* The event iteration at t: -1 if it did not settle, else bit 0 (1) if something changed and
-   bit 1 (2) if a discrete variable is NaN or infinite after it (one sum, tested once). */
+/* The event iteration at t: 1 if something changed, 0 if not, -1 if it did not settle. */
 int AT4FTP75_event(double t, AT4FTP75_state *x, AT4FTP75_discrete *d, AT4FTP75_work *wk, const AT4FTP75_inputs *u,
     const AT4FTP75_params *p, const AT4FTP75_derived *q);
 /* After AT4FTP75_event returned -1: flip[k] = 1 for each condition (whens, then held relations)
